@@ -1,0 +1,1 @@
+//! Verification support: the independent physics reference and test utilities.
