@@ -1,1 +1,4 @@
 //! Verification support: the independent physics reference and test utilities.
+
+pub mod reference;
+pub mod rng;

@@ -1,0 +1,496 @@
+//! Resolves names and checks a parsed spec: every symbol known and allowed where it is
+//! used, every local used, no duplicate or missing definition, no cycle.
+
+use crate::diagnostic::{Diagnostic, Span};
+use crate::inputs::{InputId, InputKind, input_by_name};
+use crate::syntax::{BinOp, Item, PExpr, PExprKind};
+use std::collections::BTreeMap;
+
+/// A checked expression: every name resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Expr {
+    /// A constant.
+    Num(f64),
+    /// An input symbol.
+    Input(InputId),
+    /// A local (σ) of the enclosing definition, by index.
+    Local(usize),
+    /// The value of another definition of the same group, by index into [`Spec::defs`].
+    Def(usize),
+    /// −a
+    Neg(Box<Expr>),
+    /// a + b
+    Add(Box<Expr>, Box<Expr>),
+    /// a − b
+    Sub(Box<Expr>, Box<Expr>),
+    /// a · b
+    Mul(Box<Expr>, Box<Expr>),
+    /// a / b
+    Div(Box<Expr>, Box<Expr>),
+    /// aⁿ
+    Pow(Box<Expr>, u32),
+    /// sin a
+    Sin(Box<Expr>),
+    /// cos a
+    Cos(Box<Expr>),
+}
+
+/// Which generated function a definition belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Group {
+    /// ω, ε, a_S of the links and a_ST (Part A).
+    Kinematics,
+    /// Entries of M(q) (B.2–B.22).
+    MassMatrix,
+    /// Base parameters p1…p51 (B.23–B.72).
+    BaseParams,
+    /// Entries of C(q, q̇) (B.74–B.109).
+    Coriolis,
+}
+
+impl Group {
+    /// The group a definition name belongs to, and whether it is a vector.
+    fn of_name(name: &str) -> Result<(Group, bool), String> {
+        let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+        let idx = |s: &str| s.parse::<u32>().ok();
+        for prefix in ["omega", "eps", "aS"] {
+            if let Some(rest) = name.strip_prefix(prefix) {
+                if digits(rest) && idx(rest).is_some_and(|i| (1..=6).contains(&i)) {
+                    return Ok((Group::Kinematics, true));
+                }
+            }
+        }
+        if name == "aST" {
+            return Ok((Group::Kinematics, true));
+        }
+        for (prefix, group) in [("M", Group::MassMatrix), ("C", Group::Coriolis)] {
+            if let Some(rest) = name.strip_prefix(prefix) {
+                let b = rest.as_bytes();
+                if b.len() == 2 && (b'1'..=b'6').contains(&b[0]) && (b'1'..=b'6').contains(&b[1]) {
+                    if group == Group::MassMatrix && b[0] > b[1] {
+                        return Err(format!(
+                            "M is symmetric and only its upper triangle is written: define {prefix}{}{} instead of {name}",
+                            b[1] as char, b[0] as char
+                        ));
+                    }
+                    return Ok((group, false));
+                }
+            }
+        }
+        if let Some(rest) = name.strip_prefix('p') {
+            if digits(rest) && idx(rest).is_some_and(|k| (1..=51).contains(&k) && k != 8) {
+                return Ok((Group::BaseParams, false));
+            }
+        }
+        Err(format!(
+            "unknown definition name `{name}`: expected omega1…omega6, eps1…eps6, aS1…aS6, aST, M11…M66, C11…C66 or p1…p51 (no p8)"
+        ))
+    }
+
+    /// Whether an input symbol may appear in this group's equations.
+    fn allows(self, kind: InputKind) -> bool {
+        use InputKind::*;
+        match self {
+            Group::Kinematics => matches!(kind, Q(_) | Qd(_) | Qdd(_) | Geometry(_)),
+            Group::MassMatrix => matches!(kind, Q(_) | BaseParam(_)),
+            Group::Coriolis => matches!(kind, Q(_) | Qd(_) | BaseParam(_)),
+            Group::BaseParams => matches!(kind, Geometry(_) | Mass(_) | Inertia(..)),
+        }
+    }
+
+    fn inputs_description(self) -> &'static str {
+        match self {
+            Group::Kinematics => "the kinematics depend on q, qd, qdd and the geometry",
+            Group::MassMatrix => "M depends on q1…q6 and p1…p51",
+            Group::Coriolis => "C depends on q, qd and p1…p51",
+            Group::BaseParams => "base parameters depend on geometry, masses and inertia tensors",
+        }
+    }
+
+    /// The names this group must define, in the paper's order.
+    fn required_names(self) -> Vec<String> {
+        match self {
+            Group::Kinematics => {
+                let mut v = Vec::new();
+                for p in ["omega", "eps", "aS"] {
+                    v.extend((1..=6).map(|i| format!("{p}{i}")));
+                }
+                v.push("aST".into());
+                v
+            }
+            Group::MassMatrix => (1..=6).flat_map(|i| (i..=6).map(move |j| format!("M{i}{j}"))).collect(),
+            Group::Coriolis => (1..=6).flat_map(|i| (1..=6).map(move |j| format!("C{i}{j}"))).collect(),
+            Group::BaseParams => (1..=51).filter(|&k| k != 8).map(|k| format!("p{k}")).collect(),
+        }
+    }
+}
+
+/// A local definition (σ).
+#[derive(Clone, Debug)]
+pub struct Local {
+    /// Its name, such as `sigma3`.
+    pub name: String,
+    /// Its value; may use earlier locals.
+    pub expr: Expr,
+}
+
+/// One output value of a definition: a scalar, or one component of a vector.
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// `None` for a scalar; `Some('x')` etc. for a vector component.
+    pub component: Option<char>,
+    /// The printed equation number of this value (the component's own, else the definition's).
+    pub label: String,
+    /// The value.
+    pub expr: Expr,
+}
+
+/// One printed equation (or group of equations) of the appendix.
+#[derive(Clone, Debug)]
+pub struct Definition {
+    /// Its name, such as `omega4`, `M13`, `p26`.
+    pub name: String,
+    /// The printed equation number.
+    pub label: String,
+    /// The printed number of its `where` block, if it has one.
+    pub where_label: Option<String>,
+    /// Which generated function it belongs to.
+    pub group: Group,
+    /// `file:line` of the definition, for traceability in generated code.
+    pub location: String,
+    /// Its locals, in order.
+    pub locals: Vec<Local>,
+    /// Its values: one for a scalar, x, y, z for a vector.
+    pub outputs: Vec<Output>,
+}
+
+/// A matrix declaration (`matrix M (B.1) symmetric;`).
+#[derive(Clone, Debug)]
+pub struct MatrixDecl {
+    /// `M` or `C`.
+    pub name: String,
+    /// The printed equation number.
+    pub label: String,
+    /// Whether only the upper triangle is defined.
+    pub symmetric: bool,
+}
+
+/// The checked spec: everything the interpreter and the code generator need.
+#[derive(Clone, Debug, Default)]
+pub struct Spec {
+    /// All definitions, in file order.
+    pub defs: Vec<Definition>,
+    /// All matrix declarations.
+    pub matrices: Vec<MatrixDecl>,
+}
+
+impl Spec {
+    /// The index of a definition by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.defs.iter().position(|d| d.name == name)
+    }
+    /// A definition by name.
+    pub fn get(&self, name: &str) -> Option<&Definition> {
+        self.defs.iter().find(|d| d.name == name)
+    }
+    /// The definitions of a group, in the paper's order.
+    pub fn group(&self, group: Group) -> impl Iterator<Item = (usize, &Definition)> {
+        let order = group.required_names();
+        let mut v: Vec<_> = self.defs.iter().enumerate().filter(|(_, d)| d.group == group).collect();
+        v.sort_by_key(|(_, d)| order.iter().position(|n| *n == d.name));
+        v.into_iter()
+    }
+
+    /// Problems of the spec as a whole: every group that is present is complete, and M is
+    /// declared. A folder of `.eqs` files is the whole spec and is checked this way.
+    pub fn completeness(&self) -> Vec<Diagnostic> {
+        let mut diags = Vec::new();
+        for group in [Group::Kinematics, Group::MassMatrix, Group::BaseParams, Group::Coriolis] {
+            if !self.defs.iter().any(|d| d.group == group) {
+                continue;
+            }
+            let missing: Vec<_> = group.required_names().into_iter().filter(|n| self.get(n).is_none()).collect();
+            if !missing.is_empty() {
+                diags.push(Diagnostic::global(format!("missing equation{}: {}", if missing.len() == 1 { "" } else { "s" }, missing.join(", "))));
+            }
+            let matrix = match group {
+                Group::MassMatrix => Some("M"),
+                Group::Coriolis => Some("C"),
+                _ => None,
+            };
+            if let Some(m) = matrix {
+                if !self.matrices.iter().any(|d| d.name == m) {
+                    diags.push(Diagnostic::global(format!("missing declaration `matrix {m} (label) ...;` for the entries {m}ij")));
+                }
+            }
+        }
+        diags
+    }
+}
+
+struct Checker<'a> {
+    diags: &'a mut Vec<Diagnostic>,
+    context: String,
+}
+
+/// Checks the parsed files together; problems go to `diags`.
+pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[String], diags: &mut Vec<Diagnostic>) -> Spec {
+    // First pass: names of all definitions, so that a p may use a p defined later.
+    let mut names: BTreeMap<String, (usize, Span)> = BTreeMap::new();
+    let mut spec = Spec::default();
+    let mut pending = Vec::new();
+    for items in files {
+        for item in items {
+            match item {
+                Item::Matrix { name, label, symmetric } => {
+                    if spec.matrices.iter().any(|m| m.name == name.text) {
+                        diags.push(Diagnostic::at(name.span, format!("duplicate declaration of matrix `{}`", name.text)));
+                    } else if name.text != "M" && name.text != "C" {
+                        diags.push(Diagnostic::at(name.span, format!("unknown matrix `{}`: the appendix has M (B.1) and C (B.73)", name.text)));
+                    }
+                    spec.matrices.push(MatrixDecl { name: name.text.clone(), label: label.text.clone(), symmetric: *symmetric });
+                }
+                Item::Scalar { name, label, .. } | Item::Vector { name, label, .. } => {
+                    let context = format!("{} ({})", name.text, label.text);
+                    let is_vector = matches!(item, Item::Vector { .. });
+                    let group = match Group::of_name(&name.text) {
+                        Ok((group, vector)) => {
+                            if vector != is_vector {
+                                let want = if vector { "a vector `{ x = ..; y = ..; z = ..; }`" } else { "a scalar `= ...;`" };
+                                diags.push(Diagnostic::at(name.span, format!("`{}` must be {want}", name.text)).in_context(&context));
+                            }
+                            group
+                        }
+                        Err(msg) => {
+                            diags.push(Diagnostic::at(name.span, msg).in_context(&context));
+                            continue;
+                        }
+                    };
+                    if let Some((_, first)) = names.get(&name.text) {
+                        let (line, col, _) = crate::diagnostic::line_col(&texts[first.file], first.start);
+                        diags.push(
+                            Diagnostic::at(
+                                name.span,
+                                format!("duplicate definition of `{}`: first defined at {}:{line}:{col}", name.text, file_names[first.file]),
+                            )
+                            .in_context(&context),
+                        );
+                        continue;
+                    }
+                    names.insert(name.text.clone(), (spec.defs.len(), name.span));
+                    let (line, _, _) = crate::diagnostic::line_col(&texts[name.span.file], name.span.start);
+                    spec.defs.push(Definition {
+                        name: name.text.clone(),
+                        label: label.text.clone(),
+                        where_label: None,
+                        group,
+                        location: format!("{}:{line}", file_names[name.span.file]),
+                        locals: Vec::new(),
+                        outputs: Vec::new(),
+                    });
+                    pending.push((spec.defs.len() - 1, item));
+                }
+            }
+        }
+    }
+    // Second pass: resolve the bodies.
+    let groups: Vec<Group> = spec.defs.iter().map(|d| d.group).collect();
+    for (idx, item) in pending {
+        let group = spec.defs[idx].group;
+        let mut c = Checker { diags, context: format!("{} ({})", spec.defs[idx].name, spec.defs[idx].label) };
+        let def_index = |n: &str| names.get(n).map(|(i, _)| *i).filter(|&i| groups[i] == group);
+        match item {
+            Item::Scalar { expr, label, .. } => {
+                let e = c.resolve(expr, group, &[], &mut Vec::new(), &def_index);
+                spec.defs[idx].outputs.push(Output { component: None, label: label.text.clone(), expr: e });
+            }
+            Item::Vector { name, label, locals, comps } => {
+                let mut local_names: Vec<(String, Span)> = Vec::new();
+                let mut used: Vec<bool> = Vec::new();
+                let mut resolved_locals = Vec::new();
+                if let Some(block) = locals {
+                    spec.defs[idx].where_label = Some(block.label.text.clone());
+                    for (lname, lexpr) in &block.locals {
+                        if local_names.iter().any(|(n, _)| *n == lname.text) {
+                            c.push(lname.span, format!("duplicate local `{}` in this where block", lname.text));
+                            continue;
+                        }
+                        let e = c.resolve(lexpr, group, &local_names, &mut used, &def_index);
+                        local_names.push((lname.text.clone(), lname.span));
+                        used.push(false);
+                        resolved_locals.push(Local { name: lname.text.clone(), expr: e });
+                    }
+                }
+                let mut outputs: Vec<Output> = Vec::new();
+                for comp in comps {
+                    let axis = match comp.axis.text.as_str() {
+                        "x" => 'x',
+                        "y" => 'y',
+                        "z" => 'z',
+                        other => {
+                            c.push(comp.axis.span, format!("unknown component `{other}`: a vector has components x, y, z"));
+                            continue;
+                        }
+                    };
+                    if outputs.iter().any(|o| o.component == Some(axis)) {
+                        c.push(comp.axis.span, format!("duplicate component `{axis}`"));
+                        continue;
+                    }
+                    let e = c.resolve(&comp.expr, group, &local_names, &mut used, &def_index);
+                    let label = comp.label.as_ref().map_or_else(|| label.text.clone(), |l| l.text.clone());
+                    outputs.push(Output { component: Some(axis), label, expr: e });
+                }
+                outputs.sort_by_key(|o| o.component);
+                let have: String = outputs.iter().filter_map(|o| o.component).collect();
+                if have != "xyz" && matches!(Group::of_name(&name.text), Ok((_, true))) {
+                    let missing: String = "xyz".chars().filter(|a| !have.contains(*a)).collect();
+                    if !missing.is_empty() {
+                        c.push(name.span, format!("vector `{}` lacks component{} {}", name.text, if missing.len() > 1 { "s" } else { "" }, missing.chars().map(String::from).collect::<Vec<_>>().join(", ")));
+                    }
+                }
+                for ((lname, span), was_used) in local_names.iter().zip(&used) {
+                    if !was_used {
+                        c.push(*span, format!("unused local `{lname}`: it is defined here but no component uses it"));
+                    }
+                }
+                spec.defs[idx].locals = resolved_locals;
+                spec.defs[idx].outputs = outputs;
+            }
+            Item::Matrix { .. } => {}
+        }
+    }
+    check_cycles(&spec, &names, diags);
+    spec
+}
+
+impl Checker<'_> {
+    fn push(&mut self, span: Span, msg: String) {
+        self.diags.push(Diagnostic::at(span, msg).in_context(&self.context));
+    }
+
+    fn resolve(
+        &mut self,
+        e: &PExpr,
+        group: Group,
+        locals: &[(String, Span)],
+        used: &mut Vec<bool>,
+        def_index: &dyn Fn(&str) -> Option<usize>,
+    ) -> Expr {
+        let mut rec = |this: &mut Self, x: &PExpr| Box::new(this.resolve(x, group, locals, used, def_index));
+        match &e.kind {
+            PExprKind::Num(n) => Expr::Num(*n),
+            PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
+            PExprKind::Bin(op, a, b) => {
+                let (a, b) = (rec(self, a), rec(self, b));
+                match op {
+                    BinOp::Add => Expr::Add(a, b),
+                    BinOp::Sub => Expr::Sub(a, b),
+                    BinOp::Mul => Expr::Mul(a, b),
+                    BinOp::Div => Expr::Div(a, b),
+                }
+            }
+            PExprKind::Pow(a, n) => Expr::Pow(rec(self, a), *n),
+            PExprKind::Call(f, a) => {
+                let a = rec(self, a);
+                match f.text.as_str() {
+                    "sin" => Expr::Sin(a),
+                    "cos" => Expr::Cos(a),
+                    other => {
+                        self.push(f.span, format!("unknown function `{other}`: the language has sin and cos"));
+                        Expr::Num(0.0)
+                    }
+                }
+            }
+            PExprKind::Ident(name) => {
+                if let Some(i) = locals.iter().position(|(n, _)| n == name) {
+                    used[i] = true;
+                    return Expr::Local(i);
+                }
+                if let Some(i) = def_index(name) {
+                    return Expr::Def(i);
+                }
+                if let Some(id) = input_by_name(name) {
+                    if !group.allows(id.kind()) {
+                        self.push(e.span, format!("symbol `{name}` is not an input here: {}", group.inputs_description()));
+                    }
+                    return Expr::Input(id);
+                }
+                // The paper's shorthands c_{qi}, s_{qi}.
+                if let Some(i) = shorthand_index(name) {
+                    if let Some(q) = InputId::of(InputKind::Q(i)) {
+                        let q = Box::new(Expr::Input(q));
+                        return if name.starts_with('c') { Expr::Cos(q) } else { Expr::Sin(q) };
+                    }
+                }
+                if name.starts_with("sigma") {
+                    self.push(e.span, format!("undefined name `{name}`: no local of that name is defined before this point in the where block"));
+                } else if group == Group::BaseParams && name.starts_with('p') {
+                    self.push(e.span, format!("undefined name `{name}`: no base parameter of that name is defined"));
+                } else {
+                    self.push(e.span, format!("unknown symbol `{name}`"));
+                }
+                Expr::Num(0.0)
+            }
+        }
+    }
+}
+
+/// `c3` → Some(3), `s6` → Some(6).
+fn shorthand_index(name: &str) -> Option<u8> {
+    let b = name.as_bytes();
+    (b.len() == 2 && (b[0] == b'c' || b[0] == b's') && (b'1'..=b'6').contains(&b[1])).then(|| b[1] - b'0')
+}
+
+fn check_cycles(spec: &Spec, names: &BTreeMap<String, (usize, Span)>, diags: &mut Vec<Diagnostic>) {
+    fn refs(e: &Expr, out: &mut Vec<usize>) {
+        match e {
+            Expr::Def(i) => out.push(*i),
+            Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => refs(a, out),
+            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                refs(a, out);
+                refs(b, out);
+            }
+            Expr::Num(_) | Expr::Input(_) | Expr::Local(_) => {}
+        }
+    }
+    let n = spec.defs.len();
+    let edges: Vec<Vec<usize>> = spec
+        .defs
+        .iter()
+        .map(|d| {
+            let mut v = Vec::new();
+            for l in &d.locals {
+                refs(&l.expr, &mut v);
+            }
+            for o in &d.outputs {
+                refs(&o.expr, &mut v);
+            }
+            v
+        })
+        .collect();
+    // 0 = unvisited, 1 = on the stack, 2 = done.
+    let mut state = vec![0u8; n];
+    for start in 0..n {
+        if state[start] != 0 {
+            continue;
+        }
+        let mut stack = vec![(start, 0usize)];
+        state[start] = 1;
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if let Some(&succ) = edges[node].get(*next) {
+                *next += 1;
+                if state[succ] == 1 {
+                    let name = &spec.defs[succ].name;
+                    let span = names.get(name).map(|(_, s)| *s).unwrap_or_default();
+                    diags.push(Diagnostic::at(span, format!("`{name}` depends on itself through `{}`", spec.defs[node].name)));
+                } else if state[succ] == 0 {
+                    state[succ] = 1;
+                    stack.push((succ, 0));
+                }
+            } else {
+                state[node] = 2;
+                stack.pop();
+            }
+        }
+    }
+}

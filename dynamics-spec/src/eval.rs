@@ -1,0 +1,85 @@
+//! Evaluates the spec directly in f64: the oracle against which generated code is tested.
+
+use crate::check::{Expr, Spec};
+use crate::inputs::{INPUTS, InputId};
+
+/// Evaluates definitions of a [`Spec`] for one set of input values.
+///
+/// Values of other definitions (a base parameter used by another) are computed once and
+/// remembered for the lifetime of the evaluator.
+pub struct Evaluator<'a> {
+    spec: &'a Spec,
+    inputs: Vec<f64>,
+    memo: Vec<Option<Vec<f64>>>,
+}
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator with every input set to NaN, so that a forgotten input shows.
+    pub fn new(spec: &'a Spec) -> Self {
+        Evaluator { spec, inputs: vec![f64::NAN; INPUTS.len()], memo: vec![None; spec.defs.len()] }
+    }
+
+    /// Sets an input and forgets remembered values.
+    pub fn set(&mut self, input: InputId, value: f64) {
+        self.inputs[usize::from(input.0)] = value;
+        self.memo.iter_mut().for_each(|m| *m = None);
+    }
+
+    /// Sets an input by its spec name; returns false if there is no such input.
+    pub fn set_named(&mut self, name: &str, value: f64) -> bool {
+        match crate::inputs::input_by_name(name) {
+            Some(id) => {
+                self.set(id, value);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The values of a definition: one for a scalar, x, y, z for a vector.
+    pub fn eval_def(&mut self, index: usize) -> Vec<f64> {
+        if let Some(v) = &self.memo[index] {
+            return v.clone();
+        }
+        let spec = self.spec;
+        let def = &spec.defs[index];
+        let mut locals = Vec::with_capacity(def.locals.len());
+        for l in &def.locals {
+            let v = self.eval(&l.expr, &locals);
+            locals.push(v);
+        }
+        let values: Vec<f64> = def.outputs.iter().map(|o| self.eval(&o.expr, &locals)).collect();
+        self.memo[index] = Some(values.clone());
+        values
+    }
+
+    /// The values of a definition by name, if it exists.
+    pub fn eval_named(&mut self, name: &str) -> Option<Vec<f64>> {
+        self.spec.index_of(name).map(|i| self.eval_def(i))
+    }
+
+    /// Evaluates one expression with the given local values.
+    pub fn eval(&mut self, e: &Expr, locals: &[f64]) -> f64 {
+        match e {
+            Expr::Num(n) => *n,
+            Expr::Input(id) => self.inputs[usize::from(id.0)],
+            Expr::Local(i) => locals[*i],
+            Expr::Def(i) => {
+                // A definition used as a value is a scalar (the checker allows only the
+                // same group, and only base parameters refer to each other).
+                self.eval_def(*i).first().copied().unwrap_or(f64::NAN)
+            }
+            Expr::Neg(a) => -self.eval(a, locals),
+            Expr::Add(a, b) => self.eval(a, locals) + self.eval(b, locals),
+            Expr::Sub(a, b) => self.eval(a, locals) - self.eval(b, locals),
+            Expr::Mul(a, b) => self.eval(a, locals) * self.eval(b, locals),
+            Expr::Div(a, b) => self.eval(a, locals) / self.eval(b, locals),
+            Expr::Pow(a, n) => {
+                let x = self.eval(a, locals);
+                (0..*n).fold(1.0, |acc, _| acc * x)
+            }
+            Expr::Sin(a) => self.eval(a, locals).sin(),
+            Expr::Cos(a) => self.eval(a, locals).cos(),
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! The input symbols of the model: one table, in a fixed order, shared by the checker,
+//! the interpreter and the code generator.
+
+/// What an input symbol stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum InputKind {
+    /// Joint position q_i (i = 1…6).
+    Q(u8),
+    /// Joint velocity q̇_i.
+    Qd(u8),
+    /// Joint acceleration q̈_i.
+    Qdd(u8),
+    /// A length or COM coordinate of robot-model.md; the index is into [`GEOMETRY`].
+    Geometry(u8),
+    /// The mass of link 1…6, or 7 for the tool.
+    Mass(u8),
+    /// Inertia-tensor entry: body 1…6 or 7 for the tool, entry index into [`TENSOR_ENTRIES`].
+    Inertia(u8, u8),
+    /// Base parameter p_k.
+    BaseParam(u8),
+}
+
+/// Names of the geometric constants, as written in the spec.
+pub const GEOMETRY: [&str; 14] =
+    ["a1", "a2", "a3", "d4", "d7", "xS2", "yS2", "xS3", "yS3", "zS4", "zS6", "xcT", "ycT", "zcT"];
+
+/// Names of the six entries of an inertia tensor, as they follow `I2` in `I2xx`.
+pub const TENSOR_ENTRIES: [&str; 6] = ["xx", "yy", "zz", "xy", "xz", "yz"];
+
+/// The index of an input in [`INPUTS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct InputId(pub u16);
+
+/// One input symbol: its spec name and meaning.
+#[derive(Clone, Debug)]
+pub struct InputDef {
+    /// The name in the spec (`qd3`, `xcT`, `I6yz`, `p13`).
+    pub name: String,
+    /// What it stands for.
+    pub kind: InputKind,
+}
+
+fn body_suffix(body: u8) -> String {
+    if body == 7 { "T".to_string() } else { body.to_string() }
+}
+
+fn build_inputs() -> Vec<InputDef> {
+    let mut v = Vec::new();
+    let mut push = |name: String, kind| v.push(InputDef { name, kind });
+    for i in 1..=6u8 {
+        push(format!("q{i}"), InputKind::Q(i));
+    }
+    for i in 1..=6u8 {
+        push(format!("qd{i}"), InputKind::Qd(i));
+    }
+    for i in 1..=6u8 {
+        push(format!("qdd{i}"), InputKind::Qdd(i));
+    }
+    for (k, g) in GEOMETRY.iter().enumerate() {
+        push((*g).to_string(), InputKind::Geometry(k as u8));
+    }
+    for b in 1..=7u8 {
+        push(format!("m{}", body_suffix(b)), InputKind::Mass(b));
+    }
+    for b in 1..=7u8 {
+        for (e, entry) in TENSOR_ENTRIES.iter().enumerate() {
+            push(format!("I{}{entry}", body_suffix(b)), InputKind::Inertia(b, e as u8));
+        }
+    }
+    for k in 1..=51u8 {
+        // The paper has no p8.
+        if k != 8 {
+            push(format!("p{k}"), InputKind::BaseParam(k));
+        }
+    }
+    v
+}
+
+/// All input symbols, in a fixed order.
+pub static INPUTS: std::sync::LazyLock<Vec<InputDef>> = std::sync::LazyLock::new(build_inputs);
+
+/// Looks up an input symbol by its spec name.
+pub fn input_by_name(name: &str) -> Option<InputId> {
+    INPUTS.iter().position(|d| d.name == name).map(|i| InputId(i as u16))
+}
+
+impl InputId {
+    /// The input's definition.
+    pub fn def(self) -> &'static InputDef {
+        &INPUTS[usize::from(self.0)]
+    }
+    /// The input's spec name.
+    pub fn name(self) -> &'static str {
+        &self.def().name
+    }
+    /// What the input stands for.
+    pub fn kind(self) -> InputKind {
+        self.def().kind
+    }
+    /// The id of the input of the given kind, if there is one (there is no `p8`).
+    pub fn of(kind: InputKind) -> Option<InputId> {
+        INPUTS.iter().position(|d| d.kind == kind).map(|p| InputId(p as u16))
+    }
+}

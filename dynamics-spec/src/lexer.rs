@@ -1,0 +1,158 @@
+//! Splits source text into tokens; reports characters and numbers it cannot read.
+
+use crate::diagnostic::{Diagnostic, Span};
+
+/// What a token is.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Tok {
+    Ident(String),
+    Num(f64),
+    /// A label inside parentheses after a name, such as `A.4` or `B.13` (lexed as one
+    /// token when it has the shape letter-dot-digits).
+    Label(String),
+    Plus,
+    Minus,
+    Star,
+    Slash,
+    Caret,
+    LParen,
+    RParen,
+    LBrace,
+    RBrace,
+    Eq,
+    Semi,
+    Comma,
+    Eof,
+}
+
+impl Tok {
+    pub(crate) fn describe(&self) -> String {
+        match self {
+            Tok::Ident(s) => format!("`{s}`"),
+            Tok::Num(n) => format!("number `{n}`"),
+            Tok::Label(l) => format!("label `{l}`"),
+            Tok::Plus => "`+`".into(),
+            Tok::Minus => "`-`".into(),
+            Tok::Star => "`*`".into(),
+            Tok::Slash => "`/`".into(),
+            Tok::Caret => "`^`".into(),
+            Tok::LParen => "`(`".into(),
+            Tok::RParen => "`)`".into(),
+            Tok::LBrace => "`{`".into(),
+            Tok::RBrace => "`}`".into(),
+            Tok::Eq => "`=`".into(),
+            Tok::Semi => "`;`".into(),
+            Tok::Comma => "`,`".into(),
+            Tok::Eof => "the end of the file".into(),
+        }
+    }
+}
+
+/// A token and where it stands.
+#[derive(Clone, Debug)]
+pub(crate) struct Token {
+    pub tok: Tok,
+    pub span: Span,
+}
+
+/// Lexes one file. The token list always ends with [`Tok::Eof`].
+pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
+    let bytes = text.as_bytes();
+    let mut tokens = Vec::new();
+    let mut errors = Vec::new();
+    let mut i = 0;
+    let span = |start: usize, end: usize| Span { file, start, end };
+    while i < bytes.len() {
+        let c = bytes[i];
+        let start = i;
+        match c {
+            b' ' | b'\t' | b'\n' | b'\r' => i += 1,
+            b'#' => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'A'..=b'Z' | b'a'..=b'z' | b'_' => {
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                // A label: one capital letter, a dot and digits, as the paper prints them.
+                if i == start + 1
+                    && c.is_ascii_uppercase()
+                    && i + 1 < bytes.len()
+                    && bytes[i] == b'.'
+                    && bytes[i + 1].is_ascii_digit()
+                {
+                    i += 1;
+                    while i < bytes.len() && bytes[i].is_ascii_digit() {
+                        i += 1;
+                    }
+                    tokens.push(Token { tok: Tok::Label(text[start..i].to_string()), span: span(start, i) });
+                } else {
+                    tokens.push(Token { tok: Tok::Ident(text[start..i].to_string()), span: span(start, i) });
+                }
+            }
+            b'0'..=b'9' | b'.' => {
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'.' || bytes[i] == b'_') {
+                    i += 1;
+                }
+                let word = &text[start..i];
+                match parse_number(word) {
+                    Some(n) => tokens.push(Token { tok: Tok::Num(n), span: span(start, i) }),
+                    None => {
+                        let hint = match word.find(|ch: char| ch.is_ascii_alphabetic()) {
+                            Some(k) if k > 0 && word[..k].bytes().all(|b| b.is_ascii_digit()) => {
+                                format!(": write `{}*{}`, multiplication is always explicit", &word[..k], &word[k..])
+                            }
+                            _ => String::from(": numbers are integers like `2` or decimals like `0.5`"),
+                        };
+                        errors.push(Diagnostic::at(span(start, i), format!("bad number `{word}`{hint}")));
+                        // Keep parsing as if a number stood here, so that one typo gives one error.
+                        tokens.push(Token { tok: Tok::Num(0.0), span: span(start, i) });
+                    }
+                }
+            }
+            _ => {
+                let tok = match c {
+                    b'+' => Some(Tok::Plus),
+                    b'-' => Some(Tok::Minus),
+                    b'*' => Some(Tok::Star),
+                    b'/' => Some(Tok::Slash),
+                    b'^' => Some(Tok::Caret),
+                    b'(' => Some(Tok::LParen),
+                    b')' => Some(Tok::RParen),
+                    b'{' => Some(Tok::LBrace),
+                    b'}' => Some(Tok::RBrace),
+                    b'=' => Some(Tok::Eq),
+                    b';' => Some(Tok::Semi),
+                    b',' => Some(Tok::Comma),
+                    _ => None,
+                };
+                let len = text[i..].chars().next().map_or(1, char::len_utf8);
+                i += len;
+                match tok {
+                    Some(tok) => tokens.push(Token { tok, span: span(start, i) }),
+                    None => errors.push(Diagnostic::at(
+                        span(start, i),
+                        format!("unexpected character `{}`", &text[start..i]),
+                    )),
+                }
+            }
+        }
+    }
+    tokens.push(Token { tok: Tok::Eof, span: span(text.len(), text.len()) });
+    (tokens, errors)
+}
+
+/// Accepts `123` and `1.25`; nothing else (no exponents, no leading or trailing dot).
+fn parse_number(word: &str) -> Option<f64> {
+    let (int, frac) = match word.split_once('.') {
+        Some((a, b)) => (a, Some(b)),
+        None => (word, None),
+    };
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !digits(int) || frac.is_some_and(|f| !digits(f)) {
+        return None;
+    }
+    word.parse().ok()
+}

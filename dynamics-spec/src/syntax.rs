@@ -1,0 +1,62 @@
+//! The syntax tree of an `.eqs` file, as written: names are still strings.
+
+use crate::diagnostic::Span;
+
+/// A name or label with its place.
+#[derive(Clone, Debug)]
+pub(crate) struct Name {
+    pub text: String,
+    pub span: Span,
+}
+
+/// One top-level item of a file.
+#[derive(Clone, Debug)]
+pub(crate) enum Item {
+    /// `matrix M (B.1) symmetric;`
+    Matrix { name: Name, label: Name, symmetric: bool },
+    /// `M22 (B.8) = p51;`
+    Scalar { name: Name, label: Name, expr: PExpr },
+    /// `omega4 (A.4) { where (..) {..} x = ..; y = ..; z = ..; }`
+    Vector { name: Name, label: Name, locals: Option<WhereBlock>, comps: Vec<Component> },
+}
+
+/// The local definitions (σ's) of an equation.
+#[derive(Clone, Debug)]
+pub(crate) struct WhereBlock {
+    pub label: Name,
+    pub locals: Vec<(Name, PExpr)>,
+}
+
+/// One component of a vector definition.
+#[derive(Clone, Debug)]
+pub(crate) struct Component {
+    pub axis: Name,
+    pub label: Option<Name>,
+    pub expr: PExpr,
+}
+
+/// A binary operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+/// An expression as written.
+#[derive(Clone, Debug)]
+pub(crate) struct PExpr {
+    pub kind: PExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub(crate) enum PExprKind {
+    Num(f64),
+    Ident(String),
+    Neg(Box<PExpr>),
+    Bin(BinOp, Box<PExpr>, Box<PExpr>),
+    Pow(Box<PExpr>, u32),
+    Call(Name, Box<PExpr>),
+}
