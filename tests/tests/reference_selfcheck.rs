@@ -233,7 +233,8 @@ fn rnea_satisfies_lagrange_equations() {
 /// rnea(q, q̇, q̈, g0) = rnea(q, q̇, q̈, 0) + rnea(q, 0, 0, g0) (1e-10 relative).
 #[test]
 fn gravity_torque_is_gradient_of_potential() {
-    let h = 1e-6;
+    // V is O(10³) J, so a smaller step would let rounding dominate the difference.
+    let h = 1e-5;
     let zero = [0.0; 6];
     for c in cases(7) {
         let tau_g = rnea(&c.q, &zero, &zero, &c.g, &c.ip, G0);

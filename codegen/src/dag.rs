@@ -1,0 +1,384 @@
+//! A hash-consed expression DAG in canonical form: building a node that exists returns
+//! the existing id, so equal terms meet and common subexpressions are shared for free.
+//!
+//! Canonical forms: sums and products are flattened and their operands sorted by id;
+//! constants are folded into one coefficient per product and one constant per sum; like
+//! terms of a sum are collected (`2x + 3x → 5x`, `x − x → 0`); equal factors of a product
+//! become powers (`x·x → x²`); sin and cos of integer combinations of joint angles are
+//! expanded into products of sin q_i and cos q_i.
+
+use dynamics_spec::InputId;
+use std::collections::{BTreeMap, HashMap};
+
+/// The index of a node in its [`Dag`]. Children always have smaller ids than parents.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub u32);
+
+/// One node. Floats are stored by their bits so that nodes can be hashed.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A finite constant (never −0.0).
+    Const(u64),
+    /// An input symbol.
+    Input(InputId),
+    /// sin q_i.
+    SinQ(u8),
+    /// cos q_i.
+    CosQ(u8),
+    /// sin of an argument that is not an integer combination of joint angles.
+    Sin(NodeId),
+    /// cos of such an argument.
+    Cos(NodeId),
+    /// A sum of two or more terms, sorted, none of them a sum, at most one constant.
+    Add(Vec<NodeId>),
+    /// coefficient · Π factors: factors sorted, none a product or constant; the
+    /// coefficient is not zero, and if it is one there are at least two factors.
+    Mul(u64, Vec<NodeId>),
+    /// base^n with n ≥ 2.
+    Pow(NodeId, u32),
+    /// a / b with b not a constant.
+    Div(NodeId, NodeId),
+}
+
+/// The arena.
+#[derive(Default)]
+pub struct Dag {
+    nodes: Vec<Node>,
+    index: HashMap<Node, NodeId>,
+}
+
+fn bits(x: f64) -> u64 {
+    // −0.0 and 0.0 are one constant.
+    if x == 0.0 { 0 } else { x.to_bits() }
+}
+
+impl Dag {
+    /// The node behind an id.
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id.0 as usize]
+    }
+
+    /// Number of nodes ever created.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the arena is empty.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    fn intern(&mut self, node: Node) -> NodeId {
+        if let Some(&id) = self.index.get(&node) {
+            return id;
+        }
+        let id = NodeId(self.nodes.len() as u32);
+        self.nodes.push(node.clone());
+        self.index.insert(node, id);
+        id
+    }
+
+    /// The value of a constant node.
+    pub fn const_value(&self, id: NodeId) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(b) => Some(f64::from_bits(*b)),
+            _ => None,
+        }
+    }
+
+    /// A constant.
+    pub fn constant(&mut self, x: f64) -> NodeId {
+        self.intern(Node::Const(bits(x)))
+    }
+
+    /// An input symbol.
+    pub fn input(&mut self, id: InputId) -> NodeId {
+        self.intern(Node::Input(id))
+    }
+
+    /// sin q_i or cos q_i as a leaf.
+    pub fn trig_q(&mut self, i: u8, sine: bool) -> NodeId {
+        self.intern(if sine { Node::SinQ(i) } else { Node::CosQ(i) })
+    }
+
+    /// Splits a node into (coefficient, the rest with coefficient one).
+    fn split_coefficient(&mut self, id: NodeId) -> (f64, Option<NodeId>) {
+        match self.node(id).clone() {
+            Node::Const(b) => (f64::from_bits(b), None),
+            Node::Mul(c, factors) => {
+                let rest = if factors.len() == 1 { factors[0] } else { self.intern(Node::Mul(bits(1.0), factors)) };
+                (f64::from_bits(c), Some(rest))
+            }
+            _ => (1.0, Some(id)),
+        }
+    }
+
+    fn factor_rank(&self, id: NodeId) -> u8 {
+        use dynamics_spec::InputKind;
+        match self.node(id) {
+            Node::Input(i) => match i.kind() {
+                InputKind::Qd(_) | InputKind::Qdd(_) | InputKind::Q(_) => 1,
+                _ => 0,
+            },
+            Node::SinQ(_) | Node::CosQ(_) => 2,
+            Node::Pow(b, _) => self.factor_rank(*b),
+            _ => 3,
+        }
+    }
+
+    /// The product of `items`, in canonical form.
+    pub fn mul(&mut self, items: &[NodeId]) -> NodeId {
+        let mut coef = 1.0;
+        let mut powers: BTreeMap<NodeId, u32> = BTreeMap::new();
+        let add_factor = |dag: &Dag, f: NodeId, times: u32, powers: &mut BTreeMap<NodeId, u32>| match dag.node(f) {
+            Node::Pow(b, n) => *powers.entry(*b).or_default() += n * times,
+            _ => *powers.entry(f).or_default() += times,
+        };
+        for &item in items {
+            match self.node(item).clone() {
+                Node::Const(b) => coef *= f64::from_bits(b),
+                Node::Mul(c, factors) => {
+                    coef *= f64::from_bits(c);
+                    for f in factors {
+                        add_factor(self, f, 1, &mut powers);
+                    }
+                }
+                _ => add_factor(self, item, 1, &mut powers),
+            }
+        }
+        if coef == 0.0 {
+            return self.constant(0.0);
+        }
+        let mut factors: Vec<NodeId> = Vec::with_capacity(powers.len());
+        for (base, n) in powers {
+            factors.push(if n == 1 { base } else { self.intern(Node::Pow(base, n)) });
+        }
+        // Any fixed order is canonical; this one reads like the paper: parameters first,
+        // then velocities, then sines and cosines.
+        factors.sort_by_key(|&f| (self.factor_rank(f), f));
+        match (factors.len(), coef == 1.0) {
+            (0, _) => self.constant(coef),
+            (1, true) => factors[0],
+            _ => self.intern(Node::Mul(bits(coef), factors)),
+        }
+    }
+
+    /// The sum of `items`, in canonical form, with like terms collected.
+    pub fn add(&mut self, items: &[NodeId]) -> NodeId {
+        let mut constant = 0.0;
+        let mut terms: BTreeMap<NodeId, f64> = BTreeMap::new();
+        let mut stack: Vec<NodeId> = items.iter().rev().copied().collect();
+        while let Some(item) = stack.pop() {
+            if let Node::Add(ts) = self.node(item) {
+                stack.extend(ts.iter().rev().copied());
+                continue;
+            }
+            match self.split_coefficient(item) {
+                (c, None) => constant += c,
+                (c, Some(rest)) => *terms.entry(rest).or_default() += c,
+            }
+        }
+        let mut out = Vec::with_capacity(terms.len() + 1);
+        if constant != 0.0 {
+            out.push(self.constant(constant));
+        }
+        for (rest, c) in terms {
+            if c != 0.0 {
+                let k = self.constant(c);
+                out.push(self.mul(&[k, rest]));
+            }
+        }
+        out.sort();
+        match out.len() {
+            0 => self.constant(0.0),
+            1 => out[0],
+            _ => self.intern(Node::Add(out)),
+        }
+    }
+
+    /// −a.
+    pub fn neg(&mut self, a: NodeId) -> NodeId {
+        let m = self.constant(-1.0);
+        self.mul(&[m, a])
+    }
+
+    /// a − b.
+    pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        let nb = self.neg(b);
+        self.add(&[a, nb])
+    }
+
+    /// a / b. Division by a constant becomes multiplication by its reciprocal.
+    pub fn div(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        match self.const_value(b) {
+            Some(c) => {
+                let r = self.constant(1.0 / c);
+                self.mul(&[a, r])
+            }
+            None => self.intern(Node::Div(a, b)),
+        }
+    }
+
+    /// aⁿ, expanded through products (`(2xy)² = 4x²y²`).
+    pub fn pow(&mut self, a: NodeId, n: u32) -> NodeId {
+        match n {
+            0 => self.constant(1.0),
+            1 => a,
+            _ => {
+                if let Some(c) = self.const_value(a) {
+                    return self.constant(c.powi(n as i32));
+                }
+                if matches!(self.node(a), Node::Add(_) | Node::Div(..) | Node::Sin(_) | Node::Cos(_)) {
+                    return self.intern(Node::Pow(a, n));
+                }
+                let items = vec![a; n as usize];
+                self.mul(&items)
+            }
+        }
+    }
+
+    /// The argument as Σ k_i q_i with integer k_i, if it is one.
+    fn joint_combination(&self, id: NodeId, q_of: &dyn Fn(InputId) -> Option<u8>) -> Option<Vec<(u8, i64)>> {
+        let single = |dag: &Dag, t: NodeId| -> Option<(u8, i64)> {
+            match dag.node(t) {
+                Node::Input(i) => q_of(*i).map(|q| (q, 1)),
+                Node::Mul(c, fs) if fs.len() == 1 => {
+                    let c = f64::from_bits(*c);
+                    let Node::Input(i) = dag.node(fs[0]) else { return None };
+                    let q = q_of(*i)?;
+                    (c.fract() == 0.0 && c.abs() <= 16.0).then_some((q, c as i64))
+                }
+                _ => None,
+            }
+        };
+        match self.node(id) {
+            Node::Add(ts) => ts.iter().map(|&t| single(self, t)).collect(),
+            _ => single(self, id).map(|t| vec![t]),
+        }
+    }
+
+    /// sin or cos of `arg`, expanded by the angle-sum formulas when `arg` is an integer
+    /// combination of joint angles, so that only sin q_i and cos q_i are ever evaluated.
+    pub fn trig(&mut self, arg: NodeId, sine: bool, q_of: &dyn Fn(InputId) -> Option<u8>) -> NodeId {
+        if let Some(c) = self.const_value(arg) {
+            return self.constant(if sine { c.sin() } else { c.cos() });
+        }
+        match self.joint_combination(arg, q_of) {
+            Some(terms) => {
+                // Unroll k·q into k copies of ±q, then fold the angle-sum formulas.
+                let mut angles: Vec<(u8, bool)> = Vec::new();
+                for (q, k) in terms {
+                    for _ in 0..k.unsigned_abs() {
+                        angles.push((q, k < 0));
+                    }
+                }
+                let (s, c) = self.sin_cos_of_sum(&angles);
+                if sine { s } else { c }
+            }
+            None => self.intern(if sine { Node::Sin(arg) } else { Node::Cos(arg) }),
+        }
+    }
+
+    /// (sin Σ, cos Σ) of a sum of ±q_i.
+    fn sin_cos_of_sum(&mut self, angles: &[(u8, bool)]) -> (NodeId, NodeId) {
+        let Some((&(q, negative), rest)) = angles.split_first() else {
+            return (self.constant(0.0), self.constant(1.0));
+        };
+        let s_q = self.trig_q(q, true);
+        let s_a = if negative { self.neg(s_q) } else { s_q };
+        let c_a = self.trig_q(q, false);
+        if rest.is_empty() {
+            return (s_a, c_a);
+        }
+        let (s_r, c_r) = self.sin_cos_of_sum(rest);
+        // sin(a + r) = sin a cos r + cos a sin r; cos(a + r) = cos a cos r − sin a sin r.
+        let t1 = self.mul(&[s_a, c_r]);
+        let t2 = self.mul(&[c_a, s_r]);
+        let sin = self.add(&[t1, t2]);
+        let t3 = self.mul(&[c_a, c_r]);
+        let t4 = self.mul(&[s_a, s_r]);
+        let cos = self.sub(t3, t4);
+        (sin, cos)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn x(dag: &mut Dag, k: u16) -> NodeId {
+        dag.input(InputId(k))
+    }
+    fn no_q(_: InputId) -> Option<u8> {
+        None
+    }
+
+    #[test]
+    fn sums_are_order_independent() {
+        let mut d = Dag::default();
+        let (a, b, c) = (x(&mut d, 0), x(&mut d, 1), x(&mut d, 2));
+        let ab = d.add(&[a, b]);
+        let l = d.add(&[ab, c]);
+        let cb = d.add(&[c, b]);
+        let r = d.add(&[cb, a]);
+        assert_eq!(l, r);
+    }
+
+    #[test]
+    fn products_are_order_independent_and_fold_constants() {
+        let mut d = Dag::default();
+        let (a, b) = (x(&mut d, 0), x(&mut d, 1));
+        let two = d.constant(2.0);
+        let three = d.constant(3.0);
+        let l = d.mul(&[two, a, b, three]);
+        let six = d.constant(6.0);
+        let r = d.mul(&[b, six, a]);
+        assert_eq!(l, r);
+    }
+
+    #[test]
+    fn like_terms_collect_and_cancel() {
+        let mut d = Dag::default();
+        let (a, b) = (x(&mut d, 0), x(&mut d, 1));
+        let ab = d.mul(&[a, b]);
+        let ba = d.mul(&[b, a]);
+        let diff = d.sub(ab, ba);
+        assert_eq!(d.const_value(diff), Some(0.0));
+        let sum = d.add(&[ab, ba]);
+        let two = d.constant(2.0);
+        assert_eq!(sum, d.mul(&[two, ab]));
+    }
+
+    #[test]
+    fn equal_factors_become_powers() {
+        let mut d = Dag::default();
+        let a = x(&mut d, 0);
+        let aa = d.mul(&[a, a]);
+        assert_eq!(aa, d.pow(a, 2));
+        let aaa = d.mul(&[aa, a]);
+        assert_eq!(d.node(aaa), &Node::Pow(a, 3));
+    }
+
+    #[test]
+    fn division_by_constant_is_a_product() {
+        let mut d = Dag::default();
+        let a = x(&mut d, 0);
+        let two = d.constant(2.0);
+        let half = d.constant(0.5);
+        assert_eq!(d.div(a, two), d.mul(&[half, a]));
+    }
+
+    #[test]
+    fn sin_of_double_angle_expands_to_products() {
+        let mut d = Dag::default();
+        let q3 = x(&mut d, 2);
+        let q_of = |i: InputId| (i.0 == 2).then_some(3u8);
+        let two = d.constant(2.0);
+        let arg = d.mul(&[two, q3]);
+        let s = d.trig(arg, true, &q_of);
+        let (sq, cq) = (d.trig_q(3, true), d.trig_q(3, false));
+        let prod = d.mul(&[sq, cq]);
+        assert_eq!(s, d.mul(&[two, prod]));
+        let _ = no_q;
+    }
+}

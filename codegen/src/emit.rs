@@ -1,0 +1,399 @@
+//! Turns the optimised DAG of one generated function into Rust tokens: a `let` per shared
+//! node (`t0`, `t1`, … in a stable order), one `let` per output, and a struct literal.
+
+use crate::dag::{Dag, Node, NodeId};
+use crate::stats::OpCount;
+use dynamics_spec::{GEOMETRY, InputId, InputKind, TENSOR_ENTRIES};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::BTreeSet;
+
+/// An argument of a generated function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Param {
+    /// `q: &[f64; 6]`
+    Q,
+    /// `qd: &[f64; 6]`
+    Qd,
+    /// `qdd: &[f64; 6]`
+    Qdd,
+    /// `g: &Geometry`
+    Geometry,
+    /// `ip: &InertialParams`
+    Inertials,
+    /// `p: &BaseParams`
+    BaseParams,
+}
+
+/// One field of the output struct.
+pub struct OutputValue {
+    /// Field name in the struct (`m13`, `omega4`, `p26`).
+    pub field: String,
+    /// One node for a scalar, three for a vector.
+    pub nodes: Vec<NodeId>,
+    /// Doc line of the field.
+    pub doc: String,
+    /// One comment per node, placed above its `let` (equation and spec location).
+    pub comments: Vec<String>,
+}
+
+/// Everything needed to emit one function.
+pub struct FunctionPlan {
+    /// Function name.
+    pub name: String,
+    /// Doc comment lines of the function.
+    pub doc: Vec<String>,
+    /// Arguments, in order.
+    pub params: Vec<Param>,
+    /// Output struct name.
+    pub output_struct: String,
+    /// Doc lines of the output struct.
+    pub struct_doc: Vec<String>,
+    /// Whether the output struct is defined in this file (false: it is defined elsewhere).
+    pub define_struct: bool,
+    /// The outputs, in order.
+    pub outputs: Vec<OutputValue>,
+}
+
+/// The emitted function and its operation counts.
+pub struct Emitted {
+    /// Tokens of the struct and function.
+    pub tokens: TokenStream,
+    /// `(variable name, comment)` pairs, to be put above `let NAME =` after formatting.
+    pub comments: Vec<(String, String)>,
+    /// Operations of the emitted code, with common subexpressions shared.
+    pub ops: OpCount,
+}
+
+/// The Rust field name of a geometric constant of the spec (`xS2` → `x_s2`, `xcT` → `x_ct`).
+pub fn geometry_field(spec_name: &str) -> String {
+    if spec_name.len() == 3 {
+        format!("{}_{}", &spec_name[..1], spec_name[1..].to_ascii_lowercase())
+    } else {
+        spec_name.to_string()
+    }
+}
+
+fn input_tokens(id: InputId) -> TokenStream {
+    match id.kind() {
+        InputKind::Q(i) => ident(&format!("q{i}")).into_token_stream(),
+        InputKind::Qd(i) => ident(&format!("qd{i}")).into_token_stream(),
+        InputKind::Qdd(i) => ident(&format!("qdd{i}")).into_token_stream(),
+        InputKind::Geometry(k) => {
+            let f = ident(&geometry_field(GEOMETRY[usize::from(k)]));
+            quote!(g.#f)
+        }
+        InputKind::Mass(b) => {
+            let f = if b == 7 { ident("m_t") } else { format_ident!("m{}", b) };
+            quote!(ip.#f)
+        }
+        InputKind::Inertia(b, e) => {
+            let body = if b == 7 { ident("i_t") } else { format_ident!("i{}", b) };
+            let entry = ident(TENSOR_ENTRIES[usize::from(e)]);
+            quote!(ip.#body.#entry)
+        }
+        InputKind::BaseParam(k) => {
+            let f = format_ident!("p{}", k);
+            quote!(p.#f)
+        }
+    }
+}
+
+trait IntoTs {
+    fn into_token_stream(self) -> TokenStream;
+}
+impl IntoTs for Ident {
+    fn into_token_stream(self) -> TokenStream {
+        quote!(#self)
+    }
+}
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+fn literal(x: f64) -> TokenStream {
+    let lit = Literal::f64_unsuffixed(x.abs());
+    if x < 0.0 { quote!(-#lit) } else { quote!(#lit) }
+}
+
+struct Emitter<'a> {
+    dag: &'a Dag,
+    uses: Vec<u32>,
+    temp_name: Vec<Option<Ident>>,
+    ops: OpCount,
+}
+
+/// How an operand is used by its parent: decides where brackets are needed.
+#[derive(Clone, Copy, PartialEq)]
+enum Ctx {
+    Top,
+    Factor,
+}
+
+impl Emitter<'_> {
+    fn is_leaf(&self, id: NodeId) -> bool {
+        matches!(self.dag.node(id), Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_))
+    }
+
+    /// Tokens for a node used as an operand: a temporary, a leaf, or the inlined expression.
+    fn operand(&mut self, id: NodeId, ctx: Ctx) -> TokenStream {
+        if let Some(name) = &self.temp_name[id.0 as usize] {
+            return quote!(#name);
+        }
+        self.inline(id, ctx)
+    }
+
+    fn inline(&mut self, id: NodeId, ctx: Ctx) -> TokenStream {
+        match self.dag.node(id).clone() {
+            Node::Const(b) => {
+                let x = f64::from_bits(b);
+                let t = literal(x);
+                if x < 0.0 && ctx == Ctx::Factor { quote!((#t)) } else { t }
+            }
+            Node::Input(i) => input_tokens(i),
+            Node::SinQ(i) => format_ident!("s{}", i).into_token_stream(),
+            Node::CosQ(i) => format_ident!("c{}", i).into_token_stream(),
+            Node::Sin(a) | Node::Cos(a) => {
+                self.ops.trig += 1;
+                let a = self.operand(a, Ctx::Factor);
+                let f = if matches!(self.dag.node(id), Node::Sin(_)) { ident("sin") } else { ident("cos") };
+                quote!((#a).#f())
+            }
+            Node::Pow(b, n) => {
+                self.ops.mul += u64::from(n - 1);
+                let b = self.operand(b, Ctx::Factor);
+                let factors: Vec<TokenStream> = (0..n).map(|_| b.clone()).collect();
+                join_mul(&factors)
+            }
+            Node::Div(a, b) => {
+                self.ops.div += 1;
+                let a = self.operand(a, Ctx::Factor);
+                let b = self.operand(b, Ctx::Factor);
+                let t = quote!(#a / #b);
+                if ctx == Ctx::Factor { quote!((#t)) } else { t }
+            }
+            Node::Mul(c, factors) => {
+                let t = self.product(f64::from_bits(c), &factors);
+                let negative = f64::from_bits(c) < 0.0;
+                if negative && ctx == Ctx::Factor { quote!((#t)) } else { t }
+            }
+            Node::Add(terms) => {
+                self.ops.add += terms.len() as u64 - 1;
+                let mut out = TokenStream::new();
+                for (k, &t) in terms.iter().enumerate() {
+                    // A negative term is written as a subtraction of its magnitude.
+                    let neg = match self.dag.node(t) {
+                        Node::Mul(c, fs) if self.temp_name[t.0 as usize].is_none() && f64::from_bits(*c) < 0.0 => {
+                            Some((f64::from_bits(*c).abs(), fs.clone()))
+                        }
+                        Node::Const(b) if f64::from_bits(*b) < 0.0 => Some((f64::from_bits(*b).abs(), Vec::new())),
+                        _ => None,
+                    };
+                    match neg {
+                        Some((mag, fs)) => {
+                            let body = if fs.is_empty() { literal(mag) } else { self.product(mag, &fs) };
+                            out.extend(quote!(- #body));
+                        }
+                        None => {
+                            let body = self.operand(t, Ctx::Top);
+                            if k == 0 { out.extend(body) } else { out.extend(quote!(+ #body)) }
+                        }
+                    }
+                }
+                if ctx == Ctx::Factor { quote!((#out)) } else { out }
+            }
+        }
+    }
+
+    /// `c * f1 * f2 …`; a coefficient of ±1 is not written (−1 as a leading minus).
+    fn product(&mut self, c: f64, factors: &[NodeId]) -> TokenStream {
+        let mut parts: Vec<TokenStream> = Vec::new();
+        if c.abs() != 1.0 {
+            parts.push(literal(c.abs()));
+        }
+        for &f in factors {
+            parts.push(self.operand(f, Ctx::Factor));
+        }
+        self.ops.mul += parts.len().saturating_sub(1) as u64;
+        let joined = join_mul(&parts);
+        if c < 0.0 { quote!(-#joined) } else { joined }
+    }
+}
+
+fn join_mul(parts: &[TokenStream]) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (i, p) in parts.iter().enumerate() {
+        if i > 0 {
+            out.extend(quote!(*));
+        }
+        out.extend(p.clone());
+    }
+    out
+}
+
+/// Counts how often each reachable node is used, computing children before parents.
+fn count_uses(dag: &Dag, roots: &[NodeId]) -> Vec<u32> {
+    let mut uses = vec![0u32; dag.len()];
+    let mut seen = vec![false; dag.len()];
+    let mut stack: Vec<NodeId> = roots.to_vec();
+    for r in roots {
+        uses[r.0 as usize] += 1;
+    }
+    while let Some(id) = stack.pop() {
+        if std::mem::replace(&mut seen[id.0 as usize], true) {
+            continue;
+        }
+        let children: Vec<(NodeId, u32)> = match dag.node(id) {
+            Node::Sin(a) | Node::Cos(a) => vec![(*a, 1)],
+            // A power repeats its base: the base must be computed once, into a temporary.
+            Node::Pow(b, _) => vec![(*b, 2)],
+            Node::Div(a, b) => vec![(*a, 1), (*b, 1)],
+            Node::Add(v) | Node::Mul(_, v) => v.iter().map(|&c| (c, 1)).collect(),
+            _ => Vec::new(),
+        };
+        for (c, k) in children {
+            uses[c.0 as usize] += k;
+            stack.push(c);
+        }
+    }
+    uses
+}
+
+/// Emits one function.
+pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
+    let roots: Vec<NodeId> = plan.outputs.iter().flat_map(|o| o.nodes.iter().copied()).collect();
+    let uses = count_uses(dag, &roots);
+    let mut e = Emitter { dag, uses, temp_name: vec![None; dag.len()], ops: OpCount::default() };
+
+    // Joint angles whose sine or cosine is used, and which inputs appear as values.
+    let mut sines = BTreeSet::new();
+    let mut cosines = BTreeSet::new();
+    let mut used_inputs = BTreeSet::new();
+    for (i, &u) in e.uses.iter().enumerate() {
+        if u == 0 {
+            continue;
+        }
+        match dag.node(NodeId(i as u32)) {
+            Node::SinQ(q) => {
+                sines.insert(*q);
+            }
+            Node::CosQ(q) => {
+                cosines.insert(*q);
+            }
+            Node::Input(id) => {
+                used_inputs.insert(id.kind());
+            }
+            _ => {}
+        }
+    }
+
+    let mut body = TokenStream::new();
+    // Destructure the joint arrays: no indexing in generated code.
+    for (param, kind_of, prefix) in [
+        (Param::Q, InputKind::Q as fn(u8) -> InputKind, "q"),
+        (Param::Qd, InputKind::Qd as fn(u8) -> InputKind, "qd"),
+        (Param::Qdd, InputKind::Qdd as fn(u8) -> InputKind, "qdd"),
+    ] {
+        if !plan.params.contains(&param) {
+            continue;
+        }
+        let names: Vec<Ident> = (1..=6u8)
+            .map(|i| {
+                let needed = used_inputs.contains(&kind_of(i)) || (param == Param::Q && (sines.contains(&i) || cosines.contains(&i)));
+                if needed { format_ident!("{}{}", prefix, i) } else { format_ident!("_{}{}", prefix, i) }
+            })
+            .collect();
+        let arr = ident(prefix);
+        body.extend(quote!(let [#(#names),*] = *#arr;));
+    }
+    for q in 1..=6u8 {
+        let qi = format_ident!("q{}", q);
+        let (s, c) = (format_ident!("s{}", q), format_ident!("c{}", q));
+        match (sines.contains(&q), cosines.contains(&q)) {
+            (true, true) => {
+                e.ops.trig += 2;
+                body.extend(quote!(let (#s, #c) = #qi.sin_cos();));
+            }
+            (true, false) => {
+                e.ops.trig += 1;
+                body.extend(quote!(let #s = #qi.sin();));
+            }
+            (false, true) => {
+                e.ops.trig += 1;
+                body.extend(quote!(let #c = #qi.cos();));
+            }
+            (false, false) => {}
+        }
+    }
+
+    // Shared nodes, children first (ids grow from children to parents).
+    let mut next_temp = 0usize;
+    for i in 0..dag.len() {
+        let id = NodeId(i as u32);
+        if e.uses[i] >= 2 && !e.is_leaf(id) {
+            let value = e.inline(id, Ctx::Top);
+            let name = format_ident!("t{}", next_temp);
+            next_temp += 1;
+            body.extend(quote!(let #name = #value;));
+            e.temp_name[i] = Some(name);
+        }
+    }
+
+    let mut comments = Vec::new();
+    let mut fields = Vec::new();
+    let mut struct_fields = Vec::new();
+    for out in &plan.outputs {
+        let field = ident(&out.field);
+        let mut vars = Vec::new();
+        for (k, &node) in out.nodes.iter().enumerate() {
+            let var = if out.nodes.len() == 1 { out.field.clone() } else { format!("{}_{}", out.field, ["x", "y", "z"][k]) };
+            let var_ident = ident(&var);
+            let value = e.operand(node, Ctx::Top);
+            body.extend(quote!(let #var_ident = #value;));
+            comments.push((var, out.comments[k].clone()));
+            vars.push(var_ident);
+        }
+        let doc = &out.doc;
+        if out.nodes.len() == 1 {
+            let v = &vars[0];
+            if *v == field { fields.push(quote!(#field)) } else { fields.push(quote!(#field: #v)) }
+            struct_fields.push(quote!(#[doc = #doc] pub #field: f64));
+        } else {
+            fields.push(quote!(#field: [#(#vars),*]));
+            struct_fields.push(quote!(#[doc = #doc] pub #field: [f64; 3]));
+        }
+    }
+
+    let params = plan.params.iter().map(|p| match p {
+        Param::Q => quote!(q: &[f64; 6]),
+        Param::Qd => quote!(qd: &[f64; 6]),
+        Param::Qdd => quote!(qdd: &[f64; 6]),
+        Param::Geometry => quote!(g: &Geometry),
+        Param::Inertials => quote!(ip: &InertialParams),
+        Param::BaseParams => quote!(p: &BaseParams),
+    });
+    let fname = ident(&plan.name);
+    let sname = ident(&plan.output_struct);
+    let fdoc = plan.doc.iter().map(|d| quote!(#[doc = #d]));
+    let sdoc = plan.struct_doc.iter().map(|d| quote!(#[doc = #d]));
+    let struct_def = if plan.define_struct {
+        quote! {
+            #(#sdoc)*
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct #sname { #(#struct_fields),* }
+        }
+    } else {
+        TokenStream::new()
+    };
+    let tokens = quote! {
+        #struct_def
+        #(#fdoc)*
+        #[must_use]
+        pub fn #fname(#(#params),*) -> #sname {
+            #body
+            #sname { #(#fields),* }
+        }
+    };
+    Emitted { tokens, comments, ops: e.ops }
+}

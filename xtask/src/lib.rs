@@ -1,0 +1,89 @@
+//! The commands behind `cargo xtask`, as a library so that tests can call them.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The workspace root (the parent of this crate's folder).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+fn load_spec() -> Result<dynamics_spec::Spec, String> {
+    dynamics_spec::load_appendix().map_err(|d| d.to_string())
+}
+
+/// Regenerates the generated files, or with `check` compares them and fails if any is
+/// stale, writing nothing (the rust-analyzer `ensure_file_contents` pattern).
+pub fn generate(check: bool) -> Result<(), String> {
+    let spec = load_spec()?;
+    let (files, _) = codegen::generate(&spec);
+    let root = workspace_root();
+    let mut stale = Vec::new();
+    for f in &files {
+        let path = root.join(&f.path);
+        let current = std::fs::read_to_string(&path).ok().map(|s| s.replace("\r\n", "\n"));
+        if current.as_deref() == Some(f.contents.as_str()) {
+            continue;
+        }
+        if check {
+            stale.push(f.path.clone());
+        } else {
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            }
+            std::fs::write(&path, &f.contents).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            eprintln!("updated {}", f.path);
+        }
+    }
+    // A generated file that the spec no longer produces is stale too.
+    let dir = root.join(codegen::GENERATED_DIR);
+    if let Ok(entries) = std::fs::read_dir(&dir) {
+        let mut extra: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                let rel = format!("{}/{}", codegen::GENERATED_DIR, p.file_name().map(|n| n.to_string_lossy()).unwrap_or_default());
+                !files.iter().any(|f| f.path == rel)
+            })
+            .collect();
+        extra.sort();
+        for p in extra {
+            if check {
+                stale.push(format!("{} (no longer generated)", p.display()));
+            } else {
+                std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
+                eprintln!("removed {}", p.display());
+            }
+        }
+    }
+    if stale.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("generated files are stale:\n  {}\nrun `cargo xtask regen` and commit the result", stale.join("\n  ")))
+    }
+}
+
+/// Prints the operation-count table.
+pub fn stats() -> Result<(), String> {
+    let spec = load_spec()?;
+    let (_, stats) = codegen::generate(&spec);
+    print!("{}", codegen::stats_table(&stats));
+    Ok(())
+}
+
+/// `cargo xtask eval`: runs the `eval` binary of the test crate, which links the generated
+/// code. It is a separate binary so that xtask itself never depends on generated code
+/// (a broken generated file must not stop `cargo xtask regen` from building).
+pub fn eval() -> ExitCode {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let status = std::process::Command::new(cargo)
+        .args(["run", "--quiet", "--release", "--package", "dynamics-tests", "--bin", "eval"])
+        .current_dir(workspace_root())
+        .status();
+    match status {
+        Ok(s) => ExitCode::from(s.code().map_or(1, |c| u8::try_from(c).unwrap_or(1))),
+        Err(e) => {
+            eprintln!("cannot run the eval binary: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
