@@ -106,23 +106,30 @@ impl Dag {
         match self.node(id).clone() {
             Node::Const(b) => (f64::from_bits(b), None),
             Node::Mul(c, factors) => {
-                let rest = if factors.len() == 1 { factors[0] } else { self.intern(Node::Mul(bits(1.0), factors)) };
+                let rest = if factors.len() == 1 {
+                    factors[0]
+                } else {
+                    self.intern(Node::Mul(bits(1.0), factors))
+                };
                 (f64::from_bits(c), Some(rest))
             }
             _ => (1.0, Some(id)),
         }
     }
 
-    fn factor_rank(&self, id: NodeId) -> u8 {
+    /// Sort key of a factor within a product: parameters, then joint velocities and
+    /// accelerations, then cos q_i and sin q_i by joint, then compound factors.
+    fn factor_rank(&self, id: NodeId) -> (u8, u8, u8) {
         use dynamics_spec::InputKind;
         match self.node(id) {
             Node::Input(i) => match i.kind() {
-                InputKind::Qd(_) | InputKind::Qdd(_) | InputKind::Q(_) => 1,
-                _ => 0,
+                InputKind::Qd(_) | InputKind::Qdd(_) | InputKind::Q(_) => (1, 0, 0),
+                _ => (0, 0, 0),
             },
-            Node::SinQ(_) | Node::CosQ(_) => 2,
+            Node::CosQ(q) => (2, *q, 0),
+            Node::SinQ(q) => (2, *q, 1),
             Node::Pow(b, _) => self.factor_rank(*b),
-            _ => 3,
+            _ => (3, 0, 0),
         }
     }
 
@@ -130,9 +137,11 @@ impl Dag {
     pub fn mul(&mut self, items: &[NodeId]) -> NodeId {
         let mut coef = 1.0;
         let mut powers: BTreeMap<NodeId, u32> = BTreeMap::new();
-        let add_factor = |dag: &Dag, f: NodeId, times: u32, powers: &mut BTreeMap<NodeId, u32>| match dag.node(f) {
-            Node::Pow(b, n) => *powers.entry(*b).or_default() += n * times,
-            _ => *powers.entry(f).or_default() += times,
+        let add_factor = |dag: &Dag, f: NodeId, times: u32, powers: &mut BTreeMap<NodeId, u32>| {
+            match dag.node(f) {
+                Node::Pow(b, n) => *powers.entry(*b).or_default() += n * times,
+                _ => *powers.entry(f).or_default() += times,
+            }
         };
         for &item in items {
             match self.node(item).clone() {
@@ -151,7 +160,11 @@ impl Dag {
         }
         let mut factors: Vec<NodeId> = Vec::with_capacity(powers.len());
         for (base, n) in powers {
-            factors.push(if n == 1 { base } else { self.intern(Node::Pow(base, n)) });
+            factors.push(if n == 1 {
+                base
+            } else {
+                self.intern(Node::Pow(base, n))
+            });
         }
         // Any fixed order is canonical; this one reads like the paper: parameters first,
         // then velocities, then sines and cosines.
@@ -228,7 +241,10 @@ impl Dag {
                 if let Some(c) = self.const_value(a) {
                     return self.constant(c.powi(n as i32));
                 }
-                if matches!(self.node(a), Node::Add(_) | Node::Div(..) | Node::Sin(_) | Node::Cos(_)) {
+                if matches!(
+                    self.node(a),
+                    Node::Add(_) | Node::Div(..) | Node::Sin(_) | Node::Cos(_)
+                ) {
                     return self.intern(Node::Pow(a, n));
                 }
                 let items = vec![a; n as usize];
@@ -238,13 +254,19 @@ impl Dag {
     }
 
     /// The argument as Σ k_i q_i with integer k_i, if it is one.
-    fn joint_combination(&self, id: NodeId, q_of: &dyn Fn(InputId) -> Option<u8>) -> Option<Vec<(u8, i64)>> {
+    fn joint_combination(
+        &self,
+        id: NodeId,
+        q_of: &dyn Fn(InputId) -> Option<u8>,
+    ) -> Option<Vec<(u8, i64)>> {
         let single = |dag: &Dag, t: NodeId| -> Option<(u8, i64)> {
             match dag.node(t) {
                 Node::Input(i) => q_of(*i).map(|q| (q, 1)),
                 Node::Mul(c, fs) if fs.len() == 1 => {
                     let c = f64::from_bits(*c);
-                    let Node::Input(i) = dag.node(fs[0]) else { return None };
+                    let Node::Input(i) = dag.node(fs[0]) else {
+                        return None;
+                    };
                     let q = q_of(*i)?;
                     (c.fract() == 0.0 && c.abs() <= 16.0).then_some((q, c as i64))
                 }
@@ -259,7 +281,12 @@ impl Dag {
 
     /// sin or cos of `arg`, expanded by the angle-sum formulas when `arg` is an integer
     /// combination of joint angles, so that only sin q_i and cos q_i are ever evaluated.
-    pub fn trig(&mut self, arg: NodeId, sine: bool, q_of: &dyn Fn(InputId) -> Option<u8>) -> NodeId {
+    pub fn trig(
+        &mut self,
+        arg: NodeId,
+        sine: bool,
+        q_of: &dyn Fn(InputId) -> Option<u8>,
+    ) -> NodeId {
         if let Some(c) = self.const_value(arg) {
             return self.constant(if sine { c.sin() } else { c.cos() });
         }

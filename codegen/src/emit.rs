@@ -68,7 +68,11 @@ pub struct Emitted {
 /// The Rust field name of a geometric constant of the spec (`xS2` → `x_s2`, `xcT` → `x_ct`).
 pub fn geometry_field(spec_name: &str) -> String {
     if spec_name.len() == 3 {
-        format!("{}_{}", &spec_name[..1], spec_name[1..].to_ascii_lowercase())
+        format!(
+            "{}_{}",
+            &spec_name[..1],
+            spec_name[1..].to_ascii_lowercase()
+        )
     } else {
         spec_name.to_string()
     }
@@ -84,11 +88,19 @@ fn input_tokens(id: InputId) -> TokenStream {
             quote!(g.#f)
         }
         InputKind::Mass(b) => {
-            let f = if b == 7 { ident("m_t") } else { format_ident!("m{}", b) };
+            let f = if b == 7 {
+                ident("m_t")
+            } else {
+                format_ident!("m{}", b)
+            };
             quote!(ip.#f)
         }
         InputKind::Inertia(b, e) => {
-            let body = if b == 7 { ident("i_t") } else { format_ident!("i{}", b) };
+            let body = if b == 7 {
+                ident("i_t")
+            } else {
+                format_ident!("i{}", b)
+            };
             let entry = ident(TENSOR_ENTRIES[usize::from(e)]);
             quote!(ip.#body.#entry)
         }
@@ -133,7 +145,10 @@ enum Ctx {
 
 impl Emitter<'_> {
     fn is_leaf(&self, id: NodeId) -> bool {
-        matches!(self.dag.node(id), Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_))
+        matches!(
+            self.dag.node(id),
+            Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_)
+        )
     }
 
     /// Tokens for a node used as an operand: a temporary, a leaf, or the inlined expression.
@@ -149,7 +164,11 @@ impl Emitter<'_> {
             Node::Const(b) => {
                 let x = f64::from_bits(b);
                 let t = literal(x);
-                if x < 0.0 && ctx == Ctx::Factor { quote!((#t)) } else { t }
+                if x < 0.0 && ctx == Ctx::Factor {
+                    quote!((#t))
+                } else {
+                    t
+                }
             }
             Node::Input(i) => input_tokens(i),
             Node::SinQ(i) => format_ident!("s{}", i).into_token_stream(),
@@ -157,7 +176,11 @@ impl Emitter<'_> {
             Node::Sin(a) | Node::Cos(a) => {
                 self.ops.trig += 1;
                 let a = self.operand(a, Ctx::Factor);
-                let f = if matches!(self.dag.node(id), Node::Sin(_)) { ident("sin") } else { ident("cos") };
+                let f = if matches!(self.dag.node(id), Node::Sin(_)) {
+                    ident("sin")
+                } else {
+                    ident("cos")
+                };
                 quote!((#a).#f())
             }
             Node::Pow(b, n) => {
@@ -176,7 +199,11 @@ impl Emitter<'_> {
             Node::Mul(c, factors) => {
                 let t = self.product(f64::from_bits(c), &factors);
                 let negative = f64::from_bits(c) < 0.0;
-                if negative && ctx == Ctx::Factor { quote!((#t)) } else { t }
+                if negative && ctx == Ctx::Factor {
+                    quote!((#t))
+                } else {
+                    t
+                }
             }
             Node::Add(terms) => {
                 self.ops.add += terms.len() as u64 - 1;
@@ -184,24 +211,41 @@ impl Emitter<'_> {
                 for (k, &t) in terms.iter().enumerate() {
                     // A negative term is written as a subtraction of its magnitude.
                     let neg = match self.dag.node(t) {
-                        Node::Mul(c, fs) if self.temp_name[t.0 as usize].is_none() && f64::from_bits(*c) < 0.0 => {
+                        Node::Mul(c, fs)
+                            if self.temp_name[t.0 as usize].is_none()
+                                && f64::from_bits(*c) < 0.0 =>
+                        {
                             Some((f64::from_bits(*c).abs(), fs.clone()))
                         }
-                        Node::Const(b) if f64::from_bits(*b) < 0.0 => Some((f64::from_bits(*b).abs(), Vec::new())),
+                        Node::Const(b) if f64::from_bits(*b) < 0.0 => {
+                            Some((f64::from_bits(*b).abs(), Vec::new()))
+                        }
                         _ => None,
                     };
                     match neg {
                         Some((mag, fs)) => {
-                            let body = if fs.is_empty() { literal(mag) } else { self.product(mag, &fs) };
+                            let body = if fs.is_empty() {
+                                literal(mag)
+                            } else {
+                                self.product(mag, &fs)
+                            };
                             out.extend(quote!(- #body));
                         }
                         None => {
                             let body = self.operand(t, Ctx::Top);
-                            if k == 0 { out.extend(body) } else { out.extend(quote!(+ #body)) }
+                            if k == 0 {
+                                out.extend(body)
+                            } else {
+                                out.extend(quote!(+ #body))
+                            }
                         }
                     }
                 }
-                if ctx == Ctx::Factor { quote!((#out)) } else { out }
+                if ctx == Ctx::Factor {
+                    quote!((#out))
+                } else {
+                    out
+                }
             }
         }
     }
@@ -262,9 +306,18 @@ fn count_uses(dag: &Dag, roots: &[NodeId]) -> Vec<u32> {
 
 /// Emits one function.
 pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
-    let roots: Vec<NodeId> = plan.outputs.iter().flat_map(|o| o.nodes.iter().copied()).collect();
+    let roots: Vec<NodeId> = plan
+        .outputs
+        .iter()
+        .flat_map(|o| o.nodes.iter().copied())
+        .collect();
     let uses = count_uses(dag, &roots);
-    let mut e = Emitter { dag, uses, temp_name: vec![None; dag.len()], ops: OpCount::default() };
+    let mut e = Emitter {
+        dag,
+        uses,
+        temp_name: vec![None; dag.len()],
+        ops: OpCount::default(),
+    };
 
     // Joint angles whose sine or cosine is used, and which inputs appear as values.
     let mut sines = BTreeSet::new();
@@ -300,8 +353,13 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         }
         let names: Vec<Ident> = (1..=6u8)
             .map(|i| {
-                let needed = used_inputs.contains(&kind_of(i)) || (param == Param::Q && (sines.contains(&i) || cosines.contains(&i)));
-                if needed { format_ident!("{}{}", prefix, i) } else { format_ident!("_{}{}", prefix, i) }
+                let needed = used_inputs.contains(&kind_of(i))
+                    || (param == Param::Q && (sines.contains(&i) || cosines.contains(&i)));
+                if needed {
+                    format_ident!("{}{}", prefix, i)
+                } else {
+                    format_ident!("_{}{}", prefix, i)
+                }
             })
             .collect();
         let arr = ident(prefix);
@@ -347,7 +405,11 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         let field = ident(&out.field);
         let mut vars = Vec::new();
         for (k, &node) in out.nodes.iter().enumerate() {
-            let var = if out.nodes.len() == 1 { out.field.clone() } else { format!("{}_{}", out.field, ["x", "y", "z"][k]) };
+            let var = if out.nodes.len() == 1 {
+                out.field.clone()
+            } else {
+                format!("{}_{}", out.field, ["x", "y", "z"][k])
+            };
             let var_ident = ident(&var);
             let value = e.operand(node, Ctx::Top);
             body.extend(quote!(let #var_ident = #value;));
@@ -357,7 +419,11 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         let doc = &out.doc;
         if out.nodes.len() == 1 {
             let v = &vars[0];
-            if *v == field { fields.push(quote!(#field)) } else { fields.push(quote!(#field: #v)) }
+            if *v == field {
+                fields.push(quote!(#field))
+            } else {
+                fields.push(quote!(#field: #v))
+            }
             struct_fields.push(quote!(#[doc = #doc] pub #field: f64));
         } else {
             fields.push(quote!(#field: [#(#vars),*]));
@@ -395,5 +461,9 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             #sname { #(#fields),* }
         }
     };
-    Emitted { tokens, comments, ops: e.ops }
+    Emitted {
+        tokens,
+        comments,
+        ops: e.ops,
+    }
 }

@@ -117,7 +117,10 @@ fn describe(def: &Definition) -> String {
     } else if let Some(ij) = n.strip_prefix('M') {
         let b = ij.as_bytes();
         if b.len() == 2 && b[0] != b[1] {
-            format!("M{ij} = M{}{} of the inertia matrix", b[1] as char, b[0] as char)
+            format!(
+                "M{ij} = M{}{} of the inertia matrix",
+                b[1] as char, b[0] as char
+            )
         } else {
             format!("M{ij} of the inertia matrix")
         }
@@ -147,13 +150,30 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
                 None => format!("{}: ({}) {}", def.name, o.label, def.location),
             })
             .collect();
-        outputs.push(OutputValue { field: field_name(&def.name), nodes, doc: describe(def), comments });
+        outputs.push(OutputValue {
+            field: field_name(&def.name),
+            nodes,
+            doc: describe(def),
+            comments,
+        });
     }
     let dag = lowerer.dag;
-    let first = defs.first().map(|(_, d)| d.label.clone()).unwrap_or_default();
-    let last = defs.last().map(|(_, d)| d.label.clone()).unwrap_or_default();
-    let files: std::collections::BTreeSet<&str> =
-        defs.iter().map(|(_, d)| d.location.rsplit_once(':').map_or(d.location.as_str(), |(f, _)| f)).collect();
+    let first = defs
+        .first()
+        .map(|(_, d)| d.label.clone())
+        .unwrap_or_default();
+    let last = defs
+        .last()
+        .map(|(_, d)| d.label.clone())
+        .unwrap_or_default();
+    let files: std::collections::BTreeSet<&str> = defs
+        .iter()
+        .map(|(_, d)| {
+            d.location
+                .rsplit_once(':')
+                .map_or(d.location.as_str(), |(f, _)| f)
+        })
+        .collect();
     let plan = FunctionPlan {
         name: info.function.to_string(),
         doc: vec![
@@ -168,35 +188,93 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
         define_struct: true,
         outputs,
     };
-    let roots: Vec<_> = plan.outputs.iter().flat_map(|o| o.nodes.iter().copied()).collect();
+    let roots: Vec<_> = plan
+        .outputs
+        .iter()
+        .flat_map(|o| o.nodes.iter().copied())
+        .collect();
     let tree = stats::tree(&dag, &roots);
     let emitted = emit::emit(&dag, &plan);
     let uses: proc_macro2::TokenStream = info.uses.parse().unwrap_or_default();
     let body = emitted.tokens;
+    let extra = if info.group == Group::BaseParams {
+        base_params_arrays(&plan)
+    } else {
+        proc_macro2::TokenStream::new()
+    };
     let tokens = quote::quote! {
         #uses
         #body
+        #extra
     };
     let source = format_module(tokens, &format!("{}.", info.summary), &emitted.comments);
     let n_out = plan.outputs.iter().map(|o| o.nodes.len()).sum();
     Some(GeneratedFunction {
         module: info.module,
         source,
-        stats: FunctionStats { name: info.function.to_string(), outputs: n_out, written, tree, emitted: emitted.ops },
+        stats: FunctionStats {
+            name: info.function.to_string(),
+            outputs: n_out,
+            written,
+            tree,
+            emitted: emitted.ops,
+        },
     })
+}
+
+/// `BaseParams::NAMES`, `to_array` and `from_array`: the parameter vector of
+/// identification, in the order of the paper.
+fn base_params_arrays(plan: &FunctionPlan) -> proc_macro2::TokenStream {
+    let n = plan.outputs.len();
+    let names: Vec<&str> = plan.outputs.iter().map(|o| o.field.as_str()).collect();
+    let fields: Vec<proc_macro2::Ident> = names
+        .iter()
+        .map(|f| quote::format_ident!("{}", f))
+        .collect();
+    let sname = quote::format_ident!("{}", plan.output_struct);
+    quote::quote! {
+        impl #sname {
+            /// Number of base parameters.
+            pub const LEN: usize = #n;
+            /// Names of the parameters, in the order of [`Self::to_array`].
+            pub const NAMES: [&'static str; #n] = [#(#names),*];
+            /// The parameters as a vector, in the paper's order (p1, p2, …; no p8).
+            #[must_use]
+            pub fn to_array(&self) -> [f64; #n] {
+                [#(self.#fields),*]
+            }
+            /// The parameters from a vector in the order of [`Self::to_array`].
+            #[must_use]
+            pub fn from_array(a: [f64; #n]) -> Self {
+                let [#(#fields),*] = a;
+                Self { #(#fields),* }
+            }
+        }
+    }
 }
 
 /// Formats tokens as a module file with the header, and puts each traceability comment
 /// above the `let` it belongs to.
-fn format_module(tokens: proc_macro2::TokenStream, module_doc: &str, comments: &[(String, String)]) -> String {
+fn format_module(
+    tokens: proc_macro2::TokenStream,
+    module_doc: &str,
+    comments: &[(String, String)],
+) -> String {
     let file: syn::File = match syn::parse2(tokens.clone()) {
         Ok(f) => f,
         // Emitted tokens always parse; if they did not, show them rather than panic, so
         // that the compiler reports the place in the checked-in file.
-        Err(e) => return format!("{HEADER}compile_error!(\"codegen emitted invalid tokens: {e}\");\n{tokens}\n"),
+        Err(e) => {
+            return format!(
+                "{HEADER}compile_error!(\"codegen emitted invalid tokens: {e}\");\n{tokens}\n"
+            );
+        }
     };
     let formatted = prettyplease::unparse(&file);
-    let map: std::collections::HashMap<&str, &str> = comments.iter().map(|(v, c)| (v.as_str(), c.as_str())).collect();
+    let map: std::collections::HashMap<&str, &str> = comments
+        .iter()
+        .map(|(v, c)| (v.as_str(), c.as_str()))
+        .collect();
     let mut out = String::with_capacity(formatted.len() * 11 / 10 + 256);
     out.push_str(HEADER);
     out.push_str(&format!("//! {module_doc}\n"));
@@ -223,7 +301,10 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
     let mut modules = Vec::new();
     for info in &GROUPS {
         if let Some(f) = generate_group(spec, info) {
-            files.push(GeneratedFile { path: format!("{GENERATED_DIR}/{}.rs", f.module), contents: f.source });
+            files.push(GeneratedFile {
+                path: format!("{GENERATED_DIR}/{}.rs", f.module),
+                contents: f.source,
+            });
             modules.push(f.module);
             all_stats.push(f.stats);
         }
@@ -234,7 +315,10 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
     for m in modules {
         mod_rs.push_str(&format!("pub mod {m};\n"));
     }
-    files.push(GeneratedFile { path: format!("{GENERATED_DIR}/mod.rs"), contents: mod_rs });
+    files.push(GeneratedFile {
+        path: format!("{GENERATED_DIR}/mod.rs"),
+        contents: mod_rs,
+    });
     files.sort_by(|a, b| a.path.cmp(&b.path));
     (files, all_stats)
 }
@@ -255,11 +339,26 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
         "function", "outputs", "stage", "add", "mul", "div", "trig", "total"
     ));
     for s in stats {
-        for (stage, c) in [("written", s.written), ("tree", s.tree), ("emitted", s.emitted)] {
-            let (name, outputs) = if stage == "written" { (s.name.as_str(), s.outputs.to_string()) } else { ("", String::new()) };
+        for (stage, c) in [
+            ("written", s.written),
+            ("tree", s.tree),
+            ("emitted", s.emitted),
+        ] {
+            let (name, outputs) = if stage == "written" {
+                (s.name.as_str(), s.outputs.to_string())
+            } else {
+                ("", String::new())
+            };
             out.push_str(&format!(
                 "{:<20} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
-                name, outputs, stage, c.add, c.mul, c.div, c.trig, c.total()
+                name,
+                outputs,
+                stage,
+                c.add,
+                c.mul,
+                c.div,
+                c.trig,
+                c.total()
             ));
         }
     }

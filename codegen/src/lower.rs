@@ -23,7 +23,11 @@ pub struct Lowerer<'a> {
 impl<'a> Lowerer<'a> {
     /// A lowerer with an empty DAG.
     pub fn new(spec: &'a Spec) -> Self {
-        Lowerer { spec, dag: Dag::default(), defs: vec![None; spec.defs.len()] }
+        Lowerer {
+            spec,
+            dag: Dag::default(),
+            defs: vec![None; spec.defs.len()],
+        }
     }
 
     /// The nodes of a definition's outputs (one for a scalar, x, y, z for a vector).
@@ -38,7 +42,11 @@ impl<'a> Lowerer<'a> {
             let n = self.expr(&l.expr, &locals);
             locals.push(n);
         }
-        let out: Vec<NodeId> = def.outputs.iter().map(|o| self.expr(&o.expr, &locals)).collect();
+        let out: Vec<NodeId> = def
+            .outputs
+            .iter()
+            .map(|o| self.expr(&o.expr, &locals))
+            .collect();
         self.defs[index] = Some(out.clone());
         out
     }
@@ -52,7 +60,9 @@ impl<'a> Lowerer<'a> {
             Expr::Def(i) => {
                 let v = self.definition(*i);
                 // Only scalar definitions are referenced (base parameters).
-                v.first().copied().unwrap_or_else(|| self.dag.constant(f64::NAN))
+                v.first()
+                    .copied()
+                    .unwrap_or_else(|| self.dag.constant(f64::NAN))
             }
             Expr::Neg(a) => {
                 let a = self.expr(a, locals);

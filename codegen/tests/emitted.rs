@@ -4,8 +4,14 @@
 use dynamics_spec::{Group, SourceFile, load_sources};
 
 fn module(group: Group, src: &str) -> String {
-    let spec = load_sources(&[SourceFile { name: "case.eqs".into(), text: src.into() }]).unwrap_or_else(|d| panic!("{d}"));
-    codegen::generate_module(&spec, group).expect("the group has definitions").0
+    let spec = load_sources(&[SourceFile {
+        name: "case.eqs".into(),
+        text: src.into(),
+    }])
+    .unwrap_or_else(|d| panic!("{d}"));
+    codegen::generate_module(&spec, group)
+        .expect("the group has definitions")
+        .0
 }
 
 /// `c4*c5*c6 - s4*s6` appears in two entries, written in different orders, and is

@@ -1,6 +1,98 @@
 //! Dynamics of a 6-DOF industrial arm with a parallelogram-driven joint 3, generated from
-//! the equations of a published appendix and verified against a physics reference.
+//! the equations of a published appendix (the joint-space inertia matrix M(q) as a
+//! linear combination of base parameters p1…p51, and the body-frame kinematics of the
+//! links) and checked against an independent physics reference.
+//!
+//! The functions here speak nalgebra types; [`raw`] has the generated functions on plain
+//! arrays. Joint coordinates are q1…q6 of the paper: q3 is the absolute angle of the
+//! forearm (the parallelogram), not the angle relative to link 2.
+//!
+//! Numbers: every function is branch-free. A NaN or infinite input propagates to the
+//! outputs that depend on it (and only to those); no function panics.
 
+mod generated;
 mod types;
 
+pub use generated::base_parameters::{BaseParams, base_parameters};
 pub use types::{Geometry, InertiaTensor, InertialParams};
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+/// The generated functions on plain arrays, as emitted by `cargo xtask regen`.
+pub mod raw {
+    pub use crate::generated::base_parameters::{BaseParams, base_parameters};
+    pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};
+    pub use crate::generated::mass_matrix::{MassMatrixUpper, mass_matrix_upper};
+}
+
+/// The joint-space inertia matrix M(q), symmetric (appendix B.1–B.22).
+///
+/// `q` are the joint positions q1…q6 in radians; `p` the base parameters, from
+/// [`base_parameters`] or from an identification.
+#[must_use]
+pub fn mass_matrix(q: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
+    let u = raw::mass_matrix_upper(&(*q).into(), p);
+    Matrix6::new(
+        u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, //
+        u.m12, u.m22, u.m23, u.m24, u.m25, u.m26, //
+        u.m13, u.m23, u.m33, u.m34, u.m35, u.m36, //
+        u.m14, u.m24, u.m34, u.m44, u.m45, u.m46, //
+        u.m15, u.m25, u.m35, u.m45, u.m55, u.m56, //
+        u.m16, u.m26, u.m36, u.m46, u.m56, u.m66,
+    )
+}
+
+/// Velocities and accelerations of the links (appendix Part A, A.1–A.26).
+///
+/// Each vector of link i is expressed in the frame of link i; the tool's in frame T.
+/// The accelerations are those of the motion alone: gravity is not included.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkKinematics {
+    /// Angular velocity ω_i of links 1–6 (rad/s).
+    pub omega: [Vector3<f64>; 6],
+    /// Angular acceleration ε_i of links 1–6 (rad/s²).
+    pub epsilon: [Vector3<f64>; 6],
+    /// Linear acceleration a_Si of the centre of mass of links 1–6 (m/s²).
+    pub a_com: [Vector3<f64>; 6],
+    /// Linear acceleration a_ST of the tool's centre of mass (m/s²).
+    pub a_tool: Vector3<f64>,
+}
+
+/// Body-frame kinematics of all links for joint positions, velocities and accelerations.
+#[must_use]
+pub fn link_kinematics(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    qdd: &Vector6<f64>,
+    g: &Geometry,
+) -> LinkKinematics {
+    let k = raw::link_kinematics(&(*q).into(), &(*qd).into(), &(*qdd).into(), g);
+    let v = Vector3::from;
+    LinkKinematics {
+        omega: [
+            v(k.omega1),
+            v(k.omega2),
+            v(k.omega3),
+            v(k.omega4),
+            v(k.omega5),
+            v(k.omega6),
+        ],
+        epsilon: [
+            v(k.eps1),
+            v(k.eps2),
+            v(k.eps3),
+            v(k.eps4),
+            v(k.eps5),
+            v(k.eps6),
+        ],
+        a_com: [
+            v(k.a_s1),
+            v(k.a_s2),
+            v(k.a_s3),
+            v(k.a_s4),
+            v(k.a_s5),
+            v(k.a_s6),
+        ],
+        a_tool: v(k.a_st),
+    }
+}

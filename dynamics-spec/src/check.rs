@@ -54,10 +54,11 @@ impl Group {
         let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
         let idx = |s: &str| s.parse::<u32>().ok();
         for prefix in ["omega", "eps", "aS"] {
-            if let Some(rest) = name.strip_prefix(prefix) {
-                if digits(rest) && idx(rest).is_some_and(|i| (1..=6).contains(&i)) {
-                    return Ok((Group::Kinematics, true));
-                }
+            if let Some(rest) = name.strip_prefix(prefix)
+                && digits(rest)
+                && idx(rest).is_some_and(|i| (1..=6).contains(&i))
+            {
+                return Ok((Group::Kinematics, true));
             }
         }
         if name == "aST" {
@@ -77,10 +78,11 @@ impl Group {
                 }
             }
         }
-        if let Some(rest) = name.strip_prefix('p') {
-            if digits(rest) && idx(rest).is_some_and(|k| (1..=51).contains(&k) && k != 8) {
-                return Ok((Group::BaseParams, false));
-            }
+        if let Some(rest) = name.strip_prefix('p')
+            && digits(rest)
+            && idx(rest).is_some_and(|k| (1..=51).contains(&k) && k != 8)
+        {
+            return Ok((Group::BaseParams, false));
         }
         Err(format!(
             "unknown definition name `{name}`: expected omega1…omega6, eps1…eps6, aS1…aS6, aST, M11…M66, C11…C66 or p1…p51 (no p8)"
@@ -118,9 +120,16 @@ impl Group {
                 v.push("aST".into());
                 v
             }
-            Group::MassMatrix => (1..=6).flat_map(|i| (i..=6).map(move |j| format!("M{i}{j}"))).collect(),
-            Group::Coriolis => (1..=6).flat_map(|i| (1..=6).map(move |j| format!("C{i}{j}"))).collect(),
-            Group::BaseParams => (1..=51).filter(|&k| k != 8).map(|k| format!("p{k}")).collect(),
+            Group::MassMatrix => (1..=6)
+                .flat_map(|i| (i..=6).map(move |j| format!("M{i}{j}")))
+                .collect(),
+            Group::Coriolis => (1..=6)
+                .flat_map(|i| (1..=6).map(move |j| format!("C{i}{j}")))
+                .collect(),
+            Group::BaseParams => (1..=51)
+                .filter(|&k| k != 8)
+                .map(|k| format!("p{k}"))
+                .collect(),
         }
     }
 }
@@ -196,7 +205,12 @@ impl Spec {
     /// The definitions of a group, in the paper's order.
     pub fn group(&self, group: Group) -> impl Iterator<Item = (usize, &Definition)> {
         let order = group.required_names();
-        let mut v: Vec<_> = self.defs.iter().enumerate().filter(|(_, d)| d.group == group).collect();
+        let mut v: Vec<_> = self
+            .defs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.group == group)
+            .collect();
         v.sort_by_key(|(_, d)| order.iter().position(|n| *n == d.name));
         v.into_iter()
     }
@@ -205,23 +219,38 @@ impl Spec {
     /// declared. A folder of `.eqs` files is the whole spec and is checked this way.
     pub fn completeness(&self) -> Vec<Diagnostic> {
         let mut diags = Vec::new();
-        for group in [Group::Kinematics, Group::MassMatrix, Group::BaseParams, Group::Coriolis] {
+        for group in [
+            Group::Kinematics,
+            Group::MassMatrix,
+            Group::BaseParams,
+            Group::Coriolis,
+        ] {
             if !self.defs.iter().any(|d| d.group == group) {
                 continue;
             }
-            let missing: Vec<_> = group.required_names().into_iter().filter(|n| self.get(n).is_none()).collect();
+            let missing: Vec<_> = group
+                .required_names()
+                .into_iter()
+                .filter(|n| self.get(n).is_none())
+                .collect();
             if !missing.is_empty() {
-                diags.push(Diagnostic::global(format!("missing equation{}: {}", if missing.len() == 1 { "" } else { "s" }, missing.join(", "))));
+                diags.push(Diagnostic::global(format!(
+                    "missing equation{}: {}",
+                    if missing.len() == 1 { "" } else { "s" },
+                    missing.join(", ")
+                )));
             }
             let matrix = match group {
                 Group::MassMatrix => Some("M"),
                 Group::Coriolis => Some("C"),
                 _ => None,
             };
-            if let Some(m) = matrix {
-                if !self.matrices.iter().any(|d| d.name == m) {
-                    diags.push(Diagnostic::global(format!("missing declaration `matrix {m} (label) ...;` for the entries {m}ij")));
-                }
+            if let Some(m) = matrix
+                && !self.matrices.iter().any(|d| d.name == m)
+            {
+                diags.push(Diagnostic::global(format!(
+                    "missing declaration `matrix {m} (label) ...;` for the entries {m}ij"
+                )));
             }
         }
         diags
@@ -234,7 +263,12 @@ struct Checker<'a> {
 }
 
 /// Checks the parsed files together; problems go to `diags`.
-pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[String], diags: &mut Vec<Diagnostic>) -> Spec {
+pub(crate) fn check_items(
+    files: &[Vec<Item>],
+    file_names: &[String],
+    texts: &[String],
+    diags: &mut Vec<Diagnostic>,
+) -> Spec {
     // First pass: names of all definitions, so that a p may use a p defined later.
     let mut names: BTreeMap<String, (usize, Span)> = BTreeMap::new();
     let mut spec = Spec::default();
@@ -242,13 +276,30 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
     for items in files {
         for item in items {
             match item {
-                Item::Matrix { name, label, symmetric } => {
+                Item::Matrix {
+                    name,
+                    label,
+                    symmetric,
+                } => {
                     if spec.matrices.iter().any(|m| m.name == name.text) {
-                        diags.push(Diagnostic::at(name.span, format!("duplicate declaration of matrix `{}`", name.text)));
+                        diags.push(Diagnostic::at(
+                            name.span,
+                            format!("duplicate declaration of matrix `{}`", name.text),
+                        ));
                     } else if name.text != "M" && name.text != "C" {
-                        diags.push(Diagnostic::at(name.span, format!("unknown matrix `{}`: the appendix has M (B.1) and C (B.73)", name.text)));
+                        diags.push(Diagnostic::at(
+                            name.span,
+                            format!(
+                                "unknown matrix `{}`: the appendix has M (B.1) and C (B.73)",
+                                name.text
+                            ),
+                        ));
                     }
-                    spec.matrices.push(MatrixDecl { name: name.text.clone(), label: label.text.clone(), symmetric: *symmetric });
+                    spec.matrices.push(MatrixDecl {
+                        name: name.text.clone(),
+                        label: label.text.clone(),
+                        symmetric: *symmetric,
+                    });
                 }
                 Item::Scalar { name, label, .. } | Item::Vector { name, label, .. } => {
                     let context = format!("{} ({})", name.text, label.text);
@@ -256,8 +307,18 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                     let group = match Group::of_name(&name.text) {
                         Ok((group, vector)) => {
                             if vector != is_vector {
-                                let want = if vector { "a vector `{ x = ..; y = ..; z = ..; }`" } else { "a scalar `= ...;`" };
-                                diags.push(Diagnostic::at(name.span, format!("`{}` must be {want}", name.text)).in_context(&context));
+                                let want = if vector {
+                                    "a vector `{ x = ..; y = ..; z = ..; }`"
+                                } else {
+                                    "a scalar `= ...;`"
+                                };
+                                diags.push(
+                                    Diagnostic::at(
+                                        name.span,
+                                        format!("`{}` must be {want}", name.text),
+                                    )
+                                    .in_context(&context),
+                                );
                             }
                             group
                         }
@@ -267,7 +328,8 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                         }
                     };
                     if let Some((_, first)) = names.get(&name.text) {
-                        let (line, col, _) = crate::diagnostic::line_col(&texts[first.file], first.start);
+                        let (line, col, _) =
+                            crate::diagnostic::line_col(&texts[first.file], first.start);
                         diags.push(
                             Diagnostic::at(
                                 name.span,
@@ -278,7 +340,8 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                         continue;
                     }
                     names.insert(name.text.clone(), (spec.defs.len(), name.span));
-                    let (line, _, _) = crate::diagnostic::line_col(&texts[name.span.file], name.span.start);
+                    let (line, _, _) =
+                        crate::diagnostic::line_col(&texts[name.span.file], name.span.start);
                     spec.defs.push(Definition {
                         name: name.text.clone(),
                         label: label.text.clone(),
@@ -297,14 +360,31 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
     let groups: Vec<Group> = spec.defs.iter().map(|d| d.group).collect();
     for (idx, item) in pending {
         let group = spec.defs[idx].group;
-        let mut c = Checker { diags, context: format!("{} ({})", spec.defs[idx].name, spec.defs[idx].label) };
-        let def_index = |n: &str| names.get(n).map(|(i, _)| *i).filter(|&i| groups[i] == group);
+        let mut c = Checker {
+            diags,
+            context: format!("{} ({})", spec.defs[idx].name, spec.defs[idx].label),
+        };
+        let def_index = |n: &str| {
+            names
+                .get(n)
+                .map(|(i, _)| *i)
+                .filter(|&i| groups[i] == group)
+        };
         match item {
             Item::Scalar { expr, label, .. } => {
                 let e = c.resolve(expr, group, &[], &mut Vec::new(), &def_index);
-                spec.defs[idx].outputs.push(Output { component: None, label: label.text.clone(), expr: e });
+                spec.defs[idx].outputs.push(Output {
+                    component: None,
+                    label: label.text.clone(),
+                    expr: e,
+                });
             }
-            Item::Vector { name, label, locals, comps } => {
+            Item::Vector {
+                name,
+                label,
+                locals,
+                comps,
+            } => {
                 let mut local_names: Vec<(String, Span)> = Vec::new();
                 let mut used: Vec<bool> = Vec::new();
                 let mut resolved_locals = Vec::new();
@@ -312,13 +392,19 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                     spec.defs[idx].where_label = Some(block.label.text.clone());
                     for (lname, lexpr) in &block.locals {
                         if local_names.iter().any(|(n, _)| *n == lname.text) {
-                            c.push(lname.span, format!("duplicate local `{}` in this where block", lname.text));
+                            c.push(
+                                lname.span,
+                                format!("duplicate local `{}` in this where block", lname.text),
+                            );
                             continue;
                         }
                         let e = c.resolve(lexpr, group, &local_names, &mut used, &def_index);
                         local_names.push((lname.text.clone(), lname.span));
                         used.push(false);
-                        resolved_locals.push(Local { name: lname.text.clone(), expr: e });
+                        resolved_locals.push(Local {
+                            name: lname.text.clone(),
+                            expr: e,
+                        });
                     }
                 }
                 let mut outputs: Vec<Output> = Vec::new();
@@ -328,7 +414,12 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                         "y" => 'y',
                         "z" => 'z',
                         other => {
-                            c.push(comp.axis.span, format!("unknown component `{other}`: a vector has components x, y, z"));
+                            c.push(
+                                comp.axis.span,
+                                format!(
+                                    "unknown component `{other}`: a vector has components x, y, z"
+                                ),
+                            );
                             continue;
                         }
                     };
@@ -337,15 +428,34 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
                         continue;
                     }
                     let e = c.resolve(&comp.expr, group, &local_names, &mut used, &def_index);
-                    let label = comp.label.as_ref().map_or_else(|| label.text.clone(), |l| l.text.clone());
-                    outputs.push(Output { component: Some(axis), label, expr: e });
+                    let label = comp
+                        .label
+                        .as_ref()
+                        .map_or_else(|| label.text.clone(), |l| l.text.clone());
+                    outputs.push(Output {
+                        component: Some(axis),
+                        label,
+                        expr: e,
+                    });
                 }
                 outputs.sort_by_key(|o| o.component);
                 let have: String = outputs.iter().filter_map(|o| o.component).collect();
                 if have != "xyz" && matches!(Group::of_name(&name.text), Ok((_, true))) {
                     let missing: String = "xyz".chars().filter(|a| !have.contains(*a)).collect();
                     if !missing.is_empty() {
-                        c.push(name.span, format!("vector `{}` lacks component{} {}", name.text, if missing.len() > 1 { "s" } else { "" }, missing.chars().map(String::from).collect::<Vec<_>>().join(", ")));
+                        c.push(
+                            name.span,
+                            format!(
+                                "vector `{}` lacks component{} {}",
+                                name.text,
+                                if missing.len() > 1 { "s" } else { "" },
+                                missing
+                                    .chars()
+                                    .map(String::from)
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        );
                     }
                 }
                 for ((lname, span), was_used) in local_names.iter().zip(&used) {
@@ -365,7 +475,8 @@ pub(crate) fn check_items(files: &[Vec<Item>], file_names: &[String], texts: &[S
 
 impl Checker<'_> {
     fn push(&mut self, span: Span, msg: String) {
-        self.diags.push(Diagnostic::at(span, msg).in_context(&self.context));
+        self.diags
+            .push(Diagnostic::at(span, msg).in_context(&self.context));
     }
 
     fn resolve(
@@ -376,7 +487,8 @@ impl Checker<'_> {
         used: &mut Vec<bool>,
         def_index: &dyn Fn(&str) -> Option<usize>,
     ) -> Expr {
-        let mut rec = |this: &mut Self, x: &PExpr| Box::new(this.resolve(x, group, locals, used, def_index));
+        let mut rec =
+            |this: &mut Self, x: &PExpr| Box::new(this.resolve(x, group, locals, used, def_index));
         match &e.kind {
             PExprKind::Num(n) => Expr::Num(*n),
             PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
@@ -396,7 +508,10 @@ impl Checker<'_> {
                     "sin" => Expr::Sin(a),
                     "cos" => Expr::Cos(a),
                     other => {
-                        self.push(f.span, format!("unknown function `{other}`: the language has sin and cos"));
+                        self.push(
+                            f.span,
+                            format!("unknown function `{other}`: the language has sin and cos"),
+                        );
                         Expr::Num(0.0)
                     }
                 }
@@ -411,21 +526,36 @@ impl Checker<'_> {
                 }
                 if let Some(id) = input_by_name(name) {
                     if !group.allows(id.kind()) {
-                        self.push(e.span, format!("symbol `{name}` is not an input here: {}", group.inputs_description()));
+                        self.push(
+                            e.span,
+                            format!(
+                                "symbol `{name}` is not an input here: {}",
+                                group.inputs_description()
+                            ),
+                        );
                     }
                     return Expr::Input(id);
                 }
                 // The paper's shorthands c_{qi}, s_{qi}.
-                if let Some(i) = shorthand_index(name) {
-                    if let Some(q) = InputId::of(InputKind::Q(i)) {
-                        let q = Box::new(Expr::Input(q));
-                        return if name.starts_with('c') { Expr::Cos(q) } else { Expr::Sin(q) };
-                    }
+                if let Some(i) = shorthand_index(name)
+                    && let Some(q) = InputId::of(InputKind::Q(i))
+                {
+                    let q = Box::new(Expr::Input(q));
+                    return if name.starts_with('c') {
+                        Expr::Cos(q)
+                    } else {
+                        Expr::Sin(q)
+                    };
                 }
                 if name.starts_with("sigma") {
                     self.push(e.span, format!("undefined name `{name}`: no local of that name is defined before this point in the where block"));
                 } else if group == Group::BaseParams && name.starts_with('p') {
-                    self.push(e.span, format!("undefined name `{name}`: no base parameter of that name is defined"));
+                    self.push(
+                        e.span,
+                        format!(
+                            "undefined name `{name}`: no base parameter of that name is defined"
+                        ),
+                    );
                 } else {
                     self.push(e.span, format!("unknown symbol `{name}`"));
                 }
@@ -438,7 +568,8 @@ impl Checker<'_> {
 /// `c3` → Some(3), `s6` → Some(6).
 fn shorthand_index(name: &str) -> Option<u8> {
     let b = name.as_bytes();
-    (b.len() == 2 && (b[0] == b'c' || b[0] == b's') && (b'1'..=b'6').contains(&b[1])).then(|| b[1] - b'0')
+    (b.len() == 2 && (b[0] == b'c' || b[0] == b's') && (b'1'..=b'6').contains(&b[1]))
+        .then(|| b[1] - b'0')
 }
 
 fn check_cycles(spec: &Spec, names: &BTreeMap<String, (usize, Span)>, diags: &mut Vec<Diagnostic>) {
@@ -482,7 +613,13 @@ fn check_cycles(spec: &Spec, names: &BTreeMap<String, (usize, Span)>, diags: &mu
                 if state[succ] == 1 {
                     let name = &spec.defs[succ].name;
                     let span = names.get(name).map(|(_, s)| *s).unwrap_or_default();
-                    diags.push(Diagnostic::at(span, format!("`{name}` depends on itself through `{}`", spec.defs[node].name)));
+                    diags.push(Diagnostic::at(
+                        span,
+                        format!(
+                            "`{name}` depends on itself through `{}`",
+                            spec.defs[node].name
+                        ),
+                    ));
                 } else if state[succ] == 0 {
                     state[succ] = 1;
                     stack.push((succ, 0));

@@ -27,10 +27,18 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub(crate) fn at(span: Span, message: impl Into<String>) -> Self {
-        Diagnostic { span: Some(span), context: None, message: message.into() }
+        Diagnostic {
+            span: Some(span),
+            context: None,
+            message: message.into(),
+        }
     }
     pub(crate) fn global(message: impl Into<String>) -> Self {
-        Diagnostic { span: None, context: None, message: message.into() }
+        Diagnostic {
+            span: None,
+            context: None,
+            message: message.into(),
+        }
     }
     pub(crate) fn in_context(mut self, context: &str) -> Self {
         if self.context.is_none() && !context.is_empty() {
@@ -51,18 +59,30 @@ pub struct Diagnostics {
 impl Diagnostics {
     pub(crate) fn new(mut items: Vec<Diagnostic>, files: &[SourceFile]) -> Self {
         items.sort_by_key(|d| d.span.map(|s| (0, s.file, s.start)).unwrap_or((1, 0, 0)));
-        let rendered = items.iter().map(|d| render(d, files)).collect::<Vec<_>>().join("\n");
+        let rendered = items
+            .iter()
+            .map(|d| render(d, files))
+            .collect::<Vec<_>>()
+            .join("\n");
         Diagnostics { items, rendered }
     }
     pub(crate) fn io(message: String) -> Self {
-        Diagnostics { items: vec![Diagnostic::global(message.clone())], rendered: format!("error: {message}\n") }
+        Diagnostics {
+            items: vec![Diagnostic::global(message.clone())],
+            rendered: format!("error: {message}\n"),
+        }
     }
 }
 
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.rendered)?;
-        write!(f, "{} error{} in the spec", self.items.len(), if self.items.len() == 1 { "" } else { "s" })
+        write!(
+            f,
+            "{} error{} in the spec",
+            self.items.len(),
+            if self.items.len() == 1 { "" } else { "s" }
+        )
     }
 }
 
@@ -87,7 +107,11 @@ fn render(d: &Diagnostic, files: &[SourceFile]) -> String {
         return out;
     };
     let (line, col, text) = line_col(&file.text, span.start);
-    let context = d.context.as_deref().map(|c| format!(" in {c}")).unwrap_or_default();
+    let context = d
+        .context
+        .as_deref()
+        .map(|c| format!(" in {c}"))
+        .unwrap_or_default();
     out.push_str(&format!("  --> {}:{line}:{col}{context}\n", file.name));
     let gutter = line.to_string().len();
     let width = file.text[span.start..span.end.max(span.start).min(file.text.len())]
@@ -97,6 +121,11 @@ fn render(d: &Diagnostic, files: &[SourceFile]) -> String {
         .max(1);
     out.push_str(&format!("{:gutter$} |\n", ""));
     out.push_str(&format!("{line} | {text}\n"));
-    out.push_str(&format!("{:gutter$} | {}{}\n", "", " ".repeat(col - 1), "^".repeat(width)));
+    out.push_str(&format!(
+        "{:gutter$} | {}{}\n",
+        "",
+        " ".repeat(col - 1),
+        "^".repeat(width)
+    ));
     out
 }

@@ -16,7 +16,11 @@ pub struct Evaluator<'a> {
 impl<'a> Evaluator<'a> {
     /// An evaluator with every input set to NaN, so that a forgotten input shows.
     pub fn new(spec: &'a Spec) -> Self {
-        Evaluator { spec, inputs: vec![f64::NAN; INPUTS.len()], memo: vec![None; spec.defs.len()] }
+        Evaluator {
+            spec,
+            inputs: vec![f64::NAN; INPUTS.len()],
+            memo: vec![None; spec.defs.len()],
+        }
     }
 
     /// Sets an input and forgets remembered values.
@@ -48,7 +52,11 @@ impl<'a> Evaluator<'a> {
             let v = self.eval(&l.expr, &locals);
             locals.push(v);
         }
-        let values: Vec<f64> = def.outputs.iter().map(|o| self.eval(&o.expr, &locals)).collect();
+        let values: Vec<f64> = def
+            .outputs
+            .iter()
+            .map(|o| self.eval(&o.expr, &locals))
+            .collect();
         self.memo[index] = Some(values.clone());
         values
     }

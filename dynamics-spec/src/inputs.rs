@@ -21,8 +21,9 @@ pub enum InputKind {
 }
 
 /// Names of the geometric constants, as written in the spec.
-pub const GEOMETRY: [&str; 14] =
-    ["a1", "a2", "a3", "d4", "d7", "xS2", "yS2", "xS3", "yS3", "zS4", "zS6", "xcT", "ycT", "zcT"];
+pub const GEOMETRY: [&str; 14] = [
+    "a1", "a2", "a3", "d4", "d7", "xS2", "yS2", "xS3", "yS3", "zS4", "zS6", "xcT", "ycT", "zcT",
+];
 
 /// Names of the six entries of an inertia tensor, as they follow `I2` in `I2xx`.
 pub const TENSOR_ENTRIES: [&str; 6] = ["xx", "yy", "zz", "xy", "xz", "yz"];
@@ -41,7 +42,11 @@ pub struct InputDef {
 }
 
 fn body_suffix(body: u8) -> String {
-    if body == 7 { "T".to_string() } else { body.to_string() }
+    if body == 7 {
+        "T".to_string()
+    } else {
+        body.to_string()
+    }
 }
 
 fn build_inputs() -> Vec<InputDef> {
@@ -64,7 +69,10 @@ fn build_inputs() -> Vec<InputDef> {
     }
     for b in 1..=7u8 {
         for (e, entry) in TENSOR_ENTRIES.iter().enumerate() {
-            push(format!("I{}{entry}", body_suffix(b)), InputKind::Inertia(b, e as u8));
+            push(
+                format!("I{}{entry}", body_suffix(b)),
+                InputKind::Inertia(b, e as u8),
+            );
         }
     }
     for k in 1..=51u8 {
@@ -81,7 +89,10 @@ pub static INPUTS: std::sync::LazyLock<Vec<InputDef>> = std::sync::LazyLock::new
 
 /// Looks up an input symbol by its spec name.
 pub fn input_by_name(name: &str) -> Option<InputId> {
-    INPUTS.iter().position(|d| d.name == name).map(|i| InputId(i as u16))
+    INPUTS
+        .iter()
+        .position(|d| d.name == name)
+        .map(|i| InputId(i as u16))
 }
 
 impl InputId {
@@ -99,6 +110,9 @@ impl InputId {
     }
     /// The id of the input of the given kind, if there is one (there is no `p8`).
     pub fn of(kind: InputKind) -> Option<InputId> {
-        INPUTS.iter().position(|d| d.kind == kind).map(|p| InputId(p as u16))
+        INPUTS
+            .iter()
+            .position(|d| d.kind == kind)
+            .map(|p| InputId(p as u16))
     }
 }

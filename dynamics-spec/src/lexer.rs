@@ -87,28 +87,51 @@ pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                     while i < bytes.len() && bytes[i].is_ascii_digit() {
                         i += 1;
                     }
-                    tokens.push(Token { tok: Tok::Label(text[start..i].to_string()), span: span(start, i) });
+                    tokens.push(Token {
+                        tok: Tok::Label(text[start..i].to_string()),
+                        span: span(start, i),
+                    });
                 } else {
-                    tokens.push(Token { tok: Tok::Ident(text[start..i].to_string()), span: span(start, i) });
+                    tokens.push(Token {
+                        tok: Tok::Ident(text[start..i].to_string()),
+                        span: span(start, i),
+                    });
                 }
             }
             b'0'..=b'9' | b'.' => {
-                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'.' || bytes[i] == b'_') {
+                while i < bytes.len()
+                    && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'.' || bytes[i] == b'_')
+                {
                     i += 1;
                 }
                 let word = &text[start..i];
                 match parse_number(word) {
-                    Some(n) => tokens.push(Token { tok: Tok::Num(n), span: span(start, i) }),
+                    Some(n) => tokens.push(Token {
+                        tok: Tok::Num(n),
+                        span: span(start, i),
+                    }),
                     None => {
                         let hint = match word.find(|ch: char| ch.is_ascii_alphabetic()) {
                             Some(k) if k > 0 && word[..k].bytes().all(|b| b.is_ascii_digit()) => {
-                                format!(": write `{}*{}`, multiplication is always explicit", &word[..k], &word[k..])
+                                format!(
+                                    ": write `{}*{}`, multiplication is always explicit",
+                                    &word[..k],
+                                    &word[k..]
+                                )
                             }
-                            _ => String::from(": numbers are integers like `2` or decimals like `0.5`"),
+                            _ => String::from(
+                                ": numbers are integers like `2` or decimals like `0.5`",
+                            ),
                         };
-                        errors.push(Diagnostic::at(span(start, i), format!("bad number `{word}`{hint}")));
+                        errors.push(Diagnostic::at(
+                            span(start, i),
+                            format!("bad number `{word}`{hint}"),
+                        ));
                         // Keep parsing as if a number stood here, so that one typo gives one error.
-                        tokens.push(Token { tok: Tok::Num(0.0), span: span(start, i) });
+                        tokens.push(Token {
+                            tok: Tok::Num(0.0),
+                            span: span(start, i),
+                        });
                     }
                 }
             }
@@ -131,7 +154,10 @@ pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                 let len = text[i..].chars().next().map_or(1, char::len_utf8);
                 i += len;
                 match tok {
-                    Some(tok) => tokens.push(Token { tok, span: span(start, i) }),
+                    Some(tok) => tokens.push(Token {
+                        tok,
+                        span: span(start, i),
+                    }),
                     None => errors.push(Diagnostic::at(
                         span(start, i),
                         format!("unexpected character `{}`", &text[start..i]),
@@ -140,7 +166,10 @@ pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
             }
         }
     }
-    tokens.push(Token { tok: Tok::Eof, span: span(text.len(), text.len()) });
+    tokens.push(Token {
+        tok: Tok::Eof,
+        span: span(text.len(), text.len()),
+    });
     (tokens, errors)
 }
 

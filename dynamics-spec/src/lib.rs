@@ -58,9 +58,8 @@ pub fn load_sources(files: &[SourceFile]) -> Result<Spec, Diagnostics> {
 /// `dynamics-spec/spec/`), so that messages name a path the user can open.
 pub fn load_dir(dir: &Path, display_prefix: &str) -> Result<Spec, Diagnostics> {
     let mut names = Vec::new();
-    let entries = std::fs::read_dir(dir).map_err(|e| {
-        Diagnostics::io(format!("cannot read spec folder {}: {e}", dir.display()))
-    })?;
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| Diagnostics::io(format!("cannot read spec folder {}: {e}", dir.display())))?;
     for entry in entries {
         let entry = entry.map_err(|e| Diagnostics::io(format!("{}: {e}", dir.display())))?;
         let path = entry.path();
@@ -73,15 +72,28 @@ pub fn load_dir(dir: &Path, display_prefix: &str) -> Result<Spec, Diagnostics> {
     for path in names {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| Diagnostics::io(format!("cannot read {}: {e}", path.display())))?;
-        let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        files.push(SourceFile { name: format!("{display_prefix}{file_name}"), text: text.replace("\r\n", "\n") });
+        let file_name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        files.push(SourceFile {
+            name: format!("{display_prefix}{file_name}"),
+            text: text.replace("\r\n", "\n"),
+        });
     }
     if files.is_empty() {
-        return Err(Diagnostics::io(format!("no .eqs files in {}", dir.display())));
+        return Err(Diagnostics::io(format!(
+            "no .eqs files in {}",
+            dir.display()
+        )));
     }
     let spec = load_sources(&files)?;
     let missing = spec.completeness();
-    if missing.is_empty() { Ok(spec) } else { Err(Diagnostics::new(missing, &files)) }
+    if missing.is_empty() {
+        Ok(spec)
+    } else {
+        Err(Diagnostics::new(missing, &files))
+    }
 }
 
 /// The folder of the appendix's transcription inside this crate.

@@ -6,7 +6,13 @@ use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, WhereBlock};
 
 /// Parses the tokens of one file.
 pub(crate) fn parse(file: usize, tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
-    let mut p = Parser { tokens, pos: 0, errors: Vec::new(), file, context: String::new() };
+    let mut p = Parser {
+        tokens,
+        pos: 0,
+        errors: Vec::new(),
+        file,
+        context: String::new(),
+    };
     let mut items = Vec::new();
     while !p.at(&Tok::Eof) {
         let before = p.pos;
@@ -53,7 +59,8 @@ impl Parser<'_> {
         t
     }
     fn error(&mut self, span: Span, message: impl Into<String>) -> Stop {
-        self.errors.push(Diagnostic::at(span, message).in_context(&self.context));
+        self.errors
+            .push(Diagnostic::at(span, message).in_context(&self.context));
         Stop
     }
     fn expect(&mut self, tok: Tok, what: &str) -> PResult<Token> {
@@ -61,7 +68,10 @@ impl Parser<'_> {
             Ok(self.bump())
         } else {
             let t = self.peek().clone();
-            Err(self.error(t.span, format!("expected {what}, found {}", t.tok.describe())))
+            Err(self.error(
+                t.span,
+                format!("expected {what}, found {}", t.tok.describe()),
+            ))
         }
     }
     fn ident(&mut self, what: &str) -> PResult<Name> {
@@ -78,7 +88,10 @@ impl Parser<'_> {
     }
     /// `( LABEL )`
     fn label(&mut self) -> PResult<Name> {
-        self.expect(Tok::LParen, "`(` and the printed equation number, like `(A.4)`")?;
+        self.expect(
+            Tok::LParen,
+            "`(` and the printed equation number, like `(A.4)`",
+        )?;
         let name = match self.peek().tok.clone() {
             Tok::Label(text) => {
                 let span = self.bump().span;
@@ -86,7 +99,13 @@ impl Parser<'_> {
             }
             other => {
                 let span = self.peek().span;
-                return Err(self.error(span, format!("expected an equation number like `A.4`, found {}", other.describe())));
+                return Err(self.error(
+                    span,
+                    format!(
+                        "expected an equation number like `A.4`, found {}",
+                        other.describe()
+                    ),
+                ));
             }
         };
         self.expect(Tok::RParen, "`)` after the equation number")?;
@@ -101,14 +120,18 @@ impl Parser<'_> {
             let label = self.label()?;
             self.context = format!("{} ({})", mname.text, label.text);
             let mut symmetric = false;
-            if let Tok::Ident(w) = &self.peek().tok {
-                if w == "symmetric" {
-                    symmetric = true;
-                    self.bump();
-                }
+            if let Tok::Ident(w) = &self.peek().tok
+                && w == "symmetric"
+            {
+                symmetric = true;
+                self.bump();
             }
             self.expect(Tok::Semi, "`;` after the matrix declaration")?;
-            return Ok(Item::Matrix { name: mname, label, symmetric });
+            return Ok(Item::Matrix {
+                name: mname,
+                label,
+                symmetric,
+            });
         }
         let label = self.label()?;
         self.context = format!("{} ({})", name.text, label.text);
@@ -128,7 +151,9 @@ impl Parser<'_> {
                 }
                 Tok::Eof => {
                     let span = name.span;
-                    return Err(self.error(span, "unclosed `{`: this definition has no closing `}`"));
+                    return Err(
+                        self.error(span, "unclosed `{`: this definition has no closing `}`")
+                    );
                 }
                 _ => {}
             }
@@ -140,10 +165,19 @@ impl Parser<'_> {
                 self.bump();
             }
         }
-        Ok(Item::Vector { name, label, locals, comps })
+        Ok(Item::Vector {
+            name,
+            label,
+            locals,
+            comps,
+        })
     }
 
-    fn vector_statement(&mut self, locals: &mut Option<WhereBlock>, comps: &mut Vec<Component>) -> PResult<()> {
+    fn vector_statement(
+        &mut self,
+        locals: &mut Option<WhereBlock>,
+        comps: &mut Vec<Component>,
+    ) -> PResult<()> {
         let head = self.ident("a component `x`, `y`, `z` or a `where` block")?;
         if head.text == "where" {
             let label = self.label()?;
@@ -157,7 +191,9 @@ impl Parser<'_> {
                     }
                     Tok::Eof => {
                         let span = head.span;
-                        return Err(self.error(span, "unclosed `{`: this `where` block has no closing `}`"));
+                        return Err(
+                            self.error(span, "unclosed `{`: this `where` block has no closing `}`")
+                        );
                     }
                     _ => {}
                 }
@@ -179,21 +215,39 @@ impl Parser<'_> {
             if locals.is_some() {
                 return Err(self.error(head.span, "a definition has at most one `where` block"));
             }
-            *locals = Some(WhereBlock { label, locals: defs });
+            *locals = Some(WhereBlock {
+                label,
+                locals: defs,
+            });
             return Ok(());
         }
-        let label = if self.at(&Tok::LParen) { Some(self.label()?) } else { None };
+        let label = if self.at(&Tok::LParen) {
+            Some(self.label()?)
+        } else {
+            None
+        };
         self.expect(Tok::Eq, "`=` after the component name")?;
         match self.statement_expr() {
             Ok(expr) => {
-                comps.push(Component { axis: head, label, expr });
+                comps.push(Component {
+                    axis: head,
+                    label,
+                    expr,
+                });
                 Ok(())
             }
             Err(stop) => {
                 // The component exists even though its value did not parse: keep it, so
                 // that the checker does not also report it as missing.
-                let expr = PExpr { kind: PExprKind::Num(0.0), span: head.span };
-                comps.push(Component { axis: head, label, expr });
+                let expr = PExpr {
+                    kind: PExprKind::Num(0.0),
+                    span: head.span,
+                };
+                comps.push(Component {
+                    axis: head,
+                    label,
+                    expr,
+                });
                 Err(stop)
             }
         }
@@ -215,12 +269,21 @@ impl Parser<'_> {
                 let span = self.peek().span;
                 Err(self.error(
                     span,
-                    format!("missing operator before {}: multiplication is written `*`", self.peek().tok.describe()),
+                    format!(
+                        "missing operator before {}: multiplication is written `*`",
+                        self.peek().tok.describe()
+                    ),
                 ))
             }
             other => {
                 let span = self.peek().span;
-                Err(self.error(span, format!("expected `;` to end the equation, found {}", other.describe())))
+                Err(self.error(
+                    span,
+                    format!(
+                        "expected `;` to end the equation, found {}",
+                        other.describe()
+                    ),
+                ))
             }
         }
     }
@@ -255,8 +318,21 @@ impl Parser<'_> {
 
     /// The right operand of `op_tok`; a missing one gets its own message.
     fn operand(&mut self, op_tok: &Token, rule: fn(&mut Self) -> PResult<PExpr>) -> PResult<PExpr> {
-        if matches!(self.peek().tok, Tok::Semi | Tok::RParen | Tok::RBrace | Tok::Eof | Tok::Plus | Tok::Star | Tok::Slash | Tok::Caret) {
-            return Err(self.error(op_tok.span, format!("missing operand after {}", op_tok.tok.describe())));
+        if matches!(
+            self.peek().tok,
+            Tok::Semi
+                | Tok::RParen
+                | Tok::RBrace
+                | Tok::Eof
+                | Tok::Plus
+                | Tok::Star
+                | Tok::Slash
+                | Tok::Caret
+        ) {
+            return Err(self.error(
+                op_tok.span,
+                format!("missing operand after {}", op_tok.tok.describe()),
+            ));
         }
         rule(self)
     }
@@ -265,8 +341,14 @@ impl Parser<'_> {
         if self.at(&Tok::Minus) {
             let op_tok = self.bump();
             let inner = self.operand(&op_tok, Self::unary)?;
-            let span = Span { end: inner.span.end, ..op_tok.span };
-            return Ok(PExpr { kind: PExprKind::Neg(Box::new(inner)), span });
+            let span = Span {
+                end: inner.span.end,
+                ..op_tok.span
+            };
+            return Ok(PExpr {
+                kind: PExprKind::Neg(Box::new(inner)),
+                span,
+            });
         }
         self.power()
     }
@@ -282,13 +364,19 @@ impl Parser<'_> {
                 let end = self.bump().span.end;
                 let span = Span { end, ..base.span };
                 // The range check above makes the cast exact.
-                Ok(PExpr { kind: PExprKind::Pow(Box::new(base), n as u32), span })
+                Ok(PExpr {
+                    kind: PExprKind::Pow(Box::new(base), n as u32),
+                    span,
+                })
             }
             Tok::Num(_) => {
                 let span = self.peek().span;
                 Err(self.error(span, "an exponent must be a whole number from 0 to 64"))
             }
-            _ => Err(self.error(caret.span, "missing operand after `^`: an exponent must be a whole number")),
+            _ => Err(self.error(
+                caret.span,
+                "missing operand after `^`: an exponent must be a whole number",
+            )),
         }
     }
 
@@ -297,7 +385,10 @@ impl Parser<'_> {
         match t.tok {
             Tok::Num(n) => {
                 self.bump();
-                Ok(PExpr { kind: PExprKind::Num(n), span: t.span })
+                Ok(PExpr {
+                    kind: PExprKind::Num(n),
+                    span: t.span,
+                })
             }
             Tok::Ident(name) => {
                 self.bump();
@@ -305,19 +396,46 @@ impl Parser<'_> {
                     self.bump();
                     let arg = self.inner_expr(t.span)?;
                     let close = self.bump().span;
-                    let span = Span { end: close.end, ..t.span };
-                    return Ok(PExpr { kind: PExprKind::Call(Name { text: name, span: t.span }, Box::new(arg)), span });
+                    let span = Span {
+                        end: close.end,
+                        ..t.span
+                    };
+                    return Ok(PExpr {
+                        kind: PExprKind::Call(
+                            Name {
+                                text: name,
+                                span: t.span,
+                            },
+                            Box::new(arg),
+                        ),
+                        span,
+                    });
                 }
-                Ok(PExpr { kind: PExprKind::Ident(name), span: t.span })
+                Ok(PExpr {
+                    kind: PExprKind::Ident(name),
+                    span: t.span,
+                })
             }
             Tok::LParen => {
                 self.bump();
                 let inner = self.inner_expr(t.span)?;
                 let close = self.bump().span;
-                Ok(PExpr { span: Span { end: close.end, ..t.span }, ..inner })
+                Ok(PExpr {
+                    span: Span {
+                        end: close.end,
+                        ..t.span
+                    },
+                    ..inner
+                })
             }
             Tok::RParen => Err(self.error(t.span, "unbalanced bracket: this `)` closes nothing")),
-            other => Err(self.error(t.span, format!("missing operand: expected a number, symbol or `(`, found {}", other.describe()))),
+            other => Err(self.error(
+                t.span,
+                format!(
+                    "missing operand: expected a number, symbol or `(`, found {}",
+                    other.describe()
+                ),
+            )),
         }
     }
 
@@ -328,7 +446,13 @@ impl Parser<'_> {
             Tok::RParen => Ok(e),
             Tok::Ident(_) | Tok::Num(_) | Tok::LParen => {
                 let t = self.peek().clone();
-                Err(self.error(t.span, format!("missing operator before {}: multiplication is written `*`", t.tok.describe())))
+                Err(self.error(
+                    t.span,
+                    format!(
+                        "missing operator before {}: multiplication is written `*`",
+                        t.tok.describe()
+                    ),
+                ))
             }
             _ => Err(self.error(open, "unbalanced bracket: this `(` is never closed")),
         }
@@ -380,6 +504,12 @@ impl Parser<'_> {
 }
 
 fn bin(op: BinOp, lhs: PExpr, rhs: PExpr) -> PExpr {
-    let span = Span { end: rhs.span.end, ..lhs.span };
-    PExpr { kind: PExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span }
+    let span = Span {
+        end: rhs.span.end,
+        ..lhs.span
+    };
+    PExpr {
+        kind: PExprKind::Bin(op, Box::new(lhs), Box::new(rhs)),
+        span,
+    }
 }

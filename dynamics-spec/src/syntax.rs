@@ -13,11 +13,24 @@ pub(crate) struct Name {
 #[derive(Clone, Debug)]
 pub(crate) enum Item {
     /// `matrix M (B.1) symmetric;`
-    Matrix { name: Name, label: Name, symmetric: bool },
+    Matrix {
+        name: Name,
+        label: Name,
+        symmetric: bool,
+    },
     /// `M22 (B.8) = p51;`
-    Scalar { name: Name, label: Name, expr: PExpr },
+    Scalar {
+        name: Name,
+        label: Name,
+        expr: PExpr,
+    },
     /// `omega4 (A.4) { where (..) {..} x = ..; y = ..; z = ..; }`
-    Vector { name: Name, label: Name, locals: Option<WhereBlock>, comps: Vec<Component> },
+    Vector {
+        name: Name,
+        label: Name,
+        locals: Option<WhereBlock>,
+        comps: Vec<Component>,
+    },
 }
 
 /// The local definitions (σ's) of an equation.

@@ -10,15 +10,25 @@ use std::path::Path;
 
 fn diagnostics_for(path: &Path) -> String {
     let text = std::fs::read_to_string(path).expect("readable test input");
-    let name = format!("bad/{}", path.file_name().expect("file name").to_string_lossy());
+    let name = format!(
+        "bad/{}",
+        path.file_name().expect("file name").to_string_lossy()
+    );
     let complete = text.starts_with("# check: complete");
     let files = [SourceFile { name, text }];
     match load_sources(&files) {
         Err(d) => format!("{d}\n"),
         Ok(spec) if complete => {
             let missing = spec.completeness();
-            assert!(!missing.is_empty(), "{} should fail the completeness check", path.display());
-            missing.iter().map(|d| format!("error: {}\n", d.message)).collect()
+            assert!(
+                !missing.is_empty(),
+                "{} should fail the completeness check",
+                path.display()
+            );
+            missing
+                .iter()
+                .map(|d| format!("error: {}\n", d.message))
+                .collect()
         }
         Ok(_) => panic!("{} was accepted but must be rejected", path.display()),
     }
@@ -45,7 +55,10 @@ fn bad_inputs_fail_with_their_expected_messages() {
         }
         let expected = std::fs::read_to_string(&expected_path).unwrap_or_default();
         if got != expected {
-            failures.push(format!("=== {}\n--- expected\n{expected}--- got\n{got}", case.display()));
+            failures.push(format!(
+                "=== {}\n--- expected\n{expected}--- got\n{got}",
+                case.display()
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -91,7 +91,12 @@ fn velocities_are_derivatives_of_poses() {
             let w_skew = rt * (pp.rot[i] - pm.rot[i]) / (2.0 * h);
             // Rᵀ Ṙ must be skew-symmetric at all, or the poses are not rotations.
             let asym = (w_skew + w_skew.transpose()).amax();
-            assert!(asym < 1e-7, "R_{}ᵀ Ṙ not skew (seed {}): {asym:e}", i + 1, c.seed);
+            assert!(
+                asym < 1e-7,
+                "R_{}ᵀ Ṙ not skew (seed {}): {asym:e}",
+                i + 1,
+                c.seed
+            );
             let w = unskew(&w_skew);
             let v = rt * (pp.com[i] - pm.com[i]) / (2.0 * h);
             let what = format!("omega_{}", i + 1);
@@ -146,7 +151,11 @@ fn mass_matrix_reproduces_kinetic_energy() {
         let from_m = 0.5 * qd.dot(&(m * qd));
         let t = kinetic_energy(&c.q, &c.qd, &c.g, &c.ip);
         let err = (from_m - t).abs();
-        assert!(err <= 1e-10 * (1.0 + t), "seed {}: ½q̇ᵀMq̇ = {from_m}, T = {t}", c.seed);
+        assert!(
+            err <= 1e-10 * (1.0 + t),
+            "seed {}: ½q̇ᵀMq̇ = {from_m}, T = {t}",
+            c.seed
+        );
     }
 }
 
@@ -157,8 +166,16 @@ fn mass_matrix_is_symmetric_positive_definite() {
     for c in cases(4) {
         let m = mass_matrix(&c.q, &c.g, &c.ip);
         let asym = (m - m.transpose()).amax();
-        assert!(asym <= 1e-12 * (1.0 + m.amax()), "seed {}: M asymmetric by {asym:e}", c.seed);
-        assert!(m.cholesky().is_some(), "seed {}: Cholesky of M failed\n{m}", c.seed);
+        assert!(
+            asym <= 1e-12 * (1.0 + m.amax()),
+            "seed {}: M asymmetric by {asym:e}",
+            c.seed
+        );
+        assert!(
+            m.cholesky().is_some(),
+            "seed {}: Cholesky of M failed\n{m}",
+            c.seed
+        );
         let min_eig = SymmetricEigen::new(m).eigenvalues.min();
         assert!(min_eig > 0.0, "seed {}: min eigenvalue {min_eig:e}", c.seed);
     }
@@ -268,13 +285,21 @@ fn angular_velocity_structure() {
         let k2 = kinematics(&c.q, &qd2, &c.qdd, &c.g);
         assert_close(&k2.omega[2], &k.omega[2], 1e-12, 0.0, "dω3/dq̇2", c.seed);
         let dw2 = (k2.omega[1] - k.omega[1]).norm();
-        assert!((dw2 - 1.0).abs() < 1e-12, "seed {}: |dω2/dq̇2| = {dw2}", c.seed);
+        assert!(
+            (dw2 - 1.0).abs() < 1e-12,
+            "seed {}: |dω2/dq̇2| = {dw2}",
+            c.seed
+        );
 
         let mut q2 = c.q;
         q2[1] += 0.7;
         let r3 = poses(&c.q, &c.g).rot[2];
         let r3_moved = poses(&q2, &c.g).rot[2];
-        assert!((r3 - r3_moved).amax() < 1e-12, "seed {}: R3 depends on q2", c.seed);
+        assert!(
+            (r3 - r3_moved).amax() < 1e-12,
+            "seed {}: R3 depends on q2",
+            c.seed
+        );
     }
 }
 
@@ -285,7 +310,10 @@ fn rng_is_seeded_and_in_range() {
     for _ in 0..1000 {
         assert_eq!(a.next_u64(), b.next_u64());
         for x in a.angles() {
-            assert!(x > -std::f64::consts::PI && x <= std::f64::consts::PI, "{x}");
+            assert!(
+                x > -std::f64::consts::PI && x <= std::f64::consts::PI,
+                "{x}"
+            );
         }
         for x in a.vec6(-2.0, 3.0) {
             assert!((-2.0..3.0).contains(&x), "{x}");

@@ -5,7 +5,10 @@ use std::process::ExitCode;
 
 /// The workspace root (the parent of this crate's folder).
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 fn load_spec() -> Result<dynamics_spec::Spec, String> {
@@ -21,7 +24,9 @@ pub fn generate(check: bool) -> Result<(), String> {
     let mut stale = Vec::new();
     for f in &files {
         let path = root.join(&f.path);
-        let current = std::fs::read_to_string(&path).ok().map(|s| s.replace("\r\n", "\n"));
+        let current = std::fs::read_to_string(&path)
+            .ok()
+            .map(|s| s.replace("\r\n", "\n"));
         if current.as_deref() == Some(f.contents.as_str()) {
             continue;
         }
@@ -29,9 +34,11 @@ pub fn generate(check: bool) -> Result<(), String> {
             stale.push(f.path.clone());
         } else {
             if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
             }
-            std::fs::write(&path, &f.contents).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            std::fs::write(&path, &f.contents)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
             eprintln!("updated {}", f.path);
         }
     }
@@ -41,7 +48,13 @@ pub fn generate(check: bool) -> Result<(), String> {
         let mut extra: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| {
-                let rel = format!("{}/{}", codegen::GENERATED_DIR, p.file_name().map(|n| n.to_string_lossy()).unwrap_or_default());
+                let rel = format!(
+                    "{}/{}",
+                    codegen::GENERATED_DIR,
+                    p.file_name()
+                        .map(|n| n.to_string_lossy())
+                        .unwrap_or_default()
+                );
                 !files.iter().any(|f| f.path == rel)
             })
             .collect();
@@ -50,7 +63,8 @@ pub fn generate(check: bool) -> Result<(), String> {
             if check {
                 stale.push(format!("{} (no longer generated)", p.display()));
             } else {
-                std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
+                std::fs::remove_file(&p)
+                    .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
                 eprintln!("removed {}", p.display());
             }
         }
@@ -58,7 +72,10 @@ pub fn generate(check: bool) -> Result<(), String> {
     if stale.is_empty() {
         Ok(())
     } else {
-        Err(format!("generated files are stale:\n  {}\nrun `cargo xtask regen` and commit the result", stale.join("\n  ")))
+        Err(format!(
+            "generated files are stale:\n  {}\nrun `cargo xtask regen` and commit the result",
+            stale.join("\n  ")
+        ))
     }
 }
 
@@ -76,7 +93,15 @@ pub fn stats() -> Result<(), String> {
 pub fn eval() -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let status = std::process::Command::new(cargo)
-        .args(["run", "--quiet", "--release", "--package", "dynamics-tests", "--bin", "eval"])
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "--package",
+            "dynamics-tests",
+            "--bin",
+            "eval",
+        ])
         .current_dir(workspace_root())
         .status();
     match status {

@@ -15,7 +15,9 @@ fn main() -> ExitCode {
         Some("stats") => xtask::stats(),
         Some("eval") => return xtask::eval(),
         _ => {
-            eprintln!("usage: cargo xtask <regen | check | stats | eval>\n\n  regen  regenerate dynamics-gen/src/generated from dynamics-spec/spec\n  check  fail if the generated files are stale (writes nothing)\n  stats  print operation counts per generated function\n  eval   read a state as JSON on stdin, print the model's values as JSON");
+            eprintln!(
+                "usage: cargo xtask <regen | check | stats | eval>\n\n  regen  regenerate dynamics-gen/src/generated from dynamics-spec/spec\n  check  fail if the generated files are stale (writes nothing)\n  stats  print operation counts per generated function\n  eval   read a state as JSON on stdin, print the model's values as JSON"
+            );
             return ExitCode::from(2);
         }
     };
@@ -27,4 +29,3 @@ fn main() -> ExitCode {
         }
     }
 }
-
