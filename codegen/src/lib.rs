@@ -310,10 +310,13 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
         }
     }
     let mut mod_rs = String::from(HEADER);
-    mod_rs.push_str("//! The generated modules; the crate root wraps them in nalgebra types.\n\n");
+    mod_rs.push_str("//! The generated modules; the crate root wraps them in nalgebra types.\n");
+    mod_rs.push_str(
+        "//! They are formatted by prettyplease when generated, so rustfmt leaves them alone.\n\n",
+    );
     modules.sort_unstable();
     for m in modules {
-        mod_rs.push_str(&format!("pub mod {m};\n"));
+        mod_rs.push_str(&format!("#[rustfmt::skip]\npub mod {m};\n"));
     }
     files.push(GeneratedFile {
         path: format!("{GENERATED_DIR}/mod.rs"),

@@ -10,6 +10,7 @@
 //! Numbers: every function is branch-free. A NaN or infinite input propagates to the
 //! outputs that depend on it (and only to those); no function panics.
 
+#[rustfmt::skip]
 mod generated;
 mod types;
 

@@ -11,6 +11,7 @@ pub struct Evaluator<'a> {
     spec: &'a Spec,
     inputs: Vec<f64>,
     memo: Vec<Option<Vec<f64>>>,
+    memo_scale: Vec<Option<Vec<f64>>>,
 }
 
 impl<'a> Evaluator<'a> {
@@ -20,6 +21,7 @@ impl<'a> Evaluator<'a> {
             spec,
             inputs: vec![f64::NAN; INPUTS.len()],
             memo: vec![None; spec.defs.len()],
+            memo_scale: vec![None; spec.defs.len()],
         }
     }
 
@@ -27,6 +29,7 @@ impl<'a> Evaluator<'a> {
     pub fn set(&mut self, input: InputId, value: f64) {
         self.inputs[usize::from(input.0)] = value;
         self.memo.iter_mut().for_each(|m| *m = None);
+        self.memo_scale.iter_mut().for_each(|m| *m = None);
     }
 
     /// Sets an input by its spec name; returns false if there is no such input.
@@ -88,6 +91,52 @@ impl<'a> Evaluator<'a> {
             }
             Expr::Sin(a) => self.eval(a, locals).sin(),
             Expr::Cos(a) => self.eval(a, locals).cos(),
+        }
+    }
+
+    /// A magnitude that bounds the rounding error of a definition's values: each value
+    /// evaluated with every term made non-negative (|a| + |b| for a ± b, |a|·|b| for a·b,
+    /// 1 for sin and cos). A computed value is accurate to a few ulps of this scale even
+    /// where its terms cancel, so comparisons divide by it rather than by the value.
+    pub fn scale_def(&mut self, index: usize) -> Vec<f64> {
+        if let Some(v) = &self.memo_scale[index] {
+            return v.clone();
+        }
+        let spec = self.spec;
+        let def = &spec.defs[index];
+        let mut locals = Vec::with_capacity(def.locals.len());
+        let mut scales = Vec::with_capacity(def.locals.len());
+        for l in &def.locals {
+            let s = self.scale(&l.expr, &locals, &scales);
+            locals.push(self.eval(&l.expr, &locals));
+            scales.push(s);
+        }
+        let values: Vec<f64> = def
+            .outputs
+            .iter()
+            .map(|o| self.scale(&o.expr, &locals, &scales))
+            .collect();
+        self.memo_scale[index] = Some(values.clone());
+        values
+    }
+
+    fn scale(&mut self, e: &Expr, locals: &[f64], scales: &[f64]) -> f64 {
+        match e {
+            Expr::Num(n) => n.abs(),
+            Expr::Input(id) => self.inputs[usize::from(id.0)].abs(),
+            Expr::Local(i) => scales[*i],
+            Expr::Def(i) => self.scale_def(*i).first().copied().unwrap_or(f64::NAN),
+            Expr::Neg(a) => self.scale(a, locals, scales),
+            Expr::Add(a, b) | Expr::Sub(a, b) => {
+                self.scale(a, locals, scales) + self.scale(b, locals, scales)
+            }
+            Expr::Mul(a, b) => self.scale(a, locals, scales) * self.scale(b, locals, scales),
+            Expr::Div(a, b) => self.scale(a, locals, scales) / self.eval(b, locals).abs(),
+            Expr::Pow(a, n) => {
+                let x = self.scale(a, locals, scales);
+                (0..*n).fold(1.0, |acc, _| acc * x)
+            }
+            Expr::Sin(_) | Expr::Cos(_) => 1.0,
         }
     }
 }

@@ -1,4 +1,6 @@
-//! Verification support: the independent physics reference and test utilities.
+//! Verification support: the independent physics reference, the bridge to the spec
+//! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
+pub mod oracle;
 pub mod reference;
 pub mod rng;

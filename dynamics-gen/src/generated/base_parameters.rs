@@ -151,24 +151,8 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:12
     let p3 = 2.0 * ip.m2 * g.y_s2 * g.a1;
     // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:13
-    let p4 = ip.i2.yy
-        + t1
-        + t4
-        + ip.i1.zz
-        + ip.i3.yy
-        + t7
-        + t9
-        + t10
-        + t11
-        + t12
-        + t13
-        + t16
-        + t17
-        + ip.i5.xx
-        + ip.i4.zz
-        + ip.i6.yy
-        + ip.i_t.yy
-        - g.a1 * t18;
+    let p4 = ip.i2.yy + t1 + t4 + ip.i1.zz + ip.i3.yy + t7 + t9 + t10 + t11 + t12 + t13
+        + t16 + t17 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy - g.a1 * t18;
     // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:15
     let p5 = ip.m_t * g.x_ct * g.a3;
     // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:16
@@ -184,8 +168,8 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:21
     let p12 = t19 + t21 + ip.i6.xx + t22 + ip.i_t.xx + t23;
     // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:22
-    let p13 =
-        t10 + t11 + t12 + t13 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.m_t * t20 + t24 + t25 + t26;
+    let p13 = t10 + t11 + t12 + t13 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.m_t * t20
+        + t24 + t25 + t26;
     // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:24
     let p14 = ip.i6.xy + ip.i_t.xy - ip.m_t * g.x_ct * g.y_ct;
     // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:25
@@ -197,18 +181,11 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:28
     let p18 = g.a2 * ip.m_t * g.d7 + g.a2 * ip.m6 * g.z_s6 + g.a2 * ip.m_t * g.z_ct;
     // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:29
-    let p19 = g.a2 * ip.m4 * g.a3
-        + g.a2 * ip.m5 * g.a3
-        + g.a2 * ip.m6 * g.a3
-        + g.a2 * ip.m_t * g.a3
-        + g.a2 * ip.m3 * g.x_s3;
+    let p19 = g.a2 * ip.m4 * g.a3 + g.a2 * ip.m5 * g.a3 + g.a2 * ip.m6 * g.a3
+        + g.a2 * ip.m_t * g.a3 + g.a2 * ip.m3 * g.x_s3;
     // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:30
-    let p20 = g.a2 * ip.m4 * g.d4
-        + g.a2 * ip.m5 * g.d4
-        + g.a2 * ip.m6 * g.d4
-        + g.a2 * ip.m_t * g.d4
-        + g.a2 * ip.m3 * g.y_s3
-        + g.a2 * ip.m4 * g.z_s4;
+    let p20 = g.a2 * ip.m4 * g.d4 + g.a2 * ip.m5 * g.d4 + g.a2 * ip.m6 * g.d4
+        + g.a2 * ip.m_t * g.d4 + g.a2 * ip.m3 * g.y_s3 + g.a2 * ip.m4 * g.z_s4;
     // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:31
     let p21 = ip.m_t * g.x_ct * g.d4;
     // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:32
@@ -222,47 +199,30 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:36
     let p26 = t17;
     // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:37
-    let p27 = g.a3 * g.d4 * t15 + ip.m4 * g.a3 * g.z_s4 + ip.m3 * g.x_s3 * g.y_s3 - ip.i3.xy;
+    let p27 = g.a3 * g.d4 * t15 + ip.m4 * g.a3 * g.z_s4 + ip.m3 * g.x_s3 * g.y_s3
+        - ip.i3.xy;
     // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:38
-    let p28 = 2.0
-        * g.a1
-        * (g.a2 * ip.m_t
-            + g.a2 * ip.m6
-            + g.a2 * ip.m3
-            + g.a2 * ip.m4
-            + g.a2 * ip.m5
+    let p28 = 2.0 * g.a1
+        * (g.a2 * ip.m_t + g.a2 * ip.m6 + g.a2 * ip.m3 + g.a2 * ip.m4 + g.a2 * ip.m5
             + ip.m2 * g.x_s2);
     // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:39
-    let p29 = 2.0
-        * g.a1
-        * (ip.m_t * g.d4
-            + ip.m6 * g.d4
-            + ip.m4 * g.d4
-            + ip.m5 * g.d4
-            + ip.m3 * g.y_s3
+    let p29 = 2.0 * g.a1
+        * (ip.m_t * g.d4 + ip.m6 * g.d4 + ip.m4 * g.d4 + ip.m5 * g.d4 + ip.m3 * g.y_s3
             + ip.m4 * g.z_s4);
     // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:40
-    let p30 = t19 + t21 + ip.i6.xx + t22 + ip.i_t.xx + t23 + ip.i3.xx - ip.i3.yy - ip.i5.xx
-        + ip.i4.yy
-        - ip.i4.zz
-        + ip.i5.zz
-        - ip.m3 * t6
-        + t27
-        + t28
-        + t29
-        - t14 * t15
-        + t30;
+    let p30 = t19 + t21 + ip.i6.xx + t22 + ip.i_t.xx + t23 + ip.i3.xx - ip.i3.yy
+        - ip.i5.xx + ip.i4.yy - ip.i4.zz + ip.i5.zz - ip.m3 * t6 + t27 + t28 + t29
+        - t14 * t15 + t30;
     // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:42
-    let p31 =
-        2.0 * g.a1 * (ip.m_t * g.a3 + ip.m6 * g.a3 + ip.m4 * g.a3 + ip.m3 * g.x_s3 + ip.m5 * g.a3);
+    let p31 = 2.0 * g.a1
+        * (ip.m_t * g.a3 + ip.m6 * g.a3 + ip.m4 * g.a3 + ip.m3 * g.x_s3 + ip.m5 * g.a3);
     // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:43
     let p32 = g.a1 * t18;
     // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:44
     let p33 = ip.m_t * g.x_ct * g.y_ct + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
     // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:45
-    let p34 =
-        t10 + t11 + t12 + t13 + t19 + ip.i6.xx + ip.i_t.xx + t24 + t25 + t26 + ip.i4.yy + ip.i5.zz
-            - ip.i4.xx;
+    let p34 = t10 + t11 + t12 + t13 + t19 + ip.i6.xx + ip.i_t.xx + t24 + t25 + t26
+        + ip.i4.yy + ip.i5.zz - ip.i4.xx;
     // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:47
     let p35 = t9 + t10 + t11 + t12 + t13 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
     // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:48
@@ -288,19 +248,8 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:58
     let p46 = ip.i2.yz;
     // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:59
-    let p47 = t7
-        + t9
-        + t16
-        + t21
-        + ip.i5.yy
-        + ip.i6.zz
-        + ip.i_t.zz
-        + t27
-        + t28
-        + t29
-        + t30
-        + ip.i4.xx
-        + ip.i3.zz;
+    let p47 = t7 + t9 + t16 + t21 + ip.i5.yy + ip.i6.zz + ip.i_t.zz + t27 + t28 + t29
+        + t30 + ip.i4.xx + ip.i3.zz;
     // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:61
     let p48 = ip.i4.xz - ip.i5.xy;
     // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:62
@@ -367,79 +316,120 @@ impl BaseParams {
     pub const LEN: usize = 50usize;
     /// Names of the parameters, in the order of [`Self::to_array`].
     pub const NAMES: [&'static str; 50usize] = [
-        "p1", "p2", "p3", "p4", "p5", "p6", "p7", "p9", "p10", "p11", "p12", "p13", "p14", "p15",
-        "p16", "p17", "p18", "p19", "p20", "p21", "p22", "p23", "p24", "p25", "p26", "p27", "p28",
-        "p29", "p30", "p31", "p32", "p33", "p34", "p35", "p36", "p37", "p38", "p39", "p40", "p41",
-        "p42", "p43", "p44", "p45", "p46", "p47", "p48", "p49", "p50", "p51",
+        "p1",
+        "p2",
+        "p3",
+        "p4",
+        "p5",
+        "p6",
+        "p7",
+        "p9",
+        "p10",
+        "p11",
+        "p12",
+        "p13",
+        "p14",
+        "p15",
+        "p16",
+        "p17",
+        "p18",
+        "p19",
+        "p20",
+        "p21",
+        "p22",
+        "p23",
+        "p24",
+        "p25",
+        "p26",
+        "p27",
+        "p28",
+        "p29",
+        "p30",
+        "p31",
+        "p32",
+        "p33",
+        "p34",
+        "p35",
+        "p36",
+        "p37",
+        "p38",
+        "p39",
+        "p40",
+        "p41",
+        "p42",
+        "p43",
+        "p44",
+        "p45",
+        "p46",
+        "p47",
+        "p48",
+        "p49",
+        "p50",
+        "p51",
     ];
     /// The parameters as a vector, in the paper's order (p1, p2, …; no p8).
     #[must_use]
     pub fn to_array(&self) -> [f64; 50usize] {
         [
-            self.p1, self.p2, self.p3, self.p4, self.p5, self.p6, self.p7, self.p9, self.p10,
-            self.p11, self.p12, self.p13, self.p14, self.p15, self.p16, self.p17, self.p18,
-            self.p19, self.p20, self.p21, self.p22, self.p23, self.p24, self.p25, self.p26,
-            self.p27, self.p28, self.p29, self.p30, self.p31, self.p32, self.p33, self.p34,
-            self.p35, self.p36, self.p37, self.p38, self.p39, self.p40, self.p41, self.p42,
-            self.p43, self.p44, self.p45, self.p46, self.p47, self.p48, self.p49, self.p50,
+            self.p1,
+            self.p2,
+            self.p3,
+            self.p4,
+            self.p5,
+            self.p6,
+            self.p7,
+            self.p9,
+            self.p10,
+            self.p11,
+            self.p12,
+            self.p13,
+            self.p14,
+            self.p15,
+            self.p16,
+            self.p17,
+            self.p18,
+            self.p19,
+            self.p20,
+            self.p21,
+            self.p22,
+            self.p23,
+            self.p24,
+            self.p25,
+            self.p26,
+            self.p27,
+            self.p28,
+            self.p29,
+            self.p30,
+            self.p31,
+            self.p32,
+            self.p33,
+            self.p34,
+            self.p35,
+            self.p36,
+            self.p37,
+            self.p38,
+            self.p39,
+            self.p40,
+            self.p41,
+            self.p42,
+            self.p43,
+            self.p44,
+            self.p45,
+            self.p46,
+            self.p47,
+            self.p48,
+            self.p49,
+            self.p50,
             self.p51,
         ]
     }
     /// The parameters from a vector in the order of [`Self::to_array`].
     #[must_use]
     pub fn from_array(a: [f64; 50usize]) -> Self {
-        let [
-            p1,
-            p2,
-            p3,
-            p4,
-            p5,
-            p6,
-            p7,
-            p9,
-            p10,
-            p11,
-            p12,
-            p13,
-            p14,
-            p15,
-            p16,
-            p17,
-            p18,
-            p19,
-            p20,
-            p21,
-            p22,
-            p23,
-            p24,
-            p25,
-            p26,
-            p27,
-            p28,
-            p29,
-            p30,
-            p31,
-            p32,
-            p33,
-            p34,
-            p35,
-            p36,
-            p37,
-            p38,
-            p39,
-            p40,
-            p41,
-            p42,
-            p43,
-            p44,
-            p45,
-            p46,
-            p47,
-            p48,
-            p49,
-            p50,
-            p51,
-        ] = a;
+        let [p1, p2, p3, p4, p5, p6, p7, p9, p10, p11, p12, p13, p14, p15, p16, p17, p18,
+        p19, p20, p21, p22, p23, p24, p25, p26, p27, p28, p29, p30, p31, p32, p33, p34,
+        p35, p36, p37, p38, p39, p40, p41, p42, p43, p44, p45, p46, p47, p48, p49, p50,
+        p51] = a;
         Self {
             p1,
             p2,

@@ -75,10 +75,10 @@ pub fn link_kinematics(
     let t7 = s6 * t4 + c6 * t6;
     let t8 = -qdd1 * s3;
     let t9 = -qd1 * qd3 * c3;
-    let t10 =
-        qdd3 * c1 - qd1 * qd3 * s1 + qdd4 * s1 * c3 - qd3 * qd4 * s1 * s3 + qd1 * qd4 * c1 * c3;
-    let t11 =
-        qdd3 * s1 + qd1 * qd3 * c1 - qdd4 * c1 * c3 + qd1 * qd4 * s1 * c3 + qd3 * qd4 * c1 * s3;
+    let t10 = qdd3 * c1 - qd1 * qd3 * s1 + qdd4 * s1 * c3 - qd3 * qd4 * s1 * s3
+        + qd1 * qd4 * c1 * c3;
+    let t11 = qdd3 * s1 + qd1 * qd3 * c1 - qdd4 * c1 * c3 + qd1 * qd4 * s1 * c3
+        + qd3 * qd4 * c1 * s3;
     let t12 = -qdd1 + qdd4 * s3 + qd3 * qd4 * c3;
     let t13 = qdd3 * s4 * c5;
     let t14 = -qd4 * qd5 * c5;
@@ -91,9 +91,7 @@ pub fn link_kinematics(
     let t21 = qd1 * qd4 * c3 * s4 * c5;
     let t22 = qd1 * qd5 * c3 * c4 * s5;
     let t23 = -qd1 * qd3 * s3 * s4 + qdd1 * c3 * s4 - qd3 * qd4 * s4
-        + qd1 * qd4 * c3 * c4
-        + qdd3 * c4
-        + qdd5;
+        + qd1 * qd4 * c3 * c4 + qdd3 * c4 + qdd5;
     let t24 = t13 + t14 + t15 + t16 + t17 + t18 + t19 + t20 + t21 + t22 + qd1 * s3 * s5
         - qd1 * qd5 * s4 * s5;
     let t25 = c6 * t23;
@@ -143,16 +141,14 @@ pub fn link_kinematics(
     let t69 = c4 * c5 * s6;
     let t70 = t68 + t69;
     let t71 = c4 * s6 + s4 * c5 * c6;
-    let t72 =
-        g.a3 * (c4 * c5 * c6 + t33 * s4 * s6 - s4 * s6 + c3 * s3 * s5 * c6 - t33 * c4 * c5 * c6);
+    let t72 = g.a3
+        * (c4 * c5 * c6 + t33 * s4 * s6 - s4 * s6 + c3 * s3 * s5 * c6
+            - t33 * c4 * c5 * c6);
     let t73 = c4 * c4;
     let t74 = c5 * c5;
     let t75 = c5 * s5 * c6;
-    let t76 = -t33 * t73 * c5 * s5 * c6 + t33 * c4 * s4 * s5 * s6
-        - t33 * c5 * s5 * c6
-        - 2.0 * c3 * s3 * c4 * t74 * c6
-        + c3 * s3 * c4 * c6
-        + c3 * s3 * s4 * c5 * s6
+    let t76 = -t33 * t73 * c5 * s5 * c6 + t33 * c4 * s4 * s5 * s6 - t33 * c5 * s5 * c6
+        - 2.0 * c3 * s3 * c4 * t74 * c6 + c3 * s3 * c4 * c6 + c3 * s3 * s4 * c5 * s6
         + t75;
     let t77 = g.a1 * (c3 * s5 * c6 - s3 * s4 * s6 + s3 * c4 * c5 * c6);
     let t78 = g.d4 * (t33 * s5 * c6 - c3 * s3 * s4 * s6 + c3 * s3 * c4 * c5 * c6);
@@ -175,19 +171,12 @@ pub fn link_kinematics(
     let t95 = g.a2 * (s2 * c4 * s6 + s2 * s4 * c5 * c6);
     let t96 = g.a3 * (s3 * c4 * s6 + s3 * s4 * c5 * c6);
     let t97 = g.a1 * t71;
-    let t98 = -g.a2
-        * t28
-        * (s2 * s3 * s4 * s6 + c2 * c3 * s4 * s6 + c2 * s3 * s5 * c6
-            - s2 * c3 * s5 * c6
-            - c2 * c3 * c4 * c5 * c6
-            - s2 * s3 * c4 * c5 * c6);
-    let t99 = -g.a2
-        * qdd2
-        * (s2 * c3 * s4 * s6 - c2 * s3 * s4 * s6
-            + s2 * s3 * s5 * c6
-            + c2 * c3 * s5 * c6
-            + c2 * s3 * c4 * c5 * c6
-            - s2 * c3 * c4 * c5 * c6);
+    let t98 = -g.a2 * t28
+        * (s2 * s3 * s4 * s6 + c2 * c3 * s4 * s6 + c2 * s3 * s5 * c6 - s2 * c3 * s5 * c6
+            - c2 * c3 * c4 * c5 * c6 - s2 * s3 * c4 * c5 * c6);
+    let t99 = -g.a2 * qdd2
+        * (s2 * c3 * s4 * s6 - c2 * s3 * s4 * s6 + s2 * s3 * s5 * c6 + c2 * c3 * s5 * c6
+            + c2 * s3 * c4 * c5 * c6 - s2 * c3 * c4 * c5 * c6);
     let t100 = t75 - t73 * c5 * s5 * c6 + c4 * s4 * s5 * s6;
     let t101 = -g.a3 * t66;
     let t102 = g.d4 * s5 * c6;
@@ -195,7 +184,8 @@ pub fn link_kinematics(
     let t104 = -g.d4 * t66;
     let t105 = -g.a3 * s5 * c6;
     let t106 = qd4 * qd4;
-    let t107 = -g.a3 * (t68 + t69 - t33 * s4 * c6 + c3 * s3 * s5 * s6 - t33 * c4 * c5 * s6);
+    let t107 = -g.a3
+        * (t68 + t69 - t33 * s4 * c6 + c3 * s3 * s5 * s6 - t33 * c4 * c5 * s6);
     let t108 = s3 * c4 * c5 * s6 + s3 * s4 * c6 + c3 * s5 * s6;
     let t109 = t33 * c4 * s4 * s5 * c6;
     let t110 = 2.0 * c3 * s3 * c4 * t74 * s6;
@@ -210,8 +200,8 @@ pub fn link_kinematics(
     let t119 = g.a3 * (t90 - 2.0 * c3 * s4 * c5 * s6);
     let t120 = -g.d4 * (2.0 * s3 * c4 * c6 - 2.0 * s3 * s4 * c5 * s6);
     let t121 = 2.0 * s3 * t74;
-    let t122 = 2.0 * c3 * t73 * s5 * c6 - 2.0 * s3 * s4 * t74 * s6 + 2.0 * s3 * c4 * c5 * c6
-        - 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
+    let t122 = 2.0 * c3 * t73 * s5 * c6 - 2.0 * s3 * s4 * t74 * s6
+        + 2.0 * s3 * c4 * c5 * c6 - 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
     let t123 = 2.0 * c3 * c4 * t74 * s6;
     let t124 = -2.0 * s3 * c5 * s5 * s6;
     let t125 = t123 + t124 - 2.0 * c3 * c4 * s6;
@@ -221,16 +211,12 @@ pub fn link_kinematics(
     let t129 = g.a2 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
     let t130 = g.a3 * (s3 * c4 * c6 - s3 * s4 * c5 * s6);
     let t131 = g.a1 * t67;
-    let t132 = -g.a2
-        * t28
-        * (t65 + t115 + t116 - c2 * s3 * s5 * s6 + c2 * c3 * s4 * c6 + c2 * c3 * c4 * c5 * s6);
-    let t133 = g.a2
-        * qdd2
-        * (c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
-            + c2 * c3 * s5 * s6
-            + s2 * s3 * s5 * s6
-            + c2 * s3 * c4 * c5 * s6
-            - s2 * c3 * c4 * c5 * s6);
+    let t132 = -g.a2 * t28
+        * (t65 + t115 + t116 - c2 * s3 * s5 * s6 + c2 * c3 * s4 * c6
+            + c2 * c3 * c4 * c5 * s6);
+    let t133 = g.a2 * qdd2
+        * (c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6 + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6
+            + c2 * s3 * c4 * c5 * s6 - s2 * c3 * c4 * c5 * s6);
     let t134 = t113 + t73 * c5 * s5 * s6 + c4 * s4 * s5 * c6;
     let t135 = -g.a3 * t70;
     let t136 = -g.d4 * s5 * s6;
@@ -255,21 +241,17 @@ pub fn link_kinematics(
     let t155 = t73 + t74 - t73 * t74;
     let t156 = -1.0 + t74;
     let t157 = qd5 * qd5;
-    let t158 = t109 + t110 + t111 + t112 + t113 + t33 * t73 * c5 * s5 * s6 + t33 * c5 * s5 * s6;
+    let t158 = t109 + t110 + t111 + t112 + t113 + t33 * t73 * c5 * s5 * s6
+        + t33 * c5 * s5 * s6;
     let t159 = c6 * c6;
     let t160 = -t74 * c6 * s6;
     let t161 = c6 * s6;
-    let t162 = t33 * t73 * t74 * c6 * s6 + t33 * t73 * c6 * s6 + 2.0 * t33 * c4 * s4 * c5 * t159
-        - t33 * c4 * s4 * c5
-        + t33 * t74 * c6 * s6
-        - 2.0 * t33 * c6 * s6
-        - 2.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6
-        - 2.0 * c3 * s3 * s4 * s5 * t159
-        + c3 * s3 * s4 * s5
-        + t160
-        + t161;
-    let t163 =
-        t160 + t73 * t74 * c6 * s6 + t73 * c6 * s6 + 2.0 * c4 * s4 * c5 * t159 - c4 * s4 * c5;
+    let t162 = t33 * t73 * t74 * c6 * s6 + t33 * t73 * c6 * s6
+        + 2.0 * t33 * c4 * s4 * c5 * t159 - t33 * c4 * s4 * c5 + t33 * t74 * c6 * s6
+        - 2.0 * t33 * c6 * s6 - 2.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6
+        - 2.0 * c3 * s3 * s4 * s5 * t159 + c3 * s3 * s4 * s5 + t160 + t161;
+    let t163 = t160 + t73 * t74 * c6 * s6 + t73 * c6 * s6 + 2.0 * c4 * s4 * c5 * t159
+        - c4 * s4 * c5;
     let t164 = g.d7 + g.z_ct;
     let t165 = t33 * t73 * t74 * t159;
     let t166 = -2.0 * t33 * c4 * s4 * c5 * c6 * s6;
@@ -358,29 +340,21 @@ pub fn link_kinematics(
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:58
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
-    let eps4_x = -t11 * (s1 * s4 + c1 * s3 * c4) - t10 * (c1 * s4 - s1 * s3 * c4) - c3 * c4 * t12;
+    let eps4_x = -t11 * (s1 * s4 + c1 * s3 * c4) - t10 * (c1 * s4 - s1 * s3 * c4)
+        - c3 * c4 * t12;
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
-    let eps4_y = c3 * s4 * t12 - t10 * (c1 * c4 + s1 * s3 * s4) - t11 * (s1 * c4 - c1 * s3 * s4);
+    let eps4_y = c3 * s4 * t12 - t10 * (c1 * c4 + s1 * s3 * s4)
+        - t11 * (s1 * c4 - c1 * s3 * s4);
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
     let eps4_z = t8 + t9 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
-    let eps5_x = t13 + t14 + t15 + qdd1 * s3 * s5 - qd3 * qd5 * s4 * s5
-        + t16
-        + t17
-        + t18
-        + t19
-        + t20
-        + t21
-        + t22;
+    let eps5_x = t13 + t14 + t15 + qdd1 * s3 * s5 - qd3 * qd5 * s4 * s5 + t16 + t17 + t18
+        + t19 + t20 + t21 + t22;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
-    let eps5_y = qd4 * qd5 * s5 - qdd4 * c5 + qdd1 * s3 * c5 - qdd3 * s4 * s5 - qd1 * qd5 * s3 * s5
-        + qdd1 * c3 * c4 * s5
-        + qd1 * qd3 * c3 * c5
-        - qd3 * qd4 * c4 * s5
-        - qd3 * qd5 * s4 * c5
-        + qd1 * qd5 * c3 * c4 * c5
-        - qd1 * qd3 * s3 * c4 * s5
-        - qd1 * qd4 * c3 * s4 * s5;
+    let eps5_y = qd4 * qd5 * s5 - qdd4 * c5 + qdd1 * s3 * c5 - qdd3 * s4 * s5
+        - qd1 * qd5 * s3 * s5 + qdd1 * c3 * c4 * s5 + qd1 * qd3 * c3 * c5
+        - qd3 * qd4 * c4 * s5 - qd3 * qd5 * s4 * c5 + qd1 * qd5 * c3 * c4 * c5
+        - qd1 * qd3 * s3 * c4 * s5 - qd1 * qd4 * c3 * s4 * s5;
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
     let eps5_z = t23;
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
@@ -388,15 +362,10 @@ pub fn link_kinematics(
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
     let eps6_y = t25 - s6 * t24 - qd6 * t7;
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
-    let eps6_z = qdd6
-        + c5 * (t8 + t9 + qdd4 + qd3 * qd5 * s4 - qd1 * qd5 * c3 * c4)
-        + s5 * (qd3 * qd4 * c4
-            + qdd3 * s4
-            + qd1 * qd5 * s3
-            + qd1 * qd3 * s3 * c4
-            + qd1 * qd4 * c3 * s4
-            - qd4 * qd5
-            - qdd1 * c3 * c4);
+    let eps6_z = qdd6 + c5 * (t8 + t9 + qdd4 + qd3 * qd5 * s4 - qd1 * qd5 * c3 * c4)
+        + s5
+            * (qd3 * qd4 * c4 + qdd3 * s4 + qd1 * qd5 * s3 + qd1 * qd3 * s3 * c4
+                + qd1 * qd4 * c3 * s4 - qd4 * qd5 - qdd1 * c3 * c4);
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
     let a_s1_x = 0.0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
@@ -404,369 +373,240 @@ pub fn link_kinematics(
     // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
     let a_s1_z = 0.0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
-    let a_s2_x =
-        t27 * (g.x_s2 * (-1.0 + t26) - g.a1 * s2 - g.y_s2 * c2 * s2) - g.x_s2 * t28 - g.y_s2 * qdd2;
+    let a_s2_x = t27 * (g.x_s2 * (-1.0 + t26) - g.a1 * s2 - g.y_s2 * c2 * s2)
+        - g.x_s2 * t28 - g.y_s2 * qdd2;
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
-    let a_s2_y =
-        t27 * (-g.y_s2 * t26 - g.a1 * c2 - g.x_s2 * c2 * s2) - g.y_s2 * t28 + g.x_s2 * qdd2;
+    let a_s2_y = t27 * (-g.y_s2 * t26 - g.a1 * c2 - g.x_s2 * c2 * s2) - g.y_s2 * t28
+        + g.x_s2 * qdd2;
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
     let a_s2_z = qd1 * qd2 * (2.0 * g.x_s2 * c2 - 2.0 * g.y_s2 * s2)
         + qdd1 * (g.a1 + g.y_s2 * c2 + g.x_s2 * s2);
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
     let a_s3_x = t27
-        * (g.x_s3 * (t34 - 0.5)
-            - g.a1 * s3
-            - 0.5 * g.a2 * (t30 + t31 - (t30 - s2 * s3))
-            - g.y_s3 * c3 * s3)
-        - g.a2 * t28 * t32
-        - g.a2 * qdd2 * t29
-        - g.x_s3 * t35
+        * (g.x_s3 * (t34 - 0.5) - g.a1 * s3 - 0.5 * g.a2 * (t30 + t31 - (t30 - s2 * s3))
+            - g.y_s3 * c3 * s3) - g.a2 * t28 * t32 - g.a2 * qdd2 * t29 - g.x_s3 * t35
         - g.y_s3 * qdd3;
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
-    let a_s3_y = t27 * (-g.x_s3 * c3 * s3 + t36 + t37 - g.y_s3 * (0.5 + t34)) - g.a2 * t28 * t29
-        + t38
-        - g.y_s3 * t35
-        + g.x_s3 * qdd3;
+    let a_s3_y = t27 * (-g.x_s3 * c3 * s3 + t36 + t37 - g.y_s3 * (0.5 + t34))
+        - g.a2 * t28 * t29 + t38 - g.y_s3 * t35 + g.x_s3 * qdd3;
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
     let a_s3_z = 2.0 * g.a2 * qd1 * qd2 * c2
         + qd1 * qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3)
         + qdd1 * (g.a1 + g.a2 * s2 + g.y_s3 * c3 + g.x_s3 * s3);
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
     let a_s4_x = t27
-        * (g.a3 * (t33 * c4 - c4)
-            - g.a1 * s3 * c4
-            - g.a2 * s2 * s3 * c4
-            - g.z_s4 * c3 * s3 * c4
-            - g.d4 * c3 * s3 * c4)
+        * (g.a3 * (t33 * c4 - c4) - g.a1 * s3 * c4 - g.a2 * s2 * s3 * c4
+            - g.z_s4 * c3 * s3 * c4 - g.d4 * c3 * s3 * c4)
         - 2.0 * g.a2 * qd1 * qd2 * c2 * s4
-        + qd1 * qd3 * (2.0 * g.d4 * s3 * s4 - 2.0 * g.a3 * c3 * s4 + 2.0 * g.z_s4 * s3 * s4)
+        + qd1 * qd3
+            * (2.0 * g.d4 * s3 * s4 - 2.0 * g.a3 * c3 * s4 + 2.0 * g.z_s4 * s3 * s4)
         - g.a3 * t35 * c4
-        - qdd1 * (g.a1 * s4 + g.d4 * c3 * s4 + g.a2 * s2 * s4 + g.a3 * s3 * s4 + g.z_s4 * c3 * s4)
-        - qdd3 * (g.d4 * c4 + g.z_s4 * c4)
+        - qdd1
+            * (g.a1 * s4 + g.d4 * c3 * s4 + g.a2 * s2 * s4 + g.a3 * s3 * s4
+                + g.z_s4 * c3 * s4) - qdd3 * (g.d4 * c4 + g.z_s4 * c4)
         - g.a2 * t28 * (c2 * c3 * c4 + s2 * s3 * c4)
         + g.a2 * qdd2 * (c2 * s3 * c4 - s2 * c3 * c4);
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
     let a_s4_y = t27
-        * (g.a3 * t42
-            + g.a1 * s3 * s4
-            + g.d4 * c3 * s3 * s4
-            + g.a2 * s2 * s3 * s4
-            + g.z_s4 * c3 * s3 * s4)
-        - 2.0 * g.a2 * qd1 * qd2 * c2 * c4
-        + qd1 * qd3 * (2.0 * g.d4 * s3 * c4 - 2.0 * g.a3 * c3 * c4 + 2.0 * g.z_s4 * s3 * c4)
-        + g.a3 * t35 * s4
-        - qdd1 * (t39 + t40 + t41 + t43 + g.z_s4 * c3 * c4)
-        + qdd3 * (g.d4 * s4 + g.z_s4 * s4)
-        + g.a2 * t28 * t44
-        - g.a2 * qdd2 * t45;
+        * (g.a3 * t42 + g.a1 * s3 * s4 + g.d4 * c3 * s3 * s4 + g.a2 * s2 * s3 * s4
+            + g.z_s4 * c3 * s3 * s4) - 2.0 * g.a2 * qd1 * qd2 * c2 * c4
+        + qd1 * qd3
+            * (2.0 * g.d4 * s3 * c4 - 2.0 * g.a3 * c3 * c4 + 2.0 * g.z_s4 * s3 * c4)
+        + g.a3 * t35 * s4 - qdd1 * (t39 + t40 + t41 + t43 + g.z_s4 * c3 * c4)
+        + qdd3 * (g.d4 * s4 + g.z_s4 * s4) + g.a2 * t28 * t44 - g.a2 * qdd2 * t45;
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
-    let a_s4_z = t38
-        + t27 * (t36 + t37 - g.a3 * c3 * s3 - g.d4 * t33 - g.z_s4 * t33)
-        + g.a2 * t28 * (c2 * s3 - s2 * c3)
-        - t35 * (g.z_s4 + g.d4)
-        + g.a3 * qdd3;
+    let a_s4_z = t38 + t27 * (t36 + t37 - g.a3 * c3 * s3 - g.d4 * t33 - g.z_s4 * t33)
+        + g.a2 * t28 * (c2 * s3 - s2 * c3) - t35 * (g.z_s4 + g.d4) + g.a3 * qdd3;
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
     let a_s5_x = t27
-        * (g.d4 * (t33 * s5 + c3 * s3 * c4 * c5)
-            + g.a2 * (t46 + t47)
+        * (g.d4 * (t33 * s5 + c3 * s3 * c4 * c5) + g.a2 * (t46 + t47)
             + g.a3 * (c4 * c5 - t33 * c4 * c5 + c3 * s3 * s5)
-            + g.a1 * (s3 * c4 * c5 + c3 * s5))
-        + 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * c5
+            + g.a1 * (s3 * c4 * c5 + c3 * s5)) + 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * c5
         + qd1 * qd3 * (2.0 * g.a3 * c3 * s4 * c5 - 2.0 * g.d4 * s3 * s4 * c5)
-        + qdd1 * (g.a1 * s4 * c5 + g.a2 * s2 * s4 * c5 + g.a3 * s3 * s4 * c5 + g.d4 * c3 * s4 * c5)
+        + qdd1
+            * (g.a1 * s4 * c5 + g.a2 * s2 * s4 * c5 + g.a3 * s3 * s4 * c5
+                + g.d4 * c3 * s4 * c5)
         + g.a2 * t28 * (t46 + t47 - c2 * s3 * s5 + c2 * c3 * c4 * c5)
-        - g.a2 * qdd2 * (c2 * c3 * s5 + s2 * s3 * s5 + c2 * s3 * c4 * c5 - s2 * c3 * c4 * c5)
-        + t35 * (g.d4 * s5 + g.a3 * c4 * c5)
-        + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5);
+        - g.a2 * qdd2
+            * (c2 * c3 * s5 + s2 * s3 * s5 + c2 * s3 * c4 * c5 - s2 * c3 * c4 * c5)
+        + t35 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5);
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
     let a_s5_y = t27 * (g.d4 * t49 + g.a2 * t50 + g.a3 * t51 + g.a1 * t52)
         - 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5
         + qd1 * qd3 * (2.0 * g.d4 * s3 * s4 * s5 - 2.0 * g.a3 * c3 * s4 * s5)
-        - qdd1 * t57
-        - g.a2 * t28 * t58
-        - g.a2 * qdd2 * t59
-        + t35 * (g.d4 * c5 - g.a3 * c4 * s5)
-        + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5);
+        - qdd1 * t57 - g.a2 * t28 * t58 - g.a2 * qdd2 * t59
+        + t35 * (g.d4 * c5 - g.a3 * c4 * s5) + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5);
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
-    let a_s5_z = 2.0 * g.a2 * qd1 * qd2 * c2 * c4
-        + g.a2 * qdd2 * t45
-        + t27 * (-g.a3 * t42 - g.a1 * s3 * s4 - g.d4 * c3 * s3 * s4 - g.a2 * s2 * s3 * s4)
+    let a_s5_z = 2.0 * g.a2 * qd1 * qd2 * c2 * c4 + g.a2 * qdd2 * t45
+        + t27
+            * (-g.a3 * t42 - g.a1 * s3 * s4 - g.d4 * c3 * s3 * s4 - g.a2 * s2 * s3 * s4)
         + qd1 * qd3 * (2.0 * g.a3 * c3 * c4 - 2.0 * g.d4 * s3 * c4)
-        + qdd1 * (t39 + t40 + t41 + t43)
-        - g.a2 * t28 * t44
-        - g.a3 * t35 * s4
+        + qdd1 * (t39 + t40 + t41 + t43) - g.a2 * t28 * t44 - g.a3 * t35 * s4
         - g.d4 * qdd3 * s4;
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:206
-    let a_s6_x = t27 * (t72 - g.z_s6 * t76 + t77 + t78 + t79)
-        + t80
-        + qd1 * qd3 * (t82 + t83 - g.z_s6 * t87)
-        + g.z_s6 * qd1 * qd4 * t91
-        - g.z_s6 * qd1 * qd5 * t92
-        + qdd1 * (g.z_s6 * t93 + t94 + t95 + t96 + t97)
-        + t98
-        + t99
-        + t35 * (g.z_s6 * t100 + t101 + t102)
-        - g.z_s6 * qd3 * qd4 * t103
-        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * s6
-        + qdd3 * (g.z_s6 * t67 + t104 + t105)
-        - g.z_s6 * t106 * c5 * s5 * c6
-        + 2.0 * g.z_s6 * qd4 * qd5 * c5 * s6
-        + g.z_s6 * qdd4 * s5 * s6
-        + g.z_s6 * qdd5 * c6;
+    let a_s6_x = t27 * (t72 - g.z_s6 * t76 + t77 + t78 + t79) + t80
+        + qd1 * qd3 * (t82 + t83 - g.z_s6 * t87) + g.z_s6 * qd1 * qd4 * t91
+        - g.z_s6 * qd1 * qd5 * t92 + qdd1 * (g.z_s6 * t93 + t94 + t95 + t96 + t97) + t98
+        + t99 + t35 * (g.z_s6 * t100 + t101 + t102) - g.z_s6 * qd3 * qd4 * t103
+        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * s6 + qdd3 * (g.z_s6 * t67 + t104 + t105)
+        - g.z_s6 * t106 * c5 * s5 * c6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * s6
+        + g.z_s6 * qdd4 * s5 * s6 + g.z_s6 * qdd5 * c6;
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:206
     let a_s6_y = t27
         * (t107 + g.a1 * t108
             - g.z_s6
-                * (t33 * t73 * t74 * s5 * s6
-                    + t109
-                    + t33 * t74 * s5 * s6
-                    + t110
-                    + t111
-                    + t112
-                    + t113)
-            + t114
-            + t117)
-        + t118
-        + qd1 * qd3 * (t119 + t120 - g.z_s6 * t122)
-        + g.z_s6 * qd1 * qd4 * t125
+                * (t33 * t73 * t74 * s5 * s6 + t109 + t33 * t74 * s5 * s6 + t110 + t111
+                    + t112 + t113) + t114 + t117) + t118
+        + qd1 * qd3 * (t119 + t120 - g.z_s6 * t122) + g.z_s6 * qd1 * qd4 * t125
         - g.z_s6 * qd1 * qd5 * t126
-        + qdd1 * (g.d4 * g.z_s6 * t127 * t128 + t129 + t130 + t131)
-        + t132
-        + t133
-        + t35 * (g.z_s6 * t134 + t135 + t136)
-        + g.z_s6 * qd3 * qd4 * t137
+        + qdd1 * (g.d4 * g.z_s6 * t127 * t128 + t129 + t130 + t131) + t132 + t133
+        + t35 * (g.z_s6 * t134 + t135 + t136) + g.z_s6 * qd3 * qd4 * t137
         + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * c6
-        + qdd3 * (t138 - g.d4 * t70 - g.z_s6 * t71)
-        + g.z_s6 * t106 * c5 * s5 * s6
-        + 2.0 * g.z_s6 * qd4 * qd5 * c5 * c6
-        + g.z_s6 * qdd4 * s5 * c6
+        + qdd3 * (t138 - g.d4 * t70 - g.z_s6 * t71) + g.z_s6 * t106 * c5 * s5 * s6
+        + 2.0 * g.z_s6 * qd4 * qd5 * c5 * c6 + g.z_s6 * qdd4 * s5 * c6
         - g.z_s6 * qdd5 * s6;
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:206
-    let a_s6_z = qdd1 * t57
-        + t61
-        + t62
-        + t27 * (t139 + t140 + g.z_s6 * t143 + t144 + t145)
-        + t146
-        + qd1 * qd3 * (t60 - g.z_s6 * t150 + t151)
-        - g.z_s6 * qd1 * qd4 * t153
-        - 2.0 * g.z_s6 * qd1 * qd5 * c3 * s4
-        + t35 * (t63 + t154 - g.z_s6 * t155)
-        + 2.0 * g.z_s6 * qd3 * qd4 * s4 * c5 * s5
-        - 2.0 * g.z_s6 * qd3 * qd5 * c4
-        + qdd3 * (t48 + t64)
-        + g.z_s6 * t106 * t156
-        - g.z_s6 * t157;
+    let a_s6_z = qdd1 * t57 + t61 + t62
+        + t27 * (t139 + t140 + g.z_s6 * t143 + t144 + t145) + t146
+        + qd1 * qd3 * (t60 - g.z_s6 * t150 + t151) - g.z_s6 * qd1 * qd4 * t153
+        - 2.0 * g.z_s6 * qd1 * qd5 * c3 * s4 + t35 * (t63 + t154 - g.z_s6 * t155)
+        + 2.0 * g.z_s6 * qd3 * qd4 * s4 * c5 * s5 - 2.0 * g.z_s6 * qd3 * qd5 * c4
+        + qdd3 * (t48 + t64) + g.z_s6 * t106 * t156 - g.z_s6 * t157;
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_x = t80
-        + t98
-        + t99
+    let a_st_x = t80 + t98 + t99
         + t27
             * (t72 + t77 + t78 + t79 - t76 * t164
                 + g.x_ct
-                    * (-1.0 + t33 - t33 * t73
-                        + t159
-                        + t165
-                        + t33 * t73 * t159
-                        + t166
-                        + t167
-                        + t168
-                        + t169
-                        + t170
-                        + t172)
-                - g.y_ct * t162)
-        + qd1
-            * qd3
-            * (t82
-                + t83
-                + g.y_ct * (t173 + t174 + t175 + t176 + t177 - 2.0 * s3 * c4 * s5 + t178 + t179)
+                    * (-1.0 + t33 - t33 * t73 + t159 + t165 + t33 * t73 * t159 + t166
+                        + t167 + t168 + t169 + t170 + t172) - g.y_ct * t162)
+        + qd1 * qd3
+            * (t82 + t83
+                + g.y_ct
+                    * (t173 + t174 + t175 + t176 + t177 - 2.0 * s3 * c4 * s5 + t178
+                        + t179)
                 + g.x_ct
-                    * (t149
-                        - 4.0 * c3 * t73 * c5 * c6 * s6
-                        - 2.0 * c3 * c4 * s4 * t74 * t159
-                        - 2.0 * c3 * c4 * s4 * t159
-                        + 2.0 * s3 * c4 * s5 * c6 * s6
-                        + 2.0 * s3 * s4 * c5 * s5 * t159
-                        + 2.0 * c3 * c5 * c6 * s6)
-                - t87 * t164)
-        + qd1
-            * qd4
+                    * (t149 - 4.0 * c3 * t73 * c5 * c6 * s6
+                        - 2.0 * c3 * c4 * s4 * t74 * t159 - 2.0 * c3 * c4 * s4 * t159
+                        + 2.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t159
+                        + 2.0 * c3 * c5 * c6 * s6) - t87 * t164)
+        + qd1 * qd4
             * (t91 * t164
                 + g.x_ct
                     * (2.0 * s3 + 2.0 * s3 * t74 * t159 + 2.0 * c3 * c4 * c5 * s5 * t159
-                        - 2.0 * s3 * t159
-                        - 2.0 * c3 * s4 * s5 * c6 * s6)
+                        - 2.0 * s3 * t159 - 2.0 * c3 * s4 * s5 * c6 * s6)
                 - g.y_ct * (t180 + t181 + t182 + t183))
-        + qd1
-            * qd5
+        + qd1 * qd5
             * (g.y_ct * (2.0 * c3 * c4 * c5 + t184 - 2.0 * s3 * s5 + t185 + t186)
                 - g.x_ct
                     * (2.0 * c3 * s4 * t159 - 2.0 * s3 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * c5 * c6 * s6)
-                - t92 * t164)
+                        + 2.0 * c3 * c4 * c5 * c6 * s6) - t92 * t164)
         + g.x_ct * qd1 * qd6 * t187
         + qdd1 * (t94 + t95 + t96 + t97 + g.y_ct * t188 + t93 * t164)
         + t35
-            * (t101
-                + t102
-                + t100 * t164
-                + g.y_ct * t163
+            * (t101 + t102 + t100 * t164 + g.y_ct * t163
                 + g.x_ct * (-1.0 + t73 + t171 + t189 + t190 + t191))
-        + qd3
-            * qd4
-            * (-t103 * t164
-                - g.x_ct * (2.0 * s4 * c5 * s5 * t159 + t192)
+        + qd3 * qd4
+            * (-t103 * t164 - g.x_ct * (2.0 * s4 * c5 * s5 * t159 + t192)
                 - g.y_ct * (2.0 * c4 * s5 * t159 - 2.0 * s4 * c5 * s5 * c6 * s6))
-        + qd3
-            * qd5
+        + qd3 * qd5
             * (g.y_ct * (t193 + t194 - 2.0 * s4 * c5)
                 - g.x_ct * (2.0 * c4 * t159 - 2.0 * s4 * c5 * c6 * s6)
-                + 2.0 * g.d7 * s4 * s5 * s6
-                + 2.0 * g.z_ct * s4 * s5 * s6)
+                + 2.0 * g.d7 * s4 * s5 * s6 + 2.0 * g.z_ct * s4 * s5 * s6)
         - 2.0 * g.x_ct * qd3 * qd6 * s4 * s5
         + qdd3 * (t104 + t105 + g.z_ct * t67 + g.d7 * t67 - g.y_ct * s4 * s5)
         - t106
-            * (g.x_ct * (1.0 + t171 - t159)
-                + g.y_ct * (t160 + t161)
-                + g.z_ct * c5 * s5 * c6
-                + g.d7 * c5 * s5 * c6)
-        + qd4
-            * qd5
-            * (g.y_ct * (2.0 * s5 - 2.0 * s5 * t159)
-                + 2.0 * g.d7 * c5 * s6
-                + 2.0 * g.z_ct * c5 * s6
-                - 2.0 * g.x_ct * s5 * c6 * s6)
+            * (g.x_ct * (1.0 + t171 - t159) + g.y_ct * (t160 + t161)
+                + g.z_ct * c5 * s5 * c6 + g.d7 * c5 * s5 * c6)
+        + qd4 * qd5
+            * (g.y_ct * (2.0 * s5 - 2.0 * s5 * t159) + 2.0 * g.d7 * c5 * s6
+                + 2.0 * g.z_ct * c5 * s6 - 2.0 * g.x_ct * s5 * c6 * s6)
         - 2.0 * g.x_ct * qd4 * qd6 * c5
         + qdd4 * (g.d7 * s5 * s6 - g.y_ct * c5 + g.z_ct * s5 * s6)
-        + t157 * (g.y_ct * c6 * s6 - g.x_ct * t159)
-        + qdd5 * (g.d7 * c6 + g.z_ct * c6)
-        - g.x_ct * t195
-        - g.y_ct * qdd6;
+        + t157 * (g.y_ct * c6 * s6 - g.x_ct * t159) + qdd5 * (g.d7 * c6 + g.z_ct * c6)
+        - g.x_ct * t195 - g.y_ct * qdd6;
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_y = t118
-        + t132
-        + t133
+    let a_st_y = t118 + t132 + t133
         + t27
             * (t107 - g.a1 * t108 + t114 + t117
                 - g.y_ct
-                    * (t33
-                        + t74
-                        + t141
-                        + t142
-                        + t159
-                        + t165
-                        + t166
-                        + t167
-                        + t168
-                        + t169
-                        + t170
-                        + t172)
-                - g.x_ct * t162
-                - t158 * t164)
-        + qd1
-            * qd3
-            * (t119
-                + t120
+                    * (t33 + t74 + t141 + t142 + t159 + t165 + t166 + t167 + t168 + t169
+                        + t170 + t172) - g.x_ct * t162 - t158 * t164)
+        + qd1 * qd3
+            * (t119 + t120
                 + g.y_ct
-                    * (t147
-                        + t148
-                        + 2.0 * c3 * c4 * s4 * t74 * t159
-                        + 2.0 * c3 * c4 * s4 * t159
-                        + 4.0 * c3 * t73 * c5 * c6 * s6
-                        - 2.0 * s3 * c4 * s5 * c6 * s6
-                        - 2.0 * s3 * s4 * c5 * s5 * t159
-                        - 2.0 * c3 * c5 * c6 * s6)
-                - t122 * t164
-                + g.x_ct * (t173 + t174 + t175 + t176 + t177 + t178 + t179 - 2.0 * c3 * c5))
-        + qd1
-            * qd4
+                    * (t147 + t148 + 2.0 * c3 * c4 * s4 * t74 * t159
+                        + 2.0 * c3 * c4 * s4 * t159 + 4.0 * c3 * t73 * c5 * c6 * s6
+                        - 2.0 * s3 * c4 * s5 * c6 * s6 - 2.0 * s3 * s4 * c5 * s5 * t159
+                        - 2.0 * c3 * c5 * c6 * s6) - t122 * t164
+                + g.x_ct
+                    * (t173 + t174 + t175 + t176 + t177 + t178 + t179 - 2.0 * c3 * c5))
+        + qd1 * qd4
             * (t125 * t164 - g.x_ct * (t180 + t181 + t182 + t183 - 2.0 * c3 * s4 * s5)
                 + g.y_ct
                     * (t121 + t152 + 2.0 * s3 * t159 + 2.0 * c3 * s4 * s5 * c6 * s6
-                        - 2.0 * s3 * t74 * t159
-                        - 2.0 * c3 * c4 * c5 * s5 * t159))
-        + qd1
-            * qd5
-            * (g.x_ct * (t184 + t185 + t186)
-                - t126 * t196
+                        - 2.0 * s3 * t74 * t159 - 2.0 * c3 * c4 * c5 * s5 * t159))
+        + qd1 * qd5
+            * (g.x_ct * (t184 + t185 + t186) - t126 * t196
                 - g.y_ct
-                    * (2.0 * c3 * s4 + 2.0 * s3 * s5 * c6 * s6
-                        - 2.0 * c3 * s4 * t159
-                        - 2.0 * c3 * c4 * c5 * c6 * s6))
-        + g.y_ct * qd1 * qd6 * t187
+                    * (2.0 * c3 * s4 + 2.0 * s3 * s5 * c6 * s6 - 2.0 * c3 * s4 * t159
+                        - 2.0 * c3 * c4 * c5 * c6 * s6)) + g.y_ct * qd1 * qd6 * t187
         + qdd1 * (g.d4 * t127 + t129 + t130 + t131 - t128 * t196 - g.x_ct * t188)
         + t35
             * (t135 + t136 - g.y_ct * (1.0 + t73 * t74 + t171 + t189 + t190 + t191 - t74)
-                + t134 * t164
-                + g.x_ct * t163)
-        + qd3
-            * qd4
-            * (g.y_ct * (t68 + t69 + t192 - 2.0 * s4 * c5 * s5)
-                + t137 * t164
-                + g.x_ct * (2.0 * c4 * s5 + 2.0 * s4 * c5 * s5 * c6 * s6 - 2.0 * c4 * s5 * t159))
-        + qd3
-            * qd5
+                + t134 * t164 + g.x_ct * t163)
+        + qd3 * qd4
+            * (g.y_ct * (t68 + t69 + t192 - 2.0 * s4 * c5 * s5) + t137 * t164
+                + g.x_ct
+                    * (2.0 * c4 * s5 + 2.0 * s4 * c5 * s5 * c6 * s6
+                        - 2.0 * c4 * s5 * t159))
+        + qd3 * qd5
             * (-g.y_ct * (2.0 * c4 + 2.0 * s4 * c5 * c6 * s6 - 2.0 * c4 * t159)
-                + g.x_ct * (t193 + t194)
-                + 2.0 * g.d7 * s4 * s5 * c6
-                + 2.0 * g.z_ct * s4 * s5 * c6)
-        - 2.0 * g.y_ct * qd3 * qd6 * s4 * s5
+                + g.x_ct * (t193 + t194) + 2.0 * g.d7 * s4 * s5 * c6
+                + 2.0 * g.z_ct * s4 * s5 * c6) - 2.0 * g.y_ct * qd3 * qd6 * s4 * s5
         + qdd3 * (t69 + t138 - g.d4 * s4 * c6 - t71 * t164 + g.x_ct * s4 * s5)
         - t106
             * (g.y_ct * (t74 + t159 + t172)
                 - g.x_ct * (t160 + t161 + g.d7 * c5 * s5 * s6 + g.z_ct * c5 * s5 * s6))
-        + qd4
-            * qd5
-            * (2.0 * g.d7 * c5 * c6 - 2.0 * g.x_ct * s5 * t159
-                + 2.0 * g.z_ct * c5 * c6
-                + 2.0 * g.y_ct * s5 * c6 * s6)
-        - 2.0 * g.y_ct * qd4 * qd6 * c5
+        + qd4 * qd5
+            * (2.0 * g.d7 * c5 * c6 - 2.0 * g.x_ct * s5 * t159 + 2.0 * g.z_ct * c5 * c6
+                + 2.0 * g.y_ct * s5 * c6 * s6) - 2.0 * g.y_ct * qd4 * qd6 * c5
         + qdd4 * (g.x_ct * c5 + g.d7 * s5 * c6 + g.z_ct * s5 * c6)
-        + t157 * (g.x_ct * c6 * s6 + g.y_ct * (-1.0 + t159))
-        - g.d7 * s6
-        - g.z_ct * qdd5 * s6
-        - g.y_ct * t195
-        + g.x_ct * qdd6;
+        + t157 * (g.x_ct * c6 * s6 + g.y_ct * (-1.0 + t159)) - g.d7 * s6
+        - g.z_ct * qdd5 * s6 - g.y_ct * t195 + g.x_ct * qdd6;
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_z = t61
-        + t62
-        + t146
+    let a_st_z = t61 + t62 + t146
         + t27 * (t139 + t140 + t144 + t145 - g.x_ct * t76 - g.y_ct * t158 + t143 * t164)
-        + qd1
-            * qd3
-            * (t60 + t151 - g.x_ct * (t84 + t85 + t86 - 2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6)
+        + qd1 * qd3
+            * (t60 + t151
+                - g.x_ct * (t84 + t85 + t86 - 2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6)
                 + g.y_ct
                     * (2.0 * s3 * s4 * t74 * s6 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6
-                        - 2.0 * c3 * t73 * s5 * c6
-                        + 2.0 * c3 * s5 * c6
-                        - 2.0 * s3 * s4 * s6)
-                - t150 * t164)
-        + qd1
-            * qd4
+                        - 2.0 * c3 * t73 * s5 * c6 + 2.0 * c3 * s5 * c6
+                        - 2.0 * s3 * s4 * s6) - t150 * t164)
+        + qd1 * qd4
             * (g.x_ct * (t88 + t89 + 2.0 * c3 * s4 * c5 * s6) - t153 * t164
                 + g.y_ct * (t81 + t123 + t124))
         - qd1 * qd5 * (2.0 * g.d7 * c3 * s4 + 2.0 * g.z_ct * c3 * s4)
-        + qd1
-            * qd6
-            * (g.x_ct * (2.0 * s3 * s5 * c6 + 2.0 * c3 * s4 * s6 - 2.0 * c3 * c4 * c5 * c6)
-                + g.y_ct * (2.0 * c3 * s4 * c6 - 2.0 * s3 * s5 * s6 + 2.0 * c3 * c4 * c5 * s6))
+        + qd1 * qd6
+            * (g.x_ct
+                * (2.0 * s3 * s5 * c6 + 2.0 * c3 * s4 * s6 - 2.0 * c3 * c4 * c5 * c6)
+                + g.y_ct
+                    * (2.0 * c3 * s4 * c6 - 2.0 * s3 * s5 * s6
+                        + 2.0 * c3 * c4 * c5 * s6))
         + qdd1 * (t53 + t54 + t55 + t56 + g.y_ct * t128 - g.x_ct * t93)
         + t35 * (t63 + t154 + g.x_ct * t100 + g.y_ct * t134 - t155 * t164)
-        + qd3
-            * qd4
+        + qd3 * qd4
             * (g.x_ct * (2.0 * s4 * t74 * c6 + 2.0 * c4 * c5 * s6)
                 - g.y_ct * (2.0 * s4 * t74 * s6 - 2.0 * c4 * c5 * c6)
-                + 2.0 * g.d7 * s4 * c5 * s5
-                + 2.0 * g.z_ct * s4 * c5 * s5)
+                + 2.0 * g.d7 * s4 * c5 * s5 + 2.0 * g.z_ct * s4 * c5 * s5)
         - 2.0 * qd3 * qd5 * c4 * t164
-        + qd3
-            * qd6
+        + qd3 * qd6
             * (g.x_ct * (2.0 * s4 * c5 * c6 + 2.0 * c4 * s6)
                 + g.y_ct * (2.0 * c4 * c6 - 2.0 * s4 * c5 * s6))
         + qdd3 * (t48 + t64 + g.y_ct * t71 - g.x_ct * t67)
         + t106 * (t156 * t164 - g.x_ct * c5 * s5 * c6 + g.y_ct * c5 * s5 * s6)
         + qd4 * qd6 * (2.0 * g.y_ct * s5 * s6 - 2.0 * g.x_ct * s5 * c6)
-        - qdd4 * (g.y_ct * s5 * c6 + g.x_ct * s5 * s6)
-        - qd5 * t164
+        - qdd4 * (g.y_ct * s5 * c6 + g.x_ct * s5 * s6) - qd5 * t164
         + qd5 * qd6 * (2.0 * g.y_ct * c6 + 2.0 * g.x_ct * s6)
         + qdd5 * (g.y_ct * s6 - g.x_ct * c6);
     KinematicsValues {

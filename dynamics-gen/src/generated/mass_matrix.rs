@@ -91,150 +91,93 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let t27 = -c2 * s3 * c4 * c5;
     let t28 = s2 * c3 - c2 * s3;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:11
-    let m11 = p.p4
-        + p.p1 * c2 * c2
+    let m11 = p.p4 + p.p1 * c2 * c2
         + p.p5
-            * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + t2
-                - 2.0 * t2 * s4 * s6
-                - 2.0 * c3 * s5 * c6
-                - 2.0 * c3 * s3 * s5 * c6
-                + 2.0 * c3 * s3 * s5 * s6)
-        + 2.0
-            * p.p6
+            * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + t2 - 2.0 * t2 * s4 * s6
+                - 2.0 * c3 * s5 * c6 - 2.0 * c3 * s3 * s5 * c6 + 2.0 * c3 * s3 * s5 * s6)
+        + 2.0 * p.p6
             * (t3 + 2.0 * s4 * c6 - 2.0 * t2 * c4 * c5 * s6 - 2.0 * t2 * s4 * c6
                 + 2.0 * c3 * s5 * s6)
         + 2.0 * p.p7 * (t2 * c4 * s5 + c3 * s3 * c5 - 2.0 * c4 * s5)
         + p.p11
-            * (c3 * s3 * c4 * s6 + c5 * s5 * s6
-                - t2 * c4 * s4 * s5 * c6
-                - 2.0 * t2 * c5 * s5 * s6
-                - t2 * t6 * c5 * s5 * s6
-                - 4.0 * c3 * s3 * c4 * t7 * s6
-                - 2.0 * c3 * s3 * s4 * c5 * c6)
+            * (c3 * s3 * c4 * s6 + c5 * s5 * s6 - t2 * c4 * s4 * s5 * c6
+                - 2.0 * t2 * c5 * s5 * s6 - t2 * t6 * c5 * s5 * s6
+                - 4.0 * c3 * s3 * c4 * t7 * s6 - 2.0 * c3 * s3 * s4 * c5 * c6)
         + p.p12
             * (t8 + c3 * t6 * t7 * t8 + t9 - 2.0 * t2 * t8 + t2 * t7 * t8 + t2 * t6 * t8
-                - 2.0 * c3 * s3 * c4 * c5 * s5 * t8
-                + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
-                - 2.0 * t2 * c4 * s4 * c5 * c6 * s6
-                - 2.0 * s3 * c4 * c5 * c6)
+                - 2.0 * c3 * s3 * c4 * c5 * s5 * t8 + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
+                - 2.0 * t2 * c4 * s4 * c5 * c6 * s6 - 2.0 * s3 * c4 * c5 * c6)
         + p.p13 * (t2 * t7 - t7 + t2 * t6 * t7 - c3 * s3 * c4 * c5 * s5)
         + p.p14
             * (2.0 * t7 * c6 * s6 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t10
-                - 2.0 * t2 * t6 * t7 * c6 * s6
-                - 2.0 * t2 * t7 * c6 * s6
-                - 4.0 * t2 * c4 * s4 * c5 * t8
-                + 4.0 * c3 * s3 * s4 * s5 * t8
+                - 2.0 * t2 * t6 * t7 * c6 * s6 - 2.0 * t2 * t7 * c6 * s6
+                - 4.0 * t2 * c4 * s4 * c5 * t8 + 4.0 * c3 * s3 * s4 * s5 * t8
                 + 4.0 * t2 * c6 * s6)
-        + 2.0
-            * p.p15
+        + 2.0 * p.p15
             * (t2 * t6 * c5 * s5 * c6 + t2 * t6 * c5 * s5 * t8 * s6 + t2 * c5 * s5 * c6
-                - c5 * s5 * c6
-                - c3 * s3 * s4 * c5 * s6
-                - t2 * c4 * s4 * s5 * s6
+                - c5 * s5 * c6 - c3 * s3 * s4 * c5 * s6 - t2 * c4 * s4 * s5 * s6
                 + c3 * s3 * c4 * t7 * c6)
         + 2.0 * p.p16 * (t11 - 2.0 * s2 * c3 * s5 * c6 - 2.0 * s2 * s3 * c4 * c5 * c6)
         + 2.0 * p.p17 * (t12 + 2.0 * s2 * s3 * c4 * c5 * s6 + 2.0 * s2 * s4 * c6)
-        + 2.0 * p.p18 * s2 * c3 * c5
-        + 2.0 * p.p19 * s2 * s3
-        + 2.0 * p.p20 * s2 * c3
-        + 2.0
-            * p.p21
-            * (t14 - t2 * s5 * c6 + c3 * s3 * s4 * s6
-                - s2 * s3 * c4 * s5 * s5 * c6
+        + 2.0 * p.p18 * s2 * c3 * c5 + 2.0 * p.p19 * s2 * s3 + 2.0 * p.p20 * s2 * c3
+        + 2.0 * p.p21
+            * (t14 - t2 * s5 * c6 + c3 * s3 * s4 * s6 - s2 * s3 * c4 * s5 * s5 * c6
                 - c3 * s3 * c4 * c5 * c6)
         + 2.0 * p.p22 * (c3 * s3 * c4 * c5 * s6 + t2 * s5 * s6 + c3 * s3 * s4 * c6)
-        + 2.0 * p.p23 * s3 * s4 * s6
-        + 2.0 * p.p24 * (c2 + s3 * s4 * c6)
-        + 2.0 * p.p25 * (t2 * c5 - c3 * s3 * c4 * s5)
-        + 2.0 * p.p27 * c3 * s3
-        + p.p28 * s2
-        + p.p29 * c3
-        + p.p30 * c3
-        + p.p31 * s3
+        + 2.0 * p.p23 * s3 * s4 * s6 + 2.0 * p.p24 * (c2 + s3 * s4 * c6)
+        + 2.0 * p.p25 * (t2 * c5 - c3 * s3 * c4 * s5) + 2.0 * p.p27 * c3 * s3
+        + p.p28 * s2 + p.p29 * c3 + p.p30 * c3 + p.p31 * s3
         + 2.0 * p.p32 * (t5 - s3 * c4 * s5)
-        - 2.0 * p.p33 * (t2 * c4 * s4 * c5 + c3 * s3 * s4 * s5)
-        - p.p34 * t2 * t6
+        - 2.0 * p.p33 * (t2 * c4 * s4 * c5 + c3 * s3 * s4 * s5) - p.p34 * t2 * t6
         + p.p40
-            * (2.0 * c5 * s5
-                - 2.0 * t2 * c5 * s5
-                - 2.0 * t2 * t6 * c5 * s5
+            * (2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t6 * c5 * s5
                 - 4.0 * c3 * s3 * c4 * t7)
         + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + 2.0 * t2 * c4 * s4 * s5)
-        - 2.0 * p.p42 * t2 * c4 * s4
-        + 2.0 * p.p43 * c3 * s3 * s4
-        - 2.0 * p.p48 * c3 * s3 * c4
-        - 2.0 * p.p49 * c2 * s2;
+        - 2.0 * p.p42 * t2 * c4 * s4 + 2.0 * p.p43 * c3 * s3 * s4
+        - 2.0 * p.p48 * c3 * s3 * c4 - 2.0 * p.p49 * c2 * s2;
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:36
-    let m12 = p.p45 * c2
-        - p.p46 * s2
-        - p.p16 * (c2 * c4 * s6 + c2 * c5 * c6)
-        - p.p17 * (c2 * c4 * c6 + c2 * s4 * c5 * s6)
-        - p.p18 * c2 * s4 * s5;
+    let m12 = p.p45 * c2 - p.p46 * s2 - p.p16 * (c2 * c4 * s6 + c2 * c5 * c6)
+        - p.p17 * (c2 * c4 * c6 + c2 * s4 * c5 * s6) - p.p18 * c2 * s4 * s5;
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:40
     let m13 = p.p5 * (t17 - c3 * s4 * c5 * c6 + t18) - p.p7 * c3 * s4 * s5
         + p.p6 * (t19 - c3 * c4 * c6)
         + p.p11
-            * (c3 * s5 * c6 + s3 * s4 * t7 * s6
-                - 2.0 * c3 * t6 * s5 * c6
-                - s3 * s4 * s6
-                - c3 * c4 * s4 * t7 * t8
-                + c3 * c4 * s4 * c5 * s5 * s6
+            * (c3 * s5 * c6 + s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 - s3 * s4 * s6
+                - c3 * c4 * s4 * t7 * t8 + c3 * c4 * s4 * c5 * s5 * s6
                 - s3 * c4 * c5 * c6)
         + p.p12
-            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6
-                - 2.0 * c3 * t6 * c5 * c6 * s6
-                - c3 * c4 * s4 * t8
-                + s3 * s4 * c5 * s5 * t8)
+            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t6 * c5 * c6 * s6
+                - c3 * c4 * s4 * t8 + s3 * s4 * c5 * s5 * t8)
         + p.p13 * (s3 * s4 * c5 * s5 - c3 * c4 * s4 * t7)
         + p.p14
-            * (s3 * c4 * s5 * c6 + 2.0 * c3 * c5 * t8
-                - 4.0 * c3 * t6 * c5 * t8
-                - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-                + 3.0 * c3 * c4 * s4 * c6 * s6)
+            * (s3 * c4 * s5 * c6 + 2.0 * c3 * c5 * t8 - 4.0 * c3 * t6 * c5 * t8
+                - 2.0 * s3 * s4 * c5 * s5 * c6 * s6 + 3.0 * c3 * c4 * s4 * c6 * s6)
         + p.p15
             * (c3 * s5 * s6 - 2.0 * c3 * t6 * s5 * s6 - s3 * s4 * t7 * c6 + t20
-                - s3 * c4 * c5 * s6
-                - 2.0 * c3 * c4 * s4 * c5 * s5 * c6)
-        + p.p21 * s3 * c4 * s6
-        + p.p22 * t21
-        + p.p25 * s3 * s4 * s5
-        + p.p33 * (t5 + s3 * c4 * s5)
-        + p.p34 * c3 * c4 * s4
+                - s3 * c4 * c5 * s6 - 2.0 * c3 * c4 * s4 * c5 * s5 * c6)
+        + p.p21 * s3 * c4 * s6 + p.p22 * t21 + p.p25 * s3 * s4 * s5
+        + p.p33 * (t5 + s3 * c4 * s5) + p.p34 * c3 * c4 * s4
         + 2.0 * p.p40 * (s3 * s4 * c5 + 2.0 * c3 * c4 * s4 * c5 * s5)
-        + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t6 * s5)
-        + p.p50 * c3
-        - p.p44 * s3
-        - 2.0 * p.p42 * c3 * t6
-        + p.p43 * s3 * c4
-        + p.p48 * s3 * s4
+        + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t6 * s5) + p.p50 * c3 - p.p44 * s3
+        - 2.0 * p.p42 * c3 * t6 + p.p43 * s3 * c4 + p.p48 * s3 * s4
         - 2.0 * p.p33 * c3 * t6 * c5;
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:55
-    let m14 = p.p5 * (s3 * c4 * c5 * c6 + t20) - p.p6 * (t14 + t20)
-        + p.p7 * s3 * c4 * s5
+    let m14 = p.p5 * (s3 * c4 * c5 * c6 + t20) - p.p6 * (t14 + t20) + p.p7 * s3 * c4 * s5
         + p.p11
-            * (t18 + 2.0 * c3 * s4 * c5 * c6 - 2.0 * s3 * c5 * s5 * s6 + 2.0 * c3 * c4 * t7 * s6)
+            * (t18 + 2.0 * c3 * s4 * c5 * c6 - 2.0 * s3 * c5 * s5 * s6
+                + 2.0 * c3 * c4 * t7 * s6)
         + p.p12 * (t22 - s3 * t8 + s3 * t7 * t8 - c3 * s4 * s5 * c6 * s6)
         + p.p13 * (s3 * t7 + c3 * c4 * c5 * s5 - t8)
-        + 2.0
-            * p.p14
-            * (2.0 * s3 * c6 * s6
-                - 2.0 * c3 * s4 * s5 * t8
-                - 2.0 * s3 * t7 * c6 * s6
+        + 2.0 * p.p14
+            * (2.0 * s3 * c6 * s6 - 2.0 * c3 * s4 * s5 * t8 - 2.0 * s3 * t7 * c6 * s6
                 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6)
         + p.p15 * (t19 + s2 * c4 * s5 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t7 * c6)
         + p.p16 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
         - p.p17 * (s2 * s4 * c6 + s2 * c4 * c5 * s6)
-        + p.p21 * (c3 * c4 * c5 * c6 - c3 * s4 * s6)
-        - p.p22 * (t15 + t23)
-        + p.p23 * (t1 - s4 * s6)
-        + p.p24 * (t13 - c4 * c5 * s6)
-        + p.p25 * c3 * c4 * s5
-        + 2.0 * p.p32 * c4 * s5
-        - p.p33 * c3 * s4 * s5
-        + p.p48 * c3 * c4
-        - p.p35 * s3
-        + 2.0 * p.p40 * (c3 * c4 * t7 - 2.0 * s3 * c5 * s5)
-        - p.p41 * c3 * s4 * c5
+        + p.p21 * (c3 * c4 * c5 * c6 - c3 * s4 * s6) - p.p22 * (t15 + t23)
+        + p.p23 * (t1 - s4 * s6) + p.p24 * (t13 - c4 * c5 * s6) + p.p25 * c3 * c4 * s5
+        + 2.0 * p.p32 * c4 * s5 - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
+        + 2.0 * p.p40 * (c3 * c4 * t7 - 2.0 * s3 * c5 * s5) - p.p41 * c3 * s4 * c5
         - p.p43 * c3 * s4;
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:69
     let m15 = p.p6 * s3 * s4 * s5 * s6 - p.p5 * s3 * s4 * s5 * c6 + p.p7 * s3 * s4 * c5
@@ -242,18 +185,10 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         + p.p12 * (t22 + s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6)
         + p.p14 * (s3 * s5 * t8 + 2.0 * c3 * s4 * c6 * s6 - 2.0 * c3 * c4 * c5 * t8)
         + p.p15 * (s2 * s4 * c5 - c3 * c4 * s5 * s6 - s3 * c5 * s6)
-        - p.p21 * c3 * s4 * s5 * c6
-        - p.p16 * s2 * s4 * s5 * c6
-        + p.p17 * s2 * s4 * s5 * s6
-        + p.p22 * c3 * s4 * s5 * s6
-        - p.p23 * s4 * s5 * c6
-        + p.p24 * s4 * s5 * s6
-        + p.p25 * c3 * s4 * c5
-        + p.p32 * s4 * c5
-        + p.p33 * s3 * s5
-        - p.p33 * c3 * c4 * c5
-        + p.p36 * c3 * s4
-        + p.p41 * t24;
+        - p.p21 * c3 * s4 * s5 * c6 - p.p16 * s2 * s4 * s5 * c6
+        + p.p17 * s2 * s4 * s5 * s6 + p.p22 * c3 * s4 * s5 * s6 - p.p23 * s4 * s5 * c6
+        + p.p24 * s4 * s5 * s6 + p.p25 * c3 * s4 * c5 + p.p32 * s4 * c5 + p.p33 * s3 * s5
+        - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t24;
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:81
     let m16 = p.p5 * t21 - p.p6 * (t17 + s3 * c4 * s6)
         + p.p11 * (t15 + t23 - s3 * s5 * s6)
@@ -261,99 +196,73 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         + p.p16 * (s2 * c4 * c6 - p.p16 * s2 * s4 * c5 * s6)
         - p.p17 * (s2 * s4 * c5 * c6 + s2 * c4 * s6)
         + p.p21 * (c3 * c4 * c6 - c3 * s4 * c5 * s6)
-        - p.p22 * (c3 * s4 * c5 * c6 + c3 * c4 * s6)
-        + p.p23 * t25
-        - p.p24 * t26
+        - p.p22 * (c3 * s4 * c5 * c6 + c3 * c4 * s6) + p.p23 * t25 - p.p24 * t26
         - p.p37 * t24;
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:89
     let m22 = p.p51;
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:91
     let m23 = p.p16
         * (t11 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6 - s2 * s3 * c4 * c5 * c6
-            + c2 * c3 * s4 * s6
-            - s2 * c3 * s5 * c6)
+            + c2 * c3 * s4 * s6 - s2 * c3 * s5 * c6)
         + p.p17
-            * (t12 + t16 - c2 * s3 * s5 * s6
-                + s2 * s3 * s4 * c6
-                + c2 * c3 * c4 * c5 * s6
+            * (t12 + t16 - c2 * s3 * s5 * s6 + s2 * s3 * s4 * c6 + c2 * c3 * c4 * c5 * s6
                 + c2 * c3 * s4 * c6)
         + p.p18 * (s2 * c3 * c5 - c2 * s3 * c5 + t27 - s2 * s3 * c4 * s5)
-        + p.p19 * (c2 * c3 + s2 * s3)
-        + p.p20 * t28;
+        + p.p19 * (c2 * c3 + s2 * s3) + p.p20 * t28;
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:99
     let m24 = p.p17 * (s4 * c5 * s6 * t28 - c4 * c6 * t28)
-        - p.p16 * (c4 * s6 * t28 + s4 * c5 * c6 * t28)
-        - p.p38 * s4 * s5 * t28;
+        - p.p16 * (c4 * s6 * t28 + s4 * c5 * c6 * t28) - p.p38 * s4 * s5 * t28;
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:103
     let m25 = p.p16
-        * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6 - s2 * s3 * c5 * c6)
+        * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
+            - s2 * s3 * c5 * c6)
         + p.p17
             * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
                 + s2 * c3 * c4 * s5 * s6)
         + p.p18 * (t27 + s2 * c3 * c4 * c5 - c2 * c3 * s5 - s2 * s3 * s5);
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:108
     let m26 = p.p16
-        * (c2 * s3 * c4 * c5 * c6 + c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
-            + c2 * c3 * s5 * s6
-            + s2 * s3 * s5 * s6
+        * (c2 * s3 * c4 * c5 * c6 + c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6
+            - s2 * c3 * s4 * c6 + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6
             - s2 * c3 * c4 * c5 * s6)
         + p.p17
-            * (c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6 + s2 * c3 * s4 * s6 + s2 * s3 * s5 * c6
-                - s2 * c3 * c4 * c5 * c6);
+            * (c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6 + s2 * c3 * s4 * s6
+                + s2 * s3 * s5 * c6 - s2 * c3 * c4 * c5 * c6);
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:114
-    let m33 = p.p47 + 2.0 * p.p5 * (t0 - c4 * c5 * c6) + 2.0 * p.p6 * (t4 + 2.0 * c4 * c5 * s6)
-        - 2.0 * p.p7 * c4 * s5
+    let m33 = p.p47 + 2.0 * p.p5 * (t0 - c4 * c5 * c6)
+        + 2.0 * p.p6 * (t4 + 2.0 * c4 * c5 * s6) - 2.0 * p.p7 * c4 * s5
         + 2.0 * p.p11 * (t6 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
         + p.p12 * (t6 + t7 * t8 + 2.0 * c4 * s4 * c5 * c6 * s6 - t6 * t7 * t8 - t6 * t8)
         + p.p13 * (t7 - t6 * t7)
-        + p.p14 * (t6 * t7 * c6 * s6 + t6 * c6 * s6 - 2.0 * t7 * c6 * s6 + 2.0 * c4 * s4 * c5 * t8)
+        + p.p14
+            * (t6 * t7 * c6 * s6 + t6 * c6 * s6 - 2.0 * t7 * c6 * s6
+                + 2.0 * c4 * s4 * c5 * t8)
         + 2.0 * p.p15 * (c5 * s5 * c6 + c4 * s4 * s5 * s6 + t6 * c5 * s5 * c6)
-        - 2.0 * p.p21 * s5 * c6
-        + 2.0 * p.p22 * s5 * s6
-        + 2.0 * p.p25 * c5
-        + 2.0 * p.p33 * c4 * s4 * c5
-        + 2.0 * p.p40 * (t6 * c5 * s5 - 2.0 * c5 * s5)
-        - 2.0 * p.p41 * c4 * s4 * s5
-        + 2.0 * p.p42 * c4 * s4;
+        - 2.0 * p.p21 * s5 * c6 + 2.0 * p.p22 * s5 * s6 + 2.0 * p.p25 * c5
+        + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t6 * c5 * s5 - 2.0 * c5 * s5)
+        - 2.0 * p.p41 * c4 * s4 * s5 + 2.0 * p.p42 * c4 * s4;
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:124
     let m34 = p.p11 * (t0 - 2.0 * s4 * t7 * s6 + p.p11 * c4 * c5 * c6)
-        - p.p12 * (c4 * s5 * c6 * s6 - s4 * c5 * s5 * t8)
-        - p.p13 * s4 * c5 * s5
+        - p.p12 * (c4 * s5 * c6 * s6 - s4 * c5 * s5 * t8) - p.p13 * s4 * c5 * s5
         + p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t8)
-        + p.p15 * (t3 - s4 * c6 + s4 * t7 * c6)
-        - p.p21 * t26
-        + p.p22 * (s4 * c5 * s6 - c4 * c6)
-        - p.p25 * s4 * s5
-        - p.p33 * c4 * s5
-        - 2.0 * p.p40 * s4 * t7
-        - p.p41 * c4 * c5
-        - p.p43 * c4
-        - p.p48 * s4;
+        + p.p15 * (t3 - s4 * c6 + s4 * t7 * c6) - p.p21 * t26
+        + p.p22 * (s4 * c5 * s6 - c4 * c6) - p.p25 * s4 * s5 - p.p33 * c4 * s5
+        - 2.0 * p.p40 * s4 * t7 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:131
-    let m35 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5
-        + p.p11 * s4 * s5 * c6
-        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t7)
-        + p.p14 * (s4 * c5 * t8 + c4 * c6 * s6)
-        + p.p15 * s4 * s5 * s6
-        - p.p21 * c4 * s5 * c6
-        + p.p22 * c4 * s5 * s6
-        + p.p25 * c4 * c5
-        + p.p33 * s4 * c5
-        + p.p36 * c4
-        - p.p41 * s4 * s5;
+    let m35 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5 + p.p11 * s4 * s5 * c6
+        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t7) + p.p14 * (s4 * c5 * t8 + c4 * c6 * s6)
+        + p.p15 * s4 * s5 * s6 - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6
+        + p.p25 * c4 * c5 + p.p33 * s4 * c5 + p.p36 * c4 - p.p41 * s4 * s5;
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:136
-    let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t25 + p.p15 * t26 - p.p21 * (t3 + t4)
-        + p.p22 * (t0 + t1)
-        + p.p37 * s4 * s5;
+    let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t25 + p.p15 * t26
+        - p.p21 * (t3 + t4) + p.p22 * (t0 + t1) + p.p37 * s4 * s5;
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:140
     let m44 = p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t8 + t9) - p.p13 * t7
-        + p.p14 * (t7 * c6 * s6 + t10)
-        + 2.0 * p.p15 * c5 * s5 * c6
+        + p.p14 * (t7 * c6 * s6 + t10) + 2.0 * p.p15 * c5 * s5 * c6
         + 2.0 * p.p40 * c5 * s5;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:144
     let m45 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - p.p14 * s5 * t8 + p.p15 * c5 * s6
-        - p.p33 * s5
-        - p.p41 * c5;
+        - p.p33 * s5 - p.p41 * c5;
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:146
     let m46 = p.p11 * s5 * s6 - p.p15 * (s5 * c6 + 2.0 * t2 * c5 * s5 * c6);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:148

@@ -1,0 +1,9 @@
+//! Pins the operation counts of every generated function, so that a change of the spec
+//! or of the optimiser shows its effect on cost in review.
+
+#[test]
+fn operation_counts() {
+    let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let (_, stats) = codegen::generate(&spec);
+    insta::assert_snapshot!(codegen::stats_table(&stats));
+}
