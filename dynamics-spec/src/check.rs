@@ -3,7 +3,7 @@
 
 use crate::diagnostic::{Diagnostic, Span};
 use crate::inputs::{InputId, InputKind, input_by_name};
-use crate::syntax::{BinOp, Item, PExpr, PExprKind};
+use crate::syntax::{BinOp, Item, PExpr, PExprKind, Value};
 use std::collections::BTreeMap;
 
 /// A checked expression: every name resolved.
@@ -134,13 +134,30 @@ impl Group {
     }
 }
 
+/// A printed form that the spec corrects, with the reason.
+#[derive(Clone, Debug)]
+pub struct Erratum {
+    /// The expression as printed.
+    pub printed: Expr,
+    /// Source text of the printed form, whitespace collapsed.
+    pub printed_text: String,
+    /// Source text of the corrected form, whitespace collapsed.
+    pub corrected_text: String,
+    /// Why the printed form is wrong.
+    pub reason: String,
+}
+
 /// A local definition (σ).
 #[derive(Clone, Debug)]
 pub struct Local {
     /// Its name, such as `sigma3`.
     pub name: String,
-    /// Its value; may use earlier locals.
+    /// Its value in force; may use earlier locals.
     pub expr: Expr,
+    /// The printed form, if the spec corrects it.
+    pub erratum: Option<Erratum>,
+    /// Line of its definition in the spec file.
+    pub line: usize,
 }
 
 /// One output value of a definition: a scalar, or one component of a vector.
@@ -150,8 +167,12 @@ pub struct Output {
     pub component: Option<char>,
     /// The printed equation number of this value (the component's own, else the definition's).
     pub label: String,
-    /// The value.
+    /// The value in force.
     pub expr: Expr,
+    /// The printed form, if the spec corrects it.
+    pub erratum: Option<Erratum>,
+    /// Line of its definition in the spec file.
+    pub line: usize,
 }
 
 /// One printed equation (or group of equations) of the appendix.
@@ -371,12 +392,14 @@ pub(crate) fn check_items(
                 .filter(|&i| groups[i] == group)
         };
         match item {
-            Item::Scalar { expr, label, .. } => {
-                let e = c.resolve(expr, group, &[], &mut Vec::new(), &def_index);
+            Item::Scalar { value, label, name } => {
+                let (e, erratum) = c.value(value, group, &[], &mut Vec::new(), &def_index, texts);
                 spec.defs[idx].outputs.push(Output {
                     component: None,
                     label: label.text.clone(),
                     expr: e,
+                    erratum,
+                    line: line_of(texts, name.span),
                 });
             }
             Item::Vector {
@@ -398,12 +421,15 @@ pub(crate) fn check_items(
                             );
                             continue;
                         }
-                        let e = c.resolve(lexpr, group, &local_names, &mut used, &def_index);
+                        let (e, erratum) =
+                            c.value(lexpr, group, &local_names, &mut used, &def_index, texts);
                         local_names.push((lname.text.clone(), lname.span));
                         used.push(false);
                         resolved_locals.push(Local {
                             name: lname.text.clone(),
                             expr: e,
+                            erratum,
+                            line: line_of(texts, lname.span),
                         });
                     }
                 }
@@ -427,7 +453,14 @@ pub(crate) fn check_items(
                         c.push(comp.axis.span, format!("duplicate component `{axis}`"));
                         continue;
                     }
-                    let e = c.resolve(&comp.expr, group, &local_names, &mut used, &def_index);
+                    let (e, erratum) = c.value(
+                        &comp.value,
+                        group,
+                        &local_names,
+                        &mut used,
+                        &def_index,
+                        texts,
+                    );
                     let label = comp
                         .label
                         .as_ref()
@@ -436,6 +469,8 @@ pub(crate) fn check_items(
                         component: Some(axis),
                         label,
                         expr: e,
+                        erratum,
+                        line: line_of(texts, comp.axis.span),
                     });
                 }
                 outputs.sort_by_key(|o| o.component);
@@ -473,7 +508,40 @@ pub(crate) fn check_items(
     spec
 }
 
+fn line_of(texts: &[String], span: Span) -> usize {
+    crate::diagnostic::line_col(&texts[span.file], span.start).0
+}
+
+fn source_text(texts: &[String], e: &PExpr) -> String {
+    let t = &texts[e.span.file][e.span.start..e.span.end];
+    t.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 impl Checker<'_> {
+    /// Resolves a statement's value and, for an erratum, its printed form.
+    fn value(
+        &mut self,
+        v: &Value,
+        group: Group,
+        locals: &[(String, Span)],
+        used: &mut Vec<bool>,
+        def_index: &dyn Fn(&str) -> Option<usize>,
+        texts: &[String],
+    ) -> (Expr, Option<Erratum>) {
+        let expr = self.resolve(&v.expr, group, locals, used, def_index);
+        let erratum = v.printed.as_ref().map(|p| {
+            // A local used only by the printed form still counts as used.
+            let printed = self.resolve(p, group, locals, used, def_index);
+            Erratum {
+                printed,
+                printed_text: source_text(texts, p),
+                corrected_text: source_text(texts, &v.expr),
+                reason: v.reason.clone().unwrap_or_default(),
+            }
+        });
+        (expr, erratum)
+    }
+
     fn push(&mut self, span: Span, msg: String) {
         self.diags
             .push(Diagnostic::at(span, msg).in_context(&self.context));

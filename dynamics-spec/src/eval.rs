@@ -1,6 +1,42 @@
 //! Evaluates the spec directly in f64: the oracle against which generated code is tested.
 
-use crate::check::{Expr, Spec};
+use crate::check::{Erratum, Expr, Spec};
+
+/// Which printed forms an evaluation uses in place of the corrected ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Printed {
+    /// The spec in force: corrected forms everywhere.
+    #[default]
+    None,
+    /// The appendix as printed: every printed form.
+    All,
+    /// Only the printed form of local `.1` of definition `.0`.
+    Local(usize, usize),
+    /// Only the printed form of output `.1` of definition `.0`.
+    Output(usize, usize),
+}
+
+impl Printed {
+    fn pick<'e>(
+        self,
+        def: usize,
+        local: Option<usize>,
+        output: Option<usize>,
+        expr: &'e Expr,
+        erratum: Option<&'e Erratum>,
+    ) -> &'e Expr {
+        let printed = match self {
+            Printed::None => false,
+            Printed::All => true,
+            Printed::Local(d, l) => d == def && local == Some(l),
+            Printed::Output(d, o) => d == def && output == Some(o),
+        };
+        match erratum {
+            Some(e) if printed => &e.printed,
+            _ => expr,
+        }
+    }
+}
 use crate::inputs::{INPUTS, InputId};
 
 /// Evaluates definitions of a [`Spec`] for one set of input values.
@@ -12,6 +48,7 @@ pub struct Evaluator<'a> {
     inputs: Vec<f64>,
     memo: Vec<Option<Vec<f64>>>,
     memo_scale: Vec<Option<Vec<f64>>>,
+    printed: Printed,
 }
 
 impl<'a> Evaluator<'a> {
@@ -22,7 +59,15 @@ impl<'a> Evaluator<'a> {
             inputs: vec![f64::NAN; INPUTS.len()],
             memo: vec![None; spec.defs.len()],
             memo_scale: vec![None; spec.defs.len()],
+            printed: Printed::None,
         }
+    }
+
+    /// Chooses which printed forms to evaluate instead of the corrected ones.
+    pub fn use_printed(&mut self, printed: Printed) {
+        self.printed = printed;
+        self.memo.iter_mut().for_each(|m| *m = None);
+        self.memo_scale.iter_mut().for_each(|m| *m = None);
     }
 
     /// Sets an input and forgets remembered values.
@@ -50,15 +95,21 @@ impl<'a> Evaluator<'a> {
         }
         let spec = self.spec;
         let def = &spec.defs[index];
+        let sel = self.printed;
         let mut locals = Vec::with_capacity(def.locals.len());
-        for l in &def.locals {
-            let v = self.eval(&l.expr, &locals);
+        for (i, l) in def.locals.iter().enumerate() {
+            let e = sel.pick(index, Some(i), None, &l.expr, l.erratum.as_ref());
+            let v = self.eval(e, &locals);
             locals.push(v);
         }
         let values: Vec<f64> = def
             .outputs
             .iter()
-            .map(|o| self.eval(&o.expr, &locals))
+            .enumerate()
+            .map(|(k, o)| {
+                let e = sel.pick(index, None, Some(k), &o.expr, o.erratum.as_ref());
+                self.eval(e, &locals)
+            })
             .collect();
         self.memo[index] = Some(values.clone());
         values
@@ -104,17 +155,23 @@ impl<'a> Evaluator<'a> {
         }
         let spec = self.spec;
         let def = &spec.defs[index];
+        let sel = self.printed;
         let mut locals = Vec::with_capacity(def.locals.len());
         let mut scales = Vec::with_capacity(def.locals.len());
-        for l in &def.locals {
-            let s = self.scale(&l.expr, &locals, &scales);
-            locals.push(self.eval(&l.expr, &locals));
+        for (i, l) in def.locals.iter().enumerate() {
+            let e = sel.pick(index, Some(i), None, &l.expr, l.erratum.as_ref());
+            let s = self.scale(e, &locals, &scales);
+            locals.push(self.eval(e, &locals));
             scales.push(s);
         }
         let values: Vec<f64> = def
             .outputs
             .iter()
-            .map(|o| self.scale(&o.expr, &locals, &scales))
+            .enumerate()
+            .map(|(k, o)| {
+                let e = sel.pick(index, None, Some(k), &o.expr, o.erratum.as_ref());
+                self.scale(e, &locals, &scales)
+            })
             .collect();
         self.memo_scale[index] = Some(values.clone());
         values

@@ -22,6 +22,8 @@ pub(crate) enum Tok {
     Eq,
     Semi,
     Comma,
+    /// A string in double quotes (the reason of an erratum).
+    Str(String),
     Eof,
 }
 
@@ -43,6 +45,7 @@ impl Tok {
             Tok::Eq => "`=`".into(),
             Tok::Semi => "`;`".into(),
             Tok::Comma => "`,`".into(),
+            Tok::Str(_) => "a string".into(),
             Tok::Eof => "the end of the file".into(),
         }
     }
@@ -67,6 +70,24 @@ pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
         let start = i;
         match c {
             b' ' | b'\t' | b'\n' | b'\r' => i += 1,
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                if i < bytes.len() && bytes[i] == b'"' {
+                    tokens.push(Token {
+                        tok: Tok::Str(text[start + 1..i].to_string()),
+                        span: span(start, i + 1),
+                    });
+                    i += 1;
+                } else {
+                    errors.push(Diagnostic::at(
+                        span(start, i),
+                        "unterminated string: a string ends with `\"` on the same line",
+                    ));
+                }
+            }
             b'#' => {
                 while i < bytes.len() && bytes[i] != b'\n' {
                     i += 1;

@@ -13,9 +13,9 @@ mod lexer;
 mod parser;
 mod syntax;
 
-pub use check::{Definition, Expr, Group, Local, MatrixDecl, Output, Spec};
+pub use check::{Definition, Erratum, Expr, Group, Local, MatrixDecl, Output, Spec};
 pub use diagnostic::{Diagnostic, Diagnostics};
-pub use eval::Evaluator;
+pub use eval::{Evaluator, Printed};
 pub use inputs::{GEOMETRY, INPUTS, InputDef, InputId, InputKind, TENSOR_ENTRIES, input_by_name};
 
 use std::path::Path;

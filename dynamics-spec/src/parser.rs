@@ -2,7 +2,7 @@
 
 use crate::diagnostic::{Diagnostic, Span};
 use crate::lexer::{Tok, Token};
-use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, WhereBlock};
+use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock};
 
 /// Parses the tokens of one file.
 pub(crate) fn parse(file: usize, tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
@@ -137,8 +137,8 @@ impl Parser<'_> {
         self.context = format!("{} ({})", name.text, label.text);
         if self.at(&Tok::Eq) {
             self.bump();
-            let expr = self.statement_expr()?;
-            return Ok(Item::Scalar { name, label, expr });
+            let value = self.statement_value()?;
+            return Ok(Item::Scalar { name, label, value });
         }
         self.expect(Tok::LBrace, "`=` or `{` after the equation number")?;
         let mut locals = None;
@@ -201,7 +201,7 @@ impl Parser<'_> {
                 let r = (|| {
                     let n = self.ident("a local name like `sigma1`")?;
                     self.expect(Tok::Eq, "`=` after the local name")?;
-                    let e = self.statement_expr()?;
+                    let e = self.statement_value()?;
                     Ok((n, e))
                 })();
                 match r {
@@ -227,12 +227,12 @@ impl Parser<'_> {
             None
         };
         self.expect(Tok::Eq, "`=` after the component name")?;
-        match self.statement_expr() {
-            Ok(expr) => {
+        match self.statement_value() {
+            Ok(value) => {
                 comps.push(Component {
                     axis: head,
                     label,
-                    expr,
+                    value,
                 });
                 Ok(())
             }
@@ -243,13 +243,90 @@ impl Parser<'_> {
                     kind: PExprKind::Num(0.0),
                     span: head.span,
                 };
+                let value = Value {
+                    expr,
+                    printed: None,
+                    reason: None,
+                };
                 comps.push(Component {
                     axis: head,
                     label,
-                    expr,
+                    value,
                 });
                 Err(stop)
             }
+        }
+    }
+
+    /// The right-hand side of a statement, through its `;`: an expression, or
+    /// `printed { expr } corrected { expr } because "reason"`.
+    fn statement_value(&mut self) -> PResult<Value> {
+        if !matches!(&self.peek().tok, Tok::Ident(w) if w == "printed") {
+            let expr = self.statement_expr()?;
+            return Ok(Value {
+                expr,
+                printed: None,
+                reason: None,
+            });
+        }
+        self.bump();
+        let printed = self.braced_expr("printed")?;
+        match &self.peek().tok {
+            Tok::Ident(w) if w == "corrected" => {
+                self.bump();
+            }
+            other => {
+                let (span, d) = (self.peek().span, other.describe());
+                return Err(self.error(
+                    span,
+                    format!("expected `corrected {{ ... }}` after the printed form, found {d}"),
+                ));
+            }
+        }
+        let expr = self.braced_expr("corrected")?;
+        let reason = match (
+            &self.peek().tok,
+            self.tokens.get(self.pos + 1).map(|t| &t.tok),
+        ) {
+            (Tok::Ident(w), Some(Tok::Str(r))) if w == "because" => {
+                let r = r.clone();
+                self.bump();
+                self.bump();
+                r
+            }
+            _ => {
+                let span = self.peek().span;
+                return Err(self.error(
+                    span,
+                    "expected `because \"...\"`: an erratum says why the printed form is wrong",
+                ));
+            }
+        };
+        self.expect(Tok::Semi, "`;` to end the equation")?;
+        Ok(Value {
+            expr,
+            printed: Some(printed),
+            reason: Some(reason),
+        })
+    }
+
+    /// `{ expr }`
+    fn braced_expr(&mut self, what: &str) -> PResult<PExpr> {
+        let open = self.expect(Tok::LBrace, &format!("`{{` to open the {what} form"))?;
+        let e = self.expr()?;
+        match self.peek().tok {
+            Tok::RBrace => {
+                self.bump();
+                Ok(e)
+            }
+            Tok::RParen => {
+                let span = self.peek().span;
+                Err(self.error(span, "unbalanced bracket: this `)` closes nothing"))
+            }
+            _ => Err(self.error(
+                open.span,
+                format!("the {what} form opened here is not closed with `}}`"),
+            )),
         }
     }
 

@@ -22,7 +22,7 @@ pub(crate) enum Item {
     Scalar {
         name: Name,
         label: Name,
-        expr: PExpr,
+        value: Value,
     },
     /// `omega4 (A.4) { where (..) {..} x = ..; y = ..; z = ..; }`
     Vector {
@@ -37,7 +37,19 @@ pub(crate) enum Item {
 #[derive(Clone, Debug)]
 pub(crate) struct WhereBlock {
     pub label: Name,
-    pub locals: Vec<(Name, PExpr)>,
+    pub locals: Vec<(Name, Value)>,
+}
+
+/// The right-hand side of a statement: an expression, or an erratum
+/// `printed { .. } corrected { .. } because "..."`.
+#[derive(Clone, Debug)]
+pub(crate) struct Value {
+    /// The expression in force (the corrected one, for an erratum).
+    pub expr: PExpr,
+    /// What the paper printed, if it differs.
+    pub printed: Option<PExpr>,
+    /// Why the printed form is wrong.
+    pub reason: Option<String>,
 }
 
 /// One component of a vector definition.
@@ -45,7 +57,7 @@ pub(crate) struct WhereBlock {
 pub(crate) struct Component {
     pub axis: Name,
     pub label: Option<Name>,
-    pub expr: PExpr,
+    pub value: Value,
 }
 
 /// A binary operator.
