@@ -253,6 +253,103 @@ impl Dag {
         }
     }
 
+    /// ∂node/∂q_j, where `is_var` says which input is q_j and `joint` is j. Results are
+    /// memoised in `memo` (one map per variable), so shared subterms differentiate once.
+    pub fn diff(
+        &mut self,
+        id: NodeId,
+        joint: u8,
+        is_var: &dyn Fn(InputId) -> bool,
+        memo: &mut HashMap<NodeId, NodeId>,
+    ) -> NodeId {
+        if let Some(&d) = memo.get(&id) {
+            return d;
+        }
+        let zero = self.constant(0.0);
+        let d = match self.node(id).clone() {
+            Node::Const(_) => zero,
+            Node::Input(i) => {
+                if is_var(i) {
+                    self.constant(1.0)
+                } else {
+                    zero
+                }
+            }
+            Node::SinQ(q) => {
+                if q == joint {
+                    self.trig_q(q, false)
+                } else {
+                    zero
+                }
+            }
+            Node::CosQ(q) => {
+                if q == joint {
+                    let s = self.trig_q(q, true);
+                    self.neg(s)
+                } else {
+                    zero
+                }
+            }
+            Node::Sin(a) | Node::Cos(a) => {
+                let da = self.diff(a, joint, is_var, memo);
+                let outer = if matches!(self.node(id), Node::Sin(_)) {
+                    self.intern(Node::Cos(a))
+                } else {
+                    let s = self.intern(Node::Sin(a));
+                    self.neg(s)
+                };
+                self.mul(&[outer, da])
+            }
+            Node::Add(ts) => {
+                let ds: Vec<NodeId> = ts
+                    .iter()
+                    .map(|&t| self.diff(t, joint, is_var, memo))
+                    .collect();
+                self.add(&ds)
+            }
+            Node::Mul(c, fs) => {
+                // Product rule: Σ_k c · f_k' · Π_{j≠k} f_j.
+                let coef = self.constant(f64::from_bits(c));
+                let mut terms = Vec::new();
+                for k in 0..fs.len() {
+                    let dk = self.diff(fs[k], joint, is_var, memo);
+                    if self.const_value(dk) == Some(0.0) {
+                        continue;
+                    }
+                    let mut factors = vec![coef, dk];
+                    factors.extend(
+                        fs.iter()
+                            .enumerate()
+                            .filter(|(j, _)| *j != k)
+                            .map(|(_, f)| *f),
+                    );
+                    terms.push(self.mul(&factors));
+                }
+                self.add(&terms)
+            }
+            Node::Pow(b, n) => {
+                let db = self.diff(b, joint, is_var, memo);
+                let k = self.constant(f64::from(n));
+                let p = self.pow(b, n - 1);
+                self.mul(&[k, p, db])
+            }
+            Node::Div(a, b) => {
+                // (a' b − a b') / b²
+                let (da, db) = (
+                    self.diff(a, joint, is_var, memo),
+                    self.diff(b, joint, is_var, memo),
+                );
+                let t1 = self.mul(&[da, b]);
+                let t2 = self.mul(&[a, db]);
+                let num = self.sub(t1, t2);
+                let den = self.pow(b, 2);
+                self.div(num, den)
+            }
+        };
+        memo.insert(id, d);
+        d
+    }
+
     /// The argument as Σ k_i q_i with integer k_i, if it is one.
     fn joint_combination(
         &self,
@@ -393,6 +490,27 @@ mod tests {
         let two = d.constant(2.0);
         let half = d.constant(0.5);
         assert_eq!(d.div(a, two), d.mul(&[half, a]));
+    }
+
+    #[test]
+    fn derivatives_follow_the_product_and_chain_rules() {
+        let mut d = Dag::default();
+        let none = |_: InputId| false;
+        let (s3, c3) = (d.trig_q(3, true), d.trig_q(3, false));
+        let p = x(&mut d, 40);
+        // d/dq3 (p s3 c3²) = p c3³ − 2 p s3² c3
+        let c3sq = d.pow(c3, 2);
+        let f = d.mul(&[p, s3, c3sq]);
+        let df = d.diff(f, 3, &none, &mut HashMap::new());
+        let c3cu = d.pow(c3, 3);
+        let a = d.mul(&[p, c3cu]);
+        let two = d.constant(-2.0);
+        let s3sq = d.pow(s3, 2);
+        let b = d.mul(&[two, p, s3sq, c3]);
+        assert_eq!(df, d.add(&[a, b]));
+        // Other joints do not contribute.
+        let d4 = d.diff(f, 4, &none, &mut HashMap::new());
+        assert_eq!(d.const_value(d4), Some(0.0));
     }
 
     #[test]

@@ -188,38 +188,226 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
         define_struct: true,
         outputs,
     };
-    let roots: Vec<_> = plan
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().copied())
-        .collect();
-    let tree = stats::tree(&dag, &roots);
-    let emitted = emit::emit(&dag, &plan);
-    let uses: proc_macro2::TokenStream = info.uses.parse().unwrap_or_default();
-    let body = emitted.tokens;
     let extra = if info.group == Group::BaseParams {
         base_params_arrays(&plan)
     } else {
         proc_macro2::TokenStream::new()
     };
+    Some(finish(
+        info.module,
+        info.summary,
+        info.uses,
+        &dag,
+        &plan,
+        written,
+        extra,
+    ))
+}
+
+/// Counts, emits and formats one function.
+fn finish(
+    module: &'static str,
+    summary: &str,
+    uses: &str,
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    written: OpCount,
+    extra: proc_macro2::TokenStream,
+) -> GeneratedFunction {
+    let roots: Vec<_> = plan
+        .outputs
+        .iter()
+        .flat_map(|o| o.nodes.iter().copied())
+        .collect();
+    let tree = stats::tree(dag, &roots);
+    let emitted = emit::emit(dag, plan);
+    let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
+    let body = emitted.tokens;
     let tokens = quote::quote! {
         #uses
         #body
         #extra
     };
-    let source = format_module(tokens, &format!("{}.", info.summary), &emitted.comments);
+    let source = format_module(tokens, &format!("{summary}."), &emitted.comments);
     let n_out = plan.outputs.iter().map(|o| o.nodes.len()).sum();
-    Some(GeneratedFunction {
-        module: info.module,
+    GeneratedFunction {
+        module,
         source,
         stats: FunctionStats {
-            name: info.function.to_string(),
+            name: plan.name.clone(),
             outputs: n_out,
             written,
             tree,
             emitted: emitted.ops,
         },
-    })
+    }
+}
+
+/// The partial derivatives ∂M_ab/∂q_i of the spec's M, and M itself, in one DAG.
+struct MassDerivatives {
+    dag: dag::Dag,
+    /// `d[i][a][b]` = ∂M_ab/∂q_{i+1}, symmetric in a, b.
+    d: [[[dag::NodeId; 6]; 6]; 6],
+    /// `(first label, last label, file)` of the M entries, for docs.
+    source: (String, String, String),
+}
+
+fn mass_derivatives(spec: &Spec) -> Option<MassDerivatives> {
+    let defs: Vec<(usize, &Definition)> = spec.group(Group::MassMatrix).collect();
+    if defs.len() != 21 {
+        return None;
+    }
+    let mut lowerer = lower::Lowerer::new(spec);
+    let zero = lowerer.dag.constant(0.0);
+    let mut m = [[zero; 6]; 6];
+    for (index, def) in &defs {
+        let b = def.name.as_bytes();
+        let (i, j) = (usize::from(b[1] - b'1'), usize::from(b[2] - b'1'));
+        let node = lowerer.definition(*index)[0];
+        m[i][j] = node;
+        m[j][i] = node;
+    }
+    let mut dag = lowerer.dag;
+    let mut d = [[[zero; 6]; 6]; 6];
+    for (i, di) in d.iter_mut().enumerate() {
+        let joint = i as u8 + 1;
+        let is_var = move |id: dynamics_spec::InputId| lower::joint_of(id) == Some(joint);
+        let mut memo = std::collections::HashMap::new();
+        for a in 0..6 {
+            for b in a..6 {
+                let v = dag.diff(m[a][b], joint, &is_var, &mut memo);
+                di[a][b] = v;
+                di[b][a] = v;
+            }
+        }
+    }
+    let file = defs[0]
+        .1
+        .location
+        .rsplit_once(':')
+        .map_or(String::new(), |(f, _)| f.to_string());
+    let source = (defs[0].1.label.clone(), defs[20].1.label.clone(), file);
+    Some(MassDerivatives { dag, d, source })
+}
+
+fn qd_node(dag: &mut dag::Dag, i: usize) -> dag::NodeId {
+    let id = dynamics_spec::InputId::of(dynamics_spec::InputKind::Qd(i as u8 + 1));
+    match id {
+        Some(id) => dag.input(id),
+        None => dag.constant(f64::NAN),
+    }
+}
+
+/// C(q, q̇) by the Christoffel symbols of the spec's M:
+/// C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i.
+fn generate_coriolis(spec: &Spec) -> Option<GeneratedFunction> {
+    let MassDerivatives {
+        mut dag,
+        d,
+        source: (first, last, file),
+    } = mass_derivatives(spec)?;
+    let half = dag.constant(0.5);
+    let mut outputs = Vec::new();
+    for k in 0..6 {
+        for j in 0..6 {
+            let mut terms = Vec::new();
+            for (i, di) in d.iter().enumerate() {
+                let inner = dag.add(&[di[k][j], d[j][k][i]]);
+                let c = dag.sub(inner, d[k][i][j]);
+                let qd = qd_node(&mut dag, i);
+                terms.push(dag.mul(&[half, c, qd]));
+            }
+            let node = dag.add(&terms);
+            let name = format!("C{}{}", k + 1, j + 1);
+            let printed = 74 + 6 * k + j;
+            outputs.push(OutputValue {
+                field: name.to_ascii_lowercase(),
+                nodes: vec![node],
+                doc: format!(
+                    " {name} of the Coriolis matrix, derived from M ({first})–({last}) by Christoffel symbols; printed as (B.{printed}), compared in ERRATA.md."
+                ),
+                comments: vec![format!("{name}: Christoffel symbols of M ({first})–({last}) {file}; printed (B.{printed})")],
+            });
+        }
+    }
+    let summary =
+        "The Coriolis matrix C(q, q̇), derived from the mass matrix by Christoffel symbols";
+    let plan = FunctionPlan {
+        name: "coriolis_matrix".into(),
+        doc: vec![
+            format!(" {summary}."),
+            String::new(),
+            " C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i, with M from".to_string(),
+            format!(" ({first})–({last}) of the appendix (`{file}`), differentiated symbolically by codegen."),
+            " With this C, Ṁ − 2C is skew-symmetric and C q̇ is the vector of Coriolis and centrifugal forces.".to_string(),
+            " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".to_string(),
+        ],
+        params: vec![Param::Q, Param::Qd, Param::BaseParams],
+        output_struct: "CoriolisMatrix".into(),
+        struct_doc: vec![" Outputs of [`coriolis_matrix`]: the entries of C, row-major.".into()],
+        define_struct: true,
+        outputs,
+    };
+    Some(finish(
+        "coriolis",
+        summary,
+        "use super::base_parameters::BaseParams;",
+        &dag,
+        &plan,
+        OpCount::default(),
+        proc_macro2::TokenStream::new(),
+    ))
+}
+
+/// Ṁ(q, q̇) = Σ_i ∂M/∂q_i q̇_i, upper triangle.
+fn generate_mass_matrix_dot(spec: &Spec) -> Option<GeneratedFunction> {
+    let MassDerivatives {
+        mut dag,
+        d,
+        source: (first, last, file),
+    } = mass_derivatives(spec)?;
+    let mut outputs = Vec::new();
+    for a in 0..6 {
+        for b in a..6 {
+            let mut terms = Vec::new();
+            for (i, di) in d.iter().enumerate() {
+                let qd = qd_node(&mut dag, i);
+                terms.push(dag.mul(&[di[a][b], qd]));
+            }
+            let node = dag.add(&terms);
+            let name = format!("M{}{}", a + 1, b + 1);
+            outputs.push(OutputValue {
+                field: name.to_ascii_lowercase(),
+                nodes: vec![node],
+                doc: String::new(),
+                comments: vec![format!("d/dt {name}: from M ({first})–({last}) {file}")],
+            });
+        }
+    }
+    let summary = "The time derivative Ṁ(q, q̇) of the mass matrix, upper triangle";
+    let plan = FunctionPlan {
+        name: "mass_matrix_dot".into(),
+        doc: vec![
+            format!(" {summary}."),
+            String::new(),
+            format!(" Ṁ = Σ_i ∂M/∂q_i q̇_i, with M from ({first})–({last}) (`{file}`), differentiated symbolically."),
+            " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".to_string(),
+        ],
+        params: vec![Param::Q, Param::Qd, Param::BaseParams],
+        output_struct: "MassMatrixUpper".into(),
+        struct_doc: Vec::new(),
+        define_struct: false,
+        outputs,
+    };
+    Some(finish(
+        "mass_matrix_dot",
+        summary,
+        "use super::base_parameters::BaseParams; use super::mass_matrix::MassMatrixUpper;",
+        &dag,
+        &plan,
+        OpCount::default(),
+        proc_macro2::TokenStream::new(),
+    ))
 }
 
 /// `BaseParams::NAMES`, `to_array` and `from_array`: the parameter vector of
@@ -299,8 +487,13 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
     let mut files = Vec::new();
     let mut all_stats = Vec::new();
     let mut modules = Vec::new();
-    for info in &GROUPS {
-        if let Some(f) = generate_group(spec, info) {
+    let derived = [generate_coriolis(spec), generate_mass_matrix_dot(spec)];
+    let functions = GROUPS
+        .iter()
+        .filter_map(|info| generate_group(spec, info))
+        .chain(derived.into_iter().flatten());
+    for f in functions {
+        {
             files.push(GeneratedFile {
                 path: format!("{GENERATED_DIR}/{}.rs", f.module),
                 contents: f.source,

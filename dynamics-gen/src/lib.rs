@@ -22,8 +22,10 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 /// The generated functions on plain arrays, as emitted by `cargo xtask regen`.
 pub mod raw {
     pub use crate::generated::base_parameters::{BaseParams, base_parameters};
+    pub use crate::generated::coriolis::{CoriolisMatrix, coriolis_matrix};
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};
     pub use crate::generated::mass_matrix::{MassMatrixUpper, mass_matrix_upper};
+    pub use crate::generated::mass_matrix_dot::mass_matrix_dot;
 }
 
 /// The joint-space inertia matrix M(q), symmetric (appendix B.1–B.22).
@@ -32,7 +34,33 @@ pub mod raw {
 /// [`base_parameters`] or from an identification.
 #[must_use]
 pub fn mass_matrix(q: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
-    let u = raw::mass_matrix_upper(&(*q).into(), p);
+    symmetric(&raw::mass_matrix_upper(&(*q).into(), p))
+}
+
+/// The Coriolis matrix C(q, q̇), with C q̇ the Coriolis and centrifugal forces.
+///
+/// Derived from the (corrected) M by Christoffel symbols, so Ṁ − 2C is skew-symmetric;
+/// the printed B.74–B.109 are compared with it in ERRATA.md.
+#[must_use]
+pub fn coriolis_matrix(q: &Vector6<f64>, qd: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
+    let c = raw::coriolis_matrix(&(*q).into(), &(*qd).into(), p);
+    Matrix6::new(
+        c.c11, c.c12, c.c13, c.c14, c.c15, c.c16, //
+        c.c21, c.c22, c.c23, c.c24, c.c25, c.c26, //
+        c.c31, c.c32, c.c33, c.c34, c.c35, c.c36, //
+        c.c41, c.c42, c.c43, c.c44, c.c45, c.c46, //
+        c.c51, c.c52, c.c53, c.c54, c.c55, c.c56, //
+        c.c61, c.c62, c.c63, c.c64, c.c65, c.c66,
+    )
+}
+
+/// The time derivative Ṁ(q, q̇) = Σ_i ∂M/∂q_i q̇_i of the mass matrix, symmetric.
+#[must_use]
+pub fn mass_matrix_dot(q: &Vector6<f64>, qd: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
+    symmetric(&raw::mass_matrix_dot(&(*q).into(), &(*qd).into(), p))
+}
+
+fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
     Matrix6::new(
         u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, //
         u.m12, u.m22, u.m23, u.m24, u.m25, u.m26, //

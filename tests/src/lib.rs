@@ -4,3 +4,4 @@
 pub mod oracle;
 pub mod reference;
 pub mod rng;
+pub mod verify;

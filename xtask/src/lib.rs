@@ -87,10 +87,10 @@ pub fn stats() -> Result<(), String> {
     Ok(())
 }
 
-/// `cargo xtask eval`: runs the `eval` binary of the test crate, which links the generated
-/// code. It is a separate binary so that xtask itself never depends on generated code
+/// Runs a binary of the test crate, which links the generated code and the physics
+/// reference. It is a separate binary so that xtask itself never depends on generated code
 /// (a broken generated file must not stop `cargo xtask regen` from building).
-pub fn eval() -> ExitCode {
+pub fn run_test_binary(name: &str, args: &[String]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let status = std::process::Command::new(cargo)
         .args([
@@ -100,14 +100,16 @@ pub fn eval() -> ExitCode {
             "--package",
             "dynamics-tests",
             "--bin",
-            "eval",
+            name,
+            "--",
         ])
+        .args(args)
         .current_dir(workspace_root())
         .status();
     match status {
         Ok(s) => ExitCode::from(s.code().map_or(1, |c| u8::try_from(c).unwrap_or(1))),
         Err(e) => {
-            eprintln!("cannot run the eval binary: {e}");
+            eprintln!("cannot run the {name} binary: {e}");
             ExitCode::from(1)
         }
     }

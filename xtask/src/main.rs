@@ -4,6 +4,8 @@
 //! - `check`: fail, writing nothing, if the generated files are stale.
 //! - `stats`: print the operation counts of every generated function.
 //! - `eval`: read one state as JSON on stdin, print the model's values as JSON.
+//! - `verify`: check every printed equation against the physics reference, write ERRATA.md
+//!   (`--check`: fail if it is stale).
 
 use std::process::ExitCode;
 
@@ -13,10 +15,11 @@ fn main() -> ExitCode {
         Some("regen") => xtask::generate(false),
         Some("check") => xtask::generate(true),
         Some("stats") => xtask::stats(),
-        Some("eval") => return xtask::eval(),
+        Some("eval") => return xtask::run_test_binary("eval", &[]),
+        Some("verify") => return xtask::run_test_binary("verify", &args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask <regen | check | stats | eval>\n\n  regen  regenerate dynamics-gen/src/generated from dynamics-spec/spec\n  check  fail if the generated files are stale (writes nothing)\n  stats  print operation counts per generated function\n  eval   read a state as JSON on stdin, print the model's values as JSON"
+                "usage: cargo xtask <regen | check | stats | eval | verify>\n\n  regen   regenerate dynamics-gen/src/generated from dynamics-spec/spec\n  check   fail if the generated files are stale (writes nothing)\n  stats   print operation counts per generated function\n  eval    read a state as JSON on stdin, print the model's values as JSON\n  verify  check every printed equation against the physics reference, write ERRATA.md (--check: fail if stale)"
             );
             return ExitCode::from(2);
         }

@@ -6,6 +6,10 @@
 #[rustfmt::skip]
 pub mod base_parameters;
 #[rustfmt::skip]
+pub mod coriolis;
+#[rustfmt::skip]
 pub mod kinematics;
 #[rustfmt::skip]
 pub mod mass_matrix;
+#[rustfmt::skip]
+pub mod mass_matrix_dot;
