@@ -23,6 +23,10 @@ pub enum Param {
     Inertials,
     /// `p: &BaseParams`
     BaseParams,
+    /// `pg: &GravityParams`
+    GravityParams,
+    /// `g0: f64`
+    GravityMagnitude,
 }
 
 /// One field of the output struct.
@@ -108,6 +112,11 @@ fn input_tokens(id: InputId) -> TokenStream {
             let f = format_ident!("p{}", k);
             quote!(p.#f)
         }
+        InputKind::GravityParam(k) => {
+            let f = format_ident!("pg{}", k);
+            quote!(pg.#f)
+        }
+        InputKind::GravityMagnitude => quote!(g0),
     }
 }
 
@@ -405,15 +414,17 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         let field = ident(&out.field);
         let mut vars = Vec::new();
         for (k, &node) in out.nodes.iter().enumerate() {
-            let var = if out.nodes.len() == 1 {
-                out.field.clone()
-            } else {
-                format!("{}_{}", out.field, ["x", "y", "z"][k])
+            let var = match out.nodes.len() {
+                1 => out.field.clone(),
+                3 => format!("{}_{}", out.field, ["x", "y", "z"][k]),
+                _ => format!("{}_{}", out.field, k + 1),
             };
             let var_ident = ident(&var);
             let value = e.operand(node, Ctx::Top);
             body.extend(quote!(let #var_ident = #value;));
-            comments.push((var, out.comments[k].clone()));
+            if let Some(c) = out.comments.get(k).filter(|c| !c.is_empty()) {
+                comments.push((var, c.clone()));
+            }
             vars.push(var_ident);
         }
         let doc = &out.doc;
@@ -426,8 +437,9 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             }
             struct_fields.push(quote!(#[doc = #doc] pub #field: f64));
         } else {
+            let n = vars.len();
             fields.push(quote!(#field: [#(#vars),*]));
-            struct_fields.push(quote!(#[doc = #doc] pub #field: [f64; 3]));
+            struct_fields.push(quote!(#[doc = #doc] pub #field: [f64; #n]));
         }
     }
 
@@ -438,6 +450,8 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         Param::Geometry => quote!(g: &Geometry),
         Param::Inertials => quote!(ip: &InertialParams),
         Param::BaseParams => quote!(p: &BaseParams),
+        Param::GravityParams => quote!(pg: &GravityParams),
+        Param::GravityMagnitude => quote!(g0: f64),
     });
     let fname = ident(&plan.name);
     let sname = ident(&plan.output_struct);

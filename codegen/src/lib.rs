@@ -7,6 +7,7 @@
 //! The output depends only on the spec: no hash-map order, clock or path reaches it.
 
 pub mod dag;
+mod derived;
 pub mod emit;
 pub mod lower;
 pub mod stats;
@@ -40,7 +41,7 @@ pub struct FunctionStats {
 }
 
 /// A generated function: its source (one module file) and its counts.
-pub struct GeneratedFunction {
+pub(crate) struct GeneratedFunction {
     /// Module name (the file is `dynamics-gen/src/generated/<module>.rs`).
     pub module: &'static str,
     /// Formatted source of the module.
@@ -65,7 +66,7 @@ struct GroupInfo {
     summary: &'static str,
 }
 
-const GROUPS: [GroupInfo; 3] = [
+const GROUPS: [GroupInfo; 5] = [
     GroupInfo {
         group: Group::BaseParams,
         module: "base_parameters",
@@ -92,6 +93,24 @@ const GROUPS: [GroupInfo; 3] = [
         params: &[Param::Q, Param::Qd, Param::Qdd, Param::Geometry],
         uses: "use crate::Geometry;",
         summary: "Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's",
+    },
+    GroupInfo {
+        group: Group::GravityParams,
+        module: "gravity_parameters",
+        function: "gravity_parameters",
+        output_struct: "GravityParams",
+        params: &[Param::Geometry, Param::Inertials],
+        uses: "use crate::{Geometry, InertialParams};",
+        summary: "The gravity parameters pg1, pg2, … (first moments of mass; derived here, not in the paper)",
+    },
+    GroupInfo {
+        group: Group::Gravity,
+        module: "gravity",
+        function: "gravity_torques",
+        output_struct: "GravityTorques",
+        params: &[Param::Q, Param::GravityParams, Param::GravityMagnitude],
+        uses: "use super::gravity_parameters::GravityParams;",
+        summary: "The gravity torques G(q) = ∂V/∂q for gravity g0 along base −z (derived here, not in the paper)",
     },
 ];
 
@@ -124,10 +143,19 @@ fn describe(def: &Definition) -> String {
         } else {
             format!("M{ij} of the inertia matrix")
         }
+    } else if let Some(k) = n.strip_prefix("pg") {
+        format!("Gravity parameter pg{k} (derived here, not in the paper)")
+    } else if let Some(i) = n.strip_prefix('G') {
+        format!("Gravity torque G{i} = ∂V/∂q{i} (derived here, not in the paper)")
     } else {
         format!("Base parameter p{idx}")
     };
-    format!(" {what}: appendix ({}), `{}`.", def.label, def.location)
+    let source = if def.label.starts_with('D') {
+        "derivation"
+    } else {
+        "appendix"
+    };
+    format!(" {what}: {source} ({}), `{}`.", def.label, def.location)
 }
 
 /// Lowers, optimises and emits the function of one group, if the spec has definitions of it.
@@ -188,7 +216,7 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
         define_struct: true,
         outputs,
     };
-    let extra = if info.group == Group::BaseParams {
+    let extra = if matches!(info.group, Group::BaseParams | Group::GravityParams) {
         base_params_arrays(&plan)
     } else {
         proc_macro2::TokenStream::new()
@@ -205,7 +233,7 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
 }
 
 /// Counts, emits and formats one function.
-fn finish(
+pub(crate) fn finish(
     module: &'static str,
     summary: &str,
     uses: &str,
@@ -241,173 +269,6 @@ fn finish(
             emitted: emitted.ops,
         },
     }
-}
-
-/// The partial derivatives ∂M_ab/∂q_i of the spec's M, and M itself, in one DAG.
-struct MassDerivatives {
-    dag: dag::Dag,
-    /// `d[i][a][b]` = ∂M_ab/∂q_{i+1}, symmetric in a, b.
-    d: [[[dag::NodeId; 6]; 6]; 6],
-    /// `(first label, last label, file)` of the M entries, for docs.
-    source: (String, String, String),
-}
-
-fn mass_derivatives(spec: &Spec) -> Option<MassDerivatives> {
-    let defs: Vec<(usize, &Definition)> = spec.group(Group::MassMatrix).collect();
-    if defs.len() != 21 {
-        return None;
-    }
-    let mut lowerer = lower::Lowerer::new(spec);
-    let zero = lowerer.dag.constant(0.0);
-    let mut m = [[zero; 6]; 6];
-    for (index, def) in &defs {
-        let b = def.name.as_bytes();
-        let (i, j) = (usize::from(b[1] - b'1'), usize::from(b[2] - b'1'));
-        let node = lowerer.definition(*index)[0];
-        m[i][j] = node;
-        m[j][i] = node;
-    }
-    let mut dag = lowerer.dag;
-    let mut d = [[[zero; 6]; 6]; 6];
-    for (i, di) in d.iter_mut().enumerate() {
-        let joint = i as u8 + 1;
-        let is_var = move |id: dynamics_spec::InputId| lower::joint_of(id) == Some(joint);
-        let mut memo = std::collections::HashMap::new();
-        for a in 0..6 {
-            for b in a..6 {
-                let v = dag.diff(m[a][b], joint, &is_var, &mut memo);
-                di[a][b] = v;
-                di[b][a] = v;
-            }
-        }
-    }
-    let file = defs[0]
-        .1
-        .location
-        .rsplit_once(':')
-        .map_or(String::new(), |(f, _)| f.to_string());
-    let source = (defs[0].1.label.clone(), defs[20].1.label.clone(), file);
-    Some(MassDerivatives { dag, d, source })
-}
-
-fn qd_node(dag: &mut dag::Dag, i: usize) -> dag::NodeId {
-    let id = dynamics_spec::InputId::of(dynamics_spec::InputKind::Qd(i as u8 + 1));
-    match id {
-        Some(id) => dag.input(id),
-        None => dag.constant(f64::NAN),
-    }
-}
-
-/// C(q, q̇) by the Christoffel symbols of the spec's M:
-/// C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i.
-fn generate_coriolis(spec: &Spec) -> Option<GeneratedFunction> {
-    let MassDerivatives {
-        mut dag,
-        d,
-        source: (first, last, file),
-    } = mass_derivatives(spec)?;
-    let half = dag.constant(0.5);
-    let mut outputs = Vec::new();
-    for k in 0..6 {
-        for j in 0..6 {
-            let mut terms = Vec::new();
-            for (i, di) in d.iter().enumerate() {
-                let inner = dag.add(&[di[k][j], d[j][k][i]]);
-                let c = dag.sub(inner, d[k][i][j]);
-                let qd = qd_node(&mut dag, i);
-                terms.push(dag.mul(&[half, c, qd]));
-            }
-            let node = dag.add(&terms);
-            let name = format!("C{}{}", k + 1, j + 1);
-            let printed = 74 + 6 * k + j;
-            outputs.push(OutputValue {
-                field: name.to_ascii_lowercase(),
-                nodes: vec![node],
-                doc: format!(
-                    " {name} of the Coriolis matrix, derived from M ({first})–({last}) by Christoffel symbols; printed as (B.{printed}), compared in ERRATA.md."
-                ),
-                comments: vec![format!("{name}: Christoffel symbols of M ({first})–({last}) {file}; printed (B.{printed})")],
-            });
-        }
-    }
-    let summary =
-        "The Coriolis matrix C(q, q̇), derived from the mass matrix by Christoffel symbols";
-    let plan = FunctionPlan {
-        name: "coriolis_matrix".into(),
-        doc: vec![
-            format!(" {summary}."),
-            String::new(),
-            " C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i, with M from".to_string(),
-            format!(" ({first})–({last}) of the appendix (`{file}`), differentiated symbolically by codegen."),
-            " With this C, Ṁ − 2C is skew-symmetric and C q̇ is the vector of Coriolis and centrifugal forces.".to_string(),
-            " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".to_string(),
-        ],
-        params: vec![Param::Q, Param::Qd, Param::BaseParams],
-        output_struct: "CoriolisMatrix".into(),
-        struct_doc: vec![" Outputs of [`coriolis_matrix`]: the entries of C, row-major.".into()],
-        define_struct: true,
-        outputs,
-    };
-    Some(finish(
-        "coriolis",
-        summary,
-        "use super::base_parameters::BaseParams;",
-        &dag,
-        &plan,
-        OpCount::default(),
-        proc_macro2::TokenStream::new(),
-    ))
-}
-
-/// Ṁ(q, q̇) = Σ_i ∂M/∂q_i q̇_i, upper triangle.
-fn generate_mass_matrix_dot(spec: &Spec) -> Option<GeneratedFunction> {
-    let MassDerivatives {
-        mut dag,
-        d,
-        source: (first, last, file),
-    } = mass_derivatives(spec)?;
-    let mut outputs = Vec::new();
-    for a in 0..6 {
-        for b in a..6 {
-            let mut terms = Vec::new();
-            for (i, di) in d.iter().enumerate() {
-                let qd = qd_node(&mut dag, i);
-                terms.push(dag.mul(&[di[a][b], qd]));
-            }
-            let node = dag.add(&terms);
-            let name = format!("M{}{}", a + 1, b + 1);
-            outputs.push(OutputValue {
-                field: name.to_ascii_lowercase(),
-                nodes: vec![node],
-                doc: String::new(),
-                comments: vec![format!("d/dt {name}: from M ({first})–({last}) {file}")],
-            });
-        }
-    }
-    let summary = "The time derivative Ṁ(q, q̇) of the mass matrix, upper triangle";
-    let plan = FunctionPlan {
-        name: "mass_matrix_dot".into(),
-        doc: vec![
-            format!(" {summary}."),
-            String::new(),
-            format!(" Ṁ = Σ_i ∂M/∂q_i q̇_i, with M from ({first})–({last}) (`{file}`), differentiated symbolically."),
-            " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".to_string(),
-        ],
-        params: vec![Param::Q, Param::Qd, Param::BaseParams],
-        output_struct: "MassMatrixUpper".into(),
-        struct_doc: Vec::new(),
-        define_struct: false,
-        outputs,
-    };
-    Some(finish(
-        "mass_matrix_dot",
-        summary,
-        "use super::base_parameters::BaseParams; use super::mass_matrix::MassMatrixUpper;",
-        &dag,
-        &plan,
-        OpCount::default(),
-        proc_macro2::TokenStream::new(),
-    ))
 }
 
 /// `BaseParams::NAMES`, `to_array` and `from_array`: the parameter vector of
@@ -487,11 +348,11 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
     let mut files = Vec::new();
     let mut all_stats = Vec::new();
     let mut modules = Vec::new();
-    let derived = [generate_coriolis(spec), generate_mass_matrix_dot(spec)];
+    let derived = derived::all(spec);
     let functions = GROUPS
         .iter()
         .filter_map(|info| generate_group(spec, info))
-        .chain(derived.into_iter().flatten());
+        .chain(derived);
     for f in functions {
         {
             files.push(GeneratedFile {

@@ -21,6 +21,15 @@ pub struct Lowerer<'a> {
 }
 
 impl<'a> Lowerer<'a> {
+    /// A lowerer that adds to an existing DAG.
+    pub fn with_dag(spec: &'a Spec, dag: Dag) -> Self {
+        Lowerer {
+            spec,
+            dag,
+            defs: vec![None; spec.defs.len()],
+        }
+    }
+
     /// A lowerer with an empty DAG.
     pub fn new(spec: &'a Spec) -> Self {
         Lowerer {

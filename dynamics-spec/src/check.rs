@@ -2,7 +2,7 @@
 //! used, every local used, no duplicate or missing definition, no cycle.
 
 use crate::diagnostic::{Diagnostic, Span};
-use crate::inputs::{InputId, InputKind, input_by_name};
+use crate::inputs::{InputId, InputKind, MAX_GRAVITY_PARAMS, input_by_name};
 use crate::syntax::{BinOp, Item, PExpr, PExprKind, Value};
 use std::collections::BTreeMap;
 
@@ -46,6 +46,10 @@ pub enum Group {
     BaseParams,
     /// Entries of C(q, q̇) (B.74–B.109).
     Coriolis,
+    /// Gravity parameters pg1, pg2, … (derived here, not in the paper).
+    GravityParams,
+    /// Gravity torques G1…G6 = ∂V/∂q (derived here, not in the paper).
+    Gravity,
 }
 
 impl Group {
@@ -84,8 +88,20 @@ impl Group {
         {
             return Ok((Group::BaseParams, false));
         }
+        if let Some(rest) = name.strip_prefix("pg")
+            && digits(rest)
+            && idx(rest).is_some_and(|k| (1..=u32::from(MAX_GRAVITY_PARAMS)).contains(&k))
+        {
+            return Ok((Group::GravityParams, false));
+        }
+        if let Some(rest) = name.strip_prefix('G')
+            && digits(rest)
+            && idx(rest).is_some_and(|i| (1..=6).contains(&i))
+        {
+            return Ok((Group::Gravity, false));
+        }
         Err(format!(
-            "unknown definition name `{name}`: expected omega1…omega6, eps1…eps6, aS1…aS6, aST, M11…M66, C11…C66 or p1…p51 (no p8)"
+            "unknown definition name `{name}`: expected omega1…omega6, eps1…eps6, aS1…aS6, aST, M11…M66, C11…C66, p1…p51 (no p8), pg1…pg{MAX_GRAVITY_PARAMS} or G1…G6"
         ))
     }
 
@@ -97,6 +113,8 @@ impl Group {
             Group::MassMatrix => matches!(kind, Q(_) | BaseParam(_)),
             Group::Coriolis => matches!(kind, Q(_) | Qd(_) | BaseParam(_)),
             Group::BaseParams => matches!(kind, Geometry(_) | Mass(_) | Inertia(..)),
+            Group::GravityParams => matches!(kind, Geometry(_) | Mass(_)),
+            Group::Gravity => matches!(kind, Q(_) | GravityParam(_) | GravityMagnitude),
         }
     }
 
@@ -106,6 +124,8 @@ impl Group {
             Group::MassMatrix => "M depends on q1…q6 and p1…p51",
             Group::Coriolis => "C depends on q, qd and p1…p51",
             Group::BaseParams => "base parameters depend on geometry, masses and inertia tensors",
+            Group::GravityParams => "gravity parameters depend on geometry and masses",
+            Group::Gravity => "G depends on q1…q6, the gravity parameters pg and g0",
         }
     }
 
@@ -126,6 +146,8 @@ impl Group {
             Group::Coriolis => (1..=6)
                 .flat_map(|i| (1..=6).map(move |j| format!("C{i}{j}")))
                 .collect(),
+            Group::GravityParams => (1..=MAX_GRAVITY_PARAMS).map(|k| format!("pg{k}")).collect(),
+            Group::Gravity => (1..=6).map(|i| format!("G{i}")).collect(),
             Group::BaseParams => (1..=51)
                 .filter(|&k| k != 8)
                 .map(|k| format!("p{k}"))
@@ -245,12 +267,22 @@ impl Spec {
             Group::MassMatrix,
             Group::BaseParams,
             Group::Coriolis,
+            Group::GravityParams,
+            Group::Gravity,
         ] {
             if !self.defs.iter().any(|d| d.group == group) {
                 continue;
             }
-            let missing: Vec<_> = group
-                .required_names()
+            let mut required = group.required_names();
+            if group == Group::GravityParams {
+                // As many gravity parameters as the derivation needs, numbered from 1.
+                let last = required
+                    .iter()
+                    .rposition(|n| self.get(n).is_some())
+                    .unwrap_or(0);
+                required.truncate(last + 1);
+            }
+            let missing: Vec<_> = required
                 .into_iter()
                 .filter(|n| self.get(n).is_none())
                 .collect();
@@ -274,7 +306,37 @@ impl Spec {
                 )));
             }
         }
+        // Every gravity parameter that G uses is defined.
+        let mut used = std::collections::BTreeSet::new();
+        for d in self.defs.iter().filter(|d| d.group == Group::Gravity) {
+            for o in &d.outputs {
+                collect_inputs(&o.expr, &mut used);
+            }
+        }
+        for id in used {
+            if let InputKind::GravityParam(k) = id.kind()
+                && self.get(&format!("pg{k}")).is_none()
+            {
+                diags.push(Diagnostic::global(format!(
+                    "G uses pg{k}, which is not defined"
+                )));
+            }
+        }
         diags
+    }
+}
+
+fn collect_inputs(e: &Expr, out: &mut std::collections::BTreeSet<InputId>) {
+    match e {
+        Expr::Input(id) => {
+            out.insert(*id);
+        }
+        Expr::Num(_) | Expr::Local(_) | Expr::Def(_) => {}
+        Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => collect_inputs(a, out),
+        Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+            collect_inputs(a, out);
+            collect_inputs(b, out);
+        }
     }
 }
 

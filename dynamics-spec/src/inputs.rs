@@ -18,7 +18,14 @@ pub enum InputKind {
     Inertia(u8, u8),
     /// Base parameter p_k.
     BaseParam(u8),
+    /// Gravity parameter pg_k (derived here, not in the paper).
+    GravityParam(u8),
+    /// The magnitude g0 of gravity, along base −z.
+    GravityMagnitude,
 }
+
+/// How many gravity parameters `pg1`, `pg2`, … the language knows.
+pub const MAX_GRAVITY_PARAMS: u8 = 16;
 
 /// Names of the geometric constants, as written in the spec.
 pub const GEOMETRY: [&str; 14] = [
@@ -81,6 +88,10 @@ fn build_inputs() -> Vec<InputDef> {
             push(format!("p{k}"), InputKind::BaseParam(k));
         }
     }
+    for k in 1..=MAX_GRAVITY_PARAMS {
+        push(format!("pg{k}"), InputKind::GravityParam(k));
+    }
+    push("g0".to_string(), InputKind::GravityMagnitude);
     v
 }
 

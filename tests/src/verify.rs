@@ -36,6 +36,9 @@ pub enum Verdict {
     Wrong,
     /// A base parameter that no entry of M uses, so M cannot check it.
     Unused,
+    /// A printed entry of C that differs from C derived from the corrected M. The
+    /// generated C is the derived one, so the printed form is recorded, not used.
+    Differs,
 }
 
 impl Verdict {
@@ -45,6 +48,7 @@ impl Verdict {
             Verdict::Corrected => "**erratum**, corrected",
             Verdict::Wrong => "**DISAGREES**",
             Verdict::Unused => "unused",
+            Verdict::Differs => "**erratum**, not used (C is derived from M)",
         }
     }
 }
@@ -64,6 +68,8 @@ pub struct Row {
     pub corrected: f64,
     /// For an erratum: (printed text, corrected text, reason).
     pub erratum: Option<(String, String, String)>,
+    /// The generated value is derived (C from M), not this equation's corrected form.
+    pub derived: bool,
 }
 
 /// Everything ERRATA.md reports.
@@ -203,6 +209,7 @@ fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
                 printed: worst_local_printed[i],
                 corrected,
                 erratum: erratum_texts(l.erratum.as_ref()),
+                derived: false,
             });
         }
         for (o, out) in def.outputs.iter().enumerate() {
@@ -214,6 +221,7 @@ fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
                 printed: worst_out_printed[o],
                 corrected: worst_out[o],
                 erratum: erratum_texts(out.erratum.as_ref()),
+                derived: false,
             });
         }
     }
@@ -379,6 +387,7 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
             printed: m_printed[n],
             corrected: m_corrected[n],
             erratum: erratum_texts(def.outputs[0].erratum.as_ref()),
+            derived: false,
         });
     }
     for (n, (d, k)) in params.iter().enumerate() {
@@ -398,6 +407,7 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
             printed: p_printed[n],
             corrected: p_corrected[n],
             erratum: erratum_texts(def.outputs[0].erratum.as_ref()),
+            derived: false,
         });
     }
     for (i, j) in equal_pairs.unwrap_or_default() {
@@ -405,6 +415,53 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
             BaseParams::NAMES[i].to_string(),
             BaseParams::NAMES[j].to_string(),
         ));
+    }
+}
+
+/// Each printed entry of C against C derived from the corrected M (the generated
+/// `coriolis_matrix`, itself checked against the reference: C q̇ = bias, Ṁ − 2C skew).
+fn coriolis_rows(spec: &Spec, report: &mut Report) {
+    let entries: Vec<(usize, usize, usize)> = spec
+        .group(Group::Coriolis)
+        .map(|(d, def)| {
+            let b = def.name.as_bytes();
+            (d, usize::from(b[1] - b'1'), usize::from(b[2] - b'1'))
+        })
+        .collect();
+    if entries.is_empty() {
+        return;
+    }
+    let data = samples(0xC0);
+    let mut worst = vec![0.0f64; entries.len()];
+    for s in &data {
+        let p = dynamics_gen::base_parameters(&s.g, &s.ip);
+        let c = dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &p);
+        let scale = c.amax();
+        let mut ev = Evaluator::new(spec);
+        set_joints(&mut ev, &s.q, &s.qd, &[0.0; 6]);
+        set_base_params(&mut ev, &p);
+        ev.use_printed(Printed::All);
+        for (n, (d, i, j)) in entries.iter().enumerate() {
+            let v = ev.eval_def(*d).first().copied().unwrap_or(f64::NAN);
+            worst[n] = worst[n].max(rel(v - c[(*i, *j)], scale));
+        }
+    }
+    for (n, (d, ..)) in entries.iter().enumerate() {
+        let def = &spec.defs[*d];
+        let agrees = worst[n] <= AGREE;
+        report.rows.push(Row {
+            label: def.label.clone(),
+            what: def.name.clone(),
+            verdict: if agrees {
+                Verdict::Agrees
+            } else {
+                Verdict::Differs
+            },
+            printed: worst[n],
+            corrected: 0.0,
+            erratum: None,
+            derived: true,
+        });
     }
 }
 
@@ -481,6 +538,7 @@ pub fn verify(spec: &Spec) -> Report {
     let mut report = Report::default();
     kinematics_rows(spec, &mut report.rows);
     mass_rows(spec, &mut report);
+    coriolis_rows(spec, &mut report);
     report.ocr = ocr_repairs(spec);
     report
 }
@@ -518,10 +576,11 @@ pub fn markdown(report: &Report) -> String {
     );
     let _ = writeln!(
         s,
-        "Summary: {} printed equations; {} agree as printed, {} are errata of the paper (corrected in the spec), {} still disagree, {} base parameters are unused by M; {} OCR repairs (below, not errors of the paper).\n",
+        "Summary: {} printed equations; {} agree as printed, {} are errata of the paper (corrected in the spec), {} printed entries of C differ from C derived from M, {} still disagree, {} base parameters are unused by M; {} OCR repairs (below, not errors of the paper).\n",
         report.rows.len(),
         count(Verdict::Agrees),
         count(Verdict::Corrected),
+        count(Verdict::Differs),
         count(Verdict::Wrong),
         count(Verdict::Unused),
         report.ocr.len()
@@ -541,7 +600,11 @@ pub fn markdown(report: &Report) -> String {
             r.what,
             r.verdict.text(),
             fmt_res(r.printed),
-            fmt_res(r.corrected),
+            if r.derived {
+                "derived from M".to_string()
+            } else {
+                fmt_res(r.corrected)
+            },
             why
         );
     }

@@ -65,6 +65,15 @@ fn eval_prints_the_library_values() {
         }
     }
     assert_eq!(v["p"]["p51"].as_f64(), Some(p.p51));
+    let qd = nalgebra::Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6);
+    let c = dynamics_gen::coriolis_matrix(&q.into(), &qd, &p);
+    let bias = c * qd;
+    for i in 0..6 {
+        assert_eq!(v["c"][i].as_f64(), Some(bias[i]), "c[{i}]");
+        for j in 0..6 {
+            assert_eq!(v["C"][i][j].as_f64(), Some(c[(i, j)]), "C[{i}][{j}]");
+        }
+    }
     assert_eq!(v["omega"].as_array().map(Vec::len), Some(6));
     assert_eq!(v["a_tool"].as_array().map(Vec::len), Some(3));
 

@@ -3,7 +3,7 @@
 //!
 //! Input: `{"q":[6], "qd":[6], "qdd":[6], "geometry":{"a1",…}, "masses":{"m1",…,"mT"},
 //! "inertia":{"I1":{"xx",…},…,"IT"}}`, or `"p":{"p1",…}` instead of masses and inertia.
-//! Output: `{"p":{…}, "M":[[6]×6], "omega":[[3]×6], "epsilon":[[3]×6], "a_com":[[3]×6],
+//! Output: `{"p":{…}, "M":[[6]×6], "C":[[6]×6], "c":[6] (= C q̇), "omega":[[3]×6], "epsilon":[[3]×6], "a_com":[[3]×6],
 //! "a_tool":[3]}`. Bad JSON or a missing key: a message naming it on stderr, exit code 2.
 
 use dynamics_gen::{BaseParams, Geometry, InertiaTensor, InertialParams};
@@ -48,6 +48,9 @@ fn run(text: &str) -> Result<Value, String> {
         None => dynamics_gen::base_parameters(&g, &inertials(root)?),
     };
     let m = dynamics_gen::mass_matrix(&q.into(), &p);
+    let qd_v = nalgebra::Vector6::from(qd);
+    let c = dynamics_gen::coriolis_matrix(&q.into(), &qd_v, &p);
+    let bias = c * qd_v;
     let k = dynamics_gen::link_kinematics(&q.into(), &qd.into(), &qdd.into(), &g);
     let rows = |v: &[nalgebra::Vector3<f64>]| {
         v.iter()
@@ -61,6 +64,8 @@ fn run(text: &str) -> Result<Value, String> {
     Ok(json!({
         "p": p_out,
         "M": (0..6).map(|i| (0..6).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "C": (0..6).map(|i| (0..6).map(|j| c[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "c": bias.iter().copied().collect::<Vec<_>>(),
         "omega": rows(&k.omega),
         "epsilon": rows(&k.epsilon),
         "a_com": rows(&k.a_com),
