@@ -188,7 +188,19 @@ impl Dag {
             }
             match self.split_coefficient(item) {
                 (c, None) => constant += c,
-                (c, Some(rest)) => *terms.entry(rest).or_default() += c,
+                (c, Some(rest)) => {
+                    if let Node::Add(ts) = self.node(rest).clone() {
+                        // k·(a + b) inside a sum is k·a + k·b: distributing a constant is
+                        // what lets `S − S` cancel when one S was flattened and one not.
+                        let k = self.constant(c);
+                        for t in ts.iter().rev() {
+                            let scaled = self.mul(&[k, *t]);
+                            stack.push(scaled);
+                        }
+                    } else {
+                        *terms.entry(rest).or_default() += c;
+                    }
+                }
             }
         }
         let mut out = Vec::with_capacity(terms.len() + 1);
@@ -471,6 +483,17 @@ mod tests {
         let sum = d.add(&[ab, ba]);
         let two = d.constant(2.0);
         assert_eq!(sum, d.mul(&[two, ab]));
+    }
+
+    #[test]
+    fn a_scaled_sum_cancels_against_its_flattened_terms() {
+        let mut d = Dag::default();
+        let (a, b, c) = (x(&mut d, 0), x(&mut d, 1), x(&mut d, 2));
+        let ab = d.add(&[a, b]);
+        let abc = d.add(&[ab, c]);
+        // (a + b + c) − (a + b) = c, with the subtracted sum kept whole as −1·(a + b).
+        let r = d.sub(abc, ab);
+        assert_eq!(r, c);
     }
 
     #[test]

@@ -8,17 +8,44 @@ use crate::{GeneratedFunction, dag, finish, lower};
 use dynamics_spec::{Definition, Group, InputId, InputKind, Spec};
 
 /// Every derived function the spec allows (C and Ṁ need M; the rest also need G).
-pub(crate) fn all(spec: &Spec) -> Vec<GeneratedFunction> {
-    [
+pub(crate) fn all(spec: &Spec) -> Result<Vec<GeneratedFunction>, String> {
+    let regressor = generate_regressor(spec).transpose()?;
+    Ok([
         generate_coriolis(spec),
         generate_mass_matrix_dot(spec),
         generate_torques(spec, Torques::Inverse),
         generate_torques(spec, Torques::Bias),
-        generate_regressor(spec),
+        regressor,
     ]
     .into_iter()
     .flatten()
-    .collect()
+    .collect())
+}
+
+/// The first parameter input (p_k or pg_k) that `id` depends on, if any.
+fn parameter_in(dag: &dag::Dag, id: dag::NodeId) -> Option<InputId> {
+    let mut stack = vec![id];
+    let mut seen = std::collections::HashSet::new();
+    while let Some(n) = stack.pop() {
+        if !seen.insert(n) {
+            continue;
+        }
+        match dag.node(n) {
+            dag::Node::Input(i)
+                if matches!(
+                    i.kind(),
+                    InputKind::BaseParam(_) | InputKind::GravityParam(_)
+                ) =>
+            {
+                return Some(*i);
+            }
+            dag::Node::Sin(a) | dag::Node::Cos(a) | dag::Node::Pow(a, _) => stack.push(*a),
+            dag::Node::Div(a, b) => stack.extend([*a, *b]),
+            dag::Node::Add(v) | dag::Node::Mul(_, v) => stack.extend(v.iter().copied()),
+            _ => {}
+        }
+    }
+    None
 }
 
 /// Which torque function to emit.
@@ -138,7 +165,7 @@ fn generate_torques(spec: &Spec, which: Torques) -> Option<GeneratedFunction> {
 
 /// The identification regressor Y(q, q̇, q̈) with τ = Y π, π = (p1…p51, pg1…): column k is
 /// ∂τ/∂π_k, taken symbolically from the DAG of τ (τ is linear in π).
-fn generate_regressor(spec: &Spec) -> Option<GeneratedFunction> {
+fn generate_regressor(spec: &Spec) -> Option<Result<GeneratedFunction, String>> {
     let mut md = mass_derivatives(spec)?;
     let g = gravity_nodes(spec, &mut md)?;
     let tau = torque_nodes(&mut md, &g, true);
@@ -157,10 +184,21 @@ fn generate_regressor(spec: &Spec) -> Option<GeneratedFunction> {
     let mut rows = Vec::new();
     for (k, &t) in tau.iter().enumerate() {
         let mut row = Vec::with_capacity(params.len());
-        for (_, id) in &params {
+        for (name, id) in &params {
             let target = *id;
             let is_var = move |i: InputId| i == target;
-            row.push(dag.diff(t, 0, &is_var, &mut std::collections::HashMap::new()));
+            let column = dag.diff(t, 0, &is_var, &mut std::collections::HashMap::new());
+            // τ must be linear in the parameters, or there is no regressor: a product of
+            // two parameters in the spec (a transcription slip) is reported, not emitted.
+            if let Some(other) = parameter_in(dag, column) {
+                return Some(Err(format!(
+                    "τ{} is not linear in the parameters: ∂τ{}/∂{name} still depends on {}; look for a product of parameters in M or G",
+                    k + 1,
+                    k + 1,
+                    other.name()
+                )));
+            }
+            row.push(column);
         }
         rows.push(OutputValue {
             field: format!("y{}", k + 1),
@@ -173,7 +211,7 @@ fn generate_regressor(spec: &Spec) -> Option<GeneratedFunction> {
             comments: Vec::new(),
         });
     }
-    let n = params.len();
+    let n = proc_macro2::Literal::usize_unsuffixed(params.len());
     let names: Vec<&str> = params.iter().map(|(n, _)| n.as_str()).collect();
     let extra = quote::quote! {
         /// Number of columns of the regressor: the base parameters, then the gravity parameters.
@@ -196,7 +234,7 @@ fn generate_regressor(spec: &Spec) -> Option<GeneratedFunction> {
         define_struct: true,
         outputs: rows,
     };
-    Some(finish(
+    Some(Ok(finish(
         "regressor",
         summary,
         "",
@@ -204,7 +242,7 @@ fn generate_regressor(spec: &Spec) -> Option<GeneratedFunction> {
         &plan,
         OpCount::default(),
         extra,
-    ))
+    )))
 }
 
 /// The partial derivatives ∂M_ab/∂q_i of the spec's M, and M itself, in one DAG.

@@ -437,7 +437,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             }
             struct_fields.push(quote!(#[doc = #doc] pub #field: f64));
         } else {
-            let n = vars.len();
+            let n = Literal::usize_unsuffixed(vars.len());
             fields.push(quote!(#field: [#(#vars),*]));
             struct_fields.push(quote!(#[doc = #doc] pub #field: [f64; #n]));
         }
@@ -457,10 +457,16 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     let sname = ident(&plan.output_struct);
     let fdoc = plan.doc.iter().map(|d| quote!(#[doc = #d]));
     let sdoc = plan.struct_doc.iter().map(|d| quote!(#[doc = #d]));
+    // `Default` exists for arrays of up to 32 elements only.
+    let default = if plan.outputs.iter().all(|o| o.nodes.len() <= 32) {
+        quote!(Default,)
+    } else {
+        TokenStream::new()
+    };
     let struct_def = if plan.define_struct {
         quote! {
             #(#sdoc)*
-            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            #[derive(Clone, Copy, Debug, #default PartialEq)]
             pub struct #sname { #(#struct_fields),* }
         }
     } else {

@@ -274,7 +274,7 @@ pub(crate) fn finish(
 /// `BaseParams::NAMES`, `to_array` and `from_array`: the parameter vector of
 /// identification, in the order of the paper.
 fn base_params_arrays(plan: &FunctionPlan) -> proc_macro2::TokenStream {
-    let n = plan.outputs.len();
+    let n = proc_macro2::Literal::usize_unsuffixed(plan.outputs.len());
     let names: Vec<&str> = plan.outputs.iter().map(|o| o.field.as_str()).collect();
     let fields: Vec<proc_macro2::Ident> = names
         .iter()
@@ -344,11 +344,15 @@ fn format_module(
 }
 
 /// Every generated file, in a fixed order, and the operation counts of each function.
-pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
+///
+/// # Errors
+/// A spec that cannot be generated although it checks, such as an M that is not linear
+/// in the base parameters (then there is no regressor).
+pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>), String> {
     let mut files = Vec::new();
     let mut all_stats = Vec::new();
     let mut modules = Vec::new();
-    let derived = derived::all(spec);
+    let derived = derived::all(spec)?;
     let functions = GROUPS
         .iter()
         .filter_map(|info| generate_group(spec, info))
@@ -377,7 +381,7 @@ pub fn generate(spec: &Spec) -> (Vec<GeneratedFile>, Vec<FunctionStats>) {
         contents: mod_rs,
     });
     files.sort_by(|a, b| a.path.cmp(&b.path));
-    (files, all_stats)
+    Ok((files, all_stats))
 }
 
 /// The source of one group's module alone (for focused tests and snapshots).

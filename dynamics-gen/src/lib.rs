@@ -10,11 +10,18 @@
 //! Numbers: every function is branch-free. A NaN or infinite input propagates to the
 //! outputs that depend on it (and only to those); no function panics.
 
+mod dynamics;
 #[rustfmt::skip]
 mod generated;
 mod types;
 
+pub use dynamics::{
+    DynamicParams, DynamicsError, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics,
+    regressor,
+};
 pub use generated::base_parameters::{BaseParams, base_parameters};
+pub use generated::gravity_parameters::{GravityParams, gravity_parameters};
+pub use generated::regressor::{REGRESSOR_LEN, REGRESSOR_PARAMS};
 pub use types::{Geometry, InertiaTensor, InertialParams};
 
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -22,10 +29,15 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 /// The generated functions on plain arrays, as emitted by `cargo xtask regen`.
 pub mod raw {
     pub use crate::generated::base_parameters::{BaseParams, base_parameters};
+    pub use crate::generated::bias_forces::{BiasForces, bias_forces};
     pub use crate::generated::coriolis::{CoriolisMatrix, coriolis_matrix};
+    pub use crate::generated::gravity::{GravityTorques, gravity_torques};
+    pub use crate::generated::gravity_parameters::{GravityParams, gravity_parameters};
+    pub use crate::generated::inverse_dynamics::{InverseDynamics, inverse_dynamics};
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};
     pub use crate::generated::mass_matrix::{MassMatrixUpper, mass_matrix_upper};
     pub use crate::generated::mass_matrix_dot::mass_matrix_dot;
+    pub use crate::generated::regressor::{REGRESSOR_LEN, REGRESSOR_PARAMS, Regressor, regressor};
 }
 
 /// The joint-space inertia matrix M(q), symmetric (appendix B.1–B.22).

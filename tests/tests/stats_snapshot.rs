@@ -4,6 +4,6 @@
 #[test]
 fn operation_counts() {
     let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-    let (_, stats) = codegen::generate(&spec);
+    let (_, stats) = codegen::generate(&spec).unwrap_or_else(|e| panic!("{e}"));
     insta::assert_snapshot!(codegen::stats_table(&stats));
 }

@@ -19,7 +19,7 @@ fn load_spec() -> Result<dynamics_spec::Spec, String> {
 /// stale, writing nothing (the rust-analyzer `ensure_file_contents` pattern).
 pub fn generate(check: bool) -> Result<(), String> {
     let spec = load_spec()?;
-    let (files, _) = codegen::generate(&spec);
+    let (files, _) = codegen::generate(&spec)?;
     let root = workspace_root();
     let mut stale = Vec::new();
     for f in &files {
@@ -82,7 +82,7 @@ pub fn generate(check: bool) -> Result<(), String> {
 /// Prints the operation-count table.
 pub fn stats() -> Result<(), String> {
     let spec = load_spec()?;
-    let (_, stats) = codegen::generate(&spec);
+    let (_, stats) = codegen::generate(&spec)?;
     print!("{}", codegen::stats_table(&stats));
     Ok(())
 }

@@ -94,1189 +94,967 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5 * c6;
-    let t1 = c3 * c3;
-    let t2 = c3 * s5 * c6;
-    let t3 = 2.0 * c3 * s3 * s5 * c6;
+    let t0 = c2 * c2;
+    let t1 = c4 * c5 * c6;
+    let t2 = c3 * c3;
+    let t3 = t2 * s4 * s6;
     let t4 = s4 * c6;
-    let t5 = c3 * c5;
+    let t5 = c4 * c5 * s6 + t4;
     let t6 = c4 * c4;
     let t7 = c5 * c5;
-    let t8 = c6 * c6;
-    let t9 = s3 * c4 * c5 * c6;
-    let t10 = c3 * c4 * c5;
-    let t11 = 2.0 * t7 * c6 * s6;
-    let t12 = s6 * s6;
-    let t13 = -2.0 * c6 * s6;
-    let t14 = s2 * c3 * s5 * c6;
-    let t15 = s2 * c3 * s5 * s6;
-    let t16 = s2 * s3 * c4 * c5 * s6;
-    let t17 = c4 * s6;
-    let t18 = c3 * s4 * s6;
-    let t19 = c4 * c6;
-    let t20 = s5 * s5;
-    let t21 = c3 * c4 * c5 * c6;
-    let t22 = c3 * s4 * c6;
-    let t23 = s3 * s3;
-    let t24 = -s3 * c4 * s5;
-    let t25 = t5 + t24;
-    let t26 = c2 * c4 * c6;
-    let t27 = s3 * s4 * c5 * c6;
-    let t28 = c3 * s4 * c5 * c6;
-    let t29 = -c3 * c4 * c6;
-    let t30 = s3 * s4 * s6;
-    let t31 = -s3 * s4 * s6;
-    let t32 = c3 * c4 * t7 * t8;
-    let t33 = -s3 * c4 * c5 * c6;
-    let t34 = -s3 * s4 * c6;
-    let t35 = s3 * c4 * c5;
-    let t36 = -s3 * c4 * c5 * s6;
-    let t37 = s3 * s4 * c5 * s6;
-    let t38 = -s3 * s4 * c5 * s6;
-    let t39 = s3 * c4 * c6 + t38;
-    let t40 = -c3 * s5;
-    let t41 = -2.0 * c3 * c4 * c5 * s5 * c6 * s6;
-    let t42 = s2 * c4 * c5 * c6 - s2 * s4 * s6;
-    let t43 = s2 * c4 * c5;
-    let t44 = -c3 * s4 * s6;
-    let t45 = t21 + t44;
-    let t46 = c3 * c4 * c5 * s6;
-    let t47 = -s4 * s6;
-    let t48 = t0 + t47;
-    let t49 = -c4 * c5 * s6;
-    let t50 = c3 * c4 * s5 * c6;
-    let t51 = -c3 * c4 * s5 * s6;
-    let t52 = s3 * c4 * s6;
-    let t53 = -s3 * s5 * s6;
-    let t54 = t22 + t46 + t53;
-    let t55 = -c3 * c4 * c5 * c6;
-    let t56 = c3 * c4 * c6 - c3 * s4 * c5 * s6;
-    let t57 = t28 + c3 * c4 * s6;
-    let t58 = -s4 * c5 * s6;
-    let t59 = t19 + t58;
-    let t60 = t17 + s4 * c5 * c6;
-    let t61 = c2 * c3 * c4 * c5 * c6;
-    let t62 = c2 * s3 * s5;
-    let t63 = -c2 * s3 * s5 * s6;
-    let t64 = s2 * s3 * s4 * c6;
-    let t65 = c2 * c3 * c4 * c5 * s6;
-    let t66 = c2 * c3 * s4 * c6;
-    let t67 = c2 * c3 + s2 * s3;
-    let t68 = s2 * c3 - c2 * s3;
-    let t69 = c2 * c3 * c5 * c6;
-    let t70 = s2 * c3 * c4 * s5 * c6;
-    let t71 = s2 * s3 * c5 * c6;
-    let t72 = c2 * c3 * c5 * s6;
-    let t73 = s2 * s3 * c5 * s6;
-    let t74 = c2 * s3 * c4 * s5;
-    let t75 = -c2 * s3 * c4 * s5 * s6;
-    let t76 = s2 * c3 * c4 * s5 * s6;
-    let t77 = c2 * s3 * c4 * c5 * c6;
-    let t78 = s2 * c3 * s4 * c6;
-    let t79 = c2 * c3 * s5 * s6;
-    let t80 = s2 * c3 * c4 * c5 * s6;
-    let t81 = c2 * c3 * s5 * c6;
-    let t82 = c2 * s3 * s4 * s6;
-    let t83 = -c2 * s3 * s4 * s6;
-    let t84 = s2 * c3 * s4 * s6;
-    let t85 = s2 * s3 * s5 * c6;
-    let t86 = -s2 * c3 * c4 * c5 * c6;
-    let t87 = s4 * s4;
-    let t88 = c4 * c5 * s6 + t4;
-    let t89 = -2.0 * p.p1 * c2 * s2
-        + 2.0 * p.p16 * (t82 - 2.0 * c2 * c3 * s5 * c6 - 2.0 * c2 * s3 * c4 * c5 * c6)
-        + 2.0 * p.p17 * (t79 + 2.0 * c2 * s3 * c4 * c5 * s6 + 2.0 * c2 * s4 * c6)
-        + 2.0 * p.p18 * c2 * c3 * c5 + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3
-        - 2.0 * p.p21 * c2 * s3 * c4 * t20 * c6 - 2.0 * p.p24 * s2 + p.p28 * c2
-        + 2.0 * p.p49 * s2 * s2 - 2.0 * p.p49 * c2 * c2;
-    let t90 = -p.p45 * s2;
-    let t91 = -p.p46 * c2;
-    let t92 = -s2 * c4 * s6;
-    let t93 = t92 - s2 * c5 * c6;
-    let t94 = -p.p16 * t93;
-    let t95 = -s2 * s4 * c5 * s6;
-    let t96 = -s2 * c4 * c6 + t95;
-    let t97 = -p.p17 * t96;
-    let t98 = p.p18 * s2 * s4 * s5;
-    let t99 = p.p15 * c2 * c4 * s5;
-    let t100 = p.p16 * (c2 * c4 * c5 * c6 - c2 * s4 * s6);
-    let t101 = c2 * c4 * c5 * s6;
-    let t102 = -p.p17 * (c2 * s4 * c6 + t101);
-    let t103 = p.p15 * c2 * s4 * c5;
-    let t104 = -p.p16 * c2 * s4 * s5 * c6;
-    let t105 = p.p17 * c2 * s4 * s5 * s6;
-    let t106 = p.p16 * (t26 - p.p16 * c2 * s4 * c5 * s6);
-    let t107 = c2 * s4 * c5 * c6;
-    let t108 = -p.p17 * (c2 * c4 * s6 + t107);
-    let t109 = t82 + s2 * c3 * c4 * c5 * c6 - s2 * s3 * s5 * c6 - c2 * s3 * c4 * c5 * c6
-        - s2 * c3 * s4 * s6 - c2 * c3 * s5 * c6;
-    let t110 = p.p16 * t109;
-    let t111 = c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6 + t79 + s2 * s3 * s5 * s6
-        - s2 * c3 * c4 * c5 * s6;
-    let t112 = p.p17 * t111;
-    let t113 = s2 * s3 * c4 * c5;
-    let t114 = c2 * c3 * c5 + s2 * s3 * c5 + t113 - c2 * s3 * c4 * s5;
-    let t115 = p.p18 * t114;
-    let t116 = c2 * s3 - s2 * c3;
-    let t117 = p.p19 * t116;
-    let t118 = p.p20 * t67;
-    let t119 = s4 * c5 * s6 * t67 - c4 * c6 * t67;
-    let t120 = p.p17 * t119;
-    let t121 = c4 * s6 * t67 + s4 * c5 * c6 * t67;
-    let t122 = -p.p16 * t121;
-    let t123 = -p.p38 * s4 * s5 * t67;
-    let t124 = -s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-        - c2 * s3 * c5 * c6;
-    let t125 = p.p16 * t124;
-    let t126 = s2 * c3 * c5 * s6;
-    let t127 = -s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-        + c2 * c3 * c4 * s5 * s6;
-    let t128 = p.p17 * t127;
-    let t129 = s2 * c3 * s5 + c2 * c3 * c4 * c5 + t113 - c2 * s3 * s5;
-    let t130 = p.p18 * t129;
-    let t131 = -s2 * s3 * c4 * c5 * c6 + c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6
-        - s2 * s3 * s4 * c6 - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6
-        - c2 * c3 * c4 * c5 * s6;
-    let t132 = p.p16 * t131;
-    let t133 = s2 * s3 * s4 * s6 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-        + c2 * c3 * s4 * s6 - s2 * c3 * s5 * c6;
-    let t134 = p.p17 * t133;
-    let t135 = -s2 * s3 * s5 * s6;
-    let t136 = -s3 * c5;
-    let t137 = p.p5
-        * (-2.0 * c3 * s3 + 4.0 * c3 * s3 * s4 * s6 + 2.0 * s3 * s5 * c6
-            + 2.0 * t23 * s5 * c6 - 2.0 * t1 * s5 * c6 - 2.0 * t23 * s5 * s6
-            + 2.0 * t1 * s5 * s6)
-        + 2.0 * p.p6
-            * (4.0 * c3 * s3 * c4 * c5 * s6 + 4.0 * c3 * s3 * s4 * c6
-                - 2.0 * s3 * s5 * s6)
-        + 2.0 * p.p7 * (t1 * c5 - 2.0 * c3 * s3 * c4 * s5 - t23 * c5)
-        + p.p11
-            * (-t23 * c4 * s6 + t1 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-                + 4.0 * c3 * s3 * c5 * s5 * s6 + 2.0 * c3 * s3 * t6 * c5 * s5 * s6
-                + 4.0 * t23 * c4 * t7 * s6 - 4.0 * t1 * c4 * t7 * s6
-                + 2.0 * t23 * s4 * c5 * c6 - 2.0 * t1 * s4 * c5 * c6)
-        + p.p12
-            * (-s3 * t6 * t7 * t8 + 4.0 * c3 * s3 * t8 - 2.0 * c3 * s3 * t7 * t8
-                - 2.0 * c3 * s3 * t6 * t8 + 2.0 * t23 * c4 * c5 * s5 * t8
-                - 2.0 * t1 * c4 * c5 * s5 * t8 - 2.0 * t23 * s4 * s5 * c6 * s6
-                + 2.0 * t1 * s4 * s5 * c6 * s6 + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6
-                - 2.0 * c3 * c4 * c5 * c6)
-        + p.p13
-            * (-2.0 * c3 * s3 * t7 - 2.0 * c3 * s3 * t6 * t7 + t23 * c4 * c5 * s5
-                - t1 * c4 * c5 * s5)
-        + p.p14
-            * (-4.0 * t23 * c4 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * c5 * s5 * c6 * s6
-                + 4.0 * c3 * s3 * t6 * t7 * c6 * s6 + 4.0 * c3 * s3 * t7 * c6 * s6
-                + 8.0 * c3 * s3 * c4 * s4 * c5 * t8 - 4.0 * t23 * s4 * s5 * t8
-                + 4.0 * t1 * s4 * s5 * t8 - 8.0 * c3 * s3 * c6 * s6)
-        + 2.0 * p.p15
-            * (-2.0 * c3 * s3 * t6 * c5 * s5 * c6
-                - 2.0 * c3 * s3 * t6 * c5 * s5 * t8 * s6 - 2.0 * c3 * s3 * c5 * s5 * c6
-                + t23 * s4 * c5 * s6 - t1 * s4 * c5 * s6
-                + 2.0 * c3 * s3 * c4 * s4 * s5 * s6 - t23 * c4 * t7 * c6
-                + t1 * c4 * t7 * c6)
-        + 2.0 * p.p16 * (t84 + 2.0 * s2 * s3 * s5 * c6 - 2.0 * s2 * c3 * c4 * c5 * c6)
-        + 2.0 * p.p17 * (t135 + 2.0 * s2 * c3 * c4 * c5 * s6)
-        - 2.0 * p.p18 * s2 * s3 * c5 + 2.0 * p.p19 * s2 * c3 - 2.0 * p.p20 * s2 * s3
-        + 2.0 * p.p21
-            * (t1 * s4 * s6 + t3 + t46 - t23 * s4 * s6 - s2 * c3 * c4 * t20 * c6
-                + t23 * c4 * c5 * c6 - t1 * c4 * c5 * c6)
-        + 2.0 * p.p22
-            * (t1 * c4 * c5 * s6 + t1 * s4 * c6 - t23 * c4 * c5 * s6
-                - 2.0 * c3 * s3 * s5 * s6 - t23 * s4 * c6) + 2.0 * p.p23 * c3 * s4 * s6
-        + 2.0 * p.p24 * c3 * s4 * c6
-        + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t23 * c4 * s5 - t1 * c4 * s5)
-        - 2.0 * p.p27 * t23 + 2.0 * p.p27 * t1 - p.p29 * s3 - p.p30 * s3 + p.p31 * c3
-        + 2.0 * p.p32 * (t136 - c3 * c4 * s5)
-        - 2.0 * p.p33 * (-2.0 * c3 * s3 * c4 * s4 * c5 - t23 * s4 * s5 + t1 * s4 * s5)
-        + 2.0 * p.p34 * c3 * s3 * t6
-        + p.p40
-            * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t6 * c5 * s5
-                + 4.0 * t23 * c4 * t7 - 4.0 * t1 * c4 * t7)
-        + 2.0 * p.p41 * (-t23 * s4 * c5 + t1 * s4 * c5 - 4.0 * c3 * s3 * c4 * s4 * s5)
-        + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t23 * s4
-        + 2.0 * p.p43 * t1 * s4 + 2.0 * p.p48 * t23 * c4 - 2.0 * p.p48 * t1 * c4;
-    let t138 = t27 + t28 + t52;
-    let t139 = p.p5 * t138;
-    let t140 = p.p7 * s3 * s4 * s5;
-    let t141 = p.p6 * t39;
-    let t142 = -s3 * s5 * c6;
-    let t143 = t44 + t55 + t142 + c3 * s4 * t7 * s6 + 2.0 * s3 * t6 * s5 * c6
-        + s3 * c4 * s4 * t7 * t8 - s3 * c4 * s4 * c5 * s5 * s6;
-    let t144 = p.p11 * t143;
-    let t145 = c3 * c4 * s5 * c6 * s6;
-    let t146 = -s3 * c5 * c6 * s6 + t145 + 2.0 * s3 * t6 * c5 * c6 * s6
-        + s3 * c4 * s4 * t8 + c3 * s4 * c5 * s5 * t8;
-    let t147 = p.p12 * t146;
-    let t148 = c3 * s4 * c5 * s5 + s3 * c4 * s4 * t7;
-    let t149 = p.p13 * t148;
-    let t150 = t50 - 2.0 * s3 * c5 * t8 + 4.0 * s3 * t6 * c5 * t8
-        - 2.0 * c3 * s4 * c5 * s5 * c6 * s6 - 3.0 * s3 * c4 * s4 * c6 * s6;
-    let t151 = p.p14 * t150;
-    let t152 = -c3 * s4 * c6;
-    let t153 = -c3 * c4 * c5 * s6;
-    let t154 = t53 + 2.0 * s3 * t6 * s5 * s6 - c3 * s4 * t7 * c6 + t152 + t153
-        + 2.0 * s3 * c4 * s4 * c5 * s5 * c6;
-    let t155 = p.p15 * t154;
-    let t156 = p.p21 * c3 * c4 * s6;
-    let t157 = p.p22 * t56;
-    let t158 = p.p25 * c3 * s4 * s5;
-    let t159 = c3 * c4 * s5 + t136;
-    let t160 = p.p33 * t159;
-    let t161 = -p.p34 * s3 * c4 * s4;
-    let t162 = c3 * s4 * c5 - 2.0 * s3 * c4 * s4 * c5 * s5;
-    let t163 = 2.0 * p.p40 * t162;
-    let t164 = t10 + s3 * s5 - 2.0 * s3 * t6 * s5;
-    let t165 = p.p41 * t164;
-    let t166 = -p.p50 * s3;
-    let t167 = -p.p44 * c3;
-    let t168 = 2.0 * p.p42 * s3 * t6;
-    let t169 = p.p43 * c3 * c4;
-    let t170 = p.p48 * c3 * s4;
-    let t171 = 2.0 * p.p33 * s3 * t6 * c5;
-    let t172 = p.p5 * (t21 + t152);
-    let t173 = -p.p6 * (t46 + t152);
-    let t174 = p.p7 * c3 * c4 * s5;
-    let t175 = p.p11
-        * (t52 - 2.0 * s3 * s4 * c5 * c6 - 2.0 * c3 * c5 * s5 * s6
-            - 2.0 * s3 * c4 * t7 * s6);
-    let t176 = -s3 * c4 * c5 * s5 * t8;
-    let t177 = p.p12 * (t176 - c3 * t8 + c3 * t7 * t8 + s3 * s4 * s5 * c6 * s6);
-    let t178 = p.p13 * (c3 * t7 - s3 * c4 * c5 * s5);
-    let t179 = 2.0 * p.p14
-        * (2.0 * c3 * c6 * s6 + 2.0 * s3 * s4 * s5 * t8 - 2.0 * c3 * t7 * c6 * s6
-            + 2.0 * s3 * c4 * c5 * s5 * c6 * s6);
-    let t180 = p.p15 * (t38 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t7 * c6);
-    let t181 = p.p21 * (t30 + t33);
-    let t182 = t34 + t36;
-    let t183 = -p.p22 * t182;
-    let t184 = p.p22 * t182;
-    let t185 = -p.p25 * s3 * c4 * s5;
-    let t186 = p.p25 * s3 * c4 * s5;
-    let t187 = p.p33 * s3 * s4 * s5;
-    let t188 = -p.p48 * s3 * c4;
-    let t189 = p.p48 * s3 * c4;
-    let t190 = -p.p35 * c3;
-    let t191 = 2.0 * p.p40 * (-s3 * c4 * t7 - 2.0 * c3 * c5 * s5);
-    let t192 = p.p41 * s3 * s4 * c5;
-    let t193 = p.p43 * s3 * s4;
-    let t194 = p.p6 * c3 * s4 * s5 * s6;
-    let t195 = -p.p5 * c3 * s4 * s5 * c6;
-    let t196 = p.p7 * c3 * s4 * c5;
-    let t197 = -p.p11 * (2.0 * c3 * c5 * c6 - s3 * c4 * s5 * c6);
-    let t198 = s3 * c4 * c5 * c6 * s6;
-    let t199 = p.p12 * (t176 + c3 * s5 * c6 * s6 + t198);
-    let t200 = p.p14
-        * (c3 * s5 * t8 - 2.0 * s3 * s4 * c6 * s6 + 2.0 * s3 * c4 * c5 * t8);
-    let t201 = s3 * c4 * s5 * s6;
-    let t202 = p.p15 * (t201 - c3 * c5 * s6);
-    let t203 = p.p21 * s3 * s4 * s5 * c6;
-    let t204 = -p.p22 * s3 * s4 * s5 * s6;
-    let t205 = p.p22 * s3 * s4 * s5 * s6;
-    let t206 = -p.p25 * s3 * s4 * c5;
-    let t207 = p.p25 * s3 * s4 * c5;
-    let t208 = p.p33 * c3 * s5;
-    let t209 = p.p33 * s3 * c4 * c5;
-    let t210 = -p.p36 * s3 * s4;
-    let t211 = p.p41 * t25;
-    let t212 = p.p5 * t56;
-    let t213 = -p.p6 * t57;
-    let t214 = p.p6 * t57;
-    let t215 = -c3 * s5 * s6;
-    let t216 = p.p11 * (t34 + t36 + t215);
-    let t217 = p.p15 * (t2 + t9 + t31);
-    let t218 = -s3 * c4 * c6;
-    let t219 = p.p21 * (t37 + t218);
-    let t220 = -s3 * s4 * c5 * c6;
-    let t221 = -s3 * c4 * s6;
-    let t222 = t220 + t221;
-    let t223 = -p.p22 * t222;
-    let t224 = p.p22 * t222;
-    let t225 = -p.p37 * t25;
-    let t226 = t77 + t81 + t83 + t84 + t85 + t86;
-    let t227 = p.p16 * t226;
-    let t228 = -c2 * c3 * s5 * s6;
-    let t229 = -c2 * s3 * c4 * c5 * s6;
-    let t230 = -c2 * s3 * s4 * c6;
-    let t231 = t5 + t78 + t135 + t228 + t229 + t230;
-    let t232 = p.p17 * t231;
-    let t233 = -s2 * s3 * c5;
-    let t234 = -c2 * c3 * c5;
-    let t235 = -c2 * c3 * c4 * c5;
-    let t236 = -s2 * c3 * c4 * s5;
-    let t237 = t233 + t234 + t235 + t236;
-    let t238 = p.p18 * t237;
-    let t239 = p.p19 * t68;
-    let t240 = -s2 * s3 - c2 * c3;
-    let t241 = p.p20 * t240;
-    let t242 = p.p17 * (s4 * c5 * s6 * t240 - c4 * c6 * t240);
-    let t243 = -p.p16 * (c4 * s6 * t240 + s4 * c5 * c6 * t240);
-    let t244 = -p.p38 * s4 * s5 * t240;
-    let t245 = s2 * s3 * c4 * s5 * c6 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6
-        - s2 * c3 * c5 * c6;
-    let t246 = p.p16 * t245;
-    let t247 = -c2 * s3 * c5 * s6;
-    let t248 = -c2 * c3 * c4 * s5 * s6;
-    let t249 = p.p17 * (t126 + t247 + t248 - s2 * s3 * c4 * s5 * s6);
-    let t250 = -s2 * s3 * c4 * c5;
-    let t251 = -s2 * c3 * s5;
-    let t252 = p.p18 * (t62 + t235 + t250 + t251);
-    let t253 = p.p16 * (t15 + t16 + t61 + t63 + t64 + t65 + t66);
-    let t254 = -c2 * s3 * s5 * c6;
-    let t255 = -c2 * c3 * s4 * s6;
-    let t256 = -s2 * s3 * s4 * s6;
-    let t257 = p.p17 * (t14 + s2 * s3 * c4 * c5 * c6 + t254 + t255 + t256);
-    let t258 = 4.0 * p.p15 * c3 * s3 * c5 * s5 * c6;
-    let t259 = -c3 * s3 * s4 * s6;
-    let t260 = s2 * s3 * c4 * s6;
-    let t261 = c3 * s3 * c4 * c6;
-    let t262 = p.p5 * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t1 * c4 * s6)
-        + 2.0 * p.p6
-            * (t58 + 2.0 * c4 * c6 + 2.0 * t1 * s4 * c5 * s6 - 2.0 * t1 * c4 * c6)
-        + 2.0 * p.p7 * (-t1 * s4 * s5 + 2.0 * s4 * s5)
-        + p.p11
-            * (t259 + t1 * t87 * s5 * c6 - t1 * t6 * s5 * c6
-                + 2.0 * t1 * c4 * s4 * c5 * s5 * s6 + 4.0 * c3 * s3 * s4 * t7 * s6
-                - 2.0 * c3 * s3 * c4 * c5 * c6)
-        + p.p12
-            * (2.0 * s3 * s4 * c5 * c6 - 2.0 * c3 * c4 * s4 * t7 * t8
-                - 2.0 * t1 * c4 * s4 * t8 + 2.0 * c3 * s3 * s4 * c5 * s5 * t8
-                + 2.0 * c3 * s3 * c4 * s5 * c6 * s6 + 2.0 * t1 * t87 * c5 * c6 * s6
-                - 2.0 * t1 * t6 * c5 * c6 * s6)
-        + p.p13 * (-2.0 * t1 * c4 * s4 * t7 + c3 * s3 * s4 * c5 * s5)
-        + p.p14
-            * (-4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-                + 4.0 * t1 * c4 * s4 * t7 * c6 * s6 + 4.0 * t1 * t87 * c5 * t8
-                - 4.0 * t1 * t6 * c5 * t8 + 4.0 * c3 * s3 * c4 * s5 * t8)
-        + 2.0 * p.p15
-            * (-2.0 * t1 * c4 * s4 * c5 * s5 * c6
-                - 2.0 * t1 * c4 * s4 * c5 * s5 * t8 * s6 - c3 * s3 * c4 * c5 * s6
-                + t1 * t87 * s5 * s6 - t1 * t6 * s5 * s6 - c3 * s3 * s4 * t7 * c6)
-        + 2.0 * p.p16 * (t260 + 2.0 * s2 * s3 * s4 * c5 * c6)
-        + 2.0 * p.p17 * (-2.0 * s2 * s3 * s4 * c5 * s6 + 2.0 * s2 * c4 * c6)
-        + 2.0 * p.p21
-            * (c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6 + t38
-                + s2 * s3 * s4 * t20 * c6)
-        + 2.0 * p.p22 * (-c3 * s3 * s4 * c5 * s6 + t261) + 2.0 * p.p23 * s3 * c4 * s6
-        + 2.0 * p.p24 * s3 * c4 * c6 + 2.0 * p.p25 * c3 * s3 * s4 * s5
-        + 2.0 * p.p32 * s3 * s4 * s5
-        - 2.0 * p.p33 * (t1 * t6 * c5 + c3 * s3 * c4 * s5 - t1 * t87 * c5)
-        + 2.0 * p.p34 * t1 * c4 * s4
-        + p.p40 * (4.0 * t1 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t7)
-        + 2.0 * p.p41 * (c3 * s3 * c4 * c5 - 2.0 * t1 * t87 * s5 + 2.0 * t1 * t6 * s5)
-        + 2.0 * p.p42 * t1 * t87 - 2.0 * p.p42 * t1 * t6 + 2.0 * p.p43 * c3 * s3 * c4
-        + 2.0 * p.p48 * c3 * s3 * s4;
-    let t263 = p.p16 * c2 * s4 * s6;
-    let t264 = -p.p17 * (t101 - c2 * s4 * c6);
-    let t265 = -p.p18 * c2 * c4 * s5;
-    let t266 = p.p5 * (t9 + t18 + t55);
-    let t267 = -p.p7 * c3 * c4 * s5;
-    let t268 = p.p6 * (t22 + t46);
-    let t269 = p.p11
-        * (t27 + s3 * c4 * t7 * s6 + t221 + 4.0 * c3 * c4 * s4 * s5 * c6
-            + c3 * t87 * t7 * t8 - c3 * t6 * t7 * t8 - c3 * t87 * c5 * s5 * s6
-            + c3 * t6 * c5 * s5 * s6);
-    let t270 = p.p12
-        * (s3 * c4 * c5 * s5 * t8 - s3 * s4 * s5 * c6 * s6
-            + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t87 * t8 - c3 * t6 * t8);
-    let t271 = p.p13 * (s3 * c4 * c5 * s5 + c3 * t87 * t7 - c3 * t6 * t7);
-    let t272 = -s3 * s4 * s5 * c6;
-    let t273 = p.p14
-        * (t272 + 8.0 * c3 * c4 * s4 * c5 * t8 - 2.0 * s3 * c4 * c5 * s5 * c6 * s6
-            - 3.0 * c3 * t87 * c6 * s6 + 3.0 * c3 * t6 * c6 * s6);
-    let t274 = p.p15
-        * (t37 + t218 + 4.0 * c3 * c4 * s4 * s5 * s6 - s3 * c4 * t7 * c6
-            + 2.0 * c3 * t87 * c5 * s5 * c6 - 2.0 * c3 * t6 * c5 * s5 * c6);
-    let t275 = -p.p21 * s3 * s4 * s6;
-    let t276 = -p.p33 * s3 * s4 * s5;
-    let t277 = -p.p34 * c3 * t87;
-    let t278 = p.p34 * c3 * t6;
-    let t279 = 2.0 * p.p40 * (t35 - 2.0 * c3 * t87 * c5 * s5 + 2.0 * c3 * t6 * c5 * s5);
-    let t280 = p.p41 * (-s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5);
-    let t281 = 4.0 * p.p42 * c3 * c4 * s4;
-    let t282 = -p.p43 * s3 * s4;
-    let t283 = 4.0 * p.p33 * c3 * c4 * s4 * c5;
-    let t284 = t218 + t220;
-    let t285 = p.p5 * t284;
-    let t286 = t38 + t218;
-    let t287 = -p.p6 * t286;
-    let t288 = -p.p7 * s3 * s4 * s5;
-    let t289 = t18 + 2.0 * c3 * c4 * c5 * c6 - 2.0 * c3 * s4 * t7 * s6;
-    let t290 = p.p11 * t289;
-    let t291 = -c3 * s4 * c5 * s5 * t8;
-    let t292 = t291 - c3 * c4 * s5 * c6 * s6;
-    let t293 = p.p12 * t292;
-    let t294 = -p.p13 * c3 * s4 * c5 * s5;
-    let t295 = -2.0 * c3 * c4 * s5 * t8 + 2.0 * c3 * s4 * c5 * s5 * c6 * s6;
-    let t296 = 2.0 * p.p14 * t295;
-    let t297 = -s2 * s4 * s5;
-    let t298 = t46 + c3 * s4 * t7 * c6 + t297;
-    let t299 = p.p15 * t298;
-    let t300 = t92 - s2 * s4 * c5 * c6;
-    let t301 = p.p16 * t300;
-    let t302 = s2 * c4 * c6 + t95;
-    let t303 = -p.p17 * t302;
-    let t304 = -c3 * s4 * c5 * c6 - c3 * c4 * s6;
-    let t305 = p.p21 * t304;
-    let t306 = -p.p22 * t56;
-    let t307 = -s4 * c5 * c6;
-    let t308 = t307 - c4 * s6;
-    let t309 = p.p23 * t308;
-    let t310 = t47 + s4 * c5 * s6;
-    let t311 = p.p24 * t310;
-    let t312 = -p.p25 * c3 * s4 * s5;
-    let t313 = -2.0 * p.p32 * s4 * s5;
-    let t314 = -p.p33 * c3 * c4 * s5;
-    let t315 = p.p33 * c3 * c4 * s5;
-    let t316 = -p.p48 * c3 * s4;
-    let t317 = -2.0 * p.p40 * c3 * s4 * t7;
-    let t318 = -p.p41 * c3 * c4 * c5;
-    let t319 = -p.p43 * c3 * c4;
-    let t320 = p.p6 * s3 * c4 * s5 * s6;
-    let t321 = -p.p5 * s3 * c4 * s5 * c6;
-    let t322 = p.p7 * s3 * c4 * c5;
-    let t323 = p.p11 * c3 * s4 * s5 * c6;
-    let t324 = p.p12 * (t291 + c3 * s4 * c5 * c6 * s6);
-    let t325 = p.p14 * (2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t8);
-    let t326 = p.p15 * (t43 + c3 * s4 * s5 * s6);
-    let t327 = -p.p21 * c3 * c4 * s5 * c6;
-    let t328 = -p.p16 * s2 * c4 * s5 * c6;
-    let t329 = p.p17 * s2 * c4 * s5 * s6;
-    let t330 = p.p22 * c3 * c4 * s5 * s6;
-    let t331 = -p.p23 * c4 * s5 * c6;
-    let t332 = p.p24 * c4 * s5 * s6;
-    let t333 = p.p25 * c3 * c4 * c5;
-    let t334 = p.p32 * c4 * c5;
-    let t335 = p.p33 * c3 * s4 * c5;
-    let t336 = p.p36 * c3 * c4;
-    let t337 = -p.p41 * c3 * s4 * s5;
-    let t338 = p.p41 * c3 * s4 * s5;
-    let t339 = p.p5 * t182;
-    let t340 = -p.p6 * (t9 + t31);
-    let t341 = p.p11 * t56;
-    let t342 = p.p15 * t57;
-    let t343 = -s2 * s4 * c6;
-    let t344 = p.p16 * (t343 - p.p16 * s2 * c4 * c5 * s6);
-    let t345 = -p.p17 * t42;
-    let t346 = t152 + t153;
-    let t347 = p.p21 * t346;
-    let t348 = -p.p22 * t45;
-    let t349 = t49 - s4 * c6;
-    let t350 = p.p23 * t349;
-    let t351 = -p.p24 * t48;
-    let t352 = p.p37 * c3 * s4 * s5;
-    let t353 = p.p16
-        * (t260 + s2 * s3 * s4 * c5 * c6 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6);
-    let t354 = p.p17 * (s2 * s3 * c4 * c6 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6);
-    let t355 = c2 * s3 * s4 * c5;
-    let t356 = p.p18 * (t355 + s2 * s3 * s4 * s5);
-    let t357 = c4 * c5 * s6 * t68 + s4 * c6 * t68;
-    let t358 = p.p17 * t357;
-    let t359 = -s4 * s6 * t68 + c4 * c5 * c6 * t68;
-    let t360 = -p.p16 * t359;
-    let t361 = -p.p38 * c4 * s5 * t68;
-    let t362 = p.p16 * (-c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6);
-    let t363 = p.p17 * (c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6);
-    let t364 = p.p18 * (t355 - s2 * c3 * s4 * c5);
-    let t365 = p.p16
-        * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * c6 - c2 * s3 * s4 * c5 * s6
-            - s2 * c3 * c4 * c6 + s2 * c3 * s4 * c5 * s6);
-    let t366 = p.p17 * (-c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6 + s2 * c3 * s4 * c5 * c6);
-    let t367 = 2.0 * p.p5 * t60 + 2.0 * p.p6 * (t19 - 2.0 * s4 * c5 * s6)
-        + 2.0 * p.p7 * s4 * s5
-        + 2.0 * p.p11 * (-2.0 * c4 * s4 * c5 * s5 * s6 - t87 * s5 * c6 + t6 * s5 * c6)
-        + p.p12
-            * (-2.0 * c4 * s4 - 2.0 * t87 * c5 * c6 * s6 + 2.0 * t6 * c5 * c6 * s6
-                + 2.0 * c4 * s4 * t7 * t8 + 2.0 * c4 * s4 * t8)
-        + 2.0 * p.p13 * c4 * s4 * t7
-        + p.p14
-            * (-2.0 * c4 * s4 * t7 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-                - 2.0 * t87 * c5 * t8 + 2.0 * t6 * c5 * t8)
-        + 2.0 * p.p15 * (-t87 * s5 * s6 + t6 * s5 * s6 - 2.0 * c4 * s4 * c5 * s5 * c6)
-        - 2.0 * p.p33 * t87 * c5 + 2.0 * p.p33 * t6 * c5
-        - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t87 * s5
-        - 2.0 * p.p41 * t6 * s5 - 2.0 * p.p42 * t87 + 2.0 * p.p42 * t6;
-    let t368 = p.p11 * s4 * c5 * c6;
-    let t369 = t17 - 2.0 * c4 * t7 * s6 - p.p11 * s4 * c5 * c6;
-    let t370 = p.p11 * t369;
-    let t371 = -s4 * s5 * c6 * s6;
-    let t372 = t371 - c4 * c5 * s5 * t8;
-    let t373 = -p.p12 * t372;
-    let t374 = -p.p13 * c4 * c5 * s5;
-    let t375 = c4 * c5 * s5 * c6 * s6 + s4 * s5 * t8;
-    let t376 = p.p14 * t375;
-    let t377 = t58 - c4 * c6 + c4 * t7 * c6;
-    let t378 = p.p15 * t377;
-    let t379 = -p.p21 * t48;
-    let t380 = p.p22 * t88;
-    let t381 = -p.p25 * c4 * s5;
-    let t382 = p.p33 * s4 * s5;
-    let t383 = -2.0 * p.p40 * c4 * t7;
-    let t384 = p.p41 * s4 * c5;
-    let t385 = p.p43 * s4;
-    let t386 = -p.p48 * c4;
-    let t387 = p.p11 * c4 * s5 * c6;
-    let t388 = c4 * c5 * c6 * s6;
-    let t389 = p.p12 * (t388 + s4 * t7);
-    let t390 = p.p14 * (c4 * c5 * t8 - s4 * c6 * s6);
-    let t391 = p.p15 * c4 * s5 * s6;
-    let t392 = p.p21 * s4 * s5 * c6;
-    let t393 = -p.p22 * s4 * s5 * s6;
-    let t394 = -p.p25 * s4 * c5;
-    let t395 = p.p33 * c4 * c5;
-    let t396 = -p.p36 * s4;
-    let t397 = -p.p41 * c4 * s5;
-    let t398 = p.p41 * c4 * s5;
-    let t399 = p.p11 * t349;
-    let t400 = p.p15 * t48;
-    let t401 = -p.p21 * t59;
-    let t402 = p.p22 * (t17 + t307);
-    let t403 = p.p37 * c4 * s5;
-    let t404 = -c4 * s5 * s6;
-    let t405 = -s3 * c4 * s5 * s6;
-    let t406 = p.p5
-        * (2.0 * c4 * s5 * c6 - 2.0 * c3 * c5 * c6 - 2.0 * c3 * s3 * c5 * c6
-            + 2.0 * c3 * s3 * c5 * s6)
-        + 2.0 * p.p6 * (t404 + 2.0 * t1 * c4 * s5 * s6 + 2.0 * c3 * c5 * s6)
-        + 2.0 * p.p7 * (t1 * c4 * c5 - c3 * s3 * s5 - 2.0 * c4 * c5)
-        + p.p11
-            * (-t20 * s6 + t7 * s6 - t1 * c4 * s4 * c5 * c6 + 2.0 * t1 * t20 * s6
-                - 2.0 * t1 * t7 * s6 + t1 * t6 * t20 * s6 - t1 * t6 * t7 * s6
-                + 8.0 * c3 * s3 * c4 * c5 * s5 * s6 + 2.0 * c3 * s3 * s4 * s5 * c6)
-        + p.p12
-            * (-2.0 * c3 * t6 * c5 * s5 * t8 + 2.0 * c5 * s5 * t8
-                - 2.0 * t1 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * t20 * t8
-                - 2.0 * c3 * s3 * c4 * t7 * t8 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-                + 2.0 * t1 * c4 * s4 * s5 * c6 * s6 + 2.0 * s3 * c4 * s5 * c6)
-        + p.p13
-            * (2.0 * c5 * s5 - 2.0 * t1 * c5 * s5 - 2.0 * t1 * t6 * c5 * s5
-                + c3 * s3 * c4 * t20 - c3 * s3 * c4 * t7)
-        + p.p14
-            * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t20 * c6 * s6
-                + 4.0 * c3 * s3 * c4 * t7 * c6 * s6 + 4.0 * t1 * t6 * c5 * s5 * c6 * s6
-                + 4.0 * t1 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * s4 * s5 * t8
-                + 4.0 * c3 * s3 * s4 * c5 * t8)
-        + 2.0 * p.p15
-            * (-t1 * t6 * t20 * c6 + t1 * t6 * t7 * c6 - t1 * t6 * t20 * t8 * s6
-                + t1 * t6 * t7 * t8 * s6 - t1 * t20 * c6 + t1 * t7 * c6 + t20 * c6
-                - t7 * c6 + c3 * s3 * s4 * s5 * s6 - t1 * c4 * s4 * c5 * s6
-                - 2.0 * c3 * s3 * c4 * c5 * s5 * c6)
-        + 2.0 * p.p16 * (-2.0 * s2 * c3 * c5 * c6 + 2.0 * s2 * s3 * c4 * s5 * c6)
-        + 2.0 * p.p17 * (t126 - 2.0 * s2 * s3 * c4 * s5 * s6)
-        - 2.0 * p.p18 * s2 * c3 * s5
-        + 2.0 * p.p21
-            * (t405 - t1 * c5 * c6 - 2.0 * s2 * s3 * c4 * c5 * s5 * c6
-                + c3 * s3 * c4 * s5 * c6)
-        + 2.0 * p.p22 * (-c3 * s3 * c4 * s5 * s6 + t1 * c5 * s6)
-        + 2.0 * p.p25 * (-t1 * s5 - c3 * s3 * c4 * c5)
-        + 2.0 * p.p32 * (t40 - s3 * c4 * c5)
-        - 2.0 * p.p33 * (c3 * s3 * s4 * c5 - t1 * c4 * s4 * s5)
-        + p.p40
-            * (2.0 * t7 - 2.0 * t20 + 2.0 * t1 * t20 - 2.0 * t1 * t7
-                + 2.0 * t1 * t6 * t20 - 2.0 * t1 * t6 * t7
-                + 8.0 * c3 * s3 * c4 * c5 * s5)
-        + 2.0 * p.p41 * (-c3 * s3 * s4 * s5 + 2.0 * t1 * c4 * s4 * c5);
-    let t407 = p.p16 * c2 * s5 * c6;
-    let t408 = -p.p18 * c2 * s4 * c5;
-    let t409 = p.p5 * (c3 * s4 * s5 * c6 + t272);
-    let t410 = -p.p7 * c3 * s4 * c5;
-    let t411 = -p.p6 * c3 * s4 * s5 * s6;
-    let t412 = p.p11
-        * (c3 * c5 * c6 + s3 * c4 * s5 * c6 - 2.0 * s3 * s4 * c5 * s5 * s6
-            - 2.0 * c3 * t6 * c5 * c6 + 2.0 * c3 * c4 * s4 * c5 * s5 * t8
-            - c3 * c4 * s4 * t20 * s6 + c3 * c4 * s4 * t7 * s6);
-    let t413 = p.p12
-        * (t198 - c3 * s5 * c6 * s6 + 2.0 * c3 * t6 * s5 * c6 * s6 - s3 * s4 * t20 * t8
-            + s3 * s4 * t7 * t8);
-    let t414 = p.p13 * (s3 * s4 * t7 + 2.0 * c3 * c4 * s4 * c5 * s5 - s3 * s4 * t20);
-    let t415 = p.p14
-        * (t9 - 2.0 * c3 * s5 * t8 + 4.0 * c3 * t6 * s5 * t8
-            + 2.0 * s3 * s4 * t20 * c6 * s6 - 2.0 * s3 * s4 * t7 * c6 * s6);
-    let t416 = p.p15
-        * (2.0 * s3 * s4 * c5 * s5 * c6 + t201 + c3 * c5 * s6 - 2.0 * c3 * t6 * c5 * s6
-            + 2.0 * c3 * c4 * s4 * t20 * c6 - 2.0 * c3 * c4 * s4 * t7 * c6);
-    let t417 = p.p33 * (t35 + t40);
-    let t418 = 2.0 * p.p40
-        * (-s3 * s4 * s5 - 2.0 * c3 * c4 * s4 * t20 + 2.0 * c3 * c4 * s4 * t7);
-    let t419 = p.p41 * (t24 + 2.0 * c3 * t6 * c5 - c3 * c5);
-    let t420 = 2.0 * p.p33 * c3 * t6 * s5;
-    let t421 = p.p11
-        * (-2.0 * c3 * s4 * s5 * c6 + 2.0 * s3 * t20 * s6 - 2.0 * s3 * t7 * s6
-            - 4.0 * c3 * c4 * c5 * s5 * s6);
-    let t422 = -c3 * c4 * t20 * t8;
-    let t423 = p.p12 * (t32 + t422 - 2.0 * s3 * c5 * s5 * t8 - c3 * s4 * c5 * c6 * s6);
-    let t424 = p.p13 * (c3 * c4 * t7 - 2.0 * s3 * c5 * s5 - c3 * c4 * t20);
-    let t425 = 2.0 * p.p14
-        * (-2.0 * c3 * s4 * c5 * t8 + 4.0 * s3 * c5 * s5 * c6 * s6
-            + 2.0 * c3 * c4 * t20 * c6 * s6 - 2.0 * c3 * c4 * t7 * c6 * s6);
-    let t426 = p.p15
-        * (2.0 * s3 * t7 * c6 + 2.0 * c3 * c4 * c5 * s5 * c6 + t43 - c3 * s4 * s5 * s6
-            - 2.0 * s3 * t20 * c6);
-    let t427 = 2.0 * p.p32 * c4 * c5;
-    let t428 = -p.p33 * c3 * s4 * c5;
-    let t429 = 2.0 * p.p40 * (-2.0 * c3 * c4 * c5 * s5 + 2.0 * s3 * t20 - 2.0 * s3 * t7);
-    let t430 = p.p6 * s3 * s4 * c5 * s6;
-    let t431 = -p.p5 * s3 * s4 * c5 * c6;
-    let t432 = t21 - 2.0 * s3 * s5 * c6;
-    let t433 = -p.p11 * t432;
-    let t434 = t32 + s3 * c5 * c6 * s6 + t145 + t422;
-    let t435 = p.p12 * t434;
-    let t436 = s3 * c5 * t8 + 2.0 * c3 * c4 * s5 * t8;
-    let t437 = p.p14 * t436;
-    let t438 = s3 * s5 * s6 + t153 + t297;
-    let t439 = p.p15 * t438;
-    let t440 = -p.p21 * c3 * s4 * c5 * c6;
-    let t441 = -p.p16 * s2 * s4 * c5 * c6;
-    let t442 = p.p17 * s2 * s4 * c5 * s6;
-    let t443 = p.p22 * c3 * s4 * c5 * s6;
-    let t444 = -p.p23 * s4 * c5 * c6;
-    let t445 = p.p24 * s4 * c5 * s6;
-    let t446 = -p.p32 * s4 * s5;
-    let t447 = p.p33 * s3 * c5;
-    let t448 = -s3 * s5;
-    let t449 = t10 + t448;
-    let t450 = p.p41 * t449;
-    let t451 = p.p5 * s3 * s4 * s5 * s6;
-    let t452 = p.p6 * s3 * s4 * s5 * c6;
-    let t453 = p.p11 * (t51 - s3 * c5 * s6);
-    let t454 = p.p15 * (s3 * c5 * c6 + t50);
-    let t455 = p.p16 * s2 * s4 * s5 * s6;
-    let t456 = p.p16 * p.p16 * s2 * s4 * s5 * s6;
-    let t457 = p.p17 * s2 * s4 * s5 * c6;
-    let t458 = p.p21 * c3 * s4 * s5 * s6;
-    let t459 = p.p22 * c3 * s4 * s5 * c6;
-    let t460 = p.p23 * s4 * s5 * s6;
-    let t461 = p.p24 * s4 * s5 * c6;
-    let t462 = -p.p37 * t449;
-    let t463 = p.p17 * (t126 + t247 + t248 + t448);
-    let t464 = p.p18 * (t62 + t74 + t250 + t251);
-    let t465 = -p.p17 * s4 * s5 * s6 * t68;
-    let t466 = p.p16 * s4 * s5 * c6 * t68;
-    let t467 = -p.p38 * s4 * c5 * t68;
-    let t468 = t77 + t81 + t85 + t86;
-    let t469 = p.p16 * t468;
-    let t470 = t80 + t135 + t228 + t229;
-    let t471 = p.p17 * t470;
-    let t472 = t74 + t233 + t234 + t236;
-    let t473 = p.p18 * t472;
-    let t474 = -c2 * s3 * c4 * s5 * c6;
-    let t475 = p.p16 * (t72 + t73 + t75 + t76 + t474);
-    let t476 = p.p17 * (t69 + t70 + t71);
-    let t477 = 2.0 * p.p5 * c4 * s5 * c6 - 4.0 * p.p6 * c4 * s5 * s6
-        - 2.0 * p.p7 * c4 * c5
-        + 2.0 * p.p11
-            * (t20 * s6 - t6 * t20 * s6 + t6 * t7 * s6 + c4 * s4 * c5 * c6 - t7 * s6)
-        + p.p12
-            * (-2.0 * c5 * s5 * t8 - 2.0 * c4 * s4 * s5 * c6 * s6
-                + 2.0 * t6 * c5 * s5 * t8)
-        + p.p13 * (-2.0 * c5 * s5 + 2.0 * t6 * c5 * s5)
-        + p.p14
-            * (-2.0 * t6 * c5 * s5 * c6 * s6 + 4.0 * c5 * s5 * c6 * s6
-                - 2.0 * c4 * s4 * s5 * t8)
-        + 2.0 * p.p15
-            * (t7 * c6 + t6 * t7 * c6 - t20 * c6 + c4 * s4 * c5 * s6 - t6 * t20 * c6)
-        - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6 - 2.0 * p.p25 * s5
-        - 2.0 * p.p33 * c4 * s4 * s5
-        + 2.0 * p.p40 * (t6 * t7 - t6 * t20 + 2.0 * t20 - 2.0 * t7)
-        - 2.0 * p.p41 * c4 * s4 * c5;
-    let t478 = p.p11 * (4.0 * s4 * c5 * s5 * s6 - p.p11 * c4 * s5 * c6);
-    let t479 = -p.p12 * (t388 + s4 * t20 * t8 - s4 * t7 * t8);
-    let t480 = p.p13 * s4 * t20;
-    let t481 = -p.p13 * s4 * t7;
-    let t482 = p.p14 * (-s4 * t20 * c6 * s6 + s4 * t7 * c6 * s6 - c4 * c5 * t8);
-    let t483 = p.p15 * (t404 - 2.0 * s4 * c5 * s5 * c6);
-    let t484 = -p.p33 * c4 * c5;
-    let t485 = 4.0 * p.p40 * s4 * c5 * s5;
-    let t486 = p.p5 * s5 * c6;
-    let t487 = -p.p6 * s5 * s6;
-    let t488 = -p.p7 * c5;
-    let t489 = t371 + 2.0 * c4 * c5 * s5;
-    let t490 = p.p12 * t489;
-    let t491 = -p.p14 * s4 * s5 * t8;
-    let t492 = p.p15 * s4 * c5 * s6;
-    let t493 = -p.p21 * c4 * c5 * c6;
-    let t494 = p.p22 * c4 * c5 * s6;
-    let t495 = -p.p33 * s4 * s5;
-    let t496 = -p.p41 * s4 * c5;
-    let t497 = p.p5 * c5 * s6;
-    let t498 = p.p6 * c5 * c6;
-    let t499 = p.p11 * s4 * s5 * s6;
-    let t500 = -p.p15 * s4 * s5 * c6;
-    let t501 = p.p15 * s4 * s5 * c6;
-    let t502 = p.p21 * c4 * s5 * s6;
-    let t503 = -p.p22 * c4 * s5 * c6;
-    let t504 = p.p22 * c4 * s5 * c6;
-    let t505 = p.p37 * s4 * c5;
-    let t506 = 2.0 * p.p40 * t7 - 2.0 * p.p11 * t20 * s6 + 2.0 * p.p11 * t7 * s6
-        + 2.0 * p.p12 * c5 * s5 * t8 + 2.0 * p.p13 * c5 * s5
-        - 2.0 * p.p14 * c5 * s5 * c6 * s6 - 2.0 * p.p15 * t20 * c6
-        + 2.0 * p.p15 * t7 * c6 - 2.0 * p.p40 * t20;
-    let t507 = -p.p11 * s5 * c6;
-    let t508 = p.p11 * s5 * c6;
-    let t509 = -p.p12 * c5 * c6 * s6;
-    let t510 = -p.p14 * c5 * t8;
-    let t511 = -p.p15 * s5 * s6;
-    let t512 = -p.p33 * c5;
-    let t513 = p.p41 * s5;
-    let t514 = p.p11 * c5 * s6;
-    let t515 = -p.p15 * (2.0 * t1 * t7 * c6 + c5 * c6 - 2.0 * t1 * t20 * c6);
-    let t516 = 2.0 * t12;
-    let t517 = -2.0 * t8;
-    let t518 = p.p5
-        * (t3 + 2.0 * c3 * s3 * s5 * s6 + 2.0 * s4 * c6 - 2.0 * t1 * s4 * c6
-            + 2.0 * c3 * s5 * s6 + 2.0 * c4 * c5 * s6)
-        + 2.0 * p.p6
-            * (t0 + 2.0 * t1 * s4 * s6 + 2.0 * c3 * s5 * c6 - 2.0 * s4 * s6
-                - 2.0 * t1 * c4 * c5 * c6)
-        + p.p11
-            * (c5 * s5 * c6 + t1 * c4 * s4 * s5 * s6 + t261 - 2.0 * t1 * c5 * s5 * c6
-                - t1 * t6 * c5 * s5 * c6 - 4.0 * c3 * s3 * c4 * t7 * c6
-                + 2.0 * c3 * s3 * s4 * c5 * s6)
-        + p.p12
-            * (t11 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t13
-                - 2.0 * t1 * t7 * c6 * s6 + 4.0 * t1 * c6 * s6
-                - 2.0 * c3 * t6 * t7 * c6 * s6 - 2.0 * t1 * t6 * c6 * s6
-                - 2.0 * c3 * s3 * s4 * s5 * t12 + 2.0 * c3 * s3 * s4 * s5 * t8
-                + 2.0 * t1 * c4 * s4 * c5 * t12 - 2.0 * t1 * c4 * s4 * c5 * t8
-                + 2.0 * s3 * c4 * c5 * s6)
-        + p.p14
-            * (4.0 * t1 * t8 - 2.0 * t7 * t12 + 2.0 * t7 * t8
-                - 4.0 * c3 * s3 * c4 * c5 * s5 * t12 + 4.0 * c3 * s3 * c4 * c5 * s5 * t8
-                + t516 + t517 + 2.0 * t1 * t6 * t7 * t12 - 2.0 * t1 * t6 * t7 * t8
-                + 2.0 * t1 * t7 * t12 - 2.0 * t1 * t7 * t8
-                + 8.0 * t1 * c4 * s4 * c5 * c6 * s6 - 8.0 * c3 * s3 * s4 * s5 * c6 * s6
-                - 4.0 * t1 * t12)
-        + 2.0 * p.p15
-            * (c5 * s5 * s6 - t1 * c4 * s4 * s5 * c6 - t1 * t6 * c5 * s5 * s6
-                - 2.0 * t1 * t6 * c5 * s5 * c6 * t12 + t1 * t6 * c5 * s5 * c6 * c6 * c6
-                - t1 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6 - c3 * s3 * c4 * t7 * s6)
-        + 2.0 * p.p16 * (2.0 * s2 * s3 * c4 * c5 * s6 + t64 + 2.0 * s2 * c3 * s5 * s6)
-        + 2.0 * p.p17 * (t14 + 2.0 * s2 * s3 * c4 * c5 * c6 - 2.0 * s2 * s4 * s6)
-        + 2.0 * p.p21
-            * (t9 + c3 * s3 * c4 * c5 * s6 + t1 * s5 * s6 + c3 * s3 * s4 * c6
-                + s2 * s3 * c4 * t20 * s6)
-        + 2.0 * p.p22 * (t1 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t259)
-        + 2.0 * p.p23 * s3 * s4 * c6 - 2.0 * p.p24 * s3 * s4 * s6;
-    let t519 = -p.p16 * (t26 - c2 * c5 * s6);
-    let t520 = -p.p17 * (t107 - c2 * c4 * s6);
-    let t521 = p.p5 * (c3 * s4 * c5 * s6 + t29 + t38);
-    let t522 = p.p11
-        * (s3 * c4 * c5 * s6 + 2.0 * c3 * t6 * s5 * s6 + s3 * s4 * t7 * c6 + t34
-            + c3 * c4 * s4 * c5 * s5 * c6 + t215 + 2.0 * c3 * c4 * s4 * t7 * c6 * s6);
-    let t523 = p.p12
-        * (c3 * c5 * t8 - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-            + 2.0 * c3 * c4 * s4 * c6 * s6 - c3 * c5 * t12 - s3 * c4 * s5 * t12
-            + s3 * c4 * s5 * t8 + 2.0 * c3 * t6 * c5 * t12 - 2.0 * c3 * t6 * c5 * t8);
-    let t524 = p.p14
-        * (t405 - 4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t6 * c5 * c6 * s6
-            + 2.0 * s3 * s4 * c5 * s5 * t12 - 2.0 * s3 * s4 * c5 * s5 * t8
-            - 3.0 * c3 * c4 * s4 * t12 + 3.0 * c3 * c4 * s4 * t8);
-    let t525 = p.p15
-        * (t2 + s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 + t30 + t33
-            + 2.0 * c3 * c4 * s4 * c5 * s5 * s6);
-    let t526 = p.p21 * s3 * c4 * c6;
-    let t527 = p.p5 * (t30 + t36);
-    let t528 = -p.p6 * (t9 + t30);
-    let t529 = p.p11
-        * (t29 - 2.0 * c3 * s4 * c5 * s6 - 2.0 * s3 * c5 * s5 * c6
-            + 2.0 * c3 * c4 * t7 * c6);
-    let t530 = p.p12
-        * (2.0 * s3 * c6 * s6 - 2.0 * s3 * t7 * c6 * s6 + t41 + c3 * s4 * s5 * t12
-            - c3 * s4 * s5 * t8);
-    let t531 = 2.0 * p.p13 * c6 * s6;
-    let t532 = 2.0 * p.p14
-        * (-2.0 * s3 * t12 + 2.0 * s3 * t8 + 4.0 * c3 * s4 * s5 * c6 * s6
-            + 2.0 * s3 * t7 * t12 - 2.0 * s3 * t7 * t8 + 2.0 * c3 * c4 * c5 * s5 * t12
-            - 2.0 * c3 * c4 * c5 * s5 * t8);
-    let t533 = p.p15 * (t28 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t7 * s6);
-    let t534 = p.p16 * (t343 - s2 * c4 * c5 * s6);
-    let t535 = p.p24 * (t19 - c4 * c5 * c6);
-    let t536 = -p.p11 * (t51 - 2.0 * s3 * c5 * s6);
-    let t537 = p.p12
-        * (t41 + s3 * s5 * t8 - s3 * s5 * t12 + c3 * c4 * c5 * t12 - c3 * c4 * c5 * t8);
-    let t538 = p.p14
-        * (4.0 * c3 * c4 * c5 * c6 * s6 + 2.0 * c3 * s4 * t8 - 2.0 * s3 * s5 * c6 * s6
-            - 2.0 * c3 * s4 * t12);
-    let t539 = p.p15 * (-c3 * c4 * s5 * c6 - s3 * c5 * c6);
-    let t540 = p.p5 * t222;
-    let t541 = -p.p6 * t39;
-    let t542 = t21 + t44 + t142;
-    let t543 = p.p11 * t542;
-    let t544 = p.p15 * t54;
-    let t545 = t92 + t441;
-    let t546 = p.p16 * t545;
-    let t547 = -p.p24 * t59;
-    let t548 = p.p16 * (t15 + t16 + t63 + t64 + t65 + t66);
-    let t549 = p.p17 * (t14 + t61 + t254 + t255 + t256);
-    let t550 = p.p17 * (c4 * s6 * t68 + s4 * c5 * c6 * t68);
-    let t551 = -p.p16 * (c4 * c6 * t68 - s4 * c5 * s6 * t68);
-    let t552 = p.p16 * (t72 + t73 + t75 + t76);
-    let t553 = p.p17 * (t69 + t70 + t71 + t474);
-    let t554 = t77 + t81 + t83 + t84 + t85 + t86 + t229;
-    let t555 = p.p16 * t554;
-    let t556 = t78 + t80 + t135 + t228 + t230;
-    let t557 = p.p17 * t556;
-    let t558 = 2.0 * p.p5 * t88 + 2.0 * p.p6 * (2.0 * c4 * c5 * c6 + t47)
-        + 2.0 * p.p11 * (-c5 * s5 * c6 + t6 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
-        + p.p12
-            * (-2.0 * t7 * c6 * s6 + 2.0 * c4 * s4 * c5 * t8 - 2.0 * c4 * s4 * c5 * t12
-                + 2.0 * t6 * t7 * c6 * s6 + 2.0 * t6 * c6 * s6)
-        + p.p14
-            * (t6 * t7 * t8 + t6 * t8 - t6 * t7 * t12 - t6 * t12 + 2.0 * t7 * t12
-                - 2.0 * t7 * t8 - 4.0 * c4 * s4 * c5 * c6 * s6)
-        + 2.0 * p.p15 * (c4 * s4 * s5 * c6 - c5 * s5 * s6 - t6 * c5 * s5 * s6)
-        + 2.0 * p.p21 * s5 * s6 + 2.0 * p.p22 * s5 * c6;
-    let t559 = p.p11 * (t4 - 2.0 * s4 * t7 * c6 - p.p11 * c4 * c5 * s6);
-    let t560 = -p.p12 * (c4 * s5 * t8 - c4 * s5 * t12 + 2.0 * s4 * c5 * s5 * c6 * s6);
-    let t561 = p.p14
-        * (s4 * c5 * s5 * t8 - s4 * c5 * s5 * t12 + 2.0 * c4 * s5 * c6 * s6);
-    let t562 = p.p15 * (s4 * s6 + t0 - s4 * t7 * s6);
-    let t563 = p.p22 * t60;
-    let t564 = -p.p11 * s4 * s5 * s6;
-    let t565 = p.p12 * (s4 * c5 * t8 - s4 * c5 * t12);
-    let t566 = p.p14 * (c4 * t8 - 2.0 * s4 * c5 * c6 * s6 - c4 * t12);
-    let t567 = p.p11 * t308;
-    let t568 = p.p15 * t59;
-    let t569 = t4 + t49;
-    let t570 = p.p22 * t569;
-    let t571 = 2.0 * p.p11 * c5 * s5 * c6 + p.p12 * (t11 + t13)
-        + p.p14 * (t7 * t8 + t516 + t517 - t7 * t12) - 2.0 * p.p15 * c5 * s5 * s6;
-    let t572 = -p.p11 * c5 * s6;
-    let t573 = p.p12 * s5 * t12;
-    let t574 = -p.p12 * s5 * t8;
-    let t575 = 2.0 * p.p14 * s5 * c6 * s6;
-    let t576 = p.p15 * c5 * c6;
-    let t577 = -2.0 * t1 * c5 * s5 * s6 - s5 * s6;
-    let t578 = -p.p15 * t577;
-    let t579 = -2.0 * p.p14 * t12 + 2.0 * p.p14 * t8 + 2.0 * p.p12 * c6 * s6;
-    let t580 = -p.p11 * s6;
-    let t581 = p.p15 * c6;
-    let t582 = t99 + t100 + t102 + t263 + t264 + t265;
-    let t583 = t103 + t104 + t407 + t408 + 2.0 * p.p17 * c2 * s4 * s5 * s6;
-    let t584 = t106 + t108 + t519 + t520;
-    let t585 = t172 + t173 + t175 + t177 + t178 + t179 + t180 + t181 + t190 + t191 + t192
-        + t266 + t268 + t269 + t270 + t271 + t273 + t274 + t275 + t277 + t278 + t279
-        + t280 + t281 + t283;
-    let t586 = t195 + t197 + t199 + t200 + t202 + t203 + t208 + t209 + t210 + t211 + t409
-        + t412 + t413 + t414 + t415 + t416 + t417 + t418 + t419 + t420;
-    let t587 = t212 + t216 + t217 + t219 + t225 + t521 + t522 + t523 + t524 + t525
-        + t526;
-    let t588 = -2.0 * p.p7 * s3 * s4 * s5;
-    let t589 = -2.0 * p.p22 * t56;
-    let t590 = -2.0 * p.p25 * c3 * s4 * s5;
-    let t591 = -2.0 * p.p17 * t302;
-    let t592 = 2.0 * p.p21 * t304;
-    let t593 = 2.0 * p.p23 * t308;
-    let t594 = t323 + t324 + t325 + t326 + t336 + t421 + t423 + t424 + t425 + t426 + t429
+    let t8 = c3 * c5 * c6;
+    let t9 = c6 * c6;
+    let t10 = 2.0 * t7 * c6 * s6;
+    let t11 = s6 * s6;
+    let t12 = -2.0 * c6 * s6;
+    let t13 = c3 * s3 * c4 * c6;
+    let t14 = s5 * s5;
+    let t15 = s2 * c3 * s5 * c6;
+    let t16 = s2 * s3 * c4 * c5 * c6;
+    let t17 = s2 * c3 * s5 * s6;
+    let t18 = s2 * s3 * c4 * c5 * s6;
+    let t19 = s2 * s3 * s4 * c6;
+    let t20 = t17 + t18 + t19;
+    let t21 = c3 * s4 * s6;
+    let t22 = c3 * c4 * c5;
+    let t23 = c3 * c4 * c5 * c6;
+    let t24 = t2 * s5 * s6;
+    let t25 = c3 * s4 * c6;
+    let t26 = c3 * s3 * c4 * c5 * s6 + t24 + c3 * s3 * s4 * c6;
+    let t27 = c3 * s5 * c6;
+    let t28 = s3 * c4 * c5 * c6;
+    let t29 = -s3 * c4 * c5 * c6;
+    let t30 = s3 * c4 * c5 * s6;
+    let t31 = s3 * s4 * c6 + c3 * s5 * s6 + t30;
+    let t32 = s3 * s3;
+    let t33 = -s3 * c4 * s5;
+    let t34 = c3 * c5 + t33;
+    let t35 = t2 * c4 * s4 * c5 - c3 * s3 * s4 * s5;
+    let t36 = s2 * s2;
+    let t37 = c2 * c4 * s6 + c2 * s4 * c5 * c6;
+    let t38 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
+    let t39 = c3 * s4 * c5 * c6;
+    let t40 = c4 * c6;
+    let t41 = -c3 * c4 * c6;
+    let t42 = c3 * s4 * c5 * s6 + t41;
+    let t43 = -s3 * s4 * s6;
+    let t44 = t27 + t29 + 2.0 * s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 + t43
+        + 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
+    let t45 = s3 * c4 * c6;
+    let t46 = s3 * c4 * s5 * c6;
+    let t47 = -s3 * c4 * c5 * s6;
+    let t48 = s3 * c4 * s6;
+    let t49 = s3 * s4 * c5 * c6;
+    let t50 = t48 + t49;
+    let t51 = s3 * s4 * c5 * s6;
+    let t52 = -s3 * s4 * c5 * s6;
+    let t53 = t45 + t52;
+    let t54 = -c3 * s5;
+    let t55 = s3 * c4 * c5 + t54;
+    let t56 = t28 + t43;
+    let t57 = -c3 * s4 * s6;
+    let t58 = t23 + t57;
+    let t59 = c3 * c4 * c5 * s6;
+    let t60 = t25 + t59;
+    let t61 = -s4 * s6;
+    let t62 = t1 + t61;
+    let t63 = s3 * c5 * c6 + c3 * c4 * s5 * c6;
+    let t64 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
+    let t65 = -s3 * s5 * s6;
+    let t66 = t25 + t59 + t65;
+    let t67 = -c3 * c4 * c5 * c6;
+    let t68 = t21 + s3 * s5 * c6 + t67;
+    let t69 = -c3 * s4 * c5 * s6;
+    let t70 = c3 * c4 * c6 + t69;
+    let t71 = c3 * c4 * s6 + t39;
+    let t72 = -s4 * c5 * s6;
+    let t73 = t40 + t72;
+    let t74 = c4 * s6;
+    let t75 = s4 * c5 * c6 + t74;
+    let t76 = c2 * c3 + s2 * s3;
+    let t77 = s2 * c3 - c2 * s3;
+    let t78 = c4 * s6 * t77 + s4 * c5 * c6 * t77;
+    let t79 = c2 * c3 * c5;
+    let t80 = c2 * s3 * c4 * c5 * s6;
+    let t81 = c2 * s3 * s4 * c6;
+    let t82 = s2 * c3 * s4 * c6;
+    let t83 = c2 * c3 * s5 * s6;
+    let t84 = s2 * c3 * c4 * c5 * s6;
+    let t85 = c2 * s3 * c4 * c5 * c6;
+    let t86 = c2 * c3 * s5 * c6;
+    let t87 = c2 * s3 * s4 * s6;
+    let t88 = s2 * c3 * s4 * s6;
+    let t89 = s2 * s3 * s5 * c6;
+    let t90 = -s2 * c3 * c4 * c5 * c6;
+    let t91 = t6 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6;
+    let t92 = s4 * s4;
+    let t93 = s4 * s6 + t1 - 2.0 * s4 * t7 * s6;
+    let t94 = t10 + t12;
+    let t95 = -c2 * c3 * s5 * c6;
+    let t96 = -c2 * s3 * c4 * c5 * c6;
+    let t97 = t87 + t95 + t96;
+    let t98 = t80 + t81 + t83;
+    let t99 = -c2 * s3 * c4 * s5;
+    let t100 = t79 + t99;
+    let t101 = -2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * t97 + 2.0 * p.p17 * t98
+        + 2.0 * p.p18 * t100 + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
+        + 2.0 * p.p49 * t36 - 2.0 * p.p49 * t0;
+    let t102 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
+    let t103 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
+    let t104 = c2 * c4 * c5 * s6 + c2 * s4 * c6;
+    let t105 = -p.p17 * t104;
+    let t106 = -p.p17 * t37;
+    let t107 = s2 * s3 * c4 * s5 * c6;
+    let t108 = s2 * c3 * c5 * s6;
+    let t109 = -4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6
+        + 2.0 * t32 * s5 * c6 - 2.0 * t2 * s5 * c6;
+    let t110 = t24 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
+        - t32 * s5 * s6;
+    let t111 = t2 * c5 - 2.0 * c3 * s3 * c4 * s5 - t32 * c5;
+    let t112 = -t32 * c4 * s6 + t2 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
+        + 2.0 * c3 * s3 * c5 * s5 * s6 + 2.0 * c3 * s3 * t6 * c5 * s5 * s6
+        + 2.0 * t32 * c4 * t7 * s6 - 2.0 * t2 * c4 * t7 * s6 + t32 * s4 * c5 * c6
+        - t2 * s4 * c5 * c6;
+    let t113 = -2.0 * c3 * s3 * t6 * t7 * t9 + 4.0 * c3 * s3 * t9
+        - 2.0 * c3 * s3 * t7 * t9 - 2.0 * c3 * s3 * t6 * t9
+        + 2.0 * t32 * c4 * c5 * s5 * t9 - 2.0 * t2 * c4 * c5 * s5 * t9
+        - 2.0 * t32 * s4 * s5 * c6 * s6 + 2.0 * t2 * s4 * s5 * c6 * s6
+        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6;
+    let t114 = -2.0 * c3 * s3 * t6 * t7 - 2.0 * c3 * s3 * t7 + 2.0 * t32 * c4 * c5 * s5
+        - 2.0 * t2 * c4 * c5 * s5;
+    let t115 = -4.0 * t32 * c4 * c5 * s5 * c6 * s6 + 4.0 * t2 * c4 * c5 * s5 * c6 * s6
+        + 4.0 * c3 * s3 * t6 * t7 * c6 * s6 + 4.0 * c3 * s3 * t6 * c6 * s6
+        + 4.0 * c3 * s3 * t7 * c6 * s6 + 8.0 * c3 * s3 * c4 * s4 * c5 * t9
+        - 4.0 * t32 * s4 * s5 * t9 + 4.0 * t2 * s4 * s5 * t9 - 8.0 * c3 * s3 * c6 * s6;
+    let t116 = -2.0 * c3 * s3 * t6 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
+        + t32 * s4 * c5 * s6 - t2 * s4 * c5 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * s6
+        - t32 * c4 * t7 * c6 + t2 * c4 * t7 * c6 + t32 * c4 * t14 * c6
+        - t2 * c4 * t14 * c6;
+    let t117 = t88 + t89 + t90;
+    let t118 = -s2 * s3 * s5 * s6;
+    let t119 = t82 + t84 + t118;
+    let t120 = -s2 * s3 * c5;
+    let t121 = -s2 * c3 * c4 * s5;
+    let t122 = t120 + t121;
+    let t123 = -t2 * c4 * c5 * c6;
+    let t124 = t3 + 2.0 * c3 * s3 * s5 * c6 - t32 * s4 * s6 + t32 * c4 * c5 * c6 + t123;
+    let t125 = t2 * c4 * c5 * s6 + t2 * s4 * c6 - t32 * c4 * c5 * s6
+        - 2.0 * c3 * s3 * s5 * s6 - t32 * s4 * c6;
+    let t126 = -2.0 * c3 * s3 * c5 + t32 * c4 * s5 - t2 * c4 * s5;
+    let t127 = -s3 * c5;
+    let t128 = -c3 * c4 * s5 + t127;
+    let t129 = -t2 * s4 * s5;
+    let t130 = -2.0 * c3 * s3 * c4 * s4 * c5 + t32 * s4 * s5 + t129;
+    let t131 = 4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t6 * c5 * s5
+        + 4.0 * t32 * c4 * t7 - 4.0 * t2 * c4 * t7;
+    let t132 = -t32 * s4 * c5 + t2 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5;
+    let t133 = p.p5 * t109 + 2.0 * p.p6 * t110 + 2.0 * p.p7 * t111 + 2.0 * p.p11 * t112
+        + p.p12 * t113 + p.p13 * t114 + p.p14 * t115 + 2.0 * p.p15 * t116
+        + 2.0 * p.p16 * t117 + 2.0 * p.p17 * t119 + 2.0 * p.p18 * t122
+        + 2.0 * p.p19 * s2 * c3 - 2.0 * p.p20 * s2 * s3 + 2.0 * p.p21 * t124
+        + 2.0 * p.p22 * t125 + 2.0 * p.p23 * t68 + 2.0 * p.p24 * t66 + 2.0 * p.p25 * t126
+        - 2.0 * p.p27 * t32 + 2.0 * p.p27 * t2 - p.p29 * s3 - 2.0 * p.p30 * c3 * s3
+        + p.p31 * c3 + 2.0 * p.p32 * t128 - 2.0 * p.p33 * t130
+        + 2.0 * p.p34 * c3 * s3 * t6 + p.p40 * t131 + 2.0 * p.p41 * t132
+        + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t32 * s4
+        + 2.0 * p.p43 * t2 * s4 + 2.0 * p.p48 * t32 * c4 - 2.0 * p.p48 * t2 * c4;
+    let t134 = -s3 * s5 * c6;
+    let t135 = c3 * c4 * s5 * c6 * s6;
+    let t136 = 2.0 * c3 * c4 * s5 * t9;
+    let t137 = -c3 * c4 * c5 * s6;
+    let t138 = p.p5 * t58;
+    let t139 = -s3 * s4 * c5 * c6;
+    let t140 = t48 + t139 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t7 * s6;
+    let t141 = p.p11 * t140;
+    let t142 = -s3 * c4 * c5 * s5 * t9 - c3 * t9 + c3 * t7 * t9 + s3 * s4 * s5 * c6 * s6;
+    let t143 = p.p12 * t142;
+    let t144 = c3 * t7 - s3 * c4 * c5 * s5;
+    let t145 = p.p13 * t144;
+    let t146 = c3 * c6 * s6 + s3 * s4 * s5 * t9 - c3 * t7 * c6 * s6
+        + s3 * c4 * c5 * s5 * c6 * s6;
+    let t147 = 2.0 * p.p14 * t146;
+    let t148 = t52 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t7 * c6 - s3 * c4 * t14 * c6;
+    let t149 = p.p15 * t148;
+    let t150 = s3 * s4 * s6 + t29;
+    let t151 = p.p21 * t150;
+    let t152 = -s3 * s4 * c6;
+    let t153 = t47 + t152;
+    let t154 = -p.p35 * c3;
+    let t155 = -s3 * c4 * t7 - c3 * c5 * s5;
+    let t156 = 2.0 * p.p40 * t155;
+    let t157 = p.p41 * s3 * s4 * c5;
+    let t158 = t8 - s3 * c4 * s5 * c6;
+    let t159 = -p.p11 * t158;
+    let t160 = s3 * c4 * c5 * c6 * s6;
+    let t161 = c3 * s5 * c6 * s6 + t160 + s3 * s4 * t9;
+    let t162 = p.p12 * t161;
+    let t163 = 2.0 * s3 * c4 * c5 * t9;
+    let t164 = 2.0 * c3 * s5 * t9 - 2.0 * s3 * s4 * c6 * s6 + t163;
+    let t165 = p.p14 * t164;
+    let t166 = s3 * c4 * s5 * s6;
+    let t167 = c3 * c5 * s6;
+    let t168 = t166 - c3 * c5 * s6;
+    let t169 = p.p15 * t168;
+    let t170 = p.p33 * c3 * s5;
+    let t171 = p.p33 * s3 * c4 * c5;
+    let t172 = -p.p36 * s3 * s4;
+    let t173 = p.p41 * t34;
+    let t174 = p.p5 * t70;
+    let t175 = -c3 * s5 * s6;
+    let t176 = t47 + t152 + t175;
+    let t177 = p.p11 * t176;
+    let t178 = t27 + t28 + t43;
+    let t179 = p.p15 * t178;
+    let t180 = t51 - s3 * c4 * c6;
+    let t181 = p.p21 * t180;
+    let t182 = -s3 * c4 * s6;
+    let t183 = t139 + t182;
+    let t184 = -p.p37 * t34;
+    let t185 = -c2 * c3 * s5 * s6;
+    let t186 = -c2 * s3 * c4 * c5 * s6;
+    let t187 = -s2 * s3 - c2 * c3;
+    let t188 = s4 * c5 * s6 * t187 - c4 * c6 * t187;
+    let t189 = p.p17 * t188;
+    let t190 = c4 * s6 * t187 + s4 * c5 * c6 * t187;
+    let t191 = -p.p16 * t190;
+    let t192 = -p.p38 * s4 * s5 * t187;
+    let t193 = -s2 * c3 * c5 * c6;
+    let t194 = -s2 * s3 * c4 * s5 * s6;
+    let t195 = -s2 * s3 * c4 * c5;
+    let t196 = -s2 * c3 * s5;
+    let t197 = -s2 * s3 * s4 * s6;
+    let t198 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t2 * s4 * c5 * c6
+        - 2.0 * t2 * c4 * s6;
+    let t199 = t40 + t72 + t2 * s4 * c5 * s6 - t2 * c4 * c6;
+    let t200 = t129 + s4 * s5;
+    let t201 = -c3 * s3 * s4 * s6;
+    let t202 = -c3 * s3 * c4 * c5 * c6 + t201 + t2 * t92 * s5 * c6 - t2 * t6 * s5 * c6
+        + 2.0 * t2 * c4 * s4 * c5 * s5 * s6 + 2.0 * c3 * s3 * s4 * t7 * s6;
+    let t203 = -2.0 * t2 * c4 * s4 * t7 * t9 - 2.0 * t2 * c4 * s4 * t9
+        + 2.0 * c3 * s3 * s4 * c5 * s5 * t9 + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
+        + 2.0 * t2 * t92 * c5 * c6 * s6 - 2.0 * t2 * t6 * c5 * c6 * s6;
+    let t204 = -2.0 * t2 * c4 * s4 * t7 + 2.0 * c3 * s3 * s4 * c5 * s5;
+    let t205 = -4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
+        + 4.0 * t2 * c4 * s4 * t7 * c6 * s6 + 4.0 * t2 * c4 * s4 * c6 * s6
+        + 4.0 * t2 * t92 * c5 * t9 - 4.0 * t2 * t6 * c5 * t9
+        + 4.0 * c3 * s3 * c4 * s5 * t9;
+    let t206 = -2.0 * t2 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
+        + t2 * t92 * s5 * s6 - t2 * t6 * s5 * s6 - c3 * s3 * s4 * t7 * c6
+        + c3 * s3 * s4 * t14 * c6;
+    let t207 = s2 * s3 * c4 * s6;
+    let t208 = s2 * s3 * s4 * c5 * c6;
+    let t209 = t207 + t208;
+    let t210 = -s2 * s3 * s4 * c5 * s6;
+    let t211 = s2 * s3 * c4 * c6;
+    let t212 = t210 + t211;
+    let t213 = c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6;
+    let t214 = -c3 * s3 * s4 * c5 * s6 + t13;
+    let t215 = t2 * t6 * c5 - c3 * s3 * c4 * s5 - t2 * t92 * c5;
+    let t216 = 4.0 * t2 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t7;
+    let t217 = c3 * s3 * c4 * c5 - t2 * t92 * s5 + t2 * t6 * s5;
+    let t218 = p.p5 * t198 + 2.0 * p.p6 * t199 + 2.0 * p.p7 * t200 + 2.0 * p.p11 * t202
+        + p.p12 * t203 + p.p13 * t204 + p.p14 * t205 + 2.0 * p.p15 * t206
+        + 2.0 * p.p16 * t209 + 2.0 * p.p17 * t212 + 2.0 * p.p18 * s2 * s3 * s4 * s5
+        + 2.0 * p.p21 * t213 + 2.0 * p.p22 * t214 + 2.0 * p.p23 * t50 + 2.0 * p.p24 * t53
+        + 2.0 * p.p25 * c3 * s3 * s4 * s5 + 2.0 * p.p32 * s3 * s4 * s5
+        - 2.0 * p.p33 * t215 + 2.0 * p.p34 * t2 * c4 * s4 + p.p40 * t216
+        + 2.0 * p.p41 * t217 + 2.0 * p.p42 * t2 * t92 - 2.0 * p.p42 * t2 * t6
+        + 2.0 * p.p43 * c3 * s3 * c4 + 2.0 * p.p48 * c3 * s3 * s4;
+    let t219 = -c2 * s4 * c6 - c2 * c4 * c5 * s6;
+    let t220 = -p.p17 * t219;
+    let t221 = t21 + t67;
+    let t222 = p.p5 * t221;
+    let t223 = t49 + t182 + 2.0 * s3 * c4 * t7 * s6 + 4.0 * c3 * c4 * s4 * s5 * c6
+        - 2.0 * c3 * t92 * c5 * s5 * s6 + 2.0 * c3 * t6 * c5 * s5 * s6;
+    let t224 = p.p11 * t223;
+    let t225 = s3 * c4 * c5 * s5 * t9 - s3 * s4 * s5 * c6 * s6
+        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t92 * t9 - c3 * t6 * t9
+        + c3 * t92 * t7 * t9 - c3 * t6 * t7 * t9;
+    let t226 = p.p12 * t225;
+    let t227 = s3 * c4 * c5 * s5 + c3 * t92 * t7 - c3 * t6 * t7;
+    let t228 = p.p13 * t227;
+    let t229 = 8.0 * c3 * c4 * s4 * c5 * t9 - 2.0 * s3 * s4 * s5 * t9
+        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t92 * t7 * c6 * s6
+        + 2.0 * c3 * t6 * t7 * c6 * s6 - 2.0 * c3 * t92 * c6 * s6
+        + 2.0 * c3 * t6 * c6 * s6;
+    let t230 = p.p14 * t229;
+    let t231 = t45 + t51 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t7 * c6
+        + 2.0 * c3 * t92 * c5 * s5 * c6 - 2.0 * c3 * t6 * c5 * s5 * c6;
+    let t232 = p.p15 * t231;
+    let t233 = p.p21 * t56;
+    let t234 = -p.p34 * c3 * t92;
+    let t235 = p.p34 * c3 * t6;
+    let t236 = s3 * c4 * t7 - c3 * t92 * c5 * s5 + c3 * t6 * c5 * s5;
+    let t237 = 2.0 * p.p40 * t236;
+    let t238 = -s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5;
+    let t239 = p.p41 * t238;
+    let t240 = 4.0 * p.p42 * c3 * c4 * s4;
+    let t241 = 4.0 * p.p33 * c3 * c4 * s4 * c5;
+    let t242 = -s4 * c5 * c6;
+    let t243 = t242 - c4 * s6;
+    let t244 = p.p11 * c3 * s4 * s5 * c6;
+    let t245 = c3 * s4 * c5 * c6 * s6 - c3 * c4 * t9;
+    let t246 = p.p12 * t245;
+    let t247 = 2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t9;
+    let t248 = p.p14 * t247;
+    let t249 = p.p15 * c3 * s4 * s5 * s6;
+    let t250 = p.p36 * c3 * c4;
+    let t251 = p.p11 * t70;
+    let t252 = p.p15 * t71;
+    let t253 = -c4 * c5 * s6;
+    let t254 = -s4 * c6 + t253;
+    let t255 = p.p37 * c3 * s4 * s5;
+    let t256 = t207 + t208 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6;
+    let t257 = p.p16 * t256;
+    let t258 = t210 + t211 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6;
+    let t259 = p.p17 * t258;
+    let t260 = s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5;
+    let t261 = p.p18 * t260;
+    let t262 = -c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6;
+    let t263 = p.p16 * t262;
+    let t264 = c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6;
+    let t265 = p.p17 * t264;
+    let t266 = -s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5;
+    let t267 = p.p18 * t266;
+    let t268 = c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
+        + s2 * c3 * s4 * c5 * s6;
+    let t269 = p.p16 * t268;
+    let t270 = -c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
+        + s2 * c3 * s4 * c5 * c6;
+    let t271 = p.p17 * t270;
+    let t272 = -2.0 * c4 * s4 * c5 * s5 * s6 - t92 * s5 * c6 + t6 * s5 * c6;
+    let t273 = -2.0 * t92 * c5 * c6 * s6 + 2.0 * t6 * c5 * c6 * s6
+        + 2.0 * c4 * s4 * t7 * t9 + 2.0 * c4 * s4 * t9;
+    let t274 = -2.0 * c4 * s4 * t7 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
+        - 2.0 * t92 * c5 * t9 + 2.0 * t6 * c5 * t9;
+    let t275 = -t92 * s5 * s6 + t6 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6;
+    let t276 = 2.0 * p.p5 * t75 + 2.0 * p.p6 * t73 + 2.0 * p.p7 * s4 * s5
+        + 2.0 * p.p11 * t272 + p.p12 * t273 - 2.0 * p.p34 * c4 * s4
+        + 2.0 * p.p13 * c4 * s4 * t7 + 2.0 * p.p14 * t274 + 2.0 * p.p15 * t275
+        - 2.0 * p.p33 * t92 * c5 + 2.0 * p.p33 * t6 * c5
+        - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t92 * s5
+        - 2.0 * p.p41 * t6 * s5 - 2.0 * p.p42 * t92 + 2.0 * p.p42 * t6;
+    let t277 = p.p11 * c4 * s5 * c6;
+    let t278 = c4 * c5 * c6 * s6;
+    let t279 = t278 + s4 * t9;
+    let t280 = p.p12 * t279;
+    let t281 = c4 * c5 * t9 - s4 * c6 * s6;
+    let t282 = 2.0 * p.p14 * t281;
+    let t283 = p.p15 * c4 * s5 * s6;
+    let t284 = -p.p36 * s4;
+    let t285 = p.p11 * t254;
+    let t286 = p.p15 * t62;
+    let t287 = p.p37 * c4 * s5;
+    let t288 = 2.0 * c4 * s5 * c6 - 2.0 * t2 * c4 * s5 * c6 - 2.0 * c3 * s3 * c5 * c6;
+    let t289 = -c4 * s5 * s6;
+    let t290 = t289 + t2 * c4 * s5 * s6 + c3 * s3 * c5 * s6;
+    let t291 = t2 * c4 * c5 - c3 * s3 * s5 - c4 * c5;
+    let t292 = -t14 * s6 + t7 * s6 - t2 * c4 * s4 * c5 * c6 + t2 * t14 * s6
+        - t2 * t7 * s6 + t2 * t6 * t14 * s6 - t2 * t6 * t7 * s6
+        + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6;
+    let t293 = -2.0 * t2 * t6 * c5 * s5 * t9 + 2.0 * c5 * s5 * t9
+        - 2.0 * t2 * c5 * s5 * t9 + 2.0 * c3 * s3 * c4 * t14 * t9
+        - 2.0 * c3 * s3 * c4 * t7 * t9 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
+        + 2.0 * t2 * c4 * s4 * s5 * c6 * s6;
+    let t294 = 2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t6 * c5 * s5
+        + 2.0 * c3 * s3 * c4 * t14 - 2.0 * c3 * s3 * c4 * t7;
+    let t295 = -4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t14 * c6 * s6
+        + 4.0 * c3 * s3 * c4 * t7 * c6 * s6 + 4.0 * t2 * t6 * c5 * s5 * c6 * s6
+        + 4.0 * t2 * c5 * s5 * c6 * s6 + 4.0 * t2 * c4 * s4 * s5 * t9
+        + 4.0 * c3 * s3 * s4 * c5 * t9;
+    let t296 = -t2 * t6 * t14 * c6 + t2 * t6 * t7 * c6 - t2 * t14 * c6 + t2 * t7 * c6
+        + t14 * c6 - t7 * c6 + c3 * s3 * s4 * s5 * s6 - t2 * c4 * s4 * c5 * s6
+        - 4.0 * c3 * s3 * c4 * c5 * s5 * c6;
+    let t297 = t107 + t193;
+    let t298 = t108 + t194;
+    let t299 = t195 + t196;
+    let t300 = -t2 * c5 * c6 + c3 * s3 * c4 * s5 * c6;
+    let t301 = t2 * c5 * s6 - c3 * s3 * c4 * s5 * s6;
+    let t302 = -c3 * c5 * c6 + t46;
+    let t303 = t167 - s3 * c4 * s5 * s6;
+    let t304 = -t2 * s5 - c3 * s3 * c4 * c5;
+    let t305 = t54 - s3 * c4 * c5;
+    let t306 = -t2 * c4 * s4 * s5 - c3 * s3 * s4 * c5;
+    let t307 = 2.0 * t7 - 2.0 * t14 + 2.0 * t2 * t14 - 2.0 * t2 * t7
+        + 2.0 * t2 * t6 * t14 - 2.0 * t2 * t6 * t7 + 8.0 * c3 * s3 * c4 * c5 * s5;
+    let t308 = p.p5 * t288 + 2.0 * p.p6 * t290 + 2.0 * p.p7 * t291 + 2.0 * p.p11 * t292
+        + p.p12 * t293 + p.p13 * t294 + p.p14 * t295 + 2.0 * p.p15 * t296
+        + 2.0 * p.p16 * t297 + 2.0 * p.p17 * t298 + 2.0 * p.p18 * t299
+        + 2.0 * p.p21 * t300 + 2.0 * p.p22 * t301 + 2.0 * p.p23 * t302
+        + 2.0 * p.p24 * t303 + 2.0 * p.p25 * t304 + 2.0 * p.p32 * t305
+        - 2.0 * p.p33 * t306 + p.p40 * t307 + 2.0 * p.p41 * t35;
+    let t309 = t8 + t46 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t6 * c5 * c6
+        - 2.0 * c3 * c4 * s4 * t14 * s6 + 2.0 * c3 * c4 * s4 * t7 * s6;
+    let t310 = p.p11 * t309;
+    let t311 = t160 - c3 * s5 * c6 * s6 + 2.0 * c3 * t6 * s5 * c6 * s6
+        - s3 * s4 * t14 * t9 + s3 * s4 * t7 * t9 + 2.0 * c3 * c4 * s4 * c5 * s5 * t9;
+    let t312 = p.p12 * t311;
+    let t313 = 2.0 * c3 * c4 * s4 * c5 * s5 + s3 * s4 * t7 - s3 * s4 * t14;
+    let t314 = p.p13 * t313;
+    let t315 = t163 - 2.0 * c3 * s5 * t9 + 4.0 * c3 * t6 * s5 * t9
+        + 2.0 * s3 * s4 * t14 * c6 * s6 - 2.0 * s3 * s4 * t7 * c6 * s6
+        - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6;
+    let t316 = p.p14 * t315;
+    let t317 = t166 + t167 - 2.0 * c3 * t6 * c5 * s6 + 4.0 * s3 * s4 * c5 * s5 * c6
+        + 2.0 * c3 * c4 * s4 * t14 * c6 - 2.0 * c3 * c4 * s4 * t7 * c6;
+    let t318 = p.p15 * t317;
+    let t319 = p.p33 * t55;
+    let t320 = c3 * c4 * s4 * t7 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t14;
+    let t321 = 2.0 * p.p40 * t320;
+    let t322 = t33 - c3 * c5 + 2.0 * c3 * t6 * c5;
+    let t323 = p.p41 * t322;
+    let t324 = 2.0 * p.p33 * c3 * t6 * s5;
+    let t325 = -c3 * s4 * s5 * c6 + 2.0 * s3 * t14 * s6 - 2.0 * s3 * t7 * s6
+        - 4.0 * c3 * c4 * c5 * s5 * s6;
+    let t326 = p.p11 * t325;
+    let t327 = c3 * c4 * t7 * t9 - c3 * c4 * t14 * t9 - 2.0 * s3 * c5 * s5 * t9
+        - c3 * s4 * c5 * c6 * s6;
+    let t328 = p.p12 * t327;
+    let t329 = c3 * c4 * t7 - 2.0 * s3 * c5 * s5 - c3 * c4 * t14;
+    let t330 = p.p13 * t329;
+    let t331 = -c3 * s4 * c5 * t9 + 2.0 * s3 * c5 * s5 * c6 * s6
+        + c3 * c4 * t14 * c6 * s6 - c3 * c4 * t7 * c6 * s6;
+    let t332 = 2.0 * p.p14 * t331;
+    let t333 = 2.0 * s3 * t7 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t14 * c6
+        + 4.0 * c3 * c4 * c5 * s5 * c6;
+    let t334 = p.p15 * t333;
+    let t335 = -2.0 * c3 * c4 * c5 * s5 + s3 * t14 - s3 * t7;
+    let t336 = 2.0 * p.p40 * t335;
+    let t337 = t22 - s3 * s5;
+    let t338 = p.p15 * t63;
+    let t339 = -p.p37 * t337;
+    let t340 = -p.p17 * s4 * s5 * s6 * t77;
+    let t341 = p.p16 * s4 * s5 * c6 * t77;
+    let t342 = -p.p38 * s4 * c5 * t77;
+    let t343 = t14 * s6 - t6 * t14 * s6 + t6 * t7 * s6 + c4 * s4 * c5 * c6 - t7 * s6;
+    let t344 = -2.0 * c5 * s5 * t9 - 2.0 * c4 * s4 * s5 * c6 * s6
+        + 2.0 * t6 * c5 * s5 * t9;
+    let t345 = -2.0 * c5 * s5 + 2.0 * t6 * c5 * s5;
+    let t346 = -2.0 * t6 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
+        - 2.0 * c4 * s4 * s5 * t9;
+    let t347 = t7 * c6 - t14 * c6 + c4 * s4 * c5 * s6 + t6 * t14 * c6 - t6 * t7 * c6;
+    let t348 = -t7 + t14 + t6 * t7 - t6 * t14;
+    let t349 = 2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
+        - 2.0 * p.p7 * c4 * c5 + 2.0 * p.p11 * t343 + p.p12 * t344 + p.p13 * t345
+        + 2.0 * p.p14 * t346 + 2.0 * p.p15 * t347 - 2.0 * p.p21 * c5 * c6
+        + 2.0 * p.p22 * c5 * s6 - 2.0 * p.p25 * s5 - 2.0 * p.p33 * c4 * s4 * s5
+        + 2.0 * p.p40 * t348 - 2.0 * p.p41 * c4 * s4 * c5;
+    let t350 = -c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6;
+    let t351 = p.p11 * t350;
+    let t352 = t278 - s4 * t14 * t9 + s4 * t7 * t9;
+    let t353 = -p.p12 * t352;
+    let t354 = p.p13 * s4 * t14;
+    let t355 = -p.p13 * s4 * t7;
+    let t356 = -s4 * t14 * c6 * s6 + s4 * t7 * c6 * s6 - c4 * c5 * t9;
+    let t357 = 2.0 * p.p14 * t356;
+    let t358 = t289 - 4.0 * s4 * c5 * s5 * c6;
+    let t359 = p.p15 * t358;
+    let t360 = 4.0 * p.p40 * s4 * c5 * s5;
+    let t361 = p.p37 * s4 * c5;
+    let t362 = 2.0 * p.p40 * t7 - 2.0 * p.p11 * t14 * s6 + 2.0 * p.p11 * t7 * s6
+        + 2.0 * p.p12 * c5 * s5 * t9 + 2.0 * p.p13 * c5 * s5
+        - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t14 * c6
+        - 2.0 * p.p15 * t7 * c6 - 2.0 * p.p40 * t14;
+    let t363 = -p.p37 * s5;
+    let t364 = 2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t2 * c4 * c5 * s6
+        - 2.0 * t2 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6;
+    let t365 = t1 + t3 + c3 * s3 * s5 * c6 + t61 + t123;
+    let t366 = c5 * s5 * c6 + c3 * s3 * s4 * c5 * s6 + t2 * c4 * s4 * s5 * s6 + t13
+        - t2 * c5 * s5 * c6 - t2 * t6 * c5 * s5 * c6 - 2.0 * c3 * s3 * c4 * t7 * c6;
+    let t367 = t10 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t12
+        - 2.0 * t2 * t6 * t7 * c6 * s6 - 2.0 * t2 * t6 * c6 * s6
+        - 2.0 * t2 * t7 * c6 * s6 + 4.0 * t2 * c6 * s6 - 2.0 * c3 * s3 * s4 * s5 * t11
+        + 2.0 * c3 * s3 * s4 * s5 * t9 + 2.0 * t2 * c4 * s4 * c5 * t11
+        - 2.0 * t2 * c4 * s4 * c5 * t9;
+    let t368 = -2.0 * t7 * t11;
+    let t369 = 2.0 * t7 * t9;
+    let t370 = 2.0 * t11;
+    let t371 = -2.0 * t9;
+    let t372 = 4.0 * t2 * t9 + t368 + t369 - 4.0 * c3 * s3 * c4 * c5 * s5 * t11
+        + 4.0 * c3 * s3 * c4 * c5 * s5 * t9 + t370 + t371 + 2.0 * t2 * t6 * t7 * t11
+        - 2.0 * t2 * t6 * t7 * t9 + 2.0 * t2 * t6 * t11 - 2.0 * t2 * t6 * t9
+        + 2.0 * t2 * t7 * t11 - 2.0 * t2 * t7 * t9 + 8.0 * t2 * c4 * s4 * c5 * c6 * s6
+        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t2 * t11;
+    let t373 = c5 * s5 * s6 - t2 * c4 * s4 * s5 * c6 - t2 * c5 * s5 * s6
+        - t2 * t6 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6 - c3 * s3 * c4 * t7 * s6
+        + c3 * s3 * c4 * t14 * s6;
+    let t374 = t15 + t16 + t197;
+    let t375 = t2 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t201;
+    let t376 = p.p5 * t364 + 2.0 * p.p6 * t365 + 2.0 * p.p11 * t366 + p.p12 * t367
+        + p.p14 * t372 + 2.0 * p.p15 * t373 + 2.0 * p.p16 * t20 + 2.0 * p.p17 * t374
+        + 2.0 * p.p21 * t26 + 2.0 * p.p22 * t375 + 2.0 * p.p23 * t31
+        + 2.0 * p.p24 * t178;
+    let t377 = -c2 * c4 * s6 - c2 * s4 * c5 * c6;
+    let t378 = -p.p17 * t377;
+    let t379 = p.p5 * t42;
+    let t380 = t30 + 2.0 * c3 * t6 * s5 * s6 + 2.0 * s3 * s4 * t7 * c6
+        + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t152 + t175;
+    let t381 = p.p11 * t380;
+    let t382 = c3 * c5 * t9 + s3 * c4 * s5 * t9 - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
+        + 2.0 * c3 * c4 * s4 * t7 * c6 * s6 + 2.0 * c3 * c4 * s4 * c6 * s6
+        - c3 * c5 * t11 - s3 * c4 * s5 * t11 + 2.0 * c3 * t6 * c5 * t11
+        - 2.0 * c3 * t6 * c5 * t9;
+    let t383 = p.p12 * t382;
+    let t384 = -4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t6 * c5 * c6 * s6
+        - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t11
+        - 2.0 * s3 * s4 * c5 * s5 * t9 - 2.0 * c3 * c4 * s4 * t7 * t11
+        + 2.0 * c3 * c4 * s4 * t7 * t9 - 2.0 * c3 * c4 * s4 * t11
+        + 2.0 * c3 * c4 * s4 * t9;
+    let t385 = p.p14 * t384;
+    let t386 = p.p15 * t44;
+    let t387 = p.p21 * t53;
+    let t388 = t41 + 2.0 * c3 * c4 * t7 * c6 + t69 - 2.0 * s3 * c5 * s5 * c6;
+    let t389 = p.p11 * t388;
+    let t390 = -c3 * s4 * s5 * t9 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6
+        + 2.0 * s3 * c6 * s6 - 2.0 * s3 * t7 * c6 * s6 + c3 * s4 * s5 * t11;
+    let t391 = p.p12 * t390;
+    let t392 = s3 * t9 - s3 * t11 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t7 * t11
+        - s3 * t7 * t9 + c3 * c4 * c5 * s5 * t11 - c3 * c4 * c5 * s5 * t9;
+    let t393 = 2.0 * p.p14 * t392;
+    let t394 = t39 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t7 * s6 - c3 * c4 * t14 * s6;
+    let t395 = p.p15 * t394;
+    let t396 = 2.0 * c3 * s4 * c6 * s6 + s3 * s5 * t9 - s3 * s5 * t11
+        + c3 * c4 * c5 * t11 - c3 * c4 * c5 * t9;
+    let t397 = p.p12 * t396;
+    let t398 = 4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
+        - 2.0 * c3 * s4 * t11 + 2.0 * c3 * s4 * t9;
+    let t399 = p.p14 * t398;
+    let t400 = -c3 * c4 * s5 * c6 - s3 * c5 * c6;
+    let t401 = p.p15 * t400;
+    let t402 = p.p17 * t78;
+    let t403 = c4 * c6 * t77 - s4 * c5 * s6 * t77;
+    let t404 = -p.p16 * t403;
+    let t405 = -c5 * s5 * c6 + t6 * c5 * s5 * c6 - c4 * s4 * s5 * s6;
+    let t406 = 2.0 * c4 * s4 * c5 * t9 - 2.0 * t7 * c6 * s6 - 2.0 * c4 * s4 * c5 * t11
+        + 2.0 * t6 * t7 * c6 * s6 + 2.0 * t6 * c6 * s6;
+    let t407 = -t7 * t9 + t6 * t7 * t9 + t6 * t9 + t7 * t11 - t6 * t7 * t11 - t6 * t11
+        - 4.0 * c4 * s4 * c5 * c6 * s6;
+    let t408 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t62 + 2.0 * p.p11 * t405 + p.p12 * t406
+        + 2.0 * p.p14 * t407 + 2.0 * p.p15 * t91 + 2.0 * p.p21 * s5 * s6
+        + 2.0 * p.p22 * s5 * c6;
+    let t409 = t4 + t253 - 2.0 * s4 * t7 * c6;
+    let t410 = p.p11 * t409;
+    let t411 = c4 * s5 * t9 - c4 * s5 * t11 - 2.0 * s4 * c5 * s5 * c6 * s6;
+    let t412 = -p.p12 * t411;
+    let t413 = s4 * c5 * s5 * t9 - s4 * c5 * s5 * t11 + 2.0 * c4 * s5 * c6 * s6;
+    let t414 = 2.0 * p.p14 * t413;
+    let t415 = p.p15 * t93;
+    let t416 = s4 * c5 * t9 - s4 * c5 * t11 + 2.0 * c4 * c6 * s6;
+    let t417 = p.p12 * t416;
+    let t418 = c4 * t9 - 2.0 * s4 * c5 * c6 * s6 - c4 * t11;
+    let t419 = 2.0 * p.p14 * t418;
+    let t420 = t368 + t369 + t370 + t371;
+    let t421 = 2.0 * p.p11 * c5 * s5 * c6 + p.p12 * t94 + p.p14 * t420
+        + 2.0 * p.p15 * c5 * s5 * s6;
+    let t422 = p.p12 * s5 * t11;
+    let t423 = -p.p12 * s5 * t9;
+    let t424 = 4.0 * p.p14 * s5 * c6 * s6;
+    let t425 = 2.0 * p.p14 * t9 - 2.0 * p.p14 * t11 + 2.0 * p.p12 * c6 * s6;
+    let t426 = t105 + t220;
+    let t427 = t106 + t378;
+    let t428 = t138 + t141 + t143 + t145 + t147 + t149 + t151 + t154 + t156 + t157 + t222
+        + t224 + t226 + t228 + t230 + t232 + t233 + t234 + t235 + t237 + t239 + t240
+        + t241;
+    let t429 = t159 + t162 + t165 + t169 + t170 + t171 + t172 + t173 + t310 + t312 + t314
+        + t316 + t318 + t319 + t321 + t323 + t324;
+    let t430 = t174 + t177 + t179 + t181 + t184 + t379 + t381 + t383 + t385 + t386
+        + t387;
+    let t431 = 2.0 * p.p16 * t102;
+    let t432 = -2.0 * p.p18 * s2 * s4 * s5;
+    let t433 = -2.0 * p.p7 * s3 * s4 * s5;
+    let t434 = -2.0 * p.p6 * t53;
+    let t435 = -2.0 * p.p22 * t70;
+    let t436 = -2.0 * p.p25 * c3 * s4 * s5;
+    let t437 = 2.0 * p.p5 * t183;
+    let t438 = -2.0 * p.p17 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
+    let t439 = 2.0 * p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
+    let t440 = 2.0 * p.p23 * t243;
+    let t441 = -2.0 * p.p24 * t73;
+    let t442 = -2.0 * p.p32 * s4 * s5;
+    let t443 = t244 + t246 + t248 + t249 + t250 + t326 + t328 + t330 + t332 + t334 + t336
         + 2.0 * p.p6 * s3 * c4 * s5 * s6 - 2.0 * p.p5 * s3 * c4 * s5 * c6
-        + 2.0 * p.p7 * s3 * c4 * c5 - 2.0 * p.p21 * c3 * c4 * s5 * c6
-        - 2.0 * p.p16 * s2 * c4 * s5 * c6 + 2.0 * p.p17 * s2 * c4 * s5 * s6
-        + 2.0 * p.p22 * c3 * c4 * s5 * s6 - 2.0 * p.p23 * c4 * s5 * c6
-        + 2.0 * p.p24 * c4 * s5 * s6 + 2.0 * p.p25 * c3 * c4 * c5
-        + 3.0 * p.p32 * c4 * c5;
-    let t595 = t339 + t340 + t341 + t342 + t344 + t351 + t352 + t527 + t528 + t529 + t530
-        + t531 + t532 + t533 + t534 + t535 - 2.0 * p.p17 * t42 + 2.0 * p.p21 * t346
-        - 2.0 * p.p22 * t45 + 2.0 * p.p23 * t349;
-    let t596 = t453 + t454 + t455 + t456 + t462 + t536 + t537 + t538 + t539
-        + 2.0 * p.p5 * s3 * s4 * s5 * s6 + 2.0 * p.p6 * s3 * s4 * s5 * c6
+        + 2.0 * p.p7 * s3 * c4 * c5 + 2.0 * p.p18 * s2 * c4 * c5
+        - 2.0 * p.p21 * c3 * c4 * s5 * c6 - 2.0 * p.p16 * s2 * c4 * s5 * c6
+        + 2.0 * p.p17 * s2 * c4 * s5 * s6 + 2.0 * p.p22 * c3 * c4 * s5 * s6
+        - 2.0 * p.p23 * c4 * s5 * c6 + 2.0 * p.p24 * c4 * s5 * s6
+        + 2.0 * p.p25 * c3 * c4 * c5 + 2.0 * p.p32 * c4 * c5;
+    let t444 = t251 + t252 + t255 + t389 + t391 + t393 + t395 + 2.0 * p.p5 * t153
+        - 2.0 * p.p6 * t56 + 2.0 * p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6)
+        - 2.0 * p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
+        + 2.0 * p.p21 * (t137 - c3 * s4 * c6) - 2.0 * p.p22 * t58 + 2.0 * p.p23 * t254
+        - 2.0 * p.p24 * t62;
+    let t445 = t338 + t339 + t397 + t399 + t401 + 2.0 * p.p5 * s3 * s4 * s5 * s6
+        + 2.0 * p.p6 * s3 * s4 * s5 * c6 + 2.0 * p.p16 * s2 * s4 * s5 * s6
         + 2.0 * p.p17 * s2 * s4 * s5 * c6 + 2.0 * p.p21 * c3 * s4 * s5 * s6
         + 2.0 * p.p22 * c3 * s4 * s5 * c6 + 2.0 * p.p23 * s4 * s5 * s6
         + 2.0 * p.p24 * s4 * s5 * c6;
-    let t597 = t90 + t91 + t94 + t97 + t98 - (t90 + t91 + t94 + t97 + t98);
-    let t598 = t263 + t264 + t265 - (t99 + t100 + t102);
-    let t599 = t105 + t407 + t408 - (t103 + t104 + t105);
-    let t600 = t519 + t520 - (t106 + t108);
-    let t601 = t110 + t112 + t115 + t117 + t118 - (t110 + t112 + t115 + t117 + t118);
-    let t602 = t120 + t122 + t123 - (t120 + t122 + t123);
-    let t603 = t125 + t128 + t130 - (t125 + t128 + t130);
-    let t604 = t132 + t134 - (t132 + t134);
-    let t605 = t242 + t243 + t244 + t353 + t354 + t356;
-    let t606 = t249 + t252 + t463 + t464 + 2.0 * p.p16 * t245;
-    let t607 = t253 + t257 + t548 + t549;
-    let t608 = t362 + t363 + t364 + t465 + t466 + t467;
-    let t609 = t365 + t366 + t550 + t551;
-    let t610 = t475 + t476 + t552 + t553;
-    let t611 = t139 + t140 + t141 + t144 + t147 + t149 + t151 + t155 + t156 + t157 + t158
-        + t160 + t161 + t163 + t165 + t166 + t167 + t168 + t169 + t170 + t171
-        - (t139 + t140 + t141 + t144 + t147 + t149 + t151 + t155 + t156 + t157 + t158
-            + t160 + t161 + t163 + t165 + t166 + t167 + t168 + t169 + t170 + t171);
-    let t612 = t184 + t186 + t189 + t266 + t267 + t268 + t269 + t270 + t271 + t273 + t274
-        + t275 + t276 + t277 + t278 + t279 + t280 + t281 + t282 + t283
-        - (t172 + t173 + t174 + t175 + t177 + t178 + t179 + t180 + t181 + t183 + t185
-            + t187 + t188 + t190 + t191 + t192 + t193);
-    let t613 = t205 + t207 + t409 + t410 + t411 + t412 + t413 + t414 + t415 + t416 + t417
-        + t418 + t419 + t420
-        - (t194 + t195 + t196 + t197 + t199 + t200 + t202 + t203 + t204 + t206 + t208
-            + t209 + t210 + t211);
-    let t614 = t214 + t224 + t521 + t522 + t523 + t524 + t525 + t526
-        - (t212 + t213 + t216 + t217 + t219 + t223 + t225);
-    let t615 = t227 + t232 + t238 + t239 + t241 - (t227 + t232 + t238 + t239 + t241);
-    let t616 = t353 + t354 + t356 - (t242 + t243 + t244);
-    let t617 = t246 + t463 + t464 - (t246 + t249 + t252);
-    let t618 = t548 + t549 - (t253 + t257);
-    let t619 = -2.0 * p.p21 * t48;
-    let t620 = -2.0 * p.p25 * c4 * s5;
-    let t621 = t387 + t389 + t390 + t391 + t396 + t478 + t479 + t480 + t481 + t482 + t483
-        + t485 + 2.0 * p.p21 * s4 * s5 * c6 - 2.0 * p.p22 * s4 * s5 * s6
+    let t446 = p.p17 * t104 + t220 - 2.0 * p.p18 * c2 * c4 * s5 - 2.0 * p.p16 * t103;
+    let t447 = -2.0 * p.p18 * c2 * s4 * c5 + 2.0 * p.p16 * c2 * s4 * s5 * c6
+        - 2.0 * p.p17 * c2 * s4 * s5 * s6;
+    let t448 = p.p17 * t37 + t378 - 2.0 * p.p16 * t38;
+    let t449 = 2.0 * p.p16 * (t85 + t86 - c2 * s3 * s4 * s6 + t88 + t89 + t90);
+    let t450 = 2.0 * p.p17 * (t82 + t84 + t118 + t185 + t186 - c2 * s3 * s4 * c6);
+    let t451 = 2.0 * p.p18 * (c2 * s3 * c4 * s5 + t120 + t121 - c2 * c3 * c5);
+    let t452 = t189 + t191 + t192 + t257 + t259 + t261;
+    let t453 = 2.0 * p.p16 * (t107 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t193)
+        + 2.0 * p.p17 * (t108 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t194)
+        + 2.0 * p.p18 * (c2 * s3 * s5 + t195 - c2 * c3 * c4 * c5 + t196);
+    let t454 = 2.0 * p.p16
+        * (t17 + t18 + t19 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
+            + c2 * c3 * s4 * c6)
+        + 2.0 * p.p17
+            * (t15 + t16 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6 - c2 * c3 * s4 * s6
+                + t197);
+    let t455 = t263 + t265 + t267 + t340 + t341 + t342;
+    let t456 = t269 + t271 + t402 + t404;
+    let t457 = 2.0 * p.p16
+        * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
+            + s2 * c3 * c4 * s5 * s6)
+        + 2.0 * p.p17
+            * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
+                - c2 * s3 * c4 * s5 * c6);
+    let t458 = p.p35 * c3 + t222 + t224 + t226 + t228 + t230 + t232 + t233 + t234 + t235
+        + t237 + t239 + t240 + t241 - p.p41 * s3 * s4 * c5 - 2.0 * p.p40 * t155
+        - p.p21 * t150 - p.p15 * t148 - 2.0 * p.p14 * t146 - p.p13 * t144 - p.p12 * t142
+        - p.p11 * t140 - p.p5 * t58 + 2.0 * p.p6 * t60 - 2.0 * p.p7 * c3 * c4 * s5
+        + 2.0 * p.p22 * t153 + 2.0 * p.p25 * s3 * c4 * s5 - 2.0 * p.p33 * s3 * s4 * s5
+        + 2.0 * p.p48 * s3 * c4 - 2.0 * p.p43 * s3 * s4;
+    let t459 = p.p11 * t158 + p.p36 * s3 * s4 + t310 + t312 + t314 + t316 + t318 + t319
+        + t321 + t323 + t324 - p.p41 * t34 - p.p33 * s3 * c4 * c5 - p.p33 * c3 * s5
+        - p.p15 * t168 - p.p14 * t164 - p.p12 * t161 - 2.0 * p.p6 * c3 * s4 * s5 * s6
+        + 2.0 * p.p5 * c3 * s4 * s5 * c6 - 2.0 * p.p7 * c3 * s4 * c5
+        - 2.0 * p.p21 * s3 * s4 * s5 * c6 + 2.0 * p.p22 * s3 * s4 * s5 * s6
+        + 2.0 * p.p25 * s3 * s4 * c5;
+    let t460 = p.p37 * t34 + t379 + t381 + t383 + t385 + t386 + t387 - p.p21 * t180
+        - p.p15 * t178 - p.p11 * t176 - p.p5 * t70 + 2.0 * p.p6 * t71
+        + 2.0 * p.p22 * t183;
+    let t461 = p.p16 * t190 + p.p38 * s4 * s5 * t187 + t257 + t259 + t261 - p.p17 * t188;
+    let t462 = -2.0 * p.p21 * t62;
+    let t463 = 2.0 * p.p22 * t5;
+    let t464 = -2.0 * p.p25 * c4 * s5;
+    let t465 = t277 + t280 + t282 + t283 + t284 + t351 + t353 + t354 + t355 + t357 + t359
+        + t360 + 2.0 * p.p21 * s4 * s5 * c6 - 2.0 * p.p22 * s4 * s5 * s6
         - 2.0 * p.p25 * s4 * c5;
-    let t622 = t399 + t400 + t402 + t403 + t559 + t560 + t561 + t562 + t563
-        - 2.0 * p.p21 * t59 - 4.0 * p.p15 * c3 * s3 * c5 * s5 * c6;
-    let t623 = 2.0 * p.p5 * s5 * c6;
-    let t624 = -2.0 * p.p6 * s5 * s6;
-    let t625 = t505 + t565 + t566 + 2.0 * p.p5 * c5 * s6 + 2.0 * p.p6 * c5 * c6
-        + 2.0 * p.p21 * c4 * s5 * s6;
-    let t626 = t99 + t100 + t102 - (t263 + t264 + t265);
-    let t627 = t172 + t173 + t174 + t175 + t177 + t178 + t179 + t180 + t181 + t183 + t185
-        + t187 + t188 + t190 + t191 + t192 + t193
-        - (t184 + t186 + t189 + t266 + t267 + t268 + t269 + t270 + t271 + t273 + t274
-            + t275 + t276 + t277 + t278 + t279 + t280 + t281 + t282 + t283);
-    let t628 = t285 + t287 + t288 + t290 + t293 + t294 + t296 + t299 + t301 + t303 + t305
-        + t306 + t309 + t311 + t312 + t313 + t314 + t316 + t317 + t318 + t319
-        - (t285 + t287 + t288 + t290 + t293 + t294 + t296 + t299 + t301 + t303 + t305
-            + t306 + t309 + t311 + t312 + t313 + t314 + t316 + t317 + t318 + t319);
-    let t629 = t320 + t321 + t322 + t327 + t328 + t329 + t330 + t331 + t332 + t333 + t338
-        + t421 + t423 + t424 + t425 + t426 + t427 + t428 + t429
-        - (t320 + t321 + t322 + t323 + t324 + t325 + t326 + t327 + t328 + t329 + t330
-            + t331 + t332 + t333 + t334 + t335 + t336 + t337);
-    let t630 = t345 + t347 + t348 + t350 + t527 + t528 + t529 + t530 + t531 + t532 + t533
-        + t534 + t535
-        - (t339 + t340 + t341 + t342 + t344 + t345 + t347 + t348 + t350 + t351 + t352);
-    let t631 = t242 + t243 + t244 - (t353 + t354 + t356);
-    let t632 = t358 + t360 + t361 - (t358 + t360 + t361);
-    let t633 = t465 + t466 + t467 - (t362 + t363 + t364);
-    let t634 = t550 + t551 - (t365 + t366);
-    let t635 = t370 + t373 + t374 + t376 + t378 + t379 + t380 + t381 + t382 + t383 + t384
-        + t385 + t386
-        - (t370 + t373 + t374 + t376 + t378 + t379 + t380 + t381 + t382 + t383 + t384
-            + t385 + t386);
-    let t636 = t392 + t393 + t394 + t398 + t478 + t479 + t480 + t481 + t482 + t483 + t484
-        + t485 - (t387 + t389 + t390 + t391 + t392 + t393 + t394 + t395 + t396 + t397);
-    let t637 = t258 + t401 + t559 + t560 + t561 + t562 + t563
-        - (t399 + t400 + t401 + t402 + t403);
-    let t638 = t515 + t573 + t574 + t575 + t576;
-    let t639 = t103 + t104 + t105 - (t105 + t407 + t408);
-    let t640 = t194 + t195 + t196 + t197 + t199 + t200 + t202 + t203 + t204 + t206 + t208
-        + t209 + t210 + t211
-        - (t205 + t207 + t409 + t410 + t411 + t412 + t413 + t414 + t415 + t416 + t417
-            + t418 + t419 + t420);
-    let t641 = t320 + t321 + t322 + t323 + t324 + t325 + t326 + t327 + t328 + t329 + t330
-        + t331 + t332 + t333 + t334 + t335 + t336 + t337
-        - (t320 + t321 + t322 + t327 + t328 + t329 + t330 + t331 + t332 + t333 + t338
-            + t421 + t423 + t424 + t425 + t426 + t427 + t428 + t429);
-    let t642 = t288 + t312 + t315 + t430 + t431 + t433 + t435 + t437 + t439 + t440 + t441
-        + t442 + t443 + t444 + t445 + t446 + t447 + t450
-        - (t288 + t312 + t315 + t430 + t431 + t433 + t435 + t437 + t439 + t440 + t441
-            + t442 + t443 + t444 + t445 + t446 + t447 + t450);
-    let t643 = t451 + t452 + t455 + t457 + t458 + t459 + t460 + t461 + t536 + t537 + t538
-        + t539
-        - (t451 + t452 + t453 + t454 + t456 + t457 + t458 + t459 + t460 + t461 + t462);
-    let t644 = t246 + t249 + t252 - (t246 + t463 + t464);
-    let t645 = t362 + t363 + t364 - (t465 + t466 + t467);
-    let t646 = t469 + t471 + t473 - (t469 + t471 + t473);
-    let t647 = t552 + t553 - (t475 + t476);
-    let t648 = t387 + t389 + t390 + t391 + t392 + t393 + t394 + t395 + t396 + t397
-        - (t392 + t393 + t394 + t398 + t478 + t479 + t480 + t481 + t482 + t483 + t484
-            + t485);
-    let t649 = t368 + t381 + t486 + t487 + t488 + t490 + t491 + t492 + t493 + t494 + t495
-        + t496
-        - (t368 + t381 + t486 + t487 + t488 + t490 + t491 + t492 + t493 + t494 + t495
-            + t496);
-    let t650 = t497 + t498 + t501 + t502 + t504 + t564 + t565 + t566
-        - (t497 + t498 + t499 + t500 + t502 + t503 + t505);
-    let t651 = t507 + t509 + t510 + t511 + t512 + t513
-        - (t507 + t509 + t510 + t511 + t512 + t513);
-    let t652 = t572 + t573 + t574 + t575 + t576 - (t514 + t515);
-    let t653 = t106 + t108 - (t519 + t520);
-    let t654 = t212 + t213 + t216 + t217 + t219 + t223 + t225
-        - (t214 + t224 + t521 + t522 + t523 + t524 + t525 + t526);
-    let t655 = t339 + t340 + t341 + t342 + t344 + t345 + t347 + t348 + t350 + t351 + t352
-        - (t345 + t347 + t348 + t350 + t527 + t528 + t529 + t530 + t531 + t532 + t533
-            + t534 + t535);
-    let t656 = t451 + t452 + t453 + t454 + t456 + t457 + t458 + t459 + t460 + t461 + t462
-        - (t451 + t452 + t455 + t457 + t458 + t459 + t460 + t461 + t536 + t537 + t538
-            + t539);
-    let t657 = t303 + t305 + t306 + t309 + t540 + t541 + t543 + t544 + t546 + t547
-        - (t303 + t305 + t306 + t309 + t540 + t541 + t543 + t544 + t546 + t547);
-    let t658 = t253 + t257 - (t548 + t549);
-    let t659 = t365 + t366 - (t550 + t551);
-    let t660 = t475 + t476 - (t552 + t553);
-    let t661 = t555 + t557 - (t555 + t557);
-    let t662 = t258 + t399 + t400 + t401 + t402 + t403
-        - (t401 + t559 + t560 + t561 + t562 + t563);
-    let t663 = t497 + t498 + t499 + t500 + t502 + t503 + t505
-        - (t497 + t498 + t501 + t502 + t504 + t564 + t565 + t566);
-    let t664 = t379 + t486 + t487 + t567 + t568 + t570
-        - (t379 + t486 + t487 + t567 + t568 + t570);
-    let t665 = t514 + t515 - (t572 + t573 + t574 + t575 + t576);
-    let t666 = t508 + t578 - (t508 + t578);
-    let t667 = t580 + t581 - (t580 + t581);
+    let t466 = t285 + t286 + t287 + t410 + t412 + t414 + t415 - 2.0 * p.p21 * t73
+        + 2.0 * p.p22 * t75;
+    let t467 = 2.0 * p.p5 * s5 * c6;
+    let t468 = -2.0 * p.p6 * s5 * s6;
+    let t469 = t361 + t417 + t419 + 2.0 * p.p5 * c5 * s6 + 2.0 * p.p6 * c5 * c6
+        + 2.0 * p.p21 * c4 * s5 * s6 + 2.0 * p.p22 * c4 * s5 * c6;
+    let t470 = t105 + p.p17 * t219 + 2.0 * p.p18 * c2 * c4 * s5 + 2.0 * p.p16 * t103;
+    let t471 = t138 + t141 + t143 + t145 + t147 + t149 + t151 + t154 + t156 + t157
+        + p.p34 * c3 * t92 - 4.0 * p.p33 * c3 * c4 * s4 * c5 - 4.0 * p.p42 * c3 * c4 * s4
+        - p.p41 * t238 - 2.0 * p.p40 * t236 - p.p34 * c3 * t6 - p.p21 * t56
+        - p.p15 * t231 - p.p14 * t229 - p.p13 * t227 - p.p12 * t225 - p.p11 * t223
+        - p.p5 * t221 - 2.0 * p.p6 * t60 + 2.0 * p.p7 * c3 * c4 * s5 - 2.0 * p.p22 * t153
+        - 2.0 * p.p25 * s3 * c4 * s5 + 2.0 * p.p33 * s3 * s4 * s5 - 2.0 * p.p48 * s3 * c4
+        + 2.0 * p.p43 * s3 * s4;
+    let t472 = t326 + t328 + t330 + t332 + t334 + t336 - p.p36 * c3 * c4
+        - p.p15 * c3 * s4 * s5 * s6 - p.p14 * t247 - p.p12 * t245
+        - p.p11 * c3 * s4 * s5 * c6 - 2.0 * p.p33 * c3 * s4 * c5
+        + 2.0 * p.p41 * c3 * s4 * s5;
+    let t473 = t389 + t391 + t393 + t395 - p.p37 * c3 * s4 * s5 - p.p15 * t71
+        - p.p11 * t70;
+    let t474 = t189 + t191 + t192 - p.p18 * t260 - p.p17 * t258 - p.p16 * t256;
+    let t475 = t340 + t341 + t342 - p.p18 * t266 - p.p17 * t264 - p.p16 * t262;
+    let t476 = t402 + t404 - p.p17 * t270 - p.p16 * t268;
+    let t477 = p.p36 * s4 + t351 + t353 + t354 + t355 + t357 + t359 + t360
+        - p.p15 * c4 * s5 * s6 - 2.0 * p.p14 * t281 - p.p12 * t279 - p.p11 * c4 * s5 * c6
+        - 2.0 * p.p33 * c4 * c5 + 2.0 * p.p41 * c4 * s5;
+    let t478 = t410 + t412 + t414 + t415 - p.p37 * c4 * s5 - p.p15 * t62 - p.p11 * t254;
+    let t479 = t363 + t422 + t423 + t424;
+    let t480 = 2.0 * p.p18 * c2 * s4 * c5 - 2.0 * p.p16 * c2 * s4 * s5 * c6
+        + 2.0 * p.p17 * c2 * s4 * s5 * s6;
+    let t481 = t159 + t162 + t165 + t169 + t170 + t171 + t172 + t173
+        - 2.0 * p.p33 * c3 * t6 * s5 - p.p41 * t322 - 2.0 * p.p40 * t320 - p.p33 * t55
+        - p.p15 * t317 - p.p14 * t315 - p.p13 * t313 - p.p12 * t311 - p.p11 * t309
+        + 2.0 * p.p6 * c3 * s4 * s5 * s6 - 2.0 * p.p5 * c3 * s4 * s5 * c6
+        + 2.0 * p.p7 * c3 * s4 * c5 + 2.0 * p.p21 * s3 * s4 * s5 * c6
+        - 2.0 * p.p22 * s3 * s4 * s5 * s6 - 2.0 * p.p25 * s3 * s4 * c5;
+    let t482 = t244 + t246 + t248 + t249 + t250 - 2.0 * p.p40 * t335 - p.p15 * t333
+        - 2.0 * p.p14 * t331 - p.p13 * t329 - p.p12 * t327 - p.p11 * t325
+        + 2.0 * p.p33 * c3 * s4 * c5 - 2.0 * p.p41 * c3 * s4 * s5;
+    let t483 = p.p37 * t337 + t397 + t399 + t401 - p.p15 * t63 - 2.0 * p.p11 * t64;
+    let t484 = t263 + t265 + t267 + p.p17 * s4 * s5 * s6 * t77 + p.p38 * s4 * c5 * t77
+        - p.p16 * s4 * s5 * c6 * t77;
+    let t485 = 2.0 * p.p33 * c4 * c5 + t277 + t280 + t282 + t283 + t284 + p.p12 * t352
+        + p.p13 * s4 * t7 - 4.0 * p.p40 * s4 * c5 * s5 - p.p15 * t358
+        - 2.0 * p.p14 * t356 - p.p13 * s4 * t14 - p.p11 * t350 - 2.0 * p.p41 * c4 * s5;
+    let t486 = t417 + t419 - p.p37 * s4 * c5 - 2.0 * p.p11 * s4 * s5 * s6
+        + 2.0 * p.p15 * s4 * s5 * c6;
+    let t487 = 2.0 * p.p15 * c5 * c6 + p.p37 * s5 + t422 + t423 + t424
+        - 2.0 * p.p11 * c5 * s6;
+    let t488 = t106 + p.p17 * t377 + 2.0 * p.p16 * t38;
+    let t489 = t174 + t177 + t179 + t181 + t184 - p.p21 * t53 - p.p15 * t44
+        - p.p14 * t384 - p.p12 * t382 - p.p11 * t380 - p.p5 * t42 - 2.0 * p.p6 * t71
+        - 2.0 * p.p22 * t183;
+    let t490 = t251 + t252 + t255 - p.p15 * t394 - 2.0 * p.p14 * t392 - p.p12 * t390
+        - p.p11 * t388;
+    let t491 = t338 + t339 - p.p15 * t400 - p.p14 * t398 - p.p12 * t396
+        + 2.0 * p.p11 * t64;
+    let t492 = t269 + t271 + p.p16 * t403 - p.p17 * t78;
+    let t493 = t285 + t286 + t287 + p.p12 * t411 - p.p15 * t93 - 2.0 * p.p14 * t413
+        - p.p11 * t409;
+    let t494 = t361 - 2.0 * p.p14 * t418 - p.p12 * t416 + 2.0 * p.p11 * s4 * s5 * s6
+        - 2.0 * p.p15 * s4 * s5 * c6;
+    let t495 = t363 + p.p12 * s5 * t9 - 4.0 * p.p14 * s5 * c6 * s6 - p.p12 * s5 * t11
+        + 2.0 * p.p11 * c5 * s6 - 2.0 * p.p15 * c5 * c6;
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
-    let c11 = 0.5 * qd2 * t89 + 0.5 * qd3 * t137 + 0.5 * qd4 * t262 + 0.5 * qd5 * t406
-        + 0.5 * qd6 * t518;
+    let c11 = 0.5 * qd2 * t101 + 0.5 * qd3 * t133 + 0.5 * qd4 * t218 + 0.5 * qd5 * t308
+        + 0.5 * qd6 * t376;
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = 0.5 * qd1 * t89
+    let c12 = 0.5 * qd1 * t101
         + 0.5 * qd2
-            * (-2.0 * p.p45 * s2 - 2.0 * p.p46 * c2 - 2.0 * p.p16 * t93
-                - 2.0 * p.p17 * t96 + 2.0 * p.p18 * s2 * s4 * s5) + 0.5 * qd4 * t582
-        + 0.5 * qd5 * t583 + 0.5 * qd6 * t584;
+            * (-2.0 * p.p45 * s2 - 2.0 * p.p46 * c2 - 2.0 * p.p16 * t102
+                - 2.0 * p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6)
+                + 2.0 * p.p18 * s2 * s4 * s5) + 0.5 * qd4 * t426 + 0.5 * qd6 * t427;
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
-    let c13 = 0.5 * qd1 * t137
+    let c13 = 0.5 * qd1 * t133
         + 0.5 * qd3
-            * (2.0 * p.p5 * t138 + 2.0 * p.p7 * s3 * s4 * s5 + 2.0 * p.p6 * t39
-                + 2.0 * p.p11 * t143 + 2.0 * p.p12 * t146 + 2.0 * p.p13 * t148
-                + 2.0 * p.p14 * t150 + 2.0 * p.p15 * t154 + 2.0 * p.p21 * c3 * c4 * s6
-                + 2.0 * p.p22 * t56 + 2.0 * p.p25 * c3 * s4 * s5 + 2.0 * p.p33 * t159
-                - 2.0 * p.p34 * s3 * c4 * s4 + 4.0 * p.p40 * t162 + 2.0 * p.p41 * t164
-                - 2.0 * p.p50 * s3 - 2.0 * p.p44 * c3 + 4.0 * p.p42 * s3 * t6
-                + 2.0 * p.p43 * c3 * c4 + 2.0 * p.p48 * c3 * s4
-                + 4.0 * p.p33 * s3 * t6 * c5) + 0.5 * qd4 * t585 + 0.5 * qd5 * t586
-        + 0.5 * qd6 * t587;
+            * (2.0 * p.p5 * t50 + 2.0 * p.p7 * s3 * s4 * s5 + 2.0 * p.p6 * t53
+                + 2.0 * p.p11
+                    * (t57 + t67 + t134 + 2.0 * c3 * s4 * t7 * s6
+                        + 2.0 * s3 * t6 * s5 * c6 - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
+                + 2.0 * p.p12
+                    * (-s3 * c5 * c6 * s6 + t135 + 2.0 * s3 * t6 * c5 * c6 * s6
+                        + s3 * c4 * s4 * t9 + c3 * s4 * c5 * s5 * t9
+                        + s3 * c4 * s4 * t7 * t9)
+                + 2.0 * p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t7)
+                + 2.0 * p.p14
+                    * (-2.0 * s3 * c5 * t9 + 4.0 * s3 * t6 * c5 * t9 + t136
+                        - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
+                        - 2.0 * s3 * c4 * s4 * t7 * c6 * s6
+                        - 2.0 * s3 * c4 * s4 * c6 * s6)
+                + 2.0 * p.p15
+                    * (t25 + t65 + 2.0 * s3 * t6 * s5 * s6 - 2.0 * c3 * s4 * t7 * c6
+                        + t137 + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + 2.0 * p.p21 * t71
+                + 2.0 * p.p22 * t70 + 2.0 * p.p25 * c3 * s4 * s5
+                + 2.0 * p.p33 * (c3 * c4 * s5 + t127) - 2.0 * p.p34 * s3 * c4 * s4
+                + 4.0 * p.p40 * (c3 * s4 * t7 - s3 * c4 * s4 * c5 * s5)
+                + 2.0 * p.p41 * (t22 + s3 * s5 - 2.0 * s3 * t6 * s5) - 2.0 * p.p50 * s3
+                - 2.0 * p.p44 * c3 + 4.0 * p.p42 * s3 * t6 + 2.0 * p.p43 * c3 * c4
+                + 2.0 * p.p48 * c3 * s4 + 4.0 * p.p33 * s3 * t6 * c5) + 0.5 * qd4 * t428
+        + 0.5 * qd5 * t429 + 0.5 * qd6 * t430;
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
-    let c14 = 0.5 * qd1 * t262 + 0.5 * qd2 * t582 + 0.5 * qd3 * t585
+    let c14 = 0.5 * qd1 * t218 + 0.5 * qd2 * t426 + 0.5 * qd3 * t428
         + 0.5 * qd4
-            * (t588 + t589 + t590 - 2.0 * p.p43 * c3 * c4 - 2.0 * p.p48 * c3 * s4
-                + 2.0 * p.p5 * t284 - 2.0 * p.p6 * t286 + 2.0 * p.p11 * t289
-                + 2.0 * p.p12 * t292 - 2.0 * p.p13 * c3 * s4 * c5 * s5
-                + 4.0 * p.p14 * t295 + 2.0 * p.p15 * t298 + 2.0 * p.p16 * t300 + t591
-                + t592 + t593 + 2.0 * p.p24 * t310 - 4.0 * p.p32 * s4 * s5
-                - 2.0 * p.p33 * c3 * c4 * s5 - 4.0 * p.p40 * c3 * s4 * t7
-                - 2.0 * p.p41 * c3 * c4 * c5) + 0.5 * qd5 * t594 + 0.5 * qd6 * t595;
+            * (t431 + t432 + t433 + t434 + t435 + t436 - 2.0 * p.p43 * c3 * c4
+                - 2.0 * p.p48 * c3 * s4 + t437
+                + 2.0 * p.p11 * (t21 + t23 - 2.0 * c3 * s4 * t7 * s6)
+                + 2.0 * p.p12 * (-c3 * s4 * c5 * s5 * t9 - c3 * c4 * s5 * c6 * s6)
+                - 2.0 * p.p13 * c3 * s4 * c5 * s5
+                + 4.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t9)
+                + 2.0 * p.p15 * (t59 + c3 * s4 * t7 * c6 - c3 * s4 * t14 * c6) + t438
+                + t439 + t440 + t441 + t442 - 2.0 * p.p33 * c3 * c4 * s5
+                - 4.0 * p.p40 * c3 * s4 * t7 - 2.0 * p.p41 * c3 * c4 * c5)
+        + 0.5 * qd5 * t443 + 0.5 * qd6 * t444;
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
-    let c15 = 0.5 * qd1 * t406 + 0.5 * qd2 * t583 + 0.5 * qd3 * t586 + 0.5 * qd4 * t594
+    let c15 = 0.5 * qd1 * t308 + 0.5 * qd3 * t429 + 0.5 * qd4 * t443
         + 0.5 * qd5
-            * (t313 + t588 + t590 + 2.0 * p.p33 * c3 * c4 * s5
+            * (t432 + t433 + t436 + t442 + 2.0 * p.p33 * c3 * c4 * s5
                 + 2.0 * p.p6 * s3 * s4 * c5 * s6 - 2.0 * p.p5 * s3 * s4 * c5 * c6
-                - 2.0 * p.p11 * t432 + 2.0 * p.p12 * t434 + 2.0 * p.p14 * t436
-                + 2.0 * p.p15 * t438 - 2.0 * p.p21 * c3 * s4 * c5 * c6
+                - 2.0 * p.p11 * (t23 + t134) + 2.0 * p.p12 * (s3 * c5 * c6 * s6 + t135)
+                + 2.0 * p.p14 * (t136 + 2.0 * s3 * c5 * t9)
+                + 2.0 * p.p15 * (s3 * s5 * s6 + t137) - 2.0 * p.p21 * c3 * s4 * c5 * c6
                 - 2.0 * p.p16 * s2 * s4 * c5 * c6 + 2.0 * p.p17 * s2 * s4 * c5 * s6
                 + 2.0 * p.p22 * c3 * s4 * c5 * s6 - 2.0 * p.p23 * s4 * c5 * c6
                 + 2.0 * p.p24 * s4 * c5 * s6 + 2.0 * p.p33 * s3 * c5
-                + 2.0 * p.p41 * t449) + 0.5 * qd6 * t596;
+                + 2.0 * p.p41 * t337) + 0.5 * qd6 * t445;
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
-    let c16 = 0.5 * qd1 * t518 + 0.5 * qd2 * t584 + 0.5 * qd3 * t587 + 0.5 * qd4 * t595
-        + 0.5 * qd5 * t596
+    let c16 = 0.5 * qd1 * t376 + 0.5 * qd2 * t427 + 0.5 * qd3 * t430 + 0.5 * qd4 * t444
+        + 0.5 * qd5 * t445
         + 0.5 * qd6
-            * (t589 + t591 + t592 + t593 - 2.0 * p.p6 * t39 + 2.0 * p.p5 * t222
-                + 2.0 * p.p11 * t542 + 2.0 * p.p15 * t54 + 2.0 * p.p16 * t545
-                - 2.0 * p.p24 * t59);
+            * (t431 + t434 + t435 + t437 + t438 + t439 + t440 + t441
+                + 2.0 * p.p11 * (t23 + t57 + t134) + 2.0 * p.p15 * t66);
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
-    let c21 = -0.5 * qd1 * t89 + 0.5 * qd2 * t597 + 0.5 * qd4 * t598 + 0.5 * qd5 * t599
-        + 0.5 * qd6 * t600;
+    let c21 = 0.5 * qd1
+        * (p.p3 * s2 + 2.0 * p.p49 * t0 - 2.0 * p.p49 * t36 - p.p28 * c2
+            - 2.0 * p.p20 * c2 * c3 - 2.0 * p.p19 * c2 * s3 - 2.0 * p.p18 * t100
+            - 2.0 * p.p17 * t98 - 2.0 * p.p16 * t97 + 2.0 * p.p1 * c2 * s2)
+        + 0.5 * qd4 * t446 + 0.5 * qd5 * t447 + 0.5 * qd6 * t448;
     // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81)
-    let c22 = 0.5 * qd1 * t597 + 0.5 * qd3 * t601 + 0.5 * qd4 * t602 + 0.5 * qd5 * t603
-        + 0.5 * qd6 * t604;
+    let c22 = 0.0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
-    let c23 = 0.5 * qd2 * t601
-        + 0.5 * qd3
-            * (2.0 * p.p16 * t226 + 2.0 * p.p17 * t231 + 2.0 * p.p18 * t237
-                + 2.0 * p.p19 * t68 + 2.0 * p.p20 * t240) + 0.5 * qd4 * t605
-        + 0.5 * qd5 * t606 + 0.5 * qd6 * t607;
+    let c23 = 0.5 * qd3 * (t449 + t450 + t451 + 2.0 * p.p19 * t77 + 2.0 * p.p20 * t187)
+        + 0.5 * qd4 * t452 + 0.5 * qd5 * t453 + 0.5 * qd6 * t454;
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
-    let c24 = 0.5 * qd1 * t598 + 0.5 * qd2 * t602 + 0.5 * qd3 * t605
+    let c24 = 0.5 * qd1 * t446 + 0.5 * qd3 * t452
         + 0.5 * qd4
-            * (2.0 * p.p17 * t357 - 2.0 * p.p16 * t359 - 2.0 * p.p38 * c4 * s5 * t68)
-        + 0.5 * qd5 * t608 + 0.5 * qd6 * t609;
+            * (2.0 * p.p17 * (c4 * c5 * s6 * t77 + s4 * c6 * t77)
+                - 2.0 * p.p16 * (-s4 * s6 * t77 + c4 * c5 * c6 * t77)
+                - 2.0 * p.p38 * c4 * s5 * t77) + 0.5 * qd5 * t455 + 0.5 * qd6 * t456;
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
-    let c25 = 0.5 * qd1 * t599 + 0.5 * qd2 * t603 + 0.5 * qd3 * t606 + 0.5 * qd4 * t608
-        + 0.5 * qd5 * (2.0 * p.p16 * t468 + 2.0 * p.p17 * t470 + 2.0 * p.p18 * t472)
-        + 0.5 * qd6 * t610;
+    let c25 = 0.5 * qd1 * t447 + 0.5 * qd3 * t453 + 0.5 * qd4 * t455
+        + 0.5 * qd5
+            * (t451 + 2.0 * p.p16 * (t85 + t86 + t89 + t90)
+                + 2.0 * p.p17 * (t84 + t118 + t185 + t186)) + 0.5 * qd6 * t457;
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
-    let c26 = 0.5 * qd1 * t600 + 0.5 * qd2 * t604 + 0.5 * qd3 * t607 + 0.5 * qd4 * t609
-        + 0.5 * qd5 * t610 + 0.5 * qd6 * (2.0 * p.p16 * t554 + 2.0 * p.p17 * t556);
+    let c26 = 0.5 * qd1 * t448 + 0.5 * qd3 * t454 + 0.5 * qd4 * t456 + 0.5 * qd5 * t457
+        + 0.5 * qd6 * (t449 + t450);
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
-    let c31 = -0.5 * qd1 * t137 + 0.5 * qd3 * t611 + 0.5 * qd4 * t612 + 0.5 * qd5 * t613
-        + 0.5 * qd6 * t614;
+    let c31 = 0.5 * qd1
+        * (p.p29 * s3 + 2.0 * p.p48 * t2 * c4 - 2.0 * p.p48 * t32 * c4
+            - 2.0 * p.p43 * t2 * s4 + 2.0 * p.p43 * t32 * s4
+            - 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p41 * t132 - p.p40 * t131
+            - 2.0 * p.p34 * c3 * s3 * t6 + 2.0 * p.p33 * t130 - 2.0 * p.p32 * t128
+            - p.p31 * c3 + 2.0 * p.p30 * c3 * s3 - 2.0 * p.p27 * t2 + 2.0 * p.p27 * t32
+            - 2.0 * p.p25 * t126 - 2.0 * p.p24 * t66 - 2.0 * p.p23 * t68
+            - 2.0 * p.p22 * t125 - 2.0 * p.p21 * t124 + 2.0 * p.p20 * s2 * s3
+            - 2.0 * p.p19 * s2 * c3 - 2.0 * p.p18 * t122 - 2.0 * p.p17 * t119
+            - 2.0 * p.p16 * t117 - 2.0 * p.p15 * t116 - p.p14 * t115 - p.p13 * t114
+            - p.p12 * t113 - 2.0 * p.p11 * t112 - 2.0 * p.p7 * t111 - 2.0 * p.p6 * t110
+            - p.p5 * t109) + 0.5 * qd4 * t458 + 0.5 * qd5 * t459 + 0.5 * qd6 * t460;
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
     let c32 = 0.5 * qd2
-        * (2.0 * p.p16 * t109 + 2.0 * p.p17 * t111 + 2.0 * p.p18 * t114
-            + 2.0 * p.p19 * t116 + 2.0 * p.p20 * t67) + 0.5 * qd3 * t615
-        + 0.5 * qd4 * t616 + 0.5 * qd5 * t617 + 0.5 * qd6 * t618;
+        * (2.0 * p.p16
+            * (t87 + s2 * c3 * c4 * c5 * c6 + t95 + t96 - s2 * s3 * s5 * c6
+                - s2 * c3 * s4 * s6)
+            + 2.0 * p.p17
+                * (t80 + t81 - s2 * c3 * s4 * c6 + t83 + s2 * s3 * s5 * s6
+                    - s2 * c3 * c4 * c5 * s6)
+            + 2.0 * p.p18 * (t79 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t99)
+            + 2.0 * p.p19 * (c2 * s3 - s2 * c3) + 2.0 * p.p20 * t76) + 0.5 * qd4 * t461;
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = 0.5 * qd1 * t611 + 0.5 * qd2 * t615 + 0.5 * qd4 * t367 + 0.5 * qd5 * t477
-        + 0.5 * qd6 * t558;
+    let c33 = 0.5 * qd4 * t276 + 0.5 * qd5 * t349 + 0.5 * qd6 * t408;
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
-    let c34 = 0.5 * qd1 * t612 + 0.5 * qd2 * t616 + 0.5 * qd3 * t367
+    let c34 = 0.5 * qd1 * t458 + 0.5 * qd2 * t461 + 0.5 * qd3 * t276
         + 0.5 * qd4
-            * (2.0 * p.p11 * t369 - 2.0 * p.p12 * t372 - 2.0 * p.p13 * c4 * c5 * s5
-                + 2.0 * p.p14 * t375 + 2.0 * p.p15 * t377 + t619 + 2.0 * p.p22 * t88
-                + t620 + 2.0 * p.p33 * s4 * s5 - 4.0 * p.p40 * c4 * t7
-                + 2.0 * p.p41 * s4 * c5 + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4)
-        + 0.5 * qd5 * t621 + 0.5 * qd6 * t622;
+            * (2.0 * p.p11 * (t74 + t242 - 2.0 * c4 * t7 * s6)
+                - 2.0 * p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t9)
+                - 2.0 * p.p13 * c4 * c5 * s5
+                + 4.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t9)
+                + 2.0 * p.p15 * (t72 - c4 * c6 + 2.0 * c4 * t7 * c6) + t462 + t463 + t464
+                + 2.0 * p.p33 * s4 * s5 - 4.0 * p.p40 * c4 * t7 + 2.0 * p.p41 * s4 * c5
+                + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4) + 0.5 * qd5 * t465
+        + 0.5 * qd6 * t466;
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
-    let c35 = 0.5 * qd1 * t613 + 0.5 * qd2 * t617 + 0.5 * qd3 * t477 + 0.5 * qd4 * t621
+    let c35 = 0.5 * qd1 * t459 + 0.5 * qd3 * t349 + 0.5 * qd4 * t465
         + 0.5 * qd5
-            * (t620 - 2.0 * p.p7 * c5 + 2.0 * p.p11 * s4 * c5 * c6
-                - 2.0 * p.p33 * s4 * s5 - 2.0 * p.p41 * s4 * c5 + t623 + t624
-                + 2.0 * p.p12 * t489 - 2.0 * p.p14 * s4 * s5 * t8
+            * (t464 - 2.0 * p.p7 * c5 - 2.0 * p.p33 * s4 * s5 - 2.0 * p.p41 * s4 * c5
+                + t467 + t468 + 2.0 * p.p11 * s4 * c5 * c6
+                - 2.0 * p.p12 * s4 * s5 * c6 * s6 - 4.0 * p.p14 * s4 * s5 * t9
                 + 2.0 * p.p15 * s4 * c5 * s6 - 2.0 * p.p21 * c4 * c5 * c6
-                + 2.0 * p.p22 * c4 * c5 * s6) + 0.5 * qd6 * t625;
+                + 2.0 * p.p22 * c4 * c5 * s6) + 0.5 * qd6 * t469;
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
-    let c36 = 0.5 * qd1 * t614 + 0.5 * qd2 * t618 + 0.5 * qd3 * t558 + 0.5 * qd4 * t622
-        + 0.5 * qd5 * t625
+    let c36 = 0.5 * qd1 * t460 + 0.5 * qd3 * t408 + 0.5 * qd4 * t466 + 0.5 * qd5 * t469
         + 0.5 * qd6
-            * (t619 + t623 + t624 + 2.0 * p.p11 * t308 + 2.0 * p.p15 * t59
-                + 2.0 * p.p22 * t569);
+            * (t462 + t463 + t467 + t468 + 2.0 * p.p11 * t243 + 2.0 * p.p15 * t73);
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
-    let c41 = -0.5 * qd1 * t262 + 0.5 * qd2 * t626 + 0.5 * qd3 * t627 + 0.5 * qd4 * t628
-        + 0.5 * qd5 * t629 + 0.5 * qd6 * t630;
+    let c41 = 0.5 * qd1
+        * (-2.0 * p.p48 * c3 * s3 * s4 - 2.0 * p.p43 * c3 * s3 * c4
+            + 2.0 * p.p42 * t2 * t6 - 2.0 * p.p42 * t2 * t92 - 2.0 * p.p41 * t217
+            - p.p40 * t216 - 2.0 * p.p34 * t2 * c4 * s4 + 2.0 * p.p33 * t215
+            - 2.0 * p.p32 * s3 * s4 * s5 - 2.0 * p.p25 * c3 * s3 * s4 * s5
+            - 2.0 * p.p24 * t53 - 2.0 * p.p23 * t50 - 2.0 * p.p22 * t214
+            - 2.0 * p.p21 * t213 - 2.0 * p.p18 * s2 * s3 * s4 * s5 - 2.0 * p.p17 * t212
+            - 2.0 * p.p16 * t209 - 2.0 * p.p15 * t206 - p.p14 * t205 - p.p13 * t204
+            - p.p12 * t203 - 2.0 * p.p11 * t202 - 2.0 * p.p7 * t200 - 2.0 * p.p6 * t199
+            - p.p5 * t198) + 0.5 * qd2 * t470 + 0.5 * qd3 * t471 + 0.5 * qd5 * t472
+        + 0.5 * qd6 * t473;
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
-    let c42 = 0.5 * qd1 * t626
+    let c42 = 0.5 * qd1 * t470
         + 0.5 * qd2
-            * (2.0 * p.p17 * t119 - 2.0 * p.p16 * t121 - 2.0 * p.p38 * s4 * s5 * t67)
-        + 0.5 * qd3 * t631 + 0.5 * qd4 * t632 + 0.5 * qd5 * t633 + 0.5 * qd6 * t634;
+            * (2.0 * p.p17 * (s4 * c5 * s6 * t76 - c4 * c6 * t76)
+                - 2.0 * p.p16 * (c4 * s6 * t76 + s4 * c5 * c6 * t76)
+                - 2.0 * p.p38 * s4 * s5 * t76) + 0.5 * qd3 * t474 + 0.5 * qd5 * t475
+        + 0.5 * qd6 * t476;
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
-    let c43 = 0.5 * qd1 * t627 + 0.5 * qd2 * t631 - 0.5 * qd3 * t367 + 0.5 * qd4 * t635
-        + 0.5 * qd5 * t636 + 0.5 * qd6 * t637;
+    let c43 = 0.5 * qd1 * t471 + 0.5 * qd2 * t474
+        + 0.5 * qd3
+            * (-2.0 * p.p42 * t6 + 2.0 * p.p42 * t92 + 2.0 * p.p41 * t6 * s5
+                - 2.0 * p.p41 * t92 * s5 + 4.0 * p.p40 * c4 * s4 * c5 * s5
+                - 2.0 * p.p33 * t6 * c5 + 2.0 * p.p33 * t92 * c5 - 2.0 * p.p15 * t275
+                - 2.0 * p.p14 * t274 - 2.0 * p.p13 * c4 * s4 * t7 + 2.0 * p.p34 * c4 * s4
+                - p.p12 * t273 - 2.0 * p.p11 * t272 - 2.0 * p.p7 * s4 * s5
+                - 2.0 * p.p6 * t73 - 2.0 * p.p5 * t75) + 0.5 * qd5 * t477
+        + 0.5 * qd6 * t478;
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = 0.5 * qd1 * t628 + 0.5 * qd2 * t632 + 0.5 * qd3 * t635 + 0.5 * qd5 * t506
-        + 0.5 * qd6 * t571;
+    let c44 = 0.5 * qd5 * t362 + 0.5 * qd6 * t421;
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
-    let c45 = 0.5 * qd1 * t629 + 0.5 * qd2 * t633 + 0.5 * qd3 * t636 + 0.5 * qd4 * t506
+    let c45 = 0.5 * qd1 * t472 + 0.5 * qd2 * t475 + 0.5 * qd3 * t477 + 0.5 * qd4 * t362
         + 0.5 * qd5
             * (-2.0 * p.p33 * c5 - 2.0 * p.p11 * s5 * c6 - 2.0 * p.p12 * c5 * c6 * s6
-                - 2.0 * p.p14 * c5 * t8 - 2.0 * p.p15 * s5 * s6 + 2.0 * p.p41 * s5)
-        + 0.5 * qd6 * t638;
+                - 4.0 * p.p14 * c5 * t9 - 2.0 * p.p15 * s5 * s6 + 2.0 * p.p41 * s5)
+        + 0.5 * qd6 * t479;
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
-    let c46 = 0.5 * qd1 * t630 + 0.5 * qd2 * t634 + 0.5 * qd3 * t637 + 0.5 * qd4 * t571
-        + 0.5 * qd5 * t638 + 0.5 * qd6 * (2.0 * p.p11 * s5 * c6 - 2.0 * p.p15 * t577);
+    let c46 = 0.5 * qd1 * t473 + 0.5 * qd2 * t476 + 0.5 * qd3 * t478 + 0.5 * qd4 * t421
+        + 0.5 * qd5 * t479 + 0.5 * qd6 * (2.0 * p.p11 * s5 * c6 + 2.0 * p.p15 * s5 * s6);
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
-    let c51 = -0.5 * qd1 * t406 + 0.5 * qd2 * t639 + 0.5 * qd3 * t640 + 0.5 * qd4 * t641
-        + 0.5 * qd5 * t642 + 0.5 * qd6 * t643;
+    let c51 = 0.5 * qd1
+        * (-2.0 * p.p41 * t35 - p.p40 * t307 + 2.0 * p.p33 * t306 - 2.0 * p.p32 * t305
+            - 2.0 * p.p25 * t304 - 2.0 * p.p24 * t303 - 2.0 * p.p23 * t302
+            - 2.0 * p.p22 * t301 - 2.0 * p.p21 * t300 - 2.0 * p.p18 * t299
+            - 2.0 * p.p17 * t298 - 2.0 * p.p16 * t297 - 2.0 * p.p15 * t296 - p.p14 * t295
+            - p.p13 * t294 - p.p12 * t293 - 2.0 * p.p11 * t292 - 2.0 * p.p7 * t291
+            - 2.0 * p.p6 * t290 - p.p5 * t288) + 0.5 * qd2 * t480 + 0.5 * qd3 * t481
+        + 0.5 * qd4 * t482 + 0.5 * qd6 * t483;
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
-    let c52 = 0.5 * qd1 * t639
-        + 0.5 * qd2 * (2.0 * p.p16 * t124 + 2.0 * p.p17 * t127 + 2.0 * p.p18 * t129)
-        + 0.5 * qd3 * t644 + 0.5 * qd4 * t645 + 0.5 * qd5 * t646 + 0.5 * qd6 * t647;
+    let c52 = 0.5 * qd1 * t480
+        + 0.5 * qd2
+            * (2.0 * p.p16
+                * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
+                    - c2 * s3 * c5 * c6)
+                + 2.0 * p.p17
+                    * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
+                        + c2 * c3 * c4 * s5 * s6)
+                + 2.0 * p.p18
+                    * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5
+                        - c2 * s3 * s5)) + 0.5 * qd4 * t484;
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
-    let c53 = 0.5 * qd1 * t640 + 0.5 * qd2 * t644 - 0.5 * qd3 * t477 + 0.5 * qd4 * t648
-        + 0.5 * qd5 * t649 + 0.5 * qd6 * t650;
+    let c53 = 0.5 * qd1 * t481
+        + 0.5 * qd3
+            * (2.0 * p.p41 * c4 * s4 * c5 - 2.0 * p.p40 * t348
+                + 2.0 * p.p33 * c4 * s4 * s5 + 2.0 * p.p25 * s5 - 2.0 * p.p22 * c5 * s6
+                + 2.0 * p.p21 * c5 * c6 - 2.0 * p.p15 * t347 - 2.0 * p.p14 * t346
+                - p.p13 * t345 - p.p12 * t344 - 2.0 * p.p11 * t343 + 2.0 * p.p7 * c4 * c5
+                + 2.0 * p.p6 * c4 * s5 * s6 - 2.0 * p.p5 * c4 * s5 * c6)
+        + 0.5 * qd4 * t485 + 0.5 * qd6 * t486;
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = 0.5 * qd1 * t641 + 0.5 * qd2 * t645 + 0.5 * qd3 * t648 - 0.5 * qd4 * t506
-        + 0.5 * qd5 * t651 + 0.5 * qd6 * t652;
+    let c54 = 0.5 * qd1 * t482 + 0.5 * qd2 * t484 + 0.5 * qd3 * t485
+        + 0.5 * qd4
+            * (2.0 * p.p40 * t14 + 2.0 * p.p15 * t7 * c6 - 2.0 * p.p15 * t14 * c6
+                + 4.0 * p.p14 * c5 * s5 * c6 * s6 - 2.0 * p.p13 * c5 * s5
+                - 2.0 * p.p12 * c5 * s5 * t9 - 2.0 * p.p11 * t7 * s6
+                + 2.0 * p.p11 * t14 * s6 - 2.0 * p.p40 * t7) + 0.5 * qd6 * t487;
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = 0.5 * qd1 * t642 + 0.5 * qd2 * t646 + 0.5 * qd3 * t649 + 0.5 * qd4 * t651
-        + 0.5 * qd6 * t579;
+    let c55 = 0.5 * qd6 * t425;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = 0.5 * qd1 * t643 + 0.5 * qd2 * t647 + 0.5 * qd3 * t650 + 0.5 * qd4 * t652
-        + 0.5 * qd5 * t579 + 0.5 * qd6 * (-2.0 * p.p11 * s6 + 2.0 * p.p15 * c6);
+    let c56 = 0.5 * qd1 * t483 + 0.5 * qd3 * t486 + 0.5 * qd4 * t487 + 0.5 * qd5 * t425
+        + 0.5 * qd6 * (2.0 * p.p15 * c6 - 2.0 * p.p11 * s6);
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
-    let c61 = -0.5 * qd1 * t518 + 0.5 * qd2 * t653 + 0.5 * qd3 * t654 + 0.5 * qd4 * t655
-        + 0.5 * qd5 * t656 + 0.5 * qd6 * t657;
+    let c61 = 0.5 * qd1
+        * (-2.0 * p.p24 * t178 - 2.0 * p.p23 * t31 - 2.0 * p.p22 * t375
+            - 2.0 * p.p21 * t26 - 2.0 * p.p17 * t374 - 2.0 * p.p16 * t20
+            - 2.0 * p.p15 * t373 - p.p14 * t372 - p.p12 * t367 - 2.0 * p.p11 * t366
+            - 2.0 * p.p6 * t365 - p.p5 * t364) + 0.5 * qd2 * t488 + 0.5 * qd3 * t489
+        + 0.5 * qd4 * t490 + 0.5 * qd5 * t491;
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = 0.5 * qd1 * t653 + 0.5 * qd2 * (2.0 * p.p16 * t131 + 2.0 * p.p17 * t133)
-        + 0.5 * qd3 * t658 + 0.5 * qd4 * t659 + 0.5 * qd5 * t660 + 0.5 * qd6 * t661;
+    let c62 = 0.5 * qd1 * t488
+        + 0.5 * qd2
+            * (2.0 * p.p16
+                * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
+                    - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
+                + 2.0 * p.p17
+                    * (s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
+                        + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
+                        + c2 * c3 * s4 * s6)) + 0.5 * qd4 * t492;
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
-    let c63 = 0.5 * qd1 * t654 + 0.5 * qd2 * t658 - 0.5 * qd3 * t558 + 0.5 * qd4 * t662
-        + 0.5 * qd5 * t663 + 0.5 * qd6 * t664;
+    let c63 = 0.5 * qd1 * t489
+        + 0.5 * qd3
+            * (-2.0 * p.p22 * s5 * c6 - 2.0 * p.p21 * s5 * s6 - 2.0 * p.p15 * t91
+                - 2.0 * p.p14 * t407 - p.p12 * t406 - 2.0 * p.p11 * t405
+                - 2.0 * p.p6 * t62 - 2.0 * p.p5 * t5) + 0.5 * qd4 * t493
+        + 0.5 * qd5 * t494;
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = 0.5 * qd1 * t655 + 0.5 * qd2 * t659 + 0.5 * qd3 * t662 - 0.5 * qd4 * t571
-        + 0.5 * qd5 * t665 + 0.5 * qd6 * t666;
+    let c64 = 0.5 * qd1 * t490 + 0.5 * qd2 * t492 + 0.5 * qd3 * t493
+        + 0.5 * qd4
+            * (-2.0 * p.p15 * c5 * s5 * s6 - p.p14 * t420 - p.p12 * t94
+                - 2.0 * p.p11 * c5 * s5 * c6) + 0.5 * qd5 * t495;
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = 0.5 * qd1 * t656 + 0.5 * qd2 * t660 + 0.5 * qd3 * t663 + 0.5 * qd4 * t665
-        - 0.5 * qd5 * t579 + 0.5 * qd6 * t667;
+    let c65 = 0.5 * qd1 * t491 + 0.5 * qd3 * t494 + 0.5 * qd4 * t495
+        + 0.5 * qd5 * (-2.0 * p.p12 * c6 * s6 + 2.0 * p.p14 * t11 - 2.0 * p.p14 * t9);
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
-    let c66 = 0.5 * qd1 * t657 + 0.5 * qd2 * t661 + 0.5 * qd3 * t664 + 0.5 * qd4 * t666
-        + 0.5 * qd5 * t667;
+    let c66 = 0.0;
     CoriolisMatrix {
         c11,
         c12,

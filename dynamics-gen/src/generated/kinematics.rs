@@ -6,43 +6,43 @@ use crate::Geometry;
 /// Outputs of [`link_kinematics`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KinematicsValues {
-    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:10`.
+    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`.
     pub omega1: [f64; 3],
-    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:16`.
+    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`.
     pub omega2: [f64; 3],
-    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:22`.
+    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`.
     pub omega3: [f64; 3],
-    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:28`.
+    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`.
     pub omega4: [f64; 3],
-    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:34`.
+    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`.
     pub omega5: [f64; 3],
-    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:40`.
+    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`.
     pub omega6: [f64; 3],
-    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:46`.
+    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`.
     pub eps1: [f64; 3],
-    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:52`.
+    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`.
     pub eps2: [f64; 3],
-    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:58`.
+    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`.
     pub eps3: [f64; 3],
-    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:64`.
+    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`.
     pub eps4: [f64; 3],
-    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:76`.
+    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`.
     pub eps5: [f64; 3],
-    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:82`.
+    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`.
     pub eps6: [f64; 3],
-    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:97`.
+    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`.
     pub a_s1: [f64; 3],
-    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:103`.
+    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`.
     pub a_s2: [f64; 3],
-    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:110`.
+    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`.
     pub a_s3: [f64; 3],
-    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:131`.
+    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`.
     pub a_s4: [f64; 3],
-    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:164`.
+    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`.
     pub a_s5: [f64; 3],
-    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:206`.
+    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`.
     pub a_s6: [f64; 3],
-    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:269`.
+    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`.
     pub a_st: [f64; 3],
 }
 /// Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's.
@@ -65,14 +65,14 @@ pub fn link_kinematics(
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = qd1 * c3;
-    let t1 = -qd1 * s3;
-    let t2 = t1 + qd4;
-    let t3 = -s5 * t2;
-    let t4 = qd1 * c3 * s4 + qd3 * c4 + qd5;
-    let t5 = qd3 * s4 - qd1 * c3 * c4;
-    let t6 = t3 + c5 * t5;
-    let t7 = s6 * t4 + c6 * t6;
+    let t0 = -qd1 * s3;
+    let t1 = t0 + qd4;
+    let t2 = -s5 * t1;
+    let t3 = qd1 * c3 * s4 + qd3 * c4 + qd5;
+    let t4 = qd3 * s4 - qd1 * c3 * c4;
+    let t5 = t2 + c5 * t4;
+    let t6 = s6 * t3 + c6 * t5;
+    let t7 = c6 * t3 - s6 * t5;
     let t8 = -qdd1 * s3;
     let t9 = -qd1 * qd3 * c3;
     let t10 = qdd3 * c1 - qd1 * qd3 * s1 + qdd4 * s1 * c3 - qd3 * qd4 * s1 * s3
@@ -80,512 +80,495 @@ pub fn link_kinematics(
     let t11 = qdd3 * s1 + qd1 * qd3 * c1 - qdd4 * c1 * c3 + qd1 * qd4 * s1 * c3
         + qd3 * qd4 * c1 * s3;
     let t12 = -qdd1 + qdd4 * s3 + qd3 * qd4 * c3;
-    let t13 = qdd3 * s4 * c5;
-    let t14 = -qd4 * qd5 * c5;
-    let t15 = -qdd4 * s5;
-    let t16 = -qdd1 * c3 * c4 * c5;
-    let t17 = qd3 * qd4 * c4 * c5;
-    let t18 = qd1 * qd3 * c3 * s5;
-    let t19 = qd1 * qd5 * s3 * c5;
-    let t20 = qd1 * qd3 * s3 * c4 * c5;
-    let t21 = qd1 * qd4 * c3 * s4 * c5;
-    let t22 = qd1 * qd5 * c3 * c4 * s5;
-    let t23 = -qd1 * qd3 * s3 * s4 + qdd1 * c3 * s4 - qd3 * qd4 * s4
+    let t13 = qdd3 * s4 * c5 - qd4 * qd5 * c5 - qdd4 * s5 + qdd1 * s3 * s5
+        - qd3 * qd5 * s4 * s5 - qdd1 * c3 * c4 * c5 + qd3 * qd4 * c4 * c5
+        + qd1 * qd3 * c3 * s5 + qd1 * qd5 * s3 * c5 + qd1 * qd3 * s3 * c4 * c5
+        + qd1 * qd4 * c3 * s4 * c5 + qd1 * qd5 * c3 * c4 * s5;
+    let t14 = -qd1 * qd3 * s3 * s4 + qdd1 * c3 * s4 - qd3 * qd4 * s4
         + qd1 * qd4 * c3 * c4 + qdd3 * c4 + qdd5;
-    let t24 = t13 + t14 + t15 + t16 + t17 + t18 + t19 + t20 + t21 + t22 + qd1 * s3 * s5
-        - qd1 * qd5 * s4 * s5;
-    let t25 = c6 * t23;
-    let t26 = c2 * c2;
-    let t27 = qd1 * qd1;
-    let t28 = qd2 * qd2;
-    let t29 = s2 * c3 - c2 * s3;
-    let t30 = c2 * c3;
-    let t31 = s2 * s3;
-    let t32 = t30 + t31;
-    let t33 = c3 * c3;
-    let t34 = 0.5 * (t33 - s3 * s3);
-    let t35 = qd3 * qd3;
-    let t36 = -g.a1 * c3;
-    let t37 = -g.a2 * s2 * c3;
-    let t38 = g.a2 * qdd2 * t32;
-    let t39 = g.a1 * c4;
-    let t40 = g.a2 * s2 * c4;
-    let t41 = g.d4 * c3 * c4;
-    let t42 = s4 - t33 * s4;
-    let t43 = g.a3 * s3 * c4;
-    let t44 = c2 * c3 * s4 + s2 * s3 * s4;
-    let t45 = c2 * s3 * s4 - s2 * c3 * s4;
-    let t46 = s2 * c3 * s5;
-    let t47 = s2 * s3 * c4 * c5;
-    let t48 = g.a3 * c5;
-    let t49 = t33 * c5 - c3 * s3 * c4 * s5;
-    let t50 = s2 * c3 * c5 - s2 * s3 * c4 * s5;
-    let t51 = t33 * c4 * s5 + c3 * s3 * c5 - c4 * s5;
-    let t52 = c3 * c5 - s3 * c4 * s5;
-    let t53 = g.a1 * s4 * s5;
-    let t54 = g.d4 * c3 * s4 * s5;
-    let t55 = g.a2 * s2 * s4 * s5;
-    let t56 = g.a3 * s3 * s4 * s5;
-    let t57 = t53 + t54 + t55 + t56;
-    let t58 = s2 * s3 * c4 * s5 + c2 * s3 * c5 - s2 * c3 * c5 + c2 * c3 * c4 * s5;
-    let t59 = c2 * c3 * c5 + s2 * s3 * c5 - c2 * s3 * c4 * s5 + s2 * c3 * c4 * s5;
-    let t60 = 2.0 * g.a3 * c3 * s4 * s5;
-    let t61 = g.a2 * t28 * t58;
-    let t62 = g.a2 * qdd2 * t59;
-    let t63 = g.a3 * c4 * s5;
-    let t64 = g.d4 * c4 * s5;
-    let t65 = s2 * s3 * c4 * c5 * s6;
-    let t66 = s4 * s6 - c4 * c5 * c6;
-    let t67 = c4 * c6 - s4 * c5 * s6;
-    let t68 = s4 * c6;
-    let t69 = c4 * c5 * s6;
-    let t70 = t68 + t69;
-    let t71 = c4 * s6 + s4 * c5 * c6;
-    let t72 = g.a3
-        * (c4 * c5 * c6 + t33 * s4 * s6 - s4 * s6 + c3 * s3 * s5 * c6
-            - t33 * c4 * c5 * c6);
-    let t73 = c4 * c4;
-    let t74 = c5 * c5;
-    let t75 = c5 * s5 * c6;
-    let t76 = -t33 * t73 * c5 * s5 * c6 + t33 * c4 * s4 * s5 * s6 - t33 * c5 * s5 * c6
-        - 2.0 * c3 * s3 * c4 * t74 * c6 + c3 * s3 * c4 * c6 + c3 * s3 * s4 * c5 * s6
-        + t75;
-    let t77 = g.a1 * (c3 * s5 * c6 - s3 * s4 * s6 + s3 * c4 * c5 * c6);
-    let t78 = g.d4 * (t33 * s5 * c6 - c3 * s3 * s4 * s6 + c3 * s3 * c4 * c5 * c6);
-    let t79 = g.a2 * (s2 * s3 * c4 * c5 * c6 + s2 * c3 * s5 * c6 - s2 * s3 * s4 * s6);
-    let t80 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * s6 + 2.0 * c2 * s4 * c5 * c6);
-    let t81 = 2.0 * c3 * s4 * c5 * c6;
-    let t82 = g.a3 * (2.0 * c3 * c4 * s6 + t81);
-    let t83 = -g.d4 * (2.0 * s3 * c4 * s6 + 2.0 * s3 * s4 * c5 * c6);
-    let t84 = 2.0 * c3 * t73 * s5 * s6;
-    let t85 = 2.0 * s3 * s4 * t74 * c6;
-    let t86 = 2.0 * c3 * c4 * s4 * c5 * s5 * c6;
-    let t87 = 2.0 * s3 * c4 * c5 * s6 + t84 + t85 + t86;
-    let t88 = -2.0 * c3 * c4 * t74 * c6;
-    let t89 = 2.0 * s3 * c5 * s5 * c6;
-    let t90 = 2.0 * c3 * c4 * c6;
-    let t91 = t88 + t89 + t90;
-    let t92 = 2.0 * s3 * c5 * s6 + 2.0 * c3 * c4 * s5 * s6;
-    let t93 = c3 * s4 * c6 - s3 * s5 * s6 + c3 * c4 * c5 * s6;
-    let t94 = g.d4 * (c3 * c4 * s6 + c3 * s4 * c5 * c6);
-    let t95 = g.a2 * (s2 * c4 * s6 + s2 * s4 * c5 * c6);
-    let t96 = g.a3 * (s3 * c4 * s6 + s3 * s4 * c5 * c6);
-    let t97 = g.a1 * t71;
-    let t98 = -g.a2 * t28
+    let t15 = c2 * c2;
+    let t16 = qd1 * qd1;
+    let t17 = qd2 * qd2;
+    let t18 = s2 * c3 - c2 * s3;
+    let t19 = c2 * c3 + s2 * s3;
+    let t20 = c3 * c3;
+    let t21 = -0.5 * s3 * s3;
+    let t22 = 0.5 * t20;
+    let t23 = qd3 * qd3;
+    let t24 = -g.a1 * c3;
+    let t25 = -g.a2 * s2 * c3;
+    let t26 = g.a2 * qdd2 * t19;
+    let t27 = g.a1 * c4;
+    let t28 = g.a2 * s2 * c4;
+    let t29 = g.d4 * c3 * c4;
+    let t30 = s4 - t20 * s4;
+    let t31 = g.a3 * s3 * c4;
+    let t32 = c2 * c3 * s4 + s2 * s3 * s4;
+    let t33 = c2 * s3 * s4 - s2 * c3 * s4;
+    let t34 = s2 * c3 * s5;
+    let t35 = s2 * s3 * c4 * c5;
+    let t36 = g.a3 * c5;
+    let t37 = t20 * c5 - c3 * s3 * c4 * s5;
+    let t38 = s2 * c3 * c5 - s2 * s3 * c4 * s5;
+    let t39 = t20 * c4 * s5 + c3 * s3 * c5 - c4 * s5;
+    let t40 = c3 * c5 - s3 * c4 * s5;
+    let t41 = g.a1 * s4 * s5;
+    let t42 = g.d4 * c3 * s4 * s5;
+    let t43 = g.a2 * s2 * s4 * s5;
+    let t44 = g.a3 * s3 * s4 * s5;
+    let t45 = t41 + t42 + t43 + t44;
+    let t46 = s2 * s3 * c4 * s5 + c2 * s3 * c5 - s2 * c3 * c5 + c2 * c3 * c4 * s5;
+    let t47 = c2 * c3 * c5 + s2 * s3 * c5 - c2 * s3 * c4 * s5 + s2 * c3 * c4 * s5;
+    let t48 = 2.0 * g.a3 * c3 * s4 * s5;
+    let t49 = g.a2 * t17 * t46;
+    let t50 = g.a2 * qdd2 * t47;
+    let t51 = g.a3 * c4 * s5;
+    let t52 = g.d4 * c4 * s5;
+    let t53 = s2 * s3 * c4 * c5 * s6;
+    let t54 = s4 * s6 - c4 * c5 * c6;
+    let t55 = c4 * c6 - s4 * c5 * s6;
+    let t56 = s4 * c6;
+    let t57 = c4 * c5 * s6;
+    let t58 = t56 + t57;
+    let t59 = c4 * s6 + s4 * c5 * c6;
+    let t60 = g.a3
+        * (c4 * c5 * c6 + t20 * s4 * s6 - s4 * s6 + c3 * s3 * s5 * c6
+            - t20 * c4 * c5 * c6);
+    let t61 = c4 * c4;
+    let t62 = c5 * c5;
+    let t63 = c5 * s5 * c6;
+    let t64 = -t20 * t61 * c5 * s5 * c6 + t20 * c4 * s4 * s5 * s6 - t20 * c5 * s5 * c6
+        - 2.0 * c3 * s3 * c4 * t62 * c6 + c3 * s3 * c4 * c6 + c3 * s3 * s4 * c5 * s6
+        + t63;
+    let t65 = g.a1 * (c3 * s5 * c6 - s3 * s4 * s6 + s3 * c4 * c5 * c6);
+    let t66 = g.d4 * (t20 * s5 * c6 - c3 * s3 * s4 * s6 + c3 * s3 * c4 * c5 * c6);
+    let t67 = g.a2 * (s2 * s3 * c4 * c5 * c6 + s2 * c3 * s5 * c6 - s2 * s3 * s4 * s6);
+    let t68 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * s6 + 2.0 * c2 * s4 * c5 * c6);
+    let t69 = 2.0 * c3 * s4 * c5 * c6;
+    let t70 = g.a3 * (2.0 * c3 * c4 * s6 + t69);
+    let t71 = -g.d4 * (2.0 * s3 * c4 * s6 + 2.0 * s3 * s4 * c5 * c6);
+    let t72 = 2.0 * c3 * t61 * s5 * s6;
+    let t73 = 2.0 * s3 * s4 * t62 * c6;
+    let t74 = 2.0 * c3 * c4 * s4 * c5 * s5 * c6;
+    let t75 = 2.0 * s3 * c4 * c5 * s6 + t72 + t73 + t74;
+    let t76 = -2.0 * c3 * c4 * t62 * c6;
+    let t77 = 2.0 * s3 * c5 * s5 * c6;
+    let t78 = 2.0 * c3 * c4 * c6;
+    let t79 = t76 + t77 + t78;
+    let t80 = 2.0 * s3 * c5 * s6 + 2.0 * c3 * c4 * s5 * s6;
+    let t81 = c3 * s4 * c6 - s3 * s5 * s6 + c3 * c4 * c5 * s6;
+    let t82 = g.d4 * (c3 * c4 * s6 + c3 * s4 * c5 * c6);
+    let t83 = g.a2 * (s2 * c4 * s6 + s2 * s4 * c5 * c6);
+    let t84 = g.a3 * (s3 * c4 * s6 + s3 * s4 * c5 * c6);
+    let t85 = g.a1 * t59;
+    let t86 = -g.a2 * t17
         * (s2 * s3 * s4 * s6 + c2 * c3 * s4 * s6 + c2 * s3 * s5 * c6 - s2 * c3 * s5 * c6
             - c2 * c3 * c4 * c5 * c6 - s2 * s3 * c4 * c5 * c6);
-    let t99 = -g.a2 * qdd2
+    let t87 = -g.a2 * qdd2
         * (s2 * c3 * s4 * s6 - c2 * s3 * s4 * s6 + s2 * s3 * s5 * c6 + c2 * c3 * s5 * c6
             + c2 * s3 * c4 * c5 * c6 - s2 * c3 * c4 * c5 * c6);
-    let t100 = t75 - t73 * c5 * s5 * c6 + c4 * s4 * s5 * s6;
-    let t101 = -g.a3 * t66;
-    let t102 = g.d4 * s5 * c6;
-    let t103 = 2.0 * s4 * c6 - 2.0 * s4 * t74 * c6;
-    let t104 = -g.d4 * t66;
-    let t105 = -g.a3 * s5 * c6;
-    let t106 = qd4 * qd4;
-    let t107 = -g.a3
-        * (t68 + t69 - t33 * s4 * c6 + c3 * s3 * s5 * s6 - t33 * c4 * c5 * s6);
-    let t108 = s3 * c4 * c5 * s6 + s3 * s4 * c6 + c3 * s5 * s6;
-    let t109 = t33 * c4 * s4 * s5 * c6;
-    let t110 = 2.0 * c3 * s3 * c4 * t74 * s6;
-    let t111 = -c3 * s3 * c4 * s6;
-    let t112 = c3 * s3 * s4 * c5 * c6;
-    let t113 = -c5 * s5 * s6;
-    let t114 = -g.d4 * (t33 * s5 * s6 + c3 * s3 * s4 * c6 + c3 * s3 * c4 * c5 * s6);
-    let t115 = s2 * s3 * s4 * c6;
-    let t116 = s2 * c3 * s5 * s6;
-    let t117 = -g.a2 * (t65 + t115 + t116);
-    let t118 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * c6 - 2.0 * c2 * s4 * c5 * s6);
-    let t119 = g.a3 * (t90 - 2.0 * c3 * s4 * c5 * s6);
-    let t120 = -g.d4 * (2.0 * s3 * c4 * c6 - 2.0 * s3 * s4 * c5 * s6);
-    let t121 = 2.0 * s3 * t74;
-    let t122 = 2.0 * c3 * t73 * s5 * c6 - 2.0 * s3 * s4 * t74 * s6
+    let t88 = t63 - t61 * c5 * s5 * c6 + c4 * s4 * s5 * s6;
+    let t89 = -g.a3 * t54;
+    let t90 = g.d4 * s5 * c6;
+    let t91 = 2.0 * s4 * c6 - 2.0 * s4 * t62 * c6;
+    let t92 = -g.d4 * t54;
+    let t93 = -g.a3 * s5 * c6;
+    let t94 = qd4 * qd4;
+    let t95 = -g.a3
+        * (t56 + t57 - t20 * s4 * c6 + c3 * s3 * s5 * s6 - t20 * c4 * c5 * s6);
+    let t96 = -g.a1 * (s3 * c4 * c5 * s6 + s3 * s4 * c6 + c3 * s5 * s6);
+    let t97 = -c5 * s5 * s6;
+    let t98 = t20 * t61 * c5 * s5 * s6 + t20 * c4 * s4 * s5 * c6 + t20 * c5 * s5 * s6
+        + 2.0 * c3 * s3 * c4 * t62 * s6 - c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6
+        + t97;
+    let t99 = -g.d4 * (t20 * s5 * s6 + c3 * s3 * s4 * c6 + c3 * s3 * c4 * c5 * s6);
+    let t100 = s2 * s3 * s4 * c6;
+    let t101 = s2 * c3 * s5 * s6;
+    let t102 = -g.a2 * (t53 + t100 + t101);
+    let t103 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * c6 - 2.0 * c2 * s4 * c5 * s6);
+    let t104 = g.a3 * (t78 - 2.0 * c3 * s4 * c5 * s6);
+    let t105 = -g.d4 * (2.0 * s3 * c4 * c6 - 2.0 * s3 * s4 * c5 * s6);
+    let t106 = 2.0 * s3 * t62;
+    let t107 = 2.0 * c3 * t61 * s5 * c6 - 2.0 * s3 * s4 * t62 * s6
         + 2.0 * s3 * c4 * c5 * c6 - 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
-    let t123 = 2.0 * c3 * c4 * t74 * s6;
-    let t124 = -2.0 * s3 * c5 * s5 * s6;
-    let t125 = t123 + t124 - 2.0 * c3 * c4 * s6;
-    let t126 = 2.0 * s3 * c5 * c6 + 2.0 * c3 * c4 * s5 * c6;
-    let t127 = c3 * c4 * c6 - c3 * s4 * c5 * s6;
-    let t128 = c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6;
-    let t129 = g.a2 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
-    let t130 = g.a3 * (s3 * c4 * c6 - s3 * s4 * c5 * s6);
-    let t131 = g.a1 * t67;
-    let t132 = -g.a2 * t28
-        * (t65 + t115 + t116 - c2 * s3 * s5 * s6 + c2 * c3 * s4 * c6
+    let t108 = 2.0 * c3 * c4 * t62 * s6;
+    let t109 = -2.0 * s3 * c5 * s5 * s6;
+    let t110 = t108 + t109 - 2.0 * c3 * c4 * s6;
+    let t111 = 2.0 * s3 * c5 * c6 + 2.0 * c3 * c4 * s5 * c6;
+    let t112 = g.d4 * (c3 * c4 * c6 - c3 * s4 * c5 * s6);
+    let t113 = c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6;
+    let t114 = g.a2 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
+    let t115 = g.a3 * (s3 * c4 * c6 - s3 * s4 * c5 * s6);
+    let t116 = g.a1 * t55;
+    let t117 = -g.a2 * t17
+        * (t53 + t100 + t101 - c2 * s3 * s5 * s6 + c2 * c3 * s4 * c6
             + c2 * c3 * c4 * c5 * s6);
-    let t133 = g.a2 * qdd2
+    let t118 = g.a2 * qdd2
         * (c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6 + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6
             + c2 * s3 * c4 * c5 * s6 - s2 * c3 * c4 * c5 * s6);
-    let t134 = t113 + t73 * c5 * s5 * s6 + c4 * s4 * s5 * c6;
-    let t135 = -g.a3 * t70;
-    let t136 = -g.d4 * s5 * s6;
-    let t137 = 2.0 * s4 * s6 - 2.0 * s4 * t74 * s6;
-    let t138 = g.a3 * s5 * s6;
-    let t139 = -g.d4 * t49;
-    let t140 = -g.a2 * t50;
-    let t141 = -t33 * t74;
-    let t142 = 2.0 * c3 * s3 * c4 * c5 * s5;
-    let t143 = -1.0 + t74 - t33 * t73 * t74 + t33 * t73 + t141 + t142;
-    let t144 = -g.a3 * t51;
-    let t145 = -g.a1 * t52;
-    let t146 = 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5;
-    let t147 = -2.0 * c3 * c4 * s4 * t74;
-    let t148 = 2.0 * s3 * s4 * c5 * s5;
-    let t149 = 2.0 * c3 * c4 * s4;
-    let t150 = t147 + t148 + t149;
-    let t151 = -2.0 * g.d4 * s3 * s4 * s5;
-    let t152 = 2.0 * c3 * c4 * c5 * s5;
-    let t153 = t121 + t152 - 2.0 * s3;
-    let t154 = -g.d4 * c5;
-    let t155 = t73 + t74 - t73 * t74;
-    let t156 = -1.0 + t74;
-    let t157 = qd5 * qd5;
-    let t158 = t109 + t110 + t111 + t112 + t113 + t33 * t73 * c5 * s5 * s6
-        + t33 * c5 * s5 * s6;
-    let t159 = c6 * c6;
-    let t160 = -t74 * c6 * s6;
-    let t161 = c6 * s6;
-    let t162 = t33 * t73 * t74 * c6 * s6 + t33 * t73 * c6 * s6
-        + 2.0 * t33 * c4 * s4 * c5 * t159 - t33 * c4 * s4 * c5 + t33 * t74 * c6 * s6
-        - 2.0 * t33 * c6 * s6 - 2.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6
-        - 2.0 * c3 * s3 * s4 * s5 * t159 + c3 * s3 * s4 * s5 + t160 + t161;
-    let t163 = t160 + t73 * t74 * c6 * s6 + t73 * c6 * s6 + 2.0 * c4 * s4 * c5 * t159
+    let t119 = t97 + t61 * c5 * s5 * s6 + c4 * s4 * s5 * c6;
+    let t120 = -g.a3 * t58;
+    let t121 = -g.d4 * s5 * s6;
+    let t122 = 2.0 * s4 * s6 - 2.0 * s4 * t62 * s6;
+    let t123 = g.a3 * s5 * s6;
+    let t124 = -g.d4 * t58;
+    let t125 = -g.d4 * t37;
+    let t126 = -g.a2 * t38;
+    let t127 = -t20 * t61 * t62;
+    let t128 = -t20 * t62;
+    let t129 = 2.0 * c3 * s3 * c4 * c5 * s5;
+    let t130 = -1.0 + t62 + t127 + t20 * t61 + t128 + t129;
+    let t131 = -g.a3 * t39;
+    let t132 = -g.a1 * t40;
+    let t133 = 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5;
+    let t134 = -2.0 * c3 * c4 * s4 * t62;
+    let t135 = 2.0 * s3 * s4 * c5 * s5;
+    let t136 = 2.0 * c3 * c4 * s4;
+    let t137 = t134 + t135 + t136;
+    let t138 = -2.0 * g.d4 * s3 * s4 * s5;
+    let t139 = 2.0 * c3 * c4 * c5 * s5;
+    let t140 = t106 + t139 - 2.0 * s3;
+    let t141 = -g.d4 * c5;
+    let t142 = t61 + t62 - t61 * t62;
+    let t143 = -1.0 + t62;
+    let t144 = qd5 * qd5;
+    let t145 = c6 * c6;
+    let t146 = -t62 * c6 * s6;
+    let t147 = c6 * s6;
+    let t148 = t20 * t61 * t62 * c6 * s6 + t20 * t61 * c6 * s6
+        + 2.0 * t20 * c4 * s4 * c5 * t145 - t20 * c4 * s4 * c5 + t20 * t62 * c6 * s6
+        - 2.0 * t20 * c6 * s6 - 2.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6
+        - 2.0 * c3 * s3 * s4 * s5 * t145 + c3 * s3 * s4 * s5 + t146 + t147;
+    let t149 = t146 + t61 * t62 * c6 * s6 + t61 * c6 * s6 + 2.0 * c4 * s4 * c5 * t145
         - c4 * s4 * c5;
-    let t164 = g.d7 + g.z_ct;
-    let t165 = t33 * t73 * t74 * t159;
-    let t166 = -2.0 * t33 * c4 * s4 * c5 * c6 * s6;
-    let t167 = t33 * t74 * t159;
-    let t168 = -2.0 * t33 * t159;
-    let t169 = -2.0 * c3 * s3 * c4 * c5 * s5 * t159;
-    let t170 = 2.0 * c3 * s3 * s4 * s5 * c6 * s6;
-    let t171 = t74 * t159;
-    let t172 = -t74 * t159;
-    let t173 = -4.0 * c3 * t73 * c5 * t159;
-    let t174 = 2.0 * c3 * t73 * c5;
-    let t175 = 2.0 * c3 * c4 * s4 * t74 * c6 * s6;
-    let t176 = 2.0 * s3 * c4 * s5 * t159;
-    let t177 = 2.0 * c3 * c4 * s4 * c6 * s6;
-    let t178 = 2.0 * c3 * c5 * t159;
-    let t179 = -2.0 * s3 * s4 * c5 * s5 * c6 * s6;
-    let t180 = 2.0 * s3 * t74 * c6 * s6;
-    let t181 = 2.0 * c3 * c4 * c5 * s5 * c6 * s6;
-    let t182 = 2.0 * c3 * s4 * s5 * t159;
-    let t183 = -2.0 * s3 * c6 * s6;
-    let t184 = 2.0 * s3 * s5 * t159;
-    let t185 = 2.0 * c3 * s4 * c6 * s6;
-    let t186 = -2.0 * c3 * c4 * c5 * t159;
-    let t187 = 2.0 * s3 * c5 + 2.0 * c3 * c4 * s5;
-    let t188 = s3 * c5 + c3 * c4 * s5;
-    let t189 = -t73 * t74 * t159;
-    let t190 = -t73 * t159;
-    let t191 = 2.0 * c4 * s4 * c5 * c6 * s6;
-    let t192 = 2.0 * c4 * s5 * c6 * s6;
-    let t193 = 2.0 * s4 * c5 * t159;
-    let t194 = 2.0 * c4 * c6 * s6;
-    let t195 = qd6 * qd6;
-    let t196 = g.d7 - g.z_ct;
-    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:10
+    let t150 = g.d7 + g.z_ct;
+    let t151 = t20 * t61 * t62 * t145;
+    let t152 = t20 * t61 * t145;
+    let t153 = -2.0 * t20 * c4 * s4 * c5 * c6 * s6;
+    let t154 = t20 * t62 * t145;
+    let t155 = -2.0 * t20 * t145;
+    let t156 = -2.0 * c3 * s3 * c4 * c5 * s5 * t145;
+    let t157 = 2.0 * c3 * s3 * s4 * s5 * c6 * s6;
+    let t158 = t62 * t145;
+    let t159 = -t62 * t145;
+    let t160 = -4.0 * c3 * t61 * c5 * t145;
+    let t161 = 2.0 * c3 * t61 * c5;
+    let t162 = 2.0 * c3 * c4 * s4 * t62 * c6 * s6;
+    let t163 = 2.0 * s3 * c4 * s5 * t145;
+    let t164 = 2.0 * c3 * c4 * s4 * c6 * s6;
+    let t165 = 2.0 * c3 * c5 * t145;
+    let t166 = -2.0 * s3 * s4 * c5 * s5 * c6 * s6;
+    let t167 = 2.0 * s3 * t62 * c6 * s6;
+    let t168 = 2.0 * c3 * c4 * c5 * s5 * c6 * s6;
+    let t169 = 2.0 * c3 * s4 * s5 * t145;
+    let t170 = -2.0 * s3 * c6 * s6;
+    let t171 = 2.0 * s3 * s5 * t145;
+    let t172 = 2.0 * c3 * s4 * c6 * s6;
+    let t173 = -2.0 * c3 * c4 * c5 * t145;
+    let t174 = 2.0 * s3 * c5 + 2.0 * c3 * c4 * s5;
+    let t175 = s3 * c5 + c3 * c4 * s5;
+    let t176 = -t61 * t62 * t145;
+    let t177 = -t61 * t145;
+    let t178 = 2.0 * c4 * s4 * c5 * c6 * s6;
+    let t179 = 2.0 * s4 * c5 * s5 * t145;
+    let t180 = 2.0 * c4 * s5 * c6 * s6;
+    let t181 = 2.0 * s4 * c5 * t145;
+    let t182 = 2.0 * c4 * c6 * s6;
+    let t183 = t146 + t147;
+    let t184 = qd6 * qd6;
+    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = 0.0;
-    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:10
+    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_y = 0.0;
-    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:10
+    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_z = qd1;
-    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:16
-    let omega2_x = t0;
-    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:16
-    let omega2_y = t1;
-    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:16
+    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
+    let omega2_x = qd1 * c2;
+    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
+    let omega2_y = -qd1 * s2;
+    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_z = qd2;
-    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:22
-    let omega3_x = t0;
-    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:22
-    let omega3_y = t1;
-    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:22
+    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
+    let omega3_x = qd1 * c3;
+    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
+    let omega3_y = t0;
+    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
-    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:28
+    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
     let omega4_x = -qd3 * s4 + qd1 * c3 * c4;
-    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:28
+    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
     let omega4_y = -qd3 * c4 - qd1 * c3 * s4;
-    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:28
-    let omega4_z = t2;
-    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:34
-    let omega5_x = qd3 * s4 * c5 - qd1 * c3 * c4 * c5 + t3;
-    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:34
-    let omega5_y = -qd3 * s4 * s5 - qd1 * c3 * c4 * s5 - c5 * t2;
-    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:34
-    let omega5_z = t4;
-    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:40
-    let omega6_x = t7;
-    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:40
-    let omega6_y = c6 * t4 - s6 * t6;
-    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:40
-    let omega6_z = c5 * t2 + qd6 + s5 * t5;
-    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:46
+    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
+    let omega4_z = t1;
+    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
+    let omega5_x = qd3 * s4 * c5 - qd1 * c3 * c4 * c5 + t2;
+    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
+    let omega5_y = -qd3 * s4 * s5 + qd1 * c3 * c4 * s5 - c5 * t1;
+    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
+    let omega5_z = t3;
+    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
+    let omega6_x = t6;
+    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
+    let omega6_y = t7;
+    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
+    let omega6_z = c5 * t1 + qd6 + s5 * t4;
+    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = 0.0;
-    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:46
+    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_y = 0.0;
-    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:46
+    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_z = qdd1;
-    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:52
+    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_x = qdd1 * c2 - qd1 * qd2 * s2;
-    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:52
+    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_y = -qdd1 * s2 - qd1 * qd2 * c2;
-    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:52
+    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
-    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:58
+    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_x = qdd1 * c3 - qd1 * qd3 * s3;
-    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:58
+    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_y = t8 + t9;
-    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:58
+    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
-    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
+    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
     let eps4_x = -t11 * (s1 * s4 + c1 * s3 * c4) - t10 * (c1 * s4 - s1 * s3 * c4)
         - c3 * c4 * t12;
-    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
+    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
     let eps4_y = c3 * s4 * t12 - t10 * (c1 * c4 + s1 * s3 * s4)
         - t11 * (s1 * c4 - c1 * s3 * s4);
-    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:64
+    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
     let eps4_z = t8 + t9 + qdd4;
-    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
-    let eps5_x = t13 + t14 + t15 + qdd1 * s3 * s5 - qd3 * qd5 * s4 * s5 + t16 + t17 + t18
-        + t19 + t20 + t21 + t22;
-    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
+    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
+    let eps5_x = t13;
+    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
     let eps5_y = qd4 * qd5 * s5 - qdd4 * c5 + qdd1 * s3 * c5 - qdd3 * s4 * s5
         - qd1 * qd5 * s3 * s5 + qdd1 * c3 * c4 * s5 + qd1 * qd3 * c3 * c5
         - qd3 * qd4 * c4 * s5 - qd3 * qd5 * s4 * c5 + qd1 * qd5 * c3 * c4 * c5
         - qd1 * qd3 * s3 * c4 * s5 - qd1 * qd4 * c3 * s4 * s5;
-    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:76
-    let eps5_z = t23;
-    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
-    let eps6_x = s6 * t24 + t25;
-    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
-    let eps6_y = t25 - s6 * t24 - qd6 * t7;
-    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:82
+    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
+    let eps5_z = t14;
+    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
+    let eps6_x = c6 * t13 + s6 * t14 + qd6 * t7;
+    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
+    let eps6_y = c6 * t14 - s6 * t13 - qd6 * t6;
+    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
     let eps6_z = qdd6 + c5 * (t8 + t9 + qdd4 + qd3 * qd5 * s4 - qd1 * qd5 * c3 * c4)
         + s5
             * (qd3 * qd4 * c4 + qdd3 * s4 + qd1 * qd5 * s3 + qd1 * qd3 * s3 * c4
                 + qd1 * qd4 * c3 * s4 - qd4 * qd5 - qdd1 * c3 * c4);
-    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
+    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = 0.0;
-    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
+    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_y = 0.0;
-    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:97
+    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_z = 0.0;
-    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
-    let a_s2_x = t27 * (g.x_s2 * (-1.0 + t26) - g.a1 * s2 - g.y_s2 * c2 * s2)
-        - g.x_s2 * t28 - g.y_s2 * qdd2;
-    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
-    let a_s2_y = t27 * (-g.y_s2 * t26 - g.a1 * c2 - g.x_s2 * c2 * s2) - g.y_s2 * t28
+    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
+    let a_s2_x = t16 * (g.x_s2 * (-1.0 + t15) - g.a1 * s2 - g.y_s2 * c2 * s2)
+        - g.x_s2 * t17 - g.y_s2 * qdd2;
+    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
+    let a_s2_y = t16 * (-g.y_s2 * t15 - g.a1 * c2 - g.x_s2 * c2 * s2) - g.y_s2 * t17
         + g.x_s2 * qdd2;
-    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:103
+    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_z = qd1 * qd2 * (2.0 * g.x_s2 * c2 - 2.0 * g.y_s2 * s2)
         + qdd1 * (g.a1 + g.y_s2 * c2 + g.x_s2 * s2);
-    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
-    let a_s3_x = t27
-        * (g.x_s3 * (t34 - 0.5) - g.a1 * s3 - 0.5 * g.a2 * (t30 + t31 - (t30 - s2 * s3))
-            - g.y_s3 * c3 * s3) - g.a2 * t28 * t32 - g.a2 * qdd2 * t29 - g.x_s3 * t35
-        - g.y_s3 * qdd3;
-    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
-    let a_s3_y = t27 * (-g.x_s3 * c3 * s3 + t36 + t37 - g.y_s3 * (0.5 + t34))
-        - g.a2 * t28 * t29 + t38 - g.y_s3 * t35 + g.x_s3 * qdd3;
-    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:110
+    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
+    let a_s3_x = t16
+        * (g.x_s3 * (-0.5 + t21 + t22) - g.a1 * s3 - g.a2 * s2 * s3 - g.y_s3 * c3 * s3)
+        - g.a2 * t17 * t19 - g.a2 * qdd2 * t18 - g.x_s3 * t23 - g.y_s3 * qdd3;
+    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
+    let a_s3_y = t16 * (-g.x_s3 * c3 * s3 + t24 + t25 - g.y_s3 * (0.5 + t21 + t22))
+        - g.a2 * t17 * t18 + t26 - g.y_s3 * t23 + g.x_s3 * qdd3;
+    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_z = 2.0 * g.a2 * qd1 * qd2 * c2
         + qd1 * qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3)
         + qdd1 * (g.a1 + g.a2 * s2 + g.y_s3 * c3 + g.x_s3 * s3);
-    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
-    let a_s4_x = t27
-        * (g.a3 * (t33 * c4 - c4) - g.a1 * s3 * c4 - g.a2 * s2 * s3 * c4
+    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
+    let a_s4_x = t16
+        * (g.a3 * (t20 * c4 - c4) - g.a1 * s3 * c4 - g.a2 * s2 * s3 * c4
             - g.z_s4 * c3 * s3 * c4 - g.d4 * c3 * s3 * c4)
         - 2.0 * g.a2 * qd1 * qd2 * c2 * s4
         + qd1 * qd3
             * (2.0 * g.d4 * s3 * s4 - 2.0 * g.a3 * c3 * s4 + 2.0 * g.z_s4 * s3 * s4)
-        - g.a3 * t35 * c4
+        - g.a3 * t23 * c4
         - qdd1
             * (g.a1 * s4 + g.d4 * c3 * s4 + g.a2 * s2 * s4 + g.a3 * s3 * s4
                 + g.z_s4 * c3 * s4) - qdd3 * (g.d4 * c4 + g.z_s4 * c4)
-        - g.a2 * t28 * (c2 * c3 * c4 + s2 * s3 * c4)
+        - g.a2 * t17 * (c2 * c3 * c4 + s2 * s3 * c4)
         + g.a2 * qdd2 * (c2 * s3 * c4 - s2 * c3 * c4);
-    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
-    let a_s4_y = t27
-        * (g.a3 * t42 + g.a1 * s3 * s4 + g.d4 * c3 * s3 * s4 + g.a2 * s2 * s3 * s4
+    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
+    let a_s4_y = t16
+        * (g.a3 * t30 + g.a1 * s3 * s4 + g.d4 * c3 * s3 * s4 + g.a2 * s2 * s3 * s4
             + g.z_s4 * c3 * s3 * s4) - 2.0 * g.a2 * qd1 * qd2 * c2 * c4
         + qd1 * qd3
             * (2.0 * g.d4 * s3 * c4 - 2.0 * g.a3 * c3 * c4 + 2.0 * g.z_s4 * s3 * c4)
-        + g.a3 * t35 * s4 - qdd1 * (t39 + t40 + t41 + t43 + g.z_s4 * c3 * c4)
-        + qdd3 * (g.d4 * s4 + g.z_s4 * s4) + g.a2 * t28 * t44 - g.a2 * qdd2 * t45;
-    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:131
-    let a_s4_z = t38 + t27 * (t36 + t37 - g.a3 * c3 * s3 - g.d4 * t33 - g.z_s4 * t33)
-        + g.a2 * t28 * (c2 * s3 - s2 * c3) - t35 * (g.z_s4 + g.d4) + g.a3 * qdd3;
-    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
-    let a_s5_x = t27
-        * (g.d4 * (t33 * s5 + c3 * s3 * c4 * c5) + g.a2 * (t46 + t47)
-            + g.a3 * (c4 * c5 - t33 * c4 * c5 + c3 * s3 * s5)
+        + g.a3 * t23 * s4 - qdd1 * (t27 + t28 + t29 + t31 + g.z_s4 * c3 * c4)
+        + qdd3 * (g.d4 * s4 + g.z_s4 * s4) + g.a2 * t17 * t32 - g.a2 * qdd2 * t33;
+    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
+    let a_s4_z = t26 + t16 * (t24 + t25 - g.a3 * c3 * s3 - g.d4 * t20 - g.z_s4 * t20)
+        + g.a2 * t17 * (c2 * s3 - s2 * c3) - t23 * (g.z_s4 + g.d4) + g.a3 * qdd3;
+    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
+    let a_s5_x = t16
+        * (g.d4 * (t20 * s5 + c3 * s3 * c4 * c5) + g.a2 * (t34 + t35)
+            + g.a3 * (c4 * c5 - t20 * c4 * c5 + c3 * s3 * s5)
             + g.a1 * (s3 * c4 * c5 + c3 * s5)) + 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * c5
         + qd1 * qd3 * (2.0 * g.a3 * c3 * s4 * c5 - 2.0 * g.d4 * s3 * s4 * c5)
         + qdd1
             * (g.a1 * s4 * c5 + g.a2 * s2 * s4 * c5 + g.a3 * s3 * s4 * c5
                 + g.d4 * c3 * s4 * c5)
-        + g.a2 * t28 * (t46 + t47 - c2 * s3 * s5 + c2 * c3 * c4 * c5)
+        + g.a2 * t17 * (t34 + t35 - c2 * s3 * s5 + c2 * c3 * c4 * c5)
         - g.a2 * qdd2
             * (c2 * c3 * s5 + s2 * s3 * s5 + c2 * s3 * c4 * c5 - s2 * c3 * c4 * c5)
-        + t35 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5);
-    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
-    let a_s5_y = t27 * (g.d4 * t49 + g.a2 * t50 + g.a3 * t51 + g.a1 * t52)
+        + t23 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5);
+    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
+    let a_s5_y = t16 * (g.d4 * t37 + g.a2 * t38 + g.a3 * t39 + g.a1 * t40)
         - 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5
         + qd1 * qd3 * (2.0 * g.d4 * s3 * s4 * s5 - 2.0 * g.a3 * c3 * s4 * s5)
-        - qdd1 * t57 - g.a2 * t28 * t58 - g.a2 * qdd2 * t59
-        + t35 * (g.d4 * c5 - g.a3 * c4 * s5) + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5);
-    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:164
-    let a_s5_z = 2.0 * g.a2 * qd1 * qd2 * c2 * c4 + g.a2 * qdd2 * t45
-        + t27
-            * (-g.a3 * t42 - g.a1 * s3 * s4 - g.d4 * c3 * s3 * s4 - g.a2 * s2 * s3 * s4)
+        - qdd1 * t45 - g.a2 * t17 * t46 - g.a2 * qdd2 * t47
+        + t23 * (g.d4 * c5 - g.a3 * c4 * s5) + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5);
+    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
+    let a_s5_z = 2.0 * g.a2 * qd1 * qd2 * c2 * c4 + g.a2 * qdd2 * t33
+        + t16
+            * (-g.a3 * t30 - g.a1 * s3 * s4 - g.d4 * c3 * s3 * s4 - g.a2 * s2 * s3 * s4)
         + qd1 * qd3 * (2.0 * g.a3 * c3 * c4 - 2.0 * g.d4 * s3 * c4)
-        + qdd1 * (t39 + t40 + t41 + t43) - g.a2 * t28 * t44 - g.a3 * t35 * s4
+        + qdd1 * (t27 + t28 + t29 + t31) - g.a2 * t17 * t32 - g.a3 * t23 * s4
         - g.d4 * qdd3 * s4;
-    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:206
-    let a_s6_x = t27 * (t72 - g.z_s6 * t76 + t77 + t78 + t79) + t80
-        + qd1 * qd3 * (t82 + t83 - g.z_s6 * t87) + g.z_s6 * qd1 * qd4 * t91
-        - g.z_s6 * qd1 * qd5 * t92 + qdd1 * (g.z_s6 * t93 + t94 + t95 + t96 + t97) + t98
-        + t99 + t35 * (g.z_s6 * t100 + t101 + t102) - g.z_s6 * qd3 * qd4 * t103
-        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * s6 + qdd3 * (g.z_s6 * t67 + t104 + t105)
-        - g.z_s6 * t106 * c5 * s5 * c6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * s6
+    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_x = t16 * (t60 - g.z_s6 * t64 + t65 + t66 + t67) + t68
+        + qd1 * qd3 * (t70 + t71 - g.z_s6 * t75) + g.z_s6 * qd1 * qd4 * t79
+        - g.z_s6 * qd1 * qd5 * t80 + qdd1 * (g.z_s6 * t81 + t82 + t83 + t84 + t85) + t86
+        + t87 + t23 * (g.z_s6 * t88 + t89 + t90) - g.z_s6 * qd3 * qd4 * t91
+        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * s6 + qdd3 * (g.z_s6 * t55 + t92 + t93)
+        - g.z_s6 * t94 * c5 * s5 * c6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * s6
         + g.z_s6 * qdd4 * s5 * s6 + g.z_s6 * qdd5 * c6;
-    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:206
-    let a_s6_y = t27
-        * (t107 + g.a1 * t108
-            - g.z_s6
-                * (t33 * t73 * t74 * s5 * s6 + t109 + t33 * t74 * s5 * s6 + t110 + t111
-                    + t112 + t113) + t114 + t117) + t118
-        + qd1 * qd3 * (t119 + t120 - g.z_s6 * t122) + g.z_s6 * qd1 * qd4 * t125
-        - g.z_s6 * qd1 * qd5 * t126
-        + qdd1 * (g.d4 * g.z_s6 * t127 * t128 + t129 + t130 + t131) + t132 + t133
-        + t35 * (g.z_s6 * t134 + t135 + t136) + g.z_s6 * qd3 * qd4 * t137
-        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * c6
-        + qdd3 * (t138 - g.d4 * t70 - g.z_s6 * t71) + g.z_s6 * t106 * c5 * s5 * s6
-        + 2.0 * g.z_s6 * qd4 * qd5 * c5 * c6 + g.z_s6 * qdd4 * s5 * c6
-        - g.z_s6 * qdd5 * s6;
-    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:206
-    let a_s6_z = qdd1 * t57 + t61 + t62
-        + t27 * (t139 + t140 + g.z_s6 * t143 + t144 + t145) + t146
-        + qd1 * qd3 * (t60 - g.z_s6 * t150 + t151) - g.z_s6 * qd1 * qd4 * t153
-        - 2.0 * g.z_s6 * qd1 * qd5 * c3 * s4 + t35 * (t63 + t154 - g.z_s6 * t155)
+    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_y = t16 * (t95 + t96 - g.z_s6 * t98 + t99 + t102) + t103
+        + qd1 * qd3 * (t104 + t105 - g.z_s6 * t107) + g.z_s6 * qd1 * qd4 * t110
+        - g.z_s6 * qd1 * qd5 * t111 + qdd1 * (t112 - g.z_s6 * t113 + t114 + t115 + t116)
+        + t117 + t118 + t23 * (g.z_s6 * t119 + t120 + t121) + g.z_s6 * qd3 * qd4 * t122
+        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * c6 + qdd3 * (t123 + t124 - g.z_s6 * t59)
+        + g.z_s6 * t94 * c5 * s5 * s6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * c6
+        + g.z_s6 * qdd4 * s5 * c6 - g.z_s6 * qdd5 * s6;
+    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_z = qdd1 * t45 + t49 + t50
+        + t16 * (t125 + t126 + g.z_s6 * t130 + t131 + t132) + t133
+        + qd1 * qd3 * (t48 - g.z_s6 * t137 + t138) - g.z_s6 * qd1 * qd4 * t140
+        - 2.0 * g.z_s6 * qd1 * qd5 * c3 * s4 + t23 * (t51 + t141 - g.z_s6 * t142)
         + 2.0 * g.z_s6 * qd3 * qd4 * s4 * c5 * s5 - 2.0 * g.z_s6 * qd3 * qd5 * c4
-        + qdd3 * (t48 + t64) + g.z_s6 * t106 * t156 - g.z_s6 * t157;
-    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_x = t80 + t98 + t99
-        + t27
-            * (t72 + t77 + t78 + t79 - t76 * t164
+        + qdd3 * (t36 + t52) + g.z_s6 * t94 * t143 - g.z_s6 * t144;
+    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let a_st_x = t68 + t86 + t87
+        + t16
+            * (t60 + t65 + t66 + t67 - t64 * t150
                 + g.x_ct
-                    * (-1.0 + t33 - t33 * t73 + t159 + t165 + t33 * t73 * t159 + t166
-                        + t167 + t168 + t169 + t170 + t172) - g.y_ct * t162)
+                    * (-1.0 + t20 - t20 * t61 + t145 + t151 + t152 + t153 + t154 + t155
+                        + t156 + t157 + t159) - g.y_ct * t148)
         + qd1 * qd3
-            * (t82 + t83
+            * (t70 + t71
                 + g.y_ct
-                    * (t173 + t174 + t175 + t176 + t177 - 2.0 * s3 * c4 * s5 + t178
-                        + t179)
+                    * (t160 + t161 + t162 + t163 + t164 - 2.0 * s3 * c4 * s5 + t165
+                        + t166)
                 + g.x_ct
-                    * (t149 - 4.0 * c3 * t73 * c5 * c6 * s6
-                        - 2.0 * c3 * c4 * s4 * t74 * t159 - 2.0 * c3 * c4 * s4 * t159
-                        + 2.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t159
-                        + 2.0 * c3 * c5 * c6 * s6) - t87 * t164)
+                    * (t136 - 4.0 * c3 * t61 * c5 * c6 * s6
+                        - 2.0 * c3 * c4 * s4 * t62 * t145 - 2.0 * c3 * c4 * s4 * t145
+                        + 2.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t145
+                        + 2.0 * c3 * c5 * c6 * s6) - t75 * t150)
         + qd1 * qd4
-            * (t91 * t164
+            * (t79 * t150
                 + g.x_ct
-                    * (2.0 * s3 + 2.0 * s3 * t74 * t159 + 2.0 * c3 * c4 * c5 * s5 * t159
-                        - 2.0 * s3 * t159 - 2.0 * c3 * s4 * s5 * c6 * s6)
-                - g.y_ct * (t180 + t181 + t182 + t183))
+                    * (2.0 * s3 + 2.0 * s3 * t62 * t145 + 2.0 * c3 * c4 * c5 * s5 * t145
+                        - 2.0 * s3 * t145 - 2.0 * c3 * s4 * s5 * c6 * s6)
+                - g.y_ct * (t167 + t168 + t169 + t170))
         + qd1 * qd5
-            * (g.y_ct * (2.0 * c3 * c4 * c5 + t184 - 2.0 * s3 * s5 + t185 + t186)
+            * (g.y_ct * (2.0 * c3 * c4 * c5 + t171 - 2.0 * s3 * s5 + t172 + t173)
                 - g.x_ct
-                    * (2.0 * c3 * s4 * t159 - 2.0 * s3 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * c5 * c6 * s6) - t92 * t164)
-        + g.x_ct * qd1 * qd6 * t187
-        + qdd1 * (t94 + t95 + t96 + t97 + g.y_ct * t188 + t93 * t164)
-        + t35
-            * (t101 + t102 + t100 * t164 + g.y_ct * t163
-                + g.x_ct * (-1.0 + t73 + t171 + t189 + t190 + t191))
+                    * (2.0 * c3 * s4 * t145 - 2.0 * s3 * s5 * c6 * s6
+                        + 2.0 * c3 * c4 * c5 * c6 * s6) - t80 * t150)
+        + g.x_ct * qd1 * qd6 * t174
+        + qdd1 * (t82 + t83 + t84 + t85 + g.y_ct * t175 + t81 * t150)
+        + t23
+            * (t89 + t90 + t88 * t150 + g.y_ct * t149
+                + g.x_ct * (-1.0 + t61 + t158 + t176 + t177 + t178))
         + qd3 * qd4
-            * (-t103 * t164 - g.x_ct * (2.0 * s4 * c5 * s5 * t159 + t192)
-                - g.y_ct * (2.0 * c4 * s5 * t159 - 2.0 * s4 * c5 * s5 * c6 * s6))
+            * (-t91 * t150 - g.x_ct * (t179 + t180)
+                - g.y_ct * (2.0 * c4 * s5 * t145 - 2.0 * s4 * c5 * s5 * c6 * s6))
         + qd3 * qd5
-            * (g.y_ct * (t193 + t194 - 2.0 * s4 * c5)
-                - g.x_ct * (2.0 * c4 * t159 - 2.0 * s4 * c5 * c6 * s6)
+            * (g.y_ct * (t181 + t182 - 2.0 * s4 * c5)
+                - g.x_ct * (2.0 * c4 * t145 - 2.0 * s4 * c5 * c6 * s6)
                 + 2.0 * g.d7 * s4 * s5 * s6 + 2.0 * g.z_ct * s4 * s5 * s6)
         - 2.0 * g.x_ct * qd3 * qd6 * s4 * s5
-        + qdd3 * (t104 + t105 + g.z_ct * t67 + g.d7 * t67 - g.y_ct * s4 * s5)
-        - t106
-            * (g.x_ct * (1.0 + t171 - t159) + g.y_ct * (t160 + t161)
-                + g.z_ct * c5 * s5 * c6 + g.d7 * c5 * s5 * c6)
+        + qdd3 * (t92 + t93 + g.z_ct * t55 + g.d7 * t55 - g.y_ct * s4 * s5)
+        - t94
+            * (g.x_ct * (1.0 + t158 - t145) + g.y_ct * t183 + g.z_ct * c5 * s5 * c6
+                + g.d7 * c5 * s5 * c6)
         + qd4 * qd5
-            * (g.y_ct * (2.0 * s5 - 2.0 * s5 * t159) + 2.0 * g.d7 * c5 * s6
+            * (g.y_ct * (2.0 * s5 - 2.0 * s5 * t145) + 2.0 * g.d7 * c5 * s6
                 + 2.0 * g.z_ct * c5 * s6 - 2.0 * g.x_ct * s5 * c6 * s6)
         - 2.0 * g.x_ct * qd4 * qd6 * c5
         + qdd4 * (g.d7 * s5 * s6 - g.y_ct * c5 + g.z_ct * s5 * s6)
-        + t157 * (g.y_ct * c6 * s6 - g.x_ct * t159) + qdd5 * (g.d7 * c6 + g.z_ct * c6)
-        - g.x_ct * t195 - g.y_ct * qdd6;
-    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_y = t118 + t132 + t133
-        + t27
-            * (t107 - g.a1 * t108 + t114 + t117
+        + t144 * (g.y_ct * c6 * s6 - g.x_ct * t145) + qdd5 * (g.d7 * c6 + g.z_ct * c6)
+        - g.x_ct * t184 - g.y_ct * qdd6;
+    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let a_st_y = t103 + t117 + t118
+        + t16
+            * (t95 + t96 + t99 + t102
                 - g.y_ct
-                    * (t33 + t74 + t141 + t142 + t159 + t165 + t166 + t167 + t168 + t169
-                        + t170 + t172) - g.x_ct * t162 - t158 * t164)
+                    * (t20 + t62 + t127 + t128 + t129 + t145 + t151 + t152 + t153 + t154
+                        + t155 + t156 + t157 + t159) - g.x_ct * t148 - t98 * t150)
         + qd1 * qd3
-            * (t119 + t120
+            * (t104 + t105
                 + g.y_ct
-                    * (t147 + t148 + 2.0 * c3 * c4 * s4 * t74 * t159
-                        + 2.0 * c3 * c4 * s4 * t159 + 4.0 * c3 * t73 * c5 * c6 * s6
-                        - 2.0 * s3 * c4 * s5 * c6 * s6 - 2.0 * s3 * s4 * c5 * s5 * t159
-                        - 2.0 * c3 * c5 * c6 * s6) - t122 * t164
+                    * (t134 + t135 + 2.0 * c3 * c4 * s4 * t62 * t145
+                        + 2.0 * c3 * c4 * s4 * t145 + 4.0 * c3 * t61 * c5 * c6 * s6
+                        - 2.0 * s3 * c4 * s5 * c6 * s6 - 2.0 * s3 * s4 * c5 * s5 * t145
+                        - 2.0 * c3 * c5 * c6 * s6) - t107 * t150
                 + g.x_ct
-                    * (t173 + t174 + t175 + t176 + t177 + t178 + t179 - 2.0 * c3 * c5))
+                    * (t160 + t161 + t162 + t163 + t164 + t165 + t166 - 2.0 * c3 * c5))
         + qd1 * qd4
-            * (t125 * t164 - g.x_ct * (t180 + t181 + t182 + t183 - 2.0 * c3 * s4 * s5)
+            * (t110 * t150 - g.x_ct * (t167 + t168 + t169 + t170 - 2.0 * c3 * s4 * s5)
                 + g.y_ct
-                    * (t121 + t152 + 2.0 * s3 * t159 + 2.0 * c3 * s4 * s5 * c6 * s6
-                        - 2.0 * s3 * t74 * t159 - 2.0 * c3 * c4 * c5 * s5 * t159))
+                    * (t106 + t139 + 2.0 * s3 * t145 + 2.0 * c3 * s4 * s5 * c6 * s6
+                        - 2.0 * s3 * t62 * t145 - 2.0 * c3 * c4 * c5 * s5 * t145))
         + qd1 * qd5
-            * (g.x_ct * (t184 + t185 + t186) - t126 * t196
+            * (g.x_ct * (t171 + t172 + t173) - t111 * t150
                 - g.y_ct
-                    * (2.0 * c3 * s4 + 2.0 * s3 * s5 * c6 * s6 - 2.0 * c3 * s4 * t159
-                        - 2.0 * c3 * c4 * c5 * c6 * s6)) + g.y_ct * qd1 * qd6 * t187
-        + qdd1 * (g.d4 * t127 + t129 + t130 + t131 - t128 * t196 - g.x_ct * t188)
-        + t35
-            * (t135 + t136 - g.y_ct * (1.0 + t73 * t74 + t171 + t189 + t190 + t191 - t74)
-                + t134 * t164 + g.x_ct * t163)
+                    * (2.0 * c3 * s4 + 2.0 * s3 * s5 * c6 * s6 - 2.0 * c3 * s4 * t145
+                        - 2.0 * c3 * c4 * c5 * c6 * s6)) + g.y_ct * qd1 * qd6 * t174
+        + qdd1 * (t112 + t114 + t115 + t116 - t113 * t150 - g.x_ct * t175)
+        + t23
+            * (t120 + t121 - g.y_ct * (1.0 + t61 * t62 + t158 + t176 + t177 + t178 - t62)
+                + t119 * t150 + g.x_ct * t149)
         + qd3 * qd4
-            * (g.y_ct * (t68 + t69 + t192 - 2.0 * s4 * c5 * s5) + t137 * t164
+            * (g.y_ct * (t179 + t180 - 2.0 * s4 * c5 * s5) + t122 * t150
                 + g.x_ct
                     * (2.0 * c4 * s5 + 2.0 * s4 * c5 * s5 * c6 * s6
-                        - 2.0 * c4 * s5 * t159))
+                        - 2.0 * c4 * s5 * t145))
         + qd3 * qd5
-            * (-g.y_ct * (2.0 * c4 + 2.0 * s4 * c5 * c6 * s6 - 2.0 * c4 * t159)
-                + g.x_ct * (t193 + t194) + 2.0 * g.d7 * s4 * s5 * c6
+            * (-g.y_ct * (2.0 * c4 + 2.0 * s4 * c5 * c6 * s6 - 2.0 * c4 * t145)
+                + g.x_ct * (t181 + t182) + 2.0 * g.d7 * s4 * s5 * c6
                 + 2.0 * g.z_ct * s4 * s5 * c6) - 2.0 * g.y_ct * qd3 * qd6 * s4 * s5
-        + qdd3 * (t69 + t138 - g.d4 * s4 * c6 - t71 * t164 + g.x_ct * s4 * s5)
-        - t106
-            * (g.y_ct * (t74 + t159 + t172)
-                - g.x_ct * (t160 + t161 + g.d7 * c5 * s5 * s6 + g.z_ct * c5 * s5 * s6))
+        + qdd3 * (t123 + t124 - t59 * t150 + g.x_ct * s4 * s5)
+        - t94
+            * (g.y_ct * (t62 + t145 + t159) + g.x_ct * t183 - g.d7 * c5 * s5 * s6
+                - g.z_ct * c5 * s5 * s6)
         + qd4 * qd5
-            * (2.0 * g.d7 * c5 * c6 - 2.0 * g.x_ct * s5 * t159 + 2.0 * g.z_ct * c5 * c6
+            * (2.0 * g.d7 * c5 * c6 - 2.0 * g.x_ct * s5 * t145 + 2.0 * g.z_ct * c5 * c6
                 + 2.0 * g.y_ct * s5 * c6 * s6) - 2.0 * g.y_ct * qd4 * qd6 * c5
         + qdd4 * (g.x_ct * c5 + g.d7 * s5 * c6 + g.z_ct * s5 * c6)
-        + t157 * (g.x_ct * c6 * s6 + g.y_ct * (-1.0 + t159)) - g.d7 * s6
-        - g.z_ct * qdd5 * s6 - g.y_ct * t195 + g.x_ct * qdd6;
-    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:269
-    let a_st_z = t61 + t62 + t146
-        + t27 * (t139 + t140 + t144 + t145 - g.x_ct * t76 - g.y_ct * t158 + t143 * t164)
+        + t144 * (g.x_ct * c6 * s6 + g.y_ct * (-1.0 + t145))
+        - qdd5 * (g.d7 * s6 + g.z_ct * s6) - g.y_ct * t184 + g.x_ct * qdd6;
+    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let a_st_z = t49 + t50 + t133
+        + t16 * (t125 + t126 + t131 + t132 - g.x_ct * t64 - g.y_ct * t98 + t130 * t150)
         + qd1 * qd3
-            * (t60 + t151
-                - g.x_ct * (t84 + t85 + t86 - 2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6)
+            * (t48 + t138
+                - g.x_ct * (t72 + t73 + t74 - 2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6)
                 + g.y_ct
-                    * (2.0 * s3 * s4 * t74 * s6 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6
-                        - 2.0 * c3 * t73 * s5 * c6 + 2.0 * c3 * s5 * c6
-                        - 2.0 * s3 * s4 * s6) - t150 * t164)
+                    * (2.0 * s3 * s4 * t62 * s6 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6
+                        - 2.0 * c3 * t61 * s5 * c6 + 2.0 * c3 * s5 * c6
+                        - 2.0 * s3 * s4 * s6) - t137 * t150)
         + qd1 * qd4
-            * (g.x_ct * (t88 + t89 + 2.0 * c3 * s4 * c5 * s6) - t153 * t164
-                + g.y_ct * (t81 + t123 + t124))
+            * (g.x_ct * (t76 + t77 + 2.0 * c3 * s4 * c5 * s6) - t140 * t150
+                + g.y_ct * (t69 + t108 + t109))
         - qd1 * qd5 * (2.0 * g.d7 * c3 * s4 + 2.0 * g.z_ct * c3 * s4)
         + qd1 * qd6
             * (g.x_ct
@@ -593,20 +576,20 @@ pub fn link_kinematics(
                 + g.y_ct
                     * (2.0 * c3 * s4 * c6 - 2.0 * s3 * s5 * s6
                         + 2.0 * c3 * c4 * c5 * s6))
-        + qdd1 * (t53 + t54 + t55 + t56 + g.y_ct * t128 - g.x_ct * t93)
-        + t35 * (t63 + t154 + g.x_ct * t100 + g.y_ct * t134 - t155 * t164)
+        + qdd1 * (t41 + t42 + t43 + t44 + g.y_ct * t113 - g.x_ct * t81)
+        + t23 * (t51 + t141 + g.x_ct * t88 + g.y_ct * t119 - t142 * t150)
         + qd3 * qd4
-            * (g.x_ct * (2.0 * s4 * t74 * c6 + 2.0 * c4 * c5 * s6)
-                - g.y_ct * (2.0 * s4 * t74 * s6 - 2.0 * c4 * c5 * c6)
+            * (g.x_ct * (2.0 * s4 * t62 * c6 + 2.0 * c4 * c5 * s6)
+                - g.y_ct * (2.0 * s4 * t62 * s6 - 2.0 * c4 * c5 * c6)
                 + 2.0 * g.d7 * s4 * c5 * s5 + 2.0 * g.z_ct * s4 * c5 * s5)
-        - 2.0 * qd3 * qd5 * c4 * t164
+        - 2.0 * qd3 * qd5 * c4 * t150
         + qd3 * qd6
             * (g.x_ct * (2.0 * s4 * c5 * c6 + 2.0 * c4 * s6)
                 + g.y_ct * (2.0 * c4 * c6 - 2.0 * s4 * c5 * s6))
-        + qdd3 * (t48 + t64 + g.y_ct * t71 - g.x_ct * t67)
-        + t106 * (t156 * t164 - g.x_ct * c5 * s5 * c6 + g.y_ct * c5 * s5 * s6)
+        + qdd3 * (t36 + t52 + g.y_ct * t59 - g.x_ct * t55)
+        + t94 * (t143 * t150 - g.x_ct * c5 * s5 * c6 + g.y_ct * c5 * s5 * s6)
         + qd4 * qd6 * (2.0 * g.y_ct * s5 * s6 - 2.0 * g.x_ct * s5 * c6)
-        - qdd4 * (g.y_ct * s5 * c6 + g.x_ct * s5 * s6) - qd5 * t164
+        - qdd4 * (g.y_ct * s5 * c6 + g.x_ct * s5 * s6) - t144 * t150
         + qd5 * qd6 * (2.0 * g.y_ct * c6 + 2.0 * g.x_ct * s6)
         + qdd5 * (g.y_ct * s6 - g.x_ct * c6);
     KinematicsValues {

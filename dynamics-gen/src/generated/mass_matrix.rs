@@ -8,45 +8,45 @@ use super::base_parameters::BaseParams;
 pub struct MassMatrixUpper {
     /// M11 of the inertia matrix: appendix (B.2), `dynamics-spec/spec/part_b_mass.eqs:11`.
     pub m11: f64,
-    /// M12 = M21 of the inertia matrix: appendix (B.3), `dynamics-spec/spec/part_b_mass.eqs:36`.
+    /// M12 = M21 of the inertia matrix: appendix (B.3), `dynamics-spec/spec/part_b_mass.eqs:61`.
     pub m12: f64,
-    /// M13 = M31 of the inertia matrix: appendix (B.4), `dynamics-spec/spec/part_b_mass.eqs:40`.
+    /// M13 = M31 of the inertia matrix: appendix (B.4), `dynamics-spec/spec/part_b_mass.eqs:69`.
     pub m13: f64,
-    /// M14 = M41 of the inertia matrix: appendix (B.5), `dynamics-spec/spec/part_b_mass.eqs:55`.
+    /// M14 = M41 of the inertia matrix: appendix (B.5), `dynamics-spec/spec/part_b_mass.eqs:98`.
     pub m14: f64,
-    /// M15 = M51 of the inertia matrix: appendix (B.6), `dynamics-spec/spec/part_b_mass.eqs:69`.
+    /// M15 = M51 of the inertia matrix: appendix (B.6), `dynamics-spec/spec/part_b_mass.eqs:125`.
     pub m15: f64,
-    /// M16 = M61 of the inertia matrix: appendix (B.7), `dynamics-spec/spec/part_b_mass.eqs:81`.
+    /// M16 = M61 of the inertia matrix: appendix (B.7), `dynamics-spec/spec/part_b_mass.eqs:147`.
     pub m16: f64,
-    /// M22 of the inertia matrix: appendix (B.8), `dynamics-spec/spec/part_b_mass.eqs:89`.
+    /// M22 of the inertia matrix: appendix (B.8), `dynamics-spec/spec/part_b_mass.eqs:163`.
     pub m22: f64,
-    /// M23 = M32 of the inertia matrix: appendix (B.9), `dynamics-spec/spec/part_b_mass.eqs:91`.
+    /// M23 = M32 of the inertia matrix: appendix (B.9), `dynamics-spec/spec/part_b_mass.eqs:165`.
     pub m23: f64,
-    /// M24 = M42 of the inertia matrix: appendix (B.10), `dynamics-spec/spec/part_b_mass.eqs:99`.
+    /// M24 = M42 of the inertia matrix: appendix (B.10), `dynamics-spec/spec/part_b_mass.eqs:181`.
     pub m24: f64,
-    /// M25 = M52 of the inertia matrix: appendix (B.11), `dynamics-spec/spec/part_b_mass.eqs:103`.
+    /// M25 = M52 of the inertia matrix: appendix (B.11), `dynamics-spec/spec/part_b_mass.eqs:185`.
     pub m25: f64,
-    /// M26 = M62 of the inertia matrix: appendix (B.12), `dynamics-spec/spec/part_b_mass.eqs:108`.
+    /// M26 = M62 of the inertia matrix: appendix (B.12), `dynamics-spec/spec/part_b_mass.eqs:190`.
     pub m26: f64,
-    /// M33 of the inertia matrix: appendix (B.13), `dynamics-spec/spec/part_b_mass.eqs:114`.
+    /// M33 of the inertia matrix: appendix (B.13), `dynamics-spec/spec/part_b_mass.eqs:201`.
     pub m33: f64,
-    /// M34 = M43 of the inertia matrix: appendix (B.14), `dynamics-spec/spec/part_b_mass.eqs:124`.
+    /// M34 = M43 of the inertia matrix: appendix (B.14), `dynamics-spec/spec/part_b_mass.eqs:220`.
     pub m34: f64,
-    /// M35 = M53 of the inertia matrix: appendix (B.15), `dynamics-spec/spec/part_b_mass.eqs:131`.
+    /// M35 = M53 of the inertia matrix: appendix (B.15), `dynamics-spec/spec/part_b_mass.eqs:234`.
     pub m35: f64,
-    /// M36 = M63 of the inertia matrix: appendix (B.16), `dynamics-spec/spec/part_b_mass.eqs:136`.
+    /// M36 = M63 of the inertia matrix: appendix (B.16), `dynamics-spec/spec/part_b_mass.eqs:244`.
     pub m36: f64,
-    /// M44 of the inertia matrix: appendix (B.17), `dynamics-spec/spec/part_b_mass.eqs:140`.
+    /// M44 of the inertia matrix: appendix (B.17), `dynamics-spec/spec/part_b_mass.eqs:252`.
     pub m44: f64,
-    /// M45 = M54 of the inertia matrix: appendix (B.18), `dynamics-spec/spec/part_b_mass.eqs:144`.
+    /// M45 = M54 of the inertia matrix: appendix (B.18), `dynamics-spec/spec/part_b_mass.eqs:260`.
     pub m45: f64,
-    /// M46 = M64 of the inertia matrix: appendix (B.19), `dynamics-spec/spec/part_b_mass.eqs:146`.
+    /// M46 = M64 of the inertia matrix: appendix (B.19), `dynamics-spec/spec/part_b_mass.eqs:264`.
     pub m46: f64,
-    /// M55 of the inertia matrix: appendix (B.20), `dynamics-spec/spec/part_b_mass.eqs:148`.
+    /// M55 of the inertia matrix: appendix (B.20), `dynamics-spec/spec/part_b_mass.eqs:268`.
     pub m55: f64,
-    /// M56 = M65 of the inertia matrix: appendix (B.21), `dynamics-spec/spec/part_b_mass.eqs:150`.
+    /// M56 = M65 of the inertia matrix: appendix (B.21), `dynamics-spec/spec/part_b_mass.eqs:270`.
     pub m56: f64,
-    /// M66 of the inertia matrix: appendix (B.22), `dynamics-spec/spec/part_b_mass.eqs:152`.
+    /// M66 of the inertia matrix: appendix (B.22), `dynamics-spec/spec/part_b_mass.eqs:272`.
     pub m66: f64,
 }
 /// The upper triangle of the joint-space inertia matrix M(q).
@@ -66,210 +66,210 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let t2 = c3 * c3;
     let t3 = c4 * c5 * s6;
     let t4 = s4 * c6;
-    let t5 = c3 * c5;
-    let t6 = c4 * c4;
-    let t7 = c5 * c5;
-    let t8 = c6 * c6;
-    let t9 = -t7 * t8;
-    let t10 = -2.0 * c6 * s6;
-    let t11 = s2 * s3 * s4 * s6;
-    let t12 = s2 * c3 * s5 * s6;
-    let t13 = c4 * s6;
-    let t14 = s3 * c4 * c5 * s6;
-    let t15 = c3 * s4 * c6;
-    let t16 = s3 * c5;
-    let t17 = s3 * s4 * c5 * c6;
-    let t18 = -c3 * c4 * s6;
-    let t19 = c3 * s4 * c5 * s6;
-    let t20 = -s3 * s4 * c6;
-    let t21 = s3 * c4 * c6 - s3 * s4 * c5 * s6;
-    let t22 = c3 * c4 * c5 * s5 * t8;
-    let t23 = c3 * c4 * c5 * s6;
-    let t24 = t16 + c3 * c4 * s5;
-    let t25 = c4 * c6 - s4 * c5 * s6;
-    let t26 = t13 + s4 * c5 * c6;
-    let t27 = -c2 * s3 * c4 * c5;
-    let t28 = s2 * c3 - c2 * s3;
+    let t5 = t3 + t4;
+    let t6 = c3 * c5;
+    let t7 = c4 * c4;
+    let t8 = c5 * c5;
+    let t9 = c6 * c6;
+    let t10 = -t8 * t9;
+    let t11 = 2.0 * t8 * c6 * s6;
+    let t12 = -2.0 * c6 * s6;
+    let t13 = s5 * s5;
+    let t14 = s2 * s3 * s4 * s6;
+    let t15 = -s2 * c3 * s5 * c6;
+    let t16 = -s2 * s3 * c4 * c5 * c6;
+    let t17 = s2 * c3 * s5 * s6;
+    let t18 = s2 * s3 * c4 * c5 * s6;
+    let t19 = s2 * s3 * s4 * c6;
+    let t20 = s2 * c3 * c5;
+    let t21 = -s2 * s3 * c4 * s5;
+    let t22 = c3 * s4 * c6;
+    let t23 = -s3 * c4 * c5 * c6;
+    let t24 = s3 * s4 * c6;
+    let t25 = c3 * s5 * s6;
+    let t26 = s3 * c4 * c5 * s6;
+    let t27 = -c3 * c4 * s6;
+    let t28 = c3 * s4 * c5 * c6;
+    let t29 = c3 * s4 * c5 * s6;
+    let t30 = -s3 * s4 * s6;
+    let t31 = s3 * c4 * s6 + s3 * s4 * c5 * c6;
+    let t32 = s3 * c4 * c6 - s3 * s4 * c5 * s6;
+    let t33 = c3 * c4 * c5 * s6;
+    let t34 = s3 * c5 + c3 * c4 * s5;
+    let t35 = c4 * c6 - s4 * c5 * s6;
+    let t36 = s4 * c5 * c6 + c4 * s6;
+    let t37 = s2 * c3 - c2 * s3;
+    let t38 = t0 - c4 * c5 * c6;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:11
-    let m11 = p.p4 + p.p1 * c2 * c2
+    let m11 = p.p4 + p.p1 * c2 * c2 + p.p3 * c2
         + p.p5
-            * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + t2 - 2.0 * t2 * s4 * s6
-                - 2.0 * c3 * s5 * c6 - 2.0 * c3 * s3 * s5 * c6 + 2.0 * c3 * s3 * s5 * s6)
-        + 2.0 * p.p6
-            * (t3 + 2.0 * s4 * c6 - 2.0 * t2 * c4 * c5 * s6 - 2.0 * t2 * s4 * c6
-                + 2.0 * c3 * s5 * s6)
-        + 2.0 * p.p7 * (t2 * c4 * s5 + c3 * s3 * c5 - 2.0 * c4 * s5)
-        + p.p11
+            * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + 2.0 * t2 * c4 * c5 * c6
+                - 2.0 * t2 * s4 * s6 - 2.0 * c3 * s3 * s5 * c6)
+        + 2.0 * p.p6 * (t3 + t4 - t2 * c4 * c5 * s6 - t2 * s4 * c6 + c3 * s3 * s5 * s6)
+        + 2.0 * p.p7 * (t2 * c4 * s5 + c3 * s3 * c5 - c4 * s5)
+        + 2.0 * p.p11
             * (c3 * s3 * c4 * s6 + c5 * s5 * s6 - t2 * c4 * s4 * s5 * c6
-                - 2.0 * t2 * c5 * s5 * s6 - t2 * t6 * c5 * s5 * s6
-                - 4.0 * c3 * s3 * c4 * t7 * s6 - 2.0 * c3 * s3 * s4 * c5 * c6)
+                - t2 * c5 * s5 * s6 - t2 * t7 * c5 * s5 * s6
+                - 2.0 * c3 * s3 * c4 * t8 * s6 - c3 * s3 * s4 * c5 * c6)
         + p.p12
-            * (t8 + c3 * t6 * t7 * t8 + t9 - 2.0 * t2 * t8 + t2 * t7 * t8 + t2 * t6 * t8
-                - 2.0 * c3 * s3 * c4 * c5 * s5 * t8 + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
-                - 2.0 * t2 * c4 * s4 * c5 * c6 * s6 - 2.0 * s3 * c4 * c5 * c6)
-        + p.p13 * (t2 * t7 - t7 + t2 * t6 * t7 - c3 * s3 * c4 * c5 * s5)
+            * (t9 + t2 * t7 * t8 * t9 + t10 - 2.0 * t2 * t9 + t2 * t8 * t9 + t2 * t7 * t9
+                - 2.0 * c3 * s3 * c4 * c5 * s5 * t9 + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
+                - 2.0 * t2 * c4 * s4 * c5 * c6 * s6)
+        + p.p13 * (t2 * t7 * t8 + t2 * t8 - t8 - 2.0 * c3 * s3 * c4 * c5 * s5)
         + p.p14
-            * (2.0 * t7 * c6 * s6 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t10
-                - 2.0 * t2 * t6 * t7 * c6 * s6 - 2.0 * t2 * t7 * c6 * s6
-                - 4.0 * t2 * c4 * s4 * c5 * t8 + 4.0 * c3 * s3 * s4 * s5 * t8
-                + 4.0 * t2 * c6 * s6)
+            * (t11 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t12
+                - 2.0 * t2 * t7 * t8 * c6 * s6 - 2.0 * t2 * t7 * c6 * s6
+                - 2.0 * t2 * t8 * c6 * s6 - 4.0 * t2 * c4 * s4 * c5 * t9
+                + 4.0 * c3 * s3 * s4 * s5 * t9 + 4.0 * t2 * c6 * s6)
         + 2.0 * p.p15
-            * (t2 * t6 * c5 * s5 * c6 + t2 * t6 * c5 * s5 * t8 * s6 + t2 * c5 * s5 * c6
-                - c5 * s5 * c6 - c3 * s3 * s4 * c5 * s6 - t2 * c4 * s4 * s5 * s6
-                + c3 * s3 * c4 * t7 * c6)
-        + 2.0 * p.p16 * (t11 - 2.0 * s2 * c3 * s5 * c6 - 2.0 * s2 * s3 * c4 * c5 * c6)
-        + 2.0 * p.p17 * (t12 + 2.0 * s2 * s3 * c4 * c5 * s6 + 2.0 * s2 * s4 * c6)
-        + 2.0 * p.p18 * s2 * c3 * c5 + 2.0 * p.p19 * s2 * s3 + 2.0 * p.p20 * s2 * c3
-        + 2.0 * p.p21
-            * (t14 - t2 * s5 * c6 + c3 * s3 * s4 * s6 - s2 * s3 * c4 * s5 * s5 * c6
-                - c3 * s3 * c4 * c5 * c6)
+            * (t2 * t7 * c5 * s5 * c6 + t2 * c5 * s5 * c6 - c5 * s5 * c6
+                - c3 * s3 * s4 * c5 * s6 - t2 * c4 * s4 * s5 * s6
+                + c3 * s3 * c4 * t8 * c6 - c3 * s3 * c4 * t13 * c6)
+        + 2.0 * p.p16 * (t14 + t15 + t16) + 2.0 * p.p17 * (t17 + t18 + t19)
+        + 2.0 * p.p18 * (t20 + t21) + 2.0 * p.p19 * s2 * s3 + 2.0 * p.p20 * s2 * c3
+        + 2.0 * p.p21 * (-t2 * s5 * c6 + c3 * s3 * s4 * s6 - c3 * s3 * c4 * c5 * c6)
         + 2.0 * p.p22 * (c3 * s3 * c4 * c5 * s6 + t2 * s5 * s6 + c3 * s3 * s4 * c6)
-        + 2.0 * p.p23 * s3 * s4 * s6 + 2.0 * p.p24 * (c2 + s3 * s4 * c6)
-        + 2.0 * p.p25 * (t2 * c5 - c3 * s3 * c4 * s5) + 2.0 * p.p27 * c3 * s3
-        + p.p28 * s2 + p.p29 * c3 + p.p30 * c3 + p.p31 * s3
-        + 2.0 * p.p32 * (t5 - s3 * c4 * s5)
-        - 2.0 * p.p33 * (t2 * c4 * s4 * c5 + c3 * s3 * s4 * s5) - p.p34 * t2 * t6
+        + 2.0 * p.p23 * (s3 * s4 * s6 - c3 * s5 * c6 + t23)
+        + 2.0 * p.p24 * (t24 + t25 + t26) + 2.0 * p.p25 * (t2 * c5 - c3 * s3 * c4 * s5)
+        + 2.0 * p.p27 * c3 * s3 + p.p28 * s2 + p.p29 * c3 + p.p30 * t2 + p.p31 * s3
+        + 2.0 * p.p32 * (t6 - s3 * c4 * s5)
+        - 2.0 * p.p33 * (t2 * c4 * s4 * c5 - c3 * s3 * s4 * s5) - p.p34 * t2 * t7
         + p.p40
-            * (2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t6 * c5 * s5
-                - 4.0 * c3 * s3 * c4 * t7)
-        + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + 2.0 * t2 * c4 * s4 * s5)
+            * (2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t7 * c5 * s5
+                - 4.0 * c3 * s3 * c4 * t8)
+        + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + t2 * c4 * s4 * s5)
         - 2.0 * p.p42 * t2 * c4 * s4 + 2.0 * p.p43 * c3 * s3 * s4
         - 2.0 * p.p48 * c3 * s3 * c4 - 2.0 * p.p49 * c2 * s2;
-    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:36
-    let m12 = p.p45 * c2 - p.p46 * s2 - p.p16 * (c2 * c4 * s6 + c2 * c5 * c6)
-        - p.p17 * (c2 * c4 * c6 + c2 * s4 * c5 * s6) - p.p18 * c2 * s4 * s5;
-    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:40
-    let m13 = p.p5 * (t17 - c3 * s4 * c5 * c6 + t18) - p.p7 * c3 * s4 * s5
-        + p.p6 * (t19 - c3 * c4 * c6)
+    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:61
+    let m12 = p.p45 * c2 - p.p46 * s2 - p.p16 * (c2 * c4 * s6 + c2 * s4 * c5 * c6)
+        - p.p17 * (c2 * c4 * c6 - c2 * s4 * c5 * s6) - p.p18 * c2 * s4 * s5;
+    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:69
+    let m13 = p.p5 * (-c3 * s4 * c5 * c6 + t27) - p.p7 * c3 * s4 * s5
+        + p.p6 * (t29 - c3 * c4 * c6)
         + p.p11
-            * (c3 * s5 * c6 + s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 - s3 * s4 * s6
-                - c3 * c4 * s4 * t7 * t8 + c3 * c4 * s4 * c5 * s5 * s6
-                - s3 * c4 * c5 * c6)
+            * (c3 * s5 * c6 + t23 + 2.0 * s3 * s4 * t8 * s6 - 2.0 * c3 * t7 * s5 * c6
+                + t30 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6)
         + p.p12
-            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t6 * c5 * c6 * s6
-                - c3 * c4 * s4 * t8 + s3 * s4 * c5 * s5 * t8)
-        + p.p13 * (s3 * s4 * c5 * s5 - c3 * c4 * s4 * t7)
+            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t7 * c5 * c6 * s6
+                - c3 * c4 * s4 * t9 + s3 * s4 * c5 * s5 * t9 - c3 * c4 * s4 * t8 * t9)
+        + p.p13 * (s3 * s4 * c5 * s5 - c3 * c4 * s4 * t8)
         + p.p14
-            * (s3 * c4 * s5 * c6 + 2.0 * c3 * c5 * t8 - 4.0 * c3 * t6 * c5 * t8
-                - 2.0 * s3 * s4 * c5 * s5 * c6 * s6 + 3.0 * c3 * c4 * s4 * c6 * s6)
+            * (2.0 * c3 * c5 * t9 - 4.0 * c3 * t7 * c5 * t9 + 2.0 * s3 * c4 * s5 * t9
+                - 2.0 * s3 * s4 * c5 * s5 * c6 * s6 + 2.0 * c3 * c4 * s4 * t8 * c6 * s6
+                + 2.0 * c3 * c4 * s4 * c6 * s6)
         + p.p15
-            * (c3 * s5 * s6 - 2.0 * c3 * t6 * s5 * s6 - s3 * s4 * t7 * c6 + t20
-                - s3 * c4 * c5 * s6 - 2.0 * c3 * c4 * s4 * c5 * s5 * c6)
-        + p.p21 * s3 * c4 * s6 + p.p22 * t21 + p.p25 * s3 * s4 * s5
-        + p.p33 * (t5 + s3 * c4 * s5) + p.p34 * c3 * c4 * s4
-        + 2.0 * p.p40 * (s3 * s4 * c5 + 2.0 * c3 * c4 * s4 * c5 * s5)
-        + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t6 * s5) + p.p50 * c3 - p.p44 * s3
-        - 2.0 * p.p42 * c3 * t6 + p.p43 * s3 * c4 + p.p48 * s3 * s4
-        - 2.0 * p.p33 * c3 * t6 * c5;
-    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:55
-    let m14 = p.p5 * (s3 * c4 * c5 * c6 + t20) - p.p6 * (t14 + t20) + p.p7 * s3 * c4 * s5
-        + p.p11
-            * (t18 + 2.0 * c3 * s4 * c5 * c6 - 2.0 * s3 * c5 * s5 * s6
-                + 2.0 * c3 * c4 * t7 * s6)
-        + p.p12 * (t22 - s3 * t8 + s3 * t7 * t8 - c3 * s4 * s5 * c6 * s6)
-        + p.p13 * (s3 * t7 + c3 * c4 * c5 * s5 - t8)
+            * (t24 + t25 - 2.0 * c3 * t7 * s5 * s6 - 2.0 * s3 * s4 * t8 * c6
+                - s3 * c4 * c5 * s6 - 2.0 * c3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t31
+        + p.p22 * t32 + p.p25 * s3 * s4 * s5 + p.p33 * (t6 + s3 * c4 * s5)
+        + p.p34 * c3 * c4 * s4 + 2.0 * p.p40 * (s3 * s4 * t8 + c3 * c4 * s4 * c5 * s5)
+        + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t7 * s5) + p.p50 * c3 - p.p44 * s3
+        - 2.0 * p.p42 * c3 * t7 + p.p43 * s3 * c4 + p.p48 * s3 * s4
+        - 2.0 * p.p33 * c3 * t7 * c5;
+    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:98
+    let m14 = p.p5 * (s3 * c4 * c5 * c6 + t30) - p.p6 * (t24 + t26) + p.p7 * s3 * c4 * s5
+        + p.p11 * (t27 + t28 - 2.0 * s3 * c5 * s5 * s6 + 2.0 * c3 * c4 * t8 * s6)
+        + p.p12
+            * (c3 * c4 * c5 * s5 * t9 - s3 * t9 + s3 * t8 * t9 - c3 * s4 * s5 * c6 * s6)
+        + p.p13 * (s3 * t8 + c3 * c4 * c5 * s5)
         + 2.0 * p.p14
-            * (2.0 * s3 * c6 * s6 - 2.0 * c3 * s4 * s5 * t8 - 2.0 * s3 * t7 * c6 * s6
-                - 2.0 * c3 * c4 * c5 * s5 * c6 * s6)
-        + p.p15 * (t19 + s2 * c4 * s5 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t7 * c6)
-        + p.p16 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
-        - p.p17 * (s2 * s4 * c6 + s2 * c4 * c5 * s6)
-        + p.p21 * (c3 * c4 * c5 * c6 - c3 * s4 * s6) - p.p22 * (t15 + t23)
-        + p.p23 * (t1 - s4 * s6) + p.p24 * (t13 - c4 * c5 * s6) + p.p25 * c3 * c4 * s5
-        + 2.0 * p.p32 * c4 * s5 - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
-        + 2.0 * p.p40 * (c3 * c4 * t7 - 2.0 * s3 * c5 * s5) - p.p41 * c3 * s4 * c5
+            * (s3 * c6 * s6 - c3 * s4 * s5 * t9 - s3 * t8 * c6 * s6
+                - c3 * c4 * c5 * s5 * c6 * s6)
+        + p.p15
+            * (t29 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t8 * c6 + c3 * c4 * t13 * c6)
+        + p.p18 * s2 * c4 * s5 + p.p16 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
+        - p.p17 * (s2 * c4 * c5 * s6 + s2 * s4 * c6)
+        + p.p21 * (c3 * c4 * c5 * c6 - c3 * s4 * s6) - p.p22 * (t22 + t33)
+        + p.p23 * (t1 - s4 * s6) - p.p24 * t5 + p.p25 * c3 * c4 * s5 + p.p32 * c4 * s5
+        - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
+        + 2.0 * p.p40 * (c3 * c4 * t8 - s3 * c5 * s5) - p.p41 * c3 * s4 * c5
         - p.p43 * c3 * s4;
-    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:69
+    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:125
     let m15 = p.p6 * s3 * s4 * s5 * s6 - p.p5 * s3 * s4 * s5 * c6 + p.p7 * s3 * s4 * c5
-        - p.p11 * (2.0 * s3 * c5 * c6 + c3 * c4 * s5 * c6)
-        + p.p12 * (t22 + s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6)
-        + p.p14 * (s3 * s5 * t8 + 2.0 * c3 * s4 * c6 * s6 - 2.0 * c3 * c4 * c5 * t8)
-        + p.p15 * (s2 * s4 * c5 - c3 * c4 * s5 * s6 - s3 * c5 * s6)
+        - p.p11 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
+        + p.p12 * (s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6 - c3 * s4 * t9)
+        + p.p14
+            * (2.0 * s3 * s5 * t9 + 2.0 * c3 * s4 * c6 * s6 - 2.0 * c3 * c4 * c5 * t9)
+        + p.p15 * (-c3 * c4 * s5 * s6 - s3 * c5 * s6) + p.p18 * s2 * s4 * c5
         - p.p21 * c3 * s4 * s5 * c6 - p.p16 * s2 * s4 * s5 * c6
         + p.p17 * s2 * s4 * s5 * s6 + p.p22 * c3 * s4 * s5 * s6 - p.p23 * s4 * s5 * c6
         + p.p24 * s4 * s5 * s6 + p.p25 * c3 * s4 * c5 + p.p32 * s4 * c5 + p.p33 * s3 * s5
-        - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t24;
-    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:81
-    let m16 = p.p5 * t21 - p.p6 * (t17 + s3 * c4 * s6)
-        + p.p11 * (t15 + t23 - s3 * s5 * s6)
+        - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t34;
+    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:147
+    let m16 = p.p5 * t32 - p.p6 * t31 + p.p11 * (t22 + t33 - s3 * s5 * s6)
         + p.p15 * (c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6)
-        + p.p16 * (s2 * c4 * c6 - p.p16 * s2 * s4 * c5 * s6)
-        - p.p17 * (s2 * s4 * c5 * c6 + s2 * c4 * s6)
-        + p.p21 * (c3 * c4 * c6 - c3 * s4 * c5 * s6)
-        - p.p22 * (c3 * s4 * c5 * c6 + c3 * c4 * s6) + p.p23 * t25 - p.p24 * t26
-        - p.p37 * t24;
-    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:89
+        + p.p16 * (s2 * c4 * c6 - s2 * s4 * c5 * s6)
+        - p.p17 * (s2 * c4 * s6 + s2 * s4 * c5 * c6)
+        + p.p21 * (c3 * c4 * c6 - c3 * s4 * c5 * s6) - p.p22 * (c3 * c4 * s6 + t28)
+        + p.p23 * t35 - p.p24 * t36 - p.p37 * t34;
+    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:163
     let m22 = p.p51;
-    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:91
+    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:165
     let m23 = p.p16
-        * (t11 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6 - s2 * s3 * c4 * c5 * c6
-            + c2 * c3 * s4 * s6 - s2 * c3 * s5 * c6)
+        * (t14 + t15 + t16 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
+            + c2 * c3 * s4 * s6)
         + p.p17
-            * (t12 + t16 - c2 * s3 * s5 * s6 + s2 * s3 * s4 * c6 + c2 * c3 * c4 * c5 * s6
+            * (t17 + t18 + t19 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
                 + c2 * c3 * s4 * c6)
-        + p.p18 * (s2 * c3 * c5 - c2 * s3 * c5 + t27 - s2 * s3 * c4 * s5)
-        + p.p19 * (c2 * c3 + s2 * s3) + p.p20 * t28;
-    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:99
-    let m24 = p.p17 * (s4 * c5 * s6 * t28 - c4 * c6 * t28)
-        - p.p16 * (c4 * s6 * t28 + s4 * c5 * c6 * t28) - p.p38 * s4 * s5 * t28;
-    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:103
+        + p.p18 * (t20 + t21 - c2 * s3 * c5 - c2 * c3 * c4 * s5)
+        + p.p19 * (c2 * c3 + s2 * s3) + p.p20 * t37;
+    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:181
+    let m24 = p.p17 * (s4 * c5 * s6 * t37 - c4 * c6 * t37)
+        - p.p16 * (c4 * s6 * t37 + s4 * c5 * c6 * t37) - p.p38 * s4 * s5 * t37;
+    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:185
     let m25 = p.p16
         * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
             - s2 * s3 * c5 * c6)
         + p.p17
             * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
                 + s2 * c3 * c4 * s5 * s6)
-        + p.p18 * (t27 + s2 * c3 * c4 * c5 - c2 * c3 * s5 - s2 * s3 * s5);
-    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:108
+        + p.p18 * (s2 * c3 * c4 * c5 - c2 * c3 * s5 - c2 * s3 * c4 * c5 - s2 * s3 * s5);
+    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:190
     let m26 = p.p16
-        * (c2 * s3 * c4 * c5 * c6 + c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6
-            - s2 * c3 * s4 * c6 + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6
-            - s2 * c3 * c4 * c5 * s6)
+        * (c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
+            + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6 - s2 * c3 * c4 * c5 * s6)
         + p.p17
-            * (c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6 + s2 * c3 * s4 * s6
-                + s2 * s3 * s5 * c6 - s2 * c3 * c4 * c5 * c6);
-    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:114
-    let m33 = p.p47 + 2.0 * p.p5 * (t0 - c4 * c5 * c6)
-        + 2.0 * p.p6 * (t4 + 2.0 * c4 * c5 * s6) - 2.0 * p.p7 * c4 * s5
-        + 2.0 * p.p11 * (t6 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
-        + p.p12 * (t6 + t7 * t8 + 2.0 * c4 * s4 * c5 * c6 * s6 - t6 * t7 * t8 - t6 * t8)
-        + p.p13 * (t7 - t6 * t7)
-        + p.p14
-            * (t6 * t7 * c6 * s6 + t6 * c6 * s6 - 2.0 * t7 * c6 * s6
-                + 2.0 * c4 * s4 * c5 * t8)
-        + 2.0 * p.p15 * (c5 * s5 * c6 + c4 * s4 * s5 * s6 + t6 * c5 * s5 * c6)
+            * (c2 * s3 * c4 * c5 * c6 + c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6
+                + s2 * c3 * s4 * s6 + s2 * s3 * s5 * c6 - s2 * c3 * c4 * c5 * c6);
+    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:201
+    let m33 = p.p47 + 2.0 * p.p5 * t38 + 2.0 * p.p6 * t5 - 2.0 * p.p7 * c4 * s5
+        + 2.0 * p.p11 * (t7 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
+        + p.p12 * (t8 * t9 + 2.0 * c4 * s4 * c5 * c6 * s6 - t7 * t8 * t9 - t7 * t9)
+        + p.p34 * t7 + p.p13 * (t8 - t7 * t8)
+        + 2.0 * p.p14
+            * (t7 * t8 * c6 * s6 + t7 * c6 * s6 - t8 * c6 * s6 + 2.0 * c4 * s4 * c5 * t9)
+        + 2.0 * p.p15 * (c5 * s5 * c6 + c4 * s4 * s5 * s6 - t7 * c5 * s5 * c6)
         - 2.0 * p.p21 * s5 * c6 + 2.0 * p.p22 * s5 * s6 + 2.0 * p.p25 * c5
-        + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t6 * c5 * s5 - 2.0 * c5 * s5)
+        + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t7 * c5 * s5 - c5 * s5)
         - 2.0 * p.p41 * c4 * s4 * s5 + 2.0 * p.p42 * c4 * s4;
-    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:124
-    let m34 = p.p11 * (t0 - 2.0 * s4 * t7 * s6 + p.p11 * c4 * c5 * c6)
-        - p.p12 * (c4 * s5 * c6 * s6 - s4 * c5 * s5 * t8) - p.p13 * s4 * c5 * s5
-        + p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t8)
-        + p.p15 * (t3 - s4 * c6 + s4 * t7 * c6) - p.p21 * t26
+    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:220
+    let m34 = p.p11 * (t0 + t1 - 2.0 * s4 * t8 * s6)
+        - p.p12 * (c4 * s5 * c6 * s6 + s4 * c5 * s5 * t9) - p.p13 * s4 * c5 * s5
+        + 2.0 * p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t9)
+        + p.p15 * (t3 - s4 * c6 + 2.0 * s4 * t8 * c6) - p.p21 * t36
         + p.p22 * (s4 * c5 * s6 - c4 * c6) - p.p25 * s4 * s5 - p.p33 * c4 * s5
-        - 2.0 * p.p40 * s4 * t7 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
-    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:131
+        - 2.0 * p.p40 * s4 * t8 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
+    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:234
     let m35 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5 + p.p11 * s4 * s5 * c6
-        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t7) + p.p14 * (s4 * c5 * t8 + c4 * c6 * s6)
-        + p.p15 * s4 * s5 * s6 - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6
-        + p.p25 * c4 * c5 + p.p33 * s4 * c5 + p.p36 * c4 - p.p41 * s4 * s5;
-    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:136
-    let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t25 + p.p15 * t26
-        - p.p21 * (t3 + t4) + p.p22 * (t0 + t1) + p.p37 * s4 * s5;
-    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:140
-    let m44 = p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t8 + t9) - p.p13 * t7
-        + p.p14 * (t7 * c6 * s6 + t10) + 2.0 * p.p15 * c5 * s5 * c6
-        + 2.0 * p.p40 * c5 * s5;
-    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:144
-    let m45 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - p.p14 * s5 * t8 + p.p15 * c5 * s6
-        - p.p33 * s5 - p.p41 * c5;
-    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:146
-    let m46 = p.p11 * s5 * s6 - p.p15 * (s5 * c6 + 2.0 * t2 * c5 * s5 * c6);
-    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:148
-    let m55 = p.p36 + 2.0 * p.p14 * c6 * s6 - p.p12 * t8;
-    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:150
+        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t9)
+        + 2.0 * p.p14 * (s4 * c5 * t9 + c4 * c6 * s6) + p.p15 * s4 * s5 * s6
+        - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6 + p.p25 * c4 * c5 + p.p33 * s4 * c5
+        + p.p36 * c4 - p.p41 * s4 * s5;
+    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:244
+    let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t35 + p.p15 * t36 - p.p21 * t5
+        + p.p22 * t38 + p.p37 * s4 * s5;
+    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:252
+    let m44 = p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t9 + t10) - p.p13 * t8
+        + p.p14 * (t11 + t12) - 2.0 * p.p15 * c5 * s5 * c6 + 2.0 * p.p40 * c5 * s5;
+    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:260
+    let m45 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - 2.0 * p.p14 * s5 * t9
+        + p.p15 * c5 * s6 - p.p33 * s5 - p.p41 * c5;
+    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:264
+    let m46 = p.p11 * s5 * s6 - p.p15 * s5 * c6 + p.p37 * c5;
+    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:268
+    let m55 = p.p36 + 2.0 * p.p14 * c6 * s6 - p.p12 * t9;
+    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:270
     let m56 = p.p11 * c6 + p.p15 * s6;
-    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:152
+    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:272
     let m66 = p.p37;
     MassMatrixUpper {
         m11,

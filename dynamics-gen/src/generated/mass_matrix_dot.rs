@@ -19,640 +19,621 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let (s6, c6) = q6.sin_cos();
     let t0 = c4 * c5 * c6;
     let t1 = c3 * c3;
-    let t2 = c3 * s5 * c6;
-    let t3 = 2.0 * c3 * s3 * s5 * c6;
-    let t4 = s4 * c6;
-    let t5 = c3 * c5;
-    let t6 = c4 * c4;
-    let t7 = c5 * c5;
+    let t2 = t1 * s4 * s6;
+    let t3 = s4 * c6;
+    let t4 = c4 * c5 * s6 + t3;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = c3 * c5 * c6;
     let t8 = c6 * c6;
-    let t9 = s3 * c4 * c5 * c6;
-    let t10 = c3 * c4 * c5;
-    let t11 = 2.0 * t7 * c6 * s6;
-    let t12 = s6 * s6;
-    let t13 = -2.0 * c6 * s6;
+    let t9 = 2.0 * t6 * c6 * s6;
+    let t10 = s6 * s6;
+    let t11 = -2.0 * c6 * s6;
+    let t12 = c3 * s3 * c4 * c6;
+    let t13 = s5 * s5;
     let t14 = s2 * c3 * s5 * c6;
-    let t15 = s2 * c3 * s5 * s6;
-    let t16 = s2 * s3 * c4 * c5 * s6;
-    let t17 = c4 * s6;
-    let t18 = c3 * s4 * s6;
-    let t19 = c4 * c6;
-    let t20 = s5 * s5;
+    let t15 = s2 * s3 * c4 * c5 * c6;
+    let t16 = s2 * c3 * s5 * s6;
+    let t17 = s2 * s3 * c4 * c5 * s6;
+    let t18 = s2 * s3 * s4 * c6;
+    let t19 = c3 * s4 * s6;
+    let t20 = c3 * c4 * c5;
     let t21 = c3 * c4 * c5 * c6;
-    let t22 = c3 * s4 * c6;
-    let t23 = s3 * s3;
-    let t24 = -s3 * c4 * s5;
-    let t25 = t5 + t24;
-    let t26 = c2 * c4 * c6;
-    let t27 = s3 * s4 * c5 * c6;
-    let t28 = c3 * s4 * c5 * c6;
-    let t29 = -c3 * c4 * c6;
-    let t30 = s3 * s4 * s6;
-    let t31 = -s3 * s4 * s6;
-    let t32 = c3 * c4 * t7 * t8;
-    let t33 = -s3 * c4 * c5 * c6;
-    let t34 = -s3 * s4 * c6;
-    let t35 = s3 * c4 * c5;
-    let t36 = -s3 * c4 * c5 * s6;
-    let t37 = s3 * s4 * c5 * s6;
-    let t38 = -s3 * s4 * c5 * s6;
-    let t39 = s3 * c4 * c6 + t38;
-    let t40 = -c3 * s5;
-    let t41 = -2.0 * c3 * c4 * c5 * s5 * c6 * s6;
-    let t42 = s2 * c4 * c5;
-    let t43 = -c3 * s4 * s6;
-    let t44 = c3 * c4 * c5 * s6;
-    let t45 = -s4 * s6;
-    let t46 = t0 + t45;
-    let t47 = -c4 * c5 * s6;
-    let t48 = c3 * c4 * s5 * c6;
-    let t49 = -c3 * c4 * s5 * s6;
-    let t50 = s3 * c4 * s6;
-    let t51 = -s3 * s5 * s6;
-    let t52 = -c3 * c4 * c5 * c6;
-    let t53 = c3 * c4 * c6 - c3 * s4 * c5 * s6;
-    let t54 = t28 + c3 * c4 * s6;
-    let t55 = -s4 * c5 * s6;
-    let t56 = t19 + t55;
-    let t57 = t17 + s4 * c5 * c6;
-    let t58 = c2 * c3 * c4 * c5 * c6;
-    let t59 = c2 * s3 * s5;
-    let t60 = -c2 * s3 * s5 * s6;
-    let t61 = s2 * s3 * s4 * c6;
-    let t62 = c2 * c3 * c4 * c5 * s6;
-    let t63 = c2 * c3 * s4 * c6;
+    let t22 = t1 * s5 * s6;
+    let t23 = c3 * s4 * c6;
+    let t24 = c3 * s5 * c6;
+    let t25 = s3 * c4 * c5 * c6;
+    let t26 = -s3 * c4 * c5 * c6;
+    let t27 = s3 * c4 * c5 * s6;
+    let t28 = s3 * s3;
+    let t29 = -s3 * c4 * s5;
+    let t30 = c3 * c5 + t29;
+    let t31 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
+    let t32 = c3 * s4 * c5 * c6;
+    let t33 = c4 * c6;
+    let t34 = -c3 * c4 * c6;
+    let t35 = -s3 * s4 * s6;
+    let t36 = s3 * c4 * c6;
+    let t37 = s3 * c4 * s5 * c6;
+    let t38 = -s3 * c4 * c5 * s6;
+    let t39 = s3 * c4 * s6;
+    let t40 = s3 * s4 * c5 * c6;
+    let t41 = t39 + t40;
+    let t42 = s3 * s4 * c5 * s6;
+    let t43 = -s3 * s4 * c5 * s6;
+    let t44 = t36 + t43;
+    let t45 = -c3 * s5;
+    let t46 = t25 + t35;
+    let t47 = -c3 * s4 * s6;
+    let t48 = t21 + t47;
+    let t49 = c3 * c4 * c5 * s6;
+    let t50 = t23 + t49;
+    let t51 = -s4 * s6;
+    let t52 = t0 + t51;
+    let t53 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
+    let t54 = -s3 * s5 * s6;
+    let t55 = t23 + t49 + t54;
+    let t56 = -c3 * c4 * c5 * c6;
+    let t57 = -c3 * s4 * c5 * s6;
+    let t58 = c3 * c4 * c6 + t57;
+    let t59 = c3 * c4 * s6 + t32;
+    let t60 = -s4 * c5 * s6;
+    let t61 = t33 + t60;
+    let t62 = c4 * s6;
+    let t63 = s4 * c5 * c6 + t62;
     let t64 = c2 * c3 + s2 * s3;
     let t65 = s2 * c3 - c2 * s3;
-    let t66 = c2 * c3 * c5 * c6;
-    let t67 = s2 * c3 * c4 * s5 * c6;
-    let t68 = s2 * s3 * c5 * c6;
-    let t69 = c2 * c3 * c5 * s6;
-    let t70 = s2 * s3 * c5 * s6;
-    let t71 = c2 * s3 * c4 * s5;
-    let t72 = -c2 * s3 * c4 * s5 * s6;
-    let t73 = s2 * c3 * c4 * s5 * s6;
-    let t74 = c2 * s3 * c4 * c5 * c6;
-    let t75 = s2 * c3 * s4 * c6;
-    let t76 = c2 * c3 * s5 * s6;
-    let t77 = s2 * c3 * c4 * c5 * s6;
-    let t78 = c2 * c3 * s5 * c6;
-    let t79 = c2 * s3 * s4 * s6;
-    let t80 = -c2 * s3 * s4 * s6;
-    let t81 = s2 * c3 * s4 * s6;
-    let t82 = s2 * s3 * s5 * c6;
-    let t83 = -s2 * c3 * c4 * c5 * c6;
-    let t84 = s4 * s4;
-    let t85 = c4 * c5 * s6 + t4;
-    let t86 = -s2 * c4 * s6;
-    let t87 = -s2 * s4 * c5 * s6;
-    let t88 = c2 * c4 * c5 * s6;
-    let t89 = p.p17 * c2 * s4 * s5 * s6;
-    let t90 = c2 * s4 * c5 * c6;
-    let t91 = s2 * s3 * c4 * c5;
-    let t92 = s2 * c3 * c5 * s6;
-    let t93 = -s2 * s3 * s5 * s6;
-    let t94 = -s3 * c5;
-    let t95 = -s3 * s5 * c6;
-    let t96 = c3 * c4 * s5 * c6 * s6;
-    let t97 = -c3 * s4 * c6;
-    let t98 = -c3 * c4 * c5 * s6;
-    let t99 = -s3 * c4 * c5 * s5 * t8;
-    let t100 = t34 + t36;
-    let t101 = s3 * c4 * c5 * c6 * s6;
+    let t66 = c2 * c3 * c5;
+    let t67 = c2 * s3 * c4 * c5 * s6;
+    let t68 = c2 * s3 * s4 * c6;
+    let t69 = s2 * c3 * s4 * c6;
+    let t70 = c2 * c3 * s5 * s6;
+    let t71 = s2 * c3 * c4 * c5 * s6;
+    let t72 = c2 * s3 * c4 * c5 * c6;
+    let t73 = c2 * c3 * s5 * c6;
+    let t74 = c2 * s3 * s4 * s6;
+    let t75 = s2 * c3 * s4 * s6;
+    let t76 = s2 * s3 * s5 * c6;
+    let t77 = -s2 * c3 * c4 * c5 * c6;
+    let t78 = s4 * s4;
+    let t79 = -c2 * c3 * s5 * c6;
+    let t80 = -c2 * s3 * c4 * c5 * c6;
+    let t81 = -c2 * s3 * c4 * s5;
+    let t82 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
+    let t83 = p.p16 * t82;
+    let t84 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
+    let t85 = s2 * s3 * c4 * s5 * c6;
+    let t86 = s2 * c3 * c5 * s6;
+    let t87 = -s2 * s3 * s5 * s6;
+    let t88 = -s2 * s3 * c5;
+    let t89 = -s2 * c3 * c4 * s5;
+    let t90 = -t1 * c4 * c5 * c6;
+    let t91 = -s3 * c5;
+    let t92 = -t1 * s4 * s5;
+    let t93 = -s3 * s5 * c6;
+    let t94 = c3 * c4 * s5 * c6 * s6;
+    let t95 = 2.0 * c3 * c4 * s5 * t8;
+    let t96 = -c3 * c4 * c5 * s6;
+    let t97 = -s3 * s4 * c5 * c6;
+    let t98 = -s3 * s4 * c6;
+    let t99 = t38 + t98;
+    let t100 = s3 * c4 * c5 * c6 * s6;
+    let t101 = 2.0 * s3 * c4 * c5 * t8;
     let t102 = s3 * c4 * s5 * s6;
-    let t103 = -c3 * s5 * s6;
-    let t104 = -s3 * c4 * c6;
-    let t105 = -s3 * s4 * c5 * c6;
+    let t103 = c3 * c5 * s6;
+    let t104 = -c3 * s5 * s6;
+    let t105 = t24 + t25 + t35;
     let t106 = -s3 * c4 * s6;
-    let t107 = t105 + t106;
-    let t108 = -c2 * c3 * s5 * s6;
-    let t109 = -c2 * s3 * c4 * c5 * s6;
-    let t110 = -c2 * s3 * s4 * c6;
-    let t111 = -s2 * s3 * c5;
-    let t112 = -c2 * c3 * c5;
-    let t113 = -c2 * c3 * c4 * c5;
-    let t114 = -s2 * c3 * c4 * s5;
-    let t115 = -s2 * s3 - c2 * c3;
-    let t116 = p.p16
-        * (s2 * s3 * c4 * s5 * c6 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6
-            - s2 * c3 * c5 * c6);
-    let t117 = -c2 * s3 * c5 * s6;
-    let t118 = -c2 * c3 * c4 * s5 * s6;
-    let t119 = -s2 * s3 * c4 * c5;
-    let t120 = -s2 * c3 * s5;
-    let t121 = -c2 * s3 * s5 * c6;
-    let t122 = -c2 * c3 * s4 * s6;
-    let t123 = -s2 * s3 * s4 * s6;
-    let t124 = -c3 * s3 * s4 * s6;
-    let t125 = s2 * s3 * c4 * s6;
-    let t126 = c3 * s3 * c4 * c6;
-    let t127 = -s3 * s4 * s5 * c6;
+    let t107 = t97 + t106;
+    let t108 = p.p16 * (t72 + t73 - c2 * s3 * s4 * s6 + t75 + t76 + t77);
+    let t109 = -c2 * c3 * s5 * s6;
+    let t110 = -c2 * s3 * c4 * c5 * s6;
+    let t111 = p.p17 * (t69 + t71 + t87 + t109 + t110 - c2 * s3 * s4 * c6);
+    let t112 = p.p18 * (c2 * s3 * c4 * s5 + t88 + t89 - c2 * c3 * c5);
+    let t113 = -s2 * s3 - c2 * c3;
+    let t114 = -s2 * c3 * c5 * c6;
+    let t115 = -s2 * s3 * c4 * s5 * s6;
+    let t116 = -s2 * s3 * c4 * c5;
+    let t117 = -s2 * c3 * s5;
+    let t118 = p.p16 * (t85 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t114)
+        + p.p17 * (t86 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t115)
+        + p.p18 * (c2 * s3 * s5 + t116 - c2 * c3 * c4 * c5 + t117);
+    let t119 = -s2 * s3 * s4 * s6;
+    let t120 = p.p16
+        * (t16 + t17 + t18 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
+            + c2 * c3 * s4 * c6)
+        + p.p17
+            * (t14 + t15 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6 - c2 * c3 * s4 * s6
+                + t119);
+    let t121 = -c3 * s3 * s4 * s6;
+    let t122 = s2 * s3 * c4 * s6;
+    let t123 = s2 * s3 * s4 * c5 * c6;
+    let t124 = -s2 * s3 * s4 * c5 * s6;
+    let t125 = s2 * s3 * c4 * c6;
+    let t126 = p.p5 * t107;
+    let t127 = -p.p6 * t44;
     let t128 = -p.p7 * s3 * s4 * s5;
-    let t129 = -c3 * s4 * c5 * s5 * t8;
-    let t130 = -s2 * s4 * s5;
-    let t131 = -p.p17 * (s2 * c4 * c6 + t87);
-    let t132 = p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
-    let t133 = -p.p22 * t53;
-    let t134 = -s4 * c5 * c6;
-    let t135 = t134 - c4 * s6;
-    let t136 = p.p23 * t135;
+    let t129 = -p.p18 * s2 * s4 * s5;
+    let t130 = -p.p17 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
+    let t131 = p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
+    let t132 = -p.p22 * t58;
+    let t133 = -s4 * c5 * c6;
+    let t134 = t133 - c4 * s6;
+    let t135 = p.p23 * t134;
+    let t136 = -p.p24 * t61;
     let t137 = -p.p25 * c3 * s4 * s5;
-    let t138 = p.p6 * s3 * c4 * s5 * s6;
-    let t139 = -p.p5 * s3 * c4 * s5 * c6;
-    let t140 = p.p7 * s3 * c4 * c5;
-    let t141 = -p.p21 * c3 * c4 * s5 * c6;
-    let t142 = -p.p16 * s2 * c4 * s5 * c6;
-    let t143 = p.p17 * s2 * c4 * s5 * s6;
-    let t144 = p.p22 * c3 * c4 * s5 * s6;
-    let t145 = -p.p23 * c4 * s5 * c6;
-    let t146 = p.p24 * c4 * s5 * s6;
-    let t147 = p.p25 * c3 * c4 * c5;
-    let t148 = -s2 * s4 * c6;
-    let t149 = -p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6);
-    let t150 = p.p21 * (t97 + t98);
-    let t151 = -p.p22 * (t21 + t43);
-    let t152 = t47 - s4 * c6;
-    let t153 = p.p23 * t152;
-    let t154 = c2 * s3 * s4 * c5;
-    let t155 = -s4 * s5 * c6 * s6;
-    let t156 = -p.p21 * t46;
-    let t157 = -p.p25 * c4 * s5;
-    let t158 = c4 * c5 * c6 * s6;
-    let t159 = p.p21 * s4 * s5 * c6;
-    let t160 = -p.p22 * s4 * s5 * s6;
-    let t161 = -p.p25 * s4 * c5;
-    let t162 = -p.p21 * t56;
-    let t163 = -c4 * s5 * s6;
-    let t164 = -s3 * c4 * s5 * s6;
-    let t165 = -c3 * c4 * t20 * t8;
-    let t166 = -p.p16 * s2 * s4 * c5 * c6;
-    let t167 = -s3 * s5;
-    let t168 = t10 + t167;
-    let t169 = p.p5 * s3 * s4 * s5 * s6;
-    let t170 = p.p6 * s3 * s4 * s5 * c6;
-    let t171 = p.p17 * s2 * s4 * s5 * c6;
-    let t172 = p.p21 * c3 * s4 * s5 * s6;
-    let t173 = p.p22 * c3 * s4 * s5 * c6;
-    let t174 = p.p23 * s4 * s5 * s6;
-    let t175 = p.p24 * s4 * s5 * c6;
-    let t176 = -c2 * s3 * c4 * s5 * c6;
-    let t177 = p.p5 * s5 * c6;
-    let t178 = -p.p6 * s5 * s6;
-    let t179 = p.p5 * c5 * s6;
-    let t180 = p.p6 * c5 * c6;
-    let t181 = p.p21 * c4 * s5 * s6;
-    let t182 = 2.0 * t12;
-    let t183 = -2.0 * t8;
+    let t138 = -p.p32 * s4 * s5;
+    let t139 = p.p6 * s3 * c4 * s5 * s6;
+    let t140 = -p.p5 * s3 * c4 * s5 * c6;
+    let t141 = p.p7 * s3 * c4 * c5;
+    let t142 = p.p18 * s2 * c4 * c5;
+    let t143 = -p.p21 * c3 * c4 * s5 * c6;
+    let t144 = -p.p16 * s2 * c4 * s5 * c6;
+    let t145 = p.p17 * s2 * c4 * s5 * s6;
+    let t146 = p.p22 * c3 * c4 * s5 * s6;
+    let t147 = -p.p23 * c4 * s5 * c6;
+    let t148 = p.p24 * c4 * s5 * s6;
+    let t149 = p.p25 * c3 * c4 * c5;
+    let t150 = p.p32 * c4 * c5;
+    let t151 = p.p5 * t99;
+    let t152 = -p.p6 * t46;
+    let t153 = p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6);
+    let t154 = -p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6);
+    let t155 = p.p21 * (t96 - c3 * s4 * c6);
+    let t156 = -p.p22 * t48;
+    let t157 = -c4 * c5 * s6;
+    let t158 = -s4 * c6 + t157;
+    let t159 = p.p23 * t158;
+    let t160 = -p.p24 * t52;
+    let t161 = -p.p21 * t52;
+    let t162 = p.p22 * t4;
+    let t163 = -p.p25 * c4 * s5;
+    let t164 = c4 * c5 * c6 * s6;
+    let t165 = p.p21 * s4 * s5 * c6;
+    let t166 = -p.p22 * s4 * s5 * s6;
+    let t167 = -p.p25 * s4 * c5;
+    let t168 = -p.p21 * t61;
+    let t169 = p.p22 * t63;
+    let t170 = -c4 * s5 * s6;
+    let t171 = t20 - s3 * s5;
+    let t172 = p.p5 * s3 * s4 * s5 * s6;
+    let t173 = p.p6 * s3 * s4 * s5 * c6;
+    let t174 = p.p16 * s2 * s4 * s5 * s6;
+    let t175 = p.p17 * s2 * s4 * s5 * c6;
+    let t176 = p.p21 * c3 * s4 * s5 * s6;
+    let t177 = p.p22 * c3 * s4 * s5 * c6;
+    let t178 = p.p23 * s4 * s5 * s6;
+    let t179 = p.p24 * s4 * s5 * c6;
+    let t180 = p.p16
+        * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
+            + s2 * c3 * c4 * s5 * s6)
+        + p.p17
+            * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
+                - c2 * s3 * c4 * s5 * c6);
+    let t181 = p.p5 * s5 * c6;
+    let t182 = -p.p6 * s5 * s6;
+    let t183 = p.p5 * c5 * s6;
+    let t184 = p.p6 * c5 * c6;
+    let t185 = p.p21 * c4 * s5 * s6;
+    let t186 = p.p22 * c4 * s5 * c6;
+    let t187 = -2.0 * t6 * t10;
+    let t188 = 2.0 * t6 * t8;
+    let t189 = 2.0 * t10;
+    let t190 = -2.0 * t8;
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m11 = qd2
-        * (-2.0 * p.p1 * c2 * s2
-            + 2.0 * p.p16
-                * (t79 - 2.0 * c2 * c3 * s5 * c6 - 2.0 * c2 * s3 * c4 * c5 * c6)
-            + 2.0 * p.p17 * (t76 + 2.0 * c2 * s3 * c4 * c5 * s6 + 2.0 * c2 * s4 * c6)
-            + 2.0 * p.p18 * c2 * c3 * c5 + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3
-            - 2.0 * p.p21 * c2 * s3 * c4 * t20 * c6 - 2.0 * p.p24 * s2 + p.p28 * c2
+        * (-2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * (t74 + t79 + t80)
+            + 2.0 * p.p17 * (t67 + t68 + t70) + 2.0 * p.p18 * (t66 + t81)
+            + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
             + 2.0 * p.p49 * s2 * s2 - 2.0 * p.p49 * c2 * c2)
         + qd3
             * (p.p5
-                * (-2.0 * c3 * s3 + 4.0 * c3 * s3 * s4 * s6 + 2.0 * s3 * s5 * c6
-                    + 2.0 * t23 * s5 * c6 - 2.0 * t1 * s5 * c6 - 2.0 * t23 * s5 * s6
-                    + 2.0 * t1 * s5 * s6)
+                * (-4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6
+                    + 2.0 * t28 * s5 * c6 - 2.0 * t1 * s5 * c6)
                 + 2.0 * p.p6
-                    * (4.0 * c3 * s3 * c4 * c5 * s6 + 4.0 * c3 * s3 * s4 * c6
-                        - 2.0 * s3 * s5 * s6)
-                + 2.0 * p.p7 * (t1 * c5 - 2.0 * c3 * s3 * c4 * s5 - t23 * c5)
-                + p.p11
-                    * (-t23 * c4 * s6 + t1 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-                        + 4.0 * c3 * s3 * c5 * s5 * s6
-                        + 2.0 * c3 * s3 * t6 * c5 * s5 * s6 + 4.0 * t23 * c4 * t7 * s6
-                        - 4.0 * t1 * c4 * t7 * s6 + 2.0 * t23 * s4 * c5 * c6
-                        - 2.0 * t1 * s4 * c5 * c6)
+                    * (t22 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
+                        - t28 * s5 * s6)
+                + 2.0 * p.p7 * (t1 * c5 - 2.0 * c3 * s3 * c4 * s5 - t28 * c5)
+                + 2.0 * p.p11
+                    * (-t28 * c4 * s6 + t1 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
+                        + 2.0 * c3 * s3 * c5 * s5 * s6
+                        + 2.0 * c3 * s3 * t5 * c5 * s5 * s6 + 2.0 * t28 * c4 * t6 * s6
+                        - 2.0 * t1 * c4 * t6 * s6 + t28 * s4 * c5 * c6
+                        - t1 * s4 * c5 * c6)
                 + p.p12
-                    * (-s3 * t6 * t7 * t8 + 4.0 * c3 * s3 * t8 - 2.0 * c3 * s3 * t7 * t8
-                        - 2.0 * c3 * s3 * t6 * t8 + 2.0 * t23 * c4 * c5 * s5 * t8
-                        - 2.0 * t1 * c4 * c5 * s5 * t8 - 2.0 * t23 * s4 * s5 * c6 * s6
-                        + 2.0 * t1 * s4 * s5 * c6 * s6
-                        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6
-                        - 2.0 * c3 * c4 * c5 * c6)
+                    * (-2.0 * c3 * s3 * t5 * t6 * t8 + 4.0 * c3 * s3 * t8
+                        - 2.0 * c3 * s3 * t6 * t8 - 2.0 * c3 * s3 * t5 * t8
+                        + 2.0 * t28 * c4 * c5 * s5 * t8 - 2.0 * t1 * c4 * c5 * s5 * t8
+                        - 2.0 * t28 * s4 * s5 * c6 * s6 + 2.0 * t1 * s4 * s5 * c6 * s6
+                        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6)
                 + p.p13
-                    * (-2.0 * c3 * s3 * t7 - 2.0 * c3 * s3 * t6 * t7 + t23 * c4 * c5 * s5
-                        - t1 * c4 * c5 * s5)
+                    * (-2.0 * c3 * s3 * t5 * t6 - 2.0 * c3 * s3 * t6
+                        + 2.0 * t28 * c4 * c5 * s5 - 2.0 * t1 * c4 * c5 * s5)
                 + p.p14
-                    * (-4.0 * t23 * c4 * c5 * s5 * c6 * s6
+                    * (-4.0 * t28 * c4 * c5 * s5 * c6 * s6
                         + 4.0 * t1 * c4 * c5 * s5 * c6 * s6
-                        + 4.0 * c3 * s3 * t6 * t7 * c6 * s6
-                        + 4.0 * c3 * s3 * t7 * c6 * s6
-                        + 8.0 * c3 * s3 * c4 * s4 * c5 * t8 - 4.0 * t23 * s4 * s5 * t8
+                        + 4.0 * c3 * s3 * t5 * t6 * c6 * s6
+                        + 4.0 * c3 * s3 * t5 * c6 * s6 + 4.0 * c3 * s3 * t6 * c6 * s6
+                        + 8.0 * c3 * s3 * c4 * s4 * c5 * t8 - 4.0 * t28 * s4 * s5 * t8
                         + 4.0 * t1 * s4 * s5 * t8 - 8.0 * c3 * s3 * c6 * s6)
                 + 2.0 * p.p15
-                    * (-2.0 * c3 * s3 * t6 * c5 * s5 * c6
-                        - 2.0 * c3 * s3 * t6 * c5 * s5 * t8 * s6
-                        - 2.0 * c3 * s3 * c5 * s5 * c6 + t23 * s4 * c5 * s6
-                        - t1 * s4 * c5 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * s6
-                        - t23 * c4 * t7 * c6 + t1 * c4 * t7 * c6)
-                + 2.0 * p.p16
-                    * (t81 + 2.0 * s2 * s3 * s5 * c6 - 2.0 * s2 * c3 * c4 * c5 * c6)
-                + 2.0 * p.p17 * (t93 + 2.0 * s2 * c3 * c4 * c5 * s6)
-                - 2.0 * p.p18 * s2 * s3 * c5 + 2.0 * p.p19 * s2 * c3
+                    * (-2.0 * c3 * s3 * t5 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
+                        + t28 * s4 * c5 * s6 - t1 * s4 * c5 * s6
+                        + 2.0 * c3 * s3 * c4 * s4 * s5 * s6 - t28 * c4 * t6 * c6
+                        + t1 * c4 * t6 * c6 + t28 * c4 * t13 * c6 - t1 * c4 * t13 * c6)
+                + 2.0 * p.p16 * (t75 + t76 + t77) + 2.0 * p.p17 * (t69 + t71 + t87)
+                + 2.0 * p.p18 * (t88 + t89) + 2.0 * p.p19 * s2 * c3
                 - 2.0 * p.p20 * s2 * s3
                 + 2.0 * p.p21
-                    * (t1 * s4 * s6 + t3 + t44 - t23 * s4 * s6 - s2 * c3 * c4 * t20 * c6
-                        + t23 * c4 * c5 * c6 - t1 * c4 * c5 * c6)
+                    * (t2 + 2.0 * c3 * s3 * s5 * c6 - t28 * s4 * s6 + t28 * c4 * c5 * c6
+                        + t90)
                 + 2.0 * p.p22
-                    * (t1 * c4 * c5 * s6 + t1 * s4 * c6 - t23 * c4 * c5 * s6
-                        - 2.0 * c3 * s3 * s5 * s6 - t23 * s4 * c6)
-                + 2.0 * p.p23 * c3 * s4 * s6 + 2.0 * p.p24 * c3 * s4 * c6
-                + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t23 * c4 * s5 - t1 * c4 * s5)
-                - 2.0 * p.p27 * t23 + 2.0 * p.p27 * t1 - p.p29 * s3 - p.p30 * s3
-                + p.p31 * c3 + 2.0 * p.p32 * (t94 - c3 * c4 * s5)
-                - 2.0 * p.p33
-                    * (-2.0 * c3 * s3 * c4 * s4 * c5 - t23 * s4 * s5 + t1 * s4 * s5)
-                + 2.0 * p.p34 * c3 * s3 * t6
+                    * (t1 * c4 * c5 * s6 + t1 * s4 * c6 - t28 * c4 * c5 * s6
+                        - 2.0 * c3 * s3 * s5 * s6 - t28 * s4 * c6)
+                + 2.0 * p.p23 * (t19 + s3 * s5 * c6 + t56) + 2.0 * p.p24 * t55
+                + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t28 * c4 * s5 - t1 * c4 * s5)
+                - 2.0 * p.p27 * t28 + 2.0 * p.p27 * t1 - p.p29 * s3
+                - 2.0 * p.p30 * c3 * s3 + p.p31 * c3
+                + 2.0 * p.p32 * (-c3 * c4 * s5 + t91)
+                - 2.0 * p.p33 * (-2.0 * c3 * s3 * c4 * s4 * c5 + t28 * s4 * s5 + t92)
+                + 2.0 * p.p34 * c3 * s3 * t5
                 + p.p40
-                    * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t6 * c5 * s5
-                        + 4.0 * t23 * c4 * t7 - 4.0 * t1 * c4 * t7)
+                    * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t5 * c5 * s5
+                        + 4.0 * t28 * c4 * t6 - 4.0 * t1 * c4 * t6)
                 + 2.0 * p.p41
-                    * (-t23 * s4 * c5 + t1 * s4 * c5 - 4.0 * c3 * s3 * c4 * s4 * s5)
-                + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t23 * s4
-                + 2.0 * p.p43 * t1 * s4 + 2.0 * p.p48 * t23 * c4 - 2.0 * p.p48 * t1 * c4)
+                    * (-t28 * s4 * c5 + t1 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5)
+                + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t28 * s4
+                + 2.0 * p.p43 * t1 * s4 + 2.0 * p.p48 * t28 * c4 - 2.0 * p.p48 * t1 * c4)
         + qd4
-            * (p.p5 * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t1 * c4 * s6)
-                + 2.0 * p.p6
-                    * (t55 + 2.0 * c4 * c6 + 2.0 * t1 * s4 * c5 * s6
-                        - 2.0 * t1 * c4 * c6)
-                + 2.0 * p.p7 * (-t1 * s4 * s5 + 2.0 * s4 * s5)
-                + p.p11
-                    * (t124 + t1 * t84 * s5 * c6 - t1 * t6 * s5 * c6
-                        + 2.0 * t1 * c4 * s4 * c5 * s5 * s6
-                        + 4.0 * c3 * s3 * s4 * t7 * s6 - 2.0 * c3 * s3 * c4 * c5 * c6)
+            * (p.p5
+                * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t1 * s4 * c5 * c6
+                    - 2.0 * t1 * c4 * s6)
+                + 2.0 * p.p6 * (t33 + t60 + t1 * s4 * c5 * s6 - t1 * c4 * c6)
+                + 2.0 * p.p7 * (t92 + s4 * s5)
+                + 2.0 * p.p11
+                    * (-c3 * s3 * c4 * c5 * c6 + t121 + t1 * t78 * s5 * c6
+                        - t1 * t5 * s5 * c6 + 2.0 * t1 * c4 * s4 * c5 * s5 * s6
+                        + 2.0 * c3 * s3 * s4 * t6 * s6)
                 + p.p12
-                    * (2.0 * s3 * s4 * c5 * c6 - 2.0 * c3 * c4 * s4 * t7 * t8
-                        - 2.0 * t1 * c4 * s4 * t8 + 2.0 * c3 * s3 * s4 * c5 * s5 * t8
+                    * (-2.0 * t1 * c4 * s4 * t6 * t8 - 2.0 * t1 * c4 * s4 * t8
+                        + 2.0 * c3 * s3 * s4 * c5 * s5 * t8
                         + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-                        + 2.0 * t1 * t84 * c5 * c6 * s6 - 2.0 * t1 * t6 * c5 * c6 * s6)
-                + p.p13 * (-2.0 * t1 * c4 * s4 * t7 + c3 * s3 * s4 * c5 * s5)
+                        + 2.0 * t1 * t78 * c5 * c6 * s6 - 2.0 * t1 * t5 * c5 * c6 * s6)
+                + p.p13 * (-2.0 * t1 * c4 * s4 * t6 + 2.0 * c3 * s3 * s4 * c5 * s5)
                 + p.p14
                     * (-4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-                        + 4.0 * t1 * c4 * s4 * t7 * c6 * s6 + 4.0 * t1 * t84 * c5 * t8
-                        - 4.0 * t1 * t6 * c5 * t8 + 4.0 * c3 * s3 * c4 * s5 * t8)
+                        + 4.0 * t1 * c4 * s4 * t6 * c6 * s6
+                        + 4.0 * t1 * c4 * s4 * c6 * s6 + 4.0 * t1 * t78 * c5 * t8
+                        - 4.0 * t1 * t5 * c5 * t8 + 4.0 * c3 * s3 * c4 * s5 * t8)
                 + 2.0 * p.p15
-                    * (-2.0 * t1 * c4 * s4 * c5 * s5 * c6
-                        - 2.0 * t1 * c4 * s4 * c5 * s5 * t8 * s6 - c3 * s3 * c4 * c5 * s6
-                        + t1 * t84 * s5 * s6 - t1 * t6 * s5 * s6
-                        - c3 * s3 * s4 * t7 * c6)
-                + 2.0 * p.p16 * (t125 + 2.0 * s2 * s3 * s4 * c5 * c6)
-                + 2.0 * p.p17 * (-2.0 * s2 * s3 * s4 * c5 * s6 + 2.0 * s2 * c4 * c6)
-                + 2.0 * p.p21
-                    * (c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6 + t38
-                        + s2 * s3 * s4 * t20 * c6)
-                + 2.0 * p.p22 * (-c3 * s3 * s4 * c5 * s6 + t126)
-                + 2.0 * p.p23 * s3 * c4 * s6 + 2.0 * p.p24 * s3 * c4 * c6
-                + 2.0 * p.p25 * c3 * s3 * s4 * s5 + 2.0 * p.p32 * s3 * s4 * s5
-                - 2.0 * p.p33 * (t1 * t6 * c5 + c3 * s3 * c4 * s5 - t1 * t84 * c5)
+                    * (-2.0 * t1 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
+                        + t1 * t78 * s5 * s6 - t1 * t5 * s5 * s6 - c3 * s3 * s4 * t6 * c6
+                        + c3 * s3 * s4 * t13 * c6) + 2.0 * p.p16 * (t122 + t123)
+                + 2.0 * p.p17 * (t124 + t125) + 2.0 * p.p18 * s2 * s3 * s4 * s5
+                + 2.0 * p.p21 * (c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6)
+                + 2.0 * p.p22 * (-c3 * s3 * s4 * c5 * s6 + t12) + 2.0 * p.p23 * t41
+                + 2.0 * p.p24 * t44 + 2.0 * p.p25 * c3 * s3 * s4 * s5
+                + 2.0 * p.p32 * s3 * s4 * s5
+                - 2.0 * p.p33 * (t1 * t5 * c5 - c3 * s3 * c4 * s5 - t1 * t78 * c5)
                 + 2.0 * p.p34 * t1 * c4 * s4
-                + p.p40 * (4.0 * t1 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t7)
-                + 2.0 * p.p41
-                    * (c3 * s3 * c4 * c5 - 2.0 * t1 * t84 * s5 + 2.0 * t1 * t6 * s5)
-                + 2.0 * p.p42 * t1 * t84 - 2.0 * p.p42 * t1 * t6
+                + p.p40 * (4.0 * t1 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t6)
+                + 2.0 * p.p41 * (c3 * s3 * c4 * c5 - t1 * t78 * s5 + t1 * t5 * s5)
+                + 2.0 * p.p42 * t1 * t78 - 2.0 * p.p42 * t1 * t5
                 + 2.0 * p.p43 * c3 * s3 * c4 + 2.0 * p.p48 * c3 * s3 * s4)
         + qd5
             * (p.p5
-                * (2.0 * c4 * s5 * c6 - 2.0 * c3 * c5 * c6 - 2.0 * c3 * s3 * c5 * c6
-                    + 2.0 * c3 * s3 * c5 * s6)
-                + 2.0 * p.p6 * (t163 + 2.0 * t1 * c4 * s5 * s6 + 2.0 * c3 * c5 * s6)
-                + 2.0 * p.p7 * (t1 * c4 * c5 - c3 * s3 * s5 - 2.0 * c4 * c5)
-                + p.p11
-                    * (-t20 * s6 + t7 * s6 - t1 * c4 * s4 * c5 * c6 + 2.0 * t1 * t20 * s6
-                        - 2.0 * t1 * t7 * s6 + t1 * t6 * t20 * s6 - t1 * t6 * t7 * s6
-                        + 8.0 * c3 * s3 * c4 * c5 * s5 * s6
-                        + 2.0 * c3 * s3 * s4 * s5 * c6)
+                * (2.0 * c4 * s5 * c6 - 2.0 * t1 * c4 * s5 * c6
+                    - 2.0 * c3 * s3 * c5 * c6)
+                + 2.0 * p.p6 * (t170 + t1 * c4 * s5 * s6 + c3 * s3 * c5 * s6)
+                + 2.0 * p.p7 * (t1 * c4 * c5 - c3 * s3 * s5 - c4 * c5)
+                + 2.0 * p.p11
+                    * (-t13 * s6 + t6 * s6 - t1 * c4 * s4 * c5 * c6 + t1 * t13 * s6
+                        - t1 * t6 * s6 + t1 * t5 * t13 * s6 - t1 * t5 * t6 * s6
+                        + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6)
                 + p.p12
-                    * (-2.0 * c3 * t6 * c5 * s5 * t8 + 2.0 * c5 * s5 * t8
-                        - 2.0 * t1 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * t20 * t8
-                        - 2.0 * c3 * s3 * c4 * t7 * t8
+                    * (-2.0 * t1 * t5 * c5 * s5 * t8 + 2.0 * c5 * s5 * t8
+                        - 2.0 * t1 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * t13 * t8
+                        - 2.0 * c3 * s3 * c4 * t6 * t8
                         + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-                        + 2.0 * t1 * c4 * s4 * s5 * c6 * s6 + 2.0 * s3 * c4 * s5 * c6)
+                        + 2.0 * t1 * c4 * s4 * s5 * c6 * s6)
                 + p.p13
-                    * (2.0 * c5 * s5 - 2.0 * t1 * c5 * s5 - 2.0 * t1 * t6 * c5 * s5
-                        + c3 * s3 * c4 * t20 - c3 * s3 * c4 * t7)
+                    * (2.0 * c5 * s5 - 2.0 * t1 * c5 * s5 - 2.0 * t1 * t5 * c5 * s5
+                        + 2.0 * c3 * s3 * c4 * t13 - 2.0 * c3 * s3 * c4 * t6)
                 + p.p14
-                    * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t20 * c6 * s6
-                        + 4.0 * c3 * s3 * c4 * t7 * c6 * s6
-                        + 4.0 * t1 * t6 * c5 * s5 * c6 * s6
+                    * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t13 * c6 * s6
+                        + 4.0 * c3 * s3 * c4 * t6 * c6 * s6
+                        + 4.0 * t1 * t5 * c5 * s5 * c6 * s6
                         + 4.0 * t1 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * s4 * s5 * t8
                         + 4.0 * c3 * s3 * s4 * c5 * t8)
                 + 2.0 * p.p15
-                    * (-t1 * t6 * t20 * c6 + t1 * t6 * t7 * c6 - t1 * t6 * t20 * t8 * s6
-                        + t1 * t6 * t7 * t8 * s6 - t1 * t20 * c6 + t1 * t7 * c6
-                        + t20 * c6 - t7 * c6 + c3 * s3 * s4 * s5 * s6
-                        - t1 * c4 * s4 * c5 * s6 - 2.0 * c3 * s3 * c4 * c5 * s5 * c6)
-                + 2.0 * p.p16 * (-2.0 * s2 * c3 * c5 * c6 + 2.0 * s2 * s3 * c4 * s5 * c6)
-                + 2.0 * p.p17 * (t92 - 2.0 * s2 * s3 * c4 * s5 * s6)
-                - 2.0 * p.p18 * s2 * c3 * s5
-                + 2.0 * p.p21
-                    * (t164 - t1 * c5 * c6 - 2.0 * s2 * s3 * c4 * c5 * s5 * c6
-                        + c3 * s3 * c4 * s5 * c6)
-                + 2.0 * p.p22 * (-c3 * s3 * c4 * s5 * s6 + t1 * c5 * s6)
+                    * (-t1 * t5 * t13 * c6 + t1 * t5 * t6 * c6 - t1 * t13 * c6
+                        + t1 * t6 * c6 + t13 * c6 - t6 * c6 + c3 * s3 * s4 * s5 * s6
+                        - t1 * c4 * s4 * c5 * s6 - 4.0 * c3 * s3 * c4 * c5 * s5 * c6)
+                + 2.0 * p.p16 * (t85 + t114) + 2.0 * p.p17 * (t86 + t115)
+                + 2.0 * p.p18 * (t116 + t117)
+                + 2.0 * p.p21 * (-t1 * c5 * c6 + c3 * s3 * c4 * s5 * c6)
+                + 2.0 * p.p22 * (t1 * c5 * s6 - c3 * s3 * c4 * s5 * s6)
+                + 2.0 * p.p23 * (-c3 * c5 * c6 + t37)
+                + 2.0 * p.p24 * (t103 - s3 * c4 * s5 * s6)
                 + 2.0 * p.p25 * (-t1 * s5 - c3 * s3 * c4 * c5)
-                + 2.0 * p.p32 * (t40 - s3 * c4 * c5)
-                - 2.0 * p.p33 * (c3 * s3 * s4 * c5 - t1 * c4 * s4 * s5)
+                + 2.0 * p.p32 * (t45 - s3 * c4 * c5)
+                - 2.0 * p.p33 * (-t1 * c4 * s4 * s5 - c3 * s3 * s4 * c5)
                 + p.p40
-                    * (2.0 * t7 - 2.0 * t20 + 2.0 * t1 * t20 - 2.0 * t1 * t7
-                        + 2.0 * t1 * t6 * t20 - 2.0 * t1 * t6 * t7
+                    * (2.0 * t6 - 2.0 * t13 + 2.0 * t1 * t13 - 2.0 * t1 * t6
+                        + 2.0 * t1 * t5 * t13 - 2.0 * t1 * t5 * t6
                         + 8.0 * c3 * s3 * c4 * c5 * s5)
-                + 2.0 * p.p41 * (-c3 * s3 * s4 * s5 + 2.0 * t1 * c4 * s4 * c5))
+                + 2.0 * p.p41 * (t1 * c4 * s4 * c5 - c3 * s3 * s4 * s5))
         + qd6
             * (p.p5
-                * (t3 + 2.0 * c3 * s3 * s5 * s6 + 2.0 * s4 * c6 - 2.0 * t1 * s4 * c6
-                    + 2.0 * c3 * s5 * s6 + 2.0 * c4 * c5 * s6)
-                + 2.0 * p.p6
-                    * (t0 + 2.0 * t1 * s4 * s6 + 2.0 * c3 * s5 * c6 - 2.0 * s4 * s6
-                        - 2.0 * t1 * c4 * c5 * c6)
-                + p.p11
-                    * (c5 * s5 * c6 + t1 * c4 * s4 * s5 * s6 + t126
-                        - 2.0 * t1 * c5 * s5 * c6 - t1 * t6 * c5 * s5 * c6
-                        - 4.0 * c3 * s3 * c4 * t7 * c6 + 2.0 * c3 * s3 * s4 * c5 * s6)
+                * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t1 * c4 * c5 * s6
+                    - 2.0 * t1 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6)
+                + 2.0 * p.p6 * (t0 + t2 + c3 * s3 * s5 * c6 + t51 + t90)
+                + 2.0 * p.p11
+                    * (c5 * s5 * c6 + c3 * s3 * s4 * c5 * s6 + t1 * c4 * s4 * s5 * s6
+                        + t12 - t1 * c5 * s5 * c6 - t1 * t5 * c5 * s5 * c6
+                        - 2.0 * c3 * s3 * c4 * t6 * c6)
                 + p.p12
-                    * (t11 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t13
-                        - 2.0 * t1 * t7 * c6 * s6 + 4.0 * t1 * c6 * s6
-                        - 2.0 * c3 * t6 * t7 * c6 * s6 - 2.0 * t1 * t6 * c6 * s6
-                        - 2.0 * c3 * s3 * s4 * s5 * t12 + 2.0 * c3 * s3 * s4 * s5 * t8
-                        + 2.0 * t1 * c4 * s4 * c5 * t12 - 2.0 * t1 * c4 * s4 * c5 * t8
-                        + 2.0 * s3 * c4 * c5 * s6)
+                    * (t9 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t11
+                        - 2.0 * t1 * t5 * t6 * c6 * s6 - 2.0 * t1 * t5 * c6 * s6
+                        - 2.0 * t1 * t6 * c6 * s6 + 4.0 * t1 * c6 * s6
+                        - 2.0 * c3 * s3 * s4 * s5 * t10 + 2.0 * c3 * s3 * s4 * s5 * t8
+                        + 2.0 * t1 * c4 * s4 * c5 * t10 - 2.0 * t1 * c4 * s4 * c5 * t8)
                 + p.p14
-                    * (4.0 * t1 * t8 - 2.0 * t7 * t12 + 2.0 * t7 * t8
-                        - 4.0 * c3 * s3 * c4 * c5 * s5 * t12
-                        + 4.0 * c3 * s3 * c4 * c5 * s5 * t8 + t182 + t183
-                        + 2.0 * t1 * t6 * t7 * t12 - 2.0 * t1 * t6 * t7 * t8
-                        + 2.0 * t1 * t7 * t12 - 2.0 * t1 * t7 * t8
-                        + 8.0 * t1 * c4 * s4 * c5 * c6 * s6
-                        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t1 * t12)
+                    * (4.0 * t1 * t8 + t187 + t188 - 4.0 * c3 * s3 * c4 * c5 * s5 * t10
+                        + 4.0 * c3 * s3 * c4 * c5 * s5 * t8 + t189 + t190
+                        + 2.0 * t1 * t5 * t6 * t10 - 2.0 * t1 * t5 * t6 * t8
+                        + 2.0 * t1 * t5 * t10 - 2.0 * t1 * t5 * t8 + 2.0 * t1 * t6 * t10
+                        - 2.0 * t1 * t6 * t8 + 8.0 * t1 * c4 * s4 * c5 * c6 * s6
+                        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t1 * t10)
                 + 2.0 * p.p15
-                    * (c5 * s5 * s6 - t1 * c4 * s4 * s5 * c6 - t1 * t6 * c5 * s5 * s6
-                        - 2.0 * t1 * t6 * c5 * s5 * c6 * t12
-                        + t1 * t6 * c5 * s5 * c6 * c6 * c6 - t1 * c5 * s5 * s6
-                        - c3 * s3 * s4 * c5 * c6 - c3 * s3 * c4 * t7 * s6)
-                + 2.0 * p.p16
-                    * (2.0 * s2 * s3 * c4 * c5 * s6 + t61 + 2.0 * s2 * c3 * s5 * s6)
-                + 2.0 * p.p17 * (t14 + 2.0 * s2 * s3 * c4 * c5 * c6 - 2.0 * s2 * s4 * s6)
-                + 2.0 * p.p21
-                    * (t9 + c3 * s3 * c4 * c5 * s6 + t1 * s5 * s6 + c3 * s3 * s4 * c6
-                        + s2 * s3 * c4 * t20 * s6)
-                + 2.0 * p.p22 * (t1 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t124)
-                + 2.0 * p.p23 * s3 * s4 * c6 - 2.0 * p.p24 * s3 * s4 * s6);
+                    * (c5 * s5 * s6 - t1 * c4 * s4 * s5 * c6 - t1 * c5 * s5 * s6
+                        - t1 * t5 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6
+                        - c3 * s3 * c4 * t6 * s6 + c3 * s3 * c4 * t13 * s6)
+                + 2.0 * p.p16 * (t16 + t17 + t18) + 2.0 * p.p17 * (t14 + t15 + t119)
+                + 2.0 * p.p21 * (c3 * s3 * c4 * c5 * s6 + t22 + c3 * s3 * s4 * c6)
+                + 2.0 * p.p22 * (t1 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t121)
+                + 2.0 * p.p23 * (s3 * s4 * c6 + c3 * s5 * s6 + t27)
+                + 2.0 * p.p24 * t105);
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m12 = qd2
-        * (-p.p45 * s2 - p.p46 * c2 - p.p16 * (t86 - s2 * c5 * c6)
-            - p.p17 * (-s2 * c4 * c6 + t87) + p.p18 * s2 * s4 * s5)
+        * (-p.p45 * s2 - p.p46 * c2 - p.p16 * t82
+            - p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6) + p.p18 * s2 * s4 * s5)
         + qd4
-            * (p.p16 * c2 * s4 * s6 - p.p17 * (t88 - c2 * s4 * c6)
+            * (-p.p16 * t84 - p.p17 * (-c2 * s4 * c6 - c2 * c4 * c5 * s6)
                 - p.p18 * c2 * c4 * s5)
-        + qd5 * (t89 + p.p16 * c2 * s5 * c6 - p.p18 * c2 * s4 * c5)
-        + qd6 * (-p.p16 * (t26 - c2 * c5 * s6) - p.p17 * (t90 - c2 * c4 * s6));
+        + qd5
+            * (p.p16 * c2 * s4 * s5 * c6 - p.p17 * c2 * s4 * s5 * s6
+                - p.p18 * c2 * s4 * c5)
+        + qd6 * (-p.p16 * t31 - p.p17 * (-c2 * c4 * s6 - c2 * s4 * c5 * c6));
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m13 = qd3
-        * (p.p5 * (t27 + t28 + t50) + p.p7 * s3 * s4 * s5 + p.p6 * t39
+        * (p.p5 * t41 + p.p7 * s3 * s4 * s5 + p.p6 * t44
             + p.p11
-                * (t43 + t52 + t95 + c3 * s4 * t7 * s6 + 2.0 * s3 * t6 * s5 * c6
-                    + s3 * c4 * s4 * t7 * t8 - s3 * c4 * s4 * c5 * s5 * s6)
+                * (t47 + t56 + t93 + 2.0 * c3 * s4 * t6 * s6 + 2.0 * s3 * t5 * s5 * c6
+                    - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
             + p.p12
-                * (-s3 * c5 * c6 * s6 + t96 + 2.0 * s3 * t6 * c5 * c6 * s6
-                    + s3 * c4 * s4 * t8 + c3 * s4 * c5 * s5 * t8)
-            + p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t7)
+                * (-s3 * c5 * c6 * s6 + t94 + 2.0 * s3 * t5 * c5 * c6 * s6
+                    + s3 * c4 * s4 * t8 + c3 * s4 * c5 * s5 * t8
+                    + s3 * c4 * s4 * t6 * t8)
+            + p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t6)
             + p.p14
-                * (t48 - 2.0 * s3 * c5 * t8 + 4.0 * s3 * t6 * c5 * t8
-                    - 2.0 * c3 * s4 * c5 * s5 * c6 * s6 - 3.0 * s3 * c4 * s4 * c6 * s6)
+                * (-2.0 * s3 * c5 * t8 + 4.0 * s3 * t5 * c5 * t8 + t95
+                    - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
+                    - 2.0 * s3 * c4 * s4 * t6 * c6 * s6 - 2.0 * s3 * c4 * s4 * c6 * s6)
             + p.p15
-                * (t51 + 2.0 * s3 * t6 * s5 * s6 - c3 * s4 * t7 * c6 + t97 + t98
-                    + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + p.p21 * c3 * c4 * s6
-            + p.p22 * t53 + p.p25 * c3 * s4 * s5 + p.p33 * (c3 * c4 * s5 + t94)
-            - p.p34 * s3 * c4 * s4
-            + 2.0 * p.p40 * (c3 * s4 * c5 - 2.0 * s3 * c4 * s4 * c5 * s5)
-            + p.p41 * (t10 + s3 * s5 - 2.0 * s3 * t6 * s5) - p.p50 * s3 - p.p44 * c3
-            + 2.0 * p.p42 * s3 * t6 + p.p43 * c3 * c4 + p.p48 * c3 * s4
-            + 2.0 * p.p33 * s3 * t6 * c5)
+                * (t23 + t54 + 2.0 * s3 * t5 * s5 * s6 - 2.0 * c3 * s4 * t6 * c6 + t96
+                    + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t59 + p.p22 * t58
+            + p.p25 * c3 * s4 * s5 + p.p33 * (c3 * c4 * s5 + t91) - p.p34 * s3 * c4 * s4
+            + 2.0 * p.p40 * (c3 * s4 * t6 - s3 * c4 * s4 * c5 * s5)
+            + p.p41 * (t20 + s3 * s5 - 2.0 * s3 * t5 * s5) - p.p50 * s3 - p.p44 * c3
+            + 2.0 * p.p42 * s3 * t5 + p.p43 * c3 * c4 + p.p48 * c3 * s4
+            + 2.0 * p.p33 * s3 * t5 * c5)
         + qd4
-            * (p.p22 * t100 + p.p25 * s3 * c4 * s5 + p.p48 * s3 * c4
-                + p.p5 * (t9 + t18 + t52) - p.p7 * c3 * c4 * s5 + p.p6 * (t22 + t44)
+            * (p.p6 * t50 + p.p22 * t99 + p.p25 * s3 * c4 * s5 + p.p48 * s3 * c4
+                + p.p5 * (t19 + t56) - p.p7 * c3 * c4 * s5
                 + p.p11
-                    * (t27 + s3 * c4 * t7 * s6 + t106 + 4.0 * c3 * c4 * s4 * s5 * c6
-                        + c3 * t84 * t7 * t8 - c3 * t6 * t7 * t8
-                        - c3 * t84 * c5 * s5 * s6 + c3 * t6 * c5 * s5 * s6)
+                    * (t40 + t106 + 2.0 * s3 * c4 * t6 * s6
+                        + 4.0 * c3 * c4 * s4 * s5 * c6 - 2.0 * c3 * t78 * c5 * s5 * s6
+                        + 2.0 * c3 * t5 * c5 * s5 * s6)
                 + p.p12
                     * (s3 * c4 * c5 * s5 * t8 - s3 * s4 * s5 * c6 * s6
-                        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t84 * t8
-                        - c3 * t6 * t8)
-                + p.p13 * (s3 * c4 * c5 * s5 + c3 * t84 * t7 - c3 * t6 * t7)
+                        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t78 * t8
+                        - c3 * t5 * t8 + c3 * t78 * t6 * t8 - c3 * t5 * t6 * t8)
+                + p.p13 * (s3 * c4 * c5 * s5 + c3 * t78 * t6 - c3 * t5 * t6)
                 + p.p14
-                    * (t127 + 8.0 * c3 * c4 * s4 * c5 * t8
-                        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 3.0 * c3 * t84 * c6 * s6
-                        + 3.0 * c3 * t6 * c6 * s6)
+                    * (8.0 * c3 * c4 * s4 * c5 * t8 - 2.0 * s3 * s4 * s5 * t8
+                        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6
+                        - 2.0 * c3 * t78 * t6 * c6 * s6 + 2.0 * c3 * t5 * t6 * c6 * s6
+                        - 2.0 * c3 * t78 * c6 * s6 + 2.0 * c3 * t5 * c6 * s6)
                 + p.p15
-                    * (t37 + t104 + 4.0 * c3 * c4 * s4 * s5 * s6 - s3 * c4 * t7 * c6
-                        + 2.0 * c3 * t84 * c5 * s5 * c6 - 2.0 * c3 * t6 * c5 * s5 * c6)
-                - p.p21 * s3 * s4 * s6 - p.p33 * s3 * s4 * s5 - p.p34 * c3 * t84
-                + p.p34 * c3 * t6
-                + 2.0 * p.p40
-                    * (t35 - 2.0 * c3 * t84 * c5 * s5 + 2.0 * c3 * t6 * c5 * s5)
+                    * (t36 + t42 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t6 * c6
+                        + 2.0 * c3 * t78 * c5 * s5 * c6 - 2.0 * c3 * t5 * c5 * s5 * c6)
+                + p.p21 * t46 - p.p33 * s3 * s4 * s5 - p.p34 * c3 * t78 + p.p34 * c3 * t5
+                + 2.0 * p.p40 * (s3 * c4 * t6 - c3 * t78 * c5 * s5 + c3 * t5 * c5 * s5)
                 + p.p41 * (-s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5)
                 + 4.0 * p.p42 * c3 * c4 * s4 - p.p43 * s3 * s4
                 + 4.0 * p.p33 * c3 * c4 * s4 * c5)
         + qd5
-            * (p.p22 * s3 * s4 * s5 * s6 + p.p25 * s3 * s4 * c5
-                + p.p5 * (c3 * s4 * s5 * c6 + t127) - p.p7 * c3 * s4 * c5
-                - p.p6 * c3 * s4 * s5 * s6
+            * (p.p5 * c3 * s4 * s5 * c6 + p.p22 * s3 * s4 * s5 * s6
+                + p.p25 * s3 * s4 * c5 - p.p7 * c3 * s4 * c5 - p.p6 * c3 * s4 * s5 * s6
                 + p.p11
-                    * (c3 * c5 * c6 + s3 * c4 * s5 * c6 - 2.0 * s3 * s4 * c5 * s5 * s6
-                        - 2.0 * c3 * t6 * c5 * c6 + 2.0 * c3 * c4 * s4 * c5 * s5 * t8
-                        - c3 * c4 * s4 * t20 * s6 + c3 * c4 * s4 * t7 * s6)
+                    * (t7 + t37 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t5 * c5 * c6
+                        - 2.0 * c3 * c4 * s4 * t13 * s6 + 2.0 * c3 * c4 * s4 * t6 * s6)
                 + p.p12
-                    * (t101 - c3 * s5 * c6 * s6 + 2.0 * c3 * t6 * s5 * c6 * s6
-                        - s3 * s4 * t20 * t8 + s3 * s4 * t7 * t8)
-                + p.p13 * (s3 * s4 * t7 + 2.0 * c3 * c4 * s4 * c5 * s5 - s3 * s4 * t20)
+                    * (t100 - c3 * s5 * c6 * s6 + 2.0 * c3 * t5 * s5 * c6 * s6
+                        - s3 * s4 * t13 * t8 + s3 * s4 * t6 * t8
+                        + 2.0 * c3 * c4 * s4 * c5 * s5 * t8)
+                + p.p13 * (2.0 * c3 * c4 * s4 * c5 * s5 + s3 * s4 * t6 - s3 * s4 * t13)
                 + p.p14
-                    * (t9 - 2.0 * c3 * s5 * t8 + 4.0 * c3 * t6 * s5 * t8
-                        + 2.0 * s3 * s4 * t20 * c6 * s6 - 2.0 * s3 * s4 * t7 * c6 * s6)
+                    * (t101 - 2.0 * c3 * s5 * t8 + 4.0 * c3 * t5 * s5 * t8
+                        + 2.0 * s3 * s4 * t13 * c6 * s6 - 2.0 * s3 * s4 * t6 * c6 * s6
+                        - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6)
                 + p.p15
-                    * (2.0 * s3 * s4 * c5 * s5 * c6 + t102 + c3 * c5 * s6
-                        - 2.0 * c3 * t6 * c5 * s6 + 2.0 * c3 * c4 * s4 * t20 * c6
-                        - 2.0 * c3 * c4 * s4 * t7 * c6) + p.p33 * (t35 + t40)
+                    * (t102 + t103 - 2.0 * c3 * t5 * c5 * s6
+                        + 4.0 * s3 * s4 * c5 * s5 * c6 + 2.0 * c3 * c4 * s4 * t13 * c6
+                        - 2.0 * c3 * c4 * s4 * t6 * c6) - p.p21 * s3 * s4 * s5 * c6
+                + p.p33 * (s3 * c4 * c5 + t45)
                 + 2.0 * p.p40
-                    * (-s3 * s4 * s5 - 2.0 * c3 * c4 * s4 * t20
-                        + 2.0 * c3 * c4 * s4 * t7)
-                + p.p41 * (t24 + 2.0 * c3 * t6 * c5 - c3 * c5)
-                + 2.0 * p.p33 * c3 * t6 * s5)
+                    * (c3 * c4 * s4 * t6 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t13)
+                + p.p41 * (t29 - c3 * c5 + 2.0 * c3 * t5 * c5)
+                + 2.0 * p.p33 * c3 * t5 * s5)
         + qd6
-            * (p.p6 * t54 + p.p22 * t107 + p.p5 * (c3 * s4 * c5 * s6 + t29 + t38)
+            * (p.p6 * t59 + p.p22 * t107 + p.p5 * (c3 * s4 * c5 * s6 + t34)
                 + p.p11
-                    * (s3 * c4 * c5 * s6 + 2.0 * c3 * t6 * s5 * s6 + s3 * s4 * t7 * c6
-                        + t34 + c3 * c4 * s4 * c5 * s5 * c6 + t103
-                        + 2.0 * c3 * c4 * s4 * t7 * c6 * s6)
+                    * (t27 + 2.0 * c3 * t5 * s5 * s6 + 2.0 * s3 * s4 * t6 * c6
+                        + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t98 + t104)
                 + p.p12
-                    * (c3 * c5 * t8 - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * s4 * c6 * s6 - c3 * c5 * t12
-                        - s3 * c4 * s5 * t12 + s3 * c4 * s5 * t8
-                        + 2.0 * c3 * t6 * c5 * t12 - 2.0 * c3 * t6 * c5 * t8)
+                    * (c3 * c5 * t8 + s3 * c4 * s5 * t8
+                        - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
+                        + 2.0 * c3 * c4 * s4 * t6 * c6 * s6
+                        + 2.0 * c3 * c4 * s4 * c6 * s6 - c3 * c5 * t10
+                        - s3 * c4 * s5 * t10 + 2.0 * c3 * t5 * c5 * t10
+                        - 2.0 * c3 * t5 * c5 * t8)
                 + p.p14
-                    * (t164 - 4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t6 * c5 * c6 * s6
-                        + 2.0 * s3 * s4 * c5 * s5 * t12 - 2.0 * s3 * s4 * c5 * s5 * t8
-                        - 3.0 * c3 * c4 * s4 * t12 + 3.0 * c3 * c4 * s4 * t8)
+                    * (-4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t5 * c5 * c6 * s6
+                        - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t10
+                        - 2.0 * s3 * s4 * c5 * s5 * t8 - 2.0 * c3 * c4 * s4 * t6 * t10
+                        + 2.0 * c3 * c4 * s4 * t6 * t8 - 2.0 * c3 * c4 * s4 * t10
+                        + 2.0 * c3 * c4 * s4 * t8)
                 + p.p15
-                    * (t2 + s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 + t30 + t33
-                        + 2.0 * c3 * c4 * s4 * c5 * s5 * s6) + p.p21 * s3 * c4 * c6);
+                    * (t24 + t26 + 2.0 * s3 * s4 * t6 * s6 - 2.0 * c3 * t5 * s5 * c6
+                        + t35 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6) + p.p21 * t44);
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m14 = qd2
-        * (p.p15 * c2 * c4 * s5 + p.p16 * (c2 * c4 * c5 * c6 - c2 * s4 * s6)
-            - p.p17 * (c2 * s4 * c6 + t88))
+        * (p.p18 * c2 * c4 * s5 + p.p16 * t84
+            - p.p17 * (c2 * c4 * c5 * s6 + c2 * s4 * c6))
         + qd3
-            * (p.p5 * (t21 + t97) - p.p6 * (t44 + t97) + p.p7 * c3 * c4 * s5
-                + p.p11
-                    * (t50 - 2.0 * s3 * s4 * c5 * c6 - 2.0 * c3 * c5 * s5 * s6
-                        - 2.0 * s3 * c4 * t7 * s6)
-                + p.p12 * (t99 - c3 * t8 + c3 * t7 * t8 + s3 * s4 * s5 * c6 * s6)
-                + p.p13 * (c3 * t7 - s3 * c4 * c5 * s5)
-                + 2.0 * p.p14
-                    * (2.0 * c3 * c6 * s6 + 2.0 * s3 * s4 * s5 * t8
-                        - 2.0 * c3 * t7 * c6 * s6 + 2.0 * s3 * c4 * c5 * s5 * c6 * s6)
-                + p.p15 * (t38 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t7 * c6)
-                + p.p21 * (t30 + t33) - p.p22 * t100 - p.p25 * s3 * c4 * s5
-                + p.p33 * s3 * s4 * s5 - p.p48 * s3 * c4 - p.p35 * c3
-                + 2.0 * p.p40 * (-s3 * c4 * t7 - 2.0 * c3 * c5 * s5)
-                + p.p41 * s3 * s4 * c5 + p.p43 * s3 * s4)
-        + qd4
-            * (p.p5 * (t104 + t105) - p.p6 * (t38 + t104) + t128
-                + p.p11 * (t18 + 2.0 * c3 * c4 * c5 * c6 - 2.0 * c3 * s4 * t7 * s6)
-                + p.p12 * (t129 - c3 * c4 * s5 * c6 * s6) - p.p13 * c3 * s4 * c5 * s5
-                + 2.0 * p.p14
-                    * (-2.0 * c3 * c4 * s5 * t8 + 2.0 * c3 * s4 * c5 * s5 * c6 * s6)
-                + p.p15 * (t44 + c3 * s4 * t7 * c6 + t130)
-                + p.p16 * (t86 - s2 * s4 * c5 * c6) + t131 + t132 + t133 + t136
-                + p.p24 * (t45 + s4 * c5 * s6) + t137 - 2.0 * p.p32 * s4 * s5
-                - p.p33 * c3 * c4 * s5 - p.p48 * c3 * s4 - 2.0 * p.p40 * c3 * s4 * t7
-                - p.p41 * c3 * c4 * c5 - p.p43 * c3 * c4)
-        + qd5
-            * (t138 + t139 + t140 + t141 + t142 + t143 + t144 + t145 + t146 + t147
-                + p.p41 * c3 * s4 * s5
-                + p.p11
-                    * (-2.0 * c3 * s4 * s5 * c6 + 2.0 * s3 * t20 * s6
-                        - 2.0 * s3 * t7 * s6 - 4.0 * c3 * c4 * c5 * s5 * s6)
-                + p.p12 * (t32 + t165 - 2.0 * s3 * c5 * s5 * t8 - c3 * s4 * c5 * c6 * s6)
-                + p.p13 * (c3 * c4 * t7 - 2.0 * s3 * c5 * s5 - c3 * c4 * t20)
-                + 2.0 * p.p14
-                    * (-2.0 * c3 * s4 * c5 * t8 + 4.0 * s3 * c5 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * t20 * c6 * s6 - 2.0 * c3 * c4 * t7 * c6 * s6)
-                + p.p15
-                    * (2.0 * s3 * t7 * c6 + 2.0 * c3 * c4 * c5 * s5 * c6 + t42
-                        - c3 * s4 * s5 * s6 - 2.0 * s3 * t20 * c6)
-                + 2.0 * p.p32 * c4 * c5 - p.p33 * c3 * s4 * c5
-                + 2.0 * p.p40
-                    * (-2.0 * c3 * c4 * c5 * s5 + 2.0 * s3 * t20 - 2.0 * s3 * t7))
-        + qd6
-            * (t149 + t150 + t151 + t153 + p.p5 * (t30 + t36) - p.p6 * (t9 + t30)
-                + p.p11
-                    * (t29 - 2.0 * c3 * s4 * c5 * s6 - 2.0 * s3 * c5 * s5 * c6
-                        + 2.0 * c3 * c4 * t7 * c6)
+            * (p.p5 * t48 - p.p6 * t50 + p.p7 * c3 * c4 * s5
+                + p.p11 * (t39 + t97 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t6 * s6)
                 + p.p12
-                    * (2.0 * s3 * c6 * s6 - 2.0 * s3 * t7 * c6 * s6 + t41
-                        + c3 * s4 * s5 * t12 - c3 * s4 * s5 * t8) + 2.0 * p.p13 * c6 * s6
+                    * (-s3 * c4 * c5 * s5 * t8 - c3 * t8 + c3 * t6 * t8
+                        + s3 * s4 * s5 * c6 * s6) + p.p13 * (c3 * t6 - s3 * c4 * c5 * s5)
                 + 2.0 * p.p14
-                    * (-2.0 * s3 * t12 + 2.0 * s3 * t8 + 4.0 * c3 * s4 * s5 * c6 * s6
-                        + 2.0 * s3 * t7 * t12 - 2.0 * s3 * t7 * t8
-                        + 2.0 * c3 * c4 * c5 * s5 * t12 - 2.0 * c3 * c4 * c5 * s5 * t8)
-                + p.p15 * (t28 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t7 * s6)
-                + p.p16 * (t148 - s2 * c4 * c5 * s6) + p.p24 * (t19 - c4 * c5 * c6));
+                    * (c3 * c6 * s6 + s3 * s4 * s5 * t8 - c3 * t6 * c6 * s6
+                        + s3 * c4 * c5 * s5 * c6 * s6)
+                + p.p15
+                    * (t43 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t6 * c6
+                        - s3 * c4 * t13 * c6) + p.p21 * (s3 * s4 * s6 + t26)
+                - p.p22 * t99 - p.p25 * s3 * c4 * s5 + p.p33 * s3 * s4 * s5
+                - p.p48 * s3 * c4 - p.p35 * c3
+                + 2.0 * p.p40 * (-s3 * c4 * t6 - c3 * c5 * s5) + p.p41 * s3 * s4 * c5
+                + p.p43 * s3 * s4)
+        + qd4
+            * (t83 + t126 + t127 + t128 + p.p11 * (t19 + t21 - 2.0 * c3 * s4 * t6 * s6)
+                + p.p12 * (-c3 * s4 * c5 * s5 * t8 - c3 * c4 * s5 * c6 * s6)
+                - p.p13 * c3 * s4 * c5 * s5
+                + 2.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t8)
+                + p.p15 * (t49 + c3 * s4 * t6 * c6 - c3 * s4 * t13 * c6) + t129 + t130
+                + t131 + t132 + t135 + t136 + t137 + t138 - p.p33 * c3 * c4 * s5
+                - p.p48 * c3 * s4 - 2.0 * p.p40 * c3 * s4 * t6 - p.p41 * c3 * c4 * c5
+                - p.p43 * c3 * c4)
+        + qd5
+            * (t139 + t140 + t141 + t142 + t143 + t144 + t145 + t146 + t147 + t148 + t149
+                + t150 + p.p41 * c3 * s4 * s5
+                + p.p11
+                    * (-c3 * s4 * s5 * c6 + 2.0 * s3 * t13 * s6 - 2.0 * s3 * t6 * s6
+                        - 4.0 * c3 * c4 * c5 * s5 * s6)
+                + p.p12
+                    * (c3 * c4 * t6 * t8 - c3 * c4 * t13 * t8 - 2.0 * s3 * c5 * s5 * t8
+                        - c3 * s4 * c5 * c6 * s6)
+                + p.p13 * (c3 * c4 * t6 - 2.0 * s3 * c5 * s5 - c3 * c4 * t13)
+                + 2.0 * p.p14
+                    * (-c3 * s4 * c5 * t8 + 2.0 * s3 * c5 * s5 * c6 * s6
+                        + c3 * c4 * t13 * c6 * s6 - c3 * c4 * t6 * c6 * s6)
+                + p.p15
+                    * (2.0 * s3 * t6 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t13 * c6
+                        + 4.0 * c3 * c4 * c5 * s5 * c6) - p.p33 * c3 * s4 * c5
+                + 2.0 * p.p40 * (-2.0 * c3 * c4 * c5 * s5 + s3 * t13 - s3 * t6))
+        + qd6
+            * (t151 + t152 + t153 + t154 + t155 + t156 + t159 + t160
+                + p.p11 * (t34 + 2.0 * c3 * c4 * t6 * c6 + t57 - 2.0 * s3 * c5 * s5 * c6)
+                + p.p12
+                    * (-c3 * s4 * s5 * t8 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6
+                        + 2.0 * s3 * c6 * s6 - 2.0 * s3 * t6 * c6 * s6
+                        + c3 * s4 * s5 * t10)
+                + 2.0 * p.p14
+                    * (s3 * t8 - s3 * t10 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t6 * t10
+                        - s3 * t6 * t8 + c3 * c4 * c5 * s5 * t10
+                        - c3 * c4 * c5 * s5 * t8)
+                + p.p15
+                    * (t32 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t6 * s6
+                        - c3 * c4 * t13 * s6));
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m15 = qd2 * (p.p15 * c2 * s4 * c5 - p.p16 * c2 * s4 * s5 * c6 + t89)
+    let m15 = qd2
+        * (p.p18 * c2 * s4 * c5 - p.p16 * c2 * s4 * s5 * c6 + p.p17 * c2 * s4 * s5 * s6)
         + qd3
             * (p.p6 * c3 * s4 * s5 * s6 - p.p5 * c3 * s4 * s5 * c6 + p.p7 * c3 * s4 * c5
-                - p.p11 * (2.0 * c3 * c5 * c6 - s3 * c4 * s5 * c6)
-                + p.p12 * (t99 + c3 * s5 * c6 * s6 + t101)
-                + p.p14
-                    * (c3 * s5 * t8 - 2.0 * s3 * s4 * c6 * s6 + 2.0 * s3 * c4 * c5 * t8)
+                - p.p11 * (t7 - s3 * c4 * s5 * c6)
+                + p.p12 * (c3 * s5 * c6 * s6 + t100 + s3 * s4 * t8)
+                + p.p14 * (2.0 * c3 * s5 * t8 - 2.0 * s3 * s4 * c6 * s6 + t101)
                 + p.p15 * (t102 - c3 * c5 * s6) + p.p21 * s3 * s4 * s5 * c6
                 - p.p22 * s3 * s4 * s5 * s6 - p.p25 * s3 * s4 * c5 + p.p33 * c3 * s5
-                + p.p33 * s3 * c4 * c5 - p.p36 * s3 * s4 + p.p41 * t25)
+                + p.p33 * s3 * c4 * c5 - p.p36 * s3 * s4 + p.p41 * t30)
         + qd4
-            * (t138 + t139 + t140 + p.p11 * c3 * s4 * s5 * c6
-                + p.p12 * (t129 + c3 * s4 * c5 * c6 * s6)
+            * (t139 + t140 + t141 + p.p11 * c3 * s4 * s5 * c6
+                + p.p12 * (c3 * s4 * c5 * c6 * s6 - c3 * c4 * t8)
                 + p.p14 * (2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t8)
-                + p.p15 * (t42 + c3 * s4 * s5 * s6) + t141 + t142 + t143 + t144 + t145
-                + t146 + t147 + p.p32 * c4 * c5 + p.p33 * c3 * s4 * c5 + p.p36 * c3 * c4
+                + p.p15 * c3 * s4 * s5 * s6 + t142 + t143 + t144 + t145 + t146 + t147
+                + t148 + t149 + t150 + p.p33 * c3 * s4 * c5 + p.p36 * c3 * c4
                 - p.p41 * c3 * s4 * s5)
         + qd5
-            * (t128 + t137 + p.p33 * c3 * c4 * s5 + p.p6 * s3 * s4 * c5 * s6
-                - p.p5 * s3 * s4 * c5 * c6 - p.p11 * (t21 - 2.0 * s3 * s5 * c6)
-                + p.p12 * (t32 + s3 * c5 * c6 * s6 + t96 + t165)
-                + p.p14 * (s3 * c5 * t8 + 2.0 * c3 * c4 * s5 * t8)
-                + p.p15 * (s3 * s5 * s6 + t98 + t130) - p.p21 * c3 * s4 * c5 * c6 + t166
+            * (t128 + t129 + t137 + t138 + p.p33 * c3 * c4 * s5
+                + p.p6 * s3 * s4 * c5 * s6 - p.p5 * s3 * s4 * c5 * c6
+                - p.p11 * (t21 + t93) + p.p12 * (s3 * c5 * c6 * s6 + t94)
+                + p.p14 * (t95 + 2.0 * s3 * c5 * t8) + p.p15 * (s3 * s5 * s6 + t96)
+                - p.p21 * c3 * s4 * c5 * c6 - p.p16 * s2 * s4 * c5 * c6
                 + p.p17 * s2 * s4 * c5 * s6 + p.p22 * c3 * s4 * c5 * s6
-                - p.p23 * s4 * c5 * c6 + p.p24 * s4 * c5 * s6 - p.p32 * s4 * s5
-                + p.p33 * s3 * c5 + p.p41 * t168)
+                - p.p23 * s4 * c5 * c6 + p.p24 * s4 * c5 * s6 + p.p33 * s3 * c5
+                + p.p41 * t171)
         + qd6
-            * (t169 + t170 + p.p16 * s2 * s4 * s5 * s6 + t171 + t172 + t173 + t174 + t175
-                - p.p11 * (t49 - 2.0 * s3 * c5 * s6)
+            * (t172 + t173 + t174 + t175 + t176 + t177 + t178 + t179 - p.p11 * t53
                 + p.p12
-                    * (t41 + s3 * s5 * t8 - s3 * s5 * t12 + c3 * c4 * c5 * t12
-                        - c3 * c4 * c5 * t8)
+                    * (2.0 * c3 * s4 * c6 * s6 + s3 * s5 * t8 - s3 * s5 * t10
+                        + c3 * c4 * c5 * t10 - c3 * c4 * c5 * t8)
                 + p.p14
-                    * (4.0 * c3 * c4 * c5 * c6 * s6 + 2.0 * c3 * s4 * t8
-                        - 2.0 * s3 * s5 * c6 * s6 - 2.0 * c3 * s4 * t12)
+                    * (4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
+                        - 2.0 * c3 * s4 * t10 + 2.0 * c3 * s4 * t8)
                 + p.p15 * (-c3 * c4 * s5 * c6 - s3 * c5 * c6));
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m16 = qd2
-        * (p.p16 * (t26 - p.p16 * c2 * s4 * c5 * s6) - p.p17 * (c2 * c4 * s6 + t90))
+    let m16 = qd2 * (p.p16 * t31 - p.p17 * (c2 * c4 * s6 + c2 * s4 * c5 * c6))
         + qd3
-            * (p.p5 * t53 - p.p6 * t54 + p.p11 * (t34 + t36 + t103)
-                + p.p15 * (t2 + t9 + t31) + p.p21 * (t37 + t104) - p.p22 * t107
-                - p.p37 * t25)
+            * (p.p5 * t58 - p.p6 * t59 + p.p11 * (t38 + t98 + t104) + p.p15 * t105
+                + p.p21 * (t42 - s3 * c4 * c6) - p.p22 * t107 - p.p37 * t30)
         + qd4
-            * (p.p5 * t100 - p.p6 * (t9 + t31) + p.p11 * t53 + p.p15 * t54
-                + p.p16 * (t148 - p.p16 * s2 * c4 * c5 * s6) + t149 + t150 + t151 + t153
-                - p.p24 * t46 + p.p37 * c3 * s4 * s5)
+            * (t151 + t152 + p.p11 * t58 + p.p15 * t59 + t153 + t154 + t155 + t156 + t159
+                + t160 + p.p37 * c3 * s4 * s5)
         + qd5
-            * (t169 + t170 + p.p11 * (t49 - s3 * c5 * s6) + p.p15 * (s3 * c5 * c6 + t48)
-                + p.p16 * p.p16 * s2 * s4 * s5 * s6 + t171 + t172 + t173 + t174 + t175
-                - p.p37 * t168)
+            * (t172 + t173 + p.p11 * t53 + p.p15 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
+                + t174 + t175 + t176 + t177 + t178 + t179 - p.p37 * t171)
         + qd6
-            * (t131 + t132 + t133 + t136 + p.p5 * t107 - p.p6 * t39
-                + p.p11 * (t21 + t43 + t95) + p.p15 * (t22 + t44 + t51)
-                + p.p16 * (t86 + t166) - p.p24 * t56);
+            * (t83 + t126 + t127 + t130 + t131 + t132 + t135 + t136
+                + p.p11 * (t21 + t47 + t93) + p.p15 * t55);
     // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m22 = 0.0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m23 = qd2
         * (p.p16
-            * (t79 + s2 * c3 * c4 * c5 * c6 - s2 * s3 * s5 * c6 - c2 * s3 * c4 * c5 * c6
-                - s2 * c3 * s4 * s6 - c2 * c3 * s5 * c6)
+            * (t74 + s2 * c3 * c4 * c5 * c6 + t79 + t80 - s2 * s3 * s5 * c6
+                - s2 * c3 * s4 * s6)
             + p.p17
-                * (c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6 + t76 + s2 * s3 * s5 * s6
+                * (t67 + t68 - s2 * c3 * s4 * c6 + t70 + s2 * s3 * s5 * s6
                     - s2 * c3 * c4 * c5 * s6)
-            + p.p18 * (c2 * c3 * c5 + s2 * s3 * c5 + t91 - c2 * s3 * c4 * s5)
+            + p.p18 * (t66 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t81)
             + p.p19 * (c2 * s3 - s2 * c3) + p.p20 * t64)
-        + qd3
-            * (p.p16 * (t74 + t78 + t80 + t81 + t82 + t83)
-                + p.p17 * (t5 + t75 + t93 + t108 + t109 + t110)
-                + p.p18 * (t111 + t112 + t113 + t114) + p.p19 * t65 + p.p20 * t115)
+        + qd3 * (t108 + t111 + t112 + p.p19 * t65 + p.p20 * t113)
         + qd4
-            * (p.p16
-                * (t125 + s2 * s3 * s4 * c5 * c6 + c2 * c3 * s4 * c5 * c6
-                    + c2 * c3 * c4 * s6)
-                + p.p17
-                    * (s2 * s3 * c4 * c6 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6)
-                + p.p18 * (t154 + s2 * s3 * s4 * s5))
-        + qd5
-            * (t116 + p.p17 * (t92 + t117 + t118 + t167)
-                + p.p18 * (t59 + t71 + t119 + t120))
-        + qd6
-            * (p.p16 * (t15 + t16 + t60 + t61 + t62 + t63)
-                + p.p17 * (t14 + t58 + t121 + t122 + t123));
+            * (p.p16 * (t122 + t123 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6)
+                + p.p17 * (t124 + t125 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6)
+                + p.p18 * (s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5)) + qd5 * t118
+        + qd6 * t120;
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m24 = qd2
         * (p.p17 * (s4 * c5 * s6 * t64 - c4 * c6 * t64)
             - p.p16 * (c4 * s6 * t64 + s4 * c5 * c6 * t64) - p.p38 * s4 * s5 * t64)
         + qd3
-            * (p.p17 * (s4 * c5 * s6 * t115 - c4 * c6 * t115)
-                - p.p16 * (c4 * s6 * t115 + s4 * c5 * c6 * t115)
-                - p.p38 * s4 * s5 * t115)
+            * (p.p17 * (s4 * c5 * s6 * t113 - c4 * c6 * t113)
+                - p.p16 * (c4 * s6 * t113 + s4 * c5 * c6 * t113)
+                - p.p38 * s4 * s5 * t113)
         + qd4
             * (p.p17 * (c4 * c5 * s6 * t65 + s4 * c6 * t65)
                 - p.p16 * (-s4 * s6 * t65 + c4 * c5 * c6 * t65) - p.p38 * c4 * s5 * t65)
@@ -670,159 +651,145 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
             + p.p17
                 * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
                     + c2 * c3 * c4 * s5 * s6)
-            + p.p18 * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + t91 - c2 * s3 * s5))
-        + qd3
-            * (t116 + p.p17 * (t92 + t117 + t118 - s2 * s3 * c4 * s5 * s6)
-                + p.p18 * (t59 + t113 + t119 + t120))
+            + p.p18
+                * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5 - c2 * s3 * s5))
+        + qd3 * t118
         + qd4
             * (p.p16 * (-c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6)
                 + p.p17 * (c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6)
-                + p.p18 * (t154 - s2 * c3 * s4 * c5))
+                + p.p18 * (-s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5))
         + qd5
-            * (p.p16 * (t74 + t78 + t82 + t83) + p.p17 * (t77 + t93 + t108 + t109)
-                + p.p18 * (t71 + t111 + t112 + t114))
-        + qd6 * (p.p16 * (t69 + t70 + t72 + t73) + p.p17 * (t66 + t67 + t68 + t176));
+            * (t112 + p.p16 * (t72 + t73 + t76 + t77)
+                + p.p17 * (t71 + t87 + t109 + t110)) + qd6 * t180;
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m26 = qd2
         * (p.p16
-            * (-s2 * s3 * c4 * c5 * c6 + c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6
-                - s2 * s3 * s4 * c6 - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6
-                - c2 * c3 * c4 * c5 * s6)
+            * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
+                - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
             + p.p17
-                * (s2 * s3 * s4 * s6 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-                    + c2 * c3 * s4 * s6 - s2 * c3 * s5 * c6))
-        + qd3
-            * (p.p16 * (t15 + t16 + t58 + t60 + t61 + t62 + t63)
-                + p.p17 * (t14 + s2 * s3 * c4 * c5 * c6 + t121 + t122 + t123))
+                * (s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
+                    + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6 + c2 * c3 * s4 * s6))
+        + qd3 * t120
         + qd4
             * (p.p16
-                * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * c6 - c2 * s3 * s4 * c5 * s6
-                    - s2 * c3 * c4 * c6 + s2 * c3 * s4 * c5 * s6)
+                * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
+                    + s2 * c3 * s4 * c5 * s6)
                 + p.p17
-                    * (-c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6 + s2 * c3 * s4 * c5 * c6))
-        + qd5 * (p.p16 * (t69 + t70 + t72 + t73 + t176) + p.p17 * (t66 + t67 + t68))
-        + qd6
-            * (p.p16 * (t74 + t78 + t80 + t81 + t82 + t83 + t109)
-                + p.p17 * (t75 + t77 + t93 + t108 + t110));
+                    * (-c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
+                        + s2 * c3 * s4 * c5 * c6)) + qd5 * t180 + qd6 * (t108 + t111);
     // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m33 = qd4
-        * (2.0 * p.p5 * t57 + 2.0 * p.p6 * (t19 - 2.0 * s4 * c5 * s6)
-            + 2.0 * p.p7 * s4 * s5
+        * (2.0 * p.p5 * t63 + 2.0 * p.p6 * t61 + 2.0 * p.p7 * s4 * s5
             + 2.0 * p.p11
-                * (-2.0 * c4 * s4 * c5 * s5 * s6 - t84 * s5 * c6 + t6 * s5 * c6)
+                * (-2.0 * c4 * s4 * c5 * s5 * s6 - t78 * s5 * c6 + t5 * s5 * c6)
             + p.p12
-                * (-2.0 * c4 * s4 - 2.0 * t84 * c5 * c6 * s6 + 2.0 * t6 * c5 * c6 * s6
-                    + 2.0 * c4 * s4 * t7 * t8 + 2.0 * c4 * s4 * t8)
-            + 2.0 * p.p13 * c4 * s4 * t7
-            + p.p14
-                * (-2.0 * c4 * s4 * t7 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-                    - 2.0 * t84 * c5 * t8 + 2.0 * t6 * c5 * t8)
+                * (-2.0 * t78 * c5 * c6 * s6 + 2.0 * t5 * c5 * c6 * s6
+                    + 2.0 * c4 * s4 * t6 * t8 + 2.0 * c4 * s4 * t8)
+            - 2.0 * p.p34 * c4 * s4 + 2.0 * p.p13 * c4 * s4 * t6
+            + 2.0 * p.p14
+                * (-2.0 * c4 * s4 * t6 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
+                    - 2.0 * t78 * c5 * t8 + 2.0 * t5 * c5 * t8)
             + 2.0 * p.p15
-                * (-t84 * s5 * s6 + t6 * s5 * s6 - 2.0 * c4 * s4 * c5 * s5 * c6)
-            - 2.0 * p.p33 * t84 * c5 + 2.0 * p.p33 * t6 * c5
-            - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t84 * s5
-            - 2.0 * p.p41 * t6 * s5 - 2.0 * p.p42 * t84 + 2.0 * p.p42 * t6)
+                * (-t78 * s5 * s6 + t5 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6)
+            - 2.0 * p.p33 * t78 * c5 + 2.0 * p.p33 * t5 * c5
+            - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t78 * s5
+            - 2.0 * p.p41 * t5 * s5 - 2.0 * p.p42 * t78 + 2.0 * p.p42 * t5)
         + qd5
-            * (2.0 * p.p5 * c4 * s5 * c6 - 4.0 * p.p6 * c4 * s5 * s6
+            * (2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
                 - 2.0 * p.p7 * c4 * c5
                 + 2.0 * p.p11
-                    * (t20 * s6 - t6 * t20 * s6 + t6 * t7 * s6 + c4 * s4 * c5 * c6
-                        - t7 * s6)
+                    * (t13 * s6 - t5 * t13 * s6 + t5 * t6 * s6 + c4 * s4 * c5 * c6
+                        - t6 * s6)
                 + p.p12
                     * (-2.0 * c5 * s5 * t8 - 2.0 * c4 * s4 * s5 * c6 * s6
-                        + 2.0 * t6 * c5 * s5 * t8)
-                + p.p13 * (-2.0 * c5 * s5 + 2.0 * t6 * c5 * s5)
-                + p.p14
-                    * (-2.0 * t6 * c5 * s5 * c6 * s6 + 4.0 * c5 * s5 * c6 * s6
+                        + 2.0 * t5 * c5 * s5 * t8)
+                + p.p13 * (-2.0 * c5 * s5 + 2.0 * t5 * c5 * s5)
+                + 2.0 * p.p14
+                    * (-2.0 * t5 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
                         - 2.0 * c4 * s4 * s5 * t8)
                 + 2.0 * p.p15
-                    * (t7 * c6 + t6 * t7 * c6 - t20 * c6 + c4 * s4 * c5 * s6
-                        - t6 * t20 * c6) - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6
+                    * (t6 * c6 - t13 * c6 + c4 * s4 * c5 * s6 + t5 * t13 * c6
+                        - t5 * t6 * c6) - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6
                 - 2.0 * p.p25 * s5 - 2.0 * p.p33 * c4 * s4 * s5
-                + 2.0 * p.p40 * (t6 * t7 - t6 * t20 + 2.0 * t20 - 2.0 * t7)
+                + 2.0 * p.p40 * (-t6 + t13 + t5 * t6 - t5 * t13)
                 - 2.0 * p.p41 * c4 * s4 * c5)
         + qd6
-            * (2.0 * p.p5 * t85 + 2.0 * p.p6 * (2.0 * c4 * c5 * c6 + t45)
-                + 2.0 * p.p11 * (-c5 * s5 * c6 + t6 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
+            * (2.0 * p.p5 * t4 + 2.0 * p.p6 * t52
+                + 2.0 * p.p11 * (-c5 * s5 * c6 + t5 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
                 + p.p12
-                    * (-2.0 * t7 * c6 * s6 + 2.0 * c4 * s4 * c5 * t8
-                        - 2.0 * c4 * s4 * c5 * t12 + 2.0 * t6 * t7 * c6 * s6
-                        + 2.0 * t6 * c6 * s6)
-                + p.p14
-                    * (t6 * t7 * t8 + t6 * t8 - t6 * t7 * t12 - t6 * t12 + 2.0 * t7 * t12
-                        - 2.0 * t7 * t8 - 4.0 * c4 * s4 * c5 * c6 * s6)
-                + 2.0 * p.p15 * (c4 * s4 * s5 * c6 - c5 * s5 * s6 - t6 * c5 * s5 * s6)
+                    * (2.0 * c4 * s4 * c5 * t8 - 2.0 * t6 * c6 * s6
+                        - 2.0 * c4 * s4 * c5 * t10 + 2.0 * t5 * t6 * c6 * s6
+                        + 2.0 * t5 * c6 * s6)
+                + 2.0 * p.p14
+                    * (-t6 * t8 + t5 * t6 * t8 + t5 * t8 + t6 * t10 - t5 * t6 * t10
+                        - t5 * t10 - 4.0 * c4 * s4 * c5 * c6 * s6)
+                + 2.0 * p.p15 * (t5 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
                 + 2.0 * p.p21 * s5 * s6 + 2.0 * p.p22 * s5 * c6);
     // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m34 = qd4
-        * (p.p11 * (t17 - 2.0 * c4 * t7 * s6 - p.p11 * s4 * c5 * c6)
-            - p.p12 * (t155 - c4 * c5 * s5 * t8) - p.p13 * c4 * c5 * s5
-            + p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t8)
-            + p.p15 * (t55 - c4 * c6 + c4 * t7 * c6) + t156 + p.p22 * t85 + t157
-            + p.p33 * s4 * s5 - 2.0 * p.p40 * c4 * t7 + p.p41 * s4 * c5 + p.p43 * s4
+        * (p.p11 * (t62 + t133 - 2.0 * c4 * t6 * s6)
+            - p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t8) - p.p13 * c4 * c5 * s5
+            + 2.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t8)
+            + p.p15 * (t60 - c4 * c6 + 2.0 * c4 * t6 * c6) + t161 + t162 + t163
+            + p.p33 * s4 * s5 - 2.0 * p.p40 * c4 * t6 + p.p41 * s4 * c5 + p.p43 * s4
             - p.p48 * c4)
         + qd5
-            * (t159 + t160 + t161 + p.p41 * c4 * s5
-                + p.p11 * (4.0 * s4 * c5 * s5 * s6 - p.p11 * c4 * s5 * c6)
-                - p.p12 * (t158 + s4 * t20 * t8 - s4 * t7 * t8) + p.p13 * s4 * t20
-                - p.p13 * s4 * t7
-                + p.p14 * (-s4 * t20 * c6 * s6 + s4 * t7 * c6 * s6 - c4 * c5 * t8)
-                + p.p15 * (t163 - 2.0 * s4 * c5 * s5 * c6) - p.p33 * c4 * c5
+            * (t165 + t166 + t167 + p.p41 * c4 * s5
+                + p.p11 * (-c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6)
+                - p.p12 * (t164 - s4 * t13 * t8 + s4 * t6 * t8) + p.p13 * s4 * t13
+                - p.p13 * s4 * t6
+                + 2.0 * p.p14 * (-s4 * t13 * c6 * s6 + s4 * t6 * c6 * s6 - c4 * c5 * t8)
+                + p.p15 * (t170 - 4.0 * s4 * c5 * s5 * c6) - p.p33 * c4 * c5
                 + 4.0 * p.p40 * s4 * c5 * s5)
         + qd6
-            * (t162 + p.p11 * (t4 - 2.0 * s4 * t7 * c6 - p.p11 * c4 * c5 * s6)
-                - p.p12 * (c4 * s5 * t8 - c4 * s5 * t12 + 2.0 * s4 * c5 * s5 * c6 * s6)
-                + p.p14
-                    * (s4 * c5 * s5 * t8 - s4 * c5 * s5 * t12 + 2.0 * c4 * s5 * c6 * s6)
-                + p.p15 * (s4 * s6 + t0 - s4 * t7 * s6) + p.p22 * t57);
+            * (t168 + t169 + p.p11 * (t3 + t157 - 2.0 * s4 * t6 * c6)
+                - p.p12 * (c4 * s5 * t8 - c4 * s5 * t10 - 2.0 * s4 * c5 * s5 * c6 * s6)
+                + 2.0 * p.p14
+                    * (s4 * c5 * s5 * t8 - s4 * c5 * s5 * t10 + 2.0 * c4 * s5 * c6 * s6)
+                + p.p15 * (s4 * s6 + t0 - 2.0 * s4 * t6 * s6));
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m35 = qd4
-        * (p.p11 * c4 * s5 * c6 + p.p12 * (t158 + s4 * t7)
-            + p.p14 * (c4 * c5 * t8 - s4 * c6 * s6) + p.p15 * c4 * s5 * s6 + t159 + t160
-            + t161 + p.p33 * c4 * c5 - p.p36 * s4 - p.p41 * c4 * s5)
+        * (p.p11 * c4 * s5 * c6 + p.p12 * (t164 + s4 * t8)
+            + 2.0 * p.p14 * (c4 * c5 * t8 - s4 * c6 * s6) + p.p15 * c4 * s5 * s6 + t165
+            + t166 + t167 + p.p33 * c4 * c5 - p.p36 * s4 - p.p41 * c4 * s5)
         + qd5
-            * (p.p11 * s4 * c5 * c6 + t157 + t177 + t178 - p.p7 * c5
-                + p.p12 * (t155 + 2.0 * c4 * c5 * s5) - p.p14 * s4 * s5 * t8
+            * (t163 + t181 + t182 - p.p7 * c5 + p.p11 * s4 * c5 * c6
+                - p.p12 * s4 * s5 * c6 * s6 - 2.0 * p.p14 * s4 * s5 * t8
                 + p.p15 * s4 * c5 * s6 - p.p21 * c4 * c5 * c6 + p.p22 * c4 * c5 * s6
                 - p.p33 * s4 * s5 - p.p41 * s4 * c5)
         + qd6
-            * (t179 + t180 + p.p15 * s4 * s5 * c6 + t181 + p.p22 * c4 * s5 * c6
-                - p.p11 * s4 * s5 * s6 + p.p12 * (s4 * c5 * t8 - s4 * c5 * t12)
-                + p.p14 * (c4 * t8 - 2.0 * s4 * c5 * c6 * s6 - c4 * t12));
+            * (t183 + t184 + p.p15 * s4 * s5 * c6 + t185 + t186 - p.p11 * s4 * s5 * s6
+                + p.p12 * (s4 * c5 * t8 - s4 * c5 * t10 + 2.0 * c4 * c6 * s6)
+                + 2.0 * p.p14 * (c4 * t8 - 2.0 * s4 * c5 * c6 * s6 - c4 * t10));
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = qd4
-        * (p.p11 * t152 + p.p15 * t46 + t162 + p.p22 * (t17 + t134) + p.p37 * c4 * s5)
+    let m36 = qd4 * (p.p11 * t158 + p.p15 * t52 + t168 + t169 + p.p37 * c4 * s5)
         + qd5
-            * (t179 + t180 + p.p11 * s4 * s5 * s6 - p.p15 * s4 * s5 * c6 + t181
-                - p.p22 * c4 * s5 * c6 + p.p37 * s4 * c5)
-        + qd6 * (t156 + t177 + t178 + p.p11 * t135 + p.p15 * t56 + p.p22 * (t4 + t47));
+            * (t183 + t184 + p.p11 * s4 * s5 * s6 - p.p15 * s4 * s5 * c6 + t185 + t186
+                + p.p37 * s4 * c5)
+        + qd6 * (t161 + t162 + t181 + t182 + p.p11 * t134 + p.p15 * t61);
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m44 = qd5
-        * (2.0 * p.p40 * t7 - 2.0 * p.p11 * t20 * s6 + 2.0 * p.p11 * t7 * s6
+        * (2.0 * p.p40 * t6 - 2.0 * p.p11 * t13 * s6 + 2.0 * p.p11 * t6 * s6
             + 2.0 * p.p12 * c5 * s5 * t8 + 2.0 * p.p13 * c5 * s5
-            - 2.0 * p.p14 * c5 * s5 * c6 * s6 - 2.0 * p.p15 * t20 * c6
-            + 2.0 * p.p15 * t7 * c6 - 2.0 * p.p40 * t20)
+            - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t13 * c6
+            - 2.0 * p.p15 * t6 * c6 - 2.0 * p.p40 * t13)
         + qd6
-            * (2.0 * p.p11 * c5 * s5 * c6 + p.p12 * (t11 + t13)
-                + p.p14 * (t7 * t8 + t182 + t183 - t7 * t12)
-                - 2.0 * p.p15 * c5 * s5 * s6);
+            * (2.0 * p.p11 * c5 * s5 * c6 + p.p12 * (t9 + t11)
+                + p.p14 * (t187 + t188 + t189 + t190) + 2.0 * p.p15 * c5 * s5 * s6);
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m45 = qd5
-        * (-p.p11 * s5 * c6 - p.p12 * c5 * c6 * s6 - p.p14 * c5 * t8 - p.p15 * s5 * s6
-            - p.p33 * c5 + p.p41 * s5)
+        * (-p.p11 * s5 * c6 - p.p12 * c5 * c6 * s6 - 2.0 * p.p14 * c5 * t8
+            - p.p15 * s5 * s6 - p.p33 * c5 + p.p41 * s5)
         + qd6
-            * (-p.p11 * c5 * s6 + p.p12 * s5 * t12 - p.p12 * s5 * t8
-                + 2.0 * p.p14 * s5 * c6 * s6 + p.p15 * c5 * c6);
+            * (p.p15 * c5 * c6 - p.p11 * c5 * s6 + p.p12 * s5 * t10 - p.p12 * s5 * t8
+                + 4.0 * p.p14 * s5 * c6 * s6);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = 4.0 * p.p15 * qd3 * c3 * s3 * c5 * s5 * c6
-        + qd5
-            * (p.p11 * c5 * s6
-                - p.p15 * (2.0 * t1 * t7 * c6 + c5 * c6 - 2.0 * t1 * t20 * c6))
-        + qd6 * (p.p11 * s5 * c6 - p.p15 * (-2.0 * t1 * c5 * s5 * s6 - s5 * s6));
+    let m46 = qd5 * (p.p11 * c5 * s6 - p.p15 * c5 * c6 - p.p37 * s5)
+        + qd6 * (p.p11 * s5 * c6 + p.p15 * s5 * s6);
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * (-2.0 * p.p14 * t12 + 2.0 * p.p14 * t8 + 2.0 * p.p12 * c6 * s6);
+    let m55 = qd6 * (2.0 * p.p14 * t8 - 2.0 * p.p14 * t10 + 2.0 * p.p12 * c6 * s6);
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * (-p.p11 * s6 + p.p15 * c6);
+    let m56 = qd6 * (p.p15 * c6 - p.p11 * s6);
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = 0.0;
     MassMatrixUpper {

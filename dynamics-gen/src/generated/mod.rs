@@ -6,10 +6,20 @@
 #[rustfmt::skip]
 pub mod base_parameters;
 #[rustfmt::skip]
+pub mod bias_forces;
+#[rustfmt::skip]
 pub mod coriolis;
+#[rustfmt::skip]
+pub mod gravity;
+#[rustfmt::skip]
+pub mod gravity_parameters;
+#[rustfmt::skip]
+pub mod inverse_dynamics;
 #[rustfmt::skip]
 pub mod kinematics;
 #[rustfmt::skip]
 pub mod mass_matrix;
 #[rustfmt::skip]
 pub mod mass_matrix_dot;
+#[rustfmt::skip]
+pub mod regressor;

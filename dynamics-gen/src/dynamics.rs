@@ -1,0 +1,156 @@
+//! Gravity, inverse and forward dynamics and the identification regressor, on nalgebra
+//! types. Gravity (G = ∂V/∂q, base −z) is derived here, not in the paper.
+
+use crate::generated::gravity_parameters::GravityParams;
+use crate::generated::regressor::REGRESSOR_LEN;
+use crate::{BaseParams, Geometry, InertialParams, raw};
+use nalgebra::{Cholesky, SMatrix, SVector, Vector6};
+
+/// The parameters of the dynamics: base parameters (B.23–B.72), gravity parameters and
+/// the magnitude of gravity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicParams {
+    /// Base parameters p1…p51 of M and C.
+    pub base: BaseParams,
+    /// Gravity parameters pg1, … of G.
+    pub gravity: GravityParams,
+    /// Magnitude of gravity along base −z, in m/s².
+    pub g0: f64,
+}
+
+impl DynamicParams {
+    /// Standard gravity, 9.80665 m/s².
+    pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+    /// The parameters of a robot with the given geometry and inertial parameters, under
+    /// standard gravity.
+    #[must_use]
+    pub fn from_physical(g: &Geometry, ip: &InertialParams) -> Self {
+        DynamicParams {
+            base: raw::base_parameters(g, ip),
+            gravity: raw::gravity_parameters(g, ip),
+            g0: Self::STANDARD_GRAVITY,
+        }
+    }
+
+    /// The same parameters under gravity `g0` (0 turns gravity off).
+    #[must_use]
+    pub fn with_gravity(mut self, g0: f64) -> Self {
+        self.g0 = g0;
+        self
+    }
+
+    /// π = (p1…p51, pg1, …), the parameter vector of [`regressor`]: τ = Y π.
+    #[must_use]
+    pub fn to_vector(&self) -> SVector<f64, REGRESSOR_LEN> {
+        SVector::from_iterator(
+            self.base
+                .to_array()
+                .into_iter()
+                .chain(self.gravity.to_array()),
+        )
+    }
+
+    /// The parameters from a vector π in the order of [`regressor`]'s columns.
+    #[must_use]
+    pub fn from_vector(pi: &SVector<f64, REGRESSOR_LEN>, g0: f64) -> Self {
+        let base = BaseParams::from_array(std::array::from_fn(|i| pi[i]));
+        let gravity = GravityParams::from_array(std::array::from_fn(|i| pi[BaseParams::LEN + i]));
+        DynamicParams { base, gravity, g0 }
+    }
+}
+
+/// Why forward dynamics has no answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DynamicsError {
+    /// M(q) is not positive definite (or not finite): the parameters are not physically
+    /// valid (a negative mass, an inertia tensor violating the triangle inequality, …).
+    MassMatrixNotPositiveDefinite,
+}
+
+impl std::fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DynamicsError::MassMatrixNotPositiveDefinite => f.write_str(
+                "the mass matrix is not positive definite: the dynamic parameters are not physically valid",
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}
+
+/// Gravity torques G(q) = ∂V/∂q for gravity `params.g0` along base −z.
+#[must_use]
+pub fn gravity_torques(q: &Vector6<f64>, params: &DynamicParams) -> Vector6<f64> {
+    let g = raw::gravity_torques(&(*q).into(), &params.gravity, params.g0);
+    Vector6::new(g.g1, g.g2, g.g3, g.g4, g.g5, g.g6)
+}
+
+/// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q).
+#[must_use]
+pub fn inverse_dynamics(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    qdd: &Vector6<f64>,
+    params: &DynamicParams,
+) -> Vector6<f64> {
+    let t = raw::inverse_dynamics(
+        &(*q).into(),
+        &(*qd).into(),
+        &(*qdd).into(),
+        &params.base,
+        &params.gravity,
+        params.g0,
+    );
+    Vector6::from(t.tau)
+}
+
+/// The bias forces C(q, q̇) q̇ + G(q): the torques that hold the arm at zero acceleration.
+#[must_use]
+pub fn bias_forces(q: &Vector6<f64>, qd: &Vector6<f64>, params: &DynamicParams) -> Vector6<f64> {
+    let b = raw::bias_forces(
+        &(*q).into(),
+        &(*qd).into(),
+        &params.base,
+        &params.gravity,
+        params.g0,
+    );
+    Vector6::from(b.bias)
+}
+
+/// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G), by a Cholesky factorisation of M.
+///
+/// # Errors
+/// [`DynamicsError::MassMatrixNotPositiveDefinite`] when M is not positive definite or not
+/// finite (physically invalid parameters, or NaN/infinite inputs): there is then no
+/// meaningful acceleration, and none is returned.
+pub fn forward_dynamics(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    tau: &Vector6<f64>,
+    params: &DynamicParams,
+) -> Result<Vector6<f64>, DynamicsError> {
+    let m = crate::mass_matrix(q, &params.base);
+    let rhs = tau - bias_forces(q, qd, params);
+    let chol = Cholesky::new(m).ok_or(DynamicsError::MassMatrixNotPositiveDefinite)?;
+    let qdd = chol.solve(&rhs);
+    if qdd.iter().all(|x| x.is_finite()) || !rhs.iter().all(|x| x.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::MassMatrixNotPositiveDefinite)
+    }
+}
+
+/// The identification regressor: τ = Y(q, q̇, q̈) π with π = [`DynamicParams::to_vector`].
+#[must_use]
+pub fn regressor(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    qdd: &Vector6<f64>,
+    g0: f64,
+) -> SMatrix<f64, 6, REGRESSOR_LEN> {
+    let y = raw::regressor(&(*q).into(), &(*qd).into(), &(*qdd).into(), g0);
+    let rows = [y.y1, y.y2, y.y3, y.y4, y.y5, y.y6];
+    SMatrix::from_fn(|r, c| rows[r][c])
+}

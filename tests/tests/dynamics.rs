@@ -1,0 +1,221 @@
+//! Gravity, inverse and forward dynamics and the regressor, against the physics
+//! reference and against each other.
+
+use dynamics_gen::{
+    DynamicParams, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix,
+    regressor,
+};
+use dynamics_tests::reference::{self, random_geometry, random_inertials};
+use dynamics_tests::rng::Rng;
+use nalgebra::{DMatrix, Vector6};
+
+const STATES: usize = 10_000;
+const TOL: f64 = 1e-10;
+
+fn rel(a: &Vector6<f64>, b: &Vector6<f64>) -> f64 {
+    (a - b).amax() / b.amax().max(1e-300)
+}
+
+#[test]
+fn gravity_and_inverse_dynamics_match_the_reference() {
+    let mut rng = Rng::new(41);
+    for _ in 0..STATES {
+        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+        let g0 = rng.uniform(0.0, 12.0);
+        let params = DynamicParams::from_physical(&g, &ip).with_gravity(g0);
+        let (q, qd, qdd) = (rng.angles(), rng.vec6(-2.0, 2.0), rng.vec6(-5.0, 5.0));
+        let gr = gravity_torques(&q.into(), &params);
+        let gr_ref = reference::rnea(&q, &[0.0; 6], &[0.0; 6], &g, &ip, g0);
+        assert!(
+            rel(&gr, &gr_ref) <= TOL,
+            "G differs by {:e}",
+            rel(&gr, &gr_ref)
+        );
+        let tau = inverse_dynamics(&q.into(), &qd.into(), &qdd.into(), &params);
+        let tau_ref = reference::rnea(&q, &qd, &qdd, &g, &ip, g0);
+        assert!(
+            rel(&tau, &tau_ref) <= TOL,
+            "τ differs by {:e}",
+            rel(&tau, &tau_ref)
+        );
+        let b = bias_forces(&q.into(), &qd.into(), &params);
+        let b_ref = reference::rnea(&q, &qd, &[0.0; 6], &g, &ip, g0);
+        assert!(
+            rel(&b, &b_ref) <= TOL,
+            "C q̇ + G differs by {:e}",
+            rel(&b, &b_ref)
+        );
+    }
+}
+
+#[test]
+fn forward_dynamics_inverts_inverse_dynamics() {
+    let mut rng = Rng::new(42);
+    for _ in 0..2000 {
+        let params =
+            DynamicParams::from_physical(&random_geometry(&mut rng), &random_inertials(&mut rng));
+        let (q, qd, qdd) = (
+            Vector6::from(rng.angles()),
+            Vector6::from(rng.vec6(-2.0, 2.0)),
+            Vector6::from(rng.vec6(-5.0, 5.0)),
+        );
+        let tau = inverse_dynamics(&q, &qd, &qdd, &params);
+        let back = forward_dynamics(&q, &qd, &tau, &params).expect("physical parameters");
+        let scale = qdd.amax().max(1.0);
+        let cond = {
+            let m = mass_matrix(&q, &params.base);
+            let e = m.symmetric_eigenvalues();
+            e.max() / e.min()
+        };
+        assert!(
+            (back - qdd).amax() <= 1e-13 * cond * scale,
+            "q̈ not recovered: {back} vs {qdd} (cond {cond:e})"
+        );
+    }
+}
+
+#[test]
+fn forward_dynamics_rejects_non_physical_parameters() {
+    let mut rng = Rng::new(43);
+    let (g, mut ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+    // A negative tool mass and a tensor violating the triangle inequality.
+    ip.m_t = -50.0;
+    ip.i6.zz = -10.0;
+    let params = DynamicParams::from_physical(&g, &ip);
+    let q = Vector6::from(rng.angles());
+    let err = forward_dynamics(&q, &Vector6::zeros(), &Vector6::zeros(), &params);
+    assert_eq!(
+        err,
+        Err(dynamics_gen::DynamicsError::MassMatrixNotPositiveDefinite)
+    );
+    let nan = forward_dynamics(
+        &Vector6::from_element(f64::NAN),
+        &Vector6::zeros(),
+        &Vector6::zeros(),
+        &DynamicParams::from_physical(&g, &random_inertials(&mut rng)),
+    );
+    assert!(
+        nan.is_err(),
+        "NaN joint positions give no acceleration, not a finite wrong one"
+    );
+}
+
+/// A free swing under gravity, integrated with RK4: total energy is conserved.
+#[test]
+fn free_swing_conserves_energy() {
+    let mut rng = Rng::new(44);
+    for trial in 0..3 {
+        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+        let params = DynamicParams::from_physical(&g, &ip);
+        let energy = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+            let m = mass_matrix(q, &params.base);
+            0.5 * qd.dot(&(m * qd)) + reference::potential_energy(&(*q).into(), &g, &ip, params.g0)
+        };
+        let accel = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+            forward_dynamics(q, qd, &Vector6::zeros(), &params).expect("physical")
+        };
+        let (mut q, mut qd) = (
+            Vector6::from(rng.angles()),
+            Vector6::from(rng.vec6(-0.5, 0.5)),
+        );
+        let e0 = energy(&q, &qd);
+        let scale = e0
+            .abs()
+            .max(0.5 * (qd.dot(&(mass_matrix(&q, &params.base) * qd))).abs())
+            .max(1.0);
+        let h = 1e-4;
+        let mut worst = 0.0f64;
+        for _ in 0..(5.0 / h) as usize {
+            let k1v = accel(&q, &qd);
+            let k1x = qd;
+            let k2v = accel(&(q + k1x * (h / 2.0)), &(qd + k1v * (h / 2.0)));
+            let k2x = qd + k1v * (h / 2.0);
+            let k3v = accel(&(q + k2x * (h / 2.0)), &(qd + k2v * (h / 2.0)));
+            let k3x = qd + k2v * (h / 2.0);
+            let k4v = accel(&(q + k3x * h), &(qd + k3v * h));
+            let k4x = qd + k3v * h;
+            q += (k1x + 2.0 * k2x + 2.0 * k3x + k4x) * (h / 6.0);
+            qd += (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (h / 6.0);
+            worst = worst.max((energy(&q, &qd) - e0).abs() / scale);
+        }
+        assert!(
+            worst < 1e-6,
+            "trial {trial}: energy drifted by {worst:e} (relative) over 5 s"
+        );
+    }
+}
+
+#[test]
+fn regressor_times_parameters_is_inverse_dynamics() {
+    let mut rng = Rng::new(45);
+    for _ in 0..STATES {
+        let params =
+            DynamicParams::from_physical(&random_geometry(&mut rng), &random_inertials(&mut rng))
+                .with_gravity(rng.uniform(0.0, 12.0));
+        let (q, qd, qdd) = (
+            Vector6::from(rng.angles()),
+            Vector6::from(rng.vec6(-2.0, 2.0)),
+            Vector6::from(rng.vec6(-5.0, 5.0)),
+        );
+        let y = regressor(&q, &qd, &qdd, params.g0);
+        let tau = inverse_dynamics(&q, &qd, &qdd, &params);
+        let ypi = y * params.to_vector();
+        assert!(
+            rel(&ypi, &tau) <= TOL,
+            "Y π differs from τ by {:e}",
+            rel(&ypi, &tau)
+        );
+    }
+}
+
+/// Stacked over many states, Y has the rank of the identifiable parameter combinations;
+/// the parameters that cannot be identified separately are named.
+#[test]
+fn regressor_rank_and_unidentifiable_parameters() {
+    let mut rng = Rng::new(46);
+    let n = dynamics_gen::REGRESSOR_LEN;
+    let rows = 6 * 200;
+    let mut stacked = DMatrix::zeros(rows, n);
+    for s in 0..200 {
+        let (q, qd, qdd) = (
+            Vector6::from(rng.angles()),
+            Vector6::from(rng.vec6(-2.0, 2.0)),
+            Vector6::from(rng.vec6(-5.0, 5.0)),
+        );
+        let y = regressor(&q, &qd, &qdd, 9.80665);
+        stacked.view_mut((6 * s, 0), (6, n)).copy_from(&y);
+    }
+    // Columns scaled to unit norm so the rank test does not depend on units.
+    let zero: Vec<&str> = (0..n)
+        .filter(|&c| stacked.column(c).amax() == 0.0)
+        .map(|c| dynamics_gen::REGRESSOR_PARAMS[c])
+        .collect();
+    for c in 0..n {
+        let norm = stacked.column(c).norm();
+        if norm > 0.0 {
+            stacked.column_mut(c).scale_mut(1.0 / norm);
+        }
+    }
+    let sv = stacked.clone().svd(false, false).singular_values;
+    let rank = sv.iter().filter(|&&s| s > 1e-9 * sv[0]).count();
+    // Identical columns: parameters that only ever appear together.
+    let mut same = Vec::new();
+    for a in 0..n {
+        for b in a + 1..n {
+            if stacked.column(a).norm() > 0.0
+                && (stacked.column(a) - stacked.column(b)).amax() < 1e-12
+            {
+                same.push((
+                    dynamics_gen::REGRESSOR_PARAMS[a],
+                    dynamics_gen::REGRESSOR_PARAMS[b],
+                ));
+            }
+        }
+    }
+    eprintln!("rank {rank} of {n}; zero columns {zero:?}; equal columns {same:?}");
+    assert_eq!(
+        rank + zero.len() + same.len(),
+        n,
+        "rank deficiency beyond zero and equal columns: zero {zero:?}, equal {same:?}"
+    );
+}
