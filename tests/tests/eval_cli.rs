@@ -65,6 +65,22 @@ fn eval_prints_the_library_values() {
         }
     }
     assert_eq!(v["p"]["p51"].as_f64(), Some(p.p51));
+    let params = dynamics_gen::DynamicParams::from_physical(&g, &ip);
+    let qdd = nalgebra::Vector6::new(1.0, -1.0, 0.5, 0.0, 2.0, -0.5);
+    let tau = dynamics_gen::inverse_dynamics(
+        &q.into(),
+        &nalgebra::Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
+        &qdd,
+        &params,
+    );
+    for i in 0..6 {
+        assert_eq!(v["tau"][i].as_f64(), Some(tau[i]), "tau[{i}]");
+    }
+    assert_eq!(
+        v["Y"][0].as_array().map(Vec::len),
+        Some(dynamics_gen::REGRESSOR_LEN)
+    );
+    assert!(v.get("qdd").is_none(), "qdd only when tau is given");
     let qd = nalgebra::Vector6::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6);
     let c = dynamics_gen::coriolis_matrix(&q.into(), &qd, &p);
     let bias = c * qd;
@@ -84,6 +100,16 @@ fn eval_prints_the_library_values() {
     obj.remove("inertia");
     obj.insert("p".into(), v["p"].clone());
     let (code, out2, err) = run(&with_p.to_string());
+    // Forward dynamics when τ is given: feeding back τ returns q̈.
+    let mut with_tau = input.clone();
+    with_tau["tau"] = v["tau"].clone();
+    let (code3, out3, err3) = run(&with_tau.to_string());
+    assert_eq!(code3, 0, "stderr: {err3}");
+    let v3: Value = serde_json::from_str(&out3).expect("output is JSON");
+    for (i, want) in [1.0, -1.0, 0.5, 0.0, 2.0, -0.5].iter().enumerate() {
+        let got = v3["qdd"][i].as_f64().expect("qdd");
+        assert!((got - want).abs() < 1e-9, "qdd[{i}] = {got}, want {want}");
+    }
     assert_eq!(code, 0, "stderr: {err}");
     let v2: Value = serde_json::from_str(&out2).expect("output is JSON");
     assert_eq!(v2["M"], v["M"]);

@@ -1,5 +1,6 @@
-//! Every printed equation of the appendix (A.1–A.26, B.1–B.72) is in the spec exactly
-//! once, under the name the paper gives it, and nothing else is.
+//! Every printed equation of the appendix (A.1–A.26, B.1–B.109) is in the spec exactly
+//! once, under the name the paper gives it, and nothing else is but the section derived
+//! here (gravity, D.1–D.13).
 //!
 //! The expected list is written from the paper's numbering, not from the spec.
 
@@ -56,6 +57,27 @@ fn printed() -> Vec<(String, String)> {
         b += 1;
     }
     assert_eq!(b, 73, "B.2–B.72");
+    push("matrix C", "B.73");
+    b = 74;
+    for i in 1..=6 {
+        for j in 1..=6 {
+            push(&format!("C{i}{j}"), &format!("B.{b}"));
+            b += 1;
+        }
+    }
+    assert_eq!(b, 110, "B.74–B.109");
+    v
+}
+
+/// The section derived here, not in the paper: gravity parameters and G (D.1–D.13).
+fn derived() -> Vec<(String, String)> {
+    let mut v = Vec::new();
+    for k in 1..=7 {
+        v.push((format!("pg{k}"), format!("D.{k}")));
+    }
+    for i in 1..=6 {
+        v.push((format!("G{i}"), format!("D.{}", 7 + i)));
+    }
     v
 }
 
@@ -84,6 +106,7 @@ fn transcribed() -> Vec<(String, String)> {
 #[test]
 fn every_printed_equation_is_transcribed_exactly_once() {
     let mut want = printed();
+    want.extend(derived());
     let mut got = transcribed();
     want.sort();
     got.sort();
@@ -94,5 +117,5 @@ fn every_printed_equation_is_transcribed_exactly_once() {
     assert!(missing.is_empty(), "missing from the spec: {missing:?}");
     assert!(extra.is_empty(), "in the spec but not printed: {extra:?}");
     assert_eq!(dup.len(), got.len(), "an equation is transcribed twice");
-    assert_eq!(got.len(), 6 + 27 + 21 + 50);
+    assert_eq!(got.len(), 6 + 27 + 21 + 50 + 37 + 13);
 }

@@ -6,105 +6,105 @@ use crate::{Geometry, InertialParams};
 /// Outputs of [`base_parameters`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BaseParams {
-    /// Base parameter p1: appendix (B.23), `dynamics-spec/spec/part_b_params.eqs:10`.
+    /// Base parameter p1: appendix (B.23), `dynamics-spec/spec/part_b_params.eqs:12`.
     pub p1: f64,
-    /// Base parameter p2: appendix (B.24), `dynamics-spec/spec/part_b_params.eqs:11`.
+    /// Base parameter p2: appendix (B.24), `dynamics-spec/spec/part_b_params.eqs:13`.
     pub p2: f64,
-    /// Base parameter p3: appendix (B.25), `dynamics-spec/spec/part_b_params.eqs:12`.
+    /// Base parameter p3: appendix (B.25), `dynamics-spec/spec/part_b_params.eqs:14`.
     pub p3: f64,
-    /// Base parameter p4: appendix (B.26), `dynamics-spec/spec/part_b_params.eqs:13`.
+    /// Base parameter p4: appendix (B.26), `dynamics-spec/spec/part_b_params.eqs:15`.
     pub p4: f64,
-    /// Base parameter p5: appendix (B.27), `dynamics-spec/spec/part_b_params.eqs:18`.
+    /// Base parameter p5: appendix (B.27), `dynamics-spec/spec/part_b_params.eqs:20`.
     pub p5: f64,
-    /// Base parameter p6: appendix (B.28), `dynamics-spec/spec/part_b_params.eqs:19`.
+    /// Base parameter p6: appendix (B.28), `dynamics-spec/spec/part_b_params.eqs:21`.
     pub p6: f64,
-    /// Base parameter p7: appendix (B.29), `dynamics-spec/spec/part_b_params.eqs:20`.
+    /// Base parameter p7: appendix (B.29), `dynamics-spec/spec/part_b_params.eqs:22`.
     pub p7: f64,
-    /// Base parameter p9: appendix (B.30), `dynamics-spec/spec/part_b_params.eqs:21`.
+    /// Base parameter p9: appendix (B.30), `dynamics-spec/spec/part_b_params.eqs:23`.
     pub p9: f64,
-    /// Base parameter p10: appendix (B.31), `dynamics-spec/spec/part_b_params.eqs:22`.
+    /// Base parameter p10: appendix (B.31), `dynamics-spec/spec/part_b_params.eqs:24`.
     pub p10: f64,
-    /// Base parameter p11: appendix (B.32), `dynamics-spec/spec/part_b_params.eqs:23`.
+    /// Base parameter p11: appendix (B.32), `dynamics-spec/spec/part_b_params.eqs:25`.
     pub p11: f64,
-    /// Base parameter p12: appendix (B.33), `dynamics-spec/spec/part_b_params.eqs:24`.
+    /// Base parameter p12: appendix (B.33), `dynamics-spec/spec/part_b_params.eqs:26`.
     pub p12: f64,
-    /// Base parameter p13: appendix (B.34), `dynamics-spec/spec/part_b_params.eqs:25`.
+    /// Base parameter p13: appendix (B.34), `dynamics-spec/spec/part_b_params.eqs:27`.
     pub p13: f64,
-    /// Base parameter p14: appendix (B.35), `dynamics-spec/spec/part_b_params.eqs:27`.
+    /// Base parameter p14: appendix (B.35), `dynamics-spec/spec/part_b_params.eqs:29`.
     pub p14: f64,
-    /// Base parameter p15: appendix (B.36), `dynamics-spec/spec/part_b_params.eqs:28`.
+    /// Base parameter p15: appendix (B.36), `dynamics-spec/spec/part_b_params.eqs:30`.
     pub p15: f64,
-    /// Base parameter p16: appendix (B.37), `dynamics-spec/spec/part_b_params.eqs:29`.
+    /// Base parameter p16: appendix (B.37), `dynamics-spec/spec/part_b_params.eqs:31`.
     pub p16: f64,
-    /// Base parameter p17: appendix (B.38), `dynamics-spec/spec/part_b_params.eqs:30`.
+    /// Base parameter p17: appendix (B.38), `dynamics-spec/spec/part_b_params.eqs:32`.
     pub p17: f64,
-    /// Base parameter p18: appendix (B.39), `dynamics-spec/spec/part_b_params.eqs:31`.
+    /// Base parameter p18: appendix (B.39), `dynamics-spec/spec/part_b_params.eqs:33`.
     pub p18: f64,
-    /// Base parameter p19: appendix (B.40), `dynamics-spec/spec/part_b_params.eqs:32`.
+    /// Base parameter p19: appendix (B.40), `dynamics-spec/spec/part_b_params.eqs:34`.
     pub p19: f64,
-    /// Base parameter p20: appendix (B.41), `dynamics-spec/spec/part_b_params.eqs:33`.
+    /// Base parameter p20: appendix (B.41), `dynamics-spec/spec/part_b_params.eqs:35`.
     pub p20: f64,
-    /// Base parameter p21: appendix (B.42), `dynamics-spec/spec/part_b_params.eqs:34`.
+    /// Base parameter p21: appendix (B.42), `dynamics-spec/spec/part_b_params.eqs:36`.
     pub p21: f64,
-    /// Base parameter p22: appendix (B.43), `dynamics-spec/spec/part_b_params.eqs:35`.
+    /// Base parameter p22: appendix (B.43), `dynamics-spec/spec/part_b_params.eqs:37`.
     pub p22: f64,
-    /// Base parameter p23: appendix (B.44), `dynamics-spec/spec/part_b_params.eqs:36`.
+    /// Base parameter p23: appendix (B.44), `dynamics-spec/spec/part_b_params.eqs:38`.
     pub p23: f64,
-    /// Base parameter p24: appendix (B.45), `dynamics-spec/spec/part_b_params.eqs:37`.
+    /// Base parameter p24: appendix (B.45), `dynamics-spec/spec/part_b_params.eqs:39`.
     pub p24: f64,
-    /// Base parameter p25: appendix (B.46), `dynamics-spec/spec/part_b_params.eqs:38`.
+    /// Base parameter p25: appendix (B.46), `dynamics-spec/spec/part_b_params.eqs:40`.
     pub p25: f64,
-    /// Base parameter p26: appendix (B.47), `dynamics-spec/spec/part_b_params.eqs:39`.
+    /// Base parameter p26: appendix (B.47), `dynamics-spec/spec/part_b_params.eqs:41`.
     pub p26: f64,
-    /// Base parameter p27: appendix (B.48), `dynamics-spec/spec/part_b_params.eqs:40`.
+    /// Base parameter p27: appendix (B.48), `dynamics-spec/spec/part_b_params.eqs:42`.
     pub p27: f64,
-    /// Base parameter p28: appendix (B.49), `dynamics-spec/spec/part_b_params.eqs:41`.
+    /// Base parameter p28: appendix (B.49), `dynamics-spec/spec/part_b_params.eqs:43`.
     pub p28: f64,
-    /// Base parameter p29: appendix (B.50), `dynamics-spec/spec/part_b_params.eqs:42`.
+    /// Base parameter p29: appendix (B.50), `dynamics-spec/spec/part_b_params.eqs:44`.
     pub p29: f64,
-    /// Base parameter p30: appendix (B.51), `dynamics-spec/spec/part_b_params.eqs:43`.
+    /// Base parameter p30: appendix (B.51), `dynamics-spec/spec/part_b_params.eqs:45`.
     pub p30: f64,
-    /// Base parameter p31: appendix (B.52), `dynamics-spec/spec/part_b_params.eqs:45`.
+    /// Base parameter p31: appendix (B.52), `dynamics-spec/spec/part_b_params.eqs:47`.
     pub p31: f64,
-    /// Base parameter p32: appendix (B.53), `dynamics-spec/spec/part_b_params.eqs:46`.
+    /// Base parameter p32: appendix (B.53), `dynamics-spec/spec/part_b_params.eqs:48`.
     pub p32: f64,
-    /// Base parameter p33: appendix (B.54), `dynamics-spec/spec/part_b_params.eqs:47`.
+    /// Base parameter p33: appendix (B.54), `dynamics-spec/spec/part_b_params.eqs:49`.
     pub p33: f64,
-    /// Base parameter p34: appendix (B.55), `dynamics-spec/spec/part_b_params.eqs:48`.
+    /// Base parameter p34: appendix (B.55), `dynamics-spec/spec/part_b_params.eqs:50`.
     pub p34: f64,
-    /// Base parameter p35: appendix (B.56), `dynamics-spec/spec/part_b_params.eqs:50`.
+    /// Base parameter p35: appendix (B.56), `dynamics-spec/spec/part_b_params.eqs:52`.
     pub p35: f64,
-    /// Base parameter p36: appendix (B.57), `dynamics-spec/spec/part_b_params.eqs:51`.
+    /// Base parameter p36: appendix (B.57), `dynamics-spec/spec/part_b_params.eqs:53`.
     pub p36: f64,
-    /// Base parameter p37: appendix (B.58), `dynamics-spec/spec/part_b_params.eqs:52`.
+    /// Base parameter p37: appendix (B.58), `dynamics-spec/spec/part_b_params.eqs:54`.
     pub p37: f64,
-    /// Base parameter p38: appendix (B.59), `dynamics-spec/spec/part_b_params.eqs:53`.
+    /// Base parameter p38: appendix (B.59), `dynamics-spec/spec/part_b_params.eqs:55`.
     pub p38: f64,
-    /// Base parameter p39: appendix (B.60), `dynamics-spec/spec/part_b_params.eqs:54`.
+    /// Base parameter p39: appendix (B.60), `dynamics-spec/spec/part_b_params.eqs:56`.
     pub p39: f64,
-    /// Base parameter p40: appendix (B.61), `dynamics-spec/spec/part_b_params.eqs:55`.
+    /// Base parameter p40: appendix (B.61), `dynamics-spec/spec/part_b_params.eqs:57`.
     pub p40: f64,
-    /// Base parameter p41: appendix (B.62), `dynamics-spec/spec/part_b_params.eqs:56`.
+    /// Base parameter p41: appendix (B.62), `dynamics-spec/spec/part_b_params.eqs:58`.
     pub p41: f64,
-    /// Base parameter p42: appendix (B.63), `dynamics-spec/spec/part_b_params.eqs:57`.
+    /// Base parameter p42: appendix (B.63), `dynamics-spec/spec/part_b_params.eqs:59`.
     pub p42: f64,
-    /// Base parameter p43: appendix (B.64), `dynamics-spec/spec/part_b_params.eqs:58`.
+    /// Base parameter p43: appendix (B.64), `dynamics-spec/spec/part_b_params.eqs:60`.
     pub p43: f64,
-    /// Base parameter p44: appendix (B.65), `dynamics-spec/spec/part_b_params.eqs:59`.
+    /// Base parameter p44: appendix (B.65), `dynamics-spec/spec/part_b_params.eqs:61`.
     pub p44: f64,
-    /// Base parameter p45: appendix (B.66), `dynamics-spec/spec/part_b_params.eqs:60`.
+    /// Base parameter p45: appendix (B.66), `dynamics-spec/spec/part_b_params.eqs:62`.
     pub p45: f64,
-    /// Base parameter p46: appendix (B.67), `dynamics-spec/spec/part_b_params.eqs:61`.
+    /// Base parameter p46: appendix (B.67), `dynamics-spec/spec/part_b_params.eqs:63`.
     pub p46: f64,
-    /// Base parameter p47: appendix (B.68), `dynamics-spec/spec/part_b_params.eqs:62`.
+    /// Base parameter p47: appendix (B.68), `dynamics-spec/spec/part_b_params.eqs:64`.
     pub p47: f64,
-    /// Base parameter p48: appendix (B.69), `dynamics-spec/spec/part_b_params.eqs:64`.
+    /// Base parameter p48: appendix (B.69), `dynamics-spec/spec/part_b_params.eqs:66`.
     pub p48: f64,
-    /// Base parameter p49: appendix (B.70), `dynamics-spec/spec/part_b_params.eqs:65`.
+    /// Base parameter p49: appendix (B.70), `dynamics-spec/spec/part_b_params.eqs:67`.
     pub p49: f64,
-    /// Base parameter p50: appendix (B.71), `dynamics-spec/spec/part_b_params.eqs:66`.
+    /// Base parameter p50: appendix (B.71), `dynamics-spec/spec/part_b_params.eqs:68`.
     pub p50: f64,
-    /// Base parameter p51: appendix (B.72), `dynamics-spec/spec/part_b_params.eqs:67`.
+    /// Base parameter p51: appendix (B.72), `dynamics-spec/spec/part_b_params.eqs:69`.
     pub p51: f64,
 }
 /// The base parameters p1…p51 (no p8) from geometry, masses and inertia tensors.
@@ -144,119 +144,119 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     let t28 = 2.0 * ip.m4 * g.d4 * g.z_s4;
     let t29 = g.d4 * g.d4 * t15;
     let t30 = ip.m_t * g.d7 + ip.m6 * g.z_s6 + ip.m_t * g.z_ct;
-    // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:10
+    // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:12
     let p1 = ip.i2.xx - ip.i2.yy - ip.m2 * t0 - t2 * t3 + t5;
-    // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:11
+    // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:13
     let p2 = t4;
-    // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:12
+    // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:14
     let p3 = 2.0 * ip.m2 * g.y_s2 * g.a1;
-    // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:13
+    // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:15
     let p4 = ip.i2.yy + t1 + t4 + ip.i1.zz + ip.i3.yy + t7 + t9 + t10 + t11 + t12 + t13
         + t16 + t17 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
-    // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:18
+    // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:20
     let p5 = ip.m_t * g.x_ct * g.a3;
-    // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:19
+    // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:21
     let p6 = ip.m_t * g.a3 * g.y_ct;
-    // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:20
+    // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:22
     let p7 = ip.m_t * g.d7 * g.a3 + ip.m6 * g.z_s6 * g.a3 + ip.m_t * g.z_ct * g.a3;
-    // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:21
+    // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:23
     let p9 = t16;
-    // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:22
+    // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:24
     let p10 = ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
-    // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:23
+    // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:25
     let p11 = ip.i6.yz + ip.i_t.yz - ip.m_t * g.d7 * g.y_ct - ip.m_t * g.z_ct * g.y_ct;
-    // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:24
+    // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:26
     let p12 = t18 + t20 + ip.i6.xx + t21 + ip.i_t.xx + t22;
-    // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:25
+    // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:27
     let p13 = t10 + t11 + t12 + t13 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.m_t * t19
         + t23 + t24 + t25;
-    // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:27
+    // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:29
     let p14 = ip.i6.xy + ip.i_t.xy - ip.m_t * g.x_ct * g.y_ct;
-    // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:28
+    // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:30
     let p15 = ip.i6.xz + ip.i_t.xz - ip.m_t * g.x_ct * g.d7 - ip.m_t * g.x_ct * g.z_ct;
-    // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:29
+    // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:31
     let p16 = g.a2 * ip.m_t * g.x_ct;
-    // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:30
+    // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:32
     let p17 = g.a2 * ip.m_t * g.y_ct;
-    // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:31
+    // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:33
     let p18 = g.a2 * ip.m_t * g.d7 + g.a2 * ip.m6 * g.z_s6 + g.a2 * ip.m_t * g.z_ct;
-    // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:32
+    // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:34
     let p19 = g.a2 * ip.m4 * g.a3 + g.a2 * ip.m5 * g.a3 + g.a2 * ip.m6 * g.a3
         + g.a2 * ip.m_t * g.a3 + g.a2 * ip.m3 * g.x_s3;
-    // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:33
+    // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:35
     let p20 = g.a2 * ip.m4 * g.d4 + g.a2 * ip.m5 * g.d4 + g.a2 * ip.m6 * g.d4
         + g.a2 * ip.m_t * g.d4 + g.a2 * ip.m3 * g.y_s3 + g.a2 * ip.m4 * g.z_s4;
-    // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:34
+    // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:36
     let p21 = ip.m_t * g.x_ct * g.d4;
-    // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:35
+    // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:37
     let p22 = ip.m_t * g.y_ct * g.d4;
-    // p23: (B.44) dynamics-spec/spec/part_b_params.eqs:36
+    // p23: (B.44) dynamics-spec/spec/part_b_params.eqs:38
     let p23 = ip.m_t * g.a1 * g.x_ct;
-    // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:37
+    // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:39
     let p24 = ip.m_t * g.a1 * g.y_ct;
-    // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:38
+    // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:40
     let p25 = ip.m_t * g.d7 * g.d4 + ip.m6 * g.z_s6 * g.d4 + ip.m_t * g.z_ct * g.d4;
-    // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:39
+    // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:41
     let p26 = t17;
-    // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:40
+    // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:42
     let p27 = g.a3 * g.d4 * t15 + ip.m4 * g.a3 * g.z_s4 + ip.m3 * g.x_s3 * g.y_s3
         - ip.i3.xy;
-    // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:41
+    // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:43
     let p28 = 2.0 * g.a1
         * (g.a2 * ip.m_t + g.a2 * ip.m6 + g.a2 * ip.m3 + g.a2 * ip.m4 + g.a2 * ip.m5
             + ip.m2 * g.x_s2);
-    // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:42
+    // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:44
     let p29 = 2.0 * g.a1
         * (ip.m_t * g.d4 + ip.m6 * g.d4 + ip.m4 * g.d4 + ip.m5 * g.d4 + ip.m3 * g.y_s3
             + ip.m4 * g.z_s4);
-    // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:43
+    // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:45
     let p30 = t18 + t20 + ip.i6.xx + t21 + ip.i_t.xx + t22 + ip.i3.xx - ip.i3.yy
         - ip.i5.xx + ip.i4.yy - ip.i4.zz + ip.i5.zz - ip.m3 * t6 + t26 + t27 + t28
         - t14 * t15 + t29;
-    // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:45
+    // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:47
     let p31 = 2.0 * g.a1
         * (ip.m_t * g.a3 + ip.m6 * g.a3 + ip.m4 * g.a3 + ip.m3 * g.x_s3 + ip.m5 * g.a3);
-    // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:46
+    // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:48
     let p32 = g.a1 * t30;
-    // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:47
+    // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:49
     let p33 = ip.m_t * g.x_ct * g.y_ct + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
-    // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:48
+    // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:50
     let p34 = t10 + t11 + t12 + t13 + t18 + ip.i6.xx + ip.i_t.xx + t23 + t24 + t25
         + ip.i4.yy + ip.i5.zz - ip.i4.xx;
-    // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:50
+    // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:52
     let p35 = t9 + t10 + t11 + t12 + t13 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
-    // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:51
+    // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:53
     let p36 = t10 + t11 + t12 + t13 + t20 + ip.i6.xx + ip.i_t.xx + ip.i5.zz;
-    // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:52
+    // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:54
     let p37 = t9 + t20 + ip.i6.zz + ip.i_t.zz;
-    // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:53
+    // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:55
     let p38 = g.a2 * t30;
-    // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:54
+    // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:56
     let p39 = t29;
-    // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:55
+    // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:57
     let p40 = ip.i5.xy;
-    // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:56
+    // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:58
     let p41 = ip.i5.yz;
-    // p42: (B.63) dynamics-spec/spec/part_b_params.eqs:57
+    // p42: (B.63) dynamics-spec/spec/part_b_params.eqs:59
     let p42 = ip.i4.xy;
-    // p43: (B.64) dynamics-spec/spec/part_b_params.eqs:58
+    // p43: (B.64) dynamics-spec/spec/part_b_params.eqs:60
     let p43 = ip.i4.yz;
-    // p44: (B.65) dynamics-spec/spec/part_b_params.eqs:59
+    // p44: (B.65) dynamics-spec/spec/part_b_params.eqs:61
     let p44 = ip.i3.yz;
-    // p45: (B.66) dynamics-spec/spec/part_b_params.eqs:60
+    // p45: (B.66) dynamics-spec/spec/part_b_params.eqs:62
     let p45 = ip.i2.xz;
-    // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:61
+    // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:63
     let p46 = ip.i2.yz;
-    // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:62
+    // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:64
     let p47 = t7 + t9 + t16 + t20 + ip.i5.yy + ip.i6.zz + ip.i_t.zz + t26 + t27 + t28
         + t29 + ip.i4.xx + ip.i3.zz;
-    // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:64
+    // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:66
     let p48 = ip.i4.xz - ip.i5.xy;
-    // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:65
+    // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:67
     let p49 = ip.i2.xy - ip.m2 * g.x_s2 * g.y_s2;
-    // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:66
+    // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:68
     let p50 = ip.i4.xy + ip.i3.xz;
-    // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:67
+    // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:69
     let p51 = t1 + t4 + t5 + ip.i2.zz;
     BaseParams {
         p1,

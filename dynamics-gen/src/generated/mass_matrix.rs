@@ -6,47 +6,47 @@ use super::base_parameters::BaseParams;
 /// Outputs of [`mass_matrix_upper`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MassMatrixUpper {
-    /// M11 of the inertia matrix: appendix (B.2), `dynamics-spec/spec/part_b_mass.eqs:11`.
+    /// M11 of the inertia matrix: appendix (B.2), `dynamics-spec/spec/part_b_mass.eqs:17`.
     pub m11: f64,
-    /// M12 = M21 of the inertia matrix: appendix (B.3), `dynamics-spec/spec/part_b_mass.eqs:61`.
+    /// M12 = M21 of the inertia matrix: appendix (B.3), `dynamics-spec/spec/part_b_mass.eqs:67`.
     pub m12: f64,
-    /// M13 = M31 of the inertia matrix: appendix (B.4), `dynamics-spec/spec/part_b_mass.eqs:69`.
+    /// M13 = M31 of the inertia matrix: appendix (B.4), `dynamics-spec/spec/part_b_mass.eqs:75`.
     pub m13: f64,
-    /// M14 = M41 of the inertia matrix: appendix (B.5), `dynamics-spec/spec/part_b_mass.eqs:98`.
+    /// M14 = M41 of the inertia matrix: appendix (B.5), `dynamics-spec/spec/part_b_mass.eqs:104`.
     pub m14: f64,
-    /// M15 = M51 of the inertia matrix: appendix (B.6), `dynamics-spec/spec/part_b_mass.eqs:125`.
+    /// M15 = M51 of the inertia matrix: appendix (B.6), `dynamics-spec/spec/part_b_mass.eqs:131`.
     pub m15: f64,
-    /// M16 = M61 of the inertia matrix: appendix (B.7), `dynamics-spec/spec/part_b_mass.eqs:147`.
+    /// M16 = M61 of the inertia matrix: appendix (B.7), `dynamics-spec/spec/part_b_mass.eqs:153`.
     pub m16: f64,
-    /// M22 of the inertia matrix: appendix (B.8), `dynamics-spec/spec/part_b_mass.eqs:163`.
+    /// M22 of the inertia matrix: appendix (B.8), `dynamics-spec/spec/part_b_mass.eqs:169`.
     pub m22: f64,
-    /// M23 = M32 of the inertia matrix: appendix (B.9), `dynamics-spec/spec/part_b_mass.eqs:165`.
+    /// M23 = M32 of the inertia matrix: appendix (B.9), `dynamics-spec/spec/part_b_mass.eqs:171`.
     pub m23: f64,
-    /// M24 = M42 of the inertia matrix: appendix (B.10), `dynamics-spec/spec/part_b_mass.eqs:181`.
+    /// M24 = M42 of the inertia matrix: appendix (B.10), `dynamics-spec/spec/part_b_mass.eqs:187`.
     pub m24: f64,
-    /// M25 = M52 of the inertia matrix: appendix (B.11), `dynamics-spec/spec/part_b_mass.eqs:185`.
+    /// M25 = M52 of the inertia matrix: appendix (B.11), `dynamics-spec/spec/part_b_mass.eqs:191`.
     pub m25: f64,
-    /// M26 = M62 of the inertia matrix: appendix (B.12), `dynamics-spec/spec/part_b_mass.eqs:190`.
+    /// M26 = M62 of the inertia matrix: appendix (B.12), `dynamics-spec/spec/part_b_mass.eqs:196`.
     pub m26: f64,
-    /// M33 of the inertia matrix: appendix (B.13), `dynamics-spec/spec/part_b_mass.eqs:201`.
+    /// M33 of the inertia matrix: appendix (B.13), `dynamics-spec/spec/part_b_mass.eqs:207`.
     pub m33: f64,
-    /// M34 = M43 of the inertia matrix: appendix (B.14), `dynamics-spec/spec/part_b_mass.eqs:220`.
+    /// M34 = M43 of the inertia matrix: appendix (B.14), `dynamics-spec/spec/part_b_mass.eqs:226`.
     pub m34: f64,
-    /// M35 = M53 of the inertia matrix: appendix (B.15), `dynamics-spec/spec/part_b_mass.eqs:234`.
+    /// M35 = M53 of the inertia matrix: appendix (B.15), `dynamics-spec/spec/part_b_mass.eqs:240`.
     pub m35: f64,
-    /// M36 = M63 of the inertia matrix: appendix (B.16), `dynamics-spec/spec/part_b_mass.eqs:244`.
+    /// M36 = M63 of the inertia matrix: appendix (B.16), `dynamics-spec/spec/part_b_mass.eqs:250`.
     pub m36: f64,
-    /// M44 of the inertia matrix: appendix (B.17), `dynamics-spec/spec/part_b_mass.eqs:252`.
+    /// M44 of the inertia matrix: appendix (B.17), `dynamics-spec/spec/part_b_mass.eqs:258`.
     pub m44: f64,
-    /// M45 = M54 of the inertia matrix: appendix (B.18), `dynamics-spec/spec/part_b_mass.eqs:260`.
+    /// M45 = M54 of the inertia matrix: appendix (B.18), `dynamics-spec/spec/part_b_mass.eqs:266`.
     pub m45: f64,
-    /// M46 = M64 of the inertia matrix: appendix (B.19), `dynamics-spec/spec/part_b_mass.eqs:264`.
+    /// M46 = M64 of the inertia matrix: appendix (B.19), `dynamics-spec/spec/part_b_mass.eqs:270`.
     pub m46: f64,
-    /// M55 of the inertia matrix: appendix (B.20), `dynamics-spec/spec/part_b_mass.eqs:268`.
+    /// M55 of the inertia matrix: appendix (B.20), `dynamics-spec/spec/part_b_mass.eqs:274`.
     pub m55: f64,
-    /// M56 = M65 of the inertia matrix: appendix (B.21), `dynamics-spec/spec/part_b_mass.eqs:270`.
+    /// M56 = M65 of the inertia matrix: appendix (B.21), `dynamics-spec/spec/part_b_mass.eqs:276`.
     pub m56: f64,
-    /// M66 of the inertia matrix: appendix (B.22), `dynamics-spec/spec/part_b_mass.eqs:272`.
+    /// M66 of the inertia matrix: appendix (B.22), `dynamics-spec/spec/part_b_mass.eqs:278`.
     pub m66: f64,
 }
 /// The upper triangle of the joint-space inertia matrix M(q).
@@ -100,7 +100,7 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let t36 = s4 * c5 * c6 + c4 * s6;
     let t37 = s2 * c3 - c2 * s3;
     let t38 = t0 - c4 * c5 * c6;
-    // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:11
+    // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
     let m11 = p.p4 + p.p1 * c2 * c2 + p.p3 * c2
         + p.p5
             * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + 2.0 * t2 * c4 * c5 * c6
@@ -140,10 +140,10 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + t2 * c4 * s4 * s5)
         - 2.0 * p.p42 * t2 * c4 * s4 + 2.0 * p.p43 * c3 * s3 * s4
         - 2.0 * p.p48 * c3 * s3 * c4 - 2.0 * p.p49 * c2 * s2;
-    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:61
+    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
     let m12 = p.p45 * c2 - p.p46 * s2 - p.p16 * (c2 * c4 * s6 + c2 * s4 * c5 * c6)
         - p.p17 * (c2 * c4 * c6 - c2 * s4 * c5 * s6) - p.p18 * c2 * s4 * s5;
-    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:69
+    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
     let m13 = p.p5 * (-c3 * s4 * c5 * c6 + t27) - p.p7 * c3 * s4 * s5
         + p.p6 * (t29 - c3 * c4 * c6)
         + p.p11
@@ -165,7 +165,7 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t7 * s5) + p.p50 * c3 - p.p44 * s3
         - 2.0 * p.p42 * c3 * t7 + p.p43 * s3 * c4 + p.p48 * s3 * s4
         - 2.0 * p.p33 * c3 * t7 * c5;
-    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:98
+    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
     let m14 = p.p5 * (s3 * c4 * c5 * c6 + t30) - p.p6 * (t24 + t26) + p.p7 * s3 * c4 * s5
         + p.p11 * (t27 + t28 - 2.0 * s3 * c5 * s5 * s6 + 2.0 * c3 * c4 * t8 * s6)
         + p.p12
@@ -183,7 +183,7 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
         + 2.0 * p.p40 * (c3 * c4 * t8 - s3 * c5 * s5) - p.p41 * c3 * s4 * c5
         - p.p43 * c3 * s4;
-    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:125
+    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
     let m15 = p.p6 * s3 * s4 * s5 * s6 - p.p5 * s3 * s4 * s5 * c6 + p.p7 * s3 * s4 * c5
         - p.p11 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
         + p.p12 * (s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6 - c3 * s4 * t9)
@@ -194,16 +194,16 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         + p.p17 * s2 * s4 * s5 * s6 + p.p22 * c3 * s4 * s5 * s6 - p.p23 * s4 * s5 * c6
         + p.p24 * s4 * s5 * s6 + p.p25 * c3 * s4 * c5 + p.p32 * s4 * c5 + p.p33 * s3 * s5
         - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t34;
-    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:147
+    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
     let m16 = p.p5 * t32 - p.p6 * t31 + p.p11 * (t22 + t33 - s3 * s5 * s6)
         + p.p15 * (c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6)
         + p.p16 * (s2 * c4 * c6 - s2 * s4 * c5 * s6)
         - p.p17 * (s2 * c4 * s6 + s2 * s4 * c5 * c6)
         + p.p21 * (c3 * c4 * c6 - c3 * s4 * c5 * s6) - p.p22 * (c3 * c4 * s6 + t28)
         + p.p23 * t35 - p.p24 * t36 - p.p37 * t34;
-    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:163
+    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
     let m22 = p.p51;
-    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:165
+    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
     let m23 = p.p16
         * (t14 + t15 + t16 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
             + c2 * c3 * s4 * s6)
@@ -212,10 +212,10 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                 + c2 * c3 * s4 * c6)
         + p.p18 * (t20 + t21 - c2 * s3 * c5 - c2 * c3 * c4 * s5)
         + p.p19 * (c2 * c3 + s2 * s3) + p.p20 * t37;
-    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:181
+    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
     let m24 = p.p17 * (s4 * c5 * s6 * t37 - c4 * c6 * t37)
         - p.p16 * (c4 * s6 * t37 + s4 * c5 * c6 * t37) - p.p38 * s4 * s5 * t37;
-    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:185
+    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
     let m25 = p.p16
         * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
             - s2 * s3 * c5 * c6)
@@ -223,14 +223,14 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
             * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
                 + s2 * c3 * c4 * s5 * s6)
         + p.p18 * (s2 * c3 * c4 * c5 - c2 * c3 * s5 - c2 * s3 * c4 * c5 - s2 * s3 * s5);
-    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:190
+    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
     let m26 = p.p16
         * (c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
             + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6 - s2 * c3 * c4 * c5 * s6)
         + p.p17
             * (c2 * s3 * c4 * c5 * c6 + c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6
                 + s2 * c3 * s4 * s6 + s2 * s3 * s5 * c6 - s2 * c3 * c4 * c5 * c6);
-    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:201
+    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
     let m33 = p.p47 + 2.0 * p.p5 * t38 + 2.0 * p.p6 * t5 - 2.0 * p.p7 * c4 * s5
         + 2.0 * p.p11 * (t7 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
         + p.p12 * (t8 * t9 + 2.0 * c4 * s4 * c5 * c6 * s6 - t7 * t8 * t9 - t7 * t9)
@@ -241,35 +241,35 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         - 2.0 * p.p21 * s5 * c6 + 2.0 * p.p22 * s5 * s6 + 2.0 * p.p25 * c5
         + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t7 * c5 * s5 - c5 * s5)
         - 2.0 * p.p41 * c4 * s4 * s5 + 2.0 * p.p42 * c4 * s4;
-    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:220
+    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
     let m34 = p.p11 * (t0 + t1 - 2.0 * s4 * t8 * s6)
         - p.p12 * (c4 * s5 * c6 * s6 + s4 * c5 * s5 * t9) - p.p13 * s4 * c5 * s5
         + 2.0 * p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t9)
         + p.p15 * (t3 - s4 * c6 + 2.0 * s4 * t8 * c6) - p.p21 * t36
         + p.p22 * (s4 * c5 * s6 - c4 * c6) - p.p25 * s4 * s5 - p.p33 * c4 * s5
         - 2.0 * p.p40 * s4 * t8 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
-    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:234
+    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
     let m35 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5 + p.p11 * s4 * s5 * c6
         + p.p12 * (s4 * c5 * c6 * s6 - c4 * t9)
         + 2.0 * p.p14 * (s4 * c5 * t9 + c4 * c6 * s6) + p.p15 * s4 * s5 * s6
         - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6 + p.p25 * c4 * c5 + p.p33 * s4 * c5
         + p.p36 * c4 - p.p41 * s4 * s5;
-    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:244
+    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
     let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t35 + p.p15 * t36 - p.p21 * t5
         + p.p22 * t38 + p.p37 * s4 * s5;
-    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:252
+    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
     let m44 = p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t9 + t10) - p.p13 * t8
         + p.p14 * (t11 + t12) - 2.0 * p.p15 * c5 * s5 * c6 + 2.0 * p.p40 * c5 * s5;
-    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:260
+    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
     let m45 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - 2.0 * p.p14 * s5 * t9
         + p.p15 * c5 * s6 - p.p33 * s5 - p.p41 * c5;
-    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:264
+    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
     let m46 = p.p11 * s5 * s6 - p.p15 * s5 * c6 + p.p37 * c5;
-    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:268
+    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
     let m55 = p.p36 + 2.0 * p.p14 * c6 * s6 - p.p12 * t9;
-    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:270
+    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
     let m56 = p.p11 * c6 + p.p15 * s6;
-    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:272
+    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p.p37;
     MassMatrixUpper {
         m11,

@@ -4,9 +4,14 @@
 //! Input: `{"q":[6], "qd":[6], "qdd":[6], "geometry":{"a1",…}, "masses":{"m1",…,"mT"},
 //! "inertia":{"I1":{"xx",…},…,"IT"}}`, or `"p":{"p1",…}` instead of masses and inertia.
 //! Output: `{"p":{…}, "M":[[6]×6], "C":[[6]×6], "c":[6] (= C q̇), "omega":[[3]×6], "epsilon":[[3]×6], "a_com":[[3]×6],
-//! "a_tool":[3]}`. Bad JSON or a missing key: a message naming it on stderr, exit code 2.
+//! "a_tool":[3], "Y":[[57]×6], "pg":{…}, "G":[6], "tau":[6]}`, and `"qdd":[6]` (forward
+//! dynamics) when the input has `"tau":[6]`. `"g0"` (default 9.80665) sets gravity. With
+//! `p` instead of masses, G, τ and q̈ need `"pg":{"pg1",…}` too and are left out without it.
+//! Bad JSON or a missing key: a message naming it on stderr, exit code 2.
 
-use dynamics_gen::{BaseParams, Geometry, InertiaTensor, InertialParams};
+use dynamics_gen::{
+    BaseParams, DynamicParams, Geometry, GravityParams, InertiaTensor, InertialParams,
+};
 use serde_json::{Map, Value, json};
 use std::io::Read;
 use std::process::ExitCode;
@@ -43,9 +48,34 @@ fn run(text: &str) -> Result<Value, String> {
     let qd = vec6(root, "qd")?;
     let qdd = vec6(root, "qdd")?;
     let g = geometry(object(root, "geometry", "")?)?;
-    let p = match root.get("p") {
-        Some(v) => base_params(v.as_object().ok_or("`p` must be an object {\"p1\": …}")?)?,
-        None => dynamics_gen::base_parameters(&g, &inertials(root)?),
+    let g0 = match root.get("g0") {
+        Some(v) => v.as_f64().ok_or("`g0` must be a number")?,
+        None => DynamicParams::STANDARD_GRAVITY,
+    };
+    // With masses and inertia everything is known; with `p` the gravity parameters come
+    // from `pg` if given, and without them the outputs that need G are left out.
+    let (p, pg) = match root.get("p") {
+        Some(v) => {
+            let p = base_params(v.as_object().ok_or("`p` must be an object {\"p1\": …}")?)?;
+            let pg = match root.get("pg") {
+                Some(v) => Some(gravity_params(
+                    v.as_object().ok_or("`pg` must be an object {\"pg1\": …}")?,
+                )?),
+                None => None,
+            };
+            (p, pg)
+        }
+        None => {
+            let ip = inertials(root)?;
+            (
+                dynamics_gen::base_parameters(&g, &ip),
+                Some(dynamics_gen::gravity_parameters(&g, &ip)),
+            )
+        }
+    };
+    let tau_in = match root.get("tau") {
+        Some(_) => Some(vec6(root, "tau")?),
+        None => None,
     };
     let m = dynamics_gen::mass_matrix(&q.into(), &p);
     let qd_v = nalgebra::Vector6::from(qd);
@@ -61,7 +91,7 @@ fn run(text: &str) -> Result<Value, String> {
     for (n, v) in BaseParams::NAMES.iter().zip(p.to_array()) {
         p_out.insert((*n).to_string(), json!(v));
     }
-    Ok(json!({
+    let mut out = json!({
         "p": p_out,
         "M": (0..6).map(|i| (0..6).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
         "C": (0..6).map(|i| (0..6).map(|j| c[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
@@ -70,7 +100,51 @@ fn run(text: &str) -> Result<Value, String> {
         "epsilon": rows(&k.epsilon),
         "a_com": rows(&k.a_com),
         "a_tool": [k.a_tool[0], k.a_tool[1], k.a_tool[2]],
-    }))
+    });
+    let y = dynamics_gen::regressor(&q.into(), &qd.into(), &qdd.into(), g0);
+    out["Y"] = json!(
+        (0..6)
+            .map(|i| (0..y.ncols()).map(|j| y[(i, j)]).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    );
+    if let Some(pg) = pg {
+        let params = DynamicParams {
+            base: p,
+            gravity: pg,
+            g0,
+        };
+        let mut pg_out = Map::new();
+        for (n, v) in GravityParams::NAMES.iter().zip(pg.to_array()) {
+            pg_out.insert((*n).to_string(), json!(v));
+        }
+        out["pg"] = Value::Object(pg_out);
+        out["G"] = json!(
+            dynamics_gen::gravity_torques(&q.into(), &params)
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        );
+        out["tau"] = json!(
+            dynamics_gen::inverse_dynamics(&q.into(), &qd.into(), &qdd.into(), &params)
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        );
+        if let Some(tau) = tau_in {
+            let qdd = dynamics_gen::forward_dynamics(&q.into(), &qd.into(), &tau.into(), &params)
+                .map_err(|e| e.to_string())?;
+            out["qdd"] = json!(qdd.iter().copied().collect::<Vec<_>>());
+        }
+    }
+    Ok(out)
+}
+
+fn gravity_params(o: &Map<String, Value>) -> Result<GravityParams, String> {
+    let mut a = [0.0; GravityParams::LEN];
+    for (slot, name) in a.iter_mut().zip(GravityParams::NAMES) {
+        *slot = number(o, name, "pg.")?;
+    }
+    Ok(GravityParams::from_array(a))
 }
 
 fn object<'a>(
