@@ -41,7 +41,7 @@ pub enum Node {
 }
 
 /// The arena.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Dag {
     nodes: Vec<Node>,
     index: HashMap<Node, NodeId>,
@@ -94,6 +94,16 @@ impl Dag {
     /// An input symbol.
     pub fn input(&mut self, id: InputId) -> NodeId {
         self.intern(Node::Input(id))
+    }
+
+    /// sin of an argument as it is (no angle-sum expansion).
+    pub fn sin_of(&mut self, a: NodeId) -> NodeId {
+        self.intern(Node::Sin(a))
+    }
+
+    /// cos of an argument as it is (no angle-sum expansion).
+    pub fn cos_of(&mut self, a: NodeId) -> NodeId {
+        self.intern(Node::Cos(a))
     }
 
     /// sin q_i or cos q_i as a leaf.

@@ -30,6 +30,7 @@ pub enum Param {
 }
 
 /// One field of the output struct.
+#[derive(Clone)]
 pub struct OutputValue {
     /// Field name in the struct (`m13`, `omega4`, `p26`).
     pub field: String,
@@ -42,6 +43,7 @@ pub struct OutputValue {
 }
 
 /// Everything needed to emit one function.
+#[derive(Clone)]
 pub struct FunctionPlan {
     /// Function name.
     pub name: String,

@@ -9,6 +9,7 @@
 pub mod dag;
 mod derived;
 pub mod emit;
+pub mod factor;
 pub mod lower;
 pub mod stats;
 
@@ -248,6 +249,17 @@ pub(crate) fn finish(
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
     let tree = stats::tree(dag, &roots);
+    // Factorise the sums of a copy, so that the caller's DAG stays canonical.
+    let mut dag = dag.clone();
+    let factored = factor::factorise(&mut dag, &roots);
+    let mut plan = plan.clone();
+    let mut it = factored.into_iter();
+    for o in &mut plan.outputs {
+        for n in &mut o.nodes {
+            *n = it.next().unwrap_or(*n);
+        }
+    }
+    let (dag, plan) = (&dag, &plan);
     let emitted = emit::emit(dag, plan);
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let body = emitted.tokens;

@@ -114,78 +114,79 @@ pub struct BaseParams {
 #[must_use]
 pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     let t0 = g.x_s2 * g.x_s2;
-    let t1 = ip.m2 * t0;
-    let t2 = g.a2 * g.a2;
-    let t3 = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t4 = t2 * t3;
-    let t5 = ip.m2 * g.y_s2 * g.y_s2;
-    let t6 = g.x_s3 * g.x_s3;
-    let t7 = ip.m3 * t6;
-    let t8 = g.x_ct * g.x_ct;
-    let t9 = ip.m_t * t8;
-    let t10 = 2.0 * ip.m_t * g.d7 * g.z_ct;
-    let t11 = ip.m_t * g.z_ct * g.z_ct;
-    let t12 = ip.m6 * g.z_s6 * g.z_s6;
-    let t13 = ip.m_t * g.d7 * g.d7;
-    let t14 = g.a3 * g.a3;
-    let t15 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t16 = t14 * t15;
-    let t17 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
-    let t18 = -ip.m_t * t8;
-    let t19 = g.y_ct * g.y_ct;
-    let t20 = ip.m_t * t19;
-    let t21 = -ip.i6.yy;
-    let t22 = -ip.i_t.yy;
-    let t23 = -ip.i5.yy;
-    let t24 = -ip.i6.zz;
-    let t25 = -ip.i_t.zz;
-    let t26 = ip.m4 * g.z_s4 * g.z_s4;
-    let t27 = ip.m3 * g.y_s3 * g.y_s3;
-    let t28 = 2.0 * ip.m4 * g.d4 * g.z_s4;
-    let t29 = g.d4 * g.d4 * t15;
-    let t30 = ip.m_t * g.d7 + ip.m6 * g.z_s6 + ip.m_t * g.z_ct;
+    let t1 = g.a2 * g.a2;
+    let t2 = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t3 = t1 * t2;
+    let t4 = g.y_s2 * g.y_s2;
+    let t5 = g.x_s3 * g.x_s3;
+    let t6 = g.x_ct * g.x_ct;
+    let t7 = g.z_ct * g.z_ct;
+    let t8 = ip.m6 * g.z_s6 * g.z_s6;
+    let t9 = g.a3 * g.a3;
+    let t10 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t11 = t9 * t10;
+    let t12 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
+    let t13 = g.y_ct * g.y_ct;
+    let t14 = -ip.i6.yy;
+    let t15 = -ip.i_t.yy;
+    let t16 = -ip.i5.yy;
+    let t17 = -ip.i6.zz;
+    let t18 = -ip.i_t.zz;
+    let t19 = ip.m4 * g.z_s4;
+    let t20 = g.y_s3 * g.y_s3;
+    let t21 = g.d4 * g.d4;
+    let t22 = g.d7 * (g.d7 + 2.0 * g.z_ct);
+    let t23 = ip.m_t * (t6 + t7 + t22);
+    let t24 = ip.m6 * g.z_s6 + ip.m_t * (g.d7 + g.z_ct);
+    let t25 = -g.d7 - g.z_ct;
+    let t26 = -t6;
+    let t27 = ip.m_t * (t13 + t26);
+    let t28 = g.a2 * t24;
+    let t29 = ip.m3 * g.x_s3 + g.a3 * t10;
+    let t30 = g.d4 * t10;
+    let t31 = ip.m3 * g.y_s3 + t19 + t30;
+    let t32 = ip.m4 * g.z_s4 * (g.z_s4 + 2.0 * g.d4);
+    let t33 = ip.m_t * (t6 + t13);
     // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:12
-    let p1 = ip.i2.xx - ip.i2.yy - ip.m2 * t0 - t2 * t3 + t5;
+    let p1 = ip.i2.xx - ip.i2.yy - t1 * t2 + ip.m2 * (t4 - t0);
     // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:13
-    let p2 = t4;
+    let p2 = t3;
     // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:14
     let p3 = 2.0 * ip.m2 * g.y_s2 * g.a1;
     // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:15
-    let p4 = ip.i2.yy + t1 + t4 + ip.i1.zz + ip.i3.yy + t7 + t9 + t10 + t11 + t12 + t13
-        + t16 + t17 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
+    let p4 = ip.i2.yy + ip.m2 * t0 + t3 + ip.i1.zz + ip.i3.yy + ip.m3 * t5 + t8 + t11
+        + t12 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t23;
     // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:20
     let p5 = ip.m_t * g.x_ct * g.a3;
     // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:21
     let p6 = ip.m_t * g.a3 * g.y_ct;
     // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:22
-    let p7 = ip.m_t * g.d7 * g.a3 + ip.m6 * g.z_s6 * g.a3 + ip.m_t * g.z_ct * g.a3;
+    let p7 = g.a3 * t24;
     // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:23
-    let p9 = t16;
+    let p9 = t11;
     // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:24
     let p10 = ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
     // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:25
-    let p11 = ip.i6.yz + ip.i_t.yz - ip.m_t * g.d7 * g.y_ct - ip.m_t * g.z_ct * g.y_ct;
+    let p11 = ip.i6.yz + ip.i_t.yz + ip.m_t * g.y_ct * t25;
     // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:26
-    let p12 = t18 + t20 + ip.i6.xx + t21 + ip.i_t.xx + t22;
+    let p12 = ip.i6.xx + t14 + ip.i_t.xx + t15 + t27;
     // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:27
-    let p13 = t10 + t11 + t12 + t13 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.m_t * t19
-        + t23 + t24 + t25;
+    let p13 = t8 + ip.i5.xx + ip.i6.yy + ip.i_t.yy + t16 + t17 + t18
+        + ip.m_t * (t7 + t22 - t13);
     // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:29
     let p14 = ip.i6.xy + ip.i_t.xy - ip.m_t * g.x_ct * g.y_ct;
     // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:30
-    let p15 = ip.i6.xz + ip.i_t.xz - ip.m_t * g.x_ct * g.d7 - ip.m_t * g.x_ct * g.z_ct;
+    let p15 = ip.i6.xz + ip.i_t.xz + ip.m_t * g.x_ct * t25;
     // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:31
     let p16 = g.a2 * ip.m_t * g.x_ct;
     // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:32
     let p17 = g.a2 * ip.m_t * g.y_ct;
     // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:33
-    let p18 = g.a2 * ip.m_t * g.d7 + g.a2 * ip.m6 * g.z_s6 + g.a2 * ip.m_t * g.z_ct;
+    let p18 = t28;
     // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:34
-    let p19 = g.a2 * ip.m4 * g.a3 + g.a2 * ip.m5 * g.a3 + g.a2 * ip.m6 * g.a3
-        + g.a2 * ip.m_t * g.a3 + g.a2 * ip.m3 * g.x_s3;
+    let p19 = g.a2 * t29;
     // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:35
-    let p20 = g.a2 * ip.m4 * g.d4 + g.a2 * ip.m5 * g.d4 + g.a2 * ip.m6 * g.d4
-        + g.a2 * ip.m_t * g.d4 + g.a2 * ip.m3 * g.y_s3 + g.a2 * ip.m4 * g.z_s4;
+    let p20 = g.a2 * t31;
     // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:36
     let p21 = ip.m_t * g.x_ct * g.d4;
     // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:37
@@ -195,44 +196,38 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:39
     let p24 = ip.m_t * g.a1 * g.y_ct;
     // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:40
-    let p25 = ip.m_t * g.d7 * g.d4 + ip.m6 * g.z_s6 * g.d4 + ip.m_t * g.z_ct * g.d4;
+    let p25 = g.d4 * t24;
     // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:41
-    let p26 = t17;
+    let p26 = t12;
     // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:42
-    let p27 = g.a3 * g.d4 * t15 + ip.m4 * g.a3 * g.z_s4 + ip.m3 * g.x_s3 * g.y_s3
-        - ip.i3.xy;
+    let p27 = ip.m3 * g.x_s3 * g.y_s3 - ip.i3.xy + g.a3 * (t19 + t30);
     // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:43
-    let p28 = 2.0 * g.a1
-        * (g.a2 * ip.m_t + g.a2 * ip.m6 + g.a2 * ip.m3 + g.a2 * ip.m4 + g.a2 * ip.m5
-            + ip.m2 * g.x_s2);
+    let p28 = 2.0 * g.a1 * (ip.m2 * g.x_s2 + g.a2 * t2);
     // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:44
-    let p29 = 2.0 * g.a1
-        * (ip.m_t * g.d4 + ip.m6 * g.d4 + ip.m4 * g.d4 + ip.m5 * g.d4 + ip.m3 * g.y_s3
-            + ip.m4 * g.z_s4);
+    let p29 = 2.0 * g.a1 * t31;
     // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:45
-    let p30 = t18 + t20 + ip.i6.xx + t21 + ip.i_t.xx + t22 + ip.i3.xx - ip.i3.yy
-        - ip.i5.xx + ip.i4.yy - ip.i4.zz + ip.i5.zz - ip.m3 * t6 + t26 + t27 + t28
-        - t14 * t15 + t29;
+    let p30 = ip.i6.xx + t14 + ip.i_t.xx + t15 + ip.i3.xx - ip.i3.yy - ip.i5.xx
+        + ip.i4.yy - ip.i4.zz + ip.i5.zz + t27 + ip.m3 * (t20 - t5) + t32
+        + t10 * (t21 - t9);
     // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:47
-    let p31 = 2.0 * g.a1
-        * (ip.m_t * g.a3 + ip.m6 * g.a3 + ip.m4 * g.a3 + ip.m3 * g.x_s3 + ip.m5 * g.a3);
+    let p31 = 2.0 * g.a1 * t29;
     // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:48
-    let p32 = g.a1 * t30;
+    let p32 = g.a1 * t24;
     // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:49
     let p33 = ip.m_t * g.x_ct * g.y_ct + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
     // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:50
-    let p34 = t10 + t11 + t12 + t13 + t18 + ip.i6.xx + ip.i_t.xx + t23 + t24 + t25
-        + ip.i4.yy + ip.i5.zz - ip.i4.xx;
+    let p34 = t8 + ip.i6.xx + ip.i_t.xx + t16 + t17 + t18 + ip.i4.yy + ip.i5.zz
+        - ip.i4.xx + ip.m_t * (t7 + t22 + t26);
     // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:52
-    let p35 = t9 + t10 + t11 + t12 + t13 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
+    let p35 = t8 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t23;
     // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:53
-    let p36 = t10 + t11 + t12 + t13 + t20 + ip.i6.xx + ip.i_t.xx + ip.i5.zz;
+    let p36 = t8 + ip.i6.xx + ip.i_t.xx + ip.i5.zz + ip.m_t * (t7 + t13 + t22);
     // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:54
-    let p37 = t9 + t20 + ip.i6.zz + ip.i_t.zz;
+    let p37 = ip.i6.zz + ip.i_t.zz + t33;
     // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:55
-    let p38 = g.a2 * t30;
+    let p38 = t28;
     // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:56
-    let p39 = t29;
+    let p39 = t21 * t10;
     // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:57
     let p40 = ip.i5.xy;
     // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:58
@@ -248,8 +243,8 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:63
     let p46 = ip.i2.yz;
     // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:64
-    let p47 = t7 + t9 + t16 + t20 + ip.i5.yy + ip.i6.zz + ip.i_t.zz + t26 + t27 + t28
-        + t29 + ip.i4.xx + ip.i3.zz;
+    let p47 = ip.i5.yy + ip.i6.zz + ip.i_t.zz + ip.i4.xx + ip.i3.zz + t32 + t33
+        + ip.m3 * (t5 + t20) + t10 * (t9 + t21);
     // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:66
     let p48 = ip.i4.xz - ip.i5.xy;
     // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:67
@@ -257,7 +252,7 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:68
     let p50 = ip.i4.xy + ip.i3.xz;
     // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:69
-    let p51 = t1 + t4 + t5 + ip.i2.zz;
+    let p51 = t3 + ip.i2.zz + ip.m2 * (t0 + t4);
     BaseParams {
         p1,
         p2,

@@ -30,751 +30,791 @@ pub fn bias_forces(
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5 * c6;
-    let t1 = c3 * c3;
-    let t2 = t1 * s4 * s6;
-    let t3 = s4 * c6;
-    let t4 = c4 * c5 * s6 + t3;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = c3 * c5 * c6;
-    let t8 = c6 * c6;
-    let t9 = 2.0 * t6 * c6 * s6;
-    let t10 = s6 * s6;
-    let t11 = -2.0 * c6 * s6;
-    let t12 = c3 * s3 * c4 * c6;
-    let t13 = s5 * s5;
-    let t14 = s2 * c3 * s5 * c6;
-    let t15 = s2 * s3 * c4 * c5 * c6;
-    let t16 = s2 * c3 * s5 * s6;
-    let t17 = s2 * s3 * c4 * c5 * s6;
-    let t18 = s2 * s3 * s4 * c6;
-    let t19 = c3 * s4 * s6;
-    let t20 = c3 * c4 * c5;
-    let t21 = c3 * c4 * c5 * c6;
-    let t22 = t1 * s5 * s6;
-    let t23 = c3 * s4 * c6;
-    let t24 = c3 * s5 * c6;
-    let t25 = s3 * c4 * c5 * c6;
-    let t26 = -s3 * c4 * c5 * c6;
-    let t27 = c3 * s5 * s6;
-    let t28 = s3 * c4 * c5 * s6;
-    let t29 = s3 * s3;
-    let t30 = -s3 * c4 * s5;
-    let t31 = c3 * c5 + t30;
-    let t32 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
-    let t33 = -c3 * c5;
-    let t34 = c3 * s4 * c5 * c6;
-    let t35 = c4 * c6;
-    let t36 = -c3 * c4 * c6;
-    let t37 = -s3 * s4 * s6;
-    let t38 = s3 * c4 * c6;
-    let t39 = s3 * c4 * s5 * c6;
-    let t40 = -s3 * c4 * c5 * s6;
-    let t41 = s3 * c4 * s6;
-    let t42 = s3 * s4 * c5 * c6;
-    let t43 = t41 + t42;
-    let t44 = s3 * s4 * c5 * s6;
-    let t45 = -s3 * s4 * c5 * s6;
-    let t46 = t38 + t45;
-    let t47 = -c3 * s5;
-    let t48 = t25 + t37;
-    let t49 = -c3 * s4 * s6;
-    let t50 = t21 + t49;
-    let t51 = c3 * c4 * c5 * s6;
-    let t52 = t23 + t51;
-    let t53 = -s4 * s6;
-    let t54 = t0 + t53;
-    let t55 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
-    let t56 = c3 * c4 * s5;
-    let t57 = s3 * s5;
-    let t58 = -s3 * s5 * s6;
-    let t59 = t23 + t51 + t58;
-    let t60 = -c3 * c4 * c5 * c6;
-    let t61 = -c3 * s4 * c5 * s6;
-    let t62 = c3 * c4 * c6 + t61;
-    let t63 = c3 * c4 * s6 + t34;
-    let t64 = -s4 * c5 * s6;
-    let t65 = t35 + t64;
-    let t66 = c4 * s6;
-    let t67 = s4 * c5 * c6 + t66;
-    let t68 = c2 * c3 + s2 * s3;
-    let t69 = s2 * c3 - c2 * s3;
-    let t70 = c2 * c3 * c5;
-    let t71 = c2 * s3 * c4 * c5 * s6;
-    let t72 = c2 * s3 * s4 * c6;
-    let t73 = s2 * c3 * s4 * c6;
-    let t74 = c2 * c3 * s5 * s6;
-    let t75 = s2 * c3 * c4 * c5 * s6;
-    let t76 = c2 * s3 * c4 * c5 * c6;
-    let t77 = c2 * c3 * s5 * c6;
-    let t78 = c2 * s3 * s4 * s6;
-    let t79 = s2 * c3 * s4 * s6;
-    let t80 = s2 * s3 * s5 * c6;
-    let t81 = -s2 * c3 * c4 * c5 * c6;
-    let t82 = s4 * s4;
-    let t83 = -c2 * c3 * s5 * c6;
-    let t84 = -c2 * s3 * c4 * c5 * c6;
-    let t85 = -c2 * s3 * c4 * s5;
-    let t86 = -2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * (t78 + t83 + t84)
-        + 2.0 * p.p17 * (t71 + t72 + t74) + 2.0 * p.p18 * (t70 + t85)
-        + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
-        + 2.0 * p.p49 * s2 * s2 - 2.0 * p.p49 * c2 * c2;
-    let t87 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
-    let t88 = p.p16 * t87;
-    let t89 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
-    let t90 = p.p18 * c2 * c4 * s5 + p.p16 * t89
-        - p.p17 * (c2 * c4 * c5 * s6 + c2 * s4 * c6);
-    let t91 = p.p18 * c2 * s4 * c5 - p.p16 * c2 * s4 * s5 * c6
-        + p.p17 * c2 * s4 * s5 * s6;
-    let t92 = p.p16 * t32 - p.p17 * (c2 * c4 * s6 + c2 * s4 * c5 * c6);
-    let t93 = s2 * s3 * c4 * s5 * c6;
-    let t94 = s2 * c3 * c5 * s6;
-    let t95 = -s2 * s3 * s5 * s6;
-    let t96 = -s2 * s3 * c5;
-    let t97 = -s2 * c3 * c4 * s5;
-    let t98 = -t1 * c4 * c5 * c6;
-    let t99 = -s3 * c5;
-    let t100 = -t1 * s4 * s5;
-    let t101 = p.p5
-        * (-4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6 + 2.0 * t29 * s5 * c6
-            - 2.0 * t1 * s5 * c6)
+    let t0 = 2.0 * c4 * c5 * c6;
+    let t1 = -2.0 * c4 * c5 * c6;
+    let t2 = c4 * c5 * c6;
+    let t3 = c3 * c3;
+    let t4 = c4 * c5 * s6;
+    let t5 = t4 + s4 * c6;
+    let t6 = c3 * c5;
+    let t7 = c4 * c4;
+    let t8 = c5 * c5;
+    let t9 = c6 * c6;
+    let t10 = 2.0 * c3 * c4 * c5;
+    let t11 = -t8;
+    let t12 = 2.0 * t8;
+    let t13 = s6 * s6;
+    let t14 = t9 - t13;
+    let t15 = s5 * s5;
+    let t16 = -t3;
+    let t17 = s3 * s4 * s6;
+    let t18 = c3 * s5;
+    let t19 = c3 * s5 * s6;
+    let t20 = s3 * c4 * c5;
+    let t21 = s3 * s3;
+    let t22 = -t21;
+    let t23 = t3 + t22;
+    let t24 = t6 - s3 * c4 * s5;
+    let t25 = -t15;
+    let t26 = t8 + t25;
+    let t27 = 4.0 * t8;
+    let t28 = s3 * c5;
+    let t29 = 2.0 * p.p42;
+    let t30 = -c3;
+    let t31 = -c3 * c5;
+    let t32 = -c3 * s5;
+    let t33 = t20 + t32 + 2.0 * c3 * t7 * s5;
+    let t34 = 2.0 * s3 * c5 * s5;
+    let t35 = c3 * s4 * s5 * c6;
+    let t36 = -s4 * s6;
+    let t37 = t2 + t36;
+    let t38 = -c3 * c4 * s5;
+    let t39 = c3 * c4 * s5;
+    let t40 = t28 + t39;
+    let t41 = s3 * s5;
+    let t42 = -s3 * s5 * s6;
+    let t43 = -c3 * s4 * c5 * s6;
+    let t44 = -s4 * c5 * s6;
+    let t45 = c4 * c6 + t44;
+    let t46 = s4 * c5 * c6 + c4 * s6;
+    let t47 = c2 * c3 + s2 * s3;
+    let t48 = s2 * c3 - c2 * s3;
+    let t49 = -s3;
+    let t50 = -c4 * c5 * c6;
+    let t51 = s4 * s6 + t50;
+    let t52 = s4 * s4;
+    let t53 = -s4 * c6;
+    let t54 = -c4 * c6;
+    let t55 = s4 * c5 * s6 + t54;
+    let t56 = p.p11 * c6;
+    let t57 = p.p6 * c6;
+    let t58 = -p.p33 * s5;
+    let t59 = p.p15 * s6;
+    let t60 = c2 * s3 - s2 * c3;
+    let t61 = -2.0 * c3 * s3 * c5;
+    let t62 = -s3 * c5;
+    let t63 = t38 + t62;
+    let t64 = -s3 * s4 * c6;
+    let t65 = p.p41 * t24;
+    let t66 = -p.p37 * t24;
+    let t67 = -s2 * s3 - c2 * c3;
+    let t68 = -p.p38 * s4 * s5 * t67;
+    let t69 = -s4 * c5 * c6;
+    let t70 = -c4 * s6;
+    let t71 = t69 + t70;
+    let t72 = p.p23 * t71;
+    let t73 = -p.p24 * t45;
+    let t74 = -c3 * s4 * s5 * c6;
+    let t75 = c3 * s4 * s5 * s6;
+    let t76 = -c4 * c5 * s6;
+    let t77 = t53 + t76;
+    let t78 = p.p37 * c3 * s4 * s5;
+    let t79 = -p.p21 * t37;
+    let t80 = p.p22 * t5;
+    let t81 = p.p33 * c4 * c5;
+    let t82 = p.p11 * t77;
+    let t83 = p.p15 * t37;
+    let t84 = p.p37 * c4 * s5;
+    let t85 = t32 - s3 * c4 * c5;
+    let t86 = -2.0 * t15;
+    let t87 = -2.0 * s3 * c5 * s5;
+    let t88 = -s3 * t8;
+    let t89 = -s3 * s5;
+    let t90 = c3 * c4 * c5 + t89;
+    let t91 = -p.p37 * t90;
+    let t92 = p.p16 * s4 * s5 * c6 * t48;
+    let t93 = t11 + t15;
+    let t94 = -p.p33 * c5;
+    let t95 = -p.p37 * s5;
+    let t96 = 2.0 * c4 * c5 * s6;
+    let t97 = p.p15 * c6 - p.p11 * s6;
+    let t98 = s3 * c4 * s5 + t31;
+    let t99 = t41 - c3 * c4 * c5;
+    let t100 = qd2 * qd2;
+    let t101 = qd3 * qd3;
+    let t102 = t18 + t20;
+    let t103 = s3 * s4 * c6 + s6 * t102;
+    let t104 = c2
+        * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
+            - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
+        + 2.0 * p.p16 * c2 * (t17 + c6 * t85) + 2.0 * p.p17 * c2 * t103
+        + 2.0 * p.p18 * c2 * t24;
+    let t105 = -2.0 * t3;
+    let t106 = 2.0 * t21 + t105;
+    let t107 = s5 * t106;
+    let t108 = -2.0 * c3 * s3 * c4 * s5 + c5 * t23;
+    let t109 = 2.0 * c3 * s3 * c4 * s5;
+    let t110 = t16 + t21;
+    let t111 = -2.0 * t8;
+    let t112 = -2.0 + t111;
+    let t113 = c3 * (4.0 + t111 + t7 * t112);
+    let t114 = -2.0 * s3 * s5;
+    let t115 = 4.0 * c3 * c4 * c5;
+    let t116 = t114 + t115;
+    let t117 = -2.0 * c3 * s3 * c4 * c5;
+    let t118 = 4.0 + t27;
+    let t119 = -4.0 * s3 * c4 * c5 * s5;
+    let t120 = 8.0 * c3 * c4 * c5;
+    let t121 = -4.0 * s3 * s5;
+    let t122 = t120 + t121;
+    let t123 = t117 + s5 * t110;
+    let t124 = c3 * s4 * s6 + c6 * t99;
+    let t125 = s6 * t90;
+    let t126 = c3 * s4 * c6 + t125;
+    let t127 = 2.0 * c3 * s3 * s5;
+    let t128 = 2.0 * p.p34 * c4;
+    let t129 = 2.0 * p.p32 * t63
+        + s3
+            * (c4 * (c3 * (t128 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
+                + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2 - p.p29
+                - 2.0 * p.p30 * c3)
+        + c3
+            * (2.0 * p.p19 * s2 + p.p31
+                + c3 * (2.0 * p.p27 + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4))
+        + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t107 - 4.0 * c3 * s3 * c4 * c5))
         + 2.0 * p.p6
-            * (t22 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
-                - t29 * s5 * s6)
-        + 2.0 * p.p7 * (t1 * c5 - 2.0 * c3 * s3 * c4 * s5 - t29 * c5)
+            * (2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t23))
+        + 2.0 * p.p7 * t108
         + 2.0 * p.p11
-            * (-t29 * c4 * s6 + t1 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-                + 2.0 * c3 * s3 * c5 * s5 * s6 + 2.0 * c3 * s3 * t5 * c5 * s5 * s6
-                + 2.0 * t29 * c4 * t6 * s6 - 2.0 * t1 * c4 * t6 * s6 + t29 * s4 * c5 * c6
-                - t1 * s4 * c5 * c6)
-        + p.p12
-            * (-2.0 * c3 * s3 * t5 * t6 * t8 + 4.0 * c3 * s3 * t8
-                - 2.0 * c3 * s3 * t6 * t8 - 2.0 * c3 * s3 * t5 * t8
-                + 2.0 * t29 * c4 * c5 * s5 * t8 - 2.0 * t1 * c4 * c5 * s5 * t8
-                - 2.0 * t29 * s4 * s5 * c6 * s6 + 2.0 * t1 * s4 * s5 * c6 * s6
-                + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6)
+            * (c4
+                * (s6 * (t3 + t22 + c5 * (c5 * t106 + t109))
+                    + 2.0 * c3 * s3 * s4 * s5 * c6)
+                + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t110))
+        + p.p12 * c6
+            * (s3 * (c6 * (t113 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t116)
+                + t3 * s5 * (2.0 * s4 * s6 + t1))
+        + p.p13 * c5 * (t61 + c4 * (t107 + t117))
+        + p.p14 * c6
+            * (s3 * (s6 * (c3 * (t27 - 8.0 + t7 * t118) + t119) + s4 * c6 * t122)
+                + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
+        + 2.0 * p.p15
+            * (c4 * (c6 * (s5 * t123 + t8 * t23) + 2.0 * c3 * s3 * s4 * s5 * s6)
+                + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t110))
+        + 2.0 * p.p16 * s2 * t124 + 2.0 * p.p17 * s2 * t126 + 2.0 * p.p18 * s2 * t63
+        + 2.0 * p.p21 * (c6 * (c4 * c5 * t110 + t127) + s4 * s6 * t23)
+        + 2.0 * p.p22 * (s6 * (c4 * c5 * t23 - 2.0 * c3 * s3 * s5) + s4 * c6 * t23)
+        + 2.0 * p.p23 * t124 + 2.0 * p.p24 * t126 + 2.0 * p.p25 * (t61 + c4 * s5 * t110)
+        - 2.0 * p.p33 * s4 * t123
+        + p.p40 * c5
+            * (c4 * (c5 * (4.0 * t21 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
+                + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t108;
+    let t130 = 2.0 + t105;
+    let t131 = -1.0 + t3;
+    let t132 = 1.0 + t16;
+    let t133 = 2.0 * c3 * c4 * s5;
+    let t134 = 2.0 * s3 * c5 + t133;
+    let t135 = t49 + c5 * t134;
+    let t136 = s6 * t135;
+    let t137 = 2.0 * s3 * s5;
+    let t138 = -2.0 * c3 * c4 * c5;
+    let t139 = t137 + t138;
+    let t140 = -4.0 * c3 * c4 * c5;
+    let t141 = t41 + t138;
+    let t142 = t88 + s5 * t141;
+    let t143 = c4 * t40 - c3 * t52 * s5;
+    let t144 = s4
+        * (s3
+            * (2.0 * p.p48 * c3
+                + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
+            + t3 * (t128 + 2.0 * p.p42 * s4))
+        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
+        + p.p5 * (s4 * c5 * c6 * t130 + c4 * s6 * t130)
+        + 2.0 * p.p6 * (s4 * c5 * s6 * t131 + c4 * c6 * t132)
+        + 2.0 * p.p7 * s4 * s5 * t132
+        + 2.0 * p.p11 * c3 * (s4 * (t35 + t136) + c4 * c6 * t63)
+        + p.p12 * c3 * c6
+            * (s4 * (c6 * (t34 + c3 * c4 * t112) + 2.0 * c3 * s4 * c5 * s6)
+                + c4 * s6 * t139) + p.p13 * c3 * s4 * c5 * t139
+        + p.p14 * c3 * c6
+            * (s4
+                * (s6 * (c3 * c4 * t118 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
+                + c4 * c6 * (t140 + 4.0 * s3 * s5))
+        + 2.0 * p.p15 * c3 * (s4 * (t75 + c6 * t142) + c4 * s6 * t63)
+        + 2.0 * p.p16 * s2 * s3 * t46 + 2.0 * p.p17 * s2 * s3 * t45
+        + 2.0 * p.p21 * c3 * s3 * t46 + 2.0 * p.p22 * c3 * s3 * t45
+        + 2.0 * p.p23 * s3 * t46 + 2.0 * p.p24 * s3 * t45
+        - 2.0 * p.p33 * c3 * (c4 * t90 - c3 * t52 * c5)
+        + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
+        + 2.0 * p.p41 * c3 * t143;
+    let t145 = t7 * t93;
+    let t146 = 4.0 * s3 * c4 * c5 * s5;
+    let t147 = -2.0 * s3 * t8;
+    let t148 = t115 + t121;
+    let t149 = 4.0 * c3 * s4 * s5 * c6;
+    let t150 = t7 * t26;
+    let t151 = 2.0 * t15;
+    let t152 = t111 + t151;
+    let t153 = 2.0 * p.p32 * t85 + p.p5 * c6 * (t61 + c4 * s5 * t130)
+        + 2.0 * p.p6 * s6 * (c3 * s3 * c5 + c4 * s5 * t131)
+        + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t131)
+        + 2.0 * p.p11
+            * (s6 * (t8 + t25 + c3 * (c3 * (t11 + t15 + t145) + t146))
+                + c3 * s4 * c6 * t99)
+        + p.p12 * c6
+            * (c3
+                * (c4 * (c6 * (s5 * t139 + t147) + 2.0 * c3 * s4 * s5 * s6)
+                    + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
+                + 2.0 * c5 * s5 * c6)
         + p.p13
-            * (-2.0 * c3 * s3 * t5 * t6 - 2.0 * c3 * s3 * t6 + 2.0 * t29 * c4 * c5 * s5
-                - 2.0 * t1 * c4 * c5 * s5)
-        + p.p14
-            * (-4.0 * t29 * c4 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * c5 * s5 * c6 * s6
-                + 4.0 * c3 * s3 * t5 * t6 * c6 * s6 + 4.0 * c3 * s3 * t5 * c6 * s6
-                + 4.0 * c3 * s3 * t6 * c6 * s6 + 8.0 * c3 * s3 * c4 * s4 * c5 * t8
-                - 4.0 * t29 * s4 * s5 * t8 + 4.0 * t1 * s4 * s5 * t8
-                - 8.0 * c3 * s3 * c6 * s6)
+            * (-2.0 * c3 * s3 * c4 * t8
+                + s5 * (t109 + c5 * (2.0 + t3 * (-2.0 - 2.0 * t7))))
+        + p.p14 * c6
+            * (c3
+                * (c4 * (s6 * (s5 * t148 + 4.0 * s3 * t8) + t149)
+                    + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
+                - 4.0 * c5 * s5 * s6)
         + 2.0 * p.p15
-            * (-2.0 * c3 * s3 * t5 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
-                + t29 * s4 * c5 * s6 - t1 * s4 * c5 * s6
-                + 2.0 * c3 * s3 * c4 * s4 * s5 * s6 - t29 * c4 * t6 * c6
-                + t1 * c4 * t6 * c6 + t29 * c4 * t13 * c6 - t1 * c4 * t13 * c6)
-        + 2.0 * p.p16 * (t79 + t80 + t81) + 2.0 * p.p17 * (t73 + t75 + t95)
-        + 2.0 * p.p18 * (t96 + t97) + 2.0 * p.p19 * s2 * c3 - 2.0 * p.p20 * s2 * s3
-        + 2.0 * p.p21
-            * (t2 + 2.0 * c3 * s3 * s5 * c6 - t29 * s4 * s6 + t29 * c4 * c5 * c6 + t98)
-        + 2.0 * p.p22
-            * (t1 * c4 * c5 * s6 + t1 * s4 * c6 - t29 * c4 * c5 * s6
-                - 2.0 * c3 * s3 * s5 * s6 - t29 * s4 * c6)
-        + 2.0 * p.p23 * (t19 + s3 * s5 * c6 + t60) + 2.0 * p.p24 * t59
-        + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t29 * c4 * s5 - t1 * c4 * s5)
-        - 2.0 * p.p27 * t29 + 2.0 * p.p27 * t1 - p.p29 * s3 - 2.0 * p.p30 * c3 * s3
-        + p.p31 * c3 + 2.0 * p.p32 * (-c3 * c4 * s5 + t99)
-        - 2.0 * p.p33 * (-2.0 * c3 * s3 * c4 * s4 * c5 + t29 * s4 * s5 + t100)
-        + 2.0 * p.p34 * c3 * s3 * t5
+            * (c6 * (t11 + t15 + c3 * (t119 + c3 * (t8 + t25 + t150)))
+                + c3 * s4 * s6 * t99) + 2.0 * p.p16 * s2 * c6 * t98
+        + 2.0 * p.p17 * s2 * s6 * t24 + 2.0 * p.p18 * s2 * t85
+        + 2.0 * p.p21 * c3 * c6 * t98 + 2.0 * p.p22 * c3 * s6 * t24
+        + 2.0 * p.p23 * c6 * t98 + 2.0 * p.p24 * s6 * t24 + 2.0 * p.p25 * c3 * t85
+        - 2.0 * p.p33 * c3 * s4 * t63
         + p.p40
-            * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t5 * c5 * s5
-                + 4.0 * t29 * c4 * t6 - 4.0 * t1 * c4 * t6)
-        + 2.0 * p.p41 * (-t29 * s4 * c5 + t1 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5)
-        + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t29 * s4
-        + 2.0 * p.p43 * t1 * s4 + 2.0 * p.p48 * t29 * c4 - 2.0 * p.p48 * t1 * c4;
-    let t102 = -s3 * s5 * c6;
-    let t103 = c3 * c4 * s5 * c6 * s6;
-    let t104 = 2.0 * c3 * c4 * s5 * t8;
-    let t105 = -c3 * c4 * c5 * s6;
-    let t106 = -s3 * s4 * c5 * c6;
-    let t107 = -s3 * s4 * c6;
-    let t108 = t40 + t107;
-    let t109 = p.p5 * t50 - p.p6 * t52 + p.p7 * c3 * c4 * s5
-        + p.p11 * (t41 + t106 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t6 * s6)
-        + p.p12
-            * (-s3 * c4 * c5 * s5 * t8 - c3 * t8 + c3 * t6 * t8 + s3 * s4 * s5 * c6 * s6)
-        + p.p13 * (c3 * t6 - s3 * c4 * c5 * s5)
-        + 2.0 * p.p14
-            * (c3 * c6 * s6 + s3 * s4 * s5 * t8 - c3 * t6 * c6 * s6
-                + s3 * c4 * c5 * s5 * c6 * s6)
-        + p.p15
-            * (t45 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t6 * c6 - s3 * c4 * t13 * c6)
-        + p.p21 * (s3 * s4 * s6 + t26) - p.p22 * t108 - p.p25 * s3 * c4 * s5
-        + p.p33 * s3 * s4 * s5 - p.p48 * s3 * c4 - p.p35 * c3
-        + 2.0 * p.p40 * (-s3 * c4 * t6 - c3 * c5 * s5) + p.p41 * s3 * s4 * c5
-        + p.p43 * s3 * s4;
-    let t110 = s3 * c4 * c5 * c6 * s6;
-    let t111 = 2.0 * s3 * c4 * c5 * t8;
-    let t112 = s3 * c4 * s5 * s6;
-    let t113 = c3 * c5 * s6;
-    let t114 = p.p6 * c3 * s4 * s5 * s6 - p.p5 * c3 * s4 * s5 * c6 + p.p7 * c3 * s4 * c5
-        - p.p11 * (t7 - s3 * c4 * s5 * c6)
-        + p.p12 * (c3 * s5 * c6 * s6 + t110 + s3 * s4 * t8)
-        + p.p14 * (2.0 * c3 * s5 * t8 - 2.0 * s3 * s4 * c6 * s6 + t111)
-        + p.p15 * (t112 - c3 * c5 * s6) + p.p21 * s3 * s4 * s5 * c6
-        - p.p22 * s3 * s4 * s5 * s6 - p.p25 * s3 * s4 * c5 + p.p33 * c3 * s5
-        + p.p33 * s3 * c4 * c5 - p.p36 * s3 * s4 + p.p41 * t31;
-    let t115 = -c3 * s5 * s6;
-    let t116 = t24 + t25 + t37;
-    let t117 = -s3 * c4 * s6;
-    let t118 = t106 + t117;
-    let t119 = p.p5 * t62 - p.p6 * t63 + p.p11 * (t40 + t107 + t115) + p.p15 * t116
-        + p.p21 * (t44 - s3 * c4 * c6) - p.p22 * t118 - p.p37 * t31;
-    let t120 = p.p16 * (t76 + t77 - c2 * s3 * s4 * s6 + t79 + t80 + t81);
-    let t121 = -c2 * c3 * s5 * s6;
-    let t122 = -c2 * s3 * c4 * c5 * s6;
-    let t123 = p.p17 * (t73 + t75 + t95 + t121 + t122 - c2 * s3 * s4 * c6);
-    let t124 = p.p18 * (c2 * s3 * c4 * s5 + t96 + t97 - c2 * c3 * c5);
-    let t125 = -s2 * s3 - c2 * c3;
-    let t126 = p.p17 * (s4 * c5 * s6 * t125 - c4 * c6 * t125)
-        - p.p16 * (c4 * s6 * t125 + s4 * c5 * c6 * t125) - p.p38 * s4 * s5 * t125;
-    let t127 = -s2 * c3 * c5 * c6;
-    let t128 = -s2 * s3 * c4 * s5 * s6;
-    let t129 = -s2 * s3 * c4 * c5;
-    let t130 = -s2 * c3 * s5;
-    let t131 = -s2 * s3 * s4 * s6;
-    let t132 = -c3 * s3 * s4 * s6;
-    let t133 = s2 * s3 * c4 * s6;
-    let t134 = s2 * s3 * s4 * c5 * c6;
-    let t135 = -s2 * s3 * s4 * c5 * s6;
-    let t136 = s2 * s3 * c4 * c6;
-    let t137 = p.p5
-        * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t1 * s4 * c5 * c6
-            - 2.0 * t1 * c4 * s6)
-        + 2.0 * p.p6 * (t35 + t64 + t1 * s4 * c5 * s6 - t1 * c4 * c6)
-        + 2.0 * p.p7 * (t100 + s4 * s5)
+            * (t12 + t86
+                + c3 * (c3 * (t111 + t151 + t7 * t152) + 8.0 * s3 * c4 * c5 * s5))
+        + 2.0 * p.p41 * c3 * s4 * t90;
+    let t154 = -2.0 * s3 * c5;
+    let t155 = -2.0 + t12;
+    let t156 = 2.0 + t12;
+    let t157 = t13 * (2.0 + t111);
+    let t158 = t9 * t155;
+    let t159 = -s3 * s4 * s6 + c6 * t102;
+    let t160 = p.p5 * (s6 * (t127 + c4 * c5 * t130) + s4 * c6 * t130)
+        + 2.0 * p.p6 * (c6 * (c3 * s3 * s5 + c4 * c5 * t132) + s4 * s6 * t131)
         + 2.0 * p.p11
-            * (-c3 * s3 * c4 * c5 * c6 + t132 + t1 * t82 * s5 * c6 - t1 * t5 * s5 * c6
-                + 2.0 * t1 * c4 * s4 * c5 * s5 * s6 + 2.0 * c3 * s3 * s4 * t6 * s6)
+            * (c5 * s5 * c6
+                + c3
+                    * (c4 * (t75 + c6 * (s3 + c5 * (t38 + t154)))
+                        + c5 * (t17 - c3 * s5 * c6)))
         + p.p12
-            * (-2.0 * t1 * c4 * s4 * t6 * t8 - 2.0 * t1 * c4 * s4 * t8
-                + 2.0 * c3 * s3 * s4 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-                + 2.0 * t1 * t82 * c5 * c6 * s6 - 2.0 * t1 * t5 * c5 * c6 * s6)
-        + p.p13 * (-2.0 * t1 * c4 * s4 * t6 + 2.0 * c3 * s3 * s4 * c5 * s5)
+            * (s6
+                * (c6 * (-2.0 + t12 + c3 * (t113 + t146)) + c3 * s4 * s6 * (t10 + t114))
+                + c3 * s4 * t9 * t139)
         + p.p14
-            * (-4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-                + 4.0 * t1 * c4 * s4 * t6 * c6 * s6 + 4.0 * t1 * c4 * s4 * c6 * s6
-                + 4.0 * t1 * t82 * c5 * t8 - 4.0 * t1 * t5 * c5 * t8
-                + 4.0 * c3 * s3 * c4 * s5 * t8)
+            * (c3
+                * (c3
+                    * (c4 * (c4 * (t13 * t156 + t9 * t112) + 8.0 * s4 * c5 * c6 * s6)
+                        + t13 * (t12 - 4.0) + t9 * (4.0 + t111))
+                    + s3 * s5 * (c4 * c5 * (4.0 * t9 - 4.0 * t13) - 8.0 * s4 * c6 * s6))
+                + t157 + t158)
         + 2.0 * p.p15
-            * (-2.0 * t1 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
-                + t1 * t82 * s5 * s6 - t1 * t5 * s5 * s6 - c3 * s3 * s4 * t6 * c6
-                + c3 * s3 * s4 * t13 * c6) + 2.0 * p.p16 * (t133 + t134)
-        + 2.0 * p.p17 * (t135 + t136) + 2.0 * p.p18 * s2 * s3 * s4 * s5
-        + 2.0 * p.p21 * (c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6)
-        + 2.0 * p.p22 * (-c3 * s3 * s4 * c5 * s6 + t12) + 2.0 * p.p23 * t43
-        + 2.0 * p.p24 * t46 + 2.0 * p.p25 * c3 * s3 * s4 * s5
-        + 2.0 * p.p32 * s3 * s4 * s5
-        - 2.0 * p.p33 * (t1 * t5 * c5 - c3 * s3 * c4 * s5 - t1 * t82 * c5)
-        + 2.0 * p.p34 * t1 * c4 * s4
-        + p.p40 * (4.0 * t1 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t6)
-        + 2.0 * p.p41 * (c3 * s3 * c4 * c5 - t1 * t82 * s5 + t1 * t5 * s5)
-        + 2.0 * p.p42 * t1 * t82 - 2.0 * p.p42 * t1 * t5 + 2.0 * p.p43 * c3 * s3 * c4
-        + 2.0 * p.p48 * c3 * s3 * s4;
-    let t138 = -p.p16 * t89 - p.p17 * (-c2 * s4 * c6 - c2 * c4 * c5 * s6)
-        - p.p18 * c2 * c4 * s5;
-    let t139 = p.p6 * t52 + p.p22 * t108 + p.p25 * s3 * c4 * s5 + p.p48 * s3 * c4
-        + p.p5 * (t19 + t60) - p.p7 * c3 * c4 * s5
-        + p.p11
-            * (t42 + t117 + 2.0 * s3 * c4 * t6 * s6 + 4.0 * c3 * c4 * s4 * s5 * c6
-                - 2.0 * c3 * t82 * c5 * s5 * s6 + 2.0 * c3 * t5 * c5 * s5 * s6)
-        + p.p12
-            * (s3 * c4 * c5 * s5 * t8 - s3 * s4 * s5 * c6 * s6
-                + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t82 * t8 - c3 * t5 * t8
-                + c3 * t82 * t6 * t8 - c3 * t5 * t6 * t8)
-        + p.p13 * (s3 * c4 * c5 * s5 + c3 * t82 * t6 - c3 * t5 * t6)
-        + p.p14
-            * (8.0 * c3 * c4 * s4 * c5 * t8 - 2.0 * s3 * s4 * s5 * t8
-                - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t82 * t6 * c6 * s6
-                + 2.0 * c3 * t5 * t6 * c6 * s6 - 2.0 * c3 * t82 * c6 * s6
-                + 2.0 * c3 * t5 * c6 * s6)
-        + p.p15
-            * (t38 + t44 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t6 * c6
-                + 2.0 * c3 * t82 * c5 * s5 * c6 - 2.0 * c3 * t5 * c5 * s5 * c6)
-        + p.p21 * t48 - p.p33 * s3 * s4 * s5 - p.p34 * c3 * t82 + p.p34 * c3 * t5
-        + 2.0 * p.p40 * (s3 * c4 * t6 - c3 * t82 * c5 * s5 + c3 * t5 * c5 * s5)
-        + p.p41 * (-s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5) + 4.0 * p.p42 * c3 * c4 * s4
-        - p.p43 * s3 * s4 + 4.0 * p.p33 * c3 * c4 * s4 * c5;
-    let t140 = p.p5 * t118;
-    let t141 = -p.p6 * t46;
-    let t142 = -p.p7 * s3 * s4 * s5;
-    let t143 = -p.p18 * s2 * s4 * s5;
-    let t144 = -p.p17 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
-    let t145 = p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
-    let t146 = -p.p22 * t62;
-    let t147 = -s4 * c5 * c6;
-    let t148 = t147 - c4 * s6;
-    let t149 = p.p23 * t148;
-    let t150 = -p.p24 * t65;
-    let t151 = -p.p25 * c3 * s4 * s5;
-    let t152 = -p.p32 * s4 * s5;
-    let t153 = p.p6 * s3 * c4 * s5 * s6;
-    let t154 = -p.p5 * s3 * c4 * s5 * c6;
-    let t155 = p.p7 * s3 * c4 * c5;
-    let t156 = p.p18 * s2 * c4 * c5;
-    let t157 = -p.p21 * c3 * c4 * s5 * c6;
-    let t158 = -p.p16 * s2 * c4 * s5 * c6;
-    let t159 = p.p17 * s2 * c4 * s5 * s6;
-    let t160 = p.p22 * c3 * c4 * s5 * s6;
-    let t161 = -p.p23 * c4 * s5 * c6;
-    let t162 = p.p24 * c4 * s5 * s6;
-    let t163 = p.p25 * c3 * c4 * c5;
-    let t164 = p.p32 * c4 * c5;
-    let t165 = t153 + t154 + t155 + p.p11 * c3 * s4 * s5 * c6
-        + p.p12 * (c3 * s4 * c5 * c6 * s6 - c3 * c4 * t8)
-        + p.p14 * (2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t8)
-        + p.p15 * c3 * s4 * s5 * s6 + t156 + t157 + t158 + t159 + t160 + t161 + t162
-        + t163 + t164 + p.p33 * c3 * s4 * c5 + p.p36 * c3 * c4 - p.p41 * c3 * s4 * s5;
-    let t166 = p.p5 * t108;
-    let t167 = -p.p6 * t48;
-    let t168 = p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6);
-    let t169 = -p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6);
-    let t170 = p.p21 * (t105 - c3 * s4 * c6);
-    let t171 = -p.p22 * t50;
-    let t172 = -c4 * c5 * s6;
-    let t173 = -s4 * c6 + t172;
-    let t174 = p.p23 * t173;
-    let t175 = -p.p24 * t54;
-    let t176 = t166 + t167 + p.p11 * t62 + p.p15 * t63 + t168 + t169 + t170 + t171 + t174
-        + t175 + p.p37 * c3 * s4 * s5;
-    let t177 = p.p16 * (t133 + t134 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6)
-        + p.p17 * (t135 + t136 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6)
-        + p.p18 * (s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5);
-    let t178 = p.p16 * (-c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6)
-        + p.p17 * (c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6)
-        + p.p18 * (-s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5);
-    let t179 = p.p16
-        * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
-            + s2 * c3 * s4 * c5 * s6)
-        + p.p17
-            * (-c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
-                + s2 * c3 * s4 * c5 * c6);
-    let t180 = 2.0 * p.p5 * t67 + 2.0 * p.p6 * t65 + 2.0 * p.p7 * s4 * s5
-        + 2.0 * p.p11 * (-2.0 * c4 * s4 * c5 * s5 * s6 - t82 * s5 * c6 + t5 * s5 * c6)
-        + p.p12
-            * (-2.0 * t82 * c5 * c6 * s6 + 2.0 * t5 * c5 * c6 * s6
-                + 2.0 * c4 * s4 * t6 * t8 + 2.0 * c4 * s4 * t8) - 2.0 * p.p34 * c4 * s4
-        + 2.0 * p.p13 * c4 * s4 * t6
+            * (c5 * s5 * s6
+                + c3 * (c4 * (t74 + s6 * (t88 + s5 * t99)) + c5 * (t64 - c3 * s5 * s6)))
+        + 2.0 * p.p16 * s2 * t103 + 2.0 * p.p17 * s2 * t159 + 2.0 * p.p21 * c3 * t103
+        + 2.0 * p.p22 * c3 * t159 + 2.0 * p.p23 * t103 + 2.0 * p.p24 * t159;
+    let t161 = p.p16 * s2 * t71;
+    let t162 = -p.p17 * c2 * t77;
+    let t163 = s5 * (p.p16 * c6 - p.p17 * s6);
+    let t164 = t163 - p.p18 * c5;
+    let t165 = c2 * s4 * t164;
+    let t166 = -p.p17 * c2 * t71;
+    let t167 = -2.0 * s3 * c4 * s5;
+    let t168 = 2.0 * s3 * c4 * s5;
+    let t169 = t89 + c4 * (t31 + t168);
+    let t170 = 1.0 + t8;
+    let t171 = -2.0 * c3 * s4 * s5 * s6;
+    let t172 = 2.0 * p.p33 * c5;
+    let t173 = p.p48 + p.p25 * s5;
+    let t174 = c4 * (t136 + t149) + s4 * c5 * (s3 * c6 + t171);
+    let t175 = -1.0 + t11;
+    let t176 = c6 * (s3 * c4 * c5 * s5 + c3 * (t52 * t170 + t7 * t175))
+        + s4 * s6 * (t89 + t115);
+    let t177 = c3 * t52 * c5 + c4 * t99;
+    let t178 = s6 * (c3 * (t52 * t112 + t7 * t156) - 2.0 * s3 * c4 * c5 * s5)
+        + s4 * c6 * (t114 + t120);
+    let t179 = -2.0 * c3 * c4 * s5;
+    let t180 = c5 * (t154 + t179);
+    let t181 = 2.0 * c3 * s4 * s5 * c6;
+    let t182 = c4 * (c6 * (s3 + t180) + 4.0 * c3 * s4 * s5 * s6)
+        + s4 * c5 * (s3 * s6 + t181);
+    let t183 = t62 - 4.0 * c3 * c4 * s5;
+    let t184 = c3 * (p.p34 * c4 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
+        + s3 * t173;
+    let t185 = c4 * t184;
+    let t186 = -p.p43;
+    let t187 = s3 * (t58 + t186) - p.p34 * c3 * s4;
+    let t188 = s4 * t187;
+    let t189 = p.p5 * c3 * t51;
+    let t190 = p.p11 * t174;
+    let t191 = p.p12 * c6 * t176;
+    let t192 = p.p13 * c5 * t177;
+    let t193 = p.p14 * c6 * t178;
+    let t194 = p.p15 * t182;
+    let t195 = p.p21 * s3 * t37;
+    let t196 = 2.0 * p.p40 * c5 * t143;
+    let t197 = p.p41 * s4 * t183;
+    let t198 = c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t12 + t86)))
+        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6);
+    let t199 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
+    let t200 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t199)) + s3 * c5 * t46;
+    let t201 = t10 + t89;
+    let t202 = s3 * t8 + s5 * t201;
+    let t203 = -2.0 * s4 * c5 * s6;
+    let t204 = s5
+        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
+            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t203);
+    let t205 = -2.0 * c4 * c5 * s6;
+    let t206 = c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t152 + t205))
+        + c5 * (c3 * s6 + 4.0 * s3 * s4 * s5 * c6);
+    let t207 = t87 + c3 * c4 * t26;
+    let t208 = t31 + c4 * t201;
+    let t209 = s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
+        + c5 * (p.p25 * s3 - p.p7 * c3);
+    let t210 = s4 * t209;
+    let t211 = p.p33 * t33;
+    let t212 = p.p11 * t198;
+    let t213 = p.p12 * c6 * t200;
+    let t214 = p.p13 * s4 * t202;
+    let t215 = p.p14 * c6 * t204;
+    let t216 = p.p15 * t206;
+    let t217 = 2.0 * p.p40 * s4 * t207;
+    let t218 = p.p41 * t208;
+    let t219 = s4 * c6 * t135 + s6 * (t32 + c4 * (t28 + t133));
+    let t220 = c4 * (s6 * (t42 + c3 * (t96 + s4 * c6 * t156)) + t9 * t141)
+        + c5 * (c3 * t9 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
+    let t221 = s4
+        * (c3 * c4 * (t13 * t112 + t9 * t156) + s3 * c5 * s5 * (2.0 * t13 - 2.0 * t9))
+        + c6 * s6 * (c4 * t122 - 4.0 * c3 * c5);
+    let t222 = s4 * s6 * t135 + c6 * (t18 + c4 * (t62 + t179));
+    let t223 = p.p5 * c3 * t55;
+    let t224 = p.p11 * t219;
+    let t225 = p.p12 * t220;
+    let t226 = p.p14 * t221;
+    let t227 = p.p15 * t222;
+    let t228 = p.p21 * s3 * t45;
+    let t229 = -p.p17 * c2 * t5;
+    let t230 = 1.0 + t111;
+    let t231 = -s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t230 - 2.0 * c3 * c5 * s5);
+    let t232 = s3 * s4 * s5 * s6 + c6 * (t30 + c5 * t24);
+    let t233 = s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t98);
+    let t234 = -s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t26 + 2.0 * c3 * c5 * s5);
+    let t235 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
+    let t236 = -p.p25 * s5;
+    let t237 = -p.p48;
+    let t238 = t235 + c4 * (t236 + t237);
+    let t239 = s3 * t238;
+    let t240 = p.p7 * c4 * s5 - p.p35;
+    let t241 = c3 * t240;
+    let t242 = p.p5 * c3 * t37;
+    let t243 = p.p11 * t231;
+    let t244 = p.p12 * c6 * t232;
+    let t245 = p.p13 * c5 * t24;
+    let t246 = 2.0 * p.p14 * c6 * t233;
+    let t247 = p.p15 * t234;
+    let t248 = p.p21 * s3 * t51;
+    let t249 = 2.0 * p.p40 * c5 * t85;
+    let t250 = t2 + s4 * s6 * t230;
+    let t251 = t4 + s4 * c6 * t26;
+    let t252 = -p.p13 * c5 - p.p25;
+    let t253 = -p.p7 * s3;
+    let t254 = -p.p18 * s2;
+    let t255 = -p.p32;
+    let t256 = -2.0 * p.p40 * t8;
+    let t257 = p.p5 * s3 * t71;
+    let t258 = -p.p6 * s3 * t45;
+    let t259 = -p.p17 * s2 * t45;
+    let t260 = p.p21 * c3 * t71;
+    let t261 = -p.p22 * c3 * t45;
+    let t262 = t74 + s6 * (t147 + s5 * (t137 + t140));
+    let t263 = t43 + c6 * t207;
+    let t264 = -c3 * s4 * c5 * c6 + s6 * (t34 + c3 * c4 * t93);
+    let t265 = -c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t8 + s5 * t116);
+    let t266 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
+    let t267 = s6 * t266 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
+    let t268 = s5 * t267;
+    let t269 = c5 * (p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3);
+    let t270 = t268 + t269;
+    let t271 = c4 * t270;
+    let t272 = t94 + p.p41 * s5;
+    let t273 = c3 * s4 * t272;
+    let t274 = p.p11 * t262;
+    let t275 = p.p12 * c6 * t263;
+    let t276 = p.p13 * t207;
+    let t277 = 2.0 * p.p14 * c6 * t264;
+    let t278 = p.p15 * t265;
+    let t279 = 2.0 * p.p40 * t142;
+    let t280 = -1.0 + t12;
+    let t281 = t43 + c6 * (t87 + c3 * c4 * t280);
+    let t282 = -c3 * s4 * s5 * t9 + s6 * (t75 + c6 * (t180 + 2.0 * s3));
+    let t283 = s6 * (t181 + s6 * (t49 + c5 * t40)) + t9 * (s3 + c5 * t63);
+    let t284 = c3 * s4 * c5 * c6 + s6 * t207;
+    let t285 = p.p11 * t281;
+    let t286 = p.p12 * t282;
+    let t287 = 2.0 * p.p14 * t283;
+    let t288 = p.p15 * t284;
+    let t289 = p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6);
+    let t290 = c2 * s4 * t289;
+    let t291 = c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
+    let t292 = s5 * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
+        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3;
+    let t293 = s4 * t292;
+    let t294 = p.p33 * t102;
+    let t295 = -p.p11 * c6 * t24;
+    let t296 = p.p12 * c6 * t103;
+    let t297 = p.p14 * c6 * t291;
+    let t298 = p.p15 * s6 * t98;
+    let t299 = p.p36 * c3 + t268 + t269;
+    let t300 = c4 * t299;
+    let t301 = -p.p41;
+    let t302 = t56 + t59 + t301;
+    let t303 = p.p33 * c5 + s5 * t302;
+    let t304 = c3 * s4 * t303;
+    let t305 = p.p12 * c3 * c6 * t55;
+    let t306 = p.p14 * c3 * c6 * t199;
+    let t307 = s6 * (2.0 * c3 * s4 * c6 + t125) + t9 * t99;
+    let t308 = 2.0 * c3 * s4 * t9 + s6 * (c6 * t148 - 2.0 * c3 * s4 * s6);
+    let t309 = p.p12 * t307;
+    let t310 = p.p14 * t308;
+    let t311 = p.p15 * c6 * t63;
+    let t312 = -p.p17 * c2 * t46;
+    let t313 = t64 + s6 * t85;
+    let t314 = p.p5 * c3 * t45;
+    let t315 = p.p11 * t313;
+    let t316 = p.p15 * t159;
+    let t317 = p.p21 * s3 * t55;
+    let t318 = p.p11 * c3 * t45;
+    let t319 = p.p15 * c3 * t46;
+    let t320 = p.p15 * c6 * t40;
+    let t321 = s2 * t99 + c2 * t102;
+    let t322 = s2 * t90 + c2 * t85;
+    let t323 = p.p16 * (s4 * s6 * t48 + c6 * t321);
+    let t324 = p.p17 * (s4 * c6 * t48 + s6 * t322);
+    let t325 = p.p18 * (s2 * t63 + c2 * t98);
+    let t326 = s2 * s3 * t46 + c2 * c3 * t46;
+    let t327 = s2 * s3 * t45 + c2 * c3 * t45;
+    let t328 = p.p16 * t326;
+    let t329 = p.p17 * t327;
+    let t330 = p.p18 * s4 * s5 * t47;
+    let t331 = p.p17 * t55 * t67;
+    let t332 = -p.p16 * t46 * t67;
+    let t333 = t163 - p.p38 * c5;
+    let t334 = s4 * t48 * t333;
+    let t335 = p.p17 * t46 * t48;
+    let t336 = -p.p16 * t45 * t48;
+    let t337 = p.p17 * s4 * s5 * s6 * t60;
+    let t338 = p.p18 * s4 * c5 * t60;
+    let t339 = s2 * c3 * t55 + c2 * s3 * t45;
+    let t340 = s2 * c3 * t46 + c2 * s3 * t71;
+    let t341 = p.p16 * t339;
+    let t342 = p.p17 * t340;
+    let t343 = s2 * t98 + c2 * t40;
+    let t344 = s2 * t24 + c2 * t63;
+    let t345 = s2 * t85 + c2 * t99;
+    let t346 = s2 * t102 + c2 * t90;
+    let t347 = c2 * t24 + s2 * t40;
+    let t348 = t203 + c4 * c6 * t156;
+    let t349 = 2.0 * p.p13 * c5;
+    let t350 = 2.0 * p.p5 * t46 + 2.0 * p.p6 * t45
+        + s4
+            * (s4 * (-2.0 * p.p33 * c5 + 2.0 * p.p41 * s5 - 2.0 * p.p42)
+                + c4 * (c5 * (t349 - 4.0 * p.p40 * s5) - 2.0 * p.p34) + 2.0 * p.p7 * s5)
+        + t7 * (t29 + t172 - 2.0 * p.p41 * s5)
+        + 2.0 * p.p11 * s5 * (t7 * c6 + s4 * (t53 + t205))
+        + p.p12 * c6 * (s4 * t348 + 2.0 * t7 * c5 * s6)
+        + 2.0 * p.p14 * c6
+            * (s4 * (c4 * s6 * t112 - 2.0 * s4 * c5 * c6) + 2.0 * t7 * c5 * c6)
+        + 2.0 * p.p15 * s5 * (s4 * (t0 + t36) + t7 * s6);
+    let t351 = t11 + t15 + t150;
+    let t352 = p.p21 * c6;
+    let t353 = -2.0 * p.p25 * s5
+        + c4
+            * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
+                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4))
+        + c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
+        + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t351)
+        + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
+        + p.p13 * c5 * s5 * (-2.0 + 2.0 * t7)
+        + 2.0 * p.p14 * s5 * c6 * (c4 * (t205 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
+        + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t8 + t25 + t145))
+        + 2.0 * p.p40 * t351;
+    let t354 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t37
+        + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
+        + 2.0 * p.p11 * s5 * (c4 * t37 - c5 * c6)
+        + p.p12 * (-2.0 * t8 * c6 * s6 + c4 * (s6 * t348 + 2.0 * s4 * c5 * t9))
         + 2.0 * p.p14
-            * (-2.0 * c4 * s4 * t6 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-                - 2.0 * t82 * c5 * t8 + 2.0 * t5 * c5 * t8)
-        + 2.0 * p.p15 * (-t82 * s5 * s6 + t5 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6)
-        - 2.0 * p.p33 * t82 * c5 + 2.0 * p.p33 * t5 * c5
-        - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t82 * s5
-        - 2.0 * p.p41 * t5 * s5 - 2.0 * p.p42 * t82 + 2.0 * p.p42 * t5;
-    let t181 = -p.p21 * t54;
-    let t182 = p.p22 * t4;
-    let t183 = -p.p25 * c4 * s5;
-    let t184 = c4 * c5 * c6 * s6;
-    let t185 = p.p21 * s4 * s5 * c6;
-    let t186 = -p.p22 * s4 * s5 * s6;
-    let t187 = -p.p25 * s4 * c5;
-    let t188 = p.p11 * c4 * s5 * c6 + p.p12 * (t184 + s4 * t8)
-        + 2.0 * p.p14 * (c4 * c5 * t8 - s4 * c6 * s6) + p.p15 * c4 * s5 * s6 + t185
-        + t186 + t187 + p.p33 * c4 * c5 - p.p36 * s4 - p.p41 * c4 * s5;
-    let t189 = -p.p21 * t65;
-    let t190 = p.p22 * t67;
-    let t191 = p.p11 * t173 + p.p15 * t54 + t189 + t190 + p.p37 * c4 * s5;
-    let t192 = -c4 * s5 * s6;
-    let t193 = p.p5
-        * (2.0 * c4 * s5 * c6 - 2.0 * t1 * c4 * s5 * c6 - 2.0 * c3 * s3 * c5 * c6)
-        + 2.0 * p.p6 * (t192 + t1 * c4 * s5 * s6 + c3 * s3 * c5 * s6)
-        + 2.0 * p.p7 * (t1 * c4 * c5 - c3 * s3 * s5 - c4 * c5)
-        + 2.0 * p.p11
-            * (-t13 * s6 + t6 * s6 - t1 * c4 * s4 * c5 * c6 + t1 * t13 * s6
-                - t1 * t6 * s6 + t1 * t5 * t13 * s6 - t1 * t5 * t6 * s6
-                + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6)
-        + p.p12
-            * (-2.0 * t1 * t5 * c5 * s5 * t8 + 2.0 * c5 * s5 * t8
-                - 2.0 * t1 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * t13 * t8
-                - 2.0 * c3 * s3 * c4 * t6 * t8 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-                + 2.0 * t1 * c4 * s4 * s5 * c6 * s6)
-        + p.p13
-            * (2.0 * c5 * s5 - 2.0 * t1 * c5 * s5 - 2.0 * t1 * t5 * c5 * s5
-                + 2.0 * c3 * s3 * c4 * t13 - 2.0 * c3 * s3 * c4 * t6)
-        + p.p14
-            * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t13 * c6 * s6
-                + 4.0 * c3 * s3 * c4 * t6 * c6 * s6 + 4.0 * t1 * t5 * c5 * s5 * c6 * s6
-                + 4.0 * t1 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * s4 * s5 * t8
-                + 4.0 * c3 * s3 * s4 * c5 * t8)
-        + 2.0 * p.p15
-            * (-t1 * t5 * t13 * c6 + t1 * t5 * t6 * c6 - t1 * t13 * c6 + t1 * t6 * c6
-                + t13 * c6 - t6 * c6 + c3 * s3 * s4 * s5 * s6 - t1 * c4 * s4 * c5 * s6
-                - 4.0 * c3 * s3 * c4 * c5 * s5 * c6) + 2.0 * p.p16 * (t93 + t127)
-        + 2.0 * p.p17 * (t94 + t128) + 2.0 * p.p18 * (t129 + t130)
-        + 2.0 * p.p21 * (-t1 * c5 * c6 + c3 * s3 * c4 * s5 * c6)
-        + 2.0 * p.p22 * (t1 * c5 * s6 - c3 * s3 * c4 * s5 * s6)
-        + 2.0 * p.p23 * (-c3 * c5 * c6 + t39) + 2.0 * p.p24 * (t113 - s3 * c4 * s5 * s6)
-        + 2.0 * p.p25 * (-t1 * s5 - c3 * s3 * c4 * c5)
-        + 2.0 * p.p32 * (t47 - s3 * c4 * c5)
-        - 2.0 * p.p33 * (-t1 * c4 * s4 * s5 - c3 * s3 * s4 * c5)
-        + p.p40
-            * (2.0 * t6 - 2.0 * t13 + 2.0 * t1 * t13 - 2.0 * t1 * t6
-                + 2.0 * t1 * t5 * t13 - 2.0 * t1 * t5 * t6
-                + 8.0 * c3 * s3 * c4 * c5 * s5)
-        + 2.0 * p.p41 * (t1 * c4 * s4 * c5 - c3 * s3 * s4 * s5);
-    let t194 = p.p16 * c2 * s4 * s5 * c6 - p.p17 * c2 * s4 * s5 * s6
-        - p.p18 * c2 * s4 * c5;
-    let t195 = p.p5 * c3 * s4 * s5 * c6 + p.p22 * s3 * s4 * s5 * s6
-        + p.p25 * s3 * s4 * c5 - p.p7 * c3 * s4 * c5 - p.p6 * c3 * s4 * s5 * s6
-        + p.p11
-            * (t7 + t39 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t5 * c5 * c6
-                - 2.0 * c3 * c4 * s4 * t13 * s6 + 2.0 * c3 * c4 * s4 * t6 * s6)
-        + p.p12
-            * (t110 - c3 * s5 * c6 * s6 + 2.0 * c3 * t5 * s5 * c6 * s6
-                - s3 * s4 * t13 * t8 + s3 * s4 * t6 * t8
-                + 2.0 * c3 * c4 * s4 * c5 * s5 * t8)
-        + p.p13 * (2.0 * c3 * c4 * s4 * c5 * s5 + s3 * s4 * t6 - s3 * s4 * t13)
-        + p.p14
-            * (t111 - 2.0 * c3 * s5 * t8 + 4.0 * c3 * t5 * s5 * t8
-                + 2.0 * s3 * s4 * t13 * c6 * s6 - 2.0 * s3 * s4 * t6 * c6 * s6
-                - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6)
-        + p.p15
-            * (t112 + t113 - 2.0 * c3 * t5 * c5 * s6 + 4.0 * s3 * s4 * c5 * s5 * c6
-                + 2.0 * c3 * c4 * s4 * t13 * c6 - 2.0 * c3 * c4 * s4 * t6 * c6)
-        - p.p21 * s3 * s4 * s5 * c6 + p.p33 * (s3 * c4 * c5 + t47)
-        + 2.0 * p.p40
-            * (c3 * c4 * s4 * t6 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t13)
-        + p.p41 * (t30 + t33 + 2.0 * c3 * t5 * c5) + 2.0 * p.p33 * c3 * t5 * s5;
-    let t196 = t153 + t154 + t155 + t156 + t157 + t158 + t159 + t160 + t161 + t162 + t163
-        + t164 + p.p41 * c3 * s4 * s5
-        + p.p11
-            * (-c3 * s4 * s5 * c6 + 2.0 * s3 * t13 * s6 - 2.0 * s3 * t6 * s6
-                - 4.0 * c3 * c4 * c5 * s5 * s6)
-        + p.p12
-            * (c3 * c4 * t6 * t8 - c3 * c4 * t13 * t8 - 2.0 * s3 * c5 * s5 * t8
-                - c3 * s4 * c5 * c6 * s6)
-        + p.p13 * (c3 * c4 * t6 - 2.0 * s3 * c5 * s5 - c3 * c4 * t13)
-        + 2.0 * p.p14
-            * (-c3 * s4 * c5 * t8 + 2.0 * s3 * c5 * s5 * c6 * s6
-                + c3 * c4 * t13 * c6 * s6 - c3 * c4 * t6 * c6 * s6)
-        + p.p15
-            * (2.0 * s3 * t6 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t13 * c6
-                + 4.0 * c3 * c4 * c5 * s5 * c6) - p.p33 * c3 * s4 * c5
-        + 2.0 * p.p40 * (-2.0 * c3 * c4 * c5 * s5 + s3 * t13 - s3 * t6);
-    let t197 = t20 - s3 * s5;
-    let t198 = p.p5 * s3 * s4 * s5 * s6;
-    let t199 = p.p6 * s3 * s4 * s5 * c6;
-    let t200 = p.p16 * s2 * s4 * s5 * s6;
-    let t201 = p.p17 * s2 * s4 * s5 * c6;
-    let t202 = p.p21 * c3 * s4 * s5 * s6;
-    let t203 = p.p22 * c3 * s4 * s5 * c6;
-    let t204 = p.p23 * s4 * s5 * s6;
-    let t205 = p.p24 * s4 * s5 * c6;
-    let t206 = t198 + t199 + p.p11 * t55 + p.p15 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
-        + t200 + t201 + t202 + t203 + t204 + t205 - p.p37 * t197;
-    let t207 = -p.p17 * s4 * s5 * s6 * t69 + p.p16 * s4 * s5 * c6 * t69
-        - p.p38 * s4 * c5 * t69;
-    let t208 = 2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
-        - 2.0 * p.p7 * c4 * c5
-        + 2.0 * p.p11
-            * (t13 * s6 - t5 * t13 * s6 + t5 * t6 * s6 + c4 * s4 * c5 * c6 - t6 * s6)
-        + p.p12
-            * (-2.0 * c5 * s5 * t8 - 2.0 * c4 * s4 * s5 * c6 * s6
-                + 2.0 * t5 * c5 * s5 * t8)
-        + p.p13 * (-2.0 * c5 * s5 + 2.0 * t5 * c5 * s5)
-        + 2.0 * p.p14
-            * (-2.0 * t5 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
-                - 2.0 * c4 * s4 * s5 * t8)
-        + 2.0 * p.p15
-            * (t6 * c6 - t13 * c6 + c4 * s4 * c5 * s6 + t5 * t13 * c6 - t5 * t6 * c6)
-        - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6 - 2.0 * p.p25 * s5
-        - 2.0 * p.p33 * c4 * s4 * s5 + 2.0 * p.p40 * (-t6 + t13 + t5 * t6 - t5 * t13)
-        - 2.0 * p.p41 * c4 * s4 * c5;
-    let t209 = t185 + t186 + t187 + p.p41 * c4 * s5
-        + p.p11 * (-c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6)
-        - p.p12 * (t184 - s4 * t13 * t8 + s4 * t6 * t8) + p.p13 * s4 * t13
-        - p.p13 * s4 * t6
-        + 2.0 * p.p14 * (-s4 * t13 * c6 * s6 + s4 * t6 * c6 * s6 - c4 * c5 * t8)
-        + p.p15 * (t192 - 4.0 * s4 * c5 * s5 * c6) - p.p33 * c4 * c5
-        + 4.0 * p.p40 * s4 * c5 * s5;
-    let t210 = p.p5 * s5 * c6;
-    let t211 = -p.p6 * s5 * s6;
-    let t212 = p.p5 * c5 * s6;
-    let t213 = p.p6 * c5 * c6;
-    let t214 = p.p21 * c4 * s5 * s6;
-    let t215 = p.p22 * c4 * s5 * c6;
-    let t216 = t212 + t213 + p.p11 * s4 * s5 * s6 - p.p15 * s4 * s5 * c6 + t214 + t215
-        + p.p37 * s4 * c5;
-    let t217 = 2.0 * p.p40 * t6 - 2.0 * p.p11 * t13 * s6 + 2.0 * p.p11 * t6 * s6
-        + 2.0 * p.p12 * c5 * s5 * t8 + 2.0 * p.p13 * c5 * s5
-        - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t13 * c6
-        - 2.0 * p.p15 * t6 * c6 - 2.0 * p.p40 * t13;
-    let t218 = p.p11 * c5 * s6 - p.p15 * c5 * c6 - p.p37 * s5;
-    let t219 = -2.0 * t6 * t10;
-    let t220 = 2.0 * t6 * t8;
-    let t221 = 2.0 * t10;
-    let t222 = -2.0 * t8;
-    let t223 = p.p5
-        * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t1 * c4 * c5 * s6
-            - 2.0 * t1 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6)
-        + 2.0 * p.p6 * (t0 + t2 + c3 * s3 * s5 * c6 + t53 + t98)
-        + 2.0 * p.p11
-            * (c5 * s5 * c6 + c3 * s3 * s4 * c5 * s6 + t1 * c4 * s4 * s5 * s6 + t12
-                - t1 * c5 * s5 * c6 - t1 * t5 * c5 * s5 * c6
-                - 2.0 * c3 * s3 * c4 * t6 * c6)
-        + p.p12
-            * (t9 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t11
-                - 2.0 * t1 * t5 * t6 * c6 * s6 - 2.0 * t1 * t5 * c6 * s6
-                - 2.0 * t1 * t6 * c6 * s6 + 4.0 * t1 * c6 * s6
-                - 2.0 * c3 * s3 * s4 * s5 * t10 + 2.0 * c3 * s3 * s4 * s5 * t8
-                + 2.0 * t1 * c4 * s4 * c5 * t10 - 2.0 * t1 * c4 * s4 * c5 * t8)
-        + p.p14
-            * (4.0 * t1 * t8 + t219 + t220 - 4.0 * c3 * s3 * c4 * c5 * s5 * t10
-                + 4.0 * c3 * s3 * c4 * c5 * s5 * t8 + t221 + t222
-                + 2.0 * t1 * t5 * t6 * t10 - 2.0 * t1 * t5 * t6 * t8
-                + 2.0 * t1 * t5 * t10 - 2.0 * t1 * t5 * t8 + 2.0 * t1 * t6 * t10
-                - 2.0 * t1 * t6 * t8 + 8.0 * t1 * c4 * s4 * c5 * c6 * s6
-                - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t1 * t10)
-        + 2.0 * p.p15
-            * (c5 * s5 * s6 - t1 * c4 * s4 * s5 * c6 - t1 * c5 * s5 * s6
-                - t1 * t5 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6
-                - c3 * s3 * c4 * t6 * s6 + c3 * s3 * c4 * t13 * s6)
-        + 2.0 * p.p16 * (t16 + t17 + t18) + 2.0 * p.p17 * (t14 + t15 + t131)
-        + 2.0 * p.p21 * (c3 * s3 * c4 * c5 * s6 + t22 + c3 * s3 * s4 * c6)
-        + 2.0 * p.p22 * (t1 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t132)
-        + 2.0 * p.p23 * (s3 * s4 * c6 + t27 + t28) + 2.0 * p.p24 * t116;
-    let t224 = -p.p16 * t32 - p.p17 * (-c2 * c4 * s6 - c2 * s4 * c5 * c6);
-    let t225 = p.p6 * t63 + p.p22 * t118 + p.p5 * (c3 * s4 * c5 * s6 + t36)
-        + p.p11
-            * (t28 + 2.0 * c3 * t5 * s5 * s6 + 2.0 * s3 * s4 * t6 * c6
-                + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t107 + t115)
-        + p.p12
-            * (c3 * c5 * t8 + s3 * c4 * s5 * t8 - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-                + 2.0 * c3 * c4 * s4 * t6 * c6 * s6 + 2.0 * c3 * c4 * s4 * c6 * s6
-                - c3 * c5 * t10 - s3 * c4 * s5 * t10 + 2.0 * c3 * t5 * c5 * t10
-                - 2.0 * c3 * t5 * c5 * t8)
-        + p.p14
-            * (-4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t5 * c5 * c6 * s6
-                - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t10
-                - 2.0 * s3 * s4 * c5 * s5 * t8 - 2.0 * c3 * c4 * s4 * t6 * t10
-                + 2.0 * c3 * c4 * s4 * t6 * t8 - 2.0 * c3 * c4 * s4 * t10
-                + 2.0 * c3 * c4 * s4 * t8)
-        + p.p15
-            * (t24 + t26 + 2.0 * s3 * s4 * t6 * s6 - 2.0 * c3 * t5 * s5 * c6 + t37
-                + 2.0 * c3 * c4 * s4 * c5 * s5 * s6) + p.p21 * t46;
-    let t226 = t166 + t167 + t168 + t169 + t170 + t171 + t174 + t175
-        + p.p11 * (t36 + 2.0 * c3 * c4 * t6 * c6 + t61 - 2.0 * s3 * c5 * s5 * c6)
-        + p.p12
-            * (-c3 * s4 * s5 * t8 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6
-                + 2.0 * s3 * c6 * s6 - 2.0 * s3 * t6 * c6 * s6 + c3 * s4 * s5 * t10)
-        + 2.0 * p.p14
-            * (s3 * t8 - s3 * t10 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t6 * t10
-                - s3 * t6 * t8 + c3 * c4 * c5 * s5 * t10 - c3 * c4 * c5 * s5 * t8)
-        + p.p15
-            * (t34 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t6 * s6 - c3 * c4 * t13 * s6);
-    let t227 = t198 + t199 + t200 + t201 + t202 + t203 + t204 + t205 - p.p11 * t55
-        + p.p12
-            * (2.0 * c3 * s4 * c6 * s6 + s3 * s5 * t8 - s3 * s5 * t10
-                + c3 * c4 * c5 * t10 - c3 * c4 * c5 * t8)
-        + p.p14
-            * (4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
-                - 2.0 * c3 * s4 * t10 + 2.0 * c3 * s4 * t8)
-        + p.p15 * (-c3 * c4 * s5 * c6 - s3 * c5 * c6);
-    let t228 = p.p17 * (c4 * s6 * t69 + s4 * c5 * c6 * t69)
-        - p.p16 * (c4 * c6 * t69 - s4 * c5 * s6 * t69);
-    let t229 = 2.0 * p.p5 * t4 + 2.0 * p.p6 * t54
-        + 2.0 * p.p11 * (-c5 * s5 * c6 + t5 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
-        + p.p12
-            * (2.0 * c4 * s4 * c5 * t8 - 2.0 * t6 * c6 * s6 - 2.0 * c4 * s4 * c5 * t10
-                + 2.0 * t5 * t6 * c6 * s6 + 2.0 * t5 * c6 * s6)
-        + 2.0 * p.p14
-            * (-t6 * t8 + t5 * t6 * t8 + t5 * t8 + t6 * t10 - t5 * t6 * t10 - t5 * t10
-                - 4.0 * c4 * s4 * c5 * c6 * s6)
-        + 2.0 * p.p15 * (t5 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
-        + 2.0 * p.p21 * s5 * s6 + 2.0 * p.p22 * s5 * c6;
-    let t230 = t189 + t190 + p.p11 * (t3 + t172 - 2.0 * s4 * t6 * c6)
-        - p.p12 * (c4 * s5 * t8 - c4 * s5 * t10 - 2.0 * s4 * c5 * s5 * c6 * s6)
-        + 2.0 * p.p14
-            * (s4 * c5 * s5 * t8 - s4 * c5 * s5 * t10 + 2.0 * c4 * s5 * c6 * s6)
-        + p.p15 * (s4 * s6 + t0 - 2.0 * s4 * t6 * s6);
-    let t231 = t212 + t213 + p.p15 * s4 * s5 * c6 + t214 + t215 - p.p11 * s4 * s5 * s6
-        + p.p12 * (s4 * c5 * t8 - s4 * c5 * t10 + 2.0 * c4 * c6 * s6)
-        + 2.0 * p.p14 * (c4 * t8 - 2.0 * s4 * c5 * c6 * s6 - c4 * t10);
-    let t232 = 2.0 * p.p11 * c5 * s5 * c6 + p.p12 * (t9 + t11)
-        + p.p14 * (t219 + t220 + t221 + t222) + 2.0 * p.p15 * c5 * s5 * s6;
-    let t233 = p.p15 * c5 * c6 - p.p11 * c5 * s6 + p.p12 * s5 * t10 - p.p12 * s5 * t8
-        + 4.0 * p.p14 * s5 * c6 * s6;
-    let t234 = 2.0 * p.p14 * t8 - 2.0 * p.p14 * t10 + 2.0 * p.p12 * c6 * s6;
-    let t235 = qd2 * qd2;
-    let t236 = qd3 * qd3;
-    let t237 = qd4 * qd4;
-    let t238 = qd5 * qd5;
-    let t239 = qd6 * qd6;
-    let t240 = qd1 * qd1;
+            * (c4 * (c4 * (t13 * t175 + t9 * t170) - 4.0 * s4 * c5 * c6 * s6)
+                + t8 * (t13 - t9)) + 2.0 * p.p15 * s5 * (c4 * t5 - c5 * s6);
+    let t355 = t54 + 4.0 * s4 * c5 * s6;
+    let t356 = t50 + s4 * s6 * t26;
+    let t357 = t70 - 4.0 * s4 * c5 * c6;
+    let t358 = -p.p22 * s6;
+    let t359 = s5 * (t352 + t358 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t252;
+    let t360 = s4 * t359;
+    let t361 = c4 * t272;
+    let t362 = p.p11 * s5 * t355;
+    let t363 = -p.p12 * c6 * t251;
+    let t364 = 2.0 * p.p14 * c6 * t356;
+    let t365 = p.p15 * s5 * t357;
+    let t366 = t76 + s4 * c6 * t230;
+    let t367 = -2.0 * s4 * c5 * c6 * s6 + c4 * t14;
+    let t368 = 2.0 * c4 * c6 * s6 + s4 * c5 * t14;
+    let t369 = p.p11 * t366;
+    let t370 = -p.p12 * s5 * t367;
+    let t371 = 2.0 * p.p14 * s5 * t368;
+    let t372 = p.p15 * t250;
+    let t373 = c4 * t302 + s4 * (t352 + t358);
+    let t374 = s5 * t373;
+    let t375 = -p.p25 * c5 - p.p36;
+    let t376 = s4 * t375;
+    let t377 = p.p12 * c6 * t5;
+    let t378 = 2.0 * p.p14 * c6 * t37;
+    let t379 = -p.p12 * s6 - 2.0 * p.p14 * c6;
+    let t380 = s5 * (p.p5 * c6 - p.p6 * s6);
+    let t381 = c4 * (p.p21 * s6 + p.p22 * c6);
+    let t382 = s4 * t97 + t381;
+    let t383 = s5 * t382;
+    let t384 = p.p5 * s6;
+    let t385 = t57 + t384;
+    let t386 = c5 * t385;
+    let t387 = p.p12 * t368;
+    let t388 = 2.0 * p.p14 * t367;
+    let t389 = p.p11 * s6 - p.p15 * c6;
+    let t390 = t381 + s4 * t389;
+    let t391 = s5 * t390;
+    let t392 = t57 + p.p37 * s4 + t384;
+    let t393 = c5 * t392;
+    let t394 = 2.0 * p.p12 * c6;
+    let t395 = s5
+        * (t349 + c6 * (c5 * (t394 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
+            + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40))
+        + t8 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6);
+    let t396 = c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t155
+        + p.p14 * (t157 + t158);
+    let t397 = s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5;
+    let t398 = s6 * t397;
+    let t399 = p.p15 * c5 - p.p12 * s5 * c6;
+    let t400 = c6 * t399;
+    let t401 = c5 * t389;
+    let t402 = 2.0 * p.p14 * t9 + s6 * (t394 - 2.0 * p.p14 * s6);
     // C q̇ + G, joint 1
-    let bias_1 = qd1 * qd2 * t86 + qd1 * qd3 * t101 + qd1 * qd4 * t137 + qd1 * qd5 * t193
-        + qd1 * qd6 * t223
-        + t235
-            * (-p.p45 * s2 - p.p46 * c2 - p.p16 * t87
-                - p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6) + p.p18 * s2 * s4 * s5)
-        + qd2 * qd4 * t138 + qd2 * qd5 * t194 + qd2 * qd6 * t224
-        + t236
-            * (p.p5 * t43 + p.p7 * s3 * s4 * s5 + p.p6 * t46
-                + p.p11
-                    * (t49 + t60 + t102 + 2.0 * c3 * s4 * t6 * s6
-                        + 2.0 * s3 * t5 * s5 * c6 - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
-                + p.p12
-                    * (-s3 * c5 * c6 * s6 + t103 + 2.0 * s3 * t5 * c5 * c6 * s6
-                        + s3 * c4 * s4 * t8 + c3 * s4 * c5 * s5 * t8
-                        + s3 * c4 * s4 * t6 * t8)
-                + p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t6)
-                + p.p14
-                    * (-2.0 * s3 * c5 * t8 + 4.0 * s3 * t5 * c5 * t8 + t104
-                        - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * t6 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * c6 * s6)
-                + p.p15
-                    * (t23 + t58 + 2.0 * s3 * t5 * s5 * s6 - 2.0 * c3 * s4 * t6 * c6
-                        + t105 + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t63
-                + p.p22 * t62 + p.p25 * c3 * s4 * s5 + p.p33 * (t56 + t99)
-                - p.p34 * s3 * c4 * s4
-                + 2.0 * p.p40 * (c3 * s4 * t6 - s3 * c4 * s4 * c5 * s5)
-                + p.p41 * (t20 + t57 - 2.0 * s3 * t5 * s5) - p.p50 * s3 - p.p44 * c3
-                + 2.0 * p.p42 * s3 * t5 + p.p43 * c3 * c4 + p.p48 * c3 * s4
-                + 2.0 * p.p33 * s3 * t5 * c5) + qd3 * qd4 * t139 + qd3 * qd5 * t195
-        + qd3 * qd6 * t225 + qd2 * qd4 * t90 + qd3 * qd4 * t109
-        + t237
-            * (t88 + t140 + t141 + t142 + p.p11 * (t19 + t21 - 2.0 * c3 * s4 * t6 * s6)
-                + p.p12 * (-c3 * s4 * c5 * s5 * t8 - c3 * c4 * s5 * c6 * s6)
-                - p.p13 * c3 * s4 * c5 * s5
-                + 2.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t8)
-                + p.p15 * (t51 + c3 * s4 * t6 * c6 - c3 * s4 * t13 * c6) + t143 + t144
-                + t145 + t146 + t149 + t150 + t151 + t152 - p.p33 * c3 * c4 * s5
-                - p.p48 * c3 * s4 - 2.0 * p.p40 * c3 * s4 * t6 - p.p41 * c3 * c4 * c5
-                - p.p43 * c3 * c4) + qd4 * qd5 * t196 + qd4 * qd6 * t226
-        + qd2 * qd5 * t91 + qd3 * qd5 * t114 + qd4 * qd5 * t165
-        + t238
-            * (t142 + t143 + t151 + t152 + p.p33 * c3 * c4 * s5
-                + p.p6 * s3 * s4 * c5 * s6 - p.p5 * s3 * s4 * c5 * c6
-                - p.p11 * (t21 + t102) + p.p12 * (s3 * c5 * c6 * s6 + t103)
-                + p.p14 * (t104 + 2.0 * s3 * c5 * t8) + p.p15 * (s3 * s5 * s6 + t105)
-                - p.p21 * c3 * s4 * c5 * c6 - p.p16 * s2 * s4 * c5 * c6
-                + p.p17 * s2 * s4 * c5 * s6 + p.p22 * c3 * s4 * c5 * s6
-                - p.p23 * s4 * c5 * c6 + p.p24 * s4 * c5 * s6 + p.p33 * s3 * c5
-                + p.p41 * t197) + qd5 * qd6 * t227 + qd2 * qd6 * t92 + qd3 * qd6 * t119
-        + qd4 * qd6 * t176 + qd5 * qd6 * t206
-        + t239
-            * (t88 + t140 + t141 + t144 + t145 + t146 + t149 + t150
-                + p.p11 * (t21 + t49 + t102) + p.p15 * t59);
+    let bias_1 = qd4
+        * (qd2 * (t162 + t229)
+            + qd3
+                * (t185 + t188 + t189 + t190 + t191 + t192 + t193 + t194 + t195 + t196
+                    + t197 + t239 + t241 + t242 + t243 + t244 + t245 + t246 + t247 + t248
+                    + t249)
+            + qd5
+                * (t271 + t273 + t274 + t275 + t276 + t277 + t278 + t279 + t300 + t304
+                    + t305 + t306)
+            + qd6
+                * (t78 + t285 + t286 + t287 + t288 + t318 + t319 + 2.0 * p.p23 * t77
+                    - 2.0 * p.p24 * t37 + 2.0 * p.p5 * s3 * t77 + 2.0 * p.p16 * s2 * t77
+                    + 2.0 * p.p21 * c3 * t77 - 2.0 * p.p6 * s3 * t37
+                    - 2.0 * p.p17 * s2 * t37 - 2.0 * p.p22 * c3 * t37) + qd1 * t144
+            + qd4
+                * (t72 + t73 + t161
+                    + s4 * (s5 * (c3 * t252 + t253 + t254 + t255) + c3 * (t237 + t256))
+                    + c3 * c4 * (t58 - p.p41 * c5 + t186) + t257 + t258
+                    + p.p11 * c3 * t250 + p.p12 * c3 * s5 * c6 * t71
+                    + 2.0 * p.p14 * c3 * s5 * c6 * t55 + p.p15 * c3 * t251 + t259 + t260
+                    + t261))
+        + qd5
+            * (qd2 * (t165 + t290)
+                + qd3
+                    * (t65 + t210 + t211 + t212 + t213 + t214 + t215 + t216 + t217 + t218
+                        + t293 + t294 + t295 + t296 + t297 + t298)
+                + qd6
+                    * (t91 + t309 + t310 + t311 + t320
+                        + 2.0 * s4 * s5
+                            * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2)
+                                + c6 * t266)) + qd1 * t153
+                + qd5
+                    * (p.p41 * t90
+                        + s4 * (c5 * t267 + s5 * (t253 + t254 + t255 - p.p25 * c3))
+                        + p.p33 * t40 - p.p11 * c6 * t90 + p.p12 * c6 * s6 * t40
+                        + p.p14 * t9 * t134 + p.p15 * s6 * t99))
+        + qd6
+            * (qd2 * (t166 + t312)
+                + qd3
+                    * (t66 + t223 + t224 + t225 + t226 + t227 + t228 + t314 + t315 + t316
+                        + t317) + qd1 * t160
+                + qd6
+                    * (t72 + t73 + t161 + t257 + t258 + t259 + t260 + t261
+                        + p.p11 * (-c3 * s4 * s6 + c6 * t90) + p.p15 * t126))
+        + qd1 * (qd2 * t104 + qd3 * t129)
+        + t100
+            * (-p.p46 * c2 + s2 * (-p.p45 + p.p18 * s4 * s5) - p.p16 * s2 * t71
+                - p.p17 * s2 * t55)
+        + t101
+            * (p.p33 * (t39 + t62)
+                + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t29 + t172) - p.p34 * s4) - p.p50)
+                + c3 * (p.p43 * c4 + s4 * t173 - p.p44) + p.p5 * s3 * t46
+                + p.p6 * s3 * t45
+                + p.p11 * (s4 * s6 * (t30 + c5 * (2.0 * c3 * c5 + t167)) + c6 * t169)
+                + p.p12 * c6
+                    * (c4 * (t19 + s3 * (t96 + s4 * c6 * t170)) + c5 * (t35 - s3 * s6))
+                + p.p13 * s4 * c5 * t102
+                + p.p14 * c6
+                    * (c4
+                        * (s3 * (s4 * s6 * t112 + 4.0 * c4 * c5 * c6)
+                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t171))
+                + p.p15 * (s4 * c6 * (c3 + c5 * (t168 - 2.0 * c3 * c5)) + s6 * t169)
+                + p.p21 * c3 * t46 + p.p22 * c3 * t45 + 2.0 * p.p40 * s4 * c5 * t24
+                + p.p41 * (t41 + c4 * (t6 + t167)));
     // C q̇ + G, joint 2
-    let bias_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2) + qd1 * qd4 * t138 + qd1 * qd5 * t194
-        + qd1 * qd6 * t224 - 0.5 * t240 * t86
-        + t236 * (t120 + t123 + t124 + p.p19 * t69 + p.p20 * t125) + qd3 * qd4 * t177
-        + qd3 * qd4 * t126
-        + t237
-            * (p.p17 * (c4 * c5 * s6 * t69 + s4 * c6 * t69)
-                - p.p16 * (-s4 * s6 * t69 + c4 * c5 * c6 * t69) - p.p38 * c4 * s5 * t69)
-        + qd4 * qd5 * t207 + qd4 * qd6 * t228 + qd4 * qd5 * t178
-        + t238
-            * (t124 + p.p16 * (t76 + t77 + t80 + t81)
-                + p.p17 * (t75 + t95 + t121 + t122)) + qd4 * qd6 * t179
-        + t239 * (t120 + t123)
-        + 2.0 * qd3 * qd5
-            * (p.p16 * (t93 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t127)
-                + p.p17 * (t94 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t128)
-                + p.p18 * (c2 * s3 * s5 + t129 - c2 * c3 * c4 * c5 + t130))
-        + 2.0 * qd3 * qd6
-            * (p.p16
-                * (t16 + t17 + t18 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
-                    + c2 * c3 * s4 * c6)
-                + p.p17
-                    * (t14 + t15 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6
-                        - c2 * c3 * s4 * s6 + t131))
-        + 2.0 * qd5 * qd6
-            * (p.p16
-                * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-                    + s2 * c3 * c4 * s5 * s6)
-                + p.p17
-                    * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
-                        - c2 * s3 * c4 * s5 * c6)) - qd1 * qd4 * t90 - qd1 * qd5 * t91
-        - qd1 * qd6 * t92;
+    let bias_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2)
+        + qd4
+            * (qd1
+                * (t162 + p.p17 * c2 * t5 - 2.0 * p.p18 * c2 * c4 * s5
+                    - 2.0 * p.p16 * c2 * t37)
+                + qd3 * (t68 + t328 + t329 + t330 + t331 + t332)
+                + qd5 * (t92 + t334 + t337 + t338) + qd6 * (t335 + t336 + t341 + t342)
+                + qd4 * (-p.p38 * c4 * s5 * t48 + p.p17 * t5 * t48 - p.p16 * t37 * t48))
+        + qd1
+            * (qd5 * (t165 - c2 * s4 * t289)
+                + qd6 * (t166 + p.p17 * c2 * t46 - 2.0 * p.p16 * c2 * t45)
+                - 0.5 * qd1 * t104)
+        + qd3
+            * (qd3 * (p.p19 * t48 + p.p20 * t67 + t323 + t324 + t325)
+                + 2.0 * qd5 * (p.p16 * c6 * t343 + p.p17 * s6 * t344 + p.p18 * t345)
+                + 2.0 * qd6
+                    * (p.p16 * (s6 * t346 + s4 * c6 * t47)
+                        + p.p17 * (c6 * t346 + s4 * s6 * t67)))
+        + qd5
+            * (qd5 * (t325 + p.p16 * c6 * t321 + p.p17 * s6 * t322)
+                + 2.0 * qd6 * (p.p16 * s6 * t347 + p.p17 * c6 * t347))
+        + qd6 * qd6 * (t323 + t324);
     // C q̇ + G, joint 3
     let bias_3 = g0
-        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * (s3 * c4 * s5 + t33)
-            + pg.pg6 * (t24 + s3 * t54) - pg.pg7 * (t27 + s3 * t4)) + qd1 * qd4 * t139
-        + qd1 * qd5 * t195 + qd1 * qd6 * t225 - 0.5 * t240 * t101
-        + t235
-            * (p.p16
-                * (t78 + s2 * c3 * c4 * c5 * c6 + t83 + t84 - s2 * s3 * s5 * c6
-                    - s2 * c3 * s4 * s6)
-                + p.p17
-                    * (t71 + t72 - s2 * c3 * s4 * c6 + t74 + s2 * s3 * s5 * s6
-                        - s2 * c3 * c4 * c5 * s6)
-                + p.p18 * (t70 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t85)
-                + p.p19 * (c2 * s3 - s2 * c3) + p.p20 * t68) + qd2 * qd4 * t177
-        + qd3 * qd4 * t180 + qd3 * qd5 * t208 + qd3 * qd6 * t229
-        + t237
-            * (p.p11 * (t66 + t147 - 2.0 * c4 * t6 * s6)
-                - p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t8) - p.p13 * c4 * c5 * s5
-                + 2.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t8)
-                + p.p15 * (t64 - c4 * c6 + 2.0 * c4 * t6 * c6) + t181 + t182 + t183
-                + p.p33 * s4 * s5 - 2.0 * p.p40 * c4 * t6 + p.p41 * s4 * c5 + p.p43 * s4
-                - p.p48 * c4) + qd4 * qd5 * t209 + qd4 * qd6 * t230 + qd4 * qd5 * t188
-        + t238
-            * (t183 + t210 + t211 - p.p7 * c5 + p.p11 * s4 * c5 * c6
-                - p.p12 * s4 * s5 * c6 * s6 - 2.0 * p.p14 * s4 * s5 * t8
-                + p.p15 * s4 * c5 * s6 - p.p21 * c4 * c5 * c6 + p.p22 * c4 * c5 * s6
-                - p.p33 * s4 * s5 - p.p41 * s4 * c5) + qd5 * qd6 * t231
-        + qd4 * qd6 * t191 + qd5 * qd6 * t216
-        + t239 * (t181 + t182 + t210 + t211 + p.p11 * t148 + p.p15 * t65)
-        - qd1 * qd4 * t109 - qd1 * qd5 * t114 - qd1 * qd6 * t119 - qd2 * qd4 * t126;
+        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * t98 + pg.pg6 * (c3 * s5 * c6 + s3 * t37)
+            - pg.pg7 * (t19 + s3 * t5))
+        + qd4
+            * (qd1
+                * (t185 + t188 + t189 + t190 + t191 + t192 + t193 + t194 + t195 + t196
+                    + t197 - 2.0 * p.p40 * c5 * t85 - p.p21 * s3 * t51 - p.p15 * t234
+                    - 2.0 * p.p14 * c6 * t233 - p.p13 * c5 * t24 - p.p12 * c6 * t232
+                    - p.p11 * t231 - p.p5 * c3 * t37 - c3 * t240 - s3 * t238
+                    + 2.0 * p.p6 * c3 * t5 + 2.0 * p.p22 * s3 * t77)
+                + qd2
+                    * (p.p38 * s4 * s5 * t67 + t328 + t329 + t330 + p.p16 * t46 * t67
+                        - p.p17 * t55 * t67)
+                + qd5
+                    * (t81 + t360 + t361 + t362 + t363 + t364 + t365 + t374 + t376 + t377
+                        + t378)
+                + qd6
+                    * (t82 + t83 + t84 + t369 + t370 + t371 + t372 - 2.0 * p.p21 * t45
+                        + 2.0 * p.p22 * t46) + qd3 * t350
+                + qd4
+                    * (t79 + t80 + t235 + c4 * (t237 + t256 + s5 * t252)
+                        + p.p11 * (t69 + c4 * s6 * t230) - p.p12 * s5 * c6 * t37
+                        + 2.0 * p.p14 * s5 * c6 * t5 + p.p15 * (t44 + c4 * c6 * t280)))
+        + qd5
+            * (qd1
+                * (t210 + t211 + t212 + t213 + t214 + t215 + t216 + t217 + t218
+                    + p.p11 * c6 * t24 - p.p15 * s6 * t98 - p.p14 * c6 * t291
+                    - p.p12 * c6 * t103 - p.p33 * t102 - s4 * t292 - p.p41 * t24)
+                + qd6 * (t383 + t386 + t387 + t388 + t391 + t393) + qd3 * t353
+                + qd5
+                    * (-p.p7 * c5
+                        + s4 * (t58 + c6 * (p.p11 * c5 + s5 * t379) + c5 * (t59 + t301))
+                        + c4 * (t236 + c5 * (p.p22 * s6 - p.p21 * c6)) + t380))
+        + qd6
+            * (qd1
+                * (p.p37 * t24 + t223 + t224 + t225 + t226 + t227 + t228
+                    - p.p21 * s3 * t55 - p.p15 * t159 - p.p11 * t313 - p.p5 * c3 * t45
+                    + 2.0 * p.p6 * c3 * t46 + 2.0 * p.p22 * s3 * t71) + qd3 * t354
+                + qd6 * (t79 + t80 + p.p11 * t71 + p.p15 * t45 + t380))
+        - 0.5 * qd1 * qd1 * t129
+        + t100
+            * (p.p19 * t60 + p.p20 * t47 + p.p16 * (c6 * t322 + s4 * s6 * t60)
+                + p.p17 * (s6 * t321 + s4 * c6 * t60) + p.p18 * t347);
     // C q̇ + G, joint 4
-    let bias_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t67 + pg.pg7 * t65)
-        + qd1 * qd2 * t90 + qd1 * qd3 * t109 + qd1 * qd5 * t196 + qd1 * qd6 * t226
-        - 0.5 * t240 * t137
-        + t235
-            * (p.p17 * (s4 * c5 * s6 * t68 - c4 * c6 * t68)
-                - p.p16 * (c4 * s6 * t68 + s4 * c5 * c6 * t68) - p.p38 * s4 * s5 * t68)
-        + qd2 * qd3 * t126 + qd2 * qd5 * t207 + qd2 * qd6 * t228 + qd3 * qd5 * t209
-        + qd3 * qd6 * t230 - 0.5 * t236 * t180 + qd4 * qd5 * t217 + qd4 * qd6 * t232
-        + t238
-            * (-p.p11 * s5 * c6 - p.p12 * c5 * c6 * s6 - 2.0 * p.p14 * c5 * t8
-                - p.p15 * s5 * s6 - p.p33 * c5 + p.p41 * s5) + qd5 * qd6 * t233
-        + qd5 * qd6 * t218 + t239 * (p.p11 * s5 * c6 + p.p15 * s5 * s6)
-        - qd1 * qd2 * t138 - qd1 * qd3 * t139 - qd1 * qd5 * t165 - qd1 * qd6 * t176
-        - qd2 * qd3 * t177 - qd2 * qd5 * t178 - qd2 * qd6 * t179 - qd3 * qd5 * t188
-        - qd3 * qd6 * t191;
+    let bias_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t46 + pg.pg7 * t45)
+        + qd5
+            * (qd1
+                * (t271 + t273 + t274 + t275 + t276 + t277 + t278 + t279
+                    - p.p14 * c3 * c6 * t199 - p.p12 * c3 * c6 * t55 - c3 * s4 * t303
+                    - c4 * t299)
+                + qd2
+                    * (t334 - p.p18 * s4 * c5 * t60 - p.p17 * s4 * s5 * s6 * t60
+                        - p.p16 * s4 * s5 * c6 * t48)
+                + qd3
+                    * (-p.p33 * c4 * c5 + t360 + t361 + t362 + t363 + t364 + t365
+                        - 2.0 * p.p14 * c6 * t37 - p.p12 * c6 * t5 - s4 * t375
+                        - s5 * t373) + qd6 * (t95 + t398 + t400 + t401) + qd4 * t395
+                + qd5
+                    * (t94 + c6 * (c5 * t379 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6)))
+        + qd6
+            * (qd1
+                * (t285 + t286 + t287 + t288 - p.p15 * c3 * t46 - p.p11 * c3 * t45
+                    - p.p37 * c3 * s4 * s5)
+                + qd2 * (t335 + t336 - p.p17 * t340 - p.p16 * t339)
+                + qd3
+                    * (t369 + t370 + t371 + t372 - p.p37 * c4 * s5 - p.p15 * t37
+                        - p.p11 * t77) + qd4 * t396 + qd6 * s5 * (t56 + t59))
+        + qd1
+            * (qd2
+                * (p.p17 * c2 * t77 + t229 + 2.0 * p.p18 * c2 * c4 * s5
+                    + 2.0 * p.p16 * c2 * t37)
+                + qd3
+                    * (t239 + t241 + t242 + t243 + t244 + t245 + t246 + t247 + t248
+                        + t249 - p.p41 * s4 * t183 - 2.0 * p.p40 * c5 * t143
+                        - p.p21 * s3 * t37 - p.p15 * t182 - p.p14 * c6 * t178
+                        - p.p13 * c5 * t177 - p.p12 * c6 * t176 - p.p11 * t174
+                        - p.p5 * c3 * t51 - s4 * t187 - c4 * t184 - 2.0 * p.p6 * c3 * t5
+                        - 2.0 * p.p22 * s3 * t77) - 0.5 * qd1 * t144)
+        + qd2
+            * (qd3
+                * (t68 + t331 + t332 - p.p18 * s4 * s5 * t47 - p.p17 * t327
+                    - p.p16 * t326)
+                + qd2 * (-p.p38 * s4 * s5 * t47 + p.p17 * t47 * t55 - p.p16 * t46 * t47))
+        - 0.5 * t101 * t350;
     // C q̇ + G, joint 5
-    let bias_5 = g0
-        * (pg.pg5 * (t57 - c3 * c4 * c5) + (s3 * c5 + t56) * (pg.pg6 * c6 - pg.pg7 * s6))
-        + qd1 * qd2 * t91 + qd1 * qd3 * t114 + qd1 * qd4 * t165 + qd1 * qd6 * t227
-        - 0.5 * t240 * t193
-        + t235
-            * (p.p16
-                * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-                    - c2 * s3 * c5 * c6)
-                + p.p17
-                    * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-                        + c2 * c3 * c4 * s5 * s6)
-                + p.p18
-                    * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5
-                        - c2 * s3 * s5)) + qd2 * qd4 * t178 + qd3 * qd4 * t188
-        + qd3 * qd6 * t231 - 0.5 * t236 * t208 + qd4 * qd6 * t233 - 0.5 * t237 * t217
-        + qd5 * qd6 * t234 + t239 * (p.p15 * c6 - p.p11 * s6) - qd1 * qd2 * t194
-        - qd1 * qd3 * t195 - qd1 * qd4 * t196 - qd1 * qd6 * t206 - qd2 * qd4 * t207
-        - qd3 * qd4 * t209 - qd3 * qd6 * t216 - qd4 * qd6 * t218;
+    let bias_5 = g0 * (pg.pg5 * t99 + t40 * (pg.pg6 * c6 - pg.pg7 * s6))
+        + qd1
+            * (qd2 * (t290 - c2 * s4 * t164)
+                + qd3
+                    * (t65 + t293 + t294 + t295 + t296 + t297 + t298 - p.p41 * t208
+                        - 2.0 * p.p40 * s4 * t207 - p.p15 * t206 - p.p14 * c6 * t204
+                        - p.p13 * s4 * t202 - p.p12 * c6 * t200 - p.p11 * t198
+                        - p.p33 * t33 - s4 * t209)
+                + qd4
+                    * (t300 + t304 + t305 + t306 - 2.0 * p.p40 * t142 - p.p15 * t265
+                        - 2.0 * p.p14 * c6 * t264 - p.p13 * t207 - p.p12 * c6 * t263
+                        - p.p11 * t262 - c3 * s4 * t272 - c4 * t270)
+                + qd6
+                    * (p.p37 * t90 + t309 + t310 + t311 - p.p15 * c6 * t40
+                        - 2.0 * p.p11 * s6 * t63) - 0.5 * qd1 * t153)
+        + qd4
+            * (qd2 * (t92 + t337 + t338 - s4 * t48 * t333)
+                + qd3
+                    * (t81 + p.p12 * c6 * t251 + t374 + t376 + t377 + t378
+                        - p.p15 * s5 * t357 - 2.0 * p.p14 * c6 * t356 - p.p11 * s5 * t355
+                        - c4 * t272 - s4 * t359)
+                + qd6 * (p.p37 * s5 + t398 + t400 - c5 * t389) - 0.5 * qd4 * t395)
+        + qd6
+            * (qd3 * (t383 + t386 + t387 + t388 - c5 * t392 - s5 * t390) + qd5 * t402
+                + qd6 * t97)
+        + t100 * (p.p16 * c6 * t344 + p.p17 * s6 * t343 + p.p18 * t346)
+        - 0.5 * t101 * t353;
     // C q̇ + G, joint 6
-    let bias_6 = g0 * (pg.pg6 * (t58 + c3 * t4) + pg.pg7 * (t102 + c3 * t54))
-        + qd1 * qd2 * t92 + qd1 * qd3 * t119 + qd1 * qd4 * t176 + qd1 * qd5 * t206
-        - 0.5 * t240 * t223
-        + t235
-            * (p.p16
-                * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
-                    - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
-                + p.p17
-                    * (s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
-                        + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-                        + c2 * c3 * s4 * s6)) + qd2 * qd4 * t179 + qd3 * qd4 * t191
-        + qd3 * qd5 * t216 - 0.5 * t236 * t229 + qd4 * qd5 * t218 - 0.5 * t237 * t232
-        - 0.5 * t238 * t234 - qd1 * qd2 * t224 - qd1 * qd3 * t225 - qd1 * qd4 * t226
-        - qd1 * qd5 * t227 - qd2 * qd4 * t228 - qd3 * qd4 * t230 - qd3 * qd5 * t231
-        - qd4 * qd5 * t233;
+    let bias_6 = g0 * (pg.pg6 * (t42 + c3 * t5) + pg.pg7 * (-s3 * s5 * c6 + c3 * t37))
+        + qd1
+            * (qd2 * (p.p17 * c2 * t71 + t312 + 2.0 * p.p16 * c2 * t45)
+                + qd3
+                    * (t66 + t314 + t315 + t316 + t317 - p.p21 * s3 * t45 - p.p15 * t222
+                        - p.p14 * t221 - p.p12 * t220 - p.p11 * t219 - p.p5 * c3 * t55
+                        - 2.0 * p.p6 * c3 * t46 - 2.0 * p.p22 * s3 * t71)
+                + qd4
+                    * (t78 + t318 + t319 - p.p15 * t284 - 2.0 * p.p14 * t283
+                        - p.p12 * t282 - p.p11 * t281)
+                + qd5
+                    * (t91 + t320 - p.p15 * c6 * t63 - p.p14 * t308 - p.p12 * t307
+                        + 2.0 * p.p11 * s6 * t63) - 0.5 * qd1 * t160)
+        + qd4
+            * (qd2 * (p.p16 * t45 * t48 + t341 + t342 - p.p17 * t46 * t48)
+                + qd3
+                    * (t82 + t83 + t84 + p.p12 * s5 * t367 - p.p15 * t250
+                        - 2.0 * p.p14 * s5 * t368 - p.p11 * t366)
+                + qd5 * (t95 + t401 - c6 * t399 - s6 * t397) - 0.5 * qd4 * t396)
+        + qd3
+            * (qd5
+                * (t391 + t393 - 2.0 * p.p14 * t367 - p.p12 * t368 - c5 * t385
+                    - s5 * t382) - 0.5 * qd3 * t354)
+        + t100
+            * (p.p16 * (s6 * t345 + s4 * c6 * t67) + p.p17 * (c6 * t345 + s4 * s6 * t47))
+        - 0.5 * qd5 * qd5 * t402;
     BiasForces {
         bias: [bias_1, bias_2, bias_3, bias_4, bias_5, bias_6],
     }

@@ -94,965 +94,880 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c2 * c2;
-    let t1 = c4 * c5 * c6;
-    let t2 = c3 * c3;
-    let t3 = t2 * s4 * s6;
-    let t4 = s4 * c6;
-    let t5 = c4 * c5 * s6 + t4;
-    let t6 = c4 * c4;
-    let t7 = c5 * c5;
-    let t8 = c3 * c5 * c6;
-    let t9 = c6 * c6;
-    let t10 = 2.0 * t7 * c6 * s6;
-    let t11 = s6 * s6;
-    let t12 = -2.0 * c6 * s6;
-    let t13 = c3 * s3 * c4 * c6;
-    let t14 = s5 * s5;
-    let t15 = s2 * c3 * s5 * c6;
-    let t16 = s2 * s3 * c4 * c5 * c6;
-    let t17 = s2 * c3 * s5 * s6;
-    let t18 = s2 * s3 * c4 * c5 * s6;
-    let t19 = s2 * s3 * s4 * c6;
-    let t20 = t17 + t18 + t19;
-    let t21 = c3 * s4 * s6;
-    let t22 = c3 * c4 * c5;
-    let t23 = c3 * c4 * c5 * c6;
-    let t24 = t2 * s5 * s6;
-    let t25 = c3 * s4 * c6;
-    let t26 = c3 * s3 * c4 * c5 * s6 + t24 + c3 * s3 * s4 * c6;
-    let t27 = c3 * s5 * c6;
-    let t28 = s3 * c4 * c5 * c6;
-    let t29 = -s3 * c4 * c5 * c6;
-    let t30 = s3 * c4 * c5 * s6;
-    let t31 = s3 * s4 * c6 + c3 * s5 * s6 + t30;
-    let t32 = s3 * s3;
-    let t33 = -s3 * c4 * s5;
-    let t34 = c3 * c5 + t33;
-    let t35 = t2 * c4 * s4 * c5 - c3 * s3 * s4 * s5;
-    let t36 = s2 * s2;
-    let t37 = c2 * c4 * s6 + c2 * s4 * c5 * c6;
-    let t38 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
+    let t0 = 2.0 * c4 * c5 * c6;
+    let t1 = -2.0 * c4 * c5 * c6;
+    let t2 = s4 * s6;
+    let t3 = c4 * c5 * c6;
+    let t4 = c3 * c3;
+    let t5 = c4 * c5 * s6;
+    let t6 = s4 * c6;
+    let t7 = t5 + t6;
+    let t8 = c3 * c5;
+    let t9 = c4 * c4;
+    let t10 = c5 * c5;
+    let t11 = c6 * c6;
+    let t12 = 2.0 * c3 * c4 * c5;
+    let t13 = -t10;
+    let t14 = 2.0 * t10;
+    let t15 = s6 * s6;
+    let t16 = t11 - t15;
+    let t17 = s5 * s5;
+    let t18 = -t4;
+    let t19 = s3 * s4 * s6;
+    let t20 = s3 * s4 * c6;
+    let t21 = c3 * s5;
+    let t22 = s3 * c4 * c5;
+    let t23 = s3 * s3;
+    let t24 = -t23;
+    let t25 = t4 + t24;
+    let t26 = 2.0 * p.p32;
+    let t27 = s3 * c4 * s5;
+    let t28 = -s3 * c4 * s5;
+    let t29 = t8 + t28;
+    let t30 = -t17;
+    let t31 = t10 + t30;
+    let t32 = 4.0 * t10;
+    let t33 = 2.0 * p.p41;
+    let t34 = s3 * c5;
+    let t35 = 2.0 * p.p43;
+    let t36 = -c3;
+    let t37 = -c3 * c5;
+    let t38 = -c3 * s4 * c5 * c6;
     let t39 = c3 * s4 * c5 * c6;
-    let t40 = c4 * c6;
-    let t41 = -c3 * c4 * c6;
-    let t42 = c3 * s4 * c5 * s6 + t41;
-    let t43 = -s3 * s4 * s6;
-    let t44 = t27 + t29 + 2.0 * s3 * s4 * t7 * s6 - 2.0 * c3 * t6 * s5 * c6 + t43
-        + 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
-    let t45 = s3 * c4 * c6;
-    let t46 = s3 * c4 * s5 * c6;
-    let t47 = -s3 * c4 * c5 * s6;
-    let t48 = s3 * c4 * s6;
-    let t49 = s3 * s4 * c5 * c6;
-    let t50 = t48 + t49;
-    let t51 = s3 * s4 * c5 * s6;
-    let t52 = -s3 * s4 * c5 * s6;
-    let t53 = t45 + t52;
-    let t54 = -c3 * s5;
-    let t55 = s3 * c4 * c5 + t54;
-    let t56 = t28 + t43;
-    let t57 = -c3 * s4 * s6;
-    let t58 = t23 + t57;
-    let t59 = c3 * c4 * c5 * s6;
-    let t60 = t25 + t59;
-    let t61 = -s4 * s6;
-    let t62 = t1 + t61;
-    let t63 = s3 * c5 * c6 + c3 * c4 * s5 * c6;
-    let t64 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
-    let t65 = -s3 * s5 * s6;
-    let t66 = t25 + t59 + t65;
-    let t67 = -c3 * c4 * c5 * c6;
-    let t68 = t21 + s3 * s5 * c6 + t67;
-    let t69 = -c3 * s4 * c5 * s6;
-    let t70 = c3 * c4 * c6 + t69;
-    let t71 = c3 * c4 * s6 + t39;
-    let t72 = -s4 * c5 * s6;
-    let t73 = t40 + t72;
-    let t74 = c4 * s6;
-    let t75 = s4 * c5 * c6 + t74;
-    let t76 = c2 * c3 + s2 * s3;
-    let t77 = s2 * c3 - c2 * s3;
-    let t78 = c4 * s6 * t77 + s4 * c5 * c6 * t77;
-    let t79 = c2 * c3 * c5;
-    let t80 = c2 * s3 * c4 * c5 * s6;
-    let t81 = c2 * s3 * s4 * c6;
-    let t82 = s2 * c3 * s4 * c6;
-    let t83 = c2 * c3 * s5 * s6;
-    let t84 = s2 * c3 * c4 * c5 * s6;
-    let t85 = c2 * s3 * c4 * c5 * c6;
-    let t86 = c2 * c3 * s5 * c6;
-    let t87 = c2 * s3 * s4 * s6;
-    let t88 = s2 * c3 * s4 * s6;
-    let t89 = s2 * s3 * s5 * c6;
-    let t90 = -s2 * c3 * c4 * c5 * c6;
-    let t91 = t6 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6;
-    let t92 = s4 * s4;
-    let t93 = s4 * s6 + t1 - 2.0 * s4 * t7 * s6;
-    let t94 = t10 + t12;
-    let t95 = -c2 * c3 * s5 * c6;
-    let t96 = -c2 * s3 * c4 * c5 * c6;
-    let t97 = t87 + t95 + t96;
-    let t98 = t80 + t81 + t83;
-    let t99 = -c2 * s3 * c4 * s5;
-    let t100 = t79 + t99;
-    let t101 = -2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * t97 + 2.0 * p.p17 * t98
-        + 2.0 * p.p18 * t100 + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
-        + 2.0 * p.p49 * t36 - 2.0 * p.p49 * t0;
-    let t102 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
-    let t103 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
-    let t104 = c2 * c4 * c5 * s6 + c2 * s4 * c6;
-    let t105 = -p.p17 * t104;
-    let t106 = -p.p17 * t37;
-    let t107 = s2 * s3 * c4 * s5 * c6;
-    let t108 = s2 * c3 * c5 * s6;
-    let t109 = -4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6
-        + 2.0 * t32 * s5 * c6 - 2.0 * t2 * s5 * c6;
-    let t110 = t24 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
-        - t32 * s5 * s6;
-    let t111 = t2 * c5 - 2.0 * c3 * s3 * c4 * s5 - t32 * c5;
-    let t112 = -t32 * c4 * s6 + t2 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-        + 2.0 * c3 * s3 * c5 * s5 * s6 + 2.0 * c3 * s3 * t6 * c5 * s5 * s6
-        + 2.0 * t32 * c4 * t7 * s6 - 2.0 * t2 * c4 * t7 * s6 + t32 * s4 * c5 * c6
-        - t2 * s4 * c5 * c6;
-    let t113 = -2.0 * c3 * s3 * t6 * t7 * t9 + 4.0 * c3 * s3 * t9
-        - 2.0 * c3 * s3 * t7 * t9 - 2.0 * c3 * s3 * t6 * t9
-        + 2.0 * t32 * c4 * c5 * s5 * t9 - 2.0 * t2 * c4 * c5 * s5 * t9
-        - 2.0 * t32 * s4 * s5 * c6 * s6 + 2.0 * t2 * s4 * s5 * c6 * s6
-        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6;
-    let t114 = -2.0 * c3 * s3 * t6 * t7 - 2.0 * c3 * s3 * t7 + 2.0 * t32 * c4 * c5 * s5
-        - 2.0 * t2 * c4 * c5 * s5;
-    let t115 = -4.0 * t32 * c4 * c5 * s5 * c6 * s6 + 4.0 * t2 * c4 * c5 * s5 * c6 * s6
-        + 4.0 * c3 * s3 * t6 * t7 * c6 * s6 + 4.0 * c3 * s3 * t6 * c6 * s6
-        + 4.0 * c3 * s3 * t7 * c6 * s6 + 8.0 * c3 * s3 * c4 * s4 * c5 * t9
-        - 4.0 * t32 * s4 * s5 * t9 + 4.0 * t2 * s4 * s5 * t9 - 8.0 * c3 * s3 * c6 * s6;
-    let t116 = -2.0 * c3 * s3 * t6 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
-        + t32 * s4 * c5 * s6 - t2 * s4 * c5 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * s6
-        - t32 * c4 * t7 * c6 + t2 * c4 * t7 * c6 + t32 * c4 * t14 * c6
-        - t2 * c4 * t14 * c6;
-    let t117 = t88 + t89 + t90;
-    let t118 = -s2 * s3 * s5 * s6;
-    let t119 = t82 + t84 + t118;
-    let t120 = -s2 * s3 * c5;
-    let t121 = -s2 * c3 * c4 * s5;
-    let t122 = t120 + t121;
-    let t123 = -t2 * c4 * c5 * c6;
-    let t124 = t3 + 2.0 * c3 * s3 * s5 * c6 - t32 * s4 * s6 + t32 * c4 * c5 * c6 + t123;
-    let t125 = t2 * c4 * c5 * s6 + t2 * s4 * c6 - t32 * c4 * c5 * s6
-        - 2.0 * c3 * s3 * s5 * s6 - t32 * s4 * c6;
-    let t126 = -2.0 * c3 * s3 * c5 + t32 * c4 * s5 - t2 * c4 * s5;
-    let t127 = -s3 * c5;
-    let t128 = -c3 * c4 * s5 + t127;
-    let t129 = -t2 * s4 * s5;
-    let t130 = -2.0 * c3 * s3 * c4 * s4 * c5 + t32 * s4 * s5 + t129;
-    let t131 = 4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t6 * c5 * s5
-        + 4.0 * t32 * c4 * t7 - 4.0 * t2 * c4 * t7;
-    let t132 = -t32 * s4 * c5 + t2 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5;
-    let t133 = p.p5 * t109 + 2.0 * p.p6 * t110 + 2.0 * p.p7 * t111 + 2.0 * p.p11 * t112
-        + p.p12 * t113 + p.p13 * t114 + p.p14 * t115 + 2.0 * p.p15 * t116
-        + 2.0 * p.p16 * t117 + 2.0 * p.p17 * t119 + 2.0 * p.p18 * t122
-        + 2.0 * p.p19 * s2 * c3 - 2.0 * p.p20 * s2 * s3 + 2.0 * p.p21 * t124
-        + 2.0 * p.p22 * t125 + 2.0 * p.p23 * t68 + 2.0 * p.p24 * t66 + 2.0 * p.p25 * t126
-        - 2.0 * p.p27 * t32 + 2.0 * p.p27 * t2 - p.p29 * s3 - 2.0 * p.p30 * c3 * s3
-        + p.p31 * c3 + 2.0 * p.p32 * t128 - 2.0 * p.p33 * t130
-        + 2.0 * p.p34 * c3 * s3 * t6 + p.p40 * t131 + 2.0 * p.p41 * t132
-        + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t32 * s4
-        + 2.0 * p.p43 * t2 * s4 + 2.0 * p.p48 * t32 * c4 - 2.0 * p.p48 * t2 * c4;
-    let t134 = -s3 * s5 * c6;
-    let t135 = c3 * c4 * s5 * c6 * s6;
-    let t136 = 2.0 * c3 * c4 * s5 * t9;
-    let t137 = -c3 * c4 * c5 * s6;
-    let t138 = p.p5 * t58;
-    let t139 = -s3 * s4 * c5 * c6;
-    let t140 = t48 + t139 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t7 * s6;
-    let t141 = p.p11 * t140;
-    let t142 = -s3 * c4 * c5 * s5 * t9 - c3 * t9 + c3 * t7 * t9 + s3 * s4 * s5 * c6 * s6;
-    let t143 = p.p12 * t142;
-    let t144 = c3 * t7 - s3 * c4 * c5 * s5;
-    let t145 = p.p13 * t144;
-    let t146 = c3 * c6 * s6 + s3 * s4 * s5 * t9 - c3 * t7 * c6 * s6
-        + s3 * c4 * c5 * s5 * c6 * s6;
-    let t147 = 2.0 * p.p14 * t146;
-    let t148 = t52 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t7 * c6 - s3 * c4 * t14 * c6;
-    let t149 = p.p15 * t148;
-    let t150 = s3 * s4 * s6 + t29;
-    let t151 = p.p21 * t150;
-    let t152 = -s3 * s4 * c6;
-    let t153 = t47 + t152;
-    let t154 = -p.p35 * c3;
-    let t155 = -s3 * c4 * t7 - c3 * c5 * s5;
-    let t156 = 2.0 * p.p40 * t155;
-    let t157 = p.p41 * s3 * s4 * c5;
-    let t158 = t8 - s3 * c4 * s5 * c6;
-    let t159 = -p.p11 * t158;
-    let t160 = s3 * c4 * c5 * c6 * s6;
-    let t161 = c3 * s5 * c6 * s6 + t160 + s3 * s4 * t9;
-    let t162 = p.p12 * t161;
-    let t163 = 2.0 * s3 * c4 * c5 * t9;
-    let t164 = 2.0 * c3 * s5 * t9 - 2.0 * s3 * s4 * c6 * s6 + t163;
-    let t165 = p.p14 * t164;
-    let t166 = s3 * c4 * s5 * s6;
-    let t167 = c3 * c5 * s6;
-    let t168 = t166 - c3 * c5 * s6;
-    let t169 = p.p15 * t168;
-    let t170 = p.p33 * c3 * s5;
-    let t171 = p.p33 * s3 * c4 * c5;
-    let t172 = -p.p36 * s3 * s4;
-    let t173 = p.p41 * t34;
-    let t174 = p.p5 * t70;
-    let t175 = -c3 * s5 * s6;
-    let t176 = t47 + t152 + t175;
-    let t177 = p.p11 * t176;
-    let t178 = t27 + t28 + t43;
-    let t179 = p.p15 * t178;
-    let t180 = t51 - s3 * c4 * c6;
-    let t181 = p.p21 * t180;
-    let t182 = -s3 * c4 * s6;
-    let t183 = t139 + t182;
-    let t184 = -p.p37 * t34;
-    let t185 = -c2 * c3 * s5 * s6;
-    let t186 = -c2 * s3 * c4 * c5 * s6;
-    let t187 = -s2 * s3 - c2 * c3;
-    let t188 = s4 * c5 * s6 * t187 - c4 * c6 * t187;
-    let t189 = p.p17 * t188;
-    let t190 = c4 * s6 * t187 + s4 * c5 * c6 * t187;
-    let t191 = -p.p16 * t190;
-    let t192 = -p.p38 * s4 * s5 * t187;
-    let t193 = -s2 * c3 * c5 * c6;
-    let t194 = -s2 * s3 * c4 * s5 * s6;
-    let t195 = -s2 * s3 * c4 * c5;
-    let t196 = -s2 * c3 * s5;
-    let t197 = -s2 * s3 * s4 * s6;
-    let t198 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t2 * s4 * c5 * c6
-        - 2.0 * t2 * c4 * s6;
-    let t199 = t40 + t72 + t2 * s4 * c5 * s6 - t2 * c4 * c6;
-    let t200 = t129 + s4 * s5;
-    let t201 = -c3 * s3 * s4 * s6;
-    let t202 = -c3 * s3 * c4 * c5 * c6 + t201 + t2 * t92 * s5 * c6 - t2 * t6 * s5 * c6
-        + 2.0 * t2 * c4 * s4 * c5 * s5 * s6 + 2.0 * c3 * s3 * s4 * t7 * s6;
-    let t203 = -2.0 * t2 * c4 * s4 * t7 * t9 - 2.0 * t2 * c4 * s4 * t9
-        + 2.0 * c3 * s3 * s4 * c5 * s5 * t9 + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-        + 2.0 * t2 * t92 * c5 * c6 * s6 - 2.0 * t2 * t6 * c5 * c6 * s6;
-    let t204 = -2.0 * t2 * c4 * s4 * t7 + 2.0 * c3 * s3 * s4 * c5 * s5;
-    let t205 = -4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-        + 4.0 * t2 * c4 * s4 * t7 * c6 * s6 + 4.0 * t2 * c4 * s4 * c6 * s6
-        + 4.0 * t2 * t92 * c5 * t9 - 4.0 * t2 * t6 * c5 * t9
-        + 4.0 * c3 * s3 * c4 * s5 * t9;
-    let t206 = -2.0 * t2 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
-        + t2 * t92 * s5 * s6 - t2 * t6 * s5 * s6 - c3 * s3 * s4 * t7 * c6
-        + c3 * s3 * s4 * t14 * c6;
-    let t207 = s2 * s3 * c4 * s6;
-    let t208 = s2 * s3 * s4 * c5 * c6;
-    let t209 = t207 + t208;
-    let t210 = -s2 * s3 * s4 * c5 * s6;
-    let t211 = s2 * s3 * c4 * c6;
-    let t212 = t210 + t211;
-    let t213 = c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6;
-    let t214 = -c3 * s3 * s4 * c5 * s6 + t13;
-    let t215 = t2 * t6 * c5 - c3 * s3 * c4 * s5 - t2 * t92 * c5;
-    let t216 = 4.0 * t2 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t7;
-    let t217 = c3 * s3 * c4 * c5 - t2 * t92 * s5 + t2 * t6 * s5;
-    let t218 = p.p5 * t198 + 2.0 * p.p6 * t199 + 2.0 * p.p7 * t200 + 2.0 * p.p11 * t202
-        + p.p12 * t203 + p.p13 * t204 + p.p14 * t205 + 2.0 * p.p15 * t206
-        + 2.0 * p.p16 * t209 + 2.0 * p.p17 * t212 + 2.0 * p.p18 * s2 * s3 * s4 * s5
-        + 2.0 * p.p21 * t213 + 2.0 * p.p22 * t214 + 2.0 * p.p23 * t50 + 2.0 * p.p24 * t53
-        + 2.0 * p.p25 * c3 * s3 * s4 * s5 + 2.0 * p.p32 * s3 * s4 * s5
-        - 2.0 * p.p33 * t215 + 2.0 * p.p34 * t2 * c4 * s4 + p.p40 * t216
-        + 2.0 * p.p41 * t217 + 2.0 * p.p42 * t2 * t92 - 2.0 * p.p42 * t2 * t6
-        + 2.0 * p.p43 * c3 * s3 * c4 + 2.0 * p.p48 * c3 * s3 * s4;
-    let t219 = -c2 * s4 * c6 - c2 * c4 * c5 * s6;
-    let t220 = -p.p17 * t219;
-    let t221 = t21 + t67;
-    let t222 = p.p5 * t221;
-    let t223 = t49 + t182 + 2.0 * s3 * c4 * t7 * s6 + 4.0 * c3 * c4 * s4 * s5 * c6
-        - 2.0 * c3 * t92 * c5 * s5 * s6 + 2.0 * c3 * t6 * c5 * s5 * s6;
-    let t224 = p.p11 * t223;
-    let t225 = s3 * c4 * c5 * s5 * t9 - s3 * s4 * s5 * c6 * s6
-        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t92 * t9 - c3 * t6 * t9
-        + c3 * t92 * t7 * t9 - c3 * t6 * t7 * t9;
-    let t226 = p.p12 * t225;
-    let t227 = s3 * c4 * c5 * s5 + c3 * t92 * t7 - c3 * t6 * t7;
-    let t228 = p.p13 * t227;
-    let t229 = 8.0 * c3 * c4 * s4 * c5 * t9 - 2.0 * s3 * s4 * s5 * t9
-        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t92 * t7 * c6 * s6
-        + 2.0 * c3 * t6 * t7 * c6 * s6 - 2.0 * c3 * t92 * c6 * s6
-        + 2.0 * c3 * t6 * c6 * s6;
-    let t230 = p.p14 * t229;
-    let t231 = t45 + t51 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t7 * c6
-        + 2.0 * c3 * t92 * c5 * s5 * c6 - 2.0 * c3 * t6 * c5 * s5 * c6;
-    let t232 = p.p15 * t231;
-    let t233 = p.p21 * t56;
-    let t234 = -p.p34 * c3 * t92;
-    let t235 = p.p34 * c3 * t6;
-    let t236 = s3 * c4 * t7 - c3 * t92 * c5 * s5 + c3 * t6 * c5 * s5;
-    let t237 = 2.0 * p.p40 * t236;
-    let t238 = -s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5;
-    let t239 = p.p41 * t238;
-    let t240 = 4.0 * p.p42 * c3 * c4 * s4;
-    let t241 = 4.0 * p.p33 * c3 * c4 * s4 * c5;
-    let t242 = -s4 * c5 * c6;
-    let t243 = t242 - c4 * s6;
-    let t244 = p.p11 * c3 * s4 * s5 * c6;
-    let t245 = c3 * s4 * c5 * c6 * s6 - c3 * c4 * t9;
-    let t246 = p.p12 * t245;
-    let t247 = 2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t9;
-    let t248 = p.p14 * t247;
-    let t249 = p.p15 * c3 * s4 * s5 * s6;
-    let t250 = p.p36 * c3 * c4;
-    let t251 = p.p11 * t70;
-    let t252 = p.p15 * t71;
-    let t253 = -c4 * c5 * s6;
-    let t254 = -s4 * c6 + t253;
-    let t255 = p.p37 * c3 * s4 * s5;
-    let t256 = t207 + t208 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6;
-    let t257 = p.p16 * t256;
-    let t258 = t210 + t211 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6;
-    let t259 = p.p17 * t258;
-    let t260 = s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5;
-    let t261 = p.p18 * t260;
-    let t262 = -c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6;
-    let t263 = p.p16 * t262;
-    let t264 = c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6;
-    let t265 = p.p17 * t264;
-    let t266 = -s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5;
-    let t267 = p.p18 * t266;
-    let t268 = c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
-        + s2 * c3 * s4 * c5 * s6;
-    let t269 = p.p16 * t268;
-    let t270 = -c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
-        + s2 * c3 * s4 * c5 * c6;
-    let t271 = p.p17 * t270;
-    let t272 = -2.0 * c4 * s4 * c5 * s5 * s6 - t92 * s5 * c6 + t6 * s5 * c6;
-    let t273 = -2.0 * t92 * c5 * c6 * s6 + 2.0 * t6 * c5 * c6 * s6
-        + 2.0 * c4 * s4 * t7 * t9 + 2.0 * c4 * s4 * t9;
-    let t274 = -2.0 * c4 * s4 * t7 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-        - 2.0 * t92 * c5 * t9 + 2.0 * t6 * c5 * t9;
-    let t275 = -t92 * s5 * s6 + t6 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6;
-    let t276 = 2.0 * p.p5 * t75 + 2.0 * p.p6 * t73 + 2.0 * p.p7 * s4 * s5
-        + 2.0 * p.p11 * t272 + p.p12 * t273 - 2.0 * p.p34 * c4 * s4
-        + 2.0 * p.p13 * c4 * s4 * t7 + 2.0 * p.p14 * t274 + 2.0 * p.p15 * t275
-        - 2.0 * p.p33 * t92 * c5 + 2.0 * p.p33 * t6 * c5
-        - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t92 * s5
-        - 2.0 * p.p41 * t6 * s5 - 2.0 * p.p42 * t92 + 2.0 * p.p42 * t6;
-    let t277 = p.p11 * c4 * s5 * c6;
-    let t278 = c4 * c5 * c6 * s6;
-    let t279 = t278 + s4 * t9;
-    let t280 = p.p12 * t279;
-    let t281 = c4 * c5 * t9 - s4 * c6 * s6;
-    let t282 = 2.0 * p.p14 * t281;
-    let t283 = p.p15 * c4 * s5 * s6;
-    let t284 = -p.p36 * s4;
-    let t285 = p.p11 * t254;
-    let t286 = p.p15 * t62;
-    let t287 = p.p37 * c4 * s5;
-    let t288 = 2.0 * c4 * s5 * c6 - 2.0 * t2 * c4 * s5 * c6 - 2.0 * c3 * s3 * c5 * c6;
-    let t289 = -c4 * s5 * s6;
-    let t290 = t289 + t2 * c4 * s5 * s6 + c3 * s3 * c5 * s6;
-    let t291 = t2 * c4 * c5 - c3 * s3 * s5 - c4 * c5;
-    let t292 = -t14 * s6 + t7 * s6 - t2 * c4 * s4 * c5 * c6 + t2 * t14 * s6
-        - t2 * t7 * s6 + t2 * t6 * t14 * s6 - t2 * t6 * t7 * s6
-        + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6;
-    let t293 = -2.0 * t2 * t6 * c5 * s5 * t9 + 2.0 * c5 * s5 * t9
-        - 2.0 * t2 * c5 * s5 * t9 + 2.0 * c3 * s3 * c4 * t14 * t9
-        - 2.0 * c3 * s3 * c4 * t7 * t9 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-        + 2.0 * t2 * c4 * s4 * s5 * c6 * s6;
-    let t294 = 2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t6 * c5 * s5
-        + 2.0 * c3 * s3 * c4 * t14 - 2.0 * c3 * s3 * c4 * t7;
-    let t295 = -4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t14 * c6 * s6
-        + 4.0 * c3 * s3 * c4 * t7 * c6 * s6 + 4.0 * t2 * t6 * c5 * s5 * c6 * s6
-        + 4.0 * t2 * c5 * s5 * c6 * s6 + 4.0 * t2 * c4 * s4 * s5 * t9
-        + 4.0 * c3 * s3 * s4 * c5 * t9;
-    let t296 = -t2 * t6 * t14 * c6 + t2 * t6 * t7 * c6 - t2 * t14 * c6 + t2 * t7 * c6
-        + t14 * c6 - t7 * c6 + c3 * s3 * s4 * s5 * s6 - t2 * c4 * s4 * c5 * s6
-        - 4.0 * c3 * s3 * c4 * c5 * s5 * c6;
-    let t297 = t107 + t193;
-    let t298 = t108 + t194;
-    let t299 = t195 + t196;
-    let t300 = -t2 * c5 * c6 + c3 * s3 * c4 * s5 * c6;
-    let t301 = t2 * c5 * s6 - c3 * s3 * c4 * s5 * s6;
-    let t302 = -c3 * c5 * c6 + t46;
-    let t303 = t167 - s3 * c4 * s5 * s6;
-    let t304 = -t2 * s5 - c3 * s3 * c4 * c5;
-    let t305 = t54 - s3 * c4 * c5;
-    let t306 = -t2 * c4 * s4 * s5 - c3 * s3 * s4 * c5;
-    let t307 = 2.0 * t7 - 2.0 * t14 + 2.0 * t2 * t14 - 2.0 * t2 * t7
-        + 2.0 * t2 * t6 * t14 - 2.0 * t2 * t6 * t7 + 8.0 * c3 * s3 * c4 * c5 * s5;
-    let t308 = p.p5 * t288 + 2.0 * p.p6 * t290 + 2.0 * p.p7 * t291 + 2.0 * p.p11 * t292
-        + p.p12 * t293 + p.p13 * t294 + p.p14 * t295 + 2.0 * p.p15 * t296
-        + 2.0 * p.p16 * t297 + 2.0 * p.p17 * t298 + 2.0 * p.p18 * t299
-        + 2.0 * p.p21 * t300 + 2.0 * p.p22 * t301 + 2.0 * p.p23 * t302
-        + 2.0 * p.p24 * t303 + 2.0 * p.p25 * t304 + 2.0 * p.p32 * t305
-        - 2.0 * p.p33 * t306 + p.p40 * t307 + 2.0 * p.p41 * t35;
-    let t309 = t8 + t46 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t6 * c5 * c6
-        - 2.0 * c3 * c4 * s4 * t14 * s6 + 2.0 * c3 * c4 * s4 * t7 * s6;
-    let t310 = p.p11 * t309;
-    let t311 = t160 - c3 * s5 * c6 * s6 + 2.0 * c3 * t6 * s5 * c6 * s6
-        - s3 * s4 * t14 * t9 + s3 * s4 * t7 * t9 + 2.0 * c3 * c4 * s4 * c5 * s5 * t9;
-    let t312 = p.p12 * t311;
-    let t313 = 2.0 * c3 * c4 * s4 * c5 * s5 + s3 * s4 * t7 - s3 * s4 * t14;
-    let t314 = p.p13 * t313;
-    let t315 = t163 - 2.0 * c3 * s5 * t9 + 4.0 * c3 * t6 * s5 * t9
-        + 2.0 * s3 * s4 * t14 * c6 * s6 - 2.0 * s3 * s4 * t7 * c6 * s6
-        - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6;
-    let t316 = p.p14 * t315;
-    let t317 = t166 + t167 - 2.0 * c3 * t6 * c5 * s6 + 4.0 * s3 * s4 * c5 * s5 * c6
-        + 2.0 * c3 * c4 * s4 * t14 * c6 - 2.0 * c3 * c4 * s4 * t7 * c6;
-    let t318 = p.p15 * t317;
-    let t319 = p.p33 * t55;
-    let t320 = c3 * c4 * s4 * t7 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t14;
-    let t321 = 2.0 * p.p40 * t320;
-    let t322 = t33 - c3 * c5 + 2.0 * c3 * t6 * c5;
-    let t323 = p.p41 * t322;
-    let t324 = 2.0 * p.p33 * c3 * t6 * s5;
-    let t325 = -c3 * s4 * s5 * c6 + 2.0 * s3 * t14 * s6 - 2.0 * s3 * t7 * s6
-        - 4.0 * c3 * c4 * c5 * s5 * s6;
-    let t326 = p.p11 * t325;
-    let t327 = c3 * c4 * t7 * t9 - c3 * c4 * t14 * t9 - 2.0 * s3 * c5 * s5 * t9
-        - c3 * s4 * c5 * c6 * s6;
-    let t328 = p.p12 * t327;
-    let t329 = c3 * c4 * t7 - 2.0 * s3 * c5 * s5 - c3 * c4 * t14;
-    let t330 = p.p13 * t329;
-    let t331 = -c3 * s4 * c5 * t9 + 2.0 * s3 * c5 * s5 * c6 * s6
-        + c3 * c4 * t14 * c6 * s6 - c3 * c4 * t7 * c6 * s6;
-    let t332 = 2.0 * p.p14 * t331;
-    let t333 = 2.0 * s3 * t7 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t14 * c6
-        + 4.0 * c3 * c4 * c5 * s5 * c6;
-    let t334 = p.p15 * t333;
-    let t335 = -2.0 * c3 * c4 * c5 * s5 + s3 * t14 - s3 * t7;
-    let t336 = 2.0 * p.p40 * t335;
-    let t337 = t22 - s3 * s5;
-    let t338 = p.p15 * t63;
-    let t339 = -p.p37 * t337;
-    let t340 = -p.p17 * s4 * s5 * s6 * t77;
-    let t341 = p.p16 * s4 * s5 * c6 * t77;
-    let t342 = -p.p38 * s4 * c5 * t77;
-    let t343 = t14 * s6 - t6 * t14 * s6 + t6 * t7 * s6 + c4 * s4 * c5 * c6 - t7 * s6;
-    let t344 = -2.0 * c5 * s5 * t9 - 2.0 * c4 * s4 * s5 * c6 * s6
-        + 2.0 * t6 * c5 * s5 * t9;
-    let t345 = -2.0 * c5 * s5 + 2.0 * t6 * c5 * s5;
-    let t346 = -2.0 * t6 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
-        - 2.0 * c4 * s4 * s5 * t9;
-    let t347 = t7 * c6 - t14 * c6 + c4 * s4 * c5 * s6 + t6 * t14 * c6 - t6 * t7 * c6;
-    let t348 = -t7 + t14 + t6 * t7 - t6 * t14;
-    let t349 = 2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
-        - 2.0 * p.p7 * c4 * c5 + 2.0 * p.p11 * t343 + p.p12 * t344 + p.p13 * t345
-        + 2.0 * p.p14 * t346 + 2.0 * p.p15 * t347 - 2.0 * p.p21 * c5 * c6
-        + 2.0 * p.p22 * c5 * s6 - 2.0 * p.p25 * s5 - 2.0 * p.p33 * c4 * s4 * s5
-        + 2.0 * p.p40 * t348 - 2.0 * p.p41 * c4 * s4 * c5;
-    let t350 = -c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6;
-    let t351 = p.p11 * t350;
-    let t352 = t278 - s4 * t14 * t9 + s4 * t7 * t9;
-    let t353 = -p.p12 * t352;
-    let t354 = p.p13 * s4 * t14;
-    let t355 = -p.p13 * s4 * t7;
-    let t356 = -s4 * t14 * c6 * s6 + s4 * t7 * c6 * s6 - c4 * c5 * t9;
-    let t357 = 2.0 * p.p14 * t356;
-    let t358 = t289 - 4.0 * s4 * c5 * s5 * c6;
-    let t359 = p.p15 * t358;
-    let t360 = 4.0 * p.p40 * s4 * c5 * s5;
-    let t361 = p.p37 * s4 * c5;
-    let t362 = 2.0 * p.p40 * t7 - 2.0 * p.p11 * t14 * s6 + 2.0 * p.p11 * t7 * s6
-        + 2.0 * p.p12 * c5 * s5 * t9 + 2.0 * p.p13 * c5 * s5
-        - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t14 * c6
-        - 2.0 * p.p15 * t7 * c6 - 2.0 * p.p40 * t14;
-    let t363 = -p.p37 * s5;
-    let t364 = 2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t2 * c4 * c5 * s6
-        - 2.0 * t2 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6;
-    let t365 = t1 + t3 + c3 * s3 * s5 * c6 + t61 + t123;
-    let t366 = c5 * s5 * c6 + c3 * s3 * s4 * c5 * s6 + t2 * c4 * s4 * s5 * s6 + t13
-        - t2 * c5 * s5 * c6 - t2 * t6 * c5 * s5 * c6 - 2.0 * c3 * s3 * c4 * t7 * c6;
-    let t367 = t10 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t12
-        - 2.0 * t2 * t6 * t7 * c6 * s6 - 2.0 * t2 * t6 * c6 * s6
-        - 2.0 * t2 * t7 * c6 * s6 + 4.0 * t2 * c6 * s6 - 2.0 * c3 * s3 * s4 * s5 * t11
-        + 2.0 * c3 * s3 * s4 * s5 * t9 + 2.0 * t2 * c4 * s4 * c5 * t11
-        - 2.0 * t2 * c4 * s4 * c5 * t9;
-    let t368 = -2.0 * t7 * t11;
-    let t369 = 2.0 * t7 * t9;
-    let t370 = 2.0 * t11;
-    let t371 = -2.0 * t9;
-    let t372 = 4.0 * t2 * t9 + t368 + t369 - 4.0 * c3 * s3 * c4 * c5 * s5 * t11
-        + 4.0 * c3 * s3 * c4 * c5 * s5 * t9 + t370 + t371 + 2.0 * t2 * t6 * t7 * t11
-        - 2.0 * t2 * t6 * t7 * t9 + 2.0 * t2 * t6 * t11 - 2.0 * t2 * t6 * t9
-        + 2.0 * t2 * t7 * t11 - 2.0 * t2 * t7 * t9 + 8.0 * t2 * c4 * s4 * c5 * c6 * s6
-        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t2 * t11;
-    let t373 = c5 * s5 * s6 - t2 * c4 * s4 * s5 * c6 - t2 * c5 * s5 * s6
-        - t2 * t6 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6 - c3 * s3 * c4 * t7 * s6
-        + c3 * s3 * c4 * t14 * s6;
-    let t374 = t15 + t16 + t197;
-    let t375 = t2 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t201;
-    let t376 = p.p5 * t364 + 2.0 * p.p6 * t365 + 2.0 * p.p11 * t366 + p.p12 * t367
-        + p.p14 * t372 + 2.0 * p.p15 * t373 + 2.0 * p.p16 * t20 + 2.0 * p.p17 * t374
-        + 2.0 * p.p21 * t26 + 2.0 * p.p22 * t375 + 2.0 * p.p23 * t31
-        + 2.0 * p.p24 * t178;
-    let t377 = -c2 * c4 * s6 - c2 * s4 * c5 * c6;
-    let t378 = -p.p17 * t377;
-    let t379 = p.p5 * t42;
-    let t380 = t30 + 2.0 * c3 * t6 * s5 * s6 + 2.0 * s3 * s4 * t7 * c6
-        + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t152 + t175;
-    let t381 = p.p11 * t380;
-    let t382 = c3 * c5 * t9 + s3 * c4 * s5 * t9 - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-        + 2.0 * c3 * c4 * s4 * t7 * c6 * s6 + 2.0 * c3 * c4 * s4 * c6 * s6
-        - c3 * c5 * t11 - s3 * c4 * s5 * t11 + 2.0 * c3 * t6 * c5 * t11
-        - 2.0 * c3 * t6 * c5 * t9;
-    let t383 = p.p12 * t382;
-    let t384 = -4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t6 * c5 * c6 * s6
-        - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t11
-        - 2.0 * s3 * s4 * c5 * s5 * t9 - 2.0 * c3 * c4 * s4 * t7 * t11
-        + 2.0 * c3 * c4 * s4 * t7 * t9 - 2.0 * c3 * c4 * s4 * t11
-        + 2.0 * c3 * c4 * s4 * t9;
-    let t385 = p.p14 * t384;
-    let t386 = p.p15 * t44;
-    let t387 = p.p21 * t53;
-    let t388 = t41 + 2.0 * c3 * c4 * t7 * c6 + t69 - 2.0 * s3 * c5 * s5 * c6;
-    let t389 = p.p11 * t388;
-    let t390 = -c3 * s4 * s5 * t9 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6
-        + 2.0 * s3 * c6 * s6 - 2.0 * s3 * t7 * c6 * s6 + c3 * s4 * s5 * t11;
-    let t391 = p.p12 * t390;
-    let t392 = s3 * t9 - s3 * t11 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t7 * t11
-        - s3 * t7 * t9 + c3 * c4 * c5 * s5 * t11 - c3 * c4 * c5 * s5 * t9;
-    let t393 = 2.0 * p.p14 * t392;
-    let t394 = t39 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t7 * s6 - c3 * c4 * t14 * s6;
-    let t395 = p.p15 * t394;
-    let t396 = 2.0 * c3 * s4 * c6 * s6 + s3 * s5 * t9 - s3 * s5 * t11
-        + c3 * c4 * c5 * t11 - c3 * c4 * c5 * t9;
-    let t397 = p.p12 * t396;
-    let t398 = 4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
-        - 2.0 * c3 * s4 * t11 + 2.0 * c3 * s4 * t9;
-    let t399 = p.p14 * t398;
-    let t400 = -c3 * c4 * s5 * c6 - s3 * c5 * c6;
-    let t401 = p.p15 * t400;
-    let t402 = p.p17 * t78;
-    let t403 = c4 * c6 * t77 - s4 * c5 * s6 * t77;
-    let t404 = -p.p16 * t403;
-    let t405 = -c5 * s5 * c6 + t6 * c5 * s5 * c6 - c4 * s4 * s5 * s6;
-    let t406 = 2.0 * c4 * s4 * c5 * t9 - 2.0 * t7 * c6 * s6 - 2.0 * c4 * s4 * c5 * t11
-        + 2.0 * t6 * t7 * c6 * s6 + 2.0 * t6 * c6 * s6;
-    let t407 = -t7 * t9 + t6 * t7 * t9 + t6 * t9 + t7 * t11 - t6 * t7 * t11 - t6 * t11
-        - 4.0 * c4 * s4 * c5 * c6 * s6;
-    let t408 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t62 + 2.0 * p.p11 * t405 + p.p12 * t406
-        + 2.0 * p.p14 * t407 + 2.0 * p.p15 * t91 + 2.0 * p.p21 * s5 * s6
-        + 2.0 * p.p22 * s5 * c6;
-    let t409 = t4 + t253 - 2.0 * s4 * t7 * c6;
-    let t410 = p.p11 * t409;
-    let t411 = c4 * s5 * t9 - c4 * s5 * t11 - 2.0 * s4 * c5 * s5 * c6 * s6;
-    let t412 = -p.p12 * t411;
-    let t413 = s4 * c5 * s5 * t9 - s4 * c5 * s5 * t11 + 2.0 * c4 * s5 * c6 * s6;
-    let t414 = 2.0 * p.p14 * t413;
-    let t415 = p.p15 * t93;
-    let t416 = s4 * c5 * t9 - s4 * c5 * t11 + 2.0 * c4 * c6 * s6;
-    let t417 = p.p12 * t416;
-    let t418 = c4 * t9 - 2.0 * s4 * c5 * c6 * s6 - c4 * t11;
-    let t419 = 2.0 * p.p14 * t418;
-    let t420 = t368 + t369 + t370 + t371;
-    let t421 = 2.0 * p.p11 * c5 * s5 * c6 + p.p12 * t94 + p.p14 * t420
-        + 2.0 * p.p15 * c5 * s5 * s6;
-    let t422 = p.p12 * s5 * t11;
-    let t423 = -p.p12 * s5 * t9;
-    let t424 = 4.0 * p.p14 * s5 * c6 * s6;
-    let t425 = 2.0 * p.p14 * t9 - 2.0 * p.p14 * t11 + 2.0 * p.p12 * c6 * s6;
-    let t426 = t105 + t220;
-    let t427 = t106 + t378;
-    let t428 = t138 + t141 + t143 + t145 + t147 + t149 + t151 + t154 + t156 + t157 + t222
-        + t224 + t226 + t228 + t230 + t232 + t233 + t234 + t235 + t237 + t239 + t240
-        + t241;
-    let t429 = t159 + t162 + t165 + t169 + t170 + t171 + t172 + t173 + t310 + t312 + t314
-        + t316 + t318 + t319 + t321 + t323 + t324;
-    let t430 = t174 + t177 + t179 + t181 + t184 + t379 + t381 + t383 + t385 + t386
-        + t387;
-    let t431 = 2.0 * p.p16 * t102;
-    let t432 = -2.0 * p.p18 * s2 * s4 * s5;
-    let t433 = -2.0 * p.p7 * s3 * s4 * s5;
-    let t434 = -2.0 * p.p6 * t53;
-    let t435 = -2.0 * p.p22 * t70;
-    let t436 = -2.0 * p.p25 * c3 * s4 * s5;
-    let t437 = 2.0 * p.p5 * t183;
-    let t438 = -2.0 * p.p17 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
-    let t439 = 2.0 * p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
-    let t440 = 2.0 * p.p23 * t243;
-    let t441 = -2.0 * p.p24 * t73;
-    let t442 = -2.0 * p.p32 * s4 * s5;
-    let t443 = t244 + t246 + t248 + t249 + t250 + t326 + t328 + t330 + t332 + t334 + t336
-        + 2.0 * p.p6 * s3 * c4 * s5 * s6 - 2.0 * p.p5 * s3 * c4 * s5 * c6
-        + 2.0 * p.p7 * s3 * c4 * c5 + 2.0 * p.p18 * s2 * c4 * c5
-        - 2.0 * p.p21 * c3 * c4 * s5 * c6 - 2.0 * p.p16 * s2 * c4 * s5 * c6
-        + 2.0 * p.p17 * s2 * c4 * s5 * s6 + 2.0 * p.p22 * c3 * c4 * s5 * s6
-        - 2.0 * p.p23 * c4 * s5 * c6 + 2.0 * p.p24 * c4 * s5 * s6
-        + 2.0 * p.p25 * c3 * c4 * c5 + 2.0 * p.p32 * c4 * c5;
-    let t444 = t251 + t252 + t255 + t389 + t391 + t393 + t395 + 2.0 * p.p5 * t153
-        - 2.0 * p.p6 * t56 + 2.0 * p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6)
-        - 2.0 * p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
-        + 2.0 * p.p21 * (t137 - c3 * s4 * c6) - 2.0 * p.p22 * t58 + 2.0 * p.p23 * t254
-        - 2.0 * p.p24 * t62;
-    let t445 = t338 + t339 + t397 + t399 + t401 + 2.0 * p.p5 * s3 * s4 * s5 * s6
-        + 2.0 * p.p6 * s3 * s4 * s5 * c6 + 2.0 * p.p16 * s2 * s4 * s5 * s6
-        + 2.0 * p.p17 * s2 * s4 * s5 * c6 + 2.0 * p.p21 * c3 * s4 * s5 * s6
-        + 2.0 * p.p22 * c3 * s4 * s5 * c6 + 2.0 * p.p23 * s4 * s5 * s6
-        + 2.0 * p.p24 * s4 * s5 * c6;
-    let t446 = p.p17 * t104 + t220 - 2.0 * p.p18 * c2 * c4 * s5 - 2.0 * p.p16 * t103;
-    let t447 = -2.0 * p.p18 * c2 * s4 * c5 + 2.0 * p.p16 * c2 * s4 * s5 * c6
-        - 2.0 * p.p17 * c2 * s4 * s5 * s6;
-    let t448 = p.p17 * t37 + t378 - 2.0 * p.p16 * t38;
-    let t449 = 2.0 * p.p16 * (t85 + t86 - c2 * s3 * s4 * s6 + t88 + t89 + t90);
-    let t450 = 2.0 * p.p17 * (t82 + t84 + t118 + t185 + t186 - c2 * s3 * s4 * c6);
-    let t451 = 2.0 * p.p18 * (c2 * s3 * c4 * s5 + t120 + t121 - c2 * c3 * c5);
-    let t452 = t189 + t191 + t192 + t257 + t259 + t261;
-    let t453 = 2.0 * p.p16 * (t107 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t193)
-        + 2.0 * p.p17 * (t108 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t194)
-        + 2.0 * p.p18 * (c2 * s3 * s5 + t195 - c2 * c3 * c4 * c5 + t196);
-    let t454 = 2.0 * p.p16
-        * (t17 + t18 + t19 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
-            + c2 * c3 * s4 * c6)
-        + 2.0 * p.p17
-            * (t15 + t16 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6 - c2 * c3 * s4 * s6
-                + t197);
-    let t455 = t263 + t265 + t267 + t340 + t341 + t342;
-    let t456 = t269 + t271 + t402 + t404;
-    let t457 = 2.0 * p.p16
-        * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-            + s2 * c3 * c4 * s5 * s6)
-        + 2.0 * p.p17
-            * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
-                - c2 * s3 * c4 * s5 * c6);
-    let t458 = p.p35 * c3 + t222 + t224 + t226 + t228 + t230 + t232 + t233 + t234 + t235
-        + t237 + t239 + t240 + t241 - p.p41 * s3 * s4 * c5 - 2.0 * p.p40 * t155
-        - p.p21 * t150 - p.p15 * t148 - 2.0 * p.p14 * t146 - p.p13 * t144 - p.p12 * t142
-        - p.p11 * t140 - p.p5 * t58 + 2.0 * p.p6 * t60 - 2.0 * p.p7 * c3 * c4 * s5
-        + 2.0 * p.p22 * t153 + 2.0 * p.p25 * s3 * c4 * s5 - 2.0 * p.p33 * s3 * s4 * s5
-        + 2.0 * p.p48 * s3 * c4 - 2.0 * p.p43 * s3 * s4;
-    let t459 = p.p11 * t158 + p.p36 * s3 * s4 + t310 + t312 + t314 + t316 + t318 + t319
-        + t321 + t323 + t324 - p.p41 * t34 - p.p33 * s3 * c4 * c5 - p.p33 * c3 * s5
-        - p.p15 * t168 - p.p14 * t164 - p.p12 * t161 - 2.0 * p.p6 * c3 * s4 * s5 * s6
-        + 2.0 * p.p5 * c3 * s4 * s5 * c6 - 2.0 * p.p7 * c3 * s4 * c5
-        - 2.0 * p.p21 * s3 * s4 * s5 * c6 + 2.0 * p.p22 * s3 * s4 * s5 * s6
-        + 2.0 * p.p25 * s3 * s4 * c5;
-    let t460 = p.p37 * t34 + t379 + t381 + t383 + t385 + t386 + t387 - p.p21 * t180
-        - p.p15 * t178 - p.p11 * t176 - p.p5 * t70 + 2.0 * p.p6 * t71
-        + 2.0 * p.p22 * t183;
-    let t461 = p.p16 * t190 + p.p38 * s4 * s5 * t187 + t257 + t259 + t261 - p.p17 * t188;
-    let t462 = -2.0 * p.p21 * t62;
-    let t463 = 2.0 * p.p22 * t5;
-    let t464 = -2.0 * p.p25 * c4 * s5;
-    let t465 = t277 + t280 + t282 + t283 + t284 + t351 + t353 + t354 + t355 + t357 + t359
-        + t360 + 2.0 * p.p21 * s4 * s5 * c6 - 2.0 * p.p22 * s4 * s5 * s6
-        - 2.0 * p.p25 * s4 * c5;
-    let t466 = t285 + t286 + t287 + t410 + t412 + t414 + t415 - 2.0 * p.p21 * t73
-        + 2.0 * p.p22 * t75;
-    let t467 = 2.0 * p.p5 * s5 * c6;
-    let t468 = -2.0 * p.p6 * s5 * s6;
-    let t469 = t361 + t417 + t419 + 2.0 * p.p5 * c5 * s6 + 2.0 * p.p6 * c5 * c6
-        + 2.0 * p.p21 * c4 * s5 * s6 + 2.0 * p.p22 * c4 * s5 * c6;
-    let t470 = t105 + p.p17 * t219 + 2.0 * p.p18 * c2 * c4 * s5 + 2.0 * p.p16 * t103;
-    let t471 = t138 + t141 + t143 + t145 + t147 + t149 + t151 + t154 + t156 + t157
-        + p.p34 * c3 * t92 - 4.0 * p.p33 * c3 * c4 * s4 * c5 - 4.0 * p.p42 * c3 * c4 * s4
-        - p.p41 * t238 - 2.0 * p.p40 * t236 - p.p34 * c3 * t6 - p.p21 * t56
-        - p.p15 * t231 - p.p14 * t229 - p.p13 * t227 - p.p12 * t225 - p.p11 * t223
-        - p.p5 * t221 - 2.0 * p.p6 * t60 + 2.0 * p.p7 * c3 * c4 * s5 - 2.0 * p.p22 * t153
-        - 2.0 * p.p25 * s3 * c4 * s5 + 2.0 * p.p33 * s3 * s4 * s5 - 2.0 * p.p48 * s3 * c4
-        + 2.0 * p.p43 * s3 * s4;
-    let t472 = t326 + t328 + t330 + t332 + t334 + t336 - p.p36 * c3 * c4
-        - p.p15 * c3 * s4 * s5 * s6 - p.p14 * t247 - p.p12 * t245
-        - p.p11 * c3 * s4 * s5 * c6 - 2.0 * p.p33 * c3 * s4 * c5
-        + 2.0 * p.p41 * c3 * s4 * s5;
-    let t473 = t389 + t391 + t393 + t395 - p.p37 * c3 * s4 * s5 - p.p15 * t71
-        - p.p11 * t70;
-    let t474 = t189 + t191 + t192 - p.p18 * t260 - p.p17 * t258 - p.p16 * t256;
-    let t475 = t340 + t341 + t342 - p.p18 * t266 - p.p17 * t264 - p.p16 * t262;
-    let t476 = t402 + t404 - p.p17 * t270 - p.p16 * t268;
-    let t477 = p.p36 * s4 + t351 + t353 + t354 + t355 + t357 + t359 + t360
-        - p.p15 * c4 * s5 * s6 - 2.0 * p.p14 * t281 - p.p12 * t279 - p.p11 * c4 * s5 * c6
-        - 2.0 * p.p33 * c4 * c5 + 2.0 * p.p41 * c4 * s5;
-    let t478 = t410 + t412 + t414 + t415 - p.p37 * c4 * s5 - p.p15 * t62 - p.p11 * t254;
-    let t479 = t363 + t422 + t423 + t424;
-    let t480 = 2.0 * p.p18 * c2 * s4 * c5 - 2.0 * p.p16 * c2 * s4 * s5 * c6
-        + 2.0 * p.p17 * c2 * s4 * s5 * s6;
-    let t481 = t159 + t162 + t165 + t169 + t170 + t171 + t172 + t173
-        - 2.0 * p.p33 * c3 * t6 * s5 - p.p41 * t322 - 2.0 * p.p40 * t320 - p.p33 * t55
-        - p.p15 * t317 - p.p14 * t315 - p.p13 * t313 - p.p12 * t311 - p.p11 * t309
-        + 2.0 * p.p6 * c3 * s4 * s5 * s6 - 2.0 * p.p5 * c3 * s4 * s5 * c6
-        + 2.0 * p.p7 * c3 * s4 * c5 + 2.0 * p.p21 * s3 * s4 * s5 * c6
-        - 2.0 * p.p22 * s3 * s4 * s5 * s6 - 2.0 * p.p25 * s3 * s4 * c5;
-    let t482 = t244 + t246 + t248 + t249 + t250 - 2.0 * p.p40 * t335 - p.p15 * t333
-        - 2.0 * p.p14 * t331 - p.p13 * t329 - p.p12 * t327 - p.p11 * t325
-        + 2.0 * p.p33 * c3 * s4 * c5 - 2.0 * p.p41 * c3 * s4 * s5;
-    let t483 = p.p37 * t337 + t397 + t399 + t401 - p.p15 * t63 - 2.0 * p.p11 * t64;
-    let t484 = t263 + t265 + t267 + p.p17 * s4 * s5 * s6 * t77 + p.p38 * s4 * c5 * t77
-        - p.p16 * s4 * s5 * c6 * t77;
-    let t485 = 2.0 * p.p33 * c4 * c5 + t277 + t280 + t282 + t283 + t284 + p.p12 * t352
-        + p.p13 * s4 * t7 - 4.0 * p.p40 * s4 * c5 * s5 - p.p15 * t358
-        - 2.0 * p.p14 * t356 - p.p13 * s4 * t14 - p.p11 * t350 - 2.0 * p.p41 * c4 * s5;
-    let t486 = t417 + t419 - p.p37 * s4 * c5 - 2.0 * p.p11 * s4 * s5 * s6
-        + 2.0 * p.p15 * s4 * s5 * c6;
-    let t487 = 2.0 * p.p15 * c5 * c6 + p.p37 * s5 + t422 + t423 + t424
-        - 2.0 * p.p11 * c5 * s6;
-    let t488 = t106 + p.p17 * t377 + 2.0 * p.p16 * t38;
-    let t489 = t174 + t177 + t179 + t181 + t184 - p.p21 * t53 - p.p15 * t44
-        - p.p14 * t384 - p.p12 * t382 - p.p11 * t380 - p.p5 * t42 - 2.0 * p.p6 * t71
-        - 2.0 * p.p22 * t183;
-    let t490 = t251 + t252 + t255 - p.p15 * t394 - 2.0 * p.p14 * t392 - p.p12 * t390
-        - p.p11 * t388;
-    let t491 = t338 + t339 - p.p15 * t400 - p.p14 * t398 - p.p12 * t396
-        + 2.0 * p.p11 * t64;
-    let t492 = t269 + t271 + p.p16 * t403 - p.p17 * t78;
-    let t493 = t285 + t286 + t287 + p.p12 * t411 - p.p15 * t93 - 2.0 * p.p14 * t413
-        - p.p11 * t409;
-    let t494 = t361 - 2.0 * p.p14 * t418 - p.p12 * t416 + 2.0 * p.p11 * s4 * s5 * s6
-        - 2.0 * p.p15 * s4 * s5 * c6;
-    let t495 = t363 + p.p12 * s5 * t9 - 4.0 * p.p14 * s5 * c6 * s6 - p.p12 * s5 * t11
-        + 2.0 * p.p11 * c5 * s6 - 2.0 * p.p15 * c5 * c6;
+    let t40 = -s3 * s4 * s6;
+    let t41 = 2.0 * c3 * c5;
+    let t42 = -s3 * s4 * c5 * s6;
+    let t43 = 2.0 * p.p40;
+    let t44 = -c3 * s5;
+    let t45 = 2.0 * s3 * c5 * s5;
+    let t46 = c3 * s4 * s5 * c6;
+    let t47 = -s4 * s6;
+    let t48 = t3 + t47;
+    let t49 = -c3 * c4 * s5;
+    let t50 = c3 * c4 * s5;
+    let t51 = t34 + t50;
+    let t52 = s3 * s5;
+    let t53 = -c3 * s4 * c5 * s6;
+    let t54 = -s4 * c5 * s6;
+    let t55 = c4 * c6 + t54;
+    let t56 = s4 * c5 * c6 + c4 * s6;
+    let t57 = c2 * c3 + s2 * s3;
+    let t58 = s2 * c3 - c2 * s3;
+    let t59 = -s3;
+    let t60 = -c4 * c5 * c6;
+    let t61 = t2 + t60;
+    let t62 = 2.0 * p.p21 * c6;
+    let t63 = s4 * s4;
+    let t64 = -s4 * c6;
+    let t65 = -c4 * c6;
+    let t66 = s4 * c5 * s6 + t65;
+    let t67 = p.p11 * c6;
+    let t68 = -p.p12 * t11;
+    let t69 = p.p15 * s6;
+    let t70 = t67 + t69;
+    let t71 = c2 * s3 - s2 * c3;
+    let t72 = -2.0 * c3 * s3 * c5;
+    let t73 = -s3 * c5;
+    let t74 = t49 + t73;
+    let t75 = -s3 * s4 * c5 * c6;
+    let t76 = -s3 * s4 * c6;
+    let t77 = -p.p37 * t29;
+    let t78 = -s2 * s3 - c2 * c3;
+    let t79 = -p.p38 * s4 * s5 * t78;
+    let t80 = -s4 * c5 * c6;
+    let t81 = -c4 * s6;
+    let t82 = t80 + t81;
+    let t83 = -c3 * s4 * s5 * c6;
+    let t84 = c3 * s4 * s5 * s6;
+    let t85 = t64 - c4 * c5 * s6;
+    let t86 = p.p37 * c3 * s4 * s5;
+    let t87 = p.p37 * c4 * s5;
+    let t88 = -s3 * c4 * c5;
+    let t89 = t44 + t88;
+    let t90 = -2.0 * t17;
+    let t91 = -2.0 * s3 * c5 * s5;
+    let t92 = -s3 * t10;
+    let t93 = -s3 * s5;
+    let t94 = c3 * c4 * c5 + t93;
+    let t95 = -p.p37 * t94;
+    let t96 = p.p16 * s4 * s5 * c6 * t58;
+    let t97 = -2.0 * p.p25 * s5;
+    let t98 = t13 + t17;
+    let t99 = 2.0 * c4 * c5 * s6;
+    let t100 = 2.0 * p.p23 * t82;
+    let t101 = -2.0 * p.p24 * t55;
+    let t102 = -2.0 * p.p21 * t48;
+    let t103 = 2.0 * p.p22 * t7;
+    let t104 = 2.0 * p.p43 * s4;
+    let t105 = -2.0 * p.p33 * c5;
+    let t106 = 2.0 * p.p25 * s5;
+    let t107 = 2.0 * p.p15 * c6;
+    let t108 = -2.0 * p.p11 * s6;
+    let t109 = t107 + t108;
+    let t110 = t19 + c6 * t89;
+    let t111 = t21 + t22;
+    let t112 = t20 + s6 * t111;
+    let t113 = c2
+        * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
+            - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
+        + 2.0 * p.p16 * c2 * t110 + 2.0 * p.p17 * c2 * t112 + 2.0 * p.p18 * c2 * t29;
+    let t114 = -2.0 * t4;
+    let t115 = 2.0 * t23 + t114;
+    let t116 = s5 * t115;
+    let t117 = 4.0 * c3 * s3 * s4 * s6 + c6 * (t116 - 4.0 * c3 * s3 * c4 * c5);
+    let t118 = 2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t25);
+    let t119 = -2.0 * c3 * s3 * c4 * s5 + c5 * t25;
+    let t120 = 2.0 * c3 * s3 * c4 * s5;
+    let t121 = t18 + t23;
+    let t122 = c4
+        * (s6 * (t4 + t24 + c5 * (c5 * t115 + t120)) + 2.0 * c3 * s3 * s4 * s5 * c6)
+        + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t121);
+    let t123 = -2.0 * t10;
+    let t124 = -2.0 + t123;
+    let t125 = c3 * (4.0 + t123 + t9 * t124);
+    let t126 = -2.0 * s3 * s5;
+    let t127 = 4.0 * c3 * c4 * c5;
+    let t128 = t126 + t127;
+    let t129 = s3 * (c6 * (t125 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t128)
+        + t4 * s5 * (2.0 * s4 * s6 + t1);
+    let t130 = -2.0 * c3 * s3 * c4 * c5;
+    let t131 = t72 + c4 * (t116 + t130);
+    let t132 = 4.0 + t32;
+    let t133 = -4.0 * s3 * c4 * c5 * s5;
+    let t134 = 8.0 * c3 * c4 * c5;
+    let t135 = -4.0 * s3 * s5;
+    let t136 = t134 + t135;
+    let t137 = s3 * (s6 * (c3 * (t32 - 8.0 + t9 * t132) + t133) + s4 * c6 * t136)
+        + t4 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6);
+    let t138 = t130 + s5 * t121;
+    let t139 = c4 * (c6 * (s5 * t138 + t10 * t25) + 2.0 * c3 * s3 * s4 * s5 * s6)
+        + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t121);
+    let t140 = t52 - c3 * c4 * c5;
+    let t141 = c3 * s4 * s6 + c6 * t140;
+    let t142 = s6 * t94;
+    let t143 = c3 * s4 * c6 + t142;
+    let t144 = 2.0 * c3 * s3 * s5;
+    let t145 = c6 * (c4 * c5 * t121 + t144) + s4 * s6 * t25;
+    let t146 = s6 * (c4 * c5 * t25 - 2.0 * c3 * s3 * s5) + s4 * c6 * t25;
+    let t147 = t72 + c4 * s5 * t121;
+    let t148 = c4 * (c5 * (4.0 * t23 - 4.0 * t4) + 4.0 * c3 * s3 * c4 * s5)
+        + 4.0 * c3 * s3 * s5;
+    let t149 = 2.0 * p.p34 * c4;
+    let t150 = 2.0 * p.p48 * s3;
+    let t151 = -2.0 * p.p27;
+    let t152 = -2.0 * p.p43 * s4;
+    let t153 = 2.0 * p.p27;
+    let t154 = 2.0 * p.p32 * t74
+        + s3
+            * (c4 * (c3 * (t149 + 4.0 * p.p42 * s4) + t150) + s3 * (t151 + t152)
+                - 2.0 * p.p20 * s2 - p.p29 - 2.0 * p.p30 * c3)
+        + c3 * (2.0 * p.p19 * s2 + p.p31 + c3 * (t104 - 2.0 * p.p48 * c4 + t153))
+        + p.p5 * t117 + 2.0 * p.p6 * t118 + 2.0 * p.p7 * t119 + 2.0 * p.p11 * t122
+        + p.p12 * c6 * t129 + p.p13 * c5 * t131 + p.p14 * c6 * t137 + 2.0 * p.p15 * t139
+        + 2.0 * p.p16 * s2 * t141 + 2.0 * p.p17 * s2 * t143 + 2.0 * p.p18 * s2 * t74
+        + 2.0 * p.p21 * t145 + 2.0 * p.p22 * t146 + 2.0 * p.p23 * t141
+        + 2.0 * p.p24 * t143 + 2.0 * p.p25 * t147 - 2.0 * p.p33 * s4 * t138
+        + p.p40 * c5 * t148 + 2.0 * p.p41 * s4 * t119;
+    let t155 = 2.0 + t114;
+    let t156 = s4 * c5 * c6 * t155 + c4 * s6 * t155;
+    let t157 = -1.0 + t4;
+    let t158 = 1.0 + t18;
+    let t159 = s4 * c5 * s6 * t157 + c4 * c6 * t158;
+    let t160 = 2.0 * c3 * c4 * s5;
+    let t161 = 2.0 * s3 * c5 + t160;
+    let t162 = t59 + c5 * t161;
+    let t163 = s6 * t162;
+    let t164 = c6 * t74;
+    let t165 = s4 * (t46 + t163) + c4 * c6 * t74;
+    let t166 = 2.0 * s3 * s5;
+    let t167 = -2.0 * c3 * c4 * c5;
+    let t168 = t166 + t167;
+    let t169 = s4 * (c6 * (t45 + c3 * c4 * t124) + 2.0 * c3 * s4 * c5 * s6)
+        + c4 * s6 * t168;
+    let t170 = -4.0 * c3 * c4 * c5;
+    let t171 = s4
+        * (s6 * (c3 * c4 * t132 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
+        + c4 * c6 * (t170 + 4.0 * s3 * s5);
+    let t172 = t52 + t167;
+    let t173 = t92 + s5 * t172;
+    let t174 = s4 * (t84 + c6 * t173) + c4 * s6 * t74;
+    let t175 = s2 * s3 * t56;
+    let t176 = s3 * t55;
+    let t177 = s2 * s3 * t55;
+    let t178 = c3 * t56;
+    let t179 = c3 * t55;
+    let t180 = c4 * t94 - c3 * t63 * c5;
+    let t181 = 4.0 * c3 * c4 * s5 + 4.0 * s3 * c5;
+    let t182 = c4 * t51 - c3 * t63 * s5;
+    let t183 = 2.0 * p.p18 * s2;
+    let t184 = 2.0 * p.p25 * c3;
+    let t185 = s4
+        * (s3 * (2.0 * p.p48 * c3 + s5 * (t26 + t183 + t184))
+            + t4 * (t149 + 2.0 * p.p42 * s4))
+        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3) + p.p5 * t156
+        + 2.0 * p.p6 * t159 + 2.0 * p.p7 * s4 * s5 * t158 + 2.0 * p.p11 * c3 * t165
+        + p.p12 * c3 * c6 * t169 + p.p13 * c3 * s4 * c5 * t168 + p.p14 * c3 * c6 * t171
+        + 2.0 * p.p15 * c3 * t174 + 2.0 * p.p16 * s2 * s3 * t56
+        + 2.0 * p.p17 * s2 * s3 * t55 + 2.0 * p.p21 * c3 * s3 * t56
+        + 2.0 * p.p22 * c3 * s3 * t55 + 2.0 * p.p23 * s3 * t56 + 2.0 * p.p24 * s3 * t55
+        - 2.0 * p.p33 * c3 * t180 + p.p40 * c3 * s4 * c5 * t181
+        + 2.0 * p.p41 * c3 * t182;
+    let t186 = t72 + c4 * s5 * t155;
+    let t187 = c3 * s3 * c5 + c4 * s5 * t157;
+    let t188 = -c3 * s3 * s5 + c4 * c5 * t157;
+    let t189 = t9 * t98;
+    let t190 = 4.0 * s3 * c4 * c5 * s5;
+    let t191 = s6 * (t10 + t30 + c3 * (c3 * (t13 + t17 + t189) + t190))
+        + c3 * s4 * c6 * t140;
+    let t192 = -2.0 * s3 * t10;
+    let t193 = c3
+        * (c4 * (c6 * (s5 * t168 + t192) + 2.0 * c3 * s4 * s5 * s6)
+            + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6)) + 2.0 * c5 * s5 * c6;
+    let t194 = -2.0 * c3 * s3 * c4 * t10
+        + s5 * (t120 + c5 * (2.0 + t4 * (-2.0 - 2.0 * t9)));
+    let t195 = t127 + t135;
+    let t196 = 4.0 * c3 * s4 * s5 * c6;
+    let t197 = c3
+        * (c4 * (s6 * (s5 * t195 + 4.0 * s3 * t10) + t196)
+            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6)) - 4.0 * c5 * s5 * s6;
+    let t198 = t9 * t31;
+    let t199 = c6 * (t13 + t17 + c3 * (t133 + c3 * (t10 + t30 + t198)))
+        + c3 * s4 * s6 * t140;
+    let t200 = t27 + t37;
+    let t201 = 2.0 * t17;
+    let t202 = t123 + t201;
+    let t203 = t14 + t90
+        + c3 * (c3 * (t123 + t201 + t9 * t202) + 8.0 * s3 * c4 * c5 * s5);
+    let t204 = 2.0 * p.p32 * t89 + p.p5 * c6 * t186 + 2.0 * p.p6 * s6 * t187
+        + 2.0 * p.p7 * t188 + 2.0 * p.p11 * t191 + p.p12 * c6 * t193 + p.p13 * t194
+        + p.p14 * c6 * t197 + 2.0 * p.p15 * t199 + 2.0 * p.p16 * s2 * c6 * t200
+        + 2.0 * p.p17 * s2 * s6 * t29 + 2.0 * p.p18 * s2 * t89
+        + 2.0 * p.p21 * c3 * c6 * t200 + 2.0 * p.p22 * c3 * s6 * t29
+        + 2.0 * p.p23 * c6 * t200 + 2.0 * p.p24 * s6 * t29 + 2.0 * p.p25 * c3 * t89
+        - 2.0 * p.p33 * c3 * s4 * t74 + p.p40 * t203 + 2.0 * p.p41 * c3 * s4 * t94;
+    let t205 = s6 * (t144 + c4 * c5 * t155) + s4 * c6 * t155;
+    let t206 = c6 * (c3 * s3 * s5 + c4 * c5 * t158) + s4 * s6 * t157;
+    let t207 = -2.0 * s3 * c5;
+    let t208 = c5 * s5 * c6
+        + c3 * (c4 * (t84 + c6 * (s3 + c5 * (t49 + t207))) + c5 * (t19 - c3 * s5 * c6));
+    let t209 = -2.0 + t14;
+    let t210 = s6
+        * (c6 * (-2.0 + t14 + c3 * (t125 + t190)) + c3 * s4 * s6 * (t12 + t126))
+        + c3 * s4 * t11 * t168;
+    let t211 = 2.0 + t14;
+    let t212 = t15 * (2.0 + t123);
+    let t213 = t11 * t209;
+    let t214 = t212 + t213;
+    let t215 = c3
+        * (c3
+            * (c4 * (c4 * (t15 * t211 + t11 * t124) + 8.0 * s4 * c5 * c6 * s6)
+                + t15 * (t14 - 4.0) + t11 * (4.0 + t123))
+            + s3 * s5 * (c4 * c5 * (4.0 * t11 - 4.0 * t15) - 8.0 * s4 * c6 * s6)) + t212
+        + t213;
+    let t216 = c5 * s5 * s6
+        + c3 * (c4 * (t83 + s6 * (t92 + s5 * t140)) + c5 * (t76 - c3 * s5 * s6));
+    let t217 = c6 * t111;
+    let t218 = t40 + t217;
+    let t219 = p.p5 * t205 + 2.0 * p.p6 * t206 + 2.0 * p.p11 * t208 + p.p12 * t210
+        + p.p14 * t215 + 2.0 * p.p15 * t216 + 2.0 * p.p16 * s2 * t112
+        + 2.0 * p.p17 * s2 * t218 + 2.0 * p.p21 * c3 * t112 + 2.0 * p.p22 * c3 * t218
+        + 2.0 * p.p23 * t112 + 2.0 * p.p24 * t218;
+    let t220 = -c2 * t7;
+    let t221 = -c2 * t85;
+    let t222 = t220 + t221;
+    let t223 = -c2 * t56;
+    let t224 = -c2 * t82;
+    let t225 = t223 + t224;
+    let t226 = -2.0 * s3 * c4 * s5;
+    let t227 = 2.0 * s3 * c4 * s5;
+    let t228 = t93 + c4 * (t37 + t227);
+    let t229 = 1.0 + t10;
+    let t230 = -2.0 * c3 * s4 * s5 * s6;
+    let t231 = -2.0 * c3 * c5;
+    let t232 = c5 * t29;
+    let t233 = c4 * (4.0 * p.p42 + 4.0 * p.p33 * c5);
+    let t234 = c3 * t48;
+    let t235 = 1.0 + t123;
+    let t236 = s3 * c4 * t235 - 2.0 * c3 * c5 * s5;
+    let t237 = s6 * t236;
+    let t238 = s3 * s4 * s5 * s6 + c6 * (t36 + t232);
+    let t239 = c6 * t238;
+    let t240 = s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t200);
+    let t241 = s3 * c4 * t31 + 2.0 * c3 * c5 * s5;
+    let t242 = c6 * t241;
+    let t243 = s3 * t61;
+    let t244 = c3 * t61;
+    let t245 = t163 + t196;
+    let t246 = c4 * t245;
+    let t247 = s3 * c6 + t230;
+    let t248 = s4 * c5 * t247;
+    let t249 = -1.0 + t13;
+    let t250 = c6 * (s3 * c4 * c5 * s5 + c3 * (t63 * t229 + t9 * t249))
+        + s4 * s6 * (t93 + t127);
+    let t251 = c6 * t250;
+    let t252 = c3 * t63 * c5 + c4 * t140;
+    let t253 = c5 * t252;
+    let t254 = s6 * (c3 * (t63 * t124 + t9 * t211) - 2.0 * s3 * c4 * c5 * s5)
+        + s4 * c6 * (t126 + t134);
+    let t255 = c6 * t254;
+    let t256 = -2.0 * c3 * c4 * s5;
+    let t257 = c5 * (t207 + t256);
+    let t258 = c6 * (s3 + t257) + 4.0 * c3 * s4 * s5 * s6;
+    let t259 = c4 * t258;
+    let t260 = 2.0 * c3 * s4 * s5 * c6;
+    let t261 = s3 * s6 + t260;
+    let t262 = s4 * c5 * t261;
+    let t263 = s3 * t48;
+    let t264 = t73 - 4.0 * c3 * c4 * s5;
+    let t265 = t233 - p.p34 * s4;
+    let t266 = 2.0 * c6 * t240;
+    let t267 = 2.0 * c5 * t89;
+    let t268 = 2.0 * c5 * t182;
+    let t269 = c3 * (p.p34 * t9 + s4 * t265 - p.p35) + p.p5 * (t234 + t244)
+        + p.p11 * (t75 + t237 + t246 + t248) + p.p12 * (t239 + t251)
+        + p.p13 * (t232 + t253) + p.p14 * (t255 + t266)
+        + p.p15 * (t42 + t242 + t259 + t262) + p.p21 * (t243 + t263)
+        + p.p40 * (t267 + t268) + p.p41 * (s3 * s4 * c5 + s4 * t264);
+    let t270 = c6 * t112;
+    let t271 = 2.0 * c3 * s5;
+    let t272 = c6 * (t271 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
+    let t273 = c6 * t272;
+    let t274 = s6 * t200;
+    let t275 = s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t14 + t90));
+    let t276 = c4 * t275;
+    let t277 = c3 * c6 - 4.0 * s3 * s4 * s5 * s6;
+    let t278 = c5 * t277;
+    let t279 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
+    let t280 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t279)) + s3 * c5 * t56;
+    let t281 = c6 * t280;
+    let t282 = t12 + t93;
+    let t283 = s3 * t10 + s5 * t282;
+    let t284 = -2.0 * s4 * c5 * s6;
+    let t285 = s5
+        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
+            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t284);
+    let t286 = c6 * t285;
+    let t287 = -2.0 * c4 * c5 * s6;
+    let t288 = s3 * s5 * s6 + c3 * (s4 * c6 * t202 + t287);
+    let t289 = c4 * t288;
+    let t290 = c3 * s6 + 4.0 * s3 * s4 * s5 * c6;
+    let t291 = c5 * t290;
+    let t292 = t91 + c3 * c4 * t31;
+    let t293 = c4 * t282;
+    let t294 = c4 * (t34 + t160);
+    let t295 = -c6 * t29;
+    let t296 = p.p13 * s4 * t283;
+    let t297 = 2.0 * p.p40 * s4 * t292;
+    let t298 = -p.p36 * s3 * s4 + p.p33 * (t22 + t294) + p.p11 * (t276 + t278 + t295)
+        + p.p12 * (t270 + t281) + p.p14 * (t273 + t286) + p.p15 * (t274 + t289 + t291)
+        + p.p41 * (t28 + t293) + t296 + t297;
+    let t299 = s6 * t89;
+    let t300 = s3 * t66;
+    let t301 = c3 * t66;
+    let t302 = s4 * c6 * t162;
+    let t303 = t44 + t294;
+    let t304 = s6 * t303;
+    let t305 = c4 * (s6 * (-s3 * s5 * s6 + c3 * (t99 + s4 * c6 * t211)) + t11 * t172)
+        + c5 * (c3 * t11 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
+    let t306 = s4
+        * (c3 * c4 * (t15 * t124 + t11 * t211) + s3 * c5 * s5 * (2.0 * t15 - 2.0 * t11))
+        + c6 * s6 * (c4 * t136 - 4.0 * c3 * c5);
+    let t307 = s4 * s6 * t162;
+    let t308 = t21 + c4 * (t73 + t256);
+    let t309 = c6 * t308;
+    let t310 = p.p12 * t305;
+    let t311 = p.p14 * t306;
+    let t312 = t77 + p.p5 * (t179 + t301) + p.p11 * (t76 + t299 + t302 + t304)
+        + p.p15 * (t40 + t217 + t307 + t309) + p.p21 * (t176 + t300) + t310 + t311;
+    let t313 = s4 * s6 * t235;
+    let t314 = t5 + s4 * c6 * t31;
+    let t315 = -2.0 * p.p25;
+    let t316 = -2.0 * p.p13 * c5;
+    let t317 = t315 + t316;
+    let t318 = -2.0 * p.p18 * s2;
+    let t319 = -2.0 * p.p7 * s3;
+    let t320 = -2.0 * p.p32;
+    let t321 = -2.0 * p.p48;
+    let t322 = -4.0 * p.p40 * t10;
+    let t323 = -2.0 * p.p43;
+    let t324 = -2.0 * p.p33 * s5;
+    let t325 = 2.0 * p.p16 * s2 * t82;
+    let t326 = -2.0 * p.p6 * s3 * t55;
+    let t327 = -2.0 * p.p22 * c3 * t55;
+    let t328 = 2.0 * p.p5 * s3 * t82;
+    let t329 = -2.0 * p.p17 * s2 * t55;
+    let t330 = 2.0 * p.p21 * c3 * t82;
+    let t331 = c3 * c6 * t66;
+    let t332 = c3 * c6 * t279;
+    let t333 = t83 + s6 * (t192 + s5 * (t166 + t170));
+    let t334 = t53 + c6 * t292;
+    let t335 = c6 * t334;
+    let t336 = t38 + s6 * (t45 + c3 * c4 * t98);
+    let t337 = -c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t10 + s5 * t128);
+    let t338 = 2.0 * p.p24 + 2.0 * p.p6 * s3 + 2.0 * p.p17 * s2 + 2.0 * p.p22 * c3;
+    let t339 = s6 * t338
+        + c6 * (-2.0 * p.p5 * s3 - 2.0 * p.p21 * c3 - 2.0 * p.p16 * s2 - 2.0 * p.p23);
+    let t340 = 2.0 * c6 * t336;
+    let t341 = p.p11 * t333;
+    let t342 = p.p13 * t292;
+    let t343 = p.p15 * t337;
+    let t344 = 2.0 * p.p40 * t173;
+    let t345 = c4 * (p.p36 * c3 + s5 * t339 + c5 * (t26 + t183 + t184 + 2.0 * p.p7 * s3))
+        + c3 * s4 * s5 * t70 + p.p12 * (t331 + t335) + p.p14 * (t332 + t340) + t341
+        + t342 + t343 + t344;
+    let t346 = -1.0 + t14;
+    let t347 = t91 + c3 * c4 * t346;
+    let t348 = c6 * t347;
+    let t349 = -c3 * s4 * s5 * t11 + s6 * (t84 + c6 * (t257 + 2.0 * s3));
+    let t350 = s6 * (t260 + s6 * (t59 + c5 * t51)) + t11 * (s3 + c5 * t74);
+    let t351 = s6 * t292;
+    let t352 = p.p12 * t349;
+    let t353 = 2.0 * p.p14 * t350;
+    let t354 = t86 + 2.0 * p.p23 * t85 - 2.0 * p.p24 * t48 + p.p11 * (t53 + t179 + t348)
+        + p.p15 * (t39 + t178 + t351) + t352 + t353 + 2.0 * p.p5 * s3 * t85
+        - 2.0 * p.p6 * s3 * t48 + 2.0 * p.p16 * s2 * t85 - 2.0 * p.p17 * s2 * t48
+        + 2.0 * p.p21 * c3 * t85 - 2.0 * p.p22 * c3 * t48;
+    let t355 = c6 * t51;
+    let t356 = -2.0 * p.p25 * c3;
+    let t357 = s6 * (2.0 * c3 * s4 * c6 + t142) + t11 * t140;
+    let t358 = 2.0 * c3 * s4 * t11 + s6 * (c6 * t195 - 2.0 * c3 * s4 * s6);
+    let t359 = p.p12 * t357;
+    let t360 = p.p14 * t358;
+    let t361 = t95
+        + s4 * s5
+            * (s6 * (2.0 * p.p23 + 2.0 * p.p5 * s3 + 2.0 * p.p16 * s2 + 2.0 * p.p21 * c3)
+                + c6 * t338) + p.p15 * (t164 + t355) + t359 + t360;
+    let t362 = -2.0 * p.p18 * c2 * c4 * s5 + p.p17 * (c2 * t7 + t221)
+        - 2.0 * p.p16 * c2 * t48;
+    let t363 = s5 * (2.0 * p.p16 * c6 - 2.0 * p.p17 * s6) - 2.0 * p.p18 * c5;
+    let t364 = p.p17 * (c2 * t56 + t224) - 2.0 * p.p16 * c2 * t55;
+    let t365 = s2 * t140 + c2 * t111;
+    let t366 = s2 * t94 + c2 * t89;
+    let t367 = 2.0 * p.p16 * (s4 * s6 * t58 + c6 * t365);
+    let t368 = 2.0 * p.p17 * (s4 * c6 * t58 + s6 * t366);
+    let t369 = 2.0 * p.p18 * (s2 * t74 + c2 * t200);
+    let t370 = t66 * t78;
+    let t371 = c2 * c3 * t56;
+    let t372 = c2 * c3 * t55;
+    let t373 = -t56 * t78;
+    let t374 = p.p18 * s4 * s5 * t57;
+    let t375 = t79 + p.p16 * (t175 + t371 + t373) + p.p17 * (t177 + t370 + t372) + t374;
+    let t376 = s2 * t200 + c2 * t51;
+    let t377 = s2 * t29 + c2 * t74;
+    let t378 = s2 * t89 + c2 * t140;
+    let t379 = 2.0 * p.p16 * c6 * t376 + 2.0 * p.p17 * s6 * t377 + 2.0 * p.p18 * t378;
+    let t380 = s2 * t111 + c2 * t94;
+    let t381 = 2.0 * p.p16 * (s6 * t380 + s4 * c6 * t57)
+        + 2.0 * p.p17 * (c6 * t380 + s4 * s6 * t78);
+    let t382 = s4 * t58 * (s5 * (p.p16 * c6 - p.p17 * s6) - p.p38 * c5);
+    let t383 = p.p17 * s4 * s5 * s6 * t71;
+    let t384 = p.p18 * s4 * c5 * t71;
+    let t385 = t96 + t382 + t383 + t384;
+    let t386 = s2 * c3 * t66;
+    let t387 = c2 * s3 * t55;
+    let t388 = s2 * c3 * t56;
+    let t389 = c2 * s3 * t82;
+    let t390 = t56 * t58;
+    let t391 = -t55 * t58;
+    let t392 = p.p16 * (t386 + t387 + t391) + p.p17 * (t388 + t389 + t390);
+    let t393 = c2 * t29 + s2 * t51;
+    let t394 = 2.0 * p.p16 * s6 * t393 + 2.0 * p.p17 * c6 * t393;
+    let t395 = -2.0 * p.p34 * c4;
+    let t396 = -2.0 * p.p48 * s3;
+    let t397 = -2.0 * p.p7 * c3 + 2.0 * p.p25 * s3;
+    let t398 = p.p35 * c3 + s4 * (s3 * (-p.p41 * c5 + t323 + t324) + c3 * t265)
+        + c4 * (p.p34 * c3 * c4 + t150 + s5 * t397) + p.p5 * (t244 - c3 * t48)
+        + p.p11 * (s3 * s4 * c5 * c6 + t246 + t248 - s6 * t236)
+        + p.p12 * (t251 - c6 * t238) + p.p13 * (t253 - c5 * t29)
+        + p.p14 * (t255 - 2.0 * c6 * t240)
+        + p.p15 * (s3 * s4 * c5 * s6 + t259 + t262 - c6 * t241)
+        + p.p21 * (t263 - s3 * t61) + p.p40 * (t268 - 2.0 * c5 * t89) + p.p41 * s4 * t264
+        + 2.0 * p.p6 * c3 * t7 + 2.0 * p.p22 * s3 * t85;
+    let t399 = t296 + t297
+        + s4
+            * (s5
+                * (s6 * (-2.0 * p.p6 * c3 + 2.0 * p.p22 * s3)
+                    + c6 * (2.0 * p.p5 * c3 - 2.0 * p.p21 * s3)) + c5 * t397
+                + p.p36 * s3) + p.p33 * (t22 + c4 * (t73 + t160) - 2.0 * c3 * s5)
+        + p.p11 * (c6 * t29 + t276 + t278) + p.p12 * (t281 - c6 * t112)
+        + p.p14 * (t286 - c6 * t272) + p.p15 * (t289 + t291 - s6 * t200)
+        + p.p41 * (t27 + t231 + t293);
+    let t400 = -c3 * t55;
+    let t401 = p.p37 * t29 + t310 + t311 + p.p5 * (t301 + t400)
+        + p.p11 * (t20 + t302 + t304 - s6 * t89)
+        + p.p15 * (t19 + t307 + t309 - c6 * t111) + p.p21 * (t176 - s3 * t66)
+        + 2.0 * p.p6 * c3 * t56 + 2.0 * p.p22 * s3 * t82;
+    let t402 = p.p38 * s4 * s5 * t78 + t374 + p.p16 * (t175 + t56 * t78 + t371)
+        + p.p17 * (t177 + t372 - t66 * t78);
+    let t403 = t9 * c6 + s4 * (t64 + t287);
+    let t404 = t284 + c4 * c6 * t211;
+    let t405 = s4 * t404 + 2.0 * t9 * c5 * s6;
+    let t406 = s4 * (c4 * s6 * t124 - 2.0 * s4 * c5 * c6) + 2.0 * t9 * c5 * c6;
+    let t407 = s4 * (t0 + t47) + t9 * s6;
+    let t408 = t105 + 2.0 * p.p41 * s5 - 2.0 * p.p42;
+    let t409 = 2.0 * p.p13 * c5;
+    let t410 = 2.0 * p.p33 * c5;
+    let t411 = 2.0 * p.p42 + t410 - 2.0 * p.p41 * s5;
+    let t412 = 2.0 * p.p5 * t56 + 2.0 * p.p6 * t55
+        + s4
+            * (s4 * t408 + c4 * (c5 * (t409 - 4.0 * p.p40 * s5) - 2.0 * p.p34)
+                + 2.0 * p.p7 * s5) + t9 * t411 + 2.0 * p.p11 * s5 * t403
+        + p.p12 * c6 * t405 + 2.0 * p.p14 * c6 * t406 + 2.0 * p.p15 * s5 * t407;
+    let t413 = t13 + t17 + t198;
+    let t414 = c4 * s4 * c5 * c6 + s6 * t413;
+    let t415 = c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6;
+    let t416 = -2.0 + 2.0 * t9;
+    let t417 = c4 * (t287 - 2.0 * s4 * c6) + 2.0 * c5 * s6;
+    let t418 = c4 * s4 * c5 * s6 + c6 * (t10 + t30 + t189);
+    let t419 = 2.0 * p.p5 * c6;
+    let t420 = -2.0 * p.p6 * s6;
+    let t421 = c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6);
+    let t422 = t97
+        + c4
+            * (s5 * (t419 + t420 - 2.0 * p.p33 * s4)
+                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4)) + t421 + 2.0 * p.p11 * t414
+        + p.p12 * s5 * c6 * t415 + p.p13 * c5 * s5 * t416 + 2.0 * p.p14 * s5 * c6 * t417
+        + 2.0 * p.p15 * t418 + 2.0 * p.p40 * t413;
+    let t423 = c4 * t48 - c5 * c6;
+    let t424 = -2.0 * t10 * c6 * s6 + c4 * (s6 * t404 + 2.0 * s4 * c5 * t11);
+    let t425 = c4 * (c4 * (t15 * t249 + t11 * t229) - 4.0 * s4 * c5 * c6 * s6)
+        + t10 * (t15 - t11);
+    let t426 = c4 * t7 - c5 * s6;
+    let t427 = 2.0 * p.p21 * s6 + 2.0 * p.p22 * c6;
+    let t428 = 2.0 * p.p5 * t7 + 2.0 * p.p6 * t48 + s5 * t427 + 2.0 * p.p11 * s5 * t423
+        + p.p12 * t424 + 2.0 * p.p14 * t425 + 2.0 * p.p15 * s5 * t426;
+    let t429 = 2.0 * p.p33 * s5;
+    let t430 = c6 * t7;
+    let t431 = t65 + 4.0 * s4 * c5 * s6;
+    let t432 = t60 + s4 * s6 * t31;
+    let t433 = t81 - 4.0 * s4 * c5 * c6;
+    let t434 = p.p13 * s5;
+    let t435 = 4.0 * p.p40 * c5;
+    let t436 = -2.0 * p.p22 * s6;
+    let t437 = -p.p36;
+    let t438 = -c6 * t314;
+    let t439 = 2.0 * c6 * t48;
+    let t440 = 2.0 * c6 * t432;
+    let t441 = p.p11 * s5 * t431;
+    let t442 = p.p15 * s5 * t433;
+    let t443 = s4 * (s5 * (t62 + t434 + t435 + t436) + c5 * (t315 - p.p13 * c5) + t437)
+        + c4 * s5 * t70 + p.p12 * (t430 + t438) + p.p14 * (t439 + t440) + t441 + t442;
+    let t444 = s4 * c6 * t235;
+    let t445 = -2.0 * s4 * c5 * c6 * s6 + c4 * t16;
+    let t446 = 2.0 * c4 * c6 * s6 + s4 * c5 * t16;
+    let t447 = -p.p12 * s5 * t445;
+    let t448 = 2.0 * p.p14 * s5 * t446;
+    let t449 = t87 - 2.0 * p.p21 * t55 + 2.0 * p.p22 * t56 + p.p11 * (t64 + t287 + t444)
+        + p.p15 * (t0 + t47 + t313) + t447 + t448;
+    let t450 = -4.0 * p.p14 * c6;
+    let t451 = -2.0 * p.p12 * s6 + t450;
+    let t452 = -2.0 * p.p41;
+    let t453 = 2.0 * p.p15 * s6;
+    let t454 = s5 * (t419 + t420);
+    let t455 = p.p12 * t446;
+    let t456 = 2.0 * p.p14 * t445;
+    let t457 = c5 * (p.p37 * s4 + 2.0 * p.p5 * s6 + 2.0 * p.p6 * c6) + c4 * s5 * t427
+        + t455 + t456;
+    let t458 = 2.0 * p.p18 * c2 * c4 * s5 + p.p17 * (c2 * t85 + t220)
+        + 2.0 * p.p16 * c2 * t48;
+    let t459 = 2.0 * p.p7 * c3 - 2.0 * p.p25 * s3;
+    let t460 = -p.p35 * c3
+        + s4
+            * (s3 * (t35 + p.p41 * c5 + t429)
+                + c3 * (p.p34 * s4 + c4 * (-4.0 * p.p33 * c5 - 4.0 * p.p42)))
+        + c4 * (t396 + s5 * t459 - p.p34 * c3 * c4) + p.p5 * (t234 - c3 * t61)
+        + p.p11 * (t75 + t237 - s4 * c5 * t247 - c4 * t245) + p.p12 * (t239 - c6 * t250)
+        + p.p13 * (t232 - c5 * t252) + p.p14 * (t266 - c6 * t254)
+        + p.p15 * (t42 + t242 - s4 * c5 * t261 - c4 * t258) + p.p21 * (t243 - s3 * t48)
+        + p.p40 * (t267 - 2.0 * c5 * t182) - p.p41 * s4 * t264 - 2.0 * p.p6 * c3 * t7
+        - 2.0 * p.p22 * s3 * t85;
+    let t461 = t33 - p.p15 * s6 - p.p11 * c6;
+    let t462 = t341 + t342 + t343 + t344 + c3 * (s4 * (t105 + s5 * t461) - p.p36 * c4)
+        + p.p12 * (t335 - c3 * c6 * t66) + p.p14 * (t340 - c3 * c6 * t279);
+    let t463 = -p.p37 * c3 * s4 * s5 + t352 + t353 + p.p11 * (t53 + t348 + t400)
+        + p.p15 * (t39 + t351 - c3 * t56);
+    let t464 = t79 + p.p16 * (t373 - c2 * c3 * t56 - s2 * s3 * t56)
+        + p.p17 * (t370 - c2 * c3 * t55 - s2 * s3 * t55) - p.p18 * s4 * s5 * t57;
+    let t465 = -p.p16 * s4 * s5 * c6 * t58 + t382 - p.p18 * s4 * c5 * t71
+        - p.p17 * s4 * s5 * s6 * t71;
+    let t466 = p.p16 * (t391 - c2 * s3 * t55 - s2 * c3 * t66)
+        + p.p17 * (t390 - c2 * s3 * t82 - s2 * c3 * t56);
+    let t467 = -2.0 * p.p33 * c4 * c5 + t441 + t442
+        + s5 * (c4 * t461 + s4 * (t434 + t435)) + s4 * (p.p36 - p.p13 * t10)
+        + p.p12 * (t438 - c6 * t7) + p.p14 * (t440 - 2.0 * c6 * t48);
+    let t468 = -p.p37 * c4 * s5 + t447 + t448 + p.p11 * (t6 + t444)
+        + p.p15 * (t2 + t313);
+    let t469 = 2.0 * p.p12 * c6;
+    let t470 = -2.0 * p.p40;
+    let t471 = 2.0 * p.p11 * s6;
+    let t472 = -2.0 * p.p15 * c6;
+    let t473 = s5
+        * (t409 + c6 * (c5 * (t469 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
+            + s5 * (t108 + t470)) + t10 * (t43 + t471 + t472);
+    let t474 = t453 + 2.0 * p.p11 * c6;
+    let t475 = c5 * s5 * t474 + p.p12 * c6 * s6 * t209 + p.p14 * t214;
+    let t476 = -2.0 * p.p15 * s6;
+    let t477 = s6 * (p.p12 * s6 + 4.0 * p.p14 * c6);
+    let t478 = -p.p37;
+    let t479 = t68 + t477 + t478;
+    let t480 = s5 * (-2.0 * p.p16 * c6 + 2.0 * p.p17 * s6) + 2.0 * p.p18 * c5;
+    let t481 = s4
+        * (s5
+            * (s6 * (2.0 * p.p6 * c3 - 2.0 * p.p22 * s3)
+                + c6 * (-2.0 * p.p5 * c3 + 2.0 * p.p21 * s3)) + c5 * t459 - p.p36 * s3)
+        + p.p33 * (t88 + t271 + c4 * (t34 + t256))
+        + p.p11 * (t295 - c5 * t277 - c4 * t275) + p.p12 * (t270 - c6 * t280)
+        + p.p14 * (t273 - c6 * t285) + p.p15 * (t274 - c5 * t290 - c4 * t288)
+        + p.p41 * (t28 + t41 - c4 * t282) - 2.0 * p.p40 * s4 * t292 - p.p13 * s4 * t283;
+    let t482 = t67 + t69 + t452;
+    let t483 = c3 * (p.p36 * c4 + s4 * (t410 + s5 * t482)) + p.p12 * (t331 - c6 * t334)
+        + p.p14 * (t332 - 2.0 * c6 * t336) - 2.0 * p.p40 * t173 - p.p15 * t337
+        - p.p13 * t292 - p.p11 * t333;
+    let t484 = p.p37 * t94 + t359 + t360 + p.p15 * (t164 - c6 * t51)
+        - 2.0 * p.p11 * s6 * t74;
+    let t485 = t96 + t383 + t384
+        + s4 * t58 * (p.p38 * c5 + s5 * (p.p17 * s6 - p.p16 * c6));
+    let t486 = 2.0 * p.p33 * c4 * c5
+        + s5 * (c4 * t482 + s4 * (-4.0 * p.p40 * c5 - p.p13 * s5))
+        + s4 * (p.p13 * t10 + t437) + p.p12 * (t430 + c6 * t314)
+        + p.p14 * (t439 - 2.0 * c6 * t432) - p.p15 * s5 * t433 - p.p11 * s5 * t431;
+    let t487 = t455 + t456 + s4 * (s5 * t109 - p.p37 * c5);
+    let t488 = -2.0 * p.p12 * c6;
+    let t489 = s5 * (p.p37 + t68 + t477) + c5 * t109;
+    let t490 = 2.0 * p.p14 * t11 + s6 * (t469 - 2.0 * p.p14 * s6);
+    let t491 = p.p17 * (c2 * t82 + t223) + 2.0 * p.p16 * c2 * t55;
+    let t492 = t77 + p.p5 * (t179 - c3 * t66)
+        + p.p11 * (t76 + t299 - s6 * t303 - s4 * c6 * t162)
+        + p.p15 * (t40 + t217 - c6 * t308 - s4 * s6 * t162) + p.p21 * (t300 - s3 * t55)
+        - p.p14 * t306 - p.p12 * t305 - 2.0 * p.p6 * c3 * t56 - 2.0 * p.p22 * s3 * t82;
+    let t493 = t86 + p.p11 * (c3 * s4 * c5 * s6 + t179 - c6 * t347)
+        + p.p15 * (t38 + t178 - s6 * t292) - 2.0 * p.p14 * t350 - p.p12 * t349;
+    let t494 = t95 + p.p15 * (t355 - c6 * t74) - p.p14 * t358 - p.p12 * t357
+        + 2.0 * p.p11 * s6 * t74;
+    let t495 = p.p16 * (t386 + t387 + t55 * t58) + p.p17 * (t388 + t389 - t56 * t58);
+    let t496 = t87 + p.p12 * s5 * t445 + p.p11 * (t64 - s4 * c6 * t235)
+        + p.p15 * (t47 - s4 * s6 * t235) - 2.0 * p.p14 * s5 * t446;
+    let t497 = t471 + t472;
+    let t498 = s4 * (p.p37 * c5 + s5 * t497) - 2.0 * p.p14 * t445 - p.p12 * t446;
+    let t499 = s5 * (p.p12 * t11 + t478 + s6 * (t450 - p.p12 * s6)) + c5 * t497;
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
-    let c11 = 0.5 * qd2 * t101 + 0.5 * qd3 * t133 + 0.5 * qd4 * t218 + 0.5 * qd5 * t308
-        + 0.5 * qd6 * t376;
+    let c11 = 0.5 * qd2 * t113 + 0.5 * qd3 * t154 + 0.5 * qd4 * t185 + 0.5 * qd5 * t204
+        + 0.5 * qd6 * t219;
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = 0.5 * qd1 * t101
+    let c12 = 0.5 * qd1 * t113
         + 0.5 * qd2
-            * (-2.0 * p.p45 * s2 - 2.0 * p.p46 * c2 - 2.0 * p.p16 * t102
-                - 2.0 * p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6)
-                + 2.0 * p.p18 * s2 * s4 * s5) + 0.5 * qd4 * t426 + 0.5 * qd6 * t427;
+            * (-2.0 * p.p46 * c2 + s2 * (-2.0 * p.p45 + 2.0 * p.p18 * s4 * s5)
+                - 2.0 * p.p16 * s2 * t82 - 2.0 * p.p17 * s2 * t66)
+        + 0.5 * p.p17 * qd4 * t222 + 0.5 * p.p17 * qd6 * t225;
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
-    let c13 = 0.5 * qd1 * t133
+    let c13 = 0.5 * qd1 * t154
         + 0.5 * qd3
-            * (2.0 * p.p5 * t50 + 2.0 * p.p7 * s3 * s4 * s5 + 2.0 * p.p6 * t53
-                + 2.0 * p.p11
-                    * (t57 + t67 + t134 + 2.0 * c3 * s4 * t7 * s6
-                        + 2.0 * s3 * t6 * s5 * c6 - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
-                + 2.0 * p.p12
-                    * (-s3 * c5 * c6 * s6 + t135 + 2.0 * s3 * t6 * c5 * c6 * s6
-                        + s3 * c4 * s4 * t9 + c3 * s4 * c5 * s5 * t9
-                        + s3 * c4 * s4 * t7 * t9)
-                + 2.0 * p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t7)
-                + 2.0 * p.p14
-                    * (-2.0 * s3 * c5 * t9 + 4.0 * s3 * t6 * c5 * t9 + t136
-                        - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * t7 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * c6 * s6)
-                + 2.0 * p.p15
-                    * (t25 + t65 + 2.0 * s3 * t6 * s5 * s6 - 2.0 * c3 * s4 * t7 * c6
-                        + t137 + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + 2.0 * p.p21 * t71
-                + 2.0 * p.p22 * t70 + 2.0 * p.p25 * c3 * s4 * s5
-                + 2.0 * p.p33 * (c3 * c4 * s5 + t127) - 2.0 * p.p34 * s3 * c4 * s4
-                + 4.0 * p.p40 * (c3 * s4 * t7 - s3 * c4 * s4 * c5 * s5)
-                + 2.0 * p.p41 * (t22 + s3 * s5 - 2.0 * s3 * t6 * s5) - 2.0 * p.p50 * s3
-                - 2.0 * p.p44 * c3 + 4.0 * p.p42 * s3 * t6 + 2.0 * p.p43 * c3 * c4
-                + 2.0 * p.p48 * c3 * s4 + 4.0 * p.p33 * s3 * t6 * c5) + 0.5 * qd4 * t428
-        + 0.5 * qd5 * t429 + 0.5 * qd6 * t430;
+            * (2.0 * p.p33 * (t50 + t73)
+                + s3
+                    * (2.0 * p.p7 * s4 * s5 + c4 * (t233 - 2.0 * p.p34 * s4)
+                        - 2.0 * p.p50)
+                + c3 * (s4 * (2.0 * p.p48 + t106) - 2.0 * p.p44 + 2.0 * p.p43 * c4)
+                + 2.0 * p.p5 * s3 * t56 + 2.0 * p.p6 * s3 * t55
+                + 2.0 * p.p11 * (s4 * s6 * (t36 + c5 * (t41 + t226)) + c6 * t228)
+                + 2.0 * p.p12 * c6
+                    * (c4 * (c3 * s5 * s6 + s3 * (t99 + s4 * c6 * t229))
+                        + c5 * (t46 - s3 * s6)) + 2.0 * p.p13 * s4 * c5 * t111
+                + 2.0 * p.p14 * c6
+                    * (c4
+                        * (s3 * (s4 * s6 * t124 + 4.0 * c4 * c5 * c6)
+                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t230))
+                + 2.0 * p.p15 * (s4 * c6 * (c3 + c5 * (t227 + t231)) + s6 * t228)
+                + 2.0 * p.p21 * c3 * t56 + 2.0 * p.p22 * c3 * t55
+                + 4.0 * p.p40 * s4 * c5 * t29 + 2.0 * p.p41 * (t52 + c4 * (t8 + t226)))
+        + 0.5 * qd4 * t269 + 0.5 * qd5 * t298 + 0.5 * qd6 * t312;
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
-    let c14 = 0.5 * qd1 * t218 + 0.5 * qd2 * t426 + 0.5 * qd3 * t428
+    let c14 = 0.5 * qd1 * t185 + 0.5 * p.p17 * qd2 * t222 + 0.5 * qd3 * t269
         + 0.5 * qd4
-            * (t431 + t432 + t433 + t434 + t435 + t436 - 2.0 * p.p43 * c3 * c4
-                - 2.0 * p.p48 * c3 * s4 + t437
-                + 2.0 * p.p11 * (t21 + t23 - 2.0 * c3 * s4 * t7 * s6)
-                + 2.0 * p.p12 * (-c3 * s4 * c5 * s5 * t9 - c3 * c4 * s5 * c6 * s6)
-                - 2.0 * p.p13 * c3 * s4 * c5 * s5
-                + 4.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t9)
-                + 2.0 * p.p15 * (t59 + c3 * s4 * t7 * c6 - c3 * s4 * t14 * c6) + t438
-                + t439 + t440 + t441 + t442 - 2.0 * p.p33 * c3 * c4 * s5
-                - 4.0 * p.p40 * c3 * s4 * t7 - 2.0 * p.p41 * c3 * c4 * c5)
-        + 0.5 * qd5 * t443 + 0.5 * qd6 * t444;
+            * (t100 + t101
+                + s4 * (s5 * (c3 * t317 + t318 + t319 + t320) + c3 * (t321 + t322))
+                + c3 * c4 * (t323 + t324 - 2.0 * p.p41 * c5) + t325 + t326 + t327 + t328
+                + 2.0 * p.p11 * c3 * (t3 + t313) + 2.0 * p.p12 * c3 * s5 * c6 * t82
+                + 4.0 * p.p14 * c3 * s5 * c6 * t66 + 2.0 * p.p15 * c3 * t314 + t329
+                + t330) + 0.5 * qd5 * t345 + 0.5 * qd6 * t354;
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
-    let c15 = 0.5 * qd1 * t308 + 0.5 * qd3 * t429 + 0.5 * qd4 * t443
+    let c15 = 0.5 * qd1 * t204 + 0.5 * qd3 * t298 + 0.5 * qd4 * t345
         + 0.5 * qd5
-            * (t432 + t433 + t436 + t442 + 2.0 * p.p33 * c3 * c4 * s5
-                + 2.0 * p.p6 * s3 * s4 * c5 * s6 - 2.0 * p.p5 * s3 * s4 * c5 * c6
-                - 2.0 * p.p11 * (t23 + t134) + 2.0 * p.p12 * (s3 * c5 * c6 * s6 + t135)
-                + 2.0 * p.p14 * (t136 + 2.0 * s3 * c5 * t9)
-                + 2.0 * p.p15 * (s3 * s5 * s6 + t137) - 2.0 * p.p21 * c3 * s4 * c5 * c6
-                - 2.0 * p.p16 * s2 * s4 * c5 * c6 + 2.0 * p.p17 * s2 * s4 * c5 * s6
-                + 2.0 * p.p22 * c3 * s4 * c5 * s6 - 2.0 * p.p23 * s4 * c5 * c6
-                + 2.0 * p.p24 * s4 * c5 * s6 + 2.0 * p.p33 * s3 * c5
-                + 2.0 * p.p41 * t337) + 0.5 * qd6 * t445;
+            * (2.0 * p.p41 * t94 + s4 * (c5 * t339 + s5 * (t318 + t319 + t320 + t356))
+                + p.p33 * t161 - 2.0 * p.p11 * c6 * t94 + 2.0 * p.p12 * c6 * s6 * t51
+                + 2.0 * p.p14 * t11 * t161 + 2.0 * p.p15 * s6 * t140) + 0.5 * qd6 * t361;
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
-    let c16 = 0.5 * qd1 * t376 + 0.5 * qd2 * t427 + 0.5 * qd3 * t430 + 0.5 * qd4 * t444
-        + 0.5 * qd5 * t445
+    let c16 = 0.5 * qd1 * t219 + 0.5 * p.p17 * qd2 * t225 + 0.5 * qd3 * t312
+        + 0.5 * qd4 * t354 + 0.5 * qd5 * t361
         + 0.5 * qd6
-            * (t431 + t434 + t435 + t437 + t438 + t439 + t440 + t441
-                + 2.0 * p.p11 * (t23 + t57 + t134) + 2.0 * p.p15 * t66);
+            * (t100 + t101 + t325 + t326 + t327 + t328 + t329 + t330
+                + 2.0 * p.p11 * (-c3 * s4 * s6 + c6 * t94) + 2.0 * p.p15 * t143);
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
     let c21 = 0.5 * qd1
-        * (p.p3 * s2 + 2.0 * p.p49 * t0 - 2.0 * p.p49 * t36 - p.p28 * c2
-            - 2.0 * p.p20 * c2 * c3 - 2.0 * p.p19 * c2 * s3 - 2.0 * p.p18 * t100
-            - 2.0 * p.p17 * t98 - 2.0 * p.p16 * t97 + 2.0 * p.p1 * c2 * s2)
-        + 0.5 * qd4 * t446 + 0.5 * qd5 * t447 + 0.5 * qd6 * t448;
+        * (c2
+            * (2.0 * p.p49 * c2 - p.p28 - 2.0 * p.p20 * c3 - 2.0 * p.p19 * s3
+                + 2.0 * p.p1 * s2) + s2 * (p.p3 - 2.0 * p.p49 * s2)
+            - 2.0 * p.p18 * c2 * t29 - 2.0 * p.p17 * c2 * t112 - 2.0 * p.p16 * c2 * t110)
+        + 0.5 * qd4 * t362 + 0.5 * qd5 * c2 * s4 * t363 + 0.5 * qd6 * t364;
     // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81)
     let c22 = 0.0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
-    let c23 = 0.5 * qd3 * (t449 + t450 + t451 + 2.0 * p.p19 * t77 + 2.0 * p.p20 * t187)
-        + 0.5 * qd4 * t452 + 0.5 * qd5 * t453 + 0.5 * qd6 * t454;
+    let c23 = 0.5 * qd3 * (2.0 * p.p19 * t58 + 2.0 * p.p20 * t78 + t367 + t368 + t369)
+        + 0.5 * qd4 * t375 + 0.5 * qd5 * t379 + 0.5 * qd6 * t381;
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
-    let c24 = 0.5 * qd1 * t446 + 0.5 * qd3 * t452
+    let c24 = 0.5 * qd1 * t362 + 0.5 * qd3 * t375
         + 0.5 * qd4
-            * (2.0 * p.p17 * (c4 * c5 * s6 * t77 + s4 * c6 * t77)
-                - 2.0 * p.p16 * (-s4 * s6 * t77 + c4 * c5 * c6 * t77)
-                - 2.0 * p.p38 * c4 * s5 * t77) + 0.5 * qd5 * t455 + 0.5 * qd6 * t456;
+            * (-2.0 * p.p38 * c4 * s5 * t58 + 2.0 * p.p17 * t7 * t58
+                - 2.0 * p.p16 * t48 * t58) + 0.5 * qd5 * t385 + 0.5 * qd6 * t392;
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
-    let c25 = 0.5 * qd1 * t447 + 0.5 * qd3 * t453 + 0.5 * qd4 * t455
-        + 0.5 * qd5
-            * (t451 + 2.0 * p.p16 * (t85 + t86 + t89 + t90)
-                + 2.0 * p.p17 * (t84 + t118 + t185 + t186)) + 0.5 * qd6 * t457;
+    let c25 = 0.5 * qd1 * c2 * s4 * t363 + 0.5 * qd3 * t379 + 0.5 * qd4 * t385
+        + 0.5 * qd5 * (t369 + 2.0 * p.p16 * c6 * t365 + 2.0 * p.p17 * s6 * t366)
+        + 0.5 * qd6 * t394;
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
-    let c26 = 0.5 * qd1 * t448 + 0.5 * qd3 * t454 + 0.5 * qd4 * t456 + 0.5 * qd5 * t457
-        + 0.5 * qd6 * (t449 + t450);
+    let c26 = 0.5 * qd1 * t364 + 0.5 * qd3 * t381 + 0.5 * qd4 * t392 + 0.5 * qd5 * t394
+        + 0.5 * qd6 * (t367 + t368);
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
     let c31 = 0.5 * qd1
-        * (p.p29 * s3 + 2.0 * p.p48 * t2 * c4 - 2.0 * p.p48 * t32 * c4
-            - 2.0 * p.p43 * t2 * s4 + 2.0 * p.p43 * t32 * s4
-            - 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p41 * t132 - p.p40 * t131
-            - 2.0 * p.p34 * c3 * s3 * t6 + 2.0 * p.p33 * t130 - 2.0 * p.p32 * t128
-            - p.p31 * c3 + 2.0 * p.p30 * c3 * s3 - 2.0 * p.p27 * t2 + 2.0 * p.p27 * t32
-            - 2.0 * p.p25 * t126 - 2.0 * p.p24 * t66 - 2.0 * p.p23 * t68
-            - 2.0 * p.p22 * t125 - 2.0 * p.p21 * t124 + 2.0 * p.p20 * s2 * s3
-            - 2.0 * p.p19 * s2 * c3 - 2.0 * p.p18 * t122 - 2.0 * p.p17 * t119
-            - 2.0 * p.p16 * t117 - 2.0 * p.p15 * t116 - p.p14 * t115 - p.p13 * t114
-            - p.p12 * t113 - 2.0 * p.p11 * t112 - 2.0 * p.p7 * t111 - 2.0 * p.p6 * t110
-            - p.p5 * t109) + 0.5 * qd4 * t458 + 0.5 * qd5 * t459 + 0.5 * qd6 * t460;
+        * (-2.0 * p.p32 * t74
+            + s3
+                * (p.p29 + c4 * (c3 * (-4.0 * p.p42 * s4 + t395) + t396)
+                    + s3 * (t104 + t153) + 2.0 * p.p30 * c3 + 2.0 * p.p20 * s2)
+            + c3 * (c3 * (t151 + t152 + 2.0 * p.p48 * c4) - p.p31 - 2.0 * p.p19 * s2)
+            - 2.0 * p.p41 * s4 * t119 - p.p40 * c5 * t148 + 2.0 * p.p33 * s4 * t138
+            - 2.0 * p.p25 * t147 - 2.0 * p.p24 * t143 - 2.0 * p.p23 * t141
+            - 2.0 * p.p22 * t146 - 2.0 * p.p21 * t145 - 2.0 * p.p18 * s2 * t74
+            - 2.0 * p.p17 * s2 * t143 - 2.0 * p.p16 * s2 * t141 - 2.0 * p.p15 * t139
+            - p.p14 * c6 * t137 - p.p13 * c5 * t131 - p.p12 * c6 * t129
+            - 2.0 * p.p11 * t122 - 2.0 * p.p7 * t119 - 2.0 * p.p6 * t118 - p.p5 * t117)
+        + 0.5 * qd4 * t398 + 0.5 * qd5 * t399 + 0.5 * qd6 * t401;
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
     let c32 = 0.5 * qd2
-        * (2.0 * p.p16
-            * (t87 + s2 * c3 * c4 * c5 * c6 + t95 + t96 - s2 * s3 * s5 * c6
-                - s2 * c3 * s4 * s6)
-            + 2.0 * p.p17
-                * (t80 + t81 - s2 * c3 * s4 * c6 + t83 + s2 * s3 * s5 * s6
-                    - s2 * c3 * c4 * c5 * s6)
-            + 2.0 * p.p18 * (t79 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t99)
-            + 2.0 * p.p19 * (c2 * s3 - s2 * c3) + 2.0 * p.p20 * t76) + 0.5 * qd4 * t461;
+        * (2.0 * p.p19 * t71 + 2.0 * p.p20 * t57
+            + 2.0 * p.p16 * (c6 * t366 + s4 * s6 * t71)
+            + 2.0 * p.p17 * (s6 * t365 + s4 * c6 * t71) + 2.0 * p.p18 * t393)
+        + 0.5 * qd4 * t402;
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = 0.5 * qd4 * t276 + 0.5 * qd5 * t349 + 0.5 * qd6 * t408;
+    let c33 = 0.5 * qd4 * t412 + 0.5 * qd5 * t422 + 0.5 * qd6 * t428;
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
-    let c34 = 0.5 * qd1 * t458 + 0.5 * qd2 * t461 + 0.5 * qd3 * t276
+    let c34 = 0.5 * qd1 * t398 + 0.5 * qd2 * t402 + 0.5 * qd3 * t412
         + 0.5 * qd4
-            * (2.0 * p.p11 * (t74 + t242 - 2.0 * c4 * t7 * s6)
-                - 2.0 * p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t9)
-                - 2.0 * p.p13 * c4 * c5 * s5
-                + 4.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t9)
-                + 2.0 * p.p15 * (t72 - c4 * c6 + 2.0 * c4 * t7 * c6) + t462 + t463 + t464
-                + 2.0 * p.p33 * s4 * s5 - 4.0 * p.p40 * c4 * t7 + 2.0 * p.p41 * s4 * c5
-                + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4) + 0.5 * qd5 * t465
-        + 0.5 * qd6 * t466;
+            * (t102 + t103 + c4 * (t321 + t322 + s5 * t317)
+                + s4 * (t35 + t429 + 2.0 * p.p41 * c5)
+                + 2.0 * p.p11 * (t80 + c4 * s6 * t235) - 2.0 * p.p12 * s5 * c6 * t48
+                + 4.0 * p.p14 * s5 * c6 * t7 + 2.0 * p.p15 * (t54 + c4 * c6 * t346))
+        + 0.5 * qd5 * t443 + 0.5 * qd6 * t449;
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
-    let c35 = 0.5 * qd1 * t459 + 0.5 * qd3 * t349 + 0.5 * qd4 * t465
+    let c35 = 0.5 * qd1 * t399 + 0.5 * qd3 * t422 + 0.5 * qd4 * t443
         + 0.5 * qd5
-            * (t464 - 2.0 * p.p7 * c5 - 2.0 * p.p33 * s4 * s5 - 2.0 * p.p41 * s4 * c5
-                + t467 + t468 + 2.0 * p.p11 * s4 * c5 * c6
-                - 2.0 * p.p12 * s4 * s5 * c6 * s6 - 4.0 * p.p14 * s4 * s5 * t9
-                + 2.0 * p.p15 * s4 * c5 * s6 - 2.0 * p.p21 * c4 * c5 * c6
-                + 2.0 * p.p22 * c4 * c5 * s6) + 0.5 * qd6 * t469;
+            * (-2.0 * p.p7 * c5
+                + s4 * (t324 + c6 * (2.0 * p.p11 * c5 + s5 * t451) + c5 * (t452 + t453))
+                + c4 * (t97 + t421) + t454) + 0.5 * qd6 * t457;
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
-    let c36 = 0.5 * qd1 * t460 + 0.5 * qd3 * t408 + 0.5 * qd4 * t466 + 0.5 * qd5 * t469
-        + 0.5 * qd6
-            * (t462 + t463 + t467 + t468 + 2.0 * p.p11 * t243 + 2.0 * p.p15 * t73);
+    let c36 = 0.5 * qd1 * t401 + 0.5 * qd3 * t428 + 0.5 * qd4 * t449 + 0.5 * qd5 * t457
+        + 0.5 * qd6 * (t102 + t103 + 2.0 * p.p11 * t82 + 2.0 * p.p15 * t55 + t454);
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
     let c41 = 0.5 * qd1
-        * (-2.0 * p.p48 * c3 * s3 * s4 - 2.0 * p.p43 * c3 * s3 * c4
-            + 2.0 * p.p42 * t2 * t6 - 2.0 * p.p42 * t2 * t92 - 2.0 * p.p41 * t217
-            - p.p40 * t216 - 2.0 * p.p34 * t2 * c4 * s4 + 2.0 * p.p33 * t215
-            - 2.0 * p.p32 * s3 * s4 * s5 - 2.0 * p.p25 * c3 * s3 * s4 * s5
-            - 2.0 * p.p24 * t53 - 2.0 * p.p23 * t50 - 2.0 * p.p22 * t214
-            - 2.0 * p.p21 * t213 - 2.0 * p.p18 * s2 * s3 * s4 * s5 - 2.0 * p.p17 * t212
-            - 2.0 * p.p16 * t209 - 2.0 * p.p15 * t206 - p.p14 * t205 - p.p13 * t204
-            - p.p12 * t203 - 2.0 * p.p11 * t202 - 2.0 * p.p7 * t200 - 2.0 * p.p6 * t199
-            - p.p5 * t198) + 0.5 * qd2 * t470 + 0.5 * qd3 * t471 + 0.5 * qd5 * t472
-        + 0.5 * qd6 * t473;
+        * (s4
+            * (s3 * (s5 * (t318 + t320 + t356) - 2.0 * p.p48 * c3)
+                + t4 * (t395 - 2.0 * p.p42 * s4))
+            + c3 * c4 * (-2.0 * p.p43 * s3 + 2.0 * p.p42 * c3 * c4)
+            - 2.0 * p.p41 * c3 * t182 - p.p40 * c3 * s4 * c5 * t181
+            + 2.0 * p.p33 * c3 * t180 - 2.0 * p.p24 * s3 * t55 - 2.0 * p.p23 * s3 * t56
+            - 2.0 * p.p22 * c3 * s3 * t55 - 2.0 * p.p21 * c3 * s3 * t56
+            - 2.0 * p.p17 * s2 * s3 * t55 - 2.0 * p.p16 * s2 * s3 * t56
+            - 2.0 * p.p15 * c3 * t174 - p.p14 * c3 * c6 * t171
+            - p.p13 * c3 * s4 * c5 * t168 - p.p12 * c3 * c6 * t169
+            - 2.0 * p.p11 * c3 * t165 - 2.0 * p.p7 * s4 * s5 * t158 - 2.0 * p.p6 * t159
+            - p.p5 * t156) + 0.5 * qd2 * t458 + 0.5 * qd3 * t460 + 0.5 * qd5 * t462
+        + 0.5 * qd6 * t463;
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
-    let c42 = 0.5 * qd1 * t470
+    let c42 = 0.5 * qd1 * t458
         + 0.5 * qd2
-            * (2.0 * p.p17 * (s4 * c5 * s6 * t76 - c4 * c6 * t76)
-                - 2.0 * p.p16 * (c4 * s6 * t76 + s4 * c5 * c6 * t76)
-                - 2.0 * p.p38 * s4 * s5 * t76) + 0.5 * qd3 * t474 + 0.5 * qd5 * t475
-        + 0.5 * qd6 * t476;
+            * (-2.0 * p.p38 * s4 * s5 * t57 + 2.0 * p.p17 * t57 * t66
+                - 2.0 * p.p16 * t56 * t57) + 0.5 * qd3 * t464 + 0.5 * qd5 * t465
+        + 0.5 * qd6 * t466;
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
-    let c43 = 0.5 * qd1 * t471 + 0.5 * qd2 * t474
+    let c43 = 0.5 * qd1 * t460 + 0.5 * qd2 * t464
         + 0.5 * qd3
-            * (-2.0 * p.p42 * t6 + 2.0 * p.p42 * t92 + 2.0 * p.p41 * t6 * s5
-                - 2.0 * p.p41 * t92 * s5 + 4.0 * p.p40 * c4 * s4 * c5 * s5
-                - 2.0 * p.p33 * t6 * c5 + 2.0 * p.p33 * t92 * c5 - 2.0 * p.p15 * t275
-                - 2.0 * p.p14 * t274 - 2.0 * p.p13 * c4 * s4 * t7 + 2.0 * p.p34 * c4 * s4
-                - p.p12 * t273 - 2.0 * p.p11 * t272 - 2.0 * p.p7 * s4 * s5
-                - 2.0 * p.p6 * t73 - 2.0 * p.p5 * t75) + 0.5 * qd5 * t477
-        + 0.5 * qd6 * t478;
+            * (-2.0 * p.p6 * t55 - 2.0 * p.p5 * t56
+                + s4
+                    * (s4 * t411 + c4 * (c5 * (t316 + 4.0 * p.p40 * s5) + 2.0 * p.p34)
+                        - 2.0 * p.p7 * s5) + t9 * t408 - 2.0 * p.p15 * s5 * t407
+                - 2.0 * p.p14 * c6 * t406 - p.p12 * c6 * t405 - 2.0 * p.p11 * s5 * t403)
+        + 0.5 * qd5 * t467 + 0.5 * qd6 * t468;
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = 0.5 * qd5 * t362 + 0.5 * qd6 * t421;
+    let c44 = 0.5 * qd5 * t473 + 0.5 * qd6 * t475;
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
-    let c45 = 0.5 * qd1 * t472 + 0.5 * qd2 * t475 + 0.5 * qd3 * t477 + 0.5 * qd4 * t362
-        + 0.5 * qd5
-            * (-2.0 * p.p33 * c5 - 2.0 * p.p11 * s5 * c6 - 2.0 * p.p12 * c5 * c6 * s6
-                - 4.0 * p.p14 * c5 * t9 - 2.0 * p.p15 * s5 * s6 + 2.0 * p.p41 * s5)
-        + 0.5 * qd6 * t479;
+    let c45 = 0.5 * qd1 * t462 + 0.5 * qd2 * t465 + 0.5 * qd3 * t467 + 0.5 * qd4 * t473
+        + 0.5 * qd5 * (t105 + c6 * (c5 * t451 - 2.0 * p.p11 * s5) + s5 * (t33 + t476))
+        + 0.5 * qd6 * s5 * t479;
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
-    let c46 = 0.5 * qd1 * t473 + 0.5 * qd2 * t476 + 0.5 * qd3 * t478 + 0.5 * qd4 * t421
-        + 0.5 * qd5 * t479 + 0.5 * qd6 * (2.0 * p.p11 * s5 * c6 + 2.0 * p.p15 * s5 * s6);
+    let c46 = 0.5 * qd1 * t463 + 0.5 * qd2 * t466 + 0.5 * qd3 * t468 + 0.5 * qd4 * t475
+        + 0.5 * qd5 * s5 * t479 + 0.5 * qd6 * s5 * t474;
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = 0.5 * qd1
-        * (-2.0 * p.p41 * t35 - p.p40 * t307 + 2.0 * p.p33 * t306 - 2.0 * p.p32 * t305
-            - 2.0 * p.p25 * t304 - 2.0 * p.p24 * t303 - 2.0 * p.p23 * t302
-            - 2.0 * p.p22 * t301 - 2.0 * p.p21 * t300 - 2.0 * p.p18 * t299
-            - 2.0 * p.p17 * t298 - 2.0 * p.p16 * t297 - 2.0 * p.p15 * t296 - p.p14 * t295
-            - p.p13 * t294 - p.p12 * t293 - 2.0 * p.p11 * t292 - 2.0 * p.p7 * t291
-            - 2.0 * p.p6 * t290 - p.p5 * t288) + 0.5 * qd2 * t480 + 0.5 * qd3 * t481
-        + 0.5 * qd4 * t482 + 0.5 * qd6 * t483;
+        * (-2.0 * p.p32 * t89 - 2.0 * p.p41 * c3 * s4 * t94 - p.p40 * t203
+            + 2.0 * p.p33 * c3 * s4 * t74 - 2.0 * p.p25 * c3 * t89
+            - 2.0 * p.p24 * s6 * t29 - 2.0 * p.p23 * c6 * t200
+            - 2.0 * p.p22 * c3 * s6 * t29 - 2.0 * p.p21 * c3 * c6 * t200
+            - 2.0 * p.p18 * s2 * t89 - 2.0 * p.p17 * s2 * s6 * t29
+            - 2.0 * p.p16 * s2 * c6 * t200 - 2.0 * p.p15 * t199 - p.p14 * c6 * t197
+            - p.p13 * t194 - p.p12 * c6 * t193 - 2.0 * p.p11 * t191 - 2.0 * p.p7 * t188
+            - 2.0 * p.p6 * s6 * t187 - p.p5 * c6 * t186) + 0.5 * qd2 * c2 * s4 * t480
+        + 0.5 * qd3 * t481 + 0.5 * qd4 * t483 + 0.5 * qd6 * t484;
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
-    let c52 = 0.5 * qd1 * t480
+    let c52 = 0.5 * qd1 * c2 * s4 * t480
         + 0.5 * qd2
-            * (2.0 * p.p16
-                * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-                    - c2 * s3 * c5 * c6)
-                + 2.0 * p.p17
-                    * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-                        + c2 * c3 * c4 * s5 * s6)
-                + 2.0 * p.p18
-                    * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5
-                        - c2 * s3 * s5)) + 0.5 * qd4 * t484;
+            * (2.0 * p.p16 * c6 * t377 + 2.0 * p.p17 * s6 * t376 + 2.0 * p.p18 * t380)
+        + 0.5 * qd4 * t485;
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
     let c53 = 0.5 * qd1 * t481
         + 0.5 * qd3
-            * (2.0 * p.p41 * c4 * s4 * c5 - 2.0 * p.p40 * t348
-                + 2.0 * p.p33 * c4 * s4 * s5 + 2.0 * p.p25 * s5 - 2.0 * p.p22 * c5 * s6
-                + 2.0 * p.p21 * c5 * c6 - 2.0 * p.p15 * t347 - 2.0 * p.p14 * t346
-                - p.p13 * t345 - p.p12 * t344 - 2.0 * p.p11 * t343 + 2.0 * p.p7 * c4 * c5
-                + 2.0 * p.p6 * c4 * s5 * s6 - 2.0 * p.p5 * c4 * s5 * c6)
-        + 0.5 * qd4 * t485 + 0.5 * qd6 * t486;
+            * (t106
+                + c4
+                    * (s5 * (2.0 * p.p33 * s4 + 2.0 * p.p6 * s6 - 2.0 * p.p5 * c6)
+                        + c5 * (2.0 * p.p7 + 2.0 * p.p41 * s4)) + c5 * (t62 + t436)
+                - 2.0 * p.p40 * t413 - 2.0 * p.p15 * t418 - 2.0 * p.p14 * s5 * c6 * t417
+                - p.p13 * c5 * s5 * t416 - p.p12 * s5 * c6 * t415 - 2.0 * p.p11 * t414)
+        + 0.5 * qd4 * t486 + 0.5 * qd6 * t487;
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = 0.5 * qd1 * t482 + 0.5 * qd2 * t484 + 0.5 * qd3 * t485
+    let c54 = 0.5 * qd1 * t483 + 0.5 * qd2 * t485 + 0.5 * qd3 * t486
         + 0.5 * qd4
-            * (2.0 * p.p40 * t14 + 2.0 * p.p15 * t7 * c6 - 2.0 * p.p15 * t14 * c6
-                + 4.0 * p.p14 * c5 * s5 * c6 * s6 - 2.0 * p.p13 * c5 * s5
-                - 2.0 * p.p12 * c5 * s5 * t9 - 2.0 * p.p11 * t7 * s6
-                + 2.0 * p.p11 * t14 * s6 - 2.0 * p.p40 * t7) + 0.5 * qd6 * t487;
+            * (s5
+                * (t316 + c6 * (c5 * (4.0 * p.p14 * s6 + t488) - 2.0 * p.p15 * s5)
+                    + s5 * (t43 + t471)) + t10 * (t107 + t108 + t470))
+        + 0.5 * qd6 * t489;
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = 0.5 * qd6 * t425;
+    let c55 = 0.5 * qd6 * t490;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = 0.5 * qd1 * t483 + 0.5 * qd3 * t486 + 0.5 * qd4 * t487 + 0.5 * qd5 * t425
-        + 0.5 * qd6 * (2.0 * p.p15 * c6 - 2.0 * p.p11 * s6);
+    let c56 = 0.5 * qd6 * t109 + 0.5 * qd1 * t484 + 0.5 * qd3 * t487 + 0.5 * qd4 * t489
+        + 0.5 * qd5 * t490;
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
     let c61 = 0.5 * qd1
-        * (-2.0 * p.p24 * t178 - 2.0 * p.p23 * t31 - 2.0 * p.p22 * t375
-            - 2.0 * p.p21 * t26 - 2.0 * p.p17 * t374 - 2.0 * p.p16 * t20
-            - 2.0 * p.p15 * t373 - p.p14 * t372 - p.p12 * t367 - 2.0 * p.p11 * t366
-            - 2.0 * p.p6 * t365 - p.p5 * t364) + 0.5 * qd2 * t488 + 0.5 * qd3 * t489
-        + 0.5 * qd4 * t490 + 0.5 * qd5 * t491;
+        * (-2.0 * p.p24 * t218 - 2.0 * p.p23 * t112 - 2.0 * p.p22 * c3 * t218
+            - 2.0 * p.p21 * c3 * t112 - 2.0 * p.p17 * s2 * t218 - 2.0 * p.p16 * s2 * t112
+            - 2.0 * p.p15 * t216 - p.p14 * t215 - p.p12 * t210 - 2.0 * p.p11 * t208
+            - 2.0 * p.p6 * t206 - p.p5 * t205) + 0.5 * qd2 * t491 + 0.5 * qd3 * t492
+        + 0.5 * qd4 * t493 + 0.5 * qd5 * t494;
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = 0.5 * qd1 * t488
+    let c62 = 0.5 * qd1 * t491
         + 0.5 * qd2
-            * (2.0 * p.p16
-                * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
-                    - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
-                + 2.0 * p.p17
-                    * (s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
-                        + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-                        + c2 * c3 * s4 * s6)) + 0.5 * qd4 * t492;
+            * (2.0 * p.p16 * (s6 * t378 + s4 * c6 * t78)
+                + 2.0 * p.p17 * (c6 * t378 + s4 * s6 * t57)) + 0.5 * qd4 * t495;
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
-    let c63 = 0.5 * qd1 * t489
+    let c63 = 0.5 * qd1 * t492
         + 0.5 * qd3
-            * (-2.0 * p.p22 * s5 * c6 - 2.0 * p.p21 * s5 * s6 - 2.0 * p.p15 * t91
-                - 2.0 * p.p14 * t407 - p.p12 * t406 - 2.0 * p.p11 * t405
-                - 2.0 * p.p6 * t62 - 2.0 * p.p5 * t5) + 0.5 * qd4 * t493
-        + 0.5 * qd5 * t494;
+            * (-2.0 * p.p6 * t48 - 2.0 * p.p5 * t7
+                + s5 * (-2.0 * p.p22 * c6 - 2.0 * p.p21 * s6) - 2.0 * p.p15 * s5 * t426
+                - 2.0 * p.p14 * t425 - p.p12 * t424 - 2.0 * p.p11 * s5 * t423)
+        + 0.5 * qd4 * t496 + 0.5 * qd5 * t498;
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = 0.5 * qd1 * t490 + 0.5 * qd2 * t492 + 0.5 * qd3 * t493
+    let c64 = 0.5 * qd1 * t493 + 0.5 * qd2 * t495 + 0.5 * qd3 * t496
         + 0.5 * qd4
-            * (-2.0 * p.p15 * c5 * s5 * s6 - p.p14 * t420 - p.p12 * t94
-                - 2.0 * p.p11 * c5 * s5 * c6) + 0.5 * qd5 * t495;
+            * (c5 * s5 * (t476 - 2.0 * p.p11 * c6) - p.p14 * t214
+                - p.p12 * c6 * s6 * t209) + 0.5 * qd5 * t499;
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = 0.5 * qd1 * t491 + 0.5 * qd3 * t494 + 0.5 * qd4 * t495
-        + 0.5 * qd5 * (-2.0 * p.p12 * c6 * s6 + 2.0 * p.p14 * t11 - 2.0 * p.p14 * t9);
+    let c65 = 0.5 * qd1 * t494 + 0.5 * qd3 * t498 + 0.5 * qd4 * t499
+        + 0.5 * qd5 * (-2.0 * p.p14 * t11 + s6 * (t488 + 2.0 * p.p14 * s6));
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = 0.0;
     CoriolisMatrix {

@@ -32,925 +32,894 @@ pub fn inverse_dynamics(
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c2 * c2;
-    let t1 = s4 * s6;
+    let t0 = 2.0 * c4 * c5 * c6;
+    let t1 = -2.0 * c4 * c5 * c6;
     let t2 = c4 * c5 * c6;
     let t3 = c3 * c3;
-    let t4 = t3 * s4 * s6;
-    let t5 = c4 * c5 * s6;
-    let t6 = s4 * c6;
-    let t7 = t5 + t6;
-    let t8 = t3 * c5;
-    let t9 = c3 * c5;
-    let t10 = c3 * s3 * c4 * s6;
-    let t11 = c5 * s5 * s6;
-    let t12 = -t3 * c4 * s4 * s5 * c6;
-    let t13 = -t3 * c5 * s5 * s6;
-    let t14 = c4 * c4;
-    let t15 = -t3 * t14 * c5 * s5 * s6;
-    let t16 = c5 * c5;
-    let t17 = c3 * c5 * c6;
-    let t18 = -c3 * s3 * s4 * c5 * c6;
-    let t19 = c6 * c6;
-    let t20 = -t16 * t19;
-    let t21 = -t16;
-    let t22 = 2.0 * t16 * c6 * s6;
-    let t23 = 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6;
-    let t24 = s6 * s6;
-    let t25 = -2.0 * c6 * s6;
-    let t26 = -2.0 * t3 * t14 * t16 * c6 * s6;
-    let t27 = -2.0 * t3 * t14 * c6 * s6;
-    let t28 = -2.0 * t3 * t16 * c6 * s6;
-    let t29 = 4.0 * t3 * c6 * s6;
-    let t30 = c5 * s5 * c6;
-    let t31 = -c5 * s5 * c6;
-    let t32 = -c3 * s3 * s4 * c5 * s6;
-    let t33 = c3 * c4 * t16;
-    let t34 = c3 * s3 * c4 * c6;
-    let t35 = s5 * s5;
-    let t36 = s2 * s3 * s4 * s6;
-    let t37 = s2 * c3 * s5 * c6;
-    let t38 = -s2 * c3 * s5 * c6;
-    let t39 = s2 * s3 * c4 * c5 * c6;
-    let t40 = -s2 * s3 * c4 * c5 * c6;
-    let t41 = s2 * c3 * s5 * s6;
-    let t42 = s2 * s3 * c4 * c5 * s6;
-    let t43 = s2 * s3 * s4 * c6;
-    let t44 = t41 + t42 + t43;
-    let t45 = s2 * c3 * c5;
-    let t46 = -s2 * s3 * c4 * s5;
-    let t47 = c3 * s4 * s6;
-    let t48 = c3 * c4 * c5;
-    let t49 = c3 * c4 * c5 * c6;
-    let t50 = -c3 * s3 * c4 * c5 * c6;
-    let t51 = t3 * s5 * s6;
-    let t52 = c3 * s4 * c6;
-    let t53 = c3 * s3 * c4 * c5 * s6 + t51 + c3 * s3 * s4 * c6;
-    let t54 = s3 * s4 * s6;
-    let t55 = c3 * s5 * c6;
-    let t56 = s3 * c4 * c5 * c6;
-    let t57 = -s3 * c4 * c5 * c6;
-    let t58 = s3 * s4 * c6;
-    let t59 = c3 * s5 * s6;
-    let t60 = s3 * c4 * c5;
-    let t61 = s3 * c4 * c5 * s6;
-    let t62 = t58 + t59 + t61;
-    let t63 = -c3 * s3 * c4 * s5;
-    let t64 = s3 * s3;
-    let t65 = s3 * c4 * s5;
-    let t66 = -s3 * c4 * s5;
-    let t67 = t9 + t66;
-    let t68 = t3 * c4 * s4 * c5 - c3 * s3 * s4 * s5;
-    let t69 = 2.0 * c5 * s5;
-    let t70 = -2.0 * t3 * c5 * s5;
-    let t71 = -2.0 * t3 * t14 * c5 * s5;
-    let t72 = c2 * c4 * s6 + c2 * s4 * c5 * c6;
-    let t73 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
-    let t74 = p.p45 * c2 - p.p46 * s2 - p.p16 * t72 - p.p17 * t73 - p.p18 * c2 * s4 * s5;
-    let t75 = -c3 * c5;
-    let t76 = -c3 * c4 * s6;
-    let t77 = c3 * s4 * c5 * c6;
-    let t78 = -c3 * s4 * c5 * c6 + t76;
-    let t79 = c3 * s4 * c5 * s6;
-    let t80 = c4 * c6;
-    let t81 = -c3 * c4 * c6;
-    let t82 = t79 + t81;
-    let t83 = -s3 * s4 * s6;
-    let t84 = t55 + t57 + 2.0 * s3 * s4 * t16 * s6 - 2.0 * c3 * t14 * s5 * c6 + t83
-        + 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
-    let t85 = s3 * c4 * c6;
-    let t86 = s3 * c4 * s5 * c6;
-    let t87 = s4 * c5 * t19;
-    let t88 = -2.0 * s3 * s4 * c5 * s5 * c6 * s6;
-    let t89 = 2.0 * c3 * c4 * s4 * t16 * c6 * s6;
-    let t90 = 2.0 * c3 * c4 * s4 * c6 * s6;
-    let t91 = -s3 * c4 * c5 * s6;
-    let t92 = s3 * c4 * s6;
-    let t93 = s3 * s4 * c5 * c6;
-    let t94 = t92 + t93;
-    let t95 = s3 * s4 * c5 * s6;
-    let t96 = -s3 * s4 * c5 * s6;
-    let t97 = t85 + t96;
-    let t98 = s3 * s4 * t16;
-    let t99 = -c3 * s5;
-    let t100 = p.p5 * t78 - p.p7 * c3 * s4 * s5 + p.p6 * t82 + p.p11 * t84
-        + p.p12
-            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t14 * c5 * c6 * s6
-                - c3 * c4 * s4 * t19 + s3 * s4 * c5 * s5 * t19
-                - c3 * c4 * s4 * t16 * t19)
-        + p.p13 * (s3 * s4 * c5 * s5 - c3 * c4 * s4 * t16)
-        + p.p14
-            * (2.0 * c3 * c5 * t19 - 4.0 * c3 * t14 * c5 * t19 + 2.0 * s3 * c4 * s5 * t19
-                + t88 + t89 + t90)
-        + p.p15
-            * (t58 + t59 - 2.0 * c3 * t14 * s5 * s6 - 2.0 * s3 * s4 * t16 * c6 + t91
-                - 2.0 * c3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t94 + p.p22 * t97
-        + p.p25 * s3 * s4 * s5 + p.p33 * (t9 + t65) + p.p34 * c3 * c4 * s4
-        + 2.0 * p.p40 * (t98 + c3 * c4 * s4 * c5 * s5)
-        + p.p41 * (t60 + t99 + 2.0 * c3 * t14 * s5) + p.p50 * c3 - p.p44 * s3
-        - 2.0 * p.p42 * c3 * t14 + p.p43 * s3 * c4 + p.p48 * s3 * s4
-        - 2.0 * p.p33 * c3 * t14 * c5;
-    let t101 = t56 + t83;
-    let t102 = -2.0 * s3 * c5 * s5 * s6;
-    let t103 = -c3 * s4 * s5 * t19;
-    let t104 = s2 * c4 * c5 * c6 - s2 * s4 * s6;
-    let t105 = -c3 * s4 * s6;
-    let t106 = t49 + t105;
-    let t107 = c3 * c4 * c5 * s6;
-    let t108 = t52 + t107;
-    let t109 = -s4 * s6;
-    let t110 = t2 + t109;
-    let t111 = p.p5 * t101 - p.p6 * (t58 + t61) + p.p7 * s3 * c4 * s5
-        + p.p11 * (t76 + t77 + t102 + 2.0 * c3 * c4 * t16 * s6)
-        + p.p12
-            * (c3 * c4 * c5 * s5 * t19 - s3 * t19 + s3 * t16 * t19
-                - c3 * s4 * s5 * c6 * s6) + p.p13 * (s3 * t16 + c3 * c4 * c5 * s5)
-        + 2.0 * p.p14
-            * (s3 * c6 * s6 + t103 - s3 * t16 * c6 * s6 - c3 * c4 * c5 * s5 * c6 * s6)
-        + p.p15
-            * (t79 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t16 * c6 + c3 * c4 * t35 * c6)
-        + p.p18 * s2 * c4 * s5 + p.p16 * t104
-        - p.p17 * (s2 * c4 * c5 * s6 + s2 * s4 * c6) + p.p21 * t106 - p.p22 * t108
-        + p.p23 * t110 - p.p24 * t7 + p.p25 * c3 * c4 * s5 + p.p32 * c4 * s5
-        - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
-        + 2.0 * p.p40 * (t33 - s3 * c5 * s5) - p.p41 * c3 * s4 * c5 - p.p43 * c3 * s4;
-    let t112 = s3 * c5 * c6 + c3 * c4 * s5 * c6;
-    let t113 = 2.0 * c3 * s4 * c6 * s6;
-    let t114 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
-    let t115 = c3 * c4 * s5;
-    let t116 = s3 * c5 + t115;
-    let t117 = p.p6 * s3 * s4 * s5 * s6 - p.p5 * s3 * s4 * s5 * c6 + p.p7 * s3 * s4 * c5
-        - p.p11 * t112
-        + p.p12 * (s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6 - c3 * s4 * t19)
-        + p.p14 * (2.0 * s3 * s5 * t19 + t113 - 2.0 * c3 * c4 * c5 * t19) + p.p15 * t114
-        + p.p18 * s2 * s4 * c5 - p.p21 * c3 * s4 * s5 * c6 - p.p16 * s2 * s4 * s5 * c6
-        + p.p17 * s2 * s4 * s5 * s6 + p.p22 * c3 * s4 * s5 * s6 - p.p23 * s4 * s5 * c6
-        + p.p24 * s4 * s5 * s6 + p.p25 * c3 * s4 * c5 + p.p32 * s4 * c5 + p.p33 * s3 * s5
-        - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t116;
-    let t118 = s3 * s5;
-    let t119 = -s3 * s5 * s6;
-    let t120 = t52 + t107 + t119;
-    let t121 = -c3 * c4 * c5 * c6;
-    let t122 = t47 + s3 * s5 * c6 + t121;
-    let t123 = s2 * c4 * c6 - s2 * s4 * c5 * s6;
-    let t124 = -c3 * s4 * c5 * s6;
-    let t125 = c3 * c4 * c6 + t124;
-    let t126 = c3 * c4 * s6 + t77;
-    let t127 = -s4 * c5 * s6;
-    let t128 = t80 + t127;
-    let t129 = c4 * s6;
-    let t130 = s4 * c5 * c6 + t129;
-    let t131 = p.p5 * t97 - p.p6 * t94 + p.p11 * t120 + p.p15 * t122 + p.p16 * t123
-        - p.p17 * (s2 * c4 * s6 + s2 * s4 * c5 * c6) + p.p21 * t125 - p.p22 * t126
-        + p.p23 * t128 - p.p24 * t130 - p.p37 * t116;
-    let t132 = t36 + t38 + t40 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-        + c2 * c3 * s4 * s6;
-    let t133 = t41 + t42 + t43 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
-        + c2 * c3 * s4 * c6;
-    let t134 = c2 * c3 + s2 * s3;
-    let t135 = s2 * c3 - c2 * s3;
-    let t136 = p.p16 * t132 + p.p17 * t133
-        + p.p18 * (t45 + t46 - c2 * s3 * c5 - c2 * c3 * c4 * s5) + p.p19 * t134
-        + p.p20 * t135;
-    let t137 = c4 * s6 * t135 + s4 * c5 * c6 * t135;
-    let t138 = p.p17 * (s4 * c5 * s6 * t135 - c4 * c6 * t135) - p.p16 * t137
-        - p.p38 * s4 * s5 * t135;
-    let t139 = c2 * c3 * c5;
-    let t140 = c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-        + s2 * c3 * c4 * s5 * s6;
-    let t141 = p.p16
-        * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
-            - s2 * s3 * c5 * c6) + p.p17 * t140
-        + p.p18 * (s2 * c3 * c4 * c5 - c2 * c3 * s5 - c2 * s3 * c4 * c5 - s2 * s3 * s5);
-    let t142 = c2 * s3 * c4 * c5 * s6;
-    let t143 = c2 * s3 * s4 * c6;
-    let t144 = s2 * c3 * s4 * c6;
-    let t145 = c2 * c3 * s5 * s6;
-    let t146 = s2 * c3 * c4 * c5 * s6;
-    let t147 = t142 + t143 - s2 * c3 * s4 * c6 + t145 + s2 * s3 * s5 * s6
-        - s2 * c3 * c4 * c5 * s6;
-    let t148 = c2 * s3 * c4 * c5 * c6;
-    let t149 = c2 * c3 * s5 * c6;
-    let t150 = c2 * s3 * s4 * s6;
-    let t151 = s2 * c3 * s4 * s6;
-    let t152 = s2 * s3 * s5 * c6;
-    let t153 = -s2 * c3 * c4 * c5 * c6;
-    let t154 = t148 + t149 - c2 * s3 * s4 * s6 + t151 + t152 + t153;
-    let t155 = p.p16 * t147 + p.p17 * t154;
-    let t156 = t1 - c4 * c5 * c6;
-    let t157 = t14 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6;
-    let t158 = 2.0 * c4 * s4 * c5 * t19;
-    let t159 = s4 * s4;
-    let t160 = t1 + t2 - 2.0 * s4 * t16 * s6;
-    let t161 = s4 * c5 * s5 * t19;
-    let t162 = -s4 * c6;
-    let t163 = -c4 * c6;
-    let t164 = p.p11 * t160 - p.p12 * (c4 * s5 * c6 * s6 + t161) - p.p13 * s4 * c5 * s5
-        + 2.0 * p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t19)
-        + p.p15 * (t5 + t162 + 2.0 * s4 * t16 * c6) - p.p21 * t130
-        + p.p22 * (s4 * c5 * s6 + t163) - p.p25 * s4 * s5 - p.p33 * c4 * s5
-        - 2.0 * p.p40 * s4 * t16 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
-    let t165 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5 + p.p11 * s4 * s5 * c6
-        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t19) + 2.0 * p.p14 * (t87 + c4 * c6 * s6)
-        + p.p15 * s4 * s5 * s6 - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6
-        + p.p25 * c4 * c5 + p.p33 * s4 * c5 + p.p36 * c4 - p.p41 * s4 * s5;
-    let t166 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t128 + p.p15 * t130 - p.p21 * t7
-        + p.p22 * t156 + p.p37 * s4 * s5;
-    let t167 = t22 + t25;
-    let t168 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - 2.0 * p.p14 * s5 * t19
-        + p.p15 * c5 * s6 - p.p33 * s5 - p.p41 * c5;
-    let t169 = p.p11 * s5 * s6 - p.p15 * s5 * c6 + p.p37 * c5;
-    let t170 = p.p11 * c6 + p.p15 * s6;
-    let t171 = -c2 * c3 * s5 * c6;
-    let t172 = -c2 * s3 * c4 * c5 * c6;
-    let t173 = -c2 * s3 * c4 * s5;
-    let t174 = -2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * (t150 + t171 + t172)
-        + 2.0 * p.p17 * (t142 + t143 + t145) + 2.0 * p.p18 * (t139 + t173)
-        + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
-        + 2.0 * p.p49 * s2 * s2 - 2.0 * p.p49 * t0;
-    let t175 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
-    let t176 = p.p16 * t175;
-    let t177 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
-    let t178 = p.p18 * c2 * c4 * s5 + p.p16 * t177
-        - p.p17 * (c2 * c4 * c5 * s6 + c2 * s4 * c6);
-    let t179 = p.p18 * c2 * s4 * c5 - p.p16 * c2 * s4 * s5 * c6
-        + p.p17 * c2 * s4 * s5 * s6;
-    let t180 = p.p16 * t73 - p.p17 * t72;
-    let t181 = s2 * s3 * c4 * s5 * c6;
-    let t182 = s2 * c3 * c5 * s6;
-    let t183 = -s2 * s3 * s5 * s6;
-    let t184 = -s2 * s3 * c5;
-    let t185 = -s2 * c3 * c4 * s5;
-    let t186 = -t3 * c4 * c5 * c6;
-    let t187 = -s3 * c5;
-    let t188 = -t3 * s4 * s5;
-    let t189 = p.p5
-        * (-4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6 + 2.0 * t64 * s5 * c6
-            - 2.0 * t3 * s5 * c6)
+    let t4 = c4 * c5 * s6;
+    let t5 = t4 + s4 * c6;
+    let t6 = c3 * c5;
+    let t7 = c5 * s5 * s6;
+    let t8 = c4 * c4;
+    let t9 = c5 * c5;
+    let t10 = c6 * c6;
+    let t11 = 2.0 * c3 * c4 * c5;
+    let t12 = -t9;
+    let t13 = 2.0 * t9;
+    let t14 = s6 * s6;
+    let t15 = t10 - t14;
+    let t16 = s5 * s5;
+    let t17 = -t3;
+    let t18 = s3 * s4 * s6;
+    let t19 = c3 * s5 * c6;
+    let t20 = c3 * s5;
+    let t21 = c3 * s5 * s6;
+    let t22 = s3 * c4 * c5;
+    let t23 = s3 * s3;
+    let t24 = -t23;
+    let t25 = t3 + t24;
+    let t26 = s3 * c4 * s5;
+    let t27 = t6 - s3 * c4 * s5;
+    let t28 = -t16;
+    let t29 = t9 + t28;
+    let t30 = 4.0 * t9;
+    let t31 = s3 * c5;
+    let t32 = 2.0 * p.p42;
+    let t33 = -c3;
+    let t34 = -c3 * c5;
+    let t35 = c3 * s4 * c5 * c6;
+    let t36 = -s3 * s4 * s6;
+    let t37 = p.p34 * c4;
+    let t38 = s3 * t9;
+    let t39 = -c3 * s5;
+    let t40 = t22 + t39 + 2.0 * c3 * t8 * s5;
+    let t41 = 2.0 * s3 * c5 * s5;
+    let t42 = c3 * s4 * s5 * c6;
+    let t43 = -s4 * s6;
+    let t44 = t2 + t43;
+    let t45 = -c3 * c4 * s5;
+    let t46 = c3 * c4 * s5;
+    let t47 = t31 + t46;
+    let t48 = s3 * s5;
+    let t49 = s3 * s5 * s6;
+    let t50 = -s3 * s5 * s6;
+    let t51 = -c3 * s4 * c5 * s6;
+    let t52 = -s4 * c5 * s6;
+    let t53 = c4 * c6 + t52;
+    let t54 = s4 * c5 * c6 + c4 * s6;
+    let t55 = c2 * c3 + s2 * s3;
+    let t56 = s2 * c3 - c2 * s3;
+    let t57 = -s3;
+    let t58 = -c4 * c5 * c6;
+    let t59 = s4 * s6 + t58;
+    let t60 = s4 * s4;
+    let t61 = -s4 * c6;
+    let t62 = -c4 * c6;
+    let t63 = s4 * c5 * s6 + t62;
+    let t64 = p.p11 * c6;
+    let t65 = p.p6 * c6;
+    let t66 = -p.p33 * s5;
+    let t67 = p.p15 * s6;
+    let t68 = t64 + t67;
+    let t69 = c2 * s3 - s2 * c3;
+    let t70 = -2.0 * c3 * s3 * c4 * s5;
+    let t71 = -2.0 * c3 * s3 * c5;
+    let t72 = -s3 * c5;
+    let t73 = t45 + t72;
+    let t74 = -s3 * s4 * c6;
+    let t75 = p.p41 * t27;
+    let t76 = -p.p37 * t27;
+    let t77 = -s2 * s3 - c2 * c3;
+    let t78 = -p.p38 * s4 * s5 * t77;
+    let t79 = 2.0 * s4 * c5 * c6;
+    let t80 = -s4 * c5 * c6;
+    let t81 = -c4 * s6;
+    let t82 = t80 + t81;
+    let t83 = p.p23 * t82;
+    let t84 = -p.p24 * t53;
+    let t85 = -c3 * s4 * s5 * c6;
+    let t86 = c3 * s4 * s5 * s6;
+    let t87 = -c4 * c5 * s6;
+    let t88 = t61 + t87;
+    let t89 = p.p37 * c3 * s4 * s5;
+    let t90 = -p.p21 * t44;
+    let t91 = p.p22 * t5;
+    let t92 = p.p33 * c4 * c5;
+    let t93 = p.p11 * t88;
+    let t94 = p.p15 * t44;
+    let t95 = p.p37 * c4 * s5;
+    let t96 = t39 - s3 * c4 * c5;
+    let t97 = -2.0 * t16;
+    let t98 = -c3 * s4 * s5 * s6;
+    let t99 = s3 * s4 * s5 * c6;
+    let t100 = -2.0 * s3 * c5 * s5;
+    let t101 = -s3 * t9;
+    let t102 = -s3 * s5;
+    let t103 = c3 * c4 * c5 + t102;
+    let t104 = -p.p37 * t103;
+    let t105 = p.p16 * s4 * s5 * c6 * t56;
+    let t106 = t12 + t16;
+    let t107 = -p.p33 * c5;
+    let t108 = -p.p37 * s5;
+    let t109 = 2.0 * c4 * c5 * s6;
+    let t110 = p.p15 * c6 - p.p11 * s6;
+    let t111 = t26 + t34;
+    let t112 = t48 - c3 * c4 * c5;
+    let t113 = qd2 * qd2;
+    let t114 = qd3 * qd3;
+    let t115 = -2.0 * c3 * s3 * s5;
+    let t116 = -2.0 * t3;
+    let t117 = 2.0 + t116;
+    let t118 = 1.0 + t17;
+    let t119 = c3 * s3 * s5 + c4 * c5 * t118;
+    let t120 = -1.0 + t3;
+    let t121 = c3 * s3 * c5 + c4 * s5 * t120;
+    let t122 = -2.0 * s3 * c5;
+    let t123 = s3 + c5 * (t45 + t122);
+    let t124 = c5 * (t74 - c3 * s5 * s6);
+    let t125 = 1.0 + t9;
+    let t126 = -2.0 * s3 * c4 * c5 * s5;
+    let t127 = 2.0 * s3 * s5;
+    let t128 = -2.0 * c3 * c4 * c5;
+    let t129 = t127 + t128;
+    let t130 = -2.0 * t9;
+    let t131 = -2.0 + t130;
+    let t132 = c3 * (4.0 + t130 + t8 * t131);
+    let t133 = 4.0 * s3 * c4 * c5 * s5;
+    let t134 = -2.0 + t13;
+    let t135 = -2.0 + t13 + c3 * (t132 + t133);
+    let t136 = -4.0 * c3 * c4 * c5;
+    let t137 = t136 + 4.0 * s3 * s5;
+    let t138 = t18 + c6 * t96;
+    let t139 = t20 + t22;
+    let t140 = s3 * s4 * c6 + s6 * t139;
+    let t141 = 2.0 + t3 * (-2.0 - 2.0 * t8);
+    let t142 = -4.0 * c3 * s3 * c4 * c5;
+    let t143 = 2.0 * p.p27;
+    let t144 = 2.0 * p.p43 * s4;
+    let t145 = 2.0 * p.p19 * s3;
+    let t146 = -2.0 * p.p49 * c2;
+    let t147 = c2 * (2.0 * p.p20 * c3 + p.p28 + t145 + t146 - 2.0 * p.p1 * s2)
+        + s2 * (-p.p3 + 2.0 * p.p49 * s2) + 2.0 * p.p16 * c2 * t138
+        + 2.0 * p.p17 * c2 * t140 + 2.0 * p.p18 * c2 * t27;
+    let t148 = t116 + 2.0 * t23;
+    let t149 = s5 * t148;
+    let t150 = t70 + c5 * t25;
+    let t151 = 2.0 * c3 * s3 * c4 * s5;
+    let t152 = t17 + t23;
+    let t153 = -2.0 * s3 * s5;
+    let t154 = 4.0 * c3 * c4 * c5;
+    let t155 = t153 + t154;
+    let t156 = -2.0 * c3 * s3 * c4 * c5;
+    let t157 = 4.0 + t30;
+    let t158 = -4.0 * s3 * c4 * c5 * s5;
+    let t159 = 8.0 * c3 * c4 * c5;
+    let t160 = -4.0 * s3 * s5;
+    let t161 = t159 + t160;
+    let t162 = t156 + s5 * t152;
+    let t163 = c3 * s4 * s6 + c6 * t112;
+    let t164 = s6 * t103;
+    let t165 = c3 * s4 * c6 + t164;
+    let t166 = 2.0 * c3 * s3 * s5;
+    let t167 = 2.0 * p.p34 * c4;
+    let t168 = 2.0 * p.p32 * t73
+        + s3
+            * (c4 * (c3 * (t167 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
+                + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2 - p.p29
+                - 2.0 * p.p30 * c3)
+        + c3 * (2.0 * p.p19 * s2 + p.p31 + c3 * (t143 + t144 - 2.0 * p.p48 * c4))
+        + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t142 + t149))
         + 2.0 * p.p6
-            * (t51 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
-                - t64 * s5 * s6) + 2.0 * p.p7 * (t8 - 2.0 * c3 * s3 * c4 * s5 - t64 * c5)
+            * (2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t25))
+        + 2.0 * p.p7 * t150
         + 2.0 * p.p11
-            * (-t64 * c4 * s6 + t3 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-                + 2.0 * c3 * s3 * c5 * s5 * s6 + 2.0 * c3 * s3 * t14 * c5 * s5 * s6
-                + 2.0 * t64 * c4 * t16 * s6 - 2.0 * t3 * c4 * t16 * s6
-                + t64 * s4 * c5 * c6 - t3 * s4 * c5 * c6)
-        + p.p12
-            * (-2.0 * c3 * s3 * t14 * t16 * t19 + 4.0 * c3 * s3 * t19
-                - 2.0 * c3 * s3 * t16 * t19 - 2.0 * c3 * s3 * t14 * t19
-                + 2.0 * t64 * c4 * c5 * s5 * t19 - 2.0 * t3 * c4 * c5 * s5 * t19
-                - 2.0 * t64 * s4 * s5 * c6 * s6 + 2.0 * t3 * s4 * s5 * c6 * s6
-                + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6)
-        + p.p13
-            * (-2.0 * c3 * s3 * t14 * t16 - 2.0 * c3 * s3 * t16
-                + 2.0 * t64 * c4 * c5 * s5 - 2.0 * t3 * c4 * c5 * s5)
-        + p.p14
-            * (-4.0 * t64 * c4 * c5 * s5 * c6 * s6 + 4.0 * t3 * c4 * c5 * s5 * c6 * s6
-                + 4.0 * c3 * s3 * t14 * t16 * c6 * s6 + 4.0 * c3 * s3 * t14 * c6 * s6
-                + 4.0 * c3 * s3 * t16 * c6 * s6 + 8.0 * c3 * s3 * c4 * s4 * c5 * t19
-                - 4.0 * t64 * s4 * s5 * t19 + 4.0 * t3 * s4 * s5 * t19
-                - 8.0 * c3 * s3 * c6 * s6)
+            * (c4
+                * (s6 * (t3 + t24 + c5 * (c5 * t148 + t151))
+                    + 2.0 * c3 * s3 * s4 * s5 * c6)
+                + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t152))
+        + p.p12 * c6
+            * (s3 * (c6 * (t132 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t155)
+                + t3 * s5 * (2.0 * s4 * s6 + t1))
+        + p.p13 * c5 * (t71 + c4 * (t149 + t156))
+        + p.p14 * c6
+            * (s3 * (s6 * (c3 * (t30 - 8.0 + t8 * t157) + t158) + s4 * c6 * t161)
+                + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
         + 2.0 * p.p15
-            * (-2.0 * c3 * s3 * t14 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
-                + t64 * s4 * c5 * s6 - t3 * s4 * c5 * s6
-                + 2.0 * c3 * s3 * c4 * s4 * s5 * s6 - t64 * c4 * t16 * c6
-                + t3 * c4 * t16 * c6 + t64 * c4 * t35 * c6 - t3 * c4 * t35 * c6)
-        + 2.0 * p.p16 * (t151 + t152 + t153) + 2.0 * p.p17 * (t144 + t146 + t183)
-        + 2.0 * p.p18 * (t184 + t185) + 2.0 * p.p19 * s2 * c3 - 2.0 * p.p20 * s2 * s3
-        + 2.0 * p.p21
-            * (t4 + 2.0 * c3 * s3 * s5 * c6 - t64 * s4 * s6 + t64 * c4 * c5 * c6 + t186)
-        + 2.0 * p.p22
-            * (t3 * c4 * c5 * s6 + t3 * s4 * c6 - t64 * c4 * c5 * s6
-                - 2.0 * c3 * s3 * s5 * s6 - t64 * s4 * c6) + 2.0 * p.p23 * t122
-        + 2.0 * p.p24 * t120
-        + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t64 * c4 * s5 - t3 * c4 * s5)
-        - 2.0 * p.p27 * t64 + 2.0 * p.p27 * t3 - p.p29 * s3 - 2.0 * p.p30 * c3 * s3
-        + p.p31 * c3 + 2.0 * p.p32 * (-c3 * c4 * s5 + t187)
-        - 2.0 * p.p33 * (-2.0 * c3 * s3 * c4 * s4 * c5 + t64 * s4 * s5 + t188)
-        + 2.0 * p.p34 * c3 * s3 * t14
+            * (c4 * (c6 * (s5 * t162 + t9 * t25) + 2.0 * c3 * s3 * s4 * s5 * s6)
+                + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t152))
+        + 2.0 * p.p16 * s2 * t163 + 2.0 * p.p17 * s2 * t165 + 2.0 * p.p18 * s2 * t73
+        + 2.0 * p.p21 * (c6 * (c4 * c5 * t152 + t166) + s4 * s6 * t25)
+        + 2.0 * p.p22 * (s6 * (t115 + c4 * c5 * t25) + s4 * c6 * t25)
+        + 2.0 * p.p23 * t163 + 2.0 * p.p24 * t165 + 2.0 * p.p25 * (t71 + c4 * s5 * t152)
+        - 2.0 * p.p33 * s4 * t162
+        + p.p40 * c5
+            * (c4 * (c5 * (4.0 * t23 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
+                + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t150;
+    let t169 = 2.0 * c3 * c4 * s5;
+    let t170 = 2.0 * s3 * c5 + t169;
+    let t171 = t57 + c5 * t170;
+    let t172 = s6 * t171;
+    let t173 = t48 + t128;
+    let t174 = t101 + s5 * t173;
+    let t175 = c4 * t47 - c3 * t60 * s5;
+    let t176 = s4
+        * (s3
+            * (2.0 * p.p48 * c3
+                + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
+            + t3 * (t167 + 2.0 * p.p42 * s4))
+        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
+        + p.p5 * (s4 * c5 * c6 * t117 + c4 * s6 * t117)
+        + 2.0 * p.p6 * (s4 * c5 * s6 * t120 + c4 * c6 * t118)
+        + 2.0 * p.p7 * s4 * s5 * t118
+        + 2.0 * p.p11 * c3 * (s4 * (t42 + t172) + c4 * c6 * t73)
+        + p.p12 * c3 * c6
+            * (s4 * (c6 * (t41 + c3 * c4 * t131) + 2.0 * c3 * s4 * c5 * s6)
+                + c4 * s6 * t129) + p.p13 * c3 * s4 * c5 * t129
+        + p.p14 * c3 * c6
+            * (s4
+                * (s6 * (c3 * c4 * t157 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
+                + c4 * c6 * t137)
+        + 2.0 * p.p15 * c3 * (s4 * (t86 + c6 * t174) + c4 * s6 * t73)
+        + 2.0 * p.p16 * s2 * s3 * t54 + 2.0 * p.p17 * s2 * s3 * t53
+        + 2.0 * p.p21 * c3 * s3 * t54 + 2.0 * p.p22 * c3 * s3 * t53
+        + 2.0 * p.p23 * s3 * t54 + 2.0 * p.p24 * s3 * t53
+        - 2.0 * p.p33 * c3 * (c4 * t103 - c3 * t60 * c5)
+        + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
+        + 2.0 * p.p41 * c3 * t175;
+    let t177 = t8 * t106;
+    let t178 = -2.0 * s3 * t9;
+    let t179 = t154 + t160;
+    let t180 = 4.0 * c3 * s4 * s5 * c6;
+    let t181 = t8 * t29;
+    let t182 = 2.0 * t16;
+    let t183 = t130 + t182;
+    let t184 = 2.0 * p.p32 * t96 + p.p5 * c6 * (t71 + c4 * s5 * t117)
+        + 2.0 * p.p6 * s6 * t121 + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t120)
+        + 2.0 * p.p11
+            * (s6 * (t9 + t28 + c3 * (t133 + c3 * (t12 + t16 + t177)))
+                + c3 * s4 * c6 * t112)
+        + p.p12 * c6
+            * (c3
+                * (c4 * (c6 * (s5 * t129 + t178) + 2.0 * c3 * s4 * s5 * s6)
+                    + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
+                + 2.0 * c5 * s5 * c6)
+        + p.p13 * (-2.0 * c3 * s3 * c4 * t9 + s5 * (t151 + c5 * t141))
+        + p.p14 * c6
+            * (c3
+                * (c4 * (s6 * (s5 * t179 + 4.0 * s3 * t9) + t180)
+                    + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
+                - 4.0 * c5 * s5 * s6)
+        + 2.0 * p.p15
+            * (c6 * (t12 + t16 + c3 * (t158 + c3 * (t9 + t28 + t181)))
+                + c3 * s4 * s6 * t112) + 2.0 * p.p16 * s2 * c6 * t111
+        + 2.0 * p.p17 * s2 * s6 * t27 + 2.0 * p.p18 * s2 * t96
+        + 2.0 * p.p21 * c3 * c6 * t111 + 2.0 * p.p22 * c3 * s6 * t27
+        + 2.0 * p.p23 * c6 * t111 + 2.0 * p.p24 * s6 * t27 + 2.0 * p.p25 * c3 * t96
+        - 2.0 * p.p33 * c3 * s4 * t73
         + p.p40
-            * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t14 * c5 * s5
-                + 4.0 * t64 * c4 * t16 - 4.0 * t3 * c4 * t16)
-        + 2.0 * p.p41 * (-t64 * s4 * c5 + t3 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5)
-        + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t64 * s4
-        + 2.0 * p.p43 * t3 * s4 + 2.0 * p.p48 * t64 * c4 - 2.0 * p.p48 * t3 * c4;
-    let t190 = -s3 * s5 * c6;
-    let t191 = c3 * c4 * s5 * c6 * s6;
-    let t192 = 2.0 * c3 * c4 * s5 * t19;
-    let t193 = -c3 * c4 * c5 * s6;
-    let t194 = -s3 * s4 * c5 * c6;
-    let t195 = -s3 * s4 * c6;
-    let t196 = t91 + t195;
-    let t197 = p.p5 * t106 - p.p6 * t108 + p.p7 * c3 * c4 * s5
-        + p.p11 * (t92 + t194 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t16 * s6)
-        + p.p12
-            * (-s3 * c4 * c5 * s5 * t19 - c3 * t19 + c3 * t16 * t19
-                + s3 * s4 * s5 * c6 * s6) + p.p13 * (c3 * t16 - s3 * c4 * c5 * s5)
-        + 2.0 * p.p14
-            * (c3 * c6 * s6 + s3 * s4 * s5 * t19 - c3 * t16 * c6 * s6
-                + s3 * c4 * c5 * s5 * c6 * s6)
-        + p.p15
-            * (t96 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t16 * c6 - s3 * c4 * t35 * c6)
-        + p.p21 * (t54 + t57) - p.p22 * t196 - p.p25 * s3 * c4 * s5
-        + p.p33 * s3 * s4 * s5 - p.p48 * s3 * c4 - p.p35 * c3
-        + 2.0 * p.p40 * (-s3 * c4 * t16 - c3 * c5 * s5) + p.p41 * s3 * s4 * c5
-        + p.p43 * s3 * s4;
-    let t198 = s3 * c4 * c5 * c6 * s6;
-    let t199 = 2.0 * s3 * c4 * c5 * t19;
-    let t200 = s3 * c4 * s5 * s6;
-    let t201 = c3 * c5 * s6;
-    let t202 = p.p6 * c3 * s4 * s5 * s6 - p.p5 * c3 * s4 * s5 * c6 + p.p7 * c3 * s4 * c5
-        - p.p11 * (t17 - s3 * c4 * s5 * c6)
-        + p.p12 * (c3 * s5 * c6 * s6 + t198 + s3 * s4 * t19)
-        + p.p14 * (2.0 * c3 * s5 * t19 - 2.0 * s3 * s4 * c6 * s6 + t199)
-        + p.p15 * (t200 - c3 * c5 * s6) + p.p21 * s3 * s4 * s5 * c6
-        - p.p22 * s3 * s4 * s5 * s6 - p.p25 * s3 * s4 * c5 + p.p33 * c3 * s5
-        + p.p33 * s3 * c4 * c5 - p.p36 * s3 * s4 + p.p41 * t67;
-    let t203 = -c3 * s5 * s6;
-    let t204 = t55 + t56 + t83;
-    let t205 = -s3 * c4 * s6;
-    let t206 = t194 + t205;
-    let t207 = p.p5 * t125 - p.p6 * t126 + p.p11 * (t91 + t195 + t203) + p.p15 * t204
-        + p.p21 * (t95 - s3 * c4 * c6) - p.p22 * t206 - p.p37 * t67;
-    let t208 = p.p16 * t154;
-    let t209 = -c2 * c3 * s5 * s6;
-    let t210 = -c2 * s3 * c4 * c5 * s6;
-    let t211 = p.p17 * (t144 + t146 + t183 + t209 + t210 - c2 * s3 * s4 * c6);
-    let t212 = p.p18 * (c2 * s3 * c4 * s5 + t184 + t185 - c2 * c3 * c5);
-    let t213 = -s2 * s3 - c2 * c3;
-    let t214 = p.p17 * (s4 * c5 * s6 * t213 - c4 * c6 * t213)
-        - p.p16 * (c4 * s6 * t213 + s4 * c5 * c6 * t213) - p.p38 * s4 * s5 * t213;
-    let t215 = -s2 * c3 * c5 * c6;
-    let t216 = -s2 * s3 * c4 * s5 * s6;
-    let t217 = -s2 * s3 * c4 * c5;
-    let t218 = -s2 * c3 * s5;
-    let t219 = -s2 * s3 * s4 * s6;
-    let t220 = -c3 * s3 * s4 * s6;
-    let t221 = s2 * s3 * c4 * s6;
-    let t222 = s2 * s3 * s4 * c5 * c6;
-    let t223 = -s2 * s3 * s4 * c5 * s6;
-    let t224 = s2 * s3 * c4 * c6;
-    let t225 = p.p5
-        * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t3 * s4 * c5 * c6
-            - 2.0 * t3 * c4 * s6)
-        + 2.0 * p.p6 * (t80 + t127 + t3 * s4 * c5 * s6 - t3 * c4 * c6)
-        + 2.0 * p.p7 * (t188 + s4 * s5)
+            * (t13 + t97
+                + c3 * (c3 * (t130 + t182 + t8 * t183) + 8.0 * s3 * c4 * c5 * s5))
+        + 2.0 * p.p41 * c3 * s4 * t103;
+    let t185 = 2.0 + t13;
+    let t186 = t14 * (2.0 + t130);
+    let t187 = t10 * t134;
+    let t188 = t36 + c6 * t139;
+    let t189 = p.p5 * (s6 * (t166 + c4 * c5 * t117) + s4 * c6 * t117)
+        + 2.0 * p.p6 * (c6 * t119 + s4 * s6 * t120)
         + 2.0 * p.p11
-            * (t50 + t220 + t3 * t159 * s5 * c6 - t3 * t14 * s5 * c6
-                + 2.0 * t3 * c4 * s4 * c5 * s5 * s6 + 2.0 * c3 * s3 * s4 * t16 * s6)
-        + p.p12
-            * (-2.0 * t3 * c4 * s4 * t16 * t19 - 2.0 * t3 * c4 * s4 * t19
-                + 2.0 * c3 * s3 * s4 * c5 * s5 * t19 + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-                + 2.0 * t3 * t159 * c5 * c6 * s6 - 2.0 * t3 * t14 * c5 * c6 * s6)
-        + p.p13 * (-2.0 * t3 * c4 * s4 * t16 + 2.0 * c3 * s3 * s4 * c5 * s5)
+            * (c5 * s5 * c6 + c3 * (c4 * (t86 + c6 * t123) + c5 * (t18 - c3 * s5 * c6)))
+        + p.p12 * (s6 * (c6 * t135 + c3 * s4 * s6 * (t11 + t153)) + c3 * s4 * t10 * t129)
         + p.p14
-            * (-4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-                + 4.0 * t3 * c4 * s4 * t16 * c6 * s6 + 4.0 * t3 * c4 * s4 * c6 * s6
-                + 4.0 * t3 * t159 * c5 * t19 - 4.0 * t3 * t14 * c5 * t19
-                + 4.0 * c3 * s3 * c4 * s5 * t19)
-        + 2.0 * p.p15
-            * (-2.0 * t3 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
-                + t3 * t159 * s5 * s6 - t3 * t14 * s5 * s6 - c3 * s3 * s4 * t16 * c6
-                + c3 * s3 * s4 * t35 * c6) + 2.0 * p.p16 * (t221 + t222)
-        + 2.0 * p.p17 * (t223 + t224) + 2.0 * p.p18 * s2 * s3 * s4 * s5
-        + 2.0 * p.p21 * (t10 + c3 * s3 * s4 * c5 * c6) + 2.0 * p.p22 * (t32 + t34)
-        + 2.0 * p.p23 * t94 + 2.0 * p.p24 * t97 + 2.0 * p.p25 * c3 * s3 * s4 * s5
-        + 2.0 * p.p32 * s3 * s4 * s5
-        - 2.0 * p.p33 * (t3 * t14 * c5 + t63 - t3 * t159 * c5)
-        + 2.0 * p.p34 * t3 * c4 * s4
-        + p.p40 * (4.0 * t3 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t16)
-        + 2.0 * p.p41 * (c3 * s3 * c4 * c5 - t3 * t159 * s5 + t3 * t14 * s5)
-        + 2.0 * p.p42 * t3 * t159 - 2.0 * p.p42 * t3 * t14 + 2.0 * p.p43 * c3 * s3 * c4
-        + 2.0 * p.p48 * c3 * s3 * s4;
-    let t226 = -p.p16 * t177 - p.p17 * (-c2 * s4 * c6 - c2 * c4 * c5 * s6)
-        - p.p18 * c2 * c4 * s5;
-    let t227 = p.p6 * t108 + p.p22 * t196 + p.p25 * s3 * c4 * s5 + p.p48 * s3 * c4
-        + p.p5 * (t47 + t121) - p.p7 * c3 * c4 * s5
-        + p.p11
-            * (t93 + t205 + 2.0 * s3 * c4 * t16 * s6 + 4.0 * c3 * c4 * s4 * s5 * c6
-                - 2.0 * c3 * t159 * c5 * s5 * s6 + 2.0 * c3 * t14 * c5 * s5 * s6)
-        + p.p12
-            * (s3 * c4 * c5 * s5 * t19 - s3 * s4 * s5 * c6 * s6
-                + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t159 * t19 - c3 * t14 * t19
-                + c3 * t159 * t16 * t19 - c3 * t14 * t16 * t19)
-        + p.p13 * (s3 * c4 * c5 * s5 + c3 * t159 * t16 - c3 * t14 * t16)
-        + p.p14
-            * (8.0 * c3 * c4 * s4 * c5 * t19 - 2.0 * s3 * s4 * s5 * t19
-                - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t159 * t16 * c6 * s6
-                + 2.0 * c3 * t14 * t16 * c6 * s6 - 2.0 * c3 * t159 * c6 * s6
-                + 2.0 * c3 * t14 * c6 * s6)
-        + p.p15
-            * (t85 + t95 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t16 * c6
-                + 2.0 * c3 * t159 * c5 * s5 * c6 - 2.0 * c3 * t14 * c5 * s5 * c6)
-        + p.p21 * t101 - p.p33 * s3 * s4 * s5 - p.p34 * c3 * t159 + p.p34 * c3 * t14
-        + 2.0 * p.p40 * (s3 * c4 * t16 - c3 * t159 * c5 * s5 + c3 * t14 * c5 * s5)
-        + p.p41 * (-s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5) + 4.0 * p.p42 * c3 * c4 * s4
-        - p.p43 * s3 * s4 + 4.0 * p.p33 * c3 * c4 * s4 * c5;
-    let t228 = p.p5 * t206;
-    let t229 = -p.p6 * t97;
-    let t230 = -p.p7 * s3 * s4 * s5;
-    let t231 = -p.p18 * s2 * s4 * s5;
-    let t232 = -p.p17 * t123;
-    let t233 = p.p21 * t78;
-    let t234 = -p.p22 * t125;
-    let t235 = -s4 * c5 * c6;
-    let t236 = t235 - c4 * s6;
-    let t237 = p.p23 * t236;
-    let t238 = -p.p24 * t128;
-    let t239 = -p.p25 * c3 * s4 * s5;
-    let t240 = -p.p32 * s4 * s5;
-    let t241 = p.p6 * s3 * c4 * s5 * s6;
-    let t242 = -p.p5 * s3 * c4 * s5 * c6;
-    let t243 = p.p7 * s3 * c4 * c5;
-    let t244 = p.p18 * s2 * c4 * c5;
-    let t245 = -p.p21 * c3 * c4 * s5 * c6;
-    let t246 = -p.p16 * s2 * c4 * s5 * c6;
-    let t247 = p.p17 * s2 * c4 * s5 * s6;
-    let t248 = p.p22 * c3 * c4 * s5 * s6;
-    let t249 = -p.p23 * c4 * s5 * c6;
-    let t250 = p.p24 * c4 * s5 * s6;
-    let t251 = p.p25 * c3 * c4 * c5;
-    let t252 = p.p32 * c4 * c5;
-    let t253 = t241 + t242 + t243 + p.p11 * c3 * s4 * s5 * c6
-        + p.p12 * (c3 * s4 * c5 * c6 * s6 - c3 * c4 * t19)
-        + p.p14 * (2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t19)
-        + p.p15 * c3 * s4 * s5 * s6 + t244 + t245 + t246 + t247 + t248 + t249 + t250
-        + t251 + t252 + p.p33 * c3 * s4 * c5 + p.p36 * c3 * c4 - p.p41 * c3 * s4 * s5;
-    let t254 = p.p5 * t196;
-    let t255 = -p.p6 * t101;
-    let t256 = p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6);
-    let t257 = -p.p17 * t104;
-    let t258 = p.p21 * (t193 - c3 * s4 * c6);
-    let t259 = -p.p22 * t106;
-    let t260 = -c4 * c5 * s6;
-    let t261 = t162 + t260;
-    let t262 = p.p23 * t261;
-    let t263 = -p.p24 * t110;
-    let t264 = t254 + t255 + p.p11 * t125 + p.p15 * t126 + t256 + t257 + t258 + t259
-        + t262 + t263 + p.p37 * c3 * s4 * s5;
-    let t265 = p.p16 * (t221 + t222 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6)
-        + p.p17 * (t223 + t224 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6)
-        + p.p18 * (s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5);
-    let t266 = p.p16 * (-c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6)
-        + p.p17 * (c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6)
-        + p.p18 * (-s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5);
-    let t267 = p.p16
-        * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
-            + s2 * c3 * s4 * c5 * s6)
-        + p.p17
-            * (-c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
-                + s2 * c3 * s4 * c5 * c6);
-    let t268 = 2.0 * p.p5 * t130 + 2.0 * p.p6 * t128 + 2.0 * p.p7 * s4 * s5
-        + 2.0 * p.p11 * (-2.0 * c4 * s4 * c5 * s5 * s6 - t159 * s5 * c6 + t14 * s5 * c6)
-        + p.p12
-            * (-2.0 * t159 * c5 * c6 * s6 + 2.0 * t14 * c5 * c6 * s6
-                + 2.0 * c4 * s4 * t16 * t19 + 2.0 * c4 * s4 * t19)
-        - 2.0 * p.p34 * c4 * s4 + 2.0 * p.p13 * c4 * s4 * t16
+            * (c3
+                * (c3
+                    * (c4 * (c4 * (t14 * t185 + t10 * t131) + 8.0 * s4 * c5 * c6 * s6)
+                        + t14 * (t13 - 4.0) + t10 * (4.0 + t130))
+                    + s3 * s5 * (c4 * c5 * (4.0 * t10 - 4.0 * t14) - 8.0 * s4 * c6 * s6))
+                + t186 + t187)
+        + 2.0 * p.p15 * (t7 + c3 * (t124 + c4 * (t85 + s6 * (t101 + s5 * t112))))
+        + 2.0 * p.p16 * s2 * t140 + 2.0 * p.p17 * s2 * t188 + 2.0 * p.p21 * c3 * t140
+        + 2.0 * p.p22 * c3 * t188 + 2.0 * p.p23 * t140 + 2.0 * p.p24 * t188;
+    let t190 = -p.p46 * s2 + c2 * (p.p45 - p.p18 * s4 * s5) - p.p16 * c2 * t54
+        - p.p17 * c2 * t53;
+    let t191 = p.p16 * s2 * t82;
+    let t192 = -p.p17 * c2 * t88;
+    let t193 = s5 * (p.p16 * c6 - p.p17 * s6);
+    let t194 = t193 - p.p18 * c5;
+    let t195 = c2 * s4 * t194;
+    let t196 = -p.p17 * c2 * t82;
+    let t197 = -2.0 * c3 * c4 * s5;
+    let t198 = t20 + c4 * (t72 + t197);
+    let t199 = s4 * s6 * t171 + c6 * t198;
+    let t200 = -1.0 + t12;
+    let t201 = -2.0 * c4 * c5 * s6;
+    let t202 = c3 * s6;
+    let t203 = c5 * (t122 + t197);
+    let t204 = s3 + t203;
+    let t205 = t39 + c4 * (t31 + t169);
+    let t206 = -2.0 * p.p42;
+    let t207 = -2.0 * p.p33 * c5;
+    let t208 = p.p48 + p.p25 * s5;
+    let t209 = p.p43 * c4 + s4 * t208 - p.p44;
+    let t210 = p.p33 * (t6 + t26)
+        + c3 * (p.p50 + c4 * (c4 * (t206 + t207) + p.p34 * s4) - p.p7 * s4 * s5)
+        + s3 * t209 + p.p5 * c3 * t82 + p.p6 * c3 * t63 + p.p11 * t199
+        + p.p12 * c6 * (c4 * (t49 + c3 * (s4 * c6 * t200 + t201)) + c5 * (t99 + t202))
+        + p.p13 * s4 * c5 * t112
+        + p.p14 * c6
+            * (c4 * (c3 * (s4 * s6 * t185 - 4.0 * c4 * c5 * c6) + 2.0 * s3 * s5 * c6)
+                + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
+        + p.p15 * (s4 * c6 * t204 + s6 * t198) + p.p21 * s3 * t54 + p.p22 * s3 * t53
+        + 2.0 * p.p40 * s4 * c5 * t47 + p.p41 * t205;
+    let t211 = -2.0 * s3 * c4 * s5;
+    let t212 = 2.0 * s3 * c4 * s5;
+    let t213 = t102 + c4 * (t34 + t212);
+    let t214 = -2.0 * c3 * s4 * s5 * s6;
+    let t215 = 2.0 * p.p33 * c5;
+    let t216 = c4 * (t172 + t180) + s4 * c5 * (s3 * c6 + t214);
+    let t217 = c6 * (s3 * c4 * c5 * s5 + c3 * (t60 * t125 + t8 * t200))
+        + s4 * s6 * (t102 + t154);
+    let t218 = c3 * t60 * c5 + c4 * t112;
+    let t219 = s6 * (t126 + c3 * (t60 * t131 + t8 * t185)) + s4 * c6 * (t153 + t159);
+    let t220 = 2.0 * c3 * s4 * s5 * c6;
+    let t221 = c4 * (c6 * t204 + 4.0 * c3 * s4 * s5 * s6) + s4 * c5 * (s3 * s6 + t220);
+    let t222 = t72 - 4.0 * c3 * c4 * s5;
+    let t223 = c3 * (t37 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
+        + s3 * t208;
+    let t224 = c4 * t223;
+    let t225 = -p.p43;
+    let t226 = s3 * (t66 + t225) - p.p34 * c3 * s4;
+    let t227 = s4 * t226;
+    let t228 = p.p5 * c3 * t59;
+    let t229 = p.p11 * t216;
+    let t230 = p.p12 * c6 * t217;
+    let t231 = p.p13 * c5 * t218;
+    let t232 = p.p14 * c6 * t219;
+    let t233 = p.p15 * t221;
+    let t234 = p.p21 * s3 * t44;
+    let t235 = 2.0 * p.p40 * c5 * t175;
+    let t236 = p.p41 * s4 * t222;
+    let t237 = c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t13 + t97)))
+        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6);
+    let t238 = 2.0 * c4 * s6 + t79;
+    let t239 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t238)) + s3 * c5 * t54;
+    let t240 = t11 + t102;
+    let t241 = t38 + s5 * t240;
+    let t242 = -2.0 * s4 * c5 * s6;
+    let t243 = s5
+        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
+            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t242);
+    let t244 = c4 * (t49 + c3 * (t201 + s4 * c6 * t183))
+        + c5 * (t202 + 4.0 * s3 * s4 * s5 * c6);
+    let t245 = t100 + c3 * c4 * t29;
+    let t246 = t34 + c4 * t240;
+    let t247 = s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
+        + c5 * (p.p25 * s3 - p.p7 * c3);
+    let t248 = s4 * t247;
+    let t249 = p.p33 * t40;
+    let t250 = p.p11 * t237;
+    let t251 = p.p12 * c6 * t239;
+    let t252 = p.p13 * s4 * t241;
+    let t253 = p.p14 * c6 * t243;
+    let t254 = p.p15 * t244;
+    let t255 = 2.0 * p.p40 * s4 * t245;
+    let t256 = p.p41 * t246;
+    let t257 = s4 * c6 * t171 + s6 * t205;
+    let t258 = c4 * (s6 * (t50 + c3 * (t109 + s4 * c6 * t185)) + t10 * t173)
+        + c5 * (c3 * t10 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
+    let t259 = s4
+        * (c3 * c4 * (t14 * t131 + t10 * t185) + s3 * c5 * s5 * (2.0 * t14 - 2.0 * t10))
+        + c6 * s6 * (c4 * t161 - 4.0 * c3 * c5);
+    let t260 = p.p5 * c3 * t63;
+    let t261 = p.p11 * t257;
+    let t262 = p.p12 * t258;
+    let t263 = p.p14 * t259;
+    let t264 = p.p15 * t199;
+    let t265 = p.p21 * s3 * t53;
+    let t266 = -1.0 + t13;
+    let t267 = t100 + c3 * c4 * t266;
+    let t268 = t57 + c5 * t47;
+    let t269 = s3 + c5 * t73;
+    let t270 = t41 + c3 * c4 * t106;
+    let t271 = p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3;
+    let t272 = t66 - p.p41 * c5 + t225;
+    let t273 = p.p23 * t44 - p.p24 * t5 - p.p35 * s3 + c4 * (p.p48 * c3 + s5 * t271)
+        + c3 * s4 * t272 + p.p5 * s3 * t44 - p.p6 * s3 * t5 + p.p11 * (t35 + s6 * t267)
+        + p.p12 * c6 * (t98 + c6 * t268) + p.p13 * c5 * t47
+        + 2.0 * p.p14 * c6 * (t85 + s6 * t269) + p.p15 * (c3 * s4 * c5 * s6 + c6 * t270)
+        + p.p16 * s2 * t44 - p.p17 * s2 * t5 + p.p21 * c3 * t44 - p.p22 * c3 * t5
+        + 2.0 * p.p40 * c5 * t103;
+    let t274 = -p.p17 * c2 * t5;
+    let t275 = 1.0 + t130;
+    let t276 = -s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t275 - 2.0 * c3 * c5 * s5);
+    let t277 = s3 * s4 * s5 * s6 + c6 * (t33 + c5 * t27);
+    let t278 = t99 + s6 * (c3 + c5 * t111);
+    let t279 = -s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t29 + 2.0 * c3 * c5 * s5);
+    let t280 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
+    let t281 = -p.p25 * s5;
+    let t282 = -p.p48;
+    let t283 = t280 + c4 * (t281 + t282);
+    let t284 = s3 * t283;
+    let t285 = p.p7 * c4 * s5 - p.p35;
+    let t286 = c3 * t285;
+    let t287 = p.p5 * c3 * t44;
+    let t288 = p.p11 * t276;
+    let t289 = p.p12 * c6 * t277;
+    let t290 = p.p13 * c5 * t27;
+    let t291 = 2.0 * p.p14 * c6 * t278;
+    let t292 = p.p15 * t279;
+    let t293 = p.p21 * s3 * t59;
+    let t294 = 2.0 * p.p40 * c5 * t96;
+    let t295 = t2 + s4 * s6 * t275;
+    let t296 = t4 + s4 * c6 * t29;
+    let t297 = -p.p13 * c5;
+    let t298 = t297 - p.p25;
+    let t299 = -p.p7 * s3;
+    let t300 = -p.p18 * s2;
+    let t301 = -p.p32;
+    let t302 = -2.0 * p.p40 * t9;
+    let t303 = p.p5 * s3 * t82;
+    let t304 = -p.p6 * s3 * t53;
+    let t305 = -p.p17 * s2 * t53;
+    let t306 = p.p21 * c3 * t82;
+    let t307 = -p.p22 * c3 * t53;
+    let t308 = t85 + s6 * (t178 + s5 * (t127 + t136));
+    let t309 = t51 + c6 * t245;
+    let t310 = -c3 * s4 * c5 * c6 + s6 * t270;
+    let t311 = t98 + c6 * (2.0 * s3 * t9 + s5 * t155);
+    let t312 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
+    let t313 = s6 * t312 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
+    let t314 = s5 * t313;
+    let t315 = c5 * t271;
+    let t316 = t314 + t315;
+    let t317 = c4 * t316;
+    let t318 = t107 + p.p41 * s5;
+    let t319 = c3 * s4 * t318;
+    let t320 = p.p11 * t308;
+    let t321 = p.p12 * c6 * t309;
+    let t322 = p.p13 * t245;
+    let t323 = 2.0 * p.p14 * c6 * t310;
+    let t324 = p.p15 * t311;
+    let t325 = 2.0 * p.p40 * t174;
+    let t326 = t51 + c6 * t267;
+    let t327 = -c3 * s4 * s5 * t10 + s6 * (t86 + c6 * (t203 + 2.0 * s3));
+    let t328 = s6 * (t220 + s6 * t268) + t10 * t269;
+    let t329 = t35 + s6 * t245;
+    let t330 = p.p11 * t326;
+    let t331 = p.p12 * t327;
+    let t332 = 2.0 * p.p14 * t328;
+    let t333 = p.p15 * t329;
+    let t334 = p.p36 * c3 + t314 + t315;
+    let t335 = p.p41 * t47 + s4 * t334 + p.p33 * t112 - p.p11 * c6 * t47
+        + p.p12 * c6 * (-c3 * s4 * c6 + s6 * t112)
+        + p.p14 * c6 * (c6 * t129 + 2.0 * c3 * s4 * s6) + p.p15 * s6 * t73;
+    let t336 = p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6);
+    let t337 = c2 * s4 * t336;
+    let t338 = c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
+    let t339 = s5 * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
+        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3;
+    let t340 = s4 * t339;
+    let t341 = p.p33 * t139;
+    let t342 = -p.p11 * c6 * t27;
+    let t343 = p.p12 * c6 * t140;
+    let t344 = p.p14 * c6 * t338;
+    let t345 = p.p15 * s6 * t111;
+    let t346 = c4 * t334;
+    let t347 = -p.p41;
+    let t348 = t64 + t67 + t347;
+    let t349 = p.p33 * c5 + s5 * t348;
+    let t350 = c3 * s4 * t349;
+    let t351 = p.p12 * c3 * c6 * t63;
+    let t352 = p.p14 * c3 * c6 * t238;
+    let t353 = s6 * (2.0 * c3 * s4 * c6 + t164) + t10 * t112;
+    let t354 = 2.0 * c3 * s4 * t10 + s6 * (c6 * t179 - 2.0 * c3 * s4 * s6);
+    let t355 = p.p12 * t353;
+    let t356 = p.p14 * t354;
+    let t357 = p.p15 * c6 * t73;
+    let t358 = p.p23 * t53 - p.p24 * t54 - p.p37 * t47 + p.p5 * s3 * t53
+        - p.p6 * s3 * t54 + p.p11 * t165 + p.p15 * t163 + p.p16 * s2 * t53
+        - p.p17 * s2 * t54 + p.p21 * c3 * t53 - p.p22 * c3 * t54;
+    let t359 = -p.p17 * c2 * t54;
+    let t360 = t74 + s6 * t96;
+    let t361 = p.p5 * c3 * t53;
+    let t362 = p.p11 * t360;
+    let t363 = p.p15 * t188;
+    let t364 = p.p21 * s3 * t63;
+    let t365 = p.p11 * c3 * t53;
+    let t366 = p.p15 * c3 * t54;
+    let t367 = p.p15 * c6 * t47;
+    let t368 = s2 * t96 + c2 * t112;
+    let t369 = c6 * t368 + s4 * s6 * t55;
+    let t370 = s2 * t139 + c2 * t103;
+    let t371 = s6 * t370 + s4 * c6 * t55;
+    let t372 = s2 * t27 + c2 * t73;
+    let t373 = p.p19 * t55 + p.p20 * t56 + p.p16 * t369 + p.p17 * t371 + p.p18 * t372;
+    let t374 = s2 * t112 + c2 * t139;
+    let t375 = s4 * s6 * t56 + c6 * t374;
+    let t376 = s2 * t103 + c2 * t96;
+    let t377 = s2 * t73 + c2 * t111;
+    let t378 = p.p16 * t375;
+    let t379 = p.p17 * (s4 * c6 * t56 + s6 * t376);
+    let t380 = p.p18 * t377;
+    let t381 = s2 * s3 * t54 + c2 * c3 * t54;
+    let t382 = s2 * s3 * t53 + c2 * c3 * t53;
+    let t383 = p.p16 * t381;
+    let t384 = p.p17 * t382;
+    let t385 = p.p18 * s4 * s5 * t55;
+    let t386 = -p.p38 * s4 * s5 * t56 + p.p17 * t56 * t63 - p.p16 * t54 * t56;
+    let t387 = p.p17 * t63 * t77;
+    let t388 = -p.p16 * t54 * t77;
+    let t389 = t193 - p.p38 * c5;
+    let t390 = s4 * t56 * t389;
+    let t391 = p.p17 * t54 * t56;
+    let t392 = -p.p16 * t53 * t56;
+    let t393 = c2 * t27 + s2 * t47;
+    let t394 = p.p16 * c6 * t377 + p.p17 * s6 * t393 + p.p18 * t376;
+    let t395 = p.p17 * s4 * s5 * s6 * t69;
+    let t396 = p.p18 * s4 * c5 * t69;
+    let t397 = s6 * t374 + s4 * c6 * t69;
+    let t398 = p.p16 * t397 + p.p17 * t375;
+    let t399 = s2 * c3 * t63 + c2 * s3 * t53;
+    let t400 = s2 * c3 * t54 + c2 * s3 * t82;
+    let t401 = p.p16 * t399;
+    let t402 = p.p17 * t400;
+    let t403 = s2 * t111 + c2 * t47;
+    let t404 = c4 * t5 - c5 * s6;
+    let t405 = t32 + t215 - 2.0 * p.p41 * s5;
+    let t406 = p.p21 * c6;
+    let t407 = -2.0 * p.p21 * c6 + 2.0 * p.p22 * s6;
+    let t408 = t242 + c4 * c6 * t185;
+    let t409 = 2.0 * p.p13 * c5;
+    let t410 = 2.0 * p.p5 * t54 + 2.0 * p.p6 * t53
+        + s4
+            * (s4 * (t206 + t207 + 2.0 * p.p41 * s5)
+                + c4 * (c5 * (t409 - 4.0 * p.p40 * s5) - 2.0 * p.p34) + 2.0 * p.p7 * s5)
+        + t8 * t405 + 2.0 * p.p11 * s5 * (t8 * c6 + s4 * (t61 + t201))
+        + p.p12 * c6 * (s4 * t408 + 2.0 * t8 * c5 * s6)
+        + 2.0 * p.p14 * c6
+            * (s4 * (c4 * s6 * t131 - 2.0 * s4 * c5 * c6) + 2.0 * t8 * c5 * c6)
+        + 2.0 * p.p15 * s5 * (s4 * (t0 + t43) + t8 * s6);
+    let t411 = t12 + t16 + t181;
+    let t412 = -2.0 * p.p25 * s5
+        + c4
+            * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
+                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4)) + c5 * t407
+        + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t411)
+        + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
+        + p.p13 * c5 * s5 * (-2.0 + 2.0 * t8)
+        + 2.0 * p.p14 * s5 * c6 * (c4 * (t201 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
+        + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t9 + t28 + t177))
+        + 2.0 * p.p40 * t411;
+    let t413 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t44
+        + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
+        + 2.0 * p.p11 * s5 * (c4 * t44 - c5 * c6)
+        + p.p12 * (-2.0 * t9 * c6 * s6 + c4 * (s6 * t408 + 2.0 * s4 * c5 * t10))
         + 2.0 * p.p14
-            * (-2.0 * c4 * s4 * t16 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-                - 2.0 * t159 * c5 * t19 + 2.0 * t14 * c5 * t19)
-        + 2.0 * p.p15 * (-t159 * s5 * s6 + t14 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6)
-        - 2.0 * p.p33 * t159 * c5 + 2.0 * p.p33 * t14 * c5
-        - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t159 * s5
-        - 2.0 * p.p41 * t14 * s5 - 2.0 * p.p42 * t159 + 2.0 * p.p42 * t14;
-    let t269 = -p.p21 * t110;
-    let t270 = p.p22 * t7;
-    let t271 = -p.p25 * c4 * s5;
-    let t272 = c4 * c5 * c6 * s6;
-    let t273 = p.p21 * s4 * s5 * c6;
-    let t274 = -p.p22 * s4 * s5 * s6;
-    let t275 = -p.p25 * s4 * c5;
-    let t276 = p.p11 * c4 * s5 * c6 + p.p12 * (t272 + s4 * t19)
-        + 2.0 * p.p14 * (c4 * c5 * t19 - s4 * c6 * s6) + p.p15 * c4 * s5 * s6 + t273
-        + t274 + t275 + p.p33 * c4 * c5 - p.p36 * s4 - p.p41 * c4 * s5;
-    let t277 = -p.p21 * t128;
-    let t278 = p.p22 * t130;
-    let t279 = p.p11 * t261 + p.p15 * t110 + t277 + t278 + p.p37 * c4 * s5;
-    let t280 = -c4 * s5 * s6;
-    let t281 = p.p5
-        * (2.0 * c4 * s5 * c6 - 2.0 * t3 * c4 * s5 * c6 - 2.0 * c3 * s3 * c5 * c6)
-        + 2.0 * p.p6 * (t280 + t3 * c4 * s5 * s6 + c3 * s3 * c5 * s6)
-        + 2.0 * p.p7 * (t3 * c4 * c5 - c3 * s3 * s5 - c4 * c5)
-        + 2.0 * p.p11
-            * (-t35 * s6 + t16 * s6 - t3 * c4 * s4 * c5 * c6 + t3 * t35 * s6
-                - t3 * t16 * s6 + t3 * t14 * t35 * s6 - t3 * t14 * t16 * s6
-                + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6)
-        + p.p12
-            * (-2.0 * t3 * t14 * c5 * s5 * t19 + 2.0 * c5 * s5 * t19
-                - 2.0 * t3 * c5 * s5 * t19 + 2.0 * c3 * s3 * c4 * t35 * t19
-                - 2.0 * c3 * s3 * c4 * t16 * t19 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-                + 2.0 * t3 * c4 * s4 * s5 * c6 * s6)
-        + p.p13 * (t69 + t70 + t71 + 2.0 * c3 * s3 * c4 * t35 - 2.0 * c3 * s3 * c4 * t16)
-        + p.p14
-            * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t35 * c6 * s6
-                + 4.0 * c3 * s3 * c4 * t16 * c6 * s6 + 4.0 * t3 * t14 * c5 * s5 * c6 * s6
-                + 4.0 * t3 * c5 * s5 * c6 * s6 + 4.0 * t3 * c4 * s4 * s5 * t19
-                + 4.0 * c3 * s3 * s4 * c5 * t19)
-        + 2.0 * p.p15
-            * (-t3 * t14 * t35 * c6 + t3 * t14 * t16 * c6 - t3 * t35 * c6 + t3 * t16 * c6
-                + t35 * c6 - t16 * c6 + c3 * s3 * s4 * s5 * s6 - t3 * c4 * s4 * c5 * s6
-                - 4.0 * c3 * s3 * c4 * c5 * s5 * c6) + 2.0 * p.p16 * (t181 + t215)
-        + 2.0 * p.p17 * (t182 + t216) + 2.0 * p.p18 * (t217 + t218)
-        + 2.0 * p.p21 * (-t3 * c5 * c6 + c3 * s3 * c4 * s5 * c6)
-        + 2.0 * p.p22 * (t3 * c5 * s6 - c3 * s3 * c4 * s5 * s6)
-        + 2.0 * p.p23 * (-c3 * c5 * c6 + t86) + 2.0 * p.p24 * (t201 - s3 * c4 * s5 * s6)
-        + 2.0 * p.p25 * (-t3 * s5 - c3 * s3 * c4 * c5)
-        + 2.0 * p.p32 * (t99 - s3 * c4 * c5)
-        - 2.0 * p.p33 * (-t3 * c4 * s4 * s5 - c3 * s3 * s4 * c5)
-        + p.p40
-            * (2.0 * t16 - 2.0 * t35 + 2.0 * t3 * t35 - 2.0 * t3 * t16
-                + 2.0 * t3 * t14 * t35 - 2.0 * t3 * t14 * t16
-                + 8.0 * c3 * s3 * c4 * c5 * s5) + 2.0 * p.p41 * t68;
-    let t282 = p.p16 * c2 * s4 * s5 * c6 - p.p17 * c2 * s4 * s5 * s6
-        - p.p18 * c2 * s4 * c5;
-    let t283 = p.p5 * c3 * s4 * s5 * c6 + p.p22 * s3 * s4 * s5 * s6
-        + p.p25 * s3 * s4 * c5 - p.p7 * c3 * s4 * c5 - p.p6 * c3 * s4 * s5 * s6
-        + p.p11
-            * (t17 + t86 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t14 * c5 * c6
-                - 2.0 * c3 * c4 * s4 * t35 * s6 + 2.0 * c3 * c4 * s4 * t16 * s6)
-        + p.p12
-            * (t198 - c3 * s5 * c6 * s6 + 2.0 * c3 * t14 * s5 * c6 * s6
-                - s3 * s4 * t35 * t19 + s3 * s4 * t16 * t19
-                + 2.0 * c3 * c4 * s4 * c5 * s5 * t19)
-        + p.p13 * (2.0 * c3 * c4 * s4 * c5 * s5 + t98 - s3 * s4 * t35)
-        + p.p14
-            * (t199 - 2.0 * c3 * s5 * t19 + 4.0 * c3 * t14 * s5 * t19
-                + 2.0 * s3 * s4 * t35 * c6 * s6 - 2.0 * s3 * s4 * t16 * c6 * s6
-                - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6)
-        + p.p15
-            * (t200 + t201 - 2.0 * c3 * t14 * c5 * s6 + 4.0 * s3 * s4 * c5 * s5 * c6
-                + 2.0 * c3 * c4 * s4 * t35 * c6 - 2.0 * c3 * c4 * s4 * t16 * c6)
-        - p.p21 * s3 * s4 * s5 * c6 + p.p33 * (t60 + t99)
-        + 2.0 * p.p40
-            * (c3 * c4 * s4 * t16 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t35)
-        + p.p41 * (t66 + t75 + 2.0 * c3 * t14 * c5) + 2.0 * p.p33 * c3 * t14 * s5;
-    let t284 = t241 + t242 + t243 + t244 + t245 + t246 + t247 + t248 + t249 + t250 + t251
-        + t252 + p.p41 * c3 * s4 * s5
-        + p.p11
-            * (-c3 * s4 * s5 * c6 + 2.0 * s3 * t35 * s6 - 2.0 * s3 * t16 * s6
-                - 4.0 * c3 * c4 * c5 * s5 * s6)
-        + p.p12
-            * (c3 * c4 * t16 * t19 - c3 * c4 * t35 * t19 - 2.0 * s3 * c5 * s5 * t19
-                - c3 * s4 * c5 * c6 * s6)
-        + p.p13 * (t33 - 2.0 * s3 * c5 * s5 - c3 * c4 * t35)
-        + 2.0 * p.p14
-            * (-c3 * s4 * c5 * t19 + 2.0 * s3 * c5 * s5 * c6 * s6
-                + c3 * c4 * t35 * c6 * s6 - c3 * c4 * t16 * c6 * s6)
-        + p.p15
-            * (2.0 * s3 * t16 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t35 * c6
-                + 4.0 * c3 * c4 * c5 * s5 * c6) - p.p33 * c3 * s4 * c5
-        + 2.0 * p.p40 * (-2.0 * c3 * c4 * c5 * s5 + s3 * t35 - s3 * t16);
-    let t285 = t48 - s3 * s5;
-    let t286 = p.p5 * s3 * s4 * s5 * s6;
-    let t287 = p.p6 * s3 * s4 * s5 * c6;
-    let t288 = p.p16 * s2 * s4 * s5 * s6;
-    let t289 = p.p17 * s2 * s4 * s5 * c6;
-    let t290 = p.p21 * c3 * s4 * s5 * s6;
-    let t291 = p.p22 * c3 * s4 * s5 * c6;
-    let t292 = p.p23 * s4 * s5 * s6;
-    let t293 = p.p24 * s4 * s5 * c6;
-    let t294 = t286 + t287 + p.p11 * t114 + p.p15 * t112 + t288 + t289 + t290 + t291
-        + t292 + t293 - p.p37 * t285;
-    let t295 = -p.p17 * s4 * s5 * s6 * t135 + p.p16 * s4 * s5 * c6 * t135
-        - p.p38 * s4 * c5 * t135;
-    let t296 = 2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
-        - 2.0 * p.p7 * c4 * c5
-        + 2.0 * p.p11
-            * (t35 * s6 - t14 * t35 * s6 + t14 * t16 * s6 + c4 * s4 * c5 * c6 - t16 * s6)
-        + p.p12
-            * (-2.0 * c5 * s5 * t19 - 2.0 * c4 * s4 * s5 * c6 * s6
-                + 2.0 * t14 * c5 * s5 * t19)
-        + p.p13 * (-2.0 * c5 * s5 + 2.0 * t14 * c5 * s5)
-        + 2.0 * p.p14
-            * (-2.0 * t14 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
-                - 2.0 * c4 * s4 * s5 * t19)
-        + 2.0 * p.p15
-            * (t16 * c6 - t35 * c6 + c4 * s4 * c5 * s6 + t14 * t35 * c6 - t14 * t16 * c6)
-        - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6 - 2.0 * p.p25 * s5
-        - 2.0 * p.p33 * c4 * s4 * s5 + 2.0 * p.p40 * (t21 + t35 + t14 * t16 - t14 * t35)
-        - 2.0 * p.p41 * c4 * s4 * c5;
-    let t297 = t273 + t274 + t275 + p.p41 * c4 * s5
-        + p.p11 * (-c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6)
-        - p.p12 * (t272 - s4 * t35 * t19 + s4 * t16 * t19) + p.p13 * s4 * t35
-        - p.p13 * s4 * t16
-        + 2.0 * p.p14 * (-s4 * t35 * c6 * s6 + s4 * t16 * c6 * s6 - c4 * c5 * t19)
-        + p.p15 * (t280 - 4.0 * s4 * c5 * s5 * c6) - p.p33 * c4 * c5
-        + 4.0 * p.p40 * s4 * c5 * s5;
-    let t298 = p.p5 * s5 * c6;
-    let t299 = -p.p6 * s5 * s6;
-    let t300 = p.p5 * c5 * s6;
-    let t301 = p.p6 * c5 * c6;
-    let t302 = p.p21 * c4 * s5 * s6;
-    let t303 = p.p22 * c4 * s5 * c6;
-    let t304 = t300 + t301 + p.p11 * s4 * s5 * s6 - p.p15 * s4 * s5 * c6 + t302 + t303
-        + p.p37 * s4 * c5;
-    let t305 = 2.0 * p.p40 * t16 - 2.0 * p.p11 * t35 * s6 + 2.0 * p.p11 * t16 * s6
-        + 2.0 * p.p12 * c5 * s5 * t19 + 2.0 * p.p13 * c5 * s5
-        - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t35 * c6
-        - 2.0 * p.p15 * t16 * c6 - 2.0 * p.p40 * t35;
-    let t306 = p.p11 * c5 * s6 - p.p15 * c5 * c6 - p.p37 * s5;
-    let t307 = -2.0 * t16 * t24;
-    let t308 = 2.0 * t16 * t19;
-    let t309 = 2.0 * t24;
-    let t310 = -2.0 * t19;
-    let t311 = p.p5
-        * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t3 * c4 * c5 * s6
-            - 2.0 * t3 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6)
-        + 2.0 * p.p6 * (t2 + t4 + c3 * s3 * s5 * c6 + t109 + t186)
-        + 2.0 * p.p11
-            * (t30 + c3 * s3 * s4 * c5 * s6 + t3 * c4 * s4 * s5 * s6 + t34
-                - t3 * c5 * s5 * c6 - t3 * t14 * c5 * s5 * c6
-                - 2.0 * c3 * s3 * c4 * t16 * c6)
-        + p.p12
-            * (t22 + t23 + t25 + t26 + t27 + t28 + t29 - 2.0 * c3 * s3 * s4 * s5 * t24
-                + 2.0 * c3 * s3 * s4 * s5 * t19 + 2.0 * t3 * c4 * s4 * c5 * t24
-                - 2.0 * t3 * c4 * s4 * c5 * t19)
-        + p.p14
-            * (4.0 * t3 * t19 + t307 + t308 - 4.0 * c3 * s3 * c4 * c5 * s5 * t24
-                + 4.0 * c3 * s3 * c4 * c5 * s5 * t19 + t309 + t310
-                + 2.0 * t3 * t14 * t16 * t24 - 2.0 * t3 * t14 * t16 * t19
-                + 2.0 * t3 * t14 * t24 - 2.0 * t3 * t14 * t19 + 2.0 * t3 * t16 * t24
-                - 2.0 * t3 * t16 * t19 + 8.0 * t3 * c4 * s4 * c5 * c6 * s6
-                - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t3 * t24)
-        + 2.0 * p.p15
-            * (t11 + t12 + t13 + t15 + t18 - c3 * s3 * c4 * t16 * s6
-                + c3 * s3 * c4 * t35 * s6) + 2.0 * p.p16 * t44
-        + 2.0 * p.p17 * (t37 + t39 + t219) + 2.0 * p.p21 * t53
-        + 2.0 * p.p22 * (t3 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t220)
-        + 2.0 * p.p23 * t62 + 2.0 * p.p24 * t204;
-    let t312 = -p.p16 * t73 - p.p17 * (-c2 * c4 * s6 - c2 * s4 * c5 * c6);
-    let t313 = p.p6 * t126 + p.p22 * t206 + p.p5 * t82
-        + p.p11
-            * (t61 + 2.0 * c3 * t14 * s5 * s6 + 2.0 * s3 * s4 * t16 * c6
-                + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t195 + t203)
-        + p.p12
-            * (c3 * c5 * t19 + s3 * c4 * s5 * t19 + t88 + t89 + t90 - c3 * c5 * t24
-                - s3 * c4 * s5 * t24 + 2.0 * c3 * t14 * c5 * t24
-                - 2.0 * c3 * t14 * c5 * t19)
-        + p.p14
-            * (-4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t14 * c5 * c6 * s6
-                - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t24
-                - 2.0 * s3 * s4 * c5 * s5 * t19 - 2.0 * c3 * c4 * s4 * t16 * t24
-                + 2.0 * c3 * c4 * s4 * t16 * t19 - 2.0 * c3 * c4 * s4 * t24
-                + 2.0 * c3 * c4 * s4 * t19) + p.p15 * t84 + p.p21 * t97;
-    let t314 = t254 + t255 + t256 + t257 + t258 + t259 + t262 + t263
-        + p.p11 * (t81 + 2.0 * c3 * c4 * t16 * c6 + t124 - 2.0 * s3 * c5 * s5 * c6)
-        + p.p12
-            * (t103 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6 + 2.0 * s3 * c6 * s6
-                - 2.0 * s3 * t16 * c6 * s6 + c3 * s4 * s5 * t24)
-        + 2.0 * p.p14
-            * (s3 * t19 - s3 * t24 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t16 * t24
-                - s3 * t16 * t19 + c3 * c4 * c5 * s5 * t24 - c3 * c4 * c5 * s5 * t19)
-        + p.p15 * (t77 + t102 + c3 * c4 * t16 * s6 - c3 * c4 * t35 * s6);
-    let t315 = t286 + t287 + t288 + t289 + t290 + t291 + t292 + t293 - p.p11 * t114
-        + p.p12
-            * (t113 + s3 * s5 * t19 - s3 * s5 * t24 + c3 * c4 * c5 * t24
-                - c3 * c4 * c5 * t19)
-        + p.p14
-            * (4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
-                - 2.0 * c3 * s4 * t24 + 2.0 * c3 * s4 * t19)
-        + p.p15 * (-c3 * c4 * s5 * c6 - s3 * c5 * c6);
-    let t316 = p.p17 * t137 - p.p16 * (c4 * c6 * t135 - s4 * c5 * s6 * t135);
-    let t317 = 2.0 * p.p5 * t7 + 2.0 * p.p6 * t110
-        + 2.0 * p.p11 * (t31 + t14 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
-        + p.p12
-            * (t158 - 2.0 * t16 * c6 * s6 - 2.0 * c4 * s4 * c5 * t24
-                + 2.0 * t14 * t16 * c6 * s6 + 2.0 * t14 * c6 * s6)
-        + 2.0 * p.p14
-            * (t20 + t14 * t16 * t19 + t14 * t19 + t16 * t24 - t14 * t16 * t24
-                - t14 * t24 - 4.0 * c4 * s4 * c5 * c6 * s6) + 2.0 * p.p15 * t157
-        + 2.0 * p.p21 * s5 * s6 + 2.0 * p.p22 * s5 * c6;
-    let t318 = t277 + t278 + p.p11 * (t6 + t260 - 2.0 * s4 * t16 * c6)
-        - p.p12 * (c4 * s5 * t19 - c4 * s5 * t24 - 2.0 * s4 * c5 * s5 * c6 * s6)
-        + 2.0 * p.p14 * (t161 - s4 * c5 * s5 * t24 + 2.0 * c4 * s5 * c6 * s6)
-        + p.p15 * t160;
-    let t319 = t300 + t301 + p.p15 * s4 * s5 * c6 + t302 + t303 - p.p11 * s4 * s5 * s6
-        + p.p12 * (t87 - s4 * c5 * t24 + 2.0 * c4 * c6 * s6)
-        + 2.0 * p.p14 * (c4 * t19 - 2.0 * s4 * c5 * c6 * s6 - c4 * t24);
-    let t320 = 2.0 * p.p11 * c5 * s5 * c6 + p.p12 * t167
-        + p.p14 * (t307 + t308 + t309 + t310) + 2.0 * p.p15 * c5 * s5 * s6;
-    let t321 = p.p15 * c5 * c6 - p.p11 * c5 * s6 + p.p12 * s5 * t24 - p.p12 * s5 * t19
-        + 4.0 * p.p14 * s5 * c6 * s6;
-    let t322 = 2.0 * p.p14 * t19 - 2.0 * p.p14 * t24 + 2.0 * p.p12 * c6 * s6;
-    let t323 = qd2 * qd2;
-    let t324 = qd3 * qd3;
-    let t325 = qd4 * qd4;
-    let t326 = qd5 * qd5;
-    let t327 = qd6 * qd6;
-    let t328 = qd1 * qd1;
+            * (c4 * (c4 * (t14 * t200 + t10 * t125) - 4.0 * s4 * c5 * c6 * s6)
+                + t9 * (t14 - t10)) + 2.0 * p.p15 * s5 * t404;
+    let t414 = t282 + t302 + s5 * t298;
+    let t415 = -p.p21 * t54 + p.p22 * t63 + s4 * t414 + c4 * t272 + p.p11 * t295
+        - p.p12 * s5 * c6 * t54 + 2.0 * p.p14 * s5 * c6 * t63
+        + p.p15 * (t4 + s4 * c6 * t266);
+    let t416 = t62 + 4.0 * s4 * c5 * s6;
+    let t417 = t58 + s4 * s6 * t29;
+    let t418 = t81 - 4.0 * s4 * c5 * c6;
+    let t419 = -p.p22 * s6;
+    let t420 = s5 * (t406 + t419 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t298;
+    let t421 = s4 * t420;
+    let t422 = c4 * t318;
+    let t423 = p.p11 * s5 * t416;
+    let t424 = -p.p12 * c6 * t296;
+    let t425 = 2.0 * p.p14 * c6 * t417;
+    let t426 = p.p15 * s5 * t418;
+    let t427 = t87 + s4 * c6 * t275;
+    let t428 = -2.0 * s4 * c5 * c6 * s6 + c4 * t15;
+    let t429 = 2.0 * c4 * c6 * s6 + s4 * c5 * t15;
+    let t430 = p.p11 * t427;
+    let t431 = -p.p12 * s5 * t428;
+    let t432 = 2.0 * p.p14 * s5 * t429;
+    let t433 = p.p15 * t295;
+    let t434 = p.p22 * s6 - p.p21 * c6;
+    let t435 = p.p36 * c4 + s5 * (s4 * t348 + c4 * t434 - p.p7)
+        + c5 * (p.p25 * c4 + p.p6 * s6 + p.p33 * s4 - p.p5 * c6) + p.p12 * c6 * t63
+        + 2.0 * p.p14 * c6 * t54;
+    let t436 = c4 * t348 + s4 * (t406 + t419);
+    let t437 = s5 * t436;
+    let t438 = -p.p25 * c5 - p.p36;
+    let t439 = s4 * t438;
+    let t440 = p.p12 * c6 * t5;
+    let t441 = 2.0 * p.p14 * c6 * t44;
+    let t442 = -p.p12 * s6 - 2.0 * p.p14 * c6;
+    let t443 = t66 + c6 * (p.p11 * c5 + s5 * t442) + c5 * (t67 + t347);
+    let t444 = s5 * (p.p5 * c6 - p.p6 * s6);
+    let t445 = c4 * (p.p21 * s6 + p.p22 * c6);
+    let t446 = s4 * t110 + t445;
+    let t447 = s5 * t446;
+    let t448 = p.p5 * s6;
+    let t449 = t65 + t448;
+    let t450 = c5 * t449;
+    let t451 = p.p12 * t429;
+    let t452 = 2.0 * p.p14 * t428;
+    let t453 = t65 + p.p37 * s4 + t448;
+    let t454 = p.p11 * t53 + p.p15 * t54 - p.p21 * t5 + p.p22 * t59 + s5 * t453;
+    let t455 = p.p11 * s6 - p.p15 * c6;
+    let t456 = t445 + s4 * t455;
+    let t457 = s5 * t456;
+    let t458 = c5 * t453;
+    let t459 = 2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6;
+    let t460 = 2.0 * p.p12 * c6;
+    let t461 = s5
+        * (t409 + c6 * (c5 * (t460 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
+            + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40)) + t9 * t459;
+    let t462 = c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t134
+        + p.p14 * (t186 + t187);
+    let t463 = s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5;
+    let t464 = s6 * t463;
+    let t465 = p.p15 * c5 - p.p12 * s5 * c6;
+    let t466 = c6 * t465;
+    let t467 = p.p37 * c5 + s5 * t455;
+    let t468 = c5 * t455;
+    let t469 = 2.0 * p.p14 * t10 + s6 * (t460 - 2.0 * p.p14 * s6);
     // τ, joint 1
-    let tau_1 = qdd1
-        * (p.p4 + p.p1 * t0 + p.p3 * c2
-            + p.p5
-                * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + 2.0 * t3 * c4 * c5 * c6
-                    - 2.0 * t3 * s4 * s6 - 2.0 * c3 * s3 * s5 * c6)
-            + 2.0 * p.p6
-                * (t5 + t6 - t3 * c4 * c5 * s6 - t3 * s4 * c6 + c3 * s3 * s5 * s6)
-            + 2.0 * p.p7 * (t3 * c4 * s5 + c3 * s3 * c5 - c4 * s5)
-            + 2.0 * p.p11
-                * (t10 + t11 + t12 + t13 + t15 - 2.0 * c3 * s3 * c4 * t16 * s6 + t18)
-            + p.p12
-                * (t19 + t3 * t14 * t16 * t19 + t20 - 2.0 * t3 * t19 + t3 * t16 * t19
-                    + t3 * t14 * t19 - 2.0 * c3 * s3 * c4 * c5 * s5 * t19
-                    + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
-                    - 2.0 * t3 * c4 * s4 * c5 * c6 * s6)
-            + p.p13 * (t3 * t14 * t16 + t3 * t16 + t21 - 2.0 * c3 * s3 * c4 * c5 * s5)
-            + p.p14
-                * (t22 + t23 + t25 + t26 + t27 + t28 - 4.0 * t3 * c4 * s4 * c5 * t19
-                    + 4.0 * c3 * s3 * s4 * s5 * t19 + t29)
-            + 2.0 * p.p15
-                * (t3 * t14 * c5 * s5 * c6 + t3 * c5 * s5 * c6 + t31 + t32
-                    - t3 * c4 * s4 * s5 * s6 + c3 * s3 * c4 * t16 * c6
-                    - c3 * s3 * c4 * t35 * c6) + 2.0 * p.p16 * (t36 + t38 + t40)
-            + 2.0 * p.p17 * t44 + 2.0 * p.p18 * (t45 + t46) + 2.0 * p.p19 * s2 * s3
-            + 2.0 * p.p20 * s2 * c3
-            + 2.0 * p.p21 * (-t3 * s5 * c6 + c3 * s3 * s4 * s6 + t50) + 2.0 * p.p22 * t53
-            + 2.0 * p.p23 * (t54 - c3 * s5 * c6 + t57) + 2.0 * p.p24 * t62
-            + 2.0 * p.p25 * (t8 + t63) + 2.0 * p.p27 * c3 * s3 + p.p28 * s2 + p.p29 * c3
-            + p.p30 * t3 + p.p31 * s3 + 2.0 * p.p32 * t67 - 2.0 * p.p33 * t68
-            - p.p34 * t3 * t14 + p.p40 * (t69 + t70 + t71 - 4.0 * c3 * s3 * c4 * t16)
-            + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + t3 * c4 * s4 * s5)
-            - 2.0 * p.p42 * t3 * c4 * s4 + 2.0 * p.p43 * c3 * s3 * s4
-            - 2.0 * p.p48 * c3 * s3 * c4 - 2.0 * p.p49 * c2 * s2) + qd1 * qd2 * t174
-        + qd1 * qd3 * t189 + qd1 * qd4 * t225 + qd1 * qd5 * t281 + qd1 * qd6 * t311
-        + qdd2 * t74
-        + t323
-            * (-p.p45 * s2 - p.p46 * c2 - p.p16 * t175
-                - p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6) + p.p18 * s2 * s4 * s5)
-        + qd2 * qd4 * t226 + qd2 * qd5 * t282 + qd2 * qd6 * t312 + qdd3 * t100
-        + t324
-            * (p.p5 * t94 + p.p7 * s3 * s4 * s5 + p.p6 * t97
-                + p.p11
-                    * (t105 + t121 + t190 + 2.0 * c3 * s4 * t16 * s6
-                        + 2.0 * s3 * t14 * s5 * c6 - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
-                + p.p12
-                    * (-s3 * c5 * c6 * s6 + t191 + 2.0 * s3 * t14 * c5 * c6 * s6
-                        + s3 * c4 * s4 * t19 + c3 * s4 * c5 * s5 * t19
-                        + s3 * c4 * s4 * t16 * t19)
-                + p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t16)
-                + p.p14
-                    * (-2.0 * s3 * c5 * t19 + 4.0 * s3 * t14 * c5 * t19 + t192
-                        - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * t16 * c6 * s6
-                        - 2.0 * s3 * c4 * s4 * c6 * s6)
-                + p.p15
-                    * (t52 + t119 + 2.0 * s3 * t14 * s5 * s6 - 2.0 * c3 * s4 * t16 * c6
-                        + t193 + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t126
-                + p.p22 * t125 + p.p25 * c3 * s4 * s5 + p.p33 * (t115 + t187)
-                - p.p34 * s3 * c4 * s4
-                + 2.0 * p.p40 * (c3 * s4 * t16 - s3 * c4 * s4 * c5 * s5)
-                + p.p41 * (t48 + t118 - 2.0 * s3 * t14 * s5) - p.p50 * s3 - p.p44 * c3
-                + 2.0 * p.p42 * s3 * t14 + p.p43 * c3 * c4 + p.p48 * c3 * s4
-                + 2.0 * p.p33 * s3 * t14 * c5) + qd3 * qd4 * t227 + qd3 * qd5 * t283
-        + qd3 * qd6 * t313 + qdd4 * t111 + qd2 * qd4 * t178 + qd3 * qd4 * t197
-        + t325
-            * (t176 + t228 + t229 + t230 + p.p11 * (t47 + t49 - 2.0 * c3 * s4 * t16 * s6)
-                + p.p12 * (-c3 * s4 * c5 * s5 * t19 - c3 * c4 * s5 * c6 * s6)
-                - p.p13 * c3 * s4 * c5 * s5
-                + 2.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t19)
-                + p.p15 * (t107 + c3 * s4 * t16 * c6 - c3 * s4 * t35 * c6) + t231 + t232
-                + t233 + t234 + t237 + t238 + t239 + t240 - p.p33 * c3 * c4 * s5
-                - p.p48 * c3 * s4 - 2.0 * p.p40 * c3 * s4 * t16 - p.p41 * c3 * c4 * c5
-                - p.p43 * c3 * c4) + qd4 * qd5 * t284 + qd4 * qd6 * t314 + qdd5 * t117
-        + qd2 * qd5 * t179 + qd3 * qd5 * t202 + qd4 * qd5 * t253
-        + t326
-            * (t230 + t231 + t239 + t240 + p.p33 * c3 * c4 * s5
-                + p.p6 * s3 * s4 * c5 * s6 - p.p5 * s3 * s4 * c5 * c6
-                - p.p11 * (t49 + t190) + p.p12 * (s3 * c5 * c6 * s6 + t191)
-                + p.p14 * (t192 + 2.0 * s3 * c5 * t19) + p.p15 * (s3 * s5 * s6 + t193)
-                - p.p21 * c3 * s4 * c5 * c6 - p.p16 * s2 * s4 * c5 * c6
-                + p.p17 * s2 * s4 * c5 * s6 + p.p22 * c3 * s4 * c5 * s6
-                - p.p23 * s4 * c5 * c6 + p.p24 * s4 * c5 * s6 + p.p33 * s3 * c5
-                + p.p41 * t285) + qd5 * qd6 * t315 + qdd6 * t131 + qd2 * qd6 * t180
-        + qd3 * qd6 * t207 + qd4 * qd6 * t264 + qd5 * qd6 * t294
-        + t327
-            * (t176 + t228 + t229 + t232 + t233 + t234 + t237 + t238
-                + p.p11 * (t49 + t105 + t190) + p.p15 * t120);
+    let tau_1 = qd4
+        * (qd2 * (t192 + t274)
+            + qd3
+                * (t224 + t227 + t228 + t229 + t230 + t231 + t232 + t233 + t234 + t235
+                    + t236 + t284 + t286 + t287 + t288 + t289 + t290 + t291 + t292 + t293
+                    + t294)
+            + qd5
+                * (t317 + t319 + t320 + t321 + t322 + t323 + t324 + t325 + t346 + t350
+                    + t351 + t352)
+            + qd6
+                * (t89 + t330 + t331 + t332 + t333 + t365 + t366 + 2.0 * p.p23 * t88
+                    - 2.0 * p.p24 * t44 + 2.0 * p.p5 * s3 * t88 + 2.0 * p.p16 * s2 * t88
+                    + 2.0 * p.p21 * c3 * t88 - 2.0 * p.p6 * s3 * t44
+                    - 2.0 * p.p17 * s2 * t44 - 2.0 * p.p22 * c3 * t44) + qd1 * t176
+            + qd4
+                * (t83 + t84 + t191
+                    + s4 * (s5 * (c3 * t298 + t299 + t300 + t301) + c3 * (t282 + t302))
+                    + c3 * c4 * t272 + t303 + t304 + p.p11 * c3 * t295
+                    + p.p12 * c3 * s5 * c6 * t82 + 2.0 * p.p14 * c3 * s5 * c6 * t63
+                    + p.p15 * c3 * t296 + t305 + t306 + t307))
+        + qd5
+            * (qd2 * (t195 + t337)
+                + qd3
+                    * (t75 + t248 + t249 + t250 + t251 + t252 + t253 + t254 + t255 + t256
+                        + t340 + t341 + t342 + t343 + t344 + t345)
+                + qd6
+                    * (t104 + t355 + t356 + t357 + t367
+                        + 2.0 * s4 * s5
+                            * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2)
+                                + c6 * t312)) + qd1 * t184
+                + qd5
+                    * (p.p41 * t103
+                        + s4 * (c5 * t313 + s5 * (t299 + t300 + t301 - p.p25 * c3))
+                        + p.p33 * t47 - p.p11 * c6 * t103 + p.p12 * c6 * s6 * t47
+                        + p.p14 * t10 * t170 + p.p15 * s6 * t112))
+        + qd6
+            * (qd2 * (t196 + t359)
+                + qd3
+                    * (t76 + t260 + t261 + t262 + t263 + t264 + t265 + t361 + t362 + t363
+                        + t364) + qd1 * t189
+                + qd6
+                    * (t83 + t84 + t191 + t303 + t304 + t305 + t306 + t307
+                        + p.p11 * (-c3 * s4 * s6 + c6 * t103) + p.p15 * t165))
+        + qd1 * (qd2 * t147 + qd3 * t168)
+        + qdd1
+            * (p.p4 + p.p31 * s3 + 2.0 * p.p32 * t27
+                + c3
+                    * (p.p29
+                        + c4 * (c3 * (-p.p34 * c4 - 2.0 * p.p42 * s4) - 2.0 * p.p48 * s3)
+                        + s3 * (t143 + t144) + 2.0 * p.p20 * s2 + p.p30 * c3)
+                + s2 * (p.p28 + t145 + t146) + c2 * (p.p3 + p.p1 * c2)
+                + p.p5 * (c6 * (c4 * c5 * (-2.0 + 2.0 * t3) + t115) + s4 * s6 * t117)
+                + 2.0 * p.p6 * (s6 * t119 + s4 * c6 * t118) + 2.0 * p.p7 * t121
+                + 2.0 * p.p11 * (t7 + c3 * (c4 * (t85 + s6 * t123) + t124))
+                + p.p12 * c6
+                    * (c6 * (1.0 + t12 + c3 * (c3 * (-2.0 + t9 + t8 * t125) + t126))
+                        + c3 * s4 * s6 * t129)
+                + p.p13 * c5 * (t70 + c5 * (-1.0 + t3 * (1.0 + t8)))
+                + p.p14 * c6 * (s6 * t135 + c3 * s4 * c6 * t137)
+                + 2.0 * p.p15
+                    * (-c5 * s5 * c6
+                        + c3 * (c4 * (t98 + c6 * (t38 + s5 * t103)) + c5 * (t19 + t36)))
+                + 2.0 * p.p16 * s2 * t138 + 2.0 * p.p17 * s2 * t140
+                + 2.0 * p.p18 * s2 * t27 + 2.0 * p.p21 * c3 * t138
+                + 2.0 * p.p22 * c3 * t140 + 2.0 * p.p23 * t138 + 2.0 * p.p24 * t140
+                + 2.0 * p.p25 * c3 * t27 - 2.0 * p.p33 * c3 * s4 * t103
+                + p.p40 * c5 * (s5 * t141 + t142) + 2.0 * p.p41 * c3 * s4 * t47)
+        + qdd2 * t190
+        + t113
+            * (-p.p46 * c2 + s2 * (p.p18 * s4 * s5 - p.p45) - p.p16 * s2 * t82
+                - p.p17 * s2 * t63) + qdd3 * t210
+        + t114
+            * (p.p33 * (t46 + t72)
+                + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t32 + t215) - p.p34 * s4) - p.p50)
+                + c3 * t209 + p.p5 * s3 * t54 + p.p6 * s3 * t53
+                + p.p11 * (s4 * s6 * (t33 + c5 * (2.0 * c3 * c5 + t211)) + c6 * t213)
+                + p.p12 * c6
+                    * (c4 * (t21 + s3 * (t109 + s4 * c6 * t125)) + c5 * (t42 - s3 * s6))
+                + p.p13 * s4 * c5 * t139
+                + p.p14 * c6
+                    * (c4
+                        * (s3 * (s4 * s6 * t131 + 4.0 * c4 * c5 * c6)
+                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t214))
+                + p.p15 * (s4 * c6 * (c3 + c5 * (t212 - 2.0 * c3 * c5)) + s6 * t213)
+                + p.p21 * c3 * t54 + p.p22 * c3 * t53 + 2.0 * p.p40 * s4 * c5 * t27
+                + p.p41 * (t48 + c4 * (t6 + t211))) + qdd4 * t273 + qdd5 * t335
+        + qdd6 * t358;
     // τ, joint 2
-    let tau_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2) + qdd1 * t74 + qd1 * qd4 * t226
-        + qd1 * qd5 * t282 + qd1 * qd6 * t312 - 0.5 * t328 * t174 + p.p51 * qdd2
-        + qdd3 * t136 + t324 * (t208 + t211 + t212 + p.p19 * t135 + p.p20 * t213)
-        + qd3 * qd4 * t265 + qdd4 * t138 + qd3 * qd4 * t214
-        + t325
-            * (p.p17 * (c4 * c5 * s6 * t135 + s4 * c6 * t135)
-                - p.p16 * (-s4 * s6 * t135 + c4 * c5 * c6 * t135)
-                - p.p38 * c4 * s5 * t135) + qd4 * qd5 * t295 + qd4 * qd6 * t316
-        + qdd5 * t141 + qd4 * qd5 * t266
-        + t326
-            * (t212 + p.p16 * (t148 + t149 + t152 + t153)
-                + p.p17 * (t146 + t183 + t209 + t210)) + qdd6 * t155 + qd4 * qd6 * t267
-        + t327 * (t208 + t211)
-        + 2.0 * qd3 * qd5
-            * (p.p16 * (t181 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t215)
-                + p.p17 * (t182 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t216)
-                + p.p18 * (c2 * s3 * s5 + t217 - c2 * c3 * c4 * c5 + t218))
-        + 2.0 * qd3 * qd6
-            * (p.p16 * t133
-                + p.p17
-                    * (t37 + t39 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6
-                        - c2 * c3 * s4 * s6 + t219))
-        + 2.0 * qd5 * qd6
-            * (p.p16 * t140
-                + p.p17
-                    * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
-                        - c2 * s3 * c4 * s5 * c6)) - qd1 * qd4 * t178 - qd1 * qd5 * t179
-        - qd1 * qd6 * t180;
+    let tau_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2) + p.p51 * qdd2
+        + qd4
+            * (qd1
+                * (t192 + p.p17 * c2 * t5 - 2.0 * p.p18 * c2 * c4 * s5
+                    - 2.0 * p.p16 * c2 * t44)
+                + qd3 * (t78 + t383 + t384 + t385 + t387 + t388)
+                + qd5 * (t105 + t390 + t395 + t396) + qd6 * (t391 + t392 + t401 + t402)
+                + qd4 * (-p.p38 * c4 * s5 * t56 + p.p17 * t5 * t56 - p.p16 * t44 * t56))
+        + qd1
+            * (qd5 * (t195 - c2 * s4 * t336)
+                + qd6 * (t196 + p.p17 * c2 * t54 - 2.0 * p.p16 * c2 * t53)
+                - 0.5 * qd1 * t147)
+        + qd3
+            * (qd3 * (p.p19 * t56 + p.p20 * t77 + t378 + t379 + t380)
+                + 2.0 * qd5 * (p.p16 * c6 * t403 + p.p17 * s6 * t372 + p.p18 * t368)
+                + 2.0 * qd6 * (p.p16 * t371 + p.p17 * (c6 * t370 + s4 * s6 * t77)))
+        + qd5
+            * (qd5 * (t380 + p.p16 * c6 * t374 + p.p17 * s6 * t376)
+                + 2.0 * qd6 * (p.p16 * s6 * t393 + p.p17 * c6 * t393)) + qdd1 * t190
+        + qdd3 * t373 + qdd4 * t386 + qdd5 * t394 + qdd6 * t398
+        + qd6 * qd6 * (t378 + t379);
     // τ, joint 3
     let tau_3 = g0
-        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * (t65 + t75) + pg.pg6 * (t55 + s3 * t110)
-            - pg.pg7 * (t59 + s3 * t7)) + qdd1 * t100 + qd1 * qd4 * t227
-        + qd1 * qd5 * t283 + qd1 * qd6 * t313 - 0.5 * t328 * t189 + qdd2 * t136
-        + t323
-            * (p.p16
-                * (t150 + s2 * c3 * c4 * c5 * c6 + t171 + t172 - s2 * s3 * s5 * c6
-                    - s2 * c3 * s4 * s6) + p.p17 * t147
-                + p.p18 * (t139 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t173)
-                + p.p19 * (c2 * s3 - s2 * c3) + p.p20 * t134) + qd2 * qd4 * t265
+        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * t111 + pg.pg6 * (t19 + s3 * t44)
+            - pg.pg7 * (t21 + s3 * t5))
+        + qd4
+            * (qd1
+                * (t224 + t227 + t228 + t229 + t230 + t231 + t232 + t233 + t234 + t235
+                    + t236 - 2.0 * p.p40 * c5 * t96 - p.p21 * s3 * t59 - p.p15 * t279
+                    - 2.0 * p.p14 * c6 * t278 - p.p13 * c5 * t27 - p.p12 * c6 * t277
+                    - p.p11 * t276 - p.p5 * c3 * t44 - c3 * t285 - s3 * t283
+                    + 2.0 * p.p6 * c3 * t5 + 2.0 * p.p22 * s3 * t88)
+                + qd2
+                    * (p.p38 * s4 * s5 * t77 + t383 + t384 + t385 + p.p16 * t54 * t77
+                        - p.p17 * t63 * t77)
+                + qd5
+                    * (t92 + t421 + t422 + t423 + t424 + t425 + t426 + t437 + t439 + t440
+                        + t441)
+                + qd6
+                    * (t93 + t94 + t95 + t430 + t431 + t432 + t433 - 2.0 * p.p21 * t53
+                        + 2.0 * p.p22 * t54) + qd3 * t410
+                + qd4
+                    * (t90 + t91 + t280 + c4 * t414 + p.p11 * (t80 + c4 * s6 * t275)
+                        - p.p12 * s5 * c6 * t44 + 2.0 * p.p14 * s5 * c6 * t5
+                        + p.p15 * (t52 + c4 * c6 * t266)))
+        + qd5
+            * (qd1
+                * (t248 + t249 + t250 + t251 + t252 + t253 + t254 + t255 + t256
+                    + p.p11 * c6 * t27 - p.p15 * s6 * t111 - p.p14 * c6 * t338
+                    - p.p12 * c6 * t140 - p.p33 * t139 - s4 * t339 - p.p41 * t27)
+                + qd6 * (t447 + t450 + t451 + t452 + t457 + t458) + qd3 * t412
+                + qd5 * (-p.p7 * c5 + s4 * t443 + c4 * (t281 + c5 * t434) + t444))
+        + qd6
+            * (qd1
+                * (p.p37 * t27 + t260 + t261 + t262 + t263 + t264 + t265
+                    - p.p21 * s3 * t63 - p.p15 * t188 - p.p11 * t360 - p.p5 * c3 * t53
+                    + 2.0 * p.p6 * c3 * t54 + 2.0 * p.p22 * s3 * t82) + qd3 * t413
+                + qd6 * (t90 + t91 + p.p11 * t82 + p.p15 * t53 + t444)) + qdd1 * t210
+        - 0.5 * qd1 * qd1 * t168 + qdd2 * t373
+        + t113
+            * (p.p19 * t69 + p.p20 * t55 + p.p16 * (c6 * t376 + s4 * s6 * t69)
+                + p.p17 * t397 + p.p18 * t393)
         + qdd3
-            * (p.p47 + 2.0 * p.p5 * t156 + 2.0 * p.p6 * t7 - 2.0 * p.p7 * c4 * s5
-                + 2.0 * p.p11 * t157
-                + p.p12
-                    * (t16 * t19 + 2.0 * c4 * s4 * c5 * c6 * s6 - t14 * t16 * t19
-                        - t14 * t19) + p.p34 * t14 + p.p13 * (t16 - t14 * t16)
-                + 2.0 * p.p14
-                    * (t14 * t16 * c6 * s6 + t14 * c6 * s6 - t16 * c6 * s6 + t158)
-                + 2.0 * p.p15 * (t30 + c4 * s4 * s5 * s6 - t14 * c5 * s5 * c6)
-                - 2.0 * p.p21 * s5 * c6 + 2.0 * p.p22 * s5 * s6 + 2.0 * p.p25 * c5
-                + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t14 * c5 * s5 - c5 * s5)
-                - 2.0 * p.p41 * c4 * s4 * s5 + 2.0 * p.p42 * c4 * s4) + qd3 * qd4 * t268
-        + qd3 * qd5 * t296 + qd3 * qd6 * t317 + qdd4 * t164
-        + t325
-            * (p.p11 * (t129 + t235 - 2.0 * c4 * t16 * s6)
-                - p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t19)
-                - p.p13 * c4 * c5 * s5
-                + 2.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t19)
-                + p.p15 * (t127 + t163 + 2.0 * c4 * t16 * c6) + t269 + t270 + t271
-                + p.p33 * s4 * s5 - 2.0 * p.p40 * c4 * t16 + p.p41 * s4 * c5 + p.p43 * s4
-                - p.p48 * c4) + qd4 * qd5 * t297 + qd4 * qd6 * t318 + qdd5 * t165
-        + qd4 * qd5 * t276
-        + t326
-            * (t271 + t298 + t299 - p.p7 * c5 + p.p11 * s4 * c5 * c6
-                - p.p12 * s4 * s5 * c6 * s6 - 2.0 * p.p14 * s4 * s5 * t19
-                + p.p15 * s4 * c5 * s6 - p.p21 * c4 * c5 * c6 + p.p22 * c4 * c5 * s6
-                - p.p33 * s4 * s5 - p.p41 * s4 * c5) + qd5 * qd6 * t319 + qdd6 * t166
-        + qd4 * qd6 * t279 + qd5 * qd6 * t304
-        + t327 * (t269 + t270 + t298 + t299 + p.p11 * t236 + p.p15 * t128)
-        - qd1 * qd4 * t197 - qd1 * qd5 * t202 - qd1 * qd6 * t207 - qd2 * qd4 * t214;
+            * (p.p47 + 2.0 * p.p5 * t59 + 2.0 * p.p6 * t5 + 2.0 * p.p25 * c5
+                + c4 * (t37 + s4 * t405 - 2.0 * p.p7 * s5) + s5 * t407
+                + 2.0 * p.p11 * s5 * t404
+                + p.p12 * c6 * (t9 * c6 + c4 * (c4 * c6 * t200 + 2.0 * s4 * c5 * s6))
+                + p.p13 * t9 * (1.0 - t8)
+                + 2.0 * p.p14 * c6 * (-t9 * s6 + c4 * (t79 + c4 * s6 * t125))
+                + 2.0 * p.p15 * s5 * (c5 * c6 + c4 * t59)
+                + 2.0 * p.p40 * c5 * s5 * (-1.0 + t8)) + qdd4 * t415 + qdd5 * t435
+        + qdd6 * t454;
     // τ, joint 4
-    let tau_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t130 + pg.pg7 * t128)
-        + qdd1 * t111 + qd1 * qd2 * t178 + qd1 * qd3 * t197 + qd1 * qd5 * t284
-        + qd1 * qd6 * t314 - 0.5 * t328 * t225 + qdd2 * t138
-        + t323
-            * (p.p17 * (s4 * c5 * s6 * t134 - c4 * c6 * t134)
-                - p.p16 * (c4 * s6 * t134 + s4 * c5 * c6 * t134)
-                - p.p38 * s4 * s5 * t134) + qd2 * qd3 * t214 + qd2 * qd5 * t295
-        + qd2 * qd6 * t316 + qdd3 * t164 + qd3 * qd5 * t297 + qd3 * qd6 * t318
-        - 0.5 * t324 * t268
+    let tau_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t54 + pg.pg7 * t53)
+        + qd5
+            * (qd1
+                * (t317 + t319 + t320 + t321 + t322 + t323 + t324 + t325
+                    - p.p14 * c3 * c6 * t238 - p.p12 * c3 * c6 * t63 - c3 * s4 * t349
+                    - c4 * t334)
+                + qd2
+                    * (t390 - p.p18 * s4 * c5 * t69 - p.p17 * s4 * s5 * s6 * t69
+                        - p.p16 * s4 * s5 * c6 * t56)
+                + qd3
+                    * (-p.p33 * c4 * c5 + t421 + t422 + t423 + t424 + t425 + t426
+                        - 2.0 * p.p14 * c6 * t44 - p.p12 * c6 * t5 - s4 * t438
+                        - s5 * t436) + qd6 * (t108 + t464 + t466 + t468) + qd4 * t461
+                + qd5
+                    * (t107 + c6 * (c5 * t442 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6)))
+        + qd6
+            * (qd1
+                * (t330 + t331 + t332 + t333 - p.p15 * c3 * t54 - p.p11 * c3 * t53
+                    - p.p37 * c3 * s4 * s5)
+                + qd2 * (t391 + t392 - p.p17 * t400 - p.p16 * t399)
+                + qd3
+                    * (t430 + t431 + t432 + t433 - p.p37 * c4 * s5 - p.p15 * t44
+                        - p.p11 * t88) + qd4 * t462 + qd6 * s5 * t68)
+        + qd1
+            * (qd2
+                * (p.p17 * c2 * t88 + t274 + 2.0 * p.p18 * c2 * c4 * s5
+                    + 2.0 * p.p16 * c2 * t44)
+                + qd3
+                    * (t284 + t286 + t287 + t288 + t289 + t290 + t291 + t292 + t293
+                        + t294 - p.p41 * s4 * t222 - 2.0 * p.p40 * c5 * t175
+                        - p.p21 * s3 * t44 - p.p15 * t221 - p.p14 * c6 * t219
+                        - p.p13 * c5 * t218 - p.p12 * c6 * t217 - p.p11 * t216
+                        - p.p5 * c3 * t59 - s4 * t226 - c4 * t223 - 2.0 * p.p6 * c3 * t5
+                        - 2.0 * p.p22 * s3 * t88) - 0.5 * qd1 * t176)
+        + qd2
+            * (qd3
+                * (t78 + t387 + t388 - p.p18 * s4 * s5 * t55 - p.p17 * t382
+                    - p.p16 * t381)
+                + qd2 * (-p.p38 * s4 * s5 * t55 + p.p17 * t55 * t63 - p.p16 * t54 * t55))
+        + qdd1 * t273 + qdd2 * t386 + qdd3 * t415 - 0.5 * t114 * t410
         + qdd4
-            * (p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t19 + t20) - p.p13 * t16
-                + p.p14 * t167 - 2.0 * p.p15 * c5 * s5 * c6 + 2.0 * p.p40 * c5 * s5)
-        + qd4 * qd5 * t305 + qd4 * qd6 * t320 + qdd5 * t168
-        + t326
-            * (-p.p11 * s5 * c6 - p.p12 * c5 * c6 * s6 - 2.0 * p.p14 * c5 * t19
-                - p.p15 * s5 * s6 - p.p33 * c5 + p.p41 * s5) + qd5 * qd6 * t321
-        + qdd6 * t169 + qd5 * qd6 * t306 + t327 * (p.p11 * s5 * c6 + p.p15 * s5 * s6)
-        - qd1 * qd2 * t226 - qd1 * qd3 * t227 - qd1 * qd5 * t253 - qd1 * qd6 * t264
-        - qd2 * qd3 * t265 - qd2 * qd5 * t266 - qd2 * qd6 * t267 - qd3 * qd5 * t276
-        - qd3 * qd6 * t279;
+            * (p.p35 + c5 * (t297 + s5 * t459) + p.p12 * t10 * (1.0 + t12)
+                + p.p14 * c6 * s6 * t134) + qdd5 * t443 + qdd6 * t467;
     // τ, joint 5
-    let tau_5 = g0
-        * (pg.pg5 * (t118 - c3 * c4 * c5) + t116 * (pg.pg6 * c6 - pg.pg7 * s6))
-        + qdd1 * t117 + qd1 * qd2 * t179 + qd1 * qd3 * t202 + qd1 * qd4 * t253
-        + qd1 * qd6 * t315 - 0.5 * t328 * t281 + qdd2 * t141
-        + t323
-            * (p.p16
-                * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-                    - c2 * s3 * c5 * c6)
-                + p.p17
-                    * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-                        + c2 * c3 * c4 * s5 * s6)
-                + p.p18
-                    * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5
-                        - c2 * s3 * s5)) + qd2 * qd4 * t266 + qdd3 * t165
-        + qd3 * qd4 * t276 + qd3 * qd6 * t319 - 0.5 * t324 * t296 + qdd4 * t168
-        + qd4 * qd6 * t321 - 0.5 * t325 * t305
-        + qdd5 * (p.p36 + 2.0 * p.p14 * c6 * s6 - p.p12 * t19) + qd5 * qd6 * t322
-        + qdd6 * t170 + t327 * (p.p15 * c6 - p.p11 * s6) - qd1 * qd2 * t282
-        - qd1 * qd3 * t283 - qd1 * qd4 * t284 - qd1 * qd6 * t294 - qd2 * qd4 * t295
-        - qd3 * qd4 * t297 - qd3 * qd6 * t304 - qd4 * qd6 * t306;
+    let tau_5 = g0 * (pg.pg5 * t112 + t47 * (pg.pg6 * c6 - pg.pg7 * s6)) + qdd6 * t68
+        + qd1
+            * (qd2 * (t337 - c2 * s4 * t194)
+                + qd3
+                    * (t75 + t340 + t341 + t342 + t343 + t344 + t345 - p.p41 * t246
+                        - 2.0 * p.p40 * s4 * t245 - p.p15 * t244 - p.p14 * c6 * t243
+                        - p.p13 * s4 * t241 - p.p12 * c6 * t239 - p.p11 * t237
+                        - p.p33 * t40 - s4 * t247)
+                + qd4
+                    * (t346 + t350 + t351 + t352 - 2.0 * p.p40 * t174 - p.p15 * t311
+                        - 2.0 * p.p14 * c6 * t310 - p.p13 * t245 - p.p12 * c6 * t309
+                        - p.p11 * t308 - c3 * s4 * t318 - c4 * t316)
+                + qd6
+                    * (p.p37 * t103 + t355 + t356 + t357 - p.p15 * c6 * t47
+                        - 2.0 * p.p11 * s6 * t73) - 0.5 * qd1 * t184)
+        + qd4
+            * (qd2 * (t105 + t395 + t396 - s4 * t56 * t389)
+                + qd3
+                    * (t92 + p.p12 * c6 * t296 + t437 + t439 + t440 + t441
+                        - p.p15 * s5 * t418 - 2.0 * p.p14 * c6 * t417 - p.p11 * s5 * t416
+                        - c4 * t318 - s4 * t420)
+                + qd6 * (p.p37 * s5 + t464 + t466 - c5 * t455) - 0.5 * qd4 * t461)
+        + qd6
+            * (qd3 * (t447 + t450 + t451 + t452 - c5 * t453 - s5 * t456) + qd5 * t469
+                + qd6 * t110) + qdd1 * t335 + qdd2 * t394
+        + t113 * (p.p16 * c6 * t372 + p.p17 * s6 * t403 + p.p18 * t370) + qdd3 * t435
+        - 0.5 * t114 * t412 + qdd4 * t443
+        + qdd5 * (p.p36 + c6 * (2.0 * p.p14 * s6 - p.p12 * c6));
     // τ, joint 6
-    let tau_6 = g0 * (pg.pg6 * (t119 + c3 * t7) + pg.pg7 * (t190 + c3 * t110))
-        + qdd1 * t131 + qd1 * qd2 * t180 + qd1 * qd3 * t207 + qd1 * qd4 * t264
-        + qd1 * qd5 * t294 - 0.5 * t328 * t311 + qdd2 * t155
-        + t323
-            * (p.p16
-                * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
-                    - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
-                + p.p17 * t132) + qd2 * qd4 * t267 + qdd3 * t166 + qd3 * qd4 * t279
-        + qd3 * qd5 * t304 - 0.5 * t324 * t317 + qdd4 * t169 + qd4 * qd5 * t306
-        - 0.5 * t325 * t320 + qdd5 * t170 - 0.5 * t326 * t322 + p.p37 * qdd6
-        - qd1 * qd2 * t312 - qd1 * qd3 * t313 - qd1 * qd4 * t314 - qd1 * qd5 * t315
-        - qd2 * qd4 * t316 - qd3 * qd4 * t318 - qd3 * qd5 * t319 - qd4 * qd5 * t321;
+    let tau_6 = g0 * (pg.pg6 * (t50 + c3 * t5) + pg.pg7 * (-s3 * s5 * c6 + c3 * t44))
+        + qdd5 * t68 + p.p37 * qdd6
+        + qd1
+            * (qd2 * (p.p17 * c2 * t82 + t359 + 2.0 * p.p16 * c2 * t53)
+                + qd3
+                    * (t76 + t361 + t362 + t363 + t364 - p.p21 * s3 * t53 - p.p15 * t199
+                        - p.p14 * t259 - p.p12 * t258 - p.p11 * t257 - p.p5 * c3 * t63
+                        - 2.0 * p.p6 * c3 * t54 - 2.0 * p.p22 * s3 * t82)
+                + qd4
+                    * (t89 + t365 + t366 - p.p15 * t329 - 2.0 * p.p14 * t328
+                        - p.p12 * t327 - p.p11 * t326)
+                + qd5
+                    * (t104 + t367 - p.p15 * c6 * t73 - p.p14 * t354 - p.p12 * t353
+                        + 2.0 * p.p11 * s6 * t73) - 0.5 * qd1 * t189)
+        + qd4
+            * (qd2 * (p.p16 * t53 * t56 + t401 + t402 - p.p17 * t54 * t56)
+                + qd3
+                    * (t93 + t94 + t95 + p.p12 * s5 * t428 - p.p15 * t295
+                        - 2.0 * p.p14 * s5 * t429 - p.p11 * t427)
+                + qd5 * (t108 + t468 - c6 * t465 - s6 * t463) - 0.5 * qd4 * t462)
+        + qd3
+            * (qd5
+                * (t457 + t458 - 2.0 * p.p14 * t428 - p.p12 * t429 - c5 * t449
+                    - s5 * t446) - 0.5 * qd3 * t413) + qdd1 * t358 + qdd2 * t398
+        + t113 * (p.p16 * (s6 * t368 + s4 * c6 * t77) + p.p17 * t369) + qdd3 * t454
+        + qdd4 * t467 - 0.5 * qd5 * qd5 * t469;
     InverseDynamics {
         tau: [tau_1, tau_2, tau_3, tau_4, tau_5, tau_6],
     }

@@ -66,216 +66,187 @@ pub fn link_kinematics(
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
     let t0 = -qd1 * s3;
-    let t1 = t0 + qd4;
-    let t2 = -s5 * t1;
-    let t3 = qd1 * c3 * s4 + qd3 * c4 + qd5;
-    let t4 = qd3 * s4 - qd1 * c3 * c4;
-    let t5 = t2 + c5 * t4;
-    let t6 = s6 * t3 + c6 * t5;
-    let t7 = c6 * t3 - s6 * t5;
-    let t8 = -qdd1 * s3;
-    let t9 = -qd1 * qd3 * c3;
-    let t10 = qdd3 * c1 - qd1 * qd3 * s1 + qdd4 * s1 * c3 - qd3 * qd4 * s1 * s3
-        + qd1 * qd4 * c1 * c3;
-    let t11 = qdd3 * s1 + qd1 * qd3 * c1 - qdd4 * c1 * c3 + qd1 * qd4 * s1 * c3
-        + qd3 * qd4 * c1 * s3;
-    let t12 = -qdd1 + qdd4 * s3 + qd3 * qd4 * c3;
-    let t13 = qdd3 * s4 * c5 - qd4 * qd5 * c5 - qdd4 * s5 + qdd1 * s3 * s5
-        - qd3 * qd5 * s4 * s5 - qdd1 * c3 * c4 * c5 + qd3 * qd4 * c4 * c5
-        + qd1 * qd3 * c3 * s5 + qd1 * qd5 * s3 * c5 + qd1 * qd3 * s3 * c4 * c5
-        + qd1 * qd4 * c3 * s4 * c5 + qd1 * qd5 * c3 * c4 * s5;
-    let t14 = -qd1 * qd3 * s3 * s4 + qdd1 * c3 * s4 - qd3 * qd4 * s4
-        + qd1 * qd4 * c3 * c4 + qdd3 * c4 + qdd5;
-    let t15 = c2 * c2;
-    let t16 = qd1 * qd1;
-    let t17 = qd2 * qd2;
-    let t18 = s2 * c3 - c2 * s3;
-    let t19 = c2 * c3 + s2 * s3;
-    let t20 = c3 * c3;
-    let t21 = -0.5 * s3 * s3;
-    let t22 = 0.5 * t20;
-    let t23 = qd3 * qd3;
-    let t24 = -g.a1 * c3;
-    let t25 = -g.a2 * s2 * c3;
-    let t26 = g.a2 * qdd2 * t19;
-    let t27 = g.a1 * c4;
-    let t28 = g.a2 * s2 * c4;
-    let t29 = g.d4 * c3 * c4;
-    let t30 = s4 - t20 * s4;
-    let t31 = g.a3 * s3 * c4;
-    let t32 = c2 * c3 * s4 + s2 * s3 * s4;
-    let t33 = c2 * s3 * s4 - s2 * c3 * s4;
-    let t34 = s2 * c3 * s5;
-    let t35 = s2 * s3 * c4 * c5;
-    let t36 = g.a3 * c5;
-    let t37 = t20 * c5 - c3 * s3 * c4 * s5;
-    let t38 = s2 * c3 * c5 - s2 * s3 * c4 * s5;
-    let t39 = t20 * c4 * s5 + c3 * s3 * c5 - c4 * s5;
-    let t40 = c3 * c5 - s3 * c4 * s5;
-    let t41 = g.a1 * s4 * s5;
-    let t42 = g.d4 * c3 * s4 * s5;
-    let t43 = g.a2 * s2 * s4 * s5;
-    let t44 = g.a3 * s3 * s4 * s5;
-    let t45 = t41 + t42 + t43 + t44;
-    let t46 = s2 * s3 * c4 * s5 + c2 * s3 * c5 - s2 * c3 * c5 + c2 * c3 * c4 * s5;
-    let t47 = c2 * c3 * c5 + s2 * s3 * c5 - c2 * s3 * c4 * s5 + s2 * c3 * c4 * s5;
-    let t48 = 2.0 * g.a3 * c3 * s4 * s5;
-    let t49 = g.a2 * t17 * t46;
-    let t50 = g.a2 * qdd2 * t47;
-    let t51 = g.a3 * c4 * s5;
-    let t52 = g.d4 * c4 * s5;
-    let t53 = s2 * s3 * c4 * c5 * s6;
-    let t54 = s4 * s6 - c4 * c5 * c6;
-    let t55 = c4 * c6 - s4 * c5 * s6;
-    let t56 = s4 * c6;
-    let t57 = c4 * c5 * s6;
-    let t58 = t56 + t57;
-    let t59 = c4 * s6 + s4 * c5 * c6;
-    let t60 = g.a3
-        * (c4 * c5 * c6 + t20 * s4 * s6 - s4 * s6 + c3 * s3 * s5 * c6
-            - t20 * c4 * c5 * c6);
-    let t61 = c4 * c4;
-    let t62 = c5 * c5;
-    let t63 = c5 * s5 * c6;
-    let t64 = -t20 * t61 * c5 * s5 * c6 + t20 * c4 * s4 * s5 * s6 - t20 * c5 * s5 * c6
-        - 2.0 * c3 * s3 * c4 * t62 * c6 + c3 * s3 * c4 * c6 + c3 * s3 * s4 * c5 * s6
-        + t63;
-    let t65 = g.a1 * (c3 * s5 * c6 - s3 * s4 * s6 + s3 * c4 * c5 * c6);
-    let t66 = g.d4 * (t20 * s5 * c6 - c3 * s3 * s4 * s6 + c3 * s3 * c4 * c5 * c6);
-    let t67 = g.a2 * (s2 * s3 * c4 * c5 * c6 + s2 * c3 * s5 * c6 - s2 * s3 * s4 * s6);
-    let t68 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * s6 + 2.0 * c2 * s4 * c5 * c6);
-    let t69 = 2.0 * c3 * s4 * c5 * c6;
-    let t70 = g.a3 * (2.0 * c3 * c4 * s6 + t69);
-    let t71 = -g.d4 * (2.0 * s3 * c4 * s6 + 2.0 * s3 * s4 * c5 * c6);
-    let t72 = 2.0 * c3 * t61 * s5 * s6;
-    let t73 = 2.0 * s3 * s4 * t62 * c6;
-    let t74 = 2.0 * c3 * c4 * s4 * c5 * s5 * c6;
-    let t75 = 2.0 * s3 * c4 * c5 * s6 + t72 + t73 + t74;
-    let t76 = -2.0 * c3 * c4 * t62 * c6;
-    let t77 = 2.0 * s3 * c5 * s5 * c6;
-    let t78 = 2.0 * c3 * c4 * c6;
-    let t79 = t76 + t77 + t78;
-    let t80 = 2.0 * s3 * c5 * s6 + 2.0 * c3 * c4 * s5 * s6;
-    let t81 = c3 * s4 * c6 - s3 * s5 * s6 + c3 * c4 * c5 * s6;
-    let t82 = g.d4 * (c3 * c4 * s6 + c3 * s4 * c5 * c6);
-    let t83 = g.a2 * (s2 * c4 * s6 + s2 * s4 * c5 * c6);
-    let t84 = g.a3 * (s3 * c4 * s6 + s3 * s4 * c5 * c6);
-    let t85 = g.a1 * t59;
-    let t86 = -g.a2 * t17
-        * (s2 * s3 * s4 * s6 + c2 * c3 * s4 * s6 + c2 * s3 * s5 * c6 - s2 * c3 * s5 * c6
-            - c2 * c3 * c4 * c5 * c6 - s2 * s3 * c4 * c5 * c6);
-    let t87 = -g.a2 * qdd2
-        * (s2 * c3 * s4 * s6 - c2 * s3 * s4 * s6 + s2 * s3 * s5 * c6 + c2 * c3 * s5 * c6
-            + c2 * s3 * c4 * c5 * c6 - s2 * c3 * c4 * c5 * c6);
-    let t88 = t63 - t61 * c5 * s5 * c6 + c4 * s4 * s5 * s6;
-    let t89 = -g.a3 * t54;
-    let t90 = g.d4 * s5 * c6;
-    let t91 = 2.0 * s4 * c6 - 2.0 * s4 * t62 * c6;
-    let t92 = -g.d4 * t54;
-    let t93 = -g.a3 * s5 * c6;
-    let t94 = qd4 * qd4;
-    let t95 = -g.a3
-        * (t56 + t57 - t20 * s4 * c6 + c3 * s3 * s5 * s6 - t20 * c4 * c5 * s6);
-    let t96 = -g.a1 * (s3 * c4 * c5 * s6 + s3 * s4 * c6 + c3 * s5 * s6);
-    let t97 = -c5 * s5 * s6;
-    let t98 = t20 * t61 * c5 * s5 * s6 + t20 * c4 * s4 * s5 * c6 + t20 * c5 * s5 * s6
-        + 2.0 * c3 * s3 * c4 * t62 * s6 - c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6
-        + t97;
-    let t99 = -g.d4 * (t20 * s5 * s6 + c3 * s3 * s4 * c6 + c3 * s3 * c4 * c5 * s6);
-    let t100 = s2 * s3 * s4 * c6;
-    let t101 = s2 * c3 * s5 * s6;
-    let t102 = -g.a2 * (t53 + t100 + t101);
-    let t103 = g.a2 * qd1 * qd2 * (2.0 * c2 * c4 * c6 - 2.0 * c2 * s4 * c5 * s6);
-    let t104 = g.a3 * (t78 - 2.0 * c3 * s4 * c5 * s6);
-    let t105 = -g.d4 * (2.0 * s3 * c4 * c6 - 2.0 * s3 * s4 * c5 * s6);
-    let t106 = 2.0 * s3 * t62;
-    let t107 = 2.0 * c3 * t61 * s5 * c6 - 2.0 * s3 * s4 * t62 * s6
-        + 2.0 * s3 * c4 * c5 * c6 - 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
-    let t108 = 2.0 * c3 * c4 * t62 * s6;
-    let t109 = -2.0 * s3 * c5 * s5 * s6;
-    let t110 = t108 + t109 - 2.0 * c3 * c4 * s6;
-    let t111 = 2.0 * s3 * c5 * c6 + 2.0 * c3 * c4 * s5 * c6;
-    let t112 = g.d4 * (c3 * c4 * c6 - c3 * s4 * c5 * s6);
-    let t113 = c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6;
-    let t114 = g.a2 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
-    let t115 = g.a3 * (s3 * c4 * c6 - s3 * s4 * c5 * s6);
-    let t116 = g.a1 * t55;
-    let t117 = -g.a2 * t17
-        * (t53 + t100 + t101 - c2 * s3 * s5 * s6 + c2 * c3 * s4 * c6
-            + c2 * c3 * c4 * c5 * s6);
-    let t118 = g.a2 * qdd2
-        * (c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6 + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6
-            + c2 * s3 * c4 * c5 * s6 - s2 * c3 * c4 * c5 * s6);
-    let t119 = t97 + t61 * c5 * s5 * s6 + c4 * s4 * s5 * c6;
-    let t120 = -g.a3 * t58;
-    let t121 = -g.d4 * s5 * s6;
-    let t122 = 2.0 * s4 * s6 - 2.0 * s4 * t62 * s6;
-    let t123 = g.a3 * s5 * s6;
-    let t124 = -g.d4 * t58;
-    let t125 = -g.d4 * t37;
-    let t126 = -g.a2 * t38;
-    let t127 = -t20 * t61 * t62;
-    let t128 = -t20 * t62;
-    let t129 = 2.0 * c3 * s3 * c4 * c5 * s5;
-    let t130 = -1.0 + t62 + t127 + t20 * t61 + t128 + t129;
-    let t131 = -g.a3 * t39;
-    let t132 = -g.a1 * t40;
-    let t133 = 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5;
-    let t134 = -2.0 * c3 * c4 * s4 * t62;
-    let t135 = 2.0 * s3 * s4 * c5 * s5;
-    let t136 = 2.0 * c3 * c4 * s4;
-    let t137 = t134 + t135 + t136;
-    let t138 = -2.0 * g.d4 * s3 * s4 * s5;
-    let t139 = 2.0 * c3 * c4 * c5 * s5;
-    let t140 = t106 + t139 - 2.0 * s3;
-    let t141 = -g.d4 * c5;
-    let t142 = t61 + t62 - t61 * t62;
-    let t143 = -1.0 + t62;
-    let t144 = qd5 * qd5;
-    let t145 = c6 * c6;
-    let t146 = -t62 * c6 * s6;
-    let t147 = c6 * s6;
-    let t148 = t20 * t61 * t62 * c6 * s6 + t20 * t61 * c6 * s6
-        + 2.0 * t20 * c4 * s4 * c5 * t145 - t20 * c4 * s4 * c5 + t20 * t62 * c6 * s6
-        - 2.0 * t20 * c6 * s6 - 2.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6
-        - 2.0 * c3 * s3 * s4 * s5 * t145 + c3 * s3 * s4 * s5 + t146 + t147;
-    let t149 = t146 + t61 * t62 * c6 * s6 + t61 * c6 * s6 + 2.0 * c4 * s4 * c5 * t145
-        - c4 * s4 * c5;
-    let t150 = g.d7 + g.z_ct;
-    let t151 = t20 * t61 * t62 * t145;
-    let t152 = t20 * t61 * t145;
-    let t153 = -2.0 * t20 * c4 * s4 * c5 * c6 * s6;
-    let t154 = t20 * t62 * t145;
-    let t155 = -2.0 * t20 * t145;
-    let t156 = -2.0 * c3 * s3 * c4 * c5 * s5 * t145;
-    let t157 = 2.0 * c3 * s3 * s4 * s5 * c6 * s6;
-    let t158 = t62 * t145;
-    let t159 = -t62 * t145;
-    let t160 = -4.0 * c3 * t61 * c5 * t145;
-    let t161 = 2.0 * c3 * t61 * c5;
-    let t162 = 2.0 * c3 * c4 * s4 * t62 * c6 * s6;
-    let t163 = 2.0 * s3 * c4 * s5 * t145;
-    let t164 = 2.0 * c3 * c4 * s4 * c6 * s6;
-    let t165 = 2.0 * c3 * c5 * t145;
-    let t166 = -2.0 * s3 * s4 * c5 * s5 * c6 * s6;
-    let t167 = 2.0 * s3 * t62 * c6 * s6;
-    let t168 = 2.0 * c3 * c4 * c5 * s5 * c6 * s6;
-    let t169 = 2.0 * c3 * s4 * s5 * t145;
-    let t170 = -2.0 * s3 * c6 * s6;
-    let t171 = 2.0 * s3 * s5 * t145;
-    let t172 = 2.0 * c3 * s4 * c6 * s6;
-    let t173 = -2.0 * c3 * c4 * c5 * t145;
-    let t174 = 2.0 * s3 * c5 + 2.0 * c3 * c4 * s5;
-    let t175 = s3 * c5 + c3 * c4 * s5;
-    let t176 = -t61 * t62 * t145;
-    let t177 = -t61 * t145;
-    let t178 = 2.0 * c4 * s4 * c5 * c6 * s6;
-    let t179 = 2.0 * s4 * c5 * s5 * t145;
-    let t180 = 2.0 * c4 * s5 * c6 * s6;
-    let t181 = 2.0 * s4 * c5 * t145;
-    let t182 = 2.0 * c4 * c6 * s6;
-    let t183 = t146 + t147;
-    let t184 = qd6 * qd6;
+    let t1 = -qd3 * s4 + qd1 * c3 * c4;
+    let t2 = -qd3 * c4;
+    let t3 = qd3 * c4;
+    let t4 = t0 + qd4;
+    let t5 = qd1 * c3 * s4 + t3 + qd5;
+    let t6 = qd3 * s4 - qd1 * c3 * c4;
+    let t7 = -s5 * t4 + c5 * t6;
+    let t8 = s6 * t5 + c6 * t7;
+    let t9 = c6 * t5 - s6 * t7;
+    let t10 = qdd1 * c3;
+    let t11 = -qdd1 * s3;
+    let t12 = -qd1 * qd3 * c3;
+    let t13 = -qdd1 + qdd4 * s3 + qd3 * qd4 * c3;
+    let t14 = qd1 * qd1;
+    let t15 = qd2 * qd2;
+    let t16 = s2 * c3 - c2 * s3;
+    let t17 = c2 * c3 + s2 * s3;
+    let t18 = c3 * c3;
+    let t19 = -0.5 * s3 * s3;
+    let t20 = 0.5 * t18;
+    let t21 = qd3 * qd3;
+    let t22 = g.a2 * s2;
+    let t23 = g.a3 * s3;
+    let t24 = c2 * s3 - s2 * c3;
+    let t25 = g.z_s4 + g.d4;
+    let t26 = s3 * c4 * c5 + c3 * s5;
+    let t27 = g.a3 * c5;
+    let t28 = c3 * c5 - s3 * c4 * s5;
+    let t29 = g.a3 * c4 * s5;
+    let t30 = g.d4 * c4 * s5;
+    let t31 = c4 * c5 * c6;
+    let t32 = s4 * s6 - c4 * c5 * c6;
+    let t33 = c4 * c6 - s4 * c5 * s6;
+    let t34 = s4 * c6;
+    let t35 = c4 * c5 * s6;
+    let t36 = t34 + t35;
+    let t37 = c4 * s6 + s4 * c5 * c6;
+    let t38 = -s4 * s6;
+    let t39 = c4 * c4;
+    let t40 = c5 * c5;
+    let t41 = 2.0 * t40;
+    let t42 = g.a1 * t37;
+    let t43 = -g.a3 * t32;
+    let t44 = g.d4 * s5 * c6;
+    let t45 = -g.d4 * t32;
+    let t46 = c3 * s5 * s6;
+    let t47 = g.a1 * t33;
+    let t48 = -g.a3 * t36;
+    let t49 = -g.d4 * s5 * s6;
+    let t50 = -g.d4 * t36;
+    let t51 = -g.a1 * t28;
+    let t52 = -g.d4 * c5;
+    let t53 = -1.0 + t40;
+    let t54 = qd5 * qd5;
+    let t55 = c6 * c6;
+    let t56 = g.d7 + g.z_ct;
+    let t57 = 2.0 * t55;
+    let t58 = 2.0 * s3 * c5 + 2.0 * c3 * c4 * s5;
+    let t59 = s3 * c5 + c3 * c4 * s5;
+    let t60 = 2.0 * s4 * c5 * c6 * s6;
+    let t61 = qd6 * qd6;
+    let t62 = -t40;
+    let t63 = -1.0 + t55;
+    let t64 = -2.0 * s3 * s5 * s6;
+    let t65 = 2.0 * s4 * c5 * c6 + 2.0 * c4 * s6;
+    let t66 = 2.0 * c4 * c6 - 2.0 * s4 * c5 * s6;
+    let t67 = g.y_ct * s6 - g.x_ct * c6;
+    let t68 = qdd3 + qd1 * qd4 * c3;
+    let t69 = c1 * (qd3 * (qd1 + qd4 * s3) - qdd4 * c3) + s1 * t68;
+    let t70 = s1 * (qdd4 * c3 + qd3 * (-qd1 - qd4 * s3)) + c1 * t68;
+    let t71 = qdd3 * s4 - qd4 * qd5 + qd1 * (s3 * (t3 + qd5) + qd4 * c3 * s4)
+        + c4 * (qd3 * qd4 - qdd1 * c3);
+    let t72 = qdd1 * s3 + qd1 * c3 * (qd3 + qd5 * c4) - qdd4 - qd3 * qd5 * s4;
+    let t73 = c5 * t71 + s5 * t72;
+    let t74 = -qd5;
+    let t75 = qdd5 + s4 * (t10 + qd3 * (t0 - qd4)) + c4 * t68;
+    let t76 = -g.a1;
+    let t77 = -g.y_s2 * c2;
+    let t78 = -g.a2 * s2;
+    let t79 = qdd2 * t17;
+    let t80 = c3 * (-g.d4 - g.z_s4);
+    let t81 = -2.0 * g.a3 * c3;
+    let t82 = s3 * (2.0 * g.d4 + 2.0 * g.z_s4) + t81;
+    let t83 = c3 * t25;
+    let t84 = g.a1 + t22 + t23 + t83;
+    let t85 = 1.0 - t18;
+    let t86 = s3 * s5 - c3 * c4 * c5;
+    let t87 = 2.0 * g.a3 * c3 - 2.0 * g.d4 * s3;
+    let t88 = g.a1 + t22 + g.d4 * c3 + t23;
+    let t89 = s2 * t26 + c2 * (c3 * c4 * c5 - s3 * s5);
+    let t90 = s2 * t86 + c2 * t26;
+    let t91 = -c4 * s5 + c3 * t59;
+    let t92 = s2 * (s3 * c4 * s5 - c3 * c5) + c2 * t59;
+    let t93 = s2 * t59 + c2 * t28;
+    let t94 = s3 * s5 * c6 + c3 * t32;
+    let t95 = -2.0 * t40;
+    let t96 = c5 * s5 * c6
+        + c3
+            * (c4 * (c6 * (s3 * (1.0 + t95) - c3 * c4 * c5 * s5) + c3 * s4 * s5 * s6)
+                + c5 * (s3 * s4 * s6 - c3 * s5 * c6));
+    let t97 = c3 * s5 * c6 + s3 * (t31 + t38);
+    let t98 = g.a3 * (t31 + t38 + c3 * t94);
+    let t99 = g.a1 * t97;
+    let t100 = g.d4 * c3 * t97;
+    let t101 = g.a2 * s2 * t97;
+    let t102 = 2.0 * s3 * s4 * t40 * c6 + c4 * (2.0 * s3 * c5 * s6 + c3 * s5 * t65);
+    let t103 = g.a3 * c3 * t65;
+    let t104 = -g.d4 * s3 * t65;
+    let t105 = 2.0 + t95;
+    let t106 = 2.0 * s3 * c5 * s5 + c3 * c4 * t105;
+    let t107 = -s3 * s5 * s6 + c3 * t36;
+    let t108 = g.d4 * c3 * t37;
+    let t109 = g.a2 * s2 * t37;
+    let t110 = g.a3 * s3 * t37;
+    let t111 = c5 * c6 + c4 * t32;
+    let t112 = qdd4 + 2.0 * qd3 * qd5 * s4;
+    let t113 = g.a2 * qd2 * c2 * t65;
+    let t114 = g.a2
+        * (-t15 * (c6 * (s2 * (-c3 * s5 - s3 * c4 * c5) + c2 * t86) + s4 * s6 * t17)
+            - qdd2 * (c6 * t90 + s4 * s6 * t16));
+    let t115 = t46 + s3 * t36;
+    let t116 = -c5 * s5 * s6
+        + c3
+            * (c4 * (s6 * (c3 * c4 * c5 * s5 + s3 * (-1.0 + t41)) + c3 * s4 * s5 * c6)
+                + c5 * (s3 * s4 * c6 + t46));
+    let t117 = -g.a3
+        * (t34 + t35 + c3 * (s3 * s5 * s6 + c3 * (-s4 * c6 - c4 * c5 * s6)));
+    let t118 = -g.a1 * t115;
+    let t119 = -g.d4 * c3 * t115;
+    let t120 = -g.a2 * s2 * t115;
+    let t121 = -2.0 * s3 * s4 * t40 * s6 + c4 * (2.0 * s3 * c5 * c6 + c3 * s5 * t66);
+    let t122 = g.a3 * c3 * t66;
+    let t123 = -g.d4 * s3 * t66;
+    let t124 = -2.0 + t41;
+    let t125 = c3 * c4 * t124 - 2.0 * s3 * c5 * s5;
+    let t126 = g.d4 * c3 * t33;
+    let t127 = g.a2 * s2 * t33;
+    let t128 = g.a3 * s3 * t33;
+    let t129 = c4 * t36 - c5 * s6;
+    let t130 = g.a2 * qd2 * c2 * t66;
+    let t131 = g.a2
+        * (-t15 * (s6 * t89 + s4 * c6 * t17) + qdd2 * (s6 * t90 + s4 * c6 * t24));
+    let t132 = 1.0 + t62;
+    let t133 = t39 * t132;
+    let t134 = -1.0 + t40 + c3 * (c3 * (t62 + t133) + 2.0 * s3 * c4 * c5 * s5);
+    let t135 = -g.d4 * c3 * t28;
+    let t136 = -g.a2 * s2 * t28;
+    let t137 = -g.a3 * t91;
+    let t138 = s4 * s5 * t87;
+    let t139 = 2.0 * c3 * c4 * c5 * s5 + s3 * t124;
+    let t140 = t40 + t133;
+    let t141 = 2.0 * g.a2 * qd2 * c2 * s4 * s5;
+    let t142 = g.a2 * (t15 * t92 + qdd2 * t93);
+    let t143 = -2.0 + t40 + t39 * (1.0 + t40);
+    let t144 = 2.0 * s4 * s6 - 2.0 * c4 * c5 * c6;
+    let t145 = c3
+        * (c6
+            * (c3 * (s6 * t143 + 2.0 * c4 * s4 * c5 * c6)
+                + s3 * s5 * (-2.0 * c4 * c5 * s6 - 2.0 * s4 * c6)) + s4 * t86)
+        + c6 * s6 * t132;
+    let t146 = t60 + c4 * (2.0 - 4.0 * t55);
+    let t147 = 2.0 * s4 * c6 * s6;
+    let t148 = -2.0 + t57;
+    let t149 = s3 * s5 * t148;
+    let t150 = 2.0 * c3 * s4 * s5 * c6 + s6 * t139;
+    let t151 = 2.0 - 2.0 * t55;
+    let t152 = t147 + c4 * c5 * t151;
+    let t153 = t64 + c3 * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6);
+    let t154 = -t40 * c6 * s6
+        + c4 * (c4 * c6 * s6 + c5 * (s4 * (-1.0 + t57) + c4 * c5 * c6 * s6));
+    let t155 = s4 * c5 * t148;
+    let t156 = 2.0 * c4 * c6 * s6 + t155;
+    let t157 = 2.0 * g.d7 + 2.0 * g.z_ct;
+    let t158 = c5 * t157;
+    let t159 = 1.0 - t55;
+    let t160 = t40 * t159;
+    let t161 = 2.0 * c4 * s4 * c6 * s6;
+    let t162 = 2.0 * s3 * s5 * c6 + c3 * t144;
+    let t163 = t60 + c4 * t151;
+    let t164 = -2.0 * g.x_ct * c6 + 2.0 * g.y_ct * s6;
+    let t165 = 2.0 * s4 * c5 * s6 - 2.0 * c4 * c6;
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = 0.0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -295,23 +266,23 @@ pub fn link_kinematics(
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = -qd3 * s4 + qd1 * c3 * c4;
+    let omega4_x = t1;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -qd3 * c4 - qd1 * c3 * s4;
+    let omega4_y = t2 - qd1 * c3 * s4;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t1;
+    let omega4_z = t4;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = qd3 * s4 * c5 - qd1 * c3 * c4 * c5 + t2;
+    let omega5_x = t7;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = -qd3 * s4 * s5 + qd1 * c3 * c4 * s5 - c5 * t1;
+    let omega5_y = -c5 * t4 + s5 * t1;
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t3;
+    let omega5_z = t5;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = t6;
+    let omega6_x = t8;
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = t7;
+    let omega6_y = t9;
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = c5 * t1 + qd6 + s5 * t4;
+    let omega6_z = c5 * t4 + qd6 + s5 * t6;
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = 0.0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -325,37 +296,34 @@ pub fn link_kinematics(
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = qdd1 * c3 - qd1 * qd3 * s3;
+    let eps3_x = t10 - qd1 * qd3 * s3;
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = t8 + t9;
+    let eps3_y = t11 + t12;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = -t11 * (s1 * s4 + c1 * s3 * c4) - t10 * (c1 * s4 - s1 * s3 * c4)
-        - c3 * c4 * t12;
+    let eps4_x = -c3 * c4 * t13 - (s1 * s4 + c1 * s3 * c4) * t69
+        - (c1 * s4 - s1 * s3 * c4) * t70;
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = c3 * s4 * t12 - t10 * (c1 * c4 + s1 * s3 * s4)
-        - t11 * (s1 * c4 - c1 * s3 * s4);
+    let eps4_y = c3 * s4 * t13 - (c1 * c4 + s1 * s3 * s4) * t70
+        - (s1 * c4 - c1 * s3 * s4) * t69;
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = t8 + t9 + qdd4;
+    let eps4_z = t11 + t12 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t13;
+    let eps5_x = t73;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = qd4 * qd5 * s5 - qdd4 * c5 + qdd1 * s3 * c5 - qdd3 * s4 * s5
-        - qd1 * qd5 * s3 * s5 + qdd1 * c3 * c4 * s5 + qd1 * qd3 * c3 * c5
-        - qd3 * qd4 * c4 * s5 - qd3 * qd5 * s4 * c5 + qd1 * qd5 * c3 * c4 * c5
-        - qd1 * qd3 * s3 * c4 * s5 - qd1 * qd4 * c3 * s4 * s5;
+    let eps5_y = s5
+        * (qd4 * qd5 + qd1 * (s3 * (t2 + t74) - qd4 * c3 * s4) + c4 * (t10 - qd3 * qd4)
+            - qdd3 * s4) + c5 * t72;
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = t14;
+    let eps5_z = t75;
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = c6 * t13 + s6 * t14 + qd6 * t7;
+    let eps6_x = qd6 * t9 + c6 * t73 + s6 * t75;
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = c6 * t14 - s6 * t13 - qd6 * t6;
+    let eps6_y = -qd6 * t8 + c6 * t75 - s6 * t73;
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = qdd6 + c5 * (t8 + t9 + qdd4 + qd3 * qd5 * s4 - qd1 * qd5 * c3 * c4)
-        + s5
-            * (qd3 * qd4 * c4 + qdd3 * s4 + qd1 * qd5 * s3 + qd1 * qd3 * s3 * c4
-                + qd1 * qd4 * c3 * s4 - qd4 * qd5 - qdd1 * c3 * c4);
+    let eps6_z = qdd6 + c5 * (t11 + qdd4 + qd3 * qd5 * s4 + qd1 * c3 * (-qd3 - qd5 * c4))
+        + s5 * t71;
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = 0.0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -363,235 +331,223 @@ pub fn link_kinematics(
     // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_z = 0.0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = t16 * (g.x_s2 * (-1.0 + t15) - g.a1 * s2 - g.y_s2 * c2 * s2)
-        - g.x_s2 * t17 - g.y_s2 * qdd2;
+    let a_s2_x = -g.x_s2 * t15 - g.y_s2 * qdd2
+        + t14 * (g.x_s2 * (-1.0 + c2 * c2) + s2 * (t76 + t77));
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = t16 * (-g.y_s2 * t15 - g.a1 * c2 - g.x_s2 * c2 * s2) - g.y_s2 * t17
-        + g.x_s2 * qdd2;
+    let a_s2_y = -g.y_s2 * t15 + g.x_s2 * qdd2 + t14 * c2 * (t76 + t77 - g.x_s2 * s2);
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_z = qd1 * qd2 * (2.0 * g.x_s2 * c2 - 2.0 * g.y_s2 * s2)
         + qdd1 * (g.a1 + g.y_s2 * c2 + g.x_s2 * s2);
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = t16
-        * (g.x_s3 * (-0.5 + t21 + t22) - g.a1 * s3 - g.a2 * s2 * s3 - g.y_s3 * c3 * s3)
-        - g.a2 * t17 * t19 - g.a2 * qdd2 * t18 - g.x_s3 * t23 - g.y_s3 * qdd3;
+    let a_s3_x = -g.x_s3 * t21 - g.y_s3 * qdd3 + g.a2 * (-t15 * t17 - qdd2 * t16)
+        + t14 * (g.x_s3 * (-0.5 + t19 + t20) + s3 * (t76 + t78 - g.y_s3 * c3));
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = t16 * (-g.x_s3 * c3 * s3 + t24 + t25 - g.y_s3 * (0.5 + t21 + t22))
-        - g.a2 * t17 * t18 + t26 - g.y_s3 * t23 + g.x_s3 * qdd3;
+    let a_s3_y = -g.y_s3 * t21 + g.x_s3 * qdd3 + g.a2 * (-t15 * t16 + t79)
+        + t14 * (-g.y_s3 * (0.5 + t19 + t20) + c3 * (t76 + t78 - g.x_s3 * s3));
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_z = 2.0 * g.a2 * qd1 * qd2 * c2
-        + qd1 * qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3)
-        + qdd1 * (g.a1 + g.a2 * s2 + g.y_s3 * c3 + g.x_s3 * s3);
+    let a_s3_z = qdd1 * (g.a1 + t22 + g.y_s3 * c3 + g.x_s3 * s3)
+        + qd1 * (2.0 * g.a2 * qd2 * c2 + qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3));
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = t16
-        * (g.a3 * (t20 * c4 - c4) - g.a1 * s3 * c4 - g.a2 * s2 * s3 * c4
-            - g.z_s4 * c3 * s3 * c4 - g.d4 * c3 * s3 * c4)
-        - 2.0 * g.a2 * qd1 * qd2 * c2 * s4
-        + qd1 * qd3
-            * (2.0 * g.d4 * s3 * s4 - 2.0 * g.a3 * c3 * s4 + 2.0 * g.z_s4 * s3 * s4)
-        - g.a3 * t23 * c4
-        - qdd1
-            * (g.a1 * s4 + g.d4 * c3 * s4 + g.a2 * s2 * s4 + g.a3 * s3 * s4
-                + g.z_s4 * c3 * s4) - qdd3 * (g.d4 * c4 + g.z_s4 * c4)
-        - g.a2 * t17 * (c2 * c3 * c4 + s2 * s3 * c4)
-        + g.a2 * qdd2 * (c2 * s3 * c4 - s2 * c3 * c4);
+    let a_s4_x = -g.a3 * t21 * c4
+        + qd1
+            * (qd1 * (s3 * c4 * (t76 + t78 + t80) + g.a3 * c4 * (-1.0 + t18))
+                - 2.0 * g.a2 * qd2 * c2 * s4 + qd3 * s4 * t82)
+        + g.a2 * (-t15 * c4 * t17 + qdd2 * c4 * t24) - qdd1 * s4 * t84 - qdd3 * c4 * t25;
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = t16
-        * (g.a3 * t30 + g.a1 * s3 * s4 + g.d4 * c3 * s3 * s4 + g.a2 * s2 * s3 * s4
-            + g.z_s4 * c3 * s3 * s4) - 2.0 * g.a2 * qd1 * qd2 * c2 * c4
-        + qd1 * qd3
-            * (2.0 * g.d4 * s3 * c4 - 2.0 * g.a3 * c3 * c4 + 2.0 * g.z_s4 * s3 * c4)
-        + g.a3 * t23 * s4 - qdd1 * (t27 + t28 + t29 + t31 + g.z_s4 * c3 * c4)
-        + qdd3 * (g.d4 * s4 + g.z_s4 * s4) + g.a2 * t17 * t32 - g.a2 * qdd2 * t33;
+    let a_s4_y = g.a3 * t21 * s4
+        + qd1
+            * (qd1 * (s3 * s4 * (g.a1 + t22 + t83) + g.a3 * s4 * t85)
+                - 2.0 * g.a2 * qd2 * c2 * c4 + qd3 * c4 * t82)
+        + g.a2 * (t15 * s4 * t17 - qdd2 * s4 * t24) - qdd1 * c4 * t84 + qdd3 * s4 * t25;
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = t26 + t16 * (t24 + t25 - g.a3 * c3 * s3 - g.d4 * t20 - g.z_s4 * t20)
-        + g.a2 * t17 * (c2 * s3 - s2 * c3) - t23 * (g.z_s4 + g.d4) + g.a3 * qdd3;
+    let a_s4_z = -t21 * t25 + g.a3 * qdd3 + g.a2 * (t79 + t15 * t24)
+        + t14 * c3 * (t76 + t78 + t80 - g.a3 * s3);
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = t16
-        * (g.d4 * (t20 * s5 + c3 * s3 * c4 * c5) + g.a2 * (t34 + t35)
-            + g.a3 * (c4 * c5 - t20 * c4 * c5 + c3 * s3 * s5)
-            + g.a1 * (s3 * c4 * c5 + c3 * s5)) + 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * c5
-        + qd1 * qd3 * (2.0 * g.a3 * c3 * s4 * c5 - 2.0 * g.d4 * s3 * s4 * c5)
-        + qdd1
-            * (g.a1 * s4 * c5 + g.a2 * s2 * s4 * c5 + g.a3 * s3 * s4 * c5
-                + g.d4 * c3 * s4 * c5)
-        + g.a2 * t17 * (t34 + t35 - c2 * s3 * s5 + c2 * c3 * c4 * c5)
-        - g.a2 * qdd2
-            * (c2 * c3 * s5 + s2 * s3 * s5 + c2 * s3 * c4 * c5 - s2 * c3 * c4 * c5)
-        + t23 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5);
+    let a_s5_x = t21 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5)
+        + qd1
+            * (qd1
+                * (g.a1 * t26 + g.d4 * c3 * t26 + g.a2 * s2 * t26
+                    + g.a3 * (c4 * c5 + c3 * t86)) + 2.0 * g.a2 * qd2 * c2 * s4 * c5
+                + qd3 * s4 * c5 * t87) + g.a2 * (t15 * t89 - qdd2 * t90)
+        + qdd1 * s4 * c5 * t88;
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = t16 * (g.d4 * t37 + g.a2 * t38 + g.a3 * t39 + g.a1 * t40)
-        - 2.0 * g.a2 * qd1 * qd2 * c2 * s4 * s5
-        + qd1 * qd3 * (2.0 * g.d4 * s3 * s4 * s5 - 2.0 * g.a3 * c3 * s4 * s5)
-        - qdd1 * t45 - g.a2 * t17 * t46 - g.a2 * qdd2 * t47
-        + t23 * (g.d4 * c5 - g.a3 * c4 * s5) + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5);
+    let a_s5_y = t21 * (g.d4 * c5 - g.a3 * c4 * s5)
+        + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5)
+        + qd1
+            * (qd1 * (g.a1 * t28 + g.d4 * c3 * t28 + g.a2 * s2 * t28 + g.a3 * t91)
+                - 2.0 * g.a2 * qd2 * c2 * s4 * s5
+                + qd3 * s4 * s5 * (2.0 * g.d4 * s3 + t81))
+        + g.a2 * (-t15 * t92 - qdd2 * t93) - qdd1 * s4 * s5 * t88;
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = 2.0 * g.a2 * qd1 * qd2 * c2 * c4 + g.a2 * qdd2 * t33
-        + t16
-            * (-g.a3 * t30 - g.a1 * s3 * s4 - g.d4 * c3 * s3 * s4 - g.a2 * s2 * s3 * s4)
-        + qd1 * qd3 * (2.0 * g.a3 * c3 * c4 - 2.0 * g.d4 * s3 * c4)
-        + qdd1 * (t27 + t28 + t29 + t31) - g.a2 * t17 * t32 - g.a3 * t23 * s4
-        - g.d4 * qdd3 * s4;
+    let a_s5_z = qd1
+        * (2.0 * g.a2 * qd2 * c2 * c4
+            + qd1 * (s3 * s4 * (t76 + t78 - g.d4 * c3) - g.a3 * s4 * t85)
+            + qd3 * c4 * t87) + s4 * (-g.a3 * t21 - g.d4 * qdd3)
+        + g.a2 * (qdd2 * s4 * t24 - t15 * s4 * t17) + qdd1 * c4 * t88;
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = t16 * (t60 - g.z_s6 * t64 + t65 + t66 + t67) + t68
-        + qd1 * qd3 * (t70 + t71 - g.z_s6 * t75) + g.z_s6 * qd1 * qd4 * t79
-        - g.z_s6 * qd1 * qd5 * t80 + qdd1 * (g.z_s6 * t81 + t82 + t83 + t84 + t85) + t86
-        + t87 + t23 * (g.z_s6 * t88 + t89 + t90) - g.z_s6 * qd3 * qd4 * t91
-        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * s6 + qdd3 * (g.z_s6 * t55 + t92 + t93)
-        - g.z_s6 * t94 * c5 * s5 * c6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * s6
-        + g.z_s6 * qdd4 * s5 * s6 + g.z_s6 * qdd5 * c6;
+    let a_s6_x = qdd3 * (g.z_s6 * t33 + t45 - g.a3 * s5 * c6)
+        + g.z_s6
+            * (qd4
+                * (c5 * (-qd4 * s5 * c6 + 2.0 * qd5 * s6) + qd1 * c6 * t106
+                    - qd3 * s4 * c6 * t105) + s5 * s6 * t112 - qd1 * qd5 * s6 * t58
+                + qdd5 * c6)
+        + qd1
+            * (qd1 * (t98 - g.z_s6 * t96 + t99 + t100 + t101) + t113
+                + qd3 * (t103 + t104 - g.z_s6 * t102)) + t114
+        + qdd1 * (t42 + g.z_s6 * t107 + t108 + t109 + t110)
+        + t21 * (t43 + t44 + g.z_s6 * s5 * t111);
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = t16 * (t95 + t96 - g.z_s6 * t98 + t99 + t102) + t103
-        + qd1 * qd3 * (t104 + t105 - g.z_s6 * t107) + g.z_s6 * qd1 * qd4 * t110
-        - g.z_s6 * qd1 * qd5 * t111 + qdd1 * (t112 - g.z_s6 * t113 + t114 + t115 + t116)
-        + t117 + t118 + t23 * (g.z_s6 * t119 + t120 + t121) + g.z_s6 * qd3 * qd4 * t122
-        + 2.0 * g.z_s6 * qd3 * qd5 * s4 * s5 * c6 + qdd3 * (t123 + t124 - g.z_s6 * t59)
-        + g.z_s6 * t94 * c5 * s5 * s6 + 2.0 * g.z_s6 * qd4 * qd5 * c5 * c6
-        + g.z_s6 * qdd4 * s5 * c6 - g.z_s6 * qdd5 * s6;
+    let a_s6_y = qdd3 * (g.a3 * s5 * s6 + t50 - g.z_s6 * t37)
+        + g.z_s6
+            * (qd4
+                * (c5 * (qd4 * s5 * s6 + 2.0 * qd5 * c6) + qd1 * s6 * t125
+                    + qd3 * s4 * s6 * t105) + s5 * c6 * t112 - qd1 * qd5 * c6 * t58
+                - qdd5 * s6)
+        + qd1
+            * (qd1 * (t117 + t118 - g.z_s6 * t116 + t119 + t120) + t130
+                + qd3 * (t122 + t123 - g.z_s6 * t121)) + t131
+        + qdd1 * (t47 + t126 - g.z_s6 * t94 + t127 + t128)
+        + t21 * (t48 + t49 + g.z_s6 * s5 * t129);
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = qdd1 * t45 + t49 + t50
-        + t16 * (t125 + t126 + g.z_s6 * t130 + t131 + t132) + t133
-        + qd1 * qd3 * (t48 - g.z_s6 * t137 + t138) - g.z_s6 * qd1 * qd4 * t140
-        - 2.0 * g.z_s6 * qd1 * qd5 * c3 * s4 + t23 * (t51 + t141 - g.z_s6 * t142)
-        + 2.0 * g.z_s6 * qd3 * qd4 * s4 * c5 * s5 - 2.0 * g.z_s6 * qd3 * qd5 * c4
-        + qdd3 * (t36 + t52) + g.z_s6 * t94 * t143 - g.z_s6 * t144;
+    let a_s6_z = qdd3 * (t27 + t30) + qdd1 * s4 * s5 * t88
+        + g.z_s6
+            * (qd4 * (-qd1 * t139 + 2.0 * qd3 * s4 * c5 * s5 + qd4 * t53)
+                + qd5 * (t74 - 2.0 * qd1 * c3 * s4 - 2.0 * qd3 * c4))
+        + qd1
+            * (qd1 * (t51 + t135 + t136 + g.z_s6 * t134 + t137) + t141
+                + qd3 * (t138 - g.z_s6 * s4 * t106)) + t142
+        + t21 * (t29 + t52 - g.z_s6 * t140);
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_x = t68 + t86 + t87
-        + t16
-            * (t60 + t65 + t66 + t67 - t64 * t150
-                + g.x_ct
-                    * (-1.0 + t20 - t20 * t61 + t145 + t151 + t152 + t153 + t154 + t155
-                        + t156 + t157 + t159) - g.y_ct * t148)
-        + qd1 * qd3
-            * (t70 + t71
-                + g.y_ct
-                    * (t160 + t161 + t162 + t163 + t164 - 2.0 * s3 * c4 * s5 + t165
-                        + t166)
-                + g.x_ct
-                    * (t136 - 4.0 * c3 * t61 * c5 * c6 * s6
-                        - 2.0 * c3 * c4 * s4 * t62 * t145 - 2.0 * c3 * c4 * s4 * t145
-                        + 2.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t145
-                        + 2.0 * c3 * c5 * c6 * s6) - t75 * t150)
-        + qd1 * qd4
-            * (t79 * t150
-                + g.x_ct
-                    * (2.0 * s3 + 2.0 * s3 * t62 * t145 + 2.0 * c3 * c4 * c5 * s5 * t145
-                        - 2.0 * s3 * t145 - 2.0 * c3 * s4 * s5 * c6 * s6)
-                - g.y_ct * (t167 + t168 + t169 + t170))
-        + qd1 * qd5
-            * (g.y_ct * (2.0 * c3 * c4 * c5 + t171 - 2.0 * s3 * s5 + t172 + t173)
-                - g.x_ct
-                    * (2.0 * c3 * s4 * t145 - 2.0 * s3 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * c5 * c6 * s6) - t80 * t150)
-        + g.x_ct * qd1 * qd6 * t174
-        + qdd1 * (t82 + t83 + t84 + t85 + g.y_ct * t175 + t81 * t150)
-        + t23
-            * (t89 + t90 + t88 * t150 + g.y_ct * t149
-                + g.x_ct * (-1.0 + t61 + t158 + t176 + t177 + t178))
-        + qd3 * qd4
-            * (-t91 * t150 - g.x_ct * (t179 + t180)
-                - g.y_ct * (2.0 * c4 * s5 * t145 - 2.0 * s4 * c5 * s5 * c6 * s6))
-        + qd3 * qd5
-            * (g.y_ct * (t181 + t182 - 2.0 * s4 * c5)
-                - g.x_ct * (2.0 * c4 * t145 - 2.0 * s4 * c5 * c6 * s6)
-                + 2.0 * g.d7 * s4 * s5 * s6 + 2.0 * g.z_ct * s4 * s5 * s6)
-        - 2.0 * g.x_ct * qd3 * qd6 * s4 * s5
-        + qdd3 * (t92 + t93 + g.z_ct * t55 + g.d7 * t55 - g.y_ct * s4 * s5)
-        - t94
-            * (g.x_ct * (1.0 + t158 - t145) + g.y_ct * t183 + g.z_ct * c5 * s5 * c6
-                + g.d7 * c5 * s5 * c6)
-        + qd4 * qd5
-            * (g.y_ct * (2.0 * s5 - 2.0 * s5 * t145) + 2.0 * g.d7 * c5 * s6
-                + 2.0 * g.z_ct * c5 * s6 - 2.0 * g.x_ct * s5 * c6 * s6)
-        - 2.0 * g.x_ct * qd4 * qd6 * c5
-        + qdd4 * (g.d7 * s5 * s6 - g.y_ct * c5 + g.z_ct * s5 * s6)
-        + t144 * (g.y_ct * c6 * s6 - g.x_ct * t145) + qdd5 * (g.d7 * c6 + g.z_ct * c6)
-        - g.x_ct * t184 - g.y_ct * qdd6;
+    let a_st_x = -g.x_ct * t61 - g.y_ct * qdd6 + t114
+        + qd1
+            * (t113
+                + qd1
+                    * (t98 + t99 + t100 + t101 - t56 * t96
+                        + g.x_ct
+                            * (-1.0
+                                + c3
+                                    * (c3
+                                        * (1.0 - t39 + c6 * (c6 * t143 - 2.0 * c4 * s4 * c5 * s6))
+                                        + s3 * s5 * c6 * t144) + t55 * t132) - g.y_ct * t145)
+                + qd3
+                    * (t103 + t104
+                        + g.y_ct
+                            * (c4 * (c3 * (c5 * t146 + t147) + t149)
+                                + c5 * c6 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
+                        + g.x_ct
+                            * (2.0 * c3 * c4 * s4
+                                + c6
+                                    * (c3
+                                        * (2.0 * c5 * s6
+                                            + c4 * (s4 * c6 * (-2.0 + t95) - 4.0 * c4 * c5 * s6))
+                                        + s3 * s5 * t65)) - t56 * t102)
+                + qd4
+                    * (c6 * t56 * t106
+                        + g.x_ct
+                            * (2.0 * s3 + c6 * (c6 * t139 - 2.0 * c3 * s4 * s5 * s6))
+                        - g.y_ct * c6 * t150)
+                + qd5
+                    * (g.y_ct * (t149 + c3 * t152) - g.x_ct * c6 * t153 - s6 * t56 * t58)
+                + g.x_ct * qd6 * t58)
+        + qd3
+            * (qd3
+                * (t43 + t44 + s5 * t56 * t111 + g.y_ct * t154
+                    + g.x_ct
+                        * (-1.0 + t40 * t55
+                            + c4 * (t60 + c4 * (1.0 + t55 * (-1.0 + t62)))))
+                + qd4
+                    * (-s4 * c6 * t56 * t105 - g.x_ct * s5 * c6 * t65
+                        - g.y_ct * s5 * c6 * t66)
+                + qd5 * (s4 * s5 * s6 * t157 + g.y_ct * t156 - g.x_ct * c6 * t66)
+                - 2.0 * g.x_ct * qd6 * s4 * s5)
+        + qd4
+            * (-qd4
+                * (c5 * s5 * c6 * t56 + g.x_ct * (1.0 + t55 * t53)
+                    + g.y_ct * c6 * s6 * t132)
+                + qd5 * (s6 * (-2.0 * g.x_ct * s5 * c6 + t158) + g.y_ct * s5 * t151)
+                - 2.0 * g.x_ct * qd6 * c5)
+        + qdd1 * (t42 + g.y_ct * t59 + t108 + t109 + t110 + t56 * t107)
+        + qdd3 * (t45 + s5 * (-g.a3 * c6 - g.y_ct * s4) + t33 * t56)
+        + qdd4 * (-g.y_ct * c5 + s5 * s6 * t56) + t54 * c6 * t67 + qdd5 * c6 * t56;
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_y = t103 + t117 + t118
-        + t16
-            * (t95 + t96 + t99 + t102
-                - g.y_ct
-                    * (t20 + t62 + t127 + t128 + t129 + t145 + t151 + t152 + t153 + t154
-                        + t155 + t156 + t157 + t159) - g.x_ct * t148 - t98 * t150)
-        + qd1 * qd3
-            * (t104 + t105
-                + g.y_ct
-                    * (t134 + t135 + 2.0 * c3 * c4 * s4 * t62 * t145
-                        + 2.0 * c3 * c4 * s4 * t145 + 4.0 * c3 * t61 * c5 * c6 * s6
-                        - 2.0 * s3 * c4 * s5 * c6 * s6 - 2.0 * s3 * s4 * c5 * s5 * t145
-                        - 2.0 * c3 * c5 * c6 * s6) - t107 * t150
-                + g.x_ct
-                    * (t160 + t161 + t162 + t163 + t164 + t165 + t166 - 2.0 * c3 * c5))
-        + qd1 * qd4
-            * (t110 * t150 - g.x_ct * (t167 + t168 + t169 + t170 - 2.0 * c3 * s4 * s5)
-                + g.y_ct
-                    * (t106 + t139 + 2.0 * s3 * t145 + 2.0 * c3 * s4 * s5 * c6 * s6
-                        - 2.0 * s3 * t62 * t145 - 2.0 * c3 * c4 * c5 * s5 * t145))
-        + qd1 * qd5
-            * (g.x_ct * (t171 + t172 + t173) - t111 * t150
-                - g.y_ct
-                    * (2.0 * c3 * s4 + 2.0 * s3 * s5 * c6 * s6 - 2.0 * c3 * s4 * t145
-                        - 2.0 * c3 * c4 * c5 * c6 * s6)) + g.y_ct * qd1 * qd6 * t174
-        + qdd1 * (t112 + t114 + t115 + t116 - t113 * t150 - g.x_ct * t175)
-        + t23
-            * (t120 + t121 - g.y_ct * (1.0 + t61 * t62 + t158 + t176 + t177 + t178 - t62)
-                + t119 * t150 + g.x_ct * t149)
-        + qd3 * qd4
-            * (g.y_ct * (t179 + t180 - 2.0 * s4 * c5 * s5) + t122 * t150
-                + g.x_ct
-                    * (2.0 * c4 * s5 + 2.0 * s4 * c5 * s5 * c6 * s6
-                        - 2.0 * c4 * s5 * t145))
-        + qd3 * qd5
-            * (-g.y_ct * (2.0 * c4 + 2.0 * s4 * c5 * c6 * s6 - 2.0 * c4 * t145)
-                + g.x_ct * (t181 + t182) + 2.0 * g.d7 * s4 * s5 * c6
-                + 2.0 * g.z_ct * s4 * s5 * c6) - 2.0 * g.y_ct * qd3 * qd6 * s4 * s5
-        + qdd3 * (t123 + t124 - t59 * t150 + g.x_ct * s4 * s5)
-        - t94
-            * (g.y_ct * (t62 + t145 + t159) + g.x_ct * t183 - g.d7 * c5 * s5 * s6
-                - g.z_ct * c5 * s5 * s6)
-        + qd4 * qd5
-            * (2.0 * g.d7 * c5 * c6 - 2.0 * g.x_ct * s5 * t145 + 2.0 * g.z_ct * c5 * c6
-                + 2.0 * g.y_ct * s5 * c6 * s6) - 2.0 * g.y_ct * qd4 * qd6 * c5
-        + qdd4 * (g.x_ct * c5 + g.d7 * s5 * c6 + g.z_ct * s5 * c6)
-        + t144 * (g.x_ct * c6 * s6 + g.y_ct * (-1.0 + t145))
-        - qdd5 * (g.d7 * s6 + g.z_ct * s6) - g.y_ct * t184 + g.x_ct * qdd6;
+    let a_st_y = t54 * (g.x_ct * c6 * s6 + g.y_ct * t63) - g.y_ct * t61 + g.x_ct * qdd6
+        + t131
+        + qd1
+            * (t130
+                + qd1
+                    * (t117 + t118 + t119 + t120
+                        - g.y_ct
+                            * (t55
+                                + c3
+                                    * (c3
+                                        * (1.0
+                                            + c5
+                                                * (c5 * (-1.0 + t55 + t39 * t63) - 2.0 * c4 * s4 * c6 * s6)
+                                            + t55 * (-2.0 + t39)) + s3 * s5 * t152) + t160)
+                        - g.x_ct * t145 - t56 * t116)
+                + qd3
+                    * (t122 + t123
+                        + g.y_ct
+                            * (c5
+                                * (c3 * (c4 * (t155 + 4.0 * c4 * c6 * s6) - 2.0 * c6 * s6)
+                                    + s3 * s4 * s5 * t151)
+                                + c4 * c6 * (2.0 * c3 * s4 * c6 + t64)) - t56 * t121
+                        + g.x_ct
+                            * (c3 * (c5 * (-2.0 + t57 + c4 * t146) + t161)
+                                + s3 * s5 * c6 * t66))
+                + qd4
+                    * (s6 * t56 * t125 - g.x_ct * (-2.0 * c3 * s4 * s5 + c6 * t150)
+                        + g.y_ct
+                            * (c5 * (s3 * c5 * t151 + c3 * c4 * s5 * t151)
+                                + c6 * (2.0 * s3 * c6 + 2.0 * c3 * s4 * s5 * s6)))
+                + qd5
+                    * (g.x_ct * c6 * t162 - c6 * t56 * t58
+                        - g.y_ct
+                            * (2.0 * s3 * s5 * c6 * s6
+                                + c3 * (s4 * t151 - 2.0 * c4 * c5 * c6 * s6)))
+                + g.y_ct * qd6 * t58)
+        + qd3
+            * (qd3
+                * (t48 + t49
+                    - g.y_ct
+                        * (1.0 - t39 * t55
+                            + c5 * (t161 + c5 * (-1.0 + t55 + t39 * t159)))
+                    + s5 * t56 * t129 + g.x_ct * t154)
+                + qd4 * (g.y_ct * s5 * t156 + s4 * s6 * t56 * t105 + g.x_ct * s5 * t163)
+                + qd5 * (s4 * s5 * c6 * t157 - g.y_ct * t163 + g.x_ct * c6 * t65)
+                - 2.0 * g.y_ct * qd6 * s4 * s5)
+        + qd4
+            * (-qd4
+                * (c5 * s5 * s6 * (-g.d7 - g.z_ct) + g.y_ct * (t55 + t160)
+                    + g.x_ct * c6 * s6 * t132) + qd5 * c6 * (t158 + s5 * t164)
+                - 2.0 * g.y_ct * qd6 * c5)
+        + qdd1 * (t47 - g.x_ct * t59 + t126 + t127 + t128 - t56 * t94)
+        + qdd3 * (t50 - t37 * t56 + s5 * (g.a3 * s6 + g.x_ct * s4))
+        + qdd4 * (g.x_ct * c5 + s5 * c6 * t56) - qdd5 * s6 * t56;
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_z = t49 + t50 + t133
-        + t16 * (t125 + t126 + t131 + t132 - g.x_ct * t64 - g.y_ct * t98 + t130 * t150)
-        + qd1 * qd3
-            * (t48 + t138
-                - g.x_ct * (t72 + t73 + t74 - 2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6)
-                + g.y_ct
-                    * (2.0 * s3 * s4 * t62 * s6 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6
-                        - 2.0 * c3 * t61 * s5 * c6 + 2.0 * c3 * s5 * c6
-                        - 2.0 * s3 * s4 * s6) - t137 * t150)
-        + qd1 * qd4
-            * (g.x_ct * (t76 + t77 + 2.0 * c3 * s4 * c5 * s6) - t140 * t150
-                + g.y_ct * (t69 + t108 + t109))
-        - qd1 * qd5 * (2.0 * g.d7 * c3 * s4 + 2.0 * g.z_ct * c3 * s4)
-        + qd1 * qd6
-            * (g.x_ct
-                * (2.0 * s3 * s5 * c6 + 2.0 * c3 * s4 * s6 - 2.0 * c3 * c4 * c5 * c6)
-                + g.y_ct
-                    * (2.0 * c3 * s4 * c6 - 2.0 * s3 * s5 * s6
-                        + 2.0 * c3 * c4 * c5 * s6))
-        + qdd1 * (t41 + t42 + t43 + t44 + g.y_ct * t113 - g.x_ct * t81)
-        + t23 * (t51 + t141 + g.x_ct * t88 + g.y_ct * t119 - t142 * t150)
-        + qd3 * qd4
-            * (g.x_ct * (2.0 * s4 * t62 * c6 + 2.0 * c4 * c5 * s6)
-                - g.y_ct * (2.0 * s4 * t62 * s6 - 2.0 * c4 * c5 * c6)
-                + 2.0 * g.d7 * s4 * c5 * s5 + 2.0 * g.z_ct * s4 * c5 * s5)
-        - 2.0 * qd3 * qd5 * c4 * t150
-        + qd3 * qd6
-            * (g.x_ct * (2.0 * s4 * c5 * c6 + 2.0 * c4 * s6)
-                + g.y_ct * (2.0 * c4 * c6 - 2.0 * s4 * c5 * s6))
-        + qdd3 * (t36 + t52 + g.y_ct * t59 - g.x_ct * t55)
-        + t94 * (t143 * t150 - g.x_ct * c5 * s5 * c6 + g.y_ct * c5 * s5 * s6)
-        + qd4 * qd6 * (2.0 * g.y_ct * s5 * s6 - 2.0 * g.x_ct * s5 * c6)
-        - qdd4 * (g.y_ct * s5 * c6 + g.x_ct * s5 * s6) - t144 * t150
-        + qd5 * qd6 * (2.0 * g.y_ct * c6 + 2.0 * g.x_ct * s6)
-        + qdd5 * (g.y_ct * s6 - g.x_ct * c6);
+    let a_st_z = qdd3 * (t27 + t30 + g.y_ct * t37 - g.x_ct * t33) + qdd5 * t67 + t142
+        + qd1
+            * (t141
+                + qd1
+                    * (t51 + t135 + t136 + t137 - g.x_ct * t96 - g.y_ct * t116
+                        + t56 * t134)
+                + qd3
+                    * (t138
+                        - g.x_ct
+                            * (c3 * s5 * (c4 * t65 - 2.0 * s6) + s3 * s4 * c6 * t124)
+                        + g.y_ct
+                            * (c3 * s5 * (2.0 * c6 + c4 * t165) + s3 * s4 * s6 * t124)
+                        - s4 * t56 * t106)
+                + qd4 * (g.x_ct * c5 * t162 - t56 * t139 + g.y_ct * c5 * t153)
+                - qd5 * c3 * s4 * t157 + qd6 * (g.x_ct * t162 + g.y_ct * t153))
+        + qd3
+            * (qd3 * (t29 + t52 + g.x_ct * s5 * t111 + g.y_ct * s5 * t129 - t56 * t140)
+                + qd4 * (s4 * c5 * s5 * t157 + g.x_ct * c5 * t65 - g.y_ct * c5 * t165)
+                - 2.0 * qd5 * c4 * t56 + qd6 * (g.x_ct * t65 + g.y_ct * t66))
+        + qd4 * (qd4 * (t53 * t56 + c5 * s5 * t67) + qd6 * s5 * t164)
+        + qd5 * (-qd5 * t56 + qd6 * (2.0 * g.y_ct * c6 + 2.0 * g.x_ct * s6))
+        + qdd1 * (s4 * s5 * t88 + g.y_ct * t94 - g.x_ct * t107)
+        - qdd4 * s5 * (g.y_ct * c6 + g.x_ct * s6);
     KinematicsValues {
         omega1: [omega1_x, omega1_y, omega1_z],
         omega2: [omega2_x, omega2_y, omega2_z],

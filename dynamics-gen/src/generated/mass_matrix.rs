@@ -61,214 +61,192 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = s4 * s6;
-    let t1 = c4 * c5 * c6;
-    let t2 = c3 * c3;
-    let t3 = c4 * c5 * s6;
-    let t4 = s4 * c6;
-    let t5 = t3 + t4;
-    let t6 = c3 * c5;
-    let t7 = c4 * c4;
-    let t8 = c5 * c5;
-    let t9 = c6 * c6;
-    let t10 = -t8 * t9;
-    let t11 = 2.0 * t8 * c6 * s6;
-    let t12 = -2.0 * c6 * s6;
-    let t13 = s5 * s5;
-    let t14 = s2 * s3 * s4 * s6;
-    let t15 = -s2 * c3 * s5 * c6;
-    let t16 = -s2 * s3 * c4 * c5 * c6;
-    let t17 = s2 * c3 * s5 * s6;
-    let t18 = s2 * s3 * c4 * c5 * s6;
-    let t19 = s2 * s3 * s4 * c6;
-    let t20 = s2 * c3 * c5;
-    let t21 = -s2 * s3 * c4 * s5;
-    let t22 = c3 * s4 * c6;
-    let t23 = -s3 * c4 * c5 * c6;
-    let t24 = s3 * s4 * c6;
-    let t25 = c3 * s5 * s6;
-    let t26 = s3 * c4 * c5 * s6;
-    let t27 = -c3 * c4 * s6;
-    let t28 = c3 * s4 * c5 * c6;
-    let t29 = c3 * s4 * c5 * s6;
-    let t30 = -s3 * s4 * s6;
-    let t31 = s3 * c4 * s6 + s3 * s4 * c5 * c6;
-    let t32 = s3 * c4 * c6 - s3 * s4 * c5 * s6;
-    let t33 = c3 * c4 * c5 * s6;
-    let t34 = s3 * c5 + c3 * c4 * s5;
-    let t35 = c4 * c6 - s4 * c5 * s6;
-    let t36 = s4 * c5 * c6 + c4 * s6;
-    let t37 = s2 * c3 - c2 * s3;
-    let t38 = t0 - c4 * c5 * c6;
+    let t0 = c4 * c5 * c6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5 * s6;
+    let t3 = t2 + s4 * c6;
+    let t4 = c3 * c5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = -t6;
+    let t8 = 2.0 * t6;
+    let t9 = c3 * s5;
+    let t10 = s3 * c4 * s5;
+    let t11 = t4 - s3 * c4 * s5;
+    let t12 = s3 * c5;
+    let t13 = -c3 * s5;
+    let t14 = t0 - s4 * s6;
+    let t15 = -c3 * c4 * s5;
+    let t16 = t12 + c3 * c4 * s5;
+    let t17 = c4 * c6 - s4 * c5 * s6;
+    let t18 = s4 * c5 * c6 + c4 * s6;
+    let t19 = c2 * c3 + s2 * s3;
+    let t20 = s2 * c3 - c2 * s3;
+    let t21 = -s3;
+    let t22 = s4 * s6 - c4 * c5 * c6;
+    let t23 = s4 * c5 * s6 - c4 * c6;
+    let t24 = p.p11 * c6;
+    let t25 = -p.p33 * s5;
+    let t26 = p.p15 * s6;
+    let t27 = 1.0 - t1;
+    let t28 = -2.0 * s3 * c5;
+    let t29 = -c3 * s4 * s5 * c6;
+    let t30 = 1.0 + t6;
+    let t31 = 2.0 * s3 * s5 - 2.0 * c3 * c4 * c5;
+    let t32 = -2.0 * t6;
+    let t33 = c3 * c4 * c5 - s3 * s5;
+    let t34 = -c3 * s4 * s5 * s6;
+    let t35 = t13 - s3 * c4 * c5;
+    let t36 = s3 * s4 * s6 + c6 * t35;
+    let t37 = t9 + s3 * c4 * c5;
+    let t38 = s3 * s4 * c6 + s6 * t37;
+    let t39 = 2.0 * c3 * c4 * s5;
+    let t40 = -s3 * c5;
+    let t41 = -2.0 * c3 * c4 * s5;
+    let t42 = t9 + c4 * (t40 + t41);
+    let t43 = -1.0 + t7;
+    let t44 = s3 * s5 - c3 * c4 * c5;
+    let t45 = -1.0 + t8;
+    let t46 = t15 + t40;
+    let t47 = p.p32 + p.p25 * c3 + p.p7 * s3 + p.p18 * s2;
+    let t48 = t25 - p.p41 * c5 - p.p43;
+    let t49 = s2 * t44 + c2 * t37;
+    let t50 = -p.p13 * c5;
+    let t51 = -p.p41;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
-    let m11 = p.p4 + p.p1 * c2 * c2 + p.p3 * c2
+    let m11 = p.p4 + p.p31 * s3 + 2.0 * p.p32 * t11
+        + c3
+            * (p.p29 + c4 * (c3 * (-p.p34 * c4 - 2.0 * p.p42 * s4) - 2.0 * p.p48 * s3)
+                + s3 * (2.0 * p.p27 + 2.0 * p.p43 * s4) + 2.0 * p.p20 * s2 + p.p30 * c3)
+        + s2 * (p.p28 + 2.0 * p.p19 * s3 - 2.0 * p.p49 * c2) + c2 * (p.p3 + p.p1 * c2)
         + p.p5
-            * (2.0 * s4 * s6 - 2.0 * c4 * c5 * c6 + 2.0 * t2 * c4 * c5 * c6
-                - 2.0 * t2 * s4 * s6 - 2.0 * c3 * s3 * s5 * c6)
-        + 2.0 * p.p6 * (t3 + t4 - t2 * c4 * c5 * s6 - t2 * s4 * c6 + c3 * s3 * s5 * s6)
-        + 2.0 * p.p7 * (t2 * c4 * s5 + c3 * s3 * c5 - c4 * s5)
+            * (c6 * (c4 * c5 * (-2.0 + 2.0 * t1) - 2.0 * c3 * s3 * s5)
+                + s4 * s6 * (2.0 - 2.0 * t1))
+        + 2.0 * p.p6 * (s6 * (c3 * s3 * s5 + c4 * c5 * t27) + s4 * c6 * t27)
+        + 2.0 * p.p7 * (c3 * s3 * c5 + c4 * s5 * (-1.0 + t1))
         + 2.0 * p.p11
-            * (c3 * s3 * c4 * s6 + c5 * s5 * s6 - t2 * c4 * s4 * s5 * c6
-                - t2 * c5 * s5 * s6 - t2 * t7 * c5 * s5 * s6
-                - 2.0 * c3 * s3 * c4 * t8 * s6 - c3 * s3 * s4 * c5 * c6)
-        + p.p12
-            * (t9 + t2 * t7 * t8 * t9 + t10 - 2.0 * t2 * t9 + t2 * t8 * t9 + t2 * t7 * t9
-                - 2.0 * c3 * s3 * c4 * c5 * s5 * t9 + 2.0 * c3 * s3 * s4 * s5 * c6 * s6
-                - 2.0 * t2 * c4 * s4 * c5 * c6 * s6)
-        + p.p13 * (t2 * t7 * t8 + t2 * t8 - t8 - 2.0 * c3 * s3 * c4 * c5 * s5)
-        + p.p14
-            * (t11 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t12
-                - 2.0 * t2 * t7 * t8 * c6 * s6 - 2.0 * t2 * t7 * c6 * s6
-                - 2.0 * t2 * t8 * c6 * s6 - 4.0 * t2 * c4 * s4 * c5 * t9
-                + 4.0 * c3 * s3 * s4 * s5 * t9 + 4.0 * t2 * c6 * s6)
+            * (c5 * s5 * s6
+                + c3
+                    * (c4 * (s6 * (s3 + c5 * (t15 + t28)) + t29)
+                        + c5 * (-c3 * s5 * s6 - s3 * s4 * c6)))
+        + p.p12 * c6
+            * (c6
+                * (1.0 + t7
+                    + c3 * (c3 * (-2.0 + t6 + t5 * t30) - 2.0 * s3 * c4 * c5 * s5))
+                + c3 * s4 * s6 * t31)
+        + p.p13 * c5 * (c5 * (-1.0 + t1 * (1.0 + t5)) - 2.0 * c3 * s3 * c4 * s5)
+        + p.p14 * c6
+            * (s6
+                * (-2.0 + t8
+                    + c3
+                        * (c3 * (4.0 + t32 + t5 * (-2.0 + t32))
+                            + 4.0 * s3 * c4 * c5 * s5))
+                + c3 * s4 * c6 * (-4.0 * c3 * c4 * c5 + 4.0 * s3 * s5))
         + 2.0 * p.p15
-            * (t2 * t7 * c5 * s5 * c6 + t2 * c5 * s5 * c6 - c5 * s5 * c6
-                - c3 * s3 * s4 * c5 * s6 - t2 * c4 * s4 * s5 * s6
-                + c3 * s3 * c4 * t8 * c6 - c3 * s3 * c4 * t13 * c6)
-        + 2.0 * p.p16 * (t14 + t15 + t16) + 2.0 * p.p17 * (t17 + t18 + t19)
-        + 2.0 * p.p18 * (t20 + t21) + 2.0 * p.p19 * s2 * s3 + 2.0 * p.p20 * s2 * c3
-        + 2.0 * p.p21 * (-t2 * s5 * c6 + c3 * s3 * s4 * s6 - c3 * s3 * c4 * c5 * c6)
-        + 2.0 * p.p22 * (c3 * s3 * c4 * c5 * s6 + t2 * s5 * s6 + c3 * s3 * s4 * c6)
-        + 2.0 * p.p23 * (s3 * s4 * s6 - c3 * s5 * c6 + t23)
-        + 2.0 * p.p24 * (t24 + t25 + t26) + 2.0 * p.p25 * (t2 * c5 - c3 * s3 * c4 * s5)
-        + 2.0 * p.p27 * c3 * s3 + p.p28 * s2 + p.p29 * c3 + p.p30 * t2 + p.p31 * s3
-        + 2.0 * p.p32 * (t6 - s3 * c4 * s5)
-        - 2.0 * p.p33 * (t2 * c4 * s4 * c5 - c3 * s3 * s4 * s5) - p.p34 * t2 * t7
-        + p.p40
-            * (2.0 * c5 * s5 - 2.0 * t2 * c5 * s5 - 2.0 * t2 * t7 * c5 * s5
-                - 4.0 * c3 * s3 * c4 * t8)
-        + 2.0 * p.p41 * (c3 * s3 * s4 * c5 + t2 * c4 * s4 * s5)
-        - 2.0 * p.p42 * t2 * c4 * s4 + 2.0 * p.p43 * c3 * s3 * s4
-        - 2.0 * p.p48 * c3 * s3 * c4 - 2.0 * p.p49 * c2 * s2;
+            * (-c5 * s5 * c6
+                + c3
+                    * (c4 * (c6 * (s3 * t6 + s5 * t33) + t34)
+                        + c5 * (c3 * s5 * c6 - s3 * s4 * s6))) + 2.0 * p.p16 * s2 * t36
+        + 2.0 * p.p17 * s2 * t38 + 2.0 * p.p18 * s2 * t11 + 2.0 * p.p21 * c3 * t36
+        + 2.0 * p.p22 * c3 * t38 + 2.0 * p.p23 * t36 + 2.0 * p.p24 * t38
+        + 2.0 * p.p25 * c3 * t11 - 2.0 * p.p33 * c3 * s4 * t33
+        + p.p40 * c5 * (s5 * (2.0 + t1 * (-2.0 - 2.0 * t5)) - 4.0 * c3 * s3 * c4 * c5)
+        + 2.0 * p.p41 * c3 * s4 * t16;
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = p.p45 * c2 - p.p46 * s2 - p.p16 * (c2 * c4 * s6 + c2 * s4 * c5 * c6)
-        - p.p17 * (c2 * c4 * c6 - c2 * s4 * c5 * s6) - p.p18 * c2 * s4 * s5;
+    let m12 = -p.p46 * s2 + c2 * (p.p45 - p.p18 * s4 * s5) - p.p16 * c2 * t18
+        - p.p17 * c2 * t17;
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
-    let m13 = p.p5 * (-c3 * s4 * c5 * c6 + t27) - p.p7 * c3 * s4 * s5
-        + p.p6 * (t29 - c3 * c4 * c6)
-        + p.p11
-            * (c3 * s5 * c6 + t23 + 2.0 * s3 * s4 * t8 * s6 - 2.0 * c3 * t7 * s5 * c6
-                + t30 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6)
-        + p.p12
-            * (c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t7 * c5 * c6 * s6
-                - c3 * c4 * s4 * t9 + s3 * s4 * c5 * s5 * t9 - c3 * c4 * s4 * t8 * t9)
-        + p.p13 * (s3 * s4 * c5 * s5 - c3 * c4 * s4 * t8)
-        + p.p14
-            * (2.0 * c3 * c5 * t9 - 4.0 * c3 * t7 * c5 * t9 + 2.0 * s3 * c4 * s5 * t9
-                - 2.0 * s3 * s4 * c5 * s5 * c6 * s6 + 2.0 * c3 * c4 * s4 * t8 * c6 * s6
-                + 2.0 * c3 * c4 * s4 * c6 * s6)
-        + p.p15
-            * (t24 + t25 - 2.0 * c3 * t7 * s5 * s6 - 2.0 * s3 * s4 * t8 * c6
-                - s3 * c4 * c5 * s6 - 2.0 * c3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t31
-        + p.p22 * t32 + p.p25 * s3 * s4 * s5 + p.p33 * (t6 + s3 * c4 * s5)
-        + p.p34 * c3 * c4 * s4 + 2.0 * p.p40 * (s3 * s4 * t8 + c3 * c4 * s4 * c5 * s5)
-        + p.p41 * (s3 * c4 * c5 - c3 * s5 + 2.0 * c3 * t7 * s5) + p.p50 * c3 - p.p44 * s3
-        - 2.0 * p.p42 * c3 * t7 + p.p43 * s3 * c4 + p.p48 * s3 * s4
-        - 2.0 * p.p33 * c3 * t7 * c5;
+    let m13 = p.p33 * (t4 + t10)
+        + c3
+            * (p.p50 + c4 * (c4 * (-2.0 * p.p42 - 2.0 * p.p33 * c5) + p.p34 * s4)
+                - p.p7 * s4 * s5) + s3 * (p.p43 * c4 + s4 * (p.p48 + p.p25 * s5) - p.p44)
+        + p.p5 * c3 * (-s4 * c5 * c6 - c4 * s6) + p.p6 * c3 * t23
+        + p.p11 * (s4 * s6 * (t21 + c5 * (2.0 * s3 * c5 + t39)) + c6 * t42)
+        + p.p12 * c6
+            * (c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t43 - 2.0 * c4 * c5 * s6))
+                + c5 * (c3 * s6 + s3 * s4 * s5 * c6)) + p.p13 * s4 * c5 * t44
+        + p.p14 * c6
+            * (c4
+                * (c3 * (s4 * s6 * (2.0 + t8) - 4.0 * c4 * c5 * c6) + 2.0 * s3 * s5 * c6)
+                + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
+        + p.p15 * (s4 * c6 * (s3 + c5 * (t28 + t41)) + s6 * t42) + p.p21 * s3 * t18
+        + p.p22 * s3 * t17 + 2.0 * p.p40 * s4 * c5 * t16
+        + p.p41 * (t13 + c4 * (t12 + t39));
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
-    let m14 = p.p5 * (s3 * c4 * c5 * c6 + t30) - p.p6 * (t24 + t26) + p.p7 * s3 * c4 * s5
-        + p.p11 * (t27 + t28 - 2.0 * s3 * c5 * s5 * s6 + 2.0 * c3 * c4 * t8 * s6)
-        + p.p12
-            * (c3 * c4 * c5 * s5 * t9 - s3 * t9 + s3 * t8 * t9 - c3 * s4 * s5 * c6 * s6)
-        + p.p13 * (s3 * t8 + c3 * c4 * c5 * s5)
-        + 2.0 * p.p14
-            * (s3 * c6 * s6 - c3 * s4 * s5 * t9 - s3 * t8 * c6 * s6
-                - c3 * c4 * c5 * s5 * c6 * s6)
+    let m14 = p.p23 * t14 - p.p24 * t3 - p.p35 * s3 + c4 * (p.p48 * c3 + s5 * t47)
+        + c3 * s4 * t48 + p.p5 * s3 * t14 - p.p6 * s3 * t3
+        + p.p11 * (c3 * s4 * c5 * c6 + s6 * (c3 * c4 * t45 - 2.0 * s3 * c5 * s5))
+        + p.p12 * c6 * (t34 + c6 * (t21 + c5 * t16)) + p.p13 * c5 * t16
+        + 2.0 * p.p14 * c6 * (t29 + s6 * (s3 + c5 * t46))
         + p.p15
-            * (t29 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t8 * c6 + c3 * c4 * t13 * c6)
-        + p.p18 * s2 * c4 * s5 + p.p16 * (s2 * c4 * c5 * c6 - s2 * s4 * s6)
-        - p.p17 * (s2 * c4 * c5 * s6 + s2 * s4 * c6)
-        + p.p21 * (c3 * c4 * c5 * c6 - c3 * s4 * s6) - p.p22 * (t22 + t33)
-        + p.p23 * (t1 - s4 * s6) - p.p24 * t5 + p.p25 * c3 * c4 * s5 + p.p32 * c4 * s5
-        - p.p33 * c3 * s4 * s5 + p.p48 * c3 * c4 - p.p35 * s3
-        + 2.0 * p.p40 * (c3 * c4 * t8 - s3 * c5 * s5) - p.p41 * c3 * s4 * c5
-        - p.p43 * c3 * s4;
+            * (c3 * s4 * c5 * s6 + c6 * (2.0 * s3 * c5 * s5 + c3 * c4 * (t7 + s5 * s5)))
+        + p.p16 * s2 * t14 - p.p17 * s2 * t3 + p.p21 * c3 * t14 - p.p22 * c3 * t3
+        + 2.0 * p.p40 * c5 * t33;
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
-    let m15 = p.p6 * s3 * s4 * s5 * s6 - p.p5 * s3 * s4 * s5 * c6 + p.p7 * s3 * s4 * c5
-        - p.p11 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
-        + p.p12 * (s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6 - c3 * s4 * t9)
-        + p.p14
-            * (2.0 * s3 * s5 * t9 + 2.0 * c3 * s4 * c6 * s6 - 2.0 * c3 * c4 * c5 * t9)
-        + p.p15 * (-c3 * c4 * s5 * s6 - s3 * c5 * s6) + p.p18 * s2 * s4 * c5
-        - p.p21 * c3 * s4 * s5 * c6 - p.p16 * s2 * s4 * s5 * c6
-        + p.p17 * s2 * s4 * s5 * s6 + p.p22 * c3 * s4 * s5 * s6 - p.p23 * s4 * s5 * c6
-        + p.p24 * s4 * s5 * s6 + p.p25 * c3 * s4 * c5 + p.p32 * s4 * c5 + p.p33 * s3 * s5
-        - p.p33 * c3 * c4 * c5 + p.p36 * c3 * s4 + p.p41 * t34;
+    let m15 = p.p41 * t16
+        + s4
+            * (p.p36 * c3
+                + s5
+                    * (s6 * (p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3)
+                        + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23))
+                + c5 * t47) + p.p33 * t44 - p.p11 * c6 * t16
+        + p.p12 * c6 * (s6 * t44 - c3 * s4 * c6)
+        + p.p14 * c6 * (c6 * t31 + 2.0 * c3 * s4 * s6) + p.p15 * s6 * t46;
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
-    let m16 = p.p5 * t32 - p.p6 * t31 + p.p11 * (t22 + t33 - s3 * s5 * s6)
-        + p.p15 * (c3 * s4 * s6 + s3 * s5 * c6 - c3 * c4 * c5 * c6)
-        + p.p16 * (s2 * c4 * c6 - s2 * s4 * c5 * s6)
-        - p.p17 * (s2 * c4 * s6 + s2 * s4 * c5 * c6)
-        + p.p21 * (c3 * c4 * c6 - c3 * s4 * c5 * s6) - p.p22 * (c3 * c4 * s6 + t28)
-        + p.p23 * t35 - p.p24 * t36 - p.p37 * t34;
+    let m16 = p.p23 * t17 - p.p24 * t18 - p.p37 * t16 + p.p5 * s3 * t17 - p.p6 * s3 * t18
+        + p.p11 * (c3 * s4 * c6 + s6 * t33) + p.p15 * (c3 * s4 * s6 + c6 * t44)
+        + p.p16 * s2 * t17 - p.p17 * s2 * t18 + p.p21 * c3 * t17 - p.p22 * c3 * t18;
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
     let m22 = p.p51;
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
-    let m23 = p.p16
-        * (t14 + t15 + t16 + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6
-            + c2 * c3 * s4 * s6)
-        + p.p17
-            * (t17 + t18 + t19 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
-                + c2 * c3 * s4 * c6)
-        + p.p18 * (t20 + t21 - c2 * s3 * c5 - c2 * c3 * c4 * s5)
-        + p.p19 * (c2 * c3 + s2 * s3) + p.p20 * t37;
+    let m23 = p.p19 * t19 + p.p20 * t20
+        + p.p16 * (c6 * (s2 * t35 + c2 * t44) + s4 * s6 * t19)
+        + p.p17 * (s6 * (s2 * t37 + c2 * t33) + s4 * c6 * t19)
+        + p.p18 * (s2 * t11 + c2 * t46);
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
-    let m24 = p.p17 * (s4 * c5 * s6 * t37 - c4 * c6 * t37)
-        - p.p16 * (c4 * s6 * t37 + s4 * c5 * c6 * t37) - p.p38 * s4 * s5 * t37;
+    let m24 = -p.p38 * s4 * s5 * t20 + p.p17 * t20 * t23 - p.p16 * t18 * t20;
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
-    let m25 = p.p16
-        * (c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
-            - s2 * s3 * c5 * c6)
-        + p.p17
-            * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-                + s2 * c3 * c4 * s5 * s6)
-        + p.p18 * (s2 * c3 * c4 * c5 - c2 * c3 * s5 - c2 * s3 * c4 * c5 - s2 * s3 * s5);
+    let m25 = p.p16 * c6 * (s2 * t46 + c2 * (t10 - c3 * c5))
+        + p.p17 * s6 * (s2 * t16 + c2 * t11) + p.p18 * (s2 * t33 + c2 * t35);
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
-    let m26 = p.p16
-        * (c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
-            + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6 - s2 * c3 * c4 * c5 * s6)
-        + p.p17
-            * (c2 * s3 * c4 * c5 * c6 + c2 * c3 * s5 * c6 - c2 * s3 * s4 * s6
-                + s2 * c3 * s4 * s6 + s2 * s3 * s5 * c6 - s2 * c3 * c4 * c5 * c6);
+    let m26 = p.p16 * (s6 * t49 + s4 * c6 * (c2 * s3 - s2 * c3))
+        + p.p17 * (c6 * t49 + s4 * s6 * t20);
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
-    let m33 = p.p47 + 2.0 * p.p5 * t38 + 2.0 * p.p6 * t5 - 2.0 * p.p7 * c4 * s5
-        + 2.0 * p.p11 * (t7 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
-        + p.p12 * (t8 * t9 + 2.0 * c4 * s4 * c5 * c6 * s6 - t7 * t8 * t9 - t7 * t9)
-        + p.p34 * t7 + p.p13 * (t8 - t7 * t8)
-        + 2.0 * p.p14
-            * (t7 * t8 * c6 * s6 + t7 * c6 * s6 - t8 * c6 * s6 + 2.0 * c4 * s4 * c5 * t9)
-        + 2.0 * p.p15 * (c5 * s5 * c6 + c4 * s4 * s5 * s6 - t7 * c5 * s5 * c6)
-        - 2.0 * p.p21 * s5 * c6 + 2.0 * p.p22 * s5 * s6 + 2.0 * p.p25 * c5
-        + 2.0 * p.p33 * c4 * s4 * c5 + 2.0 * p.p40 * (t7 * c5 * s5 - c5 * s5)
-        - 2.0 * p.p41 * c4 * s4 * s5 + 2.0 * p.p42 * c4 * s4;
+    let m33 = p.p47 + 2.0 * p.p5 * t22 + 2.0 * p.p6 * t3 + 2.0 * p.p25 * c5
+        + c4
+            * (p.p34 * c4 + s4 * (2.0 * p.p42 + 2.0 * p.p33 * c5 - 2.0 * p.p41 * s5)
+                - 2.0 * p.p7 * s5) + s5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
+        + 2.0 * p.p11 * s5 * (c4 * t3 - c5 * s6)
+        + p.p12 * c6 * (t6 * c6 + c4 * (c4 * c6 * t43 + 2.0 * s4 * c5 * s6))
+        + p.p13 * t6 * (1.0 - t5)
+        + 2.0 * p.p14 * c6 * (c4 * (c4 * s6 * t30 + 2.0 * s4 * c5 * c6) - t6 * s6)
+        + 2.0 * p.p15 * s5 * (c5 * c6 + c4 * t22) + 2.0 * p.p40 * c5 * s5 * (-1.0 + t5);
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
-    let m34 = p.p11 * (t0 + t1 - 2.0 * s4 * t8 * s6)
-        - p.p12 * (c4 * s5 * c6 * s6 + s4 * c5 * s5 * t9) - p.p13 * s4 * c5 * s5
-        + 2.0 * p.p14 * (s4 * c5 * s5 * c6 * s6 - c4 * s5 * t9)
-        + p.p15 * (t3 - s4 * c6 + 2.0 * s4 * t8 * c6) - p.p21 * t36
-        + p.p22 * (s4 * c5 * s6 - c4 * c6) - p.p25 * s4 * s5 - p.p33 * c4 * s5
-        - 2.0 * p.p40 * s4 * t8 - p.p41 * c4 * c5 - p.p43 * c4 - p.p48 * s4;
+    let m34 = -p.p21 * t18 + p.p22 * t23
+        + s4 * (s5 * (t50 - p.p25) - 2.0 * p.p40 * t6 - p.p48) + c4 * t48
+        + p.p11 * (t0 + s4 * s6 * (1.0 + t32)) - p.p12 * s5 * c6 * t18
+        + 2.0 * p.p14 * s5 * c6 * t23 + p.p15 * (t2 + s4 * c6 * t45);
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
-    let m35 = -p.p5 * c5 * c6 + p.p6 * c5 * s6 - p.p7 * s5 + p.p11 * s4 * s5 * c6
-        + p.p12 * (s4 * c5 * c6 * s6 - c4 * t9)
-        + 2.0 * p.p14 * (s4 * c5 * t9 + c4 * c6 * s6) + p.p15 * s4 * s5 * s6
-        - p.p21 * c4 * s5 * c6 + p.p22 * c4 * s5 * s6 + p.p25 * c4 * c5 + p.p33 * s4 * c5
-        + p.p36 * c4 - p.p41 * s4 * s5;
+    let m35 = p.p36 * c4
+        + s5 * (s4 * (t24 + t26 + t51) + c4 * (p.p22 * s6 - p.p21 * c6) - p.p7)
+        + c5 * (p.p25 * c4 - p.p5 * c6 + p.p6 * s6 + p.p33 * s4) + p.p12 * c6 * t23
+        + 2.0 * p.p14 * c6 * t18;
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
-    let m36 = p.p5 * s5 * s6 + p.p6 * s5 * c6 + p.p11 * t35 + p.p15 * t36 - p.p21 * t5
-        + p.p22 * t38 + p.p37 * s4 * s5;
+    let m36 = p.p11 * t17 + p.p15 * t18 - p.p21 * t3 + p.p22 * t22
+        + s5 * (p.p6 * c6 + p.p37 * s4 + p.p5 * s6);
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p.p35 + 2.0 * p.p11 * c5 * s5 * s6 + p.p12 * (t9 + t10) - p.p13 * t8
-        + p.p14 * (t11 + t12) - 2.0 * p.p15 * c5 * s5 * c6 + 2.0 * p.p40 * c5 * s5;
+    let m44 = p.p35
+        + c5 * (t50 + s5 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6))
+        + p.p12 * c6 * c6 * (1.0 + t7) + p.p14 * c6 * s6 * (-2.0 + t8);
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = p.p11 * c5 * c6 - p.p12 * s5 * c6 * s6 - 2.0 * p.p14 * s5 * t9
-        + p.p15 * c5 * s6 - p.p33 * s5 - p.p41 * c5;
+    let m45 = t25 + c6 * (p.p11 * c5 + s5 * (-p.p12 * s6 - 2.0 * p.p14 * c6))
+        + c5 * (t26 + t51);
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = p.p11 * s5 * s6 - p.p15 * s5 * c6 + p.p37 * c5;
+    let m46 = p.p37 * c5 + s5 * (p.p11 * s6 - p.p15 * c6);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = p.p36 + 2.0 * p.p14 * c6 * s6 - p.p12 * t9;
+    let m55 = p.p36 + c6 * (2.0 * p.p14 * s6 - p.p12 * c6);
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = p.p11 * c6 + p.p15 * s6;
+    let m56 = t24 + t26;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p.p37;
     MassMatrixUpper {

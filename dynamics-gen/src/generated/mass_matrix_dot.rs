@@ -17,779 +17,612 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5 * c6;
-    let t1 = c3 * c3;
-    let t2 = t1 * s4 * s6;
-    let t3 = s4 * c6;
-    let t4 = c4 * c5 * s6 + t3;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = c3 * c5 * c6;
-    let t8 = c6 * c6;
-    let t9 = 2.0 * t6 * c6 * s6;
-    let t10 = s6 * s6;
-    let t11 = -2.0 * c6 * s6;
-    let t12 = c3 * s3 * c4 * c6;
-    let t13 = s5 * s5;
-    let t14 = s2 * c3 * s5 * c6;
-    let t15 = s2 * s3 * c4 * c5 * c6;
-    let t16 = s2 * c3 * s5 * s6;
-    let t17 = s2 * s3 * c4 * c5 * s6;
-    let t18 = s2 * s3 * s4 * c6;
-    let t19 = c3 * s4 * s6;
-    let t20 = c3 * c4 * c5;
-    let t21 = c3 * c4 * c5 * c6;
-    let t22 = t1 * s5 * s6;
-    let t23 = c3 * s4 * c6;
-    let t24 = c3 * s5 * c6;
-    let t25 = s3 * c4 * c5 * c6;
-    let t26 = -s3 * c4 * c5 * c6;
-    let t27 = s3 * c4 * c5 * s6;
-    let t28 = s3 * s3;
-    let t29 = -s3 * c4 * s5;
-    let t30 = c3 * c5 + t29;
-    let t31 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
-    let t32 = c3 * s4 * c5 * c6;
-    let t33 = c4 * c6;
-    let t34 = -c3 * c4 * c6;
-    let t35 = -s3 * s4 * s6;
-    let t36 = s3 * c4 * c6;
-    let t37 = s3 * c4 * s5 * c6;
-    let t38 = -s3 * c4 * c5 * s6;
-    let t39 = s3 * c4 * s6;
-    let t40 = s3 * s4 * c5 * c6;
-    let t41 = t39 + t40;
-    let t42 = s3 * s4 * c5 * s6;
-    let t43 = -s3 * s4 * c5 * s6;
-    let t44 = t36 + t43;
-    let t45 = -c3 * s5;
-    let t46 = t25 + t35;
-    let t47 = -c3 * s4 * s6;
-    let t48 = t21 + t47;
-    let t49 = c3 * c4 * c5 * s6;
-    let t50 = t23 + t49;
-    let t51 = -s4 * s6;
-    let t52 = t0 + t51;
-    let t53 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
-    let t54 = -s3 * s5 * s6;
-    let t55 = t23 + t49 + t54;
-    let t56 = -c3 * c4 * c5 * c6;
-    let t57 = -c3 * s4 * c5 * s6;
-    let t58 = c3 * c4 * c6 + t57;
-    let t59 = c3 * c4 * s6 + t32;
-    let t60 = -s4 * c5 * s6;
-    let t61 = t33 + t60;
-    let t62 = c4 * s6;
-    let t63 = s4 * c5 * c6 + t62;
-    let t64 = c2 * c3 + s2 * s3;
-    let t65 = s2 * c3 - c2 * s3;
-    let t66 = c2 * c3 * c5;
-    let t67 = c2 * s3 * c4 * c5 * s6;
-    let t68 = c2 * s3 * s4 * c6;
-    let t69 = s2 * c3 * s4 * c6;
-    let t70 = c2 * c3 * s5 * s6;
-    let t71 = s2 * c3 * c4 * c5 * s6;
-    let t72 = c2 * s3 * c4 * c5 * c6;
-    let t73 = c2 * c3 * s5 * c6;
-    let t74 = c2 * s3 * s4 * s6;
-    let t75 = s2 * c3 * s4 * s6;
-    let t76 = s2 * s3 * s5 * c6;
-    let t77 = -s2 * c3 * c4 * c5 * c6;
-    let t78 = s4 * s4;
-    let t79 = -c2 * c3 * s5 * c6;
-    let t80 = -c2 * s3 * c4 * c5 * c6;
-    let t81 = -c2 * s3 * c4 * s5;
-    let t82 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
-    let t83 = p.p16 * t82;
-    let t84 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
-    let t85 = s2 * s3 * c4 * s5 * c6;
-    let t86 = s2 * c3 * c5 * s6;
-    let t87 = -s2 * s3 * s5 * s6;
-    let t88 = -s2 * s3 * c5;
-    let t89 = -s2 * c3 * c4 * s5;
-    let t90 = -t1 * c4 * c5 * c6;
-    let t91 = -s3 * c5;
-    let t92 = -t1 * s4 * s5;
-    let t93 = -s3 * s5 * c6;
-    let t94 = c3 * c4 * s5 * c6 * s6;
-    let t95 = 2.0 * c3 * c4 * s5 * t8;
-    let t96 = -c3 * c4 * c5 * s6;
-    let t97 = -s3 * s4 * c5 * c6;
-    let t98 = -s3 * s4 * c6;
-    let t99 = t38 + t98;
-    let t100 = s3 * c4 * c5 * c6 * s6;
-    let t101 = 2.0 * s3 * c4 * c5 * t8;
-    let t102 = s3 * c4 * s5 * s6;
-    let t103 = c3 * c5 * s6;
-    let t104 = -c3 * s5 * s6;
-    let t105 = t24 + t25 + t35;
-    let t106 = -s3 * c4 * s6;
-    let t107 = t97 + t106;
-    let t108 = p.p16 * (t72 + t73 - c2 * s3 * s4 * s6 + t75 + t76 + t77);
-    let t109 = -c2 * c3 * s5 * s6;
-    let t110 = -c2 * s3 * c4 * c5 * s6;
-    let t111 = p.p17 * (t69 + t71 + t87 + t109 + t110 - c2 * s3 * s4 * c6);
-    let t112 = p.p18 * (c2 * s3 * c4 * s5 + t88 + t89 - c2 * c3 * c5);
-    let t113 = -s2 * s3 - c2 * c3;
-    let t114 = -s2 * c3 * c5 * c6;
-    let t115 = -s2 * s3 * c4 * s5 * s6;
-    let t116 = -s2 * s3 * c4 * c5;
-    let t117 = -s2 * c3 * s5;
-    let t118 = p.p16 * (t85 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6 + t114)
-        + p.p17 * (t86 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6 + t115)
-        + p.p18 * (c2 * s3 * s5 + t116 - c2 * c3 * c4 * c5 + t117);
-    let t119 = -s2 * s3 * s4 * s6;
-    let t120 = p.p16
-        * (t16 + t17 + t18 - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6
-            + c2 * c3 * s4 * c6)
-        + p.p17
-            * (t14 + t15 + c2 * c3 * c4 * c5 * c6 - c2 * s3 * s5 * c6 - c2 * c3 * s4 * s6
-                + t119);
-    let t121 = -c3 * s3 * s4 * s6;
-    let t122 = s2 * s3 * c4 * s6;
-    let t123 = s2 * s3 * s4 * c5 * c6;
-    let t124 = -s2 * s3 * s4 * c5 * s6;
-    let t125 = s2 * s3 * c4 * c6;
-    let t126 = p.p5 * t107;
-    let t127 = -p.p6 * t44;
-    let t128 = -p.p7 * s3 * s4 * s5;
-    let t129 = -p.p18 * s2 * s4 * s5;
-    let t130 = -p.p17 * (s2 * c4 * c6 - s2 * s4 * c5 * s6);
-    let t131 = p.p21 * (-c3 * s4 * c5 * c6 - c3 * c4 * s6);
-    let t132 = -p.p22 * t58;
-    let t133 = -s4 * c5 * c6;
-    let t134 = t133 - c4 * s6;
-    let t135 = p.p23 * t134;
-    let t136 = -p.p24 * t61;
-    let t137 = -p.p25 * c3 * s4 * s5;
-    let t138 = -p.p32 * s4 * s5;
-    let t139 = p.p6 * s3 * c4 * s5 * s6;
-    let t140 = -p.p5 * s3 * c4 * s5 * c6;
-    let t141 = p.p7 * s3 * c4 * c5;
-    let t142 = p.p18 * s2 * c4 * c5;
-    let t143 = -p.p21 * c3 * c4 * s5 * c6;
-    let t144 = -p.p16 * s2 * c4 * s5 * c6;
-    let t145 = p.p17 * s2 * c4 * s5 * s6;
-    let t146 = p.p22 * c3 * c4 * s5 * s6;
-    let t147 = -p.p23 * c4 * s5 * c6;
-    let t148 = p.p24 * c4 * s5 * s6;
-    let t149 = p.p25 * c3 * c4 * c5;
-    let t150 = p.p32 * c4 * c5;
-    let t151 = p.p5 * t99;
-    let t152 = -p.p6 * t46;
-    let t153 = p.p16 * (-s2 * s4 * c6 - s2 * c4 * c5 * s6);
-    let t154 = -p.p17 * (s2 * c4 * c5 * c6 - s2 * s4 * s6);
-    let t155 = p.p21 * (t96 - c3 * s4 * c6);
-    let t156 = -p.p22 * t48;
-    let t157 = -c4 * c5 * s6;
-    let t158 = -s4 * c6 + t157;
-    let t159 = p.p23 * t158;
-    let t160 = -p.p24 * t52;
-    let t161 = -p.p21 * t52;
-    let t162 = p.p22 * t4;
-    let t163 = -p.p25 * c4 * s5;
-    let t164 = c4 * c5 * c6 * s6;
-    let t165 = p.p21 * s4 * s5 * c6;
-    let t166 = -p.p22 * s4 * s5 * s6;
-    let t167 = -p.p25 * s4 * c5;
-    let t168 = -p.p21 * t61;
-    let t169 = p.p22 * t63;
-    let t170 = -c4 * s5 * s6;
-    let t171 = t20 - s3 * s5;
-    let t172 = p.p5 * s3 * s4 * s5 * s6;
-    let t173 = p.p6 * s3 * s4 * s5 * c6;
-    let t174 = p.p16 * s2 * s4 * s5 * s6;
-    let t175 = p.p17 * s2 * s4 * s5 * c6;
-    let t176 = p.p21 * c3 * s4 * s5 * s6;
-    let t177 = p.p22 * c3 * s4 * s5 * c6;
-    let t178 = p.p23 * s4 * s5 * s6;
-    let t179 = p.p24 * s4 * s5 * c6;
-    let t180 = p.p16
-        * (c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-            + s2 * c3 * c4 * s5 * s6)
-        + p.p17
-            * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
-                - c2 * s3 * c4 * s5 * c6);
-    let t181 = p.p5 * s5 * c6;
-    let t182 = -p.p6 * s5 * s6;
-    let t183 = p.p5 * c5 * s6;
-    let t184 = p.p6 * c5 * c6;
-    let t185 = p.p21 * c4 * s5 * s6;
-    let t186 = p.p22 * c4 * s5 * c6;
-    let t187 = -2.0 * t6 * t10;
-    let t188 = 2.0 * t6 * t8;
-    let t189 = 2.0 * t10;
-    let t190 = -2.0 * t8;
+    let t0 = 2.0 * c4 * c5 * c6;
+    let t1 = -2.0 * c4 * c5 * c6;
+    let t2 = c4 * c5 * c6;
+    let t3 = c3 * c3;
+    let t4 = c4 * c5 * s6;
+    let t5 = t4 + s4 * c6;
+    let t6 = c3 * c5;
+    let t7 = c4 * c4;
+    let t8 = c5 * c5;
+    let t9 = c6 * c6;
+    let t10 = 2.0 * c3 * c4 * c5;
+    let t11 = -t8;
+    let t12 = 2.0 * t8;
+    let t13 = s6 * s6;
+    let t14 = t9 - t13;
+    let t15 = s5 * s5;
+    let t16 = -t3;
+    let t17 = s3 * s4 * s6;
+    let t18 = c3 * s5;
+    let t19 = s3 * c4 * c5;
+    let t20 = s3 * s3;
+    let t21 = -t20;
+    let t22 = t3 + t21;
+    let t23 = t6 - s3 * c4 * s5;
+    let t24 = -t15;
+    let t25 = t8 + t24;
+    let t26 = 4.0 * t8;
+    let t27 = s3 * c5;
+    let t28 = 2.0 * p.p42;
+    let t29 = -c3;
+    let t30 = -c3 * c5;
+    let t31 = -c3 * s5;
+    let t32 = 2.0 * s3 * c5 * s5;
+    let t33 = c3 * s4 * s5 * c6;
+    let t34 = -s4 * s6;
+    let t35 = t2 + t34;
+    let t36 = -c3 * c4 * s5;
+    let t37 = c3 * c4 * s5;
+    let t38 = t27 + t37;
+    let t39 = s3 * s5;
+    let t40 = -c3 * s4 * c5 * s6;
+    let t41 = -s4 * c5 * s6;
+    let t42 = c4 * c6 + t41;
+    let t43 = s4 * c5 * c6 + c4 * s6;
+    let t44 = c2 * c3 + s2 * s3;
+    let t45 = s2 * c3 - c2 * s3;
+    let t46 = -s3;
+    let t47 = -c4 * c5 * c6;
+    let t48 = s4 * s6 + t47;
+    let t49 = s4 * s4;
+    let t50 = -s4 * c6;
+    let t51 = -c4 * c6;
+    let t52 = s4 * c5 * s6 + t51;
+    let t53 = p.p11 * c6;
+    let t54 = p.p6 * c6;
+    let t55 = -p.p33 * s5;
+    let t56 = p.p15 * s6;
+    let t57 = c2 * s3 - s2 * c3;
+    let t58 = -2.0 * c3 * s3 * c5;
+    let t59 = -s3 * c5;
+    let t60 = t36 + t59;
+    let t61 = -s3 * s4 * c6;
+    let t62 = -s2 * s3 - c2 * c3;
+    let t63 = -s4 * c5 * c6;
+    let t64 = -c4 * s6;
+    let t65 = t63 + t64;
+    let t66 = p.p23 * t65;
+    let t67 = -p.p24 * t42;
+    let t68 = -c3 * s4 * s5 * c6;
+    let t69 = c3 * s4 * s5 * s6;
+    let t70 = -c4 * c5 * s6;
+    let t71 = t50 + t70;
+    let t72 = p.p23 * t71;
+    let t73 = -p.p24 * t35;
+    let t74 = -p.p21 * t35;
+    let t75 = p.p22 * t5;
+    let t76 = -p.p21 * t42;
+    let t77 = p.p22 * t43;
+    let t78 = t31 - s3 * c4 * c5;
+    let t79 = -2.0 * t15;
+    let t80 = -2.0 * s3 * c5 * s5;
+    let t81 = -s3 * t8;
+    let t82 = -s3 * s5;
+    let t83 = c3 * c4 * c5 + t82;
+    let t84 = t11 + t15;
+    let t85 = -p.p33 * c5;
+    let t86 = 2.0 * c4 * c5 * s6;
+    let t87 = p.p15 * c6 - p.p11 * s6;
+    let t88 = t18 + t19;
+    let t89 = s3 * s4 * c6 + s6 * t88;
+    let t90 = -2.0 * t3;
+    let t91 = 2.0 * t20 + t90;
+    let t92 = s5 * t91;
+    let t93 = -2.0 * c3 * s3 * c4 * s5 + c5 * t22;
+    let t94 = 2.0 * c3 * s3 * c4 * s5;
+    let t95 = t16 + t20;
+    let t96 = -2.0 * t8;
+    let t97 = -2.0 + t96;
+    let t98 = c3 * (4.0 + t96 + t7 * t97);
+    let t99 = -2.0 * s3 * s5;
+    let t100 = 4.0 * c3 * c4 * c5;
+    let t101 = t99 + t100;
+    let t102 = -2.0 * c3 * s3 * c4 * c5;
+    let t103 = 4.0 + t26;
+    let t104 = -4.0 * s3 * c4 * c5 * s5;
+    let t105 = 8.0 * c3 * c4 * c5;
+    let t106 = -4.0 * s3 * s5;
+    let t107 = t105 + t106;
+    let t108 = t102 + s5 * t95;
+    let t109 = t39 - c3 * c4 * c5;
+    let t110 = c3 * s4 * s6 + c6 * t109;
+    let t111 = s6 * t83;
+    let t112 = c3 * s4 * c6 + t111;
+    let t113 = 2.0 * c3 * s3 * s5;
+    let t114 = 2.0 * p.p34 * c4;
+    let t115 = 2.0 + t90;
+    let t116 = -1.0 + t3;
+    let t117 = 1.0 + t16;
+    let t118 = 2.0 * c3 * c4 * s5;
+    let t119 = 2.0 * s3 * c5 + t118;
+    let t120 = t46 + c5 * t119;
+    let t121 = s6 * t120;
+    let t122 = 2.0 * s3 * s5;
+    let t123 = -2.0 * c3 * c4 * c5;
+    let t124 = t122 + t123;
+    let t125 = -4.0 * c3 * c4 * c5;
+    let t126 = t39 + t123;
+    let t127 = t81 + s5 * t126;
+    let t128 = c4 * t38 - c3 * t49 * s5;
+    let t129 = t7 * t84;
+    let t130 = 4.0 * s3 * c4 * c5 * s5;
+    let t131 = -2.0 * s3 * t8;
+    let t132 = t100 + t106;
+    let t133 = 4.0 * c3 * s4 * s5 * c6;
+    let t134 = t7 * t25;
+    let t135 = s3 * c4 * s5 + t30;
+    let t136 = 2.0 * t15;
+    let t137 = t96 + t136;
+    let t138 = -2.0 * s3 * c5;
+    let t139 = -2.0 + t12;
+    let t140 = 2.0 + t12;
+    let t141 = t13 * (2.0 + t96);
+    let t142 = t9 * t139;
+    let t143 = -s3 * s4 * s6 + c6 * t88;
+    let t144 = p.p16 * s2 * t65;
+    let t145 = s5 * (p.p16 * c6 - p.p17 * s6);
+    let t146 = -2.0 * s3 * c4 * s5;
+    let t147 = 2.0 * s3 * c4 * s5;
+    let t148 = t82 + c4 * (t30 + t147);
+    let t149 = 1.0 + t8;
+    let t150 = -2.0 * c3 * s4 * s5 * s6;
+    let t151 = 2.0 * p.p33 * c5;
+    let t152 = p.p48 + p.p25 * s5;
+    let t153 = -1.0 + t11;
+    let t154 = -2.0 * c3 * c4 * s5;
+    let t155 = c5 * (t138 + t154);
+    let t156 = 2.0 * c3 * s4 * s5 * c6;
+    let t157 = -p.p43;
+    let t158 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
+    let t159 = t10 + t82;
+    let t160 = -2.0 * s4 * c5 * s6;
+    let t161 = -2.0 * c4 * c5 * s6;
+    let t162 = t80 + c3 * c4 * t25;
+    let t163 = 1.0 + t96;
+    let t164 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
+    let t165 = -p.p25 * s5;
+    let t166 = -p.p48;
+    let t167 = t2 + s4 * s6 * t163;
+    let t168 = t4 + s4 * c6 * t25;
+    let t169 = -p.p13 * c5 - p.p25;
+    let t170 = -p.p7 * s3;
+    let t171 = -p.p18 * s2;
+    let t172 = -p.p32;
+    let t173 = -2.0 * p.p40 * t8;
+    let t174 = p.p5 * s3 * t65;
+    let t175 = -p.p6 * s3 * t42;
+    let t176 = -p.p17 * s2 * t42;
+    let t177 = p.p21 * c3 * t65;
+    let t178 = -p.p22 * c3 * t42;
+    let t179 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
+    let t180 = s6 * t179 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
+    let t181 = s5 * t180;
+    let t182 = c5 * (p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3);
+    let t183 = t85 + p.p41 * s5;
+    let t184 = -1.0 + t12;
+    let t185 = p.p5 * s3 * t71;
+    let t186 = -p.p6 * s3 * t35;
+    let t187 = p.p16 * s2 * t71;
+    let t188 = -p.p17 * s2 * t35;
+    let t189 = p.p21 * c3 * t71;
+    let t190 = -p.p22 * c3 * t35;
+    let t191 = -p.p41;
+    let t192 = t53 + t56 + t191;
+    let t193 = s4 * s5
+        * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2) + c6 * t179);
+    let t194 = s2 * t83 + c2 * t78;
+    let t195 = s2 * t109 + c2 * t88;
+    let t196 = c2 * t23 + s2 * t38;
+    let t197 = p.p16 * (s4 * s6 * t45 + c6 * t195);
+    let t198 = p.p17 * (s4 * c6 * t45 + s6 * t194);
+    let t199 = p.p18 * (s2 * t60 + c2 * t135);
+    let t200 = s2 * t135 + c2 * t38;
+    let t201 = s2 * t23 + c2 * t60;
+    let t202 = s2 * t78 + c2 * t109;
+    let t203 = p.p16 * c6 * t200 + p.p17 * s6 * t201 + p.p18 * t202;
+    let t204 = s2 * t88 + c2 * t83;
+    let t205 = p.p16 * (s6 * t204 + s4 * c6 * t44) + p.p17 * (c6 * t204 + s4 * s6 * t62);
+    let t206 = p.p16 * s6 * t196 + p.p17 * c6 * t196;
+    let t207 = t160 + c4 * c6 * t140;
+    let t208 = 2.0 * p.p13 * c5;
+    let t209 = t11 + t15 + t134;
+    let t210 = p.p21 * c6;
+    let t211 = -p.p22 * s6;
+    let t212 = -2.0 * s4 * c5 * c6 * s6 + c4 * t14;
+    let t213 = 2.0 * c4 * c6 * s6 + s4 * c5 * t14;
+    let t214 = -p.p12 * s6 - 2.0 * p.p14 * c6;
+    let t215 = s5 * (p.p5 * c6 - p.p6 * s6);
+    let t216 = c4 * (p.p21 * s6 + p.p22 * c6);
+    let t217 = p.p5 * s6;
+    let t218 = p.p11 * s6 - p.p15 * c6;
+    let t219 = 2.0 * p.p12 * c6;
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m11 = qd2
-        * (-2.0 * p.p1 * c2 * s2 - p.p3 * s2 + 2.0 * p.p16 * (t74 + t79 + t80)
-            + 2.0 * p.p17 * (t67 + t68 + t70) + 2.0 * p.p18 * (t66 + t81)
-            + 2.0 * p.p19 * c2 * s3 + 2.0 * p.p20 * c2 * c3 + p.p28 * c2
-            + 2.0 * p.p49 * s2 * s2 - 2.0 * p.p49 * c2 * c2)
+        * (c2
+            * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
+                - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
+            + 2.0 * p.p16 * c2 * (t17 + c6 * t78) + 2.0 * p.p17 * c2 * t89
+            + 2.0 * p.p18 * c2 * t23)
         + qd3
-            * (p.p5
-                * (-4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6
-                    + 2.0 * t28 * s5 * c6 - 2.0 * t1 * s5 * c6)
+            * (2.0 * p.p32 * t60
+                + s3
+                    * (c4 * (c3 * (t114 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
+                        + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2
+                        - p.p29 - 2.0 * p.p30 * c3)
+                + c3
+                    * (2.0 * p.p19 * s2 + p.p31
+                        + c3 * (2.0 * p.p27 + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4))
+                + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t92 - 4.0 * c3 * s3 * c4 * c5))
                 + 2.0 * p.p6
-                    * (t22 + 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6
-                        - t28 * s5 * s6)
-                + 2.0 * p.p7 * (t1 * c5 - 2.0 * c3 * s3 * c4 * s5 - t28 * c5)
+                    * (2.0 * c3 * s3 * s4 * c6
+                        + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t22)) + 2.0 * p.p7 * t93
                 + 2.0 * p.p11
-                    * (-t28 * c4 * s6 + t1 * c4 * s6 + 2.0 * c3 * s3 * c4 * s4 * s5 * c6
-                        + 2.0 * c3 * s3 * c5 * s5 * s6
-                        + 2.0 * c3 * s3 * t5 * c5 * s5 * s6 + 2.0 * t28 * c4 * t6 * s6
-                        - 2.0 * t1 * c4 * t6 * s6 + t28 * s4 * c5 * c6
-                        - t1 * s4 * c5 * c6)
-                + p.p12
-                    * (-2.0 * c3 * s3 * t5 * t6 * t8 + 4.0 * c3 * s3 * t8
-                        - 2.0 * c3 * s3 * t6 * t8 - 2.0 * c3 * s3 * t5 * t8
-                        + 2.0 * t28 * c4 * c5 * s5 * t8 - 2.0 * t1 * c4 * c5 * s5 * t8
-                        - 2.0 * t28 * s4 * s5 * c6 * s6 + 2.0 * t1 * s4 * s5 * c6 * s6
-                        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6)
-                + p.p13
-                    * (-2.0 * c3 * s3 * t5 * t6 - 2.0 * c3 * s3 * t6
-                        + 2.0 * t28 * c4 * c5 * s5 - 2.0 * t1 * c4 * c5 * s5)
-                + p.p14
-                    * (-4.0 * t28 * c4 * c5 * s5 * c6 * s6
-                        + 4.0 * t1 * c4 * c5 * s5 * c6 * s6
-                        + 4.0 * c3 * s3 * t5 * t6 * c6 * s6
-                        + 4.0 * c3 * s3 * t5 * c6 * s6 + 4.0 * c3 * s3 * t6 * c6 * s6
-                        + 8.0 * c3 * s3 * c4 * s4 * c5 * t8 - 4.0 * t28 * s4 * s5 * t8
-                        + 4.0 * t1 * s4 * s5 * t8 - 8.0 * c3 * s3 * c6 * s6)
+                    * (c4
+                        * (s6 * (t3 + t21 + c5 * (c5 * t91 + t94))
+                            + 2.0 * c3 * s3 * s4 * s5 * c6)
+                        + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t95))
+                + p.p12 * c6
+                    * (s3 * (c6 * (t98 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t101)
+                        + t3 * s5 * (2.0 * s4 * s6 + t1))
+                + p.p13 * c5 * (t58 + c4 * (t92 + t102))
+                + p.p14 * c6
+                    * (s3 * (s6 * (c3 * (t26 - 8.0 + t7 * t103) + t104) + s4 * c6 * t107)
+                        + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
                 + 2.0 * p.p15
-                    * (-2.0 * c3 * s3 * t5 * c5 * s5 * c6 - 2.0 * c3 * s3 * c5 * s5 * c6
-                        + t28 * s4 * c5 * s6 - t1 * s4 * c5 * s6
-                        + 2.0 * c3 * s3 * c4 * s4 * s5 * s6 - t28 * c4 * t6 * c6
-                        + t1 * c4 * t6 * c6 + t28 * c4 * t13 * c6 - t1 * c4 * t13 * c6)
-                + 2.0 * p.p16 * (t75 + t76 + t77) + 2.0 * p.p17 * (t69 + t71 + t87)
-                + 2.0 * p.p18 * (t88 + t89) + 2.0 * p.p19 * s2 * c3
-                - 2.0 * p.p20 * s2 * s3
-                + 2.0 * p.p21
-                    * (t2 + 2.0 * c3 * s3 * s5 * c6 - t28 * s4 * s6 + t28 * c4 * c5 * c6
-                        + t90)
+                    * (c4 * (c6 * (s5 * t108 + t8 * t22) + 2.0 * c3 * s3 * s4 * s5 * s6)
+                        + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t95))
+                + 2.0 * p.p16 * s2 * t110 + 2.0 * p.p17 * s2 * t112
+                + 2.0 * p.p18 * s2 * t60
+                + 2.0 * p.p21 * (c6 * (c4 * c5 * t95 + t113) + s4 * s6 * t22)
                 + 2.0 * p.p22
-                    * (t1 * c4 * c5 * s6 + t1 * s4 * c6 - t28 * c4 * c5 * s6
-                        - 2.0 * c3 * s3 * s5 * s6 - t28 * s4 * c6)
-                + 2.0 * p.p23 * (t19 + s3 * s5 * c6 + t56) + 2.0 * p.p24 * t55
-                + 2.0 * p.p25 * (-2.0 * c3 * s3 * c5 + t28 * c4 * s5 - t1 * c4 * s5)
-                - 2.0 * p.p27 * t28 + 2.0 * p.p27 * t1 - p.p29 * s3
-                - 2.0 * p.p30 * c3 * s3 + p.p31 * c3
-                + 2.0 * p.p32 * (-c3 * c4 * s5 + t91)
-                - 2.0 * p.p33 * (-2.0 * c3 * s3 * c4 * s4 * c5 + t28 * s4 * s5 + t92)
-                + 2.0 * p.p34 * c3 * s3 * t5
-                + p.p40
-                    * (4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t5 * c5 * s5
-                        + 4.0 * t28 * c4 * t6 - 4.0 * t1 * c4 * t6)
-                + 2.0 * p.p41
-                    * (-t28 * s4 * c5 + t1 * s4 * c5 - 2.0 * c3 * s3 * c4 * s4 * s5)
-                + 4.0 * p.p42 * c3 * s3 * c4 * s4 - 2.0 * p.p43 * t28 * s4
-                + 2.0 * p.p43 * t1 * s4 + 2.0 * p.p48 * t28 * c4 - 2.0 * p.p48 * t1 * c4)
+                    * (s6 * (c4 * c5 * t22 - 2.0 * c3 * s3 * s5) + s4 * c6 * t22)
+                + 2.0 * p.p23 * t110 + 2.0 * p.p24 * t112
+                + 2.0 * p.p25 * (t58 + c4 * s5 * t95) - 2.0 * p.p33 * s4 * t108
+                + p.p40 * c5
+                    * (c4 * (c5 * (4.0 * t20 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
+                        + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t93)
         + qd4
-            * (p.p5
-                * (2.0 * c4 * s6 + 2.0 * s4 * c5 * c6 - 2.0 * t1 * s4 * c5 * c6
-                    - 2.0 * t1 * c4 * s6)
-                + 2.0 * p.p6 * (t33 + t60 + t1 * s4 * c5 * s6 - t1 * c4 * c6)
-                + 2.0 * p.p7 * (t92 + s4 * s5)
-                + 2.0 * p.p11
-                    * (-c3 * s3 * c4 * c5 * c6 + t121 + t1 * t78 * s5 * c6
-                        - t1 * t5 * s5 * c6 + 2.0 * t1 * c4 * s4 * c5 * s5 * s6
-                        + 2.0 * c3 * s3 * s4 * t6 * s6)
-                + p.p12
-                    * (-2.0 * t1 * c4 * s4 * t6 * t8 - 2.0 * t1 * c4 * s4 * t8
-                        + 2.0 * c3 * s3 * s4 * c5 * s5 * t8
-                        + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-                        + 2.0 * t1 * t78 * c5 * c6 * s6 - 2.0 * t1 * t5 * c5 * c6 * s6)
-                + p.p13 * (-2.0 * t1 * c4 * s4 * t6 + 2.0 * c3 * s3 * s4 * c5 * s5)
-                + p.p14
-                    * (-4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-                        + 4.0 * t1 * c4 * s4 * t6 * c6 * s6
-                        + 4.0 * t1 * c4 * s4 * c6 * s6 + 4.0 * t1 * t78 * c5 * t8
-                        - 4.0 * t1 * t5 * c5 * t8 + 4.0 * c3 * s3 * c4 * s5 * t8)
-                + 2.0 * p.p15
-                    * (-2.0 * t1 * c4 * s4 * c5 * s5 * c6 - c3 * s3 * c4 * c5 * s6
-                        + t1 * t78 * s5 * s6 - t1 * t5 * s5 * s6 - c3 * s3 * s4 * t6 * c6
-                        + c3 * s3 * s4 * t13 * c6) + 2.0 * p.p16 * (t122 + t123)
-                + 2.0 * p.p17 * (t124 + t125) + 2.0 * p.p18 * s2 * s3 * s4 * s5
-                + 2.0 * p.p21 * (c3 * s3 * c4 * s6 + c3 * s3 * s4 * c5 * c6)
-                + 2.0 * p.p22 * (-c3 * s3 * s4 * c5 * s6 + t12) + 2.0 * p.p23 * t41
-                + 2.0 * p.p24 * t44 + 2.0 * p.p25 * c3 * s3 * s4 * s5
-                + 2.0 * p.p32 * s3 * s4 * s5
-                - 2.0 * p.p33 * (t1 * t5 * c5 - c3 * s3 * c4 * s5 - t1 * t78 * c5)
-                + 2.0 * p.p34 * t1 * c4 * s4
-                + p.p40 * (4.0 * t1 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t6)
-                + 2.0 * p.p41 * (c3 * s3 * c4 * c5 - t1 * t78 * s5 + t1 * t5 * s5)
-                + 2.0 * p.p42 * t1 * t78 - 2.0 * p.p42 * t1 * t5
-                + 2.0 * p.p43 * c3 * s3 * c4 + 2.0 * p.p48 * c3 * s3 * s4)
+            * (s4
+                * (s3
+                    * (2.0 * p.p48 * c3
+                        + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
+                    + t3 * (t114 + 2.0 * p.p42 * s4))
+                + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
+                + p.p5 * (s4 * c5 * c6 * t115 + c4 * s6 * t115)
+                + 2.0 * p.p6 * (s4 * c5 * s6 * t116 + c4 * c6 * t117)
+                + 2.0 * p.p7 * s4 * s5 * t117
+                + 2.0 * p.p11 * c3 * (s4 * (t33 + t121) + c4 * c6 * t60)
+                + p.p12 * c3 * c6
+                    * (s4 * (c6 * (t32 + c3 * c4 * t97) + 2.0 * c3 * s4 * c5 * s6)
+                        + c4 * s6 * t124) + p.p13 * c3 * s4 * c5 * t124
+                + p.p14 * c3 * c6
+                    * (s4
+                        * (s6 * (c3 * c4 * t103 - 4.0 * s3 * c5 * s5)
+                            + 4.0 * c3 * s4 * c5 * c6)
+                        + c4 * c6 * (t125 + 4.0 * s3 * s5))
+                + 2.0 * p.p15 * c3 * (s4 * (t69 + c6 * t127) + c4 * s6 * t60)
+                + 2.0 * p.p16 * s2 * s3 * t43 + 2.0 * p.p17 * s2 * s3 * t42
+                + 2.0 * p.p21 * c3 * s3 * t43 + 2.0 * p.p22 * c3 * s3 * t42
+                + 2.0 * p.p23 * s3 * t43 + 2.0 * p.p24 * s3 * t42
+                - 2.0 * p.p33 * c3 * (c4 * t83 - c3 * t49 * c5)
+                + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
+                + 2.0 * p.p41 * c3 * t128)
         + qd5
-            * (p.p5
-                * (2.0 * c4 * s5 * c6 - 2.0 * t1 * c4 * s5 * c6
-                    - 2.0 * c3 * s3 * c5 * c6)
-                + 2.0 * p.p6 * (t170 + t1 * c4 * s5 * s6 + c3 * s3 * c5 * s6)
-                + 2.0 * p.p7 * (t1 * c4 * c5 - c3 * s3 * s5 - c4 * c5)
+            * (2.0 * p.p32 * t78 + p.p5 * c6 * (t58 + c4 * s5 * t115)
+                + 2.0 * p.p6 * s6 * (c3 * s3 * c5 + c4 * s5 * t116)
+                + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t116)
                 + 2.0 * p.p11
-                    * (-t13 * s6 + t6 * s6 - t1 * c4 * s4 * c5 * c6 + t1 * t13 * s6
-                        - t1 * t6 * s6 + t1 * t5 * t13 * s6 - t1 * t5 * t6 * s6
-                        + 4.0 * c3 * s3 * c4 * c5 * s5 * s6 + c3 * s3 * s4 * s5 * c6)
-                + p.p12
-                    * (-2.0 * t1 * t5 * c5 * s5 * t8 + 2.0 * c5 * s5 * t8
-                        - 2.0 * t1 * c5 * s5 * t8 + 2.0 * c3 * s3 * c4 * t13 * t8
-                        - 2.0 * c3 * s3 * c4 * t6 * t8
-                        + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-                        + 2.0 * t1 * c4 * s4 * s5 * c6 * s6)
+                    * (s6 * (t8 + t24 + c3 * (c3 * (t11 + t15 + t129) + t130))
+                        + c3 * s4 * c6 * t109)
+                + p.p12 * c6
+                    * (c3
+                        * (c4 * (c6 * (s5 * t124 + t131) + 2.0 * c3 * s4 * s5 * s6)
+                            + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
+                        + 2.0 * c5 * s5 * c6)
                 + p.p13
-                    * (2.0 * c5 * s5 - 2.0 * t1 * c5 * s5 - 2.0 * t1 * t5 * c5 * s5
-                        + 2.0 * c3 * s3 * c4 * t13 - 2.0 * c3 * s3 * c4 * t6)
-                + p.p14
-                    * (-4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t13 * c6 * s6
-                        + 4.0 * c3 * s3 * c4 * t6 * c6 * s6
-                        + 4.0 * t1 * t5 * c5 * s5 * c6 * s6
-                        + 4.0 * t1 * c5 * s5 * c6 * s6 + 4.0 * t1 * c4 * s4 * s5 * t8
-                        + 4.0 * c3 * s3 * s4 * c5 * t8)
+                    * (-2.0 * c3 * s3 * c4 * t8
+                        + s5 * (t94 + c5 * (2.0 + t3 * (-2.0 - 2.0 * t7))))
+                + p.p14 * c6
+                    * (c3
+                        * (c4 * (s6 * (s5 * t132 + 4.0 * s3 * t8) + t133)
+                            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
+                        - 4.0 * c5 * s5 * s6)
                 + 2.0 * p.p15
-                    * (-t1 * t5 * t13 * c6 + t1 * t5 * t6 * c6 - t1 * t13 * c6
-                        + t1 * t6 * c6 + t13 * c6 - t6 * c6 + c3 * s3 * s4 * s5 * s6
-                        - t1 * c4 * s4 * c5 * s6 - 4.0 * c3 * s3 * c4 * c5 * s5 * c6)
-                + 2.0 * p.p16 * (t85 + t114) + 2.0 * p.p17 * (t86 + t115)
-                + 2.0 * p.p18 * (t116 + t117)
-                + 2.0 * p.p21 * (-t1 * c5 * c6 + c3 * s3 * c4 * s5 * c6)
-                + 2.0 * p.p22 * (t1 * c5 * s6 - c3 * s3 * c4 * s5 * s6)
-                + 2.0 * p.p23 * (-c3 * c5 * c6 + t37)
-                + 2.0 * p.p24 * (t103 - s3 * c4 * s5 * s6)
-                + 2.0 * p.p25 * (-t1 * s5 - c3 * s3 * c4 * c5)
-                + 2.0 * p.p32 * (t45 - s3 * c4 * c5)
-                - 2.0 * p.p33 * (-t1 * c4 * s4 * s5 - c3 * s3 * s4 * c5)
+                    * (c6 * (t11 + t15 + c3 * (t104 + c3 * (t8 + t24 + t134)))
+                        + c3 * s4 * s6 * t109) + 2.0 * p.p16 * s2 * c6 * t135
+                + 2.0 * p.p17 * s2 * s6 * t23 + 2.0 * p.p18 * s2 * t78
+                + 2.0 * p.p21 * c3 * c6 * t135 + 2.0 * p.p22 * c3 * s6 * t23
+                + 2.0 * p.p23 * c6 * t135 + 2.0 * p.p24 * s6 * t23
+                + 2.0 * p.p25 * c3 * t78 - 2.0 * p.p33 * c3 * s4 * t60
                 + p.p40
-                    * (2.0 * t6 - 2.0 * t13 + 2.0 * t1 * t13 - 2.0 * t1 * t6
-                        + 2.0 * t1 * t5 * t13 - 2.0 * t1 * t5 * t6
-                        + 8.0 * c3 * s3 * c4 * c5 * s5)
-                + 2.0 * p.p41 * (t1 * c4 * s4 * c5 - c3 * s3 * s4 * s5))
+                    * (t12 + t79
+                        + c3 * (c3 * (t96 + t136 + t7 * t137) + 8.0 * s3 * c4 * c5 * s5))
+                + 2.0 * p.p41 * c3 * s4 * t83)
         + qd6
-            * (p.p5
-                * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6 - 2.0 * t1 * c4 * c5 * s6
-                    - 2.0 * t1 * s4 * c6 + 2.0 * c3 * s3 * s5 * s6)
-                + 2.0 * p.p6 * (t0 + t2 + c3 * s3 * s5 * c6 + t51 + t90)
+            * (p.p5 * (s6 * (t113 + c4 * c5 * t115) + s4 * c6 * t115)
+                + 2.0 * p.p6 * (c6 * (c3 * s3 * s5 + c4 * c5 * t117) + s4 * s6 * t116)
                 + 2.0 * p.p11
-                    * (c5 * s5 * c6 + c3 * s3 * s4 * c5 * s6 + t1 * c4 * s4 * s5 * s6
-                        + t12 - t1 * c5 * s5 * c6 - t1 * t5 * c5 * s5 * c6
-                        - 2.0 * c3 * s3 * c4 * t6 * c6)
+                    * (c5 * s5 * c6
+                        + c3
+                            * (c4 * (t69 + c6 * (s3 + c5 * (t36 + t138)))
+                                + c5 * (t17 - c3 * s5 * c6)))
                 + p.p12
-                    * (t9 + 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6 + t11
-                        - 2.0 * t1 * t5 * t6 * c6 * s6 - 2.0 * t1 * t5 * c6 * s6
-                        - 2.0 * t1 * t6 * c6 * s6 + 4.0 * t1 * c6 * s6
-                        - 2.0 * c3 * s3 * s4 * s5 * t10 + 2.0 * c3 * s3 * s4 * s5 * t8
-                        + 2.0 * t1 * c4 * s4 * c5 * t10 - 2.0 * t1 * c4 * s4 * c5 * t8)
+                    * (s6
+                        * (c6 * (-2.0 + t12 + c3 * (t98 + t130))
+                            + c3 * s4 * s6 * (t10 + t99)) + c3 * s4 * t9 * t124)
                 + p.p14
-                    * (4.0 * t1 * t8 + t187 + t188 - 4.0 * c3 * s3 * c4 * c5 * s5 * t10
-                        + 4.0 * c3 * s3 * c4 * c5 * s5 * t8 + t189 + t190
-                        + 2.0 * t1 * t5 * t6 * t10 - 2.0 * t1 * t5 * t6 * t8
-                        + 2.0 * t1 * t5 * t10 - 2.0 * t1 * t5 * t8 + 2.0 * t1 * t6 * t10
-                        - 2.0 * t1 * t6 * t8 + 8.0 * t1 * c4 * s4 * c5 * c6 * s6
-                        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t1 * t10)
+                    * (c3
+                        * (c3
+                            * (c4
+                                * (c4 * (t13 * t140 + t9 * t97) + 8.0 * s4 * c5 * c6 * s6)
+                                + t13 * (t12 - 4.0) + t9 * (4.0 + t96))
+                            + s3 * s5
+                                * (c4 * c5 * (4.0 * t9 - 4.0 * t13) - 8.0 * s4 * c6 * s6))
+                        + t141 + t142)
                 + 2.0 * p.p15
-                    * (c5 * s5 * s6 - t1 * c4 * s4 * s5 * c6 - t1 * c5 * s5 * s6
-                        - t1 * t5 * c5 * s5 * s6 - c3 * s3 * s4 * c5 * c6
-                        - c3 * s3 * c4 * t6 * s6 + c3 * s3 * c4 * t13 * s6)
-                + 2.0 * p.p16 * (t16 + t17 + t18) + 2.0 * p.p17 * (t14 + t15 + t119)
-                + 2.0 * p.p21 * (c3 * s3 * c4 * c5 * s6 + t22 + c3 * s3 * s4 * c6)
-                + 2.0 * p.p22 * (t1 * s5 * c6 + c3 * s3 * c4 * c5 * c6 + t121)
-                + 2.0 * p.p23 * (s3 * s4 * c6 + c3 * s5 * s6 + t27)
-                + 2.0 * p.p24 * t105);
+                    * (c5 * s5 * s6
+                        + c3
+                            * (c4 * (t68 + s6 * (t81 + s5 * t109))
+                                + c5 * (t61 - c3 * s5 * s6))) + 2.0 * p.p16 * s2 * t89
+                + 2.0 * p.p17 * s2 * t143 + 2.0 * p.p21 * c3 * t89
+                + 2.0 * p.p22 * c3 * t143 + 2.0 * p.p23 * t89 + 2.0 * p.p24 * t143);
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m12 = qd2
-        * (-p.p45 * s2 - p.p46 * c2 - p.p16 * t82
-            - p.p17 * (s2 * s4 * c5 * s6 - s2 * c4 * c6) + p.p18 * s2 * s4 * s5)
-        + qd4
-            * (-p.p16 * t84 - p.p17 * (-c2 * s4 * c6 - c2 * c4 * c5 * s6)
-                - p.p18 * c2 * c4 * s5)
-        + qd5
-            * (p.p16 * c2 * s4 * s5 * c6 - p.p17 * c2 * s4 * s5 * s6
-                - p.p18 * c2 * s4 * c5)
-        + qd6 * (-p.p16 * t31 - p.p17 * (-c2 * c4 * s6 - c2 * s4 * c5 * c6));
+        * (-p.p46 * c2 + s2 * (-p.p45 + p.p18 * s4 * s5) - p.p16 * s2 * t65
+            - p.p17 * s2 * t52)
+        + qd4 * (-p.p18 * c2 * c4 * s5 - p.p16 * c2 * t35 - p.p17 * c2 * t71)
+        + qd5 * c2 * s4 * (t145 - p.p18 * c5)
+        + qd6 * (-p.p16 * c2 * t42 - p.p17 * c2 * t65);
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m13 = qd3
-        * (p.p5 * t41 + p.p7 * s3 * s4 * s5 + p.p6 * t44
-            + p.p11
-                * (t47 + t56 + t93 + 2.0 * c3 * s4 * t6 * s6 + 2.0 * s3 * t5 * s5 * c6
-                    - 2.0 * s3 * c4 * s4 * c5 * s5 * s6)
-            + p.p12
-                * (-s3 * c5 * c6 * s6 + t94 + 2.0 * s3 * t5 * c5 * c6 * s6
-                    + s3 * c4 * s4 * t8 + c3 * s4 * c5 * s5 * t8
-                    + s3 * c4 * s4 * t6 * t8)
-            + p.p13 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t6)
-            + p.p14
-                * (-2.0 * s3 * c5 * t8 + 4.0 * s3 * t5 * c5 * t8 + t95
-                    - 2.0 * c3 * s4 * c5 * s5 * c6 * s6
-                    - 2.0 * s3 * c4 * s4 * t6 * c6 * s6 - 2.0 * s3 * c4 * s4 * c6 * s6)
-            + p.p15
-                * (t23 + t54 + 2.0 * s3 * t5 * s5 * s6 - 2.0 * c3 * s4 * t6 * c6 + t96
-                    + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + p.p21 * t59 + p.p22 * t58
-            + p.p25 * c3 * s4 * s5 + p.p33 * (c3 * c4 * s5 + t91) - p.p34 * s3 * c4 * s4
-            + 2.0 * p.p40 * (c3 * s4 * t6 - s3 * c4 * s4 * c5 * s5)
-            + p.p41 * (t20 + s3 * s5 - 2.0 * s3 * t5 * s5) - p.p50 * s3 - p.p44 * c3
-            + 2.0 * p.p42 * s3 * t5 + p.p43 * c3 * c4 + p.p48 * c3 * s4
-            + 2.0 * p.p33 * s3 * t5 * c5)
+        * (p.p33 * (t37 + t59)
+            + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t28 + t151) - p.p34 * s4) - p.p50)
+            + c3 * (p.p43 * c4 + s4 * t152 - p.p44) + p.p5 * s3 * t43 + p.p6 * s3 * t42
+            + p.p11 * (s4 * s6 * (t29 + c5 * (2.0 * c3 * c5 + t146)) + c6 * t148)
+            + p.p12 * c6
+                * (c4 * (c3 * s5 * s6 + s3 * (t86 + s4 * c6 * t149))
+                    + c5 * (t33 - s3 * s6)) + p.p13 * s4 * c5 * t88
+            + p.p14 * c6
+                * (c4 * (s3 * (s4 * s6 * t97 + 4.0 * c4 * c5 * c6) + 2.0 * c3 * s5 * c6)
+                    + c5 * (-2.0 * s3 * c6 + t150))
+            + p.p15 * (s4 * c6 * (c3 + c5 * (t147 - 2.0 * c3 * c5)) + s6 * t148)
+            + p.p21 * c3 * t43 + p.p22 * c3 * t42 + 2.0 * p.p40 * s4 * c5 * t23
+            + p.p41 * (t39 + c4 * (t6 + t146)))
         + qd4
-            * (p.p6 * t50 + p.p22 * t99 + p.p25 * s3 * c4 * s5 + p.p48 * s3 * c4
-                + p.p5 * (t19 + t56) - p.p7 * c3 * c4 * s5
-                + p.p11
-                    * (t40 + t106 + 2.0 * s3 * c4 * t6 * s6
-                        + 4.0 * c3 * c4 * s4 * s5 * c6 - 2.0 * c3 * t78 * c5 * s5 * s6
-                        + 2.0 * c3 * t5 * c5 * s5 * s6)
-                + p.p12
-                    * (s3 * c4 * c5 * s5 * t8 - s3 * s4 * s5 * c6 * s6
-                        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t78 * t8
-                        - c3 * t5 * t8 + c3 * t78 * t6 * t8 - c3 * t5 * t6 * t8)
-                + p.p13 * (s3 * c4 * c5 * s5 + c3 * t78 * t6 - c3 * t5 * t6)
-                + p.p14
-                    * (8.0 * c3 * c4 * s4 * c5 * t8 - 2.0 * s3 * s4 * s5 * t8
-                        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6
-                        - 2.0 * c3 * t78 * t6 * c6 * s6 + 2.0 * c3 * t5 * t6 * c6 * s6
-                        - 2.0 * c3 * t78 * c6 * s6 + 2.0 * c3 * t5 * c6 * s6)
+            * (c4
+                * (c3 * (p.p34 * c4 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
+                    + s3 * t152) + s4 * (s3 * (t55 + t157) - p.p34 * c3 * s4)
+                + p.p6 * c3 * t5 + p.p22 * s3 * t71 + p.p5 * c3 * t48
+                + p.p11 * (c4 * (t121 + t133) + s4 * c5 * (s3 * c6 + t150))
+                + p.p12 * c6
+                    * (c6 * (s3 * c4 * c5 * s5 + c3 * (t49 * t149 + t7 * t153))
+                        + s4 * s6 * (t82 + t100))
+                + p.p13 * c5 * (c3 * t49 * c5 + c4 * t109)
+                + p.p14 * c6
+                    * (s6 * (c3 * (t49 * t97 + t7 * t140) - 2.0 * s3 * c4 * c5 * s5)
+                        + s4 * c6 * (t99 + t105))
                 + p.p15
-                    * (t36 + t42 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t6 * c6
-                        + 2.0 * c3 * t78 * c5 * s5 * c6 - 2.0 * c3 * t5 * c5 * s5 * c6)
-                + p.p21 * t46 - p.p33 * s3 * s4 * s5 - p.p34 * c3 * t78 + p.p34 * c3 * t5
-                + 2.0 * p.p40 * (s3 * c4 * t6 - c3 * t78 * c5 * s5 + c3 * t5 * c5 * s5)
-                + p.p41 * (-s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5)
-                + 4.0 * p.p42 * c3 * c4 * s4 - p.p43 * s3 * s4
-                + 4.0 * p.p33 * c3 * c4 * s4 * c5)
+                    * (c4 * (c6 * (s3 + t155) + 4.0 * c3 * s4 * s5 * s6)
+                        + s4 * c5 * (s3 * s6 + t156)) + p.p21 * s3 * t35
+                + 2.0 * p.p40 * c5 * t128 + p.p41 * s4 * (t59 - 4.0 * c3 * c4 * s5))
         + qd5
-            * (p.p5 * c3 * s4 * s5 * c6 + p.p22 * s3 * s4 * s5 * s6
-                + p.p25 * s3 * s4 * c5 - p.p7 * c3 * s4 * c5 - p.p6 * c3 * s4 * s5 * s6
+            * (s4
+                * (s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
+                    + c5 * (p.p25 * s3 - p.p7 * c3))
+                + p.p33 * (t19 + t31 + 2.0 * c3 * t7 * s5)
                 + p.p11
-                    * (t7 + t37 - 4.0 * s3 * s4 * c5 * s5 * s6 - 2.0 * c3 * t5 * c5 * c6
-                        - 2.0 * c3 * c4 * s4 * t13 * s6 + 2.0 * c3 * c4 * s4 * t6 * s6)
-                + p.p12
-                    * (t100 - c3 * s5 * c6 * s6 + 2.0 * c3 * t5 * s5 * c6 * s6
-                        - s3 * s4 * t13 * t8 + s3 * s4 * t6 * t8
-                        + 2.0 * c3 * c4 * s4 * c5 * s5 * t8)
-                + p.p13 * (2.0 * c3 * c4 * s4 * c5 * s5 + s3 * s4 * t6 - s3 * s4 * t13)
-                + p.p14
-                    * (t101 - 2.0 * c3 * s5 * t8 + 4.0 * c3 * t5 * s5 * t8
-                        + 2.0 * s3 * s4 * t13 * c6 * s6 - 2.0 * s3 * s4 * t6 * c6 * s6
-                        - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6)
+                    * (c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t12 + t79)))
+                        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6))
+                + p.p12 * c6
+                    * (s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t158))
+                        + s3 * c5 * t43) + p.p13 * s4 * (s3 * t8 + s5 * t159)
+                + p.p14 * c6
+                    * (s5
+                        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
+                            + 2.0 * s3 * s4 * s5 * s6)
+                        + s3 * c5 * (2.0 * c4 * c6 + t160))
                 + p.p15
-                    * (t102 + t103 - 2.0 * c3 * t5 * c5 * s6
-                        + 4.0 * s3 * s4 * c5 * s5 * c6 + 2.0 * c3 * c4 * s4 * t13 * c6
-                        - 2.0 * c3 * c4 * s4 * t6 * c6) - p.p21 * s3 * s4 * s5 * c6
-                + p.p33 * (s3 * c4 * c5 + t45)
-                + 2.0 * p.p40
-                    * (c3 * c4 * s4 * t6 - 2.0 * s3 * s4 * c5 * s5 - c3 * c4 * s4 * t13)
-                + p.p41 * (t29 - c3 * c5 + 2.0 * c3 * t5 * c5)
-                + 2.0 * p.p33 * c3 * t5 * s5)
+                    * (c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t137 + t161))
+                        + c5 * (c3 * s6 + 4.0 * s3 * s4 * s5 * c6))
+                + 2.0 * p.p40 * s4 * t162 + p.p41 * (t30 + c4 * t159))
         + qd6
-            * (p.p6 * t59 + p.p22 * t107 + p.p5 * (c3 * s4 * c5 * s6 + t34)
-                + p.p11
-                    * (t27 + 2.0 * c3 * t5 * s5 * s6 + 2.0 * s3 * s4 * t6 * c6
-                        + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t98 + t104)
+            * (p.p6 * c3 * t43 + p.p22 * s3 * t65 + p.p5 * c3 * t52
+                + p.p11 * (s4 * c6 * t120 + s6 * (t31 + c4 * (t27 + t118)))
                 + p.p12
-                    * (c3 * c5 * t8 + s3 * c4 * s5 * t8
-                        - 2.0 * s3 * s4 * c5 * s5 * c6 * s6
-                        + 2.0 * c3 * c4 * s4 * t6 * c6 * s6
-                        + 2.0 * c3 * c4 * s4 * c6 * s6 - c3 * c5 * t10
-                        - s3 * c4 * s5 * t10 + 2.0 * c3 * t5 * c5 * t10
-                        - 2.0 * c3 * t5 * c5 * t8)
+                    * (c4
+                        * (s6 * (-s3 * s5 * s6 + c3 * (t86 + s4 * c6 * t140))
+                            + t9 * t126)
+                        + c5 * (c3 * t9 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6)))
                 + p.p14
-                    * (-4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t5 * c5 * c6 * s6
-                        - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t10
-                        - 2.0 * s3 * s4 * c5 * s5 * t8 - 2.0 * c3 * c4 * s4 * t6 * t10
-                        + 2.0 * c3 * c4 * s4 * t6 * t8 - 2.0 * c3 * c4 * s4 * t10
-                        + 2.0 * c3 * c4 * s4 * t8)
-                + p.p15
-                    * (t24 + t26 + 2.0 * s3 * s4 * t6 * s6 - 2.0 * c3 * t5 * s5 * c6
-                        + t35 + 2.0 * c3 * c4 * s4 * c5 * s5 * s6) + p.p21 * t44);
+                    * (s4
+                        * (c3 * c4 * (t13 * t97 + t9 * t140)
+                            + s3 * c5 * s5 * (2.0 * t13 - 2.0 * t9))
+                        + c6 * s6 * (c4 * t107 - 4.0 * c3 * c5))
+                + p.p15 * (s4 * s6 * t120 + c6 * (t18 + c4 * (t59 + t154)))
+                + p.p21 * s3 * t42);
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m14 = qd2
-        * (p.p18 * c2 * c4 * s5 + p.p16 * t84
-            - p.p17 * (c2 * c4 * c5 * s6 + c2 * s4 * c6))
+    let m14 = qd2 * (p.p18 * c2 * c4 * s5 + p.p16 * c2 * t35 - p.p17 * c2 * t5)
         + qd3
-            * (p.p5 * t48 - p.p6 * t50 + p.p7 * c3 * c4 * s5
-                + p.p11 * (t39 + t97 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t6 * s6)
-                + p.p12
-                    * (-s3 * c4 * c5 * s5 * t8 - c3 * t8 + c3 * t6 * t8
-                        + s3 * s4 * s5 * c6 * s6) + p.p13 * (c3 * t6 - s3 * c4 * c5 * s5)
-                + 2.0 * p.p14
-                    * (c3 * c6 * s6 + s3 * s4 * s5 * t8 - c3 * t6 * c6 * s6
-                        + s3 * c4 * c5 * s5 * c6 * s6)
-                + p.p15
-                    * (t43 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t6 * c6
-                        - s3 * c4 * t13 * c6) + p.p21 * (s3 * s4 * s6 + t26)
-                - p.p22 * t99 - p.p25 * s3 * c4 * s5 + p.p33 * s3 * s4 * s5
-                - p.p48 * s3 * c4 - p.p35 * c3
-                + 2.0 * p.p40 * (-s3 * c4 * t6 - c3 * c5 * s5) + p.p41 * s3 * s4 * c5
-                + p.p43 * s3 * s4)
-        + qd4
-            * (t83 + t126 + t127 + t128 + p.p11 * (t19 + t21 - 2.0 * c3 * s4 * t6 * s6)
-                + p.p12 * (-c3 * s4 * c5 * s5 * t8 - c3 * c4 * s5 * c6 * s6)
-                - p.p13 * c3 * s4 * c5 * s5
-                + 2.0 * p.p14 * (c3 * s4 * c5 * s5 * c6 * s6 - c3 * c4 * s5 * t8)
-                + p.p15 * (t49 + c3 * s4 * t6 * c6 - c3 * s4 * t13 * c6) + t129 + t130
-                + t131 + t132 + t135 + t136 + t137 + t138 - p.p33 * c3 * c4 * s5
-                - p.p48 * c3 * s4 - 2.0 * p.p40 * c3 * s4 * t6 - p.p41 * c3 * c4 * c5
-                - p.p43 * c3 * c4)
-        + qd5
-            * (t139 + t140 + t141 + t142 + t143 + t144 + t145 + t146 + t147 + t148 + t149
-                + t150 + p.p41 * c3 * s4 * s5
+            * (s3 * (t164 + c4 * (t165 + t166)) + c3 * (p.p7 * c4 * s5 - p.p35)
+                + p.p5 * c3 * t35 - p.p6 * c3 * t5
                 + p.p11
-                    * (-c3 * s4 * s5 * c6 + 2.0 * s3 * t13 * s6 - 2.0 * s3 * t6 * s6
-                        - 4.0 * c3 * c4 * c5 * s5 * s6)
-                + p.p12
-                    * (c3 * c4 * t6 * t8 - c3 * c4 * t13 * t8 - 2.0 * s3 * c5 * s5 * t8
-                        - c3 * s4 * c5 * c6 * s6)
-                + p.p13 * (c3 * c4 * t6 - 2.0 * s3 * c5 * s5 - c3 * c4 * t13)
-                + 2.0 * p.p14
-                    * (-c3 * s4 * c5 * t8 + 2.0 * s3 * c5 * s5 * c6 * s6
-                        + c3 * c4 * t13 * c6 * s6 - c3 * c4 * t6 * c6 * s6)
+                    * (-s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t163 - 2.0 * c3 * c5 * s5))
+                + p.p12 * c6 * (s3 * s4 * s5 * s6 + c6 * (t29 + c5 * t23))
+                + p.p13 * c5 * t23
+                + 2.0 * p.p14 * c6 * (s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t135))
                 + p.p15
-                    * (2.0 * s3 * t6 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t13 * c6
-                        + 4.0 * c3 * c4 * c5 * s5 * c6) - p.p33 * c3 * s4 * c5
-                + 2.0 * p.p40 * (-2.0 * c3 * c4 * c5 * s5 + s3 * t13 - s3 * t6))
+                    * (-s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t25 + 2.0 * c3 * c5 * s5))
+                + p.p21 * s3 * t48 - p.p22 * s3 * t71 + 2.0 * p.p40 * c5 * t78)
+        + qd4
+            * (t66 + t67 + t144
+                + s4 * (s5 * (c3 * t169 + t170 + t171 + t172) + c3 * (t166 + t173))
+                + c3 * c4 * (t55 - p.p41 * c5 + t157) + t174 + t175 + p.p11 * c3 * t167
+                + p.p12 * c3 * s5 * c6 * t65 + 2.0 * p.p14 * c3 * s5 * c6 * t52
+                + p.p15 * c3 * t168 + t176 + t177 + t178)
+        + qd5
+            * (c4 * (t181 + t182) + c3 * s4 * t183
+                + p.p11 * (t68 + s6 * (t131 + s5 * (t122 + t125)))
+                + p.p12 * c6 * (t40 + c6 * t162) + p.p13 * t162
+                + 2.0 * p.p14 * c6 * (-c3 * s4 * c5 * c6 + s6 * (t32 + c3 * c4 * t84))
+                + p.p15 * (-c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t8 + s5 * t101))
+                + 2.0 * p.p40 * t127)
         + qd6
-            * (t151 + t152 + t153 + t154 + t155 + t156 + t159 + t160
-                + p.p11 * (t34 + 2.0 * c3 * c4 * t6 * c6 + t57 - 2.0 * s3 * c5 * s5 * c6)
-                + p.p12
-                    * (-c3 * s4 * s5 * t8 - 2.0 * c3 * c4 * c5 * s5 * c6 * s6
-                        + 2.0 * s3 * c6 * s6 - 2.0 * s3 * t6 * c6 * s6
-                        + c3 * s4 * s5 * t10)
+            * (t72 + t73 + t185 + t186 + t187 + t188 + t189 + t190
+                + p.p11 * (t40 + c6 * (t80 + c3 * c4 * t184))
+                + p.p12 * (-c3 * s4 * s5 * t9 + s6 * (t69 + c6 * (t155 + 2.0 * s3)))
                 + 2.0 * p.p14
-                    * (s3 * t8 - s3 * t10 + 2.0 * c3 * s4 * s5 * c6 * s6 + s3 * t6 * t10
-                        - s3 * t6 * t8 + c3 * c4 * c5 * s5 * t10
-                        - c3 * c4 * c5 * s5 * t8)
-                + p.p15
-                    * (t32 - 2.0 * s3 * c5 * s5 * s6 + c3 * c4 * t6 * s6
-                        - c3 * c4 * t13 * s6));
+                    * (s6 * (t156 + s6 * (t46 + c5 * t38)) + t9 * (s3 + c5 * t60))
+                + p.p15 * (c3 * s4 * c5 * c6 + s6 * t162));
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m15 = qd2
-        * (p.p18 * c2 * s4 * c5 - p.p16 * c2 * s4 * s5 * c6 + p.p17 * c2 * s4 * s5 * s6)
+    let m15 = qd2 * c2 * s4 * (p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6))
         + qd3
-            * (p.p6 * c3 * s4 * s5 * s6 - p.p5 * c3 * s4 * s5 * c6 + p.p7 * c3 * s4 * c5
-                - p.p11 * (t7 - s3 * c4 * s5 * c6)
-                + p.p12 * (c3 * s5 * c6 * s6 + t100 + s3 * s4 * t8)
-                + p.p14 * (2.0 * c3 * s5 * t8 - 2.0 * s3 * s4 * c6 * s6 + t101)
-                + p.p15 * (t102 - c3 * c5 * s6) + p.p21 * s3 * s4 * s5 * c6
-                - p.p22 * s3 * s4 * s5 * s6 - p.p25 * s3 * s4 * c5 + p.p33 * c3 * s5
-                + p.p33 * s3 * c4 * c5 - p.p36 * s3 * s4 + p.p41 * t30)
+            * (p.p41 * t23
+                + s4
+                    * (s5
+                        * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
+                        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3) + p.p33 * t88
+                - p.p11 * c6 * t23 + p.p12 * c6 * t89
+                + p.p14 * c6
+                    * (c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6)
+                + p.p15 * s6 * t135)
         + qd4
-            * (t139 + t140 + t141 + p.p11 * c3 * s4 * s5 * c6
-                + p.p12 * (c3 * s4 * c5 * c6 * s6 - c3 * c4 * t8)
-                + p.p14 * (2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t8)
-                + p.p15 * c3 * s4 * s5 * s6 + t142 + t143 + t144 + t145 + t146 + t147
-                + t148 + t149 + t150 + p.p33 * c3 * s4 * c5 + p.p36 * c3 * c4
-                - p.p41 * c3 * s4 * s5)
+            * (c4 * (p.p36 * c3 + t181 + t182) + c3 * s4 * (p.p33 * c5 + s5 * t192)
+                + p.p12 * c3 * c6 * t52 + p.p14 * c3 * c6 * t158)
         + qd5
-            * (t128 + t129 + t137 + t138 + p.p33 * c3 * c4 * s5
-                + p.p6 * s3 * s4 * c5 * s6 - p.p5 * s3 * s4 * c5 * c6
-                - p.p11 * (t21 + t93) + p.p12 * (s3 * c5 * c6 * s6 + t94)
-                + p.p14 * (t95 + 2.0 * s3 * c5 * t8) + p.p15 * (s3 * s5 * s6 + t96)
-                - p.p21 * c3 * s4 * c5 * c6 - p.p16 * s2 * s4 * c5 * c6
-                + p.p17 * s2 * s4 * c5 * s6 + p.p22 * c3 * s4 * c5 * s6
-                - p.p23 * s4 * c5 * c6 + p.p24 * s4 * c5 * s6 + p.p33 * s3 * c5
-                + p.p41 * t171)
+            * (p.p41 * t83 + s4 * (c5 * t180 + s5 * (t170 + t171 + t172 - p.p25 * c3))
+                + p.p33 * t38 - p.p11 * c6 * t83 + p.p12 * c6 * s6 * t38
+                + p.p14 * t9 * t119 + p.p15 * s6 * t109)
         + qd6
-            * (t172 + t173 + t174 + t175 + t176 + t177 + t178 + t179 - p.p11 * t53
-                + p.p12
-                    * (2.0 * c3 * s4 * c6 * s6 + s3 * s5 * t8 - s3 * s5 * t10
-                        + c3 * c4 * c5 * t10 - c3 * c4 * c5 * t8)
-                + p.p14
-                    * (4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
-                        - 2.0 * c3 * s4 * t10 + 2.0 * c3 * s4 * t8)
-                + p.p15 * (-c3 * c4 * s5 * c6 - s3 * c5 * c6));
+            * (t193 - p.p11 * s6 * t60
+                + p.p12 * (s6 * (2.0 * c3 * s4 * c6 + t111) + t9 * t109)
+                + p.p14 * (2.0 * c3 * s4 * t9 + s6 * (c6 * t132 - 2.0 * c3 * s4 * s6))
+                + p.p15 * c6 * t60);
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m16 = qd2 * (p.p16 * t31 - p.p17 * (c2 * c4 * s6 + c2 * s4 * c5 * c6))
+    let m16 = qd2 * (p.p16 * c2 * t42 - p.p17 * c2 * t43)
         + qd3
-            * (p.p5 * t58 - p.p6 * t59 + p.p11 * (t38 + t98 + t104) + p.p15 * t105
-                + p.p21 * (t42 - s3 * c4 * c6) - p.p22 * t107 - p.p37 * t30)
+            * (-p.p37 * t23 + p.p5 * c3 * t42 - p.p6 * c3 * t43
+                + p.p11 * (t61 + s6 * t78) + p.p15 * t143 + p.p21 * s3 * t52
+                - p.p22 * s3 * t65)
         + qd4
-            * (t151 + t152 + p.p11 * t58 + p.p15 * t59 + t153 + t154 + t155 + t156 + t159
-                + t160 + p.p37 * c3 * s4 * s5)
-        + qd5
-            * (t172 + t173 + p.p11 * t53 + p.p15 * (s3 * c5 * c6 + c3 * c4 * s5 * c6)
-                + t174 + t175 + t176 + t177 + t178 + t179 - p.p37 * t171)
+            * (t72 + t73 + p.p37 * c3 * s4 * s5 + t185 + t186 + t187 + t188 + t189 + t190
+                + p.p11 * c3 * t42 + p.p15 * c3 * t43)
+        + qd5 * (-p.p37 * t83 + t193 + p.p11 * s6 * t60 + p.p15 * c6 * t38)
         + qd6
-            * (t83 + t126 + t127 + t130 + t131 + t132 + t135 + t136
-                + p.p11 * (t21 + t47 + t93) + p.p15 * t55);
+            * (t66 + t67 + t144 + t174 + t175 + t176 + t177 + t178
+                + p.p11 * (-c3 * s4 * s6 + c6 * t83) + p.p15 * t112);
     // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m22 = 0.0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m23 = qd2
-        * (p.p16
-            * (t74 + s2 * c3 * c4 * c5 * c6 + t79 + t80 - s2 * s3 * s5 * c6
-                - s2 * c3 * s4 * s6)
-            + p.p17
-                * (t67 + t68 - s2 * c3 * s4 * c6 + t70 + s2 * s3 * s5 * s6
-                    - s2 * c3 * c4 * c5 * s6)
-            + p.p18 * (t66 + s2 * s3 * c5 + s2 * c3 * c4 * s5 + t81)
-            + p.p19 * (c2 * s3 - s2 * c3) + p.p20 * t64)
-        + qd3 * (t108 + t111 + t112 + p.p19 * t65 + p.p20 * t113)
+        * (p.p19 * t57 + p.p20 * t44 + p.p16 * (c6 * t194 + s4 * s6 * t57)
+            + p.p17 * (s6 * t195 + s4 * c6 * t57) + p.p18 * t196)
+        + qd3 * (p.p19 * t45 + p.p20 * t62 + t197 + t198 + t199)
         + qd4
-            * (p.p16 * (t122 + t123 + c2 * c3 * s4 * c5 * c6 + c2 * c3 * c4 * s6)
-                + p.p17 * (t124 + t125 - c2 * c3 * s4 * c5 * s6 + c2 * c3 * c4 * c6)
-                + p.p18 * (s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5)) + qd5 * t118
-        + qd6 * t120;
+            * (p.p16 * (s2 * s3 * t43 + c2 * c3 * t43)
+                + p.p17 * (s2 * s3 * t42 + c2 * c3 * t42) + p.p18 * s4 * s5 * t44)
+        + qd5 * t203 + qd6 * t205;
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m24 = qd2
-        * (p.p17 * (s4 * c5 * s6 * t64 - c4 * c6 * t64)
-            - p.p16 * (c4 * s6 * t64 + s4 * c5 * c6 * t64) - p.p38 * s4 * s5 * t64)
-        + qd3
-            * (p.p17 * (s4 * c5 * s6 * t113 - c4 * c6 * t113)
-                - p.p16 * (c4 * s6 * t113 + s4 * c5 * c6 * t113)
-                - p.p38 * s4 * s5 * t113)
-        + qd4
-            * (p.p17 * (c4 * c5 * s6 * t65 + s4 * c6 * t65)
-                - p.p16 * (-s4 * s6 * t65 + c4 * c5 * c6 * t65) - p.p38 * c4 * s5 * t65)
-        + qd5
-            * (-p.p17 * s4 * s5 * s6 * t65 + p.p16 * s4 * s5 * c6 * t65
-                - p.p38 * s4 * c5 * t65)
-        + qd6
-            * (p.p17 * (c4 * s6 * t65 + s4 * c5 * c6 * t65)
-                - p.p16 * (c4 * c6 * t65 - s4 * c5 * s6 * t65));
+    let m24 = qd2 * (-p.p38 * s4 * s5 * t44 + p.p17 * t44 * t52 - p.p16 * t43 * t44)
+        + qd3 * (-p.p38 * s4 * s5 * t62 + p.p17 * t52 * t62 - p.p16 * t43 * t62)
+        + qd4 * (-p.p38 * c4 * s5 * t45 + p.p17 * t5 * t45 - p.p16 * t35 * t45)
+        + qd5 * s4 * t45 * (t145 - p.p38 * c5)
+        + qd6 * (p.p17 * t43 * t45 - p.p16 * t42 * t45);
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m25 = qd2
-        * (p.p16
-            * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-                - c2 * s3 * c5 * c6)
-            + p.p17
-                * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-                    + c2 * c3 * c4 * s5 * s6)
-            + p.p18
-                * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5 - c2 * s3 * s5))
-        + qd3 * t118
+    let m25 = qd2 * (p.p16 * c6 * t201 + p.p17 * s6 * t200 + p.p18 * t204) + qd3 * t203
         + qd4
-            * (p.p16 * (-c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6)
-                + p.p17 * (c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6)
-                + p.p18 * (-s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5))
-        + qd5
-            * (t112 + p.p16 * (t72 + t73 + t76 + t77)
-                + p.p17 * (t71 + t87 + t109 + t110)) + qd6 * t180;
+            * (p.p16 * s4 * s5 * c6 * t45 + p.p17 * s4 * s5 * s6 * t57
+                + p.p18 * s4 * c5 * t57)
+        + qd5 * (t199 + p.p16 * c6 * t195 + p.p17 * s6 * t194) + qd6 * t206;
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m26 = qd2
-        * (p.p16
-            * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
-                - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
-            + p.p17
-                * (s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
-                    + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6 + c2 * c3 * s4 * s6))
-        + qd3 * t120
+        * (p.p16 * (s6 * t202 + s4 * c6 * t62) + p.p17 * (c6 * t202 + s4 * s6 * t44))
+        + qd3 * t205
         + qd4
-            * (p.p16
-                * (c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
-                    + s2 * c3 * s4 * c5 * s6)
-                + p.p17
-                    * (-c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
-                        + s2 * c3 * s4 * c5 * c6)) + qd5 * t180 + qd6 * (t108 + t111);
+            * (p.p16 * (s2 * c3 * t52 + c2 * s3 * t42)
+                + p.p17 * (s2 * c3 * t43 + c2 * s3 * t65)) + qd5 * t206
+        + qd6 * (t197 + t198);
     // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m33 = qd4
-        * (2.0 * p.p5 * t63 + 2.0 * p.p6 * t61 + 2.0 * p.p7 * s4 * s5
-            + 2.0 * p.p11
-                * (-2.0 * c4 * s4 * c5 * s5 * s6 - t78 * s5 * c6 + t5 * s5 * c6)
-            + p.p12
-                * (-2.0 * t78 * c5 * c6 * s6 + 2.0 * t5 * c5 * c6 * s6
-                    + 2.0 * c4 * s4 * t6 * t8 + 2.0 * c4 * s4 * t8)
-            - 2.0 * p.p34 * c4 * s4 + 2.0 * p.p13 * c4 * s4 * t6
-            + 2.0 * p.p14
-                * (-2.0 * c4 * s4 * t6 * c6 * s6 - 2.0 * c4 * s4 * c6 * s6
-                    - 2.0 * t78 * c5 * t8 + 2.0 * t5 * c5 * t8)
-            + 2.0 * p.p15
-                * (-t78 * s5 * s6 + t5 * s5 * s6 + 2.0 * c4 * s4 * c5 * s5 * c6)
-            - 2.0 * p.p33 * t78 * c5 + 2.0 * p.p33 * t5 * c5
-            - 4.0 * p.p40 * c4 * s4 * c5 * s5 + 2.0 * p.p41 * t78 * s5
-            - 2.0 * p.p41 * t5 * s5 - 2.0 * p.p42 * t78 + 2.0 * p.p42 * t5)
+        * (2.0 * p.p5 * t43 + 2.0 * p.p6 * t42
+            + s4
+                * (s4 * (-2.0 * p.p33 * c5 + 2.0 * p.p41 * s5 - 2.0 * p.p42)
+                    + c4 * (c5 * (t208 - 4.0 * p.p40 * s5) - 2.0 * p.p34)
+                    + 2.0 * p.p7 * s5) + t7 * (t28 + t151 - 2.0 * p.p41 * s5)
+            + 2.0 * p.p11 * s5 * (t7 * c6 + s4 * (t50 + t161))
+            + p.p12 * c6 * (s4 * t207 + 2.0 * t7 * c5 * s6)
+            + 2.0 * p.p14 * c6
+                * (s4 * (c4 * s6 * t97 - 2.0 * s4 * c5 * c6) + 2.0 * t7 * c5 * c6)
+            + 2.0 * p.p15 * s5 * (s4 * (t0 + t34) + t7 * s6))
         + qd5
-            * (2.0 * p.p5 * c4 * s5 * c6 - 2.0 * p.p6 * c4 * s5 * s6
-                - 2.0 * p.p7 * c4 * c5
-                + 2.0 * p.p11
-                    * (t13 * s6 - t5 * t13 * s6 + t5 * t6 * s6 + c4 * s4 * c5 * c6
-                        - t6 * s6)
-                + p.p12
-                    * (-2.0 * c5 * s5 * t8 - 2.0 * c4 * s4 * s5 * c6 * s6
-                        + 2.0 * t5 * c5 * s5 * t8)
-                + p.p13 * (-2.0 * c5 * s5 + 2.0 * t5 * c5 * s5)
-                + 2.0 * p.p14
-                    * (-2.0 * t5 * c5 * s5 * c6 * s6 + 2.0 * c5 * s5 * c6 * s6
-                        - 2.0 * c4 * s4 * s5 * t8)
-                + 2.0 * p.p15
-                    * (t6 * c6 - t13 * c6 + c4 * s4 * c5 * s6 + t5 * t13 * c6
-                        - t5 * t6 * c6) - 2.0 * p.p21 * c5 * c6 + 2.0 * p.p22 * c5 * s6
-                - 2.0 * p.p25 * s5 - 2.0 * p.p33 * c4 * s4 * s5
-                + 2.0 * p.p40 * (-t6 + t13 + t5 * t6 - t5 * t13)
-                - 2.0 * p.p41 * c4 * s4 * c5)
+            * (-2.0 * p.p25 * s5
+                + c4
+                    * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
+                        + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4))
+                + c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
+                + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t209)
+                + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
+                + p.p13 * c5 * s5 * (-2.0 + 2.0 * t7)
+                + 2.0 * p.p14 * s5 * c6 * (c4 * (t161 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
+                + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t8 + t24 + t129))
+                + 2.0 * p.p40 * t209)
         + qd6
-            * (2.0 * p.p5 * t4 + 2.0 * p.p6 * t52
-                + 2.0 * p.p11 * (-c5 * s5 * c6 + t5 * c5 * s5 * c6 - c4 * s4 * s5 * s6)
-                + p.p12
-                    * (2.0 * c4 * s4 * c5 * t8 - 2.0 * t6 * c6 * s6
-                        - 2.0 * c4 * s4 * c5 * t10 + 2.0 * t5 * t6 * c6 * s6
-                        + 2.0 * t5 * c6 * s6)
+            * (2.0 * p.p5 * t5 + 2.0 * p.p6 * t35
+                + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
+                + 2.0 * p.p11 * s5 * (c4 * t35 - c5 * c6)
+                + p.p12 * (-2.0 * t8 * c6 * s6 + c4 * (s6 * t207 + 2.0 * s4 * c5 * t9))
                 + 2.0 * p.p14
-                    * (-t6 * t8 + t5 * t6 * t8 + t5 * t8 + t6 * t10 - t5 * t6 * t10
-                        - t5 * t10 - 4.0 * c4 * s4 * c5 * c6 * s6)
-                + 2.0 * p.p15 * (t5 * c5 * s5 * s6 + c4 * s4 * s5 * c6 - c5 * s5 * s6)
-                + 2.0 * p.p21 * s5 * s6 + 2.0 * p.p22 * s5 * c6);
+                    * (c4 * (c4 * (t13 * t153 + t9 * t149) - 4.0 * s4 * c5 * c6 * s6)
+                        + t8 * (t13 - t9)) + 2.0 * p.p15 * s5 * (c4 * t5 - c5 * s6));
     // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m34 = qd4
-        * (p.p11 * (t62 + t133 - 2.0 * c4 * t6 * s6)
-            - p.p12 * (-s4 * s5 * c6 * s6 + c4 * c5 * s5 * t8) - p.p13 * c4 * c5 * s5
-            + 2.0 * p.p14 * (c4 * c5 * s5 * c6 * s6 + s4 * s5 * t8)
-            + p.p15 * (t60 - c4 * c6 + 2.0 * c4 * t6 * c6) + t161 + t162 + t163
-            + p.p33 * s4 * s5 - 2.0 * p.p40 * c4 * t6 + p.p41 * s4 * c5 + p.p43 * s4
-            - p.p48 * c4)
+        * (t74 + t75 + t164 + c4 * (t166 + t173 + s5 * t169)
+            + p.p11 * (t63 + c4 * s6 * t163) - p.p12 * s5 * c6 * t35
+            + 2.0 * p.p14 * s5 * c6 * t5 + p.p15 * (t41 + c4 * c6 * t184))
         + qd5
-            * (t165 + t166 + t167 + p.p41 * c4 * s5
-                + p.p11 * (-c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6)
-                - p.p12 * (t164 - s4 * t13 * t8 + s4 * t6 * t8) + p.p13 * s4 * t13
-                - p.p13 * s4 * t6
-                + 2.0 * p.p14 * (-s4 * t13 * c6 * s6 + s4 * t6 * c6 * s6 - c4 * c5 * t8)
-                + p.p15 * (t170 - 4.0 * s4 * c5 * s5 * c6) - p.p33 * c4 * c5
-                + 4.0 * p.p40 * s4 * c5 * s5)
+            * (s4 * (s5 * (t210 + t211 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t169)
+                + c4 * t183 + p.p11 * s5 * (t51 + 4.0 * s4 * c5 * s6) - p.p12 * c6 * t168
+                + 2.0 * p.p14 * c6 * (t47 + s4 * s6 * t25)
+                + p.p15 * s5 * (t64 - 4.0 * s4 * c5 * c6))
         + qd6
-            * (t168 + t169 + p.p11 * (t3 + t157 - 2.0 * s4 * t6 * c6)
-                - p.p12 * (c4 * s5 * t8 - c4 * s5 * t10 - 2.0 * s4 * c5 * s5 * c6 * s6)
-                + 2.0 * p.p14
-                    * (s4 * c5 * s5 * t8 - s4 * c5 * s5 * t10 + 2.0 * c4 * s5 * c6 * s6)
-                + p.p15 * (s4 * s6 + t0 - 2.0 * s4 * t6 * s6));
+            * (t76 + t77 + p.p11 * (t70 + s4 * c6 * t163) - p.p12 * s5 * t212
+                + 2.0 * p.p14 * s5 * t213 + p.p15 * t167);
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m35 = qd4
-        * (p.p11 * c4 * s5 * c6 + p.p12 * (t164 + s4 * t8)
-            + 2.0 * p.p14 * (c4 * c5 * t8 - s4 * c6 * s6) + p.p15 * c4 * s5 * s6 + t165
-            + t166 + t167 + p.p33 * c4 * c5 - p.p36 * s4 - p.p41 * c4 * s5)
+        * (p.p33 * c4 * c5 + s5 * (c4 * t192 + s4 * (t210 + t211))
+            + s4 * (-p.p25 * c5 - p.p36) + p.p12 * c6 * t5 + 2.0 * p.p14 * c6 * t35)
         + qd5
-            * (t163 + t181 + t182 - p.p7 * c5 + p.p11 * s4 * c5 * c6
-                - p.p12 * s4 * s5 * c6 * s6 - 2.0 * p.p14 * s4 * s5 * t8
-                + p.p15 * s4 * c5 * s6 - p.p21 * c4 * c5 * c6 + p.p22 * c4 * c5 * s6
-                - p.p33 * s4 * s5 - p.p41 * s4 * c5)
+            * (-p.p7 * c5
+                + s4 * (t55 + c6 * (p.p11 * c5 + s5 * t214) + c5 * (t56 + t191))
+                + c4 * (t165 + c5 * (p.p22 * s6 - p.p21 * c6)) + t215)
         + qd6
-            * (t183 + t184 + p.p15 * s4 * s5 * c6 + t185 + t186 - p.p11 * s4 * s5 * s6
-                + p.p12 * (s4 * c5 * t8 - s4 * c5 * t10 + 2.0 * c4 * c6 * s6)
-                + 2.0 * p.p14 * (c4 * t8 - 2.0 * s4 * c5 * c6 * s6 - c4 * t10));
+            * (s5 * (s4 * t87 + t216) + c5 * (t54 + t217) + p.p12 * t213
+                + 2.0 * p.p14 * t212);
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = qd4 * (p.p11 * t158 + p.p15 * t52 + t168 + t169 + p.p37 * c4 * s5)
-        + qd5
-            * (t183 + t184 + p.p11 * s4 * s5 * s6 - p.p15 * s4 * s5 * c6 + t185 + t186
-                + p.p37 * s4 * c5)
-        + qd6 * (t161 + t162 + t181 + t182 + p.p11 * t134 + p.p15 * t61);
+    let m36 = qd4 * (p.p11 * t71 + p.p15 * t35 + t76 + t77 + p.p37 * c4 * s5)
+        + qd5 * (s5 * (t216 + s4 * t218) + c5 * (t54 + p.p37 * s4 + t217))
+        + qd6 * (t74 + t75 + p.p11 * t65 + p.p15 * t42 + t215);
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m44 = qd5
-        * (2.0 * p.p40 * t6 - 2.0 * p.p11 * t13 * s6 + 2.0 * p.p11 * t6 * s6
-            + 2.0 * p.p12 * c5 * s5 * t8 + 2.0 * p.p13 * c5 * s5
-            - 4.0 * p.p14 * c5 * s5 * c6 * s6 + 2.0 * p.p15 * t13 * c6
-            - 2.0 * p.p15 * t6 * c6 - 2.0 * p.p40 * t13)
+        * (s5
+            * (t208 + c6 * (c5 * (t219 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
+                + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40))
+            + t8 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6))
         + qd6
-            * (2.0 * p.p11 * c5 * s5 * c6 + p.p12 * (t9 + t11)
-                + p.p14 * (t187 + t188 + t189 + t190) + 2.0 * p.p15 * c5 * s5 * s6);
+            * (c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t139
+                + p.p14 * (t141 + t142));
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = qd5
-        * (-p.p11 * s5 * c6 - p.p12 * c5 * c6 * s6 - 2.0 * p.p14 * c5 * t8
-            - p.p15 * s5 * s6 - p.p33 * c5 + p.p41 * s5)
+    let m45 = qd5 * (t85 + c6 * (c5 * t214 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6))
         + qd6
-            * (p.p15 * c5 * c6 - p.p11 * c5 * s6 + p.p12 * s5 * t10 - p.p12 * s5 * t8
-                + 4.0 * p.p14 * s5 * c6 * s6);
+            * (s6 * (s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5)
+                + c6 * (p.p15 * c5 - p.p12 * s5 * c6));
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = qd5 * (p.p11 * c5 * s6 - p.p15 * c5 * c6 - p.p37 * s5)
-        + qd6 * (p.p11 * s5 * c6 + p.p15 * s5 * s6);
+    let m46 = qd5 * (-p.p37 * s5 + c5 * t218) + qd6 * s5 * (t53 + t56);
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * (2.0 * p.p14 * t8 - 2.0 * p.p14 * t10 + 2.0 * p.p12 * c6 * s6);
+    let m55 = qd6 * (2.0 * p.p14 * t9 + s6 * (t219 - 2.0 * p.p14 * s6));
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * (p.p15 * c6 - p.p11 * s6);
+    let m56 = qd6 * t87;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = 0.0;
     MassMatrixUpper {

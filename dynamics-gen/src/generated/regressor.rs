@@ -32,721 +32,694 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c2 * c2;
-    let t1 = 2.0 * s4 * s6;
-    let t2 = 2.0 * c4 * c5 * c6;
-    let t3 = -2.0 * c4 * c5 * c6;
-    let t4 = s4 * s6;
-    let t5 = c4 * c5 * c6;
-    let t6 = c3 * c3;
-    let t7 = 2.0 * t6 * s4 * s6;
-    let t8 = c4 * c5 * s6;
-    let t9 = s4 * c6;
-    let t10 = t8 + t9;
-    let t11 = c3 * c5;
-    let t12 = c4 * c4;
-    let t13 = 2.0 * c3 * s3 * c4 * s6;
-    let t14 = c5 * c5;
-    let t15 = c6 * c6;
-    let t16 = -t14 * t15;
-    let t17 = 2.0 * t6 * c5;
-    let t18 = 2.0 * t14;
-    let t19 = 2.0 * t14 * c6 * s6;
-    let t20 = 4.0 * c3 * s3 * c4 * c5 * s5 * c6 * s6;
-    let t21 = s6 * s6;
-    let t22 = -2.0 * c6 * s6;
-    let t23 = -2.0 * t6 * t12 * t14 * c6 * s6;
-    let t24 = -2.0 * t6 * t12 * c6 * s6;
-    let t25 = -2.0 * t6 * t14 * c6 * s6;
-    let t26 = 4.0 * t6 * c6 * s6;
-    let t27 = s5 * s5;
-    let t28 = c3 * s4 * s6;
-    let t29 = c3 * c4 * c5;
-    let t30 = c3 * c4 * c5 * c6;
-    let t31 = c3 * s4 * c6;
-    let t32 = c3 * s5 * c6;
-    let t33 = s3 * c4 * c5 * c6;
-    let t34 = -s3 * c4 * c5 * c6;
-    let t35 = s3 * s4 * c6;
-    let t36 = s3 * c4 * c5;
-    let t37 = s3 * c4 * c5 * s6;
-    let t38 = s3 * s3;
-    let t39 = s3 * c4 * s5;
-    let t40 = -s3 * c4 * s5;
-    let t41 = t11 + t40;
-    let t42 = 2.0 * c5 * s5;
-    let t43 = -2.0 * t6 * c5 * s5;
-    let t44 = -2.0 * t6 * t12 * c5 * s5;
-    let t45 = c2 * c4 * s6 + c2 * s4 * c5 * c6;
-    let t46 = c2 * c4 * c6 - c2 * s4 * c5 * s6;
-    let t47 = -c3 * c5;
-    let t48 = -c3 * c4 * s6;
-    let t49 = c3 * s4 * c5 * c6;
-    let t50 = -c3 * s4 * c5 * c6 + t48;
-    let t51 = c3 * s4 * c5 * s6;
-    let t52 = -c3 * c4 * c6;
-    let t53 = t51 + t52;
-    let t54 = -s3 * s4 * s6;
-    let t55 = 2.0 * c3 * c4 * s4 * c5 * s5;
-    let t56 = t32 + t34 + 2.0 * s3 * s4 * t14 * s6 - 2.0 * c3 * t12 * s5 * c6 + t54
-        + 2.0 * c3 * c4 * s4 * c5 * s5 * s6;
-    let t57 = s3 * c4 * c6;
-    let t58 = s3 * c4 * s5 * c6;
-    let t59 = c3 * c5 * c6 * s6 + s3 * c4 * s5 * c6 * s6 - 2.0 * c3 * t12 * c5 * c6 * s6
-        - c3 * c4 * s4 * t15 + s3 * s4 * c5 * s5 * t15 - c3 * c4 * s4 * t14 * t15;
-    let t60 = s3 * s4 * c5 * s5 - c3 * c4 * s4 * t14;
-    let t61 = -2.0 * s3 * s4 * c5 * s5 * c6 * s6;
-    let t62 = 2.0 * c3 * c4 * s4 * t14 * c6 * s6;
-    let t63 = 2.0 * c3 * c4 * s4 * c6 * s6;
-    let t64 = 2.0 * c3 * c5 * t15 - 4.0 * c3 * t12 * c5 * t15 + 2.0 * s3 * c4 * s5 * t15
-        + t61 + t62 + t63;
-    let t65 = -s3 * c4 * c5 * s6;
-    let t66 = t35 + c3 * s5 * s6 - 2.0 * c3 * t12 * s5 * s6 - 2.0 * s3 * s4 * t14 * c6
-        + t65 - 2.0 * c3 * c4 * s4 * c5 * s5 * c6;
-    let t67 = s3 * c4 * s6;
-    let t68 = s3 * s4 * c5 * c6;
+    let t0 = 2.0 * c4 * c5 * c6;
+    let t1 = -2.0 * c4 * c5 * c6;
+    let t2 = s4 * s6;
+    let t3 = c4 * c5 * c6;
+    let t4 = 2.0 * s4 * s6 + t1;
+    let t5 = c3 * c3;
+    let t6 = 2.0 * t5;
+    let t7 = c4 * c5 * s6;
+    let t8 = s4 * c6;
+    let t9 = t7 + t8;
+    let t10 = c3 * c5;
+    let t11 = c4 * c4;
+    let t12 = c5 * c5;
+    let t13 = c6 * c6;
+    let t14 = 2.0 * c3 * c4 * c5;
+    let t15 = -t12;
+    let t16 = 2.0 * t12;
+    let t17 = s6 * s6;
+    let t18 = 2.0 * t11;
+    let t19 = s5 * s5;
+    let t20 = s3 * s4 * c6;
+    let t21 = c3 * s5;
+    let t22 = s3 * c4 * c5;
+    let t23 = s3 * s3;
+    let t24 = s3 * c4 * s5;
+    let t25 = -s3 * c4 * s5;
+    let t26 = t10 + t25;
+    let t27 = t12 - t19;
+    let t28 = 4.0 * t12;
+    let t29 = s3 * c5;
+    let t30 = -c3;
+    let t31 = -c3 * c5;
+    let t32 = c3 * s4 * c5 * c6;
+    let t33 = c3 * s4 * c5 * s6;
+    let t34 = 2.0 * s3 * t12;
+    let t35 = -s3 * s4 * s6;
+    let t36 = 2.0 * c3 * c5;
+    let t37 = -s3 * s4 * c5 * s6;
+    let t38 = -c3 * s5;
+    let t39 = 2.0 * s3 * c5 * s5;
+    let t40 = -s4 * s6;
+    let t41 = t3 + t40;
+    let t42 = 2.0 * c3 * s4 * c6;
+    let t43 = t29 + c3 * c4 * s5;
+    let t44 = s3 * s5;
+    let t45 = s3 * s5 * s6;
+    let t46 = -s3 * s5 * s6;
+    let t47 = -c3 * s4 * c5 * s6;
+    let t48 = -s4 * c5 * s6;
+    let t49 = c4 * c6 + t48;
+    let t50 = s4 * c5 * c6 + c4 * s6;
+    let t51 = c2 * c3 + s2 * s3;
+    let t52 = s2 * c3 - c2 * s3;
+    let t53 = -s3;
+    let t54 = t2 - c4 * c5 * c6;
+    let t55 = s4 * s4;
+    let t56 = t11 - t55;
+    let t57 = -s4 * c6;
+    let t58 = -c4 * c6;
+    let t59 = s4 * c5 * s6 + t58;
+    let t60 = c2 * s3 - s2 * c3;
+    let t61 = -2.0 * c3 * s3 * c5;
+    let t62 = -s3 * c5;
+    let t63 = -c3 * c4 * s5 + t62;
+    let t64 = -s3 * s4 * c5 * c6;
+    let t65 = -s3 * s4 * c6;
+    let t66 = -s2 * s3 - c2 * c3;
+    let t67 = -s4 * c5 * c6;
+    let t68 = -c4 * s6;
     let t69 = t67 + t68;
-    let t70 = s3 * s4 * c5 * s6;
-    let t71 = -s3 * s4 * c5 * s6;
-    let t72 = t57 + t71;
-    let t73 = t36 - c3 * s5 + 2.0 * c3 * t12 * s5;
-    let t74 = t33 + t54;
-    let t75 = t35 + t37;
-    let t76 = -2.0 * s3 * c5 * s5 * s6;
-    let t77 = t48 + t49 + t76 + 2.0 * c3 * c4 * t14 * s6;
-    let t78 = c3 * c4 * c5 * s5 * t15 - s3 * t15 + s3 * t14 * t15
-        - c3 * s4 * s5 * c6 * s6;
-    let t79 = s3 * t14 + c3 * c4 * c5 * s5;
-    let t80 = t51 + 2.0 * s3 * c5 * s5 * c6 - c3 * c4 * t14 * c6 + c3 * c4 * t27 * c6;
-    let t81 = s2 * c4 * c5 * c6 - s2 * s4 * s6;
-    let t82 = -c3 * s4 * s6;
-    let t83 = t30 + t82;
-    let t84 = c3 * c4 * c5 * s6;
-    let t85 = t31 + t84;
-    let t86 = t5 - s4 * s6;
-    let t87 = s3 * c5 * c6 + c3 * c4 * s5 * c6;
-    let t88 = s3 * s5 * c6;
-    let t89 = s3 * s5 * c6 * s6 - c3 * c4 * c5 * c6 * s6 - c3 * s4 * t15;
-    let t90 = 2.0 * c3 * s4 * c6 * s6;
-    let t91 = 2.0 * s3 * s5 * t15 + t90 - 2.0 * c3 * c4 * c5 * t15;
-    let t92 = -c3 * c4 * s5 * s6 - s3 * c5 * s6;
-    let t93 = c3 * c4 * s5;
-    let t94 = s3 * c5 + t93;
-    let t95 = s3 * s5;
-    let t96 = -s3 * s5 * s6;
-    let t97 = t31 + t84 + t96;
-    let t98 = -c3 * c4 * c5 * c6;
-    let t99 = t28 + t88 + t98;
-    let t100 = s2 * c4 * c6 - s2 * s4 * c5 * s6;
-    let t101 = -c3 * s4 * c5 * s6;
-    let t102 = c3 * c4 * c6 + t101;
-    let t103 = c3 * c4 * s6 + t49;
-    let t104 = -s4 * c5 * s6;
-    let t105 = c4 * c6 + t104;
-    let t106 = c4 * s6;
-    let t107 = s4 * c5 * c6 + t106;
-    let t108 = s2 * s3 * s4 * s6 - s2 * c3 * s5 * c6 - s2 * s3 * c4 * c5 * c6
-        + c2 * s3 * s5 * c6 - c2 * c3 * c4 * c5 * c6 + c2 * c3 * s4 * s6;
-    let t109 = s2 * c3 * s5 * s6 + s2 * s3 * c4 * c5 * s6 + s2 * s3 * s4 * c6
-        - c2 * s3 * s5 * s6 + c2 * c3 * c4 * c5 * s6 + c2 * c3 * s4 * c6;
-    let t110 = s2 * c3 * c5 - s2 * s3 * c4 * s5 - c2 * s3 * c5 - c2 * c3 * c4 * s5;
-    let t111 = c2 * c3 + s2 * s3;
-    let t112 = s2 * c3 - c2 * s3;
-    let t113 = s4 * c5 * s6 * t112 - c4 * c6 * t112;
-    let t114 = c4 * s6 * t112 + s4 * c5 * c6 * t112;
-    let t115 = c2 * s3 * c4 * s5 * c6 - c2 * c3 * c5 * c6 - s2 * c3 * c4 * s5 * c6
-        - s2 * s3 * c5 * c6;
-    let t116 = c2 * c3 * c5 * s6 + s2 * s3 * c5 * s6 - c2 * s3 * c4 * s5 * s6
-        + s2 * c3 * c4 * s5 * s6;
-    let t117 = s2 * c3 * c4 * c5 - c2 * c3 * s5 - c2 * s3 * c4 * c5 - s2 * s3 * s5;
-    let t118 = s2 * c3 * c4 * c5 * s6;
-    let t119 = c2 * s3 * c4 * c5 * s6 + c2 * s3 * s4 * c6 - s2 * c3 * s4 * c6
-        + c2 * c3 * s5 * s6 + s2 * s3 * s5 * s6 - s2 * c3 * c4 * c5 * s6;
-    let t120 = c2 * s3 * c4 * c5 * c6;
-    let t121 = c2 * c3 * s5 * c6;
-    let t122 = s2 * s3 * s5 * c6;
-    let t123 = -s2 * c3 * c4 * c5 * c6;
-    let t124 = t120 + t121 - c2 * s3 * s4 * s6 + s2 * c3 * s4 * s6 + t122 + t123;
-    let t125 = t4 - c4 * c5 * c6;
-    let t126 = s4 * s4;
-    let t127 = t4 + t5 - 2.0 * s4 * t14 * s6;
-    let t128 = -s4 * c6;
-    let t129 = t8 + t128 + 2.0 * s4 * t14 * c6;
-    let t130 = -c4 * c6;
-    let t131 = s4 * c5 * s6 + t130;
-    let t132 = s4 * c5 * c6 * s6 - c4 * t15;
-    let t133 = t19 + t22;
-    let t134 = -s2 * c4 * s6 - s2 * s4 * c5 * c6;
-    let t135 = s2 * s4 * c5 * s6 - s2 * c4 * c6;
-    let t136 = c2 * c4 * c5 * c6 - c2 * s4 * s6;
-    let t137 = c2 * c4 * c5 * s6 + c2 * s4 * c6;
-    let t138 = -2.0 * t6 * s5 * c6;
-    let t139 = -4.0 * c3 * s3 * c4 * c5 * c6 + 4.0 * c3 * s3 * s4 * s6
-        + 2.0 * t38 * s5 * c6 + t138;
-    let t140 = -2.0 * c3 * s3 * t12 * t14 * t15 + 4.0 * c3 * s3 * t15
-        - 2.0 * c3 * s3 * t14 * t15 - 2.0 * c3 * s3 * t12 * t15
-        + 2.0 * t38 * c4 * c5 * s5 * t15 - 2.0 * t6 * c4 * c5 * s5 * t15
-        - 2.0 * t38 * s4 * s5 * c6 * s6 + 2.0 * t6 * s4 * s5 * c6 * s6
-        + 4.0 * c3 * s3 * c4 * s4 * c5 * c6 * s6;
-    let t141 = -2.0 * c3 * s3 * t12 * t14 - 2.0 * c3 * s3 * t14
-        + 2.0 * t38 * c4 * c5 * s5 - 2.0 * t6 * c4 * c5 * s5;
-    let t142 = -4.0 * t38 * c4 * c5 * s5 * c6 * s6 + 4.0 * t6 * c4 * c5 * s5 * c6 * s6
-        + 4.0 * c3 * s3 * t12 * t14 * c6 * s6 + 4.0 * c3 * s3 * t12 * c6 * s6
-        + 4.0 * c3 * s3 * t14 * c6 * s6 + 8.0 * c3 * s3 * c4 * s4 * c5 * t15
-        - 4.0 * t38 * s4 * s5 * t15 + 4.0 * t6 * s4 * s5 * t15 - 8.0 * c3 * s3 * c6 * s6;
-    let t143 = -s2 * s3 * s5 * s6;
-    let t144 = -s3 * c5;
-    let t145 = -c3 * c4 * s5 + t144;
-    let t146 = 4.0 * c3 * s3 * c5 * s5 + 4.0 * c3 * s3 * t12 * c5 * s5
-        + 4.0 * t38 * c4 * t14 - 4.0 * t6 * c4 * t14;
-    let t147 = -s3 * s5 * c6;
-    let t148 = c3 * c4 * s5 * c6 * s6;
-    let t149 = 2.0 * c3 * c4 * s5 * t15;
-    let t150 = -c3 * c4 * c5 * s6;
-    let t151 = -s3 * s4 * c5 * c6;
-    let t152 = t67 + t151 - 2.0 * c3 * c5 * s5 * s6 - 2.0 * s3 * c4 * t14 * s6;
-    let t153 = -s3 * c4 * c5 * s5 * t15 - c3 * t15 + c3 * t14 * t15
-        + s3 * s4 * s5 * c6 * s6;
-    let t154 = c3 * t14 - s3 * c4 * c5 * s5;
-    let t155 = t71 + 2.0 * c3 * c5 * s5 * c6 + s3 * c4 * t14 * c6 - s3 * c4 * t27 * c6;
-    let t156 = s3 * s4 * s6 + t34;
-    let t157 = -s3 * s4 * c6;
-    let t158 = t65 + t157;
-    let t159 = s3 * c4 * c5 * c6 * s6;
-    let t160 = c3 * s5 * c6 * s6 + t159 + s3 * s4 * t15;
-    let t161 = 2.0 * s3 * c4 * c5 * t15;
-    let t162 = 2.0 * c3 * s5 * t15 - 2.0 * s3 * s4 * c6 * s6 + t161;
-    let t163 = s3 * c4 * s5 * s6;
-    let t164 = t163 - c3 * c5 * s6;
-    let t165 = -c3 * s5 * s6;
-    let t166 = t65 + t157 + t165;
-    let t167 = t32 + t33 + t54;
-    let t168 = t70 - s3 * c4 * c6;
-    let t169 = -s3 * c4 * s6;
-    let t170 = t151 + t169;
-    let t171 = -c2 * c3 * s5 * s6;
-    let t172 = -c2 * s3 * c4 * c5 * s6;
-    let t173 = s2 * c3 * s4 * c6 + t118 + t143 + t171 + t172 - c2 * s3 * s4 * c6;
-    let t174 = c2 * s3 * c4 * s5 - s2 * s3 * c5 - s2 * c3 * c4 * s5 - c2 * c3 * c5;
-    let t175 = -s2 * s3 - c2 * c3;
-    let t176 = s4 * c5 * s6 * t175 - c4 * c6 * t175;
-    let t177 = 2.0 * c4 * s6;
-    let t178 = 2.0 * s4 * c5 * c6;
-    let t179 = -2.0 * t6 * s4 * c5 * c6;
-    let t180 = t177 + t178 + t179 - 2.0 * t6 * c4 * s6;
-    let t181 = -2.0 * t6 * c4 * s4 * t14 * t15 - 2.0 * t6 * c4 * s4 * t15
-        + 2.0 * c3 * s3 * s4 * c5 * s5 * t15 + 2.0 * c3 * s3 * c4 * s5 * c6 * s6
-        + 2.0 * t6 * t126 * c5 * c6 * s6 - 2.0 * t6 * t12 * c5 * c6 * s6;
-    let t182 = -2.0 * t6 * c4 * s4 * t14 + 2.0 * c3 * s3 * s4 * c5 * s5;
-    let t183 = -4.0 * c3 * s3 * s4 * c5 * s5 * c6 * s6
-        + 4.0 * t6 * c4 * s4 * t14 * c6 * s6 + 4.0 * t6 * c4 * s4 * c6 * s6
-        + 4.0 * t6 * t126 * c5 * t15 - 4.0 * t6 * t12 * c5 * t15
-        + 4.0 * c3 * s3 * c4 * s5 * t15;
-    let t184 = 4.0 * t6 * c4 * s4 * c5 * s5 + 4.0 * c3 * s3 * s4 * t14;
-    let t185 = -c2 * s4 * c6 - c2 * c4 * c5 * s6;
-    let t186 = t28 + t98;
-    let t187 = t68 + t169 + 2.0 * s3 * c4 * t14 * s6 + 4.0 * c3 * c4 * s4 * s5 * c6
-        - 2.0 * c3 * t126 * c5 * s5 * s6 + 2.0 * c3 * t12 * c5 * s5 * s6;
-    let t188 = s3 * c4 * c5 * s5 * t15 - s3 * s4 * s5 * c6 * s6
-        + 4.0 * c3 * c4 * s4 * c5 * c6 * s6 + c3 * t126 * t15 - c3 * t12 * t15
-        + c3 * t126 * t14 * t15 - c3 * t12 * t14 * t15;
-    let t189 = s3 * c4 * c5 * s5 + c3 * t126 * t14 - c3 * t12 * t14;
-    let t190 = 8.0 * c3 * c4 * s4 * c5 * t15 - 2.0 * s3 * s4 * s5 * t15
-        - 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t126 * t14 * c6 * s6
-        + 2.0 * c3 * t12 * t14 * c6 * s6 - 2.0 * c3 * t126 * c6 * s6
-        + 2.0 * c3 * t12 * c6 * s6;
-    let t191 = t57 + t70 + 4.0 * c3 * c4 * s4 * s5 * s6 - 2.0 * s3 * c4 * t14 * c6
-        + 2.0 * c3 * t126 * c5 * s5 * c6 - 2.0 * c3 * t12 * c5 * s5 * c6;
-    let t192 = -s3 * s4 * c5 - 4.0 * c3 * c4 * s4 * s5;
-    let t193 = -s4 * c5 * c6;
-    let t194 = t193 - c4 * s6;
-    let t195 = c3 * s4 * c5 * c6 * s6 - c3 * c4 * t15;
-    let t196 = 2.0 * c3 * c4 * c6 * s6 + 2.0 * c3 * s4 * c5 * t15;
-    let t197 = -s2 * s4 * c6 - s2 * c4 * c5 * s6;
-    let t198 = t150 - c3 * s4 * c6;
-    let t199 = -c4 * c5 * s6;
-    let t200 = t128 + t199;
-    let t201 = s2 * s3 * c4 * s6 + s2 * s3 * s4 * c5 * c6 + c2 * c3 * s4 * c5 * c6
-        + c2 * c3 * c4 * s6;
-    let t202 = -s2 * s3 * s4 * c5 * s6 + s2 * s3 * c4 * c6 - c2 * c3 * s4 * c5 * s6
-        + c2 * c3 * c4 * c6;
-    let t203 = s2 * s3 * s4 * s5 + c2 * c3 * s4 * s5;
-    let t204 = -c2 * s3 * s4 * s5 * c6 + s2 * c3 * s4 * s5 * c6;
-    let t205 = c2 * s3 * s4 * s5 * s6 - s2 * c3 * s4 * s5 * s6;
-    let t206 = -s2 * c3 * s4 * c5 + c2 * s3 * s4 * c5;
-    let t207 = c2 * s3 * c4 * c6 - c2 * s3 * s4 * c5 * s6 - s2 * c3 * c4 * c6
-        + s2 * c3 * s4 * c5 * s6;
-    let t208 = -c2 * s3 * s4 * c5 * c6 - c2 * s3 * c4 * s6 + s2 * c3 * c4 * s6
-        + s2 * c3 * s4 * c5 * c6;
-    let t209 = -2.0 * t126 * c5 * c6 * s6 + 2.0 * t12 * c5 * c6 * s6
-        + 2.0 * c4 * s4 * t14 * t15 + 2.0 * c4 * s4 * t15;
-    let t210 = c4 * c5 * c6 * s6 + s4 * t15;
-    let t211 = 2.0 * c4 * s5 * c6 - 2.0 * t6 * c4 * s5 * c6 - 2.0 * c3 * s3 * c5 * c6;
-    let t212 = -2.0 * t6 * t12 * c5 * s5 * t15 + 2.0 * c5 * s5 * t15
-        - 2.0 * t6 * c5 * s5 * t15 + 2.0 * c3 * s3 * c4 * t27 * t15
-        - 2.0 * c3 * s3 * c4 * t14 * t15 + 2.0 * c3 * s3 * s4 * c5 * c6 * s6
-        + 2.0 * t6 * c4 * s4 * s5 * c6 * s6;
-    let t213 = t42 + t43 + t44 + 2.0 * c3 * s3 * c4 * t27 - 2.0 * c3 * s3 * c4 * t14;
-    let t214 = -4.0 * c5 * s5 * c6 * s6 - 4.0 * c3 * s3 * c4 * t27 * c6 * s6
-        + 4.0 * c3 * s3 * c4 * t14 * c6 * s6 + 4.0 * t6 * t12 * c5 * s5 * c6 * s6
-        + 4.0 * t6 * c5 * s5 * c6 * s6 + 4.0 * t6 * c4 * s4 * s5 * t15
-        + 4.0 * c3 * s3 * s4 * c5 * t15;
-    let t215 = -c3 * c5 * c6 + t58;
-    let t216 = -2.0 * t27;
-    let t217 = t18 + t216;
-    let t218 = t18 + t216 + 2.0 * t6 * t27 - 2.0 * t6 * t14 + 2.0 * t6 * t12 * t27
-        - 2.0 * t6 * t12 * t14 + 8.0 * c3 * s3 * c4 * c5 * s5;
-    let t219 = c3 * c5 * c6 + t58 - 4.0 * s3 * s4 * c5 * s5 * s6
-        - 2.0 * c3 * t12 * c5 * c6 - 2.0 * c3 * c4 * s4 * t27 * s6
-        + 2.0 * c3 * c4 * s4 * t14 * s6;
-    let t220 = t159 - c3 * s5 * c6 * s6 + 2.0 * c3 * t12 * s5 * c6 * s6
-        - s3 * s4 * t27 * t15 + s3 * s4 * t14 * t15 + 2.0 * c3 * c4 * s4 * c5 * s5 * t15;
-    let t221 = t55 + s3 * s4 * t14 - s3 * s4 * t27;
-    let t222 = t161 - 2.0 * c3 * s5 * t15 + 4.0 * c3 * t12 * s5 * t15
-        + 2.0 * s3 * s4 * t27 * c6 * s6 - 2.0 * s3 * s4 * t14 * c6 * s6
-        - 4.0 * c3 * c4 * s4 * c5 * s5 * c6 * s6;
-    let t223 = t163 + c3 * c5 * s6 - 2.0 * c3 * t12 * c5 * s6
-        + 4.0 * s3 * s4 * c5 * s5 * c6 + 2.0 * c3 * c4 * s4 * t27 * c6
-        - 2.0 * c3 * c4 * s4 * t14 * c6;
-    let t224 = t40 + t47 + 2.0 * c3 * t12 * c5;
-    let t225 = -c3 * s4 * s5 * c6 + 2.0 * s3 * t27 * s6 - 2.0 * s3 * t14 * s6
-        - 4.0 * c3 * c4 * c5 * s5 * s6;
-    let t226 = c3 * c4 * t14 * t15 - c3 * c4 * t27 * t15 - 2.0 * s3 * c5 * s5 * t15
-        - c3 * s4 * c5 * c6 * s6;
-    let t227 = -2.0 * s3 * c5 * s5;
-    let t228 = c3 * c4 * t14 + t227 - c3 * c4 * t27;
-    let t229 = 2.0 * s3 * t14 * c6 - c3 * s4 * s5 * s6 - 2.0 * s3 * t27 * c6
-        + 4.0 * c3 * c4 * c5 * s5 * c6;
-    let t230 = -2.0 * c5 * s5 * t15 - 2.0 * c4 * s4 * s5 * c6 * s6
-        + 2.0 * t12 * c5 * s5 * t15;
-    let t231 = -2.0 * c5 * s5 + 2.0 * t12 * c5 * s5;
-    let t232 = -c4 * s5 * c6 + 4.0 * s4 * c5 * s5 * s6;
-    let t233 = -c4 * s5 * s6 - 4.0 * s4 * c5 * s5 * c6;
-    let t234 = 2.0 * s4 * c6;
-    let t235 = 2.0 * c4 * c5 * s6;
-    let t236 = t234 + t235 - 2.0 * t6 * c4 * c5 * s6 - 2.0 * t6 * s4 * c6
-        + 2.0 * c3 * s3 * s5 * s6;
-    let t237 = t19 + t20 + t22 + t23 + t24 + t25 + t26 - 2.0 * c3 * s3 * s4 * s5 * t21
-        + 2.0 * c3 * s3 * s4 * s5 * t15 + 2.0 * t6 * c4 * s4 * c5 * t21
-        - 2.0 * t6 * c4 * s4 * c5 * t15;
-    let t238 = -2.0 * t14 * t21;
-    let t239 = 2.0 * t14 * t15;
-    let t240 = 2.0 * t21;
-    let t241 = -2.0 * t15;
-    let t242 = 4.0 * t6 * t15 + t238 + t239 - 4.0 * c3 * s3 * c4 * c5 * s5 * t21
-        + 4.0 * c3 * s3 * c4 * c5 * s5 * t15 + t240 + t241 + 2.0 * t6 * t12 * t14 * t21
-        - 2.0 * t6 * t12 * t14 * t15 + 2.0 * t6 * t12 * t21 - 2.0 * t6 * t12 * t15
-        + 2.0 * t6 * t14 * t21 - 2.0 * t6 * t14 * t15 + 8.0 * t6 * c4 * s4 * c5 * c6 * s6
-        - 8.0 * c3 * s3 * s4 * s5 * c6 * s6 - 4.0 * t6 * t21;
-    let t243 = -c2 * c4 * s6 - c2 * s4 * c5 * c6;
-    let t244 = t37 + 2.0 * c3 * t12 * s5 * s6 + 2.0 * s3 * s4 * t14 * c6
-        + 2.0 * c3 * c4 * s4 * c5 * s5 * c6 + t157 + t165;
-    let t245 = c3 * c5 * t15 + s3 * c4 * s5 * t15 + t61 + t62 + t63 - c3 * c5 * t21
-        - s3 * c4 * s5 * t21 + 2.0 * c3 * t12 * c5 * t21 - 2.0 * c3 * t12 * c5 * t15;
-    let t246 = -4.0 * c3 * c5 * c6 * s6 + 8.0 * c3 * t12 * c5 * c6 * s6
-        - 4.0 * s3 * c4 * s5 * c6 * s6 + 2.0 * s3 * s4 * c5 * s5 * t21
-        - 2.0 * s3 * s4 * c5 * s5 * t15 - 2.0 * c3 * c4 * s4 * t14 * t21
-        + 2.0 * c3 * c4 * s4 * t14 * t15 - 2.0 * c3 * c4 * s4 * t21
-        + 2.0 * c3 * c4 * s4 * t15;
-    let t247 = t52 + 2.0 * c3 * c4 * t14 * c6 + t101 - 2.0 * s3 * c5 * s5 * c6;
-    let t248 = -2.0 * c3 * c4 * c5 * s5 * c6 * s6;
-    let t249 = 2.0 * s3 * c6 * s6;
-    let t250 = -2.0 * s3 * t14 * c6 * s6;
-    let t251 = -c3 * s4 * s5 * t15 + t248 + t249 + t250 + c3 * s4 * s5 * t21;
-    let t252 = t49 + t76 + c3 * c4 * t14 * s6 - c3 * c4 * t27 * s6;
-    let t253 = t90 + s3 * s5 * t15 - s3 * s5 * t21 + c3 * c4 * c5 * t21
-        - c3 * c4 * c5 * t15;
-    let t254 = 4.0 * c3 * c4 * c5 * c6 * s6 - 4.0 * s3 * s5 * c6 * s6
-        - 2.0 * c3 * s4 * t21 + 2.0 * c3 * s4 * t15;
-    let t255 = -c3 * c4 * s5 * c6 - s3 * c5 * c6;
-    let t256 = -2.0 * t14 * c6 * s6;
-    let t257 = 2.0 * t12 * t14 * c6 * s6;
-    let t258 = 2.0 * t12 * c6 * s6;
-    let t259 = 2.0 * c4 * s4 * c5 * t15 + t256 - 2.0 * c4 * s4 * c5 * t21 + t257 + t258;
-    let t260 = t9 + t199 - 2.0 * s4 * t14 * c6;
-    let t261 = 2.0 * c4 * c6 * s6;
-    let t262 = s4 * c5 * t15 - s4 * c5 * t21 + t261;
-    let t263 = t238 + t239 + t240 + t241;
-    let t264 = t39 + t47;
-    let t265 = t95 - c3 * c4 * c5;
-    let t266 = qd2 * qd2;
-    let t267 = qd3 * qd3;
-    let t268 = qd4 * qd4;
-    let t269 = qd5 * qd5;
-    let t270 = qd6 * qd6;
-    let t271 = qd1 * qd1;
-    let t272 = qdd1 * c2;
-    let t273 = 2.0 * t6 * s5 * s6;
-    let t274 = -2.0 * t38 * s5 * s6 + 4.0 * c3 * s3 * s4 * c6
-        + 4.0 * c3 * s3 * c4 * c5 * s6 + t273;
-    let t275 = -2.0 * s4 * c5 * s6;
-    let t276 = 2.0 * c4 * c6;
-    let t277 = -2.0 * t6 * c4 * c6 + 2.0 * t6 * s4 * c5 * s6 + t275 + t276;
-    let t278 = 2.0 * c3 * s3 * c5 * s6 + 2.0 * t6 * c4 * s5 * s6 - 2.0 * c4 * s5 * s6;
-    let t279 = -2.0 * t6 * c4 * c5 * c6;
-    let t280 = -2.0 * s4 * s6;
-    let t281 = t2 + t7 + 2.0 * c3 * s3 * s5 * c6 + t279 + t280;
-    let t282 = t17 - 2.0 * t38 * c5 - 4.0 * c3 * s3 * c4 * s5;
-    let t283 = 2.0 * s4 * s5 - 2.0 * t6 * s4 * s5;
-    let t284 = 2.0 * t6 * c4 * c5 - 2.0 * c4 * c5 - 2.0 * c3 * s3 * s5;
-    let t285 = -2.0 * c3 * s3 * s4 * c5 * c6;
-    let t286 = -2.0 * t6 * t12 * c5 * s5 * s6;
-    let t287 = -2.0 * t6 * c5 * s5 * s6;
-    let t288 = -2.0 * t6 * c4 * s4 * s5 * c6;
-    let t289 = 2.0 * c5 * s5 * s6;
-    let t290 = t179 + 2.0 * t38 * s4 * c5 * c6 - 4.0 * t6 * c4 * t14 * s6
-        + 4.0 * t38 * c4 * t14 * s6 + 4.0 * c3 * s3 * t12 * c5 * s5 * s6
-        + 4.0 * c3 * s3 * c5 * s5 * s6 + 4.0 * c3 * s3 * c4 * s4 * s5 * c6
-        + 2.0 * t6 * c4 * s6 - 2.0 * t38 * c4 * s6;
-    let t291 = -2.0 * c3 * s3 * s4 * s6;
-    let t292 = -2.0 * c3 * s3 * c4 * c5 * c6;
-    let t293 = 4.0 * c3 * s3 * s4 * t14 * s6 + 4.0 * t6 * c4 * s4 * c5 * s5 * s6
-        - 2.0 * t6 * t12 * s5 * c6 + 2.0 * t6 * t126 * s5 * c6 + t291 + t292;
-    let t294 = 2.0 * t14 * s6;
-    let t295 = -2.0 * t27 * s6;
-    let t296 = 2.0 * c3 * s3 * s4 * s5 * c6 + 8.0 * c3 * s3 * c4 * c5 * s5 * s6
-        - 2.0 * t6 * t12 * t14 * s6 + 2.0 * t6 * t12 * t27 * s6 - 2.0 * t6 * t14 * s6
-        + 2.0 * t6 * t27 * s6 - 2.0 * t6 * c4 * s4 * c5 * c6 + t294 + t295;
-    let t297 = 2.0 * c3 * s3 * c4 * c6;
-    let t298 = 2.0 * c5 * s5 * c6;
-    let t299 = -4.0 * c3 * s3 * c4 * t14 * c6 - 2.0 * t6 * t12 * c5 * s5 * c6
-        - 2.0 * t6 * c5 * s5 * c6 + t297 + 2.0 * t6 * c4 * s4 * s5 * s6
-        + 2.0 * c3 * s3 * s4 * c5 * s6 + t298;
-    let t300 = s3 * c5 * s6 + c3 * c4 * s5 * s6;
-    let t301 = t248 + t249 + t250 - 2.0 * c3 * s4 * s5 * t15;
-    let t302 = 2.0 * s3 * c4 * c5 * s5 * c6 * s6 - 2.0 * c3 * t14 * c6 * s6
-        + 2.0 * s3 * s4 * s5 * t15 + 2.0 * c3 * c6 * s6;
-    let t303 = -2.0 * c3 * c4 * t14 * c6 * s6 + 2.0 * c3 * c4 * t27 * c6 * s6
-        + 4.0 * s3 * c5 * s5 * c6 * s6 - 2.0 * c3 * s4 * c5 * t15;
-    let t304 = 2.0 * s3 * t15 - 2.0 * c3 * c4 * c5 * s5 * t15
-        + 2.0 * c3 * c4 * c5 * s5 * t21 - 2.0 * s3 * t14 * t15 + 2.0 * s3 * t14 * t21
-        + 4.0 * c3 * s4 * s5 * c6 * s6 - 2.0 * s3 * t21;
-    let t305 = -2.0 * c3 * s3 * s4 * c5 * s6;
-    let t306 = -2.0 * c5 * s5 * c6;
-    let t307 = -2.0 * t6 * c4 * t27 * c6 + 2.0 * t38 * c4 * t27 * c6
-        + 2.0 * t6 * c4 * t14 * c6 - 2.0 * t38 * c4 * t14 * c6
-        + 4.0 * c3 * s3 * c4 * s4 * s5 * s6 - 2.0 * t6 * s4 * c5 * s6
-        + 2.0 * t38 * s4 * c5 * s6 - 4.0 * c3 * s3 * c5 * s5 * c6
-        - 4.0 * c3 * s3 * t12 * c5 * s5 * c6;
-    let t308 = 2.0 * c3 * s3 * s4 * t27 * c6 - 2.0 * c3 * s3 * s4 * t14 * c6
-        - 2.0 * t6 * t12 * s5 * s6 + 2.0 * t6 * t126 * s5 * s6
-        - 2.0 * c3 * s3 * c4 * c5 * s6 - 4.0 * t6 * c4 * s4 * c5 * s5 * c6;
-    let t309 = -2.0 * t14 * c6;
-    let t310 = 2.0 * t27 * c6;
-    let t311 = 2.0 * t6 * t12 * t14 * c6 + 2.0 * t6 * t14 * c6
-        - 8.0 * c3 * s3 * c4 * c5 * s5 * c6 - 2.0 * t6 * c4 * s4 * c5 * s6
-        + 2.0 * c3 * s3 * s4 * s5 * s6 + t309 + t310 - 2.0 * t6 * t27 * c6
-        - 2.0 * t6 * t12 * t27 * c6;
-    let t312 = -2.0 * c3 * s3 * c4 * t14 * s6 + t285 + t286 + t287 + t288 + t289
-        + 2.0 * c3 * s3 * c4 * t27 * s6;
-    let t313 = -2.0 * c2 * s3 * c4 * c5 * c6 - 2.0 * c2 * c3 * s5 * c6
-        + 2.0 * c2 * s3 * s4 * s6;
-    let t314 = -2.0 * s2 * c3 * c4 * c5 * c6 + 2.0 * s2 * s3 * s5 * c6
-        + 2.0 * s2 * c3 * s4 * s6;
-    let t315 = 2.0 * s2 * s3 * s4 * c5 * c6 + 2.0 * s2 * s3 * c4 * s6;
-    let t316 = -2.0 * s2 * c3 * c5 * c6 + 2.0 * s2 * s3 * c4 * s5 * c6;
-    let t317 = 2.0 * s2 * s3 * s4 * c6 + 2.0 * s2 * s3 * c4 * c5 * s6
-        + 2.0 * s2 * c3 * s5 * s6;
-    let t318 = c2 * s4 * s6 - c2 * c4 * c5 * c6;
-    let t319 = c2 * s4 * c5 * s6 - c2 * c4 * c6;
-    let t320 = 2.0 * c2 * c3 * s5 * s6 + 2.0 * c2 * s3 * s4 * c6
-        + 2.0 * c2 * s3 * c4 * c5 * s6;
-    let t321 = -2.0 * s2 * s3 * s5 * s6 + 2.0 * s2 * c3 * c4 * c5 * s6
-        + 2.0 * s2 * c3 * s4 * c6;
-    let t322 = 2.0 * s2 * s3 * c4 * c6 - 2.0 * s2 * s3 * s4 * c5 * s6;
-    let t323 = -2.0 * s2 * s3 * c4 * s5 * s6 + 2.0 * s2 * c3 * c5 * s6;
-    let t324 = -2.0 * s2 * s3 * s4 * s6 + 2.0 * s2 * s3 * c4 * c5 * c6
-        + 2.0 * s2 * c3 * s5 * c6;
-    let t325 = -2.0 * c2 * s3 * c4 * s5 + 2.0 * c2 * c3 * c5;
-    let t326 = -2.0 * s2 * c3 * c4 * s5 - 2.0 * s2 * s3 * c5;
-    let t327 = -2.0 * s2 * c3 * s5 - 2.0 * s2 * s3 * c4 * c5;
-    let t328 = t7 + t279 + 2.0 * t38 * c4 * c5 * c6 - 2.0 * t38 * s4 * s6
-        + 4.0 * c3 * s3 * s5 * c6;
-    let t329 = t13 + 2.0 * c3 * s3 * s4 * c5 * c6;
-    let t330 = 2.0 * c3 * s3 * c4 * s5 * c6 - 2.0 * t6 * c5 * c6;
-    let t331 = 2.0 * c3 * s3 * c4 * c5 * s6 + 2.0 * c3 * s3 * s4 * c6 + t273;
-    let t332 = -2.0 * t38 * s4 * c6 - 4.0 * c3 * s3 * s5 * s6 - 2.0 * t38 * c4 * c5 * s6
-        + 2.0 * t6 * s4 * c6 + 2.0 * t6 * c4 * c5 * s6;
-    let t333 = t297 + t305;
-    let t334 = -2.0 * c3 * s3 * c4 * s5 * s6 + 2.0 * t6 * c5 * s6;
-    let t335 = t291 + 2.0 * c3 * s3 * c4 * c5 * c6 + 2.0 * t6 * s5 * c6;
-    let t336 = -2.0 * c3 * c4 * c5 * c6 + 2.0 * s3 * s5 * c6 + 2.0 * c3 * s4 * s6;
-    let t337 = 2.0 * s3 * s4 * c5 * c6 + 2.0 * s3 * c4 * s6;
-    let t338 = 2.0 * s3 * c4 * s5 * c6 - 2.0 * c3 * c5 * c6;
-    let t339 = 2.0 * c3 * s5 * s6 + 2.0 * s3 * c4 * c5 * s6 + 2.0 * s3 * s4 * c6;
-    let t340 = qdd6 * t105;
-    let t341 = t270 * t194;
-    let t342 = 2.0 * c3 * s4 * c6 - 2.0 * s3 * s5 * s6 + 2.0 * c3 * c4 * c5 * s6;
-    let t343 = -2.0 * s3 * s4 * c5 * s6 + 2.0 * s3 * c4 * c6;
-    let t344 = -2.0 * s3 * c4 * s5 * s6 + 2.0 * c3 * c5 * s6;
-    let t345 = -2.0 * s3 * s4 * s6 + 2.0 * s3 * c4 * c5 * c6 + 2.0 * c3 * s5 * c6;
-    let t346 = qdd5 * s4 * s5 * s6;
-    let t347 = t269 * s4 * c5 * s6;
-    let t348 = -2.0 * t6 * c4 * s5 + 2.0 * t38 * c4 * s5 - 4.0 * c3 * s3 * c5;
-    let t349 = -2.0 * c3 * s3 * c4 * c5 - 2.0 * t6 * s5;
-    let t350 = 2.0 * t6 - 2.0 * t38;
-    let t351 = qdd1 * c3;
-    let t352 = -2.0 * s3 * c5 - 2.0 * c3 * c4 * s5;
-    let t353 = -2.0 * s3 * c4 * c5 - 2.0 * c3 * s5;
-    let t354 = qdd5 * s4 * c5;
-    let t355 = -t269 * s4 * s5;
-    let t356 = 2.0 * t6 * s4 * s5 - 2.0 * t38 * s4 * s5 + 4.0 * c3 * s3 * c4 * s4 * c5;
-    let t357 = 2.0 * t6 * t126 * c5 + 2.0 * c3 * s3 * c4 * s5 - 2.0 * t6 * t12 * c5;
-    let t358 = 2.0 * c3 * s3 * s4 * c5 + 2.0 * t6 * c4 * s4 * s5;
-    let t359 = t11 + t39 - 2.0 * c3 * t12 * c5;
-    let t360 = -s3 * s4 * s5 + 4.0 * c3 * c4 * s4 * c5;
-    let t361 = c3 * s5 + t36;
-    let t362 = -c3 * t126 + c3 * t12;
-    let t363 = 2.0 * s3 * s4 * t14 + t55;
-    let t364 = 2.0 * c3 * t12 * c5 * s5 - 2.0 * c3 * t126 * c5 * s5
-        + 2.0 * s3 * c4 * t14;
-    let t365 = -2.0 * c3 * c4 * s4 * t27 - 4.0 * s3 * s4 * c5 * s5
-        + 2.0 * c3 * c4 * s4 * t14;
-    let t366 = 2.0 * c3 * c4 * t14 + t227;
-    let t367 = -2.0 * c3 * c5 * s5 - 2.0 * s3 * c4 * t14;
-    let t368 = -2.0 * s3 * t14 + 2.0 * s3 * t27 - 4.0 * c3 * c4 * c5 * s5;
-    let t369 = -4.0 * c3 * s3 * c4 * s4 * s5 + 2.0 * t6 * s4 * c5 - 2.0 * t38 * s4 * c5;
-    let t370 = 2.0 * c3 * s3 * c4 * c5 + 2.0 * t6 * t12 * s5 - 2.0 * t6 * t126 * s5;
-    let t371 = -2.0 * c3 * s3 * s4 * s5 + 2.0 * t6 * c4 * s4 * c5;
-    let t372 = 2.0 * t6 * t126 - 2.0 * t6 * t12;
-    let t373 = 2.0 * t6 * s4 - 2.0 * t38 * s4;
-    let t374 = 2.0 * t38 * c4 - 2.0 * t6 * c4;
-    let t375 = 2.0 * s2 * s2 - 2.0 * t0;
-    let t376 = -s4 * c5 * c6 * t112 - c4 * s6 * t112;
-    let t377 = -s4 * c5 * c6 * t175 - c4 * s6 * t175;
-    let t378 = qdd1 * t50;
-    let t379 = t177 + t178;
-    let t380 = t234 + t235;
-    let t381 = qdd6 * s5 * s6;
-    let t382 = t270 * s5 * c6;
-    let t383 = -qd1 * qd6 * t102;
-    let t384 = t275 + t276;
-    let t385 = t2 + t280;
-    let t386 = qdd5 * c5 * s6;
-    let t387 = -t269 * s5 * s6;
-    let t388 = -qdd1 * c3 * s4 * s5;
-    let t389 = -2.0 * qd3 * qd5 * c4 * c5;
-    let t390 = -qdd5 * s5;
-    let t391 = -t269 * c5;
-    let t392 = -2.0 * qd1 * qd5 * c3 * s4 * c5;
-    let t393 = -2.0 * c5 * s5 * s6 + 2.0 * c4 * s4 * s5 * c6 + 2.0 * t12 * c5 * s5 * s6;
-    let t394 = 2.0 * t12 * s5 * c6 - 2.0 * t126 * s5 * c6 - 4.0 * c4 * s4 * c5 * s5 * s6;
-    let t395 = 2.0 * c4 * s4 * c5 * c6 - 2.0 * t14 * s6 + 2.0 * t12 * t14 * s6
-        - 2.0 * t12 * t27 * s6 + 2.0 * t27 * s6;
-    let t396 = t306 - 2.0 * c4 * s4 * s5 * s6 + 2.0 * t12 * c5 * s5 * c6;
-    let t397 = -s4 * c5 * s5 * t15 - c4 * s5 * c6 * s6;
-    let t398 = s4 * t27 * t15 - s4 * t14 * t15 - c4 * c5 * c6 * s6;
-    let t399 = 2.0 * s4 * c5 * s5 * c6 * s6;
-    let t400 = -c4 * s5 * t15 + c4 * s5 * t21 + t399;
-    let t401 = s4 * t27 - s4 * t14;
-    let t402 = 4.0 * t12 * c5 * t15 - 4.0 * t126 * c5 * t15 - 4.0 * c4 * s4 * c6 * s6
-        - 4.0 * c4 * s4 * t14 * c6 * s6;
-    let t403 = -4.0 * c4 * s4 * s5 * t15 + 4.0 * c5 * s5 * c6 * s6
-        - 4.0 * t12 * c5 * s5 * c6 * s6;
-    let t404 = -8.0 * c4 * s4 * c5 * c6 * s6 - 2.0 * t12 * t21 - 2.0 * t12 * t14 * t21
-        + 2.0 * t14 * t21 + 2.0 * t12 * t15 + 2.0 * t12 * t14 * t15 - 2.0 * t14 * t15;
-    let t405 = t399 - 2.0 * c4 * s5 * t15;
-    let t406 = -2.0 * c4 * c5 * t15 + 2.0 * s4 * t14 * c6 * s6
-        - 2.0 * s4 * t27 * c6 * s6;
-    let t407 = 4.0 * c4 * s5 * c6 * s6 - 2.0 * s4 * c5 * s5 * t21
-        + 2.0 * s4 * c5 * s5 * t15;
-    let t408 = t261 + 2.0 * s4 * c5 * t15;
-    let t409 = 2.0 * c4 * c5 * t15 - 2.0 * s4 * c6 * s6;
-    let t410 = 2.0 * c4 * t15 - 2.0 * c4 * t21 - 4.0 * s4 * c5 * c6 * s6;
-    let t411 = 4.0 * c4 * s4 * c5 * s5 * c6 + 2.0 * t12 * s5 * s6 - 2.0 * t126 * s5 * s6;
-    let t412 = 2.0 * t14 * c6 - 2.0 * t12 * t14 * c6 + 2.0 * t12 * t27 * c6
-        + 2.0 * c4 * s4 * c5 * s6 - 2.0 * t27 * c6;
-    let t413 = qdd1 * t72;
-    let t414 = -2.0 * t126 * c5 + 2.0 * t12 * c5;
-    let t415 = -2.0 * t12 * t27 + 2.0 * t12 * t14 + 2.0 * t27 - 2.0 * t14;
-    let t416 = 2.0 * t126 * s5 - 2.0 * t12 * s5;
-    let t417 = 2.0 * t12 - 2.0 * t126;
-    let t418 = -qdd1 * s3;
-    let t419 = t294 + t295;
-    let t420 = s5 * t21 - s5 * t15;
-    let t421 = t309 + t310;
-    let t422 = -qdd3 * s4 * s5;
-    let t423 = 2.0 * t15 - 2.0 * t21;
-    let y1_1 = qdd1 * t0 - 2.0 * qd1 * qd2 * c2 * s2;
+    let t70 = -c4 * c5 * s6;
+    let t71 = t57 + t70;
+    let t72 = -s3 * c4 * c5;
+    let t73 = t38 + t72;
+    let t74 = -2.0 * t19;
+    let t75 = t16 + t74;
+    let t76 = -c3 * s4 * s5 * s6;
+    let t77 = -2.0 * s3 * c5 * s5;
+    let t78 = -s3 * s5;
+    let t79 = c3 * c4 * c5 + t78;
+    let t80 = -s4 * s5 * s6 * t52;
+    let t81 = t15 + t19;
+    let t82 = 2.0 * c4 * c5 * s6;
+    let t83 = 2.0 * t17 - 2.0 * t13;
+    let t84 = t24 + t31;
+    let t85 = s3 * t41;
+    let t86 = s3 * t9;
+    let t87 = t44 - c3 * c4 * c5;
+    let t88 = c3 * t9;
+    let t89 = c3 * t41;
+    let t90 = qd2 * qd2;
+    let t91 = qd3 * qd3;
+    let t92 = qd4 * qd4;
+    let t93 = qd5 * qd5;
+    let t94 = qd6 * qd6;
+    let t95 = qd1 * qd1;
+    let t96 = qdd1 * c2;
+    let t97 = -2.0 * s4 * c5 * s6;
+    let t98 = -2.0 * s4 * s6;
+    let t99 = 2.0 * c5 * s5 * s6;
+    let t100 = 2.0 * c5 * s5 * c6;
+    let t101 = 2.0 * s3 * s4 * s6;
+    let t102 = qdd6 * t49;
+    let t103 = t94 * t69;
+    let t104 = -2.0 * s3 * s4 * s6;
+    let t105 = 2.0 * c3 * s5 * c6;
+    let t106 = -2.0 * t23;
+    let t107 = t6 + t106;
+    let t108 = qdd1 * c3;
+    let t109 = qdd1 * s3;
+    let t110 = -2.0 * s3 * c4 * s5;
+    let t111 = t36 + t110;
+    let t112 = -2.0 * c3 * c4 * s5;
+    let t113 = -2.0 * s3 * c5 + t112;
+    let t114 = -2.0 * c3 * s5;
+    let t115 = -2.0 * s3 * c4 * c5 + t114;
+    let t116 = t21 + t22;
+    let t117 = -2.0 * s3 * t12;
+    let t118 = 2.0 * s2 * s2 - 2.0 * c2 * c2;
+    let t119 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
+    let t120 = 2.0 * s4 * c6 + t82;
+    let t121 = t97 + 2.0 * c4 * c6;
+    let t122 = t0 + t98;
+    let t123 = qdd3 * c5;
+    let t124 = qd1 * qd4 * c3;
+    let t125 = qdd5 * c4;
+    let t126 = 2.0 * t19;
+    let t127 = -2.0 * t12;
+    let t128 = t18 - 2.0 * t55;
+    let t129 = -qdd1 * s3;
+    let t130 = -s3 * t9;
+    let t131 = qdd5 * c5;
+    let t132 = -qdd3 * c4;
+    let t133 = qdd3 * s4;
+    let t134 = -qdd3 * s5;
+    let t135 = -t92 * c5 * s5;
+    let t136 = 2.0 * t13 - 2.0 * t17;
+    let t137 = -qdd4 * s5;
+    let t138 = -qdd4 * c5;
+    let t139 = c6 * t43;
+    let t140 = s6 * t43;
+    let t141 = -2.0 + t6;
+    let t142 = -2.0 * c3 * s3 * s5 + c4 * c5 * t141;
+    let t143 = -2.0 * t5;
+    let t144 = 2.0 + t143;
+    let t145 = t143 + 2.0 * t23;
+    let t146 = s5 * t145;
+    let t147 = -4.0 * c3 * s3 * c4 * c5;
+    let t148 = t146 + t147;
+    let t149 = 4.0 * c3 * s3 * s4 * s6 + c6 * t148;
+    let t150 = s4 * c5 * c6 * t144 + c4 * s6 * t144;
+    let t151 = t61 + c4 * s5 * t144;
+    let t152 = c4 * c5 * t144 + 2.0 * c3 * s3 * s5;
+    let t153 = s6 * t152 + s4 * c6 * t144;
+    let t154 = c3 * t69;
+    let t155 = s3 * t50;
+    let t156 = c3 * t54;
+    let t157 = c3 * t59;
+    let t158 = s3 * t69;
+    let t159 = s3 * t49;
+    let t160 = c3 * t49;
+    let t161 = s3 * t71;
+    let t162 = s4 * (c6 * (-qdd5 * s5 - t93 * c5) + 2.0 * qd5 * qd6 * s5 * s6);
+    let t163 = -2.0 * qd4 * qd5 * c4 * s5 * c6 + t162;
+    let t164 = s5 * t107 + 4.0 * c3 * s3 * c4 * c5;
+    let t165 = 4.0 * c3 * s3 * s4 * c6 + s6 * t164;
+    let t166 = s4 * c5 * s6 * t141 + c4 * c6 * t144;
+    let t167 = 2.0 * c3 * s3 * c5 + c4 * s5 * t141;
+    let t168 = c6 * t152 + s4 * s6 * t141;
+    let t169 = c3 * t50;
+    let t170 = c3 * t71;
+    let t171 = s3 * t59;
+    let t172 = s3 * t54;
+    let t173 = qdd5 * s5 + t93 * c5;
+    let t174 = s4 * (s6 * t173 + 2.0 * qd5 * qd6 * s5 * c6);
+    let t175 = 2.0 * qd4 * qd5 * c4 * s5 * s6 + t174;
+    let t176 = -4.0 * c3 * s3 * c4 * s5 + c5 * t107;
+    let t177 = -t93;
+    let t178 = qdd4 * s5 + 2.0 * qd4 * qd5 * c5;
+    let t179 = c4 * t178;
+    let t180 = 2.0 * s3;
+    let t181 = c5 * (t112 - 4.0 * s3 * c5) + t180;
+    let t182 = -2.0 * c3 * s4 * s5 * c6;
+    let t183 = c5 * (-2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6);
+    let t184 = c5 * (-4.0 * t5 + 4.0 * t23) + 4.0 * c3 * s3 * c4 * s5;
+    let t185 = c4 * (s6 * (t6 + t106 + c5 * t184) + 4.0 * c3 * s3 * s4 * s5 * c6)
+        + c5 * (s4 * c6 * t145 + 4.0 * c3 * s3 * s5 * s6);
+    let t186 = 4.0 * s3 * c5 + 4.0 * c3 * c4 * s5;
+    let t187 = -2.0 * s3;
+    let t188 = 2.0 * c3 * s4 * s5 * c6;
+    let t189 = s4 * (s6 * (c5 * t186 + t187) + t188) + c4 * c6 * t113;
+    let t190 = t126 + t127;
+    let t191 = t11 * t190;
+    let t192 = t16 + t74 + c3 * (c3 * (t126 + t127 + t191) + 8.0 * s3 * c4 * c5 * s5);
+    let t193 = 2.0 * s3 * s5;
+    let t194 = -2.0 * c3 * c4 * c5;
+    let t195 = t193 + t194;
+    let t196 = s6 * t192 + c3 * s4 * c6 * t195;
+    let t197 = 2.0 * c3 * s4 * s5 * s6;
+    let t198 = c5 * (-2.0 * c3 * s5 * c6 + t101);
+    let t199 = t100 + c3 * (c4 * (c6 * t181 + t197) + t198);
+    let t200 = 2.0 * c3 * c4 * s5;
+    let t201 = 2.0 * s3 * c5 + t200;
+    let t202 = c5 * t201;
+    let t203 = t53 + t202;
+    let t204 = s4 * s6 * t203;
+    let t205 = t21 + c4 * (t62 + t112);
+    let t206 = c6 * t205;
+    let t207 = t204 + t206;
+    let t208 = 2.0 * s3 * c4 * s5;
+    let t209 = t78 + c4 * (t31 + t208);
+    let t210 = 4.0 * c3 * s4 * s5 * c6;
+    let t211 = s6 * t203 + t210;
+    let t212 = c4 * t211;
+    let t213 = -2.0 * c3 * s4 * s5 * s6;
+    let t214 = s3 * c6 + t213;
+    let t215 = s4 * c5 * t214;
+    let t216 = t1 + s4 * s6 * t75;
+    let t217 = s3 * s5 * c6 + c3 * t216;
+    let t218 = c4 * t217;
+    let t219 = c3 * c6 - 4.0 * s3 * s4 * s5 * s6;
+    let t220 = c5 * t219;
+    let t221 = s4 * c6 * t203;
+    let t222 = t29 + t200;
+    let t223 = c4 * t222;
+    let t224 = t38 + t223;
+    let t225 = s6 * t224;
+    let t226 = -1.0 + t16;
+    let t227 = t77 + c3 * c4 * t226;
+    let t228 = t32 + s6 * t227;
+    let t229 = 1.0 + t127;
+    let t230 = -2.0 * c3 * c5 * s5 + s3 * c4 * t229;
+    let t231 = s6 * t230;
+    let t232 = s4 * s6 * t229;
+    let t233 = t3 + t232;
+    let t234 = -4.0 * c3 * c4 * c5;
+    let t235 = t117 + s5 * (t193 + t234);
+    let t236 = c6 * t227;
+    let t237 = c6 * t63;
+    let t238 = c6 * t84;
+    let t239 = s6 * t79;
+    let t240 = c3 * s4 * c6 + t239;
+    let t241 = s6 * t73;
+    let t242 = s6 * t63;
+    let t243 = 1.0 + t12;
+    let t244 = -2.0 * s3 * c4 * c5 * s5;
+    let t245 = c3 * s4 * s6 * t195;
+    let t246 = -2.0 + t127;
+    let t247 = c3 * (4.0 + t127 + t11 * t246);
+    let t248 = -2.0 * s3 * s5;
+    let t249 = 4.0 * c3 * c4 * c5;
+    let t250 = t248 + t249;
+    let t251 = s3 * (c6 * (t247 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t250)
+        + t5 * s5 * t4;
+    let t252 = s4 * (c6 * (t39 + c3 * c4 * t246) + 2.0 * c3 * s4 * c5 * s6)
+        + c4 * s6 * t195;
+    let t253 = t117 + s5 * t195;
+    let t254 = t100 + c3 * (t198 + c4 * (t197 + c6 * t253));
+    let t255 = -2.0 + t16;
+    let t256 = -2.0 + t16 + c3 * (t247 + 4.0 * s3 * c4 * c5 * s5);
+    let t257 = t14 + t248;
+    let t258 = s6 * (c6 * t256 + c3 * s4 * s6 * t257) + c3 * s4 * t13 * t195;
+    let t259 = -1.0 + t15;
+    let t260 = -2.0 * c4 * c5 * s6;
+    let t261 = c3 * s6;
+    let t262 = c4 * (t45 + c3 * (s4 * c6 * t259 + t260))
+        + c5 * (s3 * s4 * s5 * c6 + t261);
+    let t263 = t78 + t249;
+    let t264 = c6 * (s3 * c4 * c5 * s5 + c3 * (t55 * t243 + t11 * t259))
+        + s4 * s6 * t263;
+    let t265 = c6 * t264;
+    let t266 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t119)) + s3 * c5 * t50;
+    let t267 = c6 * t266;
+    let t268 = 2.0 + t16;
+    let t269 = t44 + t194;
+    let t270 = c4 * (s6 * (t46 + c3 * (t82 + s4 * c6 * t268)) + t13 * t269)
+        + c5 * (c3 * t13 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
+    let t271 = t76 + c6 * (t53 + c5 * t43);
+    let t272 = c5 * t26;
+    let t273 = s3 * s4 * s5 * s6 + c6 * (t30 + t272);
+    let t274 = c6 * t273;
+    let t275 = t77 + c3 * c4 * t27;
+    let t276 = t47 + c6 * t275;
+    let t277 = c6 * t276;
+    let t278 = c5 * t113;
+    let t279 = t180 + t278;
+    let t280 = -c3 * s4 * s5 * t13 + s6 * (c3 * s4 * s5 * s6 + c6 * t279);
+    let t281 = -c3 * s4 * c6 + s6 * t87;
+    let t282 = t20 + s6 * t116;
+    let t283 = c6 * t282;
+    let t284 = c3 * c6 * t59;
+    let t285 = s6 * (t42 + t239) + t13 * t87;
+    let t286 = qd6 * t270;
+    let t287 = qd6 * t280;
+    let t288 = qd6 * t285;
+    let t289 = t61 + c4 * (-2.0 * c3 * s3 * c4 * c5 + t146);
+    let t290 = -2.0 * t11;
+    let t291 = 2.0 + t5 * (-2.0 + t290);
+    let t292 = -2.0 * c3 * s3 * c4 * t12 + s5 * (2.0 * c3 * s3 * c4 * s5 + c5 * t291);
+    let t293 = c4 * t87 + c3 * t55 * c5;
+    let t294 = c5 * t293;
+    let t295 = t14 + t78;
+    let t296 = s3 * t12 + s5 * t295;
+    let t297 = qd5 * s4 * t296;
+    let t298 = qd5 * t275;
+    let t299 = t234 + 4.0 * s3 * s5;
+    let t300 = 4.0 + t28;
+    let t301 = 8.0 * c3 * c4 * c5;
+    let t302 = -4.0 * s3 * s5;
+    let t303 = t301 + t302;
+    let t304 = s3
+        * (s6 * (c3 * (t28 - 8.0 + t11 * t300) - 4.0 * s3 * c4 * c5 * s5)
+            + s4 * c6 * t303) + t5 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6);
+    let t305 = -4.0 * s3 * c5 * s5;
+    let t306 = s4 * (s6 * (c3 * c4 * t300 + t305) + 4.0 * c3 * s4 * c5 * c6)
+        + c4 * c6 * t299;
+    let t307 = t249 + t302;
+    let t308 = c3
+        * (c4 * (t210 + s6 * (s5 * t307 + 4.0 * s3 * t12))
+            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6)) - 4.0 * c5 * s5 * s6;
+    let t309 = t17 * (2.0 + t127);
+    let t310 = t13 * t255;
+    let t311 = t309 + t310;
+    let t312 = c3
+        * (c3
+            * (c4 * (c4 * (t17 * t268 + t13 * t246) + 8.0 * s4 * c5 * c6 * s6)
+                + t17 * (t16 - 4.0) + t13 * (4.0 + t127))
+            + s3 * s5 * (c4 * c5 * (4.0 * t13 - 4.0 * t17) - 8.0 * s4 * c6 * s6)) + t309
+        + t310;
+    let t313 = c4 * (2.0 * s3 * s5 * c6 + c3 * (s4 * s6 * t268 - 4.0 * c4 * c5 * c6))
+        + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6);
+    let t314 = 4.0 * c4 * c5 * c6;
+    let t315 = s6 * (t244 + c3 * (t55 * t246 + t11 * t268)) + s4 * c6 * (t248 + t301);
+    let t316 = c6 * t315;
+    let t317 = s5
+        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
+            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * t121;
+    let t318 = c6 * t317;
+    let t319 = t17 * t246 + t13 * t268;
+    let t320 = s4 * (c3 * c4 * t319 + s3 * c5 * s5 * t83)
+        + c6 * s6 * (c4 * t303 - 4.0 * c3 * c5);
+    let t321 = t182 + s6 * t279;
+    let t322 = -2.0 * c3 * c5;
+    let t323 = t208 + t322;
+    let t324 = c5 * t323;
+    let t325 = s6 * (2.0 * c3 + t324) + 2.0 * s3 * s4 * s5 * c6;
+    let t326 = c6 * t325;
+    let t327 = 2.0 * s4 * c5 * s6;
+    let t328 = -2.0 * c4 * c6 + t327;
+    let t329 = s6 * (c3 * c4 * t190 + 4.0 * s3 * c5 * s5) - 2.0 * c3 * s4 * c5 * c6;
+    let t330 = c6 * t329;
+    let t331 = s6 * (t210 + s6 * (t187 + t202)) + t13 * t279;
+    let t332 = 2.0 * c3 * s4 * s6 + c6 * t195;
+    let t333 = 2.0 * c3 * s5;
+    let t334 = 2.0 * s3 * c4 * c5;
+    let t335 = t333 + t334;
+    let t336 = t104 + c6 * t335;
+    let t337 = c6 * t336;
+    let t338 = c3 * c6 * t119;
+    let t339 = 2.0 * c3 * s4 * t13 + s6 * (c6 * t307 - 2.0 * c3 * s4 * s6);
+    let t340 = qd6 * t320;
+    let t341 = qd6 * t331;
+    let t342 = qd6 * t339;
+    let t343 = c4 * (c6 * (s5 * t148 + t12 * t107) + 4.0 * c3 * s3 * s4 * s5 * s6)
+        + c5 * (s4 * s6 * t145 - 4.0 * c3 * s3 * s5 * c6);
+    let t344 = s4 * (t197 + c6 * t235) + c4 * s6 * t113;
+    let t345 = t11 * t75;
+    let t346 = t245
+        + c6 * (t126 + t127 + c3 * (c3 * (t16 + t74 + t345) - 8.0 * s3 * c4 * c5 * s5));
+    let t347 = t99 + c3 * (t183 + c4 * (t182 + s6 * t253));
+    let t348 = s3 + t278;
+    let t349 = s4 * c6 * t348 + s6 * t205;
+    let t350 = c6 * t348 + 4.0 * c3 * s4 * s5 * s6;
+    let t351 = c4 * t350;
+    let t352 = t188 + s3 * s6;
+    let t353 = s4 * c5 * t352;
+    let t354 = t45 + c3 * (t260 + s4 * c6 * t190);
+    let t355 = c4 * t354;
+    let t356 = t261 + 4.0 * s3 * s4 * s5 * c6;
+    let t357 = c5 * t356;
+    let t358 = t33 + c6 * (t39 + c3 * c4 * t81);
+    let t359 = s3 * c4 * t27 + 2.0 * c3 * c5 * s5;
+    let t360 = c6 * t359;
+    let t361 = t34 + s5 * t250;
+    let t362 = s6 * t275;
+    let t363 = s6 * t84;
+    let t364 = c3 * s4 * s6 + c6 * t87;
+    let t365 = c6 * t116;
+    let t366 = t101 + c6 * t115;
+    let t367 = 2.0 * s3 * s4 * c6 + s6 * t335;
+    let t368 = c2 * t69;
+    let t369 = c2 * t54;
+    let t370 = c2 * t59;
+    let t371 = c2 * t41;
+    let t372 = c2 * t49;
+    let t373 = t42 + s6 * t257;
+    let t374 = c2 * t9;
+    let t375 = c2 * t50;
+    let t376 = c2 * t71;
+    let t377 = 2.0 * qd1 * s3;
+    let t378 = -qd4;
+    let t379 = t377 + t378;
+    let t380 = qd4 * t379;
+    let t381 = 2.0 * qdd1 * s3;
+    let t382 = 2.0 * qd1 * qd3 * c3;
+    let t383 = -2.0 * qd1 * qd3 * s3;
+    let t384 = 4.0 * c3 * s3 * s5;
+    let t385 = c6 * (c4 * c5 * t145 + t384) + s4 * s6 * t107;
+    let t386 = s6 * (c4 * c5 * t107 - 4.0 * c3 * s3 * s5) + s4 * c6 * t107;
+    let t387 = -4.0 * c3 * s3 * c5 + c4 * s5 * t145;
+    let t388 = t108 + t383;
+    let t389 = t177 + t380;
+    let t390 = c4 * t195 + 2.0 * c3 * t55 * c5;
+    let t391 = t10 + c4 * t269;
+    let t392 = -qdd4 * s4 - t92 * c4;
+    let t393 = -qdd1 * c3;
+    let t394 = t393 + 2.0 * qd1 * qd3 * s3;
+    let t395 = qd3 * t84;
+    let t396 = qd5 * t87;
+    let t397 = t384 + c4 * t184;
+    let t398 = c4 * t201 - 2.0 * c3 * t55 * s5;
+    let t399 = c5 * t398;
+    let t400 = t305 + c3 * c4 * t75;
+    let t401 = c5 * t115;
+    let t402 = qd5 * s4 * t400;
+    let t403 = qd5 * t235;
+    let t404 = t62 - 4.0 * c3 * c4 * s5;
+    let t405 = c4 * t295;
+    let t406 = t290 + 2.0 * t55;
+    let t407 = 4.0 * qd4;
+    let t408 = -2.0 * qdd3 * c4;
+    let t409 = t91 + t380;
+    let t410 = -qdd4;
+    let t411 = s2 * t73 + c2 * t87;
+    let t412 = c6 * t411 + s4 * s6 * t51;
+    let t413 = s2 * t87 + c2 * t116;
+    let t414 = s4 * s6 * t52 + c6 * t413;
+    let t415 = s2 * s3 * t50;
+    let t416 = c2 * c3 * t50;
+    let t417 = t66 * t69;
+    let t418 = t52 * t59;
+    let t419 = s2 * t63 + c2 * t84;
+    let t420 = s6 * t413 + s4 * c6 * t60;
+    let t421 = s2 * c3 * t59;
+    let t422 = c2 * s3 * t49;
+    let t423 = s2 * t84 + c2 * t43;
+    let t424 = s2 * t116 + c2 * t79;
+    let t425 = s6 * t424 + s4 * c6 * t51;
+    let t426 = s2 * t43 + c2 * t26;
+    let t427 = s2 * t79 + c2 * t73;
+    let t428 = s4 * c6 * t52 + s6 * t427;
+    let t429 = s2 * s3 * t49;
+    let t430 = c2 * c3 * t49;
+    let t431 = t59 * t66;
+    let t432 = t50 * t52;
+    let t433 = s2 * c3 * t50;
+    let t434 = c2 * s3 * t69;
+    let t435 = s2 * t26 + c2 * t63;
+    let t436 = qd4 * s4 * c5 * t60;
+    let t437 = qd4 * s4 * s5 * t51;
+    let t438 = -c3 * t49;
+    let t439 = 2.0 * qd3 * c4;
+    let t440 = qdd6 * s5 + 2.0 * qd5 * qd6 * c5;
+    let t441 = qdd1 * c3 * t69;
+    let t442 = -2.0 * qd3 * c4;
+    let t443 = -qd5;
+    let t444 = qd5 * (t442 + t443);
+    let t445 = -2.0 * qdd3;
+    let t446 = -qdd5;
+    let t447 = qd5 * c5 * (t442 + t443 - 2.0 * qd1 * c3 * s4);
+    let t448 = c4 * t120 - 2.0 * c5 * s6;
+    let t449 = -4.0 * c4 * c5 * s6;
+    let t450 = s4 * (-2.0 * s4 * c6 + t449) + 2.0 * t11 * c6;
+    let t451 = t126 + t127 + t345;
+    let t452 = 2.0 * c4 * s4 * c5 * c6 + s6 * t451;
+    let t453 = -2.0 * c5 * c6 + c4 * t122;
+    let t454 = t58 + 4.0 * s4 * c5 * s6;
+    let t455 = s4 * c6 * t229;
+    let t456 = t97 + c4 * c6 * t268;
+    let t457 = s4 * t456 + 2.0 * t11 * c5 * s6;
+    let t458 = -2.0 * t12 * c6 * s6 + c4 * (2.0 * s4 * c5 * t13 + s6 * t456);
+    let t459 = t70 + s4 * c6 * t81;
+    let t460 = c6 * t459;
+    let t461 = t17 - t13;
+    let t462 = c4 * t461 + 2.0 * s4 * c5 * c6 * s6;
+    let t463 = c6 * t9;
+    let t464 = 2.0 * c4 * c6 * s6 + s4 * c5 * (t13 - t17);
+    let t465 = qd6 * s5 * t462;
+    let t466 = qd6 * t464;
+    let t467 = -2.0 + t18;
+    let t468 = -4.0 * s4 * c5 * c6;
+    let t469 = s4 * (c4 * s6 * (-4.0 - 4.0 * t12) + t468) + 4.0 * t11 * c5 * c6;
+    let t470 = c4 * (t449 - 4.0 * s4 * c6) + 4.0 * c5 * s6;
+    let t471 = c4 * (c4 * t319 - 8.0 * s4 * c5 * c6 * s6) + t12 * t83;
+    let t472 = c6 * t216;
+    let t473 = 4.0 * c4 * c6 * s6 + s4 * c5 * t136;
+    let t474 = c6 * t122;
+    let t475 = -4.0 * s4 * c5 * c6 * s6 + c4 * t136;
+    let t476 = qd6 * s5 * t473;
+    let t477 = qd6 * t475;
+    let t478 = s4 * (t98 + t314) + 2.0 * t11 * s6;
+    let t479 = 2.0 * c4 * s4 * c5 * s6 + c6 * (t16 + t74 + t191);
+    let t480 = t7 + s4 * c6 * t226;
+    let t481 = t68 + t468;
+    let t482 = -2.0 * qd1 * s3;
+    let t483 = 2.0 * qd3;
+    let t484 = t483 + 2.0 * qd5 * c4;
+    let t485 = 2.0 * qdd3;
+    let t486 = t125 + qd5 * s4 * (t377 - 2.0 * qd4) + t485;
+    let t487 = qdd1 * s3 * t49;
+    let t488 = t109 + t410;
+    let t489 = s4 * t488;
+    let t490 = -qd1 * s3;
+    let t491 = t444 + qd4 * (qd4 + t490);
+    let t492 = -t95 * c3 * s3;
+    let t493 = 4.0 * qd5;
+    let t494 = t109 + t382;
+    let t495 = t443 - qd1 * c3 * s4 - qd3 * c4;
+    let t496 = 2.0 * qd4 * c5;
+    let t497 = qd5 * t495 + qd6 * (qd6 + t496);
+    let t498 = 4.0 * qd6;
+    let t499 = -c3 * t50;
+    let t500 = qdd1 * c4 - t95 * s3 * s4;
+    let t501 = t492 - qdd3;
+    let t502 = s4 * t501 + c4 * t388;
+    let t503 = t132 + t446 + s4 * (qd1 * qd3 * s3 + t393);
+    let t504 = s4 * t394;
+    let t505 = t91 * c4 + s4 * t494;
+    let t506 = qdd6 + qdd4 * c5 + s5 * (t133 + qd3 * qd4 * c4);
+    let t507 = qdd3 * c4 + s4 * t388;
+    let t508 = qdd5 + t135;
+    let y1_1 = c2 * (t96 - 2.0 * qd1 * qd2 * s2);
     let y1_2 = 0.0;
-    let y1_3 = t272 - qd1 * qd2 * s2;
+    let y1_3 = t96 - qd1 * qd2 * s2;
     let y1_4 = qdd1;
-    let y1_5 = qdd1
-        * (t1 + t3 + 2.0 * t6 * c4 * c5 * c6 - 2.0 * t6 * s4 * s6
-            - 2.0 * c3 * s3 * s5 * c6) + qd1 * qd3 * t139 + qd1 * qd4 * t180
-        + qd1 * qd5 * t211 + qd1 * qd6 * t236 + qdd3 * t50 + t267 * t69
-        + qd3 * qd4 * t186 + qd3 * qd6 * t53 + qdd4 * t74 + qd3 * qd4 * t83 + t268 * t170
-        - qdd5 * s3 * s4 * s5 * c6 - t269 * s3 * s4 * c5 * c6 + qdd6 * t72
-        + qd3 * qd6 * t102 + t270 * t170 - 2.0 * qd4 * qd5 * s3 * c4 * s5 * c6
-        + 2.0 * qd4 * qd6 * t158 + 2.0 * qd5 * qd6 * s3 * s4 * s5 * s6;
-    let y1_6 = qdd1 * t236 + qd1 * qd3 * t274 + qd1 * qd4 * t277 + qd1 * qd5 * t278
-        + qd1 * qd6 * t281 + qdd3 * t53 + t267 * t72 + qd3 * qd4 * t85 + qd3 * qd6 * t103
-        + qdd4 * t158 + qd3 * qd4 * t198 + t268 * t168 + qdd5 * s3 * s4 * s5 * s6
-        + t269 * s3 * s4 * c5 * s6 + qdd6 * t170 + qd3 * qd6 * t50 + t270 * t168
-        + 2.0 * qd4 * qd5 * s3 * c4 * s5 * s6 + 2.0 * qd4 * qd6 * t156
-        + 2.0 * qd5 * qd6 * s3 * s4 * s5 * c6;
-    let y1_7 = qdd1 * (-2.0 * c4 * s5 + 2.0 * c3 * s3 * c5 + 2.0 * t6 * c4 * s5)
-        + qd1 * qd3 * t282 + qd1 * qd4 * t283 + qd1 * qd5 * t284 - qdd3 * c3 * s4 * s5
-        + t267 * s3 * s4 * s5 + qdd4 * s3 * c4 * s5 - t268 * s3 * s4 * s5
-        + qdd5 * s3 * s4 * c5 - t269 * s3 * s4 * s5 + 2.0 * qd4 * qd5 * s3 * c4 * c5;
+    let y1_5 = qd3
+        * (qd4 * (t89 + t156) + qd6 * (t157 + t160) + qd1 * t149 + qd3 * s3 * t50)
+        + s3 * t163 + qd1 * (qd4 * t150 + qd5 * c6 * t151 + qd6 * t153)
+        + qd4 * (qd4 * s3 * t69 + 2.0 * qd6 * s3 * t71)
+        + qdd1 * (c6 * t142 + s4 * s6 * t144) + qdd3 * c3 * t69 + qdd4 * s3 * t41
+        + qdd6 * s3 * t49 + t94 * s3 * t69;
+    let y1_6 = qd3
+        * (qd4 * (t88 + t170) + qd6 * (t154 + t169) + qd1 * t165 + qd3 * s3 * t49)
+        + s3 * t175 + qd1 * (qd4 * t166 + qd5 * s6 * t167 + qd6 * t168)
+        + qd4 * (qd4 * s3 * t59 + 2.0 * qd6 * s3 * t54) + qdd1 * t153 + qdd3 * c3 * t59
+        + qdd4 * s3 * t71 + qdd6 * s3 * t69 + t94 * s3 * t59;
+    let y1_7 = -qdd3 * c3 * s4 * s5 + s3 * (s4 * (t131 + s5 * (t91 - t92 + t177)) + t179)
+        + qd1 * (qd3 * t176 + qd4 * s4 * s5 * t144 + qd5 * t142) + qdd1 * t167;
     let y1_8 = 0.0;
     let y1_9 = 0.0;
-    let y1_10 = qdd1
-        * (t13 + t285 - 4.0 * c3 * s3 * c4 * t14 * s6 + t286 + t287 + t288 + t289)
-        + qd1 * qd3 * t290 + qd1 * qd4 * t293 + qd1 * qd5 * t296 + qd1 * qd6 * t299
-        + qdd3 * t56
-        + t267
-            * (t82 + t98 + t147 + 2.0 * c3 * s4 * t14 * s6 + 2.0 * s3 * t12 * s5 * c6
-                - 2.0 * s3 * c4 * s4 * c5 * s5 * s6) + qd3 * qd4 * t187
-        + qd3 * qd5 * t219 + qd3 * qd6 * t244 + qdd4 * t77 + qd3 * qd4 * t152
-        + t268 * (t28 + t30 - 2.0 * c3 * s4 * t14 * s6) + qd4 * qd5 * t225
-        + qd4 * qd6 * t247 + qdd5 * t255 + qd3 * qd5 * t215
-        + qd4 * qd5 * c3 * s4 * s5 * c6 + t269 * (t88 + t98) + qd5 * qd6 * t300
-        + qdd6 * t97 + qd3 * qd6 * t166 + qd4 * qd6 * t102 + qd5 * qd6 * t92
-        + t270 * (t30 + t82 + t147);
-    let y1_11 = qdd1
-        * (t15 + t6 * t12 * t14 * t15 + t16 - 2.0 * t6 * t15 + t6 * t14 * t15
-            + t6 * t12 * t15 - 2.0 * c3 * s3 * c4 * c5 * s5 * t15
-            + 2.0 * c3 * s3 * s4 * s5 * c6 * s6 - 2.0 * t6 * c4 * s4 * c5 * c6 * s6)
-        + qd1 * qd3 * t140 + qd1 * qd4 * t181 + qd1 * qd5 * t212 + qd1 * qd6 * t237
-        + qdd3 * t59
-        + t267
-            * (-s3 * c5 * c6 * s6 + t148 + 2.0 * s3 * t12 * c5 * c6 * s6
-                + s3 * c4 * s4 * t15 + c3 * s4 * c5 * s5 * t15
-                + s3 * c4 * s4 * t14 * t15) + qd3 * qd4 * t188 + qd3 * qd5 * t220
-        + qd3 * qd6 * t245 + qdd4 * t78 + qd3 * qd4 * t153
-        + t268 * (-c3 * s4 * c5 * s5 * t15 - c3 * c4 * s5 * c6 * s6) + qd4 * qd5 * t226
-        + qd4 * qd6 * t251 + qdd5 * t89 + qd3 * qd5 * t160 + qd4 * qd5 * t195
-        + t269 * (s3 * c5 * c6 * s6 + t148) + qd5 * qd6 * t253;
-    let y1_12 = qdd1 * (t6 * t12 * t14 + t6 * t14 - t14 - 2.0 * c3 * s3 * c4 * c5 * s5)
-        + qd1 * qd3 * t141 + qd1 * qd4 * t182 + qd1 * qd5 * t213 + qdd3 * t60
-        + t267 * (c3 * s4 * c5 * s5 + s3 * c4 * s4 * t14) + qd3 * qd4 * t189
-        + qd3 * qd5 * t221 + qdd4 * t79 + qd3 * qd4 * t154 - t268 * c3 * s4 * c5 * s5
-        + qd4 * qd5 * t228;
-    let y1_13 = qdd1
-        * (t19 + t20 + t22 + t23 + t24 + t25 - 4.0 * t6 * c4 * s4 * c5 * t15
-            + 4.0 * c3 * s3 * s4 * s5 * t15 + t26) + qd1 * qd3 * t142 + qd1 * qd4 * t183
-        + qd1 * qd5 * t214 + qd1 * qd6 * t242 + qdd3 * t64
-        + t267
-            * (-2.0 * s3 * c5 * t15 + 4.0 * s3 * t12 * c5 * t15 + t149
-                - 2.0 * c3 * s4 * c5 * s5 * c6 * s6 - 2.0 * s3 * c4 * s4 * t14 * c6 * s6
-                - 2.0 * s3 * c4 * s4 * c6 * s6) + qd3 * qd4 * t190 + qd3 * qd5 * t222
-        + qd3 * qd6 * t246 + qdd4 * t301 + qd3 * qd4 * t302
-        + t268 * (-2.0 * c3 * c4 * s5 * t15 + 2.0 * c3 * s4 * c5 * s5 * c6 * s6)
-        + qd4 * qd5 * t303 + qd4 * qd6 * t304 + qdd5 * t91 + qd3 * qd5 * t162
-        + qd4 * qd5 * t196 + t269 * (t149 + 2.0 * s3 * c5 * t15) + qd5 * qd6 * t254;
-    let y1_14 = qdd1
-        * (-2.0 * c3 * s3 * c4 * t27 * c6 + 2.0 * c3 * s3 * c4 * t14 * c6
-            - 2.0 * t6 * c4 * s4 * s5 * s6 + t305 + t306 + 2.0 * t6 * c5 * s5 * c6
-            + 2.0 * t6 * t12 * c5 * s5 * c6) + qd1 * qd3 * t307 + qd1 * qd4 * t308
-        + qd1 * qd5 * t311 + qd1 * qd6 * t312 + qdd3 * t66
-        + t267
-            * (t31 + t96 + 2.0 * s3 * t12 * s5 * s6 - 2.0 * c3 * s4 * t14 * c6 + t150
-                + 2.0 * s3 * c4 * s4 * c5 * s5 * c6) + qd3 * qd4 * t191
-        + qd3 * qd5 * t223 + qd3 * qd6 * t56 + qdd4 * t80 + qd3 * qd4 * t155
-        + t268 * (t84 + c3 * s4 * t14 * c6 - c3 * s4 * t27 * c6) + qd4 * qd5 * t229
-        + qd4 * qd6 * t252 + qdd5 * t92 + qd3 * qd5 * t164
-        + qd4 * qd5 * c3 * s4 * s5 * s6 + t269 * (s3 * s5 * s6 + t150) + qd5 * qd6 * t255
-        + qdd6 * t99 + qd3 * qd6 * t167 + qd4 * qd6 * t103 + qd5 * qd6 * t87
-        + t270 * t97;
-    let y1_15 = qdd1
-        * (-2.0 * s2 * s3 * c4 * c5 * c6 - 2.0 * s2 * c3 * s5 * c6
-            + 2.0 * s2 * s3 * s4 * s6) + qd1 * qd2 * t313 + qd1 * qd3 * t314
-        + qd1 * qd4 * t315 + qd1 * qd5 * t316 + qd1 * qd6 * t317 + qdd2 * t243
-        + t266 * (s2 * c4 * s6 + s2 * s4 * c5 * c6) + qd2 * qd4 * t318 + qd2 * qd6 * t319
-        + qdd4 * t81 + qd2 * qd4 * t136 + t268 * t134 - qdd5 * s2 * s4 * s5 * c6
-        - t269 * s2 * s4 * c5 * c6 + qdd6 * t100 + qd2 * qd6 * t46 + t270 * t134
-        - 2.0 * qd4 * qd5 * s2 * c4 * s5 * c6 + 2.0 * qd4 * qd6 * t197
-        + 2.0 * qd5 * qd6 * s2 * s4 * s5 * s6;
-    let y1_16 = qdd1 * t317 + qd1 * qd2 * t320 + qd1 * qd3 * t321 + qd1 * qd4 * t322
-        + qd1 * qd5 * t323 + qd1 * qd6 * t324 + qdd2 * t319 + t266 * t100
-        + qd2 * qd4 * t137 + qd2 * qd6 * t45 + qdd4 * t197 + qd2 * qd4 * t185
-        + t268 * t135 + qdd5 * s2 * s4 * s5 * s6 + t269 * s2 * s4 * c5 * s6 + qdd6 * t134
-        + qd2 * qd6 * t243 + t270 * t135 + 2.0 * qd4 * qd5 * s2 * c4 * s5 * s6
-        + 2.0 * qd4 * qd6 * (s2 * s4 * s6 - s2 * c4 * c5 * c6)
-        + 2.0 * qd5 * qd6 * s2 * s4 * s5 * c6;
-    let y1_17 = qdd1 * (-2.0 * s2 * s3 * c4 * s5 + 2.0 * s2 * c3 * c5) + qd1 * qd2 * t325
-        + qd1 * qd3 * t326 + 2.0 * qd1 * qd4 * s2 * s3 * s4 * s5 + qd1 * qd5 * t327
-        - qdd2 * c2 * s4 * s5 + t266 * s2 * s4 * s5 + qdd4 * s2 * c4 * s5
-        - t268 * s2 * s4 * s5 + qdd5 * s2 * s4 * c5 - t269 * s2 * s4 * s5
-        + 2.0 * qd4 * qd5 * s2 * c4 * c5;
-    let y1_18 = 2.0 * qdd1 * s2 * s3 + 2.0 * qd1 * qd2 * c2 * s3
-        + 2.0 * qd1 * qd3 * s2 * c3;
-    let y1_19 = 2.0 * qdd1 * s2 * c3 + 2.0 * qd1 * qd2 * c2 * c3
-        - 2.0 * qd1 * qd3 * s2 * s3;
-    let y1_20 = qdd1 * (t138 + t292 + 2.0 * c3 * s3 * s4 * s6) + qd1 * qd3 * t328
-        + qd1 * qd4 * t329 + qd1 * qd5 * t330 + qd1 * qd6 * t331 + qdd3 * t69
-        + t267 * t103 + qd3 * qd4 * t74 + qd3 * qd6 * t72 + qdd4 * t83 + qd3 * qd4 * t156
-        + t268 * t50 - qdd5 * c3 * s4 * s5 * c6 - t269 * c3 * s4 * c5 * c6 + qdd6 * t102
-        + qd3 * qd6 * t168 + t270 * t50 - 2.0 * qd4 * qd5 * c3 * c4 * s5 * c6
-        + 2.0 * qd4 * qd6 * t198 + 2.0 * qd5 * qd6 * c3 * s4 * s5 * s6;
-    let y1_21 = qdd1 * t331 + qd1 * qd3 * t332 + qd1 * qd4 * t333 + qd1 * qd5 * t334
-        + qd1 * qd6 * t335 + qdd3 * t72 + t267 * t102 + qd3 * qd4 * t158
-        + qd3 * qd6 * t170 + qdd4 * t198 + qd3 * qd4 * t75 + t268 * t53
-        + qdd5 * c3 * s4 * s5 * s6 + t269 * c3 * s4 * c5 * s6 + qdd6 * t50
-        + qd3 * qd6 * t69 + t270 * t53 + 2.0 * qd4 * qd5 * c3 * c4 * s5 * s6
-        + 2.0 * qd4 * qd6 * t186 + 2.0 * qd5 * qd6 * c3 * s4 * s5 * c6;
-    let y1_22 = qdd1
-        * (-2.0 * s3 * c4 * c5 * c6 - 2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6)
-        + qd1 * qd3 * t336 + qd1 * qd4 * t337 + qd1 * qd5 * t338 + qd1 * qd6 * t339
-        + qdd4 * t86 + t268 * t194 - qdd5 * s4 * s5 * c6 - t269 * s4 * c5 * c6 + t340
-        + t341 - 2.0 * qd4 * qd5 * c4 * s5 * c6 + 2.0 * qd4 * qd6 * t200
-        + 2.0 * qd5 * qd6 * s4 * s5 * s6;
-    let y1_23 = qdd1 * t339 + qd1 * qd3 * t342 + qd1 * qd4 * t343 + qd1 * qd5 * t344
-        + qd1 * qd6 * t345 + qdd4 * t200 + t268 * t131 + t346 + t347 + qdd6 * t194
-        + t270 * t131 + 2.0 * qd4 * qd5 * c4 * s5 * s6 + 2.0 * qd4 * qd6 * t125
-        + 2.0 * qd5 * qd6 * s4 * s5 * c6;
-    let y1_24 = qdd1 * (t17 - 2.0 * c3 * s3 * c4 * s5) + qd1 * qd3 * t348
-        + 2.0 * qd1 * qd4 * c3 * s3 * s4 * s5 + qd1 * qd5 * t349 + qdd3 * s3 * s4 * s5
-        + t267 * c3 * s4 * s5 + qdd4 * c3 * c4 * s5 - t268 * c3 * s4 * s5
-        + qdd5 * c3 * s4 * c5 - t269 * c3 * s4 * s5 + 2.0 * qd4 * qd5 * c3 * c4 * c5;
+    let y1_10 = qd3
+        * (qd4 * (t64 + t212 + t215 + t231) + qd5 * (t218 + t220 + t238)
+            + qd6 * (t65 + t221 + t225 + t241) + qd1 * t185
+            + qd3 * (s4 * s6 * (t30 + c5 * t111) + c6 * t209))
+        + qd4
+            * (qd5 * s6 * t235 + qd6 * (t47 + t160 + t236) + qd1 * c3 * t189
+                + qd4 * c3 * t233)
+        + qd5 * (qd6 * (t140 + t242) + qd1 * t196 + qd5 * c6 * t87)
+        + qd6 * (qd1 * t199 + qd6 * (-c3 * s4 * s6 + c6 * t79))
+        + qdd1 * (t99 + c3 * (c4 * (s6 * t181 + t182) + t183)) + qdd3 * t207
+        + qdd4 * t228 + qdd5 * c6 * t63 + qdd6 * t240;
+    let y1_11 = qd3
+        * (qd4 * (t265 + t274) + qd5 * (t267 + t283) + qd1 * c6 * t251
+            + qd3 * c6
+                * (c4 * (c3 * s5 * s6 + s3 * (t82 + s4 * c6 * t243))
+                    + c5 * (c3 * s4 * s5 * c6 - s3 * s6)) + t286)
+        + qd4
+            * (qd5 * (t277 + t284) + qd1 * c3 * c6 * t252 + qd4 * c3 * s5 * c6 * t69
+                + t287) + qd5 * (qd1 * c6 * t254 + qd5 * c6 * s6 * t43 + t288)
+        + qdd1 * c6
+            * (c6 * (1.0 + t15 + c3 * (c3 * (-2.0 + t12 + t11 * t243) + t244)) + t245)
+        + qd1 * qd6 * t258 + qdd3 * c6 * t262 + qdd4 * c6 * t271 + qdd5 * c6 * t281;
+    let y1_12 = qd3
+        * (qd4 * (t272 + t294) + qd1 * c5 * t289 + qd3 * s4 * c5 * t116 + t297)
+        + qd4 * (qd1 * c3 * s4 * c5 * t195 - qd4 * c3 * s4 * c5 * s5 + t298)
+        + qdd1 * c5 * (-2.0 * c3 * s3 * c4 * s5 + c5 * (-1.0 + t5 * (1.0 + t11)))
+        + qd1 * qd5 * t292 + qdd3 * s4 * c5 * t87 + qdd4 * c5 * t43;
+    let y1_13 = qd3
+        * (qd4 * (t316 + t326) + qd5 * (t318 + t337) + qd1 * c6 * t304
+            + qd3 * c6
+                * (c4 * (t105 + s3 * (s4 * s6 * t246 + t314))
+                    + c5 * (t213 - 2.0 * s3 * c6)) + t340)
+        + qd4
+            * (qd5 * (t330 + t338) + qd1 * c3 * c6 * t306 + qd4 * c3 * s5 * c6 * t328
+                + t341) + qd5 * (qd1 * c6 * t308 + qd5 * t13 * t201 + t342)
+        + qdd1 * c6 * (s6 * t256 + c3 * s4 * c6 * t299) + qd1 * qd6 * t312
+        + qdd3 * c6 * t313 + qdd4 * c6 * t321 + qdd5 * c6 * t332;
+    let y1_14 = qd3
+        * (qd4 * (t37 + t351 + t353 + t360) + qd5 * (t355 + t357 + t363)
+            + qd6 * (t35 + t204 + t206 + t365) + qd1 * t343
+            + qd3 * (s4 * c6 * (c3 + t324) + s6 * t209))
+        + qd4
+            * (qd5 * c6 * t361 + qd6 * (t32 + t169 + t362) + qd1 * c3 * t344
+                + qd4 * c3 * (t7 + s4 * c6 * t27))
+        + qd5 * (qd6 * (t139 + t237) + qd1 * t346 + qd5 * s6 * t87)
+        + qd6 * (qd1 * t347 + qd6 * t240)
+        + qdd1
+            * (-2.0 * c5 * s5 * c6
+                + c3 * (c4 * (t213 + c6 * (t34 + s5 * t257)) + c5 * (t104 + t105)))
+        + qdd3 * t349 + qdd4 * t358 + qdd5 * s6 * t63 + qdd6 * t364;
+    let y1_15 = qd2
+        * (qd4 * (t369 + t371) + qd6 * (t370 + t372) + qd1 * c2 * t366 + qd2 * s2 * t50)
+        + s2 * t163
+        + qd1
+            * (qd3 * s2 * t332 + qd4 * s2 * s3 * t119 + qd5 * s2 * c6 * t323
+                + qd6 * s2 * t367) + qd4 * (qd4 * s2 * t69 + 2.0 * qd6 * s2 * t71)
+        + qdd1 * s2 * t366 + qdd2 * c2 * t69 + qdd4 * s2 * t41 + qdd6 * s2 * t49
+        + t94 * s2 * t69;
+    let y1_16 = qd2
+        * (qd4 * (t374 + t376) + qd6 * (t368 + t375) + qd1 * c2 * t367 + qd2 * s2 * t49)
+        + s2 * t175
+        + qd1
+            * (qd3 * s2 * t373 + qd4 * s2 * s3 * t121 + qd5 * s2 * s6 * t111
+                + qd6 * s2 * t336) + qd4 * (qd4 * s2 * t59 + 2.0 * qd6 * s2 * t54)
+        + qdd1 * s2 * t367 + qdd2 * c2 * t59 + qdd4 * s2 * t71 + qdd6 * s2 * t69
+        + t94 * s2 * t59;
+    let y1_17 = -qdd2 * c2 * s4 * s5
+        + s2 * (t179 + s4 * (t131 + s5 * (t90 + t177 + t380)))
+        + qd1 * (qd2 * c2 * t111 + qd3 * s2 * t113 + qd5 * s2 * t115) + qdd1 * s2 * t111;
+    let y1_18 = 2.0 * qd1 * qd2 * c2 * s3 + s2 * (t381 + t382);
+    let y1_19 = 2.0 * qd1 * qd2 * c2 * c3 + s2 * (2.0 * qdd1 * c3 + t383);
+    let y1_20 = qd3
+        * (qd4 * (t85 + t172) + qd6 * (t159 + t171) + qd1 * t385 + qd3 * c3 * t50)
+        + c3 * t163
+        + qd1 * (qd4 * c3 * s3 * t119 + qd5 * c3 * c6 * t323 + qd6 * c3 * t367)
+        + qd4 * (qd4 * c3 * t69 + 2.0 * qd6 * c3 * t71) + qdd1 * c3 * t366
+        + qdd3 * s3 * t50 + qdd4 * c3 * t41 + qdd6 * c3 * t49 + t94 * c3 * t69;
+    let y1_21 = qd3
+        * (qd4 * (t86 + t161) + qd6 * (t155 + t158) + qd1 * t386 + qd3 * c3 * t49)
+        + c3 * t175
+        + qd1 * (qd4 * c3 * s3 * t121 + qd5 * c3 * s6 * t111 + qd6 * c3 * t336)
+        + qd4 * (qd4 * c3 * t59 + 2.0 * qd6 * c3 * t54) + qdd1 * c3 * t367
+        + qdd3 * s3 * t49 + qdd4 * c3 * t71 + qdd6 * c3 * t69 + t94 * c3 * t59;
+    let y1_22 = qdd4 * t41 + t102 + t103 + t162
+        + qd1 * (qd3 * t332 + qd4 * s3 * t119 + qd5 * c6 * t323 + qd6 * t367)
+        + qd4 * (qd4 * t69 - 2.0 * qd5 * c4 * s5 * c6 + 2.0 * qd6 * t71) + qdd1 * t366;
+    let y1_23 = qdd4 * t71 + qdd6 * t69 + t94 * t59 + t174
+        + qd1 * (qd3 * t373 + qd4 * s3 * t121 + qd5 * s6 * t111 + qd6 * t336)
+        + qd4 * (qd4 * t59 + 2.0 * qd5 * c4 * s5 * s6 + 2.0 * qd6 * t54) + qdd1 * t367;
+    let y1_24 = qdd3 * s3 * s4 * s5
+        + c3 * (t179 + s4 * (t131 + s5 * (t91 + t177 + t380)))
+        + qd1 * (qd3 * t387 + qd5 * c3 * t115) + qdd1 * c3 * t111;
     let y1_25 = 0.0;
-    let y1_26 = 2.0 * qdd1 * c3 * s3 + qd1 * qd3 * t350;
+    let y1_26 = 2.0 * qdd1 * c3 * s3 + qd1 * qd3 * t107;
     let y1_27 = qdd1 * s2 + qd1 * qd2 * c2;
-    let y1_28 = t351 - qd1 * qd3 * s3;
-    let y1_29 = qdd1 * t6 - 2.0 * qd1 * qd3 * c3 * s3;
-    let y1_30 = qdd1 * s3 + qd1 * qd3 * c3;
-    let y1_31 = qdd1 * (2.0 * c3 * c5 - 2.0 * s3 * c4 * s5) + qd1 * qd3 * t352
-        + 2.0 * qd1 * qd4 * s3 * s4 * s5 + qd1 * qd5 * t353 + qdd4 * c4 * s5
-        - t268 * s4 * s5 + t354 + t355 + 2.0 * qd4 * qd5 * c4 * c5;
-    let y1_32 = qdd1 * (2.0 * c3 * s3 * s4 * s5 - 2.0 * t6 * c4 * s4 * c5)
-        + qd1 * qd3 * t356 + qd1 * qd4 * t357 + qd1 * qd5 * t358 + qdd3 * t359
-        + t267 * (t93 + t144 + 2.0 * s3 * t12 * c5) + qd3 * qd4 * t360 + qd3 * qd5 * t73
-        - qdd4 * c3 * s4 * s5 + qd3 * qd4 * s3 * s4 * s5 - t268 * c3 * c4 * s5
-        + qdd5 * t265 + qd3 * qd5 * t361 + t269 * t94;
-    let y1_33 = -qdd1 * t6 * t12 + 2.0 * qd1 * qd3 * c3 * s3 * t12
-        + 2.0 * qd1 * qd4 * t6 * c4 * s4 + qdd3 * c3 * c4 * s4 - t267 * s3 * c4 * s4
-        + qd3 * qd4 * t362;
+    let y1_28 = t108 - qd1 * qd3 * s3;
+    let y1_29 = c3 * t388;
+    let y1_30 = t109 + qd1 * qd3 * c3;
+    let y1_31 = qdd1 * t111 + t179 + s4 * (t131 + s5 * t389)
+        + qd1 * (qd3 * t113 + qd5 * t115);
+    let y1_32 = qdd5 * t87 + t93 * t43
+        + qd3
+            * (qd4 * (s3 * s4 * s5 + s4 * t263) + qd5 * (t22 + t223) + qd1 * s4 * t164
+                + qd3 * (t62 + c4 * (t21 + t334))) + c3 * s5 * t392
+        + qd1 * (qd4 * c3 * t390 + qd5 * c3 * s4 * t201) + qdd1 * c3 * s4 * t195
+        + qdd3 * t391;
+    let y1_33 = c4
+        * (c3 * (s4 * (qdd3 + 2.0 * qd1 * qd4 * c3) + c4 * t394) - t91 * s3 * s4)
+        + qd3 * qd4 * c3 * t56;
     let y1_34 = -qdd4 * s3 - qd3 * qd4 * c3;
-    let y1_35 = qdd5 * c3 * s4 - qd3 * qd5 * s3 * s4 + qd4 * qd5 * c3 * c4;
-    let y1_36 = qdd6 * t145 + qd3 * qd6 * t264 + qd4 * qd6 * c3 * s4 * s5
-        + qd5 * qd6 * t265;
+    let y1_35 = qd4 * qd5 * c3 * c4 + s4 * (qdd5 * c3 - qd3 * qd5 * s3);
+    let y1_36 = qdd6 * t63 + qd6 * (t395 + qd4 * c3 * s4 * s5 + t396);
     let y1_37 = 0.0;
     let y1_38 = 0.0;
-    let y1_39 = qdd1 * (t42 + t43 + t44 - 4.0 * c3 * s3 * c4 * t14) + qd1 * qd3 * t146
-        + qd1 * qd4 * t184 + qd1 * qd5 * t218 + qdd3 * t363
-        + t267 * (-2.0 * s3 * c4 * s4 * c5 * s5 + 2.0 * c3 * s4 * t14) + qd3 * qd4 * t364
-        + qd3 * qd5 * t365 + qdd4 * t366 + qd3 * qd4 * t367 - 2.0 * t268 * c3 * s4 * t14
-        + qd4 * qd5 * t368;
-    let y1_40 = qdd1 * t358 + qd1 * qd3 * t369 + qd1 * qd4 * t370 + qd1 * qd5 * t371
-        + qdd3 * t73 + t267 * (t29 + t95 - 2.0 * s3 * t12 * s5) + qd3 * qd4 * t192
-        + qd3 * qd5 * t224 - qdd4 * c3 * s4 * c5 + qd3 * qd4 * s3 * s4 * c5
-        - t268 * c3 * c4 * c5 + qdd5 * t94 + qd3 * qd5 * t41 + t269 * (t29 - s3 * s5);
-    let y1_41 = -2.0 * qdd1 * t6 * c4 * s4 + 4.0 * qd1 * qd3 * c3 * s3 * c4 * s4
-        + qd1 * qd4 * t372 - 2.0 * qdd3 * c3 * t12 + 2.0 * t267 * s3 * t12
-        + 4.0 * qd3 * qd4 * c3 * c4 * s4;
-    let y1_42 = 2.0 * qdd1 * c3 * s3 * s4 + qd1 * qd3 * t373
-        + 2.0 * qd1 * qd4 * c3 * s3 * c4 + qdd3 * s3 * c4 + t267 * c3 * c4
-        - qdd4 * c3 * s4 - t268 * c3 * c4;
-    let y1_43 = -qdd3 * s3 - t267 * c3;
-    let y1_44 = qdd2 * c2 - t266 * s2;
-    let y1_45 = -qdd2 * s2 - t266 * c2;
+    let y1_39 = qd3
+        * (qd4 * (t399 + t401) + qd1 * c5 * t397 + qd3 * s4 * c5 * t111 + t402)
+        + qd4 * (qd1 * c3 * s4 * c5 * t186 - 2.0 * qd4 * c3 * s4 * t12 + t403)
+        + qdd1 * c5 * (t147 + s5 * t291) + qd1 * qd5 * t192 + qdd3 * s4 * c5 * t201
+        + qdd4 * c5 * t257;
+    let y1_40 = qdd5 * t43 + t93 * t79
+        + qd3
+            * (qd4 * (s3 * s4 * c5 + s4 * t404) + qd5 * (t25 + t405) + qd1 * s4 * t176
+                + qd3 * (t44 + c4 * (t10 + t110))) + c3 * c5 * t392
+        + qd1 * (qd4 * c3 * t398 + qd5 * c3 * s4 * t257) + qdd1 * c3 * s4 * t201
+        + qdd3 * t224;
+    let y1_41 = c4
+        * (c3 * (s4 * (qd3 * (4.0 * qd1 * s3 + t407) - 2.0 * qdd1 * c3) + t408)
+            + 2.0 * t91 * s3 * c4) + qd1 * qd4 * t5 * t406;
+    let y1_42 = qdd3 * s3 * c4 + c3 * (c4 * t409 + s4 * (t381 + t410))
+        + qd1 * qd3 * s4 * t107;
+    let y1_43 = -qdd3 * s3 - t91 * c3;
+    let y1_44 = qdd2 * c2 - t90 * s2;
+    let y1_45 = -qdd2 * s2 - t90 * c2;
     let y1_46 = 0.0;
-    let y1_47 = -2.0 * qdd1 * c3 * s3 * c4 + qd1 * qd3 * t374
-        + 2.0 * qd1 * qd4 * c3 * s3 * s4 + qdd3 * s3 * s4 + t267 * c3 * s4
-        + qdd4 * c3 * c4 - t268 * c3 * s4;
-    let y1_48 = -2.0 * qdd1 * c2 * s2 + qd1 * qd2 * t375;
-    let y1_49 = qdd3 * c3 - t267 * s3;
+    let y1_47 = qdd3 * s3 * s4 + c3 * (s4 * t409 + c4 * (qdd4 - 2.0 * qdd1 * s3))
+        + qd1 * qd3 * c4 * t145;
+    let y1_48 = -2.0 * qdd1 * c2 * s2 + qd1 * qd2 * t118;
+    let y1_49 = qdd3 * c3 - t91 * s3;
     let y1_50 = 0.0;
     let y1_51 = 0.0;
     let y1_52 = 0.0;
@@ -755,9 +728,9 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y1_55 = 0.0;
     let y1_56 = 0.0;
     let y1_57 = 0.0;
-    let y2_1 = t271 * c2 * s2;
+    let y2_1 = t95 * c2 * s2;
     let y2_2 = 0.0;
-    let y2_3 = 0.5 * t271 * s2;
+    let y2_3 = 0.5 * t95 * s2;
     let y2_4 = 0.0;
     let y2_5 = 0.0;
     let y2_6 = 0.0;
@@ -769,39 +742,31 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_12 = 0.0;
     let y2_13 = 0.0;
     let y2_14 = 0.0;
-    let y2_15 = qdd1 * t243 + qd1 * qd4 * t318 + qd1 * qd6 * t319 - 0.5 * t271 * t313
-        + qdd3 * t108 + t267 * t124 + qd3 * qd4 * t201 + qdd4 * t376 + qd3 * qd4 * t377
-        + t268 * (s4 * s6 * t112 - c4 * c5 * c6 * t112) + qd4 * qd5 * s4 * s5 * c6 * t112
-        + qd4 * qd6 * t113 + qdd5 * t115 + qd4 * qd5 * t204
-        + t269 * (t120 + t121 + t122 + t123) + qdd6 * t119 + qd4 * qd6 * t207
-        + t270 * t124
-        + 2.0 * qd3 * qd5
-            * (s2 * s3 * c4 * s5 * c6 + c2 * c3 * c4 * s5 * c6 + c2 * s3 * c5 * c6
-                - s2 * c3 * c5 * c6) + 2.0 * qd3 * qd6 * t109 + 2.0 * qd5 * qd6 * t116
-        - qd1 * qd4 * t136 - qd1 * qd6 * t46 + 2.0 * qd1 * qd5 * c2 * s4 * s5 * c6;
-    let y2_16 = qdd1 * t319 + qd1 * qd4 * t137 + qd1 * qd6 * t45 - 0.5 * t271 * t320
-        + qdd3 * t109 + t267 * t173 + qd3 * qd4 * t202 + qdd4 * t113 + qd3 * qd4 * t176
-        + t268 * (c4 * c5 * s6 * t112 + s4 * c6 * t112) - qd4 * qd5 * s4 * s5 * s6 * t112
-        + qd4 * qd6 * t114 + qdd5 * t116 + qd4 * qd5 * t205
-        + t269 * (t118 + t143 + t171 + t172) + qdd6 * t124 + qd4 * qd6 * t208
-        + t270 * t173
-        + 2.0 * qd3 * qd5
-            * (s2 * c3 * c5 * s6 - c2 * s3 * c5 * s6 - c2 * c3 * c4 * s5 * s6
-                - s2 * s3 * c4 * s5 * s6)
-        + 2.0 * qd3 * qd6
-            * (s2 * c3 * s5 * c6 + s2 * s3 * c4 * c5 * c6 + c2 * c3 * c4 * c5 * c6
-                - c2 * s3 * s5 * c6 - c2 * c3 * s4 * s6 - s2 * s3 * s4 * s6)
-        + 2.0 * qd5 * qd6
-            * (c2 * c3 * c5 * c6 + s2 * c3 * c4 * s5 * c6 + s2 * s3 * c5 * c6
-                - c2 * s3 * c4 * s5 * c6) - qd1 * qd4 * t185 - qd1 * qd6 * t243
-        - 2.0 * qd1 * qd5 * c2 * s4 * s5 * s6;
-    let y2_17 = -qdd1 * c2 * s4 * s5 - 0.5 * t271 * t325 + qdd3 * t110 + t267 * t174
-        + qd3 * qd4 * t203 + qdd5 * t117 + qd4 * qd5 * t206 + t269 * t174
-        + 2.0 * qd3 * qd5
-            * (c2 * s3 * s5 - s2 * s3 * c4 * c5 - c2 * c3 * c4 * c5 - s2 * c3 * s5)
-        - 2.0 * qd1 * qd4 * c2 * c4 * s5 - 2.0 * qd1 * qd5 * c2 * s4 * c5;
-    let y2_18 = -t271 * c2 * s3 + qdd3 * t111 + t267 * t112;
-    let y2_19 = -t271 * c2 * c3 + qdd3 * t112 + t267 * t175;
+    let y2_15 = qd4
+        * (qd1 * (t369 - c2 * t41) + qd3 * (t415 + t416 + t417)
+            + 2.0 * qd5 * s4 * s5 * c6 * t52 + qd6 * (t418 + t421 + t422)
+            + qd4 * t52 * t54)
+        + qd6
+            * (qd1 * (t370 - c2 * t49) + qd6 * t414 + 2.0 * qd3 * t425
+                + 2.0 * qd5 * s6 * t426)
+        + qd5 * (qd5 * c6 * t413 + 2.0 * qd3 * c6 * t423 + 2.0 * qd1 * c2 * s4 * s5 * c6)
+        + qdd1 * c2 * t69 - 0.5 * t95 * c2 * t366 + qdd3 * t412 + t91 * t414
+        + qdd4 * t52 * t69 + qdd5 * c6 * t419 + qdd6 * t420;
+    let y2_16 = qd4
+        * (qd1 * (t374 - c2 * t71) + qd3 * (t429 + t430 + t431)
+            + qd5 * (t80 + s4 * s5 * s6 * t60) + qd6 * (t432 + t433 + t434)
+            + qd4 * t9 * t52)
+        + qd6
+            * (qd1 * (t375 - c2 * t69) + qd6 * t428
+                + 2.0 * qd3 * (c6 * t424 + s4 * s6 * t66) + 2.0 * qd5 * c6 * t426)
+        + qd5 * (qd5 * s6 * t427 + 2.0 * qd3 * s6 * t435 - 2.0 * qd1 * c2 * s4 * s5 * s6)
+        + qdd1 * c2 * t59 - 0.5 * t95 * c2 * t367 + qdd3 * t425 + t91 * t428
+        + qdd4 * t52 * t59 + qdd5 * s6 * t426 + qdd6 * t414;
+    let y2_17 = qd5 * (t436 + qd5 * t419 + 2.0 * qd3 * t411 - 2.0 * qd1 * c2 * s4 * c5)
+        + c2 * s5 * (-qdd1 * s4 - 2.0 * qd1 * qd4 * c4) + qd3 * (qd3 * t419 + t437)
+        - 0.5 * t95 * c2 * t111 + qdd3 * t435 + qdd5 * t427;
+    let y2_18 = -t95 * c2 * s3 + qdd3 * t51 + t91 * t52;
+    let y2_19 = -t95 * c2 * c3 + qdd3 * t52 + t91 * t66;
     let y2_20 = 0.0;
     let y2_21 = 0.0;
     let y2_22 = 0.0;
@@ -809,7 +774,7 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_24 = 0.0;
     let y2_25 = 0.0;
     let y2_26 = 0.0;
-    let y2_27 = -0.5 * t271 * c2;
+    let y2_27 = -0.5 * t95 * c2;
     let y2_28 = 0.0;
     let y2_29 = 0.0;
     let y2_30 = 0.0;
@@ -819,19 +784,19 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_34 = 0.0;
     let y2_35 = 0.0;
     let y2_36 = 0.0;
-    let y2_37 = -qdd4 * s4 * s5 * t112 - qd3 * qd4 * s4 * s5 * t175
-        - t268 * c4 * s5 * t112 - qd4 * qd5 * s4 * c5 * t112;
+    let y2_37 = -t92 * c4 * s5 * t52
+        + s4 * (s5 * (-qdd4 * t52 - qd3 * qd4 * t66) - qd4 * qd5 * c5 * t52);
     let y2_38 = 0.0;
     let y2_39 = 0.0;
     let y2_40 = 0.0;
     let y2_41 = 0.0;
     let y2_42 = 0.0;
     let y2_43 = 0.0;
-    let y2_44 = t272;
+    let y2_44 = t96;
     let y2_45 = -qdd1 * s2;
     let y2_46 = 0.0;
     let y2_47 = 0.0;
-    let y2_48 = -0.5 * t271 * t375;
+    let y2_48 = -0.5 * t95 * t118;
     let y2_49 = 0.0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -845,219 +810,220 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y3_2 = 0.0;
     let y3_3 = 0.0;
     let y3_4 = 0.0;
-    let y3_5 = t378 + qd1 * qd4 * t186 + qd1 * qd6 * t53 - 0.5 * t271 * t139
-        + qdd3 * (t1 + t3) + qd3 * qd4 * t379 + 2.0 * qd3 * qd5 * c4 * s5 * c6
-        + qd3 * qd6 * t380 - qdd5 * c5 * c6 + t269 * s5 * c6 + t381 + t382
-        - qd1 * qd4 * t83 + t383 + 2.0 * qd1 * qd5 * c3 * s4 * s5 * c6
-        + 2.0 * qd5 * qd6 * c5 * s6;
-    let y3_6 = qdd1 * t53 + qd1 * qd4 * t85 + qd1 * qd6 * t103 - 0.5 * t271 * t274
-        + qdd3 * t380 + qd3 * qd4 * t384 - 2.0 * qd3 * qd5 * c4 * s5 * s6
-        + qd3 * qd6 * t385 + t386 + t387 + qdd6 * s5 * c6 - t270 * s5 * s6
-        - qd1 * qd4 * t198 - qd1 * qd6 * t50 - 2.0 * qd1 * qd5 * c3 * s4 * s5 * s6
-        + 2.0 * qd5 * qd6 * c5 * c6;
-    let y3_7 = t388 - 0.5 * t271 * t282 - 2.0 * qdd3 * c4 * s5
-        + 2.0 * qd3 * qd4 * s4 * s5 + t389 + t390 + t391 - 2.0 * qd1 * qd4 * c3 * c4 * s5
-        + t392;
+    let y3_5 = qdd3 * t4
+        + qd1
+            * (qd4 * (t156 - c3 * t41) + qd6 * (t157 + t438) - 0.5 * qd1 * t149
+                + 2.0 * qd5 * c3 * s4 * s5 * c6)
+        + c6 * (-qdd5 * c5 + s5 * (t94 + qd5 * (qd5 + t439))) + s6 * t440
+        + qd3 * (qd4 * t119 + qd6 * t120) + t441;
+    let y3_6 = qdd3 * t120
+        + qd1
+            * (qd4 * (t88 - c3 * t71) + qd6 * (t169 - c3 * t69) - 0.5 * qd1 * t165
+                - 2.0 * qd5 * c3 * s4 * s5 * s6) + s6 * (t131 + s5 * (t444 - t94))
+        + c6 * t440 + qd3 * (qd4 * t121 + qd6 * t122) + qdd1 * c3 * t59;
+    let y3_7 = s5
+        * (s4 * (t393 + 2.0 * qd3 * qd4) + c4 * (t445 - 2.0 * qd1 * qd4 * c3) + t446)
+        + t447 - 0.5 * t95 * t176;
     let y3_8 = 0.0;
     let y3_9 = 0.0;
-    let y3_10 = qd4 * qd5 * c4 * s5 * c6 + qd4 * qd6 * t200 + qdd5 * s4 * s5 * c6
-        + t269 * s4 * c5 * c6 + t340 + t341 + qdd1 * t56 + qd1 * qd4 * t187
-        + qd1 * qd5 * t219 + qd1 * qd6 * t244 - 0.5 * t271 * t290 + qdd3 * t393
-        + qd3 * qd4 * t394 + qd3 * qd5 * t395 + qd3 * qd6 * t396 + qdd4 * t127
-        + t268 * (t106 + t193 - 2.0 * c4 * t14 * s6) + qd4 * qd5 * t232
-        + qd4 * qd6 * t260 - qd1 * qd4 * t152 - qd1 * qd5 * t215 - qd1 * qd6 * t166;
-    let y3_11 = qdd1 * t59 + qd1 * qd4 * t188 + qd1 * qd5 * t220 + qd1 * qd6 * t245
-        - 0.5 * t271 * t140
-        + qdd3 * (t14 * t15 + 2.0 * c4 * s4 * c5 * c6 * s6 - t12 * t14 * t15 - t12 * t15)
-        + qd3 * qd4 * t209 + qd3 * qd5 * t230 + qd3 * qd6 * t259 + qdd4 * t397
-        + t268 * (s4 * s5 * c6 * s6 - c4 * c5 * s5 * t15) + qd4 * qd5 * t398
-        + qd4 * qd6 * t400 + qdd5 * t132 + qd4 * qd5 * t210 - t269 * s4 * s5 * c6 * s6
-        + qd5 * qd6 * t262 - qd1 * qd4 * t153 - qd1 * qd5 * t160;
-    let y3_12 = qdd1 * t60 + qd1 * qd4 * t189 + qd1 * qd5 * t221 - 0.5 * t271 * t141
-        + qdd3 * (t14 - t12 * t14) + 2.0 * qd3 * qd4 * c4 * s4 * t14 + qd3 * qd5 * t231
-        - qdd4 * s4 * c5 * s5 - t268 * c4 * c5 * s5 + qd4 * qd5 * t401
-        - qd1 * qd4 * t154;
-    let y3_13 = qdd1 * t64 + qd1 * qd4 * t190 + qd1 * qd5 * t222 + qd1 * qd6 * t246
-        - 0.5 * t271 * t142 + qdd3 * (t256 + t257 + t258 + 4.0 * c4 * s4 * c5 * t15)
-        + qd3 * qd4 * t402 + qd3 * qd5 * t403 + qd3 * qd6 * t404 + qdd4 * t405
-        + t268 * (2.0 * s4 * s5 * t15 + 2.0 * c4 * c5 * s5 * c6 * s6) + qd4 * qd5 * t406
-        + qd4 * qd6 * t407 + qdd5 * t408 + qd4 * qd5 * t409 - 2.0 * t269 * s4 * s5 * t15
-        + qd5 * qd6 * t410 - qd1 * qd4 * t302 - qd1 * qd5 * t162;
-    let y3_14 = qd4 * qd5 * c4 * s5 * s6 + t346 + t347 + qdd1 * t66 + qd1 * qd4 * t191
-        + qd1 * qd5 * t223 + qd1 * qd6 * t56 - 0.5 * t271 * t307
-        + qdd3 * (t298 - 2.0 * t12 * c5 * s5 * c6 + 2.0 * c4 * s4 * s5 * s6)
-        + qd3 * qd4 * t411 + qd3 * qd5 * t412 + qd3 * qd6 * t393 + qdd4 * t129
-        + t268 * (t104 + t130 + 2.0 * c4 * t14 * c6) + qd4 * qd5 * t233
-        + qd4 * qd6 * t127 + qdd6 * t107 + qd4 * qd6 * t86 + t270 * t105
-        - qd1 * qd4 * t155 - qd1 * qd5 * t164 - qd1 * qd6 * t167;
-    let y3_15 = -0.5 * t271 * t314 + qdd2 * t108
-        + t266
-            * (c2 * s3 * s4 * s6 + s2 * c3 * c4 * c5 * c6 - c2 * c3 * s5 * c6
-                - c2 * s3 * c4 * c5 * c6 - s2 * s3 * s5 * c6 - s2 * c3 * s4 * s6)
-        + qd2 * qd4 * t201 - qd2 * qd4 * t377;
-    let y3_16 = -0.5 * t271 * t321 + qdd2 * t109 + t266 * t119 + qd2 * qd4 * t202
-        - qd2 * qd4 * t176;
-    let y3_17 = -0.5 * t271 * t326 + qdd2 * t110
-        + t266 * (c2 * c3 * c5 + s2 * s3 * c5 + s2 * c3 * c4 * s5 - c2 * s3 * c4 * s5)
-        + qd2 * qd4 * t203;
-    let y3_18 = -t271 * s2 * c3 + qdd2 * t111 + t266 * (c2 * s3 - s2 * c3);
-    let y3_19 = t271 * s2 * s3 + qdd2 * t112 + t266 * t111;
-    let y3_20 = qdd1 * t69 + qd1 * qd4 * t74 + qd1 * qd6 * t72 - 0.5 * t271 * t328
-        - 2.0 * qdd3 * s5 * c6 - 2.0 * qd3 * qd5 * c5 * c6 + 2.0 * qd3 * qd6 * s5 * s6
-        + qdd4 * t194 + t268 * t125 - qdd5 * c4 * s5 * c6 - t269 * c4 * c5 * c6
-        + qdd6 * t200 + t270 * t125 - qd1 * qd4 * t156 - qd1 * qd6 * t168
-        - 2.0 * qd1 * qd5 * s3 * s4 * s5 * c6 + 2.0 * qd4 * qd5 * s4 * s5 * c6
-        + 2.0 * qd4 * qd6 * t131 + 2.0 * qd5 * qd6 * c4 * s5 * s6;
-    let y3_21 = t413 + qd1 * qd4 * t158 + qd1 * qd6 * t170 - 0.5 * t271 * t332
-        + 2.0 * qdd3 * s5 * s6 + 2.0 * qd3 * qd5 * c5 * s6 + 2.0 * qd3 * qd6 * s5 * c6
-        + qdd4 * t131 + t268 * t10 + qdd5 * c4 * s5 * s6 + t269 * c4 * c5 * s6
-        + qdd6 * t125 + t270 * t10 - qd1 * qd4 * t75 - qd1 * qd6 * t69
-        + 2.0 * qd1 * qd5 * s3 * s4 * s5 * s6 - 2.0 * qd4 * qd5 * s4 * s5 * s6
-        + 2.0 * qd4 * qd6 * t107 + 2.0 * qd5 * qd6 * c4 * s5 * c6;
-    let y3_22 = -0.5 * t271 * t336;
-    let y3_23 = -0.5 * t271 * t342;
-    let y3_24 = qdd1 * s3 * s4 * s5 - 0.5 * t271 * t348 + 2.0 * qdd3 * c5
-        - 2.0 * qd3 * qd5 * s5 - qdd4 * s4 * s5 - t268 * c4 * s5 + qdd5 * c4 * c5
-        - t269 * c4 * s5 + 2.0 * qd1 * qd4 * s3 * c4 * s5
-        + 2.0 * qd1 * qd5 * s3 * s4 * c5 - 2.0 * qd4 * qd5 * s4 * c5;
+    let y3_10 = t102 + t103
+        + qd4
+            * (qd1 * (s3 * s4 * c5 * c6 + t212 + t215 - s6 * t230)
+                + qd5 * (c4 * s5 * c6 + s5 * t454) + qd6 * (t57 + t260 + t455)
+                + qd3 * s5 * t450 + qd4 * (t67 + c4 * s6 * t229))
+        + qd1
+            * (qd5 * (t218 + t220 - c6 * t84) + qd6 * (t20 + t221 + t225 - s6 * t73)
+                - 0.5 * qd1 * t185) + s4 * c6 * t173
+        + qd3 * (qd5 * t452 + qd6 * s5 * t453) + qdd1 * t207 + qdd3 * s5 * t448
+        + qdd4 * t233;
+    let y3_11 = qd4
+        * (qd1 * (t265 - c6 * t273) + qd5 * (t460 + t463) + qd3 * c6 * t457
+            + qd4 * s5 * c6 * t54 + t465)
+        + qd5
+            * (qd1 * (t267 - c6 * t282) + qd3 * s5 * c6 * t453 - qd5 * s4 * s5 * c6 * s6
+                + t466) + qd1 * (t286 - 0.5 * qd1 * c6 * t251) + qdd1 * c6 * t262
+        + qdd3 * c6 * (t12 * c6 + c4 * (t327 + c4 * c6 * t259)) + qd3 * qd6 * t458
+        + qdd4 * s5 * c6 * t69 + qdd5 * c6 * t59;
+    let y3_12 = -qdd4 * s4 * c5 * s5
+        + qd4
+            * (c4 * c5 * (2.0 * qd3 * s4 * c5 - qd4 * s5) + qd1 * (t294 - c5 * t26)
+                + qd5 * s4 * t81) + qd1 * (t297 - 0.5 * qd1 * c5 * t289)
+        + qdd1 * s4 * c5 * t87 + qdd3 * t12 * (1.0 - t11) + qd3 * qd5 * c5 * s5 * t467;
+    let y3_13 = qd4
+        * (qd1 * (t316 - c6 * t325) + qd5 * (t472 + t474) + qd3 * c6 * t469
+            + qd4 * s5 * c6 * t120 + t476)
+        + qd5
+            * (qd1 * (t318 - c6 * t336) + qd3 * s5 * c6 * t470
+                - 2.0 * qd5 * s4 * s5 * t13 + t477)
+        + qd1 * (t340 - 0.5 * qd1 * c6 * t304) + qdd1 * c6 * t313
+        + qdd3 * c6 * (-2.0 * t12 * s6 + c4 * (c4 * s6 * t268 + 4.0 * s4 * c5 * c6))
+        + qd3 * qd6 * t471 + qdd4 * s5 * c6 * t328 + qdd5 * c6 * t119;
+    let y3_14 = qdd6 * t50 + t94 * t49
+        + qd4
+            * (qd1 * (s3 * s4 * c5 * s6 + t351 + t353 - c6 * t359)
+                + qd5 * (c4 * s5 * s6 + s5 * t481) + qd6 * (t0 + t40 + t232)
+                + qd3 * s5 * t478 + qd4 * (t48 + c4 * c6 * t226))
+        + qd1
+            * (qd5 * (t355 + t357 - s6 * t84)
+                + qd6 * (s3 * s4 * s6 + t204 + t206 - c6 * t116) - 0.5 * qd1 * t343)
+        + s4 * s6 * t173 + qd3 * (qd5 * t479 + qd6 * s5 * t448) + qdd1 * t349
+        + qdd3 * s5 * (2.0 * c5 * c6 + c4 * t4) + qdd4 * t480;
+    let y3_15 = qd2
+        * (qd4 * (t415 + t416 - t66 * t69) + qd2 * (c6 * t427 + s4 * s6 * t60))
+        - 0.5 * t95 * s2 * t332 + qdd2 * t412;
+    let y3_16 = qd2 * (qd4 * (t429 + t430 - t59 * t66) + qd2 * t420)
+        - 0.5 * t95 * s2 * t373 + qdd2 * t425;
+    let y3_17 = qd2 * (t437 + qd2 * t426) - 0.5 * t95 * s2 * t113 + qdd2 * t435;
+    let y3_18 = -t95 * s2 * c3 + qdd2 * t51 + t90 * t60;
+    let y3_19 = t95 * s2 * s3 + qdd2 * t52 + t90 * t51;
+    let y3_20 = qdd4 * t69 + t92 * t54 + qdd6 * t71
+        + c6
+            * (s5 * (t445 + qd5 * s4 * (t482 + 2.0 * qd4) - qdd5 * c4)
+                + qd5 * c5 * (-2.0 * qd3 - qd5 * c4))
+        + qd6 * (qd6 * t54 + s5 * s6 * t484 + qd1 * (t159 - s3 * t59) + 2.0 * qd4 * t59)
+        + qd1 * (qd4 * (t85 - s3 * t54) - 0.5 * qd1 * t385) + qdd1 * s3 * t50;
+    let y3_21 = qdd4 * t59 + t92 * t9 + qdd6 * t54
+        + s6 * (s5 * t486 + qd5 * c5 * (qd5 * c4 + t483))
+        + qd6 * (s5 * c6 * t484 + qd1 * (t158 - s3 * t50) + qd6 * t9 + 2.0 * qd4 * t50)
+        + qd1 * (qd4 * (t130 + t161) - 0.5 * qd1 * t386) + t487;
+    let y3_22 = -0.5 * t95 * t332;
+    let y3_23 = -0.5 * t95 * t373;
+    let y3_24 = s5 * (c4 * t389 + t489 - 2.0 * qd3 * qd5) + c5 * t486 - 0.5 * t95 * t387;
     let y3_25 = 0.0;
-    let y3_26 = -0.5 * t271 * t350;
+    let y3_26 = -0.5 * t95 * t107;
     let y3_27 = 0.0;
-    let y3_28 = 0.5 * t271 * s3;
-    let y3_29 = t271 * c3 * s3;
-    let y3_30 = -0.5 * t271 * c3;
-    let y3_31 = -0.5 * t271 * t352;
-    let y3_32 = t268 * s4 * s5 + t354 + t355 + qdd1 * t359 + qd1 * qd4 * t360
-        + qd1 * qd5 * t73 - 0.5 * t271 * t356 + 2.0 * qdd3 * c4 * s4 * c5
-        + qd3 * qd4 * t414 - 2.0 * qd3 * qd5 * c4 * s4 * s5 - qdd4 * c4 * s5
-        - qd1 * qd4 * s3 * s4 * s5 - qd1 * qd5 * t361;
-    let y3_33 = qdd1 * c3 * c4 * s4 + qd1 * qd4 * t362 - t271 * c3 * s3 * t12
-        + qdd3 * t12 - 2.0 * qd3 * qd4 * c4 * s4;
-    let y3_34 = qd1 * qd4 * c3;
-    let y3_35 = qdd5 * c4 - qd4 * qd5 * s4 + qd1 * qd5 * s3 * s4;
-    let y3_36 = qdd6 * s4 * s5 + qd4 * qd6 * c4 * s5 + qd5 * qd6 * s4 * c5
-        - qd1 * qd6 * t264;
-    let y3_37 = qd2 * qd4 * s4 * s5 * t175;
+    let y3_28 = 0.5 * t95 * s3;
+    let y3_29 = t95 * c3 * s3;
+    let y3_30 = -0.5 * t95 * c3;
+    let y3_31 = -0.5 * t95 * t113;
+    let y3_32 = -qdd4 * c4 * s5 + s4 * (s5 * t491 + c5 * (qdd5 + 2.0 * qdd3 * c4))
+        + qd1 * (qd5 * (t72 + t114 + t223) + qd4 * s4 * t263 - 0.5 * qd1 * s4 * t164)
+        + qdd1 * t391 + qd3 * qd4 * c5 * t128;
+    let y3_33 = c4 * (s4 * (t108 - 2.0 * qd3 * qd4) + c4 * (qdd3 + t492))
+        + qd1 * qd4 * c3 * t56;
+    let y3_34 = t124;
+    let y3_35 = t125 + qd5 * s4 * (t378 + qd1 * s3);
+    let y3_36 = qdd6 * s4 * s5 + qd6 * (qd4 * c4 * s5 + qd5 * s4 * c5 - qd1 * t84);
+    let y3_37 = qd2 * qd4 * s4 * s5 * t66;
     let y3_38 = 0.0;
-    let y3_39 = qdd1 * t363 + qd1 * qd4 * t364 + qd1 * qd5 * t365 - 0.5 * t271 * t146
-        + qdd3 * t231 - 4.0 * qd3 * qd4 * c4 * s4 * c5 * s5 + qd3 * qd5 * t415
-        - 2.0 * qdd4 * s4 * t14 - 2.0 * t268 * c4 * t14 + 4.0 * qd4 * qd5 * s4 * c5 * s5
-        - qd1 * qd4 * t367;
-    let y3_40 = qdd1 * t73 + qd1 * qd4 * t192 + qd1 * qd5 * t224 - 0.5 * t271 * t369
-        - 2.0 * qdd3 * c4 * s4 * s5 + qd3 * qd4 * t416 - 2.0 * qd3 * qd5 * c4 * s4 * c5
-        - qdd4 * c4 * c5 + t268 * s4 * c5 - qdd5 * s4 * s5 - t269 * s4 * c5
-        - qd1 * qd4 * s3 * s4 * c5 - qd1 * qd5 * t41;
-    let y3_41 = -2.0 * qdd1 * c3 * t12 + 4.0 * qd1 * qd4 * c3 * c4 * s4
-        - 2.0 * t271 * c3 * s3 * c4 * s4 + 2.0 * qdd3 * c4 * s4 + qd3 * qd4 * t417;
-    let y3_42 = qdd1 * s3 * c4 - 0.5 * t271 * t373 - qdd4 * c4 + t268 * s4
-        - 2.0 * qd1 * qd4 * s3 * s4;
-    let y3_43 = t418;
+    let y3_39 = -2.0 * qdd4 * s4 * t12
+        + qd4
+            * (c5 * (s4 * s5 * (-4.0 * qd3 * c4 + t493) - 2.0 * qd4 * c4 * c5)
+                + qd1 * (t399 - c5 * t115)) + qd1 * (t402 - 0.5 * qd1 * c5 * t397)
+        + qdd1 * s4 * c5 * t201 + qdd3 * c5 * s5 * t467 + qd3 * qd5 * t451;
+    let y3_40 = -qdd4 * c4 * c5 + s4 * (c5 * t491 + s5 * (t408 + t446))
+        + qd1 * (qd5 * (t24 + t322 + t405) + qd4 * s4 * t404 - 0.5 * qd1 * s4 * t176)
+        + qdd1 * t224 + qd3 * qd4 * s5 * t406;
+    let y3_41 = qd3 * qd4 * t128
+        + c4 * (s4 * (t485 + qd1 * c3 * (t407 + t482)) - 2.0 * qdd1 * c3 * c4);
+    let y3_42 = qd4 * s4 * (qd4 + t482) + c4 * t488 - 0.5 * t95 * s4 * t107;
+    let y3_43 = t129;
     let y3_44 = 0.0;
     let y3_45 = 0.0;
     let y3_46 = qdd3;
-    let y3_47 = qdd1 * s3 * s4 - 0.5 * t271 * t374 - qdd4 * s4 - t268 * c4
-        + 2.0 * qd1 * qd4 * s3 * c4;
+    let y3_47 = t489 + qd4 * c4 * t379 - 0.5 * t95 * c4 * t145;
     let y3_48 = 0.0;
-    let y3_49 = t351;
+    let y3_49 = t108;
     let y3_50 = 0.0;
     let y3_51 = 0.0;
     let y3_52 = 0.0;
     let y3_53 = -g0 * s3;
     let y3_54 = -g0 * c3;
-    let y3_55 = g0 * t264;
-    let y3_56 = g0 * (t32 + s3 * t86);
-    let y3_57 = g0 * (t165 - s3 * t10);
+    let y3_55 = g0 * t84;
+    let y3_56 = g0 * (c3 * s5 * c6 + t85);
+    let y3_57 = g0 * (-c3 * s5 * s6 + t130);
     let y4_1 = 0.0;
     let y4_2 = 0.0;
     let y4_3 = 0.0;
     let y4_4 = 0.0;
-    let y4_5 = qdd1 * t74 + qd1 * qd3 * t83 - 0.5 * t271 * t180 - 0.5 * t267 * t379
-        - qd1 * qd3 * t186;
-    let y4_6 = qdd1 * t158 + qd1 * qd3 * t198 - 0.5 * t271 * t277 - 0.5 * t267 * t384
-        - qd1 * qd3 * t85;
-    let y4_7 = qdd1 * s3 * c4 * s5 - 0.5 * t271 * t283 - t267 * s4 * s5
-        + 2.0 * qd1 * qd3 * c3 * c4 * s5;
+    let y4_5 = -0.5 * t91 * t119 + qd1 * (qd3 * (t89 - c3 * t54) - 0.5 * qd1 * t150)
+        + qdd1 * s3 * t41;
+    let y4_6 = -0.5 * t91 * t121 + qd1 * (qd3 * (t170 - c3 * t9) - 0.5 * qd1 * t166)
+        + qdd1 * s3 * t71;
+    let y4_7 = s5 * (c4 * t494 - t91 * s4) - 0.5 * t95 * s4 * s5 * t144;
     let y4_8 = 0.0;
     let y4_9 = 0.0;
-    let y4_10 = qdd5 * c5 * c6 + t381 + t382 + t383 + qdd1 * t77 + qd1 * qd3 * t152
-        + qd1 * qd5 * t225 + qd1 * qd6 * t247 - 0.5 * t271 * t293 + qdd3 * t127
-        + qd3 * qd5 * t232 + qd3 * qd6 * t260 - 0.5 * t267 * t394
-        + 2.0 * qdd4 * c5 * s5 * s6 + qd4 * qd5 * t419 + 2.0 * qd4 * qd6 * c5 * s5 * c6
-        - t269 * s5 * c6 - qd1 * qd3 * t187 - qd1 * qd5 * c3 * s4 * s5 * c6
-        - qd3 * qd5 * c4 * s5 * c6 - qd3 * qd6 * t200;
-    let y4_11 = qdd1 * t78 + qd1 * qd3 * t153 + qd1 * qd5 * t226 + qd1 * qd6 * t251
-        - 0.5 * t271 * t181 + qdd3 * t397 + qd3 * qd5 * t398 + qd3 * qd6 * t400
-        - 0.5 * t267 * t209 + qdd4 * (t15 + t16) + 2.0 * qd4 * qd5 * c5 * s5 * t15
-        + qd4 * qd6 * t133 - qdd5 * s5 * c6 * s6 - t269 * c5 * c6 * s6 + qd5 * qd6 * t420
-        - qd1 * qd3 * t188 - qd1 * qd5 * t195 - qd3 * qd5 * t210;
-    let y4_12 = qdd1 * t79 + qd1 * qd3 * t154 + qd1 * qd5 * t228 - 0.5 * t271 * t182
-        - qdd3 * s4 * c5 * s5 + qd3 * qd5 * t401 - t267 * c4 * s4 * t14 - qdd4 * t14
-        + 2.0 * qd4 * qd5 * c5 * s5 - qd1 * qd3 * t189;
-    let y4_13 = qdd1 * t301 + qd1 * qd3 * t302 + qd1 * qd5 * t303 + qd1 * qd6 * t304
-        - 0.5 * t271 * t183 + qdd3 * t405 + qd3 * qd5 * t406 + qd3 * qd6 * t407
-        - 0.5 * t267 * t402 + qdd4 * t133 - 4.0 * qd4 * qd5 * c5 * s5 * c6 * s6
-        + qd4 * qd6 * t263 - 2.0 * qdd5 * s5 * t15 - 2.0 * t269 * c5 * t15
-        + 4.0 * qd5 * qd6 * s5 * c6 * s6 - qd1 * qd3 * t190 - qd1 * qd5 * t196
-        - qd3 * qd5 * t409;
-    let y4_14 = -qd1 * qd5 * c3 * s4 * s5 * s6 + t386 + t387 + t270 * s5 * s6
-        + qdd1 * t80 + qd1 * qd3 * t155 + qd1 * qd5 * t229 + qd1 * qd6 * t252
-        - 0.5 * t271 * t308 + qdd3 * t129 + qd3 * qd5 * t233 + qd3 * qd6 * t127
-        - 0.5 * t267 * t411 - 2.0 * qdd4 * c5 * s5 * c6 + qd4 * qd5 * t421
-        + 2.0 * qd4 * qd6 * c5 * s5 * s6 - qdd6 * s5 * c6 - qd1 * qd3 * t191
-        - qd1 * qd6 * t103 - qd3 * qd5 * c4 * s5 * s6 - qd3 * qd6 * t86;
-    let y4_15 = qdd1 * t81 + qd1 * qd2 * t136 - 0.5 * t271 * t315 + qdd2 * t376
-        + t266 * (-s4 * c5 * c6 * t111 - c4 * s6 * t111) + qd2 * qd3 * t377
-        + qd2 * qd5 * s4 * s5 * c6 * t112 + qd2 * qd6 * t113 - qd1 * qd2 * t318
-        - qd2 * qd3 * t201 - qd2 * qd5 * t204 - qd2 * qd6 * t207;
-    let y4_16 = qdd1 * t197 + qd1 * qd2 * t185 - 0.5 * t271 * t322 + qdd2 * t113
-        + t266 * (s4 * c5 * s6 * t111 - c4 * c6 * t111) + qd2 * qd3 * t176
-        - qd2 * qd5 * s4 * s5 * s6 * t112 + qd2 * qd6 * t114 - qd1 * qd2 * t137
-        - qd2 * qd3 * t202 - qd2 * qd5 * t205 - qd2 * qd6 * t208;
-    let y4_17 = qdd1 * s2 * c4 * s5 - t271 * s2 * s3 * s4 * s5 - qd2 * qd3 * t203
-        - qd2 * qd5 * t206 + 2.0 * qd1 * qd2 * c2 * c4 * s5;
+    let y4_10 = qdd5 * c5 * c6 + s5 * (c6 * t497 + s6 * (qdd6 + 2.0 * qdd4 * c5))
+        + qd1
+            * (qd3 * (t64 + t231 - s4 * c5 * t214 - c4 * t211)
+                + qd6 * (t47 + t236 + t438) + qd5 * (-c3 * s4 * s5 * c6 + s6 * t235)
+                - 0.5 * qd1 * c3 * t189)
+        + qd3 * (qd6 * (t8 + t455) + qd5 * s5 * t454 - 0.5 * qd3 * s5 * t450)
+        + qdd1 * t228 + qdd3 * t233 + qd4 * qd5 * s6 * t75;
+    let y4_11 = -qdd5 * s5 * c6 * s6
+        + qd5
+            * (c5 * c6 * (2.0 * qd4 * s5 * c6 - qd5 * s6) + qd1 * (t277 - c3 * c6 * t59)
+                + qd3 * (t460 - c6 * t9) + qd6 * s5 * t461)
+        + qd1 * (t287 + qd3 * (t274 - c6 * t264) - 0.5 * qd1 * c3 * c6 * t252)
+        + qd3 * (t465 - 0.5 * qd3 * c6 * t457) + qdd1 * c6 * t271 + qdd3 * s5 * c6 * t69
+        + qdd4 * t13 * (1.0 + t15) + qd4 * qd6 * c6 * s6 * t255;
+    let y4_12 = c5 * (t138 + s4 * (t134 - t91 * c4 * c5) + 2.0 * qd4 * qd5 * s5)
+        + qd1 * (t298 + qd3 * (t272 - c5 * t293) - 0.5 * qd1 * c3 * s4 * c5 * t195)
+        + qdd1 * c5 * t43 + qd3 * qd5 * s4 * t81;
+    let y4_13 = -2.0 * qdd5 * s5 * t13
+        + qd5
+            * (c6 * (s5 * s6 * (-4.0 * qd4 * c5 + t498) - 2.0 * qd5 * c5 * c6)
+                + qd1 * (t330 - c3 * c6 * t119) + qd3 * (t472 - c6 * t122))
+        + qd1 * (t341 + qd3 * (t326 - c6 * t315) - 0.5 * qd1 * c3 * c6 * t306)
+        + qd3 * (t476 - 0.5 * qd3 * c6 * t469) + qdd1 * c6 * t321 + qdd3 * s5 * c6 * t328
+        + qdd4 * c6 * s6 * t255 + qd4 * qd6 * t311;
+    let y4_14 = qdd5 * c5 * s6 + s5 * (s6 * t497 + c6 * (-2.0 * qdd4 * c5 - qdd6))
+        + qd1
+            * (qd3 * (t37 + t360 - s4 * c5 * t352 - c4 * t350)
+                + qd6 * (t32 + t362 + t499) + qd5 * (t76 + c6 * t361)
+                - 0.5 * qd1 * c3 * t344)
+        + qd3 * (qd6 * (t2 + t232) + qd5 * s5 * t481 - 0.5 * qd3 * s5 * t478)
+        + qdd1 * t358 + qdd3 * t480 + qd4 * qd5 * c6 * t190;
+    let y4_15 = qd2
+        * (qd1 * (t371 - c2 * t54) + qd3 * (t417 - c2 * c3 * t50 - s2 * s3 * t50)
+            + qd6 * (t418 - c2 * s3 * t49 - s2 * c3 * t59) + qd2 * t51 * t69)
+        + qdd1 * s2 * t41 - 0.5 * t95 * s2 * s3 * t119 + qdd2 * t52 * t69;
+    let y4_16 = qd2
+        * (qd1 * (t376 - c2 * t9) + qd3 * (t431 - c2 * c3 * t49 - s2 * s3 * t49)
+            + qd5 * (t80 - s4 * s5 * s6 * t60)
+            + qd6 * (t432 - c2 * s3 * t69 - s2 * c3 * t50) + qd2 * t51 * t59)
+        + qdd1 * s2 * t71 - 0.5 * t95 * s2 * s3 * t121 + qdd2 * t52 * t59;
+    let y4_17 = s5 * (s2 * t500 + 2.0 * qd1 * qd2 * c2 * c4)
+        + qd2 * (-qd3 * s4 * s5 * t51 - qd5 * s4 * c5 * t60);
     let y4_18 = 0.0;
     let y4_19 = 0.0;
-    let y4_20 = qdd1 * t83 + qd1 * qd3 * t156 - 0.5 * t271 * t329 + qdd3 * t194
-        - qd1 * qd3 * t74;
-    let y4_21 = qdd1 * t198 + qd1 * qd3 * t75 - 0.5 * t271 * t333 + qdd3 * t131
-        - qd1 * qd3 * t158;
-    let y4_22 = qdd1 * t86 - 0.5 * t271 * t337;
-    let y4_23 = qdd1 * t200 - 0.5 * t271 * t343;
-    let y4_24 = qdd1 * c3 * c4 * s5 - t271 * c3 * s3 * s4 * s5 + t422
-        - 2.0 * qd1 * qd3 * s3 * c4 * s5;
+    let y4_20 = qdd3 * t69 + qd1 * (qd3 * (t172 - s3 * t41) - 0.5 * qd1 * c3 * s3 * t119)
+        + qdd1 * c3 * t41;
+    let y4_21 = qdd3 * t59 + qd1 * (qd3 * (t86 - s3 * t71) - 0.5 * qd1 * c3 * s3 * t121)
+        + qdd1 * c3 * t71;
+    let y4_22 = qdd1 * t41 - 0.5 * t95 * s3 * t119;
+    let y4_23 = qdd1 * t71 - 0.5 * t95 * s3 * t121;
+    let y4_24 = s5 * t502;
     let y4_25 = 0.0;
     let y4_26 = 0.0;
     let y4_27 = 0.0;
     let y4_28 = 0.0;
     let y4_29 = 0.0;
     let y4_30 = 0.0;
-    let y4_31 = qdd1 * c4 * s5 - t271 * s3 * s4 * s5;
-    let y4_32 = t388 + t389 + t390 + t391 + t392 + qd1 * qd3 * s3 * s4 * s5
-        - 0.5 * t271 * t357 - qdd3 * c4 * s5 - 0.5 * t267 * t414 - qd1 * qd3 * t360;
-    let y4_33 = -t271 * t6 * c4 * s4 + t267 * c4 * s4 - qd1 * qd3 * t362;
-    let y4_34 = qdd4 + t418 - qd1 * qd3 * c3;
-    let y4_35 = -qd1 * qd5 * c3 * c4 + qd3 * qd5 * s4;
-    let y4_36 = qdd6 * c5 - qd5 * qd6 * s5 - qd1 * qd6 * c3 * s4 * s5
-        - qd3 * qd6 * c4 * s5;
-    let y4_37 = -qdd2 * s4 * s5 * t112 - t266 * s4 * s5 * t111
-        - qd2 * qd3 * s4 * s5 * t175 - qd2 * qd5 * s4 * c5 * t112;
+    let y4_31 = s5 * t500;
+    let y4_32 = t447 + s5 * t503 + qd1 * (-0.5 * qd1 * c3 * t390 - qd3 * s4 * t263)
+        - 0.5 * t91 * c5 * t128;
+    let y4_33 = c4 * s4 * (t91 - t95 * t5) - qd1 * qd3 * c3 * t56;
+    let y4_34 = qdd4 + t129 - qd1 * qd3 * c3;
+    let y4_35 = qd5 * (-qd1 * c3 * c4 + qd3 * s4);
+    let y4_36 = qdd6 * c5 + qd6 * s5 * t495;
+    let y4_37 = s4
+        * (s5 * (qd2 * (-qd2 * t51 - qd3 * t66) - qdd2 * t52) - qd2 * qd5 * c5 * t52);
     let y4_38 = 0.0;
-    let y4_39 = qdd1 * t366 + qd1 * qd3 * t367 + qd1 * qd5 * t368 - 0.5 * t271 * t184
-        - 2.0 * qdd3 * s4 * t14 + 4.0 * qd3 * qd5 * s4 * c5 * s5
-        + 2.0 * t267 * c4 * s4 * c5 * s5 + 2.0 * qdd4 * c5 * s5 + qd4 * qd5 * t217
-        - qd1 * qd3 * t364;
-    let y4_40 = -qdd1 * c3 * s4 * c5 + qd1 * qd3 * s3 * s4 * c5 - 0.5 * t271 * t370
-        - qdd3 * c4 * c5 - 0.5 * t267 * t416 - qdd5 * c5 + t269 * s5 - qd1 * qd3 * t192
-        + 2.0 * qd1 * qd5 * c3 * s4 * s5 + 2.0 * qd3 * qd5 * c4 * s5;
-    let y4_41 = -0.5 * t271 * t372 - 0.5 * t267 * t417 - 4.0 * qd1 * qd3 * c3 * c4 * s4;
-    let y4_42 = -qdd1 * c3 * s4 - t271 * c3 * s3 * c4 - qdd3 * c4
-        + 2.0 * qd1 * qd3 * s3 * s4;
+    let y4_39 = qd4 * qd5 * t75
+        + c5 * (s4 * (qd3 * s5 * (t439 + t493) - 2.0 * qdd3 * c5) + 2.0 * qdd4 * s5)
+        + qd1 * (t403 + qd3 * (t401 - c5 * t398) - 0.5 * qd1 * c3 * s4 * c5 * t186)
+        + qdd1 * c5 * t257;
+    let y4_40 = c5 * t503 + qd5 * s5 * (qd5 + t439 + 2.0 * qd1 * c3 * s4)
+        + qd1 * (-0.5 * qd1 * c3 * t398 - qd3 * s4 * t404) - 0.5 * t91 * s5 * t406;
+    let y4_41 = -0.5 * t91 * t128
+        + qd1 * (-0.5 * qd1 * t5 * t406 - 4.0 * qd3 * c3 * c4 * s4);
+    let y4_42 = t504 + c4 * t501;
     let y4_43 = 0.0;
     let y4_44 = 0.0;
     let y4_45 = 0.0;
     let y4_46 = 0.0;
-    let y4_47 = qdd1 * c3 * c4 - t271 * c3 * s3 * s4 - qdd3 * s4
-        - 2.0 * qd1 * qd3 * s3 * c4;
+    let y4_47 = t502;
     let y4_48 = 0.0;
     let y4_49 = 0.0;
     let y4_50 = 0.0;
@@ -1066,89 +1032,89 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y4_53 = 0.0;
     let y4_54 = 0.0;
     let y4_55 = g0 * c3 * s4 * s5;
-    let y4_56 = g0 * c3 * t107;
-    let y4_57 = g0 * c3 * t105;
+    let y4_56 = g0 * c3 * t50;
+    let y4_57 = g0 * c3 * t49;
     let y5_1 = 0.0;
     let y5_2 = 0.0;
     let y5_3 = 0.0;
     let y5_4 = 0.0;
-    let y5_5 = -qdd1 * s3 * s4 * s5 * c6 - 0.5 * t271 * t211 - qdd3 * c5 * c6
-        - t267 * c4 * s5 * c6 - 2.0 * qd1 * qd3 * c3 * s4 * s5 * c6;
-    let y5_6 = qdd1 * s3 * s4 * s5 * s6 - 0.5 * t271 * t278 + qdd3 * c5 * s6
-        + t267 * c4 * s5 * s6 + 2.0 * qd1 * qd3 * c3 * s4 * s5 * s6;
-    let y5_7 = qdd1 * s3 * s4 * c5 - 0.5 * t271 * t284 - qdd3 * s5 + t267 * c4 * c5
-        + 2.0 * qd1 * qd3 * c3 * s4 * c5;
+    let y5_5 = c6 * (s5 * (s4 * (t129 - 2.0 * qd1 * qd3 * c3) - t91 * c4) - qdd3 * c5)
+        - 0.5 * t95 * c6 * t151;
+    let y5_6 = s6 * (t123 + s5 * t505) - 0.5 * t95 * s6 * t167;
+    let y5_7 = t134 + c5 * t505 - 0.5 * t95 * t142;
     let y5_8 = 0.0;
     let y5_9 = 0.0;
-    let y5_10 = qdd1 * t255 + qd1 * qd3 * t215 + qd1 * qd4 * c3 * s4 * s5 * c6
-        + qd1 * qd6 * t300 - 0.5 * t271 * t296 + qdd3 * s4 * s5 * c6
-        + qd3 * qd4 * c4 * s5 * c6 - 0.5 * t267 * t395 + qdd4 * c5 * c6
-        - 0.5 * t268 * t419 + qdd6 * c6 - t270 * s6 - qd1 * qd3 * t219 - qd1 * qd4 * t225
-        - qd1 * qd6 * t92 - qd3 * qd4 * t232 - 2.0 * qd3 * qd6 * s4 * s5 * s6
-        - 2.0 * qd4 * qd6 * c5 * s6;
-    let y5_11 = qdd1 * t89 + qd1 * qd3 * t160 + qd1 * qd4 * t195 + qd1 * qd6 * t253
-        - 0.5 * t271 * t212 + qdd3 * t132 + qd3 * qd4 * t210 + qd3 * qd6 * t262
-        - 0.5 * t267 * t230 - qdd4 * s5 * c6 * s6 + qd4 * qd6 * t420
-        - t268 * c5 * s5 * t15 - qdd5 * t15 + 2.0 * qd5 * qd6 * c6 * s6
-        - qd1 * qd3 * t220 - qd1 * qd4 * t226 - qd3 * qd4 * t398;
-    let y5_12 = -0.5 * t271 * t213 - 0.5 * t267 * t231 - t268 * c5 * s5
-        - qd1 * qd3 * t221 - qd1 * qd4 * t228 - qd3 * qd4 * t401;
-    let y5_13 = qdd1 * t91 + qd1 * qd3 * t162 + qd1 * qd4 * t196 + qd1 * qd6 * t254
-        - 0.5 * t271 * t214 + qdd3 * t408 + qd3 * qd4 * t409 + qd3 * qd6 * t410
-        - 0.5 * t267 * t403 - 2.0 * qdd4 * s5 * t15 + 4.0 * qd4 * qd6 * s5 * c6 * s6
-        + 2.0 * t268 * c5 * s5 * c6 * s6 + 2.0 * qdd5 * c6 * s6 + qd5 * qd6 * t423
-        - qd1 * qd3 * t222 - qd1 * qd4 * t303 - qd3 * qd4 * t406;
-    let y5_14 = qdd1 * t92 + qd1 * qd3 * t164 + qd1 * qd4 * c3 * s4 * s5 * s6
-        + qd1 * qd6 * t255 - 0.5 * t271 * t311 + qdd3 * s4 * s5 * s6
-        + qd3 * qd4 * c4 * s5 * s6 - 0.5 * t267 * t412 + qdd4 * c5 * s6
-        - 0.5 * t268 * t421 + qdd6 * s6 + t270 * c6 - qd1 * qd3 * t223 - qd1 * qd4 * t229
-        - qd1 * qd6 * t87 - qd3 * qd4 * t233 + 2.0 * qd3 * qd6 * s4 * s5 * c6
-        + 2.0 * qd4 * qd6 * c5 * c6;
-    let y5_15 = -qdd1 * s2 * s4 * s5 * c6 - 0.5 * t271 * t316 + qdd2 * t115
-        + t266
-            * (-s2 * s3 * c4 * s5 * c6 + s2 * c3 * c5 * c6 - c2 * c3 * c4 * s5 * c6
-                - c2 * s3 * c5 * c6) + qd2 * qd4 * t204 - qd2 * qd4 * s4 * s5 * c6 * t112
-        - 2.0 * qd1 * qd2 * c2 * s4 * s5 * c6;
-    let y5_16 = qdd1 * s2 * s4 * s5 * s6 - 0.5 * t271 * t323 + qdd2 * t116
-        + t266
-            * (-s2 * c3 * c5 * s6 + c2 * s3 * c5 * s6 + s2 * s3 * c4 * s5 * s6
-                + c2 * c3 * c4 * s5 * s6) + qd2 * qd4 * t205
-        + qd2 * qd4 * s4 * s5 * s6 * t112 + 2.0 * qd1 * qd2 * c2 * s4 * s5 * s6;
-    let y5_17 = qdd1 * s2 * s4 * c5 - 0.5 * t271 * t327 + qdd2 * t117
-        + t266 * (s2 * c3 * s5 + c2 * c3 * c4 * c5 + s2 * s3 * c4 * c5 - c2 * s3 * s5)
-        + qd2 * qd4 * t206 + 2.0 * qd1 * qd2 * c2 * s4 * c5;
+    let y5_10 = qd1
+        * (qd3 * (t238 - c5 * t219 - c4 * t217) + qd4 * (t188 - s6 * t235)
+            + qd6 * (t140 - s6 * t63) - 0.5 * qd1 * t196) + c6 * t506
+        + qd6 * s6 * (-qd6 - 2.0 * qd3 * s4 * s5 - 2.0 * qd4 * c5)
+        + qd3 * (-0.5 * qd3 * t452 - qd4 * s5 * t454) + qdd1 * c6 * t63
+        - 0.5 * t92 * s6 * t75;
+    let y5_11 = qd1
+        * (t288 + qd3 * (t283 - c6 * t266) + qd4 * (t284 - c6 * t276)
+            - 0.5 * qd1 * c6 * t254)
+        + c6 * (s6 * (t137 + 2.0 * qd5 * qd6) + c6 * (t135 + t446))
+        + qd3 * (t466 + qd4 * (t463 - c6 * t459) - 0.5 * qd3 * s5 * c6 * t453)
+        + qdd1 * c6 * t281 + qdd3 * c6 * t59 + qd4 * qd6 * s5 * t461;
+    let y5_12 = t135 + qd1 * (-0.5 * qd1 * t292 - qd3 * s4 * t296 - qd4 * t275)
+        + qd3 * (-0.5 * qd3 * c5 * s5 * t467 - qd4 * s4 * t81);
+    let y5_13 = qd5 * qd6 * t136
+        + qd1
+            * (t342 + qd3 * (t337 - c6 * t317) + qd4 * (t338 - c6 * t329)
+                - 0.5 * qd1 * c6 * t308)
+        + c6 * (s6 * (qd4 * s5 * (t496 + t498) + 2.0 * qdd5) - 2.0 * qdd4 * s5 * c6)
+        + qd3 * (t477 + qd4 * (t474 - c6 * t216) - 0.5 * qd3 * s5 * c6 * t470)
+        + qdd1 * c6 * t332 + qdd3 * c6 * t119;
+    let y5_14 = qd1
+        * (qd3 * (t363 - c5 * t356 - c4 * t354) + qd4 * (t197 - c6 * t361)
+            + qd6 * (t237 - c6 * t43) - 0.5 * qd1 * t346) + s6 * t506
+        + qd6 * c6 * (qd6 + t496 + 2.0 * qd3 * s4 * s5)
+        + qd3 * (-0.5 * qd3 * t479 - qd4 * s5 * t481) + qdd1 * s6 * t63
+        - 0.5 * t92 * c6 * t190;
+    let y5_15 = -qdd1 * s2 * s4 * s5 * c6
+        + qd2
+            * (s4 * s5 * c6 * (-qd4 * t52 - 2.0 * qd1 * c2) + qd2 * c6 * t435
+                + qd4 * s4 * s5 * c6 * t52) - 0.5 * t95 * s2 * c6 * t323
+        + qdd2 * c6 * t419;
+    let y5_16 = qdd1 * s2 * s4 * s5 * s6
+        + qd2
+            * (s4 * s5 * s6 * (qd4 * t52 + 2.0 * qd1 * c2) + qd2 * s6 * t423
+                + qd4 * s4 * s5 * s6 * t60) - 0.5 * t95 * s2 * s6 * t111
+        + qdd2 * s6 * t426;
+    let y5_17 = qdd1 * s2 * s4 * c5
+        + qd2 * (t436 + qd2 * t424 + 2.0 * qd1 * c2 * s4 * c5) - 0.5 * t95 * s2 * t115
+        + qdd2 * t427;
     let y5_18 = 0.0;
     let y5_19 = 0.0;
-    let y5_20 = -qdd1 * c3 * s4 * s5 * c6 - 0.5 * t271 * t330 - qdd3 * c4 * s5 * c6
-        + t267 * c5 * c6 + 2.0 * qd1 * qd3 * s3 * s4 * s5 * c6;
-    let y5_21 = qdd1 * c3 * s4 * s5 * s6 - 0.5 * t271 * t334 + qdd3 * c4 * s5 * s6
-        - t267 * c5 * s6 - 2.0 * qd1 * qd3 * s3 * s4 * s5 * s6;
-    let y5_22 = -qdd1 * s4 * s5 * c6 - 0.5 * t271 * t338;
-    let y5_23 = qdd1 * s4 * s5 * s6 - 0.5 * t271 * t344;
-    let y5_24 = qdd1 * c3 * s4 * c5 + qdd3 * c4 * c5 - 0.5 * t271 * t349 + t267 * s5
-        - 2.0 * qd1 * qd3 * s3 * s4 * c5;
+    let y5_20 = c6 * (s5 * (t132 + t504) + t91 * c5) - 0.5 * t95 * c3 * c6 * t323;
+    let y5_21 = s6 * (s5 * t507 - t91 * c5) - 0.5 * t95 * c3 * s6 * t111;
+    let y5_22 = -qdd1 * s4 * s5 * c6 - 0.5 * t95 * c6 * t323;
+    let y5_23 = qdd1 * s4 * s5 * s6 - 0.5 * t95 * s6 * t111;
+    let y5_24 = t91 * s5 + c5 * t507 - 0.5 * t95 * c3 * t115;
     let y5_25 = 0.0;
     let y5_26 = 0.0;
     let y5_27 = 0.0;
     let y5_28 = 0.0;
     let y5_29 = 0.0;
     let y5_30 = 0.0;
-    let y5_31 = qdd1 * s4 * c5 - 0.5 * t271 * t353;
-    let y5_32 = qdd1 * t265 + qd1 * qd3 * t361 - 0.5 * t271 * t358 + qdd3 * s4 * c5
-        + t267 * c4 * s4 * s5 - qdd4 * s5 - qd1 * qd3 * t73
-        + 2.0 * qd1 * qd4 * c3 * s4 * c5 + 2.0 * qd3 * qd4 * c4 * c5;
+    let y5_31 = qdd1 * s4 * c5 - 0.5 * t95 * t115;
+    let y5_32 = qdd1 * t87 + t137 + 2.0 * qd3 * qd4 * c4 * c5
+        + qd1
+            * (qd3 * (t22 + t333 - c4 * t222) - 0.5 * qd1 * c3 * s4 * t201
+                + 2.0 * qd4 * c3 * s4 * c5) + s4 * (t123 + t91 * c4 * s5);
     let y5_33 = 0.0;
     let y5_34 = 0.0;
-    let y5_35 = qdd5 + qdd1 * c3 * s4 + qdd3 * c4 - qd1 * qd3 * s3 * s4
-        + qd1 * qd4 * c3 * c4 - qd3 * qd4 * s4;
-    let y5_36 = -qd1 * qd6 * t265 - qd3 * qd6 * s4 * c5 + qd4 * qd6 * s5;
-    let y5_37 = qd2 * qd4 * s4 * c5 * t112;
+    let y5_35 = qdd5 + s4 * (t108 + qd3 * (t378 + t490)) + c4 * (qdd3 + t124);
+    let y5_36 = qd6 * (qd4 * s5 - qd1 * t87 - qd3 * s4 * c5);
+    let y5_37 = qd2 * qd4 * s4 * c5 * t52;
     let y5_38 = 0.0;
-    let y5_39 = -0.5 * t271 * t218 - 0.5 * t267 * t415 - 0.5 * t268 * t217
-        - qd1 * qd3 * t365 - qd1 * qd4 * t368 - 4.0 * qd3 * qd4 * s4 * c5 * s5;
-    let y5_40 = t422 + qdd1 * t94 + qd1 * qd3 * t41 - 0.5 * t271 * t371
-        + t267 * c4 * s4 * c5 - qdd4 * c5 - qd1 * qd3 * t224
-        - 2.0 * qd1 * qd4 * c3 * s4 * s5 - 2.0 * qd3 * qd4 * c4 * s5;
+    let y5_39 = -0.5 * t92 * t75
+        + qd1 * (-0.5 * qd1 * t192 - qd3 * s4 * t400 - qd4 * t235)
+        + qd3 * (-0.5 * qd3 * t451 - 4.0 * qd4 * s4 * c5 * s5);
+    let y5_40 = qdd1 * t43 + t138 - 2.0 * qd3 * qd4 * c4 * s5
+        + qd1
+            * (qd3 * (t25 + t36 - c4 * t295) - 0.5 * qd1 * c3 * s4 * t257
+                - 2.0 * qd4 * c3 * s4 * s5) + s4 * (t134 + t91 * c4 * c5);
     let y5_41 = 0.0;
     let y5_42 = 0.0;
     let y5_43 = 0.0;
@@ -1163,53 +1129,62 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y5_52 = 0.0;
     let y5_53 = 0.0;
     let y5_54 = 0.0;
-    let y5_55 = g0 * t265;
-    let y5_56 = g0 * c6 * t94;
-    let y5_57 = -g0 * s6 * t94;
+    let y5_55 = g0 * t87;
+    let y5_56 = g0 * c6 * t43;
+    let y5_57 = -g0 * s6 * t43;
     let y6_1 = 0.0;
     let y6_2 = 0.0;
     let y6_3 = 0.0;
     let y6_4 = 0.0;
-    let y6_5 = t413 + qdd3 * s5 * s6 + qd1 * qd3 * t102 - 0.5 * t271 * t236
-        - 0.5 * t267 * t380 - qd1 * qd3 * t53;
-    let y6_6 = qdd3 * s5 * c6 + qdd1 * t170 + qd1 * qd3 * t50 - 0.5 * t271 * t281
-        - 0.5 * t267 * t385 - qd1 * qd3 * t103;
+    let y6_5 = qdd3 * s5 * s6 - 0.5 * t91 * t120 + t487
+        + qd1 * (qd3 * (t160 - c3 * t59) - 0.5 * qd1 * t153);
+    let y6_6 = qdd3 * s5 * c6 - 0.5 * t91 * t122
+        + qd1 * (qd3 * (t154 + t499) - 0.5 * qd1 * t168) + qdd1 * s3 * t69;
     let y6_7 = 0.0;
     let y6_8 = 0.0;
     let y6_9 = 0.0;
-    let y6_10 = qdd1 * t97 + qd1 * qd3 * t166 + qd1 * qd4 * t102 + qd1 * qd5 * t92
-        - 0.5 * t271 * t299 + qdd3 * t105 + qd3 * qd4 * t200 - 0.5 * t267 * t396
-        + qdd4 * s5 * s6 - t268 * c5 * s5 * c6 + qdd5 * c6 - qd1 * qd3 * t244
-        - qd1 * qd4 * t247 - qd1 * qd5 * t300 - qd3 * qd4 * t260
-        + 2.0 * qd3 * qd5 * s4 * s5 * s6 + 2.0 * qd4 * qd5 * c5 * s6;
-    let y6_11 = -0.5 * t271 * t237 - 0.5 * t267 * t259 - 0.5 * t268 * t133
-        - t269 * c6 * s6 - qd1 * qd3 * t245 - qd1 * qd4 * t251 - qd1 * qd5 * t253
-        - qd3 * qd4 * t400 - qd3 * qd5 * t262 - qd4 * qd5 * t420;
+    let y6_10 = qdd3 * t49
+        + qd1
+            * (qd3 * (t65 + t241 - s6 * t224 - s4 * c6 * t203)
+                + qd4 * (t33 + t160 - c6 * t227) + qd5 * (-s6 * t43 + t242)
+                - 0.5 * qd1 * t199)
+        + qd3
+            * (qd4 * (t57 - s4 * c6 * t229) - 0.5 * qd3 * s5 * t453
+                + 2.0 * qd5 * s4 * s5 * s6) + s6 * t178 + c6 * t508 + qdd1 * t240;
+    let y6_11 = -t93 * c6 * s6
+        + qd1 * (-0.5 * qd1 * t258 - qd3 * t270 - qd4 * t280 - qd5 * t285)
+        + qd3 * (-0.5 * qd3 * t458 - qd4 * s5 * t462 - qd5 * t464)
+        + qd4 * (-0.5 * qd4 * c6 * s6 * t255 - qd5 * s5 * t461);
     let y6_12 = 0.0;
-    let y6_13 = -0.5 * t271 * t242 - 0.5 * t267 * t404 - 0.5 * t268 * t263
-        - 0.5 * t269 * t423 - qd1 * qd3 * t246 - qd1 * qd4 * t304 - qd1 * qd5 * t254
-        - qd3 * qd4 * t407 - qd3 * qd5 * t410 - 4.0 * qd4 * qd5 * s5 * c6 * s6;
-    let y6_14 = qdd1 * t99 + qd1 * qd3 * t167 + qd1 * qd4 * t103 + qd1 * qd5 * t87
-        - 0.5 * t271 * t312 + qdd3 * t107 + qd3 * qd4 * t86 - 0.5 * t267 * t393
-        - qdd4 * s5 * c6 - t268 * c5 * s5 * s6 + qdd5 * s6 - qd1 * qd3 * t56
-        - qd1 * qd4 * t252 - qd1 * qd5 * t255 - qd3 * qd4 * t127
-        - 2.0 * qd3 * qd5 * s4 * s5 * c6 - 2.0 * qd4 * qd5 * c5 * c6;
-    let y6_15 = qdd1 * t100 + qd1 * qd2 * t46 - 0.5 * t271 * t317 + qdd2 * t119
-        + t266
-            * (c2 * s3 * s5 * s6 - s2 * s3 * c4 * c5 * s6 - s2 * s3 * s4 * c6
-                - c2 * c3 * s4 * c6 - s2 * c3 * s5 * s6 - c2 * c3 * c4 * c5 * s6)
-        + qd2 * qd4 * t207 - qd1 * qd2 * t319 - qd2 * qd4 * t113;
-    let y6_16 = qdd1 * t134 + qd1 * qd2 * t243 - 0.5 * t271 * t324 + qdd2 * t124
-        + t266 * t108 + qd2 * qd4 * t208 - qd1 * qd2 * t45 - qd2 * qd4 * t114;
+    let y6_13 = -0.5 * t93 * t136
+        + qd1 * (-0.5 * qd1 * t312 - qd3 * t320 - qd4 * t331 - qd5 * t339)
+        + qd3 * (-0.5 * qd3 * t471 - qd4 * s5 * t473 - qd5 * t475)
+        + qd4 * (-0.5 * qd4 * t311 - 4.0 * qd5 * s5 * c6 * s6);
+    let y6_14 = qdd3 * t50
+        + qd1
+            * (qd3 * (t35 + t365 - c6 * t205 - s4 * s6 * t203)
+                + qd4 * (-c3 * s4 * c5 * c6 + t169 - s6 * t275) + qd5 * (t139 - c6 * t63)
+                - 0.5 * qd1 * t347)
+        + qd3
+            * (qd4 * (t40 - s4 * s6 * t229) - 0.5 * qd3 * s5 * t448
+                - 2.0 * qd5 * s4 * s5 * c6) + s6 * t508
+        + c6 * (t137 - 2.0 * qd4 * qd5 * c5) + qdd1 * t364;
+    let y6_15 = qd2
+        * (qd1 * (t372 - c2 * t59) + qd4 * (t421 + t422 - t52 * t59)
+            + qd2 * (s6 * t411 + s4 * c6 * t66)) + qdd1 * s2 * t49
+        - 0.5 * t95 * s2 * t367 + qdd2 * t420;
+    let y6_16 = qd2
+        * (qd1 * (t368 - c2 * t50) + qd4 * (t433 + t434 - t50 * t52) + qd2 * t412)
+        + qdd1 * s2 * t69 - 0.5 * t95 * s2 * t336 + qdd2 * t414;
     let y6_17 = 0.0;
     let y6_18 = 0.0;
     let y6_19 = 0.0;
-    let y6_20 = qdd1 * t102 + qd1 * qd3 * t168 - 0.5 * t271 * t331 + qdd3 * t200
-        - t267 * s5 * s6 - qd1 * qd3 * t72;
-    let y6_21 = t378 + qd1 * qd3 * t69 - 0.5 * t271 * t335 + qdd3 * t125 - t267 * s5 * c6
-        - qd1 * qd3 * t170;
-    let y6_22 = qdd1 * t105 - 0.5 * t271 * t339;
-    let y6_23 = qdd1 * t194 - 0.5 * t271 * t345;
+    let y6_20 = qdd3 * t71 - t91 * s5 * s6
+        + qd1 * (qd3 * (t171 - s3 * t49) - 0.5 * qd1 * c3 * t367) + qdd1 * c3 * t49;
+    let y6_21 = qdd3 * t54 - t91 * s5 * c6 + t441
+        + qd1 * (qd3 * (t155 - s3 * t69) - 0.5 * qd1 * c3 * t336);
+    let y6_22 = qdd1 * t49 - 0.5 * t95 * t367;
+    let y6_23 = qdd1 * t69 - 0.5 * t95 * t336;
     let y6_24 = 0.0;
     let y6_25 = 0.0;
     let y6_26 = 0.0;
@@ -1222,9 +1197,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_33 = 0.0;
     let y6_34 = 0.0;
     let y6_35 = 0.0;
-    let y6_36 = qdd6 + qdd3 * s4 * s5 + qd3 * qd5 * s4 * c5 + qd1 * qd4 * c3 * s4 * s5
-        + qd3 * qd4 * c4 * s5 + qdd4 * c5 + qdd1 * t145 + qd1 * qd3 * t264
-        + qd1 * qd5 * t265 - qd4 * qd5 * s5;
+    let y6_36 = qdd6 + qdd1 * t63 + s5 * (t133 + qd4 * (qd3 * c4 + t443 + qd1 * c3 * s4))
+        + c5 * (qdd4 + qd3 * qd5 * s4) + qd1 * (t395 + t396);
     let y6_37 = 0.0;
     let y6_38 = 0.0;
     let y6_39 = 0.0;
@@ -1244,8 +1218,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_53 = 0.0;
     let y6_54 = 0.0;
     let y6_55 = 0.0;
-    let y6_56 = g0 * (t96 + c3 * t10);
-    let y6_57 = g0 * (t147 + c3 * t86);
+    let y6_56 = g0 * (t46 + t88);
+    let y6_57 = g0 * (-s3 * s5 * c6 + t89);
     Regressor {
         y1: [
             y1_1,

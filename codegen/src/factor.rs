@@ -1,0 +1,141 @@
+//! Greedy factorisation of sums: `a·b·x + a·b·y + a·z → a·(b·(x + y) + z)`.
+//!
+//! The canonical DAG keeps products flat, so a factor shared by many terms of a sum is
+//! multiplied in again for every term. This pass rebuilds each sum by repeatedly taking
+//! out the factor that occurs in the most terms (ties broken by the smaller node id, so the
+//! result is deterministic), which is where most multiplications of the expanded
+//! trigonometric polynomials of M, C and τ go. The rebuilt nodes are hash-consed into the
+//! same DAG, so equal inner sums of different outputs are still shared.
+
+use crate::dag::{Dag, Node, NodeId};
+use std::collections::{BTreeMap, HashMap};
+
+/// One term of a sum: a coefficient and its factors with their powers.
+#[derive(Clone)]
+struct Term {
+    coef: f64,
+    factors: BTreeMap<NodeId, u32>,
+}
+
+/// Rebuilds the roots with every sum factorised; returns the new roots.
+pub fn factorise(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
+    let mut memo: HashMap<NodeId, NodeId> = HashMap::new();
+    roots.iter().map(|&r| rebuild(dag, r, &mut memo)).collect()
+}
+
+fn rebuild(dag: &mut Dag, id: NodeId, memo: &mut HashMap<NodeId, NodeId>) -> NodeId {
+    if let Some(&n) = memo.get(&id) {
+        return n;
+    }
+    let out = match dag.node(id).clone() {
+        Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => id,
+        Node::Sin(a) => {
+            let a = rebuild(dag, a, memo);
+            dag.sin_of(a)
+        }
+        Node::Cos(a) => {
+            let a = rebuild(dag, a, memo);
+            dag.cos_of(a)
+        }
+        Node::Pow(b, n) => {
+            let b = rebuild(dag, b, memo);
+            dag.pow(b, n)
+        }
+        Node::Div(a, b) => {
+            let (a, b) = (rebuild(dag, a, memo), rebuild(dag, b, memo));
+            dag.div(a, b)
+        }
+        Node::Mul(c, fs) => {
+            let mut items: Vec<NodeId> = fs.iter().map(|&f| rebuild(dag, f, memo)).collect();
+            items.push(dag.constant(f64::from_bits(c)));
+            dag.mul(&items)
+        }
+        Node::Add(ts) => {
+            let terms: Vec<Term> = ts
+                .iter()
+                .map(|&t| {
+                    let (coef, factors) = split(dag, t);
+                    let factors = factors
+                        .into_iter()
+                        .map(|(f, n)| (rebuild(dag, f, memo), n))
+                        .fold(BTreeMap::new(), |mut m, (f, n)| {
+                            *m.entry(f).or_insert(0) += n;
+                            m
+                        });
+                    Term { coef, factors }
+                })
+                .collect();
+            factor_sum(dag, terms)
+        }
+    };
+    memo.insert(id, out);
+    out
+}
+
+/// A term as coefficient and factor powers (bases of powers unfolded).
+fn split(dag: &Dag, t: NodeId) -> (f64, BTreeMap<NodeId, u32>) {
+    let mut m = BTreeMap::new();
+    let mut add = |f: NodeId| match dag.node(f) {
+        Node::Pow(b, n) => *m.entry(*b).or_insert(0) += *n,
+        _ => *m.entry(f).or_insert(0) += 1,
+    };
+    match dag.node(t) {
+        Node::Const(b) => return (f64::from_bits(*b), BTreeMap::new()),
+        Node::Mul(c, fs) => {
+            for &f in fs {
+                add(f);
+            }
+            let c = f64::from_bits(*c);
+            return (c, m);
+        }
+        _ => add(t),
+    }
+    (1.0, m)
+}
+
+fn build_term(dag: &mut Dag, t: &Term) -> NodeId {
+    let mut items = vec![dag.constant(t.coef)];
+    for (&f, &n) in &t.factors {
+        let p = dag.pow(f, n);
+        items.push(p);
+    }
+    dag.mul(&items)
+}
+
+fn factor_sum(dag: &mut Dag, terms: Vec<Term>) -> NodeId {
+    if terms.len() < 2 {
+        return match terms.first() {
+            Some(t) => build_term(dag, t),
+            None => dag.constant(0.0),
+        };
+    }
+    // The factor that occurs in the most terms.
+    let mut count: BTreeMap<NodeId, usize> = BTreeMap::new();
+    for t in &terms {
+        for &f in t.factors.keys() {
+            *count.entry(f).or_insert(0) += 1;
+        }
+    }
+    let best = count
+        .iter()
+        .filter(|&(_, &n)| n >= 2)
+        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
+    let Some((&f, _)) = best else {
+        let built: Vec<NodeId> = terms.iter().map(|t| build_term(dag, t)).collect();
+        return dag.add(&built);
+    };
+    let (mut with, without): (Vec<Term>, Vec<Term>) =
+        terms.into_iter().partition(|t| t.factors.contains_key(&f));
+    for t in &mut with {
+        if let Some(n) = t.factors.get_mut(&f) {
+            *n -= 1;
+            if *n == 0 {
+                t.factors.remove(&f);
+            }
+        }
+    }
+    let inner = factor_sum(dag, with);
+    let taken = dag.mul(&[f, inner]);
+    let rest = factor_sum(dag, without);
+    dag.add(&[taken, rest])
+}

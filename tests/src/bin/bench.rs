@@ -1,0 +1,344 @@
+//! `cargo xtask bench`: nanoseconds per call (median of samples) of the generated
+//! functions, the spec interpreter, the hand-written reference and, when it is built,
+//! Pinocchio (`tests/pinocchio/build.sh`), all measured in the same run.
+//!
+//! Each sample runs a function over a fixed set of varying random states and divides by
+//! the number of calls; results go through `black_box` so that nothing is optimised away.
+//! Before timing Pinocchio, its M and c are compared with ours on a few states, so that
+//! both sides do the same work. Not part of CI: speed is measured here, never asserted.
+
+use dynamics_gen::{DynamicParams, raw};
+use dynamics_spec::{Evaluator, Group};
+use dynamics_tests::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
+use dynamics_tests::reference::{self, random_geometry, random_inertials};
+use dynamics_tests::rng::Rng;
+use std::hint::black_box;
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+const STATES: usize = 256;
+const SAMPLES: usize = 21;
+
+struct State {
+    q: [f64; 6],
+    qd: [f64; 6],
+    qdd: [f64; 6],
+}
+
+/// Median ns per call of `f` over `STATES` states.
+fn time(mut f: impl FnMut(&State) -> f64, states: &[State], min_calls: usize) -> f64 {
+    let reps = (min_calls / states.len()).max(1);
+    let mut samples = Vec::with_capacity(SAMPLES);
+    for _ in 0..SAMPLES {
+        let start = Instant::now();
+        let mut sink = 0.0;
+        for _ in 0..reps {
+            for s in states {
+                sink += f(black_box(s));
+            }
+        }
+        black_box(sink);
+        samples.push(start.elapsed().as_nanos() as f64 / (reps * states.len()) as f64);
+    }
+    samples.sort_by(f64::total_cmp);
+    samples[SAMPLES / 2]
+}
+
+struct Pinocchio {
+    crba: f64,
+    coriolis: f64,
+    crba_coriolis: f64,
+    rnea: f64,
+}
+
+/// Runs the Pinocchio benchmark binary: checks its M and c against ours, returns timings.
+fn pinocchio(
+    bin: &std::path::Path,
+    g: &dynamics_gen::Geometry,
+    ip: &dynamics_gen::InertialParams,
+    params: &DynamicParams,
+    states: &[State],
+) -> Result<Pinocchio, String> {
+    let mut input = String::new();
+    let geo = [
+        g.a1, g.a2, g.a3, g.d4, g.d7, g.x_s2, g.y_s2, g.x_s3, g.y_s3, g.z_s4, g.z_s6, g.x_ct,
+        g.y_ct, g.z_ct,
+    ];
+    for v in geo {
+        input.push_str(&format!("{v:e} "));
+    }
+    for (m, t) in [
+        (ip.m1, ip.i1),
+        (ip.m2, ip.i2),
+        (ip.m3, ip.i3),
+        (ip.m4, ip.i4),
+        (ip.m5, ip.i5),
+        (ip.m6, ip.i6),
+        (ip.m_t, ip.i_t),
+    ] {
+        for v in [m, t.xx, t.yy, t.zz, t.xy, t.xz, t.yz] {
+            input.push_str(&format!("{v:e} "));
+        }
+    }
+    input.push_str(&format!("{:e}\n{}\n", params.g0, states.len()));
+    for s in states {
+        for v in s.q.iter().chain(&s.qd).chain(&s.qdd) {
+            input.push_str(&format!("{v:e} "));
+        }
+        input.push('\n');
+    }
+    let mut child = Command::new(bin)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("cannot run {}: {e}", bin.display()))?;
+    child
+        .stdin
+        .take()
+        .ok_or("no stdin")?
+        .write_all(input.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let out = child.wait_with_output().map_err(|e| e.to_string())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    // Parse `state k`, `M …36`, `c …6`, `tau …6`, `time NAME ns`.
+    let mut worst: f64 = 0.0;
+    let mut k = 0usize;
+    let mut timings = std::collections::HashMap::new();
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        let tag = words.next().unwrap_or("");
+        let nums: Vec<f64> = words.clone().filter_map(|w| w.parse().ok()).collect();
+        match tag {
+            "state" => k = nums.first().map_or(0, |&x| x as usize),
+            "M" | "c" | "tau" if k < states.len() => {
+                let s = &states[k];
+                let ours: Vec<f64> = match tag {
+                    "M" => {
+                        let m = dynamics_gen::mass_matrix(&s.q.into(), &params.base);
+                        m.transpose().iter().copied().collect()
+                    }
+                    "c" => {
+                        let c =
+                            dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &params.base)
+                                * nalgebra::Vector6::from(s.qd);
+                        c.iter().copied().collect()
+                    }
+                    _ => dynamics_gen::inverse_dynamics(
+                        &s.q.into(),
+                        &s.qd.into(),
+                        &s.qdd.into(),
+                        params,
+                    )
+                    .iter()
+                    .copied()
+                    .collect(),
+                };
+                let scale = ours.iter().fold(0.0f64, |a, b| a.max(b.abs())).max(1e-300);
+                if nums.len() != ours.len() {
+                    return Err(format!(
+                        "Pinocchio printed {} numbers for {tag}, expected {}",
+                        nums.len(),
+                        ours.len()
+                    ));
+                }
+                for (a, b) in nums.iter().zip(&ours) {
+                    worst = worst.max((a - b).abs() / scale);
+                }
+            }
+            "time" => {
+                if let (Some(name), Some(v)) = (
+                    words.next(),
+                    words.next().and_then(|w| w.parse::<f64>().ok()),
+                ) {
+                    timings.insert(name.to_string(), v);
+                }
+            }
+            _ => {}
+        }
+    }
+    if worst > 1e-9 {
+        return Err(format!(
+            "Pinocchio's M, c or τ differ from ours by {worst:e}: the two sides do not model the same robot"
+        ));
+    }
+    eprintln!("Pinocchio agrees with dynamics-gen on M, c and τ to {worst:.1e} (relative)");
+    let get = |n: &str| {
+        timings
+            .get(n)
+            .copied()
+            .ok_or(format!("Pinocchio printed no `time {n}`"))
+    };
+    Ok(Pinocchio {
+        crba: get("crba_ns")?,
+        coriolis: get("coriolis_ns")?,
+        crba_coriolis: get("crba_coriolis_ns")?,
+        rnea: get("rnea_ns")?,
+    })
+}
+
+fn main() {
+    let mut rng = Rng::new(2024);
+    let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+    let params = DynamicParams::from_physical(&g, &ip);
+    let p = params.base;
+    let states: Vec<State> = (0..STATES)
+        .map(|_| State {
+            q: rng.angles(),
+            qd: rng.vec6(-2.0, 2.0),
+            qdd: rng.vec6(-5.0, 5.0),
+        })
+        .collect();
+    let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let calls = 200_000;
+
+    let gen_m = time(|s| raw::mass_matrix_upper(&s.q, &p).m11, &states, calls);
+    let gen_c = time(
+        |s| raw::coriolis_matrix(&s.q, &s.qd, &p).c12,
+        &states,
+        calls,
+    );
+    let gen_mc = time(
+        |s| raw::mass_matrix_upper(&s.q, &p).m11 + raw::coriolis_matrix(&s.q, &s.qd, &p).c12,
+        &states,
+        calls,
+    );
+    let gen_k = time(
+        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g).a_st[0],
+        &states,
+        calls,
+    );
+    let gen_p = time(|_| raw::base_parameters(&g, &ip).p1, &states, calls);
+    let gen_tau = time(
+        |s| raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, &params.gravity, params.g0).tau[0],
+        &states,
+        calls,
+    );
+    let gen_bias = time(
+        |s| raw::bias_forces(&s.q, &s.qd, &p, &params.gravity, params.g0).bias[0],
+        &states,
+        calls,
+    );
+    let gen_y = time(
+        |s| raw::regressor(&s.q, &s.qd, &s.qdd, params.g0).y1[0],
+        &states,
+        calls / 4,
+    );
+
+    let ref_m = time(
+        |s| reference::mass_matrix(&s.q, &g, &ip)[(0, 0)],
+        &states,
+        calls / 10,
+    );
+    let ref_k = time(
+        |s| reference::kinematics(&s.q, &s.qd, &s.qdd, &g).a_tool[0],
+        &states,
+        calls / 10,
+    );
+    let ref_bias = time(
+        |s| reference::bias(&s.q, &s.qd, &g, &ip)[0],
+        &states,
+        calls / 10,
+    );
+    let ref_tau = time(
+        |s| reference::rnea(&s.q, &s.qd, &s.qdd, &g, &ip, params.g0)[0],
+        &states,
+        calls / 10,
+    );
+    let ref_p = f64::NAN;
+
+    // The interpreter: one evaluator per call, as a user of the spec would have it.
+    let interp = |group: Group, s: &State| -> f64 {
+        let mut ev = Evaluator::new(&spec);
+        set_joints(&mut ev, &s.q, &s.qd, &s.qdd);
+        set_geometry(&mut ev, &g);
+        set_inertials(&mut ev, &ip);
+        set_base_params(&mut ev, &p);
+        let idx: Vec<usize> = spec.group(group).map(|(i, _)| i).collect();
+        idx.iter().map(|&i| ev.eval_def(i)[0]).sum()
+    };
+    let int_m = time(|s| interp(Group::MassMatrix, s), &states, 2000);
+    let int_k = time(|s| interp(Group::Kinematics, s), &states, 2000);
+    let int_p = time(|s| interp(Group::BaseParams, s), &states, 2000);
+
+    let pin_bin = std::env::args()
+        .skip(1)
+        .find(|a| !a.starts_with('-'))
+        .map(std::path::PathBuf::from);
+    let pin = match &pin_bin {
+        Some(bin) => match pinocchio(bin, &g, &ip, &params, &states) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                eprintln!("Pinocchio: {e}");
+                std::process::exit(1);
+            }
+        },
+        None => {
+            eprintln!(
+                "Pinocchio: not run (build it with tests/pinocchio/build.sh; `cargo xtask bench` does)"
+            );
+            None
+        }
+    };
+
+    let na = |x: f64| {
+        if x.is_nan() {
+            "—".to_string()
+        } else {
+            format!("{x:.0}")
+        }
+    };
+    println!(
+        "ns per call, median of {SAMPLES} samples over {STATES} varying states (this machine, this run)\n"
+    );
+    println!(
+        "{:<30} {:>10} {:>12} {:>10} {:>10} {:>16}",
+        "function", "generated", "interpreter", "reference", "Pinocchio", "Pinocchio/gen."
+    );
+    let rows: Vec<(&str, f64, f64, f64, Option<f64>)> = vec![
+        (
+            "mass_matrix (crba)",
+            gen_m,
+            int_m,
+            ref_m,
+            pin.as_ref().map(|p| p.crba),
+        ),
+        (
+            "coriolis_matrix",
+            gen_c,
+            f64::NAN,
+            f64::NAN,
+            pin.as_ref().map(|p| p.coriolis),
+        ),
+        (
+            "M + C (crba + coriolis)",
+            gen_mc,
+            f64::NAN,
+            f64::NAN,
+            pin.as_ref().map(|p| p.crba_coriolis),
+        ),
+        (
+            "inverse_dynamics (rnea)",
+            gen_tau,
+            f64::NAN,
+            ref_tau,
+            pin.as_ref().map(|p| p.rnea),
+        ),
+        ("bias_forces", gen_bias, f64::NAN, ref_bias, None),
+        ("link_kinematics", gen_k, int_k, ref_k, None),
+        ("base_parameters", gen_p, int_p, ref_p, None),
+        ("regressor", gen_y, f64::NAN, f64::NAN, None),
+    ];
+    for (name, gen_ns, int_ns, ref_ns, pin_ns) in rows {
+        let ratio = pin_ns.map_or("—".to_string(), |p| format!("{:.1}×", p / gen_ns));
+        println!(
+            "{:<30} {:>10.1} {:>12} {:>10} {:>10} {:>16}",
+            name,
+            gen_ns,
+            na(int_ns),
+            na(ref_ns),
+            pin_ns.map_or("—".to_string(), |p| format!("{p:.0}")),
+            ratio
+        );
+    }
+}
