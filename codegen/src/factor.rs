@@ -93,6 +93,17 @@ fn split(dag: &Dag, t: NodeId) -> (f64, BTreeMap<NodeId, u32>) {
     (1.0, m)
 }
 
+/// Builds Σ coef · Π factor^power, factorised. Factors must already be final nodes.
+pub fn factor_terms(dag: &mut Dag, terms: Vec<(f64, BTreeMap<NodeId, u32>)>) -> NodeId {
+    factor_sum(
+        dag,
+        terms
+            .into_iter()
+            .map(|(coef, factors)| Term { coef, factors })
+            .collect(),
+    )
+}
+
 fn build_term(dag: &mut Dag, t: &Term) -> NodeId {
     let mut items = vec![dag.constant(t.coef)];
     for (&f, &n) in &t.factors {

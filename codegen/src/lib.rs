@@ -11,6 +11,7 @@ mod derived;
 pub mod emit;
 pub mod factor;
 pub mod lower;
+pub mod poly;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Spec};
@@ -249,18 +250,38 @@ pub(crate) fn finish(
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
     let tree = stats::tree(dag, &roots);
-    // Factorise the sums of a copy, so that the caller's DAG stays canonical.
-    let mut dag = dag.clone();
-    let factored = factor::factorise(&mut dag, &roots);
-    let mut plan = plan.clone();
-    let mut it = factored.into_iter();
-    for o in &mut plan.outputs {
-        for n in &mut o.nodes {
-            *n = it.next().unwrap_or(*n);
+    // Two optimised forms, on copies so that the caller's DAG stays canonical: the sums
+    // factorised as they are, and everything expanded to the polynomial normal form and
+    // refactorised. The one that emits fewer operations is kept.
+    let with_roots = |dag: &dag::Dag, new_roots: Vec<dag::NodeId>| {
+        let mut plan = plan.clone();
+        let mut it = new_roots.into_iter();
+        for o in &mut plan.outputs {
+            for n in &mut o.nodes {
+                *n = it.next().unwrap_or(*n);
+            }
         }
-    }
-    let (dag, plan) = (&dag, &plan);
-    let emitted = emit::emit(dag, plan);
+        let emitted = emit::emit(dag, &plan);
+        (emitted, plan)
+    };
+    let mut dag_f = dag.clone();
+    let roots_f = factor::factorise(&mut dag_f, &roots);
+    let (emitted_f, _) = with_roots(&dag_f, roots_f);
+    let mut dag_p = dag.clone();
+    let mut expander = poly::Expander::new();
+    let roots_p: Vec<_> = roots
+        .iter()
+        .map(|&r| {
+            let p = expander.expand(&dag_p, r);
+            poly::rebuild(&mut dag_p, &p)
+        })
+        .collect();
+    let (emitted_p, _) = with_roots(&dag_p, roots_p);
+    let emitted = if emitted_p.ops.total() < emitted_f.ops.total() {
+        emitted_p
+    } else {
+        emitted_f
+    };
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let body = emitted.tokens;
     let tokens = quote::quote! {

@@ -31,27 +31,24 @@ pub fn gravity_torques(q: &[f64; 6], pg: &GravityParams, g0: f64) -> GravityTorq
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5 * c6 - s4 * s6;
-    let t1 = c4 * c5 * s6 + s4 * c6;
+    let t0 = pg.pg6 * c6 - pg.pg7 * s6;
+    let t1 = c5 * t0 + pg.pg5 * s5;
+    let t2 = -pg.pg6 * s6 - pg.pg7 * c6;
+    let t3 = s5 * t0;
+    let t4 = -pg.pg5 * c5;
+    let t5 = pg.pg6 * s6 + pg.pg7 * c6;
     // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35
     let g1 = 0.0;
     // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36
-    let g2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2);
+    let g2 = g0 * (-pg.pg1 * s2 - pg.pg2 * c2);
     // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37
-    let g3 = g0
-        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * (s3 * c4 * s5 - c3 * c5)
-            + pg.pg6 * (c3 * s5 * c6 + s3 * t0) - pg.pg7 * (c3 * s5 * s6 + s3 * t1));
+    let g3 = g0 * (s3 * (-pg.pg3 + c4 * t1 + s4 * t2) + c3 * (t3 - pg.pg4 + t4));
     // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40
-    let g4 = g0 * c3
-        * (pg.pg5 * s4 * s5 + pg.pg6 * (s4 * c5 * c6 + c4 * s6)
-            + pg.pg7 * (c4 * c6 - s4 * c5 * s6));
+    let g4 = g0 * c3 * (s4 * t1 + c4 * t5);
     // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41
-    let g5 = g0
-        * (pg.pg5 * (s3 * s5 - c3 * c4 * c5)
-            + (pg.pg6 * c6 - pg.pg7 * s6) * (s3 * c5 + c3 * c4 * s5));
+    let g5 = g0 * (s3 * t1 + c3 * c4 * (t3 + t4));
     // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42
-    let g6 = g0
-        * (pg.pg6 * (c3 * t1 - s3 * s5 * s6) + pg.pg7 * (c3 * t0 - s3 * s5 * c6));
+    let g6 = g0 * (c3 * (s4 * t0 + c4 * c5 * t5) + s3 * s5 * t2);
     GravityTorques {
         g1,
         g2,

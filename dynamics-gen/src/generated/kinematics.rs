@@ -56,197 +56,210 @@ pub fn link_kinematics(
     qdd: &[f64; 6],
     g: &Geometry,
 ) -> KinematicsValues {
-    let [q1, q2, q3, q4, q5, q6] = *q;
+    let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
-    let (s1, c1) = q1.sin_cos();
     let (s2, c2) = q2.sin_cos();
     let (s3, c3) = q3.sin_cos();
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = -qd1 * s3;
-    let t1 = -qd3 * s4 + qd1 * c3 * c4;
-    let t2 = -qd3 * c4;
-    let t3 = qd3 * c4;
-    let t4 = t0 + qd4;
-    let t5 = qd1 * c3 * s4 + t3 + qd5;
-    let t6 = qd3 * s4 - qd1 * c3 * c4;
-    let t7 = -s5 * t4 + c5 * t6;
-    let t8 = s6 * t5 + c6 * t7;
-    let t9 = c6 * t5 - s6 * t7;
-    let t10 = qdd1 * c3;
-    let t11 = -qdd1 * s3;
-    let t12 = -qd1 * qd3 * c3;
-    let t13 = -qdd1 + qdd4 * s3 + qd3 * qd4 * c3;
-    let t14 = qd1 * qd1;
-    let t15 = qd2 * qd2;
-    let t16 = s2 * c3 - c2 * s3;
-    let t17 = c2 * c3 + s2 * s3;
-    let t18 = c3 * c3;
-    let t19 = -0.5 * s3 * s3;
-    let t20 = 0.5 * t18;
-    let t21 = qd3 * qd3;
-    let t22 = g.a2 * s2;
-    let t23 = g.a3 * s3;
-    let t24 = c2 * s3 - s2 * c3;
+    let t0 = qd1 * c3;
+    let t1 = -qd1 * s3;
+    let t2 = -qd3 * s4;
+    let t3 = -qd3 * c4;
+    let t4 = qd1 * c3 * s4;
+    let t5 = -qd1 * c3 * s4;
+    let t6 = qd3 * c4;
+    let t7 = qd1 * s3;
+    let t8 = t4 + t6 + qd5;
+    let t9 = qdd1 * c3;
+    let t10 = -qdd1 * s3;
+    let t11 = -qd1 * qd3 * c3;
+    let t12 = qdd1 * s3;
+    let t13 = qdd3 * c4;
+    let t14 = -qd4;
+    let t15 = qd1 * qd1;
+    let t16 = qd2 * qd2;
+    let t17 = c3 * c3;
+    let t18 = qd3 * qd3;
+    let t19 = g.a2 * s2;
+    let t20 = g.a1 + t19;
+    let t21 = g.d4 * c3;
+    let t22 = 2.0 * g.d4;
+    let t23 = 2.0 * g.a3;
+    let t24 = g.a3 * s3;
     let t25 = g.z_s4 + g.d4;
-    let t26 = s3 * c4 * c5 + c3 * s5;
-    let t27 = g.a3 * c5;
-    let t28 = c3 * c5 - s3 * c4 * s5;
-    let t29 = g.a3 * c4 * s5;
-    let t30 = g.d4 * c4 * s5;
-    let t31 = c4 * c5 * c6;
-    let t32 = s4 * s6 - c4 * c5 * c6;
-    let t33 = c4 * c6 - s4 * c5 * s6;
-    let t34 = s4 * c6;
-    let t35 = c4 * c5 * s6;
-    let t36 = t34 + t35;
-    let t37 = c4 * s6 + s4 * c5 * c6;
-    let t38 = -s4 * s6;
-    let t39 = c4 * c4;
-    let t40 = c5 * c5;
-    let t41 = 2.0 * t40;
-    let t42 = g.a1 * t37;
-    let t43 = -g.a3 * t32;
-    let t44 = g.d4 * s5 * c6;
-    let t45 = -g.d4 * t32;
-    let t46 = c3 * s5 * s6;
-    let t47 = g.a1 * t33;
-    let t48 = -g.a3 * t36;
-    let t49 = -g.d4 * s5 * s6;
-    let t50 = -g.d4 * t36;
-    let t51 = -g.a1 * t28;
-    let t52 = -g.d4 * c5;
-    let t53 = -1.0 + t40;
-    let t54 = qd5 * qd5;
-    let t55 = c6 * c6;
-    let t56 = g.d7 + g.z_ct;
-    let t57 = 2.0 * t55;
-    let t58 = 2.0 * s3 * c5 + 2.0 * c3 * c4 * s5;
-    let t59 = s3 * c5 + c3 * c4 * s5;
-    let t60 = 2.0 * s4 * c5 * c6 * s6;
-    let t61 = qd6 * qd6;
-    let t62 = -t40;
-    let t63 = -1.0 + t55;
-    let t64 = -2.0 * s3 * s5 * s6;
-    let t65 = 2.0 * s4 * c5 * c6 + 2.0 * c4 * s6;
-    let t66 = 2.0 * c4 * c6 - 2.0 * s4 * c5 * s6;
-    let t67 = g.y_ct * s6 - g.x_ct * c6;
-    let t68 = qdd3 + qd1 * qd4 * c3;
-    let t69 = c1 * (qd3 * (qd1 + qd4 * s3) - qdd4 * c3) + s1 * t68;
-    let t70 = s1 * (qdd4 * c3 + qd3 * (-qd1 - qd4 * s3)) + c1 * t68;
-    let t71 = qdd3 * s4 - qd4 * qd5 + qd1 * (s3 * (t3 + qd5) + qd4 * c3 * s4)
-        + c4 * (qd3 * qd4 - qdd1 * c3);
-    let t72 = qdd1 * s3 + qd1 * c3 * (qd3 + qd5 * c4) - qdd4 - qd3 * qd5 * s4;
-    let t73 = c5 * t71 + s5 * t72;
-    let t74 = -qd5;
-    let t75 = qdd5 + s4 * (t10 + qd3 * (t0 - qd4)) + c4 * t68;
-    let t76 = -g.a1;
-    let t77 = -g.y_s2 * c2;
-    let t78 = -g.a2 * s2;
-    let t79 = qdd2 * t17;
-    let t80 = c3 * (-g.d4 - g.z_s4);
+    let t26 = g.a3 * qdd3;
+    let t27 = -g.a3;
+    let t28 = -g.d4;
+    let t29 = c4 * c4;
+    let t30 = c5 * c5;
+    let t31 = qd4 * qd4;
+    let t32 = -t29;
+    let t33 = qd5 * qd5;
+    let t34 = c6 * c6;
+    let t35 = g.d7 + g.z_ct;
+    let t36 = 2.0 * g.d7;
+    let t37 = -2.0 * g.x_ct * s5 * c6;
+    let t38 = 2.0 * g.y_ct * c6;
+    let t39 = 2.0 * g.x_ct * s6;
+    let t40 = g.y_ct * c6;
+    let t41 = g.x_ct * s6;
+    let t42 = t38 + t39;
+    let t43 = qd5 * t42;
+    let t44 = g.y_ct * s6;
+    let t45 = -g.x_ct * c6;
+    let t46 = t44 + t45;
+    let t47 = qd3 * s4 * c5 + qd1 * (s3 * s5 - c3 * c4 * c5) - qd4 * s5;
+    let t48 = -qd4 * c5;
+    let t49 = -qd3 * s4 * c5;
+    let t50 = t9 + qd3 * (t1 + t14);
+    let t51 = -qd1 * qd4 * c3 - qdd3;
+    let t52 = -qdd1 * c3;
+    let t53 = qdd3 * s4 - qd4 * qd5 + qd1 * (s3 * (t6 + qd5) + qd4 * c3 * s4)
+        + c4 * (qd3 * qd4 + t52);
+    let t54 = c5 * t53;
+    let t55 = -qdd4;
+    let t56 = t12 + qd1 * c3 * (qd3 + qd5 * c4) - qd3 * qd5 * s4 + t55;
+    let t57 = s5 * t56;
+    let t58 = -qd5;
+    let t59 = -qdd3 * s4;
+    let t60 = qd4 * qd5 + qd1 * (s3 * (t3 + t58) - qd4 * c3 * s4) + c4 * (t9 - qd3 * qd4)
+        + t59;
+    let t61 = t13 + qdd5 + qd1 * (s3 * (t2 - qd6 * s5) + c3 * c4 * (qd4 + qd6 * c5))
+        + s4 * (t9 + qd3 * (t14 - qd6 * c5)) + qd4 * qd6 * s5;
+    let t62 = t10 + qdd4 + qd3 * qd5 * s4 + qd1 * c3 * (-qd3 - qd5 * c4);
+    let t63 = -g.y_s2 * c2;
+    let t64 = -g.a1;
+    let t65 = -g.a2 * s2;
+    let t66 = -t16 * s3 - qdd2 * c3;
+    let t67 = -t16 * c3 + qdd2 * s3;
+    let t68 = g.a2 * (s2 * t66 + c2 * t67);
+    let t69 = t16 * s3 + qdd2 * c3;
+    let t70 = g.a2 * (s2 * t67 + c2 * t69);
+    let t71 = 2.0 * g.a2 * qd2 * c2;
+    let t72 = t28 - g.z_s4;
+    let t73 = c3 * t72;
+    let t74 = t64 + t65;
+    let t75 = -1.0 + t17;
+    let t76 = g.a3 * t75;
+    let t77 = -g.a3 * t18;
+    let t78 = g.a3 * t18;
+    let t79 = -g.a3 * s3;
+    let t80 = t64 + t65 + t73 + t79;
     let t81 = -2.0 * g.a3 * c3;
-    let t82 = s3 * (2.0 * g.d4 + 2.0 * g.z_s4) + t81;
-    let t83 = c3 * t25;
-    let t84 = g.a1 + t22 + t23 + t83;
-    let t85 = 1.0 - t18;
-    let t86 = s3 * s5 - c3 * c4 * c5;
-    let t87 = 2.0 * g.a3 * c3 - 2.0 * g.d4 * s3;
-    let t88 = g.a1 + t22 + g.d4 * c3 + t23;
-    let t89 = s2 * t26 + c2 * (c3 * c4 * c5 - s3 * s5);
-    let t90 = s2 * t86 + c2 * t26;
-    let t91 = -c4 * s5 + c3 * t59;
-    let t92 = s2 * (s3 * c4 * s5 - c3 * c5) + c2 * t59;
-    let t93 = s2 * t59 + c2 * t28;
-    let t94 = s3 * s5 * c6 + c3 * t32;
-    let t95 = -2.0 * t40;
-    let t96 = c5 * s5 * c6
-        + c3
-            * (c4 * (c6 * (s3 * (1.0 + t95) - c3 * c4 * c5 * s5) + c3 * s4 * s5 * s6)
-                + c5 * (s3 * s4 * s6 - c3 * s5 * c6));
-    let t97 = c3 * s5 * c6 + s3 * (t31 + t38);
-    let t98 = g.a3 * (t31 + t38 + c3 * t94);
-    let t99 = g.a1 * t97;
-    let t100 = g.d4 * c3 * t97;
-    let t101 = g.a2 * s2 * t97;
-    let t102 = 2.0 * s3 * s4 * t40 * c6 + c4 * (2.0 * s3 * c5 * s6 + c3 * s5 * t65);
-    let t103 = g.a3 * c3 * t65;
-    let t104 = -g.d4 * s3 * t65;
-    let t105 = 2.0 + t95;
-    let t106 = 2.0 * s3 * c5 * s5 + c3 * c4 * t105;
-    let t107 = -s3 * s5 * s6 + c3 * t36;
-    let t108 = g.d4 * c3 * t37;
-    let t109 = g.a2 * s2 * t37;
-    let t110 = g.a3 * s3 * t37;
-    let t111 = c5 * c6 + c4 * t32;
-    let t112 = qdd4 + 2.0 * qd3 * qd5 * s4;
-    let t113 = g.a2 * qd2 * c2 * t65;
-    let t114 = g.a2
-        * (-t15 * (c6 * (s2 * (-c3 * s5 - s3 * c4 * c5) + c2 * t86) + s4 * s6 * t17)
-            - qdd2 * (c6 * t90 + s4 * s6 * t16));
-    let t115 = t46 + s3 * t36;
-    let t116 = -c5 * s5 * s6
-        + c3
-            * (c4 * (s6 * (c3 * c4 * c5 * s5 + s3 * (-1.0 + t41)) + c3 * s4 * s5 * c6)
-                + c5 * (s3 * s4 * c6 + t46));
-    let t117 = -g.a3
-        * (t34 + t35 + c3 * (s3 * s5 * s6 + c3 * (-s4 * c6 - c4 * c5 * s6)));
-    let t118 = -g.a1 * t115;
-    let t119 = -g.d4 * c3 * t115;
-    let t120 = -g.a2 * s2 * t115;
-    let t121 = -2.0 * s3 * s4 * t40 * s6 + c4 * (2.0 * s3 * c5 * c6 + c3 * s5 * t66);
-    let t122 = g.a3 * c3 * t66;
-    let t123 = -g.d4 * s3 * t66;
-    let t124 = -2.0 + t41;
-    let t125 = c3 * c4 * t124 - 2.0 * s3 * c5 * s5;
-    let t126 = g.d4 * c3 * t33;
-    let t127 = g.a2 * s2 * t33;
-    let t128 = g.a3 * s3 * t33;
-    let t129 = c4 * t36 - c5 * s6;
-    let t130 = g.a2 * qd2 * c2 * t66;
-    let t131 = g.a2
-        * (-t15 * (s6 * t89 + s4 * c6 * t17) + qdd2 * (s6 * t90 + s4 * c6 * t24));
-    let t132 = 1.0 + t62;
-    let t133 = t39 * t132;
-    let t134 = -1.0 + t40 + c3 * (c3 * (t62 + t133) + 2.0 * s3 * c4 * c5 * s5);
-    let t135 = -g.d4 * c3 * t28;
-    let t136 = -g.a2 * s2 * t28;
-    let t137 = -g.a3 * t91;
-    let t138 = s4 * s5 * t87;
-    let t139 = 2.0 * c3 * c4 * c5 * s5 + s3 * t124;
-    let t140 = t40 + t133;
-    let t141 = 2.0 * g.a2 * qd2 * c2 * s4 * s5;
-    let t142 = g.a2 * (t15 * t92 + qdd2 * t93);
-    let t143 = -2.0 + t40 + t39 * (1.0 + t40);
-    let t144 = 2.0 * s4 * s6 - 2.0 * c4 * c5 * c6;
-    let t145 = c3
-        * (c6
-            * (c3 * (s6 * t143 + 2.0 * c4 * s4 * c5 * c6)
-                + s3 * s5 * (-2.0 * c4 * c5 * s6 - 2.0 * s4 * c6)) + s4 * t86)
-        + c6 * s6 * t132;
-    let t146 = t60 + c4 * (2.0 - 4.0 * t55);
-    let t147 = 2.0 * s4 * c6 * s6;
-    let t148 = -2.0 + t57;
-    let t149 = s3 * s5 * t148;
-    let t150 = 2.0 * c3 * s4 * s5 * c6 + s6 * t139;
-    let t151 = 2.0 - 2.0 * t55;
-    let t152 = t147 + c4 * c5 * t151;
-    let t153 = t64 + c3 * (2.0 * s4 * c6 + 2.0 * c4 * c5 * s6);
-    let t154 = -t40 * c6 * s6
-        + c4 * (c4 * c6 * s6 + c5 * (s4 * (-1.0 + t57) + c4 * c5 * c6 * s6));
-    let t155 = s4 * c5 * t148;
-    let t156 = 2.0 * c4 * c6 * s6 + t155;
-    let t157 = 2.0 * g.d7 + 2.0 * g.z_ct;
-    let t158 = c5 * t157;
-    let t159 = 1.0 - t55;
-    let t160 = t40 * t159;
-    let t161 = 2.0 * c4 * s4 * c6 * s6;
-    let t162 = 2.0 * s3 * s5 * c6 + c3 * t144;
-    let t163 = t60 + c4 * t151;
-    let t164 = -2.0 * g.x_ct * c6 + 2.0 * g.y_ct * s6;
-    let t165 = 2.0 * s4 * c5 * s6 - 2.0 * c4 * c6;
+    let t82 = -2.0 * g.a2 * qd2 * c2;
+    let t83 = qdd1 * t80 + qd1 * (qd3 * (s3 * (t22 + 2.0 * g.z_s4) + t81) + t82);
+    let t84 = 1.0 - t17;
+    let t85 = g.a3 * t84;
+    let t86 = t16 * c3 - qdd2 * s3;
+    let t87 = g.a2 * (s2 * t69 + c2 * t86);
+    let t88 = g.a2 * (-t16 * s2 + qdd2 * c2);
+    let t89 = g.a2 * s3 * (qdd2 * s2 + t16 * c2);
+    let t90 = g.d4 * qdd3;
+    let t91 = g.a1 + t19 + t21 + t24;
+    let t92 = qdd1 * t91;
+    let t93 = t92 + qd1 * (t71 + qd3 * (2.0 * g.a3 * c3 - 2.0 * g.d4 * s3));
+    let t94 = g.d4 * t18;
+    let t95 = -g.a3 * qdd3;
+    let t96 = c3 * (t15 * t91 + g.a2 * (t16 * s2 - qdd2 * c2))
+        + g.a2 * s3 * (-qdd2 * s2 - t16 * c2) + t94 + t95;
+    let t97 = s5 * t96;
+    let t98 = -g.d4 * c3;
+    let t99 = -g.d4 * qdd3;
+    let t100 = t68 + t77 + t15 * (t76 + s3 * (t64 + t65 + t98)) + t99;
+    let t101 = t64 + t65 + t79 + t98;
+    let t102 = qdd1 * t101;
+    let t103 = 2.0 * g.z_s6 * c5;
+    let t104 = t27 + g.z_s6 * c4 * s5;
+    let t105 = -2.0 * g.d4;
+    let t106 = -2.0 * g.z_s6 * c5;
+    let t107 = t105 + t106;
+    let t108 = qd3 * (s3 * t107 + c3 * (t23 - 2.0 * g.z_s6 * c4 * s5));
+    let t109 = g.a3 - g.z_s6 * c4 * s5;
+    let t110 = s4 * (t92 + 2.0 * g.z_s6 * qd3 * qd4 * c5);
+    let t111 = -t31;
+    let t112 = 2.0 * qd4;
+    let t113 = t28 - g.z_s6 * c5;
+    let t114 = t17 * t109;
+    let t115 = s4
+        * (t68 + t15 * (t27 + s3 * (t64 + t65 + c3 * t113) + t114)
+            + qd3 * (qd3 * t104 + 2.0 * g.z_s6 * qd5 * s5) + qdd3 * t113)
+        + c4
+            * (qd1 * (t71 + t108 - 2.0 * g.z_s6 * qd5 * c3 * s5)
+                + qdd1 * (g.a1 + t19 + t24 + c3 * (g.d4 + g.z_s6 * c5)))
+        + g.z_s6
+            * (qdd4 * s5 + s3 * (-2.0 * qd1 * qd5 * c5 - qdd1 * s5)
+                + 2.0 * qd4 * qd5 * c5);
+    let t116 = 2.0 * g.z_s6 * c4 * s5;
+    let t117 = -g.d4 * t18;
+    let t118 = -1.0 + t29;
+    let t119 = -2.0 * qd5;
+    let t120 = -t33;
+    let t121 = s5 * t35;
+    let t122 = g.x_ct * c6 - g.y_ct * s6;
+    let t123 = c5 * t122;
+    let t124 = t121 + t123;
+    let t125 = -2.0 * g.x_ct * s6 - 2.0 * g.y_ct * c6;
+    let t126 = 2.0 * g.y_ct * s6;
+    let t127 = -2.0 * g.x_ct * c6;
+    let t128 = t126 + t127;
+    let t129 = s5 * t128;
+    let t130 = 2.0 * g.z_ct;
+    let t131 = t36 + t130;
+    let t132 = c5 * t131;
+    let t133 = -2.0 * g.d7 - 2.0 * g.z_ct;
+    let t134 = s5 * t133;
+    let t135 = t134 + c5 * t128;
+    let t136 = -2.0 * g.y_ct * s6;
+    let t137 = 2.0 * g.x_ct * c6;
+    let t138 = t136 + t137;
+    let t139 = s5 * t138;
+    let t140 = c5 * t133;
+    let t141 = qd5 * t125;
+    let t142 = s5 * t131;
+    let t143 = c5 * t138;
+    let t144 = t142 + t143;
+    let t145 = qd4 * t144;
+    let t146 = qd1 * c4 * t20;
+    let t147 = -g.d7;
+    let t148 = -g.z_ct;
+    let t149 = t147 + t148;
+    let t150 = s5 * t149;
+    let t151 = c5 * t46;
+    let t152 = t150 + t151;
+    let t153 = s4 * t42;
+    let t154 = t129 + t132;
+    let t155 = 2.0 * qd3 * c4;
+    let t156 = 2.0 * qd5;
+    let t157 = -2.0 * qd3 * c4;
+    let t158 = qdd1 * c3 * s4 + t13 + qdd5;
+    let t159 = c5 * t149;
+    let t160 = t28 + t159;
+    let t161 = qd5 * t131;
+    let t162 = -g.a3 * qd3;
+    let t163 = qdd3 * t160;
+    let t164 = qd5 * t133;
+    let t165 = c5 * t35;
+    let t166 = g.a1 + t19 + t24 + c3 * (g.d4 + t165);
+    let t167 = qdd4 * s5 * t35;
+    let t168 = t5 + t119 + t157;
+    let t169 = -qd6 * qd6;
+    let t170 = -2.0 + 2.0 * t34;
+    let t171 = -g.x_ct * s6;
+    let t172 = -g.y_ct * c6;
+    let t173 = t171 + t172;
+    let t174 = qd4 * s5 * t128;
+    let t175 = t40 + t41;
+    let t176 = t30 * t175;
+    let t177 = -2.0 * qd6;
+    let t178 = s5 * t122;
+    let t179 = t27 + s4 * t173;
+    let t180 = qd6 * t42;
+    let t181 = qd6 * t138;
+    let t182 = t165 + s5 * t46;
+    let t183 = g.a3 + s4 * t175;
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = 0.0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -260,29 +273,29 @@ pub fn link_kinematics(
     // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_z = qd2;
     // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_x = qd1 * c3;
+    let omega3_x = t0;
     // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_y = t0;
+    let omega3_y = t1;
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t1;
+    let omega4_x = t2 + qd1 * c3 * c4;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = t2 - qd1 * c3 * s4;
+    let omega4_y = t3 + t5;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t4;
+    let omega4_z = t1 + qd4;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t7;
+    let omega5_x = t47;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = -c5 * t4 + s5 * t1;
+    let omega5_y = -qd3 * s4 * s5 + qd1 * (s3 * c5 + c3 * c4 * s5) + t48;
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t5;
+    let omega5_z = t8;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = t8;
+    let omega6_x = s6 * t8 + c6 * t47;
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = t9;
+    let omega6_y = c6 * t8 + s6 * (qd4 * s5 + qd1 * (c3 * c4 * c5 - s3 * s5) + t49);
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = c5 * t4 + qd6 + s5 * t6;
+    let omega6_z = qd3 * s4 * s5 + qd6 + qd4 * c5 + qd1 * (-s3 * c5 - c3 * c4 * s5);
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = 0.0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -296,34 +309,29 @@ pub fn link_kinematics(
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t10 - qd1 * qd3 * s3;
+    let eps3_x = t9 - qd1 * qd3 * s3;
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = t11 + t12;
+    let eps3_y = t10 + t11;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = -c3 * c4 * t13 - (s1 * s4 + c1 * s3 * c4) * t69
-        - (c1 * s4 - s1 * s3 * c4) * t70;
+    let eps4_x = c4 * t50 + s4 * t51;
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = c3 * s4 * t13 - (c1 * c4 + s1 * s3 * s4) * t70
-        - (s1 * c4 - c1 * s3 * s4) * t69;
+    let eps4_y = s4 * (qd3 * (qd4 + t7) + t52) + c4 * t51;
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = t11 + t12 + qdd4;
+    let eps4_z = t10 + t11 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t73;
+    let eps5_x = t54 + t57;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = s5
-        * (qd4 * qd5 + qd1 * (s3 * (t2 + t74) - qd4 * c3 * s4) + c4 * (t10 - qd3 * qd4)
-            - qdd3 * s4) + c5 * t72;
+    let eps5_y = s5 * t60 + c5 * t56;
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = t75;
+    let eps5_z = qdd5 + s4 * t50 + c4 * (qdd3 + qd1 * qd4 * c3);
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = qd6 * t9 + c6 * t73 + s6 * t75;
+    let eps6_x = c6 * (t54 + t57 + qd6 * t8) + s6 * t61;
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = -qd6 * t8 + c6 * t75 - s6 * t73;
+    let eps6_y = s6 * (c5 * t60 + s5 * t62 + qd6 * (t3 + t5 + t58)) + c6 * t61;
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = qdd6 + c5 * (t11 + qdd4 + qd3 * qd5 * s4 + qd1 * c3 * (-qd3 - qd5 * c4))
-        + s5 * t71;
+    let eps6_z = qdd6 + s5 * t53 + c5 * t62;
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = 0.0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -331,223 +339,270 @@ pub fn link_kinematics(
     // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_z = 0.0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = -g.x_s2 * t15 - g.y_s2 * qdd2
-        + t14 * (g.x_s2 * (-1.0 + c2 * c2) + s2 * (t76 + t77));
+    let a_s2_x = -g.x_s2 * t16 - g.y_s2 * qdd2
+        + t15 * (g.x_s2 * (-1.0 + c2 * c2) + s2 * (t63 + t64));
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = -g.y_s2 * t15 + g.x_s2 * qdd2 + t14 * c2 * (t76 + t77 - g.x_s2 * s2);
+    let a_s2_y = -g.y_s2 * t16 + g.x_s2 * qdd2 + t15 * c2 * (t63 + t64 - g.x_s2 * s2);
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_z = qd1 * qd2 * (2.0 * g.x_s2 * c2 - 2.0 * g.y_s2 * s2)
         + qdd1 * (g.a1 + g.y_s2 * c2 + g.x_s2 * s2);
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = -g.x_s3 * t21 - g.y_s3 * qdd3 + g.a2 * (-t15 * t17 - qdd2 * t16)
-        + t14 * (g.x_s3 * (-0.5 + t19 + t20) + s3 * (t76 + t78 - g.y_s3 * c3));
+    let a_s3_x = -g.x_s3 * t18 - g.y_s3 * qdd3
+        + t15
+            * (s3 * (t64 + t65 - g.y_s3 * c3 - 0.5 * g.x_s3 * s3)
+                + g.x_s3 * (-0.5 + 0.5 * t17)) + t68;
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = -g.y_s3 * t21 + g.x_s3 * qdd3 + g.a2 * (-t15 * t16 + t79)
-        + t14 * (-g.y_s3 * (0.5 + t19 + t20) + c3 * (t76 + t78 - g.x_s3 * s3));
+    let a_s3_y = -g.y_s3 * t18 + g.x_s3 * qdd3
+        + t15
+            * (c3 * (t64 + t65 - g.x_s3 * s3 - 0.5 * g.y_s3 * c3)
+                + g.y_s3 * (-0.5 + 0.5 * s3 * s3)) + t70;
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_z = qdd1 * (g.a1 + t22 + g.y_s3 * c3 + g.x_s3 * s3)
-        + qd1 * (2.0 * g.a2 * qd2 * c2 + qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3));
+    let a_s3_z = qdd1 * (g.a1 + t19 + g.y_s3 * c3 + g.x_s3 * s3)
+        + qd1 * (qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3) + t71);
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = -g.a3 * t21 * c4
-        + qd1
-            * (qd1 * (s3 * c4 * (t76 + t78 + t80) + g.a3 * c4 * (-1.0 + t18))
-                - 2.0 * g.a2 * qd2 * c2 * s4 + qd3 * s4 * t82)
-        + g.a2 * (-t15 * c4 * t17 + qdd2 * c4 * t24) - qdd1 * s4 * t84 - qdd3 * c4 * t25;
+    let a_s4_x = c4 * (t68 + t15 * (s3 * (t64 + t65 + t73) + t76) + qdd3 * t72 + t77)
+        + s4 * t83;
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = g.a3 * t21 * s4
-        + qd1
-            * (qd1 * (s3 * s4 * (g.a1 + t22 + t83) + g.a3 * s4 * t85)
-                - 2.0 * g.a2 * qd2 * c2 * c4 + qd3 * c4 * t82)
-        + g.a2 * (t15 * s4 * t17 - qdd2 * s4 * t24) - qdd1 * c4 * t84 + qdd3 * s4 * t25;
+    let a_s4_y = s4
+        * (t78 + t15 * (s3 * (g.a1 + t19 + c3 * t25) + t85) + t87 + qdd3 * t25)
+        + c4 * t83;
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = -t21 * t25 + g.a3 * qdd3 + g.a2 * (t79 + t15 * t24)
-        + t14 * c3 * (t76 + t78 + t80 - g.a3 * s3);
+    let a_s4_z = t26 + c3 * (t15 * t80 + t88) + t89 + t18 * t72;
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = t21 * (g.d4 * s5 + g.a3 * c4 * c5) + qdd3 * (g.d4 * c4 * c5 - g.a3 * s5)
-        + qd1
-            * (qd1
-                * (g.a1 * t26 + g.d4 * c3 * t26 + g.a2 * s2 * t26
-                    + g.a3 * (c4 * c5 + c3 * t86)) + 2.0 * g.a2 * qd2 * c2 * s4 * c5
-                + qd3 * s4 * c5 * t87) + g.a2 * (t15 * t89 - qdd2 * t90)
-        + qdd1 * s4 * c5 * t88;
+    let a_s5_x = c5
+        * (c4 * (t78 + t87 + t15 * (t85 + s3 * (g.a1 + t19 + t21)) + t90) + s4 * t93)
+        + t97;
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = t21 * (g.d4 * c5 - g.a3 * c4 * s5)
-        + qdd3 * (-g.a3 * c5 - g.d4 * c4 * s5)
-        + qd1
-            * (qd1 * (g.a1 * t28 + g.d4 * c3 * t28 + g.a2 * s2 * t28 + g.a3 * t91)
-                - 2.0 * g.a2 * qd2 * c2 * s4 * s5
-                + qd3 * s4 * s5 * (2.0 * g.d4 * s3 + t81))
-        + g.a2 * (-t15 * t92 - qdd2 * t93) - qdd1 * s4 * s5 * t88;
+    let a_s5_y = s5
+        * (c4 * t100 + s4 * (t102 + qd1 * (t82 + qd3 * (2.0 * g.d4 * s3 + t81))))
+        + c5 * t96;
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = qd1
-        * (2.0 * g.a2 * qd2 * c2 * c4
-            + qd1 * (s3 * s4 * (t76 + t78 - g.d4 * c3) - g.a3 * s4 * t85)
-            + qd3 * c4 * t87) + s4 * (-g.a3 * t21 - g.d4 * qdd3)
-        + g.a2 * (qdd2 * s4 * t24 - t15 * s4 * t17) + qdd1 * c4 * t88;
+    let a_s5_z = s4 * t100 + c4 * t93;
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = qdd3 * (g.z_s6 * t33 + t45 - g.a3 * s5 * c6)
-        + g.z_s6
-            * (qd4
-                * (c5 * (-qd4 * s5 * c6 + 2.0 * qd5 * s6) + qd1 * c6 * t106
-                    - qd3 * s4 * c6 * t105) + s5 * s6 * t112 - qd1 * qd5 * s6 * t58
-                + qdd5 * c6)
-        + qd1
-            * (qd1 * (t98 - g.z_s6 * t96 + t99 + t100 + t101) + t113
-                + qd3 * (t103 + t104 - g.z_s6 * t102)) + t114
-        + qdd1 * (t42 + g.z_s6 * t107 + t108 + t109 + t110)
-        + t21 * (t43 + t44 + g.z_s6 * s5 * t111);
+    let a_s6_x = c6
+        * (t97
+            + c5
+                * (qd1
+                    * (qd1
+                        * (c4
+                            * (g.a3 + s3 * (g.a1 + t19 + c3 * (g.d4 + t103))
+                                + t17 * t104) + g.z_s6 * s5 * t75) + s4 * (t71 + t108)
+                        + g.z_s6 * qd4 * (2.0 * s3 * s5 - 2.0 * c3 * c4 * c5))
+                    + c4 * (t87 + t90 + t18 * t109) + t110 + g.z_s6 * s5 * (t18 + t111))
+            + g.z_s6
+                * (t13 + qdd5 + c3 * (qdd1 * s4 + qd1 * c4 * (t1 + t112))
+                    - 2.0 * qd3 * qd4 * s4)) + s6 * t115;
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = qdd3 * (g.a3 * s5 * s6 + t50 - g.z_s6 * t37)
-        + g.z_s6
-            * (qd4
-                * (c5 * (qd4 * s5 * s6 + 2.0 * qd5 * c6) + qd1 * s6 * t125
-                    + qd3 * s4 * s6 * t105) + s5 * c6 * t112 - qd1 * qd5 * c6 * t58
-                - qdd5 * s6)
-        + qd1
-            * (qd1 * (t117 + t118 - g.z_s6 * t116 + t119 + t120) + t130
-                + qd3 * (t122 + t123 - g.z_s6 * t121)) + t131
-        + qdd1 * (t47 + t126 - g.z_s6 * t94 + t127 + t128)
-        + t21 * (t48 + t49 + g.z_s6 * s5 * t129);
+    let a_s6_y = s6
+        * (c5
+            * (qd1
+                * (qd1
+                    * (c4 * (t27 + t114 + s3 * (t64 + t65 + c3 * (t28 + t106)))
+                        + g.z_s6 * s5 * t84)
+                    + s4 * (t82 + qd3 * (s3 * (t22 + t103) + c3 * (t116 - 2.0 * g.a3)))
+                    + g.z_s6 * qd4 * (2.0 * c3 * c4 * c5 - 2.0 * s3 * s5))
+                + c4 * (t68 + t99 + t18 * t104)
+                + s4 * (t102 - 2.0 * g.z_s6 * qd3 * qd4 * c5)
+                + g.z_s6 * s5 * (t31 - t18))
+            + s5 * (t26 + t89 + c3 * (t88 + t15 * t101) + t117)
+            + g.z_s6
+                * (c3 * (qd1 * c4 * (t7 - 2.0 * qd4) - qdd1 * s4) + 2.0 * qd3 * qd4 * s4
+                    - qdd3 * c4 - qdd5)) + c6 * t115;
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = qdd3 * (t27 + t30) + qdd1 * s4 * s5 * t88
-        + g.z_s6
-            * (qd4 * (-qd1 * t139 + 2.0 * qd3 * s4 * c5 * s5 + qd4 * t53)
-                + qd5 * (t74 - 2.0 * qd1 * c3 * s4 - 2.0 * qd3 * c4))
-        + qd1
-            * (qd1 * (t51 + t135 + t136 + g.z_s6 * t134 + t137) + t141
-                + qd3 * (t138 - g.z_s6 * s4 * t106)) + t142
-        + t21 * (t29 + t52 - g.z_s6 * t140);
+    let a_s6_z = qd1
+        * (qd1
+            * (g.z_s6 * (-1.0 + t30)
+                + c3
+                    * (c5
+                        * (t64 + t65 + c3 * (t28 + g.z_s6 * c5 * (-1.0 + t32))
+                            + s3 * (t27 + t116))
+                        + c4 * (c3 * (-g.a3 * s5 + g.z_s6 * c4) + g.d4 * s3 * s5))
+                + c4 * s5 * (g.a3 + s3 * t20))
+            + s4
+                * (qd3
+                    * (c3 * (g.z_s6 * c4 * (-2.0 + 2.0 * t30) + 2.0 * g.a3 * s5)
+                        + s3 * s5 * t107) + 2.0 * g.a2 * qd2 * c2 * s5
+                    - 2.0 * g.z_s6 * qd5 * c3)
+            + g.z_s6 * qd4 * (s3 * (2.0 - 2.0 * t30) - 2.0 * c3 * c4 * c5 * s5))
+        + s5 * (t110 + c4 * (t78 + t87 + t90))
+        + c5 * (t26 + t70 + t18 * (t28 + g.z_s6 * c5 * t118) + g.z_s6 * t31 * c5)
+        + g.z_s6 * (t111 + qd3 * c4 * (t3 + t119) + t120);
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_x = -g.x_ct * t61 - g.y_ct * qdd6 + t114
-        + qd1
-            * (t113
-                + qd1
-                    * (t98 + t99 + t100 + t101 - t56 * t96
-                        + g.x_ct
-                            * (-1.0
-                                + c3
-                                    * (c3
-                                        * (1.0 - t39 + c6 * (c6 * t143 - 2.0 * c4 * s4 * c5 * s6))
-                                        + s3 * s5 * c6 * t144) + t55 * t132) - g.y_ct * t145)
+    let a_st_x = c6
+        * (c5
+            * (qd1
+                * (c3
+                    * (c4
+                        * (qd1
+                            * (c3 * (t27 + c4 * t124 + s4 * t125)
+                                + s3 * (g.d4 + t129 + t132))
+                            + qd3
+                                * (s4 * t135
+                                    + c4 * (-4.0 * g.x_ct * s6 - 4.0 * g.y_ct * c6))
+                            + qd4 * (t139 + t140) + t141) + qd1 * c3 * t124
+                        + qd3 * (t38 + t39 + 2.0 * g.a3 * s4))
+                    + s3 * (qd3 * s4 * (t105 + t139 + t140) + t145 + t146)
+                    + qd1 * (g.a3 * c4 + t150 + t151) + 2.0 * g.a2 * qd2 * c2 * s4)
                 + qd3
-                    * (t103 + t104
-                        + g.y_ct
-                            * (c4 * (c3 * (c5 * t146 + t147) + t149)
-                                + c5 * c6 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
-                        + g.x_ct
-                            * (2.0 * c3 * c4 * s4
-                                + c6
-                                    * (c3
-                                        * (2.0 * c5 * s6
-                                            + c4 * (s4 * c6 * (-2.0 + t95) - 4.0 * c4 * c5 * s6))
-                                        + s3 * s5 * t65)) - t56 * t102)
-                + qd4
-                    * (c6 * t56 * t106
-                        + g.x_ct
-                            * (2.0 * s3 + c6 * (c6 * t139 - 2.0 * c3 * s4 * s5 * s6))
-                        - g.y_ct * c6 * t150)
-                + qd5
-                    * (g.y_ct * (t149 + c3 * t152) - g.x_ct * c6 * t153 - s6 * t56 * t58)
-                + g.x_ct * qd6 * t58)
-        + qd3
-            * (qd3
-                * (t43 + t44 + s5 * t56 * t111 + g.y_ct * t154
-                    + g.x_ct
-                        * (-1.0 + t40 * t55
-                            + c4 * (t60 + c4 * (1.0 + t55 * (-1.0 + t62)))))
-                + qd4
-                    * (-s4 * c6 * t56 * t105 - g.x_ct * s5 * c6 * t65
-                        - g.y_ct * s5 * c6 * t66)
-                + qd5 * (s4 * s5 * s6 * t157 + g.y_ct * t156 - g.x_ct * c6 * t66)
-                - 2.0 * g.x_ct * qd6 * s4 * s5)
-        + qd4
-            * (-qd4
-                * (c5 * s5 * c6 * t56 + g.x_ct * (1.0 + t55 * t53)
-                    + g.y_ct * c6 * s6 * t132)
-                + qd5 * (s6 * (-2.0 * g.x_ct * s5 * c6 + t158) + g.y_ct * s5 * t151)
-                - 2.0 * g.x_ct * qd6 * c5)
-        + qdd1 * (t42 + g.y_ct * t59 + t108 + t109 + t110 + t56 * t107)
-        + qdd3 * (t45 + s5 * (-g.a3 * c6 - g.y_ct * s4) + t33 * t56)
-        + qdd4 * (-g.y_ct * c5 + s5 * s6 * t56) + t54 * c6 * t67 + qdd5 * c6 * t56;
+                    * (qd3 * (t121 + t123 + c4 * (g.a3 + c4 * t152 + t153))
+                        + s4 * (t43 + qd4 * t154)) + c4 * (t87 + t90) + qdd1 * s4 * t91
+                + t31 * t152)
+            + qd1
+                * (c3
+                    * (qd1
+                        * (s5 * (g.a1 + t19 + t21 + s3 * (g.a3 + t153))
+                            + c3 * (t126 + t127 + t29 * t122) + s3 * c4 * t149)
+                        + s4
+                            * (s6 * (g.y_ct * (t155 + t156) - 2.0 * g.x_ct * qd4 * s5)
+                                + c6 * (g.x_ct * (t119 + t157) - 2.0 * g.y_ct * qd4 * s5))
+                        + qd4 * c4 * t131)
+                    + s3 * (s5 * (t43 + qd3 * c4 * t42) + qd4 * t128) + qd1 * t122)
+            + s5
+                * (t94 + t95 + qd4 * (t141 + qd3 * c4 * t125)
+                    + g.a2 * (s2 * t86 + c2 * t66))
+            + qd3 * (c4 * (qd3 * c4 * t46 + qd5 * t128) + qd4 * s4 * t133) + g.d7 * t158
+            + g.z_ct * t158 + t31 * t122 + t33 * t46)
+        + s6
+            * (s4
+                * (t68
+                    + t15
+                        * (t27 + c3 * (s3 * t160 + c3 * (g.a3 + c4 * s5 * t149))
+                            + s3 * t74) + qd3 * (s5 * (qd3 * c4 * t35 + t161) + t162)
+                    + t163)
+                + c4
+                    * (qd1
+                        * (t71 + qd3 * (s3 * (t105 + t140) + c3 * (t23 + c4 * s5 * t133))
+                            + qd5 * c3 * s5 * t133) + qdd1 * t166)
+                + s3 * (qd1 * qd5 * c5 * t133 + qdd1 * s5 * t149) + qd4 * qd5 * c5 * t131
+                + t167)
+        + g.y_ct
+            * (c5
+                * (t12 + t55 + c4 * (qd1 * c3 * (t4 + t155 + t156) - t18 * s4)
+                    - 2.0 * qd3 * qd5 * s4)
+                + s5 * (qdd1 * c3 * c4 + t59 + qd1 * s3 * t168 + 2.0 * qd4 * qd5) - qdd6)
+        + g.x_ct
+            * (qd1
+                * (-qd1
+                    + c3 * (t0 + c4 * (-qd1 * c3 * c4 + 2.0 * qd3 * s4 + 2.0 * qd6 * s5))
+                    + s3 * (t112 + 2.0 * qd6 * c5))
+                + qd3 * (qd3 * t118 - 2.0 * qd6 * s4 * s5) + qd4 * (t14 - 2.0 * qd6 * c5)
+                + t169);
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_y = t54 * (g.x_ct * c6 * s6 + g.y_ct * t63) - g.y_ct * t61 + g.x_ct * qdd6
-        + t131
-        + qd1
-            * (t130
-                + qd1
-                    * (t117 + t118 + t119 + t120
-                        - g.y_ct
-                            * (t55
-                                + c3
-                                    * (c3
-                                        * (1.0
-                                            + c5
-                                                * (c5 * (-1.0 + t55 + t39 * t63) - 2.0 * c4 * s4 * c6 * s6)
-                                            + t55 * (-2.0 + t39)) + s3 * s5 * t152) + t160)
-                        - g.x_ct * t145 - t56 * t116)
-                + qd3
-                    * (t122 + t123
+    let a_st_y = qd1
+        * (c3
+            * (c4
+                * (c5
+                    * (s6
+                        * (qd1
+                            * (c3
+                                * (g.a3 + c4 * (t150 - g.x_ct * c5 * c6)
+                                    + 2.0 * g.y_ct * s4 * c6)
+                                + s3 * (t28 + 2.0 * g.x_ct * s5 * c6 + t140))
+                            + qd3
+                                * (s4 * (t142 + 2.0 * g.x_ct * c5 * c6)
+                                    + 4.0 * g.y_ct * c4 * c6) + qd4 * (t37 + t132)
+                            + 2.0 * g.y_ct * qd5 * c6)
                         + g.y_ct
-                            * (c5
-                                * (c3 * (c4 * (t155 + 4.0 * c4 * c6 * s6) - 2.0 * c6 * s6)
-                                    + s3 * s4 * s5 * t151)
-                                + c4 * c6 * (2.0 * c3 * s4 * c6 + t64)) - t56 * t121
+                            * (qd1 * (s3 * s5 * t170 + c3 * c4 * c5 * (1.0 - t34))
+                                + qd3 * s4 * c5 * t170 + qd4 * s5 * (2.0 - 2.0 * t34))
                         + g.x_ct
-                            * (c3 * (c5 * (-2.0 + t57 + c4 * t146) + t161)
-                                + s3 * s5 * c6 * t66))
-                + qd4
-                    * (s6 * t56 * t125 - g.x_ct * (-2.0 * c3 * s4 * s5 + c6 * t150)
-                        + g.y_ct
-                            * (c5 * (s3 * c5 * t151 + c3 * c4 * s5 * t151)
-                                + c6 * (2.0 * s3 * c6 + 2.0 * c3 * s4 * s5 * s6)))
-                + qd5
-                    * (g.x_ct * c6 * t162 - c6 * t56 * t58
-                        - g.y_ct
-                            * (2.0 * s3 * s5 * c6 * s6
-                                + c3 * (s4 * t151 - 2.0 * c4 * c5 * c6 * s6)))
-                + g.y_ct * qd6 * t58)
-        + qd3
-            * (qd3
-                * (t48 + t49
-                    - g.y_ct
-                        * (1.0 - t39 * t55
-                            + c5 * (t161 + c5 * (-1.0 + t55 + t39 * t159)))
-                    + s5 * t56 * t129 + g.x_ct * t154)
-                + qd4 * (g.y_ct * s5 * t156 + s4 * s6 * t56 * t105 + g.x_ct * s5 * t163)
-                + qd5 * (s4 * s5 * c6 * t157 - g.y_ct * t163 + g.x_ct * c6 * t65)
-                - 2.0 * g.y_ct * qd6 * s4 * s5)
-        + qd4
-            * (-qd4
-                * (c5 * s5 * s6 * (-g.d7 - g.z_ct) + g.y_ct * (t55 + t160)
-                    + g.x_ct * c6 * s6 * t132) + qd5 * c6 * (t158 + s5 * t164)
-                - 2.0 * g.y_ct * qd6 * c5)
-        + qdd1 * (t47 - g.x_ct * t59 + t126 + t127 + t128 - t56 * t94)
-        + qdd3 * (t50 - t37 * t56 + s5 * (g.a3 * s6 + g.x_ct * s4))
-        + qdd4 * (g.x_ct * c5 + s5 * c6 * t56) - qdd5 * s6 * t56;
-    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_z = qdd3 * (t27 + t30 + g.y_ct * t37 - g.x_ct * t33) + qdd5 * t67 + t142
-        + qd1
-            * (t141
+                            * (t4 + t155
+                                + t34 * (t119 - 4.0 * qd3 * c4 - 2.0 * qd1 * c3 * s4)))
+                    + c6
+                        * (s5 * (g.d7 * t168 + g.z_ct * t168) + qd3 * (t23 + t153)
+                            + qd1 * c3 * c4 * t173) + s6 * (qd4 * t133 + qd1 * s3 * t35)
+                    + 2.0 * g.y_ct * qd6 * s5)
                 + qd1
-                    * (t51 + t135 + t136 + t137 - g.x_ct * t96 - g.y_ct * t116
-                        + t56 * t134)
+                    * (c3
+                        * (-g.d4 * s5 * s6 - g.y_ct
+                            + c5 * (c5 * (g.y_ct + c6 * t173) + s5 * s6 * t149)
+                            + c6 * (g.a3 * s4 + t38 + t39))
+                        + s3
+                            * (s4 * (c6 * (t28 + t139 + t159) - g.x_ct * s5)
+                                - g.a3 * s5 * s6) + s5 * s6 * t74)
+                + s4
+                    * (c6 * (t43 + t174) - 2.0 * g.a3 * qd3 * c5 * s6
+                        + 2.0 * g.x_ct * qd4 * s5 - 2.0 * g.y_ct * qd5)
+                + qd3 * c5 * (c6 * t138 - 2.0 * g.x_ct))
+            + s3
+                * (c5
+                    * (s6
+                        * (qd3 * s4 * (t22 + t37 + t132)
+                            + qd4 * (t134 - 2.0 * g.x_ct * c5 * c6) + qd1 * c4 * t74)
+                        + c6
+                            * (t164 + qd3 * (c4 * t133 - 2.0 * g.y_ct * s4 * s5 * c6)
+                                - 2.0 * g.y_ct * qd4 * c5 * c6)
+                        + g.y_ct * (2.0 * qd3 * s4 * s5 + 2.0 * qd4 * c5 + 2.0 * qd6))
+                    + c6
+                        * (s5 * (qd3 * c4 * t138 + qd5 * t138) + qd1 * s4 * t74
+                            + qd4 * t42 - 2.0 * g.d4 * qd3 * c4))
+            + qd1
+                * (c5
+                    * (s6 * (t121 + g.x_ct * c5 * c6 - g.a3 * c4)
+                        + g.y_ct * c5 * (-1.0 + t34)) + c6 * (-g.a3 * s4 + t171 + t172))
+            + g.a2 * qd2 * c2 * (2.0 * c4 * c6 - 2.0 * s4 * c5 * s6))
+        + c6
+            * (t167
                 + qd3
-                    * (t138
-                        - g.x_ct
-                            * (c3 * s5 * (c4 * t65 - 2.0 * s6) + s3 * s4 * c6 * t124)
-                        + g.y_ct
-                            * (c3 * s5 * (2.0 * c6 + c4 * t165) + s3 * s4 * s6 * t124)
-                        - s4 * t56 * t106)
-                + qd4 * (g.x_ct * c5 * t162 - t56 * t139 + g.y_ct * c5 * t153)
-                - qd5 * c3 * s4 * t157 + qd6 * (g.x_ct * t162 + g.y_ct * t153))
-        + qd3
-            * (qd3 * (t29 + t52 + g.x_ct * s5 * t111 + g.y_ct * s5 * t129 - t56 * t140)
-                + qd4 * (s4 * c5 * s5 * t157 + g.x_ct * c5 * t65 - g.y_ct * c5 * t165)
-                - 2.0 * qd5 * c4 * t56 + qd6 * (g.x_ct * t65 + g.y_ct * t66))
-        + qd4 * (qd4 * (t53 * t56 + c5 * s5 * t67) + qd6 * s5 * t164)
-        + qd5 * (-qd5 * t56 + qd6 * (2.0 * g.y_ct * c6 + 2.0 * g.x_ct * s6))
-        + qdd1 * (s4 * s5 * t88 + g.y_ct * t94 - g.x_ct * t107)
-        - qdd4 * s5 * (g.y_ct * c6 + g.x_ct * s6);
+                    * (c4
+                        * (t43 + t174
+                            + qd3 * (s4 * (t121 + t143) + c4 * (t40 + t41 + t176)))
+                        + s4 * (t162 + s5 * (t161 + qd4 * c5 * t42) + qd5 * c5 * t138)
+                        + qd3 * t30 * t173)
+                + qd4 * (qd4 * (t171 + t172 + t176) + qd5 * t154)
+                + qdd1 * (c4 * t166 + s3 * s5 * t149) + s4 * (t68 + t163) + t33 * t175)
+        + s6
+            * (c5
+                * (c4 * (t68 + t99 + t18 * (t27 + c4 * s5 * t35))
+                    + s4 * (t102 + qd3 * qd4 * c5 * t133)
+                    + s5 * (t18 * t149 + t31 * t35)) + s5 * (t26 + t70 + t117)
+                + s4 * (qdd1 * c3 * t149 + qd3 * qd4 * t131) + qdd3 * c4 * t149
+                + qdd5 * t149)
+        + g.y_ct
+            * (t120 + t169
+                + qd3
+                    * (qd3 * (-1.0 + t30 * (1.0 + t32))
+                        + s4 * s5 * (-2.0 * qd4 * c5 + t177) - 2.0 * qd5 * c4)
+                + qd4 * c5 * (t48 + t177))
+        + g.x_ct
+            * (qdd3 * s4 * s5 + qdd6
+                + c4 * (qd3 * (t49 + 2.0 * qd4 * s5) - qdd1 * c3 * s5)
+                + c5 * (t10 + qdd4));
+    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let a_st_z = qdd5 * t46
+        + qd1
+            * (c3
+                * (c4
+                    * (c5
+                        * (qd1 * (s3 * t144 + c3 * c4 * (t159 + t178)) + qd3 * s4 * t154
+                            + qd4 * t135 + qd6 * t128)
+                        + qd1
+                            * (c3 * (c4 * t35 + s5 * t179)
+                                + s3 * (g.d4 * s5 + t44 + t45))
+                        + qd3 * (s4 * t133 + c4 * s5 * t125))
+                    + c5
+                        * (qd1 * (t64 + t65 + c3 * (t28 + t159 + t178) + s3 * t179)
+                            + qd4 * s4 * t42)
+                    + s4 * (t164 + t180 + 2.0 * g.a3 * qd3 * s5) + qd3 * s5 * t42)
+                + s3
+                    * (s5
+                        * (t146 + c5 * (qd3 * s4 * t133 + qd4 * t138) + t181
+                            - 2.0 * g.d4 * qd3 * s4)
+                        + qd3 * s4 * (t136 + t137 + t30 * t128)
+                        + qd4 * (t36 + t130 + t30 * t133))
+                + qd1 * (g.a3 * c4 * s5 + t147 + t148 + c5 * t182)
+                + 2.0 * g.a2 * qd2 * c2 * s4 * s5)
+        + c5
+            * (t89
+                + qd3
+                    * (qd3 * (t28 + t159 + t178 + t29 * t182) + s4 * (t145 + t181)
+                        + qd4 * c4 * t42) + c3 * (t88 + qdd1 * c4 * t173) + t31 * t182
+                + qdd3 * t183)
+        + s5
+            * (c4 * (t87 + t90 + t18 * t183) + qdd1 * (s4 * t91 + s3 * t175)
+                + qd4 * qd6 * t128 + qdd4 * t173)
+        + c4 * (qd3 * (t164 + t180 + qd3 * c4 * t149) + qdd3 * t46)
+        + qd5 * (t180 + qd5 * t149) + qdd1 * c3 * s4 * t46 + t31 * t149;
     KinematicsValues {
         omega1: [omega1_x, omega1_y, omega1_z],
         omega2: [omega2_x, omega2_y, omega2_z],

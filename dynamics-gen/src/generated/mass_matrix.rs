@@ -61,192 +61,222 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5 * c6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5 * s6;
-    let t3 = t2 + s4 * c6;
-    let t4 = c3 * c5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = -t6;
-    let t8 = 2.0 * t6;
-    let t9 = c3 * s5;
-    let t10 = s3 * c4 * s5;
-    let t11 = t4 - s3 * c4 * s5;
-    let t12 = s3 * c5;
-    let t13 = -c3 * s5;
-    let t14 = t0 - s4 * s6;
-    let t15 = -c3 * c4 * s5;
-    let t16 = t12 + c3 * c4 * s5;
-    let t17 = c4 * c6 - s4 * c5 * s6;
-    let t18 = s4 * c5 * c6 + c4 * s6;
-    let t19 = c2 * c3 + s2 * s3;
-    let t20 = s2 * c3 - c2 * s3;
-    let t21 = -s3;
-    let t22 = s4 * s6 - c4 * c5 * c6;
-    let t23 = s4 * c5 * s6 - c4 * c6;
-    let t24 = p.p11 * c6;
-    let t25 = -p.p33 * s5;
-    let t26 = p.p15 * s6;
-    let t27 = 1.0 - t1;
-    let t28 = -2.0 * s3 * c5;
-    let t29 = -c3 * s4 * s5 * c6;
-    let t30 = 1.0 + t6;
-    let t31 = 2.0 * s3 * s5 - 2.0 * c3 * c4 * c5;
-    let t32 = -2.0 * t6;
-    let t33 = c3 * c4 * c5 - s3 * s5;
-    let t34 = -c3 * s4 * s5 * s6;
-    let t35 = t13 - s3 * c4 * c5;
-    let t36 = s3 * s4 * s6 + c6 * t35;
-    let t37 = t9 + s3 * c4 * c5;
-    let t38 = s3 * s4 * c6 + s6 * t37;
-    let t39 = 2.0 * c3 * c4 * s5;
-    let t40 = -s3 * c5;
-    let t41 = -2.0 * c3 * c4 * s5;
-    let t42 = t9 + c4 * (t40 + t41);
-    let t43 = -1.0 + t7;
-    let t44 = s3 * s5 - c3 * c4 * c5;
-    let t45 = -1.0 + t8;
-    let t46 = t15 + t40;
-    let t47 = p.p32 + p.p25 * c3 + p.p7 * s3 + p.p18 * s2;
-    let t48 = t25 - p.p41 * c5 - p.p43;
-    let t49 = s2 * t44 + c2 * t37;
-    let t50 = -p.p13 * c5;
-    let t51 = -p.p41;
+    let t0 = 2.0 * p.p22;
+    let t1 = 2.0 * p.p25;
+    let t2 = 2.0 * p.p41;
+    let t3 = p.p5 * s3;
+    let t4 = p.p18 * c5;
+    let t5 = p.p16 * s2;
+    let t6 = p.p13 * c5;
+    let t7 = p.p11 * c6;
+    let t8 = 2.0 * p.p15 * c5;
+    let t9 = p.p11 * c5;
+    let t10 = p.p12 * c6;
+    let t11 = p.p33 * s5;
+    let t12 = -p.p33 * s5;
+    let t13 = p.p15 * c6;
+    let t14 = p.p15 * s6;
+    let t15 = t7 + t14;
+    let t16 = -2.0 * p.p14 * s6;
+    let t17 = t10 + t16;
+    let t18 = c5 * t17 + 2.0 * p.p15 * s5;
+    let t19 = c6 * t18;
+    let t20 = p.p11 * s6;
+    let t21 = s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40);
+    let t22 = t6 + t19 + t21;
+    let t23 = p.p12 * s6;
+    let t24 = -2.0 * p.p12 * s6 - 4.0 * p.p14 * c6;
+    let t25 = -2.0 * p.p15 * s6;
+    let t26 = -2.0 * p.p42;
+    let t27 = c6 * t17;
+    let t28 = 4.0 * p.p14 * s6;
+    let t29 = -2.0 * p.p12 * c6;
+    let t30 = p.p13 * s5;
+    let t31 = 2.0 * p.p11 * s6;
+    let t32 = 2.0 * p.p12 * s6 + 4.0 * p.p14 * c6;
+    let t33 = -2.0 * p.p11 * c5;
+    let t34 = -2.0 * p.p15 * c5;
+    let t35 = -2.0 * p.p5 * c6;
+    let t36 = 2.0 * p.p6 * s6;
+    let t37 = 2.0 * p.p17 * s6 - 2.0 * p.p16 * c6;
+    let t38 = 2.0 * p.p24 * s6;
+    let t39 = -2.0 * p.p23 * c6;
+    let t40 = 2.0 * p.p14 * s6;
+    let t41 = -p.p12 * c6;
+    let t42 = t40 + t41;
+    let t43 = c6 * (c5 * t42 - 2.0 * p.p15 * s5);
+    let t44 = s5 * (2.0 * p.p40 + t31);
+    let t45 = -p.p13 * c5;
+    let t46 = t43 + t44 + t45;
+    let t47 = p.p17 * s6 - p.p16 * c6;
+    let t48 = c5 * t47 - p.p18 * s5;
+    let t49 = -p.p16 * s6 - p.p17 * c6;
+    let t50 = c5 * t46;
+    let t51 = c6 * t42;
+    let t52 = 2.0 * p.p14 * c6;
+    let t53 = -p.p41;
+    let t54 = s5 * t17;
+    let t55 = -p.p22;
+    let t56 = s6 * (2.0 * p.p11 * c5 + t55);
+    let t57 = 2.0 * p.p40 * c5;
+    let t58 = -p.p11 * s6;
+    let t59 = t23 + t52;
+    let t60 = s5 * t59;
+    let t61 = -p.p11 * c5;
+    let t62 = -p.p15 * c5;
+    let t63 = p.p21 + t62;
+    let t64 = -p.p17 * s2;
+    let t65 = -p.p6 * s3;
+    let t66 = -p.p24;
+    let t67 = -p.p12 * s6 - 2.0 * p.p14 * c6;
+    let t68 = s5 * t67;
+    let t69 = -p.p16 * s2 - p.p5 * s3 - p.p21 * c3 - p.p23;
+    let t70 = s6 * t69;
+    let t71 = -p.p43;
+    let t72 = p.p18 * s2;
+    let t73 = p.p7 * s3;
+    let t74 = p.p36 + t51;
+    let t75 = p.p41 - p.p15 * s6;
+    let t76 = p.p16 * s6 + p.p17 * c6;
+    let t77 = p.p19 + c4 * t48 + s4 * t76;
+    let t78 = s5 * t47;
+    let t79 = p.p16 * c6 - p.p17 * s6;
+    let t80 = s5 * t79;
+    let t81 = -p.p18 * c5;
+    let t82 = -p.p21;
+    let t83 = -p.p15 * c6;
+    let t84 = p.p15 * c5 + t82;
+    let t85 = t14 + t53;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
-    let m11 = p.p4 + p.p31 * s3 + 2.0 * p.p32 * t11
+    let m11 = p.p4 + p.p28 * s2 - 2.0 * p.p7 * c4 * s5
         + c3
-            * (p.p29 + c4 * (c3 * (-p.p34 * c4 - 2.0 * p.p42 * s4) - 2.0 * p.p48 * s3)
-                + s3 * (2.0 * p.p27 + 2.0 * p.p43 * s4) + 2.0 * p.p20 * s2 + p.p30 * c3)
-        + s2 * (p.p28 + 2.0 * p.p19 * s3 - 2.0 * p.p49 * c2) + c2 * (p.p3 + p.p1 * c2)
-        + p.p5
-            * (c6 * (c4 * c5 * (-2.0 + 2.0 * t1) - 2.0 * c3 * s3 * s5)
-                + s4 * s6 * (2.0 - 2.0 * t1))
-        + 2.0 * p.p6 * (s6 * (c3 * s3 * s5 + c4 * c5 * t27) + s4 * c6 * t27)
-        + 2.0 * p.p7 * (c3 * s3 * c5 + c4 * s5 * (-1.0 + t1))
-        + 2.0 * p.p11
-            * (c5 * s5 * s6
+            * (p.p29
                 + c3
-                    * (c4 * (s6 * (s3 + c5 * (t15 + t28)) + t29)
-                        + c5 * (-c3 * s5 * s6 - s3 * s4 * c6)))
-        + p.p12 * c6
-            * (c6
-                * (1.0 + t7
-                    + c3 * (c3 * (-2.0 + t6 + t5 * t30) - 2.0 * s3 * c4 * c5 * s5))
-                + c3 * s4 * s6 * t31)
-        + p.p13 * c5 * (c5 * (-1.0 + t1 * (1.0 + t5)) - 2.0 * c3 * s3 * c4 * s5)
-        + p.p14 * c6
-            * (s6
-                * (-2.0 + t8
-                    + c3
-                        * (c3 * (4.0 + t32 + t5 * (-2.0 + t32))
-                            + 4.0 * s3 * c4 * c5 * s5))
-                + c3 * s4 * c6 * (-4.0 * c3 * c4 * c5 + 4.0 * s3 * s5))
-        + 2.0 * p.p15
-            * (-c5 * s5 * c6
-                + c3
-                    * (c4 * (c6 * (s3 * t6 + s5 * t33) + t34)
-                        + c5 * (c3 * s5 * c6 - s3 * s4 * s6))) + 2.0 * p.p16 * s2 * t36
-        + 2.0 * p.p17 * s2 * t38 + 2.0 * p.p18 * s2 * t11 + 2.0 * p.p21 * c3 * t36
-        + 2.0 * p.p22 * c3 * t38 + 2.0 * p.p23 * t36 + 2.0 * p.p24 * t38
-        + 2.0 * p.p25 * c3 * t11 - 2.0 * p.p33 * c3 * s4 * t33
-        + p.p40 * c5 * (s5 * (2.0 + t1 * (-2.0 - 2.0 * t5)) - 4.0 * c3 * s3 * c4 * c5)
-        + 2.0 * p.p41 * c3 * s4 * t16;
+                    * (p.p30
+                        + c4
+                            * (c5
+                                * (c4 * t22 + s4 * (c6 * t24 - 2.0 * p.p33)
+                                    + 2.0 * p.p5 * c6 - 2.0 * p.p6 * s6)
+                                + s4 * (s5 * (t2 + t25 - 2.0 * p.p11 * c6) + t26)
+                                + c4 * (t27 - p.p34) + 2.0 * p.p7 * s5)
+                        + c6
+                            * (c5 * t18 - 2.0 * p.p6 * s4 + t28 - 2.0 * p.p21 * s5 + t29)
+                        + c5 * (t1 + t6 + t21)
+                        + s6 * (2.0 * p.p22 * s5 - 2.0 * p.p5 * s4))
+                + s3
+                    * (c4
+                        * (c5
+                            * (c6 * (t8 + s5 * (t28 + t29) - 2.0 * p.p21)
+                                + s6 * (t0 - 4.0 * p.p11 * c5) - 2.0 * p.p13 * s5
+                                - 4.0 * p.p40 * c5)
+                            + s5 * (-2.0 * p.p15 * s5 * c6 - 2.0 * p.p25) + t31
+                            - 2.0 * p.p48)
+                        + s4
+                            * (2.0 * p.p43 + c6 * (t0 + s5 * t32 + t33)
+                                + s6 * (2.0 * p.p21 + t34) + 2.0 * p.p33 * s5
+                                + 2.0 * p.p41 * c5) + s5 * (t35 + t36) + 2.0 * p.p7 * c5
+                        + 2.0 * p.p27) + s2 * (2.0 * p.p20 + s5 * t37 + 2.0 * p.p18 * c5)
+                + s5 * (t38 + t39) + 2.0 * p.p32 * c5)
+        + c5 * (c4 * (t35 + t36 + s3 * (t38 + t39 + s2 * t37)) + t43 + t44 + t45)
+        + s3
+            * (p.p31
+                + s2
+                    * (2.0 * p.p19 + s4 * (2.0 * p.p16 * s6 + 2.0 * p.p17 * c6)
+                        - 2.0 * p.p18 * c4 * s5)
+                + s4 * (2.0 * p.p23 * s6 + 2.0 * p.p24 * c6) - 2.0 * p.p32 * c4 * s5)
+        + c2 * (p.p3 + p.p1 * c2 - 2.0 * p.p49 * s2) + c6 * (t10 + t16 + 2.0 * p.p6 * s4)
+        + 2.0 * p.p5 * s4 * s6;
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = -p.p46 * s2 + c2 * (p.p45 - p.p18 * s4 * s5) - p.p16 * c2 * t18
-        - p.p17 * c2 * t17;
+    let m12 = -p.p46 * s2 + c2 * (p.p45 + s4 * t48 + c4 * t49);
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
-    let m13 = p.p33 * (t4 + t10)
-        + c3
-            * (p.p50 + c4 * (c4 * (-2.0 * p.p42 - 2.0 * p.p33 * c5) + p.p34 * s4)
-                - p.p7 * s4 * s5) + s3 * (p.p43 * c4 + s4 * (p.p48 + p.p25 * s5) - p.p44)
-        + p.p5 * c3 * (-s4 * c5 * c6 - c4 * s6) + p.p6 * c3 * t23
-        + p.p11 * (s4 * s6 * (t21 + c5 * (2.0 * s3 * c5 + t39)) + c6 * t42)
-        + p.p12 * c6
-            * (c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t43 - 2.0 * c4 * c5 * s6))
-                + c5 * (c3 * s6 + s3 * s4 * s5 * c6)) + p.p13 * s4 * c5 * t44
-        + p.p14 * c6
-            * (c4
-                * (c3 * (s4 * s6 * (2.0 + t8) - 4.0 * c4 * c5 * c6) + 2.0 * s3 * s5 * c6)
-                + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
-        + p.p15 * (s4 * c6 * (s3 + c5 * (t28 + t41)) + s6 * t42) + p.p21 * s3 * t18
-        + p.p22 * s3 * t17 + 2.0 * p.p40 * s4 * c5 * t16
-        + p.p41 * (t13 + c4 * (t12 + t39));
+    let m13 = c3
+        * (p.p50
+            + c4
+                * (s4 * (p.p34 + t50 + t51)
+                    + c4
+                        * (t26 + c6 * (c5 * t24 - 2.0 * p.p11 * s5) + s5 * (t2 + t25)
+                            - 2.0 * p.p33 * c5) - p.p5 * s6 - p.p6 * c6)
+            + c5 * (p.p33 + c6 * (t23 - p.p5 * s4 + t52) + p.p6 * s4 * s6)
+            + s5 * (t7 + t14 - p.p7 * s4 + t53))
+        + s3
+            * (s4
+                * (p.p48 + t13 + c5 * (t30 + c6 * (p.p21 + t34 + t54) + t56 + t57) + t58
+                    + p.p25 * s5)
+                + c4 * (p.p43 + p.p41 * c5 + t11 + c6 * (p.p22 + t60 + t61) + s6 * t63)
+                - p.p44);
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
-    let m14 = p.p23 * t14 - p.p24 * t3 - p.p35 * s3 + c4 * (p.p48 * c3 + s5 * t47)
-        + c3 * s4 * t48 + p.p5 * s3 * t14 - p.p6 * s3 * t3
-        + p.p11 * (c3 * s4 * c5 * c6 + s6 * (c3 * c4 * t45 - 2.0 * s3 * c5 * s5))
-        + p.p12 * c6 * (t34 + c6 * (t21 + c5 * t16)) + p.p13 * c5 * t16
-        + 2.0 * p.p14 * c6 * (t29 + s6 * (s3 + c5 * t46))
-        + p.p15
-            * (c3 * s4 * c5 * s6 + c6 * (2.0 * s3 * c5 * s5 + c3 * c4 * (t7 + s5 * s5)))
-        + p.p16 * s2 * t14 - p.p17 * s2 * t3 + p.p21 * c3 * t14 - p.p22 * c3 * t3
-        + 2.0 * p.p40 * c5 * t33;
+    let m14 = c5
+        * (c4
+            * (c3 * (t30 + t56 + t57 + c6 * (p.p21 + t54 + t62)) + s6 * (t64 + t65 + t66)
+                + c6 * (p.p23 + t3 + t5)) + s3 * t22 + c3 * s4 * (t7 + t14 + t53))
+        + s4 * (c6 * (t64 + t65 + t66 + c3 * (t55 + t68)) + t70 + c3 * (t12 + t71))
+        + c4
+            * (s5 * (p.p32 + c3 * (p.p25 + p.p15 * s5 * c6) + t72 + t73)
+                + c3 * (p.p48 + t58)) + s3 * (t51 - p.p35);
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
-    let m15 = p.p41 * t16
-        + s4
-            * (p.p36 * c3
-                + s5
-                    * (s6 * (p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3)
-                        + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23))
-                + c5 * t47) + p.p33 * t44 - p.p11 * c6 * t16
-        + p.p12 * c6 * (s6 * t44 - c3 * s4 * c6)
-        + p.p14 * c6 * (c6 * t31 + 2.0 * c3 * s4 * s6) + p.p15 * s6 * t46;
+    let m15 = s4
+        * (s5 * (s6 * (p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3) + c6 * t69)
+            + c5 * (p.p32 + p.p25 * c3 + t72 + t73) + c3 * t74)
+        + c3 * c4 * (c6 * (c5 * t67 - p.p11 * s5) + s5 * t75 - p.p33 * c5)
+        + s3 * (t11 + c6 * (t60 + t61) + c5 * t75);
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
-    let m16 = p.p23 * t17 - p.p24 * t18 - p.p37 * t16 + p.p5 * s3 * t17 - p.p6 * s3 * t18
-        + p.p11 * (c3 * s4 * c6 + s6 * t33) + p.p15 * (c3 * s4 * s6 + c6 * t44)
-        + p.p16 * s2 * t17 - p.p17 * s2 * t18 + p.p21 * c3 * t17 - p.p22 * c3 * t18;
+    let m16 = c4
+        * (s6 * (t64 + t65 + t66 + c3 * (t9 + t55)) + c6 * (p.p23 + t3 + t5 + c3 * t63)
+            - p.p37 * c3 * s5)
+        + s4 * (c5 * (t70 + c6 * (t64 + t65 + t66 - p.p22 * c3)) + c3 * t15)
+        + s3 * (s5 * (t13 + t58) - p.p37 * c5);
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
     let m22 = p.p51;
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
-    let m23 = p.p19 * t19 + p.p20 * t20
-        + p.p16 * (c6 * (s2 * t35 + c2 * t44) + s4 * s6 * t19)
-        + p.p17 * (s6 * (s2 * t37 + c2 * t33) + s4 * c6 * t19)
-        + p.p18 * (s2 * t11 + c2 * t46);
+    let m23 = s2 * (s3 * t77 + c3 * (p.p20 + t4 + t78))
+        + c2 * (c3 * t77 + s3 * (t80 + t81 - p.p20));
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
-    let m24 = -p.p38 * s4 * s5 * t20 + p.p17 * t20 * t23 - p.p16 * t18 * t20;
+    let m24 = s4
+        * (c5 * (s2 * c3 * t47 + c2 * s3 * t79) + p.p38 * s5 * (c2 * s3 - s2 * c3))
+        + c4 * (s2 * c3 * t49 + c2 * s3 * t76);
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
-    let m25 = p.p16 * c6 * (s2 * t46 + c2 * (t10 - c3 * c5))
-        + p.p17 * s6 * (s2 * t16 + c2 * t11) + p.p18 * (s2 * t33 + c2 * t35);
+    let m25 = s2 * (c3 * c4 * (t4 + t78) + s3 * t48)
+        + c2 * (s3 * c4 * (t80 + t81) + c3 * t48);
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
-    let m26 = p.p16 * (s6 * t49 + s4 * c6 * (c2 * s3 - s2 * c3))
-        + p.p17 * (c6 * t49 + s4 * s6 * t20);
+    let m26 = s2 * (c3 * (s4 * t47 + c4 * c5 * t49) + s3 * s5 * t76)
+        + c2 * (s3 * (s4 * t79 + c4 * c5 * t76) + c3 * s5 * t76);
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
-    let m33 = p.p47 + 2.0 * p.p5 * t22 + 2.0 * p.p6 * t3 + 2.0 * p.p25 * c5
+    let m33 = p.p47
         + c4
-            * (p.p34 * c4 + s4 * (2.0 * p.p42 + 2.0 * p.p33 * c5 - 2.0 * p.p41 * s5)
-                - 2.0 * p.p7 * s5) + s5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
-        + 2.0 * p.p11 * s5 * (c4 * t3 - c5 * s6)
-        + p.p12 * c6 * (t6 * c6 + c4 * (c4 * c6 * t43 + 2.0 * s4 * c5 * s6))
-        + p.p13 * t6 * (1.0 - t5)
-        + 2.0 * p.p14 * c6 * (c4 * (c4 * s6 * t30 + 2.0 * s4 * c5 * c6) - t6 * s6)
-        + 2.0 * p.p15 * s5 * (c5 * c6 + c4 * t22) + 2.0 * p.p40 * c5 * s5 * (-1.0 + t5);
+            * (c5 * (t35 + t36 + c4 * t46 + s4 * (2.0 * p.p33 + c6 * t32))
+                + s4
+                    * (2.0 * p.p42
+                        + s5 * (2.0 * p.p15 * s6 + 2.0 * p.p11 * c6 - 2.0 * p.p41))
+                + c4 * (p.p34 + t51) - 2.0 * p.p7 * s5) + c5 * (t1 + t6 + t19 + t21)
+        + s4 * (2.0 * p.p5 * s6 + 2.0 * p.p6 * c6)
+        + s5 * (2.0 * p.p22 * s6 - 2.0 * p.p21 * c6);
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
-    let m34 = -p.p21 * t18 + p.p22 * t23
-        + s4 * (s5 * (t50 - p.p25) - 2.0 * p.p40 * t6 - p.p48) + c4 * t48
-        + p.p11 * (t0 + s4 * s6 * (1.0 + t32)) - p.p12 * s5 * c6 * t18
-        + 2.0 * p.p14 * s5 * c6 * t23 + p.p15 * (t2 + s4 * c6 * t45);
+    let m34 = s4
+        * (t20
+            + c5
+                * (c6 * (t8 + s5 * t42 + t82) + s6 * (p.p22 + t33) - p.p13 * s5
+                    - 2.0 * p.p40 * c5) + t83 - p.p25 * s5 - p.p48)
+        + c4 * (t12 - p.p41 * c5 + t71 + c6 * (t9 + t55 + t68) + s6 * t84);
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
     let m35 = p.p36 * c4
-        + s5 * (s4 * (t24 + t26 + t51) + c4 * (p.p22 * s6 - p.p21 * c6) - p.p7)
-        + c5 * (p.p25 * c4 - p.p5 * c6 + p.p6 * s6 + p.p33 * s4) + p.p12 * c6 * t23
-        + 2.0 * p.p14 * c6 * t18;
+        + c6
+            * (-p.p5 * c5 + s4 * (p.p11 * s5 + c5 * t59) + c4 * (t40 + t41 - p.p21 * s5))
+        + s5 * (s4 * t85 + p.p22 * c4 * s6 - p.p7)
+        + c5 * (p.p25 * c4 + p.p6 * s6 + p.p33 * s4);
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
-    let m36 = p.p11 * t17 + p.p15 * t18 - p.p21 * t3 + p.p22 * t22
-        + s5 * (p.p6 * c6 + p.p37 * s4 + p.p5 * s6);
+    let m36 = s4 * (s6 * (p.p22 + t61) + c6 * t84 + p.p37 * s5)
+        + c4 * (s6 * (p.p15 - p.p21 * c5) + c6 * (p.p11 - p.p22 * c5))
+        + s5 * (p.p6 * c6 + p.p5 * s6);
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p.p35
-        + c5 * (t50 + s5 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6))
-        + p.p12 * c6 * c6 * (1.0 + t7) + p.p14 * c6 * s6 * (-2.0 + t8);
+    let m44 = p.p35 + t27 + t50;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = t25 + c6 * (p.p11 * c5 + s5 * (-p.p12 * s6 - 2.0 * p.p14 * c6))
-        + c5 * (t26 + t51);
+    let m45 = t12 + c6 * (t9 + t68) + c5 * t85;
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = p.p37 * c5 + s5 * (p.p11 * s6 - p.p15 * c6);
+    let m46 = p.p37 * c5 + s5 * (t20 + t83);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = p.p36 + c6 * (2.0 * p.p14 * s6 - p.p12 * c6);
+    let m55 = t74;
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = t24 + t26;
+    let m56 = t15;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p.p37;
     MassMatrixUpper {

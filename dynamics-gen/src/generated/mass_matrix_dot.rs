@@ -17,612 +17,725 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * c4 * c5 * c6;
-    let t1 = -2.0 * c4 * c5 * c6;
-    let t2 = c4 * c5 * c6;
-    let t3 = c3 * c3;
-    let t4 = c4 * c5 * s6;
-    let t5 = t4 + s4 * c6;
-    let t6 = c3 * c5;
-    let t7 = c4 * c4;
-    let t8 = c5 * c5;
-    let t9 = c6 * c6;
-    let t10 = 2.0 * c3 * c4 * c5;
-    let t11 = -t8;
-    let t12 = 2.0 * t8;
-    let t13 = s6 * s6;
-    let t14 = t9 - t13;
-    let t15 = s5 * s5;
-    let t16 = -t3;
-    let t17 = s3 * s4 * s6;
-    let t18 = c3 * s5;
-    let t19 = s3 * c4 * c5;
-    let t20 = s3 * s3;
-    let t21 = -t20;
-    let t22 = t3 + t21;
-    let t23 = t6 - s3 * c4 * s5;
-    let t24 = -t15;
-    let t25 = t8 + t24;
-    let t26 = 4.0 * t8;
-    let t27 = s3 * c5;
-    let t28 = 2.0 * p.p42;
-    let t29 = -c3;
-    let t30 = -c3 * c5;
-    let t31 = -c3 * s5;
-    let t32 = 2.0 * s3 * c5 * s5;
-    let t33 = c3 * s4 * s5 * c6;
-    let t34 = -s4 * s6;
-    let t35 = t2 + t34;
-    let t36 = -c3 * c4 * s5;
-    let t37 = c3 * c4 * s5;
-    let t38 = t27 + t37;
-    let t39 = s3 * s5;
-    let t40 = -c3 * s4 * c5 * s6;
-    let t41 = -s4 * c5 * s6;
-    let t42 = c4 * c6 + t41;
-    let t43 = s4 * c5 * c6 + c4 * s6;
-    let t44 = c2 * c3 + s2 * s3;
-    let t45 = s2 * c3 - c2 * s3;
-    let t46 = -s3;
-    let t47 = -c4 * c5 * c6;
-    let t48 = s4 * s6 + t47;
-    let t49 = s4 * s4;
-    let t50 = -s4 * c6;
-    let t51 = -c4 * c6;
-    let t52 = s4 * c5 * s6 + t51;
-    let t53 = p.p11 * c6;
-    let t54 = p.p6 * c6;
-    let t55 = -p.p33 * s5;
-    let t56 = p.p15 * s6;
-    let t57 = c2 * s3 - s2 * c3;
-    let t58 = -2.0 * c3 * s3 * c5;
-    let t59 = -s3 * c5;
-    let t60 = t36 + t59;
-    let t61 = -s3 * s4 * c6;
-    let t62 = -s2 * s3 - c2 * c3;
-    let t63 = -s4 * c5 * c6;
-    let t64 = -c4 * s6;
-    let t65 = t63 + t64;
-    let t66 = p.p23 * t65;
-    let t67 = -p.p24 * t42;
-    let t68 = -c3 * s4 * s5 * c6;
-    let t69 = c3 * s4 * s5 * s6;
-    let t70 = -c4 * c5 * s6;
-    let t71 = t50 + t70;
-    let t72 = p.p23 * t71;
-    let t73 = -p.p24 * t35;
-    let t74 = -p.p21 * t35;
-    let t75 = p.p22 * t5;
-    let t76 = -p.p21 * t42;
-    let t77 = p.p22 * t43;
-    let t78 = t31 - s3 * c4 * c5;
-    let t79 = -2.0 * t15;
-    let t80 = -2.0 * s3 * c5 * s5;
-    let t81 = -s3 * t8;
-    let t82 = -s3 * s5;
-    let t83 = c3 * c4 * c5 + t82;
-    let t84 = t11 + t15;
-    let t85 = -p.p33 * c5;
-    let t86 = 2.0 * c4 * c5 * s6;
-    let t87 = p.p15 * c6 - p.p11 * s6;
-    let t88 = t18 + t19;
-    let t89 = s3 * s4 * c6 + s6 * t88;
-    let t90 = -2.0 * t3;
-    let t91 = 2.0 * t20 + t90;
-    let t92 = s5 * t91;
-    let t93 = -2.0 * c3 * s3 * c4 * s5 + c5 * t22;
-    let t94 = 2.0 * c3 * s3 * c4 * s5;
-    let t95 = t16 + t20;
-    let t96 = -2.0 * t8;
-    let t97 = -2.0 + t96;
-    let t98 = c3 * (4.0 + t96 + t7 * t97);
-    let t99 = -2.0 * s3 * s5;
-    let t100 = 4.0 * c3 * c4 * c5;
-    let t101 = t99 + t100;
-    let t102 = -2.0 * c3 * s3 * c4 * c5;
-    let t103 = 4.0 + t26;
-    let t104 = -4.0 * s3 * c4 * c5 * s5;
-    let t105 = 8.0 * c3 * c4 * c5;
-    let t106 = -4.0 * s3 * s5;
-    let t107 = t105 + t106;
-    let t108 = t102 + s5 * t95;
-    let t109 = t39 - c3 * c4 * c5;
-    let t110 = c3 * s4 * s6 + c6 * t109;
-    let t111 = s6 * t83;
-    let t112 = c3 * s4 * c6 + t111;
-    let t113 = 2.0 * c3 * s3 * s5;
-    let t114 = 2.0 * p.p34 * c4;
-    let t115 = 2.0 + t90;
-    let t116 = -1.0 + t3;
-    let t117 = 1.0 + t16;
-    let t118 = 2.0 * c3 * c4 * s5;
-    let t119 = 2.0 * s3 * c5 + t118;
-    let t120 = t46 + c5 * t119;
-    let t121 = s6 * t120;
-    let t122 = 2.0 * s3 * s5;
-    let t123 = -2.0 * c3 * c4 * c5;
-    let t124 = t122 + t123;
-    let t125 = -4.0 * c3 * c4 * c5;
-    let t126 = t39 + t123;
-    let t127 = t81 + s5 * t126;
-    let t128 = c4 * t38 - c3 * t49 * s5;
-    let t129 = t7 * t84;
-    let t130 = 4.0 * s3 * c4 * c5 * s5;
-    let t131 = -2.0 * s3 * t8;
-    let t132 = t100 + t106;
-    let t133 = 4.0 * c3 * s4 * s5 * c6;
-    let t134 = t7 * t25;
-    let t135 = s3 * c4 * s5 + t30;
-    let t136 = 2.0 * t15;
-    let t137 = t96 + t136;
-    let t138 = -2.0 * s3 * c5;
-    let t139 = -2.0 + t12;
-    let t140 = 2.0 + t12;
-    let t141 = t13 * (2.0 + t96);
-    let t142 = t9 * t139;
-    let t143 = -s3 * s4 * s6 + c6 * t88;
-    let t144 = p.p16 * s2 * t65;
-    let t145 = s5 * (p.p16 * c6 - p.p17 * s6);
-    let t146 = -2.0 * s3 * c4 * s5;
-    let t147 = 2.0 * s3 * c4 * s5;
-    let t148 = t82 + c4 * (t30 + t147);
-    let t149 = 1.0 + t8;
-    let t150 = -2.0 * c3 * s4 * s5 * s6;
-    let t151 = 2.0 * p.p33 * c5;
-    let t152 = p.p48 + p.p25 * s5;
-    let t153 = -1.0 + t11;
-    let t154 = -2.0 * c3 * c4 * s5;
-    let t155 = c5 * (t138 + t154);
-    let t156 = 2.0 * c3 * s4 * s5 * c6;
-    let t157 = -p.p43;
-    let t158 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
-    let t159 = t10 + t82;
-    let t160 = -2.0 * s4 * c5 * s6;
-    let t161 = -2.0 * c4 * c5 * s6;
-    let t162 = t80 + c3 * c4 * t25;
-    let t163 = 1.0 + t96;
-    let t164 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
-    let t165 = -p.p25 * s5;
-    let t166 = -p.p48;
-    let t167 = t2 + s4 * s6 * t163;
-    let t168 = t4 + s4 * c6 * t25;
-    let t169 = -p.p13 * c5 - p.p25;
-    let t170 = -p.p7 * s3;
-    let t171 = -p.p18 * s2;
-    let t172 = -p.p32;
-    let t173 = -2.0 * p.p40 * t8;
-    let t174 = p.p5 * s3 * t65;
-    let t175 = -p.p6 * s3 * t42;
-    let t176 = -p.p17 * s2 * t42;
-    let t177 = p.p21 * c3 * t65;
-    let t178 = -p.p22 * c3 * t42;
-    let t179 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
-    let t180 = s6 * t179 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
-    let t181 = s5 * t180;
-    let t182 = c5 * (p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3);
-    let t183 = t85 + p.p41 * s5;
-    let t184 = -1.0 + t12;
-    let t185 = p.p5 * s3 * t71;
-    let t186 = -p.p6 * s3 * t35;
-    let t187 = p.p16 * s2 * t71;
-    let t188 = -p.p17 * s2 * t35;
-    let t189 = p.p21 * c3 * t71;
-    let t190 = -p.p22 * c3 * t35;
-    let t191 = -p.p41;
-    let t192 = t53 + t56 + t191;
-    let t193 = s4 * s5
-        * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2) + c6 * t179);
-    let t194 = s2 * t83 + c2 * t78;
-    let t195 = s2 * t109 + c2 * t88;
-    let t196 = c2 * t23 + s2 * t38;
-    let t197 = p.p16 * (s4 * s6 * t45 + c6 * t195);
-    let t198 = p.p17 * (s4 * c6 * t45 + s6 * t194);
-    let t199 = p.p18 * (s2 * t60 + c2 * t135);
-    let t200 = s2 * t135 + c2 * t38;
-    let t201 = s2 * t23 + c2 * t60;
-    let t202 = s2 * t78 + c2 * t109;
-    let t203 = p.p16 * c6 * t200 + p.p17 * s6 * t201 + p.p18 * t202;
-    let t204 = s2 * t88 + c2 * t83;
-    let t205 = p.p16 * (s6 * t204 + s4 * c6 * t44) + p.p17 * (c6 * t204 + s4 * s6 * t62);
-    let t206 = p.p16 * s6 * t196 + p.p17 * c6 * t196;
-    let t207 = t160 + c4 * c6 * t140;
-    let t208 = 2.0 * p.p13 * c5;
-    let t209 = t11 + t15 + t134;
-    let t210 = p.p21 * c6;
-    let t211 = -p.p22 * s6;
-    let t212 = -2.0 * s4 * c5 * c6 * s6 + c4 * t14;
-    let t213 = 2.0 * c4 * c6 * s6 + s4 * c5 * t14;
-    let t214 = -p.p12 * s6 - 2.0 * p.p14 * c6;
-    let t215 = s5 * (p.p5 * c6 - p.p6 * s6);
-    let t216 = c4 * (p.p21 * s6 + p.p22 * c6);
-    let t217 = p.p5 * s6;
-    let t218 = p.p11 * s6 - p.p15 * c6;
-    let t219 = 2.0 * p.p12 * c6;
+    let t0 = 2.0 * p.p7;
+    let t1 = c6 * c6;
+    let t2 = s6 * s6;
+    let t3 = s5 * s5;
+    let t4 = 2.0 * p.p21;
+    let t5 = 2.0 * p.p22;
+    let t6 = 2.0 * p.p25;
+    let t7 = 2.0 * p.p43;
+    let t8 = 2.0 * p.p48;
+    let t9 = 2.0 * p.p40;
+    let t10 = p.p6 * s3;
+    let t11 = p.p17 * s2;
+    let t12 = 2.0 * p.p5;
+    let t13 = 2.0 * p.p33 * c4;
+    let t14 = p.p13 * c5;
+    let t15 = 2.0 * p.p11 * c5;
+    let t16 = 2.0 * p.p15 * c5;
+    let t17 = p.p12 * c6;
+    let t18 = p.p15 * c5;
+    let t19 = p.p15 * c6;
+    let t20 = -p.p33 * c5;
+    let t21 = -p.p11 * s6;
+    let t22 = p.p11 * s6;
+    let t23 = t19 + t21;
+    let t24 = -2.0 * qd6 * c5;
+    let t25 = -2.0 * qd4 + t24;
+    let t26 = 4.0 * p.p14 * s6;
+    let t27 = -2.0 * p.p12 * c6;
+    let t28 = t26 + t27;
+    let t29 = c5 * t28;
+    let t30 = -4.0 * p.p15 * s5;
+    let t31 = t29 + t30;
+    let t32 = qd6 * (t27 + 8.0 * p.p14 * s6);
+    let t33 = -2.0 * p.p11 * qd5;
+    let t34 = p.p11 * qd5;
+    let t35 = -2.0 * p.p21;
+    let t36 = t16 + t35;
+    let t37 = t16 + s5 * t28 + t35;
+    let t38 = -2.0 * p.p15 * s5;
+    let t39 = -2.0 * p.p5;
+    let t40 = -2.0 * p.p13 * s5;
+    let t41 = -2.0 * p.p40 * c5;
+    let t42 = p.p13 * s5;
+    let t43 = t40 + t41;
+    let t44 = 4.0 * p.p40 * s5;
+    let t45 = -2.0 * p.p13 * c5;
+    let t46 = t44 + t45;
+    let t47 = 4.0 * p.p12 * s6;
+    let t48 = p.p12 * s6;
+    let t49 = 4.0 * p.p14 * c6;
+    let t50 = -2.0 * p.p11 * qd4;
+    let t51 = p.p11 * qd4;
+    let t52 = 4.0 * p.p6 * qd3;
+    let t53 = 2.0 * p.p21 * qd6;
+    let t54 = p.p21 * qd6;
+    let t55 = -2.0 * p.p25;
+    let t56 = 2.0 * p.p17 * s6 - 2.0 * p.p16 * c6;
+    let t57 = 2.0 * p.p12 * s6;
+    let t58 = t49 + t57;
+    let t59 = 2.0 * p.p11 * s6;
+    let t60 = t9 + t59;
+    let t61 = 2.0 * p.p6 * s6;
+    let t62 = 2.0 * p.p41 - 2.0 * p.p15 * s6 - 2.0 * p.p11 * c6;
+    let t63 = -2.0 * p.p15 * c6;
+    let t64 = -4.0 * p.p14 * s6;
+    let t65 = 2.0 * p.p12 * c6;
+    let t66 = t64 + t65;
+    let t67 = s5 * t66;
+    let t68 = p.p33 * qd4;
+    let t69 = -2.0 * p.p18 * s2 - 2.0 * p.p32;
+    let t70 = 2.0 * p.p14 * s6;
+    let t71 = t27 + t70;
+    let t72 = 2.0 * p.p11 * qd6;
+    let t73 = p.p22 * qd4;
+    let t74 = 4.0 * p.p42 * s4;
+    let t75 = 2.0 * p.p21 * s6;
+    let t76 = -2.0 * p.p15 * c5;
+    let t77 = t4 + t67 + t76;
+    let t78 = qd5 * t58;
+    let t79 = -2.0 * p.p15 * qd6;
+    let t80 = p.p15 * qd6;
+    let t81 = -8.0 * p.p14 * s6;
+    let t82 = qd6 * (t65 + t81);
+    let t83 = 2.0 * p.p11 * qd5;
+    let t84 = 2.0 * p.p15 * qd5;
+    let t85 = p.p15 * qd5;
+    let t86 = p.p5 * qd3;
+    let t87 = p.p22 * qd6;
+    let t88 = 2.0 * p.p13 * c5;
+    let t89 = 2.0 * p.p33 * c5;
+    let t90 = 2.0 * p.p11 * s5;
+    let t91 = 2.0 * p.p15 * s6;
+    let t92 = -2.0 * p.p41;
+    let t93 = t61 - 2.0 * p.p5 * c6;
+    let t94 = -2.0 * p.p11 * c5;
+    let t95 = t5 + t94;
+    let t96 = s6 * (t4 + t76);
+    let t97 = 2.0 * p.p16 * s6 + 2.0 * p.p17 * c6;
+    let t98 = s2 * t97 + 2.0 * p.p23 * s6 + 2.0 * p.p24 * c6;
+    let t99 = p.p22 * s6;
+    let t100 = 2.0 * p.p5 * s6;
+    let t101 = 2.0 * p.p6 * c6;
+    let t102 = qd6 * t98;
+    let t103 = qd2 * c2 * t56;
+    let t104 = qd5 * t69;
+    let t105 = p.p18 * qd2 * c2;
+    let t106 = 4.0 * p.p12 * c6;
+    let t107 = -2.0 * p.p22;
+    let t108 = 2.0 * p.p13 * s5;
+    let t109 = -2.0 * p.p11 * s6;
+    let t110 = -2.0 * p.p12 * s6;
+    let t111 = -4.0 * p.p14 * c6;
+    let t112 = t110 + t111;
+    let t113 = -2.0 * p.p6 * s6;
+    let t114 = 2.0 * p.p5 * c6 + t113;
+    let t115 = -2.0 * p.p17 * s6 + 2.0 * p.p16 * c6;
+    let t116 = -2.0 * p.p24 * s6;
+    let t117 = 2.0 * p.p23 * c6;
+    let t118 = t116 + t117 + s2 * t115;
+    let t119 = 2.0 * p.p14 * c6;
+    let t120 = t57 + t119;
+    let t121 = 2.0 * p.p15 * s5;
+    let t122 = -2.0 * p.p14 * c5 * s6;
+    let t123 = -2.0 * p.p6 * qd4 * s4;
+    let t124 = 2.0 * p.p40 * c5;
+    let t125 = -2.0 * p.p11 * qd5 * t3;
+    let t126 = 2.0 * p.p15 * qd5 * t3;
+    let t127 = -2.0 * p.p14 * qd6 * c6;
+    let t128 = -2.0 * p.p40 * qd5 * s5;
+    let t129 = qd4 + qd6 * c5;
+    let t130 = s6 * (p.p16 * t129 - p.p17 * qd5 * s5)
+        + c6 * (p.p17 * t129 + p.p16 * qd5 * s5) - p.p18 * qd5 * c5;
+    let t131 = p.p17 * s6 - p.p16 * c6;
+    let t132 = c5 * t131;
+    let t133 = qd6 * t131;
+    let t134 = p.p16 * c6 - p.p17 * s6;
+    let t135 = c5 * t134;
+    let t136 = p.p18 * s5 + t135;
+    let t137 = p.p16 * s6 + p.p17 * c6;
+    let t138 = 2.0 * qd6 * c5;
+    let t139 = 4.0 * qd4 + t138;
+    let t140 = -4.0 * p.p14 * qd5 * s5;
+    let t141 = 2.0 * p.p12 * qd5 * s5;
+    let t142 = 2.0 * p.p11 * qd6 * s5;
+    let t143 = -2.0 * p.p15 * qd5 * c5;
+    let t144 = -p.p12 * c6;
+    let t145 = t70 + t144;
+    let t146 = c5 * t145;
+    let t147 = -p.p11 * qd3;
+    let t148 = c5 * (t83 - 2.0 * p.p14 * qd6 * s6) + 2.0 * p.p15 * qd6 * s5;
+    let t149 = -2.0 * p.p15 * qd5;
+    let t150 = t108 + t124;
+    let t151 = qd5 * t150;
+    let t152 = -p.p13 * c5;
+    let t153 = p.p41 * qd5;
+    let t154 = t48 + t119;
+    let t155 = p.p15 * qd4;
+    let t156 = p.p33 * qd5;
+    let t157 = -p.p7 * qd4;
+    let t158 = p.p33 * qd3;
+    let t159 = -2.0 * p.p14 * s6;
+    let t160 = t17 + t159;
+    let t161 = c5 * t160;
+    let t162 = t121 + t161;
+    let t163 = s5 * t160;
+    let t164 = p.p21 + t76 + t163;
+    let t165 = qd5 * t154;
+    let t166 = -p.p15 * qd6;
+    let t167 = -p.p22 * qd4;
+    let t168 = t14 - 2.0 * p.p40 * s5;
+    let t169 = t42 + t124;
+    let t170 = qd5 + 2.0 * qd3 * c4;
+    let t171 = -p.p12 * s6;
+    let t172 = qd6 * (t111 + t171);
+    let t173 = p.p12 * qd6 * c6;
+    let t174 = -qd5;
+    let t175 = p.p25 * qd4;
+    let t176 = 2.0 * p.p42 * c4;
+    let t177 = -p.p22 * s6;
+    let t178 = -2.0 * p.p14 * c6;
+    let t179 = t110 + t178;
+    let t180 = 4.0 * p.p15 * s5;
+    let t181 = c6 * (t51 + t86 + qd6 * (t15 + s5 * t179 - p.p22) + qd5 * (t161 + t180));
+    let t182 = -p.p21;
+    let t183 = 2.0 * p.p14 * s5 * s6;
+    let t184 = -4.0 * p.p11 * qd5 * s5;
+    let t185 = -p.p6 * qd3;
+    let t186 = -4.0 * p.p40 * s5;
+    let t187 = qd5 * (p.p25 + t14 + t186);
+    let t188 = -p.p41 * qd4;
+    let t189 = p.p5 * qd6;
+    let t190 = s5 * t145;
+    let t191 = t182 + t190;
+    let t192 = t171 + t178;
+    let t193 = -p.p13 * s5;
+    let t194 = p.p7 * qd3;
+    let t195 = -p.p15 * s6;
+    let t196 = -p.p11 * c6;
+    let t197 = qd6 * (t195 + t196);
+    let t198 = p.p5 * qd5 * s5;
+    let t199 = qd5 * t192;
+    let t200 = t80 + t199;
+    let t201 = c5 * (t34 + qd6 * (t17 + t64));
+    let t202 = t85 - p.p12 * qd6 * s6;
+    let t203 = s6 * (p.p22 + t94);
+    let t204 = t41 + t193 + c6 * (t18 + t182 + t190) + t203;
+    let t205 = -p.p16 * s6 - p.p17 * c6;
+    let t206 = p.p32 + p.p18 * s2;
+    let t207 = -p.p16 * s2;
+    let t208 = -p.p5 * s3;
+    let t209 = -p.p23;
+    let t210 = t207 + t208 + t209;
+    let t211 = c6 * t200;
+    let t212 = -p.p11 * qd6 * s6;
+    let t213 = -p.p33 * qd5;
+    let t214 = p.p41 + t195 + t196;
+    let t215 = c5 * (t33 + 2.0 * p.p14 * qd6 * s6);
+    let t216 = -2.0 * p.p15 * qd6 * s5;
+    let t217 = qd5 * t43;
+    let t218 = t109 - 2.0 * p.p40;
+    let t219 = p.p24 + t10 + t11 + p.p22 * c3;
+    let t220 = -p.p25;
+    let t221 = qd6 * (t26 + t144);
+    let t222 = -p.p11 * qd5;
+    let t223 = -p.p15 * qd5;
+    let t224 = p.p12 * qd6 * s6 + t223;
+    let t225 = -p.p25 * qd4;
+    let t226 = p.p33 + c6 * t154;
+    let t227 = -p.p18 * s2;
+    let t228 = -p.p32;
+    let t229 = t9 + t59 + t63;
+    let t230 = qd6 * t219;
+    let t231 = -p.p5 * qd3;
+    let t232 = -p.p16 * qd2 * c2;
+    let t233 = p.p21 * qd3 * s3;
+    let t234 = t230 + c3 * (t51 + t231) + t232 + t233;
+    let t235 = t207 + t208 + t209 - p.p21 * c3;
+    let t236 = qd6 * t235;
+    let t237 = -p.p17 * qd2 * c2;
+    let t238 = -p.p17 * s2;
+    let t239 = -p.p6 * s3;
+    let t240 = -p.p24;
+    let t241 = t238 + t239 - p.p22 * c3 + t240;
+    let t242 = -p.p48;
+    let t243 = p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2;
+    let t244 = p.p22 * qd3 * s3;
+    let t245 = -p.p21 * qd4;
+    let t246 = p.p21 * qd4;
+    let t247 = qd4 * t219;
+    let t248 = p.p15 * qd3 * s3;
+    let t249 = p.p11 * qd6 * c3;
+    let t250 = -p.p41 * qd5;
+    let t251 = s6 * (t223 + qd6 * (t48 + t49));
+    let t252 = c6 * (t222 - p.p12 * qd6 * c6);
+    let t253 = qd4 * t154;
+    let t254 = t253 - p.p21 * qd5;
+    let t255 = -p.p11 * qd4;
+    let t256 = qd4 * t235;
+    let t257 = -p.p11 * qd3 * s3;
+    let t258 = p.p15 * qd6 * c3;
+    let t259 = -p.p21 * qd6;
+    let t260 = qd6 * t134;
+    let t261 = -qd3;
+    let t262 = qd2 + t261;
+    let t263 = -qd2;
+    let t264 = qd3 + t263;
+    let t265 = p.p17 * s6 * t262 + p.p16 * c6 * t264;
+    let t266 = c4 * t130 + s4 * (qd4 * t136 + t260) + s5 * t265 + p.p18 * c5 * t262
+        + p.p20 * t262;
+    let t267 = p.p16 * s6 * t264 + p.p17 * c6 * t264;
+    let t268 = qd6 * t137;
+    let t269 = t268 - p.p18 * qd5;
+    let t270 = qd6 * t205;
+    let t271 = p.p18 * qd5 + t270;
+    let t272 = s3 * t265;
+    let t273 = c3 * t265;
+    let t274 = qd5 * c3 * t134;
+    let t275 = qd3 + qd5 * c4 + t263;
+    let t276 = qd2 + t261 - qd5 * c4;
+    let t277 = t268 + p.p18 * (t174 + c4 * t262);
+    let t278 = s5 * t275 + s4 * (qd6 + qd4 * c5);
+    let t279 = -qd6 * c5 - qd4;
+    let t280 = qd5 + c4 * t264;
+    let t281 = s6 * (p.p16 * c5 * t280 + p.p17 * (s4 * t262 - qd6 * s5))
+        + c6 * (p.p17 * c5 * t280 + p.p16 * (qd6 * s5 + s4 * t264));
+    let t282 = s5 * t276 + s4 * (-qd4 * c5 - qd6);
+    let t283 = s4 * t112;
+    let t284 = 2.0 * p.p14 * t1 + s6 * (t65 + t159);
+    let t285 = -p.p15 * qd4;
+    let t286 = qd6 * (p.p11 * c6 + p.p15 * s6);
+    let t287 = -p.p15 * c6;
+    let t288 = -p.p11 * qd6;
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m11 = qd2
-        * (c2
-            * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
-                - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
-            + 2.0 * p.p16 * c2 * (t17 + c6 * t78) + 2.0 * p.p17 * c2 * t89
-            + 2.0 * p.p18 * c2 * t23)
-        + qd3
-            * (2.0 * p.p32 * t60
-                + s3
-                    * (c4 * (c3 * (t114 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
-                        + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2
-                        - p.p29 - 2.0 * p.p30 * c3)
+    let m11 = c3
+        * (c4
+            * (c5
+                * (c3
+                    * (c6
+                        * (c4
+                            * (s6 * (p.p12 * t25 + 4.0 * p.p14 * qd5 * s5)
+                                + c6 * (p.p14 * (t24 - 4.0 * qd4) - 2.0 * p.p12 * qd5 * s5)
+                                - 2.0 * p.p11 * qd6 * s5 + 2.0 * p.p15 * qd5 * c5)
+                            + s4 * (qd4 * t31 + t32 + t33) + qd3 * t37
+                            - 2.0 * p.p6 * qd6)
+                        + s6
+                            * (qd6
+                                * (c4 * (t38 + 2.0 * p.p14 * c5 * s6) + t39
+                                    + 2.0 * p.p12 * s4 * s6)
+                                + p.p11
+                                    * (c5 * (-4.0 * qd3 - 2.0 * qd5 * c4) + 4.0 * qd4 * s4 * s5)
+                                - 2.0 * p.p15 * qd5 * s4 + 2.0 * p.p22 * qd3)
+                        + qd5 * (t0 + c4 * t43 + 2.0 * p.p41 * s4)
+                        + qd4 * (s4 * t46 - 2.0 * p.p33 * c4)
+                        + qd3 * (t40 - 4.0 * p.p40 * c5))
+                    + s3
+                        * (c6
+                            * (qd3
+                                * (c4 * t31 + s4 * (t47 + 8.0 * p.p14 * c6) - 4.0 * p.p5)
+                                + qd6 * (t5 + s5 * (t47 + t49) - 4.0 * p.p11 * c5)
+                                + qd5 * (t29 - 8.0 * p.p15 * s5) + t50)
+                            + s6
+                                * (s5
+                                    * (p.p11 * (8.0 * qd5 + 4.0 * qd3 * c4)
+                                        - 4.0 * p.p14 * qd6 * s6) + p.p15 * t25 + t52 + t53)
+                            + qd3 * (c4 * t46 + 4.0 * p.p33 * s4)
+                            + qd5 * (t45 + 8.0 * p.p40 * s5 + t55) + 2.0 * p.p41 * qd4)
+                    + qd3 * (s2 * t56 + 2.0 * p.p24 * s6 - 2.0 * p.p23 * c6))
+                + s5
+                    * (c3
+                        * (qd5
+                            * (c6 * (t39 + s4 * t58 - 2.0 * p.p15 * c4 * s5)
+                                + c4 * s5 * t60 + 2.0 * p.p33 * s4 + t61) + qd4 * c4 * t62
+                            + qd6 * s4 * (t59 + t63)
+                            + qd3 * (t55 - 2.0 * p.p15 * s5 * c6))
+                        + s3
+                            * (c6
+                                * (qd5 * (t4 + t67) + qd4 * t58 + 4.0 * p.p11 * qd3 * s4)
+                                + s6
+                                    * (p.p15 * (4.0 * qd3 * s4 + 2.0 * qd6 * s5)
+                                        - 2.0 * p.p22 * qd5)
+                                + qd3 * (-4.0 * p.p41 * s4 - 4.0 * p.p7) + 2.0 * p.p33 * qd4
+                                + 2.0 * p.p13 * qd5 * s5) + qd3 * t69)
                 + c3
-                    * (2.0 * p.p19 * s2 + p.p31
-                        + c3 * (2.0 * p.p27 + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4))
-                + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t92 - 4.0 * c3 * s3 * c4 * c5))
-                + 2.0 * p.p6
-                    * (2.0 * c3 * s3 * s4 * c6
-                        + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t22)) + 2.0 * p.p7 * t93
-                + 2.0 * p.p11
-                    * (c4
-                        * (s6 * (t3 + t21 + c5 * (c5 * t91 + t94))
-                            + 2.0 * c3 * s3 * s4 * s5 * c6)
-                        + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t95))
-                + p.p12 * c6
-                    * (s3 * (c6 * (t98 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t101)
-                        + t3 * s5 * (2.0 * s4 * s6 + t1))
-                + p.p13 * c5 * (t58 + c4 * (t92 + t102))
-                + p.p14 * c6
-                    * (s3 * (s6 * (c3 * (t26 - 8.0 + t7 * t103) + t104) + s4 * c6 * t107)
-                        + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
-                + 2.0 * p.p15
-                    * (c4 * (c6 * (s5 * t108 + t8 * t22) + 2.0 * c3 * s3 * s4 * s5 * s6)
-                        + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t95))
-                + 2.0 * p.p16 * s2 * t110 + 2.0 * p.p17 * s2 * t112
-                + 2.0 * p.p18 * s2 * t60
-                + 2.0 * p.p21 * (c6 * (c4 * c5 * t95 + t113) + s4 * s6 * t22)
-                + 2.0 * p.p22
-                    * (s6 * (c4 * c5 * t22 - 2.0 * c3 * s3 * s5) + s4 * c6 * t22)
-                + 2.0 * p.p23 * t110 + 2.0 * p.p24 * t112
-                + 2.0 * p.p25 * (t58 + c4 * s5 * t95) - 2.0 * p.p33 * s4 * t108
-                + p.p40 * c5
-                    * (c4 * (c5 * (4.0 * t20 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
-                        + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t93)
-        + qd4
-            * (s4
+                    * (qd4
+                        * (s4 * (c6 * t28 + 2.0 * p.p34) - 2.0 * p.p5 * s6
+                            - 2.0 * p.p6 * c6 - 2.0 * p.p42 * c4)
+                        + qd6 * c4 * (s6 * t71 - 2.0 * p.p14 * t1)
+                        + qd3 * (t59 - 2.0 * p.p48))
+                + s3
+                    * (c6 * (qd3 * c4 * t28 + t72 + 2.0 * p.p22 * qd4)
+                        + qd3 * (t74 + 2.0 * p.p34 * c4) + qd4 * (t7 + t75)))
+            + s4
                 * (s3
-                    * (2.0 * p.p48 * c3
-                        + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
-                    + t3 * (t114 + 2.0 * p.p42 * s4))
-                + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
-                + p.p5 * (s4 * c5 * c6 * t115 + c4 * s6 * t115)
-                + 2.0 * p.p6 * (s4 * c5 * s6 * t116 + c4 * c6 * t117)
-                + 2.0 * p.p7 * s4 * s5 * t117
-                + 2.0 * p.p11 * c3 * (s4 * (t33 + t121) + c4 * c6 * t60)
-                + p.p12 * c3 * c6
-                    * (s4 * (c6 * (t32 + c3 * c4 * t97) + 2.0 * c3 * s4 * c5 * s6)
-                        + c4 * s6 * t124) + p.p13 * c3 * s4 * c5 * t124
-                + p.p14 * c3 * c6
-                    * (s4
-                        * (s6 * (c3 * c4 * t103 - 4.0 * s3 * c5 * s5)
-                            + 4.0 * c3 * s4 * c5 * c6)
-                        + c4 * c6 * (t125 + 4.0 * s3 * s5))
-                + 2.0 * p.p15 * c3 * (s4 * (t69 + c6 * t127) + c4 * s6 * t60)
-                + 2.0 * p.p16 * s2 * s3 * t43 + 2.0 * p.p17 * s2 * s3 * t42
-                + 2.0 * p.p21 * c3 * s3 * t43 + 2.0 * p.p22 * c3 * s3 * t42
-                + 2.0 * p.p23 * s3 * t43 + 2.0 * p.p24 * s3 * t42
-                - 2.0 * p.p33 * c3 * (c4 * t83 - c3 * t49 * c5)
-                + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
-                + 2.0 * p.p41 * c3 * t128)
-        + qd5
-            * (2.0 * p.p32 * t78 + p.p5 * c6 * (t58 + c4 * s5 * t115)
-                + 2.0 * p.p6 * s6 * (c3 * s3 * c5 + c4 * s5 * t116)
-                + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t116)
-                + 2.0 * p.p11
-                    * (s6 * (t8 + t24 + c3 * (c3 * (t11 + t15 + t129) + t130))
-                        + c3 * s4 * c6 * t109)
-                + p.p12 * c6
-                    * (c3
-                        * (c4 * (c6 * (s5 * t124 + t131) + 2.0 * c3 * s4 * s5 * s6)
-                            + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
-                        + 2.0 * c5 * s5 * c6)
-                + p.p13
-                    * (-2.0 * c3 * s3 * c4 * t8
-                        + s5 * (t94 + c5 * (2.0 + t3 * (-2.0 - 2.0 * t7))))
-                + p.p14 * c6
-                    * (c3
-                        * (c4 * (s6 * (s5 * t132 + 4.0 * s3 * t8) + t133)
-                            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
-                        - 4.0 * c5 * s5 * s6)
-                + 2.0 * p.p15
-                    * (c6 * (t11 + t15 + c3 * (t104 + c3 * (t8 + t24 + t134)))
-                        + c3 * s4 * s6 * t109) + 2.0 * p.p16 * s2 * c6 * t135
-                + 2.0 * p.p17 * s2 * s6 * t23 + 2.0 * p.p18 * s2 * t78
-                + 2.0 * p.p21 * c3 * c6 * t135 + 2.0 * p.p22 * c3 * s6 * t23
-                + 2.0 * p.p23 * c6 * t135 + 2.0 * p.p24 * s6 * t23
-                + 2.0 * p.p25 * c3 * t78 - 2.0 * p.p33 * c3 * s4 * t60
-                + p.p40
-                    * (t12 + t79
-                        + c3 * (c3 * (t96 + t136 + t7 * t137) + 8.0 * s3 * c4 * c5 * s5))
-                + 2.0 * p.p41 * c3 * s4 * t83)
-        + qd6
-            * (p.p5 * (s6 * (t113 + c4 * c5 * t115) + s4 * c6 * t115)
-                + 2.0 * p.p6 * (c6 * (c3 * s3 * s5 + c4 * c5 * t117) + s4 * s6 * t116)
-                + 2.0 * p.p11
-                    * (c5 * s5 * c6
-                        + c3
-                            * (c4 * (t69 + c6 * (s3 + c5 * (t36 + t138)))
-                                + c5 * (t17 - c3 * s5 * c6)))
-                + p.p12
-                    * (s6
-                        * (c6 * (-2.0 + t12 + c3 * (t98 + t130))
-                            + c3 * s4 * s6 * (t10 + t99)) + c3 * s4 * t9 * t124)
-                + p.p14
-                    * (c3
-                        * (c3
-                            * (c4
-                                * (c4 * (t13 * t140 + t9 * t97) + 8.0 * s4 * c5 * c6 * s6)
-                                + t13 * (t12 - 4.0) + t9 * (4.0 + t96))
-                            + s3 * s5
-                                * (c4 * c5 * (4.0 * t9 - 4.0 * t13) - 8.0 * s4 * c6 * s6))
-                        + t141 + t142)
-                + 2.0 * p.p15
-                    * (c5 * s5 * s6
-                        + c3
-                            * (c4 * (t68 + s6 * (t81 + s5 * t109))
-                                + c5 * (t61 - c3 * s5 * s6))) + 2.0 * p.p16 * s2 * t89
-                + 2.0 * p.p17 * s2 * t143 + 2.0 * p.p21 * c3 * t89
-                + 2.0 * p.p22 * c3 * t143 + 2.0 * p.p23 * t89 + 2.0 * p.p24 * t143);
-    // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m12 = qd2
-        * (-p.p46 * c2 + s2 * (-p.p45 + p.p18 * s4 * s5) - p.p16 * s2 * t65
-            - p.p17 * s2 * t52)
-        + qd4 * (-p.p18 * c2 * c4 * s5 - p.p16 * c2 * t35 - p.p17 * c2 * t71)
-        + qd5 * c2 * s4 * (t145 - p.p18 * c5)
-        + qd6 * (-p.p16 * c2 * t42 - p.p17 * c2 * t65);
-    // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m13 = qd3
-        * (p.p33 * (t37 + t59)
-            + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t28 + t151) - p.p34 * s4) - p.p50)
-            + c3 * (p.p43 * c4 + s4 * t152 - p.p44) + p.p5 * s3 * t43 + p.p6 * s3 * t42
-            + p.p11 * (s4 * s6 * (t29 + c5 * (2.0 * c3 * c5 + t146)) + c6 * t148)
-            + p.p12 * c6
-                * (c4 * (c3 * s5 * s6 + s3 * (t86 + s4 * c6 * t149))
-                    + c5 * (t33 - s3 * s6)) + p.p13 * s4 * c5 * t88
-            + p.p14 * c6
-                * (c4 * (s3 * (s4 * s6 * t97 + 4.0 * c4 * c5 * c6) + 2.0 * c3 * s5 * c6)
-                    + c5 * (-2.0 * s3 * c6 + t150))
-            + p.p15 * (s4 * c6 * (c3 + c5 * (t147 - 2.0 * c3 * c5)) + s6 * t148)
-            + p.p21 * c3 * t43 + p.p22 * c3 * t42 + 2.0 * p.p40 * s4 * c5 * t23
-            + p.p41 * (t39 + c4 * (t6 + t146)))
-        + qd4
-            * (c4
-                * (c3 * (p.p34 * c4 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
-                    + s3 * t152) + s4 * (s3 * (t55 + t157) - p.p34 * c3 * s4)
-                + p.p6 * c3 * t5 + p.p22 * s3 * t71 + p.p5 * c3 * t48
-                + p.p11 * (c4 * (t121 + t133) + s4 * c5 * (s3 * c6 + t150))
-                + p.p12 * c6
-                    * (c6 * (s3 * c4 * c5 * s5 + c3 * (t49 * t149 + t7 * t153))
-                        + s4 * s6 * (t82 + t100))
-                + p.p13 * c5 * (c3 * t49 * c5 + c4 * t109)
-                + p.p14 * c6
-                    * (s6 * (c3 * (t49 * t97 + t7 * t140) - 2.0 * s3 * c4 * c5 * s5)
-                        + s4 * c6 * (t99 + t105))
-                + p.p15
-                    * (c4 * (c6 * (s3 + t155) + 4.0 * c3 * s4 * s5 * s6)
-                        + s4 * c5 * (s3 * s6 + t156)) + p.p21 * s3 * t35
-                + 2.0 * p.p40 * c5 * t128 + p.p41 * s4 * (t59 - 4.0 * c3 * c4 * s5))
-        + qd5
-            * (s4
-                * (s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
-                    + c5 * (p.p25 * s3 - p.p7 * c3))
-                + p.p33 * (t19 + t31 + 2.0 * c3 * t7 * s5)
-                + p.p11
-                    * (c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t12 + t79)))
-                        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6))
-                + p.p12 * c6
-                    * (s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t158))
-                        + s3 * c5 * t43) + p.p13 * s4 * (s3 * t8 + s5 * t159)
-                + p.p14 * c6
-                    * (s5
-                        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
-                            + 2.0 * s3 * s4 * s5 * s6)
-                        + s3 * c5 * (2.0 * c4 * c6 + t160))
-                + p.p15
-                    * (c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t137 + t161))
-                        + c5 * (c3 * s6 + 4.0 * s3 * s4 * s5 * c6))
-                + 2.0 * p.p40 * s4 * t162 + p.p41 * (t30 + c4 * t159))
-        + qd6
-            * (p.p6 * c3 * t43 + p.p22 * s3 * t65 + p.p5 * c3 * t52
-                + p.p11 * (s4 * c6 * t120 + s6 * (t31 + c4 * (t27 + t118)))
-                + p.p12
+                    * (c6
+                        * (t52 + t53 + c5 * (qd4 * t77 + t78 + t79)
+                            + s5 * (t82 + t83 + 2.0 * p.p15 * qd4 * s5))
+                        + s6
+                            * (t50
+                                + c5
+                                    * (p.p11 * (2.0 * qd6 + 4.0 * qd4 * c5) - 2.0 * p.p22 * qd4)
+                                + s5 * (t84 - 2.0 * p.p12 * qd6 * s6) + 4.0 * p.p5 * qd3
+                                - 2.0 * p.p22 * qd6)
+                        + qd4 * (t8 + s5 * (t6 + t88) + 4.0 * p.p40 * c5 * c5)
+                        + qd5 * (-2.0 * p.p41 * s5 + t89))
+                    + c3
+                        * (qd4
+                            * (s4
+                                * (2.0 * p.p42 + t89 + c6 * (c5 * t58 + t90)
+                                    + s5 * (t91 + t92)) + c5 * t93 - 2.0 * p.p7 * s5)
+                            + qd3
+                                * (t7 + c6 * (t5 + s5 * t58 + t94) + t96 + 2.0 * p.p33 * s5
+                                    + 2.0 * p.p41 * c5) + qd6 * t93) + qd3 * t98)
+            + s5
+                * (c3
+                    * (qd5 * (t45 + t55 + s5 * t60 + c6 * (t29 + t38))
+                        + qd6 * (t96 + c6 * t95) + qd3 * t93)
+                    + s3
+                        * (qd3
+                            * (c5 * (4.0 * p.p11 * s6 - 4.0 * p.p15 * c6 + 4.0 * p.p40)
+                                - 4.0 * p.p22 * s6 + 4.0 * p.p21 * c6) + qd6 * (t100 + t101)
+                            - 2.0 * p.p7 * qd5) + t102 + t103 + t104)
+            + c5
+                * (qd5
+                    * (s6 * (2.0 * p.p24 + c3 * t95 + 2.0 * p.p17 * s2 + 2.0 * p.p6 * s3)
+                        + c6
+                            * (c3 * t36 - 2.0 * p.p16 * s2 - 2.0 * p.p5 * s3
+                                - 2.0 * p.p23) - 2.0 * p.p40 * c3 * c5)
+                    + c5
+                        * (c6
+                            * (s6 * (4.0 * p.p14 * qd3 * s3 - 2.0 * p.p12 * qd6 * c3)
+                                + c6 * (-2.0 * p.p12 * qd3 * s3 - 2.0 * p.p14 * qd6 * c3))
+                            + 2.0 * p.p14 * qd6 * c3 * t2 - 2.0 * p.p13 * qd3 * s3)
+                    + qd3 * (-4.0 * p.p25 * s3 + 2.0 * p.p7 * c3)
+                    + 2.0 * p.p18 * qd2 * c2)
+            + qd3
+                * (2.0 * p.p19 * s2 + p.p31 + s3 * (c6 * (t81 + t106) - 2.0 * p.p30)
+                    + 2.0 * p.p27 * c3)
+            + qd6 * c3 * (s6 * (t64 + t106) + 4.0 * p.p14 * t1) + 2.0 * p.p20 * qd2 * c2)
+        + s3
+            * (qd3
+                * (s3
                     * (c4
-                        * (s6 * (-s3 * s5 * s6 + c3 * (t86 + s4 * c6 * t140))
-                            + t9 * t126)
-                        + c5 * (c3 * t9 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6)))
-                + p.p14
-                    * (s4
-                        * (c3 * c4 * (t13 * t97 + t9 * t140)
-                            + s3 * c5 * s5 * (2.0 * t13 - 2.0 * t9))
-                        + c6 * s6 * (c4 * t107 - 4.0 * c3 * c5))
-                + p.p15 * (s4 * s6 * t120 + c6 * (t18 + c4 * (t59 + t154)))
-                + p.p21 * s3 * t42);
-    // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m14 = qd2 * (p.p18 * c2 * c4 * s5 + p.p16 * c2 * t35 - p.p17 * c2 * t5)
-        + qd3
-            * (s3 * (t164 + c4 * (t165 + t166)) + c3 * (p.p7 * c4 * s5 - p.p35)
-                + p.p5 * c3 * t35 - p.p6 * c3 * t5
-                + p.p11
-                    * (-s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t163 - 2.0 * c3 * c5 * s5))
-                + p.p12 * c6 * (s3 * s4 * s5 * s6 + c6 * (t29 + c5 * t23))
-                + p.p13 * c5 * t23
-                + 2.0 * p.p14 * c6 * (s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t135))
-                + p.p15
-                    * (-s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t25 + 2.0 * c3 * c5 * s5))
-                + p.p21 * s3 * t48 - p.p22 * s3 * t71 + 2.0 * p.p40 * c5 * t78)
-        + qd4
-            * (t66 + t67 + t144
-                + s4 * (s5 * (c3 * t169 + t170 + t171 + t172) + c3 * (t166 + t173))
-                + c3 * c4 * (t55 - p.p41 * c5 + t157) + t174 + t175 + p.p11 * c3 * t167
-                + p.p12 * c3 * s5 * c6 * t65 + 2.0 * p.p14 * c3 * s5 * c6 * t52
-                + p.p15 * c3 * t168 + t176 + t177 + t178)
-        + qd5
-            * (c4 * (t181 + t182) + c3 * s4 * t183
-                + p.p11 * (t68 + s6 * (t131 + s5 * (t122 + t125)))
-                + p.p12 * c6 * (t40 + c6 * t162) + p.p13 * t162
-                + 2.0 * p.p14 * c6 * (-c3 * s4 * c5 * c6 + s6 * (t32 + c3 * c4 * t84))
-                + p.p15 * (-c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t8 + s5 * t101))
-                + 2.0 * p.p40 * t127)
-        + qd6
-            * (t72 + t73 + t185 + t186 + t187 + t188 + t189 + t190
-                + p.p11 * (t40 + c6 * (t80 + c3 * c4 * t184))
-                + p.p12 * (-c3 * s4 * s5 * t9 + s6 * (t69 + c6 * (t155 + 2.0 * s3)))
-                + 2.0 * p.p14
-                    * (s6 * (t156 + s6 * (t46 + c5 * t38)) + t9 * (s3 + c5 * t60))
-                + p.p15 * (c3 * s4 * c5 * c6 + s6 * t162));
-    // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m15 = qd2 * c2 * s4 * (p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6))
-        + qd3
-            * (p.p41 * t23
+                        * (t8
+                            + c5
+                                * (c6 * t77 + s6 * (t107 + 4.0 * p.p11 * c5) + t108
+                                    + 4.0 * p.p40 * c5) + s5 * (t6 + 2.0 * p.p15 * s5 * c6)
+                            + t109)
+                        + s4
+                            * (c6 * (t15 + t107 + s5 * t112) + s6 * t36
+                                - 2.0 * p.p33 * s5 - 2.0 * p.p41 * c5 - 2.0 * p.p43)
+                        + s5 * t114 - 2.0 * p.p7 * c5 - 2.0 * p.p27)
+                    + s2 * (s5 * t115 - 2.0 * p.p18 * c5 - 2.0 * p.p20)
+                    + s5 * (t116 + t117) - 2.0 * p.p32 * c5 - p.p29)
+                + c4
+                    * (c5 * (t102 + t103 + t104)
+                        + s5 * (qd5 * t118 - 2.0 * p.p18 * qd2 * c2) + qd4 * t98)
                 + s4
+                    * (qd4 * (c5 * t118 + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2))
+                        + qd6 * t118 + qd2 * c2 * t97) + 2.0 * p.p19 * qd2 * c2)
+        + c5
+            * (c6
+                * (qd6 * (t90 + c5 * t120 + 2.0 * p.p6 * c4) + qd5 * (t67 + t76)
+                    + 2.0 * p.p5 * qd4 * s4)
+                + s6
+                    * (qd6 * (2.0 * p.p5 * c4 + t121 + t122) + t123
+                        + 2.0 * p.p11 * qd5 * c5)
+                + qd5 * (t108 - 2.0 * p.p7 * c4 + t124))
+        + s6
+            * (qd6 * (t27 + t70 - 2.0 * p.p6 * s4)
+                + c4 * (2.0 * p.p5 * qd4 - 2.0 * p.p6 * qd5 * s5) + t125)
+        + c6
+            * (p.p5 * (2.0 * qd6 * s4 + 2.0 * qd5 * c4 * s5) + 2.0 * p.p6 * qd4 * c4
+                + t126 + t127)
+        + qd2
+            * (s2 * (-2.0 * p.p1 * c2 - p.p3 + 2.0 * p.p49 * s2)
+                + c2 * (p.p28 - 2.0 * p.p49 * c2)) + s5 * (2.0 * p.p7 * qd4 * s4 + t128);
+    // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let m12 = c2 * (s4 * t130 + c4 * (qd4 * (t132 - p.p18 * s5) + t133) - p.p46 * qd2)
+        + qd2 * s2 * (s4 * t136 + c4 * t137 - p.p45);
+    // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let m13 = c4
+        * (c3
+            * (c5
+                * (c6
+                    * (s4
+                        * (s6 * (p.p12 * t139 + t140)
+                            + c6 * (p.p14 * (t138 + 8.0 * qd4) + t141) + t142 + t143)
+                        + c4 * (t32 + t33 + qd4 * (t38 + t146)) - p.p5 * qd4 + t147)
+                    + s6
+                        * (s4 * t148
+                            + c4
+                                * (2.0 * p.p11 * qd4 * s5 + t149 + 2.0 * p.p12 * qd6 * s6)
+                            + p.p6 * qd4 - p.p15 * qd3) + s4 * (t151 + 4.0 * p.p33 * qd4)
+                    + c4 * (qd4 * (2.0 * p.p40 * s5 + t152) + 2.0 * p.p41 * qd5)
+                    + p.p41 * qd3)
+                + s5
+                    * (c6
+                        * (c4 * (t78 + t79)
+                            + s4 * (4.0 * p.p11 * qd4 + 2.0 * p.p15 * qd5 * s5)
+                            + qd3 * t154)
+                        + s4
+                            * (t128 + s6 * (4.0 * p.p15 * qd4 - 2.0 * p.p11 * qd5 * s5)
+                                - 4.0 * p.p41 * qd4)
+                        + c4 * (2.0 * p.p11 * qd6 * s6 + 2.0 * p.p33 * qd5) + t157
+                        + t158)
+                + c6 * (p.p22 * qd3 + qd6 * (-p.p5 + s4 * t120) + qd4 * c4 * t145)
+                + s6 * (qd6 * (p.p6 - 2.0 * p.p14 * s4 * s6) + p.p21 * qd3)
+                + qd4 * (p.p34 * c4 + t74) + p.p43 * qd3)
+            + s3
+                * (c5
+                    * (t156
+                        + c6 * (qd3 * (s4 * t162 + c4 * t58) + qd4 * t164 + t165 + t166)
+                        + s6
+                            * (p.p11 * (qd6 - 2.0 * qd3 * s4 * s5 + 2.0 * qd4 * c5)
+                                + t167) + qd3 * (t13 + s4 * t168) + qd4 * t169)
+                    + s5
+                        * (s6 * (p.p15 * t170 + t172) + c6 * (p.p11 * t170 + t173)
+                            + p.p41 * (t174 - 2.0 * qd3 * c4) + t175)
+                    + qd3 * (p.p6 * c6 + p.p5 * s6 + s4 * (c6 * t160 - p.p34) + t176)
+                    + qd4 * (p.p48 + t19 + t21) + qd6 * (p.p21 * c6 + t177)))
+        + s4
+            * (c5
+                * (s3
+                    * (t181 + s6 * (t155 + qd6 * (t16 + t182 + t183) + t184 + t185)
+                        + t187 + t188)
+                    + c3
+                        * (c6 * (p.p6 * qd6 + qd3 * t164 + qd4 * s4 * t162)
+                            + s6
+                                * (p.p11 * (2.0 * qd3 * c5 - 2.0 * qd4 * s4 * s5) + t189
+                                    - p.p22 * qd3) + qd4 * s4 * t168 + qd3 * t169 - p.p7 * qd5))
+                + s3
                     * (s5
-                        * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
-                        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3) + p.p33 * t88
-                - p.p11 * c6 * t23 + p.p12 * c6 * t89
-                + p.p14 * c6
-                    * (c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6)
-                + p.p15 * s6 * t135)
-        + qd4
-            * (c4 * (p.p36 * c3 + t181 + t182) + c3 * s4 * (p.p33 * c5 + s5 * t192)
-                + p.p12 * c3 * c6 * t52 + p.p14 * c3 * c6 * t158)
-        + qd5
-            * (p.p41 * t83 + s4 * (c5 * t180 + s5 * (t170 + t171 + t172 - p.p25 * c3))
-                + p.p33 * t38 - p.p11 * c6 * t83 + p.p12 * c6 * s6 * t38
-                + p.p14 * t9 * t119 + p.p15 * s6 * t109)
-        + qd6
-            * (t193 - p.p11 * s6 * t60
-                + p.p12 * (s6 * (2.0 * c3 * s4 * c6 + t111) + t9 * t109)
-                + p.p14 * (2.0 * c3 * s4 * t9 + s6 * (c6 * t132 - 2.0 * c3 * s4 * s6))
-                + p.p15 * c6 * t60);
+                        * (c6 * (qd5 * t191 + qd4 * t192) + qd5 * (t99 + t193) + t194
+                            - p.p33 * qd4) + qd4 * (-p.p21 * s6 - p.p22 * c6 - p.p43)
+                        + t197)
+                + c3
+                    * (c6 * (p.p15 * qd3 + qd4 * (p.p6 + s4 * t160) + t198)
+                        + s6 * (p.p5 * qd4 + t147 - p.p6 * qd5 * s5)
+                        + qd3 * (p.p48 + p.p25 * s5) - p.p34 * qd4 * s4))
+        + c3
+            * (c6 * (s5 * t200 + t201) + s6 * (c5 * t202 - p.p11 * qd6 * s5)
+                + qd5 * (-p.p33 * s5 - p.p41 * c5) - p.p44 * qd3)
+        + qd3 * s3 * (t20 + c6 * (c5 * t192 - p.p11 * s5) + s5 * (p.p41 + t195) - p.p50);
+    // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let m14 = c5
+        * (c4
+            * (c3
+                * (t181 + t187 + t188
+                    + s6 * (t155 + t184 + t185 + qd6 * (t18 + t182 + t183)))
+                + s3 * (p.p7 * qd5 + qd3 * t204 + qd6 * (-p.p5 * s6 - p.p6 * c6))
+                + qd6 * (s2 * t205 - p.p23 * s6 - p.p24 * c6) + qd2 * c2 * t134
+                + qd5 * t206)
+            + s4
+                * (qd4 * (c3 * t204 + s6 * (p.p24 + t10 + t11) + c6 * t210)
+                    + c3 * (t211 + t212 + t213) + qd3 * s3 * t214)
+            + s3
+                * (c6 * (s5 * (qd5 * t28 - 2.0 * p.p11 * qd6) + c5 * (t84 + qd6 * t179))
+                    + s6 * (t215 + t216) + t217)
+            + qd3 * c3 * (t14 + c6 * t162 + s5 * t218))
+        + s5
+            * (c4
+                * (t105
+                    + qd5
+                        * (c6 * (t207 + t208 + t209 + c3 * t191) + s6 * t219
+                            - p.p13 * c3 * s5)
+                    + c3 * (t194 + qd4 * (c6 * t192 - p.p33) - p.p15 * qd6 * s5 * s6)
+                    + qd3 * s3 * (-p.p15 * s5 * c6 + t220))
+                + s4
+                    * (c3
+                        * (t153 + c6 * (t221 + t222 - p.p15 * qd4 * s5) + s6 * t224
+                            + t225) + s3 * (t157 + qd3 * t226) + qd4 * (t227 + t228))
+                + qd5 * s3 * s5 * t229)
+        + s4
+            * (s6 * t234 + c6 * (t236 + qd3 * (p.p22 * s3 - p.p6 * c3) + t237)
+                + p.p43 * qd3 * s3 - p.p48 * qd4 * c3)
+        + c4
+            * (qd4 * (s6 * t235 + c6 * t241 - p.p43 * c3) + qd3 * s3 * (t22 + t242)
+                - p.p11 * qd6 * c3 * c6)
+        + c6
+            * (s6 * (2.0 * p.p12 * qd6 * s3 + 2.0 * p.p14 * qd3 * c3)
+                + c6 * (2.0 * p.p14 * qd6 * s3 - p.p12 * qd3 * c3))
+        - 2.0 * p.p14 * qd6 * s3 * t2 - p.p35 * qd3 * c3;
+    // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let m15 = s5
+        * (s4
+            * (s6
+                * (p.p17 * qd2 * c2 + qd6 * t243 + c3 * (p.p6 * qd3 + t155)
+                    - p.p22 * qd3 * s3) + c6 * t234
+                + qd5 * (t227 + t228 - p.p7 * s3 - p.p25 * c3) - p.p41 * qd4 * c3)
+            + c4
+                * (c6 * (c3 * (t165 + t166 + t245) + qd4 * t210 + p.p11 * qd3 * s3)
+                    + s6 * (t247 + t248 + t249) - p.p41 * qd3 * s3 + p.p33 * qd5 * c3)
+            + s3 * (s6 * (t85 + t172) + c6 * (t34 + t173) + t250) + qd3 * c3 * t226)
+        + c5
+            * (c3
+                * (qd3 * t214 + c4 * (t153 + t175 + t251 + t252)
+                    + s4 * (t68 + t194 + c6 * t254 + p.p22 * qd5 * s6))
+                + s3
+                    * (p.p11 * qd6 * s6 + t156
+                        + c6 * (t166 + qd5 * (t48 + t119 - p.p5 * s4) + qd3 * c4 * t154)
+                        + s4 * (p.p6 * qd5 * s6 - p.p25 * qd3)
+                        + c4 * (t158 + p.p7 * qd4))
+                + s4 * (t105 + qd5 * (p.p24 * s6 + s2 * t131 - p.p23 * c6))
+                + qd4 * c4 * t206)
+        + s4
+            * (c6
+                * (s6 * (-2.0 * p.p14 * qd3 * s3 + 2.0 * p.p12 * qd6 * c3)
+                    + c6 * (p.p12 * qd3 * s3 + 2.0 * p.p14 * qd6 * c3))
+                - 2.0 * p.p14 * qd6 * c3 * t2 - p.p36 * qd3 * s3)
+        + qd4 * c3 * c4 * (p.p36 + c6 * t145);
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m16 = qd2 * (p.p16 * c2 * t42 - p.p17 * c2 * t43)
-        + qd3
-            * (-p.p37 * t23 + p.p5 * c3 * t42 - p.p6 * c3 * t43
-                + p.p11 * (t61 + s6 * t78) + p.p15 * t143 + p.p21 * s3 * t52
-                - p.p22 * s3 * t65)
-        + qd4
-            * (t72 + t73 + p.p37 * c3 * s4 * s5 + t185 + t186 + t187 + t188 + t189 + t190
-                + p.p11 * c3 * t42 + p.p15 * c3 * t43)
-        + qd5 * (-p.p37 * t83 + t193 + p.p11 * s6 * t60 + p.p15 * c6 * t38)
-        + qd6
-            * (t66 + t67 + t144 + t174 + t175 + t176 + t177 + t178
-                + p.p11 * (-c3 * s4 * s6 + c6 * t83) + p.p15 * t112);
+    let m16 = s4
+        * (s6
+            * (t247 + c5 * (t230 + t232 + t233 + c3 * (t231 + t255)) + qd5 * s5 * t243
+                - p.p15 * qd3 * s3 - p.p11 * qd6 * c3)
+            + c6
+                * (c5 * (t236 + t237 + t244 + c3 * (t155 + t185)) + qd5 * s5 * t219
+                    + t256 + t257 + t258) + p.p37 * qd4 * c3 * s5)
+        + c4
+            * (s6
+                * (t237 + t244 + c5 * (t256 + t257 + t258)
+                    + c3 * (t155 + t185 - p.p11 * qd5 * s5 + t259) + qd6 * t210)
+                + c6
+                    * (p.p16 * qd2 * c2 + c5 * (t248 + t249 + qd4 * t241)
+                        + c3 * (t51 + t86 + p.p15 * qd5 * s5 - p.p22 * qd6)
+                        + qd6 * (t238 + t239 + t240) - p.p21 * qd3 * s3)
+                + p.p37 * (qd3 * s3 * s5 - qd5 * c3 * c5))
+        + s5 * (s3 * (t197 + p.p37 * qd5) + qd3 * c3 * t23)
+        + c5 * (qd5 * s3 * t23 - p.p37 * qd3 * c3);
     // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m22 = 0.0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m23 = qd2
-        * (p.p19 * t57 + p.p20 * t44 + p.p16 * (c6 * t194 + s4 * s6 * t57)
-            + p.p17 * (s6 * t195 + s4 * c6 * t57) + p.p18 * t196)
-        + qd3 * (p.p19 * t45 + p.p20 * t62 + t197 + t198 + t199)
-        + qd4
-            * (p.p16 * (s2 * s3 * t43 + c2 * c3 * t43)
-                + p.p17 * (s2 * s3 * t42 + c2 * c3 * t42) + p.p18 * s4 * s5 * t44)
-        + qd5 * t203 + qd6 * t205;
+    let m23 = s2
+        * (s3 * t266
+            + c3
+                * (c4
+                    * (c5 * (p.p17 * s6 * t264 + p.p16 * c6 * t262) + p.p18 * s5 * t262)
+                    + s4 * t267 + s5 * t269 + qd5 * c5 * t131 + p.p19 * t264))
+        + c2
+            * (c3 * t266
+                + s3
+                    * (c4 * (c5 * t265 + p.p18 * s5 * t264)
+                        + s4 * (p.p16 * s6 * t262 + p.p17 * c6 * t262) + s5 * t271
+                        + qd5 * c5 * t134 + p.p19 * t262));
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m24 = qd2 * (-p.p38 * s4 * s5 * t44 + p.p17 * t44 * t52 - p.p16 * t43 * t44)
-        + qd3 * (-p.p38 * s4 * s5 * t62 + p.p17 * t52 * t62 - p.p16 * t43 * t62)
-        + qd4 * (-p.p38 * c4 * s5 * t45 + p.p17 * t5 * t45 - p.p16 * t35 * t45)
-        + qd5 * s4 * t45 * (t145 - p.p38 * c5)
-        + qd6 * (p.p17 * t43 * t45 - p.p16 * t42 * t45);
+    let m24 = s4
+        * (c5
+            * (s2 * (t272 + c3 * (t268 - p.p38 * qd5))
+                + c2 * (t273 + s3 * (t270 + p.p38 * qd5)))
+            + s5
+                * (s2 * (p.p38 * s3 * t264 + t274)
+                    + c2 * (qd5 * s3 * t131 + p.p38 * c3 * t264))
+            + qd4 * (s2 * c3 * t137 + c2 * s3 * t205))
+        + c4
+            * (s2 * (c3 * (t133 + qd4 * (t132 - p.p38 * s5)) + s3 * t267)
+                + c2 * (s3 * (t260 + qd4 * (t135 + p.p38 * s5)) + c3 * t267));
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m25 = qd2 * (p.p16 * c6 * t201 + p.p17 * s6 * t200 + p.p18 * t204) + qd3 * t203
-        + qd4
-            * (p.p16 * s4 * s5 * c6 * t45 + p.p17 * s4 * s5 * s6 * t57
-                + p.p18 * s4 * c5 * t57)
-        + qd5 * (t199 + p.p16 * c6 * t195 + p.p17 * s6 * t194) + qd6 * t206;
+    let m25 = s5
+        * (c4 * (s2 * (t272 + c3 * t269) + c2 * (t273 + s3 * t271))
+            + s2 * (c3 * (p.p18 * t262 + qd4 * s4 * t134) + qd5 * s3 * t134)
+            + c2 * (t274 + s3 * (p.p18 * t264 + qd4 * s4 * t131)))
+        + c5
+            * (s2
+                * (c3 * (p.p17 * s6 * t275 + p.p16 * c6 * t276 - p.p18 * qd4 * s4)
+                    + s3 * t277)
+                + c2
+                    * (s3 * (p.p18 * qd4 * s4 + p.p17 * s6 * t276 + p.p16 * c6 * t275)
+                        + c3 * t277));
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m26 = qd2
-        * (p.p16 * (s6 * t202 + s4 * c6 * t62) + p.p17 * (c6 * t202 + s4 * s6 * t44))
-        + qd3 * t205
-        + qd4
-            * (p.p16 * (s2 * c3 * t52 + c2 * s3 * t42)
-                + p.p17 * (s2 * c3 * t43 + c2 * s3 * t65)) + qd5 * t206
-        + qd6 * (t197 + t198);
+    let m26 = s2
+        * (c3
+            * (s6 * (p.p16 * t278 + p.p17 * c4 * t129)
+                + c6 * (p.p17 * t278 + p.p16 * c4 * t279)) + s3 * t281)
+        + c2
+            * (s3
+                * (s6 * (p.p16 * t282 + p.p17 * c4 * t279)
+                    + c6 * (p.p17 * t282 + p.p16 * c4 * t129)) + c3 * t281);
     // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m33 = qd4
-        * (2.0 * p.p5 * t43 + 2.0 * p.p6 * t42
-            + s4
-                * (s4 * (-2.0 * p.p33 * c5 + 2.0 * p.p41 * s5 - 2.0 * p.p42)
-                    + c4 * (c5 * (t208 - 4.0 * p.p40 * s5) - 2.0 * p.p34)
-                    + 2.0 * p.p7 * s5) + t7 * (t28 + t151 - 2.0 * p.p41 * s5)
-            + 2.0 * p.p11 * s5 * (t7 * c6 + s4 * (t50 + t161))
-            + p.p12 * c6 * (s4 * t207 + 2.0 * t7 * c5 * s6)
-            + 2.0 * p.p14 * c6
-                * (s4 * (c4 * s6 * t97 - 2.0 * s4 * c5 * c6) + 2.0 * t7 * c5 * c6)
-            + 2.0 * p.p15 * s5 * (s4 * (t0 + t34) + t7 * s6))
-        + qd5
-            * (-2.0 * p.p25 * s5
-                + c4
-                    * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
-                        + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4))
-                + c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
-                + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t209)
-                + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
-                + p.p13 * c5 * s5 * (-2.0 + 2.0 * t7)
-                + 2.0 * p.p14 * s5 * c6 * (c4 * (t161 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
-                + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t8 + t24 + t129))
-                + 2.0 * p.p40 * t209)
-        + qd6
-            * (2.0 * p.p5 * t5 + 2.0 * p.p6 * t35
-                + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
-                + 2.0 * p.p11 * s5 * (c4 * t35 - c5 * c6)
-                + p.p12 * (-2.0 * t8 * c6 * s6 + c4 * (s6 * t207 + 2.0 * s4 * c5 * t9))
-                + 2.0 * p.p14
-                    * (c4 * (c4 * (t13 * t153 + t9 * t149) - 4.0 * s4 * c5 * c6 * s6)
-                        + t8 * (t13 - t9)) + 2.0 * p.p15 * s5 * (c4 * t5 - c5 * s6));
+    let m33 = c4
+        * (c5
+            * (c6
+                * (c4
+                    * (t142 + t143 + s6 * (t140 + p.p12 * (t138 + 2.0 * qd4))
+                        + c6 * (t141 + p.p14 * t139))
+                    + s4 * (t82 + t83 + qd4 * (t180 + c5 * t66)) + 2.0 * p.p6 * qd6)
+                + s6
+                    * (qd6 * (t12 + c4 * (t121 + t122) - 2.0 * p.p12 * s4 * s6)
+                        + s4 * (t84 - 4.0 * p.p11 * qd4 * s5)
+                        + 2.0 * p.p11 * qd5 * c4 * c5)
+                + qd5 * (c4 * t150 - 2.0 * p.p41 * s4 - 2.0 * p.p7)
+                + qd4 * (t13 + s4 * (t88 + t186)))
+            + s5
+                * (qd5
+                    * (t113 + c6 * (t12 + t283 + 2.0 * p.p15 * c4 * s5) + c4 * s5 * t218
+                        - 2.0 * p.p33 * s4) + qd4 * c4 * (t91 + t92 + 2.0 * p.p11 * c6)
+                    + qd6 * s4 * (t109 + 2.0 * p.p15 * c6))
+            + qd4 * (t100 + t101 + t176 + s4 * (c6 * t66 - 2.0 * p.p34))
+            + qd6 * c4 * t284)
+        + c5
+            * (t217
+                + c6
+                    * (qd5 * t37 + qd4 * s4 * (t12 + t283)
+                        + qd6 * (c5 * t179 - 2.0 * p.p11 * s5))
+                + s6 * (t123 + t215 + t216 + 2.0 * p.p22 * qd5)
+                - 2.0 * p.p33 * qd4 * s4 * s4)
+        + s5
+            * (qd4 * s4 * (t0 + s4 * t62) + qd5 * (t55 + s5 * t229)
+                + qd6 * (t75 + 2.0 * p.p22 * c6))
+        + s4 * (qd6 * t114 - 2.0 * p.p42 * qd4 * s4);
     // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m34 = qd4
-        * (t74 + t75 + t164 + c4 * (t166 + t173 + s5 * t169)
-            + p.p11 * (t63 + c4 * s6 * t163) - p.p12 * s5 * c6 * t35
-            + 2.0 * p.p14 * s5 * c6 * t5 + p.p15 * (t41 + c4 * c6 * t184))
-        + qd5
-            * (s4 * (s5 * (t210 + t211 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t169)
-                + c4 * t183 + p.p11 * s5 * (t51 + 4.0 * s4 * c5 * s6) - p.p12 * c6 * t168
-                + 2.0 * p.p14 * c6 * (t47 + s4 * s6 * t25)
-                + p.p15 * s5 * (t64 - 4.0 * s4 * c5 * c6))
-        + qd6
-            * (t76 + t77 + p.p11 * (t70 + s4 * c6 * t163) - p.p12 * s5 * t212
-                + 2.0 * p.p14 * s5 * t213 + p.p15 * t167);
+    let m34 = s4
+        * (c5
+            * (p.p41 * qd4
+                + c6 * (t255 + qd6 * (p.p22 + t94 + s5 * t120) + qd5 * (t30 + t146))
+                + s6
+                    * (qd6 * (p.p21 + t76 - 2.0 * p.p14 * s5 * s6)
+                        + 4.0 * p.p11 * qd5 * s5 + t285) + qd5 * (t44 + t152 + t220))
+            + s5 * (t68 + c6 * (t253 + qd5 * (p.p21 + t163)) + qd5 * (t42 + t177))
+            + qd4 * (p.p43 + p.p21 * s6 + p.p22 * c6) + t286)
+        + c4
+            * (c5
+                * (t211 + t212 + t213
+                    + qd4 * (t41 + t193 + t203 + c6 * (t16 + t182 + t190)))
+                + s5 * (t153 + t225 + t251 + t252) + qd4 * (t22 + t242 + t287)
+                + qd6 * (t99 - p.p21 * c6));
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m35 = qd4
-        * (p.p33 * c4 * c5 + s5 * (c4 * t192 + s4 * (t210 + t211))
-            + s4 * (-p.p25 * c5 - p.p36) + p.p12 * c6 * t5 + 2.0 * p.p14 * c6 * t35)
-        + qd5
-            * (-p.p7 * c5
-                + s4 * (t55 + c6 * (p.p11 * c5 + s5 * t214) + c5 * (t56 + t191))
-                + c4 * (t165 + c5 * (p.p22 * s6 - p.p21 * c6)) + t215)
-        + qd6
-            * (s5 * (s4 * t87 + t216) + c5 * (t54 + t217) + p.p12 * t213
-                + 2.0 * p.p14 * t212);
+    let m35 = c6
+        * (t198 + s4 * (t201 + s5 * (t80 + t199 + t246) + qd4 * t160)
+            + c4 * (p.p11 * qd4 * s5 + c5 * t254 + qd6 * (t57 + t119 + p.p22 * s5))
+            + p.p6 * qd6 * c5)
+        + s6
+            * (s5 * (s4 * (t167 + t288) + c4 * (t54 + t155) - p.p6 * qd5)
+                + c5 * (t189 + s4 * t202 + p.p22 * qd5 * c4)
+                - 2.0 * p.p14 * qd6 * c4 * s6)
+        + s4 * (c5 * (t225 + t250) - p.p33 * qd5 * s5 - p.p36 * qd4)
+        + c4 * (s5 * (t188 - p.p25 * qd5) + p.p33 * qd4 * c5) - p.p7 * qd5 * c5;
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = qd4 * (p.p11 * t71 + p.p15 * t35 + t76 + t77 + p.p37 * c4 * s5)
-        + qd5 * (s5 * (t216 + s4 * t218) + c5 * (t54 + p.p37 * s4 + t217))
-        + qd6 * (t74 + t75 + p.p11 * t65 + p.p15 * t42 + t215);
+    let m36 = s6
+        * (s4 * (t54 + p.p11 * qd5 * s5 + t285 + c5 * (t166 + t246))
+            + c4 * (t73 + t288 + c5 * (t87 + t255) + p.p21 * qd5 * s5) + p.p5 * qd5 * c5
+            - p.p6 * qd6 * s5)
+        + c6
+            * (s4 * (t87 + t255 + c5 * (t73 + t288) - p.p15 * qd5 * s5)
+                + c4 * (t80 + t245 + c5 * (t155 + t259) + p.p22 * qd5 * s5)
+                + p.p5 * qd6 * s5 + p.p6 * qd5 * c5)
+        + p.p37 * (qd5 * s4 * c5 + qd4 * c4 * s5);
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = qd5
-        * (s5
-            * (t208 + c6 * (c5 * (t219 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
-                + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40))
-            + t8 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6))
-        + qd6
-            * (c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t139
-                + p.p14 * (t141 + t142));
+    let m44 = c5
+        * (t151 + c6 * (s5 * (t72 + qd5 * t66) + c5 * (t149 + qd6 * t120)) + s6 * t148)
+        + s6 * (t125 + qd6 * t71) + c6 * (t126 + t127) - 2.0 * p.p40 * qd5 * t3;
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = qd5 * (t85 + c6 * (c5 * t214 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6))
-        + qd6
-            * (s6 * (s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5)
-                + c6 * (p.p15 * c5 - p.p12 * s5 * c6));
+    let m45 = c6 * (s5 * (t221 + t222) + c5 * t200) + s6 * (s5 * t224 - p.p11 * qd6 * c5)
+        + qd5 * (t20 + p.p41 * s5);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = qd5 * (-p.p37 * s5 + c5 * t218) + qd6 * s5 * (t53 + t56);
+    let m46 = s5 * (t286 - p.p37 * qd5) + qd5 * c5 * (t22 + t287);
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * (2.0 * p.p14 * t9 + s6 * (t219 - 2.0 * p.p14 * s6));
+    let m55 = qd6 * t284;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t87;
+    let m56 = qd6 * t23;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = 0.0;
     MassMatrixUpper {

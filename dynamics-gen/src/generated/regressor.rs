@@ -32,694 +32,772 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * c4 * c5 * c6;
-    let t1 = -2.0 * c4 * c5 * c6;
-    let t2 = s4 * s6;
-    let t3 = c4 * c5 * c6;
-    let t4 = 2.0 * s4 * s6 + t1;
-    let t5 = c3 * c3;
-    let t6 = 2.0 * t5;
-    let t7 = c4 * c5 * s6;
-    let t8 = s4 * c6;
-    let t9 = t7 + t8;
-    let t10 = c3 * c5;
-    let t11 = c4 * c4;
-    let t12 = c5 * c5;
-    let t13 = c6 * c6;
-    let t14 = 2.0 * c3 * c4 * c5;
-    let t15 = -t12;
-    let t16 = 2.0 * t12;
-    let t17 = s6 * s6;
-    let t18 = 2.0 * t11;
-    let t19 = s5 * s5;
-    let t20 = s3 * s4 * c6;
-    let t21 = c3 * s5;
-    let t22 = s3 * c4 * c5;
-    let t23 = s3 * s3;
-    let t24 = s3 * c4 * s5;
-    let t25 = -s3 * c4 * s5;
-    let t26 = t10 + t25;
-    let t27 = t12 - t19;
-    let t28 = 4.0 * t12;
-    let t29 = s3 * c5;
-    let t30 = -c3;
-    let t31 = -c3 * c5;
-    let t32 = c3 * s4 * c5 * c6;
-    let t33 = c3 * s4 * c5 * s6;
-    let t34 = 2.0 * s3 * t12;
-    let t35 = -s3 * s4 * s6;
-    let t36 = 2.0 * c3 * c5;
-    let t37 = -s3 * s4 * c5 * s6;
-    let t38 = -c3 * s5;
-    let t39 = 2.0 * s3 * c5 * s5;
-    let t40 = -s4 * s6;
-    let t41 = t3 + t40;
-    let t42 = 2.0 * c3 * s4 * c6;
-    let t43 = t29 + c3 * c4 * s5;
-    let t44 = s3 * s5;
-    let t45 = s3 * s5 * s6;
-    let t46 = -s3 * s5 * s6;
-    let t47 = -c3 * s4 * c5 * s6;
-    let t48 = -s4 * c5 * s6;
-    let t49 = c4 * c6 + t48;
-    let t50 = s4 * c5 * c6 + c4 * s6;
-    let t51 = c2 * c3 + s2 * s3;
-    let t52 = s2 * c3 - c2 * s3;
-    let t53 = -s3;
-    let t54 = t2 - c4 * c5 * c6;
-    let t55 = s4 * s4;
-    let t56 = t11 - t55;
-    let t57 = -s4 * c6;
-    let t58 = -c4 * c6;
-    let t59 = s4 * c5 * s6 + t58;
-    let t60 = c2 * s3 - s2 * c3;
-    let t61 = -2.0 * c3 * s3 * c5;
-    let t62 = -s3 * c5;
-    let t63 = -c3 * c4 * s5 + t62;
-    let t64 = -s3 * s4 * c5 * c6;
-    let t65 = -s3 * s4 * c6;
-    let t66 = -s2 * s3 - c2 * c3;
-    let t67 = -s4 * c5 * c6;
-    let t68 = -c4 * s6;
-    let t69 = t67 + t68;
-    let t70 = -c4 * c5 * s6;
-    let t71 = t57 + t70;
-    let t72 = -s3 * c4 * c5;
-    let t73 = t38 + t72;
-    let t74 = -2.0 * t19;
-    let t75 = t16 + t74;
-    let t76 = -c3 * s4 * s5 * s6;
-    let t77 = -2.0 * s3 * c5 * s5;
-    let t78 = -s3 * s5;
-    let t79 = c3 * c4 * c5 + t78;
-    let t80 = -s4 * s5 * s6 * t52;
-    let t81 = t15 + t19;
-    let t82 = 2.0 * c4 * c5 * s6;
-    let t83 = 2.0 * t17 - 2.0 * t13;
-    let t84 = t24 + t31;
-    let t85 = s3 * t41;
-    let t86 = s3 * t9;
-    let t87 = t44 - c3 * c4 * c5;
-    let t88 = c3 * t9;
-    let t89 = c3 * t41;
-    let t90 = qd2 * qd2;
-    let t91 = qd3 * qd3;
-    let t92 = qd4 * qd4;
-    let t93 = qd5 * qd5;
-    let t94 = qd6 * qd6;
-    let t95 = qd1 * qd1;
-    let t96 = qdd1 * c2;
-    let t97 = -2.0 * s4 * c5 * s6;
-    let t98 = -2.0 * s4 * s6;
-    let t99 = 2.0 * c5 * s5 * s6;
-    let t100 = 2.0 * c5 * s5 * c6;
-    let t101 = 2.0 * s3 * s4 * s6;
-    let t102 = qdd6 * t49;
-    let t103 = t94 * t69;
-    let t104 = -2.0 * s3 * s4 * s6;
-    let t105 = 2.0 * c3 * s5 * c6;
-    let t106 = -2.0 * t23;
-    let t107 = t6 + t106;
-    let t108 = qdd1 * c3;
-    let t109 = qdd1 * s3;
-    let t110 = -2.0 * s3 * c4 * s5;
-    let t111 = t36 + t110;
-    let t112 = -2.0 * c3 * c4 * s5;
-    let t113 = -2.0 * s3 * c5 + t112;
-    let t114 = -2.0 * c3 * s5;
-    let t115 = -2.0 * s3 * c4 * c5 + t114;
-    let t116 = t21 + t22;
-    let t117 = -2.0 * s3 * t12;
-    let t118 = 2.0 * s2 * s2 - 2.0 * c2 * c2;
-    let t119 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
-    let t120 = 2.0 * s4 * c6 + t82;
-    let t121 = t97 + 2.0 * c4 * c6;
-    let t122 = t0 + t98;
-    let t123 = qdd3 * c5;
-    let t124 = qd1 * qd4 * c3;
-    let t125 = qdd5 * c4;
-    let t126 = 2.0 * t19;
-    let t127 = -2.0 * t12;
-    let t128 = t18 - 2.0 * t55;
-    let t129 = -qdd1 * s3;
-    let t130 = -s3 * t9;
-    let t131 = qdd5 * c5;
-    let t132 = -qdd3 * c4;
-    let t133 = qdd3 * s4;
-    let t134 = -qdd3 * s5;
-    let t135 = -t92 * c5 * s5;
-    let t136 = 2.0 * t13 - 2.0 * t17;
-    let t137 = -qdd4 * s5;
-    let t138 = -qdd4 * c5;
-    let t139 = c6 * t43;
-    let t140 = s6 * t43;
-    let t141 = -2.0 + t6;
-    let t142 = -2.0 * c3 * s3 * s5 + c4 * c5 * t141;
-    let t143 = -2.0 * t5;
-    let t144 = 2.0 + t143;
-    let t145 = t143 + 2.0 * t23;
-    let t146 = s5 * t145;
-    let t147 = -4.0 * c3 * s3 * c4 * c5;
-    let t148 = t146 + t147;
-    let t149 = 4.0 * c3 * s3 * s4 * s6 + c6 * t148;
-    let t150 = s4 * c5 * c6 * t144 + c4 * s6 * t144;
-    let t151 = t61 + c4 * s5 * t144;
-    let t152 = c4 * c5 * t144 + 2.0 * c3 * s3 * s5;
-    let t153 = s6 * t152 + s4 * c6 * t144;
-    let t154 = c3 * t69;
-    let t155 = s3 * t50;
-    let t156 = c3 * t54;
-    let t157 = c3 * t59;
-    let t158 = s3 * t69;
-    let t159 = s3 * t49;
-    let t160 = c3 * t49;
-    let t161 = s3 * t71;
-    let t162 = s4 * (c6 * (-qdd5 * s5 - t93 * c5) + 2.0 * qd5 * qd6 * s5 * s6);
-    let t163 = -2.0 * qd4 * qd5 * c4 * s5 * c6 + t162;
-    let t164 = s5 * t107 + 4.0 * c3 * s3 * c4 * c5;
-    let t165 = 4.0 * c3 * s3 * s4 * c6 + s6 * t164;
-    let t166 = s4 * c5 * s6 * t141 + c4 * c6 * t144;
-    let t167 = 2.0 * c3 * s3 * c5 + c4 * s5 * t141;
-    let t168 = c6 * t152 + s4 * s6 * t141;
-    let t169 = c3 * t50;
-    let t170 = c3 * t71;
-    let t171 = s3 * t59;
-    let t172 = s3 * t54;
-    let t173 = qdd5 * s5 + t93 * c5;
-    let t174 = s4 * (s6 * t173 + 2.0 * qd5 * qd6 * s5 * c6);
-    let t175 = 2.0 * qd4 * qd5 * c4 * s5 * s6 + t174;
-    let t176 = -4.0 * c3 * s3 * c4 * s5 + c5 * t107;
-    let t177 = -t93;
-    let t178 = qdd4 * s5 + 2.0 * qd4 * qd5 * c5;
-    let t179 = c4 * t178;
-    let t180 = 2.0 * s3;
-    let t181 = c5 * (t112 - 4.0 * s3 * c5) + t180;
-    let t182 = -2.0 * c3 * s4 * s5 * c6;
-    let t183 = c5 * (-2.0 * s3 * s4 * c6 - 2.0 * c3 * s5 * s6);
-    let t184 = c5 * (-4.0 * t5 + 4.0 * t23) + 4.0 * c3 * s3 * c4 * s5;
-    let t185 = c4 * (s6 * (t6 + t106 + c5 * t184) + 4.0 * c3 * s3 * s4 * s5 * c6)
-        + c5 * (s4 * c6 * t145 + 4.0 * c3 * s3 * s5 * s6);
-    let t186 = 4.0 * s3 * c5 + 4.0 * c3 * c4 * s5;
-    let t187 = -2.0 * s3;
-    let t188 = 2.0 * c3 * s4 * s5 * c6;
-    let t189 = s4 * (s6 * (c5 * t186 + t187) + t188) + c4 * c6 * t113;
-    let t190 = t126 + t127;
-    let t191 = t11 * t190;
-    let t192 = t16 + t74 + c3 * (c3 * (t126 + t127 + t191) + 8.0 * s3 * c4 * c5 * s5);
-    let t193 = 2.0 * s3 * s5;
-    let t194 = -2.0 * c3 * c4 * c5;
-    let t195 = t193 + t194;
-    let t196 = s6 * t192 + c3 * s4 * c6 * t195;
-    let t197 = 2.0 * c3 * s4 * s5 * s6;
-    let t198 = c5 * (-2.0 * c3 * s5 * c6 + t101);
-    let t199 = t100 + c3 * (c4 * (c6 * t181 + t197) + t198);
-    let t200 = 2.0 * c3 * c4 * s5;
-    let t201 = 2.0 * s3 * c5 + t200;
-    let t202 = c5 * t201;
-    let t203 = t53 + t202;
-    let t204 = s4 * s6 * t203;
-    let t205 = t21 + c4 * (t62 + t112);
-    let t206 = c6 * t205;
-    let t207 = t204 + t206;
-    let t208 = 2.0 * s3 * c4 * s5;
-    let t209 = t78 + c4 * (t31 + t208);
-    let t210 = 4.0 * c3 * s4 * s5 * c6;
-    let t211 = s6 * t203 + t210;
-    let t212 = c4 * t211;
-    let t213 = -2.0 * c3 * s4 * s5 * s6;
-    let t214 = s3 * c6 + t213;
-    let t215 = s4 * c5 * t214;
-    let t216 = t1 + s4 * s6 * t75;
-    let t217 = s3 * s5 * c6 + c3 * t216;
-    let t218 = c4 * t217;
-    let t219 = c3 * c6 - 4.0 * s3 * s4 * s5 * s6;
-    let t220 = c5 * t219;
-    let t221 = s4 * c6 * t203;
-    let t222 = t29 + t200;
-    let t223 = c4 * t222;
-    let t224 = t38 + t223;
-    let t225 = s6 * t224;
-    let t226 = -1.0 + t16;
-    let t227 = t77 + c3 * c4 * t226;
-    let t228 = t32 + s6 * t227;
-    let t229 = 1.0 + t127;
-    let t230 = -2.0 * c3 * c5 * s5 + s3 * c4 * t229;
-    let t231 = s6 * t230;
-    let t232 = s4 * s6 * t229;
-    let t233 = t3 + t232;
-    let t234 = -4.0 * c3 * c4 * c5;
-    let t235 = t117 + s5 * (t193 + t234);
-    let t236 = c6 * t227;
-    let t237 = c6 * t63;
-    let t238 = c6 * t84;
-    let t239 = s6 * t79;
-    let t240 = c3 * s4 * c6 + t239;
-    let t241 = s6 * t73;
-    let t242 = s6 * t63;
-    let t243 = 1.0 + t12;
-    let t244 = -2.0 * s3 * c4 * c5 * s5;
-    let t245 = c3 * s4 * s6 * t195;
-    let t246 = -2.0 + t127;
-    let t247 = c3 * (4.0 + t127 + t11 * t246);
-    let t248 = -2.0 * s3 * s5;
-    let t249 = 4.0 * c3 * c4 * c5;
-    let t250 = t248 + t249;
-    let t251 = s3 * (c6 * (t247 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t250)
-        + t5 * s5 * t4;
-    let t252 = s4 * (c6 * (t39 + c3 * c4 * t246) + 2.0 * c3 * s4 * c5 * s6)
-        + c4 * s6 * t195;
-    let t253 = t117 + s5 * t195;
-    let t254 = t100 + c3 * (t198 + c4 * (t197 + c6 * t253));
-    let t255 = -2.0 + t16;
-    let t256 = -2.0 + t16 + c3 * (t247 + 4.0 * s3 * c4 * c5 * s5);
-    let t257 = t14 + t248;
-    let t258 = s6 * (c6 * t256 + c3 * s4 * s6 * t257) + c3 * s4 * t13 * t195;
-    let t259 = -1.0 + t15;
-    let t260 = -2.0 * c4 * c5 * s6;
-    let t261 = c3 * s6;
-    let t262 = c4 * (t45 + c3 * (s4 * c6 * t259 + t260))
-        + c5 * (s3 * s4 * s5 * c6 + t261);
-    let t263 = t78 + t249;
-    let t264 = c6 * (s3 * c4 * c5 * s5 + c3 * (t55 * t243 + t11 * t259))
-        + s4 * s6 * t263;
-    let t265 = c6 * t264;
-    let t266 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t119)) + s3 * c5 * t50;
-    let t267 = c6 * t266;
-    let t268 = 2.0 + t16;
-    let t269 = t44 + t194;
-    let t270 = c4 * (s6 * (t46 + c3 * (t82 + s4 * c6 * t268)) + t13 * t269)
-        + c5 * (c3 * t13 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
-    let t271 = t76 + c6 * (t53 + c5 * t43);
-    let t272 = c5 * t26;
-    let t273 = s3 * s4 * s5 * s6 + c6 * (t30 + t272);
-    let t274 = c6 * t273;
-    let t275 = t77 + c3 * c4 * t27;
-    let t276 = t47 + c6 * t275;
-    let t277 = c6 * t276;
-    let t278 = c5 * t113;
-    let t279 = t180 + t278;
-    let t280 = -c3 * s4 * s5 * t13 + s6 * (c3 * s4 * s5 * s6 + c6 * t279);
-    let t281 = -c3 * s4 * c6 + s6 * t87;
-    let t282 = t20 + s6 * t116;
-    let t283 = c6 * t282;
-    let t284 = c3 * c6 * t59;
-    let t285 = s6 * (t42 + t239) + t13 * t87;
-    let t286 = qd6 * t270;
-    let t287 = qd6 * t280;
-    let t288 = qd6 * t285;
-    let t289 = t61 + c4 * (-2.0 * c3 * s3 * c4 * c5 + t146);
-    let t290 = -2.0 * t11;
-    let t291 = 2.0 + t5 * (-2.0 + t290);
-    let t292 = -2.0 * c3 * s3 * c4 * t12 + s5 * (2.0 * c3 * s3 * c4 * s5 + c5 * t291);
-    let t293 = c4 * t87 + c3 * t55 * c5;
-    let t294 = c5 * t293;
-    let t295 = t14 + t78;
-    let t296 = s3 * t12 + s5 * t295;
-    let t297 = qd5 * s4 * t296;
-    let t298 = qd5 * t275;
-    let t299 = t234 + 4.0 * s3 * s5;
-    let t300 = 4.0 + t28;
-    let t301 = 8.0 * c3 * c4 * c5;
-    let t302 = -4.0 * s3 * s5;
-    let t303 = t301 + t302;
-    let t304 = s3
-        * (s6 * (c3 * (t28 - 8.0 + t11 * t300) - 4.0 * s3 * c4 * c5 * s5)
-            + s4 * c6 * t303) + t5 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6);
-    let t305 = -4.0 * s3 * c5 * s5;
-    let t306 = s4 * (s6 * (c3 * c4 * t300 + t305) + 4.0 * c3 * s4 * c5 * c6)
-        + c4 * c6 * t299;
-    let t307 = t249 + t302;
-    let t308 = c3
-        * (c4 * (t210 + s6 * (s5 * t307 + 4.0 * s3 * t12))
-            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6)) - 4.0 * c5 * s5 * s6;
-    let t309 = t17 * (2.0 + t127);
-    let t310 = t13 * t255;
-    let t311 = t309 + t310;
-    let t312 = c3
-        * (c3
-            * (c4 * (c4 * (t17 * t268 + t13 * t246) + 8.0 * s4 * c5 * c6 * s6)
-                + t17 * (t16 - 4.0) + t13 * (4.0 + t127))
-            + s3 * s5 * (c4 * c5 * (4.0 * t13 - 4.0 * t17) - 8.0 * s4 * c6 * s6)) + t309
-        + t310;
-    let t313 = c4 * (2.0 * s3 * s5 * c6 + c3 * (s4 * s6 * t268 - 4.0 * c4 * c5 * c6))
-        + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6);
-    let t314 = 4.0 * c4 * c5 * c6;
-    let t315 = s6 * (t244 + c3 * (t55 * t246 + t11 * t268)) + s4 * c6 * (t248 + t301);
-    let t316 = c6 * t315;
-    let t317 = s5
-        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
-            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * t121;
-    let t318 = c6 * t317;
-    let t319 = t17 * t246 + t13 * t268;
-    let t320 = s4 * (c3 * c4 * t319 + s3 * c5 * s5 * t83)
-        + c6 * s6 * (c4 * t303 - 4.0 * c3 * c5);
-    let t321 = t182 + s6 * t279;
-    let t322 = -2.0 * c3 * c5;
-    let t323 = t208 + t322;
-    let t324 = c5 * t323;
-    let t325 = s6 * (2.0 * c3 + t324) + 2.0 * s3 * s4 * s5 * c6;
-    let t326 = c6 * t325;
-    let t327 = 2.0 * s4 * c5 * s6;
-    let t328 = -2.0 * c4 * c6 + t327;
-    let t329 = s6 * (c3 * c4 * t190 + 4.0 * s3 * c5 * s5) - 2.0 * c3 * s4 * c5 * c6;
-    let t330 = c6 * t329;
-    let t331 = s6 * (t210 + s6 * (t187 + t202)) + t13 * t279;
-    let t332 = 2.0 * c3 * s4 * s6 + c6 * t195;
-    let t333 = 2.0 * c3 * s5;
-    let t334 = 2.0 * s3 * c4 * c5;
-    let t335 = t333 + t334;
-    let t336 = t104 + c6 * t335;
-    let t337 = c6 * t336;
-    let t338 = c3 * c6 * t119;
-    let t339 = 2.0 * c3 * s4 * t13 + s6 * (c6 * t307 - 2.0 * c3 * s4 * s6);
-    let t340 = qd6 * t320;
-    let t341 = qd6 * t331;
-    let t342 = qd6 * t339;
-    let t343 = c4 * (c6 * (s5 * t148 + t12 * t107) + 4.0 * c3 * s3 * s4 * s5 * s6)
-        + c5 * (s4 * s6 * t145 - 4.0 * c3 * s3 * s5 * c6);
-    let t344 = s4 * (t197 + c6 * t235) + c4 * s6 * t113;
-    let t345 = t11 * t75;
-    let t346 = t245
-        + c6 * (t126 + t127 + c3 * (c3 * (t16 + t74 + t345) - 8.0 * s3 * c4 * c5 * s5));
-    let t347 = t99 + c3 * (t183 + c4 * (t182 + s6 * t253));
-    let t348 = s3 + t278;
-    let t349 = s4 * c6 * t348 + s6 * t205;
-    let t350 = c6 * t348 + 4.0 * c3 * s4 * s5 * s6;
-    let t351 = c4 * t350;
-    let t352 = t188 + s3 * s6;
-    let t353 = s4 * c5 * t352;
-    let t354 = t45 + c3 * (t260 + s4 * c6 * t190);
-    let t355 = c4 * t354;
-    let t356 = t261 + 4.0 * s3 * s4 * s5 * c6;
-    let t357 = c5 * t356;
-    let t358 = t33 + c6 * (t39 + c3 * c4 * t81);
-    let t359 = s3 * c4 * t27 + 2.0 * c3 * c5 * s5;
-    let t360 = c6 * t359;
-    let t361 = t34 + s5 * t250;
-    let t362 = s6 * t275;
-    let t363 = s6 * t84;
-    let t364 = c3 * s4 * s6 + c6 * t87;
-    let t365 = c6 * t116;
-    let t366 = t101 + c6 * t115;
-    let t367 = 2.0 * s3 * s4 * c6 + s6 * t335;
-    let t368 = c2 * t69;
-    let t369 = c2 * t54;
-    let t370 = c2 * t59;
-    let t371 = c2 * t41;
-    let t372 = c2 * t49;
-    let t373 = t42 + s6 * t257;
-    let t374 = c2 * t9;
-    let t375 = c2 * t50;
-    let t376 = c2 * t71;
-    let t377 = 2.0 * qd1 * s3;
-    let t378 = -qd4;
-    let t379 = t377 + t378;
-    let t380 = qd4 * t379;
-    let t381 = 2.0 * qdd1 * s3;
-    let t382 = 2.0 * qd1 * qd3 * c3;
-    let t383 = -2.0 * qd1 * qd3 * s3;
-    let t384 = 4.0 * c3 * s3 * s5;
-    let t385 = c6 * (c4 * c5 * t145 + t384) + s4 * s6 * t107;
-    let t386 = s6 * (c4 * c5 * t107 - 4.0 * c3 * s3 * s5) + s4 * c6 * t107;
-    let t387 = -4.0 * c3 * s3 * c5 + c4 * s5 * t145;
-    let t388 = t108 + t383;
-    let t389 = t177 + t380;
-    let t390 = c4 * t195 + 2.0 * c3 * t55 * c5;
-    let t391 = t10 + c4 * t269;
-    let t392 = -qdd4 * s4 - t92 * c4;
-    let t393 = -qdd1 * c3;
-    let t394 = t393 + 2.0 * qd1 * qd3 * s3;
-    let t395 = qd3 * t84;
-    let t396 = qd5 * t87;
-    let t397 = t384 + c4 * t184;
-    let t398 = c4 * t201 - 2.0 * c3 * t55 * s5;
-    let t399 = c5 * t398;
-    let t400 = t305 + c3 * c4 * t75;
-    let t401 = c5 * t115;
-    let t402 = qd5 * s4 * t400;
-    let t403 = qd5 * t235;
-    let t404 = t62 - 4.0 * c3 * c4 * s5;
-    let t405 = c4 * t295;
-    let t406 = t290 + 2.0 * t55;
-    let t407 = 4.0 * qd4;
-    let t408 = -2.0 * qdd3 * c4;
-    let t409 = t91 + t380;
-    let t410 = -qdd4;
-    let t411 = s2 * t73 + c2 * t87;
-    let t412 = c6 * t411 + s4 * s6 * t51;
-    let t413 = s2 * t87 + c2 * t116;
-    let t414 = s4 * s6 * t52 + c6 * t413;
-    let t415 = s2 * s3 * t50;
-    let t416 = c2 * c3 * t50;
-    let t417 = t66 * t69;
-    let t418 = t52 * t59;
-    let t419 = s2 * t63 + c2 * t84;
-    let t420 = s6 * t413 + s4 * c6 * t60;
-    let t421 = s2 * c3 * t59;
-    let t422 = c2 * s3 * t49;
-    let t423 = s2 * t84 + c2 * t43;
-    let t424 = s2 * t116 + c2 * t79;
-    let t425 = s6 * t424 + s4 * c6 * t51;
-    let t426 = s2 * t43 + c2 * t26;
-    let t427 = s2 * t79 + c2 * t73;
-    let t428 = s4 * c6 * t52 + s6 * t427;
-    let t429 = s2 * s3 * t49;
-    let t430 = c2 * c3 * t49;
-    let t431 = t59 * t66;
-    let t432 = t50 * t52;
-    let t433 = s2 * c3 * t50;
-    let t434 = c2 * s3 * t69;
-    let t435 = s2 * t26 + c2 * t63;
-    let t436 = qd4 * s4 * c5 * t60;
-    let t437 = qd4 * s4 * s5 * t51;
-    let t438 = -c3 * t49;
-    let t439 = 2.0 * qd3 * c4;
-    let t440 = qdd6 * s5 + 2.0 * qd5 * qd6 * c5;
-    let t441 = qdd1 * c3 * t69;
-    let t442 = -2.0 * qd3 * c4;
-    let t443 = -qd5;
-    let t444 = qd5 * (t442 + t443);
-    let t445 = -2.0 * qdd3;
-    let t446 = -qdd5;
-    let t447 = qd5 * c5 * (t442 + t443 - 2.0 * qd1 * c3 * s4);
-    let t448 = c4 * t120 - 2.0 * c5 * s6;
-    let t449 = -4.0 * c4 * c5 * s6;
-    let t450 = s4 * (-2.0 * s4 * c6 + t449) + 2.0 * t11 * c6;
-    let t451 = t126 + t127 + t345;
-    let t452 = 2.0 * c4 * s4 * c5 * c6 + s6 * t451;
-    let t453 = -2.0 * c5 * c6 + c4 * t122;
-    let t454 = t58 + 4.0 * s4 * c5 * s6;
-    let t455 = s4 * c6 * t229;
-    let t456 = t97 + c4 * c6 * t268;
-    let t457 = s4 * t456 + 2.0 * t11 * c5 * s6;
-    let t458 = -2.0 * t12 * c6 * s6 + c4 * (2.0 * s4 * c5 * t13 + s6 * t456);
-    let t459 = t70 + s4 * c6 * t81;
-    let t460 = c6 * t459;
-    let t461 = t17 - t13;
-    let t462 = c4 * t461 + 2.0 * s4 * c5 * c6 * s6;
-    let t463 = c6 * t9;
-    let t464 = 2.0 * c4 * c6 * s6 + s4 * c5 * (t13 - t17);
-    let t465 = qd6 * s5 * t462;
-    let t466 = qd6 * t464;
-    let t467 = -2.0 + t18;
-    let t468 = -4.0 * s4 * c5 * c6;
-    let t469 = s4 * (c4 * s6 * (-4.0 - 4.0 * t12) + t468) + 4.0 * t11 * c5 * c6;
-    let t470 = c4 * (t449 - 4.0 * s4 * c6) + 4.0 * c5 * s6;
-    let t471 = c4 * (c4 * t319 - 8.0 * s4 * c5 * c6 * s6) + t12 * t83;
-    let t472 = c6 * t216;
-    let t473 = 4.0 * c4 * c6 * s6 + s4 * c5 * t136;
-    let t474 = c6 * t122;
-    let t475 = -4.0 * s4 * c5 * c6 * s6 + c4 * t136;
-    let t476 = qd6 * s5 * t473;
-    let t477 = qd6 * t475;
-    let t478 = s4 * (t98 + t314) + 2.0 * t11 * s6;
-    let t479 = 2.0 * c4 * s4 * c5 * s6 + c6 * (t16 + t74 + t191);
-    let t480 = t7 + s4 * c6 * t226;
-    let t481 = t68 + t468;
-    let t482 = -2.0 * qd1 * s3;
-    let t483 = 2.0 * qd3;
-    let t484 = t483 + 2.0 * qd5 * c4;
-    let t485 = 2.0 * qdd3;
-    let t486 = t125 + qd5 * s4 * (t377 - 2.0 * qd4) + t485;
-    let t487 = qdd1 * s3 * t49;
-    let t488 = t109 + t410;
-    let t489 = s4 * t488;
-    let t490 = -qd1 * s3;
-    let t491 = t444 + qd4 * (qd4 + t490);
-    let t492 = -t95 * c3 * s3;
-    let t493 = 4.0 * qd5;
-    let t494 = t109 + t382;
-    let t495 = t443 - qd1 * c3 * s4 - qd3 * c4;
-    let t496 = 2.0 * qd4 * c5;
-    let t497 = qd5 * t495 + qd6 * (qd6 + t496);
-    let t498 = 4.0 * qd6;
-    let t499 = -c3 * t50;
-    let t500 = qdd1 * c4 - t95 * s3 * s4;
-    let t501 = t492 - qdd3;
-    let t502 = s4 * t501 + c4 * t388;
-    let t503 = t132 + t446 + s4 * (qd1 * qd3 * s3 + t393);
-    let t504 = s4 * t394;
-    let t505 = t91 * c4 + s4 * t494;
-    let t506 = qdd6 + qdd4 * c5 + s5 * (t133 + qd3 * qd4 * c4);
-    let t507 = qdd3 * c4 + s4 * t388;
-    let t508 = qdd5 + t135;
-    let y1_1 = c2 * (t96 - 2.0 * qd1 * qd2 * s2);
+    let t0 = c2 * c2;
+    let t1 = c3 * c3;
+    let t2 = c4 * c4;
+    let t3 = c5 * c5;
+    let t4 = c6 * c6;
+    let t5 = -t3;
+    let t6 = 2.0 * t3;
+    let t7 = s6 * s6;
+    let t8 = t4 - t7;
+    let t9 = s5 * s5;
+    let t10 = -t1;
+    let t11 = s3 * s3;
+    let t12 = -t9;
+    let t13 = s3 * c5 + c3 * c4 * s5;
+    let t14 = c4 * c6 - s4 * c5 * s6;
+    let t15 = s4 * c5 * c6 + c4 * s6;
+    let t16 = s4 * s4;
+    let t17 = c2 * s3 - s2 * c3;
+    let t18 = -c3 * c4 * s5 - s3 * c5;
+    let t19 = c3 * c4 * c5 - s3 * s5;
+    let t20 = t5 + t9;
+    let t21 = s3 * s5 - c3 * c4 * c5;
+    let t22 = qd2 * qd2;
+    let t23 = qd3 * qd3;
+    let t24 = qd4 * qd4;
+    let t25 = qd5 * qd5;
+    let t26 = qd6 * qd6;
+    let t27 = qd1 * qd1;
+    let t28 = qdd1 * c2;
+    let t29 = qdd1 * s2;
+    let t30 = qdd1 * c3;
+    let t31 = qdd1 * s3;
+    let t32 = -qdd4 * s3;
+    let t33 = qdd4 * s3;
+    let t34 = qd3 * qd4 * c3;
+    let t35 = -qdd3 * s3;
+    let t36 = qdd3 * c3;
+    let t37 = t36 - t23 * s3;
+    let t38 = -qdd1 * s2;
+    let t39 = -qdd5 * s5;
+    let t40 = qdd5 * s5;
+    let t41 = 2.0 * qdd3 * c5;
+    let t42 = -2.0 * qd3 * qd5 * s5;
+    let t43 = t27 * c3 * s3;
+    let t44 = qd1 * qd4 * c3;
+    let t45 = qdd5 * c4;
+    let t46 = -qd4 * qd5 * s4;
+    let t47 = 2.0 * t9;
+    let t48 = -2.0 * t3;
+    let t49 = -2.0 * t16;
+    let t50 = -qdd1 * s3;
+    let t51 = qdd6 * c5;
+    let t52 = -qdd3 * c4;
+    let t53 = qdd3 * c4;
+    let t54 = qdd1 * c3 * c4;
+    let t55 = -qdd3 * s4;
+    let t56 = qdd3 * s4;
+    let t57 = -2.0 * qd1 * qd3 * s3 * c4;
+    let t58 = -qdd3 * s5;
+    let t59 = qdd3 * s5;
+    let t60 = qd3 * qd4 * s4;
+    let t61 = qdd4 * c5;
+    let t62 = -t24;
+    let t63 = -t25;
+    let t64 = -t26;
+    let t65 = qdd4 - 4.0 * qd1 * qd3 * c3;
+    let t66 = -2.0 * qd1 * qd5 * c3;
+    let t67 = -qdd5 * s4;
+    let t68 = -2.0 * qdd1 * c3;
+    let t69 = 2.0 * qd1 * qd3 * s3;
+    let t70 = qdd5 * s4;
+    let t71 = qdd6 * c4;
+    let t72 = 2.0 - 2.0 * t1;
+    let t73 = -2.0 + 2.0 * t1;
+    let t74 = -2.0 * qd6 * c5;
+    let t75 = -qd4;
+    let t76 = qd6 * c5;
+    let t77 = qd4 * (t74 + t75);
+    let t78 = -qdd3 * c3;
+    let t79 = 2.0 * qd5 * qd6 * s5;
+    let t80 = -qdd6 * c5;
+    let t81 = 4.0 * qd1 * qd3 * c3;
+    let t82 = -qdd4;
+    let t83 = c4 * (s3 * (t23 + t64 + t77) + qd1 * (qd4 * t72 + qd6 * c5 * t72) + t78)
+        + s4 * (s3 * (t79 + t80 + t81 + t82) + qdd1 * t72)
+        + 2.0 * qd1 * qd6 * c3 * s3 * s5;
+    let t84 = -t23;
+    let t85 = 2.0 * qd1 * qd5 * c3;
+    let t86 = 2.0 * qdd1 * c3;
+    let t87 = -2.0 * qd1 * qd3 * s3;
+    let t88 = t70 + 2.0 * qd4 * qd5 * c4 + t86 + t87;
+    let t89 = -qdd6 * c4;
+    let t90 = qd5 * c4 * t73 + 2.0 * qd3 * t1;
+    let t91 = -qdd3;
+    let t92 = -2.0 * qd1 * qd4 * c3;
+    let t93 = t91 + t92;
+    let t94 = 2.0 * qd1 * qd4;
+    let t95 = 4.0 * qd1 * s3;
+    let t96 = 2.0 * qd4;
+    let t97 = qd1 * s3;
+    let t98 = c4 * (t68 + qd3 * (t95 + t96));
+    let t99 = 2.0 * qdd3;
+    let t100 = s4 * (t99 + 4.0 * qd1 * qd4 * c3);
+    let t101 = 8.0 * qd1 * s3;
+    let t102 = -4.0 * qd4;
+    let t103 = s5 * (t98 + t100 + qd5 * (t101 + t102));
+    let t104 = -2.0 * qd5 * c4;
+    let t105 = 2.0 * qd3 * qd5 * s4;
+    let t106 = 2.0 * qdd4;
+    let t107 = c5 * (qd1 * c3 * (-4.0 * qd3 + t104) + t105 - 4.0 * qdd1 * s3 + t106);
+    let t108 = 2.0 * qd3 * s4;
+    let t109 = -2.0 * qd1 * c3 * c4;
+    let t110 = qd3 * s4;
+    let t111 = qd1 * c3 * c4;
+    let t112 = t108 + t109;
+    let t113 = -4.0 * qd1 * s3;
+    let t114 = t96 + t113;
+    let t115 = -2.0 * qd1 * c3 * s4;
+    let t116 = -qd5;
+    let t117 = -2.0 * qd3 * c4;
+    let t118 = qd1 * c3 * s4;
+    let t119 = qd3 * c4;
+    let t120 = t115 + t116 + t117;
+    let t121 = -2.0 * qd1 * s3;
+    let t122 = qd4 + t121;
+    let t123 = qd4 * t122;
+    let t124 = 4.0 * qd4;
+    let t125 = s4 * (t68 + qd3 * (t95 + t124));
+    let t126 = -2.0 * qdd3;
+    let t127 = c4 * (t92 + t126);
+    let t128 = -qdd5;
+    let t129 = t125 + t127 + t128;
+    let t130 = 2.0 * qd3 * qd6;
+    let t131 = 2.0 * qd1 * qd5 * c3 * s5;
+    let t132 = 2.0 * qdd1 * s3;
+    let t133 = 2.0 * qd1 * qd3 * c3;
+    let t134 = t82 + t132 + t133;
+    let t135 = -2.0 * qd4;
+    let t136 = t95 + t135;
+    let t137 = -2.0 * qd6;
+    let t138 = -2.0 * qd3 * s4 * s5;
+    let t139 = qd3 * s4 * s5;
+    let t140 = -2.0 * qdd1 * s3;
+    let t141 = -2.0 * qd1 * qd3 * c3;
+    let t142 = qdd4 + t140 + t141;
+    let t143 = 2.0 * qd4 * c3 * s4;
+    let t144 = qd4 * c3 * s4;
+    let t145 = 2.0 * qd5 * s3 + t143;
+    let t146 = qdd6 + c5 * t142 + qd1 * s5 * t145;
+    let t147 = t68 + qd3 * t136;
+    let t148 = -2.0 * qd1 * qd6 * c3 * c5;
+    let t149 = qdd3 + t148;
+    let t150 = 2.0 * qd5;
+    let t151 = 2.0 * qd3 * c4;
+    let t152 = t150 + t151;
+    let t153 = c4 * t152;
+    let t154 = -qd3;
+    let t155 = qd3 * (t153 + t154);
+    let t156 = -2.0 * qd4 * c5;
+    let t157 = -qd6;
+    let t158 = t25 + t155 + qd6 * (t156 + t157);
+    let t159 = 2.0 * qd1 * s3;
+    let t160 = 2.0 * qd6 * c5;
+    let t161 = t52 + t128 + qd3 * s4 * (t159 + t160);
+    let t162 = -2.0 * qd3 * qd6 * s4;
+    let t163 = -4.0 * qd5;
+    let t164 = t117 + t163;
+    let t165 = -2.0 * qd4 * qd5;
+    let t166 = s4 * (t41 + qd3 * s5 * t164) + c5 * (4.0 * qd1 * qd3 * s3 * c4 + t165)
+        - 2.0 * qdd4 * s5;
+    let t167 = -qdd6;
+    let t168 = 2.0 * qd4 * qd5 * s5;
+    let t169 = 2.0 * qdd1 * c5;
+    let t170 = -2.0 * qd1 * qd5 * s5;
+    let t171 = c5 * (c4 * (t30 + qd3 * (t75 + t121)) + s4 * t93 + qd5 * t122);
+    let t172 = -2.0 * qd3;
+    let t173 = s5 * (qdd4 + t105 + t140 + qd1 * c3 * (t104 + t172));
+    let t174 = s4 * (t68 + qd3 * (t95 + t124 + t160));
+    let t175 = t74 + t135;
+    let t176 = c4 * (t126 + qd1 * c3 * t175);
+    let t177 = qd6 * s5 * t136;
+    let t178 = 2.0 * qd1 * c3 * s4;
+    let t179 = qd5 + t151 + t178;
+    let t180 = t75 + t159;
+    let t181 = qd4 * t180;
+    let t182 = t23 + t181;
+    let t183 = t23 + qd5 * t179 + t181;
+    let t184 = s5 * t183;
+    let t185 = qd6 * t112;
+    let t186 = -qd3 * c4;
+    let t187 = t30 + t87;
+    let t188 = c4 * t187;
+    let t189 = qd6 * s5 * t180;
+    let t190 = s5 * t134;
+    let t191 = qd1 * c5 * t145;
+    let t192 = 2.0 * qd5 * qd6;
+    let t193 = qd5 * qd6;
+    let t194 = 4.0 * qd1 * qd6 * c3;
+    let t195 = 1.0 + t3 + t12;
+    let t196 = qd3 * c4 * (1.0 + t3);
+    let t197 = 2.0 * qd1 * s3 * c5;
+    let t198 = -1.0 + t3;
+    let t199 = -2.0 * qd6 * s4 * s5;
+    let t200 = -2.0 * qd4 * qd6 * c5;
+    let t201 = -2.0 * qd1 * qd3 * s3 * s4;
+    let t202 = qdd5 + t53 + t201;
+    let t203 = s5 * t202;
+    let t204 = 2.0 * qd4 * qd6;
+    let t205 = 2.0 * qd1 * qd5 * s5;
+    let t206 = -qdd1 * c5;
+    let t207 = -2.0 + t6;
+    let t208 = t116 + t186;
+    let t209 = s3 * s5 * t208;
+    let t210 = -2.0 * qd1 * qd5 * c3 * s5;
+    let t211 = qd5 + t119;
+    let t212 = 2.0 * qd1 * qd3 * s3 * c4;
+    let t213 = s5 * (t165 + t212);
+    let t214 = -qd3 * s3 * s4;
+    let t215 = 4.0 * qdd1 * s3;
+    let t216 = -2.0 * qdd4;
+    let t217 = 4.0 * qd5;
+    let t218 = 8.0 * qd4;
+    let t219 = -4.0 * qdd1 * c3;
+    let t220 = -2.0 * qdd5;
+    let t221 = 4.0 * qd1 * c3 * s4;
+    let t222 = 4.0 * qd1 * qd3 * s3;
+    let t223 = t68 + t222;
+    let t224 = 2.0 * qdd3 * s4;
+    let t225 = 4.0 * qd3 * c4;
+    let t226 = qd4 * t136;
+    let t227 = 2.0 * t23;
+    let t228 = -4.0 * qd6;
+    let t229 = -8.0 * qd1 * s3;
+    let t230 = t124 + t229;
+    let t231 = 2.0 * qdd5;
+    let t232 = -2.0 * qd3 * qd4 * s4;
+    let t233 = 4.0 * qd5 * s3;
+    let t234 = -2.0 + t47 + t48;
+    let t235 = -2.0 + t48;
+    let t236 = qd3 * c4 * t235;
+    let t237 = -2.0 * qdd3 * s4;
+    let t238 = 4.0 * qd4 * qd5;
+    let t239 = -4.0 * qd5 * qd6;
+    let t240 = t217 + t225;
+    let t241 = 2.0 * qdd3 * c4;
+    let t242 = -2.0 * qd3 * s4;
+    let t243 = 2.0 * qd1 * c3 * c4;
+    let t244 = t242 + t243;
+    let t245 = c5 * t244;
+    let t246 = -2.0 * qd5 * s4;
+    let t247 = 2.0 * qd4 * s3;
+    let t248 = -2.0 * qd1;
+    let t249 = t247 + t248;
+    let t250 = 2.0 * qd3 * s3 * s4 * s5;
+    let t251 = -2.0 * qd4 * s3;
+    let t252 = 2.0 * qd1;
+    let t253 = t115 + t117;
+    let t254 = qd3 * (t104 + t154);
+    let t255 = 2.0 * qd3;
+    let t256 = 2.0 * qd5 * c4;
+    let t257 = -2.0 * qd3 * qd5 * s4;
+    let t258 = 2.0 * qd6;
+    let t259 = 2.0 * qd3 * s4 * s5;
+    let t260 = qd3 * s4 * (t151 + t217);
+    let t261 = 2.0 * qd4 * qd5;
+    let t262 = qdd3 * c6;
+    let t263 = c4 * t142;
+    let t264 = t135 + t159;
+    let t265 = qd5 * c4 * t264;
+    let t266 = s5 * (t67 + t68 + t69 + t265);
+    let t267 = qd6 * t264;
+    let t268 = qd6 * s4 * t264;
+    let t269 = qd4 * (t74 + t75 + t159);
+    let t270 = qd6 * (t157 + t197);
+    let t271 = s4 * (t79 + t80 + t82 + t132 + t133);
+    let t272 = 2.0 * qd1 * qd6 * c3 * s5;
+    let t273 = c4 * (t22 + t269 + t270) + t271 + t272;
+    let t274 = -qdd2 * s4 - 2.0 * qd1 * qd2 * s3 * c4;
+    let t275 = 2.0 * qd1 * qd2 * s3 * s4 - qdd2 * c4;
+    let t276 = -t22;
+    let t277 = c4 * t134;
+    let t278 = t96 + t121;
+    let t279 = qd5 * c4 * t278;
+    let t280 = t70 + t86 + t87 + t279;
+    let t281 = s5 * t280;
+    let t282 = qd6 * s4 * t278;
+    let t283 = c5 * t280;
+    let t284 = t86 + t87;
+    let t285 = t271 + t272 + c4 * (t23 + t269 + t270);
+    let t286 = t70 + t86 + t279 - 4.0 * qd1 * qd3 * s3;
+    let t287 = t271 + t272 + c4 * (t269 + t270);
+    let t288 = t56 + t212;
+    let t289 = -qdd1 * c3;
+    let t290 = 2.0 * qd1 * qd4 * c3;
+    let t291 = qdd5 * c3;
+    let t292 = t154 - qd5 * c4;
+    let t293 = 2.0 * qd1 * c3;
+    let t294 = qd1 * c3;
+    let t295 = -2.0 * qd4 * c3 * s4;
+    let t296 = -2.0 * qd5 * s3 + t295;
+    let t297 = -2.0 * qd5;
+    let t298 = -2.0 * qd1 * qd4;
+    let t299 = -qdd1;
+    let t300 = 2.0 * qd3 * qd5 * s3;
+    let t301 = -qdd5 * c3;
+    let t302 = qd3 * (qd3 + t256);
+    let t303 = -2.0 * qd4 * qd6;
+    let t304 = -2.0 * qd3 * qd5 * c5;
+    let t305 = 2.0 * qd3 * qd4 * s4;
+    let t306 = -t27;
+    let t307 = -2.0 * qd3 * qd6 * s5;
+    let t308 = t96 + t160;
+    let t309 = qd3 * t308;
+    let t310 = qdd6 * s5;
+    let t311 = 2.0 * qd5 * qd6 * c5;
+    let t312 = t56 + qd3 * c4 * t308 + t310 + t311;
+    let t313 = -qdd1 * c4;
+    let t314 = qd4 * (qd4 + t160);
+    let t315 = 2.0 * qd3 * qd6 * s5;
+    let t316 = c2
+        * (s3
+            * (s4 * (t64 + t77 + t84 + t306) + c4 * (qdd4 + t51 - 2.0 * qd5 * qd6 * s5)
+                + t307) + c3 * t312 + qd1 * s4 * t308 + t313)
+        + s2
+            * (c3 * (s4 * (t23 + t26 + t314) + c4 * (t79 + t80 + t82) + t315)
+                + s3 * t312);
+    let t317 = -qdd5 * c4;
+    let t318 = -2.0 * qd1 * qd5 * s4;
+    let t319 = 2.0 * qd3 * qd5 * c5;
+    let t320 = t84 + t306;
+    let t321 = 2.0 * qd5 * s4;
+    let t322 = t294 + t321;
+    let t323 = c3 * t322;
+    let t324 = qd5 * (qd5 + t151);
+    let t325 = qd1 * c3 * t264;
+    let t326 = 2.0 * qd3 * qd4;
+    let t327 = t289 + t326;
+    let t328 = s4 * t327;
+    let t329 = t128 + c4 * (t126 + t325) + t328;
+    let t330 = t310 + t311 + s4 * (t99 + qd1 * c3 * (t96 + t121 + t160))
+        + c4 * (t289 + t309);
+    let t331 = -qd1 * c3;
+    let t332 = c3 * (t246 + t331);
+    let t333 = qd1 * (qd1 * t11 + t332);
+    let t334 = qd5 * (t116 + t117);
+    let t335 = qd1 * c3 * t278;
+    let t336 = c4 * (t99 + t335);
+    let t337 = -2.0 * qd3 * qd4;
+    let t338 = t30 + t337;
+    let t339 = s4 * t338;
+    let t340 = t121 + t124;
+    let t341 = s3 * t340 + c3 * (t293 + t321);
+    let t342 = 2.0 * qd6 * s3;
+    let t343 = t86 - 4.0 * qd3 * qd4;
+    let t344 = s4 * t343;
+    let t345 = -2.0 * t24;
+    let t346 = 2.0 * qd3 * qd5 * c4;
+    let t347 = t132 + t216;
+    let t348 = t126 + t335;
+    let t349 = -qd1 * s3;
+    let t350 = qdd4 + t50;
+    let t351 = t85 + t307
+        + s4
+            * (t64 + t77 + t324
+                + qd1 * (s3 * (t96 + t160 + t349) + c3 * (t294 + 2.0 * qd6 * c4 * s5)))
+        + c4 * (qdd4 + t50 + c4 * (t66 + t315));
+    let t352 = t97 + t135;
+    let t353 = s3 * t352;
+    let t354 = t99 + qd1 * c3 * t340;
+    let t355 = t68 + t326;
+    let t356 = s4 * t354 + c4 * t355;
+    let t357 = qdd5 + t232;
+    let t358 = t75 + t97;
+    let t359 = c5 * t358;
+    let t360 = t96 + t349;
+    let t361 = s3 * t360;
+    let t362 = t31 + t82;
+    let t363 = s5 * t362;
+    let t364 = qd1 * c3 * t358;
+    let t365 = c4 * (t91 + t364);
+    let t366 = qd4 + t349;
+    let t367 = s5 * t366;
+    let t368 = t9 * t366;
+    let t369 = -qd1 * t1;
+    let t370 = qd1 * (s3 * (t74 + t97 + t135) + t369);
+    let t371 = 2.0 * qd1 * qd6 * c3 * c4;
+    let t372 = -2.0 * qd3 * qd6 * c5;
+    let t373 = t30 + t372;
+    let t374 = s4 * t362;
+    let t375 = -2.0 * qd3 * qd5;
+    let t376 = c5 * t278;
+    let t377 = -2.0 * qd1 * c3;
+    let t378 = t102 + t159;
+    let t379 = t106 + t140;
+    let t380 = t113 + t124;
+    let t381 = -4.0 * qd3 * c4;
+    let t382 = s5 * t347;
+    let t383 = -2.0 * qd6 * s3;
+    let t384 = -4.0 * qd4 * qd5;
+    let t385 = t22 + t27;
+    let t386 = -qdd2 * s3;
+    let t387 = qdd2 * s3;
+    let t388 = c3 * t385 + t386;
+    let t389 = t276 + t306;
+    let t390 = -qdd2 * c3;
+    let t391 = qdd2 * c3;
+    let t392 = s3 * t389 + t390;
+    let t393 = t390 - t22 * s3;
+    let t394 = t387 - t22 * c3;
+    let t395 = t387 + c3 * t389;
+    let t396 = t391 + t22 * s3;
+    let t397 = s2 * t395 + c2 * t396;
+    let t398 = t391 + s3 * t385;
+    let t399 = t386 + t22 * c3;
+    let t400 = s2 * t398 + c2 * t399;
+    let t401 = qd1 * (t361 + qd1 * t1);
+    let t402 = c5 * t362;
+    let t403 = t126 - 2.0 * t27 * c3 * s3;
+    let t404 = t315 + s4 * (t26 + t314 + t370) + c4 * (t31 + t79 + t80 + t82);
+    let t405 = qd1 * (t353 + t369);
+    let t406 = qd5 * s5 * t264;
+    let t407 = 2.0 * t27 * c3 * s3;
+    let t408 = -c3 * s4 * s6 + c6 * t19;
+    let t409 = t24 + t334 + t405;
+    let t410 = 2.0 + t49;
+    let t411 = t84 + t27 * (-1.0 + t1);
+    let t412 = t31 + t133;
+    let t413 = s4 * t411 + c4 * t412;
+    let t414 = qd3 * (-2.0 + 2.0 * t16);
+    let t415 = s5 * (t106 + t140 + t260 + qd1 * c3 * (c4 * (t115 + t117 + t163) + t414))
+        + c5 * (t237 + t261 + qd1 * s3 * (t115 + t297 + t381) + 2.0 * qdd1 * c3 * c4);
+    let t416 = -2.0 * qd6 * s5;
+    let t417 = -qd1 * c3 * s4;
+    let t418 = t297 + t381 + t417;
+    let t419 = t23 * s4;
+    let t420 = s4 * (qd1 * c3 * t418 + t419);
+    let t421 = t27 * t1;
+    let t422 = t84 + t421;
+    let t423 = c4 * (t375 + c4 * t422);
+    let t424 = qdd3 + t43;
+    let t425 = t69 + t289;
+    let t426 = s6 * (s4 * t424 + c4 * t425);
+    let t427 = qd5 + t118 + t119;
+    let t428 = t117 + t297 + t417;
+    let t429 = t54 + t55 + t261 + qd1 * s3 * t428;
+    let t430 = c5
+        * (c5
+            * (t31 + t82 + qd1 * c3 * (c4 * t427 + qd3 * (1.0 - t16)) + qd3 * s4 * t208)
+            + s5 * t429);
+    let t431 = -qd6 * s5;
+    let t432 = -qd3 * s4;
+    let t433 = s4 * t418;
+    let t434 = -2.0 * qd6 * s3 * c5;
+    let t435 = 2.0 * qd6 * s5;
+    let t436 = c4 * (t186 + t297);
+    let t437 = 2.0 * qd4 * qd6 * c5;
+    let t438 = s4 * t425;
+    let t439 = -t27 * c3 * s3;
+    let t440 = t91 + t439;
+    let t441 = c4 * t440;
+    let t442 = t128 + t438 + t441;
+    let t443 = s5 * t442;
+    let t444 = -qd1 * c3 * c4;
+    let t445 = t110 + t444;
+    let t446 = t115 + t117 + t297;
+    let t447 = -8.0 * qd3 * c4;
+    let t448 = 2.0 * qd4 * c5;
+    let t449 = -qdd1 * c3 * c4;
+    let t450 = t111 + t242;
+    let t451 = s4 * t187;
+    let t452 = c4 * t424;
+    let t453 = -qdd1 * s6;
+    let t454 = qdd1 * c5 * c6;
+    let t455 = -qdd1 * c6;
+    let t456 = -qdd1 * c5 * s6;
+    let t457 = t29 + 2.0 * qd1 * qd2 * c2;
+    let t458 = t188 + s4 * t440;
+    let t459 = qdd1 * c4 - t27 * s3 * s4;
+    let t460 = -t27 * t1;
+    let t461 = t23 + t460;
+    let t462 = c4 * t461;
+    let t463 = qd3 - qd2;
+    let t464 = -t23 * s4;
+    let t465 = s4 * t461;
+    let t466 = t438 + t441;
+    let t467 = t50 + t141;
+    let t468 = c4 * t411 + s4 * t467;
+    let t469 = t43 + t91;
+    let t470 = t23 + t27 * (1.0 + t10);
+    let t471 = c4 * t470 + s4 * t412;
+    let t472 = qdd3 + t439;
+    let t473 = t108 + t444;
+    let t474 = -qd1;
+    let t475 = t247 + t474;
+    let t476 = t247 + c3 * (t294 + c4 * t450) + t474;
+    let t477 = c5 * t476;
+    let t478 = -1.0 + t2;
+    let t479 = 1.0 - t2;
+    let t480 = -qd4 * c5;
+    let t481 = qdd3 + qd1 * c3 * t360;
+    let t482 = s4 * t481 + c4 * t327;
+    let t483 = qdd6
+        + c5 * (qdd4 + t50 + t141 + c4 * (s4 * t422 + 2.0 * qd1 * qd3 * c3 * c4))
+        + s5 * t482;
+    let t484 = qd3 * s3 * s4 + c3 * c4 * t366;
+    let t485 = 1.0 + t5;
+    let t486 = t367 + c5 * (t111 + t432);
+    let t487 = t62 + qd1 * t476 + t23 * t479;
+    let t488 = c3 * c4 * t358;
+    let t489 = -2.0 * qd3 * s3 * s4;
+    let t490 = c3 * c4 * t264 + t489;
+    let t491 = 4.0 * qd6;
+    let t492 = 4.0 * qd4 * c5;
+    let t493 = t95 + t102;
+    let t494 = qd1 + t251 + c3 * (t331 + c4 * t473);
+    let t495 = -qdd1 * s4;
+    let t496 = qdd1 * s4;
+    let t497 = c4 * t392 + t495;
+    let t498 = c4 * t394 - 2.0 * qd1 * qd2 * s4;
+    let t499 = c4 * t398;
+    let t500 = t23 + t421;
+    let t501 = t451 + t452;
+    let t502 = t84 + t460;
+    let t503 = t495 - t27 * s3 * c4;
+    let t504 = t496 + t27 * s3 * c4;
+    let t505 = t31 + t82 + t133 + c4 * (t465 - 2.0 * qd1 * qd3 * c3 * c4);
+    let t506 = qdd3 + t44;
+    let t507 = c5 * t468 + s5 * t472;
+    let t508 = s5 * t487;
+    let t509 = s5 * t278 + c5 * t450;
+    let t510 = qd1 * c3 * (-2.0 + t3);
+    let t511 = t297 + qd3 * c4 * (-1.0 + t5);
+    let t512 = t7 * t198 + t4 * t485;
+    let t513 = t118 + t150 + t151;
+    let t514 = s2 * (c5 * t497 + s5 * t395) + c2 * (c5 * t498 + s5 * t396);
+    let t515 = c5 * t466 + s5 * t502;
+    let t516 = c5 * t503 - t27 * c3 * s5;
+    let y1_1 = c2 * (t28 - 2.0 * qd1 * qd2 * s2);
     let y1_2 = 0.0;
-    let y1_3 = t96 - qd1 * qd2 * s2;
+    let y1_3 = t28 - qd1 * qd2 * s2;
     let y1_4 = qdd1;
-    let y1_5 = qd3
-        * (qd4 * (t89 + t156) + qd6 * (t157 + t160) + qd1 * t149 + qd3 * s3 * t50)
-        + s3 * t163 + qd1 * (qd4 * t150 + qd5 * c6 * t151 + qd6 * t153)
-        + qd4 * (qd4 * s3 * t69 + 2.0 * qd6 * s3 * t71)
-        + qdd1 * (c6 * t142 + s4 * s6 * t144) + qdd3 * c3 * t69 + qdd4 * s3 * t41
-        + qdd6 * s3 * t49 + t94 * s3 * t69;
-    let y1_6 = qd3
-        * (qd4 * (t88 + t170) + qd6 * (t154 + t169) + qd1 * t165 + qd3 * s3 * t49)
-        + s3 * t175 + qd1 * (qd4 * t166 + qd5 * s6 * t167 + qd6 * t168)
-        + qd4 * (qd4 * s3 * t59 + 2.0 * qd6 * s3 * t54) + qdd1 * t153 + qdd3 * c3 * t59
-        + qdd4 * s3 * t71 + qdd6 * s3 * t69 + t94 * s3 * t59;
-    let y1_7 = -qdd3 * c3 * s4 * s5 + s3 * (s4 * (t131 + s5 * (t91 - t92 + t177)) + t179)
-        + qd1 * (qd3 * t176 + qd4 * s4 * s5 * t144 + qd5 * t142) + qdd1 * t167;
+    let y1_5 = c6
+        * (s3
+            * (c5 * (s4 * (t23 + t62 + t63 + t64) + c4 * t65 + t66)
+                + s5 * (t67 - 2.0 * qd4 * qd5 * c4 + t68 + t69) - 2.0 * qd4 * qd6 * s4
+                + t71)
+            + qd1
+                * (s4 * (qd4 * c5 * t72 + qd6 * t72)
+                    + s5 * (qd5 * c4 * t72 - 2.0 * qd3 * t1))
+            + c5 * (qdd1 * c4 * t73 - qdd3 * c3 * s4)) + s6 * t83;
+    let y1_6 = s6
+        * (s3
+            * (c5 * (s4 * (t24 + t25 + t26 + t84) + c4 * (t81 + t82) + t85) + s5 * t88
+                + 2.0 * qd4 * qd6 * s4 + t89)
+            + qd1 * (s4 * (qd4 * c5 * t73 + qd6 * t73) + s5 * t90)
+            + c5 * (qdd3 * c3 * s4 + qdd1 * c4 * t72)) + c6 * t83;
+    let y1_7 = s5
+        * (s4 * (s3 * (t23 + t62 + t63) + c3 * t93 + t94) + c4 * (qdd1 * t73 + s3 * t65)
+            - 2.0 * qd1 * qd5 * c3 * s3) + c5 * (s3 * t88 + qd1 * t90);
     let y1_8 = 0.0;
     let y1_9 = 0.0;
-    let y1_10 = qd3
-        * (qd4 * (t64 + t212 + t215 + t231) + qd5 * (t218 + t220 + t238)
-            + qd6 * (t65 + t221 + t225 + t241) + qd1 * t185
-            + qd3 * (s4 * s6 * (t30 + c5 * t111) + c6 * t209))
-        + qd4
-            * (qd5 * s6 * t235 + qd6 * (t47 + t160 + t236) + qd1 * c3 * t189
-                + qd4 * c3 * t233)
-        + qd5 * (qd6 * (t140 + t242) + qd1 * t196 + qd5 * c6 * t87)
-        + qd6 * (qd1 * t199 + qd6 * (-c3 * s4 * s6 + c6 * t79))
-        + qdd1 * (t99 + c3 * (c4 * (s6 * t181 + t182) + t183)) + qdd3 * t207
-        + qdd4 * t228 + qdd5 * c6 * t63 + qdd6 * t240;
-    let y1_11 = qd3
-        * (qd4 * (t265 + t274) + qd5 * (t267 + t283) + qd1 * c6 * t251
-            + qd3 * c6
-                * (c4 * (c3 * s5 * s6 + s3 * (t82 + s4 * c6 * t243))
-                    + c5 * (c3 * s4 * s5 * c6 - s3 * s6)) + t286)
-        + qd4
-            * (qd5 * (t277 + t284) + qd1 * c3 * c6 * t252 + qd4 * c3 * s5 * c6 * t69
-                + t287) + qd5 * (qd1 * c6 * t254 + qd5 * c6 * s6 * t43 + t288)
-        + qdd1 * c6
-            * (c6 * (1.0 + t15 + c3 * (c3 * (-2.0 + t12 + t11 * t243) + t244)) + t245)
-        + qd1 * qd6 * t258 + qdd3 * c6 * t262 + qdd4 * c6 * t271 + qdd5 * c6 * t281;
-    let y1_12 = qd3
-        * (qd4 * (t272 + t294) + qd1 * c5 * t289 + qd3 * s4 * c5 * t116 + t297)
-        + qd4 * (qd1 * c3 * s4 * c5 * t195 - qd4 * c3 * s4 * c5 * s5 + t298)
-        + qdd1 * c5 * (-2.0 * c3 * s3 * c4 * s5 + c5 * (-1.0 + t5 * (1.0 + t11)))
-        + qd1 * qd5 * t292 + qdd3 * s4 * c5 * t87 + qdd4 * c5 * t43;
-    let y1_13 = qd3
-        * (qd4 * (t316 + t326) + qd5 * (t318 + t337) + qd1 * c6 * t304
-            + qd3 * c6
-                * (c4 * (t105 + s3 * (s4 * s6 * t246 + t314))
-                    + c5 * (t213 - 2.0 * s3 * c6)) + t340)
-        + qd4
-            * (qd5 * (t330 + t338) + qd1 * c3 * c6 * t306 + qd4 * c3 * s5 * c6 * t328
-                + t341) + qd5 * (qd1 * c6 * t308 + qd5 * t13 * t201 + t342)
-        + qdd1 * c6 * (s6 * t256 + c3 * s4 * c6 * t299) + qd1 * qd6 * t312
-        + qdd3 * c6 * t313 + qdd4 * c6 * t321 + qdd5 * c6 * t332;
-    let y1_14 = qd3
-        * (qd4 * (t37 + t351 + t353 + t360) + qd5 * (t355 + t357 + t363)
-            + qd6 * (t35 + t204 + t206 + t365) + qd1 * t343
-            + qd3 * (s4 * c6 * (c3 + t324) + s6 * t209))
-        + qd4
-            * (qd5 * c6 * t361 + qd6 * (t32 + t169 + t362) + qd1 * c3 * t344
-                + qd4 * c3 * (t7 + s4 * c6 * t27))
-        + qd5 * (qd6 * (t139 + t237) + qd1 * t346 + qd5 * s6 * t87)
-        + qd6 * (qd1 * t347 + qd6 * t240)
-        + qdd1
-            * (-2.0 * c5 * s5 * c6
-                + c3 * (c4 * (t213 + c6 * (t34 + s5 * t257)) + c5 * (t104 + t105)))
-        + qdd3 * t349 + qdd4 * t358 + qdd5 * s6 * t63 + qdd6 * t364;
-    let y1_15 = qd2
-        * (qd4 * (t369 + t371) + qd6 * (t370 + t372) + qd1 * c2 * t366 + qd2 * s2 * t50)
-        + s2 * t163
-        + qd1
-            * (qd3 * s2 * t332 + qd4 * s2 * s3 * t119 + qd5 * s2 * c6 * t323
-                + qd6 * s2 * t367) + qd4 * (qd4 * s2 * t69 + 2.0 * qd6 * s2 * t71)
-        + qdd1 * s2 * t366 + qdd2 * c2 * t69 + qdd4 * s2 * t41 + qdd6 * s2 * t49
-        + t94 * s2 * t69;
-    let y1_16 = qd2
-        * (qd4 * (t374 + t376) + qd6 * (t368 + t375) + qd1 * c2 * t367 + qd2 * s2 * t49)
-        + s2 * t175
-        + qd1
-            * (qd3 * s2 * t373 + qd4 * s2 * s3 * t121 + qd5 * s2 * s6 * t111
-                + qd6 * s2 * t336) + qd4 * (qd4 * s2 * t59 + 2.0 * qd6 * s2 * t54)
-        + qdd1 * s2 * t367 + qdd2 * c2 * t59 + qdd4 * s2 * t71 + qdd6 * s2 * t69
-        + t94 * s2 * t59;
-    let y1_17 = -qdd2 * c2 * s4 * s5
-        + s2 * (t179 + s4 * (t131 + s5 * (t90 + t177 + t380)))
-        + qd1 * (qd2 * c2 * t111 + qd3 * s2 * t113 + qd5 * s2 * t115) + qdd1 * s2 * t111;
-    let y1_18 = 2.0 * qd1 * qd2 * c2 * s3 + s2 * (t381 + t382);
-    let y1_19 = 2.0 * qd1 * qd2 * c2 * c3 + s2 * (2.0 * qdd1 * c3 + t383);
-    let y1_20 = qd3
-        * (qd4 * (t85 + t172) + qd6 * (t159 + t171) + qd1 * t385 + qd3 * c3 * t50)
-        + c3 * t163
-        + qd1 * (qd4 * c3 * s3 * t119 + qd5 * c3 * c6 * t323 + qd6 * c3 * t367)
-        + qd4 * (qd4 * c3 * t69 + 2.0 * qd6 * c3 * t71) + qdd1 * c3 * t366
-        + qdd3 * s3 * t50 + qdd4 * c3 * t41 + qdd6 * c3 * t49 + t94 * c3 * t69;
-    let y1_21 = qd3
-        * (qd4 * (t86 + t161) + qd6 * (t155 + t158) + qd1 * t386 + qd3 * c3 * t49)
-        + c3 * t175
-        + qd1 * (qd4 * c3 * s3 * t121 + qd5 * c3 * s6 * t111 + qd6 * c3 * t336)
-        + qd4 * (qd4 * c3 * t59 + 2.0 * qd6 * c3 * t54) + qdd1 * c3 * t367
-        + qdd3 * s3 * t49 + qdd4 * c3 * t71 + qdd6 * c3 * t69 + t94 * c3 * t59;
-    let y1_22 = qdd4 * t41 + t102 + t103 + t162
-        + qd1 * (qd3 * t332 + qd4 * s3 * t119 + qd5 * c6 * t323 + qd6 * t367)
-        + qd4 * (qd4 * t69 - 2.0 * qd5 * c4 * s5 * c6 + 2.0 * qd6 * t71) + qdd1 * t366;
-    let y1_23 = qdd4 * t71 + qdd6 * t69 + t94 * t59 + t174
-        + qd1 * (qd3 * t373 + qd4 * s3 * t121 + qd5 * s6 * t111 + qd6 * t336)
-        + qd4 * (qd4 * t59 + 2.0 * qd5 * c4 * s5 * s6 + 2.0 * qd6 * t54) + qdd1 * t367;
-    let y1_24 = qdd3 * s3 * s4 * s5
-        + c3 * (t179 + s4 * (t131 + s5 * (t91 + t177 + t380)))
-        + qd1 * (qd3 * t387 + qd5 * c3 * t115) + qdd1 * c3 * t111;
+    let y1_10 = c3
+        * (c4
+            * (c5
+                * (s6 * (qdd6 + t103 + t107)
+                    + c6
+                        * (t84 + qd6 * (qd6 + s5 * t112 + c5 * t114) + qd5 * t120
+                            + t123))
+                + s5
+                    * (c6 * t129
+                        + s6 * (s4 * (t42 + 2.0 * qd1 * qd6 * c3) + c4 * (t130 + t131)))
+                + s6 * t134 + 2.0 * qd1 * qd6 * s3 * c6)
+            + s4
+                * (s6
+                    * (t64 + t84 + t123
+                        + c5
+                            * (qd4 * (c5 * t136 + t137 + t138) + 2.0 * qd1 * qd6 * s3
+                                + 2.0 * t23 * c5)) + c6 * t146)
+            + s5 * (s6 * (t131 + c5 * t147 - 2.0 * qd3 * qd6) + c6 * t149)
+            - 2.0 * qd1 * qd5 * c3 * t3 * s6)
+        + s3
+            * (c6 * (s5 * t158 + c5 * t161 + t162)
+                + s6 * (t55 + t57 + c5 * t166 + s5 * (t167 + t168)))
+        + s6 * (s5 * (t169 + t170) + 2.0 * qd1 * qd5 * t3)
+        + 2.0 * qd1 * qd6 * c5 * s5 * c6;
+    let y1_11 = c6
+        * (c3
+            * (c4
+                * (c5
+                    * (c6 * (t171 + t173 + qd6 * t120)
+                        + s6 * (t128 + t174 + t176 + t177)) + s6 * (t184 + t185)
+                    + c6
+                        * (t55 + qd4 * (t115 + qd5 * (-1.0 + t12) + t186) + t188
+                            + 2.0 * qd1 * qd5 * s3 * t9))
+                + c6
+                    * (t68
+                        + c5
+                            * (qd3 * (qd6 + t139 + c5 * (t121 + qd4 * (1.0 + t16)))
+                                + s5 * (t66 + qd4 * s4 * t180) + qdd1 * c3 * c5)
+                        + s4 * (t60 + t128 + t189) + qd3 * (t75 + t95))
+                + s6 * (s4 * (t190 + t191 + t192) + c5 * t149 + t194))
+            + s3
+                * (c6
+                    * (qd3 * (s4 * (qd5 * t195 + t196) + c4 * s5 * (qd6 + t197))
+                        + s5 * (t193 + c5 * (t56 + t165)) + qdd4 * t198)
+                    + s6
+                        * (c5 * (t25 + qd3 * (t153 + t154 + t199) + t200) + t203 + t204))
+            + c6 * (qdd1 + c5 * (t205 + t206)) + qd1 * qd6 * s6 * t207)
+        + qd6 * t7 * (c3 * (c5 * (t154 + c4 * t179) + s4 * s5 * t122) + t209);
+    let y1_12 = c5
+        * (t205 + t206
+            + c3
+                * (c4 * (t171 + t173) + s4 * (qd3 * qd4 * s4 * c5 + s5 * t182)
+                    + c5 * (t30 + qd3 * t122) + t210)
+            + s3 * (t61 + s4 * (t59 + qd3 * c5 * t211) + t213))
+        + qd5 * t9 * (c3 * c4 * t180 + t214);
+    let y1_13 = c6
+        * (c3
+            * (c4
+                * (c5
+                    * (s6
+                        * (c5 * (t98 + t100 + qd5 * t136)
+                            + s5
+                                * (qd1 * c3 * (4.0 * qd3 + 4.0 * qd5 * c4)
+                                    - 4.0 * qd3 * qd5 * s4 + t215 + t216)
+                            + qd6 * (8.0 * qd1 * c3 * s4 + t217 + 8.0 * qd3 * c4))
+                        + c6
+                            * (t177 + s4 * (qd3 * (t101 + t160 + t218) + t219)
+                                + c4 * (qd1 * c3 * (t74 + t102) - 4.0 * qdd3) + t220))
+                    + s6
+                        * (qd4 * (t151 + qd5 * (2.0 + t47) + t221) + c4 * t223 + t224
+                            - 4.0 * qd1 * qd5 * s3 * t9)
+                    + c6 * (t185 + s5 * (qd5 * (t150 + t221 + t225) + t226 + t227)))
+                + s6
+                    * (c5
+                        * (qd3 * (t138 + c5 * (t95 + qd4 * (-2.0 + t49)) + t228)
+                            + s5 * (qd4 * s4 * t114 + 4.0 * qd1 * qd5 * c3)
+                            - 2.0 * qdd1 * c3 * c5)
+                        + s4 * (qd6 * s5 * t230 + t231 + t232) + qd3 * (t96 + t229)
+                        + 4.0 * qdd1 * c3)
+                + c6
+                    * (t194
+                        + s4
+                            * (t192 + s5 * (t81 + t215 + t216)
+                                + qd1 * c5 * (t233 + 4.0 * qd4 * c3 * s4))
+                        + c5 * (t99 + t148)))
+            + s3
+                * (s6
+                    * (qd3
+                        * (s4 * (qd5 * t234 + t236)
+                            + c4 * s5 * (t228 - 4.0 * qd1 * s3 * c5))
+                        + s5 * (c5 * (t237 + t238) + t239) + qdd4 * (2.0 + t48))
+                    + c6
+                        * (t204
+                            + c5 * (t200 + qd3 * (t172 + t199 + c4 * t240) + 2.0 * t25)
+                            + s5 * (t231 - 4.0 * qd1 * qd3 * s3 * s4 + t241)))
+            + s6 * (c5 * (t169 - 4.0 * qd1 * qd5 * s5) - 2.0 * qdd1)
+            + qd1 * qd6 * c6 * t207)
+        + qd6 * t7
+            * (c3
+                * (c4 * (t242 + t243 + c5 * (s5 * t114 + t245)) + qd1 * c3 * (t6 - 4.0)
+                    + t246) + c5 * (c5 * t249 + t250) + t251 + t252);
+    let y1_14 = c3
+        * (c4
+            * (s5
+                * (c6
+                    * (t173
+                        + c5
+                            * (c4 * (t86 + qd3 * (t113 + t135))
+                                + s4 * (t126 - 4.0 * qd1 * qd4 * c3) + qd5 * t230)
+                        + qd6 * t253) + s6 * (t128 + t174 + t176 + t189))
+                + c5
+                    * (s6
+                        * (t26 + t63 + qd1 * (s3 * t175 - 2.0 * qd5 * c3 * s4) + t254
+                            + qd4 * (qd4 + t76))
+                        + c6
+                            * (t167
+                                + c5 * (t82 + t132 + qd1 * c3 * (t255 + t256) + t257)))
+                + qd4 * qd6 * s6)
+            + s4
+                * (c6
+                    * (t23 + t26
+                        + c5
+                            * (qd4 * (c5 * t122 + t258 + t259) - 2.0 * qd1 * qd6 * s3
+                                - 2.0 * t23 * c5) + qd4 * t9 * t180) + s6 * t146)
+            + s5 * (c6 * (t130 + t210 + c5 * (t86 + qd3 * t114)) + s6 * t149)
+            + 2.0 * qd1 * qd5 * c3 * t3 * c6)
+        + s3
+            * (s5 * (s6 * t158 + c6 * (qdd6 + t213 + c5 * (t106 + t260)))
+                + c5 * (s6 * t161 + c5 * c6 * (t57 + t237 + t261))
+                + s4 * (-2.0 * qd3 * qd6 * s6 + t262))
+        + c6 * (s5 * (t205 - 2.0 * qdd1 * c5) - 2.0 * qd1 * qd5 * t3)
+        + 2.0 * qd1 * qd6 * c5 * s5 * s6;
+    let y1_15 = s2
+        * (c6 * (t71 + c5 * (t66 + s4 * (t22 + t63 + t64 + t181) + t263) + t266 + t268)
+            + s6 * t273)
+        + c2 * (c6 * (c5 * t274 - 2.0 * qd1 * qd2 * c3 * s5) + s6 * t275);
+    let y1_16 = s2
+        * (s6 * (t89 + c5 * (t85 + s4 * (t25 + t26 + t123 + t276) + t277) + t281 + t282)
+            + c6 * t273)
+        + c2
+            * (s6
+                * (c5 * (qdd2 * s4 + 2.0 * qd1 * qd2 * s3 * c4)
+                    + 2.0 * qd1 * qd2 * c3 * s5) + c6 * t275);
+    let y1_17 = s2 * (s5 * (t66 + t263 + s4 * (t22 + t63 + t181)) + t283)
+        + c2 * (s5 * t274 + 2.0 * qd1 * qd2 * c3 * c5);
+    let y1_18 = 2.0 * qd1 * qd2 * c2 * s3 + s2 * (t132 + t133);
+    let y1_19 = 2.0 * qd1 * qd2 * c2 * c3 + s2 * t284;
+    let y1_20 = c3
+        * (c6
+            * (t71 + t268 + c5 * (t66 + t263 + s4 * (t23 + t63 + t64 + t181))
+                + s5 * (t67 + t68 + t222 + t265)) + s6 * t285)
+        + s3
+            * (s4 * (qdd3 * c5 * c6 - 2.0 * qd1 * qd3 * s3 * s6)
+                + c4 * (qdd3 * s6 + 2.0 * qd1 * qd3 * s3 * c5 * c6));
+    let y1_21 = c3
+        * (s6
+            * (t89 + t282 + c5 * (t85 + t277 + s4 * (t25 + t26 + t84 + t123))
+                + s5 * t286) + c6 * t285)
+        + s3
+            * (s4 * (-qdd3 * c5 * s6 - 2.0 * qd1 * qd3 * s3 * c6)
+                + c4 * (t262 - 2.0 * qd1 * qd3 * s3 * c5 * s6));
+    let y1_22 = c6 * (t71 + t266 + t268 + c5 * (t66 + t263 + s4 * (t63 + t64 + t181)))
+        + s6 * t287;
+    let y1_23 = s6 * (t89 + t281 + t282 + c5 * (t85 + t277 + s4 * (t25 + t26 + t123)))
+        + c6 * t287;
+    let y1_24 = c3 * (s5 * (t66 + t263 + s4 * (t23 + t63 + t181)) + c5 * t286)
+        + s3 * s5 * t288;
     let y1_25 = 0.0;
-    let y1_26 = 2.0 * qdd1 * c3 * s3 + qd1 * qd3 * t107;
-    let y1_27 = qdd1 * s2 + qd1 * qd2 * c2;
-    let y1_28 = t108 - qd1 * qd3 * s3;
-    let y1_29 = c3 * t388;
-    let y1_30 = t109 + qd1 * qd3 * c3;
-    let y1_31 = qdd1 * t111 + t179 + s4 * (t131 + s5 * t389)
-        + qd1 * (qd3 * t113 + qd5 * t115);
-    let y1_32 = qdd5 * t87 + t93 * t43
-        + qd3
-            * (qd4 * (s3 * s4 * s5 + s4 * t263) + qd5 * (t22 + t223) + qd1 * s4 * t164
-                + qd3 * (t62 + c4 * (t21 + t334))) + c3 * s5 * t392
-        + qd1 * (qd4 * c3 * t390 + qd5 * c3 * s4 * t201) + qdd1 * c3 * s4 * t195
-        + qdd3 * t391;
+    let y1_26 = s3 * t284 + 2.0 * qd1 * qd3 * t1;
+    let y1_27 = t29 + qd1 * qd2 * c2;
+    let y1_28 = t30 - qd1 * qd3 * s3;
+    let y1_29 = c3 * t187;
+    let y1_30 = t31 + qd1 * qd3 * c3;
+    let y1_31 = t283 + s5 * (t66 + t263 + s4 * (t63 + t181));
+    let y1_32 = c3 * (qdd3 * c5 + c4 * (t184 + c5 * t129) + s4 * (t190 + t191))
+        + s3 * (t203 + c5 * (t25 + t155));
     let y1_33 = c4
-        * (c3 * (s4 * (qdd3 + 2.0 * qd1 * qd4 * c3) + c4 * t394) - t91 * s3 * s4)
-        + qd3 * qd4 * c3 * t56;
-    let y1_34 = -qdd4 * s3 - qd3 * qd4 * c3;
-    let y1_35 = qd4 * qd5 * c3 * c4 + s4 * (qdd5 * c3 - qd3 * qd5 * s3);
-    let y1_36 = qdd6 * t63 + qd6 * (t395 + qd4 * c3 * s4 * s5 + t396);
+        * (c3 * (c4 * (qd3 * (qd4 + t159) + t289) + s4 * (qdd3 + t290)) - t23 * s3 * s4)
+        - qd3 * qd4 * c3 * t16;
+    let y1_34 = t32 - qd3 * qd4 * c3;
+    let y1_35 = qd4 * qd5 * c3 * c4 + s4 * (-qd3 * qd5 * s3 + t291);
+    let y1_36 = qdd6 * t18 + qd6 * (s5 * (t144 + s3 * t211) + c3 * c5 * t292);
     let y1_37 = 0.0;
     let y1_38 = 0.0;
-    let y1_39 = qd3
-        * (qd4 * (t399 + t401) + qd1 * c5 * t397 + qd3 * s4 * c5 * t111 + t402)
-        + qd4 * (qd1 * c3 * s4 * c5 * t186 - 2.0 * qd4 * c3 * s4 * t12 + t403)
-        + qdd1 * c5 * (t147 + s5 * t291) + qd1 * qd5 * t192 + qdd3 * s4 * c5 * t201
-        + qdd4 * c5 * t257;
-    let y1_40 = qdd5 * t43 + t93 * t79
-        + qd3
-            * (qd4 * (s3 * s4 * c5 + s4 * t404) + qd5 * (t25 + t405) + qd1 * s4 * t176
-                + qd3 * (t44 + c4 * (t10 + t110))) + c3 * c5 * t392
-        + qd1 * (qd4 * c3 * t398 + qd5 * c3 * s4 * t257) + qdd1 * c3 * s4 * t201
-        + qdd3 * t224;
-    let y1_41 = c4
-        * (c3 * (s4 * (qd3 * (4.0 * qd1 * s3 + t407) - 2.0 * qdd1 * c3) + t408)
-            + 2.0 * t91 * s3 * c4) + qd1 * qd4 * t5 * t406;
-    let y1_42 = qdd3 * s3 * c4 + c3 * (c4 * t409 + s4 * (t381 + t410))
-        + qd1 * qd3 * s4 * t107;
-    let y1_43 = -qdd3 * s3 - t91 * c3;
-    let y1_44 = qdd2 * c2 - t90 * s2;
-    let y1_45 = -qdd2 * s2 - t90 * c2;
+    let y1_39 = c5
+        * (c3
+            * (c4 * (t103 + t107) + s4 * (c5 * (t226 + t227) - 2.0 * qd3 * qd4 * s4 * s5)
+                + s5 * t147 - 2.0 * qd1 * qd5 * c3 * c5) + s3 * t166 + 2.0 * qdd1 * s5
+            + 2.0 * qd1 * qd5 * c5) + qd5 * t9 * (t247 + t248 + c3 * (c4 * t244 + t293));
+    let y1_40 = c3
+        * (t58
+            + c4
+                * (s5 * (qdd5 + s4 * (t86 + qd3 * (t102 + t113)) + c4 * (t99 + t290))
+                    + c5 * t183) + s4 * (c5 * t134 + qd1 * s5 * t296))
+        + s3 * (s5 * (t63 + qd3 * (qd3 + c4 * (t117 + t297))) + c5 * t202);
+    let y1_41 = c4 * (c3 * (t125 + t127) + 2.0 * t23 * s3 * c4)
+        + 2.0 * qd1 * qd4 * t1 * t16;
+    let y1_42 = c3 * (s4 * t134 + c4 * t182) + s3 * (t53 + t201);
+    let y1_43 = t35 - t23 * c3;
+    let y1_44 = qdd2 * c2 - t22 * s2;
+    let y1_45 = -qdd2 * s2 - t22 * c2;
     let y1_46 = 0.0;
-    let y1_47 = qdd3 * s3 * s4 + c3 * (s4 * t409 + c4 * (qdd4 - 2.0 * qdd1 * s3))
-        + qd1 * qd3 * c4 * t145;
-    let y1_48 = -2.0 * qdd1 * c2 * s2 + qd1 * qd2 * t118;
-    let y1_49 = qdd3 * c3 - t91 * s3;
+    let y1_47 = s3 * t288 + c3 * (t263 + s4 * t182);
+    let y1_48 = s2 * (-2.0 * qdd1 * c2 + 2.0 * qd1 * qd2 * s2) - 2.0 * qd1 * qd2 * t0;
+    let y1_49 = t37;
     let y1_50 = 0.0;
     let y1_51 = 0.0;
     let y1_52 = 0.0;
@@ -728,9 +806,9 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y1_55 = 0.0;
     let y1_56 = 0.0;
     let y1_57 = 0.0;
-    let y2_1 = t95 * c2 * s2;
+    let y2_1 = t27 * c2 * s2;
     let y2_2 = 0.0;
-    let y2_3 = 0.5 * t95 * s2;
+    let y2_3 = 0.5 * t27 * s2;
     let y2_4 = 0.0;
     let y2_5 = 0.0;
     let y2_6 = 0.0;
@@ -742,31 +820,51 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_12 = 0.0;
     let y2_13 = 0.0;
     let y2_14 = 0.0;
-    let y2_15 = qd4
-        * (qd1 * (t369 - c2 * t41) + qd3 * (t415 + t416 + t417)
-            + 2.0 * qd5 * s4 * s5 * c6 * t52 + qd6 * (t418 + t421 + t422)
-            + qd4 * t52 * t54)
-        + qd6
-            * (qd1 * (t370 - c2 * t49) + qd6 * t414 + 2.0 * qd3 * t425
-                + 2.0 * qd5 * s6 * t426)
-        + qd5 * (qd5 * c6 * t413 + 2.0 * qd3 * c6 * t423 + 2.0 * qd1 * c2 * s4 * s5 * c6)
-        + qdd1 * c2 * t69 - 0.5 * t95 * c2 * t366 + qdd3 * t412 + t91 * t414
-        + qdd4 * t52 * t69 + qdd5 * c6 * t419 + qdd6 * t420;
-    let y2_16 = qd4
-        * (qd1 * (t374 - c2 * t71) + qd3 * (t429 + t430 + t431)
-            + qd5 * (t80 + s4 * s5 * s6 * t60) + qd6 * (t432 + t433 + t434)
-            + qd4 * t9 * t52)
-        + qd6
-            * (qd1 * (t375 - c2 * t69) + qd6 * t428
-                + 2.0 * qd3 * (c6 * t424 + s4 * s6 * t66) + 2.0 * qd5 * c6 * t426)
-        + qd5 * (qd5 * s6 * t427 + 2.0 * qd3 * s6 * t435 - 2.0 * qd1 * c2 * s4 * s5 * s6)
-        + qdd1 * c2 * t59 - 0.5 * t95 * c2 * t367 + qdd3 * t425 + t91 * t428
-        + qdd4 * t52 * t59 + qdd5 * s6 * t426 + qdd6 * t414;
-    let y2_17 = qd5 * (t436 + qd5 * t419 + 2.0 * qd3 * t411 - 2.0 * qd1 * c2 * s4 * c5)
-        + c2 * s5 * (-qdd1 * s4 - 2.0 * qd1 * qd4 * c4) + qd3 * (qd3 * t419 + t437)
-        - 0.5 * t95 * c2 * t111 + qdd3 * t435 + qdd5 * t427;
-    let y2_18 = -t95 * c2 * s3 + qdd3 * t51 + t91 * t52;
-    let y2_19 = -t95 * c2 * c3 + qdd3 * t52 + t91 * t66;
+    let y2_15 = c6
+        * (c2
+            * (c5
+                * (c4 * (t78 + s3 * (t23 + t24 + t25 + t26 + t27) + t298)
+                    + s4 * (t33 + 2.0 * qd3 * qd4 * c3 + t299) + t300 + t301)
+                + s5
+                    * (c3 * (t25 + t26 + t27 + t302)
+                        + s3 * (qdd3 + t45 - 2.0 * qd4 * qd5 * s4)
+                        + 2.0 * qd1 * qd5 * s4) + qd6 * (c4 * t249 + 2.0 * qd3 * c3 * s4)
+                + qdd6 * s3 * s4)
+            + s2
+                * (c3
+                    * (t58 + c4 * (t39 + c5 * (t62 + t63 + t64 + t84) + t303)
+                        + s4 * (-qdd4 * c5 + t167 + t168) + t304)
+                    + s3
+                        * (s5 * (t25 + t26 + t302) + c5 * (t52 + t128 + t305)
+                            + 2.0 * qd3 * qd6 * s4))) + s6 * t316;
+    let y2_16 = s6
+        * (c2
+            * (c5
+                * (t291 + c4 * (t36 + t94 + s3 * (t62 + t63 + t64 + t84 + t306))
+                    + s4 * (qdd1 + t32 - 2.0 * qd3 * qd4 * c3) - 2.0 * qd3 * qd5 * s3)
+                + s5
+                    * (c3 * (t63 + t64 + t254 + t306)
+                        + s3 * (t91 + 2.0 * qd4 * qd5 * s4 + t317) + t318)
+                + qd6 * (c4 * (t251 + t252) - 2.0 * qd3 * c3 * s4) - qdd6 * s3 * s4)
+            + s2
+                * (c3
+                    * (t59 + c4 * (t40 + t204 + c5 * (t23 + t24 + t25 + t26))
+                        + s4 * (qdd6 + t61 - 2.0 * qd4 * qd5 * s5) + t319)
+                    + s3 * (t162 + s5 * (t63 + t64 + t254) + c5 * (qdd5 + t53 + t232))))
+        + c6 * t316;
+    let y2_17 = c2
+        * (s5
+            * (t300 + t301 + c4 * (t78 + t298 + s3 * (t23 + t25 + t27))
+                + s4 * (t34 + t299))
+            + c5
+                * (t318 + c3 * (t63 + t254 + t306) + s3 * (qd4 * qd5 * s4 + t91 + t317)))
+        + s2
+            * (s5
+                * (c4 * (t35 + c3 * (t63 + t84)) + s3 * (t60 + t128)
+                    - 2.0 * qd3 * qd5 * c3)
+                + c5 * (s3 * (t63 + t254) + c3 * (qdd3 + t45 + t46)));
+    let y2_18 = c2 * (t36 + s3 * t320) + s2 * (qdd3 * s3 + t23 * c3);
+    let y2_19 = c2 * (t35 + c3 * t320) + s2 * t37;
     let y2_20 = 0.0;
     let y2_21 = 0.0;
     let y2_22 = 0.0;
@@ -774,7 +872,7 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_24 = 0.0;
     let y2_25 = 0.0;
     let y2_26 = 0.0;
-    let y2_27 = -0.5 * t95 * c2;
+    let y2_27 = -0.5 * t27 * c2;
     let y2_28 = 0.0;
     let y2_29 = 0.0;
     let y2_30 = 0.0;
@@ -784,19 +882,20 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_34 = 0.0;
     let y2_35 = 0.0;
     let y2_36 = 0.0;
-    let y2_37 = -t92 * c4 * s5 * t52
-        + s4 * (s5 * (-qdd4 * t52 - qd3 * qd4 * t66) - qd4 * qd5 * c5 * t52);
+    let y2_37 = s4
+        * (s5 * (s2 * (qd3 * qd4 * s3 - qdd4 * c3) + c2 * (t33 + t34))
+            + qd4 * qd5 * c5 * t17) + t24 * c4 * s5 * t17;
     let y2_38 = 0.0;
     let y2_39 = 0.0;
     let y2_40 = 0.0;
     let y2_41 = 0.0;
     let y2_42 = 0.0;
     let y2_43 = 0.0;
-    let y2_44 = t96;
-    let y2_45 = -qdd1 * s2;
+    let y2_44 = t28;
+    let y2_45 = t38;
     let y2_46 = 0.0;
     let y2_47 = 0.0;
-    let y2_48 = -0.5 * t95 * t118;
+    let y2_48 = t27 * (t0 - s2 * s2);
     let y2_49 = 0.0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -810,220 +909,294 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y3_2 = 0.0;
     let y3_3 = 0.0;
     let y3_4 = 0.0;
-    let y3_5 = qdd3 * t4
-        + qd1
-            * (qd4 * (t156 - c3 * t41) + qd6 * (t157 + t438) - 0.5 * qd1 * t149
-                + 2.0 * qd5 * c3 * s4 * s5 * c6)
-        + c6 * (-qdd5 * c5 + s5 * (t94 + qd5 * (qd5 + t439))) + s6 * t440
-        + qd3 * (qd4 * t119 + qd6 * t120) + t441;
-    let y3_6 = qdd3 * t120
-        + qd1
-            * (qd4 * (t88 - c3 * t71) + qd6 * (t169 - c3 * t69) - 0.5 * qd1 * t165
-                - 2.0 * qd5 * c3 * s4 * s5 * s6) + s6 * (t131 + s5 * (t444 - t94))
-        + c6 * t440 + qd3 * (qd4 * t121 + qd6 * t122) + qdd1 * c3 * t59;
-    let y3_7 = s5
-        * (s4 * (t393 + 2.0 * qd3 * qd4) + c4 * (t445 - 2.0 * qd1 * qd4 * c3) + t446)
-        + t447 - 0.5 * t95 * t176;
+    let y3_5 = c6 * (t185 + s5 * (t26 + qd1 * (t323 - qd1 * t11) + t324) + c5 * t329)
+        + s6 * t330;
+    let y3_6 = s6 * (s5 * (t64 + t333 + t334) + c5 * (qdd5 + t336 + t339) + qd6 * t244)
+        + c6 * t330;
+    let y3_7 = s5 * t329 + c5 * (t333 + t334);
     let y3_8 = 0.0;
     let y3_9 = 0.0;
-    let y3_10 = t102 + t103
-        + qd4
-            * (qd1 * (s3 * s4 * c5 * c6 + t212 + t215 - s6 * t230)
-                + qd5 * (c4 * s5 * c6 + s5 * t454) + qd6 * (t57 + t260 + t455)
-                + qd3 * s5 * t450 + qd4 * (t67 + c4 * s6 * t229))
-        + qd1
-            * (qd5 * (t218 + t220 - c6 * t84) + qd6 * (t20 + t221 + t225 - s6 * t73)
-                - 0.5 * qd1 * t185) + s4 * c6 * t173
-        + qd3 * (qd5 * t452 + qd6 * s5 * t453) + qdd1 * t207 + qdd3 * s5 * t448
-        + qdd4 * t233;
-    let y3_11 = qd4
-        * (qd1 * (t265 - c6 * t273) + qd5 * (t460 + t463) + qd3 * c6 * t457
-            + qd4 * s5 * c6 * t54 + t465)
-        + qd5
-            * (qd1 * (t267 - c6 * t282) + qd3 * s5 * c6 * t453 - qd5 * s4 * s5 * c6 * s6
-                + t466) + qd1 * (t286 - 0.5 * qd1 * c6 * t251) + qdd1 * c6 * t262
-        + qdd3 * c6 * (t12 * c6 + c4 * (t327 + c4 * c6 * t259)) + qd3 * qd6 * t458
-        + qdd4 * s5 * c6 * t69 + qdd5 * c6 * t59;
-    let y3_12 = -qdd4 * s4 * c5 * s5
-        + qd4
-            * (c4 * c5 * (2.0 * qd3 * s4 * c5 - qd4 * s5) + qd1 * (t294 - c5 * t26)
-                + qd5 * s4 * t81) + qd1 * (t297 - 0.5 * qd1 * c5 * t289)
-        + qdd1 * s4 * c5 * t87 + qdd3 * t12 * (1.0 - t11) + qd3 * qd5 * c5 * s5 * t467;
-    let y3_13 = qd4
-        * (qd1 * (t316 - c6 * t325) + qd5 * (t472 + t474) + qd3 * c6 * t469
-            + qd4 * s5 * c6 * t120 + t476)
-        + qd5
-            * (qd1 * (t318 - c6 * t336) + qd3 * s5 * c6 * t470
-                - 2.0 * qd5 * s4 * s5 * t13 + t477)
-        + qd1 * (t340 - 0.5 * qd1 * c6 * t304) + qdd1 * c6 * t313
-        + qdd3 * c6 * (-2.0 * t12 * s6 + c4 * (c4 * s6 * t268 + 4.0 * s4 * c5 * c6))
-        + qd3 * qd6 * t471 + qdd4 * s5 * c6 * t328 + qdd5 * c6 * t119;
-    let y3_14 = qdd6 * t50 + t94 * t49
-        + qd4
-            * (qd1 * (s3 * s4 * c5 * s6 + t351 + t353 - c6 * t359)
-                + qd5 * (c4 * s5 * s6 + s5 * t481) + qd6 * (t0 + t40 + t232)
-                + qd3 * s5 * t478 + qd4 * (t48 + c4 * c6 * t226))
-        + qd1
-            * (qd5 * (t355 + t357 - s6 * t84)
-                + qd6 * (s3 * s4 * s6 + t204 + t206 - c6 * t116) - 0.5 * qd1 * t343)
-        + s4 * s6 * t173 + qd3 * (qd5 * t479 + qd6 * s5 * t448) + qdd1 * t349
-        + qdd3 * s5 * (2.0 * c5 * c6 + c4 * t4) + qdd4 * t480;
-    let y3_15 = qd2
-        * (qd4 * (t415 + t416 - t66 * t69) + qd2 * (c6 * t427 + s4 * s6 * t60))
-        - 0.5 * t95 * s2 * t332 + qdd2 * t412;
-    let y3_16 = qd2 * (qd4 * (t429 + t430 - t59 * t66) + qd2 * t420)
-        - 0.5 * t95 * s2 * t373 + qdd2 * t425;
-    let y3_17 = qd2 * (t437 + qd2 * t426) - 0.5 * t95 * s2 * t113 + qdd2 * t435;
-    let y3_18 = -t95 * s2 * c3 + qdd2 * t51 + t90 * t60;
-    let y3_19 = t95 * s2 * s3 + qdd2 * t52 + t90 * t51;
-    let y3_20 = qdd4 * t69 + t92 * t54 + qdd6 * t71
-        + c6
-            * (s5 * (t445 + qd5 * s4 * (t482 + 2.0 * qd4) - qdd5 * c4)
-                + qd5 * c5 * (-2.0 * qd3 - qd5 * c4))
-        + qd6 * (qd6 * t54 + s5 * s6 * t484 + qd1 * (t159 - s3 * t59) + 2.0 * qd4 * t59)
-        + qd1 * (qd4 * (t85 - s3 * t54) - 0.5 * qd1 * t385) + qdd1 * s3 * t50;
-    let y3_21 = qdd4 * t59 + t92 * t9 + qdd6 * t54
-        + s6 * (s5 * t486 + qd5 * c5 * (qd5 * c4 + t483))
-        + qd6 * (s5 * c6 * t484 + qd1 * (t158 - s3 * t50) + qd6 * t9 + 2.0 * qd4 * t50)
-        + qd1 * (qd4 * (t130 + t161) - 0.5 * qd1 * t386) + t487;
-    let y3_22 = -0.5 * t95 * t332;
-    let y3_23 = -0.5 * t95 * t373;
-    let y3_24 = s5 * (c4 * t389 + t489 - 2.0 * qd3 * qd5) + c5 * t486 - 0.5 * t95 * t387;
+    let y3_10 = c5
+        * (s6
+            * (t304
+                + c4
+                    * (t303 + qd1 * (c5 * t341 + c3 * c4 * s5 * t278 + t342)
+                        + s5 * (t241 + t344) + c5 * (t345 + t346))
+                + s4 * (t167 + s5 * (t238 + qd1 * (t295 - 4.0 * qd5 * s3)) + c5 * t347)
+                + s5 * t348) + c6 * t351)
+        + c4
+            * (s6
+                * (t24 + t64
+                    + qd1
+                        * (c3 * (t331 + s5 * (-2.0 * qd5 * s4 * s5 + 2.0 * qd6 * c4))
+                            + t353) + qd3 * s5 * (-2.0 * qd6 * s4 - 2.0 * qd5 * c4 * s5))
+                + c6 * (qdd6 + s5 * t356)) + s4 * (s6 * t350 + s5 * c6 * t357)
+        + s5 * (2.0 * qd3 * qd5 * s5 * s6 + qdd1 * c3 * c6);
+    let y3_11 = c6
+        * (c6
+            * (c5
+                * (t42 + qd1 * qd6 * c3
+                    + c4
+                        * (qd1 * (c3 * (c4 * (t137 + t359) + s5 * t322) + s3 * s5 * t360)
+                            + s4 * (t130 + c5 * t327)
+                            + c4 * (2.0 * qd3 * qd5 * s5 - qdd3 * c5) - t24 * s5)
+                    + s4 * (t193 + c5 * (qd1 * (qd5 * s3 + t144) - qd4 * qd5) + t363)
+                    + c5 * (qdd3 + t364)) + c4 * (t128 + t328 + t365 + qd6 * s5 * t358)
+                + s4 * (qd5 * (qd4 + t349 + t368) + qd1 * qd4 * c3 * s4)
+                + qd1 * c3 * t122)
+            + s6
+                * (t210
+                    + s4
+                        * (s5 * (t314 + t334 + t370)
+                            + c5
+                                * (qdd5 + t232
+                                    + c4 * (t99 + qd1 * c3 * (t121 + t124 + t160))) + t371)
+                    + c4 * (t192 + t363 + c4 * (t130 + t131 + c5 * (t68 + t309)))
+                    + c5 * t373))
+        + qd6 * t7 * (c4 * (t245 + t367) + c5 * (t331 - qd5 * s4));
+    let y3_12 = c5
+        * (c4 * (s5 * (t62 + t346 + qd1 * (t323 + t361)) + c5 * (t328 + t365))
+            + c5 * (qdd3 + t46 + qd1 * (c3 * (t97 + qd4 * (-1.0 + t16)) + qd5 * s3 * s4))
+            + s5 * (t374 + t375)) + qd5 * s4 * t9 * t366;
+    let y3_13 = c6
+        * (s6
+            * (c5
+                * (c4
+                    * (qd1
+                        * (c3 * (c4 * (t376 + 8.0 * qd6) + s5 * (-4.0 * qd5 * s4 + t377))
+                            + s3 * s5 * t378) + s4 * (c5 * t343 - 8.0 * qd3 * qd6)
+                        + c4 * (t41 - 4.0 * qd3 * qd5 * s5) + 2.0 * t24 * s5)
+                    + s4 * (t239 + c5 * (t261 + qd1 * t296) + s5 * t379) + c5 * t348
+                    + 4.0 * qd3 * qd5 * s5 - 4.0 * qd1 * qd6 * c3)
+                + c4 * (t231 + t336 + t344 + qd6 * s5 * t380)
+                + s4 * (qd5 * (t135 + t159 + t9 * t264) - 2.0 * qd1 * qd4 * c3 * s4)
+                + qd1 * c3 * t136)
+            + c6
+                * (s4
+                    * (t371
+                        + s5
+                            * (qd1 * (s3 * (t74 + t102 + t159) - 2.0 * qd1 * t1)
+                                + qd4 * t308 + qd5 * (t297 + t381))
+                        + c5
+                            * (t231 + c4 * (qd1 * c3 * (t113 + t160 + t218) + 4.0 * qdd3)
+                                - 4.0 * qd3 * qd4 * s4))
+                    + c4
+                        * (t192
+                            + c4
+                                * (t130 + c5 * (t219 + qd3 * (t124 + t160))
+                                    + 4.0 * qd1 * qd5 * c3 * s5) + t382) + c5 * (t86 + t372)
+                    - 4.0 * qd1 * qd5 * c3 * s5))
+        + qd6 * t7
+            * (c4 * (t236 + t297 + qd1 * c3 * s4 * t235)
+                + c5 * (s4 * s5 * t264 + 2.0 * qd3 * c5));
+    let y3_14 = c5
+        * (c6
+            * (t319
+                + c4
+                    * (t204
+                        + qd1
+                            * (c5 * (t332 + s3 * (t97 - 3.0 * qd4)) + c3 * c4 * s5 * t264
+                                + t383)
+                        + s5 * (s4 * (t68 + 4.0 * qd3 * qd4) - 2.0 * qdd3 * c4)
+                        + c5 * (2.0 * t24 - 2.0 * qd3 * qd5 * c4))
+                + s4 * (qdd6 + s5 * (qd1 * (t143 + t233) + t384) + c5 * t379)
+                + s5 * (t99 + t325)) + s6 * t351)
+        + c4
+            * (qdd6 * s6
+                + s5 * (c6 * (t185 + s5 * (t346 + qd1 * (t323 + s3 * t366))) + s6 * t356)
+                + c6 * (t26 + qd4 * t358)) + s4 * (s5 * s6 * t357 + c6 * t362)
+        + s5 * (qdd1 * c3 * s6 - 2.0 * qd3 * qd5 * s5 * c6);
+    let y3_15 = c6
+        * (s2 * (c4 * c5 * t388 + s5 * t392) + c2 * (c4 * c5 * t393 + s5 * t394))
+        + s4 * s6 * t397;
+    let y3_16 = s6
+        * (s2 * (c4 * c5 * t395 + s5 * t398) + c2 * (c4 * c5 * t396 + s5 * t399))
+        + s4 * c6 * t397;
+    let y3_17 = s2 * (s5 * (c4 * t388 + qd2 * qd4 * s3 * s4) + c5 * t398)
+        + c2 * (s5 * (c4 * t393 + qd2 * qd4 * c3 * s4) + c5 * t399);
+    let y3_18 = t397;
+    let y3_19 = t400;
+    let y3_20 = c6
+        * (t304 + c4 * (t39 + t267 + c5 * (t62 + t63 + t64 + t401))
+            + s4 * (t167 + qd5 * s5 * t278 + t402) + s5 * t403) + s6 * t404;
+    let y3_21 = s6
+        * (t319 + c4 * (t40 + qd6 * t278 + c5 * (t24 + t25 + t26 + t405))
+            + s4 * (qdd6 + t406 + c5 * t350) + s5 * (t99 + t407)) + c6 * t404;
+    let y3_22 = t27 * t408;
+    let y3_23 = t27 * (-c3 * s4 * c6 + s6 * t21);
+    let y3_24 = s5 * (t374 + t375 + c4 * (t62 + t63 + t401))
+        + c5 * (t45 + t99 + t407 + qd5 * s4 * t264);
     let y3_25 = 0.0;
-    let y3_26 = -0.5 * t95 * t107;
+    let y3_26 = t27 * (t10 + t11);
     let y3_27 = 0.0;
-    let y3_28 = 0.5 * t95 * s3;
-    let y3_29 = t95 * c3 * s3;
-    let y3_30 = -0.5 * t95 * c3;
-    let y3_31 = -0.5 * t95 * t113;
-    let y3_32 = -qdd4 * c4 * s5 + s4 * (s5 * t491 + c5 * (qdd5 + 2.0 * qdd3 * c4))
-        + qd1 * (qd5 * (t72 + t114 + t223) + qd4 * s4 * t263 - 0.5 * qd1 * s4 * t164)
-        + qdd1 * t391 + qd3 * qd4 * c5 * t128;
-    let y3_33 = c4 * (s4 * (t108 - 2.0 * qd3 * qd4) + c4 * (qdd3 + t492))
-        + qd1 * qd4 * c3 * t56;
-    let y3_34 = t124;
-    let y3_35 = t125 + qd5 * s4 * (t378 + qd1 * s3);
-    let y3_36 = qdd6 * s4 * s5 + qd6 * (qd4 * c4 * s5 + qd5 * s4 * c5 - qd1 * t84);
-    let y3_37 = qd2 * qd4 * s4 * s5 * t66;
+    let y3_28 = 0.5 * t27 * s3;
+    let y3_29 = t43;
+    let y3_30 = -0.5 * t27 * c3;
+    let y3_31 = t27 * t13;
+    let y3_32 = s4 * (s5 * t409 + c5 * (qdd5 + t232 + c4 * t354))
+        + c4 * (t363 + c4 * (t131 + c5 * t355)) + c3 * (t170 + qdd1 * c5);
+    let y3_33 = c4 * (t339 + c4 * (qdd3 + qd1 * c3 * t366)) - qd1 * qd4 * c3 * t16;
+    let y3_34 = t44;
+    let y3_35 = t45 + qd5 * s4 * t358;
+    let y3_36 = qdd6 * s4 * s5 + qd6 * (c4 * s5 * t366 + c5 * (qd5 * s4 + t294));
+    let y3_37 = qd2 * qd4 * s4 * s5 * (-s2 * s3 - c2 * c3);
     let y3_38 = 0.0;
-    let y3_39 = -2.0 * qdd4 * s4 * t12
-        + qd4
-            * (c5 * (s4 * s5 * (-4.0 * qd3 * c4 + t493) - 2.0 * qd4 * c4 * c5)
-                + qd1 * (t399 - c5 * t115)) + qd1 * (t402 - 0.5 * qd1 * c5 * t397)
-        + qdd1 * s4 * c5 * t201 + qdd3 * c5 * s5 * t467 + qd3 * qd5 * t451;
-    let y3_40 = -qdd4 * c4 * c5 + s4 * (c5 * t491 + s5 * (t408 + t446))
-        + qd1 * (qd5 * (t24 + t322 + t405) + qd4 * s4 * t404 - 0.5 * qd1 * s4 * t176)
-        + qdd1 * t224 + qd3 * qd4 * s5 * t406;
-    let y3_41 = qd3 * qd4 * t128
-        + c4 * (s4 * (t485 + qd1 * c3 * (t407 + t482)) - 2.0 * qdd1 * c3 * c4);
-    let y3_42 = qd4 * s4 * (qd4 + t482) + c4 * t488 - 0.5 * t95 * s4 * t107;
-    let y3_43 = t129;
+    let y3_39 = c5
+        * (c4 * (c5 * (t345 + t346 + qd1 * t341) + s5 * (t336 + t344))
+            + s5
+                * (t126 + qd1 * (c3 * (t121 + qd4 * t410) - 4.0 * qd5 * s3 * s4)
+                    + 4.0 * qd4 * qd5 * s4) + c5 * (t375 + s4 * t347))
+        + qd5 * t9 * (t255 + c4 * t253);
+    let y3_40 = s4 * (c5 * t409 + s5 * (t128 + t305 + c4 * (t126 + qd1 * c3 * t378)))
+        + c4 * (t402 + c4 * (s5 * (t86 + t337) + 2.0 * qd1 * qd5 * c3 * c5))
+        + c3 * (-qdd1 * s5 - 2.0 * qd1 * qd5 * c5);
+    let y3_41 = c4 * t356 - 2.0 * qd3 * qd4 * t16;
+    let y3_42 = s4 * (t24 + t405) + c4 * t362;
+    let y3_43 = t50;
     let y3_44 = 0.0;
     let y3_45 = 0.0;
     let y3_46 = qdd3;
-    let y3_47 = t489 + qd4 * c4 * t379 - 0.5 * t95 * c4 * t145;
+    let y3_47 = t374 + c4 * (t62 + t401);
     let y3_48 = 0.0;
-    let y3_49 = t108;
+    let y3_49 = t30;
     let y3_50 = 0.0;
     let y3_51 = 0.0;
     let y3_52 = 0.0;
     let y3_53 = -g0 * s3;
     let y3_54 = -g0 * c3;
-    let y3_55 = g0 * t84;
-    let y3_56 = g0 * (c3 * s5 * c6 + t85);
-    let y3_57 = g0 * (-c3 * s5 * s6 + t130);
+    let y3_55 = g0 * (s3 * c4 * s5 - c3 * c5);
+    let y3_56 = g0 * (-s3 * s4 * s6 + c6 * (c3 * s5 + s3 * c4 * c5));
+    let y3_57 = g0 * (-s3 * s4 * c6 + s6 * (-c3 * s5 - s3 * c4 * c5));
     let y4_1 = 0.0;
     let y4_2 = 0.0;
     let y4_3 = 0.0;
     let y4_4 = 0.0;
-    let y4_5 = -0.5 * t91 * t119 + qd1 * (qd3 * (t89 - c3 * t54) - 0.5 * qd1 * t150)
-        + qdd1 * s3 * t41;
-    let y4_6 = -0.5 * t91 * t121 + qd1 * (qd3 * (t170 - c3 * t9) - 0.5 * qd1 * t166)
-        + qdd1 * s3 * t71;
-    let y4_7 = s5 * (c4 * t494 - t91 * s4) - 0.5 * t95 * s4 * s5 * t144;
+    let y4_5 = qd1
+        * (c3
+            * (s4 * (-2.0 * qd3 * s6 + qd1 * c3 * c5 * c6)
+                + c4 * (qd1 * c3 * s6 + 2.0 * qd3 * c5 * c6))
+            + qd1 * (-s4 * c5 * c6 - c4 * s6)) + s4 * (-qdd1 * s3 * s6 - t23 * c5 * c6)
+        + c4 * (-t23 * s6 + qdd1 * s3 * c5 * c6);
+    let y4_6 = qd1
+        * (c3
+            * (s4 * (-qd1 * c3 * c5 * s6 - 2.0 * qd3 * c6)
+                + c4 * (-2.0 * qd3 * c5 * s6 + qd1 * c3 * c6))
+            + qd1 * (s4 * c5 * s6 - c4 * c6)) + s4 * (t23 * c5 * s6 - qdd1 * s3 * c6)
+        + c4 * (-qdd1 * s3 * c5 * s6 - t23 * c6);
+    let y4_7 = s5 * t413;
     let y4_8 = 0.0;
     let y4_9 = 0.0;
-    let y4_10 = qdd5 * c5 * c6 + s5 * (c6 * t497 + s6 * (qdd6 + 2.0 * qdd4 * c5))
-        + qd1
-            * (qd3 * (t64 + t231 - s4 * c5 * t214 - c4 * t211)
-                + qd6 * (t47 + t236 + t438) + qd5 * (-c3 * s4 * s5 * c6 + s6 * t235)
-                - 0.5 * qd1 * c3 * t189)
-        + qd3 * (qd6 * (t8 + t455) + qd5 * s5 * t454 - 0.5 * qd3 * s5 * t450)
-        + qdd1 * t228 + qdd3 * t233 + qd4 * qd5 * s6 * t75;
-    let y4_11 = -qdd5 * s5 * c6 * s6
-        + qd5
-            * (c5 * c6 * (2.0 * qd4 * s5 * c6 - qd5 * s6) + qd1 * (t277 - c3 * c6 * t59)
-                + qd3 * (t460 - c6 * t9) + qd6 * s5 * t461)
-        + qd1 * (t287 + qd3 * (t274 - c6 * t264) - 0.5 * qd1 * c3 * c6 * t252)
-        + qd3 * (t465 - 0.5 * qd3 * c6 * t457) + qdd1 * c6 * t271 + qdd3 * s5 * c6 * t69
-        + qdd4 * t13 * (1.0 + t15) + qd4 * qd6 * c6 * s6 * t255;
-    let y4_12 = c5 * (t138 + s4 * (t134 - t91 * c4 * c5) + 2.0 * qd4 * qd5 * s5)
-        + qd1 * (t298 + qd3 * (t272 - c5 * t293) - 0.5 * qd1 * c3 * s4 * c5 * t195)
-        + qdd1 * c5 * t43 + qd3 * qd5 * s4 * t81;
-    let y4_13 = -2.0 * qdd5 * s5 * t13
-        + qd5
-            * (c6 * (s5 * s6 * (-4.0 * qd4 * c5 + t498) - 2.0 * qd5 * c5 * c6)
-                + qd1 * (t330 - c3 * c6 * t119) + qd3 * (t472 - c6 * t122))
-        + qd1 * (t341 + qd3 * (t326 - c6 * t315) - 0.5 * qd1 * c3 * c6 * t306)
-        + qd3 * (t476 - 0.5 * qd3 * c6 * t469) + qdd1 * c6 * t321 + qdd3 * s5 * c6 * t328
-        + qdd4 * c6 * s6 * t255 + qd4 * qd6 * t311;
-    let y4_14 = qdd5 * c5 * s6 + s5 * (s6 * t497 + c6 * (-2.0 * qdd4 * c5 - qdd6))
-        + qd1
-            * (qd3 * (t37 + t360 - s4 * c5 * t352 - c4 * t350)
-                + qd6 * (t32 + t362 + t499) + qd5 * (t76 + c6 * t361)
-                - 0.5 * qd1 * c3 * t344)
-        + qd3 * (qd6 * (t2 + t232) + qd5 * s5 * t481 - 0.5 * qd3 * s5 * t478)
-        + qdd1 * t358 + qdd3 * t480 + qd4 * qd5 * c6 * t190;
-    let y4_15 = qd2
-        * (qd1 * (t371 - c2 * t54) + qd3 * (t417 - c2 * c3 * t50 - s2 * s3 * t50)
-            + qd6 * (t418 - c2 * s3 * t49 - s2 * c3 * t59) + qd2 * t51 * t69)
-        + qdd1 * s2 * t41 - 0.5 * t95 * s2 * s3 * t119 + qdd2 * t52 * t69;
-    let y4_16 = qd2
-        * (qd1 * (t376 - c2 * t9) + qd3 * (t431 - c2 * c3 * t49 - s2 * s3 * t49)
-            + qd5 * (t80 - s4 * s5 * s6 * t60)
-            + qd6 * (t432 - c2 * s3 * t69 - s2 * c3 * t50) + qd2 * t51 * t59)
-        + qdd1 * s2 * t71 - 0.5 * t95 * s2 * s3 * t121 + qdd2 * t52 * t59;
-    let y4_17 = s5 * (s2 * t500 + 2.0 * qd1 * qd2 * c2 * c4)
-        + qd2 * (-qd3 * s4 * s5 * t51 - qd5 * s4 * c5 * t60);
+    let y4_10 = c5
+        * (s6 * t415
+            + c6
+                * (qdd5 + t53
+                    + qd1 * (s3 * (t111 + t242 + t416) + 2.0 * qd6 * c3 * c4 * c5)
+                    + s4 * t373 + 2.0 * qd4 * qd6 * s5))
+        + s5 * (c6 * (t26 + t63 + t420 + t423) + s6 * (qdd6 + t406)) + t426
+        + qd6 * c6 * t112;
+    let y4_11 = c6
+        * (c6
+            * (qdd4 + t50 - qd5 * qd6 * s5 + t430
+                + qd1 * c3
+                    * (t154 + c4 * (t118 + t119 + qd5 * (1.0 + t12))
+                        + s4 * (t431 + t432))
+                + qd3 * (s4 * (t186 + qd5 * (-1.0 + t9)) - qd6 * c4 * s5))
+            + s6
+                * (t267
+                    + c5
+                        * (t63 + qd1 * (c3 * (t433 + c4 * (t111 + t416)) + t434)
+                            + qd3 * (s4 * (t110 + t435) + t436) + t437) + t443))
+        + qd6 * s5 * t7 * t427;
+    let y4_12 = t430 + qd5 * t9 * t445;
+    let y4_13 = c6
+        * (s6
+            * (t132 + t216
+                + c5
+                    * (c5
+                        * (t106 + t140 + qd1 * c3 * (t414 + c4 * t446) + qd3 * s4 * t152)
+                        + s5
+                            * (t224 + t384 + qd1 * s3 * (t178 + t217 + t225)
+                                - 2.0 * qdd1 * c3 * c4))
+                + qd1 * c3
+                    * (t255 + c4 * (t115 + t117 + qd5 * (-2.0 + t47))
+                        + s4 * (t108 + 4.0 * qd6 * s5))
+                + qd3 * (s4 * (t151 + qd5 * (2.0 - 2.0 * t9)) + 4.0 * qd6 * c4 * s5)
+                + 4.0 * qd5 * qd6 * s5)
+            + c6
+                * (t267
+                    + c5
+                        * (t437
+                            + qd1
+                                * (t434
+                                    + c3 * (s4 * (t115 + t163 + t447) + c4 * (t243 + t416)))
+                            + qd3 * (s4 * (t108 + t435) + c4 * t164) - 2.0 * t25)
+                    + s5 * (t220 + s4 * t223 + c4 * t403)))
+        + qd6 * t7 * (t96 + t121 + c5 * (s5 * t244 + c5 * t264));
+    let y4_14 = s5
+        * (c6
+            * (t167
+                + c5
+                    * (t132 + t216 + qd1 * c3 * (c4 * (t151 + t178 + t217) + qd3 * t410)
+                        + qd3 * s4 * t164)
+                + s5 * (t54 + t261 + qd1 * s3 * (t186 + t297 + t417)))
+            + s6
+                * (t63 + qd1 * (t434 + c3 * (t433 + c4 * (t111 + t431)))
+                    + qd3 * (t436 + qd3 * t16) + qd6 * (qd6 + t448)))
+        + c5
+            * (c5
+                * (c6 * (t165 + t224 + qd1 * s3 * (t118 + t150 + 3.0 * qd3 * c4) + t449)
+                    + qd6 * s6 * t450) + s6 * (qdd5 + t451 + t452))
+        + s4 * (2.0 * qd3 * qd6 * s6 - qdd3 * c6)
+        + qd1 * c4 * (-qd6 * c3 * s6 - qd3 * s3 * c6);
+    let y4_15 = s2 * (s4 * (c5 * c6 * t392 + t453) + c4 * (s6 * t392 + t454))
+        + c2
+            * (qd2
+                * (s4 * (-2.0 * qd1 * s6 - qd2 * c3 * c5 * c6)
+                    + c4 * (-qd2 * c3 * s6 + 2.0 * qd1 * c5 * c6)) + qdd2 * s3 * t15);
+    let y4_16 = s2 * (s4 * (c5 * s6 * t398 + t455) + c4 * (c6 * t392 + t456))
+        + c2
+            * (qd2
+                * (s4 * (qd2 * c3 * c5 * s6 - 2.0 * qd1 * c6)
+                    + c4 * (-2.0 * qd1 * c5 * s6 - qd2 * c3 * c6)) + qdd2 * s3 * t14);
+    let y4_17 = s4
+        * (qd2
+            * (s2 * (-qd3 * s3 * s5 + qd5 * c3 * c5)
+                + c2 * (-qd3 * c3 * s5 - qd5 * s3 * c5)) - t27 * s2 * s3 * s5)
+        + c4 * s5 * t457;
     let y4_18 = 0.0;
     let y4_19 = 0.0;
-    let y4_20 = qdd3 * t69 + qd1 * (qd3 * (t172 - s3 * t41) - 0.5 * qd1 * c3 * s3 * t119)
-        + qdd1 * c3 * t41;
-    let y4_21 = qdd3 * t59 + qd1 * (qd3 * (t86 - s3 * t71) - 0.5 * qd1 * c3 * s3 * t121)
-        + qdd1 * c3 * t71;
-    let y4_22 = qdd1 * t41 - 0.5 * t95 * s3 * t119;
-    let y4_23 = qdd1 * t71 - 0.5 * t95 * s3 * t121;
-    let y4_24 = s5 * t502;
+    let y4_20 = s4 * (s6 * t425 + c5 * c6 * t440) + c4 * (s6 * t440 + c5 * c6 * t187);
+    let y4_21 = s4 * (c5 * s6 * t424 + c6 * t425) + c4 * (c5 * s6 * t425 + c6 * t440);
+    let y4_22 = s4 * (t453 - t27 * s3 * c5 * c6) + c4 * (t454 - t27 * s3 * s6);
+    let y4_23 = s4 * (t455 + t27 * s3 * c5 * s6) + c4 * (t456 - t27 * s3 * c6);
+    let y4_24 = s5 * t458;
     let y4_25 = 0.0;
     let y4_26 = 0.0;
     let y4_27 = 0.0;
     let y4_28 = 0.0;
     let y4_29 = 0.0;
     let y4_30 = 0.0;
-    let y4_31 = s5 * t500;
-    let y4_32 = t447 + s5 * t503 + qd1 * (-0.5 * qd1 * c3 * t390 - qd3 * s4 * t263)
-        - 0.5 * t91 * c5 * t128;
-    let y4_33 = c4 * s4 * (t91 - t95 * t5) - qd1 * qd3 * c3 * t56;
-    let y4_34 = qdd4 + t129 - qd1 * qd3 * c3;
-    let y4_35 = qd5 * (-qd1 * c3 * c4 + qd3 * s4);
-    let y4_36 = qdd6 * c5 + qd6 * s5 * t495;
+    let y4_31 = s5 * t459;
+    let y4_32 = t443 + c5 * (t63 + t420 + t423);
+    let y4_33 = s4 * (t462 + qd1 * qd3 * c3 * s4) - qd1 * qd3 * c3 * t2;
+    let y4_34 = qdd4 + t50 - qd1 * qd3 * c3;
+    let y4_35 = qd5 * t445;
+    let y4_36 = t51 + qd6 * s5 * (t116 + t186 + t417);
     let y4_37 = s4
-        * (s5 * (qd2 * (-qd2 * t51 - qd3 * t66) - qdd2 * t52) - qd2 * qd5 * c5 * t52);
+        * (s5 * (qd2 * (s2 * s3 * t463 + c2 * c3 * t463) + qdd2 * t17)
+            + qd2 * qd5 * c5 * t17);
     let y4_38 = 0.0;
-    let y4_39 = qd4 * qd5 * t75
-        + c5 * (s4 * (qd3 * s5 * (t439 + t493) - 2.0 * qdd3 * c5) + 2.0 * qdd4 * s5)
-        + qd1 * (t403 + qd3 * (t401 - c5 * t398) - 0.5 * qd1 * c3 * s4 * c5 * t186)
-        + qdd1 * c5 * t257;
-    let y4_40 = c5 * t503 + qd5 * s5 * (qd5 + t439 + 2.0 * qd1 * c3 * s4)
-        + qd1 * (-0.5 * qd1 * c3 * t398 - qd3 * s4 * t404) - 0.5 * t91 * s5 * t406;
-    let y4_41 = -0.5 * t91 * t128
-        + qd1 * (-0.5 * qd1 * t5 * t406 - 4.0 * qd3 * c3 * c4 * s4);
-    let y4_42 = t504 + c4 * t501;
+    let y4_39 = c5 * t415 + qd5 * t9 * t264;
+    let y4_40 = s5
+        * (t25 + s4 * (qd1 * c3 * (t118 + t150 + t225) + t464)
+            + c4 * (t462 + 2.0 * qd3 * qd5)) + c5 * t442;
+    let y4_41 = s4 * (t465 - 4.0 * qd1 * qd3 * c3 * c4) + t2 * t422;
+    let y4_42 = t466;
     let y4_43 = 0.0;
     let y4_44 = 0.0;
     let y4_45 = 0.0;
     let y4_46 = 0.0;
-    let y4_47 = t502;
+    let y4_47 = t458;
     let y4_48 = 0.0;
     let y4_49 = 0.0;
     let y4_50 = 0.0;
@@ -1032,89 +1205,108 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y4_53 = 0.0;
     let y4_54 = 0.0;
     let y4_55 = g0 * c3 * s4 * s5;
-    let y4_56 = g0 * c3 * t50;
-    let y4_57 = g0 * c3 * t49;
+    let y4_56 = g0 * c3 * t15;
+    let y4_57 = g0 * c3 * t14;
     let y5_1 = 0.0;
     let y5_2 = 0.0;
     let y5_3 = 0.0;
     let y5_4 = 0.0;
-    let y5_5 = c6 * (s5 * (s4 * (t129 - 2.0 * qd1 * qd3 * c3) - t91 * c4) - qdd3 * c5)
-        - 0.5 * t95 * c6 * t151;
-    let y5_6 = s6 * (t123 + s5 * t505) - 0.5 * t95 * s6 * t167;
-    let y5_7 = t134 + c5 * t505 - 0.5 * t95 * t142;
+    let y5_5 = c6 * (s5 * t468 + c5 * t469);
+    let y5_6 = s6 * (s5 * t471 + c5 * t472);
+    let y5_7 = c5 * t471 + s5 * t469;
     let y5_8 = 0.0;
     let y5_9 = 0.0;
-    let y5_10 = qd1
-        * (qd3 * (t238 - c5 * t219 - c4 * t217) + qd4 * (t188 - s6 * t235)
-            + qd6 * (t140 - s6 * t63) - 0.5 * qd1 * t196) + c6 * t506
-        + qd6 * s6 * (-qd6 - 2.0 * qd3 * s4 * s5 - 2.0 * qd4 * c5)
-        + qd3 * (-0.5 * qd3 * t452 - qd4 * s5 * t454) + qdd1 * c6 * t63
-        - 0.5 * t92 * s6 * t75;
-    let y5_11 = qd1
-        * (t288 + qd3 * (t283 - c6 * t266) + qd4 * (t284 - c6 * t276)
-            - 0.5 * qd1 * c6 * t254)
-        + c6 * (s6 * (t137 + 2.0 * qd5 * qd6) + c6 * (t135 + t446))
-        + qd3 * (t466 + qd4 * (t463 - c6 * t459) - 0.5 * qd3 * s5 * c6 * t453)
-        + qdd1 * c6 * t281 + qdd3 * c6 * t59 + qd4 * qd6 * s5 * t461;
-    let y5_12 = t135 + qd1 * (-0.5 * qd1 * t292 - qd3 * s4 * t296 - qd4 * t275)
-        + qd3 * (-0.5 * qd3 * c5 * s5 * t467 - qd4 * s4 * t81);
-    let y5_13 = qd5 * qd6 * t136
-        + qd1
-            * (t342 + qd3 * (t337 - c6 * t317) + qd4 * (t338 - c6 * t329)
-                - 0.5 * qd1 * c6 * t308)
-        + c6 * (s6 * (qd4 * s5 * (t496 + t498) + 2.0 * qdd5) - 2.0 * qdd4 * s5 * c6)
-        + qd3 * (t477 + qd4 * (t474 - c6 * t216) - 0.5 * qd3 * s5 * c6 * t470)
-        + qdd1 * c6 * t332 + qdd3 * c6 * t119;
-    let y5_14 = qd1
-        * (qd3 * (t363 - c5 * t356 - c4 * t354) + qd4 * (t197 - c6 * t361)
-            + qd6 * (t237 - c6 * t43) - 0.5 * qd1 * t346) + s6 * t506
-        + qd6 * c6 * (qd6 + t496 + 2.0 * qd3 * s4 * s5)
-        + qd3 * (-0.5 * qd3 * t479 - qd4 * s5 * t481) + qdd1 * s6 * t63
-        - 0.5 * t92 * c6 * t190;
-    let y5_15 = -qdd1 * s2 * s4 * s5 * c6
-        + qd2
-            * (s4 * s5 * c6 * (-qd4 * t52 - 2.0 * qd1 * c2) + qd2 * c6 * t435
-                + qd4 * s4 * s5 * c6 * t52) - 0.5 * t95 * s2 * c6 * t323
-        + qdd2 * c6 * t419;
-    let y5_16 = qdd1 * s2 * s4 * s5 * s6
-        + qd2
-            * (s4 * s5 * s6 * (qd4 * t52 + 2.0 * qd1 * c2) + qd2 * s6 * t423
-                + qd4 * s4 * s5 * s6 * t60) - 0.5 * t95 * s2 * s6 * t111
-        + qdd2 * s6 * t426;
-    let y5_17 = qdd1 * s2 * s4 * c5
-        + qd2 * (t436 + qd2 * t424 + 2.0 * qd1 * c2 * s4 * c5) - 0.5 * t95 * s2 * t115
-        + qdd2 * t427;
+    let y5_10 = s6
+        * (t64
+            + qd1
+                * (s5
+                    * (c3 * (c4 * (t258 + s5 * t473 + c5 * t380) - qd1 * c3 * s5)
+                        + s5 * (qd1 + t251) + 4.0 * qd3 * s3 * s4 * c5)
+                    + c5 * (t342 + t477))
+            + qd3
+                * (s5 * (s4 * (t137 - 4.0 * qd4 * c5) + qd3 * s5 * t478)
+                    + qd3 * t3 * t479) + qd4 * (c5 * (t137 + t480) + qd4 * t9))
+        + c6 * t483;
+    let y5_11 = c6
+        * (c6
+            * (-qdd1 * c3 * s4 + t52 + t128
+                + qd1
+                    * (s5 * (qd6 * s3 + t477 + s5 * t484)
+                        + c3 * c4 * (t75 + c5 * (t157 + t359)) + qd3 * s3 * s4 * t485)
+                + qd3 * (s4 * (t76 + qd4 * t195) + qd3 * c5 * s5 * t479)
+                + qd4 * s5 * (t157 + t480))
+            + s6
+                * (qdd3 * s4 * c5 + t192 + t363
+                    + c3
+                        * (qd1
+                            * (s4 * (t258 + c5 * t360 - qd1 * c3 * c4 * s5)
+                                + qd3 * s5 * (2.0 - 2.0 * t2)) - qdd1 * c4 * c5)
+                    + qd3 * c4 * (t139 + t258 + t448))) + qd6 * t7 * t486;
+    let y5_12 = s5 * (c5 * t487 + s5 * (-qd3 * qd4 * s4 + qd1 * t484))
+        + t3 * (t60 + qd1 * (t214 + t488));
+    let y5_13 = c6
+        * (s6
+            * (t231 + t241
+                + qd1
+                    * (s5
+                        * (c5
+                            * (t252 + c3 * (t377 + c4 * (t109 + 4.0 * qd3 * s4))
+                                - 4.0 * qd4 * s3) + s5 * t490 - 4.0 * qd6 * s3)
+                        + c3 * c4 * (t96 + c5 * (t376 + t491)) + qd3 * s3 * s4 * t207)
+                + qd3
+                    * (s4 * (qd4 * t234 - 4.0 * qd6 * c5)
+                        + qd3 * c5 * s5 * (-2.0 + 2.0 * t2)) + qd4 * s5 * (t448 + t491)
+                + 2.0 * qdd1 * c3 * s4)
+            + c6
+                * (t192 + t382
+                    + c3
+                        * (qd1
+                            * (s4 * (t258 + c5 * t340 - 2.0 * qd1 * c3 * c4 * s5)
+                                + qd3 * s5 * (4.0 - 4.0 * t2)) - 2.0 * qdd1 * c4 * c5)
+                    + qd3 * c4 * (t258 + t259 + t492) + 2.0 * qdd3 * s4 * c5))
+        + qd6 * t7 * t446;
+    let y5_14 = c6
+        * (t26
+            + qd1
+                * (s5
+                    * (c3 * (qd1 * c3 * s5 + c4 * (t137 + s5 * t450 + c5 * t493))
+                        + s5 * t475 - 4.0 * qd3 * s3 * s4 * c5)
+                    + c5 * (t383 + c5 * t494))
+            + qd3 * (s5 * (s4 * (t258 + t492) + qd3 * s5 * t479) + qd3 * t3 * t478)
+            + qd4 * (c5 * (qd4 * c5 + t258) - qd4 * t9)) + s6 * t483;
+    let y5_15 = c6 * (s2 * (c5 * t388 + s5 * t497) + c2 * (c5 * t393 + s5 * t498));
+    let y5_16 = s6
+        * (s2 * (c5 * t395 + s5 * (t496 + t499))
+            + c2 * (c5 * t396 + s5 * (c4 * t399 + 2.0 * qd1 * qd2 * s4)));
+    let y5_17 = c5
+        * (s2 * (t499 + s4 * (qdd1 - qd2 * qd4 * c3))
+            + c2 * (qd2 * (s4 * (qd4 * s3 + t252) + qd2 * c3 * c4) - qdd2 * s3 * c4))
+        + s5 * (s2 * t388 + c2 * t393);
     let y5_18 = 0.0;
     let y5_19 = 0.0;
-    let y5_20 = c6 * (s5 * (t132 + t504) + t91 * c5) - 0.5 * t95 * c3 * c6 * t323;
-    let y5_21 = s6 * (s5 * t507 - t91 * c5) - 0.5 * t95 * c3 * s6 * t111;
-    let y5_22 = -qdd1 * s4 * s5 * c6 - 0.5 * t95 * c6 * t323;
-    let y5_23 = qdd1 * s4 * s5 * s6 - 0.5 * t95 * s6 * t111;
-    let y5_24 = t91 * s5 + c5 * t507 - 0.5 * t95 * c3 * t115;
+    let y5_20 = c6 * (s5 * t466 + c5 * t500);
+    let y5_21 = s6 * (s5 * t501 + c5 * t502);
+    let y5_22 = c6 * (s5 * t503 + t27 * c3 * c5);
+    let y5_23 = s6 * (s5 * t504 - t27 * c3 * c5);
+    let y5_24 = c5 * t501 + s5 * t500;
     let y5_25 = 0.0;
     let y5_26 = 0.0;
     let y5_27 = 0.0;
     let y5_28 = 0.0;
     let y5_29 = 0.0;
     let y5_30 = 0.0;
-    let y5_31 = qdd1 * s4 * c5 - 0.5 * t95 * t115;
-    let y5_32 = qdd1 * t87 + t137 + 2.0 * qd3 * qd4 * c4 * c5
-        + qd1
-            * (qd3 * (t22 + t333 - c4 * t222) - 0.5 * qd1 * c3 * s4 * t201
-                + 2.0 * qd4 * c3 * s4 * c5) + s4 * (t123 + t91 * c4 * s5);
+    let y5_31 = c5 * t504 + t27 * c3 * s5;
+    let y5_32 = s5 * t505 + c5 * t482;
     let y5_33 = 0.0;
     let y5_34 = 0.0;
-    let y5_35 = qdd5 + s4 * (t108 + qd3 * (t378 + t490)) + c4 * (qdd3 + t124);
-    let y5_36 = qd6 * (qd4 * s5 - qd1 * t87 - qd3 * s4 * c5);
-    let y5_37 = qd2 * qd4 * s4 * c5 * t52;
+    let y5_35 = qdd5 + s4 * (t30 + qd3 * (t75 + t349)) + c4 * t506;
+    let y5_36 = qd6 * t486;
+    let y5_37 = qd2 * qd4 * s4 * c5 * (s2 * c3 - c2 * s3);
     let y5_38 = 0.0;
-    let y5_39 = -0.5 * t92 * t75
-        + qd1 * (-0.5 * qd1 * t192 - qd3 * s4 * t400 - qd4 * t235)
-        + qd3 * (-0.5 * qd3 * t451 - 4.0 * qd4 * s4 * c5 * s5);
-    let y5_40 = qdd1 * t43 + t138 - 2.0 * qd3 * qd4 * c4 * s5
-        + qd1
-            * (qd3 * (t25 + t36 - c4 * t295) - 0.5 * qd1 * c3 * s4 * t257
-                - 2.0 * qd4 * c3 * s4 * s5) + s4 * (t134 + t91 * c4 * c5);
+    let y5_39 = qd1
+        * (s5 * (s5 * t494 + c5 * (c3 * c4 * t380 + 4.0 * qd3 * s3 * s4)) + t3 * t476)
+        + qd3 * (qd3 * (t3 + t12 + t2 * t20) - 4.0 * qd4 * s4 * c5 * s5) + t24 * t20;
+    let y5_40 = c5 * t505 + s5 * (s4 * (t91 + qd1 * c3 * t352) + c4 * t338);
     let y5_41 = 0.0;
     let y5_42 = 0.0;
     let y5_43 = 0.0;
@@ -1129,62 +1321,79 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y5_52 = 0.0;
     let y5_53 = 0.0;
     let y5_54 = 0.0;
-    let y5_55 = g0 * t87;
-    let y5_56 = g0 * c6 * t43;
-    let y5_57 = -g0 * s6 * t43;
+    let y5_55 = g0 * t21;
+    let y5_56 = g0 * c6 * t13;
+    let y5_57 = g0 * s6 * t18;
     let y6_1 = 0.0;
     let y6_2 = 0.0;
     let y6_3 = 0.0;
     let y6_4 = 0.0;
-    let y6_5 = qdd3 * s5 * s6 - 0.5 * t91 * t120 + t487
-        + qd1 * (qd3 * (t160 - c3 * t59) - 0.5 * qd1 * t153);
-    let y6_6 = qdd3 * s5 * c6 - 0.5 * t91 * t122
-        + qd1 * (qd3 * (t154 + t499) - 0.5 * qd1 * t168) + qdd1 * s3 * t69;
+    let y6_5 = s6 * t507 + c6 * t413;
+    let y6_6 = c6 * t507 + s6 * (s4 * t470 + c4 * t467);
     let y6_7 = 0.0;
     let y6_8 = 0.0;
     let y6_9 = 0.0;
-    let y6_10 = qdd3 * t49
-        + qd1
-            * (qd3 * (t65 + t241 - s6 * t224 - s4 * c6 * t203)
-                + qd4 * (t33 + t160 - c6 * t227) + qd5 * (-s6 * t43 + t242)
-                - 0.5 * qd1 * t199)
-        + qd3
-            * (qd4 * (t57 - s4 * c6 * t229) - 0.5 * qd3 * s5 * t453
-                + 2.0 * qd5 * s4 * s5 * s6) + s6 * t178 + c6 * t508 + qdd1 * t240;
-    let y6_11 = -t93 * c6 * s6
-        + qd1 * (-0.5 * qd1 * t258 - qd3 * t270 - qd4 * t280 - qd5 * t285)
-        + qd3 * (-0.5 * qd3 * t458 - qd4 * s5 * t462 - qd5 * t464)
-        + qd4 * (-0.5 * qd4 * c6 * s6 * t255 - qd5 * s5 * t461);
+    let y6_10 = c6 * (qdd5 + t339 + c5 * (t508 + c5 * (t305 + qd1 * t490)) + c4 * t481)
+        + s6 * (s5 * (qdd4 + t50 + t105 + c4 * (t419 + qd1 * c3 * t428)) + c5 * t429);
+    let y6_11 = s6
+        * (c6
+            * (t63
+                + qd1
+                    * (qd1 + t251 + c3 * (t246 + c4 * (t111 + t242 + c5 * t509) + t510)
+                        + c5 * (t250 + c5 * t475))
+                + qd3 * (c4 * t511 + c5 * (qd3 * c5 - 2.0 * qd4 * s4 * s5)) + t24 * t485)
+            + s6
+                * (-qd4 * qd5 * s5
+                    + qd1
+                        * (c3 * (c5 * (qd3 + c4 * (t116 + t117 + t417)) + s4 * s5 * t358)
+                            + s3 * s5 * t211) + qd3 * (s4 * c5 * t211 - qd4 * c4 * s5)))
+        + t4
+            * (qd4 * qd5 * s5
+                + qd1
+                    * (t209
+                        + c3 * (c5 * (t154 + c4 * (qd5 + t118 + t151)) + s4 * s5 * t366))
+                + qd3 * (qd4 * c4 * s5 + s4 * c5 * t208));
     let y6_12 = 0.0;
-    let y6_13 = -0.5 * t93 * t136
-        + qd1 * (-0.5 * qd1 * t312 - qd3 * t320 - qd4 * t331 - qd5 * t339)
-        + qd3 * (-0.5 * qd3 * t471 - qd4 * s5 * t473 - qd5 * t475)
-        + qd4 * (-0.5 * qd4 * t311 - 4.0 * qd5 * s5 * c6 * s6);
-    let y6_14 = qdd3 * t50
-        + qd1
-            * (qd3 * (t35 + t365 - c6 * t205 - s4 * s6 * t203)
-                + qd4 * (-c3 * s4 * c5 * c6 + t169 - s6 * t275) + qd5 * (t139 - c6 * t63)
-                - 0.5 * qd1 * t347)
+    let y6_13 = qd1
+        * (c3
+            * (c4
+                * (c5
+                    * (s6
+                        * (s6 * (s5 * t264 + c5 * t473)
+                            + c6 * (t163 + t447 - 4.0 * qd1 * c3 * s4)) + t4 * t509)
+                    + qd3 * s4 * (2.0 * t7 - 2.0 * t4) + qd1 * c3 * c4 * t8)
+                + s6
+                    * (s4 * (s5 * c6 * t493 + 2.0 * qd5 * s6)
+                        + qd1 * c3 * s6 * (2.0 + t5) + 4.0 * qd3 * c5 * c6)
+                + t4 * (t246 + t510))
+            + s3
+                * (s6 * (s6 * (t96 + c5 * (t138 + t156)) + s5 * c6 * t240)
+                    + t4 * (t135 + c5 * (t259 + t448))) + qd1 * t512)
         + qd3
-            * (qd4 * (t40 - s4 * s6 * t229) - 0.5 * qd3 * s5 * t448
-                - 2.0 * qd5 * s4 * s5 * c6) + s6 * t508
-        + c6 * (t137 - 2.0 * qd4 * qd5 * c5) + qdd1 * t364;
-    let y6_15 = qd2
-        * (qd1 * (t372 - c2 * t59) + qd4 * (t421 + t422 - t52 * t59)
-            + qd2 * (s6 * t411 + s4 * c6 * t66)) + qdd1 * s2 * t49
-        - 0.5 * t95 * s2 * t367 + qdd2 * t420;
-    let y6_16 = qd2
-        * (qd1 * (t368 - c2 * t50) + qd4 * (t433 + t434 - t50 * t52) + qd2 * t412)
-        + qdd1 * s2 * t69 - 0.5 * t95 * s2 * t336 + qdd2 * t414;
+            * (c4
+                * (s6
+                    * (s6 * (t150 + t196) + c6 * (4.0 * qd3 * s4 * c5 - 4.0 * qd4 * s5))
+                    + t4 * t511)
+                + c5
+                    * (s4
+                        * (s6 * (4.0 * qd5 * c6 + 2.0 * qd4 * s5 * s6)
+                            - 2.0 * qd4 * s5 * t4) + qd3 * c5 * t8))
+        + qd4 * (qd4 * t512 - 4.0 * qd5 * s5 * c6 * s6) + t25 * (t7 - t4);
+    let y6_14 = s6
+        * (qdd5 + t339 + c5 * (t508 + c5 * (t305 + qd1 * (t488 + t489)))
+            + c4 * (qdd3 + qd1 * c3 * (qd4 + t368)))
+        + c6
+            * (s5 * (t31 + t82 + t257 + c4 * (t464 + qd1 * c3 * t513))
+                + c5 * (t56 + t165 + t449 + qd1 * s3 * t513));
+    let y6_15 = s6 * t514 + c6 * (s4 * (s2 * t392 + c2 * t394) + c4 * t457);
+    let y6_16 = c6 * t514 + s6 * (s4 * t400 + c4 * (t38 - 2.0 * qd1 * qd2 * c2));
     let y6_17 = 0.0;
     let y6_18 = 0.0;
     let y6_19 = 0.0;
-    let y6_20 = qdd3 * t71 - t91 * s5 * s6
-        + qd1 * (qd3 * (t171 - s3 * t49) - 0.5 * qd1 * c3 * t367) + qdd1 * c3 * t49;
-    let y6_21 = qdd3 * t54 - t91 * s5 * c6 + t441
-        + qd1 * (qd3 * (t155 - s3 * t69) - 0.5 * qd1 * c3 * t336);
-    let y6_22 = qdd1 * t49 - 0.5 * t95 * t367;
-    let y6_23 = qdd1 * t69 - 0.5 * t95 * t336;
+    let y6_20 = s6 * t515 + c6 * t458;
+    let y6_21 = t426 + c6 * t515;
+    let y6_22 = s6 * t516 + c6 * t459;
+    let y6_23 = c6 * t516 + s6 * (t313 + t27 * s3 * s4);
     let y6_24 = 0.0;
     let y6_25 = 0.0;
     let y6_26 = 0.0;
@@ -1197,8 +1406,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_33 = 0.0;
     let y6_34 = 0.0;
     let y6_35 = 0.0;
-    let y6_36 = qdd6 + qdd1 * t63 + s5 * (t133 + qd4 * (qd3 * c4 + t443 + qd1 * c3 * s4))
-        + c5 * (qdd4 + qd3 * qd5 * s4) + qd1 * (t395 + t396);
+    let y6_36 = qdd6 + s5 * (qd5 * t358 + c4 * (t289 + qd3 * (qd4 + t97)) + s4 * t506)
+        + c5 * (qdd4 + t50 + qd3 * qd5 * s4 + qd1 * c3 * t292);
     let y6_37 = 0.0;
     let y6_38 = 0.0;
     let y6_39 = 0.0;
@@ -1218,8 +1427,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_53 = 0.0;
     let y6_54 = 0.0;
     let y6_55 = 0.0;
-    let y6_56 = g0 * (t46 + t88);
-    let y6_57 = g0 * (-s3 * s5 * c6 + t89);
+    let y6_56 = g0 * (c3 * s4 * c6 + s6 * t19);
+    let y6_57 = g0 * t408;
     Regressor {
         y1: [
             y1_1,
