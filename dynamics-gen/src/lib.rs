@@ -9,6 +9,27 @@
 //!
 //! Numbers: every function is branch-free. A NaN or infinite input propagates to the
 //! outputs that depend on it (and only to those); no function panics.
+//!
+//! ```
+//! use dynamics_gen::*;
+//! use nalgebra::Vector6;
+//!
+//! let g = Geometry { a1: 0.26, a2: 0.68, a3: 0.035, d4: 0.67, d7: 0.158, ..Default::default() };
+//! let unit = InertiaTensor { xx: 0.1, yy: 0.1, zz: 0.1, ..Default::default() };
+//! let ip = InertialParams {
+//!     m1: 10.0, m2: 8.0, m3: 6.0, m4: 3.0, m5: 2.0, m6: 1.0, m_t: 1.0,
+//!     i1: unit, i2: unit, i3: unit, i4: unit, i5: unit, i6: unit, i_t: unit,
+//! };
+//! let params = DynamicParams::from_physical(&g, &ip);
+//! let (q, qd, qdd) = (Vector6::repeat(0.3), Vector6::repeat(0.1), Vector6::repeat(-0.2));
+//! let m = mass_matrix(&q, &params.base);
+//! assert_eq!(m, m.transpose());
+//! let tau = inverse_dynamics(&q, &qd, &qdd, &params);
+//! let back = forward_dynamics(&q, &qd, &tau, &params).expect("physical parameters");
+//! assert!((back - qdd).amax() < 1e-9);
+//! let y = regressor(&q, &qd, &qdd, params.g0);
+//! assert!((y * params.to_vector() - tau).amax() < 1e-9 * tau.amax());
+//! ```
 
 mod dynamics;
 #[rustfmt::skip]

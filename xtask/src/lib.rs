@@ -114,3 +114,43 @@ pub fn run_test_binary(name: &str, args: &[String]) -> ExitCode {
         }
     }
 }
+
+/// `cargo xtask bench`: builds the Pinocchio comparison (a throwaway venv with the `pin`
+/// wheels, header-only C++ build; about 90 s the first time) unless `no_pinocchio`, then
+/// runs the benchmark binary, which times everything in one run and prints one table.
+pub fn bench(no_pinocchio: bool) -> ExitCode {
+    let mut args = Vec::new();
+    if !no_pinocchio {
+        let script = workspace_root().join("tests/pinocchio/build.sh");
+        let out = std::process::Command::new("bash")
+            .arg(&script)
+            .current_dir(workspace_root())
+            .output();
+        match out {
+            Ok(o) if o.status.success() => {
+                let text = String::from_utf8_lossy(&o.stdout);
+                match text.lines().last() {
+                    Some(path) => args.push(path.trim().to_string()),
+                    None => {
+                        eprintln!("{} printed no binary path", script.display());
+                        return ExitCode::FAILURE;
+                    }
+                }
+            }
+            Ok(o) => {
+                eprintln!(
+                    "building Pinocchio failed:\n{}{}",
+                    String::from_utf8_lossy(&o.stdout),
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                eprintln!("(run `cargo xtask bench --no-pinocchio` to time the Rust side alone)");
+                return ExitCode::FAILURE;
+            }
+            Err(e) => {
+                eprintln!("cannot run {}: {e}", script.display());
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    run_test_binary("bench", &args)
+}
