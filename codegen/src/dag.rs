@@ -68,6 +68,12 @@ impl Dag {
         self.nodes.is_empty()
     }
 
+    /// Interns a node as it is, without canonicalisation (for passes that build forms the
+    /// canonical constructors would flatten, such as a product inside a product).
+    pub fn intern_raw(&mut self, node: Node) -> NodeId {
+        self.intern(node)
+    }
+
     fn intern(&mut self, node: Node) -> NodeId {
         if let Some(&id) = self.index.get(&node) {
             return id;

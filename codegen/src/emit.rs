@@ -145,6 +145,8 @@ struct Emitter<'a> {
     uses: Vec<u32>,
     temp_name: Vec<Option<Ident>>,
     ops: OpCount,
+    /// Whether `fma` was emitted (the function then imports it).
+    used_fma: bool,
 }
 
 /// How an operand is used by its parent: decides where brackets are needed.
@@ -216,6 +218,14 @@ impl Emitter<'_> {
                     t
                 }
             }
+            Node::Add(terms) if self.fma_candidates(&terms) > 0 => {
+                let (out, call) = self.fused_sum(&terms);
+                if ctx == Ctx::Factor && !call {
+                    quote!((#out))
+                } else {
+                    out
+                }
+            }
             Node::Add(terms) => {
                 self.ops.add += terms.len() as u64 - 1;
                 let mut out = TokenStream::new();
@@ -261,6 +271,107 @@ impl Emitter<'_> {
         }
     }
 
+    /// An inlined product term of a sum that a fused multiply-add can absorb:
+    /// (coefficient, factors) with at least two multiplicands.
+    fn fusable(&self, t: NodeId) -> Option<(f64, Vec<NodeId>)> {
+        if self.temp_name[t.0 as usize].is_some() {
+            return None;
+        }
+        match self.dag.node(t) {
+            Node::Mul(c, fs) => {
+                let c = f64::from_bits(*c);
+                (fs.len() + usize::from(c.abs() != 1.0) >= 2).then(|| (c, fs.clone()))
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether tokens of an operand written in top context need brackets as a factor.
+    fn needs_parens_as_factor(&self, t: &TokenStream) -> bool {
+        t.clone().into_iter().any(|tt| matches!(&tt, proc_macro2::TokenTree::Punct(p) if p.as_char() == '+' || p.as_char() == '-'))
+    }
+
+    fn fma_candidates(&self, terms: &[NodeId]) -> usize {
+        terms.iter().filter(|&&t| self.fusable(t).is_some()).count()
+    }
+
+    /// A sum written as a chain of fused multiply-adds: the other terms first, then each
+    /// product `a·b` folded in as `fma(a, b, acc)` (`crate::fma` is `f64::mul_add` where the
+    /// target has FMA, `a * b + c` elsewhere). Operation counts are those of the unfused sum.
+    fn fused_sum(&mut self, terms: &[NodeId]) -> (TokenStream, bool) {
+        self.used_fma = true;
+        self.ops.add += terms.len() as u64 - 1;
+        let (products, others): (Vec<NodeId>, Vec<NodeId>) =
+            terms.iter().partition(|&&t| self.fusable(t).is_some());
+        let mut acc: Option<TokenStream> = None;
+        for &t in &others {
+            let neg = match self.dag.node(t) {
+                Node::Mul(c, fs)
+                    if self.temp_name[t.0 as usize].is_none() && f64::from_bits(*c) < 0.0 =>
+                {
+                    Some(self.product(f64::from_bits(*c).abs(), &fs.clone()))
+                }
+                Node::Const(b) if f64::from_bits(*b) < 0.0 => {
+                    Some(literal(f64::from_bits(*b).abs()))
+                }
+                _ => None,
+            };
+            acc = Some(match (acc, neg) {
+                (None, Some(body)) => quote!(-#body),
+                (None, None) => self.operand(t, Ctx::Top),
+                (Some(a), Some(body)) => quote!(#a - #body),
+                (Some(a), None) => {
+                    let body = self.operand(t, Ctx::Top);
+                    quote!(#a + #body)
+                }
+            });
+        }
+        for &t in &products {
+            let Some((c, fs)) = self.fusable(t) else {
+                continue;
+            };
+            // a·b with b the last factor; the sign and the coefficient go to a.
+            let (a_factors, b) = match fs.split_last() {
+                Some((&b, rest)) => (rest.to_vec(), b),
+                None => continue,
+            };
+            let b = self.operand(b, Ctx::Top);
+            // The multiplication a·b; `product` counts those inside a.
+            self.ops.mul += 1;
+            let a = match a_factors.as_slice() {
+                [] => literal(c),
+                [f] if c.abs() == 1.0 => {
+                    let t = self.operand(*f, Ctx::Top);
+                    match (c < 0.0, self.needs_parens_as_factor(&t)) {
+                        (false, _) => t,
+                        (true, false) => quote!(-#t),
+                        (true, true) => quote!(-(#t)),
+                    }
+                }
+                _ => {
+                    let t = self.product(c.abs(), &a_factors);
+                    if c < 0.0 { quote!(-#t) } else { t }
+                }
+            };
+            acc = Some(match acc {
+                None => {
+                    let wrap = |t: TokenStream, e: &Self| {
+                        if e.needs_parens_as_factor(&t) {
+                            quote!((#t))
+                        } else {
+                            t
+                        }
+                    };
+                    let (a, b) = (wrap(a, self), wrap(b, self));
+                    quote!(#a * #b)
+                }
+                Some(acc) => quote!(fma(#a, #b, #acc)),
+            });
+        }
+        let call = !products.is_empty() && (products.len() > 1 || !others.is_empty());
+        (acc.unwrap_or_else(|| literal(0.0)), call)
+    }
+
     /// `c * f1 * f2 …`; a coefficient of ±1 is not written (−1 as a leading minus).
     fn product(&mut self, c: f64, factors: &[NodeId]) -> TokenStream {
         let mut parts: Vec<TokenStream> = Vec::new();
@@ -285,6 +396,12 @@ fn join_mul(parts: &[TokenStream]) -> TokenStream {
         out.extend(p.clone());
     }
     out
+}
+
+/// `−x` (or `+x`): a product of one factor with coefficient ±1. It costs nothing to inline
+/// (a sign flip, or a subtraction in a sum), so it never becomes a temporary.
+fn is_negation(dag: &Dag, id: NodeId) -> bool {
+    matches!(dag.node(id), Node::Mul(c, fs) if fs.len() == 1 && f64::from_bits(*c).abs() == 1.0)
 }
 
 /// Counts how often each reachable node is used, computing children before parents.
@@ -324,6 +441,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         .collect();
     let uses = count_uses(dag, &roots);
     let mut e = Emitter {
+        used_fma: false,
         dag,
         uses,
         temp_name: vec![None; dag.len()],
@@ -400,7 +518,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     let mut next_temp = 0usize;
     for i in 0..dag.len() {
         let id = NodeId(i as u32);
-        if e.uses[i] >= 2 && !e.is_leaf(id) {
+        if e.uses[i] >= 2 && !e.is_leaf(id) && !is_negation(dag, id) {
             let value = e.inline(id, Ctx::Top);
             let name = format_ident!("t{}", next_temp);
             next_temp += 1;
@@ -474,11 +592,19 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     } else {
         TokenStream::new()
     };
+    let fma_import = if e.used_fma {
+        quote!(
+            use crate::fma;
+        )
+    } else {
+        TokenStream::new()
+    };
     let tokens = quote! {
         #struct_def
         #(#fdoc)*
         #[must_use]
         pub fn #fname(#(#params),*) -> #sname {
+            #fma_import
             #body
             #sname { #(#fields),* }
         }

@@ -12,6 +12,7 @@ pub mod emit;
 pub mod factor;
 pub mod lower;
 pub mod poly;
+pub mod products;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Spec};
@@ -266,6 +267,7 @@ pub(crate) fn finish(
     };
     let mut dag_f = dag.clone();
     let roots_f = factor::factorise(&mut dag_f, &roots);
+    let roots_f = products::share_pairs(&mut dag_f, &roots_f);
     let (emitted_f, _) = with_roots(&dag_f, roots_f);
     let mut dag_p = dag.clone();
     let mut expander = poly::Expander::new();
@@ -276,6 +278,7 @@ pub(crate) fn finish(
             poly::rebuild(&mut dag_p, &p)
         })
         .collect();
+    let roots_p = products::share_pairs(&mut dag_p, &roots_p);
     let (emitted_p, _) = with_roots(&dag_p, roots_p);
     let emitted = if emitted_p.ops.total() < emitted_f.ops.total() {
         emitted_p

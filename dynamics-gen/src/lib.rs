@@ -47,6 +47,21 @@ pub use types::{Geometry, InertiaTensor, InertialParams};
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
+/// `a·b + c` for the generated code: one fused multiply-add (one rounding, and faster) where
+/// the target has FMA (`-C target-cpu=native` on any recent x86-64 or ARM), a multiplication
+/// and an addition elsewhere. Never a call into a software `fma`.
+#[inline(always)]
+pub(crate) fn fma(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_feature = "fma")]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(target_feature = "fma"))]
+    {
+        a * b + c
+    }
+}
+
 /// The generated functions on plain arrays, as emitted by `cargo xtask regen`.
 pub mod raw {
     pub use crate::generated::base_parameters::{BaseParams, base_parameters};

@@ -152,5 +152,30 @@ pub fn bench(no_pinocchio: bool) -> ExitCode {
             }
         }
     }
-    run_test_binary("bench", &args)
+    // Pinocchio is built with -march=native; the Rust side is built the same way (in a
+    // target folder of its own, so the rest of the workspace is not rebuilt).
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let status = std::process::Command::new(cargo)
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "--package",
+            "dynamics-tests",
+            "--bin",
+            "bench",
+            "--",
+        ])
+        .args(&args)
+        .env("RUSTFLAGS", "-C target-cpu=native")
+        .env("CARGO_TARGET_DIR", workspace_root().join("target/native"))
+        .current_dir(workspace_root())
+        .status();
+    match status {
+        Ok(s) => ExitCode::from(s.code().map_or(1, |c| u8::try_from(c).unwrap_or(1))),
+        Err(e) => {
+            eprintln!("cannot run the bench binary: {e}");
+            ExitCode::from(1)
+        }
+    }
 }

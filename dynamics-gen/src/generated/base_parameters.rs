@@ -113,121 +113,142 @@ pub struct BaseParams {
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
+    use crate::fma;
     let t0 = g.x_s2 * g.x_s2;
-    let t1 = g.a2 * g.a2;
-    let t2 = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t3 = t1 * t2;
-    let t4 = g.y_s2 * g.y_s2;
-    let t5 = g.x_s3 * g.x_s3;
-    let t6 = g.x_ct * g.x_ct;
-    let t7 = g.z_ct * g.z_ct;
-    let t8 = ip.m6 * g.z_s6 * g.z_s6;
-    let t9 = g.a3 * g.a3;
-    let t10 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t11 = t9 * t10;
-    let t12 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
+    let t1 = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t2 = g.a2 * g.a2 * t1;
+    let t3 = g.y_s2 * g.y_s2;
+    let t4 = g.x_s3 * g.x_s3;
+    let t5 = g.x_ct * g.x_ct;
+    let t6 = g.z_ct * g.z_ct;
+    let t7 = ip.m6 * g.z_s6 * g.z_s6;
+    let t8 = g.a3 * g.a3;
+    let t9 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t10 = t8 * t9;
+    let t11 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
+    let t12 = ip.m_t * g.y_ct;
     let t13 = g.y_ct * g.y_ct;
-    let t14 = -ip.i6.yy;
-    let t15 = -ip.i_t.yy;
-    let t16 = -ip.i5.yy;
-    let t17 = -ip.i6.zz;
-    let t18 = -ip.i_t.zz;
-    let t19 = ip.m4 * g.z_s4;
-    let t20 = g.y_s3 * g.y_s3;
-    let t21 = g.d4 * g.d4;
-    let t22 = g.d7 * (g.d7 + 2.0 * g.z_ct);
-    let t23 = ip.m_t * (t6 + t7 + t22);
-    let t24 = ip.m6 * g.z_s6 + ip.m_t * (g.d7 + g.z_ct);
-    let t25 = -g.d7 - g.z_ct;
-    let t26 = -t6;
-    let t27 = ip.m_t * (t13 + t26);
-    let t28 = g.a2 * t24;
-    let t29 = ip.m3 * g.x_s3 + g.a3 * t10;
-    let t30 = g.d4 * t10;
-    let t31 = ip.m3 * g.y_s3 + t19 + t30;
-    let t32 = ip.m4 * g.z_s4 * (g.z_s4 + 2.0 * g.d4);
-    let t33 = ip.m_t * (t6 + t13);
+    let t14 = ip.m_t * g.x_ct;
+    let t15 = ip.m3 * g.x_s3;
+    let t16 = ip.m2 * g.x_s2;
+    let t17 = ip.m4 * g.z_s4;
+    let t18 = g.y_s3 * g.y_s3;
+    let t19 = g.d4 * g.d4;
+    let t20 = g.d7 * fma(2.0, g.z_ct, g.d7);
+    let t21 = ip.m_t * (t5 + t6 + t20);
+    let t22 = fma(ip.m_t, g.d7 + g.z_ct, ip.m6 * g.z_s6);
+    let t23 = -g.d7 - g.z_ct;
+    let t24 = ip.m_t * (t13 - t5);
+    let t25 = g.a2 * t22;
+    let t26 = fma(g.a3, t9, t15);
+    let t27 = g.d4 * t9;
+    let t28 = fma(ip.m3, g.y_s3, t17 + t27);
+    let t29 = ip.m_t * (t5 + t13);
+    let t30 = g.y_ct * t14;
+    let t31 = fma(2.0, g.d4, g.z_s4) * t17;
     // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:12
-    let p1 = ip.i2.xx - ip.i2.yy - t1 * t2 + ip.m2 * (t4 - t0);
+    let p1 = fma(ip.m2, t3 - t0, ip.i2.xx - ip.i2.yy - t2);
     // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:13
-    let p2 = t3;
+    let p2 = t2;
     // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:14
     let p3 = 2.0 * ip.m2 * g.y_s2 * g.a1;
     // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:15
-    let p4 = ip.i2.yy + ip.m2 * t0 + t3 + ip.i1.zz + ip.i3.yy + ip.m3 * t5 + t8 + t11
-        + t12 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t23;
+    let p4 = fma(
+        ip.m3,
+        t4,
+        fma(
+            ip.m2,
+            t0,
+            ip.i2.yy + t2 + ip.i1.zz + ip.i3.yy + t7 + t10 + t11 + ip.i5.xx + ip.i4.zz
+                + ip.i6.yy + ip.i_t.yy + t21,
+        ),
+    );
     // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:20
-    let p5 = ip.m_t * g.x_ct * g.a3;
+    let p5 = g.a3 * t14;
     // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:21
-    let p6 = ip.m_t * g.a3 * g.y_ct;
+    let p6 = g.a3 * t12;
     // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:22
-    let p7 = g.a3 * t24;
+    let p7 = g.a3 * t22;
     // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:23
-    let p9 = t11;
+    let p9 = t10;
     // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:24
     let p10 = ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
     // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:25
-    let p11 = ip.i6.yz + ip.i_t.yz + ip.m_t * g.y_ct * t25;
+    let p11 = fma(t23, t12, ip.i6.yz + ip.i_t.yz);
     // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:26
-    let p12 = ip.i6.xx + t14 + ip.i_t.xx + t15 + t27;
+    let p12 = ip.i6.xx - ip.i6.yy + ip.i_t.xx - ip.i_t.yy + t24;
     // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:27
-    let p13 = t8 + ip.i5.xx + ip.i6.yy + ip.i_t.yy + t16 + t17 + t18
-        + ip.m_t * (t7 + t22 - t13);
+    let p13 = fma(
+        ip.m_t,
+        t6 + t20 - t13,
+        t7 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.i5.yy - ip.i6.zz - ip.i_t.zz,
+    );
     // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:29
-    let p14 = ip.i6.xy + ip.i_t.xy - ip.m_t * g.x_ct * g.y_ct;
+    let p14 = ip.i6.xy + ip.i_t.xy - t30;
     // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:30
-    let p15 = ip.i6.xz + ip.i_t.xz + ip.m_t * g.x_ct * t25;
+    let p15 = fma(t23, t14, ip.i6.xz + ip.i_t.xz);
     // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:31
-    let p16 = g.a2 * ip.m_t * g.x_ct;
+    let p16 = g.a2 * t14;
     // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:32
-    let p17 = g.a2 * ip.m_t * g.y_ct;
+    let p17 = g.a2 * t12;
     // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:33
-    let p18 = t28;
+    let p18 = t25;
     // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:34
-    let p19 = g.a2 * t29;
+    let p19 = g.a2 * t26;
     // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:35
-    let p20 = g.a2 * t31;
+    let p20 = g.a2 * t28;
     // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:36
-    let p21 = ip.m_t * g.x_ct * g.d4;
+    let p21 = g.d4 * t14;
     // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:37
-    let p22 = ip.m_t * g.y_ct * g.d4;
+    let p22 = g.d4 * t12;
     // p23: (B.44) dynamics-spec/spec/part_b_params.eqs:38
-    let p23 = ip.m_t * g.a1 * g.x_ct;
+    let p23 = g.a1 * t14;
     // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:39
-    let p24 = ip.m_t * g.a1 * g.y_ct;
+    let p24 = g.a1 * t12;
     // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:40
-    let p25 = g.d4 * t24;
+    let p25 = g.d4 * t22;
     // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:41
-    let p26 = t12;
+    let p26 = t11;
     // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:42
-    let p27 = ip.m3 * g.x_s3 * g.y_s3 - ip.i3.xy + g.a3 * (t19 + t30);
+    let p27 = fma(g.a3, t17 + t27, fma(g.y_s3, t15, -ip.i3.xy));
     // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:43
-    let p28 = 2.0 * g.a1 * (ip.m2 * g.x_s2 + g.a2 * t2);
+    let p28 = 2.0 * g.a1 * fma(g.a2, t1, t16);
     // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:44
-    let p29 = 2.0 * g.a1 * t31;
+    let p29 = 2.0 * g.a1 * t28;
     // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:45
-    let p30 = ip.i6.xx + t14 + ip.i_t.xx + t15 + ip.i3.xx - ip.i3.yy - ip.i5.xx
-        + ip.i4.yy - ip.i4.zz + ip.i5.zz + t27 + ip.m3 * (t20 - t5) + t32
-        + t10 * (t21 - t9);
+    let p30 = fma(
+        t9,
+        t19 - t8,
+        fma(
+            ip.m3,
+            t18 - t4,
+            ip.i6.xx - ip.i6.yy + ip.i_t.xx - ip.i_t.yy + ip.i3.xx - ip.i3.yy - ip.i5.xx
+                + ip.i4.yy - ip.i4.zz + ip.i5.zz + t24 + t31,
+        ),
+    );
     // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:47
-    let p31 = 2.0 * g.a1 * t29;
+    let p31 = 2.0 * g.a1 * t26;
     // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:48
-    let p32 = g.a1 * t24;
+    let p32 = g.a1 * t22;
     // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:49
-    let p33 = ip.m_t * g.x_ct * g.y_ct + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
+    let p33 = t30 + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
     // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:50
-    let p34 = t8 + ip.i6.xx + ip.i_t.xx + t16 + t17 + t18 + ip.i4.yy + ip.i5.zz
-        - ip.i4.xx + ip.m_t * (t7 + t22 + t26);
+    let p34 = fma(
+        ip.m_t,
+        t6 + t20 - t5,
+        t7 + ip.i6.xx + ip.i_t.xx - ip.i5.yy - ip.i6.zz - ip.i_t.zz + ip.i4.yy + ip.i5.zz
+            - ip.i4.xx,
+    );
     // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:52
-    let p35 = t8 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t23;
+    let p35 = t7 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t21;
     // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:53
-    let p36 = t8 + ip.i6.xx + ip.i_t.xx + ip.i5.zz + ip.m_t * (t7 + t13 + t22);
+    let p36 = fma(ip.m_t, t6 + t13 + t20, t7 + ip.i6.xx + ip.i_t.xx + ip.i5.zz);
     // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:54
-    let p37 = ip.i6.zz + ip.i_t.zz + t33;
+    let p37 = ip.i6.zz + ip.i_t.zz + t29;
     // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:55
-    let p38 = t28;
+    let p38 = t25;
     // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:56
-    let p39 = t21 * t10;
+    let p39 = t19 * t9;
     // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:57
     let p40 = ip.i5.xy;
     // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:58
@@ -243,16 +264,23 @@ pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:63
     let p46 = ip.i2.yz;
     // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:64
-    let p47 = ip.i5.yy + ip.i6.zz + ip.i_t.zz + ip.i4.xx + ip.i3.zz + t32 + t33
-        + ip.m3 * (t5 + t20) + t10 * (t9 + t21);
+    let p47 = fma(
+        t9,
+        t8 + t19,
+        fma(
+            ip.m3,
+            t4 + t18,
+            ip.i5.yy + ip.i6.zz + ip.i_t.zz + ip.i4.xx + ip.i3.zz + t31 + t29,
+        ),
+    );
     // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:66
     let p48 = ip.i4.xz - ip.i5.xy;
     // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:67
-    let p49 = ip.i2.xy - ip.m2 * g.x_s2 * g.y_s2;
+    let p49 = fma(-g.y_s2, t16, ip.i2.xy);
     // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:68
     let p50 = ip.i4.xy + ip.i3.xz;
     // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:69
-    let p51 = t3 + ip.i2.zz + ip.m2 * (t0 + t4);
+    let p51 = fma(ip.m2, t0 + t3, t2 + ip.i2.zz);
     BaseParams {
         p1,
         p2,

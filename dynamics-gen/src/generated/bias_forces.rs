@@ -23,6 +23,7 @@ pub fn bias_forces(
     pg: &GravityParams,
     g0: f64,
 ) -> BiasForces {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let (s2, c2) = q2.sin_cos();
@@ -30,791 +31,1638 @@ pub fn bias_forces(
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * c4 * c5 * c6;
-    let t1 = -2.0 * c4 * c5 * c6;
-    let t2 = c4 * c5 * c6;
-    let t3 = c3 * c3;
-    let t4 = c4 * c5 * s6;
-    let t5 = t4 + s4 * c6;
-    let t6 = c3 * c5;
-    let t7 = c4 * c4;
-    let t8 = c5 * c5;
-    let t9 = c6 * c6;
-    let t10 = 2.0 * c3 * c4 * c5;
-    let t11 = -t8;
-    let t12 = 2.0 * t8;
-    let t13 = s6 * s6;
-    let t14 = t9 - t13;
-    let t15 = s5 * s5;
-    let t16 = -t3;
-    let t17 = s3 * s4 * s6;
-    let t18 = c3 * s5;
-    let t19 = c3 * s5 * s6;
-    let t20 = s3 * c4 * c5;
-    let t21 = s3 * s3;
-    let t22 = -t21;
-    let t23 = t3 + t22;
-    let t24 = t6 - s3 * c4 * s5;
-    let t25 = -t15;
-    let t26 = t8 + t25;
-    let t27 = 4.0 * t8;
-    let t28 = s3 * c5;
-    let t29 = 2.0 * p.p42;
-    let t30 = -c3;
-    let t31 = -c3 * c5;
-    let t32 = -c3 * s5;
-    let t33 = t20 + t32 + 2.0 * c3 * t7 * s5;
-    let t34 = 2.0 * s3 * c5 * s5;
-    let t35 = c3 * s4 * s5 * c6;
-    let t36 = -s4 * s6;
-    let t37 = t2 + t36;
-    let t38 = -c3 * c4 * s5;
-    let t39 = c3 * c4 * s5;
-    let t40 = t28 + t39;
-    let t41 = s3 * s5;
-    let t42 = -s3 * s5 * s6;
-    let t43 = -c3 * s4 * c5 * s6;
-    let t44 = -s4 * c5 * s6;
-    let t45 = c4 * c6 + t44;
-    let t46 = s4 * c5 * c6 + c4 * s6;
-    let t47 = c2 * c3 + s2 * s3;
-    let t48 = s2 * c3 - c2 * s3;
-    let t49 = -s3;
-    let t50 = -c4 * c5 * c6;
-    let t51 = s4 * s6 + t50;
-    let t52 = s4 * s4;
-    let t53 = -s4 * c6;
-    let t54 = -c4 * c6;
-    let t55 = s4 * c5 * s6 + t54;
-    let t56 = p.p11 * c6;
-    let t57 = p.p6 * c6;
-    let t58 = -p.p33 * s5;
-    let t59 = p.p15 * s6;
-    let t60 = c2 * s3 - s2 * c3;
-    let t61 = -2.0 * c3 * s3 * c5;
-    let t62 = -s3 * c5;
-    let t63 = t38 + t62;
-    let t64 = -s3 * s4 * c6;
-    let t65 = p.p41 * t24;
-    let t66 = -p.p37 * t24;
-    let t67 = -s2 * s3 - c2 * c3;
-    let t68 = -p.p38 * s4 * s5 * t67;
-    let t69 = -s4 * c5 * c6;
-    let t70 = -c4 * s6;
-    let t71 = t69 + t70;
-    let t72 = p.p23 * t71;
-    let t73 = -p.p24 * t45;
-    let t74 = -c3 * s4 * s5 * c6;
-    let t75 = c3 * s4 * s5 * s6;
-    let t76 = -c4 * c5 * s6;
-    let t77 = t53 + t76;
-    let t78 = p.p37 * c3 * s4 * s5;
-    let t79 = -p.p21 * t37;
-    let t80 = p.p22 * t5;
-    let t81 = p.p33 * c4 * c5;
-    let t82 = p.p11 * t77;
-    let t83 = p.p15 * t37;
-    let t84 = p.p37 * c4 * s5;
-    let t85 = t32 - s3 * c4 * c5;
-    let t86 = -2.0 * t15;
-    let t87 = -2.0 * s3 * c5 * s5;
-    let t88 = -s3 * t8;
-    let t89 = -s3 * s5;
-    let t90 = c3 * c4 * c5 + t89;
-    let t91 = -p.p37 * t90;
-    let t92 = p.p16 * s4 * s5 * c6 * t48;
-    let t93 = t11 + t15;
-    let t94 = -p.p33 * c5;
-    let t95 = -p.p37 * s5;
-    let t96 = 2.0 * c4 * c5 * s6;
-    let t97 = p.p15 * c6 - p.p11 * s6;
-    let t98 = s3 * c4 * s5 + t31;
-    let t99 = t41 - c3 * c4 * c5;
-    let t100 = qd2 * qd2;
-    let t101 = qd3 * qd3;
-    let t102 = t18 + t20;
-    let t103 = s3 * s4 * c6 + s6 * t102;
-    let t104 = c2
-        * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
-            - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
-        + 2.0 * p.p16 * c2 * (t17 + c6 * t85) + 2.0 * p.p17 * c2 * t103
-        + 2.0 * p.p18 * c2 * t24;
-    let t105 = -2.0 * t3;
-    let t106 = 2.0 * t21 + t105;
-    let t107 = s5 * t106;
-    let t108 = -2.0 * c3 * s3 * c4 * s5 + c5 * t23;
-    let t109 = 2.0 * c3 * s3 * c4 * s5;
-    let t110 = t16 + t21;
-    let t111 = -2.0 * t8;
-    let t112 = -2.0 + t111;
-    let t113 = c3 * (4.0 + t111 + t7 * t112);
-    let t114 = -2.0 * s3 * s5;
-    let t115 = 4.0 * c3 * c4 * c5;
-    let t116 = t114 + t115;
-    let t117 = -2.0 * c3 * s3 * c4 * c5;
-    let t118 = 4.0 + t27;
-    let t119 = -4.0 * s3 * c4 * c5 * s5;
-    let t120 = 8.0 * c3 * c4 * c5;
-    let t121 = -4.0 * s3 * s5;
-    let t122 = t120 + t121;
-    let t123 = t117 + s5 * t110;
-    let t124 = c3 * s4 * s6 + c6 * t99;
-    let t125 = s6 * t90;
-    let t126 = c3 * s4 * c6 + t125;
-    let t127 = 2.0 * c3 * s3 * s5;
-    let t128 = 2.0 * p.p34 * c4;
-    let t129 = 2.0 * p.p32 * t63
-        + s3
-            * (c4 * (c3 * (t128 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
-                + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2 - p.p29
-                - 2.0 * p.p30 * c3)
-        + c3
-            * (2.0 * p.p19 * s2 + p.p31
-                + c3 * (2.0 * p.p27 + 2.0 * p.p43 * s4 - 2.0 * p.p48 * c4))
-        + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t107 - 4.0 * c3 * s3 * c4 * c5))
-        + 2.0 * p.p6
-            * (2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t23))
-        + 2.0 * p.p7 * t108
-        + 2.0 * p.p11
-            * (c4
-                * (s6 * (t3 + t22 + c5 * (c5 * t106 + t109))
-                    + 2.0 * c3 * s3 * s4 * s5 * c6)
-                + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t110))
-        + p.p12 * c6
-            * (s3 * (c6 * (t113 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t116)
-                + t3 * s5 * (2.0 * s4 * s6 + t1))
-        + p.p13 * c5 * (t61 + c4 * (t107 + t117))
-        + p.p14 * c6
-            * (s3 * (s6 * (c3 * (t27 - 8.0 + t7 * t118) + t119) + s4 * c6 * t122)
-                + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
-        + 2.0 * p.p15
-            * (c4 * (c6 * (s5 * t123 + t8 * t23) + 2.0 * c3 * s3 * s4 * s5 * s6)
-                + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t110))
-        + 2.0 * p.p16 * s2 * t124 + 2.0 * p.p17 * s2 * t126 + 2.0 * p.p18 * s2 * t63
-        + 2.0 * p.p21 * (c6 * (c4 * c5 * t110 + t127) + s4 * s6 * t23)
-        + 2.0 * p.p22 * (s6 * (c4 * c5 * t23 - 2.0 * c3 * s3 * s5) + s4 * c6 * t23)
-        + 2.0 * p.p23 * t124 + 2.0 * p.p24 * t126 + 2.0 * p.p25 * (t61 + c4 * s5 * t110)
-        - 2.0 * p.p33 * s4 * t123
-        + p.p40 * c5
-            * (c4 * (c5 * (4.0 * t21 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
-                + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t108;
-    let t130 = 2.0 + t105;
-    let t131 = -1.0 + t3;
-    let t132 = 1.0 + t16;
-    let t133 = 2.0 * c3 * c4 * s5;
-    let t134 = 2.0 * s3 * c5 + t133;
-    let t135 = t49 + c5 * t134;
-    let t136 = s6 * t135;
-    let t137 = 2.0 * s3 * s5;
-    let t138 = -2.0 * c3 * c4 * c5;
-    let t139 = t137 + t138;
-    let t140 = -4.0 * c3 * c4 * c5;
-    let t141 = t41 + t138;
-    let t142 = t88 + s5 * t141;
-    let t143 = c4 * t40 - c3 * t52 * s5;
-    let t144 = s4
-        * (s3
-            * (2.0 * p.p48 * c3
-                + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
-            + t3 * (t128 + 2.0 * p.p42 * s4))
-        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
-        + p.p5 * (s4 * c5 * c6 * t130 + c4 * s6 * t130)
-        + 2.0 * p.p6 * (s4 * c5 * s6 * t131 + c4 * c6 * t132)
-        + 2.0 * p.p7 * s4 * s5 * t132
-        + 2.0 * p.p11 * c3 * (s4 * (t35 + t136) + c4 * c6 * t63)
-        + p.p12 * c3 * c6
-            * (s4 * (c6 * (t34 + c3 * c4 * t112) + 2.0 * c3 * s4 * c5 * s6)
-                + c4 * s6 * t139) + p.p13 * c3 * s4 * c5 * t139
-        + p.p14 * c3 * c6
-            * (s4
-                * (s6 * (c3 * c4 * t118 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
-                + c4 * c6 * (t140 + 4.0 * s3 * s5))
-        + 2.0 * p.p15 * c3 * (s4 * (t75 + c6 * t142) + c4 * s6 * t63)
-        + 2.0 * p.p16 * s2 * s3 * t46 + 2.0 * p.p17 * s2 * s3 * t45
-        + 2.0 * p.p21 * c3 * s3 * t46 + 2.0 * p.p22 * c3 * s3 * t45
-        + 2.0 * p.p23 * s3 * t46 + 2.0 * p.p24 * s3 * t45
-        - 2.0 * p.p33 * c3 * (c4 * t90 - c3 * t52 * c5)
-        + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
-        + 2.0 * p.p41 * c3 * t143;
-    let t145 = t7 * t93;
-    let t146 = 4.0 * s3 * c4 * c5 * s5;
-    let t147 = -2.0 * s3 * t8;
-    let t148 = t115 + t121;
-    let t149 = 4.0 * c3 * s4 * s5 * c6;
-    let t150 = t7 * t26;
-    let t151 = 2.0 * t15;
-    let t152 = t111 + t151;
-    let t153 = 2.0 * p.p32 * t85 + p.p5 * c6 * (t61 + c4 * s5 * t130)
-        + 2.0 * p.p6 * s6 * (c3 * s3 * c5 + c4 * s5 * t131)
-        + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t131)
-        + 2.0 * p.p11
-            * (s6 * (t8 + t25 + c3 * (c3 * (t11 + t15 + t145) + t146))
-                + c3 * s4 * c6 * t99)
-        + p.p12 * c6
-            * (c3
-                * (c4 * (c6 * (s5 * t139 + t147) + 2.0 * c3 * s4 * s5 * s6)
-                    + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
-                + 2.0 * c5 * s5 * c6)
-        + p.p13
-            * (-2.0 * c3 * s3 * c4 * t8
-                + s5 * (t109 + c5 * (2.0 + t3 * (-2.0 - 2.0 * t7))))
-        + p.p14 * c6
-            * (c3
-                * (c4 * (s6 * (s5 * t148 + 4.0 * s3 * t8) + t149)
-                    + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
-                - 4.0 * c5 * s5 * s6)
-        + 2.0 * p.p15
-            * (c6 * (t11 + t15 + c3 * (t119 + c3 * (t8 + t25 + t150)))
-                + c3 * s4 * s6 * t99) + 2.0 * p.p16 * s2 * c6 * t98
-        + 2.0 * p.p17 * s2 * s6 * t24 + 2.0 * p.p18 * s2 * t85
-        + 2.0 * p.p21 * c3 * c6 * t98 + 2.0 * p.p22 * c3 * s6 * t24
-        + 2.0 * p.p23 * c6 * t98 + 2.0 * p.p24 * s6 * t24 + 2.0 * p.p25 * c3 * t85
-        - 2.0 * p.p33 * c3 * s4 * t63
-        + p.p40
-            * (t12 + t86
-                + c3 * (c3 * (t111 + t151 + t7 * t152) + 8.0 * s3 * c4 * c5 * s5))
-        + 2.0 * p.p41 * c3 * s4 * t90;
-    let t154 = -2.0 * s3 * c5;
-    let t155 = -2.0 + t12;
-    let t156 = 2.0 + t12;
-    let t157 = t13 * (2.0 + t111);
-    let t158 = t9 * t155;
-    let t159 = -s3 * s4 * s6 + c6 * t102;
-    let t160 = p.p5 * (s6 * (t127 + c4 * c5 * t130) + s4 * c6 * t130)
-        + 2.0 * p.p6 * (c6 * (c3 * s3 * s5 + c4 * c5 * t132) + s4 * s6 * t131)
-        + 2.0 * p.p11
-            * (c5 * s5 * c6
-                + c3
-                    * (c4 * (t75 + c6 * (s3 + c5 * (t38 + t154)))
-                        + c5 * (t17 - c3 * s5 * c6)))
-        + p.p12
-            * (s6
-                * (c6 * (-2.0 + t12 + c3 * (t113 + t146)) + c3 * s4 * s6 * (t10 + t114))
-                + c3 * s4 * t9 * t139)
-        + p.p14
-            * (c3
-                * (c3
-                    * (c4 * (c4 * (t13 * t156 + t9 * t112) + 8.0 * s4 * c5 * c6 * s6)
-                        + t13 * (t12 - 4.0) + t9 * (4.0 + t111))
-                    + s3 * s5 * (c4 * c5 * (4.0 * t9 - 4.0 * t13) - 8.0 * s4 * c6 * s6))
-                + t157 + t158)
-        + 2.0 * p.p15
-            * (c5 * s5 * s6
-                + c3 * (c4 * (t74 + s6 * (t88 + s5 * t99)) + c5 * (t64 - c3 * s5 * s6)))
-        + 2.0 * p.p16 * s2 * t103 + 2.0 * p.p17 * s2 * t159 + 2.0 * p.p21 * c3 * t103
-        + 2.0 * p.p22 * c3 * t159 + 2.0 * p.p23 * t103 + 2.0 * p.p24 * t159;
-    let t161 = p.p16 * s2 * t71;
-    let t162 = -p.p17 * c2 * t77;
-    let t163 = s5 * (p.p16 * c6 - p.p17 * s6);
-    let t164 = t163 - p.p18 * c5;
-    let t165 = c2 * s4 * t164;
-    let t166 = -p.p17 * c2 * t71;
-    let t167 = -2.0 * s3 * c4 * s5;
-    let t168 = 2.0 * s3 * c4 * s5;
-    let t169 = t89 + c4 * (t31 + t168);
-    let t170 = 1.0 + t8;
-    let t171 = -2.0 * c3 * s4 * s5 * s6;
-    let t172 = 2.0 * p.p33 * c5;
-    let t173 = p.p48 + p.p25 * s5;
-    let t174 = c4 * (t136 + t149) + s4 * c5 * (s3 * c6 + t171);
-    let t175 = -1.0 + t11;
-    let t176 = c6 * (s3 * c4 * c5 * s5 + c3 * (t52 * t170 + t7 * t175))
-        + s4 * s6 * (t89 + t115);
-    let t177 = c3 * t52 * c5 + c4 * t99;
-    let t178 = s6 * (c3 * (t52 * t112 + t7 * t156) - 2.0 * s3 * c4 * c5 * s5)
-        + s4 * c6 * (t114 + t120);
-    let t179 = -2.0 * c3 * c4 * s5;
-    let t180 = c5 * (t154 + t179);
-    let t181 = 2.0 * c3 * s4 * s5 * c6;
-    let t182 = c4 * (c6 * (s3 + t180) + 4.0 * c3 * s4 * s5 * s6)
-        + s4 * c5 * (s3 * s6 + t181);
-    let t183 = t62 - 4.0 * c3 * c4 * s5;
-    let t184 = c3 * (p.p34 * c4 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
-        + s3 * t173;
-    let t185 = c4 * t184;
-    let t186 = -p.p43;
-    let t187 = s3 * (t58 + t186) - p.p34 * c3 * s4;
-    let t188 = s4 * t187;
-    let t189 = p.p5 * c3 * t51;
-    let t190 = p.p11 * t174;
-    let t191 = p.p12 * c6 * t176;
-    let t192 = p.p13 * c5 * t177;
-    let t193 = p.p14 * c6 * t178;
-    let t194 = p.p15 * t182;
-    let t195 = p.p21 * s3 * t37;
-    let t196 = 2.0 * p.p40 * c5 * t143;
-    let t197 = p.p41 * s4 * t183;
-    let t198 = c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t12 + t86)))
-        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6);
-    let t199 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
-    let t200 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t199)) + s3 * c5 * t46;
-    let t201 = t10 + t89;
-    let t202 = s3 * t8 + s5 * t201;
-    let t203 = -2.0 * s4 * c5 * s6;
-    let t204 = s5
-        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
-            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t203);
-    let t205 = -2.0 * c4 * c5 * s6;
-    let t206 = c4 * (s3 * s5 * s6 + c3 * (s4 * c6 * t152 + t205))
-        + c5 * (c3 * s6 + 4.0 * s3 * s4 * s5 * c6);
-    let t207 = t87 + c3 * c4 * t26;
-    let t208 = t31 + c4 * t201;
-    let t209 = s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
-        + c5 * (p.p25 * s3 - p.p7 * c3);
-    let t210 = s4 * t209;
-    let t211 = p.p33 * t33;
-    let t212 = p.p11 * t198;
-    let t213 = p.p12 * c6 * t200;
-    let t214 = p.p13 * s4 * t202;
-    let t215 = p.p14 * c6 * t204;
-    let t216 = p.p15 * t206;
-    let t217 = 2.0 * p.p40 * s4 * t207;
-    let t218 = p.p41 * t208;
-    let t219 = s4 * c6 * t135 + s6 * (t32 + c4 * (t28 + t133));
-    let t220 = c4 * (s6 * (t42 + c3 * (t96 + s4 * c6 * t156)) + t9 * t141)
-        + c5 * (c3 * t9 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
-    let t221 = s4
-        * (c3 * c4 * (t13 * t112 + t9 * t156) + s3 * c5 * s5 * (2.0 * t13 - 2.0 * t9))
-        + c6 * s6 * (c4 * t122 - 4.0 * c3 * c5);
-    let t222 = s4 * s6 * t135 + c6 * (t18 + c4 * (t62 + t179));
-    let t223 = p.p5 * c3 * t55;
-    let t224 = p.p11 * t219;
-    let t225 = p.p12 * t220;
-    let t226 = p.p14 * t221;
-    let t227 = p.p15 * t222;
-    let t228 = p.p21 * s3 * t45;
-    let t229 = -p.p17 * c2 * t5;
-    let t230 = 1.0 + t111;
-    let t231 = -s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t230 - 2.0 * c3 * c5 * s5);
-    let t232 = s3 * s4 * s5 * s6 + c6 * (t30 + c5 * t24);
-    let t233 = s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t98);
-    let t234 = -s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t26 + 2.0 * c3 * c5 * s5);
-    let t235 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
-    let t236 = -p.p25 * s5;
-    let t237 = -p.p48;
-    let t238 = t235 + c4 * (t236 + t237);
-    let t239 = s3 * t238;
-    let t240 = p.p7 * c4 * s5 - p.p35;
-    let t241 = c3 * t240;
-    let t242 = p.p5 * c3 * t37;
-    let t243 = p.p11 * t231;
-    let t244 = p.p12 * c6 * t232;
-    let t245 = p.p13 * c5 * t24;
-    let t246 = 2.0 * p.p14 * c6 * t233;
-    let t247 = p.p15 * t234;
-    let t248 = p.p21 * s3 * t51;
-    let t249 = 2.0 * p.p40 * c5 * t85;
-    let t250 = t2 + s4 * s6 * t230;
-    let t251 = t4 + s4 * c6 * t26;
-    let t252 = -p.p13 * c5 - p.p25;
-    let t253 = -p.p7 * s3;
-    let t254 = -p.p18 * s2;
-    let t255 = -p.p32;
-    let t256 = -2.0 * p.p40 * t8;
-    let t257 = p.p5 * s3 * t71;
-    let t258 = -p.p6 * s3 * t45;
-    let t259 = -p.p17 * s2 * t45;
-    let t260 = p.p21 * c3 * t71;
-    let t261 = -p.p22 * c3 * t45;
-    let t262 = t74 + s6 * (t147 + s5 * (t137 + t140));
-    let t263 = t43 + c6 * t207;
-    let t264 = -c3 * s4 * c5 * c6 + s6 * (t34 + c3 * c4 * t93);
-    let t265 = -c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t8 + s5 * t116);
-    let t266 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
-    let t267 = s6 * t266 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
-    let t268 = s5 * t267;
-    let t269 = c5 * (p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3);
-    let t270 = t268 + t269;
-    let t271 = c4 * t270;
-    let t272 = t94 + p.p41 * s5;
-    let t273 = c3 * s4 * t272;
-    let t274 = p.p11 * t262;
-    let t275 = p.p12 * c6 * t263;
-    let t276 = p.p13 * t207;
-    let t277 = 2.0 * p.p14 * c6 * t264;
-    let t278 = p.p15 * t265;
-    let t279 = 2.0 * p.p40 * t142;
-    let t280 = -1.0 + t12;
-    let t281 = t43 + c6 * (t87 + c3 * c4 * t280);
-    let t282 = -c3 * s4 * s5 * t9 + s6 * (t75 + c6 * (t180 + 2.0 * s3));
-    let t283 = s6 * (t181 + s6 * (t49 + c5 * t40)) + t9 * (s3 + c5 * t63);
-    let t284 = c3 * s4 * c5 * c6 + s6 * t207;
-    let t285 = p.p11 * t281;
-    let t286 = p.p12 * t282;
-    let t287 = 2.0 * p.p14 * t283;
-    let t288 = p.p15 * t284;
-    let t289 = p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6);
-    let t290 = c2 * s4 * t289;
-    let t291 = c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
-    let t292 = s5 * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
-        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3;
-    let t293 = s4 * t292;
-    let t294 = p.p33 * t102;
-    let t295 = -p.p11 * c6 * t24;
-    let t296 = p.p12 * c6 * t103;
-    let t297 = p.p14 * c6 * t291;
-    let t298 = p.p15 * s6 * t98;
-    let t299 = p.p36 * c3 + t268 + t269;
-    let t300 = c4 * t299;
-    let t301 = -p.p41;
-    let t302 = t56 + t59 + t301;
-    let t303 = p.p33 * c5 + s5 * t302;
-    let t304 = c3 * s4 * t303;
-    let t305 = p.p12 * c3 * c6 * t55;
-    let t306 = p.p14 * c3 * c6 * t199;
-    let t307 = s6 * (2.0 * c3 * s4 * c6 + t125) + t9 * t99;
-    let t308 = 2.0 * c3 * s4 * t9 + s6 * (c6 * t148 - 2.0 * c3 * s4 * s6);
-    let t309 = p.p12 * t307;
-    let t310 = p.p14 * t308;
-    let t311 = p.p15 * c6 * t63;
-    let t312 = -p.p17 * c2 * t46;
-    let t313 = t64 + s6 * t85;
-    let t314 = p.p5 * c3 * t45;
-    let t315 = p.p11 * t313;
-    let t316 = p.p15 * t159;
-    let t317 = p.p21 * s3 * t55;
-    let t318 = p.p11 * c3 * t45;
-    let t319 = p.p15 * c3 * t46;
-    let t320 = p.p15 * c6 * t40;
-    let t321 = s2 * t99 + c2 * t102;
-    let t322 = s2 * t90 + c2 * t85;
-    let t323 = p.p16 * (s4 * s6 * t48 + c6 * t321);
-    let t324 = p.p17 * (s4 * c6 * t48 + s6 * t322);
-    let t325 = p.p18 * (s2 * t63 + c2 * t98);
-    let t326 = s2 * s3 * t46 + c2 * c3 * t46;
-    let t327 = s2 * s3 * t45 + c2 * c3 * t45;
-    let t328 = p.p16 * t326;
-    let t329 = p.p17 * t327;
-    let t330 = p.p18 * s4 * s5 * t47;
-    let t331 = p.p17 * t55 * t67;
-    let t332 = -p.p16 * t46 * t67;
-    let t333 = t163 - p.p38 * c5;
-    let t334 = s4 * t48 * t333;
-    let t335 = p.p17 * t46 * t48;
-    let t336 = -p.p16 * t45 * t48;
-    let t337 = p.p17 * s4 * s5 * s6 * t60;
-    let t338 = p.p18 * s4 * c5 * t60;
-    let t339 = s2 * c3 * t55 + c2 * s3 * t45;
-    let t340 = s2 * c3 * t46 + c2 * s3 * t71;
-    let t341 = p.p16 * t339;
-    let t342 = p.p17 * t340;
-    let t343 = s2 * t98 + c2 * t40;
-    let t344 = s2 * t24 + c2 * t63;
-    let t345 = s2 * t85 + c2 * t99;
-    let t346 = s2 * t102 + c2 * t90;
-    let t347 = c2 * t24 + s2 * t40;
-    let t348 = t203 + c4 * c6 * t156;
-    let t349 = 2.0 * p.p13 * c5;
-    let t350 = 2.0 * p.p5 * t46 + 2.0 * p.p6 * t45
-        + s4
-            * (s4 * (-2.0 * p.p33 * c5 + 2.0 * p.p41 * s5 - 2.0 * p.p42)
-                + c4 * (c5 * (t349 - 4.0 * p.p40 * s5) - 2.0 * p.p34) + 2.0 * p.p7 * s5)
-        + t7 * (t29 + t172 - 2.0 * p.p41 * s5)
-        + 2.0 * p.p11 * s5 * (t7 * c6 + s4 * (t53 + t205))
-        + p.p12 * c6 * (s4 * t348 + 2.0 * t7 * c5 * s6)
-        + 2.0 * p.p14 * c6
-            * (s4 * (c4 * s6 * t112 - 2.0 * s4 * c5 * c6) + 2.0 * t7 * c5 * c6)
-        + 2.0 * p.p15 * s5 * (s4 * (t0 + t36) + t7 * s6);
-    let t351 = t11 + t15 + t150;
-    let t352 = p.p21 * c6;
-    let t353 = -2.0 * p.p25 * s5
-        + c4
-            * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
-                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4))
-        + c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6)
-        + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t351)
-        + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
-        + p.p13 * c5 * s5 * (-2.0 + 2.0 * t7)
-        + 2.0 * p.p14 * s5 * c6 * (c4 * (t205 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
-        + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t8 + t25 + t145))
-        + 2.0 * p.p40 * t351;
-    let t354 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t37
-        + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
-        + 2.0 * p.p11 * s5 * (c4 * t37 - c5 * c6)
-        + p.p12 * (-2.0 * t8 * c6 * s6 + c4 * (s6 * t348 + 2.0 * s4 * c5 * t9))
-        + 2.0 * p.p14
-            * (c4 * (c4 * (t13 * t175 + t9 * t170) - 4.0 * s4 * c5 * c6 * s6)
-                + t8 * (t13 - t9)) + 2.0 * p.p15 * s5 * (c4 * t5 - c5 * s6);
-    let t355 = t54 + 4.0 * s4 * c5 * s6;
-    let t356 = t50 + s4 * s6 * t26;
-    let t357 = t70 - 4.0 * s4 * c5 * c6;
-    let t358 = -p.p22 * s6;
-    let t359 = s5 * (t352 + t358 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t252;
-    let t360 = s4 * t359;
-    let t361 = c4 * t272;
-    let t362 = p.p11 * s5 * t355;
-    let t363 = -p.p12 * c6 * t251;
-    let t364 = 2.0 * p.p14 * c6 * t356;
-    let t365 = p.p15 * s5 * t357;
-    let t366 = t76 + s4 * c6 * t230;
-    let t367 = -2.0 * s4 * c5 * c6 * s6 + c4 * t14;
-    let t368 = 2.0 * c4 * c6 * s6 + s4 * c5 * t14;
-    let t369 = p.p11 * t366;
-    let t370 = -p.p12 * s5 * t367;
-    let t371 = 2.0 * p.p14 * s5 * t368;
-    let t372 = p.p15 * t250;
-    let t373 = c4 * t302 + s4 * (t352 + t358);
-    let t374 = s5 * t373;
-    let t375 = -p.p25 * c5 - p.p36;
-    let t376 = s4 * t375;
-    let t377 = p.p12 * c6 * t5;
-    let t378 = 2.0 * p.p14 * c6 * t37;
-    let t379 = -p.p12 * s6 - 2.0 * p.p14 * c6;
-    let t380 = s5 * (p.p5 * c6 - p.p6 * s6);
-    let t381 = c4 * (p.p21 * s6 + p.p22 * c6);
-    let t382 = s4 * t97 + t381;
-    let t383 = s5 * t382;
-    let t384 = p.p5 * s6;
-    let t385 = t57 + t384;
-    let t386 = c5 * t385;
-    let t387 = p.p12 * t368;
-    let t388 = 2.0 * p.p14 * t367;
-    let t389 = p.p11 * s6 - p.p15 * c6;
-    let t390 = t381 + s4 * t389;
-    let t391 = s5 * t390;
-    let t392 = t57 + p.p37 * s4 + t384;
-    let t393 = c5 * t392;
-    let t394 = 2.0 * p.p12 * c6;
-    let t395 = s5
-        * (t349 + c6 * (c5 * (t394 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
-            + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40))
-        + t8 * (2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6);
-    let t396 = c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t155
-        + p.p14 * (t157 + t158);
-    let t397 = s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5;
-    let t398 = s6 * t397;
-    let t399 = p.p15 * c5 - p.p12 * s5 * c6;
-    let t400 = c6 * t399;
-    let t401 = c5 * t389;
-    let t402 = 2.0 * p.p14 * t9 + s6 * (t394 - 2.0 * p.p14 * s6);
+    let t0 = s4 * s6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5;
+    let t3 = s4 * c6;
+    let t4 = c4 * s5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = c6 * c6;
+    let t8 = 2.0 * t6;
+    let t9 = s6 * s6;
+    let t10 = t7 - t9;
+    let t11 = s5 * s5;
+    let t12 = s2 * c3;
+    let t13 = s3 * s3;
+    let t14 = t1 - t13;
+    let t15 = t6 - t11;
+    let t16 = 4.0 * t6;
+    let t17 = 2.0 * p.p42;
+    let t18 = c4 * c6;
+    let t19 = s3 * t6;
+    let t20 = p.p5 * s3;
+    let t21 = s4 * c5;
+    let t22 = c4 * s6;
+    let t23 = c2 * c3;
+    let t24 = s2 * s3;
+    let t25 = c2 * s3;
+    let t26 = t23 + t24;
+    let t27 = s4 * s4;
+    let t28 = p.p6 * c6;
+    let t29 = s4 * s5;
+    let t30 = -2.0 * t11;
+    let t31 = -t6 + t11;
+    let t32 = qd2 * qd2;
+    let t33 = qd3 * qd3;
+    let t34 = -2.0 * t1;
+    let t35 = fma(2.0, t13, t34);
+    let t36 = s5 * t35;
+    let t37 = -t1 + t13;
+    let t38 = -2.0 * t6;
+    let t39 = -2.0 + t38;
+    let t40 = c3 * fma(t5, t39, 4.0 + t38);
+    let t41 = 4.0 + t16;
+    let t42 = 2.0 + t34;
+    let t43 = -1.0 + t1;
+    let t44 = 1.0 - t1;
+    let t45 = t5 * t31;
+    let t46 = t5 * t15;
+    let t47 = 2.0 * t11;
+    let t48 = t38 + t47;
+    let t49 = -2.0 + t8;
+    let t50 = 2.0 + t8;
+    let t51 = t9 * (2.0 + t38);
+    let t52 = t7 * t49;
+    let t53 = 1.0 + t6;
+    let t54 = -1.0 - t6;
+    let t55 = p.p5 * c3;
+    let t56 = 1.0 + t38;
+    let t57 = -2.0 * p.p40 * t6;
+    let t58 = -1.0 + t8;
+    let t59 = -t6 + t11 + t46;
+    let t60 = p.p5 * c6;
+    let t61 = s4 * fma(-p.p25, c5, -p.p36);
+    let t62 = p.p5 * s6;
+    let t63 = c5 * (t28 + t62);
+    let t64 = c5 * t0;
+    let t65 = c3 * t3;
+    let t66 = s3 * t3;
+    let t67 = c5 * t3;
+    let t68 = t67 + t22;
+    let t69 = s5 * c3;
+    let t70 = s3 * t69;
+    let t71 = c6 * t69;
+    let t72 = s6 * t69;
+    let t73 = c4 * t69;
+    let t74 = t0 * t69;
+    let t75 = t3 * t69;
+    let t76 = c6 * t2;
+    let t77 = s6 * t2;
+    let t78 = t77 + t3;
+    let t79 = c3 * t2;
+    let t80 = s3 * t2;
+    let t81 = p.p22 * t78;
+    let t82 = t76 - t0;
+    let t83 = -p.p21 * t82;
+    let t84 = p.p15 * t82;
+    let t85 = fma(t56, t0, t76);
+    let t86 = p.p15 * t85;
+    let t87 = fma(t15, t3, t77);
+    let t88 = t69 + t80;
+    let t89 = p.p33 * fma(2.0 * t5, t69, t80 - t69);
+    let t90 = p.p33 * t88;
+    let t91 = fma(s6, t88, t66);
+    let t92 = s5 * s3;
+    let t93 = c4 * t92;
+    let t94 = c6 * t92;
+    let t95 = s6 * t92;
+    let t96 = -2.0 * t92;
+    let t97 = -4.0 * t92;
+    let t98 = 2.0 * t92;
+    let t99 = t0 * t92;
+    let t100 = t3 * t92;
+    let t101 = t2 * t92;
+    let t102 = t79 - t92;
+    let t103 = p.p41 * t102;
+    let t104 = p.p37 * t102;
+    let t105 = s6 * t102;
+    let t106 = t65 + t105;
+    let t107 = fma(c2, t102, s2 * t88);
+    let t108 = c6 * p.p12;
+    let t109 = 2.0 * t108;
+    let t110 = t78 * t108;
+    let t111 = t87 * t108;
+    let t112 = t91 * t108;
+    let t113 = c6 * p.p14;
+    let t114 = c5 * c3;
+    let t115 = s3 * t114;
+    let t116 = t27 * t114;
+    let t117 = t3 * t114;
+    let t118 = t93 - t114;
+    let t119 = 2.0 * t70;
+    let t120 = s3 * p.p21;
+    let t121 = t82 * t120;
+    let t122 = p.p7 * t29;
+    let t123 = p.p18 * t29;
+    let t124 = t64 - t18;
+    let t125 = c4 * c3;
+    let t126 = t18 - t64;
+    let t127 = -p.p24 * t126;
+    let t128 = -2.0 * t64;
+    let t129 = fma(t50, t18, t128);
+    let t130 = 2.0 * t79;
+    let t131 = 4.0 * t79;
+    let t132 = 8.0 * t79;
+    let t133 = -2.0 * t79;
+    let t134 = -4.0 * t79;
+    let t135 = t92 - t79;
+    let t136 = t96 + t131;
+    let t137 = t132 + t97;
+    let t138 = t98 + t133;
+    let t139 = t92 + t133;
+    let t140 = t131 + t97;
+    let t141 = t130 - t92;
+    let t142 = fma(c2, t88, s2 * t135);
+    let t143 = p.p41 * fma(c4, t141, -t114);
+    let t144 = s2 * p.p16;
+    let t145 = c2 * p.p17;
+    let t146 = t68 * t145;
+    let t147 = t78 * t145;
+    let t148 = s4 * c3;
+    let t149 = c3 * fma(p.p7, t4, -p.p35);
+    let t150 = c5 * p.p13;
+    let t151 = -t150 - p.p25;
+    let t152 = 2.0 * t150;
+    let t153 = fma(c4, t135, t116) * t150;
+    let t154 = s2 * p.p17;
+    let t155 = -t126 * t154;
+    let t156 = c5 * s3;
+    let t157 = -2.0 * t156;
+    let t158 = t156 + t73;
+    let t159 = fma(-t27, t69, c4 * t158);
+    let t160 = fma(c2, t158, s2 * t118);
+    let t161 = c3 * t68;
+    let t162 = p.p15 * t161;
+    let t163 = fma(t10, t21, 2.0 * s6 * t18);
+    let t164 = p.p12 * t163;
+    let t165 = c6 * p.p15;
+    let t166 = t158 * t165;
+    let t167 = s3 * p.p22;
+    let t168 = 2.0 * t73;
+    let t169 = -2.0 * t73;
+    let t170 = -t73 - t156;
+    let t171 = fma(2.0, t156, t168);
+    let t172 = fma(c5, t171, -s3);
+    let t173 = s6 * t172;
+    let t174 = c5 * (t157 + t169);
+    let t175 = p.p15 * fma(c6, fma(c4, -t156 + t169, t69), t172 * t0);
+    let t176 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t174), t74), (-s4 * t7) * t69);
+    let t177 = p.p11 * fma(s6, fma(c4, t156 + t168, -t69), t172 * t3);
+    let t178 = p.p18 * fma(c2, t118, s2 * t170);
+    let t179 = s6 * p.p11;
+    let t180 = t165 - t179;
+    let t181 = t179 - t165;
+    let t182 = c5 * t181;
+    let t183 = s6 * p.p15;
+    let t184 = t118 * t183;
+    let t185 = -t67 - t22;
+    let t186 = p.p23 * t185;
+    let t187 = fma(2.0, t67, 2.0 * t22);
+    let t188 = c5 * p.p40;
+    let t189 = t0 * c3;
+    let t190 = fma(c6, t135, t189);
+    let t191 = -2.0 * t19;
+    let t192 = fma(s5, t139, -t19);
+    let t193 = s3 * t126;
+    let t194 = p.p6 * t193;
+    let t195 = c3 * p.p21;
+    let t196 = t185 * t195;
+    let t197 = c3 * p.p22;
+    let t198 = t126 * t197;
+    let t199 = -4.0 * t101;
+    let t200 = 4.0 * t101;
+    let t201 = s2 * p.p18;
+    let t202 = c2 * p.p16;
+    let t203 = t185 * t20;
+    let t204 = s6 * c5;
+    let t205 = s5 * t204;
+    let t206 = 2.0 * t77;
+    let t207 = -2.0 * t77;
+    let t208 = -t3 - t77;
+    let t209 = p.p11 * t208;
+    let t210 = p.p11 * fma(t56, t3, -t77);
+    let t211 = s6 * p.p17;
+    let t212 = c6 * c5;
+    let t213 = s5 * t212;
+    let t214 = 2.0 * t76;
+    let t215 = -2.0 * t76;
+    let t216 = t0 - t76;
+    let t217 = c6 * p.p11;
+    let t218 = t217 + t183 - p.p41;
+    let t219 = c6 * p.p16;
+    let t220 = s5 * (t219 - t211);
+    let t221 = s5 * p.p11;
+    let t222 = fma(4.0, t64, -t18) * t221;
+    let t223 = s5 * p.p15;
+    let t224 = fma(-4.0, t67, -t22) * t223;
+    let t225 = c5 * p.p33;
+    let t226 = 2.0 * t225;
+    let t227 = -2.0 * t74;
+    let t228 = p.p15 * fma(c6, fma(s5, t136, 2.0 * t19), -t74);
+    let t229 = c2 * s4;
+    let t230 = s4 * p.p41;
+    let t231 = fma(-4.0, t73, -t156) * t230;
+    let t232 = -2.0 * t93;
+    let t233 = 2.0 * t93;
+    let t234 = t114 - t93;
+    let t235 = p.p41 * t234;
+    let t236 = p.p37 * t234;
+    let t237 = fma(c4, -t114 + t233, -t92);
+    let t238 = fma(s2, t158, c2 * t234);
+    let t239 = fma(c2, t170, s2 * t234);
+    let t240 = c5 * t92;
+    let t241 = 2.0 * t240;
+    let t242 = -2.0 * t240;
+    let t243 = fma(t15, t125, t242);
+    let t244 = p.p13 * t243;
+    let t245 = p.p15 * fma(s6, t243, t117);
+    let t246 = t0 * s3;
+    let t247 = fma(c6, t88, -t246);
+    let t248 = p.p15 * t247;
+    let t249 = c3 * p.p6;
+    let t250 = c3 * p.p11;
+    let t251 = t126 * t250;
+    let t252 = c3 * p.p25;
+    let t253 = 4.0 * t75;
+    let t254 = 2.0 * t75;
+    let t255 = p.p11 * fma(s6, fma(s5, t98 + t134, t191), -t75);
+    let t256 = p.p16 * fma(c2, t161, t68 * t24);
+    let t257 = t25 - t12;
+    let t258 = p.p16 * fma(c2, t193, t124 * t12);
+    let t259 = t12 - t25;
+    let t260 = p.p16 * fma(c6, t142, t259 * t0);
+    let t261 = p.p17 * fma(t185, t25, s2 * t161);
+    let t262 = p.p16 * t259;
+    let t263 = t126 * t262;
+    let t264 = p.p17 * fma(t126, t23, s2 * t193);
+    let t265 = -t24 - t23;
+    let t266 = c2 * p.p18;
+    let t267 = s4 * p.p13;
+    let t268 = fma(s5, t141, t19) * t267;
+    let t269 = s4 * p.p40;
+    let t270 = s4 * p.p37;
+    let t271 = c5 * (t28 + t270 + t62);
+    let t272 = t69 * t270;
+    let t273 = c4 * t70;
+    let t274 = fma(c5, t14, (-2.0) * t273);
+    let t275 = 2.0 * t273;
+    let t276 = s6 * p.p6;
+    let t277 = s5 * (t60 - t276);
+    let t278 = s6 * p.p22;
+    let t279 = s6 * t234;
+    let t280 = c6 * p.p21;
+    let t281 = s4 * fma(c5, t151, s5 * fma(4.0, t188, fma(p.p13, s5, t280 - t278)));
+    let t282 = s5 * fma(s4, t280 - t278, c4 * t218);
+    let t283 = c6 * t64;
+    let t284 = fma(c4, t10, (-2.0) * t283);
+    let t285 = c6 * t118;
+    let t286 = s5 * p.p25;
+    let t287 = p.p48 + t286;
+    let t288 = s5 * p.p41;
+    let t289 = -t225 + t288;
+    let t290 = c4 * t289;
+    let t291 = s5 * t108;
+    let t292 = c6 * fma(p.p15, c5, -t291);
+    let t293 = p.p11
+        * fma(c5, fma(-4.0, t99, c3 * c6), c4 * fma(c3, fma(t8 + t30, t0, t215), t94));
+    let t294 = t0 * t257;
+    let t295 = -t69 - t80;
+    let t296 = fma(c2, t295, s2 * t102);
+    let t297 = fma(c2, t135, s2 * t295);
+    let t298 = p.p11 * fma(s6, t295, -t66);
+    let t299 = p.p17 * fma(s6, t296, t259 * t3);
+    let t300 = fma(
+        2.0 * t234,
+        t266,
+        fma(
+            2.0 * t91,
+            t145,
+            fma(
+                2.0 * fma(c6, t295, t246),
+                t202,
+                fma(
+                    s2,
+                    fma(2.0 * p.p49, s2, -p.p3),
+                    c2
+                        * fma(
+                            -2.0 * p.p49,
+                            c2,
+                            fma(
+                                2.0 * p.p19,
+                                s3,
+                                fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t301 = s3 * t79;
+    let t302 = -2.0 * t301;
+    let t303 = fma(s5, t37, t302);
+    let t304 = p.p12 * fma(t7, t135, s6 * fma(2.0, t65, t105));
+    let t305 = c3 * t108;
+    let t306 = t124 * t305;
+    let t307 = c3 * t113;
+    let t308 = t187 * t307;
+    let t309 = p.p16 * t68;
+    let t310 = t265 * t309;
+    let t311 = p.p17 * t124;
+    let t312 = t265 * t311;
+    let t313 = p.p17 * t259;
+    let t314 = t68 * t313;
+    let t315 = t26 * t123;
+    let t316 = p.p38 * t29;
+    let t317 = t265 * t316;
+    let t318 = s4 * p.p33;
+    let t319 = s4 * p.p42;
+    let t320 = s4 * p.p43;
+    let t321 = t259 * s4 * fma(-p.p38, c5, t220);
+    let t322 = c4 * s3;
+    let t323 = c4 * p.p34;
+    let t324 = 2.0 * t323;
+    let t325 = s6 * c6;
+    let t326 = p.p14
+        * fma(
+            fma(-4.0, t114, c4 * t137),
+            t325,
+            s4 * fma(fma(-2.0, t7, 2.0 * t9), t240, fma(t7, t50, t9 * t39) * t125),
+        );
+    let t327 = s6 * s3;
+    let t328 = p.p15 * fma(t327 + t254, t21, c4 * fma(4.0, t74, c6 * (s3 + t174)));
+    let t329 = s6 * c3;
+    let t330 = p.p15
+        * fma(c5, fma(4.0, t100, t329), c4 * fma(c3, fma(t48, t3, t207), t95));
+    let t331 = s6 * p.p12;
+    let t332 = fma(-2.0, t113, -t331);
+    let t333 = s6 * p.p14;
+    let t334 = qd4
+        * fma(
+            t6,
+            fma(-2.0, t165, fma(2.0, t179, 2.0 * p.p40)),
+            s5
+                * fma(
+                    s5,
+                    fma(-2.0, p.p40, (-2.0) * t179),
+                    fma(c6, fma(2.0, t223, c5 * fma(-4.0, t333, t109)), t152),
+                ),
+        );
+    let t335 = s6 * p.p21;
+    let t336 = p.p12
+        * fma(
+            c5,
+            fma(s6, fma(-2.0, t100, -t329), c3 * t7),
+            c4 * fma(t7, t139, s6 * fma(c3, fma(t50, t3, t206), -t95)),
+        );
+    let t337 = s6 * t108;
+    let t338 = qd4
+        * fma(p.p14, t51 + t52, fma(t49, t337, c5 * s5 * fma(2.0, t183, 2.0 * t217)));
+    let t339 = c6 * s3;
+    let t340 = p.p11 * fma(t339 + t227, t21, c4 * (t173 + t253));
+    let t341 = c6 * p.p22;
+    let t342 = c4 * (t335 + t341);
+    let t343 = s5 * fma(s4, t180, t342);
+    let t344 = s5 * fma(s4, t181, t342);
+    let t345 = qd3
+        * fma(
+            2.0 * fma(c4, t78, -t204),
+            t223,
+            fma(
+                2.0 * p.p14,
+                fma(t6, t9 - t7, c4 * fma(-4.0, t283, c4 * fma(t7, t53, t9 * t54))),
+                fma(
+                    p.p12,
+                    fma(c4, fma(2.0 * t7, t21, s6 * t129), (-2.0 * t6) * t325),
+                    fma(
+                        2.0 * fma(c4, t82, -t212),
+                        t221,
+                        fma(
+                            s5,
+                            fma(2.0, t341, 2.0 * t335),
+                            fma(2.0 * p.p6, t82, 2.0 * p.p5 * t78),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t346 = s5 * t1;
+    let t347 = t262 * s5 * t3;
+    let t348 = s5 * p.p7;
+    let t349 = fma(
+        2.0 * fma(t5, s6, s4 * (t214 - t0)),
+        t223,
+        fma(
+            2.0 * fma(2.0 * t5, t212, s4 * fma(-2.0, t67, t39 * t22)),
+            t113,
+            fma(
+                fma(2.0 * t5, t204, s4 * t129),
+                t108,
+                fma(
+                    2.0 * fma(s4, -t3 + t207, t5 * c6),
+                    t221,
+                    fma(
+                        t5,
+                        fma(-2.0, t288, t17 + t226),
+                        fma(
+                            s4,
+                            fma(
+                                2.0,
+                                t348,
+                                fma(
+                                    c4,
+                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t152)),
+                                    s4 * fma(-2.0, p.p42, fma(2.0, t288, (-2.0) * t225)),
+                                ),
+                            ),
+                            fma(2.0 * p.p6, t126, 2.0 * p.p5 * t68),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t350 = c4
+        * fma(s3, t287, c3 * fma(s4, fma(4.0, t225, 4.0 * p.p42), t323 - t348));
+    let t351 = t284 * s5 * p.p12;
+    let t352 = t294 * s5 * p.p17;
+    let t353 = s5 * p.p33;
+    let t354 = s4 * fma(-p.p34, t148, s3 * (-t353 - p.p43));
+    let t355 = s5 * p.p37;
+    let t356 = s5 * t113;
+    let t357 = fma(
+        2.0 * p.p40,
+        t59,
+        fma(
+            2.0 * p.p15,
+            fma(c6, t6 - t11 + t45, t0 * t2),
+            fma(
+                2.0 * fma(2.0, t204, c4 * fma(-2.0, t3, t207)),
+                t356,
+                fma(
+                    s5 * fma(2.0, t5, -2.0),
+                    t150,
+                    fma(
+                        fma(-2.0, t212, c4 * fma(-2.0, t0, t214)),
+                        t291,
+                        fma(
+                            2.0 * p.p11,
+                            fma(s6, t59, t3 * t2),
+                            fma(
+                                c5,
+                                fma(2.0, t278, (-2.0) * t280),
+                                fma(
+                                    c4,
+                                    fma(
+                                        c5,
+                                        fma(-2.0, t230, (-2.0) * p.p7),
+                                        s5 * fma(-2.0, t318, fma(-2.0, t276, 2.0 * t60)),
+                                    ),
+                                    (-2.0) * t286,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t358 = c5 * p.p11;
+    let t359 = s6 * fma(s5, fma(4.0, t113, t331), -t358);
+    let t360 = c5 * p.p18;
+    let t361 = c5 * p.p41;
+    let t362 = s4 * (p.p43 + t361 + t353);
+    let t363 = s3 * fma(c4, -t286 - p.p48, t362);
+    let t364 = c5 * t69;
+    let t365 = p.p15 * fma(c6, fma(2.0, t364, t15 * t322), (-s3) * t64);
+    let t366 = p.p11 * fma(s6, fma(-2.0, t364, t56 * t322), (-t3) * t156);
+    let t367 = t0 * t114;
+    let t368 = p.p11 * fma(c6, fma(t58, t125, t242), -t367);
+    let t369 = s3 * p.p6;
+    let t370 = p.p24 + t369 + t154 + t197;
+    let t371 = fma(c6, -t20 - t195 - t144 - p.p23, s6 * t370);
+    let t372 = s5 * t371;
+    let t373 = s3 * p.p7;
+    let t374 = c5 * (p.p32 + t252 + t201 + t373);
+    let t375 = c4 * (t372 + t374);
+    let t376 = c4 * fma(p.p36, c3, t372 + t374);
+    let t377 = s3 * p.p25;
+    let t378 = s3 * t68;
+    let t379 = -2.0 * t115;
+    let t380 = fma(
+        2.0 * t274,
+        t230,
+        fma(
+            fma(4.0, t70, c4 * fma(4.0, t273, c5 * fma(-4.0, t1, 4.0 * t13))),
+            t188,
+            fma(
+                -2.0 * t303,
+                t318,
+                fma(
+                    2.0 * p.p25,
+                    fma(t37, t4, t379),
+                    fma(
+                        2.0 * p.p24,
+                        t106,
+                        fma(
+                            2.0 * p.p23,
+                            t190,
+                            fma(
+                                2.0 * p.p22,
+                                fma(t14, t3, s6 * fma(-2.0, t70, t14 * t2)),
+                                fma(
+                                    2.0 * p.p21,
+                                    fma(t14, t0, c6 * fma(t37, t2, t119)),
+                                    fma(
+                                        2.0 * t170,
+                                        t201,
+                                        fma(
+                                            2.0 * t106,
+                                            t154,
+                                            fma(
+                                                2.0 * t190,
+                                                t144,
+                                                fma(
+                                                    2.0 * p.p15,
+                                                    fma(
+                                                        c5,
+                                                        fma(t37, t0, (-2.0 * c6) * t70),
+                                                        c4 * fma(2.0 * t0, t70, c6 * fma(t6, t14, s5 * t303)),
+                                                    ),
+                                                    fma(
+                                                        fma(
+                                                            fma(4.0, t3, 4.0 * t77),
+                                                            t346,
+                                                            s3
+                                                                * fma(t137, t3, s6 * fma(c3, fma(t5, t41, t16 - 8.0), t199)),
+                                                        ),
+                                                        t113,
+                                                        fma(
+                                                            fma(c4, t36 + t302, t379),
+                                                            t150,
+                                                            fma(
+                                                                fma(
+                                                                    fma(2.0, t0, t215),
+                                                                    t346,
+                                                                    s3 * fma(t136, t0, c6 * fma(2.0, t101, t40)),
+                                                                ),
+                                                                t108,
+                                                                fma(
+                                                                    2.0 * p.p11,
+                                                                    fma(
+                                                                        c5,
+                                                                        fma(t37, t3, 2.0 * s6 * t70),
+                                                                        c4
+                                                                            * fma(
+                                                                                2.0 * t3,
+                                                                                t70,
+                                                                                s6 * fma(c5, fma(c5, t35, t275), t1 - t13),
+                                                                            ),
+                                                                    ),
+                                                                    fma(
+                                                                        2.0 * p.p7,
+                                                                        t274,
+                                                                        fma(
+                                                                            2.0 * p.p6,
+                                                                            fma(s6, fma(s5, t14, 2.0 * t301), 2.0 * c3 * t66),
+                                                                            fma(
+                                                                                p.p5,
+                                                                                fma(c6, fma(-4.0, t301, t36), 4.0 * s3 * t189),
+                                                                                fma(
+                                                                                    c3,
+                                                                                    fma(
+                                                                                        c3,
+                                                                                        fma(-2.0 * p.p48, c4, fma(2.0, t320, 2.0 * p.p27)),
+                                                                                        fma(2.0 * p.p19, s2, p.p31),
+                                                                                    ),
+                                                                                    fma(
+                                                                                        s3,
+                                                                                        fma(
+                                                                                            -2.0 * p.p30,
+                                                                                            c3,
+                                                                                            fma(
+                                                                                                -2.0 * p.p20,
+                                                                                                s2,
+                                                                                                fma(
+                                                                                                    s3,
+                                                                                                    fma(-2.0, t320, (-2.0) * p.p27),
+                                                                                                    fma(
+                                                                                                        c4,
+                                                                                                        fma(2.0 * p.p48, s3, c3 * fma(4.0, t319, t324)),
+                                                                                                        -p.p29,
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                        2.0 * p.p32 * t170,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t381 = c3 * p.p7;
+    let t382 = s4 * fma(c5, t377 - t381, s5 * fma(c6, t55 - t120, s6 * (t167 - t249)));
+    let t383 = s4
+        * fma(
+            -p.p36,
+            s3,
+            fma(c5, t381 - t377, s5 * fma(c6, t120 - t55, s6 * (t249 - t167))),
+        );
+    let t384 = c3 * p.p15;
+    let t385 = p.p6 * t161;
+    let t386 = t2 * p.p33;
+    let t387 = t4 * p.p37;
+    let t388 = t4 * t266;
+    let t389 = t7 * p.p14;
+    let t390 = fma(s6, fma(-2.0, t333, t109), 2.0 * t389);
+    let t391 = t7 * t148;
+    let t392 = p.p14 * fma(s6, fma(-2.0, t189, c6 * t140), 2.0 * t391);
+    let t393 = qd1
+        * fma(
+            2.0 * p.p24,
+            t247,
+            fma(
+                2.0 * p.p23,
+                t91,
+                fma(
+                    2.0 * t247,
+                    t197,
+                    fma(
+                        2.0 * t91,
+                        t195,
+                        fma(
+                            2.0 * t247,
+                            t154,
+                            fma(
+                                2.0 * t91,
+                                t144,
+                                fma(
+                                    2.0 * p.p15,
+                                    fma(
+                                        c3,
+                                        fma(
+                                            c5,
+                                            -t66 - t72,
+                                            c4 * fma(s6, fma(s5, t135, -t19), -t75),
+                                        ),
+                                        t205,
+                                    ),
+                                    fma(
+                                        p.p14,
+                                        fma(
+                                            c3,
+                                            fma(
+                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                                t92,
+                                                c3
+                                                    * fma(
+                                                        t7,
+                                                        4.0 + t38,
+                                                        fma(
+                                                            t9,
+                                                            t8 - 4.0,
+                                                            c4 * fma(8.0, t283, c4 * fma(t7, t39, t9 * t50)),
+                                                        ),
+                                                    ),
+                                            ),
+                                            t51 + t52,
+                                        ),
+                                        fma(
+                                            p.p12,
+                                            fma(
+                                                t138,
+                                                t391,
+                                                s6
+                                                    * fma(t130 + t96, t189, c6 * fma(c3, t40 + t200, -2.0 + t8)),
+                                            ),
+                                            fma(
+                                                2.0 * p.p11,
+                                                fma(
+                                                    c3,
+                                                    fma(
+                                                        c5,
+                                                        t246 - t71,
+                                                        c4 * fma(c6, fma(c5, -t73 + t157, s3), t74),
+                                                    ),
+                                                    t213,
+                                                ),
+                                                fma(
+                                                    2.0 * p.p6,
+                                                    fma(t43, t0, c6 * fma(t44, t2, t70)),
+                                                    p.p5 * fma(t42, t3, s6 * fma(t42, t2, t119)),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t394 = p.p14
+        * fma(t7, fma(c5, t170, s3), s6 * fma(s6, fma(c5, t158, -s3), t254));
+    let t395 = 2.0 * t394;
+    let t396 = p.p14 * t284;
+    let t397 = 2.0 * t396;
+    let t398 = t257 * p.p18 * t21;
+    let t399 = p.p40 * t192;
+    let t400 = 2.0 * t399;
+    let t401 = qd1
+        * fma(
+            2.0 * t148,
+            t103,
+            fma(
+                p.p40,
+                fma(c3, fma(8.0, t101, c3 * fma(t5, t48, t38 + t47)), t8 + t30),
+                fma(
+                    -2.0 * p.p33 * t170,
+                    t148,
+                    fma(
+                        2.0 * t295,
+                        t252,
+                        fma(
+                            2.0 * p.p24,
+                            t279,
+                            fma(
+                                2.0 * p.p23,
+                                t285,
+                                fma(
+                                    2.0 * t197,
+                                    t279,
+                                    fma(
+                                        2.0 * t195,
+                                        t285,
+                                        fma(
+                                            2.0 * t295,
+                                            t201,
+                                            fma(
+                                                2.0 * t154,
+                                                t279,
+                                                fma(
+                                                    2.0 * t144,
+                                                    t285,
+                                                    fma(
+                                                        2.0 * p.p15,
+                                                        fma(
+                                                            t135,
+                                                            t189,
+                                                            c6 * fma(c3, fma(c3, t6 - t11 + t46, t199), -t6 + t11),
+                                                        ),
+                                                        fma(
+                                                            fma(
+                                                                -4.0,
+                                                                t205,
+                                                                c3
+                                                                    * fma(
+                                                                        c5,
+                                                                        fma(4.0, t66, 4.0 * t72),
+                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t140), t253),
+                                                                    ),
+                                                            ),
+                                                            t113,
+                                                            fma(
+                                                                p.p13,
+                                                                fma(
+                                                                    s5,
+                                                                    fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t275),
+                                                                    (-2.0 * t125) * t19,
+                                                                ),
+                                                                fma(
+                                                                    fma(
+                                                                        2.0,
+                                                                        t213,
+                                                                        c3
+                                                                            * fma(
+                                                                                c5,
+                                                                                fma(2.0, t246, (-2.0) * t71),
+                                                                                c4 * fma(2.0, t74, c6 * fma(s5, t138, t191)),
+                                                                            ),
+                                                                    ),
+                                                                    t108,
+                                                                    fma(
+                                                                        2.0 * p.p11,
+                                                                        fma(
+                                                                            t135,
+                                                                            t65,
+                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t45, t200), t6 - t11),
+                                                                        ),
+                                                                        fma(
+                                                                            2.0 * p.p7,
+                                                                            fma(t43, t2, -t70),
+                                                                            fma(
+                                                                                2.0 * fma(t43, t4, t115),
+                                                                                t276,
+                                                                                fma(fma(t42, t4, t379), t60, 2.0 * p.p32 * t295),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t402 = qd1
+        * fma(
+            2.0 * p.p41 * c3,
+            t159,
+            fma(
+                fma(4.0, t156, 4.0 * t73) * t114,
+                t269,
+                fma(
+                    -2.0 * p.p33 * c3,
+                    fma(c4, t102, -t116),
+                    fma(
+                        2.0 * p.p24,
+                        t193,
+                        fma(
+                            2.0 * p.p23,
+                            t378,
+                            fma(
+                                2.0 * c3 * t126,
+                                t167,
+                                fma(
+                                    2.0 * t120,
+                                    t161,
+                                    fma(
+                                        2.0 * t154,
+                                        t193,
+                                        fma(
+                                            2.0 * t144,
+                                            t378,
+                                            fma(
+                                                2.0 * fma(t170, t22, s4 * fma(c6, t192, t74)),
+                                                t384,
+                                                fma(
+                                                    fma(
+                                                        fma(4.0, t92, t134),
+                                                        t18,
+                                                        s4 * fma(4.0, t117, s6 * fma(-4.0, t240, t41 * t125)),
+                                                    ),
+                                                    t307,
+                                                    fma(
+                                                        t138 * t114,
+                                                        t267,
+                                                        fma(
+                                                            fma(
+                                                                t138,
+                                                                t22,
+                                                                s4 * fma(2.0, t367, c6 * fma(t39, t125, t241)),
+                                                            ),
+                                                            t305,
+                                                            fma(
+                                                                2.0 * fma(t170, t18, s4 * (t75 + t173)),
+                                                                t250,
+                                                                fma(
+                                                                    2.0 * t44,
+                                                                    t122,
+                                                                    fma(
+                                                                        2.0 * p.p6,
+                                                                        fma(t44, t18, t43 * t64),
+                                                                        fma(
+                                                                            p.p5,
+                                                                            fma(t42, t22, t42 * t67),
+                                                                            fma(
+                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t125),
+                                                                                t125,
+                                                                                s4
+                                                                                    * fma(
+                                                                                        t1,
+                                                                                        fma(2.0, t319, t324),
+                                                                                        s3
+                                                                                            * fma(
+                                                                                                s5,
+                                                                                                fma(2.0, t252, fma(2.0, t201, 2.0 * p.p32)),
+                                                                                                2.0 * p.p48 * c3,
+                                                                                            ),
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t403 = t55 * t82;
+    let t404 = t55 * t124;
+    let t405 = t55 * t126;
+    let t406 = t55 * t216;
+    let t407 = t78 * t249;
+    let t408 = t82 * t113;
+    let t409 = 2.0 * t408;
+    let t410 = t82 * t202;
+    let t411 = t108 * fma(-t92 + t131, t0, c6 * fma(c3, fma(t5, t54, t27 * t53), t101));
+    let t412 = t108 * fma(c6, fma(c5, t234, -c3), t99);
+    let t413 = t108 * fma(t68, t156, s5 * fma(c3, fma(c4, t187, -s6), -t100));
+    let t414 = t108 * fma(c6, t243, -t367);
+    let t415 = t113 * fma(s6, fma(c5, t118, c3), t100);
+    let t416 = 2.0 * t415;
+    let t417 = t113
+        * fma(t96 + t132, t3, s6 * fma(-2.0, t101, c3 * fma(t5, t50, t27 * t39)));
+    let t418 = t113 * fma(t15, t0, -t76);
+    let t419 = 2.0 * t418;
+    let t420 = t113
+        * fma(
+            fma(2.0, t18, t128),
+            t156,
+            s5 * fma(2.0, t99, c3 * fma(-2.0, c6, c4 * fma(-4.0, t64, 4.0 * t18))),
+        );
+    let t421 = t113 * fma(-2.0, t246, c6 * fma(2.0, t80, 2.0 * t69));
+    let t422 = t113 * fma(s6, fma(t31, t125, t241), -t117);
+    let t423 = 2.0 * t422;
+    let t424 = t120 * t124;
+    let t425 = t120 * t126;
+    let t426 = t120 * t216;
+    let t427 = t126 * t202;
+    let t428 = t144 * t185;
+    let t429 = t145 * t185;
+    let t430 = t145 * t208;
+    let t431 = t148 * fma(s5, t218, t225);
+    let t432 = t148 * t289;
+    let t433 = t150 * t234;
+    let t434 = t159 * t188;
+    let t435 = 2.0 * t434;
+    let t436 = t163 * s5 * p.p14;
+    let t437 = 2.0 * t436;
+    let t438 = t165 * t170;
+    let t439 = t167 * t185;
+    let t440 = t167 * t208;
+    let t441 = t170 * t179;
+    let t442 = t188 * t295;
+    let t443 = 2.0 * t442;
+    let t444 = t217 * t234;
+    let t445 = t229 * (t220 - t360);
+    let t446 = t229 * fma(s5, t211 - t219, t360);
+    let t447 = t243 * t269;
+    let t448 = 2.0 * t447;
     // C q̇ + G, joint 1
-    let bias_1 = qd4
-        * (qd2 * (t162 + t229)
-            + qd3
-                * (t185 + t188 + t189 + t190 + t191 + t192 + t193 + t194 + t195 + t196
-                    + t197 + t239 + t241 + t242 + t243 + t244 + t245 + t246 + t247 + t248
-                    + t249)
-            + qd5
-                * (t271 + t273 + t274 + t275 + t276 + t277 + t278 + t279 + t300 + t304
-                    + t305 + t306)
-            + qd6
-                * (t78 + t285 + t286 + t287 + t288 + t318 + t319 + 2.0 * p.p23 * t77
-                    - 2.0 * p.p24 * t37 + 2.0 * p.p5 * s3 * t77 + 2.0 * p.p16 * s2 * t77
-                    + 2.0 * p.p21 * c3 * t77 - 2.0 * p.p6 * s3 * t37
-                    - 2.0 * p.p17 * s2 * t37 - 2.0 * p.p22 * c3 * t37) + qd1 * t144
-            + qd4
-                * (t72 + t73 + t161
-                    + s4 * (s5 * (c3 * t252 + t253 + t254 + t255) + c3 * (t237 + t256))
-                    + c3 * c4 * (t58 - p.p41 * c5 + t186) + t257 + t258
-                    + p.p11 * c3 * t250 + p.p12 * c3 * s5 * c6 * t71
-                    + 2.0 * p.p14 * c3 * s5 * c6 * t55 + p.p15 * c3 * t251 + t259 + t260
-                    + t261))
-        + qd5
-            * (qd2 * (t165 + t290)
-                + qd3
-                    * (t65 + t210 + t211 + t212 + t213 + t214 + t215 + t216 + t217 + t218
-                        + t293 + t294 + t295 + t296 + t297 + t298)
-                + qd6
-                    * (t91 + t309 + t310 + t311 + t320
-                        + 2.0 * s4 * s5
-                            * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2)
-                                + c6 * t266)) + qd1 * t153
-                + qd5
-                    * (p.p41 * t90
-                        + s4 * (c5 * t267 + s5 * (t253 + t254 + t255 - p.p25 * c3))
-                        + p.p33 * t40 - p.p11 * c6 * t90 + p.p12 * c6 * s6 * t40
-                        + p.p14 * t9 * t134 + p.p15 * s6 * t99))
-        + qd6
-            * (qd2 * (t166 + t312)
-                + qd3
-                    * (t66 + t223 + t224 + t225 + t226 + t227 + t228 + t314 + t315 + t316
-                        + t317) + qd1 * t160
-                + qd6
-                    * (t72 + t73 + t161 + t257 + t258 + t259 + t260 + t261
-                        + p.p11 * (-c3 * s4 * s6 + c6 * t90) + p.p15 * t126))
-        + qd1 * (qd2 * t104 + qd3 * t129)
-        + t100
-            * (-p.p46 * c2 + s2 * (-p.p45 + p.p18 * s4 * s5) - p.p16 * s2 * t71
-                - p.p17 * s2 * t55)
-        + t101
-            * (p.p33 * (t39 + t62)
-                + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t29 + t172) - p.p34 * s4) - p.p50)
-                + c3 * (p.p43 * c4 + s4 * t173 - p.p44) + p.p5 * s3 * t46
-                + p.p6 * s3 * t45
-                + p.p11 * (s4 * s6 * (t30 + c5 * (2.0 * c3 * c5 + t167)) + c6 * t169)
-                + p.p12 * c6
-                    * (c4 * (t19 + s3 * (t96 + s4 * c6 * t170)) + c5 * (t35 - s3 * s6))
-                + p.p13 * s4 * c5 * t102
-                + p.p14 * c6
-                    * (c4
-                        * (s3 * (s4 * s6 * t112 + 4.0 * c4 * c5 * c6)
-                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t171))
-                + p.p15 * (s4 * c6 * (c3 + c5 * (t168 - 2.0 * c3 * c5)) + s6 * t169)
-                + p.p21 * c3 * t46 + p.p22 * c3 * t45 + 2.0 * p.p40 * s4 * c5 * t24
-                + p.p41 * (t41 + c4 * (t6 + t167)));
+    let bias_1 = fma(
+        t33,
+        fma(
+            p.p41,
+            fma(c4, t114 + t232, t92),
+            fma(
+                2.0 * p.p40 * t234,
+                t21,
+                fma(
+                    p.p21,
+                    t161,
+                    fma(
+                        p.p15,
+                        fma(s6, t237, fma(c5, fma(-2.0, t114, t233), c3) * t3),
+                        fma(
+                            fma(
+                                c5,
+                                fma(-2.0, t339, t227),
+                                c4 * fma(2.0, t71, s3 * fma(4.0, t76, t39 * t0)),
+                            ),
+                            t113,
+                            fma(
+                                s4 * t88,
+                                t150,
+                                fma(
+                                    fma(c5, t75 - t327, c4 * fma(s3, fma(t53, t3, t206), t72)),
+                                    t108,
+                                    fma(
+                                        p.p11,
+                                        fma(c6, t237, fma(c5, fma(2.0, t114, t232), -c3) * t0),
+                                        fma(
+                                            t68,
+                                            t20,
+                                            fma(
+                                                c3,
+                                                fma(s4, t287, fma(p.p43, c4, -p.p44)),
+                                                fma(
+                                                    s3,
+                                                    fma(c4, fma(-p.p34, s4, c4 * (t17 + t226)), t122 - p.p50),
+                                                    fma(p.p33, t73 - t156, t194 + t198),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        fma(
+            t32,
+            fma(-t124, t154, fma(s2, -p.p45 + t123, fma(-p.p46, c2, -t428))),
+            fma(
+                qd1,
+                fma(qd3, t380, qd2 * t300),
+                fma(
+                    qd6,
+                    fma(
+                        qd6,
+                        fma(
+                            p.p15,
+                            t106,
+                            fma(
+                                p.p11,
+                                fma(c6, t102, -t189),
+                                t186 + t127 + t428 + t203 - t194 + t155 + t196 - t198,
+                            ),
+                        ),
+                        fma(
+                            qd3,
+                            -t236 + t404 + t177 + t336 + t326 + t175 + t425 + t405 + t298
+                                + t248 + t424,
+                            fma(qd2, -t429 - t146, t393),
+                        ),
+                    ),
+                    fma(
+                        qd5,
+                        fma(
+                            qd5,
+                            fma(
+                                t135,
+                                t183,
+                                fma(
+                                    t171,
+                                    t389,
+                                    fma(
+                                        t158,
+                                        t337,
+                                        fma(
+                                            -t102,
+                                            t217,
+                                            fma(
+                                                p.p33,
+                                                t158,
+                                                fma(
+                                                    s4,
+                                                    fma(s5, -t373 - t201 - p.p32 - t252, c5 * t371),
+                                                    t103,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            fma(
+                                qd6,
+                                fma(
+                                    2.0 * fma(c6, t370, s6 * (p.p23 + t20 + t195 + t144)),
+                                    t29,
+                                    -t104 + t304 + t392 + t438 + t166,
+                                ),
+                                fma(
+                                    qd3,
+                                    t235 + t382 + t89 + t293 + t413 + t268 + t420 + t330 + t448
+                                        + t143 + t383 + t90 - t444 + t112 + t421 + t184,
+                                    fma(qd2, t445 + t446, t401),
+                                ),
+                            ),
+                        ),
+                        qd4
+                            * fma(
+                                qd4,
+                                fma(
+                                    t87,
+                                    t384,
+                                    fma(
+                                        2.0 * t124 * t69,
+                                        t113,
+                                        fma(
+                                            t185 * t69,
+                                            t108,
+                                            fma(
+                                                t85,
+                                                t250,
+                                                fma(
+                                                    -t353 - t361 - p.p43,
+                                                    t125,
+                                                    fma(
+                                                        s4,
+                                                        fma(
+                                                            c3,
+                                                            -p.p48 + t57,
+                                                            s5 * fma(c3, t151, -t373 - t201 - p.p32),
+                                                        ),
+                                                        t186 + t127 + t428 + t203 - t194 + t155 + t196 - t198,
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                                fma(
+                                    qd6,
+                                    fma(
+                                        -2.0 * t82,
+                                        t197,
+                                        fma(
+                                            -2.0 * t82,
+                                            t154,
+                                            fma(
+                                                -2.0 * t82,
+                                                t369,
+                                                fma(
+                                                    2.0 * t208,
+                                                    t195,
+                                                    fma(
+                                                        2.0 * t208,
+                                                        t144,
+                                                        fma(
+                                                            2.0 * t208,
+                                                            t20,
+                                                            fma(
+                                                                -2.0 * p.p24,
+                                                                t82,
+                                                                fma(
+                                                                    2.0 * p.p23,
+                                                                    t208,
+                                                                    t272 + t368 + t176 + t395 + t245 + t251 + t162,
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    fma(
+                                        qd5,
+                                        t375 + t432 + t255 + t414 + t244 + t423 + t228 + t400 + t376
+                                            + t431 + t306 + t308,
+                                        fma(
+                                            qd3,
+                                            t350 + t354 + t406 + t340 + t411 + t153 + t417 + t328 + t121
+                                                + t435 + t231 + t363 + t149 + t403 + t366 + t412 + t433
+                                                + t416 + t365 + t426 + t443,
+                                            fma(qd2, -t430 - t147, t402),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C q̇ + G, joint 2
-    let bias_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2)
-        + qd4
-            * (qd1
-                * (t162 + p.p17 * c2 * t5 - 2.0 * p.p18 * c2 * c4 * s5
-                    - 2.0 * p.p16 * c2 * t37)
-                + qd3 * (t68 + t328 + t329 + t330 + t331 + t332)
-                + qd5 * (t92 + t334 + t337 + t338) + qd6 * (t335 + t336 + t341 + t342)
-                + qd4 * (-p.p38 * c4 * s5 * t48 + p.p17 * t5 * t48 - p.p16 * t37 * t48))
-        + qd1
-            * (qd5 * (t165 - c2 * s4 * t289)
-                + qd6 * (t166 + p.p17 * c2 * t46 - 2.0 * p.p16 * c2 * t45)
-                - 0.5 * qd1 * t104)
-        + qd3
-            * (qd3 * (p.p19 * t48 + p.p20 * t67 + t323 + t324 + t325)
-                + 2.0 * qd5 * (p.p16 * c6 * t343 + p.p17 * s6 * t344 + p.p18 * t345)
-                + 2.0 * qd6
-                    * (p.p16 * (s6 * t346 + s4 * c6 * t47)
-                        + p.p17 * (c6 * t346 + s4 * s6 * t67)))
-        + qd5
-            * (qd5 * (t325 + p.p16 * c6 * t321 + p.p17 * s6 * t322)
-                + 2.0 * qd6 * (p.p16 * s6 * t347 + p.p17 * c6 * t347))
-        + qd6 * qd6 * (t323 + t324);
+    let bias_2 = fma(
+        qd6 * qd6,
+        t260 + t299,
+        fma(
+            qd5,
+            fma(
+                2.0 * qd6,
+                fma(p.p17 * c6, t238, p.p16 * s6 * t238),
+                qd5 * fma(t296, t211, fma(t142, t219, t178)),
+            ),
+            fma(
+                qd3,
+                fma(
+                    2.0 * qd6,
+                    fma(
+                        p.p17,
+                        fma(t265, t0, c6 * t107),
+                        p.p16 * fma(t26, t3, s6 * t107),
+                    ),
+                    fma(
+                        2.0 * qd5,
+                        fma(p.p18, t297, fma(t239, t211, t160 * t219)),
+                        qd3 * fma(p.p20, t265, fma(p.p19, t259, t260 + t299 + t178)),
+                    ),
+                ),
+                fma(
+                    qd1,
+                    fma(
+                        -0.5 * qd1,
+                        t300,
+                        fma(qd6, fma(-2.0, t427, -t429 + t146), qd5 * (t445 - t446)),
+                    ),
+                    fma(
+                        qd4,
+                        fma(
+                            qd4,
+                            fma(-t82, t262, fma(t78, t313, (-p.p38 * t259) * t4)),
+                            fma(
+                                qd6,
+                                t314 - t263 + t258 + t261,
+                                fma(
+                                    qd5,
+                                    t347 + t321 + t352 + t398,
+                                    fma(
+                                        qd3,
+                                        -t317 + t256 + t264 + t315 + t312 - t310,
+                                        qd1 * fma(-2.0, t410, fma(-2.0, t388, -t430 + t147)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        (-g0) * fma(pg.pg2, c2, pg.pg1 * s2),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C q̇ + G, joint 3
-    let bias_3 = g0
-        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * t98 + pg.pg6 * (c3 * s5 * c6 + s3 * t37)
-            - pg.pg7 * (t19 + s3 * t5))
-        + qd4
-            * (qd1
-                * (t185 + t188 + t189 + t190 + t191 + t192 + t193 + t194 + t195 + t196
-                    + t197 - 2.0 * p.p40 * c5 * t85 - p.p21 * s3 * t51 - p.p15 * t234
-                    - 2.0 * p.p14 * c6 * t233 - p.p13 * c5 * t24 - p.p12 * c6 * t232
-                    - p.p11 * t231 - p.p5 * c3 * t37 - c3 * t240 - s3 * t238
-                    + 2.0 * p.p6 * c3 * t5 + 2.0 * p.p22 * s3 * t77)
-                + qd2
-                    * (p.p38 * s4 * s5 * t67 + t328 + t329 + t330 + p.p16 * t46 * t67
-                        - p.p17 * t55 * t67)
-                + qd5
-                    * (t81 + t360 + t361 + t362 + t363 + t364 + t365 + t374 + t376 + t377
-                        + t378)
-                + qd6
-                    * (t82 + t83 + t84 + t369 + t370 + t371 + t372 - 2.0 * p.p21 * t45
-                        + 2.0 * p.p22 * t46) + qd3 * t350
-                + qd4
-                    * (t79 + t80 + t235 + c4 * (t237 + t256 + s5 * t252)
-                        + p.p11 * (t69 + c4 * s6 * t230) - p.p12 * s5 * c6 * t37
-                        + 2.0 * p.p14 * s5 * c6 * t5 + p.p15 * (t44 + c4 * c6 * t280)))
-        + qd5
-            * (qd1
-                * (t210 + t211 + t212 + t213 + t214 + t215 + t216 + t217 + t218
-                    + p.p11 * c6 * t24 - p.p15 * s6 * t98 - p.p14 * c6 * t291
-                    - p.p12 * c6 * t103 - p.p33 * t102 - s4 * t292 - p.p41 * t24)
-                + qd6 * (t383 + t386 + t387 + t388 + t391 + t393) + qd3 * t353
-                + qd5
-                    * (-p.p7 * c5
-                        + s4 * (t58 + c6 * (p.p11 * c5 + s5 * t379) + c5 * (t59 + t301))
-                        + c4 * (t236 + c5 * (p.p22 * s6 - p.p21 * c6)) + t380))
-        + qd6
-            * (qd1
-                * (p.p37 * t24 + t223 + t224 + t225 + t226 + t227 + t228
-                    - p.p21 * s3 * t55 - p.p15 * t159 - p.p11 * t313 - p.p5 * c3 * t45
-                    + 2.0 * p.p6 * c3 * t46 + 2.0 * p.p22 * s3 * t71) + qd3 * t354
-                + qd6 * (t79 + t80 + p.p11 * t71 + p.p15 * t45 + t380))
-        - 0.5 * qd1 * qd1 * t129
-        + t100
-            * (p.p19 * t60 + p.p20 * t47 + p.p16 * (c6 * t322 + s4 * s6 * t60)
-                + p.p17 * (s6 * t321 + s4 * c6 * t60) + p.p18 * t347);
+    let bias_3 = fma(
+        t32,
+        fma(
+            p.p18,
+            t238,
+            fma(
+                p.p17,
+                fma(t257, t3, s6 * t142),
+                fma(p.p16, fma(c6, t296, t294), fma(p.p20, t26, p.p19 * t257)),
+            ),
+        ),
+        fma(
+            -0.5 * qd1 * qd1,
+            t380,
+            fma(
+                qd6,
+                fma(
+                    qd6,
+                    fma(p.p15, t126, fma(p.p11, t185, t83 + t81 + t277)),
+                    fma(
+                        qd1,
+                        fma(
+                            2.0,
+                            t439,
+                            fma(
+                                2.0,
+                                t385,
+                                t236 + t404 + t177 + t336 + t326 + t175 + t425 - t424 - t248
+                                    - t298 - t405,
+                            ),
+                        ),
+                        t345,
+                    ),
+                ),
+                fma(
+                    qd5,
+                    fma(
+                        qd5,
+                        fma(
+                            c4,
+                            fma(c5, t278 - t280, -t286),
+                            fma(
+                                s4,
+                                fma(c5, t183 - p.p41, fma(c6, fma(s5, t332, t358), -t353)),
+                                fma(-p.p7, c5, t277),
+                            ),
+                        ),
+                        fma(
+                            qd3,
+                            t357,
+                            fma(
+                                qd6,
+                                t343 + t63 + t164 + t397 + t344 + t271,
+                                qd1
+                                    * (t382 + t89 + t293 + t413 + t268 + t420 + t330 + t448
+                                        + t143 + t444 - t184 - t421 - t112 - t90 - t383 - t235),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        qd4,
+                        fma(
+                            qd4,
+                            fma(
+                                p.p15,
+                                fma(t58, t18, -t64),
+                                fma(
+                                    2.0 * t78,
+                                    t356,
+                                    fma(
+                                        -t82,
+                                        t291,
+                                        fma(
+                                            p.p11,
+                                            fma(t56, t22, -t67),
+                                            fma(c4, fma(s5, t151, -p.p48 + t57), t83 + t81 + t362),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            fma(
+                                qd3,
+                                t349,
+                                fma(
+                                    qd6,
+                                    fma(
+                                        2.0 * p.p22,
+                                        t68,
+                                        fma(
+                                            -2.0 * p.p21,
+                                            t126,
+                                            t209 + t84 + t387 + t210 - t351 + t437 + t86,
+                                        ),
+                                    ),
+                                    fma(
+                                        qd5,
+                                        t386 + t281 + t290 + t222 - t111 + t419 + t224 + t282 + t61
+                                            + t110 + t409,
+                                        fma(
+                                            qd2,
+                                            t317 + t256 + t264 + t315 + t310 - t312,
+                                            qd1
+                                                * fma(
+                                                    2.0,
+                                                    t440,
+                                                    fma(
+                                                        2.0,
+                                                        t407,
+                                                        fma(
+                                                            -2.0,
+                                                            t415,
+                                                            fma(
+                                                                -2.0,
+                                                                t442,
+                                                                t350 + t354 + t406 + t340 + t411 + t153 + t417 + t328 + t121
+                                                                    + t435 + t231 - t426 - t365 - t433 - t412 - t366 - t403
+                                                                    - t149 - t363,
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        g0
+                            * fma(
+                                -pg.pg7,
+                                fma(s3, t78, t72),
+                                fma(
+                                    pg.pg6,
+                                    fma(s3, t82, t71),
+                                    fma(pg.pg5, t118, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C q̇ + G, joint 4
-    let bias_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t46 + pg.pg7 * t45)
-        + qd5
-            * (qd1
-                * (t271 + t273 + t274 + t275 + t276 + t277 + t278 + t279
-                    - p.p14 * c3 * c6 * t199 - p.p12 * c3 * c6 * t55 - c3 * s4 * t303
-                    - c4 * t299)
-                + qd2
-                    * (t334 - p.p18 * s4 * c5 * t60 - p.p17 * s4 * s5 * s6 * t60
-                        - p.p16 * s4 * s5 * c6 * t48)
-                + qd3
-                    * (-p.p33 * c4 * c5 + t360 + t361 + t362 + t363 + t364 + t365
-                        - 2.0 * p.p14 * c6 * t37 - p.p12 * c6 * t5 - s4 * t375
-                        - s5 * t373) + qd6 * (t95 + t398 + t400 + t401) + qd4 * t395
-                + qd5
-                    * (t94 + c6 * (c5 * t379 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6)))
-        + qd6
-            * (qd1
-                * (t285 + t286 + t287 + t288 - p.p15 * c3 * t46 - p.p11 * c3 * t45
-                    - p.p37 * c3 * s4 * s5)
-                + qd2 * (t335 + t336 - p.p17 * t340 - p.p16 * t339)
-                + qd3
-                    * (t369 + t370 + t371 + t372 - p.p37 * c4 * s5 - p.p15 * t37
-                        - p.p11 * t77) + qd4 * t396 + qd6 * s5 * (t56 + t59))
-        + qd1
-            * (qd2
-                * (p.p17 * c2 * t77 + t229 + 2.0 * p.p18 * c2 * c4 * s5
-                    + 2.0 * p.p16 * c2 * t37)
-                + qd3
-                    * (t239 + t241 + t242 + t243 + t244 + t245 + t246 + t247 + t248
-                        + t249 - p.p41 * s4 * t183 - 2.0 * p.p40 * c5 * t143
-                        - p.p21 * s3 * t37 - p.p15 * t182 - p.p14 * c6 * t178
-                        - p.p13 * c5 * t177 - p.p12 * c6 * t176 - p.p11 * t174
-                        - p.p5 * c3 * t51 - s4 * t187 - c4 * t184 - 2.0 * p.p6 * c3 * t5
-                        - 2.0 * p.p22 * s3 * t77) - 0.5 * qd1 * t144)
-        + qd2
-            * (qd3
-                * (t68 + t331 + t332 - p.p18 * s4 * s5 * t47 - p.p17 * t327
-                    - p.p16 * t326)
-                + qd2 * (-p.p38 * s4 * s5 * t47 + p.p17 * t47 * t55 - p.p16 * t46 * t47))
-        - 0.5 * t101 * t350;
+    let bias_4 = fma(
+        -0.5 * t33,
+        t349,
+        fma(
+            qd2,
+            fma(
+                qd2,
+                fma(-t26, t309, fma(t26, t311, (-t26) * t316)),
+                qd3 * (-t317 + t312 - t310 - t315 - t264 - t256),
+            ),
+            fma(
+                qd1,
+                fma(
+                    -0.5,
+                    t402,
+                    fma(
+                        qd3,
+                        fma(
+                            -2.0,
+                            t440,
+                            fma(
+                                -2.0,
+                                t407,
+                                fma(
+                                    -2.0,
+                                    t434,
+                                    t363 + t149 + t403 + t366 + t412 + t433 + t416 + t365 + t426
+                                        + t443 - t231 - t121 - t328 - t417 - t153 - t411 - t340
+                                        - t406 - t354 - t350,
+                                ),
+                            ),
+                        ),
+                        qd2 * fma(2.0, t410, fma(2.0, t388, t430 - t147)),
+                    ),
+                ),
+                fma(
+                    qd6,
+                    fma(
+                        qd6 * s5,
+                        t217 + t183,
+                        fma(
+                            qd3,
+                            t210 - t351 + t437 + t86 - t387 - t84 - t209,
+                            fma(
+                                qd2,
+                                t314 - t263 - t261 - t258,
+                                fma(
+                                    qd1,
+                                    t368 + t176 + t395 + t245 - t162 - t251 - t272,
+                                    t338,
+                                ),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        qd5,
+                        fma(
+                            qd5,
+                            fma(s5, p.p41 - t183, fma(c6, fma(c5, t332, -t221), -t225)),
+                            fma(
+                                qd6,
+                                -t355 + t359 + t292 + t182,
+                                fma(
+                                    qd3,
+                                    fma(
+                                        -2.0,
+                                        t408,
+                                        -t386 + t281 + t290 + t222 - t111 + t419 + t224 - t110 - t61
+                                            - t282,
+                                    ),
+                                    fma(
+                                        qd2,
+                                        t321 - t398 - t352 - t347,
+                                        fma(
+                                            qd1,
+                                            t375 + t432 + t255 + t414 + t244 + t423 + t228 + t400 - t308
+                                                - t306 - t431 - t376,
+                                            t334,
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        g0 * c3 * fma(pg.pg7, t126, fma(pg.pg6, t68, pg.pg5 * t29)),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C q̇ + G, joint 5
-    let bias_5 = g0 * (pg.pg5 * t99 + t40 * (pg.pg6 * c6 - pg.pg7 * s6))
-        + qd1
-            * (qd2 * (t290 - c2 * s4 * t164)
-                + qd3
-                    * (t65 + t293 + t294 + t295 + t296 + t297 + t298 - p.p41 * t208
-                        - 2.0 * p.p40 * s4 * t207 - p.p15 * t206 - p.p14 * c6 * t204
-                        - p.p13 * s4 * t202 - p.p12 * c6 * t200 - p.p11 * t198
-                        - p.p33 * t33 - s4 * t209)
-                + qd4
-                    * (t300 + t304 + t305 + t306 - 2.0 * p.p40 * t142 - p.p15 * t265
-                        - 2.0 * p.p14 * c6 * t264 - p.p13 * t207 - p.p12 * c6 * t263
-                        - p.p11 * t262 - c3 * s4 * t272 - c4 * t270)
-                + qd6
-                    * (p.p37 * t90 + t309 + t310 + t311 - p.p15 * c6 * t40
-                        - 2.0 * p.p11 * s6 * t63) - 0.5 * qd1 * t153)
-        + qd4
-            * (qd2 * (t92 + t337 + t338 - s4 * t48 * t333)
-                + qd3
-                    * (t81 + p.p12 * c6 * t251 + t374 + t376 + t377 + t378
-                        - p.p15 * s5 * t357 - 2.0 * p.p14 * c6 * t356 - p.p11 * s5 * t355
-                        - c4 * t272 - s4 * t359)
-                + qd6 * (p.p37 * s5 + t398 + t400 - c5 * t389) - 0.5 * qd4 * t395)
-        + qd6
-            * (qd3 * (t383 + t386 + t387 + t388 - c5 * t392 - s5 * t390) + qd5 * t402
-                + qd6 * t97)
-        + t100 * (p.p16 * c6 * t344 + p.p17 * s6 * t343 + p.p18 * t346)
-        - 0.5 * t101 * t353;
+    let bias_5 = fma(
+        -0.5 * t33,
+        t357,
+        fma(
+            t32,
+            fma(p.p18, t107, fma(t160, t211, t239 * t219)),
+            fma(
+                qd6,
+                fma(
+                    qd6,
+                    t180,
+                    fma(qd5, t390, qd3 * (t343 + t63 + t164 + t397 - t271 - t344)),
+                ),
+                fma(
+                    qd4,
+                    fma(
+                        -0.5,
+                        t334,
+                        fma(
+                            qd6,
+                            t355 + t359 + t292 - t182,
+                            fma(
+                                qd3,
+                                fma(
+                                    -2.0,
+                                    t418,
+                                    t386 + t111 + t282 + t61 + t110 + t409 - t224 - t222 - t290
+                                        - t281,
+                                ),
+                                qd2 * (t347 + t352 + t398 - t321),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t401,
+                            fma(
+                                qd6,
+                                fma(-2.0, t441, t104 + t304 + t392 + t438 - t166),
+                                fma(
+                                    qd4,
+                                    fma(
+                                        -2.0,
+                                        t422,
+                                        fma(
+                                            -2.0,
+                                            t399,
+                                            t376 + t431 + t306 + t308 - t228 - t244 - t414 - t255 - t432
+                                                - t375,
+                                        ),
+                                    ),
+                                    fma(
+                                        qd3,
+                                        fma(
+                                            -2.0,
+                                            t447,
+                                            t235 + t383 + t90 - t444 + t112 + t421 + t184 - t143 - t330
+                                                - t420 - t268 - t413 - t293 - t89 - t382,
+                                        ),
+                                        qd2 * (t446 - t445),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        g0 * fma(t158, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t135),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C q̇ + G, joint 6
-    let bias_6 = g0 * (pg.pg6 * (t42 + c3 * t5) + pg.pg7 * (-s3 * s5 * c6 + c3 * t37))
-        + qd1
-            * (qd2 * (p.p17 * c2 * t71 + t312 + 2.0 * p.p16 * c2 * t45)
-                + qd3
-                    * (t66 + t314 + t315 + t316 + t317 - p.p21 * s3 * t45 - p.p15 * t222
-                        - p.p14 * t221 - p.p12 * t220 - p.p11 * t219 - p.p5 * c3 * t55
-                        - 2.0 * p.p6 * c3 * t46 - 2.0 * p.p22 * s3 * t71)
-                + qd4
-                    * (t78 + t318 + t319 - p.p15 * t284 - 2.0 * p.p14 * t283
-                        - p.p12 * t282 - p.p11 * t281)
-                + qd5
-                    * (t91 + t320 - p.p15 * c6 * t63 - p.p14 * t308 - p.p12 * t307
-                        + 2.0 * p.p11 * s6 * t63) - 0.5 * qd1 * t160)
-        + qd4
-            * (qd2 * (p.p16 * t45 * t48 + t341 + t342 - p.p17 * t46 * t48)
-                + qd3
-                    * (t82 + t83 + t84 + p.p12 * s5 * t367 - p.p15 * t250
-                        - 2.0 * p.p14 * s5 * t368 - p.p11 * t366)
-                + qd5 * (t95 + t401 - c6 * t399 - s6 * t397) - 0.5 * qd4 * t396)
-        + qd3
-            * (qd5
-                * (t391 + t393 - 2.0 * p.p14 * t367 - p.p12 * t368 - c5 * t385
-                    - s5 * t382) - 0.5 * qd3 * t354)
-        + t100
-            * (p.p16 * (s6 * t345 + s4 * c6 * t67) + p.p17 * (c6 * t345 + s4 * s6 * t47))
-        - 0.5 * qd5 * qd5 * t402;
+    let bias_6 = fma(
+        -0.5 * qd5 * qd5,
+        t390,
+        fma(
+            t32,
+            fma(p.p17, fma(t26, t0, c6 * t297), p.p16 * fma(t265, t3, s6 * t297)),
+            fma(
+                qd3,
+                fma(-0.5, t345, qd5 * fma(-2.0, t396, t344 + t271 - t164 - t63 - t343)),
+                fma(
+                    qd4,
+                    fma(
+                        -0.5,
+                        t338,
+                        fma(
+                            qd5,
+                            -t355 + t182 - t292 - t359,
+                            fma(
+                                qd3,
+                                fma(-2.0, t436, t209 + t84 + t387 + t351 - t86 - t210),
+                                qd2 * (t263 + t258 + t261 - t314),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t393,
+                            fma(
+                                qd5,
+                                fma(2.0, t441, -t104 + t166 - t438 - t392 - t304),
+                                fma(
+                                    qd4,
+                                    fma(-2.0, t394, t272 + t251 + t162 - t245 - t176 - t368),
+                                    fma(
+                                        qd3,
+                                        fma(
+                                            -2.0,
+                                            t439,
+                                            fma(
+                                                -2.0,
+                                                t385,
+                                                -t236 + t405 + t298 + t248 + t424 - t425 - t175 - t326
+                                                    - t336 - t177 - t404,
+                                            ),
+                                        ),
+                                        qd2 * fma(2.0, t427, t429 - t146),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        g0 * fma(pg.pg7, fma(c3, t82, -t94), pg.pg6 * fma(c3, t78, -t95)),
+                    ),
+                ),
+            ),
+        ),
+    );
     BiasForces {
         bias: [bias_1, bias_2, bias_3, bias_4, bias_5, bias_6],
     }

@@ -87,6 +87,7 @@ pub struct CoriolisMatrix {
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisMatrix {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let (s2, c2) = q2.sin_cos();
@@ -94,880 +95,2435 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * c4 * c5 * c6;
-    let t1 = -2.0 * c4 * c5 * c6;
-    let t2 = s4 * s6;
-    let t3 = c4 * c5 * c6;
-    let t4 = c3 * c3;
-    let t5 = c4 * c5 * s6;
-    let t6 = s4 * c6;
-    let t7 = t5 + t6;
-    let t8 = c3 * c5;
-    let t9 = c4 * c4;
-    let t10 = c5 * c5;
-    let t11 = c6 * c6;
-    let t12 = 2.0 * c3 * c4 * c5;
-    let t13 = -t10;
-    let t14 = 2.0 * t10;
-    let t15 = s6 * s6;
-    let t16 = t11 - t15;
-    let t17 = s5 * s5;
-    let t18 = -t4;
-    let t19 = s3 * s4 * s6;
-    let t20 = s3 * s4 * c6;
-    let t21 = c3 * s5;
-    let t22 = s3 * c4 * c5;
-    let t23 = s3 * s3;
-    let t24 = -t23;
-    let t25 = t4 + t24;
-    let t26 = 2.0 * p.p32;
-    let t27 = s3 * c4 * s5;
-    let t28 = -s3 * c4 * s5;
-    let t29 = t8 + t28;
-    let t30 = -t17;
-    let t31 = t10 + t30;
-    let t32 = 4.0 * t10;
-    let t33 = 2.0 * p.p41;
-    let t34 = s3 * c5;
-    let t35 = 2.0 * p.p43;
-    let t36 = -c3;
-    let t37 = -c3 * c5;
-    let t38 = -c3 * s4 * c5 * c6;
-    let t39 = c3 * s4 * c5 * c6;
-    let t40 = -s3 * s4 * s6;
-    let t41 = 2.0 * c3 * c5;
-    let t42 = -s3 * s4 * c5 * s6;
-    let t43 = 2.0 * p.p40;
-    let t44 = -c3 * s5;
-    let t45 = 2.0 * s3 * c5 * s5;
-    let t46 = c3 * s4 * s5 * c6;
-    let t47 = -s4 * s6;
-    let t48 = t3 + t47;
-    let t49 = -c3 * c4 * s5;
-    let t50 = c3 * c4 * s5;
-    let t51 = t34 + t50;
-    let t52 = s3 * s5;
-    let t53 = -c3 * s4 * c5 * s6;
-    let t54 = -s4 * c5 * s6;
-    let t55 = c4 * c6 + t54;
-    let t56 = s4 * c5 * c6 + c4 * s6;
-    let t57 = c2 * c3 + s2 * s3;
-    let t58 = s2 * c3 - c2 * s3;
-    let t59 = -s3;
-    let t60 = -c4 * c5 * c6;
-    let t61 = t2 + t60;
-    let t62 = 2.0 * p.p21 * c6;
-    let t63 = s4 * s4;
-    let t64 = -s4 * c6;
-    let t65 = -c4 * c6;
-    let t66 = s4 * c5 * s6 + t65;
-    let t67 = p.p11 * c6;
-    let t68 = -p.p12 * t11;
-    let t69 = p.p15 * s6;
-    let t70 = t67 + t69;
-    let t71 = c2 * s3 - s2 * c3;
-    let t72 = -2.0 * c3 * s3 * c5;
-    let t73 = -s3 * c5;
-    let t74 = t49 + t73;
-    let t75 = -s3 * s4 * c5 * c6;
-    let t76 = -s3 * s4 * c6;
-    let t77 = -p.p37 * t29;
-    let t78 = -s2 * s3 - c2 * c3;
-    let t79 = -p.p38 * s4 * s5 * t78;
-    let t80 = -s4 * c5 * c6;
-    let t81 = -c4 * s6;
-    let t82 = t80 + t81;
-    let t83 = -c3 * s4 * s5 * c6;
-    let t84 = c3 * s4 * s5 * s6;
-    let t85 = t64 - c4 * c5 * s6;
-    let t86 = p.p37 * c3 * s4 * s5;
-    let t87 = p.p37 * c4 * s5;
-    let t88 = -s3 * c4 * c5;
-    let t89 = t44 + t88;
-    let t90 = -2.0 * t17;
-    let t91 = -2.0 * s3 * c5 * s5;
-    let t92 = -s3 * t10;
-    let t93 = -s3 * s5;
-    let t94 = c3 * c4 * c5 + t93;
-    let t95 = -p.p37 * t94;
-    let t96 = p.p16 * s4 * s5 * c6 * t58;
-    let t97 = -2.0 * p.p25 * s5;
-    let t98 = t13 + t17;
-    let t99 = 2.0 * c4 * c5 * s6;
-    let t100 = 2.0 * p.p23 * t82;
-    let t101 = -2.0 * p.p24 * t55;
-    let t102 = -2.0 * p.p21 * t48;
-    let t103 = 2.0 * p.p22 * t7;
-    let t104 = 2.0 * p.p43 * s4;
-    let t105 = -2.0 * p.p33 * c5;
-    let t106 = 2.0 * p.p25 * s5;
-    let t107 = 2.0 * p.p15 * c6;
-    let t108 = -2.0 * p.p11 * s6;
-    let t109 = t107 + t108;
-    let t110 = t19 + c6 * t89;
-    let t111 = t21 + t22;
-    let t112 = t20 + s6 * t111;
-    let t113 = c2
-        * (2.0 * p.p20 * c3 + p.p28 - 2.0 * p.p1 * s2 + 2.0 * p.p19 * s3
-            - 2.0 * p.p49 * c2) + s2 * (-p.p3 + 2.0 * p.p49 * s2)
-        + 2.0 * p.p16 * c2 * t110 + 2.0 * p.p17 * c2 * t112 + 2.0 * p.p18 * c2 * t29;
-    let t114 = -2.0 * t4;
-    let t115 = 2.0 * t23 + t114;
-    let t116 = s5 * t115;
-    let t117 = 4.0 * c3 * s3 * s4 * s6 + c6 * (t116 - 4.0 * c3 * s3 * c4 * c5);
-    let t118 = 2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t25);
-    let t119 = -2.0 * c3 * s3 * c4 * s5 + c5 * t25;
-    let t120 = 2.0 * c3 * s3 * c4 * s5;
-    let t121 = t18 + t23;
-    let t122 = c4
-        * (s6 * (t4 + t24 + c5 * (c5 * t115 + t120)) + 2.0 * c3 * s3 * s4 * s5 * c6)
-        + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t121);
-    let t123 = -2.0 * t10;
-    let t124 = -2.0 + t123;
-    let t125 = c3 * (4.0 + t123 + t9 * t124);
-    let t126 = -2.0 * s3 * s5;
-    let t127 = 4.0 * c3 * c4 * c5;
-    let t128 = t126 + t127;
-    let t129 = s3 * (c6 * (t125 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t128)
-        + t4 * s5 * (2.0 * s4 * s6 + t1);
-    let t130 = -2.0 * c3 * s3 * c4 * c5;
-    let t131 = t72 + c4 * (t116 + t130);
-    let t132 = 4.0 + t32;
-    let t133 = -4.0 * s3 * c4 * c5 * s5;
-    let t134 = 8.0 * c3 * c4 * c5;
-    let t135 = -4.0 * s3 * s5;
-    let t136 = t134 + t135;
-    let t137 = s3 * (s6 * (c3 * (t32 - 8.0 + t9 * t132) + t133) + s4 * c6 * t136)
-        + t4 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6);
-    let t138 = t130 + s5 * t121;
-    let t139 = c4 * (c6 * (s5 * t138 + t10 * t25) + 2.0 * c3 * s3 * s4 * s5 * s6)
-        + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t121);
-    let t140 = t52 - c3 * c4 * c5;
-    let t141 = c3 * s4 * s6 + c6 * t140;
-    let t142 = s6 * t94;
-    let t143 = c3 * s4 * c6 + t142;
-    let t144 = 2.0 * c3 * s3 * s5;
-    let t145 = c6 * (c4 * c5 * t121 + t144) + s4 * s6 * t25;
-    let t146 = s6 * (c4 * c5 * t25 - 2.0 * c3 * s3 * s5) + s4 * c6 * t25;
-    let t147 = t72 + c4 * s5 * t121;
-    let t148 = c4 * (c5 * (4.0 * t23 - 4.0 * t4) + 4.0 * c3 * s3 * c4 * s5)
-        + 4.0 * c3 * s3 * s5;
-    let t149 = 2.0 * p.p34 * c4;
-    let t150 = 2.0 * p.p48 * s3;
-    let t151 = -2.0 * p.p27;
-    let t152 = -2.0 * p.p43 * s4;
-    let t153 = 2.0 * p.p27;
-    let t154 = 2.0 * p.p32 * t74
-        + s3
-            * (c4 * (c3 * (t149 + 4.0 * p.p42 * s4) + t150) + s3 * (t151 + t152)
-                - 2.0 * p.p20 * s2 - p.p29 - 2.0 * p.p30 * c3)
-        + c3 * (2.0 * p.p19 * s2 + p.p31 + c3 * (t104 - 2.0 * p.p48 * c4 + t153))
-        + p.p5 * t117 + 2.0 * p.p6 * t118 + 2.0 * p.p7 * t119 + 2.0 * p.p11 * t122
-        + p.p12 * c6 * t129 + p.p13 * c5 * t131 + p.p14 * c6 * t137 + 2.0 * p.p15 * t139
-        + 2.0 * p.p16 * s2 * t141 + 2.0 * p.p17 * s2 * t143 + 2.0 * p.p18 * s2 * t74
-        + 2.0 * p.p21 * t145 + 2.0 * p.p22 * t146 + 2.0 * p.p23 * t141
-        + 2.0 * p.p24 * t143 + 2.0 * p.p25 * t147 - 2.0 * p.p33 * s4 * t138
-        + p.p40 * c5 * t148 + 2.0 * p.p41 * s4 * t119;
-    let t155 = 2.0 + t114;
-    let t156 = s4 * c5 * c6 * t155 + c4 * s6 * t155;
-    let t157 = -1.0 + t4;
-    let t158 = 1.0 + t18;
-    let t159 = s4 * c5 * s6 * t157 + c4 * c6 * t158;
-    let t160 = 2.0 * c3 * c4 * s5;
-    let t161 = 2.0 * s3 * c5 + t160;
-    let t162 = t59 + c5 * t161;
-    let t163 = s6 * t162;
-    let t164 = c6 * t74;
-    let t165 = s4 * (t46 + t163) + c4 * c6 * t74;
-    let t166 = 2.0 * s3 * s5;
-    let t167 = -2.0 * c3 * c4 * c5;
-    let t168 = t166 + t167;
-    let t169 = s4 * (c6 * (t45 + c3 * c4 * t124) + 2.0 * c3 * s4 * c5 * s6)
-        + c4 * s6 * t168;
-    let t170 = -4.0 * c3 * c4 * c5;
-    let t171 = s4
-        * (s6 * (c3 * c4 * t132 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
-        + c4 * c6 * (t170 + 4.0 * s3 * s5);
-    let t172 = t52 + t167;
-    let t173 = t92 + s5 * t172;
-    let t174 = s4 * (t84 + c6 * t173) + c4 * s6 * t74;
-    let t175 = s2 * s3 * t56;
-    let t176 = s3 * t55;
-    let t177 = s2 * s3 * t55;
-    let t178 = c3 * t56;
-    let t179 = c3 * t55;
-    let t180 = c4 * t94 - c3 * t63 * c5;
-    let t181 = 4.0 * c3 * c4 * s5 + 4.0 * s3 * c5;
-    let t182 = c4 * t51 - c3 * t63 * s5;
-    let t183 = 2.0 * p.p18 * s2;
-    let t184 = 2.0 * p.p25 * c3;
-    let t185 = s4
-        * (s3 * (2.0 * p.p48 * c3 + s5 * (t26 + t183 + t184))
-            + t4 * (t149 + 2.0 * p.p42 * s4))
-        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3) + p.p5 * t156
-        + 2.0 * p.p6 * t159 + 2.0 * p.p7 * s4 * s5 * t158 + 2.0 * p.p11 * c3 * t165
-        + p.p12 * c3 * c6 * t169 + p.p13 * c3 * s4 * c5 * t168 + p.p14 * c3 * c6 * t171
-        + 2.0 * p.p15 * c3 * t174 + 2.0 * p.p16 * s2 * s3 * t56
-        + 2.0 * p.p17 * s2 * s3 * t55 + 2.0 * p.p21 * c3 * s3 * t56
-        + 2.0 * p.p22 * c3 * s3 * t55 + 2.0 * p.p23 * s3 * t56 + 2.0 * p.p24 * s3 * t55
-        - 2.0 * p.p33 * c3 * t180 + p.p40 * c3 * s4 * c5 * t181
-        + 2.0 * p.p41 * c3 * t182;
-    let t186 = t72 + c4 * s5 * t155;
-    let t187 = c3 * s3 * c5 + c4 * s5 * t157;
-    let t188 = -c3 * s3 * s5 + c4 * c5 * t157;
-    let t189 = t9 * t98;
-    let t190 = 4.0 * s3 * c4 * c5 * s5;
-    let t191 = s6 * (t10 + t30 + c3 * (c3 * (t13 + t17 + t189) + t190))
-        + c3 * s4 * c6 * t140;
-    let t192 = -2.0 * s3 * t10;
-    let t193 = c3
-        * (c4 * (c6 * (s5 * t168 + t192) + 2.0 * c3 * s4 * s5 * s6)
-            + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6)) + 2.0 * c5 * s5 * c6;
-    let t194 = -2.0 * c3 * s3 * c4 * t10
-        + s5 * (t120 + c5 * (2.0 + t4 * (-2.0 - 2.0 * t9)));
-    let t195 = t127 + t135;
-    let t196 = 4.0 * c3 * s4 * s5 * c6;
-    let t197 = c3
-        * (c4 * (s6 * (s5 * t195 + 4.0 * s3 * t10) + t196)
-            + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6)) - 4.0 * c5 * s5 * s6;
-    let t198 = t9 * t31;
-    let t199 = c6 * (t13 + t17 + c3 * (t133 + c3 * (t10 + t30 + t198)))
-        + c3 * s4 * s6 * t140;
-    let t200 = t27 + t37;
-    let t201 = 2.0 * t17;
-    let t202 = t123 + t201;
-    let t203 = t14 + t90
-        + c3 * (c3 * (t123 + t201 + t9 * t202) + 8.0 * s3 * c4 * c5 * s5);
-    let t204 = 2.0 * p.p32 * t89 + p.p5 * c6 * t186 + 2.0 * p.p6 * s6 * t187
-        + 2.0 * p.p7 * t188 + 2.0 * p.p11 * t191 + p.p12 * c6 * t193 + p.p13 * t194
-        + p.p14 * c6 * t197 + 2.0 * p.p15 * t199 + 2.0 * p.p16 * s2 * c6 * t200
-        + 2.0 * p.p17 * s2 * s6 * t29 + 2.0 * p.p18 * s2 * t89
-        + 2.0 * p.p21 * c3 * c6 * t200 + 2.0 * p.p22 * c3 * s6 * t29
-        + 2.0 * p.p23 * c6 * t200 + 2.0 * p.p24 * s6 * t29 + 2.0 * p.p25 * c3 * t89
-        - 2.0 * p.p33 * c3 * s4 * t74 + p.p40 * t203 + 2.0 * p.p41 * c3 * s4 * t94;
-    let t205 = s6 * (t144 + c4 * c5 * t155) + s4 * c6 * t155;
-    let t206 = c6 * (c3 * s3 * s5 + c4 * c5 * t158) + s4 * s6 * t157;
-    let t207 = -2.0 * s3 * c5;
-    let t208 = c5 * s5 * c6
-        + c3 * (c4 * (t84 + c6 * (s3 + c5 * (t49 + t207))) + c5 * (t19 - c3 * s5 * c6));
-    let t209 = -2.0 + t14;
-    let t210 = s6
-        * (c6 * (-2.0 + t14 + c3 * (t125 + t190)) + c3 * s4 * s6 * (t12 + t126))
-        + c3 * s4 * t11 * t168;
-    let t211 = 2.0 + t14;
-    let t212 = t15 * (2.0 + t123);
-    let t213 = t11 * t209;
-    let t214 = t212 + t213;
-    let t215 = c3
-        * (c3
-            * (c4 * (c4 * (t15 * t211 + t11 * t124) + 8.0 * s4 * c5 * c6 * s6)
-                + t15 * (t14 - 4.0) + t11 * (4.0 + t123))
-            + s3 * s5 * (c4 * c5 * (4.0 * t11 - 4.0 * t15) - 8.0 * s4 * c6 * s6)) + t212
-        + t213;
-    let t216 = c5 * s5 * s6
-        + c3 * (c4 * (t83 + s6 * (t92 + s5 * t140)) + c5 * (t76 - c3 * s5 * s6));
-    let t217 = c6 * t111;
-    let t218 = t40 + t217;
-    let t219 = p.p5 * t205 + 2.0 * p.p6 * t206 + 2.0 * p.p11 * t208 + p.p12 * t210
-        + p.p14 * t215 + 2.0 * p.p15 * t216 + 2.0 * p.p16 * s2 * t112
-        + 2.0 * p.p17 * s2 * t218 + 2.0 * p.p21 * c3 * t112 + 2.0 * p.p22 * c3 * t218
-        + 2.0 * p.p23 * t112 + 2.0 * p.p24 * t218;
-    let t220 = -c2 * t7;
-    let t221 = -c2 * t85;
-    let t222 = t220 + t221;
-    let t223 = -c2 * t56;
-    let t224 = -c2 * t82;
-    let t225 = t223 + t224;
-    let t226 = -2.0 * s3 * c4 * s5;
-    let t227 = 2.0 * s3 * c4 * s5;
-    let t228 = t93 + c4 * (t37 + t227);
-    let t229 = 1.0 + t10;
-    let t230 = -2.0 * c3 * s4 * s5 * s6;
-    let t231 = -2.0 * c3 * c5;
-    let t232 = c5 * t29;
-    let t233 = c4 * (4.0 * p.p42 + 4.0 * p.p33 * c5);
-    let t234 = c3 * t48;
-    let t235 = 1.0 + t123;
-    let t236 = s3 * c4 * t235 - 2.0 * c3 * c5 * s5;
-    let t237 = s6 * t236;
-    let t238 = s3 * s4 * s5 * s6 + c6 * (t36 + t232);
-    let t239 = c6 * t238;
-    let t240 = s3 * s4 * s5 * c6 + s6 * (c3 + c5 * t200);
-    let t241 = s3 * c4 * t31 + 2.0 * c3 * c5 * s5;
-    let t242 = c6 * t241;
-    let t243 = s3 * t61;
-    let t244 = c3 * t61;
-    let t245 = t163 + t196;
-    let t246 = c4 * t245;
-    let t247 = s3 * c6 + t230;
-    let t248 = s4 * c5 * t247;
-    let t249 = -1.0 + t13;
-    let t250 = c6 * (s3 * c4 * c5 * s5 + c3 * (t63 * t229 + t9 * t249))
-        + s4 * s6 * (t93 + t127);
-    let t251 = c6 * t250;
-    let t252 = c3 * t63 * c5 + c4 * t140;
-    let t253 = c5 * t252;
-    let t254 = s6 * (c3 * (t63 * t124 + t9 * t211) - 2.0 * s3 * c4 * c5 * s5)
-        + s4 * c6 * (t126 + t134);
-    let t255 = c6 * t254;
-    let t256 = -2.0 * c3 * c4 * s5;
-    let t257 = c5 * (t207 + t256);
-    let t258 = c6 * (s3 + t257) + 4.0 * c3 * s4 * s5 * s6;
-    let t259 = c4 * t258;
-    let t260 = 2.0 * c3 * s4 * s5 * c6;
-    let t261 = s3 * s6 + t260;
-    let t262 = s4 * c5 * t261;
-    let t263 = s3 * t48;
-    let t264 = t73 - 4.0 * c3 * c4 * s5;
-    let t265 = t233 - p.p34 * s4;
-    let t266 = 2.0 * c6 * t240;
-    let t267 = 2.0 * c5 * t89;
-    let t268 = 2.0 * c5 * t182;
-    let t269 = c3 * (p.p34 * t9 + s4 * t265 - p.p35) + p.p5 * (t234 + t244)
-        + p.p11 * (t75 + t237 + t246 + t248) + p.p12 * (t239 + t251)
-        + p.p13 * (t232 + t253) + p.p14 * (t255 + t266)
-        + p.p15 * (t42 + t242 + t259 + t262) + p.p21 * (t243 + t263)
-        + p.p40 * (t267 + t268) + p.p41 * (s3 * s4 * c5 + s4 * t264);
-    let t270 = c6 * t112;
-    let t271 = 2.0 * c3 * s5;
-    let t272 = c6 * (t271 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
-    let t273 = c6 * t272;
-    let t274 = s6 * t200;
-    let t275 = s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t14 + t90));
-    let t276 = c4 * t275;
-    let t277 = c3 * c6 - 4.0 * s3 * s4 * s5 * s6;
-    let t278 = c5 * t277;
-    let t279 = 2.0 * c4 * s6 + 2.0 * s4 * c5 * c6;
-    let t280 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t279)) + s3 * c5 * t56;
-    let t281 = c6 * t280;
-    let t282 = t12 + t93;
-    let t283 = s3 * t10 + s5 * t282;
-    let t284 = -2.0 * s4 * c5 * s6;
-    let t285 = s5
-        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
-            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t284);
-    let t286 = c6 * t285;
-    let t287 = -2.0 * c4 * c5 * s6;
-    let t288 = s3 * s5 * s6 + c3 * (s4 * c6 * t202 + t287);
-    let t289 = c4 * t288;
-    let t290 = c3 * s6 + 4.0 * s3 * s4 * s5 * c6;
-    let t291 = c5 * t290;
-    let t292 = t91 + c3 * c4 * t31;
-    let t293 = c4 * t282;
-    let t294 = c4 * (t34 + t160);
-    let t295 = -c6 * t29;
-    let t296 = p.p13 * s4 * t283;
-    let t297 = 2.0 * p.p40 * s4 * t292;
-    let t298 = -p.p36 * s3 * s4 + p.p33 * (t22 + t294) + p.p11 * (t276 + t278 + t295)
-        + p.p12 * (t270 + t281) + p.p14 * (t273 + t286) + p.p15 * (t274 + t289 + t291)
-        + p.p41 * (t28 + t293) + t296 + t297;
-    let t299 = s6 * t89;
-    let t300 = s3 * t66;
-    let t301 = c3 * t66;
-    let t302 = s4 * c6 * t162;
-    let t303 = t44 + t294;
-    let t304 = s6 * t303;
-    let t305 = c4 * (s6 * (-s3 * s5 * s6 + c3 * (t99 + s4 * c6 * t211)) + t11 * t172)
-        + c5 * (c3 * t11 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
-    let t306 = s4
-        * (c3 * c4 * (t15 * t124 + t11 * t211) + s3 * c5 * s5 * (2.0 * t15 - 2.0 * t11))
-        + c6 * s6 * (c4 * t136 - 4.0 * c3 * c5);
-    let t307 = s4 * s6 * t162;
-    let t308 = t21 + c4 * (t73 + t256);
-    let t309 = c6 * t308;
-    let t310 = p.p12 * t305;
-    let t311 = p.p14 * t306;
-    let t312 = t77 + p.p5 * (t179 + t301) + p.p11 * (t76 + t299 + t302 + t304)
-        + p.p15 * (t40 + t217 + t307 + t309) + p.p21 * (t176 + t300) + t310 + t311;
-    let t313 = s4 * s6 * t235;
-    let t314 = t5 + s4 * c6 * t31;
-    let t315 = -2.0 * p.p25;
-    let t316 = -2.0 * p.p13 * c5;
-    let t317 = t315 + t316;
-    let t318 = -2.0 * p.p18 * s2;
-    let t319 = -2.0 * p.p7 * s3;
-    let t320 = -2.0 * p.p32;
-    let t321 = -2.0 * p.p48;
-    let t322 = -4.0 * p.p40 * t10;
-    let t323 = -2.0 * p.p43;
-    let t324 = -2.0 * p.p33 * s5;
-    let t325 = 2.0 * p.p16 * s2 * t82;
-    let t326 = -2.0 * p.p6 * s3 * t55;
-    let t327 = -2.0 * p.p22 * c3 * t55;
-    let t328 = 2.0 * p.p5 * s3 * t82;
-    let t329 = -2.0 * p.p17 * s2 * t55;
-    let t330 = 2.0 * p.p21 * c3 * t82;
-    let t331 = c3 * c6 * t66;
-    let t332 = c3 * c6 * t279;
-    let t333 = t83 + s6 * (t192 + s5 * (t166 + t170));
-    let t334 = t53 + c6 * t292;
-    let t335 = c6 * t334;
-    let t336 = t38 + s6 * (t45 + c3 * c4 * t98);
-    let t337 = -c3 * s4 * s5 * s6 + c6 * (2.0 * s3 * t10 + s5 * t128);
-    let t338 = 2.0 * p.p24 + 2.0 * p.p6 * s3 + 2.0 * p.p17 * s2 + 2.0 * p.p22 * c3;
-    let t339 = s6 * t338
-        + c6 * (-2.0 * p.p5 * s3 - 2.0 * p.p21 * c3 - 2.0 * p.p16 * s2 - 2.0 * p.p23);
-    let t340 = 2.0 * c6 * t336;
-    let t341 = p.p11 * t333;
-    let t342 = p.p13 * t292;
-    let t343 = p.p15 * t337;
-    let t344 = 2.0 * p.p40 * t173;
-    let t345 = c4 * (p.p36 * c3 + s5 * t339 + c5 * (t26 + t183 + t184 + 2.0 * p.p7 * s3))
-        + c3 * s4 * s5 * t70 + p.p12 * (t331 + t335) + p.p14 * (t332 + t340) + t341
-        + t342 + t343 + t344;
-    let t346 = -1.0 + t14;
-    let t347 = t91 + c3 * c4 * t346;
-    let t348 = c6 * t347;
-    let t349 = -c3 * s4 * s5 * t11 + s6 * (t84 + c6 * (t257 + 2.0 * s3));
-    let t350 = s6 * (t260 + s6 * (t59 + c5 * t51)) + t11 * (s3 + c5 * t74);
-    let t351 = s6 * t292;
-    let t352 = p.p12 * t349;
-    let t353 = 2.0 * p.p14 * t350;
-    let t354 = t86 + 2.0 * p.p23 * t85 - 2.0 * p.p24 * t48 + p.p11 * (t53 + t179 + t348)
-        + p.p15 * (t39 + t178 + t351) + t352 + t353 + 2.0 * p.p5 * s3 * t85
-        - 2.0 * p.p6 * s3 * t48 + 2.0 * p.p16 * s2 * t85 - 2.0 * p.p17 * s2 * t48
-        + 2.0 * p.p21 * c3 * t85 - 2.0 * p.p22 * c3 * t48;
-    let t355 = c6 * t51;
-    let t356 = -2.0 * p.p25 * c3;
-    let t357 = s6 * (2.0 * c3 * s4 * c6 + t142) + t11 * t140;
-    let t358 = 2.0 * c3 * s4 * t11 + s6 * (c6 * t195 - 2.0 * c3 * s4 * s6);
-    let t359 = p.p12 * t357;
-    let t360 = p.p14 * t358;
-    let t361 = t95
-        + s4 * s5
-            * (s6 * (2.0 * p.p23 + 2.0 * p.p5 * s3 + 2.0 * p.p16 * s2 + 2.0 * p.p21 * c3)
-                + c6 * t338) + p.p15 * (t164 + t355) + t359 + t360;
-    let t362 = -2.0 * p.p18 * c2 * c4 * s5 + p.p17 * (c2 * t7 + t221)
-        - 2.0 * p.p16 * c2 * t48;
-    let t363 = s5 * (2.0 * p.p16 * c6 - 2.0 * p.p17 * s6) - 2.0 * p.p18 * c5;
-    let t364 = p.p17 * (c2 * t56 + t224) - 2.0 * p.p16 * c2 * t55;
-    let t365 = s2 * t140 + c2 * t111;
-    let t366 = s2 * t94 + c2 * t89;
-    let t367 = 2.0 * p.p16 * (s4 * s6 * t58 + c6 * t365);
-    let t368 = 2.0 * p.p17 * (s4 * c6 * t58 + s6 * t366);
-    let t369 = 2.0 * p.p18 * (s2 * t74 + c2 * t200);
-    let t370 = t66 * t78;
-    let t371 = c2 * c3 * t56;
-    let t372 = c2 * c3 * t55;
-    let t373 = -t56 * t78;
-    let t374 = p.p18 * s4 * s5 * t57;
-    let t375 = t79 + p.p16 * (t175 + t371 + t373) + p.p17 * (t177 + t370 + t372) + t374;
-    let t376 = s2 * t200 + c2 * t51;
-    let t377 = s2 * t29 + c2 * t74;
-    let t378 = s2 * t89 + c2 * t140;
-    let t379 = 2.0 * p.p16 * c6 * t376 + 2.0 * p.p17 * s6 * t377 + 2.0 * p.p18 * t378;
-    let t380 = s2 * t111 + c2 * t94;
-    let t381 = 2.0 * p.p16 * (s6 * t380 + s4 * c6 * t57)
-        + 2.0 * p.p17 * (c6 * t380 + s4 * s6 * t78);
-    let t382 = s4 * t58 * (s5 * (p.p16 * c6 - p.p17 * s6) - p.p38 * c5);
-    let t383 = p.p17 * s4 * s5 * s6 * t71;
-    let t384 = p.p18 * s4 * c5 * t71;
-    let t385 = t96 + t382 + t383 + t384;
-    let t386 = s2 * c3 * t66;
-    let t387 = c2 * s3 * t55;
-    let t388 = s2 * c3 * t56;
-    let t389 = c2 * s3 * t82;
-    let t390 = t56 * t58;
-    let t391 = -t55 * t58;
-    let t392 = p.p16 * (t386 + t387 + t391) + p.p17 * (t388 + t389 + t390);
-    let t393 = c2 * t29 + s2 * t51;
-    let t394 = 2.0 * p.p16 * s6 * t393 + 2.0 * p.p17 * c6 * t393;
-    let t395 = -2.0 * p.p34 * c4;
-    let t396 = -2.0 * p.p48 * s3;
-    let t397 = -2.0 * p.p7 * c3 + 2.0 * p.p25 * s3;
-    let t398 = p.p35 * c3 + s4 * (s3 * (-p.p41 * c5 + t323 + t324) + c3 * t265)
-        + c4 * (p.p34 * c3 * c4 + t150 + s5 * t397) + p.p5 * (t244 - c3 * t48)
-        + p.p11 * (s3 * s4 * c5 * c6 + t246 + t248 - s6 * t236)
-        + p.p12 * (t251 - c6 * t238) + p.p13 * (t253 - c5 * t29)
-        + p.p14 * (t255 - 2.0 * c6 * t240)
-        + p.p15 * (s3 * s4 * c5 * s6 + t259 + t262 - c6 * t241)
-        + p.p21 * (t263 - s3 * t61) + p.p40 * (t268 - 2.0 * c5 * t89) + p.p41 * s4 * t264
-        + 2.0 * p.p6 * c3 * t7 + 2.0 * p.p22 * s3 * t85;
-    let t399 = t296 + t297
-        + s4
-            * (s5
-                * (s6 * (-2.0 * p.p6 * c3 + 2.0 * p.p22 * s3)
-                    + c6 * (2.0 * p.p5 * c3 - 2.0 * p.p21 * s3)) + c5 * t397
-                + p.p36 * s3) + p.p33 * (t22 + c4 * (t73 + t160) - 2.0 * c3 * s5)
-        + p.p11 * (c6 * t29 + t276 + t278) + p.p12 * (t281 - c6 * t112)
-        + p.p14 * (t286 - c6 * t272) + p.p15 * (t289 + t291 - s6 * t200)
-        + p.p41 * (t27 + t231 + t293);
-    let t400 = -c3 * t55;
-    let t401 = p.p37 * t29 + t310 + t311 + p.p5 * (t301 + t400)
-        + p.p11 * (t20 + t302 + t304 - s6 * t89)
-        + p.p15 * (t19 + t307 + t309 - c6 * t111) + p.p21 * (t176 - s3 * t66)
-        + 2.0 * p.p6 * c3 * t56 + 2.0 * p.p22 * s3 * t82;
-    let t402 = p.p38 * s4 * s5 * t78 + t374 + p.p16 * (t175 + t56 * t78 + t371)
-        + p.p17 * (t177 + t372 - t66 * t78);
-    let t403 = t9 * c6 + s4 * (t64 + t287);
-    let t404 = t284 + c4 * c6 * t211;
-    let t405 = s4 * t404 + 2.0 * t9 * c5 * s6;
-    let t406 = s4 * (c4 * s6 * t124 - 2.0 * s4 * c5 * c6) + 2.0 * t9 * c5 * c6;
-    let t407 = s4 * (t0 + t47) + t9 * s6;
-    let t408 = t105 + 2.0 * p.p41 * s5 - 2.0 * p.p42;
-    let t409 = 2.0 * p.p13 * c5;
-    let t410 = 2.0 * p.p33 * c5;
-    let t411 = 2.0 * p.p42 + t410 - 2.0 * p.p41 * s5;
-    let t412 = 2.0 * p.p5 * t56 + 2.0 * p.p6 * t55
-        + s4
-            * (s4 * t408 + c4 * (c5 * (t409 - 4.0 * p.p40 * s5) - 2.0 * p.p34)
-                + 2.0 * p.p7 * s5) + t9 * t411 + 2.0 * p.p11 * s5 * t403
-        + p.p12 * c6 * t405 + 2.0 * p.p14 * c6 * t406 + 2.0 * p.p15 * s5 * t407;
-    let t413 = t13 + t17 + t198;
-    let t414 = c4 * s4 * c5 * c6 + s6 * t413;
-    let t415 = c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6;
-    let t416 = -2.0 + 2.0 * t9;
-    let t417 = c4 * (t287 - 2.0 * s4 * c6) + 2.0 * c5 * s6;
-    let t418 = c4 * s4 * c5 * s6 + c6 * (t10 + t30 + t189);
-    let t419 = 2.0 * p.p5 * c6;
-    let t420 = -2.0 * p.p6 * s6;
-    let t421 = c5 * (-2.0 * p.p21 * c6 + 2.0 * p.p22 * s6);
-    let t422 = t97
-        + c4
-            * (s5 * (t419 + t420 - 2.0 * p.p33 * s4)
-                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4)) + t421 + 2.0 * p.p11 * t414
-        + p.p12 * s5 * c6 * t415 + p.p13 * c5 * s5 * t416 + 2.0 * p.p14 * s5 * c6 * t417
-        + 2.0 * p.p15 * t418 + 2.0 * p.p40 * t413;
-    let t423 = c4 * t48 - c5 * c6;
-    let t424 = -2.0 * t10 * c6 * s6 + c4 * (s6 * t404 + 2.0 * s4 * c5 * t11);
-    let t425 = c4 * (c4 * (t15 * t249 + t11 * t229) - 4.0 * s4 * c5 * c6 * s6)
-        + t10 * (t15 - t11);
-    let t426 = c4 * t7 - c5 * s6;
-    let t427 = 2.0 * p.p21 * s6 + 2.0 * p.p22 * c6;
-    let t428 = 2.0 * p.p5 * t7 + 2.0 * p.p6 * t48 + s5 * t427 + 2.0 * p.p11 * s5 * t423
-        + p.p12 * t424 + 2.0 * p.p14 * t425 + 2.0 * p.p15 * s5 * t426;
-    let t429 = 2.0 * p.p33 * s5;
-    let t430 = c6 * t7;
-    let t431 = t65 + 4.0 * s4 * c5 * s6;
-    let t432 = t60 + s4 * s6 * t31;
-    let t433 = t81 - 4.0 * s4 * c5 * c6;
-    let t434 = p.p13 * s5;
-    let t435 = 4.0 * p.p40 * c5;
-    let t436 = -2.0 * p.p22 * s6;
-    let t437 = -p.p36;
-    let t438 = -c6 * t314;
-    let t439 = 2.0 * c6 * t48;
-    let t440 = 2.0 * c6 * t432;
-    let t441 = p.p11 * s5 * t431;
-    let t442 = p.p15 * s5 * t433;
-    let t443 = s4 * (s5 * (t62 + t434 + t435 + t436) + c5 * (t315 - p.p13 * c5) + t437)
-        + c4 * s5 * t70 + p.p12 * (t430 + t438) + p.p14 * (t439 + t440) + t441 + t442;
-    let t444 = s4 * c6 * t235;
-    let t445 = -2.0 * s4 * c5 * c6 * s6 + c4 * t16;
-    let t446 = 2.0 * c4 * c6 * s6 + s4 * c5 * t16;
-    let t447 = -p.p12 * s5 * t445;
-    let t448 = 2.0 * p.p14 * s5 * t446;
-    let t449 = t87 - 2.0 * p.p21 * t55 + 2.0 * p.p22 * t56 + p.p11 * (t64 + t287 + t444)
-        + p.p15 * (t0 + t47 + t313) + t447 + t448;
-    let t450 = -4.0 * p.p14 * c6;
-    let t451 = -2.0 * p.p12 * s6 + t450;
-    let t452 = -2.0 * p.p41;
-    let t453 = 2.0 * p.p15 * s6;
-    let t454 = s5 * (t419 + t420);
-    let t455 = p.p12 * t446;
-    let t456 = 2.0 * p.p14 * t445;
-    let t457 = c5 * (p.p37 * s4 + 2.0 * p.p5 * s6 + 2.0 * p.p6 * c6) + c4 * s5 * t427
-        + t455 + t456;
-    let t458 = 2.0 * p.p18 * c2 * c4 * s5 + p.p17 * (c2 * t85 + t220)
-        + 2.0 * p.p16 * c2 * t48;
-    let t459 = 2.0 * p.p7 * c3 - 2.0 * p.p25 * s3;
-    let t460 = -p.p35 * c3
-        + s4
-            * (s3 * (t35 + p.p41 * c5 + t429)
-                + c3 * (p.p34 * s4 + c4 * (-4.0 * p.p33 * c5 - 4.0 * p.p42)))
-        + c4 * (t396 + s5 * t459 - p.p34 * c3 * c4) + p.p5 * (t234 - c3 * t61)
-        + p.p11 * (t75 + t237 - s4 * c5 * t247 - c4 * t245) + p.p12 * (t239 - c6 * t250)
-        + p.p13 * (t232 - c5 * t252) + p.p14 * (t266 - c6 * t254)
-        + p.p15 * (t42 + t242 - s4 * c5 * t261 - c4 * t258) + p.p21 * (t243 - s3 * t48)
-        + p.p40 * (t267 - 2.0 * c5 * t182) - p.p41 * s4 * t264 - 2.0 * p.p6 * c3 * t7
-        - 2.0 * p.p22 * s3 * t85;
-    let t461 = t33 - p.p15 * s6 - p.p11 * c6;
-    let t462 = t341 + t342 + t343 + t344 + c3 * (s4 * (t105 + s5 * t461) - p.p36 * c4)
-        + p.p12 * (t335 - c3 * c6 * t66) + p.p14 * (t340 - c3 * c6 * t279);
-    let t463 = -p.p37 * c3 * s4 * s5 + t352 + t353 + p.p11 * (t53 + t348 + t400)
-        + p.p15 * (t39 + t351 - c3 * t56);
-    let t464 = t79 + p.p16 * (t373 - c2 * c3 * t56 - s2 * s3 * t56)
-        + p.p17 * (t370 - c2 * c3 * t55 - s2 * s3 * t55) - p.p18 * s4 * s5 * t57;
-    let t465 = -p.p16 * s4 * s5 * c6 * t58 + t382 - p.p18 * s4 * c5 * t71
-        - p.p17 * s4 * s5 * s6 * t71;
-    let t466 = p.p16 * (t391 - c2 * s3 * t55 - s2 * c3 * t66)
-        + p.p17 * (t390 - c2 * s3 * t82 - s2 * c3 * t56);
-    let t467 = -2.0 * p.p33 * c4 * c5 + t441 + t442
-        + s5 * (c4 * t461 + s4 * (t434 + t435)) + s4 * (p.p36 - p.p13 * t10)
-        + p.p12 * (t438 - c6 * t7) + p.p14 * (t440 - 2.0 * c6 * t48);
-    let t468 = -p.p37 * c4 * s5 + t447 + t448 + p.p11 * (t6 + t444)
-        + p.p15 * (t2 + t313);
-    let t469 = 2.0 * p.p12 * c6;
-    let t470 = -2.0 * p.p40;
-    let t471 = 2.0 * p.p11 * s6;
-    let t472 = -2.0 * p.p15 * c6;
-    let t473 = s5
-        * (t409 + c6 * (c5 * (t469 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
-            + s5 * (t108 + t470)) + t10 * (t43 + t471 + t472);
-    let t474 = t453 + 2.0 * p.p11 * c6;
-    let t475 = c5 * s5 * t474 + p.p12 * c6 * s6 * t209 + p.p14 * t214;
-    let t476 = -2.0 * p.p15 * s6;
-    let t477 = s6 * (p.p12 * s6 + 4.0 * p.p14 * c6);
-    let t478 = -p.p37;
-    let t479 = t68 + t477 + t478;
-    let t480 = s5 * (-2.0 * p.p16 * c6 + 2.0 * p.p17 * s6) + 2.0 * p.p18 * c5;
-    let t481 = s4
-        * (s5
-            * (s6 * (2.0 * p.p6 * c3 - 2.0 * p.p22 * s3)
-                + c6 * (-2.0 * p.p5 * c3 + 2.0 * p.p21 * s3)) + c5 * t459 - p.p36 * s3)
-        + p.p33 * (t88 + t271 + c4 * (t34 + t256))
-        + p.p11 * (t295 - c5 * t277 - c4 * t275) + p.p12 * (t270 - c6 * t280)
-        + p.p14 * (t273 - c6 * t285) + p.p15 * (t274 - c5 * t290 - c4 * t288)
-        + p.p41 * (t28 + t41 - c4 * t282) - 2.0 * p.p40 * s4 * t292 - p.p13 * s4 * t283;
-    let t482 = t67 + t69 + t452;
-    let t483 = c3 * (p.p36 * c4 + s4 * (t410 + s5 * t482)) + p.p12 * (t331 - c6 * t334)
-        + p.p14 * (t332 - 2.0 * c6 * t336) - 2.0 * p.p40 * t173 - p.p15 * t337
-        - p.p13 * t292 - p.p11 * t333;
-    let t484 = p.p37 * t94 + t359 + t360 + p.p15 * (t164 - c6 * t51)
-        - 2.0 * p.p11 * s6 * t74;
-    let t485 = t96 + t383 + t384
-        + s4 * t58 * (p.p38 * c5 + s5 * (p.p17 * s6 - p.p16 * c6));
-    let t486 = 2.0 * p.p33 * c4 * c5
-        + s5 * (c4 * t482 + s4 * (-4.0 * p.p40 * c5 - p.p13 * s5))
-        + s4 * (p.p13 * t10 + t437) + p.p12 * (t430 + c6 * t314)
-        + p.p14 * (t439 - 2.0 * c6 * t432) - p.p15 * s5 * t433 - p.p11 * s5 * t431;
-    let t487 = t455 + t456 + s4 * (s5 * t109 - p.p37 * c5);
-    let t488 = -2.0 * p.p12 * c6;
-    let t489 = s5 * (p.p37 + t68 + t477) + c5 * t109;
-    let t490 = 2.0 * p.p14 * t11 + s6 * (t469 - 2.0 * p.p14 * s6);
-    let t491 = p.p17 * (c2 * t82 + t223) + 2.0 * p.p16 * c2 * t55;
-    let t492 = t77 + p.p5 * (t179 - c3 * t66)
-        + p.p11 * (t76 + t299 - s6 * t303 - s4 * c6 * t162)
-        + p.p15 * (t40 + t217 - c6 * t308 - s4 * s6 * t162) + p.p21 * (t300 - s3 * t55)
-        - p.p14 * t306 - p.p12 * t305 - 2.0 * p.p6 * c3 * t56 - 2.0 * p.p22 * s3 * t82;
-    let t493 = t86 + p.p11 * (c3 * s4 * c5 * s6 + t179 - c6 * t347)
-        + p.p15 * (t38 + t178 - s6 * t292) - 2.0 * p.p14 * t350 - p.p12 * t349;
-    let t494 = t95 + p.p15 * (t355 - c6 * t74) - p.p14 * t358 - p.p12 * t357
-        + 2.0 * p.p11 * s6 * t74;
-    let t495 = p.p16 * (t386 + t387 + t55 * t58) + p.p17 * (t388 + t389 - t56 * t58);
-    let t496 = t87 + p.p12 * s5 * t445 + p.p11 * (t64 - s4 * c6 * t235)
-        + p.p15 * (t47 - s4 * s6 * t235) - 2.0 * p.p14 * s5 * t446;
-    let t497 = t471 + t472;
-    let t498 = s4 * (p.p37 * c5 + s5 * t497) - 2.0 * p.p14 * t445 - p.p12 * t446;
-    let t499 = s5 * (p.p12 * t11 + t478 + s6 * (t450 - p.p12 * s6)) + c5 * t497;
+    let t0 = s4 * s6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5;
+    let t3 = s4 * c6;
+    let t4 = c4 * s5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = c6 * c6;
+    let t8 = 2.0 * t6;
+    let t9 = s6 * s6;
+    let t10 = t7 - t9;
+    let t11 = s5 * s5;
+    let t12 = s2 * c3;
+    let t13 = s3 * s3;
+    let t14 = t1 - t13;
+    let t15 = 2.0 * p.p32;
+    let t16 = t6 - t11;
+    let t17 = 4.0 * t6;
+    let t18 = 2.0 * p.p41;
+    let t19 = 2.0 * p.p43;
+    let t20 = c4 * c6;
+    let t21 = 2.0 * p.p40;
+    let t22 = s3 * t6;
+    let t23 = c3 * t7;
+    let t24 = p.p5 * s3;
+    let t25 = s4 * c5;
+    let t26 = c4 * s6;
+    let t27 = c2 * c3;
+    let t28 = s2 * s3;
+    let t29 = c2 * s3;
+    let t30 = t27 + t28;
+    let t31 = s4 * s4;
+    let t32 = p.p12 * t7;
+    let t33 = s4 * s5;
+    let t34 = -2.0 * t11;
+    let t35 = -t6 + t11;
+    let t36 = p.p1 * s2;
+    let t37 = -2.0 * t1;
+    let t38 = fma(2.0, t13, t37);
+    let t39 = s5 * t38;
+    let t40 = -t1 + t13;
+    let t41 = -2.0 * t6;
+    let t42 = -2.0 + t41;
+    let t43 = c3 * fma(t5, t42, 4.0 + t41);
+    let t44 = 4.0 + t17;
+    let t45 = -2.0 * p.p27;
+    let t46 = 2.0 * p.p27;
+    let t47 = 2.0 + t37;
+    let t48 = -1.0 + t1;
+    let t49 = 1.0 - t1;
+    let t50 = t5 * t35;
+    let t51 = t5 * t16;
+    let t52 = 2.0 * t11;
+    let t53 = t41 + t52;
+    let t54 = -2.0 + t8;
+    let t55 = 2.0 + t8;
+    let t56 = t9 * (2.0 + t41);
+    let t57 = t7 * t54;
+    let t58 = 1.0 + t6;
+    let t59 = 1.0 + t41;
+    let t60 = -1.0 - t6;
+    let t61 = -2.0 * p.p25;
+    let t62 = -2.0 * p.p32;
+    let t63 = -2.0 * p.p48;
+    let t64 = -4.0 * p.p40 * t6;
+    let t65 = -2.0 * p.p43;
+    let t66 = -1.0 + t8;
+    let t67 = p.p5 * c3;
+    let t68 = -t6 + t11 + t51;
+    let t69 = p.p5 * c6;
+    let t70 = p.p40 * t68;
+    let t71 = -2.0 * p.p41;
+    let t72 = -2.0 * p.p40;
+    let t73 = p.p14 * (t56 + t57);
+    let t74 = c5 * t0;
+    let t75 = c3 * t3;
+    let t76 = s3 * t3;
+    let t77 = c5 * t3;
+    let t78 = t77 + t26;
+    let t79 = c3 * t78;
+    let t80 = c2 * t78;
+    let t81 = s5 * c3;
+    let t82 = s3 * t81;
+    let t83 = s6 * t81;
+    let t84 = c4 * t81;
+    let t85 = 2.0 * t81;
+    let t86 = t0 * t81;
+    let t87 = t3 * t81;
+    let t88 = c6 * t2;
+    let t89 = s6 * t2;
+    let t90 = t89 + t3;
+    let t91 = c3 * t2;
+    let t92 = s3 * t2;
+    let t93 = 2.0 * p.p22 * t90;
+    let t94 = c2 * t90;
+    let t95 = c6 * t90;
+    let t96 = t88 - t0;
+    let t97 = -2.0 * p.p21 * t96;
+    let t98 = c3 * t96;
+    let t99 = s3 * t96;
+    let t100 = fma(t16, t3, t89);
+    let t101 = c6 * t100;
+    let t102 = t81 + t92;
+    let t103 = c6 * t102;
+    let t104 = fma(s6, t102, t76);
+    let t105 = c6 * t104;
+    let t106 = s5 * s3;
+    let t107 = c4 * t106;
+    let t108 = s6 * t106;
+    let t109 = -2.0 * t106;
+    let t110 = -4.0 * t106;
+    let t111 = 2.0 * t106;
+    let t112 = t0 * t106;
+    let t113 = t3 * t106;
+    let t114 = t2 * t106;
+    let t115 = t91 - t106;
+    let t116 = p.p37 * t115;
+    let t117 = s6 * t115;
+    let t118 = t75 + t117;
+    let t119 = fma(c2, t115, s2 * t102);
+    let t120 = c5 * c3;
+    let t121 = s3 * t120;
+    let t122 = 2.0 * t120;
+    let t123 = t31 * t120;
+    let t124 = -2.0 * t120;
+    let t125 = t0 * t120;
+    let t126 = t3 * t120;
+    let t127 = t107 - t120;
+    let t128 = s6 * t127;
+    let t129 = c6 * p.p12;
+    let t130 = 2.0 * t129;
+    let t131 = -2.0 * t129;
+    let t132 = c6 * p.p14;
+    let t133 = -4.0 * t132;
+    let t134 = c4 * c3;
+    let t135 = p.p34 * t134;
+    let t136 = s2 * p.p16;
+    let t137 = s2 * p.p17;
+    let t138 = c5 * s3;
+    let t139 = -2.0 * t138;
+    let t140 = t0 * t138;
+    let t141 = t3 * t138;
+    let t142 = t138 + t84;
+    let t143 = fma(-t31, t81, c4 * t142);
+    let t144 = c6 * t142;
+    let t145 = fma(c2, t142, s2 * t127);
+    let t146 = 2.0 * t82;
+    let t147 = p.p5 * fma(t47, t3, s6 * fma(t47, t2, t146));
+    let t148 = c3 * p.p21;
+    let t149 = t74 - t20;
+    let t150 = s3 * t149;
+    let t151 = c3 * t149;
+    let t152 = fma(t10, t25, 2.0 * s6 * t20);
+    let t153 = p.p12 * t152;
+    let t154 = 2.0 * t91;
+    let t155 = 4.0 * t91;
+    let t156 = 8.0 * t91;
+    let t157 = -2.0 * t91;
+    let t158 = -4.0 * t91;
+    let t159 = t109 + t155;
+    let t160 = t156 + t110;
+    let t161 = t106 - t91;
+    let t162 = t111 + t157;
+    let t163 = t106 + t157;
+    let t164 = t155 + t110;
+    let t165 = t154 - t106;
+    let t166 = c4 * t165;
+    let t167 = c6 * fma(-t106 + t155, t0, c6 * fma(c3, fma(t5, t60, t31 * t58), t114));
+    let t168 = fma(c2, t102, s2 * t161);
+    let t169 = c5 * fma(c4, t161, t123);
+    let t170 = c3 * p.p22;
+    let t171 = fma(2.0, t170, fma(2.0, t137, fma(2.0 * p.p6, s3, 2.0 * p.p24)));
+    let t172 = t20 - t74;
+    let t173 = -2.0 * p.p24 * t172;
+    let t174 = s3 * t172;
+    let t175 = c3 * t172;
+    let t176 = -2.0 * t74;
+    let t177 = s2 * t174;
+    let t178 = c2 * t174;
+    let t179 = -2.0 * t172 * t137;
+    let t180 = fma(t55, t20, t176);
+    let t181 = s3 * t78;
+    let t182 = s2 * t181;
+    let t183 = s4 * p.p41;
+    let t184 = s5 * c5;
+    let t185 = s6 * t184;
+    let t186 = c6 * t184;
+    let t187 = s5 * p.p15;
+    let t188 = c2 * t79;
+    let t189 = s2 * t79;
+    let t190 = s6 * p.p17;
+    let t191 = c6 * p.p16;
+    let t192 = s5 * p.p11;
+    let t193 = fma(4.0, t74, -t20) * t192;
+    let t194 = s2 * p.p18;
+    let t195 = 2.0 * t194;
+    let t196 = -2.0 * t194;
+    let t197 = c2 * p.p16;
+    let t198 = s4 * p.p33;
+    let t199 = 2.0 * t84;
+    let t200 = -2.0 * t84;
+    let t201 = -t84 - t138;
+    let t202 = fma(2.0, t138, t199);
+    let t203 = fma(c5, t202, -s3);
+    let t204 = s6 * t203;
+    let t205 = c6 * t201;
+    let t206 = c5 * (t139 + t200);
+    let t207 = fma(-4.0, t84, -t138);
+    let t208 = c4 * (t138 + t199);
+    let t209 = s6 * (-t81 + t208);
+    let t210 = c6 * fma(c4, -t138 + t200, t81);
+    let t211 = 2.0 * p.p18 * fma(c2, t127, s2 * t201);
+    let t212 = c6 * t127;
+    let t213 = -t77 - t26;
+    let t214 = 2.0 * p.p23 * t213;
+    let t215 = p.p5 * fma(t47, t26, t47 * t77);
+    let t216 = c2 * t213;
+    let t217 = fma(2.0, t77, 2.0 * t26);
+    let t218 = 2.0 * t213 * t148;
+    let t219 = t0 * c3;
+    let t220 = fma(c6, t161, t219);
+    let t221 = -2.0 * t22;
+    let t222 = fma(s5, t163, -t22);
+    let t223 = s3 * p.p22;
+    let t224 = c6 * t151;
+    let t225 = s2 * t151;
+    let t226 = -4.0 * t114;
+    let t227 = 4.0 * t114;
+    let t228 = p.p40 * fma(c3, fma(8.0, t114, c3 * fma(t5, t53, t41 + t52)), t8 + t34);
+    let t229 = c6
+        * fma(t109 + t156, t3, s6 * fma(-2.0, t114, c3 * fma(t5, t55, t31 * t42)));
+    let t230 = 2.0 * t89;
+    let t231 = -2.0 * t89;
+    let t232 = -t3 - t89;
+    let t233 = c2 * t232;
+    let t234 = c4 * fma(c3, fma(t53, t3, t231), t108);
+    let t235 = s6 * p.p15;
+    let t236 = 2.0 * t235;
+    let t237 = -2.0 * t235;
+    let t238 = 2.0 * t88;
+    let t239 = -2.0 * t88;
+    let t240 = t0 - t88;
+    let t241 = s3 * t240;
+    let t242 = c3 * t240;
+    let t243 = c4 * fma(c3, fma(t8 + t34, t0, t239), c6 * t106);
+    let t244 = c6 * p.p11;
+    let t245 = t244 + t235;
+    let t246 = t18 - t235 - t244;
+    let t247 = fma(2.0, t244, t236);
+    let t248 = t244 + t235 + t71;
+    let t249 = c5 * p.p13;
+    let t250 = -2.0 * t249;
+    let t251 = t61 + t250;
+    let t252 = 2.0 * t249;
+    let t253 = -2.0 * t86;
+    let t254 = c4 * fma(4.0, t86, c6 * (s3 + t206));
+    let t255 = p.p15 * fma(c6, fma(s5, t159, 2.0 * t22), -t86);
+    let t256 = c2 * s4;
+    let t257 = t12 - t29;
+    let t258 = t78 * t257;
+    let t259 = 2.0 * p.p16 * fma(c6, t168, t257 * t0);
+    let t260 = t172 * t257;
+    let t261 = c2 * p.p18;
+    let t262 = 2.0 * t69;
+    let t263 = fma(
+        c6,
+        fma(-2.0, p.p23, fma(-2.0, t136, fma(-2.0, t148, (-2.0) * t24))),
+        s6 * t171,
+    );
+    let t264 = 2.0 * t213 * t24;
+    let t265 = s4 * p.p13;
+    let t266 = fma(s5, t165, t22) * t265;
+    let t267 = s4 * p.p40;
+    let t268 = s4 * p.p42;
+    let t269 = s4 * t81;
+    let t270 = p.p37 * t269;
+    let t271 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t206), t86), (-t7) * t269);
+    let t272 = -2.0 * t107;
+    let t273 = 2.0 * t107;
+    let t274 = t120 - t107;
+    let t275 = p.p37 * t274;
+    let t276 = fma(c4, -t120 + t273, -t106);
+    let t277 = c5 * t274;
+    let t278 = c6 * t274;
+    let t279 = c6 * fma(c6, -c3 + t277, t112);
+    let t280 = fma(s2, t142, c2 * t274);
+    let t281 = fma(2.0 * p.p17 * c6, t280, 2.0 * p.p16 * s6 * t280);
+    let t282 = fma(c2, t201, s2 * t274);
+    let t283 = s6 * t274;
+    let t284 = s6 * p.p6;
+    let t285 = -2.0 * t284;
+    let t286 = s5 * (t262 + t285);
+    let t287 = s6 * p.p11;
+    let t288 = -2.0 * t287;
+    let t289 = 2.0 * t287;
+    let t290 = s6 * p.p14;
+    let t291 = c5 * p.p33;
+    let t292 = -2.0 * t291;
+    let t293 = c4 * fma(4.0, t291, 4.0 * p.p42);
+    let t294 = 2.0 * t291;
+    let t295 = c5 * p.p40;
+    let t296 = 4.0 * t295;
+    let t297 = c5 * p.p41;
+    let t298 = c5 * t106;
+    let t299 = 2.0 * t298;
+    let t300 = -2.0 * t298;
+    let t301 = fma(t16, t134, t300);
+    let t302 = p.p13 * t301;
+    let t303 = c6 * fma(t66, t134, t300);
+    let t304 = s6 * t301;
+    let t305 = t0 * s3;
+    let t306 = -t305 + t103;
+    let t307 = c3 * p.p6;
+    let t308 = c3 * p.p25;
+    let t309 = 2.0 * t308;
+    let t310 = -2.0 * t308;
+    let t311 = 4.0 * t87;
+    let t312 = 2.0 * t87;
+    let t313 = c4 * (t204 + t311);
+    let t314 = p.p11 * fma(s6, fma(s5, t111 + t158, t221), -t87);
+    let t315 = c6 * fma(t78, t138, s5 * fma(c3, fma(c4, t217, -s6), -t113));
+    let t316 = s4 * p.p34;
+    let t317 = t293 - t316;
+    let t318 = c4 * t82;
+    let t319 = fma(c5, t14, (-2.0) * t318);
+    let t320 = 2.0 * t318;
+    let t321 = p.p13
+        * fma(s5, fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t320), (-2.0 * t134) * t22);
+    let t322 = s6 * c5;
+    let t323 = s6 * p.p12;
+    let t324 = fma(-2.0, t323, t133);
+    let t325 = s6 * fma(4.0, t132, t323);
+    let t326 = s6 * t129;
+    let t327 = t54 * t326;
+    let t328 = fma(t247, t184, t327 + t73);
+    let t329 = c6 * c5;
+    let t330 = c6 * c3;
+    let t331 = t217 * t330;
+    let t332 = c6 * t74;
+    let t333 = fma(c4, t10, (-2.0) * t332);
+    let t334 = p.p14
+        * fma(
+            c3,
+            fma(
+                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                t106,
+                c3
+                    * fma(
+                        t7,
+                        4.0 + t41,
+                        fma(
+                            t9,
+                            t8 - 4.0,
+                            c4 * fma(8.0, t332, c4 * fma(t7, t42, t9 * t55)),
+                        ),
+                    ),
+            ),
+            t56 + t57,
+        );
+    let t335 = c6 * t81;
+    let t336 = s5 * t129;
+    let t337 = fma(-2.0, t329, c4 * fma(-2.0, t0, t238)) * t336;
+    let t338 = s5 * t132;
+    let t339 = c6
+        * fma(
+            fma(2.0, t20, t176),
+            t138,
+            s5 * fma(2.0, t112, c3 * fma(-2.0, c6, c4 * fma(-4.0, t74, 4.0 * t20))),
+        );
+    let t340 = c5 * fma(-4.0, t112, t330);
+    let t341 = c6 * fma(c6, t301, -t125);
+    let t342 = -t81 - t92;
+    let t343 = s6 * t342;
+    let t344 = fma(c2, t342, s2 * t115);
+    let t345 = fma(c2, t161, s2 * t342);
+    let t346 = fma(2.0 * p.p18, t345, fma(2.0 * t282, t190, 2.0 * t145 * t191));
+    let t347 = c6 * fma(-2.0, t305, c6 * fma(2.0, t92, t85));
+    let t348 = s3 * p.p36;
+    let t349 = s3 * t91;
+    let t350 = -2.0 * t349;
+    let t351 = fma(s5, t40, t350);
+    let t352 = p.p5 * fma(c6, fma(-4.0, t349, t39), 4.0 * s3 * t219);
+    let t353 = p.p12 * fma(t7, t161, s6 * fma(2.0, t75, t117));
+    let t354 = c3 * p.p11;
+    let t355 = c3 * p.p15;
+    let t356 = t3 * t257;
+    let t357 = 2.0 * p.p17 * fma(s6, t344, t356);
+    let t358 = p.p7 * t33;
+    let t359 = t7 * p.p14;
+    let t360 = fma(s6, fma(-2.0, t290, t130), 2.0 * t359);
+    let t361 = p.p18 * t33;
+    let t362 = t30 * t361;
+    let t363 = p.p38 * t33;
+    let t364 = -t28 - t27;
+    let t365 = t78 * t364;
+    let t366 = fma(
+        2.0 * p.p17,
+        fma(t364, t0, c6 * t119),
+        2.0 * p.p16 * fma(t30, t3, s6 * t119),
+    );
+    let t367 = t149 * t364;
+    let t368 = t29 - t12;
+    let t369 = t0 * t368;
+    let t370 = s2 * p.p19;
+    let t371 = s2 * p.p20;
+    let t372 = s2 * p.p49;
+    let t373 = c2 * p.p49;
+    let t374 = -t80 - t216;
+    let t375 = -t94 - t233;
+    let t376 = p.p5 * t78;
+    let t377 = p.p5 * t90;
+    let t378 = s4 * p.p43;
+    let t379 = 2.0 * t378;
+    let t380 = -2.0 * t378;
+    let t381 = s4 * t23;
+    let t382 = p.p14 * fma(s6, fma(-2.0, t219, c6 * t164), 2.0 * t381);
+    let t383 = p.p12
+        * fma(
+            t162,
+            t381,
+            s6 * fma(t154 + t109, t219, c6 * fma(c3, t43 + t227, -2.0 + t8)),
+        );
+    let t384 = s4 * t257;
+    let t385 = c4 * s3;
+    let t386 = c4 * p.p34;
+    let t387 = 2.0 * t386;
+    let t388 = -2.0 * t386;
+    let t389 = c4 * p.p48;
+    let t390 = c4 * p.p36;
+    let t391 = s6 * c6;
+    let t392 = p.p12 * fma(c4, fma(2.0 * t7, t25, s6 * t180), (-2.0 * t6) * t391);
+    let t393 = p.p14
+        * fma(
+            fma(-4.0, t120, c4 * t160),
+            t391,
+            s4 * fma(fma(-2.0, t7, 2.0 * t9), t298, fma(t7, t55, t9 * t42) * t134),
+        );
+    let t394 = s6 * s3;
+    let t395 = s6 * c3;
+    let t396 = c5 * fma(4.0, t113, t395);
+    let t397 = s6 * p.p21;
+    let t398 = s6 * p.p22;
+    let t399 = -2.0 * t398;
+    let t400 = p.p12
+        * fma(
+            c5,
+            fma(s6, fma(-2.0, t113, -t395), t23),
+            c4 * fma(t7, t163, s6 * fma(c3, fma(t55, t3, t230), -t108)),
+        );
+    let t401 = c6 * s3;
+    let t402 = c6 * p.p15;
+    let t403 = 2.0 * t402;
+    let t404 = -2.0 * t402;
+    let t405 = t403 + t288;
+    let t406 = t289 + t404;
+    let t407 = fma(
+        t6,
+        t21 + t289 + t404,
+        s5
+            * fma(
+                s5,
+                t288 + t72,
+                fma(c6, fma(2.0, t187, c5 * fma(-4.0, t290, t130)), t252),
+            ),
+    );
+    let t408 = fma(c5, t406, s5 * fma(s6, t133 - t323, t32 - p.p37));
+    let t409 = c6 * p.p21;
+    let t410 = 2.0 * t409;
+    let t411 = c5 * fma(2.0, t398, (-2.0) * t409);
+    let t412 = c6 * p.p22;
+    let t413 = fma(2.0, t412, 2.0 * t397);
+    let t414 = c6 * t96;
+    let t415 = 2.0 * t414;
+    let t416 = c6 * fma(s6, fma(c5, t127, c3), t113);
+    let t417 = 2.0 * t416;
+    let t418 = c6 * fma(t16, t0, -t88);
+    let t419 = 2.0 * t418;
+    let t420 = c6 * fma(s6, fma(t35, t134, t299), -t126);
+    let t421 = 2.0 * t420;
+    let t422 = s5 * t1;
+    let t423 = s5 * p.p7;
+    let t424 = t333 * s5 * p.p12;
+    let t425 = s5 * p.p13;
+    let t426 = t356 * s5 * p.p16;
+    let t427 = t369 * s5 * p.p17;
+    let t428 = s5 * p.p25;
+    let t429 = -2.0 * t428;
+    let t430 = 2.0 * t428;
+    let t431 = s5 * p.p33;
+    let t432 = -2.0 * t431;
+    let t433 = 2.0 * t431;
+    let t434 = s5 * p.p40;
+    let t435 = s5 * p.p41;
+    let t436 = fma(-2.0, p.p42, fma(2.0, t435, t292));
+    let t437 = fma(-2.0, t435, fma(2.0, p.p42, t294));
+    let t438 = s5 * qd6;
+    let t439 = c5 * p.p18;
+    let t440 = fma(-2.0, t439, s5 * fma(-2.0, t190, 2.0 * t191));
+    let t441 = fma(2.0, t439, s5 * fma(2.0, t190, (-2.0) * t191));
+    let t442 = c5 * p.p37;
+    let t443 = c5 * p.p38;
+    let t444 = fma(s5, t191 - t190, -t443) * t384;
+    let t445 = c5 * t81;
+    let t446 = s6 * fma(-2.0, t445, t59 * t385);
+    let t447 = c6 * fma(2.0, t445, t16 * t385);
+    let t448 = c5 * t143;
+    let t449 = 2.0 * t448;
+    let t450 = c5 * t342;
+    let t451 = 2.0 * t450;
+    let t452 = t0 * t59;
+    let t453 = t0 * t203;
+    let t454 = s3 * p.p7;
+    let t455 = -2.0 * t454;
+    let t456 = s3 * p.p19;
+    let t457 = s3 * p.p21;
+    let t458 = s3 * p.p25;
+    let t459 = s3 * p.p43;
+    let t460 = s3 * p.p48;
+    let t461 = 2.0 * t460;
+    let t462 = -2.0 * t460;
+    let t463 = -2.0 * t121;
+    let t464 = c3 * p.p7;
+    let t465 = fma(2.0, t458, (-2.0) * t464);
+    let t466 = fma(-2.0, t458, 2.0 * t464);
+    let t467 = c3 * p.p20;
+    let t468 = c3 * p.p30;
+    let t469 = c3 * p.p48;
+    let t470 = c3 * p.p35;
+    let t471 = fma(t162, t26, s4 * fma(2.0, t125, c6 * fma(t42, t134, t299))) * c3
+        * t129;
+    let t472 = fma(
+        fma(4.0, t106, t158),
+        t20,
+        s4 * fma(4.0, t126, s6 * fma(-4.0, t298, t44 * t134)),
+    ) * c3 * t132;
+    let t473 = p.p6 * t79;
+    let t474 = p.p6 * t96;
+    let t475 = p.p6 * fma(t48, t0, c6 * fma(t49, t2, t82));
+    let t476 = p.p6 * t172;
+    let t477 = p.p6 * t174;
+    let t478 = -2.0 * t477;
+    let t479 = p.p6 * fma(t49, t20, t48 * t74);
+    let t480 = p.p6 * fma(s6, fma(s5, t14, 2.0 * t349), 2.0 * c3 * t76);
+    let t481 = t2 * p.p33;
+    let t482 = t3 * t59;
+    let t483 = t3 * t203;
+    let t484 = p.p7 * fma(t48, t2, -t82);
+    let t485 = p.p7 * t319;
+    let t486 = t4 * p.p37;
+    let t487 = t4 * t261;
+    let t488 = p.p11 * fma(s6, t68, t3 * t2);
+    let t489 = p.p11
+        * fma(
+            c5,
+            fma(t40, t3, 2.0 * s6 * t82),
+            c4 * fma(2.0 * t3, t82, s6 * fma(c5, fma(c5, t38, t320), t1 - t13)),
+        );
+    let t490 = p.p11
+        * fma(
+            c3,
+            fma(c5, t305 - t335, c4 * fma(c6, fma(c5, -t84 + t139, s3), t86)),
+            t186,
+        );
+    let t491 = p.p11
+        * fma(t161, t75, s6 * fma(c3, fma(c3, -t6 + t11 + t50, t227), t6 - t11));
+    let t492 = t6 * p.p13;
+    let t493 = -t32 + t325 - p.p37;
+    let t494 = fma(c5, t405, s5 * (p.p37 - t32 + t325));
+    let t495 = t184 * p.p13 * fma(2.0, t5, -2.0);
+    let t496 = p.p14
+        * fma(t7, fma(c5, t201, s3), s6 * fma(s6, fma(c5, t142, -s3), t312));
+    let t497 = 2.0 * t496;
+    let t498 = fma(
+        -2.0 * t96,
+        t170,
+        fma(
+            2.0 * t232,
+            t148,
+            fma(
+                -2.0 * t96,
+                t137,
+                fma(
+                    2.0 * t232,
+                    t136,
+                    fma(
+                        -2.0 * p.p6,
+                        t99,
+                        fma(
+                            2.0 * t232,
+                            t24,
+                            fma(
+                                p.p15,
+                                t126 + t79 + t304,
+                                fma(
+                                    p.p11,
+                                    -t125 + t175 + t303,
+                                    fma(
+                                        -2.0 * p.p24,
+                                        t96,
+                                        fma(2.0 * p.p23, t232, t270 + t271 + t497),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t499 = fma(
+        -2.0,
+        t496,
+        fma(p.p15, -t126 + t79 - t304, fma(p.p11, t125 + t175 - t303, t270 - t271)),
+    );
+    let t500 = p.p14
+        * fma(t6, t9 - t7, c4 * fma(-4.0, t332, c4 * fma(t7, t58, t9 * t60)));
+    let t501 = p.p14 * t333;
+    let t502 = 2.0 * t501;
+    let t503 = fma(
+        t413,
+        t4,
+        fma(c5, fma(2.0 * p.p6, c6, fma(2.0 * p.p5, s6, p.p37 * s4)), t153 + t502),
+    );
+    let t504 = fma(s4, fma(s5, t405, -t442), t153 + t502);
+    let t505 = fma(-2.0, t501, fma(s4, fma(s5, t406, t442), -t153));
+    let t506 = p.p15 * fma(c6, t6 - t11 + t50, t0 * t2);
+    let t507 = p.p15
+        * fma(t161, t219, c6 * fma(c3, fma(c3, t6 - t11 + t51, t226), -t6 + t11));
+    let t508 = p.p15
+        * fma(c3, fma(c5, -t76 - t83, c4 * fma(s6, fma(s5, t161, -t22), -t87)), t185);
+    let t509 = p.p15
+        * fma(
+            c5,
+            fma(t40, t0, (-2.0 * c6) * t82),
+            c4 * fma(2.0 * t0, t82, c6 * fma(t6, t14, s5 * t351)),
+        );
+    let t510 = p.p17 * qd2;
+    let t511 = t368 * p.p18 * t25;
+    let t512 = t426 + t444 + t427 + t511;
+    let t513 = fma(fma(s5, t190 - t191, t443), t384, t426 + t427 + t511);
+    let t514 = p.p21 * fma(t14, t0, c6 * fma(t40, t2, t146));
+    let t515 = p.p22 * fma(t14, t3, s6 * fma(-2.0, t82, t14 * t2));
+    let t516 = p.p23 * t104;
+    let t517 = p.p23 * t181;
+    let t518 = p.p23 * t212;
+    let t519 = p.p23 * t220;
+    let t520 = p.p24 * t118;
+    let t521 = p.p24 * t174;
+    let t522 = p.p24 * t283;
+    let t523 = p.p24 * t306;
+    let t524 = p.p25 * fma(t40, t4, t463);
+    let t525 = p.p32 * t201;
+    let t526 = p.p32 * t342;
+    let t527 = p.p40 * t222;
+    let t528 = 2.0 * t527;
+    let t529 = fma(
+        p.p14,
+        t331 + t421,
+        fma(
+            p.p12,
+            t224 + t341,
+            fma(
+                t245,
+                t269,
+                fma(
+                    c4,
+                    fma(
+                        c5,
+                        fma(2.0, t454, t15 + t195 + t309),
+                        fma(s5, t263, p.p36 * c3),
+                    ),
+                    t314 + t302 + t255 + t528,
+                ),
+            ),
+        ),
+    );
+    let t530 = fma(
+        -2.0,
+        t527,
+        fma(
+            p.p14,
+            fma(-2.0, t420, t331),
+            fma(
+                p.p12,
+                t224 - t341,
+                fma(c3, fma(s4, fma(s5, t248, t294), t390), -t255 - t302 - t314),
+            ),
+        ),
+    );
+    let t531 = p.p42 * t134;
+    let t532 = t25 * (t394 + t312);
+    let t533 = t25 * (t401 + t253);
+    let t534 = fma(
+        p.p41,
+        fma(s4, t207, s4 * t138),
+        fma(
+            p.p40,
+            t451 + t449,
+            fma(
+                p.p21,
+                t241 + t99,
+                fma(
+                    p.p15,
+                    -t140 + t447 + t254 + t532,
+                    fma(
+                        p.p14,
+                        t229 + t417,
+                        fma(
+                            p.p13,
+                            t277 + t169,
+                            fma(
+                                p.p12,
+                                t279 + t167,
+                                fma(
+                                    p.p11,
+                                    -t141 + t446 + t313 + t533,
+                                    fma(
+                                        p.p5,
+                                        t98 + t242,
+                                        c3 * fma(s4, t317, fma(p.p34, t5, -p.p35)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t535 = fma(
+        p.p15,
+        t205 + t144,
+        fma(
+            fma(
+                c6,
+                t171,
+                s6 * fma(2.0, t148, fma(2.0, t136, fma(2.0, t24, 2.0 * p.p23))),
+            ),
+            t33,
+            -t116 + t353 + t382,
+        ),
+    );
+    let t536 = fma(
+        p.p15,
+        t126 + t304 - t79,
+        fma(p.p11, -t125 + t303 - t175, -t270 + t271 + t497),
+    );
+    let t537 = fma(
+        p.p21,
+        t174 + t150,
+        fma(
+            p.p15,
+            -t305 + t103 + t453 + t210,
+            fma(
+                p.p11,
+                -t76 + t343 + t483 + t209,
+                fma(p.p5, t175 + t151, -t275 + t400 + t393),
+            ),
+        ),
+    );
+    let t538 = t27 * t172;
+    let t539 = t29 * t213;
+    let t540 = qd1 * t256;
+    let t541 = t49 * t358;
+    let t542 = t69 * fma(t47, t4, t463);
+    let t543 = fma(p.p17, t189 + t539 - t258, p.p16 * (t225 + t178 + t260));
+    let t544 = t90 * t307;
+    let t545 = t96 * t197;
+    let t546 = fma(2.0, t545, fma(p.p17, t233 - t94, 2.0 * t487));
+    let t547 = fma(-2.0, t545, fma(p.p17, t94 - t233, (-2.0) * t487));
+    let t548 = t104 * t136;
+    let t549 = t104 * t148;
+    let t550 = t104 * c2 * p.p17;
+    let t551 = t118 * t137;
+    let t552 = t265 * t120 * t162;
+    let t553 = t267 * t120 * fma(4.0, t138, 4.0 * t84);
+    let t554 = t129 * fma(2.0 * t5, t322, s4 * t180);
+    let t555 = t129
+        * fma(
+            2.0,
+            t186,
+            c3
+                * fma(
+                    c5,
+                    fma(2.0, t305, (-2.0) * t335),
+                    c4 * fma(2.0, t86, c6 * fma(s5, t162, t221)),
+                ),
+        );
+    let t556 = t129
+        * fma(fma(2.0, t0, t239), t422, s3 * fma(t159, t0, c6 * fma(2.0, t114, t43)));
+    let t557 = t132 * fma(2.0 * t5, t329, s4 * fma(-2.0, t77, t42 * t26));
+    let t558 = t132
+        * fma(
+            -4.0,
+            t185,
+            c3
+                * fma(
+                    c5,
+                    fma(4.0, t76, 4.0 * t83),
+                    c4 * fma(s6, fma(4.0, t22, s5 * t164), t311),
+                ),
+        );
+    let t559 = t132
+        * fma(
+            fma(4.0, t3, 4.0 * t89),
+            t422,
+            s3 * fma(t160, t3, s6 * fma(c3, fma(t5, t44, t17 - 8.0), t226)),
+        );
+    let t560 = t136 * t181;
+    let t561 = t136 * t212;
+    let t562 = t136 * t213;
+    let t563 = 2.0 * t562;
+    let t564 = t136 * t220;
+    let t565 = t137 * t174;
+    let t566 = t137 * t283;
+    let t567 = t137 * t306;
+    let t568 = t143 * c3 * p.p41;
+    let t569 = t148 * t181;
+    let t570 = t148 * t212;
+    let t571 = t152 * s5 * p.p14;
+    let t572 = 2.0 * t571;
+    let t573 = fma(
+        -2.0,
+        t571,
+        fma(p.p15, -t0 - t452, fma(p.p11, -t3 - t482, t486 + t424)),
+    );
+    let t574 = fma(t48, t4, t121) * t284;
+    let t575 = t170 * t172;
+    let t576 = -2.0 * t575;
+    let t577 = t170 * t174;
+    let t578 = t170 * t283;
+    let t579 = t170 * t306;
+    let t580 = fma(
+        2.0,
+        t523,
+        fma(
+            2.0,
+            t516,
+            fma(
+                2.0,
+                t579,
+                fma(
+                    2.0,
+                    t549,
+                    fma(
+                        2.0,
+                        t567,
+                        fma(
+                            2.0,
+                            t548,
+                            fma(
+                                2.0,
+                                t508,
+                                fma(2.0, t490, fma(2.0, t475, t147 + t383 + t334)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t581 = t172 * t197;
+    let t582 = fma(2.0, t581, p.p17 * (t216 - t80));
+    let t583 = fma(-2.0, t581, p.p17 * (t80 - t216));
+    let t584 = fma(p.p17, t189 + t539 + t258, p.p16 * (t225 + t178 - t260));
+    let t585 = fma(p.p17, t258 - t539 - t189, p.p16 * (-t260 - t178 - t225));
+    let t586 = t183 * t207;
+    let t587 = t183 * t319;
+    let t588 = t183 * c3 * t115;
+    let t589 = t187 * fma(-4.0, t77, -t26);
+    let t590 = fma(
+        p.p14,
+        t415 + t419,
+        fma(
+            p.p12,
+            t95 - t101,
+            fma(
+                t245,
+                t4,
+                fma(
+                    s4,
+                    fma(c5, t61 - t249, fma(s5, t410 + t425 + t296 + t399, -p.p36)),
+                    t193 + t589,
+                ),
+            ),
+        ),
+    );
+    let t591 = fma(
+        p.p14,
+        fma(-2.0, t414, t419),
+        fma(
+            p.p12,
+            -t101 - t95,
+            fma(
+                s4,
+                p.p36 - t492,
+                fma(s5, fma(s4, t425 + t296, c4 * t246), fma(-2.0, t481, t193 + t589)),
+            ),
+        ),
+    );
+    let t592 = fma(
+        p.p14,
+        fma(-2.0, t418, t415),
+        fma(
+            p.p12,
+            t95 + t101,
+            fma(
+                s4,
+                t492 - p.p36,
+                fma(
+                    s5,
+                    fma(s4, fma(-4.0, t295, -t425), c4 * t248),
+                    fma(2.0, t481, -t589 - t193),
+                ),
+            ),
+        ),
+    );
+    let t593 = t187 * fma(t5, s6, s4 * (t238 - t0));
+    let t594 = t187 * fma(c4, t90, -t322);
+    let t595 = t192 * fma(s4, -t3 + t231, t5 * c6);
+    let t596 = fma(
+        2.0,
+        t593,
+        fma(
+            2.0,
+            t557,
+            fma(
+                2.0,
+                t595,
+                fma(
+                    t5,
+                    t437,
+                    fma(
+                        s4,
+                        fma(
+                            2.0,
+                            t423,
+                            fma(
+                                c4,
+                                fma(-2.0, p.p34, c5 * fma(-4.0, t434, t252)),
+                                s4 * t436,
+                            ),
+                        ),
+                        fma(2.0, t476, fma(2.0, t376, t554)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t597 = t192 * fma(c4, t96, -t329);
+    let t598 = fma(
+        2.0,
+        t594,
+        fma(
+            2.0,
+            t500,
+            fma(2.0, t597, fma(s5, t413, fma(2.0, t474, fma(2.0, t377, t392)))),
+        ),
+    );
+    let t599 = t194 * t201;
+    let t600 = t194 * t342;
+    let t601 = t197 * fma(c6, t342, t305);
+    let t602 = t198 * t351;
+    let t603 = t201 * t287;
+    let t604 = fma(-2.0, t603, fma(p.p15, t205 - t144, t116 + t353 + t382));
+    let t605 = fma(2.0, t603, fma(p.p15, t144 - t205, -t116 - t382 - t353));
+    let t606 = t201 * c3 * t198;
+    let t607 = fma(t201, t20, s4 * (t87 + t204)) * t354;
+    let t608 = t213 * t223;
+    let t609 = fma(
+        2.0,
+        t608,
+        fma(
+            2.0,
+            t473,
+            fma(
+                p.p21,
+                t174 - t150,
+                fma(
+                    p.p15,
+                    t305 + t453 + t210 - t103,
+                    fma(
+                        p.p11,
+                        t76 + t483 + t209 - t343,
+                        fma(p.p5, t151 - t175, t275 + t400 + t393),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t610 = fma(
+        -2.0,
+        t608,
+        fma(
+            -2.0,
+            t473,
+            fma(
+                p.p21,
+                t150 - t174,
+                fma(
+                    p.p15,
+                    -t305 + t103 - t210 - t453,
+                    fma(
+                        p.p11,
+                        -t76 + t343 - t209 - t483,
+                        fma(p.p5, t175 - t151, -t275 - t393 - t400),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t611 = fma(
+        p.p14,
+        t421 - t331,
+        fma(
+            p.p12,
+            t341 - t224,
+            fma(c3, fma(s4, fma(s5, t246, t292), -t390), t314 + t302 + t255 + t528),
+        ),
+    );
+    let t612 = fma(t201, t26, s4 * fma(c6, t222, t86)) * t355;
+    let t613 = t223 * t232;
+    let t614 = fma(
+        2.0,
+        t613,
+        fma(
+            2.0,
+            t544,
+            fma(
+                p.p40,
+                fma(-2.0, t450, t449),
+                fma(
+                    p.p21,
+                    t99 - t241,
+                    fma(
+                        p.p15,
+                        t140 + t254 + t532 - t447,
+                        fma(
+                            p.p14,
+                            fma(-2.0, t416, t229),
+                            fma(
+                                p.p13,
+                                t169 - t277,
+                                fma(
+                                    p.p12,
+                                    t167 - t279,
+                                    fma(
+                                        p.p11,
+                                        t141 + t313 + t533 - t446,
+                                        fma(
+                                            p.p5,
+                                            t242 - t98,
+                                            fma(
+                                                c4,
+                                                fma(s5, t465, t135 + t461),
+                                                fma(
+                                                    s4,
+                                                    fma(c3, t317, s3 * (-t297 + t65 + t432)),
+                                                    t470 + t586,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t615 = fma(
+        -2.0,
+        t613,
+        fma(
+            -2.0,
+            t544,
+            fma(
+                p.p40,
+                fma(-2.0, t448, t451),
+                fma(
+                    p.p21,
+                    t241 - t99,
+                    fma(
+                        p.p15,
+                        -t140 + t447 - t532 - t254,
+                        fma(
+                            p.p14,
+                            t417 - t229,
+                            fma(
+                                p.p13,
+                                t277 - t169,
+                                fma(
+                                    p.p12,
+                                    t279 - t167,
+                                    fma(
+                                        p.p11,
+                                        -t141 + t446 - t533 - t313,
+                                        fma(
+                                            p.p5,
+                                            t98 - t242,
+                                            fma(
+                                                c4,
+                                                fma(s5, t466, t462 - t135),
+                                                fma(
+                                                    s4,
+                                                    fma(
+                                                        c3,
+                                                        fma(c4, fma(-4.0, p.p42, (-4.0) * t291), t316),
+                                                        s3 * (t19 + t297 + t433),
+                                                    ),
+                                                    -t470 - t586,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t616 = t249 * fma(c4, t39 + t350, t463);
+    let t617 = t261 * t274;
+    let t618 = fma(
+        2.0,
+        t617,
+        fma(
+            2.0,
+            t550,
+            fma(
+                2.0,
+                t601,
+                fma(
+                    s2,
+                    fma(2.0, t372, -p.p3),
+                    c2
+                        * fma(
+                            -2.0,
+                            t373,
+                            fma(2.0, t456, fma(-2.0, t36, fma(2.0, t467, p.p28))),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t619 = t267 * t301;
+    let t620 = 2.0 * t619;
+    let t621 = fma(
+        p.p41,
+        -t107 + t166,
+        fma(
+            p.p15,
+            t128 + t234 + t396,
+            fma(
+                p.p14,
+                t347 + t339,
+                fma(
+                    p.p12,
+                    t105 + t315,
+                    fma(
+                        p.p11,
+                        t243 + t340 - t278,
+                        fma(p.p33, t92 + t208, fma(-s4, t348, t266 + t620)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t622 = fma(
+        p.p41,
+        t107 + t124 + t166,
+        fma(
+            p.p15,
+            t234 + t396 - t128,
+            fma(
+                p.p14,
+                t339 - t347,
+                fma(
+                    p.p12,
+                    t315 - t105,
+                    fma(
+                        p.p11,
+                        t278 + t243 + t340,
+                        fma(
+                            p.p33,
+                            fma(-2.0, t81, fma(c4, -t138 + t199, t92)),
+                            fma(
+                                s4,
+                                fma(
+                                    c5,
+                                    t465,
+                                    fma(
+                                        s5,
+                                        fma(
+                                            c6,
+                                            fma(-2.0, t457, 2.0 * t67),
+                                            s6 * fma(2.0, t223, (-2.0) * t307),
+                                        ),
+                                        t348,
+                                    ),
+                                ),
+                                t266 + t620,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t623 = fma(
+        -2.0,
+        t619,
+        fma(
+            p.p41,
+            -t107 + t122 - t166,
+            fma(
+                p.p15,
+                t128 - t396 - t234,
+                fma(
+                    p.p14,
+                    t347 - t339,
+                    fma(
+                        p.p12,
+                        t105 - t315,
+                        fma(
+                            p.p11,
+                            -t278 - t340 - t243,
+                            fma(
+                                p.p33,
+                                fma(c4, t138 + t200, -t92 + t85),
+                                fma(
+                                    s4,
+                                    fma(
+                                        c5,
+                                        t466,
+                                        fma(
+                                            s5,
+                                            fma(
+                                                c6,
+                                                fma(2.0, t457, (-2.0) * t67),
+                                                s6 * fma(-2.0, t223, 2.0 * t307),
+                                            ),
+                                            -t348,
+                                        ),
+                                    ),
+                                    -t266,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t624 = t295 * fma(4.0, t82, c4 * fma(4.0, t318, c5 * fma(-4.0, t1, 4.0 * t13)));
+    let t625 = fma(
+        2.0,
+        t587,
+        fma(
+            -2.0,
+            t602,
+            fma(
+                2.0,
+                t524,
+                fma(
+                    2.0,
+                    t520,
+                    fma(
+                        2.0,
+                        t519,
+                        fma(
+                            2.0,
+                            t515,
+                            fma(
+                                2.0,
+                                t514,
+                                fma(
+                                    2.0,
+                                    t599,
+                                    fma(
+                                        2.0,
+                                        t551,
+                                        fma(
+                                            2.0,
+                                            t564,
+                                            fma(
+                                                2.0,
+                                                t509,
+                                                fma(
+                                                    2.0,
+                                                    t489,
+                                                    fma(
+                                                        2.0,
+                                                        t485,
+                                                        fma(
+                                                            2.0,
+                                                            t480,
+                                                            fma(
+                                                                c3,
+                                                                fma(c3, fma(-2.0, t389, t379 + t46), fma(2.0, t370, p.p31)),
+                                                                fma(
+                                                                    s3,
+                                                                    fma(
+                                                                        -2.0,
+                                                                        t468,
+                                                                        fma(
+                                                                            -2.0,
+                                                                            t371,
+                                                                            fma(
+                                                                                s3,
+                                                                                t45 + t380,
+                                                                                fma(c4, fma(c3, fma(4.0, t268, t387), t461), -p.p29),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                    fma(2.0, t525, t352 + t556 + t616 + t559 + t624),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t626 = t308 * t342;
+    let t627 = fma(
+        2.0,
+        t588,
+        fma(
+            -2.0,
+            t606,
+            fma(
+                2.0,
+                t626,
+                fma(
+                    2.0,
+                    t522,
+                    fma(
+                        2.0,
+                        t518,
+                        fma(
+                            2.0,
+                            t578,
+                            fma(
+                                2.0,
+                                t570,
+                                fma(
+                                    2.0,
+                                    t600,
+                                    fma(
+                                        2.0,
+                                        t566,
+                                        fma(
+                                            2.0,
+                                            t561,
+                                            fma(
+                                                2.0,
+                                                t507,
+                                                fma(
+                                                    2.0,
+                                                    t491,
+                                                    fma(
+                                                        2.0,
+                                                        t484,
+                                                        fma(
+                                                            2.0,
+                                                            t574,
+                                                            fma(2.0, t526, t542 + t555 + t321 + t558 + t228),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t628 = fma(2.0, t322, c4 * fma(-2.0, t3, t231)) * t338;
+    let t629 = fma(
+        2.0,
+        t70,
+        fma(
+            2.0,
+            t506,
+            fma(
+                2.0,
+                t628,
+                fma(
+                    2.0,
+                    t488,
+                    fma(
+                        c4,
+                        fma(
+                            c5,
+                            fma(-2.0, t183, (-2.0) * p.p7),
+                            s5 * fma(-2.0, t198, t262 + t285),
+                        ),
+                        t429 + t411 + t337 + t495,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t630 = fma(p.p15, t0 + t452, fma(p.p11, t3 + t482, -t486 - t424 + t572));
+    let t631 = fma(
+        p.p15,
+        t238 - t0 + t452,
+        fma(
+            p.p11,
+            -t3 + t231 + t482,
+            fma(2.0 * p.p22, t78, fma(-2.0 * p.p21, t172, t486 - t424 + t572)),
+        ),
+    );
+    let t632 = t363 * t364;
+    let t633 = fma(
+        p.p17,
+        t177 + t367 + t538,
+        fma(p.p16, t182 + t188 - t365, -t632 + t362),
+    );
+    let t634 = fma(
+        p.p17,
+        t367 - t538 - t177,
+        fma(p.p16, -t365 - t188 - t182, -t632 - t362),
+    );
+    let t635 = fma(
+        p.p17,
+        t177 + t538 - t367,
+        fma(p.p16, t182 + t365 + t188, t632 + t362),
+    );
+    let t636 = -t426 + t444 - t511 - t427;
+    let t637 = c3 * p.p33 * fma(c4, t115, -t123);
+    let t638 = fma(
+        2.0,
+        t568,
+        fma(
+            -2.0,
+            t637,
+            fma(
+                2.0,
+                t521,
+                fma(
+                    2.0,
+                    t517,
+                    fma(
+                        2.0,
+                        t577,
+                        fma(
+                            2.0,
+                            t569,
+                            fma(
+                                2.0,
+                                t565,
+                                fma(
+                                    2.0,
+                                    t560,
+                                    fma(
+                                        2.0,
+                                        t612,
+                                        fma(
+                                            2.0,
+                                            t607,
+                                            fma(
+                                                2.0,
+                                                t541,
+                                                fma(
+                                                    2.0,
+                                                    t479,
+                                                    fma(
+                                                        fma(2.0, t459, (-2.0) * t531),
+                                                        t134,
+                                                        fma(
+                                                            s4,
+                                                            fma(
+                                                                t1,
+                                                                fma(2.0, t268, t387),
+                                                                s3 * fma(s5, t15 + t195 + t309, 2.0 * t469),
+                                                            ),
+                                                            t215 + t471 + t552 + t472 + t553,
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
-    let c11 = 0.5 * qd2 * t113 + 0.5 * qd3 * t154 + 0.5 * qd4 * t185 + 0.5 * qd5 * t204
-        + 0.5 * qd6 * t219;
+    let c11 = fma(
+        0.5 * qd6,
+        t580,
+        fma(
+            0.5 * qd5,
+            t627,
+            fma(0.5 * qd4, t638, fma(0.5 * qd3, t625, 0.5 * qd2 * t618)),
+        ),
+    );
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = 0.5 * qd1 * t113
-        + 0.5 * qd2
-            * (-2.0 * p.p46 * c2 + s2 * (-2.0 * p.p45 + 2.0 * p.p18 * s4 * s5)
-                - 2.0 * p.p16 * s2 * t82 - 2.0 * p.p17 * s2 * t66)
-        + 0.5 * p.p17 * qd4 * t222 + 0.5 * p.p17 * qd6 * t225;
+    let c12 = fma(
+        0.5 * p.p17 * qd6,
+        t374,
+        fma(
+            0.5 * p.p17 * qd4,
+            t375,
+            fma(
+                0.5 * qd2,
+                fma(
+                    -2.0 * t149,
+                    t137,
+                    fma(
+                        -2.0,
+                        t562,
+                        fma(s2, fma(2.0, t361, (-2.0) * p.p45), (-2.0 * p.p46) * c2),
+                    ),
+                ),
+                0.5 * qd1 * t618,
+            ),
+        ),
+    );
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
-    let c13 = 0.5 * qd1 * t154
-        + 0.5 * qd3
-            * (2.0 * p.p33 * (t50 + t73)
-                + s3
-                    * (2.0 * p.p7 * s4 * s5 + c4 * (t233 - 2.0 * p.p34 * s4)
-                        - 2.0 * p.p50)
-                + c3 * (s4 * (2.0 * p.p48 + t106) - 2.0 * p.p44 + 2.0 * p.p43 * c4)
-                + 2.0 * p.p5 * s3 * t56 + 2.0 * p.p6 * s3 * t55
-                + 2.0 * p.p11 * (s4 * s6 * (t36 + c5 * (t41 + t226)) + c6 * t228)
-                + 2.0 * p.p12 * c6
-                    * (c4 * (c3 * s5 * s6 + s3 * (t99 + s4 * c6 * t229))
-                        + c5 * (t46 - s3 * s6)) + 2.0 * p.p13 * s4 * c5 * t111
-                + 2.0 * p.p14 * c6
-                    * (c4
-                        * (s3 * (s4 * s6 * t124 + 4.0 * c4 * c5 * c6)
-                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t230))
-                + 2.0 * p.p15 * (s4 * c6 * (c3 + c5 * (t227 + t231)) + s6 * t228)
-                + 2.0 * p.p21 * c3 * t56 + 2.0 * p.p22 * c3 * t55
-                + 4.0 * p.p40 * s4 * c5 * t29 + 2.0 * p.p41 * (t52 + c4 * (t8 + t226)))
-        + 0.5 * qd4 * t269 + 0.5 * qd5 * t298 + 0.5 * qd6 * t312;
+    let c13 = fma(
+        0.5 * qd6,
+        t537,
+        fma(
+            0.5 * qd5,
+            t621,
+            fma(
+                0.5 * qd4,
+                t534,
+                fma(
+                    0.5 * qd3,
+                    fma(
+                        2.0 * p.p41,
+                        fma(c4, t120 + t272, t106),
+                        fma(
+                            4.0 * p.p40 * t274,
+                            t25,
+                            fma(
+                                2.0,
+                                t575,
+                                fma(
+                                    2.0 * t78,
+                                    t148,
+                                    fma(
+                                        2.0 * p.p15,
+                                        fma(s6, t276, fma(c5, t273 + t124, c3) * t3),
+                                        fma(
+                                            2.0
+                                                * fma(
+                                                    c5,
+                                                    fma(-2.0, t401, t253),
+                                                    c4 * fma(2.0, t335, s3 * fma(4.0, t88, t42 * t0)),
+                                                ),
+                                            t132,
+                                            fma(
+                                                2.0 * p.p13 * t102,
+                                                t25,
+                                                fma(
+                                                    2.0
+                                                        * fma(
+                                                            c5,
+                                                            t87 - t394,
+                                                            c4 * fma(s3, fma(t58, t3, t230), t83),
+                                                        ),
+                                                    t129,
+                                                    fma(
+                                                        2.0 * p.p11,
+                                                        fma(c6, t276, fma(c5, t122 + t272, -c3) * t0),
+                                                        fma(
+                                                            2.0,
+                                                            t477,
+                                                            fma(
+                                                                2.0 * p.p5,
+                                                                t181,
+                                                                fma(
+                                                                    c3,
+                                                                    fma(
+                                                                        2.0 * p.p43,
+                                                                        c4,
+                                                                        fma(-2.0, p.p44, s4 * fma(2.0, p.p48, t430)),
+                                                                    ),
+                                                                    fma(
+                                                                        s3,
+                                                                        fma(
+                                                                            -2.0,
+                                                                            p.p50,
+                                                                            fma(c4, fma(-2.0, t316, t293), 2.0 * t358),
+                                                                        ),
+                                                                        2.0 * p.p33 * (t84 - t138),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    0.5 * qd1 * t625,
+                ),
+            ),
+        ),
+    );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
-    let c14 = 0.5 * qd1 * t185 + 0.5 * p.p17 * qd2 * t222 + 0.5 * qd3 * t269
-        + 0.5 * qd4
-            * (t100 + t101
-                + s4 * (s5 * (c3 * t317 + t318 + t319 + t320) + c3 * (t321 + t322))
-                + c3 * c4 * (t323 + t324 - 2.0 * p.p41 * c5) + t325 + t326 + t327 + t328
-                + 2.0 * p.p11 * c3 * (t3 + t313) + 2.0 * p.p12 * c3 * s5 * c6 * t82
-                + 4.0 * p.p14 * c3 * s5 * c6 * t66 + 2.0 * p.p15 * c3 * t314 + t329
-                + t330) + 0.5 * qd5 * t345 + 0.5 * qd6 * t354;
+    let c14 = fma(
+        0.5 * qd6,
+        t498,
+        fma(
+            0.5 * qd5,
+            t529,
+            fma(
+                0.5 * qd4,
+                fma(
+                    2.0 * t100,
+                    t355,
+                    fma(
+                        4.0 * t149 * t81,
+                        t132,
+                        fma(
+                            2.0 * t213 * t81,
+                            t129,
+                            fma(
+                                2.0 * (t88 + t452),
+                                t354,
+                                fma(
+                                    fma(-2.0, t297, t65 + t432),
+                                    t134,
+                                    fma(
+                                        s4,
+                                        fma(c3, t63 + t64, s5 * fma(c3, t251, t196 + t455 + t62)),
+                                        t214 + t173 + t563 + t478 + t576 + t264 + t179 + t218,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                fma(0.5 * qd3, t534, fma(0.5 * t375, t510, 0.5 * qd1 * t638)),
+            ),
+        ),
+    );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
-    let c15 = 0.5 * qd1 * t204 + 0.5 * qd3 * t298 + 0.5 * qd4 * t345
-        + 0.5 * qd5
-            * (2.0 * p.p41 * t94 + s4 * (c5 * t339 + s5 * (t318 + t319 + t320 + t356))
-                + p.p33 * t161 - 2.0 * p.p11 * c6 * t94 + 2.0 * p.p12 * c6 * s6 * t51
-                + 2.0 * p.p14 * t11 * t161 + 2.0 * p.p15 * s6 * t140) + 0.5 * qd6 * t361;
+    let c15 = fma(
+        0.5 * qd6,
+        t535,
+        fma(
+            0.5 * qd5,
+            fma(
+                2.0 * t161,
+                t235,
+                fma(
+                    2.0 * t202,
+                    t359,
+                    fma(
+                        2.0 * t142,
+                        t326,
+                        fma(
+                            -2.0 * t115,
+                            t244,
+                            fma(
+                                p.p33,
+                                t202,
+                                fma(
+                                    s4,
+                                    fma(s5, t196 + t455 + t62 + t310, c5 * t263),
+                                    2.0 * p.p41 * t115,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            fma(0.5 * qd4, t529, fma(0.5 * qd3, t621, 0.5 * qd1 * t627)),
+        ),
+    );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
-    let c16 = 0.5 * qd1 * t219 + 0.5 * p.p17 * qd2 * t225 + 0.5 * qd3 * t312
-        + 0.5 * qd4 * t354 + 0.5 * qd5 * t361
-        + 0.5 * qd6
-            * (t100 + t101 + t325 + t326 + t327 + t328 + t329 + t330
-                + 2.0 * p.p11 * (-c3 * s4 * s6 + c6 * t94) + 2.0 * p.p15 * t143);
+    let c16 = fma(
+        0.5 * qd6,
+        fma(
+            2.0 * p.p15,
+            t118,
+            fma(
+                2.0 * p.p11,
+                fma(c6, t115, -t219),
+                t214 + t173 + t563 + t478 + t576 + t264 + t179 + t218,
+            ),
+        ),
+        fma(
+            0.5 * qd5,
+            t535,
+            fma(
+                0.5 * qd4,
+                t498,
+                fma(0.5 * qd3, t537, fma(0.5 * t374, t510, 0.5 * qd1 * t580)),
+            ),
+        ),
+    );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
-    let c21 = 0.5 * qd1
-        * (c2
-            * (2.0 * p.p49 * c2 - p.p28 - 2.0 * p.p20 * c3 - 2.0 * p.p19 * s3
-                + 2.0 * p.p1 * s2) + s2 * (p.p3 - 2.0 * p.p49 * s2)
-            - 2.0 * p.p18 * c2 * t29 - 2.0 * p.p17 * c2 * t112 - 2.0 * p.p16 * c2 * t110)
-        + 0.5 * qd4 * t362 + 0.5 * qd5 * c2 * s4 * t363 + 0.5 * qd6 * t364;
+    let c21 = fma(
+        0.5 * qd6,
+        t583,
+        fma(
+            0.5 * qd5 * t440,
+            t256,
+            fma(
+                0.5 * qd4,
+                t547,
+                0.5 * qd1
+                    * fma(
+                        -2.0,
+                        t601,
+                        fma(
+                            -2.0,
+                            t550,
+                            fma(
+                                -2.0,
+                                t617,
+                                fma(
+                                    s2,
+                                    fma(-2.0, t372, p.p3),
+                                    c2
+                                        * fma(
+                                            2.0,
+                                            t36,
+                                            fma(-2.0, t456, fma(-2.0, t467, fma(2.0, t373, -p.p28))),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
     // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81)
     let c22 = 0.0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
-    let c23 = 0.5 * qd3 * (2.0 * p.p19 * t58 + 2.0 * p.p20 * t78 + t367 + t368 + t369)
-        + 0.5 * qd4 * t375 + 0.5 * qd5 * t379 + 0.5 * qd6 * t381;
+    let c23 = fma(
+        0.5 * qd6,
+        t366,
+        fma(
+            0.5 * qd5,
+            t346,
+            fma(
+                0.5 * qd4,
+                t633,
+                0.5 * qd3
+                    * fma(2.0 * p.p20, t364, fma(2.0 * p.p19, t257, t259 + t357 + t211)),
+            ),
+        ),
+    );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
-    let c24 = 0.5 * qd1 * t362 + 0.5 * qd3 * t375
-        + 0.5 * qd4
-            * (-2.0 * p.p38 * c4 * s5 * t58 + 2.0 * p.p17 * t7 * t58
-                - 2.0 * p.p16 * t48 * t58) + 0.5 * qd5 * t385 + 0.5 * qd6 * t392;
+    let c24 = fma(
+        0.5 * qd6,
+        t584,
+        fma(
+            0.5 * qd5,
+            t512,
+            fma(
+                0.5 * qd4,
+                fma(
+                    -2.0 * p.p16 * t96,
+                    t257,
+                    fma(2.0 * p.p17 * t90, t257, (-2.0 * p.p38 * t257) * t4),
+                ),
+                fma(0.5 * qd3, t633, 0.5 * qd1 * t547),
+            ),
+        ),
+    );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
-    let c25 = 0.5 * qd1 * c2 * s4 * t363 + 0.5 * qd3 * t379 + 0.5 * qd4 * t385
-        + 0.5 * qd5 * (t369 + 2.0 * p.p16 * c6 * t365 + 2.0 * p.p17 * s6 * t366)
-        + 0.5 * qd6 * t394;
+    let c25 = fma(
+        0.5 * qd6,
+        t281,
+        fma(
+            0.5 * qd5,
+            fma(2.0 * t344, t190, fma(2.0 * t168, t191, t211)),
+            fma(0.5 * qd4, t512, fma(0.5 * qd3, t346, 0.5 * t440 * t540)),
+        ),
+    );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
-    let c26 = 0.5 * qd1 * t364 + 0.5 * qd3 * t381 + 0.5 * qd4 * t392 + 0.5 * qd5 * t394
-        + 0.5 * qd6 * (t367 + t368);
+    let c26 = fma(
+        0.5 * qd6,
+        t259 + t357,
+        fma(
+            0.5 * qd5,
+            t281,
+            fma(0.5 * qd4, t584, fma(0.5 * qd3, t366, 0.5 * qd1 * t583)),
+        ),
+    );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
-    let c31 = 0.5 * qd1
-        * (-2.0 * p.p32 * t74
-            + s3
-                * (p.p29 + c4 * (c3 * (-4.0 * p.p42 * s4 + t395) + t396)
-                    + s3 * (t104 + t153) + 2.0 * p.p30 * c3 + 2.0 * p.p20 * s2)
-            + c3 * (c3 * (t151 + t152 + 2.0 * p.p48 * c4) - p.p31 - 2.0 * p.p19 * s2)
-            - 2.0 * p.p41 * s4 * t119 - p.p40 * c5 * t148 + 2.0 * p.p33 * s4 * t138
-            - 2.0 * p.p25 * t147 - 2.0 * p.p24 * t143 - 2.0 * p.p23 * t141
-            - 2.0 * p.p22 * t146 - 2.0 * p.p21 * t145 - 2.0 * p.p18 * s2 * t74
-            - 2.0 * p.p17 * s2 * t143 - 2.0 * p.p16 * s2 * t141 - 2.0 * p.p15 * t139
-            - p.p14 * c6 * t137 - p.p13 * c5 * t131 - p.p12 * c6 * t129
-            - 2.0 * p.p11 * t122 - 2.0 * p.p7 * t119 - 2.0 * p.p6 * t118 - p.p5 * t117)
-        + 0.5 * qd4 * t398 + 0.5 * qd5 * t399 + 0.5 * qd6 * t401;
+    let c31 = fma(
+        0.5 * qd6,
+        t609,
+        fma(
+            0.5 * qd5,
+            t622,
+            fma(
+                0.5 * qd4,
+                t614,
+                0.5 * qd1
+                    * fma(
+                        -2.0,
+                        t480,
+                        fma(
+                            -2.0,
+                            t485,
+                            fma(
+                                -2.0,
+                                t489,
+                                fma(
+                                    -2.0,
+                                    t509,
+                                    fma(
+                                        -2.0,
+                                        t564,
+                                        fma(
+                                            -2.0,
+                                            t551,
+                                            fma(
+                                                -2.0,
+                                                t599,
+                                                fma(
+                                                    -2.0,
+                                                    t514,
+                                                    fma(
+                                                        -2.0,
+                                                        t515,
+                                                        fma(
+                                                            -2.0,
+                                                            t519,
+                                                            fma(
+                                                                -2.0,
+                                                                t520,
+                                                                fma(
+                                                                    -2.0,
+                                                                    t524,
+                                                                    fma(
+                                                                        2.0,
+                                                                        t602,
+                                                                        fma(
+                                                                            -2.0,
+                                                                            t587,
+                                                                            fma(
+                                                                                c3,
+                                                                                fma(
+                                                                                    -2.0,
+                                                                                    t370,
+                                                                                    fma(c3, fma(2.0, t389, t45 + t380), -p.p31),
+                                                                                ),
+                                                                                fma(
+                                                                                    s3,
+                                                                                    fma(
+                                                                                        2.0,
+                                                                                        t371,
+                                                                                        fma(
+                                                                                            2.0,
+                                                                                            t468,
+                                                                                            fma(
+                                                                                                s3,
+                                                                                                t379 + t46,
+                                                                                                fma(c4, fma(c3, fma(-4.0, t268, t388), t462), p.p29),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                    fma(-2.0, t525, -t624 - t559 - t616 - t556 - t352),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
-    let c32 = 0.5 * qd2
-        * (2.0 * p.p19 * t71 + 2.0 * p.p20 * t57
-            + 2.0 * p.p16 * (c6 * t366 + s4 * s6 * t71)
-            + 2.0 * p.p17 * (s6 * t365 + s4 * c6 * t71) + 2.0 * p.p18 * t393)
-        + 0.5 * qd4 * t402;
+    let c32 = fma(
+        0.5 * qd4,
+        t635,
+        0.5 * qd2
+            * fma(
+                2.0 * p.p18,
+                t280,
+                fma(
+                    2.0 * p.p17,
+                    fma(t368, t3, s6 * t168),
+                    fma(
+                        2.0 * p.p16,
+                        fma(c6, t344, t369),
+                        fma(2.0 * p.p20, t30, 2.0 * p.p19 * t368),
+                    ),
+                ),
+            ),
+    );
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = 0.5 * qd4 * t412 + 0.5 * qd5 * t422 + 0.5 * qd6 * t428;
+    let c33 = fma(0.5 * qd6, t598, fma(0.5 * qd5, t629, 0.5 * qd4 * t596));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
-    let c34 = 0.5 * qd1 * t398 + 0.5 * qd2 * t402 + 0.5 * qd3 * t412
-        + 0.5 * qd4
-            * (t102 + t103 + c4 * (t321 + t322 + s5 * t317)
-                + s4 * (t35 + t429 + 2.0 * p.p41 * c5)
-                + 2.0 * p.p11 * (t80 + c4 * s6 * t235) - 2.0 * p.p12 * s5 * c6 * t48
-                + 4.0 * p.p14 * s5 * c6 * t7 + 2.0 * p.p15 * (t54 + c4 * c6 * t346))
-        + 0.5 * qd5 * t443 + 0.5 * qd6 * t449;
+    let c34 = fma(
+        0.5 * qd6,
+        t631,
+        fma(
+            0.5 * qd5,
+            t590,
+            fma(
+                0.5 * qd4,
+                fma(
+                    2.0 * p.p15,
+                    fma(t66, t20, -t74),
+                    fma(
+                        4.0 * t90,
+                        t338,
+                        fma(
+                            -2.0 * t96,
+                            t336,
+                            fma(
+                                2.0 * p.p11,
+                                fma(t59, t26, -t77),
+                                fma(
+                                    s4,
+                                    fma(2.0, t297, t19 + t433),
+                                    fma(c4, fma(s5, t251, t63 + t64), t97 + t93),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                fma(0.5 * qd3, t596, fma(0.5 * qd2, t635, 0.5 * qd1 * t614)),
+            ),
+        ),
+    );
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
-    let c35 = 0.5 * qd1 * t399 + 0.5 * qd3 * t422 + 0.5 * qd4 * t443
-        + 0.5 * qd5
-            * (-2.0 * p.p7 * c5
-                + s4 * (t324 + c6 * (2.0 * p.p11 * c5 + s5 * t451) + c5 * (t452 + t453))
-                + c4 * (t97 + t421) + t454) + 0.5 * qd6 * t457;
+    let c35 = fma(
+        0.5 * qd6,
+        t503,
+        fma(
+            0.5 * qd5,
+            fma(
+                c4,
+                t429 + t411,
+                fma(
+                    s4,
+                    fma(c5, t71 + t236, fma(c6, fma(s5, t324, 2.0 * p.p11 * c5), t432)),
+                    fma(-2.0 * p.p7, c5, t286),
+                ),
+            ),
+            fma(0.5 * qd4, t590, fma(0.5 * qd3, t629, 0.5 * qd1 * t622)),
+        ),
+    );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
-    let c36 = 0.5 * qd1 * t401 + 0.5 * qd3 * t428 + 0.5 * qd4 * t449 + 0.5 * qd5 * t457
-        + 0.5 * qd6 * (t102 + t103 + 2.0 * p.p11 * t82 + 2.0 * p.p15 * t55 + t454);
+    let c36 = fma(
+        0.5 * qd6,
+        fma(2.0 * p.p15, t172, fma(2.0 * p.p11, t213, t97 + t93 + t286)),
+        fma(
+            0.5 * qd5,
+            t503,
+            fma(0.5 * qd4, t631, fma(0.5 * qd3, t598, 0.5 * qd1 * t609)),
+        ),
+    );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
-    let c41 = 0.5 * qd1
-        * (s4
-            * (s3 * (s5 * (t318 + t320 + t356) - 2.0 * p.p48 * c3)
-                + t4 * (t395 - 2.0 * p.p42 * s4))
-            + c3 * c4 * (-2.0 * p.p43 * s3 + 2.0 * p.p42 * c3 * c4)
-            - 2.0 * p.p41 * c3 * t182 - p.p40 * c3 * s4 * c5 * t181
-            + 2.0 * p.p33 * c3 * t180 - 2.0 * p.p24 * s3 * t55 - 2.0 * p.p23 * s3 * t56
-            - 2.0 * p.p22 * c3 * s3 * t55 - 2.0 * p.p21 * c3 * s3 * t56
-            - 2.0 * p.p17 * s2 * s3 * t55 - 2.0 * p.p16 * s2 * s3 * t56
-            - 2.0 * p.p15 * c3 * t174 - p.p14 * c3 * c6 * t171
-            - p.p13 * c3 * s4 * c5 * t168 - p.p12 * c3 * c6 * t169
-            - 2.0 * p.p11 * c3 * t165 - 2.0 * p.p7 * s4 * s5 * t158 - 2.0 * p.p6 * t159
-            - p.p5 * t156) + 0.5 * qd2 * t458 + 0.5 * qd3 * t460 + 0.5 * qd5 * t462
-        + 0.5 * qd6 * t463;
+    let c41 = fma(
+        0.5 * qd6,
+        t536,
+        fma(
+            0.5 * qd5,
+            t611,
+            fma(
+                0.5 * qd3,
+                t615,
+                fma(
+                    0.5 * qd2,
+                    t546,
+                    0.5 * qd1
+                        * fma(
+                            -2.0,
+                            t479,
+                            fma(
+                                -2.0,
+                                t541,
+                                fma(
+                                    -2.0,
+                                    t607,
+                                    fma(
+                                        -2.0,
+                                        t612,
+                                        fma(
+                                            -2.0,
+                                            t560,
+                                            fma(
+                                                -2.0,
+                                                t565,
+                                                fma(
+                                                    -2.0,
+                                                    t569,
+                                                    fma(
+                                                        -2.0,
+                                                        t577,
+                                                        fma(
+                                                            -2.0,
+                                                            t517,
+                                                            fma(
+                                                                -2.0,
+                                                                t521,
+                                                                fma(
+                                                                    2.0,
+                                                                    t637,
+                                                                    fma(
+                                                                        -2.0,
+                                                                        t568,
+                                                                        fma(
+                                                                            fma(2.0, t531, (-2.0) * t459),
+                                                                            t134,
+                                                                            fma(
+                                                                                s4,
+                                                                                fma(
+                                                                                    t1,
+                                                                                    fma(-2.0, t268, t388),
+                                                                                    s3 * fma(-2.0, t469, s5 * (t196 + t62 + t310)),
+                                                                                ),
+                                                                                -t553 - t472 - t552 - t471 - t215,
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
-    let c42 = 0.5 * qd1 * t458
-        + 0.5 * qd2
-            * (-2.0 * p.p38 * s4 * s5 * t57 + 2.0 * p.p17 * t57 * t66
-                - 2.0 * p.p16 * t56 * t57) + 0.5 * qd3 * t464 + 0.5 * qd5 * t465
-        + 0.5 * qd6 * t466;
+    let c42 = fma(
+        0.5 * qd6,
+        t585,
+        fma(
+            0.5 * qd5,
+            t636,
+            fma(
+                0.5 * qd3,
+                t634,
+                fma(
+                    0.5 * qd2,
+                    fma(
+                        -2.0 * p.p16 * t78,
+                        t30,
+                        fma(2.0 * p.p17 * t30, t149, (-2.0 * t30) * t363),
+                    ),
+                    0.5 * qd1 * t546,
+                ),
+            ),
+        ),
+    );
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
-    let c43 = 0.5 * qd1 * t460 + 0.5 * qd2 * t464
-        + 0.5 * qd3
-            * (-2.0 * p.p6 * t55 - 2.0 * p.p5 * t56
-                + s4
-                    * (s4 * t411 + c4 * (c5 * (t316 + 4.0 * p.p40 * s5) + 2.0 * p.p34)
-                        - 2.0 * p.p7 * s5) + t9 * t408 - 2.0 * p.p15 * s5 * t407
-                - 2.0 * p.p14 * c6 * t406 - p.p12 * c6 * t405 - 2.0 * p.p11 * s5 * t403)
-        + 0.5 * qd5 * t467 + 0.5 * qd6 * t468;
+    let c43 = fma(
+        0.5 * qd6,
+        t630,
+        fma(
+            0.5 * qd5,
+            t591,
+            fma(
+                0.5 * qd3,
+                fma(
+                    -2.0,
+                    t595,
+                    fma(
+                        -2.0,
+                        t557,
+                        fma(
+                            -2.0,
+                            t593,
+                            fma(
+                                t5,
+                                t436,
+                                fma(
+                                    s4,
+                                    fma(
+                                        -2.0,
+                                        t423,
+                                        fma(
+                                            c4,
+                                            fma(2.0, p.p34, c5 * fma(4.0, t434, t250)),
+                                            s4 * t437,
+                                        ),
+                                    ),
+                                    fma(-2.0, t376, fma(-2.0, t476, -t554)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                fma(0.5 * qd2, t634, 0.5 * qd1 * t615),
+            ),
+        ),
+    );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = 0.5 * qd5 * t473 + 0.5 * qd6 * t475;
+    let c44 = fma(0.5 * qd6, t328, 0.5 * qd5 * t407);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
-    let c45 = 0.5 * qd1 * t462 + 0.5 * qd2 * t465 + 0.5 * qd3 * t467 + 0.5 * qd4 * t473
-        + 0.5 * qd5 * (t105 + c6 * (c5 * t451 - 2.0 * p.p11 * s5) + s5 * (t33 + t476))
-        + 0.5 * qd6 * s5 * t479;
+    let c45 = fma(
+        0.5 * t493,
+        t438,
+        fma(
+            0.5 * qd5,
+            fma(s5, t18 + t237, fma(c6, fma(-2.0, t192, c5 * t324), t292)),
+            fma(
+                0.5 * qd4,
+                t407,
+                fma(0.5 * qd3, t591, fma(0.5 * qd2, t636, 0.5 * qd1 * t611)),
+            ),
+        ),
+    );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
-    let c46 = 0.5 * qd1 * t463 + 0.5 * qd2 * t466 + 0.5 * qd3 * t468 + 0.5 * qd4 * t475
-        + 0.5 * qd5 * s5 * t479 + 0.5 * qd6 * s5 * t474;
+    let c46 = fma(
+        0.5 * t247,
+        t438,
+        fma(
+            0.5 * qd5 * s5,
+            t493,
+            fma(
+                0.5 * qd4,
+                t328,
+                fma(0.5 * qd3, t630, fma(0.5 * qd2, t585, 0.5 * qd1 * t536)),
+            ),
+        ),
+    );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
-    let c51 = 0.5 * qd1
-        * (-2.0 * p.p32 * t89 - 2.0 * p.p41 * c3 * s4 * t94 - p.p40 * t203
-            + 2.0 * p.p33 * c3 * s4 * t74 - 2.0 * p.p25 * c3 * t89
-            - 2.0 * p.p24 * s6 * t29 - 2.0 * p.p23 * c6 * t200
-            - 2.0 * p.p22 * c3 * s6 * t29 - 2.0 * p.p21 * c3 * c6 * t200
-            - 2.0 * p.p18 * s2 * t89 - 2.0 * p.p17 * s2 * s6 * t29
-            - 2.0 * p.p16 * s2 * c6 * t200 - 2.0 * p.p15 * t199 - p.p14 * c6 * t197
-            - p.p13 * t194 - p.p12 * c6 * t193 - 2.0 * p.p11 * t191 - 2.0 * p.p7 * t188
-            - 2.0 * p.p6 * s6 * t187 - p.p5 * c6 * t186) + 0.5 * qd2 * c2 * s4 * t480
-        + 0.5 * qd3 * t481 + 0.5 * qd4 * t483 + 0.5 * qd6 * t484;
+    let c51 = fma(
+        0.5 * qd6,
+        t604,
+        fma(
+            0.5 * qd4,
+            t530,
+            fma(
+                0.5 * qd3,
+                t623,
+                fma(
+                    0.5 * qd2 * t441,
+                    t256,
+                    0.5 * qd1
+                        * fma(
+                            -2.0,
+                            t574,
+                            fma(
+                                -2.0,
+                                t484,
+                                fma(
+                                    -2.0,
+                                    t491,
+                                    fma(
+                                        -2.0,
+                                        t507,
+                                        fma(
+                                            -2.0,
+                                            t561,
+                                            fma(
+                                                -2.0,
+                                                t566,
+                                                fma(
+                                                    -2.0,
+                                                    t600,
+                                                    fma(
+                                                        -2.0,
+                                                        t570,
+                                                        fma(
+                                                            -2.0,
+                                                            t578,
+                                                            fma(
+                                                                -2.0,
+                                                                t518,
+                                                                fma(
+                                                                    -2.0,
+                                                                    t522,
+                                                                    fma(
+                                                                        -2.0,
+                                                                        t626,
+                                                                        fma(
+                                                                            2.0,
+                                                                            t606,
+                                                                            fma(
+                                                                                -2.0,
+                                                                                t588,
+                                                                                fma(-2.0, t526, -t228 - t558 - t321 - t555 - t542),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
-    let c52 = 0.5 * qd1 * c2 * s4 * t480
-        + 0.5 * qd2
-            * (2.0 * p.p16 * c6 * t377 + 2.0 * p.p17 * s6 * t376 + 2.0 * p.p18 * t380)
-        + 0.5 * qd4 * t485;
+    let c52 = fma(
+        0.5 * qd4,
+        t513,
+        fma(
+            0.5 * qd2,
+            fma(2.0 * p.p18, t119, fma(2.0 * t145, t190, 2.0 * t282 * t191)),
+            0.5 * t441 * t540,
+        ),
+    );
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
-    let c53 = 0.5 * qd1 * t481
-        + 0.5 * qd3
-            * (t106
-                + c4
-                    * (s5 * (2.0 * p.p33 * s4 + 2.0 * p.p6 * s6 - 2.0 * p.p5 * c6)
-                        + c5 * (2.0 * p.p7 + 2.0 * p.p41 * s4)) + c5 * (t62 + t436)
-                - 2.0 * p.p40 * t413 - 2.0 * p.p15 * t418 - 2.0 * p.p14 * s5 * c6 * t417
-                - p.p13 * c5 * s5 * t416 - p.p12 * s5 * c6 * t415 - 2.0 * p.p11 * t414)
-        + 0.5 * qd4 * t486 + 0.5 * qd6 * t487;
+    let c53 = fma(
+        0.5 * qd6,
+        t504,
+        fma(
+            0.5 * qd4,
+            t592,
+            fma(
+                0.5 * qd3,
+                fma(
+                    -2.0,
+                    t488,
+                    fma(
+                        -2.0,
+                        t628,
+                        fma(
+                            -2.0,
+                            t506,
+                            fma(
+                                -2.0,
+                                t70,
+                                fma(
+                                    c5,
+                                    t410 + t399,
+                                    fma(
+                                        c4,
+                                        fma(
+                                            c5,
+                                            fma(2.0, t183, 2.0 * p.p7),
+                                            s5 * fma(-2.0, t69, fma(2.0, t284, 2.0 * t198)),
+                                        ),
+                                        t430 - t495 - t337,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                0.5 * qd1 * t623,
+            ),
+        ),
+    );
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = 0.5 * qd1 * t483 + 0.5 * qd2 * t485 + 0.5 * qd3 * t486
-        + 0.5 * qd4
-            * (s5
-                * (t316 + c6 * (c5 * (4.0 * p.p14 * s6 + t488) - 2.0 * p.p15 * s5)
-                    + s5 * (t43 + t471)) + t10 * (t107 + t108 + t470))
-        + 0.5 * qd6 * t489;
+    let c54 = fma(
+        0.5 * qd6,
+        t494,
+        fma(
+            0.5 * qd4,
+            fma(
+                t6,
+                t403 + t288 + t72,
+                s5
+                    * fma(
+                        s5,
+                        t21 + t289,
+                        fma(c6, fma(-2.0, t187, c5 * fma(4.0, t290, t131)), t250),
+                    ),
+            ),
+            fma(0.5 * qd3, t592, fma(0.5 * qd2, t513, 0.5 * qd1 * t530)),
+        ),
+    );
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = 0.5 * qd6 * t490;
+    let c55 = 0.5 * qd6 * t360;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = 0.5 * qd6 * t109 + 0.5 * qd1 * t484 + 0.5 * qd3 * t487 + 0.5 * qd4 * t489
-        + 0.5 * qd5 * t490;
+    let c56 = fma(
+        0.5 * qd5,
+        t360,
+        fma(
+            0.5 * qd4,
+            t494,
+            fma(0.5 * qd3, t504, fma(0.5 * qd1, t604, 0.5 * qd6 * t405)),
+        ),
+    );
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
-    let c61 = 0.5 * qd1
-        * (-2.0 * p.p24 * t218 - 2.0 * p.p23 * t112 - 2.0 * p.p22 * c3 * t218
-            - 2.0 * p.p21 * c3 * t112 - 2.0 * p.p17 * s2 * t218 - 2.0 * p.p16 * s2 * t112
-            - 2.0 * p.p15 * t216 - p.p14 * t215 - p.p12 * t210 - 2.0 * p.p11 * t208
-            - 2.0 * p.p6 * t206 - p.p5 * t205) + 0.5 * qd2 * t491 + 0.5 * qd3 * t492
-        + 0.5 * qd4 * t493 + 0.5 * qd5 * t494;
+    let c61 = fma(
+        0.5 * qd5,
+        t605,
+        fma(
+            0.5 * qd4,
+            t499,
+            fma(
+                0.5 * qd3,
+                t610,
+                fma(
+                    0.5 * qd2,
+                    t582,
+                    0.5 * qd1
+                        * fma(
+                            -2.0,
+                            t475,
+                            fma(
+                                -2.0,
+                                t490,
+                                fma(
+                                    -2.0,
+                                    t508,
+                                    fma(
+                                        -2.0,
+                                        t548,
+                                        fma(
+                                            -2.0,
+                                            t567,
+                                            fma(
+                                                -2.0,
+                                                t549,
+                                                fma(
+                                                    -2.0,
+                                                    t579,
+                                                    fma(-2.0, t516, fma(-2.0, t523, -t334 - t383 - t147)),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = 0.5 * qd1 * t491
-        + 0.5 * qd2
-            * (2.0 * p.p16 * (s6 * t378 + s4 * c6 * t78)
-                + 2.0 * p.p17 * (c6 * t378 + s4 * s6 * t57)) + 0.5 * qd4 * t495;
+    let c62 = fma(
+        0.5 * qd4,
+        t543,
+        fma(
+            0.5 * qd2,
+            fma(
+                2.0 * p.p17,
+                fma(t30, t0, c6 * t345),
+                2.0 * p.p16 * fma(t364, t3, s6 * t345),
+            ),
+            0.5 * qd1 * t582,
+        ),
+    );
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
-    let c63 = 0.5 * qd1 * t492
-        + 0.5 * qd3
-            * (-2.0 * p.p6 * t48 - 2.0 * p.p5 * t7
-                + s5 * (-2.0 * p.p22 * c6 - 2.0 * p.p21 * s6) - 2.0 * p.p15 * s5 * t426
-                - 2.0 * p.p14 * t425 - p.p12 * t424 - 2.0 * p.p11 * s5 * t423)
-        + 0.5 * qd4 * t496 + 0.5 * qd5 * t498;
+    let c63 = fma(
+        0.5 * qd5,
+        t505,
+        fma(
+            0.5 * qd4,
+            t573,
+            fma(
+                0.5 * qd3,
+                fma(
+                    -2.0,
+                    t597,
+                    fma(
+                        -2.0,
+                        t500,
+                        fma(
+                            -2.0,
+                            t594,
+                            fma(
+                                s5,
+                                fma(-2.0, t397, (-2.0) * t412),
+                                fma(-2.0, t377, fma(-2.0, t474, -t392)),
+                            ),
+                        ),
+                    ),
+                ),
+                0.5 * qd1 * t610,
+            ),
+        ),
+    );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = 0.5 * qd1 * t493 + 0.5 * qd2 * t495 + 0.5 * qd3 * t496
-        + 0.5 * qd4
-            * (c5 * s5 * (t476 - 2.0 * p.p11 * c6) - p.p14 * t214
-                - p.p12 * c6 * s6 * t209) + 0.5 * qd5 * t499;
+    let c64 = fma(
+        0.5 * qd5,
+        t408,
+        fma(
+            0.5 * qd4,
+            fma(fma(-2.0, t244, t237), t184, -t73 - t327),
+            fma(0.5 * qd3, t573, fma(0.5 * qd2, t543, 0.5 * qd1 * t499)),
+        ),
+    );
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = 0.5 * qd1 * t494 + 0.5 * qd3 * t498 + 0.5 * qd4 * t499
-        + 0.5 * qd5 * (-2.0 * p.p14 * t11 + s6 * (t488 + 2.0 * p.p14 * s6));
+    let c65 = fma(
+        0.5 * qd5,
+        fma(s6, fma(2.0, t290, t131), (-2.0) * t359),
+        fma(0.5 * qd4, t408, fma(0.5 * qd3, t505, 0.5 * qd1 * t605)),
+    );
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = 0.0;
     CoriolisMatrix {

@@ -25,30 +25,33 @@ pub struct GravityTorques {
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn gravity_torques(q: &[f64; 6], pg: &GravityParams, g0: f64) -> GravityTorques {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let (s2, c2) = q2.sin_cos();
     let (s3, c3) = q3.sin_cos();
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = pg.pg6 * c6 - pg.pg7 * s6;
-    let t1 = c5 * t0 + pg.pg5 * s5;
-    let t2 = -pg.pg6 * s6 - pg.pg7 * c6;
+    let t0 = fma(-pg.pg7, s6, pg.pg6 * c6);
+    let t1 = fma(pg.pg5, s5, c5 * t0);
+    let t2 = pg.pg6 * s6;
     let t3 = s5 * t0;
     let t4 = -pg.pg5 * c5;
-    let t5 = pg.pg6 * s6 + pg.pg7 * c6;
+    let t5 = c6 * pg.pg7;
+    let t6 = c4 * (t2 + t5);
+    let t7 = -t2 - t5;
     // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35
     let g1 = 0.0;
     // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36
-    let g2 = g0 * (-pg.pg1 * s2 - pg.pg2 * c2);
+    let g2 = g0 * fma(-pg.pg2, c2, (-pg.pg1) * s2);
     // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37
-    let g3 = g0 * (s3 * (-pg.pg3 + c4 * t1 + s4 * t2) + c3 * (t3 - pg.pg4 + t4));
+    let g3 = g0 * fma(c3, t3 - pg.pg4 + t4, s3 * fma(s4, t7, fma(c4, t1, -pg.pg3)));
     // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40
-    let g4 = g0 * c3 * (s4 * t1 + c4 * t5);
+    let g4 = g0 * c3 * fma(s4, t1, t6);
     // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41
-    let g5 = g0 * (s3 * t1 + c3 * c4 * (t3 + t4));
+    let g5 = g0 * fma(c3 * c4, t3 + t4, s3 * t1);
     // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42
-    let g6 = g0 * (c3 * (s4 * t0 + c4 * c5 * t5) + s3 * s5 * t2);
+    let g6 = g0 * fma(s3 * s5, t7, c3 * fma(c5, t6, s4 * t0));
     GravityTorques {
         g1,
         g2,

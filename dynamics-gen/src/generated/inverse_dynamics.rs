@@ -24,6 +24,7 @@ pub fn inverse_dynamics(
     pg: &GravityParams,
     g0: f64,
 ) -> InverseDynamics {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
@@ -32,894 +33,2177 @@ pub fn inverse_dynamics(
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * c4 * c5 * c6;
-    let t1 = -2.0 * c4 * c5 * c6;
-    let t2 = c4 * c5 * c6;
-    let t3 = c3 * c3;
-    let t4 = c4 * c5 * s6;
-    let t5 = t4 + s4 * c6;
-    let t6 = c3 * c5;
-    let t7 = c5 * s5 * s6;
-    let t8 = c4 * c4;
-    let t9 = c5 * c5;
-    let t10 = c6 * c6;
-    let t11 = 2.0 * c3 * c4 * c5;
-    let t12 = -t9;
-    let t13 = 2.0 * t9;
-    let t14 = s6 * s6;
-    let t15 = t10 - t14;
-    let t16 = s5 * s5;
-    let t17 = -t3;
-    let t18 = s3 * s4 * s6;
-    let t19 = c3 * s5 * c6;
-    let t20 = c3 * s5;
-    let t21 = c3 * s5 * s6;
-    let t22 = s3 * c4 * c5;
-    let t23 = s3 * s3;
-    let t24 = -t23;
-    let t25 = t3 + t24;
-    let t26 = s3 * c4 * s5;
-    let t27 = t6 - s3 * c4 * s5;
-    let t28 = -t16;
-    let t29 = t9 + t28;
-    let t30 = 4.0 * t9;
-    let t31 = s3 * c5;
-    let t32 = 2.0 * p.p42;
-    let t33 = -c3;
-    let t34 = -c3 * c5;
-    let t35 = c3 * s4 * c5 * c6;
-    let t36 = -s3 * s4 * s6;
-    let t37 = p.p34 * c4;
-    let t38 = s3 * t9;
-    let t39 = -c3 * s5;
-    let t40 = t22 + t39 + 2.0 * c3 * t8 * s5;
-    let t41 = 2.0 * s3 * c5 * s5;
-    let t42 = c3 * s4 * s5 * c6;
-    let t43 = -s4 * s6;
-    let t44 = t2 + t43;
-    let t45 = -c3 * c4 * s5;
-    let t46 = c3 * c4 * s5;
-    let t47 = t31 + t46;
-    let t48 = s3 * s5;
-    let t49 = s3 * s5 * s6;
-    let t50 = -s3 * s5 * s6;
-    let t51 = -c3 * s4 * c5 * s6;
-    let t52 = -s4 * c5 * s6;
-    let t53 = c4 * c6 + t52;
-    let t54 = s4 * c5 * c6 + c4 * s6;
-    let t55 = c2 * c3 + s2 * s3;
-    let t56 = s2 * c3 - c2 * s3;
-    let t57 = -s3;
-    let t58 = -c4 * c5 * c6;
-    let t59 = s4 * s6 + t58;
-    let t60 = s4 * s4;
-    let t61 = -s4 * c6;
-    let t62 = -c4 * c6;
-    let t63 = s4 * c5 * s6 + t62;
-    let t64 = p.p11 * c6;
-    let t65 = p.p6 * c6;
-    let t66 = -p.p33 * s5;
-    let t67 = p.p15 * s6;
-    let t68 = t64 + t67;
-    let t69 = c2 * s3 - s2 * c3;
-    let t70 = -2.0 * c3 * s3 * c4 * s5;
-    let t71 = -2.0 * c3 * s3 * c5;
-    let t72 = -s3 * c5;
-    let t73 = t45 + t72;
-    let t74 = -s3 * s4 * c6;
-    let t75 = p.p41 * t27;
-    let t76 = -p.p37 * t27;
-    let t77 = -s2 * s3 - c2 * c3;
-    let t78 = -p.p38 * s4 * s5 * t77;
-    let t79 = 2.0 * s4 * c5 * c6;
-    let t80 = -s4 * c5 * c6;
-    let t81 = -c4 * s6;
-    let t82 = t80 + t81;
-    let t83 = p.p23 * t82;
-    let t84 = -p.p24 * t53;
-    let t85 = -c3 * s4 * s5 * c6;
-    let t86 = c3 * s4 * s5 * s6;
-    let t87 = -c4 * c5 * s6;
-    let t88 = t61 + t87;
-    let t89 = p.p37 * c3 * s4 * s5;
-    let t90 = -p.p21 * t44;
-    let t91 = p.p22 * t5;
-    let t92 = p.p33 * c4 * c5;
-    let t93 = p.p11 * t88;
-    let t94 = p.p15 * t44;
-    let t95 = p.p37 * c4 * s5;
-    let t96 = t39 - s3 * c4 * c5;
-    let t97 = -2.0 * t16;
-    let t98 = -c3 * s4 * s5 * s6;
-    let t99 = s3 * s4 * s5 * c6;
-    let t100 = -2.0 * s3 * c5 * s5;
-    let t101 = -s3 * t9;
-    let t102 = -s3 * s5;
-    let t103 = c3 * c4 * c5 + t102;
-    let t104 = -p.p37 * t103;
-    let t105 = p.p16 * s4 * s5 * c6 * t56;
-    let t106 = t12 + t16;
-    let t107 = -p.p33 * c5;
-    let t108 = -p.p37 * s5;
-    let t109 = 2.0 * c4 * c5 * s6;
-    let t110 = p.p15 * c6 - p.p11 * s6;
-    let t111 = t26 + t34;
-    let t112 = t48 - c3 * c4 * c5;
-    let t113 = qd2 * qd2;
-    let t114 = qd3 * qd3;
-    let t115 = -2.0 * c3 * s3 * s5;
-    let t116 = -2.0 * t3;
-    let t117 = 2.0 + t116;
-    let t118 = 1.0 + t17;
-    let t119 = c3 * s3 * s5 + c4 * c5 * t118;
-    let t120 = -1.0 + t3;
-    let t121 = c3 * s3 * c5 + c4 * s5 * t120;
-    let t122 = -2.0 * s3 * c5;
-    let t123 = s3 + c5 * (t45 + t122);
-    let t124 = c5 * (t74 - c3 * s5 * s6);
-    let t125 = 1.0 + t9;
-    let t126 = -2.0 * s3 * c4 * c5 * s5;
-    let t127 = 2.0 * s3 * s5;
-    let t128 = -2.0 * c3 * c4 * c5;
-    let t129 = t127 + t128;
-    let t130 = -2.0 * t9;
-    let t131 = -2.0 + t130;
-    let t132 = c3 * (4.0 + t130 + t8 * t131);
-    let t133 = 4.0 * s3 * c4 * c5 * s5;
-    let t134 = -2.0 + t13;
-    let t135 = -2.0 + t13 + c3 * (t132 + t133);
-    let t136 = -4.0 * c3 * c4 * c5;
-    let t137 = t136 + 4.0 * s3 * s5;
-    let t138 = t18 + c6 * t96;
-    let t139 = t20 + t22;
-    let t140 = s3 * s4 * c6 + s6 * t139;
-    let t141 = 2.0 + t3 * (-2.0 - 2.0 * t8);
-    let t142 = -4.0 * c3 * s3 * c4 * c5;
-    let t143 = 2.0 * p.p27;
-    let t144 = 2.0 * p.p43 * s4;
-    let t145 = 2.0 * p.p19 * s3;
-    let t146 = -2.0 * p.p49 * c2;
-    let t147 = c2 * (2.0 * p.p20 * c3 + p.p28 + t145 + t146 - 2.0 * p.p1 * s2)
-        + s2 * (-p.p3 + 2.0 * p.p49 * s2) + 2.0 * p.p16 * c2 * t138
-        + 2.0 * p.p17 * c2 * t140 + 2.0 * p.p18 * c2 * t27;
-    let t148 = t116 + 2.0 * t23;
-    let t149 = s5 * t148;
-    let t150 = t70 + c5 * t25;
-    let t151 = 2.0 * c3 * s3 * c4 * s5;
-    let t152 = t17 + t23;
-    let t153 = -2.0 * s3 * s5;
-    let t154 = 4.0 * c3 * c4 * c5;
-    let t155 = t153 + t154;
-    let t156 = -2.0 * c3 * s3 * c4 * c5;
-    let t157 = 4.0 + t30;
-    let t158 = -4.0 * s3 * c4 * c5 * s5;
-    let t159 = 8.0 * c3 * c4 * c5;
-    let t160 = -4.0 * s3 * s5;
-    let t161 = t159 + t160;
-    let t162 = t156 + s5 * t152;
-    let t163 = c3 * s4 * s6 + c6 * t112;
-    let t164 = s6 * t103;
-    let t165 = c3 * s4 * c6 + t164;
-    let t166 = 2.0 * c3 * s3 * s5;
-    let t167 = 2.0 * p.p34 * c4;
-    let t168 = 2.0 * p.p32 * t73
-        + s3
-            * (c4 * (c3 * (t167 + 4.0 * p.p42 * s4) + 2.0 * p.p48 * s3)
-                + s3 * (-2.0 * p.p27 - 2.0 * p.p43 * s4) - 2.0 * p.p20 * s2 - p.p29
-                - 2.0 * p.p30 * c3)
-        + c3 * (2.0 * p.p19 * s2 + p.p31 + c3 * (t143 + t144 - 2.0 * p.p48 * c4))
-        + p.p5 * (4.0 * c3 * s3 * s4 * s6 + c6 * (t142 + t149))
-        + 2.0 * p.p6
-            * (2.0 * c3 * s3 * s4 * c6 + s6 * (2.0 * c3 * s3 * c4 * c5 + s5 * t25))
-        + 2.0 * p.p7 * t150
-        + 2.0 * p.p11
-            * (c4
-                * (s6 * (t3 + t24 + c5 * (c5 * t148 + t151))
-                    + 2.0 * c3 * s3 * s4 * s5 * c6)
-                + c5 * (2.0 * c3 * s3 * s5 * s6 + s4 * c6 * t152))
-        + p.p12 * c6
-            * (s3 * (c6 * (t132 + 2.0 * s3 * c4 * c5 * s5) + s4 * s6 * t155)
-                + t3 * s5 * (2.0 * s4 * s6 + t1))
-        + p.p13 * c5 * (t71 + c4 * (t149 + t156))
-        + p.p14 * c6
-            * (s3 * (s6 * (c3 * (t30 - 8.0 + t8 * t157) + t158) + s4 * c6 * t161)
-                + t3 * s5 * (4.0 * c4 * c5 * s6 + 4.0 * s4 * c6))
-        + 2.0 * p.p15
-            * (c4 * (c6 * (s5 * t162 + t9 * t25) + 2.0 * c3 * s3 * s4 * s5 * s6)
-                + c5 * (-2.0 * c3 * s3 * s5 * c6 + s4 * s6 * t152))
-        + 2.0 * p.p16 * s2 * t163 + 2.0 * p.p17 * s2 * t165 + 2.0 * p.p18 * s2 * t73
-        + 2.0 * p.p21 * (c6 * (c4 * c5 * t152 + t166) + s4 * s6 * t25)
-        + 2.0 * p.p22 * (s6 * (t115 + c4 * c5 * t25) + s4 * c6 * t25)
-        + 2.0 * p.p23 * t163 + 2.0 * p.p24 * t165 + 2.0 * p.p25 * (t71 + c4 * s5 * t152)
-        - 2.0 * p.p33 * s4 * t162
-        + p.p40 * c5
-            * (c4 * (c5 * (4.0 * t23 - 4.0 * t3) + 4.0 * c3 * s3 * c4 * s5)
-                + 4.0 * c3 * s3 * s5) + 2.0 * p.p41 * s4 * t150;
-    let t169 = 2.0 * c3 * c4 * s5;
-    let t170 = 2.0 * s3 * c5 + t169;
-    let t171 = t57 + c5 * t170;
-    let t172 = s6 * t171;
-    let t173 = t48 + t128;
-    let t174 = t101 + s5 * t173;
-    let t175 = c4 * t47 - c3 * t60 * s5;
-    let t176 = s4
-        * (s3
-            * (2.0 * p.p48 * c3
-                + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2 + 2.0 * p.p25 * c3))
-            + t3 * (t167 + 2.0 * p.p42 * s4))
-        + c3 * c4 * (-2.0 * p.p42 * c3 * c4 + 2.0 * p.p43 * s3)
-        + p.p5 * (s4 * c5 * c6 * t117 + c4 * s6 * t117)
-        + 2.0 * p.p6 * (s4 * c5 * s6 * t120 + c4 * c6 * t118)
-        + 2.0 * p.p7 * s4 * s5 * t118
-        + 2.0 * p.p11 * c3 * (s4 * (t42 + t172) + c4 * c6 * t73)
-        + p.p12 * c3 * c6
-            * (s4 * (c6 * (t41 + c3 * c4 * t131) + 2.0 * c3 * s4 * c5 * s6)
-                + c4 * s6 * t129) + p.p13 * c3 * s4 * c5 * t129
-        + p.p14 * c3 * c6
-            * (s4
-                * (s6 * (c3 * c4 * t157 - 4.0 * s3 * c5 * s5) + 4.0 * c3 * s4 * c5 * c6)
-                + c4 * c6 * t137)
-        + 2.0 * p.p15 * c3 * (s4 * (t86 + c6 * t174) + c4 * s6 * t73)
-        + 2.0 * p.p16 * s2 * s3 * t54 + 2.0 * p.p17 * s2 * s3 * t53
-        + 2.0 * p.p21 * c3 * s3 * t54 + 2.0 * p.p22 * c3 * s3 * t53
-        + 2.0 * p.p23 * s3 * t54 + 2.0 * p.p24 * s3 * t53
-        - 2.0 * p.p33 * c3 * (c4 * t103 - c3 * t60 * c5)
-        + p.p40 * c3 * s4 * c5 * (4.0 * c3 * c4 * s5 + 4.0 * s3 * c5)
-        + 2.0 * p.p41 * c3 * t175;
-    let t177 = t8 * t106;
-    let t178 = -2.0 * s3 * t9;
-    let t179 = t154 + t160;
-    let t180 = 4.0 * c3 * s4 * s5 * c6;
-    let t181 = t8 * t29;
-    let t182 = 2.0 * t16;
-    let t183 = t130 + t182;
-    let t184 = 2.0 * p.p32 * t96 + p.p5 * c6 * (t71 + c4 * s5 * t117)
-        + 2.0 * p.p6 * s6 * t121 + 2.0 * p.p7 * (-c3 * s3 * s5 + c4 * c5 * t120)
-        + 2.0 * p.p11
-            * (s6 * (t9 + t28 + c3 * (t133 + c3 * (t12 + t16 + t177)))
-                + c3 * s4 * c6 * t112)
-        + p.p12 * c6
-            * (c3
-                * (c4 * (c6 * (s5 * t129 + t178) + 2.0 * c3 * s4 * s5 * s6)
-                    + c5 * (-2.0 * c3 * s5 * c6 + 2.0 * s3 * s4 * s6))
-                + 2.0 * c5 * s5 * c6)
-        + p.p13 * (-2.0 * c3 * s3 * c4 * t9 + s5 * (t151 + c5 * t141))
-        + p.p14 * c6
-            * (c3
-                * (c4 * (s6 * (s5 * t179 + 4.0 * s3 * t9) + t180)
-                    + c5 * (4.0 * c3 * s5 * s6 + 4.0 * s3 * s4 * c6))
-                - 4.0 * c5 * s5 * s6)
-        + 2.0 * p.p15
-            * (c6 * (t12 + t16 + c3 * (t158 + c3 * (t9 + t28 + t181)))
-                + c3 * s4 * s6 * t112) + 2.0 * p.p16 * s2 * c6 * t111
-        + 2.0 * p.p17 * s2 * s6 * t27 + 2.0 * p.p18 * s2 * t96
-        + 2.0 * p.p21 * c3 * c6 * t111 + 2.0 * p.p22 * c3 * s6 * t27
-        + 2.0 * p.p23 * c6 * t111 + 2.0 * p.p24 * s6 * t27 + 2.0 * p.p25 * c3 * t96
-        - 2.0 * p.p33 * c3 * s4 * t73
-        + p.p40
-            * (t13 + t97
-                + c3 * (c3 * (t130 + t182 + t8 * t183) + 8.0 * s3 * c4 * c5 * s5))
-        + 2.0 * p.p41 * c3 * s4 * t103;
-    let t185 = 2.0 + t13;
-    let t186 = t14 * (2.0 + t130);
-    let t187 = t10 * t134;
-    let t188 = t36 + c6 * t139;
-    let t189 = p.p5 * (s6 * (t166 + c4 * c5 * t117) + s4 * c6 * t117)
-        + 2.0 * p.p6 * (c6 * t119 + s4 * s6 * t120)
-        + 2.0 * p.p11
-            * (c5 * s5 * c6 + c3 * (c4 * (t86 + c6 * t123) + c5 * (t18 - c3 * s5 * c6)))
-        + p.p12 * (s6 * (c6 * t135 + c3 * s4 * s6 * (t11 + t153)) + c3 * s4 * t10 * t129)
-        + p.p14
-            * (c3
-                * (c3
-                    * (c4 * (c4 * (t14 * t185 + t10 * t131) + 8.0 * s4 * c5 * c6 * s6)
-                        + t14 * (t13 - 4.0) + t10 * (4.0 + t130))
-                    + s3 * s5 * (c4 * c5 * (4.0 * t10 - 4.0 * t14) - 8.0 * s4 * c6 * s6))
-                + t186 + t187)
-        + 2.0 * p.p15 * (t7 + c3 * (t124 + c4 * (t85 + s6 * (t101 + s5 * t112))))
-        + 2.0 * p.p16 * s2 * t140 + 2.0 * p.p17 * s2 * t188 + 2.0 * p.p21 * c3 * t140
-        + 2.0 * p.p22 * c3 * t188 + 2.0 * p.p23 * t140 + 2.0 * p.p24 * t188;
-    let t190 = -p.p46 * s2 + c2 * (p.p45 - p.p18 * s4 * s5) - p.p16 * c2 * t54
-        - p.p17 * c2 * t53;
-    let t191 = p.p16 * s2 * t82;
-    let t192 = -p.p17 * c2 * t88;
-    let t193 = s5 * (p.p16 * c6 - p.p17 * s6);
-    let t194 = t193 - p.p18 * c5;
-    let t195 = c2 * s4 * t194;
-    let t196 = -p.p17 * c2 * t82;
-    let t197 = -2.0 * c3 * c4 * s5;
-    let t198 = t20 + c4 * (t72 + t197);
-    let t199 = s4 * s6 * t171 + c6 * t198;
-    let t200 = -1.0 + t12;
-    let t201 = -2.0 * c4 * c5 * s6;
-    let t202 = c3 * s6;
-    let t203 = c5 * (t122 + t197);
-    let t204 = s3 + t203;
-    let t205 = t39 + c4 * (t31 + t169);
-    let t206 = -2.0 * p.p42;
-    let t207 = -2.0 * p.p33 * c5;
-    let t208 = p.p48 + p.p25 * s5;
-    let t209 = p.p43 * c4 + s4 * t208 - p.p44;
-    let t210 = p.p33 * (t6 + t26)
-        + c3 * (p.p50 + c4 * (c4 * (t206 + t207) + p.p34 * s4) - p.p7 * s4 * s5)
-        + s3 * t209 + p.p5 * c3 * t82 + p.p6 * c3 * t63 + p.p11 * t199
-        + p.p12 * c6 * (c4 * (t49 + c3 * (s4 * c6 * t200 + t201)) + c5 * (t99 + t202))
-        + p.p13 * s4 * c5 * t112
-        + p.p14 * c6
-            * (c4 * (c3 * (s4 * s6 * t185 - 4.0 * c4 * c5 * c6) + 2.0 * s3 * s5 * c6)
-                + c5 * (2.0 * c3 * c6 - 2.0 * s3 * s4 * s5 * s6))
-        + p.p15 * (s4 * c6 * t204 + s6 * t198) + p.p21 * s3 * t54 + p.p22 * s3 * t53
-        + 2.0 * p.p40 * s4 * c5 * t47 + p.p41 * t205;
-    let t211 = -2.0 * s3 * c4 * s5;
-    let t212 = 2.0 * s3 * c4 * s5;
-    let t213 = t102 + c4 * (t34 + t212);
-    let t214 = -2.0 * c3 * s4 * s5 * s6;
-    let t215 = 2.0 * p.p33 * c5;
-    let t216 = c4 * (t172 + t180) + s4 * c5 * (s3 * c6 + t214);
-    let t217 = c6 * (s3 * c4 * c5 * s5 + c3 * (t60 * t125 + t8 * t200))
-        + s4 * s6 * (t102 + t154);
-    let t218 = c3 * t60 * c5 + c4 * t112;
-    let t219 = s6 * (t126 + c3 * (t60 * t131 + t8 * t185)) + s4 * c6 * (t153 + t159);
-    let t220 = 2.0 * c3 * s4 * s5 * c6;
-    let t221 = c4 * (c6 * t204 + 4.0 * c3 * s4 * s5 * s6) + s4 * c5 * (s3 * s6 + t220);
-    let t222 = t72 - 4.0 * c3 * c4 * s5;
-    let t223 = c3 * (t37 - p.p7 * s5 + s4 * (4.0 * p.p42 + 4.0 * p.p33 * c5))
-        + s3 * t208;
-    let t224 = c4 * t223;
-    let t225 = -p.p43;
-    let t226 = s3 * (t66 + t225) - p.p34 * c3 * s4;
-    let t227 = s4 * t226;
-    let t228 = p.p5 * c3 * t59;
-    let t229 = p.p11 * t216;
-    let t230 = p.p12 * c6 * t217;
-    let t231 = p.p13 * c5 * t218;
-    let t232 = p.p14 * c6 * t219;
-    let t233 = p.p15 * t221;
-    let t234 = p.p21 * s3 * t44;
-    let t235 = 2.0 * p.p40 * c5 * t175;
-    let t236 = p.p41 * s4 * t222;
-    let t237 = c4 * (s3 * s5 * c6 + c3 * (t1 + s4 * s6 * (t13 + t97)))
-        + c5 * (c3 * c6 - 4.0 * s3 * s4 * s5 * s6);
-    let t238 = 2.0 * c4 * s6 + t79;
-    let t239 = s5 * (-s3 * s4 * s5 * c6 + c3 * (-s6 + c4 * t238)) + s3 * c5 * t54;
-    let t240 = t11 + t102;
-    let t241 = t38 + s5 * t240;
-    let t242 = -2.0 * s4 * c5 * s6;
-    let t243 = s5
-        * (c3 * (c4 * (4.0 * c4 * c6 - 4.0 * s4 * c5 * s6) - 2.0 * c6)
-            + 2.0 * s3 * s4 * s5 * s6) + s3 * c5 * (2.0 * c4 * c6 + t242);
-    let t244 = c4 * (t49 + c3 * (t201 + s4 * c6 * t183))
-        + c5 * (t202 + 4.0 * s3 * s4 * s5 * c6);
-    let t245 = t100 + c3 * c4 * t29;
-    let t246 = t34 + c4 * t240;
-    let t247 = s5 * (s6 * (p.p22 * s3 - p.p6 * c3) + c6 * (p.p5 * c3 - p.p21 * s3))
-        + c5 * (p.p25 * s3 - p.p7 * c3);
-    let t248 = s4 * t247;
-    let t249 = p.p33 * t40;
-    let t250 = p.p11 * t237;
-    let t251 = p.p12 * c6 * t239;
-    let t252 = p.p13 * s4 * t241;
-    let t253 = p.p14 * c6 * t243;
-    let t254 = p.p15 * t244;
-    let t255 = 2.0 * p.p40 * s4 * t245;
-    let t256 = p.p41 * t246;
-    let t257 = s4 * c6 * t171 + s6 * t205;
-    let t258 = c4 * (s6 * (t50 + c3 * (t109 + s4 * c6 * t185)) + t10 * t173)
-        + c5 * (c3 * t10 + s6 * (-2.0 * s3 * s4 * s5 * c6 - c3 * s6));
-    let t259 = s4
-        * (c3 * c4 * (t14 * t131 + t10 * t185) + s3 * c5 * s5 * (2.0 * t14 - 2.0 * t10))
-        + c6 * s6 * (c4 * t161 - 4.0 * c3 * c5);
-    let t260 = p.p5 * c3 * t63;
-    let t261 = p.p11 * t257;
-    let t262 = p.p12 * t258;
-    let t263 = p.p14 * t259;
-    let t264 = p.p15 * t199;
-    let t265 = p.p21 * s3 * t53;
-    let t266 = -1.0 + t13;
-    let t267 = t100 + c3 * c4 * t266;
-    let t268 = t57 + c5 * t47;
-    let t269 = s3 + c5 * t73;
-    let t270 = t41 + c3 * c4 * t106;
-    let t271 = p.p32 + p.p25 * c3 + p.p18 * s2 + p.p7 * s3;
-    let t272 = t66 - p.p41 * c5 + t225;
-    let t273 = p.p23 * t44 - p.p24 * t5 - p.p35 * s3 + c4 * (p.p48 * c3 + s5 * t271)
-        + c3 * s4 * t272 + p.p5 * s3 * t44 - p.p6 * s3 * t5 + p.p11 * (t35 + s6 * t267)
-        + p.p12 * c6 * (t98 + c6 * t268) + p.p13 * c5 * t47
-        + 2.0 * p.p14 * c6 * (t85 + s6 * t269) + p.p15 * (c3 * s4 * c5 * s6 + c6 * t270)
-        + p.p16 * s2 * t44 - p.p17 * s2 * t5 + p.p21 * c3 * t44 - p.p22 * c3 * t5
-        + 2.0 * p.p40 * c5 * t103;
-    let t274 = -p.p17 * c2 * t5;
-    let t275 = 1.0 + t130;
-    let t276 = -s3 * s4 * c5 * c6 + s6 * (s3 * c4 * t275 - 2.0 * c3 * c5 * s5);
-    let t277 = s3 * s4 * s5 * s6 + c6 * (t33 + c5 * t27);
-    let t278 = t99 + s6 * (c3 + c5 * t111);
-    let t279 = -s3 * s4 * c5 * s6 + c6 * (s3 * c4 * t29 + 2.0 * c3 * c5 * s5);
-    let t280 = s4 * (p.p43 + p.p41 * c5 + p.p33 * s5);
-    let t281 = -p.p25 * s5;
-    let t282 = -p.p48;
-    let t283 = t280 + c4 * (t281 + t282);
-    let t284 = s3 * t283;
-    let t285 = p.p7 * c4 * s5 - p.p35;
-    let t286 = c3 * t285;
-    let t287 = p.p5 * c3 * t44;
-    let t288 = p.p11 * t276;
-    let t289 = p.p12 * c6 * t277;
-    let t290 = p.p13 * c5 * t27;
-    let t291 = 2.0 * p.p14 * c6 * t278;
-    let t292 = p.p15 * t279;
-    let t293 = p.p21 * s3 * t59;
-    let t294 = 2.0 * p.p40 * c5 * t96;
-    let t295 = t2 + s4 * s6 * t275;
-    let t296 = t4 + s4 * c6 * t29;
-    let t297 = -p.p13 * c5;
-    let t298 = t297 - p.p25;
-    let t299 = -p.p7 * s3;
-    let t300 = -p.p18 * s2;
-    let t301 = -p.p32;
-    let t302 = -2.0 * p.p40 * t9;
-    let t303 = p.p5 * s3 * t82;
-    let t304 = -p.p6 * s3 * t53;
-    let t305 = -p.p17 * s2 * t53;
-    let t306 = p.p21 * c3 * t82;
-    let t307 = -p.p22 * c3 * t53;
-    let t308 = t85 + s6 * (t178 + s5 * (t127 + t136));
-    let t309 = t51 + c6 * t245;
-    let t310 = -c3 * s4 * c5 * c6 + s6 * t270;
-    let t311 = t98 + c6 * (2.0 * s3 * t9 + s5 * t155);
-    let t312 = p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3;
-    let t313 = s6 * t312 + c6 * (-p.p5 * s3 - p.p21 * c3 - p.p16 * s2 - p.p23);
-    let t314 = s5 * t313;
-    let t315 = c5 * t271;
-    let t316 = t314 + t315;
-    let t317 = c4 * t316;
-    let t318 = t107 + p.p41 * s5;
-    let t319 = c3 * s4 * t318;
-    let t320 = p.p11 * t308;
-    let t321 = p.p12 * c6 * t309;
-    let t322 = p.p13 * t245;
-    let t323 = 2.0 * p.p14 * c6 * t310;
-    let t324 = p.p15 * t311;
-    let t325 = 2.0 * p.p40 * t174;
-    let t326 = t51 + c6 * t267;
-    let t327 = -c3 * s4 * s5 * t10 + s6 * (t86 + c6 * (t203 + 2.0 * s3));
-    let t328 = s6 * (t220 + s6 * t268) + t10 * t269;
-    let t329 = t35 + s6 * t245;
-    let t330 = p.p11 * t326;
-    let t331 = p.p12 * t327;
-    let t332 = 2.0 * p.p14 * t328;
-    let t333 = p.p15 * t329;
-    let t334 = p.p36 * c3 + t314 + t315;
-    let t335 = p.p41 * t47 + s4 * t334 + p.p33 * t112 - p.p11 * c6 * t47
-        + p.p12 * c6 * (-c3 * s4 * c6 + s6 * t112)
-        + p.p14 * c6 * (c6 * t129 + 2.0 * c3 * s4 * s6) + p.p15 * s6 * t73;
-    let t336 = p.p18 * c5 + s5 * (p.p17 * s6 - p.p16 * c6);
-    let t337 = c2 * s4 * t336;
-    let t338 = c6 * (2.0 * c3 * s5 + 2.0 * s3 * c4 * c5) - 2.0 * s3 * s4 * s6;
-    let t339 = s5 * (s6 * (p.p6 * c3 - p.p22 * s3) + c6 * (p.p21 * s3 - p.p5 * c3))
-        + c5 * (p.p7 * c3 - p.p25 * s3) - p.p36 * s3;
-    let t340 = s4 * t339;
-    let t341 = p.p33 * t139;
-    let t342 = -p.p11 * c6 * t27;
-    let t343 = p.p12 * c6 * t140;
-    let t344 = p.p14 * c6 * t338;
-    let t345 = p.p15 * s6 * t111;
-    let t346 = c4 * t334;
-    let t347 = -p.p41;
-    let t348 = t64 + t67 + t347;
-    let t349 = p.p33 * c5 + s5 * t348;
-    let t350 = c3 * s4 * t349;
-    let t351 = p.p12 * c3 * c6 * t63;
-    let t352 = p.p14 * c3 * c6 * t238;
-    let t353 = s6 * (2.0 * c3 * s4 * c6 + t164) + t10 * t112;
-    let t354 = 2.0 * c3 * s4 * t10 + s6 * (c6 * t179 - 2.0 * c3 * s4 * s6);
-    let t355 = p.p12 * t353;
-    let t356 = p.p14 * t354;
-    let t357 = p.p15 * c6 * t73;
-    let t358 = p.p23 * t53 - p.p24 * t54 - p.p37 * t47 + p.p5 * s3 * t53
-        - p.p6 * s3 * t54 + p.p11 * t165 + p.p15 * t163 + p.p16 * s2 * t53
-        - p.p17 * s2 * t54 + p.p21 * c3 * t53 - p.p22 * c3 * t54;
-    let t359 = -p.p17 * c2 * t54;
-    let t360 = t74 + s6 * t96;
-    let t361 = p.p5 * c3 * t53;
-    let t362 = p.p11 * t360;
-    let t363 = p.p15 * t188;
-    let t364 = p.p21 * s3 * t63;
-    let t365 = p.p11 * c3 * t53;
-    let t366 = p.p15 * c3 * t54;
-    let t367 = p.p15 * c6 * t47;
-    let t368 = s2 * t96 + c2 * t112;
-    let t369 = c6 * t368 + s4 * s6 * t55;
-    let t370 = s2 * t139 + c2 * t103;
-    let t371 = s6 * t370 + s4 * c6 * t55;
-    let t372 = s2 * t27 + c2 * t73;
-    let t373 = p.p19 * t55 + p.p20 * t56 + p.p16 * t369 + p.p17 * t371 + p.p18 * t372;
-    let t374 = s2 * t112 + c2 * t139;
-    let t375 = s4 * s6 * t56 + c6 * t374;
-    let t376 = s2 * t103 + c2 * t96;
-    let t377 = s2 * t73 + c2 * t111;
-    let t378 = p.p16 * t375;
-    let t379 = p.p17 * (s4 * c6 * t56 + s6 * t376);
-    let t380 = p.p18 * t377;
-    let t381 = s2 * s3 * t54 + c2 * c3 * t54;
-    let t382 = s2 * s3 * t53 + c2 * c3 * t53;
-    let t383 = p.p16 * t381;
-    let t384 = p.p17 * t382;
-    let t385 = p.p18 * s4 * s5 * t55;
-    let t386 = -p.p38 * s4 * s5 * t56 + p.p17 * t56 * t63 - p.p16 * t54 * t56;
-    let t387 = p.p17 * t63 * t77;
-    let t388 = -p.p16 * t54 * t77;
-    let t389 = t193 - p.p38 * c5;
-    let t390 = s4 * t56 * t389;
-    let t391 = p.p17 * t54 * t56;
-    let t392 = -p.p16 * t53 * t56;
-    let t393 = c2 * t27 + s2 * t47;
-    let t394 = p.p16 * c6 * t377 + p.p17 * s6 * t393 + p.p18 * t376;
-    let t395 = p.p17 * s4 * s5 * s6 * t69;
-    let t396 = p.p18 * s4 * c5 * t69;
-    let t397 = s6 * t374 + s4 * c6 * t69;
-    let t398 = p.p16 * t397 + p.p17 * t375;
-    let t399 = s2 * c3 * t63 + c2 * s3 * t53;
-    let t400 = s2 * c3 * t54 + c2 * s3 * t82;
-    let t401 = p.p16 * t399;
-    let t402 = p.p17 * t400;
-    let t403 = s2 * t111 + c2 * t47;
-    let t404 = c4 * t5 - c5 * s6;
-    let t405 = t32 + t215 - 2.0 * p.p41 * s5;
-    let t406 = p.p21 * c6;
-    let t407 = -2.0 * p.p21 * c6 + 2.0 * p.p22 * s6;
-    let t408 = t242 + c4 * c6 * t185;
-    let t409 = 2.0 * p.p13 * c5;
-    let t410 = 2.0 * p.p5 * t54 + 2.0 * p.p6 * t53
-        + s4
-            * (s4 * (t206 + t207 + 2.0 * p.p41 * s5)
-                + c4 * (c5 * (t409 - 4.0 * p.p40 * s5) - 2.0 * p.p34) + 2.0 * p.p7 * s5)
-        + t8 * t405 + 2.0 * p.p11 * s5 * (t8 * c6 + s4 * (t61 + t201))
-        + p.p12 * c6 * (s4 * t408 + 2.0 * t8 * c5 * s6)
-        + 2.0 * p.p14 * c6
-            * (s4 * (c4 * s6 * t131 - 2.0 * s4 * c5 * c6) + 2.0 * t8 * c5 * c6)
-        + 2.0 * p.p15 * s5 * (s4 * (t0 + t43) + t8 * s6);
-    let t411 = t12 + t16 + t181;
-    let t412 = -2.0 * p.p25 * s5
-        + c4
-            * (s5 * (2.0 * p.p5 * c6 - 2.0 * p.p6 * s6 - 2.0 * p.p33 * s4)
-                + c5 * (-2.0 * p.p7 - 2.0 * p.p41 * s4)) + c5 * t407
-        + 2.0 * p.p11 * (c4 * s4 * c5 * c6 + s6 * t411)
-        + p.p12 * s5 * c6 * (c4 * (t0 - 2.0 * s4 * s6) - 2.0 * c5 * c6)
-        + p.p13 * c5 * s5 * (-2.0 + 2.0 * t8)
-        + 2.0 * p.p14 * s5 * c6 * (c4 * (t201 - 2.0 * s4 * c6) + 2.0 * c5 * s6)
-        + 2.0 * p.p15 * (c4 * s4 * c5 * s6 + c6 * (t9 + t28 + t177))
-        + 2.0 * p.p40 * t411;
-    let t413 = 2.0 * p.p5 * t5 + 2.0 * p.p6 * t44
-        + s5 * (2.0 * p.p21 * s6 + 2.0 * p.p22 * c6)
-        + 2.0 * p.p11 * s5 * (c4 * t44 - c5 * c6)
-        + p.p12 * (-2.0 * t9 * c6 * s6 + c4 * (s6 * t408 + 2.0 * s4 * c5 * t10))
-        + 2.0 * p.p14
-            * (c4 * (c4 * (t14 * t200 + t10 * t125) - 4.0 * s4 * c5 * c6 * s6)
-                + t9 * (t14 - t10)) + 2.0 * p.p15 * s5 * t404;
-    let t414 = t282 + t302 + s5 * t298;
-    let t415 = -p.p21 * t54 + p.p22 * t63 + s4 * t414 + c4 * t272 + p.p11 * t295
-        - p.p12 * s5 * c6 * t54 + 2.0 * p.p14 * s5 * c6 * t63
-        + p.p15 * (t4 + s4 * c6 * t266);
-    let t416 = t62 + 4.0 * s4 * c5 * s6;
-    let t417 = t58 + s4 * s6 * t29;
-    let t418 = t81 - 4.0 * s4 * c5 * c6;
-    let t419 = -p.p22 * s6;
-    let t420 = s5 * (t406 + t419 + p.p13 * s5 + 4.0 * p.p40 * c5) + c5 * t298;
-    let t421 = s4 * t420;
-    let t422 = c4 * t318;
-    let t423 = p.p11 * s5 * t416;
-    let t424 = -p.p12 * c6 * t296;
-    let t425 = 2.0 * p.p14 * c6 * t417;
-    let t426 = p.p15 * s5 * t418;
-    let t427 = t87 + s4 * c6 * t275;
-    let t428 = -2.0 * s4 * c5 * c6 * s6 + c4 * t15;
-    let t429 = 2.0 * c4 * c6 * s6 + s4 * c5 * t15;
-    let t430 = p.p11 * t427;
-    let t431 = -p.p12 * s5 * t428;
-    let t432 = 2.0 * p.p14 * s5 * t429;
-    let t433 = p.p15 * t295;
-    let t434 = p.p22 * s6 - p.p21 * c6;
-    let t435 = p.p36 * c4 + s5 * (s4 * t348 + c4 * t434 - p.p7)
-        + c5 * (p.p25 * c4 + p.p6 * s6 + p.p33 * s4 - p.p5 * c6) + p.p12 * c6 * t63
-        + 2.0 * p.p14 * c6 * t54;
-    let t436 = c4 * t348 + s4 * (t406 + t419);
-    let t437 = s5 * t436;
-    let t438 = -p.p25 * c5 - p.p36;
-    let t439 = s4 * t438;
-    let t440 = p.p12 * c6 * t5;
-    let t441 = 2.0 * p.p14 * c6 * t44;
-    let t442 = -p.p12 * s6 - 2.0 * p.p14 * c6;
-    let t443 = t66 + c6 * (p.p11 * c5 + s5 * t442) + c5 * (t67 + t347);
-    let t444 = s5 * (p.p5 * c6 - p.p6 * s6);
-    let t445 = c4 * (p.p21 * s6 + p.p22 * c6);
-    let t446 = s4 * t110 + t445;
-    let t447 = s5 * t446;
-    let t448 = p.p5 * s6;
-    let t449 = t65 + t448;
-    let t450 = c5 * t449;
-    let t451 = p.p12 * t429;
-    let t452 = 2.0 * p.p14 * t428;
-    let t453 = t65 + p.p37 * s4 + t448;
-    let t454 = p.p11 * t53 + p.p15 * t54 - p.p21 * t5 + p.p22 * t59 + s5 * t453;
-    let t455 = p.p11 * s6 - p.p15 * c6;
-    let t456 = t445 + s4 * t455;
-    let t457 = s5 * t456;
-    let t458 = c5 * t453;
-    let t459 = 2.0 * p.p40 + 2.0 * p.p11 * s6 - 2.0 * p.p15 * c6;
-    let t460 = 2.0 * p.p12 * c6;
-    let t461 = s5
-        * (t409 + c6 * (c5 * (t460 - 4.0 * p.p14 * s6) + 2.0 * p.p15 * s5)
-            + s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40)) + t9 * t459;
-    let t462 = c5 * s5 * (2.0 * p.p11 * c6 + 2.0 * p.p15 * s6) + p.p12 * c6 * s6 * t134
-        + p.p14 * (t186 + t187);
-    let t463 = s5 * (p.p12 * s6 + 4.0 * p.p14 * c6) - p.p11 * c5;
-    let t464 = s6 * t463;
-    let t465 = p.p15 * c5 - p.p12 * s5 * c6;
-    let t466 = c6 * t465;
-    let t467 = p.p37 * c5 + s5 * t455;
-    let t468 = c5 * t455;
-    let t469 = 2.0 * p.p14 * t10 + s6 * (t460 - 2.0 * p.p14 * s6);
+    let t0 = s4 * s6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5;
+    let t3 = s4 * c6;
+    let t4 = c4 * s5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = c6 * c6;
+    let t8 = 2.0 * t6;
+    let t9 = s6 * s6;
+    let t10 = t7 - t9;
+    let t11 = s5 * s5;
+    let t12 = s2 * c3;
+    let t13 = s3 * s3;
+    let t14 = t1 - t13;
+    let t15 = t6 - t11;
+    let t16 = 4.0 * t6;
+    let t17 = 2.0 * p.p42;
+    let t18 = c4 * c6;
+    let t19 = s3 * t6;
+    let t20 = p.p5 * s3;
+    let t21 = s4 * c5;
+    let t22 = c4 * s6;
+    let t23 = c2 * c3;
+    let t24 = s2 * s3;
+    let t25 = c2 * s3;
+    let t26 = t23 + t24;
+    let t27 = s4 * s4;
+    let t28 = p.p6 * c6;
+    let t29 = s4 * s5;
+    let t30 = -2.0 * t11;
+    let t31 = -t6 + t11;
+    let t32 = qd2 * qd2;
+    let t33 = qd3 * qd3;
+    let t34 = -2.0 * t1;
+    let t35 = 2.0 + t34;
+    let t36 = 1.0 - t1;
+    let t37 = -1.0 + t1;
+    let t38 = 1.0 + t6;
+    let t39 = -2.0 * t6;
+    let t40 = -2.0 + t39;
+    let t41 = c3 * fma(t5, t40, 4.0 + t39);
+    let t42 = -2.0 + t8;
+    let t43 = fma(t1, fma(-2.0, t5, -2.0), 2.0);
+    let t44 = 2.0 * p.p27;
+    let t45 = 2.0 * p.p19 * s3;
+    let t46 = -2.0 * p.p49 * c2;
+    let t47 = fma(2.0, t13, t34);
+    let t48 = s5 * t47;
+    let t49 = -t1 + t13;
+    let t50 = 4.0 + t16;
+    let t51 = t5 * t31;
+    let t52 = t5 * t15;
+    let t53 = 2.0 * t11;
+    let t54 = t39 + t53;
+    let t55 = 2.0 + t8;
+    let t56 = t9 * (2.0 + t39);
+    let t57 = t7 * t42;
+    let t58 = -1.0 - t6;
+    let t59 = -2.0 * p.p42;
+    let t60 = p.p5 * c3;
+    let t61 = -1.0 + t8;
+    let t62 = 1.0 + t39;
+    let t63 = -2.0 * p.p40 * t6;
+    let t64 = -t6 + t11 + t52;
+    let t65 = p.p5 * c6;
+    let t66 = p.p5 * s6;
+    let t67 = c5 * (t28 + t66);
+    let t68 = c5 * t0;
+    let t69 = c3 * t3;
+    let t70 = s3 * t3;
+    let t71 = c5 * t3;
+    let t72 = t71 + t22;
+    let t73 = s5 * s3;
+    let t74 = c3 * t73;
+    let t75 = c4 * t73;
+    let t76 = c6 * t73;
+    let t77 = s6 * t73;
+    let t78 = 2.0 * t73;
+    let t79 = -2.0 * t73;
+    let t80 = -4.0 * t73;
+    let t81 = t0 * t73;
+    let t82 = t3 * t73;
+    let t83 = c6 * t2;
+    let t84 = s6 * t2;
+    let t85 = t84 + t3;
+    let t86 = c3 * t2;
+    let t87 = s3 * t2;
+    let t88 = p.p22 * t85;
+    let t89 = t83 - t0;
+    let t90 = -p.p21 * t89;
+    let t91 = p.p15 * t89;
+    let t92 = fma(t62, t0, t83);
+    let t93 = p.p15 * t92;
+    let t94 = fma(t15, t3, t84);
+    let t95 = t86 - t73;
+    let t96 = p.p41 * t95;
+    let t97 = p.p37 * t95;
+    let t98 = fma(t36, t2, t74);
+    let t99 = s6 * t95;
+    let t100 = t69 + t99;
+    let t101 = c6 * p.p12;
+    let t102 = 2.0 * t101;
+    let t103 = t85 * t101;
+    let t104 = t94 * t101;
+    let t105 = c6 * p.p14;
+    let t106 = s5 * c3;
+    let t107 = c6 * t106;
+    let t108 = s6 * t106;
+    let t109 = c4 * t106;
+    let t110 = t0 * t106;
+    let t111 = t3 * t106;
+    let t112 = t106 + t87;
+    let t113 = p.p33 * fma(2.0 * t5, t106, t87 - t106);
+    let t114 = p.p33 * t112;
+    let t115 = fma(s6, t112, t70);
+    let t116 = fma(c2, t95, s2 * t112);
+    let t117 = fma(t26, t3, s6 * t116);
+    let t118 = c5 * c3;
+    let t119 = s3 * t118;
+    let t120 = t27 * t118;
+    let t121 = t0 * t118;
+    let t122 = t3 * t118;
+    let t123 = t75 - t118;
+    let t124 = p.p7 * t29;
+    let t125 = p.p18 * t29;
+    let t126 = c4 * c3;
+    let t127 = s2 * p.p16;
+    let t128 = s4 * c3;
+    let t129 = c5 * p.p13;
+    let t130 = -t129 - p.p25;
+    let t131 = 2.0 * t129;
+    let t132 = fma(s5, t130, -p.p48 + t63);
+    let t133 = s3 * p.p21;
+    let t134 = t89 * t133;
+    let t135 = s2 * p.p17;
+    let t136 = t68 - t18;
+    let t137 = t18 - t68;
+    let t138 = -p.p24 * t137;
+    let t139 = -2.0 * t68;
+    let t140 = -t137 * t135;
+    let t141 = fma(t55, t18, t139);
+    let t142 = c5 * p.p40;
+    let t143 = c2 * p.p17;
+    let t144 = t72 * t143;
+    let t145 = t85 * t143;
+    let t146 = 2.0 * t86;
+    let t147 = -2.0 * t86;
+    let t148 = -4.0 * t86;
+    let t149 = 4.0 * t86;
+    let t150 = 8.0 * t86;
+    let t151 = t73 - t86;
+    let t152 = t78 + t147;
+    let t153 = fma(4.0, t73, t148);
+    let t154 = t79 + t149;
+    let t155 = t150 + t80;
+    let t156 = t73 + t147;
+    let t157 = t149 + t80;
+    let t158 = t146 - t73;
+    let t159 = fma(c2, t112, s2 * t151);
+    let t160 = p.p41 * fma(c4, t158, -t118);
+    let t161 = c3 * p.p21;
+    let t162 = c3 * p.p22;
+    let t163 = t137 * t162;
+    let t164 = c3 * fma(p.p7, t4, -p.p35);
+    let t165 = fma(t37, t4, t119);
+    let t166 = t0 * c3;
+    let t167 = fma(c6, t151, t166);
+    let t168 = s3 * t137;
+    let t169 = p.p6 * t168;
+    let t170 = c5 * s3;
+    let t171 = -2.0 * t170;
+    let t172 = t170 + t109;
+    let t173 = p.p41 * t172;
+    let t174 = fma(-t27, t106, c4 * t172);
+    let t175 = fma(c5, t172, -s3);
+    let t176 = fma(c2, t172, s2 * t123);
+    let t177 = -2.0 * t74;
+    let t178 = 2.0 * t74;
+    let t179 = s6 * p.p15;
+    let t180 = t123 * t179;
+    let t181 = c6 * c5;
+    let t182 = s5 * t181;
+    let t183 = c6 * p.p15;
+    let t184 = t172 * t183;
+    let t185 = c3 * p.p6;
+    let t186 = s2 * p.p18;
+    let t187 = c2 * p.p16;
+    let t188 = fma(t10, t21, 2.0 * s6 * t18);
+    let t189 = p.p12 * t188;
+    let t190 = 2.0 * t109;
+    let t191 = -2.0 * t109;
+    let t192 = -t109 - t170;
+    let t193 = fma(c5, -t109 + t171, s3);
+    let t194 = fma(2.0, t170, t190);
+    let t195 = fma(c5, t194, -s3);
+    let t196 = s6 * t195;
+    let t197 = fma(c4, -t170 + t191, t106);
+    let t198 = c5 * (t171 + t191);
+    let t199 = s3 + t198;
+    let t200 = fma(c4, t170 + t190, -t106);
+    let t201 = fma(c5, t192, s3);
+    let t202 = fma(c6, t197, t195 * t0);
+    let t203 = p.p15 * t202;
+    let t204 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t198), t110), (-s4 * t7) * t106);
+    let t205 = p.p11 * fma(s6, t200, t195 * t3);
+    let t206 = fma(c2, t123, s2 * t192);
+    let t207 = p.p18 * t206;
+    let t208 = s6 * p.p11;
+    let t209 = t183 - t208;
+    let t210 = t208 - t183;
+    let t211 = fma(-2.0, t183, fma(2.0, t208, 2.0 * p.p40));
+    let t212 = fma(s5, t210, p.p37 * c5);
+    let t213 = c5 * t210;
+    let t214 = s6 * p.p17;
+    let t215 = 2.0 * t83;
+    let t216 = -2.0 * t83;
+    let t217 = t0 - t83;
+    let t218 = c6 * p.p11;
+    let t219 = t218 + t179;
+    let t220 = t218 + t179 - p.p41;
+    let t221 = c6 * p.p16;
+    let t222 = s5 * (t221 - t214);
+    let t223 = s5 * p.p11;
+    let t224 = fma(4.0, t68, -t18) * t223;
+    let t225 = s5 * p.p15;
+    let t226 = 2.0 * t71;
+    let t227 = -t71 - t22;
+    let t228 = p.p23 * t227;
+    let t229 = fma(2.0, t22, t226);
+    let t230 = t227 * t161;
+    let t231 = t227 * t20;
+    let t232 = -2.0 * t19;
+    let t233 = fma(s5, t156, -t19);
+    let t234 = s3 * p.p22;
+    let t235 = p.p12 * fma(t7, t151, s6 * fma(2.0, t69, t99));
+    let t236 = t2 * t73;
+    let t237 = -2.0 * t236;
+    let t238 = 4.0 * t236;
+    let t239 = fma(c3, t41 + t238, -2.0 + t8);
+    let t240 = -4.0 * t236;
+    let t241 = s6 * c5;
+    let t242 = s5 * t241;
+    let t243 = fma(c4, t85, -t241);
+    let t244 = 2.0 * t84;
+    let t245 = -2.0 * t84;
+    let t246 = -t3 - t84;
+    let t247 = p.p11 * t246;
+    let t248 = p.p11 * fma(t62, t3, -t84);
+    let t249 = c5 * p.p33;
+    let t250 = -2.0 * t249;
+    let t251 = 2.0 * t249;
+    let t252 = -2.0 * t110;
+    let t253 = p.p15 * fma(c6, fma(s5, t154, 2.0 * t19), -t110);
+    let t254 = c3 * p.p25;
+    let t255 = c3 * t72;
+    let t256 = p.p15 * t255;
+    let t257 = c2 * s4;
+    let t258 = s4 * p.p41;
+    let t259 = fma(-4.0, t109, -t170) * t258;
+    let t260 = -2.0 * t75;
+    let t261 = 2.0 * t75;
+    let t262 = t118 - t75;
+    let t263 = p.p41 * t262;
+    let t264 = p.p37 * t262;
+    let t265 = fma(c4, -t118 + t261, -t73);
+    let t266 = fma(s2, t172, c2 * t262);
+    let t267 = fma(c2, t192, s2 * t262);
+    let t268 = s6 * p.p6;
+    let t269 = s5 * (t65 - t268);
+    let t270 = s5 * t101;
+    let t271 = c6 * fma(p.p15, c5, -t270);
+    let t272 = c5 * t73;
+    let t273 = 2.0 * t272;
+    let t274 = -2.0 * t272;
+    let t275 = fma(t15, t126, t274);
+    let t276 = fma(t61, t126, t274);
+    let t277 = fma(t31, t126, t273);
+    let t278 = p.p13 * t275;
+    let t279 = p.p15 * fma(s6, t275, t122);
+    let t280 = t0 * s3;
+    let t281 = fma(c6, t112, -t280);
+    let t282 = p.p15 * t281;
+    let t283 = s3 * p.p6;
+    let t284 = p.p24 + t283 + t135 + t162;
+    let t285 = fma(
+        -t72,
+        t162,
+        fma(
+            t137,
+            t161,
+            fma(
+                -t72,
+                t135,
+                fma(
+                    t137,
+                    t127,
+                    fma(
+                        p.p15,
+                        t167,
+                        fma(
+                            p.p11,
+                            t100,
+                            fma(
+                                -t72,
+                                t283,
+                                fma(
+                                    p.p5,
+                                    t168,
+                                    fma(-p.p37, t172, fma(-p.p24, t72, p.p23 * t137)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t286 = fma(c6, -t20 - t161 - t127 - p.p23, s6 * t284);
+    let t287 = s5 * t286;
+    let t288 = c3 * p.p11;
+    let t289 = t137 * t288;
+    let t290 = 4.0 * t111;
+    let t291 = 2.0 * t111;
+    let t292 = p.p11 * fma(s6, fma(s5, t78 + t148, t232), -t111);
+    let t293 = t26 * t125;
+    let t294 = fma(-t137, t143, fma(-t72, t187, fma(c2, p.p45 - t125, (-p.p46) * s2)));
+    let t295 = p.p38 * t29;
+    let t296 = p.p16 * fma(c2, t255, t72 * t24);
+    let t297 = t25 - t12;
+    let t298 = fma(t297, t3, s6 * t159);
+    let t299 = p.p16 * fma(c2, t168, t136 * t12);
+    let t300 = t12 - t25;
+    let t301 = fma(c6, t159, t300 * t0);
+    let t302 = p.p16 * t301;
+    let t303 = p.p16 * t300;
+    let t304 = t137 * t303;
+    let t305 = p.p17 * fma(t227, t25, s2 * t255);
+    let t306 = p.p17 * t300;
+    let t307 = t72 * t306;
+    let t308 = fma(-t72, t303, fma(t136, t306, (-t300) * t295));
+    let t309 = fma(p.p17, t301, p.p16 * t298);
+    let t310 = p.p17 * fma(t137, t23, s2 * t168);
+    let t311 = -t24 - t23;
+    let t312 = c2 * p.p18;
+    let t313 = s4 * p.p13;
+    let t314 = fma(s5, t158, t19) * t313;
+    let t315 = s4 * p.p33;
+    let t316 = s4 * p.p40;
+    let t317 = s4 * p.p42;
+    let t318 = s4 * p.p37;
+    let t319 = t28 + t318 + t66;
+    let t320 = c5 * t319;
+    let t321 = t106 * t318;
+    let t322 = fma(
+        s5,
+        t319,
+        fma(p.p22, t217, fma(-p.p21, t85, fma(p.p15, t72, p.p11 * t137))),
+    );
+    let t323 = c4 * p.p34;
+    let t324 = 2.0 * t323;
+    let t325 = s6 * p.p14;
+    let t326 = qd4
+        * fma(
+            t6,
+            t211,
+            s5
+                * fma(
+                    s5,
+                    fma(-2.0, p.p40, (-2.0) * t208),
+                    fma(c6, fma(2.0, t225, c5 * fma(-4.0, t325, t102)), t131),
+                ),
+        );
+    let t327 = s6 * p.p22;
+    let t328 = s6 * t262;
+    let t329 = c6 * p.p21;
+    let t330 = fma(2.0, t327, (-2.0) * t329);
+    let t331 = t327 - t329;
+    let t332 = s4 * fma(c5, t130, s5 * fma(4.0, t142, fma(p.p13, s5, t329 - t327)));
+    let t333 = s5 * fma(s4, t329 - t327, c4 * t220);
+    let t334 = fma(
+        2.0 * t72,
+        t105,
+        fma(
+            t136,
+            t101,
+            fma(
+                c5,
+                fma(p.p25, c4, t268 + t315 - t65),
+                fma(s5, fma(c4, t331, fma(s4, t220, -p.p7)), p.p36 * c4),
+            ),
+        ),
+    );
+    let t335 = c6 * t68;
+    let t336 = fma(c4, t10, (-2.0) * t335);
+    let t337 = c6 * t123;
+    let t338 = s5 * p.p7;
+    let t339 = s5 * p.p25;
+    let t340 = p.p48 + t339;
+    let t341 = fma(s4, t340, fma(p.p43, c4, -p.p44));
+    let t342 = c4
+        * fma(s3, t340, c3 * fma(s4, fma(4.0, t249, 4.0 * p.p42), t323 - t338));
+    let t343 = s5 * p.p41;
+    let t344 = -t249 + t343;
+    let t345 = fma(-2.0, t343, t17 + t251);
+    let t346 = c4 * t344;
+    let t347 = fma(
+        2.0 * fma(t5, s6, s4 * (t215 - t0)),
+        t225,
+        fma(
+            2.0 * fma(2.0 * t5, t181, s4 * fma(-2.0, t71, t40 * t22)),
+            t105,
+            fma(
+                fma(2.0 * t5, t241, s4 * t141),
+                t101,
+                fma(
+                    2.0 * fma(s4, -t3 + t245, t5 * c6),
+                    t223,
+                    fma(
+                        t5,
+                        t345,
+                        fma(
+                            s4,
+                            fma(
+                                2.0,
+                                t338,
+                                fma(
+                                    c4,
+                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t131)),
+                                    s4 * fma(2.0, t343, t59 + t250),
+                                ),
+                            ),
+                            fma(2.0 * p.p6, t137, 2.0 * p.p5 * t72),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t348 = s5 * t105;
+    let t349 = fma(
+        2.0 * p.p40,
+        t64,
+        fma(
+            2.0 * p.p15,
+            fma(c6, t6 - t11 + t51, t0 * t2),
+            fma(
+                2.0 * fma(2.0, t241, c4 * fma(-2.0, t3, t245)),
+                t348,
+                fma(
+                    s5 * fma(2.0, t5, -2.0),
+                    t129,
+                    fma(
+                        fma(-2.0, t181, c4 * fma(-2.0, t0, t215)),
+                        t270,
+                        fma(
+                            2.0 * p.p11,
+                            fma(s6, t64, t3 * t2),
+                            fma(
+                                c5,
+                                t330,
+                                fma(
+                                    c4,
+                                    fma(
+                                        c5,
+                                        fma(-2.0, t258, (-2.0) * p.p7),
+                                        s5 * fma(-2.0, t315, fma(-2.0, t268, 2.0 * t65)),
+                                    ),
+                                    (-2.0) * t339,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t350 = p.p11 * fma(c6, t276, -t121);
+    let t351 = t0 * t297;
+    let t352 = -t106 - t87;
+    let t353 = fma(c2, t352, s2 * t95);
+    let t354 = fma(c2, t151, s2 * t352);
+    let t355 = fma(t26, t0, c6 * t354);
+    let t356 = fma(p.p18, t353, fma(t266, t214, t206 * t221));
+    let t357 = fma(c6, t352, t280);
+    let t358 = p.p17 * fma(s6, t353, t300 * t3);
+    let t359 = fma(
+        p.p18,
+        t267,
+        fma(p.p17, t117, fma(p.p16, t355, fma(p.p20, t300, p.p19 * t26))),
+    );
+    let t360 = fma(
+        2.0 * t262,
+        t312,
+        fma(
+            2.0 * t115,
+            t143,
+            fma(
+                2.0 * t357,
+                t187,
+                fma(
+                    s2,
+                    fma(2.0 * p.p49, s2, -p.p3),
+                    c2 * fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28 + t45 + t46)),
+                ),
+            ),
+        ),
+    );
+    let t361 = c5 * (-t70 - t108);
+    let t362 = p.p11 * fma(s6, t352, -t70);
+    let t363 = s3 * t86;
+    let t364 = -4.0 * t363;
+    let t365 = -2.0 * t363;
+    let t366 = fma(s5, t49, t365);
+    let t367 = c3 * t101;
+    let t368 = t136 * t367;
+    let t369 = c3 * t105;
+    let t370 = t229 * t369;
+    let t371 = p.p16 * t72;
+    let t372 = t311 * t371;
+    let t373 = p.p17 * t136;
+    let t374 = t311 * t373;
+    let t375 = t73 * t126;
+    let t376 = -2.0 * t375;
+    let t377 = fma(c5, t14, t376);
+    let t378 = 2.0 * t375;
+    let t379 = s2 * p.p20;
+    let t380 = s4 * p.p34;
+    let t381 = s4 * p.p43;
+    let t382 = 2.0 * t381;
+    let t383 = s4 * t129;
+    let t384 = s4 * t142;
+    let t385 = t300 * s4 * fma(-p.p38, c5, t222);
+    let t386 = c4 * s3;
+    let t387 = s6 * c6;
+    let t388 = p.p14
+        * fma(
+            fma(-4.0, t118, c4 * t155),
+            t387,
+            s4 * fma(fma(-2.0, t7, 2.0 * t9), t272, fma(t7, t55, t9 * t40) * t126),
+        );
+    let t389 = s6 * s3;
+    let t390 = p.p15 * fma(t389 + t291, t21, c4 * fma(4.0, t110, c6 * t199));
+    let t391 = s6 * c3;
+    let t392 = p.p15
+        * fma(c5, fma(4.0, t82, t391), c4 * fma(c3, fma(t54, t3, t245), t77));
+    let t393 = s6 * p.p12;
+    let t394 = fma(-2.0, t105, -t393);
+    let t395 = s6 * p.p21;
+    let t396 = s6 * t42;
+    let t397 = qd4
+        * fma(p.p14, t56 + t57, fma(t101, t396, c5 * s5 * fma(2.0, t179, 2.0 * t218)));
+    let t398 = p.p12
+        * fma(
+            c5,
+            fma(s6, fma(-2.0, t82, -t391), c3 * t7),
+            c4 * fma(t7, t156, s6 * fma(c3, fma(t55, t3, t244), -t77)),
+        );
+    let t399 = c6 * s3;
+    let t400 = p.p11 * fma(t399 + t252, t21, c4 * (t196 + t290));
+    let t401 = c6 * c3;
+    let t402 = p.p11
+        * fma(c5, fma(-4.0, t81, t401), c4 * fma(c3, fma(t8 + t30, t0, t216), t76));
+    let t403 = fma(
+        p.p41,
+        t200,
+        fma(
+            2.0 * t172,
+            t384,
+            fma(
+                p.p22,
+                t168,
+                fma(
+                    t72,
+                    t133,
+                    fma(
+                        p.p15,
+                        fma(s6, t197, t199 * t3),
+                        fma(
+                            fma(
+                                c5,
+                                fma(-2.0, t81, 2.0 * t401),
+                                c4 * fma(2.0, t76, c3 * fma(-4.0, t83, t55 * t0)),
+                            ),
+                            t105,
+                            fma(
+                                t151,
+                                t383,
+                                fma(
+                                    fma(c5, t82 + t391, c4 * fma(c3, fma(t58, t3, t245), t77)),
+                                    t101,
+                                    fma(
+                                        p.p11,
+                                        t202,
+                                        fma(
+                                            t136,
+                                            t185,
+                                            fma(
+                                                t227,
+                                                t60,
+                                                fma(
+                                                    s3,
+                                                    t341,
+                                                    fma(
+                                                        c3,
+                                                        fma(c4, fma(c4, t59 + t250, t380), p.p50 - t124),
+                                                        p.p33 * (t118 + t75),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t404 = c6 * p.p22;
+    let t405 = c4 * (t395 + t404);
+    let t406 = s5 * fma(s4, t209, t405);
+    let t407 = s5 * fma(s4, t210, t405);
+    let t408 = qd3
+        * fma(
+            2.0 * t243,
+            t225,
+            fma(
+                2.0 * p.p14,
+                fma(t6, t9 - t7, c4 * fma(-4.0, t335, c4 * fma(t7, t38, t9 * t58))),
+                fma(
+                    p.p12,
+                    fma(c4, fma(2.0 * t7, t21, s6 * t141), (-2.0 * t6) * t387),
+                    fma(
+                        2.0 * fma(c4, t89, -t181),
+                        t223,
+                        fma(
+                            s5,
+                            fma(2.0, t404, 2.0 * t395),
+                            fma(2.0 * p.p6, t89, 2.0 * p.p5 * t85),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t409 = s5 * t1;
+    let t410 = t303 * s5 * t3;
+    let t411 = t336 * s5 * p.p12;
+    let t412 = t351 * s5 * p.p17;
+    let t413 = s5 * p.p33;
+    let t414 = s4 * fma(-p.p34, t128, s3 * (-t413 - p.p43));
+    let t415 = s5 * p.p37;
+    let t416 = c5 * p.p11;
+    let t417 = s6 * fma(s5, fma(4.0, t105, t393), -t416);
+    let t418 = fma(c5, t179 - p.p41, fma(c6, fma(s5, t394, t416), -t413));
+    let t419 = c5 * p.p18;
+    let t420 = c5 * p.p25;
+    let t421 = s4 * (-t420 - p.p36);
+    let t422 = c5 * p.p41;
+    let t423 = -t413 - t422 - p.p43;
+    let t424 = s4 * (p.p43 + t422 + t413);
+    let t425 = s3 * fma(c4, -t339 - p.p48, t424);
+    let t426 = fma(
+        p.p15,
+        fma(t61, t3, t84),
+        fma(
+            2.0 * t136,
+            t348,
+            fma(
+                -t72,
+                t270,
+                fma(
+                    p.p11,
+                    t92,
+                    fma(c4, t423, fma(s4, t132, fma(p.p22, t136, (-p.p21) * t72))),
+                ),
+            ),
+        ),
+    );
+    let t427 = c5 * t106;
+    let t428 = p.p15 * fma(c6, fma(2.0, t427, t15 * t386), (-s3) * t68);
+    let t429 = p.p11 * fma(s6, fma(-2.0, t427, t62 * t386), (-t3) * t170);
+    let t430 = s3 * p.p7;
+    let t431 = p.p32 + t254 + t186 + t430;
+    let t432 = c5 * t431;
+    let t433 = c4 * (t287 + t432);
+    let t434 = fma(p.p36, c3, t287 + t432);
+    let t435 = c4 * t434;
+    let t436 = fma(
+        t192,
+        t179,
+        fma(
+            fma(2.0, t166, c6 * t152),
+            t105,
+            fma(
+                fma(s6, t151, -t69),
+                t101,
+                fma(-t172, t218, fma(p.p33, t151, fma(s4, t434, t173))),
+            ),
+        ),
+    );
+    let t437 = s3 * p.p25;
+    let t438 = s3 * p.p48;
+    let t439 = s3 * t72;
+    let t440 = -2.0 * t119;
+    let t441 = c3 * p.p7;
+    let t442 = s4 * fma(c5, t437 - t441, s5 * fma(c6, t60 - t133, s6 * (t234 - t185)));
+    let t443 = s4
+        * fma(
+            -p.p36,
+            s3,
+            fma(c5, t441 - t437, s5 * fma(c6, t133 - t60, s6 * (t185 - t234))),
+        );
+    let t444 = c3 * p.p15;
+    let t445 = c3 * p.p30;
+    let t446 = fma(
+        2.0 * t377,
+        t258,
+        fma(
+            fma(4.0, t74, c4 * fma(4.0, t375, c5 * fma(-4.0, t1, 4.0 * t13))),
+            t142,
+            fma(
+                -2.0 * t366,
+                t315,
+                fma(
+                    2.0 * p.p25,
+                    fma(t49, t4, t440),
+                    fma(
+                        2.0 * p.p24,
+                        t100,
+                        fma(
+                            2.0 * p.p23,
+                            t167,
+                            fma(
+                                2.0 * p.p22,
+                                fma(t14, t3, s6 * fma(t14, t2, t177)),
+                                fma(
+                                    2.0 * p.p21,
+                                    fma(t14, t0, c6 * fma(t49, t2, t178)),
+                                    fma(
+                                        2.0 * t192,
+                                        t186,
+                                        fma(
+                                            2.0 * t100,
+                                            t135,
+                                            fma(
+                                                2.0 * t167,
+                                                t127,
+                                                fma(
+                                                    2.0 * p.p15,
+                                                    fma(
+                                                        c5,
+                                                        fma(t49, t0, (-2.0 * c6) * t74),
+                                                        c4 * fma(2.0 * t73, t166, c6 * fma(t6, t14, s5 * t366)),
+                                                    ),
+                                                    fma(
+                                                        fma(
+                                                            fma(4.0, t3, 4.0 * t84),
+                                                            t409,
+                                                            s3
+                                                                * fma(t155, t3, s6 * fma(c3, fma(t5, t50, t16 - 8.0), t240)),
+                                                        ),
+                                                        t105,
+                                                        fma(
+                                                            fma(c4, t48 + t365, t440),
+                                                            t129,
+                                                            fma(
+                                                                fma(
+                                                                    fma(2.0, t0, t216),
+                                                                    t409,
+                                                                    s3 * fma(t154, t0, c6 * fma(2.0, t236, t41)),
+                                                                ),
+                                                                t101,
+                                                                fma(
+                                                                    2.0 * p.p11,
+                                                                    fma(
+                                                                        c5,
+                                                                        fma(t49, t3, 2.0 * s6 * t74),
+                                                                        c4
+                                                                            * fma(
+                                                                                2.0 * t3,
+                                                                                t74,
+                                                                                s6 * fma(c5, fma(c5, t47, t378), t1 - t13),
+                                                                            ),
+                                                                    ),
+                                                                    fma(
+                                                                        2.0 * p.p7,
+                                                                        t377,
+                                                                        fma(
+                                                                            2.0 * p.p6,
+                                                                            fma(s6, fma(s5, t14, 2.0 * t363), 2.0 * s3 * t69),
+                                                                            fma(
+                                                                                p.p5,
+                                                                                fma(c6, t364 + t48, 4.0 * s3 * t166),
+                                                                                fma(
+                                                                                    c3,
+                                                                                    fma(
+                                                                                        c3,
+                                                                                        fma(-2.0 * p.p48, c4, t44 + t382),
+                                                                                        fma(2.0 * p.p19, s2, p.p31),
+                                                                                    ),
+                                                                                    fma(
+                                                                                        s3,
+                                                                                        fma(
+                                                                                            -2.0,
+                                                                                            t445,
+                                                                                            fma(
+                                                                                                -2.0,
+                                                                                                t379,
+                                                                                                fma(
+                                                                                                    s3,
+                                                                                                    fma(-2.0, t381, (-2.0) * p.p27),
+                                                                                                    fma(c4, fma(2.0, t438, c3 * fma(4.0, t317, t324)), -p.p29),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                        2.0 * p.p32 * t192,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t447 = c3 * p.p48;
+    let t448 = fma(
+        2.0 * t95,
+        t142,
+        fma(
+            -t85,
+            t162,
+            fma(
+                t89,
+                t161,
+                fma(
+                    -t85,
+                    t135,
+                    fma(
+                        t89,
+                        t127,
+                        fma(
+                            p.p15,
+                            fma(c6, t277, t121),
+                            fma(
+                                2.0 * fma(s6, t201, -t111),
+                                t105,
+                                fma(
+                                    t172,
+                                    t129,
+                                    fma(
+                                        fma(c6, t175, -t110),
+                                        t101,
+                                        fma(
+                                            p.p11,
+                                            fma(s6, t276, t122),
+                                            fma(
+                                                -t85,
+                                                t283,
+                                                fma(
+                                                    t89,
+                                                    t20,
+                                                    fma(
+                                                        t423,
+                                                        t128,
+                                                        fma(
+                                                            c4,
+                                                            fma(s5, t431, t447),
+                                                            fma(-p.p35, s3, fma(-p.p24, t85, p.p23 * t89)),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t449 = t2 * p.p33;
+    let t450 = t4 * p.p37;
+    let t451 = t4 * t312;
+    let t452 = t7 * p.p14;
+    let t453 = fma(s6, fma(-2.0, t325, t102), 2.0 * t452);
+    let t454 = t7 * t128;
+    let t455 = p.p14 * fma(s6, fma(-2.0, t166, c6 * t157), 2.0 * t454);
+    let t456 = qd1
+        * fma(
+            2.0 * p.p24,
+            t281,
+            fma(
+                2.0 * p.p23,
+                t115,
+                fma(
+                    2.0 * t281,
+                    t162,
+                    fma(
+                        2.0 * t115,
+                        t161,
+                        fma(
+                            2.0 * t281,
+                            t135,
+                            fma(
+                                2.0 * t115,
+                                t127,
+                                fma(
+                                    2.0 * p.p15,
+                                    fma(
+                                        c3,
+                                        fma(c4, fma(s6, fma(s5, t151, -t19), -t111), t361),
+                                        t242,
+                                    ),
+                                    fma(
+                                        p.p14,
+                                        fma(
+                                            c3,
+                                            fma(
+                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                                t73,
+                                                c3
+                                                    * fma(
+                                                        t7,
+                                                        4.0 + t39,
+                                                        fma(
+                                                            t9,
+                                                            t8 - 4.0,
+                                                            c4 * fma(8.0, t335, c4 * fma(t7, t40, t9 * t55)),
+                                                        ),
+                                                    ),
+                                            ),
+                                            t56 + t57,
+                                        ),
+                                        fma(
+                                            p.p12,
+                                            fma(t152, t454, s6 * fma(t146 + t79, t166, c6 * t239)),
+                                            fma(
+                                                2.0 * p.p11,
+                                                fma(
+                                                    c3,
+                                                    fma(c5, t280 - t107, c4 * fma(c6, t193, t110)),
+                                                    t182,
+                                                ),
+                                                fma(
+                                                    2.0 * p.p6,
+                                                    fma(t37, t0, c6 * t98),
+                                                    p.p5 * fma(t35, t3, s6 * fma(t35, t2, t178)),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t457 = p.p14 * fma(t7, t201, s6 * fma(s6, t175, t291));
+    let t458 = 2.0 * t457;
+    let t459 = p.p14 * t336;
+    let t460 = 2.0 * t459;
+    let t461 = t297 * p.p18 * t21;
+    let t462 = p.p33 * t128;
+    let t463 = p.p40 * t233;
+    let t464 = 2.0 * t463;
+    let t465 = qd1
+        * fma(
+            2.0 * t128,
+            t96,
+            fma(
+                p.p40,
+                fma(c3, fma(8.0, t236, c3 * fma(t5, t54, t39 + t53)), t8 + t30),
+                fma(
+                    -2.0 * t192,
+                    t462,
+                    fma(
+                        2.0 * t352,
+                        t254,
+                        fma(
+                            2.0 * p.p24,
+                            t328,
+                            fma(
+                                2.0 * p.p23,
+                                t337,
+                                fma(
+                                    2.0 * t162,
+                                    t328,
+                                    fma(
+                                        2.0 * t161,
+                                        t337,
+                                        fma(
+                                            2.0 * t352,
+                                            t186,
+                                            fma(
+                                                2.0 * t135,
+                                                t328,
+                                                fma(
+                                                    2.0 * t127,
+                                                    t337,
+                                                    fma(
+                                                        2.0 * p.p15,
+                                                        fma(
+                                                            t151,
+                                                            t166,
+                                                            c6 * fma(c3, fma(c3, t6 - t11 + t52, t240), -t6 + t11),
+                                                        ),
+                                                        fma(
+                                                            fma(
+                                                                -4.0,
+                                                                t242,
+                                                                c3
+                                                                    * fma(
+                                                                        c5,
+                                                                        fma(4.0, t70, 4.0 * t108),
+                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t157), t290),
+                                                                    ),
+                                                            ),
+                                                            t105,
+                                                            fma(
+                                                                p.p13,
+                                                                fma(s5, fma(c5, t43, t378), (-2.0 * t126) * t19),
+                                                                fma(
+                                                                    fma(
+                                                                        2.0,
+                                                                        t182,
+                                                                        c3
+                                                                            * fma(
+                                                                                c5,
+                                                                                fma(2.0, t280, (-2.0) * t107),
+                                                                                c4 * fma(2.0, t110, c6 * fma(s5, t152, t232)),
+                                                                            ),
+                                                                    ),
+                                                                    t101,
+                                                                    fma(
+                                                                        2.0 * p.p11,
+                                                                        fma(
+                                                                            t151,
+                                                                            t69,
+                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t51, t238), t6 - t11),
+                                                                        ),
+                                                                        fma(
+                                                                            2.0 * p.p7,
+                                                                            fma(t37, t2, -t74),
+                                                                            fma(
+                                                                                2.0 * t165,
+                                                                                t268,
+                                                                                fma(fma(t35, t4, t440), t65, 2.0 * p.p32 * t352),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t466 = qd1
+        * fma(
+            2.0 * p.p41 * c3,
+            t174,
+            fma(
+                fma(4.0, t170, 4.0 * t109) * t118,
+                t316,
+                fma(
+                    -2.0 * p.p33 * c3,
+                    fma(c4, t95, -t120),
+                    fma(
+                        2.0 * p.p24,
+                        t168,
+                        fma(
+                            2.0 * p.p23,
+                            t439,
+                            fma(
+                                2.0 * t162,
+                                t168,
+                                fma(
+                                    2.0 * t133,
+                                    t255,
+                                    fma(
+                                        2.0 * t135,
+                                        t168,
+                                        fma(
+                                            2.0 * t127,
+                                            t439,
+                                            fma(
+                                                2.0 * fma(t192, t22, s4 * fma(c6, t233, t110)),
+                                                t444,
+                                                fma(
+                                                    fma(
+                                                        t153,
+                                                        t18,
+                                                        s4 * fma(4.0, t122, s6 * fma(-4.0, t272, t50 * t126)),
+                                                    ),
+                                                    t369,
+                                                    fma(
+                                                        t152 * t118,
+                                                        t313,
+                                                        fma(
+                                                            fma(
+                                                                t152,
+                                                                t22,
+                                                                s4 * fma(2.0, t121, c6 * fma(t40, t126, t273)),
+                                                            ),
+                                                            t367,
+                                                            fma(
+                                                                2.0 * fma(t192, t18, s4 * (t111 + t196)),
+                                                                t288,
+                                                                fma(
+                                                                    2.0 * t36,
+                                                                    t124,
+                                                                    fma(
+                                                                        2.0 * p.p6,
+                                                                        fma(t36, t18, t37 * t68),
+                                                                        fma(
+                                                                            p.p5,
+                                                                            fma(t35, t22, t35 * t71),
+                                                                            fma(
+                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t126),
+                                                                                t126,
+                                                                                s4
+                                                                                    * fma(
+                                                                                        t1,
+                                                                                        fma(2.0, t317, t324),
+                                                                                        s3
+                                                                                            * fma(
+                                                                                                s5,
+                                                                                                fma(2.0, t254, fma(2.0, t186, 2.0 * p.p32)),
+                                                                                                2.0 * t447,
+                                                                                            ),
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t467 = t60 * t89;
+    let t468 = t60 * t136;
+    let t469 = t60 * t137;
+    let t470 = t60 * t217;
+    let t471 = t72 * t185;
+    let t472 = t85 * t185;
+    let t473 = t89 * t105;
+    let t474 = 2.0 * t473;
+    let t475 = t89 * t187;
+    let t476 = t101 * t115;
+    let t477 = t101 * fma(-t73 + t149, t0, c6 * fma(c3, fma(t5, t58, t27 * t38), t236));
+    let t478 = t101 * fma(c6, fma(c5, t262, -c3), t81);
+    let t479 = t101 * fma(t72, t170, s5 * fma(c3, fma(c4, t229, -s6), -t82));
+    let t480 = t101 * fma(c6, t275, -t121);
+    let t481 = t105 * fma(s6, fma(c5, t123, c3), t82);
+    let t482 = 2.0 * t481;
+    let t483 = t105 * fma(t15, t0, -t83);
+    let t484 = 2.0 * t483;
+    let t485 = t105 * fma(t79 + t150, t3, s6 * fma(c3, fma(t5, t55, t27 * t40), t237));
+    let t486 = t105
+        * fma(
+            fma(2.0, t18, t139),
+            t170,
+            s5 * fma(2.0, t81, c3 * fma(-2.0, c6, c4 * fma(-4.0, t68, 4.0 * t18))),
+        );
+    let t487 = t105 * fma(-2.0, t280, c6 * fma(2.0, t87, 2.0 * t106));
+    let t488 = t105 * fma(s6, t277, -t122);
+    let t489 = 2.0 * t488;
+    let t490 = t127 * t227;
+    let t491 = t128 * fma(s5, t220, t249);
+    let t492 = t128 * t344;
+    let t493 = t129 * fma(c4, t151, t120);
+    let t494 = t129 * t262;
+    let t495 = t133 * t136;
+    let t496 = t133 * t137;
+    let t497 = t133 * t217;
+    let t498 = t137 * t187;
+    let t499 = t142 * t174;
+    let t500 = 2.0 * t499;
+    let t501 = t142 * t352;
+    let t502 = 2.0 * t501;
+    let t503 = t143 * t227;
+    let t504 = t143 * t246;
+    let t505 = t183 * t192;
+    let t506 = t188 * s5 * p.p14;
+    let t507 = 2.0 * t506;
+    let t508 = t192 * t208;
+    let t509 = t218 * t262;
+    let t510 = t225 * fma(-4.0, t71, -t22);
+    let t511 = t227 * t234;
+    let t512 = t234 * t246;
+    let t513 = t257 * (t222 - t419);
+    let t514 = t257 * fma(s5, t214 - t221, t419);
+    let t515 = t275 * t316;
+    let t516 = 2.0 * t515;
+    let t517 = t295 * t311;
     // τ, joint 1
-    let tau_1 = qd4
-        * (qd2 * (t192 + t274)
-            + qd3
-                * (t224 + t227 + t228 + t229 + t230 + t231 + t232 + t233 + t234 + t235
-                    + t236 + t284 + t286 + t287 + t288 + t289 + t290 + t291 + t292 + t293
-                    + t294)
-            + qd5
-                * (t317 + t319 + t320 + t321 + t322 + t323 + t324 + t325 + t346 + t350
-                    + t351 + t352)
-            + qd6
-                * (t89 + t330 + t331 + t332 + t333 + t365 + t366 + 2.0 * p.p23 * t88
-                    - 2.0 * p.p24 * t44 + 2.0 * p.p5 * s3 * t88 + 2.0 * p.p16 * s2 * t88
-                    + 2.0 * p.p21 * c3 * t88 - 2.0 * p.p6 * s3 * t44
-                    - 2.0 * p.p17 * s2 * t44 - 2.0 * p.p22 * c3 * t44) + qd1 * t176
-            + qd4
-                * (t83 + t84 + t191
-                    + s4 * (s5 * (c3 * t298 + t299 + t300 + t301) + c3 * (t282 + t302))
-                    + c3 * c4 * t272 + t303 + t304 + p.p11 * c3 * t295
-                    + p.p12 * c3 * s5 * c6 * t82 + 2.0 * p.p14 * c3 * s5 * c6 * t63
-                    + p.p15 * c3 * t296 + t305 + t306 + t307))
-        + qd5
-            * (qd2 * (t195 + t337)
-                + qd3
-                    * (t75 + t248 + t249 + t250 + t251 + t252 + t253 + t254 + t255 + t256
-                        + t340 + t341 + t342 + t343 + t344 + t345)
-                + qd6
-                    * (t104 + t355 + t356 + t357 + t367
-                        + 2.0 * s4 * s5
-                            * (s6 * (p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2)
-                                + c6 * t312)) + qd1 * t184
-                + qd5
-                    * (p.p41 * t103
-                        + s4 * (c5 * t313 + s5 * (t299 + t300 + t301 - p.p25 * c3))
-                        + p.p33 * t47 - p.p11 * c6 * t103 + p.p12 * c6 * s6 * t47
-                        + p.p14 * t10 * t170 + p.p15 * s6 * t112))
-        + qd6
-            * (qd2 * (t196 + t359)
-                + qd3
-                    * (t76 + t260 + t261 + t262 + t263 + t264 + t265 + t361 + t362 + t363
-                        + t364) + qd1 * t189
-                + qd6
-                    * (t83 + t84 + t191 + t303 + t304 + t305 + t306 + t307
-                        + p.p11 * (-c3 * s4 * s6 + c6 * t103) + p.p15 * t165))
-        + qd1 * (qd2 * t147 + qd3 * t168)
-        + qdd1
-            * (p.p4 + p.p31 * s3 + 2.0 * p.p32 * t27
-                + c3
-                    * (p.p29
-                        + c4 * (c3 * (-p.p34 * c4 - 2.0 * p.p42 * s4) - 2.0 * p.p48 * s3)
-                        + s3 * (t143 + t144) + 2.0 * p.p20 * s2 + p.p30 * c3)
-                + s2 * (p.p28 + t145 + t146) + c2 * (p.p3 + p.p1 * c2)
-                + p.p5 * (c6 * (c4 * c5 * (-2.0 + 2.0 * t3) + t115) + s4 * s6 * t117)
-                + 2.0 * p.p6 * (s6 * t119 + s4 * c6 * t118) + 2.0 * p.p7 * t121
-                + 2.0 * p.p11 * (t7 + c3 * (c4 * (t85 + s6 * t123) + t124))
-                + p.p12 * c6
-                    * (c6 * (1.0 + t12 + c3 * (c3 * (-2.0 + t9 + t8 * t125) + t126))
-                        + c3 * s4 * s6 * t129)
-                + p.p13 * c5 * (t70 + c5 * (-1.0 + t3 * (1.0 + t8)))
-                + p.p14 * c6 * (s6 * t135 + c3 * s4 * c6 * t137)
-                + 2.0 * p.p15
-                    * (-c5 * s5 * c6
-                        + c3 * (c4 * (t98 + c6 * (t38 + s5 * t103)) + c5 * (t19 + t36)))
-                + 2.0 * p.p16 * s2 * t138 + 2.0 * p.p17 * s2 * t140
-                + 2.0 * p.p18 * s2 * t27 + 2.0 * p.p21 * c3 * t138
-                + 2.0 * p.p22 * c3 * t140 + 2.0 * p.p23 * t138 + 2.0 * p.p24 * t140
-                + 2.0 * p.p25 * c3 * t27 - 2.0 * p.p33 * c3 * s4 * t103
-                + p.p40 * c5 * (s5 * t141 + t142) + 2.0 * p.p41 * c3 * s4 * t47)
-        + qdd2 * t190
-        + t113
-            * (-p.p46 * c2 + s2 * (p.p18 * s4 * s5 - p.p45) - p.p16 * s2 * t82
-                - p.p17 * s2 * t63) + qdd3 * t210
-        + t114
-            * (p.p33 * (t46 + t72)
-                + s3 * (p.p7 * s4 * s5 + c4 * (c4 * (t32 + t215) - p.p34 * s4) - p.p50)
-                + c3 * t209 + p.p5 * s3 * t54 + p.p6 * s3 * t53
-                + p.p11 * (s4 * s6 * (t33 + c5 * (2.0 * c3 * c5 + t211)) + c6 * t213)
-                + p.p12 * c6
-                    * (c4 * (t21 + s3 * (t109 + s4 * c6 * t125)) + c5 * (t42 - s3 * s6))
-                + p.p13 * s4 * c5 * t139
-                + p.p14 * c6
-                    * (c4
-                        * (s3 * (s4 * s6 * t131 + 4.0 * c4 * c5 * c6)
-                            + 2.0 * c3 * s5 * c6) + c5 * (-2.0 * s3 * c6 + t214))
-                + p.p15 * (s4 * c6 * (c3 + c5 * (t212 - 2.0 * c3 * c5)) + s6 * t213)
-                + p.p21 * c3 * t54 + p.p22 * c3 * t53 + 2.0 * p.p40 * s4 * c5 * t27
-                + p.p41 * (t48 + c4 * (t6 + t211))) + qdd4 * t273 + qdd5 * t335
-        + qdd6 * t358;
+    let tau_1 = fma(
+        qdd6,
+        t285,
+        fma(
+            qdd5,
+            t436,
+            fma(
+                qdd4,
+                t448,
+                fma(
+                    t33,
+                    fma(
+                        p.p41,
+                        fma(c4, t118 + t260, t73),
+                        fma(
+                            2.0 * t262,
+                            t384,
+                            fma(
+                                t72,
+                                t161,
+                                fma(
+                                    p.p15,
+                                    fma(s6, t265, fma(c5, fma(-2.0, t118, t261), c3) * t3),
+                                    fma(
+                                        fma(
+                                            c5,
+                                            fma(-2.0, t399, t252),
+                                            c4 * fma(2.0, t107, s3 * fma(4.0, t83, t40 * t0)),
+                                        ),
+                                        t105,
+                                        fma(
+                                            t112,
+                                            t383,
+                                            fma(
+                                                fma(
+                                                    c5,
+                                                    t111 - t389,
+                                                    c4 * fma(s3, fma(t38, t3, t244), t108),
+                                                ),
+                                                t101,
+                                                fma(
+                                                    p.p11,
+                                                    fma(c6, t265, fma(c5, fma(2.0, t118, t260), -c3) * t0),
+                                                    fma(
+                                                        t72,
+                                                        t20,
+                                                        fma(
+                                                            c3,
+                                                            t341,
+                                                            fma(
+                                                                s3,
+                                                                fma(c4, fma(c4, t17 + t251, -t380), t124 - p.p50),
+                                                                fma(p.p33, t109 - t170, t169 + t163),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        qdd3,
+                        t403,
+                        fma(
+                            t32,
+                            fma(
+                                -t136,
+                                t135,
+                                fma(s2, t125 - p.p45, fma(-p.p46, c2, -t490)),
+                            ),
+                            fma(
+                                qdd2,
+                                t294,
+                                fma(
+                                    qdd1,
+                                    fma(
+                                        2.0 * t128,
+                                        t173,
+                                        fma(
+                                            fma(s5, t43, t364),
+                                            t142,
+                                            fma(
+                                                -2.0 * t95,
+                                                t462,
+                                                fma(
+                                                    2.0 * t262,
+                                                    t254,
+                                                    fma(
+                                                        2.0 * p.p24,
+                                                        t115,
+                                                        fma(
+                                                            2.0 * p.p23,
+                                                            t357,
+                                                            fma(
+                                                                2.0 * t115,
+                                                                t162,
+                                                                fma(
+                                                                    2.0 * t357,
+                                                                    t161,
+                                                                    fma(
+                                                                        2.0 * t262,
+                                                                        t186,
+                                                                        fma(
+                                                                            2.0 * t115,
+                                                                            t135,
+                                                                            fma(
+                                                                                2.0 * t357,
+                                                                                t127,
+                                                                                fma(
+                                                                                    2.0 * p.p15,
+                                                                                    fma(
+                                                                                        c3,
+                                                                                        fma(
+                                                                                            c5,
+                                                                                            t107 - t280,
+                                                                                            c4 * fma(c6, fma(s5, t95, t19), -t110),
+                                                                                        ),
+                                                                                        -t182,
+                                                                                    ),
+                                                                                    fma(
+                                                                                        fma(t153, t69, s6 * t239),
+                                                                                        t105,
+                                                                                        fma(
+                                                                                            fma(c5, fma(t1, 1.0 + t5, -1.0), t376),
+                                                                                            t129,
+                                                                                            fma(
+                                                                                                fma(
+                                                                                                    t152,
+                                                                                                    t166,
+                                                                                                    c6
+                                                                                                        * fma(c3, fma(c3, fma(t5, t38, -2.0 + t6), t237), 1.0 - t6),
+                                                                                                ),
+                                                                                                t101,
+                                                                                                fma(
+                                                                                                    2.0 * p.p11,
+                                                                                                    fma(c3, fma(c4, fma(s6, t193, -t111), t361), t242),
+                                                                                                    fma(
+                                                                                                        2.0 * p.p7,
+                                                                                                        t165,
+                                                                                                        fma(
+                                                                                                            2.0 * p.p6,
+                                                                                                            fma(t36, t3, s6 * t98),
+                                                                                                            fma(
+                                                                                                                p.p5,
+                                                                                                                fma(t35, t0, c6 * fma(fma(2.0, t1, -2.0), t2, t177)),
+                                                                                                                fma(
+                                                                                                                    c2,
+                                                                                                                    fma(p.p1, c2, p.p3),
+                                                                                                                    fma(
+                                                                                                                        s2,
+                                                                                                                        p.p28 + t45 + t46,
+                                                                                                                        fma(
+                                                                                                                            c3,
+                                                                                                                            fma(
+                                                                                                                                2.0,
+                                                                                                                                t379,
+                                                                                                                                fma(
+                                                                                                                                    s3,
+                                                                                                                                    t44 + t382,
+                                                                                                                                    fma(
+                                                                                                                                        c4,
+                                                                                                                                        fma(-2.0, t438, c3 * fma(-2.0, t317, -t323)),
+                                                                                                                                        p.p29 + t445,
+                                                                                                                                    ),
+                                                                                                                                ),
+                                                                                                                            ),
+                                                                                                                            fma(2.0 * p.p32, t262, fma(p.p31, s3, p.p4)),
+                                                                                                                        ),
+                                                                                                                    ),
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                        ),
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    fma(
+                                        qd1,
+                                        fma(qd3, t446, qd2 * t360),
+                                        fma(
+                                            qd6,
+                                            fma(
+                                                qd6,
+                                                fma(
+                                                    p.p15,
+                                                    t100,
+                                                    fma(
+                                                        p.p11,
+                                                        fma(c6, t95, -t166),
+                                                        t228 + t138 + t490 + t231 - t169 + t140 + t230 - t163,
+                                                    ),
+                                                ),
+                                                fma(
+                                                    qd3,
+                                                    -t264 + t468 + t205 + t398 + t388 + t203 + t496 + t469
+                                                        + t362 + t282 + t495,
+                                                    fma(qd2, -t503 - t144, t456),
+                                                ),
+                                            ),
+                                            fma(
+                                                qd5,
+                                                fma(
+                                                    qd5,
+                                                    fma(
+                                                        t151,
+                                                        t179,
+                                                        fma(
+                                                            t194,
+                                                            t452,
+                                                            fma(
+                                                                s6 * t172,
+                                                                t101,
+                                                                fma(
+                                                                    -t95,
+                                                                    t218,
+                                                                    fma(
+                                                                        p.p33,
+                                                                        t172,
+                                                                        fma(
+                                                                            s4,
+                                                                            fma(s5, -t430 - t186 - p.p32 - t254, c5 * t286),
+                                                                            t96,
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    fma(
+                                                        qd6,
+                                                        fma(
+                                                            2.0 * fma(c6, t284, s6 * (p.p23 + t20 + t161 + t127)),
+                                                            t29,
+                                                            -t97 + t235 + t455 + t505 + t184,
+                                                        ),
+                                                        fma(
+                                                            qd3,
+                                                            t263 + t442 + t113 + t402 + t479 + t314 + t486 + t392 + t516
+                                                                + t160 + t443 + t114 - t509 + t476 + t487 + t180,
+                                                            fma(qd2, t513 + t514, t465),
+                                                        ),
+                                                    ),
+                                                ),
+                                                qd4
+                                                    * fma(
+                                                        qd4,
+                                                        fma(
+                                                            t94,
+                                                            t444,
+                                                            fma(
+                                                                2.0 * t136 * t105,
+                                                                t106,
+                                                                fma(
+                                                                    t227 * t101,
+                                                                    t106,
+                                                                    fma(
+                                                                        t92,
+                                                                        t288,
+                                                                        fma(
+                                                                            t423,
+                                                                            t126,
+                                                                            fma(
+                                                                                s4,
+                                                                                fma(
+                                                                                    c3,
+                                                                                    -p.p48 + t63,
+                                                                                    s5 * fma(c3, t130, -t430 - t186 - p.p32),
+                                                                                ),
+                                                                                t228 + t138 + t490 + t231 - t169 + t140 + t230 - t163,
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                        fma(
+                                                            qd6,
+                                                            fma(
+                                                                -2.0 * t89,
+                                                                t162,
+                                                                fma(
+                                                                    -2.0 * t89,
+                                                                    t135,
+                                                                    fma(
+                                                                        -2.0 * t89,
+                                                                        t283,
+                                                                        fma(
+                                                                            2.0 * t246,
+                                                                            t161,
+                                                                            fma(
+                                                                                2.0 * t246,
+                                                                                t127,
+                                                                                fma(
+                                                                                    2.0 * t246,
+                                                                                    t20,
+                                                                                    fma(
+                                                                                        -2.0 * p.p24,
+                                                                                        t89,
+                                                                                        fma(
+                                                                                            2.0 * p.p23,
+                                                                                            t246,
+                                                                                            t321 + t350 + t204 + t458 + t279 + t289 + t256,
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            fma(
+                                                                qd5,
+                                                                t433 + t492 + t292 + t480 + t278 + t489 + t253 + t464 + t435
+                                                                    + t491 + t368 + t370,
+                                                                fma(
+                                                                    qd3,
+                                                                    t342 + t414 + t470 + t400 + t477 + t493 + t485 + t390 + t134
+                                                                        + t500 + t259 + t425 + t164 + t467 + t429 + t478 + t494
+                                                                        + t482 + t428 + t497 + t502,
+                                                                    fma(qd2, -t504 - t145, t466),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // τ, joint 2
-    let tau_2 = -g0 * (pg.pg1 * s2 + pg.pg2 * c2) + p.p51 * qdd2
-        + qd4
-            * (qd1
-                * (t192 + p.p17 * c2 * t5 - 2.0 * p.p18 * c2 * c4 * s5
-                    - 2.0 * p.p16 * c2 * t44)
-                + qd3 * (t78 + t383 + t384 + t385 + t387 + t388)
-                + qd5 * (t105 + t390 + t395 + t396) + qd6 * (t391 + t392 + t401 + t402)
-                + qd4 * (-p.p38 * c4 * s5 * t56 + p.p17 * t5 * t56 - p.p16 * t44 * t56))
-        + qd1
-            * (qd5 * (t195 - c2 * s4 * t336)
-                + qd6 * (t196 + p.p17 * c2 * t54 - 2.0 * p.p16 * c2 * t53)
-                - 0.5 * qd1 * t147)
-        + qd3
-            * (qd3 * (p.p19 * t56 + p.p20 * t77 + t378 + t379 + t380)
-                + 2.0 * qd5 * (p.p16 * c6 * t403 + p.p17 * s6 * t372 + p.p18 * t368)
-                + 2.0 * qd6 * (p.p16 * t371 + p.p17 * (c6 * t370 + s4 * s6 * t77)))
-        + qd5
-            * (qd5 * (t380 + p.p16 * c6 * t374 + p.p17 * s6 * t376)
-                + 2.0 * qd6 * (p.p16 * s6 * t393 + p.p17 * c6 * t393)) + qdd1 * t190
-        + qdd3 * t373 + qdd4 * t386 + qdd5 * t394 + qdd6 * t398
-        + qd6 * qd6 * (t378 + t379);
+    let tau_2 = fma(
+        qd6 * qd6,
+        t302 + t358,
+        fma(
+            qdd6,
+            t309,
+            fma(
+                qdd5,
+                t356,
+                fma(
+                    qdd4,
+                    t308,
+                    fma(
+                        qdd3,
+                        t359,
+                        fma(
+                            qdd1,
+                            t294,
+                            fma(
+                                qd5,
+                                fma(
+                                    2.0 * qd6,
+                                    fma(p.p17 * c6, t266, p.p16 * s6 * t266),
+                                    qd5 * fma(t353, t214, fma(t159, t221, t207)),
+                                ),
+                                fma(
+                                    qd3,
+                                    fma(
+                                        2.0 * qd6,
+                                        fma(p.p17, fma(t311, t0, c6 * t116), p.p16 * t117),
+                                        fma(
+                                            2.0 * qd5,
+                                            fma(p.p18, t354, fma(t267, t214, t176 * t221)),
+                                            qd3 * fma(p.p20, t311, fma(p.p19, t300, t302 + t358 + t207)),
+                                        ),
+                                    ),
+                                    fma(
+                                        qd1,
+                                        fma(
+                                            -0.5 * qd1,
+                                            t360,
+                                            fma(qd6, fma(-2.0, t498, -t503 + t144), qd5 * (t513 - t514)),
+                                        ),
+                                        fma(
+                                            qd4,
+                                            fma(
+                                                qd4,
+                                                fma(-t89, t303, fma(t85, t306, (-p.p38 * t300) * t4)),
+                                                fma(
+                                                    qd6,
+                                                    t307 - t304 + t299 + t305,
+                                                    fma(
+                                                        qd5,
+                                                        t410 + t385 + t412 + t461,
+                                                        fma(
+                                                            qd3,
+                                                            -t517 + t296 + t310 + t293 + t374 - t372,
+                                                            qd1 * fma(-2.0, t475, fma(-2.0, t451, -t504 + t145)),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(p.p51, qdd2, (-g0) * fma(pg.pg2, c2, pg.pg1 * s2)),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // τ, joint 3
-    let tau_3 = g0
-        * (-pg.pg3 * s3 - pg.pg4 * c3 + pg.pg5 * t111 + pg.pg6 * (t19 + s3 * t44)
-            - pg.pg7 * (t21 + s3 * t5))
-        + qd4
-            * (qd1
-                * (t224 + t227 + t228 + t229 + t230 + t231 + t232 + t233 + t234 + t235
-                    + t236 - 2.0 * p.p40 * c5 * t96 - p.p21 * s3 * t59 - p.p15 * t279
-                    - 2.0 * p.p14 * c6 * t278 - p.p13 * c5 * t27 - p.p12 * c6 * t277
-                    - p.p11 * t276 - p.p5 * c3 * t44 - c3 * t285 - s3 * t283
-                    + 2.0 * p.p6 * c3 * t5 + 2.0 * p.p22 * s3 * t88)
-                + qd2
-                    * (p.p38 * s4 * s5 * t77 + t383 + t384 + t385 + p.p16 * t54 * t77
-                        - p.p17 * t63 * t77)
-                + qd5
-                    * (t92 + t421 + t422 + t423 + t424 + t425 + t426 + t437 + t439 + t440
-                        + t441)
-                + qd6
-                    * (t93 + t94 + t95 + t430 + t431 + t432 + t433 - 2.0 * p.p21 * t53
-                        + 2.0 * p.p22 * t54) + qd3 * t410
-                + qd4
-                    * (t90 + t91 + t280 + c4 * t414 + p.p11 * (t80 + c4 * s6 * t275)
-                        - p.p12 * s5 * c6 * t44 + 2.0 * p.p14 * s5 * c6 * t5
-                        + p.p15 * (t52 + c4 * c6 * t266)))
-        + qd5
-            * (qd1
-                * (t248 + t249 + t250 + t251 + t252 + t253 + t254 + t255 + t256
-                    + p.p11 * c6 * t27 - p.p15 * s6 * t111 - p.p14 * c6 * t338
-                    - p.p12 * c6 * t140 - p.p33 * t139 - s4 * t339 - p.p41 * t27)
-                + qd6 * (t447 + t450 + t451 + t452 + t457 + t458) + qd3 * t412
-                + qd5 * (-p.p7 * c5 + s4 * t443 + c4 * (t281 + c5 * t434) + t444))
-        + qd6
-            * (qd1
-                * (p.p37 * t27 + t260 + t261 + t262 + t263 + t264 + t265
-                    - p.p21 * s3 * t63 - p.p15 * t188 - p.p11 * t360 - p.p5 * c3 * t53
-                    + 2.0 * p.p6 * c3 * t54 + 2.0 * p.p22 * s3 * t82) + qd3 * t413
-                + qd6 * (t90 + t91 + p.p11 * t82 + p.p15 * t53 + t444)) + qdd1 * t210
-        - 0.5 * qd1 * qd1 * t168 + qdd2 * t373
-        + t113
-            * (p.p19 * t69 + p.p20 * t55 + p.p16 * (c6 * t376 + s4 * s6 * t69)
-                + p.p17 * t397 + p.p18 * t393)
-        + qdd3
-            * (p.p47 + 2.0 * p.p5 * t59 + 2.0 * p.p6 * t5 + 2.0 * p.p25 * c5
-                + c4 * (t37 + s4 * t405 - 2.0 * p.p7 * s5) + s5 * t407
-                + 2.0 * p.p11 * s5 * t404
-                + p.p12 * c6 * (t9 * c6 + c4 * (c4 * c6 * t200 + 2.0 * s4 * c5 * s6))
-                + p.p13 * t9 * (1.0 - t8)
-                + 2.0 * p.p14 * c6 * (-t9 * s6 + c4 * (t79 + c4 * s6 * t125))
-                + 2.0 * p.p15 * s5 * (c5 * c6 + c4 * t59)
-                + 2.0 * p.p40 * c5 * s5 * (-1.0 + t8)) + qdd4 * t415 + qdd5 * t435
-        + qdd6 * t454;
+    let tau_3 = fma(
+        qdd6,
+        t322,
+        fma(
+            qdd5,
+            t334,
+            fma(
+                qdd4,
+                t426,
+                fma(
+                    qdd3,
+                    fma(
+                        2.0 * s5 * (-1.0 + t5),
+                        t142,
+                        fma(
+                            2.0 * fma(c4, t217, t181),
+                            t225,
+                            fma(
+                                2.0 * fma(c4, fma(t38, t22, t226), (-t6) * s6),
+                                t105,
+                                fma(
+                                    p.p13 * t6,
+                                    1.0 - t5,
+                                    fma(
+                                        fma(c4, fma(2.0, t68, t58 * t18), t6 * c6),
+                                        t101,
+                                        fma(
+                                            2.0 * t243,
+                                            t223,
+                                            fma(
+                                                s5,
+                                                t330,
+                                                fma(
+                                                    c4,
+                                                    fma(-2.0, t338, fma(s4, t345, t323)),
+                                                    fma(
+                                                        2.0,
+                                                        t420,
+                                                        fma(2.0 * p.p6, t85, fma(2.0 * p.p5, t217, p.p47)),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    fma(
+                        t32,
+                        fma(
+                            p.p18,
+                            t266,
+                            fma(
+                                p.p17,
+                                t298,
+                                fma(
+                                    p.p16,
+                                    fma(c6, t353, t351),
+                                    fma(p.p20, t26, p.p19 * t297),
+                                ),
+                            ),
+                        ),
+                        fma(
+                            qdd2,
+                            t359,
+                            fma(
+                                -0.5 * qd1 * qd1,
+                                t446,
+                                fma(
+                                    qdd1,
+                                    t403,
+                                    fma(
+                                        qd6,
+                                        fma(
+                                            qd6,
+                                            fma(p.p15, t137, fma(p.p11, t227, t90 + t88 + t269)),
+                                            fma(
+                                                qd1,
+                                                fma(
+                                                    2.0,
+                                                    t511,
+                                                    fma(
+                                                        2.0,
+                                                        t471,
+                                                        t264 + t468 + t205 + t398 + t388 + t203 + t496 - t495 - t282
+                                                            - t362 - t469,
+                                                    ),
+                                                ),
+                                                t408,
+                                            ),
+                                        ),
+                                        fma(
+                                            qd5,
+                                            fma(
+                                                qd5,
+                                                fma(
+                                                    c4,
+                                                    fma(c5, t331, -t339),
+                                                    fma(s4, t418, fma(-p.p7, c5, t269)),
+                                                ),
+                                                fma(
+                                                    qd3,
+                                                    t349,
+                                                    fma(
+                                                        qd6,
+                                                        t406 + t67 + t189 + t460 + t407 + t320,
+                                                        qd1
+                                                            * (t442 + t113 + t402 + t479 + t314 + t486 + t392 + t516
+                                                                + t160 + t509 - t180 - t487 - t476 - t114 - t443 - t263),
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(
+                                                qd4,
+                                                fma(
+                                                    qd4,
+                                                    fma(
+                                                        p.p15,
+                                                        fma(t61, t18, -t68),
+                                                        fma(
+                                                            2.0 * t85,
+                                                            t348,
+                                                            fma(
+                                                                -t89,
+                                                                t270,
+                                                                fma(
+                                                                    p.p11,
+                                                                    fma(t62, t22, -t71),
+                                                                    fma(c4, t132, t90 + t88 + t424),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    fma(
+                                                        qd3,
+                                                        t347,
+                                                        fma(
+                                                            qd6,
+                                                            fma(
+                                                                2.0 * p.p22,
+                                                                t72,
+                                                                fma(
+                                                                    -2.0 * p.p21,
+                                                                    t137,
+                                                                    t247 + t91 + t450 + t248 - t411 + t507 + t93,
+                                                                ),
+                                                            ),
+                                                            fma(
+                                                                qd5,
+                                                                t449 + t332 + t346 + t224 - t104 + t484 + t510 + t333 + t421
+                                                                    + t103 + t474,
+                                                                fma(
+                                                                    qd2,
+                                                                    t517 + t296 + t310 + t293 + t372 - t374,
+                                                                    qd1
+                                                                        * fma(
+                                                                            2.0,
+                                                                            t512,
+                                                                            fma(
+                                                                                2.0,
+                                                                                t472,
+                                                                                fma(
+                                                                                    -2.0,
+                                                                                    t481,
+                                                                                    fma(
+                                                                                        -2.0,
+                                                                                        t501,
+                                                                                        t342 + t414 + t470 + t400 + t477 + t493 + t485 + t390 + t134
+                                                                                            + t500 + t259 - t497 - t428 - t494 - t478 - t429 - t467
+                                                                                            - t164 - t425,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                g0
+                                                    * fma(
+                                                        -pg.pg7,
+                                                        fma(s3, t85, t108),
+                                                        fma(
+                                                            pg.pg6,
+                                                            fma(s3, t89, t107),
+                                                            fma(pg.pg5, t123, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // τ, joint 4
-    let tau_4 = g0 * c3 * (pg.pg5 * s4 * s5 + pg.pg6 * t54 + pg.pg7 * t53)
-        + qd5
-            * (qd1
-                * (t317 + t319 + t320 + t321 + t322 + t323 + t324 + t325
-                    - p.p14 * c3 * c6 * t238 - p.p12 * c3 * c6 * t63 - c3 * s4 * t349
-                    - c4 * t334)
-                + qd2
-                    * (t390 - p.p18 * s4 * c5 * t69 - p.p17 * s4 * s5 * s6 * t69
-                        - p.p16 * s4 * s5 * c6 * t56)
-                + qd3
-                    * (-p.p33 * c4 * c5 + t421 + t422 + t423 + t424 + t425 + t426
-                        - 2.0 * p.p14 * c6 * t44 - p.p12 * c6 * t5 - s4 * t438
-                        - s5 * t436) + qd6 * (t108 + t464 + t466 + t468) + qd4 * t461
-                + qd5
-                    * (t107 + c6 * (c5 * t442 - p.p11 * s5) + s5 * (p.p41 - p.p15 * s6)))
-        + qd6
-            * (qd1
-                * (t330 + t331 + t332 + t333 - p.p15 * c3 * t54 - p.p11 * c3 * t53
-                    - p.p37 * c3 * s4 * s5)
-                + qd2 * (t391 + t392 - p.p17 * t400 - p.p16 * t399)
-                + qd3
-                    * (t430 + t431 + t432 + t433 - p.p37 * c4 * s5 - p.p15 * t44
-                        - p.p11 * t88) + qd4 * t462 + qd6 * s5 * t68)
-        + qd1
-            * (qd2
-                * (p.p17 * c2 * t88 + t274 + 2.0 * p.p18 * c2 * c4 * s5
-                    + 2.0 * p.p16 * c2 * t44)
-                + qd3
-                    * (t284 + t286 + t287 + t288 + t289 + t290 + t291 + t292 + t293
-                        + t294 - p.p41 * s4 * t222 - 2.0 * p.p40 * c5 * t175
-                        - p.p21 * s3 * t44 - p.p15 * t221 - p.p14 * c6 * t219
-                        - p.p13 * c5 * t218 - p.p12 * c6 * t217 - p.p11 * t216
-                        - p.p5 * c3 * t59 - s4 * t226 - c4 * t223 - 2.0 * p.p6 * c3 * t5
-                        - 2.0 * p.p22 * s3 * t88) - 0.5 * qd1 * t176)
-        + qd2
-            * (qd3
-                * (t78 + t387 + t388 - p.p18 * s4 * s5 * t55 - p.p17 * t382
-                    - p.p16 * t381)
-                + qd2 * (-p.p38 * s4 * s5 * t55 + p.p17 * t55 * t63 - p.p16 * t54 * t55))
-        + qdd1 * t273 + qdd2 * t386 + qdd3 * t415 - 0.5 * t114 * t410
-        + qdd4
-            * (p.p35 + c5 * (t297 + s5 * t459) + p.p12 * t10 * (1.0 + t12)
-                + p.p14 * c6 * s6 * t134) + qdd5 * t443 + qdd6 * t467;
+    let tau_4 = fma(
+        qdd6,
+        t212,
+        fma(
+            qdd5,
+            t418,
+            fma(
+                qdd4,
+                fma(
+                    t105,
+                    t396,
+                    fma(p.p12 * t7, 1.0 - t6, fma(c5, fma(s5, t211, -t129), p.p35)),
+                ),
+                fma(
+                    -0.5 * t33,
+                    t347,
+                    fma(
+                        qdd3,
+                        t426,
+                        fma(
+                            qdd2,
+                            t308,
+                            fma(
+                                qdd1,
+                                t448,
+                                fma(
+                                    qd2,
+                                    fma(
+                                        qd2,
+                                        fma(-t26, t371, fma(t26, t373, (-t26) * t295)),
+                                        qd3 * (-t517 + t374 - t372 - t293 - t310 - t296),
+                                    ),
+                                    fma(
+                                        qd1,
+                                        fma(
+                                            -0.5,
+                                            t466,
+                                            fma(
+                                                qd3,
+                                                fma(
+                                                    -2.0,
+                                                    t512,
+                                                    fma(
+                                                        -2.0,
+                                                        t472,
+                                                        fma(
+                                                            -2.0,
+                                                            t499,
+                                                            t425 + t164 + t467 + t429 + t478 + t494 + t482 + t428 + t497
+                                                                + t502 - t259 - t134 - t390 - t485 - t493 - t477 - t400
+                                                                - t470 - t414 - t342,
+                                                        ),
+                                                    ),
+                                                ),
+                                                qd2 * fma(2.0, t475, fma(2.0, t451, t504 - t145)),
+                                            ),
+                                        ),
+                                        fma(
+                                            qd6,
+                                            fma(
+                                                qd6 * s5,
+                                                t219,
+                                                fma(
+                                                    qd3,
+                                                    t248 - t411 + t507 + t93 - t450 - t91 - t247,
+                                                    fma(
+                                                        qd2,
+                                                        t307 - t304 - t305 - t299,
+                                                        fma(
+                                                            qd1,
+                                                            t350 + t204 + t458 + t279 - t256 - t289 - t321,
+                                                            t397,
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(
+                                                qd5,
+                                                fma(
+                                                    qd5,
+                                                    fma(s5, p.p41 - t179, fma(c6, fma(c5, t394, -t223), -t249)),
+                                                    fma(
+                                                        qd6,
+                                                        -t415 + t417 + t271 + t213,
+                                                        fma(
+                                                            qd3,
+                                                            fma(
+                                                                -2.0,
+                                                                t473,
+                                                                -t449 + t332 + t346 + t224 - t104 + t484 + t510 - t103
+                                                                    - t421 - t333,
+                                                            ),
+                                                            fma(
+                                                                qd2,
+                                                                t385 - t461 - t412 - t410,
+                                                                fma(
+                                                                    qd1,
+                                                                    t433 + t492 + t292 + t480 + t278 + t489 + t253 + t464 - t370
+                                                                        - t368 - t491 - t435,
+                                                                    t326,
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                g0 * c3 * fma(pg.pg7, t137, fma(pg.pg6, t72, pg.pg5 * t29)),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // τ, joint 5
-    let tau_5 = g0 * (pg.pg5 * t112 + t47 * (pg.pg6 * c6 - pg.pg7 * s6)) + qdd6 * t68
-        + qd1
-            * (qd2 * (t337 - c2 * s4 * t194)
-                + qd3
-                    * (t75 + t340 + t341 + t342 + t343 + t344 + t345 - p.p41 * t246
-                        - 2.0 * p.p40 * s4 * t245 - p.p15 * t244 - p.p14 * c6 * t243
-                        - p.p13 * s4 * t241 - p.p12 * c6 * t239 - p.p11 * t237
-                        - p.p33 * t40 - s4 * t247)
-                + qd4
-                    * (t346 + t350 + t351 + t352 - 2.0 * p.p40 * t174 - p.p15 * t311
-                        - 2.0 * p.p14 * c6 * t310 - p.p13 * t245 - p.p12 * c6 * t309
-                        - p.p11 * t308 - c3 * s4 * t318 - c4 * t316)
-                + qd6
-                    * (p.p37 * t103 + t355 + t356 + t357 - p.p15 * c6 * t47
-                        - 2.0 * p.p11 * s6 * t73) - 0.5 * qd1 * t184)
-        + qd4
-            * (qd2 * (t105 + t395 + t396 - s4 * t56 * t389)
-                + qd3
-                    * (t92 + p.p12 * c6 * t296 + t437 + t439 + t440 + t441
-                        - p.p15 * s5 * t418 - 2.0 * p.p14 * c6 * t417 - p.p11 * s5 * t416
-                        - c4 * t318 - s4 * t420)
-                + qd6 * (p.p37 * s5 + t464 + t466 - c5 * t455) - 0.5 * qd4 * t461)
-        + qd6
-            * (qd3 * (t447 + t450 + t451 + t452 - c5 * t453 - s5 * t456) + qd5 * t469
-                + qd6 * t110) + qdd1 * t335 + qdd2 * t394
-        + t113 * (p.p16 * c6 * t372 + p.p17 * s6 * t403 + p.p18 * t370) + qdd3 * t435
-        - 0.5 * t114 * t412 + qdd4 * t443
-        + qdd5 * (p.p36 + c6 * (2.0 * p.p14 * s6 - p.p12 * c6));
+    let tau_5 = fma(
+        qdd5,
+        fma(c6, fma(2.0, t325, -t101), p.p36),
+        fma(
+            qdd4,
+            t418,
+            fma(
+                -0.5 * t33,
+                t349,
+                fma(
+                    qdd3,
+                    t334,
+                    fma(
+                        t32,
+                        fma(p.p18, t116, fma(t176, t214, t267 * t221)),
+                        fma(
+                            qdd2,
+                            t356,
+                            fma(
+                                qdd1,
+                                t436,
+                                fma(
+                                    qd6,
+                                    fma(
+                                        qd6,
+                                        t209,
+                                        fma(
+                                            qd5,
+                                            t453,
+                                            qd3 * (t406 + t67 + t189 + t460 - t320 - t407),
+                                        ),
+                                    ),
+                                    fma(
+                                        qd4,
+                                        fma(
+                                            -0.5,
+                                            t326,
+                                            fma(
+                                                qd6,
+                                                t415 + t417 + t271 - t213,
+                                                fma(
+                                                    qd3,
+                                                    fma(
+                                                        -2.0,
+                                                        t483,
+                                                        t449 + t104 + t333 + t421 + t103 + t474 - t510 - t224 - t346
+                                                            - t332,
+                                                    ),
+                                                    qd2 * (t410 + t412 + t461 - t385),
+                                                ),
+                                            ),
+                                        ),
+                                        fma(
+                                            qd1,
+                                            fma(
+                                                -0.5,
+                                                t465,
+                                                fma(
+                                                    qd6,
+                                                    fma(-2.0, t508, t97 + t235 + t455 + t505 - t184),
+                                                    fma(
+                                                        qd4,
+                                                        fma(
+                                                            -2.0,
+                                                            t488,
+                                                            fma(
+                                                                -2.0,
+                                                                t463,
+                                                                t435 + t491 + t368 + t370 - t253 - t278 - t480 - t292 - t492
+                                                                    - t433,
+                                                            ),
+                                                        ),
+                                                        fma(
+                                                            qd3,
+                                                            fma(
+                                                                -2.0,
+                                                                t515,
+                                                                t263 + t443 + t114 - t509 + t476 + t487 + t180 - t160 - t392
+                                                                    - t486 - t314 - t479 - t402 - t113 - t442,
+                                                            ),
+                                                            qd2 * (t514 - t513),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(
+                                                qdd6,
+                                                t219,
+                                                g0 * fma(t172, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t151),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // τ, joint 6
-    let tau_6 = g0 * (pg.pg6 * (t50 + c3 * t5) + pg.pg7 * (-s3 * s5 * c6 + c3 * t44))
-        + qdd5 * t68 + p.p37 * qdd6
-        + qd1
-            * (qd2 * (p.p17 * c2 * t82 + t359 + 2.0 * p.p16 * c2 * t53)
-                + qd3
-                    * (t76 + t361 + t362 + t363 + t364 - p.p21 * s3 * t53 - p.p15 * t199
-                        - p.p14 * t259 - p.p12 * t258 - p.p11 * t257 - p.p5 * c3 * t63
-                        - 2.0 * p.p6 * c3 * t54 - 2.0 * p.p22 * s3 * t82)
-                + qd4
-                    * (t89 + t365 + t366 - p.p15 * t329 - 2.0 * p.p14 * t328
-                        - p.p12 * t327 - p.p11 * t326)
-                + qd5
-                    * (t104 + t367 - p.p15 * c6 * t73 - p.p14 * t354 - p.p12 * t353
-                        + 2.0 * p.p11 * s6 * t73) - 0.5 * qd1 * t189)
-        + qd4
-            * (qd2 * (p.p16 * t53 * t56 + t401 + t402 - p.p17 * t54 * t56)
-                + qd3
-                    * (t93 + t94 + t95 + p.p12 * s5 * t428 - p.p15 * t295
-                        - 2.0 * p.p14 * s5 * t429 - p.p11 * t427)
-                + qd5 * (t108 + t468 - c6 * t465 - s6 * t463) - 0.5 * qd4 * t462)
-        + qd3
-            * (qd5
-                * (t457 + t458 - 2.0 * p.p14 * t428 - p.p12 * t429 - c5 * t449
-                    - s5 * t446) - 0.5 * qd3 * t413) + qdd1 * t358 + qdd2 * t398
-        + t113 * (p.p16 * (s6 * t368 + s4 * c6 * t77) + p.p17 * t369) + qdd3 * t454
-        + qdd4 * t467 - 0.5 * qd5 * qd5 * t469;
+    let tau_6 = fma(
+        -0.5 * qd5 * qd5,
+        t453,
+        fma(
+            qdd4,
+            t212,
+            fma(
+                qdd3,
+                t322,
+                fma(
+                    t32,
+                    fma(p.p17, t355, p.p16 * fma(t311, t3, s6 * t354)),
+                    fma(
+                        qdd2,
+                        t309,
+                        fma(
+                            qdd1,
+                            t285,
+                            fma(
+                                qd3,
+                                fma(
+                                    -0.5,
+                                    t408,
+                                    qd5 * fma(-2.0, t459, t407 + t320 - t189 - t67 - t406),
+                                ),
+                                fma(
+                                    qd4,
+                                    fma(
+                                        -0.5,
+                                        t397,
+                                        fma(
+                                            qd5,
+                                            -t415 + t213 - t271 - t417,
+                                            fma(
+                                                qd3,
+                                                fma(-2.0, t506, t247 + t91 + t450 + t411 - t93 - t248),
+                                                qd2 * (t304 + t299 + t305 - t307),
+                                            ),
+                                        ),
+                                    ),
+                                    fma(
+                                        qd1,
+                                        fma(
+                                            -0.5,
+                                            t456,
+                                            fma(
+                                                qd5,
+                                                fma(2.0, t508, -t97 + t184 - t505 - t455 - t235),
+                                                fma(
+                                                    qd4,
+                                                    fma(-2.0, t457, t321 + t289 + t256 - t279 - t204 - t350),
+                                                    fma(
+                                                        qd3,
+                                                        fma(
+                                                            -2.0,
+                                                            t511,
+                                                            fma(
+                                                                -2.0,
+                                                                t471,
+                                                                -t264 + t469 + t362 + t282 + t495 - t496 - t203 - t388
+                                                                    - t398 - t205 - t468,
+                                                            ),
+                                                        ),
+                                                        qd2 * fma(2.0, t498, t503 - t144),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                        fma(
+                                            p.p37,
+                                            qdd6,
+                                            fma(
+                                                qdd5,
+                                                t219,
+                                                g0
+                                                    * fma(
+                                                        pg.pg7,
+                                                        fma(c3, t89, -t76),
+                                                        pg.pg6 * fma(c3, t85, -t77),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     InverseDynamics {
         tau: [tau_1, tau_2, tau_3, tau_4, tau_5, tau_6],
     }

@@ -56,210 +56,299 @@ pub fn link_kinematics(
     qdd: &[f64; 6],
     g: &Geometry,
 ) -> KinematicsValues {
-    let [_q1, q2, q3, q4, q5, q6] = *q;
+    use crate::fma;
+    let [q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
+    let (s1, c1) = q1.sin_cos();
     let (s2, c2) = q2.sin_cos();
     let (s3, c3) = q3.sin_cos();
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
     let t0 = qd1 * c3;
-    let t1 = -qd1 * s3;
-    let t2 = -qd3 * s4;
-    let t3 = -qd3 * c4;
-    let t4 = qd1 * c3 * s4;
-    let t5 = -qd1 * c3 * s4;
-    let t6 = qd3 * c4;
-    let t7 = qd1 * s3;
-    let t8 = t4 + t6 + qd5;
-    let t9 = qdd1 * c3;
-    let t10 = -qdd1 * s3;
-    let t11 = -qd1 * qd3 * c3;
-    let t12 = qdd1 * s3;
-    let t13 = qdd3 * c4;
-    let t14 = -qd4;
-    let t15 = qd1 * qd1;
-    let t16 = qd2 * qd2;
-    let t17 = c3 * c3;
-    let t18 = qd3 * qd3;
-    let t19 = g.a2 * s2;
-    let t20 = g.a1 + t19;
-    let t21 = g.d4 * c3;
-    let t22 = 2.0 * g.d4;
-    let t23 = 2.0 * g.a3;
-    let t24 = g.a3 * s3;
-    let t25 = g.z_s4 + g.d4;
-    let t26 = g.a3 * qdd3;
-    let t27 = -g.a3;
-    let t28 = -g.d4;
-    let t29 = c4 * c4;
-    let t30 = c5 * c5;
-    let t31 = qd4 * qd4;
-    let t32 = -t29;
-    let t33 = qd5 * qd5;
-    let t34 = c6 * c6;
-    let t35 = g.d7 + g.z_ct;
-    let t36 = 2.0 * g.d7;
-    let t37 = -2.0 * g.x_ct * s5 * c6;
-    let t38 = 2.0 * g.y_ct * c6;
-    let t39 = 2.0 * g.x_ct * s6;
-    let t40 = g.y_ct * c6;
-    let t41 = g.x_ct * s6;
-    let t42 = t38 + t39;
-    let t43 = qd5 * t42;
-    let t44 = g.y_ct * s6;
-    let t45 = -g.x_ct * c6;
-    let t46 = t44 + t45;
-    let t47 = qd3 * s4 * c5 + qd1 * (s3 * s5 - c3 * c4 * c5) - qd4 * s5;
-    let t48 = -qd4 * c5;
-    let t49 = -qd3 * s4 * c5;
-    let t50 = t9 + qd3 * (t1 + t14);
-    let t51 = -qd1 * qd4 * c3 - qdd3;
-    let t52 = -qdd1 * c3;
-    let t53 = qdd3 * s4 - qd4 * qd5 + qd1 * (s3 * (t6 + qd5) + qd4 * c3 * s4)
-        + c4 * (qd3 * qd4 + t52);
-    let t54 = c5 * t53;
-    let t55 = -qdd4;
-    let t56 = t12 + qd1 * c3 * (qd3 + qd5 * c4) - qd3 * qd5 * s4 + t55;
-    let t57 = s5 * t56;
-    let t58 = -qd5;
-    let t59 = -qdd3 * s4;
-    let t60 = qd4 * qd5 + qd1 * (s3 * (t3 + t58) - qd4 * c3 * s4) + c4 * (t9 - qd3 * qd4)
-        + t59;
-    let t61 = t13 + qdd5 + qd1 * (s3 * (t2 - qd6 * s5) + c3 * c4 * (qd4 + qd6 * c5))
-        + s4 * (t9 + qd3 * (t14 - qd6 * c5)) + qd4 * qd6 * s5;
-    let t62 = t10 + qdd4 + qd3 * qd5 * s4 + qd1 * c3 * (-qd3 - qd5 * c4);
-    let t63 = -g.y_s2 * c2;
-    let t64 = -g.a1;
-    let t65 = -g.a2 * s2;
-    let t66 = -t16 * s3 - qdd2 * c3;
-    let t67 = -t16 * c3 + qdd2 * s3;
-    let t68 = g.a2 * (s2 * t66 + c2 * t67);
-    let t69 = t16 * s3 + qdd2 * c3;
-    let t70 = g.a2 * (s2 * t67 + c2 * t69);
-    let t71 = 2.0 * g.a2 * qd2 * c2;
-    let t72 = t28 - g.z_s4;
-    let t73 = c3 * t72;
-    let t74 = t64 + t65;
-    let t75 = -1.0 + t17;
-    let t76 = g.a3 * t75;
-    let t77 = -g.a3 * t18;
-    let t78 = g.a3 * t18;
-    let t79 = -g.a3 * s3;
-    let t80 = t64 + t65 + t73 + t79;
-    let t81 = -2.0 * g.a3 * c3;
-    let t82 = -2.0 * g.a2 * qd2 * c2;
-    let t83 = qdd1 * t80 + qd1 * (qd3 * (s3 * (t22 + 2.0 * g.z_s4) + t81) + t82);
-    let t84 = 1.0 - t17;
-    let t85 = g.a3 * t84;
-    let t86 = t16 * c3 - qdd2 * s3;
-    let t87 = g.a2 * (s2 * t69 + c2 * t86);
-    let t88 = g.a2 * (-t16 * s2 + qdd2 * c2);
-    let t89 = g.a2 * s3 * (qdd2 * s2 + t16 * c2);
-    let t90 = g.d4 * qdd3;
-    let t91 = g.a1 + t19 + t21 + t24;
-    let t92 = qdd1 * t91;
-    let t93 = t92 + qd1 * (t71 + qd3 * (2.0 * g.a3 * c3 - 2.0 * g.d4 * s3));
-    let t94 = g.d4 * t18;
-    let t95 = -g.a3 * qdd3;
-    let t96 = c3 * (t15 * t91 + g.a2 * (t16 * s2 - qdd2 * c2))
-        + g.a2 * s3 * (-qdd2 * s2 - t16 * c2) + t94 + t95;
-    let t97 = s5 * t96;
-    let t98 = -g.d4 * c3;
-    let t99 = -g.d4 * qdd3;
-    let t100 = t68 + t77 + t15 * (t76 + s3 * (t64 + t65 + t98)) + t99;
-    let t101 = t64 + t65 + t79 + t98;
-    let t102 = qdd1 * t101;
-    let t103 = 2.0 * g.z_s6 * c5;
-    let t104 = t27 + g.z_s6 * c4 * s5;
-    let t105 = -2.0 * g.d4;
-    let t106 = -2.0 * g.z_s6 * c5;
-    let t107 = t105 + t106;
-    let t108 = qd3 * (s3 * t107 + c3 * (t23 - 2.0 * g.z_s6 * c4 * s5));
-    let t109 = g.a3 - g.z_s6 * c4 * s5;
-    let t110 = s4 * (t92 + 2.0 * g.z_s6 * qd3 * qd4 * c5);
-    let t111 = -t31;
-    let t112 = 2.0 * qd4;
-    let t113 = t28 - g.z_s6 * c5;
-    let t114 = t17 * t109;
-    let t115 = s4
-        * (t68 + t15 * (t27 + s3 * (t64 + t65 + c3 * t113) + t114)
-            + qd3 * (qd3 * t104 + 2.0 * g.z_s6 * qd5 * s5) + qdd3 * t113)
-        + c4
-            * (qd1 * (t71 + t108 - 2.0 * g.z_s6 * qd5 * c3 * s5)
-                + qdd1 * (g.a1 + t19 + t24 + c3 * (g.d4 + g.z_s6 * c5)))
-        + g.z_s6
-            * (qdd4 * s5 + s3 * (-2.0 * qd1 * qd5 * c5 - qdd1 * s5)
-                + 2.0 * qd4 * qd5 * c5);
-    let t116 = 2.0 * g.z_s6 * c4 * s5;
-    let t117 = -g.d4 * t18;
-    let t118 = -1.0 + t29;
-    let t119 = -2.0 * qd5;
-    let t120 = -t33;
-    let t121 = s5 * t35;
-    let t122 = g.x_ct * c6 - g.y_ct * s6;
-    let t123 = c5 * t122;
-    let t124 = t121 + t123;
-    let t125 = -2.0 * g.x_ct * s6 - 2.0 * g.y_ct * c6;
-    let t126 = 2.0 * g.y_ct * s6;
-    let t127 = -2.0 * g.x_ct * c6;
-    let t128 = t126 + t127;
-    let t129 = s5 * t128;
-    let t130 = 2.0 * g.z_ct;
-    let t131 = t36 + t130;
-    let t132 = c5 * t131;
-    let t133 = -2.0 * g.d7 - 2.0 * g.z_ct;
-    let t134 = s5 * t133;
-    let t135 = t134 + c5 * t128;
-    let t136 = -2.0 * g.y_ct * s6;
-    let t137 = 2.0 * g.x_ct * c6;
-    let t138 = t136 + t137;
-    let t139 = s5 * t138;
-    let t140 = c5 * t133;
-    let t141 = qd5 * t125;
-    let t142 = s5 * t131;
-    let t143 = c5 * t138;
-    let t144 = t142 + t143;
-    let t145 = qd4 * t144;
-    let t146 = qd1 * c4 * t20;
-    let t147 = -g.d7;
-    let t148 = -g.z_ct;
-    let t149 = t147 + t148;
-    let t150 = s5 * t149;
-    let t151 = c5 * t46;
-    let t152 = t150 + t151;
-    let t153 = s4 * t42;
-    let t154 = t129 + t132;
-    let t155 = 2.0 * qd3 * c4;
-    let t156 = 2.0 * qd5;
-    let t157 = -2.0 * qd3 * c4;
-    let t158 = qdd1 * c3 * s4 + t13 + qdd5;
-    let t159 = c5 * t149;
-    let t160 = t28 + t159;
-    let t161 = qd5 * t131;
-    let t162 = -g.a3 * qd3;
-    let t163 = qdd3 * t160;
-    let t164 = qd5 * t133;
-    let t165 = c5 * t35;
-    let t166 = g.a1 + t19 + t24 + c3 * (g.d4 + t165);
-    let t167 = qdd4 * s5 * t35;
-    let t168 = t5 + t119 + t157;
-    let t169 = -qd6 * qd6;
-    let t170 = -2.0 + 2.0 * t34;
-    let t171 = -g.x_ct * s6;
-    let t172 = -g.y_ct * c6;
-    let t173 = t171 + t172;
-    let t174 = qd4 * s5 * t128;
-    let t175 = t40 + t41;
-    let t176 = t30 * t175;
-    let t177 = -2.0 * qd6;
-    let t178 = s5 * t122;
-    let t179 = t27 + s4 * t173;
-    let t180 = qd6 * t42;
-    let t181 = qd6 * t138;
-    let t182 = t165 + s5 * t46;
-    let t183 = g.a3 + s4 * t175;
+    let t1 = qd3 * s4;
+    let t2 = qd3 * c4;
+    let t3 = qd1 * s3;
+    let t4 = qd3 * qd4;
+    let t5 = c3 * c4;
+    let t6 = c3 * s4;
+    let t7 = qd4 * qd5;
+    let t8 = qd1 * qd1;
+    let t9 = qd2 * qd2;
+    let t10 = s2 * c3;
+    let t11 = c2 * s3;
+    let t12 = fma(s2, s3, c2 * c3);
+    let t13 = c3 * c3;
+    let t14 = -0.5 * s3 * s3;
+    let t15 = 0.5 * t13;
+    let t16 = qd3 * qd3;
+    let t17 = g.z_s4 + g.d4;
+    let t18 = c4 * c5;
+    let t19 = s3 * s5;
+    let t20 = c3 * s5;
+    let t21 = c3 * c5;
+    let t22 = c4 * s5;
+    let t23 = s3 * c5;
+    let t24 = s3 * c4;
+    let t25 = s4 * s6;
+    let t26 = c4 * c6;
+    let t27 = s4 * c5;
+    let t28 = s4 * c6;
+    let t29 = c4 * s6;
+    let t30 = c5 * c6;
+    let t31 = c4 * c4;
+    let t32 = s4 * s5;
+    let t33 = s5 * c6;
+    let t34 = c5 * c5;
+    let t35 = s3 * s4;
+    let t36 = 2.0 * t34;
+    let t37 = s5 * s6;
+    let t38 = -1.0 + t34;
+    let t39 = qd5 * qd5;
+    let t40 = c6 * c6;
+    let t41 = g.d7 + g.z_ct;
+    let t42 = 2.0 * t40;
+    let t43 = qd6 * qd6;
+    let t44 = -1.0 + t40;
+    let t45 = t9 * t12;
+    let t46 = qdd2 * t12;
+    let t47 = c3 * (-g.d4 - g.z_s4);
+    let t48 = c3 * t17;
+    let t49 = -2.0 * t34;
+    let t50 = 2.0 + t49;
+    let t51 = -2.0 + t36;
+    let t52 = c5 * s6;
+    let t53 = qd5 * c6;
+    let t54 = 1.0 - t34;
+    let t55 = t31 * t54;
+    let t56 = t34 + t55;
+    let t57 = fma(t31, 1.0 + t34, -2.0 + t34);
+    let t58 = -2.0 + t42;
+    let t59 = fma(-2.0, t40, 2.0);
+    let t60 = fma(2.0, g.z_ct, 2.0 * g.d7);
+    let t61 = c6 * t41;
+    let t62 = c5 * t60;
+    let t63 = s6 * t41;
+    let t64 = 1.0 - t40;
+    let t65 = t34 * t64;
+    let t66 = s4 * t59;
+    let t67 = s3 * t18;
+    let t68 = t67 + t20;
+    let t69 = c3 * t18;
+    let t70 = c6 * t18;
+    let t71 = s6 * t18;
+    let t72 = t28 + t71;
+    let t73 = -g.a3 * t72;
+    let t74 = -g.d4 * t72;
+    let t75 = s3 * t25;
+    let t76 = 2.0 * c6 * t25;
+    let t77 = fma(t59, t18, t76);
+    let t78 = c4 * t19;
+    let t79 = s6 * t19;
+    let t80 = c6 * t19;
+    let t81 = t58 * t19;
+    let t82 = fma(c2, t69 - t19, s2 * t68);
+    let t83 = fma(c3, fma(2.0 * t18, t19, c3 * (-t34 + t55)), -1.0 + t34);
+    let t84 = c6 * t20;
+    let t85 = s6 * t20;
+    let t86 = c4 * t20;
+    let t87 = t23 + t86;
+    let t88 = t18 * t20;
+    let t89 = fma(s3, t72, t85);
+    let t90 = -g.a1 * t89;
+    let t91 = fma(s3, t70 - t25, t84);
+    let t92 = g.a1 * t91;
+    let t93 = c5 * t28;
+    let t94 = t29 + t93;
+    let t95 = g.a1 * t94;
+    let t96 = s3 * t28;
+    let t97 = t20 * t28;
+    let t98 = s6 * c6;
+    let t99 = c4 * t98;
+    let t100 = t54 * t98;
+    let t101 = t18 * t98;
+    let t102 = fma(c4, fma(c5, fma(s4, -1.0 + t42, t101), t99), (-t34) * t98);
+    let t103 = -qd3 * t0;
+    let t104 = fma(qd4, t0, qdd3);
+    let t105 = c2 * qd2;
+    let t106 = c5 * t33;
+    let t107 = g.d4 * t33;
+    let t108 = s2 * g.a2;
+    let t109 = -t89 * t108;
+    let t110 = t91 * t108;
+    let t111 = t94 * t108;
+    let t112 = c3 * g.d4;
+    let t113 = -t89 * t112;
+    let t114 = t91 * t112;
+    let t115 = t94 * t112;
+    let t116 = g.a2 * t105;
+    let t117 = -g.d4 * t37;
+    let t118 = c6 * g.x_ct;
+    let t119 = qd4 * t6;
+    let t120 = g.a3 * t22;
+    let t121 = g.d4 * t22;
+    let t122 = g.a3 * fma(c3, t87, -t22);
+    let t123 = -g.a3 * fma(c3, fma(c3, -t28 - t71, t79), t28 + t71);
+    let t124 = s3 * g.a3;
+    let t125 = t94 * t124;
+    let t126 = g.a1 + t108 + t112 + t124;
+    let t127 = s3 * g.d4;
+    let t128 = c3 * g.a3;
+    let t129 = -2.0 * t128;
+    let t130 = fma(s3, fma(2.0, g.z_s4, 2.0 * g.d4), t129);
+    let t131 = fma(-2.0, t127, 2.0 * t128);
+    let t132 = t131 * t32;
+    let t133 = c5 * t25;
+    let t134 = t26 - t133;
+    let t135 = g.a1 * t134;
+    let t136 = 2.0 * c6 * t133;
+    let t137 = fma(c4, fma(-4.0, t40, 2.0), t136);
+    let t138 = fma(c4, t59, t136);
+    let t139 = t134 * t108;
+    let t140 = t134 * t112;
+    let t141 = fma(-2.0, t133, 2.0 * t26);
+    let t142 = g.y_ct * t141;
+    let t143 = fma(-2.0, t26, 2.0 * t133);
+    let t144 = t141 * t116;
+    let t145 = t134 * t124;
+    let t146 = -t141 * t127;
+    let t147 = t141 * t128;
+    let t148 = c5 * g.x_ct;
+    let t149 = c5 * g.y_ct;
+    let t150 = qdd1 * t126;
+    let t151 = t32 * t150;
+    let t152 = s4 * t45;
+    let t153 = fma(c4, fma(t141, t20, 2.0 * c6 * t23), (-2.0 * t34) * t75);
+    let t154 = t0 * s4;
+    let t155 = t154 + t2 + qd5;
+    let t156 = fma(c3, t4, fma(qdd4, s3, -qdd1));
+    let t157 = t58 * t27;
+    let t158 = s4 * qdd3;
+    let t159 = s4 * g.a3;
+    let t160 = (1.0 - t13) * t159;
+    let t161 = c4 * qd5;
+    let t162 = fma(2.0, t86, 2.0 * t23);
+    let t163 = fma(2.0, t99, t157);
+    let t164 = t1 * qd5;
+    let t165 = fma(2.0, t164, qdd4);
+    let t166 = s5 * g.y_ct;
+    let t167 = -2.0 * t79;
+    let t168 = fma(c3, t72, -t79);
+    let t169 = fma(c3, fma(2.0, t71, 2.0 * t28), t167);
+    let t170 = t25 - t70;
+    let t171 = -g.a3 * t170;
+    let t172 = -g.d4 * t170;
+    let t173 = fma(-2.0, t70, 2.0 * t25);
+    let t174 = fma(c3, t170, t80);
+    let t175 = g.a3 * fma(c3, t174, t70 - t25);
+    let t176 = fma(c3, t173, 2.0 * t80);
+    let t177 = s5 * fma(c4, t170, t30);
+    let t178 = c6 * g.y_ct;
+    let t179 = fma(s3, t51, 2.0 * t88);
+    let t180 = t20 * t25;
+    let t181 = qd1 * s2;
+    let t182 = -t3 + qd4;
+    let t183 = c5 * t182;
+    let t184 = qd1 * s6;
+    let t185 = t11 - t10;
+    let t186 = qdd2 * t185;
+    let t187 = s4 * t186;
+    let t188 = s2 * g.x_s2;
+    let t189 = t10 - t11;
+    let t190 = c2 * g.y_s2;
+    let t191 = s3 * qd4;
+    let t192 = s3 * qdd1;
+    let t193 = fma(qd3 + t161, t0, t192 - qdd4 - t164);
+    let t194 = s3 * g.x_s3;
+    let t195 = t9 * fma(c2, t87, s2 * (t78 - t21));
+    let t196 = c3 * qdd1;
+    let t197 = fma(c4, t104, fma(s4, fma(qd3, -t3 - qd4, t196), qdd5));
+    let t198 = c3 * qdd4;
+    let t199 = fma(s1, t104, c1 * fma(qd3, qd1 + t191, -t198));
+    let t200 = fma(c1, t104, s1 * fma(qd3, -qd1 - t191, t198));
+    let t201 = c3 * g.y_s3;
+    let t202 = t19 - t69;
+    let t203 = fma(c2, t68, s2 * t202);
+    let t204 = fma(
+        c3,
+        fma(
+            s4,
+            t202,
+            c6
+                * fma(
+                    fma(-2.0, t28, (-2.0) * t71),
+                    t19,
+                    c3 * fma(2.0 * t18, t28, s6 * t57),
+                ),
+        ),
+        t100,
+    );
+    let t205 = g.a2
+        * fma(qdd2, fma(t185, t28, s6 * t203), (-t9) * fma(t12, t28, s6 * t82));
+    let t206 = g.a2
+        * fma(
+            -qdd2,
+            fma(t189, t25, c6 * t203),
+            (-t9) * fma(t12, t25, c6 * fma(c2, t202, s2 * (-t20 - t67))),
+        );
+    let t207 = t0 * c4;
+    let t208 = t1 - t207;
+    let t209 = -t1 + t207;
+    let t210 = fma(c5, t208, (-s5) * t182);
+    let t211 = fma(c6, t210, s6 * t155);
+    let t212 = fma(-s6, t210, c6 * t155);
+    let t213 = qd3 * t32;
+    let t214 = qd3 * t50;
+    let t215 = c4 * g.a3;
+    let t216 = t21 - t78;
+    let t217 = g.a1 * t216;
+    let t218 = qdd2 * fma(c2, t216, s2 * t87);
+    let t219 = g.a2 * (t195 + t218);
+    let t220 = c4 * t116;
+    let t221 = fma(c4, t4 - t196, fma(qd1, fma(s3, t2 + qd5, t119), t158 - t7));
+    let t222 = fma(s5, t193, c5 * t221);
+    let t223 = s5 * t60;
+    let t224 = fma(c4, t72, -t52);
+    let t225 = s5 * t224;
+    let t226 = c5 * g.a3;
+    let t227 = c5 * g.d4;
+    let t228 = c5 * t19;
+    let t229 = fma(t50, t5, 2.0 * t228);
+    let t230 = fma(-2.0, t228, t51 * t5);
+    let t231 = s4 * t229;
+    let t232 = fma(2.0, t29, 2.0 * t93);
+    let t233 = t232 * t116;
+    let t234 = -t232 * t127;
+    let t235 = t232 * t128;
+    let t236 = fma(c4, fma(t232, t20, 2.0 * s6 * t23), 2.0 * t34 * t96);
+    let t237 = c5 * t37;
+    let t238 = fma(
+        c3,
+        fma(c5, t96 + t85, c4 * fma(s6, fma(s3, -1.0 + t36, t88), t97)),
+        -t237,
+    );
+    let t239 = s6 * g.x_ct;
+    let t240 = s6 * g.y_ct;
+    let t241 = t240 - t118;
+    let t242 = s5 * fma(2.0, t240, (-2.0) * t118);
+    let t243 = fma(
+        c3,
+        fma(c5, t75 - t84, c4 * fma(c6, fma(s3, 1.0 + t49, -t88), t180)),
+        t106,
+    );
+    let t244 = qd6 * t32;
+    let t245 = qd6 * t162;
+    let t246 = qdd1 * (g.a1 + t108 + t124 + t48);
+    let t247 = fma(s6, t179, 2.0 * t97);
+    let t248 = t25 * t26;
+    let t249 = 2.0 * t248;
+    let t250 = t32 * t116;
+    let t251 = 2.0 * t250;
+    let t252 = t33 * g.x_ct;
+    let t253 = t41 * t50;
+    let t254 = t108 * t216;
+    let t255 = t112 * t216;
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = 0.0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -269,33 +358,33 @@ pub fn link_kinematics(
     // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_x = qd1 * c2;
     // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_y = -qd1 * s2;
+    let omega2_y = -t181;
     // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_z = qd2;
     // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_x = t0;
     // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_y = t1;
+    let omega3_y = -t3;
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t2 + qd1 * c3 * c4;
+    let omega4_x = t209;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = t3 + t5;
+    let omega4_y = -t2 - t154;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t1 + qd4;
+    let omega4_z = t182;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t47;
+    let omega5_x = t210;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = -qd3 * s4 * s5 + qd1 * (s3 * c5 + c3 * c4 * s5) + t48;
+    let omega5_y = fma(s5, t209, -t183);
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t8;
+    let omega5_z = t155;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = s6 * t8 + c6 * t47;
+    let omega6_x = t211;
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = c6 * t8 + s6 * (qd4 * s5 + qd1 * (c3 * c4 * c5 - s3 * s5) + t49);
+    let omega6_y = t212;
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = qd3 * s4 * s5 + qd6 + qd4 * c5 + qd1 * (-s3 * c5 - c3 * c4 * s5);
+    let omega6_z = fma(s5, t208, t183 + qd6);
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = 0.0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -303,35 +392,47 @@ pub fn link_kinematics(
     // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_z = qdd1;
     // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_x = qdd1 * c2 - qd1 * qd2 * s2;
+    let eps2_x = fma(-qd2, t181, qdd1 * c2);
     // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = -qdd1 * s2 - qd1 * qd2 * c2;
+    let eps2_y = fma(-qd1, t105, (-qdd1) * s2);
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t9 - qd1 * qd3 * s3;
+    let eps3_x = fma(-qd3, t3, t196);
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = t10 + t11;
+    let eps3_y = -t192 + t103;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = c4 * t50 + s4 * t51;
+    let eps4_x = fma(
+        -fma(-s1, t24, c1 * s4),
+        t200,
+        fma(-fma(c1, t24, s1 * s4), t199, (-t156) * t5),
+    );
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = s4 * (qd3 * (qd4 + t7) + t52) + c4 * t51;
+    let eps4_y = fma(
+        -fma(-c1, t35, s1 * c4),
+        t199,
+        fma(-fma(s1, t35, c1 * c4), t200, t156 * t6),
+    );
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = t10 + t11 + qdd4;
+    let eps4_z = -t192 + t103 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t54 + t57;
+    let eps5_x = t222;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = s5 * t60 + c5 * t56;
+    let eps5_y = fma(
+        c5,
+        t193,
+        s5 * fma(c4, t196 - t4, fma(qd1, fma(s3, -t2 - qd5, -t119), t7 - t158)),
+    );
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = qdd5 + s4 * t50 + c4 * (qdd3 + qd1 * qd4 * c3);
+    let eps5_z = t197;
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = c6 * (t54 + t57 + qd6 * t8) + s6 * t61;
+    let eps6_x = fma(s6, t197, fma(c6, t222, qd6 * t212));
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = s6 * (c5 * t60 + s5 * t62 + qd6 * (t3 + t5 + t58)) + c6 * t61;
+    let eps6_y = fma(-s6, t222, fma(c6, t197, (-qd6) * t211));
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = qdd6 + s5 * t53 + c5 * t62;
+    let eps6_z = fma(s5, t221, fma(c5, fma(-qd3 - t161, t0, -t192 + qdd4 + t164), qdd6));
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = 0.0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -339,270 +440,652 @@ pub fn link_kinematics(
     // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_z = 0.0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = -g.x_s2 * t16 - g.y_s2 * qdd2
-        + t15 * (g.x_s2 * (-1.0 + c2 * c2) + s2 * (t63 + t64));
+    let a_s2_x = fma(
+        t8,
+        fma(s2, -g.a1 - t190, g.x_s2 * (-1.0 + c2 * c2)),
+        fma(-g.y_s2, qdd2, (-g.x_s2) * t9),
+    );
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = -g.y_s2 * t16 + g.x_s2 * qdd2 + t15 * c2 * (t63 + t64 - g.x_s2 * s2);
+    let a_s2_y = fma(t8 * c2, -g.a1 - t190 - t188, fma(g.x_s2, qdd2, (-g.y_s2) * t9));
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_z = qd1 * qd2 * (2.0 * g.x_s2 * c2 - 2.0 * g.y_s2 * s2)
-        + qdd1 * (g.a1 + g.y_s2 * c2 + g.x_s2 * s2);
+    let a_s2_z = fma(
+        qdd1,
+        g.a1 + t190 + t188,
+        qd1 * qd2 * fma(-2.0 * g.y_s2, s2, 2.0 * g.x_s2 * c2),
+    );
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = -g.x_s3 * t18 - g.y_s3 * qdd3
-        + t15
-            * (s3 * (t64 + t65 - g.y_s3 * c3 - 0.5 * g.x_s3 * s3)
-                + g.x_s3 * (-0.5 + 0.5 * t17)) + t68;
+    let a_s3_x = fma(
+        t8,
+        fma(s3, -g.a1 - t108 - t201, g.x_s3 * (-0.5 + t14 + t15)),
+        fma(g.a2, fma(-qdd2, t189, -t45), fma(-g.y_s3, qdd3, (-g.x_s3) * t16)),
+    );
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = -g.y_s3 * t18 + g.x_s3 * qdd3
-        + t15
-            * (c3 * (t64 + t65 - g.x_s3 * s3 - 0.5 * g.y_s3 * c3)
-                + g.y_s3 * (-0.5 + 0.5 * s3 * s3)) + t70;
+    let a_s3_y = fma(
+        t8,
+        fma(c3, -g.a1 - t108 - t194, (-g.y_s3) * (0.5 + t14 + t15)),
+        fma(g.a2, fma(-t9, t189, t46), fma(g.x_s3, qdd3, (-g.y_s3) * t16)),
+    );
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_z = qdd1 * (g.a1 + t19 + g.y_s3 * c3 + g.x_s3 * s3)
-        + qd1 * (qd3 * (2.0 * g.x_s3 * c3 - 2.0 * g.y_s3 * s3) + t71);
+    let a_s3_z = fma(
+        qd1,
+        fma(qd3, fma(-2.0 * g.y_s3, s3, 2.0 * g.x_s3 * c3), 2.0 * t116),
+        qdd1 * (g.a1 + t108 + t201 + t194),
+    );
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = c4 * (t68 + t15 * (s3 * (t64 + t65 + t73) + t76) + qdd3 * t72 + t77)
-        + s4 * t83;
+    let a_s4_x = fma(
+        -qdd3 * c4,
+        t17,
+        fma(
+            -s4,
+            t246,
+            fma(
+                g.a2,
+                fma(c4, t186, (-c4) * t45),
+                fma(
+                    qd1,
+                    fma(
+                        t130,
+                        t1,
+                        fma(
+                            -2.0 * s4,
+                            t116,
+                            qd1 * fma(-1.0 + t13, t215, (-g.a1 - t108 + t47) * t24),
+                        ),
+                    ),
+                    (-t16) * t215,
+                ),
+            ),
+        ),
+    );
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = s4
-        * (t78 + t15 * (s3 * (g.a1 + t19 + c3 * t25) + t85) + t87 + qdd3 * t25)
-        + c4 * t83;
+    let a_s4_y = fma(
+        t17,
+        t158,
+        fma(
+            -c4,
+            t246,
+            fma(
+                g.a2,
+                t152 - t187,
+                fma(
+                    qd1,
+                    fma(
+                        t130,
+                        t2,
+                        fma(-2.0, t220, qd1 * fma(g.a1 + t108 + t48, t35, t160)),
+                    ),
+                    t16 * t159,
+                ),
+            ),
+        ),
+    );
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = t26 + c3 * (t15 * t80 + t88) + t89 + t18 * t72;
+    let a_s4_z = fma(
+        t8 * c3,
+        -g.a1 - t108 + t47 - t124,
+        fma(g.a2, fma(t9, t185, t46), fma(g.a3, qdd3, (-t16) * t17)),
+    );
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = c5
-        * (c4 * (t78 + t87 + t15 * (t85 + s3 * (g.a1 + t19 + t21)) + t90) + s4 * t93)
-        + t97;
+    let a_s5_x = fma(
+        t150,
+        t27,
+        fma(
+            g.a2,
+            fma(-qdd2, t203, t9 * t82),
+            fma(
+                qd1,
+                fma(
+                    c5 * t131,
+                    t1,
+                    fma(
+                        2.0 * t116,
+                        t27,
+                        qd1
+                            * fma(
+                                g.a3,
+                                fma(c3, t202, t18),
+                                fma(t68, t108, fma(t68, t112, g.a1 * t68)),
+                            ),
+                    ),
+                ),
+                fma(qdd3, fma(-g.a3, s5, g.d4 * t18), t16 * fma(g.a3, t18, g.d4 * s5)),
+            ),
+        ),
+    );
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = s5
-        * (c4 * t100 + s4 * (t102 + qd1 * (t82 + qd3 * (2.0 * g.d4 * s3 + t81))))
-        + c5 * t96;
+    let a_s5_y = fma(
+        g.a2,
+        -t195 - t218,
+        fma(
+            qd1,
+            fma(
+                fma(2.0, t127, t129),
+                t213,
+                fma(-2.0, t250, qd1 * (t217 + t255 + t254 + t122)),
+            ),
+            fma(qdd3, -t226 - t121, fma(t16, t227 - t120, -t151)),
+        ),
+    );
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = s4 * t100 + c4 * t93;
+    let a_s5_z = fma(
+        c4,
+        t150,
+        fma(
+            g.a2,
+            t187 - t152,
+            fma(
+                s4,
+                fma(-g.d4, qdd3, (-g.a3) * t16),
+                qd1
+                    * fma(
+                        t131,
+                        t2,
+                        fma(qd1, fma(-g.a1 - t108 - t112, t35, -t160), 2.0 * t220),
+                    ),
+            ),
+        ),
+    );
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = c6
-        * (t97
-            + c5
-                * (qd1
-                    * (qd1
-                        * (c4
-                            * (g.a3 + s3 * (g.a1 + t19 + c3 * (g.d4 + t103))
-                                + t17 * t104) + g.z_s6 * s5 * t75) + s4 * (t71 + t108)
-                        + g.z_s6 * qd4 * (2.0 * s3 * s5 - 2.0 * c3 * c4 * c5))
-                    + c4 * (t87 + t90 + t18 * t109) + t110 + g.z_s6 * s5 * (t18 + t111))
-            + g.z_s6
-                * (t13 + qdd5 + c3 * (qdd1 * s4 + qd1 * c4 * (t1 + t112))
-                    - 2.0 * qd3 * qd4 * s4)) + s6 * t115;
+    let a_s6_x = fma(
+        t16,
+        fma(g.z_s6, t177, t171 + t107),
+        fma(
+            qdd1,
+            fma(g.z_s6, t168, t95 + t115 + t111 + t125),
+            fma(
+                qd1,
+                fma(
+                    qd3,
+                    fma(-g.z_s6, t236, t235 + t234),
+                    fma(qd1, fma(-g.z_s6, t243, t175 + t92 + t114 + t110), t233),
+                ),
+                fma(
+                    g.z_s6,
+                    fma(
+                        qdd5,
+                        c6,
+                        fma(
+                            -qd5 * t162,
+                            t184,
+                            fma(
+                                t165,
+                                t37,
+                                qd4
+                                    * fma(
+                                        -t28,
+                                        t214,
+                                        fma(qd1 * c6, t229, c5 * fma(2.0 * qd5, s6, (-qd4) * t33)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                    fma(qdd3, fma(-g.a3, t33, fma(g.z_s6, t134, t172)), t206),
+                ),
+            ),
+        ),
+    );
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = s6
-        * (c5
-            * (qd1
-                * (qd1
-                    * (c4 * (t27 + t114 + s3 * (t64 + t65 + c3 * (t28 + t106)))
-                        + g.z_s6 * s5 * t84)
-                    + s4 * (t82 + qd3 * (s3 * (t22 + t103) + c3 * (t116 - 2.0 * g.a3)))
-                    + g.z_s6 * qd4 * (2.0 * c3 * c4 * c5 - 2.0 * s3 * s5))
-                + c4 * (t68 + t99 + t18 * t104)
-                + s4 * (t102 - 2.0 * g.z_s6 * qd3 * qd4 * c5)
-                + g.z_s6 * s5 * (t31 - t18))
-            + s5 * (t26 + t89 + c3 * (t88 + t15 * t101) + t117)
-            + g.z_s6
-                * (c3 * (qd1 * c4 * (t7 - 2.0 * qd4) - qdd1 * s4) + 2.0 * qd3 * qd4 * s4
-                    - qdd3 * c4 - qdd5)) + c6 * t115;
+    let a_s6_y = fma(
+        t16,
+        fma(g.z_s6, t225, t73 + t117),
+        fma(
+            qdd1,
+            fma(-g.z_s6, t174, t135 + t140 + t139 + t145),
+            fma(
+                qd1,
+                fma(
+                    qd3,
+                    fma(-g.z_s6, t153, t147 + t146),
+                    fma(qd1, fma(-g.z_s6, t238, t123 + t90 + t113 + t109), t144),
+                ),
+                fma(
+                    g.z_s6,
+                    fma(
+                        -qdd5,
+                        s6,
+                        fma(
+                            -qd1 * t162,
+                            t53,
+                            fma(
+                                t165,
+                                t33,
+                                qd4
+                                    * fma(
+                                        t25,
+                                        t214,
+                                        fma(t230, t184, c5 * fma(2.0, t53, qd4 * t37)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                    fma(qdd3, fma(-g.z_s6, t94, fma(g.a3, t37, t74)), t205),
+                ),
+            ),
+        ),
+    );
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = qd1
-        * (qd1
-            * (g.z_s6 * (-1.0 + t30)
-                + c3
-                    * (c5
-                        * (t64 + t65 + c3 * (t28 + g.z_s6 * c5 * (-1.0 + t32))
-                            + s3 * (t27 + t116))
-                        + c4 * (c3 * (-g.a3 * s5 + g.z_s6 * c4) + g.d4 * s3 * s5))
-                + c4 * s5 * (g.a3 + s3 * t20))
-            + s4
-                * (qd3
-                    * (c3 * (g.z_s6 * c4 * (-2.0 + 2.0 * t30) + 2.0 * g.a3 * s5)
-                        + s3 * s5 * t107) + 2.0 * g.a2 * qd2 * c2 * s5
-                    - 2.0 * g.z_s6 * qd5 * c3)
-            + g.z_s6 * qd4 * (s3 * (2.0 - 2.0 * t30) - 2.0 * c3 * c4 * c5 * s5))
-        + s5 * (t110 + c4 * (t78 + t87 + t90))
-        + c5 * (t26 + t70 + t18 * (t28 + g.z_s6 * c5 * t118) + g.z_s6 * t31 * c5)
-        + g.z_s6 * (t111 + qd3 * c4 * (t3 + t119) + t120);
+    let a_s6_z = fma(
+        t16,
+        fma(-g.z_s6, t56, t120 - t227),
+        fma(
+            qd1,
+            fma(
+                qd3,
+                fma(-g.z_s6, t231, t132),
+                fma(qd1, fma(g.z_s6, t83, -t217 - t255 - t254 - t122), t251),
+            ),
+            fma(
+                g.z_s6,
+                fma(
+                    qd5,
+                    fma(-2.0, t2, fma(-2.0, t154, -qd5)),
+                    qd4 * fma(qd4, t38, fma(2.0 * c5, t213, (-qd1) * t179)),
+                ),
+                fma(qdd3, t226 + t121, t151 + t219),
+            ),
+        ),
+    );
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_x = c6
-        * (c5
-            * (qd1
-                * (c3
-                    * (c4
-                        * (qd1
-                            * (c3 * (t27 + c4 * t124 + s4 * t125)
-                                + s3 * (g.d4 + t129 + t132))
-                            + qd3
-                                * (s4 * t135
-                                    + c4 * (-4.0 * g.x_ct * s6 - 4.0 * g.y_ct * c6))
-                            + qd4 * (t139 + t140) + t141) + qd1 * c3 * t124
-                        + qd3 * (t38 + t39 + 2.0 * g.a3 * s4))
-                    + s3 * (qd3 * s4 * (t105 + t139 + t140) + t145 + t146)
-                    + qd1 * (g.a3 * c4 + t150 + t151) + 2.0 * g.a2 * qd2 * c2 * s4)
-                + qd3
-                    * (qd3 * (t121 + t123 + c4 * (g.a3 + c4 * t152 + t153))
-                        + s4 * (t43 + qd4 * t154)) + c4 * (t87 + t90) + qdd1 * s4 * t91
-                + t31 * t152)
-            + qd1
-                * (c3
-                    * (qd1
-                        * (s5 * (g.a1 + t19 + t21 + s3 * (g.a3 + t153))
-                            + c3 * (t126 + t127 + t29 * t122) + s3 * c4 * t149)
-                        + s4
-                            * (s6 * (g.y_ct * (t155 + t156) - 2.0 * g.x_ct * qd4 * s5)
-                                + c6 * (g.x_ct * (t119 + t157) - 2.0 * g.y_ct * qd4 * s5))
-                        + qd4 * c4 * t131)
-                    + s3 * (s5 * (t43 + qd3 * c4 * t42) + qd4 * t128) + qd1 * t122)
-            + s5
-                * (t94 + t95 + qd4 * (t141 + qd3 * c4 * t125)
-                    + g.a2 * (s2 * t86 + c2 * t66))
-            + qd3 * (c4 * (qd3 * c4 * t46 + qd5 * t128) + qd4 * s4 * t133) + g.d7 * t158
-            + g.z_ct * t158 + t31 * t122 + t33 * t46)
-        + s6
-            * (s4
-                * (t68
-                    + t15
-                        * (t27 + c3 * (s3 * t160 + c3 * (g.a3 + c4 * s5 * t149))
-                            + s3 * t74) + qd3 * (s5 * (qd3 * c4 * t35 + t161) + t162)
-                    + t163)
-                + c4
-                    * (qd1
-                        * (t71 + qd3 * (s3 * (t105 + t140) + c3 * (t23 + c4 * s5 * t133))
-                            + qd5 * c3 * s5 * t133) + qdd1 * t166)
-                + s3 * (qd1 * qd5 * c5 * t133 + qdd1 * s5 * t149) + qd4 * qd5 * c5 * t131
-                + t167)
-        + g.y_ct
-            * (c5
-                * (t12 + t55 + c4 * (qd1 * c3 * (t4 + t155 + t156) - t18 * s4)
-                    - 2.0 * qd3 * qd5 * s4)
-                + s5 * (qdd1 * c3 * c4 + t59 + qd1 * s3 * t168 + 2.0 * qd4 * qd5) - qdd6)
-        + g.x_ct
-            * (qd1
-                * (-qd1
-                    + c3 * (t0 + c4 * (-qd1 * c3 * c4 + 2.0 * qd3 * s4 + 2.0 * qd6 * s5))
-                    + s3 * (t112 + 2.0 * qd6 * c5))
-                + qd3 * (qd3 * t118 - 2.0 * qd6 * s4 * s5) + qd4 * (t14 - 2.0 * qd6 * c5)
-                + t169);
+    let a_st_x = fma(
+        qdd5,
+        t61,
+        fma(
+            t39 * c6,
+            t241,
+            fma(
+                qdd4,
+                fma(t41, t37, -t149),
+                fma(
+                    qdd3,
+                    fma(t134, t41, fma(s5, fma(-g.y_ct, s4, (-g.a3) * c6), t172)),
+                    fma(
+                        qdd1,
+                        fma(t41, t168, fma(g.y_ct, t87, t95 + t115 + t111 + t125)),
+                        fma(
+                            qd4,
+                            fma(
+                                -2.0 * qd6,
+                                t148,
+                                fma(
+                                    qd5,
+                                    fma(t59, t166, s6 * fma(-2.0, t252, t62)),
+                                    (-qd4)
+                                        * fma(
+                                            g.y_ct,
+                                            t100,
+                                            fma(g.x_ct, fma(t40, t38, 1.0), t41 * t106),
+                                        ),
+                                ),
+                            ),
+                            fma(
+                                qd3,
+                                fma(
+                                    -2.0 * g.x_ct,
+                                    t244,
+                                    fma(
+                                        qd5,
+                                        fma(-t141, t118, fma(g.y_ct, t163, t25 * t223)),
+                                        fma(
+                                            qd4,
+                                            fma(-t33, t142, fma(-t232, t252, (-t28) * t253)),
+                                            qd3
+                                                * fma(
+                                                    g.x_ct,
+                                                    fma(
+                                                        c4,
+                                                        fma(c4, fma(t40, -1.0 - t34, 1.0), t136),
+                                                        fma(t34, t40, -1.0),
+                                                    ),
+                                                    fma(g.y_ct, t102, fma(t41, t177, t171 + t107)),
+                                                ),
+                                        ),
+                                    ),
+                                ),
+                                fma(
+                                    qd1,
+                                    fma(
+                                        g.x_ct,
+                                        t245,
+                                        fma(
+                                            qd5,
+                                            fma(
+                                                -t162,
+                                                t63,
+                                                fma(-t169, t118, g.y_ct * fma(c3, t77, t81)),
+                                            ),
+                                            fma(
+                                                qd4,
+                                                fma(
+                                                    -t247,
+                                                    t178,
+                                                    fma(
+                                                        g.x_ct,
+                                                        fma(c6, fma(-2.0, t180, c6 * t179), 2.0 * s3),
+                                                        t229 * t61,
+                                                    ),
+                                                ),
+                                                fma(
+                                                    qd3,
+                                                    fma(
+                                                        -t41,
+                                                        t236,
+                                                        fma(
+                                                            g.x_ct,
+                                                            fma(
+                                                                c6,
+                                                                fma(
+                                                                    t232,
+                                                                    t19,
+                                                                    c3 * fma(c4, fma(-4.0, t71, (-2.0 + t49) * t28), 2.0 * t52),
+                                                                ),
+                                                                2.0 * c4 * t6,
+                                                            ),
+                                                            fma(
+                                                                g.y_ct,
+                                                                fma(
+                                                                    fma(-2.0 * t25, t19, 2.0 * c3 * c6),
+                                                                    t30,
+                                                                    c4 * fma(c3, fma(c5, t137, t76), t81),
+                                                                ),
+                                                                t235 + t234,
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    fma(
+                                                        qd1,
+                                                        fma(
+                                                            -g.y_ct,
+                                                            t204,
+                                                            fma(
+                                                                g.x_ct,
+                                                                fma(
+                                                                    t40,
+                                                                    t54,
+                                                                    fma(
+                                                                        c3,
+                                                                        fma(
+                                                                            t173,
+                                                                            t80,
+                                                                            c3 * fma(c6, fma(-2.0 * t18, t25, c6 * t57), 1.0 - t31),
+                                                                        ),
+                                                                        -1.0,
+                                                                    ),
+                                                                ),
+                                                                fma(-t41, t243, t175 + t92 + t114 + t110),
+                                                            ),
+                                                        ),
+                                                        t233,
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    fma(-g.y_ct, qdd6, fma(-g.x_ct, t43, t206)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_y = qd1
-        * (c3
-            * (c4
-                * (c5
-                    * (s6
-                        * (qd1
-                            * (c3
-                                * (g.a3 + c4 * (t150 - g.x_ct * c5 * c6)
-                                    + 2.0 * g.y_ct * s4 * c6)
-                                + s3 * (t28 + 2.0 * g.x_ct * s5 * c6 + t140))
-                            + qd3
-                                * (s4 * (t142 + 2.0 * g.x_ct * c5 * c6)
-                                    + 4.0 * g.y_ct * c4 * c6) + qd4 * (t37 + t132)
-                            + 2.0 * g.y_ct * qd5 * c6)
-                        + g.y_ct
-                            * (qd1 * (s3 * s5 * t170 + c3 * c4 * c5 * (1.0 - t34))
-                                + qd3 * s4 * c5 * t170 + qd4 * s5 * (2.0 - 2.0 * t34))
-                        + g.x_ct
-                            * (t4 + t155
-                                + t34 * (t119 - 4.0 * qd3 * c4 - 2.0 * qd1 * c3 * s4)))
-                    + c6
-                        * (s5 * (g.d7 * t168 + g.z_ct * t168) + qd3 * (t23 + t153)
-                            + qd1 * c3 * c4 * t173) + s6 * (qd4 * t133 + qd1 * s3 * t35)
-                    + 2.0 * g.y_ct * qd6 * s5)
-                + qd1
-                    * (c3
-                        * (-g.d4 * s5 * s6 - g.y_ct
-                            + c5 * (c5 * (g.y_ct + c6 * t173) + s5 * s6 * t149)
-                            + c6 * (g.a3 * s4 + t38 + t39))
-                        + s3
-                            * (s4 * (c6 * (t28 + t139 + t159) - g.x_ct * s5)
-                                - g.a3 * s5 * s6) + s5 * s6 * t74)
-                + s4
-                    * (c6 * (t43 + t174) - 2.0 * g.a3 * qd3 * c5 * s6
-                        + 2.0 * g.x_ct * qd4 * s5 - 2.0 * g.y_ct * qd5)
-                + qd3 * c5 * (c6 * t138 - 2.0 * g.x_ct))
-            + s3
-                * (c5
-                    * (s6
-                        * (qd3 * s4 * (t22 + t37 + t132)
-                            + qd4 * (t134 - 2.0 * g.x_ct * c5 * c6) + qd1 * c4 * t74)
-                        + c6
-                            * (t164 + qd3 * (c4 * t133 - 2.0 * g.y_ct * s4 * s5 * c6)
-                                - 2.0 * g.y_ct * qd4 * c5 * c6)
-                        + g.y_ct * (2.0 * qd3 * s4 * s5 + 2.0 * qd4 * c5 + 2.0 * qd6))
-                    + c6
-                        * (s5 * (qd3 * c4 * t138 + qd5 * t138) + qd1 * s4 * t74
-                            + qd4 * t42 - 2.0 * g.d4 * qd3 * c4))
-            + qd1
-                * (c5
-                    * (s6 * (t121 + g.x_ct * c5 * c6 - g.a3 * c4)
-                        + g.y_ct * c5 * (-1.0 + t34)) + c6 * (-g.a3 * s4 + t171 + t172))
-            + g.a2 * qd2 * c2 * (2.0 * c4 * c6 - 2.0 * s4 * c5 * s6))
-        + c6
-            * (t167
-                + qd3
-                    * (c4
-                        * (t43 + t174
-                            + qd3 * (s4 * (t121 + t143) + c4 * (t40 + t41 + t176)))
-                        + s4 * (t162 + s5 * (t161 + qd4 * c5 * t42) + qd5 * c5 * t138)
-                        + qd3 * t30 * t173)
-                + qd4 * (qd4 * (t171 + t172 + t176) + qd5 * t154)
-                + qdd1 * (c4 * t166 + s3 * s5 * t149) + s4 * (t68 + t163) + t33 * t175)
-        + s6
-            * (c5
-                * (c4 * (t68 + t99 + t18 * (t27 + c4 * s5 * t35))
-                    + s4 * (t102 + qd3 * qd4 * c5 * t133)
-                    + s5 * (t18 * t149 + t31 * t35)) + s5 * (t26 + t70 + t117)
-                + s4 * (qdd1 * c3 * t149 + qd3 * qd4 * t131) + qdd3 * c4 * t149
-                + qdd5 * t149)
-        + g.y_ct
-            * (t120 + t169
-                + qd3
-                    * (qd3 * (-1.0 + t30 * (1.0 + t32))
-                        + s4 * s5 * (-2.0 * qd4 * c5 + t177) - 2.0 * qd5 * c4)
-                + qd4 * c5 * (t48 + t177))
-        + g.x_ct
-            * (qdd3 * s4 * s5 + qdd6
-                + c4 * (qd3 * (t49 + 2.0 * qd4 * s5) - qdd1 * c3 * s5)
-                + c5 * (t10 + qdd4));
+    let a_st_y = fma(
+        -qdd5,
+        t63,
+        fma(
+            qdd4,
+            fma(t41, t33, t148),
+            fma(
+                qdd3,
+                fma(s5, fma(g.x_ct, s4, g.a3 * s6), fma(-t94, t41, t74)),
+                fma(
+                    qdd1,
+                    fma(-t41, t174, fma(-g.x_ct, t87, t135 + t140 + t139 + t145)),
+                    fma(
+                        qd4,
+                        fma(
+                            -2.0 * qd6,
+                            t149,
+                            fma(
+                                t62 + t242,
+                                t53,
+                                (-qd4)
+                                    * fma(
+                                        g.x_ct,
+                                        t100,
+                                        fma(g.y_ct, t40 + t65, (-g.d7 - g.z_ct) * t237),
+                                    ),
+                            ),
+                        ),
+                        fma(
+                            qd3,
+                            fma(
+                                -2.0 * g.y_ct,
+                                t244,
+                                fma(
+                                    qd5,
+                                    fma(t232, t118, fma(-g.y_ct, t138, t28 * t223)),
+                                    fma(
+                                        qd4,
+                                        fma(g.x_ct * s5, t138, fma(t25, t253, t163 * t166)),
+                                        qd3
+                                            * fma(
+                                                g.x_ct,
+                                                t102,
+                                                fma(
+                                                    t41,
+                                                    t225,
+                                                    fma(
+                                                        -g.y_ct,
+                                                        fma(
+                                                            c5,
+                                                            fma(c5, fma(t31, t64, -1.0 + t40), t249),
+                                                            fma(-t31, t40, 1.0),
+                                                        ),
+                                                        t73 + t117,
+                                                    ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                            fma(
+                                qd1,
+                                fma(
+                                    g.y_ct,
+                                    t245,
+                                    fma(
+                                        qd5,
+                                        fma(
+                                            -g.y_ct,
+                                            fma(c3, fma(-2.0, t101, t66), 2.0 * t19 * t98),
+                                            fma(-t162, t61, t176 * t118),
+                                        ),
+                                        fma(
+                                            qd4,
+                                            fma(
+                                                g.y_ct,
+                                                fma(
+                                                    c6,
+                                                    fma(2.0, t180, 2.0 * s3 * c6),
+                                                    c5 * fma(t59, t86, t59 * t23),
+                                                ),
+                                                fma(-g.x_ct, fma(c6, t247, (-2.0 * s4) * t20), t230 * t63),
+                                            ),
+                                            fma(
+                                                qd3,
+                                                fma(
+                                                    g.x_ct,
+                                                    fma(
+                                                        t141,
+                                                        t80,
+                                                        c3 * fma(c5, fma(c4, t137, -2.0 + t42), t249),
+                                                    ),
+                                                    fma(
+                                                        -t41,
+                                                        t153,
+                                                        fma(
+                                                            g.y_ct,
+                                                            fma(
+                                                                fma(2.0 * c3, t28, t167),
+                                                                t26,
+                                                                c5
+                                                                    * fma(
+                                                                        t19,
+                                                                        t66,
+                                                                        c3 * fma(-2.0, t98, c4 * fma(4.0, t99, t157)),
+                                                                    ),
+                                                            ),
+                                                            t147 + t146,
+                                                        ),
+                                                    ),
+                                                ),
+                                                fma(
+                                                    qd1,
+                                                    fma(
+                                                        -t41,
+                                                        t238,
+                                                        fma(
+                                                            -g.x_ct,
+                                                            t204,
+                                                            fma(
+                                                                -g.y_ct,
+                                                                fma(
+                                                                    c3,
+                                                                    fma(
+                                                                        t77,
+                                                                        t19,
+                                                                        c3
+                                                                            * fma(
+                                                                                t40,
+                                                                                -2.0 + t31,
+                                                                                fma(
+                                                                                    c5,
+                                                                                    fma(-2.0, t248, c5 * fma(t31, t44, -1.0 + t40)),
+                                                                                    1.0,
+                                                                                ),
+                                                                            ),
+                                                                    ),
+                                                                    t40 + t65,
+                                                                ),
+                                                                t123 + t90 + t113 + t109,
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    t144,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                                fma(
+                                    g.x_ct,
+                                    qdd6,
+                                    fma(
+                                        -g.y_ct,
+                                        t43,
+                                        fma(t39, fma(g.y_ct, t44, g.x_ct * t98), t205),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_z = qdd5 * t46
-        + qd1
-            * (c3
-                * (c4
-                    * (c5
-                        * (qd1 * (s3 * t144 + c3 * c4 * (t159 + t178)) + qd3 * s4 * t154
-                            + qd4 * t135 + qd6 * t128)
-                        + qd1
-                            * (c3 * (c4 * t35 + s5 * t179)
-                                + s3 * (g.d4 * s5 + t44 + t45))
-                        + qd3 * (s4 * t133 + c4 * s5 * t125))
-                    + c5
-                        * (qd1 * (t64 + t65 + c3 * (t28 + t159 + t178) + s3 * t179)
-                            + qd4 * s4 * t42)
-                    + s4 * (t164 + t180 + 2.0 * g.a3 * qd3 * s5) + qd3 * s5 * t42)
-                + s3
-                    * (s5
-                        * (t146 + c5 * (qd3 * s4 * t133 + qd4 * t138) + t181
-                            - 2.0 * g.d4 * qd3 * s4)
-                        + qd3 * s4 * (t136 + t137 + t30 * t128)
-                        + qd4 * (t36 + t130 + t30 * t133))
-                + qd1 * (g.a3 * c4 * s5 + t147 + t148 + c5 * t182)
-                + 2.0 * g.a2 * qd2 * c2 * s4 * s5)
-        + c5
-            * (t89
-                + qd3
-                    * (qd3 * (t28 + t159 + t178 + t29 * t182) + s4 * (t145 + t181)
-                        + qd4 * c4 * t42) + c3 * (t88 + qdd1 * c4 * t173) + t31 * t182
-                + qdd3 * t183)
-        + s5
-            * (c4 * (t87 + t90 + t18 * t183) + qdd1 * (s4 * t91 + s3 * t175)
-                + qd4 * qd6 * t128 + qdd4 * t173)
-        + c4 * (qd3 * (t164 + t180 + qd3 * c4 * t149) + qdd3 * t46)
-        + qd5 * (t180 + qd5 * t149) + qdd1 * c3 * s4 * t46 + t31 * t149;
+    let a_st_z = fma(
+        -qdd4 * s5,
+        t178 + t239,
+        fma(
+            qdd1,
+            fma(-g.x_ct, t168, fma(g.y_ct, t174, t126 * t32)),
+            fma(
+                qd5,
+                fma(qd6, fma(2.0, t239, 2.0 * t178), (-qd5) * t41),
+                fma(
+                    qd4,
+                    fma(qd6, t242, qd4 * fma(c5 * s5, t241, t38 * t41)),
+                    fma(
+                        qd3,
+                        fma(
+                            qd6,
+                            fma(g.x_ct, t232, t142),
+                            fma(
+                                -2.0 * t41,
+                                t161,
+                                fma(
+                                    qd4,
+                                    fma(-t143, t149, fma(t232, t148, t32 * t62)),
+                                    qd3
+                                        * fma(
+                                            -t41,
+                                            t56,
+                                            fma(t224, t166, fma(g.x_ct, t177, t120 - t227)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                        fma(
+                            qd1,
+                            fma(
+                                qd6,
+                                fma(g.y_ct, t169, g.x_ct * t176),
+                                fma(
+                                    -qd5 * t60,
+                                    t6,
+                                    fma(
+                                        qd4,
+                                        fma(t169, t149, fma(-t41, t179, t176 * t148)),
+                                        fma(
+                                            qd3,
+                                            fma(
+                                                -t41,
+                                                t231,
+                                                fma(
+                                                    g.y_ct,
+                                                    fma(t51, t75, fma(c4, t143, 2.0 * c6) * t20),
+                                                    fma(
+                                                        -g.x_ct,
+                                                        fma(t51, t96, fma(-2.0, s6, c4 * t232) * t20),
+                                                        t132,
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(
+                                                qd1,
+                                                fma(
+                                                    t41,
+                                                    t83,
+                                                    fma(
+                                                        -g.y_ct,
+                                                        t238,
+                                                        fma(-g.x_ct, t243, -t217 - t255 - t254 - t122),
+                                                    ),
+                                                ),
+                                                t251,
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            fma(
+                                qdd5,
+                                t241,
+                                fma(
+                                    qdd3,
+                                    fma(-g.x_ct, t134, fma(g.y_ct, t94, t226 + t121)),
+                                    t219,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     KinematicsValues {
         omega1: [omega1_x, omega1_y, omega1_z],
         omega2: [omega2_x, omega2_y, omega2_z],

@@ -55,228 +55,498 @@ pub struct MassMatrixUpper {
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let (s2, c2) = q2.sin_cos();
     let (s3, c3) = q3.sin_cos();
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * p.p22;
-    let t1 = 2.0 * p.p25;
-    let t2 = 2.0 * p.p41;
-    let t3 = p.p5 * s3;
-    let t4 = p.p18 * c5;
-    let t5 = p.p16 * s2;
-    let t6 = p.p13 * c5;
-    let t7 = p.p11 * c6;
-    let t8 = 2.0 * p.p15 * c5;
-    let t9 = p.p11 * c5;
-    let t10 = p.p12 * c6;
-    let t11 = p.p33 * s5;
-    let t12 = -p.p33 * s5;
-    let t13 = p.p15 * c6;
-    let t14 = p.p15 * s6;
-    let t15 = t7 + t14;
-    let t16 = -2.0 * p.p14 * s6;
-    let t17 = t10 + t16;
-    let t18 = c5 * t17 + 2.0 * p.p15 * s5;
-    let t19 = c6 * t18;
-    let t20 = p.p11 * s6;
-    let t21 = s5 * (-2.0 * p.p11 * s6 - 2.0 * p.p40);
-    let t22 = t6 + t19 + t21;
-    let t23 = p.p12 * s6;
-    let t24 = -2.0 * p.p12 * s6 - 4.0 * p.p14 * c6;
-    let t25 = -2.0 * p.p15 * s6;
-    let t26 = -2.0 * p.p42;
-    let t27 = c6 * t17;
-    let t28 = 4.0 * p.p14 * s6;
-    let t29 = -2.0 * p.p12 * c6;
-    let t30 = p.p13 * s5;
-    let t31 = 2.0 * p.p11 * s6;
-    let t32 = 2.0 * p.p12 * s6 + 4.0 * p.p14 * c6;
-    let t33 = -2.0 * p.p11 * c5;
-    let t34 = -2.0 * p.p15 * c5;
-    let t35 = -2.0 * p.p5 * c6;
-    let t36 = 2.0 * p.p6 * s6;
-    let t37 = 2.0 * p.p17 * s6 - 2.0 * p.p16 * c6;
-    let t38 = 2.0 * p.p24 * s6;
-    let t39 = -2.0 * p.p23 * c6;
-    let t40 = 2.0 * p.p14 * s6;
-    let t41 = -p.p12 * c6;
-    let t42 = t40 + t41;
-    let t43 = c6 * (c5 * t42 - 2.0 * p.p15 * s5);
-    let t44 = s5 * (2.0 * p.p40 + t31);
-    let t45 = -p.p13 * c5;
-    let t46 = t43 + t44 + t45;
-    let t47 = p.p17 * s6 - p.p16 * c6;
-    let t48 = c5 * t47 - p.p18 * s5;
-    let t49 = -p.p16 * s6 - p.p17 * c6;
-    let t50 = c5 * t46;
-    let t51 = c6 * t42;
-    let t52 = 2.0 * p.p14 * c6;
-    let t53 = -p.p41;
-    let t54 = s5 * t17;
-    let t55 = -p.p22;
-    let t56 = s6 * (2.0 * p.p11 * c5 + t55);
-    let t57 = 2.0 * p.p40 * c5;
-    let t58 = -p.p11 * s6;
-    let t59 = t23 + t52;
-    let t60 = s5 * t59;
-    let t61 = -p.p11 * c5;
-    let t62 = -p.p15 * c5;
-    let t63 = p.p21 + t62;
-    let t64 = -p.p17 * s2;
-    let t65 = -p.p6 * s3;
-    let t66 = -p.p24;
-    let t67 = -p.p12 * s6 - 2.0 * p.p14 * c6;
+    let t0 = c4 * c5;
+    let t1 = c4 * s5;
+    let t2 = s2 * c3;
+    let t3 = 2.0 * p.p22;
+    let t4 = 2.0 * p.p25;
+    let t5 = 2.0 * p.p41;
+    let t6 = p.p5 * s3;
+    let t7 = c2 * s3;
+    let t8 = p.p5 * c6;
+    let t9 = -2.0 * p.p42;
+    let t10 = p.p5 * s4;
+    let t11 = 2.0 * p.p24 * s6;
+    let t12 = -2.0 * p.p23 * c6;
+    let t13 = p.p5 * s6;
+    let t14 = p.p18 * s2;
+    let t15 = p.p7 * s3;
+    let t16 = c5 * p.p11;
+    let t17 = -2.0 * t16;
+    let t18 = s6 * fma(2.0, t16, -p.p22);
+    let t19 = s6 * p.p6;
+    let t20 = 2.0 * t19;
+    let t21 = s6 * p.p11;
+    let t22 = s5 * fma(-2.0, p.p40, (-2.0) * t21);
+    let t23 = 2.0 * t21;
+    let t24 = s5 * fma(2.0, p.p40, t23);
+    let t25 = s6 * p.p12;
+    let t26 = s6 * p.p15;
+    let t27 = -2.0 * t26;
+    let t28 = p.p41 - t26;
+    let t29 = t26 - p.p41;
+    let t30 = c6 * p.p14;
+    let t31 = 2.0 * t30;
+    let t32 = fma(-4.0, t30, (-2.0) * t25);
+    let t33 = fma(4.0, t30, 2.0 * t25);
+    let t34 = t25 + t31;
+    let t35 = s5 * t34;
+    let t36 = fma(-2.0, t30, -t25);
+    let t37 = s5 * t36;
+    let t38 = c6 * p.p15;
+    let t39 = s5 * t38;
+    let t40 = c5 * p.p15;
+    let t41 = 2.0 * t40;
+    let t42 = -2.0 * t40;
+    let t43 = p.p21 - t40;
+    let t44 = t40 - p.p21;
+    let t45 = s6 * p.p14;
+    let t46 = -2.0 * t45;
+    let t47 = 4.0 * t45;
+    let t48 = 2.0 * t45;
+    let t49 = s6 * p.p16;
+    let t50 = s6 * p.p17;
+    let t51 = c6 * p.p6;
+    let t52 = c6 * p.p11;
+    let t53 = t52 + t26;
+    let t54 = c6 * p.p12;
+    let t55 = -2.0 * t54;
+    let t56 = t54 + t46;
+    let t57 = c6 * t56;
+    let t58 = t48 - t54;
+    let t59 = c6 * t58;
+    let t60 = s5 * t56;
+    let t61 = p.p36 + t59;
+    let t62 = c6 * p.p16;
+    let t63 = fma(-2.0, t62, 2.0 * t50);
+    let t64 = t50 - t62;
+    let t65 = fma(-p.p18, s5, c5 * t64);
+    let t66 = s5 * t64;
+    let t67 = t62 - t50;
     let t68 = s5 * t67;
-    let t69 = -p.p16 * s2 - p.p5 * s3 - p.p21 * c3 - p.p23;
-    let t70 = s6 * t69;
-    let t71 = -p.p43;
-    let t72 = p.p18 * s2;
-    let t73 = p.p7 * s3;
-    let t74 = p.p36 + t51;
-    let t75 = p.p41 - p.p15 * s6;
-    let t76 = p.p16 * s6 + p.p17 * c6;
-    let t77 = p.p19 + c4 * t48 + s4 * t76;
-    let t78 = s5 * t47;
-    let t79 = p.p16 * c6 - p.p17 * s6;
-    let t80 = s5 * t79;
-    let t81 = -p.p18 * c5;
-    let t82 = -p.p21;
-    let t83 = -p.p15 * c6;
-    let t84 = p.p15 * c5 + t82;
-    let t85 = t14 + t53;
+    let t69 = c6 * p.p17;
+    let t70 = -t49 - t69;
+    let t71 = t49 + t69;
+    let t72 = fma(s4, t71, fma(c4, t65, p.p19));
+    let t73 = s5 * p.p11;
+    let t74 = s5 * p.p13;
+    let t75 = s5 * p.p33;
+    let t76 = c5 * p.p18;
+    let t77 = c5 * p.p40;
+    let t78 = 2.0 * t77;
+    let t79 = c5 * p.p41;
+    let t80 = s2 * p.p16;
+    let t81 = s2 * p.p17;
+    let t82 = -2.0 * t8;
+    let t83 = fma(-p.p21, c3, -t80 - t6 - p.p23);
+    let t84 = s6 * t83;
+    let t85 = s4 * p.p6;
+    let t86 = c4 * c3;
+    let t87 = s6 * p.p22;
+    let t88 = s5 * c3;
+    let t89 = s5 * p.p7;
+    let t90 = s5 * p.p15;
+    let t91 = fma(2.0, t90, c5 * t56);
+    let t92 = c6 * t91;
+    let t93 = c6 * fma(-2.0, t90, c5 * t58);
+    let t94 = s5 * p.p21;
+    let t95 = s5 * p.p25;
+    let t96 = c5 * p.p13;
+    let t97 = t96 + t92 + t22;
+    let t98 = t93 + t24 - t96;
+    let t99 = c5 * t98;
+    let t100 = c5 * p.p33;
+    let t101 = c5 * p.p37;
+    let t102 = s3 * p.p6;
+    let t103 = c3 * p.p22;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
-    let m11 = p.p4 + p.p28 * s2 - 2.0 * p.p7 * c4 * s5
-        + c3
-            * (p.p29
-                + c3
-                    * (p.p30
-                        + c4
-                            * (c5
-                                * (c4 * t22 + s4 * (c6 * t24 - 2.0 * p.p33)
-                                    + 2.0 * p.p5 * c6 - 2.0 * p.p6 * s6)
-                                + s4 * (s5 * (t2 + t25 - 2.0 * p.p11 * c6) + t26)
-                                + c4 * (t27 - p.p34) + 2.0 * p.p7 * s5)
-                        + c6
-                            * (c5 * t18 - 2.0 * p.p6 * s4 + t28 - 2.0 * p.p21 * s5 + t29)
-                        + c5 * (t1 + t6 + t21)
-                        + s6 * (2.0 * p.p22 * s5 - 2.0 * p.p5 * s4))
-                + s3
-                    * (c4
-                        * (c5
-                            * (c6 * (t8 + s5 * (t28 + t29) - 2.0 * p.p21)
-                                + s6 * (t0 - 4.0 * p.p11 * c5) - 2.0 * p.p13 * s5
-                                - 4.0 * p.p40 * c5)
-                            + s5 * (-2.0 * p.p15 * s5 * c6 - 2.0 * p.p25) + t31
-                            - 2.0 * p.p48)
-                        + s4
-                            * (2.0 * p.p43 + c6 * (t0 + s5 * t32 + t33)
-                                + s6 * (2.0 * p.p21 + t34) + 2.0 * p.p33 * s5
-                                + 2.0 * p.p41 * c5) + s5 * (t35 + t36) + 2.0 * p.p7 * c5
-                        + 2.0 * p.p27) + s2 * (2.0 * p.p20 + s5 * t37 + 2.0 * p.p18 * c5)
-                + s5 * (t38 + t39) + 2.0 * p.p32 * c5)
-        + c5 * (c4 * (t35 + t36 + s3 * (t38 + t39 + s2 * t37)) + t43 + t44 + t45)
-        + s3
-            * (p.p31
-                + s2
-                    * (2.0 * p.p19 + s4 * (2.0 * p.p16 * s6 + 2.0 * p.p17 * c6)
-                        - 2.0 * p.p18 * c4 * s5)
-                + s4 * (2.0 * p.p23 * s6 + 2.0 * p.p24 * c6) - 2.0 * p.p32 * c4 * s5)
-        + c2 * (p.p3 + p.p1 * c2 - 2.0 * p.p49 * s2) + c6 * (t10 + t16 + 2.0 * p.p6 * s4)
-        + 2.0 * p.p5 * s4 * s6;
+    let m11 = fma(
+        2.0 * s4,
+        t13,
+        fma(
+            c6,
+            fma(2.0, t85, t54 + t46),
+            fma(
+                c2,
+                fma(-2.0 * p.p49, s2, fma(p.p1, c2, p.p3)),
+                fma(
+                    s3,
+                    fma(
+                        -2.0 * p.p32,
+                        t1,
+                        fma(
+                            s4,
+                            fma(2.0 * p.p24, c6, 2.0 * p.p23 * s6),
+                            fma(
+                                s2,
+                                fma(
+                                    -2.0 * p.p18,
+                                    t1,
+                                    fma(s4, fma(2.0, t69, 2.0 * t49), 2.0 * p.p19),
+                                ),
+                                p.p31,
+                            ),
+                        ),
+                    ),
+                    fma(
+                        c5,
+                        fma(
+                            c4,
+                            fma(s3, fma(s2, t63, t11 + t12), t82 + t20),
+                            t93 + t24 - t96,
+                        ),
+                        fma(
+                            c3,
+                            fma(
+                                2.0 * p.p32,
+                                c5,
+                                fma(
+                                    s5,
+                                    t11 + t12,
+                                    fma(
+                                        s2,
+                                        fma(2.0, t76, fma(s5, t63, 2.0 * p.p20)),
+                                        fma(
+                                            s3,
+                                            fma(
+                                                2.0,
+                                                p.p27,
+                                                fma(
+                                                    2.0 * p.p7,
+                                                    c5,
+                                                    fma(
+                                                        s5,
+                                                        t82 + t20,
+                                                        fma(
+                                                            s4,
+                                                            fma(
+                                                                2.0,
+                                                                t79,
+                                                                fma(
+                                                                    2.0,
+                                                                    t75,
+                                                                    fma(
+                                                                        s6,
+                                                                        fma(2.0, p.p21, t42),
+                                                                        fma(c6, fma(s5, t33, t3 + t17), 2.0 * p.p43),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            c4
+                                                                * fma(
+                                                                    -2.0,
+                                                                    p.p48,
+                                                                    fma(
+                                                                        s5,
+                                                                        fma(-2.0, p.p25, (-2.0) * t39),
+                                                                        fma(
+                                                                            c5,
+                                                                            fma(
+                                                                                -4.0,
+                                                                                t77,
+                                                                                fma(
+                                                                                    -2.0,
+                                                                                    t74,
+                                                                                    fma(
+                                                                                        s6,
+                                                                                        fma(-4.0, t16, t3),
+                                                                                        c6 * fma(-2.0, p.p21, fma(s5, t47 + t55, t41)),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                            t23,
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                            fma(
+                                                c3,
+                                                fma(
+                                                    s6,
+                                                    fma(-2.0, t10, 2.0 * p.p22 * s5),
+                                                    fma(
+                                                        c5,
+                                                        t4 + t96 + t22,
+                                                        fma(
+                                                            c6,
+                                                            fma(-2.0, t94, fma(-2.0, t85, fma(c5, t91, t47 + t55))),
+                                                            fma(
+                                                                c4,
+                                                                fma(
+                                                                    2.0,
+                                                                    t89,
+                                                                    fma(
+                                                                        c4,
+                                                                        t57 - p.p34,
+                                                                        fma(
+                                                                            s4,
+                                                                            fma(s5, fma(-2.0, t52, t5 + t27), t9),
+                                                                            c5
+                                                                                * fma(
+                                                                                    -2.0,
+                                                                                    t19,
+                                                                                    fma(2.0, t8, fma(s4, fma(-2.0, p.p33, c6 * t32), c4 * t97)),
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                                p.p30,
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                p.p29,
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            fma(-2.0 * p.p7, t1, fma(p.p28, s2, p.p4)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = -p.p46 * s2 + c2 * (p.p45 + s4 * t48 + c4 * t49);
+    let m12 = fma(c2, fma(c4, t70, fma(s4, t65, p.p45)), (-p.p46) * s2);
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
-    let m13 = c3
-        * (p.p50
-            + c4
-                * (s4 * (p.p34 + t50 + t51)
-                    + c4
-                        * (t26 + c6 * (c5 * t24 - 2.0 * p.p11 * s5) + s5 * (t2 + t25)
-                            - 2.0 * p.p33 * c5) - p.p5 * s6 - p.p6 * c6)
-            + c5 * (p.p33 + c6 * (t23 - p.p5 * s4 + t52) + p.p6 * s4 * s6)
-            + s5 * (t7 + t14 - p.p7 * s4 + t53))
-        + s3
-            * (s4
-                * (p.p48 + t13 + c5 * (t30 + c6 * (p.p21 + t34 + t54) + t56 + t57) + t58
-                    + p.p25 * s5)
-                + c4 * (p.p43 + p.p41 * c5 + t11 + c6 * (p.p22 + t60 + t61) + s6 * t63)
-                - p.p44);
+    let m13 = fma(
+        s3,
+        fma(
+            c4,
+            fma(s6, t43, fma(c6, p.p22 + t35 - t16, p.p43 + t79 + t75)),
+            fma(
+                s4,
+                fma(
+                    c5,
+                    fma(c6, p.p21 + t42 + t60, t74 + t18 + t78),
+                    p.p48 + t38 - t21 + t95,
+                ),
+                -p.p44,
+            ),
+        ),
+        c3
+            * fma(
+                s5,
+                fma(-p.p7, s4, t52 + t26 - p.p41),
+                fma(
+                    c5,
+                    fma(s4, t19, fma(c6, t25 - t10 + t31, p.p33)),
+                    fma(
+                        c4,
+                        fma(
+                            c4,
+                            fma(
+                                -2.0,
+                                t100,
+                                fma(s5, t5 + t27, fma(c6, fma(-2.0, t73, c5 * t32), t9)),
+                            ),
+                            fma(s4, p.p34 + t99 + t59, -t13 - t51),
+                        ),
+                        p.p50,
+                    ),
+                ),
+            ),
+    );
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
-    let m14 = c5
-        * (c4
-            * (c3 * (t30 + t56 + t57 + c6 * (p.p21 + t54 + t62)) + s6 * (t64 + t65 + t66)
-                + c6 * (p.p23 + t3 + t5)) + s3 * t22 + c3 * s4 * (t7 + t14 + t53))
-        + s4 * (c6 * (t64 + t65 + t66 + c3 * (t55 + t68)) + t70 + c3 * (t12 + t71))
-        + c4
-            * (s5 * (p.p32 + c3 * (p.p25 + p.p15 * s5 * c6) + t72 + t73)
-                + c3 * (p.p48 + t58)) + s3 * (t51 - p.p35);
+    let m14 = fma(
+        s3,
+        t59 - p.p35,
+        fma(
+            c4,
+            fma(c3, p.p48 - t21, s5 * fma(c3, p.p25 + t39, p.p32 + t14 + t15)),
+            fma(
+                s4,
+                fma(
+                    c3,
+                    -t75 - p.p43,
+                    fma(c6, fma(c3, -p.p22 + t37, -t81 - t102 - p.p24), t84),
+                ),
+                c5
+                    * fma(
+                        c3 * s4,
+                        t52 + t26 - p.p41,
+                        fma(
+                            s3,
+                            t97,
+                            c4
+                                * fma(
+                                    c6,
+                                    p.p23 + t6 + t80,
+                                    fma(
+                                        s6,
+                                        -t81 - t102 - p.p24,
+                                        c3 * fma(c6, p.p21 + t60 - t40, t74 + t18 + t78),
+                                    ),
+                                ),
+                        ),
+                    ),
+            ),
+        ),
+    );
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
-    let m15 = s4
-        * (s5 * (s6 * (p.p24 + p.p6 * s3 + p.p17 * s2 + p.p22 * c3) + c6 * t69)
-            + c5 * (p.p32 + p.p25 * c3 + t72 + t73) + c3 * t74)
-        + c3 * c4 * (c6 * (c5 * t67 - p.p11 * s5) + s5 * t75 - p.p33 * c5)
-        + s3 * (t11 + c6 * (t60 + t61) + c5 * t75);
+    let m15 = fma(
+        s3,
+        fma(c5, t28, fma(c6, t35 - t16, t75)),
+        fma(
+            fma(s5, t28, fma(c6, fma(c5, t36, -t73), -t100)),
+            t86,
+            s4
+                * fma(
+                    c3,
+                    t61,
+                    fma(
+                        c5,
+                        fma(p.p25, c3, p.p32 + t14 + t15),
+                        s5 * fma(c6, t83, s6 * (p.p24 + t102 + t81 + t103)),
+                    ),
+                ),
+        ),
+    );
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
-    let m16 = c4
-        * (s6 * (t64 + t65 + t66 + c3 * (t9 + t55)) + c6 * (p.p23 + t3 + t5 + c3 * t63)
-            - p.p37 * c3 * s5)
-        + s4 * (c5 * (t70 + c6 * (t64 + t65 + t66 - p.p22 * c3)) + c3 * t15)
-        + s3 * (s5 * (t13 + t58) - p.p37 * c5);
+    let m16 = fma(
+        s3,
+        fma(s5, t38 - t21, -t101),
+        fma(
+            s4,
+            fma(c3, t53, c5 * fma(c6, -t81 - t102 - p.p24 - t103, t84)),
+            c4
+                * fma(
+                    -p.p37,
+                    t88,
+                    fma(
+                        c6,
+                        fma(c3, t43, p.p23 + t6 + t80),
+                        s6 * fma(c3, t16 - p.p22, -t81 - t102 - p.p24),
+                    ),
+                ),
+        ),
+    );
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
     let m22 = p.p51;
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
-    let m23 = s2 * (s3 * t77 + c3 * (p.p20 + t4 + t78))
-        + c2 * (c3 * t77 + s3 * (t80 + t81 - p.p20));
+    let m23 = fma(
+        c2,
+        fma(s3, t68 - t76 - p.p20, c3 * t72),
+        s2 * fma(c3, p.p20 + t76 + t66, s3 * t72),
+    );
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
-    let m24 = s4
-        * (c5 * (s2 * c3 * t47 + c2 * s3 * t79) + p.p38 * s5 * (c2 * s3 - s2 * c3))
-        + c4 * (s2 * c3 * t49 + c2 * s3 * t76);
+    let m24 = fma(
+        c4,
+        fma(t71, t7, t70 * t2),
+        s4 * fma(p.p38 * s5, t7 - t2, c5 * fma(t67, t7, t64 * t2)),
+    );
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
-    let m25 = s2 * (c3 * c4 * (t4 + t78) + s3 * t48)
-        + c2 * (s3 * c4 * (t80 + t81) + c3 * t48);
+    let m25 = fma(
+        c2,
+        fma(c3, t65, s3 * c4 * (t68 - t76)),
+        s2 * fma(s3, t65, (t76 + t66) * t86),
+    );
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
-    let m26 = s2 * (c3 * (s4 * t47 + c4 * c5 * t49) + s3 * s5 * t76)
-        + c2 * (s3 * (s4 * t79 + c4 * c5 * t76) + c3 * s5 * t76);
+    let m26 = fma(
+        c2,
+        fma(t71, t88, s3 * fma(t71, t0, s4 * t67)),
+        s2 * fma(s3 * s5, t71, c3 * fma(t70, t0, s4 * t64)),
+    );
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
-    let m33 = p.p47
-        + c4
-            * (c5 * (t35 + t36 + c4 * t46 + s4 * (2.0 * p.p33 + c6 * t32))
-                + s4
-                    * (2.0 * p.p42
-                        + s5 * (2.0 * p.p15 * s6 + 2.0 * p.p11 * c6 - 2.0 * p.p41))
-                + c4 * (p.p34 + t51) - 2.0 * p.p7 * s5) + c5 * (t1 + t6 + t19 + t21)
-        + s4 * (2.0 * p.p5 * s6 + 2.0 * p.p6 * c6)
-        + s5 * (2.0 * p.p22 * s6 - 2.0 * p.p21 * c6);
+    let m33 = fma(
+        s5,
+        fma(-2.0 * p.p21, c6, 2.0 * t87),
+        fma(
+            s4,
+            fma(2.0, t51, 2.0 * t13),
+            fma(
+                c5,
+                t4 + t96 + t92 + t22,
+                fma(
+                    c4,
+                    fma(
+                        -2.0,
+                        t89,
+                        fma(
+                            c4,
+                            p.p34 + t59,
+                            fma(
+                                s4,
+                                fma(
+                                    s5,
+                                    fma(-2.0, p.p41, fma(2.0, t52, 2.0 * t26)),
+                                    2.0 * p.p42,
+                                ),
+                                c5
+                                    * fma(
+                                        s4,
+                                        fma(c6, t33, 2.0 * p.p33),
+                                        fma(c4, t98, t82 + t20),
+                                    ),
+                            ),
+                        ),
+                    ),
+                    p.p47,
+                ),
+            ),
+        ),
+    );
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
-    let m34 = s4
-        * (t20
-            + c5
-                * (c6 * (t8 + s5 * t42 + t82) + s6 * (p.p22 + t33) - p.p13 * s5
-                    - 2.0 * p.p40 * c5) + t83 - p.p25 * s5 - p.p48)
-        + c4 * (t12 - p.p41 * c5 + t71 + c6 * (t9 + t55 + t68) + s6 * t84);
+    let m34 = fma(
+        c4,
+        fma(s6, t44, fma(c6, t16 - p.p22 + t37, -t75 - t79 - p.p43)),
+        s4
+            * fma(
+                c5,
+                fma(
+                    -2.0,
+                    t77,
+                    fma(s6, p.p22 + t17, fma(c6, fma(s5, t58, t41 - p.p21), -t74)),
+                ),
+                t21 - t38 - t95 - p.p48,
+            ),
+    );
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
-    let m35 = p.p36 * c4
-        + c6
-            * (-p.p5 * c5 + s4 * (p.p11 * s5 + c5 * t59) + c4 * (t40 + t41 - p.p21 * s5))
-        + s5 * (s4 * t85 + p.p22 * c4 * s6 - p.p7)
-        + c5 * (p.p25 * c4 + p.p6 * s6 + p.p33 * s4);
+    let m35 = fma(
+        c5,
+        fma(p.p33, s4, fma(p.p25, c4, t19)),
+        fma(
+            s5,
+            fma(c4, t87, fma(s4, t29, -p.p7)),
+            fma(
+                c6,
+                fma(c4, t48 - t54 - t94, fma(s4, fma(c5, t34, t73), (-p.p5) * c5)),
+                p.p36 * c4,
+            ),
+        ),
+    );
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
-    let m36 = s4 * (s6 * (p.p22 + t61) + c6 * t84 + p.p37 * s5)
-        + c4 * (s6 * (p.p15 - p.p21 * c5) + c6 * (p.p11 - p.p22 * c5))
-        + s5 * (p.p6 * c6 + p.p5 * s6);
+    let m36 = fma(
+        s5,
+        t51 + t13,
+        fma(
+            c4,
+            fma(c6, fma(-p.p22, c5, p.p11), s6 * fma(-p.p21, c5, p.p15)),
+            s4 * fma(p.p37, s5, fma(c6, t44, s6 * (p.p22 - t16))),
+        ),
+    );
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p.p35 + t27 + t50;
+    let m44 = p.p35 + t57 + t99;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = t12 + c6 * (t9 + t68) + c5 * t85;
+    let m45 = fma(c5, t29, fma(c6, t16 + t37, -t75));
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = p.p37 * c5 + s5 * (t20 + t83);
+    let m46 = fma(s5, t21 - t38, t101);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = t74;
+    let m55 = t61;
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = t15;
+    let m56 = t53;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p.p37;
     MassMatrixUpper {

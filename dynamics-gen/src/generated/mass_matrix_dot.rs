@@ -10,6 +10,7 @@ use super::mass_matrix::MassMatrixUpper;
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let [_qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let (s2, c2) = q2.sin_cos();
@@ -17,725 +18,1582 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = 2.0 * p.p7;
-    let t1 = c6 * c6;
-    let t2 = s6 * s6;
-    let t3 = s5 * s5;
-    let t4 = 2.0 * p.p21;
-    let t5 = 2.0 * p.p22;
-    let t6 = 2.0 * p.p25;
-    let t7 = 2.0 * p.p43;
-    let t8 = 2.0 * p.p48;
-    let t9 = 2.0 * p.p40;
-    let t10 = p.p6 * s3;
-    let t11 = p.p17 * s2;
-    let t12 = 2.0 * p.p5;
-    let t13 = 2.0 * p.p33 * c4;
-    let t14 = p.p13 * c5;
-    let t15 = 2.0 * p.p11 * c5;
-    let t16 = 2.0 * p.p15 * c5;
-    let t17 = p.p12 * c6;
-    let t18 = p.p15 * c5;
-    let t19 = p.p15 * c6;
-    let t20 = -p.p33 * c5;
-    let t21 = -p.p11 * s6;
-    let t22 = p.p11 * s6;
-    let t23 = t19 + t21;
-    let t24 = -2.0 * qd6 * c5;
-    let t25 = -2.0 * qd4 + t24;
-    let t26 = 4.0 * p.p14 * s6;
-    let t27 = -2.0 * p.p12 * c6;
-    let t28 = t26 + t27;
-    let t29 = c5 * t28;
-    let t30 = -4.0 * p.p15 * s5;
-    let t31 = t29 + t30;
-    let t32 = qd6 * (t27 + 8.0 * p.p14 * s6);
-    let t33 = -2.0 * p.p11 * qd5;
-    let t34 = p.p11 * qd5;
-    let t35 = -2.0 * p.p21;
-    let t36 = t16 + t35;
-    let t37 = t16 + s5 * t28 + t35;
-    let t38 = -2.0 * p.p15 * s5;
-    let t39 = -2.0 * p.p5;
-    let t40 = -2.0 * p.p13 * s5;
-    let t41 = -2.0 * p.p40 * c5;
-    let t42 = p.p13 * s5;
-    let t43 = t40 + t41;
-    let t44 = 4.0 * p.p40 * s5;
-    let t45 = -2.0 * p.p13 * c5;
-    let t46 = t44 + t45;
-    let t47 = 4.0 * p.p12 * s6;
-    let t48 = p.p12 * s6;
-    let t49 = 4.0 * p.p14 * c6;
-    let t50 = -2.0 * p.p11 * qd4;
-    let t51 = p.p11 * qd4;
-    let t52 = 4.0 * p.p6 * qd3;
-    let t53 = 2.0 * p.p21 * qd6;
-    let t54 = p.p21 * qd6;
-    let t55 = -2.0 * p.p25;
-    let t56 = 2.0 * p.p17 * s6 - 2.0 * p.p16 * c6;
-    let t57 = 2.0 * p.p12 * s6;
-    let t58 = t49 + t57;
-    let t59 = 2.0 * p.p11 * s6;
-    let t60 = t9 + t59;
-    let t61 = 2.0 * p.p6 * s6;
-    let t62 = 2.0 * p.p41 - 2.0 * p.p15 * s6 - 2.0 * p.p11 * c6;
-    let t63 = -2.0 * p.p15 * c6;
-    let t64 = -4.0 * p.p14 * s6;
-    let t65 = 2.0 * p.p12 * c6;
-    let t66 = t64 + t65;
-    let t67 = s5 * t66;
-    let t68 = p.p33 * qd4;
-    let t69 = -2.0 * p.p18 * s2 - 2.0 * p.p32;
-    let t70 = 2.0 * p.p14 * s6;
-    let t71 = t27 + t70;
-    let t72 = 2.0 * p.p11 * qd6;
-    let t73 = p.p22 * qd4;
-    let t74 = 4.0 * p.p42 * s4;
-    let t75 = 2.0 * p.p21 * s6;
-    let t76 = -2.0 * p.p15 * c5;
-    let t77 = t4 + t67 + t76;
-    let t78 = qd5 * t58;
-    let t79 = -2.0 * p.p15 * qd6;
-    let t80 = p.p15 * qd6;
-    let t81 = -8.0 * p.p14 * s6;
-    let t82 = qd6 * (t65 + t81);
-    let t83 = 2.0 * p.p11 * qd5;
-    let t84 = 2.0 * p.p15 * qd5;
-    let t85 = p.p15 * qd5;
-    let t86 = p.p5 * qd3;
-    let t87 = p.p22 * qd6;
-    let t88 = 2.0 * p.p13 * c5;
-    let t89 = 2.0 * p.p33 * c5;
-    let t90 = 2.0 * p.p11 * s5;
-    let t91 = 2.0 * p.p15 * s6;
-    let t92 = -2.0 * p.p41;
-    let t93 = t61 - 2.0 * p.p5 * c6;
-    let t94 = -2.0 * p.p11 * c5;
-    let t95 = t5 + t94;
-    let t96 = s6 * (t4 + t76);
-    let t97 = 2.0 * p.p16 * s6 + 2.0 * p.p17 * c6;
-    let t98 = s2 * t97 + 2.0 * p.p23 * s6 + 2.0 * p.p24 * c6;
-    let t99 = p.p22 * s6;
-    let t100 = 2.0 * p.p5 * s6;
-    let t101 = 2.0 * p.p6 * c6;
-    let t102 = qd6 * t98;
-    let t103 = qd2 * c2 * t56;
-    let t104 = qd5 * t69;
-    let t105 = p.p18 * qd2 * c2;
-    let t106 = 4.0 * p.p12 * c6;
-    let t107 = -2.0 * p.p22;
-    let t108 = 2.0 * p.p13 * s5;
-    let t109 = -2.0 * p.p11 * s6;
-    let t110 = -2.0 * p.p12 * s6;
-    let t111 = -4.0 * p.p14 * c6;
-    let t112 = t110 + t111;
-    let t113 = -2.0 * p.p6 * s6;
-    let t114 = 2.0 * p.p5 * c6 + t113;
-    let t115 = -2.0 * p.p17 * s6 + 2.0 * p.p16 * c6;
-    let t116 = -2.0 * p.p24 * s6;
-    let t117 = 2.0 * p.p23 * c6;
-    let t118 = t116 + t117 + s2 * t115;
-    let t119 = 2.0 * p.p14 * c6;
-    let t120 = t57 + t119;
-    let t121 = 2.0 * p.p15 * s5;
-    let t122 = -2.0 * p.p14 * c5 * s6;
-    let t123 = -2.0 * p.p6 * qd4 * s4;
-    let t124 = 2.0 * p.p40 * c5;
-    let t125 = -2.0 * p.p11 * qd5 * t3;
-    let t126 = 2.0 * p.p15 * qd5 * t3;
-    let t127 = -2.0 * p.p14 * qd6 * c6;
-    let t128 = -2.0 * p.p40 * qd5 * s5;
-    let t129 = qd4 + qd6 * c5;
-    let t130 = s6 * (p.p16 * t129 - p.p17 * qd5 * s5)
-        + c6 * (p.p17 * t129 + p.p16 * qd5 * s5) - p.p18 * qd5 * c5;
-    let t131 = p.p17 * s6 - p.p16 * c6;
-    let t132 = c5 * t131;
-    let t133 = qd6 * t131;
-    let t134 = p.p16 * c6 - p.p17 * s6;
-    let t135 = c5 * t134;
-    let t136 = p.p18 * s5 + t135;
-    let t137 = p.p16 * s6 + p.p17 * c6;
-    let t138 = 2.0 * qd6 * c5;
-    let t139 = 4.0 * qd4 + t138;
-    let t140 = -4.0 * p.p14 * qd5 * s5;
-    let t141 = 2.0 * p.p12 * qd5 * s5;
-    let t142 = 2.0 * p.p11 * qd6 * s5;
-    let t143 = -2.0 * p.p15 * qd5 * c5;
-    let t144 = -p.p12 * c6;
-    let t145 = t70 + t144;
-    let t146 = c5 * t145;
-    let t147 = -p.p11 * qd3;
-    let t148 = c5 * (t83 - 2.0 * p.p14 * qd6 * s6) + 2.0 * p.p15 * qd6 * s5;
-    let t149 = -2.0 * p.p15 * qd5;
-    let t150 = t108 + t124;
-    let t151 = qd5 * t150;
-    let t152 = -p.p13 * c5;
-    let t153 = p.p41 * qd5;
-    let t154 = t48 + t119;
-    let t155 = p.p15 * qd4;
-    let t156 = p.p33 * qd5;
-    let t157 = -p.p7 * qd4;
-    let t158 = p.p33 * qd3;
-    let t159 = -2.0 * p.p14 * s6;
-    let t160 = t17 + t159;
-    let t161 = c5 * t160;
-    let t162 = t121 + t161;
-    let t163 = s5 * t160;
-    let t164 = p.p21 + t76 + t163;
-    let t165 = qd5 * t154;
-    let t166 = -p.p15 * qd6;
-    let t167 = -p.p22 * qd4;
-    let t168 = t14 - 2.0 * p.p40 * s5;
-    let t169 = t42 + t124;
-    let t170 = qd5 + 2.0 * qd3 * c4;
-    let t171 = -p.p12 * s6;
-    let t172 = qd6 * (t111 + t171);
-    let t173 = p.p12 * qd6 * c6;
-    let t174 = -qd5;
-    let t175 = p.p25 * qd4;
-    let t176 = 2.0 * p.p42 * c4;
-    let t177 = -p.p22 * s6;
-    let t178 = -2.0 * p.p14 * c6;
-    let t179 = t110 + t178;
-    let t180 = 4.0 * p.p15 * s5;
-    let t181 = c6 * (t51 + t86 + qd6 * (t15 + s5 * t179 - p.p22) + qd5 * (t161 + t180));
-    let t182 = -p.p21;
-    let t183 = 2.0 * p.p14 * s5 * s6;
-    let t184 = -4.0 * p.p11 * qd5 * s5;
-    let t185 = -p.p6 * qd3;
-    let t186 = -4.0 * p.p40 * s5;
-    let t187 = qd5 * (p.p25 + t14 + t186);
-    let t188 = -p.p41 * qd4;
-    let t189 = p.p5 * qd6;
-    let t190 = s5 * t145;
-    let t191 = t182 + t190;
-    let t192 = t171 + t178;
-    let t193 = -p.p13 * s5;
-    let t194 = p.p7 * qd3;
-    let t195 = -p.p15 * s6;
-    let t196 = -p.p11 * c6;
-    let t197 = qd6 * (t195 + t196);
-    let t198 = p.p5 * qd5 * s5;
-    let t199 = qd5 * t192;
-    let t200 = t80 + t199;
-    let t201 = c5 * (t34 + qd6 * (t17 + t64));
-    let t202 = t85 - p.p12 * qd6 * s6;
-    let t203 = s6 * (p.p22 + t94);
-    let t204 = t41 + t193 + c6 * (t18 + t182 + t190) + t203;
-    let t205 = -p.p16 * s6 - p.p17 * c6;
-    let t206 = p.p32 + p.p18 * s2;
-    let t207 = -p.p16 * s2;
-    let t208 = -p.p5 * s3;
-    let t209 = -p.p23;
-    let t210 = t207 + t208 + t209;
-    let t211 = c6 * t200;
-    let t212 = -p.p11 * qd6 * s6;
-    let t213 = -p.p33 * qd5;
-    let t214 = p.p41 + t195 + t196;
-    let t215 = c5 * (t33 + 2.0 * p.p14 * qd6 * s6);
-    let t216 = -2.0 * p.p15 * qd6 * s5;
-    let t217 = qd5 * t43;
-    let t218 = t109 - 2.0 * p.p40;
-    let t219 = p.p24 + t10 + t11 + p.p22 * c3;
-    let t220 = -p.p25;
-    let t221 = qd6 * (t26 + t144);
-    let t222 = -p.p11 * qd5;
-    let t223 = -p.p15 * qd5;
-    let t224 = p.p12 * qd6 * s6 + t223;
-    let t225 = -p.p25 * qd4;
-    let t226 = p.p33 + c6 * t154;
-    let t227 = -p.p18 * s2;
-    let t228 = -p.p32;
-    let t229 = t9 + t59 + t63;
-    let t230 = qd6 * t219;
-    let t231 = -p.p5 * qd3;
-    let t232 = -p.p16 * qd2 * c2;
-    let t233 = p.p21 * qd3 * s3;
-    let t234 = t230 + c3 * (t51 + t231) + t232 + t233;
-    let t235 = t207 + t208 + t209 - p.p21 * c3;
-    let t236 = qd6 * t235;
-    let t237 = -p.p17 * qd2 * c2;
-    let t238 = -p.p17 * s2;
-    let t239 = -p.p6 * s3;
-    let t240 = -p.p24;
-    let t241 = t238 + t239 - p.p22 * c3 + t240;
-    let t242 = -p.p48;
-    let t243 = p.p23 + p.p5 * s3 + p.p21 * c3 + p.p16 * s2;
-    let t244 = p.p22 * qd3 * s3;
-    let t245 = -p.p21 * qd4;
-    let t246 = p.p21 * qd4;
-    let t247 = qd4 * t219;
-    let t248 = p.p15 * qd3 * s3;
-    let t249 = p.p11 * qd6 * c3;
-    let t250 = -p.p41 * qd5;
-    let t251 = s6 * (t223 + qd6 * (t48 + t49));
-    let t252 = c6 * (t222 - p.p12 * qd6 * c6);
-    let t253 = qd4 * t154;
-    let t254 = t253 - p.p21 * qd5;
-    let t255 = -p.p11 * qd4;
-    let t256 = qd4 * t235;
-    let t257 = -p.p11 * qd3 * s3;
-    let t258 = p.p15 * qd6 * c3;
-    let t259 = -p.p21 * qd6;
-    let t260 = qd6 * t134;
-    let t261 = -qd3;
-    let t262 = qd2 + t261;
-    let t263 = -qd2;
-    let t264 = qd3 + t263;
-    let t265 = p.p17 * s6 * t262 + p.p16 * c6 * t264;
-    let t266 = c4 * t130 + s4 * (qd4 * t136 + t260) + s5 * t265 + p.p18 * c5 * t262
-        + p.p20 * t262;
-    let t267 = p.p16 * s6 * t264 + p.p17 * c6 * t264;
-    let t268 = qd6 * t137;
-    let t269 = t268 - p.p18 * qd5;
-    let t270 = qd6 * t205;
-    let t271 = p.p18 * qd5 + t270;
-    let t272 = s3 * t265;
-    let t273 = c3 * t265;
-    let t274 = qd5 * c3 * t134;
-    let t275 = qd3 + qd5 * c4 + t263;
-    let t276 = qd2 + t261 - qd5 * c4;
-    let t277 = t268 + p.p18 * (t174 + c4 * t262);
-    let t278 = s5 * t275 + s4 * (qd6 + qd4 * c5);
-    let t279 = -qd6 * c5 - qd4;
-    let t280 = qd5 + c4 * t264;
-    let t281 = s6 * (p.p16 * c5 * t280 + p.p17 * (s4 * t262 - qd6 * s5))
-        + c6 * (p.p17 * c5 * t280 + p.p16 * (qd6 * s5 + s4 * t264));
-    let t282 = s5 * t276 + s4 * (-qd4 * c5 - qd6);
-    let t283 = s4 * t112;
-    let t284 = 2.0 * p.p14 * t1 + s6 * (t65 + t159);
-    let t285 = -p.p15 * qd4;
-    let t286 = qd6 * (p.p11 * c6 + p.p15 * s6);
-    let t287 = -p.p15 * c6;
-    let t288 = -p.p11 * qd6;
+    let t0 = s4 * s6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5;
+    let t3 = s4 * c6;
+    let t4 = c4 * s5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = c6 * c6;
+    let t8 = 2.0 * t6;
+    let t9 = s6 * s6;
+    let t10 = t7 - t9;
+    let t11 = s5 * s5;
+    let t12 = s2 * c3;
+    let t13 = s3 * s3;
+    let t14 = t1 - t13;
+    let t15 = t6 - t11;
+    let t16 = 4.0 * t6;
+    let t17 = 2.0 * p.p42;
+    let t18 = c4 * c6;
+    let t19 = s3 * t6;
+    let t20 = p.p5 * s3;
+    let t21 = s4 * c5;
+    let t22 = c4 * s6;
+    let t23 = c2 * c3;
+    let t24 = s2 * s3;
+    let t25 = c2 * s3;
+    let t26 = t23 + t24;
+    let t27 = s4 * s4;
+    let t28 = p.p6 * c6;
+    let t29 = s4 * s5;
+    let t30 = -2.0 * t11;
+    let t31 = -t6 + t11;
+    let t32 = -2.0 * t1;
+    let t33 = fma(2.0, t13, t32);
+    let t34 = s5 * t33;
+    let t35 = -t1 + t13;
+    let t36 = -2.0 * t6;
+    let t37 = -2.0 + t36;
+    let t38 = c3 * fma(t5, t37, 4.0 + t36);
+    let t39 = 4.0 + t16;
+    let t40 = 2.0 + t32;
+    let t41 = -1.0 + t1;
+    let t42 = 1.0 - t1;
+    let t43 = t5 * t31;
+    let t44 = t5 * t15;
+    let t45 = 2.0 * t11;
+    let t46 = t36 + t45;
+    let t47 = -2.0 + t8;
+    let t48 = 2.0 + t8;
+    let t49 = t9 * (2.0 + t36);
+    let t50 = t7 * t47;
+    let t51 = 1.0 + t6;
+    let t52 = -1.0 - t6;
+    let t53 = p.p5 * c3;
+    let t54 = 1.0 + t36;
+    let t55 = -2.0 * p.p40 * t6;
+    let t56 = -1.0 + t8;
+    let t57 = -t6 + t11 + t44;
+    let t58 = p.p5 * c6;
+    let t59 = p.p5 * s6;
+    let t60 = c5 * t0;
+    let t61 = c3 * t3;
+    let t62 = s3 * t3;
+    let t63 = c5 * t3;
+    let t64 = t63 + t22;
+    let t65 = p.p22 * t64;
+    let t66 = s5 * c3;
+    let t67 = s3 * t66;
+    let t68 = s6 * t66;
+    let t69 = c4 * t66;
+    let t70 = t0 * t66;
+    let t71 = t3 * t66;
+    let t72 = c6 * t2;
+    let t73 = s6 * t2;
+    let t74 = t73 + t3;
+    let t75 = c3 * t2;
+    let t76 = s3 * t2;
+    let t77 = p.p22 * t74;
+    let t78 = t72 - t0;
+    let t79 = -p.p24 * t78;
+    let t80 = -p.p21 * t78;
+    let t81 = fma(t54, t0, t72);
+    let t82 = fma(t15, t3, t73);
+    let t83 = t66 + t76;
+    let t84 = fma(s6, t83, t62);
+    let t85 = s5 * s3;
+    let t86 = c4 * t85;
+    let t87 = s6 * t85;
+    let t88 = -2.0 * t85;
+    let t89 = -4.0 * t85;
+    let t90 = 2.0 * t85;
+    let t91 = t0 * t85;
+    let t92 = t3 * t85;
+    let t93 = t2 * t85;
+    let t94 = t75 - t85;
+    let t95 = p.p41 * t94;
+    let t96 = s6 * t94;
+    let t97 = t61 + t96;
+    let t98 = fma(c2, t94, s2 * t83);
+    let t99 = c6 * p.p12;
+    let t100 = 2.0 * t99;
+    let t101 = c6 * p.p14;
+    let t102 = c5 * c3;
+    let t103 = s3 * t102;
+    let t104 = t27 * t102;
+    let t105 = t3 * t102;
+    let t106 = t86 - t102;
+    let t107 = 2.0 * t67;
+    let t108 = t60 - t18;
+    let t109 = c4 * c3;
+    let t110 = t18 - t60;
+    let t111 = -p.p24 * t110;
+    let t112 = -p.p21 * t110;
+    let t113 = -2.0 * t60;
+    let t114 = fma(t48, t18, t113);
+    let t115 = 2.0 * t75;
+    let t116 = 4.0 * t75;
+    let t117 = 8.0 * t75;
+    let t118 = -2.0 * t75;
+    let t119 = -4.0 * t75;
+    let t120 = t88 + t116;
+    let t121 = t117 + t89;
+    let t122 = t85 - t75;
+    let t123 = t90 + t118;
+    let t124 = t85 + t118;
+    let t125 = t116 + t89;
+    let t126 = t115 - t85;
+    let t127 = fma(c2, t83, s2 * t122);
+    let t128 = s2 * p.p16;
+    let t129 = s2 * p.p17;
+    let t130 = -t78 * t129;
+    let t131 = -t110 * t129;
+    let t132 = c5 * s3;
+    let t133 = -2.0 * t132;
+    let t134 = t132 + t69;
+    let t135 = fma(-t27, t66, c4 * t134);
+    let t136 = fma(c2, t134, s2 * t106);
+    let t137 = s3 * t110;
+    let t138 = p.p6 * t137;
+    let t139 = c3 * p.p21;
+    let t140 = p.p7 * t29;
+    let t141 = p.p18 * t29;
+    let t142 = fma(t10, t21, 2.0 * s6 * t18);
+    let t143 = s4 * c3;
+    let t144 = c3 * p.p22;
+    let t145 = -t78 * t144;
+    let t146 = t110 * t144;
+    let t147 = 2.0 * t69;
+    let t148 = -2.0 * t69;
+    let t149 = -t69 - t132;
+    let t150 = fma(2.0, t132, t147);
+    let t151 = fma(c5, t150, -s3);
+    let t152 = s6 * t151;
+    let t153 = c5 * (t133 + t148);
+    let t154 = p.p18 * fma(c2, t106, s2 * t149);
+    let t155 = s6 * p.p11;
+    let t156 = t149 * t155;
+    let t157 = s5 * c5;
+    let t158 = s6 * t157;
+    let t159 = c6 * t157;
+    let t160 = -t63 - t22;
+    let t161 = p.p23 * t160;
+    let t162 = fma(2.0, t63, 2.0 * t22);
+    let t163 = t160 * t139;
+    let t164 = t0 * c3;
+    let t165 = fma(c6, t122, t164);
+    let t166 = -2.0 * t19;
+    let t167 = fma(s5, t124, -t19);
+    let t168 = s3 * p.p22;
+    let t169 = t160 * t168;
+    let t170 = c3 * p.p6;
+    let t171 = t64 * t170;
+    let t172 = t74 * t170;
+    let t173 = -4.0 * t93;
+    let t174 = 4.0 * t93;
+    let t175 = s2 * p.p18;
+    let t176 = c2 * p.p16;
+    let t177 = t78 * t176;
+    let t178 = t110 * t176;
+    let t179 = c2 * p.p17;
+    let t180 = t160 * t20;
+    let t181 = 2.0 * t73;
+    let t182 = -2.0 * t73;
+    let t183 = -t3 - t73;
+    let t184 = p.p23 * t183;
+    let t185 = t183 * t128;
+    let t186 = t183 * t139;
+    let t187 = t183 * t20;
+    let t188 = s6 * p.p15;
+    let t189 = s6 * p.p17;
+    let t190 = 2.0 * t72;
+    let t191 = -2.0 * t72;
+    let t192 = t0 - t72;
+    let t193 = c6 * p.p15;
+    let t194 = t193 - t155;
+    let t195 = t155 - t193;
+    let t196 = c6 * p.p16;
+    let t197 = s5 * (t196 - t189);
+    let t198 = c5 * p.p13;
+    let t199 = -t198 - p.p25;
+    let t200 = 2.0 * t198;
+    let t201 = c5 * p.p33;
+    let t202 = 2.0 * t201;
+    let t203 = -2.0 * t70;
+    let t204 = s3 * p.p21;
+    let t205 = t25 - t12;
+    let t206 = -2.0 * t86;
+    let t207 = 2.0 * t86;
+    let t208 = t102 - t86;
+    let t209 = fma(c4, -t102 + t207, -t85);
+    let t210 = fma(s2, t134, c2 * t208);
+    let t211 = fma(p.p17 * c6, t210, p.p16 * s6 * t210);
+    let t212 = fma(c2, t149, s2 * t208);
+    let t213 = c6 * p.p11;
+    let t214 = t213 + t188 - p.p41;
+    let t215 = s5 * p.p11;
+    let t216 = s5 * p.p15;
+    let t217 = c5 * p.p40;
+    let t218 = c5 * t85;
+    let t219 = 2.0 * t218;
+    let t220 = -2.0 * t218;
+    let t221 = fma(t15, t109, t220);
+    let t222 = t0 * s3;
+    let t223 = fma(c6, t83, -t222);
+    let t224 = s3 * t64;
+    let t225 = c3 * p.p25;
+    let t226 = 4.0 * t71;
+    let t227 = 2.0 * t71;
+    let t228 = t12 - t25;
+    let t229 = p.p16 * fma(c6, t127, t228 * t0);
+    let t230 = c2 * p.p18;
+    let t231 = t4 * t230;
+    let t232 = s4 * p.p41;
+    let t233 = c4 * t67;
+    let t234 = fma(c5, t14, (-2.0) * t233);
+    let t235 = 2.0 * t233;
+    let t236 = s6 * c5;
+    let t237 = s6 * p.p6;
+    let t238 = s5 * (t58 - t237);
+    let t239 = s6 * p.p22;
+    let t240 = s6 * t208;
+    let t241 = c6 * c5;
+    let t242 = c6 * p.p21;
+    let t243 = c6 * t60;
+    let t244 = fma(c4, t10, (-2.0) * t243);
+    let t245 = c6 * t66;
+    let t246 = c6 * t106;
+    let t247 = s5 * p.p25;
+    let t248 = p.p48 + t247;
+    let t249 = s5 * p.p41;
+    let t250 = -t201 + t249;
+    let t251 = s5 * t99;
+    let t252 = -t66 - t76;
+    let t253 = fma(c2, t252, s2 * t94);
+    let t254 = fma(c2, t122, s2 * t252);
+    let t255 = fma(p.p18, t254, fma(t212, t189, t136 * t196));
+    let t256 = p.p17 * fma(s6, t253, t228 * t3);
+    let t257 = s3 * t75;
+    let t258 = -2.0 * t257;
+    let t259 = fma(s5, t35, t258);
+    let t260 = c3 * p.p11;
+    let t261 = c3 * p.p15;
+    let t262 = p.p16 * t228;
+    let t263 = -t24 - t23;
+    let t264 = fma(p.p17, fma(t263, t0, c6 * t98), p.p16 * fma(t26, t3, s6 * t98));
+    let t265 = c2 * s4;
+    let t266 = s4 * p.p13;
+    let t267 = s4 * p.p33;
+    let t268 = s4 * p.p40;
+    let t269 = s4 * p.p42;
+    let t270 = s4 * p.p43;
+    let t271 = s4 * p.p37;
+    let t272 = c4 * s3;
+    let t273 = c4 * p.p34;
+    let t274 = 2.0 * t273;
+    let t275 = s6 * c6;
+    let t276 = s6 * s3;
+    let t277 = s6 * c3;
+    let t278 = s6 * p.p12;
+    let t279 = fma(-2.0, t101, -t278);
+    let t280 = s6 * p.p14;
+    let t281 = s6 * p.p21;
+    let t282 = s6 * t99;
+    let t283 = c6 * s3;
+    let t284 = c6 * p.p22;
+    let t285 = c4 * (t281 + t284);
+    let t286 = s5 * t1;
+    let t287 = s5 * p.p7;
+    let t288 = s5 * p.p33;
+    let t289 = s5 * t101;
+    let t290 = c5 * p.p11;
+    let t291 = c5 * p.p18;
+    let t292 = c5 * p.p41;
+    let t293 = s4 * (p.p43 + t292 + t288);
+    let t294 = c5 * t66;
+    let t295 = t0 * t102;
+    let t296 = t0 * t205;
+    let t297 = s3 * p.p6;
+    let t298 = -t78 * t297;
+    let t299 = p.p24 + t297 + t129 + t144;
+    let t300 = fma(c6, t299, s6 * (p.p23 + t20 + t139 + t128)) * t29;
+    let t301 = fma(c6, -t20 - t139 - t128 - p.p23, s6 * t299);
+    let t302 = s5 * t301;
+    let t303 = s3 * p.p7;
+    let t304 = c5 * (p.p32 + t225 + t175 + t303);
+    let t305 = s3 * p.p25;
+    let t306 = -2.0 * t103;
+    let t307 = c3 * p.p7;
+    let t308 = c3 * t99;
+    let t309 = c3 * t101;
+    let t310 = t7 * p.p14;
+    let t311 = t7 * t143;
+    let t312 = p.p16 * t64;
+    let t313 = p.p17 * t108;
+    let t314 = p.p17 * t228;
+    let t315 = p.p38 * t29;
+    let t316 = t128 * t160;
+    let t317 = t168 * t183;
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m11 = c3
-        * (c4
-            * (c5
-                * (c3
-                    * (c6
-                        * (c4
-                            * (s6 * (p.p12 * t25 + 4.0 * p.p14 * qd5 * s5)
-                                + c6 * (p.p14 * (t24 - 4.0 * qd4) - 2.0 * p.p12 * qd5 * s5)
-                                - 2.0 * p.p11 * qd6 * s5 + 2.0 * p.p15 * qd5 * c5)
-                            + s4 * (qd4 * t31 + t32 + t33) + qd3 * t37
-                            - 2.0 * p.p6 * qd6)
-                        + s6
-                            * (qd6
-                                * (c4 * (t38 + 2.0 * p.p14 * c5 * s6) + t39
-                                    + 2.0 * p.p12 * s4 * s6)
-                                + p.p11
-                                    * (c5 * (-4.0 * qd3 - 2.0 * qd5 * c4) + 4.0 * qd4 * s4 * s5)
-                                - 2.0 * p.p15 * qd5 * s4 + 2.0 * p.p22 * qd3)
-                        + qd5 * (t0 + c4 * t43 + 2.0 * p.p41 * s4)
-                        + qd4 * (s4 * t46 - 2.0 * p.p33 * c4)
-                        + qd3 * (t40 - 4.0 * p.p40 * c5))
-                    + s3
-                        * (c6
-                            * (qd3
-                                * (c4 * t31 + s4 * (t47 + 8.0 * p.p14 * c6) - 4.0 * p.p5)
-                                + qd6 * (t5 + s5 * (t47 + t49) - 4.0 * p.p11 * c5)
-                                + qd5 * (t29 - 8.0 * p.p15 * s5) + t50)
-                            + s6
-                                * (s5
-                                    * (p.p11 * (8.0 * qd5 + 4.0 * qd3 * c4)
-                                        - 4.0 * p.p14 * qd6 * s6) + p.p15 * t25 + t52 + t53)
-                            + qd3 * (c4 * t46 + 4.0 * p.p33 * s4)
-                            + qd5 * (t45 + 8.0 * p.p40 * s5 + t55) + 2.0 * p.p41 * qd4)
-                    + qd3 * (s2 * t56 + 2.0 * p.p24 * s6 - 2.0 * p.p23 * c6))
-                + s5
-                    * (c3
-                        * (qd5
-                            * (c6 * (t39 + s4 * t58 - 2.0 * p.p15 * c4 * s5)
-                                + c4 * s5 * t60 + 2.0 * p.p33 * s4 + t61) + qd4 * c4 * t62
-                            + qd6 * s4 * (t59 + t63)
-                            + qd3 * (t55 - 2.0 * p.p15 * s5 * c6))
-                        + s3
-                            * (c6
-                                * (qd5 * (t4 + t67) + qd4 * t58 + 4.0 * p.p11 * qd3 * s4)
-                                + s6
-                                    * (p.p15 * (4.0 * qd3 * s4 + 2.0 * qd6 * s5)
-                                        - 2.0 * p.p22 * qd5)
-                                + qd3 * (-4.0 * p.p41 * s4 - 4.0 * p.p7) + 2.0 * p.p33 * qd4
-                                + 2.0 * p.p13 * qd5 * s5) + qd3 * t69)
-                + c3
-                    * (qd4
-                        * (s4 * (c6 * t28 + 2.0 * p.p34) - 2.0 * p.p5 * s6
-                            - 2.0 * p.p6 * c6 - 2.0 * p.p42 * c4)
-                        + qd6 * c4 * (s6 * t71 - 2.0 * p.p14 * t1)
-                        + qd3 * (t59 - 2.0 * p.p48))
-                + s3
-                    * (c6 * (qd3 * c4 * t28 + t72 + 2.0 * p.p22 * qd4)
-                        + qd3 * (t74 + 2.0 * p.p34 * c4) + qd4 * (t7 + t75)))
-            + s4
-                * (s3
-                    * (c6
-                        * (t52 + t53 + c5 * (qd4 * t77 + t78 + t79)
-                            + s5 * (t82 + t83 + 2.0 * p.p15 * qd4 * s5))
-                        + s6
-                            * (t50
-                                + c5
-                                    * (p.p11 * (2.0 * qd6 + 4.0 * qd4 * c5) - 2.0 * p.p22 * qd4)
-                                + s5 * (t84 - 2.0 * p.p12 * qd6 * s6) + 4.0 * p.p5 * qd3
-                                - 2.0 * p.p22 * qd6)
-                        + qd4 * (t8 + s5 * (t6 + t88) + 4.0 * p.p40 * c5 * c5)
-                        + qd5 * (-2.0 * p.p41 * s5 + t89))
-                    + c3
-                        * (qd4
-                            * (s4
-                                * (2.0 * p.p42 + t89 + c6 * (c5 * t58 + t90)
-                                    + s5 * (t91 + t92)) + c5 * t93 - 2.0 * p.p7 * s5)
-                            + qd3
-                                * (t7 + c6 * (t5 + s5 * t58 + t94) + t96 + 2.0 * p.p33 * s5
-                                    + 2.0 * p.p41 * c5) + qd6 * t93) + qd3 * t98)
-            + s5
-                * (c3
-                    * (qd5 * (t45 + t55 + s5 * t60 + c6 * (t29 + t38))
-                        + qd6 * (t96 + c6 * t95) + qd3 * t93)
-                    + s3
-                        * (qd3
-                            * (c5 * (4.0 * p.p11 * s6 - 4.0 * p.p15 * c6 + 4.0 * p.p40)
-                                - 4.0 * p.p22 * s6 + 4.0 * p.p21 * c6) + qd6 * (t100 + t101)
-                            - 2.0 * p.p7 * qd5) + t102 + t103 + t104)
-            + c5
-                * (qd5
-                    * (s6 * (2.0 * p.p24 + c3 * t95 + 2.0 * p.p17 * s2 + 2.0 * p.p6 * s3)
-                        + c6
-                            * (c3 * t36 - 2.0 * p.p16 * s2 - 2.0 * p.p5 * s3
-                                - 2.0 * p.p23) - 2.0 * p.p40 * c3 * c5)
-                    + c5
-                        * (c6
-                            * (s6 * (4.0 * p.p14 * qd3 * s3 - 2.0 * p.p12 * qd6 * c3)
-                                + c6 * (-2.0 * p.p12 * qd3 * s3 - 2.0 * p.p14 * qd6 * c3))
-                            + 2.0 * p.p14 * qd6 * c3 * t2 - 2.0 * p.p13 * qd3 * s3)
-                    + qd3 * (-4.0 * p.p25 * s3 + 2.0 * p.p7 * c3)
-                    + 2.0 * p.p18 * qd2 * c2)
-            + qd3
-                * (2.0 * p.p19 * s2 + p.p31 + s3 * (c6 * (t81 + t106) - 2.0 * p.p30)
-                    + 2.0 * p.p27 * c3)
-            + qd6 * c3 * (s6 * (t64 + t106) + 4.0 * p.p14 * t1) + 2.0 * p.p20 * qd2 * c2)
-        + s3
-            * (qd3
-                * (s3
-                    * (c4
-                        * (t8
-                            + c5
-                                * (c6 * t77 + s6 * (t107 + 4.0 * p.p11 * c5) + t108
-                                    + 4.0 * p.p40 * c5) + s5 * (t6 + 2.0 * p.p15 * s5 * c6)
-                            + t109)
-                        + s4
-                            * (c6 * (t15 + t107 + s5 * t112) + s6 * t36
-                                - 2.0 * p.p33 * s5 - 2.0 * p.p41 * c5 - 2.0 * p.p43)
-                        + s5 * t114 - 2.0 * p.p7 * c5 - 2.0 * p.p27)
-                    + s2 * (s5 * t115 - 2.0 * p.p18 * c5 - 2.0 * p.p20)
-                    + s5 * (t116 + t117) - 2.0 * p.p32 * c5 - p.p29)
-                + c4
-                    * (c5 * (t102 + t103 + t104)
-                        + s5 * (qd5 * t118 - 2.0 * p.p18 * qd2 * c2) + qd4 * t98)
-                + s4
-                    * (qd4 * (c5 * t118 + s5 * (2.0 * p.p32 + 2.0 * p.p18 * s2))
-                        + qd6 * t118 + qd2 * c2 * t97) + 2.0 * p.p19 * qd2 * c2)
-        + c5
-            * (c6
-                * (qd6 * (t90 + c5 * t120 + 2.0 * p.p6 * c4) + qd5 * (t67 + t76)
-                    + 2.0 * p.p5 * qd4 * s4)
-                + s6
-                    * (qd6 * (2.0 * p.p5 * c4 + t121 + t122) + t123
-                        + 2.0 * p.p11 * qd5 * c5)
-                + qd5 * (t108 - 2.0 * p.p7 * c4 + t124))
-        + s6
-            * (qd6 * (t27 + t70 - 2.0 * p.p6 * s4)
-                + c4 * (2.0 * p.p5 * qd4 - 2.0 * p.p6 * qd5 * s5) + t125)
-        + c6
-            * (p.p5 * (2.0 * qd6 * s4 + 2.0 * qd5 * c4 * s5) + 2.0 * p.p6 * qd4 * c4
-                + t126 + t127)
-        + qd2
-            * (s2 * (-2.0 * p.p1 * c2 - p.p3 + 2.0 * p.p49 * s2)
-                + c2 * (p.p28 - 2.0 * p.p49 * c2)) + s5 * (2.0 * p.p7 * qd4 * s4 + t128);
+    let m11 = fma(
+        qd6,
+        fma(
+            2.0 * p.p24,
+            t223,
+            fma(
+                2.0 * p.p23,
+                t84,
+                fma(
+                    2.0 * t223,
+                    t144,
+                    fma(
+                        2.0 * t84,
+                        t139,
+                        fma(
+                            2.0 * t223,
+                            t129,
+                            fma(
+                                2.0 * t84,
+                                t128,
+                                fma(
+                                    2.0 * p.p15,
+                                    fma(
+                                        c3,
+                                        fma(
+                                            c5,
+                                            -t62 - t68,
+                                            c4 * fma(s6, fma(s5, t122, -t19), -t71),
+                                        ),
+                                        t158,
+                                    ),
+                                    fma(
+                                        p.p14,
+                                        fma(
+                                            c3,
+                                            fma(
+                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                                t85,
+                                                c3
+                                                    * fma(
+                                                        t7,
+                                                        4.0 + t36,
+                                                        fma(
+                                                            t9,
+                                                            t8 - 4.0,
+                                                            c4 * fma(8.0, t243, c4 * fma(t7, t37, t9 * t48)),
+                                                        ),
+                                                    ),
+                                            ),
+                                            t49 + t50,
+                                        ),
+                                        fma(
+                                            p.p12,
+                                            fma(
+                                                t123,
+                                                t311,
+                                                s6
+                                                    * fma(t115 + t88, t164, c6 * fma(c3, t38 + t174, -2.0 + t8)),
+                                            ),
+                                            fma(
+                                                2.0 * p.p11,
+                                                fma(
+                                                    c3,
+                                                    fma(
+                                                        c5,
+                                                        t222 - t245,
+                                                        c4 * fma(c6, fma(c5, -t69 + t133, s3), t70),
+                                                    ),
+                                                    t159,
+                                                ),
+                                                fma(
+                                                    2.0 * p.p6,
+                                                    fma(t41, t0, c6 * fma(t42, t2, t67)),
+                                                    p.p5 * fma(t40, t3, s6 * fma(t40, t2, t107)),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                2.0 * t143,
+                t95,
+                fma(
+                    p.p40,
+                    fma(c3, fma(8.0, t93, c3 * fma(t5, t46, t36 + t45)), t8 + t30),
+                    fma(
+                        -2.0 * p.p33 * t149,
+                        t143,
+                        fma(
+                            2.0 * t252,
+                            t225,
+                            fma(
+                                2.0 * p.p24,
+                                t240,
+                                fma(
+                                    2.0 * p.p23,
+                                    t246,
+                                    fma(
+                                        2.0 * t144,
+                                        t240,
+                                        fma(
+                                            2.0 * t139,
+                                            t246,
+                                            fma(
+                                                2.0 * t252,
+                                                t175,
+                                                fma(
+                                                    2.0 * t129,
+                                                    t240,
+                                                    fma(
+                                                        2.0 * t128,
+                                                        t246,
+                                                        fma(
+                                                            2.0 * p.p15,
+                                                            fma(
+                                                                t122,
+                                                                t164,
+                                                                c6 * fma(c3, fma(c3, t6 - t11 + t44, t173), -t6 + t11),
+                                                            ),
+                                                            fma(
+                                                                fma(
+                                                                    -4.0,
+                                                                    t158,
+                                                                    c3
+                                                                        * fma(
+                                                                            c5,
+                                                                            fma(4.0, t62, 4.0 * t68),
+                                                                            c4 * fma(s6, fma(4.0, t19, s5 * t125), t226),
+                                                                        ),
+                                                                ),
+                                                                t101,
+                                                                fma(
+                                                                    p.p13,
+                                                                    fma(
+                                                                        s5,
+                                                                        fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t235),
+                                                                        (-2.0 * t109) * t19,
+                                                                    ),
+                                                                    fma(
+                                                                        fma(
+                                                                            2.0,
+                                                                            t159,
+                                                                            c3
+                                                                                * fma(
+                                                                                    c5,
+                                                                                    fma(2.0, t222, (-2.0) * t245),
+                                                                                    c4 * fma(2.0, t70, c6 * fma(s5, t123, t166)),
+                                                                                ),
+                                                                        ),
+                                                                        t99,
+                                                                        fma(
+                                                                            2.0 * p.p11,
+                                                                            fma(
+                                                                                t122,
+                                                                                t61,
+                                                                                s6 * fma(c3, fma(c3, -t6 + t11 + t43, t174), t6 - t11),
+                                                                            ),
+                                                                            fma(
+                                                                                2.0 * p.p7,
+                                                                                fma(t41, t2, -t67),
+                                                                                fma(
+                                                                                    2.0 * fma(t41, t4, t103),
+                                                                                    t237,
+                                                                                    fma(fma(t40, t4, t306), t58, 2.0 * p.p32 * t252),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            fma(
+                qd4,
+                fma(
+                    2.0 * p.p41 * c3,
+                    t135,
+                    fma(
+                        fma(4.0, t132, 4.0 * t69) * t102,
+                        t268,
+                        fma(
+                            -2.0 * p.p33 * c3,
+                            fma(c4, t94, -t104),
+                            fma(
+                                2.0 * p.p24,
+                                t137,
+                                fma(
+                                    2.0 * p.p23,
+                                    t224,
+                                    fma(
+                                        2.0 * t137,
+                                        t144,
+                                        fma(
+                                            2.0 * t139,
+                                            t224,
+                                            fma(
+                                                2.0 * t129,
+                                                t137,
+                                                fma(
+                                                    2.0 * t128,
+                                                    t224,
+                                                    fma(
+                                                        2.0 * fma(t149, t22, s4 * fma(c6, t167, t70)),
+                                                        t261,
+                                                        fma(
+                                                            fma(
+                                                                fma(4.0, t85, t119),
+                                                                t18,
+                                                                s4 * fma(4.0, t105, s6 * fma(-4.0, t218, t39 * t109)),
+                                                            ),
+                                                            t309,
+                                                            fma(
+                                                                t123 * t102,
+                                                                t266,
+                                                                fma(
+                                                                    fma(
+                                                                        t123,
+                                                                        t22,
+                                                                        s4 * fma(2.0, t295, c6 * fma(t37, t109, t219)),
+                                                                    ),
+                                                                    t308,
+                                                                    fma(
+                                                                        2.0 * fma(t149, t18, s4 * (t71 + t152)),
+                                                                        t260,
+                                                                        fma(
+                                                                            2.0 * t42,
+                                                                            t140,
+                                                                            fma(
+                                                                                2.0 * p.p6,
+                                                                                fma(t42, t18, t41 * t60),
+                                                                                fma(
+                                                                                    p.p5,
+                                                                                    fma(t40, t22, t40 * t63),
+                                                                                    fma(
+                                                                                        fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t109),
+                                                                                        t109,
+                                                                                        s4
+                                                                                            * fma(
+                                                                                                t1,
+                                                                                                fma(2.0, t269, t274),
+                                                                                                s3
+                                                                                                    * fma(
+                                                                                                        s5,
+                                                                                                        fma(2.0, t225, fma(2.0, t175, 2.0 * p.p32)),
+                                                                                                        2.0 * p.p48 * c3,
+                                                                                                    ),
+                                                                                            ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                fma(
+                    qd3,
+                    fma(
+                        2.0 * t234,
+                        t232,
+                        fma(
+                            fma(
+                                4.0,
+                                t67,
+                                c4 * fma(4.0, t233, c5 * fma(-4.0, t1, 4.0 * t13)),
+                            ),
+                            t217,
+                            fma(
+                                -2.0 * t259,
+                                t267,
+                                fma(
+                                    2.0 * p.p25,
+                                    fma(t35, t4, t306),
+                                    fma(
+                                        2.0 * p.p24,
+                                        t97,
+                                        fma(
+                                            2.0 * p.p23,
+                                            t165,
+                                            fma(
+                                                2.0 * p.p22,
+                                                fma(t14, t3, s6 * fma(-2.0, t67, t14 * t2)),
+                                                fma(
+                                                    2.0 * p.p21,
+                                                    fma(t14, t0, c6 * fma(t35, t2, t107)),
+                                                    fma(
+                                                        2.0 * t149,
+                                                        t175,
+                                                        fma(
+                                                            2.0 * t97,
+                                                            t129,
+                                                            fma(
+                                                                2.0 * t165,
+                                                                t128,
+                                                                fma(
+                                                                    2.0 * p.p15,
+                                                                    fma(
+                                                                        c5,
+                                                                        fma(t35, t0, (-2.0 * c6) * t67),
+                                                                        c4 * fma(2.0 * t0, t67, c6 * fma(t6, t14, s5 * t259)),
+                                                                    ),
+                                                                    fma(
+                                                                        fma(
+                                                                            fma(4.0, t3, 4.0 * t73),
+                                                                            t286,
+                                                                            s3
+                                                                                * fma(t121, t3, s6 * fma(c3, fma(t5, t39, t16 - 8.0), t173)),
+                                                                        ),
+                                                                        t101,
+                                                                        fma(
+                                                                            fma(c4, t34 + t258, t306),
+                                                                            t198,
+                                                                            fma(
+                                                                                fma(
+                                                                                    fma(2.0, t0, t191),
+                                                                                    t286,
+                                                                                    s3 * fma(t120, t0, c6 * fma(2.0, t93, t38)),
+                                                                                ),
+                                                                                t99,
+                                                                                fma(
+                                                                                    2.0 * p.p11,
+                                                                                    fma(
+                                                                                        c5,
+                                                                                        fma(t35, t3, 2.0 * s6 * t67),
+                                                                                        c4
+                                                                                            * fma(
+                                                                                                2.0 * t3,
+                                                                                                t67,
+                                                                                                s6 * fma(c5, fma(c5, t33, t235), t1 - t13),
+                                                                                            ),
+                                                                                    ),
+                                                                                    fma(
+                                                                                        2.0 * p.p7,
+                                                                                        t234,
+                                                                                        fma(
+                                                                                            2.0 * p.p6,
+                                                                                            fma(s6, fma(s5, t14, 2.0 * t257), 2.0 * c3 * t62),
+                                                                                            fma(
+                                                                                                p.p5,
+                                                                                                fma(c6, fma(-4.0, t257, t34), 4.0 * s3 * t164),
+                                                                                                fma(
+                                                                                                    c3,
+                                                                                                    fma(
+                                                                                                        c3,
+                                                                                                        fma(-2.0 * p.p48, c4, fma(2.0, t270, 2.0 * p.p27)),
+                                                                                                        fma(2.0 * p.p19, s2, p.p31),
+                                                                                                    ),
+                                                                                                    fma(
+                                                                                                        s3,
+                                                                                                        fma(
+                                                                                                            -2.0 * p.p30,
+                                                                                                            c3,
+                                                                                                            fma(
+                                                                                                                -2.0 * p.p20,
+                                                                                                                s2,
+                                                                                                                fma(
+                                                                                                                    s3,
+                                                                                                                    fma(-2.0, t270, (-2.0) * p.p27),
+                                                                                                                    fma(
+                                                                                                                        c4,
+                                                                                                                        fma(2.0 * p.p48, s3, c3 * fma(4.0, t269, t274)),
+                                                                                                                        -p.p29,
+                                                                                                                    ),
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                        ),
+                                                                                                        2.0 * p.p32 * t149,
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    qd2
+                        * fma(
+                            2.0 * t208,
+                            t230,
+                            fma(
+                                2.0 * t84,
+                                t179,
+                                fma(
+                                    2.0 * fma(c6, t252, t222),
+                                    t176,
+                                    fma(
+                                        s2,
+                                        fma(2.0 * p.p49, s2, -p.p3),
+                                        c2
+                                            * fma(
+                                                -2.0 * p.p49,
+                                                c2,
+                                                fma(
+                                                    2.0 * p.p19,
+                                                    s3,
+                                                    fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m12 = c2 * (s4 * t130 + c4 * (qd4 * (t132 - p.p18 * s5) + t133) - p.p46 * qd2)
-        + qd2 * s2 * (s4 * t136 + c4 * t137 - p.p45);
+    let m12 = fma(
+        qd6,
+        fma(-t160, t179, -t178),
+        fma(
+            qd5 * (t197 - t291),
+            t265,
+            fma(
+                qd4,
+                fma(-t183, t179, -t231 - t177),
+                qd2 * fma(-t108, t129, fma(s2, -p.p45 + t141, fma(-p.p46, c2, -t316))),
+            ),
+        ),
+    );
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m13 = c4
-        * (c3
-            * (c5
-                * (c6
-                    * (s4
-                        * (s6 * (p.p12 * t139 + t140)
-                            + c6 * (p.p14 * (t138 + 8.0 * qd4) + t141) + t142 + t143)
-                        + c4 * (t32 + t33 + qd4 * (t38 + t146)) - p.p5 * qd4 + t147)
-                    + s6
-                        * (s4 * t148
-                            + c4
-                                * (2.0 * p.p11 * qd4 * s5 + t149 + 2.0 * p.p12 * qd6 * s6)
-                            + p.p6 * qd4 - p.p15 * qd3) + s4 * (t151 + 4.0 * p.p33 * qd4)
-                    + c4 * (qd4 * (2.0 * p.p40 * s5 + t152) + 2.0 * p.p41 * qd5)
-                    + p.p41 * qd3)
-                + s5
-                    * (c6
-                        * (c4 * (t78 + t79)
-                            + s4 * (4.0 * p.p11 * qd4 + 2.0 * p.p15 * qd5 * s5)
-                            + qd3 * t154)
-                        + s4
-                            * (t128 + s6 * (4.0 * p.p15 * qd4 - 2.0 * p.p11 * qd5 * s5)
-                                - 4.0 * p.p41 * qd4)
-                        + c4 * (2.0 * p.p11 * qd6 * s6 + 2.0 * p.p33 * qd5) + t157
-                        + t158)
-                + c6 * (p.p22 * qd3 + qd6 * (-p.p5 + s4 * t120) + qd4 * c4 * t145)
-                + s6 * (qd6 * (p.p6 - 2.0 * p.p14 * s4 * s6) + p.p21 * qd3)
-                + qd4 * (p.p34 * c4 + t74) + p.p43 * qd3)
-            + s3
-                * (c5
-                    * (t156
-                        + c6 * (qd3 * (s4 * t162 + c4 * t58) + qd4 * t164 + t165 + t166)
-                        + s6
-                            * (p.p11 * (qd6 - 2.0 * qd3 * s4 * s5 + 2.0 * qd4 * c5)
-                                + t167) + qd3 * (t13 + s4 * t168) + qd4 * t169)
-                    + s5
-                        * (s6 * (p.p15 * t170 + t172) + c6 * (p.p11 * t170 + t173)
-                            + p.p41 * (t174 - 2.0 * qd3 * c4) + t175)
-                    + qd3 * (p.p6 * c6 + p.p5 * s6 + s4 * (c6 * t160 - p.p34) + t176)
-                    + qd4 * (p.p48 + t19 + t21) + qd6 * (p.p21 * c6 + t177)))
-        + s4
-            * (c5
-                * (s3
-                    * (t181 + s6 * (t155 + qd6 * (t16 + t182 + t183) + t184 + t185)
-                        + t187 + t188)
-                    + c3
-                        * (c6 * (p.p6 * qd6 + qd3 * t164 + qd4 * s4 * t162)
-                            + s6
-                                * (p.p11 * (2.0 * qd3 * c5 - 2.0 * qd4 * s4 * s5) + t189
-                                    - p.p22 * qd3) + qd4 * s4 * t168 + qd3 * t169 - p.p7 * qd5))
-                + s3
-                    * (s5
-                        * (c6 * (qd5 * t191 + qd4 * t192) + qd5 * (t99 + t193) + t194
-                            - p.p33 * qd4) + qd4 * (-p.p21 * s6 - p.p22 * c6 - p.p43)
-                        + t197)
-                + c3
-                    * (c6 * (p.p15 * qd3 + qd4 * (p.p6 + s4 * t160) + t198)
-                        + s6 * (p.p5 * qd4 + t147 - p.p6 * qd5 * s5)
-                        + qd3 * (p.p48 + p.p25 * s5) - p.p34 * qd4 * s4))
-        + c3
-            * (c6 * (s5 * t200 + t201) + s6 * (c5 * t202 - p.p11 * qd6 * s5)
-                + qd5 * (-p.p33 * s5 - p.p41 * c5) - p.p44 * qd3)
-        + qd3 * s3 * (t20 + c6 * (c5 * t192 - p.p11 * s5) + s5 * (p.p41 + t195) - p.p50);
+    let m13 = fma(
+        qd6,
+        fma(
+            p.p21,
+            t137,
+            fma(
+                p.p15,
+                fma(c6, fma(c4, -t132 + t148, t66), t151 * t0),
+                fma(
+                    p.p14,
+                    fma(
+                        fma(-4.0, t102, c4 * t121),
+                        t275,
+                        s4
+                            * fma(
+                                fma(-2.0, t7, 2.0 * t9),
+                                t218,
+                                fma(t7, t48, t9 * t37) * t109,
+                            ),
+                    ),
+                    fma(
+                        p.p12,
+                        fma(
+                            c5,
+                            fma(s6, fma(-2.0, t92, -t277), c3 * t7),
+                            c4 * fma(t7, t124, s6 * fma(c3, fma(t48, t3, t181), -t87)),
+                        ),
+                        fma(
+                            p.p11,
+                            fma(s6, fma(c4, t132 + t147, -t66), t151 * t3),
+                            fma(t108, t53, t171 + t169),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                p.p41,
+                fma(c4, t126, -t102),
+                fma(
+                    2.0 * t221,
+                    t268,
+                    fma(
+                        p.p15,
+                        fma(
+                            c5,
+                            fma(4.0, t92, t277),
+                            c4 * fma(c3, fma(t46, t3, t182), t87),
+                        ),
+                        fma(
+                            fma(
+                                fma(2.0, t18, t113),
+                                t132,
+                                s5
+                                    * fma(
+                                        2.0,
+                                        t91,
+                                        c3 * fma(-2.0, c6, c4 * fma(-4.0, t60, 4.0 * t18)),
+                                    ),
+                            ),
+                            t101,
+                            fma(
+                                fma(s5, t126, t19),
+                                t266,
+                                fma(
+                                    fma(t64, t132, s5 * fma(c3, fma(c4, t162, -s6), -t92)),
+                                    t99,
+                                    fma(
+                                        p.p11,
+                                        fma(
+                                            c5,
+                                            fma(-4.0, t91, c3 * c6),
+                                            c4 * fma(c3, fma(t8 + t30, t0, t191), c6 * t85),
+                                        ),
+                                        fma(
+                                            p.p33,
+                                            fma(2.0 * t5, t66, t76 - t66),
+                                            s4
+                                                * fma(
+                                                    c5,
+                                                    t305 - t307,
+                                                    s5 * fma(c6, t53 - t204, s6 * (t168 - t170)),
+                                                ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            fma(
+                qd4,
+                fma(
+                    fma(-4.0, t69, -t132),
+                    t232,
+                    fma(
+                        2.0 * t135,
+                        t217,
+                        fma(
+                            t78,
+                            t204,
+                            fma(
+                                p.p15,
+                                fma(t276 + t227, t21, c4 * fma(4.0, t70, c6 * (s3 + t153))),
+                                fma(
+                                    fma(
+                                        t88 + t117,
+                                        t3,
+                                        s6 * fma(-2.0, t93, c3 * fma(t5, t48, t27 * t37)),
+                                    ),
+                                    t101,
+                                    fma(
+                                        fma(c4, t122, t104),
+                                        t198,
+                                        fma(
+                                            fma(
+                                                -t85 + t116,
+                                                t0,
+                                                c6 * fma(c3, fma(t5, t52, t27 * t51), t93),
+                                            ),
+                                            t99,
+                                            fma(
+                                                p.p11,
+                                                fma(t283 + t203, t21, c4 * (t152 + t226)),
+                                                fma(
+                                                    t192,
+                                                    t53,
+                                                    fma(
+                                                        s4,
+                                                        fma(-p.p34, t143, s3 * (-t288 - p.p43)),
+                                                        fma(
+                                                            c4,
+                                                            fma(
+                                                                s3,
+                                                                t248,
+                                                                c3 * fma(s4, fma(4.0, t201, 4.0 * p.p42), t273 - t287),
+                                                            ),
+                                                            t172 + t317,
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                qd3
+                    * fma(
+                        p.p41,
+                        fma(c4, t102 + t206, t85),
+                        fma(
+                            2.0 * p.p40 * t208,
+                            t21,
+                            fma(
+                                t64,
+                                t139,
+                                fma(
+                                    p.p15,
+                                    fma(s6, t209, fma(c5, fma(-2.0, t102, t207), c3) * t3),
+                                    fma(
+                                        fma(
+                                            c5,
+                                            fma(-2.0, t283, t203),
+                                            c4 * fma(2.0, t245, s3 * fma(4.0, t72, t37 * t0)),
+                                        ),
+                                        t101,
+                                        fma(
+                                            p.p13 * t83,
+                                            t21,
+                                            fma(
+                                                fma(c5, t71 - t276, c4 * fma(s3, fma(t51, t3, t181), t68)),
+                                                t99,
+                                                fma(
+                                                    p.p11,
+                                                    fma(c6, t209, fma(c5, fma(2.0, t102, t206), -c3) * t0),
+                                                    fma(
+                                                        t64,
+                                                        t20,
+                                                        fma(
+                                                            c3,
+                                                            fma(s4, t248, fma(p.p43, c4, -p.p44)),
+                                                            fma(
+                                                                s3,
+                                                                fma(c4, fma(-p.p34, s4, c4 * (t17 + t202)), t140 - p.p50),
+                                                                fma(p.p33, t69 - t132, t138 + t146),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m14 = c5
-        * (c4
-            * (c3
-                * (t181 + t187 + t188
-                    + s6 * (t155 + t184 + t185 + qd6 * (t18 + t182 + t183)))
-                + s3 * (p.p7 * qd5 + qd3 * t204 + qd6 * (-p.p5 * s6 - p.p6 * c6))
-                + qd6 * (s2 * t205 - p.p23 * s6 - p.p24 * c6) + qd2 * c2 * t134
-                + qd5 * t206)
-            + s4
-                * (qd4 * (c3 * t204 + s6 * (p.p24 + t10 + t11) + c6 * t210)
-                    + c3 * (t211 + t212 + t213) + qd3 * s3 * t214)
-            + s3
-                * (c6 * (s5 * (qd5 * t28 - 2.0 * p.p11 * qd6) + c5 * (t84 + qd6 * t179))
-                    + s6 * (t215 + t216) + t217)
-            + qd3 * c3 * (t14 + c6 * t162 + s5 * t218))
-        + s5
-            * (c4
-                * (t105
-                    + qd5
-                        * (c6 * (t207 + t208 + t209 + c3 * t191) + s6 * t219
-                            - p.p13 * c3 * s5)
-                    + c3 * (t194 + qd4 * (c6 * t192 - p.p33) - p.p15 * qd6 * s5 * s6)
-                    + qd3 * s3 * (-p.p15 * s5 * c6 + t220))
-                + s4
-                    * (c3
-                        * (t153 + c6 * (t221 + t222 - p.p15 * qd4 * s5) + s6 * t224
-                            + t225) + s3 * (t157 + qd3 * t226) + qd4 * (t227 + t228))
-                + qd5 * s3 * s5 * t229)
-        + s4
-            * (s6 * t234 + c6 * (t236 + qd3 * (p.p22 * s3 - p.p6 * c3) + t237)
-                + p.p43 * qd3 * s3 - p.p48 * qd4 * c3)
-        + c4
-            * (qd4 * (s6 * t235 + c6 * t241 - p.p43 * c3) + qd3 * s3 * (t22 + t242)
-                - p.p11 * qd6 * c3 * c6)
-        + c6
-            * (s6 * (2.0 * p.p12 * qd6 * s3 + 2.0 * p.p14 * qd3 * c3)
-                + c6 * (2.0 * p.p14 * qd6 * s3 - p.p12 * qd3 * c3))
-        - 2.0 * p.p14 * qd6 * s3 * t2 - p.p35 * qd3 * c3;
+    let m14 = fma(
+        qd6,
+        fma(
+            p.p15,
+            fma(s6, t221, t105),
+            fma(
+                2.0 * p.p14,
+                fma(t7, fma(c5, t149, s3), s6 * fma(s6, fma(c5, t134, -s3), t227)),
+                fma(
+                    p.p12,
+                    fma(s6, fma(c6, fma(2.0, s3, t153), t70), (-s4 * t7) * t66),
+                    fma(
+                        p.p11,
+                        fma(c6, fma(t56, t109, t220), -t295),
+                        t184 + t79 + t187 + t298 + t185 + t130 + t186 + t145,
+                    ),
+                ),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                2.0 * p.p40,
+                t167,
+                fma(
+                    p.p15,
+                    fma(c6, fma(s5, t120, 2.0 * t19), -t70),
+                    fma(
+                        2.0 * fma(s6, fma(t31, t109, t219), -t105),
+                        t101,
+                        fma(
+                            p.p13,
+                            t221,
+                            fma(
+                                fma(c6, t221, -t295),
+                                t99,
+                                fma(
+                                    p.p11,
+                                    fma(s6, fma(s5, t90 + t119, t166), -t71),
+                                    fma(t250, t143, c4 * (t302 + t304)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            fma(
+                qd4,
+                fma(
+                    t82,
+                    t261,
+                    fma(
+                        2.0 * t108 * t66,
+                        t101,
+                        fma(
+                            t160 * t66,
+                            t99,
+                            fma(
+                                t81,
+                                t260,
+                                fma(
+                                    -t288 - t292 - p.p43,
+                                    t109,
+                                    fma(
+                                        s4,
+                                        fma(
+                                            c3,
+                                            -p.p48 + t55,
+                                            s5 * fma(c3, t199, -t303 - t175 - p.p32),
+                                        ),
+                                        t161 + t111 + t316 + t180 - t138 + t131 + t163 - t146,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                fma(
+                    qd3,
+                    fma(
+                        2.0 * t252,
+                        t217,
+                        fma(
+                            t192,
+                            t204,
+                            fma(
+                                p.p15,
+                                fma(c6, fma(2.0, t294, t15 * t272), (-s3) * t60),
+                                fma(
+                                    2.0 * fma(s6, fma(c5, t106, c3), t92),
+                                    t101,
+                                    fma(
+                                        t208,
+                                        t198,
+                                        fma(
+                                            fma(c6, fma(c5, t208, -c3), t91),
+                                            t99,
+                                            fma(
+                                                p.p11,
+                                                fma(s6, fma(-2.0, t294, t54 * t272), (-t3) * t132),
+                                                fma(
+                                                    t78,
+                                                    t53,
+                                                    fma(
+                                                        c3,
+                                                        fma(p.p7, t4, -p.p35),
+                                                        fma(s3, fma(c4, -t247 - p.p48, t293), -t172 - t317),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    qd2 * fma(-t74, t179, t231 + t177),
+                ),
+            ),
+        ),
+    );
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m15 = s5
-        * (s4
-            * (s6
-                * (p.p17 * qd2 * c2 + qd6 * t243 + c3 * (p.p6 * qd3 + t155)
-                    - p.p22 * qd3 * s3) + c6 * t234
-                + qd5 * (t227 + t228 - p.p7 * s3 - p.p25 * c3) - p.p41 * qd4 * c3)
-            + c4
-                * (c6 * (c3 * (t165 + t166 + t245) + qd4 * t210 + p.p11 * qd3 * s3)
-                    + s6 * (t247 + t248 + t249) - p.p41 * qd3 * s3 + p.p33 * qd5 * c3)
-            + s3 * (s6 * (t85 + t172) + c6 * (t34 + t173) + t250) + qd3 * c3 * t226)
-        + c5
-            * (c3
-                * (qd3 * t214 + c4 * (t153 + t175 + t251 + t252)
-                    + s4 * (t68 + t194 + c6 * t254 + p.p22 * qd5 * s6))
-                + s3
-                    * (p.p11 * qd6 * s6 + t156
-                        + c6 * (t166 + qd5 * (t48 + t119 - p.p5 * s4) + qd3 * c4 * t154)
-                        + s4 * (p.p6 * qd5 * s6 - p.p25 * qd3)
-                        + c4 * (t158 + p.p7 * qd4))
-                + s4 * (t105 + qd5 * (p.p24 * s6 + s2 * t131 - p.p23 * c6))
-                + qd4 * c4 * t206)
-        + s4
-            * (c6
-                * (s6 * (-2.0 * p.p14 * qd3 * s3 + 2.0 * p.p12 * qd6 * c3)
-                    + c6 * (p.p12 * qd3 * s3 + 2.0 * p.p14 * qd6 * c3))
-                - 2.0 * p.p14 * qd6 * c3 * t2 - p.p36 * qd3 * s3)
-        + qd4 * c3 * c4 * (p.p36 + c6 * t145);
+    let m15 = fma(
+        qd6,
+        fma(
+            t149,
+            t193,
+            fma(
+                p.p14,
+                fma(s6, fma(-2.0, t164, c6 * t125), 2.0 * t311),
+                fma(p.p12, fma(t7, t122, s6 * fma(2.0, t61, t96)), t300 - t156),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                t122,
+                t188,
+                fma(
+                    t150,
+                    t310,
+                    fma(
+                        t134,
+                        t282,
+                        fma(
+                            -t94,
+                            t213,
+                            fma(
+                                p.p33,
+                                t134,
+                                fma(
+                                    s4,
+                                    fma(s5, -t303 - t175 - p.p32 - t225, c5 * t301),
+                                    t95,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            fma(
+                qd4,
+                fma(
+                    t162,
+                    t309,
+                    fma(
+                        t108,
+                        t308,
+                        fma(fma(s5, t214, t201), t143, c4 * fma(p.p36, c3, t302 + t304)),
+                    ),
+                ),
+                fma(
+                    qd3,
+                    fma(
+                        t106,
+                        t188,
+                        fma(
+                            fma(-2.0, t222, c6 * fma(2.0, t76, 2.0 * t66)),
+                            t101,
+                            fma(
+                                t84,
+                                t99,
+                                fma(
+                                    -t208,
+                                    t213,
+                                    fma(
+                                        p.p33,
+                                        t83,
+                                        fma(
+                                            s4,
+                                            fma(
+                                                -p.p36,
+                                                s3,
+                                                fma(
+                                                    c5,
+                                                    t307 - t305,
+                                                    s5 * fma(c6, t204 - t53, s6 * (t170 - t168)),
+                                                ),
+                                            ),
+                                            p.p41 * t208,
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    qd2 * fma(s5, t189 - t196, t291) * t265,
+                ),
+            ),
+        ),
+    );
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m16 = s4
-        * (s6
-            * (t247 + c5 * (t230 + t232 + t233 + c3 * (t231 + t255)) + qd5 * s5 * t243
-                - p.p15 * qd3 * s3 - p.p11 * qd6 * c3)
-            + c6
-                * (c5 * (t236 + t237 + t244 + c3 * (t155 + t185)) + qd5 * s5 * t219
-                    + t256 + t257 + t258) + p.p37 * qd4 * c3 * s5)
-        + c4
-            * (s6
-                * (t237 + t244 + c5 * (t256 + t257 + t258)
-                    + c3 * (t155 + t185 - p.p11 * qd5 * s5 + t259) + qd6 * t210)
-                + c6
-                    * (p.p16 * qd2 * c2 + c5 * (t248 + t249 + qd4 * t241)
-                        + c3 * (t51 + t86 + p.p15 * qd5 * s5 - p.p22 * qd6)
-                        + qd6 * (t238 + t239 + t240) - p.p21 * qd3 * s3)
-                + p.p37 * (qd3 * s3 * s5 - qd5 * c3 * c5))
-        + s5 * (s3 * (t197 + p.p37 * qd5) + qd3 * c3 * t23)
-        + c5 * (qd5 * s3 * t23 - p.p37 * qd3 * c3);
+    let m16 = fma(
+        qd6,
+        fma(
+            p.p15,
+            t97,
+            fma(
+                p.p11,
+                fma(c6, t94, -t164),
+                t161 + t111 + t316 + t180 - t138 + t131 + t163 - t146,
+            ),
+        ),
+        fma(
+            qd5,
+            fma(t134, t193, fma(-p.p37, t94, t300 + t156)),
+            fma(
+                qd4,
+                fma(
+                    t64,
+                    t261,
+                    fma(
+                        t110,
+                        t260,
+                        fma(
+                            t66,
+                            t271,
+                            t184 + t79 + t187 + t298 + t185 + t130 + t186 + t145,
+                        ),
+                    ),
+                ),
+                fma(
+                    qd3,
+                    fma(
+                        t108,
+                        t204,
+                        fma(
+                            p.p15,
+                            t223,
+                            fma(
+                                p.p11,
+                                fma(s6, t252, -t62),
+                                fma(t110, t53, fma(-p.p37, t208, -t171 - t169)),
+                            ),
+                        ),
+                    ),
+                    qd2 * fma(-t64, t179, t178),
+                ),
+            ),
+        ),
+    );
     // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m22 = 0.0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m23 = s2
-        * (s3 * t266
-            + c3
-                * (c4
-                    * (c5 * (p.p17 * s6 * t264 + p.p16 * c6 * t262) + p.p18 * s5 * t262)
-                    + s4 * t267 + s5 * t269 + qd5 * c5 * t131 + p.p19 * t264))
-        + c2
-            * (c3 * t266
-                + s3
-                    * (c4 * (c5 * t265 + p.p18 * s5 * t264)
-                        + s4 * (p.p16 * s6 * t262 + p.p17 * c6 * t262) + s5 * t271
-                        + qd5 * c5 * t134 + p.p19 * t262));
+    let m23 = fma(
+        qd6,
+        t264,
+        fma(
+            qd5,
+            t255,
+            fma(
+                qd4,
+                fma(
+                    t26,
+                    t141,
+                    fma(
+                        p.p17,
+                        fma(t110, t23, s2 * t137),
+                        p.p16 * fma(t64, t23, s2 * t224),
+                    ),
+                ),
+                fma(
+                    qd3,
+                    fma(p.p20, t263, fma(p.p19, t228, t229 + t256 + t154)),
+                    qd2
+                        * fma(
+                            p.p18,
+                            t210,
+                            fma(
+                                p.p17,
+                                fma(t205, t3, s6 * t127),
+                                fma(
+                                    p.p16,
+                                    fma(c6, t253, t296),
+                                    fma(p.p20, t26, p.p19 * t205),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m24 = s4
-        * (c5
-            * (s2 * (t272 + c3 * (t268 - p.p38 * qd5))
-                + c2 * (t273 + s3 * (t270 + p.p38 * qd5)))
-            + s5
-                * (s2 * (p.p38 * s3 * t264 + t274)
-                    + c2 * (qd5 * s3 * t131 + p.p38 * c3 * t264))
-            + qd4 * (s2 * c3 * t137 + c2 * s3 * t205))
-        + c4
-            * (s2 * (c3 * (t133 + qd4 * (t132 - p.p38 * s5)) + s3 * t267)
-                + c2 * (s3 * (t260 + qd4 * (t135 + p.p38 * s5)) + c3 * t267));
+    let m24 = fma(
+        qd6,
+        fma(-t110, t262, t64 * t314),
+        fma(
+            qd5 * s4 * t228,
+            fma(-p.p38, c5, t197),
+            fma(
+                qd4,
+                fma(-t78, t262, fma(t74, t314, (-p.p38 * t228) * t4)),
+                fma(
+                    qd3,
+                    fma(-t263, t312, fma(t263, t313, (-t263) * t315)),
+                    qd2 * fma(-t26, t312, fma(t26, t313, (-t26) * t315)),
+                ),
+            ),
+        ),
+    );
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m25 = s5
-        * (c4 * (s2 * (t272 + c3 * t269) + c2 * (t273 + s3 * t271))
-            + s2 * (c3 * (p.p18 * t262 + qd4 * s4 * t134) + qd5 * s3 * t134)
-            + c2 * (t274 + s3 * (p.p18 * t264 + qd4 * s4 * t131)))
-        + c5
-            * (s2
-                * (c3 * (p.p17 * s6 * t275 + p.p16 * c6 * t276 - p.p18 * qd4 * s4)
-                    + s3 * t277)
-                + c2
-                    * (s3 * (p.p18 * qd4 * s4 + p.p17 * s6 * t276 + p.p16 * c6 * t275)
-                        + c3 * t277));
+    let m25 = fma(
+        qd6,
+        t211,
+        fma(
+            qd5,
+            fma(t253, t189, fma(t127, t196, t154)),
+            fma(
+                qd4,
+                fma(p.p18 * t205, t21, fma(p.p17 * s5, t296, s5 * t3 * t262)),
+                fma(qd3, t255, qd2 * fma(p.p18, t98, fma(t136, t189, t212 * t196))),
+            ),
+        ),
+    );
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m26 = s2
-        * (c3
-            * (s6 * (p.p16 * t278 + p.p17 * c4 * t129)
-                + c6 * (p.p17 * t278 + p.p16 * c4 * t279)) + s3 * t281)
-        + c2
-            * (s3
-                * (s6 * (p.p16 * t282 + p.p17 * c4 * t279)
-                    + c6 * (p.p17 * t282 + p.p16 * c4 * t129)) + c3 * t281);
+    let m26 = fma(
+        qd6,
+        t229 + t256,
+        fma(
+            qd5,
+            t211,
+            fma(
+                qd4,
+                fma(p.p17, fma(t160, t25, t64 * t12), p.p16 * fma(c2, t137, t108 * t12)),
+                fma(
+                    qd3,
+                    t264,
+                    qd2
+                        * fma(
+                            p.p17,
+                            fma(t26, t0, c6 * t254),
+                            p.p16 * fma(t263, t3, s6 * t254),
+                        ),
+                ),
+            ),
+        ),
+    );
     // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m33 = c4
-        * (c5
-            * (c6
-                * (c4
-                    * (t142 + t143 + s6 * (t140 + p.p12 * (t138 + 2.0 * qd4))
-                        + c6 * (t141 + p.p14 * t139))
-                    + s4 * (t82 + t83 + qd4 * (t180 + c5 * t66)) + 2.0 * p.p6 * qd6)
-                + s6
-                    * (qd6 * (t12 + c4 * (t121 + t122) - 2.0 * p.p12 * s4 * s6)
-                        + s4 * (t84 - 4.0 * p.p11 * qd4 * s5)
-                        + 2.0 * p.p11 * qd5 * c4 * c5)
-                + qd5 * (c4 * t150 - 2.0 * p.p41 * s4 - 2.0 * p.p7)
-                + qd4 * (t13 + s4 * (t88 + t186)))
-            + s5
-                * (qd5
-                    * (t113 + c6 * (t12 + t283 + 2.0 * p.p15 * c4 * s5) + c4 * s5 * t218
-                        - 2.0 * p.p33 * s4) + qd4 * c4 * (t91 + t92 + 2.0 * p.p11 * c6)
-                    + qd6 * s4 * (t109 + 2.0 * p.p15 * c6))
-            + qd4 * (t100 + t101 + t176 + s4 * (c6 * t66 - 2.0 * p.p34))
-            + qd6 * c4 * t284)
-        + c5
-            * (t217
-                + c6
-                    * (qd5 * t37 + qd4 * s4 * (t12 + t283)
-                        + qd6 * (c5 * t179 - 2.0 * p.p11 * s5))
-                + s6 * (t123 + t215 + t216 + 2.0 * p.p22 * qd5)
-                - 2.0 * p.p33 * qd4 * s4 * s4)
-        + s5
-            * (qd4 * s4 * (t0 + s4 * t62) + qd5 * (t55 + s5 * t229)
-                + qd6 * (t75 + 2.0 * p.p22 * c6))
-        + s4 * (qd6 * t114 - 2.0 * p.p42 * qd4 * s4);
+    let m33 = fma(
+        qd6,
+        fma(
+            2.0 * fma(c4, t74, -t236),
+            t216,
+            fma(
+                2.0 * p.p14,
+                fma(t6, t9 - t7, c4 * fma(-4.0, t243, c4 * fma(t7, t51, t9 * t52))),
+                fma(
+                    p.p12,
+                    fma(c4, fma(2.0 * t7, t21, s6 * t114), (-2.0 * t6) * t275),
+                    fma(
+                        2.0 * fma(c4, t78, -t241),
+                        t215,
+                        fma(
+                            s5,
+                            fma(2.0, t284, 2.0 * t281),
+                            fma(2.0 * p.p6, t78, 2.0 * p.p5 * t74),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                2.0 * p.p40,
+                t57,
+                fma(
+                    2.0 * p.p15,
+                    fma(c6, t6 - t11 + t43, t0 * t2),
+                    fma(
+                        2.0 * fma(2.0, t236, c4 * fma(-2.0, t3, t182)),
+                        t289,
+                        fma(
+                            p.p13 * fma(2.0, t5, -2.0),
+                            t157,
+                            fma(
+                                fma(-2.0, t241, c4 * fma(-2.0, t0, t190)),
+                                t251,
+                                fma(
+                                    2.0 * p.p11,
+                                    fma(s6, t57, t3 * t2),
+                                    fma(
+                                        c5,
+                                        fma(2.0, t239, (-2.0) * t242),
+                                        fma(
+                                            c4,
+                                            fma(
+                                                c5,
+                                                fma(-2.0, t232, (-2.0) * p.p7),
+                                                s5 * fma(-2.0, t267, fma(-2.0, t237, 2.0 * t58)),
+                                            ),
+                                            (-2.0) * t247,
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            qd4
+                * fma(
+                    2.0 * fma(t5, s6, s4 * (t190 - t0)),
+                    t216,
+                    fma(
+                        2.0 * fma(2.0 * t5, t241, s4 * fma(-2.0, t63, t37 * t22)),
+                        t101,
+                        fma(
+                            fma(2.0 * t5, t236, s4 * t114),
+                            t99,
+                            fma(
+                                2.0 * fma(s4, -t3 + t182, t5 * c6),
+                                t215,
+                                fma(
+                                    t5,
+                                    fma(-2.0, t249, t17 + t202),
+                                    fma(
+                                        s4,
+                                        fma(
+                                            2.0,
+                                            t287,
+                                            fma(
+                                                c4,
+                                                fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t200)),
+                                                s4 * fma(-2.0, p.p42, fma(2.0, t249, (-2.0) * t201)),
+                                            ),
+                                        ),
+                                        fma(2.0 * p.p6, t110, 2.0 * p.p5 * t64),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+        ),
+    );
     // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m34 = s4
-        * (c5
-            * (p.p41 * qd4
-                + c6 * (t255 + qd6 * (p.p22 + t94 + s5 * t120) + qd5 * (t30 + t146))
-                + s6
-                    * (qd6 * (p.p21 + t76 - 2.0 * p.p14 * s5 * s6)
-                        + 4.0 * p.p11 * qd5 * s5 + t285) + qd5 * (t44 + t152 + t220))
-            + s5 * (t68 + c6 * (t253 + qd5 * (p.p21 + t163)) + qd5 * (t42 + t177))
-            + qd4 * (p.p43 + p.p21 * s6 + p.p22 * c6) + t286)
-        + c4
-            * (c5
-                * (t211 + t212 + t213
-                    + qd4 * (t41 + t193 + t203 + c6 * (t16 + t182 + t190)))
-                + s5 * (t153 + t225 + t251 + t252) + qd4 * (t22 + t242 + t287)
-                + qd6 * (t99 - p.p21 * c6));
+    let m34 = fma(
+        qd6,
+        fma(
+            p.p15,
+            t81,
+            fma(
+                2.0 * p.p14 * s5,
+                t142,
+                fma(-p.p12 * s5, t244, fma(p.p11, fma(t54, t3, -t73), t112 + t65)),
+            ),
+        ),
+        fma(
+            qd5,
+            fma(
+                fma(-4.0, t63, -t22),
+                t216,
+                fma(
+                    2.0 * fma(t15, t0, -t72),
+                    t101,
+                    fma(
+                        -t82,
+                        t99,
+                        fma(
+                            fma(4.0, t60, -t18),
+                            t215,
+                            fma(
+                                c4,
+                                t250,
+                                s4
+                                    * fma(
+                                        c5,
+                                        t199,
+                                        s5 * fma(4.0, t217, fma(p.p13, s5, t242 - t239)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            qd4
+                * fma(
+                    p.p15,
+                    fma(t56, t18, -t60),
+                    fma(
+                        2.0 * t74,
+                        t289,
+                        fma(
+                            -t78,
+                            t251,
+                            fma(
+                                p.p11,
+                                fma(t54, t22, -t63),
+                                fma(c4, fma(s5, t199, -p.p48 + t55), t80 + t77 + t293),
+                            ),
+                        ),
+                    ),
+                ),
+        ),
+    );
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m35 = c6
-        * (t198 + s4 * (t201 + s5 * (t80 + t199 + t246) + qd4 * t160)
-            + c4 * (p.p11 * qd4 * s5 + c5 * t254 + qd6 * (t57 + t119 + p.p22 * s5))
-            + p.p6 * qd6 * c5)
-        + s6
-            * (s5 * (s4 * (t167 + t288) + c4 * (t54 + t155) - p.p6 * qd5)
-                + c5 * (t189 + s4 * t202 + p.p22 * qd5 * c4)
-                - 2.0 * p.p14 * qd6 * c4 * s6)
-        + s4 * (c5 * (t225 + t250) - p.p33 * qd5 * s5 - p.p36 * qd4)
-        + c4 * (s5 * (t188 - p.p25 * qd5) + p.p33 * qd4 * c5) - p.p7 * qd5 * c5;
+    let m35 = fma(
+        qd6,
+        fma(
+            2.0 * p.p14,
+            t244,
+            fma(p.p12, t142, fma(c5, t28 + t59, s5 * fma(s4, t194, t285))),
+        ),
+        fma(
+            qd5,
+            fma(
+                c4,
+                fma(c5, t239 - t242, -t247),
+                fma(
+                    s4,
+                    fma(c5, t188 - p.p41, fma(c6, fma(s5, t279, t290), -t288)),
+                    fma(-p.p7, c5, t238),
+                ),
+            ),
+            qd4
+                * fma(
+                    2.0 * t78,
+                    t101,
+                    fma(
+                        t74,
+                        t99,
+                        fma(
+                            s4,
+                            fma(-p.p25, c5, -p.p36),
+                            fma(s5, fma(s4, t242 - t239, c4 * t214), p.p33 * t2),
+                        ),
+                    ),
+                ),
+        ),
+    );
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = s6
-        * (s4 * (t54 + p.p11 * qd5 * s5 + t285 + c5 * (t166 + t246))
-            + c4 * (t73 + t288 + c5 * (t87 + t255) + p.p21 * qd5 * s5) + p.p5 * qd5 * c5
-            - p.p6 * qd6 * s5)
-        + c6
-            * (s4 * (t87 + t255 + c5 * (t73 + t288) - p.p15 * qd5 * s5)
-                + c4 * (t80 + t245 + c5 * (t155 + t259) + p.p22 * qd5 * s5)
-                + p.p5 * qd6 * s5 + p.p6 * qd5 * c5)
-        + p.p37 * (qd5 * s4 * c5 + qd4 * c4 * s5);
+    let m36 = fma(
+        qd6,
+        fma(p.p15, t110, fma(p.p11, t160, t80 + t77 + t238)),
+        fma(
+            qd5,
+            fma(c5, t28 + t271 + t59, s5 * fma(s4, t195, t285)),
+            qd4 * fma(p.p37, t4, fma(p.p15, t78, fma(p.p11, t183, t112 + t65))),
+        ),
+    );
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = c5
-        * (t151 + c6 * (s5 * (t72 + qd5 * t66) + c5 * (t149 + qd6 * t120)) + s6 * t148)
-        + s6 * (t125 + qd6 * t71) + c6 * (t126 + t127) - 2.0 * p.p40 * qd5 * t3;
+    let m44 = fma(
+        qd6,
+        fma(p.p14, t49 + t50, fma(t47, t282, fma(2.0, t188, 2.0 * t213) * t157)),
+        qd5
+            * fma(
+                t6,
+                fma(-2.0, t193, fma(2.0, t155, 2.0 * p.p40)),
+                s5
+                    * fma(
+                        s5,
+                        fma(-2.0, p.p40, (-2.0) * t155),
+                        fma(c6, fma(2.0, t216, c5 * fma(-4.0, t280, t100)), t200),
+                    ),
+            ),
+    );
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = c6 * (s5 * (t221 + t222) + c5 * t200) + s6 * (s5 * t224 - p.p11 * qd6 * c5)
-        + qd5 * (t20 + p.p41 * s5);
+    let m45 = fma(
+        qd6,
+        fma(c6, fma(p.p15, c5, -t251), s6 * fma(s5, fma(4.0, t101, t278), -t290)),
+        qd5 * fma(s5, p.p41 - t188, fma(c6, fma(c5, t279, -t215), -t201)),
+    );
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = s5 * (t286 - p.p37 * qd5) + qd5 * c5 * (t22 + t287);
+    let m46 = fma(qd6 * s5, t213 + t188, qd5 * fma(c5, t195, (-p.p37) * s5));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * t284;
+    let m55 = qd6 * fma(s6, fma(-2.0, t280, t100), 2.0 * t310);
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t23;
+    let m56 = qd6 * t194;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = 0.0;
     MassMatrixUpper {

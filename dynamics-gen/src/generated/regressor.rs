@@ -24,6 +24,7 @@ pub struct Regressor {
 /// written by hand. Branch-free and allocation-free.
 #[must_use]
 pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regressor {
+    use crate::fma;
     let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
@@ -32,772 +33,1311 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c2 * c2;
+    let t0 = s4 * s6;
     let t1 = c3 * c3;
-    let t2 = c4 * c4;
-    let t3 = c5 * c5;
-    let t4 = c6 * c6;
-    let t5 = -t3;
-    let t6 = 2.0 * t3;
-    let t7 = s6 * s6;
-    let t8 = t4 - t7;
-    let t9 = s5 * s5;
-    let t10 = -t1;
-    let t11 = s3 * s3;
-    let t12 = -t9;
-    let t13 = s3 * c5 + c3 * c4 * s5;
-    let t14 = c4 * c6 - s4 * c5 * s6;
-    let t15 = s4 * c5 * c6 + c4 * s6;
-    let t16 = s4 * s4;
-    let t17 = c2 * s3 - s2 * c3;
-    let t18 = -c3 * c4 * s5 - s3 * c5;
-    let t19 = c3 * c4 * c5 - s3 * s5;
-    let t20 = t5 + t9;
-    let t21 = s3 * s5 - c3 * c4 * c5;
-    let t22 = qd2 * qd2;
-    let t23 = qd3 * qd3;
-    let t24 = qd4 * qd4;
-    let t25 = qd5 * qd5;
-    let t26 = qd6 * qd6;
-    let t27 = qd1 * qd1;
-    let t28 = qdd1 * c2;
-    let t29 = qdd1 * s2;
-    let t30 = qdd1 * c3;
-    let t31 = qdd1 * s3;
-    let t32 = -qdd4 * s3;
-    let t33 = qdd4 * s3;
-    let t34 = qd3 * qd4 * c3;
-    let t35 = -qdd3 * s3;
-    let t36 = qdd3 * c3;
-    let t37 = t36 - t23 * s3;
-    let t38 = -qdd1 * s2;
-    let t39 = -qdd5 * s5;
-    let t40 = qdd5 * s5;
-    let t41 = 2.0 * qdd3 * c5;
-    let t42 = -2.0 * qd3 * qd5 * s5;
-    let t43 = t27 * c3 * s3;
-    let t44 = qd1 * qd4 * c3;
-    let t45 = qdd5 * c4;
-    let t46 = -qd4 * qd5 * s4;
-    let t47 = 2.0 * t9;
-    let t48 = -2.0 * t3;
-    let t49 = -2.0 * t16;
-    let t50 = -qdd1 * s3;
-    let t51 = qdd6 * c5;
-    let t52 = -qdd3 * c4;
-    let t53 = qdd3 * c4;
-    let t54 = qdd1 * c3 * c4;
-    let t55 = -qdd3 * s4;
-    let t56 = qdd3 * s4;
-    let t57 = -2.0 * qd1 * qd3 * s3 * c4;
-    let t58 = -qdd3 * s5;
-    let t59 = qdd3 * s5;
-    let t60 = qd3 * qd4 * s4;
-    let t61 = qdd4 * c5;
-    let t62 = -t24;
-    let t63 = -t25;
-    let t64 = -t26;
-    let t65 = qdd4 - 4.0 * qd1 * qd3 * c3;
-    let t66 = -2.0 * qd1 * qd5 * c3;
-    let t67 = -qdd5 * s4;
-    let t68 = -2.0 * qdd1 * c3;
-    let t69 = 2.0 * qd1 * qd3 * s3;
-    let t70 = qdd5 * s4;
-    let t71 = qdd6 * c4;
-    let t72 = 2.0 - 2.0 * t1;
-    let t73 = -2.0 + 2.0 * t1;
-    let t74 = -2.0 * qd6 * c5;
-    let t75 = -qd4;
-    let t76 = qd6 * c5;
-    let t77 = qd4 * (t74 + t75);
-    let t78 = -qdd3 * c3;
-    let t79 = 2.0 * qd5 * qd6 * s5;
-    let t80 = -qdd6 * c5;
-    let t81 = 4.0 * qd1 * qd3 * c3;
-    let t82 = -qdd4;
-    let t83 = c4 * (s3 * (t23 + t64 + t77) + qd1 * (qd4 * t72 + qd6 * c5 * t72) + t78)
-        + s4 * (s3 * (t79 + t80 + t81 + t82) + qdd1 * t72)
-        + 2.0 * qd1 * qd6 * c3 * s3 * s5;
-    let t84 = -t23;
-    let t85 = 2.0 * qd1 * qd5 * c3;
-    let t86 = 2.0 * qdd1 * c3;
-    let t87 = -2.0 * qd1 * qd3 * s3;
-    let t88 = t70 + 2.0 * qd4 * qd5 * c4 + t86 + t87;
-    let t89 = -qdd6 * c4;
-    let t90 = qd5 * c4 * t73 + 2.0 * qd3 * t1;
-    let t91 = -qdd3;
-    let t92 = -2.0 * qd1 * qd4 * c3;
-    let t93 = t91 + t92;
-    let t94 = 2.0 * qd1 * qd4;
-    let t95 = 4.0 * qd1 * s3;
-    let t96 = 2.0 * qd4;
-    let t97 = qd1 * s3;
-    let t98 = c4 * (t68 + qd3 * (t95 + t96));
-    let t99 = 2.0 * qdd3;
-    let t100 = s4 * (t99 + 4.0 * qd1 * qd4 * c3);
-    let t101 = 8.0 * qd1 * s3;
-    let t102 = -4.0 * qd4;
-    let t103 = s5 * (t98 + t100 + qd5 * (t101 + t102));
-    let t104 = -2.0 * qd5 * c4;
-    let t105 = 2.0 * qd3 * qd5 * s4;
-    let t106 = 2.0 * qdd4;
-    let t107 = c5 * (qd1 * c3 * (-4.0 * qd3 + t104) + t105 - 4.0 * qdd1 * s3 + t106);
-    let t108 = 2.0 * qd3 * s4;
-    let t109 = -2.0 * qd1 * c3 * c4;
-    let t110 = qd3 * s4;
-    let t111 = qd1 * c3 * c4;
-    let t112 = t108 + t109;
-    let t113 = -4.0 * qd1 * s3;
-    let t114 = t96 + t113;
-    let t115 = -2.0 * qd1 * c3 * s4;
-    let t116 = -qd5;
-    let t117 = -2.0 * qd3 * c4;
-    let t118 = qd1 * c3 * s4;
-    let t119 = qd3 * c4;
-    let t120 = t115 + t116 + t117;
-    let t121 = -2.0 * qd1 * s3;
-    let t122 = qd4 + t121;
-    let t123 = qd4 * t122;
-    let t124 = 4.0 * qd4;
-    let t125 = s4 * (t68 + qd3 * (t95 + t124));
-    let t126 = -2.0 * qdd3;
-    let t127 = c4 * (t92 + t126);
-    let t128 = -qdd5;
-    let t129 = t125 + t127 + t128;
-    let t130 = 2.0 * qd3 * qd6;
-    let t131 = 2.0 * qd1 * qd5 * c3 * s5;
-    let t132 = 2.0 * qdd1 * s3;
-    let t133 = 2.0 * qd1 * qd3 * c3;
-    let t134 = t82 + t132 + t133;
-    let t135 = -2.0 * qd4;
-    let t136 = t95 + t135;
-    let t137 = -2.0 * qd6;
-    let t138 = -2.0 * qd3 * s4 * s5;
-    let t139 = qd3 * s4 * s5;
-    let t140 = -2.0 * qdd1 * s3;
-    let t141 = -2.0 * qd1 * qd3 * c3;
-    let t142 = qdd4 + t140 + t141;
-    let t143 = 2.0 * qd4 * c3 * s4;
-    let t144 = qd4 * c3 * s4;
-    let t145 = 2.0 * qd5 * s3 + t143;
-    let t146 = qdd6 + c5 * t142 + qd1 * s5 * t145;
-    let t147 = t68 + qd3 * t136;
-    let t148 = -2.0 * qd1 * qd6 * c3 * c5;
-    let t149 = qdd3 + t148;
-    let t150 = 2.0 * qd5;
-    let t151 = 2.0 * qd3 * c4;
-    let t152 = t150 + t151;
-    let t153 = c4 * t152;
-    let t154 = -qd3;
-    let t155 = qd3 * (t153 + t154);
-    let t156 = -2.0 * qd4 * c5;
-    let t157 = -qd6;
-    let t158 = t25 + t155 + qd6 * (t156 + t157);
-    let t159 = 2.0 * qd1 * s3;
-    let t160 = 2.0 * qd6 * c5;
-    let t161 = t52 + t128 + qd3 * s4 * (t159 + t160);
-    let t162 = -2.0 * qd3 * qd6 * s4;
-    let t163 = -4.0 * qd5;
-    let t164 = t117 + t163;
-    let t165 = -2.0 * qd4 * qd5;
-    let t166 = s4 * (t41 + qd3 * s5 * t164) + c5 * (4.0 * qd1 * qd3 * s3 * c4 + t165)
-        - 2.0 * qdd4 * s5;
-    let t167 = -qdd6;
-    let t168 = 2.0 * qd4 * qd5 * s5;
-    let t169 = 2.0 * qdd1 * c5;
-    let t170 = -2.0 * qd1 * qd5 * s5;
-    let t171 = c5 * (c4 * (t30 + qd3 * (t75 + t121)) + s4 * t93 + qd5 * t122);
-    let t172 = -2.0 * qd3;
-    let t173 = s5 * (qdd4 + t105 + t140 + qd1 * c3 * (t104 + t172));
-    let t174 = s4 * (t68 + qd3 * (t95 + t124 + t160));
-    let t175 = t74 + t135;
-    let t176 = c4 * (t126 + qd1 * c3 * t175);
-    let t177 = qd6 * s5 * t136;
-    let t178 = 2.0 * qd1 * c3 * s4;
-    let t179 = qd5 + t151 + t178;
-    let t180 = t75 + t159;
-    let t181 = qd4 * t180;
-    let t182 = t23 + t181;
-    let t183 = t23 + qd5 * t179 + t181;
-    let t184 = s5 * t183;
-    let t185 = qd6 * t112;
-    let t186 = -qd3 * c4;
-    let t187 = t30 + t87;
-    let t188 = c4 * t187;
-    let t189 = qd6 * s5 * t180;
-    let t190 = s5 * t134;
-    let t191 = qd1 * c5 * t145;
-    let t192 = 2.0 * qd5 * qd6;
-    let t193 = qd5 * qd6;
-    let t194 = 4.0 * qd1 * qd6 * c3;
-    let t195 = 1.0 + t3 + t12;
-    let t196 = qd3 * c4 * (1.0 + t3);
-    let t197 = 2.0 * qd1 * s3 * c5;
-    let t198 = -1.0 + t3;
-    let t199 = -2.0 * qd6 * s4 * s5;
-    let t200 = -2.0 * qd4 * qd6 * c5;
-    let t201 = -2.0 * qd1 * qd3 * s3 * s4;
-    let t202 = qdd5 + t53 + t201;
-    let t203 = s5 * t202;
-    let t204 = 2.0 * qd4 * qd6;
-    let t205 = 2.0 * qd1 * qd5 * s5;
-    let t206 = -qdd1 * c5;
-    let t207 = -2.0 + t6;
-    let t208 = t116 + t186;
-    let t209 = s3 * s5 * t208;
-    let t210 = -2.0 * qd1 * qd5 * c3 * s5;
-    let t211 = qd5 + t119;
-    let t212 = 2.0 * qd1 * qd3 * s3 * c4;
-    let t213 = s5 * (t165 + t212);
-    let t214 = -qd3 * s3 * s4;
-    let t215 = 4.0 * qdd1 * s3;
-    let t216 = -2.0 * qdd4;
-    let t217 = 4.0 * qd5;
-    let t218 = 8.0 * qd4;
-    let t219 = -4.0 * qdd1 * c3;
-    let t220 = -2.0 * qdd5;
-    let t221 = 4.0 * qd1 * c3 * s4;
-    let t222 = 4.0 * qd1 * qd3 * s3;
-    let t223 = t68 + t222;
-    let t224 = 2.0 * qdd3 * s4;
-    let t225 = 4.0 * qd3 * c4;
-    let t226 = qd4 * t136;
-    let t227 = 2.0 * t23;
-    let t228 = -4.0 * qd6;
-    let t229 = -8.0 * qd1 * s3;
-    let t230 = t124 + t229;
-    let t231 = 2.0 * qdd5;
-    let t232 = -2.0 * qd3 * qd4 * s4;
-    let t233 = 4.0 * qd5 * s3;
-    let t234 = -2.0 + t47 + t48;
-    let t235 = -2.0 + t48;
-    let t236 = qd3 * c4 * t235;
-    let t237 = -2.0 * qdd3 * s4;
-    let t238 = 4.0 * qd4 * qd5;
-    let t239 = -4.0 * qd5 * qd6;
-    let t240 = t217 + t225;
-    let t241 = 2.0 * qdd3 * c4;
-    let t242 = -2.0 * qd3 * s4;
-    let t243 = 2.0 * qd1 * c3 * c4;
-    let t244 = t242 + t243;
-    let t245 = c5 * t244;
-    let t246 = -2.0 * qd5 * s4;
-    let t247 = 2.0 * qd4 * s3;
-    let t248 = -2.0 * qd1;
-    let t249 = t247 + t248;
-    let t250 = 2.0 * qd3 * s3 * s4 * s5;
-    let t251 = -2.0 * qd4 * s3;
-    let t252 = 2.0 * qd1;
-    let t253 = t115 + t117;
-    let t254 = qd3 * (t104 + t154);
-    let t255 = 2.0 * qd3;
-    let t256 = 2.0 * qd5 * c4;
-    let t257 = -2.0 * qd3 * qd5 * s4;
-    let t258 = 2.0 * qd6;
-    let t259 = 2.0 * qd3 * s4 * s5;
-    let t260 = qd3 * s4 * (t151 + t217);
-    let t261 = 2.0 * qd4 * qd5;
-    let t262 = qdd3 * c6;
-    let t263 = c4 * t142;
-    let t264 = t135 + t159;
-    let t265 = qd5 * c4 * t264;
-    let t266 = s5 * (t67 + t68 + t69 + t265);
-    let t267 = qd6 * t264;
-    let t268 = qd6 * s4 * t264;
-    let t269 = qd4 * (t74 + t75 + t159);
-    let t270 = qd6 * (t157 + t197);
-    let t271 = s4 * (t79 + t80 + t82 + t132 + t133);
-    let t272 = 2.0 * qd1 * qd6 * c3 * s5;
-    let t273 = c4 * (t22 + t269 + t270) + t271 + t272;
-    let t274 = -qdd2 * s4 - 2.0 * qd1 * qd2 * s3 * c4;
-    let t275 = 2.0 * qd1 * qd2 * s3 * s4 - qdd2 * c4;
-    let t276 = -t22;
-    let t277 = c4 * t134;
-    let t278 = t96 + t121;
-    let t279 = qd5 * c4 * t278;
-    let t280 = t70 + t86 + t87 + t279;
-    let t281 = s5 * t280;
-    let t282 = qd6 * s4 * t278;
-    let t283 = c5 * t280;
-    let t284 = t86 + t87;
-    let t285 = t271 + t272 + c4 * (t23 + t269 + t270);
-    let t286 = t70 + t86 + t279 - 4.0 * qd1 * qd3 * s3;
-    let t287 = t271 + t272 + c4 * (t269 + t270);
-    let t288 = t56 + t212;
-    let t289 = -qdd1 * c3;
-    let t290 = 2.0 * qd1 * qd4 * c3;
-    let t291 = qdd5 * c3;
-    let t292 = t154 - qd5 * c4;
-    let t293 = 2.0 * qd1 * c3;
-    let t294 = qd1 * c3;
-    let t295 = -2.0 * qd4 * c3 * s4;
-    let t296 = -2.0 * qd5 * s3 + t295;
-    let t297 = -2.0 * qd5;
-    let t298 = -2.0 * qd1 * qd4;
-    let t299 = -qdd1;
-    let t300 = 2.0 * qd3 * qd5 * s3;
-    let t301 = -qdd5 * c3;
-    let t302 = qd3 * (qd3 + t256);
-    let t303 = -2.0 * qd4 * qd6;
-    let t304 = -2.0 * qd3 * qd5 * c5;
-    let t305 = 2.0 * qd3 * qd4 * s4;
-    let t306 = -t27;
-    let t307 = -2.0 * qd3 * qd6 * s5;
-    let t308 = t96 + t160;
-    let t309 = qd3 * t308;
-    let t310 = qdd6 * s5;
-    let t311 = 2.0 * qd5 * qd6 * c5;
-    let t312 = t56 + qd3 * c4 * t308 + t310 + t311;
-    let t313 = -qdd1 * c4;
-    let t314 = qd4 * (qd4 + t160);
-    let t315 = 2.0 * qd3 * qd6 * s5;
-    let t316 = c2
-        * (s3
-            * (s4 * (t64 + t77 + t84 + t306) + c4 * (qdd4 + t51 - 2.0 * qd5 * qd6 * s5)
-                + t307) + c3 * t312 + qd1 * s4 * t308 + t313)
-        + s2
-            * (c3 * (s4 * (t23 + t26 + t314) + c4 * (t79 + t80 + t82) + t315)
-                + s3 * t312);
-    let t317 = -qdd5 * c4;
-    let t318 = -2.0 * qd1 * qd5 * s4;
-    let t319 = 2.0 * qd3 * qd5 * c5;
-    let t320 = t84 + t306;
-    let t321 = 2.0 * qd5 * s4;
-    let t322 = t294 + t321;
+    let t2 = 2.0 * t1;
+    let t3 = c4 * c5;
+    let t4 = s4 * c6;
+    let t5 = c4 * s5;
+    let t6 = c4 * c4;
+    let t7 = c5 * c5;
+    let t8 = c6 * c6;
+    let t9 = 2.0 * t7;
+    let t10 = s6 * s6;
+    let t11 = 2.0 * t6;
+    let t12 = s5 * s5;
+    let t13 = s2 * c3;
+    let t14 = s3 * s3;
+    let t15 = t7 - t12;
+    let t16 = 4.0 * t7;
+    let t17 = c4 * c6;
+    let t18 = s3 * t7;
+    let t19 = s4 * c5;
+    let t20 = c4 * s6;
+    let t21 = c2 * c3;
+    let t22 = s2 * s3;
+    let t23 = c2 * s3;
+    let t24 = t21 + t22;
+    let t25 = s4 * s4;
+    let t26 = t6 - t25;
+    let t27 = s4 * s5;
+    let t28 = s4 * t8;
+    let t29 = -2.0 * t12;
+    let t30 = t9 + t29;
+    let t31 = -t7 + t12;
+    let t32 = fma(-2.0, t8, 2.0 * t10);
+    let t33 = qd2 * qd2;
+    let t34 = qd3 * qd3;
+    let t35 = qd4 * qd4;
+    let t36 = qd5 * qd5;
+    let t37 = qd6 * qd6;
+    let t38 = qd1 * qd1;
+    let t39 = -2.0 * t14;
+    let t40 = t2 + t39;
+    let t41 = fma(-2.0, c2 * c2, 2.0 * s2 * s2);
+    let t42 = s4 * t7;
+    let t43 = t38 * t40;
+    let t44 = 2.0 * t12;
+    let t45 = -2.0 * t7;
+    let t46 = fma(-2.0, t25, t11);
+    let t47 = -t35 * c5 * s5;
+    let t48 = fma(-2.0, t10, 2.0 * t8);
+    let t49 = -2.0 + t2;
+    let t50 = -2.0 * t1;
+    let t51 = 2.0 + t50;
+    let t52 = fma(2.0, t14, t50);
+    let t53 = s5 * t52;
+    let t54 = 2.0 * s3;
+    let t55 = -2.0 * s3;
+    let t56 = t44 + t45;
+    let t57 = t6 * t56;
+    let t58 = -1.0 + t9;
+    let t59 = 1.0 + t45;
+    let t60 = 1.0 + t7;
+    let t61 = -2.0 + t45;
+    let t62 = c3 * fma(t6, t61, 4.0 + t45);
+    let t63 = -2.0 + t9;
+    let t64 = -1.0 - t7;
+    let t65 = 2.0 + t9;
+    let t66 = -2.0 * t6;
+    let t67 = fma(t1, -2.0 + t66, 2.0);
+    let t68 = 4.0 + t16;
+    let t69 = t10 * (2.0 + t45);
+    let t70 = t8 * t63;
+    let t71 = t69 + t70;
+    let t72 = fma(t8, t65, t10 * t61);
+    let t73 = t6 * t30;
+    let t74 = fma(-t35, c4, (-qdd4) * s4);
+    let t75 = fma(2.0, t25, t66);
+    let t76 = 4.0 * qd4;
+    let t77 = qd3 * qd4;
+    let t78 = -2.0 * qdd3;
+    let t79 = t44 + t45 + t73;
+    let t80 = t10 - t8;
+    let t81 = -2.0 + t11;
+    let t82 = c5 * t81;
+    let t83 = 2.0 * qd3;
+    let t84 = 2.0 * qdd3;
+    let t85 = qd3 * qd5;
+    let t86 = 4.0 * qd5;
+    let t87 = 4.0 * qd6;
+    let t88 = qd5 * qd6;
+    let t89 = qdd5 + t47;
+    let t90 = c3 * t4;
+    let t91 = s3 * t4;
+    let t92 = c5 * t4;
+    let t93 = t92 + t20;
+    let t94 = s3 * t93;
+    let t95 = c3 * t93;
+    let t96 = c2 * t93;
+    let t97 = c5 * t0;
+    let t98 = -2.0 * t0;
+    let t99 = s5 * c3;
+    let t100 = c6 * t99;
+    let t101 = s6 * t99;
+    let t102 = c4 * t99;
+    let t103 = -2.0 * t99;
+    let t104 = 2.0 * t99;
+    let t105 = t4 * t99;
+    let t106 = t0 * t99;
+    let t107 = c6 * t3;
+    let t108 = s6 * t3;
+    let t109 = t108 + t4;
+    let t110 = c3 * t3;
+    let t111 = s3 * t3;
+    let t112 = s3 * t109;
+    let t113 = c3 * t109;
+    let t114 = c2 * t109;
+    let t115 = c6 * t109;
+    let t116 = fma(s6, t79, 2.0 * t4 * t3);
+    let t117 = fma(t58, t4, t108);
+    let t118 = t107 - t0;
+    let t119 = s3 * t118;
+    let t120 = c3 * t118;
+    let t121 = qdd4 * t118;
+    let t122 = c2 * t118;
+    let t123 = fma(c6, t9 + t29 + t57, 2.0 * t0 * t3);
+    let t124 = t99 + t111;
+    let t125 = c6 * t124;
+    let t126 = c6 * fma(s6, t124, t91);
+    let t127 = s5 * s3;
+    let t128 = c4 * t127;
+    let t129 = c6 * t127;
+    let t130 = s6 * t127;
+    let t131 = 2.0 * t127;
+    let t132 = -2.0 * t127;
+    let t133 = -4.0 * t127;
+    let t134 = t4 * t127;
+    let t135 = t0 * t127;
+    let t136 = t3 * t127;
+    let t137 = t110 - t127;
+    let t138 = s6 * t137;
+    let t139 = t90 + t138;
+    let t140 = fma(c2, t137, s2 * t124);
+    let t141 = fma(t24, t4, s6 * t140);
+    let t142 = c3 * qd1;
+    let t143 = qd3 * t142;
+    let t144 = qd4 * t142;
+    let t145 = s4 * t142;
+    let t146 = c6 * s5;
+    let t147 = qdd3 * t146;
+    let t148 = s5 * qd4;
+    let t149 = c4 * t148;
+    let t150 = c5 * c3;
+    let t151 = 2.0 * t150;
+    let t152 = t25 * t150;
+    let t153 = -2.0 * t150;
+    let t154 = t4 * t150;
+    let t155 = t0 * t150;
+    let t156 = t128 - t150;
+    let t157 = c6 * t156;
+    let t158 = s6 * t156;
+    let t159 = qd3 * t156;
+    let t160 = s6 * qd5;
+    let t161 = c3 * qdd1;
+    let t162 = s2 * t38;
+    let t163 = s2 * qdd1;
+    let t164 = t97 - t17;
+    let t165 = t37 * t164;
+    let t166 = c3 * t164;
+    let t167 = s3 * t164;
+    let t168 = c2 * t164;
+    let t169 = qd4 * t164;
+    let t170 = c3 * qd4;
+    let t171 = s4 * qd3;
+    let t172 = qd5 * t171;
+    let t173 = c5 * s3;
+    let t174 = t4 * t173;
+    let t175 = t0 * t173;
+    let t176 = t173 + t102;
+    let t177 = c6 * t176;
+    let t178 = s6 * t176;
+    let t179 = fma(c2, t176, s2 * t156);
+    let t180 = s3 * t99;
+    let t181 = 4.0 * t180;
+    let t182 = fma(t49, t3, (-2.0) * t180);
+    let t183 = fma(2.0, t180, t51 * t3);
+    let t184 = fma(t51, t4, s6 * t183);
+    let t185 = qd1 * fma(t40, t4, s6 * fma(-4.0, t180, t40 * t3));
+    let t186 = fma(t49, t0, c6 * t183);
+    let t187 = qd1 * fma(t40, t0, c6 * fma(t52, t3, t181));
+    let t188 = c2 * qd1;
+    let t189 = qd2 * t188;
+    let t190 = c4 * c3;
+    let t191 = s6 * c5;
+    let t192 = c6 * qd5;
+    let t193 = 2.0 * t110;
+    let t194 = -2.0 * t110;
+    let t195 = -4.0 * t110;
+    let t196 = 4.0 * t110;
+    let t197 = 8.0 * t110;
+    let t198 = t127 - t110;
+    let t199 = t131 + t194;
+    let t200 = t132 + t196;
+    let t201 = t193 + t132;
+    let t202 = -t127 + t196;
+    let t203 = t127 + t194;
+    let t204 = t193 - t127;
+    let t205 = fma(s5, t204, t18);
+    let t206 = fma(4.0, t127, t195);
+    let t207 = t197 + t133;
+    let t208 = t196 + t133;
+    let t209 = qd5 * t198;
+    let t210 = c4 * t204;
+    let t211 = c6 * fma(t202, t0, c6 * fma(c3, fma(t6, t64, t25 * t60), t136));
+    let t212 = fma(c2, t124, s2 * t198);
+    let t213 = c5 * fma(c4, t198, t152);
+    let t214 = fma(c4, t203, t150);
+    let t215 = s4 * qd5;
+    let t216 = t205 * t215;
+    let t217 = c6 * qdd1;
+    let t218 = s5 * qd3;
+    let t219 = c5 * qd5;
+    let t220 = fma(2.0 * qd6, t219, qdd6 * s5);
+    let t221 = s3 * qd1;
+    let t222 = qd3 * t221;
+    let t223 = 2.0 * t221;
+    let t224 = t223 - qd4;
+    let t225 = qd4 * t224;
+    let t226 = -t36 + t225;
+    let t227 = t34 + t225;
+    let t228 = -2.0 * t221;
+    let t229 = c4 * qd3;
+    let t230 = 2.0 * t229;
+    let t231 = -2.0 * t229;
+    let t232 = qd5 * (t231 - qd5);
+    let t233 = fma(qd4, qd4 - t221, t232);
+    let t234 = c6 * qd1;
+    let t235 = s5 * t0;
+    let t236 = s3 * qdd1;
+    let t237 = 2.0 * t236;
+    let t238 = t236 - qdd4;
+    let t239 = s4 * t238;
+    let t240 = c2 * t95;
+    let t241 = s2 * t95;
+    let t242 = c6 * t166;
+    let t243 = s2 * t166;
+    let t244 = c6 * qd3;
+    let t245 = c6 * qdd5;
+    let t246 = s5 * t4;
+    let t247 = s5 * qd6;
+    let t248 = t17 - t97;
+    let t249 = -2.0 * t97;
+    let t250 = qdd6 * t248;
+    let t251 = s3 * t248;
+    let t252 = c3 * t248;
+    let t253 = 2.0 * t97;
+    let t254 = c2 * t248;
+    let t255 = fma(2.0, t17, t249);
+    let t256 = fma(t51, t17, t49 * t97);
+    let t257 = fma(-2.0, t17, t253);
+    let t258 = fma(4.0, t97, -t17);
+    let t259 = fma(t65, t17, t249);
+    let t260 = c2 * t251;
+    let t261 = s2 * t251;
+    let t262 = qdd1 * t251;
+    let t263 = t0 * c3;
+    let t264 = t199 * t263;
+    let t265 = fma(c6, t199, 2.0 * t263);
+    let t266 = fma(c6, t198, t263);
+    let t267 = s3 * t38;
+    let t268 = c3 * t267;
+    let t269 = fma(-s4, t267, qdd1 * c4);
+    let t270 = c2 * t252;
+    let t271 = fma(c3, fma(8.0, t136, c3 * (t44 + t45 + t57)), t9 + t29);
+    let t272 = -2.0 * t136;
+    let t273 = fma(c3, fma(4.0, t136, t62), -2.0 + t9);
+    let t274 = c6 * fma(t132 + t197, t4, s6 * fma(c3, fma(t6, t65, t25 * t61), t272));
+    let t275 = qd1
+        * fma(c6, fma(c3, fma(-8.0, t136, c3 * (t9 + t29 + t73)), t44 + t45), t264);
+    let t276 = s4 * qd4;
+    let t277 = t99 * t276;
+    let t278 = -qd5 - t145 - t229;
+    let t279 = fma(-2.0, t145, t231 - qd5) * t219;
+    let t280 = c4 * qd5;
+    let t281 = fma(2.0, t280, t83);
+    let t282 = -2.0 * t102;
+    let t283 = 2.0 * t102;
+    let t284 = -t102 - t173;
+    let t285 = fma(-2.0, t173, t282);
+    let t286 = fma(c5, fma(-4.0, t173, t282), t54);
+    let t287 = fma(4.0, t102, 4.0 * t173);
+    let t288 = fma(2.0, t173, t283);
+    let t289 = c5 * t288;
+    let t290 = -s3 + t289;
+    let t291 = fma(c4, -t173 + t282, t99);
+    let t292 = c6 * t291;
+    let t293 = c4 * (t173 + t283);
+    let t294 = -t99 + t293;
+    let t295 = s6 * t294;
+    let t296 = c6 * t284;
+    let t297 = s6 * t284;
+    let t298 = c5 * t285;
+    let t299 = t54 + t298;
+    let t300 = s3 + t298;
+    let t301 = fma(-2.0 * t25, t99, c4 * t288);
+    let t302 = c5 * t301;
+    let t303 = fma(-4.0, t102, -t173);
+    let t304 = fma(s6, t291, t300 * t4);
+    let t305 = fma(c2, t156, s2 * t284);
+    let t306 = s6 * c6;
+    let t307 = fma(c4, fma(s6, t259, 2.0 * t8 * t19), (-2.0 * t7) * t306);
+    let t308 = 2.0 * t108;
+    let t309 = -2.0 * t108;
+    let t310 = -4.0 * t108;
+    let t311 = -t4 - t108;
+    let t312 = qdd4 * t311;
+    let t313 = fma(2.0, t4, t308);
+    let t314 = s3 * t311;
+    let t315 = c3 * t311;
+    let t316 = c2 * t311;
+    let t317 = c6 * fma(t31, t4, -t108);
+    let t318 = c4 * fma(c3, fma(t56, t4, t309), t130);
+    let t319 = fma(-2.0, t191, c4 * t313);
+    let t320 = 2.0 * t107;
+    let t321 = -2.0 * t107;
+    let t322 = t0 - t107;
     let t323 = c3 * t322;
-    let t324 = qd5 * (qd5 + t151);
-    let t325 = qd1 * c3 * t264;
-    let t326 = 2.0 * qd3 * qd4;
-    let t327 = t289 + t326;
-    let t328 = s4 * t327;
-    let t329 = t128 + c4 * (t126 + t325) + t328;
-    let t330 = t310 + t311 + s4 * (t99 + qd1 * c3 * (t96 + t121 + t160))
-        + c4 * (t289 + t309);
-    let t331 = -qd1 * c3;
-    let t332 = c3 * (t246 + t331);
-    let t333 = qd1 * (qd1 * t11 + t332);
-    let t334 = qd5 * (t116 + t117);
-    let t335 = qd1 * c3 * t278;
-    let t336 = c4 * (t99 + t335);
-    let t337 = -2.0 * qd3 * qd4;
-    let t338 = t30 + t337;
-    let t339 = s4 * t338;
-    let t340 = t121 + t124;
-    let t341 = s3 * t340 + c3 * (t293 + t321);
-    let t342 = 2.0 * qd6 * s3;
-    let t343 = t86 - 4.0 * qd3 * qd4;
-    let t344 = s4 * t343;
-    let t345 = -2.0 * t24;
-    let t346 = 2.0 * qd3 * qd5 * c4;
-    let t347 = t132 + t216;
-    let t348 = t126 + t335;
-    let t349 = -qd1 * s3;
-    let t350 = qdd4 + t50;
-    let t351 = t85 + t307
-        + s4
-            * (t64 + t77 + t324
-                + qd1 * (s3 * (t96 + t160 + t349) + c3 * (t294 + 2.0 * qd6 * c4 * s5)))
-        + c4 * (qdd4 + t50 + c4 * (t66 + t315));
-    let t352 = t97 + t135;
-    let t353 = s3 * t352;
-    let t354 = t99 + qd1 * c3 * t340;
-    let t355 = t68 + t326;
-    let t356 = s4 * t354 + c4 * t355;
-    let t357 = qdd5 + t232;
-    let t358 = t75 + t97;
-    let t359 = c5 * t358;
-    let t360 = t96 + t349;
-    let t361 = s3 * t360;
-    let t362 = t31 + t82;
-    let t363 = s5 * t362;
-    let t364 = qd1 * c3 * t358;
-    let t365 = c4 * (t91 + t364);
-    let t366 = qd4 + t349;
-    let t367 = s5 * t366;
-    let t368 = t9 * t366;
-    let t369 = -qd1 * t1;
-    let t370 = qd1 * (s3 * (t74 + t97 + t135) + t369);
-    let t371 = 2.0 * qd1 * qd6 * c3 * c4;
-    let t372 = -2.0 * qd3 * qd6 * c5;
-    let t373 = t30 + t372;
-    let t374 = s4 * t362;
-    let t375 = -2.0 * qd3 * qd5;
-    let t376 = c5 * t278;
-    let t377 = -2.0 * qd1 * c3;
-    let t378 = t102 + t159;
-    let t379 = t106 + t140;
-    let t380 = t113 + t124;
-    let t381 = -4.0 * qd3 * c4;
-    let t382 = s5 * t347;
-    let t383 = -2.0 * qd6 * s3;
-    let t384 = -4.0 * qd4 * qd5;
-    let t385 = t22 + t27;
-    let t386 = -qdd2 * s3;
-    let t387 = qdd2 * s3;
-    let t388 = c3 * t385 + t386;
-    let t389 = t276 + t306;
-    let t390 = -qdd2 * c3;
-    let t391 = qdd2 * c3;
-    let t392 = s3 * t389 + t390;
-    let t393 = t390 - t22 * s3;
-    let t394 = t387 - t22 * c3;
-    let t395 = t387 + c3 * t389;
-    let t396 = t391 + t22 * s3;
-    let t397 = s2 * t395 + c2 * t396;
-    let t398 = t391 + s3 * t385;
-    let t399 = t386 + t22 * c3;
-    let t400 = s2 * t398 + c2 * t399;
-    let t401 = qd1 * (t361 + qd1 * t1);
-    let t402 = c5 * t362;
-    let t403 = t126 - 2.0 * t27 * c3 * s3;
-    let t404 = t315 + s4 * (t26 + t314 + t370) + c4 * (t31 + t79 + t80 + t82);
-    let t405 = qd1 * (t353 + t369);
-    let t406 = qd5 * s5 * t264;
-    let t407 = 2.0 * t27 * c3 * s3;
-    let t408 = -c3 * s4 * s6 + c6 * t19;
-    let t409 = t24 + t334 + t405;
-    let t410 = 2.0 + t49;
-    let t411 = t84 + t27 * (-1.0 + t1);
-    let t412 = t31 + t133;
-    let t413 = s4 * t411 + c4 * t412;
-    let t414 = qd3 * (-2.0 + 2.0 * t16);
-    let t415 = s5 * (t106 + t140 + t260 + qd1 * c3 * (c4 * (t115 + t117 + t163) + t414))
-        + c5 * (t237 + t261 + qd1 * s3 * (t115 + t297 + t381) + 2.0 * qdd1 * c3 * c4);
-    let t416 = -2.0 * qd6 * s5;
-    let t417 = -qd1 * c3 * s4;
-    let t418 = t297 + t381 + t417;
-    let t419 = t23 * s4;
-    let t420 = s4 * (qd1 * c3 * t418 + t419);
-    let t421 = t27 * t1;
-    let t422 = t84 + t421;
-    let t423 = c4 * (t375 + c4 * t422);
-    let t424 = qdd3 + t43;
-    let t425 = t69 + t289;
-    let t426 = s6 * (s4 * t424 + c4 * t425);
-    let t427 = qd5 + t118 + t119;
-    let t428 = t117 + t297 + t417;
-    let t429 = t54 + t55 + t261 + qd1 * s3 * t428;
-    let t430 = c5
-        * (c5
-            * (t31 + t82 + qd1 * c3 * (c4 * t427 + qd3 * (1.0 - t16)) + qd3 * s4 * t208)
-            + s5 * t429);
-    let t431 = -qd6 * s5;
-    let t432 = -qd3 * s4;
-    let t433 = s4 * t418;
-    let t434 = -2.0 * qd6 * s3 * c5;
-    let t435 = 2.0 * qd6 * s5;
-    let t436 = c4 * (t186 + t297);
-    let t437 = 2.0 * qd4 * qd6 * c5;
-    let t438 = s4 * t425;
-    let t439 = -t27 * c3 * s3;
-    let t440 = t91 + t439;
-    let t441 = c4 * t440;
-    let t442 = t128 + t438 + t441;
-    let t443 = s5 * t442;
-    let t444 = -qd1 * c3 * c4;
-    let t445 = t110 + t444;
-    let t446 = t115 + t117 + t297;
-    let t447 = -8.0 * qd3 * c4;
-    let t448 = 2.0 * qd4 * c5;
-    let t449 = -qdd1 * c3 * c4;
-    let t450 = t111 + t242;
-    let t451 = s4 * t187;
-    let t452 = c4 * t424;
-    let t453 = -qdd1 * s6;
-    let t454 = qdd1 * c5 * c6;
-    let t455 = -qdd1 * c6;
-    let t456 = -qdd1 * c5 * s6;
-    let t457 = t29 + 2.0 * qd1 * qd2 * c2;
-    let t458 = t188 + s4 * t440;
-    let t459 = qdd1 * c4 - t27 * s3 * s4;
-    let t460 = -t27 * t1;
-    let t461 = t23 + t460;
-    let t462 = c4 * t461;
-    let t463 = qd3 - qd2;
-    let t464 = -t23 * s4;
-    let t465 = s4 * t461;
-    let t466 = t438 + t441;
-    let t467 = t50 + t141;
-    let t468 = c4 * t411 + s4 * t467;
-    let t469 = t43 + t91;
-    let t470 = t23 + t27 * (1.0 + t10);
-    let t471 = c4 * t470 + s4 * t412;
-    let t472 = qdd3 + t439;
-    let t473 = t108 + t444;
-    let t474 = -qd1;
-    let t475 = t247 + t474;
-    let t476 = t247 + c3 * (t294 + c4 * t450) + t474;
-    let t477 = c5 * t476;
-    let t478 = -1.0 + t2;
-    let t479 = 1.0 - t2;
-    let t480 = -qd4 * c5;
-    let t481 = qdd3 + qd1 * c3 * t360;
-    let t482 = s4 * t481 + c4 * t327;
-    let t483 = qdd6
-        + c5 * (qdd4 + t50 + t141 + c4 * (s4 * t422 + 2.0 * qd1 * qd3 * c3 * c4))
-        + s5 * t482;
-    let t484 = qd3 * s3 * s4 + c3 * c4 * t366;
-    let t485 = 1.0 + t5;
-    let t486 = t367 + c5 * (t111 + t432);
-    let t487 = t62 + qd1 * t476 + t23 * t479;
-    let t488 = c3 * c4 * t358;
-    let t489 = -2.0 * qd3 * s3 * s4;
-    let t490 = c3 * c4 * t264 + t489;
-    let t491 = 4.0 * qd6;
-    let t492 = 4.0 * qd4 * c5;
-    let t493 = t95 + t102;
-    let t494 = qd1 + t251 + c3 * (t331 + c4 * t473);
-    let t495 = -qdd1 * s4;
-    let t496 = qdd1 * s4;
-    let t497 = c4 * t392 + t495;
-    let t498 = c4 * t394 - 2.0 * qd1 * qd2 * s4;
-    let t499 = c4 * t398;
-    let t500 = t23 + t421;
-    let t501 = t451 + t452;
-    let t502 = t84 + t460;
-    let t503 = t495 - t27 * s3 * c4;
-    let t504 = t496 + t27 * s3 * c4;
-    let t505 = t31 + t82 + t133 + c4 * (t465 - 2.0 * qd1 * qd3 * c3 * c4);
-    let t506 = qdd3 + t44;
-    let t507 = c5 * t468 + s5 * t472;
-    let t508 = s5 * t487;
-    let t509 = s5 * t278 + c5 * t450;
-    let t510 = qd1 * c3 * (-2.0 + t3);
-    let t511 = t297 + qd3 * c4 * (-1.0 + t5);
-    let t512 = t7 * t198 + t4 * t485;
-    let t513 = t118 + t150 + t151;
-    let t514 = s2 * (c5 * t497 + s5 * t395) + c2 * (c5 * t498 + s5 * t396);
-    let t515 = c5 * t466 + s5 * t502;
-    let t516 = c5 * t503 - t27 * c3 * s5;
-    let y1_1 = c2 * (t28 - 2.0 * qd1 * qd2 * s2);
+    let t324 = s3 * t322;
+    let t325 = 4.0 * t107;
+    let t326 = c2 * t322;
+    let t327 = qd6 * t322;
+    let t328 = fma(2.0, t0, t321);
+    let t329 = t320 + t98;
+    let t330 = fma(t30, t0, t321);
+    let t331 = c6 * t330;
+    let t332 = c6 * t329;
+    let t333 = c4 * fma(c3, t330, t129);
+    let t334 = c6 * qdd3;
+    let t335 = -4.0 * t92;
+    let t336 = -t92 - t20;
+    let t337 = t37 * t336;
+    let t338 = fma(2.0, t92, 2.0 * t20);
+    let t339 = fma(t51, t20, t51 * t92);
+    let t340 = c3 * t336;
+    let t341 = s3 * t336;
+    let t342 = c2 * t336;
+    let t343 = -t20 + t335;
+    let t344 = t336 * t161;
+    let t345 = c2 * t341;
+    let t346 = c5 * qdd4;
+    let t347 = 2.0 * t106;
+    let t348 = -2.0 * t106;
+    let t349 = fma(c6, fma(c5, t176, -s3), -t106);
+    let t350 = c4 * fma(4.0, t106, c6 * t300);
+    let t351 = -2.0 * t105;
+    let t352 = 2.0 * t105;
+    let t353 = 4.0 * t105;
+    let t354 = c4 * fma(s6, t290, t353);
+    let t355 = fma(s6, t299, t351);
+    let t356 = fma(t8, t299, s6 * fma(s6, t55 + t289, t353));
+    let t357 = qd6 * t356;
+    let t358 = t46 * t77;
+    let t359 = c2 * t38;
+    let t360 = c4 * qdd3;
+    let t361 = -2.0 * t360;
+    let t362 = fma(s4, t222 - t161, -t360 - qdd5);
+    let t363 = c6 * c3;
+    let t364 = t338 * t363;
+    let t365 = 2.0 * t100;
+    let t366 = s5 * qdd3;
+    let t367 = c5 * t127;
+    let t368 = 2.0 * t367;
+    let t369 = -2.0 * t367;
+    let t370 = -4.0 * t367;
+    let t371 = fma(t58, t190, t369);
+    let t372 = c6 * t371;
+    let t373 = fma(t15, t190, t369);
+    let t374 = qd5 * t373;
+    let t375 = s6 * t373;
+    let t376 = fma(t30, t190, t370);
+    let t377 = fma(s6, t371, t154);
+    let t378 = fma(c6, fma(t31, t190, t368), t155);
+    let t379 = t376 * t215;
+    let t380 = fma(fma(-4.0, t150, c4 * t207), t306, s4 * fma(t32, t367, t72 * t190));
+    let t381 = qd6 * t380;
+    let t382 = 2.0 * t18;
+    let t383 = -2.0 * t18;
+    let t384 = fma(s5, t131 + t195, t383);
+    let t385 = s6 * t384;
+    let t386 = fma(s5, t199, t383);
+    let t387 = fma(s5, t200, t382);
+    let t388 = c6 * t387;
+    let t389 = qd5 * t384;
+    let t390 = 2.0 * t90;
+    let t391 = fma(s6, t198, -t90);
+    let t392 = fma(t8, t198, s6 * (t390 + t138));
+    let t393 = qd6 * t392;
+    let t394 = fma(s6, t201, t390);
+    let t395 = qd1 * fma(t199, t90, s6 * t271);
+    let t396 = c6 * fma(t93, t173, s5 * fma(c3, fma(c4, t338, -s6), -t134));
+    let t397 = 2.0 * t143;
+    let t398 = t236 + t397;
+    let t399 = s2 * qd2;
+    let t400 = c2 * qdd2;
+    let t401 = s4 * qd1;
+    let t402 = s4 * qdd3;
+    let t403 = fma(s5, fma(qd4, t229, t402), qdd6 + t346);
+    let t404 = -2.0 * t128;
+    let t405 = 2.0 * t128;
+    let t406 = t150 - t128;
+    let t407 = t151 + t404;
+    let t408 = fma(c4, -t150 + t405, -t127);
+    let t409 = c5 * t406;
+    let t410 = t405 + t153;
+    let t411 = c5 * t410;
+    let t412 = c6 * fma(c6, -c3 + t409, t135);
+    let t413 = fma(c2, t406, s2 * t176);
+    let t414 = fma(c2, t284, s2 * t406);
+    let t415 = c6 * fma(2.0, t134, s6 * fma(2.0, c3, t411));
+    let t416 = c4 * t180;
+    let t417 = fma(c5, t40, (-4.0) * t416);
+    let t418 = fma(4.0, t416, c5 * fma(4.0, t14, (-4.0) * t1));
+    let t419 = qd1
+        * fma(
+            c5,
+            fma(4.0 * s6, t180, t52 * t4),
+            c4 * fma(4.0 * t4, t180, s6 * fma(c5, t418, t2 + t39)),
+        );
+    let t420 = fma(s5, fma(c5, t67, 2.0 * t416), (-2.0 * t190) * t18);
+    let t421 = c5 * fma(-2.0, t101, (-2.0) * t91);
+    let t422 = c6 * c5;
+    let t423 = fma(c4, t329, (-2.0) * t422);
+    let t424 = c6 * t142;
+    let t425 = s5 * qd5;
+    let t426 = s5 * qdd4;
+    let t427 = c5 * qd1;
+    let t428 = fma(c4, t418, t181) * t427;
+    let t429 = c5 * qdd1;
+    let t430 = t0 * s3;
+    let t431 = 2.0 * t430;
+    let t432 = -2.0 * t430;
+    let t433 = c5 * fma(-2.0, t100, t431);
+    let t434 = c6
+        * fma(
+            t255,
+            t173,
+            s5 * fma(2.0, t135, c3 * fma(-2.0, c6, c4 * fma(-4.0, t97, 4.0 * t17))),
+        );
+    let t435 = c5 * fma(-4.0, t135, t363);
+    let t436 = 2.0 * t111;
+    let t437 = -t99 - t111;
+    let t438 = fma(-2.0, t111, t103);
+    let t439 = s6 * t437;
+    let t440 = t104 + t436;
+    let t441 = qd5 * t438;
+    let t442 = c5 * t438;
+    let t443 = fma(c2, t437, s2 * t137);
+    let t444 = fma(c2, t198, s2 * t437);
+    let t445 = fma(t24, t0, c6 * t444);
+    let t446 = fma(s6, t440, 2.0 * t91);
+    let t447 = fma(c6, t440, t432);
+    let t448 = c6 * t447;
+    let t449 = fma(c6, t438, t431);
+    let t450 = s3 * t255;
+    let t451 = s3 * t338;
+    let t452 = c6 * fma(-2.0, t154, s6 * fma(4.0, t367, t56 * t190));
+    let t453 = t4 * t191;
+    let t454 = fma(2.0, t453, c4 * t80);
+    let t455 = fma(t7, t32, c4 * fma(-8.0, t453, c4 * t72));
+    let t456 = fma(c4, t48, (-4.0) * t453);
+    let t457 = qd6 * t456;
+    let t458 = fma(
+        c3,
+        fma(
+            fma(-8.0 * s6, t4, fma(-4.0, t10, 4.0 * t8) * t3),
+            t127,
+            c3
+                * fma(
+                    t8,
+                    4.0 + t45,
+                    fma(t10, t9 - 4.0, c4 * fma(8.0, t453, c4 * fma(t8, t61, t10 * t65))),
+                ),
+        ),
+        t69 + t70,
+    );
+    let t459 = t454 * t247;
+    let t460 = t19 * qd3;
+    let t461 = t19 * t142;
+    let t462 = t199 * t461;
+    let t463 = t287 * t461;
+    let t464 = qd3 * t146;
+    let t465 = fma(4.0, t191, c4 * fma(-4.0, t4, t310)) * t464;
+    let t466 = t423 * t464;
+    let t467 = -2.0 * t222;
+    let t468 = t161 + t467;
+    let t469 = fma(2.0, t222, -t161);
+    let t470 = s4 * t469;
+    let t471 = fma(s4, t468, t360);
+    let t472 = qd4 * t146;
+    let t473 = s2 * qd3;
+    let t474 = s2 * qd6;
+    let t475 = s2 * t336;
+    let t476 = c2 * qdd1;
+    let t477 = fma(s6, fma(c6, t299, t106), (-t99) * t28);
+    let t478 = qd6 * t477;
+    let t479 = s4 * t148;
+    let t480 = t24 * t479;
+    let t481 = c4 * s3;
+    let t482 = s6 * s5;
+    let t483 = s6 * c3;
+    let t484 = fma(c5, t134 + t483, c4 * fma(c3, fma(t64, t4, t309), t130));
+    let t485 = c5 * fma(4.0, t134, t483);
+    let t486 = fma(
+        c5,
+        fma(-2.0, t135, 2.0 * t363),
+        c4 * fma(c3, fma(-4.0, t107, t65 * t0), 2.0 * t129),
+    );
+    let t487 = s5 * qdd5;
+    let t488 = s5 * t171;
+    let t489 = c5 * qd4;
+    let t490 = 2.0 * t489;
+    let t491 = fma(qd6, qd6 + t490, qd5 * t278);
+    let t492 = c5 * qdd3;
+    let t493 = c5 * t34;
+    let t494 = c6 * fma(c6, t373, -t155);
+    let t495 = s3 * t110;
+    let t496 = -4.0 * t495;
+    let t497 = t53 + t496;
+    let t498 = fma(4.0, t495, s5 * t40);
+    let t499 = qd1
+        * fma(
+            c5,
+            fma(-4.0 * c6, t180, t52 * t0),
+            c4 * fma(4.0 * t0, t180, c6 * fma(t7, t40, s5 * t497)),
+        );
+    let t500 = qd1 * fma(c6, t497, 4.0 * s3 * t263);
+    let t501 = qd1 * fma(s6, t498, 4.0 * c3 * t91);
+    let t502 = s3 * t150;
+    let t503 = -2.0 * t502;
+    let t504 = fma(t51, t5, t503);
+    let t505 = fma(t49, t5, 2.0 * t502);
+    let t506 = fma(t52, t5, (-4.0) * t502);
+    let t507 = t19 * qdd1;
+    let t508 = t24 * qd2;
+    let t509 = qdd4 * t146;
+    let t510 = t63 * t306;
+    let t511 = t160 * t407;
+    let t512 = t192 * t410;
+    let t513 = t23 - t13;
+    let t514 = fma(t513, t4, s6 * t212);
+    let t515 = t13 - t23;
+    let t516 = t93 * t515;
+    let t517 = fma(c6, t212, t515 * t0);
+    let t518 = -t515 * t235;
+    let t519 = t515 * qd4;
+    let t520 = t515 * qdd2;
+    let t521 = t515 * qdd4;
+    let t522 = -t22 - t21;
+    let t523 = t164 * t522;
+    let t524 = c2 * qd2;
+    let t525 = s4 * t34;
+    let t526 = s4 * t161;
+    let t527 = c4 * qd4;
+    let t528 = c4 * qdd5;
+    let t529 = fma(fma(-2.0, qd4, t223), t215, t528 + t84);
+    let t530 = c4 * t34;
+    let t531 = fma(s4, t398, t530);
+    let t532 = s6 * s3;
+    let t533 = s6 * t17;
+    let t534 = fma(t8 - t10, t19, 2.0 * t533);
+    let t535 = qd6 * t534;
+    let t536 = fma(t48, t19, 4.0 * t533);
+    let t537 = t536 * t247;
+    let t538 = s6 * qdd5;
+    let t539 = s6 * t38;
+    let t540 = fma(
+        c5,
+        fma(s6, fma(-2.0, t134, -t483), c3 * t8),
+        c4 * fma(t8, t203, s6 * fma(c3, fma(t65, t4, t308), -t130)),
+    );
+    let t541 = qd6 * t540;
+    let t542 = c6 * s3;
+    let t543 = c6 * qdd4;
+    let t544 = c6 * t38;
+    let t545 = s5 * t1;
+    let t546 = s5 * t34;
+    let t547 = s5 * t191;
+    let t548 = 2.0 * t547;
+    let t549 = qd1 * fma(c3, fma(c4, fma(s6, t386, t351), t421), t548);
+    let t550 = c5 * qdd5;
+    let t551 = c5 * t36;
+    let t552 = t487 + t551;
+    let t553 = s4 * fma(2.0 * t160, t247, c6 * (-t487 - t551));
+    let t554 = fma(-2.0 * t280, t472, t553);
+    let t555 = s4 * fma(2.0 * t146, t88, s6 * t552);
+    let t556 = fma(2.0 * t160, t149, t555);
+    let t557 = c5 * t99;
+    let t558 = s6 * fma(t59, t481, (-2.0) * t557);
+    let t559 = c6 * fma(2.0, t557, t15 * t481);
+    let t560 = c5 * t146;
+    let t561 = 2.0 * t560;
+    let t562 = qd1 * fma(c3, fma(c4, fma(c6, t286, t347), t433), t561);
+    let t563 = t0 * t59;
+    let t564 = t107 + t563;
+    let t565 = t0 * t290;
+    let t566 = t565 + t292;
+    let t567 = t0 * t513;
+    let t568 = c3 * t28;
+    let t569 = fma(s6, fma(-2.0, t263, c6 * t208), 2.0 * t568);
+    let t570 = qd6 * t569;
+    let t571 = fma(t199, t568, s6 * fma(t201, t263, c6 * t273));
+    let t572 = c3 * qd6;
+    let t573 = c3 * t38;
+    let t574 = c3 * t215;
+    let t575 = -t268 - qdd3;
+    let t576 = fma(c4, t468, s4 * t575);
+    let t577 = t3 * t34;
+    let t578 = t4 * t59;
+    let t579 = t4 * t290;
+    let t580 = t4 * t515;
+    let t581 = fma(s6, t443, t580);
+    let t582 = t19 * qd4;
+    let t583 = t513 * t582;
+    let t584 = t19 * qd5;
+    let t585 = t19 * qdd3;
+    let t586 = t19 * t188;
+    let t587 = t19 * (t352 + t532);
+    let t588 = t19 * (t542 + t348);
+    let t589 = t22 * qd4;
+    let t590 = t22 * t93;
+    let t591 = fma(2.0, t152, c4 * t199);
+    let t592 = t30 * qd4;
+    let t593 = t30 * t35;
+    let t594 = qd1 * qd5;
+    let t595 = qd1 * qd6;
+    let t596 = qd1 * t40;
+    let t597 = qd1 * t399;
+    let t598 = qd3 * qd6;
+    let t599 = qd3 * t170;
+    let t600 = qd4 * qd6;
+    let t601 = qd4 * t100;
+    let t602 = qd4 * t219;
+    let t603 = fma(2.0, t602, t426);
+    let t604 = c4 * t603;
+    let t605 = qd5 * t246;
+    let t606 = t75 * t1 * qd1;
+    let t607 = t142 * fma(t285, t17, s4 * fma(s6, fma(c5, t287, t55), t352));
+    let t608 = t142 * fma(t285, t20, s4 * fma(c6, t384, t347));
+    let t609 = t164 * t515;
+    let t610 = t218 * fma(2.0 * t6, c6, s4 * fma(-2.0, t4, t310));
+    let t611 = t218 * fma(2.0 * t6, s6, s4 * (t98 + t325));
+    let t612 = t234
+        * fma(
+            fma(4.0, t4, 4.0 * t108),
+            t545,
+            s3 * fma(t207, t4, s6 * fma(-4.0, t136, c3 * fma(t6, t68, t16 - 8.0))),
+        );
+    let t613 = t234 * fma(t328, t545, s3 * fma(t200, t0, c6 * fma(2.0, t136, t62)));
+    let t614 = t234
+        * fma(
+            -4.0,
+            t547,
+            c3
+                * fma(
+                    c5,
+                    fma(4.0, t91, 4.0 * t101),
+                    c4 * fma(s6, fma(4.0, t18, s5 * t208), t353),
+                ),
+        );
+    let t615 = t234 * fma(c3, fma(c4, fma(c6, t386, t347), t433), t561);
+    let t616 = t235 * t513;
+    let t617 = t244 * fma(2.0 * t6, t191, s4 * t259);
+    let t618 = t244 * fma(4.0 * t6, t422, s4 * fma(fma(-4.0, t7, -4.0), t20, t335));
+    let t619 = t336 * t522;
+    let t620 = t401 * t417;
+    let t621 = t401 * t498;
+    let t622 = t424 * fma(t206, t17, s4 * fma(4.0, t154, s6 * fma(t68, t190, t370)));
+    let t623 = t424 * fma(t199, t20, s4 * fma(2.0, t155, c6 * fma(t61, t190, t368)));
+    let t624 = t427 * fma(c4, fma(-2.0, t495, t53), t503);
+    let y1_1 = c2 * fma(-2.0, t597, t476);
     let y1_2 = 0.0;
-    let y1_3 = t28 - qd1 * qd2 * s2;
+    let y1_3 = t476 - t597;
     let y1_4 = qdd1;
-    let y1_5 = c6
-        * (s3
-            * (c5 * (s4 * (t23 + t62 + t63 + t64) + c4 * t65 + t66)
-                + s5 * (t67 - 2.0 * qd4 * qd5 * c4 + t68 + t69) - 2.0 * qd4 * qd6 * s4
-                + t71)
-            + qd1
-                * (s4 * (qd4 * c5 * t72 + qd6 * t72)
-                    + s5 * (qd5 * c4 * t72 - 2.0 * qd3 * t1))
-            + c5 * (qdd1 * c4 * t73 - qdd3 * c3 * s4)) + s6 * t83;
-    let y1_6 = s6
-        * (s3
-            * (c5 * (s4 * (t24 + t25 + t26 + t84) + c4 * (t81 + t82) + t85) + s5 * t88
-                + 2.0 * qd4 * qd6 * s4 + t89)
-            + qd1 * (s4 * (qd4 * c5 * t73 + qd6 * t73) + s5 * t90)
-            + c5 * (qdd3 * c3 * s4 + qdd1 * c4 * t72)) + c6 * t83;
-    let y1_7 = s5
-        * (s4 * (s3 * (t23 + t62 + t63) + c3 * t93 + t94) + c4 * (qdd1 * t73 + s3 * t65)
-            - 2.0 * qd1 * qd5 * c3 * s3) + c5 * (s3 * t88 + qd1 * t90);
+    let y1_5 = fma(
+        t37,
+        t341,
+        fma(
+            qdd6,
+            t251,
+            fma(
+                s3,
+                t121,
+                fma(
+                    qdd3,
+                    t340,
+                    fma(
+                        qdd1,
+                        fma(t51, t0, c6 * t182),
+                        fma(
+                            qd4,
+                            fma(2.0 * qd6, t314, qd4 * t341),
+                            fma(
+                                qd1,
+                                fma(qd6, t184, fma(t504, t192, qd4 * t339)),
+                                fma(
+                                    s3,
+                                    t554,
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            t94,
+                                            fma(qd6, t166 + t252, fma(qd4, t120 + t323, t500)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_6 = fma(
+        t37,
+        t167,
+        fma(
+            qdd6,
+            t341,
+            fma(
+                qdd4,
+                t314,
+                fma(
+                    qdd3,
+                    t166,
+                    fma(
+                        qdd1,
+                        t184,
+                        fma(
+                            qd4,
+                            fma(2.0 * s3, t327, qd4 * t167),
+                            fma(
+                                qd1,
+                                fma(qd6, t186, fma(t505, t160, qd4 * t256)),
+                                fma(
+                                    s3,
+                                    t556,
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            t251,
+                                            fma(qd6, t340 + t95, fma(qd4, t113 + t315, t501)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_7 = fma(
+        qdd1,
+        t505,
+        fma(
+            qd1,
+            fma(qd5, t182, fma(t51, t479, qd3 * t417)),
+            fma(s3, fma(s4, fma(s5, t34 - t35 - t36, t550), t604), (-t99) * t402),
+        ),
+    );
     let y1_8 = 0.0;
     let y1_9 = 0.0;
-    let y1_10 = c3
-        * (c4
-            * (c5
-                * (s6 * (qdd6 + t103 + t107)
-                    + c6
-                        * (t84 + qd6 * (qd6 + s5 * t112 + c5 * t114) + qd5 * t120
-                            + t123))
-                + s5
-                    * (c6 * t129
-                        + s6 * (s4 * (t42 + 2.0 * qd1 * qd6 * c3) + c4 * (t130 + t131)))
-                + s6 * t134 + 2.0 * qd1 * qd6 * s3 * c6)
-            + s4
-                * (s6
-                    * (t64 + t84 + t123
-                        + c5
-                            * (qd4 * (c5 * t136 + t137 + t138) + 2.0 * qd1 * qd6 * s3
-                                + 2.0 * t23 * c5)) + c6 * t146)
-            + s5 * (s6 * (t131 + c5 * t147 - 2.0 * qd3 * qd6) + c6 * t149)
-            - 2.0 * qd1 * qd5 * c3 * t3 * s6)
-        + s3
-            * (c6 * (s5 * t158 + c5 * t161 + t162)
-                + s6 * (t55 + t57 + c5 * t166 + s5 * (t167 + t168)))
-        + s6 * (s5 * (t169 + t170) + 2.0 * qd1 * qd5 * t3)
-        + 2.0 * qd1 * qd6 * c5 * s5 * c6;
-    let y1_11 = c6
-        * (c3
-            * (c4
-                * (c5
-                    * (c6 * (t171 + t173 + qd6 * t120)
-                        + s6 * (t128 + t174 + t176 + t177)) + s6 * (t184 + t185)
-                    + c6
-                        * (t55 + qd4 * (t115 + qd5 * (-1.0 + t12) + t186) + t188
-                            + 2.0 * qd1 * qd5 * s3 * t9))
-                + c6
-                    * (t68
-                        + c5
-                            * (qd3 * (qd6 + t139 + c5 * (t121 + qd4 * (1.0 + t16)))
-                                + s5 * (t66 + qd4 * s4 * t180) + qdd1 * c3 * c5)
-                        + s4 * (t60 + t128 + t189) + qd3 * (t75 + t95))
-                + s6 * (s4 * (t190 + t191 + t192) + c5 * t149 + t194))
-            + s3
-                * (c6
-                    * (qd3 * (s4 * (qd5 * t195 + t196) + c4 * s5 * (qd6 + t197))
-                        + s5 * (t193 + c5 * (t56 + t165)) + qdd4 * t198)
-                    + s6
-                        * (c5 * (t25 + qd3 * (t153 + t154 + t199) + t200) + t203 + t204))
-            + c6 * (qdd1 + c5 * (t205 + t206)) + qd1 * qd6 * s6 * t207)
-        + qd6 * t7 * (c3 * (c5 * (t154 + c4 * t179) + s4 * s5 * t122) + t209);
-    let y1_12 = c5
-        * (t205 + t206
-            + c3
-                * (c4 * (t171 + t173) + s4 * (qd3 * qd4 * s4 * c5 + s5 * t182)
-                    + c5 * (t30 + qd3 * t122) + t210)
-            + s3 * (t61 + s4 * (t59 + qd3 * c5 * t211) + t213))
-        + qd5 * t9 * (c3 * c4 * t180 + t214);
-    let y1_13 = c6
-        * (c3
-            * (c4
-                * (c5
-                    * (s6
-                        * (c5 * (t98 + t100 + qd5 * t136)
-                            + s5
-                                * (qd1 * c3 * (4.0 * qd3 + 4.0 * qd5 * c4)
-                                    - 4.0 * qd3 * qd5 * s4 + t215 + t216)
-                            + qd6 * (8.0 * qd1 * c3 * s4 + t217 + 8.0 * qd3 * c4))
-                        + c6
-                            * (t177 + s4 * (qd3 * (t101 + t160 + t218) + t219)
-                                + c4 * (qd1 * c3 * (t74 + t102) - 4.0 * qdd3) + t220))
-                    + s6
-                        * (qd4 * (t151 + qd5 * (2.0 + t47) + t221) + c4 * t223 + t224
-                            - 4.0 * qd1 * qd5 * s3 * t9)
-                    + c6 * (t185 + s5 * (qd5 * (t150 + t221 + t225) + t226 + t227)))
-                + s6
-                    * (c5
-                        * (qd3 * (t138 + c5 * (t95 + qd4 * (-2.0 + t49)) + t228)
-                            + s5 * (qd4 * s4 * t114 + 4.0 * qd1 * qd5 * c3)
-                            - 2.0 * qdd1 * c3 * c5)
-                        + s4 * (qd6 * s5 * t230 + t231 + t232) + qd3 * (t96 + t229)
-                        + 4.0 * qdd1 * c3)
-                + c6
-                    * (t194
-                        + s4
-                            * (t192 + s5 * (t81 + t215 + t216)
-                                + qd1 * c5 * (t233 + 4.0 * qd4 * c3 * s4))
-                        + c5 * (t99 + t148)))
-            + s3
-                * (s6
-                    * (qd3
-                        * (s4 * (qd5 * t234 + t236)
-                            + c4 * s5 * (t228 - 4.0 * qd1 * s3 * c5))
-                        + s5 * (c5 * (t237 + t238) + t239) + qdd4 * (2.0 + t48))
-                    + c6
-                        * (t204
-                            + c5 * (t200 + qd3 * (t172 + t199 + c4 * t240) + 2.0 * t25)
-                            + s5 * (t231 - 4.0 * qd1 * qd3 * s3 * s4 + t241)))
-            + s6 * (c5 * (t169 - 4.0 * qd1 * qd5 * s5) - 2.0 * qdd1)
-            + qd1 * qd6 * c6 * t207)
-        + qd6 * t7
-            * (c3
-                * (c4 * (t242 + t243 + c5 * (s5 * t114 + t245)) + qd1 * c3 * (t6 - 4.0)
-                    + t246) + c5 * (c5 * t249 + t250) + t251 + t252);
-    let y1_14 = c3
-        * (c4
-            * (s5
-                * (c6
-                    * (t173
-                        + c5
-                            * (c4 * (t86 + qd3 * (t113 + t135))
-                                + s4 * (t126 - 4.0 * qd1 * qd4 * c3) + qd5 * t230)
-                        + qd6 * t253) + s6 * (t128 + t174 + t176 + t189))
-                + c5
-                    * (s6
-                        * (t26 + t63 + qd1 * (s3 * t175 - 2.0 * qd5 * c3 * s4) + t254
-                            + qd4 * (qd4 + t76))
-                        + c6
-                            * (t167
-                                + c5 * (t82 + t132 + qd1 * c3 * (t255 + t256) + t257)))
-                + qd4 * qd6 * s6)
-            + s4
-                * (c6
-                    * (t23 + t26
-                        + c5
-                            * (qd4 * (c5 * t122 + t258 + t259) - 2.0 * qd1 * qd6 * s3
-                                - 2.0 * t23 * c5) + qd4 * t9 * t180) + s6 * t146)
-            + s5 * (c6 * (t130 + t210 + c5 * (t86 + qd3 * t114)) + s6 * t149)
-            + 2.0 * qd1 * qd5 * c3 * t3 * c6)
-        + s3
-            * (s5 * (s6 * t158 + c6 * (qdd6 + t213 + c5 * (t106 + t260)))
-                + c5 * (s6 * t161 + c5 * c6 * (t57 + t237 + t261))
-                + s4 * (-2.0 * qd3 * qd6 * s6 + t262))
-        + c6 * (s5 * (t205 - 2.0 * qdd1 * c5) - 2.0 * qd1 * qd5 * t3)
-        + 2.0 * qd1 * qd6 * c5 * s5 * s6;
-    let y1_15 = s2
-        * (c6 * (t71 + c5 * (t66 + s4 * (t22 + t63 + t64 + t181) + t263) + t266 + t268)
-            + s6 * t273)
-        + c2 * (c6 * (c5 * t274 - 2.0 * qd1 * qd2 * c3 * s5) + s6 * t275);
-    let y1_16 = s2
-        * (s6 * (t89 + c5 * (t85 + s4 * (t25 + t26 + t123 + t276) + t277) + t281 + t282)
-            + c6 * t273)
-        + c2
-            * (s6
-                * (c5 * (qdd2 * s4 + 2.0 * qd1 * qd2 * s3 * c4)
-                    + 2.0 * qd1 * qd2 * c3 * s5) + c6 * t275);
-    let y1_17 = s2 * (s5 * (t66 + t263 + s4 * (t22 + t63 + t181)) + t283)
-        + c2 * (s5 * t274 + 2.0 * qd1 * qd2 * c3 * c5);
-    let y1_18 = 2.0 * qd1 * qd2 * c2 * s3 + s2 * (t132 + t133);
-    let y1_19 = 2.0 * qd1 * qd2 * c2 * c3 + s2 * t284;
-    let y1_20 = c3
-        * (c6
-            * (t71 + t268 + c5 * (t66 + t263 + s4 * (t23 + t63 + t64 + t181))
-                + s5 * (t67 + t68 + t222 + t265)) + s6 * t285)
-        + s3
-            * (s4 * (qdd3 * c5 * c6 - 2.0 * qd1 * qd3 * s3 * s6)
-                + c4 * (qdd3 * s6 + 2.0 * qd1 * qd3 * s3 * c5 * c6));
-    let y1_21 = c3
-        * (s6
-            * (t89 + t282 + c5 * (t85 + t277 + s4 * (t25 + t26 + t84 + t123))
-                + s5 * t286) + c6 * t285)
-        + s3
-            * (s4 * (-qdd3 * c5 * s6 - 2.0 * qd1 * qd3 * s3 * c6)
-                + c4 * (t262 - 2.0 * qd1 * qd3 * s3 * c5 * s6));
-    let y1_22 = c6 * (t71 + t266 + t268 + c5 * (t66 + t263 + s4 * (t63 + t64 + t181)))
-        + s6 * t287;
-    let y1_23 = s6 * (t89 + t281 + t282 + c5 * (t85 + t277 + s4 * (t25 + t26 + t123)))
-        + c6 * t287;
-    let y1_24 = c3 * (s5 * (t66 + t263 + s4 * (t23 + t63 + t181)) + c5 * t286)
-        + s3 * s5 * t288;
+    let y1_10 = fma(
+        qdd6,
+        t139,
+        fma(
+            t284,
+            t245,
+            fma(
+                qdd4,
+                t377,
+                fma(
+                    qdd3,
+                    t566,
+                    fma(
+                        qdd1,
+                        fma(c3, fma(c4, fma(s6, t286, t351), t421), t548),
+                        fma(
+                            qd6,
+                            fma(qd6, fma(c6, t137, -t263), t562),
+                            fma(
+                                qd5,
+                                fma(t198, t192, fma(qd6, t178 + t297, t395)),
+                                fma(
+                                    qd4,
+                                    fma(
+                                        t564,
+                                        t170,
+                                        fma(qd6, -t155 + t252 + t372, fma(t384, t160, t607)),
+                                    ),
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            fma(c6, t408, fma(c5, t407, -c3) * t0),
+                                            fma(
+                                                qd6,
+                                                -t91 + t579 + t295 + t439,
+                                                fma(
+                                                    qd5,
+                                                    t333 + t435 + t157,
+                                                    fma(qd4, -t174 + t354 + t588 + t558, t419),
+                                                ),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_11 = fma(
+        t391,
+        t245,
+        fma(
+            t349,
+            t543,
+            fma(
+                t484,
+                t334,
+                fma(
+                    t571,
+                    t595,
+                    fma(
+                        fma(
+                            c6,
+                            fma(c3, fma(c3, fma(t6, t60, -2.0 + t7), t272), 1.0 - t7),
+                            t264,
+                        ),
+                        t217,
+                        fma(
+                            qd5,
+                            fma(t160, t177, t615 + t393),
+                            fma(
+                                qd4,
+                                fma(t336, t601, fma(qd5, t494 + t242, t623 + t478)),
+                                qd3
+                                    * fma(
+                                        fma(
+                                            c5,
+                                            t105 - t532,
+                                            c4 * fma(s3, fma(t60, t4, t308), t101),
+                                        ),
+                                        t244,
+                                        fma(qd5, t396 + t126, fma(qd4, t211 + t412, t613 + t541)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_12 = fma(
+        t176,
+        t346,
+        fma(
+            t198,
+            t585,
+            fma(
+                t420,
+                t594,
+                fma(
+                    fma(c5, fma(t1, 1.0 + t6, -1.0), (-2.0) * t416),
+                    t429,
+                    fma(
+                        qd4,
+                        fma(-t99, t582, t462 + t374),
+                        qd3 * fma(t124, t460, fma(qd4, t409 + t213, t624 + t216)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_13 = fma(
+        t265,
+        t245,
+        fma(
+            t355,
+            t543,
+            fma(
+                t486,
+                t334,
+                fma(
+                    t458,
+                    t595,
+                    fma(
+                        fma(t206, t90, s6 * t273),
+                        t217,
+                        fma(
+                            qd5,
+                            fma(qd5 * t8, t288, t614 + t570),
+                            fma(
+                                qd4,
+                                fma(t257, t601, fma(qd5, t452 + t364, t622 + t357)),
+                                qd3
+                                    * fma(
+                                        fma(
+                                            c5,
+                                            fma(-2.0, t542, t348),
+                                            c4 * fma(s3, fma(t61, t0, t325), t365),
+                                        ),
+                                        t244,
+                                        fma(qd5, t434 + t448, fma(qd4, t274 + t415, t612 + t381)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_14 = fma(
+        qdd6,
+        t266,
+        fma(
+            qdd5,
+            t297,
+            fma(
+                qdd4,
+                t378,
+                fma(
+                    qdd3,
+                    t304,
+                    fma(
+                        qdd1,
+                        fma(
+                            c3,
+                            fma(
+                                c5,
+                                t432 + t365,
+                                c4 * fma(c6, fma(s5, t201, t382), t348),
+                            ),
+                            (-2.0) * t560,
+                        ),
+                        fma(
+                            qd6,
+                            fma(qd6, t139, t549),
+                            fma(
+                                qd5,
+                                fma(t198, t160, fma(qd6, t177 + t296, t275)),
+                                fma(
+                                    qd4,
+                                    fma(
+                                        fma(t15, t4, t108),
+                                        t170,
+                                        fma(qd6, t154 + t95 + t375, fma(t387, t192, t608)),
+                                    ),
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            fma(s6, t408, (c3 + t411) * t4),
+                                            fma(
+                                                qd6,
+                                                -t430 + t565 + t292 + t125,
+                                                fma(
+                                                    qd5,
+                                                    t318 + t485 + t158,
+                                                    fma(qd4, -t175 + t350 + t587 + t559, t499),
+                                                ),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_15 = fma(
+        t37,
+        t475,
+        fma(
+            s2,
+            t250,
+            fma(
+                s2,
+                t121,
+                fma(
+                    t336,
+                    t400,
+                    fma(
+                        t449,
+                        t163,
+                        fma(
+                            qd4,
+                            fma(2.0 * t311, t474, qd4 * t475),
+                            fma(
+                                qd1,
+                                fma(
+                                    t446,
+                                    t474,
+                                    fma(s2, t512, fma(t338, t589, t265 * t473)),
+                                ),
+                                fma(
+                                    s2,
+                                    t554,
+                                    qd2
+                                        * fma(
+                                            t93,
+                                            t399,
+                                            fma(t449, t188, fma(qd6, t168 + t254, qd4 * (t326 + t122))),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_16 = fma(
+        s2,
+        t165,
+        fma(
+            qdd6,
+            t475,
+            fma(
+                s2,
+                t312,
+                fma(
+                    t164,
+                    t400,
+                    fma(
+                        t446,
+                        t163,
+                        fma(
+                            qd4,
+                            fma(2.0 * s2, t327, s2 * t169),
+                            fma(
+                                qd1,
+                                fma(
+                                    t447,
+                                    t474,
+                                    fma(s2, t511, fma(t255, t589, t394 * t473)),
+                                ),
+                                fma(
+                                    s2,
+                                    t556,
+                                    qd2
+                                        * fma(
+                                            t248,
+                                            t399,
+                                            fma(t446, t188, fma(qd6, t342 + t96, qd4 * (t114 + t316))),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_17 = fma(
+        t407,
+        t163,
+        fma(
+            qd1,
+            fma(s2, t441, fma(t285, t473, t407 * t524)),
+            fma(s2, fma(s4, fma(s5, t33 - t36 + t225, t550), t604), (-t400) * t27),
+        ),
+    );
+    let y1_18 = fma(s2, t237 + t397, 2.0 * s3 * t189);
+    let y1_19 = fma(s2, fma(2.0, t161, t467), 2.0 * t142 * t524);
+    let y1_20 = fma(
+        t37,
+        t340,
+        fma(
+            qdd6,
+            t252,
+            fma(
+                c3,
+                t121,
+                fma(
+                    qdd3,
+                    t94,
+                    fma(
+                        t449,
+                        t161,
+                        fma(
+                            qd4,
+                            fma(2.0 * qd6, t315, t336 * t170),
+                            fma(
+                                qd1,
+                                fma(t446, t572, fma(c3, t512, t170 * t451)),
+                                fma(
+                                    c3,
+                                    t554,
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            t95,
+                                            fma(qd6, t251 + t167, fma(qd4, t119 + t324, t187)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_21 = fma(
+        t37,
+        t166,
+        fma(
+            qdd6,
+            t340,
+            fma(
+                qdd4,
+                t315,
+                fma(
+                    qdd3,
+                    t251,
+                    fma(
+                        t446,
+                        t161,
+                        fma(
+                            qd4,
+                            fma(2.0 * c3, t327, t164 * t170),
+                            fma(
+                                qd1,
+                                fma(t447, t572, fma(c3, t511, t170 * t450)),
+                                fma(
+                                    c3,
+                                    t556,
+                                    qd3
+                                        * fma(
+                                            qd3,
+                                            t252,
+                                            fma(qd6, t94 + t341, fma(qd4, t112 + t314, t185)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_22 = fma(
+        qdd1,
+        t449,
+        fma(
+            qd4,
+            fma(2.0 * qd6, t311, fma(-2.0 * t146, t280, qd4 * t336)),
+            fma(
+                qd1,
+                fma(qd6, t446, fma(qd4, t451, fma(qd3, t265, t512))),
+                t121 + t250 + t337 + t553,
+            ),
+        ),
+    );
+    let y1_23 = fma(
+        qdd1,
+        t446,
+        fma(
+            qd4,
+            fma(2.0, t327, fma(2.0 * t160, t5, t169)),
+            fma(
+                qd1,
+                fma(qd6, t447, fma(qd4, t450, fma(qd3, t394, t511))),
+                fma(qdd6, t336, t312 + t165 + t555),
+            ),
+        ),
+    );
+    let y1_24 = fma(
+        t407,
+        t161,
+        fma(
+            qd1,
+            fma(c3, t441, qd3 * t506),
+            fma(c3, fma(s4, fma(s5, t34 - t36 + t225, t550), t604), t127 * t402),
+        ),
+    );
     let y1_25 = 0.0;
-    let y1_26 = s3 * t284 + 2.0 * qd1 * qd3 * t1;
-    let y1_27 = t29 + qd1 * qd2 * c2;
-    let y1_28 = t30 - qd1 * qd3 * s3;
-    let y1_29 = c3 * t187;
-    let y1_30 = t31 + qd1 * qd3 * c3;
-    let y1_31 = t283 + s5 * (t66 + t263 + s4 * (t63 + t181));
-    let y1_32 = c3 * (qdd3 * c5 + c4 * (t184 + c5 * t129) + s4 * (t190 + t191))
-        + s3 * (t203 + c5 * (t25 + t155));
-    let y1_33 = c4
-        * (c3 * (c4 * (qd3 * (qd4 + t159) + t289) + s4 * (qdd3 + t290)) - t23 * s3 * s4)
-        - qd3 * qd4 * c3 * t16;
-    let y1_34 = t32 - qd3 * qd4 * c3;
-    let y1_35 = qd4 * qd5 * c3 * c4 + s4 * (-qd3 * qd5 * s3 + t291);
-    let y1_36 = qdd6 * t18 + qd6 * (s5 * (t144 + s3 * t211) + c3 * c5 * t292);
+    let y1_26 = fma(qd3, t596, 2.0 * s3 * t161);
+    let y1_27 = t163 + t189;
+    let y1_28 = t161 - t222;
+    let y1_29 = c3 * t468;
+    let y1_30 = t236 + t143;
+    let y1_31 = fma(
+        qd1,
+        fma(qd3, t285, t441),
+        fma(s4, fma(s5, t226, t550), fma(qdd1, t407, t604)),
+    );
+    let y1_32 = fma(
+        qdd3,
+        t214,
+        fma(
+            t199,
+            t526,
+            fma(
+                qd1,
+                fma(t288, t574, t591 * t170),
+                fma(
+                    t74,
+                    t99,
+                    fma(
+                        qd3,
+                        fma(
+                            qd3,
+                            fma(c4, t99 + t436, -t173),
+                            fma(
+                                qd5,
+                                t111 + t293,
+                                fma(qd4, fma(s4, t202, s4 * t127), t621),
+                            ),
+                        ),
+                        fma(t36, t176, qdd5 * t198),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_33 = fma(
+        t26,
+        t599,
+        c4 * fma(-s3, t525, c3 * fma(c4, t469, s4 * fma(2.0, t144, qdd3))),
+    );
+    let y1_34 = fma(-qdd4, s3, -t599);
+    let y1_35 = fma(s4, fma(-s3, t85, qdd5 * c3), t170 * t280);
+    let y1_36 = fma(qd6, t159 + t277 + t209, qdd6 * t284);
     let y1_37 = 0.0;
     let y1_38 = 0.0;
-    let y1_39 = c5
-        * (c3
-            * (c4 * (t103 + t107) + s4 * (c5 * (t226 + t227) - 2.0 * qd3 * qd4 * s4 * s5)
-                + s5 * t147 - 2.0 * qd1 * qd5 * c3 * c5) + s3 * t166 + 2.0 * qdd1 * s5
-            + 2.0 * qd1 * qd5 * c5) + qd5 * t9 * (t247 + t248 + c3 * (c4 * t244 + t293));
-    let y1_40 = c3
-        * (t58
-            + c4
-                * (s5 * (qdd5 + s4 * (t86 + qd3 * (t102 + t113)) + c4 * (t99 + t290))
-                    + c5 * t183) + s4 * (c5 * t134 + qd1 * s5 * t296))
-        + s3 * (s5 * (t63 + qd3 * (qd3 + c4 * (t117 + t297))) + c5 * t202);
-    let y1_41 = c4 * (c3 * (t125 + t127) + 2.0 * t23 * s3 * c4)
-        + 2.0 * qd1 * qd4 * t1 * t16;
-    let y1_42 = c3 * (s4 * t134 + c4 * t182) + s3 * (t53 + t201);
-    let y1_43 = t35 - t23 * c3;
-    let y1_44 = qdd2 * c2 - t22 * s2;
-    let y1_45 = -qdd2 * s2 - t22 * c2;
+    let y1_39 = fma(
+        t201,
+        t346,
+        fma(
+            t288,
+            t585,
+            fma(
+                t271,
+                t594,
+                fma(
+                    fma(s5, t67, t496),
+                    t429,
+                    fma(
+                        qd4,
+                        fma(-2.0 * t170, t42, t463 + t389),
+                        qd3 * fma(t407, t460, fma(qd4, t302 + t442, t428 + t379)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_40 = fma(
+        qdd3,
+        t294,
+        fma(
+            t288,
+            t526,
+            fma(
+                qd1,
+                fma(t201, t574, t301 * t170),
+                fma(
+                    t74,
+                    t150,
+                    fma(
+                        qd3,
+                        fma(
+                            qd3,
+                            fma(c4, t150 + t404, t127),
+                            fma(
+                                qd5,
+                                -t128 + t210,
+                                fma(qd4, fma(s4, t303, s3 * t19), t620),
+                            ),
+                        ),
+                        fma(t36, t137, qdd5 * t176),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y1_41 = fma(
+        qd4,
+        t606,
+        c4
+            * fma(
+                2.0 * t34,
+                t481,
+                c3 * fma(s4, fma(-2.0, t161, qd3 * fma(4.0, t221, t76)), t361),
+            ),
+    );
+    let y1_42 = fma(t171, t596, fma(c3, fma(s4, t237 - qdd4, c4 * t227), s3 * t360));
+    let y1_43 = fma(-t34, c3, (-qdd3) * s3);
+    let y1_44 = fma(-t33, s2, t400);
+    let y1_45 = fma(-t33, c2, (-qdd2) * s2);
     let y1_46 = 0.0;
-    let y1_47 = s3 * t288 + c3 * (t263 + s4 * t182);
-    let y1_48 = s2 * (-2.0 * qdd1 * c2 + 2.0 * qd1 * qd2 * s2) - 2.0 * qd1 * qd2 * t0;
-    let y1_49 = t37;
+    let y1_47 = fma(
+        qd1 * t52,
+        t229,
+        fma(c3, fma(c4, fma(-2.0, t236, qdd4), s4 * t227), s3 * t402),
+    );
+    let y1_48 = fma(qd1 * qd2, t41, (-2.0 * c2) * t163);
+    let y1_49 = fma(-t34, s3, qdd3 * c3);
     let y1_50 = 0.0;
     let y1_51 = 0.0;
     let y1_52 = 0.0;
@@ -806,9 +1346,9 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y1_55 = 0.0;
     let y1_56 = 0.0;
     let y1_57 = 0.0;
-    let y2_1 = t27 * c2 * s2;
+    let y2_1 = c2 * t162;
     let y2_2 = 0.0;
-    let y2_3 = 0.5 * t27 * s2;
+    let y2_3 = 0.5 * t162;
     let y2_4 = 0.0;
     let y2_5 = 0.0;
     let y2_6 = 0.0;
@@ -820,51 +1360,145 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_12 = 0.0;
     let y2_13 = 0.0;
     let y2_14 = 0.0;
-    let y2_15 = c6
-        * (c2
-            * (c5
-                * (c4 * (t78 + s3 * (t23 + t24 + t25 + t26 + t27) + t298)
-                    + s4 * (t33 + 2.0 * qd3 * qd4 * c3 + t299) + t300 + t301)
-                + s5
-                    * (c3 * (t25 + t26 + t27 + t302)
-                        + s3 * (qdd3 + t45 - 2.0 * qd4 * qd5 * s4)
-                        + 2.0 * qd1 * qd5 * s4) + qd6 * (c4 * t249 + 2.0 * qd3 * c3 * s4)
-                + qdd6 * s3 * s4)
-            + s2
-                * (c3
-                    * (t58 + c4 * (t39 + c5 * (t62 + t63 + t64 + t84) + t303)
-                        + s4 * (-qdd4 * c5 + t167 + t168) + t304)
-                    + s3
-                        * (s5 * (t25 + t26 + t302) + c5 * (t52 + t128 + t305)
-                            + 2.0 * qd3 * qd6 * s4))) + s6 * t316;
-    let y2_16 = s6
-        * (c2
-            * (c5
-                * (t291 + c4 * (t36 + t94 + s3 * (t62 + t63 + t64 + t84 + t306))
-                    + s4 * (qdd1 + t32 - 2.0 * qd3 * qd4 * c3) - 2.0 * qd3 * qd5 * s3)
-                + s5
-                    * (c3 * (t63 + t64 + t254 + t306)
-                        + s3 * (t91 + 2.0 * qd4 * qd5 * s4 + t317) + t318)
-                + qd6 * (c4 * (t251 + t252) - 2.0 * qd3 * c3 * s4) - qdd6 * s3 * s4)
-            + s2
-                * (c3
-                    * (t59 + c4 * (t40 + t204 + c5 * (t23 + t24 + t25 + t26))
-                        + s4 * (qdd6 + t61 - 2.0 * qd4 * qd5 * s5) + t319)
-                    + s3 * (t162 + s5 * (t63 + t64 + t254) + c5 * (qdd5 + t53 + t232))))
-        + c6 * t316;
-    let y2_17 = c2
-        * (s5
-            * (t300 + t301 + c4 * (t78 + t298 + s3 * (t23 + t25 + t27))
-                + s4 * (t34 + t299))
-            + c5
-                * (t318 + c3 * (t63 + t254 + t306) + s3 * (qd4 * qd5 * s4 + t91 + t317)))
-        + s2
-            * (s5
-                * (c4 * (t35 + c3 * (t63 + t84)) + s3 * (t60 + t128)
-                    - 2.0 * qd3 * qd5 * c3)
-                + c5 * (s3 * (t63 + t254) + c3 * (qdd3 + t45 + t46)));
-    let y2_18 = c2 * (t36 + s3 * t320) + s2 * (qdd3 * s3 + t23 * c3);
-    let y2_19 = c2 * (t35 + c3 * t320) + s2 * t37;
+    let y2_15 = fma(
+        qdd6,
+        t514,
+        fma(
+            t305,
+            t245,
+            fma(
+                t336,
+                t521,
+                fma(
+                    t34,
+                    t517,
+                    fma(
+                        qdd3,
+                        t445,
+                        fma(
+                            -0.5 * t449,
+                            t359,
+                            fma(
+                                t336,
+                                t476,
+                                fma(
+                                    qd5,
+                                    fma(2.0 * t188, t246, fma(2.0 * t179, t244, t212 * t192)),
+                                    fma(
+                                        qd6,
+                                        fma(
+                                            2.0 * t413,
+                                            t160,
+                                            fma(2.0 * qd3, t141, fma(qd6, t517, qd1 * (t168 - t254))),
+                                        ),
+                                        qd4
+                                            * fma(
+                                                t322,
+                                                t519,
+                                                fma(
+                                                    qd6,
+                                                    t609 + t243 + t260,
+                                                    fma(
+                                                        2.0 * t515,
+                                                        t605,
+                                                        fma(qd3, t590 + t240 + t619, qd1 * (t326 - t122)),
+                                                    ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y2_16 = fma(
+        qdd6,
+        t517,
+        fma(
+            t413,
+            t538,
+            fma(
+                t164,
+                t521,
+                fma(
+                    t34,
+                    t581,
+                    fma(
+                        qdd3,
+                        t141,
+                        fma(
+                            -0.5 * t446,
+                            t359,
+                            fma(
+                                t164,
+                                t476,
+                                fma(
+                                    qd5,
+                                    fma(
+                                        -2.0 * t188,
+                                        t235,
+                                        fma(2.0 * qd3 * s6, t414, t443 * t160),
+                                    ),
+                                    fma(
+                                        qd6,
+                                        fma(
+                                            2.0 * t413,
+                                            t192,
+                                            fma(
+                                                2.0 * qd3,
+                                                fma(t522, t0, c6 * t140),
+                                                fma(qd6, t581, qd1 * (t96 - t342)),
+                                            ),
+                                        ),
+                                        qd4
+                                            * fma(
+                                                t109,
+                                                t519,
+                                                fma(
+                                                    qd6,
+                                                    t516 + t241 + t345,
+                                                    fma(
+                                                        qd5,
+                                                        t518 + t616,
+                                                        fma(qd3, t261 + t270 + t523, qd1 * (t114 - t316)),
+                                                    ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y2_17 = fma(
+        qdd5,
+        t443,
+        fma(
+            qdd3,
+            t414,
+            fma(
+                -0.5 * t407,
+                t359,
+                fma(
+                    qd3,
+                    fma(qd3, t305, t480),
+                    fma(
+                        c2 * s5,
+                        fma(-2.0 * qd1, t527, (-qdd1) * s4),
+                        qd5 * fma(-2.0, t586, fma(2.0 * qd3, t444, fma(qd5, t305, t583))),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y2_18 = fma(t34, t515, fma(qdd3, t24, (-c2) * t267));
+    let y2_19 = fma(t34, t522, fma(qdd3, t515, (-c3) * t359));
     let y2_20 = 0.0;
     let y2_21 = 0.0;
     let y2_22 = 0.0;
@@ -872,7 +1506,7 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_24 = 0.0;
     let y2_25 = 0.0;
     let y2_26 = 0.0;
-    let y2_27 = -0.5 * t27 * c2;
+    let y2_27 = -0.5 * t359;
     let y2_28 = 0.0;
     let y2_29 = 0.0;
     let y2_30 = 0.0;
@@ -882,20 +1516,22 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_34 = 0.0;
     let y2_35 = 0.0;
     let y2_36 = 0.0;
-    let y2_37 = s4
-        * (s5 * (s2 * (qd3 * qd4 * s3 - qdd4 * c3) + c2 * (t33 + t34))
-            + qd4 * qd5 * c5 * t17) + t24 * c4 * s5 * t17;
+    let y2_37 = fma(
+        s4,
+        fma(-t219, t519, s5 * fma(-t522, t77, -t521)),
+        (-t35 * t515) * t5,
+    );
     let y2_38 = 0.0;
     let y2_39 = 0.0;
     let y2_40 = 0.0;
     let y2_41 = 0.0;
     let y2_42 = 0.0;
     let y2_43 = 0.0;
-    let y2_44 = t28;
-    let y2_45 = t38;
+    let y2_44 = t476;
+    let y2_45 = -t163;
     let y2_46 = 0.0;
     let y2_47 = 0.0;
-    let y2_48 = t27 * (t0 - s2 * s2);
+    let y2_48 = -0.5 * t38 * t41;
     let y2_49 = 0.0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -909,294 +1545,683 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y3_2 = 0.0;
     let y3_3 = 0.0;
     let y3_4 = 0.0;
-    let y3_5 = c6 * (t185 + s5 * (t26 + qd1 * (t323 - qd1 * t11) + t324) + c5 * t329)
-        + s6 * t330;
-    let y3_6 = s6 * (s5 * (t64 + t333 + t334) + c5 * (qdd5 + t336 + t339) + qd6 * t244)
-        + c6 * t330;
-    let y3_7 = s5 * t329 + c5 * (t333 + t334);
+    let y3_5 = fma(
+        qd3,
+        fma(qd6, t313, qd4 * t338),
+        fma(
+            s6,
+            t220,
+            fma(
+                c6,
+                fma(s5, fma(qd5, qd5 + t230, t37), -t550),
+                fma(
+                    qd1,
+                    fma(
+                        2.0 * qd5,
+                        t105,
+                        fma(-0.5, t500, fma(qd6, t166 - t252, qd4 * (t323 - t120))),
+                    ),
+                    fma(qdd3, t328, t344),
+                ),
+            ),
+        ),
+    );
+    let y3_6 = fma(
+        t164,
+        t161,
+        fma(
+            qd3,
+            fma(qd6, t329, qd4 * t255),
+            fma(
+                c6,
+                t220,
+                fma(
+                    s6,
+                    fma(s5, t232 - t37, t550),
+                    fma(
+                        qd1,
+                        fma(
+                            -2.0 * qd5,
+                            t106,
+                            fma(-0.5, t501, fma(qd6, t95 - t340, qd4 * (t113 - t315))),
+                        ),
+                        qdd3 * t313,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_7 = fma(
+        -0.5 * t38,
+        t417,
+        fma(
+            s5,
+            fma(c4, fma(-2.0, t144, t78), fma(s4, fma(2.0, t77, -t161), -qdd5)),
+            t279,
+        ),
+    );
     let y3_8 = 0.0;
     let y3_9 = 0.0;
-    let y3_10 = c5
-        * (s6
-            * (t304
-                + c4
-                    * (t303 + qd1 * (c5 * t341 + c3 * c4 * s5 * t278 + t342)
-                        + s5 * (t241 + t344) + c5 * (t345 + t346))
-                + s4 * (t167 + s5 * (t238 + qd1 * (t295 - 4.0 * qd5 * s3)) + c5 * t347)
-                + s5 * t348) + c6 * t351)
-        + c4
-            * (s6
-                * (t24 + t64
-                    + qd1
-                        * (c3 * (t331 + s5 * (-2.0 * qd5 * s4 * s5 + 2.0 * qd6 * c4))
-                            + t353) + qd3 * s5 * (-2.0 * qd6 * s4 - 2.0 * qd5 * c4 * s5))
-                + c6 * (qdd6 + s5 * t356)) + s4 * (s6 * t350 + s5 * c6 * t357)
-        + s5 * (2.0 * qd3 * qd5 * s5 * s6 + qdd1 * c3 * c6);
-    let y3_11 = c6
-        * (c6
-            * (c5
-                * (t42 + qd1 * qd6 * c3
-                    + c4
-                        * (qd1 * (c3 * (c4 * (t137 + t359) + s5 * t322) + s3 * s5 * t360)
-                            + s4 * (t130 + c5 * t327)
-                            + c4 * (2.0 * qd3 * qd5 * s5 - qdd3 * c5) - t24 * s5)
-                    + s4 * (t193 + c5 * (qd1 * (qd5 * s3 + t144) - qd4 * qd5) + t363)
-                    + c5 * (qdd3 + t364)) + c4 * (t128 + t328 + t365 + qd6 * s5 * t358)
-                + s4 * (qd5 * (qd4 + t349 + t368) + qd1 * qd4 * c3 * s4)
-                + qd1 * c3 * t122)
-            + s6
-                * (t210
-                    + s4
-                        * (s5 * (t314 + t334 + t370)
-                            + c5
-                                * (qdd5 + t232
-                                    + c4 * (t99 + qd1 * c3 * (t121 + t124 + t160))) + t371)
-                    + c4 * (t192 + t363 + c4 * (t130 + t131 + c5 * (t68 + t309)))
-                    + c5 * t373))
-        + qd6 * t7 * (c4 * (t245 + t367) + c5 * (t331 - qd5 * s4));
-    let y3_12 = c5
-        * (c4 * (s5 * (t62 + t346 + qd1 * (t323 + t361)) + c5 * (t328 + t365))
-            + c5 * (qdd3 + t46 + qd1 * (c3 * (t97 + qd4 * (-1.0 + t16)) + qd5 * s3 * s4))
-            + s5 * (t374 + t375)) + qd5 * s4 * t9 * t366;
-    let y3_13 = c6
-        * (s6
-            * (c5
-                * (c4
-                    * (qd1
-                        * (c3 * (c4 * (t376 + 8.0 * qd6) + s5 * (-4.0 * qd5 * s4 + t377))
-                            + s3 * s5 * t378) + s4 * (c5 * t343 - 8.0 * qd3 * qd6)
-                        + c4 * (t41 - 4.0 * qd3 * qd5 * s5) + 2.0 * t24 * s5)
-                    + s4 * (t239 + c5 * (t261 + qd1 * t296) + s5 * t379) + c5 * t348
-                    + 4.0 * qd3 * qd5 * s5 - 4.0 * qd1 * qd6 * c3)
-                + c4 * (t231 + t336 + t344 + qd6 * s5 * t380)
-                + s4 * (qd5 * (t135 + t159 + t9 * t264) - 2.0 * qd1 * qd4 * c3 * s4)
-                + qd1 * c3 * t136)
-            + c6
-                * (s4
-                    * (t371
-                        + s5
-                            * (qd1 * (s3 * (t74 + t102 + t159) - 2.0 * qd1 * t1)
-                                + qd4 * t308 + qd5 * (t297 + t381))
-                        + c5
-                            * (t231 + c4 * (qd1 * c3 * (t113 + t160 + t218) + 4.0 * qdd3)
-                                - 4.0 * qd3 * qd4 * s4))
-                    + c4
-                        * (t192
-                            + c4
-                                * (t130 + c5 * (t219 + qd3 * (t124 + t160))
-                                    + 4.0 * qd1 * qd5 * c3 * s5) + t382) + c5 * (t86 + t372)
-                    - 4.0 * qd1 * qd5 * c3 * s5))
-        + qd6 * t7
-            * (c4 * (t236 + t297 + qd1 * c3 * s4 * t235)
-                + c5 * (s4 * s5 * t264 + 2.0 * qd3 * c5));
-    let y3_14 = c5
-        * (c6
-            * (t319
-                + c4
-                    * (t204
-                        + qd1
-                            * (c5 * (t332 + s3 * (t97 - 3.0 * qd4)) + c3 * c4 * s5 * t264
-                                + t383)
-                        + s5 * (s4 * (t68 + 4.0 * qd3 * qd4) - 2.0 * qdd3 * c4)
-                        + c5 * (2.0 * t24 - 2.0 * qd3 * qd5 * c4))
-                + s4 * (qdd6 + s5 * (qd1 * (t143 + t233) + t384) + c5 * t379)
-                + s5 * (t99 + t325)) + s6 * t351)
-        + c4
-            * (qdd6 * s6
-                + s5 * (c6 * (t185 + s5 * (t346 + qd1 * (t323 + s3 * t366))) + s6 * t356)
-                + c6 * (t26 + qd4 * t358)) + s4 * (s5 * s6 * t357 + c6 * t362)
-        + s5 * (qdd1 * c3 * s6 - 2.0 * qd3 * qd5 * s5 * c6);
-    let y3_15 = c6
-        * (s2 * (c4 * c5 * t388 + s5 * t392) + c2 * (c4 * c5 * t393 + s5 * t394))
-        + s4 * s6 * t397;
-    let y3_16 = s6
-        * (s2 * (c4 * c5 * t395 + s5 * t398) + c2 * (c4 * c5 * t396 + s5 * t399))
-        + s4 * c6 * t397;
-    let y3_17 = s2 * (s5 * (c4 * t388 + qd2 * qd4 * s3 * s4) + c5 * t398)
-        + c2 * (s5 * (c4 * t393 + qd2 * qd4 * c3 * s4) + c5 * t399);
-    let y3_18 = t397;
-    let y3_19 = t400;
-    let y3_20 = c6
-        * (t304 + c4 * (t39 + t267 + c5 * (t62 + t63 + t64 + t401))
-            + s4 * (t167 + qd5 * s5 * t278 + t402) + s5 * t403) + s6 * t404;
-    let y3_21 = s6
-        * (t319 + c4 * (t40 + qd6 * t278 + c5 * (t24 + t25 + t26 + t405))
-            + s4 * (qdd6 + t406 + c5 * t350) + s5 * (t99 + t407)) + c6 * t404;
-    let y3_22 = t27 * t408;
-    let y3_23 = t27 * (-c3 * s4 * c6 + s6 * t21);
-    let y3_24 = s5 * (t374 + t375 + c4 * (t62 + t63 + t401))
-        + c5 * (t45 + t99 + t407 + qd5 * s4 * t264);
+    let y3_10 = fma(
+        qdd4,
+        t564,
+        fma(
+            t319,
+            t366,
+            fma(
+                qdd1,
+                t566,
+                fma(
+                    qd3,
+                    fma(t423, t247, qd5 * t116),
+                    fma(
+                        t552,
+                        t4,
+                        fma(
+                            qd1,
+                            fma(
+                                -0.5,
+                                t419,
+                                fma(
+                                    qd6,
+                                    t91 + t579 + t295 - t439,
+                                    qd5 * (t333 + t435 - t157),
+                                ),
+                            ),
+                            fma(
+                                qd4,
+                                fma(
+                                    qd4,
+                                    fma(t59, t20, -t92),
+                                    fma(
+                                        qd6,
+                                        -t4 + t309 + t578,
+                                        fma(
+                                            qd5,
+                                            fma(s5, t258, c4 * t146),
+                                            fma(qd1, t174 + t354 + t588 - t558, t610),
+                                        ),
+                                    ),
+                                ),
+                                t250 + t337,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_11 = fma(
+        t164,
+        t245,
+        fma(
+            t336,
+            t509,
+            fma(
+                t307,
+                t598,
+                fma(
+                    fma(c4, fma(t64, t17, t253), t7 * c6),
+                    t334,
+                    fma(
+                        t484,
+                        t217,
+                        fma(
+                            qd1,
+                            fma(-0.5, t613, t541),
+                            fma(
+                                qd5,
+                                fma(-t160, t246, fma(qd1, t396 - t126, t466 + t535)),
+                                qd4
+                                    * fma(
+                                        t322,
+                                        t472,
+                                        fma(qd5, t317 + t115, fma(qd1, t211 - t412, t617 + t459)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_12 = fma(
+        t81 * t218,
+        t219,
+        fma(
+            qdd3 * t7,
+            1.0 - t6,
+            fma(
+                t198,
+                t507,
+                fma(
+                    qd1,
+                    fma(-0.5, t624, t216),
+                    fma(
+                        qd4,
+                        fma(
+                            t31,
+                            t215,
+                            fma(qd1, t213 - t409, fma(2.0, t460, -t148) * t3),
+                        ),
+                        (-t19) * t426,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_13 = fma(
+        t338,
+        t245,
+        fma(
+            t257,
+            t509,
+            fma(
+                t455,
+                t598,
+                fma(
+                    fma(c4, fma(4.0, t92, t65 * t20), (-2.0 * t7) * s6),
+                    t334,
+                    fma(
+                        t486,
+                        t217,
+                        fma(
+                            qd1,
+                            fma(-0.5, t612, t381),
+                            fma(
+                                qd5,
+                                fma(
+                                    -2.0 * s5 * t8,
+                                    t215,
+                                    fma(qd1, t434 - t448, t465 + t457),
+                                ),
+                                qd4
+                                    * fma(
+                                        t313,
+                                        t472,
+                                        fma(qd5, t331 + t332, fma(qd1, t274 - t415, t618 + t537)),
+                                    ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_14 = fma(
+        qdd4,
+        t117,
+        fma(
+            fma(c4, t328, 2.0 * t422),
+            t366,
+            fma(
+                qdd1,
+                t304,
+                fma(
+                    qd3,
+                    fma(t319, t247, qd5 * t123),
+                    fma(
+                        t552,
+                        t0,
+                        fma(
+                            qd1,
+                            fma(
+                                -0.5,
+                                t499,
+                                fma(
+                                    qd6,
+                                    t430 + t565 + t292 - t125,
+                                    qd5 * (t318 + t485 - t158),
+                                ),
+                            ),
+                            fma(
+                                qd4,
+                                fma(
+                                    qd4,
+                                    fma(t58, t17, -t97),
+                                    fma(
+                                        qd6,
+                                        t320 - t0 + t563,
+                                        fma(
+                                            qd5,
+                                            fma(s5, t343, s5 * t20),
+                                            fma(qd1, t175 + t350 + t587 - t559, t611),
+                                        ),
+                                    ),
+                                ),
+                                fma(t37, t248, qdd6 * t93),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_15 = fma(
+        qdd2,
+        t445,
+        fma(
+            -0.5 * t265,
+            t162,
+            qd2 * fma(qd2, fma(c6, t443, t567), qd4 * (t590 + t240 - t619)),
+        ),
+    );
+    let y3_16 = fma(
+        qdd2,
+        t141,
+        fma(-0.5 * t394, t162, qd2 * fma(qd2, t514, qd4 * (t261 + t270 - t523))),
+    );
+    let y3_17 = fma(qdd2, t414, fma(-0.5 * t285, t162, qd2 * fma(qd2, t413, t480)));
+    let y3_18 = fma(t33, t513, fma(qdd2, t24, (-c3) * t162));
+    let y3_19 = fma(t33, t24, fma(s3, t162, t520));
+    let y3_20 = fma(
+        t93,
+        t236,
+        fma(
+            qd1,
+            fma(-0.5, t187, qd4 * (t119 - t324)),
+            fma(
+                qd6,
+                fma(2.0, t169, fma(qd1, t251 - t167, fma(t281, t482, t327))),
+                fma(
+                    c6,
+                    fma(
+                        fma(-2.0, qd3, -t280),
+                        t219,
+                        s5 * fma(fma(2.0, qd4, t228), t215, t78 - t528),
+                    ),
+                    fma(qdd6, t311, fma(t35, t322, qdd4 * t336)),
+                ),
+            ),
+        ),
+    );
+    let y3_21 = fma(
+        qd1,
+        fma(-0.5, t185, qd4 * (-t112 + t314)),
+        fma(
+            qd6,
+            fma(2.0 * qd4, t93, fma(qd6, t109, fma(qd1, t341 - t94, t281 * t146))),
+            fma(
+                s6,
+                fma(t280 + t83, t219, s5 * t529),
+                fma(qdd6, t322, fma(t35, t109, fma(qdd4, t164, t262))),
+            ),
+        ),
+    );
+    let y3_22 = -0.5 * t38 * t265;
+    let y3_23 = -0.5 * t38 * t394;
+    let y3_24 = fma(
+        -0.5 * t38,
+        t506,
+        fma(c5, t529, s5 * fma(-2.0, t85, fma(c4, t226, t239))),
+    );
     let y3_25 = 0.0;
-    let y3_26 = t27 * (t10 + t11);
+    let y3_26 = -0.5 * t43;
     let y3_27 = 0.0;
-    let y3_28 = 0.5 * t27 * s3;
-    let y3_29 = t43;
-    let y3_30 = -0.5 * t27 * c3;
-    let y3_31 = t27 * t13;
-    let y3_32 = s4 * (s5 * t409 + c5 * (qdd5 + t232 + c4 * t354))
-        + c4 * (t363 + c4 * (t131 + c5 * t355)) + c3 * (t170 + qdd1 * c5);
-    let y3_33 = c4 * (t339 + c4 * (qdd3 + qd1 * c3 * t366)) - qd1 * qd4 * c3 * t16;
-    let y3_34 = t44;
-    let y3_35 = t45 + qd5 * s4 * t358;
-    let y3_36 = qdd6 * s4 * s5 + qd6 * (c4 * s5 * t366 + c5 * (qd5 * s4 + t294));
-    let y3_37 = qd2 * qd4 * s4 * s5 * (-s2 * s3 - c2 * c3);
+    let y3_28 = 0.5 * t267;
+    let y3_29 = t268;
+    let y3_30 = -0.5 * t573;
+    let y3_31 = -0.5 * t38 * t285;
+    let y3_32 = fma(
+        c5,
+        t358,
+        fma(
+            qdd1,
+            t214,
+            fma(
+                qd1,
+                fma(-0.5, t621, fma(t202, t276, qd5 * (-t111 + t103 + t293))),
+                fma(s4, fma(c5, fma(2.0, t360, qdd5), s5 * t233), (-qdd4) * t5),
+            ),
+        ),
+    );
+    let y3_33 = fma(t26, t144, c4 * fma(c4, qdd3 - t268, s4 * fma(-2.0, t77, t161)));
+    let y3_34 = t144;
+    let y3_35 = fma(-qd4 + t221, t215, t528);
+    let y3_36 = fma(qd6, fma(-qd1, t156, t149 + t584), qdd6 * t27);
+    let y3_37 = qd2 * t522 * t479;
     let y3_38 = 0.0;
-    let y3_39 = c5
-        * (c4 * (c5 * (t345 + t346 + qd1 * t341) + s5 * (t336 + t344))
-            + s5
-                * (t126 + qd1 * (c3 * (t121 + qd4 * t410) - 4.0 * qd5 * s3 * s4)
-                    + 4.0 * qd4 * qd5 * s4) + c5 * (t375 + s4 * t347))
-        + qd5 * t9 * (t255 + c4 * t253);
-    let y3_40 = s4 * (c5 * t409 + s5 * (t128 + t305 + c4 * (t126 + qd1 * c3 * t378)))
-        + c4 * (t402 + c4 * (s5 * (t86 + t337) + 2.0 * qd1 * qd5 * c3 * c5))
-        + c3 * (-qdd1 * s5 - 2.0 * qd1 * qd5 * c5);
-    let y3_41 = c4 * t356 - 2.0 * qd3 * qd4 * t16;
-    let y3_42 = s4 * (t24 + t405) + c4 * t362;
-    let y3_43 = t50;
+    let y3_39 = fma(
+        t79,
+        t85,
+        fma(
+            t366,
+            t82,
+            fma(
+                t288,
+                t507,
+                fma(
+                    qd1,
+                    fma(-0.5, t428, t379),
+                    fma(
+                        qd4,
+                        fma(
+                            qd1,
+                            t302 - t442,
+                            c5 * fma(-2.0 * qd4, t3, fma(-4.0, t229, t86) * t27),
+                        ),
+                        (-2.0 * qdd4) * t42,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y3_40 = fma(
+        qd3 * t75,
+        t148,
+        fma(
+            qdd1,
+            t294,
+            fma(
+                qd1,
+                fma(-0.5, t620, fma(t303, t276, qd5 * (t128 + t153 + t210))),
+                fma(s4, fma(s5, t361 - qdd5, c5 * t233), (-qdd4) * t3),
+            ),
+        ),
+    );
+    let y3_41 = fma(c4, fma(-2.0 * c4, t161, s4 * fma(t76 + t228, t142, t84)), t358);
+    let y3_42 = fma(-0.5 * s4, t43, fma(c4, t238, (qd4 + t228) * t276));
+    let y3_43 = -t236;
     let y3_44 = 0.0;
     let y3_45 = 0.0;
     let y3_46 = qdd3;
-    let y3_47 = t374 + c4 * (t62 + t401);
+    let y3_47 = fma(-0.5 * t38 * c4, t52, fma(t224, t527, t239));
     let y3_48 = 0.0;
-    let y3_49 = t30;
+    let y3_49 = t161;
     let y3_50 = 0.0;
     let y3_51 = 0.0;
     let y3_52 = 0.0;
     let y3_53 = -g0 * s3;
     let y3_54 = -g0 * c3;
-    let y3_55 = g0 * (s3 * c4 * s5 - c3 * c5);
-    let y3_56 = g0 * (-s3 * s4 * s6 + c6 * (c3 * s5 + s3 * c4 * c5));
-    let y3_57 = g0 * (-s3 * s4 * c6 + s6 * (-c3 * s5 - s3 * c4 * c5));
+    let y3_55 = g0 * t156;
+    let y3_56 = g0 * (t100 + t119);
+    let y3_57 = g0 * (-t101 - t112);
     let y4_1 = 0.0;
     let y4_2 = 0.0;
     let y4_3 = 0.0;
     let y4_4 = 0.0;
-    let y4_5 = qd1
-        * (c3
-            * (s4 * (-2.0 * qd3 * s6 + qd1 * c3 * c5 * c6)
-                + c4 * (qd1 * c3 * s6 + 2.0 * qd3 * c5 * c6))
-            + qd1 * (-s4 * c5 * c6 - c4 * s6)) + s4 * (-qdd1 * s3 * s6 - t23 * c5 * c6)
-        + c4 * (-t23 * s6 + qdd1 * s3 * c5 * c6);
-    let y4_6 = qd1
-        * (c3
-            * (s4 * (-qd1 * c3 * c5 * s6 - 2.0 * qd3 * c6)
-                + c4 * (-2.0 * qd3 * c5 * s6 + qd1 * c3 * c6))
-            + qd1 * (s4 * c5 * s6 - c4 * c6)) + s4 * (t23 * c5 * s6 - qdd1 * s3 * c6)
-        + c4 * (-qdd1 * s3 * c5 * s6 - t23 * c6);
-    let y4_7 = s5 * t413;
+    let y4_5 = fma(
+        t118,
+        t236,
+        fma(qd1, fma(-0.5 * qd1, t339, qd3 * (t120 - t323)), (-0.5 * t34) * t338),
+    );
+    let y4_6 = fma(
+        t311,
+        t236,
+        fma(qd1, fma(-0.5 * qd1, t256, qd3 * (t315 - t113)), (-0.5 * t34) * t255),
+    );
+    let y4_7 = fma(-0.5 * t38 * t51, t27, s5 * fma(c4, t398, -t525));
     let y4_8 = 0.0;
     let y4_9 = 0.0;
-    let y4_10 = c5
-        * (s6 * t415
-            + c6
-                * (qdd5 + t53
-                    + qd1 * (s3 * (t111 + t242 + t416) + 2.0 * qd6 * c3 * c4 * c5)
-                    + s4 * t373 + 2.0 * qd4 * qd6 * s5))
-        + s5 * (c6 * (t26 + t63 + t420 + t423) + s6 * (qdd6 + t406)) + t426
-        + qd6 * c6 * t112;
-    let y4_11 = c6
-        * (c6
-            * (qdd4 + t50 - qd5 * qd6 * s5 + t430
-                + qd1 * c3
-                    * (t154 + c4 * (t118 + t119 + qd5 * (1.0 + t12))
-                        + s4 * (t431 + t432))
-                + qd3 * (s4 * (t186 + qd5 * (-1.0 + t9)) - qd6 * c4 * s5))
-            + s6
-                * (t267
-                    + c5
-                        * (t63 + qd1 * (c3 * (t433 + c4 * (t111 + t416)) + t434)
-                            + qd3 * (s4 * (t110 + t435) + t436) + t437) + t443))
-        + qd6 * s5 * t7 * t427;
-    let y4_12 = t430 + qd5 * t9 * t445;
-    let y4_13 = c6
-        * (s6
-            * (t132 + t216
-                + c5
-                    * (c5
-                        * (t106 + t140 + qd1 * c3 * (t414 + c4 * t446) + qd3 * s4 * t152)
-                        + s5
-                            * (t224 + t384 + qd1 * s3 * (t178 + t217 + t225)
-                                - 2.0 * qdd1 * c3 * c4))
-                + qd1 * c3
-                    * (t255 + c4 * (t115 + t117 + qd5 * (-2.0 + t47))
-                        + s4 * (t108 + 4.0 * qd6 * s5))
-                + qd3 * (s4 * (t151 + qd5 * (2.0 - 2.0 * t9)) + 4.0 * qd6 * c4 * s5)
-                + 4.0 * qd5 * qd6 * s5)
-            + c6
-                * (t267
-                    + c5
-                        * (t437
-                            + qd1
-                                * (t434
-                                    + c3 * (s4 * (t115 + t163 + t447) + c4 * (t243 + t416)))
-                            + qd3 * (s4 * (t108 + t435) + c4 * t164) - 2.0 * t25)
-                    + s5 * (t220 + s4 * t223 + c4 * t403)))
-        + qd6 * t7 * (t96 + t121 + c5 * (s5 * t244 + c5 * t264));
-    let y4_14 = s5
-        * (c6
-            * (t167
-                + c5
-                    * (t132 + t216 + qd1 * c3 * (c4 * (t151 + t178 + t217) + qd3 * t410)
-                        + qd3 * s4 * t164)
-                + s5 * (t54 + t261 + qd1 * s3 * (t186 + t297 + t417)))
-            + s6
-                * (t63 + qd1 * (t434 + c3 * (t433 + c4 * (t111 + t431)))
-                    + qd3 * (t436 + qd3 * t16) + qd6 * (qd6 + t448)))
-        + c5
-            * (c5
-                * (c6 * (t165 + t224 + qd1 * s3 * (t118 + t150 + 3.0 * qd3 * c4) + t449)
-                    + qd6 * s6 * t450) + s6 * (qdd5 + t451 + t452))
-        + s4 * (2.0 * qd3 * qd6 * s6 - qdd3 * c6)
-        + qd1 * c4 * (-qd6 * c3 * s6 - qd3 * s3 * c6);
-    let y4_15 = s2 * (s4 * (c5 * c6 * t392 + t453) + c4 * (s6 * t392 + t454))
-        + c2
-            * (qd2
-                * (s4 * (-2.0 * qd1 * s6 - qd2 * c3 * c5 * c6)
-                    + c4 * (-qd2 * c3 * s6 + 2.0 * qd1 * c5 * c6)) + qdd2 * s3 * t15);
-    let y4_16 = s2 * (s4 * (c5 * s6 * t398 + t455) + c4 * (c6 * t392 + t456))
-        + c2
-            * (qd2
-                * (s4 * (qd2 * c3 * c5 * s6 - 2.0 * qd1 * c6)
-                    + c4 * (-2.0 * qd1 * c5 * s6 - qd2 * c3 * c6)) + qdd2 * s3 * t14);
-    let y4_17 = s4
-        * (qd2
-            * (s2 * (-qd3 * s3 * s5 + qd5 * c3 * c5)
-                + c2 * (-qd3 * c3 * s5 - qd5 * s3 * c5)) - t27 * s2 * s3 * s5)
-        + c4 * s5 * t457;
+    let y4_10 = fma(
+        t160,
+        t592,
+        fma(
+            qdd3,
+            t564,
+            fma(
+                qdd1,
+                t377,
+                fma(
+                    qd3,
+                    fma(-0.5, t610, fma(t258, t425, qd6 * (t4 + t578))),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t607,
+                            fma(
+                                qd5,
+                                -t105 + t385,
+                                fma(
+                                    qd6,
+                                    -t155 + t372 - t252,
+                                    qd3 * (-t174 + t558 - t588 - t354),
+                                ),
+                            ),
+                        ),
+                        fma(s5, fma(s6, fma(2.0, t346, qdd6), c6 * t491), c5 * t245),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y4_11 = fma(
+        t510,
+        t600,
+        fma(
+            qdd4 * t8,
+            1.0 - t7,
+            fma(
+                t336,
+                t147,
+                fma(
+                    t349,
+                    t217,
+                    fma(
+                        qd3,
+                        fma(-0.5, t617, t459),
+                        fma(
+                            qd1,
+                            fma(-0.5, t623, fma(qd3, t412 - t211, t478)),
+                            fma(
+                                qd5,
+                                fma(
+                                    t80,
+                                    t247,
+                                    fma(
+                                        qd3,
+                                        t317 - t115,
+                                        fma(qd1, t494 - t242, fma(2.0, t472, -t160) * t422),
+                                    ),
+                                ),
+                                (-t146) * t538,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y4_12 = fma(
+        t31,
+        t172,
+        fma(
+            t176,
+            t429,
+            fma(
+                qd1,
+                fma(-0.5, t462, fma(qd3, t409 - t213, t374)),
+                c5 * fma(2.0 * qd5, t148, fma(s4, -t366 - t577, -t346)),
+            ),
+        ),
+    );
+    let y4_13 = fma(
+        t71,
+        t600,
+        fma(
+            qdd4,
+            t510,
+            fma(
+                t257,
+                t147,
+                fma(
+                    t355,
+                    t217,
+                    fma(
+                        qd3,
+                        fma(-0.5, t618, t537),
+                        fma(
+                            qd1,
+                            fma(-0.5, t622, fma(qd3, t415 - t274, t357)),
+                            fma(
+                                qd5,
+                                fma(
+                                    qd3,
+                                    t331 - t332,
+                                    fma(
+                                        qd1,
+                                        t452 - t364,
+                                        c6 * fma(-2.0 * c5, t192, fma(-4.0, t489, t87) * t482),
+                                    ),
+                                ),
+                                (-2.0 * t8) * t487,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y4_14 = fma(
+        qd4 * t56,
+        t192,
+        fma(
+            qdd3,
+            t117,
+            fma(
+                qdd1,
+                t378,
+                fma(
+                    qd3,
+                    fma(-0.5, t611, fma(t343, t425, qd6 * (t0 + t563))),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t608,
+                            fma(
+                                qd5,
+                                -t106 + t388,
+                                fma(
+                                    qd6,
+                                    t154 + t375 - t95,
+                                    qd3 * (-t175 + t559 - t587 - t350),
+                                ),
+                            ),
+                        ),
+                        fma(s5, fma(c6, fma(-2.0, t346, -qdd6), s6 * t491), qdd5 * t191),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y4_15 = fma(
+        t336,
+        t520,
+        fma(
+            -0.5 * t162,
+            t451,
+            fma(
+                t118,
+                t163,
+                qd2
+                    * fma(
+                        t336,
+                        t508,
+                        fma(
+                            qd6,
+                            t609 - t260 - t243,
+                            fma(qd3, t619 - t240 - t590, qd1 * (t122 - t326)),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let y4_16 = fma(
+        t164,
+        t520,
+        fma(
+            -0.5 * t162,
+            t450,
+            fma(
+                t311,
+                t163,
+                qd2
+                    * fma(
+                        t164,
+                        t508,
+                        fma(
+                            qd6,
+                            t516 - t345 - t241,
+                            fma(
+                                qd5,
+                                t518 - t616,
+                                fma(qd3, t523 - t270 - t261, qd1 * (t316 - t114)),
+                            ),
+                        ),
+                    ),
+            ),
+        ),
+    );
+    let y4_17 = fma(
+        qd2,
+        fma(-t513, t584, (-t24) * t488),
+        s5 * fma(2.0 * c4, t189, s2 * t269),
+    );
     let y4_18 = 0.0;
     let y4_19 = 0.0;
-    let y4_20 = s4 * (s6 * t425 + c5 * c6 * t440) + c4 * (s6 * t440 + c5 * c6 * t187);
-    let y4_21 = s4 * (c5 * s6 * t424 + c6 * t425) + c4 * (c5 * s6 * t425 + c6 * t440);
-    let y4_22 = s4 * (t453 - t27 * s3 * c5 * c6) + c4 * (t454 - t27 * s3 * s6);
-    let y4_23 = s4 * (t455 + t27 * s3 * c5 * s6) + c4 * (t456 - t27 * s3 * c6);
-    let y4_24 = s5 * t458;
+    let y4_20 = fma(
+        t118,
+        t161,
+        fma(qd1, fma(-0.5 * t142, t451, qd3 * (t324 - t119)), qdd3 * t336),
+    );
+    let y4_21 = fma(
+        t311,
+        t161,
+        fma(qd1, fma(-0.5 * t142, t450, qd3 * (t112 - t314)), qdd3 * t164),
+    );
+    let y4_22 = fma(-0.5 * t338, t267, qdd1 * t118);
+    let y4_23 = fma(-0.5 * t255, t267, qdd1 * t311);
+    let y4_24 = s5 * t576;
     let y4_25 = 0.0;
     let y4_26 = 0.0;
     let y4_27 = 0.0;
     let y4_28 = 0.0;
     let y4_29 = 0.0;
     let y4_30 = 0.0;
-    let y4_31 = s5 * t459;
-    let y4_32 = t443 + c5 * (t63 + t420 + t423);
-    let y4_33 = s4 * (t462 + qd1 * qd3 * c3 * s4) - qd1 * qd3 * c3 * t2;
-    let y4_34 = qdd4 + t50 - qd1 * qd3 * c3;
-    let y4_35 = qd5 * t445;
-    let y4_36 = t51 + qd6 * s5 * (t116 + t186 + t417);
+    let y4_31 = s5 * t269;
+    let y4_32 = fma(
+        -0.5 * t46,
+        t493,
+        fma(qd1, fma(-t202, t171, (-0.5 * t591) * t142), fma(s5, t362, t279)),
+    );
+    let y4_33 = fma(-t26, t143, c4 * s4 * fma(-t38, t1, t34));
+    let y4_34 = qdd4 - t236 - t143;
+    let y4_35 = qd5 * fma(-c4, t142, t171);
+    let y4_36 = fma(t278, t247, qdd6 * c5);
     let y4_37 = s4
-        * (s5 * (qd2 * (s2 * s3 * t463 + c2 * c3 * t463) + qdd2 * t17)
-            + qd2 * qd5 * c5 * t17);
+        * fma(-qd2 * t515, t219, s5 * fma(qd2, fma(-qd3, t522, -t508), -t520));
     let y4_38 = 0.0;
-    let y4_39 = c5 * t415 + qd5 * t9 * t264;
-    let y4_40 = s5
-        * (t25 + s4 * (qd1 * c3 * (t118 + t150 + t225) + t464)
-            + c4 * (t462 + 2.0 * qd3 * qd5)) + c5 * t442;
-    let y4_41 = s4 * (t465 - 4.0 * qd1 * qd3 * c3 * c4) + t2 * t422;
-    let y4_42 = t466;
+    let y4_39 = fma(
+        t201,
+        t429,
+        fma(
+            qd1,
+            fma(-0.5, t463, fma(qd3, t442 - t302, t389)),
+            fma(
+                c5,
+                fma(2.0, t426, s4 * fma(-2.0, t492, (t230 + t86) * t218)),
+                qd5 * t592,
+            ),
+        ),
+    );
+    let y4_40 = fma(
+        -0.5 * t75,
+        t546,
+        fma(
+            qd1,
+            fma(-t303, t171, (-0.5 * t301) * t142),
+            fma(fma(2.0, t145, qd5 + t230), t425, c5 * t362),
+        ),
+    );
+    let y4_41 = fma(qd1, fma(-4.0 * t171, t190, (-0.5) * t606), (-0.5 * t34) * t46);
+    let y4_42 = fma(c4, t575, t470);
     let y4_43 = 0.0;
     let y4_44 = 0.0;
     let y4_45 = 0.0;
     let y4_46 = 0.0;
-    let y4_47 = t458;
+    let y4_47 = t576;
     let y4_48 = 0.0;
     let y4_49 = 0.0;
     let y4_50 = 0.0;
@@ -1204,109 +2229,216 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y4_52 = 0.0;
     let y4_53 = 0.0;
     let y4_54 = 0.0;
-    let y4_55 = g0 * c3 * s4 * s5;
-    let y4_56 = g0 * c3 * t15;
-    let y4_57 = g0 * c3 * t14;
+    let y4_55 = g0 * s4 * t99;
+    let y4_56 = g0 * t95;
+    let y4_57 = g0 * t252;
     let y5_1 = 0.0;
     let y5_2 = 0.0;
     let y5_3 = 0.0;
     let y5_4 = 0.0;
-    let y5_5 = c6 * (s5 * t468 + c5 * t469);
-    let y5_6 = s6 * (s5 * t471 + c5 * t472);
-    let y5_7 = c5 * t471 + s5 * t469;
+    let y5_5 = fma(
+        -0.5 * t504,
+        t544,
+        c6 * fma(s5, fma(s4, fma(-2.0, t143, -t236), -t530), -t492),
+    );
+    let y5_6 = fma(-0.5 * t505, t539, s6 * fma(s5, t531, t492));
+    let y5_7 = fma(-0.5 * t38, t182, fma(c5, t531, -t366));
     let y5_8 = 0.0;
     let y5_9 = 0.0;
-    let y5_10 = s6
-        * (t64
-            + qd1
-                * (s5
-                    * (c3 * (c4 * (t258 + s5 * t473 + c5 * t380) - qd1 * c3 * s5)
-                        + s5 * (qd1 + t251) + 4.0 * qd3 * s3 * s4 * c5)
-                    + c5 * (t342 + t477))
-            + qd3
-                * (s5 * (s4 * (t137 - 4.0 * qd4 * c5) + qd3 * s5 * t478)
-                    + qd3 * t3 * t479) + qd4 * (c5 * (t137 + t480) + qd4 * t9))
-        + c6 * t483;
-    let y5_11 = c6
-        * (c6
-            * (-qdd1 * c3 * s4 + t52 + t128
-                + qd1
-                    * (s5 * (qd6 * s3 + t477 + s5 * t484)
-                        + c3 * c4 * (t75 + c5 * (t157 + t359)) + qd3 * s3 * s4 * t485)
-                + qd3 * (s4 * (t76 + qd4 * t195) + qd3 * c5 * s5 * t479)
-                + qd4 * s5 * (t157 + t480))
-            + s6
-                * (qdd3 * s4 * c5 + t192 + t363
-                    + c3
-                        * (qd1
-                            * (s4 * (t258 + c5 * t360 - qd1 * c3 * c4 * s5)
-                                + qd3 * s5 * (2.0 - 2.0 * t2)) - qdd1 * c4 * c5)
-                    + qd3 * c4 * (t139 + t258 + t448))) + qd6 * t7 * t486;
-    let y5_12 = s5 * (c5 * t487 + s5 * (-qd3 * qd4 * s4 + qd1 * t484))
-        + t3 * (t60 + qd1 * (t214 + t488));
-    let y5_13 = c6
-        * (s6
-            * (t231 + t241
-                + qd1
-                    * (s5
-                        * (c5
-                            * (t252 + c3 * (t377 + c4 * (t109 + 4.0 * qd3 * s4))
-                                - 4.0 * qd4 * s3) + s5 * t490 - 4.0 * qd6 * s3)
-                        + c3 * c4 * (t96 + c5 * (t376 + t491)) + qd3 * s3 * s4 * t207)
-                + qd3
-                    * (s4 * (qd4 * t234 - 4.0 * qd6 * c5)
-                        + qd3 * c5 * s5 * (-2.0 + 2.0 * t2)) + qd4 * s5 * (t448 + t491)
-                + 2.0 * qdd1 * c3 * s4)
-            + c6
-                * (t192 + t382
-                    + c3
-                        * (qd1
-                            * (s4 * (t258 + c5 * t340 - 2.0 * qd1 * c3 * c4 * s5)
-                                + qd3 * s5 * (4.0 - 4.0 * t2)) - 2.0 * qdd1 * c4 * c5)
-                    + qd3 * c4 * (t258 + t259 + t492) + 2.0 * qdd3 * s4 * c5))
-        + qd6 * t7 * t446;
-    let y5_14 = c6
-        * (t26
-            + qd1
-                * (s5
-                    * (c3 * (qd1 * c3 * s5 + c4 * (t137 + s5 * t450 + c5 * t493))
-                        + s5 * t475 - 4.0 * qd3 * s3 * s4 * c5)
-                    + c5 * (t383 + c5 * t494))
-            + qd3 * (s5 * (s4 * (t258 + t492) + qd3 * s5 * t479) + qd3 * t3 * t478)
-            + qd4 * (c5 * (qd4 * c5 + t258) - qd4 * t9)) + s6 * t483;
-    let y5_15 = c6 * (s2 * (c5 * t388 + s5 * t497) + c2 * (c5 * t393 + s5 * t498));
-    let y5_16 = s6
-        * (s2 * (c5 * t395 + s5 * (t496 + t499))
-            + c2 * (c5 * t396 + s5 * (c4 * t399 + 2.0 * qd1 * qd2 * s4)));
-    let y5_17 = c5
-        * (s2 * (t499 + s4 * (qdd1 - qd2 * qd4 * c3))
-            + c2 * (qd2 * (s4 * (qd4 * s3 + t252) + qd2 * c3 * c4) - qdd2 * s3 * c4))
-        + s5 * (s2 * t388 + c2 * t393);
+    let y5_10 = fma(
+        -0.5 * s6,
+        t593,
+        fma(
+            t284,
+            t217,
+            fma(
+                qd3,
+                fma(-t258, t148, (-0.5 * qd3) * t116),
+                fma(
+                    qd6 * s6,
+                    fma(-2.0, t489, fma(-2.0, t488, -qd6)),
+                    fma(
+                        c6,
+                        t403,
+                        qd1
+                            * fma(
+                                -0.5,
+                                t395,
+                                fma(
+                                    qd6,
+                                    t178 - t297,
+                                    fma(qd4, t352 - t385, qd3 * (t157 - t435 - t333)),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y5_11 = fma(
+        qd6 * t80,
+        t148,
+        fma(
+            t164,
+            t334,
+            fma(
+                t391,
+                t217,
+                fma(
+                    qd3,
+                    fma(-0.5, t466, fma(qd4, t115 - t317, t535)),
+                    fma(
+                        c6,
+                        fma(c6, t47 - qdd5, s6 * fma(2.0, t88, -t426)),
+                        qd1
+                            * fma(
+                                -0.5,
+                                t615,
+                                fma(qd4, t242 - t494, fma(qd3, t126 - t396, t393)),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y5_12 = fma(
+        qd3,
+        fma(-t31, t276, (-0.5 * t218) * t82),
+        fma(qd1, fma(-qd4, t373, fma(-t205, t171, (-0.5 * qd1) * t420)), t47),
+    );
+    let y5_13 = fma(
+        t338,
+        t334,
+        fma(
+            t265,
+            t217,
+            fma(
+                qd3,
+                fma(-0.5, t465, fma(qd4, t332 - t331, t457)),
+                fma(
+                    c6,
+                    fma(-2.0, t509, s6 * fma(2.0, qdd5, (t490 + t87) * t148)),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t614,
+                            fma(qd4, t364 - t452, fma(qd3, t448 - t434, t570)),
+                        ),
+                        t48 * t88,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y5_14 = fma(
+        -0.5 * t35 * c6,
+        t56,
+        fma(
+            qdd1,
+            t297,
+            fma(
+                qd3,
+                fma(-t343, t148, (-0.5 * qd3) * t123),
+                fma(
+                    qd6 * c6,
+                    fma(2.0, t488, qd6 + t490),
+                    fma(
+                        s6,
+                        t403,
+                        qd1
+                            * fma(
+                                -0.5,
+                                t275,
+                                fma(
+                                    qd6,
+                                    t296 - t177,
+                                    fma(qd4, t347 - t388, qd3 * (t158 - t485 - t318)),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y5_15 = fma(
+        qdd2 * c6,
+        t305,
+        fma(
+            -0.5 * c6 * t410,
+            t162,
+            fma(
+                qd2,
+                fma(t148, t580, fma(qd2 * c6, t414, fma(-2.0, t188, -t519) * t246)),
+                (-t163) * t246,
+            ),
+        ),
+    );
+    let y5_16 = fma(
+        qdd2 * s6,
+        t413,
+        fma(
+            -0.5 * s6 * t407,
+            t162,
+            fma(
+                qd2,
+                fma(t148, t567, fma(qd2 * s6, t179, fma(2.0, t188, t519) * t235)),
+                t163 * t235,
+            ),
+        ),
+    );
+    let y5_17 = fma(
+        qdd2,
+        t443,
+        fma(
+            -0.5 * t438,
+            t162,
+            fma(qd2, fma(2.0, t586, fma(qd2, t140, t583)), t19 * t163),
+        ),
+    );
     let y5_18 = 0.0;
     let y5_19 = 0.0;
-    let y5_20 = c6 * (s5 * t466 + c5 * t500);
-    let y5_21 = s6 * (s5 * t501 + c5 * t502);
-    let y5_22 = c6 * (s5 * t503 + t27 * c3 * c5);
-    let y5_23 = s6 * (s5 * t504 - t27 * c3 * c5);
-    let y5_24 = c5 * t501 + s5 * t500;
+    let y5_20 = fma(-0.5 * t38 * t410, t363, c6 * fma(s5, -t360 + t470, t493));
+    let y5_21 = fma(-0.5 * t38 * t407, t483, s6 * fma(s5, t471, -t493));
+    let y5_22 = fma(-0.5 * t410, t544, (-qdd1) * t246);
+    let y5_23 = fma(-0.5 * t407, t539, qdd1 * t235);
+    let y5_24 = fma(-0.5 * t438, t573, fma(c5, t471, t546));
     let y5_25 = 0.0;
     let y5_26 = 0.0;
     let y5_27 = 0.0;
     let y5_28 = 0.0;
     let y5_29 = 0.0;
     let y5_30 = 0.0;
-    let y5_31 = c5 * t504 + t27 * c3 * s5;
-    let y5_32 = s5 * t505 + c5 * t482;
+    let y5_31 = fma(-0.5 * t38, t438, t507);
+    let y5_32 = fma(
+        s4,
+        fma(t34, t5, t492),
+        fma(
+            qd1,
+            fma(2.0 * t19, t170, fma(-0.5 * t288, t145, qd3 * (t111 + t104 - t293))),
+            fma(2.0 * t3, t77, fma(qdd1, t198, -t426)),
+        ),
+    );
     let y5_33 = 0.0;
     let y5_34 = 0.0;
-    let y5_35 = qdd5 + s4 * (t30 + qd3 * (t75 + t349)) + c4 * t506;
-    let y5_36 = qd6 * t486;
-    let y5_37 = qd2 * qd4 * s4 * c5 * (s2 * c3 - c2 * s3);
+    let y5_35 = fma(c4, qdd3 + t144, fma(s4, fma(qd3, -qd4 - t221, t161), qdd5));
+    let y5_36 = qd6 * fma(-qd1, t198, t148 - t460);
+    let y5_37 = qd2 * t19 * t519;
     let y5_38 = 0.0;
-    let y5_39 = qd1
-        * (s5 * (s5 * t494 + c5 * (c3 * c4 * t380 + 4.0 * qd3 * s3 * s4)) + t3 * t476)
-        + qd3 * (qd3 * (t3 + t12 + t2 * t20) - 4.0 * qd4 * s4 * c5 * s5) + t24 * t20;
-    let y5_40 = c5 * t505 + s5 * (s4 * (t91 + qd1 * c3 * t352) + c4 * t338);
+    let y5_39 = fma(
+        qd3,
+        fma(-4.0 * t19, t148, (-0.5 * qd3) * t79),
+        fma(qd1, fma(-qd4, t384, fma(-t376, t171, (-0.5 * qd1) * t271)), (-0.5) * t593),
+    );
+    let y5_40 = fma(
+        s4,
+        -t366 + t577,
+        fma(
+            qd1,
+            fma(-2.0, t277, fma(-0.5 * t201, t145, qd3 * (-t128 + t151 - t210))),
+            fma(-2.0 * t148, t229, fma(qdd1, t176, -t346)),
+        ),
+    );
     let y5_41 = 0.0;
     let y5_42 = 0.0;
     let y5_43 = 0.0;
@@ -1321,79 +2453,169 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y5_52 = 0.0;
     let y5_53 = 0.0;
     let y5_54 = 0.0;
-    let y5_55 = g0 * t21;
-    let y5_56 = g0 * c6 * t13;
-    let y5_57 = g0 * s6 * t18;
+    let y5_55 = g0 * t198;
+    let y5_56 = g0 * t177;
+    let y5_57 = -g0 * t178;
     let y6_1 = 0.0;
     let y6_2 = 0.0;
     let y6_3 = 0.0;
     let y6_4 = 0.0;
-    let y6_5 = s6 * t507 + c6 * t413;
-    let y6_6 = c6 * t507 + s6 * (s4 * t470 + c4 * t467);
+    let y6_5 = fma(
+        qd1,
+        fma(-0.5 * qd1, t184, qd3 * (t252 - t166)),
+        fma(-0.5 * t34, t313, fma(s6, t366, t262)),
+    );
+    let y6_6 = fma(
+        t336,
+        t236,
+        fma(qd1, fma(-0.5 * qd1, t186, qd3 * (t340 - t95)), fma(-0.5 * t34, t329, t147)),
+    );
     let y6_7 = 0.0;
     let y6_8 = 0.0;
     let y6_9 = 0.0;
-    let y6_10 = c6 * (qdd5 + t339 + c5 * (t508 + c5 * (t305 + qd1 * t490)) + c4 * t481)
-        + s6 * (s5 * (qdd4 + t50 + t105 + c4 * (t419 + qd1 * c3 * t428)) + c5 * t429);
-    let y6_11 = s6
-        * (c6
-            * (t63
-                + qd1
-                    * (qd1 + t251 + c3 * (t246 + c4 * (t111 + t242 + c5 * t509) + t510)
-                        + c5 * (t250 + c5 * t475))
-                + qd3 * (c4 * t511 + c5 * (qd3 * c5 - 2.0 * qd4 * s4 * s5)) + t24 * t485)
-            + s6
-                * (-qd4 * qd5 * s5
-                    + qd1
-                        * (c3 * (c5 * (qd3 + c4 * (t116 + t117 + t417)) + s4 * s5 * t358)
-                            + s3 * s5 * t211) + qd3 * (s4 * c5 * t211 - qd4 * c4 * s5)))
-        + t4
-            * (qd4 * qd5 * s5
-                + qd1
-                    * (t209
-                        + c3 * (c5 * (t154 + c4 * (qd5 + t118 + t151)) + s4 * s5 * t366))
-                + qd3 * (qd4 * c4 * s5 + s4 * c5 * t208));
+    let y6_10 = fma(
+        qdd1,
+        t139,
+        fma(
+            c6,
+            t89,
+            fma(
+                s6,
+                t603,
+                fma(
+                    qd3,
+                    fma(2.0 * qd5, t235, fma(-0.5 * t423, t218, qd4 * (-t4 - t578))),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t562,
+                            fma(
+                                qd5,
+                                -t178 + t297,
+                                fma(
+                                    qd4,
+                                    t155 + t252 - t372,
+                                    qd3 * (-t91 + t439 - t295 - t579),
+                                ),
+                            ),
+                        ),
+                        qdd3 * t248,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y6_11 = fma(
+        qd4,
+        fma(-t80, t425, (-0.5 * qd4) * t510),
+        fma(
+            qd3,
+            fma(-qd5, t534, fma(-t454, t148, (-0.5 * qd3) * t307)),
+            fma(
+                qd1,
+                fma(-qd5, t392, fma(-qd4, t477, fma(-qd3, t540, (-0.5 * qd1) * t571))),
+                (-t36) * t306,
+            ),
+        ),
+    );
     let y6_12 = 0.0;
-    let y6_13 = qd1
-        * (c3
-            * (c4
-                * (c5
-                    * (s6
-                        * (s6 * (s5 * t264 + c5 * t473)
-                            + c6 * (t163 + t447 - 4.0 * qd1 * c3 * s4)) + t4 * t509)
-                    + qd3 * s4 * (2.0 * t7 - 2.0 * t4) + qd1 * c3 * c4 * t8)
-                + s6
-                    * (s4 * (s5 * c6 * t493 + 2.0 * qd5 * s6)
-                        + qd1 * c3 * s6 * (2.0 + t5) + 4.0 * qd3 * c5 * c6)
-                + t4 * (t246 + t510))
-            + s3
-                * (s6 * (s6 * (t96 + c5 * (t138 + t156)) + s5 * c6 * t240)
-                    + t4 * (t135 + c5 * (t259 + t448))) + qd1 * t512)
-        + qd3
-            * (c4
-                * (s6
-                    * (s6 * (t150 + t196) + c6 * (4.0 * qd3 * s4 * c5 - 4.0 * qd4 * s5))
-                    + t4 * t511)
-                + c5
-                    * (s4
-                        * (s6 * (4.0 * qd5 * c6 + 2.0 * qd4 * s5 * s6)
-                            - 2.0 * qd4 * s5 * t4) + qd3 * c5 * t8))
-        + qd4 * (qd4 * t512 - 4.0 * qd5 * s5 * c6 * s6) + t25 * (t7 - t4);
-    let y6_14 = s6
-        * (qdd5 + t339 + c5 * (t508 + c5 * (t305 + qd1 * (t488 + t489)))
-            + c4 * (qdd3 + qd1 * c3 * (qd4 + t368)))
-        + c6
-            * (s5 * (t31 + t82 + t257 + c4 * (t464 + qd1 * c3 * t513))
-                + c5 * (t56 + t165 + t449 + qd1 * s3 * t513));
-    let y6_15 = s6 * t514 + c6 * (s4 * (s2 * t392 + c2 * t394) + c4 * t457);
-    let y6_16 = c6 * t514 + s6 * (s4 * t400 + c4 * (t38 - 2.0 * qd1 * qd2 * c2));
+    let y6_13 = fma(
+        qd4,
+        fma(-4.0 * t146, t160, (-0.5 * qd4) * t71),
+        fma(
+            qd3,
+            fma(-qd5, t456, fma(-t536, t148, (-0.5 * qd3) * t455)),
+            fma(
+                qd1,
+                fma(-qd5, t569, fma(-qd4, t356, fma(-qd3, t380, (-0.5 * qd1) * t458))),
+                (-0.5 * t36) * t48,
+            ),
+        ),
+    );
+    let y6_14 = fma(
+        qdd1,
+        t266,
+        fma(
+            c6,
+            fma(-2.0, t602, -t426),
+            fma(
+                s6,
+                t89,
+                fma(
+                    qd3,
+                    fma(-2.0, t605, fma(-0.5 * t319, t218, qd4 * (-t0 - t563))),
+                    fma(
+                        qd1,
+                        fma(
+                            -0.5,
+                            t549,
+                            fma(
+                                qd5,
+                                t177 - t296,
+                                fma(
+                                    qd4,
+                                    -t154 + t95 - t375,
+                                    qd3 * (-t430 + t125 - t292 - t565),
+                                ),
+                            ),
+                        ),
+                        qdd3 * t93,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let y6_15 = fma(
+        qdd2,
+        t514,
+        fma(
+            -0.5 * t446,
+            t162,
+            fma(
+                t248,
+                t163,
+                qd2
+                    * fma(
+                        qd2,
+                        fma(t522, t4, s6 * t444),
+                        fma(qd4, t243 + t260 - t609, qd1 * (t254 - t168)),
+                    ),
+            ),
+        ),
+    );
+    let y6_16 = fma(
+        qdd2,
+        t517,
+        fma(
+            -0.5 * t447,
+            t162,
+            fma(
+                t336,
+                t163,
+                qd2 * fma(qd2, t445, fma(qd4, t241 + t345 - t516, qd1 * (t342 - t96))),
+            ),
+        ),
+    );
     let y6_17 = 0.0;
     let y6_18 = 0.0;
     let y6_19 = 0.0;
-    let y6_20 = s6 * t515 + c6 * t458;
-    let y6_21 = t426 + c6 * t515;
-    let y6_22 = s6 * t516 + c6 * t459;
-    let y6_23 = c6 * t516 + s6 * (t313 + t27 * s3 * s4);
+    let y6_20 = fma(
+        t248,
+        t161,
+        fma(
+            qd1,
+            fma(-0.5 * t446, t142, qd3 * (t167 - t251)),
+            fma(-t34, t482, qdd3 * t311),
+        ),
+    );
+    let y6_21 = fma(
+        qd1,
+        fma(-0.5 * t447, t142, qd3 * (t94 - t341)),
+        fma(-t34, t146, fma(qdd3, t322, t344)),
+    );
+    let y6_22 = fma(-0.5 * t38, t446, qdd1 * t248);
+    let y6_23 = fma(-0.5 * t38, t447, qdd1 * t336);
     let y6_24 = 0.0;
     let y6_25 = 0.0;
     let y6_26 = 0.0;
@@ -1406,8 +2628,15 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_33 = 0.0;
     let y6_34 = 0.0;
     let y6_35 = 0.0;
-    let y6_36 = qdd6 + s5 * (qd5 * t358 + c4 * (t289 + qd3 * (qd4 + t97)) + s4 * t506)
-        + c5 * (qdd4 + t50 + qd3 * qd5 * s4 + qd1 * c3 * t292);
+    let y6_36 = fma(
+        qd1,
+        t159 + t209,
+        fma(
+            c5,
+            qdd4 + t172,
+            fma(s5, fma(qd4, t229 - qd5 + t145, t402), fma(qdd1, t284, qdd6)),
+        ),
+    );
     let y6_37 = 0.0;
     let y6_38 = 0.0;
     let y6_39 = 0.0;
@@ -1427,8 +2656,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_53 = 0.0;
     let y6_54 = 0.0;
     let y6_55 = 0.0;
-    let y6_56 = g0 * (c3 * s4 * c6 + s6 * t19);
-    let y6_57 = g0 * t408;
+    let y6_56 = g0 * (-t130 + t113);
+    let y6_57 = g0 * (-t129 + t120);
     Regressor {
         y1: [
             y1_1,

@@ -1,0 +1,109 @@
+//! Sharing of sub-products across products: `a·b·x`, `a·b·y`, `a·b·z` → `t = a·b` once.
+//!
+//! Hash-consing shares whole products only, and canonical products are flat, so a pair of
+//! factors that occurs in many different products (`c3·s4` in dozens of terms of M) is
+//! multiplied again in each. This pass repeatedly takes the pair of factors that occurs in
+//! the most products, makes it one node, and puts that node into those products in place of
+//! the pair — the classic greedy pairwise CSE. Ties go to the smaller ids, so the result is
+//! deterministic. The new product nodes are built without flattening (a product may now
+//! contain a product), which the emitter handles like any factor.
+
+use crate::dag::{Dag, Node, NodeId};
+use std::collections::{BTreeMap, HashMap};
+
+/// Upper bound on extracted pairs, to bound the running time on huge functions.
+const MAX_PAIRS: usize = 4000;
+
+/// Rewrites the nodes reachable from `roots`; returns the new roots.
+pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
+    let mut roots = roots.to_vec();
+    for _ in 0..MAX_PAIRS {
+        let reachable = reachable(dag, &roots);
+        // Count pairs of distinct factors over the reachable products.
+        let mut count: HashMap<(NodeId, NodeId), usize> = HashMap::new();
+        for &id in &reachable {
+            if let Node::Mul(_, fs) = dag.node(id) {
+                for i in 0..fs.len() {
+                    for j in i + 1..fs.len() {
+                        if fs[i] != fs[j] {
+                            let key = if fs[i] < fs[j] {
+                                (fs[i], fs[j])
+                            } else {
+                                (fs[j], fs[i])
+                            };
+                            *count.entry(key).or_insert(0) += 1;
+                        }
+                    }
+                }
+            }
+        }
+        let best = count
+            .into_iter()
+            .filter(|&(_, n)| n >= 2)
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)));
+        let Some(((a, b), _)) = best else { break };
+        let pair = dag.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
+        // Rebuild bottom-up (ids grow from children to parents) with the pair substituted.
+        let mut map: BTreeMap<NodeId, NodeId> = BTreeMap::new();
+        for &id in &reachable {
+            let node = dag.node(id).clone();
+            let m = |x: NodeId, map: &BTreeMap<NodeId, NodeId>| *map.get(&x).unwrap_or(&x);
+            let new = match node {
+                Node::Mul(c, fs) => {
+                    let mut fs: Vec<NodeId> = fs.iter().map(|&f| m(f, &map)).collect();
+                    if id != pair
+                        && let (Some(i), Some(j)) = (
+                            fs.iter().position(|&f| f == a),
+                            fs.iter().position(|&f| f == b),
+                        )
+                    {
+                        let (hi, lo) = if i > j { (i, j) } else { (j, i) };
+                        fs.remove(hi);
+                        fs.remove(lo);
+                        fs.push(pair);
+                    }
+                    if fs.len() == 1 && f64::from_bits(c) == 1.0 {
+                        fs[0]
+                    } else {
+                        dag.intern_raw(Node::Mul(c, fs))
+                    }
+                }
+                Node::Add(ts) => {
+                    let ts: Vec<NodeId> = ts.iter().map(|&t| m(t, &map)).collect();
+                    dag.intern_raw(Node::Add(ts))
+                }
+                Node::Pow(x, n) => dag.intern_raw(Node::Pow(m(x, &map), n)),
+                Node::Div(x, y) => dag.intern_raw(Node::Div(m(x, &map), m(y, &map))),
+                Node::Sin(x) => dag.intern_raw(Node::Sin(m(x, &map))),
+                Node::Cos(x) => dag.intern_raw(Node::Cos(m(x, &map))),
+                Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => id,
+            };
+            if new != id {
+                map.insert(id, new);
+            }
+        }
+        roots = roots.iter().map(|r| *map.get(r).unwrap_or(r)).collect();
+    }
+    roots
+}
+
+/// Reachable node ids, ascending (children before parents).
+fn reachable(dag: &Dag, roots: &[NodeId]) -> Vec<NodeId> {
+    let mut seen = vec![false; dag.len()];
+    let mut stack = roots.to_vec();
+    while let Some(id) = stack.pop() {
+        if std::mem::replace(&mut seen[id.0 as usize], true) {
+            continue;
+        }
+        match dag.node(id) {
+            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => stack.push(*a),
+            Node::Div(a, b) => stack.extend([*a, *b]),
+            Node::Add(v) | Node::Mul(_, v) => stack.extend(v.iter().copied()),
+            _ => {}
+        }
+    }
+    (0..dag.len())
+        .filter(|&i| seen[i])
+        .map(|i| NodeId(i as u32))
+        .collect()
+}
