@@ -17,36 +17,88 @@ struct Term {
     factors: BTreeMap<NodeId, u32>,
 }
 
-/// Rebuilds the roots with every sum factorised; returns the new roots.
-pub fn factorise(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
-    let mut memo: HashMap<NodeId, NodeId> = HashMap::new();
-    roots.iter().map(|&r| rebuild(dag, r, &mut memo)).collect()
+/// Which factor a sum gives up first, among those that occur in at least two terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// The factor in the most terms.
+    Frequent,
+    /// Joint velocities and accelerations first (Part A: Σ q̇_i q̇_j · f(q) + Σ q̈_i · g(q)).
+    VelocitiesFirst,
+    /// Parameters and geometry first (M and τ: Σ p_k · f(q)).
+    ParametersFirst,
 }
 
-fn rebuild(dag: &mut Dag, id: NodeId, memo: &mut HashMap<NodeId, NodeId>) -> NodeId {
+/// All strategies, in the order they are tried.
+pub const STRATEGIES: [Strategy; 3] = [
+    Strategy::Frequent,
+    Strategy::VelocitiesFirst,
+    Strategy::ParametersFirst,
+];
+
+impl Strategy {
+    fn priority(self, dag: &Dag, f: NodeId) -> u8 {
+        use dynamics_spec::InputKind;
+        let kind = match dag.node(f) {
+            Node::Input(i) => Some(i.kind()),
+            _ => None,
+        };
+        match (self, kind) {
+            (Strategy::Frequent, _) => 0,
+            (Strategy::VelocitiesFirst, Some(InputKind::Qd(_) | InputKind::Qdd(_))) => 1,
+            (Strategy::ParametersFirst, Some(k))
+                if !matches!(k, InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)) =>
+            {
+                1
+            }
+            _ => 0,
+        }
+    }
+}
+
+/// Rebuilds the roots with every sum factorised; returns the new roots.
+pub fn factorise(dag: &mut Dag, roots: &[NodeId], strategy: Strategy) -> Vec<NodeId> {
+    let mut memo: HashMap<NodeId, NodeId> = HashMap::new();
+    roots
+        .iter()
+        .map(|&r| rebuild(dag, r, &mut memo, strategy))
+        .collect()
+}
+
+fn rebuild(
+    dag: &mut Dag,
+    id: NodeId,
+    memo: &mut HashMap<NodeId, NodeId>,
+    strategy: Strategy,
+) -> NodeId {
     if let Some(&n) = memo.get(&id) {
         return n;
     }
     let out = match dag.node(id).clone() {
         Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => id,
         Node::Sin(a) => {
-            let a = rebuild(dag, a, memo);
+            let a = rebuild(dag, a, memo, strategy);
             dag.sin_of(a)
         }
         Node::Cos(a) => {
-            let a = rebuild(dag, a, memo);
+            let a = rebuild(dag, a, memo, strategy);
             dag.cos_of(a)
         }
         Node::Pow(b, n) => {
-            let b = rebuild(dag, b, memo);
+            let b = rebuild(dag, b, memo, strategy);
             dag.pow(b, n)
         }
         Node::Div(a, b) => {
-            let (a, b) = (rebuild(dag, a, memo), rebuild(dag, b, memo));
+            let (a, b) = (
+                rebuild(dag, a, memo, strategy),
+                rebuild(dag, b, memo, strategy),
+            );
             dag.div(a, b)
         }
         Node::Mul(c, fs) => {
-            let mut items: Vec<NodeId> = fs.iter().map(|&f| rebuild(dag, f, memo)).collect();
+            let mut items: Vec<NodeId> = fs
+                .iter()
+                .map(|&f| rebuild(dag, f, memo, strategy))
+                .collect();
             items.push(dag.constant(f64::from_bits(c)));
             dag.mul(&items)
         }
@@ -57,7 +109,7 @@ fn rebuild(dag: &mut Dag, id: NodeId, memo: &mut HashMap<NodeId, NodeId>) -> Nod
                     let (coef, factors) = split(dag, t);
                     let factors = factors
                         .into_iter()
-                        .map(|(f, n)| (rebuild(dag, f, memo), n))
+                        .map(|(f, n)| (rebuild(dag, f, memo, strategy), n))
                         .fold(BTreeMap::new(), |mut m, (f, n)| {
                             *m.entry(f).or_insert(0) += n;
                             m
@@ -65,7 +117,7 @@ fn rebuild(dag: &mut Dag, id: NodeId, memo: &mut HashMap<NodeId, NodeId>) -> Nod
                     Term { coef, factors }
                 })
                 .collect();
-            factor_sum(dag, terms)
+            factor_sum(dag, terms, strategy)
         }
     };
     memo.insert(id, out);
@@ -94,13 +146,18 @@ fn split(dag: &Dag, t: NodeId) -> (f64, BTreeMap<NodeId, u32>) {
 }
 
 /// Builds Σ coef · Π factor^power, factorised. Factors must already be final nodes.
-pub fn factor_terms(dag: &mut Dag, terms: Vec<(f64, BTreeMap<NodeId, u32>)>) -> NodeId {
+pub fn factor_terms(
+    dag: &mut Dag,
+    terms: Vec<(f64, BTreeMap<NodeId, u32>)>,
+    strategy: Strategy,
+) -> NodeId {
     factor_sum(
         dag,
         terms
             .into_iter()
             .map(|(coef, factors)| Term { coef, factors })
             .collect(),
+        strategy,
     )
 }
 
@@ -113,7 +170,7 @@ fn build_term(dag: &mut Dag, t: &Term) -> NodeId {
     dag.mul(&items)
 }
 
-fn factor_sum(dag: &mut Dag, terms: Vec<Term>) -> NodeId {
+fn factor_sum(dag: &mut Dag, terms: Vec<Term>, strategy: Strategy) -> NodeId {
     if terms.len() < 2 {
         return match terms.first() {
             Some(t) => build_term(dag, t),
@@ -127,10 +184,10 @@ fn factor_sum(dag: &mut Dag, terms: Vec<Term>) -> NodeId {
             *count.entry(f).or_insert(0) += 1;
         }
     }
-    let best = count
-        .iter()
-        .filter(|&(_, &n)| n >= 2)
-        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
+    let best = count.iter().filter(|&(_, &n)| n >= 2).max_by(|a, b| {
+        let (pa, pb) = (strategy.priority(dag, *a.0), strategy.priority(dag, *b.0));
+        pa.cmp(&pb).then(a.1.cmp(b.1)).then(b.0.cmp(a.0))
+    });
     let Some((&f, _)) = best else {
         let built: Vec<NodeId> = terms.iter().map(|t| build_term(dag, t)).collect();
         return dag.add(&built);
@@ -145,8 +202,8 @@ fn factor_sum(dag: &mut Dag, terms: Vec<Term>) -> NodeId {
             }
         }
     }
-    let inner = factor_sum(dag, with);
+    let inner = factor_sum(dag, with, strategy);
     let taken = dag.mul(&[f, inner]);
-    let rest = factor_sum(dag, without);
+    let rest = factor_sum(dag, without, strategy);
     dag.add(&[taken, rest])
 }

@@ -265,26 +265,29 @@ pub(crate) fn finish(
         let emitted = emit::emit(dag, &plan);
         (emitted, plan)
     };
-    let mut dag_f = dag.clone();
-    let roots_f = factor::factorise(&mut dag_f, &roots);
-    let roots_f = products::share_pairs(&mut dag_f, &roots_f);
-    let (emitted_f, _) = with_roots(&dag_f, roots_f);
-    let mut dag_p = dag.clone();
     let mut expander = poly::Expander::new();
-    let roots_p: Vec<_> = roots
-        .iter()
-        .map(|&r| {
-            let p = expander.expand(&dag_p, r);
-            poly::rebuild(&mut dag_p, &p)
-        })
-        .collect();
-    let roots_p = products::share_pairs(&mut dag_p, &roots_p);
-    let (emitted_p, _) = with_roots(&dag_p, roots_p);
-    let emitted = if emitted_p.ops.total() < emitted_f.ops.total() {
-        emitted_p
-    } else {
-        emitted_f
-    };
+    let expanded: Vec<poly::Poly> = roots.iter().map(|&r| expander.expand(dag, r)).collect();
+    let mut best: Option<emit::Emitted> = None;
+    for strategy in factor::STRATEGIES {
+        for expand in [false, true] {
+            let mut d = dag.clone();
+            let new_roots: Vec<_> = if expand {
+                expanded
+                    .iter()
+                    .map(|p| poly::rebuild(&mut d, p, strategy))
+                    .collect()
+            } else {
+                factor::factorise(&mut d, &roots, strategy)
+            };
+            let new_roots = products::share_pairs(&mut d, &new_roots);
+            let (e, _) = with_roots(&d, new_roots);
+            if best.as_ref().is_none_or(|b| e.ops.total() < b.ops.total()) {
+                best = Some(e);
+            }
+        }
+    }
+    // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.
+    let emitted = best.unwrap_or_else(|| emit::emit(dag, plan));
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let body = emitted.tokens;
     let tokens = quote::quote! {

@@ -209,10 +209,10 @@ fn pythagoras(dag: &Dag, mut p: Poly) -> Poly {
 }
 
 /// Rebuilds a polynomial as a DAG node, factorised.
-pub fn rebuild(dag: &mut Dag, p: &Poly) -> NodeId {
+pub fn rebuild(dag: &mut Dag, p: &Poly, strategy: crate::factor::Strategy) -> NodeId {
     let terms: Vec<(f64, BTreeMap<NodeId, u32>)> = p
         .iter()
         .map(|(m, &c)| (c, m.iter().copied().collect::<BTreeMap<_, _>>()))
         .collect();
-    crate::factor::factor_terms(dag, terms)
+    crate::factor::factor_terms(dag, terms, strategy)
 }

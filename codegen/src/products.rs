@@ -11,13 +11,13 @@
 use crate::dag::{Dag, Node, NodeId};
 use std::collections::{BTreeMap, HashMap};
 
-/// Upper bound on extracted pairs, to bound the running time on huge functions.
-const MAX_PAIRS: usize = 4000;
+/// Upper bound on rounds of extraction, to bound the running time on huge functions.
+const MAX_ROUNDS: usize = 400;
 
 /// Rewrites the nodes reachable from `roots`; returns the new roots.
 pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     let mut roots = roots.to_vec();
-    for _ in 0..MAX_PAIRS {
+    for _ in 0..MAX_ROUNDS {
         let reachable = reachable(dag, &roots);
         // Count pairs of distinct factors over the reachable products.
         let mut count: HashMap<(NodeId, NodeId), usize> = HashMap::new();
@@ -37,13 +37,27 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
                 }
             }
         }
-        let best = count
-            .into_iter()
-            .filter(|&(_, n)| n >= 2)
-            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)));
-        let Some(((a, b), _)) = best else { break };
-        let pair = dag.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
-        // Rebuild bottom-up (ids grow from children to parents) with the pair substituted.
+        // The most frequent pairs, taken greedily as long as they share no factor, are
+        // extracted together in one rebuild (each is what the one-at-a-time greedy would
+        // take next, as pairs with disjoint factors do not change each other's counts).
+        let mut ranked: Vec<((NodeId, NodeId), usize)> =
+            count.into_iter().filter(|&(_, n)| n >= 2).collect();
+        if ranked.is_empty() {
+            break;
+        }
+        ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        let mut used = std::collections::HashSet::new();
+        let mut chosen: Vec<(NodeId, NodeId, NodeId)> = Vec::new();
+        for ((a, b), _) in ranked {
+            if used.contains(&a) || used.contains(&b) {
+                continue;
+            }
+            used.insert(a);
+            used.insert(b);
+            let pair = dag.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
+            chosen.push((a, b, pair));
+        }
+        // Rebuild bottom-up (ids grow from children to parents) with the pairs substituted.
         let mut map: BTreeMap<NodeId, NodeId> = BTreeMap::new();
         for &id in &reachable {
             let node = dag.node(id).clone();
@@ -51,16 +65,18 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             let new = match node {
                 Node::Mul(c, fs) => {
                     let mut fs: Vec<NodeId> = fs.iter().map(|&f| m(f, &map)).collect();
-                    if id != pair
-                        && let (Some(i), Some(j)) = (
-                            fs.iter().position(|&f| f == a),
-                            fs.iter().position(|&f| f == b),
-                        )
-                    {
-                        let (hi, lo) = if i > j { (i, j) } else { (j, i) };
-                        fs.remove(hi);
-                        fs.remove(lo);
-                        fs.push(pair);
+                    for &(a, b, pair) in &chosen {
+                        if id != pair
+                            && let (Some(i), Some(j)) = (
+                                fs.iter().position(|&f| f == a),
+                                fs.iter().position(|&f| f == b),
+                            )
+                        {
+                            let (hi, lo) = if i > j { (i, j) } else { (j, i) };
+                            fs.remove(hi);
+                            fs.remove(lo);
+                            fs.push(pair);
+                        }
                     }
                     if fs.len() == 1 && f64::from_bits(c) == 1.0 {
                         fs[0]

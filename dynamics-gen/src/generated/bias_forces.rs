@@ -42,13 +42,13 @@ pub fn bias_forces(
     let t8 = 2.0 * t6;
     let t9 = s6 * s6;
     let t10 = t7 - t9;
-    let t11 = s5 * s5;
-    let t12 = s2 * c3;
-    let t13 = s3 * s3;
-    let t14 = t1 - t13;
-    let t15 = t6 - t11;
-    let t16 = 4.0 * t6;
-    let t17 = 2.0 * p.p42;
+    let t11 = 2.0 * t5;
+    let t12 = s5 * s5;
+    let t13 = s2 * c3;
+    let t14 = s3 * s3;
+    let t15 = t1 - t14;
+    let t16 = t6 - t12;
+    let t17 = 4.0 * t6;
     let t18 = c4 * c6;
     let t19 = s3 * t6;
     let t20 = p.p5 * s3;
@@ -61,464 +61,456 @@ pub fn bias_forces(
     let t27 = s4 * s4;
     let t28 = p.p6 * c6;
     let t29 = s4 * s5;
-    let t30 = -2.0 * t11;
-    let t31 = -t6 + t11;
-    let t32 = qd2 * qd2;
-    let t33 = qd3 * qd3;
-    let t34 = -2.0 * t1;
-    let t35 = fma(2.0, t13, t34);
-    let t36 = s5 * t35;
-    let t37 = -t1 + t13;
-    let t38 = -2.0 * t6;
-    let t39 = -2.0 + t38;
-    let t40 = c3 * fma(t5, t39, 4.0 + t38);
-    let t41 = 4.0 + t16;
-    let t42 = 2.0 + t34;
-    let t43 = -1.0 + t1;
-    let t44 = 1.0 - t1;
-    let t45 = t5 * t31;
-    let t46 = t5 * t15;
-    let t47 = 2.0 * t11;
-    let t48 = t38 + t47;
-    let t49 = -2.0 + t8;
-    let t50 = 2.0 + t8;
-    let t51 = t9 * (2.0 + t38);
-    let t52 = t7 * t49;
-    let t53 = 1.0 + t6;
-    let t54 = -1.0 - t6;
-    let t55 = p.p5 * c3;
-    let t56 = 1.0 + t38;
-    let t57 = -2.0 * p.p40 * t6;
-    let t58 = -1.0 + t8;
-    let t59 = -t6 + t11 + t46;
-    let t60 = p.p5 * c6;
-    let t61 = s4 * fma(-p.p25, c5, -p.p36);
-    let t62 = p.p5 * s6;
-    let t63 = c5 * (t28 + t62);
-    let t64 = c5 * t0;
-    let t65 = c3 * t3;
-    let t66 = s3 * t3;
-    let t67 = c5 * t3;
-    let t68 = t67 + t22;
-    let t69 = s5 * c3;
-    let t70 = s3 * t69;
-    let t71 = c6 * t69;
-    let t72 = s6 * t69;
-    let t73 = c4 * t69;
-    let t74 = t0 * t69;
-    let t75 = t3 * t69;
-    let t76 = c6 * t2;
-    let t77 = s6 * t2;
-    let t78 = t77 + t3;
-    let t79 = c3 * t2;
-    let t80 = s3 * t2;
-    let t81 = p.p22 * t78;
-    let t82 = t76 - t0;
-    let t83 = -p.p21 * t82;
-    let t84 = p.p15 * t82;
-    let t85 = fma(t56, t0, t76);
-    let t86 = p.p15 * t85;
-    let t87 = fma(t15, t3, t77);
-    let t88 = t69 + t80;
-    let t89 = p.p33 * fma(2.0 * t5, t69, t80 - t69);
-    let t90 = p.p33 * t88;
-    let t91 = fma(s6, t88, t66);
-    let t92 = s5 * s3;
-    let t93 = c4 * t92;
-    let t94 = c6 * t92;
-    let t95 = s6 * t92;
-    let t96 = -2.0 * t92;
-    let t97 = -4.0 * t92;
-    let t98 = 2.0 * t92;
-    let t99 = t0 * t92;
-    let t100 = t3 * t92;
-    let t101 = t2 * t92;
-    let t102 = t79 - t92;
-    let t103 = p.p41 * t102;
-    let t104 = p.p37 * t102;
-    let t105 = s6 * t102;
-    let t106 = t65 + t105;
-    let t107 = fma(c2, t102, s2 * t88);
-    let t108 = c6 * p.p12;
-    let t109 = 2.0 * t108;
-    let t110 = t78 * t108;
-    let t111 = t87 * t108;
-    let t112 = t91 * t108;
-    let t113 = c6 * p.p14;
-    let t114 = c5 * c3;
-    let t115 = s3 * t114;
-    let t116 = t27 * t114;
-    let t117 = t3 * t114;
-    let t118 = t93 - t114;
-    let t119 = 2.0 * t70;
-    let t120 = s3 * p.p21;
-    let t121 = t82 * t120;
-    let t122 = p.p7 * t29;
-    let t123 = p.p18 * t29;
-    let t124 = t64 - t18;
-    let t125 = c4 * c3;
-    let t126 = t18 - t64;
-    let t127 = -p.p24 * t126;
-    let t128 = -2.0 * t64;
-    let t129 = fma(t50, t18, t128);
-    let t130 = 2.0 * t79;
-    let t131 = 4.0 * t79;
-    let t132 = 8.0 * t79;
-    let t133 = -2.0 * t79;
-    let t134 = -4.0 * t79;
-    let t135 = t92 - t79;
-    let t136 = t96 + t131;
-    let t137 = t132 + t97;
-    let t138 = t98 + t133;
-    let t139 = t92 + t133;
-    let t140 = t131 + t97;
-    let t141 = t130 - t92;
-    let t142 = fma(c2, t88, s2 * t135);
-    let t143 = p.p41 * fma(c4, t141, -t114);
-    let t144 = s2 * p.p16;
-    let t145 = c2 * p.p17;
-    let t146 = t68 * t145;
-    let t147 = t78 * t145;
-    let t148 = s4 * c3;
-    let t149 = c3 * fma(p.p7, t4, -p.p35);
-    let t150 = c5 * p.p13;
-    let t151 = -t150 - p.p25;
-    let t152 = 2.0 * t150;
-    let t153 = fma(c4, t135, t116) * t150;
-    let t154 = s2 * p.p17;
-    let t155 = -t126 * t154;
-    let t156 = c5 * s3;
-    let t157 = -2.0 * t156;
-    let t158 = t156 + t73;
-    let t159 = fma(-t27, t69, c4 * t158);
-    let t160 = fma(c2, t158, s2 * t118);
-    let t161 = c3 * t68;
-    let t162 = p.p15 * t161;
-    let t163 = fma(t10, t21, 2.0 * s6 * t18);
-    let t164 = p.p12 * t163;
-    let t165 = c6 * p.p15;
-    let t166 = t158 * t165;
-    let t167 = s3 * p.p22;
-    let t168 = 2.0 * t73;
-    let t169 = -2.0 * t73;
-    let t170 = -t73 - t156;
-    let t171 = fma(2.0, t156, t168);
-    let t172 = fma(c5, t171, -s3);
-    let t173 = s6 * t172;
-    let t174 = c5 * (t157 + t169);
-    let t175 = p.p15 * fma(c6, fma(c4, -t156 + t169, t69), t172 * t0);
-    let t176 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t174), t74), (-s4 * t7) * t69);
-    let t177 = p.p11 * fma(s6, fma(c4, t156 + t168, -t69), t172 * t3);
-    let t178 = p.p18 * fma(c2, t118, s2 * t170);
-    let t179 = s6 * p.p11;
-    let t180 = t165 - t179;
-    let t181 = t179 - t165;
-    let t182 = c5 * t181;
-    let t183 = s6 * p.p15;
-    let t184 = t118 * t183;
-    let t185 = -t67 - t22;
-    let t186 = p.p23 * t185;
-    let t187 = fma(2.0, t67, 2.0 * t22);
-    let t188 = c5 * p.p40;
-    let t189 = t0 * c3;
-    let t190 = fma(c6, t135, t189);
-    let t191 = -2.0 * t19;
-    let t192 = fma(s5, t139, -t19);
-    let t193 = s3 * t126;
-    let t194 = p.p6 * t193;
-    let t195 = c3 * p.p21;
-    let t196 = t185 * t195;
-    let t197 = c3 * p.p22;
-    let t198 = t126 * t197;
-    let t199 = -4.0 * t101;
-    let t200 = 4.0 * t101;
-    let t201 = s2 * p.p18;
-    let t202 = c2 * p.p16;
-    let t203 = t185 * t20;
-    let t204 = s6 * c5;
-    let t205 = s5 * t204;
-    let t206 = 2.0 * t77;
-    let t207 = -2.0 * t77;
-    let t208 = -t3 - t77;
-    let t209 = p.p11 * t208;
-    let t210 = p.p11 * fma(t56, t3, -t77);
-    let t211 = s6 * p.p17;
-    let t212 = c6 * c5;
-    let t213 = s5 * t212;
-    let t214 = 2.0 * t76;
-    let t215 = -2.0 * t76;
-    let t216 = t0 - t76;
-    let t217 = c6 * p.p11;
-    let t218 = t217 + t183 - p.p41;
-    let t219 = c6 * p.p16;
-    let t220 = s5 * (t219 - t211);
-    let t221 = s5 * p.p11;
-    let t222 = fma(4.0, t64, -t18) * t221;
-    let t223 = s5 * p.p15;
-    let t224 = fma(-4.0, t67, -t22) * t223;
-    let t225 = c5 * p.p33;
-    let t226 = 2.0 * t225;
-    let t227 = -2.0 * t74;
-    let t228 = p.p15 * fma(c6, fma(s5, t136, 2.0 * t19), -t74);
-    let t229 = c2 * s4;
-    let t230 = s4 * p.p41;
-    let t231 = fma(-4.0, t73, -t156) * t230;
-    let t232 = -2.0 * t93;
-    let t233 = 2.0 * t93;
-    let t234 = t114 - t93;
-    let t235 = p.p41 * t234;
-    let t236 = p.p37 * t234;
-    let t237 = fma(c4, -t114 + t233, -t92);
-    let t238 = fma(s2, t158, c2 * t234);
-    let t239 = fma(c2, t170, s2 * t234);
-    let t240 = c5 * t92;
-    let t241 = 2.0 * t240;
-    let t242 = -2.0 * t240;
-    let t243 = fma(t15, t125, t242);
-    let t244 = p.p13 * t243;
-    let t245 = p.p15 * fma(s6, t243, t117);
-    let t246 = t0 * s3;
-    let t247 = fma(c6, t88, -t246);
-    let t248 = p.p15 * t247;
-    let t249 = c3 * p.p6;
-    let t250 = c3 * p.p11;
-    let t251 = t126 * t250;
-    let t252 = c3 * p.p25;
-    let t253 = 4.0 * t75;
-    let t254 = 2.0 * t75;
-    let t255 = p.p11 * fma(s6, fma(s5, t98 + t134, t191), -t75);
-    let t256 = p.p16 * fma(c2, t161, t68 * t24);
-    let t257 = t25 - t12;
-    let t258 = p.p16 * fma(c2, t193, t124 * t12);
-    let t259 = t12 - t25;
-    let t260 = p.p16 * fma(c6, t142, t259 * t0);
-    let t261 = p.p17 * fma(t185, t25, s2 * t161);
-    let t262 = p.p16 * t259;
-    let t263 = t126 * t262;
-    let t264 = p.p17 * fma(t126, t23, s2 * t193);
-    let t265 = -t24 - t23;
-    let t266 = c2 * p.p18;
-    let t267 = s4 * p.p13;
-    let t268 = fma(s5, t141, t19) * t267;
-    let t269 = s4 * p.p40;
-    let t270 = s4 * p.p37;
-    let t271 = c5 * (t28 + t270 + t62);
-    let t272 = t69 * t270;
-    let t273 = c4 * t70;
-    let t274 = fma(c5, t14, (-2.0) * t273);
-    let t275 = 2.0 * t273;
-    let t276 = s6 * p.p6;
-    let t277 = s5 * (t60 - t276);
-    let t278 = s6 * p.p22;
-    let t279 = s6 * t234;
-    let t280 = c6 * p.p21;
-    let t281 = s4 * fma(c5, t151, s5 * fma(4.0, t188, fma(p.p13, s5, t280 - t278)));
-    let t282 = s5 * fma(s4, t280 - t278, c4 * t218);
-    let t283 = c6 * t64;
-    let t284 = fma(c4, t10, (-2.0) * t283);
-    let t285 = c6 * t118;
-    let t286 = s5 * p.p25;
-    let t287 = p.p48 + t286;
-    let t288 = s5 * p.p41;
-    let t289 = -t225 + t288;
-    let t290 = c4 * t289;
-    let t291 = s5 * t108;
-    let t292 = c6 * fma(p.p15, c5, -t291);
-    let t293 = p.p11
-        * fma(c5, fma(-4.0, t99, c3 * c6), c4 * fma(c3, fma(t8 + t30, t0, t215), t94));
-    let t294 = t0 * t257;
-    let t295 = -t69 - t80;
-    let t296 = fma(c2, t295, s2 * t102);
-    let t297 = fma(c2, t135, s2 * t295);
-    let t298 = p.p11 * fma(s6, t295, -t66);
-    let t299 = p.p17 * fma(s6, t296, t259 * t3);
-    let t300 = fma(
-        2.0 * t234,
-        t266,
-        fma(
-            2.0 * t91,
-            t145,
-            fma(
-                2.0 * fma(c6, t295, t246),
-                t202,
-                fma(
-                    s2,
-                    fma(2.0 * p.p49, s2, -p.p3),
-                    c2
-                        * fma(
-                            -2.0 * p.p49,
-                            c2,
-                            fma(
-                                2.0 * p.p19,
-                                s3,
-                                fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t301 = s3 * t79;
-    let t302 = -2.0 * t301;
-    let t303 = fma(s5, t37, t302);
-    let t304 = p.p12 * fma(t7, t135, s6 * fma(2.0, t65, t105));
-    let t305 = c3 * t108;
-    let t306 = t124 * t305;
-    let t307 = c3 * t113;
-    let t308 = t187 * t307;
-    let t309 = p.p16 * t68;
-    let t310 = t265 * t309;
-    let t311 = p.p17 * t124;
-    let t312 = t265 * t311;
-    let t313 = p.p17 * t259;
-    let t314 = t68 * t313;
-    let t315 = t26 * t123;
-    let t316 = p.p38 * t29;
-    let t317 = t265 * t316;
-    let t318 = s4 * p.p33;
-    let t319 = s4 * p.p42;
-    let t320 = s4 * p.p43;
-    let t321 = t259 * s4 * fma(-p.p38, c5, t220);
-    let t322 = c4 * s3;
-    let t323 = c4 * p.p34;
-    let t324 = 2.0 * t323;
-    let t325 = s6 * c6;
-    let t326 = p.p14
+    let t30 = s4 * t7;
+    let t31 = -2.0 * t12;
+    let t32 = t8 + t31;
+    let t33 = -t6 + t12;
+    let t34 = qd2 * qd2;
+    let t35 = qd3 * qd3;
+    let t36 = -2.0 * t1;
+    let t37 = fma(2.0, t14, t36);
+    let t38 = s5 * t37;
+    let t39 = -t1 + t14;
+    let t40 = -2.0 * t6;
+    let t41 = -2.0 + t40;
+    let t42 = c3 * fma(t5, t41, 4.0 + t40);
+    let t43 = 4.0 + t17;
+    let t44 = fma(-2.0, t14, 2.0 * t1);
+    let t45 = 2.0 + t36;
+    let t46 = -1.0 + t1;
+    let t47 = 1.0 - t1;
+    let t48 = -2.0 * t5;
+    let t49 = fma(2.0, t27, t48);
+    let t50 = t5 * t33;
+    let t51 = t5 * t16;
+    let t52 = 2.0 * t12;
+    let t53 = t40 + t52;
+    let t54 = -2.0 + t8;
+    let t55 = 2.0 + t8;
+    let t56 = t9 * (2.0 + t40);
+    let t57 = t7 * t54;
+    let t58 = 1.0 + t6;
+    let t59 = -1.0 - t6;
+    let t60 = p.p5 * c3;
+    let t61 = 1.0 + t40;
+    let t62 = -2.0 * p.p40 * t6;
+    let t63 = -1.0 + t8;
+    let t64 = fma(-2.0, t27, t11);
+    let t65 = -t6 + t12 + t51;
+    let t66 = p.p5 * c6;
+    let t67 = t9 - t7;
+    let t68 = -p.p25 * c5;
+    let t69 = s4 * (t68 - p.p36);
+    let t70 = p.p5 * s6;
+    let t71 = c5 * (t28 + t70);
+    let t72 = c5 * fma(p.p37, s4, t28 + t70);
+    let t73 = s5 * c3;
+    let t74 = c6 * p.p12;
+    let t75 = s3 * p.p21;
+    let t76 = s2 * p.p16;
+    let t77 = c2 * p.p17;
+    let t78 = c6 * t2;
+    let t79 = s6 * t2;
+    let t80 = t79 + t3;
+    let t81 = s3 * t73;
+    let t82 = c3 * t2;
+    let t83 = c6 * t73;
+    let t84 = s6 * t73;
+    let t85 = s3 * t2;
+    let t86 = t78 - t0;
+    let t87 = c4 * t73;
+    let t88 = c5 * t0;
+    let t89 = t0 * t73;
+    let t90 = -p.p21 * t86;
+    let t91 = p.p22 * t80;
+    let t92 = p.p15 * t86;
+    let t93 = t73 + t85;
+    let t94 = c3 * p.p34 * (t5 - t27);
+    let t95 = p.p33 * fma(2.0 * t5, t73, t85 - t73);
+    let t96 = fma(t61, t0, t78);
+    let t97 = p.p33 * t93;
+    let t98 = s4 * p.p13 * t33;
+    let t99 = p.p15 * t96;
+    let t100 = s5 * s3;
+    let t101 = c5 * c3;
+    let t102 = s2 * p.p17;
+    let t103 = c2 * p.p16;
+    let t104 = t2 * p.p33;
+    let t105 = t75 * t86;
+    let t106 = t77 * t80;
+    let t107 = s3 * t101;
+    let t108 = c3 * t3;
+    let t109 = s3 * t3;
+    let t110 = c4 * t100;
+    let t111 = t3 * t101;
+    let t112 = c6 * t100;
+    let t113 = s6 * t100;
+    let t114 = c5 * t3;
+    let t115 = t114 + t22;
+    let t116 = t3 * t100;
+    let t117 = t110 - t101;
+    let t118 = -2.0 * t100;
+    let t119 = -4.0 * t100;
+    let t120 = 2.0 * t100;
+    let t121 = t27 * t101;
+    let t122 = s5 * p.p12 * t67;
+    let t123 = t2 * t100;
+    let t124 = t0 * t100;
+    let t125 = t82 - t100;
+    let t126 = p.p41 * t125;
+    let t127 = p.p37 * t125;
+    let t128 = fma(s6, t93, t109);
+    let t129 = s6 * t125;
+    let t130 = t108 + t129;
+    let t131 = -2.0 * t89;
+    let t132 = fma(t16, t3, t79);
+    let t133 = fma(c2, t125, s2 * t93);
+    let t134 = c6 * p.p14;
+    let t135 = s6 * p.p15;
+    let t136 = s2 * p.p18;
+    let t137 = c4 * p.p34;
+    let t138 = t86 * t103;
+    let t139 = fma(-2.0, t134, (-p.p12) * s6);
+    let t140 = t18 - t88;
+    let t141 = 2.0 * t81;
+    let t142 = -2.0 * t88;
+    let t143 = p.p6 * t140;
+    let t144 = t117 * t135;
+    let t145 = -4.0 * t123;
+    let t146 = 4.0 * t123;
+    let t147 = s3 * t143;
+    let t148 = c5 * s3;
+    let t149 = s4 * p.p33;
+    let t150 = s6 * p.p17;
+    let t151 = s5 * p.p11;
+    let t152 = t3 * t73;
+    let t153 = c2 * p.p18;
+    let t154 = s2 * t115;
+    let t155 = p.p6 * t86;
+    let t156 = t29 * p.p18 * t26;
+    let t157 = t74 * t80;
+    let t158 = -2.0 * t148;
+    let t159 = 2.0 * t82;
+    let t160 = t148 + t87;
+    let t161 = t88 - t18;
+    let t162 = 4.0 * t82;
+    let t163 = 8.0 * t82;
+    let t164 = -2.0 * t82;
+    let t165 = -4.0 * t82;
+    let t166 = fma(-t27, t73, c4 * t160);
+    let t167 = t100 - t82;
+    let t168 = t118 + t162;
+    let t169 = t163 + t119;
+    let t170 = t120 + t164;
+    let t171 = t100 + t164;
+    let t172 = t162 + t119;
+    let t173 = 4.0 * t152;
+    let t174 = -t100 + t162;
+    let t175 = 2.0 * t152;
+    let t176 = t159 - t100;
+    let t177 = p.p41 * fma(c4, t176, -t101);
+    let t178 = fma(c2, t93, s2 * t167);
+    let t179 = fma(c2, t160, s2 * t117);
+    let t180 = c3 * p.p22 * t140;
+    let t181 = c3 * t74 * t161;
+    let t182 = fma(t55, t18, t142);
+    let t183 = c6 * p.p15;
+    let t184 = c3 * p.p21;
+    let t185 = c2 * t140;
+    let t186 = p.p5 * t115;
+    let t187 = t0 * t101;
+    let t188 = t60 * t86;
+    let t189 = t74 * t128;
+    let t190 = t75 * t161;
+    let t191 = t149 * t174;
+    let t192 = t151 * fma(4.0, t88, -t18);
+    let t193 = c5 * t183;
+    let t194 = -2.0 * t19;
+    let t195 = c3 * fma(p.p7, t4, -p.p35);
+    let t196 = s4 * p.p37 * t73;
+    let t197 = 2.0 * t79;
+    let t198 = -2.0 * t79;
+    let t199 = fma(t10, t21, 2.0 * c6 * t22);
+    let t200 = p.p12 * t199;
+    let t201 = -t3 - t79;
+    let t202 = p.p11 * t201;
+    let t203 = p.p11 * fma(t61, t3, -t79);
+    let t204 = t77 * t201;
+    let t205 = t160 * t183;
+    let t206 = fma(s5, t171, -t19);
+    let t207 = c5 * p.p13 * fma(c4, t167, t121);
+    let t208 = p.p11 * fma(s6, fma(s5, t120 + t165, t194), -t152);
+    let t209 = p.p15 * fma(c6, fma(s5, t168, 2.0 * t19), -t89);
+    let t210 = c4 * c3;
+    let t211 = s5 * c5;
+    let t212 = t0 * s3;
+    let t213 = s6 * p.p22;
+    let t214 = t3 * t45;
+    let t215 = t4 * p.p37;
+    let t216 = p.p24 * t140;
+    let t217 = t60 * t161;
+    let t218 = s6 * t211;
+    let t219 = c6 * t211;
+    let t220 = 2.0 * t78;
+    let t221 = -2.0 * t78;
+    let t222 = t0 - t78;
+    let t223 = fma(c6, t93, -t212);
+    let t224 = p.p15 * t223;
+    let t225 = t75 * t222;
+    let t226 = t60 * t222;
+    let t227 = p.p11
+        * fma(c5, fma(-4.0, t124, c3 * c6), c4 * fma(c3, fma(t32, t0, t221), t112));
+    let t228 = s4 * p.p13 * fma(s5, t176, t19);
+    let t229 = fma(t16, t0, -t78) * t134;
+    let t230 = 2.0 * t229;
+    let t231 = s4 * c3;
+    let t232 = c6 * p.p16;
+    let t233 = s5 * p.p15;
+    let t234 = s6 * p.p6;
+    let t235 = t4 * t153;
+    let t236 = p.p40 * t206;
+    let t237 = t74 * t132;
+    let t238 = t77 * t115;
+    let t239 = t86 * t134;
+    let t240 = s5 * (t66 - t234);
+    let t241 = 2.0 * t87;
+    let t242 = -2.0 * t87;
+    let t243 = -t114 - t22;
+    let t244 = p.p23 * t243;
+    let t245 = fma(2.0, t114, 2.0 * t22);
+    let t246 = t243 * t20;
+    let t247 = t76 * t243;
+    let t248 = c3 * p.p11 * t140;
+    let t249 = 2.0 * t239;
+    let t250 = t77 * t243;
+    let t251 = s5 * (t232 - t150);
+    let t252 = -t87 - t148;
+    let t253 = fma(2.0, t148, t241);
+    let t254 = fma(c5, t253, -s3);
+    let t255 = s6 * t254;
+    let t256 = c5 * (t158 + t242);
+    let t257 = p.p15 * fma(c6, fma(c4, -t148 + t242, t73), t254 * t0);
+    let t258 = p.p11 * fma(s6, fma(c4, t148 + t241, -t73), t254 * t3);
+    let t259 = p.p18 * fma(c2, t117, s2 * t252);
+    let t260 = s4 * p.p41 * fma(-4.0, t87, -t148);
+    let t261 = t243 * t184;
+    let t262 = 2.0 * t236;
+    let t263 = c3 * t245 * t134;
+    let t264 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t256), t89), (-t73) * t30);
+    let t265 = t0 * c3;
+    let t266 = s4 * p.p43;
+    let t267 = s6 * c5;
+    let t268 = s5 * t134;
+    let t269 = t60 * t140;
+    let t270 = t74 * fma(t174, t0, c6 * fma(c3, fma(t5, t59, t27 * t58), t123));
+    let t271 = t183 * t252;
+    let t272 = t233 * fma(-4.0, t114, -t22);
+    let t273 = s3 * t266;
+    let t274 = t101 - t110;
+    let t275 = p.p41 * t274;
+    let t276 = p.p37 * t274;
+    let t277 = -2.0 * t110;
+    let t278 = 2.0 * t110;
+    let t279 = fma(c4, -t101 + t278, -t100);
+    let t280 = c6 * p.p11 * t274;
+    let t281 = c5 * p.p13 * t274;
+    let t282 = fma(c6, t167, t265);
+    let t283 = fma(s2, t160, c2 * t274);
+    let t284 = t74 * fma(c6, fma(c5, t274, -c3), t124);
+    let t285 = fma(c2, t252, s2 * t274);
+    let t286 = c5 * t100;
+    let t287 = c3 * p.p15;
+    let t288 = c4 * t81;
+    let t289 = s6 * p.p11;
+    let t290 = s4 * p.p41;
+    let t291 = s5 * t1;
+    let t292 = t75 * t140;
+    let t293 = fma(s6, fma(c5, t117, c3), t116) * t134;
+    let t294 = 2.0 * t286;
+    let t295 = -2.0 * t286;
+    let t296 = t115 * t287;
+    let t297 = fma(c5, t15, (-2.0) * t288);
+    let t298 = 2.0 * t288;
+    let t299 = 2.0 * t293;
+    let t300 = t183 - t289;
+    let t301 = t289 - t183;
+    let t302 = c5 * t301;
+    let t303 = p.p17 * fma(c3, t185, t140 * t24);
+    let t304 = fma(t16, t210, t295);
+    let t305 = p.p13 * t304;
+    let t306 = p.p15 * fma(s6, t304, t111);
+    let t307 = qd4
         * fma(
-            fma(-4.0, t114, c4 * t137),
-            t325,
-            s4 * fma(fma(-2.0, t7, 2.0 * t9), t240, fma(t7, t50, t9 * t39) * t125),
+            fma(2.0, p.p13, c6 * fma(-4.0 * p.p14, s6, 2.0 * t74)),
+            t211,
+            fma(p.p40, t32, fma(t53, t183, t32 * t289)),
         );
-    let t327 = s6 * s3;
-    let t328 = p.p15 * fma(t327 + t254, t21, c4 * fma(4.0, t74, c6 * (s3 + t174)));
-    let t329 = s6 * c3;
-    let t330 = p.p15
-        * fma(c5, fma(4.0, t100, t329), c4 * fma(c3, fma(t48, t3, t207), t95));
-    let t331 = s6 * p.p12;
-    let t332 = fma(-2.0, t113, -t331);
-    let t333 = s6 * p.p14;
-    let t334 = qd4
+    let t308 = p.p11 * fma(c6, fma(t63, t210, t295), -t187);
+    let t309 = c3 * p.p25;
+    let t310 = c6 * c5;
+    let t311 = s5 * p.p33;
+    let t312 = p.p14
+        * fma(t7, fma(c5, t252, s3), s6 * fma(s6, fma(c5, t160, -s3), t175));
+    let t313 = t74 * fma(t115, t148, s5 * fma(c3, fma(c4, t245, -s6), -t116));
+    let t314 = t102 * t140;
+    let t315 = t134
+        * fma(t118 + t163, t3, s6 * fma(-2.0, t123, c3 * fma(t5, t55, t27 * t41)));
+    let t316 = t13 - t25;
+    let t317 = p.p17 * t115 * t316;
+    let t318 = p.p16 * t316;
+    let t319 = t140 * t318;
+    let t320 = p.p16 * fma(c6, t178, t316 * t0);
+    let t321 = s4 * t316 * fma(-p.p38, c5, t251);
+    let t322 = p.p17 * fma(t243, t25, c3 * t154);
+    let t323 = 2.0 * t312;
+    let t324 = s5 * t3 * t318;
+    let t325 = c4 * s3;
+    let t326 = s6 * t74;
+    let t327 = c6 * p.p11;
+    let t328 = c5 * p.p13;
+    let t329 = s5 * p.p25;
+    let t330 = t103 * t140;
+    let t331 = t134
         * fma(
-            t6,
-            fma(-2.0, t165, fma(2.0, t179, 2.0 * p.p40)),
-            s5
-                * fma(
-                    s5,
-                    fma(-2.0, p.p40, (-2.0) * t179),
-                    fma(c6, fma(2.0, t223, c5 * fma(-4.0, t333, t109)), t152),
-                ),
+            fma(2.0, t18, t142),
+            t148,
+            s5 * fma(2.0, t124, c3 * fma(-2.0, c6, c4 * fma(-4.0, t88, 4.0 * t18))),
         );
-    let t335 = s6 * p.p21;
-    let t336 = p.p12
-        * fma(
-            c5,
-            fma(s6, fma(-2.0, t100, -t329), c3 * t7),
-            c4 * fma(t7, t139, s6 * fma(c3, fma(t50, t3, t206), -t95)),
-        );
-    let t337 = s6 * t108;
+    let t332 = t25 - t13;
+    let t333 = -t328 - p.p25;
+    let t334 = fma(p.p14, fma(-2.0, t9, 2.0 * t7), 2.0 * t326);
+    let t335 = t327 + t135 - p.p41;
+    let t336 = p.p16 * fma(s3, t185, t161 * t13);
+    let t337 = t21 * p.p18 * t332;
     let t338 = qd4
-        * fma(p.p14, t51 + t52, fma(t49, t337, c5 * s5 * fma(2.0, t183, 2.0 * t217)));
-    let t339 = c6 * s3;
-    let t340 = p.p11 * fma(t339 + t227, t21, c4 * (t173 + t253));
-    let t341 = c6 * p.p22;
-    let t342 = c4 * (t335 + t341);
-    let t343 = s5 * fma(s4, t180, t342);
-    let t344 = s5 * fma(s4, t181, t342);
-    let t345 = qd3
-        * fma(
-            2.0 * fma(c4, t78, -t204),
-            t223,
+        * fma(p.p14, t56 + t57, fma(t54, t326, fma(2.0, t135, 2.0 * t327) * t211));
+    let t339 = s5 * t0 * p.p17 * t332;
+    let t340 = c6 * p.p21;
+    let t341 = c5 * p.p33;
+    let t342 = s5 * p.p41;
+    let t343 = t74 * fma(c6, t304, -t187);
+    let t344 = t134 * fma(s6, fma(t33, t210, t294), -t111);
+    let t345 = -t341 + t342;
+    let t346 = c4 * t345;
+    let t347 = -t73 - t85;
+    let t348 = fma(c2, t347, s2 * t125);
+    let t349 = p.p16 * fma(t115, t23, s3 * t154);
+    let t350 = fma(c2, t167, s2 * t347);
+    let t351 = fma(-2.0, t212, c6 * fma(2.0, t85, 2.0 * t73)) * t134;
+    let t352 = t345 * t231;
+    let t353 = p.p11 * fma(s6, t347, -t109);
+    let t354 = fma(
+        2.0 * t274,
+        t153,
+        fma(
+            2.0 * t128,
+            t77,
             fma(
-                2.0 * p.p14,
-                fma(t6, t9 - t7, c4 * fma(-4.0, t283, c4 * fma(t7, t53, t9 * t54))),
+                2.0 * fma(c6, t347, t212),
+                t103,
                 fma(
-                    p.p12,
-                    fma(c4, fma(2.0 * t7, t21, s6 * t129), (-2.0 * t6) * t325),
+                    c2,
                     fma(
-                        2.0 * fma(c4, t82, -t212),
-                        t221,
-                        fma(
-                            s5,
-                            fma(2.0, t341, 2.0 * t335),
-                            fma(2.0 * p.p6, t82, 2.0 * p.p5 * t78),
-                        ),
+                        2.0 * p.p19,
+                        s3,
+                        fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
                     ),
+                    fma(p.p49, fma(-2.0, c2 * c2, 2.0 * s2 * s2), (-p.p3) * s2),
                 ),
             ),
-        );
-    let t346 = s5 * t1;
-    let t347 = t262 * s5 * t3;
-    let t348 = s5 * p.p7;
-    let t349 = fma(
-        2.0 * fma(t5, s6, s4 * (t214 - t0)),
-        t223,
+        ),
+    );
+    let t355 = -t24 - t23;
+    let t356 = p.p16 * t355 * t115;
+    let t357 = p.p17 * t355 * t161;
+    let t358 = t29 * p.p38 * t355;
+    let t359 = 2.0 * t344;
+    let t360 = p.p17 * fma(s6, t348, t316 * t3);
+    let t361 = s5 * fma(s4, t340 - t213, c4 * t335);
+    let t362 = fma(s5, t335, t341) * t231;
+    let t363 = fma(
+        2.0 * fma(t5, s6, s4 * (t220 - t0)),
+        t233,
         fma(
-            2.0 * fma(2.0 * t5, t212, s4 * fma(-2.0, t67, t39 * t22)),
-            t113,
+            2.0 * fma(2.0 * t5, t310, s4 * fma(-2.0, t114, t41 * t22)),
+            t134,
             fma(
-                fma(2.0 * t5, t204, s4 * t129),
-                t108,
+                fma(2.0 * t5, t267, s4 * t182),
+                t74,
                 fma(
-                    2.0 * fma(s4, -t3 + t207, t5 * c6),
-                    t221,
+                    2.0 * fma(s4, -t3 + t198, t5 * c6),
+                    t151,
                     fma(
-                        t5,
-                        fma(-2.0, t288, t17 + t226),
+                        s4,
                         fma(
-                            s4,
-                            fma(
-                                2.0,
-                                t348,
-                                fma(
-                                    c4,
-                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t152)),
-                                    s4 * fma(-2.0, p.p42, fma(2.0, t288, (-2.0) * t225)),
-                                ),
-                            ),
-                            fma(2.0 * p.p6, t126, 2.0 * p.p5 * t68),
+                            2.0 * p.p7,
+                            s5,
+                            c4 * fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, 2.0 * t328)),
+                        ),
+                        fma(
+                            p.p42,
+                            t64,
+                            fma(t49, t342, fma(t64, t341, fma(2.0, t143, 2.0 * t186))),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t350 = c4
-        * fma(s3, t287, c3 * fma(s4, fma(4.0, t225, 4.0 * p.p42), t323 - t348));
-    let t351 = t284 * s5 * p.p12;
-    let t352 = t294 * s5 * p.p17;
-    let t353 = s5 * p.p33;
-    let t354 = s4 * fma(-p.p34, t148, s3 * (-t353 - p.p43));
-    let t355 = s5 * p.p37;
-    let t356 = s5 * t113;
-    let t357 = fma(
+    let t364 = c6 * t88;
+    let t365 = s3 * t82;
+    let t366 = s4 * t101;
+    let t367 = s6 * p.p21;
+    let t368 = s5 * p.p37;
+    let t369 = c5 * p.p11;
+    let t370 = fma(c4, t10, (-2.0) * t364);
+    let t371 = -2.0 * t365;
+    let t372 = fma(s5, t39, t371);
+    let t373 = p.p12 * fma(t7, t167, s6 * fma(2.0, t108, t129));
+    let t374 = s5 * p.p12 * t370;
+    let t375 = p.p14 * t370;
+    let t376 = 2.0 * t375;
+    let t377 = s6 * fma(4.0, t268, -t369);
+    let t378 = c6 * t117;
+    let t379 = c3 * p.p22;
+    let t380 = s6 * s3;
+    let t381 = s5 * t74;
+    let t382 = c5 * p.p18;
+    let t383 = fma(p.p6, s3, p.p24 + t102 + t379);
+    let t384 = s4 * c2 * (t251 - t382);
+    let t385 = fma(c6, -t20 - t184 - t76 - p.p23, s6 * t383);
+    let t386 = s5 * t385;
+    let t387 = p.p15 * fma(t380 + t175, t21, c4 * fma(4.0, t89, c6 * (s3 + t256)));
+    let t388 = s4 * c2 * fma(s5, t150 - t232, t382);
+    let t389 = fma(
         2.0 * p.p40,
-        t59,
+        t65,
         fma(
             2.0 * p.p15,
-            fma(c6, t6 - t11 + t45, t0 * t2),
+            fma(c6, t6 - t12 + t50, t0 * t2),
             fma(
-                2.0 * fma(2.0, t204, c4 * fma(-2.0, t3, t207)),
-                t356,
+                2.0 * fma(2.0, t267, c4 * fma(-2.0, t3, t198)),
+                t268,
                 fma(
-                    s5 * fma(2.0, t5, -2.0),
-                    t150,
+                    p.p13 * (-2.0 + t11),
+                    t211,
                     fma(
-                        fma(-2.0, t212, c4 * fma(-2.0, t0, t214)),
-                        t291,
+                        fma(-2.0, t310, c4 * fma(-2.0, t0, t220)),
+                        t381,
                         fma(
                             2.0 * p.p11,
-                            fma(s6, t59, t3 * t2),
+                            fma(s6, t65, t2 * t3),
                             fma(
                                 c5,
-                                fma(2.0, t278, (-2.0) * t280),
+                                fma(2.0, t213, (-2.0) * t340),
                                 fma(
                                     c4,
                                     fma(
                                         c5,
-                                        fma(-2.0, t230, (-2.0) * p.p7),
-                                        s5 * fma(-2.0, t318, fma(-2.0, t276, 2.0 * t60)),
+                                        fma(-2.0, t290, (-2.0) * p.p7),
+                                        s5 * fma(-2.0, t149, fma(-2.0, t234, 2.0 * t66)),
                                     ),
-                                    (-2.0) * t286,
+                                    (-2.0) * t329,
                                 ),
                             ),
                         ),
@@ -527,134 +519,181 @@ pub fn bias_forces(
             ),
         ),
     );
-    let t358 = c5 * p.p11;
-    let t359 = s6 * fma(s5, fma(4.0, t113, t331), -t358);
-    let t360 = c5 * p.p18;
-    let t361 = c5 * p.p41;
-    let t362 = s4 * (p.p43 + t361 + t353);
-    let t363 = s3 * fma(c4, -t286 - p.p48, t362);
-    let t364 = c5 * t69;
-    let t365 = p.p15 * fma(c6, fma(2.0, t364, t15 * t322), (-s3) * t64);
-    let t366 = p.p11 * fma(s6, fma(-2.0, t364, t56 * t322), (-t3) * t156);
-    let t367 = t0 * t114;
-    let t368 = p.p11 * fma(c6, fma(t58, t125, t242), -t367);
-    let t369 = s3 * p.p6;
-    let t370 = p.p24 + t369 + t154 + t197;
-    let t371 = fma(c6, -t20 - t195 - t144 - p.p23, s6 * t370);
-    let t372 = s5 * t371;
-    let t373 = s3 * p.p7;
-    let t374 = c5 * (p.p32 + t252 + t201 + t373);
-    let t375 = c4 * (t372 + t374);
-    let t376 = c4 * fma(p.p36, c3, t372 + t374);
-    let t377 = s3 * p.p25;
-    let t378 = s3 * t68;
-    let t379 = -2.0 * t115;
-    let t380 = fma(
-        2.0 * t274,
-        t230,
-        fma(
-            fma(4.0, t70, c4 * fma(4.0, t273, c5 * fma(-4.0, t1, 4.0 * t13))),
-            t188,
+    let t390 = s6 * c6;
+    let t391 = c5 * p.p40;
+    let t392 = s3 * p.p7;
+    let t393 = p.p14
+        * fma(
+            fma(-4.0, t101, c4 * t169),
+            t390,
+            s4 * fma(fma(-2.0, t7, 2.0 * t9), t286, fma(t7, t55, t9 * t41) * t210),
+        );
+    let t394 = c5 * (p.p32 + t309 + t136 + t392);
+    let t395 = s4 * fma(s5, fma(4.0, t391, t340 - t213), t68);
+    let t396 = c4 * (t386 + t394);
+    let t397 = c4 * fma(p.p36, c3, t386 + t394);
+    let t398 = s6 * c3;
+    let t399 = c6 * s3;
+    let t400 = s5 * p.p14 * t199;
+    let t401 = c5 * p.p41;
+    let t402 = p.p15
+        * fma(c5, fma(4.0, t116, t398), c4 * fma(c3, fma(t53, t3, t198), t113));
+    let t403 = p.p11 * fma(t399 + t131, t21, c4 * (t255 + t173));
+    let t404 = 2.0 * t400;
+    let t405 = s4 * (p.p43 + t401 + t311);
+    let t406 = s3 * fma(c4, -t329 - p.p48, t405);
+    let t407 = p.p12
+        * fma(
+            c5,
+            fma(s6, fma(-2.0, t116, -t398), c3 * t7),
+            c4 * fma(t7, t171, s6 * fma(c3, fma(t55, t3, t197), -t113)),
+        );
+    let t408 = c6 * p.p22;
+    let t409 = s3 * p.p25;
+    let t410 = c3 * p.p6;
+    let t411 = c4 * (t367 + t408);
+    let t412 = s5 * fma(s4, t300, t411);
+    let t413 = s5 * fma(s4, t301, t411);
+    let t414 = qd3
+        * fma(
+            2.0 * fma(c4, t80, -t267),
+            t233,
             fma(
-                -2.0 * t303,
-                t318,
+                2.0 * p.p14,
+                fma(t6, t67, c4 * fma(-4.0, t364, c4 * fma(t7, t58, t9 * t59))),
+                fma(
+                    p.p12,
+                    fma(c4, fma(2.0 * t7, t21, s6 * t182), (-2.0 * t6) * t390),
+                    fma(
+                        2.0 * fma(c4, t86, -t310),
+                        t151,
+                        fma(
+                            s5,
+                            fma(2.0, t408, 2.0 * t367),
+                            fma(2.0, t155, 2.0 * p.p5 * t80),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t415 = s4 * p.p40 * t304;
+    let t416 = s6 * p.p11 * t252;
+    let t417 = s3 * p.p22;
+    let t418 = c3 * p.p7;
+    let t419 = 2.0 * t415;
+    let t420 = t409 - t418;
+    let t421 = s4 * fma(c5, t420, s5 * fma(c6, t60 - t75, s6 * (t417 - t410)));
+    let t422 = s4
+        * fma(
+            -p.p36,
+            s3,
+            fma(c5, t418 - t409, s5 * fma(c6, t75 - t60, s6 * (t410 - t417))),
+        );
+    let t423 = c4 * fma(4.0 * p.p42, t231, fma(p.p48, s3, s5 * t420));
+    let t424 = s6 * t274;
+    let t425 = c5 * t73;
+    let t426 = c3 * p.p11;
+    let t427 = -2.0 * t107;
+    let t428 = p.p15 * fma(c6, fma(2.0, t425, t16 * t325), (-s3) * t88);
+    let t429 = p.p11 * fma(s6, fma(-2.0, t425, t61 * t325), (-t3) * t148);
+    let t430 = fma(
+        2.0 * t297,
+        t290,
+        fma(
+            fma(4.0, t81, c4 * fma(4.0, t288, c5 * fma(-4.0, t1, 4.0 * t14))),
+            t391,
+            fma(
+                -2.0 * t372,
+                t149,
                 fma(
                     2.0 * p.p25,
-                    fma(t37, t4, t379),
+                    fma(t39, t4, t427),
                     fma(
                         2.0 * p.p24,
-                        t106,
+                        t130,
                         fma(
                             2.0 * p.p23,
-                            t190,
+                            t282,
                             fma(
                                 2.0 * p.p22,
-                                fma(t14, t3, s6 * fma(-2.0, t70, t14 * t2)),
+                                fma(t15, t3, s6 * fma(-2.0, t81, t15 * t2)),
                                 fma(
                                     2.0 * p.p21,
-                                    fma(t14, t0, c6 * fma(t37, t2, t119)),
+                                    fma(t15, t0, c6 * fma(t39, t2, t141)),
                                     fma(
-                                        2.0 * t170,
-                                        t201,
+                                        2.0 * t252,
+                                        t136,
                                         fma(
-                                            2.0 * t106,
-                                            t154,
+                                            2.0 * t130,
+                                            t102,
                                             fma(
-                                                2.0 * t190,
-                                                t144,
+                                                2.0 * t282,
+                                                t76,
                                                 fma(
                                                     2.0 * p.p15,
                                                     fma(
                                                         c5,
-                                                        fma(t37, t0, (-2.0 * c6) * t70),
-                                                        c4 * fma(2.0 * t0, t70, c6 * fma(t6, t14, s5 * t303)),
+                                                        fma(t39, t0, (-2.0 * c6) * t81),
+                                                        c4 * fma(2.0 * s3, t89, c6 * fma(t6, t15, s5 * t372)),
                                                     ),
                                                     fma(
                                                         fma(
-                                                            fma(4.0, t3, 4.0 * t77),
-                                                            t346,
+                                                            fma(4.0, t3, 4.0 * t79),
+                                                            t291,
                                                             s3
-                                                                * fma(t137, t3, s6 * fma(c3, fma(t5, t41, t16 - 8.0), t199)),
+                                                                * fma(t169, t3, s6 * fma(c3, fma(t5, t43, t17 - 8.0), t145)),
                                                         ),
-                                                        t113,
+                                                        t134,
                                                         fma(
-                                                            fma(c4, t36 + t302, t379),
-                                                            t150,
+                                                            fma(c4, t38 + t371, t427),
+                                                            t328,
                                                             fma(
                                                                 fma(
-                                                                    fma(2.0, t0, t215),
-                                                                    t346,
-                                                                    s3 * fma(t136, t0, c6 * fma(2.0, t101, t40)),
+                                                                    fma(2.0, t0, t221),
+                                                                    t291,
+                                                                    s3 * fma(t168, t0, c6 * fma(2.0, t123, t42)),
                                                                 ),
-                                                                t108,
+                                                                t74,
                                                                 fma(
                                                                     2.0 * p.p11,
                                                                     fma(
                                                                         c5,
-                                                                        fma(t37, t3, 2.0 * s6 * t70),
+                                                                        fma(t39, t3, 2.0 * s6 * t81),
                                                                         c4
                                                                             * fma(
                                                                                 2.0 * t3,
-                                                                                t70,
-                                                                                s6 * fma(c5, fma(c5, t35, t275), t1 - t13),
+                                                                                t81,
+                                                                                s6 * fma(c5, fma(c5, t37, t298), t1 - t14),
                                                                             ),
                                                                     ),
                                                                     fma(
                                                                         2.0 * p.p7,
-                                                                        t274,
+                                                                        t297,
                                                                         fma(
                                                                             2.0 * p.p6,
-                                                                            fma(s6, fma(s5, t14, 2.0 * t301), 2.0 * c3 * t66),
+                                                                            fma(s6, fma(s5, t15, 2.0 * t365), 2.0 * c3 * t109),
                                                                             fma(
                                                                                 p.p5,
-                                                                                fma(c6, fma(-4.0, t301, t36), 4.0 * s3 * t189),
+                                                                                fma(c6, fma(-4.0, t365, t38), 4.0 * c3 * t212),
                                                                                 fma(
                                                                                     c3,
-                                                                                    fma(
-                                                                                        c3,
-                                                                                        fma(-2.0 * p.p48, c4, fma(2.0, t320, 2.0 * p.p27)),
-                                                                                        fma(2.0 * p.p19, s2, p.p31),
-                                                                                    ),
+                                                                                    fma(2.0 * p.p19, s2, p.p31),
                                                                                     fma(
                                                                                         s3,
                                                                                         fma(
-                                                                                            -2.0 * p.p30,
-                                                                                            c3,
+                                                                                            -2.0 * p.p20,
+                                                                                            s2,
                                                                                             fma(
-                                                                                                -2.0 * p.p20,
-                                                                                                s2,
-                                                                                                fma(
-                                                                                                    s3,
-                                                                                                    fma(-2.0, t320, (-2.0) * p.p27),
-                                                                                                    fma(
-                                                                                                        c4,
-                                                                                                        fma(2.0 * p.p48, s3, c3 * fma(4.0, t319, t324)),
-                                                                                                        -p.p29,
-                                                                                                    ),
-                                                                                                ),
+                                                                                                c3,
+                                                                                                fma(-2.0, p.p30, c4 * fma(4.0 * p.p42, s4, 2.0 * t137)),
+                                                                                                -p.p29,
                                                                                             ),
                                                                                         ),
-                                                                                        2.0 * p.p32 * t170,
+                                                                                        fma(
+                                                                                            p.p48 * c4,
+                                                                                            t37,
+                                                                                            fma(t44, t266, fma(p.p27, t44, 2.0 * p.p32 * t252)),
+                                                                                        ),
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -676,52 +715,236 @@ pub fn bias_forces(
             ),
         ),
     );
-    let t381 = c3 * p.p7;
-    let t382 = s4 * fma(c5, t377 - t381, s5 * fma(c6, t55 - t120, s6 * (t167 - t249)));
-    let t383 = s4
+    let t431 = qd1
         * fma(
-            -p.p36,
-            s3,
-            fma(c5, t381 - t377, s5 * fma(c6, t120 - t55, s6 * (t249 - t167))),
+            2.0 * t126,
+            t231,
+            fma(
+                p.p40,
+                fma(c3, fma(8.0, t123, c3 * fma(t5, t53, t40 + t52)), t8 + t31),
+                fma(
+                    -2.0 * c3 * t252,
+                    t149,
+                    fma(
+                        2.0 * t347,
+                        t309,
+                        fma(
+                            2.0 * p.p24,
+                            t424,
+                            fma(
+                                2.0 * p.p23,
+                                t378,
+                                fma(
+                                    2.0 * c3 * t274,
+                                    t213,
+                                    fma(
+                                        2.0 * t184,
+                                        t378,
+                                        fma(
+                                            2.0 * t347,
+                                            t136,
+                                            fma(
+                                                2.0 * t102,
+                                                t424,
+                                                fma(
+                                                    2.0 * t76,
+                                                    t378,
+                                                    fma(
+                                                        2.0 * p.p15,
+                                                        fma(
+                                                            t167,
+                                                            t265,
+                                                            c6 * fma(c3, fma(c3, t6 - t12 + t51, t145), -t6 + t12),
+                                                        ),
+                                                        fma(
+                                                            fma(
+                                                                -4.0,
+                                                                t218,
+                                                                c3
+                                                                    * fma(
+                                                                        c5,
+                                                                        fma(4.0, t109, 4.0 * t84),
+                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t172), t173),
+                                                                    ),
+                                                            ),
+                                                            t134,
+                                                            fma(
+                                                                p.p13,
+                                                                fma(
+                                                                    s5,
+                                                                    fma(c5, fma(t1, -2.0 + t48, 2.0), t298),
+                                                                    (-2.0 * t19) * t210,
+                                                                ),
+                                                                fma(
+                                                                    fma(
+                                                                        2.0,
+                                                                        t219,
+                                                                        c3
+                                                                            * fma(
+                                                                                c5,
+                                                                                fma(2.0, t212, (-2.0) * t83),
+                                                                                c4 * fma(2.0, t89, c6 * fma(s5, t170, t194)),
+                                                                            ),
+                                                                    ),
+                                                                    t74,
+                                                                    fma(
+                                                                        2.0 * p.p11,
+                                                                        fma(
+                                                                            t167,
+                                                                            t108,
+                                                                            s6 * fma(c3, fma(c3, -t6 + t12 + t50, t146), t6 - t12),
+                                                                        ),
+                                                                        fma(
+                                                                            2.0 * p.p7,
+                                                                            fma(t46, t2, -t81),
+                                                                            fma(
+                                                                                2.0 * fma(t46, t4, t107),
+                                                                                t234,
+                                                                                fma(fma(t45, t4, t427), t66, 2.0 * p.p32 * t347),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
         );
-    let t384 = c3 * p.p15;
-    let t385 = p.p6 * t161;
-    let t386 = t2 * p.p33;
-    let t387 = t4 * p.p37;
-    let t388 = t4 * t266;
-    let t389 = t7 * p.p14;
-    let t390 = fma(s6, fma(-2.0, t333, t109), 2.0 * t389);
-    let t391 = t7 * t148;
-    let t392 = p.p14 * fma(s6, fma(-2.0, t189, c6 * t140), 2.0 * t391);
-    let t393 = qd1
+    let t432 = s3 * t115;
+    let t433 = c3 * p.p48;
+    let t434 = qd1
+        * fma(
+            2.0 * p.p41 * c3,
+            t166,
+            fma(
+                p.p40 * fma(4.0, t148, 4.0 * t87),
+                t366,
+                fma(
+                    -2.0 * p.p33 * c3,
+                    fma(c4, t125, -t121),
+                    fma(
+                        2.0 * s3,
+                        t216,
+                        fma(
+                            2.0 * p.p23,
+                            t432,
+                            fma(
+                                2.0 * s3,
+                                t180,
+                                fma(
+                                    2.0 * c3 * t115,
+                                    t75,
+                                    fma(
+                                        2.0 * s3,
+                                        t314,
+                                        fma(
+                                            2.0 * t76,
+                                            t432,
+                                            fma(
+                                                2.0 * fma(t252, t22, s4 * fma(c6, t206, t89)),
+                                                t287,
+                                                fma(
+                                                    c3
+                                                        * fma(
+                                                            fma(4.0, t100, t165),
+                                                            t18,
+                                                            s4 * fma(4.0, t111, s6 * fma(-4.0, t286, t43 * t210)),
+                                                        ),
+                                                    t134,
+                                                    fma(
+                                                        p.p13 * t170,
+                                                        t366,
+                                                        fma(
+                                                            c3
+                                                                * fma(
+                                                                    t170,
+                                                                    t22,
+                                                                    s4 * fma(2.0, t187, c6 * fma(t41, t210, t294)),
+                                                                ),
+                                                            t74,
+                                                            fma(
+                                                                2.0 * fma(t252, t18, s4 * (t152 + t255)),
+                                                                t426,
+                                                                fma(
+                                                                    2.0 * p.p7 * t47,
+                                                                    t29,
+                                                                    fma(
+                                                                        2.0 * p.p6,
+                                                                        fma(t47, t18, t46 * t88),
+                                                                        fma(
+                                                                            p.p5,
+                                                                            fma(t45, t22, c5 * t214),
+                                                                            fma(
+                                                                                s4,
+                                                                                fma(
+                                                                                    2.0 * t1,
+                                                                                    t137,
+                                                                                    s3
+                                                                                        * fma(
+                                                                                            s5,
+                                                                                            fma(2.0, t309, fma(2.0, t136, 2.0 * p.p32)),
+                                                                                            2.0 * t433,
+                                                                                        ),
+                                                                                ),
+                                                                                fma(p.p42 * t1, t49, 2.0 * p.p43 * s3 * t210),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t435 = c3 * t30;
+    let t436 = p.p14 * fma(s6, fma(-2.0, t265, c6 * t172), 2.0 * t435);
+    let t437 = qd1
         * fma(
             2.0 * p.p24,
-            t247,
+            t223,
             fma(
                 2.0 * p.p23,
-                t91,
+                t128,
                 fma(
-                    2.0 * t247,
-                    t197,
+                    2.0 * t223,
+                    t379,
                     fma(
-                        2.0 * t91,
-                        t195,
+                        2.0 * t128,
+                        t184,
                         fma(
-                            2.0 * t247,
-                            t154,
+                            2.0 * t223,
+                            t102,
                             fma(
-                                2.0 * t91,
-                                t144,
+                                2.0 * t128,
+                                t76,
                                 fma(
                                     2.0 * p.p15,
                                     fma(
                                         c3,
                                         fma(
                                             c5,
-                                            -t66 - t72,
-                                            c4 * fma(s6, fma(s5, t135, -t19), -t75),
+                                            -t109 - t84,
+                                            c4 * fma(s6, fma(s5, t167, -t19), -t152),
                                         ),
-                                        t205,
+                                        t218,
                                     ),
                                     fma(
                                         p.p14,
@@ -729,27 +952,31 @@ pub fn bias_forces(
                                             c3,
                                             fma(
                                                 fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
-                                                t92,
+                                                t100,
                                                 c3
                                                     * fma(
                                                         t7,
-                                                        4.0 + t38,
+                                                        4.0 + t40,
                                                         fma(
                                                             t9,
                                                             t8 - 4.0,
-                                                            c4 * fma(8.0, t283, c4 * fma(t7, t39, t9 * t50)),
+                                                            c4 * fma(8.0, t364, c4 * fma(t7, t41, t9 * t55)),
                                                         ),
                                                     ),
                                             ),
-                                            t51 + t52,
+                                            t56 + t57,
                                         ),
                                         fma(
                                             p.p12,
                                             fma(
-                                                t138,
-                                                t391,
+                                                t170,
+                                                t435,
                                                 s6
-                                                    * fma(t130 + t96, t189, c6 * fma(c3, t40 + t200, -2.0 + t8)),
+                                                    * fma(
+                                                        t159 + t118,
+                                                        t265,
+                                                        c6 * fma(c3, t42 + t146, -2.0 + t8),
+                                                    ),
                                             ),
                                             fma(
                                                 2.0 * p.p11,
@@ -757,15 +984,15 @@ pub fn bias_forces(
                                                     c3,
                                                     fma(
                                                         c5,
-                                                        t246 - t71,
-                                                        c4 * fma(c6, fma(c5, -t73 + t157, s3), t74),
+                                                        t212 - t83,
+                                                        c4 * fma(c6, fma(c5, -t87 + t158, s3), t89),
                                                     ),
-                                                    t213,
+                                                    t219,
                                                 ),
                                                 fma(
                                                     2.0 * p.p6,
-                                                    fma(t43, t0, c6 * fma(t44, t2, t70)),
-                                                    p.p5 * fma(t42, t3, s6 * fma(t42, t2, t119)),
+                                                    fma(t46, t0, c6 * fma(t47, t2, t81)),
+                                                    p.p5 * fma(s6, fma(t45, t2, t141), t214),
                                                 ),
                                             ),
                                         ),
@@ -777,303 +1004,59 @@ pub fn bias_forces(
                 ),
             ),
         );
-    let t394 = p.p14
-        * fma(t7, fma(c5, t170, s3), s6 * fma(s6, fma(c5, t158, -s3), t254));
-    let t395 = 2.0 * t394;
-    let t396 = p.p14 * t284;
-    let t397 = 2.0 * t396;
-    let t398 = t257 * p.p18 * t21;
-    let t399 = p.p40 * t192;
-    let t400 = 2.0 * t399;
-    let t401 = qd1
-        * fma(
-            2.0 * t148,
-            t103,
-            fma(
-                p.p40,
-                fma(c3, fma(8.0, t101, c3 * fma(t5, t48, t38 + t47)), t8 + t30),
-                fma(
-                    -2.0 * p.p33 * t170,
-                    t148,
-                    fma(
-                        2.0 * t295,
-                        t252,
-                        fma(
-                            2.0 * p.p24,
-                            t279,
-                            fma(
-                                2.0 * p.p23,
-                                t285,
-                                fma(
-                                    2.0 * t197,
-                                    t279,
-                                    fma(
-                                        2.0 * t195,
-                                        t285,
-                                        fma(
-                                            2.0 * t295,
-                                            t201,
-                                            fma(
-                                                2.0 * t154,
-                                                t279,
-                                                fma(
-                                                    2.0 * t144,
-                                                    t285,
-                                                    fma(
-                                                        2.0 * p.p15,
-                                                        fma(
-                                                            t135,
-                                                            t189,
-                                                            c6 * fma(c3, fma(c3, t6 - t11 + t46, t199), -t6 + t11),
-                                                        ),
-                                                        fma(
-                                                            fma(
-                                                                -4.0,
-                                                                t205,
-                                                                c3
-                                                                    * fma(
-                                                                        c5,
-                                                                        fma(4.0, t66, 4.0 * t72),
-                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t140), t253),
-                                                                    ),
-                                                            ),
-                                                            t113,
-                                                            fma(
-                                                                p.p13,
-                                                                fma(
-                                                                    s5,
-                                                                    fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t275),
-                                                                    (-2.0 * t125) * t19,
-                                                                ),
-                                                                fma(
-                                                                    fma(
-                                                                        2.0,
-                                                                        t213,
-                                                                        c3
-                                                                            * fma(
-                                                                                c5,
-                                                                                fma(2.0, t246, (-2.0) * t71),
-                                                                                c4 * fma(2.0, t74, c6 * fma(s5, t138, t191)),
-                                                                            ),
-                                                                    ),
-                                                                    t108,
-                                                                    fma(
-                                                                        2.0 * p.p11,
-                                                                        fma(
-                                                                            t135,
-                                                                            t65,
-                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t45, t200), t6 - t11),
-                                                                        ),
-                                                                        fma(
-                                                                            2.0 * p.p7,
-                                                                            fma(t43, t2, -t70),
-                                                                            fma(
-                                                                                2.0 * fma(t43, t4, t115),
-                                                                                t276,
-                                                                                fma(fma(t42, t4, t379), t60, 2.0 * p.p32 * t295),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t402 = qd1
-        * fma(
-            2.0 * p.p41 * c3,
-            t159,
-            fma(
-                fma(4.0, t156, 4.0 * t73) * t114,
-                t269,
-                fma(
-                    -2.0 * p.p33 * c3,
-                    fma(c4, t102, -t116),
-                    fma(
-                        2.0 * p.p24,
-                        t193,
-                        fma(
-                            2.0 * p.p23,
-                            t378,
-                            fma(
-                                2.0 * c3 * t126,
-                                t167,
-                                fma(
-                                    2.0 * t120,
-                                    t161,
-                                    fma(
-                                        2.0 * t154,
-                                        t193,
-                                        fma(
-                                            2.0 * t144,
-                                            t378,
-                                            fma(
-                                                2.0 * fma(t170, t22, s4 * fma(c6, t192, t74)),
-                                                t384,
-                                                fma(
-                                                    fma(
-                                                        fma(4.0, t92, t134),
-                                                        t18,
-                                                        s4 * fma(4.0, t117, s6 * fma(-4.0, t240, t41 * t125)),
-                                                    ),
-                                                    t307,
-                                                    fma(
-                                                        t138 * t114,
-                                                        t267,
-                                                        fma(
-                                                            fma(
-                                                                t138,
-                                                                t22,
-                                                                s4 * fma(2.0, t367, c6 * fma(t39, t125, t241)),
-                                                            ),
-                                                            t305,
-                                                            fma(
-                                                                2.0 * fma(t170, t18, s4 * (t75 + t173)),
-                                                                t250,
-                                                                fma(
-                                                                    2.0 * t44,
-                                                                    t122,
-                                                                    fma(
-                                                                        2.0 * p.p6,
-                                                                        fma(t44, t18, t43 * t64),
-                                                                        fma(
-                                                                            p.p5,
-                                                                            fma(t42, t22, t42 * t67),
-                                                                            fma(
-                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t125),
-                                                                                t125,
-                                                                                s4
-                                                                                    * fma(
-                                                                                        t1,
-                                                                                        fma(2.0, t319, t324),
-                                                                                        s3
-                                                                                            * fma(
-                                                                                                s5,
-                                                                                                fma(2.0, t252, fma(2.0, t201, 2.0 * p.p32)),
-                                                                                                2.0 * p.p48 * c3,
-                                                                                            ),
-                                                                                    ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t403 = t55 * t82;
-    let t404 = t55 * t124;
-    let t405 = t55 * t126;
-    let t406 = t55 * t216;
-    let t407 = t78 * t249;
-    let t408 = t82 * t113;
-    let t409 = 2.0 * t408;
-    let t410 = t82 * t202;
-    let t411 = t108 * fma(-t92 + t131, t0, c6 * fma(c3, fma(t5, t54, t27 * t53), t101));
-    let t412 = t108 * fma(c6, fma(c5, t234, -c3), t99);
-    let t413 = t108 * fma(t68, t156, s5 * fma(c3, fma(c4, t187, -s6), -t100));
-    let t414 = t108 * fma(c6, t243, -t367);
-    let t415 = t113 * fma(s6, fma(c5, t118, c3), t100);
-    let t416 = 2.0 * t415;
-    let t417 = t113
-        * fma(t96 + t132, t3, s6 * fma(-2.0, t101, c3 * fma(t5, t50, t27 * t39)));
-    let t418 = t113 * fma(t15, t0, -t76);
-    let t419 = 2.0 * t418;
-    let t420 = t113
-        * fma(
-            fma(2.0, t18, t128),
-            t156,
-            s5 * fma(2.0, t99, c3 * fma(-2.0, c6, c4 * fma(-4.0, t64, 4.0 * t18))),
-        );
-    let t421 = t113 * fma(-2.0, t246, c6 * fma(2.0, t80, 2.0 * t69));
-    let t422 = t113 * fma(s6, fma(t31, t125, t241), -t117);
-    let t423 = 2.0 * t422;
-    let t424 = t120 * t124;
-    let t425 = t120 * t126;
-    let t426 = t120 * t216;
-    let t427 = t126 * t202;
-    let t428 = t144 * t185;
-    let t429 = t145 * t185;
-    let t430 = t145 * t208;
-    let t431 = t148 * fma(s5, t218, t225);
-    let t432 = t148 * t289;
-    let t433 = t150 * t234;
-    let t434 = t159 * t188;
-    let t435 = 2.0 * t434;
-    let t436 = t163 * s5 * p.p14;
-    let t437 = 2.0 * t436;
-    let t438 = t165 * t170;
-    let t439 = t167 * t185;
-    let t440 = t167 * t208;
-    let t441 = t170 * t179;
-    let t442 = t188 * t295;
-    let t443 = 2.0 * t442;
-    let t444 = t217 * t234;
-    let t445 = t229 * (t220 - t360);
-    let t446 = t229 * fma(s5, t211 - t219, t360);
-    let t447 = t243 * t269;
-    let t448 = 2.0 * t447;
+    let t438 = c5 * p.p40 * t166;
+    let t439 = s3 * p.p22 * t201;
+    let t440 = 2.0 * t438;
+    let t441 = s3 * p.p22 * t243;
+    let t442 = c3 * p.p6 * t80;
+    let t443 = c5 * p.p40 * t347;
+    let t444 = 2.0 * t443;
+    let t445 = c3 * p.p6 * t115;
     // C q̇ + G, joint 1
     let bias_1 = fma(
-        t33,
+        t35,
         fma(
             p.p41,
-            fma(c4, t114 + t232, t92),
+            fma(c4, t101 + t277, t100),
             fma(
-                2.0 * p.p40 * t234,
+                2.0 * p.p40 * t274,
                 t21,
                 fma(
-                    p.p21,
-                    t161,
+                    t115,
+                    t184,
                     fma(
                         p.p15,
-                        fma(s6, t237, fma(c5, fma(-2.0, t114, t233), c3) * t3),
+                        fma(s6, t279, fma(c5, fma(-2.0, t101, t278), c3) * t3),
                         fma(
                             fma(
                                 c5,
-                                fma(-2.0, t339, t227),
-                                c4 * fma(2.0, t71, s3 * fma(4.0, t76, t39 * t0)),
+                                fma(-2.0, t399, t131),
+                                c4 * fma(2.0, t83, s3 * fma(4.0, t78, t41 * t0)),
                             ),
-                            t113,
+                            t134,
                             fma(
-                                s4 * t88,
-                                t150,
+                                p.p13 * t93,
+                                t21,
                                 fma(
-                                    fma(c5, t75 - t327, c4 * fma(s3, fma(t53, t3, t206), t72)),
-                                    t108,
+                                    fma(c5, t152 - t380, c4 * fma(s3, fma(t58, t3, t197), t84)),
+                                    t74,
                                     fma(
                                         p.p11,
-                                        fma(c6, t237, fma(c5, fma(2.0, t114, t232), -c3) * t0),
+                                        fma(c6, t279, fma(c5, fma(2.0, t101, t277), -c3) * t0),
                                         fma(
-                                            t68,
-                                            t20,
+                                            s3,
+                                            t186,
                                             fma(
-                                                c3,
-                                                fma(s4, t287, fma(p.p43, c4, -p.p44)),
+                                                c4,
+                                                fma(2.0 * p.p42, t325, p.p43 * c3),
                                                 fma(
-                                                    s3,
-                                                    fma(c4, fma(-p.p34, s4, c4 * (t17 + t226)), t122 - p.p50),
-                                                    fma(p.p33, t73 - t156, t194 + t198),
+                                                    s4,
+                                                    fma(-s3, t137, fma(s5, t309 + t392, t433)),
+                                                    fma(
+                                                        p.p33,
+                                                        fma(2.0 * t5, t148, t87 - t148),
+                                                        fma(-p.p44, c3, fma(-p.p50, s3, t147 + t180)),
+                                                    ),
                                                 ),
                                             ),
                                         ),
@@ -1086,29 +1069,29 @@ pub fn bias_forces(
             ),
         ),
         fma(
-            t32,
-            fma(-t124, t154, fma(s2, -p.p45 + t123, fma(-p.p46, c2, -t428))),
+            t34,
+            fma(-t161, t102, fma(s2, fma(p.p18, t29, -p.p45), fma(-p.p46, c2, -t247))),
             fma(
                 qd1,
-                fma(qd3, t380, qd2 * t300),
+                fma(qd3, t430, qd2 * t354),
                 fma(
                     qd6,
                     fma(
                         qd6,
                         fma(
                             p.p15,
-                            t106,
+                            t130,
                             fma(
                                 p.p11,
-                                fma(c6, t102, -t189),
-                                t186 + t127 + t428 + t203 - t194 + t155 + t196 - t198,
+                                fma(c6, t125, -t265),
+                                t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
                             ),
                         ),
                         fma(
                             qd3,
-                            -t236 + t404 + t177 + t336 + t326 + t175 + t425 + t405 + t298
-                                + t248 + t424,
-                            fma(qd2, -t429 - t146, t393),
+                            -t276 + t217 + t258 + t407 + t393 + t257 + t292 + t269 + t353
+                                + t224 + t190,
+                            fma(qd2, -t250 - t238, t437),
                         ),
                     ),
                     fma(
@@ -1116,25 +1099,21 @@ pub fn bias_forces(
                         fma(
                             qd5,
                             fma(
+                                t167,
                                 t135,
-                                t183,
                                 fma(
-                                    t171,
-                                    t389,
+                                    p.p14 * t7,
+                                    t253,
                                     fma(
-                                        t158,
-                                        t337,
+                                        t160,
+                                        t326,
                                         fma(
-                                            -t102,
-                                            t217,
+                                            -t125,
+                                            t327,
                                             fma(
-                                                p.p33,
-                                                t158,
-                                                fma(
-                                                    s4,
-                                                    fma(s5, -t373 - t201 - p.p32 - t252, c5 * t371),
-                                                    t103,
-                                                ),
+                                                s4,
+                                                fma(s5, -t392 - t136 - p.p32 - t309, c5 * t385),
+                                                fma(p.p33, t160, t126),
                                             ),
                                         ),
                                     ),
@@ -1143,15 +1122,15 @@ pub fn bias_forces(
                             fma(
                                 qd6,
                                 fma(
-                                    2.0 * fma(c6, t370, s6 * (p.p23 + t20 + t195 + t144)),
+                                    2.0 * fma(c6, t383, s6 * (p.p23 + t20 + t184 + t76)),
                                     t29,
-                                    -t104 + t304 + t392 + t438 + t166,
+                                    -t127 + t373 + t436 + t271 + t205,
                                 ),
                                 fma(
                                     qd3,
-                                    t235 + t382 + t89 + t293 + t413 + t268 + t420 + t330 + t448
-                                        + t143 + t383 + t90 - t444 + t112 + t421 + t184,
-                                    fma(qd2, t445 + t446, t401),
+                                    t275 + t95 + t421 + t227 + t313 + t228 + t331 + t402 + t419
+                                        + t177 + t97 + t422 - t280 + t189 + t351 + t144,
+                                    fma(qd2, t384 + t388, t431),
                                 ),
                             ),
                         ),
@@ -1159,28 +1138,28 @@ pub fn bias_forces(
                             * fma(
                                 qd4,
                                 fma(
-                                    t87,
-                                    t384,
+                                    t132,
+                                    t287,
                                     fma(
-                                        2.0 * t124 * t69,
-                                        t113,
+                                        2.0 * t161 * t73,
+                                        t134,
                                         fma(
-                                            t185 * t69,
-                                            t108,
+                                            t243 * t73,
+                                            t74,
                                             fma(
-                                                t85,
-                                                t250,
+                                                t96,
+                                                t426,
                                                 fma(
-                                                    -t353 - t361 - p.p43,
-                                                    t125,
+                                                    -t311 - t401 - p.p43,
+                                                    t210,
                                                     fma(
                                                         s4,
                                                         fma(
                                                             c3,
-                                                            -p.p48 + t57,
-                                                            s5 * fma(c3, t151, -t373 - t201 - p.p32),
+                                                            -p.p48 + t62,
+                                                            s5 * fma(c3, t333, -t392 - t136 - p.p32),
                                                         ),
-                                                        t186 + t127 + t428 + t203 - t194 + t155 + t196 - t198,
+                                                        t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
                                                     ),
                                                 ),
                                             ),
@@ -1190,30 +1169,30 @@ pub fn bias_forces(
                                 fma(
                                     qd6,
                                     fma(
-                                        -2.0 * t82,
-                                        t197,
+                                        -2.0 * t86,
+                                        t379,
                                         fma(
-                                            -2.0 * t82,
-                                            t154,
+                                            -2.0 * t86,
+                                            t102,
                                             fma(
-                                                -2.0 * t82,
-                                                t369,
+                                                -2.0 * s3,
+                                                t155,
                                                 fma(
-                                                    2.0 * t208,
-                                                    t195,
+                                                    2.0 * t201,
+                                                    t184,
                                                     fma(
-                                                        2.0 * t208,
-                                                        t144,
+                                                        2.0 * t201,
+                                                        t76,
                                                         fma(
-                                                            2.0 * t208,
+                                                            2.0 * t201,
                                                             t20,
                                                             fma(
                                                                 -2.0 * p.p24,
-                                                                t82,
+                                                                t86,
                                                                 fma(
                                                                     2.0 * p.p23,
-                                                                    t208,
-                                                                    t272 + t368 + t176 + t395 + t245 + t251 + t162,
+                                                                    t201,
+                                                                    t196 + t308 + t264 + t323 + t306 + t248 + t296,
                                                                 ),
                                                             ),
                                                         ),
@@ -1224,14 +1203,14 @@ pub fn bias_forces(
                                     ),
                                     fma(
                                         qd5,
-                                        t375 + t432 + t255 + t414 + t244 + t423 + t228 + t400 + t376
-                                            + t431 + t306 + t308,
+                                        t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 + t397
+                                            + t362 + t181 + t263,
                                         fma(
                                             qd3,
-                                            t350 + t354 + t406 + t340 + t411 + t153 + t417 + t328 + t121
-                                                + t435 + t231 + t363 + t149 + t403 + t366 + t412 + t433
-                                                + t416 + t365 + t426 + t443,
-                                            fma(qd2, -t430 - t147, t402),
+                                            -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
+                                                + t387 + t105 + t440 + t260 + t406 + t195 + t188 + t429
+                                                + t284 + t281 + t299 + t428 + t225 + t444,
+                                            fma(qd2, -t204 - t106, t434),
                                         ),
                                     ),
                                 ),
@@ -1244,13 +1223,13 @@ pub fn bias_forces(
     // C q̇ + G, joint 2
     let bias_2 = fma(
         qd6 * qd6,
-        t260 + t299,
+        t320 + t360,
         fma(
             qd5,
             fma(
                 2.0 * qd6,
-                fma(p.p17 * c6, t238, p.p16 * s6 * t238),
-                qd5 * fma(t296, t211, fma(t142, t219, t178)),
+                fma(p.p17 * c6, t283, p.p16 * s6 * t283),
+                qd5 * fma(t348, t150, fma(t178, t232, t259)),
             ),
             fma(
                 qd3,
@@ -1258,37 +1237,41 @@ pub fn bias_forces(
                     2.0 * qd6,
                     fma(
                         p.p17,
-                        fma(t265, t0, c6 * t107),
-                        p.p16 * fma(t26, t3, s6 * t107),
+                        fma(t355, t0, c6 * t133),
+                        p.p16 * fma(t26, t3, s6 * t133),
                     ),
                     fma(
                         2.0 * qd5,
-                        fma(p.p18, t297, fma(t239, t211, t160 * t219)),
-                        qd3 * fma(p.p20, t265, fma(p.p19, t259, t260 + t299 + t178)),
+                        fma(p.p18, t350, fma(t285, t150, t179 * t232)),
+                        qd3 * fma(p.p20, t355, fma(p.p19, t316, t320 + t360 + t259)),
                     ),
                 ),
                 fma(
                     qd1,
                     fma(
                         -0.5 * qd1,
-                        t300,
-                        fma(qd6, fma(-2.0, t427, -t429 + t146), qd5 * (t445 - t446)),
+                        t354,
+                        fma(qd6, fma(-2.0, t330, -t250 + t238), qd5 * (t384 - t388)),
                     ),
                     fma(
                         qd4,
                         fma(
                             qd4,
-                            fma(-t82, t262, fma(t78, t313, (-p.p38 * t259) * t4)),
+                            fma(
+                                -t86,
+                                t318,
+                                fma(p.p17 * t80, t316, (-p.p38 * t316) * t4),
+                            ),
                             fma(
                                 qd6,
-                                t314 - t263 + t258 + t261,
+                                t317 - t319 + t336 + t322,
                                 fma(
                                     qd5,
-                                    t347 + t321 + t352 + t398,
+                                    t324 + t321 + t339 + t337,
                                     fma(
                                         qd3,
-                                        -t317 + t256 + t264 + t315 + t312 - t310,
-                                        qd1 * fma(-2.0, t410, fma(-2.0, t388, -t430 + t147)),
+                                        -t358 + t349 + t303 + t156 + t357 - t356,
+                                        qd1 * fma(-2.0, t138, fma(-2.0, t235, -t204 + t106)),
                                     ),
                                 ),
                             ),
@@ -1301,37 +1284,37 @@ pub fn bias_forces(
     );
     // C q̇ + G, joint 3
     let bias_3 = fma(
-        t32,
+        t34,
         fma(
             p.p18,
-            t238,
+            t283,
             fma(
                 p.p17,
-                fma(t257, t3, s6 * t142),
-                fma(p.p16, fma(c6, t296, t294), fma(p.p20, t26, p.p19 * t257)),
+                fma(t332, t3, s6 * t178),
+                fma(p.p16, fma(t332, t0, c6 * t348), fma(p.p20, t26, p.p19 * t332)),
             ),
         ),
         fma(
             -0.5 * qd1 * qd1,
-            t380,
+            t430,
             fma(
                 qd6,
                 fma(
                     qd6,
-                    fma(p.p15, t126, fma(p.p11, t185, t83 + t81 + t277)),
+                    fma(p.p15, t140, fma(p.p11, t243, t90 + t91 + t240)),
                     fma(
                         qd1,
                         fma(
                             2.0,
-                            t439,
+                            t441,
                             fma(
                                 2.0,
-                                t385,
-                                t236 + t404 + t177 + t336 + t326 + t175 + t425 - t424 - t248
-                                    - t298 - t405,
+                                t445,
+                                t276 + t217 + t258 + t407 + t393 + t257 + t292 - t190 - t224
+                                    - t353 - t269,
                             ),
                         ),
-                        t345,
+                        t414,
                     ),
                 ),
                 fma(
@@ -1340,22 +1323,22 @@ pub fn bias_forces(
                         qd5,
                         fma(
                             c4,
-                            fma(c5, t278 - t280, -t286),
+                            fma(c5, t213 - t340, -t329),
                             fma(
                                 s4,
-                                fma(c5, t183 - p.p41, fma(c6, fma(s5, t332, t358), -t353)),
-                                fma(-p.p7, c5, t277),
+                                fma(c5, t135 - p.p41, fma(c6, fma(s5, t139, t369), -t311)),
+                                fma(-p.p7, c5, t240),
                             ),
                         ),
                         fma(
                             qd3,
-                            t357,
+                            t389,
                             fma(
                                 qd6,
-                                t343 + t63 + t164 + t397 + t344 + t271,
+                                t412 + t71 + t200 + t376 + t413 + t72,
                                 qd1
-                                    * (t382 + t89 + t293 + t413 + t268 + t420 + t330 + t448
-                                        + t143 + t444 - t184 - t421 - t112 - t90 - t383 - t235),
+                                    * (t95 + t421 + t227 + t313 + t228 + t331 + t402 + t419
+                                        + t177 + t280 - t144 - t351 - t189 - t422 - t97 - t275),
                             ),
                         ),
                     ),
@@ -1365,58 +1348,58 @@ pub fn bias_forces(
                             qd4,
                             fma(
                                 p.p15,
-                                fma(t58, t18, -t64),
+                                fma(t63, t18, -t88),
                                 fma(
-                                    2.0 * t78,
-                                    t356,
+                                    2.0 * t80,
+                                    t268,
                                     fma(
-                                        -t82,
-                                        t291,
+                                        -t86,
+                                        t381,
                                         fma(
                                             p.p11,
-                                            fma(t56, t22, -t67),
-                                            fma(c4, fma(s5, t151, -p.p48 + t57), t83 + t81 + t362),
+                                            fma(t61, t22, -t114),
+                                            fma(c4, fma(s5, t333, -p.p48 + t62), t90 + t91 + t405),
                                         ),
                                     ),
                                 ),
                             ),
                             fma(
                                 qd3,
-                                t349,
+                                t363,
                                 fma(
                                     qd6,
                                     fma(
                                         2.0 * p.p22,
-                                        t68,
+                                        t115,
                                         fma(
                                             -2.0 * p.p21,
-                                            t126,
-                                            t209 + t84 + t387 + t210 - t351 + t437 + t86,
+                                            t140,
+                                            t202 + t92 + t215 + t203 - t374 + t404 + t99,
                                         ),
                                     ),
                                     fma(
                                         qd5,
-                                        t386 + t281 + t290 + t222 - t111 + t419 + t224 + t282 + t61
-                                            + t110 + t409,
+                                        t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 + t361
+                                            + t69 + t157 + t249,
                                         fma(
                                             qd2,
-                                            t317 + t256 + t264 + t315 + t310 - t312,
+                                            t358 + t349 + t303 + t156 + t356 - t357,
                                             qd1
                                                 * fma(
                                                     2.0,
-                                                    t440,
+                                                    t439,
                                                     fma(
                                                         2.0,
-                                                        t407,
+                                                        t442,
                                                         fma(
                                                             -2.0,
-                                                            t415,
+                                                            t293,
                                                             fma(
                                                                 -2.0,
-                                                                t442,
-                                                                t350 + t354 + t406 + t340 + t411 + t153 + t417 + t328 + t121
-                                                                    + t435 + t231 - t426 - t365 - t433 - t412 - t366 - t403
-                                                                    - t149 - t363,
+                                                                t443,
+                                                                -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
+                                                                    + t387 + t105 + t440 + t260 - t225 - t428 - t281 - t284
+                                                                    - t429 - t188 - t195 - t406,
                                                             ),
                                                         ),
                                                     ),
@@ -1429,11 +1412,11 @@ pub fn bias_forces(
                         g0
                             * fma(
                                 -pg.pg7,
-                                fma(s3, t78, t72),
+                                fma(s3, t80, t84),
                                 fma(
                                     pg.pg6,
-                                    fma(s3, t82, t71),
-                                    fma(pg.pg5, t118, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                                    fma(s3, t86, t83),
+                                    fma(pg.pg5, t117, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
                                 ),
                             ),
                     ),
@@ -1443,54 +1426,54 @@ pub fn bias_forces(
     );
     // C q̇ + G, joint 4
     let bias_4 = fma(
-        -0.5 * t33,
-        t349,
+        -0.5 * t35,
+        t363,
         fma(
             qd2,
             fma(
                 qd2,
-                fma(-t26, t309, fma(t26, t311, (-t26) * t316)),
-                qd3 * (-t317 + t312 - t310 - t315 - t264 - t256),
+                fma(-p.p16 * t115, t26, fma(p.p17 * t26, t161, (-p.p38 * t26) * t29)),
+                qd3 * (-t358 + t357 - t356 - t156 - t303 - t349),
             ),
             fma(
                 qd1,
                 fma(
                     -0.5,
-                    t402,
+                    t434,
                     fma(
                         qd3,
                         fma(
                             -2.0,
-                            t440,
+                            t439,
                             fma(
                                 -2.0,
-                                t407,
+                                t442,
                                 fma(
                                     -2.0,
-                                    t434,
-                                    t363 + t149 + t403 + t366 + t412 + t433 + t416 + t365 + t426
-                                        + t443 - t231 - t121 - t328 - t417 - t153 - t411 - t340
-                                        - t406 - t354 - t350,
+                                    t438,
+                                    t273 + t406 + t195 + t188 + t429 + t284 + t281 + t299 + t428
+                                        + t225 + t444 - t260 - t105 - t387 - t315 - t207 - t270
+                                        - t403 - t226 - t423 - t94 - t191,
                                 ),
                             ),
                         ),
-                        qd2 * fma(2.0, t410, fma(2.0, t388, t430 - t147)),
+                        qd2 * fma(2.0, t138, fma(2.0, t235, t204 - t106)),
                     ),
                 ),
                 fma(
                     qd6,
                     fma(
                         qd6 * s5,
-                        t217 + t183,
+                        t327 + t135,
                         fma(
                             qd3,
-                            t210 - t351 + t437 + t86 - t387 - t84 - t209,
+                            t203 - t374 + t404 + t99 - t215 - t92 - t202,
                             fma(
                                 qd2,
-                                t314 - t263 - t261 - t258,
+                                t317 - t319 - t322 - t336,
                                 fma(
                                     qd1,
-                                    t368 + t176 + t395 + t245 - t162 - t251 - t272,
+                                    t308 + t264 + t323 + t306 - t296 - t248 - t196,
                                     t338,
                                 ),
                             ),
@@ -1500,32 +1483,32 @@ pub fn bias_forces(
                         qd5,
                         fma(
                             qd5,
-                            fma(s5, p.p41 - t183, fma(c6, fma(c5, t332, -t221), -t225)),
+                            fma(s5, p.p41 - t135, fma(c6, fma(c5, t139, -t151), -t341)),
                             fma(
                                 qd6,
-                                -t355 + t359 + t292 + t182,
+                                t193 - t368 + t122 + t377 + t302,
                                 fma(
                                     qd3,
                                     fma(
                                         -2.0,
-                                        t408,
-                                        -t386 + t281 + t290 + t222 - t111 + t419 + t224 - t110 - t61
-                                            - t282,
+                                        t239,
+                                        -t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 - t157
+                                            - t69 - t361,
                                     ),
                                     fma(
                                         qd2,
-                                        t321 - t398 - t352 - t347,
+                                        t321 - t337 - t339 - t324,
                                         fma(
                                             qd1,
-                                            t375 + t432 + t255 + t414 + t244 + t423 + t228 + t400 - t308
-                                                - t306 - t431 - t376,
-                                            t334,
+                                            t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 - t263
+                                                - t181 - t362 - t397,
+                                            t307,
                                         ),
                                     ),
                                 ),
                             ),
                         ),
-                        g0 * c3 * fma(pg.pg7, t126, fma(pg.pg6, t68, pg.pg5 * t29)),
+                        g0 * c3 * fma(pg.pg7, t140, fma(pg.pg6, t115, pg.pg5 * t29)),
                     ),
                 ),
             ),
@@ -1533,35 +1516,35 @@ pub fn bias_forces(
     );
     // C q̇ + G, joint 5
     let bias_5 = fma(
-        -0.5 * t33,
-        t357,
+        -0.5 * t35,
+        t389,
         fma(
-            t32,
-            fma(p.p18, t107, fma(t160, t211, t239 * t219)),
+            t34,
+            fma(p.p18, t133, fma(t179, t150, t285 * t232)),
             fma(
                 qd6,
                 fma(
                     qd6,
-                    t180,
-                    fma(qd5, t390, qd3 * (t343 + t63 + t164 + t397 - t271 - t344)),
+                    t300,
+                    fma(qd5, t334, qd3 * (t412 + t71 + t200 + t376 - t72 - t413)),
                 ),
                 fma(
                     qd4,
                     fma(
                         -0.5,
-                        t334,
+                        t307,
                         fma(
                             qd6,
-                            t355 + t359 + t292 - t182,
+                            t193 + t368 + t122 + t377 - t302,
                             fma(
                                 qd3,
                                 fma(
                                     -2.0,
-                                    t418,
-                                    t386 + t111 + t282 + t61 + t110 + t409 - t224 - t222 - t290
-                                        - t281,
+                                    t229,
+                                    t104 + t237 + t361 + t69 + t157 + t249 - t272 - t192 - t346
+                                        - t395 - t98,
                                 ),
-                                qd2 * (t347 + t352 + t398 - t321),
+                                qd2 * (t324 + t339 + t337 - t321),
                             ),
                         ),
                     ),
@@ -1569,36 +1552,36 @@ pub fn bias_forces(
                         qd1,
                         fma(
                             -0.5,
-                            t401,
+                            t431,
                             fma(
                                 qd6,
-                                fma(-2.0, t441, t104 + t304 + t392 + t438 - t166),
+                                fma(-2.0, t416, t127 + t373 + t436 + t271 - t205),
                                 fma(
                                     qd4,
                                     fma(
                                         -2.0,
-                                        t422,
+                                        t344,
                                         fma(
                                             -2.0,
-                                            t399,
-                                            t376 + t431 + t306 + t308 - t228 - t244 - t414 - t255 - t432
-                                                - t375,
+                                            t236,
+                                            t397 + t362 + t181 + t263 - t209 - t305 - t343 - t208 - t352
+                                                - t396,
                                         ),
                                     ),
                                     fma(
                                         qd3,
                                         fma(
                                             -2.0,
-                                            t447,
-                                            t235 + t383 + t90 - t444 + t112 + t421 + t184 - t143 - t330
-                                                - t420 - t268 - t413 - t293 - t89 - t382,
+                                            t415,
+                                            t275 + t97 + t422 - t280 + t189 + t351 + t144 - t177 - t402
+                                                - t331 - t228 - t313 - t227 - t421 - t95,
                                         ),
-                                        qd2 * (t446 - t445),
+                                        qd2 * (t388 - t384),
                                     ),
                                 ),
                             ),
                         ),
-                        g0 * fma(t158, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t135),
+                        g0 * fma(t160, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t167),
                     ),
                 ),
             ),
@@ -1607,13 +1590,13 @@ pub fn bias_forces(
     // C q̇ + G, joint 6
     let bias_6 = fma(
         -0.5 * qd5 * qd5,
-        t390,
+        t334,
         fma(
-            t32,
-            fma(p.p17, fma(t26, t0, c6 * t297), p.p16 * fma(t265, t3, s6 * t297)),
+            t34,
+            fma(p.p17, fma(t26, t0, c6 * t350), p.p16 * fma(t355, t3, s6 * t350)),
             fma(
                 qd3,
-                fma(-0.5, t345, qd5 * fma(-2.0, t396, t344 + t271 - t164 - t63 - t343)),
+                fma(-0.5, t414, qd5 * fma(-2.0, t375, t413 + t72 - t200 - t71 - t412)),
                 fma(
                     qd4,
                     fma(
@@ -1621,11 +1604,11 @@ pub fn bias_forces(
                         t338,
                         fma(
                             qd5,
-                            -t355 + t182 - t292 - t359,
+                            -t193 - t368 + t302 - t377 - t122,
                             fma(
                                 qd3,
-                                fma(-2.0, t436, t209 + t84 + t387 + t351 - t86 - t210),
-                                qd2 * (t263 + t258 + t261 - t314),
+                                fma(-2.0, t400, t202 + t92 + t215 + t374 - t99 - t203),
+                                qd2 * (t319 + t336 + t322 - t317),
                             ),
                         ),
                     ),
@@ -1633,31 +1616,36 @@ pub fn bias_forces(
                         qd1,
                         fma(
                             -0.5,
-                            t393,
+                            t437,
                             fma(
                                 qd5,
-                                fma(2.0, t441, -t104 + t166 - t438 - t392 - t304),
+                                fma(2.0, t416, -t127 + t205 - t271 - t436 - t373),
                                 fma(
                                     qd4,
-                                    fma(-2.0, t394, t272 + t251 + t162 - t245 - t176 - t368),
+                                    fma(-2.0, t312, t196 + t248 + t296 - t306 - t264 - t308),
                                     fma(
                                         qd3,
                                         fma(
                                             -2.0,
-                                            t439,
+                                            t441,
                                             fma(
                                                 -2.0,
-                                                t385,
-                                                -t236 + t405 + t298 + t248 + t424 - t425 - t175 - t326
-                                                    - t336 - t177 - t404,
+                                                t445,
+                                                -t276 + t269 + t353 + t224 + t190 - t292 - t257 - t393
+                                                    - t407 - t258 - t217,
                                             ),
                                         ),
-                                        qd2 * fma(2.0, t427, t429 - t146),
+                                        qd2 * fma(2.0, t330, t250 - t238),
                                     ),
                                 ),
                             ),
                         ),
-                        g0 * fma(pg.pg7, fma(c3, t82, -t94), pg.pg6 * fma(c3, t78, -t95)),
+                        g0
+                            * fma(
+                                pg.pg7,
+                                fma(c3, t86, -t112),
+                                pg.pg6 * fma(c3, t80, -t113),
+                            ),
                     ),
                 ),
             ),

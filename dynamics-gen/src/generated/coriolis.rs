@@ -95,1760 +95,1237 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = s4 * s6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = s4 * c6;
-    let t4 = c4 * s5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = c6 * c6;
-    let t8 = 2.0 * t6;
-    let t9 = s6 * s6;
-    let t10 = t7 - t9;
-    let t11 = s5 * s5;
-    let t12 = s2 * c3;
-    let t13 = s3 * s3;
-    let t14 = t1 - t13;
-    let t15 = 2.0 * p.p32;
-    let t16 = t6 - t11;
-    let t17 = 4.0 * t6;
-    let t18 = 2.0 * p.p41;
-    let t19 = 2.0 * p.p43;
-    let t20 = c4 * c6;
-    let t21 = 2.0 * p.p40;
-    let t22 = s3 * t6;
-    let t23 = c3 * t7;
-    let t24 = p.p5 * s3;
-    let t25 = s4 * c5;
-    let t26 = c4 * s6;
-    let t27 = c2 * c3;
-    let t28 = s2 * s3;
-    let t29 = c2 * s3;
-    let t30 = t27 + t28;
-    let t31 = s4 * s4;
-    let t32 = p.p12 * t7;
-    let t33 = s4 * s5;
-    let t34 = -2.0 * t11;
-    let t35 = -t6 + t11;
-    let t36 = p.p1 * s2;
-    let t37 = -2.0 * t1;
-    let t38 = fma(2.0, t13, t37);
-    let t39 = s5 * t38;
-    let t40 = -t1 + t13;
-    let t41 = -2.0 * t6;
-    let t42 = -2.0 + t41;
-    let t43 = c3 * fma(t5, t42, 4.0 + t41);
-    let t44 = 4.0 + t17;
-    let t45 = -2.0 * p.p27;
-    let t46 = 2.0 * p.p27;
-    let t47 = 2.0 + t37;
-    let t48 = -1.0 + t1;
-    let t49 = 1.0 - t1;
-    let t50 = t5 * t35;
-    let t51 = t5 * t16;
-    let t52 = 2.0 * t11;
-    let t53 = t41 + t52;
-    let t54 = -2.0 + t8;
-    let t55 = 2.0 + t8;
-    let t56 = t9 * (2.0 + t41);
-    let t57 = t7 * t54;
-    let t58 = 1.0 + t6;
-    let t59 = 1.0 + t41;
-    let t60 = -1.0 - t6;
-    let t61 = -2.0 * p.p25;
-    let t62 = -2.0 * p.p32;
-    let t63 = -2.0 * p.p48;
-    let t64 = -4.0 * p.p40 * t6;
-    let t65 = -2.0 * p.p43;
-    let t66 = -1.0 + t8;
-    let t67 = p.p5 * c3;
-    let t68 = -t6 + t11 + t51;
-    let t69 = p.p5 * c6;
-    let t70 = p.p40 * t68;
-    let t71 = -2.0 * p.p41;
-    let t72 = -2.0 * p.p40;
-    let t73 = p.p14 * (t56 + t57);
-    let t74 = c5 * t0;
-    let t75 = c3 * t3;
-    let t76 = s3 * t3;
-    let t77 = c5 * t3;
-    let t78 = t77 + t26;
-    let t79 = c3 * t78;
-    let t80 = c2 * t78;
-    let t81 = s5 * c3;
-    let t82 = s3 * t81;
-    let t83 = s6 * t81;
-    let t84 = c4 * t81;
-    let t85 = 2.0 * t81;
-    let t86 = t0 * t81;
-    let t87 = t3 * t81;
-    let t88 = c6 * t2;
-    let t89 = s6 * t2;
-    let t90 = t89 + t3;
-    let t91 = c3 * t2;
-    let t92 = s3 * t2;
-    let t93 = 2.0 * p.p22 * t90;
-    let t94 = c2 * t90;
-    let t95 = c6 * t90;
-    let t96 = t88 - t0;
-    let t97 = -2.0 * p.p21 * t96;
-    let t98 = c3 * t96;
-    let t99 = s3 * t96;
-    let t100 = fma(t16, t3, t89);
+    let t0 = c4 * c5;
+    let t1 = c4 * s5;
+    let t2 = c4 * c4;
+    let t3 = c5 * c5;
+    let t4 = c6 * c6;
+    let t5 = s5 * s5;
+    let t6 = s2 * c3;
+    let t7 = 2.0 * p.p42;
+    let t8 = p.p5 * s3;
+    let t9 = s4 * c5;
+    let t10 = c2 * c3;
+    let t11 = s2 * s3;
+    let t12 = c2 * s3;
+    let t13 = s4 * s4;
+    let t14 = p.p12 * t4;
+    let t15 = s4 * s5;
+    let t16 = -2.0 * p.p41;
+    let t17 = p.p5 * c6;
+    let t18 = p.p5 * s4;
+    let t19 = p.p5 * s6;
+    let t20 = p.p1 * s2;
+    let t21 = -1.0 + t2 - t13;
+    let t22 = 0.5 * t13;
+    let t23 = fma(-0.5, t2, 0.5 + t22);
+    let t24 = -0.5 * p.p35;
+    let t25 = -0.5 * p.p36;
+    let t26 = -0.5 * p.p37;
+    let t27 = 0.5 * p.p37;
+    let t28 = -0.5 * t5;
+    let t29 = 1.0 - t3;
+    let t30 = 0.5 * t3;
+    let t31 = -0.5 + t30;
+    let t32 = 0.5 * p.p36;
+    let t33 = 0.5 * p.p18;
+    let t34 = 0.5 * p.p38;
+    let t35 = t33 + t34;
+    let t36 = -0.5 * p.p18;
+    let t37 = -0.5 * p.p38;
+    let t38 = 1.0 + t2 - t13;
+    let t39 = 0.5 * t5;
+    let t40 = t33 + t37;
+    let t41 = -1.0 + t3;
+    let t42 = -0.5 * t3;
+    let t43 = 0.5 + t42;
+    let t44 = -p.p21 * c6;
+    let t45 = -1.0 + t13 - t2;
+    let t46 = t34 + t36;
+    let t47 = c6 * p.p14;
+    let t48 = s5 * p.p15;
+    let t49 = c4 * c3;
+    let t50 = s6 * p.p11;
+    let t51 = c5 * p.p13;
+    let t52 = c2 * qd1;
+    let t53 = s4 * p.p12;
+    let t54 = s5 * t49;
+    let t55 = s4 * t48;
+    let t56 = c6 * t48;
+    let t57 = 4.0 * t47;
+    let t58 = c3 * (t50 - p.p48);
+    let t59 = 2.0 * t47;
+    let t60 = fma(2.0, t50, 2.0 * p.p40);
+    let t61 = s5 * t60;
+    let t62 = p.p25 + t56;
+    let t63 = s5 * t62;
+    let t64 = -2.0 * t47;
+    let t65 = -t50 - p.p40;
+    let t66 = c4 * t48;
+    let t67 = p.p40 + t50;
+    let t68 = s5 * t67;
+    let t69 = s5 * t65;
+    let t70 = -4.0 * t47;
+    let t71 = c5 * t47;
+    let t72 = c6 * t53;
+    let t73 = c4 * t47;
+    let t74 = s5 * t47;
+    let t75 = fma(-2.0, p.p40, (-2.0) * t50);
+    let t76 = s5 * t75;
+    let t77 = c5 * t75;
+    let t78 = t3 * t47;
+    let t79 = c6 * p.p12;
+    let t80 = s6 * p.p14;
+    let t81 = t3 * p.p13;
+    let t82 = s5 * t79;
+    let t83 = 2.0 * t80;
+    let t84 = t83 - t79;
+    let t85 = c5 * t84;
+    let t86 = s5 * t84;
+    let t87 = c4 * fma(c6, t84, p.p34);
+    let t88 = 2.0 * t79;
+    let t89 = -2.0 * t80;
+    let t90 = t79 + t89;
+    let t91 = s5 * t90;
+    let t92 = c5 * t90;
+    let t93 = -t79 + t80;
+    let t94 = c5 * t93;
+    let t95 = p.p11 * t15;
+    let t96 = t79 - t80;
+    let t97 = c5 * t96;
+    let t98 = c6 * t90;
+    let t99 = 0.5 * t79;
+    let t100 = -t80 + t99;
     let t101 = c6 * t100;
-    let t102 = t81 + t92;
-    let t103 = c6 * t102;
-    let t104 = fma(s6, t102, t76);
-    let t105 = c6 * t104;
-    let t106 = s5 * s3;
-    let t107 = c4 * t106;
-    let t108 = s6 * t106;
-    let t109 = -2.0 * t106;
-    let t110 = -4.0 * t106;
-    let t111 = 2.0 * t106;
-    let t112 = t0 * t106;
-    let t113 = t3 * t106;
-    let t114 = t2 * t106;
-    let t115 = t91 - t106;
-    let t116 = p.p37 * t115;
-    let t117 = s6 * t115;
-    let t118 = t75 + t117;
-    let t119 = fma(c2, t115, s2 * t102);
-    let t120 = c5 * c3;
-    let t121 = s3 * t120;
-    let t122 = 2.0 * t120;
-    let t123 = t31 * t120;
-    let t124 = -2.0 * t120;
-    let t125 = t0 * t120;
-    let t126 = t3 * t120;
-    let t127 = t107 - t120;
-    let t128 = s6 * t127;
-    let t129 = c6 * p.p12;
-    let t130 = 2.0 * t129;
-    let t131 = -2.0 * t129;
-    let t132 = c6 * p.p14;
-    let t133 = -4.0 * t132;
-    let t134 = c4 * c3;
-    let t135 = p.p34 * t134;
-    let t136 = s2 * p.p16;
-    let t137 = s2 * p.p17;
-    let t138 = c5 * s3;
-    let t139 = -2.0 * t138;
-    let t140 = t0 * t138;
-    let t141 = t3 * t138;
-    let t142 = t138 + t84;
-    let t143 = fma(-t31, t81, c4 * t142);
-    let t144 = c6 * t142;
-    let t145 = fma(c2, t142, s2 * t127);
-    let t146 = 2.0 * t82;
-    let t147 = p.p5 * fma(t47, t3, s6 * fma(t47, t2, t146));
-    let t148 = c3 * p.p21;
-    let t149 = t74 - t20;
-    let t150 = s3 * t149;
-    let t151 = c3 * t149;
-    let t152 = fma(t10, t25, 2.0 * s6 * t20);
-    let t153 = p.p12 * t152;
-    let t154 = 2.0 * t91;
-    let t155 = 4.0 * t91;
-    let t156 = 8.0 * t91;
-    let t157 = -2.0 * t91;
-    let t158 = -4.0 * t91;
-    let t159 = t109 + t155;
-    let t160 = t156 + t110;
-    let t161 = t106 - t91;
-    let t162 = t111 + t157;
-    let t163 = t106 + t157;
-    let t164 = t155 + t110;
-    let t165 = t154 - t106;
-    let t166 = c4 * t165;
-    let t167 = c6 * fma(-t106 + t155, t0, c6 * fma(c3, fma(t5, t60, t31 * t58), t114));
-    let t168 = fma(c2, t102, s2 * t161);
-    let t169 = c5 * fma(c4, t161, t123);
-    let t170 = c3 * p.p22;
-    let t171 = fma(2.0, t170, fma(2.0, t137, fma(2.0 * p.p6, s3, 2.0 * p.p24)));
-    let t172 = t20 - t74;
-    let t173 = -2.0 * p.p24 * t172;
-    let t174 = s3 * t172;
-    let t175 = c3 * t172;
-    let t176 = -2.0 * t74;
-    let t177 = s2 * t174;
-    let t178 = c2 * t174;
-    let t179 = -2.0 * t172 * t137;
-    let t180 = fma(t55, t20, t176);
-    let t181 = s3 * t78;
-    let t182 = s2 * t181;
-    let t183 = s4 * p.p41;
-    let t184 = s5 * c5;
-    let t185 = s6 * t184;
-    let t186 = c6 * t184;
-    let t187 = s5 * p.p15;
-    let t188 = c2 * t79;
-    let t189 = s2 * t79;
-    let t190 = s6 * p.p17;
-    let t191 = c6 * p.p16;
-    let t192 = s5 * p.p11;
-    let t193 = fma(4.0, t74, -t20) * t192;
-    let t194 = s2 * p.p18;
-    let t195 = 2.0 * t194;
-    let t196 = -2.0 * t194;
-    let t197 = c2 * p.p16;
-    let t198 = s4 * p.p33;
-    let t199 = 2.0 * t84;
-    let t200 = -2.0 * t84;
-    let t201 = -t84 - t138;
-    let t202 = fma(2.0, t138, t199);
-    let t203 = fma(c5, t202, -s3);
-    let t204 = s6 * t203;
-    let t205 = c6 * t201;
-    let t206 = c5 * (t139 + t200);
-    let t207 = fma(-4.0, t84, -t138);
-    let t208 = c4 * (t138 + t199);
-    let t209 = s6 * (-t81 + t208);
-    let t210 = c6 * fma(c4, -t138 + t200, t81);
-    let t211 = 2.0 * p.p18 * fma(c2, t127, s2 * t201);
-    let t212 = c6 * t127;
-    let t213 = -t77 - t26;
-    let t214 = 2.0 * p.p23 * t213;
-    let t215 = p.p5 * fma(t47, t26, t47 * t77);
-    let t216 = c2 * t213;
-    let t217 = fma(2.0, t77, 2.0 * t26);
-    let t218 = 2.0 * t213 * t148;
-    let t219 = t0 * c3;
-    let t220 = fma(c6, t161, t219);
-    let t221 = -2.0 * t22;
-    let t222 = fma(s5, t163, -t22);
-    let t223 = s3 * p.p22;
-    let t224 = c6 * t151;
-    let t225 = s2 * t151;
-    let t226 = -4.0 * t114;
-    let t227 = 4.0 * t114;
-    let t228 = p.p40 * fma(c3, fma(8.0, t114, c3 * fma(t5, t53, t41 + t52)), t8 + t34);
-    let t229 = c6
-        * fma(t109 + t156, t3, s6 * fma(-2.0, t114, c3 * fma(t5, t55, t31 * t42)));
-    let t230 = 2.0 * t89;
-    let t231 = -2.0 * t89;
-    let t232 = -t3 - t89;
-    let t233 = c2 * t232;
-    let t234 = c4 * fma(c3, fma(t53, t3, t231), t108);
-    let t235 = s6 * p.p15;
-    let t236 = 2.0 * t235;
-    let t237 = -2.0 * t235;
-    let t238 = 2.0 * t88;
-    let t239 = -2.0 * t88;
-    let t240 = t0 - t88;
-    let t241 = s3 * t240;
-    let t242 = c3 * t240;
-    let t243 = c4 * fma(c3, fma(t8 + t34, t0, t239), c6 * t106);
-    let t244 = c6 * p.p11;
-    let t245 = t244 + t235;
-    let t246 = t18 - t235 - t244;
-    let t247 = fma(2.0, t244, t236);
-    let t248 = t244 + t235 + t71;
-    let t249 = c5 * p.p13;
-    let t250 = -2.0 * t249;
-    let t251 = t61 + t250;
-    let t252 = 2.0 * t249;
-    let t253 = -2.0 * t86;
-    let t254 = c4 * fma(4.0, t86, c6 * (s3 + t206));
-    let t255 = p.p15 * fma(c6, fma(s5, t159, 2.0 * t22), -t86);
-    let t256 = c2 * s4;
-    let t257 = t12 - t29;
-    let t258 = t78 * t257;
-    let t259 = 2.0 * p.p16 * fma(c6, t168, t257 * t0);
-    let t260 = t172 * t257;
-    let t261 = c2 * p.p18;
-    let t262 = 2.0 * t69;
-    let t263 = fma(
-        c6,
-        fma(-2.0, p.p23, fma(-2.0, t136, fma(-2.0, t148, (-2.0) * t24))),
-        s6 * t171,
+    let t102 = fma(-0.5, p.p34, t101);
+    let t103 = s4 * t102;
+    let t104 = -0.5 * t79;
+    let t105 = t80 + t104;
+    let t106 = s5 * t105;
+    let t107 = s3 * (t101 + t25);
+    let t108 = c5 * t79;
+    let t109 = s5 * t93;
+    let t110 = c4 * (t98 - p.p34);
+    let t111 = -2.0 * t79;
+    let t112 = c6 * t105;
+    let t113 = fma(0.5, p.p34, t112);
+    let t114 = s5 * t96;
+    let t115 = fma(-2.0, t48, t85);
+    let t116 = c6 * t115;
+    let t117 = t48 + t92;
+    let t118 = c6 * t117;
+    let t119 = t51 + t118 + t69;
+    let t120 = t94 - t48;
+    let t121 = c5 * t120;
+    let t122 = t48 + t97;
+    let t123 = fma(2.0, t48, t92);
+    let t124 = c6 * t123;
+    let t125 = t51 + t124 + t76;
+    let t126 = c5 * t122;
+    let t127 = t79 - t80 + t126;
+    let t128 = t85 - t48;
+    let t129 = c6 * t128;
+    let t130 = -t51 + t68 + t129;
+    let t131 = t79 + t121 - t80;
+    let t132 = -t79 + t80 + t126;
+    let t133 = s5 * p.p11;
+    let t134 = s6 * p.p12;
+    let t135 = c6 * p.p15;
+    let t136 = t4 * p.p14;
+    let t137 = c4 * t133;
+    let t138 = c5 * t133;
+    let t139 = t135 - t50;
+    let t140 = fma(2.0, t134, t57);
+    let t141 = s4 * t140;
+    let t142 = t134 + t59;
+    let t143 = s5 * t142;
+    let t144 = -t134 + t64;
+    let t145 = s5 * t144;
+    let t146 = fma(c6, t142, p.p33);
+    let t147 = s4 * t146;
+    let t148 = p.p40 + t50 - t135;
+    let t149 = fma(s5, t148, -p.p25);
+    let t150 = t57 + t134;
+    let t151 = s4 * t150;
+    let t152 = -t134 + t70;
+    let t153 = s4 * t152;
+    let t154 = c6 * fma(c5, t144, -t133);
+    let t155 = c6 * fma(c5, t142, t133);
+    let t156 = fma(1.0 + t3, t47, t138);
+    let t157 = fma(c5, t150, t133);
+    let t158 = fma(-0.5, t134, t64);
+    let t159 = s6 * t158;
+    let t160 = s5 * t139;
+    let t161 = fma(0.5, t134, t59);
+    let t162 = s5 * t161;
+    let t163 = t135 - t50 - p.p40;
+    let t164 = s6 * t161;
+    let t165 = s4 * fma(-2.0, t134, t70);
+    let t166 = s4 * fma(c6, t144, -p.p33);
+    let t167 = fma(c4, t133 + t71, p.p6 + t72);
+    let t168 = fma(s5, t163, p.p25);
+    let t169 = t50 - t135;
+    let t170 = fma(s6, t96, t136);
+    let t171 = s4 * t170;
+    let t172 = c4 * t170;
+    let t173 = fma(s6, t93, -t136);
+    let t174 = c4 * t173;
+    let t175 = fma(c4, t120, -p.p5 + t151);
+    let t176 = fma(s3, fma(0.5, p.p13, t101), t148 * t49);
+    let t177 = fma(t3, t163, s5 * t130);
+    let t178 = s3 * t177;
+    let t179 = fma(c4, t122, p.p5 + t153);
+    let t180 = fma(t3, t148, s5 * t119);
+    let t181 = fma(c6, fma(t41, t47, t138), s6 * t132);
+    let t182 = c5 * p.p15;
+    let t183 = s5 * s3;
+    let t184 = s4 * p.p33;
+    let t185 = s6 * p.p22;
+    let t186 = c6 * p.p11;
+    let t187 = c2 * qd2;
+    let t188 = s2 * p.p16;
+    let t189 = c3 * p.p7;
+    let t190 = t9 * fma(t46, t12, t40 * t6);
+    let t191 = t15 * fma(t40, t10, t40 * t11);
+    let t192 = c5 * t183;
+    let t193 = 2.0 * t182;
+    let t194 = t182 - p.p21;
+    let t195 = -t188 - p.p23;
+    let t196 = 2.0 * t184;
+    let t197 = p.p21 - t182;
+    let t198 = p.p23 + t188;
+    let t199 = fma(s3, t198, p.p5);
+    let t200 = -2.0 * t182;
+    let t201 = 0.5 * t14;
+    let t202 = -0.5 * t14;
+    let t203 = -2.0 * t184;
+    let t204 = fma(s3, t195, -p.p5);
+    let t205 = t182 + t86 - p.p21;
+    let t206 = p.p21 - t182 + t91;
+    let t207 = c6 * t206;
+    let t208 = c6 * t205;
+    let t209 = t193 - p.p21 + t106;
+    let t210 = fma(s5, t100, p.p21 + t200);
+    let t211 = -t188 - p.p23 - t8;
+    let t212 = c6 * t211;
+    let t213 = t159 + t201 + t26;
+    let t214 = c5 * t213;
+    let t215 = t214 + t160;
+    let t216 = t159 + t201 + t27;
+    let t217 = t26 + t164 + t202;
+    let t218 = t27 + t164 + t202;
+    let t219 = s5 * t218;
+    let t220 = fma(s5, t169, c5 * t218);
+    let t221 = fma(c5, t169, s5 * t213);
+    let t222 = fma(c5, t139, t219);
+    let t223 = fma(s3, t221, c3 * fma(c4, t220, t171));
+    let t224 = fma(s4, t215, t172);
+    let t225 = fma(s3, t222, c3 * fma(s4, t173, c4 * t215));
+    let t226 = fma(s4, t220, t174);
+    let t227 = s5 * c3;
+    let t228 = s6 * p.p15;
+    let t229 = c5 * p.p11;
+    let t230 = s3 * p.p6;
+    let t231 = s4 * qd5;
+    let t232 = s2 * p.p17;
+    let t233 = c2 * p.p49;
+    let t234 = t9 * fma(t40, t12, t46 * t6);
+    let t235 = t15 * fma(t46, t10, t46 * t11);
+    let t236 = 2.0 * t229;
+    let t237 = -2.0 * t229;
+    let t238 = p.p22 + t237;
+    let t239 = p.p24 + t232;
+    let t240 = 2.0 * t228;
+    let t241 = p.p22 - t229;
+    let t242 = t236 - p.p22;
+    let t243 = s6 * t242;
+    let t244 = t229 - p.p22;
+    let t245 = s6 * t241;
+    let t246 = s5 * t241;
+    let t247 = -t232 - p.p24;
+    let t248 = fma(s3, t247, -p.p6);
+    let t249 = fma(s3, t239, p.p6);
+    let t250 = p.p41 - t228;
+    let t251 = s5 * t250;
+    let t252 = c5 * t250;
+    let t253 = t228 - p.p41;
+    let t254 = s5 * t253;
+    let t255 = s6 * t238;
+    let t256 = s6 * (p.p24 + t230 + t232);
+    let t257 = fma(p.p22, c3, p.p24 + t230 + t232);
+    let t258 = c5 * t253;
+    let t259 = s6 * t244;
+    let t260 = s5 * t244;
+    let t261 = c6 * (t143 - t229);
+    let t262 = c6 * (t229 + t145);
+    let t263 = fma(2.0, t186, t240 + t16);
+    let t264 = p.p41 - t228 - t186;
+    let t265 = s4 * t264;
+    let t266 = t186 + t228 - p.p41;
+    let t267 = s4 * t266;
+    let t268 = s4 * fma(s5, t266, p.p42);
+    let t269 = c4 * fma(s5, t263, t7);
+    let t270 = fma(-2.0, t186, fma(-2.0, t228, 2.0 * p.p41));
+    let t271 = s4 * fma(s5, t264, -p.p42);
+    let t272 = fma(c6, p.p22 - t229 + t74, s6 * (p.p21 - t182 + t114));
+    let t273 = fma(c4, t185 + t219 + t44, c5 * fma(c4, t139, s4 * t272));
+    let t274 = c5 * p.p40;
+    let t275 = s4 * p.p6;
+    let t276 = s2 * p.p18;
+    let t277 = c6 * p.p16;
+    let t278 = s3 * p.p7;
+    let t279 = c3 * p.p11;
+    let t280 = t53 * t227;
+    let t281 = -2.0 * t274;
+    let t282 = -t276 - p.p32;
+    let t283 = 2.0 * t274;
+    let t284 = p.p32 + t276;
+    let t285 = fma(
+        t217,
+        t1,
+        s4 * fma(c5, fma(c6, -t229 + t74, s6 * (-t182 + t114)), t186 + t228),
     );
-    let t264 = 2.0 * t213 * t24;
-    let t265 = s4 * p.p13;
-    let t266 = fma(s5, t165, t22) * t265;
-    let t267 = s4 * p.p40;
-    let t268 = s4 * p.p42;
-    let t269 = s4 * t81;
-    let t270 = p.p37 * t269;
-    let t271 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t206), t86), (-t7) * t269);
-    let t272 = -2.0 * t107;
-    let t273 = 2.0 * t107;
-    let t274 = t120 - t107;
-    let t275 = p.p37 * t274;
-    let t276 = fma(c4, -t120 + t273, -t106);
-    let t277 = c5 * t274;
-    let t278 = c6 * t274;
-    let t279 = c6 * fma(c6, -c3 + t277, t112);
-    let t280 = fma(s2, t142, c2 * t274);
-    let t281 = fma(2.0 * p.p17 * c6, t280, 2.0 * p.p16 * s6 * t280);
-    let t282 = fma(c2, t201, s2 * t274);
-    let t283 = s6 * t274;
-    let t284 = s6 * p.p6;
-    let t285 = -2.0 * t284;
-    let t286 = s5 * (t262 + t285);
-    let t287 = s6 * p.p11;
-    let t288 = -2.0 * t287;
-    let t289 = 2.0 * t287;
-    let t290 = s6 * p.p14;
-    let t291 = c5 * p.p33;
-    let t292 = -2.0 * t291;
-    let t293 = c4 * fma(4.0, t291, 4.0 * p.p42);
-    let t294 = 2.0 * t291;
-    let t295 = c5 * p.p40;
-    let t296 = 4.0 * t295;
-    let t297 = c5 * p.p41;
-    let t298 = c5 * t106;
-    let t299 = 2.0 * t298;
-    let t300 = -2.0 * t298;
-    let t301 = fma(t16, t134, t300);
-    let t302 = p.p13 * t301;
-    let t303 = c6 * fma(t66, t134, t300);
-    let t304 = s6 * t301;
-    let t305 = t0 * s3;
-    let t306 = -t305 + t103;
-    let t307 = c3 * p.p6;
-    let t308 = c3 * p.p25;
-    let t309 = 2.0 * t308;
-    let t310 = -2.0 * t308;
-    let t311 = 4.0 * t87;
-    let t312 = 2.0 * t87;
-    let t313 = c4 * (t204 + t311);
-    let t314 = p.p11 * fma(s6, fma(s5, t111 + t158, t221), -t87);
-    let t315 = c6 * fma(t78, t138, s5 * fma(c3, fma(c4, t217, -s6), -t113));
-    let t316 = s4 * p.p34;
-    let t317 = t293 - t316;
-    let t318 = c4 * t82;
-    let t319 = fma(c5, t14, (-2.0) * t318);
-    let t320 = 2.0 * t318;
-    let t321 = p.p13
-        * fma(s5, fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t320), (-2.0 * t134) * t22);
-    let t322 = s6 * c5;
-    let t323 = s6 * p.p12;
-    let t324 = fma(-2.0, t323, t133);
-    let t325 = s6 * fma(4.0, t132, t323);
-    let t326 = s6 * t129;
-    let t327 = t54 * t326;
-    let t328 = fma(t247, t184, t327 + t73);
-    let t329 = c6 * c5;
-    let t330 = c6 * c3;
-    let t331 = t217 * t330;
-    let t332 = c6 * t74;
-    let t333 = fma(c4, t10, (-2.0) * t332);
-    let t334 = p.p14
-        * fma(
-            c3,
+    let t286 = s5 * p.p13;
+    let t287 = c5 * s3;
+    let t288 = s2 * p.p19;
+    let t289 = s6 * p.p6;
+    let t290 = c6 * p.p17;
+    let t291 = c3 * p.p15;
+    let t292 = t17 - t289;
+    let t293 = s5 * t292;
+    let t294 = -0.5 * t286;
+    let t295 = 0.5 * t286;
+    let t296 = fma(c4, t125, t17 - t289 + t166);
+    let t297 = t286 + t207 + t243 + t283;
+    let t298 = -t286 + t281 + t208 + t255;
+    let t299 = fma(
+        c5,
+        fma(-0.5, t51, -p.p25),
+        fma(
+            s5,
+            t243 + t283 + t295,
+            fma(c6, fma(t43, t79, fma(t41, t80, s5 * t210)), t25),
+        ),
+    );
+    let t300 = fma(
+        c4,
+        fma(
+            c5,
+            p.p32 + t276 + t278,
             fma(
-                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
-                t106,
+                s5,
+                t256 + t212,
                 c3
                     * fma(
-                        t7,
-                        4.0 + t41,
-                        fma(
-                            t9,
-                            t8 - 4.0,
-                            c4 * fma(8.0, t332, c4 * fma(t7, t42, t9 * t55)),
-                        ),
-                    ),
-            ),
-            t56 + t57,
-        );
-    let t335 = c6 * t81;
-    let t336 = s5 * t129;
-    let t337 = fma(-2.0, t329, c4 * fma(-2.0, t0, t238)) * t336;
-    let t338 = s5 * t132;
-    let t339 = c6
-        * fma(
-            fma(2.0, t20, t176),
-            t138,
-            s5 * fma(2.0, t112, c3 * fma(-2.0, c6, c4 * fma(-4.0, t74, 4.0 * t20))),
-        );
-    let t340 = c5 * fma(-4.0, t112, t330);
-    let t341 = c6 * fma(c6, t301, -t125);
-    let t342 = -t81 - t92;
-    let t343 = s6 * t342;
-    let t344 = fma(c2, t342, s2 * t115);
-    let t345 = fma(c2, t161, s2 * t342);
-    let t346 = fma(2.0 * p.p18, t345, fma(2.0 * t282, t190, 2.0 * t145 * t191));
-    let t347 = c6 * fma(-2.0, t305, c6 * fma(2.0, t92, t85));
-    let t348 = s3 * p.p36;
-    let t349 = s3 * t91;
-    let t350 = -2.0 * t349;
-    let t351 = fma(s5, t40, t350);
-    let t352 = p.p5 * fma(c6, fma(-4.0, t349, t39), 4.0 * s3 * t219);
-    let t353 = p.p12 * fma(t7, t161, s6 * fma(2.0, t75, t117));
-    let t354 = c3 * p.p11;
-    let t355 = c3 * p.p15;
-    let t356 = t3 * t257;
-    let t357 = 2.0 * p.p17 * fma(s6, t344, t356);
-    let t358 = p.p7 * t33;
-    let t359 = t7 * p.p14;
-    let t360 = fma(s6, fma(-2.0, t290, t130), 2.0 * t359);
-    let t361 = p.p18 * t33;
-    let t362 = t30 * t361;
-    let t363 = p.p38 * t33;
-    let t364 = -t28 - t27;
-    let t365 = t78 * t364;
-    let t366 = fma(
-        2.0 * p.p17,
-        fma(t364, t0, c6 * t119),
-        2.0 * p.p16 * fma(t30, t3, s6 * t119),
-    );
-    let t367 = t149 * t364;
-    let t368 = t29 - t12;
-    let t369 = t0 * t368;
-    let t370 = s2 * p.p19;
-    let t371 = s2 * p.p20;
-    let t372 = s2 * p.p49;
-    let t373 = c2 * p.p49;
-    let t374 = -t80 - t216;
-    let t375 = -t94 - t233;
-    let t376 = p.p5 * t78;
-    let t377 = p.p5 * t90;
-    let t378 = s4 * p.p43;
-    let t379 = 2.0 * t378;
-    let t380 = -2.0 * t378;
-    let t381 = s4 * t23;
-    let t382 = p.p14 * fma(s6, fma(-2.0, t219, c6 * t164), 2.0 * t381);
-    let t383 = p.p12
-        * fma(
-            t162,
-            t381,
-            s6 * fma(t154 + t109, t219, c6 * fma(c3, t43 + t227, -2.0 + t8)),
-        );
-    let t384 = s4 * t257;
-    let t385 = c4 * s3;
-    let t386 = c4 * p.p34;
-    let t387 = 2.0 * t386;
-    let t388 = -2.0 * t386;
-    let t389 = c4 * p.p48;
-    let t390 = c4 * p.p36;
-    let t391 = s6 * c6;
-    let t392 = p.p12 * fma(c4, fma(2.0 * t7, t25, s6 * t180), (-2.0 * t6) * t391);
-    let t393 = p.p14
-        * fma(
-            fma(-4.0, t120, c4 * t160),
-            t391,
-            s4 * fma(fma(-2.0, t7, 2.0 * t9), t298, fma(t7, t55, t9 * t42) * t134),
-        );
-    let t394 = s6 * s3;
-    let t395 = s6 * c3;
-    let t396 = c5 * fma(4.0, t113, t395);
-    let t397 = s6 * p.p21;
-    let t398 = s6 * p.p22;
-    let t399 = -2.0 * t398;
-    let t400 = p.p12
-        * fma(
-            c5,
-            fma(s6, fma(-2.0, t113, -t395), t23),
-            c4 * fma(t7, t163, s6 * fma(c3, fma(t55, t3, t230), -t108)),
-        );
-    let t401 = c6 * s3;
-    let t402 = c6 * p.p15;
-    let t403 = 2.0 * t402;
-    let t404 = -2.0 * t402;
-    let t405 = t403 + t288;
-    let t406 = t289 + t404;
-    let t407 = fma(
-        t6,
-        t21 + t289 + t404,
-        s5
-            * fma(
-                s5,
-                t288 + t72,
-                fma(c6, fma(2.0, t187, c5 * fma(-4.0, t290, t130)), t252),
-            ),
-    );
-    let t408 = fma(c5, t406, s5 * fma(s6, t133 - t323, t32 - p.p37));
-    let t409 = c6 * p.p21;
-    let t410 = 2.0 * t409;
-    let t411 = c5 * fma(2.0, t398, (-2.0) * t409);
-    let t412 = c6 * p.p22;
-    let t413 = fma(2.0, t412, 2.0 * t397);
-    let t414 = c6 * t96;
-    let t415 = 2.0 * t414;
-    let t416 = c6 * fma(s6, fma(c5, t127, c3), t113);
-    let t417 = 2.0 * t416;
-    let t418 = c6 * fma(t16, t0, -t88);
-    let t419 = 2.0 * t418;
-    let t420 = c6 * fma(s6, fma(t35, t134, t299), -t126);
-    let t421 = 2.0 * t420;
-    let t422 = s5 * t1;
-    let t423 = s5 * p.p7;
-    let t424 = t333 * s5 * p.p12;
-    let t425 = s5 * p.p13;
-    let t426 = t356 * s5 * p.p16;
-    let t427 = t369 * s5 * p.p17;
-    let t428 = s5 * p.p25;
-    let t429 = -2.0 * t428;
-    let t430 = 2.0 * t428;
-    let t431 = s5 * p.p33;
-    let t432 = -2.0 * t431;
-    let t433 = 2.0 * t431;
-    let t434 = s5 * p.p40;
-    let t435 = s5 * p.p41;
-    let t436 = fma(-2.0, p.p42, fma(2.0, t435, t292));
-    let t437 = fma(-2.0, t435, fma(2.0, p.p42, t294));
-    let t438 = s5 * qd6;
-    let t439 = c5 * p.p18;
-    let t440 = fma(-2.0, t439, s5 * fma(-2.0, t190, 2.0 * t191));
-    let t441 = fma(2.0, t439, s5 * fma(2.0, t190, (-2.0) * t191));
-    let t442 = c5 * p.p37;
-    let t443 = c5 * p.p38;
-    let t444 = fma(s5, t191 - t190, -t443) * t384;
-    let t445 = c5 * t81;
-    let t446 = s6 * fma(-2.0, t445, t59 * t385);
-    let t447 = c6 * fma(2.0, t445, t16 * t385);
-    let t448 = c5 * t143;
-    let t449 = 2.0 * t448;
-    let t450 = c5 * t342;
-    let t451 = 2.0 * t450;
-    let t452 = t0 * t59;
-    let t453 = t0 * t203;
-    let t454 = s3 * p.p7;
-    let t455 = -2.0 * t454;
-    let t456 = s3 * p.p19;
-    let t457 = s3 * p.p21;
-    let t458 = s3 * p.p25;
-    let t459 = s3 * p.p43;
-    let t460 = s3 * p.p48;
-    let t461 = 2.0 * t460;
-    let t462 = -2.0 * t460;
-    let t463 = -2.0 * t121;
-    let t464 = c3 * p.p7;
-    let t465 = fma(2.0, t458, (-2.0) * t464);
-    let t466 = fma(-2.0, t458, 2.0 * t464);
-    let t467 = c3 * p.p20;
-    let t468 = c3 * p.p30;
-    let t469 = c3 * p.p48;
-    let t470 = c3 * p.p35;
-    let t471 = fma(t162, t26, s4 * fma(2.0, t125, c6 * fma(t42, t134, t299))) * c3
-        * t129;
-    let t472 = fma(
-        fma(4.0, t106, t158),
-        t20,
-        s4 * fma(4.0, t126, s6 * fma(-4.0, t298, t44 * t134)),
-    ) * c3 * t132;
-    let t473 = p.p6 * t79;
-    let t474 = p.p6 * t96;
-    let t475 = p.p6 * fma(t48, t0, c6 * fma(t49, t2, t82));
-    let t476 = p.p6 * t172;
-    let t477 = p.p6 * t174;
-    let t478 = -2.0 * t477;
-    let t479 = p.p6 * fma(t49, t20, t48 * t74);
-    let t480 = p.p6 * fma(s6, fma(s5, t14, 2.0 * t349), 2.0 * c3 * t76);
-    let t481 = t2 * p.p33;
-    let t482 = t3 * t59;
-    let t483 = t3 * t203;
-    let t484 = p.p7 * fma(t48, t2, -t82);
-    let t485 = p.p7 * t319;
-    let t486 = t4 * p.p37;
-    let t487 = t4 * t261;
-    let t488 = p.p11 * fma(s6, t68, t3 * t2);
-    let t489 = p.p11
-        * fma(
-            c5,
-            fma(t40, t3, 2.0 * s6 * t82),
-            c4 * fma(2.0 * t3, t82, s6 * fma(c5, fma(c5, t38, t320), t1 - t13)),
-        );
-    let t490 = p.p11
-        * fma(
-            c3,
-            fma(c5, t305 - t335, c4 * fma(c6, fma(c5, -t84 + t139, s3), t86)),
-            t186,
-        );
-    let t491 = p.p11
-        * fma(t161, t75, s6 * fma(c3, fma(c3, -t6 + t11 + t50, t227), t6 - t11));
-    let t492 = t6 * p.p13;
-    let t493 = -t32 + t325 - p.p37;
-    let t494 = fma(c5, t405, s5 * (p.p37 - t32 + t325));
-    let t495 = t184 * p.p13 * fma(2.0, t5, -2.0);
-    let t496 = p.p14
-        * fma(t7, fma(c5, t201, s3), s6 * fma(s6, fma(c5, t142, -s3), t312));
-    let t497 = 2.0 * t496;
-    let t498 = fma(
-        -2.0 * t96,
-        t170,
-        fma(
-            2.0 * t232,
-            t148,
-            fma(
-                -2.0 * t96,
-                t137,
-                fma(
-                    2.0 * t232,
-                    t136,
-                    fma(
-                        -2.0 * p.p6,
-                        t99,
-                        fma(
-                            2.0 * t232,
-                            t24,
-                            fma(
-                                p.p15,
-                                t126 + t79 + t304,
-                                fma(
-                                    p.p11,
-                                    -t125 + t175 + t303,
-                                    fma(
-                                        -2.0 * p.p24,
-                                        t96,
-                                        fma(2.0 * p.p23, t232, t270 + t271 + t497),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t499 = fma(
-        -2.0,
-        t496,
-        fma(p.p15, -t126 + t79 - t304, fma(p.p11, t125 + t175 - t303, t270 - t271)),
-    );
-    let t500 = p.p14
-        * fma(t6, t9 - t7, c4 * fma(-4.0, t332, c4 * fma(t7, t58, t9 * t60)));
-    let t501 = p.p14 * t333;
-    let t502 = 2.0 * t501;
-    let t503 = fma(
-        t413,
-        t4,
-        fma(c5, fma(2.0 * p.p6, c6, fma(2.0 * p.p5, s6, p.p37 * s4)), t153 + t502),
-    );
-    let t504 = fma(s4, fma(s5, t405, -t442), t153 + t502);
-    let t505 = fma(-2.0, t501, fma(s4, fma(s5, t406, t442), -t153));
-    let t506 = p.p15 * fma(c6, t6 - t11 + t50, t0 * t2);
-    let t507 = p.p15
-        * fma(t161, t219, c6 * fma(c3, fma(c3, t6 - t11 + t51, t226), -t6 + t11));
-    let t508 = p.p15
-        * fma(c3, fma(c5, -t76 - t83, c4 * fma(s6, fma(s5, t161, -t22), -t87)), t185);
-    let t509 = p.p15
-        * fma(
-            c5,
-            fma(t40, t0, (-2.0 * c6) * t82),
-            c4 * fma(2.0 * t0, t82, c6 * fma(t6, t14, s5 * t351)),
-        );
-    let t510 = p.p17 * qd2;
-    let t511 = t368 * p.p18 * t25;
-    let t512 = t426 + t444 + t427 + t511;
-    let t513 = fma(fma(s5, t190 - t191, t443), t384, t426 + t427 + t511);
-    let t514 = p.p21 * fma(t14, t0, c6 * fma(t40, t2, t146));
-    let t515 = p.p22 * fma(t14, t3, s6 * fma(-2.0, t82, t14 * t2));
-    let t516 = p.p23 * t104;
-    let t517 = p.p23 * t181;
-    let t518 = p.p23 * t212;
-    let t519 = p.p23 * t220;
-    let t520 = p.p24 * t118;
-    let t521 = p.p24 * t174;
-    let t522 = p.p24 * t283;
-    let t523 = p.p24 * t306;
-    let t524 = p.p25 * fma(t40, t4, t463);
-    let t525 = p.p32 * t201;
-    let t526 = p.p32 * t342;
-    let t527 = p.p40 * t222;
-    let t528 = 2.0 * t527;
-    let t529 = fma(
-        p.p14,
-        t331 + t421,
-        fma(
-            p.p12,
-            t224 + t341,
-            fma(
-                t245,
-                t269,
-                fma(
-                    c4,
-                    fma(
                         c5,
-                        fma(2.0, t454, t15 + t195 + t309),
-                        fma(s5, t263, p.p36 * c3),
-                    ),
-                    t314 + t302 + t255 + t528,
-                ),
-            ),
-        ),
-    );
-    let t530 = fma(
-        -2.0,
-        t527,
-        fma(
-            p.p14,
-            fma(-2.0, t420, t331),
-            fma(
-                p.p12,
-                t224 - t341,
-                fma(c3, fma(s4, fma(s5, t248, t294), t390), -t255 - t302 - t314),
-            ),
-        ),
-    );
-    let t531 = p.p42 * t134;
-    let t532 = t25 * (t394 + t312);
-    let t533 = t25 * (t401 + t253);
-    let t534 = fma(
-        p.p41,
-        fma(s4, t207, s4 * t138),
-        fma(
-            p.p40,
-            t451 + t449,
-            fma(
-                p.p21,
-                t241 + t99,
-                fma(
-                    p.p15,
-                    -t140 + t447 + t254 + t532,
-                    fma(
-                        p.p14,
-                        t229 + t417,
+                        fma(0.5, t51, p.p25),
                         fma(
-                            p.p13,
-                            t277 + t169,
-                            fma(
-                                p.p12,
-                                t279 + t167,
-                                fma(
-                                    p.p11,
-                                    -t141 + t446 + t313 + t533,
-                                    fma(
-                                        p.p5,
-                                        t98 + t242,
-                                        c3 * fma(s4, t317, fma(p.p34, t5, -p.p35)),
-                                    ),
-                                ),
-                            ),
+                            s5,
+                            t281 + t294 + t255,
+                            fma(c6, fma(t31, t79, fma(t29, t80, s5 * t209)), t32),
                         ),
                     ),
-                ),
             ),
         ),
+        t178,
     );
-    let t535 = fma(
-        p.p15,
-        t205 + t144,
+    let t301 = fma(
+        s5,
+        t149,
         fma(
+            c5,
+            -t286 + t208 + t245 - t274,
+            c4
+                * fma(
+                    c5,
+                    fma(t148, t0, t267 - p.p7),
+                    s5 * fma(c4, t119, t17 - t289 + t166),
+                ),
+        ),
+    );
+    let t302 = s5 * p.p21;
+    let t303 = c5 * p.p33;
+    let t304 = s2 * p.p49;
+    let t305 = s4 * p.p11;
+    let t306 = c4 * s3;
+    let t307 = s6 * p.p16;
+    let t308 = c3 * p.p37 * t15;
+    let t309 = 0.5 * t308;
+    let t310 = t303 + t155 + t254;
+    let t311 = -t303 + t154 + t251;
+    let t312 = fma(
+        0.5 * p.p37,
+        t9,
+        fma(
+            c6,
+            fma(c5, fma(0.5, t72, p.p6), c4 * fma(p.p22, s5, t47)),
+            s6 * fma(c5, fma(s4, t158, p.p5), c4 * (t79 + t302 - t80)),
+        ),
+    );
+    let t313 = fma(
+        c6,
+        t246 + t18 - t78,
+        fma(
+            s6,
+            t302 + t121 - t275,
+            c4 * fma(t139, t15, fma(c5, fma(c6, t167, s6 * t179), t172)),
+        ),
+    );
+    let t314 = -t17 + t289;
+    let t315 = s5 * t314;
+    let t316 = t307 + t290;
+    let t317 = s4 * t316;
+    let t318 = -t307 - t290;
+    let t319 = s4 * t318;
+    let t320 = fma(c4, -t51 + t116 + t61, -t17 + t289 + t147);
+    let t321 = t318 * t183;
+    let t322 = fma(
+        c6,
+        fma(
+            p.p11,
+            fma(t29, t49, t192),
+            c6 * fma(0.5, t280, p.p14 * fma(c5, t287 + t54, -s3)),
+        ),
+        fma(
+            s6,
+            fma(
+                s3,
+                t132,
+                c3 * fma(t158, t15, c4 * fma(p.p15, t43, s5 * fma(0.5, t48, t97))),
+            ),
+            t309,
+        ),
+    );
+    let t323 = s5 * p.p40;
+    let t324 = s4 * p.p22;
+    let t325 = c4 * t51;
+    let t326 = s6 * p.p17;
+    let t327 = c6 * p.p6;
+    let t328 = c5 * p.p7;
+    let t329 = s3 * p.p25;
+    let t330 = c3 * p.p21;
+    let t331 = t327 + t19;
+    let t332 = -t188 - p.p23 - t8 - t330;
+    let t333 = fma(
+        c3,
+        fma(t217, t0, t171),
+        s5 * fma(s3, t216, s4 * fma(c6, t257, s6 * (p.p23 + t8 + t330 + t188))),
+    );
+    let t334 = -t326 + t277;
+    let t335 = s5 * t334;
+    let t336 = t326 - t277;
+    let t337 = s2 * t336;
+    let t338 = s2 * t334;
+    let t339 = -t19 - t327;
+    let t340 = s5 * t336;
+    let t341 = c5 * t334;
+    let t342 = fma(s5, t35, t341);
+    let t343 = fma(fma(c5, t35, t340), t12, fma(c5, t36 + t37, t335) * t6);
+    let t344 = fma(c4, p.p42 + t303 + t155 + t254, t327 + t19);
+    let t345 = fma(c4, -t303 + t154 + t251 - p.p42, -t19 - t327);
+    let t346 = fma(t316, t0, s4 * t334);
+    let t347 = fma(t318, t0, s4 * t336);
+    let t348 = fma(c4, t336, t316 * t9);
+    let t349 = fma(c4, t334, t318 * t9);
+    let t350 = fma(c4, fma(t316, t10, t316 * t11), s4 * fma(t342, t10, t342 * t11));
+    let t351 = fma(t349, t12, t348 * t6);
+    let t352 = fma(c2, fma(c3, t346, t321), s2 * fma(t316, t227, s3 * t346));
+    let t353 = s4 * p.p42;
+    let t354 = s6 * p.p23;
+    let t355 = c6 * p.p24;
+    let t356 = c5 * p.p18;
+    let t357 = c3
+        * fma(
+            0.5 * p.p34,
+            t2,
             fma(
                 c6,
-                t171,
-                s6 * fma(2.0, t148, fma(2.0, t136, fma(2.0, t24, 2.0 * p.p23))),
-            ),
-            t33,
-            -t116 + t353 + t382,
-        ),
-    );
-    let t536 = fma(
-        p.p15,
-        t126 + t304 - t79,
-        fma(p.p11, -t125 + t303 - t175, -t270 + t271 + t497),
-    );
-    let t537 = fma(
-        p.p21,
-        t174 + t150,
-        fma(
-            p.p15,
-            -t305 + t103 + t453 + t210,
-            fma(
-                p.p11,
-                -t76 + t343 + t483 + t209,
-                fma(p.p5, t175 + t151, -t275 + t400 + t393),
-            ),
-        ),
-    );
-    let t538 = t27 * t172;
-    let t539 = t29 * t213;
-    let t540 = qd1 * t256;
-    let t541 = t49 * t358;
-    let t542 = t69 * fma(t47, t4, t463);
-    let t543 = fma(p.p17, t189 + t539 - t258, p.p16 * (t225 + t178 + t260));
-    let t544 = t90 * t307;
-    let t545 = t96 * t197;
-    let t546 = fma(2.0, t545, fma(p.p17, t233 - t94, 2.0 * t487));
-    let t547 = fma(-2.0, t545, fma(p.p17, t94 - t233, (-2.0) * t487));
-    let t548 = t104 * t136;
-    let t549 = t104 * t148;
-    let t550 = t104 * c2 * p.p17;
-    let t551 = t118 * t137;
-    let t552 = t265 * t120 * t162;
-    let t553 = t267 * t120 * fma(4.0, t138, 4.0 * t84);
-    let t554 = t129 * fma(2.0 * t5, t322, s4 * t180);
-    let t555 = t129
-        * fma(
-            2.0,
-            t186,
-            c3
-                * fma(
-                    c5,
-                    fma(2.0, t305, (-2.0) * t335),
-                    c4 * fma(2.0, t86, c6 * fma(s5, t162, t221)),
-                ),
-        );
-    let t556 = t129
-        * fma(fma(2.0, t0, t239), t422, s3 * fma(t159, t0, c6 * fma(2.0, t114, t43)));
-    let t557 = t132 * fma(2.0 * t5, t329, s4 * fma(-2.0, t77, t42 * t26));
-    let t558 = t132
-        * fma(
-            -4.0,
-            t185,
-            c3
-                * fma(
-                    c5,
-                    fma(4.0, t76, 4.0 * t83),
-                    c4 * fma(s6, fma(4.0, t22, s5 * t164), t311),
-                ),
-        );
-    let t559 = t132
-        * fma(
-            fma(4.0, t3, 4.0 * t89),
-            t422,
-            s3 * fma(t160, t3, s6 * fma(c3, fma(t5, t44, t17 - 8.0), t226)),
-        );
-    let t560 = t136 * t181;
-    let t561 = t136 * t212;
-    let t562 = t136 * t213;
-    let t563 = 2.0 * t562;
-    let t564 = t136 * t220;
-    let t565 = t137 * t174;
-    let t566 = t137 * t283;
-    let t567 = t137 * t306;
-    let t568 = t143 * c3 * p.p41;
-    let t569 = t148 * t181;
-    let t570 = t148 * t212;
-    let t571 = t152 * s5 * p.p14;
-    let t572 = 2.0 * t571;
-    let t573 = fma(
-        -2.0,
-        t571,
-        fma(p.p15, -t0 - t452, fma(p.p11, -t3 - t482, t486 + t424)),
-    );
-    let t574 = fma(t48, t4, t121) * t284;
-    let t575 = t170 * t172;
-    let t576 = -2.0 * t575;
-    let t577 = t170 * t174;
-    let t578 = t170 * t283;
-    let t579 = t170 * t306;
-    let t580 = fma(
-        2.0,
-        t523,
-        fma(
-            2.0,
-            t516,
-            fma(
-                2.0,
-                t579,
-                fma(
-                    2.0,
-                    t549,
-                    fma(
-                        2.0,
-                        t567,
-                        fma(
-                            2.0,
-                            t548,
-                            fma(
-                                2.0,
-                                t508,
-                                fma(2.0, t490, fma(2.0, t475, t147 + t383 + t334)),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t581 = t172 * t197;
-    let t582 = fma(2.0, t581, p.p17 * (t216 - t80));
-    let t583 = fma(-2.0, t581, p.p17 * (t80 - t216));
-    let t584 = fma(p.p17, t189 + t539 + t258, p.p16 * (t225 + t178 - t260));
-    let t585 = fma(p.p17, t258 - t539 - t189, p.p16 * (-t260 - t178 - t225));
-    let t586 = t183 * t207;
-    let t587 = t183 * t319;
-    let t588 = t183 * c3 * t115;
-    let t589 = t187 * fma(-4.0, t77, -t26);
-    let t590 = fma(
-        p.p14,
-        t415 + t419,
-        fma(
-            p.p12,
-            t95 - t101,
-            fma(
-                t245,
-                t4,
+                fma(t2, t105, t80 + t104),
                 fma(
                     s4,
-                    fma(c5, t61 - t249, fma(s5, t410 + t425 + t296 + t399, -p.p36)),
-                    t193 + t589,
-                ),
-            ),
-        ),
-    );
-    let t591 = fma(
-        p.p14,
-        fma(-2.0, t414, t419),
-        fma(
-            p.p12,
-            -t101 - t95,
-            fma(
-                s4,
-                p.p36 - t492,
-                fma(s5, fma(s4, t425 + t296, c4 * t246), fma(-2.0, t481, t193 + t589)),
-            ),
-        ),
-    );
-    let t592 = fma(
-        p.p14,
-        fma(-2.0, t418, t415),
-        fma(
-            p.p12,
-            t95 + t101,
-            fma(
-                s4,
-                t492 - p.p36,
-                fma(
-                    s5,
-                    fma(s4, fma(-4.0, t295, -t425), c4 * t248),
-                    fma(2.0, t481, -t589 - t193),
-                ),
-            ),
-        ),
-    );
-    let t593 = t187 * fma(t5, s6, s4 * (t238 - t0));
-    let t594 = t187 * fma(c4, t90, -t322);
-    let t595 = t192 * fma(s4, -t3 + t231, t5 * c6);
-    let t596 = fma(
-        2.0,
-        t593,
-        fma(
-            2.0,
-            t557,
-            fma(
-                2.0,
-                t595,
-                fma(
-                    t5,
-                    t437,
+                    t269 + t103,
                     fma(
-                        s4,
+                        c5,
                         fma(
-                            2.0,
-                            t423,
+                            2.0 * c4,
+                            t184,
+                            fma(
+                                t23,
+                                t51,
+                                fma(
+                                    s5,
+                                    fma(p.p40, t21, t21 * t50),
+                                    c6
+                                        * fma(
+                                            1.0 - t2,
+                                            t48,
+                                            fma(s4, fma(c4, t140, t55), c5 * fma(t23, t79, t21 * t80)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                        t24,
+                    ),
+                ),
+            ),
+        );
+    let t358 = t229 - p.p22 - t74;
+    let t359 = fma(
+        t216,
+        t1,
+        s4 * fma(c5, fma(c6, t229 - t74, s6 * (t182 + t109)), -t228 - t186),
+    );
+    let t360 = t335 - t356 - p.p20;
+    let t361 = p.p20 + t356 + t340;
+    let t362 = c3 * t361;
+    let t363 = c3 * t360;
+    let t364 = t335 - t356;
+    let t365 = t356 + t340;
+    let t366 = s4 * qd4;
+    let t367 = s6 * p.p24;
+    let t368 = c6 * p.p23;
+    let t369 = c5 * p.p32;
+    let t370 = -0.5 * t82;
+    let t371 = t367 + t337 - t368;
+    let t372 = t368 - t367 + t338;
+    let t373 = fma(
+        c5,
+        fma(c5, t148, c4 * fma(s3, t282, -p.p7)),
+        fma(
+            s5,
+            fma(c4, fma(s3, t372, t17 - t289), t51 + t118 + t69),
+            c3
+                * fma(
+                    s5,
+                    fma(
+                        c3,
+                        t149,
+                        fma(
+                            s3,
+                            t267 - p.p7,
                             fma(
                                 c4,
-                                fma(-2.0, p.p34, c5 * fma(-4.0, t434, t252)),
-                                s4 * t436,
+                                fma(
+                                    s3,
+                                    fma(c6, p.p21 + t91, t286 - t185),
+                                    c3
+                                        * fma(
+                                            t67,
+                                            t1,
+                                            fma(c6, fma(s4, t142, -p.p5 - t66), t184 + t289),
+                                        ),
+                                ),
+                                -t276 - p.p32,
                             ),
                         ),
-                        fma(2.0, t476, fma(2.0, t376, t554)),
                     ),
-                ),
-            ),
-        ),
-    );
-    let t597 = t192 * fma(c4, t96, -t329);
-    let t598 = fma(
-        2.0,
-        t594,
-        fma(
-            2.0,
-            t500,
-            fma(2.0, t597, fma(s5, t413, fma(2.0, t474, fma(2.0, t377, t392)))),
-        ),
-    );
-    let t599 = t194 * t201;
-    let t600 = t194 * t342;
-    let t601 = t197 * fma(c6, t342, t305);
-    let t602 = t198 * t351;
-    let t603 = t201 * t287;
-    let t604 = fma(-2.0, t603, fma(p.p15, t205 - t144, t116 + t353 + t382));
-    let t605 = fma(2.0, t603, fma(p.p15, t144 - t205, -t116 - t382 - t353));
-    let t606 = t201 * c3 * t198;
-    let t607 = fma(t201, t20, s4 * (t87 + t204)) * t354;
-    let t608 = t213 * t223;
-    let t609 = fma(
-        2.0,
-        t608,
-        fma(
-            2.0,
-            t473,
-            fma(
-                p.p21,
-                t174 - t150,
-                fma(
-                    p.p15,
-                    t305 + t453 + t210 - t103,
-                    fma(
-                        p.p11,
-                        t76 + t483 + t209 - t343,
-                        fma(p.p5, t151 - t175, t275 + t400 + t393),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t610 = fma(
-        -2.0,
-        t608,
-        fma(
-            -2.0,
-            t473,
-            fma(
-                p.p21,
-                t150 - t174,
-                fma(
-                    p.p15,
-                    -t305 + t103 - t210 - t453,
-                    fma(
-                        p.p11,
-                        -t76 + t343 - t209 - t483,
-                        fma(p.p5, t175 - t151, -t275 - t393 - t400),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t611 = fma(
-        p.p14,
-        t421 - t331,
-        fma(
-            p.p12,
-            t341 - t224,
-            fma(c3, fma(s4, fma(s5, t246, t292), -t390), t314 + t302 + t255 + t528),
-        ),
-    );
-    let t612 = fma(t201, t26, s4 * fma(c6, t222, t86)) * t355;
-    let t613 = t223 * t232;
-    let t614 = fma(
-        2.0,
-        t613,
-        fma(
-            2.0,
-            t544,
-            fma(
-                p.p40,
-                fma(-2.0, t450, t449),
-                fma(
-                    p.p21,
-                    t99 - t241,
-                    fma(
-                        p.p15,
-                        t140 + t254 + t532 - t447,
-                        fma(
-                            p.p14,
-                            fma(-2.0, t416, t229),
+                    c5
+                        * fma(
+                            s3,
                             fma(
-                                p.p13,
-                                t169 - t277,
+                                c4,
                                 fma(
-                                    p.p12,
-                                    t167 - t279,
+                                    s5,
+                                    fma(4.0, p.p40, 4.0 * t50),
+                                    fma(c6, fma(-4.0, t48, t85), -t51 - p.p25),
+                                ),
+                                -t17 + t289 + t147,
+                            ),
+                            fma(
+                                c3,
+                                fma(
+                                    c4,
                                     fma(
-                                        p.p11,
-                                        t141 + t313 + t533 - t446,
-                                        fma(
-                                            p.p5,
-                                            t242 - t98,
-                                            fma(
-                                                c4,
-                                                fma(s5, t465, t135 + t461),
-                                                fma(
-                                                    s4,
-                                                    fma(c3, t317, s3 * (-t297 + t65 + t432)),
-                                                    t470 + t586,
-                                                ),
-                                            ),
-                                        ),
+                                        c4,
+                                        fma(c5, t65, fma(c6, t182 + t86, -t286)),
+                                        p.p7 + t265,
                                     ),
+                                    -t286 + t208 + t245 - t274,
+                                ),
+                                t367 + t337 - t368,
+                            ),
+                        ),
+                ),
+        ),
+    );
+    let t374 = c5 * p.p41;
+    let t375 = fma(c2, fma(c3 * c5, t316, c4 * t321), s2 * fma(t316, t287, t316 * t54));
+    let t376 = s4 * t52;
+    let t377 = s5 * p.p6;
+    let t378 = -t56 - p.p25;
+    let t379 = c3 * t378;
+    let t380 = s5 * t378;
+    let t381 = -t133 - t71;
+    let t382 = fma(c4, t381, -t72 - p.p6);
+    let t383 = fma(
+        c6,
+        fma(
+            s3,
+            t47,
+            fma(
+                s4,
+                fma(c3, -p.p21 + t370, -t188 - p.p23 - t8),
+                c5
+                    * fma(
+                        s4,
+                        t291,
+                        fma(s3, t381, c4 * fma(c3, t358, -t232 - p.p24 - t230)),
+                    ),
+            ),
+        ),
+        fma(
+            s6,
+            fma(
+                s3,
+                t96,
+                fma(
+                    p.p15 * (0.5 + t28),
+                    t49,
+                    fma(
+                        s4,
+                        fma(c3, p.p22 + t162, p.p24 + t230 + t232),
+                        c5
+                            * fma(
+                                -s4,
+                                t279,
+                                fma(
+                                    s3,
+                                    t120,
+                                    c4
+                                        * fma(c3, fma(0.5, t182, -p.p21 + t109), -t188 - p.p23 - t8),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+            t309,
+        ),
+    );
+    let t384 = fma(
+        c6,
+        fma(s4, t199, fma(c5, fma(c4, t249, t133 + t71), -t47)),
+        fma(
+            s6,
+            fma(s4, t248, fma(c5, fma(c4, t199, t48 + t97), -t79 + t80)),
+            c3
+                * fma(
+                    c6,
+                    fma(
+                        s5,
+                        t239,
+                        fma(
+                            s3,
+                            fma(
+                                s4,
+                                p.p21 + t82 - t182,
+                                fma(c4, fma(c5, fma(2.0, t74, p.p22 + t237), p.p11), t377),
+                            ),
+                            c3
+                                * fma(
+                                    2.0 - t3,
+                                    t47,
+                                    fma(c4, fma(c5, t382, -t55 - t73), t246 - t18),
+                                ),
+                        ),
+                    ),
+                    s6
+                        * fma(
+                            s5,
+                            t198,
+                            fma(
+                                s3,
+                                fma(
+                                    c5,
+                                    fma(c4, t197, t305),
+                                    fma(
+                                        s5,
+                                        fma(c4, fma(c5, t88 + t89, t48), p.p5 + t153),
+                                        -t324,
+                                    ),
+                                ),
+                                c3
+                                    * fma(
+                                        c4,
+                                        fma(c4, t93, fma(c5, t175, t95)),
+                                        t88 + t302 + t89 + t121 + t275,
+                                    ),
+                            ),
+                        ),
+                ),
+        ),
+    );
+    let t385 = s5 * p.p7;
+    let t386 = c5 * t48;
+    let t387 = fma(
+        0.5,
+        t81,
+        fma(
+            s5,
+            t77 + t294,
+            fma(
+                c6,
+                fma(2.0, t386, fma(0.5 + t28 + t30, t79, (-1.0 - t3 + t5) * t80)),
+                t25,
+            ),
+        ),
+    );
+    let t388 = fma(
+        -0.5,
+        t81,
+        fma(
+            s5,
+            fma(c5, t60, t295),
+            fma(
+                c6,
+                fma(-2.0, t386, fma(-0.5 + t39 + t42, t79, (1.0 + t3 - t5) * t80)),
+                t32,
+            ),
+        ),
+    );
+    let t389 = fma(c3, fma(s4, t311, c4 * t387), t178);
+    let t390 = fma(c4, t311, s4 * t388);
+    let t391 = fma(s3, t180, c3 * fma(s4, t310, c4 * t388));
+    let t392 = fma(c4, t310, s4 * t387);
+    let t393 = fma(c4, t344, s4 * fma(c5, t296, t385 + t110 + t271));
+    let t394 = s5 * p.p18;
+    let t395 = -t48 - t108;
+    let t396 = fma(c5, t336, -t394);
+    let t397 = c4 * t396;
+    let t398 = t394 + t341;
+    let t399 = c4 * t398;
+    let t400 = p.p19 + t397 + t317;
+    let t401 = s3 * t400;
+    let t402 = t399 + t319 - p.p19;
+    let t403 = s3 * t402;
+    let t404 = t397 + t317;
+    let t405 = t399 + t319;
+    let t406 = fma(
+        s3,
+        t359,
+        c3
+            * fma(
+                c4,
+                fma(c4, fma(c6, t395, s6 * t157), s4 * fma(c6, t156, s6 * t127)),
+                t214 + t160,
+            ),
+    );
+    let t407 = fma(c2, fma(s3, t398, t364 * t49), s2 * fma(c3, t396, t364 * t306));
+    let t408 = fma(
+        s2,
+        fma(-0.5, p.p3, t304),
+        c2 * fma(0.5, p.p28, t401 + t362 - t20 - t233),
+    );
+    let t409 = s5 * p.p25;
+    let t410 = s5 * p.p33;
+    let t411 = t410 + t261 + t252;
+    let t412 = -t410 + t262 + t258;
+    let t413 = fma(
+        c4,
+        fma(s3, t310, t411 * t49),
+        s4
+            * fma(
+                t3,
+                t176,
+                fma(s5, fma(s3, fma(c6, t193 + t106, t77 + t294), t119 * t49), t107),
+            ),
+    );
+    let t414 = fma(
+        c3,
+        fma(t2, t411, -t410 + t262 + t258),
+        s4
+            * fma(
+                s3,
+                t32 + t112,
+                fma(
+                    c5,
+                    fma(c5, t176, t329 - t189),
+                    s5
+                        * fma(
+                            s3,
+                            t281 + t294,
+                            fma(
+                                t51 - t323,
+                                t49,
+                                fma(
+                                    s6,
+                                    fma(c3, -p.p6 - t137, s3 * t238),
+                                    c6 * fma(c3, fma(c4, t117, p.p5), s3 * t209),
                                 ),
                             ),
                         ),
-                    ),
                 ),
+            ),
+    );
+    let t415 = fma(
+        c3,
+        fma(t2, t412, t410 + t261 + t252),
+        s4
+            * fma(
+                c5,
+                fma(c5, fma(s3, fma(-0.5, p.p13, t112), t163 * t49), t189 - t329),
+                fma(
+                    s5,
+                    fma(
+                        s3,
+                        t283 + t295,
+                        fma(
+                            -t51 + t323,
+                            t49,
+                            fma(
+                                s6,
+                                fma(c3, p.p6 + t137, s3 * t242),
+                                c6 * fma(c3, fma(c4, t128, -p.p5), s3 * t210),
+                            ),
+                        ),
+                    ),
+                    t107,
+                ),
+            ),
+    );
+    let t416 = fma(s6, t197, fma(c6, p.p22 + t143 - t229, p.p43 + t374 + t410));
+    let t417 = fma(s6, t194, fma(c6, t229 - p.p22 + t145, -t410 - t374 - p.p43));
+    let t418 = s4 * t417;
+    let t419 = c3 * t417;
+    let t420 = s4 * t416;
+    let t421 = fma(
+        -0.5,
+        t308,
+        fma(
+            c6,
+            fma(
+                p.p11,
+                fma(t41, t49, -t192),
+                c6 * fma(-0.5, t280, p.p14 * fma(c5, -t54 - t287, s3)),
+            ),
+            s6
+                * fma(
+                    s3,
+                    t131,
+                    c3 * fma(t161, t15, c4 * fma(p.p15, t31, s5 * fma(-0.5, t48, t94))),
+                ),
+        ),
+    );
+    let t422 = fma(
+        c4,
+        t331,
+        fma(
+            s4,
+            fma(c5, t292, t385),
+            fma(
+                s3,
+                fma(c4, fma(s2, t316, t354 + t355), s4 * fma(s5, t284, c5 * t372)),
+                c3
+                    * fma(
+                        c4,
+                        fma(c3, t345, s3 * t416),
+                        s4
+                            * fma(
+                                s3,
+                                p.p48 - t50 + t63,
+                                fma(c3, -t385 + t87 + t268, c5 * fma(s3, t297, c3 * t320)),
+                            ),
+                    ),
             ),
         ),
     );
-    let t615 = fma(
-        -2.0,
-        t613,
+    let t423 = fma(
+        s3,
         fma(
-            -2.0,
-            t544,
+            c4,
             fma(
-                p.p40,
-                fma(-2.0, t448, t451),
+                0.5 + t39,
+                t135,
                 fma(
-                    p.p21,
-                    t241 - t99,
+                    c5,
+                    fma(c6, fma(-1.5, t182, p.p21 + t91), t286 + t243 + t283),
+                    p.p48 + t409 - t50,
+                ),
+            ),
+            t418,
+        ),
+        c3
+            * fma(
+                0.5,
+                p.p35,
+                fma(
+                    c4,
+                    fma(c4, t113, -t385),
                     fma(
-                        p.p15,
-                        -t140 + t447 - t532 - t254,
+                        s4,
+                        t327 + t19 + t269 + t103,
                         fma(
-                            p.p14,
-                            t417 - t229,
+                            c5,
                             fma(
-                                p.p13,
-                                t277 - t169,
+                                -0.5 + t22,
+                                t51,
                                 fma(
-                                    p.p12,
-                                    t279 - t167,
+                                    c4,
+                                    fma(-0.5, t325, t196 + t289),
                                     fma(
-                                        p.p11,
-                                        -t141 + t446 - t533 - t313,
-                                        fma(
-                                            p.p5,
-                                            t98 - t242,
-                                            fma(
-                                                c4,
-                                                fma(s5, t466, t462 - t135),
+                                        s5,
+                                        fma(p.p40, t38, t38 * t50),
+                                        c6
+                                            * fma(
+                                                -1.0 + t13,
+                                                t48,
                                                 fma(
-                                                    s4,
-                                                    fma(
-                                                        c3,
-                                                        fma(c4, fma(-4.0, p.p42, (-4.0) * t291), t316),
-                                                        s3 * (t19 + t297 + t433),
-                                                    ),
-                                                    -t470 - t586,
+                                                    c5,
+                                                    fma(t13, t100, t80 + t104),
+                                                    c4 * fma(c4, fma(c5, t105, -t48), -p.p5 + t141),
                                                 ),
                                             ),
-                                        ),
                                     ),
                                 ),
                             ),
+                            t101,
                         ),
                     ),
                 ),
             ),
-        ),
     );
-    let t616 = t249 * fma(c4, t39 + t350, t463);
-    let t617 = t261 * t274;
-    let t618 = fma(
-        2.0,
-        t617,
+    let t424 = fma(
+        s3,
         fma(
-            2.0,
-            t550,
+            c4,
             fma(
-                2.0,
-                t601,
+                -0.5 + t28,
+                t135,
+                fma(
+                    c5,
+                    fma(c6, fma(1.5, t182, t86 - p.p21), -t286 + t281 + t255),
+                    t50 - p.p48 - t409,
+                ),
+            ),
+            t420,
+        ),
+        c3
+            * fma(
+                c4,
+                fma(c4, t102, t385),
+                fma(
+                    s4,
+                    fma(s4, t113, fma(c4, fma(-2.0, p.p42, s5 * t270), -t19 - t327)),
+                    fma(
+                        c5,
+                        fma(
+                            fma(-0.5, t13, 0.5),
+                            t51,
+                            fma(
+                                c4,
+                                fma(0.5, t325, -t289 + t203),
+                                fma(
+                                    s5,
+                                    fma(p.p40, t45, t45 * t50),
+                                    c6
+                                        * fma(
+                                            1.0 - t13,
+                                            t48,
+                                            fma(
+                                                c5,
+                                                fma(t13, t105, -t80 + t99),
+                                                c4 * fma(c4, fma(c5, t100, t48), p.p5 + t165),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                        ),
+                        t24 + t112,
+                    ),
+                ),
+            ),
+    );
+    let t425 = s5 * p.p37;
+    let t426 = fma(
+        c5,
+        fma(
+            c3,
+            t216,
+            s4 * fma(c3, t331, s3 * fma(c6, t358, s6 * (t182 - p.p21 + t109))),
+        ),
+        c4
+            * fma(
+                s3,
+                fma(
+                    -0.5,
+                    t425,
+                    fma(
+                        c6,
+                        fma(0.5, t82, p.p21 - t182),
+                        s6 * fma(s5, t158, t229 - p.p22),
+                    ),
+                ),
+                c3
+                    * fma(
+                        c6,
+                        fma(c4, t395, fma(s4, t156, -p.p5)),
+                        s6 * fma(c4, t157, fma(s4, t127, p.p6)),
+                    ),
+            ),
+    );
+    let t427 = fma(
+        c5,
+        fma(c3, t217, s4 * fma(c3, t339, s3 * t272)),
+        c4
+            * fma(
+                s3,
+                fma(0.5, t425, fma(c6, t182 - p.p21 + t370, s6 * (p.p22 - t229 + t162))),
+                c3
+                    * fma(
+                        c6,
+                        fma(c4, t48 + t108, fma(s4, fma(-1.0 - t3, t47, -t138), p.p5)),
+                        s6
+                            * fma(
+                                c4,
+                                fma(c5, t152, -t133),
+                                fma(s4, -t79 + t80 + t121, -p.p6),
+                            ),
+                    ),
+            ),
+    );
+    let t428 = s5 * p.p38;
+    let t429 = s5 * qd6;
+    let t430 = s5 * t185;
+    let t431 = fma(
+        s3,
+        fma(
+            -0.5,
+            p.p29,
+            fma(
+                s5,
+                t368 - t367,
                 fma(
                     s2,
-                    fma(2.0, t372, -p.p3),
-                    c2
-                        * fma(
-                            -2.0,
-                            t373,
-                            fma(2.0, t456, fma(-2.0, t36, fma(2.0, t467, p.p28))),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t619 = t267 * t301;
-    let t620 = 2.0 * t619;
-    let t621 = fma(
-        p.p41,
-        -t107 + t166,
-        fma(
-            p.p15,
-            t128 + t234 + t396,
-            fma(
-                p.p14,
-                t347 + t339,
-                fma(
-                    p.p12,
-                    t105 + t315,
+                    t360,
                     fma(
-                        p.p11,
-                        t243 + t340 - t278,
-                        fma(p.p33, t92 + t208, fma(-s4, t348, t266 + t620)),
+                        s3,
+                        fma(
+                            c4,
+                            fma(c5, t297, p.p48 - t50 + t63),
+                            -t328 + t418 + t293 - p.p27,
+                        ),
+                        -t369,
                     ),
                 ),
             ),
         ),
-    );
-    let t622 = fma(
-        p.p41,
-        t107 + t124 + t166,
-        fma(
-            p.p15,
-            t234 + t396 - t128,
-            fma(
-                p.p14,
-                t339 - t347,
+        c3
+            * fma(
+                0.5,
+                p.p31,
                 fma(
-                    p.p12,
-                    t315 - t105,
+                    c3,
+                    p.p27 + t328 + t315,
                     fma(
-                        p.p11,
-                        t278 + t243 + t340,
+                        s3,
                         fma(
-                            p.p33,
-                            fma(-2.0, t81, fma(c4, -t138 + t199, t92)),
+                            -2.0,
+                            t430,
+                            fma(
+                                c6,
+                                fma(2.0, t302, fma(-4.0, t80, t88)),
+                                fma(c5, fma(-2.0, p.p25, -t51 + t116 + t61), -p.p30),
+                            ),
+                        ),
+                        fma(
+                            s4,
+                            fma(
+                                c6,
+                                fma(2.0, t230, p.p24 + t232),
+                                fma(s6, fma(2.0, t8, p.p23 + t188), c3 * t416),
+                            ),
+                            fma(
+                                c4,
+                                fma(
+                                    s3,
+                                    fma(2.0, t353, t87),
+                                    fma(
+                                        s5,
+                                        fma(s3, fma(-2.0, p.p7, s4 * t263), t379 - t276 - p.p32),
+                                        fma(
+                                            c5,
+                                            fma(
+                                                c3,
+                                                -t286 + t281,
+                                                fma(
+                                                    s3,
+                                                    fma(c4, fma(2.0, t323, -t51), t196),
+                                                    fma(
+                                                        s6,
+                                                        fma(
+                                                            c3,
+                                                            t238,
+                                                            fma(s3, fma(2.0, t137, 2.0 * p.p6), p.p24 + t232),
+                                                        ),
+                                                        c6
+                                                            * fma(
+                                                                c3,
+                                                                t205,
+                                                                fma(s3, fma(-2.0, p.p5, fma(c4, t115, t141)), -t188 - p.p23),
+                                                            ),
+                                                    ),
+                                                ),
+                                            ),
+                                            t58,
+                                        ),
+                                    ),
+                                ),
+                                t288,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+    );
+    // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
+    let c11 = fma(qd2, t408, fma(qd4, t422, fma(qd6, t384, fma(qd5, t373, qd3 * t431))));
+    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
+    let c12 = fma(
+        qd2,
+        fma(s2, fma(c4, t316, fma(s4, t398, -p.p45)), (-p.p46) * c2),
+        qd1 * t408,
+    );
+    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
+    let c13 = fma(
+        qd6,
+        t406,
+        fma(
+            qd5,
+            t413,
+            fma(
+                qd4,
+                t357,
+                fma(
+                    qd3,
+                    fma(
+                        c3,
+                        fma(
+                            c4,
+                            t416,
                             fma(
                                 s4,
                                 fma(
                                     c5,
-                                    t465,
-                                    fma(
-                                        s5,
-                                        fma(
-                                            c6,
-                                            fma(-2.0, t457, 2.0 * t67),
-                                            s6 * fma(2.0, t223, (-2.0) * t307),
-                                        ),
-                                        t348,
-                                    ),
+                                    fma(c6, p.p21 + t91 + t200, t286 + t243 + t283),
+                                    p.p48 + t135 + t409 - t50,
                                 ),
-                                t266 + t620,
+                                -p.p44,
                             ),
                         ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t623 = fma(
-        -2.0,
-        t619,
-        fma(
-            p.p41,
-            -t107 + t122 - t166,
-            fma(
-                p.p15,
-                t128 - t396 - t234,
-                fma(
-                    p.p14,
-                    t347 - t339,
-                    fma(
-                        p.p12,
-                        t105 - t315,
-                        fma(
-                            p.p11,
-                            -t278 - t340 - t243,
-                            fma(
-                                p.p33,
-                                fma(c4, t138 + t200, -t92 + t85),
+                        s3
+                            * fma(
+                                s5,
+                                fma(p.p7, s4, p.p41 - t228 - t186),
                                 fma(
-                                    s4,
+                                    c5,
+                                    fma(-s6, t275, fma(c6, -t134 + t64 + t18, -p.p33)),
                                     fma(
-                                        c5,
-                                        t466,
+                                        c4,
                                         fma(
-                                            s5,
-                                            fma(
-                                                c6,
-                                                fma(2.0, t457, (-2.0) * t67),
-                                                s6 * fma(-2.0, t223, 2.0 * t307),
-                                            ),
-                                            -t348,
-                                        ),
-                                    ),
-                                    -t266,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t624 = t295 * fma(4.0, t82, c4 * fma(4.0, t318, c5 * fma(-4.0, t1, 4.0 * t13)));
-    let t625 = fma(
-        2.0,
-        t587,
-        fma(
-            -2.0,
-            t602,
-            fma(
-                2.0,
-                t524,
-                fma(
-                    2.0,
-                    t520,
-                    fma(
-                        2.0,
-                        t519,
-                        fma(
-                            2.0,
-                            t515,
-                            fma(
-                                2.0,
-                                t514,
-                                fma(
-                                    2.0,
-                                    t599,
-                                    fma(
-                                        2.0,
-                                        t551,
-                                        fma(
-                                            2.0,
-                                            t564,
+                                            c4,
                                             fma(
                                                 2.0,
-                                                t509,
-                                                fma(
-                                                    2.0,
-                                                    t489,
-                                                    fma(
-                                                        2.0,
-                                                        t485,
-                                                        fma(
-                                                            2.0,
-                                                            t480,
-                                                            fma(
-                                                                c3,
-                                                                fma(c3, fma(-2.0, t389, t379 + t46), fma(2.0, t370, p.p31)),
-                                                                fma(
-                                                                    s3,
-                                                                    fma(
-                                                                        -2.0,
-                                                                        t468,
-                                                                        fma(
-                                                                            -2.0,
-                                                                            t371,
-                                                                            fma(
-                                                                                s3,
-                                                                                t45 + t380,
-                                                                                fma(c4, fma(c3, fma(4.0, t268, t387), t461), -p.p29),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                    fma(2.0, t525, t352 + t556 + t616 + t559 + t624),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
+                                                t303,
+                                                fma(s5, t240 + t16, fma(c6, fma(2.0, t133, c5 * t140), t7)),
                                             ),
+                                            fma(s4, fma(c5, t125, t98 - p.p34), t327 + t19),
                                         ),
+                                        -p.p50,
                                     ),
                                 ),
                             ),
-                        ),
                     ),
-                ),
-            ),
-        ),
-    );
-    let t626 = t308 * t342;
-    let t627 = fma(
-        2.0,
-        t588,
-        fma(
-            -2.0,
-            t606,
-            fma(
-                2.0,
-                t626,
-                fma(
-                    2.0,
-                    t522,
-                    fma(
-                        2.0,
-                        t518,
-                        fma(
-                            2.0,
-                            t578,
-                            fma(
-                                2.0,
-                                t570,
-                                fma(
-                                    2.0,
-                                    t600,
-                                    fma(
-                                        2.0,
-                                        t566,
-                                        fma(
-                                            2.0,
-                                            t561,
-                                            fma(
-                                                2.0,
-                                                t507,
-                                                fma(
-                                                    2.0,
-                                                    t491,
-                                                    fma(
-                                                        2.0,
-                                                        t484,
-                                                        fma(
-                                                            2.0,
-                                                            t574,
-                                                            fma(2.0, t526, t542 + t555 + t321 + t558 + t228),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t628 = fma(2.0, t322, c4 * fma(-2.0, t3, t231)) * t338;
-    let t629 = fma(
-        2.0,
-        t70,
-        fma(
-            2.0,
-            t506,
-            fma(
-                2.0,
-                t628,
-                fma(
-                    2.0,
-                    t488,
-                    fma(
-                        c4,
-                        fma(
-                            c5,
-                            fma(-2.0, t183, (-2.0) * p.p7),
-                            s5 * fma(-2.0, t198, t262 + t285),
-                        ),
-                        t429 + t411 + t337 + t495,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t630 = fma(p.p15, t0 + t452, fma(p.p11, t3 + t482, -t486 - t424 + t572));
-    let t631 = fma(
-        p.p15,
-        t238 - t0 + t452,
-        fma(
-            p.p11,
-            -t3 + t231 + t482,
-            fma(2.0 * p.p22, t78, fma(-2.0 * p.p21, t172, t486 - t424 + t572)),
-        ),
-    );
-    let t632 = t363 * t364;
-    let t633 = fma(
-        p.p17,
-        t177 + t367 + t538,
-        fma(p.p16, t182 + t188 - t365, -t632 + t362),
-    );
-    let t634 = fma(
-        p.p17,
-        t367 - t538 - t177,
-        fma(p.p16, -t365 - t188 - t182, -t632 - t362),
-    );
-    let t635 = fma(
-        p.p17,
-        t177 + t538 - t367,
-        fma(p.p16, t182 + t365 + t188, t632 + t362),
-    );
-    let t636 = -t426 + t444 - t511 - t427;
-    let t637 = c3 * p.p33 * fma(c4, t115, -t123);
-    let t638 = fma(
-        2.0,
-        t568,
-        fma(
-            -2.0,
-            t637,
-            fma(
-                2.0,
-                t521,
-                fma(
-                    2.0,
-                    t517,
-                    fma(
-                        2.0,
-                        t577,
-                        fma(
-                            2.0,
-                            t569,
-                            fma(
-                                2.0,
-                                t565,
-                                fma(
-                                    2.0,
-                                    t560,
-                                    fma(
-                                        2.0,
-                                        t612,
-                                        fma(
-                                            2.0,
-                                            t607,
-                                            fma(
-                                                2.0,
-                                                t541,
-                                                fma(
-                                                    2.0,
-                                                    t479,
-                                                    fma(
-                                                        fma(2.0, t459, (-2.0) * t531),
-                                                        t134,
-                                                        fma(
-                                                            s4,
-                                                            fma(
-                                                                t1,
-                                                                fma(2.0, t268, t387),
-                                                                s3 * fma(s5, t15 + t195 + t309, 2.0 * t469),
-                                                            ),
-                                                            t215 + t471 + t552 + t472 + t553,
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
-    let c11 = fma(
-        0.5 * qd6,
-        t580,
-        fma(
-            0.5 * qd5,
-            t627,
-            fma(0.5 * qd4, t638, fma(0.5 * qd3, t625, 0.5 * qd2 * t618)),
-        ),
-    );
-    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = fma(
-        0.5 * p.p17 * qd6,
-        t374,
-        fma(
-            0.5 * p.p17 * qd4,
-            t375,
-            fma(
-                0.5 * qd2,
-                fma(
-                    -2.0 * t149,
-                    t137,
-                    fma(
-                        -2.0,
-                        t562,
-                        fma(s2, fma(2.0, t361, (-2.0) * p.p45), (-2.0 * p.p46) * c2),
-                    ),
-                ),
-                0.5 * qd1 * t618,
-            ),
-        ),
-    );
-    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
-    let c13 = fma(
-        0.5 * qd6,
-        t537,
-        fma(
-            0.5 * qd5,
-            t621,
-            fma(
-                0.5 * qd4,
-                t534,
-                fma(
-                    0.5 * qd3,
-                    fma(
-                        2.0 * p.p41,
-                        fma(c4, t120 + t272, t106),
-                        fma(
-                            4.0 * p.p40 * t274,
-                            t25,
-                            fma(
-                                2.0,
-                                t575,
-                                fma(
-                                    2.0 * t78,
-                                    t148,
-                                    fma(
-                                        2.0 * p.p15,
-                                        fma(s6, t276, fma(c5, t273 + t124, c3) * t3),
-                                        fma(
-                                            2.0
-                                                * fma(
-                                                    c5,
-                                                    fma(-2.0, t401, t253),
-                                                    c4 * fma(2.0, t335, s3 * fma(4.0, t88, t42 * t0)),
-                                                ),
-                                            t132,
-                                            fma(
-                                                2.0 * p.p13 * t102,
-                                                t25,
-                                                fma(
-                                                    2.0
-                                                        * fma(
-                                                            c5,
-                                                            t87 - t394,
-                                                            c4 * fma(s3, fma(t58, t3, t230), t83),
-                                                        ),
-                                                    t129,
-                                                    fma(
-                                                        2.0 * p.p11,
-                                                        fma(c6, t276, fma(c5, t122 + t272, -c3) * t0),
-                                                        fma(
-                                                            2.0,
-                                                            t477,
-                                                            fma(
-                                                                2.0 * p.p5,
-                                                                t181,
-                                                                fma(
-                                                                    c3,
-                                                                    fma(
-                                                                        2.0 * p.p43,
-                                                                        c4,
-                                                                        fma(-2.0, p.p44, s4 * fma(2.0, p.p48, t430)),
-                                                                    ),
-                                                                    fma(
-                                                                        s3,
-                                                                        fma(
-                                                                            -2.0,
-                                                                            p.p50,
-                                                                            fma(c4, fma(-2.0, t316, t293), 2.0 * t358),
-                                                                        ),
-                                                                        2.0 * p.p33 * (t84 - t138),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                    0.5 * qd1 * t625,
+                    qd1 * t431,
                 ),
             ),
         ),
     );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
     let c14 = fma(
-        0.5 * qd6,
-        t498,
+        qd5,
+        t300,
         fma(
-            0.5 * qd5,
-            t529,
+            qd3,
+            t357,
             fma(
-                0.5 * qd4,
+                qd4,
                 fma(
-                    2.0 * t100,
-                    t355,
-                    fma(
-                        4.0 * t149 * t81,
-                        t132,
-                        fma(
-                            2.0 * t213 * t81,
-                            t129,
-                            fma(
-                                2.0 * (t88 + t452),
-                                t354,
-                                fma(
-                                    fma(-2.0, t297, t65 + t432),
-                                    t134,
-                                    fma(
-                                        s4,
-                                        fma(c3, t63 + t64, s5 * fma(c3, t251, t196 + t455 + t62)),
-                                        t214 + t173 + t563 + t478 + t576 + t264 + t179 + t218,
-                                    ),
-                                ),
-                            ),
+                    c4,
+                    fma(c6, -t232 - p.p24 - t230, fma(s6, t211, t419)),
+                    s4
+                        * fma(
+                            s5,
+                            t379 - t276 - p.p32 - t278,
+                            fma(c5, fma(c3, t298, t256 + t212), t58),
                         ),
-                    ),
                 ),
-                fma(0.5 * qd3, t534, fma(0.5 * t375, t510, 0.5 * qd1 * t638)),
+                fma(qd6, t383, qd1 * t422),
             ),
         ),
     );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
     let c15 = fma(
-        0.5 * qd6,
-        t535,
+        qd6,
+        t333,
         fma(
-            0.5 * qd5,
+            qd5,
             fma(
-                2.0 * t161,
-                t235,
+                s5,
                 fma(
-                    2.0 * t202,
-                    t359,
-                    fma(
-                        2.0 * t142,
-                        t326,
-                        fma(
-                            -2.0 * t115,
-                            t244,
-                            fma(
-                                p.p33,
-                                t202,
-                                fma(
-                                    s4,
-                                    fma(s5, t196 + t455 + t62 + t310, c5 * t263),
-                                    2.0 * p.p41 * t115,
-                                ),
-                            ),
-                        ),
-                    ),
+                    s3,
+                    t266,
+                    fma(t146, t49, s4 * fma(-p.p25, c3, -t276 - p.p32 - t278)),
                 ),
+                c5 * fma(s3, t146, fma(t264, t49, s4 * fma(c6, t332, s6 * t257))),
             ),
-            fma(0.5 * qd4, t529, fma(0.5 * qd3, t621, 0.5 * qd1 * t627)),
+            fma(qd4, t300, fma(qd3, t413, qd1 * t373)),
         ),
     );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
     let c16 = fma(
-        0.5 * qd6,
+        qd5,
+        t333,
         fma(
-            2.0 * p.p15,
-            t118,
+            qd6,
             fma(
-                2.0 * p.p11,
-                fma(c6, t115, -t219),
-                t214 + t173 + t563 + t478 + t576 + t264 + t179 + t218,
+                c6,
+                fma(
+                    -s3,
+                    t133,
+                    fma(
+                        c4,
+                        fma(c3, t244, -t232 - p.p24 - t230),
+                        s4 * fma(c5, t332, t291),
+                    ),
+                ),
+                s6
+                    * fma(
+                        -s3,
+                        t48,
+                        fma(
+                            c4,
+                            fma(c3, t194, -t188 - p.p23 - t8),
+                            s4 * fma(c5, t257, -t279),
+                        ),
+                    ),
             ),
-        ),
-        fma(
-            0.5 * qd5,
-            t535,
-            fma(
-                0.5 * qd4,
-                t498,
-                fma(0.5 * qd3, t537, fma(0.5 * t374, t510, 0.5 * qd1 * t580)),
-            ),
+            fma(qd3, t406, fma(qd4, t383, qd1 * t384)),
         ),
     );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
     let c21 = fma(
-        0.5 * qd6,
-        t583,
+        c2 * t364,
+        t231,
         fma(
-            0.5 * qd5 * t440,
-            t256,
+            qd6 * c2,
+            t348,
             fma(
-                0.5 * qd4,
-                t547,
-                0.5 * qd1
+                qd4 * c2,
+                t404,
+                qd1
                     * fma(
-                        -2.0,
-                        t601,
-                        fma(
-                            -2.0,
-                            t550,
-                            fma(
-                                -2.0,
-                                t617,
-                                fma(
-                                    s2,
-                                    fma(-2.0, t372, p.p3),
-                                    c2
-                                        * fma(
-                                            2.0,
-                                            t36,
-                                            fma(-2.0, t456, fma(-2.0, t467, fma(2.0, t373, -p.p28))),
-                                        ),
-                                ),
-                            ),
-                        ),
+                        s2,
+                        fma(0.5, p.p3, -t304),
+                        c2 * fma(-0.5, p.p28, t20 + t233 + t403 + t363),
                     ),
             ),
         ),
@@ -1857,307 +1334,274 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let c22 = 0.0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
     let c23 = fma(
-        0.5 * qd6,
-        t366,
+        qd6,
+        t352,
         fma(
-            0.5 * qd5,
-            t346,
-            fma(
-                0.5 * qd4,
-                t633,
-                0.5 * qd3
-                    * fma(2.0 * p.p20, t364, fma(2.0 * p.p19, t257, t259 + t357 + t211)),
-            ),
+            qd5,
+            t407,
+            fma(qd4, t350, qd3 * fma(c2, t403 + t363, s2 * fma(s3, t360, c3 * t400))),
         ),
     );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
     let c24 = fma(
-        0.5 * qd6,
-        t584,
+        t404,
+        t52,
         fma(
-            0.5 * qd5,
-            t512,
+            qd6,
+            t351,
             fma(
-                0.5 * qd4,
+                t343,
+                t231,
                 fma(
-                    -2.0 * p.p16 * t96,
-                    t257,
-                    fma(2.0 * p.p17 * t90, t257, (-2.0 * p.p38 * t257) * t4),
+                    qd4,
+                    fma(
+                        s4,
+                        fma(t318, t12, t316 * t6),
+                        c4 * fma(t12 - t6, t428, c5 * fma(t334, t12, t336 * t6)),
+                    ),
+                    qd3 * t350,
                 ),
-                fma(0.5 * qd3, t633, 0.5 * qd1 * t547),
             ),
         ),
     );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
     let c25 = fma(
-        0.5 * qd6,
-        t281,
+        t364,
+        t376,
         fma(
-            0.5 * qd5,
-            fma(2.0 * t344, t190, fma(2.0 * t168, t191, t211)),
-            fma(0.5 * qd4, t512, fma(0.5 * qd3, t346, 0.5 * t440 * t540)),
+            qd6,
+            t375,
+            fma(
+                t343,
+                t366,
+                fma(
+                    qd5,
+                    fma(c2, fma(s3, t399, c3 * t364), s2 * fma(t396, t49, s3 * t364)),
+                    qd3 * t407,
+                ),
+            ),
         ),
     );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
     let c26 = fma(
-        0.5 * qd6,
-        t259 + t357,
+        t348,
+        t52,
         fma(
-            0.5 * qd5,
-            t281,
-            fma(0.5 * qd4, t584, fma(0.5 * qd3, t366, 0.5 * qd1 * t583)),
+            qd5,
+            t375,
+            fma(
+                qd4,
+                t351,
+                fma(
+                    qd6,
+                    fma(
+                        c2,
+                        fma(t334, t227, s3 * fma(t334, t0, t319)),
+                        s2 * fma(t334, t183, c3 * fma(t336, t0, t317)),
+                    ),
+                    qd3 * t352,
+                ),
+            ),
         ),
     );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
     let c31 = fma(
-        0.5 * qd6,
-        t609,
+        qd6,
+        t426,
         fma(
-            0.5 * qd5,
-            t622,
+            qd5,
+            t414,
             fma(
-                0.5 * qd4,
-                t614,
-                0.5 * qd1
+                qd4,
+                t423,
+                qd1
                     * fma(
-                        -2.0,
-                        t480,
+                        s3,
                         fma(
-                            -2.0,
-                            t485,
+                            0.5,
+                            p.p29,
                             fma(
-                                -2.0,
-                                t489,
+                                s5,
+                                t367 - t368,
                                 fma(
-                                    -2.0,
-                                    t509,
+                                    s2,
+                                    t361,
                                     fma(
-                                        -2.0,
-                                        t564,
+                                        s3,
                                         fma(
-                                            -2.0,
-                                            t551,
+                                            c4,
+                                            fma(c5, t298, t50 - p.p48 + t380),
+                                            p.p27 + t328 + t315 + t420,
+                                        ),
+                                        t369,
+                                    ),
+                                ),
+                            ),
+                        ),
+                        c3
+                            * fma(
+                                -0.5,
+                                p.p31,
+                                fma(
+                                    c3,
+                                    -t328 + t293 - p.p27,
+                                    fma(
+                                        s3,
+                                        fma(
+                                            c6,
+                                            fma(-2.0, t302, fma(4.0, t80, t111)),
                                             fma(
-                                                -2.0,
-                                                t599,
+                                                c5,
+                                                fma(2.0, p.p25, t51 + t124 + t76),
+                                                fma(2.0, t430, p.p30),
+                                            ),
+                                        ),
+                                        fma(
+                                            s4,
+                                            fma(
+                                                c6,
+                                                fma(-2.0, t230, -t232 - p.p24),
+                                                fma(s6, fma(-2.0, t8, -t188 - p.p23), t419),
+                                            ),
+                                            fma(
+                                                c4,
                                                 fma(
-                                                    -2.0,
-                                                    t514,
+                                                    c3,
+                                                    p.p48 - t50,
                                                     fma(
-                                                        -2.0,
-                                                        t515,
+                                                        s3,
+                                                        fma(-2.0, t353, t110),
                                                         fma(
-                                                            -2.0,
-                                                            t519,
+                                                            s5,
                                                             fma(
-                                                                -2.0,
-                                                                t520,
-                                                                fma(
-                                                                    -2.0,
-                                                                    t524,
+                                                                c3,
+                                                                t62,
+                                                                fma(s3, fma(s4, t270, 2.0 * p.p7), p.p32 + t276),
+                                                            ),
+                                                            c5
+                                                                * fma(
+                                                                    c3,
+                                                                    t286 + t283,
                                                                     fma(
-                                                                        2.0,
-                                                                        t602,
+                                                                        s3,
+                                                                        fma(c4, fma(-2.0, t323, t51), t203),
                                                                         fma(
-                                                                            -2.0,
-                                                                            t587,
+                                                                            s6,
                                                                             fma(
                                                                                 c3,
-                                                                                fma(
-                                                                                    -2.0,
-                                                                                    t370,
-                                                                                    fma(c3, fma(2.0, t389, t45 + t380), -p.p31),
-                                                                                ),
-                                                                                fma(
-                                                                                    s3,
-                                                                                    fma(
-                                                                                        2.0,
-                                                                                        t371,
-                                                                                        fma(
-                                                                                            2.0,
-                                                                                            t468,
-                                                                                            fma(
-                                                                                                s3,
-                                                                                                t379 + t46,
-                                                                                                fma(c4, fma(c3, fma(-4.0, t268, t388), t462), p.p29),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                    fma(-2.0, t525, -t624 - t559 - t616 - t556 - t352),
-                                                                                ),
+                                                                                t242,
+                                                                                fma(s3, fma(-2.0, t137, (-2.0) * p.p6), -t232 - p.p24),
                                                                             ),
+                                                                            c6
+                                                                                * fma(
+                                                                                    c3,
+                                                                                    t206,
+                                                                                    fma(s3, fma(c4, t123, fma(2.0, p.p5, t165)), p.p23 + t188),
+                                                                                ),
                                                                         ),
                                                                     ),
                                                                 ),
-                                                            ),
                                                         ),
                                                     ),
                                                 ),
+                                                -t288,
                                             ),
                                         ),
                                     ),
                                 ),
                             ),
-                        ),
                     ),
             ),
         ),
     );
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
-    let c32 = fma(
-        0.5 * qd4,
-        t635,
-        0.5 * qd2
-            * fma(
-                2.0 * p.p18,
-                t280,
-                fma(
-                    2.0 * p.p17,
-                    fma(t368, t3, s6 * t168),
-                    fma(
-                        2.0 * p.p16,
-                        fma(c6, t344, t369),
-                        fma(2.0 * p.p20, t30, 2.0 * p.p19 * t368),
-                    ),
-                ),
-            ),
-    );
+    let c32 = fma(qd4, t191, qd2 * fma(c2, t401 + t362, s2 * fma(s3, t361, c3 * t402)));
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = fma(0.5 * qd6, t598, fma(0.5 * qd5, t629, 0.5 * qd4 * t596));
+    let c33 = fma(qd6, t313, fma(qd4, t393, qd5 * t301));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
     let c34 = fma(
-        0.5 * qd6,
-        t631,
+        qd2,
+        t191,
         fma(
-            0.5 * qd5,
-            t590,
+            qd6,
+            t273,
             fma(
-                0.5 * qd4,
+                t299,
+                t231,
                 fma(
-                    2.0 * p.p15,
-                    fma(t66, t20, -t74),
+                    qd4,
                     fma(
-                        4.0 * t90,
-                        t338,
+                        c4,
                         fma(
-                            -2.0 * t96,
-                            t336,
-                            fma(
-                                2.0 * p.p11,
-                                fma(t59, t26, -t77),
-                                fma(
-                                    s4,
-                                    fma(2.0, t297, t19 + t433),
-                                    fma(c4, fma(s5, t251, t63 + t64), t97 + t93),
-                                ),
-                            ),
+                            c5,
+                            fma(c6, t193 + t86 - p.p21, -t286 + t281 + t255),
+                            t50 - t135 - p.p48 - t409,
                         ),
+                        t420,
                     ),
+                    fma(qd3, t393, qd1 * t423),
                 ),
-                fma(0.5 * qd3, t596, fma(0.5 * qd2, t635, 0.5 * qd1 * t614)),
             ),
         ),
     );
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
     let c35 = fma(
-        0.5 * qd6,
-        t503,
+        qd6,
+        t312,
         fma(
-            0.5 * qd5,
-            fma(
-                c4,
-                t429 + t411,
-                fma(
-                    s4,
-                    fma(c5, t71 + t236, fma(c6, fma(s5, t324, 2.0 * p.p11 * c5), t432)),
-                    fma(-2.0 * p.p7, c5, t286),
-                ),
-            ),
-            fma(0.5 * qd4, t590, fma(0.5 * qd3, t629, 0.5 * qd1 * t622)),
+            qd5,
+            fma(c4, fma(c5, t185 + t44, -t409), fma(s4, t412, -t328 + t293)),
+            fma(t299, t366, fma(qd3, t301, qd1 * t414)),
         ),
     );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
     let c36 = fma(
-        0.5 * qd6,
-        fma(2.0 * p.p15, t172, fma(2.0 * p.p11, t213, t97 + t93 + t286)),
+        qd6,
         fma(
-            0.5 * qd5,
-            t503,
-            fma(0.5 * qd4, t631, fma(0.5 * qd3, t598, 0.5 * qd1 * t609)),
+            c6,
+            fma(c4, fma(-p.p21, c5, p.p15), fma(s4, t241, p.p5 * s5)),
+            s6 * fma(c4, fma(p.p22, c5, -p.p11), fma(s4, t197, -t377)),
         ),
+        fma(qd5, t312, fma(qd4, t273, fma(qd3, t313, qd1 * t426))),
     );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
     let c41 = fma(
-        0.5 * qd6,
-        t536,
+        t405,
+        t187,
         fma(
-            0.5 * qd5,
-            t611,
+            qd6,
+            t421,
             fma(
-                0.5 * qd3,
-                t615,
+                qd5,
+                t389,
                 fma(
-                    0.5 * qd2,
-                    t546,
-                    0.5 * qd1
+                    qd3,
+                    t424,
+                    qd1
                         * fma(
-                            -2.0,
-                            t479,
+                            c4,
+                            t339,
                             fma(
-                                -2.0,
-                                t541,
+                                s4,
+                                fma(c5, t314, -t385),
                                 fma(
-                                    -2.0,
-                                    t607,
+                                    s3,
                                     fma(
-                                        -2.0,
-                                        t612,
-                                        fma(
-                                            -2.0,
-                                            t560,
-                                            fma(
-                                                -2.0,
-                                                t565,
-                                                fma(
-                                                    -2.0,
-                                                    t569,
-                                                    fma(
-                                                        -2.0,
-                                                        t577,
-                                                        fma(
-                                                            -2.0,
-                                                            t517,
-                                                            fma(
-                                                                -2.0,
-                                                                t521,
-                                                                fma(
-                                                                    2.0,
-                                                                    t637,
-                                                                    fma(
-                                                                        -2.0,
-                                                                        t568,
-                                                                        fma(
-                                                                            fma(2.0, t531, (-2.0) * t459),
-                                                                            t134,
-                                                                            fma(
-                                                                                s4,
-                                                                                fma(
-                                                                                    t1,
-                                                                                    fma(-2.0, t268, t388),
-                                                                                    s3 * fma(-2.0, t469, s5 * (t196 + t62 + t310)),
-                                                                                ),
-                                                                                -t553 - t472 - t552 - t471 - t215,
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
+                                        c4,
+                                        fma(s2, t318, -t354 - t355),
+                                        s4 * fma(s5, t282, c5 * t371),
                                     ),
+                                    c3
+                                        * fma(
+                                            c4,
+                                            fma(c3, t344, s3 * t417),
+                                            s4
+                                                * fma(
+                                                    s3,
+                                                    t50 - p.p48 + t380,
+                                                    fma(c3, t385 + t110 + t271, c5 * fma(s3, t298, c3 * t296)),
+                                                ),
+                                        ),
                                 ),
                             ),
                         ),
@@ -2167,167 +1611,127 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
     let c42 = fma(
-        0.5 * qd6,
-        t585,
+        qd5,
+        t190,
         fma(
-            0.5 * qd5,
-            t636,
+            qd3,
+            t235,
             fma(
-                0.5 * qd3,
-                t634,
-                fma(
-                    0.5 * qd2,
-                    fma(
-                        -2.0 * p.p16 * t78,
-                        t30,
-                        fma(2.0 * p.p17 * t30, t149, (-2.0 * t30) * t363),
+                t405,
+                t52,
+                qd2
+                    * fma(
+                        c4,
+                        fma(t318, t10, t318 * t11),
+                        s4 * fma(-t11 - t10, t428, c5 * fma(t336, t10, t336 * t11)),
                     ),
-                    0.5 * qd1 * t546,
-                ),
             ),
         ),
     );
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
     let c43 = fma(
-        0.5 * qd6,
-        t630,
+        qd2,
+        t235,
         fma(
-            0.5 * qd5,
-            t591,
+            qd6,
+            t285,
             fma(
-                0.5 * qd3,
+                qd5,
+                t390,
                 fma(
-                    -2.0,
-                    t595,
-                    fma(
-                        -2.0,
-                        t557,
-                        fma(
-                            -2.0,
-                            t593,
-                            fma(
-                                t5,
-                                t436,
-                                fma(
-                                    s4,
-                                    fma(
-                                        -2.0,
-                                        t423,
-                                        fma(
-                                            c4,
-                                            fma(2.0, p.p34, c5 * fma(4.0, t434, t250)),
-                                            s4 * t437,
-                                        ),
-                                    ),
-                                    fma(-2.0, t376, fma(-2.0, t476, -t554)),
-                                ),
-                            ),
-                        ),
-                    ),
+                    qd3,
+                    fma(c4, t345, s4 * fma(c5, t320, -t385 + t87 + t268)),
+                    qd1 * t424,
                 ),
-                fma(0.5 * qd2, t634, 0.5 * qd1 * t615),
             ),
         ),
     );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = fma(0.5 * qd6, t328, 0.5 * qd5 * t407);
+    let c44 = fma(qd6, t181, qd5 * t180);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
     let c45 = fma(
-        0.5 * t493,
-        t438,
-        fma(
-            0.5 * qd5,
-            fma(s5, t18 + t237, fma(c6, fma(-2.0, t192, c5 * t324), t292)),
-            fma(
-                0.5 * qd4,
-                t407,
-                fma(0.5 * qd3, t591, fma(0.5 * qd2, t636, 0.5 * qd1 * t611)),
-            ),
-        ),
+        t217,
+        t429,
+        fma(qd2, t190, fma(qd5, t311, fma(qd4, t180, fma(qd3, t390, qd1 * t389)))),
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
     let c46 = fma(
-        0.5 * t247,
-        t438,
-        fma(
-            0.5 * qd5 * s5,
-            t493,
-            fma(
-                0.5 * qd4,
-                t328,
-                fma(0.5 * qd3, t630, fma(0.5 * qd2, t585, 0.5 * qd1 * t536)),
-            ),
-        ),
+        t186 + t228,
+        t429,
+        fma(qd5 * s5, t217, fma(qd4, t181, fma(qd3, t285, qd1 * t421))),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = fma(
-        0.5 * qd6,
-        t604,
+        s4 * t365,
+        t187,
         fma(
-            0.5 * qd4,
-            t530,
+            qd6,
+            t223,
             fma(
-                0.5 * qd3,
-                t623,
+                qd4,
+                t391,
                 fma(
-                    0.5 * qd2 * t441,
-                    t256,
-                    0.5 * qd1
+                    qd3,
+                    t415,
+                    qd1
                         * fma(
-                            -2.0,
-                            t574,
+                            c5,
+                            fma(c4, fma(s3, t284, p.p7), c5 * t163),
                             fma(
-                                -2.0,
-                                t484,
-                                fma(
-                                    -2.0,
-                                    t491,
-                                    fma(
-                                        -2.0,
-                                        t507,
+                                s5,
+                                fma(c4, fma(s3, t371, -t17 + t289), -t51 + t68 + t129),
+                                c3
+                                    * fma(
+                                        s5,
                                         fma(
-                                            -2.0,
-                                            t561,
+                                            c3,
+                                            t168,
                                             fma(
-                                                -2.0,
-                                                t566,
+                                                s3,
+                                                p.p7 + t265,
                                                 fma(
-                                                    -2.0,
-                                                    t600,
+                                                    c4,
                                                     fma(
-                                                        -2.0,
-                                                        t570,
-                                                        fma(
-                                                            -2.0,
-                                                            t578,
-                                                            fma(
-                                                                -2.0,
-                                                                t518,
-                                                                fma(
-                                                                    -2.0,
-                                                                    t522,
-                                                                    fma(
-                                                                        -2.0,
-                                                                        t626,
-                                                                        fma(
-                                                                            2.0,
-                                                                            t606,
-                                                                            fma(
-                                                                                -2.0,
-                                                                                t588,
-                                                                                fma(-2.0, t526, -t228 - t558 - t321 - t555 - t542),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
+                                                        s3,
+                                                        fma(c6, t86 - p.p21, -t286 + t185),
+                                                        c3
+                                                            * fma(
+                                                                t65,
+                                                                t1,
+                                                                fma(c6, fma(s4, t144, p.p5 + t66), -t289 - t184),
                                                             ),
-                                                        ),
                                                     ),
+                                                    p.p32 + t276,
                                                 ),
                                             ),
                                         ),
+                                        c5
+                                            * fma(
+                                                s3,
+                                                fma(
+                                                    c4,
+                                                    fma(
+                                                        s5,
+                                                        fma(-4.0, p.p40, (-4.0) * t50),
+                                                        fma(c6, fma(4.0, t48, t92), p.p25 + t51),
+                                                    ),
+                                                    t17 - t289 + t166,
+                                                ),
+                                                fma(
+                                                    c3,
+                                                    fma(
+                                                        c4,
+                                                        fma(
+                                                            c4,
+                                                            fma(c5, t67, fma(c6, -t182 + t91, t286)),
+                                                            t267 - p.p7,
+                                                        ),
+                                                        t286 + t274 + t207 + t259,
+                                                    ),
+                                                    t368 - t367 + t338,
+                                                ),
+                                            ),
                                     ),
-                                ),
                             ),
                         ),
                 ),
@@ -2336,128 +1740,116 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
     let c52 = fma(
-        0.5 * qd4,
-        t513,
+        t365,
+        t376,
         fma(
-            0.5 * qd2,
-            fma(2.0 * p.p18, t119, fma(2.0 * t145, t190, 2.0 * t282 * t191)),
-            0.5 * t441 * t540,
+            qd4,
+            t234,
+            qd2 * fma(c2, fma(s3, t396, t365 * t49), s2 * fma(c3, t398, t365 * t306)),
         ),
     );
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
     let c53 = fma(
-        0.5 * qd6,
-        t504,
+        qd6,
+        t224,
         fma(
-            0.5 * qd4,
-            t592,
+            qd4,
+            t392,
             fma(
-                0.5 * qd3,
+                qd3,
                 fma(
-                    -2.0,
-                    t488,
+                    s5,
+                    t168,
                     fma(
-                        -2.0,
-                        t628,
-                        fma(
-                            -2.0,
-                            t506,
-                            fma(
-                                -2.0,
-                                t70,
-                                fma(
-                                    c5,
-                                    t410 + t399,
-                                    fma(
-                                        c4,
-                                        fma(
-                                            c5,
-                                            fma(2.0, t183, 2.0 * p.p7),
-                                            s5 * fma(-2.0, t69, fma(2.0, t284, 2.0 * t198)),
-                                        ),
-                                        t430 - t495 - t337,
-                                    ),
-                                ),
+                        c5,
+                        t286 + t274 + t207 + t259,
+                        c4
+                            * fma(
+                                c5,
+                                fma(t163, t0, p.p7 + t265),
+                                s5 * fma(c4, t130, -t17 + t289 + t147),
                             ),
-                        ),
                     ),
                 ),
-                0.5 * qd1 * t623,
+                qd1 * t415,
             ),
         ),
     );
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = fma(
-        0.5 * qd6,
-        t494,
-        fma(
-            0.5 * qd4,
-            fma(
-                t6,
-                t403 + t288 + t72,
-                s5
-                    * fma(
-                        s5,
-                        t21 + t289,
-                        fma(c6, fma(-2.0, t187, c5 * fma(4.0, t290, t131)), t250),
-                    ),
-            ),
-            fma(0.5 * qd3, t592, fma(0.5 * qd2, t513, 0.5 * qd1 * t530)),
-        ),
-    );
+    let c54 = fma(qd2, t234, fma(qd6, t222, fma(qd4, t177, fma(qd3, t392, qd1 * t391))));
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = 0.5 * qd6 * t360;
+    let c55 = qd6 * t170;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = fma(
-        0.5 * qd5,
-        t360,
-        fma(
-            0.5 * qd4,
-            t494,
-            fma(0.5 * qd3, t504, fma(0.5 * qd1, t604, 0.5 * qd6 * t405)),
-        ),
-    );
+    let c56 = fma(qd6, t139, fma(qd5, t170, fma(qd4, t222, fma(qd3, t224, qd1 * t223))));
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
     let c61 = fma(
-        0.5 * qd5,
-        t605,
+        t349,
+        t187,
         fma(
-            0.5 * qd4,
-            t499,
+            qd5,
+            t225,
             fma(
-                0.5 * qd3,
-                t610,
+                qd4,
+                t322,
                 fma(
-                    0.5 * qd2,
-                    t582,
-                    0.5 * qd1
+                    qd3,
+                    t427,
+                    qd1
                         * fma(
-                            -2.0,
-                            t475,
+                            c6,
+                            fma(s4, t204, fma(c5, fma(c4, t248, -t133 - t71), t47)),
                             fma(
-                                -2.0,
-                                t490,
-                                fma(
-                                    -2.0,
-                                    t508,
-                                    fma(
-                                        -2.0,
-                                        t548,
+                                s6,
+                                fma(s4, t249, fma(c5, fma(c4, t204, t94 - t48), t79 - t80)),
+                                c3
+                                    * fma(
+                                        c6,
                                         fma(
-                                            -2.0,
-                                            t567,
+                                            s5,
+                                            t247,
                                             fma(
-                                                -2.0,
-                                                t549,
+                                                s3,
                                                 fma(
-                                                    -2.0,
-                                                    t579,
-                                                    fma(-2.0, t516, fma(-2.0, t523, -t334 - t383 - t147)),
+                                                    s4,
+                                                    t182 - p.p21 - t82,
+                                                    fma(
+                                                        c4,
+                                                        fma(c5, fma(-2.0, t74, t236 - p.p22), -p.p11),
+                                                        -t377,
+                                                    ),
                                                 ),
+                                                c3
+                                                    * fma(
+                                                        -2.0 + t3,
+                                                        t47,
+                                                        fma(c4, fma(c5, t167, t55 + t73), t18 + t260),
+                                                    ),
                                             ),
                                         ),
+                                        s6
+                                            * fma(
+                                                s5,
+                                                t195,
+                                                fma(
+                                                    s3,
+                                                    fma(
+                                                        c5,
+                                                        fma(c4, t194, -t305),
+                                                        fma(
+                                                            s5,
+                                                            fma(c4, fma(c5, t83 + t111, -t48), -p.p5 + t151),
+                                                            t324,
+                                                        ),
+                                                    ),
+                                                    c3
+                                                        * fma(
+                                                            c4,
+                                                            fma(c4, t96, fma(c5, t179, -t95)),
+                                                            t83 + t126 + t111 - t275 - t302,
+                                                        ),
+                                                ),
+                                            ),
                                     ),
-                                ),
                             ),
                         ),
                 ),
@@ -2466,64 +1858,40 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
     let c62 = fma(
-        0.5 * qd4,
-        t543,
-        fma(
-            0.5 * qd2,
-            fma(
-                2.0 * p.p17,
-                fma(t30, t0, c6 * t345),
-                2.0 * p.p16 * fma(t364, t3, s6 * t345),
-            ),
-            0.5 * qd1 * t582,
-        ),
+        t349,
+        t52,
+        qd2 * fma(c2, fma(t316, t183, c3 * t347), s2 * fma(t318, t227, s3 * t347)),
     );
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
     let c63 = fma(
-        0.5 * qd5,
-        t505,
+        qd5,
+        t226,
         fma(
-            0.5 * qd4,
-            t573,
+            qd4,
+            t359,
             fma(
-                0.5 * qd3,
+                qd3,
                 fma(
-                    -2.0,
-                    t597,
+                    c6,
+                    -t18 + t78 + t260,
                     fma(
-                        -2.0,
-                        t500,
-                        fma(
-                            -2.0,
-                            t594,
-                            fma(
-                                s5,
-                                fma(-2.0, t397, (-2.0) * t412),
-                                fma(-2.0, t377, fma(-2.0, t474, -t392)),
-                            ),
-                        ),
+                        s6,
+                        t275 + t126 - t302,
+                        c4 * fma(t169, t15, fma(c5, fma(c6, t382, s6 * t175), t174)),
                     ),
                 ),
-                0.5 * qd1 * t610,
+                qd1 * t427,
             ),
         ),
     );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
     let c64 = fma(
-        0.5 * qd5,
-        t408,
-        fma(
-            0.5 * qd4,
-            fma(fma(-2.0, t244, t237), t184, -t73 - t327),
-            fma(0.5 * qd3, t573, fma(0.5 * qd2, t543, 0.5 * qd1 * t499)),
-        ),
+        qd5,
+        t221,
+        fma(qd4, fma(c6, fma(t29, t47, -t138), s6 * t131), fma(qd3, t359, qd1 * t322)),
     );
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = fma(
-        0.5 * qd5,
-        fma(s6, fma(2.0, t290, t131), (-2.0) * t359),
-        fma(0.5 * qd4, t408, fma(0.5 * qd3, t505, 0.5 * qd1 * t605)),
-    );
+    let c65 = fma(qd5, t173, fma(qd4, t221, fma(qd3, t226, qd1 * t225)));
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = 0.0;
     CoriolisMatrix {

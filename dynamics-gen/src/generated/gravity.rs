@@ -38,20 +38,20 @@ pub fn gravity_torques(q: &[f64; 6], pg: &GravityParams, g0: f64) -> GravityTorq
     let t3 = s5 * t0;
     let t4 = -pg.pg5 * c5;
     let t5 = c6 * pg.pg7;
-    let t6 = c4 * (t2 + t5);
-    let t7 = -t2 - t5;
+    let t6 = -t2 - t5;
+    let t7 = c4 * (t2 + t5);
     // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35
     let g1 = 0.0;
     // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36
     let g2 = g0 * fma(-pg.pg2, c2, (-pg.pg1) * s2);
     // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37
-    let g3 = g0 * fma(c3, t3 - pg.pg4 + t4, s3 * fma(s4, t7, fma(c4, t1, -pg.pg3)));
+    let g3 = g0 * fma(c3, t3 - pg.pg4 + t4, s3 * fma(s4, t6, fma(c4, t1, -pg.pg3)));
     // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40
-    let g4 = g0 * c3 * fma(s4, t1, t6);
+    let g4 = g0 * c3 * fma(s4, t1, t7);
     // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41
     let g5 = g0 * fma(c3 * c4, t3 + t4, s3 * t1);
     // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42
-    let g6 = g0 * fma(s3 * s5, t7, c3 * fma(c5, t6, s4 * t0));
+    let g6 = g0 * fma(s3 * s5, t6, c3 * fma(c5, t7, s4 * t0));
     GravityTorques {
         g1,
         g2,

@@ -101,248 +101,260 @@ pub fn inverse_dynamics(
     let t65 = p.p5 * c6;
     let t66 = p.p5 * s6;
     let t67 = c5 * (t28 + t66);
-    let t68 = c5 * t0;
-    let t69 = c3 * t3;
-    let t70 = s3 * t3;
-    let t71 = c5 * t3;
-    let t72 = t71 + t22;
-    let t73 = s5 * s3;
-    let t74 = c3 * t73;
-    let t75 = c4 * t73;
-    let t76 = c6 * t73;
-    let t77 = s6 * t73;
-    let t78 = 2.0 * t73;
-    let t79 = -2.0 * t73;
-    let t80 = -4.0 * t73;
-    let t81 = t0 * t73;
-    let t82 = t3 * t73;
-    let t83 = c6 * t2;
-    let t84 = s6 * t2;
-    let t85 = t84 + t3;
-    let t86 = c3 * t2;
-    let t87 = s3 * t2;
-    let t88 = p.p22 * t85;
-    let t89 = t83 - t0;
-    let t90 = -p.p21 * t89;
-    let t91 = p.p15 * t89;
-    let t92 = fma(t62, t0, t83);
-    let t93 = p.p15 * t92;
-    let t94 = fma(t15, t3, t84);
-    let t95 = t86 - t73;
-    let t96 = p.p41 * t95;
-    let t97 = p.p37 * t95;
-    let t98 = fma(t36, t2, t74);
-    let t99 = s6 * t95;
-    let t100 = t69 + t99;
-    let t101 = c6 * p.p12;
-    let t102 = 2.0 * t101;
-    let t103 = t85 * t101;
-    let t104 = t94 * t101;
-    let t105 = c6 * p.p14;
-    let t106 = s5 * c3;
-    let t107 = c6 * t106;
-    let t108 = s6 * t106;
-    let t109 = c4 * t106;
-    let t110 = t0 * t106;
-    let t111 = t3 * t106;
-    let t112 = t106 + t87;
-    let t113 = p.p33 * fma(2.0 * t5, t106, t87 - t106);
-    let t114 = p.p33 * t112;
-    let t115 = fma(s6, t112, t70);
-    let t116 = fma(c2, t95, s2 * t112);
-    let t117 = fma(t26, t3, s6 * t116);
-    let t118 = c5 * c3;
-    let t119 = s3 * t118;
-    let t120 = t27 * t118;
-    let t121 = t0 * t118;
-    let t122 = t3 * t118;
-    let t123 = t75 - t118;
-    let t124 = p.p7 * t29;
-    let t125 = p.p18 * t29;
-    let t126 = c4 * c3;
-    let t127 = s2 * p.p16;
-    let t128 = s4 * c3;
-    let t129 = c5 * p.p13;
-    let t130 = -t129 - p.p25;
-    let t131 = 2.0 * t129;
-    let t132 = fma(s5, t130, -p.p48 + t63);
-    let t133 = s3 * p.p21;
-    let t134 = t89 * t133;
-    let t135 = s2 * p.p17;
-    let t136 = t68 - t18;
-    let t137 = t18 - t68;
-    let t138 = -p.p24 * t137;
-    let t139 = -2.0 * t68;
-    let t140 = -t137 * t135;
-    let t141 = fma(t55, t18, t139);
-    let t142 = c5 * p.p40;
-    let t143 = c2 * p.p17;
-    let t144 = t72 * t143;
-    let t145 = t85 * t143;
-    let t146 = 2.0 * t86;
-    let t147 = -2.0 * t86;
-    let t148 = -4.0 * t86;
-    let t149 = 4.0 * t86;
-    let t150 = 8.0 * t86;
-    let t151 = t73 - t86;
-    let t152 = t78 + t147;
-    let t153 = fma(4.0, t73, t148);
-    let t154 = t79 + t149;
-    let t155 = t150 + t80;
-    let t156 = t73 + t147;
-    let t157 = t149 + t80;
-    let t158 = t146 - t73;
-    let t159 = fma(c2, t112, s2 * t151);
-    let t160 = p.p41 * fma(c4, t158, -t118);
-    let t161 = c3 * p.p21;
-    let t162 = c3 * p.p22;
-    let t163 = t137 * t162;
-    let t164 = c3 * fma(p.p7, t4, -p.p35);
-    let t165 = fma(t37, t4, t119);
-    let t166 = t0 * c3;
-    let t167 = fma(c6, t151, t166);
-    let t168 = s3 * t137;
-    let t169 = p.p6 * t168;
-    let t170 = c5 * s3;
-    let t171 = -2.0 * t170;
-    let t172 = t170 + t109;
-    let t173 = p.p41 * t172;
-    let t174 = fma(-t27, t106, c4 * t172);
-    let t175 = fma(c5, t172, -s3);
-    let t176 = fma(c2, t172, s2 * t123);
-    let t177 = -2.0 * t74;
-    let t178 = 2.0 * t74;
-    let t179 = s6 * p.p15;
-    let t180 = t123 * t179;
-    let t181 = c6 * c5;
-    let t182 = s5 * t181;
-    let t183 = c6 * p.p15;
-    let t184 = t172 * t183;
-    let t185 = c3 * p.p6;
-    let t186 = s2 * p.p18;
-    let t187 = c2 * p.p16;
-    let t188 = fma(t10, t21, 2.0 * s6 * t18);
-    let t189 = p.p12 * t188;
-    let t190 = 2.0 * t109;
-    let t191 = -2.0 * t109;
-    let t192 = -t109 - t170;
-    let t193 = fma(c5, -t109 + t171, s3);
-    let t194 = fma(2.0, t170, t190);
-    let t195 = fma(c5, t194, -s3);
-    let t196 = s6 * t195;
-    let t197 = fma(c4, -t170 + t191, t106);
-    let t198 = c5 * (t171 + t191);
-    let t199 = s3 + t198;
-    let t200 = fma(c4, t170 + t190, -t106);
-    let t201 = fma(c5, t192, s3);
-    let t202 = fma(c6, t197, t195 * t0);
-    let t203 = p.p15 * t202;
-    let t204 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t198), t110), (-s4 * t7) * t106);
-    let t205 = p.p11 * fma(s6, t200, t195 * t3);
-    let t206 = fma(c2, t123, s2 * t192);
-    let t207 = p.p18 * t206;
-    let t208 = s6 * p.p11;
-    let t209 = t183 - t208;
-    let t210 = t208 - t183;
-    let t211 = fma(-2.0, t183, fma(2.0, t208, 2.0 * p.p40));
-    let t212 = fma(s5, t210, p.p37 * c5);
-    let t213 = c5 * t210;
-    let t214 = s6 * p.p17;
-    let t215 = 2.0 * t83;
-    let t216 = -2.0 * t83;
-    let t217 = t0 - t83;
-    let t218 = c6 * p.p11;
-    let t219 = t218 + t179;
-    let t220 = t218 + t179 - p.p41;
-    let t221 = c6 * p.p16;
-    let t222 = s5 * (t221 - t214);
-    let t223 = s5 * p.p11;
-    let t224 = fma(4.0, t68, -t18) * t223;
-    let t225 = s5 * p.p15;
-    let t226 = 2.0 * t71;
-    let t227 = -t71 - t22;
-    let t228 = p.p23 * t227;
-    let t229 = fma(2.0, t22, t226);
-    let t230 = t227 * t161;
-    let t231 = t227 * t20;
-    let t232 = -2.0 * t19;
-    let t233 = fma(s5, t156, -t19);
-    let t234 = s3 * p.p22;
-    let t235 = p.p12 * fma(t7, t151, s6 * fma(2.0, t69, t99));
-    let t236 = t2 * t73;
-    let t237 = -2.0 * t236;
-    let t238 = 4.0 * t236;
-    let t239 = fma(c3, t41 + t238, -2.0 + t8);
-    let t240 = -4.0 * t236;
-    let t241 = s6 * c5;
-    let t242 = s5 * t241;
-    let t243 = fma(c4, t85, -t241);
-    let t244 = 2.0 * t84;
-    let t245 = -2.0 * t84;
-    let t246 = -t3 - t84;
-    let t247 = p.p11 * t246;
-    let t248 = p.p11 * fma(t62, t3, -t84);
-    let t249 = c5 * p.p33;
-    let t250 = -2.0 * t249;
-    let t251 = 2.0 * t249;
-    let t252 = -2.0 * t110;
-    let t253 = p.p15 * fma(c6, fma(s5, t154, 2.0 * t19), -t110);
-    let t254 = c3 * p.p25;
-    let t255 = c3 * t72;
-    let t256 = p.p15 * t255;
-    let t257 = c2 * s4;
-    let t258 = s4 * p.p41;
-    let t259 = fma(-4.0, t109, -t170) * t258;
-    let t260 = -2.0 * t75;
-    let t261 = 2.0 * t75;
-    let t262 = t118 - t75;
-    let t263 = p.p41 * t262;
-    let t264 = p.p37 * t262;
-    let t265 = fma(c4, -t118 + t261, -t73);
-    let t266 = fma(s2, t172, c2 * t262);
-    let t267 = fma(c2, t192, s2 * t262);
-    let t268 = s6 * p.p6;
-    let t269 = s5 * (t65 - t268);
-    let t270 = s5 * t101;
-    let t271 = c6 * fma(p.p15, c5, -t270);
-    let t272 = c5 * t73;
-    let t273 = 2.0 * t272;
-    let t274 = -2.0 * t272;
-    let t275 = fma(t15, t126, t274);
-    let t276 = fma(t61, t126, t274);
-    let t277 = fma(t31, t126, t273);
-    let t278 = p.p13 * t275;
-    let t279 = p.p15 * fma(s6, t275, t122);
-    let t280 = t0 * s3;
-    let t281 = fma(c6, t112, -t280);
-    let t282 = p.p15 * t281;
-    let t283 = s3 * p.p6;
-    let t284 = p.p24 + t283 + t135 + t162;
-    let t285 = fma(
-        -t72,
-        t162,
+    let t68 = fma(p.p37, s4, t28 + t66);
+    let t69 = c5 * t68;
+    let t70 = s5 * s3;
+    let t71 = c6 * p.p12;
+    let t72 = s2 * p.p16;
+    let t73 = c2 * p.p17;
+    let t74 = t7 * p.p14;
+    let t75 = c6 * t2;
+    let t76 = s6 * t2;
+    let t77 = t76 + t3;
+    let t78 = c3 * t70;
+    let t79 = c3 * t2;
+    let t80 = s3 * t2;
+    let t81 = c4 * t70;
+    let t82 = t75 - t0;
+    let t83 = c6 * t70;
+    let t84 = s6 * t70;
+    let t85 = c5 * t0;
+    let t86 = p.p22 * t77;
+    let t87 = p.p15 * t82;
+    let t88 = t0 * t70;
+    let t89 = t79 - t70;
+    let t90 = p.p41 * t89;
+    let t91 = p.p37 * t89;
+    let t92 = fma(t36, t2, t78);
+    let t93 = 2.0 * t70;
+    let t94 = -2.0 * t70;
+    let t95 = -4.0 * t70;
+    let t96 = s6 * t89;
+    let t97 = fma(t62, t0, t75);
+    let t98 = p.p11 * t97;
+    let t99 = p.p15 * t97;
+    let t100 = 2.0 * t71;
+    let t101 = s5 * c3;
+    let t102 = s3 * p.p21;
+    let t103 = s2 * p.p17;
+    let t104 = c2 * p.p16;
+    let t105 = t2 * t70;
+    let t106 = p.p6 * t77;
+    let t107 = t60 * t82;
+    let t108 = c3 * t3;
+    let t109 = c6 * t101;
+    let t110 = s3 * t3;
+    let t111 = s6 * t101;
+    let t112 = t3 * t101;
+    let t113 = c4 * t101;
+    let t114 = c5 * t3;
+    let t115 = t114 + t22;
+    let t116 = p.p15 * t115;
+    let t117 = c3 * t85;
+    let t118 = t18 - t85;
+    let t119 = p.p11 * t118;
+    let t120 = -p.p24 * t118;
+    let t121 = t0 * t101;
+    let t122 = -2.0 * t105;
+    let t123 = 4.0 * t105;
+    let t124 = fma(c3, t41 + t123, -2.0 + t8);
+    let t125 = t101 + t80;
+    let t126 = fma(s6, t125, t110);
+    let t127 = -4.0 * t105;
+    let t128 = t108 + t96;
+    let t129 = t82 * t102;
+    let t130 = -2.0 * t85;
+    let t131 = p.p33 * fma(2.0 * t5, t101, t80 - t101);
+    let t132 = fma(t15, t3, t76);
+    let t133 = -t118 * t103;
+    let t134 = p.p33 * t125;
+    let t135 = c3 * t116;
+    let t136 = fma(c2, t89, s2 * t125);
+    let t137 = fma(t26, t3, s6 * t136);
+    let t138 = c6 * p.p14;
+    let t139 = s4 * c3;
+    let t140 = c5 * p.p40;
+    let t141 = s3 * t118;
+    let t142 = s6 * p.p15;
+    let t143 = s2 * p.p18;
+    let t144 = p.p6 * t115;
+    let t145 = t2 * p.p33;
+    let t146 = p.p21 * t82;
+    let t147 = c3 * fma(p.p7, t4, -p.p35);
+    let t148 = 4.0 * t112;
+    let t149 = 2.0 * t112;
+    let t150 = p.p22 * t141;
+    let t151 = p.p6 * t141;
+    let t152 = c4 * c3;
+    let t153 = c5 * s3;
+    let t154 = c6 * p.p15;
+    let t155 = s6 * p.p11;
+    let t156 = t3 * t70;
+    let t157 = c2 * p.p18;
+    let t158 = p.p16 * t115;
+    let t159 = s2 * p.p20;
+    let t160 = p.p6 * t82;
+    let t161 = t4 * p.p37;
+    let t162 = t7 * t139;
+    let t163 = p.p21 * t118;
+    let t164 = t71 * t77;
+    let t165 = c3 * t153;
+    let t166 = p.p7 * t29;
+    let t167 = t154 - t155;
+    let t168 = -2.0 * t153;
+    let t169 = p.p18 * t29;
+    let t170 = t155 - t154;
+    let t171 = fma(-2.0, t154, fma(2.0, t155, 2.0 * p.p40));
+    let t172 = fma(s5, t170, p.p37 * c5);
+    let t173 = c5 * t170;
+    let t174 = t153 + t113;
+    let t175 = p.p41 * t174;
+    let t176 = fma(-t27, t101, c4 * t174);
+    let t177 = fma(c5, t174, -s3);
+    let t178 = -2.0 * t121;
+    let t179 = fma(t37, t4, t165);
+    let t180 = c5 * c3;
+    let t181 = s6 * p.p17;
+    let t182 = s5 * p.p11;
+    let t183 = s4 * p.p41;
+    let t184 = t70 * t152;
+    let t185 = s2 * t115;
+    let t186 = t3 * t35;
+    let t187 = t4 * t157;
+    let t188 = t71 * t126;
+    let t189 = t73 * t77;
+    let t190 = t154 * t174;
+    let t191 = t27 * t180;
+    let t192 = t85 - t18;
+    let t193 = t81 - t180;
+    let t194 = t71 * t192;
+    let t195 = t3 * t180;
+    let t196 = c3 * p.p22 * t118;
+    let t197 = c3 * t194;
+    let t198 = fma(t55, t18, t130);
+    let t199 = p.p17 * t192;
+    let t200 = t193 * t142;
+    let t201 = t60 * t192;
+    let t202 = -2.0 * t184;
+    let t203 = fma(c5, t14, t202);
+    let t204 = 2.0 * t184;
+    let t205 = fma(c2, t174, s2 * t193);
+    let t206 = c5 * p.p13;
+    let t207 = c6 * p.p16;
+    let t208 = s5 * p.p15;
+    let t209 = s6 * p.p6;
+    let t210 = s4 * p.p33;
+    let t211 = p.p21 * t115;
+    let t212 = t140 * t176;
+    let t213 = t182 * fma(4.0, t85, -t18);
+    let t214 = -2.0 * t19;
+    let t215 = -t206 - p.p25;
+    let t216 = 2.0 * t206;
+    let t217 = fma(s5, t215, -p.p48 + t63);
+    let t218 = s5 * (t65 - t209);
+    let t219 = 2.0 * t79;
+    let t220 = t70 - t79;
+    let t221 = -2.0 * t79;
+    let t222 = t93 + t221;
+    let t223 = -4.0 * t79;
+    let t224 = fma(4.0, t70, t223);
+    let t225 = 4.0 * t79;
+    let t226 = t94 + t225;
+    let t227 = 8.0 * t79;
+    let t228 = t227 + t95;
+    let t229 = t70 + t221;
+    let t230 = fma(s5, t229, -t19);
+    let t231 = t225 + t95;
+    let t232 = t219 - t70;
+    let t233 = 2.0 * t113;
+    let t234 = -2.0 * t113;
+    let t235 = c3 * t119;
+    let t236 = fma(c2, t125, s2 * t220);
+    let t237 = p.p11 * fma(s6, fma(s5, t93 + t223, t214), -t112);
+    let t238 = p.p40 * t230;
+    let t239 = s4 * p.p13 * fma(s5, t232, t19);
+    let t240 = 2.0 * t238;
+    let t241 = -t113 - t153;
+    let t242 = fma(c5, -t113 + t168, s3);
+    let t243 = fma(2.0, t153, t233);
+    let t244 = fma(c5, t243, -s3);
+    let t245 = s6 * t244;
+    let t246 = fma(c4, -t153 + t234, t101);
+    let t247 = c5 * (t168 + t234);
+    let t248 = s3 + t247;
+    let t249 = fma(c4, t153 + t233, -t101);
+    let t250 = p.p11 * fma(s6, t249, t244 * t3);
+    let t251 = fma(c5, t241, s3);
+    let t252 = fma(-t118, t73, fma(-t115, t104, fma(c2, p.p45 - t169, (-p.p46) * s2)));
+    let t253 = fma(c6, t246, t244 * t0);
+    let t254 = p.p15 * t253;
+    let t255 = p.p15 * fma(c6, fma(s5, t226, 2.0 * t19), -t121);
+    let t256 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t247), t121), (-s4 * t7) * t101);
+    let t257 = 2.0 * t212;
+    let t258 = t155 * t241;
+    let t259 = s5 * (t207 - t181);
+    let t260 = p.p41 * fma(c4, t232, -t180);
+    let t261 = c5 * p.p13 * fma(c4, t220, t191);
+    let t262 = fma(c2, t193, s2 * t241);
+    let t263 = p.p18 * t262;
+    let t264 = t0 * c3;
+    let t265 = c6 * c5;
+    let t266 = s5 * t71;
+    let t267 = s4 * p.p42;
+    let t268 = p.p22 * t115;
+    let t269 = p.p33 * t139;
+    let t270 = t29 * p.p18 * t26;
+    let t271 = t60 * t118;
+    let t272 = t82 * t104;
+    let t273 = t102 * t192;
+    let t274 = t154 * t241;
+    let t275 = t183 * fma(-4.0, t113, -t153);
+    let t276 = s5 * t265;
+    let t277 = 2.0 * t76;
+    let t278 = -2.0 * t76;
+    let t279 = -2.0 * t81;
+    let t280 = 2.0 * t81;
+    let t281 = c6 * fma(p.p15, c5, -t266);
+    let t282 = s4 * p.p37 * t101;
+    let t283 = -t3 - t76;
+    let t284 = p.p11 * t283;
+    let t285 = p.p11 * fma(t62, t3, -t76);
+    let t286 = t73 * t283;
+    let t287 = t180 - t81;
+    let t288 = p.p41 * t287;
+    let t289 = p.p37 * t287;
+    let t290 = fma(c4, -t180 + t280, -t70);
+    let t291 = c5 * p.p13 * t287;
+    let t292 = t71 * fma(c6, fma(c5, t287, -c3), t88);
+    let t293 = c6 * p.p11 * t287;
+    let t294 = fma(s2, t174, c2 * t287);
+    let t295 = fma(c6, t220, t264);
+    let t296 = p.p14 * fma(s6, fma(-2.0, t264, c6 * t231), 2.0 * t162);
+    let t297 = fma(
+        -c3,
+        t268,
         fma(
-            t137,
-            t161,
+            c3,
+            t163,
             fma(
-                -t72,
-                t135,
+                -t115,
+                t103,
                 fma(
-                    t137,
-                    t127,
+                    t118,
+                    t72,
                     fma(
                         p.p15,
-                        t167,
+                        t295,
                         fma(
                             p.p11,
-                            t100,
+                            t128,
                             fma(
-                                -t72,
-                                t283,
+                                -s3,
+                                t144,
                                 fma(
                                     p.p5,
-                                    t168,
-                                    fma(-p.p37, t172, fma(-p.p24, t72, p.p23 * t137)),
+                                    t141,
+                                    fma(-p.p37, t174, fma(-p.p24, t115, p.p23 * t118)),
                                 ),
                             ),
                         ),
@@ -351,188 +363,106 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t286 = fma(c6, -t20 - t161 - t127 - p.p23, s6 * t284);
-    let t287 = s5 * t286;
-    let t288 = c3 * p.p11;
-    let t289 = t137 * t288;
-    let t290 = 4.0 * t111;
-    let t291 = 2.0 * t111;
-    let t292 = p.p11 * fma(s6, fma(s5, t78 + t148, t232), -t111);
-    let t293 = t26 * t125;
-    let t294 = fma(-t137, t143, fma(-t72, t187, fma(c2, p.p45 - t125, (-p.p46) * s2)));
-    let t295 = p.p38 * t29;
-    let t296 = p.p16 * fma(c2, t255, t72 * t24);
-    let t297 = t25 - t12;
-    let t298 = fma(t297, t3, s6 * t159);
-    let t299 = p.p16 * fma(c2, t168, t136 * t12);
-    let t300 = t12 - t25;
-    let t301 = fma(c6, t159, t300 * t0);
-    let t302 = p.p16 * t301;
-    let t303 = p.p16 * t300;
-    let t304 = t137 * t303;
-    let t305 = p.p17 * fma(t227, t25, s2 * t255);
-    let t306 = p.p17 * t300;
-    let t307 = t72 * t306;
-    let t308 = fma(-t72, t303, fma(t136, t306, (-t300) * t295));
-    let t309 = fma(p.p17, t301, p.p16 * t298);
-    let t310 = p.p17 * fma(t137, t23, s2 * t168);
-    let t311 = -t24 - t23;
-    let t312 = c2 * p.p18;
-    let t313 = s4 * p.p13;
-    let t314 = fma(s5, t158, t19) * t313;
-    let t315 = s4 * p.p33;
-    let t316 = s4 * p.p40;
-    let t317 = s4 * p.p42;
-    let t318 = s4 * p.p37;
-    let t319 = t28 + t318 + t66;
-    let t320 = c5 * t319;
-    let t321 = t106 * t318;
-    let t322 = fma(
-        s5,
-        t319,
-        fma(p.p22, t217, fma(-p.p21, t85, fma(p.p15, t72, p.p11 * t137))),
-    );
-    let t323 = c4 * p.p34;
-    let t324 = 2.0 * t323;
-    let t325 = s6 * p.p14;
-    let t326 = qd4
+    let t298 = fma(c2, t241, s2 * t287);
+    let t299 = c3 * p.p21;
+    let t300 = s6 * p.p22;
+    let t301 = t0 * s3;
+    let t302 = c4 * p.p34;
+    let t303 = s5 * p.p7;
+    let t304 = p.p14 * fma(t7, t251, s6 * fma(s6, t177, t149));
+    let t305 = t71 * t132;
+    let t306 = t73 * t115;
+    let t307 = t82 * t138;
+    let t308 = t102 * t118;
+    let t309 = 2.0 * t302;
+    let t310 = 2.0 * t75;
+    let t311 = -2.0 * t75;
+    let t312 = t0 - t75;
+    let t313 = fma(t10, t21, 2.0 * c6 * t22);
+    let t314 = p.p12 * t313;
+    let t315 = fma(c6, t125, -t301);
+    let t316 = t312 * t102;
+    let t317 = p.p15 * t315;
+    let t318 = fma(s5, t68, fma(p.p22, t312, fma(-p.p21, t77, t119 + t116)));
+    let t319 = t60 * t312;
+    let t320 = 2.0 * t307;
+    let t321 = fma(t15, t0, -t75) * t138;
+    let t322 = 2.0 * t321;
+    let t323 = 2.0 * t304;
+    let t324 = s6 * c5;
+    let t325 = s5 * p.p25;
+    let t326 = s4 * p.p34;
+    let t327 = t102 * t115;
+    let t328 = t104 * t118;
+    let t329 = t138 * t192;
+    let t330 = s5 * t324;
+    let t331 = t12 - t25;
+    let t332 = p.p48 + t325;
+    let t333 = fma(s4, t332, fma(p.p43, c4, -p.p44));
+    let t334 = t331 * p.p38;
+    let t335 = -2.0 * t78;
+    let t336 = 2.0 * t78;
+    let t337 = fma(c4, t77, -t324);
+    let t338 = p.p16 * t331;
+    let t339 = t118 * t338;
+    let t340 = p.p17 * t331;
+    let t341 = t115 * t340;
+    let t342 = fma(-t115, t338, fma(t331, t199, (-t334) * t29));
+    let t343 = fma(c6, t236, t331 * t0);
+    let t344 = p.p16 * t343;
+    let t345 = s4 * t331 * fma(-p.p38, c5, t259);
+    let t346 = s5 * t3 * t338;
+    let t347 = c3 * p.p25;
+    let t348 = c6 * p.p11;
+    let t349 = s6 * p.p14;
+    let t350 = s5 * p.p41;
+    let t351 = s4 * p.p43;
+    let t352 = t138 * fma(s6, fma(c5, t193, c3), t156);
+    let t353 = 2.0 * t351;
+    let t354 = fma(s6, fma(-2.0, t349, t100), 2.0 * t74);
+    let t355 = 2.0 * t114;
+    let t356 = -t114 - t22;
+    let t357 = p.p23 * t356;
+    let t358 = fma(2.0, t22, t355);
+    let t359 = -t101 - t80;
+    let t360 = fma(c2, t359, s2 * t89);
+    let t361 = t72 * t356;
+    let t362 = t348 + t142;
+    let t363 = t348 + t142 - p.p41;
+    let t364 = t359 * t140;
+    let t365 = t356 * t20;
+    let t366 = c3 * t358 * t138;
+    let t367 = 2.0 * t364;
+    let t368 = 2.0 * t352;
+    let t369 = t73 * t356;
+    let t370 = fma(-4.0, t114, -t22) * t208;
+    let t371 = fma(c2, t220, s2 * t359);
+    let t372 = fma(t26, t0, c6 * t371);
+    let t373 = qd4
         * fma(
             t6,
-            t211,
+            t171,
             s5
                 * fma(
                     s5,
-                    fma(-2.0, p.p40, (-2.0) * t208),
-                    fma(c6, fma(2.0, t225, c5 * fma(-4.0, t325, t102)), t131),
+                    fma(-2.0, p.p40, (-2.0) * t155),
+                    fma(c6, fma(2.0, t208, c5 * fma(-4.0, t349, t100)), t216),
                 ),
         );
-    let t327 = s6 * p.p22;
-    let t328 = s6 * t262;
-    let t329 = c6 * p.p21;
-    let t330 = fma(2.0, t327, (-2.0) * t329);
-    let t331 = t327 - t329;
-    let t332 = s4 * fma(c5, t130, s5 * fma(4.0, t142, fma(p.p13, s5, t329 - t327)));
-    let t333 = s5 * fma(s4, t329 - t327, c4 * t220);
-    let t334 = fma(
-        2.0 * t72,
-        t105,
+    let t374 = p.p11 * fma(s6, t359, -t110);
+    let t375 = fma(p.p18, t360, fma(t294, t181, t262 * t207));
+    let t376 = t356 * t299;
+    let t377 = fma(c6, t359, t301);
+    let t378 = fma(-2.0, t301, c6 * fma(2.0, t80, 2.0 * t101)) * t138;
+    let t379 = fma(
+        2.0 * t287,
+        t157,
         fma(
-            t136,
-            t101,
+            2.0 * t126,
+            t73,
             fma(
-                c5,
-                fma(p.p25, c4, t268 + t315 - t65),
-                fma(s5, fma(c4, t331, fma(s4, t220, -p.p7)), p.p36 * c4),
-            ),
-        ),
-    );
-    let t335 = c6 * t68;
-    let t336 = fma(c4, t10, (-2.0) * t335);
-    let t337 = c6 * t123;
-    let t338 = s5 * p.p7;
-    let t339 = s5 * p.p25;
-    let t340 = p.p48 + t339;
-    let t341 = fma(s4, t340, fma(p.p43, c4, -p.p44));
-    let t342 = c4
-        * fma(s3, t340, c3 * fma(s4, fma(4.0, t249, 4.0 * p.p42), t323 - t338));
-    let t343 = s5 * p.p41;
-    let t344 = -t249 + t343;
-    let t345 = fma(-2.0, t343, t17 + t251);
-    let t346 = c4 * t344;
-    let t347 = fma(
-        2.0 * fma(t5, s6, s4 * (t215 - t0)),
-        t225,
-        fma(
-            2.0 * fma(2.0 * t5, t181, s4 * fma(-2.0, t71, t40 * t22)),
-            t105,
-            fma(
-                fma(2.0 * t5, t241, s4 * t141),
-                t101,
-                fma(
-                    2.0 * fma(s4, -t3 + t245, t5 * c6),
-                    t223,
-                    fma(
-                        t5,
-                        t345,
-                        fma(
-                            s4,
-                            fma(
-                                2.0,
-                                t338,
-                                fma(
-                                    c4,
-                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t131)),
-                                    s4 * fma(2.0, t343, t59 + t250),
-                                ),
-                            ),
-                            fma(2.0 * p.p6, t137, 2.0 * p.p5 * t72),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t348 = s5 * t105;
-    let t349 = fma(
-        2.0 * p.p40,
-        t64,
-        fma(
-            2.0 * p.p15,
-            fma(c6, t6 - t11 + t51, t0 * t2),
-            fma(
-                2.0 * fma(2.0, t241, c4 * fma(-2.0, t3, t245)),
-                t348,
-                fma(
-                    s5 * fma(2.0, t5, -2.0),
-                    t129,
-                    fma(
-                        fma(-2.0, t181, c4 * fma(-2.0, t0, t215)),
-                        t270,
-                        fma(
-                            2.0 * p.p11,
-                            fma(s6, t64, t3 * t2),
-                            fma(
-                                c5,
-                                t330,
-                                fma(
-                                    c4,
-                                    fma(
-                                        c5,
-                                        fma(-2.0, t258, (-2.0) * p.p7),
-                                        s5 * fma(-2.0, t315, fma(-2.0, t268, 2.0 * t65)),
-                                    ),
-                                    (-2.0) * t339,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t350 = p.p11 * fma(c6, t276, -t121);
-    let t351 = t0 * t297;
-    let t352 = -t106 - t87;
-    let t353 = fma(c2, t352, s2 * t95);
-    let t354 = fma(c2, t151, s2 * t352);
-    let t355 = fma(t26, t0, c6 * t354);
-    let t356 = fma(p.p18, t353, fma(t266, t214, t206 * t221));
-    let t357 = fma(c6, t352, t280);
-    let t358 = p.p17 * fma(s6, t353, t300 * t3);
-    let t359 = fma(
-        p.p18,
-        t267,
-        fma(p.p17, t117, fma(p.p16, t355, fma(p.p20, t300, p.p19 * t26))),
-    );
-    let t360 = fma(
-        2.0 * t262,
-        t312,
-        fma(
-            2.0 * t115,
-            t143,
-            fma(
-                2.0 * t357,
-                t187,
+                2.0 * t377,
+                t104,
                 fma(
                     s2,
                     fma(2.0 * p.p49, s2, -p.p3),
@@ -541,105 +471,450 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t361 = c5 * (-t70 - t108);
-    let t362 = p.p11 * fma(s6, t352, -t70);
-    let t363 = s3 * t86;
-    let t364 = -4.0 * t363;
-    let t365 = -2.0 * t363;
-    let t366 = fma(s5, t49, t365);
-    let t367 = c3 * t101;
-    let t368 = t136 * t367;
-    let t369 = c3 * t105;
-    let t370 = t229 * t369;
-    let t371 = p.p16 * t72;
-    let t372 = t311 * t371;
-    let t373 = p.p17 * t136;
-    let t374 = t311 * t373;
-    let t375 = t73 * t126;
-    let t376 = -2.0 * t375;
-    let t377 = fma(c5, t14, t376);
-    let t378 = 2.0 * t375;
-    let t379 = s2 * p.p20;
-    let t380 = s4 * p.p34;
-    let t381 = s4 * p.p43;
-    let t382 = 2.0 * t381;
-    let t383 = s4 * t129;
-    let t384 = s4 * t142;
-    let t385 = t300 * s4 * fma(-p.p38, c5, t222);
-    let t386 = c4 * s3;
-    let t387 = s6 * c6;
-    let t388 = p.p14
+    let t380 = t71 * fma(t115, t153, s5 * fma(c3, fma(c4, t358, -s6), -t156));
+    let t381 = p.p17 * fma(s6, t360, t331 * t3);
+    let t382 = p.p17 * fma(t356, t25, c3 * t185);
+    let t383 = fma(
+        p.p18,
+        t298,
+        fma(p.p17, t137, fma(p.p16, t372, fma(p.p20, t331, p.p19 * t26))),
+    );
+    let t384 = c5 * p.p33;
+    let t385 = s3 * t79;
+    let t386 = s6 * t6;
+    let t387 = t71 * fma(-t70 + t225, t0, c6 * fma(c3, fma(t5, t58, t27 * t38), t105));
+    let t388 = t138
         * fma(
-            fma(-4.0, t118, c4 * t155),
-            t387,
-            s4 * fma(fma(-2.0, t7, 2.0 * t9), t272, fma(t7, t55, t9 * t40) * t126),
+            fma(2.0, t18, t130),
+            t153,
+            s5 * fma(2.0, t88, c3 * fma(-2.0, c6, c4 * fma(-4.0, t85, 4.0 * t18))),
         );
-    let t389 = s6 * s3;
-    let t390 = p.p15 * fma(t389 + t291, t21, c4 * fma(4.0, t110, c6 * t199));
-    let t391 = s6 * c3;
-    let t392 = p.p15
-        * fma(c5, fma(4.0, t82, t391), c4 * fma(c3, fma(t54, t3, t245), t77));
-    let t393 = s6 * p.p12;
-    let t394 = fma(-2.0, t105, -t393);
-    let t395 = s6 * p.p21;
-    let t396 = s6 * t42;
-    let t397 = qd4
-        * fma(p.p14, t56 + t57, fma(t101, t396, c5 * s5 * fma(2.0, t179, 2.0 * t218)));
-    let t398 = p.p12
-        * fma(
-            c5,
-            fma(s6, fma(-2.0, t82, -t391), c3 * t7),
-            c4 * fma(t7, t156, s6 * fma(c3, fma(t55, t3, t244), -t77)),
-        );
-    let t399 = c6 * s3;
-    let t400 = p.p11 * fma(t399 + t252, t21, c4 * (t196 + t290));
-    let t401 = c6 * c3;
-    let t402 = p.p11
-        * fma(c5, fma(-4.0, t81, t401), c4 * fma(c3, fma(t8 + t30, t0, t216), t76));
-    let t403 = fma(
-        p.p41,
-        t200,
+    let t389 = -2.0 * t384;
+    let t390 = 2.0 * t384;
+    let t391 = -4.0 * t385;
+    let t392 = -2.0 * t385;
+    let t393 = fma(s5, t49, t392);
+    let t394 = p.p12 * fma(t7, t220, s6 * fma(2.0, t108, t96));
+    let t395 = c4
+        * fma(s3, t332, c3 * fma(s4, fma(4.0, t384, 4.0 * p.p42), t302 - t303));
+    let t396 = -t384 + t350;
+    let t397 = fma(-2.0, t350, t17 + t390);
+    let t398 = c4 * t396;
+    let t399 = t396 * t139;
+    let t400 = t139 * fma(s5, t363, t384);
+    let t401 = fma(
+        2.0 * fma(t5, s6, s4 * (t310 - t0)),
+        t208,
         fma(
-            2.0 * t172,
-            t384,
+            2.0 * fma(2.0 * t5, t265, s4 * fma(-2.0, t114, t40 * t22)),
+            t138,
             fma(
-                p.p22,
-                t168,
+                fma(2.0 * t5, t324, s4 * t198),
+                t71,
                 fma(
-                    t72,
-                    t133,
+                    2.0 * fma(s4, -t3 + t278, t5 * c6),
+                    t182,
                     fma(
-                        p.p15,
-                        fma(s6, t197, t199 * t3),
+                        t5,
+                        t397,
                         fma(
+                            s4,
+                            fma(
+                                2.0,
+                                t303,
+                                fma(
+                                    c4,
+                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t216)),
+                                    s4 * fma(2.0, t350, t59 + t389),
+                                ),
+                            ),
+                            fma(2.0 * p.p6, t118, 2.0 * p.p5 * t115),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t402 = c5 * t70;
+    let t403 = c6 * p.p21;
+    let t404 = s5 * t1;
+    let t405 = t138 * fma(t94 + t227, t3, s6 * fma(c3, fma(t5, t55, t27 * t40), t122));
+    let t406 = -t24 - t23;
+    let t407 = 2.0 * t402;
+    let t408 = -2.0 * t402;
+    let t409 = p.p17 * fma(t118, t23, s2 * t141);
+    let t410 = fma(t15, t152, t408);
+    let t411 = fma(t61, t152, t408);
+    let t412 = fma(t31, t152, t407);
+    let t413 = p.p13 * t410;
+    let t414 = t406 * t158;
+    let t415 = p.p16 * fma(t115, t23, s3 * t185);
+    let t416 = t406 * t199;
+    let t417 = p.p15 * fma(s6, t410, t195);
+    let t418 = p.p14
+        * fma(
+            c6 * s6,
+            fma(-4.0, t180, c4 * t228),
+            s4 * fma(fma(-2.0, t7, 2.0 * t9), t402, fma(t7, t55, t9 * t40) * t152),
+        );
+    let t419 = c5 * (-t110 - t111);
+    let t420 = t29 * p.p38 * t406;
+    let t421 = fma(2.0, t300, (-2.0) * t403);
+    let t422 = t300 - t403;
+    let t423 = s4 * fma(c5, t215, s5 * fma(4.0, t140, fma(p.p13, s5, t403 - t300)));
+    let t424 = s5 * fma(s4, t403 - t300, c4 * t363);
+    let t425 = fma(
+        2.0 * t115,
+        t138,
+        fma(
+            c5,
+            fma(p.p25, c4, t209 + t210 - t65),
+            fma(s5, fma(c4, t422, fma(s4, t363, -p.p7)), fma(p.p36, c4, t194)),
+        ),
+    );
+    let t426 = c3 * p.p22;
+    let t427 = c4 * s3;
+    let t428 = s6 * p.p12;
+    let t429 = s5 * p.p33;
+    let t430 = c5 * p.p11;
+    let t431 = t138 * fma(s6, t412, -t195);
+    let t432 = fma(p.p6, s3, p.p24 + t103 + t426);
+    let t433 = s4 * fma(-p.p34, t139, s3 * (-t429 - p.p43));
+    let t434 = fma(-2.0, t138, -t428);
+    let t435 = fma(c5, t142 - p.p41, fma(c6, fma(s5, t434, t430), -t429));
+    let t436 = s6 * fma(s5, fma(4.0, t138, t428), -t430);
+    let t437 = fma(c6, -t20 - t299 - t72 - p.p23, s6 * t432);
+    let t438 = s5 * t437;
+    let t439 = 2.0 * t431;
+    let t440 = c6 * t85;
+    let t441 = s4 * t140;
+    let t442 = s6 * s3;
+    let t443 = s5 * p.p37;
+    let t444 = c5 * p.p18;
+    let t445 = t25 - t12;
+    let t446 = fma(c4, t10, (-2.0) * t440);
+    let t447 = t0 * t445;
+    let t448 = p.p16 * fma(c2, t141, t192 * t12);
+    let t449 = fma(t445, t3, s6 * t236);
+    let t450 = s5 * p.p12 * t446;
+    let t451 = s4 * c2 * (t259 - t444);
+    let t452 = p.p14 * t446;
+    let t453 = 2.0 * t452;
+    let t454 = s5 * p.p17 * t447;
+    let t455 = s4 * c2 * fma(s5, t181 - t207, t444);
+    let t456 = p.p15 * fma(t442 + t149, t21, c4 * fma(4.0, t121, c6 * t248));
+    let t457 = t21 * p.p18 * t445;
+    let t458 = fma(p.p17, t343, p.p16 * t449);
+    let t459 = qd1
+        * fma(
+            2.0 * p.p24,
+            t315,
+            fma(
+                2.0 * p.p23,
+                t126,
+                fma(
+                    2.0 * t315,
+                    t426,
+                    fma(
+                        2.0 * t126,
+                        t299,
+                        fma(
+                            2.0 * t315,
+                            t103,
+                            fma(
+                                2.0 * t126,
+                                t72,
+                                fma(
+                                    2.0 * p.p15,
+                                    fma(
+                                        c3,
+                                        fma(c4, fma(s6, fma(s5, t220, -t19), -t112), t419),
+                                        t330,
+                                    ),
+                                    fma(
+                                        p.p14,
+                                        fma(
+                                            c3,
+                                            fma(
+                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                                t70,
+                                                c3
+                                                    * fma(
+                                                        t7,
+                                                        4.0 + t39,
+                                                        fma(
+                                                            t9,
+                                                            t8 - 4.0,
+                                                            c4 * fma(8.0, t440, c4 * fma(t7, t40, t9 * t55)),
+                                                        ),
+                                                    ),
+                                            ),
+                                            t56 + t57,
+                                        ),
+                                        fma(
+                                            p.p12,
+                                            fma(t222, t162, s6 * fma(t219 + t94, t264, c6 * t124)),
+                                            fma(
+                                                2.0 * p.p11,
+                                                fma(
+                                                    c3,
+                                                    fma(c5, t301 - t109, c4 * fma(c6, t242, t121)),
+                                                    t276,
+                                                ),
+                                                fma(
+                                                    2.0 * p.p6,
+                                                    fma(t37, t0, c6 * t92),
+                                                    p.p5 * fma(s6, fma(t35, t2, t336), t186),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t460 = c6 * t193;
+    let t461 = c3 * p.p6;
+    let t462 = s4 * t206;
+    let t463 = s6 * p.p21;
+    let t464 = s5 * t138;
+    let t465 = c5 * p.p25;
+    let t466 = s3 * p.p7;
+    let t467 = s4 * (-t465 - p.p36);
+    let t468 = p.p32 + t347 + t143 + t466;
+    let t469 = c5 * t468;
+    let t470 = fma(
+        2.0 * p.p40,
+        t64,
+        fma(
+            2.0 * p.p15,
+            fma(c6, t6 - t11 + t51, t0 * t2),
+            fma(
+                2.0 * fma(2.0, t324, c4 * fma(-2.0, t3, t278)),
+                t464,
+                fma(
+                    s5 * fma(2.0, t5, -2.0),
+                    t206,
+                    fma(
+                        fma(-2.0, t265, c4 * fma(-2.0, t0, t310)),
+                        t266,
+                        fma(
+                            2.0 * p.p11,
+                            fma(s6, t64, t2 * t3),
                             fma(
                                 c5,
-                                fma(-2.0, t81, 2.0 * t401),
-                                c4 * fma(2.0, t76, c3 * fma(-4.0, t83, t55 * t0)),
-                            ),
-                            t105,
-                            fma(
-                                t151,
-                                t383,
+                                t421,
                                 fma(
-                                    fma(c5, t82 + t391, c4 * fma(c3, fma(t58, t3, t245), t77)),
-                                    t101,
+                                    c4,
                                     fma(
-                                        p.p11,
-                                        t202,
+                                        c5,
+                                        fma(-2.0, t183, (-2.0) * p.p7),
+                                        s5 * fma(-2.0, t210, fma(-2.0, t209, 2.0 * t65)),
+                                    ),
+                                    (-2.0) * t325,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t471 = c4 * (t438 + t469);
+    let t472 = fma(p.p36, c3, t438 + t469);
+    let t473 = c4 * t472;
+    let t474 = fma(
+        t241,
+        t142,
+        fma(
+            fma(2.0, t264, c6 * t222),
+            t138,
+            fma(
+                fma(s6, t220, -t108),
+                t71,
+                fma(-t174, t348, fma(p.p33, t220, fma(s4, t472, t175))),
+            ),
+        ),
+    );
+    let t475 = s6 * t42;
+    let t476 = c6 * s3;
+    let t477 = s5 * p.p14 * t313;
+    let t478 = c5 * p.p41;
+    let t479 = 2.0 * t477;
+    let t480 = p.p11 * fma(t476 + t178, t21, c4 * (t245 + t148));
+    let t481 = qd4
+        * fma(p.p14, t56 + t57, fma(t71, t475, c5 * s5 * fma(2.0, t142, 2.0 * t348)));
+    let t482 = p.p11 * fma(c6, t411, -t117);
+    let t483 = t71 * fma(c6, t410, -t117);
+    let t484 = -t429 - t478 - p.p43;
+    let t485 = s4 * (p.p43 + t478 + t429);
+    let t486 = s3 * fma(c4, -t325 - p.p48, t485);
+    let t487 = fma(
+        p.p15,
+        fma(t61, t3, t76),
+        fma(
+            2.0 * s5,
+            t329,
+            fma(-t115, t266, fma(c4, t484, fma(s4, t217, fma(p.p22, t192, -t211 + t98)))),
+        ),
+    );
+    let t488 = s6 * c3;
+    let t489 = c6 * p.p22;
+    let t490 = s3 * p.p25;
+    let t491 = p.p15
+        * fma(c5, fma(4.0, t156, t488), c4 * fma(c3, fma(t54, t3, t278), t84));
+    let t492 = c4 * (t463 + t489);
+    let t493 = s5 * fma(s4, t167, t492);
+    let t494 = s5 * fma(s4, t170, t492);
+    let t495 = qd3
+        * fma(
+            2.0 * t337,
+            t208,
+            fma(
+                2.0 * p.p14,
+                fma(t6, t9 - t7, c4 * fma(-4.0, t440, c4 * fma(t7, t38, t9 * t58))),
+                fma(
+                    p.p12,
+                    fma(c4, fma(2.0 * t7, t21, s6 * t198), (-2.0 * c6) * t386),
+                    fma(
+                        2.0 * fma(c4, t82, -t265),
+                        t182,
+                        fma(
+                            s5,
+                            fma(2.0, t489, 2.0 * t463),
+                            fma(2.0, t160, 2.0 * p.p5 * t77),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t496 = c6 * c3;
+    let t497 = s3 * p.p22;
+    let t498 = p.p11
+        * fma(c5, fma(-4.0, t88, t496), c4 * fma(c3, fma(t8 + t30, t0, t311), t83));
+    let t499 = p.p12
+        * fma(
+            c5,
+            fma(s6, fma(-2.0, t156, -t488), c3 * t7),
+            c4 * fma(t7, t229, s6 * fma(c3, fma(t55, t3, t277), -t84)),
+        );
+    let t500 = fma(
+        p.p41,
+        t249,
+        fma(
+            2.0 * t174,
+            t441,
+            fma(
+                p.p15,
+                fma(s6, t246, t248 * t3),
+                fma(
+                    fma(
+                        c5,
+                        fma(-2.0, t88, 2.0 * t496),
+                        c4 * fma(2.0, t83, c3 * fma(-4.0, t75, t55 * t0)),
+                    ),
+                    t138,
+                    fma(
+                        t220,
+                        t462,
+                        fma(
+                            fma(c5, t156 + t488, c4 * fma(c3, fma(t58, t3, t278), t84)),
+                            t71,
+                            fma(
+                                p.p11,
+                                t253,
+                                fma(
+                                    t192,
+                                    t461,
+                                    fma(
+                                        t356,
+                                        t60,
                                         fma(
-                                            t136,
-                                            t185,
+                                            s3,
+                                            t333,
                                             fma(
-                                                t227,
-                                                t60,
+                                                c3,
+                                                fma(c4, fma(c4, t59 + t389, t326), p.p50 - t166),
+                                                fma(p.p33, t180 + t81, t327 + t150),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t501 = s4 * p.p40 * t410;
+    let t502 = s6 * t287;
+    let t503 = c5 * t101;
+    let t504 = s3 * p.p48;
+    let t505 = c3 * p.p7;
+    let t506 = 2.0 * t501;
+    let t507 = p.p15 * fma(c6, fma(2.0, t503, t15 * t427), (-s3) * t85);
+    let t508 = p.p11 * fma(s6, fma(-2.0, t503, t62 * t427), (-t3) * t153);
+    let t509 = s4 * fma(c5, t490 - t505, s5 * fma(c6, t60 - t102, s6 * (t497 - t461)));
+    let t510 = s4
+        * fma(
+            -p.p36,
+            s3,
+            fma(c5, t505 - t490, s5 * fma(c6, t102 - t60, s6 * (t461 - t497))),
+        );
+    let t511 = s3 * t115;
+    let t512 = c3 * p.p15;
+    let t513 = s3 * p.p22 * t283;
+    let t514 = c3 * p.p30;
+    let t515 = s3 * p.p22 * t356;
+    let t516 = c3 * p.p48;
+    let t517 = fma(
+        2.0 * t89,
+        t140,
+        fma(
+            -c3,
+            t86,
+            fma(
+                c3,
+                t146,
+                fma(
+                    -t77,
+                    t103,
+                    fma(
+                        t82,
+                        t72,
+                        fma(
+                            p.p15,
+                            fma(c6, t412, t117),
+                            fma(
+                                2.0 * fma(s6, t251, -t112),
+                                t138,
+                                fma(
+                                    t174,
+                                    t206,
+                                    fma(
+                                        fma(c6, t177, -t121),
+                                        t71,
+                                        fma(
+                                            p.p11,
+                                            fma(s6, t411, t195),
+                                            fma(
+                                                -s3,
+                                                t106,
                                                 fma(
-                                                    s3,
-                                                    t341,
+                                                    t82,
+                                                    t20,
                                                     fma(
-                                                        c3,
-                                                        fma(c4, fma(c4, t59 + t250, t380), p.p50 - t124),
-                                                        p.p33 * (t118 + t75),
+                                                        t484,
+                                                        t139,
+                                                        fma(
+                                                            c4,
+                                                            fma(s5, t468, t516),
+                                                            fma(-p.p35, s3, fma(-p.p24, t77, p.p23 * t82)),
+                                                        ),
                                                     ),
                                                 ),
                                             ),
@@ -653,204 +928,305 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t404 = c6 * p.p22;
-    let t405 = c4 * (t395 + t404);
-    let t406 = s5 * fma(s4, t209, t405);
-    let t407 = s5 * fma(s4, t210, t405);
-    let t408 = qd3
+    let t518 = qd1
         * fma(
-            2.0 * t243,
-            t225,
+            2.0 * p.p41 * c3,
+            t176,
             fma(
-                2.0 * p.p14,
-                fma(t6, t9 - t7, c4 * fma(-4.0, t335, c4 * fma(t7, t38, t9 * t58))),
+                fma(4.0, t153, 4.0 * t113) * t139,
+                t140,
                 fma(
-                    p.p12,
-                    fma(c4, fma(2.0 * t7, t21, s6 * t141), (-2.0 * t6) * t387),
+                    -2.0 * p.p33 * c3,
+                    fma(c4, t89, -t191),
                     fma(
-                        2.0 * fma(c4, t89, -t181),
-                        t223,
+                        2.0 * p.p24,
+                        t141,
                         fma(
-                            s5,
-                            fma(2.0, t404, 2.0 * t395),
-                            fma(2.0 * p.p6, t89, 2.0 * p.p5 * t85),
+                            2.0 * p.p23,
+                            t511,
+                            fma(
+                                2.0 * c3,
+                                t150,
+                                fma(
+                                    2.0 * c3,
+                                    t327,
+                                    fma(
+                                        2.0 * t103,
+                                        t141,
+                                        fma(
+                                            2.0 * t72,
+                                            t511,
+                                            fma(
+                                                2.0 * fma(t241, t22, s4 * fma(c6, t230, t121)),
+                                                t512,
+                                                fma(
+                                                    c3
+                                                        * fma(
+                                                            t224,
+                                                            t18,
+                                                            s4 * fma(4.0, t195, s6 * fma(-4.0, t402, t50 * t152)),
+                                                        ),
+                                                    t138,
+                                                    fma(
+                                                        t222 * t139,
+                                                        t206,
+                                                        fma(
+                                                            c3
+                                                                * fma(
+                                                                    t222,
+                                                                    t22,
+                                                                    s4 * fma(2.0, t117, c6 * fma(t40, t152, t407)),
+                                                                ),
+                                                            t71,
+                                                            fma(
+                                                                2.0 * p.p11 * c3,
+                                                                fma(t241, t18, s4 * (t112 + t245)),
+                                                                fma(
+                                                                    2.0 * t36,
+                                                                    t166,
+                                                                    fma(
+                                                                        2.0 * p.p6,
+                                                                        fma(t36, t18, t37 * t85),
+                                                                        fma(
+                                                                            p.p5,
+                                                                            fma(t35, t22, c5 * t186),
+                                                                            fma(
+                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t152),
+                                                                                t152,
+                                                                                s4
+                                                                                    * fma(
+                                                                                        t1,
+                                                                                        fma(2.0, t267, t309),
+                                                                                        s3
+                                                                                            * fma(
+                                                                                                s5,
+                                                                                                fma(2.0, t347, fma(2.0, t143, 2.0 * p.p32)),
+                                                                                                2.0 * t516,
+                                                                                            ),
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
         );
-    let t409 = s5 * t1;
-    let t410 = t303 * s5 * t3;
-    let t411 = t336 * s5 * p.p12;
-    let t412 = t351 * s5 * p.p17;
-    let t413 = s5 * p.p33;
-    let t414 = s4 * fma(-p.p34, t128, s3 * (-t413 - p.p43));
-    let t415 = s5 * p.p37;
-    let t416 = c5 * p.p11;
-    let t417 = s6 * fma(s5, fma(4.0, t105, t393), -t416);
-    let t418 = fma(c5, t179 - p.p41, fma(c6, fma(s5, t394, t416), -t413));
-    let t419 = c5 * p.p18;
-    let t420 = c5 * p.p25;
-    let t421 = s4 * (-t420 - p.p36);
-    let t422 = c5 * p.p41;
-    let t423 = -t413 - t422 - p.p43;
-    let t424 = s4 * (p.p43 + t422 + t413);
-    let t425 = s3 * fma(c4, -t339 - p.p48, t424);
-    let t426 = fma(
-        p.p15,
-        fma(t61, t3, t84),
-        fma(
-            2.0 * t136,
-            t348,
+    let t519 = c3 * t106;
+    let t520 = c3 * t144;
+    let t521 = -2.0 * t165;
+    let t522 = qd1
+        * fma(
+            2.0 * t139,
+            t90,
             fma(
-                -t72,
-                t270,
+                p.p40,
+                fma(c3, fma(8.0, t105, c3 * fma(t5, t54, t39 + t53)), t8 + t30),
                 fma(
-                    p.p11,
-                    t92,
-                    fma(c4, t423, fma(s4, t132, fma(p.p22, t136, (-p.p21) * t72))),
+                    -2.0 * t241,
+                    t269,
+                    fma(
+                        2.0 * t359,
+                        t347,
+                        fma(
+                            2.0 * p.p24,
+                            t502,
+                            fma(
+                                2.0 * p.p23,
+                                t460,
+                                fma(
+                                    2.0 * c3 * t287,
+                                    t300,
+                                    fma(
+                                        2.0 * t299,
+                                        t460,
+                                        fma(
+                                            2.0 * t359,
+                                            t143,
+                                            fma(
+                                                2.0 * t103,
+                                                t502,
+                                                fma(
+                                                    2.0 * t72,
+                                                    t460,
+                                                    fma(
+                                                        2.0 * p.p15,
+                                                        fma(
+                                                            t220,
+                                                            t264,
+                                                            c6 * fma(c3, fma(c3, t6 - t11 + t52, t127), -t6 + t11),
+                                                        ),
+                                                        fma(
+                                                            fma(
+                                                                -4.0,
+                                                                t330,
+                                                                c3
+                                                                    * fma(
+                                                                        c5,
+                                                                        fma(4.0, t110, 4.0 * t111),
+                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t231), t148),
+                                                                    ),
+                                                            ),
+                                                            t138,
+                                                            fma(
+                                                                p.p13,
+                                                                fma(s5, fma(c5, t43, t204), (-2.0 * t152) * t19),
+                                                                fma(
+                                                                    fma(
+                                                                        2.0,
+                                                                        t276,
+                                                                        c3
+                                                                            * fma(
+                                                                                c5,
+                                                                                fma(2.0, t301, (-2.0) * t109),
+                                                                                c4 * fma(2.0, t121, c6 * fma(s5, t222, t214)),
+                                                                            ),
+                                                                    ),
+                                                                    t71,
+                                                                    fma(
+                                                                        2.0 * p.p11,
+                                                                        fma(
+                                                                            t220,
+                                                                            t108,
+                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t51, t123), t6 - t11),
+                                                                        ),
+                                                                        fma(
+                                                                            2.0 * p.p7,
+                                                                            fma(t37, t2, -t78),
+                                                                            fma(
+                                                                                2.0 * t179,
+                                                                                t209,
+                                                                                fma(fma(t35, t4, t521), t65, 2.0 * p.p32 * t359),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
                 ),
             ),
-        ),
-    );
-    let t427 = c5 * t106;
-    let t428 = p.p15 * fma(c6, fma(2.0, t427, t15 * t386), (-s3) * t68);
-    let t429 = p.p11 * fma(s6, fma(-2.0, t427, t62 * t386), (-t3) * t170);
-    let t430 = s3 * p.p7;
-    let t431 = p.p32 + t254 + t186 + t430;
-    let t432 = c5 * t431;
-    let t433 = c4 * (t287 + t432);
-    let t434 = fma(p.p36, c3, t287 + t432);
-    let t435 = c4 * t434;
-    let t436 = fma(
-        t192,
-        t179,
-        fma(
-            fma(2.0, t166, c6 * t152),
-            t105,
-            fma(
-                fma(s6, t151, -t69),
-                t101,
-                fma(-t172, t218, fma(p.p33, t151, fma(s4, t434, t173))),
-            ),
-        ),
-    );
-    let t437 = s3 * p.p25;
-    let t438 = s3 * p.p48;
-    let t439 = s3 * t72;
-    let t440 = -2.0 * t119;
-    let t441 = c3 * p.p7;
-    let t442 = s4 * fma(c5, t437 - t441, s5 * fma(c6, t60 - t133, s6 * (t234 - t185)));
-    let t443 = s4
-        * fma(
-            -p.p36,
-            s3,
-            fma(c5, t441 - t437, s5 * fma(c6, t133 - t60, s6 * (t185 - t234))),
         );
-    let t444 = c3 * p.p15;
-    let t445 = c3 * p.p30;
-    let t446 = fma(
-        2.0 * t377,
-        t258,
+    let t523 = fma(
+        2.0 * t203,
+        t183,
         fma(
-            fma(4.0, t74, c4 * fma(4.0, t375, c5 * fma(-4.0, t1, 4.0 * t13))),
-            t142,
+            fma(4.0, t78, c4 * fma(4.0, t184, c5 * fma(-4.0, t1, 4.0 * t13))),
+            t140,
             fma(
-                -2.0 * t366,
-                t315,
+                -2.0 * t393,
+                t210,
                 fma(
                     2.0 * p.p25,
-                    fma(t49, t4, t440),
+                    fma(t49, t4, t521),
                     fma(
                         2.0 * p.p24,
-                        t100,
+                        t128,
                         fma(
                             2.0 * p.p23,
-                            t167,
+                            t295,
                             fma(
                                 2.0 * p.p22,
-                                fma(t14, t3, s6 * fma(t14, t2, t177)),
+                                fma(t14, t3, s6 * fma(t14, t2, t335)),
                                 fma(
                                     2.0 * p.p21,
-                                    fma(t14, t0, c6 * fma(t49, t2, t178)),
+                                    fma(t14, t0, c6 * fma(t49, t2, t336)),
                                     fma(
-                                        2.0 * t192,
-                                        t186,
+                                        2.0 * t241,
+                                        t143,
                                         fma(
-                                            2.0 * t100,
-                                            t135,
+                                            2.0 * t128,
+                                            t103,
                                             fma(
-                                                2.0 * t167,
-                                                t127,
+                                                2.0 * t295,
+                                                t72,
                                                 fma(
                                                     2.0 * p.p15,
                                                     fma(
                                                         c5,
-                                                        fma(t49, t0, (-2.0 * c6) * t74),
-                                                        c4 * fma(2.0 * t73, t166, c6 * fma(t6, t14, s5 * t366)),
+                                                        fma(t49, t0, (-2.0 * c6) * t78),
+                                                        c4 * fma(2.0 * c3, t88, c6 * fma(t6, t14, s5 * t393)),
                                                     ),
                                                     fma(
                                                         fma(
-                                                            fma(4.0, t3, 4.0 * t84),
-                                                            t409,
+                                                            fma(4.0, t3, 4.0 * t76),
+                                                            t404,
                                                             s3
-                                                                * fma(t155, t3, s6 * fma(c3, fma(t5, t50, t16 - 8.0), t240)),
+                                                                * fma(t228, t3, s6 * fma(c3, fma(t5, t50, t16 - 8.0), t127)),
                                                         ),
-                                                        t105,
+                                                        t138,
                                                         fma(
-                                                            fma(c4, t48 + t365, t440),
-                                                            t129,
+                                                            fma(c4, t48 + t392, t521),
+                                                            t206,
                                                             fma(
                                                                 fma(
-                                                                    fma(2.0, t0, t216),
-                                                                    t409,
-                                                                    s3 * fma(t154, t0, c6 * fma(2.0, t236, t41)),
+                                                                    fma(2.0, t0, t311),
+                                                                    t404,
+                                                                    s3 * fma(t226, t0, c6 * fma(2.0, t105, t41)),
                                                                 ),
-                                                                t101,
+                                                                t71,
                                                                 fma(
                                                                     2.0 * p.p11,
                                                                     fma(
                                                                         c5,
-                                                                        fma(t49, t3, 2.0 * s6 * t74),
+                                                                        fma(t49, t3, 2.0 * s6 * t78),
                                                                         c4
                                                                             * fma(
-                                                                                2.0 * t3,
-                                                                                t74,
-                                                                                s6 * fma(c5, fma(c5, t47, t378), t1 - t13),
+                                                                                2.0 * c3,
+                                                                                t156,
+                                                                                s6 * fma(c5, fma(c5, t47, t204), t1 - t13),
                                                                             ),
                                                                     ),
                                                                     fma(
                                                                         2.0 * p.p7,
-                                                                        t377,
+                                                                        t203,
                                                                         fma(
                                                                             2.0 * p.p6,
-                                                                            fma(s6, fma(s5, t14, 2.0 * t363), 2.0 * s3 * t69),
+                                                                            fma(s6, fma(s5, t14, 2.0 * t385), 2.0 * c3 * t110),
                                                                             fma(
                                                                                 p.p5,
-                                                                                fma(c6, t364 + t48, 4.0 * s3 * t166),
+                                                                                fma(c6, t391 + t48, 4.0 * s3 * t264),
                                                                                 fma(
                                                                                     c3,
                                                                                     fma(
                                                                                         c3,
-                                                                                        fma(-2.0 * p.p48, c4, t44 + t382),
+                                                                                        fma(-2.0 * p.p48, c4, t44 + t353),
                                                                                         fma(2.0 * p.p19, s2, p.p31),
                                                                                     ),
                                                                                     fma(
                                                                                         s3,
                                                                                         fma(
                                                                                             -2.0,
-                                                                                            t445,
+                                                                                            t514,
                                                                                             fma(
                                                                                                 -2.0,
-                                                                                                t379,
+                                                                                                t159,
                                                                                                 fma(
                                                                                                     s3,
-                                                                                                    fma(-2.0, t381, (-2.0) * p.p27),
-                                                                                                    fma(c4, fma(2.0, t438, c3 * fma(4.0, t317, t324)), -p.p29),
+                                                                                                    fma(-2.0, t351, (-2.0) * p.p27),
+                                                                                                    fma(c4, fma(2.0, t504, c3 * fma(4.0, t267, t309)), -p.p29),
                                                                                                 ),
                                                                                             ),
                                                                                         ),
-                                                                                        2.0 * p.p32 * t192,
+                                                                                        2.0 * p.p32 * t241,
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -872,452 +1248,60 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t447 = c3 * p.p48;
-    let t448 = fma(
-        2.0 * t95,
-        t142,
-        fma(
-            -t85,
-            t162,
-            fma(
-                t89,
-                t161,
-                fma(
-                    -t85,
-                    t135,
-                    fma(
-                        t89,
-                        t127,
-                        fma(
-                            p.p15,
-                            fma(c6, t277, t121),
-                            fma(
-                                2.0 * fma(s6, t201, -t111),
-                                t105,
-                                fma(
-                                    t172,
-                                    t129,
-                                    fma(
-                                        fma(c6, t175, -t110),
-                                        t101,
-                                        fma(
-                                            p.p11,
-                                            fma(s6, t276, t122),
-                                            fma(
-                                                -t85,
-                                                t283,
-                                                fma(
-                                                    t89,
-                                                    t20,
-                                                    fma(
-                                                        t423,
-                                                        t128,
-                                                        fma(
-                                                            c4,
-                                                            fma(s5, t431, t447),
-                                                            fma(-p.p35, s3, fma(-p.p24, t85, p.p23 * t89)),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t449 = t2 * p.p33;
-    let t450 = t4 * p.p37;
-    let t451 = t4 * t312;
-    let t452 = t7 * p.p14;
-    let t453 = fma(s6, fma(-2.0, t325, t102), 2.0 * t452);
-    let t454 = t7 * t128;
-    let t455 = p.p14 * fma(s6, fma(-2.0, t166, c6 * t157), 2.0 * t454);
-    let t456 = qd1
-        * fma(
-            2.0 * p.p24,
-            t281,
-            fma(
-                2.0 * p.p23,
-                t115,
-                fma(
-                    2.0 * t281,
-                    t162,
-                    fma(
-                        2.0 * t115,
-                        t161,
-                        fma(
-                            2.0 * t281,
-                            t135,
-                            fma(
-                                2.0 * t115,
-                                t127,
-                                fma(
-                                    2.0 * p.p15,
-                                    fma(
-                                        c3,
-                                        fma(c4, fma(s6, fma(s5, t151, -t19), -t111), t361),
-                                        t242,
-                                    ),
-                                    fma(
-                                        p.p14,
-                                        fma(
-                                            c3,
-                                            fma(
-                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
-                                                t73,
-                                                c3
-                                                    * fma(
-                                                        t7,
-                                                        4.0 + t39,
-                                                        fma(
-                                                            t9,
-                                                            t8 - 4.0,
-                                                            c4 * fma(8.0, t335, c4 * fma(t7, t40, t9 * t55)),
-                                                        ),
-                                                    ),
-                                            ),
-                                            t56 + t57,
-                                        ),
-                                        fma(
-                                            p.p12,
-                                            fma(t152, t454, s6 * fma(t146 + t79, t166, c6 * t239)),
-                                            fma(
-                                                2.0 * p.p11,
-                                                fma(
-                                                    c3,
-                                                    fma(c5, t280 - t107, c4 * fma(c6, t193, t110)),
-                                                    t182,
-                                                ),
-                                                fma(
-                                                    2.0 * p.p6,
-                                                    fma(t37, t0, c6 * t98),
-                                                    p.p5 * fma(t35, t3, s6 * fma(t35, t2, t178)),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t457 = p.p14 * fma(t7, t201, s6 * fma(s6, t175, t291));
-    let t458 = 2.0 * t457;
-    let t459 = p.p14 * t336;
-    let t460 = 2.0 * t459;
-    let t461 = t297 * p.p18 * t21;
-    let t462 = p.p33 * t128;
-    let t463 = p.p40 * t233;
-    let t464 = 2.0 * t463;
-    let t465 = qd1
-        * fma(
-            2.0 * t128,
-            t96,
-            fma(
-                p.p40,
-                fma(c3, fma(8.0, t236, c3 * fma(t5, t54, t39 + t53)), t8 + t30),
-                fma(
-                    -2.0 * t192,
-                    t462,
-                    fma(
-                        2.0 * t352,
-                        t254,
-                        fma(
-                            2.0 * p.p24,
-                            t328,
-                            fma(
-                                2.0 * p.p23,
-                                t337,
-                                fma(
-                                    2.0 * t162,
-                                    t328,
-                                    fma(
-                                        2.0 * t161,
-                                        t337,
-                                        fma(
-                                            2.0 * t352,
-                                            t186,
-                                            fma(
-                                                2.0 * t135,
-                                                t328,
-                                                fma(
-                                                    2.0 * t127,
-                                                    t337,
-                                                    fma(
-                                                        2.0 * p.p15,
-                                                        fma(
-                                                            t151,
-                                                            t166,
-                                                            c6 * fma(c3, fma(c3, t6 - t11 + t52, t240), -t6 + t11),
-                                                        ),
-                                                        fma(
-                                                            fma(
-                                                                -4.0,
-                                                                t242,
-                                                                c3
-                                                                    * fma(
-                                                                        c5,
-                                                                        fma(4.0, t70, 4.0 * t108),
-                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t157), t290),
-                                                                    ),
-                                                            ),
-                                                            t105,
-                                                            fma(
-                                                                p.p13,
-                                                                fma(s5, fma(c5, t43, t378), (-2.0 * t126) * t19),
-                                                                fma(
-                                                                    fma(
-                                                                        2.0,
-                                                                        t182,
-                                                                        c3
-                                                                            * fma(
-                                                                                c5,
-                                                                                fma(2.0, t280, (-2.0) * t107),
-                                                                                c4 * fma(2.0, t110, c6 * fma(s5, t152, t232)),
-                                                                            ),
-                                                                    ),
-                                                                    t101,
-                                                                    fma(
-                                                                        2.0 * p.p11,
-                                                                        fma(
-                                                                            t151,
-                                                                            t69,
-                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t51, t238), t6 - t11),
-                                                                        ),
-                                                                        fma(
-                                                                            2.0 * p.p7,
-                                                                            fma(t37, t2, -t74),
-                                                                            fma(
-                                                                                2.0 * t165,
-                                                                                t268,
-                                                                                fma(fma(t35, t4, t440), t65, 2.0 * p.p32 * t352),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t466 = qd1
-        * fma(
-            2.0 * p.p41 * c3,
-            t174,
-            fma(
-                fma(4.0, t170, 4.0 * t109) * t118,
-                t316,
-                fma(
-                    -2.0 * p.p33 * c3,
-                    fma(c4, t95, -t120),
-                    fma(
-                        2.0 * p.p24,
-                        t168,
-                        fma(
-                            2.0 * p.p23,
-                            t439,
-                            fma(
-                                2.0 * t162,
-                                t168,
-                                fma(
-                                    2.0 * t133,
-                                    t255,
-                                    fma(
-                                        2.0 * t135,
-                                        t168,
-                                        fma(
-                                            2.0 * t127,
-                                            t439,
-                                            fma(
-                                                2.0 * fma(t192, t22, s4 * fma(c6, t233, t110)),
-                                                t444,
-                                                fma(
-                                                    fma(
-                                                        t153,
-                                                        t18,
-                                                        s4 * fma(4.0, t122, s6 * fma(-4.0, t272, t50 * t126)),
-                                                    ),
-                                                    t369,
-                                                    fma(
-                                                        t152 * t118,
-                                                        t313,
-                                                        fma(
-                                                            fma(
-                                                                t152,
-                                                                t22,
-                                                                s4 * fma(2.0, t121, c6 * fma(t40, t126, t273)),
-                                                            ),
-                                                            t367,
-                                                            fma(
-                                                                2.0 * fma(t192, t18, s4 * (t111 + t196)),
-                                                                t288,
-                                                                fma(
-                                                                    2.0 * t36,
-                                                                    t124,
-                                                                    fma(
-                                                                        2.0 * p.p6,
-                                                                        fma(t36, t18, t37 * t68),
-                                                                        fma(
-                                                                            p.p5,
-                                                                            fma(t35, t22, t35 * t71),
-                                                                            fma(
-                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t126),
-                                                                                t126,
-                                                                                s4
-                                                                                    * fma(
-                                                                                        t1,
-                                                                                        fma(2.0, t317, t324),
-                                                                                        s3
-                                                                                            * fma(
-                                                                                                s5,
-                                                                                                fma(2.0, t254, fma(2.0, t186, 2.0 * p.p32)),
-                                                                                                2.0 * t447,
-                                                                                            ),
-                                                                                    ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t467 = t60 * t89;
-    let t468 = t60 * t136;
-    let t469 = t60 * t137;
-    let t470 = t60 * t217;
-    let t471 = t72 * t185;
-    let t472 = t85 * t185;
-    let t473 = t89 * t105;
-    let t474 = 2.0 * t473;
-    let t475 = t89 * t187;
-    let t476 = t101 * t115;
-    let t477 = t101 * fma(-t73 + t149, t0, c6 * fma(c3, fma(t5, t58, t27 * t38), t236));
-    let t478 = t101 * fma(c6, fma(c5, t262, -c3), t81);
-    let t479 = t101 * fma(t72, t170, s5 * fma(c3, fma(c4, t229, -s6), -t82));
-    let t480 = t101 * fma(c6, t275, -t121);
-    let t481 = t105 * fma(s6, fma(c5, t123, c3), t82);
-    let t482 = 2.0 * t481;
-    let t483 = t105 * fma(t15, t0, -t83);
-    let t484 = 2.0 * t483;
-    let t485 = t105 * fma(t79 + t150, t3, s6 * fma(c3, fma(t5, t55, t27 * t40), t237));
-    let t486 = t105
-        * fma(
-            fma(2.0, t18, t139),
-            t170,
-            s5 * fma(2.0, t81, c3 * fma(-2.0, c6, c4 * fma(-4.0, t68, 4.0 * t18))),
-        );
-    let t487 = t105 * fma(-2.0, t280, c6 * fma(2.0, t87, 2.0 * t106));
-    let t488 = t105 * fma(s6, t277, -t122);
-    let t489 = 2.0 * t488;
-    let t490 = t127 * t227;
-    let t491 = t128 * fma(s5, t220, t249);
-    let t492 = t128 * t344;
-    let t493 = t129 * fma(c4, t151, t120);
-    let t494 = t129 * t262;
-    let t495 = t133 * t136;
-    let t496 = t133 * t137;
-    let t497 = t133 * t217;
-    let t498 = t137 * t187;
-    let t499 = t142 * t174;
-    let t500 = 2.0 * t499;
-    let t501 = t142 * t352;
-    let t502 = 2.0 * t501;
-    let t503 = t143 * t227;
-    let t504 = t143 * t246;
-    let t505 = t183 * t192;
-    let t506 = t188 * s5 * p.p14;
-    let t507 = 2.0 * t506;
-    let t508 = t192 * t208;
-    let t509 = t218 * t262;
-    let t510 = t225 * fma(-4.0, t71, -t22);
-    let t511 = t227 * t234;
-    let t512 = t234 * t246;
-    let t513 = t257 * (t222 - t419);
-    let t514 = t257 * fma(s5, t214 - t221, t419);
-    let t515 = t275 * t316;
-    let t516 = 2.0 * t515;
-    let t517 = t295 * t311;
     // τ, joint 1
     let tau_1 = fma(
         qdd6,
-        t285,
+        t297,
         fma(
             qdd5,
-            t436,
+            t474,
             fma(
                 qdd4,
-                t448,
+                t517,
                 fma(
                     t33,
                     fma(
                         p.p41,
-                        fma(c4, t118 + t260, t73),
+                        fma(c4, t180 + t279, t70),
                         fma(
-                            2.0 * t262,
-                            t384,
+                            2.0 * t287,
+                            t441,
                             fma(
-                                t72,
-                                t161,
+                                c3,
+                                t211,
                                 fma(
                                     p.p15,
-                                    fma(s6, t265, fma(c5, fma(-2.0, t118, t261), c3) * t3),
+                                    fma(s6, t290, fma(c5, fma(-2.0, t180, t280), c3) * t3),
                                     fma(
                                         fma(
                                             c5,
-                                            fma(-2.0, t399, t252),
-                                            c4 * fma(2.0, t107, s3 * fma(4.0, t83, t40 * t0)),
+                                            fma(-2.0, t476, t178),
+                                            c4 * fma(2.0, t109, s3 * fma(4.0, t75, t40 * t0)),
                                         ),
-                                        t105,
+                                        t138,
                                         fma(
-                                            t112,
-                                            t383,
+                                            t125,
+                                            t462,
                                             fma(
                                                 fma(
                                                     c5,
-                                                    t111 - t389,
-                                                    c4 * fma(s3, fma(t38, t3, t244), t108),
+                                                    t112 - t442,
+                                                    c4 * fma(s3, fma(t38, t3, t277), t111),
                                                 ),
-                                                t101,
+                                                t71,
                                                 fma(
                                                     p.p11,
-                                                    fma(c6, t265, fma(c5, fma(2.0, t118, t260), -c3) * t0),
+                                                    fma(c6, t290, fma(c5, fma(2.0, t180, t279), -c3) * t0),
                                                     fma(
-                                                        t72,
+                                                        t115,
                                                         t20,
                                                         fma(
                                                             c3,
-                                                            t341,
+                                                            t333,
                                                             fma(
                                                                 s3,
-                                                                fma(c4, fma(c4, t17 + t251, -t380), t124 - p.p50),
-                                                                fma(p.p33, t109 - t170, t169 + t163),
+                                                                fma(c4, fma(c4, t17 + t390, -t326), t166 - p.p50),
+                                                                fma(p.p33, t113 - t153, t151 + t196),
                                                             ),
                                                         ),
                                                     ),
@@ -1331,89 +1315,89 @@ pub fn inverse_dynamics(
                     ),
                     fma(
                         qdd3,
-                        t403,
+                        t500,
                         fma(
                             t32,
                             fma(
-                                -t136,
-                                t135,
-                                fma(s2, t125 - p.p45, fma(-p.p46, c2, -t490)),
+                                -t192,
+                                t103,
+                                fma(s2, t169 - p.p45, fma(-p.p46, c2, -t361)),
                             ),
                             fma(
                                 qdd2,
-                                t294,
+                                t252,
                                 fma(
                                     qdd1,
                                     fma(
-                                        2.0 * t128,
-                                        t173,
+                                        2.0 * t175,
+                                        t139,
                                         fma(
-                                            fma(s5, t43, t364),
-                                            t142,
+                                            fma(s5, t43, t391),
+                                            t140,
                                             fma(
-                                                -2.0 * t95,
-                                                t462,
+                                                -2.0 * t89,
+                                                t269,
                                                 fma(
-                                                    2.0 * t262,
-                                                    t254,
+                                                    2.0 * t287,
+                                                    t347,
                                                     fma(
                                                         2.0 * p.p24,
-                                                        t115,
+                                                        t126,
                                                         fma(
                                                             2.0 * p.p23,
-                                                            t357,
+                                                            t377,
                                                             fma(
-                                                                2.0 * t115,
-                                                                t162,
+                                                                2.0 * t126,
+                                                                t426,
                                                                 fma(
-                                                                    2.0 * t357,
-                                                                    t161,
+                                                                    2.0 * t377,
+                                                                    t299,
                                                                     fma(
-                                                                        2.0 * t262,
-                                                                        t186,
+                                                                        2.0 * t287,
+                                                                        t143,
                                                                         fma(
-                                                                            2.0 * t115,
-                                                                            t135,
+                                                                            2.0 * t126,
+                                                                            t103,
                                                                             fma(
-                                                                                2.0 * t357,
-                                                                                t127,
+                                                                                2.0 * t377,
+                                                                                t72,
                                                                                 fma(
                                                                                     2.0 * p.p15,
                                                                                     fma(
                                                                                         c3,
                                                                                         fma(
                                                                                             c5,
-                                                                                            t107 - t280,
-                                                                                            c4 * fma(c6, fma(s5, t95, t19), -t110),
+                                                                                            t109 - t301,
+                                                                                            c4 * fma(c6, fma(s5, t89, t19), -t121),
                                                                                         ),
-                                                                                        -t182,
+                                                                                        -t276,
                                                                                     ),
                                                                                     fma(
-                                                                                        fma(t153, t69, s6 * t239),
-                                                                                        t105,
+                                                                                        fma(t224, t108, s6 * t124),
+                                                                                        t138,
                                                                                         fma(
-                                                                                            fma(c5, fma(t1, 1.0 + t5, -1.0), t376),
-                                                                                            t129,
+                                                                                            fma(c5, fma(t1, 1.0 + t5, -1.0), t202),
+                                                                                            t206,
                                                                                             fma(
                                                                                                 fma(
-                                                                                                    t152,
-                                                                                                    t166,
+                                                                                                    t222,
+                                                                                                    t264,
                                                                                                     c6
-                                                                                                        * fma(c3, fma(c3, fma(t5, t38, -2.0 + t6), t237), 1.0 - t6),
+                                                                                                        * fma(c3, fma(c3, fma(t5, t38, -2.0 + t6), t122), 1.0 - t6),
                                                                                                 ),
-                                                                                                t101,
+                                                                                                t71,
                                                                                                 fma(
                                                                                                     2.0 * p.p11,
-                                                                                                    fma(c3, fma(c4, fma(s6, t193, -t111), t361), t242),
+                                                                                                    fma(c3, fma(c4, fma(s6, t242, -t112), t419), t330),
                                                                                                     fma(
                                                                                                         2.0 * p.p7,
-                                                                                                        t165,
+                                                                                                        t179,
                                                                                                         fma(
                                                                                                             2.0 * p.p6,
-                                                                                                            fma(t36, t3, s6 * t98),
+                                                                                                            fma(t36, t3, s6 * t92),
                                                                                                             fma(
                                                                                                                 p.p5,
-                                                                                                                fma(t35, t0, c6 * fma(fma(2.0, t1, -2.0), t2, t177)),
+                                                                                                                fma(t35, t0, c6 * fma(fma(2.0, t1, -2.0), t2, t335)),
                                                                                                                 fma(
                                                                                                                     c2,
                                                                                                                     fma(p.p1, c2, p.p3),
@@ -1424,18 +1408,18 @@ pub fn inverse_dynamics(
                                                                                                                             c3,
                                                                                                                             fma(
                                                                                                                                 2.0,
-                                                                                                                                t379,
+                                                                                                                                t159,
                                                                                                                                 fma(
                                                                                                                                     s3,
-                                                                                                                                    t44 + t382,
+                                                                                                                                    t44 + t353,
                                                                                                                                     fma(
                                                                                                                                         c4,
-                                                                                                                                        fma(-2.0, t438, c3 * fma(-2.0, t317, -t323)),
-                                                                                                                                        p.p29 + t445,
+                                                                                                                                        fma(-2.0, t504, c3 * fma(-2.0, t267, -t302)),
+                                                                                                                                        p.p29 + t514,
                                                                                                                                     ),
                                                                                                                                 ),
                                                                                                                             ),
-                                                                                                                            fma(2.0 * p.p32, t262, fma(p.p31, s3, p.p4)),
+                                                                                                                            fma(2.0 * p.p32, t287, fma(p.p31, s3, p.p4)),
                                                                                                                         ),
                                                                                                                     ),
                                                                                                                 ),
@@ -1460,25 +1444,25 @@ pub fn inverse_dynamics(
                                     ),
                                     fma(
                                         qd1,
-                                        fma(qd3, t446, qd2 * t360),
+                                        fma(qd3, t523, qd2 * t379),
                                         fma(
                                             qd6,
                                             fma(
                                                 qd6,
                                                 fma(
                                                     p.p15,
-                                                    t100,
+                                                    t128,
                                                     fma(
                                                         p.p11,
-                                                        fma(c6, t95, -t166),
-                                                        t228 + t138 + t490 + t231 - t169 + t140 + t230 - t163,
+                                                        fma(c6, t89, -t264),
+                                                        t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
                                                     ),
                                                 ),
                                                 fma(
                                                     qd3,
-                                                    -t264 + t468 + t205 + t398 + t388 + t203 + t496 + t469
-                                                        + t362 + t282 + t495,
-                                                    fma(qd2, -t503 - t144, t456),
+                                                    -t289 + t201 + t250 + t499 + t418 + t254 + t308 + t271
+                                                        + t374 + t317 + t273,
+                                                    fma(qd2, -t369 - t306, t459),
                                                 ),
                                             ),
                                             fma(
@@ -1486,24 +1470,24 @@ pub fn inverse_dynamics(
                                                 fma(
                                                     qd5,
                                                     fma(
-                                                        t151,
-                                                        t179,
+                                                        t220,
+                                                        t142,
                                                         fma(
-                                                            t194,
-                                                            t452,
+                                                            t243,
+                                                            t74,
                                                             fma(
-                                                                s6 * t172,
-                                                                t101,
+                                                                s6 * t174,
+                                                                t71,
                                                                 fma(
-                                                                    -t95,
-                                                                    t218,
+                                                                    -t89,
+                                                                    t348,
                                                                     fma(
                                                                         p.p33,
-                                                                        t172,
+                                                                        t174,
                                                                         fma(
                                                                             s4,
-                                                                            fma(s5, -t430 - t186 - p.p32 - t254, c5 * t286),
-                                                                            t96,
+                                                                            fma(s5, -t466 - t143 - p.p32 - t347, c5 * t437),
+                                                                            t90,
                                                                         ),
                                                                     ),
                                                                 ),
@@ -1513,15 +1497,15 @@ pub fn inverse_dynamics(
                                                     fma(
                                                         qd6,
                                                         fma(
-                                                            2.0 * fma(c6, t284, s6 * (p.p23 + t20 + t161 + t127)),
+                                                            2.0 * fma(c6, t432, s6 * (p.p23 + t20 + t299 + t72)),
                                                             t29,
-                                                            -t97 + t235 + t455 + t505 + t184,
+                                                            -t91 + t394 + t296 + t274 + t190,
                                                         ),
                                                         fma(
                                                             qd3,
-                                                            t263 + t442 + t113 + t402 + t479 + t314 + t486 + t392 + t516
-                                                                + t160 + t443 + t114 - t509 + t476 + t487 + t180,
-                                                            fma(qd2, t513 + t514, t465),
+                                                            t288 + t509 + t131 + t498 + t380 + t239 + t388 + t491 + t506
+                                                                + t260 + t510 + t134 - t293 + t188 + t378 + t200,
+                                                            fma(qd2, t451 + t455, t522),
                                                         ),
                                                     ),
                                                 ),
@@ -1529,28 +1513,28 @@ pub fn inverse_dynamics(
                                                     * fma(
                                                         qd4,
                                                         fma(
-                                                            t94,
-                                                            t444,
+                                                            t132,
+                                                            t512,
                                                             fma(
-                                                                2.0 * t136 * t105,
-                                                                t106,
+                                                                2.0 * t101,
+                                                                t329,
                                                                 fma(
-                                                                    t227 * t101,
-                                                                    t106,
+                                                                    t356 * t71,
+                                                                    t101,
                                                                     fma(
-                                                                        t92,
-                                                                        t288,
+                                                                        c3,
+                                                                        t98,
                                                                         fma(
-                                                                            t423,
-                                                                            t126,
+                                                                            t484,
+                                                                            t152,
                                                                             fma(
                                                                                 s4,
                                                                                 fma(
                                                                                     c3,
                                                                                     -p.p48 + t63,
-                                                                                    s5 * fma(c3, t130, -t430 - t186 - p.p32),
+                                                                                    s5 * fma(c3, t215, -t466 - t143 - p.p32),
                                                                                 ),
-                                                                                t228 + t138 + t490 + t231 - t169 + t140 + t230 - t163,
+                                                                                t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
                                                                             ),
                                                                         ),
                                                                     ),
@@ -1560,30 +1544,30 @@ pub fn inverse_dynamics(
                                                         fma(
                                                             qd6,
                                                             fma(
-                                                                -2.0 * t89,
-                                                                t162,
+                                                                -2.0 * t82,
+                                                                t426,
                                                                 fma(
-                                                                    -2.0 * t89,
-                                                                    t135,
+                                                                    -2.0 * t82,
+                                                                    t103,
                                                                     fma(
-                                                                        -2.0 * t89,
-                                                                        t283,
+                                                                        -2.0 * s3,
+                                                                        t160,
                                                                         fma(
-                                                                            2.0 * t246,
-                                                                            t161,
+                                                                            2.0 * t283,
+                                                                            t299,
                                                                             fma(
-                                                                                2.0 * t246,
-                                                                                t127,
+                                                                                2.0 * t283,
+                                                                                t72,
                                                                                 fma(
-                                                                                    2.0 * t246,
+                                                                                    2.0 * t283,
                                                                                     t20,
                                                                                     fma(
                                                                                         -2.0 * p.p24,
-                                                                                        t89,
+                                                                                        t82,
                                                                                         fma(
                                                                                             2.0 * p.p23,
-                                                                                            t246,
-                                                                                            t321 + t350 + t204 + t458 + t279 + t289 + t256,
+                                                                                            t283,
+                                                                                            t282 + t482 + t256 + t323 + t417 + t235 + t135,
                                                                                         ),
                                                                                     ),
                                                                                 ),
@@ -1594,14 +1578,14 @@ pub fn inverse_dynamics(
                                                             ),
                                                             fma(
                                                                 qd5,
-                                                                t433 + t492 + t292 + t480 + t278 + t489 + t253 + t464 + t435
-                                                                    + t491 + t368 + t370,
+                                                                t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 + t473
+                                                                    + t400 + t197 + t366,
                                                                 fma(
                                                                     qd3,
-                                                                    t342 + t414 + t470 + t400 + t477 + t493 + t485 + t390 + t134
-                                                                        + t500 + t259 + t425 + t164 + t467 + t429 + t478 + t494
-                                                                        + t482 + t428 + t497 + t502,
-                                                                    fma(qd2, -t504 - t145, t466),
+                                                                    t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
+                                                                        + t257 + t275 + t486 + t147 + t107 + t508 + t292 + t291
+                                                                        + t368 + t507 + t316 + t367,
+                                                                    fma(qd2, -t286 - t189, t518),
                                                                 ),
                                                             ),
                                                         ),
@@ -1620,62 +1604,62 @@ pub fn inverse_dynamics(
     // τ, joint 2
     let tau_2 = fma(
         qd6 * qd6,
-        t302 + t358,
+        t344 + t381,
         fma(
             qdd6,
-            t309,
+            t458,
             fma(
                 qdd5,
-                t356,
+                t375,
                 fma(
                     qdd4,
-                    t308,
+                    t342,
                     fma(
                         qdd3,
-                        t359,
+                        t383,
                         fma(
                             qdd1,
-                            t294,
+                            t252,
                             fma(
                                 qd5,
                                 fma(
                                     2.0 * qd6,
-                                    fma(p.p17 * c6, t266, p.p16 * s6 * t266),
-                                    qd5 * fma(t353, t214, fma(t159, t221, t207)),
+                                    fma(p.p17 * c6, t294, p.p16 * s6 * t294),
+                                    qd5 * fma(t360, t181, fma(t236, t207, t263)),
                                 ),
                                 fma(
                                     qd3,
                                     fma(
                                         2.0 * qd6,
-                                        fma(p.p17, fma(t311, t0, c6 * t116), p.p16 * t117),
+                                        fma(p.p17, fma(t406, t0, c6 * t136), p.p16 * t137),
                                         fma(
                                             2.0 * qd5,
-                                            fma(p.p18, t354, fma(t267, t214, t176 * t221)),
-                                            qd3 * fma(p.p20, t311, fma(p.p19, t300, t302 + t358 + t207)),
+                                            fma(p.p18, t371, fma(t298, t181, t205 * t207)),
+                                            qd3 * fma(p.p20, t406, fma(p.p19, t331, t344 + t381 + t263)),
                                         ),
                                     ),
                                     fma(
                                         qd1,
                                         fma(
                                             -0.5 * qd1,
-                                            t360,
-                                            fma(qd6, fma(-2.0, t498, -t503 + t144), qd5 * (t513 - t514)),
+                                            t379,
+                                            fma(qd6, fma(-2.0, t328, -t369 + t306), qd5 * (t451 - t455)),
                                         ),
                                         fma(
                                             qd4,
                                             fma(
                                                 qd4,
-                                                fma(-t89, t303, fma(t85, t306, (-p.p38 * t300) * t4)),
+                                                fma(-t82, t338, fma(t77, t340, (-t334) * t4)),
                                                 fma(
                                                     qd6,
-                                                    t307 - t304 + t299 + t305,
+                                                    t341 - t339 + t448 + t382,
                                                     fma(
                                                         qd5,
-                                                        t410 + t385 + t412 + t461,
+                                                        t346 + t345 + t454 + t457,
                                                         fma(
                                                             qd3,
-                                                            -t517 + t296 + t310 + t293 + t374 - t372,
-                                                            qd1 * fma(-2.0, t475, fma(-2.0, t451, -t504 + t145)),
+                                                            -t420 + t415 + t409 + t270 + t416 - t414,
+                                                            qd1 * fma(-2.0, t272, fma(-2.0, t187, -t286 + t189)),
                                                         ),
                                                     ),
                                                 ),
@@ -1694,44 +1678,40 @@ pub fn inverse_dynamics(
     // τ, joint 3
     let tau_3 = fma(
         qdd6,
-        t322,
+        t318,
         fma(
             qdd5,
-            t334,
+            t425,
             fma(
                 qdd4,
-                t426,
+                t487,
                 fma(
                     qdd3,
                     fma(
                         2.0 * s5 * (-1.0 + t5),
-                        t142,
+                        t140,
                         fma(
-                            2.0 * fma(c4, t217, t181),
-                            t225,
+                            2.0 * fma(c4, t312, t265),
+                            t208,
                             fma(
-                                2.0 * fma(c4, fma(t38, t22, t226), (-t6) * s6),
-                                t105,
+                                2.0 * fma(c4, fma(t38, t22, t355), -t386),
+                                t138,
                                 fma(
                                     p.p13 * t6,
                                     1.0 - t5,
                                     fma(
-                                        fma(c4, fma(2.0, t68, t58 * t18), t6 * c6),
-                                        t101,
+                                        fma(c4, fma(2.0, t85, t58 * t18), t6 * c6),
+                                        t71,
                                         fma(
-                                            2.0 * t243,
-                                            t223,
+                                            2.0 * t337,
+                                            t182,
                                             fma(
                                                 s5,
-                                                t330,
+                                                t421,
                                                 fma(
                                                     c4,
-                                                    fma(-2.0, t338, fma(s4, t345, t323)),
-                                                    fma(
-                                                        2.0,
-                                                        t420,
-                                                        fma(2.0 * p.p6, t85, fma(2.0 * p.p5, t217, p.p47)),
-                                                    ),
+                                                    fma(-2.0, t303, fma(s4, t397, t302)),
+                                                    fma(2.0, t465, fma(2.0, t106, fma(2.0 * p.p5, t312, p.p47))),
                                                 ),
                                             ),
                                         ),
@@ -1744,44 +1724,44 @@ pub fn inverse_dynamics(
                         t32,
                         fma(
                             p.p18,
-                            t266,
+                            t294,
                             fma(
                                 p.p17,
-                                t298,
+                                t449,
                                 fma(
                                     p.p16,
-                                    fma(c6, t353, t351),
-                                    fma(p.p20, t26, p.p19 * t297),
+                                    fma(c6, t360, t447),
+                                    fma(p.p20, t26, p.p19 * t445),
                                 ),
                             ),
                         ),
                         fma(
                             qdd2,
-                            t359,
+                            t383,
                             fma(
                                 -0.5 * qd1 * qd1,
-                                t446,
+                                t523,
                                 fma(
                                     qdd1,
-                                    t403,
+                                    t500,
                                     fma(
                                         qd6,
                                         fma(
                                             qd6,
-                                            fma(p.p15, t137, fma(p.p11, t227, t90 + t88 + t269)),
+                                            fma(p.p15, t118, fma(p.p11, t356, -t146 + t86 + t218)),
                                             fma(
                                                 qd1,
                                                 fma(
                                                     2.0,
-                                                    t511,
+                                                    t515,
                                                     fma(
                                                         2.0,
-                                                        t471,
-                                                        t264 + t468 + t205 + t398 + t388 + t203 + t496 - t495 - t282
-                                                            - t362 - t469,
+                                                        t520,
+                                                        t289 + t201 + t250 + t499 + t418 + t254 + t308 - t273 - t317
+                                                            - t374 - t271,
                                                     ),
                                                 ),
-                                                t408,
+                                                t495,
                                             ),
                                         ),
                                         fma(
@@ -1790,18 +1770,18 @@ pub fn inverse_dynamics(
                                                 qd5,
                                                 fma(
                                                     c4,
-                                                    fma(c5, t331, -t339),
-                                                    fma(s4, t418, fma(-p.p7, c5, t269)),
+                                                    fma(c5, t422, -t325),
+                                                    fma(s4, t435, fma(-p.p7, c5, t218)),
                                                 ),
                                                 fma(
                                                     qd3,
-                                                    t349,
+                                                    t470,
                                                     fma(
                                                         qd6,
-                                                        t406 + t67 + t189 + t460 + t407 + t320,
+                                                        t493 + t67 + t314 + t453 + t494 + t69,
                                                         qd1
-                                                            * (t442 + t113 + t402 + t479 + t314 + t486 + t392 + t516
-                                                                + t160 + t509 - t180 - t487 - t476 - t114 - t443 - t263),
+                                                            * (t509 + t131 + t498 + t380 + t239 + t388 + t491 + t506
+                                                                + t260 + t293 - t200 - t378 - t188 - t134 - t510 - t288),
                                                     ),
                                                 ),
                                             ),
@@ -1811,58 +1791,58 @@ pub fn inverse_dynamics(
                                                     qd4,
                                                     fma(
                                                         p.p15,
-                                                        fma(t61, t18, -t68),
+                                                        fma(t61, t18, -t85),
                                                         fma(
-                                                            2.0 * t85,
-                                                            t348,
+                                                            2.0 * t77,
+                                                            t464,
                                                             fma(
-                                                                -t89,
-                                                                t270,
+                                                                -t82,
+                                                                t266,
                                                                 fma(
                                                                     p.p11,
-                                                                    fma(t62, t22, -t71),
-                                                                    fma(c4, t132, t90 + t88 + t424),
+                                                                    fma(t62, t22, -t114),
+                                                                    fma(c4, t217, -t146 + t86 + t485),
                                                                 ),
                                                             ),
                                                         ),
                                                     ),
                                                     fma(
                                                         qd3,
-                                                        t347,
+                                                        t401,
                                                         fma(
                                                             qd6,
                                                             fma(
-                                                                2.0 * p.p22,
-                                                                t72,
+                                                                2.0,
+                                                                t268,
                                                                 fma(
-                                                                    -2.0 * p.p21,
-                                                                    t137,
-                                                                    t247 + t91 + t450 + t248 - t411 + t507 + t93,
+                                                                    -2.0,
+                                                                    t163,
+                                                                    t284 + t87 + t161 + t285 - t450 + t479 + t99,
                                                                 ),
                                                             ),
                                                             fma(
                                                                 qd5,
-                                                                t449 + t332 + t346 + t224 - t104 + t484 + t510 + t333 + t421
-                                                                    + t103 + t474,
+                                                                t145 + t423 + t398 + t213 - t305 + t322 + t370 + t424 + t467
+                                                                    + t164 + t320,
                                                                 fma(
                                                                     qd2,
-                                                                    t517 + t296 + t310 + t293 + t372 - t374,
+                                                                    t420 + t415 + t409 + t270 + t414 - t416,
                                                                     qd1
                                                                         * fma(
                                                                             2.0,
-                                                                            t512,
+                                                                            t513,
                                                                             fma(
                                                                                 2.0,
-                                                                                t472,
+                                                                                t519,
                                                                                 fma(
                                                                                     -2.0,
-                                                                                    t481,
+                                                                                    t352,
                                                                                     fma(
                                                                                         -2.0,
-                                                                                        t501,
-                                                                                        t342 + t414 + t470 + t400 + t477 + t493 + t485 + t390 + t134
-                                                                                            + t500 + t259 - t497 - t428 - t494 - t478 - t429 - t467
-                                                                                            - t164 - t425,
+                                                                                        t364,
+                                                                                        t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
+                                                                                            + t257 + t275 - t316 - t507 - t291 - t292 - t508 - t107
+                                                                                            - t147 - t486,
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -1875,11 +1855,11 @@ pub fn inverse_dynamics(
                                                 g0
                                                     * fma(
                                                         -pg.pg7,
-                                                        fma(s3, t85, t108),
+                                                        fma(s3, t77, t111),
                                                         fma(
                                                             pg.pg6,
-                                                            fma(s3, t89, t107),
-                                                            fma(pg.pg5, t123, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                                                            fma(s3, t82, t109),
+                                                            fma(pg.pg5, t193, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
                                                         ),
                                                     ),
                                             ),
@@ -1896,76 +1876,76 @@ pub fn inverse_dynamics(
     // τ, joint 4
     let tau_4 = fma(
         qdd6,
-        t212,
+        t172,
         fma(
             qdd5,
-            t418,
+            t435,
             fma(
                 qdd4,
                 fma(
-                    t105,
-                    t396,
-                    fma(p.p12 * t7, 1.0 - t6, fma(c5, fma(s5, t211, -t129), p.p35)),
+                    t138,
+                    t475,
+                    fma(p.p12 * t7, 1.0 - t6, fma(c5, fma(s5, t171, -t206), p.p35)),
                 ),
                 fma(
                     -0.5 * t33,
-                    t347,
+                    t401,
                     fma(
                         qdd3,
-                        t426,
+                        t487,
                         fma(
                             qdd2,
-                            t308,
+                            t342,
                             fma(
                                 qdd1,
-                                t448,
+                                t517,
                                 fma(
                                     qd2,
                                     fma(
                                         qd2,
-                                        fma(-t26, t371, fma(t26, t373, (-t26) * t295)),
-                                        qd3 * (-t517 + t374 - t372 - t293 - t310 - t296),
+                                        fma(-t26, t158, fma(t26, t199, (-p.p38 * t26) * t29)),
+                                        qd3 * (-t420 + t416 - t414 - t270 - t409 - t415),
                                     ),
                                     fma(
                                         qd1,
                                         fma(
                                             -0.5,
-                                            t466,
+                                            t518,
                                             fma(
                                                 qd3,
                                                 fma(
                                                     -2.0,
-                                                    t512,
+                                                    t513,
                                                     fma(
                                                         -2.0,
-                                                        t472,
+                                                        t519,
                                                         fma(
                                                             -2.0,
-                                                            t499,
-                                                            t425 + t164 + t467 + t429 + t478 + t494 + t482 + t428 + t497
-                                                                + t502 - t259 - t134 - t390 - t485 - t493 - t477 - t400
-                                                                - t470 - t414 - t342,
+                                                            t212,
+                                                            t486 + t147 + t107 + t508 + t292 + t291 + t368 + t507 + t316
+                                                                + t367 - t275 - t129 - t456 - t405 - t261 - t387 - t480
+                                                                - t319 - t433 - t395,
                                                         ),
                                                     ),
                                                 ),
-                                                qd2 * fma(2.0, t475, fma(2.0, t451, t504 - t145)),
+                                                qd2 * fma(2.0, t272, fma(2.0, t187, t286 - t189)),
                                             ),
                                         ),
                                         fma(
                                             qd6,
                                             fma(
                                                 qd6 * s5,
-                                                t219,
+                                                t362,
                                                 fma(
                                                     qd3,
-                                                    t248 - t411 + t507 + t93 - t450 - t91 - t247,
+                                                    t285 - t450 + t479 + t99 - t161 - t87 - t284,
                                                     fma(
                                                         qd2,
-                                                        t307 - t304 - t305 - t299,
+                                                        t341 - t339 - t382 - t448,
                                                         fma(
                                                             qd1,
-                                                            t350 + t204 + t458 + t279 - t256 - t289 - t321,
-                                                            t397,
+                                                            t482 + t256 + t323 + t417 - t135 - t235 - t282,
+                                                            t481,
                                                         ),
                                                     ),
                                                 ),
@@ -1974,32 +1954,32 @@ pub fn inverse_dynamics(
                                                 qd5,
                                                 fma(
                                                     qd5,
-                                                    fma(s5, p.p41 - t179, fma(c6, fma(c5, t394, -t223), -t249)),
+                                                    fma(s5, p.p41 - t142, fma(c6, fma(c5, t434, -t182), -t384)),
                                                     fma(
                                                         qd6,
-                                                        -t415 + t417 + t271 + t213,
+                                                        -t443 + t436 + t281 + t173,
                                                         fma(
                                                             qd3,
                                                             fma(
                                                                 -2.0,
-                                                                t473,
-                                                                -t449 + t332 + t346 + t224 - t104 + t484 + t510 - t103
-                                                                    - t421 - t333,
+                                                                t307,
+                                                                -t145 + t423 + t398 + t213 - t305 + t322 + t370 - t164
+                                                                    - t467 - t424,
                                                             ),
                                                             fma(
                                                                 qd2,
-                                                                t385 - t461 - t412 - t410,
+                                                                t345 - t457 - t454 - t346,
                                                                 fma(
                                                                     qd1,
-                                                                    t433 + t492 + t292 + t480 + t278 + t489 + t253 + t464 - t370
-                                                                        - t368 - t491 - t435,
-                                                                    t326,
+                                                                    t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 - t366
+                                                                        - t197 - t400 - t473,
+                                                                    t373,
                                                                 ),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                                g0 * c3 * fma(pg.pg7, t137, fma(pg.pg6, t72, pg.pg5 * t29)),
+                                                g0 * c3 * fma(pg.pg7, t118, fma(pg.pg6, t115, pg.pg5 * t29)),
                                             ),
                                         ),
                                     ),
@@ -2014,53 +1994,53 @@ pub fn inverse_dynamics(
     // τ, joint 5
     let tau_5 = fma(
         qdd5,
-        fma(c6, fma(2.0, t325, -t101), p.p36),
+        fma(c6, fma(2.0, t349, -t71), p.p36),
         fma(
             qdd4,
-            t418,
+            t435,
             fma(
                 -0.5 * t33,
-                t349,
+                t470,
                 fma(
                     qdd3,
-                    t334,
+                    t425,
                     fma(
                         t32,
-                        fma(p.p18, t116, fma(t176, t214, t267 * t221)),
+                        fma(p.p18, t136, fma(t205, t181, t298 * t207)),
                         fma(
                             qdd2,
-                            t356,
+                            t375,
                             fma(
                                 qdd1,
-                                t436,
+                                t474,
                                 fma(
                                     qd6,
                                     fma(
                                         qd6,
-                                        t209,
+                                        t167,
                                         fma(
                                             qd5,
-                                            t453,
-                                            qd3 * (t406 + t67 + t189 + t460 - t320 - t407),
+                                            t354,
+                                            qd3 * (t493 + t67 + t314 + t453 - t69 - t494),
                                         ),
                                     ),
                                     fma(
                                         qd4,
                                         fma(
                                             -0.5,
-                                            t326,
+                                            t373,
                                             fma(
                                                 qd6,
-                                                t415 + t417 + t271 - t213,
+                                                t443 + t436 + t281 - t173,
                                                 fma(
                                                     qd3,
                                                     fma(
                                                         -2.0,
-                                                        t483,
-                                                        t449 + t104 + t333 + t421 + t103 + t474 - t510 - t224 - t346
-                                                            - t332,
+                                                        t321,
+                                                        t145 + t305 + t424 + t467 + t164 + t320 - t370 - t213 - t398
+                                                            - t423,
                                                     ),
-                                                    qd2 * (t410 + t412 + t461 - t385),
+                                                    qd2 * (t346 + t454 + t457 - t345),
                                                 ),
                                             ),
                                         ),
@@ -2068,39 +2048,39 @@ pub fn inverse_dynamics(
                                             qd1,
                                             fma(
                                                 -0.5,
-                                                t465,
+                                                t522,
                                                 fma(
                                                     qd6,
-                                                    fma(-2.0, t508, t97 + t235 + t455 + t505 - t184),
+                                                    fma(-2.0, t258, t91 + t394 + t296 + t274 - t190),
                                                     fma(
                                                         qd4,
                                                         fma(
                                                             -2.0,
-                                                            t488,
+                                                            t431,
                                                             fma(
                                                                 -2.0,
-                                                                t463,
-                                                                t435 + t491 + t368 + t370 - t253 - t278 - t480 - t292 - t492
-                                                                    - t433,
+                                                                t238,
+                                                                t473 + t400 + t197 + t366 - t255 - t413 - t483 - t237 - t399
+                                                                    - t471,
                                                             ),
                                                         ),
                                                         fma(
                                                             qd3,
                                                             fma(
                                                                 -2.0,
-                                                                t515,
-                                                                t263 + t443 + t114 - t509 + t476 + t487 + t180 - t160 - t392
-                                                                    - t486 - t314 - t479 - t402 - t113 - t442,
+                                                                t501,
+                                                                t288 + t510 + t134 - t293 + t188 + t378 + t200 - t260 - t491
+                                                                    - t388 - t239 - t380 - t498 - t131 - t509,
                                                             ),
-                                                            qd2 * (t514 - t513),
+                                                            qd2 * (t455 - t451),
                                                         ),
                                                     ),
                                                 ),
                                             ),
                                             fma(
                                                 qdd6,
-                                                t219,
-                                                g0 * fma(t172, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t151),
+                                                t362,
+                                                g0 * fma(t174, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t220),
                                             ),
                                         ),
                                     ),
@@ -2115,41 +2095,41 @@ pub fn inverse_dynamics(
     // τ, joint 6
     let tau_6 = fma(
         -0.5 * qd5 * qd5,
-        t453,
+        t354,
         fma(
             qdd4,
-            t212,
+            t172,
             fma(
                 qdd3,
-                t322,
+                t318,
                 fma(
                     t32,
-                    fma(p.p17, t355, p.p16 * fma(t311, t3, s6 * t354)),
+                    fma(p.p17, t372, p.p16 * fma(t406, t3, s6 * t371)),
                     fma(
                         qdd2,
-                        t309,
+                        t458,
                         fma(
                             qdd1,
-                            t285,
+                            t297,
                             fma(
                                 qd3,
                                 fma(
                                     -0.5,
-                                    t408,
-                                    qd5 * fma(-2.0, t459, t407 + t320 - t189 - t67 - t406),
+                                    t495,
+                                    qd5 * fma(-2.0, t452, t494 + t69 - t314 - t67 - t493),
                                 ),
                                 fma(
                                     qd4,
                                     fma(
                                         -0.5,
-                                        t397,
+                                        t481,
                                         fma(
                                             qd5,
-                                            -t415 + t213 - t271 - t417,
+                                            -t443 + t173 - t281 - t436,
                                             fma(
                                                 qd3,
-                                                fma(-2.0, t506, t247 + t91 + t450 + t411 - t93 - t248),
-                                                qd2 * (t304 + t299 + t305 - t307),
+                                                fma(-2.0, t477, t284 + t87 + t161 + t450 - t99 - t285),
+                                                qd2 * (t339 + t448 + t382 - t341),
                                             ),
                                         ),
                                     ),
@@ -2157,26 +2137,26 @@ pub fn inverse_dynamics(
                                         qd1,
                                         fma(
                                             -0.5,
-                                            t456,
+                                            t459,
                                             fma(
                                                 qd5,
-                                                fma(2.0, t508, -t97 + t184 - t505 - t455 - t235),
+                                                fma(2.0, t258, -t91 + t190 - t274 - t296 - t394),
                                                 fma(
                                                     qd4,
-                                                    fma(-2.0, t457, t321 + t289 + t256 - t279 - t204 - t350),
+                                                    fma(-2.0, t304, t282 + t235 + t135 - t417 - t256 - t482),
                                                     fma(
                                                         qd3,
                                                         fma(
                                                             -2.0,
-                                                            t511,
+                                                            t515,
                                                             fma(
                                                                 -2.0,
-                                                                t471,
-                                                                -t264 + t469 + t362 + t282 + t495 - t496 - t203 - t388
-                                                                    - t398 - t205 - t468,
+                                                                t520,
+                                                                -t289 + t271 + t374 + t317 + t273 - t308 - t254 - t418
+                                                                    - t499 - t250 - t201,
                                                             ),
                                                         ),
-                                                        qd2 * fma(2.0, t498, t503 - t144),
+                                                        qd2 * fma(2.0, t328, t369 - t306),
                                                     ),
                                                 ),
                                             ),
@@ -2186,12 +2166,12 @@ pub fn inverse_dynamics(
                                             qdd6,
                                             fma(
                                                 qdd5,
-                                                t219,
+                                                t362,
                                                 g0
                                                     * fma(
                                                         pg.pg7,
-                                                        fma(c3, t89, -t76),
-                                                        pg.pg6 * fma(c3, t85, -t77),
+                                                        fma(c3, t82, -t83),
+                                                        pg.pg6 * fma(c3, t77, -t84),
                                                     ),
                                             ),
                                         ),

@@ -57,10 +57,9 @@ pub fn link_kinematics(
     g: &Geometry,
 ) -> KinematicsValues {
     use crate::fma;
-    let [q1, q2, q3, q4, q5, q6] = *q;
+    let [_q1, q2, q3, q4, q5, q6] = *q;
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
-    let (s1, c1) = q1.sin_cos();
     let (s2, c2) = q2.sin_cos();
     let (s3, c3) = q3.sin_cos();
     let (s4, c4) = q4.sin_cos();
@@ -70,285 +69,415 @@ pub fn link_kinematics(
     let t1 = qd3 * s4;
     let t2 = qd3 * c4;
     let t3 = qd1 * s3;
-    let t4 = qd3 * qd4;
-    let t5 = c3 * c4;
-    let t6 = c3 * s4;
+    let t4 = qdd1 * c2;
+    let t5 = qd3 * qd4;
+    let t6 = c3 * c4;
     let t7 = qd4 * qd5;
-    let t8 = qd1 * qd1;
-    let t9 = qd2 * qd2;
-    let t10 = s2 * c3;
-    let t11 = c2 * s3;
-    let t12 = fma(s2, s3, c2 * c3);
-    let t13 = c3 * c3;
-    let t14 = -0.5 * s3 * s3;
-    let t15 = 0.5 * t13;
-    let t16 = qd3 * qd3;
-    let t17 = g.z_s4 + g.d4;
-    let t18 = c4 * c5;
-    let t19 = s3 * s5;
-    let t20 = c3 * s5;
-    let t21 = c3 * c5;
-    let t22 = c4 * s5;
-    let t23 = s3 * c5;
-    let t24 = s3 * c4;
-    let t25 = s4 * s6;
-    let t26 = c4 * c6;
-    let t27 = s4 * c5;
-    let t28 = s4 * c6;
-    let t29 = c4 * s6;
-    let t30 = c5 * c6;
-    let t31 = c4 * c4;
-    let t32 = s4 * s5;
-    let t33 = s5 * c6;
-    let t34 = c5 * c5;
-    let t35 = s3 * s4;
-    let t36 = 2.0 * t34;
-    let t37 = s5 * s6;
-    let t38 = -1.0 + t34;
-    let t39 = qd5 * qd5;
-    let t40 = c6 * c6;
-    let t41 = g.d7 + g.z_ct;
-    let t42 = 2.0 * t40;
-    let t43 = qd6 * qd6;
-    let t44 = -1.0 + t40;
-    let t45 = t9 * t12;
-    let t46 = qdd2 * t12;
-    let t47 = c3 * (-g.d4 - g.z_s4);
-    let t48 = c3 * t17;
-    let t49 = -2.0 * t34;
-    let t50 = 2.0 + t49;
-    let t51 = -2.0 + t36;
-    let t52 = c5 * s6;
-    let t53 = qd5 * c6;
-    let t54 = 1.0 - t34;
-    let t55 = t31 * t54;
-    let t56 = t34 + t55;
-    let t57 = fma(t31, 1.0 + t34, -2.0 + t34);
-    let t58 = -2.0 + t42;
-    let t59 = fma(-2.0, t40, 2.0);
-    let t60 = fma(2.0, g.z_ct, 2.0 * g.d7);
-    let t61 = c6 * t41;
-    let t62 = c5 * t60;
-    let t63 = s6 * t41;
-    let t64 = 1.0 - t40;
-    let t65 = t34 * t64;
-    let t66 = s4 * t59;
-    let t67 = s3 * t18;
-    let t68 = t67 + t20;
-    let t69 = c3 * t18;
-    let t70 = c6 * t18;
-    let t71 = s6 * t18;
-    let t72 = t28 + t71;
-    let t73 = -g.a3 * t72;
-    let t74 = -g.d4 * t72;
-    let t75 = s3 * t25;
-    let t76 = 2.0 * c6 * t25;
-    let t77 = fma(t59, t18, t76);
-    let t78 = c4 * t19;
-    let t79 = s6 * t19;
-    let t80 = c6 * t19;
-    let t81 = t58 * t19;
-    let t82 = fma(c2, t69 - t19, s2 * t68);
-    let t83 = fma(c3, fma(2.0 * t18, t19, c3 * (-t34 + t55)), -1.0 + t34);
-    let t84 = c6 * t20;
-    let t85 = s6 * t20;
-    let t86 = c4 * t20;
-    let t87 = t23 + t86;
-    let t88 = t18 * t20;
-    let t89 = fma(s3, t72, t85);
-    let t90 = -g.a1 * t89;
-    let t91 = fma(s3, t70 - t25, t84);
-    let t92 = g.a1 * t91;
-    let t93 = c5 * t28;
-    let t94 = t29 + t93;
-    let t95 = g.a1 * t94;
-    let t96 = s3 * t28;
-    let t97 = t20 * t28;
-    let t98 = s6 * c6;
-    let t99 = c4 * t98;
-    let t100 = t54 * t98;
-    let t101 = t18 * t98;
-    let t102 = fma(c4, fma(c5, fma(s4, -1.0 + t42, t101), t99), (-t34) * t98);
-    let t103 = -qd3 * t0;
-    let t104 = fma(qd4, t0, qdd3);
-    let t105 = c2 * qd2;
-    let t106 = c5 * t33;
-    let t107 = g.d4 * t33;
-    let t108 = s2 * g.a2;
-    let t109 = -t89 * t108;
-    let t110 = t91 * t108;
-    let t111 = t94 * t108;
-    let t112 = c3 * g.d4;
-    let t113 = -t89 * t112;
-    let t114 = t91 * t112;
-    let t115 = t94 * t112;
-    let t116 = g.a2 * t105;
-    let t117 = -g.d4 * t37;
-    let t118 = c6 * g.x_ct;
-    let t119 = qd4 * t6;
-    let t120 = g.a3 * t22;
-    let t121 = g.d4 * t22;
-    let t122 = g.a3 * fma(c3, t87, -t22);
-    let t123 = -g.a3 * fma(c3, fma(c3, -t28 - t71, t79), t28 + t71);
-    let t124 = s3 * g.a3;
-    let t125 = t94 * t124;
-    let t126 = g.a1 + t108 + t112 + t124;
-    let t127 = s3 * g.d4;
-    let t128 = c3 * g.a3;
-    let t129 = -2.0 * t128;
-    let t130 = fma(s3, fma(2.0, g.z_s4, 2.0 * g.d4), t129);
-    let t131 = fma(-2.0, t127, 2.0 * t128);
-    let t132 = t131 * t32;
-    let t133 = c5 * t25;
-    let t134 = t26 - t133;
-    let t135 = g.a1 * t134;
-    let t136 = 2.0 * c6 * t133;
-    let t137 = fma(c4, fma(-4.0, t40, 2.0), t136);
-    let t138 = fma(c4, t59, t136);
-    let t139 = t134 * t108;
-    let t140 = t134 * t112;
-    let t141 = fma(-2.0, t133, 2.0 * t26);
-    let t142 = g.y_ct * t141;
-    let t143 = fma(-2.0, t26, 2.0 * t133);
-    let t144 = t141 * t116;
-    let t145 = t134 * t124;
-    let t146 = -t141 * t127;
-    let t147 = t141 * t128;
-    let t148 = c5 * g.x_ct;
-    let t149 = c5 * g.y_ct;
-    let t150 = qdd1 * t126;
-    let t151 = t32 * t150;
-    let t152 = s4 * t45;
-    let t153 = fma(c4, fma(t141, t20, 2.0 * c6 * t23), (-2.0 * t34) * t75);
-    let t154 = t0 * s4;
-    let t155 = t154 + t2 + qd5;
-    let t156 = fma(c3, t4, fma(qdd4, s3, -qdd1));
-    let t157 = t58 * t27;
-    let t158 = s4 * qdd3;
-    let t159 = s4 * g.a3;
-    let t160 = (1.0 - t13) * t159;
-    let t161 = c4 * qd5;
-    let t162 = fma(2.0, t86, 2.0 * t23);
-    let t163 = fma(2.0, t99, t157);
-    let t164 = t1 * qd5;
-    let t165 = fma(2.0, t164, qdd4);
-    let t166 = s5 * g.y_ct;
-    let t167 = -2.0 * t79;
-    let t168 = fma(c3, t72, -t79);
-    let t169 = fma(c3, fma(2.0, t71, 2.0 * t28), t167);
-    let t170 = t25 - t70;
-    let t171 = -g.a3 * t170;
-    let t172 = -g.d4 * t170;
-    let t173 = fma(-2.0, t70, 2.0 * t25);
-    let t174 = fma(c3, t170, t80);
-    let t175 = g.a3 * fma(c3, t174, t70 - t25);
-    let t176 = fma(c3, t173, 2.0 * t80);
-    let t177 = s5 * fma(c4, t170, t30);
-    let t178 = c6 * g.y_ct;
-    let t179 = fma(s3, t51, 2.0 * t88);
-    let t180 = t20 * t25;
-    let t181 = qd1 * s2;
-    let t182 = -t3 + qd4;
-    let t183 = c5 * t182;
-    let t184 = qd1 * s6;
-    let t185 = t11 - t10;
-    let t186 = qdd2 * t185;
-    let t187 = s4 * t186;
-    let t188 = s2 * g.x_s2;
-    let t189 = t10 - t11;
-    let t190 = c2 * g.y_s2;
-    let t191 = s3 * qd4;
-    let t192 = s3 * qdd1;
-    let t193 = fma(qd3 + t161, t0, t192 - qdd4 - t164);
-    let t194 = s3 * g.x_s3;
-    let t195 = t9 * fma(c2, t87, s2 * (t78 - t21));
-    let t196 = c3 * qdd1;
-    let t197 = fma(c4, t104, fma(s4, fma(qd3, -t3 - qd4, t196), qdd5));
-    let t198 = c3 * qdd4;
-    let t199 = fma(s1, t104, c1 * fma(qd3, qd1 + t191, -t198));
-    let t200 = fma(c1, t104, s1 * fma(qd3, -qd1 - t191, t198));
-    let t201 = c3 * g.y_s3;
-    let t202 = t19 - t69;
-    let t203 = fma(c2, t68, s2 * t202);
-    let t204 = fma(
-        c3,
-        fma(
-            s4,
-            t202,
-            c6
-                * fma(
-                    fma(-2.0, t28, (-2.0) * t71),
-                    t19,
-                    c3 * fma(2.0 * t18, t28, s6 * t57),
-                ),
-        ),
-        t100,
+    let t8 = c2 * c2;
+    let t9 = qd1 * qd1;
+    let t10 = qd2 * qd2;
+    let t11 = c3 * c3;
+    let t12 = s3 * s3;
+    let t13 = qd3 * qd3;
+    let t14 = c4 * c5;
+    let t15 = s3 * s5;
+    let t16 = c3 * s5;
+    let t17 = c3 * c5;
+    let t18 = s3 * c5;
+    let t19 = s4 * s6;
+    let t20 = c4 * c6;
+    let t21 = s4 * c5;
+    let t22 = s4 * c6;
+    let t23 = c4 * s6;
+    let t24 = c3 * c6;
+    let t25 = c4 * c4;
+    let t26 = s5 * c6;
+    let t27 = c5 * c5;
+    let t28 = qd4 * qd4;
+    let t29 = s5 * s6;
+    let t30 = -1.0 + t27;
+    let t31 = qd5 * qd5;
+    let t32 = c6 * c6;
+    let t33 = -1.0 + t32;
+    let t34 = qd4 * s5;
+    let t35 = qd4 * c5;
+    let t36 = -t9 * c2 * s2;
+    let t37 = g.a1 * qdd1;
+    let t38 = -t10 - t9;
+    let t39 = -1.0 + t11;
+    let t40 = t9 + t10;
+    let t41 = 1.0 - t11;
+    let t42 = t9 * t11;
+    let t43 = t13 + t42;
+    let t44 = qd1 * s5;
+    let t45 = -2.0 * qd5;
+    let t46 = 2.0 * qd4;
+    let t47 = qd4 * c6;
+    let t48 = -1.0 + t25;
+    let t49 = qd4 * s6;
+    let t50 = -2.0 * qd5 * s4;
+    let t51 = fma(-2.0, t27, 2.0);
+    let t52 = qd1 * t30;
+    let t53 = 2.0 - t27;
+    let t54 = 2.0 * qd5 * s6;
+    let t55 = qd5 * c6;
+    let t56 = 2.0 * qd5;
+    let t57 = c6 * (1.0 - t27);
+    let t58 = fma(-2.0, t32, 2.0);
+    let t59 = 2.0 * qd6;
+    let t60 = fma(t27, t33, -t32);
+    let t61 = -2.0 * qd6;
+    let t62 = s3 * qdd1;
+    let t63 = g.a1 * t9;
+    let t64 = -t62 + qdd4;
+    let t65 = s3 * t14;
+    let t66 = t65 + t16;
+    let t67 = c3 * t14;
+    let t68 = c6 * t14;
+    let t69 = s6 * t14;
+    let t70 = s5 * qd4 * qd6;
+    let t71 = -c3 * t63;
+    let t72 = s4 * t62;
+    let t73 = 2.0 * t1;
+    let t74 = c4 * t62;
+    let t75 = -2.0 * t1;
+    let t76 = 2.0 * t55;
+    let t77 = -2.0 * t55;
+    let t78 = c3 * qdd1;
+    let t79 = t1 * qd5;
+    let t80 = c4 * t78;
+    let t81 = s4 * t78;
+    let t82 = c6 * t21;
+    let t83 = fma(qd3, -t3 - qd4, t78);
+    let t84 = 2.0 * t2;
+    let t85 = -t13 - t42;
+    let t86 = -2.0 * t2;
+    let t87 = 2.0 * t34;
+    let t88 = -2.0 * t34;
+    let t89 = -2.0 * c6 * t34;
+    let t90 = s4 * (t89 + t54);
+    let t91 = qd3 * c5;
+    let t92 = qd1 * c2 * qd2;
+    let t93 = s2 * qdd1;
+    let t94 = c3 * t1;
+    let t95 = c4 * t15;
+    let t96 = c6 * t91;
+    let t97 = t67 - t15;
+    let t98 = qd1 * t97;
+    let t99 = fma(2.0, t92, t93);
+    let t100 = fma(-2.0, t92, -t93);
+    let t101 = t1 * s5;
+    let t102 = s3 * t9;
+    let t103 = qd1 * s4;
+    let t104 = s6 * t21;
+    let t105 = t0 * qd3;
+    let t106 = qd5 * t29;
+    let t107 = s5 * t6;
+    let t108 = t18 + t107;
+    let t109 = c3 * t102;
+    let t110 = s4 * t102;
+    let t111 = -qdd3 + t109;
+    let t112 = -2.0 * t35;
+    let t113 = 2.0 * t35;
+    let t114 = -2.0 * t101;
+    let t115 = 2.0 * t101;
+    let t116 = g.a1 * fma(qdd1, t20 - t104, t9 * fma(-c3, t29, s3 * (-t22 - t69)));
+    let t117 = t0 * s4;
+    let t118 = s5 * qd6;
+    let t119 = c4 * qd5;
+    let t120 = qd1 * t21;
+    let t121 = qd3 * t3;
+    let t122 = 2.0 * t118;
+    let t123 = -2.0 * s4 * t118;
+    let t124 = t117 + t2 + qd5;
+    let t125 = fma(qd3 + t119, t0, t62 - t79 - qdd4);
+    let t126 = s5 * t125;
+    let t127 = fma(-qd3 - t119, t0, -t62 + qdd4 + t79);
+    let t128 = -t117 + t86 + t45;
+    let t129 = fma(-2.0, t117, fma(-4.0, t2, t45));
+    let t130 = qd1 * fma(2.0, t18, t107);
+    let t131 = s4 * qdd1;
+    let t132 = t1 * c5;
+    let t133 = s3 * t29;
+    let t134 = qd3 * s5;
+    let t135 = s6 * t91;
+    let t136 = c3 * t2;
+    let t137 = t0 * qd4;
+    let t138 = s5 * t131;
+    let t139 = (1.0 - t25) * t134;
+    let t140 = t48 * t134;
+    let t141 = -t137 - qdd3;
+    let t142 = -2.0 * t132;
+    let t143 = 2.0 * t132;
+    let t144 = s3 * (t142 + t87);
+    let t145 = s3 * (t143 + t88);
+    let t146 = fma(qd1, fma(-2.0, t15, t67), t142 + t87);
+    let t147 = fma(-2.0, t104, 2.0 * t20);
+    let t148 = s4 * t13;
+    let t149 = c5 * qd6;
+    let t150 = c4 * qdd1;
+    let t151 = qd1 * s2 * qd2;
+    let t152 = s3 * qdd2;
+    let t153 = c3 * qd3;
+    let t154 = fma(c3, t38, t152);
+    let t155 = fma(c3, t40, -t152);
+    let t156 = -2.0 * t149;
+    let t157 = t74 - t148;
+    let t158 = qd1 * c4;
+    let t159 = t0 * s5;
+    let t160 = qd4 * c3 * s4;
+    let t161 = 2.0 * t82;
+    let t162 = fma(2.0, t23, t161);
+    let t163 = t0 * c4;
+    let t164 = -t163 + t73;
+    let t165 = t163 + t75;
+    let t166 = t95 - t17;
+    let t167 = -t163 + t73 + t122;
+    let t168 = g.a1 * fma(qdd1, t23 + t82, t9 * fma(s3, t68 - t19, s5 * t24));
+    let t169 = g.a1 * fma(t9, t166, t138);
+    let t170 = s4 * qdd3;
+    let t171 = c4 * t13;
+    let t172 = qd4 * t21;
+    let t173 = fma(-t117 + t86, t3, t80 - t170);
+    let t174 = fma(2.0, t7, fma(t128, t3, t80 - t170));
+    let t175 = fma(qd1, fma(2.0, t94, t41 * t158), t72 + t171);
+    let t176 = fma(c4, t5 - t78, fma(qd1, fma(s3, t2 + qd5, t160), t170 - t7));
+    let t177 = c5 * t176;
+    let t178 = fma(c4, t78 - t5, fma(qd1, fma(s3, -t2 - qd5, -t160), t7 - t170));
+    let t179 = c3 * qdd2;
+    let t180 = c4 * qdd3;
+    let t181 = qd4 * t29;
+    let t182 = fma(s3, t38, -t179);
+    let t183 = fma(s3, t40, t179);
+    let t184 = 2.0 * t181;
+    let t185 = s4 * (t76 + t184);
+    let t186 = -2.0 * t181;
+    let t187 = fma(c4, t183, t131);
+    let t188 = fma(c4, t182, -t131);
+    let t189 = g.a2 * fma(c2, fma(t10, s3, t179), s2 * t154);
+    let t190 = fma(
+        s4,
+        fma(qd3, -qd4 - t149, t78),
+        fma(qd1, fma(qd4 + t149, t6, s3 * (-t1 - t118)), t180 + qdd5 + t70),
     );
-    let t205 = g.a2
-        * fma(qdd2, fma(t185, t28, s6 * t203), (-t9) * fma(t12, t28, s6 * t82));
-    let t206 = g.a2
+    let t191 = fma(t165, t3, t81 + t180);
+    let t192 = fma(s5, t43, c5 * t191);
+    let t193 = g.d4 * fma(c5, t85, s5 * t191);
+    let t194 = fma(qd1, fma(-2.0, t94, t39 * t158), -t72 - t171);
+    let t195 = fma(
+        c2,
+        fma(qdd2, -t65 - t16, qd2 * fma(2.0, t120, qd2 * t97)),
+        s2 * fma(s5, t155, c5 * t187),
+    );
+    let t196 = g.d4 * fma(s6, t173, c6 * t192);
+    let t197 = c3 * t10;
+    let t198 = s5 * qdd3;
+    let t199 = t17 - t95;
+    let t200 = g.a3
         * fma(
-            -qdd2,
-            fma(t189, t25, c6 * t203),
-            (-t9) * fma(t12, t25, c6 * fma(c2, t202, s2 * (-t20 - t67))),
+            s6,
+            t157,
+            fma(
+                c6,
+                fma(c5, t72 + t171, -t198),
+                qd1
+                    * fma(
+                        t162,
+                        t153,
+                        qd1 * fma(c3, fma(c3, t19 - t68, c6 * t15), t68 - t19),
+                    ),
+            ),
         );
-    let t207 = t0 * c4;
-    let t208 = t1 - t207;
-    let t209 = -t1 + t207;
-    let t210 = fma(c5, t208, (-s5) * t182);
-    let t211 = fma(c6, t210, s6 * t155);
-    let t212 = fma(-s6, t210, c6 * t155);
-    let t213 = qd3 * t32;
-    let t214 = qd3 * t50;
-    let t215 = c4 * g.a3;
-    let t216 = t21 - t78;
-    let t217 = g.a1 * t216;
-    let t218 = qdd2 * fma(c2, t216, s2 * t87);
-    let t219 = g.a2 * (t195 + t218);
-    let t220 = c4 * t116;
-    let t221 = fma(c4, t4 - t196, fma(qd1, fma(s3, t2 + qd5, t119), t158 - t7));
-    let t222 = fma(s5, t193, c5 * t221);
-    let t223 = s5 * t60;
-    let t224 = fma(c4, t72, -t52);
-    let t225 = s5 * t224;
-    let t226 = c5 * g.a3;
-    let t227 = c5 * g.d4;
-    let t228 = c5 * t19;
-    let t229 = fma(t50, t5, 2.0 * t228);
-    let t230 = fma(-2.0, t228, t51 * t5);
-    let t231 = s4 * t229;
-    let t232 = fma(2.0, t29, 2.0 * t93);
-    let t233 = t232 * t116;
-    let t234 = -t232 * t127;
-    let t235 = t232 * t128;
-    let t236 = fma(c4, fma(t232, t20, 2.0 * s6 * t23), 2.0 * t34 * t96);
-    let t237 = c5 * t37;
-    let t238 = fma(
-        c3,
-        fma(c5, t96 + t85, c4 * fma(s6, fma(s3, -1.0 + t36, t88), t97)),
-        -t237,
+    let t201 = fma(c2, -t197 + t152, s2 * t182);
+    let t202 = fma(c4, t99, s4 * t201);
+    let t203 = fma(t164, t3, -t81 - t180);
+    let t204 = g.a3
+        * fma(
+            c6,
+            t157,
+            fma(
+                s6,
+                fma(c5, -t72 - t171, t198),
+                qd1
+                    * fma(
+                        t147,
+                        t153,
+                        qd1 * fma(c3, fma(c3, t22 + t69, -t133), -t22 - t69),
+                    ),
+            ),
+        );
+    let t205 = g.a2 * fma(s6, t202, c6 * t195);
+    let t206 = g.d4 * fma(c6, t173, s6 * fma(s5, t85, c5 * t203));
+    let t207 = t15 - t67;
+    let t208 = -t18 - t107;
+    let t209 = qd1 * t208;
+    let t210 = qd1 * fma(-2.0, t18, -t107);
+    let t211 = fma(qd1, t207, t132 - t34);
+    let t212 = fma(qd1, fma(2.0, t15, -t67), t143 + t88);
+    let t213 = fma(
+        2.0 * qd5,
+        qd6,
+        fma(
+            s5,
+            t62 - qdd4,
+            fma(
+                t101 + t113 + t59,
+                t2,
+                fma(
+                    c3,
+                    fma(
+                        -qdd1,
+                        t14,
+                        qd1 * fma(fma(-2.0, t25, 2.0), t134, s4 * (t209 + t113 + t59)),
+                    ),
+                    qdd3 * t21,
+                ),
+            ),
+        ),
     );
-    let t239 = s6 * g.x_ct;
-    let t240 = s6 * g.y_ct;
-    let t241 = t240 - t118;
-    let t242 = s5 * fma(2.0, t240, (-2.0) * t118);
-    let t243 = fma(
-        c3,
-        fma(c5, t75 - t84, c4 * fma(c6, fma(s3, 1.0 + t49, -t88), t180)),
-        t106,
+    let t214 = fma(
+        t28,
+        t30,
+        fma(
+            qd3,
+            fma(-2.0, t119, fma(2.0 * t21, t34, qd3 * fma(t25, t30, -t27))),
+            fma(
+                qd1,
+                fma(
+                    s3,
+                    fma(-2.0 * c5, t101, qd4 * t51),
+                    fma(c3, fma(-t27, t0, fma(c4, fma(c5, t212, t163 + t75), t50)), t52),
+                ),
+                -t31,
+            ),
+        ),
     );
-    let t244 = qd6 * t32;
-    let t245 = qd6 * t162;
-    let t246 = qdd1 * (g.a1 + t108 + t124 + t48);
-    let t247 = fma(s6, t179, 2.0 * t97);
-    let t248 = t25 * t26;
-    let t249 = 2.0 * t248;
-    let t250 = t32 * t116;
-    let t251 = 2.0 * t250;
-    let t252 = t33 * g.x_ct;
-    let t253 = t41 * t50;
-    let t254 = t108 * t216;
-    let t255 = t112 * t216;
+    let t215 = g.a2
+        * fma(
+            c6,
+            t202,
+            s6
+                * fma(
+                    c2,
+                    fma(qdd2, t66, qd2 * fma(-2.0, t120, qd2 * t207)),
+                    s2 * fma(s5, t154, c5 * t188),
+                ),
+        );
+    let t216 = s4 * t133;
+    let t217 = s5 * t28;
+    let t218 = qdd3 - t109;
+    let t219 = fma(t117 + t84, t3, t170 - t80);
+    let t220 = g.a3 * fma(c5, t218, s5 * t175);
+    let t221 = fma(
+        qdd5,
+        c6,
+        fma(
+            t64,
+            t29,
+            fma(
+                s4,
+                fma(c6, t78, qd3 * fma(2.0, t106, (-2.0) * t47)),
+                fma(
+                    c4,
+                    fma(qdd3, c6, fma(t29, t148, fma(c6, -t3 + t46, t128 * t29) * t0)),
+                    c5
+                        * fma(
+                            s6,
+                            t174,
+                            c6
+                                * fma(
+                                    qd3,
+                                    fma(2.0, t172, t139),
+                                    fma(
+                                        qd1,
+                                        fma(c3, fma(c4, t130 + t114 + t112, t159), t144 - t44),
+                                        -t217,
+                                    ),
+                                ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t222 = s5 * t55;
+    let t223 = c6
+        * fma(
+            t31,
+            s6,
+            fma(
+                qd4,
+                fma(-2.0, t222, t30 * t49),
+                fma(
+                    qd3,
+                    fma(
+                        c5,
+                        t185 - t135,
+                        c4 * fma(qd3, fma(1.0 + t27, t23, t161), t89 + t54),
+                    ),
+                    qd1
+                        * fma(
+                            s6,
+                            t52,
+                            fma(
+                                s3,
+                                fma(t51, t49, s5 * fma(qd3, t147, t76)),
+                                c3
+                                    * fma(
+                                        2.0,
+                                        t96,
+                                        fma(
+                                            qd1,
+                                            fma(2.0 * t15, t22, c3 * s6 * t53),
+                                            fma(c4, fma(s6, t164, c5 * fma(c6, t129, s6 * t212)), t90),
+                                        ),
+                                    ),
+                            ),
+                        ),
+                ),
+            ),
+        );
+    let t224 = fma(
+        -qdd5,
+        s6,
+        fma(
+            t64,
+            t26,
+            fma(
+                s4,
+                fma(-s6, t78, qd3 * fma(2.0, t222, 2.0 * t49)),
+                fma(
+                    c4,
+                    fma(
+                        -qdd3,
+                        s6,
+                        fma(t13 * s5, t22, fma(s6, fma(-2.0, qd4, t3), t128 * t26) * t0),
+                    ),
+                    c5
+                        * fma(
+                            c6,
+                            t174,
+                            s6
+                                * fma(
+                                    qd3,
+                                    fma(-2.0, t172, t140),
+                                    fma(
+                                        qd1,
+                                        fma(c3, fma(c4, t210 + t115 + t113, -t159), t44 + t145),
+                                        t217,
+                                    ),
+                                ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t225 = s5 * t103;
+    let t226 = g.a2
+        * fma(
+            c2,
+            fma(qdd2, t199, qd2 * fma(2.0, t225, qd2 * t108)),
+            s2 * fma(c5, t154, s5 * t187),
+        );
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = 0.0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -358,7 +487,7 @@ pub fn link_kinematics(
     // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_x = qd1 * c2;
     // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_y = -t181;
+    let omega2_y = -qd1 * s2;
     // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
     let omega2_z = qd2;
     // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
@@ -368,23 +497,23 @@ pub fn link_kinematics(
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t209;
+    let omega4_x = -t1 + t163;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -t2 - t154;
+    let omega4_y = -t2 - t117;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t182;
+    let omega4_z = -t3 + qd4;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t210;
+    let omega5_x = t211;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = fma(s5, t209, -t183);
+    let omega5_y = fma(qd1, t108, -t101 - t35);
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t155;
+    let omega5_z = t124;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = t211;
+    let omega6_x = fma(c6, t211, s6 * t124);
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = t212;
+    let omega6_y = fma(s6, t34 + t98 - t132, c6 * t124);
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = fma(s5, t208, t183 + qd6);
+    let omega6_z = t101 + qd6 + t35 + t209;
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = 0.0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -392,47 +521,39 @@ pub fn link_kinematics(
     // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_z = qdd1;
     // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_x = fma(-qd2, t181, qdd1 * c2);
+    let eps2_x = t4 - t151;
     // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = fma(-qd1, t105, (-qdd1) * s2);
+    let eps2_y = -t93 - t92;
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = fma(-qd3, t3, t196);
+    let eps3_x = t78 - t121;
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = -t192 + t103;
+    let eps3_y = -t62 - t105;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = fma(
-        -fma(-s1, t24, c1 * s4),
-        t200,
-        fma(-fma(c1, t24, s1 * s4), t199, (-t156) * t5),
-    );
+    let eps4_x = fma(s4, t141, c4 * t83);
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = fma(
-        -fma(-c1, t35, s1 * c4),
-        t199,
-        fma(-fma(s1, t35, c1 * c4), t200, t156 * t6),
-    );
+    let eps4_y = fma(c4, t141, s4 * fma(qd3, qd4 + t3, -t78));
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = -t192 + t103 + qdd4;
+    let eps4_z = -t62 - t105 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t222;
+    let eps5_x = t177 + t126;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = fma(
-        c5,
-        t193,
-        s5 * fma(c4, t196 - t4, fma(qd1, fma(s3, -t2 - qd5, -t119), t7 - t158)),
-    );
+    let eps5_y = fma(c5, t125, s5 * t178);
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = t197;
+    let eps5_z = fma(c4, qdd3 + t137, fma(s4, t83, qdd5));
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = fma(s6, t197, fma(c6, t222, qd6 * t212));
+    let eps6_x = fma(s6, t190, c6 * fma(qd6, t124, t177 + t126));
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = fma(-s6, t222, fma(c6, t197, (-qd6) * t211));
+    let eps6_y = fma(
+        c6,
+        t190,
+        s6 * fma(qd6, -t2 - t117 - qd5, fma(s5, t127, c5 * t178)),
+    );
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = fma(s5, t221, fma(c5, fma(-qd3 - t161, t0, -t192 + qdd4 + t164), qdd6));
+    let eps6_z = fma(c5, t127, fma(s5, t176, qdd6));
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = 0.0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -441,647 +562,370 @@ pub fn link_kinematics(
     let a_s1_z = 0.0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_x = fma(
-        t8,
-        fma(s2, -g.a1 - t190, g.x_s2 * (-1.0 + c2 * c2)),
-        fma(-g.y_s2, qdd2, (-g.x_s2) * t9),
+        -s2,
+        t63,
+        fma(g.y_s2, t36 - qdd2, g.x_s2 * fma(t9, -1.0 + t8, -t10)),
     );
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = fma(t8 * c2, -g.a1 - t190 - t188, fma(g.x_s2, qdd2, (-g.y_s2) * t9));
+    let a_s2_y = fma(-c2, t63, fma(g.y_s2, fma(-t9, t8, -t10), g.x_s2 * (qdd2 + t36)));
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_z = fma(
-        qdd1,
-        g.a1 + t190 + t188,
-        qd1 * qd2 * fma(-2.0 * g.y_s2, s2, 2.0 * g.x_s2 * c2),
-    );
+    let a_s2_z = fma(g.y_s2, fma(-2.0, t151, t4), fma(g.x_s2, t99, t37));
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_x = fma(
-        t8,
-        fma(s3, -g.a1 - t108 - t201, g.x_s3 * (-0.5 + t14 + t15)),
-        fma(g.a2, fma(-qdd2, t189, -t45), fma(-g.y_s3, qdd3, (-g.x_s3) * t16)),
+        -s3,
+        t63,
+        fma(
+            g.y_s3,
+            -qdd3 - t109,
+            fma(g.x_s3, fma(t9, fma(0.5, t11, fma(-0.5, t12, -0.5)), -t13), g.a2 * t201),
+        ),
     );
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_y = fma(
-        t8,
-        fma(c3, -g.a1 - t108 - t194, (-g.y_s3) * (0.5 + t14 + t15)),
-        fma(g.a2, fma(-t9, t189, t46), fma(g.x_s3, qdd3, (-g.y_s3) * t16)),
+        g.x_s3,
+        t218,
+        fma(g.y_s3, fma(t9, fma(-0.5, t11, fma(0.5, t12, -0.5)), -t13), t189 + t71),
     );
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_z = fma(
-        qd1,
-        fma(qd3, fma(-2.0 * g.y_s3, s3, 2.0 * g.x_s3 * c3), 2.0 * t116),
-        qdd1 * (g.a1 + t108 + t201 + t194),
+        g.y_s3,
+        fma(-2.0, t121, t78),
+        fma(g.x_s3, fma(2.0, t105, t62), fma(g.a2, t99, t37)),
     );
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_x = fma(
-        -qdd3 * c4,
-        t17,
+        g.a1,
+        fma(-c4, t102, -t131),
         fma(
-            -s4,
-            t246,
-            fma(
-                g.a2,
-                fma(c4, t186, (-c4) * t45),
-                fma(
-                    qd1,
-                    fma(
-                        t130,
-                        t1,
-                        fma(
-                            -2.0 * s4,
-                            t116,
-                            qd1 * fma(-1.0 + t13, t215, (-g.a1 - t108 + t47) * t24),
-                        ),
-                    ),
-                    (-t16) * t215,
-                ),
-            ),
+            g.d4,
+            t203,
+            fma(g.z_s4, t203, fma(g.a3, t194, g.a2 * fma(s4, t100, c4 * t201))),
         ),
     );
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_y = fma(
-        t17,
-        t158,
+        g.a1,
+        t110 - t150,
         fma(
-            -c4,
-            t246,
+            g.d4,
+            t219,
             fma(
-                g.a2,
-                t152 - t187,
+                g.z_s4,
+                t219,
                 fma(
-                    qd1,
-                    fma(
-                        t130,
-                        t2,
-                        fma(-2.0, t220, qd1 * fma(g.a1 + t108 + t48, t35, t160)),
-                    ),
-                    t16 * t159,
+                    g.a3,
+                    fma(qd1, fma(-2.0, t136, t41 * t103), -t74 + t148),
+                    g.a2 * fma(c4, t100, s4 * fma(c2, t197 - t152, s2 * t183)),
                 ),
             ),
         ),
     );
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = fma(
-        t8 * c3,
-        -g.a1 - t108 + t47 - t124,
-        fma(g.a2, fma(t9, t185, t46), fma(g.a3, qdd3, (-t16) * t17)),
-    );
+    let a_s4_z = fma(g.d4, t85, fma(g.z_s4, t85, fma(g.a3, t218, t189 + t71)));
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
     let a_s5_x = fma(
-        t150,
-        t27,
-        fma(
-            g.a2,
-            fma(-qdd2, t203, t9 * t82),
-            fma(
-                qd1,
-                fma(
-                    c5 * t131,
-                    t1,
-                    fma(
-                        2.0 * t116,
-                        t27,
-                        qd1
-                            * fma(
-                                g.a3,
-                                fma(c3, t202, t18),
-                                fma(t68, t108, fma(t68, t112, g.a1 * t68)),
-                            ),
-                    ),
-                ),
-                fma(qdd3, fma(-g.a3, s5, g.d4 * t18), t16 * fma(g.a3, t18, g.d4 * s5)),
-            ),
-        ),
+        g.a1,
+        fma(qdd1, t21, t9 * t66),
+        fma(g.d4, t192, fma(g.a3, fma(s5, t111, c5 * t175), g.a2 * t195)),
     );
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
     let a_s5_y = fma(
-        g.a2,
-        -t195 - t218,
+        g.a1,
+        fma(t9, t199, -t138),
         fma(
-            qd1,
+            g.d4,
+            fma(c5, t43, s5 * t203),
             fma(
-                fma(2.0, t127, t129),
-                t213,
-                fma(-2.0, t250, qd1 * (t217 + t255 + t254 + t122)),
+                g.a3,
+                fma(c5, t111, s5 * t194),
+                g.a2
+                    * fma(
+                        c2,
+                        fma(qdd2, t166, qd2 * fma(-2.0, t225, qd2 * t208)),
+                        s2 * fma(c5, t155, s5 * t188),
+                    ),
             ),
-            fma(qdd3, -t226 - t121, fma(t16, t227 - t120, -t151)),
         ),
     );
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
     let a_s5_z = fma(
-        c4,
-        t150,
+        g.a1,
+        t150 - t110,
         fma(
-            g.a2,
-            t187 - t152,
-            fma(
-                s4,
-                fma(-g.d4, qdd3, (-g.a3) * t16),
-                qd1
-                    * fma(
-                        t131,
-                        t2,
-                        fma(qd1, fma(-g.a1 - t108 - t112, t35, -t160), 2.0 * t220),
-                    ),
-            ),
+            g.d4,
+            t173,
+            fma(g.a3, fma(qd1, fma(2.0, t136, t39 * t103), t74 - t148), g.a2 * t202),
         ),
     );
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = fma(
-        t16,
-        fma(g.z_s6, t177, t171 + t107),
-        fma(
-            qdd1,
-            fma(g.z_s6, t168, t95 + t115 + t111 + t125),
-            fma(
-                qd1,
-                fma(
-                    qd3,
-                    fma(-g.z_s6, t236, t235 + t234),
-                    fma(qd1, fma(-g.z_s6, t243, t175 + t92 + t114 + t110), t233),
-                ),
-                fma(
-                    g.z_s6,
-                    fma(
-                        qdd5,
-                        c6,
-                        fma(
-                            -qd5 * t162,
-                            t184,
-                            fma(
-                                t165,
-                                t37,
-                                qd4
-                                    * fma(
-                                        -t28,
-                                        t214,
-                                        fma(qd1 * c6, t229, c5 * fma(2.0 * qd5, s6, (-qd4) * t33)),
-                                    ),
-                            ),
-                        ),
-                    ),
-                    fma(qdd3, fma(-g.a3, t33, fma(g.z_s6, t134, t172)), t206),
-                ),
-            ),
-        ),
-    );
+    let a_s6_x = fma(g.z_s6, t221, t205 + t200 + t196 + t168);
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = fma(
-        t16,
-        fma(g.z_s6, t225, t73 + t117),
-        fma(
-            qdd1,
-            fma(-g.z_s6, t174, t135 + t140 + t139 + t145),
-            fma(
-                qd1,
-                fma(
-                    qd3,
-                    fma(-g.z_s6, t153, t147 + t146),
-                    fma(qd1, fma(-g.z_s6, t238, t123 + t90 + t113 + t109), t144),
-                ),
-                fma(
-                    g.z_s6,
-                    fma(
-                        -qdd5,
-                        s6,
-                        fma(
-                            -qd1 * t162,
-                            t53,
-                            fma(
-                                t165,
-                                t33,
-                                qd4
-                                    * fma(
-                                        t25,
-                                        t214,
-                                        fma(t230, t184, c5 * fma(2.0, t53, qd4 * t37)),
-                                    ),
-                            ),
-                        ),
-                    ),
-                    fma(qdd3, fma(-g.z_s6, t94, fma(g.a3, t37, t74)), t205),
-                ),
-            ),
-        ),
-    );
+    let a_s6_y = fma(g.z_s6, t224, t215 + t204 + t206 + t116);
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = fma(
-        t16,
-        fma(-g.z_s6, t56, t120 - t227),
-        fma(
-            qd1,
-            fma(
-                qd3,
-                fma(-g.z_s6, t231, t132),
-                fma(qd1, fma(g.z_s6, t83, -t217 - t255 - t254 - t122), t251),
-            ),
-            fma(
-                g.z_s6,
-                fma(
-                    qd5,
-                    fma(-2.0, t2, fma(-2.0, t154, -qd5)),
-                    qd4 * fma(qd4, t38, fma(2.0 * c5, t213, (-qd1) * t179)),
-                ),
-                fma(qdd3, t226 + t121, t151 + t219),
-            ),
-        ),
-    );
+    let a_s6_z = fma(g.z_s6, t214, t226 + t220 + t193 + t169);
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_x = fma(
-        qdd5,
-        t61,
+        g.z_ct,
+        t221,
         fma(
-            t39 * c6,
-            t241,
+            g.d7,
+            t221,
             fma(
-                qdd4,
-                fma(t41, t37, -t149),
+                g.x_ct,
                 fma(
-                    qdd3,
-                    fma(t134, t41, fma(s5, fma(-g.y_ct, s4, (-g.a3) * c6), t172)),
+                    qd4,
+                    -qd4 + t156,
                     fma(
-                        qdd1,
-                        fma(t41, t168, fma(g.y_ct, t87, t95 + t115 + t111 + t125)),
+                        qd3,
+                        fma(qd3, t48, t123),
                         fma(
-                            qd4,
+                            qd1,
                             fma(
-                                -2.0 * qd6,
-                                t148,
-                                fma(
-                                    qd5,
-                                    fma(t59, t166, s6 * fma(-2.0, t252, t62)),
-                                    (-qd4)
-                                        * fma(
-                                            g.y_ct,
-                                            t100,
-                                            fma(g.x_ct, fma(t40, t38, 1.0), t41 * t106),
-                                        ),
-                                ),
+                                s3,
+                                fma(2.0, t149, t46),
+                                fma(c3, fma(c4, t167, t0), -qd1),
                             ),
                             fma(
-                                qd3,
+                                c6,
                                 fma(
-                                    -2.0 * g.x_ct,
-                                    t244,
+                                    -t31,
+                                    c6,
                                     fma(
-                                        qd5,
-                                        fma(-t141, t118, fma(g.y_ct, t163, t25 * t223)),
+                                        qd4,
+                                        fma(-2.0, t106, qd4 * t57),
                                         fma(
-                                            qd4,
-                                            fma(-t33, t142, fma(-t232, t252, (-t28) * t253)),
-                                            qd3
-                                                * fma(
-                                                    g.x_ct,
-                                                    fma(
-                                                        c4,
-                                                        fma(c4, fma(t40, -1.0 - t34, 1.0), t136),
-                                                        fma(t34, t40, -1.0),
-                                                    ),
-                                                    fma(g.y_ct, t102, fma(t41, t177, t171 + t107)),
-                                                ),
-                                        ),
-                                    ),
-                                ),
-                                fma(
-                                    qd1,
-                                    fma(
-                                        g.x_ct,
-                                        t245,
-                                        fma(
-                                            qd5,
+                                            qd3,
                                             fma(
-                                                -t162,
-                                                t63,
-                                                fma(-t169, t118, g.y_ct * fma(c3, t77, t81)),
+                                                c5,
+                                                t90 + t96,
+                                                c4 * fma(qd3, fma(-1.0 - t27, t20, 2.0 * t104), t186 + t77),
                                             ),
-                                            fma(
-                                                qd4,
-                                                fma(
-                                                    -t247,
-                                                    t178,
+                                            qd1
+                                                * fma(
+                                                    qd1,
+                                                    t57,
                                                     fma(
-                                                        g.x_ct,
-                                                        fma(c6, fma(-2.0, t180, c6 * t179), 2.0 * s3),
-                                                        t229 * t61,
-                                                    ),
-                                                ),
-                                                fma(
-                                                    qd3,
-                                                    fma(
-                                                        -t41,
-                                                        t236,
-                                                        fma(
-                                                            g.x_ct,
-                                                            fma(
-                                                                c6,
+                                                        s3,
+                                                        fma(fma(2.0, t27, -2.0), t47, s5 * fma(qd3, t162, t54)),
+                                                        c3
+                                                            * fma(
+                                                                2.0,
+                                                                t135,
                                                                 fma(
-                                                                    t232,
-                                                                    t19,
-                                                                    c3 * fma(c4, fma(-4.0, t71, (-2.0 + t49) * t28), 2.0 * t52),
-                                                                ),
-                                                                2.0 * c4 * t6,
-                                                            ),
-                                                            fma(
-                                                                g.y_ct,
-                                                                fma(
-                                                                    fma(-2.0 * t25, t19, 2.0 * c3 * c6),
-                                                                    t30,
-                                                                    c4 * fma(c3, fma(c5, t137, t76), t81),
-                                                                ),
-                                                                t235 + t234,
-                                                            ),
-                                                        ),
-                                                    ),
-                                                    fma(
-                                                        qd1,
-                                                        fma(
-                                                            -g.y_ct,
-                                                            t204,
-                                                            fma(
-                                                                g.x_ct,
-                                                                fma(
-                                                                    t40,
-                                                                    t54,
+                                                                    s4,
+                                                                    t186 + t77,
                                                                     fma(
-                                                                        c3,
-                                                                        fma(
-                                                                            t173,
-                                                                            t80,
-                                                                            c3 * fma(c6, fma(-2.0 * t18, t25, c6 * t57), 1.0 - t31),
-                                                                        ),
-                                                                        -1.0,
+                                                                        qd1,
+                                                                        fma(-2.0 + t27, t24, 2.0 * t216),
+                                                                        c4 * fma(c6, t165, c5 * fma(s6, t129, c6 * t146)),
                                                                     ),
                                                                 ),
-                                                                fma(-t41, t243, t175 + t92 + t114 + t110),
                                                             ),
-                                                        ),
-                                                        t233,
                                                     ),
                                                 ),
-                                            ),
                                         ),
                                     ),
-                                    fma(-g.y_ct, qdd6, fma(-g.x_ct, t43, t206)),
                                 ),
+                                -qd6 * qd6,
                             ),
                         ),
                     ),
+                ),
+                fma(
+                    g.y_ct,
+                    fma(
+                        s5,
+                        t174,
+                        fma(
+                            c5,
+                            fma(
+                                -2.0,
+                                t79,
+                                fma(c4, fma(t117 + t84 + t56, t0, -t148), t62 - qdd4),
+                            ),
+                            t223 - qdd6,
+                        ),
+                    ),
+                    t205 + t200 + t196 + t168,
                 ),
             ),
         ),
     );
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_y = fma(
-        -qdd5,
-        t63,
+        g.z_ct,
+        t224,
         fma(
-            qdd4,
-            fma(t41, t33, t148),
+            g.d7,
+            t224,
             fma(
-                qdd3,
-                fma(s5, fma(g.x_ct, s4, g.a3 * s6), fma(-t94, t41, t74)),
+                g.x_ct,
                 fma(
-                    qdd1,
-                    fma(-t41, t174, fma(-g.x_ct, t87, t135 + t140 + t139 + t145)),
+                    s5,
+                    fma(2.0 * qd4, t2, t170),
                     fma(
-                        qd4,
+                        c5,
+                        fma(-c4, t148, -t62 + qdd4),
                         fma(
-                            -2.0 * qd6,
-                            t149,
+                            c3,
                             fma(
-                                t62 + t242,
-                                t53,
-                                (-qd4)
-                                    * fma(
-                                        g.x_ct,
-                                        t100,
-                                        fma(g.y_ct, t40 + t65, (-g.d7 - g.z_ct) * t237),
-                                    ),
+                                -s5,
+                                t150,
+                                qd1 * fma(fma(2.0, t25, -2.0), t91, s4 * (t98 + t87)),
                             ),
+                            qdd6 + t223,
                         ),
+                    ),
+                ),
+                fma(
+                    g.y_ct,
+                    fma(
+                        t31,
+                        t33,
                         fma(
-                            qd3,
+                            qd4,
+                            fma(2.0 * t29, t55, fma(qd4, t60, t156)),
                             fma(
-                                -2.0 * g.y_ct,
-                                t244,
+                                qd3,
                                 fma(
-                                    qd5,
-                                    fma(t232, t118, fma(-g.y_ct, t138, t28 * t223)),
+                                    c4,
+                                    fma(c6, fma(c6, t2 + t56, t184), t45),
                                     fma(
-                                        qd4,
-                                        fma(g.x_ct * s5, t138, fma(t25, t253, t163 * t166)),
-                                        qd3
-                                            * fma(
-                                                g.x_ct,
-                                                t102,
-                                                fma(
-                                                    t41,
-                                                    t225,
-                                                    fma(
-                                                        -g.y_ct,
-                                                        fma(
-                                                            c5,
-                                                            fma(c5, fma(t31, t64, -1.0 + t40), t249),
-                                                            fma(-t31, t40, 1.0),
-                                                        ),
-                                                        t73 + t117,
-                                                    ),
-                                                ),
-                                            ),
+                                        c5,
+                                        fma(
+                                            s4,
+                                            fma(-2.0 * s6, t55, fma(2.0, t32, -2.0) * t34),
+                                            qd3 * fma(-2.0 * t22, t23, c5 * fma(t25, t33, 1.0 - t32)),
+                                        ),
+                                        -qd3 + t123,
                                     ),
                                 ),
-                            ),
-                            fma(
-                                qd1,
                                 fma(
-                                    g.y_ct,
-                                    t245,
+                                    qd1,
                                     fma(
-                                        qd5,
+                                        qd1,
+                                        t60,
                                         fma(
-                                            -g.y_ct,
-                                            fma(c3, fma(-2.0, t101, t66), 2.0 * t19 * t98),
-                                            fma(-t162, t61, t176 * t118),
-                                        ),
-                                        fma(
-                                            qd4,
+                                            s3,
                                             fma(
-                                                g.y_ct,
-                                                fma(
-                                                    c6,
-                                                    fma(2.0, t180, 2.0 * s3 * c6),
-                                                    c5 * fma(t59, t86, t59 * t23),
-                                                ),
-                                                fma(-g.x_ct, fma(c6, t247, (-2.0 * s4) * t20), t230 * t63),
+                                                c6,
+                                                fma(2.0, t47, (t86 + t45) * t29),
+                                                c5 * fma(t58, t35, fma(t58, t101, t59)),
                                             ),
-                                            fma(
-                                                qd3,
-                                                fma(
-                                                    g.x_ct,
+                                            c3
+                                                * fma(
+                                                    t30,
+                                                    t0,
                                                     fma(
-                                                        t141,
-                                                        t80,
-                                                        c3 * fma(c5, fma(c4, t137, -2.0 + t42), t249),
-                                                    ),
-                                                    fma(
-                                                        -t41,
-                                                        t153,
+                                                        c4,
+                                                        fma(c5, t146, t122),
                                                         fma(
-                                                            g.y_ct,
+                                                            c6,
                                                             fma(
-                                                                fma(2.0 * c3, t28, t167),
-                                                                t26,
-                                                                c5
-                                                                    * fma(
-                                                                        t19,
-                                                                        t66,
-                                                                        c3 * fma(-2.0, t98, c4 * fma(4.0, t99, t157)),
-                                                                    ),
-                                                            ),
-                                                            t147 + t146,
-                                                        ),
-                                                    ),
-                                                ),
-                                                fma(
-                                                    qd1,
-                                                    fma(
-                                                        -t41,
-                                                        t238,
-                                                        fma(
-                                                            -g.x_ct,
-                                                            t204,
-                                                            fma(
-                                                                -g.y_ct,
+                                                                -2.0,
+                                                                t135,
                                                                 fma(
-                                                                    c3,
+                                                                    qd1,
+                                                                    fma(-2.0, t216, t53 * t24),
                                                                     fma(
-                                                                        t77,
-                                                                        t19,
-                                                                        c3
-                                                                            * fma(
-                                                                                t40,
-                                                                                -2.0 + t31,
-                                                                                fma(
-                                                                                    c5,
-                                                                                    fma(-2.0, t248, c5 * fma(t31, t44, -1.0 + t40)),
-                                                                                    1.0,
-                                                                                ),
-                                                                            ),
+                                                                        c4,
+                                                                        fma(
+                                                                            c6,
+                                                                            t164,
+                                                                            c5 * fma(s6, fma(2.0, t117, fma(4.0, t2, t56)), c6 * t212),
+                                                                        ),
+                                                                        t185,
                                                                     ),
-                                                                    t40 + t65,
                                                                 ),
-                                                                t123 + t90 + t113 + t109,
                                                             ),
+                                                            t50,
                                                         ),
                                                     ),
-                                                    t144,
                                                 ),
-                                            ),
                                         ),
                                     ),
-                                ),
-                                fma(
-                                    g.x_ct,
-                                    qdd6,
-                                    fma(
-                                        -g.y_ct,
-                                        t43,
-                                        fma(t39, fma(g.y_ct, t44, g.x_ct * t98), t205),
-                                    ),
+                                    -qd6 * qd6,
                                 ),
                             ),
                         ),
                     ),
+                    t215 + t204 + t206 + t116,
                 ),
             ),
         ),
     );
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_z = fma(
-        -qdd4 * s5,
-        t178 + t239,
+        g.z_ct,
+        t214,
         fma(
-            qdd1,
-            fma(-g.x_ct, t168, fma(g.y_ct, t174, t126 * t32)),
+            g.d7,
+            t214,
             fma(
-                qd5,
-                fma(qd6, fma(2.0, t239, 2.0 * t178), (-qd5) * t41),
+                g.y_ct,
                 fma(
-                    qd4,
-                    fma(qd6, t242, qd4 * fma(c5 * s5, t241, t38 * t41)),
-                    fma(
-                        qd3,
-                        fma(
-                            qd6,
-                            fma(g.x_ct, t232, t142),
+                    c6,
+                    t213,
+                    s6
+                        * fma(
+                            2.0,
+                            t70,
                             fma(
-                                -2.0 * t41,
-                                t161,
+                                fma(-2.0, t118, t163 + t75),
+                                t3,
                                 fma(
-                                    qd4,
-                                    fma(-t143, t149, fma(t232, t148, t32 * t62)),
-                                    qd3
-                                        * fma(
-                                            -t41,
-                                            t56,
-                                            fma(t224, t166, fma(g.x_ct, t177, t120 - t227)),
+                                    c5,
+                                    fma(
+                                        qd3,
+                                        fma(s4, t112 + t61, t140),
+                                        fma(
+                                            qd1,
+                                            fma(
+                                                c3,
+                                                fma(c4, t210 + t115 + t113 + t59, -t159),
+                                                t44 + t145,
+                                            ),
+                                            t217,
                                         ),
+                                    ),
+                                    t81 + t180 + qdd5,
                                 ),
                             ),
                         ),
-                        fma(
-                            qd1,
-                            fma(
-                                qd6,
-                                fma(g.y_ct, t169, g.x_ct * t176),
+                ),
+                fma(
+                    g.x_ct,
+                    fma(
+                        s6,
+                        t213,
+                        c6
+                            * fma(
+                                -2.0,
+                                t70,
                                 fma(
-                                    -qd5 * t60,
-                                    t6,
+                                    t167,
+                                    t3,
                                     fma(
-                                        qd4,
-                                        fma(t169, t149, fma(-t41, t179, t176 * t148)),
+                                        c5,
                                         fma(
                                             qd3,
-                                            fma(
-                                                -t41,
-                                                t231,
-                                                fma(
-                                                    g.y_ct,
-                                                    fma(t51, t75, fma(c4, t143, 2.0 * c6) * t20),
-                                                    fma(
-                                                        -g.x_ct,
-                                                        fma(t51, t96, fma(-2.0, s6, c4 * t232) * t20),
-                                                        t132,
-                                                    ),
-                                                ),
-                                            ),
+                                            fma(s4, t113 + t59, t139),
                                             fma(
                                                 qd1,
                                                 fma(
-                                                    t41,
-                                                    t83,
-                                                    fma(
-                                                        -g.y_ct,
-                                                        t238,
-                                                        fma(-g.x_ct, t243, -t217 - t255 - t254 - t122),
-                                                    ),
+                                                    c3,
+                                                    fma(c4, t130 + t114 + t112 + t61, t159),
+                                                    t144 - t44,
                                                 ),
-                                                t251,
+                                                -t217,
                                             ),
                                         ),
+                                        -t81 - t180 - qdd5,
                                     ),
                                 ),
                             ),
-                            fma(
-                                qdd5,
-                                t241,
-                                fma(
-                                    qdd3,
-                                    fma(-g.x_ct, t134, fma(g.y_ct, t94, t226 + t121)),
-                                    t219,
-                                ),
-                            ),
-                        ),
                     ),
+                    t226 + t220 + t193 + t169,
                 ),
             ),
         ),

@@ -62,117 +62,117 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = c4 * c5;
-    let t1 = c4 * s5;
-    let t2 = s2 * c3;
-    let t3 = 2.0 * p.p22;
-    let t4 = 2.0 * p.p25;
-    let t5 = 2.0 * p.p41;
-    let t6 = p.p5 * s3;
-    let t7 = c2 * s3;
-    let t8 = p.p5 * c6;
-    let t9 = -2.0 * p.p42;
-    let t10 = p.p5 * s4;
-    let t11 = 2.0 * p.p24 * s6;
-    let t12 = -2.0 * p.p23 * c6;
-    let t13 = p.p5 * s6;
-    let t14 = p.p18 * s2;
-    let t15 = p.p7 * s3;
-    let t16 = c5 * p.p11;
-    let t17 = -2.0 * t16;
-    let t18 = s6 * fma(2.0, t16, -p.p22);
-    let t19 = s6 * p.p6;
-    let t20 = 2.0 * t19;
-    let t21 = s6 * p.p11;
-    let t22 = s5 * fma(-2.0, p.p40, (-2.0) * t21);
-    let t23 = 2.0 * t21;
-    let t24 = s5 * fma(2.0, p.p40, t23);
-    let t25 = s6 * p.p12;
-    let t26 = s6 * p.p15;
-    let t27 = -2.0 * t26;
-    let t28 = p.p41 - t26;
-    let t29 = t26 - p.p41;
-    let t30 = c6 * p.p14;
-    let t31 = 2.0 * t30;
-    let t32 = fma(-4.0, t30, (-2.0) * t25);
-    let t33 = fma(4.0, t30, 2.0 * t25);
-    let t34 = t25 + t31;
-    let t35 = s5 * t34;
-    let t36 = fma(-2.0, t30, -t25);
-    let t37 = s5 * t36;
-    let t38 = c6 * p.p15;
-    let t39 = s5 * t38;
-    let t40 = c5 * p.p15;
-    let t41 = 2.0 * t40;
-    let t42 = -2.0 * t40;
-    let t43 = p.p21 - t40;
-    let t44 = t40 - p.p21;
-    let t45 = s6 * p.p14;
-    let t46 = -2.0 * t45;
-    let t47 = 4.0 * t45;
-    let t48 = 2.0 * t45;
-    let t49 = s6 * p.p16;
-    let t50 = s6 * p.p17;
-    let t51 = c6 * p.p6;
-    let t52 = c6 * p.p11;
-    let t53 = t52 + t26;
-    let t54 = c6 * p.p12;
-    let t55 = -2.0 * t54;
-    let t56 = t54 + t46;
-    let t57 = c6 * t56;
-    let t58 = t48 - t54;
-    let t59 = c6 * t58;
-    let t60 = s5 * t56;
-    let t61 = p.p36 + t59;
-    let t62 = c6 * p.p16;
-    let t63 = fma(-2.0, t62, 2.0 * t50);
-    let t64 = t50 - t62;
-    let t65 = fma(-p.p18, s5, c5 * t64);
-    let t66 = s5 * t64;
-    let t67 = t62 - t50;
-    let t68 = s5 * t67;
-    let t69 = c6 * p.p17;
-    let t70 = -t49 - t69;
-    let t71 = t49 + t69;
-    let t72 = fma(s4, t71, fma(c4, t65, p.p19));
-    let t73 = s5 * p.p11;
-    let t74 = s5 * p.p13;
-    let t75 = s5 * p.p33;
-    let t76 = c5 * p.p18;
-    let t77 = c5 * p.p40;
-    let t78 = 2.0 * t77;
-    let t79 = c5 * p.p41;
-    let t80 = s2 * p.p16;
-    let t81 = s2 * p.p17;
-    let t82 = -2.0 * t8;
-    let t83 = fma(-p.p21, c3, -t80 - t6 - p.p23);
-    let t84 = s6 * t83;
-    let t85 = s4 * p.p6;
-    let t86 = c4 * c3;
-    let t87 = s6 * p.p22;
-    let t88 = s5 * c3;
-    let t89 = s5 * p.p7;
-    let t90 = s5 * p.p15;
-    let t91 = fma(2.0, t90, c5 * t56);
-    let t92 = c6 * t91;
-    let t93 = c6 * fma(-2.0, t90, c5 * t58);
-    let t94 = s5 * p.p21;
-    let t95 = s5 * p.p25;
-    let t96 = c5 * p.p13;
-    let t97 = t96 + t92 + t22;
-    let t98 = t93 + t24 - t96;
-    let t99 = c5 * t98;
-    let t100 = c5 * p.p33;
-    let t101 = c5 * p.p37;
-    let t102 = s3 * p.p6;
-    let t103 = c3 * p.p22;
+    let t0 = c4 * s5;
+    let t1 = s2 * c3;
+    let t2 = 2.0 * p.p22;
+    let t3 = 2.0 * p.p25;
+    let t4 = 2.0 * p.p41;
+    let t5 = p.p5 * s3;
+    let t6 = c2 * s3;
+    let t7 = p.p5 * c6;
+    let t8 = -2.0 * p.p42;
+    let t9 = p.p5 * s4;
+    let t10 = 2.0 * p.p24 * s6;
+    let t11 = -2.0 * p.p23 * c6;
+    let t12 = p.p5 * s6;
+    let t13 = p.p18 * s2;
+    let t14 = p.p7 * s3;
+    let t15 = c5 * p.p11;
+    let t16 = c6 * p.p14;
+    let t17 = s5 * p.p15;
+    let t18 = s4 * p.p6;
+    let t19 = c6 * t17;
+    let t20 = -2.0 * t15;
+    let t21 = 2.0 * t16;
+    let t22 = s6 * fma(2.0, t15, -p.p22);
+    let t23 = s6 * p.p11;
+    let t24 = c5 * p.p15;
+    let t25 = c6 * p.p6;
+    let t26 = s2 * p.p16;
+    let t27 = c3 * p.p22;
+    let t28 = 2.0 * t24;
+    let t29 = s5 * fma(-2.0, p.p40, (-2.0) * t23);
+    let t30 = 2.0 * t23;
+    let t31 = -2.0 * t24;
+    let t32 = s5 * fma(2.0, p.p40, t30);
+    let t33 = p.p21 - t24;
+    let t34 = t24 - p.p21;
+    let t35 = s6 * p.p12;
+    let t36 = c6 * p.p11;
+    let t37 = s5 * p.p13;
+    let t38 = c5 * p.p18;
+    let t39 = s2 * p.p17;
+    let t40 = c4 * c3;
+    let t41 = fma(-4.0, t16, (-2.0) * t35);
+    let t42 = fma(4.0, t16, 2.0 * t35);
+    let t43 = t35 + t21;
+    let t44 = s5 * t43;
+    let t45 = fma(-2.0, t16, -t35);
+    let t46 = s5 * t45;
+    let t47 = fma(-p.p21, c3, -t26 - t5 - p.p23);
+    let t48 = s6 * t47;
+    let t49 = s6 * p.p15;
+    let t50 = c6 * p.p12;
+    let t51 = s5 * p.p11;
+    let t52 = c5 * p.p40;
+    let t53 = s3 * p.p6;
+    let t54 = -2.0 * t49;
+    let t55 = -2.0 * t50;
+    let t56 = 2.0 * t52;
+    let t57 = p.p41 - t49;
+    let t58 = t49 - p.p41;
+    let t59 = t36 + t49;
+    let t60 = s6 * p.p6;
+    let t61 = c6 * p.p16;
+    let t62 = s5 * p.p33;
+    let t63 = c5 * p.p41;
+    let t64 = 2.0 * t60;
+    let t65 = s6 * p.p14;
+    let t66 = c6 * p.p17;
+    let t67 = s5 * c3;
+    let t68 = c5 * p.p13;
+    let t69 = -2.0 * t65;
+    let t70 = 4.0 * t65;
+    let t71 = 2.0 * t65;
+    let t72 = t50 + t69;
+    let t73 = c6 * t72;
+    let t74 = t71 - t50;
+    let t75 = c6 * t74;
+    let t76 = s5 * t72;
+    let t77 = p.p36 + t75;
+    let t78 = fma(2.0, t17, c5 * t72);
+    let t79 = c6 * t78;
+    let t80 = c6 * fma(-2.0, t17, c5 * t74);
+    let t81 = t68 + t79 + t29;
+    let t82 = t80 + t32 - t68;
+    let t83 = c5 * t82;
+    let t84 = s6 * p.p16;
+    let t85 = s5 * p.p7;
+    let t86 = c5 * p.p33;
+    let t87 = -2.0 * t7;
+    let t88 = -t84 - t66;
+    let t89 = c4 * t88;
+    let t90 = t84 + t66;
+    let t91 = s6 * p.p17;
+    let t92 = c6 * p.p15;
+    let t93 = s5 * p.p21;
+    let t94 = c5 * p.p37;
+    let t95 = fma(-2.0, t61, 2.0 * t91);
+    let t96 = t91 - t61;
+    let t97 = fma(-p.p18, s5, c5 * t96);
+    let t98 = s5 * t96;
+    let t99 = t61 - t91;
+    let t100 = s5 * t99;
+    let t101 = fma(s4, t90, fma(c4, t97, p.p19));
+    let t102 = s6 * p.p22;
+    let t103 = s5 * p.p25;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
     let m11 = fma(
         2.0 * s4,
-        t13,
+        t12,
         fma(
             c6,
-            fma(2.0, t85, t54 + t46),
+            fma(2.0, t18, t50 + t69),
             fma(
                 c2,
                 fma(-2.0 * p.p49, s2, fma(p.p1, c2, p.p3)),
@@ -180,7 +180,7 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                     s3,
                     fma(
                         -2.0 * p.p32,
-                        t1,
+                        t0,
                         fma(
                             s4,
                             fma(2.0 * p.p24, c6, 2.0 * p.p23 * s6),
@@ -188,8 +188,8 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                 s2,
                                 fma(
                                     -2.0 * p.p18,
-                                    t1,
-                                    fma(s4, fma(2.0, t69, 2.0 * t49), 2.0 * p.p19),
+                                    t0,
+                                    fma(s4, fma(2.0, t66, 2.0 * t84), 2.0 * p.p19),
                                 ),
                                 p.p31,
                             ),
@@ -199,8 +199,8 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                         c5,
                         fma(
                             c4,
-                            fma(s3, fma(s2, t63, t11 + t12), t82 + t20),
-                            t93 + t24 - t96,
+                            fma(s3, fma(s2, t95, t10 + t11), t87 + t64),
+                            t80 + t32 - t68,
                         ),
                         fma(
                             c3,
@@ -209,10 +209,10 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                 c5,
                                 fma(
                                     s5,
-                                    t11 + t12,
+                                    t10 + t11,
                                     fma(
                                         s2,
-                                        fma(2.0, t76, fma(s5, t63, 2.0 * p.p20)),
+                                        fma(2.0, t38, fma(s5, t95, 2.0 * p.p20)),
                                         fma(
                                             s3,
                                             fma(
@@ -223,19 +223,19 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                                     c5,
                                                     fma(
                                                         s5,
-                                                        t82 + t20,
+                                                        t87 + t64,
                                                         fma(
                                                             s4,
                                                             fma(
                                                                 2.0,
-                                                                t79,
+                                                                t63,
                                                                 fma(
                                                                     2.0,
-                                                                    t75,
+                                                                    t62,
                                                                     fma(
                                                                         s6,
-                                                                        fma(2.0, p.p21, t42),
-                                                                        fma(c6, fma(s5, t33, t3 + t17), 2.0 * p.p43),
+                                                                        fma(2.0, p.p21, t31),
+                                                                        fma(c6, fma(s5, t42, t2 + t20), 2.0 * p.p43),
                                                                     ),
                                                                 ),
                                                             ),
@@ -245,23 +245,23 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                                                     p.p48,
                                                                     fma(
                                                                         s5,
-                                                                        fma(-2.0, p.p25, (-2.0) * t39),
+                                                                        fma(-2.0, p.p25, (-2.0) * t19),
                                                                         fma(
                                                                             c5,
                                                                             fma(
                                                                                 -4.0,
-                                                                                t77,
+                                                                                t52,
                                                                                 fma(
                                                                                     -2.0,
-                                                                                    t74,
+                                                                                    t37,
                                                                                     fma(
                                                                                         s6,
-                                                                                        fma(-4.0, t16, t3),
-                                                                                        c6 * fma(-2.0, p.p21, fma(s5, t47 + t55, t41)),
+                                                                                        fma(-4.0, t15, t2),
+                                                                                        c6 * fma(-2.0, p.p21, fma(s5, t70 + t55, t28)),
                                                                                     ),
                                                                                 ),
                                                                             ),
-                                                                            t23,
+                                                                            t30,
                                                                         ),
                                                                     ),
                                                                 ),
@@ -273,29 +273,29 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                                 c3,
                                                 fma(
                                                     s6,
-                                                    fma(-2.0, t10, 2.0 * p.p22 * s5),
+                                                    fma(-2.0, t9, 2.0 * p.p22 * s5),
                                                     fma(
                                                         c5,
-                                                        t4 + t96 + t22,
+                                                        t3 + t68 + t29,
                                                         fma(
                                                             c6,
-                                                            fma(-2.0, t94, fma(-2.0, t85, fma(c5, t91, t47 + t55))),
+                                                            fma(-2.0, t93, fma(-2.0, t18, fma(c5, t78, t70 + t55))),
                                                             fma(
                                                                 c4,
                                                                 fma(
                                                                     2.0,
-                                                                    t89,
+                                                                    t85,
                                                                     fma(
                                                                         c4,
-                                                                        t57 - p.p34,
+                                                                        t73 - p.p34,
                                                                         fma(
                                                                             s4,
-                                                                            fma(s5, fma(-2.0, t52, t5 + t27), t9),
+                                                                            fma(s5, fma(-2.0, t36, t4 + t54), t8),
                                                                             c5
                                                                                 * fma(
                                                                                     -2.0,
-                                                                                    t19,
-                                                                                    fma(2.0, t8, fma(s4, fma(-2.0, p.p33, c6 * t32), c4 * t97)),
+                                                                                    t60,
+                                                                                    fma(2.0, t7, fma(s4, fma(-2.0, p.p33, c6 * t41), c4 * t81)),
                                                                                 ),
                                                                         ),
                                                                     ),
@@ -311,7 +311,7 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                     ),
                                 ),
                             ),
-                            fma(-2.0 * p.p7, t1, fma(p.p28, s2, p.p4)),
+                            fma(-2.0 * p.p7, t0, fma(p.p28, s2, p.p4)),
                         ),
                     ),
                 ),
@@ -319,19 +319,19 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         ),
     );
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = fma(c2, fma(c4, t70, fma(s4, t65, p.p45)), (-p.p46) * s2);
+    let m12 = fma(c2, fma(s4, t97, p.p45 + t89), (-p.p46) * s2);
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
     let m13 = fma(
         s3,
         fma(
             c4,
-            fma(s6, t43, fma(c6, p.p22 + t35 - t16, p.p43 + t79 + t75)),
+            fma(s6, t33, fma(c6, p.p22 + t44 - t15, p.p43 + t63 + t62)),
             fma(
                 s4,
                 fma(
                     c5,
-                    fma(c6, p.p21 + t42 + t60, t74 + t18 + t78),
-                    p.p48 + t38 - t21 + t95,
+                    fma(c6, p.p21 + t31 + t76, t37 + t22 + t56),
+                    p.p48 + t92 - t23 + t103,
                 ),
                 -p.p44,
             ),
@@ -339,20 +339,20 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         c3
             * fma(
                 s5,
-                fma(-p.p7, s4, t52 + t26 - p.p41),
+                fma(-p.p7, s4, t36 + t49 - p.p41),
                 fma(
                     c5,
-                    fma(s4, t19, fma(c6, t25 - t10 + t31, p.p33)),
+                    fma(s6, t18, fma(c6, t35 - t9 + t21, p.p33)),
                     fma(
                         c4,
                         fma(
                             c4,
                             fma(
                                 -2.0,
-                                t100,
-                                fma(s5, t5 + t27, fma(c6, fma(-2.0, t73, c5 * t32), t9)),
+                                t86,
+                                fma(s5, t4 + t54, fma(c6, fma(-2.0, t51, c5 * t41), t8)),
                             ),
-                            fma(s4, p.p34 + t99 + t59, -t13 - t51),
+                            fma(s4, p.p34 + t83 + t75, -t12 - t25),
                         ),
                         p.p50,
                     ),
@@ -362,32 +362,32 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
     let m14 = fma(
         s3,
-        t59 - p.p35,
+        t75 - p.p35,
         fma(
             c4,
-            fma(c3, p.p48 - t21, s5 * fma(c3, p.p25 + t39, p.p32 + t14 + t15)),
+            fma(c3, p.p48 - t23, s5 * fma(c3, p.p25 + t19, p.p32 + t13 + t14)),
             fma(
                 s4,
                 fma(
                     c3,
-                    -t75 - p.p43,
-                    fma(c6, fma(c3, -p.p22 + t37, -t81 - t102 - p.p24), t84),
+                    -t62 - p.p43,
+                    fma(c6, fma(c3, -p.p22 + t46, -t39 - t53 - p.p24), t48),
                 ),
                 c5
                     * fma(
                         c3 * s4,
-                        t52 + t26 - p.p41,
+                        t36 + t49 - p.p41,
                         fma(
                             s3,
-                            t97,
+                            t81,
                             c4
                                 * fma(
                                     c6,
-                                    p.p23 + t6 + t80,
+                                    p.p23 + t5 + t26,
                                     fma(
                                         s6,
-                                        -t81 - t102 - p.p24,
-                                        c3 * fma(c6, p.p21 + t60 - t40, t74 + t18 + t78),
+                                        -t39 - t53 - p.p24,
+                                        c3 * fma(c6, p.p21 + t76 - t24, t37 + t22 + t56),
                                     ),
                                 ),
                         ),
@@ -398,18 +398,18 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
     let m15 = fma(
         s3,
-        fma(c5, t28, fma(c6, t35 - t16, t75)),
+        fma(c5, t57, fma(c6, t44 - t15, t62)),
         fma(
-            fma(s5, t28, fma(c6, fma(c5, t36, -t73), -t100)),
-            t86,
+            fma(s5, t57, fma(c6, fma(c5, t45, -t51), -t86)),
+            t40,
             s4
                 * fma(
                     c3,
-                    t61,
+                    t77,
                     fma(
                         c5,
-                        fma(p.p25, c3, p.p32 + t14 + t15),
-                        s5 * fma(c6, t83, s6 * (p.p24 + t102 + t81 + t103)),
+                        fma(p.p25, c3, p.p32 + t13 + t14),
+                        s5 * fma(c6, t47, s6 * (p.p24 + t53 + t39 + t27)),
                     ),
                 ),
         ),
@@ -417,18 +417,18 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
     let m16 = fma(
         s3,
-        fma(s5, t38 - t21, -t101),
+        fma(s5, t92 - t23, -t94),
         fma(
             s4,
-            fma(c3, t53, c5 * fma(c6, -t81 - t102 - p.p24 - t103, t84)),
+            fma(c3, t59, c5 * fma(c6, -t39 - t53 - p.p24 - t27, t48)),
             c4
                 * fma(
                     -p.p37,
-                    t88,
+                    t67,
                     fma(
                         c6,
-                        fma(c3, t43, p.p23 + t6 + t80),
-                        s6 * fma(c3, t16 - p.p22, -t81 - t102 - p.p24),
+                        fma(c3, t33, p.p23 + t5 + t26),
+                        s6 * fma(c3, t15 - p.p22, -t39 - t53 - p.p24),
                     ),
                 ),
         ),
@@ -438,57 +438,57 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
     let m23 = fma(
         c2,
-        fma(s3, t68 - t76 - p.p20, c3 * t72),
-        s2 * fma(c3, p.p20 + t76 + t66, s3 * t72),
+        fma(s3, t100 - t38 - p.p20, c3 * t101),
+        s2 * fma(c3, p.p20 + t38 + t98, s3 * t101),
     );
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
     let m24 = fma(
         c4,
-        fma(t71, t7, t70 * t2),
-        s4 * fma(p.p38 * s5, t7 - t2, c5 * fma(t67, t7, t64 * t2)),
+        fma(t90, t6, t88 * t1),
+        s4 * fma(p.p38 * s5, t6 - t1, c5 * fma(t99, t6, t96 * t1)),
     );
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
     let m25 = fma(
         c2,
-        fma(c3, t65, s3 * c4 * (t68 - t76)),
-        s2 * fma(s3, t65, (t76 + t66) * t86),
+        fma(c3, t97, s3 * c4 * (t100 - t38)),
+        s2 * fma(s3, t97, (t38 + t98) * t40),
     );
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
     let m26 = fma(
         c2,
-        fma(t71, t88, s3 * fma(t71, t0, s4 * t67)),
-        s2 * fma(s3 * s5, t71, c3 * fma(t70, t0, s4 * t64)),
+        fma(t90, t67, s3 * fma(c4 * c5, t90, s4 * t99)),
+        s2 * fma(s3 * s5, t90, c3 * fma(c5, t89, s4 * t96)),
     );
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
     let m33 = fma(
         s5,
-        fma(-2.0 * p.p21, c6, 2.0 * t87),
+        fma(-2.0 * p.p21, c6, 2.0 * t102),
         fma(
             s4,
-            fma(2.0, t51, 2.0 * t13),
+            fma(2.0, t25, 2.0 * t12),
             fma(
                 c5,
-                t4 + t96 + t92 + t22,
+                t3 + t68 + t79 + t29,
                 fma(
                     c4,
                     fma(
                         -2.0,
-                        t89,
+                        t85,
                         fma(
                             c4,
-                            p.p34 + t59,
+                            p.p34 + t75,
                             fma(
                                 s4,
                                 fma(
                                     s5,
-                                    fma(-2.0, p.p41, fma(2.0, t52, 2.0 * t26)),
+                                    fma(-2.0, p.p41, fma(2.0, t36, 2.0 * t49)),
                                     2.0 * p.p42,
                                 ),
                                 c5
                                     * fma(
                                         s4,
-                                        fma(c6, t33, 2.0 * p.p33),
-                                        fma(c4, t98, t82 + t20),
+                                        fma(c6, t42, 2.0 * p.p33),
+                                        fma(c4, t82, t87 + t64),
                                     ),
                             ),
                         ),
@@ -501,28 +501,28 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
     let m34 = fma(
         c4,
-        fma(s6, t44, fma(c6, t16 - p.p22 + t37, -t75 - t79 - p.p43)),
+        fma(s6, t34, fma(c6, t15 - p.p22 + t46, -t62 - t63 - p.p43)),
         s4
             * fma(
                 c5,
                 fma(
                     -2.0,
-                    t77,
-                    fma(s6, p.p22 + t17, fma(c6, fma(s5, t58, t41 - p.p21), -t74)),
+                    t52,
+                    fma(s6, p.p22 + t20, fma(c6, fma(s5, t74, t28 - p.p21), -t37)),
                 ),
-                t21 - t38 - t95 - p.p48,
+                t23 - t92 - t103 - p.p48,
             ),
     );
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
     let m35 = fma(
         c5,
-        fma(p.p33, s4, fma(p.p25, c4, t19)),
+        fma(p.p33, s4, fma(p.p25, c4, t60)),
         fma(
             s5,
-            fma(c4, t87, fma(s4, t29, -p.p7)),
+            fma(c4, t102, fma(s4, t58, -p.p7)),
             fma(
                 c6,
-                fma(c4, t48 - t54 - t94, fma(s4, fma(c5, t34, t73), (-p.p5) * c5)),
+                fma(c4, t71 - t50 - t93, fma(s4, fma(c5, t43, t51), (-p.p5) * c5)),
                 p.p36 * c4,
             ),
         ),
@@ -530,23 +530,23 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
     let m36 = fma(
         s5,
-        t51 + t13,
+        t25 + t12,
         fma(
             c4,
             fma(c6, fma(-p.p22, c5, p.p11), s6 * fma(-p.p21, c5, p.p15)),
-            s4 * fma(p.p37, s5, fma(c6, t44, s6 * (p.p22 - t16))),
+            s4 * fma(p.p37, s5, fma(c6, t34, s6 * (p.p22 - t15))),
         ),
     );
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p.p35 + t57 + t99;
+    let m44 = p.p35 + t73 + t83;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = fma(c5, t29, fma(c6, t16 + t37, -t75));
+    let m45 = fma(c5, t58, fma(c6, t15 + t46, -t62));
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = fma(s5, t21 - t38, t101);
+    let m46 = fma(s5, t23 - t92, t94);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = t61;
+    let m55 = t77;
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = t53;
+    let m56 = t59;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p.p37;
     MassMatrixUpper {

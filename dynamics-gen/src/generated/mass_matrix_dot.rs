@@ -18,767 +18,688 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let (s4, c4) = q4.sin_cos();
     let (s5, c5) = q5.sin_cos();
     let (s6, c6) = q6.sin_cos();
-    let t0 = s4 * s6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = s4 * c6;
-    let t4 = c4 * s5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = c6 * c6;
-    let t8 = 2.0 * t6;
-    let t9 = s6 * s6;
-    let t10 = t7 - t9;
-    let t11 = s5 * s5;
-    let t12 = s2 * c3;
-    let t13 = s3 * s3;
-    let t14 = t1 - t13;
-    let t15 = t6 - t11;
-    let t16 = 4.0 * t6;
-    let t17 = 2.0 * p.p42;
-    let t18 = c4 * c6;
-    let t19 = s3 * t6;
-    let t20 = p.p5 * s3;
-    let t21 = s4 * c5;
-    let t22 = c4 * s6;
-    let t23 = c2 * c3;
-    let t24 = s2 * s3;
-    let t25 = c2 * s3;
-    let t26 = t23 + t24;
-    let t27 = s4 * s4;
-    let t28 = p.p6 * c6;
-    let t29 = s4 * s5;
-    let t30 = -2.0 * t11;
-    let t31 = -t6 + t11;
-    let t32 = -2.0 * t1;
-    let t33 = fma(2.0, t13, t32);
-    let t34 = s5 * t33;
-    let t35 = -t1 + t13;
-    let t36 = -2.0 * t6;
-    let t37 = -2.0 + t36;
-    let t38 = c3 * fma(t5, t37, 4.0 + t36);
-    let t39 = 4.0 + t16;
-    let t40 = 2.0 + t32;
-    let t41 = -1.0 + t1;
-    let t42 = 1.0 - t1;
-    let t43 = t5 * t31;
-    let t44 = t5 * t15;
-    let t45 = 2.0 * t11;
-    let t46 = t36 + t45;
-    let t47 = -2.0 + t8;
-    let t48 = 2.0 + t8;
-    let t49 = t9 * (2.0 + t36);
-    let t50 = t7 * t47;
-    let t51 = 1.0 + t6;
-    let t52 = -1.0 - t6;
-    let t53 = p.p5 * c3;
-    let t54 = 1.0 + t36;
-    let t55 = -2.0 * p.p40 * t6;
-    let t56 = -1.0 + t8;
-    let t57 = -t6 + t11 + t44;
-    let t58 = p.p5 * c6;
-    let t59 = p.p5 * s6;
-    let t60 = c5 * t0;
-    let t61 = c3 * t3;
-    let t62 = s3 * t3;
-    let t63 = c5 * t3;
-    let t64 = t63 + t22;
-    let t65 = p.p22 * t64;
-    let t66 = s5 * c3;
-    let t67 = s3 * t66;
-    let t68 = s6 * t66;
-    let t69 = c4 * t66;
-    let t70 = t0 * t66;
-    let t71 = t3 * t66;
-    let t72 = c6 * t2;
-    let t73 = s6 * t2;
-    let t74 = t73 + t3;
-    let t75 = c3 * t2;
-    let t76 = s3 * t2;
-    let t77 = p.p22 * t74;
-    let t78 = t72 - t0;
-    let t79 = -p.p24 * t78;
-    let t80 = -p.p21 * t78;
-    let t81 = fma(t54, t0, t72);
-    let t82 = fma(t15, t3, t73);
-    let t83 = t66 + t76;
-    let t84 = fma(s6, t83, t62);
-    let t85 = s5 * s3;
-    let t86 = c4 * t85;
-    let t87 = s6 * t85;
-    let t88 = -2.0 * t85;
-    let t89 = -4.0 * t85;
-    let t90 = 2.0 * t85;
-    let t91 = t0 * t85;
-    let t92 = t3 * t85;
-    let t93 = t2 * t85;
-    let t94 = t75 - t85;
-    let t95 = p.p41 * t94;
-    let t96 = s6 * t94;
-    let t97 = t61 + t96;
-    let t98 = fma(c2, t94, s2 * t83);
-    let t99 = c6 * p.p12;
-    let t100 = 2.0 * t99;
-    let t101 = c6 * p.p14;
-    let t102 = c5 * c3;
-    let t103 = s3 * t102;
-    let t104 = t27 * t102;
-    let t105 = t3 * t102;
-    let t106 = t86 - t102;
-    let t107 = 2.0 * t67;
-    let t108 = t60 - t18;
-    let t109 = c4 * c3;
-    let t110 = t18 - t60;
-    let t111 = -p.p24 * t110;
-    let t112 = -p.p21 * t110;
-    let t113 = -2.0 * t60;
-    let t114 = fma(t48, t18, t113);
-    let t115 = 2.0 * t75;
-    let t116 = 4.0 * t75;
-    let t117 = 8.0 * t75;
-    let t118 = -2.0 * t75;
-    let t119 = -4.0 * t75;
-    let t120 = t88 + t116;
-    let t121 = t117 + t89;
-    let t122 = t85 - t75;
-    let t123 = t90 + t118;
-    let t124 = t85 + t118;
-    let t125 = t116 + t89;
-    let t126 = t115 - t85;
-    let t127 = fma(c2, t83, s2 * t122);
-    let t128 = s2 * p.p16;
-    let t129 = s2 * p.p17;
-    let t130 = -t78 * t129;
-    let t131 = -t110 * t129;
-    let t132 = c5 * s3;
-    let t133 = -2.0 * t132;
-    let t134 = t132 + t69;
-    let t135 = fma(-t27, t66, c4 * t134);
-    let t136 = fma(c2, t134, s2 * t106);
-    let t137 = s3 * t110;
-    let t138 = p.p6 * t137;
-    let t139 = c3 * p.p21;
-    let t140 = p.p7 * t29;
-    let t141 = p.p18 * t29;
-    let t142 = fma(t10, t21, 2.0 * s6 * t18);
-    let t143 = s4 * c3;
-    let t144 = c3 * p.p22;
-    let t145 = -t78 * t144;
-    let t146 = t110 * t144;
-    let t147 = 2.0 * t69;
-    let t148 = -2.0 * t69;
-    let t149 = -t69 - t132;
-    let t150 = fma(2.0, t132, t147);
-    let t151 = fma(c5, t150, -s3);
-    let t152 = s6 * t151;
-    let t153 = c5 * (t133 + t148);
-    let t154 = p.p18 * fma(c2, t106, s2 * t149);
-    let t155 = s6 * p.p11;
-    let t156 = t149 * t155;
-    let t157 = s5 * c5;
-    let t158 = s6 * t157;
-    let t159 = c6 * t157;
-    let t160 = -t63 - t22;
-    let t161 = p.p23 * t160;
-    let t162 = fma(2.0, t63, 2.0 * t22);
-    let t163 = t160 * t139;
-    let t164 = t0 * c3;
-    let t165 = fma(c6, t122, t164);
-    let t166 = -2.0 * t19;
-    let t167 = fma(s5, t124, -t19);
-    let t168 = s3 * p.p22;
-    let t169 = t160 * t168;
-    let t170 = c3 * p.p6;
-    let t171 = t64 * t170;
-    let t172 = t74 * t170;
-    let t173 = -4.0 * t93;
-    let t174 = 4.0 * t93;
-    let t175 = s2 * p.p18;
-    let t176 = c2 * p.p16;
-    let t177 = t78 * t176;
-    let t178 = t110 * t176;
-    let t179 = c2 * p.p17;
-    let t180 = t160 * t20;
-    let t181 = 2.0 * t73;
-    let t182 = -2.0 * t73;
-    let t183 = -t3 - t73;
-    let t184 = p.p23 * t183;
-    let t185 = t183 * t128;
-    let t186 = t183 * t139;
-    let t187 = t183 * t20;
-    let t188 = s6 * p.p15;
+    let t0 = 2.0 * p.p6;
+    let t1 = c4 * c5;
+    let t2 = c5 * c5;
+    let t3 = c6 * c6;
+    let t4 = 2.0 * t2;
+    let t5 = s2 * c3;
+    let t6 = 2.0 * p.p21;
+    let t7 = 2.0 * p.p22;
+    let t8 = 2.0 * p.p23;
+    let t9 = 2.0 * p.p24;
+    let t10 = 2.0 * p.p41;
+    let t11 = 2.0 * p.p42;
+    let t12 = 2.0 * p.p48;
+    let t13 = 2.0 * p.p40;
+    let t14 = p.p5 * s3;
+    let t15 = c2 * c3;
+    let t16 = s2 * s3;
+    let t17 = c2 * s3;
+    let t18 = t15 + t16;
+    let t19 = 2.0 * p.p5;
+    let t20 = -2.0 * p.p21;
+    let t21 = -2.0 * p.p25;
+    let t22 = -2.0 * p.p32;
+    let t23 = p.p5 * c6;
+    let t24 = -2.0 * p.p22;
+    let t25 = -2.0 * p.p40;
+    let t26 = -2.0 * p.p5;
+    let t27 = -2.0 * p.p41;
+    let t28 = -2.0 * p.p7;
+    let t29 = -2.0 * p.p6;
+    let t30 = p.p5 * s4;
+    let t31 = -2.0 * p.p42;
+    let t32 = p.p5 * s6;
+    let t33 = p.p5 * c4;
+    let t34 = -p.p6 * c4;
+    let t35 = fma(p.p22, c5, -p.p11);
+    let t36 = c6 * p.p14;
+    let t37 = c4 * c3;
+    let t38 = s5 * p.p15;
+    let t39 = s6 * p.p11;
+    let t40 = c5 * p.p18;
+    let t41 = c2 * qd2;
+    let t42 = 8.0 * t36;
+    let t43 = 2.0 * t39;
+    let t44 = 4.0 * t36;
+    let t45 = s5 * fma(4.0, p.p40, 4.0 * t39);
+    let t46 = -2.0 * t39;
+    let t47 = -4.0 * t36;
+    let t48 = t46 + t25;
+    let t49 = s5 * (t13 + t43);
+    let t50 = 2.0 * t38;
+    let t51 = s5 * t48;
+    let t52 = -2.0 * t38;
+    let t53 = -2.0 * t36;
+    let t54 = 2.0 * t36;
+    let t55 = p.p11 * t37;
+    let t56 = c6 * p.p12;
+    let t57 = s5 * p.p11;
+    let t58 = s4 * p.p6;
+    let t59 = s6 * p.p14;
+    let t60 = s2 * p.p16;
+    let t61 = p.p15 * t37;
+    let t62 = 2.0 * c5 * t57;
+    let t63 = s5 * t56;
+    let t64 = -2.0 * t56;
+    let t65 = fma(4.0, t59, t64);
+    let t66 = c5 * t65;
+    let t67 = s5 * t65;
+    let t68 = c4 * fma(2.0, p.p34, c6 * t65);
+    let t69 = 2.0 * t60;
+    let t70 = 4.0 * t56;
+    let t71 = -4.0 * t59;
+    let t72 = 2.0 * t56;
+    let t73 = t71 + t72;
+    let t74 = s5 * t73;
+    let t75 = c5 * t73;
+    let t76 = 2.0 * t59;
+    let t77 = t64 + t76;
+    let t78 = t8 + t69;
+    let t79 = -2.0 * t57;
+    let t80 = fma(s3, t78, t19);
+    let t81 = -2.0 * t59;
+    let t82 = t72 + t81;
+    let t83 = c5 * t82;
+    let t84 = 2.0 * t57;
+    let t85 = t76 - t56;
+    let t86 = t56 + t81;
+    let t87 = s5 * t86;
+    let t88 = c6 * t85;
+    let t89 = c5 * t86;
+    let t90 = c6 * t86;
+    let t91 = s6 * t58;
+    let t92 = s5 * t85;
+    let t93 = fma(c5, p.p13 + t90, p.p25);
+    let t94 = c5 * t56;
+    let t95 = s5 * t77;
+    let t96 = -t60 - t14 - p.p23;
+    let t97 = c6 * t96;
+    let t98 = fma(s6, t82, 2.0 * p.p14 * t3);
+    let t99 = fma(-4.0, t38, t66);
+    let t100 = c6 * t99;
+    let t101 = t75 + t50;
+    let t102 = c6 * t101;
+    let t103 = fma(c5, t77, t52);
+    let t104 = c5 * t103;
+    let t105 = t50 + t83;
+    let t106 = c5 * t105;
+    let t107 = c5 * p.p11;
+    let t108 = s6 * p.p12;
+    let t109 = s5 * p.p7;
+    let t110 = s4 * p.p33;
+    let t111 = 2.0 * t107;
+    let t112 = t17 - t5;
+    let t113 = -4.0 * t107;
+    let t114 = 2.0 * t108;
+    let t115 = -2.0 * t107;
+    let t116 = t7 + t115;
+    let t117 = -2.0 * t23;
+    let t118 = 4.0 * t107;
+    let t119 = -2.0 * t108;
+    let t120 = 2.0 * t23;
+    let t121 = s6 * t116;
+    let t122 = s5 * t116;
+    let t123 = 2.0 * t109;
+    let t124 = p.p22 - t107;
+    let t125 = p.p22 + t113;
+    let t126 = s6 * (p.p22 + t115);
+    let t127 = p.p38 * t112;
+    let t128 = fma(4.0, t108, t42);
+    let t129 = t114 + t44;
+    let t130 = t119 + t47;
+    let t131 = fma(c6, t129, 2.0 * p.p33);
+    let t132 = s4 * t131;
+    let t133 = t42 + t114;
+    let t134 = s4 * fma(-8.0, t36, t119);
+    let t135 = t53 - t108;
+    let t136 = s5 * t135;
+    let t137 = t108 + t54;
+    let t138 = fma(c6, t135, -p.p33);
+    let t139 = fma(c6, t137, p.p33);
+    let t140 = t47 - t108;
+    let t141 = t108 + t44;
+    let t142 = s5 * t141;
+    let t143 = s4 * fma(-2.0, p.p33, c6 * t130);
+    let t144 = c5 * p.p15;
+    let t145 = s4 * c3;
+    let t146 = c6 * p.p11;
+    let t147 = s2 * p.p17;
+    let t148 = s6 * p.p6;
+    let t149 = s5 * s3;
+    let t150 = c4 * t57;
+    let t151 = 2.0 * t144;
+    let t152 = 2.0 * t147;
+    let t153 = t9 + t152;
+    let t154 = -2.0 * t144;
+    let t155 = t6 + t154;
+    let t156 = 2.0 * t148;
+    let t157 = -2.0 * t148;
+    let t158 = t144 - p.p21;
+    let t159 = p.p21 - t144;
+    let t160 = t151 + t67 + t20;
+    let t161 = c6 * t160;
+    let t162 = fma(4.0, t144, -p.p21 + t92);
+    let t163 = fma(c3, t158, -t60 - t14 - p.p23);
+    let t164 = t120 + t157;
+    let t165 = s6 * p.p15;
+    let t166 = s5 * c3;
+    let t167 = s2 * p.p18;
+    let t168 = c6 * p.p16;
+    let t169 = c5 * p.p13;
+    let t170 = s3 * p.p6;
+    let t171 = s4 * p.p7;
+    let t172 = -2.0 * t169;
+    let t173 = -2.0 * t167;
+    let t174 = -2.0 * t165;
+    let t175 = 2.0 * t165;
+    let t176 = 2.0 * t169;
+    let t177 = t165 - p.p41;
+    let t178 = t102 + t51 + t176;
+    let t179 = s4 * fma(c5, fma(c6, t50 + t89, t169 + t51), t90 - p.p34);
+    let t180 = t146 + t165;
+    let t181 = fma(-4.0, p.p41, fma(4.0, t146, 4.0 * t165));
+    let t182 = fma(-2.0, t146, t10 + t174);
+    let t183 = fma(2.0, t146, t175 + t27);
+    let t184 = s4 * t183;
+    let t185 = p.p41 + t171 - t165 - t146;
+    let t186 = s3 * (t146 + t165 - p.p41);
+    let t187 = s6 * (p.p24 + t170 + t147);
+    let t188 = p.p41 - t165 - t146;
     let t189 = s6 * p.p17;
-    let t190 = 2.0 * t72;
-    let t191 = -2.0 * t72;
-    let t192 = t0 - t72;
-    let t193 = c6 * p.p15;
-    let t194 = t193 - t155;
-    let t195 = t155 - t193;
-    let t196 = c6 * p.p16;
-    let t197 = s5 * (t196 - t189);
-    let t198 = c5 * p.p13;
-    let t199 = -t198 - p.p25;
-    let t200 = 2.0 * t198;
-    let t201 = c5 * p.p33;
-    let t202 = 2.0 * t201;
-    let t203 = -2.0 * t70;
-    let t204 = s3 * p.p21;
-    let t205 = t25 - t12;
-    let t206 = -2.0 * t86;
-    let t207 = 2.0 * t86;
-    let t208 = t102 - t86;
-    let t209 = fma(c4, -t102 + t207, -t85);
-    let t210 = fma(s2, t134, c2 * t208);
-    let t211 = fma(p.p17 * c6, t210, p.p16 * s6 * t210);
-    let t212 = fma(c2, t149, s2 * t208);
-    let t213 = c6 * p.p11;
-    let t214 = t213 + t188 - p.p41;
-    let t215 = s5 * p.p11;
-    let t216 = s5 * p.p15;
-    let t217 = c5 * p.p40;
-    let t218 = c5 * t85;
-    let t219 = 2.0 * t218;
-    let t220 = -2.0 * t218;
-    let t221 = fma(t15, t109, t220);
-    let t222 = t0 * s3;
-    let t223 = fma(c6, t83, -t222);
-    let t224 = s3 * t64;
+    let t190 = c6 * p.p15;
+    let t191 = s5 * p.p13;
+    let t192 = c5 * p.p33;
+    let t193 = s4 * qd5;
+    let t194 = c4 * s3;
+    let t195 = c3 * p.p21;
+    let t196 = -2.0 * t191;
+    let t197 = 2.0 * t191;
+    let t198 = 2.0 * t190;
+    let t199 = t190 - t39;
+    let t200 = fma(-2.0, t190, t13 + t43);
+    let t201 = fma(s5, t200, t21);
+    let t202 = c5 * t200;
+    let t203 = t39 - t190;
+    let t204 = -t60 - t14 - p.p23 - t195;
+    let t205 = fma(2.0, t168, (-2.0) * t189);
+    let t206 = fma(-2.0, t168, 2.0 * t189);
+    let t207 = t168 - t189;
+    let t208 = t189 - t168;
+    let t209 = s5 * t207;
+    let t210 = s5 * t208;
+    let t211 = t209 - t40;
+    let t212 = t40 + t210;
+    let t213 = p.p20 + t40 + t210;
+    let t214 = t209 - t40 - p.p20;
+    let t215 = c5 * fma(t207, t15, t207 * t16);
+    let t216 = s5 * fma(t208, t17, t207 * t5);
+    let t217 = c4
+        * fma(2.0, t192, fma(s5, t175 + t27, fma(c6, fma(c5, t129, t84), t11)));
+    let t218 = fma(s5, t177, fma(c6, fma(c5, t137, t57), t192));
+    let t219 = fma(s5, p.p41 - t165, fma(c6, fma(c5, t135, -t57), -t192));
+    let t220 = s6 * p.p22;
+    let t221 = s5 * p.p18;
+    let t222 = c5 * p.p40;
+    let t223 = c6 * p.p6;
+    let t224 = s3 * p.p7;
     let t225 = c3 * p.p25;
-    let t226 = 4.0 * t71;
-    let t227 = 2.0 * t71;
-    let t228 = t12 - t25;
-    let t229 = p.p16 * fma(c6, t127, t228 * t0);
-    let t230 = c2 * p.p18;
-    let t231 = t4 * t230;
-    let t232 = s4 * p.p41;
-    let t233 = c4 * t67;
-    let t234 = fma(c5, t14, (-2.0) * t233);
-    let t235 = 2.0 * t233;
-    let t236 = s6 * c5;
-    let t237 = s6 * p.p6;
-    let t238 = s5 * (t58 - t237);
-    let t239 = s6 * p.p22;
-    let t240 = s6 * t208;
-    let t241 = c6 * c5;
-    let t242 = c6 * p.p21;
-    let t243 = c6 * t60;
-    let t244 = fma(c4, t10, (-2.0) * t243);
-    let t245 = c6 * t66;
-    let t246 = c6 * t106;
-    let t247 = s5 * p.p25;
-    let t248 = p.p48 + t247;
-    let t249 = s5 * p.p41;
-    let t250 = -t201 + t249;
-    let t251 = s5 * t99;
-    let t252 = -t66 - t76;
-    let t253 = fma(c2, t252, s2 * t94);
-    let t254 = fma(c2, t122, s2 * t252);
-    let t255 = fma(p.p18, t254, fma(t212, t189, t136 * t196));
-    let t256 = p.p17 * fma(s6, t253, t228 * t3);
-    let t257 = s3 * t75;
-    let t258 = -2.0 * t257;
-    let t259 = fma(s5, t35, t258);
-    let t260 = c3 * p.p11;
-    let t261 = c3 * p.p15;
-    let t262 = p.p16 * t228;
-    let t263 = -t24 - t23;
-    let t264 = fma(p.p17, fma(t263, t0, c6 * t98), p.p16 * fma(t26, t3, s6 * t98));
-    let t265 = c2 * s4;
-    let t266 = s4 * p.p13;
-    let t267 = s4 * p.p33;
-    let t268 = s4 * p.p40;
-    let t269 = s4 * p.p42;
-    let t270 = s4 * p.p43;
-    let t271 = s4 * p.p37;
-    let t272 = c4 * s3;
-    let t273 = c4 * p.p34;
-    let t274 = 2.0 * t273;
-    let t275 = s6 * c6;
-    let t276 = s6 * s3;
-    let t277 = s6 * c3;
-    let t278 = s6 * p.p12;
-    let t279 = fma(-2.0, t101, -t278);
-    let t280 = s6 * p.p14;
-    let t281 = s6 * p.p21;
-    let t282 = s6 * t99;
-    let t283 = c6 * s3;
-    let t284 = c6 * p.p22;
-    let t285 = c4 * (t281 + t284);
-    let t286 = s5 * t1;
-    let t287 = s5 * p.p7;
-    let t288 = s5 * p.p33;
-    let t289 = s5 * t101;
-    let t290 = c5 * p.p11;
-    let t291 = c5 * p.p18;
-    let t292 = c5 * p.p41;
-    let t293 = s4 * (p.p43 + t292 + t288);
-    let t294 = c5 * t66;
-    let t295 = t0 * t102;
-    let t296 = t0 * t205;
-    let t297 = s3 * p.p6;
-    let t298 = -t78 * t297;
-    let t299 = p.p24 + t297 + t129 + t144;
-    let t300 = fma(c6, t299, s6 * (p.p23 + t20 + t139 + t128)) * t29;
-    let t301 = fma(c6, -t20 - t139 - t128 - p.p23, s6 * t299);
-    let t302 = s5 * t301;
-    let t303 = s3 * p.p7;
-    let t304 = c5 * (p.p32 + t225 + t175 + t303);
-    let t305 = s3 * p.p25;
-    let t306 = -2.0 * t103;
-    let t307 = c3 * p.p7;
-    let t308 = c3 * t99;
-    let t309 = c3 * t101;
-    let t310 = t7 * p.p14;
-    let t311 = t7 * t143;
-    let t312 = p.p16 * t64;
-    let t313 = p.p17 * t108;
-    let t314 = p.p17 * t228;
-    let t315 = p.p38 * t29;
-    let t316 = t128 * t160;
-    let t317 = t168 * t183;
+    let t226 = -4.0 * t222;
+    let t227 = 4.0 * t222;
+    let t228 = -2.0 * t222;
+    let t229 = 2.0 * t223;
+    let t230 = fma(s6, t24 + t118, fma(c6, t6 + t154 + t74, t197 + t227));
+    let t231 = fma(2.0, t222, fma(s6, t111 - p.p22, fma(c6, p.p21 + t154 + t87, t191)));
+    let t232 = fma(c6, t144 - p.p21 + t92, t228 - t191 + t126);
+    let t233 = fma(c5, t207, t221);
+    let t234 = fma(c5, t208, -t221);
+    let t235 = c4 * t234;
+    let t236 = c4 * t233;
+    let t237 = fma(c2, fma(s3, t233, t211 * t37), s2 * fma(c3, t234, t211 * t194));
+    let t238 = s5 * p.p33;
+    let t239 = c5 * p.p41;
+    let t240 = c6 * p.p17;
+    let t241 = c3 * p.p22;
+    let t242 = 2.0 * t32;
+    let t243 = fma(
+        2.0,
+        t239,
+        fma(2.0, t238, fma(s6, t155, fma(c6, fma(s5, t129, t7 + t115), 2.0 * p.p43))),
+    );
+    let t244 = fma(s6, t158, fma(c6, t107 - p.p22 + t136, -t238 - t239 - p.p43));
+    let t245 = fma(s6, t159, fma(c6, fma(s5, t137, p.p22 - t107), p.p43 + t239 + t238));
+    let t246 = s4 * t245;
+    let t247 = p.p24 + t170 + t147 + t241;
+    let t248 = fma(c6, t204, s6 * t247);
+    let t249 = s4 * fma(c6, t247, s6 * (p.p23 + t14 + t195 + t60));
+    let t250 = s6 * p.p16;
+    let t251 = c6 * t38;
+    let t252 = s5 * p.p21;
+    let t253 = c5 * s3;
+    let t254 = s4 * t56;
+    let t255 = 2.0 * t252;
+    let t256 = s5 * fma(2.0, t251, 2.0 * p.p25);
+    let t257 = -t251 - p.p25;
+    let t258 = fma(2.0, t240, 2.0 * t250);
+    let t259 = t250 + t240;
+    let t260 = s4 * t259;
+    let t261 = -t250 - t240;
+    let t262 = s4 * t261;
+    let t263 = c4 * fma(t259, t15, t259 * t16);
+    let t264 = t261 * t149;
+    let t265 = fma(
+        c2,
+        fma(c3 * c5, t259, c4 * t264),
+        s2 * fma(t259, t253, s5 * t259 * t37),
+    );
+    let t266 = fma(t259, t1, s4 * t207);
+    let t267 = fma(t261, t1, s4 * t208);
+    let t268 = fma(c2, fma(c3, t266, t264), s2 * fma(t259, t166, s3 * t266));
+    let t269 = fma(c4, t208, c5 * t260);
+    let t270 = t236 + t262 - p.p19;
+    let t271 = p.p19 + t235 + t260;
+    let t272 = s5 * t36;
+    let t273 = c5 * p.p7;
+    let t274 = s6 * p.p24;
+    let t275 = c6 * p.p23;
+    let t276 = -2.0 * t274;
+    let t277 = 2.0 * t275;
+    let t278 = fma(-2.0, t272, t111 - p.p22);
+    let t279 = fma(s2, t205, t276 + t277);
+    let t280 = fma(c4, t207, c5 * t262);
+    let t281 = fma(t280, t17, t269 * t5);
+    let t282 = c5 * p.p21;
+    let t283 = s5 * p.p6;
+    let t284 = c5 * t36;
+    let t285 = 2.0 * t284;
+    let t286 = fma(-2.0, t284, t79);
+    let t287 = s5 * p.p25;
+    let t288 = s5 * p.p40;
+    let t289 = -2.0 * t288;
+    let t290 = s5 * p.p37;
+    let t291 = fma(
+        s4,
+        fma(c6, t35, s6 * (t282 - p.p15)),
+        c4 * fma(c6, t158, fma(s6, t124, t290)),
+    );
+    let t292 = s5 * p.p38;
+    let t293 = s5 * t220;
+    let t294 = fma(
+        c4,
+        t218,
+        s4 * fma(-p.p25, c5, fma(c6, t56 + t252 + t81, -t293 - p.p36)),
+    );
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m11 = fma(
-        qd6,
+        qd2,
         fma(
-            2.0 * p.p24,
-            t223,
-            fma(
-                2.0 * p.p23,
-                t84,
-                fma(
-                    2.0 * t223,
-                    t144,
+            s2,
+            fma(2.0 * p.p49, s2, -p.p3),
+            c2
+                * fma(
+                    -2.0 * p.p49,
+                    c2,
                     fma(
-                        2.0 * t84,
-                        t139,
+                        -2.0 * p.p1,
+                        s2,
                         fma(
-                            2.0 * t223,
-                            t129,
+                            c3,
+                            fma(2.0, t40, fma(s5, t206, 2.0 * p.p20)),
                             fma(
-                                2.0 * t84,
-                                t128,
+                                s3,
                                 fma(
-                                    2.0 * p.p15,
-                                    fma(
-                                        c3,
-                                        fma(
-                                            c5,
-                                            -t62 - t68,
-                                            c4 * fma(s6, fma(s5, t122, -t19), -t71),
-                                        ),
-                                        t158,
-                                    ),
-                                    fma(
-                                        p.p14,
-                                        fma(
-                                            c3,
-                                            fma(
-                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
-                                                t85,
-                                                c3
-                                                    * fma(
-                                                        t7,
-                                                        4.0 + t36,
-                                                        fma(
-                                                            t9,
-                                                            t8 - 4.0,
-                                                            c4 * fma(8.0, t243, c4 * fma(t7, t37, t9 * t48)),
-                                                        ),
-                                                    ),
-                                            ),
-                                            t49 + t50,
-                                        ),
-                                        fma(
-                                            p.p12,
-                                            fma(
-                                                t123,
-                                                t311,
-                                                s6
-                                                    * fma(t115 + t88, t164, c6 * fma(c3, t38 + t174, -2.0 + t8)),
-                                            ),
-                                            fma(
-                                                2.0 * p.p11,
-                                                fma(
-                                                    c3,
-                                                    fma(
-                                                        c5,
-                                                        t222 - t245,
-                                                        c4 * fma(c6, fma(c5, -t69 + t133, s3), t70),
-                                                    ),
-                                                    t159,
-                                                ),
-                                                fma(
-                                                    2.0 * p.p6,
-                                                    fma(t41, t0, c6 * fma(t42, t2, t67)),
-                                                    p.p5 * fma(t40, t3, s6 * fma(t40, t2, t107)),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
+                                    s4,
+                                    t258,
+                                    fma(c4, fma(-2.0, t221, c5 * t206), 2.0 * p.p19),
                                 ),
+                                p.p28,
                             ),
                         ),
                     ),
                 ),
-            ),
         ),
         fma(
-            qd5,
+            qd4,
             fma(
-                2.0 * t143,
-                t95,
+                c4,
+                t242 + t229,
                 fma(
-                    p.p40,
-                    fma(c3, fma(8.0, t93, c3 * fma(t5, t46, t36 + t45)), t8 + t30),
+                    s4,
+                    fma(c5, t164, t123),
                     fma(
-                        -2.0 * p.p33 * t149,
-                        t143,
+                        s3,
                         fma(
-                            2.0 * t252,
-                            t225,
-                            fma(
-                                2.0 * p.p24,
-                                t240,
+                            c4,
+                            fma(2.0 * p.p24, c6, fma(2.0 * p.p23, s6, s2 * t258)),
+                            s4 * fma(s5, fma(2.0, t167, 2.0 * p.p32), c5 * t279),
+                        ),
+                        c3
+                            * fma(
+                                c4,
                                 fma(
-                                    2.0 * p.p23,
-                                    t246,
+                                    c3,
                                     fma(
-                                        2.0 * t144,
-                                        t240,
+                                        -2.0,
+                                        t223,
                                         fma(
-                                            2.0 * t139,
-                                            t246,
-                                            fma(
-                                                2.0 * t252,
-                                                t175,
-                                                fma(
-                                                    2.0 * t129,
-                                                    t240,
-                                                    fma(
-                                                        2.0 * t128,
-                                                        t246,
-                                                        fma(
-                                                            2.0 * p.p15,
-                                                            fma(
-                                                                t122,
-                                                                t164,
-                                                                c6 * fma(c3, fma(c3, t6 - t11 + t44, t173), -t6 + t11),
-                                                            ),
-                                                            fma(
-                                                                fma(
-                                                                    -4.0,
-                                                                    t158,
-                                                                    c3
-                                                                        * fma(
-                                                                            c5,
-                                                                            fma(4.0, t62, 4.0 * t68),
-                                                                            c4 * fma(s6, fma(4.0, t19, s5 * t125), t226),
-                                                                        ),
-                                                                ),
-                                                                t101,
-                                                                fma(
-                                                                    p.p13,
-                                                                    fma(
-                                                                        s5,
-                                                                        fma(c5, fma(t1, fma(-2.0, t5, -2.0), 2.0), t235),
-                                                                        (-2.0 * t109) * t19,
-                                                                    ),
-                                                                    fma(
-                                                                        fma(
-                                                                            2.0,
-                                                                            t159,
-                                                                            c3
-                                                                                * fma(
-                                                                                    c5,
-                                                                                    fma(2.0, t222, (-2.0) * t245),
-                                                                                    c4 * fma(2.0, t70, c6 * fma(s5, t123, t166)),
-                                                                                ),
-                                                                        ),
-                                                                        t99,
-                                                                        fma(
-                                                                            2.0 * p.p11,
-                                                                            fma(
-                                                                                t122,
-                                                                                t61,
-                                                                                s6 * fma(c3, fma(c3, -t6 + t11 + t43, t174), t6 - t11),
-                                                                            ),
-                                                                            fma(
-                                                                                2.0 * p.p7,
-                                                                                fma(t41, t2, -t67),
-                                                                                fma(
-                                                                                    2.0 * fma(t41, t4, t103),
-                                                                                    t237,
-                                                                                    fma(fma(t40, t4, t306), t58, 2.0 * p.p32 * t252),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
+                                            -2.0,
+                                            t32,
+                                            c4
+                                                * fma(
+                                                    -2.0,
+                                                    t192,
+                                                    fma(s5, t10 + t174, fma(c6, fma(c5, t130, t79), t31)),
                                                 ),
-                                            ),
                                         ),
                                     ),
+                                    s3 * t243,
                                 ),
+                                s4
+                                    * fma(
+                                        s3,
+                                        t12 + t256 + t46,
+                                        fma(
+                                            c3,
+                                            fma(-2.0, t109, fma(s4, fma(s5, t183, t11), t68)),
+                                            c5
+                                                * fma(
+                                                    s3,
+                                                    t230,
+                                                    c3 * fma(c4, t172 + t100 + t45, t117 + t156 + t132),
+                                                ),
+                                        ),
+                                    ),
                             ),
-                        ),
                     ),
                 ),
             ),
             fma(
-                qd4,
+                qd6,
                 fma(
-                    2.0 * p.p41 * c3,
-                    t135,
+                    c6,
+                    fma(s4, t80, fma(c5, fma(c4, fma(s3, t153, t0), t84 + t285), t53)),
                     fma(
-                        fma(4.0, t132, 4.0 * t69) * t102,
-                        t268,
+                        s6,
                         fma(
-                            -2.0 * p.p33 * c3,
-                            fma(c4, t94, -t104),
-                            fma(
-                                2.0 * p.p24,
-                                t137,
+                            s4,
+                            fma(s3, fma(-2.0, p.p24, (-2.0) * t147), t29),
+                            fma(c5, fma(c4, t80, t50 + t83), t64 + t76),
+                        ),
+                        c3
+                            * fma(
+                                c6,
                                 fma(
-                                    2.0 * p.p23,
-                                    t224,
+                                    s5,
+                                    t153,
                                     fma(
-                                        2.0 * t137,
-                                        t144,
+                                        s3,
                                         fma(
-                                            2.0 * t139,
-                                            t224,
+                                            2.0,
+                                            t283,
                                             fma(
-                                                2.0 * t129,
-                                                t137,
+                                                s4,
+                                                fma(2.0, t63, t6 + t154),
+                                                c4 * fma(c5, fma(4.0, t272, t7 + t113), 2.0 * p.p11),
+                                            ),
+                                        ),
+                                        c3
+                                            * fma(
+                                                -2.0,
+                                                t30,
                                                 fma(
-                                                    2.0 * t128,
-                                                    t224,
+                                                    fma(-2.0, t2, 4.0),
+                                                    t36,
                                                     fma(
-                                                        2.0 * fma(t149, t22, s4 * fma(c6, t167, t70)),
-                                                        t261,
+                                                        c4,
                                                         fma(
+                                                            -2.0 * c4,
+                                                            t36,
                                                             fma(
-                                                                fma(4.0, t85, t119),
-                                                                t18,
-                                                                s4 * fma(4.0, t105, s6 * fma(-4.0, t218, t39 * t109)),
-                                                            ),
-                                                            t309,
-                                                            fma(
-                                                                t123 * t102,
-                                                                t266,
-                                                                fma(
-                                                                    fma(
-                                                                        t123,
-                                                                        t22,
-                                                                        s4 * fma(2.0, t295, c6 * fma(t37, t109, t219)),
-                                                                    ),
-                                                                    t308,
-                                                                    fma(
-                                                                        2.0 * fma(t149, t18, s4 * (t71 + t152)),
-                                                                        t260,
-                                                                        fma(
-                                                                            2.0 * t42,
-                                                                            t140,
-                                                                            fma(
-                                                                                2.0 * p.p6,
-                                                                                fma(t42, t18, t41 * t60),
-                                                                                fma(
-                                                                                    p.p5,
-                                                                                    fma(t40, t22, t40 * t63),
-                                                                                    fma(
-                                                                                        fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t109),
-                                                                                        t109,
-                                                                                        s4
-                                                                                            * fma(
-                                                                                                t1,
-                                                                                                fma(2.0, t269, t274),
-                                                                                                s3
-                                                                                                    * fma(
-                                                                                                        s5,
-                                                                                                        fma(2.0, t225, fma(2.0, t175, 2.0 * p.p32)),
-                                                                                                        2.0 * p.p48 * c3,
-                                                                                                    ),
-                                                                                            ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
+                                                                -2.0 * s4,
+                                                                t38,
+                                                                c5 * fma(-2.0, t254, fma(c4, t286, t29)),
                                                             ),
                                                         ),
+                                                        t122,
                                                     ),
                                                 ),
                                             ),
-                                        ),
                                     ),
                                 ),
+                                s6
+                                    * fma(
+                                        s5,
+                                        t78,
+                                        fma(
+                                            s3,
+                                            fma(
+                                                -2.0 * p.p22,
+                                                s4,
+                                                fma(
+                                                    c5,
+                                                    fma(2.0 * p.p11, s4, c4 * t155),
+                                                    s5 * fma(c4, fma(c5, t70 + t71, t50), t19 + t134),
+                                                ),
+                                            ),
+                                            c3
+                                                * fma(
+                                                    2.0,
+                                                    t58,
+                                                    fma(
+                                                        c4,
+                                                        fma(
+                                                            2.0 * s4,
+                                                            t57,
+                                                            fma(c4, t77, c5 * fma(s4, t133, fma(c4, t103, t26))),
+                                                        ),
+                                                        t70 + t71 + t104 + t255,
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
                             ),
-                        ),
                     ),
                 ),
                 fma(
-                    qd3,
+                    qd5,
                     fma(
-                        2.0 * t234,
-                        t232,
+                        c5,
+                        fma(c4, fma(s3, t173 + t22, t28), t202),
                         fma(
-                            fma(
-                                4.0,
-                                t67,
-                                c4 * fma(4.0, t233, c5 * fma(-4.0, t1, 4.0 * t13)),
-                            ),
-                            t217,
-                            fma(
-                                -2.0 * t259,
-                                t267,
-                                fma(
-                                    2.0 * p.p25,
-                                    fma(t35, t4, t306),
+                            s5,
+                            fma(c4, fma(s3, t279, t120 + t157), t102 + t51 + t176),
+                            c3
+                                * fma(
+                                    s5,
                                     fma(
-                                        2.0 * p.p24,
-                                        t97,
+                                        c3,
+                                        t201,
                                         fma(
-                                            2.0 * p.p23,
-                                            t165,
+                                            s3,
+                                            t184 + t28,
                                             fma(
-                                                2.0 * p.p22,
-                                                fma(t14, t3, s6 * fma(-2.0, t67, t14 * t2)),
+                                                c4,
                                                 fma(
-                                                    2.0 * p.p21,
-                                                    fma(t14, t0, c6 * fma(t35, t2, t107)),
-                                                    fma(
-                                                        2.0 * t149,
-                                                        t175,
-                                                        fma(
-                                                            2.0 * t97,
-                                                            t129,
+                                                    s3,
+                                                    fma(-2.0, t220, fma(c6, t6 + t74, t197)),
+                                                    c3
+                                                        * fma(
+                                                            2.0,
+                                                            t110,
                                                             fma(
-                                                                2.0 * t165,
-                                                                t128,
-                                                                fma(
-                                                                    2.0 * p.p15,
-                                                                    fma(
-                                                                        c5,
-                                                                        fma(t35, t0, (-2.0 * c6) * t67),
-                                                                        c4 * fma(2.0 * t0, t67, c6 * fma(t6, t14, s5 * t259)),
-                                                                    ),
-                                                                    fma(
-                                                                        fma(
-                                                                            fma(4.0, t3, 4.0 * t73),
-                                                                            t286,
-                                                                            s3
-                                                                                * fma(t121, t3, s6 * fma(c3, fma(t5, t39, t16 - 8.0), t173)),
-                                                                        ),
-                                                                        t101,
-                                                                        fma(
-                                                                            fma(c4, t34 + t258, t306),
-                                                                            t198,
-                                                                            fma(
-                                                                                fma(
-                                                                                    fma(2.0, t0, t191),
-                                                                                    t286,
-                                                                                    s3 * fma(t120, t0, c6 * fma(2.0, t93, t38)),
-                                                                                ),
-                                                                                t99,
-                                                                                fma(
-                                                                                    2.0 * p.p11,
-                                                                                    fma(
-                                                                                        c5,
-                                                                                        fma(t35, t3, 2.0 * s6 * t67),
-                                                                                        c4
-                                                                                            * fma(
-                                                                                                2.0 * t3,
-                                                                                                t67,
-                                                                                                s6 * fma(c5, fma(c5, t33, t235), t1 - t13),
-                                                                                            ),
-                                                                                    ),
-                                                                                    fma(
-                                                                                        2.0 * p.p7,
-                                                                                        t234,
-                                                                                        fma(
-                                                                                            2.0 * p.p6,
-                                                                                            fma(s6, fma(s5, t14, 2.0 * t257), 2.0 * c3 * t62),
-                                                                                            fma(
-                                                                                                p.p5,
-                                                                                                fma(c6, fma(-4.0, t257, t34), 4.0 * s3 * t164),
-                                                                                                fma(
-                                                                                                    c3,
-                                                                                                    fma(
-                                                                                                        c3,
-                                                                                                        fma(-2.0 * p.p48, c4, fma(2.0, t270, 2.0 * p.p27)),
-                                                                                                        fma(2.0 * p.p19, s2, p.p31),
-                                                                                                    ),
-                                                                                                    fma(
-                                                                                                        s3,
-                                                                                                        fma(
-                                                                                                            -2.0 * p.p30,
-                                                                                                            c3,
-                                                                                                            fma(
-                                                                                                                -2.0 * p.p20,
-                                                                                                                s2,
-                                                                                                                fma(
-                                                                                                                    s3,
-                                                                                                                    fma(-2.0, t270, (-2.0) * p.p27),
-                                                                                                                    fma(
-                                                                                                                        c4,
-                                                                                                                        fma(2.0 * p.p48, s3, c3 * fma(4.0, t269, t274)),
-                                                                                                                        -p.p29,
-                                                                                                                    ),
-                                                                                                                ),
-                                                                                                            ),
-                                                                                                        ),
-                                                                                                        2.0 * p.p32 * t149,
-                                                                                                    ),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
+                                                                c4,
+                                                                t49,
+                                                                fma(c6, fma(-2.0 * c4, t38, fma(s4, t129, t26)), t156),
                                                             ),
                                                         ),
+                                                ),
+                                                t173 + t22,
+                                            ),
+                                        ),
+                                    ),
+                                    c5
+                                        * fma(
+                                            -2.0,
+                                            t275,
+                                            fma(
+                                                2.0,
+                                                t274,
+                                                fma(
+                                                    s2,
+                                                    t206,
+                                                    fma(
+                                                        s3,
+                                                        fma(
+                                                            c4,
+                                                            fma(
+                                                                s5,
+                                                                fma(8.0, p.p40, 8.0 * t39),
+                                                                fma(c6, fma(-8.0, t38, t66), t172 + t21),
+                                                            ),
+                                                            t117 + t156 + t132,
+                                                        ),
+                                                        c3
+                                                            * fma(
+                                                                c4,
+                                                                fma(
+                                                                    s4,
+                                                                    t182,
+                                                                    fma(c4, fma(c5, t48, fma(c6, t151 + t67, t196)), 2.0 * p.p7),
+                                                                ),
+                                                                t196 + t161 + t121 + t228,
+                                                            ),
                                                     ),
                                                 ),
                                             ),
                                         ),
-                                    ),
                                 ),
-                            ),
                         ),
                     ),
-                    qd2
+                    qd3
                         * fma(
-                            2.0 * t208,
-                            t230,
+                            s3,
                             fma(
-                                2.0 * t84,
-                                t179,
+                                -2.0 * p.p32,
+                                c5,
                                 fma(
-                                    2.0 * fma(c6, t252, t222),
-                                    t176,
+                                    s5,
+                                    t276 + t277,
                                     fma(
                                         s2,
-                                        fma(2.0 * p.p49, s2, -p.p3),
-                                        c2
-                                            * fma(
-                                                -2.0 * p.p49,
-                                                c2,
+                                        fma(-2.0, p.p20, fma(-2.0, t40, s5 * t205)),
+                                        fma(
+                                            s3,
+                                            fma(
+                                                -2.0,
+                                                p.p27,
                                                 fma(
-                                                    2.0 * p.p19,
-                                                    s3,
-                                                    fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
+                                                    -2.0,
+                                                    t273,
+                                                    fma(
+                                                        s5,
+                                                        t164,
+                                                        fma(
+                                                            s4,
+                                                            fma(
+                                                                -2.0,
+                                                                p.p43,
+                                                                fma(
+                                                                    -2.0,
+                                                                    t239,
+                                                                    fma(
+                                                                        -2.0,
+                                                                        t238,
+                                                                        fma(s6, t151 + t20, c6 * fma(s5, t130, t111 + t24)),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            c4 * fma(c5, t230, t12 + t256 + t46),
+                                                        ),
+                                                    ),
                                                 ),
                                             ),
+                                            -p.p29,
+                                        ),
                                     ),
                                 ),
                             ),
+                            c3
+                                * fma(
+                                    c3,
+                                    fma(2.0, p.p27, fma(2.0, t273, s5 * (t117 + t156))),
+                                    fma(
+                                        s3,
+                                        fma(
+                                            -2.0,
+                                            p.p30,
+                                            fma(
+                                                -4.0,
+                                                t293,
+                                                fma(
+                                                    c6,
+                                                    fma(4.0, t252, fma(-8.0, t59, t70)),
+                                                    c5 * fma(-4.0, p.p25, t172 + t100 + t45),
+                                                ),
+                                            ),
+                                        ),
+                                        fma(
+                                            s4,
+                                            fma(
+                                                c6,
+                                                fma(4.0, t170, t9 + t152),
+                                                fma(s6, fma(4.0, t14, t8 + t69), c3 * t243),
+                                            ),
+                                            fma(
+                                                c4,
+                                                fma(
+                                                    c3,
+                                                    fma(-2.0, p.p48, t43),
+                                                    fma(
+                                                        s3,
+                                                        fma(4.0 * p.p42, s4, t68),
+                                                        fma(
+                                                            s5,
+                                                            fma(
+                                                                c3,
+                                                                fma(-2.0, t251, t21),
+                                                                fma(s3, fma(-4.0, p.p7, s4 * t181), t173 + t22),
+                                                            ),
+                                                            c5
+                                                                * fma(
+                                                                    c3,
+                                                                    t196 + t226,
+                                                                    fma(
+                                                                        s3,
+                                                                        fma(4.0, t110, c4 * fma(4.0, t288, t172)),
+                                                                        fma(
+                                                                            s6,
+                                                                            fma(
+                                                                                c3,
+                                                                                t7 + t113,
+                                                                                fma(s3, fma(4.0, t150, 4.0 * p.p6), t9 + t152),
+                                                                            ),
+                                                                            c6
+                                                                                * fma(
+                                                                                    -2.0,
+                                                                                    p.p23,
+                                                                                    fma(
+                                                                                        -2.0,
+                                                                                        t60,
+                                                                                        fma(c3, t160, s3 * fma(-4.0, p.p5, fma(s4, t128, c4 * t99))),
+                                                                                    ),
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                fma(2.0 * p.p19, s2, p.p31),
+                                            ),
+                                        ),
+                                    ),
+                                ),
                         ),
                 ),
             ),
@@ -786,15 +707,15 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     );
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m12 = fma(
-        qd6,
-        fma(-t160, t179, -t178),
+        c2 * t211,
+        t193,
         fma(
-            qd5 * (t197 - t291),
-            t265,
+            qd6 * c2,
+            t269,
             fma(
-                qd4,
-                fma(-t183, t179, -t231 - t177),
-                qd2 * fma(-t108, t129, fma(s2, -p.p45 + t141, fma(-p.p46, c2, -t316))),
+                qd4 * c2,
+                t235 + t260,
+                qd2 * fma(s2, fma(c4, t259, fma(s4, t233, -p.p45)), (-p.p46) * c2),
             ),
         ),
     );
@@ -802,466 +723,352 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let m13 = fma(
         qd6,
         fma(
-            p.p21,
-            t137,
+            t199,
+            t166,
             fma(
-                p.p15,
-                fma(c6, fma(c4, -t132 + t148, t66), t151 * t0),
+                s3 * s4,
+                -t165 - t146,
                 fma(
-                    p.p14,
+                    c5,
                     fma(
-                        fma(-4.0, t102, c4 * t121),
-                        t275,
+                        c3,
+                        fma(s6, t140, p.p12 * t3),
                         s4
                             * fma(
-                                fma(-2.0, t7, 2.0 * t9),
-                                t218,
-                                fma(t7, t48, t9 * t37) * t109,
+                                c3,
+                                t223 + t32,
+                                s3 * fma(c6, t278, s6 * (t151 - p.p21 + t95)),
                             ),
                     ),
-                    fma(
-                        p.p12,
-                        fma(
-                            c5,
-                            fma(s6, fma(-2.0, t92, -t277), c3 * t7),
-                            c4 * fma(t7, t124, s6 * fma(c3, fma(t48, t3, t181), -t87)),
+                    c4
+                        * fma(
+                            s3,
+                            fma(
+                                c6,
+                                p.p21 + t63 - t144,
+                                s6 * fma(s5, t140, t107 - p.p22),
+                            ),
+                            c3
+                                * fma(
+                                    c6,
+                                    fma(
+                                        c4,
+                                        fma(-2.0, t94, t52),
+                                        fma(s4, fma(2.0 + t4, t36, t62), -p.p5),
+                                    ),
+                                    s6
+                                        * fma(
+                                            c4,
+                                            fma(c5, t133, t84),
+                                            fma(s4, t72 + t81 + t106, p.p6),
+                                        ),
+                                ),
                         ),
-                        fma(
-                            p.p11,
-                            fma(s6, fma(c4, t132 + t147, -t66), t151 * t3),
-                            fma(t108, t53, t171 + t169),
-                        ),
-                    ),
                 ),
             ),
         ),
         fma(
             qd5,
             fma(
-                p.p41,
-                fma(c4, t126, -t102),
+                c5,
                 fma(
-                    2.0 * t221,
-                    t268,
-                    fma(
-                        p.p15,
+                    s3,
+                    fma(c4, t139, s4 * t93),
+                    c3 * fma(c4, fma(c4, t182, s4 * t202), t146 + t165 - p.p41 - t171),
+                ),
+                s5
+                    * fma(
+                        c3,
+                        t138,
                         fma(
-                            c5,
-                            fma(4.0, t92, t277),
-                            c4 * fma(c3, fma(t46, t3, t182), t87),
-                        ),
-                        fma(
-                            fma(
-                                fma(2.0, t18, t113),
-                                t132,
-                                s5
-                                    * fma(
-                                        2.0,
-                                        t91,
-                                        c3 * fma(-2.0, c6, c4 * fma(-4.0, t60, 4.0 * t18)),
-                                    ),
-                            ),
-                            t101,
-                            fma(
-                                fma(s5, t126, t19),
-                                t266,
-                                fma(
-                                    fma(t64, t132, s5 * fma(c3, fma(c4, t162, -s6), -t92)),
-                                    t99,
+                            c4,
+                            fma(t131, t37, t186),
+                            s4
+                                * fma(
+                                    s3,
+                                    t226 - t191,
                                     fma(
-                                        p.p11,
+                                        t176 + t289,
+                                        t37,
                                         fma(
-                                            c5,
-                                            fma(-4.0, t91, c3 * c6),
-                                            c4 * fma(c3, fma(t8 + t30, t0, t191), c6 * t85),
-                                        ),
-                                        fma(
-                                            p.p33,
-                                            fma(2.0 * t5, t66, t76 - t66),
-                                            s4
-                                                * fma(
-                                                    c5,
-                                                    t305 - t307,
-                                                    s5 * fma(c6, t53 - t204, s6 * (t168 - t170)),
-                                                ),
+                                            s6,
+                                            fma(c3, fma(-2.0, t150, -p.p6), s3 * t125),
+                                            c6 * fma(c3, fma(c4, t101, p.p5), s3 * t162),
                                         ),
                                     ),
                                 ),
-                            ),
                         ),
                     ),
-                ),
             ),
             fma(
-                qd4,
+                qd3,
                 fma(
-                    fma(-4.0, t69, -t132),
-                    t232,
+                    c3,
                     fma(
-                        2.0 * t135,
-                        t217,
-                        fma(
-                            t78,
-                            t204,
-                            fma(
-                                p.p15,
-                                fma(t276 + t227, t21, c4 * fma(4.0, t70, c6 * (s3 + t153))),
-                                fma(
-                                    fma(
-                                        t88 + t117,
-                                        t3,
-                                        s6 * fma(-2.0, t93, c3 * fma(t5, t48, t27 * t37)),
-                                    ),
-                                    t101,
-                                    fma(
-                                        fma(c4, t122, t104),
-                                        t198,
-                                        fma(
-                                            fma(
-                                                -t85 + t116,
-                                                t0,
-                                                c6 * fma(c3, fma(t5, t52, t27 * t51), t93),
-                                            ),
-                                            t99,
-                                            fma(
-                                                p.p11,
-                                                fma(t283 + t203, t21, c4 * (t152 + t226)),
-                                                fma(
-                                                    t192,
-                                                    t53,
-                                                    fma(
-                                                        s4,
-                                                        fma(-p.p34, t143, s3 * (-t288 - p.p43)),
-                                                        fma(
-                                                            c4,
-                                                            fma(
-                                                                s3,
-                                                                t248,
-                                                                c3 * fma(s4, fma(4.0, t201, 4.0 * p.p42), t273 - t287),
-                                                            ),
-                                                            t172 + t317,
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
+                        c4,
+                        t245,
+                        fma(s4, fma(c5, t231, p.p48 + t190 + t287 - t39), -p.p44),
                     ),
-                ),
-                qd3
-                    * fma(
-                        p.p41,
-                        fma(c4, t102 + t206, t85),
-                        fma(
-                            2.0 * p.p40 * t208,
-                            t21,
+                    s3
+                        * fma(
+                            s5,
+                            t185,
                             fma(
-                                t64,
-                                t139,
-                                fma(
-                                    p.p15,
-                                    fma(s6, t209, fma(c5, fma(-2.0, t102, t207), c3) * t3),
-                                    fma(
-                                        fma(
-                                            c5,
-                                            fma(-2.0, t283, t203),
-                                            c4 * fma(2.0, t245, s3 * fma(4.0, t72, t37 * t0)),
-                                        ),
-                                        t101,
-                                        fma(
-                                            p.p13 * t83,
-                                            t21,
-                                            fma(
-                                                fma(c5, t71 - t276, c4 * fma(s3, fma(t51, t3, t181), t68)),
-                                                t99,
-                                                fma(
-                                                    p.p11,
-                                                    fma(c6, t209, fma(c5, fma(2.0, t102, t206), -c3) * t0),
-                                                    fma(
-                                                        t64,
-                                                        t20,
-                                                        fma(
-                                                            c3,
-                                                            fma(s4, t248, fma(p.p43, c4, -p.p44)),
-                                                            fma(
-                                                                s3,
-                                                                fma(c4, fma(-p.p34, s4, c4 * (t17 + t202)), t140 - p.p50),
-                                                                fma(p.p33, t69 - t132, t138 + t146),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
+                                c5,
+                                fma(c6, t30 + t53 - t108, -t91 - p.p33),
+                                fma(c4, t223 + t32 + t179 + t217, -p.p50),
                             ),
                         ),
+                ),
+                qd4
+                    * fma(
+                        s4,
+                        fma(s3, t244, c3 * (t223 + t32 + t179)),
+                        c4
+                            * fma(
+                                s3,
+                                p.p48 + t190 + t287 - t39,
+                                fma(
+                                    c3,
+                                    fma(
+                                        c4,
+                                        p.p34 + t88,
+                                        fma(s4, fma(4.0, p.p42, s5 * t181), -t109),
+                                    ),
+                                    c5
+                                        * fma(
+                                            s3,
+                                            t231,
+                                            c3
+                                                * fma(
+                                                    s4,
+                                                    fma(4.0, p.p33, c6 * t128),
+                                                    fma(c4, fma(c6, fma(c5, t85, t52), t49 - t169), t148 - t23),
+                                                ),
+                                        ),
+                                ),
+                            ),
                     ),
             ),
         ),
     );
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m14 = fma(
-        qd6,
+        t236 + t262,
+        t41,
         fma(
-            p.p15,
-            fma(s6, t221, t105),
+            qd3,
             fma(
-                2.0 * p.p14,
-                fma(t7, fma(c5, t149, s3), s6 * fma(s6, fma(c5, t134, -s3), t227)),
+                c3,
                 fma(
-                    p.p12,
-                    fma(s6, fma(c6, fma(2.0, s3, t153), t70), (-s4 * t7) * t66),
+                    -s6,
+                    t30,
                     fma(
-                        p.p11,
-                        fma(c6, fma(t56, t109, t220), -t295),
-                        t184 + t79 + t187 + t298 + t185 + t130 + t186 + t145,
-                    ),
-                ),
-            ),
-        ),
-        fma(
-            qd5,
-            fma(
-                2.0 * p.p40,
-                t167,
-                fma(
-                    p.p15,
-                    fma(c6, fma(s5, t120, 2.0 * t19), -t70),
-                    fma(
-                        2.0 * fma(s6, fma(t31, t109, t219), -t105),
-                        t101,
+                        c6,
+                        t76 - t56 - t58,
                         fma(
-                            p.p13,
-                            t221,
-                            fma(
-                                fma(c6, t221, -t295),
-                                t99,
-                                fma(
-                                    p.p11,
-                                    fma(s6, fma(s5, t90 + t119, t166), -t71),
-                                    fma(t250, t143, c4 * (t302 + t304)),
-                                ),
-                            ),
+                            c5,
+                            fma(s6, t79 + t34, fma(c6, t50 + t89 + t33, t169 + t289)),
+                            fma(c4, t109, -p.p35),
                         ),
                     ),
                 ),
+                s3 * fma(c4, fma(s5, t257, fma(c5, t232, t39 - p.p48)), t246),
             ),
             fma(
-                qd4,
+                qd6,
                 fma(
-                    t82,
-                    t261,
+                    c6,
                     fma(
-                        2.0 * t108 * t66,
-                        t101,
+                        2.0 * s3,
+                        t36,
                         fma(
-                            t160 * t66,
-                            t99,
+                            s4,
+                            fma(c3, -p.p21 - t63, -t60 - t14 - p.p23),
                             fma(
-                                t81,
-                                t260,
+                                c5,
                                 fma(
-                                    -t288 - t292 - p.p43,
-                                    t109,
-                                    fma(
-                                        s4,
-                                        fma(
-                                            c3,
-                                            -p.p48 + t55,
-                                            s5 * fma(c3, t199, -t303 - t175 - p.p32),
-                                        ),
-                                        t161 + t111 + t316 + t180 - t138 + t131 + t163 - t146,
-                                    ),
+                                    p.p15,
+                                    t145,
+                                    fma(s3, t286, c4 * fma(c3, t278, -t147 - t170 - p.p24)),
                                 ),
+                                -t55,
                             ),
                         ),
                     ),
-                ),
-                fma(
-                    qd3,
-                    fma(
-                        2.0 * t252,
-                        t217,
-                        fma(
-                            t192,
-                            t204,
+                    s6
+                        * fma(
+                            -s5 * s5,
+                            t61,
                             fma(
-                                p.p15,
-                                fma(c6, fma(2.0, t294, t15 * t272), (-s3) * t60),
+                                s3,
+                                t82,
                                 fma(
-                                    2.0 * fma(s6, fma(c5, t106, c3), t92),
-                                    t101,
-                                    fma(
-                                        t208,
-                                        t198,
-                                        fma(
-                                            fma(c6, fma(c5, t208, -c3), t91),
-                                            t99,
+                                    s4,
+                                    fma(c3, p.p22 + t142, p.p24 + t170 + t147),
+                                    c5
+                                        * fma(
+                                            -p.p11,
+                                            t145,
                                             fma(
-                                                p.p11,
-                                                fma(s6, fma(-2.0, t294, t54 * t272), (-t3) * t132),
-                                                fma(
-                                                    t78,
-                                                    t53,
-                                                    fma(
-                                                        c3,
-                                                        fma(p.p7, t4, -p.p35),
-                                                        fma(s3, fma(c4, -t247 - p.p48, t293), -t172 - t317),
-                                                    ),
-                                                ),
+                                                s3,
+                                                t103,
+                                                c4 * fma(c3, t144 - p.p21 + t95, -t60 - t14 - p.p23),
                                             ),
                                         ),
-                                    ),
                                 ),
                             ),
                         ),
+                ),
+                fma(
+                    qd5,
+                    fma(
+                        c5,
+                        fma(
+                            t46 + t25 + t198,
+                            t253,
+                            fma(t138, t145, c4 * fma(c3, t93, p.p32 + t167 + t224)),
+                        ),
+                        s5
+                            * fma(
+                                t188,
+                                t145,
+                                fma(
+                                    s3,
+                                    fma(c6, t66 + t52, t172 + t49),
+                                    c4
+                                        * fma(
+                                            c3,
+                                            fma(s6, t125, fma(c6, t162, t226 - t191)),
+                                            t187 + t97,
+                                        ),
+                                ),
+                            ),
                     ),
-                    qd2 * fma(-t74, t179, t231 + t177),
+                    qd4
+                        * fma(
+                            c4,
+                            fma(c6, -t147 - t170 - p.p24, fma(s6, t96, c3 * t244)),
+                            s4
+                                * fma(
+                                    c3,
+                                    t39 - p.p48,
+                                    fma(
+                                        s5,
+                                        fma(c3, t257, -t167 - t224 - p.p32),
+                                        c5 * fma(c3, t232, t187 + t97),
+                                    ),
+                                ),
+                        ),
                 ),
             ),
         ),
     );
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m15 = fma(
-        qd6,
+        s4 * t212,
+        t41,
         fma(
-            t149,
-            t193,
+            qd6,
             fma(
-                p.p14,
-                fma(s6, fma(-2.0, t164, c6 * t125), 2.0 * t311),
-                fma(p.p12, fma(t7, t122, s6 * fma(2.0, t61, t96)), t300 - t156),
-            ),
-        ),
-        fma(
-            qd5,
-            fma(
-                t122,
-                t188,
+                t203,
+                t253,
                 fma(
-                    t150,
-                    t310,
+                    c3,
                     fma(
-                        t134,
-                        t282,
-                        fma(
-                            -t94,
-                            t213,
-                            fma(
-                                p.p33,
-                                t134,
-                                fma(
-                                    s4,
-                                    fma(s5, -t303 - t175 - p.p32 - t225, c5 * t301),
-                                    t95,
-                                ),
-                            ),
-                        ),
+                        t3,
+                        fma(-p.p12, t1, 2.0 * p.p14 * s4),
+                        s6 * fma(t141, t1, s4 * t82),
                     ),
+                    s5 * fma(c6, fma(s3, t56, -t61), fma(s6, fma(s3, t140, t55), t249)),
                 ),
             ),
             fma(
                 qd4,
                 fma(
-                    t162,
-                    t309,
-                    fma(
-                        t108,
-                        t308,
-                        fma(fma(s5, t214, t201), t143, c4 * fma(p.p36, c3, t302 + t304)),
-                    ),
+                    t218,
+                    t145,
+                    c4
+                        * fma(
+                            c3,
+                            p.p36 + t88,
+                            fma(c5, p.p32 + t225 + t167 + t224, s5 * t248),
+                        ),
                 ),
                 fma(
                     qd3,
                     fma(
-                        t106,
-                        t188,
-                        fma(
-                            fma(-2.0, t222, c6 * fma(2.0, t76, 2.0 * t66)),
-                            t101,
-                            fma(
-                                t84,
-                                t99,
-                                fma(
-                                    -t208,
-                                    t213,
-                                    fma(
-                                        p.p33,
-                                        t83,
-                                        fma(
-                                            s4,
-                                            fma(
-                                                -p.p36,
-                                                s3,
-                                                fma(
-                                                    c5,
-                                                    t307 - t305,
-                                                    s5 * fma(c6, t204 - t53, s6 * (t170 - t168)),
-                                                ),
-                                            ),
-                                            p.p41 * t208,
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
+                        c3,
+                        fma(c5, t185, s5 * fma(c6, t108 + t54 - t30, p.p33 + t91)),
+                        s3 * t294,
                     ),
-                    qd2 * fma(s5, t189 - t196, t291) * t265,
+                    qd5
+                        * fma(
+                            s5,
+                            fma(t139, t37, fma(s4, -t167 - t224 - p.p32 - t225, t186)),
+                            c5 * fma(s3, t139, fma(t188, t37, s4 * t248)),
+                        ),
                 ),
             ),
         ),
     );
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m16 = fma(
-        qd6,
-        fma(
-            p.p15,
-            t97,
-            fma(
-                p.p11,
-                fma(c6, t94, -t164),
-                t161 + t111 + t316 + t180 - t138 + t131 + t163 - t146,
-            ),
-        ),
+        t280,
+        t41,
         fma(
             qd5,
-            fma(t134, t193, fma(-p.p37, t94, t300 + t156)),
             fma(
-                qd4,
+                c5,
+                fma(-p.p37, t37, s3 * t199),
+                s5 * fma(p.p37, s3, fma(t199, t37, t249)),
+            ),
+            fma(
+                qd3,
                 fma(
-                    t64,
-                    t261,
+                    c3,
                     fma(
-                        t110,
-                        t260,
-                        fma(
-                            t66,
-                            t271,
-                            t184 + t79 + t187 + t298 + t185 + t130 + t186 + t145,
-                        ),
+                        -p.p37,
+                        c5,
+                        fma(c6, fma(-c5, t58, t38 + t33), s6 * fma(-c5, t30, t34 - t57)),
                     ),
+                    s3 * t291,
                 ),
                 fma(
-                    qd3,
+                    qd4,
                     fma(
-                        t108,
-                        t204,
+                        c4,
                         fma(
-                            p.p15,
-                            t223,
-                            fma(
-                                p.p11,
-                                fma(s6, t252, -t62),
-                                fma(t110, t53, fma(-p.p37, t208, -t171 - t169)),
-                            ),
+                            c3,
+                            t180,
+                            c5 * fma(c6, -t147 - t170 - p.p24 - t241, s6 * t204),
                         ),
+                        s4
+                            * fma(
+                                p.p37,
+                                t166,
+                                fma(c6, t163, s6 * fma(c3, t124, p.p24 + t170 + t147)),
+                            ),
                     ),
-                    qd2 * fma(-t64, t179, t178),
+                    qd6
+                        * fma(
+                            c6,
+                            fma(
+                                -s3,
+                                t57,
+                                fma(
+                                    c4,
+                                    fma(c3, t107 - p.p22, -t147 - t170 - p.p24),
+                                    s4 * fma(p.p15, c3, c5 * t204),
+                                ),
+                            ),
+                            s6
+                                * fma(
+                                    -s3,
+                                    t38,
+                                    fma(c4, t163, s4 * fma(-p.p11, c3, c5 * t247)),
+                                ),
+                        ),
                 ),
             ),
         ),
@@ -1270,38 +1077,22 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let m22 = 0.0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m23 = fma(
-        qd6,
-        t264,
+        qd4,
+        fma(s4, fma(t18, t221, t215), t263),
         fma(
-            qd5,
-            t255,
+            qd6,
+            t268,
             fma(
-                qd4,
-                fma(
-                    t26,
-                    t141,
-                    fma(
-                        p.p17,
-                        fma(t110, t23, s2 * t137),
-                        p.p16 * fma(t64, t23, s2 * t224),
-                    ),
-                ),
+                qd5,
+                t237,
                 fma(
                     qd3,
-                    fma(p.p20, t263, fma(p.p19, t228, t229 + t256 + t154)),
+                    fma(c2, fma(c3, t214, s3 * t270), s2 * fma(s3, t214, c3 * t271)),
                     qd2
                         * fma(
-                            p.p18,
-                            t210,
-                            fma(
-                                p.p17,
-                                fma(t205, t3, s6 * t127),
-                                fma(
-                                    p.p16,
-                                    fma(c6, t253, t296),
-                                    fma(p.p20, t26, p.p19 * t205),
-                                ),
-                            ),
+                            c2,
+                            fma(c3, t213, s3 * t271),
+                            s2 * fma(s3, t213, c3 * t270),
                         ),
                 ),
             ),
@@ -1309,54 +1100,76 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     );
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m24 = fma(
-        qd6,
-        fma(-t110, t262, t64 * t314),
+        fma(c5, t127, t216),
+        t193,
         fma(
-            qd5 * s4 * t228,
-            fma(-p.p38, c5, t197),
+            qd6,
+            t281,
             fma(
                 qd4,
-                fma(-t78, t262, fma(t74, t314, (-p.p38 * t228) * t4)),
+                fma(
+                    s4,
+                    fma(t261, t17, t259 * t5),
+                    c4 * fma(s5, t127, c5 * fma(t207, t17, t208 * t5)),
+                ),
                 fma(
                     qd3,
-                    fma(-t263, t312, fma(t263, t313, (-t263) * t315)),
-                    qd2 * fma(-t26, t312, fma(t26, t313, (-t26) * t315)),
+                    fma(s4, fma(t18, t292, t215), t263),
+                    qd2
+                        * fma(
+                            c4,
+                            fma(t261, t15, t261 * t16),
+                            s4 * fma(-t16 - t15, t292, c5 * fma(t208, t15, t208 * t16)),
+                        ),
                 ),
             ),
         ),
     );
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m25 = fma(
-        qd6,
-        t211,
+        qd4 * s4,
+        fma(t112, t40, t216),
         fma(
-            qd5,
-            fma(t253, t189, fma(t127, t196, t154)),
+            qd6,
+            t265,
             fma(
-                qd4,
-                fma(p.p18 * t205, t21, fma(p.p17 * s5, t296, s5 * t3 * t262)),
-                fma(qd3, t255, qd2 * fma(p.p18, t98, fma(t136, t189, t212 * t196))),
+                qd5,
+                fma(c2, fma(s3, t236, c3 * t211), s2 * fma(t234, t37, s3 * t211)),
+                fma(
+                    qd3,
+                    t237,
+                    qd2
+                        * fma(
+                            c2,
+                            fma(s3, t234, t212 * t37),
+                            s2 * fma(c3, t233, t212 * t194),
+                        ),
+                ),
             ),
         ),
     );
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m26 = fma(
-        qd6,
-        t229 + t256,
+        qd5,
+        t265,
         fma(
-            qd5,
-            t211,
+            qd4,
+            t281,
             fma(
-                qd4,
-                fma(p.p17, fma(t160, t25, t64 * t12), p.p16 * fma(c2, t137, t108 * t12)),
+                qd6,
+                fma(
+                    c2,
+                    fma(t207, t166, s3 * fma(t207, t1, t262)),
+                    s2 * fma(t207, t149, c3 * fma(t208, t1, t260)),
+                ),
                 fma(
                     qd3,
-                    t264,
+                    t268,
                     qd2
                         * fma(
-                            p.p17,
-                            fma(t26, t0, c6 * t254),
-                            p.p16 * fma(t263, t3, s6 * t254),
+                            c2,
+                            fma(t259, t149, c3 * t267),
+                            s2 * fma(t261, t166, s3 * t267),
                         ),
                 ),
             ),
@@ -1366,97 +1179,69 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let m33 = fma(
         qd6,
         fma(
-            2.0 * fma(c4, t74, -t236),
-            t216,
+            c6,
+            fma(-2.0 * t2, t36, fma(2.0, t30, t122)),
             fma(
-                2.0 * p.p14,
-                fma(t6, t9 - t7, c4 * fma(-4.0, t243, c4 * fma(t7, t51, t9 * t52))),
-                fma(
-                    p.p12,
-                    fma(c4, fma(2.0 * t7, t21, s6 * t114), (-2.0 * t6) * t275),
-                    fma(
-                        2.0 * fma(c4, t78, -t241),
-                        t215,
+                s6,
+                fma(-2.0, t58, t104 + t255),
+                c4
+                    * fma(
+                        s4 * s5,
+                        t46 + t198,
                         fma(
-                            s5,
-                            fma(2.0, t284, 2.0 * t281),
-                            fma(2.0 * p.p6, t78, 2.0 * p.p5 * t74),
+                            c4,
+                            t98,
+                            c5
+                                * fma(
+                                    c6,
+                                    fma(2.0, t254, fma(c4, t84 + t285, t0)),
+                                    s6 * fma(c4, t105, t19 + t134),
+                                ),
                         ),
                     ),
-                ),
             ),
         ),
         fma(
-            qd5,
+            qd4,
             fma(
-                2.0 * p.p40,
-                t57,
-                fma(
-                    2.0 * p.p15,
-                    fma(c6, t6 - t11 + t43, t0 * t2),
-                    fma(
-                        2.0 * fma(2.0, t236, c4 * fma(-2.0, t3, t182)),
-                        t289,
+                c4,
+                t242 + t229 + t217,
+                s4
+                    * fma(
+                        c4,
+                        fma(-2.0, p.p34, c6 * t73),
                         fma(
-                            p.p13 * fma(2.0, t5, -2.0),
-                            t157,
+                            s4,
+                            fma(s5, t182, t31),
                             fma(
-                                fma(-2.0, t241, c4 * fma(-2.0, t0, t190)),
-                                t251,
+                                c5,
                                 fma(
-                                    2.0 * p.p11,
-                                    fma(s6, t57, t3 * t2),
+                                    c4,
                                     fma(
-                                        c5,
-                                        fma(2.0, t239, (-2.0) * t242),
-                                        fma(
-                                            c4,
-                                            fma(
-                                                c5,
-                                                fma(-2.0, t232, (-2.0) * p.p7),
-                                                s5 * fma(-2.0, t267, fma(-2.0, t237, 2.0 * t58)),
-                                            ),
-                                            (-2.0) * t247,
-                                        ),
+                                        s5,
+                                        fma(-4.0, p.p40, (-4.0) * t39),
+                                        fma(c6, fma(4.0, t38, t75), t176),
                                     ),
+                                    t120 + t157 + t143,
                                 ),
+                                t123,
                             ),
                         ),
                     ),
-                ),
             ),
-            qd4
+            qd5
                 * fma(
-                    2.0 * fma(t5, s6, s4 * (t190 - t0)),
-                    t216,
+                    s5,
+                    t201,
                     fma(
-                        2.0 * fma(2.0 * t5, t241, s4 * fma(-2.0, t63, t37 * t22)),
-                        t101,
-                        fma(
-                            fma(2.0 * t5, t236, s4 * t114),
-                            t99,
-                            fma(
-                                2.0 * fma(s4, -t3 + t182, t5 * c6),
-                                t215,
-                                fma(
-                                    t5,
-                                    fma(-2.0, t249, t17 + t202),
-                                    fma(
-                                        s4,
-                                        fma(
-                                            2.0,
-                                            t287,
-                                            fma(
-                                                c4,
-                                                fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t200)),
-                                                s4 * fma(-2.0, p.p42, fma(2.0, t249, (-2.0) * t201)),
-                                            ),
-                                        ),
-                                        fma(2.0 * p.p6, t110, 2.0 * p.p5 * t64),
-                                    ),
-                                ),
+                        c5,
+                        t196 + t161 + t121 + t228,
+                        c4
+                            * fma(
+                                c5,
+                                fma(t200, t1, t184 + t28),
+                                s5 * fma(c4, t178, t120 + t157 + t143),
                             ),
-                        ),
                     ),
                 ),
         ),
@@ -1465,59 +1250,45 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let m34 = fma(
         qd6,
         fma(
-            p.p15,
-            t81,
-            fma(
-                2.0 * p.p14 * s5,
-                t142,
-                fma(-p.p12 * s5, t244, fma(p.p11, fma(t54, t3, -t73), t112 + t65)),
-            ),
+            c4,
+            fma(c6, t144 - p.p21 - t63, s6 * (p.p22 - t107 + t142)),
+            s4
+                * fma(
+                    c5,
+                    fma(
+                        c6,
+                        fma(2.0, t272, p.p22 + t115),
+                        s6 * fma(s5, t82, p.p21 + t154),
+                    ),
+                    t146 + t165,
+                ),
         ),
         fma(
             qd5,
             fma(
-                fma(-4.0, t63, -t22),
-                t216,
-                fma(
-                    2.0 * fma(t15, t0, -t72),
-                    t101,
-                    fma(
-                        -t82,
-                        t99,
-                        fma(
-                            fma(4.0, t60, -t18),
-                            t215,
-                            fma(
-                                c4,
-                                t250,
-                                s4
-                                    * fma(
-                                        c5,
-                                        t199,
-                                        s5 * fma(4.0, t217, fma(p.p13, s5, t242 - t239)),
-                                    ),
+                c4,
+                t219,
+                s4
+                    * fma(
+                        c5,
+                        fma(c5, t88 - p.p13, -p.p25),
+                        s5
+                            * fma(
+                                s6,
+                                t118 - p.p22,
+                                fma(c6, fma(-4.0, t144, p.p21 + t87), t191 + t227),
                             ),
-                        ),
                     ),
-                ),
             ),
             qd4
                 * fma(
-                    p.p15,
-                    fma(t56, t18, -t60),
+                    c4,
                     fma(
-                        2.0 * t74,
-                        t289,
-                        fma(
-                            -t78,
-                            t251,
-                            fma(
-                                p.p11,
-                                fma(t54, t22, -t63),
-                                fma(c4, fma(s5, t199, -p.p48 + t55), t80 + t77 + t293),
-                            ),
-                        ),
+                        c5,
+                        fma(c6, t151 - p.p21 + t92, t228 - t191 + t126),
+                        t39 - p.p48 - t190 - t287,
                     ),
+                    t246,
                 ),
         ),
     );
@@ -1525,75 +1296,57 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let m35 = fma(
         qd6,
         fma(
-            2.0 * p.p14,
-            t244,
-            fma(p.p12, t142, fma(c5, t28 + t59, s5 * fma(s4, t194, t285))),
+            c6,
+            fma(c4, fma(p.p22, s5, t54), fma(s4, t38 + t94, p.p6 * c5)),
+            s6 * fma(p.p5, c5, fma(c4, t252 + t72 + t81, s4 * fma(c5, t140, -t57))),
         ),
         fma(
             qd5,
             fma(
-                c4,
-                fma(c5, t239 - t242, -t247),
+                s5,
+                t23 - t148,
                 fma(
-                    s4,
-                    fma(c5, t188 - p.p41, fma(c6, fma(s5, t279, t290), -t288)),
-                    fma(-p.p7, c5, t238),
+                    c4,
+                    fma(c5, fma(-p.p21, c6, t220), -t287),
+                    fma(s4, fma(c5, t177, fma(c6, t107 + t136, -t238)), -t273),
                 ),
             ),
-            qd4
-                * fma(
-                    2.0 * t78,
-                    t101,
-                    fma(
-                        t74,
-                        t99,
-                        fma(
-                            s4,
-                            fma(-p.p25, c5, -p.p36),
-                            fma(s5, fma(s4, t242 - t239, c4 * t214), p.p33 * t2),
-                        ),
-                    ),
-                ),
+            qd4 * t294,
         ),
     );
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m36 = fma(
-        qd6,
-        fma(p.p15, t110, fma(p.p11, t160, t80 + t77 + t238)),
+        qd5,
         fma(
-            qd5,
-            fma(c5, t28 + t271 + t59, s5 * fma(s4, t195, t285)),
-            qd4 * fma(p.p37, t4, fma(p.p15, t78, fma(p.p11, t183, t112 + t65))),
+            c5,
+            fma(p.p37, s4, t223 + t32),
+            s5 * fma(c4, fma(p.p22, c6, p.p21 * s6), s4 * t203),
+        ),
+        fma(
+            qd4,
+            t291,
+            qd6
+                * fma(
+                    c6,
+                    fma(c4, p.p15 - t282, fma(s4, t124, p.p5 * s5)),
+                    s6 * fma(c4, t35, fma(s4, t159, -t283)),
+                ),
         ),
     );
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m44 = fma(
         qd6,
-        fma(p.p14, t49 + t50, fma(t47, t282, fma(2.0, t188, 2.0 * t213) * t157)),
-        qd5
-            * fma(
-                t6,
-                fma(-2.0, t193, fma(2.0, t155, 2.0 * p.p40)),
-                s5
-                    * fma(
-                        s5,
-                        fma(-2.0, p.p40, (-2.0) * t155),
-                        fma(c6, fma(2.0, t216, c5 * fma(-4.0, t280, t100)), t200),
-                    ),
-            ),
+        fma(c6, fma(-2.0 + t4, t36, t62), s6 * (t64 + t76 + t106)),
+        qd5 * fma(t2, t200, s5 * t178),
     );
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = fma(
-        qd6,
-        fma(c6, fma(p.p15, c5, -t251), s6 * fma(s5, fma(4.0, t101, t278), -t290)),
-        qd5 * fma(s5, p.p41 - t188, fma(c6, fma(c5, t279, -t215), -t201)),
-    );
+    let m45 = fma(qd6, fma(c6, t144 - t63, s6 * (-t107 + t142)), qd5 * t219);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = fma(qd6 * s5, t213 + t188, qd5 * fma(c5, t195, (-p.p37) * s5));
+    let m46 = fma(qd6 * s5, t180, qd5 * fma(c5, t203, -t290));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * fma(s6, fma(-2.0, t280, t100), 2.0 * t310);
+    let m55 = qd6 * t98;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t194;
+    let m56 = qd6 * t199;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = 0.0;
     MassMatrixUpper {

@@ -72,677 +72,693 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t36 = qd5 * qd5;
     let t37 = qd6 * qd6;
     let t38 = qd1 * qd1;
-    let t39 = -2.0 * t14;
-    let t40 = t2 + t39;
-    let t41 = fma(-2.0, c2 * c2, 2.0 * s2 * s2);
-    let t42 = s4 * t7;
-    let t43 = t38 * t40;
+    let t39 = qdd1 * c2;
+    let t40 = -2.0 * t14;
+    let t41 = t2 + t40;
+    let t42 = fma(-2.0, c2 * c2, 2.0 * s2 * s2);
+    let t43 = t38 * t41;
     let t44 = 2.0 * t12;
     let t45 = -2.0 * t7;
     let t46 = fma(-2.0, t25, t11);
-    let t47 = -t35 * c5 * s5;
-    let t48 = fma(-2.0, t10, 2.0 * t8);
-    let t49 = -2.0 + t2;
-    let t50 = -2.0 * t1;
-    let t51 = 2.0 + t50;
-    let t52 = fma(2.0, t14, t50);
-    let t53 = s5 * t52;
-    let t54 = 2.0 * s3;
-    let t55 = -2.0 * s3;
-    let t56 = t44 + t45;
-    let t57 = t6 * t56;
-    let t58 = -1.0 + t9;
-    let t59 = 1.0 + t45;
-    let t60 = 1.0 + t7;
-    let t61 = -2.0 + t45;
-    let t62 = c3 * fma(t6, t61, 4.0 + t45);
-    let t63 = -2.0 + t9;
-    let t64 = -1.0 - t7;
-    let t65 = 2.0 + t9;
-    let t66 = -2.0 * t6;
-    let t67 = fma(t1, -2.0 + t66, 2.0);
-    let t68 = 4.0 + t16;
-    let t69 = t10 * (2.0 + t45);
-    let t70 = t8 * t63;
-    let t71 = t69 + t70;
-    let t72 = fma(t8, t65, t10 * t61);
+    let t47 = t34 * t46;
+    let t48 = -t35 * c5 * s5;
+    let t49 = fma(-2.0, t10, 2.0 * t8);
+    let t50 = -2.0 + t2;
+    let t51 = -2.0 * t1;
+    let t52 = 2.0 + t51;
+    let t53 = fma(2.0, t14, t51);
+    let t54 = s5 * t53;
+    let t55 = 2.0 * s3;
+    let t56 = -2.0 * s3;
+    let t57 = t44 + t45;
+    let t58 = t6 * t57;
+    let t59 = -1.0 + t9;
+    let t60 = 1.0 + t45;
+    let t61 = 1.0 + t7;
+    let t62 = -2.0 + t45;
+    let t63 = c3 * fma(t6, t62, 4.0 + t45);
+    let t64 = -2.0 + t9;
+    let t65 = -1.0 - t7;
+    let t66 = 2.0 + t9;
+    let t67 = -2.0 * t6;
+    let t68 = fma(t1, -2.0 + t67, 2.0);
+    let t69 = 4.0 + t16;
+    let t70 = t10 * (2.0 + t45);
+    let t71 = t8 * t64;
+    let t72 = fma(t8, t66, t10 * t62);
     let t73 = t6 * t30;
-    let t74 = fma(-t35, c4, (-qdd4) * s4);
-    let t75 = fma(2.0, t25, t66);
+    let t74 = c6 * t57;
+    let t75 = fma(2.0, t25, t67);
     let t76 = 4.0 * qd4;
-    let t77 = qd3 * qd4;
-    let t78 = -2.0 * qdd3;
-    let t79 = t44 + t45 + t73;
-    let t80 = t10 - t8;
-    let t81 = -2.0 + t11;
-    let t82 = c5 * t81;
+    let t77 = c4 * t53;
+    let t78 = qd3 * qd4;
+    let t79 = -2.0 * qdd3;
+    let t80 = t44 + t45 + t73;
+    let t81 = t10 - t8;
+    let t82 = -2.0 + t11;
     let t83 = 2.0 * qd3;
     let t84 = 2.0 * qdd3;
     let t85 = qd3 * qd5;
     let t86 = 4.0 * qd5;
     let t87 = 4.0 * qd6;
     let t88 = qd5 * qd6;
-    let t89 = qdd5 + t47;
-    let t90 = c3 * t4;
-    let t91 = s3 * t4;
-    let t92 = c5 * t4;
-    let t93 = t92 + t20;
-    let t94 = s3 * t93;
-    let t95 = c3 * t93;
-    let t96 = c2 * t93;
-    let t97 = c5 * t0;
-    let t98 = -2.0 * t0;
-    let t99 = s5 * c3;
-    let t100 = c6 * t99;
-    let t101 = s6 * t99;
-    let t102 = c4 * t99;
-    let t103 = -2.0 * t99;
-    let t104 = 2.0 * t99;
-    let t105 = t4 * t99;
-    let t106 = t0 * t99;
-    let t107 = c6 * t3;
-    let t108 = s6 * t3;
-    let t109 = t108 + t4;
-    let t110 = c3 * t3;
-    let t111 = s3 * t3;
-    let t112 = s3 * t109;
-    let t113 = c3 * t109;
-    let t114 = c2 * t109;
-    let t115 = c6 * t109;
-    let t116 = fma(s6, t79, 2.0 * t4 * t3);
-    let t117 = fma(t58, t4, t108);
-    let t118 = t107 - t0;
-    let t119 = s3 * t118;
-    let t120 = c3 * t118;
-    let t121 = qdd4 * t118;
-    let t122 = c2 * t118;
-    let t123 = fma(c6, t9 + t29 + t57, 2.0 * t0 * t3);
-    let t124 = t99 + t111;
-    let t125 = c6 * t124;
-    let t126 = c6 * fma(s6, t124, t91);
-    let t127 = s5 * s3;
-    let t128 = c4 * t127;
-    let t129 = c6 * t127;
-    let t130 = s6 * t127;
-    let t131 = 2.0 * t127;
-    let t132 = -2.0 * t127;
-    let t133 = -4.0 * t127;
-    let t134 = t4 * t127;
-    let t135 = t0 * t127;
-    let t136 = t3 * t127;
-    let t137 = t110 - t127;
-    let t138 = s6 * t137;
-    let t139 = t90 + t138;
-    let t140 = fma(c2, t137, s2 * t124);
-    let t141 = fma(t24, t4, s6 * t140);
-    let t142 = c3 * qd1;
-    let t143 = qd3 * t142;
-    let t144 = qd4 * t142;
-    let t145 = s4 * t142;
-    let t146 = c6 * s5;
-    let t147 = qdd3 * t146;
-    let t148 = s5 * qd4;
-    let t149 = c4 * t148;
-    let t150 = c5 * c3;
-    let t151 = 2.0 * t150;
-    let t152 = t25 * t150;
-    let t153 = -2.0 * t150;
-    let t154 = t4 * t150;
-    let t155 = t0 * t150;
-    let t156 = t128 - t150;
-    let t157 = c6 * t156;
-    let t158 = s6 * t156;
-    let t159 = qd3 * t156;
-    let t160 = s6 * qd5;
-    let t161 = c3 * qdd1;
-    let t162 = s2 * t38;
-    let t163 = s2 * qdd1;
-    let t164 = t97 - t17;
-    let t165 = t37 * t164;
-    let t166 = c3 * t164;
-    let t167 = s3 * t164;
-    let t168 = c2 * t164;
-    let t169 = qd4 * t164;
-    let t170 = c3 * qd4;
-    let t171 = s4 * qd3;
-    let t172 = qd5 * t171;
-    let t173 = c5 * s3;
-    let t174 = t4 * t173;
-    let t175 = t0 * t173;
-    let t176 = t173 + t102;
-    let t177 = c6 * t176;
-    let t178 = s6 * t176;
-    let t179 = fma(c2, t176, s2 * t156);
-    let t180 = s3 * t99;
-    let t181 = 4.0 * t180;
-    let t182 = fma(t49, t3, (-2.0) * t180);
-    let t183 = fma(2.0, t180, t51 * t3);
-    let t184 = fma(t51, t4, s6 * t183);
-    let t185 = qd1 * fma(t40, t4, s6 * fma(-4.0, t180, t40 * t3));
-    let t186 = fma(t49, t0, c6 * t183);
-    let t187 = qd1 * fma(t40, t0, c6 * fma(t52, t3, t181));
-    let t188 = c2 * qd1;
-    let t189 = qd2 * t188;
-    let t190 = c4 * c3;
-    let t191 = s6 * c5;
-    let t192 = c6 * qd5;
-    let t193 = 2.0 * t110;
-    let t194 = -2.0 * t110;
-    let t195 = -4.0 * t110;
-    let t196 = 4.0 * t110;
-    let t197 = 8.0 * t110;
-    let t198 = t127 - t110;
-    let t199 = t131 + t194;
-    let t200 = t132 + t196;
-    let t201 = t193 + t132;
-    let t202 = -t127 + t196;
-    let t203 = t127 + t194;
-    let t204 = t193 - t127;
-    let t205 = fma(s5, t204, t18);
-    let t206 = fma(4.0, t127, t195);
-    let t207 = t197 + t133;
-    let t208 = t196 + t133;
-    let t209 = qd5 * t198;
-    let t210 = c4 * t204;
-    let t211 = c6 * fma(t202, t0, c6 * fma(c3, fma(t6, t64, t25 * t60), t136));
-    let t212 = fma(c2, t124, s2 * t198);
-    let t213 = c5 * fma(c4, t198, t152);
-    let t214 = fma(c4, t203, t150);
-    let t215 = s4 * qd5;
-    let t216 = t205 * t215;
-    let t217 = c6 * qdd1;
-    let t218 = s5 * qd3;
-    let t219 = c5 * qd5;
-    let t220 = fma(2.0 * qd6, t219, qdd6 * s5);
-    let t221 = s3 * qd1;
-    let t222 = qd3 * t221;
-    let t223 = 2.0 * t221;
-    let t224 = t223 - qd4;
-    let t225 = qd4 * t224;
-    let t226 = -t36 + t225;
-    let t227 = t34 + t225;
-    let t228 = -2.0 * t221;
-    let t229 = c4 * qd3;
-    let t230 = 2.0 * t229;
-    let t231 = -2.0 * t229;
-    let t232 = qd5 * (t231 - qd5);
-    let t233 = fma(qd4, qd4 - t221, t232);
-    let t234 = c6 * qd1;
-    let t235 = s5 * t0;
-    let t236 = s3 * qdd1;
-    let t237 = 2.0 * t236;
-    let t238 = t236 - qdd4;
-    let t239 = s4 * t238;
-    let t240 = c2 * t95;
-    let t241 = s2 * t95;
-    let t242 = c6 * t166;
-    let t243 = s2 * t166;
-    let t244 = c6 * qd3;
-    let t245 = c6 * qdd5;
-    let t246 = s5 * t4;
-    let t247 = s5 * qd6;
-    let t248 = t17 - t97;
-    let t249 = -2.0 * t97;
-    let t250 = qdd6 * t248;
-    let t251 = s3 * t248;
-    let t252 = c3 * t248;
-    let t253 = 2.0 * t97;
-    let t254 = c2 * t248;
-    let t255 = fma(2.0, t17, t249);
-    let t256 = fma(t51, t17, t49 * t97);
-    let t257 = fma(-2.0, t17, t253);
-    let t258 = fma(4.0, t97, -t17);
-    let t259 = fma(t65, t17, t249);
-    let t260 = c2 * t251;
-    let t261 = s2 * t251;
-    let t262 = qdd1 * t251;
-    let t263 = t0 * c3;
-    let t264 = t199 * t263;
-    let t265 = fma(c6, t199, 2.0 * t263);
-    let t266 = fma(c6, t198, t263);
-    let t267 = s3 * t38;
-    let t268 = c3 * t267;
-    let t269 = fma(-s4, t267, qdd1 * c4);
-    let t270 = c2 * t252;
-    let t271 = fma(c3, fma(8.0, t136, c3 * (t44 + t45 + t57)), t9 + t29);
-    let t272 = -2.0 * t136;
-    let t273 = fma(c3, fma(4.0, t136, t62), -2.0 + t9);
-    let t274 = c6 * fma(t132 + t197, t4, s6 * fma(c3, fma(t6, t65, t25 * t61), t272));
-    let t275 = qd1
-        * fma(c6, fma(c3, fma(-8.0, t136, c3 * (t9 + t29 + t73)), t44 + t45), t264);
-    let t276 = s4 * qd4;
-    let t277 = t99 * t276;
-    let t278 = -qd5 - t145 - t229;
-    let t279 = fma(-2.0, t145, t231 - qd5) * t219;
-    let t280 = c4 * qd5;
-    let t281 = fma(2.0, t280, t83);
-    let t282 = -2.0 * t102;
-    let t283 = 2.0 * t102;
-    let t284 = -t102 - t173;
-    let t285 = fma(-2.0, t173, t282);
-    let t286 = fma(c5, fma(-4.0, t173, t282), t54);
-    let t287 = fma(4.0, t102, 4.0 * t173);
-    let t288 = fma(2.0, t173, t283);
-    let t289 = c5 * t288;
-    let t290 = -s3 + t289;
-    let t291 = fma(c4, -t173 + t282, t99);
-    let t292 = c6 * t291;
-    let t293 = c4 * (t173 + t283);
-    let t294 = -t99 + t293;
-    let t295 = s6 * t294;
-    let t296 = c6 * t284;
-    let t297 = s6 * t284;
-    let t298 = c5 * t285;
-    let t299 = t54 + t298;
-    let t300 = s3 + t298;
-    let t301 = fma(-2.0 * t25, t99, c4 * t288);
-    let t302 = c5 * t301;
-    let t303 = fma(-4.0, t102, -t173);
-    let t304 = fma(s6, t291, t300 * t4);
-    let t305 = fma(c2, t156, s2 * t284);
-    let t306 = s6 * c6;
-    let t307 = fma(c4, fma(s6, t259, 2.0 * t8 * t19), (-2.0 * t7) * t306);
-    let t308 = 2.0 * t108;
-    let t309 = -2.0 * t108;
-    let t310 = -4.0 * t108;
-    let t311 = -t4 - t108;
-    let t312 = qdd4 * t311;
-    let t313 = fma(2.0, t4, t308);
-    let t314 = s3 * t311;
-    let t315 = c3 * t311;
-    let t316 = c2 * t311;
-    let t317 = c6 * fma(t31, t4, -t108);
-    let t318 = c4 * fma(c3, fma(t56, t4, t309), t130);
-    let t319 = fma(-2.0, t191, c4 * t313);
-    let t320 = 2.0 * t107;
-    let t321 = -2.0 * t107;
-    let t322 = t0 - t107;
-    let t323 = c3 * t322;
-    let t324 = s3 * t322;
-    let t325 = 4.0 * t107;
-    let t326 = c2 * t322;
-    let t327 = qd6 * t322;
-    let t328 = fma(2.0, t0, t321);
-    let t329 = t320 + t98;
-    let t330 = fma(t30, t0, t321);
-    let t331 = c6 * t330;
-    let t332 = c6 * t329;
-    let t333 = c4 * fma(c3, t330, t129);
-    let t334 = c6 * qdd3;
-    let t335 = -4.0 * t92;
-    let t336 = -t92 - t20;
-    let t337 = t37 * t336;
-    let t338 = fma(2.0, t92, 2.0 * t20);
-    let t339 = fma(t51, t20, t51 * t92);
-    let t340 = c3 * t336;
-    let t341 = s3 * t336;
-    let t342 = c2 * t336;
-    let t343 = -t20 + t335;
-    let t344 = t336 * t161;
-    let t345 = c2 * t341;
-    let t346 = c5 * qdd4;
-    let t347 = 2.0 * t106;
-    let t348 = -2.0 * t106;
-    let t349 = fma(c6, fma(c5, t176, -s3), -t106);
-    let t350 = c4 * fma(4.0, t106, c6 * t300);
-    let t351 = -2.0 * t105;
-    let t352 = 2.0 * t105;
-    let t353 = 4.0 * t105;
-    let t354 = c4 * fma(s6, t290, t353);
-    let t355 = fma(s6, t299, t351);
-    let t356 = fma(t8, t299, s6 * fma(s6, t55 + t289, t353));
-    let t357 = qd6 * t356;
-    let t358 = t46 * t77;
-    let t359 = c2 * t38;
-    let t360 = c4 * qdd3;
-    let t361 = -2.0 * t360;
-    let t362 = fma(s4, t222 - t161, -t360 - qdd5);
-    let t363 = c6 * c3;
-    let t364 = t338 * t363;
-    let t365 = 2.0 * t100;
-    let t366 = s5 * qdd3;
-    let t367 = c5 * t127;
-    let t368 = 2.0 * t367;
-    let t369 = -2.0 * t367;
-    let t370 = -4.0 * t367;
-    let t371 = fma(t58, t190, t369);
-    let t372 = c6 * t371;
-    let t373 = fma(t15, t190, t369);
-    let t374 = qd5 * t373;
-    let t375 = s6 * t373;
-    let t376 = fma(t30, t190, t370);
-    let t377 = fma(s6, t371, t154);
-    let t378 = fma(c6, fma(t31, t190, t368), t155);
-    let t379 = t376 * t215;
-    let t380 = fma(fma(-4.0, t150, c4 * t207), t306, s4 * fma(t32, t367, t72 * t190));
-    let t381 = qd6 * t380;
-    let t382 = 2.0 * t18;
-    let t383 = -2.0 * t18;
-    let t384 = fma(s5, t131 + t195, t383);
-    let t385 = s6 * t384;
-    let t386 = fma(s5, t199, t383);
-    let t387 = fma(s5, t200, t382);
-    let t388 = c6 * t387;
-    let t389 = qd5 * t384;
-    let t390 = 2.0 * t90;
-    let t391 = fma(s6, t198, -t90);
-    let t392 = fma(t8, t198, s6 * (t390 + t138));
-    let t393 = qd6 * t392;
-    let t394 = fma(s6, t201, t390);
-    let t395 = qd1 * fma(t199, t90, s6 * t271);
-    let t396 = c6 * fma(t93, t173, s5 * fma(c3, fma(c4, t338, -s6), -t134));
-    let t397 = 2.0 * t143;
-    let t398 = t236 + t397;
-    let t399 = s2 * qd2;
-    let t400 = c2 * qdd2;
-    let t401 = s4 * qd1;
-    let t402 = s4 * qdd3;
-    let t403 = fma(s5, fma(qd4, t229, t402), qdd6 + t346);
-    let t404 = -2.0 * t128;
-    let t405 = 2.0 * t128;
-    let t406 = t150 - t128;
-    let t407 = t151 + t404;
-    let t408 = fma(c4, -t150 + t405, -t127);
-    let t409 = c5 * t406;
-    let t410 = t405 + t153;
-    let t411 = c5 * t410;
-    let t412 = c6 * fma(c6, -c3 + t409, t135);
-    let t413 = fma(c2, t406, s2 * t176);
-    let t414 = fma(c2, t284, s2 * t406);
-    let t415 = c6 * fma(2.0, t134, s6 * fma(2.0, c3, t411));
-    let t416 = c4 * t180;
-    let t417 = fma(c5, t40, (-4.0) * t416);
-    let t418 = fma(4.0, t416, c5 * fma(4.0, t14, (-4.0) * t1));
-    let t419 = qd1
-        * fma(
-            c5,
-            fma(4.0 * s6, t180, t52 * t4),
-            c4 * fma(4.0 * t4, t180, s6 * fma(c5, t418, t2 + t39)),
-        );
-    let t420 = fma(s5, fma(c5, t67, 2.0 * t416), (-2.0 * t190) * t18);
-    let t421 = c5 * fma(-2.0, t101, (-2.0) * t91);
-    let t422 = c6 * c5;
-    let t423 = fma(c4, t329, (-2.0) * t422);
-    let t424 = c6 * t142;
-    let t425 = s5 * qd5;
-    let t426 = s5 * qdd4;
-    let t427 = c5 * qd1;
-    let t428 = fma(c4, t418, t181) * t427;
-    let t429 = c5 * qdd1;
-    let t430 = t0 * s3;
-    let t431 = 2.0 * t430;
-    let t432 = -2.0 * t430;
-    let t433 = c5 * fma(-2.0, t100, t431);
-    let t434 = c6
-        * fma(
-            t255,
-            t173,
-            s5 * fma(2.0, t135, c3 * fma(-2.0, c6, c4 * fma(-4.0, t97, 4.0 * t17))),
-        );
-    let t435 = c5 * fma(-4.0, t135, t363);
-    let t436 = 2.0 * t111;
-    let t437 = -t99 - t111;
-    let t438 = fma(-2.0, t111, t103);
-    let t439 = s6 * t437;
-    let t440 = t104 + t436;
-    let t441 = qd5 * t438;
-    let t442 = c5 * t438;
-    let t443 = fma(c2, t437, s2 * t137);
-    let t444 = fma(c2, t198, s2 * t437);
-    let t445 = fma(t24, t0, c6 * t444);
-    let t446 = fma(s6, t440, 2.0 * t91);
-    let t447 = fma(c6, t440, t432);
-    let t448 = c6 * t447;
-    let t449 = fma(c6, t438, t431);
-    let t450 = s3 * t255;
-    let t451 = s3 * t338;
-    let t452 = c6 * fma(-2.0, t154, s6 * fma(4.0, t367, t56 * t190));
-    let t453 = t4 * t191;
-    let t454 = fma(2.0, t453, c4 * t80);
-    let t455 = fma(t7, t32, c4 * fma(-8.0, t453, c4 * t72));
-    let t456 = fma(c4, t48, (-4.0) * t453);
-    let t457 = qd6 * t456;
-    let t458 = fma(
+    let t89 = qd3 * t80;
+    let t90 = qdd5 + t48;
+    let t91 = qd4 * (t70 + t71);
+    let t92 = s5 * c3;
+    let t93 = s6 * qd5;
+    let t94 = s2 * t38;
+    let t95 = c2 * qd1;
+    let t96 = t24 * qd2;
+    let t97 = t30 * t35;
+    let t98 = c6 * t3;
+    let t99 = s6 * t3;
+    let t100 = t99 + t4;
+    let t101 = c3 * t3;
+    let t102 = c3 * t4;
+    let t103 = c6 * t92;
+    let t104 = s3 * t4;
+    let t105 = s6 * t92;
+    let t106 = s3 * t3;
+    let t107 = t4 * t92;
+    let t108 = c4 * t92;
+    let t109 = c5 * t4;
+    let t110 = t109 + t20;
+    let t111 = s3 * t100;
+    let t112 = c3 * t100;
+    let t113 = qd2 * t95;
+    let t114 = -2.0 * t92;
+    let t115 = t92 + t106;
+    let t116 = t46 * t78;
+    let t117 = qdd3 * t110;
+    let t118 = s3 * t110;
+    let t119 = c3 * t110;
+    let t120 = c6 * fma(s6, t115, t104);
+    let t121 = 2.0 * t92;
+    let t122 = c6 * t115;
+    let t123 = c2 * t100;
+    let t124 = c2 * t110;
+    let t125 = fma(s6, t80, 2.0 * t4 * t3);
+    let t126 = c6 * t100;
+    let t127 = fma(t59, t4, t99);
+    let t128 = s5 * s3;
+    let t129 = c3 * qd1;
+    let t130 = s2 * qdd1;
+    let t131 = qd4 * qd5;
+    let t132 = c2 * t38;
+    let t133 = t3 * t34;
+    let t134 = c4 * t128;
+    let t135 = c6 * t128;
+    let t136 = s6 * t128;
+    let t137 = c5 * t0;
+    let t138 = s5 * t17;
+    let t139 = t137 - t17;
+    let t140 = t0 * t128;
+    let t141 = -2.0 * t0;
+    let t142 = t37 * t139;
+    let t143 = qd3 * t129;
+    let t144 = qd4 * t129;
+    let t145 = qdd3 * t139;
+    let t146 = c3 * t139;
+    let t147 = s3 * t139;
+    let t148 = 2.0 * t128;
+    let t149 = -2.0 * t128;
+    let t150 = -4.0 * t128;
+    let t151 = c2 * t139;
+    let t152 = qd4 * t139;
+    let t153 = s4 * t129;
+    let t154 = c3 * t109;
+    let t155 = s3 * t109;
+    let t156 = t98 - t0;
+    let t157 = t3 * t128;
+    let t158 = t4 * t128;
+    let t159 = t101 - t128;
+    let t160 = s3 * t156;
+    let t161 = c3 * t156;
+    let t162 = qdd4 * t156;
+    let t163 = s6 * t159;
+    let t164 = t102 + t163;
+    let t165 = c2 * t156;
+    let t166 = fma(c2, t159, s2 * t115);
+    let t167 = fma(t24, t4, s6 * t166);
+    let t168 = -4.0 * t109;
+    let t169 = fma(c6, t9 + t29 + t58, 2.0 * t3 * t0);
+    let t170 = c6 * s5;
+    let t171 = c3 * qdd1;
+    let t172 = s3 * t92;
+    let t173 = qd1 * qd3;
+    let t174 = s2 * t110;
+    let t175 = t4 * t60;
+    let t176 = t26 * t129;
+    let t177 = t41 * t173;
+    let t178 = s3 * t173;
+    let t179 = qdd3 * t170;
+    let t180 = fma(2.0 * c5, t88, qdd6 * s5);
+    let t181 = fma(t50, t3, (-2.0) * t172);
+    let t182 = fma(2.0, t172, t52 * t3);
+    let t183 = fma(t52, t4, s6 * t182);
+    let t184 = 4.0 * t172;
+    let t185 = qd1 * fma(t41, t4, s6 * fma(-4.0, t172, t41 * t3));
+    let t186 = s3 * t174;
+    let t187 = c3 * t174;
+    let t188 = -t109 - t20;
+    let t189 = t37 * t188;
+    let t190 = qdd6 * t188;
+    let t191 = fma(2.0, t109, 2.0 * t20);
+    let t192 = qdd3 * t188;
+    let t193 = fma(t52, t20, t52 * t109);
+    let t194 = c3 * t188;
+    let t195 = s3 * t188;
+    let t196 = fma(t50, t0, c6 * t182);
+    let t197 = fma(c3, fma(8.0, t157, c3 * (t44 + t45 + t58)), t9 + t29);
+    let t198 = -2.0 * t157;
+    let t199 = fma(c3, fma(4.0, t157, t63), -2.0 + t9);
+    let t200 = c2 * t188;
+    let t201 = qd1 * fma(t41, t0, c6 * fma(t53, t3, t184));
+    let t202 = qd4 * t188;
+    let t203 = t188 * t171;
+    let t204 = -t20 + t168;
+    let t205 = s5 * qd4;
+    let t206 = c5 * c3;
+    let t207 = s4 * qd3;
+    let t208 = c6 * qd5;
+    let t209 = s3 * qdd1;
+    let t210 = t19 * t129;
+    let t211 = s2 * qd2;
+    let t212 = qd1 * t1 * t75;
+    let t213 = 2.0 * t206;
+    let t214 = qd5 * t207;
+    let t215 = t25 * t206;
+    let t216 = -2.0 * t206;
+    let t217 = 2.0 * t209;
+    let t218 = t209 - qdd4;
+    let t219 = s4 * t218;
+    let t220 = c4 * t205;
+    let t221 = -t4 - t99;
+    let t222 = 2.0 * t99;
+    let t223 = qdd4 * t221;
+    let t224 = -2.0 * t108;
+    let t225 = fma(2.0, t4, t222);
+    let t226 = s3 * t221;
+    let t227 = c3 * t221;
+    let t228 = 2.0 * t108;
+    let t229 = -2.0 * t99;
+    let t230 = c2 * t221;
+    let t231 = -4.0 * t99;
+    let t232 = c6 * fma(t31, t4, -t99);
+    let t233 = t0 * t206;
+    let t234 = t134 - t206;
+    let t235 = c6 * t234;
+    let t236 = s6 * t234;
+    let t237 = qd3 * t234;
+    let t238 = c4 * fma(c3, fma(t57, t4, t229), t136);
+    let t239 = s3 * t200;
+    let t240 = c4 * c3;
+    let t241 = c5 * s3;
+    let t242 = s4 * qd5;
+    let t243 = c6 * qdd1;
+    let t244 = s5 * qd3;
+    let t245 = s6 * t109;
+    let t246 = qd6 * t221;
+    let t247 = t241 + t108;
+    let t248 = qdd1 * t247;
+    let t249 = c6 * t247;
+    let t250 = s6 * t247;
+    let t251 = -2.0 * t107;
+    let t252 = 2.0 * t107;
+    let t253 = 4.0 * t107;
+    let t254 = c3 * t124;
+    let t255 = g0 * t247;
+    let t256 = t0 * t241;
+    let t257 = fma(
         c3,
         fma(
             fma(-8.0 * s6, t4, fma(-4.0, t10, 4.0 * t8) * t3),
-            t127,
+            t128,
             c3
                 * fma(
                     t8,
                     4.0 + t45,
-                    fma(t10, t9 - 4.0, c4 * fma(8.0, t453, c4 * fma(t8, t61, t10 * t65))),
+                    fma(t10, t9 - 4.0, c4 * fma(8.0, t245, c4 * fma(t8, t62, t10 * t66))),
                 ),
         ),
-        t69 + t70,
+        t70 + t71,
     );
-    let t459 = t454 * t247;
-    let t460 = t19 * qd3;
-    let t461 = t19 * t142;
-    let t462 = t199 * t461;
-    let t463 = t287 * t461;
-    let t464 = qd3 * t146;
-    let t465 = fma(4.0, t191, c4 * fma(-4.0, t4, t310)) * t464;
-    let t466 = t423 * t464;
-    let t467 = -2.0 * t222;
-    let t468 = t161 + t467;
-    let t469 = fma(2.0, t222, -t161);
-    let t470 = s4 * t469;
-    let t471 = fma(s4, t468, t360);
-    let t472 = qd4 * t146;
-    let t473 = s2 * qd3;
-    let t474 = s2 * qd6;
-    let t475 = s2 * t336;
-    let t476 = c2 * qdd1;
-    let t477 = fma(s6, fma(c6, t299, t106), (-t99) * t28);
-    let t478 = qd6 * t477;
-    let t479 = s4 * t148;
-    let t480 = t24 * t479;
-    let t481 = c4 * s3;
-    let t482 = s6 * s5;
-    let t483 = s6 * c3;
-    let t484 = fma(c5, t134 + t483, c4 * fma(c3, fma(t64, t4, t309), t130));
-    let t485 = c5 * fma(4.0, t134, t483);
-    let t486 = fma(
-        c5,
-        fma(-2.0, t135, 2.0 * t363),
-        c4 * fma(c3, fma(-4.0, t107, t65 * t0), 2.0 * t129),
-    );
-    let t487 = s5 * qdd5;
-    let t488 = s5 * t171;
-    let t489 = c5 * qd4;
-    let t490 = 2.0 * t489;
-    let t491 = fma(qd6, qd6 + t490, qd5 * t278);
-    let t492 = c5 * qdd3;
-    let t493 = c5 * t34;
-    let t494 = c6 * fma(c6, t373, -t155);
-    let t495 = s3 * t110;
-    let t496 = -4.0 * t495;
-    let t497 = t53 + t496;
-    let t498 = fma(4.0, t495, s5 * t40);
-    let t499 = qd1
+    let t258 = fma(2.0, t245, c4 * t81);
+    let t259 = fma(t7, t32, c4 * fma(-8.0, t245, c4 * t72));
+    let t260 = fma(c4, t49, (-4.0) * t245);
+    let t261 = qd6 * t260;
+    let t262 = -t108 - t241;
+    let t263 = fma(-2.0, t241, t224);
+    let t264 = fma(c5, fma(-4.0, t241, t224), t55);
+    let t265 = fma(4.0, t108, 4.0 * t241);
+    let t266 = fma(2.0, t241, t228);
+    let t267 = c5 * t266;
+    let t268 = -s3 + t267;
+    let t269 = fma(c4, -t241 + t224, t92);
+    let t270 = c6 * t269;
+    let t271 = c4 * fma(s6, t268, t253);
+    let t272 = c4 * (t241 + t228);
+    let t273 = -t92 + t272;
+    let t274 = s6 * t273;
+    let t275 = c6 * t262;
+    let t276 = s6 * t262;
+    let t277 = c5 * t263;
+    let t278 = t55 + t277;
+    let t279 = fma(s6, t278, t251);
+    let t280 = fma(t8, t278, s6 * fma(s6, t56 + t267, t253));
+    let t281 = qd6 * t280;
+    let t282 = s3 + t277;
+    let t283 = fma(s6, t269, t282 * t4);
+    let t284 = fma(-2.0 * t25, t92, c4 * t266);
+    let t285 = c5 * t284;
+    let t286 = fma(-4.0, t108, -t241);
+    let t287 = fma(2.0 * t6, c6, s4 * fma(-2.0, t4, t231)) * t244;
+    let t288 = qdd5 * t262;
+    let t289 = fma(c2, t234, s2 * t262);
+    let t290 = fma(c2, t247, s2 * t234);
+    let t291 = c6 * fma(t110, t241, s5 * fma(c3, fma(c4, t191, -s6), -t158));
+    let t292 = c6 * qd1;
+    let t293 = s4 * qd4;
+    let t294 = t19 * qd3;
+    let t295 = qdd4 * t170;
+    let t296 = t82 * t244;
+    let t297 = t210 * t265;
+    let t298 = 2.0 * t101;
+    let t299 = c5 * fma(-2.0, t105, (-2.0) * t104);
+    let t300 = -2.0 * t101;
+    let t301 = -4.0 * t101;
+    let t302 = 4.0 * t101;
+    let t303 = 8.0 * t101;
+    let t304 = t92 * t293;
+    let t305 = t17 - t137;
+    let t306 = -2.0 * t137;
+    let t307 = qdd6 * t305;
+    let t308 = fma(2.0, t17, t306);
+    let t309 = s3 * t305;
+    let t310 = c3 * t305;
+    let t311 = fma(t52, t17, t50 * t137);
+    let t312 = 2.0 * t137;
+    let t313 = fma(-2.0, t17, t312);
+    let t314 = c2 * t305;
+    let t315 = c3 * s2 * t139;
+    let t316 = qd4 * t308;
+    let t317 = fma(4.0, t137, -t17);
+    let t318 = fma(t66, t17, t306);
+    let t319 = t128 - t101;
+    let t320 = t148 + t300;
+    let t321 = t149 + t302;
+    let t322 = t298 + t149;
+    let t323 = -t128 + t302;
+    let t324 = c6 * fma(t323, t0, c6 * fma(c3, fma(t6, t65, t25 * t61), t157));
+    let t325 = t128 + t300;
+    let t326 = t298 - t128;
+    let t327 = fma(s5, t326, t18);
+    let t328 = fma(4.0, t128, t301);
+    let t329 = t303 + t150;
+    let t330 = t302 + t150;
+    let t331 = qd5 * t319;
+    let t332 = c4 * t326;
+    let t333 = fma(c2, t115, s2 * t319);
+    let t334 = c2 * t309;
+    let t335 = s2 * t309;
+    let t336 = qdd1 * t309;
+    let t337 = c6 * fma(t149 + t303, t4, s6 * fma(c3, fma(t6, t66, t25 * t62), t198));
+    let t338 = c5 * fma(c4, t319, t215);
+    let t339 = fma(c4, t325, t206);
+    let t340 = t320 * t210;
+    let t341 = c6
+        * fma(
+            t308,
+            t241,
+            s5 * fma(2.0, t140, c3 * fma(-2.0, c6, c4 * fma(-4.0, t137, 4.0 * t17))),
+        );
+    let t342 = t327 * t242;
+    let t343 = fma(2.0, t215, c4 * t320);
+    let t344 = s5 * t4;
+    let t345 = c3 * qd4;
+    let t346 = c6 * qd3;
+    let t347 = s6 * c5;
+    let t348 = s3 * t38;
+    let t349 = c4 * qdd3;
+    let t350 = t0 * t92;
+    let t351 = t19 * qdd1;
+    let t352 = c3 * t348;
+    let t353 = -2.0 * t349;
+    let t354 = fma(-s4, t348, qdd1 * c4);
+    let t355 = 2.0 * t350;
+    let t356 = -2.0 * t350;
+    let t357 = fma(s4, t178 - t171, -t349 - qdd5);
+    let t358 = fma(-2.0, t347, c4 * t225);
+    let t359 = fma(c6, fma(c5, t247, -s3), -t350);
+    let t360 = c4 * fma(4.0, t350, c6 * t282);
+    let t361 = c6 * c3;
+    let t362 = s5 * qd6;
+    let t363 = c5 * qdd4;
+    let t364 = c4 * qd3;
+    let t365 = t0 * s3;
+    let t366 = s4 * qdd3;
+    let t367 = s6 * t64;
+    let t368 = t4 * t268;
+    let t369 = t19 * t95;
+    let t370 = qd1 * qd5;
+    let t371 = t129 * fma(t263, t17, s4 * fma(s6, fma(c5, t265, t56), t252));
+    let t372 = 2.0 * t364;
+    let t373 = -2.0 * t364;
+    let t374 = qd5 * (t373 - qd5);
+    let t375 = fma(s5, fma(c4, t78, t366), qdd6 + t363);
+    let t376 = 2.0 * t365;
+    let t377 = -2.0 * t365;
+    let t378 = t139 * t361;
+    let t379 = t191 * t361;
+    let t380 = c5 * fma(-4.0, t140, t361);
+    let t381 = t258 * t362;
+    let t382 = c3 * t314;
+    let t383 = -qd5 - t153 - t364;
+    let t384 = qd3 * t170 * fma(4.0, t347, c4 * fma(-4.0, t4, t231));
+    let t385 = t0 * c3;
+    let t386 = c5 * t128;
+    let t387 = c4 * t172;
+    let t388 = qd4 * t170;
+    let t389 = c2 * qdd2;
+    let t390 = t19 * qdd3;
+    let t391 = t346 * fma(2.0 * t6, t347, s4 * t318);
+    let t392 = 2.0 * t18;
+    let t393 = -2.0 * t18;
+    let t394 = 2.0 * t98;
+    let t395 = -2.0 * t98;
+    let t396 = t0 - t98;
+    let t397 = c3 * t396;
+    let t398 = s3 * t396;
+    let t399 = 4.0 * t98;
+    let t400 = c2 * t396;
+    let t401 = qd6 * t396;
+    let t402 = 2.0 * t386;
+    let t403 = -2.0 * t386;
+    let t404 = -4.0 * t386;
+    let t405 = 2.0 * t143;
+    let t406 = fma(2.0, t0, t395);
+    let t407 = t394 + t141;
+    let t408 = fma(t30, t0, t395);
+    let t409 = c4 * fma(c3, t408, t135);
+    let t410 = c6 * t408;
+    let t411 = c6 * t407;
+    let t412 = fma(c5, t41, (-4.0) * t387);
+    let t413 = fma(4.0, t387, c5 * fma(4.0, t14, (-4.0) * t1));
+    let t414 = qd1
         * fma(
             c5,
-            fma(-4.0 * c6, t180, t52 * t0),
-            c4 * fma(4.0 * t0, t180, c6 * fma(t7, t40, s5 * t497)),
+            fma(4.0 * s6, t172, t53 * t4),
+            c4 * fma(4.0 * t4, t172, s6 * fma(c5, t413, t2 + t40)),
         );
-    let t500 = qd1 * fma(c6, t497, 4.0 * s3 * t263);
-    let t501 = qd1 * fma(s6, t498, 4.0 * c3 * t91);
-    let t502 = s3 * t150;
-    let t503 = -2.0 * t502;
-    let t504 = fma(t51, t5, t503);
-    let t505 = fma(t49, t5, 2.0 * t502);
-    let t506 = fma(t52, t5, (-4.0) * t502);
-    let t507 = t19 * qdd1;
-    let t508 = t24 * qd2;
-    let t509 = qdd4 * t146;
-    let t510 = t63 * t306;
-    let t511 = t160 * t407;
-    let t512 = t192 * t410;
-    let t513 = t23 - t13;
-    let t514 = fma(t513, t4, s6 * t212);
-    let t515 = t13 - t23;
-    let t516 = t93 * t515;
-    let t517 = fma(c6, t212, t515 * t0);
-    let t518 = -t515 * t235;
-    let t519 = t515 * qd4;
-    let t520 = t515 * qdd2;
-    let t521 = t515 * qdd4;
-    let t522 = -t22 - t21;
-    let t523 = t164 * t522;
-    let t524 = c2 * qd2;
-    let t525 = s4 * t34;
-    let t526 = s4 * t161;
+    let t415 = t209 + t405;
+    let t416 = fma(t59, t240, t403);
+    let t417 = c6 * t416;
+    let t418 = fma(t15, t240, t403);
+    let t419 = qd5 * t418;
+    let t420 = s6 * t418;
+    let t421 = fma(t30, t240, t404);
+    let t422 = t421 * t242;
+    let t423 = fma(s6, t416, t154);
+    let t424 = fma(2.0 * t6, s6, s4 * (t141 + t399)) * t244;
+    let t425 = fma(s5, fma(c5, t68, 2.0 * t387), (-2.0 * t240) * t18);
+    let t426 = fma(c6, fma(t31, t240, t402), t233);
+    let t427 = fma(s5, t148 + t301, t393);
+    let t428 = s6 * t427;
+    let t429 = t320 * t385;
+    let t430 = fma(s5, t320, t393);
+    let t431 = fma(c6, t320, 2.0 * t385);
+    let t432 = fma(s5, t321, t392);
+    let t433 = c6 * t432;
+    let t434 = fma(c6, t319, t385);
+    let t435 = qd5 * t427;
+    let t436 = qd1
+        * fma(c6, fma(c3, fma(-8.0, t157, c3 * (t9 + t29 + t73)), t44 + t45), t429);
+    let t437 = s4 * qd1 * t412;
+    let t438 = c6 * qdd5;
+    let t439 = s5 * qd5;
+    let t440 = s3 * qd1;
+    let t441 = c5 * qdd3;
+    let t442 = s2 * qd3;
+    let t443 = s6 * t7;
+    let t444 = 2.0 * t440;
+    let t445 = t444 - qd4;
+    let t446 = qd4 * t445;
+    let t447 = -t36 + t446;
+    let t448 = t34 + t446;
+    let t449 = -2.0 * t440;
+    let t450 = 2.0 * t102;
+    let t451 = -2.0 * t134;
+    let t452 = 2.0 * t134;
+    let t453 = t206 - t134;
+    let t454 = t213 + t451;
+    let t455 = fma(c4, -t206 + t452, -t128);
+    let t456 = c5 * t453;
+    let t457 = c6 * fma(c6, -c3 + t456, t140);
+    let t458 = t452 + t216;
+    let t459 = c5 * t458;
+    let t460 = c6 * fma(2.0, t158, s6 * fma(2.0, c3, t459));
+    let t461 = t93 * t454;
+    let t462 = t208 * t458;
+    let t463 = t38 * t454;
+    let t464 = fma(c2, t453, s2 * t247);
+    let t465 = fma(c2, t262, s2 * t453);
+    let t466 = t38 * t458;
+    let t467 = fma(s6, t319, -t102);
+    let t468 = fma(t8, t319, s6 * (t450 + t163));
+    let t469 = qd6 * t468;
+    let t470 = fma(s6, t322, t450);
+    let t471 = fma(c4, fma(s6, t318, 2.0 * t8 * t19), (-2.0 * c6) * t443);
+    let t472 = qd1 * fma(t320, t102, s6 * t197);
+    let t473 = fma(s6, fma(c6, t278, t350), (-t92) * t28);
+    let t474 = qd6 * t473;
+    let t475 = fma(qd4, qd4 - t440, t374);
+    let t476 = c6 * fma(c6, t418, -t233);
+    let t477 = c6 * qdd3;
+    let t478 = s3 * t191;
+    let t479 = s6 * s5;
+    let t480 = c5 * qd1;
+    let t481 = s4 * t205;
+    let t482 = c4 * qd5;
+    let t483 = t0 * t60;
+    let t484 = qd3 * qd6;
+    let t485 = fma(2.0, t482, t83);
+    let t486 = t98 + t483;
+    let t487 = qd4 * t478;
+    let t488 = t24 * t481;
+    let t489 = fma(c4, t413, t184) * t480;
+    let t490 = c6 * fma(-2.0, t154, s6 * fma(4.0, t386, t57 * t240));
+    let t491 = s5 * t0;
+    let t492 = c5 * qd5;
+    let t493 = c4 * t34;
+    let t494 = s4 * qdd4;
+    let t495 = s6 * t17;
+    let t496 = qd1 * qd6;
+    let t497 = t129 * fma(t263, t20, s4 * fma(c6, t427, t355));
+    let t498 = fma(-t35, c4, -t494);
+    let t499 = -t92 - t106;
+    let t500 = 2.0 * t103;
+    let t501 = fma(-2.0, t106, t114);
+    let t502 = s6 * t499;
+    let t503 = 2.0 * t106;
+    let t504 = t121 + t503;
+    let t505 = qd5 * t501;
+    let t506 = c5 * t501;
+    let t507 = fma(c2, t499, s2 * t159);
+    let t508 = fma(t8 - t10, t19, 2.0 * t495);
+    let t509 = qd6 * t508;
+    let t510 = fma(t49, t19, 4.0 * t495);
+    let t511 = t38 * t501;
+    let t512 = fma(s6, t504, 2.0 * t104);
+    let t513 = qd6 * t512;
+    let t514 = fma(c2, t319, s2 * t499);
+    let t515 = fma(t24, t0, c6 * t514);
+    let t516 = c5 * fma(-2.0, t103, t376);
+    let t517 = fma(c6, t504, t377);
+    let t518 = c6 * t517;
+    let t519 = fma(c6, t501, t376);
+    let t520 = qd6 * t517;
+    let t521 = t510 * t362;
+    let t522 = fma(-2.0, t153, t373 - qd5) * t492;
+    let t523 = fma(s4, t415, t493);
+    let t524 = c6 * c5;
+    let t525 = s5 * qdd4;
+    let t526 = s4 * t34;
     let t527 = c4 * qd4;
-    let t528 = c4 * qdd5;
-    let t529 = fma(fma(-2.0, qd4, t223), t215, t528 + t84);
-    let t530 = c4 * t34;
-    let t531 = fma(s4, t398, t530);
-    let t532 = s6 * s3;
-    let t533 = s6 * t17;
-    let t534 = fma(t8 - t10, t19, 2.0 * t533);
-    let t535 = qd6 * t534;
-    let t536 = fma(t48, t19, 4.0 * t533);
-    let t537 = t536 * t247;
-    let t538 = s6 * qdd5;
-    let t539 = s6 * t38;
-    let t540 = fma(
-        c5,
-        fma(s6, fma(-2.0, t134, -t483), c3 * t8),
-        c4 * fma(t8, t203, s6 * fma(c3, fma(t65, t4, t308), -t130)),
-    );
-    let t541 = qd6 * t540;
-    let t542 = c6 * s3;
-    let t543 = c6 * qdd4;
-    let t544 = c6 * t38;
-    let t545 = s5 * t1;
-    let t546 = s5 * t34;
-    let t547 = s5 * t191;
-    let t548 = 2.0 * t547;
-    let t549 = qd1 * fma(c3, fma(c4, fma(s6, t386, t351), t421), t548);
-    let t550 = c5 * qdd5;
-    let t551 = c5 * t36;
-    let t552 = t487 + t551;
-    let t553 = s4 * fma(2.0 * t160, t247, c6 * (-t487 - t551));
-    let t554 = fma(-2.0 * t280, t472, t553);
-    let t555 = s4 * fma(2.0 * t146, t88, s6 * t552);
-    let t556 = fma(2.0 * t160, t149, t555);
-    let t557 = c5 * t99;
-    let t558 = s6 * fma(t59, t481, (-2.0) * t557);
-    let t559 = c6 * fma(2.0, t557, t15 * t481);
-    let t560 = c5 * t146;
-    let t561 = 2.0 * t560;
-    let t562 = qd1 * fma(c3, fma(c4, fma(c6, t286, t347), t433), t561);
-    let t563 = t0 * t59;
-    let t564 = t107 + t563;
-    let t565 = t0 * t290;
-    let t566 = t565 + t292;
-    let t567 = t0 * t513;
-    let t568 = c3 * t28;
-    let t569 = fma(s6, fma(-2.0, t263, c6 * t208), 2.0 * t568);
-    let t570 = qd6 * t569;
-    let t571 = fma(t199, t568, s6 * fma(t201, t263, c6 * t273));
-    let t572 = c3 * qd6;
-    let t573 = c3 * t38;
-    let t574 = c3 * t215;
-    let t575 = -t268 - qdd3;
-    let t576 = fma(c4, t468, s4 * t575);
-    let t577 = t3 * t34;
-    let t578 = t4 * t59;
-    let t579 = t4 * t290;
-    let t580 = t4 * t515;
-    let t581 = fma(s6, t443, t580);
-    let t582 = t19 * qd4;
-    let t583 = t513 * t582;
-    let t584 = t19 * qd5;
-    let t585 = t19 * qdd3;
-    let t586 = t19 * t188;
-    let t587 = t19 * (t352 + t532);
-    let t588 = t19 * (t542 + t348);
-    let t589 = t22 * qd4;
-    let t590 = t22 * t93;
-    let t591 = fma(2.0, t152, c4 * t199);
-    let t592 = t30 * qd4;
-    let t593 = t30 * t35;
-    let t594 = qd1 * qd5;
-    let t595 = qd1 * qd6;
-    let t596 = qd1 * t40;
-    let t597 = qd1 * t399;
-    let t598 = qd3 * qd6;
-    let t599 = qd3 * t170;
-    let t600 = qd4 * qd6;
-    let t601 = qd4 * t100;
-    let t602 = qd4 * t219;
-    let t603 = fma(2.0, t602, t426);
-    let t604 = c4 * t603;
-    let t605 = qd5 * t246;
-    let t606 = t75 * t1 * qd1;
-    let t607 = t142 * fma(t285, t17, s4 * fma(s6, fma(c5, t287, t55), t352));
-    let t608 = t142 * fma(t285, t20, s4 * fma(c6, t384, t347));
-    let t609 = t164 * t515;
-    let t610 = t218 * fma(2.0 * t6, c6, s4 * fma(-2.0, t4, t310));
-    let t611 = t218 * fma(2.0 * t6, s6, s4 * (t98 + t325));
-    let t612 = t234
+    let t528 = s6 * qdd5;
+    let t529 = -2.0 * t178;
+    let t530 = t171 + t529;
+    let t531 = fma(2.0, t178, -t171);
+    let t532 = s4 * t531;
+    let t533 = fma(s4, t530, t349);
+    let t534 = fma(4.0 * t6, t524, s4 * fma(fma(-4.0, t7, -4.0), t20, t168)) * t346;
+    let t535 = fma(c4, t407, (-2.0) * t524);
+    let t536 = qd3 * t535 * t170;
+    let t537 = c6 * t129
+        * fma(t320, t20, s4 * fma(2.0, t233, c6 * fma(t62, t240, t402)));
+    let t538 = s6 * c3;
+    let t539 = c6 * qdd4;
+    let t540 = s5 * qdd3;
+    let t541 = c5 * qd4;
+    let t542 = s4 * t92;
+    let t543 = c4 * qdd5;
+    let t544 = t0 * t268;
+    let t545 = 2.0 * t541;
+    let t546 = fma(c5, t158 + t538, c4 * fma(c3, fma(t65, t4, t229), t136));
+    let t547 = c5 * fma(4.0, t158, t538);
+    let t548 = t544 + t270;
+    let t549 = fma(qd6, qd6 + t545, qd5 * t383);
+    let t550 = fma(fma(-2.0, qd4, t444), t242, t543 + t84);
+    let t551 = c6 * t129
+        * fma(t328, t17, s4 * fma(4.0, t154, s6 * fma(t69, t240, t404)));
+    let t552 = s5 * qdd5;
+    let t553 = c5 * qdd1;
+    let t554 = s3 * t101;
+    let t555 = s4 * t171;
+    let t556 = qd1 * t211;
+    let t557 = qd4 * t367;
+    let t558 = t23 - t13;
+    let t559 = t0 * t558;
+    let t560 = s5 * t559;
+    let t561 = t19 * t558;
+    let t562 = qd4 * t561;
+    let t563 = -4.0 * t554;
+    let t564 = t54 + t563;
+    let t565 = fma(4.0, t554, s5 * t41);
+    let t566 = qd1 * fma(s6, t565, 4.0 * c3 * t104);
+    let t567 = fma(t558, t4, s6 * t333);
+    let t568 = qd1
         * fma(
-            fma(4.0, t4, 4.0 * t108),
-            t545,
-            s3 * fma(t207, t4, s6 * fma(-4.0, t136, c3 * fma(t6, t68, t16 - 8.0))),
+            c5,
+            fma(-4.0 * c6, t172, t53 * t0),
+            c4 * fma(4.0 * t0, t172, c6 * fma(t7, t41, s5 * t564)),
         );
-    let t613 = t234 * fma(t328, t545, s3 * fma(t200, t0, c6 * fma(2.0, t136, t62)));
-    let t614 = t234
+    let t569 = s4 * qd1 * t565;
+    let t570 = qd1 * fma(c6, t564, 4.0 * c3 * t365);
+    let t571 = fma(
+        c5,
+        fma(-2.0, t140, 2.0 * t361),
+        c4 * fma(c3, fma(-4.0, t98, t66 * t0), 2.0 * t135),
+    );
+    let t572 = s5 * t207;
+    let t573 = c5 * t131;
+    let t574 = fma(2.0, t573, t525);
+    let t575 = c4 * t574;
+    let t576 = -t22 - t21;
+    let t577 = t576 * t188;
+    let t578 = fma(
+        c5,
+        fma(s6, fma(-2.0, t158, -t538), c3 * t8),
+        c4 * fma(t8, t325, s6 * fma(c3, fma(t66, t4, t222), -t136)),
+    );
+    let t579 = qd6 * t578;
+    let t580 = t576 * t139;
+    let t581 = s3 * t206;
+    let t582 = s6 * c6;
+    let t583 = s5 * t1;
+    let t584 = c5 * qdd5;
+    let t585 = c3 * t28;
+    let t586 = -2.0 * t581;
+    let t587 = fma(t52, t5, t586);
+    let t588 = fma(t50, t5, 2.0 * t581);
+    let t589 = fma(t53, t5, (-4.0) * t581);
+    let t590 = t292
+        * fma(
+            fma(4.0, t4, 4.0 * t99),
+            t583,
+            s3 * fma(t329, t4, s6 * fma(-4.0, t157, c3 * fma(t6, t69, t16 - 8.0))),
+        );
+    let t591 = fma(fma(-4.0, t206, c4 * t329), t582, s4 * fma(t32, t386, t72 * t240));
+    let t592 = qd6 * t591;
+    let t593 = t292 * fma(t406, t583, s3 * fma(t321, t0, c6 * fma(2.0, t157, t63)));
+    let t594 = fma(s6, fma(-2.0, t385, c6 * t330), 2.0 * t585);
+    let t595 = qd6 * t594;
+    let t596 = fma(t320, t585, s6 * fma(t322, t385, c6 * t199));
+    let t597 = fma(c4, fma(-2.0, t554, t54), t586) * t480;
+    let t598 = s3 * t308;
+    let t599 = c6 * qd6;
+    let t600 = c5 * t34;
+    let t601 = c3 * t78;
+    let t602 = s5 * t34;
+    let t603 = c5 * t36;
+    let t604 = t13 - t23;
+    let t605 = t604 * qdd2;
+    let t606 = t604 * t139;
+    let t607 = t604 * qd4;
+    let t608 = t0 * t604;
+    let t609 = -s5 * t608;
+    let t610 = t604 * qdd4;
+    let t611 = t604 * t110;
+    let t612 = fma(c6, t333, t608);
+    let t613 = t604 * qd5;
+    let t614 = fma(s6, t507, t604 * t4);
+    let t615 = t552 + t603;
+    let t616 = s4 * fma(2.0 * t170, t88, s6 * t615);
+    let t617 = s4 * fma(2.0 * t93, t362, c6 * (-t552 - t603));
+    let t618 = fma(2.0 * t93, t220, t616);
+    let t619 = fma(-2.0 * t131, t138, t617);
+    let t620 = c4 * s3;
+    let t621 = s5 * t347;
+    let t622 = c5 * t92;
+    let t623 = s6 * fma(t60, t620, (-2.0) * t622);
+    let t624 = c6 * fma(2.0, t622, t15 * t620);
+    let t625 = 2.0 * t621;
+    let t626 = qd1 * fma(c3, fma(c4, fma(s6, t430, t251), t299), t625);
+    let t627 = t292
         * fma(
             -4.0,
-            t547,
+            t621,
             c3
                 * fma(
                     c5,
-                    fma(4.0, t91, 4.0 * t101),
-                    c4 * fma(s6, fma(4.0, t18, s5 * t208), t353),
+                    fma(4.0, t104, 4.0 * t105),
+                    c4 * fma(s6, fma(4.0, t18, s5 * t330), t253),
                 ),
         );
-    let t615 = t234 * fma(c3, fma(c4, fma(c6, t386, t347), t433), t561);
-    let t616 = t235 * t513;
-    let t617 = t244 * fma(2.0 * t6, t191, s4 * t259);
-    let t618 = t244 * fma(4.0 * t6, t422, s4 * fma(fma(-4.0, t7, -4.0), t20, t335));
-    let t619 = t336 * t522;
-    let t620 = t401 * t417;
-    let t621 = t401 * t498;
-    let t622 = t424 * fma(t206, t17, s4 * fma(4.0, t154, s6 * fma(t68, t190, t370)));
-    let t623 = t424 * fma(t199, t20, s4 * fma(2.0, t155, c6 * fma(t61, t190, t368)));
-    let t624 = t427 * fma(c4, fma(-2.0, t495, t53), t503);
-    let y1_1 = c2 * fma(-2.0, t597, t476);
+    let t628 = s6 * s3;
+    let t629 = c5 * t170;
+    let t630 = 2.0 * t629;
+    let t631 = t19 * (t252 + t628);
+    let t632 = qd1 * fma(c3, fma(c4, fma(c6, t264, t355), t516), t630);
+    let t633 = t292 * fma(c3, fma(c4, fma(c6, t430, t355), t516), t630);
+    let t634 = c6 * s3;
+    let t635 = t19 * (t634 + t356);
+    let t636 = c3 * t242;
+    let t637 = -t352 - qdd3;
+    let t638 = fma(c4, t530, s4 * t637);
+    let y1_1 = c2 * fma(-2.0, t556, t39);
     let y1_2 = 0.0;
-    let y1_3 = t476 - t597;
+    let y1_3 = t39 - t556;
     let y1_4 = qdd1;
     let y1_5 = fma(
-        t37,
-        t341,
+        s3,
+        t189,
         fma(
             qdd6,
-            t251,
+            t309,
             fma(
                 s3,
-                t121,
+                t162,
                 fma(
-                    qdd3,
-                    t340,
+                    c3,
+                    t192,
                     fma(
                         qdd1,
-                        fma(t51, t0, c6 * t182),
+                        fma(t52, t0, c6 * t181),
                         fma(
                             qd4,
-                            fma(2.0 * qd6, t314, qd4 * t341),
+                            fma(2.0 * s3, t246, s3 * t202),
                             fma(
                                 qd1,
-                                fma(qd6, t184, fma(t504, t192, qd4 * t339)),
+                                fma(qd6, t183, fma(t587, t208, qd4 * t193)),
                                 fma(
                                     s3,
-                                    t554,
+                                    t619,
                                     qd3
                                         * fma(
                                             qd3,
-                                            t94,
-                                            fma(qd6, t166 + t252, fma(qd4, t120 + t323, t500)),
+                                            t118,
+                                            fma(qd6, t146 + t310, fma(qd4, t161 + t397, t570)),
                                         ),
                                 ),
                             ),
@@ -753,34 +769,34 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_6 = fma(
-        t37,
-        t167,
+        s3,
+        t142,
         fma(
-            qdd6,
-            t341,
+            s3,
+            t190,
             fma(
-                qdd4,
-                t314,
+                s3,
+                t223,
                 fma(
-                    qdd3,
-                    t166,
+                    c3,
+                    t145,
                     fma(
                         qdd1,
-                        t184,
+                        t183,
                         fma(
                             qd4,
-                            fma(2.0 * s3, t327, qd4 * t167),
+                            fma(2.0 * s3, t401, s3 * t152),
                             fma(
                                 qd1,
-                                fma(qd6, t186, fma(t505, t160, qd4 * t256)),
+                                fma(qd6, t196, fma(t588, t93, qd4 * t311)),
                                 fma(
                                     s3,
-                                    t556,
+                                    t618,
                                     qd3
                                         * fma(
                                             qd3,
-                                            t251,
-                                            fma(qd6, t340 + t95, fma(qd4, t113 + t315, t501)),
+                                            t309,
+                                            fma(qd6, t194 + t119, fma(qd4, t112 + t227, t566)),
                                         ),
                                 ),
                             ),
@@ -792,54 +808,54 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_7 = fma(
         qdd1,
-        t505,
+        t588,
         fma(
             qd1,
-            fma(qd5, t182, fma(t51, t479, qd3 * t417)),
-            fma(s3, fma(s4, fma(s5, t34 - t35 - t36, t550), t604), (-t99) * t402),
+            fma(qd5, t181, fma(t52, t481, qd3 * t412)),
+            fma(s3, fma(s4, fma(s5, t34 - t35 - t36, t584), t575), (-t92) * t366),
         ),
     );
     let y1_8 = 0.0;
     let y1_9 = 0.0;
     let y1_10 = fma(
         qdd6,
-        t139,
+        t164,
         fma(
-            t284,
-            t245,
+            c6,
+            t288,
             fma(
                 qdd4,
-                t377,
+                t423,
                 fma(
                     qdd3,
-                    t566,
+                    t548,
                     fma(
                         qdd1,
-                        fma(c3, fma(c4, fma(s6, t286, t351), t421), t548),
+                        fma(c3, fma(c4, fma(s6, t264, t251), t299), t625),
                         fma(
                             qd6,
-                            fma(qd6, fma(c6, t137, -t263), t562),
+                            fma(qd6, fma(c6, t159, -t385), t632),
                             fma(
                                 qd5,
-                                fma(t198, t192, fma(qd6, t178 + t297, t395)),
+                                fma(t319, t208, fma(qd6, t250 + t276, t472)),
                                 fma(
                                     qd4,
                                     fma(
-                                        t564,
-                                        t170,
-                                        fma(qd6, -t155 + t252 + t372, fma(t384, t160, t607)),
+                                        t486,
+                                        t345,
+                                        fma(qd6, -t233 + t310 + t417, fma(t427, t93, t371)),
                                     ),
                                     qd3
                                         * fma(
                                             qd3,
-                                            fma(c6, t408, fma(c5, t407, -c3) * t0),
+                                            fma(c6, t455, fma(c5, t454, -c3) * t0),
                                             fma(
                                                 qd6,
-                                                -t91 + t579 + t295 + t439,
+                                                -t104 + t368 + t274 + t502,
                                                 fma(
                                                     qd5,
-                                                    t333 + t435 + t157,
-                                                    fma(qd4, -t174 + t354 + t588 + t558, t419),
+                                                    t409 + t380 + t235,
+                                                    fma(qd4, -t155 + t271 + t635 + t623, t414),
                                                 ),
                                             ),
                                         ),
@@ -852,39 +868,39 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_11 = fma(
-        t391,
-        t245,
+        t467,
+        t438,
         fma(
-            t349,
-            t543,
+            t359,
+            t539,
             fma(
-                t484,
-                t334,
+                t546,
+                t477,
                 fma(
-                    t571,
-                    t595,
+                    t596,
+                    t496,
                     fma(
                         fma(
                             c6,
-                            fma(c3, fma(c3, fma(t6, t60, -2.0 + t7), t272), 1.0 - t7),
-                            t264,
+                            fma(c3, fma(c3, fma(t6, t61, -2.0 + t7), t198), 1.0 - t7),
+                            t429,
                         ),
-                        t217,
+                        t243,
                         fma(
                             qd5,
-                            fma(t160, t177, t615 + t393),
+                            fma(t93, t249, t633 + t469),
                             fma(
                                 qd4,
-                                fma(t336, t601, fma(qd5, t494 + t242, t623 + t478)),
+                                fma(t202, t103, fma(qd5, t476 + t378, t537 + t474)),
                                 qd3
                                     * fma(
                                         fma(
                                             c5,
-                                            t105 - t532,
-                                            c4 * fma(s3, fma(t60, t4, t308), t101),
+                                            t107 - t628,
+                                            c4 * fma(s3, fma(t61, t4, t222), t105),
                                         ),
-                                        t244,
-                                        fma(qd5, t396 + t126, fma(qd4, t211 + t412, t613 + t541)),
+                                        t346,
+                                        fma(qd5, t291 + t120, fma(qd4, t324 + t457, t593 + t579)),
                                     ),
                             ),
                         ),
@@ -894,56 +910,56 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_12 = fma(
-        t176,
-        t346,
+        t247,
+        t363,
         fma(
-            t198,
-            t585,
+            t319,
+            t390,
             fma(
-                t420,
-                t594,
+                t425,
+                t370,
                 fma(
-                    fma(c5, fma(t1, 1.0 + t6, -1.0), (-2.0) * t416),
-                    t429,
+                    fma(c5, fma(t1, 1.0 + t6, -1.0), (-2.0) * t387),
+                    t553,
                     fma(
                         qd4,
-                        fma(-t99, t582, t462 + t374),
-                        qd3 * fma(t124, t460, fma(qd4, t409 + t213, t624 + t216)),
+                        fma(-qd4 * t92, t19, t340 + t419),
+                        qd3 * fma(t115, t294, fma(qd4, t456 + t338, t597 + t342)),
                     ),
                 ),
             ),
         ),
     );
     let y1_13 = fma(
-        t265,
-        t245,
+        t431,
+        t438,
         fma(
-            t355,
-            t543,
+            t279,
+            t539,
             fma(
-                t486,
-                t334,
+                t571,
+                t477,
                 fma(
-                    t458,
-                    t595,
+                    t257,
+                    t496,
                     fma(
-                        fma(t206, t90, s6 * t273),
-                        t217,
+                        fma(t328, t102, s6 * t199),
+                        t243,
                         fma(
                             qd5,
-                            fma(qd5 * t8, t288, t614 + t570),
+                            fma(qd5 * t8, t266, t627 + t595),
                             fma(
                                 qd4,
-                                fma(t257, t601, fma(qd5, t452 + t364, t622 + t357)),
+                                fma(qd4 * t313, t103, fma(qd5, t490 + t379, t551 + t281)),
                                 qd3
                                     * fma(
                                         fma(
                                             c5,
-                                            fma(-2.0, t542, t348),
-                                            c4 * fma(s3, fma(t61, t0, t325), t365),
+                                            fma(-2.0, t634, t356),
+                                            c4 * fma(s3, fma(t62, t0, t399), t500),
                                         ),
-                                        t244,
-                                        fma(qd5, t434 + t448, fma(qd4, t274 + t415, t612 + t381)),
+                                        t346,
+                                        fma(qd5, t341 + t518, fma(qd4, t337 + t460, t590 + t592)),
                                     ),
                             ),
                         ),
@@ -954,51 +970,51 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_14 = fma(
         qdd6,
-        t266,
+        t434,
         fma(
-            qdd5,
-            t297,
+            s6,
+            t288,
             fma(
                 qdd4,
-                t378,
+                t426,
                 fma(
                     qdd3,
-                    t304,
+                    t283,
                     fma(
                         qdd1,
                         fma(
                             c3,
                             fma(
                                 c5,
-                                t432 + t365,
-                                c4 * fma(c6, fma(s5, t201, t382), t348),
+                                t377 + t500,
+                                c4 * fma(c6, fma(s5, t322, t392), t356),
                             ),
-                            (-2.0) * t560,
+                            (-2.0) * t629,
                         ),
                         fma(
                             qd6,
-                            fma(qd6, t139, t549),
+                            fma(qd6, t164, t626),
                             fma(
                                 qd5,
-                                fma(t198, t160, fma(qd6, t177 + t296, t275)),
+                                fma(t319, t93, fma(qd6, t249 + t275, t436)),
                                 fma(
                                     qd4,
                                     fma(
-                                        fma(t15, t4, t108),
-                                        t170,
-                                        fma(qd6, t154 + t95 + t375, fma(t387, t192, t608)),
+                                        fma(t15, t4, t99),
+                                        t345,
+                                        fma(qd6, t154 + t119 + t420, fma(t432, t208, t497)),
                                     ),
                                     qd3
                                         * fma(
                                             qd3,
-                                            fma(s6, t408, (c3 + t411) * t4),
+                                            fma(s6, t455, (c3 + t459) * t4),
                                             fma(
                                                 qd6,
-                                                -t430 + t565 + t292 + t125,
+                                                -t365 + t544 + t270 + t122,
                                                 fma(
                                                     qd5,
-                                                    t318 + t485 + t158,
-                                                    fma(qd4, -t175 + t350 + t587 + t559, t499),
+                                                    t238 + t547 + t236,
+                                                    fma(qd4, -t256 + t360 + t631 + t624, t568),
                                                 ),
                                             ),
                                         ),
@@ -1011,38 +1027,34 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_15 = fma(
-        t37,
-        t475,
+        s2,
+        t189,
         fma(
             s2,
-            t250,
+            t307,
             fma(
                 s2,
-                t121,
+                t162,
                 fma(
-                    t336,
-                    t400,
+                    qdd2,
+                    t200,
                     fma(
-                        t449,
-                        t163,
+                        t519,
+                        t130,
                         fma(
                             qd4,
-                            fma(2.0 * t311, t474, qd4 * t475),
+                            fma(2.0 * s2, t246, s2 * t202),
                             fma(
                                 qd1,
-                                fma(
-                                    t446,
-                                    t474,
-                                    fma(s2, t512, fma(t338, t589, t265 * t473)),
-                                ),
+                                fma(s2, t513, fma(s2, t462, fma(s2, t487, t431 * t442))),
                                 fma(
                                     s2,
-                                    t554,
+                                    t619,
                                     qd2
                                         * fma(
-                                            t93,
-                                            t399,
-                                            fma(t449, t188, fma(qd6, t168 + t254, qd4 * (t326 + t122))),
+                                            qd2,
+                                            t174,
+                                            fma(t519, t95, fma(qd6, t151 + t314, qd4 * (t400 + t165))),
                                         ),
                                 ),
                             ),
@@ -1054,37 +1066,33 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_16 = fma(
         s2,
-        t165,
+        t142,
         fma(
-            qdd6,
-            t475,
+            s2,
+            t190,
             fma(
                 s2,
-                t312,
+                t223,
                 fma(
-                    t164,
-                    t400,
+                    qdd2,
+                    t151,
                     fma(
-                        t446,
-                        t163,
+                        t512,
+                        t130,
                         fma(
                             qd4,
-                            fma(2.0 * s2, t327, s2 * t169),
+                            fma(2.0 * s2, t401, s2 * t152),
                             fma(
                                 qd1,
-                                fma(
-                                    t447,
-                                    t474,
-                                    fma(s2, t511, fma(t255, t589, t394 * t473)),
-                                ),
+                                fma(s2, t520, fma(s2, t461, fma(t316, t22, t470 * t442))),
                                 fma(
                                     s2,
-                                    t556,
+                                    t618,
                                     qd2
                                         * fma(
-                                            t248,
-                                            t399,
-                                            fma(t446, t188, fma(qd6, t342 + t96, qd4 * (t114 + t316))),
+                                            t305,
+                                            t211,
+                                            fma(t512, t95, fma(qd6, t200 + t124, qd4 * (t123 + t230))),
                                         ),
                                 ),
                             ),
@@ -1095,45 +1103,45 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_17 = fma(
-        t407,
-        t163,
+        t454,
+        t130,
         fma(
             qd1,
-            fma(s2, t441, fma(t285, t473, t407 * t524)),
-            fma(s2, fma(s4, fma(s5, t33 - t36 + t225, t550), t604), (-t400) * t27),
+            fma(s2, t505, fma(t263, t442, qd2 * c2 * t454)),
+            fma(s2, fma(s4, fma(s5, t33 - t36 + t446, t584), t575), (-t27) * t389),
         ),
     );
-    let y1_18 = fma(s2, t237 + t397, 2.0 * s3 * t189);
-    let y1_19 = fma(s2, fma(2.0, t161, t467), 2.0 * t142 * t524);
+    let y1_18 = fma(s2, t217 + t405, 2.0 * s3 * t113);
+    let y1_19 = fma(s2, fma(2.0, t171, t529), 2.0 * c3 * t113);
     let y1_20 = fma(
-        t37,
-        t340,
+        c3,
+        t189,
         fma(
-            qdd6,
-            t252,
+            c3,
+            t307,
             fma(
                 c3,
-                t121,
+                t162,
                 fma(
-                    qdd3,
-                    t94,
+                    s3,
+                    t117,
                     fma(
-                        t449,
-                        t161,
+                        t519,
+                        t171,
                         fma(
                             qd4,
-                            fma(2.0 * qd6, t315, t336 * t170),
+                            fma(2.0 * c3, t246, t188 * t345),
                             fma(
                                 qd1,
-                                fma(t446, t572, fma(c3, t512, t170 * t451)),
+                                fma(c3, t513, fma(c3, t462, t345 * t478)),
                                 fma(
                                     c3,
-                                    t554,
+                                    t619,
                                     qd3
                                         * fma(
                                             qd3,
-                                            t95,
-                                            fma(qd6, t251 + t167, fma(qd4, t119 + t324, t187)),
+                                            t119,
+                                            fma(qd6, t309 + t147, fma(qd4, t160 + t398, t201)),
                                         ),
                                 ),
                             ),
@@ -1144,34 +1152,34 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y1_21 = fma(
-        t37,
-        t166,
+        c3,
+        t142,
         fma(
-            qdd6,
-            t340,
+            c3,
+            t190,
             fma(
-                qdd4,
-                t315,
+                c3,
+                t223,
                 fma(
                     qdd3,
-                    t251,
+                    t309,
                     fma(
-                        t446,
-                        t161,
+                        t512,
+                        t171,
                         fma(
                             qd4,
-                            fma(2.0 * c3, t327, t164 * t170),
+                            fma(2.0 * c3, t401, c3 * t152),
                             fma(
                                 qd1,
-                                fma(t447, t572, fma(c3, t511, t170 * t450)),
+                                fma(c3, t520, fma(c3, t461, t345 * t598)),
                                 fma(
                                     c3,
-                                    t556,
+                                    t618,
                                     qd3
                                         * fma(
                                             qd3,
-                                            t252,
-                                            fma(qd6, t94 + t341, fma(qd4, t112 + t314, t185)),
+                                            t310,
+                                            fma(qd6, t118 + t195, fma(qd4, t111 + t226, t185)),
                                         ),
                                 ),
                             ),
@@ -1183,74 +1191,70 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_22 = fma(
         qdd1,
-        t449,
+        t519,
         fma(
             qd4,
-            fma(2.0 * qd6, t311, fma(-2.0 * t146, t280, qd4 * t336)),
-            fma(
-                qd1,
-                fma(qd6, t446, fma(qd4, t451, fma(qd3, t265, t512))),
-                t121 + t250 + t337 + t553,
-            ),
+            fma(2.0, t246, fma(-2.0 * t17, t439, t202)),
+            fma(qd1, fma(qd3, t431, t487 + t462 + t513), t162 + t307 + t189 + t617),
         ),
     );
     let y1_23 = fma(
         qdd1,
-        t446,
+        t512,
         fma(
             qd4,
-            fma(2.0, t327, fma(2.0 * t160, t5, t169)),
+            fma(2.0, t401, fma(2.0 * t93, t5, t152)),
             fma(
                 qd1,
-                fma(qd6, t447, fma(qd4, t450, fma(qd3, t394, t511))),
-                fma(qdd6, t336, t312 + t165 + t555),
+                fma(s3, t316, fma(qd3, t470, t461 + t520)),
+                t223 + t190 + t142 + t616,
             ),
         ),
     );
     let y1_24 = fma(
-        t407,
-        t161,
+        t454,
+        t171,
         fma(
             qd1,
-            fma(c3, t441, qd3 * t506),
-            fma(c3, fma(s4, fma(s5, t34 - t36 + t225, t550), t604), t127 * t402),
+            fma(c3, t505, qd3 * t589),
+            fma(c3, fma(s4, fma(s5, t34 - t36 + t446, t584), t575), t128 * t366),
         ),
     );
     let y1_25 = 0.0;
-    let y1_26 = fma(qd3, t596, 2.0 * s3 * t161);
-    let y1_27 = t163 + t189;
-    let y1_28 = t161 - t222;
-    let y1_29 = c3 * t468;
-    let y1_30 = t236 + t143;
+    let y1_26 = fma(2.0 * s3, t171, t177);
+    let y1_27 = t130 + t113;
+    let y1_28 = t171 - t178;
+    let y1_29 = c3 * t530;
+    let y1_30 = t209 + t143;
     let y1_31 = fma(
         qd1,
-        fma(qd3, t285, t441),
-        fma(s4, fma(s5, t226, t550), fma(qdd1, t407, t604)),
+        fma(qd3, t263, t505),
+        fma(s4, fma(s5, t447, t584), fma(qdd1, t454, t575)),
     );
     let y1_32 = fma(
         qdd3,
-        t214,
+        t339,
         fma(
-            t199,
-            t526,
+            t320,
+            t555,
             fma(
                 qd1,
-                fma(t288, t574, t591 * t170),
+                fma(t266, t636, t343 * t345),
                 fma(
-                    t74,
-                    t99,
+                    t498,
+                    t92,
                     fma(
                         qd3,
                         fma(
                             qd3,
-                            fma(c4, t99 + t436, -t173),
+                            fma(c4, t92 + t503, -t241),
                             fma(
                                 qd5,
-                                t111 + t293,
-                                fma(qd4, fma(s4, t202, s4 * t127), t621),
+                                t106 + t272,
+                                fma(qd4, fma(s4, t323, s4 * t128), t569),
                             ),
                         ),
-                        fma(t36, t176, qdd5 * t198),
+                        fma(t36, t247, qdd5 * t319),
                     ),
                 ),
             ),
@@ -1258,30 +1262,30 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_33 = fma(
         t26,
-        t599,
-        c4 * fma(-s3, t525, c3 * fma(c4, t469, s4 * fma(2.0, t144, qdd3))),
+        t601,
+        c4 * fma(-s3, t526, c3 * fma(c4, t531, s4 * fma(2.0, t144, qdd3))),
     );
-    let y1_34 = fma(-qdd4, s3, -t599);
-    let y1_35 = fma(s4, fma(-s3, t85, qdd5 * c3), t170 * t280);
-    let y1_36 = fma(qd6, t159 + t277 + t209, qdd6 * t284);
+    let y1_34 = fma(-qdd4, s3, -t601);
+    let y1_35 = fma(s4, fma(-s3, t85, qdd5 * c3), t131 * t240);
+    let y1_36 = fma(qd6, t237 + t304 + t331, qdd6 * t262);
     let y1_37 = 0.0;
     let y1_38 = 0.0;
     let y1_39 = fma(
-        t201,
-        t346,
+        t322,
+        t363,
         fma(
-            t288,
-            t585,
+            t266,
+            t390,
             fma(
-                t271,
-                t594,
+                t197,
+                t370,
                 fma(
-                    fma(s5, t67, t496),
-                    t429,
+                    fma(s5, t68, t563),
+                    t553,
                     fma(
                         qd4,
-                        fma(-2.0 * t170, t42, t463 + t389),
-                        qd3 * fma(t407, t460, fma(qd4, t302 + t442, t428 + t379)),
+                        fma(-2.0 * c3 * t7, t293, t297 + t435),
+                        qd3 * fma(t454, t294, fma(qd4, t285 + t506, t489 + t422)),
                     ),
                 ),
             ),
@@ -1289,28 +1293,28 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_40 = fma(
         qdd3,
-        t294,
+        t273,
         fma(
-            t288,
-            t526,
+            t266,
+            t555,
             fma(
                 qd1,
-                fma(t201, t574, t301 * t170),
+                fma(t322, t636, t284 * t345),
                 fma(
-                    t74,
-                    t150,
+                    t498,
+                    t206,
                     fma(
                         qd3,
                         fma(
                             qd3,
-                            fma(c4, t150 + t404, t127),
+                            fma(c4, t206 + t451, t128),
                             fma(
                                 qd5,
-                                -t128 + t210,
-                                fma(qd4, fma(s4, t303, s3 * t19), t620),
+                                -t134 + t332,
+                                fma(qd4, fma(s4, t286, s3 * t19), t437),
                             ),
                         ),
-                        fma(t36, t137, qdd5 * t176),
+                        fma(t36, t159, qdd5 * t247),
                     ),
                 ),
             ),
@@ -1318,25 +1322,25 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y1_41 = fma(
         qd4,
-        t606,
+        t212,
         c4
             * fma(
-                2.0 * t34,
-                t481,
-                c3 * fma(s4, fma(-2.0, t161, qd3 * fma(4.0, t221, t76)), t361),
+                2.0 * s3,
+                t493,
+                c3 * fma(s4, fma(-2.0, t171, qd3 * fma(4.0, t440, t76)), t353),
             ),
     );
-    let y1_42 = fma(t171, t596, fma(c3, fma(s4, t237 - qdd4, c4 * t227), s3 * t360));
+    let y1_42 = fma(s4, t177, fma(c3, fma(s4, t217 - qdd4, c4 * t448), s3 * t349));
     let y1_43 = fma(-t34, c3, (-qdd3) * s3);
-    let y1_44 = fma(-t33, s2, t400);
+    let y1_44 = fma(-t33, s2, t389);
     let y1_45 = fma(-t33, c2, (-qdd2) * s2);
     let y1_46 = 0.0;
     let y1_47 = fma(
-        qd1 * t52,
-        t229,
-        fma(c3, fma(c4, fma(-2.0, t236, qdd4), s4 * t227), s3 * t402),
+        t173,
+        t77,
+        fma(c3, fma(c4, fma(-2.0, t209, qdd4), s4 * t448), s3 * t366),
     );
-    let y1_48 = fma(qd1 * qd2, t41, (-2.0 * c2) * t163);
+    let y1_48 = fma(qd1 * qd2, t42, (-2.0 * c2) * t130);
     let y1_49 = fma(-t34, s3, qdd3 * c3);
     let y1_50 = 0.0;
     let y1_51 = 0.0;
@@ -1346,9 +1350,9 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y1_55 = 0.0;
     let y1_56 = 0.0;
     let y1_57 = 0.0;
-    let y2_1 = c2 * t162;
+    let y2_1 = c2 * t94;
     let y2_2 = 0.0;
-    let y2_3 = 0.5 * t162;
+    let y2_3 = 0.5 * t94;
     let y2_4 = 0.0;
     let y2_5 = 0.0;
     let y2_6 = 0.0;
@@ -1362,46 +1366,46 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_14 = 0.0;
     let y2_15 = fma(
         qdd6,
-        t514,
+        t567,
         fma(
-            t305,
-            t245,
+            t289,
+            t438,
             fma(
-                t336,
-                t521,
+                t188,
+                t610,
                 fma(
                     t34,
-                    t517,
+                    t612,
                     fma(
                         qdd3,
-                        t445,
+                        t515,
                         fma(
-                            -0.5 * t449,
-                            t359,
+                            -0.5 * t519,
+                            t132,
                             fma(
-                                t336,
-                                t476,
+                                qdd1,
+                                t200,
                                 fma(
                                     qd5,
-                                    fma(2.0 * t188, t246, fma(2.0 * t179, t244, t212 * t192)),
+                                    fma(2.0 * t95, t344, fma(2.0 * t290, t346, t333 * t208)),
                                     fma(
                                         qd6,
                                         fma(
-                                            2.0 * t413,
-                                            t160,
-                                            fma(2.0 * qd3, t141, fma(qd6, t517, qd1 * (t168 - t254))),
+                                            2.0 * t464,
+                                            t93,
+                                            fma(2.0 * qd3, t167, fma(qd6, t612, qd1 * (t151 - t314))),
                                         ),
                                         qd4
                                             * fma(
-                                                t322,
-                                                t519,
+                                                t396,
+                                                t607,
                                                 fma(
                                                     qd6,
-                                                    t609 + t243 + t260,
+                                                    t606 + t315 + t334,
                                                     fma(
-                                                        2.0 * t515,
-                                                        t605,
-                                                        fma(qd3, t590 + t240 + t619, qd1 * (t326 - t122)),
+                                                        2.0 * t344,
+                                                        t613,
+                                                        fma(qd3, t186 + t254 + t577, qd1 * (t400 - t165)),
                                                     ),
                                                 ),
                                             ),
@@ -1416,54 +1420,54 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y2_16 = fma(
         qdd6,
-        t517,
+        t612,
         fma(
-            t413,
-            t538,
+            t464,
+            t528,
             fma(
-                t164,
-                t521,
+                qdd4,
+                t606,
                 fma(
                     t34,
-                    t581,
+                    t614,
                     fma(
                         qdd3,
-                        t141,
+                        t167,
                         fma(
-                            -0.5 * t446,
-                            t359,
+                            -0.5 * t512,
+                            t132,
                             fma(
-                                t164,
-                                t476,
+                                qdd1,
+                                t151,
                                 fma(
                                     qd5,
                                     fma(
-                                        -2.0 * t188,
-                                        t235,
-                                        fma(2.0 * qd3 * s6, t414, t443 * t160),
+                                        -2.0 * t95,
+                                        t491,
+                                        fma(2.0 * qd3 * s6, t465, t507 * t93),
                                     ),
                                     fma(
                                         qd6,
                                         fma(
-                                            2.0 * t413,
-                                            t192,
+                                            2.0 * t464,
+                                            t208,
                                             fma(
                                                 2.0 * qd3,
-                                                fma(t522, t0, c6 * t140),
-                                                fma(qd6, t581, qd1 * (t96 - t342)),
+                                                fma(t576, t0, c6 * t166),
+                                                fma(qd6, t614, qd1 * (t124 - t200)),
                                             ),
                                         ),
                                         qd4
                                             * fma(
-                                                t109,
-                                                t519,
+                                                t100,
+                                                t607,
                                                 fma(
                                                     qd6,
-                                                    t516 + t241 + t345,
+                                                    t611 + t187 + t239,
                                                     fma(
                                                         qd5,
-                                                        t518 + t616,
-                                                        fma(qd3, t261 + t270 + t523, qd1 * (t114 - t316)),
+                                                        t609 + t560,
+                                                        fma(qd3, t335 + t382 + t580, qd1 * (t123 - t230)),
                                                     ),
                                                 ),
                                             ),
@@ -1478,27 +1482,27 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y2_17 = fma(
         qdd5,
-        t443,
+        t507,
         fma(
             qdd3,
-            t414,
+            t465,
             fma(
-                -0.5 * t407,
-                t359,
+                -0.5 * t454,
+                t132,
                 fma(
                     qd3,
-                    fma(qd3, t305, t480),
+                    fma(qd3, t289, t488),
                     fma(
                         c2 * s5,
                         fma(-2.0 * qd1, t527, (-qdd1) * s4),
-                        qd5 * fma(-2.0, t586, fma(2.0 * qd3, t444, fma(qd5, t305, t583))),
+                        qd5 * fma(-2.0, t369, fma(2.0 * qd3, t514, fma(qd5, t289, t562))),
                     ),
                 ),
             ),
         ),
     );
-    let y2_18 = fma(t34, t515, fma(qdd3, t24, (-c2) * t267));
-    let y2_19 = fma(t34, t522, fma(qdd3, t515, (-c3) * t359));
+    let y2_18 = fma(t34, t604, fma(qdd3, t24, (-s3) * t132));
+    let y2_19 = fma(t34, t576, fma(qdd3, t604, (-c3) * t132));
     let y2_20 = 0.0;
     let y2_21 = 0.0;
     let y2_22 = 0.0;
@@ -1506,7 +1510,7 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_24 = 0.0;
     let y2_25 = 0.0;
     let y2_26 = 0.0;
-    let y2_27 = -0.5 * t359;
+    let y2_27 = -0.5 * t132;
     let y2_28 = 0.0;
     let y2_29 = 0.0;
     let y2_30 = 0.0;
@@ -1518,8 +1522,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_36 = 0.0;
     let y2_37 = fma(
         s4,
-        fma(-t219, t519, s5 * fma(-t522, t77, -t521)),
-        (-t35 * t515) * t5,
+        fma(-t604, t573, s5 * fma(-t576, t78, -t610)),
+        (-t35 * t604) * t5,
     );
     let y2_38 = 0.0;
     let y2_39 = 0.0;
@@ -1527,11 +1531,11 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y2_41 = 0.0;
     let y2_42 = 0.0;
     let y2_43 = 0.0;
-    let y2_44 = t476;
-    let y2_45 = -t163;
+    let y2_44 = t39;
+    let y2_45 = -t130;
     let y2_46 = 0.0;
     let y2_47 = 0.0;
-    let y2_48 = -0.5 * t38 * t41;
+    let y2_48 = -0.5 * t38 * t42;
     let y2_49 = 0.0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -1547,45 +1551,45 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y3_4 = 0.0;
     let y3_5 = fma(
         qd3,
-        fma(qd6, t313, qd4 * t338),
+        fma(qd6, t225, qd4 * t191),
         fma(
             s6,
-            t220,
+            t180,
             fma(
                 c6,
-                fma(s5, fma(qd5, qd5 + t230, t37), -t550),
+                fma(s5, fma(qd5, qd5 + t372, t37), -t584),
                 fma(
                     qd1,
                     fma(
                         2.0 * qd5,
-                        t105,
-                        fma(-0.5, t500, fma(qd6, t166 - t252, qd4 * (t323 - t120))),
+                        t107,
+                        fma(-0.5, t570, fma(qd6, t146 - t310, qd4 * (t397 - t161))),
                     ),
-                    fma(qdd3, t328, t344),
+                    fma(qdd3, t406, t203),
                 ),
             ),
         ),
     );
     let y3_6 = fma(
-        t164,
-        t161,
+        t139,
+        t171,
         fma(
             qd3,
-            fma(qd6, t329, qd4 * t255),
+            fma(qd6, t407, t316),
             fma(
                 c6,
-                t220,
+                t180,
                 fma(
                     s6,
-                    fma(s5, t232 - t37, t550),
+                    fma(s5, t374 - t37, t584),
                     fma(
                         qd1,
                         fma(
-                            -2.0 * qd5,
-                            t106,
-                            fma(-0.5, t501, fma(qd6, t95 - t340, qd4 * (t113 - t315))),
+                            -2.0 * t93,
+                            t542,
+                            fma(-0.5, t566, fma(qd6, t119 - t194, qd4 * (t112 - t227))),
                         ),
-                        qdd3 * t313,
+                        qdd3 * t225,
                     ),
                 ),
             ),
@@ -1593,57 +1597,57 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y3_7 = fma(
         -0.5 * t38,
-        t417,
+        t412,
         fma(
             s5,
-            fma(c4, fma(-2.0, t144, t78), fma(s4, fma(2.0, t77, -t161), -qdd5)),
-            t279,
+            fma(c4, fma(-2.0, t144, t79), fma(s4, fma(2.0, t78, -t171), -qdd5)),
+            t522,
         ),
     );
     let y3_8 = 0.0;
     let y3_9 = 0.0;
     let y3_10 = fma(
         qdd4,
-        t564,
+        t486,
         fma(
-            t319,
-            t366,
+            t358,
+            t540,
             fma(
                 qdd1,
-                t566,
+                t548,
                 fma(
                     qd3,
-                    fma(t423, t247, qd5 * t116),
+                    fma(t535, t362, qd5 * t125),
                     fma(
-                        t552,
+                        t615,
                         t4,
                         fma(
                             qd1,
                             fma(
                                 -0.5,
-                                t419,
+                                t414,
                                 fma(
                                     qd6,
-                                    t91 + t579 + t295 - t439,
-                                    qd5 * (t333 + t435 - t157),
+                                    t104 + t368 + t274 - t502,
+                                    qd5 * (t409 + t380 - t235),
                                 ),
                             ),
                             fma(
                                 qd4,
                                 fma(
                                     qd4,
-                                    fma(t59, t20, -t92),
+                                    fma(t60, t20, -t109),
                                     fma(
                                         qd6,
-                                        -t4 + t309 + t578,
+                                        -t4 + t229 + t175,
                                         fma(
                                             qd5,
-                                            fma(s5, t258, c4 * t146),
-                                            fma(qd1, t174 + t354 + t588 - t558, t610),
+                                            fma(s5, t317, t138),
+                                            fma(qd1, t155 + t271 + t635 - t623, t287),
                                         ),
                                     ),
                                 ),
-                                t250 + t337,
+                                t307 + t189,
                             ),
                         ),
                     ),
@@ -1652,31 +1656,31 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y3_11 = fma(
-        t164,
-        t245,
+        t139,
+        t438,
         fma(
-            t336,
-            t509,
+            t188,
+            t295,
             fma(
-                t307,
-                t598,
+                t471,
+                t484,
                 fma(
-                    fma(c4, fma(t64, t17, t253), t7 * c6),
-                    t334,
+                    fma(c4, fma(t65, t17, t312), t7 * c6),
+                    t477,
                     fma(
-                        t484,
-                        t217,
+                        t546,
+                        t243,
                         fma(
                             qd1,
-                            fma(-0.5, t613, t541),
+                            fma(-0.5, t593, t579),
                             fma(
                                 qd5,
-                                fma(-t160, t246, fma(qd1, t396 - t126, t466 + t535)),
+                                fma(-t93, t344, fma(qd1, t291 - t120, t536 + t509)),
                                 qd4
                                     * fma(
-                                        t322,
-                                        t472,
-                                        fma(qd5, t317 + t115, fma(qd1, t211 - t412, t617 + t459)),
+                                        t396,
+                                        t388,
+                                        fma(qd5, t232 + t126, fma(qd1, t324 - t457, t391 + t381)),
                                     ),
                             ),
                         ),
@@ -1686,60 +1690,60 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y3_12 = fma(
-        t81 * t218,
-        t219,
+        t296,
+        t492,
         fma(
             qdd3 * t7,
             1.0 - t6,
             fma(
-                t198,
-                t507,
+                t319,
+                t351,
                 fma(
                     qd1,
-                    fma(-0.5, t624, t216),
+                    fma(-0.5, t597, t342),
                     fma(
                         qd4,
                         fma(
                             t31,
-                            t215,
-                            fma(qd1, t213 - t409, fma(2.0, t460, -t148) * t3),
+                            t242,
+                            fma(qd1, t338 - t456, fma(2.0, t294, -t205) * t3),
                         ),
-                        (-t19) * t426,
+                        (-t19) * t525,
                     ),
                 ),
             ),
         ),
     );
     let y3_13 = fma(
-        t338,
-        t245,
+        t191,
+        t438,
         fma(
-            t257,
-            t509,
+            t313,
+            t295,
             fma(
-                t455,
-                t598,
+                t259,
+                t484,
                 fma(
-                    fma(c4, fma(4.0, t92, t65 * t20), (-2.0 * t7) * s6),
-                    t334,
+                    fma(c4, fma(4.0, t109, t66 * t20), (-2.0) * t443),
+                    t477,
                     fma(
-                        t486,
-                        t217,
+                        t571,
+                        t243,
                         fma(
                             qd1,
-                            fma(-0.5, t612, t381),
+                            fma(-0.5, t590, t592),
                             fma(
                                 qd5,
                                 fma(
                                     -2.0 * s5 * t8,
-                                    t215,
-                                    fma(qd1, t434 - t448, t465 + t457),
+                                    t242,
+                                    fma(qd1, t341 - t518, t384 + t261),
                                 ),
                                 qd4
                                     * fma(
-                                        t313,
-                                        t472,
-                                        fma(qd5, t331 + t332, fma(qd1, t274 - t415, t618 + t537)),
+                                        t225,
+                                        t388,
+                                        fma(qd5, t410 + t411, fma(qd1, t337 - t460, t534 + t521)),
                                     ),
                             ),
                         ),
@@ -1750,46 +1754,46 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y3_14 = fma(
         qdd4,
-        t117,
+        t127,
         fma(
-            fma(c4, t328, 2.0 * t422),
-            t366,
+            fma(c4, t406, 2.0 * t524),
+            t540,
             fma(
                 qdd1,
-                t304,
+                t283,
                 fma(
                     qd3,
-                    fma(t319, t247, qd5 * t123),
+                    fma(t358, t362, qd5 * t169),
                     fma(
-                        t552,
+                        t615,
                         t0,
                         fma(
                             qd1,
                             fma(
                                 -0.5,
-                                t499,
+                                t568,
                                 fma(
                                     qd6,
-                                    t430 + t565 + t292 - t125,
-                                    qd5 * (t318 + t485 - t158),
+                                    t365 + t544 + t270 - t122,
+                                    qd5 * (t238 + t547 - t236),
                                 ),
                             ),
                             fma(
                                 qd4,
                                 fma(
                                     qd4,
-                                    fma(t58, t17, -t97),
+                                    fma(t59, t17, -t137),
                                     fma(
                                         qd6,
-                                        t320 - t0 + t563,
+                                        t394 - t0 + t483,
                                         fma(
                                             qd5,
-                                            fma(s5, t343, s5 * t20),
-                                            fma(qd1, t175 + t350 + t587 - t559, t611),
+                                            fma(s5, t204, s5 * t20),
+                                            fma(qd1, t256 + t360 + t631 - t624, t424),
                                         ),
                                     ),
                                 ),
-                                fma(t37, t248, qdd6 * t93),
+                                fma(t37, t305, qdd6 * t110),
                             ),
                         ),
                     ),
@@ -1799,223 +1803,223 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y3_15 = fma(
         qdd2,
-        t445,
+        t515,
         fma(
-            -0.5 * t265,
-            t162,
-            qd2 * fma(qd2, fma(c6, t443, t567), qd4 * (t590 + t240 - t619)),
+            -0.5 * t431,
+            t94,
+            qd2 * fma(qd2, fma(c6, t507, t559), qd4 * (t186 + t254 - t577)),
         ),
     );
     let y3_16 = fma(
         qdd2,
-        t141,
-        fma(-0.5 * t394, t162, qd2 * fma(qd2, t514, qd4 * (t261 + t270 - t523))),
+        t167,
+        fma(-0.5 * t470, t94, qd2 * fma(qd2, t567, qd4 * (t335 + t382 - t580))),
     );
-    let y3_17 = fma(qdd2, t414, fma(-0.5 * t285, t162, qd2 * fma(qd2, t413, t480)));
-    let y3_18 = fma(t33, t513, fma(qdd2, t24, (-c3) * t162));
-    let y3_19 = fma(t33, t24, fma(s3, t162, t520));
+    let y3_17 = fma(qdd2, t465, fma(-0.5 * t263, t94, qd2 * fma(qd2, t464, t488)));
+    let y3_18 = fma(t33, t558, fma(qdd2, t24, (-c3) * t94));
+    let y3_19 = fma(t33, t24, fma(s3, t94, t605));
     let y3_20 = fma(
-        t93,
-        t236,
+        t110,
+        t209,
         fma(
             qd1,
-            fma(-0.5, t187, qd4 * (t119 - t324)),
+            fma(-0.5, t201, qd4 * (t160 - t398)),
             fma(
                 qd6,
-                fma(2.0, t169, fma(qd1, t251 - t167, fma(t281, t482, t327))),
+                fma(2.0, t152, fma(qd1, t309 - t147, fma(t485, t479, t401))),
                 fma(
                     c6,
                     fma(
-                        fma(-2.0, qd3, -t280),
-                        t219,
-                        s5 * fma(fma(2.0, qd4, t228), t215, t78 - t528),
+                        fma(-2.0, qd3, -t482),
+                        t492,
+                        s5 * fma(fma(2.0, qd4, t449), t242, t79 - t543),
                     ),
-                    fma(qdd6, t311, fma(t35, t322, qdd4 * t336)),
+                    fma(qdd6, t221, fma(t35, t396, qdd4 * t188)),
                 ),
             ),
         ),
     );
     let y3_21 = fma(
         qd1,
-        fma(-0.5, t185, qd4 * (-t112 + t314)),
+        fma(-0.5, t185, qd4 * (-t111 + t226)),
         fma(
             qd6,
-            fma(2.0 * qd4, t93, fma(qd6, t109, fma(qd1, t341 - t94, t281 * t146))),
+            fma(2.0 * qd4, t110, fma(qd6, t100, fma(qd1, t195 - t118, t485 * t170))),
             fma(
                 s6,
-                fma(t280 + t83, t219, s5 * t529),
-                fma(qdd6, t322, fma(t35, t109, fma(qdd4, t164, t262))),
+                fma(t482 + t83, t492, s5 * t550),
+                fma(qdd6, t396, fma(t35, t100, fma(qdd4, t139, t336))),
             ),
         ),
     );
-    let y3_22 = -0.5 * t38 * t265;
-    let y3_23 = -0.5 * t38 * t394;
+    let y3_22 = -0.5 * t38 * t431;
+    let y3_23 = -0.5 * t38 * t470;
     let y3_24 = fma(
         -0.5 * t38,
-        t506,
-        fma(c5, t529, s5 * fma(-2.0, t85, fma(c4, t226, t239))),
+        t589,
+        fma(c5, t550, s5 * fma(-2.0, t85, fma(c4, t447, t219))),
     );
     let y3_25 = 0.0;
     let y3_26 = -0.5 * t43;
     let y3_27 = 0.0;
-    let y3_28 = 0.5 * t267;
-    let y3_29 = t268;
-    let y3_30 = -0.5 * t573;
-    let y3_31 = -0.5 * t38 * t285;
+    let y3_28 = 0.5 * t348;
+    let y3_29 = t352;
+    let y3_30 = -0.5 * t38 * c3;
+    let y3_31 = -0.5 * t38 * t263;
     let y3_32 = fma(
         c5,
-        t358,
+        t116,
         fma(
             qdd1,
-            t214,
+            t339,
             fma(
                 qd1,
-                fma(-0.5, t621, fma(t202, t276, qd5 * (-t111 + t103 + t293))),
-                fma(s4, fma(c5, fma(2.0, t360, qdd5), s5 * t233), (-qdd4) * t5),
+                fma(-0.5, t569, fma(t323, t293, qd5 * (-t106 + t114 + t272))),
+                fma(s4, fma(c5, fma(2.0, t349, qdd5), s5 * t475), (-qdd4) * t5),
             ),
         ),
     );
-    let y3_33 = fma(t26, t144, c4 * fma(c4, qdd3 - t268, s4 * fma(-2.0, t77, t161)));
+    let y3_33 = fma(qd4, t176, c4 * fma(c4, qdd3 - t352, s4 * fma(-2.0, t78, t171)));
     let y3_34 = t144;
-    let y3_35 = fma(-qd4 + t221, t215, t528);
-    let y3_36 = fma(qd6, fma(-qd1, t156, t149 + t584), qdd6 * t27);
-    let y3_37 = qd2 * t522 * t479;
+    let y3_35 = fma(-qd4 + t440, t242, t543);
+    let y3_36 = fma(qd6, fma(-qd1, t234, fma(qd5, t19, t220)), qdd6 * t27);
+    let y3_37 = qd2 * t576 * t481;
     let y3_38 = 0.0;
     let y3_39 = fma(
-        t79,
-        t85,
+        qd5,
+        t89,
         fma(
-            t366,
-            t82,
+            s5 * t82,
+            t441,
             fma(
-                t288,
-                t507,
+                t266,
+                t351,
                 fma(
                     qd1,
-                    fma(-0.5, t428, t379),
+                    fma(-0.5, t489, t422),
                     fma(
                         qd4,
                         fma(
                             qd1,
-                            t302 - t442,
-                            c5 * fma(-2.0 * qd4, t3, fma(-4.0, t229, t86) * t27),
+                            t285 - t506,
+                            c5 * fma(-2.0 * qd4, t3, fma(-4.0, t364, t86) * t27),
                         ),
-                        (-2.0 * qdd4) * t42,
+                        (-2.0 * t7) * t494,
                     ),
                 ),
             ),
         ),
     );
     let y3_40 = fma(
-        qd3 * t75,
-        t148,
+        s5 * t75,
+        t78,
         fma(
             qdd1,
-            t294,
+            t273,
             fma(
                 qd1,
-                fma(-0.5, t620, fma(t303, t276, qd5 * (t128 + t153 + t210))),
-                fma(s4, fma(s5, t361 - qdd5, c5 * t233), (-qdd4) * t3),
+                fma(-0.5, t437, fma(t286, t293, qd5 * (t134 + t216 + t332))),
+                fma(s4, fma(s5, t353 - qdd5, c5 * t475), (-qdd4) * t3),
             ),
         ),
     );
-    let y3_41 = fma(c4, fma(-2.0 * c4, t161, s4 * fma(t76 + t228, t142, t84)), t358);
-    let y3_42 = fma(-0.5 * s4, t43, fma(c4, t238, (qd4 + t228) * t276));
-    let y3_43 = -t236;
+    let y3_41 = fma(c4, fma(-2.0 * c4, t171, s4 * fma(t76 + t449, t129, t84)), t116);
+    let y3_42 = fma(-0.5 * s4, t43, fma(c4, t218, (qd4 + t449) * t293));
+    let y3_43 = -t209;
     let y3_44 = 0.0;
     let y3_45 = 0.0;
     let y3_46 = qdd3;
-    let y3_47 = fma(-0.5 * t38 * c4, t52, fma(t224, t527, t239));
+    let y3_47 = fma(-0.5 * t38, t77, fma(t445, t527, t219));
     let y3_48 = 0.0;
-    let y3_49 = t161;
+    let y3_49 = t171;
     let y3_50 = 0.0;
     let y3_51 = 0.0;
     let y3_52 = 0.0;
     let y3_53 = -g0 * s3;
     let y3_54 = -g0 * c3;
-    let y3_55 = g0 * t156;
-    let y3_56 = g0 * (t100 + t119);
-    let y3_57 = g0 * (-t101 - t112);
+    let y3_55 = g0 * t234;
+    let y3_56 = g0 * (t103 + t160);
+    let y3_57 = g0 * (-t105 - t111);
     let y4_1 = 0.0;
     let y4_2 = 0.0;
     let y4_3 = 0.0;
     let y4_4 = 0.0;
     let y4_5 = fma(
-        t118,
-        t236,
-        fma(qd1, fma(-0.5 * qd1, t339, qd3 * (t120 - t323)), (-0.5 * t34) * t338),
+        t156,
+        t209,
+        fma(qd1, fma(-0.5 * qd1, t193, qd3 * (t161 - t397)), (-0.5 * t34) * t191),
     );
     let y4_6 = fma(
-        t311,
-        t236,
-        fma(qd1, fma(-0.5 * qd1, t256, qd3 * (t315 - t113)), (-0.5 * t34) * t255),
+        t221,
+        t209,
+        fma(qd1, fma(-0.5 * qd1, t311, qd3 * (t227 - t112)), (-0.5 * t34) * t308),
     );
-    let y4_7 = fma(-0.5 * t38 * t51, t27, s5 * fma(c4, t398, -t525));
+    let y4_7 = fma(-0.5 * t38 * t52, t27, s5 * fma(c4, t415, -t526));
     let y4_8 = 0.0;
     let y4_9 = 0.0;
     let y4_10 = fma(
-        t160,
-        t592,
+        qd4 * t30,
+        t93,
         fma(
             qdd3,
-            t564,
+            t486,
             fma(
                 qdd1,
-                t377,
+                t423,
                 fma(
                     qd3,
-                    fma(-0.5, t610, fma(t258, t425, qd6 * (t4 + t578))),
+                    fma(-0.5, t287, fma(t317, t439, qd6 * (t4 + t175))),
                     fma(
                         qd1,
                         fma(
                             -0.5,
-                            t607,
+                            t371,
                             fma(
                                 qd5,
-                                -t105 + t385,
+                                -t107 + t428,
                                 fma(
                                     qd6,
-                                    -t155 + t372 - t252,
-                                    qd3 * (-t174 + t558 - t588 - t354),
+                                    -t233 + t417 - t310,
+                                    qd3 * (-t155 + t623 - t635 - t271),
                                 ),
                             ),
                         ),
-                        fma(s5, fma(s6, fma(2.0, t346, qdd6), c6 * t491), c5 * t245),
+                        fma(s5, fma(s6, fma(2.0, t363, qdd6), c6 * t549), c5 * t438),
                     ),
                 ),
             ),
         ),
     );
     let y4_11 = fma(
-        t510,
-        t600,
+        t557,
+        t599,
         fma(
             qdd4 * t8,
             1.0 - t7,
             fma(
-                t336,
-                t147,
+                t188,
+                t179,
                 fma(
-                    t349,
-                    t217,
+                    t359,
+                    t243,
                     fma(
                         qd3,
-                        fma(-0.5, t617, t459),
+                        fma(-0.5, t391, t381),
                         fma(
                             qd1,
-                            fma(-0.5, t623, fma(qd3, t412 - t211, t478)),
+                            fma(-0.5, t537, fma(qd3, t457 - t324, t474)),
                             fma(
                                 qd5,
                                 fma(
-                                    t80,
-                                    t247,
+                                    t81,
+                                    t362,
                                     fma(
                                         qd3,
-                                        t317 - t115,
-                                        fma(qd1, t494 - t242, fma(2.0, t472, -t160) * t422),
+                                        t232 - t126,
+                                        fma(qd1, t476 - t378, fma(2.0, t388, -t93) * t524),
                                     ),
                                 ),
-                                (-t146) * t538,
+                                (-t170) * t528,
                             ),
                         ),
                     ),
@@ -2025,47 +2029,47 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y4_12 = fma(
         t31,
-        t172,
+        t214,
         fma(
-            t176,
-            t429,
+            c5,
+            t248,
             fma(
                 qd1,
-                fma(-0.5, t462, fma(qd3, t409 - t213, t374)),
-                c5 * fma(2.0 * qd5, t148, fma(s4, -t366 - t577, -t346)),
+                fma(-0.5, t340, fma(qd3, t456 - t338, t419)),
+                c5 * fma(2.0 * s5, t131, fma(s4, -t540 - t133, -t363)),
             ),
         ),
     );
     let y4_13 = fma(
-        t71,
-        t600,
+        qd6,
+        t91,
         fma(
-            qdd4,
-            t510,
+            t367,
+            t539,
             fma(
-                t257,
-                t147,
+                t313,
+                t179,
                 fma(
-                    t355,
-                    t217,
+                    t279,
+                    t243,
                     fma(
                         qd3,
-                        fma(-0.5, t618, t537),
+                        fma(-0.5, t534, t521),
                         fma(
                             qd1,
-                            fma(-0.5, t622, fma(qd3, t415 - t274, t357)),
+                            fma(-0.5, t551, fma(qd3, t460 - t337, t281)),
                             fma(
                                 qd5,
                                 fma(
                                     qd3,
-                                    t331 - t332,
+                                    t410 - t411,
                                     fma(
                                         qd1,
-                                        t452 - t364,
-                                        c6 * fma(-2.0 * c5, t192, fma(-4.0, t489, t87) * t482),
+                                        t490 - t379,
+                                        c6 * fma(-2.0 * c5, t208, fma(-4.0, t541, t87) * t479),
                                     ),
                                 ),
-                                (-2.0 * t8) * t487,
+                                (-2.0 * t8) * t552,
                             ),
                         ),
                     ),
@@ -2074,80 +2078,80 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y4_14 = fma(
-        qd4 * t56,
-        t192,
+        t131,
+        t74,
         fma(
             qdd3,
-            t117,
+            t127,
             fma(
                 qdd1,
-                t378,
+                t426,
                 fma(
                     qd3,
-                    fma(-0.5, t611, fma(t343, t425, qd6 * (t0 + t563))),
+                    fma(-0.5, t424, fma(t204, t439, qd6 * (t0 + t483))),
                     fma(
                         qd1,
                         fma(
                             -0.5,
-                            t608,
+                            t497,
                             fma(
                                 qd5,
-                                -t106 + t388,
+                                -t350 + t433,
                                 fma(
                                     qd6,
-                                    t154 + t375 - t95,
-                                    qd3 * (-t175 + t559 - t587 - t350),
+                                    t154 + t420 - t119,
+                                    qd3 * (-t256 + t624 - t631 - t360),
                                 ),
                             ),
                         ),
-                        fma(s5, fma(c6, fma(-2.0, t346, -qdd6), s6 * t491), qdd5 * t191),
+                        fma(s5, fma(c6, fma(-2.0, t363, -qdd6), s6 * t549), qdd5 * t347),
                     ),
                 ),
             ),
         ),
     );
     let y4_15 = fma(
-        t336,
-        t520,
+        t188,
+        t605,
         fma(
-            -0.5 * t162,
-            t451,
+            -0.5 * t94,
+            t478,
             fma(
-                t118,
-                t163,
+                t156,
+                t130,
                 qd2
                     * fma(
-                        t336,
-                        t508,
+                        t188,
+                        t96,
                         fma(
                             qd6,
-                            t609 - t260 - t243,
-                            fma(qd3, t619 - t240 - t590, qd1 * (t122 - t326)),
+                            t606 - t334 - t315,
+                            fma(qd3, t577 - t254 - t186, qd1 * (t165 - t400)),
                         ),
                     ),
             ),
         ),
     );
     let y4_16 = fma(
-        t164,
-        t520,
+        qdd2,
+        t606,
         fma(
-            -0.5 * t162,
-            t450,
+            -0.5 * t94,
+            t598,
             fma(
-                t311,
-                t163,
+                t221,
+                t130,
                 qd2
                     * fma(
-                        t164,
-                        t508,
+                        t139,
+                        t96,
                         fma(
                             qd6,
-                            t516 - t345 - t241,
+                            t611 - t239 - t187,
                             fma(
                                 qd5,
-                                t518 - t616,
-                                fma(qd3, t523 - t270 - t261, qd1 * (t316 - t114)),
+                                t609 - t560,
+                                fma(qd3, t580 - t382 - t335, qd1 * (t230 - t123)),
                             ),
                         ),
                     ),
@@ -2156,72 +2160,71 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y4_17 = fma(
         qd2,
-        fma(-t513, t584, (-t24) * t488),
-        s5 * fma(2.0 * c4, t189, s2 * t269),
+        fma(-qd5, t561, (-t24) * t572),
+        s5 * fma(2.0 * c4, t113, s2 * t354),
     );
     let y4_18 = 0.0;
     let y4_19 = 0.0;
     let y4_20 = fma(
-        t118,
-        t161,
-        fma(qd1, fma(-0.5 * t142, t451, qd3 * (t324 - t119)), qdd3 * t336),
+        t156,
+        t171,
+        fma(qd1, fma(-0.5 * t129, t478, qd3 * (t398 - t160)), t192),
     );
     let y4_21 = fma(
-        t311,
-        t161,
-        fma(qd1, fma(-0.5 * t142, t450, qd3 * (t112 - t314)), qdd3 * t164),
+        t221,
+        t171,
+        fma(qd1, fma(-0.5 * t129, t598, qd3 * (t111 - t226)), t145),
     );
-    let y4_22 = fma(-0.5 * t338, t267, qdd1 * t118);
-    let y4_23 = fma(-0.5 * t255, t267, qdd1 * t311);
-    let y4_24 = s5 * t576;
+    let y4_22 = fma(-0.5 * t191, t348, qdd1 * t156);
+    let y4_23 = fma(-0.5 * t308, t348, qdd1 * t221);
+    let y4_24 = s5 * t638;
     let y4_25 = 0.0;
     let y4_26 = 0.0;
     let y4_27 = 0.0;
     let y4_28 = 0.0;
     let y4_29 = 0.0;
     let y4_30 = 0.0;
-    let y4_31 = s5 * t269;
+    let y4_31 = s5 * t354;
     let y4_32 = fma(
-        -0.5 * t46,
-        t493,
-        fma(qd1, fma(-t202, t171, (-0.5 * t591) * t142), fma(s5, t362, t279)),
+        -0.5 * c5,
+        t47,
+        fma(qd1, fma(-t323, t207, (-0.5 * t343) * t129), fma(s5, t357, t522)),
     );
-    let y4_33 = fma(-t26, t143, c4 * s4 * fma(-t38, t1, t34));
-    let y4_34 = qdd4 - t236 - t143;
-    let y4_35 = qd5 * fma(-c4, t142, t171);
-    let y4_36 = fma(t278, t247, qdd6 * c5);
-    let y4_37 = s4
-        * fma(-qd2 * t515, t219, s5 * fma(qd2, fma(-qd3, t522, -t508), -t520));
+    let y4_33 = fma(-qd3, t176, c4 * s4 * fma(-t38, t1, t34));
+    let y4_34 = qdd4 - t209 - t143;
+    let y4_35 = qd5 * fma(-c4, t129, t207);
+    let y4_36 = fma(t383, t362, qdd6 * c5);
+    let y4_37 = s4 * fma(-qd2 * c5, t613, s5 * fma(qd2, fma(-qd3, t576, -t96), -t605));
     let y4_38 = 0.0;
     let y4_39 = fma(
-        t201,
-        t429,
+        t322,
+        t553,
         fma(
             qd1,
-            fma(-0.5, t463, fma(qd3, t442 - t302, t389)),
+            fma(-0.5, t297, fma(qd3, t506 - t285, t435)),
             fma(
                 c5,
-                fma(2.0, t426, s4 * fma(-2.0, t492, (t230 + t86) * t218)),
-                qd5 * t592,
+                fma(2.0, t525, s4 * fma(-2.0, t441, (t372 + t86) * t244)),
+                t30 * t131,
             ),
         ),
     );
     let y4_40 = fma(
         -0.5 * t75,
-        t546,
+        t602,
         fma(
             qd1,
-            fma(-t303, t171, (-0.5 * t301) * t142),
-            fma(fma(2.0, t145, qd5 + t230), t425, c5 * t362),
+            fma(-t286, t207, (-0.5 * t284) * t129),
+            fma(fma(2.0, t153, qd5 + t372), t439, c5 * t357),
         ),
     );
-    let y4_41 = fma(qd1, fma(-4.0 * t171, t190, (-0.5) * t606), (-0.5 * t34) * t46);
-    let y4_42 = fma(c4, t575, t470);
+    let y4_41 = fma(qd1, fma(-4.0 * t207, t240, (-0.5) * t212), (-0.5) * t47);
+    let y4_42 = fma(c4, t637, t532);
     let y4_43 = 0.0;
     let y4_44 = 0.0;
     let y4_45 = 0.0;
     let y4_46 = 0.0;
-    let y4_47 = t576;
+    let y4_47 = t638;
     let y4_48 = 0.0;
     let y4_49 = 0.0;
     let y4_50 = 0.0;
@@ -2229,45 +2232,45 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y4_52 = 0.0;
     let y4_53 = 0.0;
     let y4_54 = 0.0;
-    let y4_55 = g0 * s4 * t99;
-    let y4_56 = g0 * t95;
-    let y4_57 = g0 * t252;
+    let y4_55 = g0 * t542;
+    let y4_56 = g0 * t119;
+    let y4_57 = g0 * t310;
     let y5_1 = 0.0;
     let y5_2 = 0.0;
     let y5_3 = 0.0;
     let y5_4 = 0.0;
     let y5_5 = fma(
-        -0.5 * t504,
-        t544,
-        c6 * fma(s5, fma(s4, fma(-2.0, t143, -t236), -t530), -t492),
+        -0.5 * t38 * c6,
+        t587,
+        c6 * fma(s5, fma(s4, fma(-2.0, t143, -t209), -t493), -t441),
     );
-    let y5_6 = fma(-0.5 * t505, t539, s6 * fma(s5, t531, t492));
-    let y5_7 = fma(-0.5 * t38, t182, fma(c5, t531, -t366));
+    let y5_6 = fma(-0.5 * t38 * s6, t588, s6 * fma(s5, t523, t441));
+    let y5_7 = fma(-0.5 * t38, t181, fma(c5, t523, -t540));
     let y5_8 = 0.0;
     let y5_9 = 0.0;
     let y5_10 = fma(
         -0.5 * s6,
-        t593,
+        t97,
         fma(
-            t284,
-            t217,
+            t262,
+            t243,
             fma(
                 qd3,
-                fma(-t258, t148, (-0.5 * qd3) * t116),
+                fma(-t317, t205, (-0.5 * qd3) * t125),
                 fma(
                     qd6 * s6,
-                    fma(-2.0, t489, fma(-2.0, t488, -qd6)),
+                    fma(-2.0, t541, fma(-2.0, t572, -qd6)),
                     fma(
                         c6,
-                        t403,
+                        t375,
                         qd1
                             * fma(
                                 -0.5,
-                                t395,
+                                t472,
                                 fma(
                                     qd6,
-                                    t178 - t297,
-                                    fma(qd4, t352 - t385, qd3 * (t157 - t435 - t333)),
+                                    t250 - t276,
+                                    fma(qd4, t252 - t428, qd3 * (t235 - t380 - t409)),
                                 ),
                             ),
                     ),
@@ -2276,25 +2279,25 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
         ),
     );
     let y5_11 = fma(
-        qd6 * t80,
-        t148,
+        qd6 * t81,
+        t205,
         fma(
-            t164,
-            t334,
+            c6,
+            t145,
             fma(
-                t391,
-                t217,
+                t467,
+                t243,
                 fma(
                     qd3,
-                    fma(-0.5, t466, fma(qd4, t115 - t317, t535)),
+                    fma(-0.5, t536, fma(qd4, t126 - t232, t509)),
                     fma(
                         c6,
-                        fma(c6, t47 - qdd5, s6 * fma(2.0, t88, -t426)),
+                        fma(c6, t48 - qdd5, s6 * fma(2.0, t88, -t525)),
                         qd1
                             * fma(
                                 -0.5,
-                                t615,
-                                fma(qd4, t242 - t494, fma(qd3, t126 - t396, t393)),
+                                t633,
+                                fma(qd4, t378 - t476, fma(qd3, t120 - t291, t469)),
                             ),
                     ),
                 ),
@@ -2303,57 +2306,57 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y5_12 = fma(
         qd3,
-        fma(-t31, t276, (-0.5 * t218) * t82),
-        fma(qd1, fma(-qd4, t373, fma(-t205, t171, (-0.5 * qd1) * t420)), t47),
+        fma(-t31, t293, (-0.5 * c5) * t296),
+        fma(qd1, fma(-qd4, t418, fma(-t327, t207, (-0.5 * qd1) * t425)), t48),
     );
     let y5_13 = fma(
-        t338,
-        t334,
+        t191,
+        t477,
         fma(
-            t265,
-            t217,
+            t431,
+            t243,
             fma(
                 qd3,
-                fma(-0.5, t465, fma(qd4, t332 - t331, t457)),
+                fma(-0.5, t384, fma(qd4, t411 - t410, t261)),
                 fma(
                     c6,
-                    fma(-2.0, t509, s6 * fma(2.0, qdd5, (t490 + t87) * t148)),
+                    fma(-2.0, t295, s6 * fma(2.0, qdd5, (t545 + t87) * t205)),
                     fma(
                         qd1,
                         fma(
                             -0.5,
-                            t614,
-                            fma(qd4, t364 - t452, fma(qd3, t448 - t434, t570)),
+                            t627,
+                            fma(qd4, t379 - t490, fma(qd3, t518 - t341, t595)),
                         ),
-                        t48 * t88,
+                        t49 * t88,
                     ),
                 ),
             ),
         ),
     );
     let y5_14 = fma(
-        -0.5 * t35 * c6,
-        t56,
+        -0.5 * t35,
+        t74,
         fma(
             qdd1,
-            t297,
+            t276,
             fma(
                 qd3,
-                fma(-t343, t148, (-0.5 * qd3) * t123),
+                fma(-t204, t205, (-0.5 * qd3) * t169),
                 fma(
-                    qd6 * c6,
-                    fma(2.0, t488, qd6 + t490),
+                    fma(2.0, t572, qd6 + t545),
+                    t599,
                     fma(
                         s6,
-                        t403,
+                        t375,
                         qd1
                             * fma(
                                 -0.5,
-                                t275,
+                                t436,
                                 fma(
                                     qd6,
-                                    t296 - t177,
-                                    fma(qd4, t347 - t388, qd3 * (t158 - t485 - t318)),
+                                    t275 - t249,
+                                    fma(qd4, t355 - t433, qd3 * (t236 - t547 - t238)),
                                 ),
                             ),
                     ),
@@ -2363,80 +2366,76 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y5_15 = fma(
         qdd2 * c6,
-        t305,
+        t289,
         fma(
-            -0.5 * c6 * t410,
-            t162,
+            -0.5 * c6 * t458,
+            t94,
             fma(
                 qd2,
-                fma(t148, t580, fma(qd2 * c6, t414, fma(-2.0, t188, -t519) * t246)),
-                (-t163) * t246,
+                fma(t607, t344, fma(qd2 * c6, t465, fma(-2.0, t95, -t607) * t344)),
+                (-t130) * t344,
             ),
         ),
     );
     let y5_16 = fma(
         qdd2 * s6,
-        t413,
+        t464,
         fma(
-            -0.5 * s6 * t407,
-            t162,
+            -0.5 * s6 * t454,
+            t94,
             fma(
                 qd2,
-                fma(t148, t567, fma(qd2 * s6, t179, fma(2.0, t188, t519) * t235)),
-                t163 * t235,
+                fma(t559, t205, fma(qd2 * s6, t290, fma(2.0, t95, t607) * t491)),
+                t130 * t491,
             ),
         ),
     );
     let y5_17 = fma(
         qdd2,
-        t443,
-        fma(
-            -0.5 * t438,
-            t162,
-            fma(qd2, fma(2.0, t586, fma(qd2, t140, t583)), t19 * t163),
-        ),
+        t507,
+        fma(-0.5 * t501, t94, fma(qd2, fma(2.0, t369, fma(qd2, t166, t562)), t130 * t19)),
     );
     let y5_18 = 0.0;
     let y5_19 = 0.0;
-    let y5_20 = fma(-0.5 * t38 * t410, t363, c6 * fma(s5, -t360 + t470, t493));
-    let y5_21 = fma(-0.5 * t38 * t407, t483, s6 * fma(s5, t471, -t493));
-    let y5_22 = fma(-0.5 * t410, t544, (-qdd1) * t246);
-    let y5_23 = fma(-0.5 * t407, t539, qdd1 * t235);
-    let y5_24 = fma(-0.5 * t438, t573, fma(c5, t471, t546));
+    let y5_20 = fma(-0.5 * t466, t361, c6 * fma(s5, -t349 + t532, t600));
+    let y5_21 = fma(-0.5 * t463, t538, s6 * fma(s5, t533, -t600));
+    let y5_22 = fma(-0.5 * c6, t466, (-qdd1) * t344);
+    let y5_23 = fma(-0.5 * s6, t463, qdd1 * t491);
+    let y5_24 = fma(-0.5 * c3, t511, fma(c5, t533, t602));
     let y5_25 = 0.0;
     let y5_26 = 0.0;
     let y5_27 = 0.0;
     let y5_28 = 0.0;
     let y5_29 = 0.0;
     let y5_30 = 0.0;
-    let y5_31 = fma(-0.5 * t38, t438, t507);
+    let y5_31 = fma(-0.5, t511, t351);
     let y5_32 = fma(
         s4,
-        fma(t34, t5, t492),
+        fma(t34, t5, t441),
         fma(
             qd1,
-            fma(2.0 * t19, t170, fma(-0.5 * t288, t145, qd3 * (t111 + t104 - t293))),
-            fma(2.0 * t3, t77, fma(qdd1, t198, -t426)),
+            fma(2.0 * t19, t345, fma(-0.5 * t266, t153, qd3 * (t106 + t121 - t272))),
+            fma(2.0 * t3, t78, fma(qdd1, t319, -t525)),
         ),
     );
     let y5_33 = 0.0;
     let y5_34 = 0.0;
-    let y5_35 = fma(c4, qdd3 + t144, fma(s4, fma(qd3, -qd4 - t221, t161), qdd5));
-    let y5_36 = qd6 * fma(-qd1, t198, t148 - t460);
-    let y5_37 = qd2 * t19 * t519;
+    let y5_35 = fma(c4, qdd3 + t144, fma(s4, fma(qd3, -qd4 - t440, t171), qdd5));
+    let y5_36 = qd6 * fma(-qd1, t319, t205 - t294);
+    let y5_37 = qd2 * t19 * t607;
     let y5_38 = 0.0;
     let y5_39 = fma(
         qd3,
-        fma(-4.0 * t19, t148, (-0.5 * qd3) * t79),
-        fma(qd1, fma(-qd4, t384, fma(-t376, t171, (-0.5 * qd1) * t271)), (-0.5) * t593),
+        fma(-4.0 * t19, t205, (-0.5) * t89),
+        fma(qd1, fma(-qd4, t427, fma(-t421, t207, (-0.5 * qd1) * t197)), (-0.5) * t97),
     );
     let y5_40 = fma(
         s4,
-        -t366 + t577,
+        -t540 + t133,
         fma(
             qd1,
-            fma(-2.0, t277, fma(-0.5 * t201, t145, qd3 * (-t128 + t151 - t210))),
-            fma(-2.0 * t148, t229, fma(qdd1, t176, -t346)),
+            fma(-2.0, t304, fma(-0.5 * t322, t153, qd3 * (-t134 + t213 - t332))),
+            fma(-2.0 * t78, t5, t248 - t363),
         ),
     );
     let y5_41 = 0.0;
@@ -2453,54 +2452,54 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y5_52 = 0.0;
     let y5_53 = 0.0;
     let y5_54 = 0.0;
-    let y5_55 = g0 * t198;
-    let y5_56 = g0 * t177;
-    let y5_57 = -g0 * t178;
+    let y5_55 = g0 * t319;
+    let y5_56 = c6 * t255;
+    let y5_57 = -s6 * t255;
     let y6_1 = 0.0;
     let y6_2 = 0.0;
     let y6_3 = 0.0;
     let y6_4 = 0.0;
     let y6_5 = fma(
         qd1,
-        fma(-0.5 * qd1, t184, qd3 * (t252 - t166)),
-        fma(-0.5 * t34, t313, fma(s6, t366, t262)),
+        fma(-0.5 * qd1, t183, qd3 * (t310 - t146)),
+        fma(-0.5 * t34, t225, fma(qdd3, t479, t336)),
     );
     let y6_6 = fma(
-        t336,
-        t236,
-        fma(qd1, fma(-0.5 * qd1, t186, qd3 * (t340 - t95)), fma(-0.5 * t34, t329, t147)),
+        t188,
+        t209,
+        fma(qd1, fma(-0.5 * qd1, t196, qd3 * (t194 - t119)), fma(-0.5 * t34, t407, t179)),
     );
     let y6_7 = 0.0;
     let y6_8 = 0.0;
     let y6_9 = 0.0;
     let y6_10 = fma(
         qdd1,
-        t139,
+        t164,
         fma(
             c6,
-            t89,
+            t90,
             fma(
                 s6,
-                t603,
+                t574,
                 fma(
                     qd3,
-                    fma(2.0 * qd5, t235, fma(-0.5 * t423, t218, qd4 * (-t4 - t578))),
+                    fma(2.0 * t93, t27, fma(-0.5 * t535, t244, qd4 * (-t4 - t175))),
                     fma(
                         qd1,
                         fma(
                             -0.5,
-                            t562,
+                            t632,
                             fma(
                                 qd5,
-                                -t178 + t297,
+                                -t250 + t276,
                                 fma(
                                     qd4,
-                                    t155 + t252 - t372,
-                                    qd3 * (-t91 + t439 - t295 - t579),
+                                    t233 + t310 - t417,
+                                    qd3 * (-t104 + t502 - t274 - t368),
                                 ),
                             ),
                         ),
-                        qdd3 * t248,
+                        qdd3 * t305,
                     ),
                 ),
             ),
@@ -2508,59 +2507,59 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y6_11 = fma(
         qd4,
-        fma(-t80, t425, (-0.5 * qd4) * t510),
+        fma(-t81, t439, (-0.5 * c6) * t557),
         fma(
             qd3,
-            fma(-qd5, t534, fma(-t454, t148, (-0.5 * qd3) * t307)),
+            fma(-qd5, t508, fma(-t258, t205, (-0.5 * qd3) * t471)),
             fma(
                 qd1,
-                fma(-qd5, t392, fma(-qd4, t477, fma(-qd3, t540, (-0.5 * qd1) * t571))),
-                (-t36) * t306,
+                fma(-qd5, t468, fma(-qd4, t473, fma(-qd3, t578, (-0.5 * qd1) * t596))),
+                (-t36) * t582,
             ),
         ),
     );
     let y6_12 = 0.0;
     let y6_13 = fma(
         qd4,
-        fma(-4.0 * t146, t160, (-0.5 * qd4) * t71),
+        fma(-4.0 * t93, t170, (-0.5) * t91),
         fma(
             qd3,
-            fma(-qd5, t456, fma(-t536, t148, (-0.5 * qd3) * t455)),
+            fma(-qd5, t260, fma(-t510, t205, (-0.5 * qd3) * t259)),
             fma(
                 qd1,
-                fma(-qd5, t569, fma(-qd4, t356, fma(-qd3, t380, (-0.5 * qd1) * t458))),
-                (-0.5 * t36) * t48,
+                fma(-qd5, t594, fma(-qd4, t280, fma(-qd3, t591, (-0.5 * qd1) * t257))),
+                (-0.5 * t36) * t49,
             ),
         ),
     );
     let y6_14 = fma(
         qdd1,
-        t266,
+        t434,
         fma(
             c6,
-            fma(-2.0, t602, -t426),
+            fma(-2.0, t573, -t525),
             fma(
                 s6,
-                t89,
+                t90,
                 fma(
                     qd3,
-                    fma(-2.0, t605, fma(-0.5 * t319, t218, qd4 * (-t0 - t563))),
+                    fma(-2.0 * qd5, t344, fma(-0.5 * t358, t244, qd4 * (-t0 - t483))),
                     fma(
                         qd1,
                         fma(
                             -0.5,
-                            t549,
+                            t626,
                             fma(
                                 qd5,
-                                t177 - t296,
+                                t249 - t275,
                                 fma(
                                     qd4,
-                                    -t154 + t95 - t375,
-                                    qd3 * (-t430 + t125 - t292 - t565),
+                                    -t154 + t119 - t420,
+                                    qd3 * (-t365 + t122 - t270 - t544),
                                 ),
                             ),
                         ),
-                        qdd3 * t93,
+                        t117,
                     ),
                 ),
             ),
@@ -2568,32 +2567,32 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     );
     let y6_15 = fma(
         qdd2,
-        t514,
+        t567,
         fma(
-            -0.5 * t446,
-            t162,
+            -0.5 * t512,
+            t94,
             fma(
-                t248,
-                t163,
+                t305,
+                t130,
                 qd2
                     * fma(
                         qd2,
-                        fma(t522, t4, s6 * t444),
-                        fma(qd4, t243 + t260 - t609, qd1 * (t254 - t168)),
+                        fma(t576, t4, s6 * t514),
+                        fma(qd4, t315 + t334 - t606, qd1 * (t314 - t151)),
                     ),
             ),
         ),
     );
     let y6_16 = fma(
         qdd2,
-        t517,
+        t612,
         fma(
-            -0.5 * t447,
-            t162,
+            -0.5 * t517,
+            t94,
             fma(
-                t336,
-                t163,
-                qd2 * fma(qd2, t445, fma(qd4, t241 + t345 - t516, qd1 * (t342 - t96))),
+                t188,
+                t130,
+                qd2 * fma(qd2, t515, fma(qd4, t187 + t239 - t611, qd1 * (t200 - t124))),
             ),
         ),
     );
@@ -2601,21 +2600,21 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_18 = 0.0;
     let y6_19 = 0.0;
     let y6_20 = fma(
-        t248,
-        t161,
+        t305,
+        t171,
         fma(
             qd1,
-            fma(-0.5 * t446, t142, qd3 * (t167 - t251)),
-            fma(-t34, t482, qdd3 * t311),
+            fma(-0.5 * t512, t129, qd3 * (t147 - t309)),
+            fma(-t34, t479, qdd3 * t221),
         ),
     );
     let y6_21 = fma(
         qd1,
-        fma(-0.5 * t447, t142, qd3 * (t94 - t341)),
-        fma(-t34, t146, fma(qdd3, t322, t344)),
+        fma(-0.5 * t517, t129, qd3 * (t118 - t195)),
+        fma(-t34, t170, fma(qdd3, t396, t203)),
     );
-    let y6_22 = fma(-0.5 * t38, t446, qdd1 * t248);
-    let y6_23 = fma(-0.5 * t38, t447, qdd1 * t336);
+    let y6_22 = fma(-0.5 * t38, t512, qdd1 * t305);
+    let y6_23 = fma(-0.5 * t38, t517, qdd1 * t188);
     let y6_24 = 0.0;
     let y6_25 = 0.0;
     let y6_26 = 0.0;
@@ -2630,11 +2629,11 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_35 = 0.0;
     let y6_36 = fma(
         qd1,
-        t159 + t209,
+        t237 + t331,
         fma(
             c5,
-            qdd4 + t172,
-            fma(s5, fma(qd4, t229 - qd5 + t145, t402), fma(qdd1, t284, qdd6)),
+            qdd4 + t214,
+            fma(s5, fma(qd4, t364 - qd5 + t153, t366), fma(qdd1, t262, qdd6)),
         ),
     );
     let y6_37 = 0.0;
@@ -2656,8 +2655,8 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let y6_53 = 0.0;
     let y6_54 = 0.0;
     let y6_55 = 0.0;
-    let y6_56 = g0 * (-t130 + t113);
-    let y6_57 = g0 * (-t129 + t120);
+    let y6_56 = g0 * (-t136 + t112);
+    let y6_57 = g0 * (-t135 + t161);
     Regressor {
         y1: [
             y1_1,
