@@ -482,8 +482,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         }
         let names: Vec<Ident> = (1..=6u8)
             .map(|i| {
-                let needed = used_inputs.contains(&kind_of(i))
-                    || (param == Param::Q && (sines.contains(&i) || cosines.contains(&i)));
+                let needed = used_inputs.contains(&kind_of(i));
                 if needed {
                     format_ident!("{}{}", prefix, i)
                 } else {
@@ -494,24 +493,20 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         let arr = ident(prefix);
         body.extend(quote!(let [#(#names),*] = *#arr;));
     }
-    for q in 1..=6u8 {
-        let qi = format_ident!("q{}", q);
-        let (s, c) = (format_ident!("s{}", q), format_ident!("c{}", q));
-        match (sines.contains(&q), cosines.contains(&q)) {
-            (true, true) => {
-                e.ops.trig += 2;
-                body.extend(quote!(let (#s, #c) = #qi.sin_cos();));
+    // All sines and cosines in one call: `crate::sin_cos6` reduces and evaluates the six
+    // angles together (vectorised), far cheaper than six libm `sin_cos` calls.
+    if !sines.is_empty() || !cosines.is_empty() {
+        e.ops.trig += (sines.len() + cosines.len()) as u64;
+        let name = |set: &BTreeSet<u8>, p: &str, i: u8| {
+            if set.contains(&i) {
+                format_ident!("{}{}", p, i)
+            } else {
+                format_ident!("_{}{}", p, i)
             }
-            (true, false) => {
-                e.ops.trig += 1;
-                body.extend(quote!(let #s = #qi.sin();));
-            }
-            (false, true) => {
-                e.ops.trig += 1;
-                body.extend(quote!(let #c = #qi.cos();));
-            }
-            (false, false) => {}
-        }
+        };
+        let s: Vec<Ident> = (1..=6u8).map(|i| name(&sines, "s", i)).collect();
+        let c: Vec<Ident> = (1..=6u8).map(|i| name(&cosines, "c", i)).collect();
+        body.extend(quote!(let ([#(#s),*], [#(#c),*]) = crate::sin_cos6(q);));
     }
 
     // Shared nodes, children first (ids grow from children to parents).

@@ -34,7 +34,10 @@
 mod dynamics;
 #[rustfmt::skip]
 mod generated;
+mod trig;
 mod types;
+
+pub(crate) use trig::sin_cos6;
 
 pub use dynamics::{
     DynamicParams, DynamicsError, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics,

@@ -26,12 +26,8 @@ pub struct GravityTorques {
 #[must_use]
 pub fn gravity_torques(q: &[f64; 6], pg: &GravityParams, g0: f64) -> GravityTorques {
     use crate::fma;
-    let [_q1, q2, q3, q4, q5, q6] = *q;
-    let (s2, c2) = q2.sin_cos();
-    let (s3, c3) = q3.sin_cos();
-    let (s4, c4) = q4.sin_cos();
-    let (s5, c5) = q5.sin_cos();
-    let (s6, c6) = q6.sin_cos();
+    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
     let t0 = fma(-pg.pg7, s6, pg.pg6 * c6);
     let t1 = fma(pg.pg5, s5, c5 * t0);
     let t2 = pg.pg6 * s6;

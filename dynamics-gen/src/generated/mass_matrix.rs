@@ -56,12 +56,8 @@ pub struct MassMatrixUpper {
 #[must_use]
 pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     use crate::fma;
-    let [_q1, q2, q3, q4, q5, q6] = *q;
-    let (s2, c2) = q2.sin_cos();
-    let (s3, c3) = q3.sin_cos();
-    let (s4, c4) = q4.sin_cos();
-    let (s5, c5) = q5.sin_cos();
-    let (s6, c6) = q6.sin_cos();
+    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
     let t0 = c4 * s5;
     let t1 = s2 * c3;
     let t2 = 2.0 * p.p22;

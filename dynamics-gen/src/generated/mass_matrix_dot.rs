@@ -11,13 +11,9 @@ use super::mass_matrix::MassMatrixUpper;
 #[must_use]
 pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
     use crate::fma;
-    let [_q1, q2, q3, q4, q5, q6] = *q;
+    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
     let [_qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
-    let (s2, c2) = q2.sin_cos();
-    let (s3, c3) = q3.sin_cos();
-    let (s4, c4) = q4.sin_cos();
-    let (s5, c5) = q5.sin_cos();
-    let (s6, c6) = q6.sin_cos();
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
     let t0 = 2.0 * p.p6;
     let t1 = c4 * c5;
     let t2 = c5 * c5;

@@ -1,0 +1,128 @@
+//! sin and cos of all six joint angles at once, for the generated code.
+//!
+//! The generated functions are dominated by their trigonometry: five or six `sin_cos`
+//! calls into libm cost as much as the whole mass matrix. Here the six angles go through
+//! one branch-free, vectorisable path: Cody–Waite reduction by π/2 and the fdlibm kernels
+//! (the polynomials of `__kernel_sin` / `__kernel_cos`, error below 1 ulp on [−π/4, π/4]).
+//! Angles beyond ±1e5 rad, NaN and infinities take libm's `sin_cos` instead, so every
+//! input gets an accurate result (NaN for NaN and ±∞).
+
+/// |x| up to which the fast reduction is accurate (n = round(2x/π) < 2^17).
+const FAST_LIMIT: f64 = 1e5;
+
+// π/2 split into parts with trailing zeros, so that n·PIO2_1 and n·PIO2_2 are exact.
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+const TWO_OVER_PI: f64 = 6.366_197_723_675_813_824_33e-1;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// (sin x, cos x) for |x| ≤ FAST_LIMIT, branch-free.
+#[inline(always)]
+fn fast(x: f64) -> (f64, f64) {
+    let n = (x * TWO_OVER_PI).round();
+    // r = x − n·π/2 in three steps; the first two products are exact.
+    let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_2T;
+    let z = r * r;
+    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let poly = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let cos_r = w + (((1.0 - w) - hz) + poly);
+    // The quadrant n mod 4 swaps and negates: selects, not branches.
+    let k = (n as i64) & 3;
+    let (s, c) = if k & 1 == 0 {
+        (sin_r, cos_r)
+    } else {
+        (cos_r, -sin_r)
+    };
+    if k & 2 == 0 { (s, c) } else { (-s, -c) }
+}
+
+/// sin and cos of the six joint angles.
+#[inline]
+pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+    let mut s = [0.0; 6];
+    let mut c = [0.0; 6];
+    for i in 0..6 {
+        (s[i], c[i]) = fast(q[i]);
+    }
+    // Rare: huge angles, NaN or infinity. One predictable test for all six.
+    if !q.iter().all(|x| x.abs() <= FAST_LIMIT) {
+        for i in 0..6 {
+            if !(q[i].abs() <= FAST_LIMIT) {
+                (s[i], c[i]) = q[i].sin_cos();
+            }
+        }
+    }
+    (s, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / f64::EPSILON.max(f64::EPSILON * b.abs())
+    }
+
+    #[test]
+    fn agrees_with_libm_to_a_few_ulps() {
+        let mut x = -2.0e5;
+        let mut worst: f64 = 0.0;
+        let mut state = 0x1234_5678_9abc_def0_u64;
+        for k in 0..400_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Dense near the joint range, sparse out to ±2e5 (beyond the fast limit).
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            x = if k % 4 == 0 {
+                (u - 0.5) * 4.0e5
+            } else {
+                (u - 0.5) * 20.0
+            };
+            let (s, c) = sin_cos6(&[x; 6]);
+            let (s0, c0) = x.sin_cos();
+            // Absolute error in units of ε: near zeros of sin or cos relative error is not
+            // the right measure (the reduction's absolute error is what remains).
+            worst = worst.max(ulps(s[0], s0)).max(ulps(c[0], c0));
+        }
+        assert!(worst <= 4.0, "worst error {worst} ε at {x}");
+    }
+
+    #[test]
+    fn special_values() {
+        let (s, c) = sin_cos6(&[0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300]);
+        assert_eq!((s[0], c[0]), (0.0, 1.0));
+        assert!(s[1] == 0.0 && c[1] == 1.0);
+        assert!(s[2].is_nan() && c[2].is_nan());
+        assert!(s[3].is_nan() && c[3].is_nan() && s[4].is_nan() && c[4].is_nan());
+        assert_eq!((s[5], c[5]), 1e300f64.sin_cos());
+        // Exact quadrant points.
+        let (s, c) = sin_cos6(&[
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            -std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+            0.0,
+        ]);
+        assert!((s[0] - 1.0).abs() < 1e-16 && c[0].abs() < 1e-16);
+        assert!(s[1].abs() < 1e-15 && (c[1] + 1.0).abs() < 1e-16);
+        assert!((s[2] + 1.0).abs() < 1e-16);
+    }
+}
