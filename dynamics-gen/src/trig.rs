@@ -7,6 +7,10 @@
 //! Angles beyond ±1e5 rad, NaN and infinities take libm's `sin_cos` instead, so every
 //! input gets an accurate result (NaN for NaN and ±∞).
 
+// The constants are fdlibm's, digit for digit; their decimal forms round to the intended
+// doubles.
+#![allow(clippy::excessive_precision)]
+
 /// |x| up to which the fast reduction is accurate (n = round(2x/π) < 2^17).
 const FAST_LIMIT: f64 = 1e5;
 
@@ -14,7 +18,7 @@ const FAST_LIMIT: f64 = 1e5;
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
 const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
-const TWO_OVER_PI: f64 = 6.366_197_723_675_813_824_33e-1;
+const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 
 const S1: f64 = -1.666_666_666_666_663_243_48e-1;
 const S2: f64 = 8.333_333_333_322_489_461_24e-3;
@@ -61,9 +65,10 @@ pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
         (s[i], c[i]) = fast(q[i]);
     }
     // Rare: huge angles, NaN or infinity. One predictable test for all six.
-    if !q.iter().all(|x| x.abs() <= FAST_LIMIT) {
+    let fast_ok = |x: f64| x.abs() <= FAST_LIMIT; // false for NaN
+    if !q.iter().all(|&x| fast_ok(x)) {
         for i in 0..6 {
-            if !(q[i].abs() <= FAST_LIMIT) {
+            if !fast_ok(q[i]) {
                 (s[i], c[i]) = q[i].sin_cos();
             }
         }
