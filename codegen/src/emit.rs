@@ -135,12 +135,47 @@ fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
+/// The local of a non-joint input in a generic function (`p13`, `a1`, `x_s2`, `pg3`, `g0`).
+fn splat_name(id: InputId) -> Ident {
+    match id.kind() {
+        InputKind::Geometry(k) => ident(&geometry_field(GEOMETRY[usize::from(k)])),
+        InputKind::BaseParam(k) => format_ident!("p{}", k),
+        InputKind::GravityParam(k) => format_ident!("pg{}", k),
+        InputKind::GravityMagnitude => ident("g0"),
+        InputKind::Mass(b) => {
+            if b == 7 {
+                ident("m_t")
+            } else {
+                format_ident!("m{}", b)
+            }
+        }
+        InputKind::Inertia(b, e) => {
+            let body = if b == 7 {
+                "i_t".to_string()
+            } else {
+                format!("i{b}")
+            };
+            ident(&format!("{body}_{}", TENSOR_ENTRIES[usize::from(e)]))
+        }
+        InputKind::Q(i) => format_ident!("q{}", i),
+        InputKind::Qd(i) => format_ident!("qd{}", i),
+        InputKind::Qdd(i) => format_ident!("qdd{}", i),
+    }
+}
+
 fn literal(x: f64) -> TokenStream {
     let lit = Literal::f64_unsuffixed(x.abs());
     if x < 0.0 { quote!(-#lit) } else { quote!(#lit) }
 }
 
 struct Emitter<'a> {
+    /// Whether the function is generic over the scalar type `T: crate::Real` (those with
+    /// joint-state inputs, so that several states can run in SIMD lanes).
+    generic: bool,
+    /// Inputs that are not joint states, converted to `T` once at the top (generic only).
+    splats: BTreeSet<InputId>,
+    /// Constants, named and converted to `T` once at the top (generic only).
+    consts: std::collections::BTreeMap<u64, Ident>,
     dag: &'a Dag,
     uses: Vec<u32>,
     temp_name: Vec<Option<Ident>>,
@@ -157,6 +192,46 @@ enum Ctx {
 }
 
 impl Emitter<'_> {
+    /// An input as an operand: a joint value, a field of an argument, or (generic) the
+    /// local it was converted into.
+    fn input(&mut self, id: InputId) -> TokenStream {
+        let joint = matches!(
+            id.kind(),
+            InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)
+        );
+        if !self.generic || joint {
+            return input_tokens(id);
+        }
+        self.splats.insert(id);
+        splat_name(id).into_token_stream()
+    }
+
+    /// A constant as an operand; negative constants as `-k`.
+    fn lit(&mut self, x: f64) -> TokenStream {
+        if !self.generic {
+            return literal(x);
+        }
+        let mag = x.abs();
+        let name = self
+            .consts
+            .entry(mag.to_bits())
+            .or_insert_with(|| {
+                ident(&format!(
+                    "k{}",
+                    format!("{mag}")
+                        .replace('.', "_")
+                        .replace('-', "m")
+                        .replace('+', "")
+                ))
+            })
+            .clone();
+        if x < 0.0 {
+            quote!(-#name)
+        } else {
+            quote!(#name)
+        }
+    }
+
     fn is_leaf(&self, id: NodeId) -> bool {
         matches!(
             self.dag.node(id),
@@ -176,14 +251,14 @@ impl Emitter<'_> {
         match self.dag.node(id).clone() {
             Node::Const(b) => {
                 let x = f64::from_bits(b);
-                let t = literal(x);
+                let t = self.lit(x);
                 if x < 0.0 && ctx == Ctx::Factor {
                     quote!((#t))
                 } else {
                     t
                 }
             }
-            Node::Input(i) => input_tokens(i),
+            Node::Input(i) => self.input(i),
             Node::SinQ(i) => format_ident!("s{}", i).into_token_stream(),
             Node::CosQ(i) => format_ident!("c{}", i).into_token_stream(),
             Node::Sin(a) | Node::Cos(a) => {
@@ -194,7 +269,11 @@ impl Emitter<'_> {
                 } else {
                     ident("cos")
                 };
-                quote!((#a).#f())
+                if self.generic {
+                    quote!(T::#f(#a))
+                } else {
+                    quote!((#a).#f())
+                }
             }
             Node::Pow(b, n) => {
                 self.ops.mul += u64::from(n - 1);
@@ -246,7 +325,7 @@ impl Emitter<'_> {
                     match neg {
                         Some((mag, fs)) => {
                             let body = if fs.is_empty() {
-                                literal(mag)
+                                self.lit(mag)
                             } else {
                                 self.product(mag, &fs)
                             };
@@ -299,7 +378,7 @@ impl Emitter<'_> {
     /// product `a·b` folded in as `fma(a, b, acc)` (`crate::fma` is `f64::mul_add` where the
     /// target has FMA, `a * b + c` elsewhere). Operation counts are those of the unfused sum.
     fn fused_sum(&mut self, terms: &[NodeId]) -> (TokenStream, bool) {
-        self.used_fma = true;
+        self.used_fma = !self.generic;
         self.ops.add += terms.len() as u64 - 1;
         let (products, others): (Vec<NodeId>, Vec<NodeId>) =
             terms.iter().partition(|&&t| self.fusable(t).is_some());
@@ -312,7 +391,7 @@ impl Emitter<'_> {
                     Some(self.product(f64::from_bits(*c).abs(), &fs.clone()))
                 }
                 Node::Const(b) if f64::from_bits(*b) < 0.0 => {
-                    Some(literal(f64::from_bits(*b).abs()))
+                    Some(self.lit(f64::from_bits(*b).abs()))
                 }
                 _ => None,
             };
@@ -339,7 +418,7 @@ impl Emitter<'_> {
             // The multiplication a·b; `product` counts those inside a.
             self.ops.mul += 1;
             let a = match a_factors.as_slice() {
-                [] => literal(c),
+                [] => self.lit(c),
                 [f] if c.abs() == 1.0 => {
                     let t = self.operand(*f, Ctx::Top);
                     match (c < 0.0, self.needs_parens_as_factor(&t)) {
@@ -365,18 +444,25 @@ impl Emitter<'_> {
                     let (a, b) = (wrap(a, self), wrap(b, self));
                     quote!(#a * #b)
                 }
-                Some(acc) => quote!(fma(#a, #b, #acc)),
+                Some(acc) => {
+                    if self.generic {
+                        quote!(T::fma(#a, #b, #acc))
+                    } else {
+                        quote!(fma(#a, #b, #acc))
+                    }
+                }
             });
         }
         let call = !products.is_empty() && (products.len() > 1 || !others.is_empty());
-        (acc.unwrap_or_else(|| literal(0.0)), call)
+        (acc.unwrap_or_else(|| self.lit(0.0)), call)
     }
 
     /// `c * f1 * f2 …`; a coefficient of ±1 is not written (−1 as a leading minus).
     fn product(&mut self, c: f64, factors: &[NodeId]) -> TokenStream {
         let mut parts: Vec<TokenStream> = Vec::new();
         if c.abs() != 1.0 {
-            parts.push(literal(c.abs()));
+            let k = self.lit(c.abs());
+            parts.push(k);
         }
         for &f in factors {
             parts.push(self.operand(f, Ctx::Factor));
@@ -440,7 +526,11 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
     let uses = count_uses(dag, &roots);
+    let generic = plan.params.contains(&Param::Q);
     let mut e = Emitter {
+        generic,
+        splats: BTreeSet::new(),
+        consts: std::collections::BTreeMap::new(),
         used_fma: false,
         dag,
         uses,
@@ -470,6 +560,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         }
     }
 
+    let mut head = TokenStream::new();
     let mut body = TokenStream::new();
     // Destructure the joint arrays: no indexing in generated code.
     for (param, kind_of, prefix) in [
@@ -491,7 +582,9 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             })
             .collect();
         let arr = ident(prefix);
-        body.extend(quote!(let [#(#names),*] = *#arr;));
+        if (1..=6u8).any(|i| used_inputs.contains(&kind_of(i))) {
+            head.extend(quote!(let [#(#names),*] = *#arr;));
+        }
     }
     // All sines and cosines in one call: `crate::sin_cos6` reduces and evaluates the six
     // angles together (vectorised), far cheaper than six libm `sin_cos` calls.
@@ -506,7 +599,12 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         };
         let s: Vec<Ident> = (1..=6u8).map(|i| name(&sines, "s", i)).collect();
         let c: Vec<Ident> = (1..=6u8).map(|i| name(&cosines, "c", i)).collect();
-        body.extend(quote!(let ([#(#s),*], [#(#c),*]) = crate::sin_cos6(q);));
+        let call = if generic {
+            quote!(T::sin_cos6(q))
+        } else {
+            quote!(crate::sin_cos6(q))
+        };
+        head.extend(quote!(let ([#(#s),*], [#(#c),*]) = #call;));
     }
 
     // Shared nodes, children first (ids grow from children to parents).
@@ -550,18 +648,34 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             } else {
                 fields.push(quote!(#field: #v))
             }
-            struct_fields.push(quote!(#[doc = #doc] pub #field: f64));
+            let ty = if generic { quote!(T) } else { quote!(f64) };
+            struct_fields.push(quote!(#[doc = #doc] pub #field: #ty));
         } else {
             let n = Literal::usize_unsuffixed(vars.len());
             fields.push(quote!(#field: [#(#vars),*]));
-            struct_fields.push(quote!(#[doc = #doc] pub #field: [f64; #n]));
+            let ty = if generic { quote!(T) } else { quote!(f64) };
+            struct_fields.push(quote!(#[doc = #doc] pub #field: [#ty; #n]));
         }
     }
 
+    // Generic functions convert their per-robot inputs and constants to `T` once.
+    if generic {
+        for &id in &e.splats {
+            let name = splat_name(id);
+            let value = input_tokens(id);
+            head.extend(quote!(let #name = T::splat(#value);));
+        }
+        for (&bits, name) in &e.consts {
+            let lit = Literal::f64_unsuffixed(f64::from_bits(bits));
+            head.extend(quote!(let #name = T::splat(#lit);));
+        }
+    }
+
+    let scalar = if generic { quote!(T) } else { quote!(f64) };
     let params = plan.params.iter().map(|p| match p {
-        Param::Q => quote!(q: &[f64; 6]),
-        Param::Qd => quote!(qd: &[f64; 6]),
-        Param::Qdd => quote!(qdd: &[f64; 6]),
+        Param::Q => quote!(q: &[#scalar; 6]),
+        Param::Qd => quote!(qd: &[#scalar; 6]),
+        Param::Qdd => quote!(qdd: &[#scalar; 6]),
         Param::Geometry => quote!(g: &Geometry),
         Param::Inertials => quote!(ip: &InertialParams),
         Param::BaseParams => quote!(p: &BaseParams),
@@ -578,11 +692,21 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     } else {
         TokenStream::new()
     };
+    let struct_generics = if generic {
+        quote!(<T = f64>)
+    } else {
+        TokenStream::new()
+    };
+    let (fn_generics, ret) = if generic {
+        (quote!(<T: crate::Real>), quote!(#sname<T>))
+    } else {
+        (TokenStream::new(), quote!(#sname))
+    };
     let struct_def = if plan.define_struct {
         quote! {
             #(#sdoc)*
             #[derive(Clone, Copy, Debug, #default PartialEq)]
-            pub struct #sname { #(#struct_fields),* }
+            pub struct #sname #struct_generics { #(#struct_fields),* }
         }
     } else {
         TokenStream::new()
@@ -598,8 +722,9 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         #struct_def
         #(#fdoc)*
         #[must_use]
-        pub fn #fname(#(#params),*) -> #sname {
+        pub fn #fname #fn_generics(#(#params),*) -> #ret {
             #fma_import
+            #head
             #body
             #sname { #(#fields),* }
         }

@@ -34,9 +34,11 @@
 mod dynamics;
 #[rustfmt::skip]
 mod generated;
+mod real;
 mod trig;
 mod types;
 
+pub use real::{F64x4, Real};
 pub(crate) use trig::sin_cos6;
 
 pub use dynamics::{

@@ -6,9 +6,9 @@ use super::base_parameters::BaseParams;
 use super::gravity_parameters::GravityParams;
 /// Outputs of [`bias_forces`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BiasForces {
+pub struct BiasForces<T = f64> {
     /// C q̇ + G for joints 1–6.
-    pub bias: [f64; 6],
+    pub bias: [T; 6],
 }
 /// The bias forces C(q, q̇) q̇ + G(q): the torques at zero joint acceleration.
 ///
@@ -16,17 +16,70 @@ pub struct BiasForces {
 /// Ṁ q̇ − ½ q̇ᵀ (∂M/∂q_k) q̇; G from the gravity section derived here (not in the paper).
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn bias_forces(
-    q: &[f64; 6],
-    qd: &[f64; 6],
+pub fn bias_forces<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
     p: &BaseParams,
     pg: &GravityParams,
     g0: f64,
-) -> BiasForces {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+) -> BiasForces<T> {
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let p1 = T::splat(p.p1);
+    let p3 = T::splat(p.p3);
+    let p5 = T::splat(p.p5);
+    let p6 = T::splat(p.p6);
+    let p7 = T::splat(p.p7);
+    let p11 = T::splat(p.p11);
+    let p12 = T::splat(p.p12);
+    let p13 = T::splat(p.p13);
+    let p14 = T::splat(p.p14);
+    let p15 = T::splat(p.p15);
+    let p16 = T::splat(p.p16);
+    let p17 = T::splat(p.p17);
+    let p18 = T::splat(p.p18);
+    let p19 = T::splat(p.p19);
+    let p20 = T::splat(p.p20);
+    let p21 = T::splat(p.p21);
+    let p22 = T::splat(p.p22);
+    let p23 = T::splat(p.p23);
+    let p24 = T::splat(p.p24);
+    let p25 = T::splat(p.p25);
+    let p27 = T::splat(p.p27);
+    let p28 = T::splat(p.p28);
+    let p29 = T::splat(p.p29);
+    let p30 = T::splat(p.p30);
+    let p31 = T::splat(p.p31);
+    let p32 = T::splat(p.p32);
+    let p33 = T::splat(p.p33);
+    let p34 = T::splat(p.p34);
+    let p35 = T::splat(p.p35);
+    let p36 = T::splat(p.p36);
+    let p37 = T::splat(p.p37);
+    let p38 = T::splat(p.p38);
+    let p40 = T::splat(p.p40);
+    let p41 = T::splat(p.p41);
+    let p42 = T::splat(p.p42);
+    let p43 = T::splat(p.p43);
+    let p44 = T::splat(p.p44);
+    let p45 = T::splat(p.p45);
+    let p46 = T::splat(p.p46);
+    let p48 = T::splat(p.p48);
+    let p49 = T::splat(p.p49);
+    let p50 = T::splat(p.p50);
+    let pg1 = T::splat(pg.pg1);
+    let pg2 = T::splat(pg.pg2);
+    let pg3 = T::splat(pg.pg3);
+    let pg4 = T::splat(pg.pg4);
+    let pg5 = T::splat(pg.pg5);
+    let pg6 = T::splat(pg.pg6);
+    let pg7 = T::splat(pg.pg7);
+    let g0 = T::splat(g0);
+    let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
+    let k8 = T::splat(8.0);
     let t0 = s4 * s6;
     let t1 = c3 * c3;
     let t2 = c4 * c5;
@@ -35,19 +88,19 @@ pub fn bias_forces(
     let t5 = c4 * c4;
     let t6 = c5 * c5;
     let t7 = c6 * c6;
-    let t8 = 2.0 * t6;
+    let t8 = k2 * t6;
     let t9 = s6 * s6;
     let t10 = t7 - t9;
-    let t11 = 2.0 * t5;
+    let t11 = k2 * t5;
     let t12 = s5 * s5;
     let t13 = s2 * c3;
     let t14 = s3 * s3;
     let t15 = t1 - t14;
     let t16 = t6 - t12;
-    let t17 = 4.0 * t6;
+    let t17 = k4 * t6;
     let t18 = c4 * c6;
     let t19 = s3 * t6;
-    let t20 = p.p5 * s3;
+    let t20 = p5 * s3;
     let t21 = s4 * c5;
     let t22 = c4 * s6;
     let t23 = c2 * c3;
@@ -55,56 +108,56 @@ pub fn bias_forces(
     let t25 = c2 * s3;
     let t26 = t23 + t24;
     let t27 = s4 * s4;
-    let t28 = p.p6 * c6;
+    let t28 = p6 * c6;
     let t29 = s4 * s5;
     let t30 = s4 * t7;
-    let t31 = -2.0 * t12;
+    let t31 = -k2 * t12;
     let t32 = t8 + t31;
     let t33 = -t6 + t12;
     let t34 = qd2 * qd2;
     let t35 = qd3 * qd3;
-    let t36 = -2.0 * t1;
-    let t37 = fma(2.0, t14, t36);
+    let t36 = -k2 * t1;
+    let t37 = T::fma(k2, t14, t36);
     let t38 = s5 * t37;
     let t39 = -t1 + t14;
-    let t40 = -2.0 * t6;
-    let t41 = -2.0 + t40;
-    let t42 = c3 * fma(t5, t41, 4.0 + t40);
-    let t43 = 4.0 + t17;
-    let t44 = fma(-2.0, t14, 2.0 * t1);
-    let t45 = 2.0 + t36;
-    let t46 = -1.0 + t1;
-    let t47 = 1.0 - t1;
-    let t48 = -2.0 * t5;
-    let t49 = fma(2.0, t27, t48);
+    let t40 = -k2 * t6;
+    let t41 = -k2 + t40;
+    let t42 = c3 * T::fma(t5, t41, k4 + t40);
+    let t43 = k4 + t17;
+    let t44 = T::fma(-k2, t14, k2 * t1);
+    let t45 = k2 + t36;
+    let t46 = -k1 + t1;
+    let t47 = k1 - t1;
+    let t48 = -k2 * t5;
+    let t49 = T::fma(k2, t27, t48);
     let t50 = t5 * t33;
     let t51 = t5 * t16;
-    let t52 = 2.0 * t12;
+    let t52 = k2 * t12;
     let t53 = t40 + t52;
-    let t54 = -2.0 + t8;
-    let t55 = 2.0 + t8;
-    let t56 = t9 * (2.0 + t40);
+    let t54 = -k2 + t8;
+    let t55 = k2 + t8;
+    let t56 = t9 * (k2 + t40);
     let t57 = t7 * t54;
-    let t58 = 1.0 + t6;
-    let t59 = -1.0 - t6;
-    let t60 = p.p5 * c3;
-    let t61 = 1.0 + t40;
-    let t62 = -2.0 * p.p40 * t6;
-    let t63 = -1.0 + t8;
-    let t64 = fma(-2.0, t27, t11);
+    let t58 = k1 + t6;
+    let t59 = -k1 - t6;
+    let t60 = p5 * c3;
+    let t61 = k1 + t40;
+    let t62 = -k2 * p40 * t6;
+    let t63 = -k1 + t8;
+    let t64 = T::fma(-k2, t27, t11);
     let t65 = -t6 + t12 + t51;
-    let t66 = p.p5 * c6;
+    let t66 = p5 * c6;
     let t67 = t9 - t7;
-    let t68 = -p.p25 * c5;
-    let t69 = s4 * (t68 - p.p36);
-    let t70 = p.p5 * s6;
+    let t68 = -p25 * c5;
+    let t69 = s4 * (t68 - p36);
+    let t70 = p5 * s6;
     let t71 = c5 * (t28 + t70);
-    let t72 = c5 * fma(p.p37, s4, t28 + t70);
+    let t72 = c5 * T::fma(p37, s4, t28 + t70);
     let t73 = s5 * c3;
-    let t74 = c6 * p.p12;
-    let t75 = s3 * p.p21;
-    let t76 = s2 * p.p16;
-    let t77 = c2 * p.p17;
+    let t74 = c6 * p12;
+    let t75 = s3 * p21;
+    let t76 = s2 * p16;
+    let t77 = c2 * p17;
     let t78 = c6 * t2;
     let t79 = s6 * t2;
     let t80 = t79 + t3;
@@ -117,21 +170,21 @@ pub fn bias_forces(
     let t87 = c4 * t73;
     let t88 = c5 * t0;
     let t89 = t0 * t73;
-    let t90 = -p.p21 * t86;
-    let t91 = p.p22 * t80;
-    let t92 = p.p15 * t86;
+    let t90 = -p21 * t86;
+    let t91 = p22 * t80;
+    let t92 = p15 * t86;
     let t93 = t73 + t85;
-    let t94 = c3 * p.p34 * (t5 - t27);
-    let t95 = p.p33 * fma(2.0 * t5, t73, t85 - t73);
-    let t96 = fma(t61, t0, t78);
-    let t97 = p.p33 * t93;
-    let t98 = s4 * p.p13 * t33;
-    let t99 = p.p15 * t96;
+    let t94 = c3 * p34 * (t5 - t27);
+    let t95 = p33 * T::fma(k2 * t5, t73, t85 - t73);
+    let t96 = T::fma(t61, t0, t78);
+    let t97 = p33 * t93;
+    let t98 = s4 * p13 * t33;
+    let t99 = p15 * t96;
     let t100 = s5 * s3;
     let t101 = c5 * c3;
-    let t102 = s2 * p.p17;
-    let t103 = c2 * p.p16;
-    let t104 = t2 * p.p33;
+    let t102 = s2 * p17;
+    let t103 = c2 * p16;
+    let t104 = t2 * p33;
     let t105 = t75 * t86;
     let t106 = t77 * t80;
     let t107 = s3 * t101;
@@ -145,308 +198,320 @@ pub fn bias_forces(
     let t115 = t114 + t22;
     let t116 = t3 * t100;
     let t117 = t110 - t101;
-    let t118 = -2.0 * t100;
-    let t119 = -4.0 * t100;
-    let t120 = 2.0 * t100;
+    let t118 = -k2 * t100;
+    let t119 = -k4 * t100;
+    let t120 = k2 * t100;
     let t121 = t27 * t101;
-    let t122 = s5 * p.p12 * t67;
+    let t122 = s5 * p12 * t67;
     let t123 = t2 * t100;
     let t124 = t0 * t100;
     let t125 = t82 - t100;
-    let t126 = p.p41 * t125;
-    let t127 = p.p37 * t125;
-    let t128 = fma(s6, t93, t109);
+    let t126 = p41 * t125;
+    let t127 = p37 * t125;
+    let t128 = T::fma(s6, t93, t109);
     let t129 = s6 * t125;
     let t130 = t108 + t129;
-    let t131 = -2.0 * t89;
-    let t132 = fma(t16, t3, t79);
-    let t133 = fma(c2, t125, s2 * t93);
-    let t134 = c6 * p.p14;
-    let t135 = s6 * p.p15;
-    let t136 = s2 * p.p18;
-    let t137 = c4 * p.p34;
+    let t131 = -k2 * t89;
+    let t132 = T::fma(t16, t3, t79);
+    let t133 = T::fma(c2, t125, s2 * t93);
+    let t134 = c6 * p14;
+    let t135 = s6 * p15;
+    let t136 = s2 * p18;
+    let t137 = c4 * p34;
     let t138 = t86 * t103;
-    let t139 = fma(-2.0, t134, (-p.p12) * s6);
+    let t139 = T::fma(-k2, t134, (-p12) * s6);
     let t140 = t18 - t88;
-    let t141 = 2.0 * t81;
-    let t142 = -2.0 * t88;
-    let t143 = p.p6 * t140;
+    let t141 = k2 * t81;
+    let t142 = -k2 * t88;
+    let t143 = p6 * t140;
     let t144 = t117 * t135;
-    let t145 = -4.0 * t123;
-    let t146 = 4.0 * t123;
+    let t145 = -k4 * t123;
+    let t146 = k4 * t123;
     let t147 = s3 * t143;
     let t148 = c5 * s3;
-    let t149 = s4 * p.p33;
-    let t150 = s6 * p.p17;
-    let t151 = s5 * p.p11;
+    let t149 = s4 * p33;
+    let t150 = s6 * p17;
+    let t151 = s5 * p11;
     let t152 = t3 * t73;
-    let t153 = c2 * p.p18;
+    let t153 = c2 * p18;
     let t154 = s2 * t115;
-    let t155 = p.p6 * t86;
-    let t156 = t29 * p.p18 * t26;
+    let t155 = p6 * t86;
+    let t156 = t29 * p18 * t26;
     let t157 = t74 * t80;
-    let t158 = -2.0 * t148;
-    let t159 = 2.0 * t82;
+    let t158 = -k2 * t148;
+    let t159 = k2 * t82;
     let t160 = t148 + t87;
     let t161 = t88 - t18;
-    let t162 = 4.0 * t82;
-    let t163 = 8.0 * t82;
-    let t164 = -2.0 * t82;
-    let t165 = -4.0 * t82;
-    let t166 = fma(-t27, t73, c4 * t160);
+    let t162 = k4 * t82;
+    let t163 = k8 * t82;
+    let t164 = -k2 * t82;
+    let t165 = -k4 * t82;
+    let t166 = T::fma(-t27, t73, c4 * t160);
     let t167 = t100 - t82;
     let t168 = t118 + t162;
     let t169 = t163 + t119;
     let t170 = t120 + t164;
     let t171 = t100 + t164;
     let t172 = t162 + t119;
-    let t173 = 4.0 * t152;
+    let t173 = k4 * t152;
     let t174 = -t100 + t162;
-    let t175 = 2.0 * t152;
+    let t175 = k2 * t152;
     let t176 = t159 - t100;
-    let t177 = p.p41 * fma(c4, t176, -t101);
-    let t178 = fma(c2, t93, s2 * t167);
-    let t179 = fma(c2, t160, s2 * t117);
-    let t180 = c3 * p.p22 * t140;
+    let t177 = p41 * T::fma(c4, t176, -t101);
+    let t178 = T::fma(c2, t93, s2 * t167);
+    let t179 = T::fma(c2, t160, s2 * t117);
+    let t180 = c3 * p22 * t140;
     let t181 = c3 * t74 * t161;
-    let t182 = fma(t55, t18, t142);
-    let t183 = c6 * p.p15;
-    let t184 = c3 * p.p21;
+    let t182 = T::fma(t55, t18, t142);
+    let t183 = c6 * p15;
+    let t184 = c3 * p21;
     let t185 = c2 * t140;
-    let t186 = p.p5 * t115;
+    let t186 = p5 * t115;
     let t187 = t0 * t101;
     let t188 = t60 * t86;
     let t189 = t74 * t128;
     let t190 = t75 * t161;
     let t191 = t149 * t174;
-    let t192 = t151 * fma(4.0, t88, -t18);
+    let t192 = t151 * T::fma(k4, t88, -t18);
     let t193 = c5 * t183;
-    let t194 = -2.0 * t19;
-    let t195 = c3 * fma(p.p7, t4, -p.p35);
-    let t196 = s4 * p.p37 * t73;
-    let t197 = 2.0 * t79;
-    let t198 = -2.0 * t79;
-    let t199 = fma(t10, t21, 2.0 * c6 * t22);
-    let t200 = p.p12 * t199;
+    let t194 = -k2 * t19;
+    let t195 = c3 * T::fma(p7, t4, -p35);
+    let t196 = s4 * p37 * t73;
+    let t197 = k2 * t79;
+    let t198 = -k2 * t79;
+    let t199 = T::fma(t10, t21, k2 * c6 * t22);
+    let t200 = p12 * t199;
     let t201 = -t3 - t79;
-    let t202 = p.p11 * t201;
-    let t203 = p.p11 * fma(t61, t3, -t79);
+    let t202 = p11 * t201;
+    let t203 = p11 * T::fma(t61, t3, -t79);
     let t204 = t77 * t201;
     let t205 = t160 * t183;
-    let t206 = fma(s5, t171, -t19);
-    let t207 = c5 * p.p13 * fma(c4, t167, t121);
-    let t208 = p.p11 * fma(s6, fma(s5, t120 + t165, t194), -t152);
-    let t209 = p.p15 * fma(c6, fma(s5, t168, 2.0 * t19), -t89);
+    let t206 = T::fma(s5, t171, -t19);
+    let t207 = c5 * p13 * T::fma(c4, t167, t121);
+    let t208 = p11 * T::fma(s6, T::fma(s5, t120 + t165, t194), -t152);
+    let t209 = p15 * T::fma(c6, T::fma(s5, t168, k2 * t19), -t89);
     let t210 = c4 * c3;
     let t211 = s5 * c5;
     let t212 = t0 * s3;
-    let t213 = s6 * p.p22;
+    let t213 = s6 * p22;
     let t214 = t3 * t45;
-    let t215 = t4 * p.p37;
-    let t216 = p.p24 * t140;
+    let t215 = t4 * p37;
+    let t216 = p24 * t140;
     let t217 = t60 * t161;
     let t218 = s6 * t211;
     let t219 = c6 * t211;
-    let t220 = 2.0 * t78;
-    let t221 = -2.0 * t78;
+    let t220 = k2 * t78;
+    let t221 = -k2 * t78;
     let t222 = t0 - t78;
-    let t223 = fma(c6, t93, -t212);
-    let t224 = p.p15 * t223;
+    let t223 = T::fma(c6, t93, -t212);
+    let t224 = p15 * t223;
     let t225 = t75 * t222;
     let t226 = t60 * t222;
-    let t227 = p.p11
-        * fma(c5, fma(-4.0, t124, c3 * c6), c4 * fma(c3, fma(t32, t0, t221), t112));
-    let t228 = s4 * p.p13 * fma(s5, t176, t19);
-    let t229 = fma(t16, t0, -t78) * t134;
-    let t230 = 2.0 * t229;
+    let t227 = p11
+        * T::fma(
+            c5,
+            T::fma(-k4, t124, c3 * c6),
+            c4 * T::fma(c3, T::fma(t32, t0, t221), t112),
+        );
+    let t228 = s4 * p13 * T::fma(s5, t176, t19);
+    let t229 = T::fma(t16, t0, -t78) * t134;
+    let t230 = k2 * t229;
     let t231 = s4 * c3;
-    let t232 = c6 * p.p16;
-    let t233 = s5 * p.p15;
-    let t234 = s6 * p.p6;
+    let t232 = c6 * p16;
+    let t233 = s5 * p15;
+    let t234 = s6 * p6;
     let t235 = t4 * t153;
-    let t236 = p.p40 * t206;
+    let t236 = p40 * t206;
     let t237 = t74 * t132;
     let t238 = t77 * t115;
     let t239 = t86 * t134;
     let t240 = s5 * (t66 - t234);
-    let t241 = 2.0 * t87;
-    let t242 = -2.0 * t87;
+    let t241 = k2 * t87;
+    let t242 = -k2 * t87;
     let t243 = -t114 - t22;
-    let t244 = p.p23 * t243;
-    let t245 = fma(2.0, t114, 2.0 * t22);
+    let t244 = p23 * t243;
+    let t245 = T::fma(k2, t114, k2 * t22);
     let t246 = t243 * t20;
     let t247 = t76 * t243;
-    let t248 = c3 * p.p11 * t140;
-    let t249 = 2.0 * t239;
+    let t248 = c3 * p11 * t140;
+    let t249 = k2 * t239;
     let t250 = t77 * t243;
     let t251 = s5 * (t232 - t150);
     let t252 = -t87 - t148;
-    let t253 = fma(2.0, t148, t241);
-    let t254 = fma(c5, t253, -s3);
+    let t253 = T::fma(k2, t148, t241);
+    let t254 = T::fma(c5, t253, -s3);
     let t255 = s6 * t254;
     let t256 = c5 * (t158 + t242);
-    let t257 = p.p15 * fma(c6, fma(c4, -t148 + t242, t73), t254 * t0);
-    let t258 = p.p11 * fma(s6, fma(c4, t148 + t241, -t73), t254 * t3);
-    let t259 = p.p18 * fma(c2, t117, s2 * t252);
-    let t260 = s4 * p.p41 * fma(-4.0, t87, -t148);
+    let t257 = p15 * T::fma(c6, T::fma(c4, -t148 + t242, t73), t254 * t0);
+    let t258 = p11 * T::fma(s6, T::fma(c4, t148 + t241, -t73), t254 * t3);
+    let t259 = p18 * T::fma(c2, t117, s2 * t252);
+    let t260 = s4 * p41 * T::fma(-k4, t87, -t148);
     let t261 = t243 * t184;
-    let t262 = 2.0 * t236;
+    let t262 = k2 * t236;
     let t263 = c3 * t245 * t134;
-    let t264 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t256), t89), (-t73) * t30);
+    let t264 = p12 * T::fma(s6, T::fma(c6, T::fma(k2, s3, t256), t89), (-t73) * t30);
     let t265 = t0 * c3;
-    let t266 = s4 * p.p43;
+    let t266 = s4 * p43;
     let t267 = s6 * c5;
     let t268 = s5 * t134;
     let t269 = t60 * t140;
-    let t270 = t74 * fma(t174, t0, c6 * fma(c3, fma(t5, t59, t27 * t58), t123));
+    let t270 = t74 * T::fma(t174, t0, c6 * T::fma(c3, T::fma(t5, t59, t27 * t58), t123));
     let t271 = t183 * t252;
-    let t272 = t233 * fma(-4.0, t114, -t22);
+    let t272 = t233 * T::fma(-k4, t114, -t22);
     let t273 = s3 * t266;
     let t274 = t101 - t110;
-    let t275 = p.p41 * t274;
-    let t276 = p.p37 * t274;
-    let t277 = -2.0 * t110;
-    let t278 = 2.0 * t110;
-    let t279 = fma(c4, -t101 + t278, -t100);
-    let t280 = c6 * p.p11 * t274;
-    let t281 = c5 * p.p13 * t274;
-    let t282 = fma(c6, t167, t265);
-    let t283 = fma(s2, t160, c2 * t274);
-    let t284 = t74 * fma(c6, fma(c5, t274, -c3), t124);
-    let t285 = fma(c2, t252, s2 * t274);
+    let t275 = p41 * t274;
+    let t276 = p37 * t274;
+    let t277 = -k2 * t110;
+    let t278 = k2 * t110;
+    let t279 = T::fma(c4, -t101 + t278, -t100);
+    let t280 = c6 * p11 * t274;
+    let t281 = c5 * p13 * t274;
+    let t282 = T::fma(c6, t167, t265);
+    let t283 = T::fma(s2, t160, c2 * t274);
+    let t284 = t74 * T::fma(c6, T::fma(c5, t274, -c3), t124);
+    let t285 = T::fma(c2, t252, s2 * t274);
     let t286 = c5 * t100;
-    let t287 = c3 * p.p15;
+    let t287 = c3 * p15;
     let t288 = c4 * t81;
-    let t289 = s6 * p.p11;
-    let t290 = s4 * p.p41;
+    let t289 = s6 * p11;
+    let t290 = s4 * p41;
     let t291 = s5 * t1;
     let t292 = t75 * t140;
-    let t293 = fma(s6, fma(c5, t117, c3), t116) * t134;
-    let t294 = 2.0 * t286;
-    let t295 = -2.0 * t286;
+    let t293 = T::fma(s6, T::fma(c5, t117, c3), t116) * t134;
+    let t294 = k2 * t286;
+    let t295 = -k2 * t286;
     let t296 = t115 * t287;
-    let t297 = fma(c5, t15, (-2.0) * t288);
-    let t298 = 2.0 * t288;
-    let t299 = 2.0 * t293;
+    let t297 = T::fma(c5, t15, (-k2) * t288);
+    let t298 = k2 * t288;
+    let t299 = k2 * t293;
     let t300 = t183 - t289;
     let t301 = t289 - t183;
     let t302 = c5 * t301;
-    let t303 = p.p17 * fma(c3, t185, t140 * t24);
-    let t304 = fma(t16, t210, t295);
-    let t305 = p.p13 * t304;
-    let t306 = p.p15 * fma(s6, t304, t111);
+    let t303 = p17 * T::fma(c3, t185, t140 * t24);
+    let t304 = T::fma(t16, t210, t295);
+    let t305 = p13 * t304;
+    let t306 = p15 * T::fma(s6, t304, t111);
     let t307 = qd4
-        * fma(
-            fma(2.0, p.p13, c6 * fma(-4.0 * p.p14, s6, 2.0 * t74)),
+        * T::fma(
+            T::fma(k2, p13, c6 * T::fma(-k4 * p14, s6, k2 * t74)),
             t211,
-            fma(p.p40, t32, fma(t53, t183, t32 * t289)),
+            T::fma(p40, t32, T::fma(t53, t183, t32 * t289)),
         );
-    let t308 = p.p11 * fma(c6, fma(t63, t210, t295), -t187);
-    let t309 = c3 * p.p25;
+    let t308 = p11 * T::fma(c6, T::fma(t63, t210, t295), -t187);
+    let t309 = c3 * p25;
     let t310 = c6 * c5;
-    let t311 = s5 * p.p33;
-    let t312 = p.p14
-        * fma(t7, fma(c5, t252, s3), s6 * fma(s6, fma(c5, t160, -s3), t175));
-    let t313 = t74 * fma(t115, t148, s5 * fma(c3, fma(c4, t245, -s6), -t116));
+    let t311 = s5 * p33;
+    let t312 = p14
+        * T::fma(t7, T::fma(c5, t252, s3), s6 * T::fma(s6, T::fma(c5, t160, -s3), t175));
+    let t313 = t74 * T::fma(t115, t148, s5 * T::fma(c3, T::fma(c4, t245, -s6), -t116));
     let t314 = t102 * t140;
     let t315 = t134
-        * fma(t118 + t163, t3, s6 * fma(-2.0, t123, c3 * fma(t5, t55, t27 * t41)));
+        * T::fma(
+            t118 + t163,
+            t3,
+            s6 * T::fma(-k2, t123, c3 * T::fma(t5, t55, t27 * t41)),
+        );
     let t316 = t13 - t25;
-    let t317 = p.p17 * t115 * t316;
-    let t318 = p.p16 * t316;
+    let t317 = p17 * t115 * t316;
+    let t318 = p16 * t316;
     let t319 = t140 * t318;
-    let t320 = p.p16 * fma(c6, t178, t316 * t0);
-    let t321 = s4 * t316 * fma(-p.p38, c5, t251);
-    let t322 = p.p17 * fma(t243, t25, c3 * t154);
-    let t323 = 2.0 * t312;
+    let t320 = p16 * T::fma(c6, t178, t316 * t0);
+    let t321 = s4 * t316 * T::fma(-p38, c5, t251);
+    let t322 = p17 * T::fma(t243, t25, c3 * t154);
+    let t323 = k2 * t312;
     let t324 = s5 * t3 * t318;
     let t325 = c4 * s3;
     let t326 = s6 * t74;
-    let t327 = c6 * p.p11;
-    let t328 = c5 * p.p13;
-    let t329 = s5 * p.p25;
+    let t327 = c6 * p11;
+    let t328 = c5 * p13;
+    let t329 = s5 * p25;
     let t330 = t103 * t140;
     let t331 = t134
-        * fma(
-            fma(2.0, t18, t142),
+        * T::fma(
+            T::fma(k2, t18, t142),
             t148,
-            s5 * fma(2.0, t124, c3 * fma(-2.0, c6, c4 * fma(-4.0, t88, 4.0 * t18))),
+            s5 * T::fma(k2, t124, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t88, k4 * t18))),
         );
     let t332 = t25 - t13;
-    let t333 = -t328 - p.p25;
-    let t334 = fma(p.p14, fma(-2.0, t9, 2.0 * t7), 2.0 * t326);
-    let t335 = t327 + t135 - p.p41;
-    let t336 = p.p16 * fma(s3, t185, t161 * t13);
-    let t337 = t21 * p.p18 * t332;
+    let t333 = -t328 - p25;
+    let t334 = T::fma(p14, T::fma(-k2, t9, k2 * t7), k2 * t326);
+    let t335 = t327 + t135 - p41;
+    let t336 = p16 * T::fma(s3, t185, t161 * t13);
+    let t337 = t21 * p18 * t332;
     let t338 = qd4
-        * fma(p.p14, t56 + t57, fma(t54, t326, fma(2.0, t135, 2.0 * t327) * t211));
-    let t339 = s5 * t0 * p.p17 * t332;
-    let t340 = c6 * p.p21;
-    let t341 = c5 * p.p33;
-    let t342 = s5 * p.p41;
-    let t343 = t74 * fma(c6, t304, -t187);
-    let t344 = t134 * fma(s6, fma(t33, t210, t294), -t111);
+        * T::fma(p14, t56 + t57, T::fma(t54, t326, T::fma(k2, t135, k2 * t327) * t211));
+    let t339 = s5 * t0 * p17 * t332;
+    let t340 = c6 * p21;
+    let t341 = c5 * p33;
+    let t342 = s5 * p41;
+    let t343 = t74 * T::fma(c6, t304, -t187);
+    let t344 = t134 * T::fma(s6, T::fma(t33, t210, t294), -t111);
     let t345 = -t341 + t342;
     let t346 = c4 * t345;
     let t347 = -t73 - t85;
-    let t348 = fma(c2, t347, s2 * t125);
-    let t349 = p.p16 * fma(t115, t23, s3 * t154);
-    let t350 = fma(c2, t167, s2 * t347);
-    let t351 = fma(-2.0, t212, c6 * fma(2.0, t85, 2.0 * t73)) * t134;
+    let t348 = T::fma(c2, t347, s2 * t125);
+    let t349 = p16 * T::fma(t115, t23, s3 * t154);
+    let t350 = T::fma(c2, t167, s2 * t347);
+    let t351 = T::fma(-k2, t212, c6 * T::fma(k2, t85, k2 * t73)) * t134;
     let t352 = t345 * t231;
-    let t353 = p.p11 * fma(s6, t347, -t109);
-    let t354 = fma(
-        2.0 * t274,
+    let t353 = p11 * T::fma(s6, t347, -t109);
+    let t354 = T::fma(
+        k2 * t274,
         t153,
-        fma(
-            2.0 * t128,
+        T::fma(
+            k2 * t128,
             t77,
-            fma(
-                2.0 * fma(c6, t347, t212),
+            T::fma(
+                k2 * T::fma(c6, t347, t212),
                 t103,
-                fma(
+                T::fma(
                     c2,
-                    fma(
-                        2.0 * p.p19,
+                    T::fma(
+                        k2 * p19,
                         s3,
-                        fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28)),
+                        T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28)),
                     ),
-                    fma(p.p49, fma(-2.0, c2 * c2, 2.0 * s2 * s2), (-p.p3) * s2),
+                    T::fma(p49, T::fma(-k2, c2 * c2, k2 * s2 * s2), (-p3) * s2),
                 ),
             ),
         ),
     );
     let t355 = -t24 - t23;
-    let t356 = p.p16 * t355 * t115;
-    let t357 = p.p17 * t355 * t161;
-    let t358 = t29 * p.p38 * t355;
-    let t359 = 2.0 * t344;
-    let t360 = p.p17 * fma(s6, t348, t316 * t3);
-    let t361 = s5 * fma(s4, t340 - t213, c4 * t335);
-    let t362 = fma(s5, t335, t341) * t231;
-    let t363 = fma(
-        2.0 * fma(t5, s6, s4 * (t220 - t0)),
+    let t356 = p16 * t355 * t115;
+    let t357 = p17 * t355 * t161;
+    let t358 = t29 * p38 * t355;
+    let t359 = k2 * t344;
+    let t360 = p17 * T::fma(s6, t348, t316 * t3);
+    let t361 = s5 * T::fma(s4, t340 - t213, c4 * t335);
+    let t362 = T::fma(s5, t335, t341) * t231;
+    let t363 = T::fma(
+        k2 * T::fma(t5, s6, s4 * (t220 - t0)),
         t233,
-        fma(
-            2.0 * fma(2.0 * t5, t310, s4 * fma(-2.0, t114, t41 * t22)),
+        T::fma(
+            k2 * T::fma(k2 * t5, t310, s4 * T::fma(-k2, t114, t41 * t22)),
             t134,
-            fma(
-                fma(2.0 * t5, t267, s4 * t182),
+            T::fma(
+                T::fma(k2 * t5, t267, s4 * t182),
                 t74,
-                fma(
-                    2.0 * fma(s4, -t3 + t198, t5 * c6),
+                T::fma(
+                    k2 * T::fma(s4, -t3 + t198, t5 * c6),
                     t151,
-                    fma(
+                    T::fma(
                         s4,
-                        fma(
-                            2.0 * p.p7,
+                        T::fma(
+                            k2 * p7,
                             s5,
-                            c4 * fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, 2.0 * t328)),
+                            c4 * T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, k2 * t328)),
                         ),
-                        fma(
-                            p.p42,
+                        T::fma(
+                            p42,
                             t64,
-                            fma(t49, t342, fma(t64, t341, fma(2.0, t143, 2.0 * t186))),
+                            T::fma(
+                                t49,
+                                t342,
+                                T::fma(t64, t341, T::fma(k2, t143, k2 * t186)),
+                            ),
                         ),
                     ),
                 ),
@@ -456,57 +521,57 @@ pub fn bias_forces(
     let t364 = c6 * t88;
     let t365 = s3 * t82;
     let t366 = s4 * t101;
-    let t367 = s6 * p.p21;
-    let t368 = s5 * p.p37;
-    let t369 = c5 * p.p11;
-    let t370 = fma(c4, t10, (-2.0) * t364);
-    let t371 = -2.0 * t365;
-    let t372 = fma(s5, t39, t371);
-    let t373 = p.p12 * fma(t7, t167, s6 * fma(2.0, t108, t129));
-    let t374 = s5 * p.p12 * t370;
-    let t375 = p.p14 * t370;
-    let t376 = 2.0 * t375;
-    let t377 = s6 * fma(4.0, t268, -t369);
+    let t367 = s6 * p21;
+    let t368 = s5 * p37;
+    let t369 = c5 * p11;
+    let t370 = T::fma(c4, t10, (-k2) * t364);
+    let t371 = -k2 * t365;
+    let t372 = T::fma(s5, t39, t371);
+    let t373 = p12 * T::fma(t7, t167, s6 * T::fma(k2, t108, t129));
+    let t374 = s5 * p12 * t370;
+    let t375 = p14 * t370;
+    let t376 = k2 * t375;
+    let t377 = s6 * T::fma(k4, t268, -t369);
     let t378 = c6 * t117;
-    let t379 = c3 * p.p22;
+    let t379 = c3 * p22;
     let t380 = s6 * s3;
     let t381 = s5 * t74;
-    let t382 = c5 * p.p18;
-    let t383 = fma(p.p6, s3, p.p24 + t102 + t379);
+    let t382 = c5 * p18;
+    let t383 = T::fma(p6, s3, p24 + t102 + t379);
     let t384 = s4 * c2 * (t251 - t382);
-    let t385 = fma(c6, -t20 - t184 - t76 - p.p23, s6 * t383);
+    let t385 = T::fma(c6, -t20 - t184 - t76 - p23, s6 * t383);
     let t386 = s5 * t385;
-    let t387 = p.p15 * fma(t380 + t175, t21, c4 * fma(4.0, t89, c6 * (s3 + t256)));
-    let t388 = s4 * c2 * fma(s5, t150 - t232, t382);
-    let t389 = fma(
-        2.0 * p.p40,
+    let t387 = p15 * T::fma(t380 + t175, t21, c4 * T::fma(k4, t89, c6 * (s3 + t256)));
+    let t388 = s4 * c2 * T::fma(s5, t150 - t232, t382);
+    let t389 = T::fma(
+        k2 * p40,
         t65,
-        fma(
-            2.0 * p.p15,
-            fma(c6, t6 - t12 + t50, t0 * t2),
-            fma(
-                2.0 * fma(2.0, t267, c4 * fma(-2.0, t3, t198)),
+        T::fma(
+            k2 * p15,
+            T::fma(c6, t6 - t12 + t50, t0 * t2),
+            T::fma(
+                k2 * T::fma(k2, t267, c4 * T::fma(-k2, t3, t198)),
                 t268,
-                fma(
-                    p.p13 * (-2.0 + t11),
+                T::fma(
+                    p13 * (-k2 + t11),
                     t211,
-                    fma(
-                        fma(-2.0, t310, c4 * fma(-2.0, t0, t220)),
+                    T::fma(
+                        T::fma(-k2, t310, c4 * T::fma(-k2, t0, t220)),
                         t381,
-                        fma(
-                            2.0 * p.p11,
-                            fma(s6, t65, t2 * t3),
-                            fma(
+                        T::fma(
+                            k2 * p11,
+                            T::fma(s6, t65, t2 * t3),
+                            T::fma(
                                 c5,
-                                fma(2.0, t213, (-2.0) * t340),
-                                fma(
+                                T::fma(k2, t213, (-k2) * t340),
+                                T::fma(
                                     c4,
-                                    fma(
+                                    T::fma(
                                         c5,
-                                        fma(-2.0, t290, (-2.0) * p.p7),
-                                        s5 * fma(-2.0, t149, fma(-2.0, t234, 2.0 * t66)),
+                                        T::fma(-k2, t290, (-k2) * p7),
+                                        s5 * T::fma(-k2, t149, T::fma(-k2, t234, k2 * t66)),
                                     ),
-                                    (-2.0) * t329,
+                                    (-k2) * t329,
                                 ),
                             ),
                         ),
@@ -516,179 +581,187 @@ pub fn bias_forces(
         ),
     );
     let t390 = s6 * c6;
-    let t391 = c5 * p.p40;
-    let t392 = s3 * p.p7;
-    let t393 = p.p14
-        * fma(
-            fma(-4.0, t101, c4 * t169),
+    let t391 = c5 * p40;
+    let t392 = s3 * p7;
+    let t393 = p14
+        * T::fma(
+            T::fma(-k4, t101, c4 * t169),
             t390,
-            s4 * fma(fma(-2.0, t7, 2.0 * t9), t286, fma(t7, t55, t9 * t41) * t210),
+            s4 * T::fma(T::fma(-k2, t7, k2 * t9), t286, T::fma(t7, t55, t9 * t41) * t210),
         );
-    let t394 = c5 * (p.p32 + t309 + t136 + t392);
-    let t395 = s4 * fma(s5, fma(4.0, t391, t340 - t213), t68);
+    let t394 = c5 * (p32 + t309 + t136 + t392);
+    let t395 = s4 * T::fma(s5, T::fma(k4, t391, t340 - t213), t68);
     let t396 = c4 * (t386 + t394);
-    let t397 = c4 * fma(p.p36, c3, t386 + t394);
+    let t397 = c4 * T::fma(p36, c3, t386 + t394);
     let t398 = s6 * c3;
     let t399 = c6 * s3;
-    let t400 = s5 * p.p14 * t199;
-    let t401 = c5 * p.p41;
-    let t402 = p.p15
-        * fma(c5, fma(4.0, t116, t398), c4 * fma(c3, fma(t53, t3, t198), t113));
-    let t403 = p.p11 * fma(t399 + t131, t21, c4 * (t255 + t173));
-    let t404 = 2.0 * t400;
-    let t405 = s4 * (p.p43 + t401 + t311);
-    let t406 = s3 * fma(c4, -t329 - p.p48, t405);
-    let t407 = p.p12
-        * fma(
+    let t400 = s5 * p14 * t199;
+    let t401 = c5 * p41;
+    let t402 = p15
+        * T::fma(
             c5,
-            fma(s6, fma(-2.0, t116, -t398), c3 * t7),
-            c4 * fma(t7, t171, s6 * fma(c3, fma(t55, t3, t197), -t113)),
+            T::fma(k4, t116, t398),
+            c4 * T::fma(c3, T::fma(t53, t3, t198), t113),
         );
-    let t408 = c6 * p.p22;
-    let t409 = s3 * p.p25;
-    let t410 = c3 * p.p6;
+    let t403 = p11 * T::fma(t399 + t131, t21, c4 * (t255 + t173));
+    let t404 = k2 * t400;
+    let t405 = s4 * (p43 + t401 + t311);
+    let t406 = s3 * T::fma(c4, -t329 - p48, t405);
+    let t407 = p12
+        * T::fma(
+            c5,
+            T::fma(s6, T::fma(-k2, t116, -t398), c3 * t7),
+            c4 * T::fma(t7, t171, s6 * T::fma(c3, T::fma(t55, t3, t197), -t113)),
+        );
+    let t408 = c6 * p22;
+    let t409 = s3 * p25;
+    let t410 = c3 * p6;
     let t411 = c4 * (t367 + t408);
-    let t412 = s5 * fma(s4, t300, t411);
-    let t413 = s5 * fma(s4, t301, t411);
+    let t412 = s5 * T::fma(s4, t300, t411);
+    let t413 = s5 * T::fma(s4, t301, t411);
     let t414 = qd3
-        * fma(
-            2.0 * fma(c4, t80, -t267),
+        * T::fma(
+            k2 * T::fma(c4, t80, -t267),
             t233,
-            fma(
-                2.0 * p.p14,
-                fma(t6, t67, c4 * fma(-4.0, t364, c4 * fma(t7, t58, t9 * t59))),
-                fma(
-                    p.p12,
-                    fma(c4, fma(2.0 * t7, t21, s6 * t182), (-2.0 * t6) * t390),
-                    fma(
-                        2.0 * fma(c4, t86, -t310),
+            T::fma(
+                k2 * p14,
+                T::fma(t6, t67, c4 * T::fma(-k4, t364, c4 * T::fma(t7, t58, t9 * t59))),
+                T::fma(
+                    p12,
+                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t182), (-k2 * t6) * t390),
+                    T::fma(
+                        k2 * T::fma(c4, t86, -t310),
                         t151,
-                        fma(
+                        T::fma(
                             s5,
-                            fma(2.0, t408, 2.0 * t367),
-                            fma(2.0, t155, 2.0 * p.p5 * t80),
+                            T::fma(k2, t408, k2 * t367),
+                            T::fma(k2, t155, k2 * p5 * t80),
                         ),
                     ),
                 ),
             ),
         );
-    let t415 = s4 * p.p40 * t304;
-    let t416 = s6 * p.p11 * t252;
-    let t417 = s3 * p.p22;
-    let t418 = c3 * p.p7;
-    let t419 = 2.0 * t415;
+    let t415 = s4 * p40 * t304;
+    let t416 = s6 * p11 * t252;
+    let t417 = s3 * p22;
+    let t418 = c3 * p7;
+    let t419 = k2 * t415;
     let t420 = t409 - t418;
-    let t421 = s4 * fma(c5, t420, s5 * fma(c6, t60 - t75, s6 * (t417 - t410)));
+    let t421 = s4 * T::fma(c5, t420, s5 * T::fma(c6, t60 - t75, s6 * (t417 - t410)));
     let t422 = s4
-        * fma(
-            -p.p36,
+        * T::fma(
+            -p36,
             s3,
-            fma(c5, t418 - t409, s5 * fma(c6, t75 - t60, s6 * (t410 - t417))),
+            T::fma(c5, t418 - t409, s5 * T::fma(c6, t75 - t60, s6 * (t410 - t417))),
         );
-    let t423 = c4 * fma(4.0 * p.p42, t231, fma(p.p48, s3, s5 * t420));
+    let t423 = c4 * T::fma(k4 * p42, t231, T::fma(p48, s3, s5 * t420));
     let t424 = s6 * t274;
     let t425 = c5 * t73;
-    let t426 = c3 * p.p11;
-    let t427 = -2.0 * t107;
-    let t428 = p.p15 * fma(c6, fma(2.0, t425, t16 * t325), (-s3) * t88);
-    let t429 = p.p11 * fma(s6, fma(-2.0, t425, t61 * t325), (-t3) * t148);
-    let t430 = fma(
-        2.0 * t297,
+    let t426 = c3 * p11;
+    let t427 = -k2 * t107;
+    let t428 = p15 * T::fma(c6, T::fma(k2, t425, t16 * t325), (-s3) * t88);
+    let t429 = p11 * T::fma(s6, T::fma(-k2, t425, t61 * t325), (-t3) * t148);
+    let t430 = T::fma(
+        k2 * t297,
         t290,
-        fma(
-            fma(4.0, t81, c4 * fma(4.0, t288, c5 * fma(-4.0, t1, 4.0 * t14))),
+        T::fma(
+            T::fma(k4, t81, c4 * T::fma(k4, t288, c5 * T::fma(-k4, t1, k4 * t14))),
             t391,
-            fma(
-                -2.0 * t372,
+            T::fma(
+                -k2 * t372,
                 t149,
-                fma(
-                    2.0 * p.p25,
-                    fma(t39, t4, t427),
-                    fma(
-                        2.0 * p.p24,
+                T::fma(
+                    k2 * p25,
+                    T::fma(t39, t4, t427),
+                    T::fma(
+                        k2 * p24,
                         t130,
-                        fma(
-                            2.0 * p.p23,
+                        T::fma(
+                            k2 * p23,
                             t282,
-                            fma(
-                                2.0 * p.p22,
-                                fma(t15, t3, s6 * fma(-2.0, t81, t15 * t2)),
-                                fma(
-                                    2.0 * p.p21,
-                                    fma(t15, t0, c6 * fma(t39, t2, t141)),
-                                    fma(
-                                        2.0 * t252,
+                            T::fma(
+                                k2 * p22,
+                                T::fma(t15, t3, s6 * T::fma(-k2, t81, t15 * t2)),
+                                T::fma(
+                                    k2 * p21,
+                                    T::fma(t15, t0, c6 * T::fma(t39, t2, t141)),
+                                    T::fma(
+                                        k2 * t252,
                                         t136,
-                                        fma(
-                                            2.0 * t130,
+                                        T::fma(
+                                            k2 * t130,
                                             t102,
-                                            fma(
-                                                2.0 * t282,
+                                            T::fma(
+                                                k2 * t282,
                                                 t76,
-                                                fma(
-                                                    2.0 * p.p15,
-                                                    fma(
+                                                T::fma(
+                                                    k2 * p15,
+                                                    T::fma(
                                                         c5,
-                                                        fma(t39, t0, (-2.0 * c6) * t81),
-                                                        c4 * fma(2.0 * s3, t89, c6 * fma(t6, t15, s5 * t372)),
+                                                        T::fma(t39, t0, (-k2 * c6) * t81),
+                                                        c4 * T::fma(k2 * s3, t89, c6 * T::fma(t6, t15, s5 * t372)),
                                                     ),
-                                                    fma(
-                                                        fma(
-                                                            fma(4.0, t3, 4.0 * t79),
+                                                    T::fma(
+                                                        T::fma(
+                                                            T::fma(k4, t3, k4 * t79),
                                                             t291,
                                                             s3
-                                                                * fma(t169, t3, s6 * fma(c3, fma(t5, t43, t17 - 8.0), t145)),
+                                                                * T::fma(
+                                                                    t169,
+                                                                    t3,
+                                                                    s6 * T::fma(c3, T::fma(t5, t43, t17 - k8), t145),
+                                                                ),
                                                         ),
                                                         t134,
-                                                        fma(
-                                                            fma(c4, t38 + t371, t427),
+                                                        T::fma(
+                                                            T::fma(c4, t38 + t371, t427),
                                                             t328,
-                                                            fma(
-                                                                fma(
-                                                                    fma(2.0, t0, t221),
+                                                            T::fma(
+                                                                T::fma(
+                                                                    T::fma(k2, t0, t221),
                                                                     t291,
-                                                                    s3 * fma(t168, t0, c6 * fma(2.0, t123, t42)),
+                                                                    s3 * T::fma(t168, t0, c6 * T::fma(k2, t123, t42)),
                                                                 ),
                                                                 t74,
-                                                                fma(
-                                                                    2.0 * p.p11,
-                                                                    fma(
+                                                                T::fma(
+                                                                    k2 * p11,
+                                                                    T::fma(
                                                                         c5,
-                                                                        fma(t39, t3, 2.0 * s6 * t81),
+                                                                        T::fma(t39, t3, k2 * s6 * t81),
                                                                         c4
-                                                                            * fma(
-                                                                                2.0 * t3,
+                                                                            * T::fma(
+                                                                                k2 * t3,
                                                                                 t81,
-                                                                                s6 * fma(c5, fma(c5, t37, t298), t1 - t14),
+                                                                                s6 * T::fma(c5, T::fma(c5, t37, t298), t1 - t14),
                                                                             ),
                                                                     ),
-                                                                    fma(
-                                                                        2.0 * p.p7,
+                                                                    T::fma(
+                                                                        k2 * p7,
                                                                         t297,
-                                                                        fma(
-                                                                            2.0 * p.p6,
-                                                                            fma(s6, fma(s5, t15, 2.0 * t365), 2.0 * c3 * t109),
-                                                                            fma(
-                                                                                p.p5,
-                                                                                fma(c6, fma(-4.0, t365, t38), 4.0 * c3 * t212),
-                                                                                fma(
+                                                                        T::fma(
+                                                                            k2 * p6,
+                                                                            T::fma(s6, T::fma(s5, t15, k2 * t365), k2 * c3 * t109),
+                                                                            T::fma(
+                                                                                p5,
+                                                                                T::fma(c6, T::fma(-k4, t365, t38), k4 * c3 * t212),
+                                                                                T::fma(
                                                                                     c3,
-                                                                                    fma(2.0 * p.p19, s2, p.p31),
-                                                                                    fma(
+                                                                                    T::fma(k2 * p19, s2, p31),
+                                                                                    T::fma(
                                                                                         s3,
-                                                                                        fma(
-                                                                                            -2.0 * p.p20,
+                                                                                        T::fma(
+                                                                                            -k2 * p20,
                                                                                             s2,
-                                                                                            fma(
+                                                                                            T::fma(
                                                                                                 c3,
-                                                                                                fma(-2.0, p.p30, c4 * fma(4.0 * p.p42, s4, 2.0 * t137)),
-                                                                                                -p.p29,
+                                                                                                T::fma(-k2, p30, c4 * T::fma(k4 * p42, s4, k2 * t137)),
+                                                                                                -p29,
                                                                                             ),
                                                                                         ),
-                                                                                        fma(
-                                                                                            p.p48 * c4,
+                                                                                        T::fma(
+                                                                                            p48 * c4,
                                                                                             t37,
-                                                                                            fma(t44, t266, fma(p.p27, t44, 2.0 * p.p32 * t252)),
+                                                                                            T::fma(t44, t266, T::fma(p27, t44, k2 * p32 * t252)),
                                                                                         ),
                                                                                     ),
                                                                                 ),
@@ -712,91 +785,91 @@ pub fn bias_forces(
         ),
     );
     let t431 = qd1
-        * fma(
-            2.0 * t126,
+        * T::fma(
+            k2 * t126,
             t231,
-            fma(
-                p.p40,
-                fma(c3, fma(8.0, t123, c3 * fma(t5, t53, t40 + t52)), t8 + t31),
-                fma(
-                    -2.0 * c3 * t252,
+            T::fma(
+                p40,
+                T::fma(c3, T::fma(k8, t123, c3 * T::fma(t5, t53, t40 + t52)), t8 + t31),
+                T::fma(
+                    -k2 * c3 * t252,
                     t149,
-                    fma(
-                        2.0 * t347,
+                    T::fma(
+                        k2 * t347,
                         t309,
-                        fma(
-                            2.0 * p.p24,
+                        T::fma(
+                            k2 * p24,
                             t424,
-                            fma(
-                                2.0 * p.p23,
+                            T::fma(
+                                k2 * p23,
                                 t378,
-                                fma(
-                                    2.0 * c3 * t274,
+                                T::fma(
+                                    k2 * c3 * t274,
                                     t213,
-                                    fma(
-                                        2.0 * t184,
+                                    T::fma(
+                                        k2 * t184,
                                         t378,
-                                        fma(
-                                            2.0 * t347,
+                                        T::fma(
+                                            k2 * t347,
                                             t136,
-                                            fma(
-                                                2.0 * t102,
+                                            T::fma(
+                                                k2 * t102,
                                                 t424,
-                                                fma(
-                                                    2.0 * t76,
+                                                T::fma(
+                                                    k2 * t76,
                                                     t378,
-                                                    fma(
-                                                        2.0 * p.p15,
-                                                        fma(
+                                                    T::fma(
+                                                        k2 * p15,
+                                                        T::fma(
                                                             t167,
                                                             t265,
-                                                            c6 * fma(c3, fma(c3, t6 - t12 + t51, t145), -t6 + t12),
+                                                            c6 * T::fma(c3, T::fma(c3, t6 - t12 + t51, t145), -t6 + t12),
                                                         ),
-                                                        fma(
-                                                            fma(
-                                                                -4.0,
+                                                        T::fma(
+                                                            T::fma(
+                                                                -k4,
                                                                 t218,
                                                                 c3
-                                                                    * fma(
+                                                                    * T::fma(
                                                                         c5,
-                                                                        fma(4.0, t109, 4.0 * t84),
-                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t172), t173),
+                                                                        T::fma(k4, t109, k4 * t84),
+                                                                        c4 * T::fma(s6, T::fma(k4, t19, s5 * t172), t173),
                                                                     ),
                                                             ),
                                                             t134,
-                                                            fma(
-                                                                p.p13,
-                                                                fma(
+                                                            T::fma(
+                                                                p13,
+                                                                T::fma(
                                                                     s5,
-                                                                    fma(c5, fma(t1, -2.0 + t48, 2.0), t298),
-                                                                    (-2.0 * t19) * t210,
+                                                                    T::fma(c5, T::fma(t1, -k2 + t48, k2), t298),
+                                                                    (-k2 * t19) * t210,
                                                                 ),
-                                                                fma(
-                                                                    fma(
-                                                                        2.0,
+                                                                T::fma(
+                                                                    T::fma(
+                                                                        k2,
                                                                         t219,
                                                                         c3
-                                                                            * fma(
+                                                                            * T::fma(
                                                                                 c5,
-                                                                                fma(2.0, t212, (-2.0) * t83),
-                                                                                c4 * fma(2.0, t89, c6 * fma(s5, t170, t194)),
+                                                                                T::fma(k2, t212, (-k2) * t83),
+                                                                                c4 * T::fma(k2, t89, c6 * T::fma(s5, t170, t194)),
                                                                             ),
                                                                     ),
                                                                     t74,
-                                                                    fma(
-                                                                        2.0 * p.p11,
-                                                                        fma(
+                                                                    T::fma(
+                                                                        k2 * p11,
+                                                                        T::fma(
                                                                             t167,
                                                                             t108,
-                                                                            s6 * fma(c3, fma(c3, -t6 + t12 + t50, t146), t6 - t12),
+                                                                            s6 * T::fma(c3, T::fma(c3, -t6 + t12 + t50, t146), t6 - t12),
                                                                         ),
-                                                                        fma(
-                                                                            2.0 * p.p7,
-                                                                            fma(t46, t2, -t81),
-                                                                            fma(
-                                                                                2.0 * fma(t46, t4, t107),
+                                                                        T::fma(
+                                                                            k2 * p7,
+                                                                            T::fma(t46, t2, -t81),
+                                                                            T::fma(
+                                                                                k2 * T::fma(t46, t4, t107),
                                                                                 t234,
-                                                                                fma(fma(t45, t4, t427), t66, 2.0 * p.p32 * t347),
+                                                                                T::fma(T::fma(t45, t4, t427), t66, k2 * p32 * t347),
                                                                             ),
                                                                         ),
                                                                     ),
@@ -816,82 +889,82 @@ pub fn bias_forces(
             ),
         );
     let t432 = s3 * t115;
-    let t433 = c3 * p.p48;
+    let t433 = c3 * p48;
     let t434 = qd1
-        * fma(
-            2.0 * p.p41 * c3,
+        * T::fma(
+            k2 * p41 * c3,
             t166,
-            fma(
-                p.p40 * fma(4.0, t148, 4.0 * t87),
+            T::fma(
+                p40 * T::fma(k4, t148, k4 * t87),
                 t366,
-                fma(
-                    -2.0 * p.p33 * c3,
-                    fma(c4, t125, -t121),
-                    fma(
-                        2.0 * s3,
+                T::fma(
+                    -k2 * p33 * c3,
+                    T::fma(c4, t125, -t121),
+                    T::fma(
+                        k2 * s3,
                         t216,
-                        fma(
-                            2.0 * p.p23,
+                        T::fma(
+                            k2 * p23,
                             t432,
-                            fma(
-                                2.0 * s3,
+                            T::fma(
+                                k2 * s3,
                                 t180,
-                                fma(
-                                    2.0 * c3 * t115,
+                                T::fma(
+                                    k2 * c3 * t115,
                                     t75,
-                                    fma(
-                                        2.0 * s3,
+                                    T::fma(
+                                        k2 * s3,
                                         t314,
-                                        fma(
-                                            2.0 * t76,
+                                        T::fma(
+                                            k2 * t76,
                                             t432,
-                                            fma(
-                                                2.0 * fma(t252, t22, s4 * fma(c6, t206, t89)),
+                                            T::fma(
+                                                k2 * T::fma(t252, t22, s4 * T::fma(c6, t206, t89)),
                                                 t287,
-                                                fma(
+                                                T::fma(
                                                     c3
-                                                        * fma(
-                                                            fma(4.0, t100, t165),
+                                                        * T::fma(
+                                                            T::fma(k4, t100, t165),
                                                             t18,
-                                                            s4 * fma(4.0, t111, s6 * fma(-4.0, t286, t43 * t210)),
+                                                            s4 * T::fma(k4, t111, s6 * T::fma(-k4, t286, t43 * t210)),
                                                         ),
                                                     t134,
-                                                    fma(
-                                                        p.p13 * t170,
+                                                    T::fma(
+                                                        p13 * t170,
                                                         t366,
-                                                        fma(
+                                                        T::fma(
                                                             c3
-                                                                * fma(
+                                                                * T::fma(
                                                                     t170,
                                                                     t22,
-                                                                    s4 * fma(2.0, t187, c6 * fma(t41, t210, t294)),
+                                                                    s4 * T::fma(k2, t187, c6 * T::fma(t41, t210, t294)),
                                                                 ),
                                                             t74,
-                                                            fma(
-                                                                2.0 * fma(t252, t18, s4 * (t152 + t255)),
+                                                            T::fma(
+                                                                k2 * T::fma(t252, t18, s4 * (t152 + t255)),
                                                                 t426,
-                                                                fma(
-                                                                    2.0 * p.p7 * t47,
+                                                                T::fma(
+                                                                    k2 * p7 * t47,
                                                                     t29,
-                                                                    fma(
-                                                                        2.0 * p.p6,
-                                                                        fma(t47, t18, t46 * t88),
-                                                                        fma(
-                                                                            p.p5,
-                                                                            fma(t45, t22, c5 * t214),
-                                                                            fma(
+                                                                    T::fma(
+                                                                        k2 * p6,
+                                                                        T::fma(t47, t18, t46 * t88),
+                                                                        T::fma(
+                                                                            p5,
+                                                                            T::fma(t45, t22, c5 * t214),
+                                                                            T::fma(
                                                                                 s4,
-                                                                                fma(
-                                                                                    2.0 * t1,
+                                                                                T::fma(
+                                                                                    k2 * t1,
                                                                                     t137,
                                                                                     s3
-                                                                                        * fma(
+                                                                                        * T::fma(
                                                                                             s5,
-                                                                                            fma(2.0, t309, fma(2.0, t136, 2.0 * p.p32)),
-                                                                                            2.0 * t433,
+                                                                                            T::fma(k2, t309, T::fma(k2, t136, k2 * p32)),
+                                                                                            k2 * t433,
                                                                                         ),
                                                                                 ),
-                                                                                fma(p.p42 * t1, t49, 2.0 * p.p43 * s3 * t210),
+                                                                                T::fma(p42 * t1, t49, k2 * p43 * s3 * t210),
                                                                             ),
                                                                         ),
                                                                     ),
@@ -911,84 +984,84 @@ pub fn bias_forces(
             ),
         );
     let t435 = c3 * t30;
-    let t436 = p.p14 * fma(s6, fma(-2.0, t265, c6 * t172), 2.0 * t435);
+    let t436 = p14 * T::fma(s6, T::fma(-k2, t265, c6 * t172), k2 * t435);
     let t437 = qd1
-        * fma(
-            2.0 * p.p24,
+        * T::fma(
+            k2 * p24,
             t223,
-            fma(
-                2.0 * p.p23,
+            T::fma(
+                k2 * p23,
                 t128,
-                fma(
-                    2.0 * t223,
+                T::fma(
+                    k2 * t223,
                     t379,
-                    fma(
-                        2.0 * t128,
+                    T::fma(
+                        k2 * t128,
                         t184,
-                        fma(
-                            2.0 * t223,
+                        T::fma(
+                            k2 * t223,
                             t102,
-                            fma(
-                                2.0 * t128,
+                            T::fma(
+                                k2 * t128,
                                 t76,
-                                fma(
-                                    2.0 * p.p15,
-                                    fma(
+                                T::fma(
+                                    k2 * p15,
+                                    T::fma(
                                         c3,
-                                        fma(
+                                        T::fma(
                                             c5,
                                             -t109 - t84,
-                                            c4 * fma(s6, fma(s5, t167, -t19), -t152),
+                                            c4 * T::fma(s6, T::fma(s5, t167, -t19), -t152),
                                         ),
                                         t218,
                                     ),
-                                    fma(
-                                        p.p14,
-                                        fma(
+                                    T::fma(
+                                        p14,
+                                        T::fma(
                                             c3,
-                                            fma(
-                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                            T::fma(
+                                                T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
                                                 t100,
                                                 c3
-                                                    * fma(
+                                                    * T::fma(
                                                         t7,
-                                                        4.0 + t40,
-                                                        fma(
+                                                        k4 + t40,
+                                                        T::fma(
                                                             t9,
-                                                            t8 - 4.0,
-                                                            c4 * fma(8.0, t364, c4 * fma(t7, t41, t9 * t55)),
+                                                            t8 - k4,
+                                                            c4 * T::fma(k8, t364, c4 * T::fma(t7, t41, t9 * t55)),
                                                         ),
                                                     ),
                                             ),
                                             t56 + t57,
                                         ),
-                                        fma(
-                                            p.p12,
-                                            fma(
+                                        T::fma(
+                                            p12,
+                                            T::fma(
                                                 t170,
                                                 t435,
                                                 s6
-                                                    * fma(
+                                                    * T::fma(
                                                         t159 + t118,
                                                         t265,
-                                                        c6 * fma(c3, t42 + t146, -2.0 + t8),
+                                                        c6 * T::fma(c3, t42 + t146, -k2 + t8),
                                                     ),
                                             ),
-                                            fma(
-                                                2.0 * p.p11,
-                                                fma(
+                                            T::fma(
+                                                k2 * p11,
+                                                T::fma(
                                                     c3,
-                                                    fma(
+                                                    T::fma(
                                                         c5,
                                                         t212 - t83,
-                                                        c4 * fma(c6, fma(c5, -t87 + t158, s3), t89),
+                                                        c4 * T::fma(c6, T::fma(c5, -t87 + t158, s3), t89),
                                                     ),
                                                     t219,
                                                 ),
-                                                fma(
-                                                    2.0 * p.p6,
-                                                    fma(t46, t0, c6 * fma(t47, t2, t81)),
-                                                    p.p5 * fma(s6, fma(t45, t2, t141), t214),
+                                                T::fma(
+                                                    k2 * p6,
+                                                    T::fma(t46, t0, c6 * T::fma(t47, t2, t81)),
+                                                    p5 * T::fma(s6, T::fma(t45, t2, t141), t214),
                                                 ),
                                             ),
                                         ),
@@ -1000,58 +1073,66 @@ pub fn bias_forces(
                 ),
             ),
         );
-    let t438 = c5 * p.p40 * t166;
-    let t439 = s3 * p.p22 * t201;
-    let t440 = 2.0 * t438;
-    let t441 = s3 * p.p22 * t243;
-    let t442 = c3 * p.p6 * t80;
-    let t443 = c5 * p.p40 * t347;
-    let t444 = 2.0 * t443;
-    let t445 = c3 * p.p6 * t115;
+    let t438 = c5 * p40 * t166;
+    let t439 = s3 * p22 * t201;
+    let t440 = k2 * t438;
+    let t441 = s3 * p22 * t243;
+    let t442 = c3 * p6 * t80;
+    let t443 = c5 * p40 * t347;
+    let t444 = k2 * t443;
+    let t445 = c3 * p6 * t115;
     // C q̇ + G, joint 1
-    let bias_1 = fma(
+    let bias_1 = T::fma(
         t35,
-        fma(
-            p.p41,
-            fma(c4, t101 + t277, t100),
-            fma(
-                2.0 * p.p40 * t274,
+        T::fma(
+            p41,
+            T::fma(c4, t101 + t277, t100),
+            T::fma(
+                k2 * p40 * t274,
                 t21,
-                fma(
+                T::fma(
                     t115,
                     t184,
-                    fma(
-                        p.p15,
-                        fma(s6, t279, fma(c5, fma(-2.0, t101, t278), c3) * t3),
-                        fma(
-                            fma(
+                    T::fma(
+                        p15,
+                        T::fma(s6, t279, T::fma(c5, T::fma(-k2, t101, t278), c3) * t3),
+                        T::fma(
+                            T::fma(
                                 c5,
-                                fma(-2.0, t399, t131),
-                                c4 * fma(2.0, t83, s3 * fma(4.0, t78, t41 * t0)),
+                                T::fma(-k2, t399, t131),
+                                c4 * T::fma(k2, t83, s3 * T::fma(k4, t78, t41 * t0)),
                             ),
                             t134,
-                            fma(
-                                p.p13 * t93,
+                            T::fma(
+                                p13 * t93,
                                 t21,
-                                fma(
-                                    fma(c5, t152 - t380, c4 * fma(s3, fma(t58, t3, t197), t84)),
+                                T::fma(
+                                    T::fma(
+                                        c5,
+                                        t152 - t380,
+                                        c4 * T::fma(s3, T::fma(t58, t3, t197), t84),
+                                    ),
                                     t74,
-                                    fma(
-                                        p.p11,
-                                        fma(c6, t279, fma(c5, fma(2.0, t101, t277), -c3) * t0),
-                                        fma(
+                                    T::fma(
+                                        p11,
+                                        T::fma(
+                                            c6,
+                                            t279,
+                                            T::fma(c5, T::fma(k2, t101, t277), -c3) * t0,
+                                        ),
+                                        T::fma(
                                             s3,
                                             t186,
-                                            fma(
+                                            T::fma(
                                                 c4,
-                                                fma(2.0 * p.p42, t325, p.p43 * c3),
-                                                fma(
+                                                T::fma(k2 * p42, t325, p43 * c3),
+                                                T::fma(
                                                     s4,
-                                                    fma(-s3, t137, fma(s5, t309 + t392, t433)),
-                                                    fma(
-                                                        p.p33,
-                                                        fma(2.0 * t5, t148, t87 - t148),
-                                                        fma(-p.p44, c3, fma(-p.p50, s3, t147 + t180)),
+                                                    T::fma(-s3, t137, T::fma(s5, t309 + t392, t433)),
+                                                    T::fma(
+                                                        p33,
+                                                        T::fma(k2 * t5, t148, t87 - t148),
+                                                        T::fma(-p44, c3, T::fma(-p50, s3, t147 + t180)),
                                                     ),
                                                 ),
                                             ),
@@ -1064,96 +1145,100 @@ pub fn bias_forces(
                 ),
             ),
         ),
-        fma(
+        T::fma(
             t34,
-            fma(-t161, t102, fma(s2, fma(p.p18, t29, -p.p45), fma(-p.p46, c2, -t247))),
-            fma(
+            T::fma(
+                -t161,
+                t102,
+                T::fma(s2, T::fma(p18, t29, -p45), T::fma(-p46, c2, -t247)),
+            ),
+            T::fma(
                 qd1,
-                fma(qd3, t430, qd2 * t354),
-                fma(
+                T::fma(qd3, t430, qd2 * t354),
+                T::fma(
                     qd6,
-                    fma(
+                    T::fma(
                         qd6,
-                        fma(
-                            p.p15,
+                        T::fma(
+                            p15,
                             t130,
-                            fma(
-                                p.p11,
-                                fma(c6, t125, -t265),
+                            T::fma(
+                                p11,
+                                T::fma(c6, t125, -t265),
                                 t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
                             ),
                         ),
-                        fma(
+                        T::fma(
                             qd3,
                             -t276 + t217 + t258 + t407 + t393 + t257 + t292 + t269 + t353
                                 + t224 + t190,
-                            fma(qd2, -t250 - t238, t437),
+                            T::fma(qd2, -t250 - t238, t437),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qd5,
-                        fma(
+                        T::fma(
                             qd5,
-                            fma(
+                            T::fma(
                                 t167,
                                 t135,
-                                fma(
-                                    p.p14 * t7,
+                                T::fma(
+                                    p14 * t7,
                                     t253,
-                                    fma(
+                                    T::fma(
                                         t160,
                                         t326,
-                                        fma(
+                                        T::fma(
                                             -t125,
                                             t327,
-                                            fma(
+                                            T::fma(
                                                 s4,
-                                                fma(s5, -t392 - t136 - p.p32 - t309, c5 * t385),
-                                                fma(p.p33, t160, t126),
+                                                T::fma(s5, -t392 - t136 - p32 - t309, c5 * t385),
+                                                T::fma(p33, t160, t126),
                                             ),
                                         ),
                                     ),
                                 ),
                             ),
-                            fma(
+                            T::fma(
                                 qd6,
-                                fma(
-                                    2.0 * fma(c6, t383, s6 * (p.p23 + t20 + t184 + t76)),
+                                T::fma(
+                                    k2 * T::fma(c6, t383, s6 * (p23 + t20 + t184 + t76)),
                                     t29,
                                     -t127 + t373 + t436 + t271 + t205,
                                 ),
-                                fma(
+                                T::fma(
                                     qd3,
                                     t275 + t95 + t421 + t227 + t313 + t228 + t331 + t402 + t419
                                         + t177 + t97 + t422 - t280 + t189 + t351 + t144,
-                                    fma(qd2, t384 + t388, t431),
+                                    T::fma(qd2, t384 + t388, t431),
                                 ),
                             ),
                         ),
                         qd4
-                            * fma(
+                            * T::fma(
                                 qd4,
-                                fma(
+                                T::fma(
                                     t132,
                                     t287,
-                                    fma(
-                                        2.0 * t161 * t73,
+                                    T::fma(
+                                        k2 * t161 * t73,
                                         t134,
-                                        fma(
+                                        T::fma(
                                             t243 * t73,
                                             t74,
-                                            fma(
+                                            T::fma(
                                                 t96,
                                                 t426,
-                                                fma(
-                                                    -t311 - t401 - p.p43,
+                                                T::fma(
+                                                    -t311 - t401 - p43,
                                                     t210,
-                                                    fma(
+                                                    T::fma(
                                                         s4,
-                                                        fma(
+                                                        T::fma(
                                                             c3,
-                                                            -p.p48 + t62,
-                                                            s5 * fma(c3, t333, -t392 - t136 - p.p32),
+                                                            -p48 + t62,
+                                                            s5 * T::fma(c3, t333, -t392 - t136 - p32),
                                                         ),
                                                         t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
                                                     ),
@@ -1162,31 +1247,31 @@ pub fn bias_forces(
                                         ),
                                     ),
                                 ),
-                                fma(
+                                T::fma(
                                     qd6,
-                                    fma(
-                                        -2.0 * t86,
+                                    T::fma(
+                                        -k2 * t86,
                                         t379,
-                                        fma(
-                                            -2.0 * t86,
+                                        T::fma(
+                                            -k2 * t86,
                                             t102,
-                                            fma(
-                                                -2.0 * s3,
+                                            T::fma(
+                                                -k2 * s3,
                                                 t155,
-                                                fma(
-                                                    2.0 * t201,
+                                                T::fma(
+                                                    k2 * t201,
                                                     t184,
-                                                    fma(
-                                                        2.0 * t201,
+                                                    T::fma(
+                                                        k2 * t201,
                                                         t76,
-                                                        fma(
-                                                            2.0 * t201,
+                                                        T::fma(
+                                                            k2 * t201,
                                                             t20,
-                                                            fma(
-                                                                -2.0 * p.p24,
+                                                            T::fma(
+                                                                -k2 * p24,
                                                                 t86,
-                                                                fma(
-                                                                    2.0 * p.p23,
+                                                                T::fma(
+                                                                    k2 * p23,
                                                                     t201,
                                                                     t196 + t308 + t264 + t323 + t306 + t248 + t296,
                                                                 ),
@@ -1197,16 +1282,16 @@ pub fn bias_forces(
                                             ),
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd5,
                                         t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 + t397
                                             + t362 + t181 + t263,
-                                        fma(
+                                        T::fma(
                                             qd3,
                                             -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
                                                 + t387 + t105 + t440 + t260 + t406 + t195 + t188 + t429
                                                 + t284 + t281 + t299 + t428 + t225 + t444,
-                                            fma(qd2, -t204 - t106, t434),
+                                            T::fma(qd2, -t204 - t106, t434),
                                         ),
                                     ),
                                 ),
@@ -1217,94 +1302,94 @@ pub fn bias_forces(
         ),
     );
     // C q̇ + G, joint 2
-    let bias_2 = fma(
+    let bias_2 = T::fma(
         qd6 * qd6,
         t320 + t360,
-        fma(
+        T::fma(
             qd5,
-            fma(
-                2.0 * qd6,
-                fma(p.p17 * c6, t283, p.p16 * s6 * t283),
-                qd5 * fma(t348, t150, fma(t178, t232, t259)),
+            T::fma(
+                k2 * qd6,
+                T::fma(p17 * c6, t283, p16 * s6 * t283),
+                qd5 * T::fma(t348, t150, T::fma(t178, t232, t259)),
             ),
-            fma(
+            T::fma(
                 qd3,
-                fma(
-                    2.0 * qd6,
-                    fma(
-                        p.p17,
-                        fma(t355, t0, c6 * t133),
-                        p.p16 * fma(t26, t3, s6 * t133),
+                T::fma(
+                    k2 * qd6,
+                    T::fma(
+                        p17,
+                        T::fma(t355, t0, c6 * t133),
+                        p16 * T::fma(t26, t3, s6 * t133),
                     ),
-                    fma(
-                        2.0 * qd5,
-                        fma(p.p18, t350, fma(t285, t150, t179 * t232)),
-                        qd3 * fma(p.p20, t355, fma(p.p19, t316, t320 + t360 + t259)),
+                    T::fma(
+                        k2 * qd5,
+                        T::fma(p18, t350, T::fma(t285, t150, t179 * t232)),
+                        qd3 * T::fma(p20, t355, T::fma(p19, t316, t320 + t360 + t259)),
                     ),
                 ),
-                fma(
+                T::fma(
                     qd1,
-                    fma(
-                        -0.5 * qd1,
+                    T::fma(
+                        -k0_5 * qd1,
                         t354,
-                        fma(qd6, fma(-2.0, t330, -t250 + t238), qd5 * (t384 - t388)),
+                        T::fma(qd6, T::fma(-k2, t330, -t250 + t238), qd5 * (t384 - t388)),
                     ),
-                    fma(
+                    T::fma(
                         qd4,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(
+                            T::fma(
                                 -t86,
                                 t318,
-                                fma(p.p17 * t80, t316, (-p.p38 * t316) * t4),
+                                T::fma(p17 * t80, t316, (-p38 * t316) * t4),
                             ),
-                            fma(
+                            T::fma(
                                 qd6,
                                 t317 - t319 + t336 + t322,
-                                fma(
+                                T::fma(
                                     qd5,
                                     t324 + t321 + t339 + t337,
-                                    fma(
+                                    T::fma(
                                         qd3,
                                         -t358 + t349 + t303 + t156 + t357 - t356,
-                                        qd1 * fma(-2.0, t138, fma(-2.0, t235, -t204 + t106)),
+                                        qd1 * T::fma(-k2, t138, T::fma(-k2, t235, -t204 + t106)),
                                     ),
                                 ),
                             ),
                         ),
-                        (-g0) * fma(pg.pg2, c2, pg.pg1 * s2),
+                        (-g0) * T::fma(pg2, c2, pg1 * s2),
                     ),
                 ),
             ),
         ),
     );
     // C q̇ + G, joint 3
-    let bias_3 = fma(
+    let bias_3 = T::fma(
         t34,
-        fma(
-            p.p18,
+        T::fma(
+            p18,
             t283,
-            fma(
-                p.p17,
-                fma(t332, t3, s6 * t178),
-                fma(p.p16, fma(t332, t0, c6 * t348), fma(p.p20, t26, p.p19 * t332)),
+            T::fma(
+                p17,
+                T::fma(t332, t3, s6 * t178),
+                T::fma(p16, T::fma(t332, t0, c6 * t348), T::fma(p20, t26, p19 * t332)),
             ),
         ),
-        fma(
-            -0.5 * qd1 * qd1,
+        T::fma(
+            -k0_5 * qd1 * qd1,
             t430,
-            fma(
+            T::fma(
                 qd6,
-                fma(
+                T::fma(
                     qd6,
-                    fma(p.p15, t140, fma(p.p11, t243, t90 + t91 + t240)),
-                    fma(
+                    T::fma(p15, t140, T::fma(p11, t243, t90 + t91 + t240)),
+                    T::fma(
                         qd1,
-                        fma(
-                            2.0,
+                        T::fma(
+                            k2,
                             t441,
-                            fma(
-                                2.0,
+                            T::fma(
+                                k2,
                                 t445,
                                 t276 + t217 + t258 + t407 + t393 + t257 + t292 - t190 - t224
                                     - t353 - t269,
@@ -1313,23 +1398,27 @@ pub fn bias_forces(
                         t414,
                     ),
                 ),
-                fma(
+                T::fma(
                     qd5,
-                    fma(
+                    T::fma(
                         qd5,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(c5, t213 - t340, -t329),
-                            fma(
+                            T::fma(c5, t213 - t340, -t329),
+                            T::fma(
                                 s4,
-                                fma(c5, t135 - p.p41, fma(c6, fma(s5, t139, t369), -t311)),
-                                fma(-p.p7, c5, t240),
+                                T::fma(
+                                    c5,
+                                    t135 - p41,
+                                    T::fma(c6, T::fma(s5, t139, t369), -t311),
+                                ),
+                                T::fma(-p7, c5, t240),
                             ),
                         ),
-                        fma(
+                        T::fma(
                             qd3,
                             t389,
-                            fma(
+                            T::fma(
                                 qd6,
                                 t412 + t71 + t200 + t376 + t413 + t72,
                                 qd1
@@ -1338,60 +1427,60 @@ pub fn bias_forces(
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qd4,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(
-                                p.p15,
-                                fma(t63, t18, -t88),
-                                fma(
-                                    2.0 * t80,
+                            T::fma(
+                                p15,
+                                T::fma(t63, t18, -t88),
+                                T::fma(
+                                    k2 * t80,
                                     t268,
-                                    fma(
+                                    T::fma(
                                         -t86,
                                         t381,
-                                        fma(
-                                            p.p11,
-                                            fma(t61, t22, -t114),
-                                            fma(c4, fma(s5, t333, -p.p48 + t62), t90 + t91 + t405),
+                                        T::fma(
+                                            p11,
+                                            T::fma(t61, t22, -t114),
+                                            T::fma(c4, T::fma(s5, t333, -p48 + t62), t90 + t91 + t405),
                                         ),
                                     ),
                                 ),
                             ),
-                            fma(
+                            T::fma(
                                 qd3,
                                 t363,
-                                fma(
+                                T::fma(
                                     qd6,
-                                    fma(
-                                        2.0 * p.p22,
+                                    T::fma(
+                                        k2 * p22,
                                         t115,
-                                        fma(
-                                            -2.0 * p.p21,
+                                        T::fma(
+                                            -k2 * p21,
                                             t140,
                                             t202 + t92 + t215 + t203 - t374 + t404 + t99,
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd5,
                                         t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 + t361
                                             + t69 + t157 + t249,
-                                        fma(
+                                        T::fma(
                                             qd2,
                                             t358 + t349 + t303 + t156 + t356 - t357,
                                             qd1
-                                                * fma(
-                                                    2.0,
+                                                * T::fma(
+                                                    k2,
                                                     t439,
-                                                    fma(
-                                                        2.0,
+                                                    T::fma(
+                                                        k2,
                                                         t442,
-                                                        fma(
-                                                            -2.0,
+                                                        T::fma(
+                                                            -k2,
                                                             t293,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t443,
                                                                 -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
                                                                     + t387 + t105 + t440 + t260 - t225 - t428 - t281 - t284
@@ -1406,13 +1495,13 @@ pub fn bias_forces(
                             ),
                         ),
                         g0
-                            * fma(
-                                -pg.pg7,
-                                fma(s3, t80, t84),
-                                fma(
-                                    pg.pg6,
-                                    fma(s3, t86, t83),
-                                    fma(pg.pg5, t117, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                            * T::fma(
+                                -pg7,
+                                T::fma(s3, t80, t84),
+                                T::fma(
+                                    pg6,
+                                    T::fma(s3, t86, t83),
+                                    T::fma(pg5, t117, T::fma(-pg4, c3, (-pg3) * s3)),
                                 ),
                             ),
                     ),
@@ -1421,31 +1510,31 @@ pub fn bias_forces(
         ),
     );
     // C q̇ + G, joint 4
-    let bias_4 = fma(
-        -0.5 * t35,
+    let bias_4 = T::fma(
+        -k0_5 * t35,
         t363,
-        fma(
+        T::fma(
             qd2,
-            fma(
+            T::fma(
                 qd2,
-                fma(-p.p16 * t115, t26, fma(p.p17 * t26, t161, (-p.p38 * t26) * t29)),
+                T::fma(-p16 * t115, t26, T::fma(p17 * t26, t161, (-p38 * t26) * t29)),
                 qd3 * (-t358 + t357 - t356 - t156 - t303 - t349),
             ),
-            fma(
+            T::fma(
                 qd1,
-                fma(
-                    -0.5,
+                T::fma(
+                    -k0_5,
                     t434,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(
-                            -2.0,
+                        T::fma(
+                            -k2,
                             t439,
-                            fma(
-                                -2.0,
+                            T::fma(
+                                -k2,
                                 t442,
-                                fma(
-                                    -2.0,
+                                T::fma(
+                                    -k2,
                                     t438,
                                     t273 + t406 + t195 + t188 + t429 + t284 + t281 + t299 + t428
                                         + t225 + t444 - t260 - t105 - t387 - t315 - t207 - t270
@@ -1453,21 +1542,21 @@ pub fn bias_forces(
                                 ),
                             ),
                         ),
-                        qd2 * fma(2.0, t138, fma(2.0, t235, t204 - t106)),
+                        qd2 * T::fma(k2, t138, T::fma(k2, t235, t204 - t106)),
                     ),
                 ),
-                fma(
+                T::fma(
                     qd6,
-                    fma(
+                    T::fma(
                         qd6 * s5,
                         t327 + t135,
-                        fma(
+                        T::fma(
                             qd3,
                             t203 - t374 + t404 + t99 - t215 - t92 - t202,
-                            fma(
+                            T::fma(
                                 qd2,
                                 t317 - t319 - t322 - t336,
-                                fma(
+                                T::fma(
                                     qd1,
                                     t308 + t264 + t323 + t306 - t296 - t248 - t196,
                                     t338,
@@ -1475,26 +1564,30 @@ pub fn bias_forces(
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qd5,
-                        fma(
+                        T::fma(
                             qd5,
-                            fma(s5, p.p41 - t135, fma(c6, fma(c5, t139, -t151), -t341)),
-                            fma(
+                            T::fma(
+                                s5,
+                                p41 - t135,
+                                T::fma(c6, T::fma(c5, t139, -t151), -t341),
+                            ),
+                            T::fma(
                                 qd6,
                                 t193 - t368 + t122 + t377 + t302,
-                                fma(
+                                T::fma(
                                     qd3,
-                                    fma(
-                                        -2.0,
+                                    T::fma(
+                                        -k2,
                                         t239,
                                         -t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 - t157
                                             - t69 - t361,
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd2,
                                         t321 - t337 - t339 - t324,
-                                        fma(
+                                        T::fma(
                                             qd1,
                                             t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 - t263
                                                 - t181 - t362 - t397,
@@ -1504,38 +1597,38 @@ pub fn bias_forces(
                                 ),
                             ),
                         ),
-                        g0 * c3 * fma(pg.pg7, t140, fma(pg.pg6, t115, pg.pg5 * t29)),
+                        g0 * c3 * T::fma(pg7, t140, T::fma(pg6, t115, pg5 * t29)),
                     ),
                 ),
             ),
         ),
     );
     // C q̇ + G, joint 5
-    let bias_5 = fma(
-        -0.5 * t35,
+    let bias_5 = T::fma(
+        -k0_5 * t35,
         t389,
-        fma(
+        T::fma(
             t34,
-            fma(p.p18, t133, fma(t179, t150, t285 * t232)),
-            fma(
+            T::fma(p18, t133, T::fma(t179, t150, t285 * t232)),
+            T::fma(
                 qd6,
-                fma(
+                T::fma(
                     qd6,
                     t300,
-                    fma(qd5, t334, qd3 * (t412 + t71 + t200 + t376 - t72 - t413)),
+                    T::fma(qd5, t334, qd3 * (t412 + t71 + t200 + t376 - t72 - t413)),
                 ),
-                fma(
+                T::fma(
                     qd4,
-                    fma(
-                        -0.5,
+                    T::fma(
+                        -k0_5,
                         t307,
-                        fma(
+                        T::fma(
                             qd6,
                             t193 + t368 + t122 + t377 - t302,
-                            fma(
+                            T::fma(
                                 qd3,
-                                fma(
-                                    -2.0,
+                                T::fma(
+                                    -k2,
                                     t229,
                                     t104 + t237 + t361 + t69 + t157 + t249 - t272 - t192 - t346
                                         - t395 - t98,
@@ -1544,30 +1637,30 @@ pub fn bias_forces(
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t431,
-                            fma(
+                            T::fma(
                                 qd6,
-                                fma(-2.0, t416, t127 + t373 + t436 + t271 - t205),
-                                fma(
+                                T::fma(-k2, t416, t127 + t373 + t436 + t271 - t205),
+                                T::fma(
                                     qd4,
-                                    fma(
-                                        -2.0,
+                                    T::fma(
+                                        -k2,
                                         t344,
-                                        fma(
-                                            -2.0,
+                                        T::fma(
+                                            -k2,
                                             t236,
                                             t397 + t362 + t181 + t263 - t209 - t305 - t343 - t208 - t352
                                                 - t396,
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd3,
-                                        fma(
-                                            -2.0,
+                                        T::fma(
+                                            -k2,
                                             t415,
                                             t275 + t97 + t422 - t280 + t189 + t351 + t144 - t177 - t402
                                                 - t331 - t228 - t313 - t227 - t421 - t95,
@@ -1577,70 +1670,74 @@ pub fn bias_forces(
                                 ),
                             ),
                         ),
-                        g0 * fma(t160, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t167),
+                        g0 * T::fma(t160, T::fma(-pg7, s6, pg6 * c6), pg5 * t167),
                     ),
                 ),
             ),
         ),
     );
     // C q̇ + G, joint 6
-    let bias_6 = fma(
-        -0.5 * qd5 * qd5,
+    let bias_6 = T::fma(
+        -k0_5 * qd5 * qd5,
         t334,
-        fma(
+        T::fma(
             t34,
-            fma(p.p17, fma(t26, t0, c6 * t350), p.p16 * fma(t355, t3, s6 * t350)),
-            fma(
+            T::fma(p17, T::fma(t26, t0, c6 * t350), p16 * T::fma(t355, t3, s6 * t350)),
+            T::fma(
                 qd3,
-                fma(-0.5, t414, qd5 * fma(-2.0, t375, t413 + t72 - t200 - t71 - t412)),
-                fma(
+                T::fma(
+                    -k0_5,
+                    t414,
+                    qd5 * T::fma(-k2, t375, t413 + t72 - t200 - t71 - t412),
+                ),
+                T::fma(
                     qd4,
-                    fma(
-                        -0.5,
+                    T::fma(
+                        -k0_5,
                         t338,
-                        fma(
+                        T::fma(
                             qd5,
                             -t193 - t368 + t302 - t377 - t122,
-                            fma(
+                            T::fma(
                                 qd3,
-                                fma(-2.0, t400, t202 + t92 + t215 + t374 - t99 - t203),
+                                T::fma(-k2, t400, t202 + t92 + t215 + t374 - t99 - t203),
                                 qd2 * (t319 + t336 + t322 - t317),
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t437,
-                            fma(
+                            T::fma(
                                 qd5,
-                                fma(2.0, t416, -t127 + t205 - t271 - t436 - t373),
-                                fma(
+                                T::fma(k2, t416, -t127 + t205 - t271 - t436 - t373),
+                                T::fma(
                                     qd4,
-                                    fma(-2.0, t312, t196 + t248 + t296 - t306 - t264 - t308),
-                                    fma(
+                                    T::fma(-k2, t312, t196 + t248 + t296 - t306 - t264 - t308),
+                                    T::fma(
                                         qd3,
-                                        fma(
-                                            -2.0,
+                                        T::fma(
+                                            -k2,
                                             t441,
-                                            fma(
-                                                -2.0,
+                                            T::fma(
+                                                -k2,
                                                 t445,
                                                 -t276 + t269 + t353 + t224 + t190 - t292 - t257 - t393
                                                     - t407 - t258 - t217,
                                             ),
                                         ),
-                                        qd2 * fma(2.0, t330, t250 - t238),
+                                        qd2 * T::fma(k2, t330, t250 - t238),
                                     ),
                                 ),
                             ),
                         ),
                         g0
-                            * fma(
-                                pg.pg7,
-                                fma(c3, t86, -t112),
-                                pg.pg6 * fma(c3, t80, -t113),
+                            * T::fma(
+                                pg7,
+                                T::fma(c3, t86, -t112),
+                                pg6 * T::fma(c3, t80, -t113),
                             ),
                     ),
                 ),

@@ -5,79 +5,79 @@
 use super::base_parameters::BaseParams;
 /// Outputs of [`coriolis_matrix`]: the entries of C, row-major.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CoriolisMatrix {
+pub struct CoriolisMatrix<T = f64> {
     /// C11 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.74), compared in ERRATA.md.
-    pub c11: f64,
+    pub c11: T,
     /// C12 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.75), compared in ERRATA.md.
-    pub c12: f64,
+    pub c12: T,
     /// C13 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.76), compared in ERRATA.md.
-    pub c13: f64,
+    pub c13: T,
     /// C14 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.77), compared in ERRATA.md.
-    pub c14: f64,
+    pub c14: T,
     /// C15 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.78), compared in ERRATA.md.
-    pub c15: f64,
+    pub c15: T,
     /// C16 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.79), compared in ERRATA.md.
-    pub c16: f64,
+    pub c16: T,
     /// C21 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.80), compared in ERRATA.md.
-    pub c21: f64,
+    pub c21: T,
     /// C22 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.81), compared in ERRATA.md.
-    pub c22: f64,
+    pub c22: T,
     /// C23 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.82), compared in ERRATA.md.
-    pub c23: f64,
+    pub c23: T,
     /// C24 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.83), compared in ERRATA.md.
-    pub c24: f64,
+    pub c24: T,
     /// C25 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.84), compared in ERRATA.md.
-    pub c25: f64,
+    pub c25: T,
     /// C26 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.85), compared in ERRATA.md.
-    pub c26: f64,
+    pub c26: T,
     /// C31 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.86), compared in ERRATA.md.
-    pub c31: f64,
+    pub c31: T,
     /// C32 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.87), compared in ERRATA.md.
-    pub c32: f64,
+    pub c32: T,
     /// C33 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.88), compared in ERRATA.md.
-    pub c33: f64,
+    pub c33: T,
     /// C34 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.89), compared in ERRATA.md.
-    pub c34: f64,
+    pub c34: T,
     /// C35 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.90), compared in ERRATA.md.
-    pub c35: f64,
+    pub c35: T,
     /// C36 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.91), compared in ERRATA.md.
-    pub c36: f64,
+    pub c36: T,
     /// C41 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.92), compared in ERRATA.md.
-    pub c41: f64,
+    pub c41: T,
     /// C42 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.93), compared in ERRATA.md.
-    pub c42: f64,
+    pub c42: T,
     /// C43 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.94), compared in ERRATA.md.
-    pub c43: f64,
+    pub c43: T,
     /// C44 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.95), compared in ERRATA.md.
-    pub c44: f64,
+    pub c44: T,
     /// C45 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.96), compared in ERRATA.md.
-    pub c45: f64,
+    pub c45: T,
     /// C46 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.97), compared in ERRATA.md.
-    pub c46: f64,
+    pub c46: T,
     /// C51 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.98), compared in ERRATA.md.
-    pub c51: f64,
+    pub c51: T,
     /// C52 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.99), compared in ERRATA.md.
-    pub c52: f64,
+    pub c52: T,
     /// C53 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.100), compared in ERRATA.md.
-    pub c53: f64,
+    pub c53: T,
     /// C54 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.101), compared in ERRATA.md.
-    pub c54: f64,
+    pub c54: T,
     /// C55 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.102), compared in ERRATA.md.
-    pub c55: f64,
+    pub c55: T,
     /// C56 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.103), compared in ERRATA.md.
-    pub c56: f64,
+    pub c56: T,
     /// C61 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.104), compared in ERRATA.md.
-    pub c61: f64,
+    pub c61: T,
     /// C62 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.105), compared in ERRATA.md.
-    pub c62: f64,
+    pub c62: T,
     /// C63 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.106), compared in ERRATA.md.
-    pub c63: f64,
+    pub c63: T,
     /// C64 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.107), compared in ERRATA.md.
-    pub c64: f64,
+    pub c64: T,
     /// C65 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.108), compared in ERRATA.md.
-    pub c65: f64,
+    pub c65: T,
     /// C66 of the Coriolis matrix, derived from M (B.2)–(B.22) by Christoffel symbols; printed as (B.109), compared in ERRATA.md.
-    pub c66: f64,
+    pub c66: T,
 }
 /// The Coriolis matrix C(q, q̇), derived from the mass matrix by Christoffel symbols.
 ///
@@ -86,11 +86,61 @@ pub struct CoriolisMatrix {
 /// With this C, Ṁ − 2C is skew-symmetric and C q̇ is the vector of Coriolis and centrifugal forces.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisMatrix {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+pub fn coriolis_matrix<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    p: &BaseParams,
+) -> CoriolisMatrix<T> {
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let p1 = T::splat(p.p1);
+    let p3 = T::splat(p.p3);
+    let p5 = T::splat(p.p5);
+    let p6 = T::splat(p.p6);
+    let p7 = T::splat(p.p7);
+    let p11 = T::splat(p.p11);
+    let p12 = T::splat(p.p12);
+    let p13 = T::splat(p.p13);
+    let p14 = T::splat(p.p14);
+    let p15 = T::splat(p.p15);
+    let p16 = T::splat(p.p16);
+    let p17 = T::splat(p.p17);
+    let p18 = T::splat(p.p18);
+    let p19 = T::splat(p.p19);
+    let p20 = T::splat(p.p20);
+    let p21 = T::splat(p.p21);
+    let p22 = T::splat(p.p22);
+    let p23 = T::splat(p.p23);
+    let p24 = T::splat(p.p24);
+    let p25 = T::splat(p.p25);
+    let p27 = T::splat(p.p27);
+    let p28 = T::splat(p.p28);
+    let p29 = T::splat(p.p29);
+    let p30 = T::splat(p.p30);
+    let p31 = T::splat(p.p31);
+    let p32 = T::splat(p.p32);
+    let p33 = T::splat(p.p33);
+    let p34 = T::splat(p.p34);
+    let p35 = T::splat(p.p35);
+    let p36 = T::splat(p.p36);
+    let p37 = T::splat(p.p37);
+    let p38 = T::splat(p.p38);
+    let p40 = T::splat(p.p40);
+    let p41 = T::splat(p.p41);
+    let p42 = T::splat(p.p42);
+    let p43 = T::splat(p.p43);
+    let p44 = T::splat(p.p44);
+    let p45 = T::splat(p.p45);
+    let p46 = T::splat(p.p46);
+    let p48 = T::splat(p.p48);
+    let p49 = T::splat(p.p49);
+    let p50 = T::splat(p.p50);
+    let k0 = T::splat(0.0);
+    let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
+    let k1_5 = T::splat(1.5);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
     let t0 = c4 * c5;
     let t1 = c4 * s5;
     let t2 = c4 * c4;
@@ -98,115 +148,115 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t4 = c6 * c6;
     let t5 = s5 * s5;
     let t6 = s2 * c3;
-    let t7 = 2.0 * p.p42;
-    let t8 = p.p5 * s3;
+    let t7 = k2 * p42;
+    let t8 = p5 * s3;
     let t9 = s4 * c5;
     let t10 = c2 * c3;
     let t11 = s2 * s3;
     let t12 = c2 * s3;
     let t13 = s4 * s4;
-    let t14 = p.p12 * t4;
+    let t14 = p12 * t4;
     let t15 = s4 * s5;
-    let t16 = -2.0 * p.p41;
-    let t17 = p.p5 * c6;
-    let t18 = p.p5 * s4;
-    let t19 = p.p5 * s6;
-    let t20 = p.p1 * s2;
-    let t21 = -1.0 + t2 - t13;
-    let t22 = 0.5 * t13;
-    let t23 = fma(-0.5, t2, 0.5 + t22);
-    let t24 = -0.5 * p.p35;
-    let t25 = -0.5 * p.p36;
-    let t26 = -0.5 * p.p37;
-    let t27 = 0.5 * p.p37;
-    let t28 = -0.5 * t5;
-    let t29 = 1.0 - t3;
-    let t30 = 0.5 * t3;
-    let t31 = -0.5 + t30;
-    let t32 = 0.5 * p.p36;
-    let t33 = 0.5 * p.p18;
-    let t34 = 0.5 * p.p38;
+    let t16 = -k2 * p41;
+    let t17 = p5 * c6;
+    let t18 = p5 * s4;
+    let t19 = p5 * s6;
+    let t20 = p1 * s2;
+    let t21 = -k1 + t2 - t13;
+    let t22 = k0_5 * t13;
+    let t23 = T::fma(-k0_5, t2, k0_5 + t22);
+    let t24 = -k0_5 * p35;
+    let t25 = -k0_5 * p36;
+    let t26 = -k0_5 * p37;
+    let t27 = k0_5 * p37;
+    let t28 = -k0_5 * t5;
+    let t29 = k1 - t3;
+    let t30 = k0_5 * t3;
+    let t31 = -k0_5 + t30;
+    let t32 = k0_5 * p36;
+    let t33 = k0_5 * p18;
+    let t34 = k0_5 * p38;
     let t35 = t33 + t34;
-    let t36 = -0.5 * p.p18;
-    let t37 = -0.5 * p.p38;
-    let t38 = 1.0 + t2 - t13;
-    let t39 = 0.5 * t5;
+    let t36 = -k0_5 * p18;
+    let t37 = -k0_5 * p38;
+    let t38 = k1 + t2 - t13;
+    let t39 = k0_5 * t5;
     let t40 = t33 + t37;
-    let t41 = -1.0 + t3;
-    let t42 = -0.5 * t3;
-    let t43 = 0.5 + t42;
-    let t44 = -p.p21 * c6;
-    let t45 = -1.0 + t13 - t2;
+    let t41 = -k1 + t3;
+    let t42 = -k0_5 * t3;
+    let t43 = k0_5 + t42;
+    let t44 = -p21 * c6;
+    let t45 = -k1 + t13 - t2;
     let t46 = t34 + t36;
-    let t47 = c6 * p.p14;
-    let t48 = s5 * p.p15;
+    let t47 = c6 * p14;
+    let t48 = s5 * p15;
     let t49 = c4 * c3;
-    let t50 = s6 * p.p11;
-    let t51 = c5 * p.p13;
+    let t50 = s6 * p11;
+    let t51 = c5 * p13;
     let t52 = c2 * qd1;
-    let t53 = s4 * p.p12;
+    let t53 = s4 * p12;
     let t54 = s5 * t49;
     let t55 = s4 * t48;
     let t56 = c6 * t48;
-    let t57 = 4.0 * t47;
-    let t58 = c3 * (t50 - p.p48);
-    let t59 = 2.0 * t47;
-    let t60 = fma(2.0, t50, 2.0 * p.p40);
+    let t57 = k4 * t47;
+    let t58 = c3 * (t50 - p48);
+    let t59 = k2 * t47;
+    let t60 = T::fma(k2, t50, k2 * p40);
     let t61 = s5 * t60;
-    let t62 = p.p25 + t56;
+    let t62 = p25 + t56;
     let t63 = s5 * t62;
-    let t64 = -2.0 * t47;
-    let t65 = -t50 - p.p40;
+    let t64 = -k2 * t47;
+    let t65 = -t50 - p40;
     let t66 = c4 * t48;
-    let t67 = p.p40 + t50;
+    let t67 = p40 + t50;
     let t68 = s5 * t67;
     let t69 = s5 * t65;
-    let t70 = -4.0 * t47;
+    let t70 = -k4 * t47;
     let t71 = c5 * t47;
     let t72 = c6 * t53;
     let t73 = c4 * t47;
     let t74 = s5 * t47;
-    let t75 = fma(-2.0, p.p40, (-2.0) * t50);
+    let t75 = T::fma(-k2, p40, (-k2) * t50);
     let t76 = s5 * t75;
     let t77 = c5 * t75;
     let t78 = t3 * t47;
-    let t79 = c6 * p.p12;
-    let t80 = s6 * p.p14;
-    let t81 = t3 * p.p13;
+    let t79 = c6 * p12;
+    let t80 = s6 * p14;
+    let t81 = t3 * p13;
     let t82 = s5 * t79;
-    let t83 = 2.0 * t80;
+    let t83 = k2 * t80;
     let t84 = t83 - t79;
     let t85 = c5 * t84;
     let t86 = s5 * t84;
-    let t87 = c4 * fma(c6, t84, p.p34);
-    let t88 = 2.0 * t79;
-    let t89 = -2.0 * t80;
+    let t87 = c4 * T::fma(c6, t84, p34);
+    let t88 = k2 * t79;
+    let t89 = -k2 * t80;
     let t90 = t79 + t89;
     let t91 = s5 * t90;
     let t92 = c5 * t90;
     let t93 = -t79 + t80;
     let t94 = c5 * t93;
-    let t95 = p.p11 * t15;
+    let t95 = p11 * t15;
     let t96 = t79 - t80;
     let t97 = c5 * t96;
     let t98 = c6 * t90;
-    let t99 = 0.5 * t79;
+    let t99 = k0_5 * t79;
     let t100 = -t80 + t99;
     let t101 = c6 * t100;
-    let t102 = fma(-0.5, p.p34, t101);
+    let t102 = T::fma(-k0_5, p34, t101);
     let t103 = s4 * t102;
-    let t104 = -0.5 * t79;
+    let t104 = -k0_5 * t79;
     let t105 = t80 + t104;
     let t106 = s5 * t105;
     let t107 = s3 * (t101 + t25);
     let t108 = c5 * t79;
     let t109 = s5 * t93;
-    let t110 = c4 * (t98 - p.p34);
-    let t111 = -2.0 * t79;
+    let t110 = c4 * (t98 - p34);
+    let t111 = -k2 * t79;
     let t112 = c6 * t105;
-    let t113 = fma(0.5, p.p34, t112);
+    let t113 = T::fma(k0_5, p34, t112);
     let t114 = s5 * t96;
-    let t115 = fma(-2.0, t48, t85);
+    let t115 = T::fma(-k2, t48, t85);
     let t116 = c6 * t115;
     let t117 = t48 + t92;
     let t118 = c6 * t117;
@@ -214,7 +264,7 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t120 = t94 - t48;
     let t121 = c5 * t120;
     let t122 = t48 + t97;
-    let t123 = fma(2.0, t48, t92);
+    let t123 = T::fma(k2, t48, t92);
     let t124 = c6 * t123;
     let t125 = t51 + t124 + t76;
     let t126 = c5 * t122;
@@ -224,85 +274,85 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t130 = -t51 + t68 + t129;
     let t131 = t79 + t121 - t80;
     let t132 = -t79 + t80 + t126;
-    let t133 = s5 * p.p11;
-    let t134 = s6 * p.p12;
-    let t135 = c6 * p.p15;
-    let t136 = t4 * p.p14;
+    let t133 = s5 * p11;
+    let t134 = s6 * p12;
+    let t135 = c6 * p15;
+    let t136 = t4 * p14;
     let t137 = c4 * t133;
     let t138 = c5 * t133;
     let t139 = t135 - t50;
-    let t140 = fma(2.0, t134, t57);
+    let t140 = T::fma(k2, t134, t57);
     let t141 = s4 * t140;
     let t142 = t134 + t59;
     let t143 = s5 * t142;
     let t144 = -t134 + t64;
     let t145 = s5 * t144;
-    let t146 = fma(c6, t142, p.p33);
+    let t146 = T::fma(c6, t142, p33);
     let t147 = s4 * t146;
-    let t148 = p.p40 + t50 - t135;
-    let t149 = fma(s5, t148, -p.p25);
+    let t148 = p40 + t50 - t135;
+    let t149 = T::fma(s5, t148, -p25);
     let t150 = t57 + t134;
     let t151 = s4 * t150;
     let t152 = -t134 + t70;
     let t153 = s4 * t152;
-    let t154 = c6 * fma(c5, t144, -t133);
-    let t155 = c6 * fma(c5, t142, t133);
-    let t156 = fma(1.0 + t3, t47, t138);
-    let t157 = fma(c5, t150, t133);
-    let t158 = fma(-0.5, t134, t64);
+    let t154 = c6 * T::fma(c5, t144, -t133);
+    let t155 = c6 * T::fma(c5, t142, t133);
+    let t156 = T::fma(k1 + t3, t47, t138);
+    let t157 = T::fma(c5, t150, t133);
+    let t158 = T::fma(-k0_5, t134, t64);
     let t159 = s6 * t158;
     let t160 = s5 * t139;
-    let t161 = fma(0.5, t134, t59);
+    let t161 = T::fma(k0_5, t134, t59);
     let t162 = s5 * t161;
-    let t163 = t135 - t50 - p.p40;
+    let t163 = t135 - t50 - p40;
     let t164 = s6 * t161;
-    let t165 = s4 * fma(-2.0, t134, t70);
-    let t166 = s4 * fma(c6, t144, -p.p33);
-    let t167 = fma(c4, t133 + t71, p.p6 + t72);
-    let t168 = fma(s5, t163, p.p25);
+    let t165 = s4 * T::fma(-k2, t134, t70);
+    let t166 = s4 * T::fma(c6, t144, -p33);
+    let t167 = T::fma(c4, t133 + t71, p6 + t72);
+    let t168 = T::fma(s5, t163, p25);
     let t169 = t50 - t135;
-    let t170 = fma(s6, t96, t136);
+    let t170 = T::fma(s6, t96, t136);
     let t171 = s4 * t170;
     let t172 = c4 * t170;
-    let t173 = fma(s6, t93, -t136);
+    let t173 = T::fma(s6, t93, -t136);
     let t174 = c4 * t173;
-    let t175 = fma(c4, t120, -p.p5 + t151);
-    let t176 = fma(s3, fma(0.5, p.p13, t101), t148 * t49);
-    let t177 = fma(t3, t163, s5 * t130);
+    let t175 = T::fma(c4, t120, -p5 + t151);
+    let t176 = T::fma(s3, T::fma(k0_5, p13, t101), t148 * t49);
+    let t177 = T::fma(t3, t163, s5 * t130);
     let t178 = s3 * t177;
-    let t179 = fma(c4, t122, p.p5 + t153);
-    let t180 = fma(t3, t148, s5 * t119);
-    let t181 = fma(c6, fma(t41, t47, t138), s6 * t132);
-    let t182 = c5 * p.p15;
+    let t179 = T::fma(c4, t122, p5 + t153);
+    let t180 = T::fma(t3, t148, s5 * t119);
+    let t181 = T::fma(c6, T::fma(t41, t47, t138), s6 * t132);
+    let t182 = c5 * p15;
     let t183 = s5 * s3;
-    let t184 = s4 * p.p33;
-    let t185 = s6 * p.p22;
-    let t186 = c6 * p.p11;
+    let t184 = s4 * p33;
+    let t185 = s6 * p22;
+    let t186 = c6 * p11;
     let t187 = c2 * qd2;
-    let t188 = s2 * p.p16;
-    let t189 = c3 * p.p7;
-    let t190 = t9 * fma(t46, t12, t40 * t6);
-    let t191 = t15 * fma(t40, t10, t40 * t11);
+    let t188 = s2 * p16;
+    let t189 = c3 * p7;
+    let t190 = t9 * T::fma(t46, t12, t40 * t6);
+    let t191 = t15 * T::fma(t40, t10, t40 * t11);
     let t192 = c5 * t183;
-    let t193 = 2.0 * t182;
-    let t194 = t182 - p.p21;
-    let t195 = -t188 - p.p23;
-    let t196 = 2.0 * t184;
-    let t197 = p.p21 - t182;
-    let t198 = p.p23 + t188;
-    let t199 = fma(s3, t198, p.p5);
-    let t200 = -2.0 * t182;
-    let t201 = 0.5 * t14;
-    let t202 = -0.5 * t14;
-    let t203 = -2.0 * t184;
-    let t204 = fma(s3, t195, -p.p5);
-    let t205 = t182 + t86 - p.p21;
-    let t206 = p.p21 - t182 + t91;
+    let t193 = k2 * t182;
+    let t194 = t182 - p21;
+    let t195 = -t188 - p23;
+    let t196 = k2 * t184;
+    let t197 = p21 - t182;
+    let t198 = p23 + t188;
+    let t199 = T::fma(s3, t198, p5);
+    let t200 = -k2 * t182;
+    let t201 = k0_5 * t14;
+    let t202 = -k0_5 * t14;
+    let t203 = -k2 * t184;
+    let t204 = T::fma(s3, t195, -p5);
+    let t205 = t182 + t86 - p21;
+    let t206 = p21 - t182 + t91;
     let t207 = c6 * t206;
     let t208 = c6 * t205;
-    let t209 = t193 - p.p21 + t106;
-    let t210 = fma(s5, t100, p.p21 + t200);
-    let t211 = -t188 - p.p23 - t8;
+    let t209 = t193 - p21 + t106;
+    let t210 = T::fma(s5, t100, p21 + t200);
+    let t211 = -t188 - p23 - t8;
     let t212 = c6 * t211;
     let t213 = t159 + t201 + t26;
     let t214 = c5 * t213;
@@ -311,160 +361,164 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t217 = t26 + t164 + t202;
     let t218 = t27 + t164 + t202;
     let t219 = s5 * t218;
-    let t220 = fma(s5, t169, c5 * t218);
-    let t221 = fma(c5, t169, s5 * t213);
-    let t222 = fma(c5, t139, t219);
-    let t223 = fma(s3, t221, c3 * fma(c4, t220, t171));
-    let t224 = fma(s4, t215, t172);
-    let t225 = fma(s3, t222, c3 * fma(s4, t173, c4 * t215));
-    let t226 = fma(s4, t220, t174);
+    let t220 = T::fma(s5, t169, c5 * t218);
+    let t221 = T::fma(c5, t169, s5 * t213);
+    let t222 = T::fma(c5, t139, t219);
+    let t223 = T::fma(s3, t221, c3 * T::fma(c4, t220, t171));
+    let t224 = T::fma(s4, t215, t172);
+    let t225 = T::fma(s3, t222, c3 * T::fma(s4, t173, c4 * t215));
+    let t226 = T::fma(s4, t220, t174);
     let t227 = s5 * c3;
-    let t228 = s6 * p.p15;
-    let t229 = c5 * p.p11;
-    let t230 = s3 * p.p6;
+    let t228 = s6 * p15;
+    let t229 = c5 * p11;
+    let t230 = s3 * p6;
     let t231 = s4 * qd5;
-    let t232 = s2 * p.p17;
-    let t233 = c2 * p.p49;
-    let t234 = t9 * fma(t40, t12, t46 * t6);
-    let t235 = t15 * fma(t46, t10, t46 * t11);
-    let t236 = 2.0 * t229;
-    let t237 = -2.0 * t229;
-    let t238 = p.p22 + t237;
-    let t239 = p.p24 + t232;
-    let t240 = 2.0 * t228;
-    let t241 = p.p22 - t229;
-    let t242 = t236 - p.p22;
+    let t232 = s2 * p17;
+    let t233 = c2 * p49;
+    let t234 = t9 * T::fma(t40, t12, t46 * t6);
+    let t235 = t15 * T::fma(t46, t10, t46 * t11);
+    let t236 = k2 * t229;
+    let t237 = -k2 * t229;
+    let t238 = p22 + t237;
+    let t239 = p24 + t232;
+    let t240 = k2 * t228;
+    let t241 = p22 - t229;
+    let t242 = t236 - p22;
     let t243 = s6 * t242;
-    let t244 = t229 - p.p22;
+    let t244 = t229 - p22;
     let t245 = s6 * t241;
     let t246 = s5 * t241;
-    let t247 = -t232 - p.p24;
-    let t248 = fma(s3, t247, -p.p6);
-    let t249 = fma(s3, t239, p.p6);
-    let t250 = p.p41 - t228;
+    let t247 = -t232 - p24;
+    let t248 = T::fma(s3, t247, -p6);
+    let t249 = T::fma(s3, t239, p6);
+    let t250 = p41 - t228;
     let t251 = s5 * t250;
     let t252 = c5 * t250;
-    let t253 = t228 - p.p41;
+    let t253 = t228 - p41;
     let t254 = s5 * t253;
     let t255 = s6 * t238;
-    let t256 = s6 * (p.p24 + t230 + t232);
-    let t257 = fma(p.p22, c3, p.p24 + t230 + t232);
+    let t256 = s6 * (p24 + t230 + t232);
+    let t257 = T::fma(p22, c3, p24 + t230 + t232);
     let t258 = c5 * t253;
     let t259 = s6 * t244;
     let t260 = s5 * t244;
     let t261 = c6 * (t143 - t229);
     let t262 = c6 * (t229 + t145);
-    let t263 = fma(2.0, t186, t240 + t16);
-    let t264 = p.p41 - t228 - t186;
+    let t263 = T::fma(k2, t186, t240 + t16);
+    let t264 = p41 - t228 - t186;
     let t265 = s4 * t264;
-    let t266 = t186 + t228 - p.p41;
+    let t266 = t186 + t228 - p41;
     let t267 = s4 * t266;
-    let t268 = s4 * fma(s5, t266, p.p42);
-    let t269 = c4 * fma(s5, t263, t7);
-    let t270 = fma(-2.0, t186, fma(-2.0, t228, 2.0 * p.p41));
-    let t271 = s4 * fma(s5, t264, -p.p42);
-    let t272 = fma(c6, p.p22 - t229 + t74, s6 * (p.p21 - t182 + t114));
-    let t273 = fma(c4, t185 + t219 + t44, c5 * fma(c4, t139, s4 * t272));
-    let t274 = c5 * p.p40;
-    let t275 = s4 * p.p6;
-    let t276 = s2 * p.p18;
-    let t277 = c6 * p.p16;
-    let t278 = s3 * p.p7;
-    let t279 = c3 * p.p11;
+    let t268 = s4 * T::fma(s5, t266, p42);
+    let t269 = c4 * T::fma(s5, t263, t7);
+    let t270 = T::fma(-k2, t186, T::fma(-k2, t228, k2 * p41));
+    let t271 = s4 * T::fma(s5, t264, -p42);
+    let t272 = T::fma(c6, p22 - t229 + t74, s6 * (p21 - t182 + t114));
+    let t273 = T::fma(c4, t185 + t219 + t44, c5 * T::fma(c4, t139, s4 * t272));
+    let t274 = c5 * p40;
+    let t275 = s4 * p6;
+    let t276 = s2 * p18;
+    let t277 = c6 * p16;
+    let t278 = s3 * p7;
+    let t279 = c3 * p11;
     let t280 = t53 * t227;
-    let t281 = -2.0 * t274;
-    let t282 = -t276 - p.p32;
-    let t283 = 2.0 * t274;
-    let t284 = p.p32 + t276;
-    let t285 = fma(
+    let t281 = -k2 * t274;
+    let t282 = -t276 - p32;
+    let t283 = k2 * t274;
+    let t284 = p32 + t276;
+    let t285 = T::fma(
         t217,
         t1,
-        s4 * fma(c5, fma(c6, -t229 + t74, s6 * (-t182 + t114)), t186 + t228),
+        s4 * T::fma(c5, T::fma(c6, -t229 + t74, s6 * (-t182 + t114)), t186 + t228),
     );
-    let t286 = s5 * p.p13;
+    let t286 = s5 * p13;
     let t287 = c5 * s3;
-    let t288 = s2 * p.p19;
-    let t289 = s6 * p.p6;
-    let t290 = c6 * p.p17;
-    let t291 = c3 * p.p15;
+    let t288 = s2 * p19;
+    let t289 = s6 * p6;
+    let t290 = c6 * p17;
+    let t291 = c3 * p15;
     let t292 = t17 - t289;
     let t293 = s5 * t292;
-    let t294 = -0.5 * t286;
-    let t295 = 0.5 * t286;
-    let t296 = fma(c4, t125, t17 - t289 + t166);
+    let t294 = -k0_5 * t286;
+    let t295 = k0_5 * t286;
+    let t296 = T::fma(c4, t125, t17 - t289 + t166);
     let t297 = t286 + t207 + t243 + t283;
     let t298 = -t286 + t281 + t208 + t255;
-    let t299 = fma(
+    let t299 = T::fma(
         c5,
-        fma(-0.5, t51, -p.p25),
-        fma(
+        T::fma(-k0_5, t51, -p25),
+        T::fma(
             s5,
             t243 + t283 + t295,
-            fma(c6, fma(t43, t79, fma(t41, t80, s5 * t210)), t25),
+            T::fma(c6, T::fma(t43, t79, T::fma(t41, t80, s5 * t210)), t25),
         ),
     );
-    let t300 = fma(
+    let t300 = T::fma(
         c4,
-        fma(
+        T::fma(
             c5,
-            p.p32 + t276 + t278,
-            fma(
+            p32 + t276 + t278,
+            T::fma(
                 s5,
                 t256 + t212,
                 c3
-                    * fma(
+                    * T::fma(
                         c5,
-                        fma(0.5, t51, p.p25),
-                        fma(
+                        T::fma(k0_5, t51, p25),
+                        T::fma(
                             s5,
                             t281 + t294 + t255,
-                            fma(c6, fma(t31, t79, fma(t29, t80, s5 * t209)), t32),
+                            T::fma(
+                                c6,
+                                T::fma(t31, t79, T::fma(t29, t80, s5 * t209)),
+                                t32,
+                            ),
                         ),
                     ),
             ),
         ),
         t178,
     );
-    let t301 = fma(
+    let t301 = T::fma(
         s5,
         t149,
-        fma(
+        T::fma(
             c5,
             -t286 + t208 + t245 - t274,
             c4
-                * fma(
+                * T::fma(
                     c5,
-                    fma(t148, t0, t267 - p.p7),
-                    s5 * fma(c4, t119, t17 - t289 + t166),
+                    T::fma(t148, t0, t267 - p7),
+                    s5 * T::fma(c4, t119, t17 - t289 + t166),
                 ),
         ),
     );
-    let t302 = s5 * p.p21;
-    let t303 = c5 * p.p33;
-    let t304 = s2 * p.p49;
-    let t305 = s4 * p.p11;
+    let t302 = s5 * p21;
+    let t303 = c5 * p33;
+    let t304 = s2 * p49;
+    let t305 = s4 * p11;
     let t306 = c4 * s3;
-    let t307 = s6 * p.p16;
-    let t308 = c3 * p.p37 * t15;
-    let t309 = 0.5 * t308;
+    let t307 = s6 * p16;
+    let t308 = c3 * p37 * t15;
+    let t309 = k0_5 * t308;
     let t310 = t303 + t155 + t254;
     let t311 = -t303 + t154 + t251;
-    let t312 = fma(
-        0.5 * p.p37,
+    let t312 = T::fma(
+        k0_5 * p37,
         t9,
-        fma(
+        T::fma(
             c6,
-            fma(c5, fma(0.5, t72, p.p6), c4 * fma(p.p22, s5, t47)),
-            s6 * fma(c5, fma(s4, t158, p.p5), c4 * (t79 + t302 - t80)),
+            T::fma(c5, T::fma(k0_5, t72, p6), c4 * T::fma(p22, s5, t47)),
+            s6 * T::fma(c5, T::fma(s4, t158, p5), c4 * (t79 + t302 - t80)),
         ),
     );
-    let t313 = fma(
+    let t313 = T::fma(
         c6,
         t246 + t18 - t78,
-        fma(
+        T::fma(
             s6,
             t302 + t121 - t275,
-            c4 * fma(t139, t15, fma(c5, fma(c6, t167, s6 * t179), t172)),
+            c4 * T::fma(t139, t15, T::fma(c5, T::fma(c6, t167, s6 * t179), t172)),
         ),
     );
     let t314 = -t17 + t289;
@@ -473,39 +527,44 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t317 = s4 * t316;
     let t318 = -t307 - t290;
     let t319 = s4 * t318;
-    let t320 = fma(c4, -t51 + t116 + t61, -t17 + t289 + t147);
+    let t320 = T::fma(c4, -t51 + t116 + t61, -t17 + t289 + t147);
     let t321 = t318 * t183;
-    let t322 = fma(
+    let t322 = T::fma(
         c6,
-        fma(
-            p.p11,
-            fma(t29, t49, t192),
-            c6 * fma(0.5, t280, p.p14 * fma(c5, t287 + t54, -s3)),
+        T::fma(
+            p11,
+            T::fma(t29, t49, t192),
+            c6 * T::fma(k0_5, t280, p14 * T::fma(c5, t287 + t54, -s3)),
         ),
-        fma(
+        T::fma(
             s6,
-            fma(
+            T::fma(
                 s3,
                 t132,
-                c3 * fma(t158, t15, c4 * fma(p.p15, t43, s5 * fma(0.5, t48, t97))),
+                c3
+                    * T::fma(
+                        t158,
+                        t15,
+                        c4 * T::fma(p15, t43, s5 * T::fma(k0_5, t48, t97)),
+                    ),
             ),
             t309,
         ),
     );
-    let t323 = s5 * p.p40;
-    let t324 = s4 * p.p22;
+    let t323 = s5 * p40;
+    let t324 = s4 * p22;
     let t325 = c4 * t51;
-    let t326 = s6 * p.p17;
-    let t327 = c6 * p.p6;
-    let t328 = c5 * p.p7;
-    let t329 = s3 * p.p25;
-    let t330 = c3 * p.p21;
+    let t326 = s6 * p17;
+    let t327 = c6 * p6;
+    let t328 = c5 * p7;
+    let t329 = s3 * p25;
+    let t330 = c3 * p21;
     let t331 = t327 + t19;
-    let t332 = -t188 - p.p23 - t8 - t330;
-    let t333 = fma(
+    let t332 = -t188 - p23 - t8 - t330;
+    let t333 = T::fma(
         c3,
-        fma(t217, t0, t171),
-        s5 * fma(s3, t216, s4 * fma(c6, t257, s6 * (p.p23 + t8 + t330 + t188))),
+        T::fma(t217, t0, t171),
+        s5 * T::fma(s3, t216, s4 * T::fma(c6, t257, s6 * (p23 + t8 + t330 + t188))),
     );
     let t334 = -t326 + t277;
     let t335 = s5 * t334;
@@ -515,47 +574,55 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
     let t339 = -t19 - t327;
     let t340 = s5 * t336;
     let t341 = c5 * t334;
-    let t342 = fma(s5, t35, t341);
-    let t343 = fma(fma(c5, t35, t340), t12, fma(c5, t36 + t37, t335) * t6);
-    let t344 = fma(c4, p.p42 + t303 + t155 + t254, t327 + t19);
-    let t345 = fma(c4, -t303 + t154 + t251 - p.p42, -t19 - t327);
-    let t346 = fma(t316, t0, s4 * t334);
-    let t347 = fma(t318, t0, s4 * t336);
-    let t348 = fma(c4, t336, t316 * t9);
-    let t349 = fma(c4, t334, t318 * t9);
-    let t350 = fma(c4, fma(t316, t10, t316 * t11), s4 * fma(t342, t10, t342 * t11));
-    let t351 = fma(t349, t12, t348 * t6);
-    let t352 = fma(c2, fma(c3, t346, t321), s2 * fma(t316, t227, s3 * t346));
-    let t353 = s4 * p.p42;
-    let t354 = s6 * p.p23;
-    let t355 = c6 * p.p24;
-    let t356 = c5 * p.p18;
+    let t342 = T::fma(s5, t35, t341);
+    let t343 = T::fma(T::fma(c5, t35, t340), t12, T::fma(c5, t36 + t37, t335) * t6);
+    let t344 = T::fma(c4, p42 + t303 + t155 + t254, t327 + t19);
+    let t345 = T::fma(c4, -t303 + t154 + t251 - p42, -t19 - t327);
+    let t346 = T::fma(t316, t0, s4 * t334);
+    let t347 = T::fma(t318, t0, s4 * t336);
+    let t348 = T::fma(c4, t336, t316 * t9);
+    let t349 = T::fma(c4, t334, t318 * t9);
+    let t350 = T::fma(
+        c4,
+        T::fma(t316, t10, t316 * t11),
+        s4 * T::fma(t342, t10, t342 * t11),
+    );
+    let t351 = T::fma(t349, t12, t348 * t6);
+    let t352 = T::fma(c2, T::fma(c3, t346, t321), s2 * T::fma(t316, t227, s3 * t346));
+    let t353 = s4 * p42;
+    let t354 = s6 * p23;
+    let t355 = c6 * p24;
+    let t356 = c5 * p18;
     let t357 = c3
-        * fma(
-            0.5 * p.p34,
+        * T::fma(
+            k0_5 * p34,
             t2,
-            fma(
+            T::fma(
                 c6,
-                fma(t2, t105, t80 + t104),
-                fma(
+                T::fma(t2, t105, t80 + t104),
+                T::fma(
                     s4,
                     t269 + t103,
-                    fma(
+                    T::fma(
                         c5,
-                        fma(
-                            2.0 * c4,
+                        T::fma(
+                            k2 * c4,
                             t184,
-                            fma(
+                            T::fma(
                                 t23,
                                 t51,
-                                fma(
+                                T::fma(
                                     s5,
-                                    fma(p.p40, t21, t21 * t50),
+                                    T::fma(p40, t21, t21 * t50),
                                     c6
-                                        * fma(
-                                            1.0 - t2,
+                                        * T::fma(
+                                            k1 - t2,
                                             t48,
-                                            fma(s4, fma(c4, t140, t55), c5 * fma(t23, t79, t21 * t80)),
+                                            T::fma(
+                                                s4,
+                                                T::fma(c4, t140, t55),
+                                                c5 * T::fma(t23, t79, t21 * t80),
+                                            ),
                                         ),
                                 ),
                             ),
@@ -565,76 +632,76 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
             ),
         );
-    let t358 = t229 - p.p22 - t74;
-    let t359 = fma(
+    let t358 = t229 - p22 - t74;
+    let t359 = T::fma(
         t216,
         t1,
-        s4 * fma(c5, fma(c6, t229 - t74, s6 * (t182 + t109)), -t228 - t186),
+        s4 * T::fma(c5, T::fma(c6, t229 - t74, s6 * (t182 + t109)), -t228 - t186),
     );
-    let t360 = t335 - t356 - p.p20;
-    let t361 = p.p20 + t356 + t340;
+    let t360 = t335 - t356 - p20;
+    let t361 = p20 + t356 + t340;
     let t362 = c3 * t361;
     let t363 = c3 * t360;
     let t364 = t335 - t356;
     let t365 = t356 + t340;
     let t366 = s4 * qd4;
-    let t367 = s6 * p.p24;
-    let t368 = c6 * p.p23;
-    let t369 = c5 * p.p32;
-    let t370 = -0.5 * t82;
+    let t367 = s6 * p24;
+    let t368 = c6 * p23;
+    let t369 = c5 * p32;
+    let t370 = -k0_5 * t82;
     let t371 = t367 + t337 - t368;
     let t372 = t368 - t367 + t338;
-    let t373 = fma(
+    let t373 = T::fma(
         c5,
-        fma(c5, t148, c4 * fma(s3, t282, -p.p7)),
-        fma(
+        T::fma(c5, t148, c4 * T::fma(s3, t282, -p7)),
+        T::fma(
             s5,
-            fma(c4, fma(s3, t372, t17 - t289), t51 + t118 + t69),
+            T::fma(c4, T::fma(s3, t372, t17 - t289), t51 + t118 + t69),
             c3
-                * fma(
+                * T::fma(
                     s5,
-                    fma(
+                    T::fma(
                         c3,
                         t149,
-                        fma(
+                        T::fma(
                             s3,
-                            t267 - p.p7,
-                            fma(
+                            t267 - p7,
+                            T::fma(
                                 c4,
-                                fma(
+                                T::fma(
                                     s3,
-                                    fma(c6, p.p21 + t91, t286 - t185),
+                                    T::fma(c6, p21 + t91, t286 - t185),
                                     c3
-                                        * fma(
+                                        * T::fma(
                                             t67,
                                             t1,
-                                            fma(c6, fma(s4, t142, -p.p5 - t66), t184 + t289),
+                                            T::fma(c6, T::fma(s4, t142, -p5 - t66), t184 + t289),
                                         ),
                                 ),
-                                -t276 - p.p32,
+                                -t276 - p32,
                             ),
                         ),
                     ),
                     c5
-                        * fma(
+                        * T::fma(
                             s3,
-                            fma(
+                            T::fma(
                                 c4,
-                                fma(
+                                T::fma(
                                     s5,
-                                    fma(4.0, p.p40, 4.0 * t50),
-                                    fma(c6, fma(-4.0, t48, t85), -t51 - p.p25),
+                                    T::fma(k4, p40, k4 * t50),
+                                    T::fma(c6, T::fma(-k4, t48, t85), -t51 - p25),
                                 ),
                                 -t17 + t289 + t147,
                             ),
-                            fma(
+                            T::fma(
                                 c3,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(
+                                    T::fma(
                                         c4,
-                                        fma(c5, t65, fma(c6, t182 + t86, -t286)),
-                                        p.p7 + t265,
+                                        T::fma(c5, t65, T::fma(c6, t182 + t86, -t286)),
+                                        p7 + t265,
                                     ),
                                     -t286 + t208 + t245 - t274,
                                 ),
@@ -644,51 +711,59 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
         ),
     );
-    let t374 = c5 * p.p41;
-    let t375 = fma(c2, fma(c3 * c5, t316, c4 * t321), s2 * fma(t316, t287, t316 * t54));
+    let t374 = c5 * p41;
+    let t375 = T::fma(
+        c2,
+        T::fma(c3 * c5, t316, c4 * t321),
+        s2 * T::fma(t316, t287, t316 * t54),
+    );
     let t376 = s4 * t52;
-    let t377 = s5 * p.p6;
-    let t378 = -t56 - p.p25;
+    let t377 = s5 * p6;
+    let t378 = -t56 - p25;
     let t379 = c3 * t378;
     let t380 = s5 * t378;
     let t381 = -t133 - t71;
-    let t382 = fma(c4, t381, -t72 - p.p6);
-    let t383 = fma(
+    let t382 = T::fma(c4, t381, -t72 - p6);
+    let t383 = T::fma(
         c6,
-        fma(
+        T::fma(
             s3,
             t47,
-            fma(
+            T::fma(
                 s4,
-                fma(c3, -p.p21 + t370, -t188 - p.p23 - t8),
+                T::fma(c3, -p21 + t370, -t188 - p23 - t8),
                 c5
-                    * fma(
+                    * T::fma(
                         s4,
                         t291,
-                        fma(s3, t381, c4 * fma(c3, t358, -t232 - p.p24 - t230)),
+                        T::fma(s3, t381, c4 * T::fma(c3, t358, -t232 - p24 - t230)),
                     ),
             ),
         ),
-        fma(
+        T::fma(
             s6,
-            fma(
+            T::fma(
                 s3,
                 t96,
-                fma(
-                    p.p15 * (0.5 + t28),
+                T::fma(
+                    p15 * (k0_5 + t28),
                     t49,
-                    fma(
+                    T::fma(
                         s4,
-                        fma(c3, p.p22 + t162, p.p24 + t230 + t232),
+                        T::fma(c3, p22 + t162, p24 + t230 + t232),
                         c5
-                            * fma(
+                            * T::fma(
                                 -s4,
                                 t279,
-                                fma(
+                                T::fma(
                                     s3,
                                     t120,
                                     c4
-                                        * fma(c3, fma(0.5, t182, -p.p21 + t109), -t188 - p.p23 - t8),
+                                        * T::fma(
+                                            c3,
+                                            T::fma(k0_5, t182, -p21 + t109),
+                                            -t188 - p23 - t8,
+                                        ),
                                 ),
                             ),
                     ),
@@ -697,52 +772,56 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
             t309,
         ),
     );
-    let t384 = fma(
+    let t384 = T::fma(
         c6,
-        fma(s4, t199, fma(c5, fma(c4, t249, t133 + t71), -t47)),
-        fma(
+        T::fma(s4, t199, T::fma(c5, T::fma(c4, t249, t133 + t71), -t47)),
+        T::fma(
             s6,
-            fma(s4, t248, fma(c5, fma(c4, t199, t48 + t97), -t79 + t80)),
+            T::fma(s4, t248, T::fma(c5, T::fma(c4, t199, t48 + t97), -t79 + t80)),
             c3
-                * fma(
+                * T::fma(
                     c6,
-                    fma(
+                    T::fma(
                         s5,
                         t239,
-                        fma(
+                        T::fma(
                             s3,
-                            fma(
+                            T::fma(
                                 s4,
-                                p.p21 + t82 - t182,
-                                fma(c4, fma(c5, fma(2.0, t74, p.p22 + t237), p.p11), t377),
+                                p21 + t82 - t182,
+                                T::fma(
+                                    c4,
+                                    T::fma(c5, T::fma(k2, t74, p22 + t237), p11),
+                                    t377,
+                                ),
                             ),
                             c3
-                                * fma(
-                                    2.0 - t3,
+                                * T::fma(
+                                    k2 - t3,
                                     t47,
-                                    fma(c4, fma(c5, t382, -t55 - t73), t246 - t18),
+                                    T::fma(c4, T::fma(c5, t382, -t55 - t73), t246 - t18),
                                 ),
                         ),
                     ),
                     s6
-                        * fma(
+                        * T::fma(
                             s5,
                             t198,
-                            fma(
+                            T::fma(
                                 s3,
-                                fma(
+                                T::fma(
                                     c5,
-                                    fma(c4, t197, t305),
-                                    fma(
+                                    T::fma(c4, t197, t305),
+                                    T::fma(
                                         s5,
-                                        fma(c4, fma(c5, t88 + t89, t48), p.p5 + t153),
+                                        T::fma(c4, T::fma(c5, t88 + t89, t48), p5 + t153),
                                         -t324,
                                     ),
                                 ),
                                 c3
-                                    * fma(
+                                    * T::fma(
                                         c4,
-                                        fma(c4, t93, fma(c5, t175, t95)),
+                                        T::fma(c4, t93, T::fma(c5, t175, t95)),
                                         t88 + t302 + t89 + t121 + t275,
                                     ),
                             ),
@@ -750,127 +829,143 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
         ),
     );
-    let t385 = s5 * p.p7;
+    let t385 = s5 * p7;
     let t386 = c5 * t48;
-    let t387 = fma(
-        0.5,
+    let t387 = T::fma(
+        k0_5,
         t81,
-        fma(
+        T::fma(
             s5,
             t77 + t294,
-            fma(
+            T::fma(
                 c6,
-                fma(2.0, t386, fma(0.5 + t28 + t30, t79, (-1.0 - t3 + t5) * t80)),
+                T::fma(k2, t386, T::fma(k0_5 + t28 + t30, t79, (-k1 - t3 + t5) * t80)),
                 t25,
             ),
         ),
     );
-    let t388 = fma(
-        -0.5,
+    let t388 = T::fma(
+        -k0_5,
         t81,
-        fma(
+        T::fma(
             s5,
-            fma(c5, t60, t295),
-            fma(
+            T::fma(c5, t60, t295),
+            T::fma(
                 c6,
-                fma(-2.0, t386, fma(-0.5 + t39 + t42, t79, (1.0 + t3 - t5) * t80)),
+                T::fma(-k2, t386, T::fma(-k0_5 + t39 + t42, t79, (k1 + t3 - t5) * t80)),
                 t32,
             ),
         ),
     );
-    let t389 = fma(c3, fma(s4, t311, c4 * t387), t178);
-    let t390 = fma(c4, t311, s4 * t388);
-    let t391 = fma(s3, t180, c3 * fma(s4, t310, c4 * t388));
-    let t392 = fma(c4, t310, s4 * t387);
-    let t393 = fma(c4, t344, s4 * fma(c5, t296, t385 + t110 + t271));
-    let t394 = s5 * p.p18;
+    let t389 = T::fma(c3, T::fma(s4, t311, c4 * t387), t178);
+    let t390 = T::fma(c4, t311, s4 * t388);
+    let t391 = T::fma(s3, t180, c3 * T::fma(s4, t310, c4 * t388));
+    let t392 = T::fma(c4, t310, s4 * t387);
+    let t393 = T::fma(c4, t344, s4 * T::fma(c5, t296, t385 + t110 + t271));
+    let t394 = s5 * p18;
     let t395 = -t48 - t108;
-    let t396 = fma(c5, t336, -t394);
+    let t396 = T::fma(c5, t336, -t394);
     let t397 = c4 * t396;
     let t398 = t394 + t341;
     let t399 = c4 * t398;
-    let t400 = p.p19 + t397 + t317;
+    let t400 = p19 + t397 + t317;
     let t401 = s3 * t400;
-    let t402 = t399 + t319 - p.p19;
+    let t402 = t399 + t319 - p19;
     let t403 = s3 * t402;
     let t404 = t397 + t317;
     let t405 = t399 + t319;
-    let t406 = fma(
+    let t406 = T::fma(
         s3,
         t359,
         c3
-            * fma(
+            * T::fma(
                 c4,
-                fma(c4, fma(c6, t395, s6 * t157), s4 * fma(c6, t156, s6 * t127)),
+                T::fma(
+                    c4,
+                    T::fma(c6, t395, s6 * t157),
+                    s4 * T::fma(c6, t156, s6 * t127),
+                ),
                 t214 + t160,
             ),
     );
-    let t407 = fma(c2, fma(s3, t398, t364 * t49), s2 * fma(c3, t396, t364 * t306));
-    let t408 = fma(
-        s2,
-        fma(-0.5, p.p3, t304),
-        c2 * fma(0.5, p.p28, t401 + t362 - t20 - t233),
+    let t407 = T::fma(
+        c2,
+        T::fma(s3, t398, t364 * t49),
+        s2 * T::fma(c3, t396, t364 * t306),
     );
-    let t409 = s5 * p.p25;
-    let t410 = s5 * p.p33;
+    let t408 = T::fma(
+        s2,
+        T::fma(-k0_5, p3, t304),
+        c2 * T::fma(k0_5, p28, t401 + t362 - t20 - t233),
+    );
+    let t409 = s5 * p25;
+    let t410 = s5 * p33;
     let t411 = t410 + t261 + t252;
     let t412 = -t410 + t262 + t258;
-    let t413 = fma(
+    let t413 = T::fma(
         c4,
-        fma(s3, t310, t411 * t49),
+        T::fma(s3, t310, t411 * t49),
         s4
-            * fma(
+            * T::fma(
                 t3,
                 t176,
-                fma(s5, fma(s3, fma(c6, t193 + t106, t77 + t294), t119 * t49), t107),
+                T::fma(
+                    s5,
+                    T::fma(s3, T::fma(c6, t193 + t106, t77 + t294), t119 * t49),
+                    t107,
+                ),
             ),
     );
-    let t414 = fma(
+    let t414 = T::fma(
         c3,
-        fma(t2, t411, -t410 + t262 + t258),
+        T::fma(t2, t411, -t410 + t262 + t258),
         s4
-            * fma(
+            * T::fma(
                 s3,
                 t32 + t112,
-                fma(
+                T::fma(
                     c5,
-                    fma(c5, t176, t329 - t189),
+                    T::fma(c5, t176, t329 - t189),
                     s5
-                        * fma(
+                        * T::fma(
                             s3,
                             t281 + t294,
-                            fma(
+                            T::fma(
                                 t51 - t323,
                                 t49,
-                                fma(
+                                T::fma(
                                     s6,
-                                    fma(c3, -p.p6 - t137, s3 * t238),
-                                    c6 * fma(c3, fma(c4, t117, p.p5), s3 * t209),
+                                    T::fma(c3, -p6 - t137, s3 * t238),
+                                    c6 * T::fma(c3, T::fma(c4, t117, p5), s3 * t209),
                                 ),
                             ),
                         ),
                 ),
             ),
     );
-    let t415 = fma(
+    let t415 = T::fma(
         c3,
-        fma(t2, t412, t410 + t261 + t252),
+        T::fma(t2, t412, t410 + t261 + t252),
         s4
-            * fma(
+            * T::fma(
                 c5,
-                fma(c5, fma(s3, fma(-0.5, p.p13, t112), t163 * t49), t189 - t329),
-                fma(
+                T::fma(
+                    c5,
+                    T::fma(s3, T::fma(-k0_5, p13, t112), t163 * t49),
+                    t189 - t329,
+                ),
+                T::fma(
                     s5,
-                    fma(
+                    T::fma(
                         s3,
                         t283 + t295,
-                        fma(
+                        T::fma(
                             -t51 + t323,
                             t49,
-                            fma(
+                            T::fma(
                                 s6,
-                                fma(c3, p.p6 + t137, s3 * t242),
-                                c6 * fma(c3, fma(c4, t128, -p.p5), s3 * t210),
+                                T::fma(c3, p6 + t137, s3 * t242),
+                                c6 * T::fma(c3, T::fma(c4, t128, -p5), s3 * t210),
                             ),
                         ),
                     ),
@@ -878,96 +973,109 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
             ),
     );
-    let t416 = fma(s6, t197, fma(c6, p.p22 + t143 - t229, p.p43 + t374 + t410));
-    let t417 = fma(s6, t194, fma(c6, t229 - p.p22 + t145, -t410 - t374 - p.p43));
+    let t416 = T::fma(s6, t197, T::fma(c6, p22 + t143 - t229, p43 + t374 + t410));
+    let t417 = T::fma(s6, t194, T::fma(c6, t229 - p22 + t145, -t410 - t374 - p43));
     let t418 = s4 * t417;
     let t419 = c3 * t417;
     let t420 = s4 * t416;
-    let t421 = fma(
-        -0.5,
+    let t421 = T::fma(
+        -k0_5,
         t308,
-        fma(
+        T::fma(
             c6,
-            fma(
-                p.p11,
-                fma(t41, t49, -t192),
-                c6 * fma(-0.5, t280, p.p14 * fma(c5, -t54 - t287, s3)),
+            T::fma(
+                p11,
+                T::fma(t41, t49, -t192),
+                c6 * T::fma(-k0_5, t280, p14 * T::fma(c5, -t54 - t287, s3)),
             ),
             s6
-                * fma(
+                * T::fma(
                     s3,
                     t131,
-                    c3 * fma(t161, t15, c4 * fma(p.p15, t31, s5 * fma(-0.5, t48, t94))),
+                    c3
+                        * T::fma(
+                            t161,
+                            t15,
+                            c4 * T::fma(p15, t31, s5 * T::fma(-k0_5, t48, t94)),
+                        ),
                 ),
         ),
     );
-    let t422 = fma(
+    let t422 = T::fma(
         c4,
         t331,
-        fma(
+        T::fma(
             s4,
-            fma(c5, t292, t385),
-            fma(
+            T::fma(c5, t292, t385),
+            T::fma(
                 s3,
-                fma(c4, fma(s2, t316, t354 + t355), s4 * fma(s5, t284, c5 * t372)),
+                T::fma(
+                    c4,
+                    T::fma(s2, t316, t354 + t355),
+                    s4 * T::fma(s5, t284, c5 * t372),
+                ),
                 c3
-                    * fma(
+                    * T::fma(
                         c4,
-                        fma(c3, t345, s3 * t416),
+                        T::fma(c3, t345, s3 * t416),
                         s4
-                            * fma(
+                            * T::fma(
                                 s3,
-                                p.p48 - t50 + t63,
-                                fma(c3, -t385 + t87 + t268, c5 * fma(s3, t297, c3 * t320)),
+                                p48 - t50 + t63,
+                                T::fma(
+                                    c3,
+                                    -t385 + t87 + t268,
+                                    c5 * T::fma(s3, t297, c3 * t320),
+                                ),
                             ),
                     ),
             ),
         ),
     );
-    let t423 = fma(
+    let t423 = T::fma(
         s3,
-        fma(
+        T::fma(
             c4,
-            fma(
-                0.5 + t39,
+            T::fma(
+                k0_5 + t39,
                 t135,
-                fma(
+                T::fma(
                     c5,
-                    fma(c6, fma(-1.5, t182, p.p21 + t91), t286 + t243 + t283),
-                    p.p48 + t409 - t50,
+                    T::fma(c6, T::fma(-k1_5, t182, p21 + t91), t286 + t243 + t283),
+                    p48 + t409 - t50,
                 ),
             ),
             t418,
         ),
         c3
-            * fma(
-                0.5,
-                p.p35,
-                fma(
+            * T::fma(
+                k0_5,
+                p35,
+                T::fma(
                     c4,
-                    fma(c4, t113, -t385),
-                    fma(
+                    T::fma(c4, t113, -t385),
+                    T::fma(
                         s4,
                         t327 + t19 + t269 + t103,
-                        fma(
+                        T::fma(
                             c5,
-                            fma(
-                                -0.5 + t22,
+                            T::fma(
+                                -k0_5 + t22,
                                 t51,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(-0.5, t325, t196 + t289),
-                                    fma(
+                                    T::fma(-k0_5, t325, t196 + t289),
+                                    T::fma(
                                         s5,
-                                        fma(p.p40, t38, t38 * t50),
+                                        T::fma(p40, t38, t38 * t50),
                                         c6
-                                            * fma(
-                                                -1.0 + t13,
+                                            * T::fma(
+                                                -k1 + t13,
                                                 t48,
-                                                fma(
+                                                T::fma(
                                                     c5,
-                                                    fma(t13, t100, t80 + t104),
-                                                    c4 * fma(c4, fma(c5, t105, -t48), -p.p5 + t141),
+                                                    T::fma(t13, t100, t80 + t104),
+                                                    c4 * T::fma(c4, T::fma(c5, t105, -t48), -p5 + t141),
                                                 ),
                                             ),
                                     ),
@@ -979,47 +1087,51 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
             ),
     );
-    let t424 = fma(
+    let t424 = T::fma(
         s3,
-        fma(
+        T::fma(
             c4,
-            fma(
-                -0.5 + t28,
+            T::fma(
+                -k0_5 + t28,
                 t135,
-                fma(
+                T::fma(
                     c5,
-                    fma(c6, fma(1.5, t182, t86 - p.p21), -t286 + t281 + t255),
-                    t50 - p.p48 - t409,
+                    T::fma(c6, T::fma(k1_5, t182, t86 - p21), -t286 + t281 + t255),
+                    t50 - p48 - t409,
                 ),
             ),
             t420,
         ),
         c3
-            * fma(
+            * T::fma(
                 c4,
-                fma(c4, t102, t385),
-                fma(
+                T::fma(c4, t102, t385),
+                T::fma(
                     s4,
-                    fma(s4, t113, fma(c4, fma(-2.0, p.p42, s5 * t270), -t19 - t327)),
-                    fma(
+                    T::fma(
+                        s4,
+                        t113,
+                        T::fma(c4, T::fma(-k2, p42, s5 * t270), -t19 - t327),
+                    ),
+                    T::fma(
                         c5,
-                        fma(
-                            fma(-0.5, t13, 0.5),
+                        T::fma(
+                            T::fma(-k0_5, t13, k0_5),
                             t51,
-                            fma(
+                            T::fma(
                                 c4,
-                                fma(0.5, t325, -t289 + t203),
-                                fma(
+                                T::fma(k0_5, t325, -t289 + t203),
+                                T::fma(
                                     s5,
-                                    fma(p.p40, t45, t45 * t50),
+                                    T::fma(p40, t45, t45 * t50),
                                     c6
-                                        * fma(
-                                            1.0 - t13,
+                                        * T::fma(
+                                            k1 - t13,
                                             t48,
-                                            fma(
+                                            T::fma(
                                                 c5,
-                                                fma(t13, t105, -t80 + t99),
-                                                c4 * fma(c4, fma(c5, t100, t48), p.p5 + t165),
+                                                T::fma(t13, t105, -t80 + t99),
+                                                c4 * T::fma(c4, T::fma(c5, t100, t48), p5 + t165),
                                             ),
                                         ),
                                 ),
@@ -1030,74 +1142,82 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                 ),
             ),
     );
-    let t425 = s5 * p.p37;
-    let t426 = fma(
+    let t425 = s5 * p37;
+    let t426 = T::fma(
         c5,
-        fma(
+        T::fma(
             c3,
             t216,
-            s4 * fma(c3, t331, s3 * fma(c6, t358, s6 * (t182 - p.p21 + t109))),
+            s4 * T::fma(c3, t331, s3 * T::fma(c6, t358, s6 * (t182 - p21 + t109))),
         ),
         c4
-            * fma(
+            * T::fma(
                 s3,
-                fma(
-                    -0.5,
+                T::fma(
+                    -k0_5,
                     t425,
-                    fma(
+                    T::fma(
                         c6,
-                        fma(0.5, t82, p.p21 - t182),
-                        s6 * fma(s5, t158, t229 - p.p22),
+                        T::fma(k0_5, t82, p21 - t182),
+                        s6 * T::fma(s5, t158, t229 - p22),
                     ),
                 ),
                 c3
-                    * fma(
+                    * T::fma(
                         c6,
-                        fma(c4, t395, fma(s4, t156, -p.p5)),
-                        s6 * fma(c4, t157, fma(s4, t127, p.p6)),
+                        T::fma(c4, t395, T::fma(s4, t156, -p5)),
+                        s6 * T::fma(c4, t157, T::fma(s4, t127, p6)),
                     ),
             ),
     );
-    let t427 = fma(
+    let t427 = T::fma(
         c5,
-        fma(c3, t217, s4 * fma(c3, t339, s3 * t272)),
+        T::fma(c3, t217, s4 * T::fma(c3, t339, s3 * t272)),
         c4
-            * fma(
+            * T::fma(
                 s3,
-                fma(0.5, t425, fma(c6, t182 - p.p21 + t370, s6 * (p.p22 - t229 + t162))),
+                T::fma(
+                    k0_5,
+                    t425,
+                    T::fma(c6, t182 - p21 + t370, s6 * (p22 - t229 + t162)),
+                ),
                 c3
-                    * fma(
+                    * T::fma(
                         c6,
-                        fma(c4, t48 + t108, fma(s4, fma(-1.0 - t3, t47, -t138), p.p5)),
+                        T::fma(
+                            c4,
+                            t48 + t108,
+                            T::fma(s4, T::fma(-k1 - t3, t47, -t138), p5),
+                        ),
                         s6
-                            * fma(
+                            * T::fma(
                                 c4,
-                                fma(c5, t152, -t133),
-                                fma(s4, -t79 + t80 + t121, -p.p6),
+                                T::fma(c5, t152, -t133),
+                                T::fma(s4, -t79 + t80 + t121, -p6),
                             ),
                     ),
             ),
     );
-    let t428 = s5 * p.p38;
+    let t428 = s5 * p38;
     let t429 = s5 * qd6;
     let t430 = s5 * t185;
-    let t431 = fma(
+    let t431 = T::fma(
         s3,
-        fma(
-            -0.5,
-            p.p29,
-            fma(
+        T::fma(
+            -k0_5,
+            p29,
+            T::fma(
                 s5,
                 t368 - t367,
-                fma(
+                T::fma(
                     s2,
                     t360,
-                    fma(
+                    T::fma(
                         s3,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(c5, t297, p.p48 - t50 + t63),
-                            -t328 + t418 + t293 - p.p27,
+                            T::fma(c5, t297, p48 - t50 + t63),
+                            -t328 + t418 + t293 - p27,
                         ),
                         -t369,
                     ),
@@ -1105,58 +1225,62 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
             ),
         ),
         c3
-            * fma(
-                0.5,
-                p.p31,
-                fma(
+            * T::fma(
+                k0_5,
+                p31,
+                T::fma(
                     c3,
-                    p.p27 + t328 + t315,
-                    fma(
+                    p27 + t328 + t315,
+                    T::fma(
                         s3,
-                        fma(
-                            -2.0,
+                        T::fma(
+                            -k2,
                             t430,
-                            fma(
+                            T::fma(
                                 c6,
-                                fma(2.0, t302, fma(-4.0, t80, t88)),
-                                fma(c5, fma(-2.0, p.p25, -t51 + t116 + t61), -p.p30),
+                                T::fma(k2, t302, T::fma(-k4, t80, t88)),
+                                T::fma(c5, T::fma(-k2, p25, -t51 + t116 + t61), -p30),
                             ),
                         ),
-                        fma(
+                        T::fma(
                             s4,
-                            fma(
+                            T::fma(
                                 c6,
-                                fma(2.0, t230, p.p24 + t232),
-                                fma(s6, fma(2.0, t8, p.p23 + t188), c3 * t416),
+                                T::fma(k2, t230, p24 + t232),
+                                T::fma(s6, T::fma(k2, t8, p23 + t188), c3 * t416),
                             ),
-                            fma(
+                            T::fma(
                                 c4,
-                                fma(
+                                T::fma(
                                     s3,
-                                    fma(2.0, t353, t87),
-                                    fma(
+                                    T::fma(k2, t353, t87),
+                                    T::fma(
                                         s5,
-                                        fma(s3, fma(-2.0, p.p7, s4 * t263), t379 - t276 - p.p32),
-                                        fma(
+                                        T::fma(s3, T::fma(-k2, p7, s4 * t263), t379 - t276 - p32),
+                                        T::fma(
                                             c5,
-                                            fma(
+                                            T::fma(
                                                 c3,
                                                 -t286 + t281,
-                                                fma(
+                                                T::fma(
                                                     s3,
-                                                    fma(c4, fma(2.0, t323, -t51), t196),
-                                                    fma(
+                                                    T::fma(c4, T::fma(k2, t323, -t51), t196),
+                                                    T::fma(
                                                         s6,
-                                                        fma(
+                                                        T::fma(
                                                             c3,
                                                             t238,
-                                                            fma(s3, fma(2.0, t137, 2.0 * p.p6), p.p24 + t232),
+                                                            T::fma(s3, T::fma(k2, t137, k2 * p6), p24 + t232),
                                                         ),
                                                         c6
-                                                            * fma(
+                                                            * T::fma(
                                                                 c3,
                                                                 t205,
-                                                                fma(s3, fma(-2.0, p.p5, fma(c4, t115, t141)), -t188 - p.p23),
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(-k2, p5, T::fma(c4, t115, t141)),
+                                                                    -t188 - p23,
+                                                                ),
                                                             ),
                                                     ),
                                                 ),
@@ -1173,59 +1297,67 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
             ),
     );
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
-    let c11 = fma(qd2, t408, fma(qd4, t422, fma(qd6, t384, fma(qd5, t373, qd3 * t431))));
-    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = fma(
+    let c11 = T::fma(
         qd2,
-        fma(s2, fma(c4, t316, fma(s4, t398, -p.p45)), (-p.p46) * c2),
+        t408,
+        T::fma(qd4, t422, T::fma(qd6, t384, T::fma(qd5, t373, qd3 * t431))),
+    );
+    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
+    let c12 = T::fma(
+        qd2,
+        T::fma(s2, T::fma(c4, t316, T::fma(s4, t398, -p45)), (-p46) * c2),
         qd1 * t408,
     );
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
-    let c13 = fma(
+    let c13 = T::fma(
         qd6,
         t406,
-        fma(
+        T::fma(
             qd5,
             t413,
-            fma(
+            T::fma(
                 qd4,
                 t357,
-                fma(
+                T::fma(
                     qd3,
-                    fma(
+                    T::fma(
                         c3,
-                        fma(
+                        T::fma(
                             c4,
                             t416,
-                            fma(
+                            T::fma(
                                 s4,
-                                fma(
+                                T::fma(
                                     c5,
-                                    fma(c6, p.p21 + t91 + t200, t286 + t243 + t283),
-                                    p.p48 + t135 + t409 - t50,
+                                    T::fma(c6, p21 + t91 + t200, t286 + t243 + t283),
+                                    p48 + t135 + t409 - t50,
                                 ),
-                                -p.p44,
+                                -p44,
                             ),
                         ),
                         s3
-                            * fma(
+                            * T::fma(
                                 s5,
-                                fma(p.p7, s4, p.p41 - t228 - t186),
-                                fma(
+                                T::fma(p7, s4, p41 - t228 - t186),
+                                T::fma(
                                     c5,
-                                    fma(-s6, t275, fma(c6, -t134 + t64 + t18, -p.p33)),
-                                    fma(
+                                    T::fma(-s6, t275, T::fma(c6, -t134 + t64 + t18, -p33)),
+                                    T::fma(
                                         c4,
-                                        fma(
+                                        T::fma(
                                             c4,
-                                            fma(
-                                                2.0,
+                                            T::fma(
+                                                k2,
                                                 t303,
-                                                fma(s5, t240 + t16, fma(c6, fma(2.0, t133, c5 * t140), t7)),
+                                                T::fma(
+                                                    s5,
+                                                    t240 + t16,
+                                                    T::fma(c6, T::fma(k2, t133, c5 * t140), t7),
+                                                ),
                                             ),
-                                            fma(s4, fma(c5, t125, t98 - p.p34), t327 + t19),
+                                            T::fma(s4, T::fma(c5, t125, t98 - p34), t327 + t19),
                                         ),
-                                        -p.p50,
+                                        -p50,
                                     ),
                                 ),
                             ),
@@ -1236,124 +1368,133 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
-    let c14 = fma(
+    let c14 = T::fma(
         qd5,
         t300,
-        fma(
+        T::fma(
             qd3,
             t357,
-            fma(
+            T::fma(
                 qd4,
-                fma(
+                T::fma(
                     c4,
-                    fma(c6, -t232 - p.p24 - t230, fma(s6, t211, t419)),
+                    T::fma(c6, -t232 - p24 - t230, T::fma(s6, t211, t419)),
                     s4
-                        * fma(
+                        * T::fma(
                             s5,
-                            t379 - t276 - p.p32 - t278,
-                            fma(c5, fma(c3, t298, t256 + t212), t58),
+                            t379 - t276 - p32 - t278,
+                            T::fma(c5, T::fma(c3, t298, t256 + t212), t58),
                         ),
                 ),
-                fma(qd6, t383, qd1 * t422),
+                T::fma(qd6, t383, qd1 * t422),
             ),
         ),
     );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
-    let c15 = fma(
+    let c15 = T::fma(
         qd6,
         t333,
-        fma(
+        T::fma(
             qd5,
-            fma(
+            T::fma(
                 s5,
-                fma(
+                T::fma(
                     s3,
                     t266,
-                    fma(t146, t49, s4 * fma(-p.p25, c3, -t276 - p.p32 - t278)),
+                    T::fma(t146, t49, s4 * T::fma(-p25, c3, -t276 - p32 - t278)),
                 ),
-                c5 * fma(s3, t146, fma(t264, t49, s4 * fma(c6, t332, s6 * t257))),
+                c5
+                    * T::fma(
+                        s3,
+                        t146,
+                        T::fma(t264, t49, s4 * T::fma(c6, t332, s6 * t257)),
+                    ),
             ),
-            fma(qd4, t300, fma(qd3, t413, qd1 * t373)),
+            T::fma(qd4, t300, T::fma(qd3, t413, qd1 * t373)),
         ),
     );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
-    let c16 = fma(
+    let c16 = T::fma(
         qd5,
         t333,
-        fma(
+        T::fma(
             qd6,
-            fma(
+            T::fma(
                 c6,
-                fma(
+                T::fma(
                     -s3,
                     t133,
-                    fma(
+                    T::fma(
                         c4,
-                        fma(c3, t244, -t232 - p.p24 - t230),
-                        s4 * fma(c5, t332, t291),
+                        T::fma(c3, t244, -t232 - p24 - t230),
+                        s4 * T::fma(c5, t332, t291),
                     ),
                 ),
                 s6
-                    * fma(
+                    * T::fma(
                         -s3,
                         t48,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(c3, t194, -t188 - p.p23 - t8),
-                            s4 * fma(c5, t257, -t279),
+                            T::fma(c3, t194, -t188 - p23 - t8),
+                            s4 * T::fma(c5, t257, -t279),
                         ),
                     ),
             ),
-            fma(qd3, t406, fma(qd4, t383, qd1 * t384)),
+            T::fma(qd3, t406, T::fma(qd4, t383, qd1 * t384)),
         ),
     );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
-    let c21 = fma(
+    let c21 = T::fma(
         c2 * t364,
         t231,
-        fma(
+        T::fma(
             qd6 * c2,
             t348,
-            fma(
+            T::fma(
                 qd4 * c2,
                 t404,
                 qd1
-                    * fma(
+                    * T::fma(
                         s2,
-                        fma(0.5, p.p3, -t304),
-                        c2 * fma(-0.5, p.p28, t20 + t233 + t403 + t363),
+                        T::fma(k0_5, p3, -t304),
+                        c2 * T::fma(-k0_5, p28, t20 + t233 + t403 + t363),
                     ),
             ),
         ),
     );
     // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81)
-    let c22 = 0.0;
+    let c22 = k0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
-    let c23 = fma(
+    let c23 = T::fma(
         qd6,
         t352,
-        fma(
+        T::fma(
             qd5,
             t407,
-            fma(qd4, t350, qd3 * fma(c2, t403 + t363, s2 * fma(s3, t360, c3 * t400))),
+            T::fma(
+                qd4,
+                t350,
+                qd3 * T::fma(c2, t403 + t363, s2 * T::fma(s3, t360, c3 * t400)),
+            ),
         ),
     );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
-    let c24 = fma(
+    let c24 = T::fma(
         t404,
         t52,
-        fma(
+        T::fma(
             qd6,
             t351,
-            fma(
+            T::fma(
                 t343,
                 t231,
-                fma(
+                T::fma(
                     qd4,
-                    fma(
+                    T::fma(
                         s4,
-                        fma(t318, t12, t316 * t6),
-                        c4 * fma(t12 - t6, t428, c5 * fma(t334, t12, t336 * t6)),
+                        T::fma(t318, t12, t316 * t6),
+                        c4 * T::fma(t12 - t6, t428, c5 * T::fma(t334, t12, t336 * t6)),
                     ),
                     qd3 * t350,
                 ),
@@ -1361,39 +1502,43 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
-    let c25 = fma(
+    let c25 = T::fma(
         t364,
         t376,
-        fma(
+        T::fma(
             qd6,
             t375,
-            fma(
+            T::fma(
                 t343,
                 t366,
-                fma(
+                T::fma(
                     qd5,
-                    fma(c2, fma(s3, t399, c3 * t364), s2 * fma(t396, t49, s3 * t364)),
+                    T::fma(
+                        c2,
+                        T::fma(s3, t399, c3 * t364),
+                        s2 * T::fma(t396, t49, s3 * t364),
+                    ),
                     qd3 * t407,
                 ),
             ),
         ),
     );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
-    let c26 = fma(
+    let c26 = T::fma(
         t348,
         t52,
-        fma(
+        T::fma(
             qd5,
             t375,
-            fma(
+            T::fma(
                 qd4,
                 t351,
-                fma(
+                T::fma(
                     qd6,
-                    fma(
+                    T::fma(
                         c2,
-                        fma(t334, t227, s3 * fma(t334, t0, t319)),
-                        s2 * fma(t334, t183, c3 * fma(t336, t0, t317)),
+                        T::fma(t334, t227, s3 * T::fma(t334, t0, t319)),
+                        s2 * T::fma(t334, t183, c3 * T::fma(t336, t0, t317)),
                     ),
                     qd3 * t352,
                 ),
@@ -1401,33 +1546,33 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
-    let c31 = fma(
+    let c31 = T::fma(
         qd6,
         t426,
-        fma(
+        T::fma(
             qd5,
             t414,
-            fma(
+            T::fma(
                 qd4,
                 t423,
                 qd1
-                    * fma(
+                    * T::fma(
                         s3,
-                        fma(
-                            0.5,
-                            p.p29,
-                            fma(
+                        T::fma(
+                            k0_5,
+                            p29,
+                            T::fma(
                                 s5,
                                 t367 - t368,
-                                fma(
+                                T::fma(
                                     s2,
                                     t361,
-                                    fma(
+                                    T::fma(
                                         s3,
-                                        fma(
+                                        T::fma(
                                             c4,
-                                            fma(c5, t298, t50 - p.p48 + t380),
-                                            p.p27 + t328 + t315 + t420,
+                                            T::fma(c5, t298, t50 - p48 + t380),
+                                            p27 + t328 + t315 + t420,
                                         ),
                                         t369,
                                     ),
@@ -1435,64 +1580,68 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
                             ),
                         ),
                         c3
-                            * fma(
-                                -0.5,
-                                p.p31,
-                                fma(
+                            * T::fma(
+                                -k0_5,
+                                p31,
+                                T::fma(
                                     c3,
-                                    -t328 + t293 - p.p27,
-                                    fma(
+                                    -t328 + t293 - p27,
+                                    T::fma(
                                         s3,
-                                        fma(
+                                        T::fma(
                                             c6,
-                                            fma(-2.0, t302, fma(4.0, t80, t111)),
-                                            fma(
+                                            T::fma(-k2, t302, T::fma(k4, t80, t111)),
+                                            T::fma(
                                                 c5,
-                                                fma(2.0, p.p25, t51 + t124 + t76),
-                                                fma(2.0, t430, p.p30),
+                                                T::fma(k2, p25, t51 + t124 + t76),
+                                                T::fma(k2, t430, p30),
                                             ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             s4,
-                                            fma(
+                                            T::fma(
                                                 c6,
-                                                fma(-2.0, t230, -t232 - p.p24),
-                                                fma(s6, fma(-2.0, t8, -t188 - p.p23), t419),
+                                                T::fma(-k2, t230, -t232 - p24),
+                                                T::fma(s6, T::fma(-k2, t8, -t188 - p23), t419),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 c4,
-                                                fma(
+                                                T::fma(
                                                     c3,
-                                                    p.p48 - t50,
-                                                    fma(
+                                                    p48 - t50,
+                                                    T::fma(
                                                         s3,
-                                                        fma(-2.0, t353, t110),
-                                                        fma(
+                                                        T::fma(-k2, t353, t110),
+                                                        T::fma(
                                                             s5,
-                                                            fma(
+                                                            T::fma(
                                                                 c3,
                                                                 t62,
-                                                                fma(s3, fma(s4, t270, 2.0 * p.p7), p.p32 + t276),
+                                                                T::fma(s3, T::fma(s4, t270, k2 * p7), p32 + t276),
                                                             ),
                                                             c5
-                                                                * fma(
+                                                                * T::fma(
                                                                     c3,
                                                                     t286 + t283,
-                                                                    fma(
+                                                                    T::fma(
                                                                         s3,
-                                                                        fma(c4, fma(-2.0, t323, t51), t203),
-                                                                        fma(
+                                                                        T::fma(c4, T::fma(-k2, t323, t51), t203),
+                                                                        T::fma(
                                                                             s6,
-                                                                            fma(
+                                                                            T::fma(
                                                                                 c3,
                                                                                 t242,
-                                                                                fma(s3, fma(-2.0, t137, (-2.0) * p.p6), -t232 - p.p24),
+                                                                                T::fma(s3, T::fma(-k2, t137, (-k2) * p6), -t232 - p24),
                                                                             ),
                                                                             c6
-                                                                                * fma(
+                                                                                * T::fma(
                                                                                     c3,
                                                                                     t206,
-                                                                                    fma(s3, fma(c4, t123, fma(2.0, p.p5, t165)), p.p23 + t188),
+                                                                                    T::fma(
+                                                                                        s3,
+                                                                                        T::fma(c4, t123, T::fma(k2, p5, t165)),
+                                                                                        p23 + t188,
+                                                                                    ),
                                                                                 ),
                                                                         ),
                                                                     ),
@@ -1511,91 +1660,99 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
-    let c32 = fma(qd4, t191, qd2 * fma(c2, t401 + t362, s2 * fma(s3, t361, c3 * t402)));
+    let c32 = T::fma(
+        qd4,
+        t191,
+        qd2 * T::fma(c2, t401 + t362, s2 * T::fma(s3, t361, c3 * t402)),
+    );
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = fma(qd6, t313, fma(qd4, t393, qd5 * t301));
+    let c33 = T::fma(qd6, t313, T::fma(qd4, t393, qd5 * t301));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
-    let c34 = fma(
+    let c34 = T::fma(
         qd2,
         t191,
-        fma(
+        T::fma(
             qd6,
             t273,
-            fma(
+            T::fma(
                 t299,
                 t231,
-                fma(
+                T::fma(
                     qd4,
-                    fma(
+                    T::fma(
                         c4,
-                        fma(
+                        T::fma(
                             c5,
-                            fma(c6, t193 + t86 - p.p21, -t286 + t281 + t255),
-                            t50 - t135 - p.p48 - t409,
+                            T::fma(c6, t193 + t86 - p21, -t286 + t281 + t255),
+                            t50 - t135 - p48 - t409,
                         ),
                         t420,
                     ),
-                    fma(qd3, t393, qd1 * t423),
+                    T::fma(qd3, t393, qd1 * t423),
                 ),
             ),
         ),
     );
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
-    let c35 = fma(
+    let c35 = T::fma(
         qd6,
         t312,
-        fma(
+        T::fma(
             qd5,
-            fma(c4, fma(c5, t185 + t44, -t409), fma(s4, t412, -t328 + t293)),
-            fma(t299, t366, fma(qd3, t301, qd1 * t414)),
+            T::fma(c4, T::fma(c5, t185 + t44, -t409), T::fma(s4, t412, -t328 + t293)),
+            T::fma(t299, t366, T::fma(qd3, t301, qd1 * t414)),
         ),
     );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
-    let c36 = fma(
+    let c36 = T::fma(
         qd6,
-        fma(
+        T::fma(
             c6,
-            fma(c4, fma(-p.p21, c5, p.p15), fma(s4, t241, p.p5 * s5)),
-            s6 * fma(c4, fma(p.p22, c5, -p.p11), fma(s4, t197, -t377)),
+            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t241, p5 * s5)),
+            s6 * T::fma(c4, T::fma(p22, c5, -p11), T::fma(s4, t197, -t377)),
         ),
-        fma(qd5, t312, fma(qd4, t273, fma(qd3, t313, qd1 * t426))),
+        T::fma(qd5, t312, T::fma(qd4, t273, T::fma(qd3, t313, qd1 * t426))),
     );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
-    let c41 = fma(
+    let c41 = T::fma(
         t405,
         t187,
-        fma(
+        T::fma(
             qd6,
             t421,
-            fma(
+            T::fma(
                 qd5,
                 t389,
-                fma(
+                T::fma(
                     qd3,
                     t424,
                     qd1
-                        * fma(
+                        * T::fma(
                             c4,
                             t339,
-                            fma(
+                            T::fma(
                                 s4,
-                                fma(c5, t314, -t385),
-                                fma(
+                                T::fma(c5, t314, -t385),
+                                T::fma(
                                     s3,
-                                    fma(
+                                    T::fma(
                                         c4,
-                                        fma(s2, t318, -t354 - t355),
-                                        s4 * fma(s5, t282, c5 * t371),
+                                        T::fma(s2, t318, -t354 - t355),
+                                        s4 * T::fma(s5, t282, c5 * t371),
                                     ),
                                     c3
-                                        * fma(
+                                        * T::fma(
                                             c4,
-                                            fma(c3, t344, s3 * t417),
+                                            T::fma(c3, t344, s3 * t417),
                                             s4
-                                                * fma(
+                                                * T::fma(
                                                     s3,
-                                                    t50 - p.p48 + t380,
-                                                    fma(c3, t385 + t110 + t271, c5 * fma(s3, t298, c3 * t296)),
+                                                    t50 - p48 + t380,
+                                                    T::fma(
+                                                        c3,
+                                                        t385 + t110 + t271,
+                                                        c5 * T::fma(s3, t298, c3 * t296),
+                                                    ),
                                                 ),
                                         ),
                                 ),
@@ -1606,121 +1763,129 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
-    let c42 = fma(
+    let c42 = T::fma(
         qd5,
         t190,
-        fma(
+        T::fma(
             qd3,
             t235,
-            fma(
+            T::fma(
                 t405,
                 t52,
                 qd2
-                    * fma(
+                    * T::fma(
                         c4,
-                        fma(t318, t10, t318 * t11),
-                        s4 * fma(-t11 - t10, t428, c5 * fma(t336, t10, t336 * t11)),
+                        T::fma(t318, t10, t318 * t11),
+                        s4 * T::fma(-t11 - t10, t428, c5 * T::fma(t336, t10, t336 * t11)),
                     ),
             ),
         ),
     );
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
-    let c43 = fma(
+    let c43 = T::fma(
         qd2,
         t235,
-        fma(
+        T::fma(
             qd6,
             t285,
-            fma(
+            T::fma(
                 qd5,
                 t390,
-                fma(
+                T::fma(
                     qd3,
-                    fma(c4, t345, s4 * fma(c5, t320, -t385 + t87 + t268)),
+                    T::fma(c4, t345, s4 * T::fma(c5, t320, -t385 + t87 + t268)),
                     qd1 * t424,
                 ),
             ),
         ),
     );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = fma(qd6, t181, qd5 * t180);
+    let c44 = T::fma(qd6, t181, qd5 * t180);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
-    let c45 = fma(
+    let c45 = T::fma(
         t217,
         t429,
-        fma(qd2, t190, fma(qd5, t311, fma(qd4, t180, fma(qd3, t390, qd1 * t389)))),
+        T::fma(
+            qd2,
+            t190,
+            T::fma(qd5, t311, T::fma(qd4, t180, T::fma(qd3, t390, qd1 * t389))),
+        ),
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
-    let c46 = fma(
+    let c46 = T::fma(
         t186 + t228,
         t429,
-        fma(qd5 * s5, t217, fma(qd4, t181, fma(qd3, t285, qd1 * t421))),
+        T::fma(qd5 * s5, t217, T::fma(qd4, t181, T::fma(qd3, t285, qd1 * t421))),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
-    let c51 = fma(
+    let c51 = T::fma(
         s4 * t365,
         t187,
-        fma(
+        T::fma(
             qd6,
             t223,
-            fma(
+            T::fma(
                 qd4,
                 t391,
-                fma(
+                T::fma(
                     qd3,
                     t415,
                     qd1
-                        * fma(
+                        * T::fma(
                             c5,
-                            fma(c4, fma(s3, t284, p.p7), c5 * t163),
-                            fma(
+                            T::fma(c4, T::fma(s3, t284, p7), c5 * t163),
+                            T::fma(
                                 s5,
-                                fma(c4, fma(s3, t371, -t17 + t289), -t51 + t68 + t129),
+                                T::fma(
+                                    c4,
+                                    T::fma(s3, t371, -t17 + t289),
+                                    -t51 + t68 + t129,
+                                ),
                                 c3
-                                    * fma(
+                                    * T::fma(
                                         s5,
-                                        fma(
+                                        T::fma(
                                             c3,
                                             t168,
-                                            fma(
+                                            T::fma(
                                                 s3,
-                                                p.p7 + t265,
-                                                fma(
+                                                p7 + t265,
+                                                T::fma(
                                                     c4,
-                                                    fma(
+                                                    T::fma(
                                                         s3,
-                                                        fma(c6, t86 - p.p21, -t286 + t185),
+                                                        T::fma(c6, t86 - p21, -t286 + t185),
                                                         c3
-                                                            * fma(
+                                                            * T::fma(
                                                                 t65,
                                                                 t1,
-                                                                fma(c6, fma(s4, t144, p.p5 + t66), -t289 - t184),
+                                                                T::fma(c6, T::fma(s4, t144, p5 + t66), -t289 - t184),
                                                             ),
                                                     ),
-                                                    p.p32 + t276,
+                                                    p32 + t276,
                                                 ),
                                             ),
                                         ),
                                         c5
-                                            * fma(
+                                            * T::fma(
                                                 s3,
-                                                fma(
+                                                T::fma(
                                                     c4,
-                                                    fma(
+                                                    T::fma(
                                                         s5,
-                                                        fma(-4.0, p.p40, (-4.0) * t50),
-                                                        fma(c6, fma(4.0, t48, t92), p.p25 + t51),
+                                                        T::fma(-k4, p40, (-k4) * t50),
+                                                        T::fma(c6, T::fma(k4, t48, t92), p25 + t51),
                                                     ),
                                                     t17 - t289 + t166,
                                                 ),
-                                                fma(
+                                                T::fma(
                                                     c3,
-                                                    fma(
+                                                    T::fma(
                                                         c4,
-                                                        fma(
+                                                        T::fma(
                                                             c4,
-                                                            fma(c5, t67, fma(c6, -t182 + t91, t286)),
-                                                            t267 - p.p7,
+                                                            T::fma(c5, t67, T::fma(c6, -t182 + t91, t286)),
+                                                            t267 - p7,
                                                         ),
                                                         t286 + t274 + t207 + t259,
                                                     ),
@@ -1735,35 +1900,40 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
-    let c52 = fma(
+    let c52 = T::fma(
         t365,
         t376,
-        fma(
+        T::fma(
             qd4,
             t234,
-            qd2 * fma(c2, fma(s3, t396, t365 * t49), s2 * fma(c3, t398, t365 * t306)),
+            qd2
+                * T::fma(
+                    c2,
+                    T::fma(s3, t396, t365 * t49),
+                    s2 * T::fma(c3, t398, t365 * t306),
+                ),
         ),
     );
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
-    let c53 = fma(
+    let c53 = T::fma(
         qd6,
         t224,
-        fma(
+        T::fma(
             qd4,
             t392,
-            fma(
+            T::fma(
                 qd3,
-                fma(
+                T::fma(
                     s5,
                     t168,
-                    fma(
+                    T::fma(
                         c5,
                         t286 + t274 + t207 + t259,
                         c4
-                            * fma(
+                            * T::fma(
                                 c5,
-                                fma(t163, t0, p.p7 + t265),
-                                s5 * fma(c4, t130, -t17 + t289 + t147),
+                                T::fma(t163, t0, p7 + t265),
+                                s5 * T::fma(c4, t130, -t17 + t289 + t147),
                             ),
                     ),
                 ),
@@ -1772,75 +1942,91 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = fma(qd2, t234, fma(qd6, t222, fma(qd4, t177, fma(qd3, t392, qd1 * t391))));
+    let c54 = T::fma(
+        qd2,
+        t234,
+        T::fma(qd6, t222, T::fma(qd4, t177, T::fma(qd3, t392, qd1 * t391))),
+    );
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
     let c55 = qd6 * t170;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = fma(qd6, t139, fma(qd5, t170, fma(qd4, t222, fma(qd3, t224, qd1 * t223))));
+    let c56 = T::fma(
+        qd6,
+        t139,
+        T::fma(qd5, t170, T::fma(qd4, t222, T::fma(qd3, t224, qd1 * t223))),
+    );
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
-    let c61 = fma(
+    let c61 = T::fma(
         t349,
         t187,
-        fma(
+        T::fma(
             qd5,
             t225,
-            fma(
+            T::fma(
                 qd4,
                 t322,
-                fma(
+                T::fma(
                     qd3,
                     t427,
                     qd1
-                        * fma(
+                        * T::fma(
                             c6,
-                            fma(s4, t204, fma(c5, fma(c4, t248, -t133 - t71), t47)),
-                            fma(
+                            T::fma(
+                                s4,
+                                t204,
+                                T::fma(c5, T::fma(c4, t248, -t133 - t71), t47),
+                            ),
+                            T::fma(
                                 s6,
-                                fma(s4, t249, fma(c5, fma(c4, t204, t94 - t48), t79 - t80)),
+                                T::fma(
+                                    s4,
+                                    t249,
+                                    T::fma(c5, T::fma(c4, t204, t94 - t48), t79 - t80),
+                                ),
                                 c3
-                                    * fma(
+                                    * T::fma(
                                         c6,
-                                        fma(
+                                        T::fma(
                                             s5,
                                             t247,
-                                            fma(
+                                            T::fma(
                                                 s3,
-                                                fma(
+                                                T::fma(
                                                     s4,
-                                                    t182 - p.p21 - t82,
-                                                    fma(
+                                                    t182 - p21 - t82,
+                                                    T::fma(
                                                         c4,
-                                                        fma(c5, fma(-2.0, t74, t236 - p.p22), -p.p11),
+                                                        T::fma(c5, T::fma(-k2, t74, t236 - p22), -p11),
                                                         -t377,
                                                     ),
                                                 ),
                                                 c3
-                                                    * fma(
-                                                        -2.0 + t3,
+                                                    * T::fma(
+                                                        -k2 + t3,
                                                         t47,
-                                                        fma(c4, fma(c5, t167, t55 + t73), t18 + t260),
+                                                        T::fma(c4, T::fma(c5, t167, t55 + t73), t18 + t260),
                                                     ),
                                             ),
                                         ),
                                         s6
-                                            * fma(
+                                            * T::fma(
                                                 s5,
                                                 t195,
-                                                fma(
+                                                T::fma(
                                                     s3,
-                                                    fma(
+                                                    T::fma(
                                                         c5,
-                                                        fma(c4, t194, -t305),
-                                                        fma(
+                                                        T::fma(c4, t194, -t305),
+                                                        T::fma(
                                                             s5,
-                                                            fma(c4, fma(c5, t83 + t111, -t48), -p.p5 + t151),
+                                                            T::fma(c4, T::fma(c5, t83 + t111, -t48), -p5 + t151),
                                                             t324,
                                                         ),
                                                     ),
                                                     c3
-                                                        * fma(
+                                                        * T::fma(
                                                             c4,
-                                                            fma(c4, t96, fma(c5, t179, -t95)),
+                                                            T::fma(c4, t96, T::fma(c5, t179, -t95)),
                                                             t83 + t126 + t111 - t275 - t302,
                                                         ),
                                                 ),
@@ -1853,27 +2039,37 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = fma(
+    let c62 = T::fma(
         t349,
         t52,
-        qd2 * fma(c2, fma(t316, t183, c3 * t347), s2 * fma(t318, t227, s3 * t347)),
+        qd2
+            * T::fma(
+                c2,
+                T::fma(t316, t183, c3 * t347),
+                s2 * T::fma(t318, t227, s3 * t347),
+            ),
     );
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
-    let c63 = fma(
+    let c63 = T::fma(
         qd5,
         t226,
-        fma(
+        T::fma(
             qd4,
             t359,
-            fma(
+            T::fma(
                 qd3,
-                fma(
+                T::fma(
                     c6,
                     -t18 + t78 + t260,
-                    fma(
+                    T::fma(
                         s6,
                         t275 + t126 - t302,
-                        c4 * fma(t169, t15, fma(c5, fma(c6, t382, s6 * t175), t174)),
+                        c4
+                            * T::fma(
+                                t169,
+                                t15,
+                                T::fma(c5, T::fma(c6, t382, s6 * t175), t174),
+                            ),
                     ),
                 ),
                 qd1 * t427,
@@ -1881,15 +2077,19 @@ pub fn coriolis_matrix(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> CoriolisM
         ),
     );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = fma(
+    let c64 = T::fma(
         qd5,
         t221,
-        fma(qd4, fma(c6, fma(t29, t47, -t138), s6 * t131), fma(qd3, t359, qd1 * t322)),
+        T::fma(
+            qd4,
+            T::fma(c6, T::fma(t29, t47, -t138), s6 * t131),
+            T::fma(qd3, t359, qd1 * t322),
+        ),
     );
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = fma(qd5, t173, fma(qd4, t221, fma(qd3, t226, qd1 * t225)));
+    let c65 = T::fma(qd5, t173, T::fma(qd4, t221, T::fma(qd3, t226, qd1 * t225)));
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
-    let c66 = 0.0;
+    let c66 = k0;
     CoriolisMatrix {
         c11,
         c12,

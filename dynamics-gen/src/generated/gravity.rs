@@ -5,49 +5,60 @@
 use super::gravity_parameters::GravityParams;
 /// Outputs of [`gravity_torques`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GravityTorques {
+pub struct GravityTorques<T = f64> {
     /// Gravity torque G1 = ∂V/∂q1 (derived here, not in the paper): derivation (D.8), `dynamics-spec/spec/derived_gravity.eqs:35`.
-    pub g1: f64,
+    pub g1: T,
     /// Gravity torque G2 = ∂V/∂q2 (derived here, not in the paper): derivation (D.9), `dynamics-spec/spec/derived_gravity.eqs:36`.
-    pub g2: f64,
+    pub g2: T,
     /// Gravity torque G3 = ∂V/∂q3 (derived here, not in the paper): derivation (D.10), `dynamics-spec/spec/derived_gravity.eqs:37`.
-    pub g3: f64,
+    pub g3: T,
     /// Gravity torque G4 = ∂V/∂q4 (derived here, not in the paper): derivation (D.11), `dynamics-spec/spec/derived_gravity.eqs:40`.
-    pub g4: f64,
+    pub g4: T,
     /// Gravity torque G5 = ∂V/∂q5 (derived here, not in the paper): derivation (D.12), `dynamics-spec/spec/derived_gravity.eqs:41`.
-    pub g5: f64,
+    pub g5: T,
     /// Gravity torque G6 = ∂V/∂q6 (derived here, not in the paper): derivation (D.13), `dynamics-spec/spec/derived_gravity.eqs:42`.
-    pub g6: f64,
+    pub g6: T,
 }
 /// The gravity torques G(q) = ∂V/∂q for gravity g0 along base −z (derived here, not in the paper).
 ///
 /// Equations (D.8)–(D.13) of the appendix, from `dynamics-spec/spec/derived_gravity.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn gravity_torques(q: &[f64; 6], pg: &GravityParams, g0: f64) -> GravityTorques {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
-    let t0 = fma(-pg.pg7, s6, pg.pg6 * c6);
-    let t1 = fma(pg.pg5, s5, c5 * t0);
-    let t2 = pg.pg6 * s6;
+pub fn gravity_torques<T: crate::Real>(
+    q: &[T; 6],
+    pg: &GravityParams,
+    g0: f64,
+) -> GravityTorques<T> {
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let pg1 = T::splat(pg.pg1);
+    let pg2 = T::splat(pg.pg2);
+    let pg3 = T::splat(pg.pg3);
+    let pg4 = T::splat(pg.pg4);
+    let pg5 = T::splat(pg.pg5);
+    let pg6 = T::splat(pg.pg6);
+    let pg7 = T::splat(pg.pg7);
+    let g0 = T::splat(g0);
+    let k0 = T::splat(0.0);
+    let t0 = T::fma(-pg7, s6, pg6 * c6);
+    let t1 = T::fma(pg5, s5, c5 * t0);
+    let t2 = pg6 * s6;
     let t3 = s5 * t0;
-    let t4 = -pg.pg5 * c5;
-    let t5 = c6 * pg.pg7;
+    let t4 = -pg5 * c5;
+    let t5 = c6 * pg7;
     let t6 = -t2 - t5;
     let t7 = c4 * (t2 + t5);
     // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35
-    let g1 = 0.0;
+    let g1 = k0;
     // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36
-    let g2 = g0 * fma(-pg.pg2, c2, (-pg.pg1) * s2);
+    let g2 = g0 * T::fma(-pg2, c2, (-pg1) * s2);
     // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37
-    let g3 = g0 * fma(c3, t3 - pg.pg4 + t4, s3 * fma(s4, t6, fma(c4, t1, -pg.pg3)));
+    let g3 = g0 * T::fma(c3, t3 - pg4 + t4, s3 * T::fma(s4, t6, T::fma(c4, t1, -pg3)));
     // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40
-    let g4 = g0 * c3 * fma(s4, t1, t7);
+    let g4 = g0 * c3 * T::fma(s4, t1, t7);
     // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41
-    let g5 = g0 * fma(c3 * c4, t3 + t4, s3 * t1);
+    let g5 = g0 * T::fma(c3 * c4, t3 + t4, s3 * t1);
     // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42
-    let g6 = g0 * fma(s3 * s5, t6, c3 * fma(c5, t7, s4 * t0));
+    let g6 = g0 * T::fma(s3 * s5, t6, c3 * T::fma(c5, t7, s4 * t0));
     GravityTorques {
         g1,
         g2,

@@ -6,9 +6,9 @@ use super::base_parameters::BaseParams;
 use super::gravity_parameters::GravityParams;
 /// Outputs of [`inverse_dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct InverseDynamics {
+pub struct InverseDynamics<T = f64> {
     /// τ for joints 1–6.
-    pub tau: [f64; 6],
+    pub tau: [T; 6],
 }
 /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q), in one function with shared subexpressions.
 ///
@@ -16,19 +16,75 @@ pub struct InverseDynamics {
 /// Ṁ q̇ − ½ q̇ᵀ (∂M/∂q_k) q̇; G from the gravity section derived here (not in the paper).
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn inverse_dynamics(
-    q: &[f64; 6],
-    qd: &[f64; 6],
-    qdd: &[f64; 6],
+pub fn inverse_dynamics<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    qdd: &[T; 6],
     p: &BaseParams,
     pg: &GravityParams,
     g0: f64,
-) -> InverseDynamics {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+) -> InverseDynamics<T> {
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let p1 = T::splat(p.p1);
+    let p3 = T::splat(p.p3);
+    let p4 = T::splat(p.p4);
+    let p5 = T::splat(p.p5);
+    let p6 = T::splat(p.p6);
+    let p7 = T::splat(p.p7);
+    let p11 = T::splat(p.p11);
+    let p12 = T::splat(p.p12);
+    let p13 = T::splat(p.p13);
+    let p14 = T::splat(p.p14);
+    let p15 = T::splat(p.p15);
+    let p16 = T::splat(p.p16);
+    let p17 = T::splat(p.p17);
+    let p18 = T::splat(p.p18);
+    let p19 = T::splat(p.p19);
+    let p20 = T::splat(p.p20);
+    let p21 = T::splat(p.p21);
+    let p22 = T::splat(p.p22);
+    let p23 = T::splat(p.p23);
+    let p24 = T::splat(p.p24);
+    let p25 = T::splat(p.p25);
+    let p27 = T::splat(p.p27);
+    let p28 = T::splat(p.p28);
+    let p29 = T::splat(p.p29);
+    let p30 = T::splat(p.p30);
+    let p31 = T::splat(p.p31);
+    let p32 = T::splat(p.p32);
+    let p33 = T::splat(p.p33);
+    let p34 = T::splat(p.p34);
+    let p35 = T::splat(p.p35);
+    let p36 = T::splat(p.p36);
+    let p37 = T::splat(p.p37);
+    let p38 = T::splat(p.p38);
+    let p40 = T::splat(p.p40);
+    let p41 = T::splat(p.p41);
+    let p42 = T::splat(p.p42);
+    let p43 = T::splat(p.p43);
+    let p44 = T::splat(p.p44);
+    let p45 = T::splat(p.p45);
+    let p46 = T::splat(p.p46);
+    let p47 = T::splat(p.p47);
+    let p48 = T::splat(p.p48);
+    let p49 = T::splat(p.p49);
+    let p50 = T::splat(p.p50);
+    let p51 = T::splat(p.p51);
+    let pg1 = T::splat(pg.pg1);
+    let pg2 = T::splat(pg.pg2);
+    let pg3 = T::splat(pg.pg3);
+    let pg4 = T::splat(pg.pg4);
+    let pg5 = T::splat(pg.pg5);
+    let pg6 = T::splat(pg.pg6);
+    let pg7 = T::splat(pg.pg7);
+    let g0 = T::splat(g0);
+    let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
+    let k8 = T::splat(8.0);
     let t0 = s4 * s6;
     let t1 = c3 * c3;
     let t2 = c4 * c5;
@@ -37,7 +93,7 @@ pub fn inverse_dynamics(
     let t5 = c4 * c4;
     let t6 = c5 * c5;
     let t7 = c6 * c6;
-    let t8 = 2.0 * t6;
+    let t8 = k2 * t6;
     let t9 = s6 * s6;
     let t10 = t7 - t9;
     let t11 = s5 * s5;
@@ -45,11 +101,11 @@ pub fn inverse_dynamics(
     let t13 = s3 * s3;
     let t14 = t1 - t13;
     let t15 = t6 - t11;
-    let t16 = 4.0 * t6;
-    let t17 = 2.0 * p.p42;
+    let t16 = k4 * t6;
+    let t17 = k2 * p42;
     let t18 = c4 * c6;
     let t19 = s3 * t6;
-    let t20 = p.p5 * s3;
+    let t20 = p5 * s3;
     let t21 = s4 * c5;
     let t22 = c4 * s6;
     let t23 = c2 * c3;
@@ -57,53 +113,53 @@ pub fn inverse_dynamics(
     let t25 = c2 * s3;
     let t26 = t23 + t24;
     let t27 = s4 * s4;
-    let t28 = p.p6 * c6;
+    let t28 = p6 * c6;
     let t29 = s4 * s5;
-    let t30 = -2.0 * t11;
+    let t30 = -k2 * t11;
     let t31 = -t6 + t11;
     let t32 = qd2 * qd2;
     let t33 = qd3 * qd3;
-    let t34 = -2.0 * t1;
-    let t35 = 2.0 + t34;
-    let t36 = 1.0 - t1;
-    let t37 = -1.0 + t1;
-    let t38 = 1.0 + t6;
-    let t39 = -2.0 * t6;
-    let t40 = -2.0 + t39;
-    let t41 = c3 * fma(t5, t40, 4.0 + t39);
-    let t42 = -2.0 + t8;
-    let t43 = fma(t1, fma(-2.0, t5, -2.0), 2.0);
-    let t44 = 2.0 * p.p27;
-    let t45 = 2.0 * p.p19 * s3;
-    let t46 = -2.0 * p.p49 * c2;
-    let t47 = fma(2.0, t13, t34);
+    let t34 = -k2 * t1;
+    let t35 = k2 + t34;
+    let t36 = k1 - t1;
+    let t37 = -k1 + t1;
+    let t38 = k1 + t6;
+    let t39 = -k2 * t6;
+    let t40 = -k2 + t39;
+    let t41 = c3 * T::fma(t5, t40, k4 + t39);
+    let t42 = -k2 + t8;
+    let t43 = T::fma(t1, T::fma(-k2, t5, -k2), k2);
+    let t44 = k2 * p27;
+    let t45 = k2 * p19 * s3;
+    let t46 = -k2 * p49 * c2;
+    let t47 = T::fma(k2, t13, t34);
     let t48 = s5 * t47;
     let t49 = -t1 + t13;
-    let t50 = 4.0 + t16;
+    let t50 = k4 + t16;
     let t51 = t5 * t31;
     let t52 = t5 * t15;
-    let t53 = 2.0 * t11;
+    let t53 = k2 * t11;
     let t54 = t39 + t53;
-    let t55 = 2.0 + t8;
-    let t56 = t9 * (2.0 + t39);
+    let t55 = k2 + t8;
+    let t56 = t9 * (k2 + t39);
     let t57 = t7 * t42;
-    let t58 = -1.0 - t6;
-    let t59 = -2.0 * p.p42;
-    let t60 = p.p5 * c3;
-    let t61 = -1.0 + t8;
-    let t62 = 1.0 + t39;
-    let t63 = -2.0 * p.p40 * t6;
+    let t58 = -k1 - t6;
+    let t59 = -k2 * p42;
+    let t60 = p5 * c3;
+    let t61 = -k1 + t8;
+    let t62 = k1 + t39;
+    let t63 = -k2 * p40 * t6;
     let t64 = -t6 + t11 + t52;
-    let t65 = p.p5 * c6;
-    let t66 = p.p5 * s6;
+    let t65 = p5 * c6;
+    let t66 = p5 * s6;
     let t67 = c5 * (t28 + t66);
-    let t68 = fma(p.p37, s4, t28 + t66);
+    let t68 = T::fma(p37, s4, t28 + t66);
     let t69 = c5 * t68;
     let t70 = s5 * s3;
-    let t71 = c6 * p.p12;
-    let t72 = s2 * p.p16;
-    let t73 = c2 * p.p17;
-    let t74 = t7 * p.p14;
+    let t71 = c6 * p12;
+    let t72 = s2 * p16;
+    let t73 = c2 * p17;
+    let t74 = t7 * p14;
     let t75 = c6 * t2;
     let t76 = s6 * t2;
     let t77 = t76 + t3;
@@ -115,27 +171,27 @@ pub fn inverse_dynamics(
     let t83 = c6 * t70;
     let t84 = s6 * t70;
     let t85 = c5 * t0;
-    let t86 = p.p22 * t77;
-    let t87 = p.p15 * t82;
+    let t86 = p22 * t77;
+    let t87 = p15 * t82;
     let t88 = t0 * t70;
     let t89 = t79 - t70;
-    let t90 = p.p41 * t89;
-    let t91 = p.p37 * t89;
-    let t92 = fma(t36, t2, t78);
-    let t93 = 2.0 * t70;
-    let t94 = -2.0 * t70;
-    let t95 = -4.0 * t70;
+    let t90 = p41 * t89;
+    let t91 = p37 * t89;
+    let t92 = T::fma(t36, t2, t78);
+    let t93 = k2 * t70;
+    let t94 = -k2 * t70;
+    let t95 = -k4 * t70;
     let t96 = s6 * t89;
-    let t97 = fma(t62, t0, t75);
-    let t98 = p.p11 * t97;
-    let t99 = p.p15 * t97;
-    let t100 = 2.0 * t71;
+    let t97 = T::fma(t62, t0, t75);
+    let t98 = p11 * t97;
+    let t99 = p15 * t97;
+    let t100 = k2 * t71;
     let t101 = s5 * c3;
-    let t102 = s3 * p.p21;
-    let t103 = s2 * p.p17;
-    let t104 = c2 * p.p16;
+    let t102 = s3 * p21;
+    let t103 = s2 * p17;
+    let t104 = c2 * p16;
     let t105 = t2 * t70;
-    let t106 = p.p6 * t77;
+    let t106 = p6 * t77;
     let t107 = t60 * t82;
     let t108 = c3 * t3;
     let t109 = c6 * t101;
@@ -145,74 +201,74 @@ pub fn inverse_dynamics(
     let t113 = c4 * t101;
     let t114 = c5 * t3;
     let t115 = t114 + t22;
-    let t116 = p.p15 * t115;
+    let t116 = p15 * t115;
     let t117 = c3 * t85;
     let t118 = t18 - t85;
-    let t119 = p.p11 * t118;
-    let t120 = -p.p24 * t118;
+    let t119 = p11 * t118;
+    let t120 = -p24 * t118;
     let t121 = t0 * t101;
-    let t122 = -2.0 * t105;
-    let t123 = 4.0 * t105;
-    let t124 = fma(c3, t41 + t123, -2.0 + t8);
+    let t122 = -k2 * t105;
+    let t123 = k4 * t105;
+    let t124 = T::fma(c3, t41 + t123, -k2 + t8);
     let t125 = t101 + t80;
-    let t126 = fma(s6, t125, t110);
-    let t127 = -4.0 * t105;
+    let t126 = T::fma(s6, t125, t110);
+    let t127 = -k4 * t105;
     let t128 = t108 + t96;
     let t129 = t82 * t102;
-    let t130 = -2.0 * t85;
-    let t131 = p.p33 * fma(2.0 * t5, t101, t80 - t101);
-    let t132 = fma(t15, t3, t76);
+    let t130 = -k2 * t85;
+    let t131 = p33 * T::fma(k2 * t5, t101, t80 - t101);
+    let t132 = T::fma(t15, t3, t76);
     let t133 = -t118 * t103;
-    let t134 = p.p33 * t125;
+    let t134 = p33 * t125;
     let t135 = c3 * t116;
-    let t136 = fma(c2, t89, s2 * t125);
-    let t137 = fma(t26, t3, s6 * t136);
-    let t138 = c6 * p.p14;
+    let t136 = T::fma(c2, t89, s2 * t125);
+    let t137 = T::fma(t26, t3, s6 * t136);
+    let t138 = c6 * p14;
     let t139 = s4 * c3;
-    let t140 = c5 * p.p40;
+    let t140 = c5 * p40;
     let t141 = s3 * t118;
-    let t142 = s6 * p.p15;
-    let t143 = s2 * p.p18;
-    let t144 = p.p6 * t115;
-    let t145 = t2 * p.p33;
-    let t146 = p.p21 * t82;
-    let t147 = c3 * fma(p.p7, t4, -p.p35);
-    let t148 = 4.0 * t112;
-    let t149 = 2.0 * t112;
-    let t150 = p.p22 * t141;
-    let t151 = p.p6 * t141;
+    let t142 = s6 * p15;
+    let t143 = s2 * p18;
+    let t144 = p6 * t115;
+    let t145 = t2 * p33;
+    let t146 = p21 * t82;
+    let t147 = c3 * T::fma(p7, t4, -p35);
+    let t148 = k4 * t112;
+    let t149 = k2 * t112;
+    let t150 = p22 * t141;
+    let t151 = p6 * t141;
     let t152 = c4 * c3;
     let t153 = c5 * s3;
-    let t154 = c6 * p.p15;
-    let t155 = s6 * p.p11;
+    let t154 = c6 * p15;
+    let t155 = s6 * p11;
     let t156 = t3 * t70;
-    let t157 = c2 * p.p18;
-    let t158 = p.p16 * t115;
-    let t159 = s2 * p.p20;
-    let t160 = p.p6 * t82;
-    let t161 = t4 * p.p37;
+    let t157 = c2 * p18;
+    let t158 = p16 * t115;
+    let t159 = s2 * p20;
+    let t160 = p6 * t82;
+    let t161 = t4 * p37;
     let t162 = t7 * t139;
-    let t163 = p.p21 * t118;
+    let t163 = p21 * t118;
     let t164 = t71 * t77;
     let t165 = c3 * t153;
-    let t166 = p.p7 * t29;
+    let t166 = p7 * t29;
     let t167 = t154 - t155;
-    let t168 = -2.0 * t153;
-    let t169 = p.p18 * t29;
+    let t168 = -k2 * t153;
+    let t169 = p18 * t29;
     let t170 = t155 - t154;
-    let t171 = fma(-2.0, t154, fma(2.0, t155, 2.0 * p.p40));
-    let t172 = fma(s5, t170, p.p37 * c5);
+    let t171 = T::fma(-k2, t154, T::fma(k2, t155, k2 * p40));
+    let t172 = T::fma(s5, t170, p37 * c5);
     let t173 = c5 * t170;
     let t174 = t153 + t113;
-    let t175 = p.p41 * t174;
-    let t176 = fma(-t27, t101, c4 * t174);
-    let t177 = fma(c5, t174, -s3);
-    let t178 = -2.0 * t121;
-    let t179 = fma(t37, t4, t165);
+    let t175 = p41 * t174;
+    let t176 = T::fma(-t27, t101, c4 * t174);
+    let t177 = T::fma(c5, t174, -s3);
+    let t178 = -k2 * t121;
+    let t179 = T::fma(t37, t4, t165);
     let t180 = c5 * c3;
-    let t181 = s6 * p.p17;
-    let t182 = s5 * p.p11;
-    let t183 = s4 * p.p41;
+    let t181 = s6 * p17;
+    let t182 = s5 * p11;
+    let t183 = s4 * p41;
     let t184 = t70 * t152;
     let t185 = s2 * t115;
     let t186 = t3 * t35;
@@ -225,132 +281,137 @@ pub fn inverse_dynamics(
     let t193 = t81 - t180;
     let t194 = t71 * t192;
     let t195 = t3 * t180;
-    let t196 = c3 * p.p22 * t118;
+    let t196 = c3 * p22 * t118;
     let t197 = c3 * t194;
-    let t198 = fma(t55, t18, t130);
-    let t199 = p.p17 * t192;
+    let t198 = T::fma(t55, t18, t130);
+    let t199 = p17 * t192;
     let t200 = t193 * t142;
     let t201 = t60 * t192;
-    let t202 = -2.0 * t184;
-    let t203 = fma(c5, t14, t202);
-    let t204 = 2.0 * t184;
-    let t205 = fma(c2, t174, s2 * t193);
-    let t206 = c5 * p.p13;
-    let t207 = c6 * p.p16;
-    let t208 = s5 * p.p15;
-    let t209 = s6 * p.p6;
-    let t210 = s4 * p.p33;
-    let t211 = p.p21 * t115;
+    let t202 = -k2 * t184;
+    let t203 = T::fma(c5, t14, t202);
+    let t204 = k2 * t184;
+    let t205 = T::fma(c2, t174, s2 * t193);
+    let t206 = c5 * p13;
+    let t207 = c6 * p16;
+    let t208 = s5 * p15;
+    let t209 = s6 * p6;
+    let t210 = s4 * p33;
+    let t211 = p21 * t115;
     let t212 = t140 * t176;
-    let t213 = t182 * fma(4.0, t85, -t18);
-    let t214 = -2.0 * t19;
-    let t215 = -t206 - p.p25;
-    let t216 = 2.0 * t206;
-    let t217 = fma(s5, t215, -p.p48 + t63);
+    let t213 = t182 * T::fma(k4, t85, -t18);
+    let t214 = -k2 * t19;
+    let t215 = -t206 - p25;
+    let t216 = k2 * t206;
+    let t217 = T::fma(s5, t215, -p48 + t63);
     let t218 = s5 * (t65 - t209);
-    let t219 = 2.0 * t79;
+    let t219 = k2 * t79;
     let t220 = t70 - t79;
-    let t221 = -2.0 * t79;
+    let t221 = -k2 * t79;
     let t222 = t93 + t221;
-    let t223 = -4.0 * t79;
-    let t224 = fma(4.0, t70, t223);
-    let t225 = 4.0 * t79;
+    let t223 = -k4 * t79;
+    let t224 = T::fma(k4, t70, t223);
+    let t225 = k4 * t79;
     let t226 = t94 + t225;
-    let t227 = 8.0 * t79;
+    let t227 = k8 * t79;
     let t228 = t227 + t95;
     let t229 = t70 + t221;
-    let t230 = fma(s5, t229, -t19);
+    let t230 = T::fma(s5, t229, -t19);
     let t231 = t225 + t95;
     let t232 = t219 - t70;
-    let t233 = 2.0 * t113;
-    let t234 = -2.0 * t113;
+    let t233 = k2 * t113;
+    let t234 = -k2 * t113;
     let t235 = c3 * t119;
-    let t236 = fma(c2, t125, s2 * t220);
-    let t237 = p.p11 * fma(s6, fma(s5, t93 + t223, t214), -t112);
-    let t238 = p.p40 * t230;
-    let t239 = s4 * p.p13 * fma(s5, t232, t19);
-    let t240 = 2.0 * t238;
+    let t236 = T::fma(c2, t125, s2 * t220);
+    let t237 = p11 * T::fma(s6, T::fma(s5, t93 + t223, t214), -t112);
+    let t238 = p40 * t230;
+    let t239 = s4 * p13 * T::fma(s5, t232, t19);
+    let t240 = k2 * t238;
     let t241 = -t113 - t153;
-    let t242 = fma(c5, -t113 + t168, s3);
-    let t243 = fma(2.0, t153, t233);
-    let t244 = fma(c5, t243, -s3);
+    let t242 = T::fma(c5, -t113 + t168, s3);
+    let t243 = T::fma(k2, t153, t233);
+    let t244 = T::fma(c5, t243, -s3);
     let t245 = s6 * t244;
-    let t246 = fma(c4, -t153 + t234, t101);
+    let t246 = T::fma(c4, -t153 + t234, t101);
     let t247 = c5 * (t168 + t234);
     let t248 = s3 + t247;
-    let t249 = fma(c4, t153 + t233, -t101);
-    let t250 = p.p11 * fma(s6, t249, t244 * t3);
-    let t251 = fma(c5, t241, s3);
-    let t252 = fma(-t118, t73, fma(-t115, t104, fma(c2, p.p45 - t169, (-p.p46) * s2)));
-    let t253 = fma(c6, t246, t244 * t0);
-    let t254 = p.p15 * t253;
-    let t255 = p.p15 * fma(c6, fma(s5, t226, 2.0 * t19), -t121);
-    let t256 = p.p12 * fma(s6, fma(c6, fma(2.0, s3, t247), t121), (-s4 * t7) * t101);
-    let t257 = 2.0 * t212;
+    let t249 = T::fma(c4, t153 + t233, -t101);
+    let t250 = p11 * T::fma(s6, t249, t244 * t3);
+    let t251 = T::fma(c5, t241, s3);
+    let t252 = T::fma(
+        -t118,
+        t73,
+        T::fma(-t115, t104, T::fma(c2, p45 - t169, (-p46) * s2)),
+    );
+    let t253 = T::fma(c6, t246, t244 * t0);
+    let t254 = p15 * t253;
+    let t255 = p15 * T::fma(c6, T::fma(s5, t226, k2 * t19), -t121);
+    let t256 = p12
+        * T::fma(s6, T::fma(c6, T::fma(k2, s3, t247), t121), (-s4 * t7) * t101);
+    let t257 = k2 * t212;
     let t258 = t155 * t241;
     let t259 = s5 * (t207 - t181);
-    let t260 = p.p41 * fma(c4, t232, -t180);
-    let t261 = c5 * p.p13 * fma(c4, t220, t191);
-    let t262 = fma(c2, t193, s2 * t241);
-    let t263 = p.p18 * t262;
+    let t260 = p41 * T::fma(c4, t232, -t180);
+    let t261 = c5 * p13 * T::fma(c4, t220, t191);
+    let t262 = T::fma(c2, t193, s2 * t241);
+    let t263 = p18 * t262;
     let t264 = t0 * c3;
     let t265 = c6 * c5;
     let t266 = s5 * t71;
-    let t267 = s4 * p.p42;
-    let t268 = p.p22 * t115;
-    let t269 = p.p33 * t139;
-    let t270 = t29 * p.p18 * t26;
+    let t267 = s4 * p42;
+    let t268 = p22 * t115;
+    let t269 = p33 * t139;
+    let t270 = t29 * p18 * t26;
     let t271 = t60 * t118;
     let t272 = t82 * t104;
     let t273 = t102 * t192;
     let t274 = t154 * t241;
-    let t275 = t183 * fma(-4.0, t113, -t153);
+    let t275 = t183 * T::fma(-k4, t113, -t153);
     let t276 = s5 * t265;
-    let t277 = 2.0 * t76;
-    let t278 = -2.0 * t76;
-    let t279 = -2.0 * t81;
-    let t280 = 2.0 * t81;
-    let t281 = c6 * fma(p.p15, c5, -t266);
-    let t282 = s4 * p.p37 * t101;
+    let t277 = k2 * t76;
+    let t278 = -k2 * t76;
+    let t279 = -k2 * t81;
+    let t280 = k2 * t81;
+    let t281 = c6 * T::fma(p15, c5, -t266);
+    let t282 = s4 * p37 * t101;
     let t283 = -t3 - t76;
-    let t284 = p.p11 * t283;
-    let t285 = p.p11 * fma(t62, t3, -t76);
+    let t284 = p11 * t283;
+    let t285 = p11 * T::fma(t62, t3, -t76);
     let t286 = t73 * t283;
     let t287 = t180 - t81;
-    let t288 = p.p41 * t287;
-    let t289 = p.p37 * t287;
-    let t290 = fma(c4, -t180 + t280, -t70);
-    let t291 = c5 * p.p13 * t287;
-    let t292 = t71 * fma(c6, fma(c5, t287, -c3), t88);
-    let t293 = c6 * p.p11 * t287;
-    let t294 = fma(s2, t174, c2 * t287);
-    let t295 = fma(c6, t220, t264);
-    let t296 = p.p14 * fma(s6, fma(-2.0, t264, c6 * t231), 2.0 * t162);
-    let t297 = fma(
+    let t288 = p41 * t287;
+    let t289 = p37 * t287;
+    let t290 = T::fma(c4, -t180 + t280, -t70);
+    let t291 = c5 * p13 * t287;
+    let t292 = t71 * T::fma(c6, T::fma(c5, t287, -c3), t88);
+    let t293 = c6 * p11 * t287;
+    let t294 = T::fma(s2, t174, c2 * t287);
+    let t295 = T::fma(c6, t220, t264);
+    let t296 = p14 * T::fma(s6, T::fma(-k2, t264, c6 * t231), k2 * t162);
+    let t297 = T::fma(
         -c3,
         t268,
-        fma(
+        T::fma(
             c3,
             t163,
-            fma(
+            T::fma(
                 -t115,
                 t103,
-                fma(
+                T::fma(
                     t118,
                     t72,
-                    fma(
-                        p.p15,
+                    T::fma(
+                        p15,
                         t295,
-                        fma(
-                            p.p11,
+                        T::fma(
+                            p11,
                             t128,
-                            fma(
+                            T::fma(
                                 -s3,
                                 t144,
-                                fma(
-                                    p.p5,
+                                T::fma(
+                                    p5,
                                     t141,
-                                    fma(-p.p37, t174, fma(-p.p24, t115, p.p23 * t118)),
+                                    T::fma(-p37, t174, T::fma(-p24, t115, p23 * t118)),
                                 ),
                             ),
                         ),
@@ -359,172 +420,173 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t298 = fma(c2, t241, s2 * t287);
-    let t299 = c3 * p.p21;
-    let t300 = s6 * p.p22;
+    let t298 = T::fma(c2, t241, s2 * t287);
+    let t299 = c3 * p21;
+    let t300 = s6 * p22;
     let t301 = t0 * s3;
-    let t302 = c4 * p.p34;
-    let t303 = s5 * p.p7;
-    let t304 = p.p14 * fma(t7, t251, s6 * fma(s6, t177, t149));
+    let t302 = c4 * p34;
+    let t303 = s5 * p7;
+    let t304 = p14 * T::fma(t7, t251, s6 * T::fma(s6, t177, t149));
     let t305 = t71 * t132;
     let t306 = t73 * t115;
     let t307 = t82 * t138;
     let t308 = t102 * t118;
-    let t309 = 2.0 * t302;
-    let t310 = 2.0 * t75;
-    let t311 = -2.0 * t75;
+    let t309 = k2 * t302;
+    let t310 = k2 * t75;
+    let t311 = -k2 * t75;
     let t312 = t0 - t75;
-    let t313 = fma(t10, t21, 2.0 * c6 * t22);
-    let t314 = p.p12 * t313;
-    let t315 = fma(c6, t125, -t301);
+    let t313 = T::fma(t10, t21, k2 * c6 * t22);
+    let t314 = p12 * t313;
+    let t315 = T::fma(c6, t125, -t301);
     let t316 = t312 * t102;
-    let t317 = p.p15 * t315;
-    let t318 = fma(s5, t68, fma(p.p22, t312, fma(-p.p21, t77, t119 + t116)));
+    let t317 = p15 * t315;
+    let t318 = T::fma(s5, t68, T::fma(p22, t312, T::fma(-p21, t77, t119 + t116)));
     let t319 = t60 * t312;
-    let t320 = 2.0 * t307;
-    let t321 = fma(t15, t0, -t75) * t138;
-    let t322 = 2.0 * t321;
-    let t323 = 2.0 * t304;
+    let t320 = k2 * t307;
+    let t321 = T::fma(t15, t0, -t75) * t138;
+    let t322 = k2 * t321;
+    let t323 = k2 * t304;
     let t324 = s6 * c5;
-    let t325 = s5 * p.p25;
-    let t326 = s4 * p.p34;
+    let t325 = s5 * p25;
+    let t326 = s4 * p34;
     let t327 = t102 * t115;
     let t328 = t104 * t118;
     let t329 = t138 * t192;
     let t330 = s5 * t324;
     let t331 = t12 - t25;
-    let t332 = p.p48 + t325;
-    let t333 = fma(s4, t332, fma(p.p43, c4, -p.p44));
-    let t334 = t331 * p.p38;
-    let t335 = -2.0 * t78;
-    let t336 = 2.0 * t78;
-    let t337 = fma(c4, t77, -t324);
-    let t338 = p.p16 * t331;
+    let t332 = p48 + t325;
+    let t333 = T::fma(s4, t332, T::fma(p43, c4, -p44));
+    let t334 = t331 * p38;
+    let t335 = -k2 * t78;
+    let t336 = k2 * t78;
+    let t337 = T::fma(c4, t77, -t324);
+    let t338 = p16 * t331;
     let t339 = t118 * t338;
-    let t340 = p.p17 * t331;
+    let t340 = p17 * t331;
     let t341 = t115 * t340;
-    let t342 = fma(-t115, t338, fma(t331, t199, (-t334) * t29));
-    let t343 = fma(c6, t236, t331 * t0);
-    let t344 = p.p16 * t343;
-    let t345 = s4 * t331 * fma(-p.p38, c5, t259);
+    let t342 = T::fma(-t115, t338, T::fma(t331, t199, (-t334) * t29));
+    let t343 = T::fma(c6, t236, t331 * t0);
+    let t344 = p16 * t343;
+    let t345 = s4 * t331 * T::fma(-p38, c5, t259);
     let t346 = s5 * t3 * t338;
-    let t347 = c3 * p.p25;
-    let t348 = c6 * p.p11;
-    let t349 = s6 * p.p14;
-    let t350 = s5 * p.p41;
-    let t351 = s4 * p.p43;
-    let t352 = t138 * fma(s6, fma(c5, t193, c3), t156);
-    let t353 = 2.0 * t351;
-    let t354 = fma(s6, fma(-2.0, t349, t100), 2.0 * t74);
-    let t355 = 2.0 * t114;
+    let t347 = c3 * p25;
+    let t348 = c6 * p11;
+    let t349 = s6 * p14;
+    let t350 = s5 * p41;
+    let t351 = s4 * p43;
+    let t352 = t138 * T::fma(s6, T::fma(c5, t193, c3), t156);
+    let t353 = k2 * t351;
+    let t354 = T::fma(s6, T::fma(-k2, t349, t100), k2 * t74);
+    let t355 = k2 * t114;
     let t356 = -t114 - t22;
-    let t357 = p.p23 * t356;
-    let t358 = fma(2.0, t22, t355);
+    let t357 = p23 * t356;
+    let t358 = T::fma(k2, t22, t355);
     let t359 = -t101 - t80;
-    let t360 = fma(c2, t359, s2 * t89);
+    let t360 = T::fma(c2, t359, s2 * t89);
     let t361 = t72 * t356;
     let t362 = t348 + t142;
-    let t363 = t348 + t142 - p.p41;
+    let t363 = t348 + t142 - p41;
     let t364 = t359 * t140;
     let t365 = t356 * t20;
     let t366 = c3 * t358 * t138;
-    let t367 = 2.0 * t364;
-    let t368 = 2.0 * t352;
+    let t367 = k2 * t364;
+    let t368 = k2 * t352;
     let t369 = t73 * t356;
-    let t370 = fma(-4.0, t114, -t22) * t208;
-    let t371 = fma(c2, t220, s2 * t359);
-    let t372 = fma(t26, t0, c6 * t371);
+    let t370 = T::fma(-k4, t114, -t22) * t208;
+    let t371 = T::fma(c2, t220, s2 * t359);
+    let t372 = T::fma(t26, t0, c6 * t371);
     let t373 = qd4
-        * fma(
+        * T::fma(
             t6,
             t171,
             s5
-                * fma(
+                * T::fma(
                     s5,
-                    fma(-2.0, p.p40, (-2.0) * t155),
-                    fma(c6, fma(2.0, t208, c5 * fma(-4.0, t349, t100)), t216),
+                    T::fma(-k2, p40, (-k2) * t155),
+                    T::fma(c6, T::fma(k2, t208, c5 * T::fma(-k4, t349, t100)), t216),
                 ),
         );
-    let t374 = p.p11 * fma(s6, t359, -t110);
-    let t375 = fma(p.p18, t360, fma(t294, t181, t262 * t207));
+    let t374 = p11 * T::fma(s6, t359, -t110);
+    let t375 = T::fma(p18, t360, T::fma(t294, t181, t262 * t207));
     let t376 = t356 * t299;
-    let t377 = fma(c6, t359, t301);
-    let t378 = fma(-2.0, t301, c6 * fma(2.0, t80, 2.0 * t101)) * t138;
-    let t379 = fma(
-        2.0 * t287,
+    let t377 = T::fma(c6, t359, t301);
+    let t378 = T::fma(-k2, t301, c6 * T::fma(k2, t80, k2 * t101)) * t138;
+    let t379 = T::fma(
+        k2 * t287,
         t157,
-        fma(
-            2.0 * t126,
+        T::fma(
+            k2 * t126,
             t73,
-            fma(
-                2.0 * t377,
+            T::fma(
+                k2 * t377,
                 t104,
-                fma(
+                T::fma(
                     s2,
-                    fma(2.0 * p.p49, s2, -p.p3),
-                    c2 * fma(-2.0 * p.p1, s2, fma(2.0 * p.p20, c3, p.p28 + t45 + t46)),
+                    T::fma(k2 * p49, s2, -p3),
+                    c2 * T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28 + t45 + t46)),
                 ),
             ),
         ),
     );
-    let t380 = t71 * fma(t115, t153, s5 * fma(c3, fma(c4, t358, -s6), -t156));
-    let t381 = p.p17 * fma(s6, t360, t331 * t3);
-    let t382 = p.p17 * fma(t356, t25, c3 * t185);
-    let t383 = fma(
-        p.p18,
+    let t380 = t71 * T::fma(t115, t153, s5 * T::fma(c3, T::fma(c4, t358, -s6), -t156));
+    let t381 = p17 * T::fma(s6, t360, t331 * t3);
+    let t382 = p17 * T::fma(t356, t25, c3 * t185);
+    let t383 = T::fma(
+        p18,
         t298,
-        fma(p.p17, t137, fma(p.p16, t372, fma(p.p20, t331, p.p19 * t26))),
+        T::fma(p17, t137, T::fma(p16, t372, T::fma(p20, t331, p19 * t26))),
     );
-    let t384 = c5 * p.p33;
+    let t384 = c5 * p33;
     let t385 = s3 * t79;
     let t386 = s6 * t6;
-    let t387 = t71 * fma(-t70 + t225, t0, c6 * fma(c3, fma(t5, t58, t27 * t38), t105));
+    let t387 = t71
+        * T::fma(-t70 + t225, t0, c6 * T::fma(c3, T::fma(t5, t58, t27 * t38), t105));
     let t388 = t138
-        * fma(
-            fma(2.0, t18, t130),
+        * T::fma(
+            T::fma(k2, t18, t130),
             t153,
-            s5 * fma(2.0, t88, c3 * fma(-2.0, c6, c4 * fma(-4.0, t85, 4.0 * t18))),
+            s5 * T::fma(k2, t88, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t85, k4 * t18))),
         );
-    let t389 = -2.0 * t384;
-    let t390 = 2.0 * t384;
-    let t391 = -4.0 * t385;
-    let t392 = -2.0 * t385;
-    let t393 = fma(s5, t49, t392);
-    let t394 = p.p12 * fma(t7, t220, s6 * fma(2.0, t108, t96));
+    let t389 = -k2 * t384;
+    let t390 = k2 * t384;
+    let t391 = -k4 * t385;
+    let t392 = -k2 * t385;
+    let t393 = T::fma(s5, t49, t392);
+    let t394 = p12 * T::fma(t7, t220, s6 * T::fma(k2, t108, t96));
     let t395 = c4
-        * fma(s3, t332, c3 * fma(s4, fma(4.0, t384, 4.0 * p.p42), t302 - t303));
+        * T::fma(s3, t332, c3 * T::fma(s4, T::fma(k4, t384, k4 * p42), t302 - t303));
     let t396 = -t384 + t350;
-    let t397 = fma(-2.0, t350, t17 + t390);
+    let t397 = T::fma(-k2, t350, t17 + t390);
     let t398 = c4 * t396;
     let t399 = t396 * t139;
-    let t400 = t139 * fma(s5, t363, t384);
-    let t401 = fma(
-        2.0 * fma(t5, s6, s4 * (t310 - t0)),
+    let t400 = t139 * T::fma(s5, t363, t384);
+    let t401 = T::fma(
+        k2 * T::fma(t5, s6, s4 * (t310 - t0)),
         t208,
-        fma(
-            2.0 * fma(2.0 * t5, t265, s4 * fma(-2.0, t114, t40 * t22)),
+        T::fma(
+            k2 * T::fma(k2 * t5, t265, s4 * T::fma(-k2, t114, t40 * t22)),
             t138,
-            fma(
-                fma(2.0 * t5, t324, s4 * t198),
+            T::fma(
+                T::fma(k2 * t5, t324, s4 * t198),
                 t71,
-                fma(
-                    2.0 * fma(s4, -t3 + t278, t5 * c6),
+                T::fma(
+                    k2 * T::fma(s4, -t3 + t278, t5 * c6),
                     t182,
-                    fma(
+                    T::fma(
                         t5,
                         t397,
-                        fma(
+                        T::fma(
                             s4,
-                            fma(
-                                2.0,
+                            T::fma(
+                                k2,
                                 t303,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(-2.0, p.p34, c5 * fma(-4.0 * p.p40, s5, t216)),
-                                    s4 * fma(2.0, t350, t59 + t389),
+                                    T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, t216)),
+                                    s4 * T::fma(k2, t350, t59 + t389),
                                 ),
                             ),
-                            fma(2.0 * p.p6, t118, 2.0 * p.p5 * t115),
+                            T::fma(k2 * p6, t118, k2 * p5 * t115),
                         ),
                     ),
                 ),
@@ -532,135 +594,141 @@ pub fn inverse_dynamics(
         ),
     );
     let t402 = c5 * t70;
-    let t403 = c6 * p.p21;
+    let t403 = c6 * p21;
     let t404 = s5 * t1;
-    let t405 = t138 * fma(t94 + t227, t3, s6 * fma(c3, fma(t5, t55, t27 * t40), t122));
+    let t405 = t138
+        * T::fma(t94 + t227, t3, s6 * T::fma(c3, T::fma(t5, t55, t27 * t40), t122));
     let t406 = -t24 - t23;
-    let t407 = 2.0 * t402;
-    let t408 = -2.0 * t402;
-    let t409 = p.p17 * fma(t118, t23, s2 * t141);
-    let t410 = fma(t15, t152, t408);
-    let t411 = fma(t61, t152, t408);
-    let t412 = fma(t31, t152, t407);
-    let t413 = p.p13 * t410;
+    let t407 = k2 * t402;
+    let t408 = -k2 * t402;
+    let t409 = p17 * T::fma(t118, t23, s2 * t141);
+    let t410 = T::fma(t15, t152, t408);
+    let t411 = T::fma(t61, t152, t408);
+    let t412 = T::fma(t31, t152, t407);
+    let t413 = p13 * t410;
     let t414 = t406 * t158;
-    let t415 = p.p16 * fma(t115, t23, s3 * t185);
+    let t415 = p16 * T::fma(t115, t23, s3 * t185);
     let t416 = t406 * t199;
-    let t417 = p.p15 * fma(s6, t410, t195);
-    let t418 = p.p14
-        * fma(
+    let t417 = p15 * T::fma(s6, t410, t195);
+    let t418 = p14
+        * T::fma(
             c6 * s6,
-            fma(-4.0, t180, c4 * t228),
-            s4 * fma(fma(-2.0, t7, 2.0 * t9), t402, fma(t7, t55, t9 * t40) * t152),
+            T::fma(-k4, t180, c4 * t228),
+            s4 * T::fma(T::fma(-k2, t7, k2 * t9), t402, T::fma(t7, t55, t9 * t40) * t152),
         );
     let t419 = c5 * (-t110 - t111);
-    let t420 = t29 * p.p38 * t406;
-    let t421 = fma(2.0, t300, (-2.0) * t403);
+    let t420 = t29 * p38 * t406;
+    let t421 = T::fma(k2, t300, (-k2) * t403);
     let t422 = t300 - t403;
-    let t423 = s4 * fma(c5, t215, s5 * fma(4.0, t140, fma(p.p13, s5, t403 - t300)));
-    let t424 = s5 * fma(s4, t403 - t300, c4 * t363);
-    let t425 = fma(
-        2.0 * t115,
+    let t423 = s4
+        * T::fma(c5, t215, s5 * T::fma(k4, t140, T::fma(p13, s5, t403 - t300)));
+    let t424 = s5 * T::fma(s4, t403 - t300, c4 * t363);
+    let t425 = T::fma(
+        k2 * t115,
         t138,
-        fma(
+        T::fma(
             c5,
-            fma(p.p25, c4, t209 + t210 - t65),
-            fma(s5, fma(c4, t422, fma(s4, t363, -p.p7)), fma(p.p36, c4, t194)),
+            T::fma(p25, c4, t209 + t210 - t65),
+            T::fma(s5, T::fma(c4, t422, T::fma(s4, t363, -p7)), T::fma(p36, c4, t194)),
         ),
     );
-    let t426 = c3 * p.p22;
+    let t426 = c3 * p22;
     let t427 = c4 * s3;
-    let t428 = s6 * p.p12;
-    let t429 = s5 * p.p33;
-    let t430 = c5 * p.p11;
-    let t431 = t138 * fma(s6, t412, -t195);
-    let t432 = fma(p.p6, s3, p.p24 + t103 + t426);
-    let t433 = s4 * fma(-p.p34, t139, s3 * (-t429 - p.p43));
-    let t434 = fma(-2.0, t138, -t428);
-    let t435 = fma(c5, t142 - p.p41, fma(c6, fma(s5, t434, t430), -t429));
-    let t436 = s6 * fma(s5, fma(4.0, t138, t428), -t430);
-    let t437 = fma(c6, -t20 - t299 - t72 - p.p23, s6 * t432);
+    let t428 = s6 * p12;
+    let t429 = s5 * p33;
+    let t430 = c5 * p11;
+    let t431 = t138 * T::fma(s6, t412, -t195);
+    let t432 = T::fma(p6, s3, p24 + t103 + t426);
+    let t433 = s4 * T::fma(-p34, t139, s3 * (-t429 - p43));
+    let t434 = T::fma(-k2, t138, -t428);
+    let t435 = T::fma(c5, t142 - p41, T::fma(c6, T::fma(s5, t434, t430), -t429));
+    let t436 = s6 * T::fma(s5, T::fma(k4, t138, t428), -t430);
+    let t437 = T::fma(c6, -t20 - t299 - t72 - p23, s6 * t432);
     let t438 = s5 * t437;
-    let t439 = 2.0 * t431;
+    let t439 = k2 * t431;
     let t440 = c6 * t85;
     let t441 = s4 * t140;
     let t442 = s6 * s3;
-    let t443 = s5 * p.p37;
-    let t444 = c5 * p.p18;
+    let t443 = s5 * p37;
+    let t444 = c5 * p18;
     let t445 = t25 - t12;
-    let t446 = fma(c4, t10, (-2.0) * t440);
+    let t446 = T::fma(c4, t10, (-k2) * t440);
     let t447 = t0 * t445;
-    let t448 = p.p16 * fma(c2, t141, t192 * t12);
-    let t449 = fma(t445, t3, s6 * t236);
-    let t450 = s5 * p.p12 * t446;
+    let t448 = p16 * T::fma(c2, t141, t192 * t12);
+    let t449 = T::fma(t445, t3, s6 * t236);
+    let t450 = s5 * p12 * t446;
     let t451 = s4 * c2 * (t259 - t444);
-    let t452 = p.p14 * t446;
-    let t453 = 2.0 * t452;
-    let t454 = s5 * p.p17 * t447;
-    let t455 = s4 * c2 * fma(s5, t181 - t207, t444);
-    let t456 = p.p15 * fma(t442 + t149, t21, c4 * fma(4.0, t121, c6 * t248));
-    let t457 = t21 * p.p18 * t445;
-    let t458 = fma(p.p17, t343, p.p16 * t449);
+    let t452 = p14 * t446;
+    let t453 = k2 * t452;
+    let t454 = s5 * p17 * t447;
+    let t455 = s4 * c2 * T::fma(s5, t181 - t207, t444);
+    let t456 = p15 * T::fma(t442 + t149, t21, c4 * T::fma(k4, t121, c6 * t248));
+    let t457 = t21 * p18 * t445;
+    let t458 = T::fma(p17, t343, p16 * t449);
     let t459 = qd1
-        * fma(
-            2.0 * p.p24,
+        * T::fma(
+            k2 * p24,
             t315,
-            fma(
-                2.0 * p.p23,
+            T::fma(
+                k2 * p23,
                 t126,
-                fma(
-                    2.0 * t315,
+                T::fma(
+                    k2 * t315,
                     t426,
-                    fma(
-                        2.0 * t126,
+                    T::fma(
+                        k2 * t126,
                         t299,
-                        fma(
-                            2.0 * t315,
+                        T::fma(
+                            k2 * t315,
                             t103,
-                            fma(
-                                2.0 * t126,
+                            T::fma(
+                                k2 * t126,
                                 t72,
-                                fma(
-                                    2.0 * p.p15,
-                                    fma(
+                                T::fma(
+                                    k2 * p15,
+                                    T::fma(
                                         c3,
-                                        fma(c4, fma(s6, fma(s5, t220, -t19), -t112), t419),
+                                        T::fma(c4, T::fma(s6, T::fma(s5, t220, -t19), -t112), t419),
                                         t330,
                                     ),
-                                    fma(
-                                        p.p14,
-                                        fma(
+                                    T::fma(
+                                        p14,
+                                        T::fma(
                                             c3,
-                                            fma(
-                                                fma(-8.0 * c6, t0, fma(-4.0, t9, 4.0 * t7) * t2),
+                                            T::fma(
+                                                T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
                                                 t70,
                                                 c3
-                                                    * fma(
+                                                    * T::fma(
                                                         t7,
-                                                        4.0 + t39,
-                                                        fma(
+                                                        k4 + t39,
+                                                        T::fma(
                                                             t9,
-                                                            t8 - 4.0,
-                                                            c4 * fma(8.0, t440, c4 * fma(t7, t40, t9 * t55)),
+                                                            t8 - k4,
+                                                            c4 * T::fma(k8, t440, c4 * T::fma(t7, t40, t9 * t55)),
                                                         ),
                                                     ),
                                             ),
                                             t56 + t57,
                                         ),
-                                        fma(
-                                            p.p12,
-                                            fma(t222, t162, s6 * fma(t219 + t94, t264, c6 * t124)),
-                                            fma(
-                                                2.0 * p.p11,
-                                                fma(
+                                        T::fma(
+                                            p12,
+                                            T::fma(
+                                                t222,
+                                                t162,
+                                                s6 * T::fma(t219 + t94, t264, c6 * t124),
+                                            ),
+                                            T::fma(
+                                                k2 * p11,
+                                                T::fma(
                                                     c3,
-                                                    fma(c5, t301 - t109, c4 * fma(c6, t242, t121)),
+                                                    T::fma(c5, t301 - t109, c4 * T::fma(c6, t242, t121)),
                                                     t276,
                                                 ),
-                                                fma(
-                                                    2.0 * p.p6,
-                                                    fma(t37, t0, c6 * t92),
-                                                    p.p5 * fma(s6, fma(t35, t2, t336), t186),
+                                                T::fma(
+                                                    k2 * p6,
+                                                    T::fma(t37, t0, c6 * t92),
+                                                    p5 * T::fma(s6, T::fma(t35, t2, t336), t186),
                                                 ),
                                             ),
                                         ),
@@ -673,44 +741,44 @@ pub fn inverse_dynamics(
             ),
         );
     let t460 = c6 * t193;
-    let t461 = c3 * p.p6;
+    let t461 = c3 * p6;
     let t462 = s4 * t206;
-    let t463 = s6 * p.p21;
+    let t463 = s6 * p21;
     let t464 = s5 * t138;
-    let t465 = c5 * p.p25;
-    let t466 = s3 * p.p7;
-    let t467 = s4 * (-t465 - p.p36);
-    let t468 = p.p32 + t347 + t143 + t466;
+    let t465 = c5 * p25;
+    let t466 = s3 * p7;
+    let t467 = s4 * (-t465 - p36);
+    let t468 = p32 + t347 + t143 + t466;
     let t469 = c5 * t468;
-    let t470 = fma(
-        2.0 * p.p40,
+    let t470 = T::fma(
+        k2 * p40,
         t64,
-        fma(
-            2.0 * p.p15,
-            fma(c6, t6 - t11 + t51, t0 * t2),
-            fma(
-                2.0 * fma(2.0, t324, c4 * fma(-2.0, t3, t278)),
+        T::fma(
+            k2 * p15,
+            T::fma(c6, t6 - t11 + t51, t0 * t2),
+            T::fma(
+                k2 * T::fma(k2, t324, c4 * T::fma(-k2, t3, t278)),
                 t464,
-                fma(
-                    s5 * fma(2.0, t5, -2.0),
+                T::fma(
+                    s5 * T::fma(k2, t5, -k2),
                     t206,
-                    fma(
-                        fma(-2.0, t265, c4 * fma(-2.0, t0, t310)),
+                    T::fma(
+                        T::fma(-k2, t265, c4 * T::fma(-k2, t0, t310)),
                         t266,
-                        fma(
-                            2.0 * p.p11,
-                            fma(s6, t64, t2 * t3),
-                            fma(
+                        T::fma(
+                            k2 * p11,
+                            T::fma(s6, t64, t2 * t3),
+                            T::fma(
                                 c5,
                                 t421,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(
+                                    T::fma(
                                         c5,
-                                        fma(-2.0, t183, (-2.0) * p.p7),
-                                        s5 * fma(-2.0, t210, fma(-2.0, t209, 2.0 * t65)),
+                                        T::fma(-k2, t183, (-k2) * p7),
+                                        s5 * T::fma(-k2, t210, T::fma(-k2, t209, k2 * t65)),
                                     ),
-                                    (-2.0) * t325,
+                                    (-k2) * t325,
                                 ),
                             ),
                         ),
@@ -720,121 +788,145 @@ pub fn inverse_dynamics(
         ),
     );
     let t471 = c4 * (t438 + t469);
-    let t472 = fma(p.p36, c3, t438 + t469);
+    let t472 = T::fma(p36, c3, t438 + t469);
     let t473 = c4 * t472;
-    let t474 = fma(
+    let t474 = T::fma(
         t241,
         t142,
-        fma(
-            fma(2.0, t264, c6 * t222),
+        T::fma(
+            T::fma(k2, t264, c6 * t222),
             t138,
-            fma(
-                fma(s6, t220, -t108),
+            T::fma(
+                T::fma(s6, t220, -t108),
                 t71,
-                fma(-t174, t348, fma(p.p33, t220, fma(s4, t472, t175))),
+                T::fma(-t174, t348, T::fma(p33, t220, T::fma(s4, t472, t175))),
             ),
         ),
     );
     let t475 = s6 * t42;
     let t476 = c6 * s3;
-    let t477 = s5 * p.p14 * t313;
-    let t478 = c5 * p.p41;
-    let t479 = 2.0 * t477;
-    let t480 = p.p11 * fma(t476 + t178, t21, c4 * (t245 + t148));
+    let t477 = s5 * p14 * t313;
+    let t478 = c5 * p41;
+    let t479 = k2 * t477;
+    let t480 = p11 * T::fma(t476 + t178, t21, c4 * (t245 + t148));
     let t481 = qd4
-        * fma(p.p14, t56 + t57, fma(t71, t475, c5 * s5 * fma(2.0, t142, 2.0 * t348)));
-    let t482 = p.p11 * fma(c6, t411, -t117);
-    let t483 = t71 * fma(c6, t410, -t117);
-    let t484 = -t429 - t478 - p.p43;
-    let t485 = s4 * (p.p43 + t478 + t429);
-    let t486 = s3 * fma(c4, -t325 - p.p48, t485);
-    let t487 = fma(
-        p.p15,
-        fma(t61, t3, t76),
-        fma(
-            2.0 * s5,
+        * T::fma(
+            p14,
+            t56 + t57,
+            T::fma(t71, t475, c5 * s5 * T::fma(k2, t142, k2 * t348)),
+        );
+    let t482 = p11 * T::fma(c6, t411, -t117);
+    let t483 = t71 * T::fma(c6, t410, -t117);
+    let t484 = -t429 - t478 - p43;
+    let t485 = s4 * (p43 + t478 + t429);
+    let t486 = s3 * T::fma(c4, -t325 - p48, t485);
+    let t487 = T::fma(
+        p15,
+        T::fma(t61, t3, t76),
+        T::fma(
+            k2 * s5,
             t329,
-            fma(-t115, t266, fma(c4, t484, fma(s4, t217, fma(p.p22, t192, -t211 + t98)))),
+            T::fma(
+                -t115,
+                t266,
+                T::fma(c4, t484, T::fma(s4, t217, T::fma(p22, t192, -t211 + t98))),
+            ),
         ),
     );
     let t488 = s6 * c3;
-    let t489 = c6 * p.p22;
-    let t490 = s3 * p.p25;
-    let t491 = p.p15
-        * fma(c5, fma(4.0, t156, t488), c4 * fma(c3, fma(t54, t3, t278), t84));
+    let t489 = c6 * p22;
+    let t490 = s3 * p25;
+    let t491 = p15
+        * T::fma(
+            c5,
+            T::fma(k4, t156, t488),
+            c4 * T::fma(c3, T::fma(t54, t3, t278), t84),
+        );
     let t492 = c4 * (t463 + t489);
-    let t493 = s5 * fma(s4, t167, t492);
-    let t494 = s5 * fma(s4, t170, t492);
+    let t493 = s5 * T::fma(s4, t167, t492);
+    let t494 = s5 * T::fma(s4, t170, t492);
     let t495 = qd3
-        * fma(
-            2.0 * t337,
+        * T::fma(
+            k2 * t337,
             t208,
-            fma(
-                2.0 * p.p14,
-                fma(t6, t9 - t7, c4 * fma(-4.0, t440, c4 * fma(t7, t38, t9 * t58))),
-                fma(
-                    p.p12,
-                    fma(c4, fma(2.0 * t7, t21, s6 * t198), (-2.0 * c6) * t386),
-                    fma(
-                        2.0 * fma(c4, t82, -t265),
+            T::fma(
+                k2 * p14,
+                T::fma(
+                    t6,
+                    t9 - t7,
+                    c4 * T::fma(-k4, t440, c4 * T::fma(t7, t38, t9 * t58)),
+                ),
+                T::fma(
+                    p12,
+                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t198), (-k2 * c6) * t386),
+                    T::fma(
+                        k2 * T::fma(c4, t82, -t265),
                         t182,
-                        fma(
+                        T::fma(
                             s5,
-                            fma(2.0, t489, 2.0 * t463),
-                            fma(2.0, t160, 2.0 * p.p5 * t77),
+                            T::fma(k2, t489, k2 * t463),
+                            T::fma(k2, t160, k2 * p5 * t77),
                         ),
                     ),
                 ),
             ),
         );
     let t496 = c6 * c3;
-    let t497 = s3 * p.p22;
-    let t498 = p.p11
-        * fma(c5, fma(-4.0, t88, t496), c4 * fma(c3, fma(t8 + t30, t0, t311), t83));
-    let t499 = p.p12
-        * fma(
+    let t497 = s3 * p22;
+    let t498 = p11
+        * T::fma(
             c5,
-            fma(s6, fma(-2.0, t156, -t488), c3 * t7),
-            c4 * fma(t7, t229, s6 * fma(c3, fma(t55, t3, t277), -t84)),
+            T::fma(-k4, t88, t496),
+            c4 * T::fma(c3, T::fma(t8 + t30, t0, t311), t83),
         );
-    let t500 = fma(
-        p.p41,
+    let t499 = p12
+        * T::fma(
+            c5,
+            T::fma(s6, T::fma(-k2, t156, -t488), c3 * t7),
+            c4 * T::fma(t7, t229, s6 * T::fma(c3, T::fma(t55, t3, t277), -t84)),
+        );
+    let t500 = T::fma(
+        p41,
         t249,
-        fma(
-            2.0 * t174,
+        T::fma(
+            k2 * t174,
             t441,
-            fma(
-                p.p15,
-                fma(s6, t246, t248 * t3),
-                fma(
-                    fma(
+            T::fma(
+                p15,
+                T::fma(s6, t246, t248 * t3),
+                T::fma(
+                    T::fma(
                         c5,
-                        fma(-2.0, t88, 2.0 * t496),
-                        c4 * fma(2.0, t83, c3 * fma(-4.0, t75, t55 * t0)),
+                        T::fma(-k2, t88, k2 * t496),
+                        c4 * T::fma(k2, t83, c3 * T::fma(-k4, t75, t55 * t0)),
                     ),
                     t138,
-                    fma(
+                    T::fma(
                         t220,
                         t462,
-                        fma(
-                            fma(c5, t156 + t488, c4 * fma(c3, fma(t58, t3, t278), t84)),
+                        T::fma(
+                            T::fma(
+                                c5,
+                                t156 + t488,
+                                c4 * T::fma(c3, T::fma(t58, t3, t278), t84),
+                            ),
                             t71,
-                            fma(
-                                p.p11,
+                            T::fma(
+                                p11,
                                 t253,
-                                fma(
+                                T::fma(
                                     t192,
                                     t461,
-                                    fma(
+                                    T::fma(
                                         t356,
                                         t60,
-                                        fma(
+                                        T::fma(
                                             s3,
                                             t333,
-                                            fma(
+                                            T::fma(
                                                 c3,
-                                                fma(c4, fma(c4, t59 + t389, t326), p.p50 - t166),
-                                                fma(p.p33, t180 + t81, t327 + t150),
+                                                T::fma(c4, T::fma(c4, t59 + t389, t326), p50 - t166),
+                                                T::fma(p33, t180 + t81, t327 + t150),
                                             ),
                                         ),
                                     ),
@@ -846,70 +938,71 @@ pub fn inverse_dynamics(
             ),
         ),
     );
-    let t501 = s4 * p.p40 * t410;
+    let t501 = s4 * p40 * t410;
     let t502 = s6 * t287;
     let t503 = c5 * t101;
-    let t504 = s3 * p.p48;
-    let t505 = c3 * p.p7;
-    let t506 = 2.0 * t501;
-    let t507 = p.p15 * fma(c6, fma(2.0, t503, t15 * t427), (-s3) * t85);
-    let t508 = p.p11 * fma(s6, fma(-2.0, t503, t62 * t427), (-t3) * t153);
-    let t509 = s4 * fma(c5, t490 - t505, s5 * fma(c6, t60 - t102, s6 * (t497 - t461)));
+    let t504 = s3 * p48;
+    let t505 = c3 * p7;
+    let t506 = k2 * t501;
+    let t507 = p15 * T::fma(c6, T::fma(k2, t503, t15 * t427), (-s3) * t85);
+    let t508 = p11 * T::fma(s6, T::fma(-k2, t503, t62 * t427), (-t3) * t153);
+    let t509 = s4
+        * T::fma(c5, t490 - t505, s5 * T::fma(c6, t60 - t102, s6 * (t497 - t461)));
     let t510 = s4
-        * fma(
-            -p.p36,
+        * T::fma(
+            -p36,
             s3,
-            fma(c5, t505 - t490, s5 * fma(c6, t102 - t60, s6 * (t461 - t497))),
+            T::fma(c5, t505 - t490, s5 * T::fma(c6, t102 - t60, s6 * (t461 - t497))),
         );
     let t511 = s3 * t115;
-    let t512 = c3 * p.p15;
-    let t513 = s3 * p.p22 * t283;
-    let t514 = c3 * p.p30;
-    let t515 = s3 * p.p22 * t356;
-    let t516 = c3 * p.p48;
-    let t517 = fma(
-        2.0 * t89,
+    let t512 = c3 * p15;
+    let t513 = s3 * p22 * t283;
+    let t514 = c3 * p30;
+    let t515 = s3 * p22 * t356;
+    let t516 = c3 * p48;
+    let t517 = T::fma(
+        k2 * t89,
         t140,
-        fma(
+        T::fma(
             -c3,
             t86,
-            fma(
+            T::fma(
                 c3,
                 t146,
-                fma(
+                T::fma(
                     -t77,
                     t103,
-                    fma(
+                    T::fma(
                         t82,
                         t72,
-                        fma(
-                            p.p15,
-                            fma(c6, t412, t117),
-                            fma(
-                                2.0 * fma(s6, t251, -t112),
+                        T::fma(
+                            p15,
+                            T::fma(c6, t412, t117),
+                            T::fma(
+                                k2 * T::fma(s6, t251, -t112),
                                 t138,
-                                fma(
+                                T::fma(
                                     t174,
                                     t206,
-                                    fma(
-                                        fma(c6, t177, -t121),
+                                    T::fma(
+                                        T::fma(c6, t177, -t121),
                                         t71,
-                                        fma(
-                                            p.p11,
-                                            fma(s6, t411, t195),
-                                            fma(
+                                        T::fma(
+                                            p11,
+                                            T::fma(s6, t411, t195),
+                                            T::fma(
                                                 -s3,
                                                 t106,
-                                                fma(
+                                                T::fma(
                                                     t82,
                                                     t20,
-                                                    fma(
+                                                    T::fma(
                                                         t484,
                                                         t139,
-                                                        fma(
+                                                        T::fma(
                                                             c4,
-                                                            fma(s5, t468, t516),
-                                                            fma(-p.p35, s3, fma(-p.p24, t77, p.p23 * t82)),
+                                                            T::fma(s5, t468, t516),
+                                                            T::fma(-p35, s3, T::fma(-p24, t77, p23 * t82)),
                                                         ),
                                                     ),
                                                 ),
@@ -925,79 +1018,79 @@ pub fn inverse_dynamics(
         ),
     );
     let t518 = qd1
-        * fma(
-            2.0 * p.p41 * c3,
+        * T::fma(
+            k2 * p41 * c3,
             t176,
-            fma(
-                fma(4.0, t153, 4.0 * t113) * t139,
+            T::fma(
+                T::fma(k4, t153, k4 * t113) * t139,
                 t140,
-                fma(
-                    -2.0 * p.p33 * c3,
-                    fma(c4, t89, -t191),
-                    fma(
-                        2.0 * p.p24,
+                T::fma(
+                    -k2 * p33 * c3,
+                    T::fma(c4, t89, -t191),
+                    T::fma(
+                        k2 * p24,
                         t141,
-                        fma(
-                            2.0 * p.p23,
+                        T::fma(
+                            k2 * p23,
                             t511,
-                            fma(
-                                2.0 * c3,
+                            T::fma(
+                                k2 * c3,
                                 t150,
-                                fma(
-                                    2.0 * c3,
+                                T::fma(
+                                    k2 * c3,
                                     t327,
-                                    fma(
-                                        2.0 * t103,
+                                    T::fma(
+                                        k2 * t103,
                                         t141,
-                                        fma(
-                                            2.0 * t72,
+                                        T::fma(
+                                            k2 * t72,
                                             t511,
-                                            fma(
-                                                2.0 * fma(t241, t22, s4 * fma(c6, t230, t121)),
+                                            T::fma(
+                                                k2 * T::fma(t241, t22, s4 * T::fma(c6, t230, t121)),
                                                 t512,
-                                                fma(
+                                                T::fma(
                                                     c3
-                                                        * fma(
+                                                        * T::fma(
                                                             t224,
                                                             t18,
-                                                            s4 * fma(4.0, t195, s6 * fma(-4.0, t402, t50 * t152)),
+                                                            s4 * T::fma(k4, t195, s6 * T::fma(-k4, t402, t50 * t152)),
                                                         ),
                                                     t138,
-                                                    fma(
+                                                    T::fma(
                                                         t222 * t139,
                                                         t206,
-                                                        fma(
+                                                        T::fma(
                                                             c3
-                                                                * fma(
+                                                                * T::fma(
                                                                     t222,
                                                                     t22,
-                                                                    s4 * fma(2.0, t117, c6 * fma(t40, t152, t407)),
+                                                                    s4 * T::fma(k2, t117, c6 * T::fma(t40, t152, t407)),
                                                                 ),
                                                             t71,
-                                                            fma(
-                                                                2.0 * p.p11 * c3,
-                                                                fma(t241, t18, s4 * (t112 + t245)),
-                                                                fma(
-                                                                    2.0 * t36,
+                                                            T::fma(
+                                                                k2 * p11 * c3,
+                                                                T::fma(t241, t18, s4 * (t112 + t245)),
+                                                                T::fma(
+                                                                    k2 * t36,
                                                                     t166,
-                                                                    fma(
-                                                                        2.0 * p.p6,
-                                                                        fma(t36, t18, t37 * t85),
-                                                                        fma(
-                                                                            p.p5,
-                                                                            fma(t35, t22, c5 * t186),
-                                                                            fma(
-                                                                                fma(2.0 * p.p43, s3, (-2.0 * p.p42) * t152),
+                                                                    T::fma(
+                                                                        k2 * p6,
+                                                                        T::fma(t36, t18, t37 * t85),
+                                                                        T::fma(
+                                                                            p5,
+                                                                            T::fma(t35, t22, c5 * t186),
+                                                                            T::fma(
+                                                                                T::fma(k2 * p43, s3, (-k2 * p42) * t152),
                                                                                 t152,
                                                                                 s4
-                                                                                    * fma(
+                                                                                    * T::fma(
                                                                                         t1,
-                                                                                        fma(2.0, t267, t309),
+                                                                                        T::fma(k2, t267, t309),
                                                                                         s3
-                                                                                            * fma(
+                                                                                            * T::fma(
                                                                                                 s5,
-                                                                                                fma(2.0, t347, fma(2.0, t143, 2.0 * p.p32)),
-                                                                                                2.0 * t516,
+                                                                                                T::fma(k2, t347, T::fma(k2, t143, k2 * p32)),
+                                                                                                k2 * t516,
                                                                                             ),
                                                                                     ),
                                                                             ),
@@ -1020,89 +1113,89 @@ pub fn inverse_dynamics(
         );
     let t519 = c3 * t106;
     let t520 = c3 * t144;
-    let t521 = -2.0 * t165;
+    let t521 = -k2 * t165;
     let t522 = qd1
-        * fma(
-            2.0 * t139,
+        * T::fma(
+            k2 * t139,
             t90,
-            fma(
-                p.p40,
-                fma(c3, fma(8.0, t105, c3 * fma(t5, t54, t39 + t53)), t8 + t30),
-                fma(
-                    -2.0 * t241,
+            T::fma(
+                p40,
+                T::fma(c3, T::fma(k8, t105, c3 * T::fma(t5, t54, t39 + t53)), t8 + t30),
+                T::fma(
+                    -k2 * t241,
                     t269,
-                    fma(
-                        2.0 * t359,
+                    T::fma(
+                        k2 * t359,
                         t347,
-                        fma(
-                            2.0 * p.p24,
+                        T::fma(
+                            k2 * p24,
                             t502,
-                            fma(
-                                2.0 * p.p23,
+                            T::fma(
+                                k2 * p23,
                                 t460,
-                                fma(
-                                    2.0 * c3 * t287,
+                                T::fma(
+                                    k2 * c3 * t287,
                                     t300,
-                                    fma(
-                                        2.0 * t299,
+                                    T::fma(
+                                        k2 * t299,
                                         t460,
-                                        fma(
-                                            2.0 * t359,
+                                        T::fma(
+                                            k2 * t359,
                                             t143,
-                                            fma(
-                                                2.0 * t103,
+                                            T::fma(
+                                                k2 * t103,
                                                 t502,
-                                                fma(
-                                                    2.0 * t72,
+                                                T::fma(
+                                                    k2 * t72,
                                                     t460,
-                                                    fma(
-                                                        2.0 * p.p15,
-                                                        fma(
+                                                    T::fma(
+                                                        k2 * p15,
+                                                        T::fma(
                                                             t220,
                                                             t264,
-                                                            c6 * fma(c3, fma(c3, t6 - t11 + t52, t127), -t6 + t11),
+                                                            c6 * T::fma(c3, T::fma(c3, t6 - t11 + t52, t127), -t6 + t11),
                                                         ),
-                                                        fma(
-                                                            fma(
-                                                                -4.0,
+                                                        T::fma(
+                                                            T::fma(
+                                                                -k4,
                                                                 t330,
                                                                 c3
-                                                                    * fma(
+                                                                    * T::fma(
                                                                         c5,
-                                                                        fma(4.0, t110, 4.0 * t111),
-                                                                        c4 * fma(s6, fma(4.0, t19, s5 * t231), t148),
+                                                                        T::fma(k4, t110, k4 * t111),
+                                                                        c4 * T::fma(s6, T::fma(k4, t19, s5 * t231), t148),
                                                                     ),
                                                             ),
                                                             t138,
-                                                            fma(
-                                                                p.p13,
-                                                                fma(s5, fma(c5, t43, t204), (-2.0 * t152) * t19),
-                                                                fma(
-                                                                    fma(
-                                                                        2.0,
+                                                            T::fma(
+                                                                p13,
+                                                                T::fma(s5, T::fma(c5, t43, t204), (-k2 * t152) * t19),
+                                                                T::fma(
+                                                                    T::fma(
+                                                                        k2,
                                                                         t276,
                                                                         c3
-                                                                            * fma(
+                                                                            * T::fma(
                                                                                 c5,
-                                                                                fma(2.0, t301, (-2.0) * t109),
-                                                                                c4 * fma(2.0, t121, c6 * fma(s5, t222, t214)),
+                                                                                T::fma(k2, t301, (-k2) * t109),
+                                                                                c4 * T::fma(k2, t121, c6 * T::fma(s5, t222, t214)),
                                                                             ),
                                                                     ),
                                                                     t71,
-                                                                    fma(
-                                                                        2.0 * p.p11,
-                                                                        fma(
+                                                                    T::fma(
+                                                                        k2 * p11,
+                                                                        T::fma(
                                                                             t220,
                                                                             t108,
-                                                                            s6 * fma(c3, fma(c3, -t6 + t11 + t51, t123), t6 - t11),
+                                                                            s6 * T::fma(c3, T::fma(c3, -t6 + t11 + t51, t123), t6 - t11),
                                                                         ),
-                                                                        fma(
-                                                                            2.0 * p.p7,
-                                                                            fma(t37, t2, -t78),
-                                                                            fma(
-                                                                                2.0 * t179,
+                                                                        T::fma(
+                                                                            k2 * p7,
+                                                                            T::fma(t37, t2, -t78),
+                                                                            T::fma(
+                                                                                k2 * t179,
                                                                                 t209,
-                                                                                fma(fma(t35, t4, t521), t65, 2.0 * p.p32 * t359),
+                                                                                T::fma(T::fma(t35, t4, t521), t65, k2 * p32 * t359),
                                                                             ),
                                                                         ),
                                                                     ),
@@ -1121,108 +1214,116 @@ pub fn inverse_dynamics(
                 ),
             ),
         );
-    let t523 = fma(
-        2.0 * t203,
+    let t523 = T::fma(
+        k2 * t203,
         t183,
-        fma(
-            fma(4.0, t78, c4 * fma(4.0, t184, c5 * fma(-4.0, t1, 4.0 * t13))),
+        T::fma(
+            T::fma(k4, t78, c4 * T::fma(k4, t184, c5 * T::fma(-k4, t1, k4 * t13))),
             t140,
-            fma(
-                -2.0 * t393,
+            T::fma(
+                -k2 * t393,
                 t210,
-                fma(
-                    2.0 * p.p25,
-                    fma(t49, t4, t521),
-                    fma(
-                        2.0 * p.p24,
+                T::fma(
+                    k2 * p25,
+                    T::fma(t49, t4, t521),
+                    T::fma(
+                        k2 * p24,
                         t128,
-                        fma(
-                            2.0 * p.p23,
+                        T::fma(
+                            k2 * p23,
                             t295,
-                            fma(
-                                2.0 * p.p22,
-                                fma(t14, t3, s6 * fma(t14, t2, t335)),
-                                fma(
-                                    2.0 * p.p21,
-                                    fma(t14, t0, c6 * fma(t49, t2, t336)),
-                                    fma(
-                                        2.0 * t241,
+                            T::fma(
+                                k2 * p22,
+                                T::fma(t14, t3, s6 * T::fma(t14, t2, t335)),
+                                T::fma(
+                                    k2 * p21,
+                                    T::fma(t14, t0, c6 * T::fma(t49, t2, t336)),
+                                    T::fma(
+                                        k2 * t241,
                                         t143,
-                                        fma(
-                                            2.0 * t128,
+                                        T::fma(
+                                            k2 * t128,
                                             t103,
-                                            fma(
-                                                2.0 * t295,
+                                            T::fma(
+                                                k2 * t295,
                                                 t72,
-                                                fma(
-                                                    2.0 * p.p15,
-                                                    fma(
+                                                T::fma(
+                                                    k2 * p15,
+                                                    T::fma(
                                                         c5,
-                                                        fma(t49, t0, (-2.0 * c6) * t78),
-                                                        c4 * fma(2.0 * c3, t88, c6 * fma(t6, t14, s5 * t393)),
+                                                        T::fma(t49, t0, (-k2 * c6) * t78),
+                                                        c4 * T::fma(k2 * c3, t88, c6 * T::fma(t6, t14, s5 * t393)),
                                                     ),
-                                                    fma(
-                                                        fma(
-                                                            fma(4.0, t3, 4.0 * t76),
+                                                    T::fma(
+                                                        T::fma(
+                                                            T::fma(k4, t3, k4 * t76),
                                                             t404,
                                                             s3
-                                                                * fma(t228, t3, s6 * fma(c3, fma(t5, t50, t16 - 8.0), t127)),
+                                                                * T::fma(
+                                                                    t228,
+                                                                    t3,
+                                                                    s6 * T::fma(c3, T::fma(t5, t50, t16 - k8), t127),
+                                                                ),
                                                         ),
                                                         t138,
-                                                        fma(
-                                                            fma(c4, t48 + t392, t521),
+                                                        T::fma(
+                                                            T::fma(c4, t48 + t392, t521),
                                                             t206,
-                                                            fma(
-                                                                fma(
-                                                                    fma(2.0, t0, t311),
+                                                            T::fma(
+                                                                T::fma(
+                                                                    T::fma(k2, t0, t311),
                                                                     t404,
-                                                                    s3 * fma(t226, t0, c6 * fma(2.0, t105, t41)),
+                                                                    s3 * T::fma(t226, t0, c6 * T::fma(k2, t105, t41)),
                                                                 ),
                                                                 t71,
-                                                                fma(
-                                                                    2.0 * p.p11,
-                                                                    fma(
+                                                                T::fma(
+                                                                    k2 * p11,
+                                                                    T::fma(
                                                                         c5,
-                                                                        fma(t49, t3, 2.0 * s6 * t78),
+                                                                        T::fma(t49, t3, k2 * s6 * t78),
                                                                         c4
-                                                                            * fma(
-                                                                                2.0 * c3,
+                                                                            * T::fma(
+                                                                                k2 * c3,
                                                                                 t156,
-                                                                                s6 * fma(c5, fma(c5, t47, t204), t1 - t13),
+                                                                                s6 * T::fma(c5, T::fma(c5, t47, t204), t1 - t13),
                                                                             ),
                                                                     ),
-                                                                    fma(
-                                                                        2.0 * p.p7,
+                                                                    T::fma(
+                                                                        k2 * p7,
                                                                         t203,
-                                                                        fma(
-                                                                            2.0 * p.p6,
-                                                                            fma(s6, fma(s5, t14, 2.0 * t385), 2.0 * c3 * t110),
-                                                                            fma(
-                                                                                p.p5,
-                                                                                fma(c6, t391 + t48, 4.0 * s3 * t264),
-                                                                                fma(
+                                                                        T::fma(
+                                                                            k2 * p6,
+                                                                            T::fma(s6, T::fma(s5, t14, k2 * t385), k2 * c3 * t110),
+                                                                            T::fma(
+                                                                                p5,
+                                                                                T::fma(c6, t391 + t48, k4 * s3 * t264),
+                                                                                T::fma(
                                                                                     c3,
-                                                                                    fma(
+                                                                                    T::fma(
                                                                                         c3,
-                                                                                        fma(-2.0 * p.p48, c4, t44 + t353),
-                                                                                        fma(2.0 * p.p19, s2, p.p31),
+                                                                                        T::fma(-k2 * p48, c4, t44 + t353),
+                                                                                        T::fma(k2 * p19, s2, p31),
                                                                                     ),
-                                                                                    fma(
+                                                                                    T::fma(
                                                                                         s3,
-                                                                                        fma(
-                                                                                            -2.0,
+                                                                                        T::fma(
+                                                                                            -k2,
                                                                                             t514,
-                                                                                            fma(
-                                                                                                -2.0,
+                                                                                            T::fma(
+                                                                                                -k2,
                                                                                                 t159,
-                                                                                                fma(
+                                                                                                T::fma(
                                                                                                     s3,
-                                                                                                    fma(-2.0, t351, (-2.0) * p.p27),
-                                                                                                    fma(c4, fma(2.0, t504, c3 * fma(4.0, t267, t309)), -p.p29),
+                                                                                                    T::fma(-k2, t351, (-k2) * p27),
+                                                                                                    T::fma(
+                                                                                                        c4,
+                                                                                                        T::fma(k2, t504, c3 * T::fma(k4, t267, t309)),
+                                                                                                        -p29,
+                                                                                                    ),
                                                                                                 ),
                                                                                             ),
                                                                                         ),
-                                                                                        2.0 * p.p32 * t241,
+                                                                                        k2 * p32 * t241,
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -1245,59 +1346,67 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 1
-    let tau_1 = fma(
+    let tau_1 = T::fma(
         qdd6,
         t297,
-        fma(
+        T::fma(
             qdd5,
             t474,
-            fma(
+            T::fma(
                 qdd4,
                 t517,
-                fma(
+                T::fma(
                     t33,
-                    fma(
-                        p.p41,
-                        fma(c4, t180 + t279, t70),
-                        fma(
-                            2.0 * t287,
+                    T::fma(
+                        p41,
+                        T::fma(c4, t180 + t279, t70),
+                        T::fma(
+                            k2 * t287,
                             t441,
-                            fma(
+                            T::fma(
                                 c3,
                                 t211,
-                                fma(
-                                    p.p15,
-                                    fma(s6, t290, fma(c5, fma(-2.0, t180, t280), c3) * t3),
-                                    fma(
-                                        fma(
+                                T::fma(
+                                    p15,
+                                    T::fma(
+                                        s6,
+                                        t290,
+                                        T::fma(c5, T::fma(-k2, t180, t280), c3) * t3,
+                                    ),
+                                    T::fma(
+                                        T::fma(
                                             c5,
-                                            fma(-2.0, t476, t178),
-                                            c4 * fma(2.0, t109, s3 * fma(4.0, t75, t40 * t0)),
+                                            T::fma(-k2, t476, t178),
+                                            c4 * T::fma(k2, t109, s3 * T::fma(k4, t75, t40 * t0)),
                                         ),
                                         t138,
-                                        fma(
+                                        T::fma(
                                             t125,
                                             t462,
-                                            fma(
-                                                fma(
+                                            T::fma(
+                                                T::fma(
                                                     c5,
                                                     t112 - t442,
-                                                    c4 * fma(s3, fma(t38, t3, t277), t111),
+                                                    c4 * T::fma(s3, T::fma(t38, t3, t277), t111),
                                                 ),
                                                 t71,
-                                                fma(
-                                                    p.p11,
-                                                    fma(c6, t290, fma(c5, fma(2.0, t180, t279), -c3) * t0),
-                                                    fma(
+                                                T::fma(
+                                                    p11,
+                                                    T::fma(
+                                                        c6,
+                                                        t290,
+                                                        T::fma(c5, T::fma(k2, t180, t279), -c3) * t0,
+                                                    ),
+                                                    T::fma(
                                                         t115,
                                                         t20,
-                                                        fma(
+                                                        T::fma(
                                                             c3,
                                                             t333,
-                                                            fma(
+                                                            T::fma(
                                                                 s3,
-                                                                fma(c4, fma(c4, t17 + t390, -t326), t166 - p.p50),
-                                                                fma(p.p33, t113 - t153, t151 + t196),
+                                                                T::fma(c4, T::fma(c4, t17 + t390, -t326), t166 - p50),
+                                                                T::fma(p33, t113 - t153, t151 + t196),
                                                             ),
                                                         ),
                                                     ),
@@ -1309,113 +1418,117 @@ pub fn inverse_dynamics(
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         qdd3,
                         t500,
-                        fma(
+                        T::fma(
                             t32,
-                            fma(
+                            T::fma(
                                 -t192,
                                 t103,
-                                fma(s2, t169 - p.p45, fma(-p.p46, c2, -t361)),
+                                T::fma(s2, t169 - p45, T::fma(-p46, c2, -t361)),
                             ),
-                            fma(
+                            T::fma(
                                 qdd2,
                                 t252,
-                                fma(
+                                T::fma(
                                     qdd1,
-                                    fma(
-                                        2.0 * t175,
+                                    T::fma(
+                                        k2 * t175,
                                         t139,
-                                        fma(
-                                            fma(s5, t43, t391),
+                                        T::fma(
+                                            T::fma(s5, t43, t391),
                                             t140,
-                                            fma(
-                                                -2.0 * t89,
+                                            T::fma(
+                                                -k2 * t89,
                                                 t269,
-                                                fma(
-                                                    2.0 * t287,
+                                                T::fma(
+                                                    k2 * t287,
                                                     t347,
-                                                    fma(
-                                                        2.0 * p.p24,
+                                                    T::fma(
+                                                        k2 * p24,
                                                         t126,
-                                                        fma(
-                                                            2.0 * p.p23,
+                                                        T::fma(
+                                                            k2 * p23,
                                                             t377,
-                                                            fma(
-                                                                2.0 * t126,
+                                                            T::fma(
+                                                                k2 * t126,
                                                                 t426,
-                                                                fma(
-                                                                    2.0 * t377,
+                                                                T::fma(
+                                                                    k2 * t377,
                                                                     t299,
-                                                                    fma(
-                                                                        2.0 * t287,
+                                                                    T::fma(
+                                                                        k2 * t287,
                                                                         t143,
-                                                                        fma(
-                                                                            2.0 * t126,
+                                                                        T::fma(
+                                                                            k2 * t126,
                                                                             t103,
-                                                                            fma(
-                                                                                2.0 * t377,
+                                                                            T::fma(
+                                                                                k2 * t377,
                                                                                 t72,
-                                                                                fma(
-                                                                                    2.0 * p.p15,
-                                                                                    fma(
+                                                                                T::fma(
+                                                                                    k2 * p15,
+                                                                                    T::fma(
                                                                                         c3,
-                                                                                        fma(
+                                                                                        T::fma(
                                                                                             c5,
                                                                                             t109 - t301,
-                                                                                            c4 * fma(c6, fma(s5, t89, t19), -t121),
+                                                                                            c4 * T::fma(c6, T::fma(s5, t89, t19), -t121),
                                                                                         ),
                                                                                         -t276,
                                                                                     ),
-                                                                                    fma(
-                                                                                        fma(t224, t108, s6 * t124),
+                                                                                    T::fma(
+                                                                                        T::fma(t224, t108, s6 * t124),
                                                                                         t138,
-                                                                                        fma(
-                                                                                            fma(c5, fma(t1, 1.0 + t5, -1.0), t202),
+                                                                                        T::fma(
+                                                                                            T::fma(c5, T::fma(t1, k1 + t5, -k1), t202),
                                                                                             t206,
-                                                                                            fma(
-                                                                                                fma(
+                                                                                            T::fma(
+                                                                                                T::fma(
                                                                                                     t222,
                                                                                                     t264,
                                                                                                     c6
-                                                                                                        * fma(c3, fma(c3, fma(t5, t38, -2.0 + t6), t122), 1.0 - t6),
+                                                                                                        * T::fma(
+                                                                                                            c3,
+                                                                                                            T::fma(c3, T::fma(t5, t38, -k2 + t6), t122),
+                                                                                                            k1 - t6,
+                                                                                                        ),
                                                                                                 ),
                                                                                                 t71,
-                                                                                                fma(
-                                                                                                    2.0 * p.p11,
-                                                                                                    fma(c3, fma(c4, fma(s6, t242, -t112), t419), t330),
-                                                                                                    fma(
-                                                                                                        2.0 * p.p7,
+                                                                                                T::fma(
+                                                                                                    k2 * p11,
+                                                                                                    T::fma(c3, T::fma(c4, T::fma(s6, t242, -t112), t419), t330),
+                                                                                                    T::fma(
+                                                                                                        k2 * p7,
                                                                                                         t179,
-                                                                                                        fma(
-                                                                                                            2.0 * p.p6,
-                                                                                                            fma(t36, t3, s6 * t92),
-                                                                                                            fma(
-                                                                                                                p.p5,
-                                                                                                                fma(t35, t0, c6 * fma(fma(2.0, t1, -2.0), t2, t335)),
-                                                                                                                fma(
+                                                                                                        T::fma(
+                                                                                                            k2 * p6,
+                                                                                                            T::fma(t36, t3, s6 * t92),
+                                                                                                            T::fma(
+                                                                                                                p5,
+                                                                                                                T::fma(t35, t0, c6 * T::fma(T::fma(k2, t1, -k2), t2, t335)),
+                                                                                                                T::fma(
                                                                                                                     c2,
-                                                                                                                    fma(p.p1, c2, p.p3),
-                                                                                                                    fma(
+                                                                                                                    T::fma(p1, c2, p3),
+                                                                                                                    T::fma(
                                                                                                                         s2,
-                                                                                                                        p.p28 + t45 + t46,
-                                                                                                                        fma(
+                                                                                                                        p28 + t45 + t46,
+                                                                                                                        T::fma(
                                                                                                                             c3,
-                                                                                                                            fma(
-                                                                                                                                2.0,
+                                                                                                                            T::fma(
+                                                                                                                                k2,
                                                                                                                                 t159,
-                                                                                                                                fma(
+                                                                                                                                T::fma(
                                                                                                                                     s3,
                                                                                                                                     t44 + t353,
-                                                                                                                                    fma(
+                                                                                                                                    T::fma(
                                                                                                                                         c4,
-                                                                                                                                        fma(-2.0, t504, c3 * fma(-2.0, t267, -t302)),
-                                                                                                                                        p.p29 + t514,
+                                                                                                                                        T::fma(-k2, t504, c3 * T::fma(-k2, t267, -t302)),
+                                                                                                                                        p29 + t514,
                                                                                                                                     ),
                                                                                                                                 ),
                                                                                                                             ),
-                                                                                                                            fma(2.0 * p.p32, t287, fma(p.p31, s3, p.p4)),
+                                                                                                                            T::fma(k2 * p32, t287, T::fma(p31, s3, p4)),
                                                                                                                         ),
                                                                                                                     ),
                                                                                                                 ),
@@ -1438,51 +1551,51 @@ pub fn inverse_dynamics(
                                             ),
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd1,
-                                        fma(qd3, t523, qd2 * t379),
-                                        fma(
+                                        T::fma(qd3, t523, qd2 * t379),
+                                        T::fma(
                                             qd6,
-                                            fma(
+                                            T::fma(
                                                 qd6,
-                                                fma(
-                                                    p.p15,
+                                                T::fma(
+                                                    p15,
                                                     t128,
-                                                    fma(
-                                                        p.p11,
-                                                        fma(c6, t89, -t264),
+                                                    T::fma(
+                                                        p11,
+                                                        T::fma(c6, t89, -t264),
                                                         t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
                                                     ),
                                                 ),
-                                                fma(
+                                                T::fma(
                                                     qd3,
                                                     -t289 + t201 + t250 + t499 + t418 + t254 + t308 + t271
                                                         + t374 + t317 + t273,
-                                                    fma(qd2, -t369 - t306, t459),
+                                                    T::fma(qd2, -t369 - t306, t459),
                                                 ),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 qd5,
-                                                fma(
+                                                T::fma(
                                                     qd5,
-                                                    fma(
+                                                    T::fma(
                                                         t220,
                                                         t142,
-                                                        fma(
+                                                        T::fma(
                                                             t243,
                                                             t74,
-                                                            fma(
+                                                            T::fma(
                                                                 s6 * t174,
                                                                 t71,
-                                                                fma(
+                                                                T::fma(
                                                                     -t89,
                                                                     t348,
-                                                                    fma(
-                                                                        p.p33,
+                                                                    T::fma(
+                                                                        p33,
                                                                         t174,
-                                                                        fma(
+                                                                        T::fma(
                                                                             s4,
-                                                                            fma(s5, -t466 - t143 - p.p32 - t347, c5 * t437),
+                                                                            T::fma(s5, -t466 - t143 - p32 - t347, c5 * t437),
                                                                             t90,
                                                                         ),
                                                                     ),
@@ -1490,45 +1603,45 @@ pub fn inverse_dynamics(
                                                             ),
                                                         ),
                                                     ),
-                                                    fma(
+                                                    T::fma(
                                                         qd6,
-                                                        fma(
-                                                            2.0 * fma(c6, t432, s6 * (p.p23 + t20 + t299 + t72)),
+                                                        T::fma(
+                                                            k2 * T::fma(c6, t432, s6 * (p23 + t20 + t299 + t72)),
                                                             t29,
                                                             -t91 + t394 + t296 + t274 + t190,
                                                         ),
-                                                        fma(
+                                                        T::fma(
                                                             qd3,
                                                             t288 + t509 + t131 + t498 + t380 + t239 + t388 + t491 + t506
                                                                 + t260 + t510 + t134 - t293 + t188 + t378 + t200,
-                                                            fma(qd2, t451 + t455, t522),
+                                                            T::fma(qd2, t451 + t455, t522),
                                                         ),
                                                     ),
                                                 ),
                                                 qd4
-                                                    * fma(
+                                                    * T::fma(
                                                         qd4,
-                                                        fma(
+                                                        T::fma(
                                                             t132,
                                                             t512,
-                                                            fma(
-                                                                2.0 * t101,
+                                                            T::fma(
+                                                                k2 * t101,
                                                                 t329,
-                                                                fma(
+                                                                T::fma(
                                                                     t356 * t71,
                                                                     t101,
-                                                                    fma(
+                                                                    T::fma(
                                                                         c3,
                                                                         t98,
-                                                                        fma(
+                                                                        T::fma(
                                                                             t484,
                                                                             t152,
-                                                                            fma(
+                                                                            T::fma(
                                                                                 s4,
-                                                                                fma(
+                                                                                T::fma(
                                                                                     c3,
-                                                                                    -p.p48 + t63,
-                                                                                    s5 * fma(c3, t215, -t466 - t143 - p.p32),
+                                                                                    -p48 + t63,
+                                                                                    s5 * T::fma(c3, t215, -t466 - t143 - p32),
                                                                                 ),
                                                                                 t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
                                                                             ),
@@ -1537,31 +1650,31 @@ pub fn inverse_dynamics(
                                                                 ),
                                                             ),
                                                         ),
-                                                        fma(
+                                                        T::fma(
                                                             qd6,
-                                                            fma(
-                                                                -2.0 * t82,
+                                                            T::fma(
+                                                                -k2 * t82,
                                                                 t426,
-                                                                fma(
-                                                                    -2.0 * t82,
+                                                                T::fma(
+                                                                    -k2 * t82,
                                                                     t103,
-                                                                    fma(
-                                                                        -2.0 * s3,
+                                                                    T::fma(
+                                                                        -k2 * s3,
                                                                         t160,
-                                                                        fma(
-                                                                            2.0 * t283,
+                                                                        T::fma(
+                                                                            k2 * t283,
                                                                             t299,
-                                                                            fma(
-                                                                                2.0 * t283,
+                                                                            T::fma(
+                                                                                k2 * t283,
                                                                                 t72,
-                                                                                fma(
-                                                                                    2.0 * t283,
+                                                                                T::fma(
+                                                                                    k2 * t283,
                                                                                     t20,
-                                                                                    fma(
-                                                                                        -2.0 * p.p24,
+                                                                                    T::fma(
+                                                                                        -k2 * p24,
                                                                                         t82,
-                                                                                        fma(
-                                                                                            2.0 * p.p23,
+                                                                                        T::fma(
+                                                                                            k2 * p23,
                                                                                             t283,
                                                                                             t282 + t482 + t256 + t323 + t417 + t235 + t135,
                                                                                         ),
@@ -1572,16 +1685,16 @@ pub fn inverse_dynamics(
                                                                     ),
                                                                 ),
                                                             ),
-                                                            fma(
+                                                            T::fma(
                                                                 qd5,
                                                                 t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 + t473
                                                                     + t400 + t197 + t366,
-                                                                fma(
+                                                                T::fma(
                                                                     qd3,
                                                                     t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
                                                                         + t257 + t275 + t486 + t147 + t107 + t508 + t292 + t291
                                                                         + t368 + t507 + t316 + t367,
-                                                                    fma(qd2, -t286 - t189, t518),
+                                                                    T::fma(qd2, -t286 - t189, t518),
                                                                 ),
                                                             ),
                                                         ),
@@ -1598,69 +1711,74 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 2
-    let tau_2 = fma(
+    let tau_2 = T::fma(
         qd6 * qd6,
         t344 + t381,
-        fma(
+        T::fma(
             qdd6,
             t458,
-            fma(
+            T::fma(
                 qdd5,
                 t375,
-                fma(
+                T::fma(
                     qdd4,
                     t342,
-                    fma(
+                    T::fma(
                         qdd3,
                         t383,
-                        fma(
+                        T::fma(
                             qdd1,
                             t252,
-                            fma(
+                            T::fma(
                                 qd5,
-                                fma(
-                                    2.0 * qd6,
-                                    fma(p.p17 * c6, t294, p.p16 * s6 * t294),
-                                    qd5 * fma(t360, t181, fma(t236, t207, t263)),
+                                T::fma(
+                                    k2 * qd6,
+                                    T::fma(p17 * c6, t294, p16 * s6 * t294),
+                                    qd5 * T::fma(t360, t181, T::fma(t236, t207, t263)),
                                 ),
-                                fma(
+                                T::fma(
                                     qd3,
-                                    fma(
-                                        2.0 * qd6,
-                                        fma(p.p17, fma(t406, t0, c6 * t136), p.p16 * t137),
-                                        fma(
-                                            2.0 * qd5,
-                                            fma(p.p18, t371, fma(t298, t181, t205 * t207)),
-                                            qd3 * fma(p.p20, t406, fma(p.p19, t331, t344 + t381 + t263)),
+                                    T::fma(
+                                        k2 * qd6,
+                                        T::fma(p17, T::fma(t406, t0, c6 * t136), p16 * t137),
+                                        T::fma(
+                                            k2 * qd5,
+                                            T::fma(p18, t371, T::fma(t298, t181, t205 * t207)),
+                                            qd3
+                                                * T::fma(p20, t406, T::fma(p19, t331, t344 + t381 + t263)),
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd1,
-                                        fma(
-                                            -0.5 * qd1,
+                                        T::fma(
+                                            -k0_5 * qd1,
                                             t379,
-                                            fma(qd6, fma(-2.0, t328, -t369 + t306), qd5 * (t451 - t455)),
+                                            T::fma(
+                                                qd6,
+                                                T::fma(-k2, t328, -t369 + t306),
+                                                qd5 * (t451 - t455),
+                                            ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             qd4,
-                                            fma(
+                                            T::fma(
                                                 qd4,
-                                                fma(-t82, t338, fma(t77, t340, (-t334) * t4)),
-                                                fma(
+                                                T::fma(-t82, t338, T::fma(t77, t340, (-t334) * t4)),
+                                                T::fma(
                                                     qd6,
                                                     t341 - t339 + t448 + t382,
-                                                    fma(
+                                                    T::fma(
                                                         qd5,
                                                         t346 + t345 + t454 + t457,
-                                                        fma(
+                                                        T::fma(
                                                             qd3,
                                                             -t420 + t415 + t409 + t270 + t416 - t414,
-                                                            qd1 * fma(-2.0, t272, fma(-2.0, t187, -t286 + t189)),
+                                                            qd1 * T::fma(-k2, t272, T::fma(-k2, t187, -t286 + t189)),
                                                         ),
                                                     ),
                                                 ),
                                             ),
-                                            fma(p.p51, qdd2, (-g0) * fma(pg.pg2, c2, pg.pg1 * s2)),
+                                            T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
                                         ),
                                     ),
                                 ),
@@ -1672,42 +1790,46 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 3
-    let tau_3 = fma(
+    let tau_3 = T::fma(
         qdd6,
         t318,
-        fma(
+        T::fma(
             qdd5,
             t425,
-            fma(
+            T::fma(
                 qdd4,
                 t487,
-                fma(
+                T::fma(
                     qdd3,
-                    fma(
-                        2.0 * s5 * (-1.0 + t5),
+                    T::fma(
+                        k2 * s5 * (-k1 + t5),
                         t140,
-                        fma(
-                            2.0 * fma(c4, t312, t265),
+                        T::fma(
+                            k2 * T::fma(c4, t312, t265),
                             t208,
-                            fma(
-                                2.0 * fma(c4, fma(t38, t22, t355), -t386),
+                            T::fma(
+                                k2 * T::fma(c4, T::fma(t38, t22, t355), -t386),
                                 t138,
-                                fma(
-                                    p.p13 * t6,
-                                    1.0 - t5,
-                                    fma(
-                                        fma(c4, fma(2.0, t85, t58 * t18), t6 * c6),
+                                T::fma(
+                                    p13 * t6,
+                                    k1 - t5,
+                                    T::fma(
+                                        T::fma(c4, T::fma(k2, t85, t58 * t18), t6 * c6),
                                         t71,
-                                        fma(
-                                            2.0 * t337,
+                                        T::fma(
+                                            k2 * t337,
                                             t182,
-                                            fma(
+                                            T::fma(
                                                 s5,
                                                 t421,
-                                                fma(
+                                                T::fma(
                                                     c4,
-                                                    fma(-2.0, t303, fma(s4, t397, t302)),
-                                                    fma(2.0, t465, fma(2.0, t106, fma(2.0 * p.p5, t312, p.p47))),
+                                                    T::fma(-k2, t303, T::fma(s4, t397, t302)),
+                                                    T::fma(
+                                                        k2,
+                                                        t465,
+                                                        T::fma(k2, t106, T::fma(k2 * p5, t312, p47)),
+                                                    ),
                                                 ),
                                             ),
                                         ),
@@ -1716,42 +1838,42 @@ pub fn inverse_dynamics(
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         t32,
-                        fma(
-                            p.p18,
+                        T::fma(
+                            p18,
                             t294,
-                            fma(
-                                p.p17,
+                            T::fma(
+                                p17,
                                 t449,
-                                fma(
-                                    p.p16,
-                                    fma(c6, t360, t447),
-                                    fma(p.p20, t26, p.p19 * t445),
+                                T::fma(
+                                    p16,
+                                    T::fma(c6, t360, t447),
+                                    T::fma(p20, t26, p19 * t445),
                                 ),
                             ),
                         ),
-                        fma(
+                        T::fma(
                             qdd2,
                             t383,
-                            fma(
-                                -0.5 * qd1 * qd1,
+                            T::fma(
+                                -k0_5 * qd1 * qd1,
                                 t523,
-                                fma(
+                                T::fma(
                                     qdd1,
                                     t500,
-                                    fma(
+                                    T::fma(
                                         qd6,
-                                        fma(
+                                        T::fma(
                                             qd6,
-                                            fma(p.p15, t118, fma(p.p11, t356, -t146 + t86 + t218)),
-                                            fma(
+                                            T::fma(p15, t118, T::fma(p11, t356, -t146 + t86 + t218)),
+                                            T::fma(
                                                 qd1,
-                                                fma(
-                                                    2.0,
+                                                T::fma(
+                                                    k2,
                                                     t515,
-                                                    fma(
-                                                        2.0,
+                                                    T::fma(
+                                                        k2,
                                                         t520,
                                                         t289 + t201 + t250 + t499 + t418 + t254 + t308 - t273 - t317
                                                             - t374 - t271,
@@ -1760,19 +1882,19 @@ pub fn inverse_dynamics(
                                                 t495,
                                             ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             qd5,
-                                            fma(
+                                            T::fma(
                                                 qd5,
-                                                fma(
+                                                T::fma(
                                                     c4,
-                                                    fma(c5, t422, -t325),
-                                                    fma(s4, t435, fma(-p.p7, c5, t218)),
+                                                    T::fma(c5, t422, -t325),
+                                                    T::fma(s4, t435, T::fma(-p7, c5, t218)),
                                                 ),
-                                                fma(
+                                                T::fma(
                                                     qd3,
                                                     t470,
-                                                    fma(
+                                                    T::fma(
                                                         qd6,
                                                         t493 + t67 + t314 + t453 + t494 + t69,
                                                         qd1
@@ -1781,60 +1903,60 @@ pub fn inverse_dynamics(
                                                     ),
                                                 ),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 qd4,
-                                                fma(
+                                                T::fma(
                                                     qd4,
-                                                    fma(
-                                                        p.p15,
-                                                        fma(t61, t18, -t85),
-                                                        fma(
-                                                            2.0 * t77,
+                                                    T::fma(
+                                                        p15,
+                                                        T::fma(t61, t18, -t85),
+                                                        T::fma(
+                                                            k2 * t77,
                                                             t464,
-                                                            fma(
+                                                            T::fma(
                                                                 -t82,
                                                                 t266,
-                                                                fma(
-                                                                    p.p11,
-                                                                    fma(t62, t22, -t114),
-                                                                    fma(c4, t217, -t146 + t86 + t485),
+                                                                T::fma(
+                                                                    p11,
+                                                                    T::fma(t62, t22, -t114),
+                                                                    T::fma(c4, t217, -t146 + t86 + t485),
                                                                 ),
                                                             ),
                                                         ),
                                                     ),
-                                                    fma(
+                                                    T::fma(
                                                         qd3,
                                                         t401,
-                                                        fma(
+                                                        T::fma(
                                                             qd6,
-                                                            fma(
-                                                                2.0,
+                                                            T::fma(
+                                                                k2,
                                                                 t268,
-                                                                fma(
-                                                                    -2.0,
+                                                                T::fma(
+                                                                    -k2,
                                                                     t163,
                                                                     t284 + t87 + t161 + t285 - t450 + t479 + t99,
                                                                 ),
                                                             ),
-                                                            fma(
+                                                            T::fma(
                                                                 qd5,
                                                                 t145 + t423 + t398 + t213 - t305 + t322 + t370 + t424 + t467
                                                                     + t164 + t320,
-                                                                fma(
+                                                                T::fma(
                                                                     qd2,
                                                                     t420 + t415 + t409 + t270 + t414 - t416,
                                                                     qd1
-                                                                        * fma(
-                                                                            2.0,
+                                                                        * T::fma(
+                                                                            k2,
                                                                             t513,
-                                                                            fma(
-                                                                                2.0,
+                                                                            T::fma(
+                                                                                k2,
                                                                                 t519,
-                                                                                fma(
-                                                                                    -2.0,
+                                                                                T::fma(
+                                                                                    -k2,
                                                                                     t352,
-                                                                                    fma(
-                                                                                        -2.0,
+                                                                                    T::fma(
+                                                                                        -k2,
                                                                                         t364,
                                                                                         t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
                                                                                             + t257 + t275 - t316 - t507 - t291 - t292 - t508 - t107
@@ -1849,13 +1971,13 @@ pub fn inverse_dynamics(
                                                     ),
                                                 ),
                                                 g0
-                                                    * fma(
-                                                        -pg.pg7,
-                                                        fma(s3, t77, t111),
-                                                        fma(
-                                                            pg.pg6,
-                                                            fma(s3, t82, t109),
-                                                            fma(pg.pg5, t193, fma(-pg.pg4, c3, (-pg.pg3) * s3)),
+                                                    * T::fma(
+                                                        -pg7,
+                                                        T::fma(s3, t77, t111),
+                                                        T::fma(
+                                                            pg6,
+                                                            T::fma(s3, t82, t109),
+                                                            T::fma(pg5, t193, T::fma(-pg4, c3, (-pg3) * s3)),
                                                         ),
                                                     ),
                                             ),
@@ -1870,53 +1992,53 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 4
-    let tau_4 = fma(
+    let tau_4 = T::fma(
         qdd6,
         t172,
-        fma(
+        T::fma(
             qdd5,
             t435,
-            fma(
+            T::fma(
                 qdd4,
-                fma(
+                T::fma(
                     t138,
                     t475,
-                    fma(p.p12 * t7, 1.0 - t6, fma(c5, fma(s5, t171, -t206), p.p35)),
+                    T::fma(p12 * t7, k1 - t6, T::fma(c5, T::fma(s5, t171, -t206), p35)),
                 ),
-                fma(
-                    -0.5 * t33,
+                T::fma(
+                    -k0_5 * t33,
                     t401,
-                    fma(
+                    T::fma(
                         qdd3,
                         t487,
-                        fma(
+                        T::fma(
                             qdd2,
                             t342,
-                            fma(
+                            T::fma(
                                 qdd1,
                                 t517,
-                                fma(
+                                T::fma(
                                     qd2,
-                                    fma(
+                                    T::fma(
                                         qd2,
-                                        fma(-t26, t158, fma(t26, t199, (-p.p38 * t26) * t29)),
+                                        T::fma(-t26, t158, T::fma(t26, t199, (-p38 * t26) * t29)),
                                         qd3 * (-t420 + t416 - t414 - t270 - t409 - t415),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd1,
-                                        fma(
-                                            -0.5,
+                                        T::fma(
+                                            -k0_5,
                                             t518,
-                                            fma(
+                                            T::fma(
                                                 qd3,
-                                                fma(
-                                                    -2.0,
+                                                T::fma(
+                                                    -k2,
                                                     t513,
-                                                    fma(
-                                                        -2.0,
+                                                    T::fma(
+                                                        -k2,
                                                         t519,
-                                                        fma(
-                                                            -2.0,
+                                                        T::fma(
+                                                            -k2,
                                                             t212,
                                                             t486 + t147 + t107 + t508 + t292 + t291 + t368 + t507 + t316
                                                                 + t367 - t275 - t129 - t456 - t405 - t261 - t387 - t480
@@ -1924,21 +2046,21 @@ pub fn inverse_dynamics(
                                                         ),
                                                     ),
                                                 ),
-                                                qd2 * fma(2.0, t272, fma(2.0, t187, t286 - t189)),
+                                                qd2 * T::fma(k2, t272, T::fma(k2, t187, t286 - t189)),
                                             ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             qd6,
-                                            fma(
+                                            T::fma(
                                                 qd6 * s5,
                                                 t362,
-                                                fma(
+                                                T::fma(
                                                     qd3,
                                                     t285 - t450 + t479 + t99 - t161 - t87 - t284,
-                                                    fma(
+                                                    T::fma(
                                                         qd2,
                                                         t341 - t339 - t382 - t448,
-                                                        fma(
+                                                        T::fma(
                                                             qd1,
                                                             t482 + t256 + t323 + t417 - t135 - t235 - t282,
                                                             t481,
@@ -1946,26 +2068,30 @@ pub fn inverse_dynamics(
                                                     ),
                                                 ),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 qd5,
-                                                fma(
+                                                T::fma(
                                                     qd5,
-                                                    fma(s5, p.p41 - t142, fma(c6, fma(c5, t434, -t182), -t384)),
-                                                    fma(
+                                                    T::fma(
+                                                        s5,
+                                                        p41 - t142,
+                                                        T::fma(c6, T::fma(c5, t434, -t182), -t384),
+                                                    ),
+                                                    T::fma(
                                                         qd6,
                                                         -t443 + t436 + t281 + t173,
-                                                        fma(
+                                                        T::fma(
                                                             qd3,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t307,
                                                                 -t145 + t423 + t398 + t213 - t305 + t322 + t370 - t164
                                                                     - t467 - t424,
                                                             ),
-                                                            fma(
+                                                            T::fma(
                                                                 qd2,
                                                                 t345 - t457 - t454 - t346,
-                                                                fma(
+                                                                T::fma(
                                                                     qd1,
                                                                     t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 - t366
                                                                         - t197 - t400 - t473,
@@ -1975,7 +2101,7 @@ pub fn inverse_dynamics(
                                                         ),
                                                     ),
                                                 ),
-                                                g0 * c3 * fma(pg.pg7, t118, fma(pg.pg6, t115, pg.pg5 * t29)),
+                                                g0 * c3 * T::fma(pg7, t118, T::fma(pg6, t115, pg5 * t29)),
                                             ),
                                         ),
                                     ),
@@ -1988,50 +2114,50 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 5
-    let tau_5 = fma(
+    let tau_5 = T::fma(
         qdd5,
-        fma(c6, fma(2.0, t349, -t71), p.p36),
-        fma(
+        T::fma(c6, T::fma(k2, t349, -t71), p36),
+        T::fma(
             qdd4,
             t435,
-            fma(
-                -0.5 * t33,
+            T::fma(
+                -k0_5 * t33,
                 t470,
-                fma(
+                T::fma(
                     qdd3,
                     t425,
-                    fma(
+                    T::fma(
                         t32,
-                        fma(p.p18, t136, fma(t205, t181, t298 * t207)),
-                        fma(
+                        T::fma(p18, t136, T::fma(t205, t181, t298 * t207)),
+                        T::fma(
                             qdd2,
                             t375,
-                            fma(
+                            T::fma(
                                 qdd1,
                                 t474,
-                                fma(
+                                T::fma(
                                     qd6,
-                                    fma(
+                                    T::fma(
                                         qd6,
                                         t167,
-                                        fma(
+                                        T::fma(
                                             qd5,
                                             t354,
                                             qd3 * (t493 + t67 + t314 + t453 - t69 - t494),
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd4,
-                                        fma(
-                                            -0.5,
+                                        T::fma(
+                                            -k0_5,
                                             t373,
-                                            fma(
+                                            T::fma(
                                                 qd6,
                                                 t443 + t436 + t281 - t173,
-                                                fma(
+                                                T::fma(
                                                     qd3,
-                                                    fma(
-                                                        -2.0,
+                                                    T::fma(
+                                                        -k2,
                                                         t321,
                                                         t145 + t305 + t424 + t467 + t164 + t320 - t370 - t213 - t398
                                                             - t423,
@@ -2040,30 +2166,30 @@ pub fn inverse_dynamics(
                                                 ),
                                             ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             qd1,
-                                            fma(
-                                                -0.5,
+                                            T::fma(
+                                                -k0_5,
                                                 t522,
-                                                fma(
+                                                T::fma(
                                                     qd6,
-                                                    fma(-2.0, t258, t91 + t394 + t296 + t274 - t190),
-                                                    fma(
+                                                    T::fma(-k2, t258, t91 + t394 + t296 + t274 - t190),
+                                                    T::fma(
                                                         qd4,
-                                                        fma(
-                                                            -2.0,
+                                                        T::fma(
+                                                            -k2,
                                                             t431,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t238,
                                                                 t473 + t400 + t197 + t366 - t255 - t413 - t483 - t237 - t399
                                                                     - t471,
                                                             ),
                                                         ),
-                                                        fma(
+                                                        T::fma(
                                                             qd3,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t501,
                                                                 t288 + t510 + t134 - t293 + t188 + t378 + t200 - t260 - t491
                                                                     - t388 - t239 - t380 - t498 - t131 - t509,
@@ -2073,10 +2199,10 @@ pub fn inverse_dynamics(
                                                     ),
                                                 ),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 qdd6,
                                                 t362,
-                                                g0 * fma(t174, fma(-pg.pg7, s6, pg.pg6 * c6), pg.pg5 * t220),
+                                                g0 * T::fma(t174, T::fma(-pg7, s6, pg6 * c6), pg5 * t220),
                                             ),
                                         ),
                                     ),
@@ -2089,85 +2215,85 @@ pub fn inverse_dynamics(
         ),
     );
     // τ, joint 6
-    let tau_6 = fma(
-        -0.5 * qd5 * qd5,
+    let tau_6 = T::fma(
+        -k0_5 * qd5 * qd5,
         t354,
-        fma(
+        T::fma(
             qdd4,
             t172,
-            fma(
+            T::fma(
                 qdd3,
                 t318,
-                fma(
+                T::fma(
                     t32,
-                    fma(p.p17, t372, p.p16 * fma(t406, t3, s6 * t371)),
-                    fma(
+                    T::fma(p17, t372, p16 * T::fma(t406, t3, s6 * t371)),
+                    T::fma(
                         qdd2,
                         t458,
-                        fma(
+                        T::fma(
                             qdd1,
                             t297,
-                            fma(
+                            T::fma(
                                 qd3,
-                                fma(
-                                    -0.5,
+                                T::fma(
+                                    -k0_5,
                                     t495,
-                                    qd5 * fma(-2.0, t452, t494 + t69 - t314 - t67 - t493),
+                                    qd5 * T::fma(-k2, t452, t494 + t69 - t314 - t67 - t493),
                                 ),
-                                fma(
+                                T::fma(
                                     qd4,
-                                    fma(
-                                        -0.5,
+                                    T::fma(
+                                        -k0_5,
                                         t481,
-                                        fma(
+                                        T::fma(
                                             qd5,
                                             -t443 + t173 - t281 - t436,
-                                            fma(
+                                            T::fma(
                                                 qd3,
-                                                fma(-2.0, t477, t284 + t87 + t161 + t450 - t99 - t285),
+                                                T::fma(-k2, t477, t284 + t87 + t161 + t450 - t99 - t285),
                                                 qd2 * (t339 + t448 + t382 - t341),
                                             ),
                                         ),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd1,
-                                        fma(
-                                            -0.5,
+                                        T::fma(
+                                            -k0_5,
                                             t459,
-                                            fma(
+                                            T::fma(
                                                 qd5,
-                                                fma(2.0, t258, -t91 + t190 - t274 - t296 - t394),
-                                                fma(
+                                                T::fma(k2, t258, -t91 + t190 - t274 - t296 - t394),
+                                                T::fma(
                                                     qd4,
-                                                    fma(-2.0, t304, t282 + t235 + t135 - t417 - t256 - t482),
-                                                    fma(
+                                                    T::fma(-k2, t304, t282 + t235 + t135 - t417 - t256 - t482),
+                                                    T::fma(
                                                         qd3,
-                                                        fma(
-                                                            -2.0,
+                                                        T::fma(
+                                                            -k2,
                                                             t515,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t520,
                                                                 -t289 + t271 + t374 + t317 + t273 - t308 - t254 - t418
                                                                     - t499 - t250 - t201,
                                                             ),
                                                         ),
-                                                        qd2 * fma(2.0, t328, t369 - t306),
+                                                        qd2 * T::fma(k2, t328, t369 - t306),
                                                     ),
                                                 ),
                                             ),
                                         ),
-                                        fma(
-                                            p.p37,
+                                        T::fma(
+                                            p37,
                                             qdd6,
-                                            fma(
+                                            T::fma(
                                                 qdd5,
                                                 t362,
                                                 g0
-                                                    * fma(
-                                                        pg.pg7,
-                                                        fma(c3, t82, -t83),
-                                                        pg.pg6 * fma(c3, t77, -t84),
+                                                    * T::fma(
+                                                        pg7,
+                                                        T::fma(c3, t82, -t83),
+                                                        pg6 * T::fma(c3, t77, -t84),
                                                     ),
                                             ),
                                         ),

@@ -5,62 +5,79 @@
 use crate::Geometry;
 /// Outputs of [`link_kinematics`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct KinematicsValues {
+pub struct KinematicsValues<T = f64> {
     /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`.
-    pub omega1: [f64; 3],
+    pub omega1: [T; 3],
     /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`.
-    pub omega2: [f64; 3],
+    pub omega2: [T; 3],
     /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`.
-    pub omega3: [f64; 3],
+    pub omega3: [T; 3],
     /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`.
-    pub omega4: [f64; 3],
+    pub omega4: [T; 3],
     /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`.
-    pub omega5: [f64; 3],
+    pub omega5: [T; 3],
     /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`.
-    pub omega6: [f64; 3],
+    pub omega6: [T; 3],
     /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`.
-    pub eps1: [f64; 3],
+    pub eps1: [T; 3],
     /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`.
-    pub eps2: [f64; 3],
+    pub eps2: [T; 3],
     /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`.
-    pub eps3: [f64; 3],
+    pub eps3: [T; 3],
     /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`.
-    pub eps4: [f64; 3],
+    pub eps4: [T; 3],
     /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`.
-    pub eps5: [f64; 3],
+    pub eps5: [T; 3],
     /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`.
-    pub eps6: [f64; 3],
+    pub eps6: [T; 3],
     /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`.
-    pub a_s1: [f64; 3],
+    pub a_s1: [T; 3],
     /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`.
-    pub a_s2: [f64; 3],
+    pub a_s2: [T; 3],
     /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`.
-    pub a_s3: [f64; 3],
+    pub a_s3: [T; 3],
     /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`.
-    pub a_s4: [f64; 3],
+    pub a_s4: [T; 3],
     /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`.
-    pub a_s5: [f64; 3],
+    pub a_s5: [T; 3],
     /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`.
-    pub a_s6: [f64; 3],
+    pub a_s6: [T; 3],
     /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`.
-    pub a_st: [f64; 3],
+    pub a_st: [T; 3],
 }
 /// Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's.
 ///
 /// Equations (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn link_kinematics(
-    q: &[f64; 6],
-    qd: &[f64; 6],
-    qdd: &[f64; 6],
+pub fn link_kinematics<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    qdd: &[T; 6],
     g: &Geometry,
-) -> KinematicsValues {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+) -> KinematicsValues<T> {
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let a1 = T::splat(g.a1);
+    let a2 = T::splat(g.a2);
+    let a3 = T::splat(g.a3);
+    let d4 = T::splat(g.d4);
+    let d7 = T::splat(g.d7);
+    let x_s2 = T::splat(g.x_s2);
+    let y_s2 = T::splat(g.y_s2);
+    let x_s3 = T::splat(g.x_s3);
+    let y_s3 = T::splat(g.y_s3);
+    let z_s4 = T::splat(g.z_s4);
+    let z_s6 = T::splat(g.z_s6);
+    let x_ct = T::splat(g.x_ct);
+    let y_ct = T::splat(g.y_ct);
+    let z_ct = T::splat(g.z_ct);
+    let k0 = T::splat(0.0);
+    let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
     let t0 = qd1 * c3;
     let t1 = qd3 * s4;
     let t2 = qd3 * c4;
@@ -91,40 +108,40 @@ pub fn link_kinematics(
     let t27 = c5 * c5;
     let t28 = qd4 * qd4;
     let t29 = s5 * s6;
-    let t30 = -1.0 + t27;
+    let t30 = -k1 + t27;
     let t31 = qd5 * qd5;
     let t32 = c6 * c6;
-    let t33 = -1.0 + t32;
+    let t33 = -k1 + t32;
     let t34 = qd4 * s5;
     let t35 = qd4 * c5;
     let t36 = -t9 * c2 * s2;
-    let t37 = g.a1 * qdd1;
+    let t37 = a1 * qdd1;
     let t38 = -t10 - t9;
-    let t39 = -1.0 + t11;
+    let t39 = -k1 + t11;
     let t40 = t9 + t10;
-    let t41 = 1.0 - t11;
+    let t41 = k1 - t11;
     let t42 = t9 * t11;
     let t43 = t13 + t42;
     let t44 = qd1 * s5;
-    let t45 = -2.0 * qd5;
-    let t46 = 2.0 * qd4;
+    let t45 = -k2 * qd5;
+    let t46 = k2 * qd4;
     let t47 = qd4 * c6;
-    let t48 = -1.0 + t25;
+    let t48 = -k1 + t25;
     let t49 = qd4 * s6;
-    let t50 = -2.0 * qd5 * s4;
-    let t51 = fma(-2.0, t27, 2.0);
+    let t50 = -k2 * qd5 * s4;
+    let t51 = T::fma(-k2, t27, k2);
     let t52 = qd1 * t30;
-    let t53 = 2.0 - t27;
-    let t54 = 2.0 * qd5 * s6;
+    let t53 = k2 - t27;
+    let t54 = k2 * qd5 * s6;
     let t55 = qd5 * c6;
-    let t56 = 2.0 * qd5;
-    let t57 = c6 * (1.0 - t27);
-    let t58 = fma(-2.0, t32, 2.0);
-    let t59 = 2.0 * qd6;
-    let t60 = fma(t27, t33, -t32);
-    let t61 = -2.0 * qd6;
+    let t56 = k2 * qd5;
+    let t57 = c6 * (k1 - t27);
+    let t58 = T::fma(-k2, t32, k2);
+    let t59 = k2 * qd6;
+    let t60 = T::fma(t27, t33, -t32);
+    let t61 = -k2 * qd6;
     let t62 = s3 * qdd1;
-    let t63 = g.a1 * t9;
+    let t63 = a1 * t9;
     let t64 = -t62 + qdd4;
     let t65 = s3 * t14;
     let t66 = t65 + t16;
@@ -134,23 +151,23 @@ pub fn link_kinematics(
     let t70 = s5 * qd4 * qd6;
     let t71 = -c3 * t63;
     let t72 = s4 * t62;
-    let t73 = 2.0 * t1;
+    let t73 = k2 * t1;
     let t74 = c4 * t62;
-    let t75 = -2.0 * t1;
-    let t76 = 2.0 * t55;
-    let t77 = -2.0 * t55;
+    let t75 = -k2 * t1;
+    let t76 = k2 * t55;
+    let t77 = -k2 * t55;
     let t78 = c3 * qdd1;
     let t79 = t1 * qd5;
     let t80 = c4 * t78;
     let t81 = s4 * t78;
     let t82 = c6 * t21;
-    let t83 = fma(qd3, -t3 - qd4, t78);
-    let t84 = 2.0 * t2;
+    let t83 = T::fma(qd3, -t3 - qd4, t78);
+    let t84 = k2 * t2;
     let t85 = -t13 - t42;
-    let t86 = -2.0 * t2;
-    let t87 = 2.0 * t34;
-    let t88 = -2.0 * t34;
-    let t89 = -2.0 * c6 * t34;
+    let t86 = -k2 * t2;
+    let t87 = k2 * t34;
+    let t88 = -k2 * t34;
+    let t89 = -k2 * c6 * t34;
     let t90 = s4 * (t89 + t54);
     let t91 = qd3 * c5;
     let t92 = qd1 * c2 * qd2;
@@ -160,8 +177,8 @@ pub fn link_kinematics(
     let t96 = c6 * t91;
     let t97 = t67 - t15;
     let t98 = qd1 * t97;
-    let t99 = fma(2.0, t92, t93);
-    let t100 = fma(-2.0, t92, -t93);
+    let t99 = T::fma(k2, t92, t93);
+    let t100 = T::fma(-k2, t92, -t93);
     let t101 = t1 * s5;
     let t102 = s3 * t9;
     let t103 = qd1 * s4;
@@ -173,25 +190,25 @@ pub fn link_kinematics(
     let t109 = c3 * t102;
     let t110 = s4 * t102;
     let t111 = -qdd3 + t109;
-    let t112 = -2.0 * t35;
-    let t113 = 2.0 * t35;
-    let t114 = -2.0 * t101;
-    let t115 = 2.0 * t101;
-    let t116 = g.a1 * fma(qdd1, t20 - t104, t9 * fma(-c3, t29, s3 * (-t22 - t69)));
+    let t112 = -k2 * t35;
+    let t113 = k2 * t35;
+    let t114 = -k2 * t101;
+    let t115 = k2 * t101;
+    let t116 = a1 * T::fma(qdd1, t20 - t104, t9 * T::fma(-c3, t29, s3 * (-t22 - t69)));
     let t117 = t0 * s4;
     let t118 = s5 * qd6;
     let t119 = c4 * qd5;
     let t120 = qd1 * t21;
     let t121 = qd3 * t3;
-    let t122 = 2.0 * t118;
-    let t123 = -2.0 * s4 * t118;
+    let t122 = k2 * t118;
+    let t123 = -k2 * s4 * t118;
     let t124 = t117 + t2 + qd5;
-    let t125 = fma(qd3 + t119, t0, t62 - t79 - qdd4);
+    let t125 = T::fma(qd3 + t119, t0, t62 - t79 - qdd4);
     let t126 = s5 * t125;
-    let t127 = fma(-qd3 - t119, t0, -t62 + qdd4 + t79);
+    let t127 = T::fma(-qd3 - t119, t0, -t62 + qdd4 + t79);
     let t128 = -t117 + t86 + t45;
-    let t129 = fma(-2.0, t117, fma(-4.0, t2, t45));
-    let t130 = qd1 * fma(2.0, t18, t107);
+    let t129 = T::fma(-k2, t117, T::fma(-k4, t2, t45));
+    let t130 = qd1 * T::fma(k2, t18, t107);
     let t131 = s4 * qdd1;
     let t132 = t1 * c5;
     let t133 = s3 * t29;
@@ -200,193 +217,214 @@ pub fn link_kinematics(
     let t136 = c3 * t2;
     let t137 = t0 * qd4;
     let t138 = s5 * t131;
-    let t139 = (1.0 - t25) * t134;
+    let t139 = (k1 - t25) * t134;
     let t140 = t48 * t134;
     let t141 = -t137 - qdd3;
-    let t142 = -2.0 * t132;
-    let t143 = 2.0 * t132;
+    let t142 = -k2 * t132;
+    let t143 = k2 * t132;
     let t144 = s3 * (t142 + t87);
     let t145 = s3 * (t143 + t88);
-    let t146 = fma(qd1, fma(-2.0, t15, t67), t142 + t87);
-    let t147 = fma(-2.0, t104, 2.0 * t20);
+    let t146 = T::fma(qd1, T::fma(-k2, t15, t67), t142 + t87);
+    let t147 = T::fma(-k2, t104, k2 * t20);
     let t148 = s4 * t13;
     let t149 = c5 * qd6;
     let t150 = c4 * qdd1;
     let t151 = qd1 * s2 * qd2;
     let t152 = s3 * qdd2;
     let t153 = c3 * qd3;
-    let t154 = fma(c3, t38, t152);
-    let t155 = fma(c3, t40, -t152);
-    let t156 = -2.0 * t149;
+    let t154 = T::fma(c3, t38, t152);
+    let t155 = T::fma(c3, t40, -t152);
+    let t156 = -k2 * t149;
     let t157 = t74 - t148;
     let t158 = qd1 * c4;
     let t159 = t0 * s5;
     let t160 = qd4 * c3 * s4;
-    let t161 = 2.0 * t82;
-    let t162 = fma(2.0, t23, t161);
+    let t161 = k2 * t82;
+    let t162 = T::fma(k2, t23, t161);
     let t163 = t0 * c4;
     let t164 = -t163 + t73;
     let t165 = t163 + t75;
     let t166 = t95 - t17;
     let t167 = -t163 + t73 + t122;
-    let t168 = g.a1 * fma(qdd1, t23 + t82, t9 * fma(s3, t68 - t19, s5 * t24));
-    let t169 = g.a1 * fma(t9, t166, t138);
+    let t168 = a1 * T::fma(qdd1, t23 + t82, t9 * T::fma(s3, t68 - t19, s5 * t24));
+    let t169 = a1 * T::fma(t9, t166, t138);
     let t170 = s4 * qdd3;
     let t171 = c4 * t13;
     let t172 = qd4 * t21;
-    let t173 = fma(-t117 + t86, t3, t80 - t170);
-    let t174 = fma(2.0, t7, fma(t128, t3, t80 - t170));
-    let t175 = fma(qd1, fma(2.0, t94, t41 * t158), t72 + t171);
-    let t176 = fma(c4, t5 - t78, fma(qd1, fma(s3, t2 + qd5, t160), t170 - t7));
+    let t173 = T::fma(-t117 + t86, t3, t80 - t170);
+    let t174 = T::fma(k2, t7, T::fma(t128, t3, t80 - t170));
+    let t175 = T::fma(qd1, T::fma(k2, t94, t41 * t158), t72 + t171);
+    let t176 = T::fma(c4, t5 - t78, T::fma(qd1, T::fma(s3, t2 + qd5, t160), t170 - t7));
     let t177 = c5 * t176;
-    let t178 = fma(c4, t78 - t5, fma(qd1, fma(s3, -t2 - qd5, -t160), t7 - t170));
+    let t178 = T::fma(
+        c4,
+        t78 - t5,
+        T::fma(qd1, T::fma(s3, -t2 - qd5, -t160), t7 - t170),
+    );
     let t179 = c3 * qdd2;
     let t180 = c4 * qdd3;
     let t181 = qd4 * t29;
-    let t182 = fma(s3, t38, -t179);
-    let t183 = fma(s3, t40, t179);
-    let t184 = 2.0 * t181;
+    let t182 = T::fma(s3, t38, -t179);
+    let t183 = T::fma(s3, t40, t179);
+    let t184 = k2 * t181;
     let t185 = s4 * (t76 + t184);
-    let t186 = -2.0 * t181;
-    let t187 = fma(c4, t183, t131);
-    let t188 = fma(c4, t182, -t131);
-    let t189 = g.a2 * fma(c2, fma(t10, s3, t179), s2 * t154);
-    let t190 = fma(
+    let t186 = -k2 * t181;
+    let t187 = T::fma(c4, t183, t131);
+    let t188 = T::fma(c4, t182, -t131);
+    let t189 = a2 * T::fma(c2, T::fma(t10, s3, t179), s2 * t154);
+    let t190 = T::fma(
         s4,
-        fma(qd3, -qd4 - t149, t78),
-        fma(qd1, fma(qd4 + t149, t6, s3 * (-t1 - t118)), t180 + qdd5 + t70),
+        T::fma(qd3, -qd4 - t149, t78),
+        T::fma(qd1, T::fma(qd4 + t149, t6, s3 * (-t1 - t118)), t180 + qdd5 + t70),
     );
-    let t191 = fma(t165, t3, t81 + t180);
-    let t192 = fma(s5, t43, c5 * t191);
-    let t193 = g.d4 * fma(c5, t85, s5 * t191);
-    let t194 = fma(qd1, fma(-2.0, t94, t39 * t158), -t72 - t171);
-    let t195 = fma(
+    let t191 = T::fma(t165, t3, t81 + t180);
+    let t192 = T::fma(s5, t43, c5 * t191);
+    let t193 = d4 * T::fma(c5, t85, s5 * t191);
+    let t194 = T::fma(qd1, T::fma(-k2, t94, t39 * t158), -t72 - t171);
+    let t195 = T::fma(
         c2,
-        fma(qdd2, -t65 - t16, qd2 * fma(2.0, t120, qd2 * t97)),
-        s2 * fma(s5, t155, c5 * t187),
+        T::fma(qdd2, -t65 - t16, qd2 * T::fma(k2, t120, qd2 * t97)),
+        s2 * T::fma(s5, t155, c5 * t187),
     );
-    let t196 = g.d4 * fma(s6, t173, c6 * t192);
+    let t196 = d4 * T::fma(s6, t173, c6 * t192);
     let t197 = c3 * t10;
     let t198 = s5 * qdd3;
     let t199 = t17 - t95;
-    let t200 = g.a3
-        * fma(
+    let t200 = a3
+        * T::fma(
             s6,
             t157,
-            fma(
+            T::fma(
                 c6,
-                fma(c5, t72 + t171, -t198),
+                T::fma(c5, t72 + t171, -t198),
                 qd1
-                    * fma(
+                    * T::fma(
                         t162,
                         t153,
-                        qd1 * fma(c3, fma(c3, t19 - t68, c6 * t15), t68 - t19),
+                        qd1 * T::fma(c3, T::fma(c3, t19 - t68, c6 * t15), t68 - t19),
                     ),
             ),
         );
-    let t201 = fma(c2, -t197 + t152, s2 * t182);
-    let t202 = fma(c4, t99, s4 * t201);
-    let t203 = fma(t164, t3, -t81 - t180);
-    let t204 = g.a3
-        * fma(
+    let t201 = T::fma(c2, -t197 + t152, s2 * t182);
+    let t202 = T::fma(c4, t99, s4 * t201);
+    let t203 = T::fma(t164, t3, -t81 - t180);
+    let t204 = a3
+        * T::fma(
             c6,
             t157,
-            fma(
+            T::fma(
                 s6,
-                fma(c5, -t72 - t171, t198),
+                T::fma(c5, -t72 - t171, t198),
                 qd1
-                    * fma(
+                    * T::fma(
                         t147,
                         t153,
-                        qd1 * fma(c3, fma(c3, t22 + t69, -t133), -t22 - t69),
+                        qd1 * T::fma(c3, T::fma(c3, t22 + t69, -t133), -t22 - t69),
                     ),
             ),
         );
-    let t205 = g.a2 * fma(s6, t202, c6 * t195);
-    let t206 = g.d4 * fma(c6, t173, s6 * fma(s5, t85, c5 * t203));
+    let t205 = a2 * T::fma(s6, t202, c6 * t195);
+    let t206 = d4 * T::fma(c6, t173, s6 * T::fma(s5, t85, c5 * t203));
     let t207 = t15 - t67;
     let t208 = -t18 - t107;
     let t209 = qd1 * t208;
-    let t210 = qd1 * fma(-2.0, t18, -t107);
-    let t211 = fma(qd1, t207, t132 - t34);
-    let t212 = fma(qd1, fma(2.0, t15, -t67), t143 + t88);
-    let t213 = fma(
-        2.0 * qd5,
+    let t210 = qd1 * T::fma(-k2, t18, -t107);
+    let t211 = T::fma(qd1, t207, t132 - t34);
+    let t212 = T::fma(qd1, T::fma(k2, t15, -t67), t143 + t88);
+    let t213 = T::fma(
+        k2 * qd5,
         qd6,
-        fma(
+        T::fma(
             s5,
             t62 - qdd4,
-            fma(
+            T::fma(
                 t101 + t113 + t59,
                 t2,
-                fma(
+                T::fma(
                     c3,
-                    fma(
+                    T::fma(
                         -qdd1,
                         t14,
-                        qd1 * fma(fma(-2.0, t25, 2.0), t134, s4 * (t209 + t113 + t59)),
+                        qd1
+                            * T::fma(
+                                T::fma(-k2, t25, k2),
+                                t134,
+                                s4 * (t209 + t113 + t59),
+                            ),
                     ),
                     qdd3 * t21,
                 ),
             ),
         ),
     );
-    let t214 = fma(
+    let t214 = T::fma(
         t28,
         t30,
-        fma(
+        T::fma(
             qd3,
-            fma(-2.0, t119, fma(2.0 * t21, t34, qd3 * fma(t25, t30, -t27))),
-            fma(
+            T::fma(-k2, t119, T::fma(k2 * t21, t34, qd3 * T::fma(t25, t30, -t27))),
+            T::fma(
                 qd1,
-                fma(
+                T::fma(
                     s3,
-                    fma(-2.0 * c5, t101, qd4 * t51),
-                    fma(c3, fma(-t27, t0, fma(c4, fma(c5, t212, t163 + t75), t50)), t52),
+                    T::fma(-k2 * c5, t101, qd4 * t51),
+                    T::fma(
+                        c3,
+                        T::fma(-t27, t0, T::fma(c4, T::fma(c5, t212, t163 + t75), t50)),
+                        t52,
+                    ),
                 ),
                 -t31,
             ),
         ),
     );
-    let t215 = g.a2
-        * fma(
+    let t215 = a2
+        * T::fma(
             c6,
             t202,
             s6
-                * fma(
+                * T::fma(
                     c2,
-                    fma(qdd2, t66, qd2 * fma(-2.0, t120, qd2 * t207)),
-                    s2 * fma(s5, t154, c5 * t188),
+                    T::fma(qdd2, t66, qd2 * T::fma(-k2, t120, qd2 * t207)),
+                    s2 * T::fma(s5, t154, c5 * t188),
                 ),
         );
     let t216 = s4 * t133;
     let t217 = s5 * t28;
     let t218 = qdd3 - t109;
-    let t219 = fma(t117 + t84, t3, t170 - t80);
-    let t220 = g.a3 * fma(c5, t218, s5 * t175);
-    let t221 = fma(
+    let t219 = T::fma(t117 + t84, t3, t170 - t80);
+    let t220 = a3 * T::fma(c5, t218, s5 * t175);
+    let t221 = T::fma(
         qdd5,
         c6,
-        fma(
+        T::fma(
             t64,
             t29,
-            fma(
+            T::fma(
                 s4,
-                fma(c6, t78, qd3 * fma(2.0, t106, (-2.0) * t47)),
-                fma(
+                T::fma(c6, t78, qd3 * T::fma(k2, t106, (-k2) * t47)),
+                T::fma(
                     c4,
-                    fma(qdd3, c6, fma(t29, t148, fma(c6, -t3 + t46, t128 * t29) * t0)),
+                    T::fma(
+                        qdd3,
+                        c6,
+                        T::fma(t29, t148, T::fma(c6, -t3 + t46, t128 * t29) * t0),
+                    ),
                     c5
-                        * fma(
+                        * T::fma(
                             s6,
                             t174,
                             c6
-                                * fma(
+                                * T::fma(
                                     qd3,
-                                    fma(2.0, t172, t139),
-                                    fma(
+                                    T::fma(k2, t172, t139),
+                                    T::fma(
                                         qd1,
-                                        fma(c3, fma(c4, t130 + t114 + t112, t159), t144 - t44),
+                                        T::fma(
+                                            c3,
+                                            T::fma(c4, t130 + t114 + t112, t159),
+                                            t144 - t44,
+                                        ),
                                         -t217,
                                     ),
                                 ),
@@ -397,34 +435,38 @@ pub fn link_kinematics(
     );
     let t222 = s5 * t55;
     let t223 = c6
-        * fma(
+        * T::fma(
             t31,
             s6,
-            fma(
+            T::fma(
                 qd4,
-                fma(-2.0, t222, t30 * t49),
-                fma(
+                T::fma(-k2, t222, t30 * t49),
+                T::fma(
                     qd3,
-                    fma(
+                    T::fma(
                         c5,
                         t185 - t135,
-                        c4 * fma(qd3, fma(1.0 + t27, t23, t161), t89 + t54),
+                        c4 * T::fma(qd3, T::fma(k1 + t27, t23, t161), t89 + t54),
                     ),
                     qd1
-                        * fma(
+                        * T::fma(
                             s6,
                             t52,
-                            fma(
+                            T::fma(
                                 s3,
-                                fma(t51, t49, s5 * fma(qd3, t147, t76)),
+                                T::fma(t51, t49, s5 * T::fma(qd3, t147, t76)),
                                 c3
-                                    * fma(
-                                        2.0,
+                                    * T::fma(
+                                        k2,
                                         t96,
-                                        fma(
+                                        T::fma(
                                             qd1,
-                                            fma(2.0 * t15, t22, c3 * s6 * t53),
-                                            fma(c4, fma(s6, t164, c5 * fma(c6, t129, s6 * t212)), t90),
+                                            T::fma(k2 * t15, t22, c3 * s6 * t53),
+                                            T::fma(
+                                                c4,
+                                                T::fma(s6, t164, c5 * T::fma(c6, t129, s6 * t212)),
+                                                t90,
+                                            ),
                                         ),
                                     ),
                             ),
@@ -432,33 +474,41 @@ pub fn link_kinematics(
                 ),
             ),
         );
-    let t224 = fma(
+    let t224 = T::fma(
         -qdd5,
         s6,
-        fma(
+        T::fma(
             t64,
             t26,
-            fma(
+            T::fma(
                 s4,
-                fma(-s6, t78, qd3 * fma(2.0, t222, 2.0 * t49)),
-                fma(
+                T::fma(-s6, t78, qd3 * T::fma(k2, t222, k2 * t49)),
+                T::fma(
                     c4,
-                    fma(
+                    T::fma(
                         -qdd3,
                         s6,
-                        fma(t13 * s5, t22, fma(s6, fma(-2.0, qd4, t3), t128 * t26) * t0),
+                        T::fma(
+                            t13 * s5,
+                            t22,
+                            T::fma(s6, T::fma(-k2, qd4, t3), t128 * t26) * t0,
+                        ),
                     ),
                     c5
-                        * fma(
+                        * T::fma(
                             c6,
                             t174,
                             s6
-                                * fma(
+                                * T::fma(
                                     qd3,
-                                    fma(-2.0, t172, t140),
-                                    fma(
+                                    T::fma(-k2, t172, t140),
+                                    T::fma(
                                         qd1,
-                                        fma(c3, fma(c4, t210 + t115 + t113, -t159), t44 + t145),
+                                        T::fma(
+                                            c3,
+                                            T::fma(c4, t210 + t115 + t113, -t159),
+                                            t44 + t145,
+                                        ),
                                         t217,
                                     ),
                                 ),
@@ -468,16 +518,16 @@ pub fn link_kinematics(
         ),
     );
     let t225 = s5 * t103;
-    let t226 = g.a2
-        * fma(
+    let t226 = a2
+        * T::fma(
             c2,
-            fma(qdd2, t199, qd2 * fma(2.0, t225, qd2 * t108)),
-            s2 * fma(c5, t154, s5 * t187),
+            T::fma(qdd2, t199, qd2 * T::fma(k2, t225, qd2 * t108)),
+            s2 * T::fma(c5, t154, s5 * t187),
         );
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
-    let omega1_x = 0.0;
+    let omega1_x = k0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
-    let omega1_y = 0.0;
+    let omega1_y = k0;
     // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_z = qd1;
     // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
@@ -501,19 +551,19 @@ pub fn link_kinematics(
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
     let omega5_x = t211;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = fma(qd1, t108, -t101 - t35);
+    let omega5_y = T::fma(qd1, t108, -t101 - t35);
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
     let omega5_z = t124;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = fma(c6, t211, s6 * t124);
+    let omega6_x = T::fma(c6, t211, s6 * t124);
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = fma(s6, t34 + t98 - t132, c6 * t124);
+    let omega6_y = T::fma(s6, t34 + t98 - t132, c6 * t124);
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
     let omega6_z = t101 + qd6 + t35 + t209;
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
-    let eps1_x = 0.0;
+    let eps1_x = k0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
-    let eps1_y = 0.0;
+    let eps1_y = k0;
     // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_z = qdd1;
     // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
@@ -529,191 +579,208 @@ pub fn link_kinematics(
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = fma(s4, t141, c4 * t83);
+    let eps4_x = T::fma(s4, t141, c4 * t83);
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = fma(c4, t141, s4 * fma(qd3, qd4 + t3, -t78));
+    let eps4_y = T::fma(c4, t141, s4 * T::fma(qd3, qd4 + t3, -t78));
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
     let eps4_z = -t62 - t105 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
     let eps5_x = t177 + t126;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = fma(c5, t125, s5 * t178);
+    let eps5_y = T::fma(c5, t125, s5 * t178);
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = fma(c4, qdd3 + t137, fma(s4, t83, qdd5));
+    let eps5_z = T::fma(c4, qdd3 + t137, T::fma(s4, t83, qdd5));
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = fma(s6, t190, c6 * fma(qd6, t124, t177 + t126));
+    let eps6_x = T::fma(s6, t190, c6 * T::fma(qd6, t124, t177 + t126));
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = fma(
+    let eps6_y = T::fma(
         c6,
         t190,
-        s6 * fma(qd6, -t2 - t117 - qd5, fma(s5, t127, c5 * t178)),
+        s6 * T::fma(qd6, -t2 - t117 - qd5, T::fma(s5, t127, c5 * t178)),
     );
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = fma(c5, t127, fma(s5, t176, qdd6));
+    let eps6_z = T::fma(c5, t127, T::fma(s5, t176, qdd6));
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_x = 0.0;
+    let a_s1_x = k0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_y = 0.0;
+    let a_s1_y = k0;
     // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_z = 0.0;
+    let a_s1_z = k0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = fma(
+    let a_s2_x = T::fma(
         -s2,
         t63,
-        fma(g.y_s2, t36 - qdd2, g.x_s2 * fma(t9, -1.0 + t8, -t10)),
+        T::fma(y_s2, t36 - qdd2, x_s2 * T::fma(t9, -k1 + t8, -t10)),
     );
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = fma(-c2, t63, fma(g.y_s2, fma(-t9, t8, -t10), g.x_s2 * (qdd2 + t36)));
+    let a_s2_y = T::fma(
+        -c2,
+        t63,
+        T::fma(y_s2, T::fma(-t9, t8, -t10), x_s2 * (qdd2 + t36)),
+    );
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_z = fma(g.y_s2, fma(-2.0, t151, t4), fma(g.x_s2, t99, t37));
+    let a_s2_z = T::fma(y_s2, T::fma(-k2, t151, t4), T::fma(x_s2, t99, t37));
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = fma(
+    let a_s3_x = T::fma(
         -s3,
         t63,
-        fma(
-            g.y_s3,
+        T::fma(
+            y_s3,
             -qdd3 - t109,
-            fma(g.x_s3, fma(t9, fma(0.5, t11, fma(-0.5, t12, -0.5)), -t13), g.a2 * t201),
+            T::fma(
+                x_s3,
+                T::fma(t9, T::fma(k0_5, t11, T::fma(-k0_5, t12, -k0_5)), -t13),
+                a2 * t201,
+            ),
         ),
     );
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = fma(
-        g.x_s3,
+    let a_s3_y = T::fma(
+        x_s3,
         t218,
-        fma(g.y_s3, fma(t9, fma(-0.5, t11, fma(0.5, t12, -0.5)), -t13), t189 + t71),
+        T::fma(
+            y_s3,
+            T::fma(t9, T::fma(-k0_5, t11, T::fma(k0_5, t12, -k0_5)), -t13),
+            t189 + t71,
+        ),
     );
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_z = fma(
-        g.y_s3,
-        fma(-2.0, t121, t78),
-        fma(g.x_s3, fma(2.0, t105, t62), fma(g.a2, t99, t37)),
+    let a_s3_z = T::fma(
+        y_s3,
+        T::fma(-k2, t121, t78),
+        T::fma(x_s3, T::fma(k2, t105, t62), T::fma(a2, t99, t37)),
     );
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = fma(
-        g.a1,
-        fma(-c4, t102, -t131),
-        fma(
-            g.d4,
+    let a_s4_x = T::fma(
+        a1,
+        T::fma(-c4, t102, -t131),
+        T::fma(
+            d4,
             t203,
-            fma(g.z_s4, t203, fma(g.a3, t194, g.a2 * fma(s4, t100, c4 * t201))),
+            T::fma(z_s4, t203, T::fma(a3, t194, a2 * T::fma(s4, t100, c4 * t201))),
         ),
     );
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = fma(
-        g.a1,
+    let a_s4_y = T::fma(
+        a1,
         t110 - t150,
-        fma(
-            g.d4,
+        T::fma(
+            d4,
             t219,
-            fma(
-                g.z_s4,
+            T::fma(
+                z_s4,
                 t219,
-                fma(
-                    g.a3,
-                    fma(qd1, fma(-2.0, t136, t41 * t103), -t74 + t148),
-                    g.a2 * fma(c4, t100, s4 * fma(c2, t197 - t152, s2 * t183)),
+                T::fma(
+                    a3,
+                    T::fma(qd1, T::fma(-k2, t136, t41 * t103), -t74 + t148),
+                    a2 * T::fma(c4, t100, s4 * T::fma(c2, t197 - t152, s2 * t183)),
                 ),
             ),
         ),
     );
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = fma(g.d4, t85, fma(g.z_s4, t85, fma(g.a3, t218, t189 + t71)));
+    let a_s4_z = T::fma(d4, t85, T::fma(z_s4, t85, T::fma(a3, t218, t189 + t71)));
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = fma(
-        g.a1,
-        fma(qdd1, t21, t9 * t66),
-        fma(g.d4, t192, fma(g.a3, fma(s5, t111, c5 * t175), g.a2 * t195)),
+    let a_s5_x = T::fma(
+        a1,
+        T::fma(qdd1, t21, t9 * t66),
+        T::fma(d4, t192, T::fma(a3, T::fma(s5, t111, c5 * t175), a2 * t195)),
     );
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = fma(
-        g.a1,
-        fma(t9, t199, -t138),
-        fma(
-            g.d4,
-            fma(c5, t43, s5 * t203),
-            fma(
-                g.a3,
-                fma(c5, t111, s5 * t194),
-                g.a2
-                    * fma(
+    let a_s5_y = T::fma(
+        a1,
+        T::fma(t9, t199, -t138),
+        T::fma(
+            d4,
+            T::fma(c5, t43, s5 * t203),
+            T::fma(
+                a3,
+                T::fma(c5, t111, s5 * t194),
+                a2
+                    * T::fma(
                         c2,
-                        fma(qdd2, t166, qd2 * fma(-2.0, t225, qd2 * t208)),
-                        s2 * fma(c5, t155, s5 * t188),
+                        T::fma(qdd2, t166, qd2 * T::fma(-k2, t225, qd2 * t208)),
+                        s2 * T::fma(c5, t155, s5 * t188),
                     ),
             ),
         ),
     );
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = fma(
-        g.a1,
+    let a_s5_z = T::fma(
+        a1,
         t150 - t110,
-        fma(
-            g.d4,
+        T::fma(
+            d4,
             t173,
-            fma(g.a3, fma(qd1, fma(2.0, t136, t39 * t103), t74 - t148), g.a2 * t202),
+            T::fma(a3, T::fma(qd1, T::fma(k2, t136, t39 * t103), t74 - t148), a2 * t202),
         ),
     );
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = fma(g.z_s6, t221, t205 + t200 + t196 + t168);
+    let a_s6_x = T::fma(z_s6, t221, t205 + t200 + t196 + t168);
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = fma(g.z_s6, t224, t215 + t204 + t206 + t116);
+    let a_s6_y = T::fma(z_s6, t224, t215 + t204 + t206 + t116);
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = fma(g.z_s6, t214, t226 + t220 + t193 + t169);
+    let a_s6_z = T::fma(z_s6, t214, t226 + t220 + t193 + t169);
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_x = fma(
-        g.z_ct,
+    let a_st_x = T::fma(
+        z_ct,
         t221,
-        fma(
-            g.d7,
+        T::fma(
+            d7,
             t221,
-            fma(
-                g.x_ct,
-                fma(
+            T::fma(
+                x_ct,
+                T::fma(
                     qd4,
                     -qd4 + t156,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(qd3, t48, t123),
-                        fma(
+                        T::fma(qd3, t48, t123),
+                        T::fma(
                             qd1,
-                            fma(
+                            T::fma(
                                 s3,
-                                fma(2.0, t149, t46),
-                                fma(c3, fma(c4, t167, t0), -qd1),
+                                T::fma(k2, t149, t46),
+                                T::fma(c3, T::fma(c4, t167, t0), -qd1),
                             ),
-                            fma(
+                            T::fma(
                                 c6,
-                                fma(
+                                T::fma(
                                     -t31,
                                     c6,
-                                    fma(
+                                    T::fma(
                                         qd4,
-                                        fma(-2.0, t106, qd4 * t57),
-                                        fma(
+                                        T::fma(-k2, t106, qd4 * t57),
+                                        T::fma(
                                             qd3,
-                                            fma(
+                                            T::fma(
                                                 c5,
                                                 t90 + t96,
-                                                c4 * fma(qd3, fma(-1.0 - t27, t20, 2.0 * t104), t186 + t77),
+                                                c4
+                                                    * T::fma(qd3, T::fma(-k1 - t27, t20, k2 * t104), t186 + t77),
                                             ),
                                             qd1
-                                                * fma(
+                                                * T::fma(
                                                     qd1,
                                                     t57,
-                                                    fma(
+                                                    T::fma(
                                                         s3,
-                                                        fma(fma(2.0, t27, -2.0), t47, s5 * fma(qd3, t162, t54)),
+                                                        T::fma(
+                                                            T::fma(k2, t27, -k2),
+                                                            t47,
+                                                            s5 * T::fma(qd3, t162, t54),
+                                                        ),
                                                         c3
-                                                            * fma(
-                                                                2.0,
+                                                            * T::fma(
+                                                                k2,
                                                                 t135,
-                                                                fma(
+                                                                T::fma(
                                                                     s4,
                                                                     t186 + t77,
-                                                                    fma(
+                                                                    T::fma(
                                                                         qd1,
-                                                                        fma(-2.0 + t27, t24, 2.0 * t216),
-                                                                        c4 * fma(c6, t165, c5 * fma(s6, t129, c6 * t146)),
+                                                                        T::fma(-k2 + t27, t24, k2 * t216),
+                                                                        c4 * T::fma(c6, t165, c5 * T::fma(s6, t129, c6 * t146)),
                                                                     ),
                                                                 ),
                                                             ),
@@ -727,17 +794,17 @@ pub fn link_kinematics(
                         ),
                     ),
                 ),
-                fma(
-                    g.y_ct,
-                    fma(
+                T::fma(
+                    y_ct,
+                    T::fma(
                         s5,
                         t174,
-                        fma(
+                        T::fma(
                             c5,
-                            fma(
-                                -2.0,
+                            T::fma(
+                                -k2,
                                 t79,
-                                fma(c4, fma(t117 + t84 + t56, t0, -t148), t62 - qdd4),
+                                T::fma(c4, T::fma(t117 + t84 + t56, t0, -t148), t62 - qdd4),
                             ),
                             t223 - qdd6,
                         ),
@@ -748,87 +815,93 @@ pub fn link_kinematics(
         ),
     );
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_y = fma(
-        g.z_ct,
+    let a_st_y = T::fma(
+        z_ct,
         t224,
-        fma(
-            g.d7,
+        T::fma(
+            d7,
             t224,
-            fma(
-                g.x_ct,
-                fma(
+            T::fma(
+                x_ct,
+                T::fma(
                     s5,
-                    fma(2.0 * qd4, t2, t170),
-                    fma(
+                    T::fma(k2 * qd4, t2, t170),
+                    T::fma(
                         c5,
-                        fma(-c4, t148, -t62 + qdd4),
-                        fma(
+                        T::fma(-c4, t148, -t62 + qdd4),
+                        T::fma(
                             c3,
-                            fma(
+                            T::fma(
                                 -s5,
                                 t150,
-                                qd1 * fma(fma(2.0, t25, -2.0), t91, s4 * (t98 + t87)),
+                                qd1 * T::fma(T::fma(k2, t25, -k2), t91, s4 * (t98 + t87)),
                             ),
                             qdd6 + t223,
                         ),
                     ),
                 ),
-                fma(
-                    g.y_ct,
-                    fma(
+                T::fma(
+                    y_ct,
+                    T::fma(
                         t31,
                         t33,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * t29, t55, fma(qd4, t60, t156)),
-                            fma(
+                            T::fma(k2 * t29, t55, T::fma(qd4, t60, t156)),
+                            T::fma(
                                 qd3,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(c6, fma(c6, t2 + t56, t184), t45),
-                                    fma(
+                                    T::fma(c6, T::fma(c6, t2 + t56, t184), t45),
+                                    T::fma(
                                         c5,
-                                        fma(
+                                        T::fma(
                                             s4,
-                                            fma(-2.0 * s6, t55, fma(2.0, t32, -2.0) * t34),
-                                            qd3 * fma(-2.0 * t22, t23, c5 * fma(t25, t33, 1.0 - t32)),
+                                            T::fma(-k2 * s6, t55, T::fma(k2, t32, -k2) * t34),
+                                            qd3
+                                                * T::fma(-k2 * t22, t23, c5 * T::fma(t25, t33, k1 - t32)),
                                         ),
                                         -qd3 + t123,
                                     ),
                                 ),
-                                fma(
+                                T::fma(
                                     qd1,
-                                    fma(
+                                    T::fma(
                                         qd1,
                                         t60,
-                                        fma(
+                                        T::fma(
                                             s3,
-                                            fma(
+                                            T::fma(
                                                 c6,
-                                                fma(2.0, t47, (t86 + t45) * t29),
-                                                c5 * fma(t58, t35, fma(t58, t101, t59)),
+                                                T::fma(k2, t47, (t86 + t45) * t29),
+                                                c5 * T::fma(t58, t35, T::fma(t58, t101, t59)),
                                             ),
                                             c3
-                                                * fma(
+                                                * T::fma(
                                                     t30,
                                                     t0,
-                                                    fma(
+                                                    T::fma(
                                                         c4,
-                                                        fma(c5, t146, t122),
-                                                        fma(
+                                                        T::fma(c5, t146, t122),
+                                                        T::fma(
                                                             c6,
-                                                            fma(
-                                                                -2.0,
+                                                            T::fma(
+                                                                -k2,
                                                                 t135,
-                                                                fma(
+                                                                T::fma(
                                                                     qd1,
-                                                                    fma(-2.0, t216, t53 * t24),
-                                                                    fma(
+                                                                    T::fma(-k2, t216, t53 * t24),
+                                                                    T::fma(
                                                                         c4,
-                                                                        fma(
+                                                                        T::fma(
                                                                             c6,
                                                                             t164,
-                                                                            c5 * fma(s6, fma(2.0, t117, fma(4.0, t2, t56)), c6 * t212),
+                                                                            c5
+                                                                                * T::fma(
+                                                                                    s6,
+                                                                                    T::fma(k2, t117, T::fma(k4, t2, t56)),
+                                                                                    c6 * t212,
+                                                                                ),
                                                                         ),
                                                                         t185,
                                                                     ),
@@ -851,34 +924,34 @@ pub fn link_kinematics(
         ),
     );
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
-    let a_st_z = fma(
-        g.z_ct,
+    let a_st_z = T::fma(
+        z_ct,
         t214,
-        fma(
-            g.d7,
+        T::fma(
+            d7,
             t214,
-            fma(
-                g.y_ct,
-                fma(
+            T::fma(
+                y_ct,
+                T::fma(
                     c6,
                     t213,
                     s6
-                        * fma(
-                            2.0,
+                        * T::fma(
+                            k2,
                             t70,
-                            fma(
-                                fma(-2.0, t118, t163 + t75),
+                            T::fma(
+                                T::fma(-k2, t118, t163 + t75),
                                 t3,
-                                fma(
+                                T::fma(
                                     c5,
-                                    fma(
+                                    T::fma(
                                         qd3,
-                                        fma(s4, t112 + t61, t140),
-                                        fma(
+                                        T::fma(s4, t112 + t61, t140),
+                                        T::fma(
                                             qd1,
-                                            fma(
+                                            T::fma(
                                                 c3,
-                                                fma(c4, t210 + t115 + t113 + t59, -t159),
+                                                T::fma(c4, t210 + t115 + t113 + t59, -t159),
                                                 t44 + t145,
                                             ),
                                             t217,
@@ -889,28 +962,28 @@ pub fn link_kinematics(
                             ),
                         ),
                 ),
-                fma(
-                    g.x_ct,
-                    fma(
+                T::fma(
+                    x_ct,
+                    T::fma(
                         s6,
                         t213,
                         c6
-                            * fma(
-                                -2.0,
+                            * T::fma(
+                                -k2,
                                 t70,
-                                fma(
+                                T::fma(
                                     t167,
                                     t3,
-                                    fma(
+                                    T::fma(
                                         c5,
-                                        fma(
+                                        T::fma(
                                             qd3,
-                                            fma(s4, t113 + t59, t139),
-                                            fma(
+                                            T::fma(s4, t113 + t59, t139),
+                                            T::fma(
                                                 qd1,
-                                                fma(
+                                                T::fma(
                                                     c3,
-                                                    fma(c4, t130 + t114 + t112 + t61, t159),
+                                                    T::fma(c4, t130 + t114 + t112 + t61, t159),
                                                     t144 - t44,
                                                 ),
                                                 -t217,

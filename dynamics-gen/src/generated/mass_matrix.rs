@@ -5,255 +5,303 @@
 use super::base_parameters::BaseParams;
 /// Outputs of [`mass_matrix_upper`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MassMatrixUpper {
+pub struct MassMatrixUpper<T = f64> {
     /// M11 of the inertia matrix: appendix (B.2), `dynamics-spec/spec/part_b_mass.eqs:17`.
-    pub m11: f64,
+    pub m11: T,
     /// M12 = M21 of the inertia matrix: appendix (B.3), `dynamics-spec/spec/part_b_mass.eqs:67`.
-    pub m12: f64,
+    pub m12: T,
     /// M13 = M31 of the inertia matrix: appendix (B.4), `dynamics-spec/spec/part_b_mass.eqs:75`.
-    pub m13: f64,
+    pub m13: T,
     /// M14 = M41 of the inertia matrix: appendix (B.5), `dynamics-spec/spec/part_b_mass.eqs:104`.
-    pub m14: f64,
+    pub m14: T,
     /// M15 = M51 of the inertia matrix: appendix (B.6), `dynamics-spec/spec/part_b_mass.eqs:131`.
-    pub m15: f64,
+    pub m15: T,
     /// M16 = M61 of the inertia matrix: appendix (B.7), `dynamics-spec/spec/part_b_mass.eqs:153`.
-    pub m16: f64,
+    pub m16: T,
     /// M22 of the inertia matrix: appendix (B.8), `dynamics-spec/spec/part_b_mass.eqs:169`.
-    pub m22: f64,
+    pub m22: T,
     /// M23 = M32 of the inertia matrix: appendix (B.9), `dynamics-spec/spec/part_b_mass.eqs:171`.
-    pub m23: f64,
+    pub m23: T,
     /// M24 = M42 of the inertia matrix: appendix (B.10), `dynamics-spec/spec/part_b_mass.eqs:187`.
-    pub m24: f64,
+    pub m24: T,
     /// M25 = M52 of the inertia matrix: appendix (B.11), `dynamics-spec/spec/part_b_mass.eqs:191`.
-    pub m25: f64,
+    pub m25: T,
     /// M26 = M62 of the inertia matrix: appendix (B.12), `dynamics-spec/spec/part_b_mass.eqs:196`.
-    pub m26: f64,
+    pub m26: T,
     /// M33 of the inertia matrix: appendix (B.13), `dynamics-spec/spec/part_b_mass.eqs:207`.
-    pub m33: f64,
+    pub m33: T,
     /// M34 = M43 of the inertia matrix: appendix (B.14), `dynamics-spec/spec/part_b_mass.eqs:226`.
-    pub m34: f64,
+    pub m34: T,
     /// M35 = M53 of the inertia matrix: appendix (B.15), `dynamics-spec/spec/part_b_mass.eqs:240`.
-    pub m35: f64,
+    pub m35: T,
     /// M36 = M63 of the inertia matrix: appendix (B.16), `dynamics-spec/spec/part_b_mass.eqs:250`.
-    pub m36: f64,
+    pub m36: T,
     /// M44 of the inertia matrix: appendix (B.17), `dynamics-spec/spec/part_b_mass.eqs:258`.
-    pub m44: f64,
+    pub m44: T,
     /// M45 = M54 of the inertia matrix: appendix (B.18), `dynamics-spec/spec/part_b_mass.eqs:266`.
-    pub m45: f64,
+    pub m45: T,
     /// M46 = M64 of the inertia matrix: appendix (B.19), `dynamics-spec/spec/part_b_mass.eqs:270`.
-    pub m46: f64,
+    pub m46: T,
     /// M55 of the inertia matrix: appendix (B.20), `dynamics-spec/spec/part_b_mass.eqs:274`.
-    pub m55: f64,
+    pub m55: T,
     /// M56 = M65 of the inertia matrix: appendix (B.21), `dynamics-spec/spec/part_b_mass.eqs:276`.
-    pub m56: f64,
+    pub m56: T,
     /// M66 of the inertia matrix: appendix (B.22), `dynamics-spec/spec/part_b_mass.eqs:278`.
-    pub m66: f64,
+    pub m66: T,
 }
 /// The upper triangle of the joint-space inertia matrix M(q).
 ///
 /// Equations (B.2)–(B.22) of the appendix, from `dynamics-spec/spec/part_b_mass.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+pub fn mass_matrix_upper<T: crate::Real>(
+    q: &[T; 6],
+    p: &BaseParams,
+) -> MassMatrixUpper<T> {
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let p1 = T::splat(p.p1);
+    let p3 = T::splat(p.p3);
+    let p4 = T::splat(p.p4);
+    let p5 = T::splat(p.p5);
+    let p6 = T::splat(p.p6);
+    let p7 = T::splat(p.p7);
+    let p11 = T::splat(p.p11);
+    let p12 = T::splat(p.p12);
+    let p13 = T::splat(p.p13);
+    let p14 = T::splat(p.p14);
+    let p15 = T::splat(p.p15);
+    let p16 = T::splat(p.p16);
+    let p17 = T::splat(p.p17);
+    let p18 = T::splat(p.p18);
+    let p19 = T::splat(p.p19);
+    let p20 = T::splat(p.p20);
+    let p21 = T::splat(p.p21);
+    let p22 = T::splat(p.p22);
+    let p23 = T::splat(p.p23);
+    let p24 = T::splat(p.p24);
+    let p25 = T::splat(p.p25);
+    let p27 = T::splat(p.p27);
+    let p28 = T::splat(p.p28);
+    let p29 = T::splat(p.p29);
+    let p30 = T::splat(p.p30);
+    let p31 = T::splat(p.p31);
+    let p32 = T::splat(p.p32);
+    let p33 = T::splat(p.p33);
+    let p34 = T::splat(p.p34);
+    let p35 = T::splat(p.p35);
+    let p36 = T::splat(p.p36);
+    let p37 = T::splat(p.p37);
+    let p38 = T::splat(p.p38);
+    let p40 = T::splat(p.p40);
+    let p41 = T::splat(p.p41);
+    let p42 = T::splat(p.p42);
+    let p43 = T::splat(p.p43);
+    let p44 = T::splat(p.p44);
+    let p45 = T::splat(p.p45);
+    let p46 = T::splat(p.p46);
+    let p47 = T::splat(p.p47);
+    let p48 = T::splat(p.p48);
+    let p49 = T::splat(p.p49);
+    let p50 = T::splat(p.p50);
+    let p51 = T::splat(p.p51);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
     let t0 = c4 * s5;
     let t1 = s2 * c3;
-    let t2 = 2.0 * p.p22;
-    let t3 = 2.0 * p.p25;
-    let t4 = 2.0 * p.p41;
-    let t5 = p.p5 * s3;
+    let t2 = k2 * p22;
+    let t3 = k2 * p25;
+    let t4 = k2 * p41;
+    let t5 = p5 * s3;
     let t6 = c2 * s3;
-    let t7 = p.p5 * c6;
-    let t8 = -2.0 * p.p42;
-    let t9 = p.p5 * s4;
-    let t10 = 2.0 * p.p24 * s6;
-    let t11 = -2.0 * p.p23 * c6;
-    let t12 = p.p5 * s6;
-    let t13 = p.p18 * s2;
-    let t14 = p.p7 * s3;
-    let t15 = c5 * p.p11;
-    let t16 = c6 * p.p14;
-    let t17 = s5 * p.p15;
-    let t18 = s4 * p.p6;
+    let t7 = p5 * c6;
+    let t8 = -k2 * p42;
+    let t9 = p5 * s4;
+    let t10 = k2 * p24 * s6;
+    let t11 = -k2 * p23 * c6;
+    let t12 = p5 * s6;
+    let t13 = p18 * s2;
+    let t14 = p7 * s3;
+    let t15 = c5 * p11;
+    let t16 = c6 * p14;
+    let t17 = s5 * p15;
+    let t18 = s4 * p6;
     let t19 = c6 * t17;
-    let t20 = -2.0 * t15;
-    let t21 = 2.0 * t16;
-    let t22 = s6 * fma(2.0, t15, -p.p22);
-    let t23 = s6 * p.p11;
-    let t24 = c5 * p.p15;
-    let t25 = c6 * p.p6;
-    let t26 = s2 * p.p16;
-    let t27 = c3 * p.p22;
-    let t28 = 2.0 * t24;
-    let t29 = s5 * fma(-2.0, p.p40, (-2.0) * t23);
-    let t30 = 2.0 * t23;
-    let t31 = -2.0 * t24;
-    let t32 = s5 * fma(2.0, p.p40, t30);
-    let t33 = p.p21 - t24;
-    let t34 = t24 - p.p21;
-    let t35 = s6 * p.p12;
-    let t36 = c6 * p.p11;
-    let t37 = s5 * p.p13;
-    let t38 = c5 * p.p18;
-    let t39 = s2 * p.p17;
+    let t20 = -k2 * t15;
+    let t21 = k2 * t16;
+    let t22 = s6 * T::fma(k2, t15, -p22);
+    let t23 = s6 * p11;
+    let t24 = c5 * p15;
+    let t25 = c6 * p6;
+    let t26 = s2 * p16;
+    let t27 = c3 * p22;
+    let t28 = k2 * t24;
+    let t29 = s5 * T::fma(-k2, p40, (-k2) * t23);
+    let t30 = k2 * t23;
+    let t31 = -k2 * t24;
+    let t32 = s5 * T::fma(k2, p40, t30);
+    let t33 = p21 - t24;
+    let t34 = t24 - p21;
+    let t35 = s6 * p12;
+    let t36 = c6 * p11;
+    let t37 = s5 * p13;
+    let t38 = c5 * p18;
+    let t39 = s2 * p17;
     let t40 = c4 * c3;
-    let t41 = fma(-4.0, t16, (-2.0) * t35);
-    let t42 = fma(4.0, t16, 2.0 * t35);
+    let t41 = T::fma(-k4, t16, (-k2) * t35);
+    let t42 = T::fma(k4, t16, k2 * t35);
     let t43 = t35 + t21;
     let t44 = s5 * t43;
-    let t45 = fma(-2.0, t16, -t35);
+    let t45 = T::fma(-k2, t16, -t35);
     let t46 = s5 * t45;
-    let t47 = fma(-p.p21, c3, -t26 - t5 - p.p23);
+    let t47 = T::fma(-p21, c3, -t26 - t5 - p23);
     let t48 = s6 * t47;
-    let t49 = s6 * p.p15;
-    let t50 = c6 * p.p12;
-    let t51 = s5 * p.p11;
-    let t52 = c5 * p.p40;
-    let t53 = s3 * p.p6;
-    let t54 = -2.0 * t49;
-    let t55 = -2.0 * t50;
-    let t56 = 2.0 * t52;
-    let t57 = p.p41 - t49;
-    let t58 = t49 - p.p41;
+    let t49 = s6 * p15;
+    let t50 = c6 * p12;
+    let t51 = s5 * p11;
+    let t52 = c5 * p40;
+    let t53 = s3 * p6;
+    let t54 = -k2 * t49;
+    let t55 = -k2 * t50;
+    let t56 = k2 * t52;
+    let t57 = p41 - t49;
+    let t58 = t49 - p41;
     let t59 = t36 + t49;
-    let t60 = s6 * p.p6;
-    let t61 = c6 * p.p16;
-    let t62 = s5 * p.p33;
-    let t63 = c5 * p.p41;
-    let t64 = 2.0 * t60;
-    let t65 = s6 * p.p14;
-    let t66 = c6 * p.p17;
+    let t60 = s6 * p6;
+    let t61 = c6 * p16;
+    let t62 = s5 * p33;
+    let t63 = c5 * p41;
+    let t64 = k2 * t60;
+    let t65 = s6 * p14;
+    let t66 = c6 * p17;
     let t67 = s5 * c3;
-    let t68 = c5 * p.p13;
-    let t69 = -2.0 * t65;
-    let t70 = 4.0 * t65;
-    let t71 = 2.0 * t65;
+    let t68 = c5 * p13;
+    let t69 = -k2 * t65;
+    let t70 = k4 * t65;
+    let t71 = k2 * t65;
     let t72 = t50 + t69;
     let t73 = c6 * t72;
     let t74 = t71 - t50;
     let t75 = c6 * t74;
     let t76 = s5 * t72;
-    let t77 = p.p36 + t75;
-    let t78 = fma(2.0, t17, c5 * t72);
+    let t77 = p36 + t75;
+    let t78 = T::fma(k2, t17, c5 * t72);
     let t79 = c6 * t78;
-    let t80 = c6 * fma(-2.0, t17, c5 * t74);
+    let t80 = c6 * T::fma(-k2, t17, c5 * t74);
     let t81 = t68 + t79 + t29;
     let t82 = t80 + t32 - t68;
     let t83 = c5 * t82;
-    let t84 = s6 * p.p16;
-    let t85 = s5 * p.p7;
-    let t86 = c5 * p.p33;
-    let t87 = -2.0 * t7;
+    let t84 = s6 * p16;
+    let t85 = s5 * p7;
+    let t86 = c5 * p33;
+    let t87 = -k2 * t7;
     let t88 = -t84 - t66;
     let t89 = c4 * t88;
     let t90 = t84 + t66;
-    let t91 = s6 * p.p17;
-    let t92 = c6 * p.p15;
-    let t93 = s5 * p.p21;
-    let t94 = c5 * p.p37;
-    let t95 = fma(-2.0, t61, 2.0 * t91);
+    let t91 = s6 * p17;
+    let t92 = c6 * p15;
+    let t93 = s5 * p21;
+    let t94 = c5 * p37;
+    let t95 = T::fma(-k2, t61, k2 * t91);
     let t96 = t91 - t61;
-    let t97 = fma(-p.p18, s5, c5 * t96);
+    let t97 = T::fma(-p18, s5, c5 * t96);
     let t98 = s5 * t96;
     let t99 = t61 - t91;
     let t100 = s5 * t99;
-    let t101 = fma(s4, t90, fma(c4, t97, p.p19));
-    let t102 = s6 * p.p22;
-    let t103 = s5 * p.p25;
+    let t101 = T::fma(s4, t90, T::fma(c4, t97, p19));
+    let t102 = s6 * p22;
+    let t103 = s5 * p25;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
-    let m11 = fma(
-        2.0 * s4,
+    let m11 = T::fma(
+        k2 * s4,
         t12,
-        fma(
+        T::fma(
             c6,
-            fma(2.0, t18, t50 + t69),
-            fma(
+            T::fma(k2, t18, t50 + t69),
+            T::fma(
                 c2,
-                fma(-2.0 * p.p49, s2, fma(p.p1, c2, p.p3)),
-                fma(
+                T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
+                T::fma(
                     s3,
-                    fma(
-                        -2.0 * p.p32,
+                    T::fma(
+                        -k2 * p32,
                         t0,
-                        fma(
+                        T::fma(
                             s4,
-                            fma(2.0 * p.p24, c6, 2.0 * p.p23 * s6),
-                            fma(
+                            T::fma(k2 * p24, c6, k2 * p23 * s6),
+                            T::fma(
                                 s2,
-                                fma(
-                                    -2.0 * p.p18,
+                                T::fma(
+                                    -k2 * p18,
                                     t0,
-                                    fma(s4, fma(2.0, t66, 2.0 * t84), 2.0 * p.p19),
+                                    T::fma(s4, T::fma(k2, t66, k2 * t84), k2 * p19),
                                 ),
-                                p.p31,
+                                p31,
                             ),
                         ),
                     ),
-                    fma(
+                    T::fma(
                         c5,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(s3, fma(s2, t95, t10 + t11), t87 + t64),
+                            T::fma(s3, T::fma(s2, t95, t10 + t11), t87 + t64),
                             t80 + t32 - t68,
                         ),
-                        fma(
+                        T::fma(
                             c3,
-                            fma(
-                                2.0 * p.p32,
+                            T::fma(
+                                k2 * p32,
                                 c5,
-                                fma(
+                                T::fma(
                                     s5,
                                     t10 + t11,
-                                    fma(
+                                    T::fma(
                                         s2,
-                                        fma(2.0, t38, fma(s5, t95, 2.0 * p.p20)),
-                                        fma(
+                                        T::fma(k2, t38, T::fma(s5, t95, k2 * p20)),
+                                        T::fma(
                                             s3,
-                                            fma(
-                                                2.0,
-                                                p.p27,
-                                                fma(
-                                                    2.0 * p.p7,
+                                            T::fma(
+                                                k2,
+                                                p27,
+                                                T::fma(
+                                                    k2 * p7,
                                                     c5,
-                                                    fma(
+                                                    T::fma(
                                                         s5,
                                                         t87 + t64,
-                                                        fma(
+                                                        T::fma(
                                                             s4,
-                                                            fma(
-                                                                2.0,
+                                                            T::fma(
+                                                                k2,
                                                                 t63,
-                                                                fma(
-                                                                    2.0,
+                                                                T::fma(
+                                                                    k2,
                                                                     t62,
-                                                                    fma(
+                                                                    T::fma(
                                                                         s6,
-                                                                        fma(2.0, p.p21, t31),
-                                                                        fma(c6, fma(s5, t42, t2 + t20), 2.0 * p.p43),
+                                                                        T::fma(k2, p21, t31),
+                                                                        T::fma(c6, T::fma(s5, t42, t2 + t20), k2 * p43),
                                                                     ),
                                                                 ),
                                                             ),
                                                             c4
-                                                                * fma(
-                                                                    -2.0,
-                                                                    p.p48,
-                                                                    fma(
+                                                                * T::fma(
+                                                                    -k2,
+                                                                    p48,
+                                                                    T::fma(
                                                                         s5,
-                                                                        fma(-2.0, p.p25, (-2.0) * t19),
-                                                                        fma(
+                                                                        T::fma(-k2, p25, (-k2) * t19),
+                                                                        T::fma(
                                                                             c5,
-                                                                            fma(
-                                                                                -4.0,
+                                                                            T::fma(
+                                                                                -k4,
                                                                                 t52,
-                                                                                fma(
-                                                                                    -2.0,
+                                                                                T::fma(
+                                                                                    -k2,
                                                                                     t37,
-                                                                                    fma(
+                                                                                    T::fma(
                                                                                         s6,
-                                                                                        fma(-4.0, t15, t2),
-                                                                                        c6 * fma(-2.0, p.p21, fma(s5, t70 + t55, t28)),
+                                                                                        T::fma(-k4, t15, t2),
+                                                                                        c6 * T::fma(-k2, p21, T::fma(s5, t70 + t55, t28)),
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -265,49 +313,57 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
                                                     ),
                                                 ),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 c3,
-                                                fma(
+                                                T::fma(
                                                     s6,
-                                                    fma(-2.0, t9, 2.0 * p.p22 * s5),
-                                                    fma(
+                                                    T::fma(-k2, t9, k2 * p22 * s5),
+                                                    T::fma(
                                                         c5,
                                                         t3 + t68 + t29,
-                                                        fma(
+                                                        T::fma(
                                                             c6,
-                                                            fma(-2.0, t93, fma(-2.0, t18, fma(c5, t78, t70 + t55))),
-                                                            fma(
+                                                            T::fma(
+                                                                -k2,
+                                                                t93,
+                                                                T::fma(-k2, t18, T::fma(c5, t78, t70 + t55)),
+                                                            ),
+                                                            T::fma(
                                                                 c4,
-                                                                fma(
-                                                                    2.0,
+                                                                T::fma(
+                                                                    k2,
                                                                     t85,
-                                                                    fma(
+                                                                    T::fma(
                                                                         c4,
-                                                                        t73 - p.p34,
-                                                                        fma(
+                                                                        t73 - p34,
+                                                                        T::fma(
                                                                             s4,
-                                                                            fma(s5, fma(-2.0, t36, t4 + t54), t8),
+                                                                            T::fma(s5, T::fma(-k2, t36, t4 + t54), t8),
                                                                             c5
-                                                                                * fma(
-                                                                                    -2.0,
+                                                                                * T::fma(
+                                                                                    -k2,
                                                                                     t60,
-                                                                                    fma(2.0, t7, fma(s4, fma(-2.0, p.p33, c6 * t41), c4 * t81)),
+                                                                                    T::fma(
+                                                                                        k2,
+                                                                                        t7,
+                                                                                        T::fma(s4, T::fma(-k2, p33, c6 * t41), c4 * t81),
+                                                                                    ),
                                                                                 ),
                                                                         ),
                                                                     ),
                                                                 ),
-                                                                p.p30,
+                                                                p30,
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                                p.p29,
+                                                p29,
                                             ),
                                         ),
                                     ),
                                 ),
                             ),
-                            fma(-2.0 * p.p7, t0, fma(p.p28, s2, p.p4)),
+                            T::fma(-k2 * p7, t0, T::fma(p28, s2, p4)),
                         ),
                     ),
                 ),
@@ -315,75 +371,79 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         ),
     );
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = fma(c2, fma(s4, t97, p.p45 + t89), (-p.p46) * s2);
+    let m12 = T::fma(c2, T::fma(s4, t97, p45 + t89), (-p46) * s2);
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
-    let m13 = fma(
+    let m13 = T::fma(
         s3,
-        fma(
+        T::fma(
             c4,
-            fma(s6, t33, fma(c6, p.p22 + t44 - t15, p.p43 + t63 + t62)),
-            fma(
+            T::fma(s6, t33, T::fma(c6, p22 + t44 - t15, p43 + t63 + t62)),
+            T::fma(
                 s4,
-                fma(
+                T::fma(
                     c5,
-                    fma(c6, p.p21 + t31 + t76, t37 + t22 + t56),
-                    p.p48 + t92 - t23 + t103,
+                    T::fma(c6, p21 + t31 + t76, t37 + t22 + t56),
+                    p48 + t92 - t23 + t103,
                 ),
-                -p.p44,
+                -p44,
             ),
         ),
         c3
-            * fma(
+            * T::fma(
                 s5,
-                fma(-p.p7, s4, t36 + t49 - p.p41),
-                fma(
+                T::fma(-p7, s4, t36 + t49 - p41),
+                T::fma(
                     c5,
-                    fma(s6, t18, fma(c6, t35 - t9 + t21, p.p33)),
-                    fma(
+                    T::fma(s6, t18, T::fma(c6, t35 - t9 + t21, p33)),
+                    T::fma(
                         c4,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(
-                                -2.0,
+                            T::fma(
+                                -k2,
                                 t86,
-                                fma(s5, t4 + t54, fma(c6, fma(-2.0, t51, c5 * t41), t8)),
+                                T::fma(
+                                    s5,
+                                    t4 + t54,
+                                    T::fma(c6, T::fma(-k2, t51, c5 * t41), t8),
+                                ),
                             ),
-                            fma(s4, p.p34 + t83 + t75, -t12 - t25),
+                            T::fma(s4, p34 + t83 + t75, -t12 - t25),
                         ),
-                        p.p50,
+                        p50,
                     ),
                 ),
             ),
     );
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
-    let m14 = fma(
+    let m14 = T::fma(
         s3,
-        t75 - p.p35,
-        fma(
+        t75 - p35,
+        T::fma(
             c4,
-            fma(c3, p.p48 - t23, s5 * fma(c3, p.p25 + t19, p.p32 + t13 + t14)),
-            fma(
+            T::fma(c3, p48 - t23, s5 * T::fma(c3, p25 + t19, p32 + t13 + t14)),
+            T::fma(
                 s4,
-                fma(
+                T::fma(
                     c3,
-                    -t62 - p.p43,
-                    fma(c6, fma(c3, -p.p22 + t46, -t39 - t53 - p.p24), t48),
+                    -t62 - p43,
+                    T::fma(c6, T::fma(c3, -p22 + t46, -t39 - t53 - p24), t48),
                 ),
                 c5
-                    * fma(
+                    * T::fma(
                         c3 * s4,
-                        t36 + t49 - p.p41,
-                        fma(
+                        t36 + t49 - p41,
+                        T::fma(
                             s3,
                             t81,
                             c4
-                                * fma(
+                                * T::fma(
                                     c6,
-                                    p.p23 + t5 + t26,
-                                    fma(
+                                    p23 + t5 + t26,
+                                    T::fma(
                                         s6,
-                                        -t39 - t53 - p.p24,
-                                        c3 * fma(c6, p.p21 + t76 - t24, t37 + t22 + t56),
+                                        -t39 - t53 - p24,
+                                        c3 * T::fma(c6, p21 + t76 - t24, t37 + t22 + t56),
                                     ),
                                 ),
                         ),
@@ -392,159 +452,163 @@ pub fn mass_matrix_upper(q: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
         ),
     );
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
-    let m15 = fma(
+    let m15 = T::fma(
         s3,
-        fma(c5, t57, fma(c6, t44 - t15, t62)),
-        fma(
-            fma(s5, t57, fma(c6, fma(c5, t45, -t51), -t86)),
+        T::fma(c5, t57, T::fma(c6, t44 - t15, t62)),
+        T::fma(
+            T::fma(s5, t57, T::fma(c6, T::fma(c5, t45, -t51), -t86)),
             t40,
             s4
-                * fma(
+                * T::fma(
                     c3,
                     t77,
-                    fma(
+                    T::fma(
                         c5,
-                        fma(p.p25, c3, p.p32 + t13 + t14),
-                        s5 * fma(c6, t47, s6 * (p.p24 + t53 + t39 + t27)),
+                        T::fma(p25, c3, p32 + t13 + t14),
+                        s5 * T::fma(c6, t47, s6 * (p24 + t53 + t39 + t27)),
                     ),
                 ),
         ),
     );
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
-    let m16 = fma(
+    let m16 = T::fma(
         s3,
-        fma(s5, t92 - t23, -t94),
-        fma(
+        T::fma(s5, t92 - t23, -t94),
+        T::fma(
             s4,
-            fma(c3, t59, c5 * fma(c6, -t39 - t53 - p.p24 - t27, t48)),
+            T::fma(c3, t59, c5 * T::fma(c6, -t39 - t53 - p24 - t27, t48)),
             c4
-                * fma(
-                    -p.p37,
+                * T::fma(
+                    -p37,
                     t67,
-                    fma(
+                    T::fma(
                         c6,
-                        fma(c3, t33, p.p23 + t5 + t26),
-                        s6 * fma(c3, t15 - p.p22, -t39 - t53 - p.p24),
+                        T::fma(c3, t33, p23 + t5 + t26),
+                        s6 * T::fma(c3, t15 - p22, -t39 - t53 - p24),
                     ),
                 ),
         ),
     );
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
-    let m22 = p.p51;
+    let m22 = p51;
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
-    let m23 = fma(
+    let m23 = T::fma(
         c2,
-        fma(s3, t100 - t38 - p.p20, c3 * t101),
-        s2 * fma(c3, p.p20 + t38 + t98, s3 * t101),
+        T::fma(s3, t100 - t38 - p20, c3 * t101),
+        s2 * T::fma(c3, p20 + t38 + t98, s3 * t101),
     );
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
-    let m24 = fma(
+    let m24 = T::fma(
         c4,
-        fma(t90, t6, t88 * t1),
-        s4 * fma(p.p38 * s5, t6 - t1, c5 * fma(t99, t6, t96 * t1)),
+        T::fma(t90, t6, t88 * t1),
+        s4 * T::fma(p38 * s5, t6 - t1, c5 * T::fma(t99, t6, t96 * t1)),
     );
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
-    let m25 = fma(
+    let m25 = T::fma(
         c2,
-        fma(c3, t97, s3 * c4 * (t100 - t38)),
-        s2 * fma(s3, t97, (t38 + t98) * t40),
+        T::fma(c3, t97, s3 * c4 * (t100 - t38)),
+        s2 * T::fma(s3, t97, (t38 + t98) * t40),
     );
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
-    let m26 = fma(
+    let m26 = T::fma(
         c2,
-        fma(t90, t67, s3 * fma(c4 * c5, t90, s4 * t99)),
-        s2 * fma(s3 * s5, t90, c3 * fma(c5, t89, s4 * t96)),
+        T::fma(t90, t67, s3 * T::fma(c4 * c5, t90, s4 * t99)),
+        s2 * T::fma(s3 * s5, t90, c3 * T::fma(c5, t89, s4 * t96)),
     );
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
-    let m33 = fma(
+    let m33 = T::fma(
         s5,
-        fma(-2.0 * p.p21, c6, 2.0 * t102),
-        fma(
+        T::fma(-k2 * p21, c6, k2 * t102),
+        T::fma(
             s4,
-            fma(2.0, t25, 2.0 * t12),
-            fma(
+            T::fma(k2, t25, k2 * t12),
+            T::fma(
                 c5,
                 t3 + t68 + t79 + t29,
-                fma(
+                T::fma(
                     c4,
-                    fma(
-                        -2.0,
+                    T::fma(
+                        -k2,
                         t85,
-                        fma(
+                        T::fma(
                             c4,
-                            p.p34 + t75,
-                            fma(
+                            p34 + t75,
+                            T::fma(
                                 s4,
-                                fma(
+                                T::fma(
                                     s5,
-                                    fma(-2.0, p.p41, fma(2.0, t36, 2.0 * t49)),
-                                    2.0 * p.p42,
+                                    T::fma(-k2, p41, T::fma(k2, t36, k2 * t49)),
+                                    k2 * p42,
                                 ),
                                 c5
-                                    * fma(
+                                    * T::fma(
                                         s4,
-                                        fma(c6, t42, 2.0 * p.p33),
-                                        fma(c4, t82, t87 + t64),
+                                        T::fma(c6, t42, k2 * p33),
+                                        T::fma(c4, t82, t87 + t64),
                                     ),
                             ),
                         ),
                     ),
-                    p.p47,
+                    p47,
                 ),
             ),
         ),
     );
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
-    let m34 = fma(
+    let m34 = T::fma(
         c4,
-        fma(s6, t34, fma(c6, t15 - p.p22 + t46, -t62 - t63 - p.p43)),
+        T::fma(s6, t34, T::fma(c6, t15 - p22 + t46, -t62 - t63 - p43)),
         s4
-            * fma(
+            * T::fma(
                 c5,
-                fma(
-                    -2.0,
+                T::fma(
+                    -k2,
                     t52,
-                    fma(s6, p.p22 + t20, fma(c6, fma(s5, t74, t28 - p.p21), -t37)),
+                    T::fma(s6, p22 + t20, T::fma(c6, T::fma(s5, t74, t28 - p21), -t37)),
                 ),
-                t23 - t92 - t103 - p.p48,
+                t23 - t92 - t103 - p48,
             ),
     );
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
-    let m35 = fma(
+    let m35 = T::fma(
         c5,
-        fma(p.p33, s4, fma(p.p25, c4, t60)),
-        fma(
+        T::fma(p33, s4, T::fma(p25, c4, t60)),
+        T::fma(
             s5,
-            fma(c4, t102, fma(s4, t58, -p.p7)),
-            fma(
+            T::fma(c4, t102, T::fma(s4, t58, -p7)),
+            T::fma(
                 c6,
-                fma(c4, t71 - t50 - t93, fma(s4, fma(c5, t43, t51), (-p.p5) * c5)),
-                p.p36 * c4,
+                T::fma(
+                    c4,
+                    t71 - t50 - t93,
+                    T::fma(s4, T::fma(c5, t43, t51), (-p5) * c5),
+                ),
+                p36 * c4,
             ),
         ),
     );
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
-    let m36 = fma(
+    let m36 = T::fma(
         s5,
         t25 + t12,
-        fma(
+        T::fma(
             c4,
-            fma(c6, fma(-p.p22, c5, p.p11), s6 * fma(-p.p21, c5, p.p15)),
-            s4 * fma(p.p37, s5, fma(c6, t34, s6 * (p.p22 - t15))),
+            T::fma(c6, T::fma(-p22, c5, p11), s6 * T::fma(-p21, c5, p15)),
+            s4 * T::fma(p37, s5, T::fma(c6, t34, s6 * (p22 - t15))),
         ),
     );
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p.p35 + t73 + t83;
+    let m44 = p35 + t73 + t83;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = fma(c5, t58, fma(c6, t15 + t46, -t62));
+    let m45 = T::fma(c5, t58, T::fma(c6, t15 + t46, -t62));
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = fma(s5, t23 - t92, t94);
+    let m46 = T::fma(s5, t23 - t92, t94);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
     let m55 = t77;
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
     let m56 = t59;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
-    let m66 = p.p37;
+    let m66 = p37;
     MassMatrixUpper {
         m11,
         m12,

@@ -9,96 +9,144 @@ use super::mass_matrix::MassMatrixUpper;
 /// Ṁ = Σ_i ∂M/∂q_i q̇_i, with M from (B.2)–(B.22) (`dynamics-spec/spec/part_b_mass.eqs`), differentiated symbolically.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
-pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatrixUpper {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+pub fn mass_matrix_dot<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    p: &BaseParams,
+) -> MassMatrixUpper<T> {
     let [_qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
-    let t0 = 2.0 * p.p6;
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let p1 = T::splat(p.p1);
+    let p3 = T::splat(p.p3);
+    let p5 = T::splat(p.p5);
+    let p6 = T::splat(p.p6);
+    let p7 = T::splat(p.p7);
+    let p11 = T::splat(p.p11);
+    let p12 = T::splat(p.p12);
+    let p13 = T::splat(p.p13);
+    let p14 = T::splat(p.p14);
+    let p15 = T::splat(p.p15);
+    let p16 = T::splat(p.p16);
+    let p17 = T::splat(p.p17);
+    let p18 = T::splat(p.p18);
+    let p19 = T::splat(p.p19);
+    let p20 = T::splat(p.p20);
+    let p21 = T::splat(p.p21);
+    let p22 = T::splat(p.p22);
+    let p23 = T::splat(p.p23);
+    let p24 = T::splat(p.p24);
+    let p25 = T::splat(p.p25);
+    let p27 = T::splat(p.p27);
+    let p28 = T::splat(p.p28);
+    let p29 = T::splat(p.p29);
+    let p30 = T::splat(p.p30);
+    let p31 = T::splat(p.p31);
+    let p32 = T::splat(p.p32);
+    let p33 = T::splat(p.p33);
+    let p34 = T::splat(p.p34);
+    let p35 = T::splat(p.p35);
+    let p36 = T::splat(p.p36);
+    let p37 = T::splat(p.p37);
+    let p38 = T::splat(p.p38);
+    let p40 = T::splat(p.p40);
+    let p41 = T::splat(p.p41);
+    let p42 = T::splat(p.p42);
+    let p43 = T::splat(p.p43);
+    let p44 = T::splat(p.p44);
+    let p45 = T::splat(p.p45);
+    let p46 = T::splat(p.p46);
+    let p48 = T::splat(p.p48);
+    let p49 = T::splat(p.p49);
+    let p50 = T::splat(p.p50);
+    let k0 = T::splat(0.0);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
+    let k8 = T::splat(8.0);
+    let t0 = k2 * p6;
     let t1 = c4 * c5;
     let t2 = c5 * c5;
     let t3 = c6 * c6;
-    let t4 = 2.0 * t2;
+    let t4 = k2 * t2;
     let t5 = s2 * c3;
-    let t6 = 2.0 * p.p21;
-    let t7 = 2.0 * p.p22;
-    let t8 = 2.0 * p.p23;
-    let t9 = 2.0 * p.p24;
-    let t10 = 2.0 * p.p41;
-    let t11 = 2.0 * p.p42;
-    let t12 = 2.0 * p.p48;
-    let t13 = 2.0 * p.p40;
-    let t14 = p.p5 * s3;
+    let t6 = k2 * p21;
+    let t7 = k2 * p22;
+    let t8 = k2 * p23;
+    let t9 = k2 * p24;
+    let t10 = k2 * p41;
+    let t11 = k2 * p42;
+    let t12 = k2 * p48;
+    let t13 = k2 * p40;
+    let t14 = p5 * s3;
     let t15 = c2 * c3;
     let t16 = s2 * s3;
     let t17 = c2 * s3;
     let t18 = t15 + t16;
-    let t19 = 2.0 * p.p5;
-    let t20 = -2.0 * p.p21;
-    let t21 = -2.0 * p.p25;
-    let t22 = -2.0 * p.p32;
-    let t23 = p.p5 * c6;
-    let t24 = -2.0 * p.p22;
-    let t25 = -2.0 * p.p40;
-    let t26 = -2.0 * p.p5;
-    let t27 = -2.0 * p.p41;
-    let t28 = -2.0 * p.p7;
-    let t29 = -2.0 * p.p6;
-    let t30 = p.p5 * s4;
-    let t31 = -2.0 * p.p42;
-    let t32 = p.p5 * s6;
-    let t33 = p.p5 * c4;
-    let t34 = -p.p6 * c4;
-    let t35 = fma(p.p22, c5, -p.p11);
-    let t36 = c6 * p.p14;
+    let t19 = k2 * p5;
+    let t20 = -k2 * p21;
+    let t21 = -k2 * p25;
+    let t22 = -k2 * p32;
+    let t23 = p5 * c6;
+    let t24 = -k2 * p22;
+    let t25 = -k2 * p40;
+    let t26 = -k2 * p5;
+    let t27 = -k2 * p41;
+    let t28 = -k2 * p7;
+    let t29 = -k2 * p6;
+    let t30 = p5 * s4;
+    let t31 = -k2 * p42;
+    let t32 = p5 * s6;
+    let t33 = p5 * c4;
+    let t34 = -p6 * c4;
+    let t35 = T::fma(p22, c5, -p11);
+    let t36 = c6 * p14;
     let t37 = c4 * c3;
-    let t38 = s5 * p.p15;
-    let t39 = s6 * p.p11;
-    let t40 = c5 * p.p18;
+    let t38 = s5 * p15;
+    let t39 = s6 * p11;
+    let t40 = c5 * p18;
     let t41 = c2 * qd2;
-    let t42 = 8.0 * t36;
-    let t43 = 2.0 * t39;
-    let t44 = 4.0 * t36;
-    let t45 = s5 * fma(4.0, p.p40, 4.0 * t39);
-    let t46 = -2.0 * t39;
-    let t47 = -4.0 * t36;
+    let t42 = k8 * t36;
+    let t43 = k2 * t39;
+    let t44 = k4 * t36;
+    let t45 = s5 * T::fma(k4, p40, k4 * t39);
+    let t46 = -k2 * t39;
+    let t47 = -k4 * t36;
     let t48 = t46 + t25;
     let t49 = s5 * (t13 + t43);
-    let t50 = 2.0 * t38;
+    let t50 = k2 * t38;
     let t51 = s5 * t48;
-    let t52 = -2.0 * t38;
-    let t53 = -2.0 * t36;
-    let t54 = 2.0 * t36;
-    let t55 = p.p11 * t37;
-    let t56 = c6 * p.p12;
-    let t57 = s5 * p.p11;
-    let t58 = s4 * p.p6;
-    let t59 = s6 * p.p14;
-    let t60 = s2 * p.p16;
-    let t61 = p.p15 * t37;
-    let t62 = 2.0 * c5 * t57;
+    let t52 = -k2 * t38;
+    let t53 = -k2 * t36;
+    let t54 = k2 * t36;
+    let t55 = p11 * t37;
+    let t56 = c6 * p12;
+    let t57 = s5 * p11;
+    let t58 = s4 * p6;
+    let t59 = s6 * p14;
+    let t60 = s2 * p16;
+    let t61 = p15 * t37;
+    let t62 = k2 * c5 * t57;
     let t63 = s5 * t56;
-    let t64 = -2.0 * t56;
-    let t65 = fma(4.0, t59, t64);
+    let t64 = -k2 * t56;
+    let t65 = T::fma(k4, t59, t64);
     let t66 = c5 * t65;
     let t67 = s5 * t65;
-    let t68 = c4 * fma(2.0, p.p34, c6 * t65);
-    let t69 = 2.0 * t60;
-    let t70 = 4.0 * t56;
-    let t71 = -4.0 * t59;
-    let t72 = 2.0 * t56;
+    let t68 = c4 * T::fma(k2, p34, c6 * t65);
+    let t69 = k2 * t60;
+    let t70 = k4 * t56;
+    let t71 = -k4 * t59;
+    let t72 = k2 * t56;
     let t73 = t71 + t72;
     let t74 = s5 * t73;
     let t75 = c5 * t73;
-    let t76 = 2.0 * t59;
+    let t76 = k2 * t59;
     let t77 = t64 + t76;
     let t78 = t8 + t69;
-    let t79 = -2.0 * t57;
-    let t80 = fma(s3, t78, t19);
-    let t81 = -2.0 * t59;
+    let t79 = -k2 * t57;
+    let t80 = T::fma(s3, t78, t19);
+    let t81 = -k2 * t59;
     let t82 = t72 + t81;
     let t83 = c5 * t82;
-    let t84 = 2.0 * t57;
+    let t84 = k2 * t57;
     let t85 = t76 - t56;
     let t86 = t56 + t81;
     let t87 = s5 * t86;
@@ -107,302 +155,326 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
     let t90 = c6 * t86;
     let t91 = s6 * t58;
     let t92 = s5 * t85;
-    let t93 = fma(c5, p.p13 + t90, p.p25);
+    let t93 = T::fma(c5, p13 + t90, p25);
     let t94 = c5 * t56;
     let t95 = s5 * t77;
-    let t96 = -t60 - t14 - p.p23;
+    let t96 = -t60 - t14 - p23;
     let t97 = c6 * t96;
-    let t98 = fma(s6, t82, 2.0 * p.p14 * t3);
-    let t99 = fma(-4.0, t38, t66);
+    let t98 = T::fma(s6, t82, k2 * p14 * t3);
+    let t99 = T::fma(-k4, t38, t66);
     let t100 = c6 * t99;
     let t101 = t75 + t50;
     let t102 = c6 * t101;
-    let t103 = fma(c5, t77, t52);
+    let t103 = T::fma(c5, t77, t52);
     let t104 = c5 * t103;
     let t105 = t50 + t83;
     let t106 = c5 * t105;
-    let t107 = c5 * p.p11;
-    let t108 = s6 * p.p12;
-    let t109 = s5 * p.p7;
-    let t110 = s4 * p.p33;
-    let t111 = 2.0 * t107;
+    let t107 = c5 * p11;
+    let t108 = s6 * p12;
+    let t109 = s5 * p7;
+    let t110 = s4 * p33;
+    let t111 = k2 * t107;
     let t112 = t17 - t5;
-    let t113 = -4.0 * t107;
-    let t114 = 2.0 * t108;
-    let t115 = -2.0 * t107;
+    let t113 = -k4 * t107;
+    let t114 = k2 * t108;
+    let t115 = -k2 * t107;
     let t116 = t7 + t115;
-    let t117 = -2.0 * t23;
-    let t118 = 4.0 * t107;
-    let t119 = -2.0 * t108;
-    let t120 = 2.0 * t23;
+    let t117 = -k2 * t23;
+    let t118 = k4 * t107;
+    let t119 = -k2 * t108;
+    let t120 = k2 * t23;
     let t121 = s6 * t116;
     let t122 = s5 * t116;
-    let t123 = 2.0 * t109;
-    let t124 = p.p22 - t107;
-    let t125 = p.p22 + t113;
-    let t126 = s6 * (p.p22 + t115);
-    let t127 = p.p38 * t112;
-    let t128 = fma(4.0, t108, t42);
+    let t123 = k2 * t109;
+    let t124 = p22 - t107;
+    let t125 = p22 + t113;
+    let t126 = s6 * (p22 + t115);
+    let t127 = p38 * t112;
+    let t128 = T::fma(k4, t108, t42);
     let t129 = t114 + t44;
     let t130 = t119 + t47;
-    let t131 = fma(c6, t129, 2.0 * p.p33);
+    let t131 = T::fma(c6, t129, k2 * p33);
     let t132 = s4 * t131;
     let t133 = t42 + t114;
-    let t134 = s4 * fma(-8.0, t36, t119);
+    let t134 = s4 * T::fma(-k8, t36, t119);
     let t135 = t53 - t108;
     let t136 = s5 * t135;
     let t137 = t108 + t54;
-    let t138 = fma(c6, t135, -p.p33);
-    let t139 = fma(c6, t137, p.p33);
+    let t138 = T::fma(c6, t135, -p33);
+    let t139 = T::fma(c6, t137, p33);
     let t140 = t47 - t108;
     let t141 = t108 + t44;
     let t142 = s5 * t141;
-    let t143 = s4 * fma(-2.0, p.p33, c6 * t130);
-    let t144 = c5 * p.p15;
+    let t143 = s4 * T::fma(-k2, p33, c6 * t130);
+    let t144 = c5 * p15;
     let t145 = s4 * c3;
-    let t146 = c6 * p.p11;
-    let t147 = s2 * p.p17;
-    let t148 = s6 * p.p6;
+    let t146 = c6 * p11;
+    let t147 = s2 * p17;
+    let t148 = s6 * p6;
     let t149 = s5 * s3;
     let t150 = c4 * t57;
-    let t151 = 2.0 * t144;
-    let t152 = 2.0 * t147;
+    let t151 = k2 * t144;
+    let t152 = k2 * t147;
     let t153 = t9 + t152;
-    let t154 = -2.0 * t144;
+    let t154 = -k2 * t144;
     let t155 = t6 + t154;
-    let t156 = 2.0 * t148;
-    let t157 = -2.0 * t148;
-    let t158 = t144 - p.p21;
-    let t159 = p.p21 - t144;
+    let t156 = k2 * t148;
+    let t157 = -k2 * t148;
+    let t158 = t144 - p21;
+    let t159 = p21 - t144;
     let t160 = t151 + t67 + t20;
     let t161 = c6 * t160;
-    let t162 = fma(4.0, t144, -p.p21 + t92);
-    let t163 = fma(c3, t158, -t60 - t14 - p.p23);
+    let t162 = T::fma(k4, t144, -p21 + t92);
+    let t163 = T::fma(c3, t158, -t60 - t14 - p23);
     let t164 = t120 + t157;
-    let t165 = s6 * p.p15;
+    let t165 = s6 * p15;
     let t166 = s5 * c3;
-    let t167 = s2 * p.p18;
-    let t168 = c6 * p.p16;
-    let t169 = c5 * p.p13;
-    let t170 = s3 * p.p6;
-    let t171 = s4 * p.p7;
-    let t172 = -2.0 * t169;
-    let t173 = -2.0 * t167;
-    let t174 = -2.0 * t165;
-    let t175 = 2.0 * t165;
-    let t176 = 2.0 * t169;
-    let t177 = t165 - p.p41;
+    let t167 = s2 * p18;
+    let t168 = c6 * p16;
+    let t169 = c5 * p13;
+    let t170 = s3 * p6;
+    let t171 = s4 * p7;
+    let t172 = -k2 * t169;
+    let t173 = -k2 * t167;
+    let t174 = -k2 * t165;
+    let t175 = k2 * t165;
+    let t176 = k2 * t169;
+    let t177 = t165 - p41;
     let t178 = t102 + t51 + t176;
-    let t179 = s4 * fma(c5, fma(c6, t50 + t89, t169 + t51), t90 - p.p34);
+    let t179 = s4 * T::fma(c5, T::fma(c6, t50 + t89, t169 + t51), t90 - p34);
     let t180 = t146 + t165;
-    let t181 = fma(-4.0, p.p41, fma(4.0, t146, 4.0 * t165));
-    let t182 = fma(-2.0, t146, t10 + t174);
-    let t183 = fma(2.0, t146, t175 + t27);
+    let t181 = T::fma(-k4, p41, T::fma(k4, t146, k4 * t165));
+    let t182 = T::fma(-k2, t146, t10 + t174);
+    let t183 = T::fma(k2, t146, t175 + t27);
     let t184 = s4 * t183;
-    let t185 = p.p41 + t171 - t165 - t146;
-    let t186 = s3 * (t146 + t165 - p.p41);
-    let t187 = s6 * (p.p24 + t170 + t147);
-    let t188 = p.p41 - t165 - t146;
-    let t189 = s6 * p.p17;
-    let t190 = c6 * p.p15;
-    let t191 = s5 * p.p13;
-    let t192 = c5 * p.p33;
+    let t185 = p41 + t171 - t165 - t146;
+    let t186 = s3 * (t146 + t165 - p41);
+    let t187 = s6 * (p24 + t170 + t147);
+    let t188 = p41 - t165 - t146;
+    let t189 = s6 * p17;
+    let t190 = c6 * p15;
+    let t191 = s5 * p13;
+    let t192 = c5 * p33;
     let t193 = s4 * qd5;
     let t194 = c4 * s3;
-    let t195 = c3 * p.p21;
-    let t196 = -2.0 * t191;
-    let t197 = 2.0 * t191;
-    let t198 = 2.0 * t190;
+    let t195 = c3 * p21;
+    let t196 = -k2 * t191;
+    let t197 = k2 * t191;
+    let t198 = k2 * t190;
     let t199 = t190 - t39;
-    let t200 = fma(-2.0, t190, t13 + t43);
-    let t201 = fma(s5, t200, t21);
+    let t200 = T::fma(-k2, t190, t13 + t43);
+    let t201 = T::fma(s5, t200, t21);
     let t202 = c5 * t200;
     let t203 = t39 - t190;
-    let t204 = -t60 - t14 - p.p23 - t195;
-    let t205 = fma(2.0, t168, (-2.0) * t189);
-    let t206 = fma(-2.0, t168, 2.0 * t189);
+    let t204 = -t60 - t14 - p23 - t195;
+    let t205 = T::fma(k2, t168, (-k2) * t189);
+    let t206 = T::fma(-k2, t168, k2 * t189);
     let t207 = t168 - t189;
     let t208 = t189 - t168;
     let t209 = s5 * t207;
     let t210 = s5 * t208;
     let t211 = t209 - t40;
     let t212 = t40 + t210;
-    let t213 = p.p20 + t40 + t210;
-    let t214 = t209 - t40 - p.p20;
-    let t215 = c5 * fma(t207, t15, t207 * t16);
-    let t216 = s5 * fma(t208, t17, t207 * t5);
+    let t213 = p20 + t40 + t210;
+    let t214 = t209 - t40 - p20;
+    let t215 = c5 * T::fma(t207, t15, t207 * t16);
+    let t216 = s5 * T::fma(t208, t17, t207 * t5);
     let t217 = c4
-        * fma(2.0, t192, fma(s5, t175 + t27, fma(c6, fma(c5, t129, t84), t11)));
-    let t218 = fma(s5, t177, fma(c6, fma(c5, t137, t57), t192));
-    let t219 = fma(s5, p.p41 - t165, fma(c6, fma(c5, t135, -t57), -t192));
-    let t220 = s6 * p.p22;
-    let t221 = s5 * p.p18;
-    let t222 = c5 * p.p40;
-    let t223 = c6 * p.p6;
-    let t224 = s3 * p.p7;
-    let t225 = c3 * p.p25;
-    let t226 = -4.0 * t222;
-    let t227 = 4.0 * t222;
-    let t228 = -2.0 * t222;
-    let t229 = 2.0 * t223;
-    let t230 = fma(s6, t24 + t118, fma(c6, t6 + t154 + t74, t197 + t227));
-    let t231 = fma(2.0, t222, fma(s6, t111 - p.p22, fma(c6, p.p21 + t154 + t87, t191)));
-    let t232 = fma(c6, t144 - p.p21 + t92, t228 - t191 + t126);
-    let t233 = fma(c5, t207, t221);
-    let t234 = fma(c5, t208, -t221);
+        * T::fma(
+            k2,
+            t192,
+            T::fma(s5, t175 + t27, T::fma(c6, T::fma(c5, t129, t84), t11)),
+        );
+    let t218 = T::fma(s5, t177, T::fma(c6, T::fma(c5, t137, t57), t192));
+    let t219 = T::fma(s5, p41 - t165, T::fma(c6, T::fma(c5, t135, -t57), -t192));
+    let t220 = s6 * p22;
+    let t221 = s5 * p18;
+    let t222 = c5 * p40;
+    let t223 = c6 * p6;
+    let t224 = s3 * p7;
+    let t225 = c3 * p25;
+    let t226 = -k4 * t222;
+    let t227 = k4 * t222;
+    let t228 = -k2 * t222;
+    let t229 = k2 * t223;
+    let t230 = T::fma(s6, t24 + t118, T::fma(c6, t6 + t154 + t74, t197 + t227));
+    let t231 = T::fma(
+        k2,
+        t222,
+        T::fma(s6, t111 - p22, T::fma(c6, p21 + t154 + t87, t191)),
+    );
+    let t232 = T::fma(c6, t144 - p21 + t92, t228 - t191 + t126);
+    let t233 = T::fma(c5, t207, t221);
+    let t234 = T::fma(c5, t208, -t221);
     let t235 = c4 * t234;
     let t236 = c4 * t233;
-    let t237 = fma(c2, fma(s3, t233, t211 * t37), s2 * fma(c3, t234, t211 * t194));
-    let t238 = s5 * p.p33;
-    let t239 = c5 * p.p41;
-    let t240 = c6 * p.p17;
-    let t241 = c3 * p.p22;
-    let t242 = 2.0 * t32;
-    let t243 = fma(
-        2.0,
-        t239,
-        fma(2.0, t238, fma(s6, t155, fma(c6, fma(s5, t129, t7 + t115), 2.0 * p.p43))),
+    let t237 = T::fma(
+        c2,
+        T::fma(s3, t233, t211 * t37),
+        s2 * T::fma(c3, t234, t211 * t194),
     );
-    let t244 = fma(s6, t158, fma(c6, t107 - p.p22 + t136, -t238 - t239 - p.p43));
-    let t245 = fma(s6, t159, fma(c6, fma(s5, t137, p.p22 - t107), p.p43 + t239 + t238));
+    let t238 = s5 * p33;
+    let t239 = c5 * p41;
+    let t240 = c6 * p17;
+    let t241 = c3 * p22;
+    let t242 = k2 * t32;
+    let t243 = T::fma(
+        k2,
+        t239,
+        T::fma(
+            k2,
+            t238,
+            T::fma(s6, t155, T::fma(c6, T::fma(s5, t129, t7 + t115), k2 * p43)),
+        ),
+    );
+    let t244 = T::fma(s6, t158, T::fma(c6, t107 - p22 + t136, -t238 - t239 - p43));
+    let t245 = T::fma(
+        s6,
+        t159,
+        T::fma(c6, T::fma(s5, t137, p22 - t107), p43 + t239 + t238),
+    );
     let t246 = s4 * t245;
-    let t247 = p.p24 + t170 + t147 + t241;
-    let t248 = fma(c6, t204, s6 * t247);
-    let t249 = s4 * fma(c6, t247, s6 * (p.p23 + t14 + t195 + t60));
-    let t250 = s6 * p.p16;
+    let t247 = p24 + t170 + t147 + t241;
+    let t248 = T::fma(c6, t204, s6 * t247);
+    let t249 = s4 * T::fma(c6, t247, s6 * (p23 + t14 + t195 + t60));
+    let t250 = s6 * p16;
     let t251 = c6 * t38;
-    let t252 = s5 * p.p21;
+    let t252 = s5 * p21;
     let t253 = c5 * s3;
     let t254 = s4 * t56;
-    let t255 = 2.0 * t252;
-    let t256 = s5 * fma(2.0, t251, 2.0 * p.p25);
-    let t257 = -t251 - p.p25;
-    let t258 = fma(2.0, t240, 2.0 * t250);
+    let t255 = k2 * t252;
+    let t256 = s5 * T::fma(k2, t251, k2 * p25);
+    let t257 = -t251 - p25;
+    let t258 = T::fma(k2, t240, k2 * t250);
     let t259 = t250 + t240;
     let t260 = s4 * t259;
     let t261 = -t250 - t240;
     let t262 = s4 * t261;
-    let t263 = c4 * fma(t259, t15, t259 * t16);
+    let t263 = c4 * T::fma(t259, t15, t259 * t16);
     let t264 = t261 * t149;
-    let t265 = fma(
+    let t265 = T::fma(
         c2,
-        fma(c3 * c5, t259, c4 * t264),
-        s2 * fma(t259, t253, s5 * t259 * t37),
+        T::fma(c3 * c5, t259, c4 * t264),
+        s2 * T::fma(t259, t253, s5 * t259 * t37),
     );
-    let t266 = fma(t259, t1, s4 * t207);
-    let t267 = fma(t261, t1, s4 * t208);
-    let t268 = fma(c2, fma(c3, t266, t264), s2 * fma(t259, t166, s3 * t266));
-    let t269 = fma(c4, t208, c5 * t260);
-    let t270 = t236 + t262 - p.p19;
-    let t271 = p.p19 + t235 + t260;
+    let t266 = T::fma(t259, t1, s4 * t207);
+    let t267 = T::fma(t261, t1, s4 * t208);
+    let t268 = T::fma(c2, T::fma(c3, t266, t264), s2 * T::fma(t259, t166, s3 * t266));
+    let t269 = T::fma(c4, t208, c5 * t260);
+    let t270 = t236 + t262 - p19;
+    let t271 = p19 + t235 + t260;
     let t272 = s5 * t36;
-    let t273 = c5 * p.p7;
-    let t274 = s6 * p.p24;
-    let t275 = c6 * p.p23;
-    let t276 = -2.0 * t274;
-    let t277 = 2.0 * t275;
-    let t278 = fma(-2.0, t272, t111 - p.p22);
-    let t279 = fma(s2, t205, t276 + t277);
-    let t280 = fma(c4, t207, c5 * t262);
-    let t281 = fma(t280, t17, t269 * t5);
-    let t282 = c5 * p.p21;
-    let t283 = s5 * p.p6;
+    let t273 = c5 * p7;
+    let t274 = s6 * p24;
+    let t275 = c6 * p23;
+    let t276 = -k2 * t274;
+    let t277 = k2 * t275;
+    let t278 = T::fma(-k2, t272, t111 - p22);
+    let t279 = T::fma(s2, t205, t276 + t277);
+    let t280 = T::fma(c4, t207, c5 * t262);
+    let t281 = T::fma(t280, t17, t269 * t5);
+    let t282 = c5 * p21;
+    let t283 = s5 * p6;
     let t284 = c5 * t36;
-    let t285 = 2.0 * t284;
-    let t286 = fma(-2.0, t284, t79);
-    let t287 = s5 * p.p25;
-    let t288 = s5 * p.p40;
-    let t289 = -2.0 * t288;
-    let t290 = s5 * p.p37;
-    let t291 = fma(
+    let t285 = k2 * t284;
+    let t286 = T::fma(-k2, t284, t79);
+    let t287 = s5 * p25;
+    let t288 = s5 * p40;
+    let t289 = -k2 * t288;
+    let t290 = s5 * p37;
+    let t291 = T::fma(
         s4,
-        fma(c6, t35, s6 * (t282 - p.p15)),
-        c4 * fma(c6, t158, fma(s6, t124, t290)),
+        T::fma(c6, t35, s6 * (t282 - p15)),
+        c4 * T::fma(c6, t158, T::fma(s6, t124, t290)),
     );
-    let t292 = s5 * p.p38;
+    let t292 = s5 * p38;
     let t293 = s5 * t220;
-    let t294 = fma(
+    let t294 = T::fma(
         c4,
         t218,
-        s4 * fma(-p.p25, c5, fma(c6, t56 + t252 + t81, -t293 - p.p36)),
+        s4 * T::fma(-p25, c5, T::fma(c6, t56 + t252 + t81, -t293 - p36)),
     );
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m11 = fma(
+    let m11 = T::fma(
         qd2,
-        fma(
+        T::fma(
             s2,
-            fma(2.0 * p.p49, s2, -p.p3),
+            T::fma(k2 * p49, s2, -p3),
             c2
-                * fma(
-                    -2.0 * p.p49,
+                * T::fma(
+                    -k2 * p49,
                     c2,
-                    fma(
-                        -2.0 * p.p1,
+                    T::fma(
+                        -k2 * p1,
                         s2,
-                        fma(
+                        T::fma(
                             c3,
-                            fma(2.0, t40, fma(s5, t206, 2.0 * p.p20)),
-                            fma(
+                            T::fma(k2, t40, T::fma(s5, t206, k2 * p20)),
+                            T::fma(
                                 s3,
-                                fma(
+                                T::fma(
                                     s4,
                                     t258,
-                                    fma(c4, fma(-2.0, t221, c5 * t206), 2.0 * p.p19),
+                                    T::fma(c4, T::fma(-k2, t221, c5 * t206), k2 * p19),
                                 ),
-                                p.p28,
+                                p28,
                             ),
                         ),
                     ),
                 ),
         ),
-        fma(
+        T::fma(
             qd4,
-            fma(
+            T::fma(
                 c4,
                 t242 + t229,
-                fma(
+                T::fma(
                     s4,
-                    fma(c5, t164, t123),
-                    fma(
+                    T::fma(c5, t164, t123),
+                    T::fma(
                         s3,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(2.0 * p.p24, c6, fma(2.0 * p.p23, s6, s2 * t258)),
-                            s4 * fma(s5, fma(2.0, t167, 2.0 * p.p32), c5 * t279),
+                            T::fma(k2 * p24, c6, T::fma(k2 * p23, s6, s2 * t258)),
+                            s4 * T::fma(s5, T::fma(k2, t167, k2 * p32), c5 * t279),
                         ),
                         c3
-                            * fma(
+                            * T::fma(
                                 c4,
-                                fma(
+                                T::fma(
                                     c3,
-                                    fma(
-                                        -2.0,
+                                    T::fma(
+                                        -k2,
                                         t223,
-                                        fma(
-                                            -2.0,
+                                        T::fma(
+                                            -k2,
                                             t32,
                                             c4
-                                                * fma(
-                                                    -2.0,
+                                                * T::fma(
+                                                    -k2,
                                                     t192,
-                                                    fma(s5, t10 + t174, fma(c6, fma(c5, t130, t79), t31)),
+                                                    T::fma(
+                                                        s5,
+                                                        t10 + t174,
+                                                        T::fma(c6, T::fma(c5, t130, t79), t31),
+                                                    ),
                                                 ),
                                         ),
                                     ),
                                     s3 * t243,
                                 ),
                                 s4
-                                    * fma(
+                                    * T::fma(
                                         s3,
                                         t12 + t256 + t46,
-                                        fma(
+                                        T::fma(
                                             c3,
-                                            fma(-2.0, t109, fma(s4, fma(s5, t183, t11), t68)),
+                                            T::fma(-k2, t109, T::fma(s4, T::fma(s5, t183, t11), t68)),
                                             c5
-                                                * fma(
+                                                * T::fma(
                                                     s3,
                                                     t230,
-                                                    c3 * fma(c4, t172 + t100 + t45, t117 + t156 + t132),
+                                                    c3 * T::fma(c4, t172 + t100 + t45, t117 + t156 + t132),
                                                 ),
                                         ),
                                     ),
@@ -410,51 +482,55 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                     ),
                 ),
             ),
-            fma(
+            T::fma(
                 qd6,
-                fma(
+                T::fma(
                     c6,
-                    fma(s4, t80, fma(c5, fma(c4, fma(s3, t153, t0), t84 + t285), t53)),
-                    fma(
+                    T::fma(
+                        s4,
+                        t80,
+                        T::fma(c5, T::fma(c4, T::fma(s3, t153, t0), t84 + t285), t53),
+                    ),
+                    T::fma(
                         s6,
-                        fma(
+                        T::fma(
                             s4,
-                            fma(s3, fma(-2.0, p.p24, (-2.0) * t147), t29),
-                            fma(c5, fma(c4, t80, t50 + t83), t64 + t76),
+                            T::fma(s3, T::fma(-k2, p24, (-k2) * t147), t29),
+                            T::fma(c5, T::fma(c4, t80, t50 + t83), t64 + t76),
                         ),
                         c3
-                            * fma(
+                            * T::fma(
                                 c6,
-                                fma(
+                                T::fma(
                                     s5,
                                     t153,
-                                    fma(
+                                    T::fma(
                                         s3,
-                                        fma(
-                                            2.0,
+                                        T::fma(
+                                            k2,
                                             t283,
-                                            fma(
+                                            T::fma(
                                                 s4,
-                                                fma(2.0, t63, t6 + t154),
-                                                c4 * fma(c5, fma(4.0, t272, t7 + t113), 2.0 * p.p11),
+                                                T::fma(k2, t63, t6 + t154),
+                                                c4 * T::fma(c5, T::fma(k4, t272, t7 + t113), k2 * p11),
                                             ),
                                         ),
                                         c3
-                                            * fma(
-                                                -2.0,
+                                            * T::fma(
+                                                -k2,
                                                 t30,
-                                                fma(
-                                                    fma(-2.0, t2, 4.0),
+                                                T::fma(
+                                                    T::fma(-k2, t2, k4),
                                                     t36,
-                                                    fma(
+                                                    T::fma(
                                                         c4,
-                                                        fma(
-                                                            -2.0 * c4,
+                                                        T::fma(
+                                                            -k2 * c4,
                                                             t36,
-                                                            fma(
-                                                                -2.0 * s4,
+                                                            T::fma(
+                                                                -k2 * s4,
                                                                 t38,
-                                                                c5 * fma(-2.0, t254, fma(c4, t286, t29)),
+                                                                c5 * T::fma(-k2, t254, T::fma(c4, t286, t29)),
                                                             ),
                                                         ),
                                                         t122,
@@ -464,30 +540,34 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                                     ),
                                 ),
                                 s6
-                                    * fma(
+                                    * T::fma(
                                         s5,
                                         t78,
-                                        fma(
+                                        T::fma(
                                             s3,
-                                            fma(
-                                                -2.0 * p.p22,
+                                            T::fma(
+                                                -k2 * p22,
                                                 s4,
-                                                fma(
+                                                T::fma(
                                                     c5,
-                                                    fma(2.0 * p.p11, s4, c4 * t155),
-                                                    s5 * fma(c4, fma(c5, t70 + t71, t50), t19 + t134),
+                                                    T::fma(k2 * p11, s4, c4 * t155),
+                                                    s5 * T::fma(c4, T::fma(c5, t70 + t71, t50), t19 + t134),
                                                 ),
                                             ),
                                             c3
-                                                * fma(
-                                                    2.0,
+                                                * T::fma(
+                                                    k2,
                                                     t58,
-                                                    fma(
+                                                    T::fma(
                                                         c4,
-                                                        fma(
-                                                            2.0 * s4,
+                                                        T::fma(
+                                                            k2 * s4,
                                                             t57,
-                                                            fma(c4, t77, c5 * fma(s4, t133, fma(c4, t103, t26))),
+                                                            T::fma(
+                                                                c4,
+                                                                t77,
+                                                                c5 * T::fma(s4, t133, T::fma(c4, t103, t26)),
+                                                            ),
                                                         ),
                                                         t70 + t71 + t104 + t255,
                                                     ),
@@ -497,36 +577,40 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                             ),
                     ),
                 ),
-                fma(
+                T::fma(
                     qd5,
-                    fma(
+                    T::fma(
                         c5,
-                        fma(c4, fma(s3, t173 + t22, t28), t202),
-                        fma(
+                        T::fma(c4, T::fma(s3, t173 + t22, t28), t202),
+                        T::fma(
                             s5,
-                            fma(c4, fma(s3, t279, t120 + t157), t102 + t51 + t176),
+                            T::fma(c4, T::fma(s3, t279, t120 + t157), t102 + t51 + t176),
                             c3
-                                * fma(
+                                * T::fma(
                                     s5,
-                                    fma(
+                                    T::fma(
                                         c3,
                                         t201,
-                                        fma(
+                                        T::fma(
                                             s3,
                                             t184 + t28,
-                                            fma(
+                                            T::fma(
                                                 c4,
-                                                fma(
+                                                T::fma(
                                                     s3,
-                                                    fma(-2.0, t220, fma(c6, t6 + t74, t197)),
+                                                    T::fma(-k2, t220, T::fma(c6, t6 + t74, t197)),
                                                     c3
-                                                        * fma(
-                                                            2.0,
+                                                        * T::fma(
+                                                            k2,
                                                             t110,
-                                                            fma(
+                                                            T::fma(
                                                                 c4,
                                                                 t49,
-                                                                fma(c6, fma(-2.0 * c4, t38, fma(s4, t129, t26)), t156),
+                                                                T::fma(
+                                                                    c6,
+                                                                    T::fma(-k2 * c4, t38, T::fma(s4, t129, t26)),
+                                                                    t156,
+                                                                ),
                                                             ),
                                                         ),
                                                 ),
@@ -535,33 +619,37 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                                         ),
                                     ),
                                     c5
-                                        * fma(
-                                            -2.0,
+                                        * T::fma(
+                                            -k2,
                                             t275,
-                                            fma(
-                                                2.0,
+                                            T::fma(
+                                                k2,
                                                 t274,
-                                                fma(
+                                                T::fma(
                                                     s2,
                                                     t206,
-                                                    fma(
+                                                    T::fma(
                                                         s3,
-                                                        fma(
+                                                        T::fma(
                                                             c4,
-                                                            fma(
+                                                            T::fma(
                                                                 s5,
-                                                                fma(8.0, p.p40, 8.0 * t39),
-                                                                fma(c6, fma(-8.0, t38, t66), t172 + t21),
+                                                                T::fma(k8, p40, k8 * t39),
+                                                                T::fma(c6, T::fma(-k8, t38, t66), t172 + t21),
                                                             ),
                                                             t117 + t156 + t132,
                                                         ),
                                                         c3
-                                                            * fma(
+                                                            * T::fma(
                                                                 c4,
-                                                                fma(
+                                                                T::fma(
                                                                     s4,
                                                                     t182,
-                                                                    fma(c4, fma(c5, t48, fma(c6, t151 + t67, t196)), 2.0 * p.p7),
+                                                                    T::fma(
+                                                                        c4,
+                                                                        T::fma(c5, t48, T::fma(c6, t151 + t67, t196)),
+                                                                        k2 * p7,
+                                                                    ),
                                                                 ),
                                                                 t196 + t161 + t121 + t228,
                                                             ),
@@ -573,116 +661,120 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                         ),
                     ),
                     qd3
-                        * fma(
+                        * T::fma(
                             s3,
-                            fma(
-                                -2.0 * p.p32,
+                            T::fma(
+                                -k2 * p32,
                                 c5,
-                                fma(
+                                T::fma(
                                     s5,
                                     t276 + t277,
-                                    fma(
+                                    T::fma(
                                         s2,
-                                        fma(-2.0, p.p20, fma(-2.0, t40, s5 * t205)),
-                                        fma(
+                                        T::fma(-k2, p20, T::fma(-k2, t40, s5 * t205)),
+                                        T::fma(
                                             s3,
-                                            fma(
-                                                -2.0,
-                                                p.p27,
-                                                fma(
-                                                    -2.0,
+                                            T::fma(
+                                                -k2,
+                                                p27,
+                                                T::fma(
+                                                    -k2,
                                                     t273,
-                                                    fma(
+                                                    T::fma(
                                                         s5,
                                                         t164,
-                                                        fma(
+                                                        T::fma(
                                                             s4,
-                                                            fma(
-                                                                -2.0,
-                                                                p.p43,
-                                                                fma(
-                                                                    -2.0,
+                                                            T::fma(
+                                                                -k2,
+                                                                p43,
+                                                                T::fma(
+                                                                    -k2,
                                                                     t239,
-                                                                    fma(
-                                                                        -2.0,
+                                                                    T::fma(
+                                                                        -k2,
                                                                         t238,
-                                                                        fma(s6, t151 + t20, c6 * fma(s5, t130, t111 + t24)),
+                                                                        T::fma(s6, t151 + t20, c6 * T::fma(s5, t130, t111 + t24)),
                                                                     ),
                                                                 ),
                                                             ),
-                                                            c4 * fma(c5, t230, t12 + t256 + t46),
+                                                            c4 * T::fma(c5, t230, t12 + t256 + t46),
                                                         ),
                                                     ),
                                                 ),
                                             ),
-                                            -p.p29,
+                                            -p29,
                                         ),
                                     ),
                                 ),
                             ),
                             c3
-                                * fma(
+                                * T::fma(
                                     c3,
-                                    fma(2.0, p.p27, fma(2.0, t273, s5 * (t117 + t156))),
-                                    fma(
+                                    T::fma(k2, p27, T::fma(k2, t273, s5 * (t117 + t156))),
+                                    T::fma(
                                         s3,
-                                        fma(
-                                            -2.0,
-                                            p.p30,
-                                            fma(
-                                                -4.0,
+                                        T::fma(
+                                            -k2,
+                                            p30,
+                                            T::fma(
+                                                -k4,
                                                 t293,
-                                                fma(
+                                                T::fma(
                                                     c6,
-                                                    fma(4.0, t252, fma(-8.0, t59, t70)),
-                                                    c5 * fma(-4.0, p.p25, t172 + t100 + t45),
+                                                    T::fma(k4, t252, T::fma(-k8, t59, t70)),
+                                                    c5 * T::fma(-k4, p25, t172 + t100 + t45),
                                                 ),
                                             ),
                                         ),
-                                        fma(
+                                        T::fma(
                                             s4,
-                                            fma(
+                                            T::fma(
                                                 c6,
-                                                fma(4.0, t170, t9 + t152),
-                                                fma(s6, fma(4.0, t14, t8 + t69), c3 * t243),
+                                                T::fma(k4, t170, t9 + t152),
+                                                T::fma(s6, T::fma(k4, t14, t8 + t69), c3 * t243),
                                             ),
-                                            fma(
+                                            T::fma(
                                                 c4,
-                                                fma(
+                                                T::fma(
                                                     c3,
-                                                    fma(-2.0, p.p48, t43),
-                                                    fma(
+                                                    T::fma(-k2, p48, t43),
+                                                    T::fma(
                                                         s3,
-                                                        fma(4.0 * p.p42, s4, t68),
-                                                        fma(
+                                                        T::fma(k4 * p42, s4, t68),
+                                                        T::fma(
                                                             s5,
-                                                            fma(
+                                                            T::fma(
                                                                 c3,
-                                                                fma(-2.0, t251, t21),
-                                                                fma(s3, fma(-4.0, p.p7, s4 * t181), t173 + t22),
+                                                                T::fma(-k2, t251, t21),
+                                                                T::fma(s3, T::fma(-k4, p7, s4 * t181), t173 + t22),
                                                             ),
                                                             c5
-                                                                * fma(
+                                                                * T::fma(
                                                                     c3,
                                                                     t196 + t226,
-                                                                    fma(
+                                                                    T::fma(
                                                                         s3,
-                                                                        fma(4.0, t110, c4 * fma(4.0, t288, t172)),
-                                                                        fma(
+                                                                        T::fma(k4, t110, c4 * T::fma(k4, t288, t172)),
+                                                                        T::fma(
                                                                             s6,
-                                                                            fma(
+                                                                            T::fma(
                                                                                 c3,
                                                                                 t7 + t113,
-                                                                                fma(s3, fma(4.0, t150, 4.0 * p.p6), t9 + t152),
+                                                                                T::fma(s3, T::fma(k4, t150, k4 * p6), t9 + t152),
                                                                             ),
                                                                             c6
-                                                                                * fma(
-                                                                                    -2.0,
-                                                                                    p.p23,
-                                                                                    fma(
-                                                                                        -2.0,
+                                                                                * T::fma(
+                                                                                    -k2,
+                                                                                    p23,
+                                                                                    T::fma(
+                                                                                        -k2,
                                                                                         t60,
-                                                                                        fma(c3, t160, s3 * fma(-4.0, p.p5, fma(s4, t128, c4 * t99))),
+                                                                                        T::fma(
+                                                                                            c3,
+                                                                                            t160,
+                                                                                            s3 * T::fma(-k4, p5, T::fma(s4, t128, c4 * t99)),
+                                                                                        ),
                                                                                     ),
                                                                                 ),
                                                                         ),
@@ -691,7 +783,7 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                                                         ),
                                                     ),
                                                 ),
-                                                fma(2.0 * p.p19, s2, p.p31),
+                                                T::fma(k2 * p19, s2, p31),
                                             ),
                                         ),
                                     ),
@@ -702,144 +794,153 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
         ),
     );
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m12 = fma(
+    let m12 = T::fma(
         c2 * t211,
         t193,
-        fma(
+        T::fma(
             qd6 * c2,
             t269,
-            fma(
+            T::fma(
                 qd4 * c2,
                 t235 + t260,
-                qd2 * fma(s2, fma(c4, t259, fma(s4, t233, -p.p45)), (-p.p46) * c2),
+                qd2 * T::fma(s2, T::fma(c4, t259, T::fma(s4, t233, -p45)), (-p46) * c2),
             ),
         ),
     );
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m13 = fma(
+    let m13 = T::fma(
         qd6,
-        fma(
+        T::fma(
             t199,
             t166,
-            fma(
+            T::fma(
                 s3 * s4,
                 -t165 - t146,
-                fma(
+                T::fma(
                     c5,
-                    fma(
+                    T::fma(
                         c3,
-                        fma(s6, t140, p.p12 * t3),
+                        T::fma(s6, t140, p12 * t3),
                         s4
-                            * fma(
+                            * T::fma(
                                 c3,
                                 t223 + t32,
-                                s3 * fma(c6, t278, s6 * (t151 - p.p21 + t95)),
+                                s3 * T::fma(c6, t278, s6 * (t151 - p21 + t95)),
                             ),
                     ),
                     c4
-                        * fma(
+                        * T::fma(
                             s3,
-                            fma(
+                            T::fma(
                                 c6,
-                                p.p21 + t63 - t144,
-                                s6 * fma(s5, t140, t107 - p.p22),
+                                p21 + t63 - t144,
+                                s6 * T::fma(s5, t140, t107 - p22),
                             ),
                             c3
-                                * fma(
+                                * T::fma(
                                     c6,
-                                    fma(
+                                    T::fma(
                                         c4,
-                                        fma(-2.0, t94, t52),
-                                        fma(s4, fma(2.0 + t4, t36, t62), -p.p5),
+                                        T::fma(-k2, t94, t52),
+                                        T::fma(s4, T::fma(k2 + t4, t36, t62), -p5),
                                     ),
                                     s6
-                                        * fma(
+                                        * T::fma(
                                             c4,
-                                            fma(c5, t133, t84),
-                                            fma(s4, t72 + t81 + t106, p.p6),
+                                            T::fma(c5, t133, t84),
+                                            T::fma(s4, t72 + t81 + t106, p6),
                                         ),
                                 ),
                         ),
                 ),
             ),
         ),
-        fma(
+        T::fma(
             qd5,
-            fma(
+            T::fma(
                 c5,
-                fma(
+                T::fma(
                     s3,
-                    fma(c4, t139, s4 * t93),
-                    c3 * fma(c4, fma(c4, t182, s4 * t202), t146 + t165 - p.p41 - t171),
+                    T::fma(c4, t139, s4 * t93),
+                    c3
+                        * T::fma(
+                            c4,
+                            T::fma(c4, t182, s4 * t202),
+                            t146 + t165 - p41 - t171,
+                        ),
                 ),
                 s5
-                    * fma(
+                    * T::fma(
                         c3,
                         t138,
-                        fma(
+                        T::fma(
                             c4,
-                            fma(t131, t37, t186),
+                            T::fma(t131, t37, t186),
                             s4
-                                * fma(
+                                * T::fma(
                                     s3,
                                     t226 - t191,
-                                    fma(
+                                    T::fma(
                                         t176 + t289,
                                         t37,
-                                        fma(
+                                        T::fma(
                                             s6,
-                                            fma(c3, fma(-2.0, t150, -p.p6), s3 * t125),
-                                            c6 * fma(c3, fma(c4, t101, p.p5), s3 * t162),
+                                            T::fma(c3, T::fma(-k2, t150, -p6), s3 * t125),
+                                            c6 * T::fma(c3, T::fma(c4, t101, p5), s3 * t162),
                                         ),
                                     ),
                                 ),
                         ),
                     ),
             ),
-            fma(
+            T::fma(
                 qd3,
-                fma(
+                T::fma(
                     c3,
-                    fma(
+                    T::fma(
                         c4,
                         t245,
-                        fma(s4, fma(c5, t231, p.p48 + t190 + t287 - t39), -p.p44),
+                        T::fma(s4, T::fma(c5, t231, p48 + t190 + t287 - t39), -p44),
                     ),
                     s3
-                        * fma(
+                        * T::fma(
                             s5,
                             t185,
-                            fma(
+                            T::fma(
                                 c5,
-                                fma(c6, t30 + t53 - t108, -t91 - p.p33),
-                                fma(c4, t223 + t32 + t179 + t217, -p.p50),
+                                T::fma(c6, t30 + t53 - t108, -t91 - p33),
+                                T::fma(c4, t223 + t32 + t179 + t217, -p50),
                             ),
                         ),
                 ),
                 qd4
-                    * fma(
+                    * T::fma(
                         s4,
-                        fma(s3, t244, c3 * (t223 + t32 + t179)),
+                        T::fma(s3, t244, c3 * (t223 + t32 + t179)),
                         c4
-                            * fma(
+                            * T::fma(
                                 s3,
-                                p.p48 + t190 + t287 - t39,
-                                fma(
+                                p48 + t190 + t287 - t39,
+                                T::fma(
                                     c3,
-                                    fma(
+                                    T::fma(
                                         c4,
-                                        p.p34 + t88,
-                                        fma(s4, fma(4.0, p.p42, s5 * t181), -t109),
+                                        p34 + t88,
+                                        T::fma(s4, T::fma(k4, p42, s5 * t181), -t109),
                                     ),
                                     c5
-                                        * fma(
+                                        * T::fma(
                                             s3,
                                             t231,
                                             c3
-                                                * fma(
+                                                * T::fma(
                                                     s4,
-                                                    fma(4.0, p.p33, c6 * t128),
-                                                    fma(c4, fma(c6, fma(c5, t85, t52), t49 - t169), t148 - t23),
+                                                    T::fma(k4, p33, c6 * t128),
+                                                    T::fma(
+                                                        c4,
+                                                        T::fma(c6, T::fma(c5, t85, t52), t49 - t169),
+                                                        t148 - t23,
+                                                    ),
                                                 ),
                                         ),
                                 ),
@@ -849,110 +950,114 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
         ),
     );
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m14 = fma(
+    let m14 = T::fma(
         t236 + t262,
         t41,
-        fma(
+        T::fma(
             qd3,
-            fma(
+            T::fma(
                 c3,
-                fma(
+                T::fma(
                     -s6,
                     t30,
-                    fma(
+                    T::fma(
                         c6,
                         t76 - t56 - t58,
-                        fma(
+                        T::fma(
                             c5,
-                            fma(s6, t79 + t34, fma(c6, t50 + t89 + t33, t169 + t289)),
-                            fma(c4, t109, -p.p35),
+                            T::fma(
+                                s6,
+                                t79 + t34,
+                                T::fma(c6, t50 + t89 + t33, t169 + t289),
+                            ),
+                            T::fma(c4, t109, -p35),
                         ),
                     ),
                 ),
-                s3 * fma(c4, fma(s5, t257, fma(c5, t232, t39 - p.p48)), t246),
+                s3 * T::fma(c4, T::fma(s5, t257, T::fma(c5, t232, t39 - p48)), t246),
             ),
-            fma(
+            T::fma(
                 qd6,
-                fma(
+                T::fma(
                     c6,
-                    fma(
-                        2.0 * s3,
+                    T::fma(
+                        k2 * s3,
                         t36,
-                        fma(
+                        T::fma(
                             s4,
-                            fma(c3, -p.p21 - t63, -t60 - t14 - p.p23),
-                            fma(
+                            T::fma(c3, -p21 - t63, -t60 - t14 - p23),
+                            T::fma(
                                 c5,
-                                fma(
-                                    p.p15,
+                                T::fma(
+                                    p15,
                                     t145,
-                                    fma(s3, t286, c4 * fma(c3, t278, -t147 - t170 - p.p24)),
+                                    T::fma(s3, t286, c4 * T::fma(c3, t278, -t147 - t170 - p24)),
                                 ),
                                 -t55,
                             ),
                         ),
                     ),
                     s6
-                        * fma(
+                        * T::fma(
                             -s5 * s5,
                             t61,
-                            fma(
+                            T::fma(
                                 s3,
                                 t82,
-                                fma(
+                                T::fma(
                                     s4,
-                                    fma(c3, p.p22 + t142, p.p24 + t170 + t147),
+                                    T::fma(c3, p22 + t142, p24 + t170 + t147),
                                     c5
-                                        * fma(
-                                            -p.p11,
+                                        * T::fma(
+                                            -p11,
                                             t145,
-                                            fma(
+                                            T::fma(
                                                 s3,
                                                 t103,
-                                                c4 * fma(c3, t144 - p.p21 + t95, -t60 - t14 - p.p23),
+                                                c4 * T::fma(c3, t144 - p21 + t95, -t60 - t14 - p23),
                                             ),
                                         ),
                                 ),
                             ),
                         ),
                 ),
-                fma(
+                T::fma(
                     qd5,
-                    fma(
+                    T::fma(
                         c5,
-                        fma(
+                        T::fma(
                             t46 + t25 + t198,
                             t253,
-                            fma(t138, t145, c4 * fma(c3, t93, p.p32 + t167 + t224)),
+                            T::fma(t138, t145, c4 * T::fma(c3, t93, p32 + t167 + t224)),
                         ),
                         s5
-                            * fma(
+                            * T::fma(
                                 t188,
                                 t145,
-                                fma(
+                                T::fma(
                                     s3,
-                                    fma(c6, t66 + t52, t172 + t49),
+                                    T::fma(c6, t66 + t52, t172 + t49),
                                     c4
-                                        * fma(
+                                        * T::fma(
                                             c3,
-                                            fma(s6, t125, fma(c6, t162, t226 - t191)),
+                                            T::fma(s6, t125, T::fma(c6, t162, t226 - t191)),
                                             t187 + t97,
                                         ),
                                 ),
                             ),
                     ),
                     qd4
-                        * fma(
+                        * T::fma(
                             c4,
-                            fma(c6, -t147 - t170 - p.p24, fma(s6, t96, c3 * t244)),
+                            T::fma(c6, -t147 - t170 - p24, T::fma(s6, t96, c3 * t244)),
                             s4
-                                * fma(
+                                * T::fma(
                                     c3,
-                                    t39 - p.p48,
-                                    fma(
+                                    t39 - p48,
+                                    T::fma(
                                         s5,
-                                        fma(c3, t257, -t167 - t224 - p.p32),
-                                        c5 * fma(c3, t232, t187 + t97),
+                                        T::fma(c3, t257, -t167 - t224 - p32),
+                                        c5 * T::fma(c3, t232, t187 + t97),
                                     ),
                                 ),
                         ),
@@ -961,108 +1066,121 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
         ),
     );
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m15 = fma(
+    let m15 = T::fma(
         s4 * t212,
         t41,
-        fma(
+        T::fma(
             qd6,
-            fma(
+            T::fma(
                 t203,
                 t253,
-                fma(
+                T::fma(
                     c3,
-                    fma(
+                    T::fma(
                         t3,
-                        fma(-p.p12, t1, 2.0 * p.p14 * s4),
-                        s6 * fma(t141, t1, s4 * t82),
+                        T::fma(-p12, t1, k2 * p14 * s4),
+                        s6 * T::fma(t141, t1, s4 * t82),
                     ),
-                    s5 * fma(c6, fma(s3, t56, -t61), fma(s6, fma(s3, t140, t55), t249)),
+                    s5
+                        * T::fma(
+                            c6,
+                            T::fma(s3, t56, -t61),
+                            T::fma(s6, T::fma(s3, t140, t55), t249),
+                        ),
                 ),
             ),
-            fma(
+            T::fma(
                 qd4,
-                fma(
+                T::fma(
                     t218,
                     t145,
                     c4
-                        * fma(
+                        * T::fma(
                             c3,
-                            p.p36 + t88,
-                            fma(c5, p.p32 + t225 + t167 + t224, s5 * t248),
+                            p36 + t88,
+                            T::fma(c5, p32 + t225 + t167 + t224, s5 * t248),
                         ),
                 ),
-                fma(
+                T::fma(
                     qd3,
-                    fma(
+                    T::fma(
                         c3,
-                        fma(c5, t185, s5 * fma(c6, t108 + t54 - t30, p.p33 + t91)),
+                        T::fma(c5, t185, s5 * T::fma(c6, t108 + t54 - t30, p33 + t91)),
                         s3 * t294,
                     ),
                     qd5
-                        * fma(
+                        * T::fma(
                             s5,
-                            fma(t139, t37, fma(s4, -t167 - t224 - p.p32 - t225, t186)),
-                            c5 * fma(s3, t139, fma(t188, t37, s4 * t248)),
+                            T::fma(
+                                t139,
+                                t37,
+                                T::fma(s4, -t167 - t224 - p32 - t225, t186),
+                            ),
+                            c5 * T::fma(s3, t139, T::fma(t188, t37, s4 * t248)),
                         ),
                 ),
             ),
         ),
     );
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m16 = fma(
+    let m16 = T::fma(
         t280,
         t41,
-        fma(
+        T::fma(
             qd5,
-            fma(
+            T::fma(
                 c5,
-                fma(-p.p37, t37, s3 * t199),
-                s5 * fma(p.p37, s3, fma(t199, t37, t249)),
+                T::fma(-p37, t37, s3 * t199),
+                s5 * T::fma(p37, s3, T::fma(t199, t37, t249)),
             ),
-            fma(
+            T::fma(
                 qd3,
-                fma(
+                T::fma(
                     c3,
-                    fma(
-                        -p.p37,
+                    T::fma(
+                        -p37,
                         c5,
-                        fma(c6, fma(-c5, t58, t38 + t33), s6 * fma(-c5, t30, t34 - t57)),
+                        T::fma(
+                            c6,
+                            T::fma(-c5, t58, t38 + t33),
+                            s6 * T::fma(-c5, t30, t34 - t57),
+                        ),
                     ),
                     s3 * t291,
                 ),
-                fma(
+                T::fma(
                     qd4,
-                    fma(
+                    T::fma(
                         c4,
-                        fma(
+                        T::fma(
                             c3,
                             t180,
-                            c5 * fma(c6, -t147 - t170 - p.p24 - t241, s6 * t204),
+                            c5 * T::fma(c6, -t147 - t170 - p24 - t241, s6 * t204),
                         ),
                         s4
-                            * fma(
-                                p.p37,
+                            * T::fma(
+                                p37,
                                 t166,
-                                fma(c6, t163, s6 * fma(c3, t124, p.p24 + t170 + t147)),
+                                T::fma(c6, t163, s6 * T::fma(c3, t124, p24 + t170 + t147)),
                             ),
                     ),
                     qd6
-                        * fma(
+                        * T::fma(
                             c6,
-                            fma(
+                            T::fma(
                                 -s3,
                                 t57,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(c3, t107 - p.p22, -t147 - t170 - p.p24),
-                                    s4 * fma(p.p15, c3, c5 * t204),
+                                    T::fma(c3, t107 - p22, -t147 - t170 - p24),
+                                    s4 * T::fma(p15, c3, c5 * t204),
                                 ),
                             ),
                             s6
-                                * fma(
+                                * T::fma(
                                     -s3,
                                     t38,
-                                    fma(c4, t163, s4 * fma(-p.p11, c3, c5 * t247)),
+                                    T::fma(c4, t163, s4 * T::fma(-p11, c3, c5 * t247)),
                                 ),
                         ),
                 ),
@@ -1070,153 +1188,166 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
         ),
     );
     // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m22 = 0.0;
+    let m22 = k0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m23 = fma(
+    let m23 = T::fma(
         qd4,
-        fma(s4, fma(t18, t221, t215), t263),
-        fma(
+        T::fma(s4, T::fma(t18, t221, t215), t263),
+        T::fma(
             qd6,
             t268,
-            fma(
+            T::fma(
                 qd5,
                 t237,
-                fma(
+                T::fma(
                     qd3,
-                    fma(c2, fma(c3, t214, s3 * t270), s2 * fma(s3, t214, c3 * t271)),
+                    T::fma(
+                        c2,
+                        T::fma(c3, t214, s3 * t270),
+                        s2 * T::fma(s3, t214, c3 * t271),
+                    ),
                     qd2
-                        * fma(
+                        * T::fma(
                             c2,
-                            fma(c3, t213, s3 * t271),
-                            s2 * fma(s3, t213, c3 * t270),
+                            T::fma(c3, t213, s3 * t271),
+                            s2 * T::fma(s3, t213, c3 * t270),
                         ),
                 ),
             ),
         ),
     );
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m24 = fma(
-        fma(c5, t127, t216),
+    let m24 = T::fma(
+        T::fma(c5, t127, t216),
         t193,
-        fma(
+        T::fma(
             qd6,
             t281,
-            fma(
+            T::fma(
                 qd4,
-                fma(
+                T::fma(
                     s4,
-                    fma(t261, t17, t259 * t5),
-                    c4 * fma(s5, t127, c5 * fma(t207, t17, t208 * t5)),
+                    T::fma(t261, t17, t259 * t5),
+                    c4 * T::fma(s5, t127, c5 * T::fma(t207, t17, t208 * t5)),
                 ),
-                fma(
+                T::fma(
                     qd3,
-                    fma(s4, fma(t18, t292, t215), t263),
+                    T::fma(s4, T::fma(t18, t292, t215), t263),
                     qd2
-                        * fma(
+                        * T::fma(
                             c4,
-                            fma(t261, t15, t261 * t16),
-                            s4 * fma(-t16 - t15, t292, c5 * fma(t208, t15, t208 * t16)),
+                            T::fma(t261, t15, t261 * t16),
+                            s4
+                                * T::fma(
+                                    -t16 - t15,
+                                    t292,
+                                    c5 * T::fma(t208, t15, t208 * t16),
+                                ),
                         ),
                 ),
             ),
         ),
     );
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m25 = fma(
+    let m25 = T::fma(
         qd4 * s4,
-        fma(t112, t40, t216),
-        fma(
+        T::fma(t112, t40, t216),
+        T::fma(
             qd6,
             t265,
-            fma(
+            T::fma(
                 qd5,
-                fma(c2, fma(s3, t236, c3 * t211), s2 * fma(t234, t37, s3 * t211)),
-                fma(
+                T::fma(
+                    c2,
+                    T::fma(s3, t236, c3 * t211),
+                    s2 * T::fma(t234, t37, s3 * t211),
+                ),
+                T::fma(
                     qd3,
                     t237,
                     qd2
-                        * fma(
+                        * T::fma(
                             c2,
-                            fma(s3, t234, t212 * t37),
-                            s2 * fma(c3, t233, t212 * t194),
+                            T::fma(s3, t234, t212 * t37),
+                            s2 * T::fma(c3, t233, t212 * t194),
                         ),
                 ),
             ),
         ),
     );
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m26 = fma(
+    let m26 = T::fma(
         qd5,
         t265,
-        fma(
+        T::fma(
             qd4,
             t281,
-            fma(
+            T::fma(
                 qd6,
-                fma(
+                T::fma(
                     c2,
-                    fma(t207, t166, s3 * fma(t207, t1, t262)),
-                    s2 * fma(t207, t149, c3 * fma(t208, t1, t260)),
+                    T::fma(t207, t166, s3 * T::fma(t207, t1, t262)),
+                    s2 * T::fma(t207, t149, c3 * T::fma(t208, t1, t260)),
                 ),
-                fma(
+                T::fma(
                     qd3,
                     t268,
                     qd2
-                        * fma(
+                        * T::fma(
                             c2,
-                            fma(t259, t149, c3 * t267),
-                            s2 * fma(t261, t166, s3 * t267),
+                            T::fma(t259, t149, c3 * t267),
+                            s2 * T::fma(t261, t166, s3 * t267),
                         ),
                 ),
             ),
         ),
     );
     // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m33 = fma(
+    let m33 = T::fma(
         qd6,
-        fma(
+        T::fma(
             c6,
-            fma(-2.0 * t2, t36, fma(2.0, t30, t122)),
-            fma(
+            T::fma(-k2 * t2, t36, T::fma(k2, t30, t122)),
+            T::fma(
                 s6,
-                fma(-2.0, t58, t104 + t255),
+                T::fma(-k2, t58, t104 + t255),
                 c4
-                    * fma(
+                    * T::fma(
                         s4 * s5,
                         t46 + t198,
-                        fma(
+                        T::fma(
                             c4,
                             t98,
                             c5
-                                * fma(
+                                * T::fma(
                                     c6,
-                                    fma(2.0, t254, fma(c4, t84 + t285, t0)),
-                                    s6 * fma(c4, t105, t19 + t134),
+                                    T::fma(k2, t254, T::fma(c4, t84 + t285, t0)),
+                                    s6 * T::fma(c4, t105, t19 + t134),
                                 ),
                         ),
                     ),
             ),
         ),
-        fma(
+        T::fma(
             qd4,
-            fma(
+            T::fma(
                 c4,
                 t242 + t229 + t217,
                 s4
-                    * fma(
+                    * T::fma(
                         c4,
-                        fma(-2.0, p.p34, c6 * t73),
-                        fma(
+                        T::fma(-k2, p34, c6 * t73),
+                        T::fma(
                             s4,
-                            fma(s5, t182, t31),
-                            fma(
+                            T::fma(s5, t182, t31),
+                            T::fma(
                                 c5,
-                                fma(
+                                T::fma(
                                     c4,
-                                    fma(
+                                    T::fma(
                                         s5,
-                                        fma(-4.0, p.p40, (-4.0) * t39),
-                                        fma(c6, fma(4.0, t38, t75), t176),
+                                        T::fma(-k4, p40, (-k4) * t39),
+                                        T::fma(c6, T::fma(k4, t38, t75), t176),
                                     ),
                                     t120 + t157 + t143,
                                 ),
@@ -1226,125 +1357,130 @@ pub fn mass_matrix_dot(q: &[f64; 6], qd: &[f64; 6], p: &BaseParams) -> MassMatri
                     ),
             ),
             qd5
-                * fma(
+                * T::fma(
                     s5,
                     t201,
-                    fma(
+                    T::fma(
                         c5,
                         t196 + t161 + t121 + t228,
                         c4
-                            * fma(
+                            * T::fma(
                                 c5,
-                                fma(t200, t1, t184 + t28),
-                                s5 * fma(c4, t178, t120 + t157 + t143),
+                                T::fma(t200, t1, t184 + t28),
+                                s5 * T::fma(c4, t178, t120 + t157 + t143),
                             ),
                     ),
                 ),
         ),
     );
     // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m34 = fma(
+    let m34 = T::fma(
         qd6,
-        fma(
+        T::fma(
             c4,
-            fma(c6, t144 - p.p21 - t63, s6 * (p.p22 - t107 + t142)),
+            T::fma(c6, t144 - p21 - t63, s6 * (p22 - t107 + t142)),
             s4
-                * fma(
+                * T::fma(
                     c5,
-                    fma(
+                    T::fma(
                         c6,
-                        fma(2.0, t272, p.p22 + t115),
-                        s6 * fma(s5, t82, p.p21 + t154),
+                        T::fma(k2, t272, p22 + t115),
+                        s6 * T::fma(s5, t82, p21 + t154),
                     ),
                     t146 + t165,
                 ),
         ),
-        fma(
+        T::fma(
             qd5,
-            fma(
+            T::fma(
                 c4,
                 t219,
                 s4
-                    * fma(
+                    * T::fma(
                         c5,
-                        fma(c5, t88 - p.p13, -p.p25),
+                        T::fma(c5, t88 - p13, -p25),
                         s5
-                            * fma(
+                            * T::fma(
                                 s6,
-                                t118 - p.p22,
-                                fma(c6, fma(-4.0, t144, p.p21 + t87), t191 + t227),
+                                t118 - p22,
+                                T::fma(c6, T::fma(-k4, t144, p21 + t87), t191 + t227),
                             ),
                     ),
             ),
             qd4
-                * fma(
+                * T::fma(
                     c4,
-                    fma(
+                    T::fma(
                         c5,
-                        fma(c6, t151 - p.p21 + t92, t228 - t191 + t126),
-                        t39 - p.p48 - t190 - t287,
+                        T::fma(c6, t151 - p21 + t92, t228 - t191 + t126),
+                        t39 - p48 - t190 - t287,
                     ),
                     t246,
                 ),
         ),
     );
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m35 = fma(
+    let m35 = T::fma(
         qd6,
-        fma(
+        T::fma(
             c6,
-            fma(c4, fma(p.p22, s5, t54), fma(s4, t38 + t94, p.p6 * c5)),
-            s6 * fma(p.p5, c5, fma(c4, t252 + t72 + t81, s4 * fma(c5, t140, -t57))),
+            T::fma(c4, T::fma(p22, s5, t54), T::fma(s4, t38 + t94, p6 * c5)),
+            s6
+                * T::fma(
+                    p5,
+                    c5,
+                    T::fma(c4, t252 + t72 + t81, s4 * T::fma(c5, t140, -t57)),
+                ),
         ),
-        fma(
+        T::fma(
             qd5,
-            fma(
+            T::fma(
                 s5,
                 t23 - t148,
-                fma(
+                T::fma(
                     c4,
-                    fma(c5, fma(-p.p21, c6, t220), -t287),
-                    fma(s4, fma(c5, t177, fma(c6, t107 + t136, -t238)), -t273),
+                    T::fma(c5, T::fma(-p21, c6, t220), -t287),
+                    T::fma(s4, T::fma(c5, t177, T::fma(c6, t107 + t136, -t238)), -t273),
                 ),
             ),
             qd4 * t294,
         ),
     );
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = fma(
+    let m36 = T::fma(
         qd5,
-        fma(
+        T::fma(
             c5,
-            fma(p.p37, s4, t223 + t32),
-            s5 * fma(c4, fma(p.p22, c6, p.p21 * s6), s4 * t203),
+            T::fma(p37, s4, t223 + t32),
+            s5 * T::fma(c4, T::fma(p22, c6, p21 * s6), s4 * t203),
         ),
-        fma(
+        T::fma(
             qd4,
             t291,
             qd6
-                * fma(
+                * T::fma(
                     c6,
-                    fma(c4, p.p15 - t282, fma(s4, t124, p.p5 * s5)),
-                    s6 * fma(c4, t35, fma(s4, t159, -t283)),
+                    T::fma(c4, p15 - t282, T::fma(s4, t124, p5 * s5)),
+                    s6 * T::fma(c4, t35, T::fma(s4, t159, -t283)),
                 ),
         ),
     );
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = fma(
+    let m44 = T::fma(
         qd6,
-        fma(c6, fma(-2.0 + t4, t36, t62), s6 * (t64 + t76 + t106)),
-        qd5 * fma(t2, t200, s5 * t178),
+        T::fma(c6, T::fma(-k2 + t4, t36, t62), s6 * (t64 + t76 + t106)),
+        qd5 * T::fma(t2, t200, s5 * t178),
     );
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = fma(qd6, fma(c6, t144 - t63, s6 * (-t107 + t142)), qd5 * t219);
+    let m45 = T::fma(qd6, T::fma(c6, t144 - t63, s6 * (-t107 + t142)), qd5 * t219);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = fma(qd6 * s5, t180, qd5 * fma(c5, t203, -t290));
+    let m46 = T::fma(qd6 * s5, t180, qd5 * T::fma(c5, t203, -t290));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m55 = qd6 * t98;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m56 = qd6 * t199;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m66 = 0.0;
+    let m66 = k0;
     MassMatrixUpper {
         m11,
         m12,

@@ -4,48 +4,58 @@
 
 /// Outputs of [`regressor`]: the six rows of Y.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Regressor {
+pub struct Regressor<T = f64> {
     /// Row 1 of Y: ∂τ1/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y1: [f64; 57],
+    pub y1: [T; 57],
     /// Row 2 of Y: ∂τ2/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y2: [f64; 57],
+    pub y2: [T; 57],
     /// Row 3 of Y: ∂τ3/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y3: [f64; 57],
+    pub y3: [T; 57],
     /// Row 4 of Y: ∂τ4/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y4: [f64; 57],
+    pub y4: [T; 57],
     /// Row 5 of Y: ∂τ5/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y5: [f64; 57],
+    pub y5: [T; 57],
     /// Row 6 of Y: ∂τ6/∂π for π in the order of [`REGRESSOR_PARAMS`].
-    pub y6: [f64; 57],
+    pub y6: [T; 57],
 }
 /// The identification regressor Y(q, q̇, q̈, g0) with τ = Y π, π = (p1…p51, pg1…).
 ///
 /// Column k is ∂τ/∂π_k of inverse dynamics, differentiated symbolically by codegen; no column is
 /// written by hand. Branch-free and allocation-free.
 #[must_use]
-pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regressor {
-    use crate::fma;
-    let [_q1, _q2, _q3, _q4, _q5, _q6] = *q;
+pub fn regressor<T: crate::Real>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    qdd: &[T; 6],
+    g0: f64,
+) -> Regressor<T> {
     let [qd1, qd2, qd3, qd4, qd5, qd6] = *qd;
     let [qdd1, qdd2, qdd3, qdd4, qdd5, qdd6] = *qdd;
-    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = crate::sin_cos6(q);
+    let ([_s1, s2, s3, s4, s5, s6], [_c1, c2, c3, c4, c5, c6]) = T::sin_cos6(q);
+    let g0 = T::splat(g0);
+    let k0 = T::splat(0.0);
+    let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
+    let k2 = T::splat(2.0);
+    let k4 = T::splat(4.0);
+    let k8 = T::splat(8.0);
     let t0 = s4 * s6;
     let t1 = c3 * c3;
-    let t2 = 2.0 * t1;
+    let t2 = k2 * t1;
     let t3 = c4 * c5;
     let t4 = s4 * c6;
     let t5 = c4 * s5;
     let t6 = c4 * c4;
     let t7 = c5 * c5;
     let t8 = c6 * c6;
-    let t9 = 2.0 * t7;
+    let t9 = k2 * t7;
     let t10 = s6 * s6;
-    let t11 = 2.0 * t6;
+    let t11 = k2 * t6;
     let t12 = s5 * s5;
     let t13 = s2 * c3;
     let t14 = s3 * s3;
     let t15 = t7 - t12;
-    let t16 = 4.0 * t7;
+    let t16 = k4 * t7;
     let t17 = c4 * c6;
     let t18 = s3 * t7;
     let t19 = s4 * c5;
@@ -58,10 +68,10 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t26 = t6 - t25;
     let t27 = s4 * s5;
     let t28 = s4 * t8;
-    let t29 = -2.0 * t12;
+    let t29 = -k2 * t12;
     let t30 = t9 + t29;
     let t31 = -t7 + t12;
-    let t32 = fma(-2.0, t8, 2.0 * t10);
+    let t32 = T::fma(-k2, t8, k2 * t10);
     let t33 = qd2 * qd2;
     let t34 = qd3 * qd3;
     let t35 = qd4 * qd4;
@@ -69,54 +79,54 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t37 = qd6 * qd6;
     let t38 = qd1 * qd1;
     let t39 = qdd1 * c2;
-    let t40 = -2.0 * t14;
+    let t40 = -k2 * t14;
     let t41 = t2 + t40;
-    let t42 = fma(-2.0, c2 * c2, 2.0 * s2 * s2);
+    let t42 = T::fma(-k2, c2 * c2, k2 * s2 * s2);
     let t43 = t38 * t41;
-    let t44 = 2.0 * t12;
-    let t45 = -2.0 * t7;
-    let t46 = fma(-2.0, t25, t11);
+    let t44 = k2 * t12;
+    let t45 = -k2 * t7;
+    let t46 = T::fma(-k2, t25, t11);
     let t47 = t34 * t46;
     let t48 = -t35 * c5 * s5;
-    let t49 = fma(-2.0, t10, 2.0 * t8);
-    let t50 = -2.0 + t2;
-    let t51 = -2.0 * t1;
-    let t52 = 2.0 + t51;
-    let t53 = fma(2.0, t14, t51);
+    let t49 = T::fma(-k2, t10, k2 * t8);
+    let t50 = -k2 + t2;
+    let t51 = -k2 * t1;
+    let t52 = k2 + t51;
+    let t53 = T::fma(k2, t14, t51);
     let t54 = s5 * t53;
-    let t55 = 2.0 * s3;
-    let t56 = -2.0 * s3;
+    let t55 = k2 * s3;
+    let t56 = -k2 * s3;
     let t57 = t44 + t45;
     let t58 = t6 * t57;
-    let t59 = -1.0 + t9;
-    let t60 = 1.0 + t45;
-    let t61 = 1.0 + t7;
-    let t62 = -2.0 + t45;
-    let t63 = c3 * fma(t6, t62, 4.0 + t45);
-    let t64 = -2.0 + t9;
-    let t65 = -1.0 - t7;
-    let t66 = 2.0 + t9;
-    let t67 = -2.0 * t6;
-    let t68 = fma(t1, -2.0 + t67, 2.0);
-    let t69 = 4.0 + t16;
-    let t70 = t10 * (2.0 + t45);
+    let t59 = -k1 + t9;
+    let t60 = k1 + t45;
+    let t61 = k1 + t7;
+    let t62 = -k2 + t45;
+    let t63 = c3 * T::fma(t6, t62, k4 + t45);
+    let t64 = -k2 + t9;
+    let t65 = -k1 - t7;
+    let t66 = k2 + t9;
+    let t67 = -k2 * t6;
+    let t68 = T::fma(t1, -k2 + t67, k2);
+    let t69 = k4 + t16;
+    let t70 = t10 * (k2 + t45);
     let t71 = t8 * t64;
-    let t72 = fma(t8, t66, t10 * t62);
+    let t72 = T::fma(t8, t66, t10 * t62);
     let t73 = t6 * t30;
     let t74 = c6 * t57;
-    let t75 = fma(2.0, t25, t67);
-    let t76 = 4.0 * qd4;
+    let t75 = T::fma(k2, t25, t67);
+    let t76 = k4 * qd4;
     let t77 = c4 * t53;
     let t78 = qd3 * qd4;
-    let t79 = -2.0 * qdd3;
+    let t79 = -k2 * qdd3;
     let t80 = t44 + t45 + t73;
     let t81 = t10 - t8;
-    let t82 = -2.0 + t11;
-    let t83 = 2.0 * qd3;
-    let t84 = 2.0 * qdd3;
+    let t82 = -k2 + t11;
+    let t83 = k2 * qd3;
+    let t84 = k2 * qdd3;
     let t85 = qd3 * qd5;
-    let t86 = 4.0 * qd5;
-    let t87 = 4.0 * qd6;
+    let t86 = k4 * qd5;
+    let t87 = k4 * qd6;
     let t88 = qd5 * qd6;
     let t89 = qd3 * t80;
     let t90 = qdd5 + t48;
@@ -143,20 +153,20 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t111 = s3 * t100;
     let t112 = c3 * t100;
     let t113 = qd2 * t95;
-    let t114 = -2.0 * t92;
+    let t114 = -k2 * t92;
     let t115 = t92 + t106;
     let t116 = t46 * t78;
     let t117 = qdd3 * t110;
     let t118 = s3 * t110;
     let t119 = c3 * t110;
-    let t120 = c6 * fma(s6, t115, t104);
-    let t121 = 2.0 * t92;
+    let t120 = c6 * T::fma(s6, t115, t104);
+    let t121 = k2 * t92;
     let t122 = c6 * t115;
     let t123 = c2 * t100;
     let t124 = c2 * t110;
-    let t125 = fma(s6, t80, 2.0 * t4 * t3);
+    let t125 = T::fma(s6, t80, k2 * t4 * t3);
     let t126 = c6 * t100;
-    let t127 = fma(t59, t4, t99);
+    let t127 = T::fma(t59, t4, t99);
     let t128 = s5 * s3;
     let t129 = c3 * qd1;
     let t130 = s2 * qdd1;
@@ -170,16 +180,16 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t138 = s5 * t17;
     let t139 = t137 - t17;
     let t140 = t0 * t128;
-    let t141 = -2.0 * t0;
+    let t141 = -k2 * t0;
     let t142 = t37 * t139;
     let t143 = qd3 * t129;
     let t144 = qd4 * t129;
     let t145 = qdd3 * t139;
     let t146 = c3 * t139;
     let t147 = s3 * t139;
-    let t148 = 2.0 * t128;
-    let t149 = -2.0 * t128;
-    let t150 = -4.0 * t128;
+    let t148 = k2 * t128;
+    let t149 = -k2 * t128;
+    let t150 = -k4 * t128;
     let t151 = c2 * t139;
     let t152 = qd4 * t139;
     let t153 = s4 * t129;
@@ -195,10 +205,10 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t163 = s6 * t159;
     let t164 = t102 + t163;
     let t165 = c2 * t156;
-    let t166 = fma(c2, t159, s2 * t115);
-    let t167 = fma(t24, t4, s6 * t166);
-    let t168 = -4.0 * t109;
-    let t169 = fma(c6, t9 + t29 + t58, 2.0 * t3 * t0);
+    let t166 = T::fma(c2, t159, s2 * t115);
+    let t167 = T::fma(t24, t4, s6 * t166);
+    let t168 = -k4 * t109;
+    let t169 = T::fma(c6, t9 + t29 + t58, k2 * t3 * t0);
     let t170 = c6 * s5;
     let t171 = c3 * qdd1;
     let t172 = s3 * t92;
@@ -209,28 +219,28 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t177 = t41 * t173;
     let t178 = s3 * t173;
     let t179 = qdd3 * t170;
-    let t180 = fma(2.0 * c5, t88, qdd6 * s5);
-    let t181 = fma(t50, t3, (-2.0) * t172);
-    let t182 = fma(2.0, t172, t52 * t3);
-    let t183 = fma(t52, t4, s6 * t182);
-    let t184 = 4.0 * t172;
-    let t185 = qd1 * fma(t41, t4, s6 * fma(-4.0, t172, t41 * t3));
+    let t180 = T::fma(k2 * c5, t88, qdd6 * s5);
+    let t181 = T::fma(t50, t3, (-k2) * t172);
+    let t182 = T::fma(k2, t172, t52 * t3);
+    let t183 = T::fma(t52, t4, s6 * t182);
+    let t184 = k4 * t172;
+    let t185 = qd1 * T::fma(t41, t4, s6 * T::fma(-k4, t172, t41 * t3));
     let t186 = s3 * t174;
     let t187 = c3 * t174;
     let t188 = -t109 - t20;
     let t189 = t37 * t188;
     let t190 = qdd6 * t188;
-    let t191 = fma(2.0, t109, 2.0 * t20);
+    let t191 = T::fma(k2, t109, k2 * t20);
     let t192 = qdd3 * t188;
-    let t193 = fma(t52, t20, t52 * t109);
+    let t193 = T::fma(t52, t20, t52 * t109);
     let t194 = c3 * t188;
     let t195 = s3 * t188;
-    let t196 = fma(t50, t0, c6 * t182);
-    let t197 = fma(c3, fma(8.0, t157, c3 * (t44 + t45 + t58)), t9 + t29);
-    let t198 = -2.0 * t157;
-    let t199 = fma(c3, fma(4.0, t157, t63), -2.0 + t9);
+    let t196 = T::fma(t50, t0, c6 * t182);
+    let t197 = T::fma(c3, T::fma(k8, t157, c3 * (t44 + t45 + t58)), t9 + t29);
+    let t198 = -k2 * t157;
+    let t199 = T::fma(c3, T::fma(k4, t157, t63), -k2 + t9);
     let t200 = c2 * t188;
-    let t201 = qd1 * fma(t41, t0, c6 * fma(t53, t3, t184));
+    let t201 = qd1 * T::fma(t41, t0, c6 * T::fma(t53, t3, t184));
     let t202 = qd4 * t188;
     let t203 = t188 * t171;
     let t204 = -t20 + t168;
@@ -242,32 +252,32 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t210 = t19 * t129;
     let t211 = s2 * qd2;
     let t212 = qd1 * t1 * t75;
-    let t213 = 2.0 * t206;
+    let t213 = k2 * t206;
     let t214 = qd5 * t207;
     let t215 = t25 * t206;
-    let t216 = -2.0 * t206;
-    let t217 = 2.0 * t209;
+    let t216 = -k2 * t206;
+    let t217 = k2 * t209;
     let t218 = t209 - qdd4;
     let t219 = s4 * t218;
     let t220 = c4 * t205;
     let t221 = -t4 - t99;
-    let t222 = 2.0 * t99;
+    let t222 = k2 * t99;
     let t223 = qdd4 * t221;
-    let t224 = -2.0 * t108;
-    let t225 = fma(2.0, t4, t222);
+    let t224 = -k2 * t108;
+    let t225 = T::fma(k2, t4, t222);
     let t226 = s3 * t221;
     let t227 = c3 * t221;
-    let t228 = 2.0 * t108;
-    let t229 = -2.0 * t99;
+    let t228 = k2 * t108;
+    let t229 = -k2 * t99;
     let t230 = c2 * t221;
-    let t231 = -4.0 * t99;
-    let t232 = c6 * fma(t31, t4, -t99);
+    let t231 = -k4 * t99;
+    let t232 = c6 * T::fma(t31, t4, -t99);
     let t233 = t0 * t206;
     let t234 = t134 - t206;
     let t235 = c6 * t234;
     let t236 = s6 * t234;
     let t237 = qd3 * t234;
-    let t238 = c4 * fma(c3, fma(t57, t4, t229), t136);
+    let t238 = c4 * T::fma(c3, T::fma(t57, t4, t229), t136);
     let t239 = s3 * t200;
     let t240 = c4 * c3;
     let t241 = c5 * s3;
@@ -280,40 +290,44 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t248 = qdd1 * t247;
     let t249 = c6 * t247;
     let t250 = s6 * t247;
-    let t251 = -2.0 * t107;
-    let t252 = 2.0 * t107;
-    let t253 = 4.0 * t107;
+    let t251 = -k2 * t107;
+    let t252 = k2 * t107;
+    let t253 = k4 * t107;
     let t254 = c3 * t124;
     let t255 = g0 * t247;
     let t256 = t0 * t241;
-    let t257 = fma(
+    let t257 = T::fma(
         c3,
-        fma(
-            fma(-8.0 * s6, t4, fma(-4.0, t10, 4.0 * t8) * t3),
+        T::fma(
+            T::fma(-k8 * s6, t4, T::fma(-k4, t10, k4 * t8) * t3),
             t128,
             c3
-                * fma(
+                * T::fma(
                     t8,
-                    4.0 + t45,
-                    fma(t10, t9 - 4.0, c4 * fma(8.0, t245, c4 * fma(t8, t62, t10 * t66))),
+                    k4 + t45,
+                    T::fma(
+                        t10,
+                        t9 - k4,
+                        c4 * T::fma(k8, t245, c4 * T::fma(t8, t62, t10 * t66)),
+                    ),
                 ),
         ),
         t70 + t71,
     );
-    let t258 = fma(2.0, t245, c4 * t81);
-    let t259 = fma(t7, t32, c4 * fma(-8.0, t245, c4 * t72));
-    let t260 = fma(c4, t49, (-4.0) * t245);
+    let t258 = T::fma(k2, t245, c4 * t81);
+    let t259 = T::fma(t7, t32, c4 * T::fma(-k8, t245, c4 * t72));
+    let t260 = T::fma(c4, t49, (-k4) * t245);
     let t261 = qd6 * t260;
     let t262 = -t108 - t241;
-    let t263 = fma(-2.0, t241, t224);
-    let t264 = fma(c5, fma(-4.0, t241, t224), t55);
-    let t265 = fma(4.0, t108, 4.0 * t241);
-    let t266 = fma(2.0, t241, t228);
+    let t263 = T::fma(-k2, t241, t224);
+    let t264 = T::fma(c5, T::fma(-k4, t241, t224), t55);
+    let t265 = T::fma(k4, t108, k4 * t241);
+    let t266 = T::fma(k2, t241, t228);
     let t267 = c5 * t266;
     let t268 = -s3 + t267;
-    let t269 = fma(c4, -t241 + t224, t92);
+    let t269 = T::fma(c4, -t241 + t224, t92);
     let t270 = c6 * t269;
-    let t271 = c4 * fma(s6, t268, t253);
+    let t271 = c4 * T::fma(s6, t268, t253);
     let t272 = c4 * (t241 + t228);
     let t273 = -t92 + t272;
     let t274 = s6 * t273;
@@ -321,76 +335,77 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t276 = s6 * t262;
     let t277 = c5 * t263;
     let t278 = t55 + t277;
-    let t279 = fma(s6, t278, t251);
-    let t280 = fma(t8, t278, s6 * fma(s6, t56 + t267, t253));
+    let t279 = T::fma(s6, t278, t251);
+    let t280 = T::fma(t8, t278, s6 * T::fma(s6, t56 + t267, t253));
     let t281 = qd6 * t280;
     let t282 = s3 + t277;
-    let t283 = fma(s6, t269, t282 * t4);
-    let t284 = fma(-2.0 * t25, t92, c4 * t266);
+    let t283 = T::fma(s6, t269, t282 * t4);
+    let t284 = T::fma(-k2 * t25, t92, c4 * t266);
     let t285 = c5 * t284;
-    let t286 = fma(-4.0, t108, -t241);
-    let t287 = fma(2.0 * t6, c6, s4 * fma(-2.0, t4, t231)) * t244;
+    let t286 = T::fma(-k4, t108, -t241);
+    let t287 = T::fma(k2 * t6, c6, s4 * T::fma(-k2, t4, t231)) * t244;
     let t288 = qdd5 * t262;
-    let t289 = fma(c2, t234, s2 * t262);
-    let t290 = fma(c2, t247, s2 * t234);
-    let t291 = c6 * fma(t110, t241, s5 * fma(c3, fma(c4, t191, -s6), -t158));
+    let t289 = T::fma(c2, t234, s2 * t262);
+    let t290 = T::fma(c2, t247, s2 * t234);
+    let t291 = c6 * T::fma(t110, t241, s5 * T::fma(c3, T::fma(c4, t191, -s6), -t158));
     let t292 = c6 * qd1;
     let t293 = s4 * qd4;
     let t294 = t19 * qd3;
     let t295 = qdd4 * t170;
     let t296 = t82 * t244;
     let t297 = t210 * t265;
-    let t298 = 2.0 * t101;
-    let t299 = c5 * fma(-2.0, t105, (-2.0) * t104);
-    let t300 = -2.0 * t101;
-    let t301 = -4.0 * t101;
-    let t302 = 4.0 * t101;
-    let t303 = 8.0 * t101;
+    let t298 = k2 * t101;
+    let t299 = c5 * T::fma(-k2, t105, (-k2) * t104);
+    let t300 = -k2 * t101;
+    let t301 = -k4 * t101;
+    let t302 = k4 * t101;
+    let t303 = k8 * t101;
     let t304 = t92 * t293;
     let t305 = t17 - t137;
-    let t306 = -2.0 * t137;
+    let t306 = -k2 * t137;
     let t307 = qdd6 * t305;
-    let t308 = fma(2.0, t17, t306);
+    let t308 = T::fma(k2, t17, t306);
     let t309 = s3 * t305;
     let t310 = c3 * t305;
-    let t311 = fma(t52, t17, t50 * t137);
-    let t312 = 2.0 * t137;
-    let t313 = fma(-2.0, t17, t312);
+    let t311 = T::fma(t52, t17, t50 * t137);
+    let t312 = k2 * t137;
+    let t313 = T::fma(-k2, t17, t312);
     let t314 = c2 * t305;
     let t315 = c3 * s2 * t139;
     let t316 = qd4 * t308;
-    let t317 = fma(4.0, t137, -t17);
-    let t318 = fma(t66, t17, t306);
+    let t317 = T::fma(k4, t137, -t17);
+    let t318 = T::fma(t66, t17, t306);
     let t319 = t128 - t101;
     let t320 = t148 + t300;
     let t321 = t149 + t302;
     let t322 = t298 + t149;
     let t323 = -t128 + t302;
-    let t324 = c6 * fma(t323, t0, c6 * fma(c3, fma(t6, t65, t25 * t61), t157));
+    let t324 = c6 * T::fma(t323, t0, c6 * T::fma(c3, T::fma(t6, t65, t25 * t61), t157));
     let t325 = t128 + t300;
     let t326 = t298 - t128;
-    let t327 = fma(s5, t326, t18);
-    let t328 = fma(4.0, t128, t301);
+    let t327 = T::fma(s5, t326, t18);
+    let t328 = T::fma(k4, t128, t301);
     let t329 = t303 + t150;
     let t330 = t302 + t150;
     let t331 = qd5 * t319;
     let t332 = c4 * t326;
-    let t333 = fma(c2, t115, s2 * t319);
+    let t333 = T::fma(c2, t115, s2 * t319);
     let t334 = c2 * t309;
     let t335 = s2 * t309;
     let t336 = qdd1 * t309;
-    let t337 = c6 * fma(t149 + t303, t4, s6 * fma(c3, fma(t6, t66, t25 * t62), t198));
-    let t338 = c5 * fma(c4, t319, t215);
-    let t339 = fma(c4, t325, t206);
+    let t337 = c6
+        * T::fma(t149 + t303, t4, s6 * T::fma(c3, T::fma(t6, t66, t25 * t62), t198));
+    let t338 = c5 * T::fma(c4, t319, t215);
+    let t339 = T::fma(c4, t325, t206);
     let t340 = t320 * t210;
     let t341 = c6
-        * fma(
+        * T::fma(
             t308,
             t241,
-            s5 * fma(2.0, t140, c3 * fma(-2.0, c6, c4 * fma(-4.0, t137, 4.0 * t17))),
+            s5 * T::fma(k2, t140, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t137, k4 * t17))),
         );
     let t342 = t327 * t242;
-    let t343 = fma(2.0, t215, c4 * t320);
+    let t343 = T::fma(k2, t215, c4 * t320);
     let t344 = s5 * t4;
     let t345 = c3 * qd4;
     let t346 = c6 * qd3;
@@ -400,14 +415,14 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t350 = t0 * t92;
     let t351 = t19 * qdd1;
     let t352 = c3 * t348;
-    let t353 = -2.0 * t349;
-    let t354 = fma(-s4, t348, qdd1 * c4);
-    let t355 = 2.0 * t350;
-    let t356 = -2.0 * t350;
-    let t357 = fma(s4, t178 - t171, -t349 - qdd5);
-    let t358 = fma(-2.0, t347, c4 * t225);
-    let t359 = fma(c6, fma(c5, t247, -s3), -t350);
-    let t360 = c4 * fma(4.0, t350, c6 * t282);
+    let t353 = -k2 * t349;
+    let t354 = T::fma(-s4, t348, qdd1 * c4);
+    let t355 = k2 * t350;
+    let t356 = -k2 * t350;
+    let t357 = T::fma(s4, t178 - t171, -t349 - qdd5);
+    let t358 = T::fma(-k2, t347, c4 * t225);
+    let t359 = T::fma(c6, T::fma(c5, t247, -s3), -t350);
+    let t360 = c4 * T::fma(k4, t350, c6 * t282);
     let t361 = c6 * c3;
     let t362 = s5 * qd6;
     let t363 = c5 * qdd4;
@@ -418,78 +433,82 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t368 = t4 * t268;
     let t369 = t19 * t95;
     let t370 = qd1 * qd5;
-    let t371 = t129 * fma(t263, t17, s4 * fma(s6, fma(c5, t265, t56), t252));
-    let t372 = 2.0 * t364;
-    let t373 = -2.0 * t364;
+    let t371 = t129 * T::fma(t263, t17, s4 * T::fma(s6, T::fma(c5, t265, t56), t252));
+    let t372 = k2 * t364;
+    let t373 = -k2 * t364;
     let t374 = qd5 * (t373 - qd5);
-    let t375 = fma(s5, fma(c4, t78, t366), qdd6 + t363);
-    let t376 = 2.0 * t365;
-    let t377 = -2.0 * t365;
+    let t375 = T::fma(s5, T::fma(c4, t78, t366), qdd6 + t363);
+    let t376 = k2 * t365;
+    let t377 = -k2 * t365;
     let t378 = t139 * t361;
     let t379 = t191 * t361;
-    let t380 = c5 * fma(-4.0, t140, t361);
+    let t380 = c5 * T::fma(-k4, t140, t361);
     let t381 = t258 * t362;
     let t382 = c3 * t314;
     let t383 = -qd5 - t153 - t364;
-    let t384 = qd3 * t170 * fma(4.0, t347, c4 * fma(-4.0, t4, t231));
+    let t384 = qd3 * t170 * T::fma(k4, t347, c4 * T::fma(-k4, t4, t231));
     let t385 = t0 * c3;
     let t386 = c5 * t128;
     let t387 = c4 * t172;
     let t388 = qd4 * t170;
     let t389 = c2 * qdd2;
     let t390 = t19 * qdd3;
-    let t391 = t346 * fma(2.0 * t6, t347, s4 * t318);
-    let t392 = 2.0 * t18;
-    let t393 = -2.0 * t18;
-    let t394 = 2.0 * t98;
-    let t395 = -2.0 * t98;
+    let t391 = t346 * T::fma(k2 * t6, t347, s4 * t318);
+    let t392 = k2 * t18;
+    let t393 = -k2 * t18;
+    let t394 = k2 * t98;
+    let t395 = -k2 * t98;
     let t396 = t0 - t98;
     let t397 = c3 * t396;
     let t398 = s3 * t396;
-    let t399 = 4.0 * t98;
+    let t399 = k4 * t98;
     let t400 = c2 * t396;
     let t401 = qd6 * t396;
-    let t402 = 2.0 * t386;
-    let t403 = -2.0 * t386;
-    let t404 = -4.0 * t386;
-    let t405 = 2.0 * t143;
-    let t406 = fma(2.0, t0, t395);
+    let t402 = k2 * t386;
+    let t403 = -k2 * t386;
+    let t404 = -k4 * t386;
+    let t405 = k2 * t143;
+    let t406 = T::fma(k2, t0, t395);
     let t407 = t394 + t141;
-    let t408 = fma(t30, t0, t395);
-    let t409 = c4 * fma(c3, t408, t135);
+    let t408 = T::fma(t30, t0, t395);
+    let t409 = c4 * T::fma(c3, t408, t135);
     let t410 = c6 * t408;
     let t411 = c6 * t407;
-    let t412 = fma(c5, t41, (-4.0) * t387);
-    let t413 = fma(4.0, t387, c5 * fma(4.0, t14, (-4.0) * t1));
+    let t412 = T::fma(c5, t41, (-k4) * t387);
+    let t413 = T::fma(k4, t387, c5 * T::fma(k4, t14, (-k4) * t1));
     let t414 = qd1
-        * fma(
+        * T::fma(
             c5,
-            fma(4.0 * s6, t172, t53 * t4),
-            c4 * fma(4.0 * t4, t172, s6 * fma(c5, t413, t2 + t40)),
+            T::fma(k4 * s6, t172, t53 * t4),
+            c4 * T::fma(k4 * t4, t172, s6 * T::fma(c5, t413, t2 + t40)),
         );
     let t415 = t209 + t405;
-    let t416 = fma(t59, t240, t403);
+    let t416 = T::fma(t59, t240, t403);
     let t417 = c6 * t416;
-    let t418 = fma(t15, t240, t403);
+    let t418 = T::fma(t15, t240, t403);
     let t419 = qd5 * t418;
     let t420 = s6 * t418;
-    let t421 = fma(t30, t240, t404);
+    let t421 = T::fma(t30, t240, t404);
     let t422 = t421 * t242;
-    let t423 = fma(s6, t416, t154);
-    let t424 = fma(2.0 * t6, s6, s4 * (t141 + t399)) * t244;
-    let t425 = fma(s5, fma(c5, t68, 2.0 * t387), (-2.0 * t240) * t18);
-    let t426 = fma(c6, fma(t31, t240, t402), t233);
-    let t427 = fma(s5, t148 + t301, t393);
+    let t423 = T::fma(s6, t416, t154);
+    let t424 = T::fma(k2 * t6, s6, s4 * (t141 + t399)) * t244;
+    let t425 = T::fma(s5, T::fma(c5, t68, k2 * t387), (-k2 * t240) * t18);
+    let t426 = T::fma(c6, T::fma(t31, t240, t402), t233);
+    let t427 = T::fma(s5, t148 + t301, t393);
     let t428 = s6 * t427;
     let t429 = t320 * t385;
-    let t430 = fma(s5, t320, t393);
-    let t431 = fma(c6, t320, 2.0 * t385);
-    let t432 = fma(s5, t321, t392);
+    let t430 = T::fma(s5, t320, t393);
+    let t431 = T::fma(c6, t320, k2 * t385);
+    let t432 = T::fma(s5, t321, t392);
     let t433 = c6 * t432;
-    let t434 = fma(c6, t319, t385);
+    let t434 = T::fma(c6, t319, t385);
     let t435 = qd5 * t427;
     let t436 = qd1
-        * fma(c6, fma(c3, fma(-8.0, t157, c3 * (t9 + t29 + t73)), t44 + t45), t429);
+        * T::fma(
+            c6,
+            T::fma(c3, T::fma(-k8, t157, c3 * (t9 + t29 + t73)), t44 + t45),
+            t429,
+        );
     let t437 = s4 * qd1 * t412;
     let t438 = c6 * qdd5;
     let t439 = s5 * qd5;
@@ -497,39 +516,39 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t441 = c5 * qdd3;
     let t442 = s2 * qd3;
     let t443 = s6 * t7;
-    let t444 = 2.0 * t440;
+    let t444 = k2 * t440;
     let t445 = t444 - qd4;
     let t446 = qd4 * t445;
     let t447 = -t36 + t446;
     let t448 = t34 + t446;
-    let t449 = -2.0 * t440;
-    let t450 = 2.0 * t102;
-    let t451 = -2.0 * t134;
-    let t452 = 2.0 * t134;
+    let t449 = -k2 * t440;
+    let t450 = k2 * t102;
+    let t451 = -k2 * t134;
+    let t452 = k2 * t134;
     let t453 = t206 - t134;
     let t454 = t213 + t451;
-    let t455 = fma(c4, -t206 + t452, -t128);
+    let t455 = T::fma(c4, -t206 + t452, -t128);
     let t456 = c5 * t453;
-    let t457 = c6 * fma(c6, -c3 + t456, t140);
+    let t457 = c6 * T::fma(c6, -c3 + t456, t140);
     let t458 = t452 + t216;
     let t459 = c5 * t458;
-    let t460 = c6 * fma(2.0, t158, s6 * fma(2.0, c3, t459));
+    let t460 = c6 * T::fma(k2, t158, s6 * T::fma(k2, c3, t459));
     let t461 = t93 * t454;
     let t462 = t208 * t458;
     let t463 = t38 * t454;
-    let t464 = fma(c2, t453, s2 * t247);
-    let t465 = fma(c2, t262, s2 * t453);
+    let t464 = T::fma(c2, t453, s2 * t247);
+    let t465 = T::fma(c2, t262, s2 * t453);
     let t466 = t38 * t458;
-    let t467 = fma(s6, t319, -t102);
-    let t468 = fma(t8, t319, s6 * (t450 + t163));
+    let t467 = T::fma(s6, t319, -t102);
+    let t468 = T::fma(t8, t319, s6 * (t450 + t163));
     let t469 = qd6 * t468;
-    let t470 = fma(s6, t322, t450);
-    let t471 = fma(c4, fma(s6, t318, 2.0 * t8 * t19), (-2.0 * c6) * t443);
-    let t472 = qd1 * fma(t320, t102, s6 * t197);
-    let t473 = fma(s6, fma(c6, t278, t350), (-t92) * t28);
+    let t470 = T::fma(s6, t322, t450);
+    let t471 = T::fma(c4, T::fma(s6, t318, k2 * t8 * t19), (-k2 * c6) * t443);
+    let t472 = qd1 * T::fma(t320, t102, s6 * t197);
+    let t473 = T::fma(s6, T::fma(c6, t278, t350), (-t92) * t28);
     let t474 = qd6 * t473;
-    let t475 = fma(qd4, qd4 - t440, t374);
-    let t476 = c6 * fma(c6, t418, -t233);
+    let t475 = T::fma(qd4, qd4 - t440, t374);
+    let t476 = c6 * T::fma(c6, t418, -t233);
     let t477 = c6 * qdd3;
     let t478 = s3 * t191;
     let t479 = s6 * s5;
@@ -538,60 +557,61 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t482 = c4 * qd5;
     let t483 = t0 * t60;
     let t484 = qd3 * qd6;
-    let t485 = fma(2.0, t482, t83);
+    let t485 = T::fma(k2, t482, t83);
     let t486 = t98 + t483;
     let t487 = qd4 * t478;
     let t488 = t24 * t481;
-    let t489 = fma(c4, t413, t184) * t480;
-    let t490 = c6 * fma(-2.0, t154, s6 * fma(4.0, t386, t57 * t240));
+    let t489 = T::fma(c4, t413, t184) * t480;
+    let t490 = c6 * T::fma(-k2, t154, s6 * T::fma(k4, t386, t57 * t240));
     let t491 = s5 * t0;
     let t492 = c5 * qd5;
     let t493 = c4 * t34;
     let t494 = s4 * qdd4;
     let t495 = s6 * t17;
     let t496 = qd1 * qd6;
-    let t497 = t129 * fma(t263, t20, s4 * fma(c6, t427, t355));
-    let t498 = fma(-t35, c4, -t494);
+    let t497 = t129 * T::fma(t263, t20, s4 * T::fma(c6, t427, t355));
+    let t498 = T::fma(-t35, c4, -t494);
     let t499 = -t92 - t106;
-    let t500 = 2.0 * t103;
-    let t501 = fma(-2.0, t106, t114);
+    let t500 = k2 * t103;
+    let t501 = T::fma(-k2, t106, t114);
     let t502 = s6 * t499;
-    let t503 = 2.0 * t106;
+    let t503 = k2 * t106;
     let t504 = t121 + t503;
     let t505 = qd5 * t501;
     let t506 = c5 * t501;
-    let t507 = fma(c2, t499, s2 * t159);
-    let t508 = fma(t8 - t10, t19, 2.0 * t495);
+    let t507 = T::fma(c2, t499, s2 * t159);
+    let t508 = T::fma(t8 - t10, t19, k2 * t495);
     let t509 = qd6 * t508;
-    let t510 = fma(t49, t19, 4.0 * t495);
+    let t510 = T::fma(t49, t19, k4 * t495);
     let t511 = t38 * t501;
-    let t512 = fma(s6, t504, 2.0 * t104);
+    let t512 = T::fma(s6, t504, k2 * t104);
     let t513 = qd6 * t512;
-    let t514 = fma(c2, t319, s2 * t499);
-    let t515 = fma(t24, t0, c6 * t514);
-    let t516 = c5 * fma(-2.0, t103, t376);
-    let t517 = fma(c6, t504, t377);
+    let t514 = T::fma(c2, t319, s2 * t499);
+    let t515 = T::fma(t24, t0, c6 * t514);
+    let t516 = c5 * T::fma(-k2, t103, t376);
+    let t517 = T::fma(c6, t504, t377);
     let t518 = c6 * t517;
-    let t519 = fma(c6, t501, t376);
+    let t519 = T::fma(c6, t501, t376);
     let t520 = qd6 * t517;
     let t521 = t510 * t362;
-    let t522 = fma(-2.0, t153, t373 - qd5) * t492;
-    let t523 = fma(s4, t415, t493);
+    let t522 = T::fma(-k2, t153, t373 - qd5) * t492;
+    let t523 = T::fma(s4, t415, t493);
     let t524 = c6 * c5;
     let t525 = s5 * qdd4;
     let t526 = s4 * t34;
     let t527 = c4 * qd4;
     let t528 = s6 * qdd5;
-    let t529 = -2.0 * t178;
+    let t529 = -k2 * t178;
     let t530 = t171 + t529;
-    let t531 = fma(2.0, t178, -t171);
+    let t531 = T::fma(k2, t178, -t171);
     let t532 = s4 * t531;
-    let t533 = fma(s4, t530, t349);
-    let t534 = fma(4.0 * t6, t524, s4 * fma(fma(-4.0, t7, -4.0), t20, t168)) * t346;
-    let t535 = fma(c4, t407, (-2.0) * t524);
+    let t533 = T::fma(s4, t530, t349);
+    let t534 = T::fma(k4 * t6, t524, s4 * T::fma(T::fma(-k4, t7, -k4), t20, t168))
+        * t346;
+    let t535 = T::fma(c4, t407, (-k2) * t524);
     let t536 = qd3 * t535 * t170;
     let t537 = c6 * t129
-        * fma(t320, t20, s4 * fma(2.0, t233, c6 * fma(t62, t240, t402)));
+        * T::fma(t320, t20, s4 * T::fma(k2, t233, c6 * T::fma(t62, t240, t402)));
     let t538 = s6 * c3;
     let t539 = c6 * qdd4;
     let t540 = s5 * qdd3;
@@ -599,14 +619,14 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t542 = s4 * t92;
     let t543 = c4 * qdd5;
     let t544 = t0 * t268;
-    let t545 = 2.0 * t541;
-    let t546 = fma(c5, t158 + t538, c4 * fma(c3, fma(t65, t4, t229), t136));
-    let t547 = c5 * fma(4.0, t158, t538);
+    let t545 = k2 * t541;
+    let t546 = T::fma(c5, t158 + t538, c4 * T::fma(c3, T::fma(t65, t4, t229), t136));
+    let t547 = c5 * T::fma(k4, t158, t538);
     let t548 = t544 + t270;
-    let t549 = fma(qd6, qd6 + t545, qd5 * t383);
-    let t550 = fma(fma(-2.0, qd4, t444), t242, t543 + t84);
+    let t549 = T::fma(qd6, qd6 + t545, qd5 * t383);
+    let t550 = T::fma(T::fma(-k2, qd4, t444), t242, t543 + t84);
     let t551 = c6 * t129
-        * fma(t328, t17, s4 * fma(4.0, t154, s6 * fma(t69, t240, t404)));
+        * T::fma(t328, t17, s4 * T::fma(k4, t154, s6 * T::fma(t69, t240, t404)));
     let t552 = s5 * qdd5;
     let t553 = c5 * qdd1;
     let t554 = s3 * t101;
@@ -618,34 +638,34 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t560 = s5 * t559;
     let t561 = t19 * t558;
     let t562 = qd4 * t561;
-    let t563 = -4.0 * t554;
+    let t563 = -k4 * t554;
     let t564 = t54 + t563;
-    let t565 = fma(4.0, t554, s5 * t41);
-    let t566 = qd1 * fma(s6, t565, 4.0 * c3 * t104);
-    let t567 = fma(t558, t4, s6 * t333);
+    let t565 = T::fma(k4, t554, s5 * t41);
+    let t566 = qd1 * T::fma(s6, t565, k4 * c3 * t104);
+    let t567 = T::fma(t558, t4, s6 * t333);
     let t568 = qd1
-        * fma(
+        * T::fma(
             c5,
-            fma(-4.0 * c6, t172, t53 * t0),
-            c4 * fma(4.0 * t0, t172, c6 * fma(t7, t41, s5 * t564)),
+            T::fma(-k4 * c6, t172, t53 * t0),
+            c4 * T::fma(k4 * t0, t172, c6 * T::fma(t7, t41, s5 * t564)),
         );
     let t569 = s4 * qd1 * t565;
-    let t570 = qd1 * fma(c6, t564, 4.0 * c3 * t365);
-    let t571 = fma(
+    let t570 = qd1 * T::fma(c6, t564, k4 * c3 * t365);
+    let t571 = T::fma(
         c5,
-        fma(-2.0, t140, 2.0 * t361),
-        c4 * fma(c3, fma(-4.0, t98, t66 * t0), 2.0 * t135),
+        T::fma(-k2, t140, k2 * t361),
+        c4 * T::fma(c3, T::fma(-k4, t98, t66 * t0), k2 * t135),
     );
     let t572 = s5 * t207;
     let t573 = c5 * t131;
-    let t574 = fma(2.0, t573, t525);
+    let t574 = T::fma(k2, t573, t525);
     let t575 = c4 * t574;
     let t576 = -t22 - t21;
     let t577 = t576 * t188;
-    let t578 = fma(
+    let t578 = T::fma(
         c5,
-        fma(s6, fma(-2.0, t158, -t538), c3 * t8),
-        c4 * fma(t8, t325, s6 * fma(c3, fma(t66, t4, t222), -t136)),
+        T::fma(s6, T::fma(-k2, t158, -t538), c3 * t8),
+        c4 * T::fma(t8, t325, s6 * T::fma(c3, T::fma(t66, t4, t222), -t136)),
     );
     let t579 = qd6 * t578;
     let t580 = t576 * t139;
@@ -654,23 +674,28 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t583 = s5 * t1;
     let t584 = c5 * qdd5;
     let t585 = c3 * t28;
-    let t586 = -2.0 * t581;
-    let t587 = fma(t52, t5, t586);
-    let t588 = fma(t50, t5, 2.0 * t581);
-    let t589 = fma(t53, t5, (-4.0) * t581);
+    let t586 = -k2 * t581;
+    let t587 = T::fma(t52, t5, t586);
+    let t588 = T::fma(t50, t5, k2 * t581);
+    let t589 = T::fma(t53, t5, (-k4) * t581);
     let t590 = t292
-        * fma(
-            fma(4.0, t4, 4.0 * t99),
+        * T::fma(
+            T::fma(k4, t4, k4 * t99),
             t583,
-            s3 * fma(t329, t4, s6 * fma(-4.0, t157, c3 * fma(t6, t69, t16 - 8.0))),
+            s3 * T::fma(t329, t4, s6 * T::fma(-k4, t157, c3 * T::fma(t6, t69, t16 - k8))),
         );
-    let t591 = fma(fma(-4.0, t206, c4 * t329), t582, s4 * fma(t32, t386, t72 * t240));
+    let t591 = T::fma(
+        T::fma(-k4, t206, c4 * t329),
+        t582,
+        s4 * T::fma(t32, t386, t72 * t240),
+    );
     let t592 = qd6 * t591;
-    let t593 = t292 * fma(t406, t583, s3 * fma(t321, t0, c6 * fma(2.0, t157, t63)));
-    let t594 = fma(s6, fma(-2.0, t385, c6 * t330), 2.0 * t585);
+    let t593 = t292
+        * T::fma(t406, t583, s3 * T::fma(t321, t0, c6 * T::fma(k2, t157, t63)));
+    let t594 = T::fma(s6, T::fma(-k2, t385, c6 * t330), k2 * t585);
     let t595 = qd6 * t594;
-    let t596 = fma(t320, t585, s6 * fma(t322, t385, c6 * t199));
-    let t597 = fma(c4, fma(-2.0, t554, t54), t586) * t480;
+    let t596 = T::fma(t320, t585, s6 * T::fma(t322, t385, c6 * t199));
+    let t597 = T::fma(c4, T::fma(-k2, t554, t54), t586) * t480;
     let t598 = s3 * t308;
     let t599 = c6 * qd6;
     let t600 = c5 * t34;
@@ -685,76 +710,76 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
     let t609 = -s5 * t608;
     let t610 = t604 * qdd4;
     let t611 = t604 * t110;
-    let t612 = fma(c6, t333, t608);
+    let t612 = T::fma(c6, t333, t608);
     let t613 = t604 * qd5;
-    let t614 = fma(s6, t507, t604 * t4);
+    let t614 = T::fma(s6, t507, t604 * t4);
     let t615 = t552 + t603;
-    let t616 = s4 * fma(2.0 * t170, t88, s6 * t615);
-    let t617 = s4 * fma(2.0 * t93, t362, c6 * (-t552 - t603));
-    let t618 = fma(2.0 * t93, t220, t616);
-    let t619 = fma(-2.0 * t131, t138, t617);
+    let t616 = s4 * T::fma(k2 * t170, t88, s6 * t615);
+    let t617 = s4 * T::fma(k2 * t93, t362, c6 * (-t552 - t603));
+    let t618 = T::fma(k2 * t93, t220, t616);
+    let t619 = T::fma(-k2 * t131, t138, t617);
     let t620 = c4 * s3;
     let t621 = s5 * t347;
     let t622 = c5 * t92;
-    let t623 = s6 * fma(t60, t620, (-2.0) * t622);
-    let t624 = c6 * fma(2.0, t622, t15 * t620);
-    let t625 = 2.0 * t621;
-    let t626 = qd1 * fma(c3, fma(c4, fma(s6, t430, t251), t299), t625);
+    let t623 = s6 * T::fma(t60, t620, (-k2) * t622);
+    let t624 = c6 * T::fma(k2, t622, t15 * t620);
+    let t625 = k2 * t621;
+    let t626 = qd1 * T::fma(c3, T::fma(c4, T::fma(s6, t430, t251), t299), t625);
     let t627 = t292
-        * fma(
-            -4.0,
+        * T::fma(
+            -k4,
             t621,
             c3
-                * fma(
+                * T::fma(
                     c5,
-                    fma(4.0, t104, 4.0 * t105),
-                    c4 * fma(s6, fma(4.0, t18, s5 * t330), t253),
+                    T::fma(k4, t104, k4 * t105),
+                    c4 * T::fma(s6, T::fma(k4, t18, s5 * t330), t253),
                 ),
         );
     let t628 = s6 * s3;
     let t629 = c5 * t170;
-    let t630 = 2.0 * t629;
+    let t630 = k2 * t629;
     let t631 = t19 * (t252 + t628);
-    let t632 = qd1 * fma(c3, fma(c4, fma(c6, t264, t355), t516), t630);
-    let t633 = t292 * fma(c3, fma(c4, fma(c6, t430, t355), t516), t630);
+    let t632 = qd1 * T::fma(c3, T::fma(c4, T::fma(c6, t264, t355), t516), t630);
+    let t633 = t292 * T::fma(c3, T::fma(c4, T::fma(c6, t430, t355), t516), t630);
     let t634 = c6 * s3;
     let t635 = t19 * (t634 + t356);
     let t636 = c3 * t242;
     let t637 = -t352 - qdd3;
-    let t638 = fma(c4, t530, s4 * t637);
-    let y1_1 = c2 * fma(-2.0, t556, t39);
-    let y1_2 = 0.0;
+    let t638 = T::fma(c4, t530, s4 * t637);
+    let y1_1 = c2 * T::fma(-k2, t556, t39);
+    let y1_2 = k0;
     let y1_3 = t39 - t556;
     let y1_4 = qdd1;
-    let y1_5 = fma(
+    let y1_5 = T::fma(
         s3,
         t189,
-        fma(
+        T::fma(
             qdd6,
             t309,
-            fma(
+            T::fma(
                 s3,
                 t162,
-                fma(
+                T::fma(
                     c3,
                     t192,
-                    fma(
+                    T::fma(
                         qdd1,
-                        fma(t52, t0, c6 * t181),
-                        fma(
+                        T::fma(t52, t0, c6 * t181),
+                        T::fma(
                             qd4,
-                            fma(2.0 * s3, t246, s3 * t202),
-                            fma(
+                            T::fma(k2 * s3, t246, s3 * t202),
+                            T::fma(
                                 qd1,
-                                fma(qd6, t183, fma(t587, t208, qd4 * t193)),
-                                fma(
+                                T::fma(qd6, t183, T::fma(t587, t208, qd4 * t193)),
+                                T::fma(
                                     s3,
                                     t619,
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
                                             t118,
-                                            fma(qd6, t146 + t310, fma(qd4, t161 + t397, t570)),
+                                            T::fma(qd6, t146 + t310, T::fma(qd4, t161 + t397, t570)),
                                         ),
                                 ),
                             ),
@@ -764,35 +789,35 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_6 = fma(
+    let y1_6 = T::fma(
         s3,
         t142,
-        fma(
+        T::fma(
             s3,
             t190,
-            fma(
+            T::fma(
                 s3,
                 t223,
-                fma(
+                T::fma(
                     c3,
                     t145,
-                    fma(
+                    T::fma(
                         qdd1,
                         t183,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * s3, t401, s3 * t152),
-                            fma(
+                            T::fma(k2 * s3, t401, s3 * t152),
+                            T::fma(
                                 qd1,
-                                fma(qd6, t196, fma(t588, t93, qd4 * t311)),
-                                fma(
+                                T::fma(qd6, t196, T::fma(t588, t93, qd4 * t311)),
+                                T::fma(
                                     s3,
                                     t618,
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
                                             t309,
-                                            fma(qd6, t194 + t119, fma(qd4, t112 + t227, t566)),
+                                            T::fma(qd6, t194 + t119, T::fma(qd4, t112 + t227, t566)),
                                         ),
                                 ),
                             ),
@@ -802,56 +827,60 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_7 = fma(
+    let y1_7 = T::fma(
         qdd1,
         t588,
-        fma(
+        T::fma(
             qd1,
-            fma(qd5, t181, fma(t52, t481, qd3 * t412)),
-            fma(s3, fma(s4, fma(s5, t34 - t35 - t36, t584), t575), (-t92) * t366),
+            T::fma(qd5, t181, T::fma(t52, t481, qd3 * t412)),
+            T::fma(
+                s3,
+                T::fma(s4, T::fma(s5, t34 - t35 - t36, t584), t575),
+                (-t92) * t366,
+            ),
         ),
     );
-    let y1_8 = 0.0;
-    let y1_9 = 0.0;
-    let y1_10 = fma(
+    let y1_8 = k0;
+    let y1_9 = k0;
+    let y1_10 = T::fma(
         qdd6,
         t164,
-        fma(
+        T::fma(
             c6,
             t288,
-            fma(
+            T::fma(
                 qdd4,
                 t423,
-                fma(
+                T::fma(
                     qdd3,
                     t548,
-                    fma(
+                    T::fma(
                         qdd1,
-                        fma(c3, fma(c4, fma(s6, t264, t251), t299), t625),
-                        fma(
+                        T::fma(c3, T::fma(c4, T::fma(s6, t264, t251), t299), t625),
+                        T::fma(
                             qd6,
-                            fma(qd6, fma(c6, t159, -t385), t632),
-                            fma(
+                            T::fma(qd6, T::fma(c6, t159, -t385), t632),
+                            T::fma(
                                 qd5,
-                                fma(t319, t208, fma(qd6, t250 + t276, t472)),
-                                fma(
+                                T::fma(t319, t208, T::fma(qd6, t250 + t276, t472)),
+                                T::fma(
                                     qd4,
-                                    fma(
+                                    T::fma(
                                         t486,
                                         t345,
-                                        fma(qd6, -t233 + t310 + t417, fma(t427, t93, t371)),
+                                        T::fma(qd6, -t233 + t310 + t417, T::fma(t427, t93, t371)),
                                     ),
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
-                                            fma(c6, t455, fma(c5, t454, -c3) * t0),
-                                            fma(
+                                            T::fma(c6, t455, T::fma(c5, t454, -c3) * t0),
+                                            T::fma(
                                                 qd6,
                                                 -t104 + t368 + t274 + t502,
-                                                fma(
+                                                T::fma(
                                                     qd5,
                                                     t409 + t380 + t235,
-                                                    fma(qd4, -t155 + t271 + t635 + t623, t414),
+                                                    T::fma(qd4, -t155 + t271 + t635 + t623, t414),
                                                 ),
                                             ),
                                         ),
@@ -863,40 +892,48 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_11 = fma(
+    let y1_11 = T::fma(
         t467,
         t438,
-        fma(
+        T::fma(
             t359,
             t539,
-            fma(
+            T::fma(
                 t546,
                 t477,
-                fma(
+                T::fma(
                     t596,
                     t496,
-                    fma(
-                        fma(
+                    T::fma(
+                        T::fma(
                             c6,
-                            fma(c3, fma(c3, fma(t6, t61, -2.0 + t7), t198), 1.0 - t7),
+                            T::fma(
+                                c3,
+                                T::fma(c3, T::fma(t6, t61, -k2 + t7), t198),
+                                k1 - t7,
+                            ),
                             t429,
                         ),
                         t243,
-                        fma(
+                        T::fma(
                             qd5,
-                            fma(t93, t249, t633 + t469),
-                            fma(
+                            T::fma(t93, t249, t633 + t469),
+                            T::fma(
                                 qd4,
-                                fma(t202, t103, fma(qd5, t476 + t378, t537 + t474)),
+                                T::fma(t202, t103, T::fma(qd5, t476 + t378, t537 + t474)),
                                 qd3
-                                    * fma(
-                                        fma(
+                                    * T::fma(
+                                        T::fma(
                                             c5,
                                             t107 - t628,
-                                            c4 * fma(s3, fma(t61, t4, t222), t105),
+                                            c4 * T::fma(s3, T::fma(t61, t4, t222), t105),
                                         ),
                                         t346,
-                                        fma(qd5, t291 + t120, fma(qd4, t324 + t457, t593 + t579)),
+                                        T::fma(
+                                            qd5,
+                                            t291 + t120,
+                                            T::fma(qd4, t324 + t457, t593 + t579),
+                                        ),
                                     ),
                             ),
                         ),
@@ -905,57 +942,65 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_12 = fma(
+    let y1_12 = T::fma(
         t247,
         t363,
-        fma(
+        T::fma(
             t319,
             t390,
-            fma(
+            T::fma(
                 t425,
                 t370,
-                fma(
-                    fma(c5, fma(t1, 1.0 + t6, -1.0), (-2.0) * t387),
+                T::fma(
+                    T::fma(c5, T::fma(t1, k1 + t6, -k1), (-k2) * t387),
                     t553,
-                    fma(
+                    T::fma(
                         qd4,
-                        fma(-qd4 * t92, t19, t340 + t419),
-                        qd3 * fma(t115, t294, fma(qd4, t456 + t338, t597 + t342)),
+                        T::fma(-qd4 * t92, t19, t340 + t419),
+                        qd3 * T::fma(t115, t294, T::fma(qd4, t456 + t338, t597 + t342)),
                     ),
                 ),
             ),
         ),
     );
-    let y1_13 = fma(
+    let y1_13 = T::fma(
         t431,
         t438,
-        fma(
+        T::fma(
             t279,
             t539,
-            fma(
+            T::fma(
                 t571,
                 t477,
-                fma(
+                T::fma(
                     t257,
                     t496,
-                    fma(
-                        fma(t328, t102, s6 * t199),
+                    T::fma(
+                        T::fma(t328, t102, s6 * t199),
                         t243,
-                        fma(
+                        T::fma(
                             qd5,
-                            fma(qd5 * t8, t266, t627 + t595),
-                            fma(
+                            T::fma(qd5 * t8, t266, t627 + t595),
+                            T::fma(
                                 qd4,
-                                fma(qd4 * t313, t103, fma(qd5, t490 + t379, t551 + t281)),
+                                T::fma(
+                                    qd4 * t313,
+                                    t103,
+                                    T::fma(qd5, t490 + t379, t551 + t281),
+                                ),
                                 qd3
-                                    * fma(
-                                        fma(
+                                    * T::fma(
+                                        T::fma(
                                             c5,
-                                            fma(-2.0, t634, t356),
-                                            c4 * fma(s3, fma(t62, t0, t399), t500),
+                                            T::fma(-k2, t634, t356),
+                                            c4 * T::fma(s3, T::fma(t62, t0, t399), t500),
                                         ),
                                         t346,
-                                        fma(qd5, t341 + t518, fma(qd4, t337 + t460, t590 + t592)),
+                                        T::fma(
+                                            qd5,
+                                            t341 + t518,
+                                            T::fma(qd4, t337 + t460, t590 + t592),
+                                        ),
                                     ),
                             ),
                         ),
@@ -964,53 +1009,53 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_14 = fma(
+    let y1_14 = T::fma(
         qdd6,
         t434,
-        fma(
+        T::fma(
             s6,
             t288,
-            fma(
+            T::fma(
                 qdd4,
                 t426,
-                fma(
+                T::fma(
                     qdd3,
                     t283,
-                    fma(
+                    T::fma(
                         qdd1,
-                        fma(
+                        T::fma(
                             c3,
-                            fma(
+                            T::fma(
                                 c5,
                                 t377 + t500,
-                                c4 * fma(c6, fma(s5, t322, t392), t356),
+                                c4 * T::fma(c6, T::fma(s5, t322, t392), t356),
                             ),
-                            (-2.0) * t629,
+                            (-k2) * t629,
                         ),
-                        fma(
+                        T::fma(
                             qd6,
-                            fma(qd6, t164, t626),
-                            fma(
+                            T::fma(qd6, t164, t626),
+                            T::fma(
                                 qd5,
-                                fma(t319, t93, fma(qd6, t249 + t275, t436)),
-                                fma(
+                                T::fma(t319, t93, T::fma(qd6, t249 + t275, t436)),
+                                T::fma(
                                     qd4,
-                                    fma(
-                                        fma(t15, t4, t99),
+                                    T::fma(
+                                        T::fma(t15, t4, t99),
                                         t345,
-                                        fma(qd6, t154 + t119 + t420, fma(t432, t208, t497)),
+                                        T::fma(qd6, t154 + t119 + t420, T::fma(t432, t208, t497)),
                                     ),
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
-                                            fma(s6, t455, (c3 + t459) * t4),
-                                            fma(
+                                            T::fma(s6, t455, (c3 + t459) * t4),
+                                            T::fma(
                                                 qd6,
                                                 -t365 + t544 + t270 + t122,
-                                                fma(
+                                                T::fma(
                                                     qd5,
                                                     t238 + t547 + t236,
-                                                    fma(qd4, -t256 + t360 + t631 + t624, t568),
+                                                    T::fma(qd4, -t256 + t360 + t631 + t624, t568),
                                                 ),
                                             ),
                                         ),
@@ -1022,35 +1067,43 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_15 = fma(
+    let y1_15 = T::fma(
         s2,
         t189,
-        fma(
+        T::fma(
             s2,
             t307,
-            fma(
+            T::fma(
                 s2,
                 t162,
-                fma(
+                T::fma(
                     qdd2,
                     t200,
-                    fma(
+                    T::fma(
                         t519,
                         t130,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * s2, t246, s2 * t202),
-                            fma(
+                            T::fma(k2 * s2, t246, s2 * t202),
+                            T::fma(
                                 qd1,
-                                fma(s2, t513, fma(s2, t462, fma(s2, t487, t431 * t442))),
-                                fma(
+                                T::fma(
+                                    s2,
+                                    t513,
+                                    T::fma(s2, t462, T::fma(s2, t487, t431 * t442)),
+                                ),
+                                T::fma(
                                     s2,
                                     t619,
                                     qd2
-                                        * fma(
+                                        * T::fma(
                                             qd2,
                                             t174,
-                                            fma(t519, t95, fma(qd6, t151 + t314, qd4 * (t400 + t165))),
+                                            T::fma(
+                                                t519,
+                                                t95,
+                                                T::fma(qd6, t151 + t314, qd4 * (t400 + t165)),
+                                            ),
                                         ),
                                 ),
                             ),
@@ -1060,35 +1113,43 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_16 = fma(
+    let y1_16 = T::fma(
         s2,
         t142,
-        fma(
+        T::fma(
             s2,
             t190,
-            fma(
+            T::fma(
                 s2,
                 t223,
-                fma(
+                T::fma(
                     qdd2,
                     t151,
-                    fma(
+                    T::fma(
                         t512,
                         t130,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * s2, t401, s2 * t152),
-                            fma(
+                            T::fma(k2 * s2, t401, s2 * t152),
+                            T::fma(
                                 qd1,
-                                fma(s2, t520, fma(s2, t461, fma(t316, t22, t470 * t442))),
-                                fma(
+                                T::fma(
+                                    s2,
+                                    t520,
+                                    T::fma(s2, t461, T::fma(t316, t22, t470 * t442)),
+                                ),
+                                T::fma(
                                     s2,
                                     t618,
                                     qd2
-                                        * fma(
+                                        * T::fma(
                                             t305,
                                             t211,
-                                            fma(t512, t95, fma(qd6, t200 + t124, qd4 * (t123 + t230))),
+                                            T::fma(
+                                                t512,
+                                                t95,
+                                                T::fma(qd6, t200 + t124, qd4 * (t123 + t230)),
+                                            ),
                                         ),
                                 ),
                             ),
@@ -1098,46 +1159,50 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_17 = fma(
+    let y1_17 = T::fma(
         t454,
         t130,
-        fma(
+        T::fma(
             qd1,
-            fma(s2, t505, fma(t263, t442, qd2 * c2 * t454)),
-            fma(s2, fma(s4, fma(s5, t33 - t36 + t446, t584), t575), (-t27) * t389),
+            T::fma(s2, t505, T::fma(t263, t442, qd2 * c2 * t454)),
+            T::fma(
+                s2,
+                T::fma(s4, T::fma(s5, t33 - t36 + t446, t584), t575),
+                (-t27) * t389,
+            ),
         ),
     );
-    let y1_18 = fma(s2, t217 + t405, 2.0 * s3 * t113);
-    let y1_19 = fma(s2, fma(2.0, t171, t529), 2.0 * c3 * t113);
-    let y1_20 = fma(
+    let y1_18 = T::fma(s2, t217 + t405, k2 * s3 * t113);
+    let y1_19 = T::fma(s2, T::fma(k2, t171, t529), k2 * c3 * t113);
+    let y1_20 = T::fma(
         c3,
         t189,
-        fma(
+        T::fma(
             c3,
             t307,
-            fma(
+            T::fma(
                 c3,
                 t162,
-                fma(
+                T::fma(
                     s3,
                     t117,
-                    fma(
+                    T::fma(
                         t519,
                         t171,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * c3, t246, t188 * t345),
-                            fma(
+                            T::fma(k2 * c3, t246, t188 * t345),
+                            T::fma(
                                 qd1,
-                                fma(c3, t513, fma(c3, t462, t345 * t478)),
-                                fma(
+                                T::fma(c3, t513, T::fma(c3, t462, t345 * t478)),
+                                T::fma(
                                     c3,
                                     t619,
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
                                             t119,
-                                            fma(qd6, t309 + t147, fma(qd4, t160 + t398, t201)),
+                                            T::fma(qd6, t309 + t147, T::fma(qd4, t160 + t398, t201)),
                                         ),
                                 ),
                             ),
@@ -1147,35 +1212,35 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_21 = fma(
+    let y1_21 = T::fma(
         c3,
         t142,
-        fma(
+        T::fma(
             c3,
             t190,
-            fma(
+            T::fma(
                 c3,
                 t223,
-                fma(
+                T::fma(
                     qdd3,
                     t309,
-                    fma(
+                    T::fma(
                         t512,
                         t171,
-                        fma(
+                        T::fma(
                             qd4,
-                            fma(2.0 * c3, t401, c3 * t152),
-                            fma(
+                            T::fma(k2 * c3, t401, c3 * t152),
+                            T::fma(
                                 qd1,
-                                fma(c3, t520, fma(c3, t461, t345 * t598)),
-                                fma(
+                                T::fma(c3, t520, T::fma(c3, t461, t345 * t598)),
+                                T::fma(
                                     c3,
                                     t618,
                                     qd3
-                                        * fma(
+                                        * T::fma(
                                             qd3,
                                             t310,
-                                            fma(qd6, t118 + t195, fma(qd4, t111 + t226, t185)),
+                                            T::fma(qd6, t118 + t195, T::fma(qd4, t111 + t226, t185)),
                                         ),
                                 ),
                             ),
@@ -1185,223 +1250,235 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y1_22 = fma(
+    let y1_22 = T::fma(
         qdd1,
         t519,
-        fma(
+        T::fma(
             qd4,
-            fma(2.0, t246, fma(-2.0 * t17, t439, t202)),
-            fma(qd1, fma(qd3, t431, t487 + t462 + t513), t162 + t307 + t189 + t617),
+            T::fma(k2, t246, T::fma(-k2 * t17, t439, t202)),
+            T::fma(qd1, T::fma(qd3, t431, t487 + t462 + t513), t162 + t307 + t189 + t617),
         ),
     );
-    let y1_23 = fma(
+    let y1_23 = T::fma(
         qdd1,
         t512,
-        fma(
+        T::fma(
             qd4,
-            fma(2.0, t401, fma(2.0 * t93, t5, t152)),
-            fma(
+            T::fma(k2, t401, T::fma(k2 * t93, t5, t152)),
+            T::fma(
                 qd1,
-                fma(s3, t316, fma(qd3, t470, t461 + t520)),
+                T::fma(s3, t316, T::fma(qd3, t470, t461 + t520)),
                 t223 + t190 + t142 + t616,
             ),
         ),
     );
-    let y1_24 = fma(
+    let y1_24 = T::fma(
         t454,
         t171,
-        fma(
+        T::fma(
             qd1,
-            fma(c3, t505, qd3 * t589),
-            fma(c3, fma(s4, fma(s5, t34 - t36 + t446, t584), t575), t128 * t366),
+            T::fma(c3, t505, qd3 * t589),
+            T::fma(c3, T::fma(s4, T::fma(s5, t34 - t36 + t446, t584), t575), t128 * t366),
         ),
     );
-    let y1_25 = 0.0;
-    let y1_26 = fma(2.0 * s3, t171, t177);
+    let y1_25 = k0;
+    let y1_26 = T::fma(k2 * s3, t171, t177);
     let y1_27 = t130 + t113;
     let y1_28 = t171 - t178;
     let y1_29 = c3 * t530;
     let y1_30 = t209 + t143;
-    let y1_31 = fma(
+    let y1_31 = T::fma(
         qd1,
-        fma(qd3, t263, t505),
-        fma(s4, fma(s5, t447, t584), fma(qdd1, t454, t575)),
+        T::fma(qd3, t263, t505),
+        T::fma(s4, T::fma(s5, t447, t584), T::fma(qdd1, t454, t575)),
     );
-    let y1_32 = fma(
+    let y1_32 = T::fma(
         qdd3,
         t339,
-        fma(
+        T::fma(
             t320,
             t555,
-            fma(
+            T::fma(
                 qd1,
-                fma(t266, t636, t343 * t345),
-                fma(
+                T::fma(t266, t636, t343 * t345),
+                T::fma(
                     t498,
                     t92,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(
+                        T::fma(
                             qd3,
-                            fma(c4, t92 + t503, -t241),
-                            fma(
+                            T::fma(c4, t92 + t503, -t241),
+                            T::fma(
                                 qd5,
                                 t106 + t272,
-                                fma(qd4, fma(s4, t323, s4 * t128), t569),
+                                T::fma(qd4, T::fma(s4, t323, s4 * t128), t569),
                             ),
                         ),
-                        fma(t36, t247, qdd5 * t319),
+                        T::fma(t36, t247, qdd5 * t319),
                     ),
                 ),
             ),
         ),
     );
-    let y1_33 = fma(
+    let y1_33 = T::fma(
         t26,
         t601,
-        c4 * fma(-s3, t526, c3 * fma(c4, t531, s4 * fma(2.0, t144, qdd3))),
+        c4 * T::fma(-s3, t526, c3 * T::fma(c4, t531, s4 * T::fma(k2, t144, qdd3))),
     );
-    let y1_34 = fma(-qdd4, s3, -t601);
-    let y1_35 = fma(s4, fma(-s3, t85, qdd5 * c3), t131 * t240);
-    let y1_36 = fma(qd6, t237 + t304 + t331, qdd6 * t262);
-    let y1_37 = 0.0;
-    let y1_38 = 0.0;
-    let y1_39 = fma(
+    let y1_34 = T::fma(-qdd4, s3, -t601);
+    let y1_35 = T::fma(s4, T::fma(-s3, t85, qdd5 * c3), t131 * t240);
+    let y1_36 = T::fma(qd6, t237 + t304 + t331, qdd6 * t262);
+    let y1_37 = k0;
+    let y1_38 = k0;
+    let y1_39 = T::fma(
         t322,
         t363,
-        fma(
+        T::fma(
             t266,
             t390,
-            fma(
+            T::fma(
                 t197,
                 t370,
-                fma(
-                    fma(s5, t68, t563),
+                T::fma(
+                    T::fma(s5, t68, t563),
                     t553,
-                    fma(
+                    T::fma(
                         qd4,
-                        fma(-2.0 * c3 * t7, t293, t297 + t435),
-                        qd3 * fma(t454, t294, fma(qd4, t285 + t506, t489 + t422)),
+                        T::fma(-k2 * c3 * t7, t293, t297 + t435),
+                        qd3 * T::fma(t454, t294, T::fma(qd4, t285 + t506, t489 + t422)),
                     ),
                 ),
             ),
         ),
     );
-    let y1_40 = fma(
+    let y1_40 = T::fma(
         qdd3,
         t273,
-        fma(
+        T::fma(
             t266,
             t555,
-            fma(
+            T::fma(
                 qd1,
-                fma(t322, t636, t284 * t345),
-                fma(
+                T::fma(t322, t636, t284 * t345),
+                T::fma(
                     t498,
                     t206,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(
+                        T::fma(
                             qd3,
-                            fma(c4, t206 + t451, t128),
-                            fma(
+                            T::fma(c4, t206 + t451, t128),
+                            T::fma(
                                 qd5,
                                 -t134 + t332,
-                                fma(qd4, fma(s4, t286, s3 * t19), t437),
+                                T::fma(qd4, T::fma(s4, t286, s3 * t19), t437),
                             ),
                         ),
-                        fma(t36, t159, qdd5 * t247),
+                        T::fma(t36, t159, qdd5 * t247),
                     ),
                 ),
             ),
         ),
     );
-    let y1_41 = fma(
+    let y1_41 = T::fma(
         qd4,
         t212,
         c4
-            * fma(
-                2.0 * s3,
+            * T::fma(
+                k2 * s3,
                 t493,
-                c3 * fma(s4, fma(-2.0, t171, qd3 * fma(4.0, t440, t76)), t353),
+                c3 * T::fma(s4, T::fma(-k2, t171, qd3 * T::fma(k4, t440, t76)), t353),
             ),
     );
-    let y1_42 = fma(s4, t177, fma(c3, fma(s4, t217 - qdd4, c4 * t448), s3 * t349));
-    let y1_43 = fma(-t34, c3, (-qdd3) * s3);
-    let y1_44 = fma(-t33, s2, t389);
-    let y1_45 = fma(-t33, c2, (-qdd2) * s2);
-    let y1_46 = 0.0;
-    let y1_47 = fma(
+    let y1_42 = T::fma(
+        s4,
+        t177,
+        T::fma(c3, T::fma(s4, t217 - qdd4, c4 * t448), s3 * t349),
+    );
+    let y1_43 = T::fma(-t34, c3, (-qdd3) * s3);
+    let y1_44 = T::fma(-t33, s2, t389);
+    let y1_45 = T::fma(-t33, c2, (-qdd2) * s2);
+    let y1_46 = k0;
+    let y1_47 = T::fma(
         t173,
         t77,
-        fma(c3, fma(c4, fma(-2.0, t209, qdd4), s4 * t448), s3 * t366),
+        T::fma(c3, T::fma(c4, T::fma(-k2, t209, qdd4), s4 * t448), s3 * t366),
     );
-    let y1_48 = fma(qd1 * qd2, t42, (-2.0 * c2) * t130);
-    let y1_49 = fma(-t34, s3, qdd3 * c3);
-    let y1_50 = 0.0;
-    let y1_51 = 0.0;
-    let y1_52 = 0.0;
-    let y1_53 = 0.0;
-    let y1_54 = 0.0;
-    let y1_55 = 0.0;
-    let y1_56 = 0.0;
-    let y1_57 = 0.0;
+    let y1_48 = T::fma(qd1 * qd2, t42, (-k2 * c2) * t130);
+    let y1_49 = T::fma(-t34, s3, qdd3 * c3);
+    let y1_50 = k0;
+    let y1_51 = k0;
+    let y1_52 = k0;
+    let y1_53 = k0;
+    let y1_54 = k0;
+    let y1_55 = k0;
+    let y1_56 = k0;
+    let y1_57 = k0;
     let y2_1 = c2 * t94;
-    let y2_2 = 0.0;
-    let y2_3 = 0.5 * t94;
-    let y2_4 = 0.0;
-    let y2_5 = 0.0;
-    let y2_6 = 0.0;
-    let y2_7 = 0.0;
-    let y2_8 = 0.0;
-    let y2_9 = 0.0;
-    let y2_10 = 0.0;
-    let y2_11 = 0.0;
-    let y2_12 = 0.0;
-    let y2_13 = 0.0;
-    let y2_14 = 0.0;
-    let y2_15 = fma(
+    let y2_2 = k0;
+    let y2_3 = k0_5 * t94;
+    let y2_4 = k0;
+    let y2_5 = k0;
+    let y2_6 = k0;
+    let y2_7 = k0;
+    let y2_8 = k0;
+    let y2_9 = k0;
+    let y2_10 = k0;
+    let y2_11 = k0;
+    let y2_12 = k0;
+    let y2_13 = k0;
+    let y2_14 = k0;
+    let y2_15 = T::fma(
         qdd6,
         t567,
-        fma(
+        T::fma(
             t289,
             t438,
-            fma(
+            T::fma(
                 t188,
                 t610,
-                fma(
+                T::fma(
                     t34,
                     t612,
-                    fma(
+                    T::fma(
                         qdd3,
                         t515,
-                        fma(
-                            -0.5 * t519,
+                        T::fma(
+                            -k0_5 * t519,
                             t132,
-                            fma(
+                            T::fma(
                                 qdd1,
                                 t200,
-                                fma(
+                                T::fma(
                                     qd5,
-                                    fma(2.0 * t95, t344, fma(2.0 * t290, t346, t333 * t208)),
-                                    fma(
+                                    T::fma(
+                                        k2 * t95,
+                                        t344,
+                                        T::fma(k2 * t290, t346, t333 * t208),
+                                    ),
+                                    T::fma(
                                         qd6,
-                                        fma(
-                                            2.0 * t464,
+                                        T::fma(
+                                            k2 * t464,
                                             t93,
-                                            fma(2.0 * qd3, t167, fma(qd6, t612, qd1 * (t151 - t314))),
+                                            T::fma(
+                                                k2 * qd3,
+                                                t167,
+                                                T::fma(qd6, t612, qd1 * (t151 - t314)),
+                                            ),
                                         ),
                                         qd4
-                                            * fma(
+                                            * T::fma(
                                                 t396,
                                                 t607,
-                                                fma(
+                                                T::fma(
                                                     qd6,
                                                     t606 + t315 + t334,
-                                                    fma(
-                                                        2.0 * t344,
+                                                    T::fma(
+                                                        k2 * t344,
                                                         t613,
-                                                        fma(qd3, t186 + t254 + t577, qd1 * (t400 - t165)),
+                                                        T::fma(qd3, t186 + t254 + t577, qd1 * (t400 - t165)),
                                                     ),
                                                 ),
                                             ),
@@ -1414,56 +1491,56 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y2_16 = fma(
+    let y2_16 = T::fma(
         qdd6,
         t612,
-        fma(
+        T::fma(
             t464,
             t528,
-            fma(
+            T::fma(
                 qdd4,
                 t606,
-                fma(
+                T::fma(
                     t34,
                     t614,
-                    fma(
+                    T::fma(
                         qdd3,
                         t167,
-                        fma(
-                            -0.5 * t512,
+                        T::fma(
+                            -k0_5 * t512,
                             t132,
-                            fma(
+                            T::fma(
                                 qdd1,
                                 t151,
-                                fma(
+                                T::fma(
                                     qd5,
-                                    fma(
-                                        -2.0 * t95,
+                                    T::fma(
+                                        -k2 * t95,
                                         t491,
-                                        fma(2.0 * qd3 * s6, t465, t507 * t93),
+                                        T::fma(k2 * qd3 * s6, t465, t507 * t93),
                                     ),
-                                    fma(
+                                    T::fma(
                                         qd6,
-                                        fma(
-                                            2.0 * t464,
+                                        T::fma(
+                                            k2 * t464,
                                             t208,
-                                            fma(
-                                                2.0 * qd3,
-                                                fma(t576, t0, c6 * t166),
-                                                fma(qd6, t614, qd1 * (t124 - t200)),
+                                            T::fma(
+                                                k2 * qd3,
+                                                T::fma(t576, t0, c6 * t166),
+                                                T::fma(qd6, t614, qd1 * (t124 - t200)),
                                             ),
                                         ),
                                         qd4
-                                            * fma(
+                                            * T::fma(
                                                 t100,
                                                 t607,
-                                                fma(
+                                                T::fma(
                                                     qd6,
                                                     t611 + t187 + t239,
-                                                    fma(
+                                                    T::fma(
                                                         qd5,
                                                         t609 + t560,
-                                                        fma(qd3, t335 + t382 + t580, qd1 * (t123 - t230)),
+                                                        T::fma(qd3, t335 + t382 + t580, qd1 * (t123 - t230)),
                                                     ),
                                                 ),
                                             ),
@@ -1476,114 +1553,127 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y2_17 = fma(
+    let y2_17 = T::fma(
         qdd5,
         t507,
-        fma(
+        T::fma(
             qdd3,
             t465,
-            fma(
-                -0.5 * t454,
+            T::fma(
+                -k0_5 * t454,
                 t132,
-                fma(
+                T::fma(
                     qd3,
-                    fma(qd3, t289, t488),
-                    fma(
+                    T::fma(qd3, t289, t488),
+                    T::fma(
                         c2 * s5,
-                        fma(-2.0 * qd1, t527, (-qdd1) * s4),
-                        qd5 * fma(-2.0, t369, fma(2.0 * qd3, t514, fma(qd5, t289, t562))),
+                        T::fma(-k2 * qd1, t527, (-qdd1) * s4),
+                        qd5
+                            * T::fma(
+                                -k2,
+                                t369,
+                                T::fma(k2 * qd3, t514, T::fma(qd5, t289, t562)),
+                            ),
                     ),
                 ),
             ),
         ),
     );
-    let y2_18 = fma(t34, t604, fma(qdd3, t24, (-s3) * t132));
-    let y2_19 = fma(t34, t576, fma(qdd3, t604, (-c3) * t132));
-    let y2_20 = 0.0;
-    let y2_21 = 0.0;
-    let y2_22 = 0.0;
-    let y2_23 = 0.0;
-    let y2_24 = 0.0;
-    let y2_25 = 0.0;
-    let y2_26 = 0.0;
-    let y2_27 = -0.5 * t132;
-    let y2_28 = 0.0;
-    let y2_29 = 0.0;
-    let y2_30 = 0.0;
-    let y2_31 = 0.0;
-    let y2_32 = 0.0;
-    let y2_33 = 0.0;
-    let y2_34 = 0.0;
-    let y2_35 = 0.0;
-    let y2_36 = 0.0;
-    let y2_37 = fma(
+    let y2_18 = T::fma(t34, t604, T::fma(qdd3, t24, (-s3) * t132));
+    let y2_19 = T::fma(t34, t576, T::fma(qdd3, t604, (-c3) * t132));
+    let y2_20 = k0;
+    let y2_21 = k0;
+    let y2_22 = k0;
+    let y2_23 = k0;
+    let y2_24 = k0;
+    let y2_25 = k0;
+    let y2_26 = k0;
+    let y2_27 = -k0_5 * t132;
+    let y2_28 = k0;
+    let y2_29 = k0;
+    let y2_30 = k0;
+    let y2_31 = k0;
+    let y2_32 = k0;
+    let y2_33 = k0;
+    let y2_34 = k0;
+    let y2_35 = k0;
+    let y2_36 = k0;
+    let y2_37 = T::fma(
         s4,
-        fma(-t604, t573, s5 * fma(-t576, t78, -t610)),
+        T::fma(-t604, t573, s5 * T::fma(-t576, t78, -t610)),
         (-t35 * t604) * t5,
     );
-    let y2_38 = 0.0;
-    let y2_39 = 0.0;
-    let y2_40 = 0.0;
-    let y2_41 = 0.0;
-    let y2_42 = 0.0;
-    let y2_43 = 0.0;
+    let y2_38 = k0;
+    let y2_39 = k0;
+    let y2_40 = k0;
+    let y2_41 = k0;
+    let y2_42 = k0;
+    let y2_43 = k0;
     let y2_44 = t39;
     let y2_45 = -t130;
-    let y2_46 = 0.0;
-    let y2_47 = 0.0;
-    let y2_48 = -0.5 * t38 * t42;
-    let y2_49 = 0.0;
+    let y2_46 = k0;
+    let y2_47 = k0;
+    let y2_48 = -k0_5 * t38 * t42;
+    let y2_49 = k0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
     let y2_52 = -g0 * c2;
-    let y2_53 = 0.0;
-    let y2_54 = 0.0;
-    let y2_55 = 0.0;
-    let y2_56 = 0.0;
-    let y2_57 = 0.0;
-    let y3_1 = 0.0;
-    let y3_2 = 0.0;
-    let y3_3 = 0.0;
-    let y3_4 = 0.0;
-    let y3_5 = fma(
+    let y2_53 = k0;
+    let y2_54 = k0;
+    let y2_55 = k0;
+    let y2_56 = k0;
+    let y2_57 = k0;
+    let y3_1 = k0;
+    let y3_2 = k0;
+    let y3_3 = k0;
+    let y3_4 = k0;
+    let y3_5 = T::fma(
         qd3,
-        fma(qd6, t225, qd4 * t191),
-        fma(
+        T::fma(qd6, t225, qd4 * t191),
+        T::fma(
             s6,
             t180,
-            fma(
+            T::fma(
                 c6,
-                fma(s5, fma(qd5, qd5 + t372, t37), -t584),
-                fma(
+                T::fma(s5, T::fma(qd5, qd5 + t372, t37), -t584),
+                T::fma(
                     qd1,
-                    fma(
-                        2.0 * qd5,
+                    T::fma(
+                        k2 * qd5,
                         t107,
-                        fma(-0.5, t570, fma(qd6, t146 - t310, qd4 * (t397 - t161))),
+                        T::fma(
+                            -k0_5,
+                            t570,
+                            T::fma(qd6, t146 - t310, qd4 * (t397 - t161)),
+                        ),
                     ),
-                    fma(qdd3, t406, t203),
+                    T::fma(qdd3, t406, t203),
                 ),
             ),
         ),
     );
-    let y3_6 = fma(
+    let y3_6 = T::fma(
         t139,
         t171,
-        fma(
+        T::fma(
             qd3,
-            fma(qd6, t407, t316),
-            fma(
+            T::fma(qd6, t407, t316),
+            T::fma(
                 c6,
                 t180,
-                fma(
+                T::fma(
                     s6,
-                    fma(s5, t374 - t37, t584),
-                    fma(
+                    T::fma(s5, t374 - t37, t584),
+                    T::fma(
                         qd1,
-                        fma(
-                            -2.0 * t93,
+                        T::fma(
+                            -k2 * t93,
                             t542,
-                            fma(-0.5, t566, fma(qd6, t119 - t194, qd4 * (t112 - t227))),
+                            T::fma(
+                                -k0_5,
+                                t566,
+                                T::fma(qd6, t119 - t194, qd4 * (t112 - t227)),
+                            ),
                         ),
                         qdd3 * t225,
                     ),
@@ -1591,55 +1681,59 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_7 = fma(
-        -0.5 * t38,
+    let y3_7 = T::fma(
+        -k0_5 * t38,
         t412,
-        fma(
+        T::fma(
             s5,
-            fma(c4, fma(-2.0, t144, t79), fma(s4, fma(2.0, t78, -t171), -qdd5)),
+            T::fma(
+                c4,
+                T::fma(-k2, t144, t79),
+                T::fma(s4, T::fma(k2, t78, -t171), -qdd5),
+            ),
             t522,
         ),
     );
-    let y3_8 = 0.0;
-    let y3_9 = 0.0;
-    let y3_10 = fma(
+    let y3_8 = k0;
+    let y3_9 = k0;
+    let y3_10 = T::fma(
         qdd4,
         t486,
-        fma(
+        T::fma(
             t358,
             t540,
-            fma(
+            T::fma(
                 qdd1,
                 t548,
-                fma(
+                T::fma(
                     qd3,
-                    fma(t535, t362, qd5 * t125),
-                    fma(
+                    T::fma(t535, t362, qd5 * t125),
+                    T::fma(
                         t615,
                         t4,
-                        fma(
+                        T::fma(
                             qd1,
-                            fma(
-                                -0.5,
+                            T::fma(
+                                -k0_5,
                                 t414,
-                                fma(
+                                T::fma(
                                     qd6,
                                     t104 + t368 + t274 - t502,
                                     qd5 * (t409 + t380 - t235),
                                 ),
                             ),
-                            fma(
+                            T::fma(
                                 qd4,
-                                fma(
+                                T::fma(
                                     qd4,
-                                    fma(t60, t20, -t109),
-                                    fma(
+                                    T::fma(t60, t20, -t109),
+                                    T::fma(
                                         qd6,
                                         -t4 + t229 + t175,
-                                        fma(
+                                        T::fma(
                                             qd5,
-                                            fma(s5, t317, t138),
-                                            fma(qd1, t155 + t271 + t635 - t623, t287),
+                                            T::fma(s5, t317, t138),
+                                            T::fma(qd1, t155 + t271 + t635 - t623, t287),
                                         ),
                                     ),
                                 ),
@@ -1651,32 +1745,36 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_11 = fma(
+    let y3_11 = T::fma(
         t139,
         t438,
-        fma(
+        T::fma(
             t188,
             t295,
-            fma(
+            T::fma(
                 t471,
                 t484,
-                fma(
-                    fma(c4, fma(t65, t17, t312), t7 * c6),
+                T::fma(
+                    T::fma(c4, T::fma(t65, t17, t312), t7 * c6),
                     t477,
-                    fma(
+                    T::fma(
                         t546,
                         t243,
-                        fma(
+                        T::fma(
                             qd1,
-                            fma(-0.5, t593, t579),
-                            fma(
+                            T::fma(-k0_5, t593, t579),
+                            T::fma(
                                 qd5,
-                                fma(-t93, t344, fma(qd1, t291 - t120, t536 + t509)),
+                                T::fma(-t93, t344, T::fma(qd1, t291 - t120, t536 + t509)),
                                 qd4
-                                    * fma(
+                                    * T::fma(
                                         t396,
                                         t388,
-                                        fma(qd5, t232 + t126, fma(qd1, t324 - t457, t391 + t381)),
+                                        T::fma(
+                                            qd5,
+                                            t232 + t126,
+                                            T::fma(qd1, t324 - t457, t391 + t381),
+                                        ),
                                     ),
                             ),
                         ),
@@ -1685,24 +1783,24 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_12 = fma(
+    let y3_12 = T::fma(
         t296,
         t492,
-        fma(
+        T::fma(
             qdd3 * t7,
-            1.0 - t6,
-            fma(
+            k1 - t6,
+            T::fma(
                 t319,
                 t351,
-                fma(
+                T::fma(
                     qd1,
-                    fma(-0.5, t597, t342),
-                    fma(
+                    T::fma(-k0_5, t597, t342),
+                    T::fma(
                         qd4,
-                        fma(
+                        T::fma(
                             t31,
                             t242,
-                            fma(qd1, t338 - t456, fma(2.0, t294, -t205) * t3),
+                            T::fma(qd1, t338 - t456, T::fma(k2, t294, -t205) * t3),
                         ),
                         (-t19) * t525,
                     ),
@@ -1710,36 +1808,40 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_13 = fma(
+    let y3_13 = T::fma(
         t191,
         t438,
-        fma(
+        T::fma(
             t313,
             t295,
-            fma(
+            T::fma(
                 t259,
                 t484,
-                fma(
-                    fma(c4, fma(4.0, t109, t66 * t20), (-2.0) * t443),
+                T::fma(
+                    T::fma(c4, T::fma(k4, t109, t66 * t20), (-k2) * t443),
                     t477,
-                    fma(
+                    T::fma(
                         t571,
                         t243,
-                        fma(
+                        T::fma(
                             qd1,
-                            fma(-0.5, t590, t592),
-                            fma(
+                            T::fma(-k0_5, t590, t592),
+                            T::fma(
                                 qd5,
-                                fma(
-                                    -2.0 * s5 * t8,
+                                T::fma(
+                                    -k2 * s5 * t8,
                                     t242,
-                                    fma(qd1, t341 - t518, t384 + t261),
+                                    T::fma(qd1, t341 - t518, t384 + t261),
                                 ),
                                 qd4
-                                    * fma(
+                                    * T::fma(
                                         t225,
                                         t388,
-                                        fma(qd5, t410 + t411, fma(qd1, t337 - t460, t534 + t521)),
+                                        T::fma(
+                                            qd5,
+                                            t410 + t411,
+                                            T::fma(qd1, t337 - t460, t534 + t521),
+                                        ),
                                     ),
                             ),
                         ),
@@ -1748,48 +1850,48 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_14 = fma(
+    let y3_14 = T::fma(
         qdd4,
         t127,
-        fma(
-            fma(c4, t406, 2.0 * t524),
+        T::fma(
+            T::fma(c4, t406, k2 * t524),
             t540,
-            fma(
+            T::fma(
                 qdd1,
                 t283,
-                fma(
+                T::fma(
                     qd3,
-                    fma(t358, t362, qd5 * t169),
-                    fma(
+                    T::fma(t358, t362, qd5 * t169),
+                    T::fma(
                         t615,
                         t0,
-                        fma(
+                        T::fma(
                             qd1,
-                            fma(
-                                -0.5,
+                            T::fma(
+                                -k0_5,
                                 t568,
-                                fma(
+                                T::fma(
                                     qd6,
                                     t365 + t544 + t270 - t122,
                                     qd5 * (t238 + t547 - t236),
                                 ),
                             ),
-                            fma(
+                            T::fma(
                                 qd4,
-                                fma(
+                                T::fma(
                                     qd4,
-                                    fma(t59, t17, -t137),
-                                    fma(
+                                    T::fma(t59, t17, -t137),
+                                    T::fma(
                                         qd6,
                                         t394 - t0 + t483,
-                                        fma(
+                                        T::fma(
                                             qd5,
-                                            fma(s5, t204, s5 * t20),
-                                            fma(qd1, t256 + t360 + t631 - t624, t424),
+                                            T::fma(s5, t204, s5 * t20),
+                                            T::fma(qd1, t256 + t360 + t631 - t624, t424),
                                         ),
                                     ),
                                 ),
-                                fma(t37, t305, qdd6 * t110),
+                                T::fma(t37, t305, qdd6 * t110),
                             ),
                         ),
                     ),
@@ -1797,222 +1899,242 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y3_15 = fma(
+    let y3_15 = T::fma(
         qdd2,
         t515,
-        fma(
-            -0.5 * t431,
+        T::fma(
+            -k0_5 * t431,
             t94,
-            qd2 * fma(qd2, fma(c6, t507, t559), qd4 * (t186 + t254 - t577)),
+            qd2 * T::fma(qd2, T::fma(c6, t507, t559), qd4 * (t186 + t254 - t577)),
         ),
     );
-    let y3_16 = fma(
+    let y3_16 = T::fma(
         qdd2,
         t167,
-        fma(-0.5 * t470, t94, qd2 * fma(qd2, t567, qd4 * (t335 + t382 - t580))),
+        T::fma(-k0_5 * t470, t94, qd2 * T::fma(qd2, t567, qd4 * (t335 + t382 - t580))),
     );
-    let y3_17 = fma(qdd2, t465, fma(-0.5 * t263, t94, qd2 * fma(qd2, t464, t488)));
-    let y3_18 = fma(t33, t558, fma(qdd2, t24, (-c3) * t94));
-    let y3_19 = fma(t33, t24, fma(s3, t94, t605));
-    let y3_20 = fma(
+    let y3_17 = T::fma(
+        qdd2,
+        t465,
+        T::fma(-k0_5 * t263, t94, qd2 * T::fma(qd2, t464, t488)),
+    );
+    let y3_18 = T::fma(t33, t558, T::fma(qdd2, t24, (-c3) * t94));
+    let y3_19 = T::fma(t33, t24, T::fma(s3, t94, t605));
+    let y3_20 = T::fma(
         t110,
         t209,
-        fma(
+        T::fma(
             qd1,
-            fma(-0.5, t201, qd4 * (t160 - t398)),
-            fma(
+            T::fma(-k0_5, t201, qd4 * (t160 - t398)),
+            T::fma(
                 qd6,
-                fma(2.0, t152, fma(qd1, t309 - t147, fma(t485, t479, t401))),
-                fma(
+                T::fma(k2, t152, T::fma(qd1, t309 - t147, T::fma(t485, t479, t401))),
+                T::fma(
                     c6,
-                    fma(
-                        fma(-2.0, qd3, -t482),
+                    T::fma(
+                        T::fma(-k2, qd3, -t482),
                         t492,
-                        s5 * fma(fma(2.0, qd4, t449), t242, t79 - t543),
+                        s5 * T::fma(T::fma(k2, qd4, t449), t242, t79 - t543),
                     ),
-                    fma(qdd6, t221, fma(t35, t396, qdd4 * t188)),
+                    T::fma(qdd6, t221, T::fma(t35, t396, qdd4 * t188)),
                 ),
             ),
         ),
     );
-    let y3_21 = fma(
+    let y3_21 = T::fma(
         qd1,
-        fma(-0.5, t185, qd4 * (-t111 + t226)),
-        fma(
+        T::fma(-k0_5, t185, qd4 * (-t111 + t226)),
+        T::fma(
             qd6,
-            fma(2.0 * qd4, t110, fma(qd6, t100, fma(qd1, t195 - t118, t485 * t170))),
-            fma(
+            T::fma(
+                k2 * qd4,
+                t110,
+                T::fma(qd6, t100, T::fma(qd1, t195 - t118, t485 * t170)),
+            ),
+            T::fma(
                 s6,
-                fma(t482 + t83, t492, s5 * t550),
-                fma(qdd6, t396, fma(t35, t100, fma(qdd4, t139, t336))),
+                T::fma(t482 + t83, t492, s5 * t550),
+                T::fma(qdd6, t396, T::fma(t35, t100, T::fma(qdd4, t139, t336))),
             ),
         ),
     );
-    let y3_22 = -0.5 * t38 * t431;
-    let y3_23 = -0.5 * t38 * t470;
-    let y3_24 = fma(
-        -0.5 * t38,
+    let y3_22 = -k0_5 * t38 * t431;
+    let y3_23 = -k0_5 * t38 * t470;
+    let y3_24 = T::fma(
+        -k0_5 * t38,
         t589,
-        fma(c5, t550, s5 * fma(-2.0, t85, fma(c4, t447, t219))),
+        T::fma(c5, t550, s5 * T::fma(-k2, t85, T::fma(c4, t447, t219))),
     );
-    let y3_25 = 0.0;
-    let y3_26 = -0.5 * t43;
-    let y3_27 = 0.0;
-    let y3_28 = 0.5 * t348;
+    let y3_25 = k0;
+    let y3_26 = -k0_5 * t43;
+    let y3_27 = k0;
+    let y3_28 = k0_5 * t348;
     let y3_29 = t352;
-    let y3_30 = -0.5 * t38 * c3;
-    let y3_31 = -0.5 * t38 * t263;
-    let y3_32 = fma(
+    let y3_30 = -k0_5 * t38 * c3;
+    let y3_31 = -k0_5 * t38 * t263;
+    let y3_32 = T::fma(
         c5,
         t116,
-        fma(
+        T::fma(
             qdd1,
             t339,
-            fma(
+            T::fma(
                 qd1,
-                fma(-0.5, t569, fma(t323, t293, qd5 * (-t106 + t114 + t272))),
-                fma(s4, fma(c5, fma(2.0, t349, qdd5), s5 * t475), (-qdd4) * t5),
+                T::fma(-k0_5, t569, T::fma(t323, t293, qd5 * (-t106 + t114 + t272))),
+                T::fma(s4, T::fma(c5, T::fma(k2, t349, qdd5), s5 * t475), (-qdd4) * t5),
             ),
         ),
     );
-    let y3_33 = fma(qd4, t176, c4 * fma(c4, qdd3 - t352, s4 * fma(-2.0, t78, t171)));
+    let y3_33 = T::fma(
+        qd4,
+        t176,
+        c4 * T::fma(c4, qdd3 - t352, s4 * T::fma(-k2, t78, t171)),
+    );
     let y3_34 = t144;
-    let y3_35 = fma(-qd4 + t440, t242, t543);
-    let y3_36 = fma(qd6, fma(-qd1, t234, fma(qd5, t19, t220)), qdd6 * t27);
+    let y3_35 = T::fma(-qd4 + t440, t242, t543);
+    let y3_36 = T::fma(qd6, T::fma(-qd1, t234, T::fma(qd5, t19, t220)), qdd6 * t27);
     let y3_37 = qd2 * t576 * t481;
-    let y3_38 = 0.0;
-    let y3_39 = fma(
+    let y3_38 = k0;
+    let y3_39 = T::fma(
         qd5,
         t89,
-        fma(
+        T::fma(
             s5 * t82,
             t441,
-            fma(
+            T::fma(
                 t266,
                 t351,
-                fma(
+                T::fma(
                     qd1,
-                    fma(-0.5, t489, t422),
-                    fma(
+                    T::fma(-k0_5, t489, t422),
+                    T::fma(
                         qd4,
-                        fma(
+                        T::fma(
                             qd1,
                             t285 - t506,
-                            c5 * fma(-2.0 * qd4, t3, fma(-4.0, t364, t86) * t27),
+                            c5 * T::fma(-k2 * qd4, t3, T::fma(-k4, t364, t86) * t27),
                         ),
-                        (-2.0 * t7) * t494,
+                        (-k2 * t7) * t494,
                     ),
                 ),
             ),
         ),
     );
-    let y3_40 = fma(
+    let y3_40 = T::fma(
         s5 * t75,
         t78,
-        fma(
+        T::fma(
             qdd1,
             t273,
-            fma(
+            T::fma(
                 qd1,
-                fma(-0.5, t437, fma(t286, t293, qd5 * (t134 + t216 + t332))),
-                fma(s4, fma(s5, t353 - qdd5, c5 * t475), (-qdd4) * t3),
+                T::fma(-k0_5, t437, T::fma(t286, t293, qd5 * (t134 + t216 + t332))),
+                T::fma(s4, T::fma(s5, t353 - qdd5, c5 * t475), (-qdd4) * t3),
             ),
         ),
     );
-    let y3_41 = fma(c4, fma(-2.0 * c4, t171, s4 * fma(t76 + t449, t129, t84)), t116);
-    let y3_42 = fma(-0.5 * s4, t43, fma(c4, t218, (qd4 + t449) * t293));
+    let y3_41 = T::fma(
+        c4,
+        T::fma(-k2 * c4, t171, s4 * T::fma(t76 + t449, t129, t84)),
+        t116,
+    );
+    let y3_42 = T::fma(-k0_5 * s4, t43, T::fma(c4, t218, (qd4 + t449) * t293));
     let y3_43 = -t209;
-    let y3_44 = 0.0;
-    let y3_45 = 0.0;
+    let y3_44 = k0;
+    let y3_45 = k0;
     let y3_46 = qdd3;
-    let y3_47 = fma(-0.5 * t38, t77, fma(t445, t527, t219));
-    let y3_48 = 0.0;
+    let y3_47 = T::fma(-k0_5 * t38, t77, T::fma(t445, t527, t219));
+    let y3_48 = k0;
     let y3_49 = t171;
-    let y3_50 = 0.0;
-    let y3_51 = 0.0;
-    let y3_52 = 0.0;
+    let y3_50 = k0;
+    let y3_51 = k0;
+    let y3_52 = k0;
     let y3_53 = -g0 * s3;
     let y3_54 = -g0 * c3;
     let y3_55 = g0 * t234;
     let y3_56 = g0 * (t103 + t160);
     let y3_57 = g0 * (-t105 - t111);
-    let y4_1 = 0.0;
-    let y4_2 = 0.0;
-    let y4_3 = 0.0;
-    let y4_4 = 0.0;
-    let y4_5 = fma(
+    let y4_1 = k0;
+    let y4_2 = k0;
+    let y4_3 = k0;
+    let y4_4 = k0;
+    let y4_5 = T::fma(
         t156,
         t209,
-        fma(qd1, fma(-0.5 * qd1, t193, qd3 * (t161 - t397)), (-0.5 * t34) * t191),
+        T::fma(qd1, T::fma(-k0_5 * qd1, t193, qd3 * (t161 - t397)), (-k0_5 * t34) * t191),
     );
-    let y4_6 = fma(
+    let y4_6 = T::fma(
         t221,
         t209,
-        fma(qd1, fma(-0.5 * qd1, t311, qd3 * (t227 - t112)), (-0.5 * t34) * t308),
+        T::fma(qd1, T::fma(-k0_5 * qd1, t311, qd3 * (t227 - t112)), (-k0_5 * t34) * t308),
     );
-    let y4_7 = fma(-0.5 * t38 * t52, t27, s5 * fma(c4, t415, -t526));
-    let y4_8 = 0.0;
-    let y4_9 = 0.0;
-    let y4_10 = fma(
+    let y4_7 = T::fma(-k0_5 * t38 * t52, t27, s5 * T::fma(c4, t415, -t526));
+    let y4_8 = k0;
+    let y4_9 = k0;
+    let y4_10 = T::fma(
         qd4 * t30,
         t93,
-        fma(
+        T::fma(
             qdd3,
             t486,
-            fma(
+            T::fma(
                 qdd1,
                 t423,
-                fma(
+                T::fma(
                     qd3,
-                    fma(-0.5, t287, fma(t317, t439, qd6 * (t4 + t175))),
-                    fma(
+                    T::fma(-k0_5, t287, T::fma(t317, t439, qd6 * (t4 + t175))),
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t371,
-                            fma(
+                            T::fma(
                                 qd5,
                                 -t107 + t428,
-                                fma(
+                                T::fma(
                                     qd6,
                                     -t233 + t417 - t310,
                                     qd3 * (-t155 + t623 - t635 - t271),
                                 ),
                             ),
                         ),
-                        fma(s5, fma(s6, fma(2.0, t363, qdd6), c6 * t549), c5 * t438),
+                        T::fma(
+                            s5,
+                            T::fma(s6, T::fma(k2, t363, qdd6), c6 * t549),
+                            c5 * t438,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let y4_11 = fma(
+    let y4_11 = T::fma(
         t557,
         t599,
-        fma(
+        T::fma(
             qdd4 * t8,
-            1.0 - t7,
-            fma(
+            k1 - t7,
+            T::fma(
                 t188,
                 t179,
-                fma(
+                T::fma(
                     t359,
                     t243,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(-0.5, t391, t381),
-                        fma(
+                        T::fma(-k0_5, t391, t381),
+                        T::fma(
                             qd1,
-                            fma(-0.5, t537, fma(qd3, t457 - t324, t474)),
-                            fma(
+                            T::fma(-k0_5, t537, T::fma(qd3, t457 - t324, t474)),
+                            T::fma(
                                 qd5,
-                                fma(
+                                T::fma(
                                     t81,
                                     t362,
-                                    fma(
+                                    T::fma(
                                         qd3,
                                         t232 - t126,
-                                        fma(qd1, t476 - t378, fma(2.0, t388, -t93) * t524),
+                                        T::fma(qd1, t476 - t378, T::fma(k2, t388, -t93) * t524),
                                     ),
                                 ),
                                 (-t170) * t528,
@@ -2023,49 +2145,49 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y4_12 = fma(
+    let y4_12 = T::fma(
         t31,
         t214,
-        fma(
+        T::fma(
             c5,
             t248,
-            fma(
+            T::fma(
                 qd1,
-                fma(-0.5, t340, fma(qd3, t456 - t338, t419)),
-                c5 * fma(2.0 * s5, t131, fma(s4, -t540 - t133, -t363)),
+                T::fma(-k0_5, t340, T::fma(qd3, t456 - t338, t419)),
+                c5 * T::fma(k2 * s5, t131, T::fma(s4, -t540 - t133, -t363)),
             ),
         ),
     );
-    let y4_13 = fma(
+    let y4_13 = T::fma(
         qd6,
         t91,
-        fma(
+        T::fma(
             t367,
             t539,
-            fma(
+            T::fma(
                 t313,
                 t179,
-                fma(
+                T::fma(
                     t279,
                     t243,
-                    fma(
+                    T::fma(
                         qd3,
-                        fma(-0.5, t534, t521),
-                        fma(
+                        T::fma(-k0_5, t534, t521),
+                        T::fma(
                             qd1,
-                            fma(-0.5, t551, fma(qd3, t460 - t337, t281)),
-                            fma(
+                            T::fma(-k0_5, t551, T::fma(qd3, t460 - t337, t281)),
+                            T::fma(
                                 qd5,
-                                fma(
+                                T::fma(
                                     qd3,
                                     t410 - t411,
-                                    fma(
+                                    T::fma(
                                         qd1,
                                         t490 - t379,
-                                        c6 * fma(-2.0 * c5, t208, fma(-4.0, t541, t87) * t479),
+                                        c6 * T::fma(-k2 * c5, t208, T::fma(-k4, t541, t87) * t479),
                                     ),
                                 ),
-                                (-2.0 * t8) * t552,
+                                (-k2 * t8) * t552,
                             ),
                         ),
                     ),
@@ -2073,200 +2195,205 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y4_14 = fma(
+    let y4_14 = T::fma(
         t131,
         t74,
-        fma(
+        T::fma(
             qdd3,
             t127,
-            fma(
+            T::fma(
                 qdd1,
                 t426,
-                fma(
+                T::fma(
                     qd3,
-                    fma(-0.5, t424, fma(t204, t439, qd6 * (t0 + t483))),
-                    fma(
+                    T::fma(-k0_5, t424, T::fma(t204, t439, qd6 * (t0 + t483))),
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t497,
-                            fma(
+                            T::fma(
                                 qd5,
                                 -t350 + t433,
-                                fma(
+                                T::fma(
                                     qd6,
                                     t154 + t420 - t119,
                                     qd3 * (-t256 + t624 - t631 - t360),
                                 ),
                             ),
                         ),
-                        fma(s5, fma(c6, fma(-2.0, t363, -qdd6), s6 * t549), qdd5 * t347),
+                        T::fma(
+                            s5,
+                            T::fma(c6, T::fma(-k2, t363, -qdd6), s6 * t549),
+                            qdd5 * t347,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let y4_15 = fma(
+    let y4_15 = T::fma(
         t188,
         t605,
-        fma(
-            -0.5 * t94,
+        T::fma(
+            -k0_5 * t94,
             t478,
-            fma(
+            T::fma(
                 t156,
                 t130,
                 qd2
-                    * fma(
+                    * T::fma(
                         t188,
                         t96,
-                        fma(
+                        T::fma(
                             qd6,
                             t606 - t334 - t315,
-                            fma(qd3, t577 - t254 - t186, qd1 * (t165 - t400)),
+                            T::fma(qd3, t577 - t254 - t186, qd1 * (t165 - t400)),
                         ),
                     ),
             ),
         ),
     );
-    let y4_16 = fma(
+    let y4_16 = T::fma(
         qdd2,
         t606,
-        fma(
-            -0.5 * t94,
+        T::fma(
+            -k0_5 * t94,
             t598,
-            fma(
+            T::fma(
                 t221,
                 t130,
                 qd2
-                    * fma(
+                    * T::fma(
                         t139,
                         t96,
-                        fma(
+                        T::fma(
                             qd6,
                             t611 - t239 - t187,
-                            fma(
+                            T::fma(
                                 qd5,
                                 t609 - t560,
-                                fma(qd3, t580 - t382 - t335, qd1 * (t230 - t123)),
+                                T::fma(qd3, t580 - t382 - t335, qd1 * (t230 - t123)),
                             ),
                         ),
                     ),
             ),
         ),
     );
-    let y4_17 = fma(
+    let y4_17 = T::fma(
         qd2,
-        fma(-qd5, t561, (-t24) * t572),
-        s5 * fma(2.0 * c4, t113, s2 * t354),
+        T::fma(-qd5, t561, (-t24) * t572),
+        s5 * T::fma(k2 * c4, t113, s2 * t354),
     );
-    let y4_18 = 0.0;
-    let y4_19 = 0.0;
-    let y4_20 = fma(
+    let y4_18 = k0;
+    let y4_19 = k0;
+    let y4_20 = T::fma(
         t156,
         t171,
-        fma(qd1, fma(-0.5 * t129, t478, qd3 * (t398 - t160)), t192),
+        T::fma(qd1, T::fma(-k0_5 * t129, t478, qd3 * (t398 - t160)), t192),
     );
-    let y4_21 = fma(
+    let y4_21 = T::fma(
         t221,
         t171,
-        fma(qd1, fma(-0.5 * t129, t598, qd3 * (t111 - t226)), t145),
+        T::fma(qd1, T::fma(-k0_5 * t129, t598, qd3 * (t111 - t226)), t145),
     );
-    let y4_22 = fma(-0.5 * t191, t348, qdd1 * t156);
-    let y4_23 = fma(-0.5 * t308, t348, qdd1 * t221);
+    let y4_22 = T::fma(-k0_5 * t191, t348, qdd1 * t156);
+    let y4_23 = T::fma(-k0_5 * t308, t348, qdd1 * t221);
     let y4_24 = s5 * t638;
-    let y4_25 = 0.0;
-    let y4_26 = 0.0;
-    let y4_27 = 0.0;
-    let y4_28 = 0.0;
-    let y4_29 = 0.0;
-    let y4_30 = 0.0;
+    let y4_25 = k0;
+    let y4_26 = k0;
+    let y4_27 = k0;
+    let y4_28 = k0;
+    let y4_29 = k0;
+    let y4_30 = k0;
     let y4_31 = s5 * t354;
-    let y4_32 = fma(
-        -0.5 * c5,
+    let y4_32 = T::fma(
+        -k0_5 * c5,
         t47,
-        fma(qd1, fma(-t323, t207, (-0.5 * t343) * t129), fma(s5, t357, t522)),
+        T::fma(qd1, T::fma(-t323, t207, (-k0_5 * t343) * t129), T::fma(s5, t357, t522)),
     );
-    let y4_33 = fma(-qd3, t176, c4 * s4 * fma(-t38, t1, t34));
+    let y4_33 = T::fma(-qd3, t176, c4 * s4 * T::fma(-t38, t1, t34));
     let y4_34 = qdd4 - t209 - t143;
-    let y4_35 = qd5 * fma(-c4, t129, t207);
-    let y4_36 = fma(t383, t362, qdd6 * c5);
-    let y4_37 = s4 * fma(-qd2 * c5, t613, s5 * fma(qd2, fma(-qd3, t576, -t96), -t605));
-    let y4_38 = 0.0;
-    let y4_39 = fma(
+    let y4_35 = qd5 * T::fma(-c4, t129, t207);
+    let y4_36 = T::fma(t383, t362, qdd6 * c5);
+    let y4_37 = s4
+        * T::fma(-qd2 * c5, t613, s5 * T::fma(qd2, T::fma(-qd3, t576, -t96), -t605));
+    let y4_38 = k0;
+    let y4_39 = T::fma(
         t322,
         t553,
-        fma(
+        T::fma(
             qd1,
-            fma(-0.5, t297, fma(qd3, t506 - t285, t435)),
-            fma(
+            T::fma(-k0_5, t297, T::fma(qd3, t506 - t285, t435)),
+            T::fma(
                 c5,
-                fma(2.0, t525, s4 * fma(-2.0, t441, (t372 + t86) * t244)),
+                T::fma(k2, t525, s4 * T::fma(-k2, t441, (t372 + t86) * t244)),
                 t30 * t131,
             ),
         ),
     );
-    let y4_40 = fma(
-        -0.5 * t75,
+    let y4_40 = T::fma(
+        -k0_5 * t75,
         t602,
-        fma(
+        T::fma(
             qd1,
-            fma(-t286, t207, (-0.5 * t284) * t129),
-            fma(fma(2.0, t153, qd5 + t372), t439, c5 * t357),
+            T::fma(-t286, t207, (-k0_5 * t284) * t129),
+            T::fma(T::fma(k2, t153, qd5 + t372), t439, c5 * t357),
         ),
     );
-    let y4_41 = fma(qd1, fma(-4.0 * t207, t240, (-0.5) * t212), (-0.5) * t47);
-    let y4_42 = fma(c4, t637, t532);
-    let y4_43 = 0.0;
-    let y4_44 = 0.0;
-    let y4_45 = 0.0;
-    let y4_46 = 0.0;
+    let y4_41 = T::fma(qd1, T::fma(-k4 * t207, t240, (-k0_5) * t212), (-k0_5) * t47);
+    let y4_42 = T::fma(c4, t637, t532);
+    let y4_43 = k0;
+    let y4_44 = k0;
+    let y4_45 = k0;
+    let y4_46 = k0;
     let y4_47 = t638;
-    let y4_48 = 0.0;
-    let y4_49 = 0.0;
-    let y4_50 = 0.0;
-    let y4_51 = 0.0;
-    let y4_52 = 0.0;
-    let y4_53 = 0.0;
-    let y4_54 = 0.0;
+    let y4_48 = k0;
+    let y4_49 = k0;
+    let y4_50 = k0;
+    let y4_51 = k0;
+    let y4_52 = k0;
+    let y4_53 = k0;
+    let y4_54 = k0;
     let y4_55 = g0 * t542;
     let y4_56 = g0 * t119;
     let y4_57 = g0 * t310;
-    let y5_1 = 0.0;
-    let y5_2 = 0.0;
-    let y5_3 = 0.0;
-    let y5_4 = 0.0;
-    let y5_5 = fma(
-        -0.5 * t38 * c6,
+    let y5_1 = k0;
+    let y5_2 = k0;
+    let y5_3 = k0;
+    let y5_4 = k0;
+    let y5_5 = T::fma(
+        -k0_5 * t38 * c6,
         t587,
-        c6 * fma(s5, fma(s4, fma(-2.0, t143, -t209), -t493), -t441),
+        c6 * T::fma(s5, T::fma(s4, T::fma(-k2, t143, -t209), -t493), -t441),
     );
-    let y5_6 = fma(-0.5 * t38 * s6, t588, s6 * fma(s5, t523, t441));
-    let y5_7 = fma(-0.5 * t38, t181, fma(c5, t523, -t540));
-    let y5_8 = 0.0;
-    let y5_9 = 0.0;
-    let y5_10 = fma(
-        -0.5 * s6,
+    let y5_6 = T::fma(-k0_5 * t38 * s6, t588, s6 * T::fma(s5, t523, t441));
+    let y5_7 = T::fma(-k0_5 * t38, t181, T::fma(c5, t523, -t540));
+    let y5_8 = k0;
+    let y5_9 = k0;
+    let y5_10 = T::fma(
+        -k0_5 * s6,
         t97,
-        fma(
+        T::fma(
             t262,
             t243,
-            fma(
+            T::fma(
                 qd3,
-                fma(-t317, t205, (-0.5 * qd3) * t125),
-                fma(
+                T::fma(-t317, t205, (-k0_5 * qd3) * t125),
+                T::fma(
                     qd6 * s6,
-                    fma(-2.0, t541, fma(-2.0, t572, -qd6)),
-                    fma(
+                    T::fma(-k2, t541, T::fma(-k2, t572, -qd6)),
+                    T::fma(
                         c6,
                         t375,
                         qd1
-                            * fma(
-                                -0.5,
+                            * T::fma(
+                                -k0_5,
                                 t472,
-                                fma(
+                                T::fma(
                                     qd6,
                                     t250 - t276,
-                                    fma(qd4, t252 - t428, qd3 * (t235 - t380 - t409)),
+                                    T::fma(qd4, t252 - t428, qd3 * (t235 - t380 - t409)),
                                 ),
                             ),
                     ),
@@ -2274,55 +2401,55 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y5_11 = fma(
+    let y5_11 = T::fma(
         qd6 * t81,
         t205,
-        fma(
+        T::fma(
             c6,
             t145,
-            fma(
+            T::fma(
                 t467,
                 t243,
-                fma(
+                T::fma(
                     qd3,
-                    fma(-0.5, t536, fma(qd4, t126 - t232, t509)),
-                    fma(
+                    T::fma(-k0_5, t536, T::fma(qd4, t126 - t232, t509)),
+                    T::fma(
                         c6,
-                        fma(c6, t48 - qdd5, s6 * fma(2.0, t88, -t525)),
+                        T::fma(c6, t48 - qdd5, s6 * T::fma(k2, t88, -t525)),
                         qd1
-                            * fma(
-                                -0.5,
+                            * T::fma(
+                                -k0_5,
                                 t633,
-                                fma(qd4, t378 - t476, fma(qd3, t120 - t291, t469)),
+                                T::fma(qd4, t378 - t476, T::fma(qd3, t120 - t291, t469)),
                             ),
                     ),
                 ),
             ),
         ),
     );
-    let y5_12 = fma(
+    let y5_12 = T::fma(
         qd3,
-        fma(-t31, t293, (-0.5 * c5) * t296),
-        fma(qd1, fma(-qd4, t418, fma(-t327, t207, (-0.5 * qd1) * t425)), t48),
+        T::fma(-t31, t293, (-k0_5 * c5) * t296),
+        T::fma(qd1, T::fma(-qd4, t418, T::fma(-t327, t207, (-k0_5 * qd1) * t425)), t48),
     );
-    let y5_13 = fma(
+    let y5_13 = T::fma(
         t191,
         t477,
-        fma(
+        T::fma(
             t431,
             t243,
-            fma(
+            T::fma(
                 qd3,
-                fma(-0.5, t384, fma(qd4, t411 - t410, t261)),
-                fma(
+                T::fma(-k0_5, t384, T::fma(qd4, t411 - t410, t261)),
+                T::fma(
                     c6,
-                    fma(-2.0, t295, s6 * fma(2.0, qdd5, (t545 + t87) * t205)),
-                    fma(
+                    T::fma(-k2, t295, s6 * T::fma(k2, qdd5, (t545 + t87) * t205)),
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t627,
-                            fma(qd4, t379 - t490, fma(qd3, t518 - t341, t595)),
+                            T::fma(qd4, t379 - t490, T::fma(qd3, t518 - t341, t595)),
                         ),
                         t49 * t88,
                     ),
@@ -2330,29 +2457,29 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y5_14 = fma(
-        -0.5 * t35,
+    let y5_14 = T::fma(
+        -k0_5 * t35,
         t74,
-        fma(
+        T::fma(
             qdd1,
             t276,
-            fma(
+            T::fma(
                 qd3,
-                fma(-t204, t205, (-0.5 * qd3) * t169),
-                fma(
-                    fma(2.0, t572, qd6 + t545),
+                T::fma(-t204, t205, (-k0_5 * qd3) * t169),
+                T::fma(
+                    T::fma(k2, t572, qd6 + t545),
                     t599,
-                    fma(
+                    T::fma(
                         s6,
                         t375,
                         qd1
-                            * fma(
-                                -0.5,
+                            * T::fma(
+                                -k0_5,
                                 t436,
-                                fma(
+                                T::fma(
                                     qd6,
                                     t275 - t249,
-                                    fma(qd4, t355 - t433, qd3 * (t236 - t547 - t238)),
+                                    T::fma(qd4, t355 - t433, qd3 * (t236 - t547 - t238)),
                                 ),
                             ),
                     ),
@@ -2360,135 +2487,163 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y5_15 = fma(
+    let y5_15 = T::fma(
         qdd2 * c6,
         t289,
-        fma(
-            -0.5 * c6 * t458,
+        T::fma(
+            -k0_5 * c6 * t458,
             t94,
-            fma(
+            T::fma(
                 qd2,
-                fma(t607, t344, fma(qd2 * c6, t465, fma(-2.0, t95, -t607) * t344)),
+                T::fma(
+                    t607,
+                    t344,
+                    T::fma(qd2 * c6, t465, T::fma(-k2, t95, -t607) * t344),
+                ),
                 (-t130) * t344,
             ),
         ),
     );
-    let y5_16 = fma(
+    let y5_16 = T::fma(
         qdd2 * s6,
         t464,
-        fma(
-            -0.5 * s6 * t454,
+        T::fma(
+            -k0_5 * s6 * t454,
             t94,
-            fma(
+            T::fma(
                 qd2,
-                fma(t559, t205, fma(qd2 * s6, t290, fma(2.0, t95, t607) * t491)),
+                T::fma(t559, t205, T::fma(qd2 * s6, t290, T::fma(k2, t95, t607) * t491)),
                 t130 * t491,
             ),
         ),
     );
-    let y5_17 = fma(
+    let y5_17 = T::fma(
         qdd2,
         t507,
-        fma(-0.5 * t501, t94, fma(qd2, fma(2.0, t369, fma(qd2, t166, t562)), t130 * t19)),
-    );
-    let y5_18 = 0.0;
-    let y5_19 = 0.0;
-    let y5_20 = fma(-0.5 * t466, t361, c6 * fma(s5, -t349 + t532, t600));
-    let y5_21 = fma(-0.5 * t463, t538, s6 * fma(s5, t533, -t600));
-    let y5_22 = fma(-0.5 * c6, t466, (-qdd1) * t344);
-    let y5_23 = fma(-0.5 * s6, t463, qdd1 * t491);
-    let y5_24 = fma(-0.5 * c3, t511, fma(c5, t533, t602));
-    let y5_25 = 0.0;
-    let y5_26 = 0.0;
-    let y5_27 = 0.0;
-    let y5_28 = 0.0;
-    let y5_29 = 0.0;
-    let y5_30 = 0.0;
-    let y5_31 = fma(-0.5, t511, t351);
-    let y5_32 = fma(
-        s4,
-        fma(t34, t5, t441),
-        fma(
-            qd1,
-            fma(2.0 * t19, t345, fma(-0.5 * t266, t153, qd3 * (t106 + t121 - t272))),
-            fma(2.0 * t3, t78, fma(qdd1, t319, -t525)),
+        T::fma(
+            -k0_5 * t501,
+            t94,
+            T::fma(qd2, T::fma(k2, t369, T::fma(qd2, t166, t562)), t130 * t19),
         ),
     );
-    let y5_33 = 0.0;
-    let y5_34 = 0.0;
-    let y5_35 = fma(c4, qdd3 + t144, fma(s4, fma(qd3, -qd4 - t440, t171), qdd5));
-    let y5_36 = qd6 * fma(-qd1, t319, t205 - t294);
-    let y5_37 = qd2 * t19 * t607;
-    let y5_38 = 0.0;
-    let y5_39 = fma(
-        qd3,
-        fma(-4.0 * t19, t205, (-0.5) * t89),
-        fma(qd1, fma(-qd4, t427, fma(-t421, t207, (-0.5 * qd1) * t197)), (-0.5) * t97),
+    let y5_18 = k0;
+    let y5_19 = k0;
+    let y5_20 = T::fma(-k0_5 * t466, t361, c6 * T::fma(s5, -t349 + t532, t600));
+    let y5_21 = T::fma(-k0_5 * t463, t538, s6 * T::fma(s5, t533, -t600));
+    let y5_22 = T::fma(-k0_5 * c6, t466, (-qdd1) * t344);
+    let y5_23 = T::fma(-k0_5 * s6, t463, qdd1 * t491);
+    let y5_24 = T::fma(-k0_5 * c3, t511, T::fma(c5, t533, t602));
+    let y5_25 = k0;
+    let y5_26 = k0;
+    let y5_27 = k0;
+    let y5_28 = k0;
+    let y5_29 = k0;
+    let y5_30 = k0;
+    let y5_31 = T::fma(-k0_5, t511, t351);
+    let y5_32 = T::fma(
+        s4,
+        T::fma(t34, t5, t441),
+        T::fma(
+            qd1,
+            T::fma(
+                k2 * t19,
+                t345,
+                T::fma(-k0_5 * t266, t153, qd3 * (t106 + t121 - t272)),
+            ),
+            T::fma(k2 * t3, t78, T::fma(qdd1, t319, -t525)),
+        ),
     );
-    let y5_40 = fma(
+    let y5_33 = k0;
+    let y5_34 = k0;
+    let y5_35 = T::fma(
+        c4,
+        qdd3 + t144,
+        T::fma(s4, T::fma(qd3, -qd4 - t440, t171), qdd5),
+    );
+    let y5_36 = qd6 * T::fma(-qd1, t319, t205 - t294);
+    let y5_37 = qd2 * t19 * t607;
+    let y5_38 = k0;
+    let y5_39 = T::fma(
+        qd3,
+        T::fma(-k4 * t19, t205, (-k0_5) * t89),
+        T::fma(
+            qd1,
+            T::fma(-qd4, t427, T::fma(-t421, t207, (-k0_5 * qd1) * t197)),
+            (-k0_5) * t97,
+        ),
+    );
+    let y5_40 = T::fma(
         s4,
         -t540 + t133,
-        fma(
+        T::fma(
             qd1,
-            fma(-2.0, t304, fma(-0.5 * t322, t153, qd3 * (-t134 + t213 - t332))),
-            fma(-2.0 * t78, t5, t248 - t363),
+            T::fma(-k2, t304, T::fma(-k0_5 * t322, t153, qd3 * (-t134 + t213 - t332))),
+            T::fma(-k2 * t78, t5, t248 - t363),
         ),
     );
-    let y5_41 = 0.0;
-    let y5_42 = 0.0;
-    let y5_43 = 0.0;
-    let y5_44 = 0.0;
-    let y5_45 = 0.0;
-    let y5_46 = 0.0;
-    let y5_47 = 0.0;
-    let y5_48 = 0.0;
-    let y5_49 = 0.0;
-    let y5_50 = 0.0;
-    let y5_51 = 0.0;
-    let y5_52 = 0.0;
-    let y5_53 = 0.0;
-    let y5_54 = 0.0;
+    let y5_41 = k0;
+    let y5_42 = k0;
+    let y5_43 = k0;
+    let y5_44 = k0;
+    let y5_45 = k0;
+    let y5_46 = k0;
+    let y5_47 = k0;
+    let y5_48 = k0;
+    let y5_49 = k0;
+    let y5_50 = k0;
+    let y5_51 = k0;
+    let y5_52 = k0;
+    let y5_53 = k0;
+    let y5_54 = k0;
     let y5_55 = g0 * t319;
     let y5_56 = c6 * t255;
     let y5_57 = -s6 * t255;
-    let y6_1 = 0.0;
-    let y6_2 = 0.0;
-    let y6_3 = 0.0;
-    let y6_4 = 0.0;
-    let y6_5 = fma(
+    let y6_1 = k0;
+    let y6_2 = k0;
+    let y6_3 = k0;
+    let y6_4 = k0;
+    let y6_5 = T::fma(
         qd1,
-        fma(-0.5 * qd1, t183, qd3 * (t310 - t146)),
-        fma(-0.5 * t34, t225, fma(qdd3, t479, t336)),
+        T::fma(-k0_5 * qd1, t183, qd3 * (t310 - t146)),
+        T::fma(-k0_5 * t34, t225, T::fma(qdd3, t479, t336)),
     );
-    let y6_6 = fma(
+    let y6_6 = T::fma(
         t188,
         t209,
-        fma(qd1, fma(-0.5 * qd1, t196, qd3 * (t194 - t119)), fma(-0.5 * t34, t407, t179)),
+        T::fma(
+            qd1,
+            T::fma(-k0_5 * qd1, t196, qd3 * (t194 - t119)),
+            T::fma(-k0_5 * t34, t407, t179),
+        ),
     );
-    let y6_7 = 0.0;
-    let y6_8 = 0.0;
-    let y6_9 = 0.0;
-    let y6_10 = fma(
+    let y6_7 = k0;
+    let y6_8 = k0;
+    let y6_9 = k0;
+    let y6_10 = T::fma(
         qdd1,
         t164,
-        fma(
+        T::fma(
             c6,
             t90,
-            fma(
+            T::fma(
                 s6,
                 t574,
-                fma(
+                T::fma(
                     qd3,
-                    fma(2.0 * t93, t27, fma(-0.5 * t535, t244, qd4 * (-t4 - t175))),
-                    fma(
+                    T::fma(
+                        k2 * t93,
+                        t27,
+                        T::fma(-k0_5 * t535, t244, qd4 * (-t4 - t175)),
+                    ),
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t632,
-                            fma(
+                            T::fma(
                                 qd5,
                                 -t250 + t276,
-                                fma(
+                                T::fma(
                                     qd4,
                                     t233 + t310 - t417,
                                     qd3 * (-t104 + t502 - t274 - t368),
@@ -2501,54 +2656,66 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y6_11 = fma(
+    let y6_11 = T::fma(
         qd4,
-        fma(-t81, t439, (-0.5 * c6) * t557),
-        fma(
+        T::fma(-t81, t439, (-k0_5 * c6) * t557),
+        T::fma(
             qd3,
-            fma(-qd5, t508, fma(-t258, t205, (-0.5 * qd3) * t471)),
-            fma(
+            T::fma(-qd5, t508, T::fma(-t258, t205, (-k0_5 * qd3) * t471)),
+            T::fma(
                 qd1,
-                fma(-qd5, t468, fma(-qd4, t473, fma(-qd3, t578, (-0.5 * qd1) * t596))),
+                T::fma(
+                    -qd5,
+                    t468,
+                    T::fma(-qd4, t473, T::fma(-qd3, t578, (-k0_5 * qd1) * t596)),
+                ),
                 (-t36) * t582,
             ),
         ),
     );
-    let y6_12 = 0.0;
-    let y6_13 = fma(
+    let y6_12 = k0;
+    let y6_13 = T::fma(
         qd4,
-        fma(-4.0 * t93, t170, (-0.5) * t91),
-        fma(
+        T::fma(-k4 * t93, t170, (-k0_5) * t91),
+        T::fma(
             qd3,
-            fma(-qd5, t260, fma(-t510, t205, (-0.5 * qd3) * t259)),
-            fma(
+            T::fma(-qd5, t260, T::fma(-t510, t205, (-k0_5 * qd3) * t259)),
+            T::fma(
                 qd1,
-                fma(-qd5, t594, fma(-qd4, t280, fma(-qd3, t591, (-0.5 * qd1) * t257))),
-                (-0.5 * t36) * t49,
+                T::fma(
+                    -qd5,
+                    t594,
+                    T::fma(-qd4, t280, T::fma(-qd3, t591, (-k0_5 * qd1) * t257)),
+                ),
+                (-k0_5 * t36) * t49,
             ),
         ),
     );
-    let y6_14 = fma(
+    let y6_14 = T::fma(
         qdd1,
         t434,
-        fma(
+        T::fma(
             c6,
-            fma(-2.0, t573, -t525),
-            fma(
+            T::fma(-k2, t573, -t525),
+            T::fma(
                 s6,
                 t90,
-                fma(
+                T::fma(
                     qd3,
-                    fma(-2.0 * qd5, t344, fma(-0.5 * t358, t244, qd4 * (-t0 - t483))),
-                    fma(
+                    T::fma(
+                        -k2 * qd5,
+                        t344,
+                        T::fma(-k0_5 * t358, t244, qd4 * (-t0 - t483)),
+                    ),
+                    T::fma(
                         qd1,
-                        fma(
-                            -0.5,
+                        T::fma(
+                            -k0_5,
                             t626,
-                            fma(
+                            T::fma(
                                 qd5,
                                 t249 - t275,
-                                fma(
+                                T::fma(
                                     qd4,
                                     -t154 + t119 - t420,
                                     qd3 * (-t365 + t122 - t270 - t544),
@@ -2561,96 +2728,101 @@ pub fn regressor(q: &[f64; 6], qd: &[f64; 6], qdd: &[f64; 6], g0: f64) -> Regres
             ),
         ),
     );
-    let y6_15 = fma(
+    let y6_15 = T::fma(
         qdd2,
         t567,
-        fma(
-            -0.5 * t512,
+        T::fma(
+            -k0_5 * t512,
             t94,
-            fma(
+            T::fma(
                 t305,
                 t130,
                 qd2
-                    * fma(
+                    * T::fma(
                         qd2,
-                        fma(t576, t4, s6 * t514),
-                        fma(qd4, t315 + t334 - t606, qd1 * (t314 - t151)),
+                        T::fma(t576, t4, s6 * t514),
+                        T::fma(qd4, t315 + t334 - t606, qd1 * (t314 - t151)),
                     ),
             ),
         ),
     );
-    let y6_16 = fma(
+    let y6_16 = T::fma(
         qdd2,
         t612,
-        fma(
-            -0.5 * t517,
+        T::fma(
+            -k0_5 * t517,
             t94,
-            fma(
+            T::fma(
                 t188,
                 t130,
-                qd2 * fma(qd2, t515, fma(qd4, t187 + t239 - t611, qd1 * (t200 - t124))),
+                qd2
+                    * T::fma(
+                        qd2,
+                        t515,
+                        T::fma(qd4, t187 + t239 - t611, qd1 * (t200 - t124)),
+                    ),
             ),
         ),
     );
-    let y6_17 = 0.0;
-    let y6_18 = 0.0;
-    let y6_19 = 0.0;
-    let y6_20 = fma(
+    let y6_17 = k0;
+    let y6_18 = k0;
+    let y6_19 = k0;
+    let y6_20 = T::fma(
         t305,
         t171,
-        fma(
+        T::fma(
             qd1,
-            fma(-0.5 * t512, t129, qd3 * (t147 - t309)),
-            fma(-t34, t479, qdd3 * t221),
+            T::fma(-k0_5 * t512, t129, qd3 * (t147 - t309)),
+            T::fma(-t34, t479, qdd3 * t221),
         ),
     );
-    let y6_21 = fma(
+    let y6_21 = T::fma(
         qd1,
-        fma(-0.5 * t517, t129, qd3 * (t118 - t195)),
-        fma(-t34, t170, fma(qdd3, t396, t203)),
+        T::fma(-k0_5 * t517, t129, qd3 * (t118 - t195)),
+        T::fma(-t34, t170, T::fma(qdd3, t396, t203)),
     );
-    let y6_22 = fma(-0.5 * t38, t512, qdd1 * t305);
-    let y6_23 = fma(-0.5 * t38, t517, qdd1 * t188);
-    let y6_24 = 0.0;
-    let y6_25 = 0.0;
-    let y6_26 = 0.0;
-    let y6_27 = 0.0;
-    let y6_28 = 0.0;
-    let y6_29 = 0.0;
-    let y6_30 = 0.0;
-    let y6_31 = 0.0;
-    let y6_32 = 0.0;
-    let y6_33 = 0.0;
-    let y6_34 = 0.0;
-    let y6_35 = 0.0;
-    let y6_36 = fma(
+    let y6_22 = T::fma(-k0_5 * t38, t512, qdd1 * t305);
+    let y6_23 = T::fma(-k0_5 * t38, t517, qdd1 * t188);
+    let y6_24 = k0;
+    let y6_25 = k0;
+    let y6_26 = k0;
+    let y6_27 = k0;
+    let y6_28 = k0;
+    let y6_29 = k0;
+    let y6_30 = k0;
+    let y6_31 = k0;
+    let y6_32 = k0;
+    let y6_33 = k0;
+    let y6_34 = k0;
+    let y6_35 = k0;
+    let y6_36 = T::fma(
         qd1,
         t237 + t331,
-        fma(
+        T::fma(
             c5,
             qdd4 + t214,
-            fma(s5, fma(qd4, t364 - qd5 + t153, t366), fma(qdd1, t262, qdd6)),
+            T::fma(s5, T::fma(qd4, t364 - qd5 + t153, t366), T::fma(qdd1, t262, qdd6)),
         ),
     );
-    let y6_37 = 0.0;
-    let y6_38 = 0.0;
-    let y6_39 = 0.0;
-    let y6_40 = 0.0;
-    let y6_41 = 0.0;
-    let y6_42 = 0.0;
-    let y6_43 = 0.0;
-    let y6_44 = 0.0;
-    let y6_45 = 0.0;
-    let y6_46 = 0.0;
-    let y6_47 = 0.0;
-    let y6_48 = 0.0;
-    let y6_49 = 0.0;
-    let y6_50 = 0.0;
-    let y6_51 = 0.0;
-    let y6_52 = 0.0;
-    let y6_53 = 0.0;
-    let y6_54 = 0.0;
-    let y6_55 = 0.0;
+    let y6_37 = k0;
+    let y6_38 = k0;
+    let y6_39 = k0;
+    let y6_40 = k0;
+    let y6_41 = k0;
+    let y6_42 = k0;
+    let y6_43 = k0;
+    let y6_44 = k0;
+    let y6_45 = k0;
+    let y6_46 = k0;
+    let y6_47 = k0;
+    let y6_48 = k0;
+    let y6_49 = k0;
+    let y6_50 = k0;
+    let y6_51 = k0;
+    let y6_52 = k0;
+    let y6_53 = k0;
+    let y6_54 = k0;
+    let y6_55 = k0;
     let y6_56 = g0 * (-t136 + t112);
     let y6_57 = g0 * (-t135 + t161);
     Regressor {

@@ -7,7 +7,7 @@
 //! Before timing Pinocchio, its M and c are compared with ours on a few states, so that
 //! both sides do the same work. Not part of CI: speed is measured here, never asserted.
 
-use dynamics_gen::{DynamicParams, raw};
+use dynamics_gen::{DynamicParams, F64x4, raw};
 use dynamics_spec::{Evaluator, Group};
 use dynamics_tests::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
@@ -40,6 +40,31 @@ fn time(mut f: impl FnMut(&State) -> f64, states: &[State], min_calls: usize) ->
         }
         black_box(sink);
         samples.push(start.elapsed().as_nanos() as f64 / (reps * states.len()) as f64);
+    }
+    samples.sort_by(f64::total_cmp);
+    samples[SAMPLES / 2]
+}
+
+struct State4 {
+    q: [F64x4; 6],
+    qd: [F64x4; 6],
+    qdd: [F64x4; 6],
+}
+
+/// Median ns per state of `f` over groups of four states.
+fn time4(mut f: impl FnMut(&State4) -> f64, groups: &[State4], min_calls: usize) -> f64 {
+    let reps = (min_calls / groups.len()).max(1);
+    let mut samples = Vec::with_capacity(SAMPLES);
+    for _ in 0..SAMPLES {
+        let start = Instant::now();
+        let mut sink = 0.0;
+        for _ in 0..reps {
+            for s in groups {
+                sink += f(black_box(s));
+            }
+        }
+        black_box(sink);
+        samples.push(start.elapsed().as_nanos() as f64 / (reps * groups.len() * 4) as f64);
     }
     samples.sort_by(f64::total_cmp);
     samples[SAMPLES / 2]
@@ -225,6 +250,47 @@ fn main() {
         calls / 4,
     );
 
+    // Four states per call in SIMD lanes (`F64x4`); reported per state.
+    let groups: Vec<State4> = states
+        .chunks_exact(4)
+        .map(|c| State4 {
+            q: F64x4::from_states(&[c[0].q, c[1].q, c[2].q, c[3].q]),
+            qd: F64x4::from_states(&[c[0].qd, c[1].qd, c[2].qd, c[3].qd]),
+            qdd: F64x4::from_states(&[c[0].qdd, c[1].qdd, c[2].qdd, c[3].qdd]),
+        })
+        .collect();
+    let x4_m = time4(
+        |s| raw::mass_matrix_upper(&s.q, &p).m11.to_array()[0],
+        &groups,
+        calls / 4,
+    );
+    let x4_c = time4(
+        |s| raw::coriolis_matrix(&s.q, &s.qd, &p).c12.to_array()[0],
+        &groups,
+        calls / 4,
+    );
+    let x4_mc = time4(
+        |s| {
+            raw::mass_matrix_upper(&s.q, &p).m11.to_array()[0]
+                + raw::coriolis_matrix(&s.q, &s.qd, &p).c12.to_array()[0]
+        },
+        &groups,
+        calls / 4,
+    );
+    let x4_tau = time4(
+        |s| {
+            raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, &params.gravity, params.g0).tau[0]
+                .to_array()[0]
+        },
+        &groups,
+        calls / 4,
+    );
+    let x4_k = time4(
+        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g).a_st[0].to_array()[0],
+        &groups,
+        calls / 4,
+    );
+
     let ref_m = time(
         |s| reference::mass_matrix(&s.q, &g, &ip)[(0, 0)],
         &states,
@@ -329,6 +395,25 @@ fn main() {
         ("base_parameters", gen_p, int_p, ref_p, None),
         ("regressor", gen_y, f64::NAN, f64::NAN, None),
     ];
+    let x4_rows: Vec<(&str, f64, Option<f64>)> = vec![
+        ("mass_matrix, 4 lanes", x4_m, pin.as_ref().map(|p| p.crba)),
+        (
+            "coriolis_matrix, 4 lanes",
+            x4_c,
+            pin.as_ref().map(|p| p.coriolis),
+        ),
+        (
+            "M + C, 4 lanes",
+            x4_mc,
+            pin.as_ref().map(|p| p.crba_coriolis),
+        ),
+        (
+            "inverse_dynamics, 4 lanes",
+            x4_tau,
+            pin.as_ref().map(|p| p.rnea),
+        ),
+        ("link_kinematics, 4 lanes", x4_k, None),
+    ];
     for (name, gen_ns, int_ns, ref_ns, pin_ns) in rows {
         let ratio = pin_ns.map_or("—".to_string(), |p| format!("{:.1}×", p / gen_ns));
         println!(
@@ -339,6 +424,15 @@ fn main() {
             na(ref_ns),
             pin_ns.map_or("—".to_string(), |p| format!("{p:.0}")),
             ratio
+        );
+    }
+    println!("\nfour states per call in SIMD lanes (F64x4), ns per state:\n");
+    for (name, ns, pin_ns) in x4_rows {
+        let ratio = pin_ns.map_or("—".to_string(), |p| format!("{:.1}×", p / ns));
+        let pin = pin_ns.map_or("—".to_string(), |p| format!("{p:.0}"));
+        println!(
+            "{name:<30} {ns:>10.1} {:>12} {:>10} {pin:>10} {ratio:>16}",
+            "—", "—"
         );
     }
 }

@@ -1,0 +1,148 @@
+//! The scalar types the generated functions run on: `f64` for one state, [`F64x4`] for
+//! four states at once in SIMD lanes.
+//!
+//! The joint-state functions are generic over [`Real`]; with `f64` they compile to the same
+//! code as if written for `f64`. With `F64x4` every operation works on four lanes, which
+//! the compiler maps onto vector instructions (two SSE2 registers by default, one AVX
+//! register with `-C target-cpu=native`), so four states cost little more than one.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// What the generated code needs of a scalar.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The value `x` (in every lane).
+    fn splat(x: f64) -> Self;
+    /// `a·b + c`, fused where the target has FMA.
+    fn fma(a: Self, b: Self, c: Self) -> Self;
+    /// sin and cos of the six joint angles.
+    fn sin_cos6(q: &[Self; 6]) -> ([Self; 6], [Self; 6]);
+    /// sin x.
+    fn sin(x: Self) -> Self;
+    /// cos x.
+    fn cos(x: Self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn fma(a: Self, b: Self, c: Self) -> Self {
+        crate::fma(a, b, c)
+    }
+    #[inline(always)]
+    fn sin_cos6(q: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+        crate::sin_cos6(q)
+    }
+    #[inline(always)]
+    fn sin(x: Self) -> Self {
+        x.sin()
+    }
+    #[inline(always)]
+    fn cos(x: Self) -> Self {
+        x.cos()
+    }
+}
+
+/// Four `f64` lanes: four robot states evaluated together (a `wide::f64x4`: one AVX
+/// register with `-C target-cpu=native`, two SSE2 registers otherwise).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct F64x4(pub wide::f64x4);
+
+impl F64x4 {
+    /// The four lanes.
+    #[must_use]
+    pub fn to_array(self) -> [f64; 4] {
+        self.0.to_array()
+    }
+
+    /// Lane `i` of each of six values.
+    #[inline(always)]
+    fn lane6(v: &[[f64; 4]; 6], i: usize) -> [f64; 6] {
+        [v[0][i], v[1][i], v[2][i], v[3][i], v[4][i], v[5][i]]
+    }
+
+    /// Six lane-vectors from four states of six values each.
+    #[must_use]
+    pub fn from_states(states: &[[f64; 6]; 4]) -> [Self; 6] {
+        std::array::from_fn(|j| {
+            F64x4(wide::f64x4::new([
+                states[0][j],
+                states[1][j],
+                states[2][j],
+                states[3][j],
+            ]))
+        })
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F64x4 {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                F64x4(self.0 $op o.0)
+            }
+        }
+    };
+}
+binop!(Add, add, +);
+binop!(Sub, sub, -);
+binop!(Mul, mul, *);
+binop!(Div, div, /);
+
+impl Neg for F64x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        F64x4(-self.0)
+    }
+}
+
+impl Real for F64x4 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        F64x4(wide::f64x4::splat(x))
+    }
+    #[inline(always)]
+    fn fma(a: Self, b: Self, c: Self) -> Self {
+        #[cfg(target_feature = "fma")]
+        {
+            F64x4(a.0.mul_add(b.0, c.0))
+        }
+        #[cfg(not(target_feature = "fma"))]
+        {
+            F64x4(a.0 * b.0 + c.0)
+        }
+    }
+    #[inline(always)]
+    fn sin_cos6(q: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+        let arrays: [[f64; 4]; 6] = std::array::from_fn(|j| q[j].0.to_array());
+        let lanes: [([f64; 6], [f64; 6]); 4] =
+            std::array::from_fn(|i| crate::sin_cos6(&Self::lane6(&arrays, i)));
+        let s = std::array::from_fn(|j| {
+            F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])))
+        });
+        let c = std::array::from_fn(|j| {
+            F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])))
+        });
+        (s, c)
+    }
+    #[inline(always)]
+    fn sin(x: Self) -> Self {
+        F64x4(wide::f64x4::new(x.0.to_array().map(f64::sin)))
+    }
+    #[inline(always)]
+    fn cos(x: Self) -> Self {
+        F64x4(wide::f64x4::new(x.0.to_array().map(f64::cos)))
+    }
+}
