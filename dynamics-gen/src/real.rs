@@ -126,15 +126,24 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sin_cos6(q: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
+        let mut s = [F64x4::default(); 6];
+        let mut c = [F64x4::default(); 6];
+        for j in 0..6 {
+            let (sj, cj) = crate::trig::fast_x4(q[j].0);
+            (s[j], c[j]) = (F64x4(sj), F64x4(cj));
+        }
+        // Rare: a lane beyond the fast range, NaN or infinite: redo all with libm's path.
         let arrays: [[f64; 4]; 6] = std::array::from_fn(|j| q[j].0.to_array());
-        let lanes: [([f64; 6], [f64; 6]); 4] =
-            std::array::from_fn(|i| crate::sin_cos6(&Self::lane6(&arrays, i)));
-        let s = std::array::from_fn(|j| {
-            F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])))
-        });
-        let c = std::array::from_fn(|j| {
-            F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])))
-        });
+        if !arrays.iter().flatten().all(|x| x.abs() <= 1e5) {
+            let lanes: [([f64; 6], [f64; 6]); 4] =
+                std::array::from_fn(|i| crate::sin_cos6(&Self::lane6(&arrays, i)));
+            s = std::array::from_fn(|j| {
+                F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])))
+            });
+            c = std::array::from_fn(|j| {
+                F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])))
+            });
+        }
         (s, c)
     }
     #[inline(always)]

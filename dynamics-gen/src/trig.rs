@@ -1,8 +1,8 @@
 //! sin and cos of all six joint angles at once, for the generated code.
 //!
 //! The generated functions are dominated by their trigonometry: five or six `sin_cos`
-//! calls into libm cost as much as the whole mass matrix. Here the six angles go through
-//! one branch-free, vectorisable path: Cody–Waite reduction by π/2 and the fdlibm kernels
+//! calls into libm cost as much as the whole mass matrix. Here the angles go four at a
+//! time through one branch-free SIMD path (`wide::f64x4`): Cody–Waite reduction by π/2 and the fdlibm kernels
 //! (the polynomials of `__kernel_sin` / `__kernel_cos`, error below 1 ulp on [−π/4, π/4]).
 //! Angles beyond ±1e5 rad, NaN and infinities take libm's `sin_cos` instead, so every
 //! input gets an accurate result (NaN for NaN and ±∞).
@@ -34,36 +34,42 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// (sin x, cos x) for |x| ≤ FAST_LIMIT, branch-free.
+/// (sin x, cos x) on four lanes for |x| ≤ FAST_LIMIT. The quadrant is chosen
+/// arithmetically (multiplications by 0, 1 and −1 are exact), so that every step is a
+/// vector instruction; the sign of a zero result is not kept.
 #[inline(always)]
-fn fast(x: f64) -> (f64, f64) {
-    let n = (x * TWO_OVER_PI).round();
-    // r = x − n·π/2 in three steps; the first two products are exact.
-    let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_2T;
+pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
+    use wide::f64x4;
+    let n = (x * f64x4::splat(TWO_OVER_PI)).round();
+    let r = ((x - n * f64x4::splat(PIO2_1)) - n * f64x4::splat(PIO2_2)) - n * f64x4::splat(PIO2_2T);
     let z = r * r;
-    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let poly = z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    let cos_r = w + (((1.0 - w) - hz) + poly);
-    // The quadrant n mod 4 swaps and negates: selects, not branches.
-    let k = (n as i64) & 3;
-    let (s, c) = if k & 1 == 0 {
-        (sin_r, cos_r)
-    } else {
-        (cos_r, -sin_r)
-    };
-    if k & 2 == 0 { (s, c) } else { (-s, -c) }
+    let k = |c: f64| f64x4::splat(c);
+    let sin_r =
+        r + r * z * (k(S1) + z * (k(S2) + z * (k(S3) + z * (k(S4) + z * (k(S5) + z * k(S6))))));
+    let hz = k(0.5) * z;
+    let w = k(1.0) - hz;
+    let poly = z * z * (k(C1) + z * (k(C2) + z * (k(C3) + z * (k(C4) + z * (k(C5) + z * k(C6))))));
+    let cos_r = w + (((k(1.0) - w) - hz) + poly);
+    // n = 4a + 2h + odd: odd swaps sin and cos, h negates both.
+    let half = (n * k(0.5)).floor();
+    let odd = n - k(2.0) * half;
+    let h = half - k(2.0) * (half * k(0.5)).floor();
+    let sign = k(1.0) - k(2.0) * h;
+    let even = k(1.0) - odd;
+    let s = (sin_r * even + cos_r * odd) * sign;
+    let c = (cos_r * even - sin_r * odd) * sign;
+    (s, c)
 }
 
 /// sin and cos of the six joint angles.
 #[inline]
 pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-    let mut s = [0.0; 6];
-    let mut c = [0.0; 6];
-    for i in 0..6 {
-        (s[i], c[i]) = fast(q[i]);
-    }
+    // Two vectors of four lanes (the last two lanes of the second are padding).
+    let (sa, ca) = fast_x4(wide::f64x4::new([q[0], q[1], q[2], q[3]]));
+    let (sb, cb) = fast_x4(wide::f64x4::new([q[4], q[5], 0.0, 0.0]));
+    let (sa, ca, sb, cb) = (sa.to_array(), ca.to_array(), sb.to_array(), cb.to_array());
+    let mut s = [sa[0], sa[1], sa[2], sa[3], sb[0], sb[1]];
+    let mut c = [ca[0], ca[1], ca[2], ca[3], cb[0], cb[1]];
     // Rare: huge angles, NaN or infinity. One predictable test for all six.
     let fast_ok = |x: f64| x.abs() <= FAST_LIMIT; // false for NaN
     if !q.iter().all(|&x| fast_ok(x)) {
@@ -107,6 +113,27 @@ mod tests {
             worst = worst.max(ulps(s[0], s0)).max(ulps(c[0], c0));
         }
         assert!(worst <= 4.0, "worst error {worst} ε at {x}");
+    }
+
+    #[test]
+    fn four_lanes_agree_with_libm() {
+        let mut worst: f64 = 0.0;
+        for k in 0..100_000 {
+            let x = [
+                k as f64 * 1e-3 - 50.0,
+                -(k as f64) * 7.3e-4,
+                k as f64 * 0.9 - 4.5e4,
+                (k % 17) as f64 * 0.785_398_163_397_448_3,
+            ];
+            let (s, c) = fast_x4(wide::f64x4::new(x));
+            for (i, xi) in x.iter().enumerate() {
+                let (s0, c0) = xi.sin_cos();
+                worst = worst
+                    .max(ulps(s.to_array()[i], s0))
+                    .max(ulps(c.to_array()[i], c0));
+            }
+        }
+        assert!(worst <= 4.0, "worst error {worst} ε");
     }
 
     #[test]
