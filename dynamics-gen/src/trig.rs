@@ -123,7 +123,7 @@ mod tests {
                 k as f64 * 1e-3 - 50.0,
                 -(k as f64) * 7.3e-4,
                 k as f64 * 0.9 - 4.5e4,
-                (k % 17) as f64 * 0.785_398_163_397_448_3,
+                (k % 17) as f64 * std::f64::consts::FRAC_PI_4,
             ];
             let (s, c) = fast_x4(wide::f64x4::new(x));
             for (i, xi) in x.iter().enumerate() {
