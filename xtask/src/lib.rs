@@ -91,6 +91,11 @@ pub fn stats() -> Result<(), String> {
 /// reference. It is a separate binary so that xtask itself never depends on generated code
 /// (a broken generated file must not stop `cargo xtask regen` from building).
 pub fn run_test_binary(name: &str, args: &[String]) -> ExitCode {
+    run_bin(name, args, &[])
+}
+
+/// `cargo run --release -p dynamics-tests --bin NAME -- ARGS` with extra environment.
+fn run_bin(name: &str, args: &[String], env: &[(&str, std::ffi::OsString)]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let status = std::process::Command::new(cargo)
         .args([
@@ -104,6 +109,7 @@ pub fn run_test_binary(name: &str, args: &[String]) -> ExitCode {
             "--",
         ])
         .args(args)
+        .envs(env.iter().map(|(k, v)| (*k, v)))
         .current_dir(workspace_root())
         .status();
     match status {
@@ -154,28 +160,15 @@ pub fn bench(no_pinocchio: bool) -> ExitCode {
     }
     // Pinocchio is built with -march=native; the Rust side is built the same way (in a
     // target folder of its own, so the rest of the workspace is not rebuilt).
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let status = std::process::Command::new(cargo)
-        .args([
-            "run",
-            "--quiet",
-            "--release",
-            "--package",
-            "dynamics-tests",
-            "--bin",
-            "bench",
-            "--",
-        ])
-        .args(&args)
-        .env("RUSTFLAGS", "-C target-cpu=native")
-        .env("CARGO_TARGET_DIR", workspace_root().join("target/native"))
-        .current_dir(workspace_root())
-        .status();
-    match status {
-        Ok(s) => ExitCode::from(s.code().map_or(1, |c| u8::try_from(c).unwrap_or(1))),
-        Err(e) => {
-            eprintln!("cannot run the bench binary: {e}");
-            ExitCode::from(1)
-        }
-    }
+    let env = [
+        (
+            "RUSTFLAGS",
+            std::ffi::OsString::from("-C target-cpu=native"),
+        ),
+        (
+            "CARGO_TARGET_DIR",
+            workspace_root().join("target/native").into_os_string(),
+        ),
+    ];
+    run_bin("bench", &args, &env)
 }

@@ -26,48 +26,44 @@ struct State {
     qdd: [f64; 6],
 }
 
-/// Median ns per call of `f` over `STATES` states.
-fn time(mut f: impl FnMut(&State) -> f64, states: &[State], min_calls: usize) -> f64 {
-    let reps = (min_calls / states.len()).max(1);
+/// Median ns per evaluated state of `f` over `items`, each item holding `per_item` states.
+fn time_over<S>(
+    mut f: impl FnMut(&S) -> f64,
+    items: &[S],
+    per_item: usize,
+    min_calls: usize,
+) -> f64 {
+    let reps = (min_calls / items.len()).max(1);
     let mut samples = Vec::with_capacity(SAMPLES);
     for _ in 0..SAMPLES {
         let start = Instant::now();
         let mut sink = 0.0;
         for _ in 0..reps {
-            for s in states {
+            for s in items {
                 sink += f(black_box(s));
             }
         }
         black_box(sink);
-        samples.push(start.elapsed().as_nanos() as f64 / (reps * states.len()) as f64);
+        samples.push(start.elapsed().as_nanos() as f64 / (reps * items.len() * per_item) as f64);
     }
     samples.sort_by(f64::total_cmp);
     samples[SAMPLES / 2]
+}
+
+/// Median ns per call of `f` over single states.
+fn time(f: impl FnMut(&State) -> f64, states: &[State], min_calls: usize) -> f64 {
+    time_over(f, states, 1, min_calls)
+}
+
+/// Median ns per state of `f` over groups of four states.
+fn time4(f: impl FnMut(&State4) -> f64, groups: &[State4], min_calls: usize) -> f64 {
+    time_over(f, groups, 4, min_calls)
 }
 
 struct State4 {
     q: [F64x4; 6],
     qd: [F64x4; 6],
     qdd: [F64x4; 6],
-}
-
-/// Median ns per state of `f` over groups of four states.
-fn time4(mut f: impl FnMut(&State4) -> f64, groups: &[State4], min_calls: usize) -> f64 {
-    let reps = (min_calls / groups.len()).max(1);
-    let mut samples = Vec::with_capacity(SAMPLES);
-    for _ in 0..SAMPLES {
-        let start = Instant::now();
-        let mut sink = 0.0;
-        for _ in 0..reps {
-            for s in groups {
-                sink += f(black_box(s));
-            }
-        }
-        black_box(sink);
-        samples.push(start.elapsed().as_nanos() as f64 / (reps * groups.len() * 4) as f64);
-    }
-    samples.sort_by(f64::total_cmp);
-    samples[SAMPLES / 2]
 }
 
 struct Pinocchio {
