@@ -26,13 +26,16 @@ pub enum Strategy {
     VelocitiesFirst,
     /// Parameters and geometry first (M and τ: Σ p_k · f(q)).
     ParametersFirst,
+    /// sin q_i and cos q_i first, the highest joint first (wrist terms nest inside arm terms).
+    TrigFirst,
 }
 
 /// All strategies, in the order they are tried.
-pub const STRATEGIES: [Strategy; 3] = [
+pub const STRATEGIES: [Strategy; 4] = [
     Strategy::Frequent,
     Strategy::VelocitiesFirst,
     Strategy::ParametersFirst,
+    Strategy::TrigFirst,
 ];
 
 impl Strategy {
@@ -42,8 +45,14 @@ impl Strategy {
             Node::Input(i) => Some(i.kind()),
             _ => None,
         };
+        if self == Strategy::TrigFirst {
+            return match dag.node(f) {
+                Node::SinQ(q) | Node::CosQ(q) => 1 + q,
+                _ => 0,
+            };
+        }
         match (self, kind) {
-            (Strategy::Frequent, _) => 0,
+            (Strategy::Frequent | Strategy::TrigFirst, _) => 0,
             (Strategy::VelocitiesFirst, Some(InputKind::Qd(_) | InputKind::Qdd(_))) => 1,
             (Strategy::ParametersFirst, Some(k))
                 if !matches!(k, InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)) =>

@@ -82,448 +82,283 @@ pub fn link_kinematics<T: crate::Real>(
     let t1 = qd3 * s4;
     let t2 = qd3 * c4;
     let t3 = qd1 * s3;
-    let t4 = qdd1 * c2;
-    let t5 = qd3 * qd4;
-    let t6 = c3 * c4;
-    let t7 = qd4 * qd5;
-    let t8 = c2 * c2;
-    let t9 = qd1 * qd1;
-    let t10 = qd2 * qd2;
-    let t11 = c3 * c3;
-    let t12 = s3 * s3;
-    let t13 = qd3 * qd3;
-    let t14 = c4 * c5;
-    let t15 = s3 * s5;
-    let t16 = c3 * s5;
-    let t17 = c3 * c5;
-    let t18 = s3 * c5;
-    let t19 = s4 * s6;
-    let t20 = c4 * c6;
-    let t21 = s4 * c5;
-    let t22 = s4 * c6;
-    let t23 = c4 * s6;
-    let t24 = c3 * c6;
-    let t25 = c4 * c4;
-    let t26 = s5 * c6;
-    let t27 = c5 * c5;
-    let t28 = qd4 * qd4;
-    let t29 = s5 * s6;
-    let t30 = -k1 + t27;
-    let t31 = qd5 * qd5;
-    let t32 = c6 * c6;
-    let t33 = -k1 + t32;
-    let t34 = qd4 * s5;
-    let t35 = qd4 * c5;
-    let t36 = -t9 * c2 * s2;
-    let t37 = a1 * qdd1;
-    let t38 = -t10 - t9;
-    let t39 = -k1 + t11;
-    let t40 = t9 + t10;
-    let t41 = k1 - t11;
-    let t42 = t9 * t11;
-    let t43 = t13 + t42;
-    let t44 = qd1 * s5;
-    let t45 = -k2 * qd5;
-    let t46 = k2 * qd4;
-    let t47 = qd4 * c6;
-    let t48 = -k1 + t25;
-    let t49 = qd4 * s6;
-    let t50 = -k2 * qd5 * s4;
-    let t51 = T::fma(-k2, t27, k2);
-    let t52 = qd1 * t30;
-    let t53 = k2 - t27;
-    let t54 = k2 * qd5 * s6;
-    let t55 = qd5 * c6;
-    let t56 = k2 * qd5;
-    let t57 = c6 * (k1 - t27);
-    let t58 = T::fma(-k2, t32, k2);
-    let t59 = k2 * qd6;
-    let t60 = T::fma(t27, t33, -t32);
-    let t61 = -k2 * qd6;
-    let t62 = s3 * qdd1;
-    let t63 = a1 * t9;
-    let t64 = -t62 + qdd4;
-    let t65 = s3 * t14;
-    let t66 = t65 + t16;
-    let t67 = c3 * t14;
-    let t68 = c6 * t14;
-    let t69 = s6 * t14;
-    let t70 = s5 * qd4 * qd6;
-    let t71 = -c3 * t63;
-    let t72 = s4 * t62;
-    let t73 = k2 * t1;
-    let t74 = c4 * t62;
-    let t75 = -k2 * t1;
-    let t76 = k2 * t55;
-    let t77 = -k2 * t55;
-    let t78 = c3 * qdd1;
-    let t79 = t1 * qd5;
-    let t80 = c4 * t78;
-    let t81 = s4 * t78;
-    let t82 = c6 * t21;
-    let t83 = T::fma(qd3, -t3 - qd4, t78);
-    let t84 = k2 * t2;
-    let t85 = -t13 - t42;
-    let t86 = -k2 * t2;
-    let t87 = k2 * t34;
-    let t88 = -k2 * t34;
-    let t89 = -k2 * c6 * t34;
-    let t90 = s4 * (t89 + t54);
-    let t91 = qd3 * c5;
-    let t92 = qd1 * c2 * qd2;
-    let t93 = s2 * qdd1;
-    let t94 = c3 * t1;
-    let t95 = c4 * t15;
-    let t96 = c6 * t91;
-    let t97 = t67 - t15;
-    let t98 = qd1 * t97;
-    let t99 = T::fma(k2, t92, t93);
-    let t100 = T::fma(-k2, t92, -t93);
-    let t101 = t1 * s5;
-    let t102 = s3 * t9;
-    let t103 = qd1 * s4;
-    let t104 = s6 * t21;
-    let t105 = t0 * qd3;
-    let t106 = qd5 * t29;
-    let t107 = s5 * t6;
-    let t108 = t18 + t107;
-    let t109 = c3 * t102;
-    let t110 = s4 * t102;
-    let t111 = -qdd3 + t109;
-    let t112 = -k2 * t35;
-    let t113 = k2 * t35;
-    let t114 = -k2 * t101;
-    let t115 = k2 * t101;
-    let t116 = a1 * T::fma(qdd1, t20 - t104, t9 * T::fma(-c3, t29, s3 * (-t22 - t69)));
-    let t117 = t0 * s4;
-    let t118 = s5 * qd6;
-    let t119 = c4 * qd5;
-    let t120 = qd1 * t21;
-    let t121 = qd3 * t3;
-    let t122 = k2 * t118;
-    let t123 = -k2 * s4 * t118;
-    let t124 = t117 + t2 + qd5;
-    let t125 = T::fma(qd3 + t119, t0, t62 - t79 - qdd4);
-    let t126 = s5 * t125;
-    let t127 = T::fma(-qd3 - t119, t0, -t62 + qdd4 + t79);
-    let t128 = -t117 + t86 + t45;
-    let t129 = T::fma(-k2, t117, T::fma(-k4, t2, t45));
-    let t130 = qd1 * T::fma(k2, t18, t107);
-    let t131 = s4 * qdd1;
-    let t132 = t1 * c5;
-    let t133 = s3 * t29;
-    let t134 = qd3 * s5;
-    let t135 = s6 * t91;
-    let t136 = c3 * t2;
-    let t137 = t0 * qd4;
-    let t138 = s5 * t131;
-    let t139 = (k1 - t25) * t134;
-    let t140 = t48 * t134;
-    let t141 = -t137 - qdd3;
-    let t142 = -k2 * t132;
-    let t143 = k2 * t132;
-    let t144 = s3 * (t142 + t87);
-    let t145 = s3 * (t143 + t88);
-    let t146 = T::fma(qd1, T::fma(-k2, t15, t67), t142 + t87);
-    let t147 = T::fma(-k2, t104, k2 * t20);
-    let t148 = s4 * t13;
-    let t149 = c5 * qd6;
-    let t150 = c4 * qdd1;
-    let t151 = qd1 * s2 * qd2;
-    let t152 = s3 * qdd2;
-    let t153 = c3 * qd3;
-    let t154 = T::fma(c3, t38, t152);
-    let t155 = T::fma(c3, t40, -t152);
-    let t156 = -k2 * t149;
-    let t157 = t74 - t148;
-    let t158 = qd1 * c4;
-    let t159 = t0 * s5;
-    let t160 = qd4 * c3 * s4;
-    let t161 = k2 * t82;
-    let t162 = T::fma(k2, t23, t161);
-    let t163 = t0 * c4;
-    let t164 = -t163 + t73;
-    let t165 = t163 + t75;
-    let t166 = t95 - t17;
-    let t167 = -t163 + t73 + t122;
-    let t168 = a1 * T::fma(qdd1, t23 + t82, t9 * T::fma(s3, t68 - t19, s5 * t24));
-    let t169 = a1 * T::fma(t9, t166, t138);
-    let t170 = s4 * qdd3;
-    let t171 = c4 * t13;
-    let t172 = qd4 * t21;
-    let t173 = T::fma(-t117 + t86, t3, t80 - t170);
-    let t174 = T::fma(k2, t7, T::fma(t128, t3, t80 - t170));
-    let t175 = T::fma(qd1, T::fma(k2, t94, t41 * t158), t72 + t171);
-    let t176 = T::fma(c4, t5 - t78, T::fma(qd1, T::fma(s3, t2 + qd5, t160), t170 - t7));
-    let t177 = c5 * t176;
-    let t178 = T::fma(
-        c4,
-        t78 - t5,
-        T::fma(qd1, T::fma(s3, -t2 - qd5, -t160), t7 - t170),
-    );
-    let t179 = c3 * qdd2;
-    let t180 = c4 * qdd3;
-    let t181 = qd4 * t29;
-    let t182 = T::fma(s3, t38, -t179);
-    let t183 = T::fma(s3, t40, t179);
-    let t184 = k2 * t181;
-    let t185 = s4 * (t76 + t184);
-    let t186 = -k2 * t181;
-    let t187 = T::fma(c4, t183, t131);
-    let t188 = T::fma(c4, t182, -t131);
-    let t189 = a2 * T::fma(c2, T::fma(t10, s3, t179), s2 * t154);
-    let t190 = T::fma(
-        s4,
-        T::fma(qd3, -qd4 - t149, t78),
-        T::fma(qd1, T::fma(qd4 + t149, t6, s3 * (-t1 - t118)), t180 + qdd5 + t70),
-    );
-    let t191 = T::fma(t165, t3, t81 + t180);
-    let t192 = T::fma(s5, t43, c5 * t191);
-    let t193 = d4 * T::fma(c5, t85, s5 * t191);
-    let t194 = T::fma(qd1, T::fma(-k2, t94, t39 * t158), -t72 - t171);
-    let t195 = T::fma(
-        c2,
-        T::fma(qdd2, -t65 - t16, qd2 * T::fma(k2, t120, qd2 * t97)),
-        s2 * T::fma(s5, t155, c5 * t187),
-    );
-    let t196 = d4 * T::fma(s6, t173, c6 * t192);
-    let t197 = c3 * t10;
-    let t198 = s5 * qdd3;
-    let t199 = t17 - t95;
-    let t200 = a3
+    let t4 = qd1 * qd2;
+    let t5 = qd1 * qd3;
+    let t6 = qd3 * qd4;
+    let t7 = c3 * c4;
+    let t8 = qd1 * qd1;
+    let t9 = qd2 * qd2;
+    let t10 = c3 * c3;
+    let t11 = qd3 * qd3;
+    let t12 = z_s4 + d4;
+    let t13 = qd4 * qd4;
+    let t14 = qd5 * qd5;
+    let t15 = d7 + z_ct;
+    let t16 = t3 - qd4;
+    let t17 = -y_s2 * c2;
+    let t18 = T::fma(-k0_5, t8, -t11);
+    let t19 = -d4 - z_s4;
+    let t20 = a1 * t8;
+    let t21 = a3 * (-t8 - t11);
+    let t22 = a3 * (t8 + t11);
+    let t23 = t8 * t10;
+    let t24 = -t11 + t23;
+    let t25 = k2 * qd4;
+    let t26 = -k2 * qd4;
+    let t27 = -k2 * qd5;
+    let t28 = k2 * qd5;
+    let t29 = -d7 - z_ct;
+    let t30 = T::fma(-k2, z_ct, (-k2) * d7);
+    let t31 = T::fma(k2, z_ct, k2 * d7);
+    let t32 = qd4 * t31;
+    let t33 = t11 - t8 - t13;
+    let t34 = qd4 * t30;
+    let t35 = qd5 * t30;
+    let t36 = qdd3 * t29;
+    let t37 = t8 + t13 - t11;
+    let t38 = -t8 - t13 - t14;
+    let t39 = s3 * t8;
+    let t40 = c4 * x_ct;
+    let t41 = qd6 * y_ct;
+    let t42 = s2 * a2;
+    let t43 = c2 * qd2;
+    let t44 = qdd1 * a3;
+    let t45 = qdd3 * d4;
+    let t46 = (-t9 - t8) * t42;
+    let t47 = qdd1 * (a1 + t42);
+    let t48 = qdd1 * (-a1 - t42);
+    let t49 = (t8 + t9) * t42;
+    let t50 = c3 * t39;
+    let t51 = t24 * t40;
+    let t52 = qd1 * t32;
+    let t53 = qd3 * t32;
+    let t54 = t29 * t39;
+    let t55 = t0 * y_ct;
+    let t56 = qd6 * x_ct;
+    let t57 = t1 * qd5;
+    let t58 = c3 * qdd1;
+    let t59 = s4 * z_s6;
+    let t60 = s2 * qdd2;
+    let t61 = c2 * t9;
+    let t62 = qdd3 * a3;
+    let t63 = t11 * d4;
+    let t64 = -t3 + qd4;
+    let t65 = T::fma(qd3, -t3 - qd4, t58);
+    let t66 = c4 * t65;
+    let t67 = T::fma(qd3, qd4 + t3, -t58);
+    let t68 = s4 * t65;
+    let t69 = a2 * (-t60 - t61);
+    let t70 = a2 * (t60 + t61);
+    let t71 = T::fma(-k2, t3, t25);
+    let t72 = z_s6 * t71;
+    let t73 = T::fma(k2, t3, t26);
+    let t74 = -t3 + t25;
+    let t75 = t11 - t23;
+    let t76 = T::fma(k2, t11, (-k2) * t23);
+    let t77 = T::fma(-k4, t2, t27);
+    let t78 = t15 * t23;
+    let t79 = c4 * T::fma(t11, t29, t78);
+    let t80 = qd1 * t34;
+    let t81 = t15 * t58;
+    let t82 = qd3 * t34;
+    let t83 = t29 * t23;
+    let t84 = T::fma(t11, t15, t83);
+    let t85 = -k2 * qd4 * t56;
+    let t86 = t64 * s5;
+    let t87 = t32 * t3;
+    let t88 = t75 * t40;
+    let t89 = t0 * x_ct;
+    let t90 = c3 * t8;
+    let t91 = s4 * y_ct;
+    let t92 = c4 * z_s6;
+    let t93 = s3 * qdd1;
+    let t94 = t1 * t73;
+    let t95 = qd4 * t41;
+    let t96 = t55 * t71;
+    let t97 = a2 * c2 * qdd2;
+    let t98 = t19 * t90;
+    let t99 = a3 * t90;
+    let t100 = t24 * t92;
+    let t101 = c3 * (t69 + t99);
+    let t102 = c5 * T::fma(t73 * t0, t92, t1 * t72);
+    let t103 = s5
         * T::fma(
-            s6,
-            t157,
+            qdd4,
+            t15,
             T::fma(
-                c6,
-                T::fma(c5, t72 + t171, -t198),
-                qd1
-                    * T::fma(
-                        t162,
-                        t153,
-                        qd1 * T::fma(c3, T::fma(c3, t19 - t68, c6 * t15), t68 - t19),
-                    ),
+                t29,
+                t93,
+                T::fma(t31, t57, c4 * T::fma(t0, t35, T::fma(t30 * t0, t2, s4 * t84))),
             ),
         );
-    let t201 = T::fma(c2, -t197 + t152, s2 * t182);
-    let t202 = T::fma(c4, t99, s4 * t201);
-    let t203 = T::fma(t164, t3, -t81 - t180);
-    let t204 = a3
+    let t104 = T::fma(c4, t96, y_ct * t94);
+    let t105 = qd3 * t3;
+    let t106 = t0 * s4;
+    let t107 = c4 * qd5;
+    let t108 = y_ct * t71;
+    let t109 = s3 * qd4;
+    let t110 = c3 * y_s3;
+    let t111 = qdd1 * d4;
+    let t112 = t5 * a3;
+    let t113 = t40 * t73;
+    let t114 = k2 * t109;
+    let t115 = qd1 * T::fma(qd1, -k1 + t10, t114);
+    let t116 = t11 + t115 - t13;
+    let t117 = -k2 * t109;
+    let t118 = T::fma(qd1, T::fma(qd1, k1 - t10, t117), t13 - t11);
+    let t119 = T::fma(qd1, -qd1 + t114, t14 - t13);
+    let t120 = t106 + t2 + qd5;
+    let t121 = T::fma(-k2, t106, t27);
+    let t122 = T::fma(k2, t106, t28);
+    let t123 = t30 * t105;
+    let t124 = qd5 * t108;
+    let t125 = c5
         * T::fma(
-            c6,
-            t157,
-            T::fma(
-                s6,
-                T::fma(c5, -t72 - t171, t198),
-                qd1
-                    * T::fma(
-                        t147,
-                        t153,
-                        qd1 * T::fma(c3, T::fma(c3, t22 + t69, -t133), -t22 - t69),
-                    ),
-            ),
+            qd5,
+            t32,
+            T::fma(t35, t3, T::fma(c4, t123 + t81, s4 * T::fma(c3, t54, t36))),
         );
-    let t205 = a2 * T::fma(s6, t202, c6 * t195);
-    let t206 = d4 * T::fma(c6, t173, s6 * T::fma(s5, t85, c5 * t203));
-    let t207 = t15 - t67;
-    let t208 = -t18 - t107;
-    let t209 = qd1 * t208;
-    let t210 = qd1 * T::fma(-k2, t18, -t107);
-    let t211 = T::fma(qd1, t207, t132 - t34);
-    let t212 = T::fma(qd1, T::fma(k2, t15, -t67), t143 + t88);
-    let t213 = T::fma(
-        k2 * qd5,
-        qd6,
+    let t126 = T::fma(t0, t113, x_ct * t71 * t1);
+    let t127 = -k2 * t112;
+    let t128 = T::fma(qd3 + t107, t0, t93 - t57 - qdd4);
+    let t129 = s5 * t128;
+    let t130 = T::fma(-qd3 - t107, t0, -t93 + qdd4 + t57);
+    let t131 = t0 * qd3;
+    let t132 = s4 * qd5;
+    let t133 = qd1 * t41;
+    let t134 = s3 * x_s3;
+    let t135 = t1 * t55;
+    let t136 = qdd1 * x_ct;
+    let t137 = t5 * d4;
+    let t138 = qdd3 * z_s6;
+    let t139 = y_ct * t73;
+    let t140 = -k2 * t132;
+    let t141 = T::fma(k2, t132, k2 * t0);
+    let t142 = T::fma(-k2, t0, t140);
+    let t143 = T::fma(k2, t133, -t136);
+    let t144 = c3 * t143;
+    let t145 = T::fma(k2, t131, -qdd4);
+    let t146 = s3 * t70;
+    let t147 = c3 * (t70 - t99);
+    let t148 = T::fma(T::fma(t31, t39, t80), t7, s4 * (t123 + t53));
+    let t149 = t0 * c4;
+    let t150 = s4 * x_ct;
+    let t151 = qd1 * t56;
+    let t152 = s3 * a3;
+    let t153 = c3 * d4;
+    let t154 = t1 * t89;
+    let t155 = qdd1 * y_ct;
+    let t156 = qdd5 * z_s6;
+    let t157 = t40 * t131;
+    let t158 = t55 * t73;
+    let t159 = -t1 + t149;
+    let t160 = t1 - t149;
+    let t161 = T::fma(s5, t16, c5 * t160);
+    let t162 = c5 * t159;
+    let t163 = T::fma(k2, t151, t155);
+    let t164 = s3 * t163;
+    let t165 = c3 * T::fma(t8, -a1 - t152 - t153, t46 + t97);
+    let t166 = T::fma(s3, T::fma(t8, -a1 - t153, t46 + t97), t101 + t21 - t45);
+    let t167 = c4 * t166;
+    let t168 = s4 * t166;
+    let t169 = c4 * T::fma(k2, t154, t88);
+    let t170 = T::fma(-k2 * y_ct, t105, c3 * t163);
+    let t171 = T::fma(x_ct, t116, c4 * T::fma(-k2, t154, t51));
+    let t172 = T::fma(
+        s3,
+        t69,
+        T::fma(c3, T::fma(t8, a1 + t153 + t152, t49 - t97), t63 - t62),
+    );
+    let t173 = s5 * t172;
+    let t174 = c4 * T::fma(k2 * x_ct, t6, t144);
+    let t175 = c4 * T::fma(s3, T::fma(t8, a1 + t153, t49 - t97), t147 + t22 + t45);
+    let t176 = s5 * (t62 + t146 + t165 - t63);
+    let t177 = t0 * z_s6;
+    let t178 = qd3 * x_ct;
+    let t179 = qd1 * a2 * t43;
+    let t180 = c4 * y_ct;
+    let t181 = -qdd3 - t50;
+    let t182 = t75 * t180;
+    let t183 = k2 * t179;
+    let t184 = -k2 * t179;
+    let t185 = T::fma(
+        c3,
+        T::fma(qdd1, t19, t127),
+        T::fma(s3, T::fma(T::fma(k2, z_s4, k2 * d4), t5, -t44), t48 + t184),
+    );
+    let t186 = T::fma(y_ct, t118, c4 * T::fma(k2, t135, t182));
+    let t187 = T::fma(
+        c3,
+        T::fma(k2, t112, t111),
+        T::fma(s3, T::fma(-k2, t137, t44), t183 + t47),
+    );
+    let t188 = s4 * t187;
+    let t189 = s4
+        * T::fma(c3, t127 - t111, T::fma(s3, T::fma(k2, t137, -t44), t48 + t184));
+    let t190 = c4 * t187;
+    let t191 = t175 + t188;
+    let t192 = T::fma(
+        c5,
+        T::fma(qd5, t72, T::fma(T::fma(-k2, t105, t58), t92, t181 * t59)),
         T::fma(
             s5,
-            t62 - qdd4,
             T::fma(
-                t101 + t113 + t59,
-                t2,
-                T::fma(
-                    c3,
-                    T::fma(
-                        -qdd1,
-                        t14,
-                        qd1
-                            * T::fma(
-                                T::fma(-k2, t25, k2),
-                                t134,
-                                s4 * (t209 + t113 + t59),
-                            ),
-                    ),
-                    qdd3 * t21,
-                ),
+                z_s6,
+                T::fma(k2, t57, -t93 + qdd4),
+                c4 * T::fma(T::fma(-k2, t2, t27), t177, t75 * t59),
             ),
+            t168 + t190,
         ),
     );
-    let t214 = T::fma(
-        t28,
-        t30,
-        T::fma(
-            qd3,
-            T::fma(-k2, t119, T::fma(k2 * t21, t34, qd3 * T::fma(t25, t30, -t27))),
-            T::fma(
-                qd1,
-                T::fma(
-                    s3,
-                    T::fma(-k2 * c5, t101, qd4 * t51),
-                    T::fma(
-                        c3,
-                        T::fma(-t27, t0, T::fma(c4, T::fma(c5, t212, t163 + t75), t50)),
-                        t52,
-                    ),
-                ),
-                -t31,
-            ),
-        ),
+    let t193 = qd3 * y_ct;
+    let t194 = t0 * t1;
+    let t195 = t30 * t194;
+    let t196 = T::fma(
+        z_ct,
+        t37,
+        T::fma(d7, t37, T::fma(t3, t34, T::fma(c4, T::fma(t31, t194, c4 * t84), t83))),
     );
-    let t215 = a2
-        * T::fma(
-            c6,
-            t202,
-            s6
-                * T::fma(
-                    c2,
-                    T::fma(qdd2, t66, qd2 * T::fma(-k2, t120, qd2 * t207)),
-                    s2 * T::fma(s5, t154, c5 * t188),
-                ),
-        );
-    let t216 = s4 * t133;
-    let t217 = s5 * t28;
-    let t218 = qdd3 - t109;
-    let t219 = T::fma(t117 + t84, t3, t170 - t80);
-    let t220 = a3 * T::fma(c5, t218, s5 * t175);
-    let t221 = T::fma(
-        qdd5,
-        c6,
+    let t197 = T::fma(
+        y_ct,
+        t119,
         T::fma(
-            t64,
-            t29,
+            t141,
+            t55,
             T::fma(
-                s4,
-                T::fma(c6, t78, qd3 * T::fma(k2, t106, (-k2) * t47)),
+                c4,
+                T::fma(t122, t193, t182),
                 T::fma(
-                    c4,
-                    T::fma(
-                        qdd3,
-                        c6,
-                        T::fma(t29, t148, T::fma(c6, -t3 + t46, t128 * t29) * t0),
-                    ),
+                    s5,
+                    T::fma(x_ct * qd5, t73, T::fma(qd3, t113, s4 * t73 * t89)),
                     c5
                         * T::fma(
-                            s6,
-                            t174,
-                            c6
-                                * T::fma(
-                                    qd3,
-                                    T::fma(k2, t172, t139),
-                                    T::fma(
-                                        qd1,
-                                        T::fma(
-                                            c3,
-                                            T::fma(c4, t130 + t114 + t112, t159),
-                                            t144 - t44,
-                                        ),
-                                        -t217,
-                                    ),
-                                ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t222 = s5 * t55;
-    let t223 = c6
-        * T::fma(
-            t31,
-            s6,
-            T::fma(
-                qd4,
-                T::fma(-k2, t222, t30 * t49),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        c5,
-                        t185 - t135,
-                        c4 * T::fma(qd3, T::fma(k1 + t27, t23, t161), t89 + t54),
-                    ),
-                    qd1
-                        * T::fma(
-                            s6,
-                            t52,
+                            t141,
+                            t178,
                             T::fma(
-                                s3,
-                                T::fma(t51, t49, s5 * T::fma(qd3, t147, t76)),
-                                c3
-                                    * T::fma(
-                                        k2,
-                                        t96,
-                                        T::fma(
-                                            qd1,
-                                            T::fma(k2 * t15, t22, c3 * s6 * t53),
-                                            T::fma(
-                                                c4,
-                                                T::fma(s6, t164, c5 * T::fma(c6, t129, s6 * t212)),
-                                                t90,
-                                            ),
-                                        ),
-                                    ),
+                                c4,
+                                T::fma(t77, t89, t76 * t150),
+                                T::fma(s5, T::fma(c4, t158, t1 * t108), c5 * t186),
                             ),
-                        ),
-                ),
-            ),
-        );
-    let t224 = T::fma(
-        -qdd5,
-        s6,
-        T::fma(
-            t64,
-            t26,
-            T::fma(
-                s4,
-                T::fma(-s6, t78, qd3 * T::fma(k2, t222, k2 * t49)),
-                T::fma(
-                    c4,
-                    T::fma(
-                        -qdd3,
-                        s6,
-                        T::fma(
-                            t13 * s5,
-                            t22,
-                            T::fma(s6, T::fma(-k2, qd4, t3), t128 * t26) * t0,
-                        ),
-                    ),
-                    c5
-                        * T::fma(
-                            c6,
-                            t174,
-                            s6
-                                * T::fma(
-                                    qd3,
-                                    T::fma(-k2, t172, t140),
-                                    T::fma(
-                                        qd1,
-                                        T::fma(
-                                            c3,
-                                            T::fma(c4, t210 + t115 + t113, -t159),
-                                            t44 + t145,
-                                        ),
-                                        t217,
-                                    ),
-                                ),
                         ),
                 ),
             ),
         ),
     );
-    let t225 = s5 * t103;
-    let t226 = a2
-        * T::fma(
-            c2,
-            T::fma(qdd2, t199, qd2 * T::fma(k2, t225, qd2 * t108)),
-            s2 * T::fma(c5, t154, s5 * t187),
-        );
+    let t198 = t0 * qd4;
+    let t199 = qd3 * t41;
+    let t200 = -t198 - qdd3;
+    let t201 = s4 * t200;
+    let t202 = qdd3 + t198;
+    let t203 = c4 * t202;
+    let t204 = T::fma(qd5, t16, T::fma(s4, t202, c4 * t67));
+    let t205 = c5 * t204;
+    let t206 = T::fma(qd5, t64, t66 + t201);
+    let t207 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t199, t74 * t89));
+    let t208 = T::fma(qd6, t162, T::fma(qd6, t86, qdd5 + t68 + t203));
+    let t209 = t0 * t1 * z_s6;
+    let t210 = qd3 * t56;
+    let t211 = k2 * t210;
+    let t212 = T::fma(z_s6, t118, c4 * T::fma(k2, t209, t75 * t92));
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = k0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -543,23 +378,23 @@ pub fn link_kinematics<T: crate::Real>(
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = -t1 + t163;
+    let omega4_x = t159;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -t2 - t117;
+    let omega4_y = -t2 - t106;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = -t3 + qd4;
+    let omega4_z = t64;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t211;
+    let omega5_x = t161;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = T::fma(qd1, t108, -t101 - t35);
+    let omega5_y = T::fma(c5, t16, s5 * t159);
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t124;
+    let omega5_z = t120;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = T::fma(c6, t211, s6 * t124);
+    let omega6_x = T::fma(c6, t161, s6 * t120);
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = T::fma(s6, t34 + t98 - t132, c6 * t124);
+    let omega6_y = T::fma(s6, t86 + t162, c6 * t120);
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = t101 + qd6 + t35 + t209;
+    let omega6_z = T::fma(s5, t160, T::fma(c5, t64, qd6));
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = k0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -567,39 +402,39 @@ pub fn link_kinematics<T: crate::Real>(
     // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_z = qdd1;
     // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_x = t4 - t151;
+    let eps2_x = T::fma(-s2, t4, qdd1 * c2);
     // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = -t93 - t92;
+    let eps2_y = T::fma(-qd1, t43, (-qdd1) * s2);
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t78 - t121;
+    let eps3_x = t58 - t105;
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = -t62 - t105;
+    let eps3_y = -t93 - t131;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = T::fma(s4, t141, c4 * t83);
+    let eps4_x = t66 + t201;
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = T::fma(c4, t141, s4 * T::fma(qd3, qd4 + t3, -t78));
+    let eps4_y = T::fma(c4, t200, s4 * t67);
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = -t62 - t105 + qdd4;
+    let eps4_z = -t93 - t131 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t177 + t126;
+    let eps5_x = t205 + t129;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = T::fma(c5, t125, s5 * t178);
+    let eps5_y = T::fma(c5, t128, s5 * t206);
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = T::fma(c4, qdd3 + t137, T::fma(s4, t83, qdd5));
+    let eps5_z = qdd5 + t68 + t203;
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = T::fma(s6, t190, c6 * T::fma(qd6, t124, t177 + t126));
+    let eps6_x = T::fma(s6, t208, c6 * T::fma(qd6, t120, t205 + t129));
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
     let eps6_y = T::fma(
         c6,
-        t190,
-        s6 * T::fma(qd6, -t2 - t117 - qd5, T::fma(s5, t127, c5 * t178)),
+        t208,
+        s6 * T::fma(qd6, -t2 - t106 - qd5, T::fma(s5, t130, c5 * t206)),
     );
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = T::fma(c5, t127, T::fma(s5, t176, qdd6));
+    let eps6_z = T::fma(c5, t130, T::fma(s5, t204, qdd6));
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = k0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -608,317 +443,330 @@ pub fn link_kinematics<T: crate::Real>(
     let a_s1_z = k0;
     // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_x = T::fma(
-        -s2,
-        t63,
-        T::fma(y_s2, t36 - qdd2, x_s2 * T::fma(t9, -k1 + t8, -t10)),
+        x_s2,
+        T::fma(t8, -k1 + c2 * c2, -t9),
+        T::fma(t8 * s2, t17 - a1, (-y_s2) * qdd2),
     );
     // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
     let a_s2_y = T::fma(
-        -c2,
-        t63,
-        T::fma(y_s2, T::fma(-t9, t8, -t10), x_s2 * (qdd2 + t36)),
+        t8 * c2,
+        T::fma(-x_s2, s2, t17 - a1),
+        T::fma(x_s2, qdd2, (-y_s2) * t9),
     );
     // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_z = T::fma(y_s2, T::fma(-k2, t151, t4), T::fma(x_s2, t99, t37));
+    let a_s2_z = T::fma(
+        a1,
+        qdd1,
+        T::fma(
+            c2,
+            T::fma(y_s2, qdd1, k2 * x_s2 * t4),
+            s2 * T::fma(x_s2, qdd1, (-k2 * y_s2) * t4),
+        ),
+    );
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_x = T::fma(
-        -s3,
-        t63,
+        x_s3,
+        t18,
         T::fma(
-            y_s3,
-            -qdd3 - t109,
+            c3,
+            T::fma(k0_5 * x_s3, t90, t69),
             T::fma(
-                x_s3,
-                T::fma(t9, T::fma(k0_5, t11, T::fma(-k0_5, t12, -k0_5)), -t13),
-                a2 * t201,
+                s3,
+                T::fma(t8, T::fma(-k0_5, t134, -a1 - t110), t46 + t97),
+                (-y_s3) * qdd3,
             ),
         ),
     );
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_y = T::fma(
-        x_s3,
-        t218,
+        y_s3,
+        t18,
         T::fma(
-            y_s3,
-            T::fma(t9, T::fma(-k0_5, t11, T::fma(k0_5, t12, -k0_5)), -t13),
-            t189 + t71,
+            s3,
+            T::fma(k0_5 * y_s3, t39, t70),
+            T::fma(
+                c3,
+                T::fma(t8, T::fma(-k0_5, t110, -a1 - t134), t46 + t97),
+                x_s3 * qdd3,
+            ),
         ),
     );
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_z = T::fma(
-        y_s3,
-        T::fma(-k2, t121, t78),
-        T::fma(x_s3, T::fma(k2, t105, t62), T::fma(a2, t99, t37)),
+        c3,
+        T::fma(y_s3, qdd1, k2 * x_s3 * t5),
+        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t5), t183 + t47),
     );
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_x = T::fma(
-        a1,
-        T::fma(-c4, t102, -t131),
-        T::fma(
-            d4,
-            t203,
-            T::fma(z_s4, t203, T::fma(a3, t194, a2 * T::fma(s4, t100, c4 * t201))),
-        ),
+        s4,
+        t185,
+        c4 * T::fma(qdd3, t19, T::fma(s3, t46 + t97 + t98 - t20, t101 + t21)),
     );
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_y = T::fma(
-        a1,
-        t110 - t150,
-        T::fma(
-            d4,
-            t219,
-            T::fma(
-                z_s4,
-                t219,
-                T::fma(
-                    a3,
-                    T::fma(qd1, T::fma(-k2, t136, t41 * t103), -t74 + t148),
-                    a2 * T::fma(c4, t100, s4 * T::fma(c2, t197 - t152, s2 * t183)),
-                ),
-            ),
-        ),
+        c4,
+        t185,
+        s4 * T::fma(qdd3, t12, T::fma(s3, T::fma(t12, t90, t20 + t49 - t97), t147 + t22)),
     );
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = T::fma(d4, t85, T::fma(z_s4, t85, T::fma(a3, t218, t189 + t71)));
-    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = T::fma(
-        a1,
-        T::fma(qdd1, t21, t9 * t66),
-        T::fma(d4, t192, T::fma(a3, T::fma(s5, t111, c5 * t175), a2 * t195)),
+    let a_s4_z = T::fma(
+        t11,
+        t19,
+        T::fma(c3, T::fma(t8, -a1 - t152, t46 + t97 + t98), t62 + t146),
     );
+    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
+    let a_s5_x = T::fma(c5, t191, t173);
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = T::fma(
-        a1,
-        T::fma(t9, t199, -t138),
-        T::fma(
-            d4,
-            T::fma(c5, t43, s5 * t203),
-            T::fma(
-                a3,
-                T::fma(c5, t111, s5 * t194),
-                a2
-                    * T::fma(
-                        c2,
-                        T::fma(qdd2, t166, qd2 * T::fma(-k2, t225, qd2 * t208)),
-                        s2 * T::fma(c5, t155, s5 * t188),
+    let a_s5_y = T::fma(c5, t172, s5 * (t167 + t189));
+    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
+    let a_s5_z = t168 + t190;
+    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_x = T::fma(
+        s6,
+        t192,
+        c6
+            * T::fma(
+                T::fma(-k2, t6, t58),
+                t59,
+                T::fma(
+                    c4,
+                    T::fma(t74, t177, t138),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            s5,
+                            T::fma(z_s6, t116, c4 * T::fma(-k2, t209, t100)),
+                            t175 + t188 + t102,
+                        ),
+                        t173 + t156,
                     ),
+                ),
+            ),
+    );
+    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_y = T::fma(
+        c6,
+        t192,
+        s6
+            * T::fma(
+                T::fma(k2, t6, -t58),
+                t59,
+                T::fma(
+                    c4,
+                    T::fma(t3 + t26, t177, -t138),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            c5,
+                            T::fma(t72, t149, z_s6 * t94),
+                            T::fma(s5, t212, t167 + t189),
+                        ),
+                        t176 - t156,
+                    ),
+                ),
+            ),
+    );
+    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
+    let a_s6_z = T::fma(
+        z_s6,
+        T::fma(qd1, T::fma(-k2 * c3, t132, -qd1 + t114), -t13 - t14),
+        T::fma(
+            c4,
+            T::fma(z_s6 * qd3, t121, t100),
+            T::fma(
+                c5,
+                T::fma(c5, t212, t62 + t146 + t165 - t63),
+                s5 * (t175 + t188 + t102),
             ),
         ),
     );
-    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = T::fma(
-        a1,
-        t150 - t110,
-        T::fma(
-            d4,
-            t173,
-            T::fma(a3, T::fma(qd1, T::fma(k2, t136, t39 * t103), t74 - t148), a2 * t202),
-        ),
-    );
-    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = T::fma(z_s6, t221, t205 + t200 + t196 + t168);
-    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = T::fma(z_s6, t224, t215 + t204 + t206 + t116);
-    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = T::fma(z_s6, t214, t226 + t220 + t193 + t169);
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_x = T::fma(
-        z_ct,
-        t221,
+        x_ct,
+        -t11 + t115 - t13 - qd6 * qd6,
         T::fma(
-            d7,
-            t221,
+            s5,
+            T::fma(c4, t170, T::fma(s4, T::fma(-k2, t210, y_ct * t181), t124)),
             T::fma(
-                x_ct,
+                c5,
                 T::fma(
-                    qd4,
-                    -qd4 + t156,
+                    y_ct,
+                    T::fma(-k2, t57, -qdd4),
+                    T::fma(c4, T::fma(T::fma(k2, t2, t28), t55, t24 * t91), t164 + t85),
+                ),
+                T::fma(
+                    s6,
+                    t168 + t190 + t103 + t125,
                     T::fma(
-                        qd3,
-                        T::fma(qd3, t48, t123),
+                        c6,
                         T::fma(
-                            qd1,
+                            qdd5,
+                            t15,
                             T::fma(
-                                s3,
-                                T::fma(k2, t149, t46),
-                                T::fma(c3, T::fma(c4, t167, t0), -qd1),
-                            ),
-                            T::fma(
-                                c6,
+                                s4,
+                                t81 + t82,
                                 T::fma(
-                                    -t31,
-                                    c6,
+                                    c4,
+                                    T::fma(qdd3, t15, c3 * (t52 + t54)),
                                     T::fma(
-                                        qd4,
-                                        T::fma(-k2, t106, qd4 * t57),
+                                        c5,
                                         T::fma(
-                                            qd3,
+                                            c5,
+                                            t148,
                                             T::fma(
-                                                c5,
-                                                t90 + t96,
-                                                c4
-                                                    * T::fma(qd3, T::fma(-k1 - t27, t20, k2 * t104), t186 + t77),
+                                                s5,
+                                                T::fma(
+                                                    z_ct,
+                                                    t33,
+                                                    T::fma(d7, t33, T::fma(c4, t79 + t195, t78 + t87)),
+                                                ),
+                                                t175 + t188,
                                             ),
-                                            qd1
-                                                * T::fma(
-                                                    qd1,
-                                                    t57,
+                                        ),
+                                        T::fma(
+                                            c6,
+                                            T::fma(
+                                                x_ct,
+                                                T::fma(qd1, qd1 + t117, t13 - t14),
+                                                T::fma(
+                                                    t142,
+                                                    t89,
                                                     T::fma(
-                                                        s3,
+                                                        c4,
+                                                        T::fma(t121, t178, t51),
                                                         T::fma(
-                                                            T::fma(k2, t27, -k2),
-                                                            t47,
-                                                            s5 * T::fma(qd3, t162, t54),
-                                                        ),
-                                                        c3
-                                                            * T::fma(
-                                                                k2,
-                                                                t135,
-                                                                T::fma(
-                                                                    s4,
-                                                                    t186 + t77,
+                                                            s5,
+                                                            T::fma(qd5, t139, T::fma(t2, t139, s4 * t158)),
+                                                            c5
+                                                                * T::fma(
+                                                                    t141,
+                                                                    t193,
                                                                     T::fma(
-                                                                        qd1,
-                                                                        T::fma(-k2 + t27, t24, k2 * t216),
-                                                                        c4 * T::fma(c6, t165, c5 * T::fma(s6, t129, c6 * t146)),
+                                                                        c4,
+                                                                        T::fma(t77, t55, t76 * t91),
+                                                                        T::fma(s5, T::fma(t71 * t0, t40, x_ct * t94), c5 * t171),
                                                                     ),
                                                                 ),
-                                                            ),
+                                                        ),
                                                     ),
                                                 ),
+                                            ),
+                                            T::fma(s6, t197, t173),
                                         ),
                                     ),
                                 ),
-                                -qd6 * qd6,
                             ),
                         ),
+                        T::fma(-y_ct, qdd6, t169),
                     ),
-                ),
-                T::fma(
-                    y_ct,
-                    T::fma(
-                        s5,
-                        t174,
-                        T::fma(
-                            c5,
-                            T::fma(
-                                -k2,
-                                t79,
-                                T::fma(c4, T::fma(t117 + t84 + t56, t0, -t148), t62 - qdd4),
-                            ),
-                            t223 - qdd6,
-                        ),
-                    ),
-                    t205 + t200 + t196 + t168,
                 ),
             ),
         ),
     );
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_y = T::fma(
-        z_ct,
-        t224,
+        y_ct,
+        T::fma(qd3, T::fma(-k2, t107, -qd3), -t14 - qd6 * qd6),
         T::fma(
-            d7,
-            t224,
+            t140 - t0,
+            t55,
             T::fma(
-                x_ct,
+                s5,
+                t207 + t174,
                 T::fma(
-                    s5,
-                    T::fma(k2 * qd4, t2, t170),
+                    c5,
                     T::fma(
-                        c5,
-                        T::fma(-c4, t148, -t62 + qdd4),
+                        -k2,
+                        t95,
                         T::fma(
-                            c3,
+                            x_ct,
+                            T::fma(-k2, t131, qdd4),
                             T::fma(
-                                -s5,
-                                t150,
-                                qd1 * T::fma(T::fma(k2, t25, -k2), t91, s4 * (t98 + t87)),
-                            ),
-                            qdd6 + t223,
-                        ),
-                    ),
-                ),
-                T::fma(
-                    y_ct,
-                    T::fma(
-                        t31,
-                        t33,
-                        T::fma(
-                            qd4,
-                            T::fma(k2 * t29, t55, T::fma(qd4, t60, t156)),
-                            T::fma(
-                                qd3,
+                                s3,
+                                t143,
                                 T::fma(
                                     c4,
-                                    T::fma(c6, T::fma(c6, t2 + t56, t184), t45),
+                                    T::fma(k2, t157, t24 * t150),
+                                    T::fma(
+                                        s5,
+                                        t104,
+                                        c5 * T::fma(y_ct, t116, c4 * T::fma(-k2, t135, t24 * t180)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        s6,
+                        T::fma(
+                            qdd5,
+                            t29,
+                            T::fma(
+                                s4,
+                                T::fma(t29, t58, t53),
+                                T::fma(
+                                    c4,
+                                    T::fma(c3, T::fma(t15, t39, t80), t36),
                                     T::fma(
                                         c5,
                                         T::fma(
-                                            s4,
-                                            T::fma(-k2 * s6, t55, T::fma(k2, t32, -k2) * t34),
-                                            qd3
-                                                * T::fma(-k2 * t22, t23, c5 * T::fma(t25, t33, k1 - t32)),
-                                        ),
-                                        -qd3 + t123,
-                                    ),
-                                ),
-                                T::fma(
-                                    qd1,
-                                    T::fma(
-                                        qd1,
-                                        t60,
-                                        T::fma(
-                                            s3,
+                                            c5,
                                             T::fma(
-                                                c6,
-                                                T::fma(k2, t47, (t86 + t45) * t29),
-                                                c5 * T::fma(t58, t35, T::fma(t58, t101, t59)),
+                                                T::fma(t30, t39, t52),
+                                                t7,
+                                                s4 * T::fma(t31, t105, t82),
                                             ),
-                                            c3
-                                                * T::fma(
-                                                    t30,
-                                                    t0,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(c5, t146, t122),
-                                                        T::fma(
-                                                            c6,
-                                                            T::fma(
-                                                                -k2,
-                                                                t135,
-                                                                T::fma(
-                                                                    qd1,
-                                                                    T::fma(-k2, t216, t53 * t24),
-                                                                    T::fma(
-                                                                        c4,
-                                                                        T::fma(
-                                                                            c6,
-                                                                            t164,
-                                                                            c5
-                                                                                * T::fma(
-                                                                                    s6,
-                                                                                    T::fma(k2, t117, T::fma(k4, t2, t56)),
-                                                                                    c6 * t212,
-                                                                                ),
-                                                                        ),
-                                                                        t185,
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            t50,
-                                                        ),
-                                                    ),
-                                                ),
+                                            T::fma(s5, t196, t167 + t189),
                                         ),
+                                        t176,
                                     ),
-                                    -qd6 * qd6,
                                 ),
                             ),
                         ),
+                        T::fma(
+                            c6,
+                            T::fma(
+                                c6,
+                                t197,
+                                T::fma(
+                                    s6,
+                                    T::fma(
+                                        x_ct,
+                                        t119,
+                                        T::fma(
+                                            t141,
+                                            t89,
+                                            T::fma(
+                                                c4,
+                                                T::fma(t122, t178, t88),
+                                                T::fma(
+                                                    s5,
+                                                    T::fma(t2, t108, T::fma(s4, t96, t124)),
+                                                    c5
+                                                        * T::fma(
+                                                            t142,
+                                                            t193,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(
+                                                                    T::fma(k4, t2, t28),
+                                                                    t55,
+                                                                    T::fma(-k2, t11, k2 * t23) * t91,
+                                                                ),
+                                                                T::fma(s5, t126, c5 * T::fma(x_ct, t118, t169)),
+                                                            ),
+                                                        ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    t168 + t190 + t103 + t125,
+                                ),
+                            ),
+                            x_ct * qdd6,
+                        ),
                     ),
-                    t215 + t204 + t206 + t116,
                 ),
             ),
         ),
@@ -926,75 +774,98 @@ pub fn link_kinematics<T: crate::Real>(
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_z = T::fma(
         z_ct,
-        t214,
+        t38,
         T::fma(
             d7,
-            t214,
+            t38,
             T::fma(
-                y_ct,
+                t35,
+                t106,
                 T::fma(
-                    c6,
-                    t213,
-                    s6
-                        * T::fma(
-                            k2,
-                            t70,
+                    c4,
+                    T::fma(qd3, t35, t79 + t195),
+                    T::fma(
+                        s5,
+                        t191,
+                        T::fma(
+                            c5,
+                            T::fma(s5, t148, T::fma(c5, t196, t62 + t146 + t165 - t63)),
                             T::fma(
-                                T::fma(-k2, t118, t163 + t75),
-                                t3,
+                                c6,
                                 T::fma(
-                                    c5,
+                                    -x_ct,
+                                    qdd5,
                                     T::fma(
-                                        qd3,
-                                        T::fma(s4, t112 + t61, t140),
+                                        k2 * qd5,
+                                        t41,
                                         T::fma(
-                                            qd1,
+                                            c4,
+                                            T::fma(k2, t199, x_ct * t181),
                                             T::fma(
-                                                c3,
-                                                T::fma(c4, t210 + t115 + t113 + t59, -t159),
-                                                t44 + t145,
+                                                s4,
+                                                T::fma(k2 * x_ct, t105, t144),
+                                                T::fma(
+                                                    s5,
+                                                    T::fma(
+                                                        y_ct,
+                                                        t145,
+                                                        T::fma(c4, T::fma(-k2 * t55, t2, t75 * t91), t164 + t85),
+                                                    ),
+                                                    c5
+                                                        * T::fma(
+                                                            c4,
+                                                            T::fma(k2 * y_ct, t6, c3 * T::fma(-k2, t151, -t155)),
+                                                            T::fma(
+                                                                s4,
+                                                                T::fma(y_ct, qdd3, T::fma(t74, t55, t211)),
+                                                                T::fma(c5, t126, s5 * t171),
+                                                            ),
+                                                        ),
+                                                ),
                                             ),
-                                            t217,
                                         ),
                                     ),
-                                    t81 + t180 + qdd5,
+                                ),
+                                T::fma(
+                                    s6,
+                                    T::fma(
+                                        y_ct,
+                                        qdd5,
+                                        T::fma(
+                                            k2 * qd5,
+                                            t56,
+                                            T::fma(
+                                                c4,
+                                                T::fma(y_ct, qdd3 + t50, t211),
+                                                T::fma(
+                                                    s4,
+                                                    t170,
+                                                    T::fma(
+                                                        s5,
+                                                        T::fma(
+                                                            k2,
+                                                            t95,
+                                                            T::fma(
+                                                                x_ct,
+                                                                t145,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(-k2, t133, t136),
+                                                                    c4 * T::fma(-k2, t157, t75 * t150),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                        c5 * T::fma(c5, t104, T::fma(s5, t186, t207 + t174)),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    t87,
                                 ),
                             ),
                         ),
-                ),
-                T::fma(
-                    x_ct,
-                    T::fma(
-                        s6,
-                        t213,
-                        c6
-                            * T::fma(
-                                -k2,
-                                t70,
-                                T::fma(
-                                    t167,
-                                    t3,
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            qd3,
-                                            T::fma(s4, t113 + t59, t139),
-                                            T::fma(
-                                                qd1,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(c4, t130 + t114 + t112 + t61, t159),
-                                                    t144 - t44,
-                                                ),
-                                                -t217,
-                                            ),
-                                        ),
-                                        -t81 - t180 - qdd5,
-                                    ),
-                                ),
-                            ),
                     ),
-                    t226 + t220 + t193 + t169,
                 ),
             ),
         ),

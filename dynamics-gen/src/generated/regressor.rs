@@ -37,1376 +37,1213 @@ pub fn regressor<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
+    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = s4 * s6;
+    let t0 = c2 * c2;
     let t1 = c3 * c3;
-    let t2 = k2 * t1;
-    let t3 = c4 * c5;
-    let t4 = s4 * c6;
-    let t5 = c4 * s5;
-    let t6 = c4 * c4;
-    let t7 = c5 * c5;
-    let t8 = c6 * c6;
-    let t9 = k2 * t7;
-    let t10 = s6 * s6;
-    let t11 = k2 * t6;
-    let t12 = s5 * s5;
-    let t13 = s2 * c3;
-    let t14 = s3 * s3;
-    let t15 = t7 - t12;
-    let t16 = k4 * t7;
-    let t17 = c4 * c6;
-    let t18 = s3 * t7;
-    let t19 = s4 * c5;
-    let t20 = c4 * s6;
-    let t21 = c2 * c3;
-    let t22 = s2 * s3;
-    let t23 = c2 * s3;
-    let t24 = t21 + t22;
-    let t25 = s4 * s4;
-    let t26 = t6 - t25;
-    let t27 = s4 * s5;
-    let t28 = s4 * t8;
-    let t29 = -k2 * t12;
-    let t30 = t9 + t29;
-    let t31 = -t7 + t12;
-    let t32 = T::fma(-k2, t8, k2 * t10);
-    let t33 = qd2 * qd2;
-    let t34 = qd3 * qd3;
-    let t35 = qd4 * qd4;
-    let t36 = qd5 * qd5;
-    let t37 = qd6 * qd6;
-    let t38 = qd1 * qd1;
-    let t39 = qdd1 * c2;
-    let t40 = -k2 * t14;
-    let t41 = t2 + t40;
-    let t42 = T::fma(-k2, c2 * c2, k2 * s2 * s2);
-    let t43 = t38 * t41;
-    let t44 = k2 * t12;
-    let t45 = -k2 * t7;
-    let t46 = T::fma(-k2, t25, t11);
-    let t47 = t34 * t46;
-    let t48 = -t35 * c5 * s5;
-    let t49 = T::fma(-k2, t10, k2 * t8);
-    let t50 = -k2 + t2;
-    let t51 = -k2 * t1;
-    let t52 = k2 + t51;
-    let t53 = T::fma(k2, t14, t51);
-    let t54 = s5 * t53;
-    let t55 = k2 * s3;
-    let t56 = -k2 * s3;
-    let t57 = t44 + t45;
-    let t58 = t6 * t57;
-    let t59 = -k1 + t9;
-    let t60 = k1 + t45;
-    let t61 = k1 + t7;
-    let t62 = -k2 + t45;
-    let t63 = c3 * T::fma(t6, t62, k4 + t45);
-    let t64 = -k2 + t9;
-    let t65 = -k1 - t7;
-    let t66 = k2 + t9;
-    let t67 = -k2 * t6;
-    let t68 = T::fma(t1, -k2 + t67, k2);
-    let t69 = k4 + t16;
-    let t70 = t10 * (k2 + t45);
-    let t71 = t8 * t64;
-    let t72 = T::fma(t8, t66, t10 * t62);
-    let t73 = t6 * t30;
-    let t74 = c6 * t57;
-    let t75 = T::fma(k2, t25, t67);
-    let t76 = k4 * qd4;
-    let t77 = c4 * t53;
-    let t78 = qd3 * qd4;
-    let t79 = -k2 * qdd3;
-    let t80 = t44 + t45 + t73;
-    let t81 = t10 - t8;
-    let t82 = -k2 + t11;
-    let t83 = k2 * qd3;
-    let t84 = k2 * qdd3;
-    let t85 = qd3 * qd5;
-    let t86 = k4 * qd5;
-    let t87 = k4 * qd6;
-    let t88 = qd5 * qd6;
-    let t89 = qd3 * t80;
-    let t90 = qdd5 + t48;
-    let t91 = qd4 * (t70 + t71);
-    let t92 = s5 * c3;
-    let t93 = s6 * qd5;
-    let t94 = s2 * t38;
-    let t95 = c2 * qd1;
-    let t96 = t24 * qd2;
-    let t97 = t30 * t35;
-    let t98 = c6 * t3;
-    let t99 = s6 * t3;
-    let t100 = t99 + t4;
-    let t101 = c3 * t3;
-    let t102 = c3 * t4;
-    let t103 = c6 * t92;
-    let t104 = s3 * t4;
-    let t105 = s6 * t92;
-    let t106 = s3 * t3;
-    let t107 = t4 * t92;
-    let t108 = c4 * t92;
-    let t109 = c5 * t4;
-    let t110 = t109 + t20;
-    let t111 = s3 * t100;
-    let t112 = c3 * t100;
-    let t113 = qd2 * t95;
-    let t114 = -k2 * t92;
-    let t115 = t92 + t106;
-    let t116 = t46 * t78;
-    let t117 = qdd3 * t110;
-    let t118 = s3 * t110;
-    let t119 = c3 * t110;
-    let t120 = c6 * T::fma(s6, t115, t104);
-    let t121 = k2 * t92;
-    let t122 = c6 * t115;
-    let t123 = c2 * t100;
-    let t124 = c2 * t110;
-    let t125 = T::fma(s6, t80, k2 * t4 * t3);
-    let t126 = c6 * t100;
-    let t127 = T::fma(t59, t4, t99);
-    let t128 = s5 * s3;
-    let t129 = c3 * qd1;
-    let t130 = s2 * qdd1;
-    let t131 = qd4 * qd5;
-    let t132 = c2 * t38;
-    let t133 = t3 * t34;
-    let t134 = c4 * t128;
-    let t135 = c6 * t128;
-    let t136 = s6 * t128;
-    let t137 = c5 * t0;
-    let t138 = s5 * t17;
-    let t139 = t137 - t17;
-    let t140 = t0 * t128;
-    let t141 = -k2 * t0;
-    let t142 = t37 * t139;
-    let t143 = qd3 * t129;
-    let t144 = qd4 * t129;
-    let t145 = qdd3 * t139;
-    let t146 = c3 * t139;
-    let t147 = s3 * t139;
-    let t148 = k2 * t128;
-    let t149 = -k2 * t128;
-    let t150 = -k4 * t128;
-    let t151 = c2 * t139;
-    let t152 = qd4 * t139;
-    let t153 = s4 * t129;
-    let t154 = c3 * t109;
-    let t155 = s3 * t109;
-    let t156 = t98 - t0;
-    let t157 = t3 * t128;
-    let t158 = t4 * t128;
-    let t159 = t101 - t128;
-    let t160 = s3 * t156;
-    let t161 = c3 * t156;
-    let t162 = qdd4 * t156;
-    let t163 = s6 * t159;
-    let t164 = t102 + t163;
-    let t165 = c2 * t156;
-    let t166 = T::fma(c2, t159, s2 * t115);
-    let t167 = T::fma(t24, t4, s6 * t166);
-    let t168 = -k4 * t109;
-    let t169 = T::fma(c6, t9 + t29 + t58, k2 * t3 * t0);
-    let t170 = c6 * s5;
-    let t171 = c3 * qdd1;
-    let t172 = s3 * t92;
-    let t173 = qd1 * qd3;
-    let t174 = s2 * t110;
-    let t175 = t4 * t60;
-    let t176 = t26 * t129;
-    let t177 = t41 * t173;
-    let t178 = s3 * t173;
-    let t179 = qdd3 * t170;
-    let t180 = T::fma(k2 * c5, t88, qdd6 * s5);
-    let t181 = T::fma(t50, t3, (-k2) * t172);
-    let t182 = T::fma(k2, t172, t52 * t3);
-    let t183 = T::fma(t52, t4, s6 * t182);
-    let t184 = k4 * t172;
-    let t185 = qd1 * T::fma(t41, t4, s6 * T::fma(-k4, t172, t41 * t3));
-    let t186 = s3 * t174;
-    let t187 = c3 * t174;
-    let t188 = -t109 - t20;
-    let t189 = t37 * t188;
-    let t190 = qdd6 * t188;
-    let t191 = T::fma(k2, t109, k2 * t20);
-    let t192 = qdd3 * t188;
-    let t193 = T::fma(t52, t20, t52 * t109);
-    let t194 = c3 * t188;
-    let t195 = s3 * t188;
-    let t196 = T::fma(t50, t0, c6 * t182);
-    let t197 = T::fma(c3, T::fma(k8, t157, c3 * (t44 + t45 + t58)), t9 + t29);
-    let t198 = -k2 * t157;
-    let t199 = T::fma(c3, T::fma(k4, t157, t63), -k2 + t9);
-    let t200 = c2 * t188;
-    let t201 = qd1 * T::fma(t41, t0, c6 * T::fma(t53, t3, t184));
-    let t202 = qd4 * t188;
-    let t203 = t188 * t171;
-    let t204 = -t20 + t168;
-    let t205 = s5 * qd4;
-    let t206 = c5 * c3;
-    let t207 = s4 * qd3;
-    let t208 = c6 * qd5;
-    let t209 = s3 * qdd1;
-    let t210 = t19 * t129;
-    let t211 = s2 * qd2;
-    let t212 = qd1 * t1 * t75;
-    let t213 = k2 * t206;
-    let t214 = qd5 * t207;
-    let t215 = t25 * t206;
-    let t216 = -k2 * t206;
-    let t217 = k2 * t209;
-    let t218 = t209 - qdd4;
-    let t219 = s4 * t218;
-    let t220 = c4 * t205;
-    let t221 = -t4 - t99;
-    let t222 = k2 * t99;
-    let t223 = qdd4 * t221;
-    let t224 = -k2 * t108;
-    let t225 = T::fma(k2, t4, t222);
-    let t226 = s3 * t221;
-    let t227 = c3 * t221;
-    let t228 = k2 * t108;
-    let t229 = -k2 * t99;
-    let t230 = c2 * t221;
-    let t231 = -k4 * t99;
-    let t232 = c6 * T::fma(t31, t4, -t99);
-    let t233 = t0 * t206;
-    let t234 = t134 - t206;
-    let t235 = c6 * t234;
-    let t236 = s6 * t234;
-    let t237 = qd3 * t234;
-    let t238 = c4 * T::fma(c3, T::fma(t57, t4, t229), t136);
-    let t239 = s3 * t200;
-    let t240 = c4 * c3;
-    let t241 = c5 * s3;
-    let t242 = s4 * qd5;
-    let t243 = c6 * qdd1;
-    let t244 = s5 * qd3;
-    let t245 = s6 * t109;
-    let t246 = qd6 * t221;
-    let t247 = t241 + t108;
-    let t248 = qdd1 * t247;
-    let t249 = c6 * t247;
-    let t250 = s6 * t247;
-    let t251 = -k2 * t107;
-    let t252 = k2 * t107;
-    let t253 = k4 * t107;
-    let t254 = c3 * t124;
-    let t255 = g0 * t247;
-    let t256 = t0 * t241;
-    let t257 = T::fma(
-        c3,
+    let t2 = c4 * c5;
+    let t3 = c4 * c4;
+    let t4 = c5 * c5;
+    let t5 = c6 * c6;
+    let t6 = s6 * s6;
+    let t7 = k2 * t3;
+    let t8 = s5 * s5;
+    let t9 = s2 * c3;
+    let t10 = s3 * s3;
+    let t11 = c2 * c3;
+    let t12 = s2 * s3;
+    let t13 = c2 * s3;
+    let t14 = s4 * s4;
+    let t15 = s4 * s5;
+    let t16 = qd2 * qd2;
+    let t17 = qd3 * qd3;
+    let t18 = qd4 * qd4;
+    let t19 = qd5 * qd5;
+    let t20 = qd6 * qd6;
+    let t21 = qd1 * qd1;
+    let t22 = qd1 * qd4;
+    let t23 = T::fma(k2, t1, -k2);
+    let t24 = T::fma(-k2, t1, k2);
+    let t25 = qd1 * t24;
+    let t26 = k2 * qdd3;
+    let t27 = k2 * qd4;
+    let t28 = -k4 * qd4;
+    let t29 = -k2 * qd4;
+    let t30 = k2 * qdd1;
+    let t31 = k2 * qdd4;
+    let t32 = k2 * t17;
+    let t33 = k4 * qd4;
+    let t34 = -k2 * qdd3;
+    let t35 = s3 * (t19 - t20 - t17);
+    let t36 = s3 * (t19 - t17);
+    let t37 = k2 * qd5;
+    let t38 = -k2 * t3;
+    let t39 = -k2 * qd1;
+    let t40 = -k2 * qdd4;
+    let t41 = -k2 * t17;
+    let t42 = k4 * qd5;
+    let t43 = -k4 * qd5;
+    let t44 = k2 * qdd5;
+    let t45 = -k2 * qdd1;
+    let t46 = k8 * qd4;
+    let t47 = -k2 * qd5;
+    let t48 = k2 * qd1;
+    let t49 = qd3 * qd4;
+    let t50 = qd4 * qd5;
+    let t51 = qd3 * qd5;
+    let t52 = qd3 * qd6;
+    let t53 = k2 * t18;
+    let t54 = -k1 + t1;
+    let t55 = T::fma(t21, t54, -t17);
+    let t56 = k1 - t1;
+    let t57 = T::fma(t21, t56, t17);
+    let t58 = qd3 - qd2;
+    let t59 = c3 * qd1;
+    let t60 = s4 * qd3;
+    let t61 = c4 * qd6;
+    let t62 = s3 * qd5;
+    let t63 = s2 * qd4;
+    let t64 = c2 * qd2;
+    let t65 = s6 * c5;
+    let t66 = c6 * g0;
+    let t67 = t1 * t21;
+    let t68 = qd1 * t64;
+    let t69 = qd3 * t59;
+    let t70 = qd4 * t59;
+    let t71 = qd5 * t60;
+    let t72 = qd4 * t60;
+    let t73 = -k2 * t60;
+    let t74 = c4 * t59;
+    let t75 = s4 * t59;
+    let t76 = k2 * t60;
+    let t77 = qd3 * t62;
+    let t78 = k2 * t62;
+    let t79 = k4 * t62;
+    let t80 = qd3 * t63;
+    let t81 = -k2 * t59;
+    let t82 = -k2 * t67;
+    let t83 = t32 + t82;
+    let t84 = c4 * t83;
+    let t85 = t17 - t67;
+    let t86 = s4 * t85;
+    let t87 = -t17 + t67;
+    let t88 = c4 * t87;
+    let t89 = s4 * t83;
+    let t90 = c4 * T::fma(k2, t67, t41);
+    let t91 = -k4 * t60;
+    let t92 = c4 * t85;
+    let t93 = t59 * t60;
+    let t94 = s4 * t87;
+    let t95 = t17 + t67;
+    let t96 = -t17 - t67;
+    let t97 = qdd3 + t70;
+    let t98 = c4 * t97;
+    let t99 = c4 * qd5;
+    let t100 = s3 * qd1;
+    let t101 = s4 * c3;
+    let t102 = s5 * qd6;
+    let t103 = s2 * qdd6;
+    let t104 = s6 * g0;
+    let t105 = c6 * c5;
+    let t106 = c2 * qdd1;
+    let t107 = t10 * t21;
+    let t108 = c3 * t49;
+    let t109 = k4 * t100;
+    let t110 = k8 * t100;
+    let t111 = qd4 * t101;
+    let t112 = t109 + t29;
+    let t113 = -k2 * t99;
+    let t114 = qd4 * t112;
+    let t115 = k2 * t100;
+    let t116 = t29 + t115;
+    let t117 = qd6 * t116;
+    let t118 = -k2 * t100;
+    let t119 = qd4 + t118;
+    let t120 = qd4 * t119;
+    let t121 = -k4 * t100;
+    let t122 = t27 + t121;
+    let t123 = t115 - qd4;
+    let t124 = qd4 * t123;
+    let t125 = -k8 * t100;
+    let t126 = t33 + t125;
+    let t127 = T::fma(k2, t99, k2 * qd3);
+    let t128 = t27 + t118;
+    let t129 = qd6 * t128;
+    let t130 = qd5 * t116;
+    let t131 = c4 * t103;
+    let t132 = qd5 * t128;
+    let t133 = -t99 - qd3;
+    let t134 = c2 * t49;
+    let t135 = k2 * t49;
+    let t136 = -k2 * t49;
+    let t137 = t118 + t33;
+    let t138 = t100 + t29;
+    let t139 = t138 * t100;
+    let t140 = t27 - t100;
+    let t141 = t140 * t100;
+    let t142 = t100 - qd4;
+    let t143 = qd4 - t100;
+    let t144 = t28 + t115;
+    let t145 = t144 * t100;
+    let t146 = t121 + t33;
+    let t147 = k4 * t49;
+    let t148 = qd5 * t142;
+    let t149 = t109 + t28;
+    let t150 = qd5 * t149;
+    let t151 = t8 * t143;
+    let t152 = t62 + t111;
+    let t153 = t116 * t59;
+    let t154 = t34 + t153;
+    let t155 = t128 * t59;
+    let t156 = t26 + t155;
+    let t157 = c4 * t156;
+    let t158 = t3 * t156;
+    let t159 = T::fma(t137, t59, t26);
+    let t160 = t142 * t59;
+    let t161 = -qdd3 + t160;
+    let t162 = t128 * t61;
+    let t163 = s4 * t159;
+    let t164 = T::fma(t140, t59, qdd3);
+    let t165 = t128 * t60;
+    let t166 = s4 * qd5;
+    let t167 = c3 * t61;
+    let t168 = s3 * t21;
+    let t169 = t1 * qd1;
+    let t170 = s2 * qd2;
+    let t171 = t99 * t116;
+    let t172 = s5 * t143;
+    let t173 = t60 * t62;
+    let t174 = c3 * t168;
+    let t175 = k2 * t166;
+    let t176 = c3 * t52;
+    let t177 = s3 * t52;
+    let t178 = -k2 * t166;
+    let t179 = qdd3 + t174;
+    let t180 = s4 * t179;
+    let t181 = c4 * t179;
+    let t182 = c4 * t168;
+    let t183 = s4 * t168;
+    let t184 = t174 - qdd3;
+    let t185 = T::fma(k2, t59, t175);
+    let t186 = T::fma(k2, t74, t73);
+    let t187 = T::fma(-k2, t74, t76);
+    let t188 = qd6 * t187;
+    let t189 = qd6 * t186;
+    let t190 = (t175 + t59) * t59;
+    let t191 = (t178 - t59) * t59;
+    let t192 = t185 * t59;
+    let t193 = t166 + t59;
+    let t194 = t60 - t74;
+    let t195 = qd5 * t194;
+    let t196 = -k2 * t111;
+    let t197 = k2 * t111;
+    let t198 = T::fma(-k4, t62, t196);
+    let t199 = T::fma(-k2, t62, t196);
+    let t200 = t197 + t79;
+    let t201 = t187 * t102;
+    let t202 = c5 * T::fma(t146, t74, t149 * t60);
+    let t203 = s5 * T::fma(t143, t74, t142 * t60);
+    let t204 = t142 * t74;
+    let t205 = T::fma(t143, t60, t204);
+    let t206 = T::fma(t116, t74, t165);
+    let t207 = s5 * t206;
+    let t208 = T::fma(t128, t74, t116 * t60);
+    let t209 = c4 * qd3;
+    let t210 = c3 * qd5;
+    let t211 = c5 * qd6;
+    let t212 = s3 * qdd1;
+    let t213 = t102 * t185;
+    let t214 = t99 * t128;
+    let t215 = s2 * qdd2;
+    let t216 = c2 * qdd3;
+    let t217 = s6 * t21;
+    let t218 = s5 * t116;
+    let t219 = t14 * t49;
+    let t220 = k2 * t209;
+    let t221 = k2 * t212;
+    let t222 = -k2 * t209;
+    let t223 = -k2 * t212;
+    let t224 = qd5 + t209;
+    let t225 = t220 + t37;
+    let t226 = k4 * t212;
+    let t227 = -k4 * t209;
+    let t228 = k4 * t209;
+    let t229 = t222 + t47;
+    let t230 = T::fma(s2, -t19 - t17, -t216);
+    let t231 = qd5 + t220;
+    let t232 = qd5 * t231;
+    let t233 = -qd5 + t222;
+    let t234 = qd5 * t233;
+    let t235 = s4 * (qdd4 - t212);
+    let t236 = t212 - qdd4;
+    let t237 = s4 * t236;
+    let t238 = s4 * (t31 + t223);
+    let t239 = T::fma(-k8, t209, t43);
+    let t240 = t227 + t47;
+    let t241 = c4 * t236;
+    let t242 = k2 * t75;
+    let t243 = t242 + t220;
+    let t244 = -k2 * t75;
+    let t245 = t244 - qd5 + t222;
+    let t246 = qd5 + t242 + t220;
+    let t247 = -k2 * t72;
+    let t248 = k4 * t75;
+    let t249 = t244 + t222;
+    let t250 = t242 + t220 + t37;
+    let t251 = qd6 * t250;
+    let t252 = t250 * t61;
+    let t253 = t244 + t222 + t47;
+    let t254 = s4 * T::fma(t240, t59, t86);
+    let t255 = s4 * T::fma(qd3, -qd5 - t75, t88);
+    let t256 = -qd5 - t209 - t75;
+    let t257 = qd3 * (t242 + t37);
+    let t258 = s4 * (t84 + t257);
+    let t259 = t239 * t59;
+    let t260 = t128 * t211;
+    let t261 = t116 * t211;
+    let t262 = s4 * T::fma(c4, t159, qdd5 + t247);
+    let t263 = T::fma(t74 - t60, t211, t143 * t102);
+    let t264 = T::fma(-k2, t52, t243 * t61);
+    let t265 = c5 * t264;
+    let t266 = t224 * t74;
+    let t267 = t229 * t74;
+    let t268 = (t78 + t197) * t75;
+    let t269 = c4 * c3;
+    let t270 = s4 * qd6;
+    let t271 = s3 * qdd6;
+    let t272 = s2 * qdd1;
+    let t273 = t63 * t210;
+    let t274 = c2 * qdd2;
+    let t275 = c6 * t21;
+    let t276 = t61 * t116;
+    let t277 = c5 * t269;
+    let t278 = s5 * t269;
+    let t279 = c4 * t271;
+    let t280 = qdd6 * t269;
+    let t281 = -k2 * t51;
+    let t282 = k2 * t51;
+    let t283 = T::fma(s2, -t16 - t21, t274);
+    let t284 = T::fma(s2, t16 + t21, -t274);
+    let t285 = -k2 * t70;
+    let t286 = c3 * (-qdd3 + t285);
+    let t287 = k2 * t70;
+    let t288 = c3 * (qdd3 + t287);
+    let t289 = -k4 * t70;
+    let t290 = -k2 * t68;
+    let t291 = T::fma(-k2, t272, t290);
+    let t292 = k2 * t68;
+    let t293 = T::fma(k2, t272, t292);
+    let t294 = s3 * t293;
+    let t295 = c3 * t293;
+    let t296 = t287 + t26;
+    let t297 = c4 * (t281 + t88);
+    let t298 = -t272 + t290;
+    let t299 = t272 + t292;
+    let t300 = c4 * t299;
+    let t301 = t116 * t270;
+    let t302 = t128 * t270;
+    let t303 = T::fma(t249, t99, t282);
+    let t304 = qd6 * t101;
+    let t305 = c3 * qdd1;
+    let t306 = s3 * t17;
+    let t307 = qd1 * t170;
+    let t308 = s2 * qdd3;
+    let t309 = c2 * qdd4;
+    let t310 = s3 * t2;
+    let t311 = -k2 * t305;
+    let t312 = k2 * t305;
+    let t313 = -k2 * t306;
+    let t314 = k2 * t306;
+    let t315 = -k4 * t305;
+    let t316 = T::fma(c2, -t17 - t21, t308);
+    let t317 = k2 * t50;
+    let t318 = c4 * T::fma(qdd1, t23, s3 * T::fma(-k4, t69, qdd4));
+    let t319 = k4 * t69;
+    let t320 = T::fma(qdd1, t24, s3 * (t319 - qdd4));
+    let t321 = k2 * t69;
+    let t322 = -k2 * t69;
+    let t323 = c3 * T::fma(qd3, t112, t311);
+    let t324 = t116 * t304;
+    let t325 = T::fma(qd3, t109 + t33, t311) * t101;
+    let t326 = t128 * t304;
+    let t327 = -t305 + t135;
+    let t328 = s4 * t327;
+    let t329 = c4 * t327;
+    let t330 = t305 + t136;
+    let t331 = s4 * t330;
+    let t332 = T::fma(-k4, t49, t312);
+    let t333 = c4 * t332;
+    let t334 = t311 + t135;
+    let t335 = t3 * t334;
+    let t336 = c4 * (t311 + t147);
+    let t337 = T::fma(qd3, qd4 + t100, -t305);
+    let t338 = T::fma(c4, t154, -qdd5 + t328);
+    let t339 = c5
+        * T::fma(t3, t161, T::fma(s4, T::fma(qd1, t152, t329 - t50), qdd3 + t160));
+    let t340 = T::fma(s4, t164, t329);
+    let t341 = c5 * t340;
+    let t342 = s5
+        * T::fma(s4, T::fma(k4, t50, T::fma(qd1, t198, t333)), t34 + t155 + t158);
+    let t343 = -qdd4 + t221 + t321;
+    let t344 = qdd4 + t223 + t322;
+    let t345 = c4 * t344;
+    let t346 = -t212 + t322;
+    let t347 = T::fma(s4, t346, c4 * t55);
+    let t348 = t212 + t321;
+    let t349 = T::fma(c4, t348, s4 * t55);
+    let t350 = T::fma(c4, t346, s4 * t57);
+    let t351 = T::fma(s4, t348, c4 * t57);
+    let t352 = t225 * t304;
+    let t353 = T::fma(qdd6, s5, T::fma(s4, t156, T::fma(t250, t211, t329)));
+    let t354 = t305 + t262 + t335;
+    let t355 = s4 * T::fma(c3, T::fma(k4, t70, t26), t313);
+    let t356 = c4 * T::fma(c3, t285 + t34, t314);
+    let t357 = s4 * (t306 + t286);
+    let t358 = c4 * T::fma(s2, qdd4 + t322, s3 * t291);
+    let t359 = T::fma(s2, -qdd4 + t321, t294);
+    let t360 = T::fma(qd3, t109 + t27, t311) * t269;
+    let t361 = T::fma(qd3, t118 - qd4, t305) * t269;
+    let t362 = T::fma(
+        s4,
+        t359,
         T::fma(
-            T::fma(-k8 * s6, t4, T::fma(-k4, t10, k4 * t8) * t3),
-            t128,
-            c3
-                * T::fma(
-                    t8,
-                    k4 + t45,
-                    T::fma(
-                        t10,
-                        t9 - k4,
-                        c4 * T::fma(k8, t245, c4 * T::fma(t8, t62, t10 * t66)),
-                    ),
-                ),
+            c4,
+            T::fma(s2, t16 - t20 + t124, -t274),
+            T::fma(s2, t213, c5 * T::fma(-s4, t103, s2 * t276)),
         ),
-        t70 + t71,
     );
-    let t258 = T::fma(k2, t245, c4 * t81);
-    let t259 = T::fma(t7, t32, c4 * T::fma(-k8, t245, c4 * t72));
-    let t260 = T::fma(c4, t49, (-k4) * t245);
-    let t261 = qd6 * t260;
-    let t262 = -t108 - t241;
-    let t263 = T::fma(-k2, t241, t224);
-    let t264 = T::fma(c5, T::fma(-k4, t241, t224), t55);
-    let t265 = T::fma(k4, t108, k4 * t241);
-    let t266 = T::fma(k2, t241, t228);
-    let t267 = c5 * t266;
-    let t268 = -s3 + t267;
-    let t269 = T::fma(c4, -t241 + t224, t92);
-    let t270 = c6 * t269;
-    let t271 = c4 * T::fma(s6, t268, t253);
-    let t272 = c4 * (t241 + t228);
-    let t273 = -t92 + t272;
-    let t274 = s6 * t273;
-    let t275 = c6 * t262;
-    let t276 = s6 * t262;
-    let t277 = c5 * t263;
-    let t278 = t55 + t277;
-    let t279 = T::fma(s6, t278, t251);
-    let t280 = T::fma(t8, t278, s6 * T::fma(s6, t56 + t267, t253));
-    let t281 = qd6 * t280;
-    let t282 = s3 + t277;
-    let t283 = T::fma(s6, t269, t282 * t4);
-    let t284 = T::fma(-k2 * t25, t92, c4 * t266);
-    let t285 = c5 * t284;
-    let t286 = T::fma(-k4, t108, -t241);
-    let t287 = T::fma(k2 * t6, c6, s4 * T::fma(-k2, t4, t231)) * t244;
-    let t288 = qdd5 * t262;
-    let t289 = T::fma(c2, t234, s2 * t262);
-    let t290 = T::fma(c2, t247, s2 * t234);
-    let t291 = c6 * T::fma(t110, t241, s5 * T::fma(c3, T::fma(c4, t191, -s6), -t158));
-    let t292 = c6 * qd1;
-    let t293 = s4 * qd4;
-    let t294 = t19 * qd3;
-    let t295 = qdd4 * t170;
-    let t296 = t82 * t244;
-    let t297 = t210 * t265;
-    let t298 = k2 * t101;
-    let t299 = c5 * T::fma(-k2, t105, (-k2) * t104);
-    let t300 = -k2 * t101;
-    let t301 = -k4 * t101;
-    let t302 = k4 * t101;
-    let t303 = k8 * t101;
-    let t304 = t92 * t293;
-    let t305 = t17 - t137;
-    let t306 = -k2 * t137;
-    let t307 = qdd6 * t305;
-    let t308 = T::fma(k2, t17, t306);
-    let t309 = s3 * t305;
-    let t310 = c3 * t305;
-    let t311 = T::fma(t52, t17, t50 * t137);
-    let t312 = k2 * t137;
-    let t313 = T::fma(-k2, t17, t312);
-    let t314 = c2 * t305;
-    let t315 = c3 * s2 * t139;
-    let t316 = qd4 * t308;
-    let t317 = T::fma(k4, t137, -t17);
-    let t318 = T::fma(t66, t17, t306);
-    let t319 = t128 - t101;
-    let t320 = t148 + t300;
-    let t321 = t149 + t302;
-    let t322 = t298 + t149;
-    let t323 = -t128 + t302;
-    let t324 = c6 * T::fma(t323, t0, c6 * T::fma(c3, T::fma(t6, t65, t25 * t61), t157));
-    let t325 = t128 + t300;
-    let t326 = t298 - t128;
-    let t327 = T::fma(s5, t326, t18);
-    let t328 = T::fma(k4, t128, t301);
-    let t329 = t303 + t150;
-    let t330 = t302 + t150;
-    let t331 = qd5 * t319;
-    let t332 = c4 * t326;
-    let t333 = T::fma(c2, t115, s2 * t319);
-    let t334 = c2 * t309;
-    let t335 = s2 * t309;
-    let t336 = qdd1 * t309;
-    let t337 = c6
-        * T::fma(t149 + t303, t4, s6 * T::fma(c3, T::fma(t6, t66, t25 * t62), t198));
-    let t338 = c5 * T::fma(c4, t319, t215);
-    let t339 = T::fma(c4, t325, t206);
-    let t340 = t320 * t210;
-    let t341 = c6
-        * T::fma(
-            t308,
-            t241,
-            s5 * T::fma(k2, t140, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t137, k4 * t17))),
-        );
-    let t342 = t327 * t242;
-    let t343 = T::fma(k2, t215, c4 * t320);
-    let t344 = s5 * t4;
-    let t345 = c3 * qd4;
-    let t346 = c6 * qd3;
-    let t347 = s6 * c5;
-    let t348 = s3 * t38;
-    let t349 = c4 * qdd3;
-    let t350 = t0 * t92;
-    let t351 = t19 * qdd1;
-    let t352 = c3 * t348;
-    let t353 = -k2 * t349;
-    let t354 = T::fma(-s4, t348, qdd1 * c4);
-    let t355 = k2 * t350;
-    let t356 = -k2 * t350;
-    let t357 = T::fma(s4, t178 - t171, -t349 - qdd5);
-    let t358 = T::fma(-k2, t347, c4 * t225);
-    let t359 = T::fma(c6, T::fma(c5, t247, -s3), -t350);
-    let t360 = c4 * T::fma(k4, t350, c6 * t282);
-    let t361 = c6 * c3;
-    let t362 = s5 * qd6;
-    let t363 = c5 * qdd4;
-    let t364 = c4 * qd3;
-    let t365 = t0 * s3;
-    let t366 = s4 * qdd3;
-    let t367 = s6 * t64;
-    let t368 = t4 * t268;
-    let t369 = t19 * t95;
-    let t370 = qd1 * qd5;
-    let t371 = t129 * T::fma(t263, t17, s4 * T::fma(s6, T::fma(c5, t265, t56), t252));
-    let t372 = k2 * t364;
-    let t373 = -k2 * t364;
-    let t374 = qd5 * (t373 - qd5);
-    let t375 = T::fma(s5, T::fma(c4, t78, t366), qdd6 + t363);
-    let t376 = k2 * t365;
-    let t377 = -k2 * t365;
-    let t378 = t139 * t361;
-    let t379 = t191 * t361;
-    let t380 = c5 * T::fma(-k4, t140, t361);
-    let t381 = t258 * t362;
-    let t382 = c3 * t314;
-    let t383 = -qd5 - t153 - t364;
-    let t384 = qd3 * t170 * T::fma(k4, t347, c4 * T::fma(-k4, t4, t231));
-    let t385 = t0 * c3;
-    let t386 = c5 * t128;
-    let t387 = c4 * t172;
-    let t388 = qd4 * t170;
-    let t389 = c2 * qdd2;
-    let t390 = t19 * qdd3;
-    let t391 = t346 * T::fma(k2 * t6, t347, s4 * t318);
-    let t392 = k2 * t18;
-    let t393 = -k2 * t18;
-    let t394 = k2 * t98;
-    let t395 = -k2 * t98;
-    let t396 = t0 - t98;
-    let t397 = c3 * t396;
-    let t398 = s3 * t396;
-    let t399 = k4 * t98;
-    let t400 = c2 * t396;
-    let t401 = qd6 * t396;
-    let t402 = k2 * t386;
-    let t403 = -k2 * t386;
-    let t404 = -k4 * t386;
-    let t405 = k2 * t143;
-    let t406 = T::fma(k2, t0, t395);
-    let t407 = t394 + t141;
-    let t408 = T::fma(t30, t0, t395);
-    let t409 = c4 * T::fma(c3, t408, t135);
-    let t410 = c6 * t408;
-    let t411 = c6 * t407;
-    let t412 = T::fma(c5, t41, (-k4) * t387);
-    let t413 = T::fma(k4, t387, c5 * T::fma(k4, t14, (-k4) * t1));
-    let t414 = qd1
+    let t363 = qd3 * t100;
+    let t364 = s3 * qd4;
+    let t365 = c3 * t21;
+    let t366 = qd5 * t59;
+    let t367 = s2 * qdd4;
+    let t368 = s4 * qdd1;
+    let t369 = c4 * qdd5;
+    let t370 = -k2 * t364;
+    let t371 = t25 + t370;
+    let t372 = qd5 * t371;
+    let t373 = k2 * t364;
+    let t374 = T::fma(qd1, t23, t373);
+    let t375 = qd5 * t374;
+    let t376 = t373 + t39;
+    let t377 = qd6 * t376;
+    let t378 = t370 + t48;
+    let t379 = c5 * t365;
+    let t380 = s5 * t365;
+    let t381 = -k2 * t366;
+    let t382 = k2 * t366;
+    let t383 = k2 * t363;
+    let t384 = -k2 * t363;
+    let t385 = k4 * t363;
+    let t386 = -k4 * t363;
+    let t387 = T::fma(
+        qd1,
+        T::fma(qd1, t56, t370),
+        T::fma(c4, T::fma(k2, t93, t92), t18 - t17),
+    );
+    let t388 = s5 * t387;
+    let t389 = T::fma(
+        qd1,
+        T::fma(qd1, t54, t373),
+        T::fma(c4, T::fma(-k2, t93, t88), t17 - t18),
+    );
+    let t390 = c5 * t389;
+    let t391 = s5 * t389;
+    let t392 = c5 * t387;
+    let t393 = t368 + t182;
+    let t394 = T::fma(t187, t167, qd6 * t371);
+    let t395 = c5 * t394;
+    let t396 = T::fma(
+        qd1,
+        qd1 + t370,
+        T::fma(
+            t178 + t81,
+            t59,
+            T::fma(
+                c4,
+                T::fma(qd3, t244 + t47, t88),
+                T::fma(c5, T::fma(s5, t208, t390), t18 - t19),
+            ),
+        ),
+    );
+    let t397 = t305 - t363;
+    let t398 = t305 + t384;
+    let t399 = t383 - t305;
+    let t400 = c4 * t399;
+    let t401 = s4 * t398;
+    let t402 = c4 * t398;
+    let t403 = s4 * t399;
+    let t404 = t311 + t385;
+    let t405 = t180 + t400;
+    let t406 = t401 + t181;
+    let t407 = s3 * qd6;
+    let t408 = qd2 * qd4;
+    let t409 = t59 * t99;
+    let t410 = s2 * qdd5;
+    let t411 = c2 * qdd6;
+    let t412 = s4 * t102;
+    let t413 = c4 * qdd1;
+    let t414 = k2 * t71;
+    let t415 = -k2 * t77;
+    let t416 = -k2 * t71;
+    let t417 = t128 * t412;
+    let t418 = t183 - t413;
+    let t419 = T::fma(
+        c4,
+        T::fma(k2, t409, t212 - qdd4),
+        T::fma(s4, t18 + t234 + t139 - t67, t381),
+    );
+    let t420 = s5 * t419;
+    let t421 = c3 * t99;
+    let t422 = c2 * qd5;
+    let t423 = qd6 * t59;
+    let t424 = s4 * qdd5;
+    let t425 = c4 * qdd6;
+    let t426 = t60 * t407;
+    let t427 = k2 * t22;
+    let t428 = T::fma(t123, t421, -t173);
+    let t429 = T::fma(
+        s4,
+        t18 + t20 + t139 - t67,
+        T::fma(t127, t102, T::fma(c5, t302 - t425, t241)),
+    );
+    let t430 = T::fma(t186, t421, t375);
+    let t431 = T::fma(s2, t424 + t384, T::fma(s2, t214, t295));
+    let t432 = T::fma(
+        c3,
+        T::fma(k2, t134, -t367),
+        T::fma(s3, T::fma(k2, t80, t309), -t106),
+    );
+    let t433 = T::fma(c3, t424 + t312 + t386, c3 * t214);
+    let t434 = t424 + t312 + t384 + t214;
+    let t435 = T::fma(
+        s4,
+        t320,
+        T::fma(
+            c4,
+            T::fma(s3, t17 - t18 - t20, t286 + t427),
+            T::fma(s3, t213, c5 * T::fma(-s4, t271, t371 * t61)),
+        ),
+    );
+    let t436 = k2 * t426;
+    let t437 = T::fma(t122, t167, t436);
+    let t438 = s5 * T::fma(-k2, t426, t112 * t167);
+    let t439 = T::fma(
+        s5,
+        t354,
+        T::fma(
+            c5,
+            T::fma(
+                c4,
+                T::fma(-k2, t409, qdd4 - t212),
+                T::fma(
+                    s4,
+                    -t18 - t20 + t232 + t67 + t141,
+                    T::fma(s4, t261, T::fma(s5, t264, t382)),
+                ),
+            ),
+            t425,
+        ),
+    );
+    let t440 = s3 * qdd3;
+    let t441 = qd3 * t10 * qd1;
+    let t442 = s2 * t17;
+    let t443 = c2 * qd6;
+    let t444 = s4 * qdd6;
+    let t445 = qd4 * t210;
+    let t446 = t59 * t62;
+    let t447 = k2 * t440;
+    let t448 = -k2 * t440;
+    let t449 = -k2 * t446;
+    let t450 = T::fma(c3, t17 + t124, t440);
+    let t451 = s4 * t450;
+    let t452 = -k2 * t174;
+    let t453 = k2 * t174;
+    let t454 = t34 + t452;
+    let t455 = -qdd3 - t174;
+    let t456 = s4 * t455;
+    let t457 = c4 * t455;
+    let t458 = qdd3 - t174;
+    let t459 = -k2 * t441;
+    let t460 = k2 * t441;
+    let t461 = -k4 * t441;
+    let t462 = c4 * T::fma(c3, T::fma(qd5, t245, t20 - t17 + t120), -t440);
+    let t463 = T::fma(c3, t343, t459);
+    let t464 = c4 * t463;
+    let t465 = T::fma(c3, t344, t460);
+    let t466 = s4 * t465;
+    let t467 = s4 * t463;
+    let t468 = c4 * t465;
+    let t469 = T::fma(s5, t458, c5 * t347);
+    let t470 = T::fma(
+        c4,
+        T::fma(c3, t17 - t20 + t124, t440),
+        T::fma(c3, t213, T::fma(c5, T::fma(-qdd6, t101, t116 * t167), t467)),
+    );
+    let t471 = T::fma(c4, -t20 + t124, T::fma(s4, t343, T::fma(c5, t276 - t444, t213)));
+    let t472 = T::fma(t116, t166, t369 + t26 + t453);
+    let t473 = t132 + t456 + t402;
+    let t474 = -qdd5 + t403 + t457;
+    let t475 = s5 * t474;
+    let t476 = t403 + t457;
+    let t477 = t456 + t402;
+    let t478 = T::fma(s5, t96, c5 * t476);
+    let t479 = c5
         * T::fma(
             c5,
-            T::fma(k4 * s6, t172, t53 * t4),
-            c4 * T::fma(k4 * t4, t172, s6 * T::fma(c5, t413, t2 + t40)),
-        );
-    let t415 = t209 + t405;
-    let t416 = T::fma(t59, t240, t403);
-    let t417 = c6 * t416;
-    let t418 = T::fma(t15, t240, t403);
-    let t419 = qd5 * t418;
-    let t420 = s6 * t418;
-    let t421 = T::fma(t30, t240, t404);
-    let t422 = t421 * t242;
-    let t423 = T::fma(s6, t416, t154);
-    let t424 = T::fma(k2 * t6, s6, s4 * (t141 + t399)) * t244;
-    let t425 = T::fma(s5, T::fma(c5, t68, k2 * t387), (-k2 * t240) * t18);
-    let t426 = T::fma(c6, T::fma(t31, t240, t402), t233);
-    let t427 = T::fma(s5, t148 + t301, t393);
-    let t428 = s6 * t427;
-    let t429 = t320 * t385;
-    let t430 = T::fma(s5, t320, t393);
-    let t431 = T::fma(c6, t320, k2 * t385);
-    let t432 = T::fma(s5, t321, t392);
-    let t433 = c6 * t432;
-    let t434 = T::fma(c6, t319, t385);
-    let t435 = qd5 * t427;
-    let t436 = qd1
-        * T::fma(
-            c6,
-            T::fma(c3, T::fma(-k8, t157, c3 * (t9 + t29 + t73)), t44 + t45),
-            t429,
-        );
-    let t437 = s4 * qd1 * t412;
-    let t438 = c6 * qdd5;
-    let t439 = s5 * qd5;
-    let t440 = s3 * qd1;
-    let t441 = c5 * qdd3;
-    let t442 = s2 * qd3;
-    let t443 = s6 * t7;
-    let t444 = k2 * t440;
-    let t445 = t444 - qd4;
-    let t446 = qd4 * t445;
-    let t447 = -t36 + t446;
-    let t448 = t34 + t446;
-    let t449 = -k2 * t440;
-    let t450 = k2 * t102;
-    let t451 = -k2 * t134;
-    let t452 = k2 * t134;
-    let t453 = t206 - t134;
-    let t454 = t213 + t451;
-    let t455 = T::fma(c4, -t206 + t452, -t128);
-    let t456 = c5 * t453;
-    let t457 = c6 * T::fma(c6, -c3 + t456, t140);
-    let t458 = t452 + t216;
-    let t459 = c5 * t458;
-    let t460 = c6 * T::fma(k2, t158, s6 * T::fma(k2, c3, t459));
-    let t461 = t93 * t454;
-    let t462 = t208 * t458;
-    let t463 = t38 * t454;
-    let t464 = T::fma(c2, t453, s2 * t247);
-    let t465 = T::fma(c2, t262, s2 * t453);
-    let t466 = t38 * t458;
-    let t467 = T::fma(s6, t319, -t102);
-    let t468 = T::fma(t8, t319, s6 * (t450 + t163));
-    let t469 = qd6 * t468;
-    let t470 = T::fma(s6, t322, t450);
-    let t471 = T::fma(c4, T::fma(s6, t318, k2 * t8 * t19), (-k2 * c6) * t443);
-    let t472 = qd1 * T::fma(t320, t102, s6 * t197);
-    let t473 = T::fma(s6, T::fma(c6, t278, t350), (-t92) * t28);
-    let t474 = qd6 * t473;
-    let t475 = T::fma(qd4, qd4 - t440, t374);
-    let t476 = c6 * T::fma(c6, t418, -t233);
-    let t477 = c6 * qdd3;
-    let t478 = s3 * t191;
-    let t479 = s6 * s5;
-    let t480 = c5 * qd1;
-    let t481 = s4 * t205;
-    let t482 = c4 * qd5;
-    let t483 = t0 * t60;
-    let t484 = qd3 * qd6;
-    let t485 = T::fma(k2, t482, t83);
-    let t486 = t98 + t483;
-    let t487 = qd4 * t478;
-    let t488 = t24 * t481;
-    let t489 = T::fma(c4, t413, t184) * t480;
-    let t490 = c6 * T::fma(-k2, t154, s6 * T::fma(k4, t386, t57 * t240));
-    let t491 = s5 * t0;
-    let t492 = c5 * qd5;
-    let t493 = c4 * t34;
-    let t494 = s4 * qdd4;
-    let t495 = s6 * t17;
-    let t496 = qd1 * qd6;
-    let t497 = t129 * T::fma(t263, t20, s4 * T::fma(c6, t427, t355));
-    let t498 = T::fma(-t35, c4, -t494);
-    let t499 = -t92 - t106;
-    let t500 = k2 * t103;
-    let t501 = T::fma(-k2, t106, t114);
-    let t502 = s6 * t499;
-    let t503 = k2 * t106;
-    let t504 = t121 + t503;
-    let t505 = qd5 * t501;
-    let t506 = c5 * t501;
-    let t507 = T::fma(c2, t499, s2 * t159);
-    let t508 = T::fma(t8 - t10, t19, k2 * t495);
-    let t509 = qd6 * t508;
-    let t510 = T::fma(t49, t19, k4 * t495);
-    let t511 = t38 * t501;
-    let t512 = T::fma(s6, t504, k2 * t104);
-    let t513 = qd6 * t512;
-    let t514 = T::fma(c2, t319, s2 * t499);
-    let t515 = T::fma(t24, t0, c6 * t514);
-    let t516 = c5 * T::fma(-k2, t103, t376);
-    let t517 = T::fma(c6, t504, t377);
-    let t518 = c6 * t517;
-    let t519 = T::fma(c6, t501, t376);
-    let t520 = qd6 * t517;
-    let t521 = t510 * t362;
-    let t522 = T::fma(-k2, t153, t373 - qd5) * t492;
-    let t523 = T::fma(s4, t415, t493);
-    let t524 = c6 * c5;
-    let t525 = s5 * qdd4;
-    let t526 = s4 * t34;
-    let t527 = c4 * qd4;
-    let t528 = s6 * qdd5;
-    let t529 = -k2 * t178;
-    let t530 = t171 + t529;
-    let t531 = T::fma(k2, t178, -t171);
-    let t532 = s4 * t531;
-    let t533 = T::fma(s4, t530, t349);
-    let t534 = T::fma(k4 * t6, t524, s4 * T::fma(T::fma(-k4, t7, -k4), t20, t168))
-        * t346;
-    let t535 = T::fma(c4, t407, (-k2) * t524);
-    let t536 = qd3 * t535 * t170;
-    let t537 = c6 * t129
-        * T::fma(t320, t20, s4 * T::fma(k2, t233, c6 * T::fma(t62, t240, t402)));
-    let t538 = s6 * c3;
-    let t539 = c6 * qdd4;
-    let t540 = s5 * qdd3;
-    let t541 = c5 * qd4;
-    let t542 = s4 * t92;
-    let t543 = c4 * qdd5;
-    let t544 = t0 * t268;
-    let t545 = k2 * t541;
-    let t546 = T::fma(c5, t158 + t538, c4 * T::fma(c3, T::fma(t65, t4, t229), t136));
-    let t547 = c5 * T::fma(k4, t158, t538);
-    let t548 = t544 + t270;
-    let t549 = T::fma(qd6, qd6 + t545, qd5 * t383);
-    let t550 = T::fma(T::fma(-k2, qd4, t444), t242, t543 + t84);
-    let t551 = c6 * t129
-        * T::fma(t328, t17, s4 * T::fma(k4, t154, s6 * T::fma(t69, t240, t404)));
-    let t552 = s5 * qdd5;
-    let t553 = c5 * qdd1;
-    let t554 = s3 * t101;
-    let t555 = s4 * t171;
-    let t556 = qd1 * t211;
-    let t557 = qd4 * t367;
-    let t558 = t23 - t13;
-    let t559 = t0 * t558;
-    let t560 = s5 * t559;
-    let t561 = t19 * t558;
-    let t562 = qd4 * t561;
-    let t563 = -k4 * t554;
-    let t564 = t54 + t563;
-    let t565 = T::fma(k4, t554, s5 * t41);
-    let t566 = qd1 * T::fma(s6, t565, k4 * c3 * t104);
-    let t567 = T::fma(t558, t4, s6 * t333);
-    let t568 = qd1
-        * T::fma(
-            c5,
-            T::fma(-k4 * c6, t172, t53 * t0),
-            c4 * T::fma(k4 * t0, t172, c6 * T::fma(t7, t41, s5 * t564)),
-        );
-    let t569 = s4 * qd1 * t565;
-    let t570 = qd1 * T::fma(c6, t564, k4 * c3 * t365);
-    let t571 = T::fma(
-        c5,
-        T::fma(-k2, t140, k2 * t361),
-        c4 * T::fma(c3, T::fma(-k4, t98, t66 * t0), k2 * t135),
-    );
-    let t572 = s5 * t207;
-    let t573 = c5 * t131;
-    let t574 = T::fma(k2, t573, t525);
-    let t575 = c4 * t574;
-    let t576 = -t22 - t21;
-    let t577 = t576 * t188;
-    let t578 = T::fma(
-        c5,
-        T::fma(s6, T::fma(-k2, t158, -t538), c3 * t8),
-        c4 * T::fma(t8, t325, s6 * T::fma(c3, T::fma(t66, t4, t222), -t136)),
-    );
-    let t579 = qd6 * t578;
-    let t580 = t576 * t139;
-    let t581 = s3 * t206;
-    let t582 = s6 * c6;
-    let t583 = s5 * t1;
-    let t584 = c5 * qdd5;
-    let t585 = c3 * t28;
-    let t586 = -k2 * t581;
-    let t587 = T::fma(t52, t5, t586);
-    let t588 = T::fma(t50, t5, k2 * t581);
-    let t589 = T::fma(t53, t5, (-k4) * t581);
-    let t590 = t292
-        * T::fma(
-            T::fma(k4, t4, k4 * t99),
-            t583,
-            s3 * T::fma(t329, t4, s6 * T::fma(-k4, t157, c3 * T::fma(t6, t69, t16 - k8))),
-        );
-    let t591 = T::fma(
-        T::fma(-k4, t206, c4 * t329),
-        t582,
-        s4 * T::fma(t32, t386, t72 * t240),
-    );
-    let t592 = qd6 * t591;
-    let t593 = t292
-        * T::fma(t406, t583, s3 * T::fma(t321, t0, c6 * T::fma(k2, t157, t63)));
-    let t594 = T::fma(s6, T::fma(-k2, t385, c6 * t330), k2 * t585);
-    let t595 = qd6 * t594;
-    let t596 = T::fma(t320, t585, s6 * T::fma(t322, t385, c6 * t199));
-    let t597 = T::fma(c4, T::fma(-k2, t554, t54), t586) * t480;
-    let t598 = s3 * t308;
-    let t599 = c6 * qd6;
-    let t600 = c5 * t34;
-    let t601 = c3 * t78;
-    let t602 = s5 * t34;
-    let t603 = c5 * t36;
-    let t604 = t13 - t23;
-    let t605 = t604 * qdd2;
-    let t606 = t604 * t139;
-    let t607 = t604 * qd4;
-    let t608 = t0 * t604;
-    let t609 = -s5 * t608;
-    let t610 = t604 * qdd4;
-    let t611 = t604 * t110;
-    let t612 = T::fma(c6, t333, t608);
-    let t613 = t604 * qd5;
-    let t614 = T::fma(s6, t507, t604 * t4);
-    let t615 = t552 + t603;
-    let t616 = s4 * T::fma(k2 * t170, t88, s6 * t615);
-    let t617 = s4 * T::fma(k2 * t93, t362, c6 * (-t552 - t603));
-    let t618 = T::fma(k2 * t93, t220, t616);
-    let t619 = T::fma(-k2 * t131, t138, t617);
-    let t620 = c4 * s3;
-    let t621 = s5 * t347;
-    let t622 = c5 * t92;
-    let t623 = s6 * T::fma(t60, t620, (-k2) * t622);
-    let t624 = c6 * T::fma(k2, t622, t15 * t620);
-    let t625 = k2 * t621;
-    let t626 = qd1 * T::fma(c3, T::fma(c4, T::fma(s6, t430, t251), t299), t625);
-    let t627 = t292
-        * T::fma(
-            -k4,
-            t621,
-            c3
+            T::fma(c4, t312 + t386, T::fma(s4, t454, t132)),
+            s5
                 * T::fma(
-                    c5,
-                    T::fma(k4, t104, k4 * t105),
-                    c4 * T::fma(s6, T::fma(k4, t18, s5 * t330), t253),
+                    t222 + t43,
+                    t74,
+                    T::fma(s4, T::fma(qd3, t242 + t42, t84), t31 + t223 + t322),
                 ),
         );
-    let t628 = s6 * s3;
-    let t629 = c5 * t170;
-    let t630 = k2 * t629;
-    let t631 = t19 * (t252 + t628);
-    let t632 = qd1 * T::fma(c3, T::fma(c4, T::fma(c6, t264, t355), t516), t630);
-    let t633 = t292 * T::fma(c3, T::fma(c4, T::fma(c6, t430, t355), t516), t630);
-    let t634 = c6 * s3;
-    let t635 = t19 * (t634 + t356);
-    let t636 = c3 * t242;
-    let t637 = -t352 - qdd3;
-    let t638 = T::fma(c4, t530, s4 * t637);
-    let y1_1 = c2 * T::fma(-k2, t556, t39);
+    let t480 = c5 * T::fma(s5, t473, c5 * (t212 + t69 - qdd4 + t255 + t266));
+    let t481 = c4
+        * T::fma(c3, T::fma(T::fma(-k2, qd3, t113), t59, qdd4 + t414 + t223), t460);
+    let t482 = c5
+        * T::fma(
+            s4,
+            T::fma(c3, t114 + t32, t447),
+            T::fma(
+                c4,
+                T::fma(
+                    k4,
+                    t441,
+                    c3
+                        * T::fma(
+                            -k4,
+                            t212,
+                            T::fma(T::fma(-k4, qd3, t113), t59, t414 + t31),
+                        ),
+                ),
+                t372,
+            ),
+        );
+    let t483 = s5 * (t372 + t481 + t451);
+    let t484 = s3 * qdd4;
+    let t485 = qd3 * t74;
+    let t486 = c2 * qdd5;
+    let t487 = qd4 * c2 * qd1;
+    let t488 = t13 - t9;
+    let t489 = -k2 * t484;
+    let t490 = k2 * t484;
+    let t491 = -k4 * t485;
+    let t492 = t166 * c5 * t488;
+    let t493 = T::fma(c4, T::fma(-k2, t485, t86), t212 - qdd4 + t321);
+    let t494 = s5 * t493;
+    let t495 = T::fma(
+        s5,
+        t340,
+        T::fma(c5, T::fma(c4, T::fma(k2, t485, t94), qdd4 - t212 + t322), qdd6),
+    );
+    let t496 = c5
+        * T::fma(
+            c3,
+            T::fma(qd3, t119, t305),
+            T::fma(t152, t60, T::fma(c4, T::fma(t119, t210, t357 + t361), t484 - qdd1)),
+        );
+    let t497 = s5
+        * T::fma(
+            t198,
+            t60,
+            T::fma(c4, T::fma(t110 + t28, t210, t355 + t360), t323 + t489 + t30),
+        );
+    let t498 = -k2 * t487;
+    let t499 = k2 * t487;
+    let t500 = -t183 + t413;
+    let t501 = c3 * g0;
+    let t502 = qd3 * t99;
+    let t503 = s2 * t21;
+    let t504 = qd5 * t169;
+    let t505 = k2 * t502;
+    let t506 = -k2 * t504;
+    let t507 = c5 * (t9 - t13) * qd2;
+    let t508 = c5
+        * T::fma(
+            s4,
+            t221 + t40,
+            T::fma(c4, T::fma(-k2, t18, T::fma(t137, t100, t192 + t505)), t281),
+        );
+    let t509 = s5 * T::fma(c4, -t18 + t190 + t505 + t141, t281 + t237);
+    let t510 = -t368 - t182;
+    let t511 = T::fma(c5, t510, -t380);
+    let t512 = s5 * s3;
+    let t513 = s2 * t51;
+    let t514 = qd3 * t169;
+    let t515 = k2 * t514;
+    let t516 = t277 - t512;
+    let t517 = t512 - t277;
+    let t518 = T::fma(s3, t424 + t312 + t384, T::fma(t374, t99, t515));
+    let t519 = T::fma(-k2, t513, -t486);
+    let t520 = c3 * t519;
+    let t521 = T::fma(k2, t513, t486);
+    let t522 = s3 * qdd5;
+    let t523 = c3 * qdd3;
+    let t524 = s2 * t52;
+    let t525 = c2 * t16;
+    let t526 = qd6 * t169;
+    let t527 = (k4 + t38) * t526;
+    let t528 = -t215 - t525;
+    let t529 = t215 + t525;
+    let t530 = T::fma(c3, t528, s3 * t283);
+    let t531 = T::fma(s3, t528, c3 * t284);
+    let t532 = T::fma(s3, t529, c3 * t283);
+    let t533 = T::fma(c3, t529, s3 * t284);
+    let t534 = c4 * t533;
+    let t535 = T::fma(s4, t298, c4 * t530);
+    let t536 = T::fma(s4, t530, t300);
+    let t537 = T::fma(c4, t298, s4 * t533);
+    let t538 = T::fma(s5, t532, c5 * t535);
+    let t539 = T::fma(k2, t524, t411);
+    let t540 = T::fma(c4, T::fma(c3, T::fma(qd5, t246, t17 + t124), t440), t522 + t467);
+    let t541 = s5 * t540;
+    let t542 = s4 * t532;
+    let t543 = c3 * qdd5;
+    let t544 = s2 * t366;
+    let t545 = c2 * t51;
+    let t546 = s4 * s3;
+    let t547 = -k2 * t544;
+    let t548 = T::fma(k2, t545, -t410);
+    let t549 = s3 * t548;
+    let t550 = T::fma(-k2, t545, t410);
+    let t551 = c4 * T::fma(k2, t77, t325 + t356 - t543);
+    let t552 = c4 * T::fma(c3, t550, s3 * t519);
+    let t553 = c2 * t52;
+    let t554 = s5 * c3;
+    let t555 = c5 * s3;
+    let t556 = T::fma(-k2, t553, t103);
+    let t557 = t555 + t278;
+    let t558 = T::fma(c3, T::fma(k2, t553, -t103), s3 * t539);
+    let t559 = c3 * qdd6;
+    let t560 = s4 * T::fma(-k2, t177, t559);
+    let t561 = c3 * qd6 * t63;
+    let t562 = T::fma(k2, t561, t378 * t443);
+    let t563 = T::fma(
+        c4,
+        t432,
+        T::fma(
+            s4,
+            T::fma(
+                c3,
+                T::fma(s2, t17 + t18 + t20, t216),
+                T::fma(s3, T::fma(c2, -t18 - t20 - t17 - t21, t308), t499),
+            ),
+            T::fma(
+                s5,
+                T::fma(
+                    c3,
+                    t539,
+                    T::fma(s3, t556, qd5 * T::fma(-k2, t13, k2 * t9) * t61),
+                ),
+                c5
+                    * T::fma(
+                        qd5 * qd6,
+                        T::fma(k2, t11, k2 * t12),
+                        T::fma(s4, t562, c4 * t558),
+                    ),
+            ),
+        ),
+    );
+    let y1_1 = c2 * T::fma(-k2, t307, t106);
     let y1_2 = k0;
-    let y1_3 = t39 - t556;
+    let y1_3 = t106 - t307;
     let y1_4 = qdd1;
     let y1_5 = T::fma(
-        s3,
-        t189,
-        T::fma(
-            qdd6,
-            t309,
-            T::fma(
-                s3,
-                t162,
+        s6,
+        t435,
+        c6
+            * T::fma(
+                t371,
+                t270,
                 T::fma(
-                    c3,
-                    t192,
+                    s5,
+                    T::fma(-k2, t514, T::fma(s3, -t424 + t311 + t383, t371 * t99)),
                     T::fma(
-                        qdd1,
-                        T::fma(t52, t0, c6 * t181),
+                        c5,
                         T::fma(
-                            qd4,
-                            T::fma(k2 * s3, t246, s3 * t202),
-                            T::fma(
-                                qd1,
-                                T::fma(qd6, t183, T::fma(t587, t208, qd4 * t193)),
-                                T::fma(
-                                    s3,
-                                    t619,
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            t118,
-                                            T::fma(qd6, t146 + t310, T::fma(qd4, t161 + t397, t570)),
-                                        ),
-                                ),
-                            ),
+                            s4,
+                            T::fma(s3, t17 - t18 - t19 - t20, t286 + t427),
+                            t318 + t449,
                         ),
+                        t279,
                     ),
                 ),
             ),
-        ),
     );
     let y1_6 = T::fma(
-        s3,
-        t142,
-        T::fma(
-            s3,
-            t190,
-            T::fma(
-                s3,
-                t223,
+        c6,
+        t435,
+        s6
+            * T::fma(
+                t374,
+                t270,
                 T::fma(
-                    c3,
-                    t145,
+                    s5,
+                    t518,
                     T::fma(
-                        qdd1,
-                        t183,
+                        c5,
                         T::fma(
-                            qd4,
-                            T::fma(k2 * s3, t401, s3 * t152),
+                            k2,
+                            t446,
                             T::fma(
-                                qd1,
-                                T::fma(qd6, t196, T::fma(t588, t93, qd4 * t311)),
-                                T::fma(
-                                    s3,
-                                    t618,
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            t309,
-                                            T::fma(qd6, t194 + t119, T::fma(qd4, t112 + t227, t566)),
-                                        ),
-                                ),
+                                c4,
+                                t320,
+                                s4
+                                    * T::fma(-k2, t22, T::fma(s3, t18 + t19 + t20 - t17, t288)),
                             ),
                         ),
+                        -t279,
                     ),
                 ),
             ),
-        ),
     );
     let y1_7 = T::fma(
-        qdd1,
-        t588,
-        T::fma(
-            qd1,
-            T::fma(qd5, t181, T::fma(t52, t481, qd3 * t412)),
-            T::fma(
-                s3,
-                T::fma(s4, T::fma(s5, t34 - t35 - t36, t584), t575),
-                (-t92) * t366,
-            ),
-        ),
+        c5,
+        t518,
+        s5 * T::fma(s4, T::fma(s3, t17 - t18 - t19, t286 + t427), t318 + t449),
     );
     let y1_8 = k0;
     let y1_9 = k0;
     let y1_10 = T::fma(
-        qdd6,
-        t164,
+        c6,
         T::fma(
-            c6,
-            t288,
+            k2 * s3 * t59,
+            t61,
             T::fma(
-                qdd4,
-                t423,
-                T::fma(
-                    qdd3,
-                    t548,
-                    T::fma(
-                        qdd1,
-                        T::fma(c3, T::fma(c4, T::fma(s6, t264, t251), t299), t625),
-                        T::fma(
-                            qd6,
-                            T::fma(qd6, T::fma(c6, t159, -t385), t632),
-                            T::fma(
-                                qd5,
-                                T::fma(t319, t208, T::fma(qd6, t250 + t276, t472)),
-                                T::fma(
-                                    qd4,
-                                    T::fma(
-                                        t486,
-                                        t345,
-                                        T::fma(qd6, -t233 + t310 + t417, T::fma(t427, t93, t371)),
-                                    ),
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            T::fma(c6, t455, T::fma(c5, t454, -c3) * t0),
-                                            T::fma(
-                                                qd6,
-                                                -t104 + t368 + t274 + t502,
-                                                T::fma(
-                                                    qd5,
-                                                    t409 + t380 + t235,
-                                                    T::fma(qd4, -t155 + t271 + t635 + t623, t414),
-                                                ),
-                                            ),
-                                        ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
+                s5,
+                t523 + t551 + t268 + t35,
+                T::fma(c5, T::fma(c5, t437, T::fma(s5, t394, t462 + t466 - t522)), t560),
             ),
         ),
+        s6
+            * T::fma(
+                s4,
+                T::fma(c3, -t20 - t17 + t120, -t440),
+                T::fma(
+                    s5,
+                    T::fma(-k2, t176, T::fma(t243, t167, T::fma(s5, t430, -t271))),
+                    T::fma(c5, t497 + t482 + t324 + t280, t464),
+                ),
+            ),
     );
     let y1_11 = T::fma(
-        t467,
-        t438,
+        t6,
         T::fma(
-            t359,
-            t539,
-            T::fma(
-                t546,
-                t477,
-                T::fma(
-                    t596,
-                    t496,
-                    T::fma(
-                        T::fma(
-                            c6,
-                            T::fma(
-                                c3,
-                                T::fma(c3, T::fma(t6, t61, -k2 + t7), t198),
-                                k1 - t7,
-                            ),
-                            t429,
-                        ),
-                        t243,
-                        T::fma(
-                            qd5,
-                            T::fma(t93, t249, t633 + t469),
-                            T::fma(
-                                qd4,
-                                T::fma(t202, t103, T::fma(qd5, t476 + t378, t537 + t474)),
-                                qd3
-                                    * T::fma(
-                                        T::fma(
-                                            c5,
-                                            t107 - t628,
-                                            c4 * T::fma(s3, T::fma(t61, t4, t222), t105),
-                                        ),
-                                        t346,
-                                        T::fma(
-                                            qd5,
-                                            t291 + t120,
-                                            T::fma(qd4, t324 + t457, t593 + t579),
-                                        ),
-                                    ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
+            c5,
+            T::fma(t246, t167, -t176),
+            s5 * T::fma(-qd5 - t209, t407, t119 * t304),
         ),
-    );
-    let y1_12 = T::fma(
-        t247,
-        t363,
-        T::fma(
-            t319,
-            t390,
-            T::fma(
-                t425,
-                t370,
+        c6
+            * T::fma(
+                s6,
                 T::fma(
-                    T::fma(c5, T::fma(t1, k1 + t6, -k1), (-k2) * t387),
-                    t553,
-                    T::fma(
-                        qd4,
-                        T::fma(-qd4 * t92, t19, t340 + t419),
-                        qd3 * T::fma(t115, t294, T::fma(qd4, t456 + t338, t597 + t342)),
-                    ),
+                    c5,
+                    t523 + t551 + t268 + t395 + t438 + t36,
+                    t541 + t352 + t527 + t377,
                 ),
-            ),
-        ),
-    );
-    let y1_13 = T::fma(
-        t431,
-        t438,
-        T::fma(
-            t279,
-            t539,
-            T::fma(
-                t571,
-                t477,
-                T::fma(
-                    t257,
-                    t496,
-                    T::fma(
-                        T::fma(t328, t102, s6 * t199),
-                        t243,
+                c6
+                    * T::fma(
+                        c3,
+                        T::fma(qd3, t109 - qd4, t311),
                         T::fma(
-                            qd5,
-                            T::fma(qd5 * t8, t266, t627 + t595),
+                            s4,
+                            T::fma(c3, t72 - qdd5, t77),
                             T::fma(
-                                qd4,
+                                c4,
+                                t357 + t361 - t445,
                                 T::fma(
-                                    qd4 * t313,
-                                    t103,
-                                    T::fma(qd5, t490 + t379, t551 + t281),
-                                ),
-                                qd3
-                                    * T::fma(
-                                        T::fma(
-                                            c5,
-                                            T::fma(-k2, t634, t356),
-                                            c4 * T::fma(s3, T::fma(t62, t0, t399), t500),
-                                        ),
-                                        t346,
-                                        T::fma(
-                                            qd5,
-                                            t341 + t518,
-                                            T::fma(qd4, t337 + t460, t590 + t592),
-                                        ),
-                                    ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y1_14 = T::fma(
-        qdd6,
-        t434,
-        T::fma(
-            s6,
-            t288,
-            T::fma(
-                qdd4,
-                t426,
-                T::fma(
-                    qdd3,
-                    t283,
-                    T::fma(
-                        qdd1,
-                        T::fma(
-                            c3,
-                            T::fma(
-                                c5,
-                                t377 + t500,
-                                c4 * T::fma(c6, T::fma(s5, t322, t392), t356),
-                            ),
-                            (-k2) * t629,
-                        ),
-                        T::fma(
-                            qd6,
-                            T::fma(qd6, t164, t626),
-                            T::fma(
-                                qd5,
-                                T::fma(t319, t93, T::fma(qd6, t249 + t275, t436)),
-                                T::fma(
-                                    qd4,
+                                    s5,
+                                    T::fma(t224, t407, T::fma(t123, t304, s5 * t428)),
                                     T::fma(
-                                        T::fma(t15, t4, t99),
-                                        t345,
-                                        T::fma(qd6, t154 + t119 + t420, T::fma(t432, t208, t497)),
+                                        c5,
+                                        T::fma(t245, t167, t176 + t496 + t483),
+                                        qdd1 - t484,
                                     ),
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            T::fma(s6, t455, (c3 + t459) * t4),
+                                ),
+                            ),
+                        ),
+                    ),
+            ),
+    );
+    let y1_12 = T::fma(t8, t428, c5 * (t496 + t483));
+    let y1_13 = T::fma(
+        t6,
+        T::fma(
+            qd6,
+            t378,
+            T::fma(
+                t7 - k4,
+                t526,
+                T::fma(
+                    t229,
+                    t304,
+                    c5 * T::fma(s5, t437, c5 * T::fma(t186, t167, qd6 * t374)),
+                ),
+            ),
+        ),
+        c6
+            * T::fma(
+                c6,
+                T::fma(
+                    s5,
+                    T::fma(
+                        k2,
+                        t522,
+                        T::fma(
+                            s4,
+                            T::fma(c3, t319 + t226 + t40, t461),
+                            c4
+                                * T::fma(
+                                    c3,
+                                    T::fma(qd5, t37 + t248 + t228, t114 + t32),
+                                    t447,
+                                ),
+                        ),
+                    ),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            k2,
+                            t523,
+                            T::fma(
+                                s3,
+                                T::fma(k2, t19, t41),
+                                T::fma(
+                                    T::fma(k4, t111, t79),
+                                    t75,
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            -k2,
+                                            t543,
                                             T::fma(
-                                                qd6,
-                                                -t365 + t544 + t270 + t122,
+                                                k4,
+                                                t77,
                                                 T::fma(
-                                                    qd5,
-                                                    t238 + t547 + t236,
-                                                    T::fma(qd4, -t256 + t360 + t631 + t624, t568),
+                                                    c4,
+                                                    T::fma(k4, t306, c3 * T::fma(-k4, qdd3, t289)),
+                                                    T::fma(qd3, t110 + t46, t315) * t101,
                                                 ),
                                             ),
                                         ),
+                                        t395 + t438,
+                                    ),
+                                ),
+                            ),
+                        ),
+                        t352 + t527 + t377,
+                    ),
+                ),
+                s6
+                    * T::fma(
+                        c3,
+                        T::fma(k4, t305, qd3 * (t27 + t125)),
+                        T::fma(
+                            s4,
+                            T::fma(c3, t44 + t247, t415),
+                            T::fma(
+                                c4,
+                                T::fma(k2, t445, t355 + t360),
+                                T::fma(
+                                    s5,
+                                    T::fma(
+                                        t227 + t43,
+                                        t407,
+                                        T::fma(t126, t304, s5 * T::fma(k2, t173, t122 * t421)),
+                                    ),
+                                    T::fma(
+                                        c5,
+                                        T::fma(
+                                            -k4,
+                                            t176,
+                                            T::fma(
+                                                T::fma(k8, t209, T::fma(k8, t75, t42)),
+                                                t167,
+                                                T::fma(
+                                                    s5,
+                                                    T::fma(
+                                                        qd5,
+                                                        T::fma(k4, t364, qd1 * T::fma(k4, t1, -k4)),
+                                                        T::fma(
+                                                            s4,
+                                                            T::fma(c3, T::fma(qd4, t122, t41), t448),
+                                                            c4
+                                                                * T::fma(
+                                                                    c3,
+                                                                    T::fma(
+                                                                        -k4,
+                                                                        t71,
+                                                                        T::fma(T::fma(k4, t99, k4 * qd3), t59, t226 + t40),
+                                                                    ),
+                                                                    t461,
+                                                                ),
+                                                        ),
+                                                    ),
+                                                    c5
+                                                        * T::fma(
+                                                            t199,
+                                                            t60,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(t112, t210, t355 + t360),
+                                                                t323 + t489 + t30,
+                                                            ),
+                                                        ),
+                                                ),
+                                            ),
+                                        ),
+                                        t490 + t45,
+                                    ),
                                 ),
                             ),
                         ),
                     ),
+            ),
+    );
+    let y1_14 = T::fma(
+        s6,
+        T::fma(
+            qd4,
+            t167,
+            T::fma(
+                c5,
+                T::fma(c5, T::fma(t119, t167, t436), t462 + t466 - t522),
+                T::fma(
+                    s5,
+                    T::fma(s5 * t123, t167, t523 + t551 + t268 + t35 + t395),
+                    t560,
                 ),
             ),
         ),
+        c6
+            * T::fma(
+                s4,
+                T::fma(c3, t17 + t20, t440),
+                T::fma(
+                    s5,
+                    T::fma(
+                        k2,
+                        t176,
+                        T::fma(
+                            t249,
+                            t167,
+                            T::fma(s5, T::fma(t123, t111, t372 + t481), t271),
+                        ),
+                    ),
+                    c5
+                        * T::fma(
+                            c5,
+                            T::fma(
+                                s4,
+                                T::fma(c3, t120 + t41, t448),
+                                T::fma(
+                                    c4,
+                                    T::fma(c3, T::fma(t127, t59, -qdd4 + t221 + t416), t459),
+                                    t375,
+                                ),
+                            ),
+                            T::fma(
+                                s5,
+                                T::fma(
+                                    c3,
+                                    T::fma(qd3, t122, t312),
+                                    T::fma(
+                                        t200,
+                                        t60,
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                t126,
+                                                t210,
+                                                T::fma(
+                                                    T::fma(qd3, t29 + t121, t312),
+                                                    t269,
+                                                    s4 * T::fma(c3, t34 + t289, t314),
+                                                ),
+                                            ),
+                                            t490 + t45,
+                                        ),
+                                    ),
+                                ),
+                                t326 - t280,
+                            ),
+                        ),
+                ),
+            ),
     );
     let y1_15 = T::fma(
-        s2,
-        t189,
-        T::fma(
-            s2,
-            t307,
-            T::fma(
+        s6,
+        t362,
+        c6
+            * T::fma(
                 s2,
-                t162,
+                t301,
                 T::fma(
-                    qdd2,
-                    t200,
+                    s5,
+                    T::fma(s2, -t424 + t383, T::fma(c3, t291, s2 * t171)),
                     T::fma(
-                        t519,
-                        t130,
+                        c5,
                         T::fma(
-                            qd4,
-                            T::fma(k2 * s2, t246, s2 * t202),
-                            T::fma(
-                                qd1,
-                                T::fma(
-                                    s2,
-                                    t513,
-                                    T::fma(s2, t462, T::fma(s2, t487, t431 * t442)),
-                                ),
-                                T::fma(
-                                    s2,
-                                    t619,
-                                    qd2
-                                        * T::fma(
-                                            qd2,
-                                            t174,
-                                            T::fma(
-                                                t519,
-                                                t95,
-                                                T::fma(qd6, t151 + t314, qd4 * (t400 + t165)),
-                                            ),
-                                        ),
-                                ),
-                            ),
+                            s4,
+                            T::fma(s2, t16 - t19 - t20 + t124, -t274),
+                            t358 + t547,
                         ),
+                        t131,
                     ),
                 ),
             ),
-        ),
     );
     let y1_16 = T::fma(
-        s2,
-        t142,
-        T::fma(
-            s2,
-            t190,
-            T::fma(
+        c6,
+        t362,
+        s6
+            * T::fma(
                 s2,
-                t223,
+                t302,
                 T::fma(
-                    qdd2,
-                    t151,
+                    s5,
+                    t431,
                     T::fma(
-                        t512,
-                        t130,
+                        c5,
                         T::fma(
-                            qd4,
-                            T::fma(k2 * s2, t401, s2 * t152),
+                            k2,
+                            t544,
                             T::fma(
-                                qd1,
-                                T::fma(
-                                    s2,
-                                    t520,
-                                    T::fma(s2, t461, T::fma(t316, t22, t470 * t442)),
-                                ),
-                                T::fma(
-                                    s2,
-                                    t618,
-                                    qd2
-                                        * T::fma(
-                                            t305,
-                                            t211,
-                                            T::fma(
-                                                t512,
-                                                t95,
-                                                T::fma(qd6, t200 + t124, qd4 * (t123 + t230)),
-                                            ),
-                                        ),
-                                ),
+                                c4,
+                                t359,
+                                s4 * T::fma(s2, t19 + t20 + t120 - t16, t274),
                             ),
                         ),
+                        -t131,
                     ),
                 ),
             ),
-        ),
     );
     let y1_17 = T::fma(
-        t454,
-        t130,
-        T::fma(
-            qd1,
-            T::fma(s2, t505, T::fma(t263, t442, qd2 * c2 * t454)),
-            T::fma(
-                s2,
-                T::fma(s4, T::fma(s5, t33 - t36 + t446, t584), t575),
-                (-t27) * t389,
-            ),
-        ),
+        c5,
+        t431,
+        s5 * T::fma(s4, T::fma(s2, t16 - t19 + t124, -t274), t358 + t547),
     );
-    let y1_18 = T::fma(s2, t217 + t405, k2 * s3 * t113);
-    let y1_19 = T::fma(s2, T::fma(k2, t171, t529), k2 * c3 * t113);
+    let y1_18 = T::fma(k2 * s2, t69, t294);
+    let y1_19 = T::fma(-k2 * s2, t363, t295);
     let y1_20 = T::fma(
-        c3,
-        t189,
-        T::fma(
-            c3,
-            t307,
-            T::fma(
-                c3,
-                t162,
+        s6,
+        t470,
+        c6
+            * T::fma(
+                s5,
+                T::fma(c3, -t424 + t311 + t385, c3 * t171),
                 T::fma(
-                    s3,
-                    t117,
-                    T::fma(
-                        t519,
-                        t171,
-                        T::fma(
-                            qd4,
-                            T::fma(k2 * c3, t246, t188 * t345),
-                            T::fma(
-                                qd1,
-                                T::fma(c3, t513, T::fma(c3, t462, t345 * t478)),
-                                T::fma(
-                                    c3,
-                                    t619,
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            t119,
-                                            T::fma(qd6, t309 + t147, T::fma(qd4, t160 + t398, t201)),
-                                        ),
-                                ),
-                            ),
-                        ),
-                    ),
+                    c5,
+                    T::fma(s4, T::fma(c3, t17 - t19 - t20 + t124, t440), t468 + t506),
+                    t324 + t280,
                 ),
             ),
-        ),
     );
     let y1_21 = T::fma(
-        c3,
-        t142,
-        T::fma(
-            c3,
-            t190,
-            T::fma(
-                c3,
-                t223,
+        c6,
+        t470,
+        s6
+            * T::fma(
+                s5,
+                t433,
                 T::fma(
-                    qdd3,
-                    t309,
+                    c5,
                     T::fma(
-                        t512,
-                        t171,
-                        T::fma(
-                            qd4,
-                            T::fma(k2 * c3, t401, c3 * t152),
-                            T::fma(
-                                qd1,
-                                T::fma(c3, t520, T::fma(c3, t461, t345 * t598)),
-                                T::fma(
-                                    c3,
-                                    t618,
-                                    qd3
-                                        * T::fma(
-                                            qd3,
-                                            t310,
-                                            T::fma(qd6, t118 + t195, T::fma(qd4, t111 + t226, t185)),
-                                        ),
-                                ),
-                            ),
-                        ),
+                        k2,
+                        t504,
+                        T::fma(s4, T::fma(c3, t19 + t20 - t17 + t120, -t440), t464),
                     ),
+                    t326 - t280,
                 ),
             ),
-        ),
     );
     let y1_22 = T::fma(
-        qdd1,
-        t519,
-        T::fma(
-            qd4,
-            T::fma(k2, t246, T::fma(-k2 * t17, t439, t202)),
-            T::fma(qd1, T::fma(qd3, t431, t487 + t462 + t513), t162 + t307 + t189 + t617),
-        ),
+        s6,
+        t471,
+        c6
+            * T::fma(
+                s5,
+                -t424 + t311 + t383 + t171,
+                T::fma(c5, T::fma(s4, -t19 - t20 + t124, t345 + t381), t301 + t425),
+            ),
     );
     let y1_23 = T::fma(
-        qdd1,
-        t512,
-        T::fma(
-            qd4,
-            T::fma(k2, t401, T::fma(k2 * t93, t5, t152)),
-            T::fma(
-                qd1,
-                T::fma(s3, t316, T::fma(qd3, t470, t461 + t520)),
-                t223 + t190 + t142 + t616,
+        c6,
+        t471,
+        s6
+            * T::fma(
+                s5,
+                t434,
+                T::fma(
+                    c5,
+                    T::fma(c4, t343, T::fma(s4, t19 + t20 + t120, t382)),
+                    t302 - t425,
+                ),
             ),
-        ),
     );
     let y1_24 = T::fma(
-        t454,
-        t171,
-        T::fma(
-            qd1,
-            T::fma(c3, t505, qd3 * t589),
-            T::fma(c3, T::fma(s4, T::fma(s5, t34 - t36 + t446, t584), t575), t128 * t366),
-        ),
+        c5,
+        t433,
+        s5 * T::fma(s4, T::fma(c3, t17 - t19 + t124, t440), t468 + t506),
     );
     let y1_25 = k0;
-    let y1_26 = T::fma(k2 * s3, t171, t177);
-    let y1_27 = t130 + t113;
-    let y1_28 = t171 - t178;
-    let y1_29 = c3 * t530;
-    let y1_30 = t209 + t143;
-    let y1_31 = T::fma(
-        qd1,
-        T::fma(qd3, t263, t505),
-        T::fma(s4, T::fma(s5, t447, t584), T::fma(qdd1, t454, t575)),
-    );
-    let y1_32 = T::fma(
-        qdd3,
-        t339,
-        T::fma(
-            t320,
-            t555,
-            T::fma(
-                qd1,
-                T::fma(t266, t636, t343 * t345),
-                T::fma(
-                    t498,
-                    t92,
-                    T::fma(
-                        qd3,
-                        T::fma(
-                            qd3,
-                            T::fma(c4, t92 + t503, -t241),
-                            T::fma(
-                                qd5,
-                                t106 + t272,
-                                T::fma(qd4, T::fma(s4, t323, s4 * t128), t569),
-                            ),
-                        ),
-                        T::fma(t36, t247, qdd5 * t319),
-                    ),
-                ),
-            ),
-        ),
-    );
+    let y1_26 = T::fma(s3, t312 + t384, t515);
+    let y1_27 = t272 + t68;
+    let y1_28 = t397;
+    let y1_29 = c3 * t398;
+    let y1_30 = t212 + t69;
+    let y1_31 = T::fma(c5, t434, s5 * T::fma(s4, -t19 + t124, t345 + t381));
+    let y1_32 = T::fma(c5, t523 + t551 + t268 + t36, t541);
     let y1_33 = T::fma(
-        t26,
-        t601,
-        c4 * T::fma(-s3, t526, c3 * T::fma(c4, t531, s4 * T::fma(k2, t144, qdd3))),
+        -c3,
+        t219,
+        c4 * T::fma(T::fma(qd3, qd4 + t115, -t305), t269, s4 * (-t306 + t288)),
     );
-    let y1_34 = T::fma(-qdd4, s3, -t601);
-    let y1_35 = T::fma(s4, T::fma(-s3, t85, qdd5 * c3), t131 * t240);
-    let y1_36 = T::fma(qd6, t237 + t304 + t331, qdd6 * t262);
+    let y1_34 = -t484 - t108;
+    let y1_35 = T::fma(s4, t543 - t77, qd4 * t421);
+    let y1_36 = T::fma(
+        c5,
+        T::fma(qd6 * c3, t133, -t271),
+        s5 * T::fma(qd6, t152, c4 * (t177 - t559)),
+    );
     let y1_37 = k0;
     let y1_38 = k0;
-    let y1_39 = T::fma(
-        t322,
-        t363,
-        T::fma(
-            t266,
-            t390,
-            T::fma(
-                t197,
-                t370,
-                T::fma(
-                    T::fma(s5, t68, t563),
-                    t553,
-                    T::fma(
-                        qd4,
-                        T::fma(-k2 * c3 * t7, t293, t297 + t435),
-                        qd3 * T::fma(t454, t294, T::fma(qd4, t285 + t506, t489 + t422)),
-                    ),
-                ),
-            ),
-        ),
-    );
+    let y1_39 = T::fma(t8, t430, c5 * (t497 + t482));
     let y1_40 = T::fma(
-        qdd3,
-        t273,
-        T::fma(
-            t266,
-            t555,
-            T::fma(
-                qd1,
-                T::fma(t322, t636, t284 * t345),
+        c5,
+        t540,
+        s5
+            * T::fma(
+                s3,
+                t17 - t19,
                 T::fma(
-                    t498,
-                    t206,
+                    t199,
+                    t75,
                     T::fma(
-                        qd3,
+                        c4,
                         T::fma(
-                            qd3,
-                            T::fma(c4, t206 + t451, t128),
-                            T::fma(
-                                qd5,
-                                -t134 + t332,
-                                T::fma(qd4, T::fma(s4, t286, s3 * t19), t437),
-                            ),
+                            c4,
+                            T::fma(c3, t296, t313),
+                            T::fma(T::fma(qd3, t28 + t121, t312), t101, t543 + t415),
                         ),
-                        T::fma(t36, t159, qdd5 * t247),
+                        -t523,
                     ),
                 ),
             ),
-        ),
     );
-    let y1_41 = T::fma(
-        qd4,
-        t212,
-        c4
-            * T::fma(
-                k2 * s3,
-                t493,
-                c3 * T::fma(s4, T::fma(-k2, t171, qd3 * T::fma(k4, t440, t76)), t353),
-            ),
-    );
-    let y1_42 = T::fma(
-        s4,
-        t177,
-        T::fma(c3, T::fma(s4, t217 - qdd4, c4 * t448), s3 * t349),
-    );
-    let y1_43 = T::fma(-t34, c3, (-qdd3) * s3);
-    let y1_44 = T::fma(-t33, s2, t389);
-    let y1_45 = T::fma(-t33, c2, (-qdd2) * s2);
+    let y1_41 = T::fma(k2 * qd4 * t14, t169, c4 * (t325 + t356));
+    let y1_42 = T::fma(c4, t450, t467);
+    let y1_43 = T::fma(-t17, c3, -t440);
+    let y1_44 = T::fma(-t16, s2, t274);
+    let y1_45 = t528;
     let y1_46 = k0;
-    let y1_47 = T::fma(
-        t173,
-        t77,
-        T::fma(c3, T::fma(c4, T::fma(-k2, t209, qdd4), s4 * t448), s3 * t366),
-    );
-    let y1_48 = T::fma(qd1 * qd2, t42, (-k2 * c2) * t130);
-    let y1_49 = T::fma(-t34, s3, qdd3 * c3);
+    let y1_47 = t451 + t468;
+    let y1_48 = T::fma(-k2 * qd1 * qd2, t0, s2 * T::fma(k2, t307, (-k2) * t106));
+    let y1_49 = t523 - t306;
     let y1_50 = k0;
     let y1_51 = k0;
     let y1_52 = k0;
@@ -1415,9 +1252,9 @@ pub fn regressor<T: crate::Real>(
     let y1_55 = k0;
     let y1_56 = k0;
     let y1_57 = k0;
-    let y2_1 = c2 * t94;
+    let y2_1 = c2 * t503;
     let y2_2 = k0;
-    let y2_3 = k0_5 * t94;
+    let y2_3 = k0_5 * t503;
     let y2_4 = k0;
     let y2_5 = k0;
     let y2_6 = k0;
@@ -1430,157 +1267,132 @@ pub fn regressor<T: crate::Real>(
     let y2_13 = k0;
     let y2_14 = k0;
     let y2_15 = T::fma(
-        qdd6,
-        t567,
-        T::fma(
-            t289,
-            t438,
-            T::fma(
-                t188,
-                t610,
+        s6,
+        t563,
+        c6
+            * T::fma(
+                c4,
+                T::fma(-k2, t561, t376 * t443),
                 T::fma(
-                    t34,
-                    t612,
+                    s4,
+                    t558,
                     T::fma(
-                        qdd3,
-                        t515,
+                        s5,
                         T::fma(
-                            -k0_5 * t519,
-                            t132,
+                            s3,
+                            T::fma(s2, t17 + t19 + t20, t216),
                             T::fma(
-                                qdd1,
-                                t200,
+                                c3,
+                                T::fma(c2, t17 + t19 + t20 + t21, -t308),
                                 T::fma(
-                                    qd5,
-                                    T::fma(
-                                        k2 * t95,
-                                        t344,
-                                        T::fma(k2 * t290, t346, t333 * t208),
-                                    ),
-                                    T::fma(
-                                        qd6,
-                                        T::fma(
-                                            k2 * t464,
-                                            t93,
-                                            T::fma(
-                                                k2 * qd3,
-                                                t167,
-                                                T::fma(qd6, t612, qd1 * (t151 - t314)),
-                                            ),
-                                        ),
-                                        qd4
-                                            * T::fma(
-                                                t396,
-                                                t607,
-                                                T::fma(
-                                                    qd6,
-                                                    t606 + t315 + t334,
-                                                    T::fma(
-                                                        k2 * t344,
-                                                        t613,
-                                                        T::fma(qd3, t186 + t254 + t577, qd1 * (t400 - t165)),
-                                                    ),
-                                                ),
-                                            ),
-                                    ),
+                                    s4,
+                                    T::fma(k2, t273, t378 * t422),
+                                    c4 * T::fma(c3, t548, s3 * t521),
                                 ),
                             ),
                         ),
+                        c5
+                            * T::fma(
+                                s4,
+                                t432,
+                                T::fma(
+                                    c4,
+                                    T::fma(
+                                        c3,
+                                        T::fma(s2, -t18 - t19 - t20 - t17, -t216),
+                                        T::fma(
+                                            s3,
+                                            T::fma(c2, t17 + t18 + t19 + t20 + t21, -t308),
+                                            t498,
+                                        ),
+                                    ),
+                                    t549 + t520,
+                                ),
+                            ),
                     ),
                 ),
             ),
-        ),
     );
     let y2_16 = T::fma(
-        qdd6,
-        t612,
-        T::fma(
-            t464,
-            t528,
-            T::fma(
-                qdd4,
-                t606,
+        c6,
+        t563,
+        s6
+            * T::fma(
+                c4,
+                t562,
                 T::fma(
-                    t34,
-                    t614,
+                    s4,
+                    T::fma(c3, t556, s3 * T::fma(-k2, t524, -t411)),
                     T::fma(
-                        qdd3,
-                        t167,
+                        s5,
                         T::fma(
-                            -k0_5 * t512,
-                            t132,
+                            s3,
+                            T::fma(s2, -t19 - t20 - t17, -t216),
                             T::fma(
-                                qdd1,
-                                t151,
+                                c3,
+                                T::fma(c2, -t19 - t20 - t17 - t21, t308),
+                                T::fma(s4, T::fma(-k2, t273, t376 * t422), t552),
+                            ),
+                        ),
+                        c5
+                            * T::fma(
+                                c3,
+                                t521,
                                 T::fma(
-                                    qd5,
+                                    s3,
+                                    t550,
                                     T::fma(
-                                        -k2 * t95,
-                                        t491,
-                                        T::fma(k2 * qd3 * s6, t465, t507 * t93),
-                                    ),
-                                    T::fma(
-                                        qd6,
+                                        s4,
                                         T::fma(
-                                            k2 * t464,
-                                            t208,
-                                            T::fma(
-                                                k2 * qd3,
-                                                T::fma(t576, t0, c6 * t166),
-                                                T::fma(qd6, t614, qd1 * (t124 - t200)),
-                                            ),
+                                            c3,
+                                            T::fma(-k2, t134, t367),
+                                            T::fma(s3, T::fma(-k2, t80, -t309), t106),
                                         ),
-                                        qd4
+                                        c4
                                             * T::fma(
-                                                t100,
-                                                t607,
+                                                c3,
+                                                T::fma(s2, t17 + t18 + t19 + t20, t216),
                                                 T::fma(
-                                                    qd6,
-                                                    t611 + t187 + t239,
-                                                    T::fma(
-                                                        qd5,
-                                                        t609 + t560,
-                                                        T::fma(qd3, t335 + t382 + t580, qd1 * (t123 - t230)),
-                                                    ),
+                                                    s3,
+                                                    T::fma(c2, -t18 - t19 - t20 - t17 - t21, t308),
+                                                    t499,
                                                 ),
                                             ),
                                     ),
                                 ),
                             ),
-                        ),
                     ),
                 ),
             ),
-        ),
     );
     let y2_17 = T::fma(
-        qdd5,
-        t507,
+        c5,
         T::fma(
-            qdd3,
-            t465,
+            s3,
+            t230,
             T::fma(
-                -k0_5 * t454,
-                t132,
-                T::fma(
-                    qd3,
-                    T::fma(qd3, t289, t488),
-                    T::fma(
-                        c2 * s5,
-                        T::fma(-k2 * qd1, t527, (-qdd1) * s4),
-                        qd5
-                            * T::fma(
-                                -k2,
-                                t369,
-                                T::fma(k2 * qd3, t514, T::fma(qd5, t289, t562)),
-                            ),
-                    ),
-                ),
+                c3,
+                T::fma(c2, -t19 - t17 - t21, t308),
+                T::fma(s4, T::fma(t364 + t39, t422, -t273), t552),
             ),
         ),
+        s5
+            * T::fma(
+                s4,
+                T::fma(s3, t80, c2 * (t108 - qdd1)),
+                T::fma(
+                    c4,
+                    T::fma(
+                        c3,
+                        t230,
+                        T::fma(s3, T::fma(c2, t17 + t19 + t21, -t308), t498),
+                    ),
+                    t549 + t520,
+                ),
+            ),
     );
-    let y2_18 = T::fma(t34, t604, T::fma(qdd3, t24, (-s3) * t132));
-    let y2_19 = T::fma(t34, t576, T::fma(qdd3, t604, (-c3) * t132));
+    let y2_18 = T::fma(c3, t216 + t442, s3 * t316);
+    let y2_19 = T::fma(s3, -t216 - t442, c3 * t316);
     let y2_20 = k0;
     let y2_21 = k0;
     let y2_22 = k0;
@@ -1588,7 +1400,7 @@ pub fn regressor<T: crate::Real>(
     let y2_24 = k0;
     let y2_25 = k0;
     let y2_26 = k0;
-    let y2_27 = -k0_5 * t132;
+    let y2_27 = -k0_5 * t21 * c2;
     let y2_28 = k0;
     let y2_29 = k0;
     let y2_30 = k0;
@@ -1599,9 +1411,9 @@ pub fn regressor<T: crate::Real>(
     let y2_35 = k0;
     let y2_36 = k0;
     let y2_37 = T::fma(
-        s4,
-        T::fma(-t604, t573, s5 * T::fma(-t576, t78, -t610)),
-        (-t35 * t604) * t5,
+        qd4,
+        t492,
+        s5 * T::fma(t18 * c4, t488, s4 * T::fma(c3, -t367 + t134, s3 * (t309 + t80))),
     );
     let y2_38 = k0;
     let y2_39 = k0;
@@ -1609,11 +1421,11 @@ pub fn regressor<T: crate::Real>(
     let y2_41 = k0;
     let y2_42 = k0;
     let y2_43 = k0;
-    let y2_44 = t39;
-    let y2_45 = -t130;
+    let y2_44 = t106;
+    let y2_45 = -t272;
     let y2_46 = k0;
     let y2_47 = k0;
-    let y2_48 = -k0_5 * t38 * t42;
+    let y2_48 = t21 * (t0 - s2 * s2);
     let y2_49 = k0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -1628,726 +1440,425 @@ pub fn regressor<T: crate::Real>(
     let y3_3 = k0;
     let y3_4 = k0;
     let y3_5 = T::fma(
-        qd3,
-        T::fma(qd6, t225, qd4 * t191),
-        T::fma(
-            s6,
-            t180,
-            T::fma(
-                c6,
-                T::fma(s5, T::fma(qd5, qd5 + t372, t37), -t584),
-                T::fma(
-                    qd1,
-                    T::fma(
-                        k2 * qd5,
-                        t107,
-                        T::fma(
-                            -k0_5,
-                            t570,
-                            T::fma(qd6, t146 - t310, qd4 * (t397 - t161)),
-                        ),
-                    ),
-                    T::fma(qdd3, t406, t203),
-                ),
-            ),
-        ),
+        s6,
+        t353,
+        c6 * T::fma(c5, t338, T::fma(s5, t20 + t190 + t232 - t107, t188)),
     );
     let y3_6 = T::fma(
-        t139,
-        t171,
-        T::fma(
-            qd3,
-            T::fma(qd6, t407, t316),
-            T::fma(
-                c6,
-                t180,
-                T::fma(
-                    s6,
-                    T::fma(s5, t374 - t37, t584),
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            -k2 * t93,
-                            t542,
-                            T::fma(
-                                -k0_5,
-                                t566,
-                                T::fma(qd6, t119 - t194, qd4 * (t112 - t227)),
-                            ),
-                        ),
-                        qdd3 * t225,
-                    ),
-                ),
-            ),
-        ),
+        c6,
+        t353,
+        s6 * T::fma(c5, qdd5 + t157 + t331, T::fma(s5, -t20 + t107 + t191 + t234, t189)),
     );
-    let y3_7 = T::fma(
-        -k0_5 * t38,
-        t412,
-        T::fma(
-            s5,
-            T::fma(
-                c4,
-                T::fma(-k2, t144, t79),
-                T::fma(s4, T::fma(k2, t78, -t171), -qdd5),
-            ),
-            t522,
-        ),
-    );
+    let y3_7 = T::fma(c5, t107 + t191 + t234, s5 * t338);
     let y3_8 = k0;
     let y3_9 = k0;
     let y3_10 = T::fma(
-        qdd4,
-        t486,
-        T::fma(
-            t358,
-            t540,
-            T::fma(
-                qdd1,
-                t548,
+        c6,
+        t439,
+        s6
+            * T::fma(
+                c4,
+                t18 - t20 + t139 - t67,
                 T::fma(
-                    qd3,
-                    T::fma(t535, t362, qd5 * t125),
-                    T::fma(
-                        t615,
-                        t4,
-                        T::fma(
-                            qd1,
-                            T::fma(
-                                -k0_5,
-                                t414,
-                                T::fma(
-                                    qd6,
-                                    t104 + t368 + t274 - t502,
-                                    qd5 * (t409 + t380 - t235),
-                                ),
-                            ),
-                            T::fma(
-                                qd4,
-                                T::fma(
-                                    qd4,
-                                    T::fma(t60, t20, -t109),
-                                    T::fma(
-                                        qd6,
-                                        -t4 + t229 + t175,
-                                        T::fma(
-                                            qd5,
-                                            T::fma(s5, t317, t138),
-                                            T::fma(qd1, t155 + t271 + t635 - t623, t287),
-                                        ),
-                                    ),
-                                ),
-                                t307 + t189,
-                            ),
-                        ),
-                    ),
+                    s5,
+                    T::fma(t186, t61, s5 * t303),
+                    T::fma(c5, t276 - t444 + t342 + t508, t235),
                 ),
             ),
-        ),
     );
     let y3_11 = T::fma(
-        t139,
-        t438,
-        T::fma(
-            t188,
-            t295,
-            T::fma(
-                t471,
-                t484,
-                T::fma(
-                    T::fma(c4, T::fma(t65, t17, t312), t7 * c6),
-                    t477,
-                    T::fma(
-                        t546,
-                        t243,
+        t6,
+        T::fma(t61, t172, c5 * T::fma(-k1 + t7, t423, t233 * t270)),
+        c6
+            * T::fma(
+                s6,
+                T::fma(c5, t305 + t262 + t335 + t265 + t417, t420 + t252),
+                c6
+                    * T::fma(
+                        t119,
+                        t59,
                         T::fma(
-                            qd1,
-                            T::fma(-k0_5, t593, t579),
+                            s4,
+                            T::fma(qd1, t111 - t62, t50),
                             T::fma(
-                                qd5,
-                                T::fma(-t93, t344, T::fma(qd1, t291 - t120, t536 + t509)),
-                                qd4
-                                    * T::fma(
-                                        t396,
-                                        t388,
-                                        T::fma(
-                                            qd5,
-                                            t232 + t126,
-                                            T::fma(qd1, t324 - t457, t391 + t381),
-                                        ),
-                                    ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y3_12 = T::fma(
-        t296,
-        t492,
-        T::fma(
-            qdd3 * t7,
-            k1 - t6,
-            T::fma(
-                t319,
-                t351,
-                T::fma(
-                    qd1,
-                    T::fma(-k0_5, t597, t342),
-                    T::fma(
-                        qd4,
-                        T::fma(
-                            t31,
-                            t242,
-                            T::fma(qd1, t338 - t456, T::fma(k2, t294, -t205) * t3),
-                        ),
-                        (-t19) * t525,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y3_13 = T::fma(
-        t191,
-        t438,
-        T::fma(
-            t313,
-            t295,
-            T::fma(
-                t259,
-                t484,
-                T::fma(
-                    T::fma(c4, T::fma(k4, t109, t66 * t20), (-k2) * t443),
-                    t477,
-                    T::fma(
-                        t571,
-                        t243,
-                        T::fma(
-                            qd1,
-                            T::fma(-k0_5, t590, t592),
-                            T::fma(
-                                qd5,
+                                c4,
+                                T::fma(c4, t161, -qdd5 + t328),
                                 T::fma(
-                                    -k2 * s5 * t8,
-                                    t242,
-                                    T::fma(qd1, t341 - t518, t384 + t261),
+                                    s5,
+                                    T::fma(t142, t61, t166 * t172),
+                                    c5 * T::fma(k1 + t38, t423, T::fma(t231, t270, t339 + t509)),
                                 ),
-                                qd4
-                                    * T::fma(
-                                        t225,
-                                        t388,
-                                        T::fma(
-                                            qd5,
-                                            t410 + t411,
-                                            T::fma(qd1, t337 - t460, t534 + t521),
-                                        ),
-                                    ),
                             ),
                         ),
                     ),
-                ),
             ),
-        ),
+    );
+    let y3_12 = T::fma(t151, t166, c5 * (t339 + t509));
+    let y3_13 = T::fma(
+        t6,
+        T::fma(t253, t61, c5 * T::fma(t116, t412, c5 * T::fma(k2, t52, t249 * t61))),
+        c6
+            * T::fma(
+                c6,
+                T::fma(
+                    s5,
+                    T::fma(
+                        -k4,
+                        t366,
+                        T::fma(
+                            c4,
+                            T::fma(k4, t409, t221 + t40),
+                            s4 * T::fma(qd5, t240, t145 + t53 + t82),
+                        ),
+                    ),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            t3,
+                            t315 + t147,
+                            T::fma(
+                                s4,
+                                T::fma(
+                                    -k4,
+                                    t72,
+                                    T::fma(c4, T::fma(k4, qdd3, (t121 + t46) * t59), t44),
+                                ),
+                                t312 + t265 + t417,
+                            ),
+                        ),
+                        t252,
+                    ),
+                ),
+                s6
+                    * T::fma(
+                        t112,
+                        t59,
+                        T::fma(
+                            s4,
+                            T::fma(-k2, t50, qd1 * (t196 + t78)),
+                            T::fma(
+                                c4,
+                                T::fma(s4, t332, t44 + t157),
+                                T::fma(
+                                    s5,
+                                    T::fma(t146, t61, t166 * t218),
+                                    c5
+                                        * T::fma(
+                                            T::fma(k8, t3, -k4),
+                                            t423,
+                                            T::fma(
+                                                t239,
+                                                t270,
+                                                T::fma(
+                                                    s5,
+                                                    T::fma(
+                                                        k4,
+                                                        t51,
+                                                        T::fma(
+                                                            c4,
+                                                            T::fma(
+                                                                -k4,
+                                                                t502,
+                                                                T::fma(T::fma(-k4, t166, t81), t59, t145 + t53),
+                                                            ),
+                                                            t238,
+                                                        ),
+                                                    ),
+                                                    c5
+                                                        * T::fma(
+                                                            s4,
+                                                            T::fma(qd1, t199, t333 + t317),
+                                                            t34 + t155 + t158,
+                                                        ),
+                                                ),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+            ),
     );
     let y3_14 = T::fma(
-        qdd4,
-        t127,
-        T::fma(
-            T::fma(c4, t406, k2 * t524),
-            t540,
-            T::fma(
-                qdd1,
-                t283,
+        s6,
+        t439,
+        c6
+            * T::fma(
+                c4,
+                T::fma(qd4, t142, t20),
                 T::fma(
-                    qd3,
-                    T::fma(t358, t362, qd5 * t169),
+                    s5,
                     T::fma(
-                        t615,
-                        t0,
+                        t187,
+                        t61,
+                        s5 * T::fma(c4, T::fma(t143, t100, t190 + t505), t281),
+                    ),
+                    T::fma(
+                        c5,
                         T::fma(
-                            qd1,
+                            c5,
                             T::fma(
-                                -k0_5,
-                                t568,
+                                c4,
                                 T::fma(
-                                    qd6,
-                                    t365 + t544 + t270 - t122,
-                                    qd5 * (t238 + t547 - t236),
+                                    -k2,
+                                    t502,
+                                    T::fma(T::fma(-k3, qd4, t100), t100, t191 + t53),
                                 ),
+                                t282 + t238,
                             ),
                             T::fma(
-                                qd4,
+                                s5,
                                 T::fma(
-                                    qd4,
-                                    T::fma(t59, t17, -t137),
+                                    t3,
+                                    t154,
                                     T::fma(
-                                        qd6,
-                                        t394 - t0 + t483,
-                                        T::fma(
-                                            qd5,
-                                            T::fma(s5, t204, s5 * t20),
-                                            T::fma(qd1, t256 + t360 + t631 - t624, t424),
-                                        ),
+                                        s4,
+                                        T::fma(-k4, t50, T::fma(qd1, t200, t336)),
+                                        t26 + t153,
                                     ),
                                 ),
-                                T::fma(t37, t305, qdd6 * t110),
+                                t444 + t162,
                             ),
                         ),
+                        t237,
                     ),
                 ),
             ),
-        ),
     );
-    let y3_15 = T::fma(
-        qdd2,
-        t515,
-        T::fma(
-            -k0_5 * t431,
-            t94,
-            qd2 * T::fma(qd2, T::fma(c6, t507, t559), qd4 * (t186 + t254 - t577)),
-        ),
-    );
-    let y3_16 = T::fma(
-        qdd2,
-        t167,
-        T::fma(-k0_5 * t470, t94, qd2 * T::fma(qd2, t567, qd4 * (t335 + t382 - t580))),
-    );
-    let y3_17 = T::fma(
-        qdd2,
-        t465,
-        T::fma(-k0_5 * t263, t94, qd2 * T::fma(qd2, t464, t488)),
-    );
-    let y3_18 = T::fma(t33, t558, T::fma(qdd2, t24, (-c3) * t94));
-    let y3_19 = T::fma(t33, t24, T::fma(s3, t94, t605));
+    let y3_15 = T::fma(s6, t542, c6 * T::fma(t531, t2, s5 * t530));
+    let y3_16 = T::fma(c6, t542, s6 * T::fma(t532, t2, s5 * t533));
+    let y3_17 = T::fma(c5, t533, s5 * T::fma(s4 * (t11 + t12), t408, c4 * t531));
+    let y3_18 = t532;
+    let y3_19 = t533;
     let y3_20 = T::fma(
-        t110,
-        t209,
-        T::fma(
-            qd1,
-            T::fma(-k0_5, t201, qd4 * (t160 - t398)),
-            T::fma(
-                qd6,
-                T::fma(k2, t152, T::fma(qd1, t309 - t147, T::fma(t485, t479, t401))),
+        s6,
+        t429,
+        c6
+            * T::fma(
+                s5,
+                T::fma(t128, t166, t34 - t369 + t452),
                 T::fma(
-                    c6,
-                    T::fma(
-                        T::fma(-k2, qd3, -t482),
-                        t492,
-                        s5 * T::fma(T::fma(k2, qd4, t449), t242, t79 - t543),
-                    ),
-                    T::fma(qdd6, t221, T::fma(t35, t396, qdd4 * t188)),
+                    c5,
+                    T::fma(c4, -t18 - t19 - t20 + t67 + t141, t281 + t237),
+                    t276 - t444,
                 ),
             ),
-        ),
     );
     let y3_21 = T::fma(
-        qd1,
-        T::fma(-k0_5, t185, qd4 * (-t111 + t226)),
-        T::fma(
-            qd6,
-            T::fma(
-                k2 * qd4,
-                t110,
-                T::fma(qd6, t100, T::fma(qd1, t195 - t118, t485 * t170)),
-            ),
-            T::fma(
-                s6,
-                T::fma(t482 + t83, t492, s5 * t550),
-                T::fma(qdd6, t396, T::fma(t35, t100, T::fma(qdd4, t139, t336))),
-            ),
-        ),
-    );
-    let y3_22 = -k0_5 * t38 * t431;
-    let y3_23 = -k0_5 * t38 * t470;
-    let y3_24 = T::fma(
-        -k0_5 * t38,
-        t589,
-        T::fma(c5, t550, s5 * T::fma(-k2, t85, T::fma(c4, t447, t219))),
-    );
-    let y3_25 = k0;
-    let y3_26 = -k0_5 * t43;
-    let y3_27 = k0;
-    let y3_28 = k0_5 * t348;
-    let y3_29 = t352;
-    let y3_30 = -k0_5 * t38 * c3;
-    let y3_31 = -k0_5 * t38 * t263;
-    let y3_32 = T::fma(
-        c5,
-        t116,
-        T::fma(
-            qdd1,
-            t339,
-            T::fma(
-                qd1,
-                T::fma(-k0_5, t569, T::fma(t323, t293, qd5 * (-t106 + t114 + t272))),
-                T::fma(s4, T::fma(c5, T::fma(k2, t349, qdd5), s5 * t475), (-qdd4) * t5),
-            ),
-        ),
-    );
-    let y3_33 = T::fma(
-        qd4,
-        t176,
-        c4 * T::fma(c4, qdd3 - t352, s4 * T::fma(-k2, t78, t171)),
-    );
-    let y3_34 = t144;
-    let y3_35 = T::fma(-qd4 + t440, t242, t543);
-    let y3_36 = T::fma(qd6, T::fma(-qd1, t234, T::fma(qd5, t19, t220)), qdd6 * t27);
-    let y3_37 = qd2 * t576 * t481;
-    let y3_38 = k0;
-    let y3_39 = T::fma(
-        qd5,
-        t89,
-        T::fma(
-            s5 * t82,
-            t441,
-            T::fma(
-                t266,
-                t351,
+        c6,
+        t429,
+        s6
+            * T::fma(
+                s5,
+                t472,
                 T::fma(
-                    qd1,
-                    T::fma(-k0_5, t489, t422),
-                    T::fma(
-                        qd4,
-                        T::fma(
-                            qd1,
-                            t285 - t506,
-                            c5 * T::fma(-k2 * qd4, t3, T::fma(-k4, t364, t86) * t27),
-                        ),
-                        (-k2 * t7) * t494,
-                    ),
+                    c5,
+                    T::fma(c4, t18 + t19 + t20 + t139 - t67, t282 + t235),
+                    t444 + t162,
                 ),
             ),
-        ),
     );
+    let y3_22 = T::fma(-t101, t217, t516 * t275);
+    let y3_23 = T::fma(-t101, t275, t517 * t217);
+    let y3_24 = T::fma(c5, t472, s5 * T::fma(c4, -t18 - t19 + t67 + t141, t281 + t237));
+    let y3_25 = k0;
+    let y3_26 = t21 * (-t1 + t10);
+    let y3_27 = k0;
+    let y3_28 = k0_5 * t168;
+    let y3_29 = t174;
+    let y3_30 = -k0_5 * t365;
+    let y3_31 = t21 * t557;
+    let y3_32 = T::fma(c5, t354, t420);
+    let y3_33 = T::fma(-t14, t70, c4 * T::fma(c4, T::fma(t143, t59, qdd3), t331));
+    let y3_34 = t70;
+    let y3_35 = T::fma(t142, t166, t369);
+    let y3_36 = T::fma(t193, t211, s5 * T::fma(t143, t61, t444));
+    let y3_37 = (-t12 - t11) * t15 * t408;
+    let y3_38 = k0;
+    let y3_39 = T::fma(t8, t303, c5 * (t342 + t508));
     let y3_40 = T::fma(
-        s5 * t75,
-        t78,
+        s5,
         T::fma(
-            qdd1,
-            t273,
-            T::fma(
-                qd1,
-                T::fma(-k0_5, t437, T::fma(t286, t293, qd5 * (t134 + t216 + t332))),
-                T::fma(s4, T::fma(s5, t353 - qdd5, c5 * t475), (-qdd4) * t3),
-            ),
+            t3,
+            t312 + t136,
+            T::fma(s4, T::fma(k2, t72, T::fma(c4, T::fma(t144, t59, t34), -qdd5)), -t305),
         ),
+        c5 * t419,
     );
-    let y3_41 = T::fma(
-        c4,
-        T::fma(-k2 * c4, t171, s4 * T::fma(t76 + t449, t129, t84)),
-        t116,
-    );
-    let y3_42 = T::fma(-k0_5 * s4, t43, T::fma(c4, t218, (qd4 + t449) * t293));
-    let y3_43 = -t209;
+    let y3_41 = T::fma(-k2, t219, c4 * T::fma(c4, t334, t163));
+    let y3_42 = T::fma(s4, t18 + t139 - t67, t241);
+    let y3_43 = -t212;
     let y3_44 = k0;
     let y3_45 = k0;
     let y3_46 = qdd3;
-    let y3_47 = T::fma(-k0_5 * t38, t77, T::fma(t445, t527, t219));
+    let y3_47 = T::fma(c4, -t18 + t67 + t141, t237);
     let y3_48 = k0;
-    let y3_49 = t171;
+    let y3_49 = t305;
     let y3_50 = k0;
     let y3_51 = k0;
     let y3_52 = k0;
     let y3_53 = -g0 * s3;
-    let y3_54 = -g0 * c3;
-    let y3_55 = g0 * t234;
-    let y3_56 = g0 * (t103 + t160);
-    let y3_57 = g0 * (-t105 - t111);
+    let y3_54 = -t501;
+    let y3_55 = g0 * T::fma(-c3, c5, c4 * t512);
+    let y3_56 = T::fma(-t104, t546, (t554 + t310) * t66);
+    let y3_57 = T::fma(-t66, t546, (-t554 - t310) * t104);
     let y4_1 = k0;
     let y4_2 = k0;
     let y4_3 = k0;
     let y4_4 = k0;
-    let y4_5 = T::fma(
-        t156,
-        t209,
-        T::fma(qd1, T::fma(-k0_5 * qd1, t193, qd3 * (t161 - t397)), (-k0_5 * t34) * t191),
-    );
-    let y4_6 = T::fma(
-        t221,
-        t209,
-        T::fma(qd1, T::fma(-k0_5 * qd1, t311, qd3 * (t227 - t112)), (-k0_5 * t34) * t308),
-    );
-    let y4_7 = T::fma(-k0_5 * t38 * t52, t27, s5 * T::fma(c4, t415, -t526));
+    let y4_5 = T::fma(t349, t105, s6 * t347);
+    let y4_6 = T::fma(c6, t347, t350 * t65);
+    let y4_7 = s5 * t349;
     let y4_8 = k0;
     let y4_9 = k0;
     let y4_10 = T::fma(
-        qd4 * t30,
-        t93,
-        T::fma(
-            qdd3,
-            t486,
-            T::fma(
-                qdd1,
-                t423,
-                T::fma(
-                    qd3,
-                    T::fma(-k0_5, t287, T::fma(t317, t439, qd6 * (t4 + t175))),
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            -k0_5,
-                            t371,
-                            T::fma(
-                                qd5,
-                                -t107 + t428,
-                                T::fma(
-                                    qd6,
-                                    -t233 + t417 - t310,
-                                    qd3 * (-t155 + t623 - t635 - t271),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            s5,
-                            T::fma(s6, T::fma(k2, t363, qdd6), c6 * t549),
-                            c5 * t438,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y4_11 = T::fma(
-        t557,
-        t599,
-        T::fma(
-            qdd4 * t8,
-            k1 - t7,
-            T::fma(
-                t188,
-                t179,
-                T::fma(
-                    t359,
-                    t243,
-                    T::fma(
-                        qd3,
-                        T::fma(-k0_5, t391, t381),
-                        T::fma(
-                            qd1,
-                            T::fma(-k0_5, t537, T::fma(qd3, t457 - t324, t474)),
-                            T::fma(
-                                qd5,
-                                T::fma(
-                                    t81,
-                                    t362,
-                                    T::fma(
-                                        qd3,
-                                        t232 - t126,
-                                        T::fma(qd1, t476 - t378, T::fma(k2, t388, -t93) * t524),
-                                    ),
-                                ),
-                                (-t170) * t528,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y4_12 = T::fma(
-        t31,
-        t214,
+        c6,
         T::fma(
             c5,
-            t248,
-            T::fma(
-                qd1,
-                T::fma(-k0_5, t340, T::fma(qd3, t456 - t338, t419)),
-                c5 * T::fma(k2 * s5, t131, T::fma(s4, -t540 - t133, -t363)),
-            ),
+            T::fma(t186, t211, qdd5 + t401 + t181),
+            T::fma(s5, t20 - t19 + t260 + t254 + t297, t188),
         ),
+        s6 * T::fma(s5, T::fma(qd5, t218, qdd6), t479 + t180 + t400),
     );
+    let y4_11 = T::fma(
+        t6 * (qd5 + t75 + t209),
+        t102,
+        c6
+            * T::fma(
+                s6,
+                T::fma(c5, -t19 + t260 + t254 + t297 + t201, t117 + t475),
+                c6
+                    * T::fma(
+                        s5,
+                        T::fma(qd6, t256, s5 * t195),
+                        qdd4 - t212 - t69 + t255 + t266 + t480,
+                    ),
+            ),
+    );
+    let y4_12 = T::fma(t8, t195, t480);
     let y4_13 = T::fma(
-        qd6,
-        t91,
-        T::fma(
-            t367,
-            t539,
-            T::fma(
-                t313,
-                t179,
+        t6,
+        T::fma(c5, T::fma(t186, t102, t261), t129),
+        c6
+            * T::fma(
+                c6,
                 T::fma(
-                    t279,
-                    t243,
+                    s5,
+                    T::fma(-k2, qdd5, T::fma(c4, t454, s4 * t404)),
                     T::fma(
-                        qd3,
-                        T::fma(-k0_5, t534, t521),
+                        c5,
                         T::fma(
-                            qd1,
-                            T::fma(-k0_5, t551, T::fma(qd3, t460 - t337, t281)),
+                            -k2,
+                            t19,
                             T::fma(
-                                qd5,
-                                T::fma(
-                                    qd3,
-                                    t410 - t411,
-                                    T::fma(
-                                        qd1,
-                                        t490 - t379,
-                                        c6 * T::fma(-k2 * c5, t208, T::fma(-k4, t541, t87) * t479),
-                                    ),
-                                ),
-                                (-k2 * t8) * t552,
+                                c4,
+                                T::fma(-k4, t51, t90),
+                                T::fma(s4, t89 + t259, t260 + t201),
                             ),
                         ),
+                        t117,
                     ),
                 ),
+                s6
+                    * T::fma(
+                        s5,
+                        T::fma(qd6, t42 + t248 + t228, qd5 * s5 * t186),
+                        T::fma(
+                            c5,
+                            T::fma(
+                                s5,
+                                T::fma(c4, t404, T::fma(s4, t26 + t453, t150)),
+                                c5 * (t31 + t223 + t322 + t258 + t267),
+                            ),
+                            t221 + t321 + t40 + t258 + t267,
+                        ),
+                    ),
             ),
-        ),
     );
     let y4_14 = T::fma(
-        t131,
-        t74,
+        s6,
         T::fma(
-            qdd3,
-            t127,
+            qd6,
+            t76 - t74,
             T::fma(
-                qdd1,
-                t426,
+                c5,
+                T::fma(t73 + t74, t211, qdd5 + t401 + t181),
+                s5
+                    * T::fma(
+                        s4,
+                        t381 + t86,
+                        T::fma(c4, T::fma(t91 - t102, t59, t281 + t88), t20 - t19 + t260),
+                    ),
+            ),
+        ),
+        c6
+            * T::fma(
+                t4,
+                T::fma(c4, T::fma(k3, t363, -t305), T::fma(s4, t174 + t26, t130)),
                 T::fma(
-                    qd3,
-                    T::fma(-k0_5, t424, T::fma(t204, t439, qd6 * (t0 + t483))),
+                    s5,
                     T::fma(
-                        qd1,
+                        s5,
+                        T::fma(t47 - t75, t100, T::fma(c4, t397, t317)),
                         T::fma(
-                            -k0_5,
-                            t497,
+                            c5,
                             T::fma(
-                                qd5,
-                                -t350 + t433,
-                                T::fma(
-                                    qd6,
-                                    t154 + t420 - t119,
-                                    qd3 * (-t256 + t624 - t631 - t360),
-                                ),
+                                t220 + t42,
+                                t74,
+                                T::fma(s4, T::fma(qd3, t244 + t43, t90), t221 + t321 + t40),
                             ),
-                        ),
-                        T::fma(
-                            s5,
-                            T::fma(c6, T::fma(-k2, t363, -qdd6), s6 * t549),
-                            qdd5 * t347,
+                            -qdd6,
                         ),
                     ),
+                    T::fma(-qdd3, s4, (-t100) * t209),
                 ),
             ),
-        ),
     );
-    let y4_15 = T::fma(
-        t188,
-        t605,
-        T::fma(
-            -k0_5 * t94,
-            t478,
-            T::fma(
-                t156,
-                t130,
-                qd2
-                    * T::fma(
-                        t188,
-                        t96,
-                        T::fma(
-                            qd6,
-                            t606 - t334 - t315,
-                            T::fma(qd3, t577 - t254 - t186, qd1 * (t165 - t400)),
-                        ),
-                    ),
-            ),
-        ),
-    );
-    let y4_16 = T::fma(
-        qdd2,
-        t606,
-        T::fma(
-            -k0_5 * t94,
-            t598,
-            T::fma(
-                t221,
-                t130,
-                qd2
-                    * T::fma(
-                        t139,
-                        t96,
-                        T::fma(
-                            qd6,
-                            t611 - t239 - t187,
-                            T::fma(
-                                qd5,
-                                t609 - t560,
-                                T::fma(qd3, t580 - t382 - t335, qd1 * (t230 - t123)),
-                            ),
-                        ),
-                    ),
-            ),
-        ),
-    );
+    let y4_15 = T::fma(t536, t105, s6 * t535);
+    let y4_16 = T::fma(c6, t535, t537 * t65);
     let y4_17 = T::fma(
-        qd2,
-        T::fma(-qd5, t561, (-t24) * t572),
-        s5 * T::fma(k2 * c4, t113, s2 * t354),
+        s5,
+        T::fma(s4, T::fma(-qd3 * c3, t64, T::fma(-qd2, qd3, -t21) * t12), t300),
+        t166 * t507,
     );
     let y4_18 = k0;
     let y4_19 = k0;
-    let y4_20 = T::fma(
-        t156,
-        t171,
-        T::fma(qd1, T::fma(-k0_5 * t129, t478, qd3 * (t398 - t160)), t192),
-    );
-    let y4_21 = T::fma(
-        t221,
-        t171,
-        T::fma(qd1, T::fma(-k0_5 * t129, t598, qd3 * (t111 - t226)), t145),
-    );
-    let y4_22 = T::fma(-k0_5 * t191, t348, qdd1 * t156);
-    let y4_23 = T::fma(-k0_5 * t308, t348, qdd1 * t221);
-    let y4_24 = s5 * t638;
+    let y4_20 = T::fma(t477, t105, s6 * t476);
+    let y4_21 = T::fma(c6, t476, t405 * t65);
+    let y4_22 = T::fma(t500, t105, s6 * t510);
+    let y4_23 = T::fma(c6, t510, t418 * t65);
+    let y4_24 = s5 * t477;
     let y4_25 = k0;
     let y4_26 = k0;
     let y4_27 = k0;
     let y4_28 = k0;
     let y4_29 = k0;
     let y4_30 = k0;
-    let y4_31 = s5 * t354;
-    let y4_32 = T::fma(
-        -k0_5 * c5,
-        t47,
-        T::fma(qd1, T::fma(-t323, t207, (-k0_5 * t343) * t129), T::fma(s5, t357, t522)),
+    let y4_31 = s5 * t500;
+    let y4_32 = T::fma(c5, -t19 + t254 + t297, t475);
+    let y4_33 = T::fma(-t3, t69, s4 * (t92 + t93));
+    let y4_34 = qdd4 - t212 - t69;
+    let y4_35 = t195;
+    let y4_36 = T::fma(t256, t102, qdd6 * c5);
+    let y4_37 = T::fma(
+        qd2,
+        t492,
+        T::fma(c3, T::fma(t58, t64, -t215), s3 * T::fma(t58, t170, t274)) * t15,
     );
-    let y4_33 = T::fma(-qd3, t176, c4 * s4 * T::fma(-t38, t1, t34));
-    let y4_34 = qdd4 - t209 - t143;
-    let y4_35 = qd5 * T::fma(-c4, t129, t207);
-    let y4_36 = T::fma(t383, t362, qdd6 * c5);
-    let y4_37 = s4
-        * T::fma(-qd2 * c5, t613, s5 * T::fma(qd2, T::fma(-qd3, t576, -t96), -t605));
     let y4_38 = k0;
-    let y4_39 = T::fma(
-        t322,
-        t553,
-        T::fma(
-            qd1,
-            T::fma(-k0_5, t297, T::fma(qd3, t506 - t285, t435)),
-            T::fma(
-                c5,
-                T::fma(k2, t525, s4 * T::fma(-k2, t441, (t372 + t86) * t244)),
-                t30 * t131,
-            ),
-        ),
-    );
+    let y4_39 = T::fma(t8, t130, t479);
     let y4_40 = T::fma(
-        -k0_5 * t75,
-        t602,
-        T::fma(
-            qd1,
-            T::fma(-t286, t207, (-k0_5 * t284) * t129),
-            T::fma(T::fma(k2, t153, qd5 + t372), t439, c5 * t357),
-        ),
+        c5,
+        t474,
+        s5 * T::fma(c4, t282 + t92, T::fma(s4, T::fma(t37 + t228, t59, t94), t19)),
     );
-    let y4_41 = T::fma(qd1, T::fma(-k4 * t207, t240, (-k0_5) * t212), (-k0_5) * t47);
-    let y4_42 = T::fma(c4, t637, t532);
+    let y4_41 = T::fma(t3, t87, s4 * (t86 + t491));
+    let y4_42 = t476;
     let y4_43 = k0;
     let y4_44 = k0;
     let y4_45 = k0;
     let y4_46 = k0;
-    let y4_47 = t638;
+    let y4_47 = t477;
     let y4_48 = k0;
     let y4_49 = k0;
     let y4_50 = k0;
@@ -2355,232 +1866,126 @@ pub fn regressor<T: crate::Real>(
     let y4_52 = k0;
     let y4_53 = k0;
     let y4_54 = k0;
-    let y4_55 = g0 * t542;
-    let y4_56 = g0 * t119;
-    let y4_57 = g0 * t310;
+    let y4_55 = g0 * s5 * t101;
+    let y4_56 = T::fma(c4, s6, s4 * t105) * t501;
+    let y4_57 = T::fma(-s4, t65, c4 * c6) * t501;
     let y5_1 = k0;
     let y5_2 = k0;
     let y5_3 = k0;
     let y5_4 = k0;
-    let y5_5 = T::fma(
-        -k0_5 * t38 * c6,
-        t587,
-        c6 * T::fma(s5, T::fma(s4, T::fma(-k2, t143, -t209), -t493), -t441),
-    );
-    let y5_6 = T::fma(-k0_5 * t38 * s6, t588, s6 * T::fma(s5, t523, t441));
-    let y5_7 = T::fma(-k0_5 * t38, t181, T::fma(c5, t523, -t540));
+    let y5_5 = c6 * T::fma(c5, t184, s5 * t347);
+    let y5_6 = s6 * T::fma(c5, t458, s5 * t351);
+    let y5_7 = T::fma(s5, t184, c5 * t351);
     let y5_8 = k0;
     let y5_9 = k0;
     let y5_10 = T::fma(
-        -k0_5 * s6,
-        t97,
-        T::fma(
-            t262,
-            t243,
-            T::fma(
-                qd3,
-                T::fma(-t317, t205, (-k0_5 * qd3) * t125),
-                T::fma(
-                    qd6 * s6,
-                    T::fma(-k2, t541, T::fma(-k2, t572, -qd6)),
-                    T::fma(
-                        c6,
-                        t375,
-                        qd1
-                            * T::fma(
-                                -k0_5,
-                                t472,
-                                T::fma(
-                                    qd6,
-                                    t250 - t276,
-                                    T::fma(qd4, t252 - t428, qd3 * (t235 - t380 - t409)),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
+        c6,
+        t495,
+        s6 * T::fma(c5, t117 + t390, T::fma(s5, t189 + t388 + t202, -t20)),
     );
     let y5_11 = T::fma(
-        qd6 * t81,
-        t205,
-        T::fma(
-            c6,
-            t145,
-            T::fma(
-                t467,
-                t243,
-                T::fma(
-                    qd3,
-                    T::fma(-k0_5, t536, T::fma(qd4, t126 - t232, t509)),
-                    T::fma(
-                        c6,
-                        T::fma(c6, t48 - qdd5, s6 * T::fma(k2, t88, -t525)),
-                        qd1
-                            * T::fma(
-                                -k0_5,
-                                t633,
-                                T::fma(qd4, t378 - t476, T::fma(qd3, t120 - t291, t469)),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let y5_12 = T::fma(
-        qd3,
-        T::fma(-t31, t293, (-k0_5 * c5) * t296),
-        T::fma(qd1, T::fma(-qd4, t418, T::fma(-t327, t207, (-k0_5 * qd1) * t425)), t48),
-    );
-    let y5_13 = T::fma(
-        t191,
-        t477,
-        T::fma(
-            t431,
-            t243,
-            T::fma(
-                qd3,
-                T::fma(-k0_5, t384, T::fma(qd4, t411 - t410, t261)),
-                T::fma(
-                    c6,
-                    T::fma(-k2, t295, s6 * T::fma(k2, qdd5, (t545 + t87) * t205)),
-                    T::fma(
-                        qd1,
+        t6,
+        t263,
+        c6
+            * T::fma(
+                s6,
+                t251 + t494 + t341,
+                c6
+                    * T::fma(
+                        c4,
+                        -qdd3 - t70,
                         T::fma(
-                            -k0_5,
-                            t627,
-                            T::fma(qd4, t379 - t490, T::fma(qd3, t518 - t341, t595)),
+                            s4,
+                            t337,
+                            T::fma(
+                                c5,
+                                T::fma(qd6, t194, c5 * t205),
+                                T::fma(s5, T::fma(qd6, t142, t390 + t203), -qdd5),
+                            ),
                         ),
-                        t49 * t88,
                     ),
-                ),
             ),
-        ),
     );
-    let y5_14 = T::fma(
-        -k0_5 * t35,
-        t74,
-        T::fma(
-            qdd1,
-            t276,
-            T::fma(
-                qd3,
-                T::fma(-t204, t205, (-k0_5 * qd3) * t169),
+    let y5_12 = T::fma(t4, t205, s5 * (t390 + t203));
+    let y5_13 = T::fma(
+        qd6 * t6,
+        t253,
+        c6
+            * T::fma(
+                c6,
                 T::fma(
-                    T::fma(k2, t572, qd6 + t545),
-                    t599,
-                    T::fma(
-                        s6,
-                        t375,
-                        qd1
-                            * T::fma(
-                                -k0_5,
-                                t436,
+                    c5,
+                    t336 + t163,
+                    T::fma(s5, T::fma(c4, t89 + t491, t319 + t221 + t40), t251),
+                ),
+                s6
+                    * T::fma(
+                        c4,
+                        t296,
+                        T::fma(
+                            s4,
+                            T::fma(qd3, t29 + t118, t312),
+                            T::fma(
+                                c5,
+                                T::fma(qd6, T::fma(k4, t74, t91), c5 * t208),
                                 T::fma(
-                                    qd6,
-                                    t275 - t249,
-                                    T::fma(qd4, t355 - t433, qd3 * (t236 - t547 - t238)),
+                                    s5,
+                                    T::fma(
+                                        c5,
+                                        T::fma(
+                                            qd1,
+                                            T::fma(-k4, t364, t25),
+                                            T::fma(c4, T::fma(k4, t93, t84), t41 + t53),
+                                        ),
+                                        T::fma(qd6, t146, t207),
+                                    ),
+                                    t44,
                                 ),
                             ),
+                        ),
                     ),
-                ),
             ),
-        ),
     );
-    let y5_15 = T::fma(
-        qdd2 * c6,
-        t289,
-        T::fma(
-            -k0_5 * c6 * t458,
-            t94,
-            T::fma(
-                qd2,
-                T::fma(
-                    t607,
-                    t344,
-                    T::fma(qd2 * c6, t465, T::fma(-k2, t95, -t607) * t344),
-                ),
-                (-t130) * t344,
+    let y5_14 = T::fma(
+        s6,
+        t495,
+        c6
+            * T::fma(
+                c5,
+                t129 + t392,
+                T::fma(s5, T::fma(c5, T::fma(t149, t74, t146 * t60), t188 + t391), t20),
             ),
-        ),
     );
-    let y5_16 = T::fma(
-        qdd2 * s6,
-        t464,
-        T::fma(
-            -k0_5 * s6 * t454,
-            t94,
-            T::fma(
-                qd2,
-                T::fma(t559, t205, T::fma(qd2 * s6, t290, T::fma(k2, t95, t607) * t491)),
-                t130 * t491,
-            ),
-        ),
-    );
+    let y5_15 = c6 * T::fma(c5, t531, s5 * t535);
+    let y5_16 = s6 * T::fma(c5, t532, s5 * T::fma(s4, t299, t534));
     let y5_17 = T::fma(
-        qdd2,
-        t507,
-        T::fma(
-            -k0_5 * t501,
-            t94,
-            T::fma(qd2, T::fma(k2, t369, T::fma(qd2, t166, t562)), t130 * t19),
-        ),
+        s5,
+        t531,
+        c5 * T::fma(s4, T::fma(t364 + t48, t64, s2 * T::fma(-c3, t408, qdd1)), t534),
     );
     let y5_18 = k0;
     let y5_19 = k0;
-    let y5_20 = T::fma(-k0_5 * t466, t361, c6 * T::fma(s5, -t349 + t532, t600));
-    let y5_21 = T::fma(-k0_5 * t463, t538, s6 * T::fma(s5, t533, -t600));
-    let y5_22 = T::fma(-k0_5 * c6, t466, (-qdd1) * t344);
-    let y5_23 = T::fma(-k0_5 * s6, t463, qdd1 * t491);
-    let y5_24 = T::fma(-k0_5 * c3, t511, T::fma(c5, t533, t602));
+    let y5_20 = c6 * T::fma(c5, t95, s5 * t476);
+    let y5_21 = s6 * T::fma(c5, t96, s5 * t406);
+    let y5_22 = c6 * T::fma(s5, t510, t379);
+    let y5_23 = s6 * T::fma(s5, t393, -t379);
+    let y5_24 = T::fma(s5, t95, c5 * t406);
     let y5_25 = k0;
     let y5_26 = k0;
     let y5_27 = k0;
     let y5_28 = k0;
     let y5_29 = k0;
     let y5_30 = k0;
-    let y5_31 = T::fma(-k0_5, t511, t351);
-    let y5_32 = T::fma(
-        s4,
-        T::fma(t34, t5, t441),
-        T::fma(
-            qd1,
-            T::fma(
-                k2 * t19,
-                t345,
-                T::fma(-k0_5 * t266, t153, qd3 * (t106 + t121 - t272)),
-            ),
-            T::fma(k2 * t3, t78, T::fma(qdd1, t319, -t525)),
-        ),
-    );
+    let y5_31 = T::fma(c5, t393, t380);
+    let y5_32 = t494 + t341;
     let y5_33 = k0;
     let y5_34 = k0;
-    let y5_35 = T::fma(
-        c4,
-        qdd3 + t144,
-        T::fma(s4, T::fma(qd3, -qd4 - t440, t171), qdd5),
-    );
-    let y5_36 = qd6 * T::fma(-qd1, t319, t205 - t294);
-    let y5_37 = qd2 * t19 * t607;
+    let y5_35 = T::fma(s4, T::fma(qd3, -qd4 - t100, t305), qdd5 + t98);
+    let y5_36 = t263;
+    let y5_37 = qd4 * s4 * t507;
     let y5_38 = k0;
-    let y5_39 = T::fma(
-        qd3,
-        T::fma(-k4 * t19, t205, (-k0_5) * t89),
-        T::fma(
-            qd1,
-            T::fma(-qd4, t427, T::fma(-t421, t207, (-k0_5 * qd1) * t197)),
-            (-k0_5) * t97,
-        ),
-    );
-    let y5_40 = T::fma(
-        s4,
-        -t540 + t133,
-        T::fma(
-            qd1,
-            T::fma(-k2, t304, T::fma(-k0_5 * t322, t153, qd3 * (-t134 + t213 - t332))),
-            T::fma(-k2 * t78, t5, t248 - t363),
-        ),
-    );
+    let y5_39 = T::fma(t4, t389, s5 * (t388 + t202));
+    let y5_40 = T::fma(s5, T::fma(c4, t330, s4 * T::fma(t138, t59, -qdd3)), c5 * t493);
     let y5_41 = k0;
     let y5_42 = k0;
     let y5_43 = k0;
@@ -2595,194 +2000,88 @@ pub fn regressor<T: crate::Real>(
     let y5_52 = k0;
     let y5_53 = k0;
     let y5_54 = k0;
-    let y5_55 = g0 * t319;
-    let y5_56 = c6 * t255;
-    let y5_57 = -s6 * t255;
+    let y5_55 = g0 * t517;
+    let y5_56 = t557 * t66;
+    let y5_57 = (-t278 - t555) * t104;
     let y6_1 = k0;
     let y6_2 = k0;
     let y6_3 = k0;
     let y6_4 = k0;
-    let y6_5 = T::fma(
-        qd1,
-        T::fma(-k0_5 * qd1, t183, qd3 * (t310 - t146)),
-        T::fma(-k0_5 * t34, t225, T::fma(qdd3, t479, t336)),
-    );
-    let y6_6 = T::fma(
-        t188,
-        t209,
-        T::fma(
-            qd1,
-            T::fma(-k0_5 * qd1, t196, qd3 * (t194 - t119)),
-            T::fma(-k0_5 * t34, t407, t179),
-        ),
-    );
+    let y6_5 = T::fma(c6, t349, s6 * t469);
+    let y6_6 = T::fma(s6, t350, c6 * t469);
     let y6_7 = k0;
     let y6_8 = k0;
     let y6_9 = k0;
     let y6_10 = T::fma(
-        qdd1,
-        t164,
-        T::fma(
-            c6,
-            t90,
-            T::fma(
-                s6,
-                t574,
-                T::fma(
-                    qd3,
-                    T::fma(
-                        k2 * t93,
-                        t27,
-                        T::fma(-k0_5 * t535, t244, qd4 * (-t4 - t175)),
-                    ),
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            -k0_5,
-                            t632,
-                            T::fma(
-                                qd5,
-                                -t250 + t276,
-                                T::fma(
-                                    qd4,
-                                    t233 + t310 - t417,
-                                    qd3 * (-t104 + t502 - t274 - t368),
-                                ),
-                            ),
-                        ),
-                        qdd3 * t305,
-                    ),
-                ),
-            ),
-        ),
+        s6,
+        T::fma(c5, t473, s5 * T::fma(c4, T::fma(t229, t59, t86), qdd4 - t212 + t414)),
+        c6 * T::fma(c4, t164, T::fma(c5, T::fma(c5, t206, t391), qdd5 + t331)),
     );
     let y6_11 = T::fma(
-        qd4,
-        T::fma(-t81, t439, (-k0_5 * c6) * t557),
+        t5,
         T::fma(
-            qd3,
-            T::fma(-qd5, t508, T::fma(-t258, t205, (-k0_5 * qd3) * t471)),
-            T::fma(
-                qd1,
-                T::fma(
-                    -qd5,
-                    t468,
-                    T::fma(-qd4, t473, T::fma(-qd3, t578, (-k0_5 * qd1) * t596)),
-                ),
-                (-t36) * t582,
-            ),
+            c5,
+            T::fma(qd3, -t59 - t166, c4 * T::fma(t231, t59, t94)),
+            s5 * T::fma(t143, t209, T::fma(t143, t75, qd5 * t143)),
         ),
+        s6
+            * T::fma(
+                s6,
+                T::fma(
+                    c5,
+                    T::fma(qd3, t193, c4 * T::fma(t233, t59, t86)),
+                    s5 * T::fma(t142, t209, T::fma(t142, t75, t148)),
+                ),
+                c6 * t396,
+            ),
     );
     let y6_12 = k0;
     let y6_13 = T::fma(
-        qd4,
-        T::fma(-k4 * t93, t170, (-k0_5) * t91),
-        T::fma(
-            qd3,
-            T::fma(-qd5, t260, T::fma(-t510, t205, (-k0_5 * qd3) * t259)),
-            T::fma(
-                qd1,
+        t5,
+        t396,
+        s6
+            * T::fma(
+                c6,
                 T::fma(
-                    -qd5,
-                    t594,
-                    T::fma(-qd4, t280, T::fma(-qd3, t591, (-k0_5 * qd1) * t257)),
+                    c5,
+                    T::fma(
+                        qd3,
+                        T::fma(k4, t59, k4 * t166),
+                        c4 * T::fma(s4, T::fma(k4, t17, (-k4) * t67), t259),
+                    ),
+                    s5 * T::fma(t149, t209, T::fma(t149, t75, t150)),
                 ),
-                (-k0_5 * t36) * t49,
+                s6
+                    * T::fma(
+                        qd1,
+                        t373 - qd1,
+                        T::fma(c4, t257 + t92, T::fma(c5, t207 + t392, t19 - t18 + t192)),
+                    ),
             ),
-        ),
     );
     let y6_14 = T::fma(
-        qdd1,
-        t434,
+        c6,
         T::fma(
-            c6,
-            T::fma(-k2, t573, -t525),
-            T::fma(
-                s6,
-                t90,
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k2 * qd5,
-                        t344,
-                        T::fma(-k0_5 * t358, t244, qd4 * (-t0 - t483)),
-                    ),
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            -k0_5,
-                            t626,
-                            T::fma(
-                                qd5,
-                                t249 - t275,
-                                T::fma(
-                                    qd4,
-                                    -t154 + t119 - t420,
-                                    qd3 * (-t365 + t122 - t270 - t544),
-                                ),
-                            ),
-                        ),
-                        t117,
-                    ),
-                ),
-            ),
+            c5,
+            t130 + t180 + t400,
+            s5 * T::fma(c4, T::fma(t225, t59, t94), t212 - qdd4 + t416),
         ),
-    );
-    let y6_15 = T::fma(
-        qdd2,
-        t567,
-        T::fma(
-            -k0_5 * t512,
-            t94,
-            T::fma(
-                t305,
-                t130,
-                qd2
-                    * T::fma(
-                        qd2,
-                        T::fma(t576, t4, s6 * t514),
-                        T::fma(qd4, t315 + t334 - t606, qd1 * (t314 - t151)),
-                    ),
+        s6
+            * T::fma(
+                t151,
+                t74,
+                T::fma(c5, T::fma(c5, t204 + t165, t391), qdd5 + t331 + t98),
             ),
-        ),
     );
-    let y6_16 = T::fma(
-        qdd2,
-        t612,
-        T::fma(
-            -k0_5 * t517,
-            t94,
-            T::fma(
-                t188,
-                t130,
-                qd2
-                    * T::fma(
-                        qd2,
-                        t515,
-                        T::fma(qd4, t187 + t239 - t611, qd1 * (t200 - t124)),
-                    ),
-            ),
-        ),
-    );
+    let y6_15 = T::fma(c6, t536, s6 * t538);
+    let y6_16 = T::fma(s6, t537, c6 * t538);
     let y6_17 = k0;
     let y6_18 = k0;
     let y6_19 = k0;
-    let y6_20 = T::fma(
-        t305,
-        t171,
-        T::fma(
-            qd1,
-            T::fma(-k0_5 * t512, t129, qd3 * (t147 - t309)),
-            T::fma(-t34, t479, qdd3 * t221),
-        ),
-    );
-    let y6_21 = T::fma(
-        qd1,
-        T::fma(-k0_5 * t517, t129, qd3 * (t118 - t195)),
-        T::fma(-t34, t170, T::fma(qdd3, t396, t203)),
-    );
-    let y6_22 = T::fma(-k0_5 * t38, t512, qdd1 * t305);
-    let y6_23 = T::fma(-k0_5 * t38, t517, qdd1 * t188);
+    let y6_20 = T::fma(c6, t477, s6 * t478);
+    let y6_21 = T::fma(s6, t405, c6 * t478);
+    let y6_22 = T::fma(c6, t500, s6 * t511);
+    let y6_23 = T::fma(s6, t418, c6 * t511);
     let y6_24 = k0;
     let y6_25 = k0;
     let y6_26 = k0;
@@ -2796,13 +2095,9 @@ pub fn regressor<T: crate::Real>(
     let y6_34 = k0;
     let y6_35 = k0;
     let y6_36 = T::fma(
-        qd1,
-        t237 + t331,
-        T::fma(
-            c5,
-            qdd4 + t214,
-            T::fma(s5, T::fma(qd4, t364 - qd5 + t153, t366), T::fma(qdd1, t262, qdd6)),
-        ),
+        c5,
+        T::fma(t133, t59, qdd4 - t212 + t71),
+        T::fma(s5, T::fma(s4, t97, T::fma(c4, t337, t148)), qdd6),
     );
     let y6_37 = k0;
     let y6_38 = k0;
@@ -2823,8 +2118,8 @@ pub fn regressor<T: crate::Real>(
     let y6_53 = k0;
     let y6_54 = k0;
     let y6_55 = k0;
-    let y6_56 = g0 * (-t136 + t112);
-    let y6_57 = g0 * (-t135 + t161);
+    let y6_56 = T::fma(t66, t101, t516 * t104);
+    let y6_57 = T::fma(-t101, t104, t516 * t66);
     Regressor {
         y1: [
             y1_1,
