@@ -34,37 +34,44 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// (sin x, cos x) on four lanes for |x| ≤ FAST_LIMIT. The quadrant is chosen
-/// arithmetically (multiplications by 0, 1 and −1 are exact), so that every step is a
-/// vector instruction; the sign of a zero result is not kept.
-#[inline(always)]
-pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
-    use wide::f64x4;
-    let n = (x * f64x4::splat(TWO_OVER_PI)).round();
-    let r = ((x - n * f64x4::splat(PIO2_1)) - n * f64x4::splat(PIO2_2)) - n * f64x4::splat(PIO2_2T);
-    let z = r * r;
-    let k = |c: f64| f64x4::splat(c);
-    let sin_r =
-        r + r * z * (k(S1) + z * (k(S2) + z * (k(S3) + z * (k(S4) + z * (k(S5) + z * k(S6))))));
-    let hz = k(0.5) * z;
-    let w = k(1.0) - hz;
-    let poly = z * z * (k(C1) + z * (k(C2) + z * (k(C3) + z * (k(C4) + z * (k(C5) + z * k(C6))))));
-    let cos_r = w + (((k(1.0) - w) - hz) + poly);
-    // n = 4a + 2h + odd: odd swaps sin and cos, h negates both.
-    let half = (n * k(0.5)).floor();
-    let odd = n - k(2.0) * half;
-    let h = half - k(2.0) * (half * k(0.5)).floor();
-    let sign = k(1.0) - k(2.0) * h;
-    let even = k(1.0) - odd;
-    let s = (sin_r * even + cos_r * odd) * sign;
-    let c = (cos_r * even - sin_r * odd) * sign;
-    (s, c)
+/// Defines `(sin x, cos x)` on the lanes of a `wide` vector for |x| ≤ FAST_LIMIT. The
+/// quadrant is chosen arithmetically (multiplications by 0, 1 and −1 are exact), so that
+/// every step is a vector instruction; the sign of a zero result is not kept.
+macro_rules! fast_lanes {
+    ($name:ident, $t:ty) => {
+        #[inline(always)]
+        pub(crate) fn $name(x: $t) -> ($t, $t) {
+            let k = |c: f64| <$t>::splat(c);
+            let n = (x * k(TWO_OVER_PI)).round();
+            let r = ((x - n * k(PIO2_1)) - n * k(PIO2_2)) - n * k(PIO2_2T);
+            let z = r * r;
+            let sin_r = r + r
+                * z
+                * (k(S1) + z * (k(S2) + z * (k(S3) + z * (k(S4) + z * (k(S5) + z * k(S6))))));
+            let hz = k(0.5) * z;
+            let w = k(1.0) - hz;
+            let poly =
+                z * z * (k(C1) + z * (k(C2) + z * (k(C3) + z * (k(C4) + z * (k(C5) + z * k(C6))))));
+            let cos_r = w + (((k(1.0) - w) - hz) + poly);
+            // n = 4a + 2h + odd: odd swaps sin and cos, h negates both.
+            let half = (n * k(0.5)).floor();
+            let odd = n - k(2.0) * half;
+            let h = half - k(2.0) * (half * k(0.5)).floor();
+            let sign = k(1.0) - k(2.0) * h;
+            let even = k(1.0) - odd;
+            let s = (sin_r * even + cos_r * odd) * sign;
+            let c = (cos_r * even - sin_r * odd) * sign;
+            (s, c)
+        }
+    };
 }
+fast_lanes!(fast_x4, wide::f64x4);
 
 /// sin and cos of the six joint angles.
 #[inline]
 pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
-    // Two vectors of four lanes (the last two lanes of the second are padding).
+    // Two vectors of four lanes (the last two lanes of the second are padding; eight-lane
+    // vectors measured slower here).
     let (sa, ca) = fast_x4(wide::f64x4::new([q[0], q[1], q[2], q[3]]));
     let (sb, cb) = fast_x4(wide::f64x4::new([q[4], q[5], 0.0, 0.0]));
     let (sa, ca, sb, cb) = (sa.to_array(), ca.to_array(), sb.to_array(), cb.to_array());
