@@ -41,7 +41,7 @@ pub fn load_sources(files: &[SourceFile]) -> Result<Spec, Diagnostics> {
     for (file_idx, file) in files.iter().enumerate() {
         let (tokens, lex_errors) = lexer::lex(file_idx, &file.text);
         diags.extend(lex_errors);
-        let (items, parse_errors) = parser::parse(file_idx, &tokens);
+        let (items, parse_errors) = parser::parse(&tokens);
         diags.extend(parse_errors);
         parsed.push(items);
     }

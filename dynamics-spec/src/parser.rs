@@ -5,12 +5,11 @@ use crate::lexer::{Tok, Token};
 use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock};
 
 /// Parses the tokens of one file.
-pub(crate) fn parse(file: usize, tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
+pub(crate) fn parse(tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
     let mut p = Parser {
         tokens,
         pos: 0,
         errors: Vec::new(),
-        file,
         context: String::new(),
     };
     let mut items = Vec::new();
@@ -37,8 +36,6 @@ struct Parser<'a> {
     tokens: &'a [Token],
     pos: usize,
     errors: Vec<Diagnostic>,
-    #[allow(dead_code)]
-    file: usize,
     /// `name (label)` of the item being parsed, for messages.
     context: String,
 }
