@@ -59,7 +59,7 @@ enum Torques {
 
 /// The nodes of τ (or of C q̇ + G, without the M q̈ term) in the DAG of `md`, which must
 /// also hold G. C q̇ is written as Ṁ q̇ − ½ q̇ᵀ (∂M/∂q_k) q̇, which equals C q̇ for the
-/// Christoffel C and costs fewer operations.
+/// Christoffel C, with the directional derivatives ∂(M q̇)/∂q_i shared by both terms.
 fn torque_nodes(
     md: &mut MassDerivatives,
     g: &[dag::NodeId; 6],
@@ -74,6 +74,19 @@ fn torque_nodes(
             None => dag.constant(f64::NAN),
         })
         .collect();
+    // g[i][k] = ∂(M q̇)_k/∂q_i = Σ_l ∂_i M_kl q̇_l, shared by both terms below:
+    // c_k = Σ_i q̇_i g[i][k] − ½ Σ_j q̇_j g[k][j]   (Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q_k).
+    let gd: Vec<Vec<dag::NodeId>> = (0..6)
+        .map(|i| {
+            (0..6)
+                .map(|k| {
+                    let terms: Vec<dag::NodeId> =
+                        (0..6).map(|l| dag.mul(&[d[i][k][l], qd[l]])).collect();
+                    dag.add(&terms)
+                })
+                .collect()
+        })
+        .collect();
     let half = dag.constant(-0.5);
     std::array::from_fn(|k| {
         let mut terms = vec![g[k]];
@@ -81,14 +94,8 @@ fn torque_nodes(
             if with_inertia {
                 terms.push(dag.mul(&[md.m[k][j], qdd[j]]));
             }
-            // (Ṁ q̇)_k = Σ_j Σ_i ∂_i M_kj q̇_i q̇_j
-            for i in 0..6 {
-                terms.push(dag.mul(&[d[i][k][j], qd[i], qd[j]]));
-            }
-            // −½ q̇ᵀ ∂_k M q̇
-            for i in 0..6 {
-                terms.push(dag.mul(&[half, d[k][i][j], qd[i], qd[j]]));
-            }
+            terms.push(dag.mul(&[gd[j][k], qd[j]]));
+            terms.push(dag.mul(&[half, gd[k][j], qd[j]]));
         }
         dag.add(&terms)
     })

@@ -110,468 +110,789 @@ pub fn bias_forces<T: crate::Real>(
     let t27 = s4 * s4;
     let t28 = p6 * c6;
     let t29 = s4 * s5;
-    let t30 = s4 * t7;
-    let t31 = -k2 * t12;
-    let t32 = t8 + t31;
-    let t33 = -t6 + t12;
-    let t34 = qd2 * qd2;
-    let t35 = qd3 * qd3;
-    let t36 = -k2 * t1;
-    let t37 = T::fma(k2, t14, t36);
-    let t38 = s5 * t37;
-    let t39 = -t1 + t14;
-    let t40 = -k2 * t6;
-    let t41 = -k2 + t40;
-    let t42 = c3 * T::fma(t5, t41, k4 + t40);
-    let t43 = k4 + t17;
-    let t44 = T::fma(-k2, t14, k2 * t1);
-    let t45 = k2 + t36;
+    let t30 = -k2 * t12;
+    let t31 = t8 + t30;
+    let t32 = -t6 + t12;
+    let t33 = -k2 * t1;
+    let t34 = T::fma(k2, t14, t33);
+    let t35 = s5 * t34;
+    let t36 = -t1 + t14;
+    let t37 = -k2 * t6;
+    let t38 = -k2 + t37;
+    let t39 = c3 * T::fma(t5, t38, k4 + t37);
+    let t40 = k4 + t17;
+    let t41 = T::fma(-k2, t14, k2 * t1);
+    let t42 = k1 + t6;
+    let t43 = k1 + t37;
+    let t44 = p5 * c3;
+    let t45 = k2 + t33;
     let t46 = -k1 + t1;
     let t47 = k1 - t1;
     let t48 = -k2 * t5;
     let t49 = T::fma(k2, t27, t48);
-    let t50 = t5 * t33;
-    let t51 = t5 * t16;
-    let t52 = k2 * t12;
-    let t53 = t40 + t52;
-    let t54 = -k2 + t8;
-    let t55 = k2 + t8;
-    let t56 = t9 * (k2 + t40);
-    let t57 = t7 * t54;
-    let t58 = k1 + t6;
-    let t59 = -k1 - t6;
-    let t60 = p5 * c3;
-    let t61 = k1 + t40;
-    let t62 = -k2 * p40 * t6;
-    let t63 = -k1 + t8;
-    let t64 = T::fma(-k2, t27, t11);
-    let t65 = -t6 + t12 + t51;
-    let t66 = p5 * c6;
-    let t67 = t9 - t7;
-    let t68 = -p25 * c5;
-    let t69 = s4 * (t68 - p36);
-    let t70 = p5 * s6;
-    let t71 = c5 * (t28 + t70);
-    let t72 = c5 * T::fma(p37, s4, t28 + t70);
-    let t73 = s5 * c3;
-    let t74 = c6 * p12;
-    let t75 = s3 * p21;
-    let t76 = s2 * p16;
-    let t77 = c2 * p17;
-    let t78 = c6 * t2;
-    let t79 = s6 * t2;
-    let t80 = t79 + t3;
-    let t81 = s3 * t73;
-    let t82 = c3 * t2;
-    let t83 = c6 * t73;
-    let t84 = s6 * t73;
-    let t85 = s3 * t2;
-    let t86 = t78 - t0;
-    let t87 = c4 * t73;
-    let t88 = c5 * t0;
-    let t89 = t0 * t73;
-    let t90 = -p21 * t86;
-    let t91 = p22 * t80;
-    let t92 = p15 * t86;
-    let t93 = t73 + t85;
-    let t94 = c3 * p34 * (t5 - t27);
-    let t95 = p33 * T::fma(k2 * t5, t73, t85 - t73);
-    let t96 = T::fma(t61, t0, t78);
-    let t97 = p33 * t93;
-    let t98 = s4 * p13 * t33;
-    let t99 = p15 * t96;
-    let t100 = s5 * s3;
-    let t101 = c5 * c3;
-    let t102 = s2 * p17;
-    let t103 = c2 * p16;
-    let t104 = t2 * p33;
-    let t105 = t75 * t86;
-    let t106 = t77 * t80;
-    let t107 = s3 * t101;
-    let t108 = c3 * t3;
-    let t109 = s3 * t3;
-    let t110 = c4 * t100;
-    let t111 = t3 * t101;
-    let t112 = c6 * t100;
-    let t113 = s6 * t100;
-    let t114 = c5 * t3;
-    let t115 = t114 + t22;
-    let t116 = t3 * t100;
-    let t117 = t110 - t101;
-    let t118 = -k2 * t100;
-    let t119 = -k4 * t100;
-    let t120 = k2 * t100;
-    let t121 = t27 * t101;
-    let t122 = s5 * p12 * t67;
-    let t123 = t2 * t100;
-    let t124 = t0 * t100;
-    let t125 = t82 - t100;
-    let t126 = p41 * t125;
-    let t127 = p37 * t125;
-    let t128 = T::fma(s6, t93, t109);
-    let t129 = s6 * t125;
-    let t130 = t108 + t129;
-    let t131 = -k2 * t89;
-    let t132 = T::fma(t16, t3, t79);
-    let t133 = T::fma(c2, t125, s2 * t93);
-    let t134 = c6 * p14;
-    let t135 = s6 * p15;
-    let t136 = s2 * p18;
-    let t137 = c4 * p34;
-    let t138 = t86 * t103;
-    let t139 = T::fma(-k2, t134, (-p12) * s6);
-    let t140 = t18 - t88;
-    let t141 = k2 * t81;
-    let t142 = -k2 * t88;
-    let t143 = p6 * t140;
-    let t144 = t117 * t135;
-    let t145 = -k4 * t123;
-    let t146 = k4 * t123;
-    let t147 = s3 * t143;
-    let t148 = c5 * s3;
-    let t149 = s4 * p33;
-    let t150 = s6 * p17;
-    let t151 = s5 * p11;
-    let t152 = t3 * t73;
-    let t153 = c2 * p18;
-    let t154 = s2 * t115;
-    let t155 = p6 * t86;
-    let t156 = t29 * p18 * t26;
-    let t157 = t74 * t80;
-    let t158 = -k2 * t148;
-    let t159 = k2 * t82;
-    let t160 = t148 + t87;
-    let t161 = t88 - t18;
-    let t162 = k4 * t82;
-    let t163 = k8 * t82;
-    let t164 = -k2 * t82;
-    let t165 = -k4 * t82;
-    let t166 = T::fma(-t27, t73, c4 * t160);
-    let t167 = t100 - t82;
-    let t168 = t118 + t162;
-    let t169 = t163 + t119;
-    let t170 = t120 + t164;
-    let t171 = t100 + t164;
-    let t172 = t162 + t119;
-    let t173 = k4 * t152;
-    let t174 = -t100 + t162;
-    let t175 = k2 * t152;
-    let t176 = t159 - t100;
-    let t177 = p41 * T::fma(c4, t176, -t101);
-    let t178 = T::fma(c2, t93, s2 * t167);
-    let t179 = T::fma(c2, t160, s2 * t117);
-    let t180 = c3 * p22 * t140;
-    let t181 = c3 * t74 * t161;
-    let t182 = T::fma(t55, t18, t142);
-    let t183 = c6 * p15;
-    let t184 = c3 * p21;
-    let t185 = c2 * t140;
-    let t186 = p5 * t115;
-    let t187 = t0 * t101;
-    let t188 = t60 * t86;
-    let t189 = t74 * t128;
-    let t190 = t75 * t161;
-    let t191 = t149 * t174;
-    let t192 = t151 * T::fma(k4, t88, -t18);
-    let t193 = c5 * t183;
-    let t194 = -k2 * t19;
-    let t195 = c3 * T::fma(p7, t4, -p35);
-    let t196 = s4 * p37 * t73;
-    let t197 = k2 * t79;
-    let t198 = -k2 * t79;
-    let t199 = T::fma(t10, t21, k2 * c6 * t22);
-    let t200 = p12 * t199;
-    let t201 = -t3 - t79;
-    let t202 = p11 * t201;
-    let t203 = p11 * T::fma(t61, t3, -t79);
-    let t204 = t77 * t201;
-    let t205 = t160 * t183;
-    let t206 = T::fma(s5, t171, -t19);
-    let t207 = c5 * p13 * T::fma(c4, t167, t121);
-    let t208 = p11 * T::fma(s6, T::fma(s5, t120 + t165, t194), -t152);
-    let t209 = p15 * T::fma(c6, T::fma(s5, t168, k2 * t19), -t89);
-    let t210 = c4 * c3;
-    let t211 = s5 * c5;
-    let t212 = t0 * s3;
-    let t213 = s6 * p22;
-    let t214 = t3 * t45;
-    let t215 = t4 * p37;
-    let t216 = p24 * t140;
-    let t217 = t60 * t161;
-    let t218 = s6 * t211;
-    let t219 = c6 * t211;
-    let t220 = k2 * t78;
-    let t221 = -k2 * t78;
-    let t222 = t0 - t78;
-    let t223 = T::fma(c6, t93, -t212);
-    let t224 = p15 * t223;
-    let t225 = t75 * t222;
-    let t226 = t60 * t222;
-    let t227 = p11
+    let t50 = -k1 - t6;
+    let t51 = k2 + t8;
+    let t52 = -k2 * p40 * t6;
+    let t53 = t5 * t32;
+    let t54 = t5 * t16;
+    let t55 = k2 * t12;
+    let t56 = t37 + t55;
+    let t57 = -k2 + t8;
+    let t58 = t9 * (k2 + t37);
+    let t59 = t7 * t57;
+    let t60 = -k1 + t8;
+    let t61 = T::fma(-k2, t27, t11);
+    let t62 = -p25 * c5;
+    let t63 = -t6 + t12 + t54;
+    let t64 = p5 * c6;
+    let t65 = p5 * s6;
+    let t66 = t9 - t7;
+    let t67 = s5 * c3;
+    let t68 = c6 * p12;
+    let t69 = s2 * p16;
+    let t70 = c2 * p17;
+    let t71 = c6 * t2;
+    let t72 = s6 * t2;
+    let t73 = t72 + t3;
+    let t74 = s3 * t67;
+    let t75 = c3 * t2;
+    let t76 = c6 * t67;
+    let t77 = s6 * t67;
+    let t78 = s3 * t2;
+    let t79 = t71 - t0;
+    let t80 = c4 * t67;
+    let t81 = c5 * t0;
+    let t82 = t0 * t67;
+    let t83 = -p24 * t79;
+    let t84 = p22 * t73;
+    let t85 = t67 + t78;
+    let t86 = T::fma(t43, t0, t71);
+    let t87 = s5 * s3;
+    let t88 = c5 * c3;
+    let t89 = s2 * p17;
+    let t90 = c2 * p16;
+    let t91 = s3 * t88;
+    let t92 = c3 * t3;
+    let t93 = s3 * t3;
+    let t94 = c4 * t87;
+    let t95 = t3 * t88;
+    let t96 = c6 * t87;
+    let t97 = s6 * t87;
+    let t98 = c5 * t3;
+    let t99 = t98 + t22;
+    let t100 = p5 * t99;
+    let t101 = p22 * t99;
+    let t102 = t3 * t87;
+    let t103 = t94 - t88;
+    let t104 = -k2 * t87;
+    let t105 = -k4 * t87;
+    let t106 = k2 * t87;
+    let t107 = t27 * t88;
+    let t108 = t2 * t87;
+    let t109 = t0 * t87;
+    let t110 = t75 - t87;
+    let t111 = p41 * t110;
+    let t112 = T::fma(s6, t85, t93);
+    let t113 = t79 * t90;
+    let t114 = s6 * t110;
+    let t115 = t92 + t114;
+    let t116 = -k2 * t82;
+    let t117 = T::fma(t16, t3, t72);
+    let t118 = -t79 * t89;
+    let t119 = T::fma(c2, t110, s2 * t85);
+    let t120 = c6 * p14;
+    let t121 = c2 * s4;
+    let t122 = s2 * p18;
+    let t123 = s6 * p15;
+    let t124 = p21 * t79;
+    let t125 = T::fma(-k2, t120, (-p12) * s6);
+    let t126 = k2 * t75;
+    let t127 = t18 - t81;
+    let t128 = k4 * t75;
+    let t129 = k8 * t75;
+    let t130 = k2 * t74;
+    let t131 = c3 * p6 * t73;
+    let t132 = -k2 * t75;
+    let t133 = -k4 * t75;
+    let t134 = -k2 * t81;
+    let t135 = p6 * t127;
+    let t136 = t87 - t75;
+    let t137 = t104 + t128;
+    let t138 = t129 + t105;
+    let t139 = s3 * t135;
+    let t140 = t106 + t132;
+    let t141 = t87 + t132;
+    let t142 = -t87 + t128;
+    let t143 = t128 + t105;
+    let t144 = t126 - t87;
+    let t145 = T::fma(c2, t85, s2 * t136);
+    let t146 = c5 * s3;
+    let t147 = c3 * p21;
+    let t148 = s6 * p17;
+    let t149 = t3 * t67;
+    let t150 = c2 * p18;
+    let t151 = s2 * t99;
+    let t152 = p6 * t79;
+    let t153 = p18 * t29;
+    let t154 = -k2 * t146;
+    let t155 = t146 + t80;
+    let t156 = t81 - t18;
+    let t157 = T::fma(-t27, t67, c4 * t155);
+    let t158 = -s3 * t152;
+    let t159 = t99 * t147;
+    let t160 = -k4 * t108;
+    let t161 = k4 * t149;
+    let t162 = k2 * t149;
+    let t163 = k4 * t108;
+    let t164 = T::fma(c2, t155, s2 * t103);
+    let t165 = p17 * t156;
+    let t166 = t4 * t150;
+    let t167 = c3 * p22 * t127;
+    let t168 = T::fma(t51, t18, t134);
+    let t169 = T::fma(-t73, t70, t166 + t113);
+    let t170 = qd1 * t169;
+    let t171 = c4 * c3;
+    let t172 = c6 * p15;
+    let t173 = s5 * p11;
+    let t174 = c2 * t127;
+    let t175 = -k2 * t19;
+    let t176 = k2 * t72;
+    let t177 = -k2 * t72;
+    let t178 = c3 * p6 * t99;
+    let t179 = T::fma(t10, t21, k2 * c6 * t22);
+    let t180 = -t3 - t72;
+    let t181 = p23 * t180;
+    let t182 = t180 * t69;
+    let t183 = T::fma(s5, t141, -t19);
+    let t184 = t180 * t147;
+    let t185 = T::fma(-t180, t70, -t166 - t113);
+    let t186 = qd1 * t185;
+    let t187 = s4 * c3;
+    let t188 = s5 * c5;
+    let t189 = t0 * s3;
+    let t190 = s6 * p22;
+    let t191 = t3 * t45;
+    let t192 = p16 * t99;
+    let t193 = p21 * t127;
+    let t194 = p38 * t29;
+    let t195 = s6 * t188;
+    let t196 = c6 * t188;
+    let t197 = k2 * t71;
+    let t198 = -k2 * t71;
+    let t199 = t0 - t71;
+    let t200 = T::fma(c6, t85, -t189);
+    let t201 = k2 * t80;
+    let t202 = -k2 * t80;
+    let t203 = -t80 - t146;
+    let t204 = T::fma(k2, t146, t201);
+    let t205 = T::fma(c5, t204, -s3);
+    let t206 = s6 * t205;
+    let t207 = c5 * (t154 + t202);
+    let t208 = s6 * p11 * t203;
+    let t209 = p18 * T::fma(c2, t103, s2 * t203);
+    let t210 = T::fma(-t26, t192, T::fma(t26, t165, (-t26) * t194));
+    let t211 = qd2 * t210;
+    let t212 = T::fma(p37, t4, T::fma(p15, t79, T::fma(p11, t180, -t193 + t101)));
+    let t213 = qd6 * t212;
+    let t214 = qd3 * t212;
+    let t215 = c6 * p16;
+    let t216 = c4 * s3;
+    let t217 = s4 * p13;
+    let t218 = s6 * p6;
+    let t219 = s5 * p15;
+    let t220 = t0 * t88;
+    let t221 = t7 * t187;
+    let t222 = p24 * t127;
+    let t223 = s5 * (t64 - t218);
+    let t224 = -t98 - t22;
+    let t225 = p23 * t224;
+    let t226 = T::fma(k2, t98, k2 * t22);
+    let t227 = s3 * p22 * t224;
+    let t228 = t69 * t224;
+    let t229 = T::fma(p15, t127, T::fma(p11, t224, -t124 + t84 + t223));
+    let t230 = qd6 * t229;
+    let t231 = s5 * (t215 - t148);
+    let t232 = t224 * t147;
+    let t233 = T::fma(-t156, t89, T::fma(s2, -p45 + t153, T::fma(-p46, c2, -t228)));
+    let t234 = s3 * p22 * t180;
+    let t235 = c5 * p13;
+    let t236 = t0 * c3;
+    let t237 = c6 * p11;
+    let t238 = s4 * p33;
+    let t239 = s5 * t120;
+    let t240 = t89 * t127;
+    let t241 = -t235 - p25;
+    let t242 = t88 - t94;
+    let t243 = -k2 * t94;
+    let t244 = k2 * t94;
+    let t245 = T::fma(c4, -t88 + t244, -t87);
+    let t246 = t237 + t123;
+    let t247 = t237 + t123 - p41;
+    let t248 = s5 * t246 * qd6;
+    let t249 = T::fma(c6, t136, t236);
+    let t250 = T::fma(s2, t155, c2 * t242);
+    let t251 = T::fma(p17 * c6, t250, p16 * s6 * t250);
+    let t252 = qd6 * t251;
+    let t253 = qd5 * t251;
+    let t254 = k0_5 * qd2 * t251;
+    let t255 = t180 * t20;
+    let t256 = T::fma(c2, t203, s2 * t242);
+    let t257 = t224 * t20;
+    let t258 = T::fma(p18, t119, T::fma(t164, t148, t256 * t215));
+    let t259 = qd2 * t258;
+    let t260 = c5 * p40;
+    let t261 = c3 * p25;
+    let t262 = s4 * p41;
+    let t263 = c4 * t74;
+    let t264 = s6 * p11;
+    let t265 = s5 * t1;
+    let t266 = t90 * t127;
+    let t267 = T::fma(c5, t15, (-k2) * t263);
+    let t268 = k2 * t263;
+    let t269 = T::fma(-t99, t70, t266);
+    let t270 = qd1 * t269;
+    let t271 = t172 - t264;
+    let t272 = t264 - t172;
+    let t273 = T::fma(c5, t272, (-p37) * s5);
+    let t274 = qd6 * t273;
+    let t275 = qd4 * t273;
+    let t276 = t271 * qd6;
+    let t277 = qd4
         * T::fma(
-            c5,
-            T::fma(-k4, t124, c3 * c6),
-            c4 * T::fma(c3, T::fma(t32, t0, t221), t112),
+            T::fma(k2, p13, c6 * T::fma(-k4 * p14, s6, k2 * t68)),
+            t188,
+            T::fma(p40, t31, T::fma(t56, t172, t31 * t264)),
         );
-    let t228 = s4 * p13 * T::fma(s5, t176, t19);
-    let t229 = T::fma(t16, t0, -t78) * t134;
-    let t230 = k2 * t229;
-    let t231 = s4 * c3;
-    let t232 = c6 * p16;
-    let t233 = s5 * p15;
-    let t234 = s6 * p6;
-    let t235 = t4 * t153;
-    let t236 = p40 * t206;
-    let t237 = t74 * t132;
-    let t238 = t77 * t115;
-    let t239 = t86 * t134;
-    let t240 = s5 * (t66 - t234);
-    let t241 = k2 * t87;
-    let t242 = -k2 * t87;
-    let t243 = -t114 - t22;
-    let t244 = p23 * t243;
-    let t245 = T::fma(k2, t114, k2 * t22);
-    let t246 = t243 * t20;
-    let t247 = t76 * t243;
-    let t248 = c3 * p11 * t140;
-    let t249 = k2 * t239;
-    let t250 = t77 * t243;
-    let t251 = s5 * (t232 - t150);
-    let t252 = -t87 - t148;
-    let t253 = T::fma(k2, t148, t241);
-    let t254 = T::fma(c5, t253, -s3);
-    let t255 = s6 * t254;
-    let t256 = c5 * (t158 + t242);
-    let t257 = p15 * T::fma(c6, T::fma(c4, -t148 + t242, t73), t254 * t0);
-    let t258 = p11 * T::fma(s6, T::fma(c4, t148 + t241, -t73), t254 * t3);
-    let t259 = p18 * T::fma(c2, t117, s2 * t252);
-    let t260 = s4 * p41 * T::fma(-k4, t87, -t148);
-    let t261 = t243 * t184;
-    let t262 = k2 * t236;
-    let t263 = c3 * t245 * t134;
-    let t264 = p12 * T::fma(s6, T::fma(c6, T::fma(k2, s3, t256), t89), (-t73) * t30);
-    let t265 = t0 * c3;
-    let t266 = s4 * p43;
-    let t267 = s6 * c5;
-    let t268 = s5 * t134;
-    let t269 = t60 * t140;
-    let t270 = t74 * T::fma(t174, t0, c6 * T::fma(c3, T::fma(t5, t59, t27 * t58), t123));
-    let t271 = t183 * t252;
-    let t272 = t233 * T::fma(-k4, t114, -t22);
-    let t273 = s3 * t266;
-    let t274 = t101 - t110;
-    let t275 = p41 * t274;
-    let t276 = p37 * t274;
-    let t277 = -k2 * t110;
-    let t278 = k2 * t110;
-    let t279 = T::fma(c4, -t101 + t278, -t100);
-    let t280 = c6 * p11 * t274;
-    let t281 = c5 * p13 * t274;
-    let t282 = T::fma(c6, t167, t265);
-    let t283 = T::fma(s2, t160, c2 * t274);
-    let t284 = t74 * T::fma(c6, T::fma(c5, t274, -c3), t124);
-    let t285 = T::fma(c2, t252, s2 * t274);
-    let t286 = c5 * t100;
-    let t287 = c3 * p15;
-    let t288 = c4 * t81;
-    let t289 = s6 * p11;
-    let t290 = s4 * p41;
-    let t291 = s5 * t1;
-    let t292 = t75 * t140;
-    let t293 = T::fma(s6, T::fma(c5, t117, c3), t116) * t134;
-    let t294 = k2 * t286;
-    let t295 = -k2 * t286;
-    let t296 = t115 * t287;
-    let t297 = T::fma(c5, t15, (-k2) * t288);
-    let t298 = k2 * t288;
-    let t299 = k2 * t293;
-    let t300 = t183 - t289;
-    let t301 = t289 - t183;
-    let t302 = c5 * t301;
-    let t303 = p17 * T::fma(c3, t185, t140 * t24);
-    let t304 = T::fma(t16, t210, t295);
-    let t305 = p13 * t304;
-    let t306 = p15 * T::fma(s6, t304, t111);
-    let t307 = qd4
-        * T::fma(
-            T::fma(k2, p13, c6 * T::fma(-k4 * p14, s6, k2 * t74)),
-            t211,
-            T::fma(p40, t32, T::fma(t53, t183, t32 * t289)),
-        );
-    let t308 = p11 * T::fma(c6, T::fma(t63, t210, t295), -t187);
-    let t309 = c3 * p25;
-    let t310 = c6 * c5;
-    let t311 = s5 * p33;
-    let t312 = p14
-        * T::fma(t7, T::fma(c5, t252, s3), s6 * T::fma(s6, T::fma(c5, t160, -s3), t175));
-    let t313 = t74 * T::fma(t115, t148, s5 * T::fma(c3, T::fma(c4, t245, -s6), -t116));
-    let t314 = t102 * t140;
-    let t315 = t134
-        * T::fma(
-            t118 + t163,
-            t3,
-            s6 * T::fma(-k2, t123, c3 * T::fma(t5, t55, t27 * t41)),
-        );
-    let t316 = t13 - t25;
-    let t317 = p17 * t115 * t316;
-    let t318 = p16 * t316;
-    let t319 = t140 * t318;
-    let t320 = p16 * T::fma(c6, t178, t316 * t0);
-    let t321 = s4 * t316 * T::fma(-p38, c5, t251);
-    let t322 = p17 * T::fma(t243, t25, c3 * t154);
-    let t323 = k2 * t312;
-    let t324 = s5 * t3 * t318;
-    let t325 = c4 * s3;
-    let t326 = s6 * t74;
-    let t327 = c6 * p11;
-    let t328 = c5 * p13;
-    let t329 = s5 * p25;
-    let t330 = t103 * t140;
-    let t331 = t134
-        * T::fma(
-            T::fma(k2, t18, t142),
-            t148,
-            s5 * T::fma(k2, t124, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t88, k4 * t18))),
-        );
-    let t332 = t25 - t13;
-    let t333 = -t328 - p25;
-    let t334 = T::fma(p14, T::fma(-k2, t9, k2 * t7), k2 * t326);
-    let t335 = t327 + t135 - p41;
-    let t336 = p16 * T::fma(s3, t185, t161 * t13);
-    let t337 = t21 * p18 * t332;
-    let t338 = qd4
-        * T::fma(p14, t56 + t57, T::fma(t54, t326, T::fma(k2, t135, k2 * t327) * t211));
-    let t339 = s5 * t0 * p17 * t332;
-    let t340 = c6 * p21;
-    let t341 = c5 * p33;
-    let t342 = s5 * p41;
-    let t343 = t74 * T::fma(c6, t304, -t187);
-    let t344 = t134 * T::fma(s6, T::fma(t33, t210, t294), -t111);
-    let t345 = -t341 + t342;
-    let t346 = c4 * t345;
-    let t347 = -t73 - t85;
-    let t348 = T::fma(c2, t347, s2 * t125);
-    let t349 = p16 * T::fma(t115, t23, s3 * t154);
-    let t350 = T::fma(c2, t167, s2 * t347);
-    let t351 = T::fma(-k2, t212, c6 * T::fma(k2, t85, k2 * t73)) * t134;
-    let t352 = t345 * t231;
-    let t353 = p11 * T::fma(s6, t347, -t109);
-    let t354 = T::fma(
-        k2 * t274,
+    let t278 = T::fma(-t224, t70, -t266);
+    let t279 = qd1 * t278;
+    let t280 = c5 * t87;
+    let t281 = s3 * p21;
+    let t282 = s6 * t68;
+    let t283 = s4 * p40;
+    let t284 = c4 * p34;
+    let t285 = s5 * p12;
+    let t286 = t25 - t13;
+    let t287 = qd5 * T::fma(p14, T::fma(-k2, t9, k2 * t7), k2 * t282);
+    let t288 = k2 * t280;
+    let t289 = -k2 * t280;
+    let t290 = t0 * t286;
+    let t291 = T::fma(t16, t171, t289);
+    let t292 = qd4
+        * T::fma(p14, t58 + t59, T::fma(t57, t282, T::fma(k2, t123, k2 * t237) * t188));
+    let t293 = s6 * c5;
+    let t294 = c6 * p21;
+    let t295 = s4 * p43;
+    let t296 = s5 * p25;
+    let t297 = -t24 - t23;
+    let t298 = T::fma(
+        p17,
+        T::fma(t297, t0, c6 * t119),
+        p16 * T::fma(t26, t3, s6 * t119),
+    );
+    let t299 = qd6 * t298;
+    let t300 = qd3 * t298;
+    let t301 = k0_5 * qd2 * t298;
+    let t302 = T::fma(
+        t26,
         t153,
+        T::fma(p17, T::fma(c3, t174, t127 * t24), p16 * T::fma(t99, t23, s3 * t151)),
+    );
+    let t303 = qd3 * t302;
+    let t304 = qd2 * t302;
+    let t305 = T::fma(-t297, t192, T::fma(t297, t165, (-t297) * t194));
+    let t306 = qd4 * t305;
+    let t307 = qd2 * t305;
+    let t308 = T::fma(
+        k2 * t79,
+        t120,
         T::fma(
-            k2 * t128,
-            t77,
+            t73,
+            t68,
             T::fma(
-                k2 * T::fma(c6, t347, t212),
-                t103,
+                s4,
+                t62 - p36,
+                T::fma(s5, T::fma(s4, t294 - t190, c4 * t247), p33 * t2),
+            ),
+        ),
+    );
+    let t309 = qd5 * t308;
+    let t310 = qd3 * t308;
+    let t311 = c6 * c5;
+    let t312 = s4 * p37;
+    let t313 = s6 * p21;
+    let t314 = s5 * p33;
+    let t315 = t13 - t25;
+    let t316 = p16 * t315;
+    let t317 = p16 * T::fma(c6, t145, t315 * t0);
+    let t318 = p17 * t315;
+    let t319 = T::fma(-t79, t316, T::fma(t73, t318, (-p38 * t315) * t4));
+    let t320 = qd4 * t319;
+    let t321 = T::fma(-t127, t316, t99 * t318);
+    let t322 = qd4 * t321;
+    let t323 = qd2 * t321;
+    let t324 = t315 * T::fma(-p38, c5, t231);
+    let t325 = s4 * qd2 * t324;
+    let t326 = s4 * qd4 * t324;
+    let t327 = T::fma(p18 * t286, t21, T::fma(p17 * s5, t290, s5 * t3 * t316));
+    let t328 = qd5 * t327;
+    let t329 = qd2 * t327;
+    let t330 = T::fma(
+        p17,
+        T::fma(t224, t25, c3 * t151),
+        p16 * T::fma(s3, t174, t156 * t13),
+    );
+    let t331 = qd6 * t330;
+    let t332 = qd2 * t330;
+    let t333 = c6 * t81;
+    let t334 = c5 * p33;
+    let t335 = c3 * p11;
+    let t336 = s5 * p41;
+    let t337 = -t334 + t336;
+    let t338 = -t67 - t78;
+    let t339 = T::fma(c2, t338, s2 * t110);
+    let t340 = T::fma(c4, t10, (-k2) * t333);
+    let t341 = T::fma(c2, t136, s2 * t338);
+    let t342 = T::fma(s5, p41 - t123, T::fma(c6, T::fma(c5, t125, -t173), -t334));
+    let t343 = qd5 * t342;
+    let t344 = T::fma(t339, t148, T::fma(t145, t215, t209));
+    let t345 = qd5 * t344;
+    let t346 = T::fma(p18, t341, T::fma(t256, t148, t164 * t215));
+    let t347 = qd5 * t346;
+    let t348 = qd3 * t346;
+    let t349 = k0_5 * qd2 * t346;
+    let t350 = T::fma(
+        p15,
+        t86,
+        T::fma(
+            k2 * p14 * s5,
+            t179,
+            T::fma(-t340, t285, T::fma(p11, T::fma(t43, t3, -t72), -t193 + t101)),
+        ),
+    );
+    let t351 = qd4 * t350;
+    let t352 = qd3 * t350;
+    let t353 = T::fma(
+        p17,
+        T::fma(t26, t0, c6 * t341),
+        p16 * T::fma(t297, t3, s6 * t341),
+    );
+    let t354 = qd2 * t353;
+    let t355 = T::fma(
+        T::fma(-k4, t98, -t22),
+        t219,
+        T::fma(
+            k2 * T::fma(t16, t0, -t71),
+            t120,
+            T::fma(
+                -t117,
+                t68,
                 T::fma(
-                    c2,
+                    T::fma(k4, t81, -t18),
+                    t173,
                     T::fma(
-                        k2 * p19,
-                        s3,
-                        T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28)),
+                        c4,
+                        t337,
+                        T::fma(
+                            s4,
+                            T::fma(s5, T::fma(k4, t260, t294 - t190), t62),
+                            t32 * t217,
+                        ),
                     ),
-                    T::fma(p49, T::fma(-k2, c2 * c2, k2 * s2 * s2), (-p3) * s2),
                 ),
             ),
         ),
     );
-    let t355 = -t24 - t23;
-    let t356 = p16 * t355 * t115;
-    let t357 = p17 * t355 * t161;
-    let t358 = t29 * p38 * t355;
-    let t359 = k2 * t344;
-    let t360 = p17 * T::fma(s6, t348, t316 * t3);
-    let t361 = s5 * T::fma(s4, t340 - t213, c4 * t335);
-    let t362 = T::fma(s5, t335, t341) * t231;
-    let t363 = T::fma(
-        k2 * T::fma(t5, s6, s4 * (t220 - t0)),
-        t233,
-        T::fma(
-            k2 * T::fma(k2 * t5, t310, s4 * T::fma(-k2, t114, t41 * t22)),
-            t134,
+    let t356 = qd4 * t355;
+    let t357 = qd3 * t355;
+    let t358 = p17 * T::fma(s6, t339, t315 * t3);
+    let t359 = t317 + t358;
+    let t360 = qd6 * t359;
+    let t361 = T::fma(p20, t297, T::fma(p19, t315, t317 + t358 + t209));
+    let t362 = qd3 * t361;
+    let t363 = qd3
+        * T::fma(
+            k2 * T::fma(t5, s6, s4 * (t197 - t0)),
+            t219,
             T::fma(
-                T::fma(k2 * t5, t267, s4 * t182),
-                t74,
+                k2 * T::fma(k2 * t5, t311, s4 * T::fma(-k2, t98, t38 * t22)),
+                t120,
                 T::fma(
-                    k2 * T::fma(s4, -t3 + t198, t5 * c6),
-                    t151,
+                    T::fma(k2 * t5, t293, s4 * t168),
+                    t68,
                     T::fma(
-                        s4,
+                        k2 * T::fma(s4, -t3 + t177, t5 * c6),
+                        t173,
                         T::fma(
-                            k2 * p7,
-                            s5,
-                            c4 * T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, k2 * t328)),
-                        ),
-                        T::fma(
-                            p42,
-                            t64,
+                            s4,
                             T::fma(
-                                t49,
-                                t342,
-                                T::fma(t64, t341, T::fma(k2, t143, k2 * t186)),
+                                k2 * p7,
+                                s5,
+                                c4 * T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, k2 * t235)),
+                            ),
+                            T::fma(
+                                p42,
+                                t61,
+                                T::fma(
+                                    t49,
+                                    t336,
+                                    T::fma(t61, t334, T::fma(k2, t135, k2 * t100)),
+                                ),
                             ),
                         ),
                     ),
                 ),
             ),
+        );
+    let t364 = c6 * t103;
+    let t365 = s3 * t75;
+    let t366 = c3 * p15;
+    let t367 = s5 * t68;
+    let t368 = c5 * p11;
+    let t369 = -k2 * t365;
+    let t370 = T::fma(s5, t36, t369);
+    let t371 = T::fma(s6, T::fma(k4, t239, -t368), T::fma(t66, t285, c5 * t172));
+    let t372 = qd5 * t371;
+    let t373 = qd4 * t371;
+    let t374 = T::fma(
+        c4,
+        T::fma(c5, t190 - t294, -t296),
+        T::fma(
+            s4,
+            T::fma(c5, t123 - p41, T::fma(c6, T::fma(s5, t125, t368), -t314)),
+            T::fma(-p7, c5, t223),
         ),
     );
-    let t364 = c6 * t88;
-    let t365 = s3 * t82;
-    let t366 = s4 * t101;
-    let t367 = s6 * p21;
-    let t368 = s5 * p37;
-    let t369 = c5 * p11;
-    let t370 = T::fma(c4, t10, (-k2) * t364);
-    let t371 = -k2 * t365;
-    let t372 = T::fma(s5, t39, t371);
-    let t373 = p12 * T::fma(t7, t167, s6 * T::fma(k2, t108, t129));
-    let t374 = s5 * p12 * t370;
-    let t375 = p14 * t370;
-    let t376 = k2 * t375;
-    let t377 = s6 * T::fma(k4, t268, -t369);
-    let t378 = c6 * t117;
-    let t379 = c3 * p22;
-    let t380 = s6 * s3;
-    let t381 = s5 * t74;
-    let t382 = c5 * p18;
-    let t383 = T::fma(p6, s3, p24 + t102 + t379);
-    let t384 = s4 * c2 * (t251 - t382);
-    let t385 = T::fma(c6, -t20 - t184 - t76 - p23, s6 * t383);
-    let t386 = s5 * t385;
-    let t387 = p15 * T::fma(t380 + t175, t21, c4 * T::fma(k4, t89, c6 * (s3 + t256)));
-    let t388 = s4 * c2 * T::fma(s5, t150 - t232, t382);
-    let t389 = T::fma(
-        k2 * p40,
-        t65,
-        T::fma(
-            k2 * p15,
-            T::fma(c6, t6 - t12 + t50, t0 * t2),
+    let t375 = qd5 * t374;
+    let t376 = qd3
+        * T::fma(
+            k2 * p40,
+            t63,
             T::fma(
-                k2 * T::fma(k2, t267, c4 * T::fma(-k2, t3, t198)),
-                t268,
+                k2 * p15,
+                T::fma(c6, t6 - t12 + t53, t0 * t2),
                 T::fma(
-                    p13 * (-k2 + t11),
-                    t211,
+                    k2 * T::fma(k2, t293, c4 * T::fma(-k2, t3, t177)),
+                    t239,
                     T::fma(
-                        T::fma(-k2, t310, c4 * T::fma(-k2, t0, t220)),
-                        t381,
+                        p13 * (-k2 + t11),
+                        t188,
                         T::fma(
-                            k2 * p11,
-                            T::fma(s6, t65, t2 * t3),
+                            T::fma(-k2, t311, c4 * T::fma(-k2, t0, t197)),
+                            t367,
                             T::fma(
-                                c5,
-                                T::fma(k2, t213, (-k2) * t340),
+                                k2 * p11,
+                                T::fma(s6, t63, t2 * t3),
                                 T::fma(
-                                    c4,
+                                    c5,
+                                    T::fma(k2, t190, (-k2) * t294),
                                     T::fma(
-                                        c5,
-                                        T::fma(-k2, t290, (-k2) * p7),
-                                        s5 * T::fma(-k2, t149, T::fma(-k2, t234, k2 * t66)),
+                                        c4,
+                                        T::fma(
+                                            c5,
+                                            T::fma(-k2, t262, (-k2) * p7),
+                                            s5 * T::fma(-k2, t238, T::fma(-k2, t218, k2 * t64)),
+                                        ),
+                                        (-k2) * t296,
                                     ),
-                                    (-k2) * t329,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t377 = c3 * p22;
+    let t378 = s6 * c6;
+    let t379 = c5 * p18;
+    let t380 = s3 * p7;
+    let t381 = -t79 * t377;
+    let t382 = T::fma(p6, s3, p24 + t89 + t377);
+    let t383 = T::fma(c6, t382, s6 * (p23 + t20 + t147 + t69)) * t29;
+    let t384 = T::fma(t155, t172, T::fma(-p37, t110, t383 + t208));
+    let t385 = qd1 * t384;
+    let t386 = T::fma(s5, -t215 + t148, t379);
+    let t387 = t231 - t379;
+    let t388 = t121 * qd1 * t387;
+    let t389 = t121 * qd1 * t386;
+    let t390 = T::fma(c6, -t20 - t147 - t69 - p23, s6 * t382);
+    let t391 = s5 * t390;
+    let t392 = c5 * (p32 + t261 + t380 + t122);
+    let t393 = T::fma(
+        p15,
+        T::fma(s6, t291, t95),
+        T::fma(
+            k2 * p14,
+            T::fma(
+                t7,
+                T::fma(c5, t203, s3),
+                s6 * T::fma(s6, T::fma(c5, t155, -s3), t162),
+            ),
+            T::fma(
+                p12,
+                T::fma(s6, T::fma(c6, T::fma(k2, s3, t207), t82), (-s4 * t7) * t67),
+                T::fma(
+                    p11,
+                    T::fma(c6, T::fma(t60, t171, t289), -t220),
+                    t181 + t83 + t255 + t158 + t182 + t118 + t184 + t381,
+                ),
+            ),
+        ),
+    );
+    let t394 = qd1 * t393;
+    let t395 = T::fma(
+        t136,
+        t123,
+        T::fma(
+            p14 * t7,
+            t204,
+            T::fma(
+                t155,
+                t282,
+                T::fma(
+                    -t110,
+                    t237,
+                    T::fma(
+                        s4,
+                        T::fma(s5, -t380 - t122 - p32 - t261, c5 * t390),
+                        T::fma(p33, t155, t111),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t396 = T::fma(
+        qd6,
+        t269,
+        T::fma(
+            qd5 * t386,
+            t121,
+            T::fma(
+                qd4,
+                t169,
+                T::fma(
+                    qd2,
+                    t233,
+                    qd1
+                        * T::fma(
+                            k2 * t242,
+                            t150,
+                            T::fma(
+                                k2 * t112,
+                                t70,
+                                T::fma(
+                                    k2 * T::fma(c6, t338, t189),
+                                    t90,
+                                    T::fma(
+                                        c2,
+                                        T::fma(
+                                            k2 * p19,
+                                            s3,
+                                            T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28)),
+                                        ),
+                                        T::fma(p49, T::fma(-k2, c2 * c2, k2 * s2 * s2), (-p3) * s2),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t397 = T::fma(
+        k2 * p40,
+        t183,
+        T::fma(
+            p15,
+            T::fma(c6, T::fma(s5, t137, k2 * t19), -t82),
+            T::fma(
+                k2 * T::fma(s6, T::fma(t32, t171, t288), -t95),
+                t120,
+                T::fma(
+                    p13,
+                    t291,
+                    T::fma(
+                        T::fma(c6, t291, -t220),
+                        t68,
+                        T::fma(
+                            p11,
+                            T::fma(s6, T::fma(s5, t106 + t133, t175), -t149),
+                            T::fma(t337, t187, c4 * (t391 + t392)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t398 = qd1 * t397;
+    let t399 = T::fma(
+        t99,
+        t366,
+        T::fma(
+            t127,
+            t335,
+            T::fma(t67, t312, t181 + t83 + t255 + t158 + t182 + t118 + t184 + t381),
+        ),
+    );
+    let t400 = qd1 * t399;
+    let t401 = s6 * s3;
+    let t402 = c6 * p22;
+    let t403 = c5 * p41;
+    let t404 = s4 * (p43 + t403 + t314);
+    let t405 = c4 * (t313 + t402);
+    let t406 = T::fma(c5, t28 + t312 + t65, s5 * T::fma(s4, t272, t405));
+    let t407 = qd6 * t406;
+    let t408 = qd3 * t406;
+    let t409 = T::fma(
+        k2 * p14,
+        t340,
+        T::fma(p12, t179, T::fma(c5, t28 + t65, s5 * T::fma(s4, t271, t405))),
+    );
+    let t410 = qd5 * t409;
+    let t411 = qd3 * t409;
+    let t412 = T::fma(
+        p15,
+        T::fma(t60, t18, -t81),
+        T::fma(
+            k2 * t73,
+            t239,
+            T::fma(
+                -t79,
+                t367,
+                T::fma(
+                    p11,
+                    T::fma(t43, t22, -t98),
+                    T::fma(c4, T::fma(s5, t241, -p48 + t52), -t124 + t84 + t404),
+                ),
+            ),
+        ),
+    );
+    let t413 = qd4 * t412;
+    let t414 = qd3
+        * T::fma(
+            k2 * T::fma(c4, t73, -t293),
+            t219,
+            T::fma(
+                k2 * p14,
+                T::fma(t6, t66, c4 * T::fma(-k4, t333, c4 * T::fma(t7, t42, t9 * t50))),
+                T::fma(
+                    p12,
+                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t168), (-k2 * t6) * t378),
+                    T::fma(
+                        k2 * T::fma(c4, t79, -t311),
+                        t173,
+                        T::fma(
+                            s5,
+                            T::fma(k2, t402, k2 * t313),
+                            T::fma(k2, t152, k2 * p5 * t73),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t415 = s6 * c3;
+    let t416 = c6 * s3;
+    let t417 = c5 * t67;
+    let t418 = T::fma(
+        s3,
+        t193,
+        T::fma(
+            p15,
+            T::fma(c6, T::fma(c4, -t146 + t202, t67), t205 * t0),
+            T::fma(
+                p14,
+                T::fma(
+                    T::fma(-k4, t88, c4 * t138),
+                    t378,
+                    s4
+                        * T::fma(
+                            T::fma(-k2, t7, k2 * t9),
+                            t280,
+                            T::fma(t7, t51, t9 * t38) * t171,
+                        ),
+                ),
+                T::fma(
+                    p12,
+                    T::fma(
+                        c5,
+                        T::fma(s6, T::fma(-k2, t102, -t415), c3 * t7),
+                        c4
+                            * T::fma(
+                                t7,
+                                t141,
+                                s6 * T::fma(c3, T::fma(t51, t3, t176), -t97),
+                            ),
+                    ),
+                    T::fma(
+                        p11,
+                        T::fma(s6, T::fma(c4, t146 + t201, -t67), t205 * t3),
+                        T::fma(t156, t44, t178 + t227),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t419 = qd1 * t418;
+    let t420 = s3 * p22;
+    let t421 = c3 * p6;
+    let t422 = T::fma(
+        t203,
+        t172,
+        T::fma(
+            p14,
+            T::fma(s6, T::fma(-k2, t236, c6 * t143), k2 * t221),
+            T::fma(p12, T::fma(t7, t136, s6 * T::fma(k2, t92, t114)), t383 - t208),
+        ),
+    );
+    let t423 = qd1 * t422;
+    let t424 = s6 * t242;
+    let t425 = s3 * p25;
+    let t426 = c3 * p7;
+    let t427 = t425 - t426;
+    let t428 = T::fma(
+        T::fma(-k4, t80, -t146),
+        t262,
+        T::fma(
+            k2 * t157,
+            t260,
+            T::fma(
+                s3,
+                t124,
+                T::fma(
+                    p15,
+                    T::fma(t401 + t162, t21, c4 * T::fma(k4, t82, c6 * (s3 + t207))),
+                    T::fma(
+                        T::fma(
+                            t104 + t129,
+                            t3,
+                            s6 * T::fma(-k2, t108, c3 * T::fma(t5, t51, t27 * t38)),
+                        ),
+                        t120,
+                        T::fma(
+                            T::fma(c4, t136, t107),
+                            t235,
+                            T::fma(
+                                T::fma(
+                                    t142,
+                                    t0,
+                                    c6 * T::fma(c3, T::fma(t5, t50, t27 * t42), t108),
+                                ),
+                                t68,
+                                T::fma(
+                                    p11,
+                                    T::fma(t416 + t116, t21, c4 * (t206 + t161)),
+                                    T::fma(
+                                        t199,
+                                        t44,
+                                        T::fma(
+                                            c4,
+                                            T::fma(k4 * p42, t187, T::fma(p48, s3, s5 * t427)),
+                                            T::fma(
+                                                p34 * c3,
+                                                t5 - t27,
+                                                T::fma(t142, t238, T::fma(-s3, t295, t131 + t234)),
+                                            ),
+                                        ),
+                                    ),
                                 ),
                             ),
                         ),
@@ -580,188 +901,728 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    let t390 = s6 * c6;
-    let t391 = c5 * p40;
-    let t392 = s3 * p7;
-    let t393 = p14
-        * T::fma(
-            T::fma(-k4, t101, c4 * t169),
-            t390,
-            s4 * T::fma(T::fma(-k2, t7, k2 * t9), t286, T::fma(t7, t55, t9 * t41) * t210),
-        );
-    let t394 = c5 * (p32 + t309 + t136 + t392);
-    let t395 = s4 * T::fma(s5, T::fma(k4, t391, t340 - t213), t68);
-    let t396 = c4 * (t386 + t394);
-    let t397 = c4 * T::fma(p36, c3, t386 + t394);
-    let t398 = s6 * c3;
-    let t399 = c6 * s3;
-    let t400 = s5 * p14 * t199;
-    let t401 = c5 * p41;
-    let t402 = p15
-        * T::fma(
-            c5,
-            T::fma(k4, t116, t398),
-            c4 * T::fma(c3, T::fma(t53, t3, t198), t113),
-        );
-    let t403 = p11 * T::fma(t399 + t131, t21, c4 * (t255 + t173));
-    let t404 = k2 * t400;
-    let t405 = s4 * (p43 + t401 + t311);
-    let t406 = s3 * T::fma(c4, -t329 - p48, t405);
-    let t407 = p12
-        * T::fma(
-            c5,
-            T::fma(s6, T::fma(-k2, t116, -t398), c3 * t7),
-            c4 * T::fma(t7, t171, s6 * T::fma(c3, T::fma(t55, t3, t197), -t113)),
-        );
-    let t408 = c6 * p22;
-    let t409 = s3 * p25;
-    let t410 = c3 * p6;
-    let t411 = c4 * (t367 + t408);
-    let t412 = s5 * T::fma(s4, t300, t411);
-    let t413 = s5 * T::fma(s4, t301, t411);
-    let t414 = qd3
-        * T::fma(
-            k2 * T::fma(c4, t80, -t267),
-            t233,
+    let t429 = qd1 * t428;
+    let t430 = T::fma(
+        t103,
+        t123,
+        T::fma(
+            T::fma(-k2, t189, c6 * T::fma(k2, t78, k2 * t67)),
+            t120,
             T::fma(
-                k2 * p14,
-                T::fma(t6, t67, c4 * T::fma(-k4, t364, c4 * T::fma(t7, t58, t9 * t59))),
+                t112,
+                t68,
                 T::fma(
-                    p12,
-                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t182), (-k2 * t6) * t390),
+                    -t242,
+                    t237,
                     T::fma(
-                        k2 * T::fma(c4, t86, -t310),
-                        t151,
+                        s4,
                         T::fma(
-                            s5,
-                            T::fma(k2, t408, k2 * t367),
-                            T::fma(k2, t155, k2 * p5 * t80),
+                            -p36,
+                            s3,
+                            T::fma(
+                                c5,
+                                t426 - t425,
+                                s5 * T::fma(c6, -t44 + t281, s6 * (t421 - t420)),
+                            ),
+                        ),
+                        T::fma(p33, t85, p41 * t242),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t431 = qd1 * t430;
+    let t432 = T::fma(
+        p41,
+        T::fma(c4, t144, -t88),
+        T::fma(
+            k2 * t291,
+            t283,
+            T::fma(
+                p15,
+                T::fma(
+                    c5,
+                    T::fma(k4, t102, t415),
+                    c4 * T::fma(c3, T::fma(t56, t3, t177), t97),
+                ),
+                T::fma(
+                    T::fma(
+                        T::fma(k2, t18, t134),
+                        t146,
+                        s5
+                            * T::fma(
+                                k2,
+                                t109,
+                                c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t81, k4 * t18)),
+                            ),
+                    ),
+                    t120,
+                    T::fma(
+                        T::fma(s5, t144, t19),
+                        t217,
+                        T::fma(
+                            T::fma(
+                                t99,
+                                t146,
+                                s5 * T::fma(c3, T::fma(c4, t226, -s6), -t102),
+                            ),
+                            t68,
+                            T::fma(
+                                p11,
+                                T::fma(
+                                    c5,
+                                    T::fma(-k4, t109, c3 * c6),
+                                    c4 * T::fma(c3, T::fma(t31, t0, t198), t96),
+                                ),
+                                T::fma(
+                                    s4,
+                                    T::fma(
+                                        c5,
+                                        t427,
+                                        s5 * T::fma(c6, t44 - t281, s6 * (t420 - t421)),
+                                    ),
+                                    p33 * T::fma(k2 * t5, t67, t78 - t67),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
-        );
-    let t415 = s4 * p40 * t304;
-    let t416 = s6 * p11 * t252;
-    let t417 = s3 * p22;
-    let t418 = c3 * p7;
-    let t419 = k2 * t415;
-    let t420 = t409 - t418;
-    let t421 = s4 * T::fma(c5, t420, s5 * T::fma(c6, t60 - t75, s6 * (t417 - t410)));
-    let t422 = s4
-        * T::fma(
-            -p36,
-            s3,
-            T::fma(c5, t418 - t409, s5 * T::fma(c6, t75 - t60, s6 * (t410 - t417))),
-        );
-    let t423 = c4 * T::fma(k4 * p42, t231, T::fma(p48, s3, s5 * t420));
-    let t424 = s6 * t274;
-    let t425 = c5 * t73;
-    let t426 = c3 * p11;
-    let t427 = -k2 * t107;
-    let t428 = p15 * T::fma(c6, T::fma(k2, t425, t16 * t325), (-s3) * t88);
-    let t429 = p11 * T::fma(s6, T::fma(-k2, t425, t61 * t325), (-t3) * t148);
-    let t430 = T::fma(
-        k2 * t297,
-        t290,
+        ),
+    );
+    let t433 = qd1 * t432;
+    let t434 = c3 * p48;
+    let t435 = -k2 * t91;
+    let t436 = T::fma(
+        p41,
+        T::fma(c4, t88 + t243, t87),
         T::fma(
-            T::fma(k4, t81, c4 * T::fma(k4, t288, c5 * T::fma(-k4, t1, k4 * t14))),
-            t391,
+            k2 * p40 * t242,
+            t21,
             T::fma(
-                -k2 * t372,
-                t149,
+                p15,
+                T::fma(s6, t245, T::fma(c5, T::fma(-k2, t88, t244), c3) * t3),
                 T::fma(
-                    k2 * p25,
-                    T::fma(t39, t4, t427),
                     T::fma(
-                        k2 * p24,
-                        t130,
+                        c5,
+                        T::fma(-k2, t416, t116),
+                        c4 * T::fma(k2, t76, s3 * T::fma(k4, t71, t38 * t0)),
+                    ),
+                    t120,
+                    T::fma(
+                        p13 * t85,
+                        t21,
                         T::fma(
-                            k2 * p23,
-                            t282,
                             T::fma(
-                                k2 * p22,
-                                T::fma(t15, t3, s6 * T::fma(-k2, t81, t15 * t2)),
+                                c5,
+                                t149 - t401,
+                                c4 * T::fma(s3, T::fma(t42, t3, t176), t77),
+                            ),
+                            t68,
+                            T::fma(
+                                p11,
                                 T::fma(
-                                    k2 * p21,
-                                    T::fma(t15, t0, c6 * T::fma(t39, t2, t141)),
+                                    c6,
+                                    t245,
+                                    T::fma(c5, T::fma(k2, t88, t243), -c3) * t0,
+                                ),
+                                T::fma(
+                                    s3,
+                                    t100,
                                     T::fma(
-                                        k2 * t252,
-                                        t136,
+                                        c4,
+                                        T::fma(k2 * p42, t216, p43 * c3),
                                         T::fma(
-                                            k2 * t130,
-                                            t102,
+                                            s4,
+                                            T::fma(-p34, t216, T::fma(s5, t261 + t380, t434)),
                                             T::fma(
-                                                k2 * t282,
-                                                t76,
+                                                p33,
+                                                T::fma(k2 * t5, t146, t80 - t146),
+                                                T::fma(-p44, c3, T::fma(-p50, s3, t139 + t159 + t167)),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t437 = T::fma(
+        qd6,
+        t384,
+        T::fma(
+            qd5,
+            t395,
+            T::fma(
+                qd4,
+                t397,
+                T::fma(
+                    qd3,
+                    t432,
+                    T::fma(
+                        qd2 * t387,
+                        t121,
+                        qd1
+                            * T::fma(
+                                k2 * t111,
+                                t187,
+                                T::fma(
+                                    p40,
+                                    T::fma(
+                                        c3,
+                                        T::fma(k8, t108, c3 * T::fma(t5, t56, t37 + t55)),
+                                        t8 + t30,
+                                    ),
+                                    T::fma(
+                                        -k2 * p33 * t203,
+                                        t187,
+                                        T::fma(
+                                            k2 * t338,
+                                            t261,
+                                            T::fma(
+                                                k2 * p24,
+                                                t424,
                                                 T::fma(
-                                                    k2 * p15,
+                                                    k2 * p23,
+                                                    t364,
                                                     T::fma(
-                                                        c5,
-                                                        T::fma(t39, t0, (-k2 * c6) * t81),
-                                                        c4 * T::fma(k2 * s3, t89, c6 * T::fma(t6, t15, s5 * t372)),
-                                                    ),
-                                                    T::fma(
+                                                        k2 * c3 * t242,
+                                                        t190,
                                                         T::fma(
-                                                            T::fma(k4, t3, k4 * t79),
-                                                            t291,
-                                                            s3
-                                                                * T::fma(
-                                                                    t169,
-                                                                    t3,
-                                                                    s6 * T::fma(c3, T::fma(t5, t43, t17 - k8), t145),
-                                                                ),
-                                                        ),
-                                                        t134,
-                                                        T::fma(
-                                                            T::fma(c4, t38 + t371, t427),
-                                                            t328,
+                                                            k2 * t147,
+                                                            t364,
                                                             T::fma(
+                                                                k2 * t338,
+                                                                t122,
                                                                 T::fma(
-                                                                    T::fma(k2, t0, t221),
-                                                                    t291,
-                                                                    s3 * T::fma(t168, t0, c6 * T::fma(k2, t123, t42)),
+                                                                    k2 * t89,
+                                                                    t424,
+                                                                    T::fma(
+                                                                        k2 * t69,
+                                                                        t364,
+                                                                        T::fma(
+                                                                            k2 * p15,
+                                                                            T::fma(
+                                                                                t136,
+                                                                                t236,
+                                                                                c6 * T::fma(c3, T::fma(c3, t6 - t12 + t54, t160), -t6 + t12),
+                                                                            ),
+                                                                            T::fma(
+                                                                                T::fma(
+                                                                                    -k4,
+                                                                                    t195,
+                                                                                    c3
+                                                                                        * T::fma(
+                                                                                            c5,
+                                                                                            T::fma(k4, t93, k4 * t77),
+                                                                                            c4 * T::fma(s6, T::fma(k4, t19, s5 * t143), t161),
+                                                                                        ),
+                                                                                ),
+                                                                                t120,
+                                                                                T::fma(
+                                                                                    p13,
+                                                                                    T::fma(
+                                                                                        s5,
+                                                                                        T::fma(c5, T::fma(t1, -k2 + t48, k2), t268),
+                                                                                        (-k2 * t171) * t19,
+                                                                                    ),
+                                                                                    T::fma(
+                                                                                        T::fma(
+                                                                                            k2,
+                                                                                            t196,
+                                                                                            c3
+                                                                                                * T::fma(
+                                                                                                    c5,
+                                                                                                    T::fma(k2, t189, (-k2) * t76),
+                                                                                                    c4 * T::fma(k2, t82, c6 * T::fma(s5, t140, t175)),
+                                                                                                ),
+                                                                                        ),
+                                                                                        t68,
+                                                                                        T::fma(
+                                                                                            k2 * p11,
+                                                                                            T::fma(
+                                                                                                t136,
+                                                                                                t92,
+                                                                                                s6 * T::fma(c3, T::fma(c3, -t6 + t12 + t53, t163), t6 - t12),
+                                                                                            ),
+                                                                                            T::fma(
+                                                                                                k2 * p7,
+                                                                                                T::fma(t46, t2, -t74),
+                                                                                                T::fma(
+                                                                                                    k2 * T::fma(t46, t4, t91),
+                                                                                                    t218,
+                                                                                                    T::fma(T::fma(t45, t4, t435), t64, k2 * p32 * t338),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
                                                                 ),
-                                                                t74,
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t438 = s3 * t99;
+    let t439 = c3 * t68;
+    let t440 = c3 * t120;
+    let t441 = T::fma(
+        p15,
+        t115,
+        T::fma(
+            p11,
+            T::fma(c6, t110, -t236),
+            t225 - t222 + t228 + t257 - t139 - t240 + t232 - t167,
+        ),
+    );
+    let t442 = T::fma(
+        t117,
+        t366,
+        T::fma(
+            k2 * t156 * t67,
+            t120,
+            T::fma(
+                t224 * t67,
+                t68,
+                T::fma(
+                    t86,
+                    t335,
+                    T::fma(
+                        -t314 - t403 - p43,
+                        t171,
+                        T::fma(
+                            s4,
+                            T::fma(
+                                c3,
+                                -p48 + t52,
+                                s5 * T::fma(c3, t241, -t380 - t122 - p32),
+                            ),
+                            t225 - t222 + t228 + t257 - t139 - t240 + t232 - t167,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t443 = T::fma(
+        qd6,
+        t441,
+        T::fma(
+            qd5,
+            t422,
+            T::fma(
+                qd4,
+                t393,
+                T::fma(
+                    qd3,
+                    t418,
+                    T::fma(
+                        qd2,
+                        t278,
+                        qd1
+                            * T::fma(
+                                k2 * p24,
+                                t200,
+                                T::fma(
+                                    k2 * p23,
+                                    t112,
+                                    T::fma(
+                                        k2 * t200,
+                                        t377,
+                                        T::fma(
+                                            k2 * t112,
+                                            t147,
+                                            T::fma(
+                                                k2 * t200,
+                                                t89,
+                                                T::fma(
+                                                    k2 * t112,
+                                                    t69,
+                                                    T::fma(
+                                                        k2 * p15,
+                                                        T::fma(
+                                                            c3,
+                                                            T::fma(
+                                                                c5,
+                                                                -t93 - t77,
+                                                                c4 * T::fma(s6, T::fma(s5, t136, -t19), -t149),
+                                                            ),
+                                                            t195,
+                                                        ),
+                                                        T::fma(
+                                                            p14,
+                                                            T::fma(
+                                                                c3,
+                                                                T::fma(
+                                                                    T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
+                                                                    t87,
+                                                                    c3
+                                                                        * T::fma(
+                                                                            t7,
+                                                                            k4 + t37,
+                                                                            T::fma(
+                                                                                t9,
+                                                                                t8 - k4,
+                                                                                c4 * T::fma(k8, t333, c4 * T::fma(t7, t38, t9 * t51)),
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                                t58 + t59,
+                                                            ),
+                                                            T::fma(
+                                                                p12,
+                                                                T::fma(
+                                                                    t140,
+                                                                    t221,
+                                                                    s6
+                                                                        * T::fma(
+                                                                            t126 + t104,
+                                                                            t236,
+                                                                            c6 * T::fma(c3, t39 + t163, -k2 + t8),
+                                                                        ),
+                                                                ),
                                                                 T::fma(
                                                                     k2 * p11,
                                                                     T::fma(
-                                                                        c5,
-                                                                        T::fma(t39, t3, k2 * s6 * t81),
-                                                                        c4
-                                                                            * T::fma(
-                                                                                k2 * t3,
-                                                                                t81,
-                                                                                s6 * T::fma(c5, T::fma(c5, t37, t298), t1 - t14),
-                                                                            ),
+                                                                        c3,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            t189 - t76,
+                                                                            c4 * T::fma(c6, T::fma(c5, -t80 + t154, s3), t82),
+                                                                        ),
+                                                                        t196,
                                                                     ),
                                                                     T::fma(
-                                                                        k2 * p7,
-                                                                        t297,
+                                                                        k2 * p6,
+                                                                        T::fma(t46, t0, c6 * T::fma(t47, t2, t74)),
+                                                                        p5 * T::fma(s6, T::fma(t45, t2, t130), t191),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t444 = T::fma(
+        t226,
+        t440,
+        T::fma(
+            t156,
+            t439,
+            T::fma(T::fma(s5, t247, t334), t187, c4 * T::fma(p36, c3, t391 + t392)),
+        ),
+    );
+    let t445 = qd1 * t444;
+    let t446 = T::fma(
+        qd6,
+        t399,
+        T::fma(
+            qd5,
+            t444,
+            T::fma(
+                qd4,
+                t442,
+                T::fma(
+                    qd3,
+                    t428,
+                    T::fma(
+                        qd2,
+                        t185,
+                        qd1
+                            * T::fma(
+                                k2 * p41 * c3,
+                                t157,
+                                T::fma(
+                                    T::fma(k4, t146, k4 * t80) * t88,
+                                    t283,
+                                    T::fma(
+                                        -k2 * p33 * c3,
+                                        T::fma(c4, t110, -t107),
+                                        T::fma(
+                                            k2 * s3,
+                                            t222,
+                                            T::fma(
+                                                k2 * p23,
+                                                t438,
+                                                T::fma(
+                                                    k2 * s3,
+                                                    t167,
+                                                    T::fma(
+                                                        k2 * s3,
+                                                        t159,
+                                                        T::fma(
+                                                            k2 * s3,
+                                                            t240,
+                                                            T::fma(
+                                                                k2 * t69,
+                                                                t438,
+                                                                T::fma(
+                                                                    k2 * T::fma(t203, t22, s4 * T::fma(c6, t183, t82)),
+                                                                    t366,
+                                                                    T::fma(
                                                                         T::fma(
-                                                                            k2 * p6,
-                                                                            T::fma(s6, T::fma(s5, t15, k2 * t365), k2 * c3 * t109),
+                                                                            T::fma(k4, t87, t133),
+                                                                            t18,
+                                                                            s4 * T::fma(k4, t95, s6 * T::fma(-k4, t280, t40 * t171)),
+                                                                        ),
+                                                                        t440,
+                                                                        T::fma(
+                                                                            t140 * t88,
+                                                                            t217,
                                                                             T::fma(
-                                                                                p5,
-                                                                                T::fma(c6, T::fma(-k4, t365, t38), k4 * c3 * t212),
                                                                                 T::fma(
-                                                                                    c3,
-                                                                                    T::fma(k2 * p19, s2, p31),
+                                                                                    t140,
+                                                                                    t22,
+                                                                                    s4 * T::fma(k2, t220, c6 * T::fma(t38, t171, t288)),
+                                                                                ),
+                                                                                t439,
+                                                                                T::fma(
+                                                                                    k2 * T::fma(t203, t18, s4 * (t149 + t206)),
+                                                                                    t335,
                                                                                     T::fma(
-                                                                                        s3,
+                                                                                        k2 * p7 * t47,
+                                                                                        t29,
                                                                                         T::fma(
-                                                                                            -k2 * p20,
-                                                                                            s2,
+                                                                                            k2 * p6,
+                                                                                            T::fma(t47, t18, t46 * t81),
                                                                                             T::fma(
-                                                                                                c3,
-                                                                                                T::fma(-k2, p30, c4 * T::fma(k4 * p42, s4, k2 * t137)),
-                                                                                                -p29,
+                                                                                                p5,
+                                                                                                T::fma(t45, t22, c5 * t191),
+                                                                                                T::fma(
+                                                                                                    s4,
+                                                                                                    T::fma(
+                                                                                                        k2 * t1,
+                                                                                                        t284,
+                                                                                                        s3
+                                                                                                            * T::fma(
+                                                                                                                s5,
+                                                                                                                T::fma(k2, t261, T::fma(k2, t122, k2 * p32)),
+                                                                                                                k2 * t434,
+                                                                                                            ),
+                                                                                                    ),
+                                                                                                    T::fma(p42 * t1, t49, k2 * p43 * s3 * t171),
+                                                                                                ),
                                                                                             ),
                                                                                         ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t447 = T::fma(
+        k2 * t338,
+        t260,
+        T::fma(
+            t199,
+            t281,
+            T::fma(
+                p15,
+                T::fma(c6, T::fma(k2, t417, t16 * t216), (-s3) * t81),
+                T::fma(
+                    k2 * T::fma(s6, T::fma(c5, t103, c3), t102),
+                    t120,
+                    T::fma(
+                        t242,
+                        t235,
+                        T::fma(
+                            T::fma(c6, T::fma(c5, t242, -c3), t109),
+                            t68,
+                            T::fma(
+                                p11,
+                                T::fma(s6, T::fma(-k2, t417, t43 * t216), (-t3) * t146),
+                                T::fma(
+                                    t79,
+                                    t44,
+                                    T::fma(
+                                        c3,
+                                        T::fma(p7, t4, -p35),
+                                        T::fma(s3, T::fma(c4, -t296 - p48, t404), -t131 - t234),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t448 = qd1 * t447;
+    let t449 = T::fma(
+        t156,
+        t281,
+        T::fma(
+            p15,
+            t200,
+            T::fma(
+                p11,
+                T::fma(s6, t338, -t93),
+                T::fma(t127, t44, T::fma(-p37, t242, -t178 - t227)),
+            ),
+        ),
+    );
+    let t450 = qd1 * t449;
+    let t451 = T::fma(
+        qd6,
+        t449,
+        T::fma(
+            qd5,
+            t430,
+            T::fma(
+                qd4,
+                t447,
+                T::fma(
+                    qd3,
+                    t436,
+                    qd1
+                        * T::fma(
+                            k2 * t267,
+                            t262,
+                            T::fma(
+                                T::fma(
+                                    k4,
+                                    t74,
+                                    c4 * T::fma(k4, t263, c5 * T::fma(-k4, t1, k4 * t14)),
+                                ),
+                                t260,
+                                T::fma(
+                                    -k2 * t370,
+                                    t238,
+                                    T::fma(
+                                        k2 * p25,
+                                        T::fma(t36, t4, t435),
+                                        T::fma(
+                                            k2 * p24,
+                                            t115,
+                                            T::fma(
+                                                k2 * p23,
+                                                t249,
+                                                T::fma(
+                                                    k2 * p22,
+                                                    T::fma(t15, t3, s6 * T::fma(-k2, t74, t15 * t2)),
+                                                    T::fma(
+                                                        k2 * p21,
+                                                        T::fma(t15, t0, c6 * T::fma(t36, t2, t130)),
+                                                        T::fma(
+                                                            k2 * t203,
+                                                            t122,
+                                                            T::fma(
+                                                                k2 * t115,
+                                                                t89,
+                                                                T::fma(
+                                                                    k2 * t249,
+                                                                    t69,
+                                                                    T::fma(
+                                                                        k2 * p15,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(t36, t0, (-k2 * c6) * t74),
+                                                                            c4 * T::fma(k2 * s3, t82, c6 * T::fma(t6, t15, s5 * t370)),
+                                                                        ),
+                                                                        T::fma(
+                                                                            T::fma(
+                                                                                T::fma(k4, t3, k4 * t72),
+                                                                                t265,
+                                                                                s3
+                                                                                    * T::fma(
+                                                                                        t138,
+                                                                                        t3,
+                                                                                        s6 * T::fma(c3, T::fma(t5, t40, t17 - k8), t160),
+                                                                                    ),
+                                                                            ),
+                                                                            t120,
+                                                                            T::fma(
+                                                                                T::fma(c4, t35 + t369, t435),
+                                                                                t235,
+                                                                                T::fma(
+                                                                                    T::fma(
+                                                                                        T::fma(k2, t0, t198),
+                                                                                        t265,
+                                                                                        s3 * T::fma(t137, t0, c6 * T::fma(k2, t108, t39)),
+                                                                                    ),
+                                                                                    t68,
+                                                                                    T::fma(
+                                                                                        k2 * p11,
                                                                                         T::fma(
-                                                                                            p48 * c4,
-                                                                                            t37,
-                                                                                            T::fma(t44, t266, T::fma(p27, t44, k2 * p32 * t252)),
+                                                                                            c5,
+                                                                                            T::fma(t36, t3, k2 * s6 * t74),
+                                                                                            c4
+                                                                                                * T::fma(
+                                                                                                    k2 * t3,
+                                                                                                    t74,
+                                                                                                    s6 * T::fma(c5, T::fma(c5, t34, t268), t1 - t14),
+                                                                                                ),
+                                                                                        ),
+                                                                                        T::fma(
+                                                                                            k2 * p7,
+                                                                                            t267,
+                                                                                            T::fma(
+                                                                                                k2 * p6,
+                                                                                                T::fma(s6, T::fma(s5, t15, k2 * t365), k2 * c3 * t93),
+                                                                                                T::fma(
+                                                                                                    p5,
+                                                                                                    T::fma(c6, T::fma(-k4, t365, t35), k4 * c3 * t189),
+                                                                                                    T::fma(
+                                                                                                        c3,
+                                                                                                        T::fma(k2 * p19, s2, p31),
+                                                                                                        T::fma(
+                                                                                                            s3,
+                                                                                                            T::fma(
+                                                                                                                -k2 * p20,
+                                                                                                                s2,
+                                                                                                                T::fma(
+                                                                                                                    c3,
+                                                                                                                    T::fma(-k2, p30, c4 * T::fma(k4 * p42, s4, k2 * t284)),
+                                                                                                                    -p29,
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                            T::fma(
+                                                                                                                p48 * c4,
+                                                                                                                t34,
+                                                                                                                T::fma(t41, t295, T::fma(p27, t41, k2 * p32 * t203)),
+                                                                                                            ),
+                                                                                                        ),
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
                                                                                         ),
                                                                                     ),
                                                                                 ),
@@ -779,585 +1640,57 @@ pub fn bias_forces<T: crate::Real>(
                                 ),
                             ),
                         ),
-                    ),
                 ),
             ),
         ),
     );
-    let t431 = qd1
-        * T::fma(
-            k2 * t126,
-            t231,
-            T::fma(
-                p40,
-                T::fma(c3, T::fma(k8, t123, c3 * T::fma(t5, t53, t40 + t52)), t8 + t31),
-                T::fma(
-                    -k2 * c3 * t252,
-                    t149,
-                    T::fma(
-                        k2 * t347,
-                        t309,
-                        T::fma(
-                            k2 * p24,
-                            t424,
-                            T::fma(
-                                k2 * p23,
-                                t378,
-                                T::fma(
-                                    k2 * c3 * t274,
-                                    t213,
-                                    T::fma(
-                                        k2 * t184,
-                                        t378,
-                                        T::fma(
-                                            k2 * t347,
-                                            t136,
-                                            T::fma(
-                                                k2 * t102,
-                                                t424,
-                                                T::fma(
-                                                    k2 * t76,
-                                                    t378,
-                                                    T::fma(
-                                                        k2 * p15,
-                                                        T::fma(
-                                                            t167,
-                                                            t265,
-                                                            c6 * T::fma(c3, T::fma(c3, t6 - t12 + t51, t145), -t6 + t12),
-                                                        ),
-                                                        T::fma(
-                                                            T::fma(
-                                                                -k4,
-                                                                t218,
-                                                                c3
-                                                                    * T::fma(
-                                                                        c5,
-                                                                        T::fma(k4, t109, k4 * t84),
-                                                                        c4 * T::fma(s6, T::fma(k4, t19, s5 * t172), t173),
-                                                                    ),
-                                                            ),
-                                                            t134,
-                                                            T::fma(
-                                                                p13,
-                                                                T::fma(
-                                                                    s5,
-                                                                    T::fma(c5, T::fma(t1, -k2 + t48, k2), t298),
-                                                                    (-k2 * t19) * t210,
-                                                                ),
-                                                                T::fma(
-                                                                    T::fma(
-                                                                        k2,
-                                                                        t219,
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c5,
-                                                                                T::fma(k2, t212, (-k2) * t83),
-                                                                                c4 * T::fma(k2, t89, c6 * T::fma(s5, t170, t194)),
-                                                                            ),
-                                                                    ),
-                                                                    t74,
-                                                                    T::fma(
-                                                                        k2 * p11,
-                                                                        T::fma(
-                                                                            t167,
-                                                                            t108,
-                                                                            s6 * T::fma(c3, T::fma(c3, -t6 + t12 + t50, t146), t6 - t12),
-                                                                        ),
-                                                                        T::fma(
-                                                                            k2 * p7,
-                                                                            T::fma(t46, t2, -t81),
-                                                                            T::fma(
-                                                                                k2 * T::fma(t46, t4, t107),
-                                                                                t234,
-                                                                                T::fma(T::fma(t45, t4, t427), t66, k2 * p32 * t347),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t432 = s3 * t115;
-    let t433 = c3 * p48;
-    let t434 = qd1
-        * T::fma(
-            k2 * p41 * c3,
-            t166,
-            T::fma(
-                p40 * T::fma(k4, t148, k4 * t87),
-                t366,
-                T::fma(
-                    -k2 * p33 * c3,
-                    T::fma(c4, t125, -t121),
-                    T::fma(
-                        k2 * s3,
-                        t216,
-                        T::fma(
-                            k2 * p23,
-                            t432,
-                            T::fma(
-                                k2 * s3,
-                                t180,
-                                T::fma(
-                                    k2 * c3 * t115,
-                                    t75,
-                                    T::fma(
-                                        k2 * s3,
-                                        t314,
-                                        T::fma(
-                                            k2 * t76,
-                                            t432,
-                                            T::fma(
-                                                k2 * T::fma(t252, t22, s4 * T::fma(c6, t206, t89)),
-                                                t287,
-                                                T::fma(
-                                                    c3
-                                                        * T::fma(
-                                                            T::fma(k4, t100, t165),
-                                                            t18,
-                                                            s4 * T::fma(k4, t111, s6 * T::fma(-k4, t286, t43 * t210)),
-                                                        ),
-                                                    t134,
-                                                    T::fma(
-                                                        p13 * t170,
-                                                        t366,
-                                                        T::fma(
-                                                            c3
-                                                                * T::fma(
-                                                                    t170,
-                                                                    t22,
-                                                                    s4 * T::fma(k2, t187, c6 * T::fma(t41, t210, t294)),
-                                                                ),
-                                                            t74,
-                                                            T::fma(
-                                                                k2 * T::fma(t252, t18, s4 * (t152 + t255)),
-                                                                t426,
-                                                                T::fma(
-                                                                    k2 * p7 * t47,
-                                                                    t29,
-                                                                    T::fma(
-                                                                        k2 * p6,
-                                                                        T::fma(t47, t18, t46 * t88),
-                                                                        T::fma(
-                                                                            p5,
-                                                                            T::fma(t45, t22, c5 * t214),
-                                                                            T::fma(
-                                                                                s4,
-                                                                                T::fma(
-                                                                                    k2 * t1,
-                                                                                    t137,
-                                                                                    s3
-                                                                                        * T::fma(
-                                                                                            s5,
-                                                                                            T::fma(k2, t309, T::fma(k2, t136, k2 * p32)),
-                                                                                            k2 * t433,
-                                                                                        ),
-                                                                                ),
-                                                                                T::fma(p42 * t1, t49, k2 * p43 * s3 * t210),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t435 = c3 * t30;
-    let t436 = p14 * T::fma(s6, T::fma(-k2, t265, c6 * t172), k2 * t435);
-    let t437 = qd1
-        * T::fma(
-            k2 * p24,
-            t223,
-            T::fma(
-                k2 * p23,
-                t128,
-                T::fma(
-                    k2 * t223,
-                    t379,
-                    T::fma(
-                        k2 * t128,
-                        t184,
-                        T::fma(
-                            k2 * t223,
-                            t102,
-                            T::fma(
-                                k2 * t128,
-                                t76,
-                                T::fma(
-                                    k2 * p15,
-                                    T::fma(
-                                        c3,
-                                        T::fma(
-                                            c5,
-                                            -t109 - t84,
-                                            c4 * T::fma(s6, T::fma(s5, t167, -t19), -t152),
-                                        ),
-                                        t218,
-                                    ),
-                                    T::fma(
-                                        p14,
-                                        T::fma(
-                                            c3,
-                                            T::fma(
-                                                T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
-                                                t100,
-                                                c3
-                                                    * T::fma(
-                                                        t7,
-                                                        k4 + t40,
-                                                        T::fma(
-                                                            t9,
-                                                            t8 - k4,
-                                                            c4 * T::fma(k8, t364, c4 * T::fma(t7, t41, t9 * t55)),
-                                                        ),
-                                                    ),
-                                            ),
-                                            t56 + t57,
-                                        ),
-                                        T::fma(
-                                            p12,
-                                            T::fma(
-                                                t170,
-                                                t435,
-                                                s6
-                                                    * T::fma(
-                                                        t159 + t118,
-                                                        t265,
-                                                        c6 * T::fma(c3, t42 + t146, -k2 + t8),
-                                                    ),
-                                            ),
-                                            T::fma(
-                                                k2 * p11,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(
-                                                        c5,
-                                                        t212 - t83,
-                                                        c4 * T::fma(c6, T::fma(c5, -t87 + t158, s3), t89),
-                                                    ),
-                                                    t219,
-                                                ),
-                                                T::fma(
-                                                    k2 * p6,
-                                                    T::fma(t46, t0, c6 * T::fma(t47, t2, t81)),
-                                                    p5 * T::fma(s6, T::fma(t45, t2, t141), t214),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t438 = c5 * p40 * t166;
-    let t439 = s3 * p22 * t201;
-    let t440 = k2 * t438;
-    let t441 = s3 * p22 * t243;
-    let t442 = c3 * p6 * t80;
-    let t443 = c5 * p40 * t347;
-    let t444 = k2 * t443;
-    let t445 = c3 * p6 * t115;
     // C q̇ + G, joint 1
     let bias_1 = T::fma(
-        t35,
-        T::fma(
-            p41,
-            T::fma(c4, t101 + t277, t100),
-            T::fma(
-                k2 * p40 * t274,
-                t21,
-                T::fma(
-                    t115,
-                    t184,
-                    T::fma(
-                        p15,
-                        T::fma(s6, t279, T::fma(c5, T::fma(-k2, t101, t278), c3) * t3),
-                        T::fma(
-                            T::fma(
-                                c5,
-                                T::fma(-k2, t399, t131),
-                                c4 * T::fma(k2, t83, s3 * T::fma(k4, t78, t41 * t0)),
-                            ),
-                            t134,
-                            T::fma(
-                                p13 * t93,
-                                t21,
-                                T::fma(
-                                    T::fma(
-                                        c5,
-                                        t152 - t380,
-                                        c4 * T::fma(s3, T::fma(t58, t3, t197), t84),
-                                    ),
-                                    t74,
-                                    T::fma(
-                                        p11,
-                                        T::fma(
-                                            c6,
-                                            t279,
-                                            T::fma(c5, T::fma(k2, t101, t277), -c3) * t0,
-                                        ),
-                                        T::fma(
-                                            s3,
-                                            t186,
-                                            T::fma(
-                                                c4,
-                                                T::fma(k2 * p42, t325, p43 * c3),
-                                                T::fma(
-                                                    s4,
-                                                    T::fma(-s3, t137, T::fma(s5, t309 + t392, t433)),
-                                                    T::fma(
-                                                        p33,
-                                                        T::fma(k2 * t5, t148, t87 - t148),
-                                                        T::fma(-p44, c3, T::fma(-p50, s3, t147 + t180)),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-        T::fma(
-            t34,
-            T::fma(
-                -t161,
-                t102,
-                T::fma(s2, T::fma(p18, t29, -p45), T::fma(-p46, c2, -t247)),
-            ),
-            T::fma(
-                qd1,
-                T::fma(qd3, t430, qd2 * t354),
-                T::fma(
-                    qd6,
-                    T::fma(
-                        qd6,
-                        T::fma(
-                            p15,
-                            t130,
-                            T::fma(
-                                p11,
-                                T::fma(c6, t125, -t265),
-                                t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
-                            ),
-                        ),
-                        T::fma(
-                            qd3,
-                            -t276 + t217 + t258 + t407 + t393 + t257 + t292 + t269 + t353
-                                + t224 + t190,
-                            T::fma(qd2, -t250 - t238, t437),
-                        ),
-                    ),
-                    T::fma(
-                        qd5,
-                        T::fma(
-                            qd5,
-                            T::fma(
-                                t167,
-                                t135,
-                                T::fma(
-                                    p14 * t7,
-                                    t253,
-                                    T::fma(
-                                        t160,
-                                        t326,
-                                        T::fma(
-                                            -t125,
-                                            t327,
-                                            T::fma(
-                                                s4,
-                                                T::fma(s5, -t392 - t136 - p32 - t309, c5 * t385),
-                                                T::fma(p33, t160, t126),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                            T::fma(
-                                qd6,
-                                T::fma(
-                                    k2 * T::fma(c6, t383, s6 * (p23 + t20 + t184 + t76)),
-                                    t29,
-                                    -t127 + t373 + t436 + t271 + t205,
-                                ),
-                                T::fma(
-                                    qd3,
-                                    t275 + t95 + t421 + t227 + t313 + t228 + t331 + t402 + t419
-                                        + t177 + t97 + t422 - t280 + t189 + t351 + t144,
-                                    T::fma(qd2, t384 + t388, t431),
-                                ),
-                            ),
-                        ),
-                        qd4
-                            * T::fma(
-                                qd4,
-                                T::fma(
-                                    t132,
-                                    t287,
-                                    T::fma(
-                                        k2 * t161 * t73,
-                                        t134,
-                                        T::fma(
-                                            t243 * t73,
-                                            t74,
-                                            T::fma(
-                                                t96,
-                                                t426,
-                                                T::fma(
-                                                    -t311 - t401 - p43,
-                                                    t210,
-                                                    T::fma(
-                                                        s4,
-                                                        T::fma(
-                                                            c3,
-                                                            -p48 + t62,
-                                                            s5 * T::fma(c3, t333, -t392 - t136 - p32),
-                                                        ),
-                                                        t244 - t216 + t247 + t246 - t147 - t314 + t261 - t180,
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                                T::fma(
-                                    qd6,
-                                    T::fma(
-                                        -k2 * t86,
-                                        t379,
-                                        T::fma(
-                                            -k2 * t86,
-                                            t102,
-                                            T::fma(
-                                                -k2 * s3,
-                                                t155,
-                                                T::fma(
-                                                    k2 * t201,
-                                                    t184,
-                                                    T::fma(
-                                                        k2 * t201,
-                                                        t76,
-                                                        T::fma(
-                                                            k2 * t201,
-                                                            t20,
-                                                            T::fma(
-                                                                -k2 * p24,
-                                                                t86,
-                                                                T::fma(
-                                                                    k2 * p23,
-                                                                    t201,
-                                                                    t196 + t308 + t264 + t323 + t306 + t248 + t296,
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qd5,
-                                        t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 + t397
-                                            + t362 + t181 + t263,
-                                        T::fma(
-                                            qd3,
-                                            -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
-                                                + t387 + t105 + t440 + t260 + t406 + t195 + t188 + t429
-                                                + t284 + t281 + t299 + t428 + t225 + t444,
-                                            T::fma(qd2, -t204 - t106, t434),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
+        qd6,
+        t443,
+        T::fma(qd5, t437, T::fma(qd4, t446, T::fma(qd3, t451, qd2 * t396))),
     );
     // C q̇ + G, joint 2
     let bias_2 = T::fma(
-        qd6 * qd6,
-        t320 + t360,
+        qd3,
+        t362 + t306 + t347 + t299,
         T::fma(
-            qd5,
+            -k0_5 * qd1,
+            t396,
             T::fma(
-                k2 * qd6,
-                T::fma(p17 * c6, t283, p16 * s6 * t283),
-                qd5 * T::fma(t348, t150, T::fma(t178, t232, t259)),
-            ),
-            T::fma(
-                qd3,
+                qd6,
                 T::fma(
-                    k2 * qd6,
-                    T::fma(
-                        p17,
-                        T::fma(t355, t0, c6 * t133),
-                        p16 * T::fma(t26, t3, s6 * t133),
-                    ),
-                    T::fma(
-                        k2 * qd5,
-                        T::fma(p18, t350, T::fma(t285, t150, t179 * t232)),
-                        qd3 * T::fma(p20, t355, T::fma(p19, t316, t320 + t360 + t259)),
-                    ),
+                    -k0_5,
+                    t270,
+                    T::fma(-k0_5, t354, t279 + t300 + t322 + t253 + t360),
                 ),
                 T::fma(
-                    qd1,
+                    qd5,
                     T::fma(
-                        -k0_5 * qd1,
-                        t354,
-                        T::fma(qd6, T::fma(-k2, t330, -t250 + t238), qd5 * (t384 - t388)),
+                        -k0_5,
+                        t389,
+                        T::fma(-k0_5, t259, t388 + t348 + t326 + t345 + t252),
                     ),
                     T::fma(
                         qd4,
                         T::fma(
-                            qd4,
+                            -k0_5,
+                            t170,
+                            T::fma(-k0_5, t211, t186 + t303 + t320 + t328 + t331),
+                        ),
+                        T::fma(
+                            qd2,
                             T::fma(
-                                -t86,
-                                t318,
-                                T::fma(p17 * t80, t316, (-p38 * t316) * t4),
-                            ),
-                            T::fma(
-                                qd6,
-                                t317 - t319 + t336 + t322,
+                                k0_5 * qd1,
+                                t233,
                                 T::fma(
-                                    qd5,
-                                    t324 + t321 + t339 + t337,
-                                    T::fma(
-                                        qd3,
-                                        -t358 + t349 + t303 + t156 + t357 - t356,
-                                        qd1 * T::fma(-k2, t138, T::fma(-k2, t235, -t204 + t106)),
-                                    ),
+                                    k0_5 * qd4,
+                                    t210,
+                                    T::fma(k0_5 * qd5, t258, k0_5 * qd6 * t353),
                                 ),
                             ),
+                            (-g0) * T::fma(pg2, c2, pg1 * s2),
                         ),
-                        (-g0) * T::fma(pg2, c2, pg1 * s2),
                     ),
                 ),
             ),
@@ -1365,127 +1698,49 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 3
     let bias_3 = T::fma(
-        t34,
+        k0_5 * qd3,
+        T::fma(qd2, t361, qd1 * t436),
         T::fma(
-            p18,
-            t283,
-            T::fma(
-                p17,
-                T::fma(t332, t3, s6 * t178),
-                T::fma(p16, T::fma(t332, t0, c6 * t348), T::fma(p20, t26, p19 * t332)),
-            ),
-        ),
-        T::fma(
-            -k0_5 * qd1 * qd1,
-            t430,
+            -k0_5 * qd1,
+            t451,
             T::fma(
                 qd6,
-                T::fma(
-                    qd6,
-                    T::fma(p15, t140, T::fma(p11, t243, t90 + t91 + t240)),
-                    T::fma(
-                        qd1,
-                        T::fma(
-                            k2,
-                            t441,
-                            T::fma(
-                                k2,
-                                t445,
-                                t276 + t217 + t258 + t407 + t393 + t257 + t292 - t190 - t224
-                                    - t353 - t269,
-                            ),
-                        ),
-                        t414,
-                    ),
-                ),
+                T::fma(-k0_5, t450, t419 + t414 + t351 + t410 + t230 + t301),
                 T::fma(
                     qd5,
-                    T::fma(
-                        qd5,
-                        T::fma(
-                            c4,
-                            T::fma(c5, t213 - t340, -t329),
-                            T::fma(
-                                s4,
-                                T::fma(
-                                    c5,
-                                    t135 - p41,
-                                    T::fma(c6, T::fma(s5, t139, t369), -t311),
-                                ),
-                                T::fma(-p7, c5, t240),
-                            ),
-                        ),
-                        T::fma(
-                            qd3,
-                            t389,
-                            T::fma(
-                                qd6,
-                                t412 + t71 + t200 + t376 + t413 + t72,
-                                qd1
-                                    * (t95 + t421 + t227 + t313 + t228 + t331 + t402 + t419
-                                        + t177 + t280 - t144 - t351 - t189 - t422 - t97 - t275),
-                            ),
-                        ),
-                    ),
+                    T::fma(-k0_5, t431, t433 + t376 + t356 + t375 + t407 + t349),
                     T::fma(
                         qd4,
                         T::fma(
-                            qd4,
+                            -k0_5,
+                            t448,
+                            T::fma(-k0_5, t307, t213 + t429 + t304 + t363 + t413 + t309),
+                        ),
+                        T::fma(
+                            qd2,
                             T::fma(
-                                p15,
-                                T::fma(t63, t18, -t88),
+                                -k0_5,
+                                t362,
                                 T::fma(
-                                    k2 * t80,
-                                    t268,
+                                    -k0_5,
+                                    t306,
                                     T::fma(
-                                        -t86,
-                                        t381,
+                                        -k0_5,
+                                        t347,
                                         T::fma(
-                                            p11,
-                                            T::fma(t61, t22, -t114),
-                                            T::fma(c4, T::fma(s5, t333, -p48 + t62), t90 + t91 + t405),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                            T::fma(
-                                qd3,
-                                t363,
-                                T::fma(
-                                    qd6,
-                                    T::fma(
-                                        k2 * p22,
-                                        t115,
-                                        T::fma(
-                                            -k2 * p21,
-                                            t140,
-                                            t202 + t92 + t215 + t203 - t374 + t404 + t99,
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qd5,
-                                        t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 + t361
-                                            + t69 + t157 + t249,
-                                        T::fma(
-                                            qd2,
-                                            t358 + t349 + t303 + t156 + t356 - t357,
-                                            qd1
+                                            -k0_5,
+                                            t299,
+                                            qd2
                                                 * T::fma(
-                                                    k2,
-                                                    t439,
+                                                    p18,
+                                                    t250,
                                                     T::fma(
-                                                        k2,
-                                                        t442,
+                                                        p17,
+                                                        T::fma(t286, t3, s6 * t145),
                                                         T::fma(
-                                                            -k2,
-                                                            t293,
-                                                            T::fma(
-                                                                -k2,
-                                                                t443,
-                                                                -t273 + t191 + t94 + t423 + t226 + t403 + t270 + t207 + t315
-                                                                    + t387 + t105 + t440 + t260 - t225 - t428 - t281 - t284
-                                                                    - t429 - t188 - t195 - t406,
-                                                            ),
+                                                            p16,
+                                                            T::fma(c6, t339, t290),
+                                                            T::fma(p20, t26, p19 * t286),
                                                         ),
                                                     ),
                                                 ),
@@ -1493,17 +1748,17 @@ pub fn bias_forces<T: crate::Real>(
                                     ),
                                 ),
                             ),
-                        ),
-                        g0
-                            * T::fma(
-                                -pg7,
-                                T::fma(s3, t80, t84),
-                                T::fma(
-                                    pg6,
-                                    T::fma(s3, t86, t83),
-                                    T::fma(pg5, t117, T::fma(-pg4, c3, (-pg3) * s3)),
+                            g0
+                                * T::fma(
+                                    -pg7,
+                                    T::fma(s3, t73, t77),
+                                    T::fma(
+                                        pg6,
+                                        T::fma(s3, t79, t76),
+                                        T::fma(pg5, t103, T::fma(-pg4, c3, (-pg3) * s3)),
+                                    ),
                                 ),
-                            ),
+                        ),
                     ),
                 ),
             ),
@@ -1511,93 +1766,69 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 4
     let bias_4 = T::fma(
-        -k0_5 * t35,
-        t363,
+        k0_5 * qd4,
+        T::fma(qd3, t412, T::fma(qd2, t319, qd1 * t442)),
         T::fma(
-            qd2,
+            -k0_5 * qd1,
+            t446,
             T::fma(
-                qd2,
-                T::fma(-p16 * t115, t26, T::fma(p17 * t26, t161, (-p38 * t26) * t29)),
-                qd3 * (-t358 + t357 - t356 - t156 - t303 - t349),
-            ),
-            T::fma(
-                qd1,
+                qd6,
                 T::fma(
                     -k0_5,
-                    t434,
+                    t214,
                     T::fma(
-                        qd3,
-                        T::fma(
-                            -k2,
-                            t439,
-                            T::fma(
-                                -k2,
-                                t442,
-                                T::fma(
-                                    -k2,
-                                    t438,
-                                    t273 + t406 + t195 + t188 + t429 + t284 + t281 + t299 + t428
-                                        + t225 + t444 - t260 - t105 - t387 - t315 - t207 - t270
-                                        - t403 - t226 - t423 - t94 - t191,
-                                ),
-                            ),
-                        ),
-                        qd2 * T::fma(k2, t138, T::fma(k2, t235, t204 - t106)),
+                        -k0_5,
+                        t400,
+                        T::fma(-k0_5, t332, t394 + t323 + t352 + t292 + t372 + t248),
                     ),
                 ),
                 T::fma(
-                    qd6,
+                    qd5,
                     T::fma(
-                        qd6 * s5,
-                        t327 + t135,
+                        -k0_5,
+                        t445,
                         T::fma(
-                            qd3,
-                            t203 - t374 + t404 + t99 - t215 - t92 - t202,
-                            T::fma(
-                                qd2,
-                                t317 - t319 - t322 - t336,
-                                T::fma(
-                                    qd1,
-                                    t308 + t264 + t323 + t306 - t296 - t248 - t196,
-                                    t338,
-                                ),
-                            ),
+                            -k0_5,
+                            t329,
+                            T::fma(-k0_5, t310, t398 + t325 + t357 + t277 + t343 + t274),
                         ),
                     ),
                     T::fma(
-                        qd5,
+                        qd3,
                         T::fma(
-                            qd5,
+                            -k0_5,
+                            t213,
                             T::fma(
-                                s5,
-                                p41 - t135,
-                                T::fma(c6, T::fma(c5, t139, -t151), -t341),
-                            ),
-                            T::fma(
-                                qd6,
-                                t193 - t368 + t122 + t377 + t302,
+                                -k0_5,
+                                t429,
                                 T::fma(
-                                    qd3,
+                                    -k0_5,
+                                    t304,
                                     T::fma(
-                                        -k2,
-                                        t239,
-                                        -t104 + t98 + t395 + t346 + t192 - t237 + t230 + t272 - t157
-                                            - t69 - t361,
-                                    ),
-                                    T::fma(
-                                        qd2,
-                                        t321 - t337 - t339 - t324,
-                                        T::fma(
-                                            qd1,
-                                            t396 + t352 + t208 + t343 + t305 + t359 + t209 + t262 - t263
-                                                - t181 - t362 - t397,
-                                            t307,
-                                        ),
+                                        -k0_5,
+                                        t363,
+                                        T::fma(-k0_5, t413, T::fma(-k0_5, t309, t448 + t307)),
                                     ),
                                 ),
                             ),
                         ),
-                        g0 * c3 * T::fma(pg7, t140, T::fma(pg6, t115, pg5 * t29)),
+                        T::fma(
+                            qd2,
+                            T::fma(
+                                -k0_5,
+                                t186,
+                                T::fma(
+                                    -k0_5,
+                                    t303,
+                                    T::fma(
+                                        -k0_5,
+                                        t320,
+                                        T::fma(-k0_5, t328, T::fma(-k0_5, t331, t170 + t211)),
+                                    ),
+                                ),
+                            ),
+                            g0 * c3 * T::fma(pg7, t127, T::fma(pg6, t99, pg5 * t29)),
+                        ),
                     ),
                 ),
             ),
@@ -1605,72 +1836,73 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 5
     let bias_5 = T::fma(
-        -k0_5 * t35,
-        t389,
+        k0_5 * qd5,
+        T::fma(qd4, t342, T::fma(qd3, t374, T::fma(qd2, t344, qd1 * t395))),
         T::fma(
-            t34,
-            T::fma(p18, t133, T::fma(t179, t150, t285 * t232)),
+            -k0_5 * qd1,
+            t437,
             T::fma(
                 qd6,
                 T::fma(
-                    qd6,
-                    t300,
-                    T::fma(qd5, t334, qd3 * (t412 + t71 + t200 + t376 - t72 - t413)),
+                    -k0_5,
+                    t385,
+                    T::fma(
+                        -k0_5,
+                        t408,
+                        T::fma(-k0_5, t275, t276 + t423 + t411 + t373 + t287 + t254),
+                    ),
                 ),
                 T::fma(
                     qd4,
                     T::fma(
                         -k0_5,
-                        t307,
+                        t398,
                         T::fma(
-                            qd6,
-                            t193 + t368 + t122 + t377 - t302,
+                            -k0_5,
+                            t325,
                             T::fma(
-                                qd3,
+                                -k0_5,
+                                t357,
                                 T::fma(
-                                    -k2,
-                                    t229,
-                                    t104 + t237 + t361 + t69 + t157 + t249 - t272 - t192 - t346
-                                        - t395 - t98,
+                                    -k0_5,
+                                    t277,
+                                    T::fma(-k0_5, t343, T::fma(-k0_5, t274, t445 + t329 + t310)),
                                 ),
-                                qd2 * (t324 + t339 + t337 - t321),
                             ),
                         ),
                     ),
                     T::fma(
-                        qd1,
+                        qd3,
                         T::fma(
                             -k0_5,
-                            t431,
+                            t433,
                             T::fma(
-                                qd6,
-                                T::fma(-k2, t416, t127 + t373 + t436 + t271 - t205),
+                                -k0_5,
+                                t376,
                                 T::fma(
-                                    qd4,
-                                    T::fma(
-                                        -k2,
-                                        t344,
-                                        T::fma(
-                                            -k2,
-                                            t236,
-                                            t397 + t362 + t181 + t263 - t209 - t305 - t343 - t208 - t352
-                                                - t396,
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qd3,
-                                        T::fma(
-                                            -k2,
-                                            t415,
-                                            t275 + t97 + t422 - t280 + t189 + t351 + t144 - t177 - t402
-                                                - t331 - t228 - t313 - t227 - t421 - t95,
-                                        ),
-                                        qd2 * (t388 - t384),
-                                    ),
+                                    -k0_5,
+                                    t356,
+                                    T::fma(-k0_5, t375, T::fma(-k0_5, t407, t431 + t349)),
                                 ),
                             ),
                         ),
-                        g0 * T::fma(t160, T::fma(-pg7, s6, pg6 * c6), pg5 * t167),
+                        T::fma(
+                            qd2,
+                            T::fma(
+                                -k0_5,
+                                t388,
+                                T::fma(
+                                    -k0_5,
+                                    t348,
+                                    T::fma(
+                                        -k0_5,
+                                        t326,
+                                        T::fma(-k0_5, t345, T::fma(-k0_5, t252, t389 + t259)),
+                                    ),
+                                ),
+                            ),
+                            g0 * T::fma(t155, T::fma(-pg7, s6, pg6 * c6), pg5 * t136),
+                        ),
                     ),
                 ),
             ),
@@ -1678,67 +1910,90 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 6
     let bias_6 = T::fma(
-        -k0_5 * qd5 * qd5,
-        t334,
+        k0_5 * qd6,
         T::fma(
-            t34,
-            T::fma(p17, T::fma(t26, t0, c6 * t350), p16 * T::fma(t355, t3, s6 * t350)),
+            qd4 * s5,
+            t246,
+            T::fma(qd3, t229, T::fma(qd2, t359, T::fma(qd1, t441, qd5 * t271))),
+        ),
+        T::fma(
+            -k0_5 * qd1,
+            t443,
             T::fma(
-                qd3,
+                qd5,
                 T::fma(
                     -k0_5,
-                    t414,
-                    qd5 * T::fma(-k2, t375, t413 + t72 - t200 - t71 - t412),
+                    t276,
+                    T::fma(
+                        -k0_5,
+                        t423,
+                        T::fma(
+                            -k0_5,
+                            t411,
+                            T::fma(
+                                -k0_5,
+                                t373,
+                                T::fma(-k0_5, t287, t385 + t408 + t275 + t254),
+                            ),
+                        ),
+                    ),
                 ),
                 T::fma(
                     qd4,
                     T::fma(
                         -k0_5,
-                        t338,
+                        t394,
                         T::fma(
-                            qd5,
-                            -t193 - t368 + t302 - t377 - t122,
+                            -k0_5,
+                            t323,
                             T::fma(
-                                qd3,
-                                T::fma(-k2, t400, t202 + t92 + t215 + t374 - t99 - t203),
-                                qd2 * (t319 + t336 + t322 - t317),
+                                -k0_5,
+                                t352,
+                                T::fma(
+                                    -k0_5,
+                                    t292,
+                                    T::fma(-k0_5, t372, T::fma(-k0_5, t248, t214 + t400 + t332)),
+                                ),
                             ),
                         ),
                     ),
                     T::fma(
-                        qd1,
+                        qd3,
                         T::fma(
                             -k0_5,
-                            t437,
+                            t419,
                             T::fma(
-                                qd5,
-                                T::fma(k2, t416, -t127 + t205 - t271 - t436 - t373),
+                                -k0_5,
+                                t414,
                                 T::fma(
-                                    qd4,
-                                    T::fma(-k2, t312, t196 + t248 + t296 - t306 - t264 - t308),
-                                    T::fma(
-                                        qd3,
-                                        T::fma(
-                                            -k2,
-                                            t441,
-                                            T::fma(
-                                                -k2,
-                                                t445,
-                                                -t276 + t269 + t353 + t224 + t190 - t292 - t257 - t393
-                                                    - t407 - t258 - t217,
-                                            ),
-                                        ),
-                                        qd2 * T::fma(k2, t330, t250 - t238),
-                                    ),
+                                    -k0_5,
+                                    t351,
+                                    T::fma(-k0_5, t410, T::fma(-k0_5, t230, t450 + t301)),
                                 ),
                             ),
                         ),
-                        g0
-                            * T::fma(
-                                pg7,
-                                T::fma(c3, t86, -t112),
-                                pg6 * T::fma(c3, t80, -t113),
+                        T::fma(
+                            qd2,
+                            T::fma(
+                                -k0_5,
+                                t279,
+                                T::fma(
+                                    -k0_5,
+                                    t300,
+                                    T::fma(
+                                        -k0_5,
+                                        t322,
+                                        T::fma(-k0_5, t253, T::fma(-k0_5, t360, t270 + t354)),
+                                    ),
+                                ),
                             ),
+                            g0
+                                * T::fma(
+                                    pg7,
+                                    T::fma(c3, t79, -t96),
+                                    pg6 * T::fma(c3, t73, -t97),
+                                ),
+                        ),
                     ),
                 ),
             ),

@@ -117,301 +117,262 @@ pub fn inverse_dynamics<T: crate::Real>(
     let t29 = s4 * s5;
     let t30 = -k2 * t11;
     let t31 = -t6 + t11;
-    let t32 = qd2 * qd2;
-    let t33 = qd3 * qd3;
-    let t34 = -k2 * t1;
-    let t35 = k2 + t34;
-    let t36 = k1 - t1;
-    let t37 = -k1 + t1;
-    let t38 = k1 + t6;
-    let t39 = -k2 * t6;
-    let t40 = -k2 + t39;
-    let t41 = c3 * T::fma(t5, t40, k4 + t39);
-    let t42 = -k2 + t8;
-    let t43 = T::fma(t1, T::fma(-k2, t5, -k2), k2);
-    let t44 = k2 * p27;
-    let t45 = k2 * p19 * s3;
-    let t46 = -k2 * p49 * c2;
-    let t47 = T::fma(k2, t13, t34);
-    let t48 = s5 * t47;
-    let t49 = -t1 + t13;
-    let t50 = k4 + t16;
-    let t51 = t5 * t31;
-    let t52 = t5 * t15;
-    let t53 = k2 * t11;
-    let t54 = t39 + t53;
-    let t55 = k2 + t8;
-    let t56 = t9 * (k2 + t39);
-    let t57 = t7 * t42;
-    let t58 = -k1 - t6;
-    let t59 = -k2 * p42;
-    let t60 = p5 * c3;
-    let t61 = -k1 + t8;
-    let t62 = k1 + t39;
-    let t63 = -k2 * p40 * t6;
-    let t64 = -t6 + t11 + t52;
-    let t65 = p5 * c6;
-    let t66 = p5 * s6;
-    let t67 = c5 * (t28 + t66);
-    let t68 = T::fma(p37, s4, t28 + t66);
-    let t69 = c5 * t68;
-    let t70 = s5 * s3;
-    let t71 = c6 * p12;
-    let t72 = s2 * p16;
-    let t73 = c2 * p17;
-    let t74 = t7 * p14;
-    let t75 = c6 * t2;
-    let t76 = s6 * t2;
-    let t77 = t76 + t3;
-    let t78 = c3 * t70;
-    let t79 = c3 * t2;
-    let t80 = s3 * t2;
-    let t81 = c4 * t70;
-    let t82 = t75 - t0;
-    let t83 = c6 * t70;
-    let t84 = s6 * t70;
-    let t85 = c5 * t0;
-    let t86 = p22 * t77;
-    let t87 = p15 * t82;
-    let t88 = t0 * t70;
-    let t89 = t79 - t70;
-    let t90 = p41 * t89;
-    let t91 = p37 * t89;
-    let t92 = T::fma(t36, t2, t78);
-    let t93 = k2 * t70;
-    let t94 = -k2 * t70;
-    let t95 = -k4 * t70;
-    let t96 = s6 * t89;
-    let t97 = T::fma(t62, t0, t75);
-    let t98 = p11 * t97;
-    let t99 = p15 * t97;
-    let t100 = k2 * t71;
-    let t101 = s5 * c3;
-    let t102 = s3 * p21;
-    let t103 = s2 * p17;
-    let t104 = c2 * p16;
-    let t105 = t2 * t70;
-    let t106 = p6 * t77;
-    let t107 = t60 * t82;
-    let t108 = c3 * t3;
-    let t109 = c6 * t101;
-    let t110 = s3 * t3;
-    let t111 = s6 * t101;
-    let t112 = t3 * t101;
-    let t113 = c4 * t101;
-    let t114 = c5 * t3;
-    let t115 = t114 + t22;
-    let t116 = p15 * t115;
-    let t117 = c3 * t85;
-    let t118 = t18 - t85;
-    let t119 = p11 * t118;
-    let t120 = -p24 * t118;
-    let t121 = t0 * t101;
-    let t122 = -k2 * t105;
-    let t123 = k4 * t105;
-    let t124 = T::fma(c3, t41 + t123, -k2 + t8);
-    let t125 = t101 + t80;
-    let t126 = T::fma(s6, t125, t110);
-    let t127 = -k4 * t105;
-    let t128 = t108 + t96;
-    let t129 = t82 * t102;
-    let t130 = -k2 * t85;
-    let t131 = p33 * T::fma(k2 * t5, t101, t80 - t101);
-    let t132 = T::fma(t15, t3, t76);
-    let t133 = -t118 * t103;
-    let t134 = p33 * t125;
-    let t135 = c3 * t116;
-    let t136 = T::fma(c2, t89, s2 * t125);
-    let t137 = T::fma(t26, t3, s6 * t136);
-    let t138 = c6 * p14;
-    let t139 = s4 * c3;
-    let t140 = c5 * p40;
-    let t141 = s3 * t118;
-    let t142 = s6 * p15;
-    let t143 = s2 * p18;
-    let t144 = p6 * t115;
-    let t145 = t2 * p33;
-    let t146 = p21 * t82;
-    let t147 = c3 * T::fma(p7, t4, -p35);
-    let t148 = k4 * t112;
-    let t149 = k2 * t112;
-    let t150 = p22 * t141;
-    let t151 = p6 * t141;
-    let t152 = c4 * c3;
-    let t153 = c5 * s3;
-    let t154 = c6 * p15;
-    let t155 = s6 * p11;
-    let t156 = t3 * t70;
-    let t157 = c2 * p18;
-    let t158 = p16 * t115;
-    let t159 = s2 * p20;
-    let t160 = p6 * t82;
-    let t161 = t4 * p37;
-    let t162 = t7 * t139;
-    let t163 = p21 * t118;
-    let t164 = t71 * t77;
-    let t165 = c3 * t153;
-    let t166 = p7 * t29;
-    let t167 = t154 - t155;
-    let t168 = -k2 * t153;
-    let t169 = p18 * t29;
-    let t170 = t155 - t154;
-    let t171 = T::fma(-k2, t154, T::fma(k2, t155, k2 * p40));
-    let t172 = T::fma(s5, t170, p37 * c5);
-    let t173 = c5 * t170;
-    let t174 = t153 + t113;
-    let t175 = p41 * t174;
-    let t176 = T::fma(-t27, t101, c4 * t174);
-    let t177 = T::fma(c5, t174, -s3);
-    let t178 = -k2 * t121;
-    let t179 = T::fma(t37, t4, t165);
-    let t180 = c5 * c3;
-    let t181 = s6 * p17;
-    let t182 = s5 * p11;
-    let t183 = s4 * p41;
-    let t184 = t70 * t152;
-    let t185 = s2 * t115;
-    let t186 = t3 * t35;
-    let t187 = t4 * t157;
-    let t188 = t71 * t126;
-    let t189 = t73 * t77;
-    let t190 = t154 * t174;
-    let t191 = t27 * t180;
-    let t192 = t85 - t18;
-    let t193 = t81 - t180;
-    let t194 = t71 * t192;
-    let t195 = t3 * t180;
-    let t196 = c3 * p22 * t118;
-    let t197 = c3 * t194;
-    let t198 = T::fma(t55, t18, t130);
-    let t199 = p17 * t192;
-    let t200 = t193 * t142;
-    let t201 = t60 * t192;
-    let t202 = -k2 * t184;
-    let t203 = T::fma(c5, t14, t202);
-    let t204 = k2 * t184;
-    let t205 = T::fma(c2, t174, s2 * t193);
-    let t206 = c5 * p13;
-    let t207 = c6 * p16;
-    let t208 = s5 * p15;
-    let t209 = s6 * p6;
-    let t210 = s4 * p33;
-    let t211 = p21 * t115;
-    let t212 = t140 * t176;
-    let t213 = t182 * T::fma(k4, t85, -t18);
-    let t214 = -k2 * t19;
-    let t215 = -t206 - p25;
-    let t216 = k2 * t206;
-    let t217 = T::fma(s5, t215, -p48 + t63);
-    let t218 = s5 * (t65 - t209);
-    let t219 = k2 * t79;
-    let t220 = t70 - t79;
-    let t221 = -k2 * t79;
-    let t222 = t93 + t221;
-    let t223 = -k4 * t79;
-    let t224 = T::fma(k4, t70, t223);
-    let t225 = k4 * t79;
-    let t226 = t94 + t225;
-    let t227 = k8 * t79;
-    let t228 = t227 + t95;
-    let t229 = t70 + t221;
-    let t230 = T::fma(s5, t229, -t19);
-    let t231 = t225 + t95;
-    let t232 = t219 - t70;
-    let t233 = k2 * t113;
-    let t234 = -k2 * t113;
-    let t235 = c3 * t119;
-    let t236 = T::fma(c2, t125, s2 * t220);
-    let t237 = p11 * T::fma(s6, T::fma(s5, t93 + t223, t214), -t112);
-    let t238 = p40 * t230;
-    let t239 = s4 * p13 * T::fma(s5, t232, t19);
-    let t240 = k2 * t238;
-    let t241 = -t113 - t153;
-    let t242 = T::fma(c5, -t113 + t168, s3);
-    let t243 = T::fma(k2, t153, t233);
-    let t244 = T::fma(c5, t243, -s3);
-    let t245 = s6 * t244;
-    let t246 = T::fma(c4, -t153 + t234, t101);
-    let t247 = c5 * (t168 + t234);
-    let t248 = s3 + t247;
-    let t249 = T::fma(c4, t153 + t233, -t101);
-    let t250 = p11 * T::fma(s6, t249, t244 * t3);
-    let t251 = T::fma(c5, t241, s3);
-    let t252 = T::fma(
-        -t118,
-        t73,
-        T::fma(-t115, t104, T::fma(c2, p45 - t169, (-p46) * s2)),
+    let t32 = -k2 * t1;
+    let t33 = k2 + t32;
+    let t34 = k1 - t1;
+    let t35 = -k1 + t1;
+    let t36 = k1 + t6;
+    let t37 = -k2 * t6;
+    let t38 = -k2 + t37;
+    let t39 = c3 * T::fma(t5, t38, k4 + t37);
+    let t40 = -k2 + t8;
+    let t41 = T::fma(t1, T::fma(-k2, t5, -k2), k2);
+    let t42 = k2 * p27;
+    let t43 = k2 * p19 * s3;
+    let t44 = -k2 * p49 * c2;
+    let t45 = -k1 - t6;
+    let t46 = k2 + t8;
+    let t47 = -k2 * p42;
+    let t48 = T::fma(k2, t13, t32);
+    let t49 = s5 * t48;
+    let t50 = -t1 + t13;
+    let t51 = k4 + t16;
+    let t52 = k1 + t37;
+    let t53 = p5 * c3;
+    let t54 = -k1 + t8;
+    let t55 = -k2 * p40 * t6;
+    let t56 = t5 * t31;
+    let t57 = t5 * t15;
+    let t58 = k2 * t11;
+    let t59 = t37 + t58;
+    let t60 = t9 * (k2 + t37);
+    let t61 = t7 * t40;
+    let t62 = p5 * c6;
+    let t63 = -t6 + t11 + t57;
+    let t64 = p5 * s6;
+    let t65 = s5 * s3;
+    let t66 = c6 * c3;
+    let t67 = s2 * p16;
+    let t68 = c2 * p17;
+    let t69 = t7 * p14;
+    let t70 = c6 * t2;
+    let t71 = s6 * t2;
+    let t72 = t71 + t3;
+    let t73 = c3 * t65;
+    let t74 = c3 * t2;
+    let t75 = s4 * t66;
+    let t76 = s5 * t66;
+    let t77 = s3 * t2;
+    let t78 = c4 * t65;
+    let t79 = t70 - t0;
+    let t80 = c6 * t65;
+    let t81 = s6 * t65;
+    let t82 = c5 * t0;
+    let t83 = -p24 * t79;
+    let t84 = p22 * t72;
+    let t85 = t0 * t65;
+    let t86 = t74 - t65;
+    let t87 = p41 * t86;
+    let t88 = T::fma(t34, t2, t73);
+    let t89 = k2 * t65;
+    let t90 = -k2 * t65;
+    let t91 = -k4 * t65;
+    let t92 = s6 * t86;
+    let t93 = t75 + t92;
+    let t94 = T::fma(t52, t0, t70);
+    let t95 = p11 * t94;
+    let t96 = s5 * c3;
+    let t97 = s2 * p17;
+    let t98 = c2 * p16;
+    let t99 = t2 * t65;
+    let t100 = p6 * t72;
+    let t101 = p12 * t66;
+    let t102 = p21 * t79;
+    let t103 = s3 * t3;
+    let t104 = s6 * t96;
+    let t105 = c4 * t96;
+    let t106 = c5 * t3;
+    let t107 = t106 + t22;
+    let t108 = p21 * t107;
+    let t109 = p15 * t107;
+    let t110 = p22 * t107;
+    let t111 = c3 * t82;
+    let t112 = t18 - t82;
+    let t113 = p11 * t112;
+    let t114 = -p24 * t112;
+    let t115 = t0 * t96;
+    let t116 = -k2 * t99;
+    let t117 = k4 * t99;
+    let t118 = T::fma(c3, t39 + t117, -k2 + t8);
+    let t119 = t96 + t77;
+    let t120 = T::fma(s6, t119, t103);
+    let t121 = t79 * t98;
+    let t122 = s3 * t108;
+    let t123 = -k4 * t99;
+    let t124 = c3 * t100;
+    let t125 = T::fma(t15, t3, t71);
+    let t126 = -t112 * t97;
+    let t127 = -t79 * t97;
+    let t128 = -k2 * t82;
+    let t129 = T::fma(c2, t86, s2 * t119);
+    let t130 = T::fma(t26, t3, s6 * t129);
+    let t131 = c6 * p12;
+    let t132 = c4 * c3;
+    let t133 = c5 * p13;
+    let t134 = s3 * t112;
+    let t135 = s6 * p15;
+    let t136 = s2 * p18;
+    let t137 = p6 * t107;
+    let t138 = p5 * t79;
+    let t139 = t3 * t33;
+    let t140 = p14 * t66;
+    let t141 = p7 * t29;
+    let t142 = p18 * t29;
+    let t143 = -t133 - p25;
+    let t144 = T::fma(s5, t143, -p48 + t55);
+    let t145 = k2 * t133;
+    let t146 = k2 * t131;
+    let t147 = c3 * t137;
+    let t148 = p6 * t134;
+    let t149 = c6 * p14;
+    let t150 = s4 * c3;
+    let t151 = c5 * s3;
+    let t152 = s6 * p17;
+    let t153 = t3 * t65;
+    let t154 = t29 * t66;
+    let t155 = s2 * p20;
+    let t156 = p6 * t79;
+    let t157 = c3 * t151;
+    let t158 = t4 * c2 * p18;
+    let t159 = T::fma(t35, t4, t157);
+    let t160 = -k2 * t151;
+    let t161 = -s3 * t156;
+    let t162 = t151 + t105;
+    let t163 = p41 * t162;
+    let t164 = T::fma(c5, t162, -s3);
+    let t165 = T::fma(-t27, t96, c4 * t162);
+    let t166 = T::fma(-t72, t68, t158 + t121);
+    let t167 = -k2 * t115;
+    let t168 = qd1 * t166;
+    let t169 = k4 * t154;
+    let t170 = k2 * t154;
+    let t171 = s5 * p11;
+    let t172 = s6 * p6;
+    let t173 = t65 * t132;
+    let t174 = s2 * t107;
+    let t175 = t7 * t150;
+    let t176 = p21 * t112;
+    let t177 = -k2 * t19;
+    let t178 = s5 * (t62 - t172);
+    let t179 = k2 * t74;
+    let t180 = t82 - t18;
+    let t181 = t65 - t74;
+    let t182 = -k2 * t74;
+    let t183 = t89 + t182;
+    let t184 = -k4 * t74;
+    let t185 = T::fma(k4, t65, t184);
+    let t186 = k4 * t74;
+    let t187 = t90 + t186;
+    let t188 = k8 * t74;
+    let t189 = t188 + t91;
+    let t190 = t65 + t182;
+    let t191 = T::fma(s5, t190, -t19);
+    let t192 = t186 + t91;
+    let t193 = t179 - t65;
+    let t194 = p14 * t180;
+    let t195 = T::fma(t10, t21, k2 * c6 * t22);
+    let t196 = T::fma(c2, t119, s2 * t181);
+    let t197 = T::fma(t46, t18, t128);
+    let t198 = p17 * t180;
+    let t199 = -k2 * t173;
+    let t200 = T::fma(c5, t14, t199);
+    let t201 = k2 * t173;
+    let t202 = c3 * p22;
+    let t203 = c5 * p40;
+    let t204 = s5 * p15;
+    let t205 = t0 * s3;
+    let t206 = s6 * p11;
+    let t207 = p5 * t107;
+    let t208 = p33 * t150;
+    let t209 = t98 * t112;
+    let t210 = k2 * t70;
+    let t211 = -k2 * t70;
+    let t212 = t0 - t70;
+    let t213 = -t79 * t202;
+    let t214 = k2 * t105;
+    let t215 = -k2 * t105;
+    let t216 = T::fma(p6, s3, p24 + t97 + t202);
+    let t217 = T::fma(-t107, t68, t209);
+    let t218 = t112 * t202;
+    let t219 = T::fma(c6, t119, -t205);
+    let t220 = qd1 * t217;
+    let t221 = T::fma(
+        -t112,
+        t68,
+        T::fma(-t107, t98, T::fma(c2, p45 - t142, (-p46) * s2)),
     );
-    let t253 = T::fma(c6, t246, t244 * t0);
-    let t254 = p15 * t253;
-    let t255 = p15 * T::fma(c6, T::fma(s5, t226, k2 * t19), -t121);
-    let t256 = p12
-        * T::fma(s6, T::fma(c6, T::fma(k2, s3, t247), t121), (-s4 * t7) * t101);
-    let t257 = k2 * t212;
-    let t258 = t155 * t241;
-    let t259 = s5 * (t207 - t181);
-    let t260 = p41 * T::fma(c4, t232, -t180);
-    let t261 = c5 * p13 * T::fma(c4, t220, t191);
-    let t262 = T::fma(c2, t193, s2 * t241);
-    let t263 = p18 * t262;
-    let t264 = t0 * c3;
-    let t265 = c6 * c5;
-    let t266 = s5 * t71;
-    let t267 = s4 * p42;
-    let t268 = p22 * t115;
-    let t269 = p33 * t139;
-    let t270 = t29 * p18 * t26;
-    let t271 = t60 * t118;
-    let t272 = t82 * t104;
-    let t273 = t102 * t192;
-    let t274 = t154 * t241;
-    let t275 = t183 * T::fma(-k4, t113, -t153);
-    let t276 = s5 * t265;
-    let t277 = k2 * t76;
-    let t278 = -k2 * t76;
-    let t279 = -k2 * t81;
-    let t280 = k2 * t81;
-    let t281 = c6 * T::fma(p15, c5, -t266);
-    let t282 = s4 * p37 * t101;
-    let t283 = -t3 - t76;
-    let t284 = p11 * t283;
-    let t285 = p11 * T::fma(t62, t3, -t76);
-    let t286 = t73 * t283;
-    let t287 = t180 - t81;
-    let t288 = p41 * t287;
-    let t289 = p37 * t287;
-    let t290 = T::fma(c4, -t180 + t280, -t70);
-    let t291 = c5 * p13 * t287;
-    let t292 = t71 * T::fma(c6, T::fma(c5, t287, -c3), t88);
-    let t293 = c6 * p11 * t287;
-    let t294 = T::fma(s2, t174, c2 * t287);
-    let t295 = T::fma(c6, t220, t264);
-    let t296 = p14 * T::fma(s6, T::fma(-k2, t264, c6 * t231), k2 * t162);
-    let t297 = T::fma(
-        -c3,
-        t268,
+    let t222 = p5 * t212;
+    let t223 = -t105 - t151;
+    let t224 = T::fma(c5, -t105 + t160, s3);
+    let t225 = T::fma(k2, t151, t214);
+    let t226 = T::fma(c5, t225, -s3);
+    let t227 = s6 * t226;
+    let t228 = T::fma(c4, -t151 + t215, t96);
+    let t229 = c5 * (t160 + t215);
+    let t230 = s3 + t229;
+    let t231 = T::fma(c4, t151 + t214, -t96);
+    let t232 = T::fma(c5, t223, s3);
+    let t233 = T::fma(c6, t228, t226 * t0);
+    let t234 = s6 * p11 * t223;
+    let t235 = c6 * c5;
+    let t236 = t0 * c3;
+    let t237 = s3 * p21;
+    let t238 = s4 * p33;
+    let t239 = p16 * t107;
+    let t240 = p40 * t21;
+    let t241 = p38 * t29;
+    let t242 = s5 * t235;
+    let t243 = k2 * t71;
+    let t244 = -k2 * t71;
+    let t245 = -k2 * t78;
+    let t246 = k2 * t78;
+    let t247 = -t3 - t71;
+    let t248 = p23 * t247;
+    let t249 = t247 * t67;
+    let t250 = T::fma(c6, t181, t236);
+    let t251 = s3 * p22 * t247;
+    let t252 = T::fma(-t26, t239, T::fma(t26, t198, (-t26) * t241));
+    let t253 = qd2 * t252;
+    let t254 = T::fma(p37, t4, T::fma(p15, t79, T::fma(p11, t247, -t176 + t110)));
+    let t255 = qd6 * t254;
+    let t256 = qd3 * t254;
+    let t257 = T::fma(-t247, t68, -t158 - t121);
+    let t258 = qd1 * t257;
+    let t259 = T::fma(
+        -t107,
+        t202,
         T::fma(
             c3,
-            t163,
+            t176,
             T::fma(
-                -t115,
-                t103,
+                -t107,
+                t97,
                 T::fma(
-                    t118,
-                    t72,
+                    t112,
+                    t67,
                     T::fma(
                         p15,
-                        t295,
+                        t250,
                         T::fma(
                             p11,
-                            t128,
+                            t93,
                             T::fma(
                                 -s3,
-                                t144,
+                                t137,
                                 T::fma(
                                     p5,
-                                    t141,
-                                    T::fma(-p37, t174, T::fma(-p24, t115, p23 * t118)),
+                                    t134,
+                                    T::fma(-p37, t162, T::fma(-p24, t107, p23 * t112)),
                                 ),
                             ),
                         ),
@@ -420,365 +381,507 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    let t298 = T::fma(c2, t241, s2 * t287);
-    let t299 = c3 * p21;
-    let t300 = s6 * p22;
-    let t301 = t0 * s3;
-    let t302 = c4 * p34;
-    let t303 = s5 * p7;
-    let t304 = p14 * T::fma(t7, t251, s6 * T::fma(s6, t177, t149));
-    let t305 = t71 * t132;
-    let t306 = t73 * t115;
-    let t307 = t82 * t138;
-    let t308 = t102 * t118;
-    let t309 = k2 * t302;
-    let t310 = k2 * t75;
-    let t311 = -k2 * t75;
-    let t312 = t0 - t75;
-    let t313 = T::fma(t10, t21, k2 * c6 * t22);
-    let t314 = p12 * t313;
-    let t315 = T::fma(c6, t125, -t301);
-    let t316 = t312 * t102;
-    let t317 = p15 * t315;
-    let t318 = T::fma(s5, t68, T::fma(p22, t312, T::fma(-p21, t77, t119 + t116)));
-    let t319 = t60 * t312;
-    let t320 = k2 * t307;
-    let t321 = T::fma(t15, t0, -t75) * t138;
-    let t322 = k2 * t321;
-    let t323 = k2 * t304;
-    let t324 = s6 * c5;
-    let t325 = s5 * p25;
-    let t326 = s4 * p34;
-    let t327 = t102 * t115;
-    let t328 = t104 * t118;
-    let t329 = t138 * t192;
-    let t330 = s5 * t324;
-    let t331 = t12 - t25;
-    let t332 = p48 + t325;
-    let t333 = T::fma(s4, t332, T::fma(p43, c4, -p44));
-    let t334 = t331 * p38;
-    let t335 = -k2 * t78;
-    let t336 = k2 * t78;
-    let t337 = T::fma(c4, t77, -t324);
-    let t338 = p16 * t331;
-    let t339 = t118 * t338;
-    let t340 = p17 * t331;
-    let t341 = t115 * t340;
-    let t342 = T::fma(-t115, t338, T::fma(t331, t199, (-t334) * t29));
-    let t343 = T::fma(c6, t236, t331 * t0);
-    let t344 = p16 * t343;
-    let t345 = s4 * t331 * T::fma(-p38, c5, t259);
-    let t346 = s5 * t3 * t338;
-    let t347 = c3 * p25;
-    let t348 = c6 * p11;
-    let t349 = s6 * p14;
-    let t350 = s5 * p41;
-    let t351 = s4 * p43;
-    let t352 = t138 * T::fma(s6, T::fma(c5, t193, c3), t156);
-    let t353 = k2 * t351;
-    let t354 = T::fma(s6, T::fma(-k2, t349, t100), k2 * t74);
-    let t355 = k2 * t114;
-    let t356 = -t114 - t22;
-    let t357 = p23 * t356;
-    let t358 = T::fma(k2, t22, t355);
-    let t359 = -t101 - t80;
-    let t360 = T::fma(c2, t359, s2 * t89);
-    let t361 = t72 * t356;
-    let t362 = t348 + t142;
-    let t363 = t348 + t142 - p41;
-    let t364 = t359 * t140;
-    let t365 = t356 * t20;
-    let t366 = c3 * t358 * t138;
-    let t367 = k2 * t364;
-    let t368 = k2 * t352;
-    let t369 = t73 * t356;
-    let t370 = T::fma(-k4, t114, -t22) * t208;
-    let t371 = T::fma(c2, t220, s2 * t359);
-    let t372 = T::fma(t26, t0, c6 * t371);
-    let t373 = qd4
+    let t260 = c5 * c3;
+    let t261 = c6 * p16;
+    let t262 = s5 * t131;
+    let t263 = s4 * p41;
+    let t264 = c4 * p34;
+    let t265 = s6 * p14;
+    let t266 = t21 * t66;
+    let t267 = t12 - t25;
+    let t268 = k2 * t264;
+    let t269 = t27 * t260;
+    let t270 = t78 - t260;
+    let t271 = t267 * p38;
+    let t272 = p16 * t267;
+    let t273 = qd5 * T::fma(s6, T::fma(-k2, t265, t146), k2 * t69);
+    let t274 = s5 * (t261 - t152);
+    let t275 = t267 * T::fma(-p38, c5, t274);
+    let t276 = T::fma(c2, t162, s2 * t270);
+    let t277 = s4 * qd2 * t275;
+    let t278 = s4 * qd4 * t275;
+    let t279 = p17 * t267;
+    let t280 = T::fma(c6, t196, t267 * t0);
+    let t281 = p16 * t280;
+    let t282 = T::fma(-t107, t272, T::fma(t267, t198, (-t271) * t29));
+    let t283 = T::fma(-t112, t272, t107 * t279);
+    let t284 = qd4 * t283;
+    let t285 = qd2 * t283;
+    let t286 = T::fma(-t79, t272, T::fma(t72, t279, (-t271) * t4));
+    let t287 = qd4 * t286;
+    let t288 = T::fma(c2, t270, s2 * t223);
+    let t289 = p18 * t288;
+    let t290 = t260 - t78;
+    let t291 = T::fma(c4, -t260 + t246, -t65);
+    let t292 = p18 * t290;
+    let t293 = T::fma(s2, t162, c2 * t290);
+    let t294 = T::fma(p17 * c6, t293, p16 * s6 * t293);
+    let t295 = qd6 * t294;
+    let t296 = qd5 * t294;
+    let t297 = k0_5 * qd2 * t294;
+    let t298 = T::fma(c2, t223, s2 * t290);
+    let t299 = T::fma(p18, t129, T::fma(t276, t152, t298 * t261));
+    let t300 = qd2 * t299;
+    let t301 = c3 * p21;
+    let t302 = s6 * c5;
+    let t303 = c6 * p11;
+    let t304 = s4 * p42;
+    let t305 = s5 * p7;
+    let t306 = s5 * t302;
+    let t307 = T::fma(c4, t72, -t302);
+    let t308 = t303 + t135;
+    let t309 = t303 + t135 - p41;
+    let t310 = s5 * t308 * qd6;
+    let t311 = T::fma(c6, -t20 - t301 - t67 - p23, s6 * t216);
+    let t312 = s5 * t311;
+    let t313 = T::fma(c6, t216, s6 * (p23 + t20 + t301 + t67)) * t29;
+    let t314 = t247 * t20;
+    let t315 = t247 * t301;
+    let t316 = c6 * p15;
+    let t317 = s6 * p22;
+    let t318 = s5 * p25;
+    let t319 = s4 * p34;
+    let t320 = p48 + t318;
+    let t321 = T::fma(s4, t320, T::fma(p43, c4, -p44));
+    let t322 = -k2 * t73;
+    let t323 = k2 * t73;
+    let t324 = k2 * t106;
+    let t325 = -t106 - t22;
+    let t326 = p23 * t325;
+    let t327 = T::fma(k2, t22, t324);
+    let t328 = -t96 - t77;
+    let t329 = T::fma(c2, t328, s2 * t86);
+    let t330 = t67 * t325;
+    let t331 = s3 * p22 * t325;
+    let t332 = p5 * t325;
+    let t333 = s3 * t332;
+    let t334 = T::fma(c2, t181, s2 * t328);
+    let t335 = T::fma(t26, t0, c6 * t334);
+    let t336 = T::fma(p15, t112, T::fma(p11, t325, -t102 + t84 + t178));
+    let t337 = qd6 * t336;
+    let t338 = T::fma(-t180, t97, T::fma(s2, t142 - p45, T::fma(-p46, c2, -t330)));
+    let t339 = t316 - t206;
+    let t340 = t206 - t316;
+    let t341 = T::fma(-k2, t316, T::fma(k2, t206, k2 * p40));
+    let t342 = T::fma(c5, t340, (-p37) * s5);
+    let t343 = qd6 * t342;
+    let t344 = T::fma(s5, t340, p37 * c5);
+    let t345 = qd4 * t342;
+    let t346 = t339 * qd6;
+    let t347 = T::fma(c6, t328, t205);
+    let t348 = T::fma(-t325, t68, -t209);
+    let t349 = qd1 * t348;
+    let t350 = p17 * T::fma(s6, t329, t267 * t3);
+    let t351 = t281 + t350;
+    let t352 = qd6 * t351;
+    let t353 = qd4
         * T::fma(
             t6,
-            t171,
+            t341,
             s5
                 * T::fma(
                     s5,
-                    T::fma(-k2, p40, (-k2) * t155),
-                    T::fma(c6, T::fma(k2, t208, c5 * T::fma(-k4, t349, t100)), t216),
+                    T::fma(-k2, p40, (-k2) * t206),
+                    T::fma(c6, T::fma(k2, t204, c5 * T::fma(-k4, t265, t146)), t145),
                 ),
         );
-    let t374 = p11 * T::fma(s6, t359, -t110);
-    let t375 = T::fma(p18, t360, T::fma(t294, t181, t262 * t207));
-    let t376 = t356 * t299;
-    let t377 = T::fma(c6, t359, t301);
-    let t378 = T::fma(-k2, t301, c6 * T::fma(k2, t80, k2 * t101)) * t138;
-    let t379 = T::fma(
-        k2 * t287,
-        t157,
-        T::fma(
-            k2 * t126,
-            t73,
-            T::fma(
-                k2 * t377,
-                t104,
-                T::fma(
-                    s2,
-                    T::fma(k2 * p49, s2, -p3),
-                    c2 * T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28 + t45 + t46)),
-                ),
-            ),
-        ),
-    );
-    let t380 = t71 * T::fma(t115, t153, s5 * T::fma(c3, T::fma(c4, t358, -s6), -t156));
-    let t381 = p17 * T::fma(s6, t360, t331 * t3);
-    let t382 = p17 * T::fma(t356, t25, c3 * t185);
-    let t383 = T::fma(
+    let t354 = T::fma(t329, t152, T::fma(t196, t261, t289));
+    let t355 = qd5 * t354;
+    let t356 = T::fma(p18, t329, T::fma(t293, t152, t288 * t261));
+    let t357 = T::fma(
         p18,
         t298,
-        T::fma(p17, t137, T::fma(p16, t372, T::fma(p20, t331, p19 * t26))),
+        T::fma(p17, t130, T::fma(p16, t335, T::fma(p20, t267, p19 * t26))),
     );
-    let t384 = c5 * p33;
-    let t385 = s3 * t79;
-    let t386 = s6 * t6;
-    let t387 = t71
-        * T::fma(-t70 + t225, t0, c6 * T::fma(c3, T::fma(t5, t58, t27 * t38), t105));
-    let t388 = t138
-        * T::fma(
-            T::fma(k2, t18, t130),
-            t153,
-            s5 * T::fma(k2, t88, c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t85, k4 * t18))),
-        );
-    let t389 = -k2 * t384;
-    let t390 = k2 * t384;
-    let t391 = -k4 * t385;
-    let t392 = -k2 * t385;
-    let t393 = T::fma(s5, t49, t392);
-    let t394 = p12 * T::fma(t7, t220, s6 * T::fma(k2, t108, t96));
-    let t395 = c4
-        * T::fma(s3, t332, c3 * T::fma(s4, T::fma(k4, t384, k4 * p42), t302 - t303));
-    let t396 = -t384 + t350;
-    let t397 = T::fma(-k2, t350, t17 + t390);
-    let t398 = c4 * t396;
-    let t399 = t396 * t139;
-    let t400 = t139 * T::fma(s5, t363, t384);
-    let t401 = T::fma(
-        k2 * T::fma(t5, s6, s4 * (t310 - t0)),
-        t208,
+    let t358 = T::fma(p18, t334, T::fma(t298, t152, t276 * t261));
+    let t359 = qd5 * t358;
+    let t360 = qd3 * t358;
+    let t361 = k0_5 * qd2 * t358;
+    let t362 = t325 * t301;
+    let t363 = T::fma(t162, t316, T::fma(-p37, t86, t313 + t234));
+    let t364 = qd1 * t363;
+    let t365 = T::fma(
+        p15,
+        t93,
         T::fma(
-            k2 * T::fma(k2 * t5, t265, s4 * T::fma(-k2, t114, t40 * t22)),
-            t138,
+            p11,
+            T::fma(c6, t86, -t236),
+            t326 + t114 + t330 + t333 - t148 + t126 + t362 - t218,
+        ),
+    );
+    let t366 = c5 * p33;
+    let t367 = c3 * p25;
+    let t368 = s5 * p41;
+    let t369 = s4 * p43;
+    let t370 = k2 * t369;
+    let t371 = -k2 * t366;
+    let t372 = k2 * t366;
+    let t373 = -t366 + t368;
+    let t374 = T::fma(-k2, t368, t17 + t372);
+    let t375 = c5 * (-t103 - t104);
+    let t376 = qd3
+        * T::fma(
+            k2 * T::fma(t5, s6, s4 * (t210 - t0)),
+            t204,
             T::fma(
-                T::fma(k2 * t5, t324, s4 * t198),
-                t71,
+                k2 * T::fma(k2 * t5, t235, s4 * T::fma(-k2, t106, t38 * t22)),
+                t149,
                 T::fma(
-                    k2 * T::fma(s4, -t3 + t278, t5 * c6),
-                    t182,
+                    T::fma(k2 * t5, t302, s4 * t197),
+                    t131,
                     T::fma(
-                        t5,
-                        t397,
+                        k2 * T::fma(s4, -t3 + t244, t5 * c6),
+                        t171,
                         T::fma(
-                            s4,
+                            t5,
+                            t374,
                             T::fma(
-                                k2,
-                                t303,
+                                s4,
                                 T::fma(
-                                    c4,
-                                    T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, t216)),
-                                    s4 * T::fma(k2, t350, t59 + t389),
+                                    k2,
+                                    t305,
+                                    T::fma(
+                                        c4,
+                                        T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, t145)),
+                                        s4 * T::fma(k2, t368, t47 + t371),
+                                    ),
                                 ),
+                                T::fma(k2 * p6, t112, k2 * t207),
                             ),
-                            T::fma(k2 * p6, t118, k2 * p5 * t115),
                         ),
+                    ),
+                ),
+            ),
+        );
+    let t377 = c5 * t65;
+    let t378 = s6 * t290;
+    let t379 = c6 * p21;
+    let t380 = s3 * t74;
+    let t381 = s4 * p37;
+    let t382 = t28 + t381 + t64;
+    let t383 = k2 * t377;
+    let t384 = -k2 * t377;
+    let t385 = T::fma(t54, t132, t384);
+    let t386 = T::fma(t31, t132, t383);
+    let t387 = T::fma(t15, t132, t384);
+    let t388 = -k4 * t380;
+    let t389 = -k2 * t380;
+    let t390 = T::fma(s5, t50, t389);
+    let t391 = T::fma(s5, t382, T::fma(p22, t212, T::fma(-p21, t72, t113 + t109)));
+    let t392 = T::fma(
+        t26,
+        t142,
+        T::fma(p17, T::fma(t112, t23, s2 * t134), p16 * T::fma(t107, t23, s3 * t174)),
+    );
+    let t393 = qd3 * t392;
+    let t394 = qd2 * t392;
+    let t395 = T::fma(
+        c3,
+        t109,
+        T::fma(
+            c3,
+            t113,
+            T::fma(t96, t381, t248 + t83 + t314 + t161 + t249 + t127 + t315 + t213),
+        ),
+    );
+    let t396 = qd1 * t395;
+    let t397 = T::fma(k2, t317, (-k2) * t379);
+    let t398 = t317 - t379;
+    let t399 = T::fma(
+        T::fma(-k4, t106, -t22),
+        t204,
+        T::fma(
+            k2 * T::fma(t15, t0, -t70),
+            t149,
+            T::fma(
+                -t125,
+                t131,
+                T::fma(
+                    T::fma(k4, t82, -t18),
+                    t171,
+                    T::fma(
+                        c4,
+                        t373,
+                        s4
+                            * T::fma(
+                                c5,
+                                t143,
+                                s5 * T::fma(k4, t203, T::fma(p13, s5, t379 - t317)),
+                            ),
                     ),
                 ),
             ),
         ),
     );
-    let t402 = c5 * t70;
-    let t403 = c6 * p21;
-    let t404 = s5 * t1;
-    let t405 = t138
-        * T::fma(t94 + t227, t3, s6 * T::fma(c3, T::fma(t5, t55, t27 * t40), t122));
-    let t406 = -t24 - t23;
-    let t407 = k2 * t402;
-    let t408 = -k2 * t402;
-    let t409 = p17 * T::fma(t118, t23, s2 * t141);
-    let t410 = T::fma(t15, t152, t408);
-    let t411 = T::fma(t61, t152, t408);
-    let t412 = T::fma(t31, t152, t407);
-    let t413 = p13 * t410;
-    let t414 = t406 * t158;
-    let t415 = p16 * T::fma(t115, t23, s3 * t185);
-    let t416 = t406 * t199;
-    let t417 = p15 * T::fma(s6, t410, t195);
-    let t418 = p14
-        * T::fma(
-            c6 * s6,
-            T::fma(-k4, t180, c4 * t228),
-            s4 * T::fma(T::fma(-k2, t7, k2 * t9), t402, T::fma(t7, t55, t9 * t40) * t152),
-        );
-    let t419 = c5 * (-t110 - t111);
-    let t420 = t29 * p38 * t406;
-    let t421 = T::fma(k2, t300, (-k2) * t403);
-    let t422 = t300 - t403;
-    let t423 = s4
-        * T::fma(c5, t215, s5 * T::fma(k4, t140, T::fma(p13, s5, t403 - t300)));
-    let t424 = s5 * T::fma(s4, t403 - t300, c4 * t363);
-    let t425 = T::fma(
-        k2 * t115,
-        t138,
+    let t400 = qd4 * t399;
+    let t401 = qd3 * t399;
+    let t402 = T::fma(
+        k2 * t107,
+        t149,
         T::fma(
-            c5,
-            T::fma(p25, c4, t209 + t210 - t65),
-            T::fma(s5, T::fma(c4, t422, T::fma(s4, t363, -p7)), T::fma(p36, c4, t194)),
+            t180,
+            t131,
+            T::fma(
+                c5,
+                T::fma(p25, c4, -t62 + t172 + t238),
+                T::fma(s5, T::fma(c4, t398, T::fma(s4, t309, -p7)), p36 * c4),
+            ),
         ),
     );
-    let t426 = c3 * p22;
-    let t427 = c4 * s3;
-    let t428 = s6 * p12;
-    let t429 = s5 * p33;
-    let t430 = c5 * p11;
-    let t431 = t138 * T::fma(s6, t412, -t195);
-    let t432 = T::fma(p6, s3, p24 + t103 + t426);
-    let t433 = s4 * T::fma(-p34, t139, s3 * (-t429 - p43));
-    let t434 = T::fma(-k2, t138, -t428);
-    let t435 = T::fma(c5, t142 - p41, T::fma(c6, T::fma(s5, t434, t430), -t429));
-    let t436 = s6 * T::fma(s5, T::fma(k4, t138, t428), -t430);
-    let t437 = T::fma(c6, -t20 - t299 - t72 - p23, s6 * t432);
-    let t438 = s5 * t437;
-    let t439 = k2 * t431;
-    let t440 = c6 * t85;
-    let t441 = s4 * t140;
-    let t442 = s6 * s3;
-    let t443 = s5 * p37;
-    let t444 = c5 * p18;
-    let t445 = t25 - t12;
-    let t446 = T::fma(c4, t10, (-k2) * t440);
-    let t447 = t0 * t445;
-    let t448 = p16 * T::fma(c2, t141, t192 * t12);
-    let t449 = T::fma(t445, t3, s6 * t236);
-    let t450 = s5 * p12 * t446;
-    let t451 = s4 * c2 * (t259 - t444);
-    let t452 = p14 * t446;
-    let t453 = k2 * t452;
-    let t454 = s5 * p17 * t447;
-    let t455 = s4 * c2 * T::fma(s5, t181 - t207, t444);
-    let t456 = p15 * T::fma(t442 + t149, t21, c4 * T::fma(k4, t121, c6 * t248));
-    let t457 = t21 * p18 * t445;
-    let t458 = T::fma(p17, t343, p16 * t449);
-    let t459 = qd1
-        * T::fma(
-            k2 * p24,
-            t315,
+    let t403 = s4 * t133;
+    let t404 = s6 * t6;
+    let t405 = s5 * t1;
+    let t406 = c5 * p11;
+    let t407 = -t24 - t23;
+    let t408 = T::fma(p17, T::fma(t407, t0, c6 * t129), p16 * t130);
+    let t409 = qd6 * t408;
+    let t410 = qd3 * t408;
+    let t411 = k0_5 * qd2 * t408;
+    let t412 = T::fma(-t407, t239, T::fma(t407, t198, (-t407) * t241));
+    let t413 = qd4 * t412;
+    let t414 = qd2 * t412;
+    let t415 = T::fma(p17, t335, p16 * T::fma(t407, t3, s6 * t334));
+    let t416 = qd2 * t415;
+    let t417 = T::fma(p20, t407, T::fma(p19, t267, t281 + t350 + t289));
+    let t418 = qd3 * t417;
+    let t419 = c6 * t82;
+    let t420 = c4 * s3;
+    let t421 = s6 * p12;
+    let t422 = s5 * p33;
+    let t423 = c5 * p18;
+    let t424 = t25 - t12;
+    let t425 = T::fma(c4, t10, (-k2) * t419);
+    let t426 = T::fma(-k2, t149, -t421);
+    let t427 = t0 * t424;
+    let t428 = T::fma(t424, t3, s6 * t196);
+    let t429 = T::fma(
+        p15,
+        t94,
+        T::fma(
+            k2 * p14 * s5,
+            t195,
+            T::fma(-p12 * s5, t425, T::fma(p11, T::fma(t52, t3, -t71), -t176 + t110)),
+        ),
+    );
+    let t430 = qd4 * t429;
+    let t431 = qd3 * t429;
+    let t432 = T::fma(s5, -t261 + t152, t423);
+    let t433 = c2 * (t274 - t423);
+    let t434 = T::fma(p17, t280, p16 * t428);
+    let t435 = T::fma(p18 * t424, t21, T::fma(p17 * s5, t427, s5 * t3 * t272));
+    let t436 = qd5 * t435;
+    let t437 = qd2 * t435;
+    let t438 = s4 * c2 * qd1 * t432;
+    let t439 = s4 * qd1 * t433;
+    let t440 = T::fma(
+        p17,
+        T::fma(t325, t25, c3 * t174),
+        p16 * T::fma(c2, t134, t180 * t12),
+    );
+    let t441 = qd6 * t440;
+    let t442 = qd2 * t440;
+    let t443 = T::fma(
+        qd6,
+        t217,
+        T::fma(
+            qd5 * c2 * s4,
+            t432,
             T::fma(
-                k2 * p23,
-                t126,
+                qd4,
+                t166,
                 T::fma(
-                    k2 * t315,
-                    t426,
-                    T::fma(
-                        k2 * t126,
-                        t299,
-                        T::fma(
-                            k2 * t315,
-                            t103,
+                    qd2,
+                    t338,
+                    qd1
+                        * T::fma(
+                            k2 * c2,
+                            t292,
                             T::fma(
-                                k2 * t126,
-                                t72,
+                                k2 * t120,
+                                t68,
                                 T::fma(
-                                    k2 * p15,
+                                    k2 * t347,
+                                    t98,
                                     T::fma(
-                                        c3,
-                                        T::fma(c4, T::fma(s6, T::fma(s5, t220, -t19), -t112), t419),
-                                        t330,
+                                        s2,
+                                        T::fma(k2 * p49, s2, -p3),
+                                        c2
+                                            * T::fma(
+                                                -k2 * p1,
+                                                s2,
+                                                T::fma(k2 * p20, c3, p28 + t43 + t44),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t444 = T::fma(s5, p41 - t135, T::fma(c6, T::fma(c5, t426, -t171), -t366));
+    let t445 = qd5 * t444;
+    let t446 = T::fma(c5, t135 - p41, T::fma(c6, T::fma(s5, t426, t406), -t422));
+    let t447 = T::fma(
+        c6,
+        T::fma(p15, c5, -t262),
+        s6 * T::fma(s5, T::fma(k4, t149, t421), -t406),
+    );
+    let t448 = qd5 * t447;
+    let t449 = qd4 * t447;
+    let t450 = T::fma(
+        c4,
+        T::fma(c5, t398, -t318),
+        T::fma(s4, t446, T::fma(-p7, c5, t178)),
+    );
+    let t451 = qd5 * t450;
+    let t452 = c3 * p6;
+    let t453 = s6 * s3;
+    let t454 = c6 * p22;
+    let t455 = s5 * t149;
+    let t456 = c5 * p25;
+    let t457 = T::fma(
+        k2 * t79,
+        t149,
+        T::fma(
+            t72,
+            t131,
+            T::fma(
+                s4,
+                -t456 - p36,
+                T::fma(s5, T::fma(s4, t379 - t317, c4 * t309), p33 * t2),
+            ),
+        ),
+    );
+    let t458 = qd5 * t457;
+    let t459 = qd3 * t457;
+    let t460 = qd3
+        * T::fma(
+            k2 * p40,
+            t63,
+            T::fma(
+                k2 * p15,
+                T::fma(c6, t6 - t11 + t56, t0 * t2),
+                T::fma(
+                    k2 * T::fma(k2, t302, c4 * T::fma(-k2, t3, t244)),
+                    t455,
+                    T::fma(
+                        s5 * T::fma(k2, t5, -k2),
+                        t133,
+                        T::fma(
+                            T::fma(-k2, t235, c4 * T::fma(-k2, t0, t210)),
+                            t262,
+                            T::fma(
+                                k2 * p11,
+                                T::fma(s6, t63, t2 * t3),
+                                T::fma(
+                                    c5,
+                                    t397,
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            c5,
+                                            T::fma(-k2, t263, (-k2) * p7),
+                                            s5 * T::fma(-k2, t238, T::fma(-k2, t172, k2 * t62)),
+                                        ),
+                                        (-k2) * t318,
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+    let t461 = s6 * p21;
+    let t462 = c6 * s3;
+    let t463 = c5 * p41;
+    let t464 = T::fma(
+        p15,
+        T::fma(s6, t387, t266),
+        T::fma(
+            k2 * p14,
+            T::fma(t7, t232, s6 * T::fma(s6, t164, t170)),
+            T::fma(
+                p12,
+                T::fma(s6, T::fma(c6, T::fma(k2, s3, t229), t115), (-s4 * t7) * t96),
+                T::fma(
+                    p11,
+                    T::fma(c6, t385, -t111),
+                    t248 + t83 + t314 + t161 + t249 + t127 + t315 + t213,
+                ),
+            ),
+        ),
+    );
+    let t465 = qd1 * t464;
+    let t466 = s4 * (p43 + t463 + t422);
+    let t467 = -t422 - t463 - p43;
+    let t468 = T::fma(
+        p15,
+        T::fma(t54, t3, t71),
+        T::fma(
+            k2 * s5 * c6,
+            t194,
+            T::fma(
+                -t107,
+                t262,
+                T::fma(c4, t467, T::fma(s4, t144, T::fma(p22, t180, -t108 + t95))),
+            ),
+        ),
+    );
+    let t469 = c4 * (t461 + t454);
+    let t470 = T::fma(c5, t382, s5 * T::fma(s4, t340, t469));
+    let t471 = qd6 * t470;
+    let t472 = qd3 * t470;
+    let t473 = T::fma(
+        p41,
+        T::fma(c4, t260 + t245, t65),
+        T::fma(
+            k2 * t290,
+            t240,
+            T::fma(
+                c3,
+                t108,
+                T::fma(
+                    p15,
+                    T::fma(s6, t291, T::fma(c5, T::fma(-k2, t260, t246), c3) * t3),
+                    T::fma(
+                        T::fma(
+                            c5,
+                            T::fma(-k2, t462, t167),
+                            c4 * T::fma(k2, t76, s3 * T::fma(k4, t70, t38 * t0)),
+                        ),
+                        t149,
+                        T::fma(
+                            t119,
+                            t403,
+                            T::fma(
+                                T::fma(
+                                    c5,
+                                    t154 - t453,
+                                    c4 * T::fma(s3, T::fma(t36, t3, t243), t104),
+                                ),
+                                t131,
+                                T::fma(
+                                    p11,
+                                    T::fma(
+                                        c6,
+                                        t291,
+                                        T::fma(c5, T::fma(k2, t260, t245), -c3) * t0,
                                     ),
                                     T::fma(
-                                        p14,
+                                        s3,
+                                        t207,
                                         T::fma(
                                             c3,
+                                            t321,
                                             T::fma(
-                                                T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
-                                                t70,
-                                                c3
-                                                    * T::fma(
-                                                        t7,
-                                                        k4 + t39,
-                                                        T::fma(
-                                                            t9,
-                                                            t8 - k4,
-                                                            c4 * T::fma(k8, t440, c4 * T::fma(t7, t40, t9 * t55)),
-                                                        ),
-                                                    ),
-                                            ),
-                                            t56 + t57,
-                                        ),
-                                        T::fma(
-                                            p12,
-                                            T::fma(
-                                                t222,
-                                                t162,
-                                                s6 * T::fma(t219 + t94, t264, c6 * t124),
-                                            ),
-                                            T::fma(
-                                                k2 * p11,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(c5, t301 - t109, c4 * T::fma(c6, t242, t121)),
-                                                    t276,
-                                                ),
-                                                T::fma(
-                                                    k2 * p6,
-                                                    T::fma(t37, t0, c6 * t92),
-                                                    p5 * T::fma(s6, T::fma(t35, t2, t336), t186),
-                                                ),
+                                                s3,
+                                                T::fma(c4, T::fma(c4, t17 + t372, -t319), t141 - p50),
+                                                T::fma(p33, t105 - t151, t148 + t218),
                                             ),
                                         ),
                                     ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t460 = c6 * t193;
-    let t461 = c3 * p6;
-    let t462 = s4 * t206;
-    let t463 = s6 * p21;
-    let t464 = s5 * t138;
-    let t465 = c5 * p25;
-    let t466 = s3 * p7;
-    let t467 = s4 * (-t465 - p36);
-    let t468 = p32 + t347 + t143 + t466;
-    let t469 = c5 * t468;
-    let t470 = T::fma(
-        k2 * p40,
-        t64,
-        T::fma(
-            k2 * p15,
-            T::fma(c6, t6 - t11 + t51, t0 * t2),
-            T::fma(
-                k2 * T::fma(k2, t324, c4 * T::fma(-k2, t3, t278)),
-                t464,
-                T::fma(
-                    s5 * T::fma(k2, t5, -k2),
-                    t206,
-                    T::fma(
-                        T::fma(-k2, t265, c4 * T::fma(-k2, t0, t310)),
-                        t266,
-                        T::fma(
-                            k2 * p11,
-                            T::fma(s6, t64, t2 * t3),
-                            T::fma(
-                                c5,
-                                t421,
-                                T::fma(
-                                    c4,
-                                    T::fma(
-                                        c5,
-                                        T::fma(-k2, t183, (-k2) * p7),
-                                        s5 * T::fma(-k2, t210, T::fma(-k2, t209, k2 * t65)),
-                                    ),
-                                    (-k2) * t325,
                                 ),
                             ),
                         ),
@@ -787,149 +890,410 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    let t471 = c4 * (t438 + t469);
-    let t472 = T::fma(p36, c3, t438 + t469);
-    let t473 = c4 * t472;
     let t474 = T::fma(
-        t241,
-        t142,
-        T::fma(
-            T::fma(k2, t264, c6 * t222),
-            t138,
-            T::fma(
-                T::fma(s6, t220, -t108),
-                t71,
-                T::fma(-t174, t348, T::fma(p33, t220, T::fma(s4, t472, t175))),
-            ),
-        ),
+        k2 * p14,
+        t425,
+        T::fma(p12, t195, T::fma(c5, t28 + t64, s5 * T::fma(s4, t339, t469))),
     );
-    let t475 = s6 * t42;
-    let t476 = c6 * s3;
-    let t477 = s5 * p14 * t313;
-    let t478 = c5 * p41;
-    let t479 = k2 * t477;
-    let t480 = p11 * T::fma(t476 + t178, t21, c4 * (t245 + t148));
-    let t481 = qd4
-        * T::fma(
-            p14,
-            t56 + t57,
-            T::fma(t71, t475, c5 * s5 * T::fma(k2, t142, k2 * t348)),
-        );
-    let t482 = p11 * T::fma(c6, t411, -t117);
-    let t483 = t71 * T::fma(c6, t410, -t117);
-    let t484 = -t429 - t478 - p43;
-    let t485 = s4 * (p43 + t478 + t429);
-    let t486 = s3 * T::fma(c4, -t325 - p48, t485);
-    let t487 = T::fma(
+    let t475 = qd5 * t474;
+    let t476 = qd3 * t474;
+    let t477 = T::fma(
         p15,
-        T::fma(t61, t3, t76),
+        T::fma(t54, t18, -t82),
         T::fma(
-            k2 * s5,
-            t329,
+            k2 * t72,
+            t455,
             T::fma(
-                -t115,
-                t266,
-                T::fma(c4, t484, T::fma(s4, t217, T::fma(p22, t192, -t211 + t98))),
+                -t79,
+                t262,
+                T::fma(
+                    p11,
+                    T::fma(t52, t22, -t106),
+                    T::fma(c4, t144, -t102 + t84 + t466),
+                ),
             ),
         ),
     );
-    let t488 = s6 * c3;
-    let t489 = c6 * p22;
-    let t490 = s3 * p25;
-    let t491 = p15
+    let t478 = qd4 * t477;
+    let t479 = T::fma(
+        T::fma(-k4, t105, -t151),
+        t263,
+        T::fma(
+            k2 * t165,
+            t203,
+            T::fma(
+                s3,
+                t102,
+                T::fma(
+                    p15,
+                    T::fma(t453 + t170, t21, c4 * T::fma(k4, t115, c6 * t230)),
+                    T::fma(
+                        T::fma(
+                            t90 + t188,
+                            t3,
+                            s6 * T::fma(c3, T::fma(t5, t46, t27 * t38), t116),
+                        ),
+                        t149,
+                        T::fma(
+                            T::fma(c4, t181, t269),
+                            t133,
+                            T::fma(
+                                T::fma(
+                                    -t65 + t186,
+                                    t0,
+                                    c6 * T::fma(c3, T::fma(t5, t45, t27 * t36), t99),
+                                ),
+                                t131,
+                                T::fma(
+                                    p11,
+                                    T::fma(t462 + t167, t21, c4 * (t227 + t169)),
+                                    T::fma(
+                                        c3,
+                                        t222,
+                                        T::fma(
+                                            s4,
+                                            T::fma(-p34, t150, s3 * (-t422 - p43)),
+                                            T::fma(
+                                                c4,
+                                                T::fma(
+                                                    s3,
+                                                    t320,
+                                                    c3 * T::fma(s4, T::fma(k4, t366, k4 * p42), t264 - t305),
+                                                ),
+                                                t124 + t251,
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t480 = qd1 * t479;
+    let t481 = qd3
         * T::fma(
-            c5,
-            T::fma(k4, t156, t488),
-            c4 * T::fma(c3, T::fma(t54, t3, t278), t84),
-        );
-    let t492 = c4 * (t463 + t489);
-    let t493 = s5 * T::fma(s4, t167, t492);
-    let t494 = s5 * T::fma(s4, t170, t492);
-    let t495 = qd3
-        * T::fma(
-            k2 * t337,
-            t208,
+            k2 * t307,
+            t204,
             T::fma(
                 k2 * p14,
                 T::fma(
                     t6,
                     t9 - t7,
-                    c4 * T::fma(-k4, t440, c4 * T::fma(t7, t38, t9 * t58)),
+                    c4 * T::fma(-k4, t419, c4 * T::fma(t7, t36, t9 * t45)),
                 ),
                 T::fma(
                     p12,
-                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t198), (-k2 * c6) * t386),
+                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t197), (-k2 * c6) * t404),
                     T::fma(
-                        k2 * T::fma(c4, t82, -t265),
-                        t182,
+                        k2 * T::fma(c4, t79, -t235),
+                        t171,
                         T::fma(
                             s5,
-                            T::fma(k2, t489, k2 * t463),
-                            T::fma(k2, t160, k2 * p5 * t77),
+                            T::fma(k2, t454, k2 * t461),
+                            T::fma(k2, t156, k2 * p5 * t72),
                         ),
                     ),
                 ),
             ),
         );
-    let t496 = c6 * c3;
-    let t497 = s3 * p22;
-    let t498 = p11
-        * T::fma(
-            c5,
-            T::fma(-k4, t88, t496),
-            c4 * T::fma(c3, T::fma(t8 + t30, t0, t311), t83),
-        );
-    let t499 = p12
-        * T::fma(
-            c5,
-            T::fma(s6, T::fma(-k2, t156, -t488), c3 * t7),
-            c4 * T::fma(t7, t229, s6 * T::fma(c3, T::fma(t55, t3, t277), -t84)),
-        );
-    let t500 = T::fma(
-        p41,
-        t249,
+    let t482 = s6 * c3;
+    let t483 = c6 * t270;
+    let t484 = c5 * t96;
+    let t485 = s3 * p7;
+    let t486 = p32 + t367 + t485 + t136;
+    let t487 = c5 * t486;
+    let t488 = T::fma(p36, c3, t312 + t487);
+    let t489 = T::fma(
+        t181,
+        t135,
         T::fma(
-            k2 * t174,
-            t441,
+            t225,
+            t69,
             T::fma(
-                p15,
-                T::fma(s6, t246, t248 * t3),
+                s6 * t162,
+                t131,
                 T::fma(
+                    -t86,
+                    t303,
+                    T::fma(
+                        p33,
+                        t162,
+                        T::fma(s4, T::fma(s5, -t485 - t136 - p32 - t367, c5 * t311), t87),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t490 = T::fma(
+        t223,
+        t135,
+        T::fma(
+            T::fma(k2, t236, c6 * t183),
+            t149,
+            T::fma(
+                T::fma(s6, t181, -t75),
+                t131,
+                T::fma(-t162, t303, T::fma(p33, t181, T::fma(s4, t488, t163))),
+            ),
+        ),
+    );
+    let t491 = T::fma(
+        t327,
+        t140,
+        T::fma(t180, t101, T::fma(T::fma(s5, t309, t366), t150, c4 * t488)),
+    );
+    let t492 = qd1 * t491;
+    let t493 = T::fma(
+        p41,
+        t231,
+        T::fma(
+            k2 * t162,
+            t240,
+            T::fma(
+                p22,
+                t134,
+                T::fma(
+                    p15,
+                    T::fma(s6, t228, t230 * t3),
+                    T::fma(
+                        T::fma(
+                            c5,
+                            T::fma(-k2, t85, k2 * t66),
+                            c4 * T::fma(k2, t80, c3 * T::fma(-k4, t70, t46 * t0)),
+                        ),
+                        t149,
+                        T::fma(
+                            t181,
+                            t403,
+                            T::fma(
+                                T::fma(
+                                    c5,
+                                    t153 + t482,
+                                    c4 * T::fma(c3, T::fma(t45, t3, t244), t81),
+                                ),
+                                t131,
+                                T::fma(
+                                    p11,
+                                    t233,
+                                    T::fma(
+                                        t180,
+                                        t452,
+                                        T::fma(
+                                            c3,
+                                            t332,
+                                            T::fma(
+                                                s3,
+                                                t321,
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(c4, T::fma(c4, t47 + t371, t319), p50 - t141),
+                                                    T::fma(p33, t260 + t78, t122),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t494 = T::fma(
+        k2 * p40,
+        t191,
+        T::fma(
+            p15,
+            T::fma(c6, T::fma(s5, t187, k2 * t19), -t115),
+            T::fma(
+                k2 * T::fma(s6, t386, -t266),
+                t149,
+                T::fma(
+                    p13,
+                    t387,
+                    T::fma(
+                        T::fma(c6, t387, -t111),
+                        t131,
+                        T::fma(
+                            p11,
+                            T::fma(s6, T::fma(s5, t89 + t184, t177), -t154),
+                            T::fma(t373, t150, c4 * (t312 + t487)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t495 = qd1 * t494;
+    let t496 = s6 * t40;
+    let t497 = s3 * p22;
+    let t498 = c3 * p7;
+    let t499 = qd4
+        * T::fma(
+            p14,
+            t60 + t61,
+            T::fma(t131, t496, c5 * s5 * T::fma(k2, t135, k2 * t303)),
+        );
+    let t500 = s3 * p25;
+    let t501 = c3 * p15;
+    let t502 = T::fma(
+        p21,
+        t134,
+        T::fma(
+            p15,
+            t233,
+            T::fma(
+                p14,
+                T::fma(
+                    c6 * s6,
+                    T::fma(-k4, t260, c4 * t189),
+                    s4
+                        * T::fma(
+                            T::fma(-k2, t7, k2 * t9),
+                            t377,
+                            T::fma(t7, t46, t9 * t38) * t132,
+                        ),
+                ),
+                T::fma(
+                    p12,
                     T::fma(
                         c5,
-                        T::fma(-k2, t88, k2 * t496),
-                        c4 * T::fma(k2, t83, c3 * T::fma(-k4, t75, t55 * t0)),
+                        T::fma(s6, T::fma(-k2, t153, -t482), c3 * t7),
+                        c4
+                            * T::fma(
+                                t7,
+                                t190,
+                                s6 * T::fma(c3, T::fma(t46, t3, t243), -t81),
+                            ),
                     ),
-                    t138,
                     T::fma(
-                        t220,
-                        t462,
+                        p11,
+                        T::fma(s6, t231, t226 * t3),
+                        T::fma(t180, t53, t147 + t331),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t503 = qd1 * t502;
+    let t504 = T::fma(
+        t125,
+        t501,
+        T::fma(
+            k2 * t194,
+            t76,
+            T::fma(
+                s5 * t325,
+                t101,
+                T::fma(
+                    c3,
+                    t95,
+                    T::fma(
+                        t467,
+                        t132,
+                        T::fma(
+                            s4,
+                            T::fma(
+                                c3,
+                                -p48 + t55,
+                                s5 * T::fma(c3, t143, -t485 - t136 - p32),
+                            ),
+                            t326 + t114 + t330 + t333 - t148 + t126 + t362 - t218,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t505 = T::fma(
+        t270,
+        t135,
+        T::fma(
+            T::fma(-k2, t205, c6 * T::fma(k2, t77, k2 * t96)),
+            t149,
+            T::fma(
+                t120,
+                t131,
+                T::fma(
+                    -t290,
+                    t303,
+                    T::fma(
+                        p33,
+                        t119,
+                        T::fma(
+                            s4,
+                            T::fma(
+                                -p36,
+                                s3,
+                                T::fma(
+                                    c5,
+                                    t498 - t500,
+                                    s5 * T::fma(c6, -t53 + t237, s6 * (t452 - t497)),
+                                ),
+                            ),
+                            p41 * t290,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t506 = qd1 * t505;
+    let t507 = T::fma(
+        p41,
+        T::fma(c4, t193, -t260),
+        T::fma(
+            k2 * p40 * s4,
+            t387,
+            T::fma(
+                p15,
+                T::fma(
+                    c5,
+                    T::fma(k4, t153, t482),
+                    c4 * T::fma(c3, T::fma(t59, t3, t244), t81),
+                ),
+                T::fma(
+                    T::fma(
+                        T::fma(k2, t18, t128),
+                        t151,
+                        s5
+                            * T::fma(
+                                k2,
+                                t85,
+                                c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t82, k4 * t18)),
+                            ),
+                    ),
+                    t149,
+                    T::fma(
+                        p13 * s4,
+                        T::fma(s5, t193, t19),
                         T::fma(
                             T::fma(
-                                c5,
-                                t156 + t488,
-                                c4 * T::fma(c3, T::fma(t58, t3, t278), t84),
+                                t107,
+                                t151,
+                                s5 * T::fma(c3, T::fma(c4, t327, -s6), -t153),
                             ),
-                            t71,
+                            t131,
                             T::fma(
                                 p11,
-                                t253,
                                 T::fma(
-                                    t192,
-                                    t461,
-                                    T::fma(
-                                        t356,
-                                        t60,
-                                        T::fma(
-                                            s3,
-                                            t333,
-                                            T::fma(
-                                                c3,
-                                                T::fma(c4, T::fma(c4, t59 + t389, t326), p50 - t166),
-                                                T::fma(p33, t180 + t81, t327 + t150),
-                                            ),
+                                    c5,
+                                    T::fma(-k4, t85, t66),
+                                    c4 * T::fma(c3, T::fma(t8 + t30, t0, t211), t80),
+                                ),
+                                T::fma(
+                                    p33,
+                                    T::fma(k2 * t5, t96, t77 - t96),
+                                    s4
+                                        * T::fma(
+                                            c5,
+                                            t500 - t498,
+                                            s5 * T::fma(c6, t53 - t237, s6 * (t497 - t452)),
                                         ),
-                                    ),
                                 ),
                             ),
                         ),
@@ -938,264 +1302,267 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    let t501 = s4 * p40 * t410;
-    let t502 = s6 * t287;
-    let t503 = c5 * t101;
-    let t504 = s3 * p48;
-    let t505 = c3 * p7;
-    let t506 = k2 * t501;
-    let t507 = p15 * T::fma(c6, T::fma(k2, t503, t15 * t427), (-s3) * t85);
-    let t508 = p11 * T::fma(s6, T::fma(-k2, t503, t62 * t427), (-t3) * t153);
-    let t509 = s4
-        * T::fma(c5, t490 - t505, s5 * T::fma(c6, t60 - t102, s6 * (t497 - t461)));
-    let t510 = s4
-        * T::fma(
-            -p36,
-            s3,
-            T::fma(c5, t505 - t490, s5 * T::fma(c6, t102 - t60, s6 * (t461 - t497))),
-        );
-    let t511 = s3 * t115;
-    let t512 = c3 * p15;
-    let t513 = s3 * p22 * t283;
-    let t514 = c3 * p30;
-    let t515 = s3 * p22 * t356;
-    let t516 = c3 * p48;
-    let t517 = T::fma(
-        k2 * t89,
-        t140,
+    let t508 = qd1 * t507;
+    let t509 = s3 * p48;
+    let t510 = c3 * p30;
+    let t511 = T::fma(
+        t223,
+        t316,
         T::fma(
-            -c3,
-            t86,
-            T::fma(
-                c3,
-                t146,
-                T::fma(
-                    -t77,
-                    t103,
-                    T::fma(
-                        t82,
-                        t72,
-                        T::fma(
-                            p15,
-                            T::fma(c6, t412, t117),
-                            T::fma(
-                                k2 * T::fma(s6, t251, -t112),
-                                t138,
-                                T::fma(
-                                    t174,
-                                    t206,
-                                    T::fma(
-                                        T::fma(c6, t177, -t121),
-                                        t71,
-                                        T::fma(
-                                            p11,
-                                            T::fma(s6, t411, t195),
-                                            T::fma(
-                                                -s3,
-                                                t106,
-                                                T::fma(
-                                                    t82,
-                                                    t20,
-                                                    T::fma(
-                                                        t484,
-                                                        t139,
-                                                        T::fma(
-                                                            c4,
-                                                            T::fma(s5, t468, t516),
-                                                            T::fma(-p35, s3, T::fma(-p24, t77, p23 * t82)),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
+            p14,
+            T::fma(s6, T::fma(-k2, t236, c6 * t192), k2 * t175),
+            T::fma(p12, T::fma(t7, t181, s6 * T::fma(k2, t75, t92)), t313 - t234),
         ),
     );
-    let t518 = qd1
-        * T::fma(
-            k2 * p41 * c3,
-            t176,
+    let t512 = qd1 * t511;
+    let t513 = T::fma(
+        qd6,
+        t365,
+        T::fma(
+            qd5,
+            t511,
             T::fma(
-                T::fma(k4, t153, k4 * t113) * t139,
-                t140,
+                qd4,
+                t464,
                 T::fma(
-                    -k2 * p33 * c3,
-                    T::fma(c4, t89, -t191),
+                    qd3,
+                    t502,
                     T::fma(
-                        k2 * p24,
-                        t141,
-                        T::fma(
-                            k2 * p23,
-                            t511,
-                            T::fma(
-                                k2 * c3,
-                                t150,
+                        qd2,
+                        t348,
+                        qd1
+                            * T::fma(
+                                k2 * p24,
+                                t219,
                                 T::fma(
-                                    k2 * c3,
-                                    t327,
+                                    k2 * p23,
+                                    t120,
                                     T::fma(
-                                        k2 * t103,
-                                        t141,
+                                        k2 * t219,
+                                        t202,
                                         T::fma(
-                                            k2 * t72,
-                                            t511,
+                                            k2 * t120,
+                                            t301,
                                             T::fma(
-                                                k2 * T::fma(t241, t22, s4 * T::fma(c6, t230, t121)),
-                                                t512,
+                                                k2 * t219,
+                                                t97,
                                                 T::fma(
-                                                    c3
-                                                        * T::fma(
-                                                            t224,
-                                                            t18,
-                                                            s4 * T::fma(k4, t195, s6 * T::fma(-k4, t402, t50 * t152)),
-                                                        ),
-                                                    t138,
-                                                    T::fma(
-                                                        t222 * t139,
-                                                        t206,
-                                                        T::fma(
-                                                            c3
-                                                                * T::fma(
-                                                                    t222,
-                                                                    t22,
-                                                                    s4 * T::fma(k2, t117, c6 * T::fma(t40, t152, t407)),
-                                                                ),
-                                                            t71,
-                                                            T::fma(
-                                                                k2 * p11 * c3,
-                                                                T::fma(t241, t18, s4 * (t112 + t245)),
-                                                                T::fma(
-                                                                    k2 * t36,
-                                                                    t166,
-                                                                    T::fma(
-                                                                        k2 * p6,
-                                                                        T::fma(t36, t18, t37 * t85),
-                                                                        T::fma(
-                                                                            p5,
-                                                                            T::fma(t35, t22, c5 * t186),
-                                                                            T::fma(
-                                                                                T::fma(k2 * p43, s3, (-k2 * p42) * t152),
-                                                                                t152,
-                                                                                s4
-                                                                                    * T::fma(
-                                                                                        t1,
-                                                                                        T::fma(k2, t267, t309),
-                                                                                        s3
-                                                                                            * T::fma(
-                                                                                                s5,
-                                                                                                T::fma(k2, t347, T::fma(k2, t143, k2 * p32)),
-                                                                                                k2 * t516,
-                                                                                            ),
-                                                                                    ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t519 = c3 * t106;
-    let t520 = c3 * t144;
-    let t521 = -k2 * t165;
-    let t522 = qd1
-        * T::fma(
-            k2 * t139,
-            t90,
-            T::fma(
-                p40,
-                T::fma(c3, T::fma(k8, t105, c3 * T::fma(t5, t54, t39 + t53)), t8 + t30),
-                T::fma(
-                    -k2 * t241,
-                    t269,
-                    T::fma(
-                        k2 * t359,
-                        t347,
-                        T::fma(
-                            k2 * p24,
-                            t502,
-                            T::fma(
-                                k2 * p23,
-                                t460,
-                                T::fma(
-                                    k2 * c3 * t287,
-                                    t300,
-                                    T::fma(
-                                        k2 * t299,
-                                        t460,
-                                        T::fma(
-                                            k2 * t359,
-                                            t143,
-                                            T::fma(
-                                                k2 * t103,
-                                                t502,
-                                                T::fma(
-                                                    k2 * t72,
-                                                    t460,
+                                                    k2 * t120,
+                                                    t67,
                                                     T::fma(
                                                         k2 * p15,
                                                         T::fma(
-                                                            t220,
-                                                            t264,
-                                                            c6 * T::fma(c3, T::fma(c3, t6 - t11 + t52, t127), -t6 + t11),
+                                                            c3,
+                                                            T::fma(c4, T::fma(s6, T::fma(s5, t181, -t19), -t154), t375),
+                                                            t306,
                                                         ),
                                                         T::fma(
+                                                            p14,
                                                             T::fma(
-                                                                -k4,
-                                                                t330,
-                                                                c3
-                                                                    * T::fma(
-                                                                        c5,
-                                                                        T::fma(k4, t110, k4 * t111),
-                                                                        c4 * T::fma(s6, T::fma(k4, t19, s5 * t231), t148),
-                                                                    ),
-                                                            ),
-                                                            t138,
-                                                            T::fma(
-                                                                p13,
-                                                                T::fma(s5, T::fma(c5, t43, t204), (-k2 * t152) * t19),
+                                                                c3,
                                                                 T::fma(
-                                                                    T::fma(
-                                                                        k2,
-                                                                        t276,
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c5,
-                                                                                T::fma(k2, t301, (-k2) * t109),
-                                                                                c4 * T::fma(k2, t121, c6 * T::fma(s5, t222, t214)),
-                                                                            ),
-                                                                    ),
-                                                                    t71,
-                                                                    T::fma(
-                                                                        k2 * p11,
-                                                                        T::fma(
-                                                                            t220,
-                                                                            t108,
-                                                                            s6 * T::fma(c3, T::fma(c3, -t6 + t11 + t51, t123), t6 - t11),
-                                                                        ),
-                                                                        T::fma(
-                                                                            k2 * p7,
-                                                                            T::fma(t37, t2, -t78),
+                                                                    T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
+                                                                    t65,
+                                                                    c3
+                                                                        * T::fma(
+                                                                            t7,
+                                                                            k4 + t37,
                                                                             T::fma(
-                                                                                k2 * t179,
-                                                                                t209,
-                                                                                T::fma(T::fma(t35, t4, t521), t65, k2 * p32 * t359),
+                                                                                t9,
+                                                                                t8 - k4,
+                                                                                c4 * T::fma(k8, t419, c4 * T::fma(t7, t38, t9 * t46)),
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                                t60 + t61,
+                                                            ),
+                                                            T::fma(
+                                                                p12,
+                                                                T::fma(
+                                                                    t183,
+                                                                    t175,
+                                                                    s6 * T::fma(t179 + t90, t236, c6 * t118),
+                                                                ),
+                                                                T::fma(
+                                                                    k2 * p11,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(c5, t205 - t76, c4 * T::fma(c6, t224, t115)),
+                                                                        t242,
+                                                                    ),
+                                                                    T::fma(
+                                                                        k2 * p6,
+                                                                        T::fma(t35, t0, c6 * t88),
+                                                                        p5 * T::fma(s6, T::fma(t33, t2, t323), t139),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t514 = s3 * t107;
+    let t515 = c3 * p48;
+    let t516 = T::fma(
+        k2 * t86,
+        t203,
+        T::fma(
+            -c3,
+            t84,
+            T::fma(
+                c3,
+                t102,
+                T::fma(
+                    -t72,
+                    t97,
+                    T::fma(
+                        t79,
+                        t67,
+                        T::fma(
+                            p15,
+                            T::fma(c6, t386, t111),
+                            T::fma(
+                                k2 * T::fma(s6, t232, -t154),
+                                t149,
+                                T::fma(
+                                    t162,
+                                    t133,
+                                    T::fma(
+                                        T::fma(c6, t164, -t115),
+                                        t131,
+                                        T::fma(
+                                            p11,
+                                            T::fma(s6, t385, t266),
+                                            T::fma(
+                                                -s3,
+                                                t100,
+                                                T::fma(
+                                                    s3,
+                                                    t138,
+                                                    T::fma(
+                                                        t467,
+                                                        t150,
+                                                        T::fma(
+                                                            c4,
+                                                            T::fma(s5, t486, t515),
+                                                            T::fma(-p35, s3, T::fma(-p24, t72, p23 * t79)),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t517 = T::fma(
+        qd6,
+        t395,
+        T::fma(
+            qd5,
+            t491,
+            T::fma(
+                qd4,
+                t504,
+                T::fma(
+                    qd3,
+                    t479,
+                    T::fma(
+                        qd2,
+                        t257,
+                        qd1
+                            * T::fma(
+                                k2 * p41 * c3,
+                                t165,
+                                T::fma(
+                                    T::fma(k4, t151, k4 * t105) * t150,
+                                    t203,
+                                    T::fma(
+                                        -k2 * p33 * c3,
+                                        T::fma(c4, t86, -t269),
+                                        T::fma(
+                                            k2 * p24,
+                                            t134,
+                                            T::fma(
+                                                k2 * p23,
+                                                t514,
+                                                T::fma(
+                                                    k2 * t134,
+                                                    t202,
+                                                    T::fma(
+                                                        k2 * c3,
+                                                        t122,
+                                                        T::fma(
+                                                            k2 * t97,
+                                                            t134,
+                                                            T::fma(
+                                                                k2 * t67,
+                                                                t514,
+                                                                T::fma(
+                                                                    k2 * T::fma(t223, t22, s4 * T::fma(c6, t191, t115)),
+                                                                    t501,
+                                                                    T::fma(
+                                                                        T::fma(
+                                                                            t185,
+                                                                            t18,
+                                                                            s4 * T::fma(k4, t266, s6 * T::fma(-k4, t377, t51 * t132)),
+                                                                        ),
+                                                                        t140,
+                                                                        T::fma(
+                                                                            t183 * t133,
+                                                                            t150,
+                                                                            T::fma(
+                                                                                T::fma(
+                                                                                    t183,
+                                                                                    t22,
+                                                                                    s4 * T::fma(k2, t111, c6 * T::fma(t38, t132, t383)),
+                                                                                ),
+                                                                                t101,
+                                                                                T::fma(
+                                                                                    k2 * p11 * c3,
+                                                                                    T::fma(t223, t18, s4 * (t154 + t227)),
+                                                                                    T::fma(
+                                                                                        k2 * t34,
+                                                                                        t141,
+                                                                                        T::fma(
+                                                                                            k2 * p6,
+                                                                                            T::fma(t34, t18, t35 * t82),
+                                                                                            T::fma(
+                                                                                                p5,
+                                                                                                T::fma(t33, t22, c5 * t139),
+                                                                                                T::fma(
+                                                                                                    T::fma(k2 * p43, s3, (-k2 * p42) * t132),
+                                                                                                    t132,
+                                                                                                    s4
+                                                                                                        * T::fma(
+                                                                                                            t1,
+                                                                                                            T::fma(k2, t304, t268),
+                                                                                                            s3
+                                                                                                                * T::fma(
+                                                                                                                    s5,
+                                                                                                                    T::fma(k2, t367, T::fma(k2, t136, k2 * p32)),
+                                                                                                                    k2 * t515,
+                                                                                                                ),
+                                                                                                        ),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
                                                                             ),
                                                                         ),
                                                                     ),
@@ -1209,121 +1576,320 @@ pub fn inverse_dynamics<T: crate::Real>(
                                     ),
                                 ),
                             ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t518 = T::fma(
+        k2 * t328,
+        t203,
+        T::fma(
+            t212,
+            t237,
+            T::fma(
+                p15,
+                T::fma(c6, T::fma(k2, t484, t15 * t420), (-s3) * t82),
+                T::fma(
+                    k2 * T::fma(s6, T::fma(c5, t270, c3), t153),
+                    t149,
+                    T::fma(
+                        t290,
+                        t133,
+                        T::fma(
+                            T::fma(c6, T::fma(c5, t290, -c3), t85),
+                            t131,
+                            T::fma(
+                                p11,
+                                T::fma(s6, T::fma(-k2, t484, t52 * t420), (-t3) * t151),
+                                T::fma(
+                                    c3,
+                                    t138,
+                                    T::fma(
+                                        c3,
+                                        T::fma(p7, t4, -p35),
+                                        T::fma(s3, T::fma(c4, -t318 - p48, t466), -t124 - t251),
+                                    ),
+                                ),
+                            ),
                         ),
                     ),
                 ),
             ),
-        );
-    let t523 = T::fma(
-        k2 * t203,
-        t183,
+        ),
+    );
+    let t519 = qd1 * t518;
+    let t520 = -k2 * t157;
+    let t521 = T::fma(
+        qd6,
+        t363,
         T::fma(
-            T::fma(k4, t78, c4 * T::fma(k4, t184, c5 * T::fma(-k4, t1, k4 * t13))),
-            t140,
+            qd5,
+            t489,
             T::fma(
-                -k2 * t393,
-                t210,
+                qd4,
+                t494,
                 T::fma(
-                    k2 * p25,
-                    T::fma(t49, t4, t521),
+                    qd3,
+                    t507,
                     T::fma(
-                        k2 * p24,
-                        t128,
-                        T::fma(
-                            k2 * p23,
-                            t295,
-                            T::fma(
-                                k2 * p22,
-                                T::fma(t14, t3, s6 * T::fma(t14, t2, t335)),
+                        qd2 * s4,
+                        t433,
+                        qd1
+                            * T::fma(
+                                k2 * t87,
+                                t150,
                                 T::fma(
-                                    k2 * p21,
-                                    T::fma(t14, t0, c6 * T::fma(t49, t2, t336)),
+                                    p40,
                                     T::fma(
-                                        k2 * t241,
-                                        t143,
+                                        c3,
+                                        T::fma(k8, t99, c3 * T::fma(t5, t59, t37 + t58)),
+                                        t8 + t30,
+                                    ),
+                                    T::fma(
+                                        -k2 * t223,
+                                        t208,
                                         T::fma(
-                                            k2 * t128,
-                                            t103,
+                                            k2 * t328,
+                                            t367,
                                             T::fma(
-                                                k2 * t295,
-                                                t72,
+                                                k2 * p24,
+                                                t378,
                                                 T::fma(
-                                                    k2 * p15,
+                                                    k2 * p23,
+                                                    t483,
                                                     T::fma(
-                                                        c5,
-                                                        T::fma(t49, t0, (-k2 * c6) * t78),
-                                                        c4 * T::fma(k2 * c3, t88, c6 * T::fma(t6, t14, s5 * t393)),
-                                                    ),
-                                                    T::fma(
+                                                        k2 * t202,
+                                                        t378,
                                                         T::fma(
-                                                            T::fma(k4, t3, k4 * t76),
-                                                            t404,
-                                                            s3
-                                                                * T::fma(
-                                                                    t228,
-                                                                    t3,
-                                                                    s6 * T::fma(c3, T::fma(t5, t50, t16 - k8), t127),
-                                                                ),
-                                                        ),
-                                                        t138,
-                                                        T::fma(
-                                                            T::fma(c4, t48 + t392, t521),
-                                                            t206,
+                                                            k2 * p21 * t270,
+                                                            t66,
                                                             T::fma(
+                                                                k2 * t328,
+                                                                t136,
                                                                 T::fma(
-                                                                    T::fma(k2, t0, t311),
-                                                                    t404,
-                                                                    s3 * T::fma(t226, t0, c6 * T::fma(k2, t105, t41)),
-                                                                ),
-                                                                t71,
-                                                                T::fma(
-                                                                    k2 * p11,
+                                                                    k2 * t97,
+                                                                    t378,
                                                                     T::fma(
-                                                                        c5,
-                                                                        T::fma(t49, t3, k2 * s6 * t78),
-                                                                        c4
-                                                                            * T::fma(
-                                                                                k2 * c3,
-                                                                                t156,
-                                                                                s6 * T::fma(c5, T::fma(c5, t47, t204), t1 - t13),
-                                                                            ),
-                                                                    ),
-                                                                    T::fma(
-                                                                        k2 * p7,
-                                                                        t203,
+                                                                        k2 * t67,
+                                                                        t483,
                                                                         T::fma(
-                                                                            k2 * p6,
-                                                                            T::fma(s6, T::fma(s5, t14, k2 * t385), k2 * c3 * t110),
+                                                                            k2 * p15,
                                                                             T::fma(
-                                                                                p5,
-                                                                                T::fma(c6, t391 + t48, k4 * s3 * t264),
+                                                                                t181,
+                                                                                t236,
+                                                                                c6 * T::fma(c3, T::fma(c3, t6 - t11 + t57, t123), -t6 + t11),
+                                                                            ),
+                                                                            T::fma(
                                                                                 T::fma(
-                                                                                    c3,
+                                                                                    -k4,
+                                                                                    t306,
+                                                                                    c3
+                                                                                        * T::fma(
+                                                                                            c5,
+                                                                                            T::fma(k4, t103, k4 * t104),
+                                                                                            c4 * T::fma(s6, T::fma(k4, t19, s5 * t192), t169),
+                                                                                        ),
+                                                                                ),
+                                                                                t149,
+                                                                                T::fma(
+                                                                                    p13,
+                                                                                    T::fma(s5, T::fma(c5, t41, t201), (-k2 * t132) * t19),
                                                                                     T::fma(
-                                                                                        c3,
-                                                                                        T::fma(-k2 * p48, c4, t44 + t353),
-                                                                                        T::fma(k2 * p19, s2, p31),
-                                                                                    ),
-                                                                                    T::fma(
-                                                                                        s3,
                                                                                         T::fma(
-                                                                                            -k2,
-                                                                                            t514,
+                                                                                            k2,
+                                                                                            t242,
+                                                                                            c3
+                                                                                                * T::fma(
+                                                                                                    c5,
+                                                                                                    T::fma(k2, t205, (-k2) * t76),
+                                                                                                    c4 * T::fma(k2, t115, c6 * T::fma(s5, t183, t177)),
+                                                                                                ),
+                                                                                        ),
+                                                                                        t131,
+                                                                                        T::fma(
+                                                                                            k2 * p11,
                                                                                             T::fma(
-                                                                                                -k2,
-                                                                                                t159,
+                                                                                                t181,
+                                                                                                t75,
+                                                                                                s6 * T::fma(c3, T::fma(c3, -t6 + t11 + t56, t117), t6 - t11),
+                                                                                            ),
+                                                                                            T::fma(
+                                                                                                k2 * p7,
+                                                                                                T::fma(t35, t2, -t73),
                                                                                                 T::fma(
-                                                                                                    s3,
-                                                                                                    T::fma(-k2, t351, (-k2) * p27),
+                                                                                                    k2 * t159,
+                                                                                                    t172,
+                                                                                                    T::fma(T::fma(t33, t4, t520), t62, k2 * p32 * t328),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t522 = T::fma(
+        t180,
+        t237,
+        T::fma(
+            p15,
+            t219,
+            T::fma(
+                p11,
+                T::fma(s6, t328, -t103),
+                T::fma(t112, t53, T::fma(-p37, t290, -t147 - t331)),
+            ),
+        ),
+    );
+    let t523 = qd1 * t522;
+    let t524 = T::fma(
+        qd6,
+        t522,
+        T::fma(
+            qd5,
+            t505,
+            T::fma(
+                qd4,
+                t518,
+                T::fma(
+                    qd3,
+                    t473,
+                    qd1
+                        * T::fma(
+                            k2 * t200,
+                            t263,
+                            T::fma(
+                                T::fma(
+                                    k4,
+                                    t73,
+                                    c4 * T::fma(k4, t173, c5 * T::fma(-k4, t1, k4 * t13)),
+                                ),
+                                t203,
+                                T::fma(
+                                    -k2 * t390,
+                                    t238,
+                                    T::fma(
+                                        k2 * p25,
+                                        T::fma(t50, t4, t520),
+                                        T::fma(
+                                            k2 * p24,
+                                            t93,
+                                            T::fma(
+                                                k2 * p23,
+                                                t250,
+                                                T::fma(
+                                                    k2 * p22,
+                                                    T::fma(t14, t3, s6 * T::fma(t14, t2, t322)),
+                                                    T::fma(
+                                                        k2 * p21,
+                                                        T::fma(t14, t0, c6 * T::fma(t50, t2, t323)),
+                                                        T::fma(
+                                                            k2 * t223,
+                                                            t136,
+                                                            T::fma(
+                                                                k2 * t93,
+                                                                t97,
+                                                                T::fma(
+                                                                    k2 * t250,
+                                                                    t67,
+                                                                    T::fma(
+                                                                        k2 * p15,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(t50, t0, (-k2 * t65) * t66),
+                                                                            c4 * T::fma(k2 * c3, t85, c6 * T::fma(t6, t14, s5 * t390)),
+                                                                        ),
+                                                                        T::fma(
+                                                                            T::fma(
+                                                                                T::fma(k4, t3, k4 * t71),
+                                                                                t405,
+                                                                                s3
+                                                                                    * T::fma(
+                                                                                        t189,
+                                                                                        t3,
+                                                                                        s6 * T::fma(c3, T::fma(t5, t51, t16 - k8), t123),
+                                                                                    ),
+                                                                            ),
+                                                                            t149,
+                                                                            T::fma(
+                                                                                T::fma(c4, t49 + t389, t520),
+                                                                                t133,
+                                                                                T::fma(
+                                                                                    T::fma(
+                                                                                        T::fma(k2, t0, t211),
+                                                                                        t405,
+                                                                                        s3 * T::fma(t187, t0, c6 * T::fma(k2, t99, t39)),
+                                                                                    ),
+                                                                                    t131,
+                                                                                    T::fma(
+                                                                                        k2 * p11,
+                                                                                        T::fma(
+                                                                                            c5,
+                                                                                            T::fma(t50, t3, k2 * s6 * t73),
+                                                                                            c4
+                                                                                                * T::fma(
+                                                                                                    k2 * t65,
+                                                                                                    t75,
+                                                                                                    s6 * T::fma(c5, T::fma(c5, t48, t201), t1 - t13),
+                                                                                                ),
+                                                                                        ),
+                                                                                        T::fma(
+                                                                                            k2 * p7,
+                                                                                            t200,
+                                                                                            T::fma(
+                                                                                                k2 * p6,
+                                                                                                T::fma(s6, T::fma(s5, t14, k2 * t380), k2 * s3 * t75),
+                                                                                                T::fma(
+                                                                                                    p5,
+                                                                                                    T::fma(c6, t388 + t49, k4 * c3 * t205),
                                                                                                     T::fma(
-                                                                                                        c4,
-                                                                                                        T::fma(k2, t504, c3 * T::fma(k4, t267, t309)),
-                                                                                                        -p29,
+                                                                                                        c3,
+                                                                                                        T::fma(
+                                                                                                            c3,
+                                                                                                            T::fma(-k2 * p48, c4, t42 + t370),
+                                                                                                            T::fma(k2 * p19, s2, p31),
+                                                                                                        ),
+                                                                                                        T::fma(
+                                                                                                            s3,
+                                                                                                            T::fma(
+                                                                                                                -k2,
+                                                                                                                t510,
+                                                                                                                T::fma(
+                                                                                                                    -k2,
+                                                                                                                    t155,
+                                                                                                                    T::fma(
+                                                                                                                        s3,
+                                                                                                                        T::fma(-k2, t369, (-k2) * p27),
+                                                                                                                        T::fma(
+                                                                                                                            c4,
+                                                                                                                            T::fma(k2, t509, c3 * T::fma(k4, t304, t268)),
+                                                                                                                            -p29,
+                                                                                                                        ),
+                                                                                                                    ),
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                            k2 * p32 * t223,
+                                                                                                        ),
                                                                                                     ),
                                                                                                 ),
                                                                                             ),
                                                                                         ),
-                                                                                        k2 * p32 * t241,
                                                                                     ),
                                                                                 ),
                                                                             ),
@@ -1340,195 +1906,141 @@ pub fn inverse_dynamics<T: crate::Real>(
                                 ),
                             ),
                         ),
-                    ),
                 ),
             ),
         ),
     );
     // τ, joint 1
     let tau_1 = T::fma(
-        qdd6,
-        t297,
+        qd6,
+        t513,
         T::fma(
-            qdd5,
-            t474,
+            qdd6,
+            t259,
             T::fma(
-                qdd4,
-                t517,
+                qd5,
+                t521,
                 T::fma(
-                    t33,
+                    qdd5,
+                    t490,
                     T::fma(
-                        p41,
-                        T::fma(c4, t180 + t279, t70),
+                        qd4,
+                        t517,
                         T::fma(
-                            k2 * t287,
-                            t441,
+                            qdd4,
+                            t516,
                             T::fma(
-                                c3,
-                                t211,
+                                qd3,
+                                t524,
                                 T::fma(
-                                    p15,
+                                    qdd3,
+                                    t493,
                                     T::fma(
-                                        s6,
-                                        t290,
-                                        T::fma(c5, T::fma(-k2, t180, t280), c3) * t3,
-                                    ),
-                                    T::fma(
+                                        qd2,
+                                        t443,
                                         T::fma(
-                                            c5,
-                                            T::fma(-k2, t476, t178),
-                                            c4 * T::fma(k2, t109, s3 * T::fma(k4, t75, t40 * t0)),
-                                        ),
-                                        t138,
-                                        T::fma(
-                                            t125,
-                                            t462,
-                                            T::fma(
-                                                T::fma(
-                                                    c5,
-                                                    t112 - t442,
-                                                    c4 * T::fma(s3, T::fma(t38, t3, t277), t111),
-                                                ),
-                                                t71,
-                                                T::fma(
-                                                    p11,
+                                            qdd2,
+                                            t221,
+                                            qdd1
+                                                * T::fma(
+                                                    k2 * t163,
+                                                    t150,
                                                     T::fma(
-                                                        c6,
-                                                        t290,
-                                                        T::fma(c5, T::fma(k2, t180, t279), -c3) * t0,
-                                                    ),
-                                                    T::fma(
-                                                        t115,
-                                                        t20,
+                                                        T::fma(s5, t41, t388),
+                                                        t203,
                                                         T::fma(
-                                                            c3,
-                                                            t333,
+                                                            -k2 * t86,
+                                                            t208,
                                                             T::fma(
-                                                                s3,
-                                                                T::fma(c4, T::fma(c4, t17 + t390, -t326), t166 - p50),
-                                                                T::fma(p33, t113 - t153, t151 + t196),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qdd3,
-                        t500,
-                        T::fma(
-                            t32,
-                            T::fma(
-                                -t192,
-                                t103,
-                                T::fma(s2, t169 - p45, T::fma(-p46, c2, -t361)),
-                            ),
-                            T::fma(
-                                qdd2,
-                                t252,
-                                T::fma(
-                                    qdd1,
-                                    T::fma(
-                                        k2 * t175,
-                                        t139,
-                                        T::fma(
-                                            T::fma(s5, t43, t391),
-                                            t140,
-                                            T::fma(
-                                                -k2 * t89,
-                                                t269,
-                                                T::fma(
-                                                    k2 * t287,
-                                                    t347,
-                                                    T::fma(
-                                                        k2 * p24,
-                                                        t126,
-                                                        T::fma(
-                                                            k2 * p23,
-                                                            t377,
-                                                            T::fma(
-                                                                k2 * t126,
-                                                                t426,
+                                                                k2 * t290,
+                                                                t367,
                                                                 T::fma(
-                                                                    k2 * t377,
-                                                                    t299,
+                                                                    k2 * p24,
+                                                                    t120,
                                                                     T::fma(
-                                                                        k2 * t287,
-                                                                        t143,
+                                                                        k2 * p23,
+                                                                        t347,
                                                                         T::fma(
-                                                                            k2 * t126,
-                                                                            t103,
+                                                                            k2 * t120,
+                                                                            t202,
                                                                             T::fma(
-                                                                                k2 * t377,
-                                                                                t72,
+                                                                                k2 * t347,
+                                                                                t301,
                                                                                 T::fma(
-                                                                                    k2 * p15,
+                                                                                    k2 * s2,
+                                                                                    t292,
                                                                                     T::fma(
-                                                                                        c3,
+                                                                                        k2 * t120,
+                                                                                        t97,
                                                                                         T::fma(
-                                                                                            c5,
-                                                                                            t109 - t301,
-                                                                                            c4 * T::fma(c6, T::fma(s5, t89, t19), -t121),
-                                                                                        ),
-                                                                                        -t276,
-                                                                                    ),
-                                                                                    T::fma(
-                                                                                        T::fma(t224, t108, s6 * t124),
-                                                                                        t138,
-                                                                                        T::fma(
-                                                                                            T::fma(c5, T::fma(t1, k1 + t5, -k1), t202),
-                                                                                            t206,
+                                                                                            k2 * t347,
+                                                                                            t67,
                                                                                             T::fma(
+                                                                                                k2 * p15,
                                                                                                 T::fma(
-                                                                                                    t222,
-                                                                                                    t264,
-                                                                                                    c6
-                                                                                                        * T::fma(
-                                                                                                            c3,
-                                                                                                            T::fma(c3, T::fma(t5, t38, -k2 + t6), t122),
-                                                                                                            k1 - t6,
-                                                                                                        ),
-                                                                                                ),
-                                                                                                t71,
-                                                                                                T::fma(
-                                                                                                    k2 * p11,
-                                                                                                    T::fma(c3, T::fma(c4, T::fma(s6, t242, -t112), t419), t330),
+                                                                                                    c3,
                                                                                                     T::fma(
-                                                                                                        k2 * p7,
-                                                                                                        t179,
+                                                                                                        c5,
+                                                                                                        t76 - t205,
+                                                                                                        c4 * T::fma(c6, T::fma(s5, t86, t19), -t115),
+                                                                                                    ),
+                                                                                                    -t242,
+                                                                                                ),
+                                                                                                T::fma(
+                                                                                                    T::fma(t185, t75, s6 * t118),
+                                                                                                    t149,
+                                                                                                    T::fma(
+                                                                                                        T::fma(c5, T::fma(t1, k1 + t5, -k1), t199),
+                                                                                                        t133,
                                                                                                         T::fma(
-                                                                                                            k2 * p6,
-                                                                                                            T::fma(t36, t3, s6 * t92),
                                                                                                             T::fma(
-                                                                                                                p5,
-                                                                                                                T::fma(t35, t0, c6 * T::fma(T::fma(k2, t1, -k2), t2, t335)),
+                                                                                                                t183,
+                                                                                                                t236,
+                                                                                                                c6
+                                                                                                                    * T::fma(
+                                                                                                                        c3,
+                                                                                                                        T::fma(c3, T::fma(t5, t36, -k2 + t6), t116),
+                                                                                                                        k1 - t6,
+                                                                                                                    ),
+                                                                                                            ),
+                                                                                                            t131,
+                                                                                                            T::fma(
+                                                                                                                k2 * p11,
+                                                                                                                T::fma(c3, T::fma(c4, T::fma(s6, t224, -t154), t375), t306),
                                                                                                                 T::fma(
-                                                                                                                    c2,
-                                                                                                                    T::fma(p1, c2, p3),
+                                                                                                                    k2 * p7,
+                                                                                                                    t159,
                                                                                                                     T::fma(
-                                                                                                                        s2,
-                                                                                                                        p28 + t45 + t46,
+                                                                                                                        k2 * p6,
+                                                                                                                        T::fma(t34, t3, s6 * t88),
                                                                                                                         T::fma(
-                                                                                                                            c3,
+                                                                                                                            p5,
+                                                                                                                            T::fma(t33, t0, c6 * T::fma(T::fma(k2, t1, -k2), t2, t322)),
                                                                                                                             T::fma(
-                                                                                                                                k2,
-                                                                                                                                t159,
+                                                                                                                                c2,
+                                                                                                                                T::fma(p1, c2, p3),
                                                                                                                                 T::fma(
-                                                                                                                                    s3,
-                                                                                                                                    t44 + t353,
+                                                                                                                                    s2,
+                                                                                                                                    p28 + t43 + t44,
                                                                                                                                     T::fma(
-                                                                                                                                        c4,
-                                                                                                                                        T::fma(-k2, t504, c3 * T::fma(-k2, t267, -t302)),
-                                                                                                                                        p29 + t514,
+                                                                                                                                        c3,
+                                                                                                                                        T::fma(
+                                                                                                                                            k2,
+                                                                                                                                            t155,
+                                                                                                                                            T::fma(
+                                                                                                                                                s3,
+                                                                                                                                                t42 + t370,
+                                                                                                                                                T::fma(
+                                                                                                                                                    c4,
+                                                                                                                                                    T::fma(-k2, t509, c3 * T::fma(-k2, t304, -t264)),
+                                                                                                                                                    p29 + t510,
+                                                                                                                                                ),
+                                                                                                                                            ),
+                                                                                                                                        ),
+                                                                                                                                        T::fma(k2 * p32, t290, T::fma(p31, s3, p4)),
                                                                                                                                     ),
                                                                                                                                 ),
                                                                                                                             ),
-                                                                                                                            T::fma(k2 * p32, t287, T::fma(p31, s3, p4)),
                                                                                                                         ),
                                                                                                                     ),
                                                                                                                 ),
@@ -1548,158 +2060,6 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                         ),
                                                     ),
                                                 ),
-                                            ),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qd1,
-                                        T::fma(qd3, t523, qd2 * t379),
-                                        T::fma(
-                                            qd6,
-                                            T::fma(
-                                                qd6,
-                                                T::fma(
-                                                    p15,
-                                                    t128,
-                                                    T::fma(
-                                                        p11,
-                                                        T::fma(c6, t89, -t264),
-                                                        t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
-                                                    ),
-                                                ),
-                                                T::fma(
-                                                    qd3,
-                                                    -t289 + t201 + t250 + t499 + t418 + t254 + t308 + t271
-                                                        + t374 + t317 + t273,
-                                                    T::fma(qd2, -t369 - t306, t459),
-                                                ),
-                                            ),
-                                            T::fma(
-                                                qd5,
-                                                T::fma(
-                                                    qd5,
-                                                    T::fma(
-                                                        t220,
-                                                        t142,
-                                                        T::fma(
-                                                            t243,
-                                                            t74,
-                                                            T::fma(
-                                                                s6 * t174,
-                                                                t71,
-                                                                T::fma(
-                                                                    -t89,
-                                                                    t348,
-                                                                    T::fma(
-                                                                        p33,
-                                                                        t174,
-                                                                        T::fma(
-                                                                            s4,
-                                                                            T::fma(s5, -t466 - t143 - p32 - t347, c5 * t437),
-                                                                            t90,
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                    T::fma(
-                                                        qd6,
-                                                        T::fma(
-                                                            k2 * T::fma(c6, t432, s6 * (p23 + t20 + t299 + t72)),
-                                                            t29,
-                                                            -t91 + t394 + t296 + t274 + t190,
-                                                        ),
-                                                        T::fma(
-                                                            qd3,
-                                                            t288 + t509 + t131 + t498 + t380 + t239 + t388 + t491 + t506
-                                                                + t260 + t510 + t134 - t293 + t188 + t378 + t200,
-                                                            T::fma(qd2, t451 + t455, t522),
-                                                        ),
-                                                    ),
-                                                ),
-                                                qd4
-                                                    * T::fma(
-                                                        qd4,
-                                                        T::fma(
-                                                            t132,
-                                                            t512,
-                                                            T::fma(
-                                                                k2 * t101,
-                                                                t329,
-                                                                T::fma(
-                                                                    t356 * t71,
-                                                                    t101,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        t98,
-                                                                        T::fma(
-                                                                            t484,
-                                                                            t152,
-                                                                            T::fma(
-                                                                                s4,
-                                                                                T::fma(
-                                                                                    c3,
-                                                                                    -p48 + t63,
-                                                                                    s5 * T::fma(c3, t215, -t466 - t143 - p32),
-                                                                                ),
-                                                                                t357 + t120 + t361 + t365 - t151 + t133 + t376 - t196,
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            qd6,
-                                                            T::fma(
-                                                                -k2 * t82,
-                                                                t426,
-                                                                T::fma(
-                                                                    -k2 * t82,
-                                                                    t103,
-                                                                    T::fma(
-                                                                        -k2 * s3,
-                                                                        t160,
-                                                                        T::fma(
-                                                                            k2 * t283,
-                                                                            t299,
-                                                                            T::fma(
-                                                                                k2 * t283,
-                                                                                t72,
-                                                                                T::fma(
-                                                                                    k2 * t283,
-                                                                                    t20,
-                                                                                    T::fma(
-                                                                                        -k2 * p24,
-                                                                                        t82,
-                                                                                        T::fma(
-                                                                                            k2 * p23,
-                                                                                            t283,
-                                                                                            t282 + t482 + t256 + t323 + t417 + t235 + t135,
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            T::fma(
-                                                                qd5,
-                                                                t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 + t473
-                                                                    + t400 + t197 + t366,
-                                                                T::fma(
-                                                                    qd3,
-                                                                    t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
-                                                                        + t257 + t275 + t486 + t147 + t107 + t508 + t292 + t291
-                                                                        + t368 + t507 + t316 + t367,
-                                                                    T::fma(qd2, -t286 - t189, t518),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                            ),
                                         ),
                                     ),
                                 ),
@@ -1712,73 +2072,60 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 2
     let tau_2 = T::fma(
-        qd6 * qd6,
-        t344 + t381,
+        qdd6,
+        t434,
         T::fma(
-            qdd6,
-            t458,
+            qdd5,
+            t356,
             T::fma(
-                qdd5,
-                t375,
+                qdd4,
+                t282,
                 T::fma(
-                    qdd4,
-                    t342,
+                    qd3,
+                    t418 + t413 + t359 + t409,
                     T::fma(
                         qdd3,
-                        t383,
+                        t357,
                         T::fma(
-                            qdd1,
-                            t252,
+                            -k0_5 * qd1,
+                            t443,
                             T::fma(
-                                qd5,
+                                qdd1,
+                                t221,
                                 T::fma(
-                                    k2 * qd6,
-                                    T::fma(p17 * c6, t294, p16 * s6 * t294),
-                                    qd5 * T::fma(t360, t181, T::fma(t236, t207, t263)),
-                                ),
-                                T::fma(
-                                    qd3,
+                                    qd6,
                                     T::fma(
-                                        k2 * qd6,
-                                        T::fma(p17, T::fma(t406, t0, c6 * t136), p16 * t137),
-                                        T::fma(
-                                            k2 * qd5,
-                                            T::fma(p18, t371, T::fma(t298, t181, t205 * t207)),
-                                            qd3
-                                                * T::fma(p20, t406, T::fma(p19, t331, t344 + t381 + t263)),
-                                        ),
+                                        -k0_5,
+                                        t220,
+                                        T::fma(-k0_5, t416, t349 + t410 + t284 + t296 + t352),
                                     ),
                                     T::fma(
-                                        qd1,
+                                        qd5,
                                         T::fma(
-                                            -k0_5 * qd1,
-                                            t379,
-                                            T::fma(
-                                                qd6,
-                                                T::fma(-k2, t328, -t369 + t306),
-                                                qd5 * (t451 - t455),
-                                            ),
+                                            -k0_5,
+                                            t438,
+                                            T::fma(-k0_5, t300, t439 + t360 + t278 + t355 + t295),
                                         ),
                                         T::fma(
                                             qd4,
                                             T::fma(
-                                                qd4,
-                                                T::fma(-t82, t338, T::fma(t77, t340, (-t334) * t4)),
+                                                -k0_5,
+                                                t168,
+                                                T::fma(-k0_5, t253, t258 + t393 + t287 + t436 + t441),
+                                            ),
+                                            T::fma(
+                                                qd2,
                                                 T::fma(
-                                                    qd6,
-                                                    t341 - t339 + t448 + t382,
+                                                    k0_5 * qd1,
+                                                    t338,
                                                     T::fma(
-                                                        qd5,
-                                                        t346 + t345 + t454 + t457,
-                                                        T::fma(
-                                                            qd3,
-                                                            -t420 + t415 + t409 + t270 + t416 - t414,
-                                                            qd1 * T::fma(-k2, t272, T::fma(-k2, t187, -t286 + t189)),
-                                                        ),
+                                                        k0_5 * qd4,
+                                                        t252,
+                                                        T::fma(k0_5 * qd5, t299, k0_5 * qd6 * t415),
                                                     ),
                                                 ),
+                                                T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
                                             ),
-                                            T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
                                         ),
                                     ),
                                 ),
@@ -1791,44 +2138,44 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 3
     let tau_3 = T::fma(
-        qdd6,
-        t318,
+        k0_5 * qd3,
+        T::fma(qd2, t417, qd1 * t473),
         T::fma(
-            qdd5,
-            t425,
+            qdd6,
+            t391,
             T::fma(
-                qdd4,
-                t487,
+                qdd5,
+                t402,
                 T::fma(
-                    qdd3,
+                    qdd4,
+                    t468,
                     T::fma(
-                        k2 * s5 * (-k1 + t5),
-                        t140,
+                        qdd3,
                         T::fma(
-                            k2 * T::fma(c4, t312, t265),
-                            t208,
+                            k2 * s5 * (-k1 + t5),
+                            t203,
                             T::fma(
-                                k2 * T::fma(c4, T::fma(t38, t22, t355), -t386),
-                                t138,
+                                k2 * T::fma(c4, t212, t235),
+                                t204,
                                 T::fma(
-                                    p13 * t6,
-                                    k1 - t5,
+                                    k2 * T::fma(c4, T::fma(t36, t22, t324), -t404),
+                                    t149,
                                     T::fma(
-                                        T::fma(c4, T::fma(k2, t85, t58 * t18), t6 * c6),
-                                        t71,
+                                        p13 * t6,
+                                        k1 - t5,
                                         T::fma(
-                                            k2 * t337,
-                                            t182,
+                                            T::fma(c4, T::fma(k2, t82, t45 * t18), t6 * c6),
+                                            t131,
                                             T::fma(
-                                                s5,
-                                                t421,
+                                                k2 * t307,
+                                                t171,
                                                 T::fma(
-                                                    c4,
-                                                    T::fma(-k2, t303, T::fma(s4, t397, t302)),
+                                                    s5,
+                                                    t397,
                                                     T::fma(
-                                                        k2,
-                                                        t465,
-                                                        T::fma(k2, t106, T::fma(k2 * p5, t312, p47)),
+                                                        c4,
+                                                        T::fma(-k2, t305, T::fma(s4, t374, t264)),
+                                                        T::fma(k2, t456, T::fma(k2, t100, T::fma(k2, t222, p47))),
                                                     ),
                                                 ),
                                             ),
@@ -1837,131 +2184,61 @@ pub fn inverse_dynamics<T: crate::Real>(
                                 ),
                             ),
                         ),
-                    ),
-                    T::fma(
-                        t32,
-                        T::fma(
-                            p18,
-                            t294,
-                            T::fma(
-                                p17,
-                                t449,
-                                T::fma(
-                                    p16,
-                                    T::fma(c6, t360, t447),
-                                    T::fma(p20, t26, p19 * t445),
-                                ),
-                            ),
-                        ),
                         T::fma(
                             qdd2,
-                            t383,
+                            t357,
                             T::fma(
-                                -k0_5 * qd1 * qd1,
-                                t523,
+                                -k0_5 * qd1,
+                                t524,
                                 T::fma(
                                     qdd1,
-                                    t500,
+                                    t493,
                                     T::fma(
                                         qd6,
                                         T::fma(
-                                            qd6,
-                                            T::fma(p15, t118, T::fma(p11, t356, -t146 + t86 + t218)),
-                                            T::fma(
-                                                qd1,
-                                                T::fma(
-                                                    k2,
-                                                    t515,
-                                                    T::fma(
-                                                        k2,
-                                                        t520,
-                                                        t289 + t201 + t250 + t499 + t418 + t254 + t308 - t273 - t317
-                                                            - t374 - t271,
-                                                    ),
-                                                ),
-                                                t495,
-                                            ),
+                                            -k0_5,
+                                            t523,
+                                            t503 + t481 + t430 + t475 + t337 + t411,
                                         ),
                                         T::fma(
                                             qd5,
                                             T::fma(
-                                                qd5,
-                                                T::fma(
-                                                    c4,
-                                                    T::fma(c5, t422, -t325),
-                                                    T::fma(s4, t435, T::fma(-p7, c5, t218)),
-                                                ),
-                                                T::fma(
-                                                    qd3,
-                                                    t470,
-                                                    T::fma(
-                                                        qd6,
-                                                        t493 + t67 + t314 + t453 + t494 + t69,
-                                                        qd1
-                                                            * (t509 + t131 + t498 + t380 + t239 + t388 + t491 + t506
-                                                                + t260 + t293 - t200 - t378 - t188 - t134 - t510 - t288),
-                                                    ),
-                                                ),
+                                                -k0_5,
+                                                t506,
+                                                t508 + t460 + t400 + t451 + t471 + t361,
                                             ),
                                             T::fma(
                                                 qd4,
                                                 T::fma(
-                                                    qd4,
+                                                    -k0_5,
+                                                    t519,
+                                                    T::fma(-k0_5, t414, t255 + t480 + t394 + t376 + t478 + t458),
+                                                ),
+                                                T::fma(
+                                                    qd2,
                                                     T::fma(
-                                                        p15,
-                                                        T::fma(t61, t18, -t85),
+                                                        -k0_5,
+                                                        t418,
                                                         T::fma(
-                                                            k2 * t77,
-                                                            t464,
+                                                            -k0_5,
+                                                            t413,
                                                             T::fma(
-                                                                -t82,
-                                                                t266,
+                                                                -k0_5,
+                                                                t359,
                                                                 T::fma(
-                                                                    p11,
-                                                                    T::fma(t62, t22, -t114),
-                                                                    T::fma(c4, t217, -t146 + t86 + t485),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                    T::fma(
-                                                        qd3,
-                                                        t401,
-                                                        T::fma(
-                                                            qd6,
-                                                            T::fma(
-                                                                k2,
-                                                                t268,
-                                                                T::fma(
-                                                                    -k2,
-                                                                    t163,
-                                                                    t284 + t87 + t161 + t285 - t450 + t479 + t99,
-                                                                ),
-                                                            ),
-                                                            T::fma(
-                                                                qd5,
-                                                                t145 + t423 + t398 + t213 - t305 + t322 + t370 + t424 + t467
-                                                                    + t164 + t320,
-                                                                T::fma(
-                                                                    qd2,
-                                                                    t420 + t415 + t409 + t270 + t414 - t416,
-                                                                    qd1
+                                                                    -k0_5,
+                                                                    t409,
+                                                                    qd2
                                                                         * T::fma(
-                                                                            k2,
-                                                                            t513,
+                                                                            p18,
+                                                                            t293,
                                                                             T::fma(
-                                                                                k2,
-                                                                                t519,
+                                                                                p17,
+                                                                                t428,
                                                                                 T::fma(
-                                                                                    -k2,
-                                                                                    t352,
-                                                                                    T::fma(
-                                                                                        -k2,
-                                                                                        t364,
-                                                                                        t395 + t433 + t319 + t480 + t387 + t261 + t405 + t456 + t129
-                                                                                            + t257 + t275 - t316 - t507 - t291 - t292 - t508 - t107
-                                                                                            - t147 - t486,
-                                                                                    ),
+                                                                                    p16,
+                                                                                    T::fma(c6, t329, t427),
+                                                                                    T::fma(p20, t26, p19 * t424),
                                                                                 ),
                                                                             ),
                                                                         ),
@@ -1969,17 +2246,17 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                             ),
                                                         ),
                                                     ),
-                                                ),
-                                                g0
-                                                    * T::fma(
-                                                        -pg7,
-                                                        T::fma(s3, t77, t111),
-                                                        T::fma(
-                                                            pg6,
-                                                            T::fma(s3, t82, t109),
-                                                            T::fma(pg5, t193, T::fma(-pg4, c3, (-pg3) * s3)),
+                                                    g0
+                                                        * T::fma(
+                                                            -pg7,
+                                                            T::fma(s3, t72, t104),
+                                                            T::fma(
+                                                                pg6,
+                                                                T::fma(s3, t79, t76),
+                                                                T::fma(pg5, t270, T::fma(-pg4, c3, (-pg3) * s3)),
+                                                            ),
                                                         ),
-                                                    ),
+                                                ),
                                             ),
                                         ),
                                     ),
@@ -1993,115 +2270,95 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 4
     let tau_4 = T::fma(
-        qdd6,
-        t172,
+        k0_5 * qd4,
+        T::fma(qd3, t477, T::fma(qd2, t286, qd1 * t504)),
         T::fma(
-            qdd5,
-            t435,
+            qdd6,
+            t344,
             T::fma(
-                qdd4,
+                qdd5,
+                t446,
                 T::fma(
-                    t138,
-                    t475,
-                    T::fma(p12 * t7, k1 - t6, T::fma(c5, T::fma(s5, t171, -t206), p35)),
-                ),
-                T::fma(
-                    -k0_5 * t33,
-                    t401,
+                    qdd4,
+                    T::fma(
+                        t149,
+                        t496,
+                        T::fma(
+                            p12 * t7,
+                            k1 - t6,
+                            T::fma(c5, T::fma(s5, t341, -t133), p35),
+                        ),
+                    ),
                     T::fma(
                         qdd3,
-                        t487,
+                        t468,
                         T::fma(
                             qdd2,
-                            t342,
+                            t282,
                             T::fma(
-                                qdd1,
+                                -k0_5 * qd1,
                                 t517,
                                 T::fma(
-                                    qd2,
+                                    qdd1,
+                                    t516,
                                     T::fma(
-                                        qd2,
-                                        T::fma(-t26, t158, T::fma(t26, t199, (-p38 * t26) * t29)),
-                                        qd3 * (-t420 + t416 - t414 - t270 - t409 - t415),
-                                    ),
-                                    T::fma(
-                                        qd1,
+                                        qd6,
                                         T::fma(
                                             -k0_5,
-                                            t518,
+                                            t256,
                                             T::fma(
-                                                qd3,
-                                                T::fma(
-                                                    -k2,
-                                                    t513,
-                                                    T::fma(
-                                                        -k2,
-                                                        t519,
-                                                        T::fma(
-                                                            -k2,
-                                                            t212,
-                                                            t486 + t147 + t107 + t508 + t292 + t291 + t368 + t507 + t316
-                                                                + t367 - t275 - t129 - t456 - t405 - t261 - t387 - t480
-                                                                - t319 - t433 - t395,
-                                                        ),
-                                                    ),
-                                                ),
-                                                qd2 * T::fma(k2, t272, T::fma(k2, t187, t286 - t189)),
+                                                -k0_5,
+                                                t396,
+                                                T::fma(-k0_5, t442, t465 + t285 + t431 + t499 + t448 + t310),
                                             ),
                                         ),
                                         T::fma(
-                                            qd6,
+                                            qd5,
                                             T::fma(
-                                                qd6 * s5,
-                                                t362,
+                                                -k0_5,
+                                                t492,
                                                 T::fma(
-                                                    qd3,
-                                                    t285 - t450 + t479 + t99 - t161 - t87 - t284,
-                                                    T::fma(
-                                                        qd2,
-                                                        t341 - t339 - t382 - t448,
-                                                        T::fma(
-                                                            qd1,
-                                                            t482 + t256 + t323 + t417 - t135 - t235 - t282,
-                                                            t481,
-                                                        ),
-                                                    ),
+                                                    -k0_5,
+                                                    t437,
+                                                    T::fma(-k0_5, t459, t495 + t277 + t401 + t353 + t445 + t343),
                                                 ),
                                             ),
                                             T::fma(
-                                                qd5,
+                                                qd3,
                                                 T::fma(
-                                                    qd5,
+                                                    -k0_5,
+                                                    t255,
                                                     T::fma(
-                                                        s5,
-                                                        p41 - t142,
-                                                        T::fma(c6, T::fma(c5, t434, -t182), -t384),
-                                                    ),
-                                                    T::fma(
-                                                        qd6,
-                                                        -t443 + t436 + t281 + t173,
+                                                        -k0_5,
+                                                        t480,
                                                         T::fma(
-                                                            qd3,
+                                                            -k0_5,
+                                                            t394,
                                                             T::fma(
-                                                                -k2,
-                                                                t307,
-                                                                -t145 + t423 + t398 + t213 - t305 + t322 + t370 - t164
-                                                                    - t467 - t424,
-                                                            ),
-                                                            T::fma(
-                                                                qd2,
-                                                                t345 - t457 - t454 - t346,
-                                                                T::fma(
-                                                                    qd1,
-                                                                    t471 + t399 + t237 + t483 + t413 + t439 + t255 + t240 - t366
-                                                                        - t197 - t400 - t473,
-                                                                    t373,
-                                                                ),
+                                                                -k0_5,
+                                                                t376,
+                                                                T::fma(-k0_5, t478, T::fma(-k0_5, t458, t519 + t414)),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                                g0 * c3 * T::fma(pg7, t118, T::fma(pg6, t115, pg5 * t29)),
+                                                T::fma(
+                                                    qd2,
+                                                    T::fma(
+                                                        -k0_5,
+                                                        t258,
+                                                        T::fma(
+                                                            -k0_5,
+                                                            t393,
+                                                            T::fma(
+                                                                -k0_5,
+                                                                t287,
+                                                                T::fma(-k0_5, t436, T::fma(-k0_5, t441, t168 + t253)),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    g0 * c3 * T::fma(pg7, t112, T::fma(pg6, t107, pg5 * t29)),
+                                                ),
                                             ),
                                         ),
                                     ),
@@ -2115,94 +2372,91 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 5
     let tau_5 = T::fma(
-        qdd5,
-        T::fma(c6, T::fma(k2, t349, -t71), p36),
+        k0_5 * qd5,
+        T::fma(qd4, t444, T::fma(qd3, t450, T::fma(qd2, t354, qd1 * t489))),
         T::fma(
-            qdd4,
-            t435,
+            qdd5,
+            T::fma(c6, T::fma(k2, t265, -t131), p36),
             T::fma(
-                -k0_5 * t33,
-                t470,
+                qdd4,
+                t446,
                 T::fma(
                     qdd3,
-                    t425,
+                    t402,
                     T::fma(
-                        t32,
-                        T::fma(p18, t136, T::fma(t205, t181, t298 * t207)),
+                        qdd2,
+                        t356,
                         T::fma(
-                            qdd2,
-                            t375,
+                            -k0_5 * qd1,
+                            t521,
                             T::fma(
                                 qdd1,
-                                t474,
+                                t490,
                                 T::fma(
                                     qd6,
                                     T::fma(
-                                        qd6,
-                                        t167,
+                                        -k0_5,
+                                        t364,
                                         T::fma(
-                                            qd5,
-                                            t354,
-                                            qd3 * (t493 + t67 + t314 + t453 - t69 - t494),
+                                            -k0_5,
+                                            t472,
+                                            T::fma(-k0_5, t345, t346 + t512 + t476 + t449 + t273 + t297),
                                         ),
                                     ),
                                     T::fma(
                                         qd4,
                                         T::fma(
                                             -k0_5,
-                                            t373,
+                                            t495,
                                             T::fma(
-                                                qd6,
-                                                t443 + t436 + t281 - t173,
+                                                -k0_5,
+                                                t277,
                                                 T::fma(
-                                                    qd3,
+                                                    -k0_5,
+                                                    t401,
                                                     T::fma(
-                                                        -k2,
-                                                        t321,
-                                                        t145 + t305 + t424 + t467 + t164 + t320 - t370 - t213 - t398
-                                                            - t423,
+                                                        -k0_5,
+                                                        t353,
+                                                        T::fma(-k0_5, t445, T::fma(-k0_5, t343, t492 + t437 + t459)),
                                                     ),
-                                                    qd2 * (t346 + t454 + t457 - t345),
                                                 ),
                                             ),
                                         ),
                                         T::fma(
-                                            qd1,
+                                            qd3,
                                             T::fma(
                                                 -k0_5,
-                                                t522,
+                                                t508,
                                                 T::fma(
-                                                    qd6,
-                                                    T::fma(-k2, t258, t91 + t394 + t296 + t274 - t190),
+                                                    -k0_5,
+                                                    t460,
                                                     T::fma(
-                                                        qd4,
-                                                        T::fma(
-                                                            -k2,
-                                                            t431,
-                                                            T::fma(
-                                                                -k2,
-                                                                t238,
-                                                                t473 + t400 + t197 + t366 - t255 - t413 - t483 - t237 - t399
-                                                                    - t471,
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            qd3,
-                                                            T::fma(
-                                                                -k2,
-                                                                t501,
-                                                                t288 + t510 + t134 - t293 + t188 + t378 + t200 - t260 - t491
-                                                                    - t388 - t239 - t380 - t498 - t131 - t509,
-                                                            ),
-                                                            qd2 * (t455 - t451),
-                                                        ),
+                                                        -k0_5,
+                                                        t400,
+                                                        T::fma(-k0_5, t451, T::fma(-k0_5, t471, t506 + t361)),
                                                     ),
                                                 ),
                                             ),
                                             T::fma(
-                                                qdd6,
-                                                t362,
-                                                g0 * T::fma(t174, T::fma(-pg7, s6, pg6 * c6), pg5 * t220),
+                                                qd2,
+                                                T::fma(
+                                                    -k0_5,
+                                                    t439,
+                                                    T::fma(
+                                                        -k0_5,
+                                                        t360,
+                                                        T::fma(
+                                                            -k0_5,
+                                                            t278,
+                                                            T::fma(-k0_5, t355, T::fma(-k0_5, t295, t438 + t300)),
+                                                        ),
+                                                    ),
+                                                ),
+                                                T::fma(
+                                                    qdd6,
+                                                    t308,
+                                                    g0 * T::fma(t162, T::fma(-pg7, s6, pg6 * c6), pg5 * t181),
+                                                ),
                                             ),
                                         ),
                                     ),
@@ -2216,85 +2470,108 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 6
     let tau_6 = T::fma(
-        -k0_5 * qd5 * qd5,
-        t354,
+        k0_5 * qd6,
+        T::fma(
+            qd4 * s5,
+            t308,
+            T::fma(qd3, t336, T::fma(qd2, t351, T::fma(qd1, t365, qd5 * t339))),
+        ),
         T::fma(
             qdd4,
-            t172,
+            t344,
             T::fma(
                 qdd3,
-                t318,
+                t391,
                 T::fma(
-                    t32,
-                    T::fma(p17, t372, p16 * T::fma(t406, t3, s6 * t371)),
+                    qdd2,
+                    t434,
                     T::fma(
-                        qdd2,
-                        t458,
+                        -k0_5 * qd1,
+                        t513,
                         T::fma(
                             qdd1,
-                            t297,
+                            t259,
                             T::fma(
-                                qd3,
+                                qd5,
                                 T::fma(
                                     -k0_5,
-                                    t495,
-                                    qd5 * T::fma(-k2, t452, t494 + t69 - t314 - t67 - t493),
+                                    t346,
+                                    T::fma(
+                                        -k0_5,
+                                        t512,
+                                        T::fma(
+                                            -k0_5,
+                                            t476,
+                                            T::fma(
+                                                -k0_5,
+                                                t449,
+                                                T::fma(-k0_5, t273, t364 + t472 + t345 + t297),
+                                            ),
+                                        ),
+                                    ),
                                 ),
                                 T::fma(
                                     qd4,
                                     T::fma(
                                         -k0_5,
-                                        t481,
+                                        t465,
                                         T::fma(
-                                            qd5,
-                                            -t443 + t173 - t281 - t436,
+                                            -k0_5,
+                                            t285,
                                             T::fma(
-                                                qd3,
-                                                T::fma(-k2, t477, t284 + t87 + t161 + t450 - t99 - t285),
-                                                qd2 * (t339 + t448 + t382 - t341),
+                                                -k0_5,
+                                                t431,
+                                                T::fma(
+                                                    -k0_5,
+                                                    t499,
+                                                    T::fma(-k0_5, t448, T::fma(-k0_5, t310, t256 + t396 + t442)),
+                                                ),
                                             ),
                                         ),
                                     ),
                                     T::fma(
-                                        qd1,
+                                        qd3,
                                         T::fma(
                                             -k0_5,
-                                            t459,
+                                            t503,
                                             T::fma(
-                                                qd5,
-                                                T::fma(k2, t258, -t91 + t190 - t274 - t296 - t394),
+                                                -k0_5,
+                                                t481,
                                                 T::fma(
-                                                    qd4,
-                                                    T::fma(-k2, t304, t282 + t235 + t135 - t417 - t256 - t482),
-                                                    T::fma(
-                                                        qd3,
-                                                        T::fma(
-                                                            -k2,
-                                                            t515,
-                                                            T::fma(
-                                                                -k2,
-                                                                t520,
-                                                                -t289 + t271 + t374 + t317 + t273 - t308 - t254 - t418
-                                                                    - t499 - t250 - t201,
-                                                            ),
-                                                        ),
-                                                        qd2 * T::fma(k2, t328, t369 - t306),
-                                                    ),
+                                                    -k0_5,
+                                                    t430,
+                                                    T::fma(-k0_5, t475, T::fma(-k0_5, t337, t523 + t411)),
                                                 ),
                                             ),
                                         ),
                                         T::fma(
-                                            p37,
-                                            qdd6,
+                                            qd2,
                                             T::fma(
-                                                qdd5,
-                                                t362,
-                                                g0
-                                                    * T::fma(
-                                                        pg7,
-                                                        T::fma(c3, t82, -t83),
-                                                        pg6 * T::fma(c3, t77, -t84),
+                                                -k0_5,
+                                                t349,
+                                                T::fma(
+                                                    -k0_5,
+                                                    t410,
+                                                    T::fma(
+                                                        -k0_5,
+                                                        t284,
+                                                        T::fma(-k0_5, t296, T::fma(-k0_5, t352, t220 + t416)),
                                                     ),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                p37,
+                                                qdd6,
+                                                T::fma(
+                                                    qdd5,
+                                                    t308,
+                                                    g0
+                                                        * T::fma(
+                                                            pg7,
+                                                            T::fma(c3, t79, -t80),
+                                                            pg6 * T::fma(c3, t72, -t81),
+                                                        ),
+                                                ),
                                             ),
                                         ),
                                     ),

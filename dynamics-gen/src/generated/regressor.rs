@@ -58,10 +58,10 @@ pub fn regressor<T: crate::Real>(
     let t15 = s4 * s5;
     let t16 = qd2 * qd2;
     let t17 = qd3 * qd3;
-    let t18 = qd4 * qd4;
-    let t19 = qd5 * qd5;
-    let t20 = qd6 * qd6;
-    let t21 = qd1 * qd1;
+    let t18 = qd1 * qd1;
+    let t19 = qd4 * qd4;
+    let t20 = qd5 * qd5;
+    let t21 = qd6 * qd6;
     let t22 = qd1 * qd4;
     let t23 = T::fma(k2, t1, -k2);
     let t24 = T::fma(-k2, t1, k2);
@@ -75,8 +75,8 @@ pub fn regressor<T: crate::Real>(
     let t32 = k2 * t17;
     let t33 = k4 * qd4;
     let t34 = -k2 * qdd3;
-    let t35 = s3 * (t19 - t20 - t17);
-    let t36 = s3 * (t19 - t17);
+    let t35 = s3 * (t20 - t21 - t17);
+    let t36 = s3 * (t20 - t17);
     let t37 = k2 * qd5;
     let t38 = -k2 * t3;
     let t39 = -k2 * qd1;
@@ -93,11 +93,11 @@ pub fn regressor<T: crate::Real>(
     let t50 = qd4 * qd5;
     let t51 = qd3 * qd5;
     let t52 = qd3 * qd6;
-    let t53 = k2 * t18;
+    let t53 = k2 * t19;
     let t54 = -k1 + t1;
-    let t55 = T::fma(t21, t54, -t17);
+    let t55 = T::fma(t18, t54, -t17);
     let t56 = k1 - t1;
-    let t57 = T::fma(t21, t56, t17);
+    let t57 = T::fma(t18, t56, t17);
     let t58 = qd3 - qd2;
     let t59 = c3 * qd1;
     let t60 = s4 * qd3;
@@ -107,34 +107,34 @@ pub fn regressor<T: crate::Real>(
     let t64 = c2 * qd2;
     let t65 = s6 * c5;
     let t66 = c6 * g0;
-    let t67 = t1 * t21;
+    let t67 = t1 * t18;
     let t68 = qd1 * t64;
     let t69 = qd3 * t59;
     let t70 = qd4 * t59;
-    let t71 = qd5 * t60;
-    let t72 = qd4 * t60;
-    let t73 = -k2 * t60;
-    let t74 = c4 * t59;
-    let t75 = s4 * t59;
+    let t71 = c4 * t59;
+    let t72 = s4 * t59;
+    let t73 = t59 * t60;
+    let t74 = qd5 * t60;
+    let t75 = -k2 * t60;
     let t76 = k2 * t60;
     let t77 = qd3 * t62;
     let t78 = k2 * t62;
-    let t79 = k4 * t62;
-    let t80 = qd3 * t63;
-    let t81 = -k2 * t59;
-    let t82 = -k2 * t67;
-    let t83 = t32 + t82;
-    let t84 = c4 * t83;
-    let t85 = t17 - t67;
-    let t86 = s4 * t85;
-    let t87 = -t17 + t67;
-    let t88 = c4 * t87;
-    let t89 = s4 * t83;
-    let t90 = c4 * T::fma(k2, t67, t41);
-    let t91 = -k4 * t60;
-    let t92 = c4 * t85;
-    let t93 = t59 * t60;
-    let t94 = s4 * t87;
+    let t79 = qd4 * t60;
+    let t80 = k4 * t62;
+    let t81 = qd3 * t63;
+    let t82 = -k2 * t59;
+    let t83 = -k2 * t67;
+    let t84 = t32 + t83;
+    let t85 = c4 * t84;
+    let t86 = t17 - t67;
+    let t87 = s4 * t86;
+    let t88 = -t17 + t67;
+    let t89 = c4 * t88;
+    let t90 = s4 * t84;
+    let t91 = c4 * T::fma(k2, t67, t41);
+    let t92 = -k4 * t60;
+    let t93 = c4 * t86;
+    let t94 = s4 * t88;
     let t95 = t17 + t67;
     let t96 = -t17 - t67;
     let t97 = qdd3 + t70;
@@ -147,12 +147,12 @@ pub fn regressor<T: crate::Real>(
     let t104 = s6 * g0;
     let t105 = c6 * c5;
     let t106 = c2 * qdd1;
-    let t107 = t10 * t21;
+    let t107 = t10 * t18;
     let t108 = c3 * t49;
-    let t109 = k4 * t100;
-    let t110 = k8 * t100;
-    let t111 = qd4 * t101;
-    let t112 = t109 + t29;
+    let t109 = qd4 * t101;
+    let t110 = k4 * t100;
+    let t111 = k8 * t100;
+    let t112 = t110 + t29;
     let t113 = -k2 * t99;
     let t114 = qd4 * t112;
     let t115 = k2 * t100;
@@ -180,7 +180,7 @@ pub fn regressor<T: crate::Real>(
     let t137 = t118 + t33;
     let t138 = t100 + t29;
     let t139 = t138 * t100;
-    let t140 = t27 - t100;
+    let t140 = -t100 + t27;
     let t141 = t140 * t100;
     let t142 = t100 - qd4;
     let t143 = qd4 - t100;
@@ -189,10 +189,10 @@ pub fn regressor<T: crate::Real>(
     let t146 = t121 + t33;
     let t147 = k4 * t49;
     let t148 = qd5 * t142;
-    let t149 = t109 + t28;
+    let t149 = t110 + t28;
     let t150 = qd5 * t149;
     let t151 = t8 * t143;
-    let t152 = t62 + t111;
+    let t152 = t109 + t62;
     let t153 = t116 * t59;
     let t154 = t34 + t153;
     let t155 = t128 * t59;
@@ -208,7 +208,7 @@ pub fn regressor<T: crate::Real>(
     let t165 = t128 * t60;
     let t166 = s4 * qd5;
     let t167 = c3 * t61;
-    let t168 = s3 * t21;
+    let t168 = s3 * t18;
     let t169 = t1 * qd1;
     let t170 = s2 * qd2;
     let t171 = t99 * t116;
@@ -225,39 +225,39 @@ pub fn regressor<T: crate::Real>(
     let t182 = c4 * t168;
     let t183 = s4 * t168;
     let t184 = t174 - qdd3;
-    let t185 = T::fma(k2, t59, t175);
-    let t186 = T::fma(k2, t74, t73);
-    let t187 = T::fma(-k2, t74, t76);
-    let t188 = qd6 * t187;
-    let t189 = qd6 * t186;
-    let t190 = (t175 + t59) * t59;
-    let t191 = (t178 - t59) * t59;
-    let t192 = t185 * t59;
-    let t193 = t166 + t59;
-    let t194 = t60 - t74;
-    let t195 = qd5 * t194;
-    let t196 = -k2 * t111;
-    let t197 = k2 * t111;
+    let t185 = t60 - t71;
+    let t186 = T::fma(k2, t59, t175);
+    let t187 = T::fma(k2, t71, t75);
+    let t188 = T::fma(-k2, t71, t76);
+    let t189 = qd6 * t188;
+    let t190 = qd6 * t187;
+    let t191 = (t59 + t175) * t59;
+    let t192 = (-t59 + t178) * t59;
+    let t193 = t186 * t59;
+    let t194 = t59 + t166;
+    let t195 = qd5 * t185;
+    let t196 = -k2 * t109;
+    let t197 = k2 * t109;
     let t198 = T::fma(-k4, t62, t196);
     let t199 = T::fma(-k2, t62, t196);
-    let t200 = t197 + t79;
-    let t201 = t187 * t102;
-    let t202 = c5 * T::fma(t146, t74, t149 * t60);
-    let t203 = s5 * T::fma(t143, t74, t142 * t60);
-    let t204 = t142 * t74;
+    let t200 = t197 + t80;
+    let t201 = t188 * t102;
+    let t202 = c5 * T::fma(t146, t71, t149 * t60);
+    let t203 = s5 * T::fma(t143, t71, t142 * t60);
+    let t204 = t142 * t71;
     let t205 = T::fma(t143, t60, t204);
-    let t206 = T::fma(t116, t74, t165);
+    let t206 = T::fma(t116, t71, t165);
     let t207 = s5 * t206;
-    let t208 = T::fma(t128, t74, t116 * t60);
+    let t208 = T::fma(t128, t71, t116 * t60);
     let t209 = c4 * qd3;
     let t210 = c3 * qd5;
     let t211 = c5 * qd6;
     let t212 = s3 * qdd1;
-    let t213 = t102 * t185;
+    let t213 = t102 * t186;
     let t214 = t99 * t128;
     let t215 = s2 * qdd2;
     let t216 = c2 * qdd3;
-    let t217 = s6 * t21;
+    let t217 = s6 * t18;
     let t218 = s5 * t116;
     let t219 = t14 * t49;
     let t220 = k2 * t209;
@@ -270,7 +270,7 @@ pub fn regressor<T: crate::Real>(
     let t227 = -k4 * t209;
     let t228 = k4 * t209;
     let t229 = t222 + t47;
-    let t230 = T::fma(s2, -t19 - t17, -t216);
+    let t230 = T::fma(s2, -t20 - t17, -t216);
     let t231 = qd5 + t220;
     let t232 = qd5 * t231;
     let t233 = -qd5 + t222;
@@ -282,40 +282,40 @@ pub fn regressor<T: crate::Real>(
     let t239 = T::fma(-k8, t209, t43);
     let t240 = t227 + t47;
     let t241 = c4 * t236;
-    let t242 = k2 * t75;
+    let t242 = k2 * t72;
     let t243 = t242 + t220;
-    let t244 = -k2 * t75;
+    let t244 = -k2 * t72;
     let t245 = t244 - qd5 + t222;
     let t246 = qd5 + t242 + t220;
-    let t247 = -k2 * t72;
-    let t248 = k4 * t75;
+    let t247 = -k2 * t79;
+    let t248 = k4 * t72;
     let t249 = t244 + t222;
     let t250 = t242 + t220 + t37;
     let t251 = qd6 * t250;
     let t252 = t250 * t61;
     let t253 = t244 + t222 + t47;
-    let t254 = s4 * T::fma(t240, t59, t86);
-    let t255 = s4 * T::fma(qd3, -qd5 - t75, t88);
-    let t256 = -qd5 - t209 - t75;
+    let t254 = s4 * T::fma(t240, t59, t87);
+    let t255 = s4 * T::fma(qd3, -t72 - qd5, t89);
+    let t256 = -t72 - t209 - qd5;
     let t257 = qd3 * (t242 + t37);
-    let t258 = s4 * (t84 + t257);
+    let t258 = s4 * (t85 + t257);
     let t259 = t239 * t59;
     let t260 = t128 * t211;
     let t261 = t116 * t211;
     let t262 = s4 * T::fma(c4, t159, qdd5 + t247);
-    let t263 = T::fma(t74 - t60, t211, t143 * t102);
+    let t263 = T::fma(t71 - t60, t211, t143 * t102);
     let t264 = T::fma(-k2, t52, t243 * t61);
     let t265 = c5 * t264;
-    let t266 = t224 * t74;
-    let t267 = t229 * t74;
-    let t268 = (t78 + t197) * t75;
+    let t266 = t224 * t71;
+    let t267 = t229 * t71;
+    let t268 = (t78 + t197) * t72;
     let t269 = c4 * c3;
     let t270 = s4 * qd6;
     let t271 = s3 * qdd6;
     let t272 = s2 * qdd1;
     let t273 = t63 * t210;
     let t274 = c2 * qdd2;
-    let t275 = c6 * t21;
+    let t275 = c6 * t18;
     let t276 = t61 * t116;
     let t277 = c5 * t269;
     let t278 = s5 * t269;
@@ -323,8 +323,8 @@ pub fn regressor<T: crate::Real>(
     let t280 = qdd6 * t269;
     let t281 = -k2 * t51;
     let t282 = k2 * t51;
-    let t283 = T::fma(s2, -t16 - t21, t274);
-    let t284 = T::fma(s2, t16 + t21, -t274);
+    let t283 = T::fma(s2, -t16 - t18, t274);
+    let t284 = T::fma(s2, t16 + t18, -t274);
     let t285 = -k2 * t70;
     let t286 = c3 * (-qdd3 + t285);
     let t287 = k2 * t70;
@@ -337,7 +337,7 @@ pub fn regressor<T: crate::Real>(
     let t294 = s3 * t293;
     let t295 = c3 * t293;
     let t296 = t287 + t26;
-    let t297 = c4 * (t281 + t88);
+    let t297 = c4 * (t281 + t89);
     let t298 = -t272 + t290;
     let t299 = t272 + t292;
     let t300 = c4 * t299;
@@ -356,7 +356,7 @@ pub fn regressor<T: crate::Real>(
     let t313 = -k2 * t306;
     let t314 = k2 * t306;
     let t315 = -k4 * t305;
-    let t316 = T::fma(c2, -t17 - t21, t308);
+    let t316 = T::fma(c2, -t17 - t18, t308);
     let t317 = k2 * t50;
     let t318 = c4 * T::fma(qdd1, t23, s3 * T::fma(-k4, t69, qdd4));
     let t319 = k4 * t69;
@@ -365,7 +365,7 @@ pub fn regressor<T: crate::Real>(
     let t322 = -k2 * t69;
     let t323 = c3 * T::fma(qd3, t112, t311);
     let t324 = t116 * t304;
-    let t325 = T::fma(qd3, t109 + t33, t311) * t101;
+    let t325 = T::fma(qd3, t110 + t33, t311) * t101;
     let t326 = t128 * t304;
     let t327 = -t305 + t135;
     let t328 = s4 * t327;
@@ -402,20 +402,20 @@ pub fn regressor<T: crate::Real>(
     let t357 = s4 * (t306 + t286);
     let t358 = c4 * T::fma(s2, qdd4 + t322, s3 * t291);
     let t359 = T::fma(s2, -qdd4 + t321, t294);
-    let t360 = T::fma(qd3, t109 + t27, t311) * t269;
+    let t360 = T::fma(qd3, t110 + t27, t311) * t269;
     let t361 = T::fma(qd3, t118 - qd4, t305) * t269;
     let t362 = T::fma(
         s4,
         t359,
         T::fma(
             c4,
-            T::fma(s2, t16 - t20 + t124, -t274),
+            T::fma(s2, t16 - t21 + t124, -t274),
             T::fma(s2, t213, c5 * T::fma(-s4, t103, s2 * t276)),
         ),
     );
     let t363 = qd3 * t100;
     let t364 = s3 * qd4;
-    let t365 = c3 * t21;
+    let t365 = c3 * t18;
     let t366 = qd5 * t59;
     let t367 = s2 * qdd4;
     let t368 = s4 * qdd1;
@@ -440,30 +440,30 @@ pub fn regressor<T: crate::Real>(
     let t387 = T::fma(
         qd1,
         T::fma(qd1, t56, t370),
-        T::fma(c4, T::fma(k2, t93, t92), t18 - t17),
+        T::fma(c4, T::fma(k2, t73, t93), t19 - t17),
     );
     let t388 = s5 * t387;
     let t389 = T::fma(
         qd1,
         T::fma(qd1, t54, t373),
-        T::fma(c4, T::fma(-k2, t93, t88), t17 - t18),
+        T::fma(c4, T::fma(-k2, t73, t89), t17 - t19),
     );
     let t390 = c5 * t389;
     let t391 = s5 * t389;
     let t392 = c5 * t387;
     let t393 = t368 + t182;
-    let t394 = T::fma(t187, t167, qd6 * t371);
+    let t394 = T::fma(t188, t167, qd6 * t371);
     let t395 = c5 * t394;
     let t396 = T::fma(
         qd1,
         qd1 + t370,
         T::fma(
-            t178 + t81,
+            t178 + t82,
             t59,
             T::fma(
                 c4,
-                T::fma(qd3, t244 + t47, t88),
-                T::fma(c5, T::fma(s5, t208, t390), t18 - t19),
+                T::fma(qd3, t244 + t47, t89),
+                T::fma(c5, T::fma(s5, t208, t390), t19 - t20),
             ),
         ),
     );
@@ -484,15 +484,15 @@ pub fn regressor<T: crate::Real>(
     let t411 = c2 * qdd6;
     let t412 = s4 * t102;
     let t413 = c4 * qdd1;
-    let t414 = k2 * t71;
+    let t414 = k2 * t74;
     let t415 = -k2 * t77;
-    let t416 = -k2 * t71;
+    let t416 = -k2 * t74;
     let t417 = t128 * t412;
     let t418 = t183 - t413;
     let t419 = T::fma(
         c4,
         T::fma(k2, t409, t212 - qdd4),
-        T::fma(s4, t18 + t234 + t139 - t67, t381),
+        T::fma(s4, t19 + t234 + t139 - t67, t381),
     );
     let t420 = s5 * t419;
     let t421 = c3 * t99;
@@ -505,15 +505,15 @@ pub fn regressor<T: crate::Real>(
     let t428 = T::fma(t123, t421, -t173);
     let t429 = T::fma(
         s4,
-        t18 + t20 + t139 - t67,
+        t19 + t21 + t139 - t67,
         T::fma(t127, t102, T::fma(c5, t302 - t425, t241)),
     );
-    let t430 = T::fma(t186, t421, t375);
+    let t430 = T::fma(t187, t421, t375);
     let t431 = T::fma(s2, t424 + t384, T::fma(s2, t214, t295));
     let t432 = T::fma(
         c3,
         T::fma(k2, t134, -t367),
-        T::fma(s3, T::fma(k2, t80, t309), -t106),
+        T::fma(s3, T::fma(k2, t81, t309), -t106),
     );
     let t433 = T::fma(c3, t424 + t312 + t386, c3 * t214);
     let t434 = t424 + t312 + t384 + t214;
@@ -522,7 +522,7 @@ pub fn regressor<T: crate::Real>(
         t320,
         T::fma(
             c4,
-            T::fma(s3, t17 - t18 - t20, t286 + t427),
+            T::fma(s3, t17 - t19 - t21, t286 + t427),
             T::fma(s3, t213, c5 * T::fma(-s4, t271, t371 * t61)),
         ),
     );
@@ -539,7 +539,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(-k2, t409, qdd4 - t212),
                 T::fma(
                     s4,
-                    -t18 - t20 + t232 + t67 + t141,
+                    -t19 - t21 + t232 + t67 + t141,
                     T::fma(s4, t261, T::fma(s5, t264, t382)),
                 ),
             ),
@@ -568,7 +568,7 @@ pub fn regressor<T: crate::Real>(
     let t459 = -k2 * t441;
     let t460 = k2 * t441;
     let t461 = -k4 * t441;
-    let t462 = c4 * T::fma(c3, T::fma(qd5, t245, t20 - t17 + t120), -t440);
+    let t462 = c4 * T::fma(c3, T::fma(qd5, t245, t21 - t17 + t120), -t440);
     let t463 = T::fma(c3, t343, t459);
     let t464 = c4 * t463;
     let t465 = T::fma(c3, t344, t460);
@@ -578,10 +578,10 @@ pub fn regressor<T: crate::Real>(
     let t469 = T::fma(s5, t458, c5 * t347);
     let t470 = T::fma(
         c4,
-        T::fma(c3, t17 - t20 + t124, t440),
+        T::fma(c3, t17 - t21 + t124, t440),
         T::fma(c3, t213, T::fma(c5, T::fma(-qdd6, t101, t116 * t167), t467)),
     );
-    let t471 = T::fma(c4, -t20 + t124, T::fma(s4, t343, T::fma(c5, t276 - t444, t213)));
+    let t471 = T::fma(c4, -t21 + t124, T::fma(s4, t343, T::fma(c5, t276 - t444, t213)));
     let t472 = T::fma(t116, t166, t369 + t26 + t453);
     let t473 = t132 + t456 + t402;
     let t474 = -qdd5 + t403 + t457;
@@ -596,8 +596,8 @@ pub fn regressor<T: crate::Real>(
             s5
                 * T::fma(
                     t222 + t43,
-                    t74,
-                    T::fma(s4, T::fma(qd3, t242 + t42, t84), t31 + t223 + t322),
+                    t71,
+                    T::fma(s4, T::fma(qd3, t242 + t42, t85), t31 + t223 + t322),
                 ),
         );
     let t480 = c5 * T::fma(s5, t473, c5 * (t212 + t69 - qdd4 + t255 + t266));
@@ -624,7 +624,7 @@ pub fn regressor<T: crate::Real>(
         );
     let t483 = s5 * (t372 + t481 + t451);
     let t484 = s3 * qdd4;
-    let t485 = qd3 * t74;
+    let t485 = qd3 * t71;
     let t486 = c2 * qdd5;
     let t487 = qd4 * c2 * qd1;
     let t488 = t13 - t9;
@@ -632,7 +632,7 @@ pub fn regressor<T: crate::Real>(
     let t490 = k2 * t484;
     let t491 = -k4 * t485;
     let t492 = t166 * c5 * t488;
-    let t493 = T::fma(c4, T::fma(-k2, t485, t86), t212 - qdd4 + t321);
+    let t493 = T::fma(c4, T::fma(-k2, t485, t87), t212 - qdd4 + t321);
     let t494 = s5 * t493;
     let t495 = T::fma(
         s5,
@@ -649,14 +649,14 @@ pub fn regressor<T: crate::Real>(
         * T::fma(
             t198,
             t60,
-            T::fma(c4, T::fma(t110 + t28, t210, t355 + t360), t323 + t489 + t30),
+            T::fma(c4, T::fma(t111 + t28, t210, t355 + t360), t323 + t489 + t30),
         );
     let t498 = -k2 * t487;
     let t499 = k2 * t487;
     let t500 = -t183 + t413;
     let t501 = c3 * g0;
     let t502 = qd3 * t99;
-    let t503 = s2 * t21;
+    let t503 = s2 * t18;
     let t504 = qd5 * t169;
     let t505 = k2 * t502;
     let t506 = -k2 * t504;
@@ -665,9 +665,9 @@ pub fn regressor<T: crate::Real>(
         * T::fma(
             s4,
             t221 + t40,
-            T::fma(c4, T::fma(-k2, t18, T::fma(t137, t100, t192 + t505)), t281),
+            T::fma(c4, T::fma(-k2, t19, T::fma(t137, t100, t193 + t505)), t281),
         );
-    let t509 = s5 * T::fma(c4, -t18 + t190 + t505 + t141, t281 + t237);
+    let t509 = s5 * T::fma(c4, -t19 + t191 + t505 + t141, t281 + t237);
     let t510 = -t368 - t182;
     let t511 = T::fma(c5, t510, -t380);
     let t512 = s5 * s3;
@@ -728,8 +728,8 @@ pub fn regressor<T: crate::Real>(
             s4,
             T::fma(
                 c3,
-                T::fma(s2, t17 + t18 + t20, t216),
-                T::fma(s3, T::fma(c2, -t18 - t20 - t17 - t21, t308), t499),
+                T::fma(s2, t17 + t19 + t21, t216),
+                T::fma(s3, T::fma(c2, -t19 - t21 - t17 - t18, t308), t499),
             ),
             T::fma(
                 s5,
@@ -765,7 +765,7 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s3, t17 - t18 - t19 - t20, t286 + t427),
+                            T::fma(s3, t17 - t19 - t20 - t21, t286 + t427),
                             t318 + t449,
                         ),
                         t279,
@@ -792,7 +792,7 @@ pub fn regressor<T: crate::Real>(
                                 c4,
                                 t320,
                                 s4
-                                    * T::fma(-k2, t22, T::fma(s3, t18 + t19 + t20 - t17, t288)),
+                                    * T::fma(-k2, t22, T::fma(s3, t19 + t20 + t21 - t17, t288)),
                             ),
                         ),
                         -t279,
@@ -803,7 +803,7 @@ pub fn regressor<T: crate::Real>(
     let y1_7 = T::fma(
         c5,
         t518,
-        s5 * T::fma(s4, T::fma(s3, t17 - t18 - t19, t286 + t427), t318 + t449),
+        s5 * T::fma(s4, T::fma(s3, t17 - t19 - t20, t286 + t427), t318 + t449),
     );
     let y1_8 = k0;
     let y1_9 = k0;
@@ -821,7 +821,7 @@ pub fn regressor<T: crate::Real>(
         s6
             * T::fma(
                 s4,
-                T::fma(c3, -t20 - t17 + t120, -t440),
+                T::fma(c3, -t21 - t17 + t120, -t440),
                 T::fma(
                     s5,
                     T::fma(-k2, t176, T::fma(t243, t167, T::fma(s5, t430, -t271))),
@@ -834,7 +834,7 @@ pub fn regressor<T: crate::Real>(
         T::fma(
             c5,
             T::fma(t246, t167, -t176),
-            s5 * T::fma(-qd5 - t209, t407, t119 * t304),
+            s5 * T::fma(-t209 - qd5, t407, t119 * t304),
         ),
         c6
             * T::fma(
@@ -847,10 +847,10 @@ pub fn regressor<T: crate::Real>(
                 c6
                     * T::fma(
                         c3,
-                        T::fma(qd3, t109 - qd4, t311),
+                        T::fma(qd3, t110 - qd4, t311),
                         T::fma(
                             s4,
-                            T::fma(c3, t72 - qdd5, t77),
+                            T::fma(c3, -qdd5 + t79, t77),
                             T::fma(
                                 c4,
                                 t357 + t361 - t445,
@@ -880,7 +880,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(
                     t229,
                     t304,
-                    c5 * T::fma(s5, t437, c5 * T::fma(t186, t167, qd6 * t374)),
+                    c5 * T::fma(s5, t437, c5 * T::fma(t187, t167, qd6 * t374)),
                 ),
             ),
         ),
@@ -910,10 +910,10 @@ pub fn regressor<T: crate::Real>(
                             t523,
                             T::fma(
                                 s3,
-                                T::fma(k2, t19, t41),
+                                T::fma(k2, t20, t41),
                                 T::fma(
-                                    T::fma(k4, t111, t79),
-                                    t75,
+                                    T::fma(k4, t109, t80),
+                                    t72,
                                     T::fma(
                                         c4,
                                         T::fma(
@@ -925,7 +925,7 @@ pub fn regressor<T: crate::Real>(
                                                 T::fma(
                                                     c4,
                                                     T::fma(k4, t306, c3 * T::fma(-k4, qdd3, t289)),
-                                                    T::fma(qd3, t110 + t46, t315) * t101,
+                                                    T::fma(qd3, t111 + t46, t315) * t101,
                                                 ),
                                             ),
                                         ),
@@ -960,7 +960,7 @@ pub fn regressor<T: crate::Real>(
                                             -k4,
                                             t176,
                                             T::fma(
-                                                T::fma(k8, t209, T::fma(k8, t75, t42)),
+                                                T::fma(k8, t209, T::fma(k8, t72, t42)),
                                                 t167,
                                                 T::fma(
                                                     s5,
@@ -975,7 +975,7 @@ pub fn regressor<T: crate::Real>(
                                                                     c3,
                                                                     T::fma(
                                                                         -k4,
-                                                                        t71,
+                                                                        t74,
                                                                         T::fma(T::fma(k4, t99, k4 * qd3), t59, t226 + t40),
                                                                     ),
                                                                     t461,
@@ -1021,7 +1021,7 @@ pub fn regressor<T: crate::Real>(
         c6
             * T::fma(
                 s4,
-                T::fma(c3, t17 + t20, t440),
+                T::fma(c3, t17 + t21, t440),
                 T::fma(
                     s5,
                     T::fma(
@@ -1030,7 +1030,7 @@ pub fn regressor<T: crate::Real>(
                         T::fma(
                             t249,
                             t167,
-                            T::fma(s5, T::fma(t123, t111, t372 + t481), t271),
+                            T::fma(s5, T::fma(t123, t109, t372 + t481), t271),
                         ),
                     ),
                     c5
@@ -1088,7 +1088,7 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s2, t16 - t19 - t20 + t124, -t274),
+                            T::fma(s2, t16 - t20 - t21 + t124, -t274),
                             t358 + t547,
                         ),
                         t131,
@@ -1114,7 +1114,7 @@ pub fn regressor<T: crate::Real>(
                             T::fma(
                                 c4,
                                 t359,
-                                s4 * T::fma(s2, t19 + t20 + t120 - t16, t274),
+                                s4 * T::fma(s2, t20 + t21 + t120 - t16, t274),
                             ),
                         ),
                         -t131,
@@ -1125,7 +1125,7 @@ pub fn regressor<T: crate::Real>(
     let y1_17 = T::fma(
         c5,
         t431,
-        s5 * T::fma(s4, T::fma(s2, t16 - t19 + t124, -t274), t358 + t547),
+        s5 * T::fma(s4, T::fma(s2, t16 - t20 + t124, -t274), t358 + t547),
     );
     let y1_18 = T::fma(k2 * s2, t69, t294);
     let y1_19 = T::fma(-k2 * s2, t363, t295);
@@ -1138,7 +1138,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(c3, -t424 + t311 + t385, c3 * t171),
                 T::fma(
                     c5,
-                    T::fma(s4, T::fma(c3, t17 - t19 - t20 + t124, t440), t468 + t506),
+                    T::fma(s4, T::fma(c3, t17 - t20 - t21 + t124, t440), t468 + t506),
                     t324 + t280,
                 ),
             ),
@@ -1155,7 +1155,7 @@ pub fn regressor<T: crate::Real>(
                     T::fma(
                         k2,
                         t504,
-                        T::fma(s4, T::fma(c3, t19 + t20 - t17 + t120, -t440), t464),
+                        T::fma(s4, T::fma(c3, t20 + t21 - t17 + t120, -t440), t464),
                     ),
                     t326 - t280,
                 ),
@@ -1168,7 +1168,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 s5,
                 -t424 + t311 + t383 + t171,
-                T::fma(c5, T::fma(s4, -t19 - t20 + t124, t345 + t381), t301 + t425),
+                T::fma(c5, T::fma(s4, -t20 - t21 + t124, t345 + t381), t301 + t425),
             ),
     );
     let y1_23 = T::fma(
@@ -1180,7 +1180,7 @@ pub fn regressor<T: crate::Real>(
                 t434,
                 T::fma(
                     c5,
-                    T::fma(c4, t343, T::fma(s4, t19 + t20 + t120, t382)),
+                    T::fma(c4, t343, T::fma(s4, t20 + t21 + t120, t382)),
                     t302 - t425,
                 ),
             ),
@@ -1188,7 +1188,7 @@ pub fn regressor<T: crate::Real>(
     let y1_24 = T::fma(
         c5,
         t433,
-        s5 * T::fma(s4, T::fma(c3, t17 - t19 + t124, t440), t468 + t506),
+        s5 * T::fma(s4, T::fma(c3, t17 - t20 + t124, t440), t468 + t506),
     );
     let y1_25 = k0;
     let y1_26 = T::fma(s3, t312 + t384, t515);
@@ -1196,14 +1196,14 @@ pub fn regressor<T: crate::Real>(
     let y1_28 = t397;
     let y1_29 = c3 * t398;
     let y1_30 = t212 + t69;
-    let y1_31 = T::fma(c5, t434, s5 * T::fma(s4, -t19 + t124, t345 + t381));
+    let y1_31 = T::fma(c5, t434, s5 * T::fma(s4, -t20 + t124, t345 + t381));
     let y1_32 = T::fma(c5, t523 + t551 + t268 + t36, t541);
     let y1_33 = T::fma(
         -c3,
         t219,
         c4 * T::fma(T::fma(qd3, qd4 + t115, -t305), t269, s4 * (-t306 + t288)),
     );
-    let y1_34 = -t484 - t108;
+    let y1_34 = -t108 - t484;
     let y1_35 = T::fma(s4, t543 - t77, qd4 * t421);
     let y1_36 = T::fma(
         c5,
@@ -1219,10 +1219,10 @@ pub fn regressor<T: crate::Real>(
         s5
             * T::fma(
                 s3,
-                t17 - t19,
+                t17 - t20,
                 T::fma(
                     t199,
-                    t75,
+                    t72,
                     T::fma(
                         c4,
                         T::fma(
@@ -1280,10 +1280,10 @@ pub fn regressor<T: crate::Real>(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, t17 + t19 + t20, t216),
+                            T::fma(s2, t17 + t20 + t21, t216),
                             T::fma(
                                 c3,
-                                T::fma(c2, t17 + t19 + t20 + t21, -t308),
+                                T::fma(c2, t17 + t18 + t20 + t21, -t308),
                                 T::fma(
                                     s4,
                                     T::fma(k2, t273, t378 * t422),
@@ -1299,7 +1299,7 @@ pub fn regressor<T: crate::Real>(
                                     c4,
                                     T::fma(
                                         c3,
-                                        T::fma(s2, -t18 - t19 - t20 - t17, -t216),
+                                        T::fma(s2, -t19 - t20 - t21 - t17, -t216),
                                         T::fma(
                                             s3,
                                             T::fma(c2, t17 + t18 + t19 + t20 + t21, -t308),
@@ -1327,10 +1327,10 @@ pub fn regressor<T: crate::Real>(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, -t19 - t20 - t17, -t216),
+                            T::fma(s2, -t20 - t21 - t17, -t216),
                             T::fma(
                                 c3,
-                                T::fma(c2, -t19 - t20 - t17 - t21, t308),
+                                T::fma(c2, -t20 - t21 - t17 - t18, t308),
                                 T::fma(s4, T::fma(-k2, t273, t376 * t422), t552),
                             ),
                         ),
@@ -1346,15 +1346,15 @@ pub fn regressor<T: crate::Real>(
                                         T::fma(
                                             c3,
                                             T::fma(-k2, t134, t367),
-                                            T::fma(s3, T::fma(-k2, t80, -t309), t106),
+                                            T::fma(s3, T::fma(-k2, t81, -t309), t106),
                                         ),
                                         c4
                                             * T::fma(
                                                 c3,
-                                                T::fma(s2, t17 + t18 + t19 + t20, t216),
+                                                T::fma(s2, t17 + t19 + t20 + t21, t216),
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c2, -t18 - t19 - t20 - t17 - t21, t308),
+                                                    T::fma(c2, -t19 - t20 - t21 - t17 - t18, t308),
                                                     t499,
                                                 ),
                                             ),
@@ -1372,20 +1372,20 @@ pub fn regressor<T: crate::Real>(
             t230,
             T::fma(
                 c3,
-                T::fma(c2, -t19 - t17 - t21, t308),
+                T::fma(c2, -t20 - t17 - t18, t308),
                 T::fma(s4, T::fma(t364 + t39, t422, -t273), t552),
             ),
         ),
         s5
             * T::fma(
                 s4,
-                T::fma(s3, t80, c2 * (t108 - qdd1)),
+                T::fma(s3, t81, c2 * (t108 - qdd1)),
                 T::fma(
                     c4,
                     T::fma(
                         c3,
                         t230,
-                        T::fma(s3, T::fma(c2, t17 + t19 + t21, -t308), t498),
+                        T::fma(s3, T::fma(c2, t17 + t18 + t20, -t308), t498),
                     ),
                     t549 + t520,
                 ),
@@ -1400,7 +1400,7 @@ pub fn regressor<T: crate::Real>(
     let y2_24 = k0;
     let y2_25 = k0;
     let y2_26 = k0;
-    let y2_27 = -k0_5 * t21 * c2;
+    let y2_27 = -k0_5 * t18 * c2;
     let y2_28 = k0;
     let y2_29 = k0;
     let y2_30 = k0;
@@ -1413,7 +1413,7 @@ pub fn regressor<T: crate::Real>(
     let y2_37 = T::fma(
         qd4,
         t492,
-        s5 * T::fma(t18 * c4, t488, s4 * T::fma(c3, -t367 + t134, s3 * (t309 + t80))),
+        s5 * T::fma(t19 * c4, t488, s4 * T::fma(c3, -t367 + t134, s3 * (t309 + t81))),
     );
     let y2_38 = k0;
     let y2_39 = k0;
@@ -1425,7 +1425,7 @@ pub fn regressor<T: crate::Real>(
     let y2_45 = -t272;
     let y2_46 = k0;
     let y2_47 = k0;
-    let y2_48 = t21 * (t0 - s2 * s2);
+    let y2_48 = t18 * (t0 - s2 * s2);
     let y2_49 = k0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -1442,14 +1442,14 @@ pub fn regressor<T: crate::Real>(
     let y3_5 = T::fma(
         s6,
         t353,
-        c6 * T::fma(c5, t338, T::fma(s5, t20 + t190 + t232 - t107, t188)),
+        c6 * T::fma(c5, t338, T::fma(s5, t21 + t191 + t232 - t107, t189)),
     );
     let y3_6 = T::fma(
         c6,
         t353,
-        s6 * T::fma(c5, qdd5 + t157 + t331, T::fma(s5, -t20 + t107 + t191 + t234, t189)),
+        s6 * T::fma(c5, qdd5 + t157 + t331, T::fma(s5, -t21 + t107 + t192 + t234, t190)),
     );
-    let y3_7 = T::fma(c5, t107 + t191 + t234, s5 * t338);
+    let y3_7 = T::fma(c5, t107 + t192 + t234, s5 * t338);
     let y3_8 = k0;
     let y3_9 = k0;
     let y3_10 = T::fma(
@@ -1458,10 +1458,10 @@ pub fn regressor<T: crate::Real>(
         s6
             * T::fma(
                 c4,
-                t18 - t20 + t139 - t67,
+                t19 - t21 + t139 - t67,
                 T::fma(
                     s5,
-                    T::fma(t186, t61, s5 * t303),
+                    T::fma(t187, t61, s5 * t303),
                     T::fma(c5, t276 - t444 + t342 + t508, t235),
                 ),
             ),
@@ -1479,7 +1479,7 @@ pub fn regressor<T: crate::Real>(
                         t59,
                         T::fma(
                             s4,
-                            T::fma(qd1, t111 - t62, t50),
+                            T::fma(qd1, t109 - t62, t50),
                             T::fma(
                                 c4,
                                 T::fma(c4, t161, -qdd5 + t328),
@@ -1508,7 +1508,7 @@ pub fn regressor<T: crate::Real>(
                         T::fma(
                             c4,
                             T::fma(k4, t409, t221 + t40),
-                            s4 * T::fma(qd5, t240, t145 + t53 + t82),
+                            s4 * T::fma(qd5, t240, t145 + t53 + t83),
                         ),
                     ),
                     T::fma(
@@ -1520,7 +1520,7 @@ pub fn regressor<T: crate::Real>(
                                 s4,
                                 T::fma(
                                     -k4,
-                                    t72,
+                                    t79,
                                     T::fma(c4, T::fma(k4, qdd3, (t121 + t46) * t59), t44),
                                 ),
                                 t312 + t265 + t417,
@@ -1559,7 +1559,7 @@ pub fn regressor<T: crate::Real>(
                                                             T::fma(
                                                                 -k4,
                                                                 t502,
-                                                                T::fma(T::fma(-k4, t166, t81), t59, t145 + t53),
+                                                                T::fma(T::fma(-k4, t166, t82), t59, t145 + t53),
                                                             ),
                                                             t238,
                                                         ),
@@ -1585,13 +1585,13 @@ pub fn regressor<T: crate::Real>(
         c6
             * T::fma(
                 c4,
-                T::fma(qd4, t142, t20),
+                T::fma(qd4, t142, t21),
                 T::fma(
                     s5,
                     T::fma(
-                        t187,
+                        t188,
                         t61,
-                        s5 * T::fma(c4, T::fma(t143, t100, t190 + t505), t281),
+                        s5 * T::fma(c4, T::fma(t143, t100, t191 + t505), t281),
                     ),
                     T::fma(
                         c5,
@@ -1602,7 +1602,7 @@ pub fn regressor<T: crate::Real>(
                                 T::fma(
                                     -k2,
                                     t502,
-                                    T::fma(T::fma(-k3, qd4, t100), t100, t191 + t53),
+                                    T::fma(T::fma(-k3, qd4, t100), t100, t192 + t53),
                                 ),
                                 t282 + t238,
                             ),
@@ -1639,7 +1639,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(t128, t166, t34 - t369 + t452),
                 T::fma(
                     c5,
-                    T::fma(c4, -t18 - t19 - t20 + t67 + t141, t281 + t237),
+                    T::fma(c4, -t19 - t20 - t21 + t67 + t141, t281 + t237),
                     t276 - t444,
                 ),
             ),
@@ -1653,26 +1653,26 @@ pub fn regressor<T: crate::Real>(
                 t472,
                 T::fma(
                     c5,
-                    T::fma(c4, t18 + t19 + t20 + t139 - t67, t282 + t235),
+                    T::fma(c4, t19 + t20 + t21 + t139 - t67, t282 + t235),
                     t444 + t162,
                 ),
             ),
     );
     let y3_22 = T::fma(-t101, t217, t516 * t275);
     let y3_23 = T::fma(-t101, t275, t517 * t217);
-    let y3_24 = T::fma(c5, t472, s5 * T::fma(c4, -t18 - t19 + t67 + t141, t281 + t237));
+    let y3_24 = T::fma(c5, t472, s5 * T::fma(c4, -t19 - t20 + t67 + t141, t281 + t237));
     let y3_25 = k0;
-    let y3_26 = t21 * (-t1 + t10);
+    let y3_26 = t18 * (-t1 + t10);
     let y3_27 = k0;
     let y3_28 = k0_5 * t168;
     let y3_29 = t174;
     let y3_30 = -k0_5 * t365;
-    let y3_31 = t21 * t557;
+    let y3_31 = t18 * t557;
     let y3_32 = T::fma(c5, t354, t420);
     let y3_33 = T::fma(-t14, t70, c4 * T::fma(c4, T::fma(t143, t59, qdd3), t331));
     let y3_34 = t70;
     let y3_35 = T::fma(t142, t166, t369);
-    let y3_36 = T::fma(t193, t211, s5 * T::fma(t143, t61, t444));
+    let y3_36 = T::fma(t194, t211, s5 * T::fma(t143, t61, t444));
     let y3_37 = (-t12 - t11) * t15 * t408;
     let y3_38 = k0;
     let y3_39 = T::fma(t8, t303, c5 * (t342 + t508));
@@ -1681,17 +1681,17 @@ pub fn regressor<T: crate::Real>(
         T::fma(
             t3,
             t312 + t136,
-            T::fma(s4, T::fma(k2, t72, T::fma(c4, T::fma(t144, t59, t34), -qdd5)), -t305),
+            T::fma(s4, T::fma(k2, t79, T::fma(c4, T::fma(t144, t59, t34), -qdd5)), -t305),
         ),
         c5 * t419,
     );
     let y3_41 = T::fma(-k2, t219, c4 * T::fma(c4, t334, t163));
-    let y3_42 = T::fma(s4, t18 + t139 - t67, t241);
+    let y3_42 = T::fma(s4, t19 + t139 - t67, t241);
     let y3_43 = -t212;
     let y3_44 = k0;
     let y3_45 = k0;
     let y3_46 = qdd3;
-    let y3_47 = T::fma(c4, -t18 + t67 + t141, t237);
+    let y3_47 = T::fma(c4, -t19 + t67 + t141, t237);
     let y3_48 = k0;
     let y3_49 = t305;
     let y3_50 = k0;
@@ -1715,18 +1715,18 @@ pub fn regressor<T: crate::Real>(
         c6,
         T::fma(
             c5,
-            T::fma(t186, t211, qdd5 + t401 + t181),
-            T::fma(s5, t20 - t19 + t260 + t254 + t297, t188),
+            T::fma(t187, t211, qdd5 + t401 + t181),
+            T::fma(s5, -t20 + t21 + t260 + t254 + t297, t189),
         ),
         s6 * T::fma(s5, T::fma(qd5, t218, qdd6), t479 + t180 + t400),
     );
     let y4_11 = T::fma(
-        t6 * (qd5 + t75 + t209),
+        t6 * (qd5 + t72 + t209),
         t102,
         c6
             * T::fma(
                 s6,
-                T::fma(c5, -t19 + t260 + t254 + t297 + t201, t117 + t475),
+                T::fma(c5, -t20 + t260 + t254 + t297 + t201, t117 + t475),
                 c6
                     * T::fma(
                         s5,
@@ -1738,7 +1738,7 @@ pub fn regressor<T: crate::Real>(
     let y4_12 = T::fma(t8, t195, t480);
     let y4_13 = T::fma(
         t6,
-        T::fma(c5, T::fma(t186, t102, t261), t129),
+        T::fma(c5, T::fma(t187, t102, t261), t129),
         c6
             * T::fma(
                 c6,
@@ -1749,11 +1749,11 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             -k2,
-                            t19,
+                            t20,
                             T::fma(
                                 c4,
-                                T::fma(-k4, t51, t90),
-                                T::fma(s4, t89 + t259, t260 + t201),
+                                T::fma(-k4, t51, t91),
+                                T::fma(s4, t90 + t259, t260 + t201),
                             ),
                         ),
                         t117,
@@ -1762,7 +1762,7 @@ pub fn regressor<T: crate::Real>(
                 s6
                     * T::fma(
                         s5,
-                        T::fma(qd6, t42 + t248 + t228, qd5 * s5 * t186),
+                        T::fma(qd6, t42 + t248 + t228, qd5 * s5 * t187),
                         T::fma(
                             c5,
                             T::fma(
@@ -1779,15 +1779,19 @@ pub fn regressor<T: crate::Real>(
         s6,
         T::fma(
             qd6,
-            t76 - t74,
+            -t71 + t76,
             T::fma(
                 c5,
-                T::fma(t73 + t74, t211, qdd5 + t401 + t181),
+                T::fma(t71 + t75, t211, qdd5 + t401 + t181),
                 s5
                     * T::fma(
                         s4,
-                        t381 + t86,
-                        T::fma(c4, T::fma(t91 - t102, t59, t281 + t88), t20 - t19 + t260),
+                        t381 + t87,
+                        T::fma(
+                            c4,
+                            T::fma(-t102 + t92, t59, t281 + t89),
+                            -t20 + t21 + t260,
+                        ),
                     ),
             ),
         ),
@@ -1799,18 +1803,18 @@ pub fn regressor<T: crate::Real>(
                     s5,
                     T::fma(
                         s5,
-                        T::fma(t47 - t75, t100, T::fma(c4, t397, t317)),
+                        T::fma(-t72 + t47, t100, T::fma(c4, t397, t317)),
                         T::fma(
                             c5,
                             T::fma(
                                 t220 + t42,
-                                t74,
-                                T::fma(s4, T::fma(qd3, t244 + t43, t90), t221 + t321 + t40),
+                                t71,
+                                T::fma(s4, T::fma(qd3, t244 + t43, t91), t221 + t321 + t40),
                             ),
                             -qdd6,
                         ),
                     ),
-                    T::fma(-qdd3, s4, (-t100) * t209),
+                    T::fma(-t100, t209, (-qdd3) * s4),
                 ),
             ),
     );
@@ -1818,7 +1822,7 @@ pub fn regressor<T: crate::Real>(
     let y4_16 = T::fma(c6, t535, t537 * t65);
     let y4_17 = T::fma(
         s5,
-        T::fma(s4, T::fma(-qd3 * c3, t64, T::fma(-qd2, qd3, -t21) * t12), t300),
+        T::fma(s4, T::fma(-qd3 * c3, t64, T::fma(-qd2, qd3, -t18) * t12), t300),
         t166 * t507,
     );
     let y4_18 = k0;
@@ -1835,8 +1839,8 @@ pub fn regressor<T: crate::Real>(
     let y4_29 = k0;
     let y4_30 = k0;
     let y4_31 = s5 * t500;
-    let y4_32 = T::fma(c5, -t19 + t254 + t297, t475);
-    let y4_33 = T::fma(-t3, t69, s4 * (t92 + t93));
+    let y4_32 = T::fma(c5, -t20 + t254 + t297, t475);
+    let y4_33 = T::fma(-t3, t69, s4 * (t73 + t93));
     let y4_34 = qdd4 - t212 - t69;
     let y4_35 = t195;
     let y4_36 = T::fma(t256, t102, qdd6 * c5);
@@ -1850,9 +1854,9 @@ pub fn regressor<T: crate::Real>(
     let y4_40 = T::fma(
         c5,
         t474,
-        s5 * T::fma(c4, t282 + t92, T::fma(s4, T::fma(t37 + t228, t59, t94), t19)),
+        s5 * T::fma(c4, t282 + t93, T::fma(s4, T::fma(t37 + t228, t59, t94), t20)),
     );
-    let y4_41 = T::fma(t3, t87, s4 * (t86 + t491));
+    let y4_41 = T::fma(t3, t88, s4 * (t87 + t491));
     let y4_42 = t476;
     let y4_43 = k0;
     let y4_44 = k0;
@@ -1881,7 +1885,7 @@ pub fn regressor<T: crate::Real>(
     let y5_10 = T::fma(
         c6,
         t495,
-        s6 * T::fma(c5, t117 + t390, T::fma(s5, t189 + t388 + t202, -t20)),
+        s6 * T::fma(c5, t117 + t390, T::fma(s5, t190 + t388 + t202, -t21)),
     );
     let y5_11 = T::fma(
         t6,
@@ -1899,7 +1903,7 @@ pub fn regressor<T: crate::Real>(
                             t337,
                             T::fma(
                                 c5,
-                                T::fma(qd6, t194, c5 * t205),
+                                T::fma(qd6, t185, c5 * t205),
                                 T::fma(s5, T::fma(qd6, t142, t390 + t203), -qdd5),
                             ),
                         ),
@@ -1916,7 +1920,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(
                     c5,
                     t336 + t163,
-                    T::fma(s5, T::fma(c4, t89 + t491, t319 + t221 + t40), t251),
+                    T::fma(s5, T::fma(c4, t90 + t491, t319 + t221 + t40), t251),
                 ),
                 s6
                     * T::fma(
@@ -1927,7 +1931,7 @@ pub fn regressor<T: crate::Real>(
                             T::fma(qd3, t29 + t118, t312),
                             T::fma(
                                 c5,
-                                T::fma(qd6, T::fma(k4, t74, t91), c5 * t208),
+                                T::fma(qd6, T::fma(k4, t71, t92), c5 * t208),
                                 T::fma(
                                     s5,
                                     T::fma(
@@ -1935,7 +1939,7 @@ pub fn regressor<T: crate::Real>(
                                         T::fma(
                                             qd1,
                                             T::fma(-k4, t364, t25),
-                                            T::fma(c4, T::fma(k4, t93, t84), t41 + t53),
+                                            T::fma(c4, T::fma(k4, t73, t85), t41 + t53),
                                         ),
                                         T::fma(qd6, t146, t207),
                                     ),
@@ -1953,7 +1957,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 c5,
                 t129 + t392,
-                T::fma(s5, T::fma(c5, T::fma(t149, t74, t146 * t60), t188 + t391), t20),
+                T::fma(s5, T::fma(c5, T::fma(t149, t71, t146 * t60), t189 + t391), t21),
             ),
     );
     let y5_15 = c6 * T::fma(c5, t531, s5 * t535);
@@ -1980,7 +1984,7 @@ pub fn regressor<T: crate::Real>(
     let y5_32 = t494 + t341;
     let y5_33 = k0;
     let y5_34 = k0;
-    let y5_35 = T::fma(s4, T::fma(qd3, -qd4 - t100, t305), qdd5 + t98);
+    let y5_35 = T::fma(s4, T::fma(qd3, -t100 - qd4, t305), qdd5 + t98);
     let y5_36 = t263;
     let y5_37 = qd4 * s4 * t507;
     let y5_38 = k0;
@@ -2014,7 +2018,7 @@ pub fn regressor<T: crate::Real>(
     let y6_9 = k0;
     let y6_10 = T::fma(
         s6,
-        T::fma(c5, t473, s5 * T::fma(c4, T::fma(t229, t59, t86), qdd4 - t212 + t414)),
+        T::fma(c5, t473, s5 * T::fma(c4, T::fma(t229, t59, t87), qdd4 - t212 + t414)),
         c6 * T::fma(c4, t164, T::fma(c5, T::fma(c5, t206, t391), qdd5 + t331)),
     );
     let y6_11 = T::fma(
@@ -2022,15 +2026,15 @@ pub fn regressor<T: crate::Real>(
         T::fma(
             c5,
             T::fma(qd3, -t59 - t166, c4 * T::fma(t231, t59, t94)),
-            s5 * T::fma(t143, t209, T::fma(t143, t75, qd5 * t143)),
+            s5 * T::fma(t143, t209, T::fma(t143, t72, qd5 * t143)),
         ),
         s6
             * T::fma(
                 s6,
                 T::fma(
                     c5,
-                    T::fma(qd3, t193, c4 * T::fma(t233, t59, t86)),
-                    s5 * T::fma(t142, t209, T::fma(t142, t75, t148)),
+                    T::fma(qd3, t194, c4 * T::fma(t233, t59, t87)),
+                    s5 * T::fma(t142, t209, T::fma(t142, t72, t148)),
                 ),
                 c6 * t396,
             ),
@@ -2049,13 +2053,17 @@ pub fn regressor<T: crate::Real>(
                         T::fma(k4, t59, k4 * t166),
                         c4 * T::fma(s4, T::fma(k4, t17, (-k4) * t67), t259),
                     ),
-                    s5 * T::fma(t149, t209, T::fma(t149, t75, t150)),
+                    s5 * T::fma(t149, t209, T::fma(t149, t72, t150)),
                 ),
                 s6
                     * T::fma(
                         qd1,
                         t373 - qd1,
-                        T::fma(c4, t257 + t92, T::fma(c5, t207 + t392, t19 - t18 + t192)),
+                        T::fma(
+                            c4,
+                            t257 + t93,
+                            T::fma(c5, t207 + t392, -t19 + t20 + t193),
+                        ),
                     ),
             ),
     );
@@ -2069,7 +2077,7 @@ pub fn regressor<T: crate::Real>(
         s6
             * T::fma(
                 t151,
-                t74,
+                t71,
                 T::fma(c5, T::fma(c5, t204 + t165, t391), qdd5 + t331 + t98),
             ),
     );
@@ -2096,7 +2104,7 @@ pub fn regressor<T: crate::Real>(
     let y6_35 = k0;
     let y6_36 = T::fma(
         c5,
-        T::fma(t133, t59, qdd4 - t212 + t71),
+        T::fma(t133, t59, qdd4 - t212 + t74),
         T::fma(s5, T::fma(s4, t97, T::fma(c4, t337, t148)), qdd6),
     );
     let y6_37 = k0;
