@@ -4,9 +4,10 @@
 //! (C, Ṁ, τ) they hold many terms that cancel only once everything is expanded. This pass
 //! expands a node into Σ coef · Π atom^k (atoms: inputs, sin q_i, cos q_i, and any other
 //! node it does not expand, such as a division), collects like monomials, and merges pairs
-//! `X·s_i² + X·c_i² → X` with equal coefficients. That merge only removes terms: it never
-//! introduces a subtraction (rewriting s² as 1 − c² would lose relative accuracy near
-//! q_i = 0). The result is rebuilt by the greedy factorisation of [`crate::factor`].
+//! `X·s_i² + X·c_i² → X` with equal coefficients, and `a·X·s² + b·X·c² + d·X →
+//! (a − b)·X·s² + (b + d)·X` where all three terms are present. Both only remove terms and
+//! never trade a small term for two large ones (rewriting every s² as 1 − c² would lose
+//! relative accuracy near q_i = 0). The result is rebuilt by the greedy factorisation of [`crate::factor`].
 //!
 //! Expansion can grow a term list; a node whose expansion passes [`MAX_TERMS`] is kept as
 //! it is (an atom), so the pass never blows up.
@@ -191,12 +192,20 @@ fn pythagoras(dag: &Dag, mut p: Poly) -> Poly {
                     let cm: Mono = vec![(c, 2)];
                     mono_mul(&rest, &cm)
                 };
+                rest.sort();
                 if p.get(&partner) == Some(&k) {
                     p.remove(&m);
                     p.remove(&partner);
-                    rest.sort();
                     let e = p.entry(rest).or_insert(0.0);
                     *e += k;
+                    changed = true;
+                } else if let (Some(&b), true) = (p.get(&partner), p.contains_key(&rest)) {
+                    // a·X·s² + b·X·c² + d·X with all three present: X·c² = X − X·s², so
+                    // (a − b)·X·s² + (b + d)·X, one term fewer. All three terms are of the
+                    // same size as X, so no cancellation is introduced that was not there.
+                    p.remove(&partner);
+                    *p.entry(m.clone()).or_insert(0.0) -= b;
+                    *p.entry(rest).or_insert(0.0) += b;
                     changed = true;
                 }
             }

@@ -138,547 +138,520 @@ pub fn coriolis_matrix<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
-    let k1_5 = T::splat(1.5);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let t0 = c4 * c5;
     let t1 = c4 * s5;
-    let t2 = c4 * c4;
-    let t3 = c5 * c5;
-    let t4 = c6 * c6;
-    let t5 = s5 * s5;
-    let t6 = s2 * c3;
-    let t7 = k2 * p42;
-    let t8 = p5 * s3;
-    let t9 = s4 * c5;
-    let t10 = c2 * c3;
-    let t11 = s2 * s3;
-    let t12 = c2 * s3;
-    let t13 = s4 * s4;
-    let t14 = p12 * t4;
-    let t15 = s4 * s5;
-    let t16 = -k2 * p41;
-    let t17 = p5 * c6;
-    let t18 = p5 * s4;
-    let t19 = p5 * s6;
-    let t20 = p1 * s2;
-    let t21 = -k1 + t2 - t13;
-    let t22 = k0_5 * t13;
-    let t23 = T::fma(-k0_5, t2, k0_5 + t22);
-    let t24 = -k0_5 * p35;
-    let t25 = -k0_5 * p36;
-    let t26 = -k0_5 * p37;
-    let t27 = k0_5 * p37;
-    let t28 = -k0_5 * t5;
-    let t29 = k1 - t3;
-    let t30 = k0_5 * t3;
-    let t31 = -k0_5 + t30;
-    let t32 = k0_5 * p36;
-    let t33 = k0_5 * p18;
-    let t34 = k0_5 * p38;
-    let t35 = t33 + t34;
-    let t36 = -k0_5 * p18;
-    let t37 = -k0_5 * p38;
-    let t38 = k1 + t2 - t13;
-    let t39 = k0_5 * t5;
-    let t40 = t33 + t37;
-    let t41 = -k1 + t3;
-    let t42 = -k0_5 * t3;
-    let t43 = k0_5 + t42;
-    let t44 = -p21 * c6;
-    let t45 = -k1 + t13 - t2;
-    let t46 = t34 + t36;
-    let t47 = c6 * p14;
-    let t48 = s5 * p15;
-    let t49 = c4 * c3;
-    let t50 = s6 * p11;
-    let t51 = c5 * p13;
-    let t52 = c2 * qd1;
-    let t53 = s4 * p12;
-    let t54 = s5 * t49;
-    let t55 = s4 * t48;
-    let t56 = c6 * t48;
-    let t57 = k4 * t47;
-    let t58 = c3 * (t50 - p48);
-    let t59 = k2 * t47;
-    let t60 = T::fma(k2, t50, k2 * p40);
-    let t61 = s5 * t60;
-    let t62 = p25 + t56;
-    let t63 = s5 * t62;
-    let t64 = -k2 * t47;
-    let t65 = -t50 - p40;
-    let t66 = c4 * t48;
-    let t67 = p40 + t50;
-    let t68 = s5 * t67;
-    let t69 = s5 * t65;
-    let t70 = -k4 * t47;
-    let t71 = c5 * t47;
-    let t72 = c6 * t53;
-    let t73 = c4 * t47;
-    let t74 = s5 * t47;
-    let t75 = T::fma(-k2, p40, (-k2) * t50);
-    let t76 = s5 * t75;
-    let t77 = c5 * t75;
-    let t78 = t3 * t47;
-    let t79 = c6 * p12;
-    let t80 = s6 * p14;
-    let t81 = t3 * p13;
-    let t82 = s5 * t79;
-    let t83 = k2 * t80;
-    let t84 = t83 - t79;
-    let t85 = c5 * t84;
-    let t86 = s5 * t84;
-    let t87 = c4 * T::fma(c6, t84, p34);
-    let t88 = k2 * t79;
-    let t89 = -k2 * t80;
-    let t90 = t79 + t89;
-    let t91 = s5 * t90;
-    let t92 = c5 * t90;
-    let t93 = -t79 + t80;
-    let t94 = c5 * t93;
-    let t95 = p11 * t15;
-    let t96 = t79 - t80;
-    let t97 = c5 * t96;
-    let t98 = c6 * t90;
-    let t99 = k0_5 * t79;
-    let t100 = -t80 + t99;
-    let t101 = c6 * t100;
-    let t102 = T::fma(-k0_5, p34, t101);
-    let t103 = s4 * t102;
-    let t104 = -k0_5 * t79;
-    let t105 = t80 + t104;
-    let t106 = s5 * t105;
-    let t107 = s3 * (t101 + t25);
-    let t108 = c5 * t79;
-    let t109 = s5 * t93;
-    let t110 = c4 * (t98 - p34);
-    let t111 = -k2 * t79;
-    let t112 = c6 * t105;
-    let t113 = T::fma(k0_5, p34, t112);
-    let t114 = s5 * t96;
-    let t115 = T::fma(-k2, t48, t85);
-    let t116 = c6 * t115;
-    let t117 = t48 + t92;
-    let t118 = c6 * t117;
-    let t119 = t51 + t118 + t69;
-    let t120 = t94 - t48;
-    let t121 = c5 * t120;
-    let t122 = t48 + t97;
-    let t123 = T::fma(k2, t48, t92);
-    let t124 = c6 * t123;
-    let t125 = t51 + t124 + t76;
-    let t126 = c5 * t122;
-    let t127 = t79 - t80 + t126;
-    let t128 = t85 - t48;
-    let t129 = c6 * t128;
-    let t130 = -t51 + t68 + t129;
-    let t131 = t79 + t121 - t80;
-    let t132 = -t79 + t80 + t126;
-    let t133 = s5 * p11;
-    let t134 = s6 * p12;
-    let t135 = c6 * p15;
-    let t136 = t4 * p14;
-    let t137 = c4 * t133;
-    let t138 = c5 * t133;
-    let t139 = t135 - t50;
-    let t140 = T::fma(k2, t134, t57);
-    let t141 = s4 * t140;
-    let t142 = t134 + t59;
-    let t143 = s5 * t142;
-    let t144 = -t134 + t64;
-    let t145 = s5 * t144;
-    let t146 = T::fma(c6, t142, p33);
-    let t147 = s4 * t146;
-    let t148 = p40 + t50 - t135;
-    let t149 = T::fma(s5, t148, -p25);
-    let t150 = t57 + t134;
-    let t151 = s4 * t150;
-    let t152 = -t134 + t70;
-    let t153 = s4 * t152;
-    let t154 = c6 * T::fma(c5, t144, -t133);
-    let t155 = c6 * T::fma(c5, t142, t133);
-    let t156 = T::fma(k1 + t3, t47, t138);
-    let t157 = T::fma(c5, t150, t133);
-    let t158 = T::fma(-k0_5, t134, t64);
-    let t159 = s6 * t158;
-    let t160 = s5 * t139;
-    let t161 = T::fma(k0_5, t134, t59);
-    let t162 = s5 * t161;
-    let t163 = t135 - t50 - p40;
-    let t164 = s6 * t161;
-    let t165 = s4 * T::fma(-k2, t134, t70);
-    let t166 = s4 * T::fma(c6, t144, -p33);
-    let t167 = T::fma(c4, t133 + t71, p6 + t72);
-    let t168 = T::fma(s5, t163, p25);
-    let t169 = t50 - t135;
-    let t170 = T::fma(s6, t96, t136);
-    let t171 = s4 * t170;
-    let t172 = c4 * t170;
-    let t173 = T::fma(s6, t93, -t136);
-    let t174 = c4 * t173;
-    let t175 = T::fma(c4, t120, -p5 + t151);
-    let t176 = T::fma(s3, T::fma(k0_5, p13, t101), t148 * t49);
-    let t177 = T::fma(t3, t163, s5 * t130);
-    let t178 = s3 * t177;
-    let t179 = T::fma(c4, t122, p5 + t153);
-    let t180 = T::fma(t3, t148, s5 * t119);
-    let t181 = T::fma(c6, T::fma(t41, t47, t138), s6 * t132);
-    let t182 = c5 * p15;
-    let t183 = s5 * s3;
-    let t184 = s4 * p33;
-    let t185 = s6 * p22;
-    let t186 = c6 * p11;
-    let t187 = c2 * qd2;
-    let t188 = s2 * p16;
-    let t189 = c3 * p7;
-    let t190 = t9 * T::fma(t46, t12, t40 * t6);
-    let t191 = t15 * T::fma(t40, t10, t40 * t11);
-    let t192 = c5 * t183;
-    let t193 = k2 * t182;
-    let t194 = t182 - p21;
-    let t195 = -t188 - p23;
-    let t196 = k2 * t184;
-    let t197 = p21 - t182;
-    let t198 = p23 + t188;
-    let t199 = T::fma(s3, t198, p5);
-    let t200 = -k2 * t182;
-    let t201 = k0_5 * t14;
-    let t202 = -k0_5 * t14;
-    let t203 = -k2 * t184;
-    let t204 = T::fma(s3, t195, -p5);
-    let t205 = t182 + t86 - p21;
-    let t206 = p21 - t182 + t91;
-    let t207 = c6 * t206;
-    let t208 = c6 * t205;
-    let t209 = t193 - p21 + t106;
-    let t210 = T::fma(s5, t100, p21 + t200);
-    let t211 = -t188 - p23 - t8;
-    let t212 = c6 * t211;
-    let t213 = t159 + t201 + t26;
-    let t214 = c5 * t213;
-    let t215 = t214 + t160;
-    let t216 = t159 + t201 + t27;
-    let t217 = t26 + t164 + t202;
-    let t218 = t27 + t164 + t202;
-    let t219 = s5 * t218;
-    let t220 = T::fma(s5, t169, c5 * t218);
-    let t221 = T::fma(c5, t169, s5 * t213);
-    let t222 = T::fma(c5, t139, t219);
-    let t223 = T::fma(s3, t221, c3 * T::fma(c4, t220, t171));
-    let t224 = T::fma(s4, t215, t172);
-    let t225 = T::fma(s3, t222, c3 * T::fma(s4, t173, c4 * t215));
-    let t226 = T::fma(s4, t220, t174);
-    let t227 = s5 * c3;
-    let t228 = s6 * p15;
-    let t229 = c5 * p11;
-    let t230 = s3 * p6;
-    let t231 = s4 * qd5;
-    let t232 = s2 * p17;
-    let t233 = c2 * p49;
-    let t234 = t9 * T::fma(t40, t12, t46 * t6);
-    let t235 = t15 * T::fma(t46, t10, t46 * t11);
-    let t236 = k2 * t229;
-    let t237 = -k2 * t229;
-    let t238 = p22 + t237;
-    let t239 = p24 + t232;
-    let t240 = k2 * t228;
-    let t241 = p22 - t229;
-    let t242 = t236 - p22;
-    let t243 = s6 * t242;
-    let t244 = t229 - p22;
-    let t245 = s6 * t241;
-    let t246 = s5 * t241;
-    let t247 = -t232 - p24;
-    let t248 = T::fma(s3, t247, -p6);
-    let t249 = T::fma(s3, t239, p6);
-    let t250 = p41 - t228;
-    let t251 = s5 * t250;
-    let t252 = c5 * t250;
-    let t253 = t228 - p41;
-    let t254 = s5 * t253;
-    let t255 = s6 * t238;
-    let t256 = s6 * (p24 + t230 + t232);
-    let t257 = T::fma(p22, c3, p24 + t230 + t232);
-    let t258 = c5 * t253;
-    let t259 = s6 * t244;
-    let t260 = s5 * t244;
-    let t261 = c6 * (t143 - t229);
-    let t262 = c6 * (t229 + t145);
-    let t263 = T::fma(k2, t186, t240 + t16);
-    let t264 = p41 - t228 - t186;
-    let t265 = s4 * t264;
-    let t266 = t186 + t228 - p41;
-    let t267 = s4 * t266;
-    let t268 = s4 * T::fma(s5, t266, p42);
-    let t269 = c4 * T::fma(s5, t263, t7);
-    let t270 = T::fma(-k2, t186, T::fma(-k2, t228, k2 * p41));
-    let t271 = s4 * T::fma(s5, t264, -p42);
-    let t272 = T::fma(c6, p22 - t229 + t74, s6 * (p21 - t182 + t114));
-    let t273 = T::fma(c4, t185 + t219 + t44, c5 * T::fma(c4, t139, s4 * t272));
-    let t274 = c5 * p40;
-    let t275 = s4 * p6;
-    let t276 = s2 * p18;
-    let t277 = c6 * p16;
-    let t278 = s3 * p7;
-    let t279 = c3 * p11;
-    let t280 = t53 * t227;
-    let t281 = -k2 * t274;
-    let t282 = -t276 - p32;
-    let t283 = k2 * t274;
-    let t284 = p32 + t276;
-    let t285 = T::fma(
-        t217,
-        t1,
-        s4 * T::fma(c5, T::fma(c6, -t229 + t74, s6 * (-t182 + t114)), t186 + t228),
+    let t2 = c5 * c5;
+    let t3 = c6 * c6;
+    let t4 = s5 * s5;
+    let t5 = s2 * c3;
+    let t6 = k2 * p41;
+    let t7 = p5 * s3;
+    let t8 = s4 * c5;
+    let t9 = c2 * c3;
+    let t10 = s2 * s3;
+    let t11 = c2 * s3;
+    let t12 = p12 * t3;
+    let t13 = s4 * s5;
+    let t14 = -k2 * p41;
+    let t15 = p5 * c6;
+    let t16 = p5 * s4;
+    let t17 = p5 * s6;
+    let t18 = p1 * s2;
+    let t19 = -k0_5 * p36;
+    let t20 = -k0_5 * p37;
+    let t21 = k0_5 * p37;
+    let t22 = -k0_5 * p35;
+    let t23 = k0_5 * p18;
+    let t24 = k0_5 * p38;
+    let t25 = t23 + t24;
+    let t26 = -k0_5 * p18;
+    let t27 = -k0_5 * p38;
+    let t28 = p5 * c4;
+    let t29 = k0_5 * p36;
+    let t30 = t23 + t27;
+    let t31 = -p21 * c6;
+    let t32 = t24 + t26;
+    let t33 = c6 * p14;
+    let t34 = c4 * c3;
+    let t35 = c2 * qd1;
+    let t36 = s6 * p11;
+    let t37 = c5 * p13;
+    let t38 = s5 * t34;
+    let t39 = p15 * t13;
+    let t40 = k4 * t33;
+    let t41 = c3 * (t36 - p48);
+    let t42 = k2 * t33;
+    let t43 = T::fma(k2, t36, k2 * p40);
+    let t44 = s5 * t43;
+    let t45 = -k2 * t33;
+    let t46 = -t36 - p40;
+    let t47 = p40 + t36;
+    let t48 = s5 * t47;
+    let t49 = s5 * t46;
+    let t50 = p11 * t13;
+    let t51 = -k4 * t33;
+    let t52 = c5 * t33;
+    let t53 = c4 * t33;
+    let t54 = s5 * t33;
+    let t55 = T::fma(-k2, p40, (-k2) * t36);
+    let t56 = s5 * t55;
+    let t57 = k0_5 * t12;
+    let t58 = T::fma(k0_5, t37, p25);
+    let t59 = -k0_5 * t12;
+    let t60 = t2 * t33;
+    let t61 = c6 * p12;
+    let t62 = s5 * p15;
+    let t63 = s6 * p14;
+    let t64 = c4 * p11;
+    let t65 = t2 * p13;
+    let t66 = s5 * t61;
+    let t67 = c6 * t62;
+    let t68 = k2 * t63;
+    let t69 = t68 - t61;
+    let t70 = c5 * t69;
+    let t71 = -k2 * t62;
+    let t72 = t70 + t71;
+    let t73 = s5 * t69;
+    let t74 = c6 * t69;
+    let t75 = c4 * (p34 + t74);
+    let t76 = c6 * t72;
+    let t77 = k2 * t61;
+    let t78 = -k2 * t63;
+    let t79 = t61 + t78;
+    let t80 = s5 * t79;
+    let t81 = p25 + t67;
+    let t82 = s5 * t81;
+    let t83 = c4 * t62;
+    let t84 = c5 * t79;
+    let t85 = c6 * (t62 + t84);
+    let t86 = -t61 + t63;
+    let t87 = c5 * t86;
+    let t88 = t87 - t62;
+    let t89 = c5 * t88;
+    let t90 = s4 * t61;
+    let t91 = t61 - t63;
+    let t92 = c5 * t91;
+    let t93 = t62 + t92;
+    let t94 = k2 * t62;
+    let t95 = t84 + t94;
+    let t96 = c6 * t95;
+    let t97 = c6 * t79;
+    let t98 = c5 * t93;
+    let t99 = t61 - t63 + t98;
+    let t100 = c5 * t61;
+    let t101 = s5 * t86;
+    let t102 = c6 * (t70 - t62);
+    let t103 = c4 * (t97 - p34);
+    let t104 = -k2 * t61;
+    let t105 = s5 * t91;
+    let t106 = T::fma(t32, t11, t30 * t5);
+    let t107 = T::fma(t30, t11, t32 * t5);
+    let t108 = t37 + t85 + t49;
+    let t109 = -t37 + t76 + t44;
+    let t110 = t37 + t96 + t56;
+    let t111 = c5 * t110;
+    let t112 = s4 * T::fma(-k0_5, p34, t111 + t97);
+    let t113 = -t37 + t48 + t102;
+    let t114 = s5 * p11;
+    let t115 = s6 * p12;
+    let t116 = s4 * p6;
+    let t117 = c6 * p15;
+    let t118 = t3 * p14;
+    let t119 = t8 * qd2;
+    let t120 = k2 * t114;
+    let t121 = s6 * t116;
+    let t122 = c5 * t114;
+    let t123 = -k2 * t114;
+    let t124 = t117 - t36;
+    let t125 = T::fma(k2, t115, t40);
+    let t126 = t115 + t42;
+    let t127 = s5 * t126;
+    let t128 = -t115 + t45;
+    let t129 = s5 * t128;
+    let t130 = T::fma(c6, t126, p33);
+    let t131 = s4 * t130;
+    let t132 = p40 + t36 - t117;
+    let t133 = T::fma(s5, t132, -p25);
+    let t134 = t40 + t115;
+    let t135 = s4 * t134;
+    let t136 = -t115 + t51;
+    let t137 = s4 * t136;
+    let t138 = c6 * T::fma(c5, t128, -t114);
+    let t139 = c6 * T::fma(c5, t126, t114);
+    let t140 = T::fma(k1 + t2, t33, t122);
+    let t141 = T::fma(c5, t134, t114);
+    let t142 = T::fma(-k0_5, t115, t45);
+    let t143 = s6 * t142;
+    let t144 = t143 + t57 + t20;
+    let t145 = c5 * t144;
+    let t146 = s5 * t124;
+    let t147 = t145 + t146;
+    let t148 = t143 + t57 + t21;
+    let t149 = T::fma(k0_5, t115, t42);
+    let t150 = s5 * t149;
+    let t151 = t117 - t36 - p40;
+    let t152 = s6 * t149;
+    let t153 = t20 + t152 + t59;
+    let t154 = T::fma(-k2, t115, t51);
+    let t155 = s4 * T::fma(c6, t128, -p33);
+    let t156 = t21 + t152 + t59;
+    let t157 = s5 * t156;
+    let t158 = -t115 - t33;
+    let t159 = t115 + t33;
+    let t160 = T::fma(s5, t151, p25);
+    let t161 = t36 - t117;
+    let t162 = T::fma(s5, t161, c5 * t156);
+    let t163 = T::fma(c5, t161, s5 * t144);
+    let t164 = T::fma(c5, t124, t157);
+    let t165 = T::fma(s6, t91, t118);
+    let t166 = s4 * t165;
+    let t167 = c4 * t165;
+    let t168 = T::fma(s6, t86, -t118);
+    let t169 = c4 * t168;
+    let t170 = T::fma(c4, t88, -p5 + t135);
+    let t171 = T::fma(t2, t132, s5 * t108);
+    let t172 = T::fma(t2, t151, s5 * t113);
+    let t173 = s3 * t172;
+    let t174 = T::fma(c4, t93, p5 + t137);
+    let t175 = T::fma(c4, t114 + t52, p6 + t90);
+    let t176 = T::fma(c6, T::fma(-k1 + t2, t33, t122), s6 * (-t61 + t63 + t98));
+    let t177 = T::fma(s3, t163, c3 * T::fma(c4, t162, t166));
+    let t178 = T::fma(s4, t147, t167);
+    let t179 = T::fma(s3, t164, c3 * T::fma(s4, t168, c4 * t147));
+    let t180 = T::fma(s4, t162, t169);
+    let t181 = s4 * p33;
+    let t182 = s6 * p15;
+    let t183 = c6 * p11;
+    let t184 = c5 * p40;
+    let t185 = s3 * p6;
+    let t186 = c2 * qd2;
+    let t187 = s2 * p16;
+    let t188 = t13 * T::fma(t30, t9, t30 * t10);
+    let t189 = -t187 - p23;
+    let t190 = -k2 * t184;
+    let t191 = k2 * t182;
+    let t192 = k2 * t184;
+    let t193 = p41 - t182 - t183;
+    let t194 = s4 * t193;
+    let t195 = t183 + t182 - p41;
+    let t196 = s4 * t195;
+    let t197 = p23 + t187;
+    let t198 = T::fma(s3, t197, p5);
+    let t199 = s4 * T::fma(s5, t195, p42);
+    let t200 = p41 - t182;
+    let t201 = s5 * t200;
+    let t202 = t182 - p41;
+    let t203 = s5 * t202;
+    let t204 = -k2 * t182;
+    let t205 = s4 * T::fma(s5, t193, -p42);
+    let t206 = T::fma(s3, t189, -p5);
+    let t207 = -t187 - p23 - t7;
+    let t208 = c6 * t207;
+    let t209 = s6 * p22;
+    let t210 = s5 * p13;
+    let t211 = c5 * p11;
+    let t212 = s4 * s3;
+    let t213 = s2 * p17;
+    let t214 = c2 * p49;
+    let t215 = c6 * p6;
+    let t216 = c3 * p15;
+    let t217 = t13 * T::fma(t32, t9, t32 * t10);
+    let t218 = k2 * t211;
+    let t219 = -k2 * t211;
+    let t220 = p22 + t219;
+    let t221 = p24 + t213;
+    let t222 = p22 - t211;
+    let t223 = t218 - p22;
+    let t224 = s6 * t223;
+    let t225 = t211 - p22;
+    let t226 = s6 * t222;
+    let t227 = s5 * t222;
+    let t228 = -t213 - p24;
+    let t229 = T::fma(s3, t228, -p6);
+    let t230 = T::fma(s3, t221, p6);
+    let t231 = t215 + t17;
+    let t232 = -k0_5 * t210;
+    let t233 = s6 * t220;
+    let t234 = k0_5 * t210;
+    let t235 = s6 * t225;
+    let t236 = s5 * t225;
+    let t237 = s6 * (p24 + t185 + t213);
+    let t238 = T::fma(p22, c3, p24 + t185 + t213);
+    let t239 = s5 * p21;
+    let t240 = c5 * p15;
+    let t241 = s4 * p11;
+    let t242 = c4 * s3;
+    let t243 = s2 * p18;
+    let t244 = c6 * p16;
+    let t245 = t13 * c3 * p12;
+    let t246 = k2 * t240;
+    let t247 = t240 - p21;
+    let t248 = -t243 - p32;
+    let t249 = p21 - t240;
+    let t250 = p32 + t243;
+    let t251 = -k2 * t240;
+    let t252 = t240 + t73 - p21;
+    let t253 = p21 - t240 + t80;
+    let t254 = c6 * t253;
+    let t255 = c6 * t252;
+    let t256 = c6 * (p21 + t80 + t251);
+    let t257 = c6 * (t246 + t73 - p21);
+    let t258 = -t17 - t215;
+    let t259 = T::fma(
+        k0_5,
+        t65,
+        T::fma(s5, T::fma(c5, t55, T::fma(c6, t246 + t73, t232)), t97 + t19),
     );
-    let t286 = s5 * p13;
-    let t287 = c5 * s3;
-    let t288 = s2 * p19;
-    let t289 = s6 * p6;
-    let t290 = c6 * p17;
-    let t291 = c3 * p15;
-    let t292 = t17 - t289;
-    let t293 = s5 * t292;
-    let t294 = -k0_5 * t286;
-    let t295 = k0_5 * t286;
-    let t296 = T::fma(c4, t125, t17 - t289 + t166);
-    let t297 = t286 + t207 + t243 + t283;
-    let t298 = -t286 + t281 + t208 + t255;
-    let t299 = T::fma(
-        c5,
-        T::fma(-k0_5, t51, -p25),
+    let t260 = T::fma(c6, p22 - t211 + t54, s6 * (p21 - t240 + t105));
+    let t261 = T::fma(
+        -k0_5,
+        t65,
+        T::fma(s5, T::fma(c5, t43, T::fma(c6, t80 + t251, t234)), t74 + t29),
+    );
+    let t262 = T::fma(
+        c6,
+        t227 + t16 - t60,
         T::fma(
-            s5,
-            t243 + t283 + t295,
-            T::fma(c6, T::fma(t43, t79, T::fma(t41, t80, s5 * t210)), t25),
+            s6,
+            t239 + t89 - t116,
+            c4 * T::fma(t124, t13, T::fma(c5, T::fma(c6, t175, s6 * t174), t167)),
         ),
     );
-    let t300 = T::fma(
+    let t263 = T::fma(c4, t209 + t157 + t31, c5 * T::fma(c4, t124, s4 * t260));
+    let t264 = t210 + t254 + t224 + t192;
+    let t265 = -t210 + t190 + t255 + t233;
+    let t266 = t190 + t232 + t233 + t257;
+    let t267 = T::fma(
+        c5,
+        T::fma(-k0_5, t37, -p25),
+        T::fma(s5, t224 + t192 + t256 + t234, t19),
+    );
+    let t268 = T::fma(
+        t153,
+        t1,
+        s4 * T::fma(c5, T::fma(c6, -t211 + t54, s6 * (-t240 + t105)), t183 + t182),
+    );
+    let t269 = c5 * p33;
+    let t270 = s4 * qd5;
+    let t271 = s2 * p19;
+    let t272 = c4 * p6;
+    let t273 = s6 * p16;
+    let t274 = s3 * p7;
+    let t275 = c3 * p21;
+    let t276 = -t187 - p23 - t7 - t275;
+    let t277 = c4
+        * T::fma(
+            k2,
+            t269,
+            T::fma(s5, t191 + t14, T::fma(c6, T::fma(c5, t125, t120), k2 * p42)),
+        );
+    let t278 = t269 + t139 + t203;
+    let t279 = -t269 + t138 + t201;
+    let t280 = T::fma(k2, t54, p22 + t219);
+    let t281 = t211 - p22 - t54;
+    let t282 = T::fma(-k2, t54, t218 - p22);
+    let t283 = T::fma(c4, p42 + t269 + t139 + t203, t215 + t17);
+    let t284 = T::fma(
+        c3,
+        T::fma(t153, t0, t166),
+        s5 * T::fma(s3, t148, s4 * T::fma(c6, t238, s6 * (p23 + t7 + t275 + t187))),
+    );
+    let t285 = T::fma(c4, -t269 + t138 + t201 - p42, -t17 - t215);
+    let t286 = T::fma(
+        t148,
+        t1,
+        s4 * T::fma(c5, T::fma(c6, t211 - t54, s6 * (t240 + t101)), -t182 - t183),
+    );
+    let t287 = T::fma(
         c4,
         T::fma(
-            c5,
-            p32 + t276 + t278,
+            k0_5 * p36,
+            c3,
             T::fma(
-                s5,
-                t256 + t212,
-                c3
-                    * T::fma(
-                        c5,
-                        T::fma(k0_5, t51, p25),
-                        T::fma(
-                            s5,
-                            t281 + t294 + t255,
-                            T::fma(
-                                c6,
-                                T::fma(t31, t79, T::fma(t29, t80, s5 * t209)),
-                                t32,
-                            ),
-                        ),
-                    ),
+                c5,
+                T::fma(c3, t58, p32 + t243 + t274),
+                s5 * T::fma(c3, t266, t237 + t208),
             ),
         ),
-        t178,
+        t173,
     );
-    let t301 = T::fma(
+    let t288 = T::fma(c3, T::fma(s4, t279, c4 * t259), t173);
+    let t289 = T::fma(c4, t279, s4 * t261);
+    let t290 = T::fma(s3, t171, c3 * T::fma(s4, t278, c4 * t261));
+    let t291 = T::fma(c4, t278, s4 * t259);
+    let t292 = c5 * s3;
+    let t293 = s2 * p49;
+    let t294 = c4 * p34;
+    let t295 = s6 * p6;
+    let t296 = c6 * p17;
+    let t297 = c3 * p37 * t13;
+    let t298 = t15 - t295;
+    let t299 = s5 * t298;
+    let t300 = t292 + t38;
+    let t301 = -k0_5 * t66;
+    let t302 = k0_5 * t297;
+    let t303 = T::fma(c4, t110, t15 - t295 + t155);
+    let t304 = T::fma(
         s5,
-        t149,
+        t133,
         T::fma(
             c5,
-            -t286 + t208 + t245 - t274,
+            -t210 + t255 + t226 - t184,
             c4
                 * T::fma(
                     c5,
-                    T::fma(t148, t0, t267 - p7),
-                    s5 * T::fma(c4, t119, t17 - t289 + t166),
+                    T::fma(t132, t0, t196 - p7),
+                    s5 * T::fma(c4, t108, t15 - t295 + t155),
                 ),
         ),
     );
-    let t302 = s5 * p21;
-    let t303 = c5 * p33;
-    let t304 = s2 * p49;
-    let t305 = s4 * p11;
-    let t306 = c4 * s3;
-    let t307 = s6 * p16;
-    let t308 = c3 * p37 * t15;
-    let t309 = k0_5 * t308;
-    let t310 = t303 + t155 + t254;
-    let t311 = -t303 + t154 + t251;
-    let t312 = T::fma(
+    let t305 = -t15 + t295;
+    let t306 = s5 * t305;
+    let t307 = t273 + t296;
+    let t308 = s4 * t307;
+    let t309 = -t273 - t296;
+    let t310 = s4 * t309;
+    let t311 = c3 * t307;
+    let t312 = T::fma(c4, t109, -t15 + t295 + t131);
+    let t313 = s5 * s3;
+    let t314 = s6 * p17;
+    let t315 = c6 * p23;
+    let t316 = c5 * p7;
+    let t317 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t277 + t112, t74 + t22));
+    let t318 = -t314 + t244;
+    let t319 = s5 * t318;
+    let t320 = t314 - t244;
+    let t321 = s2 * t320;
+    let t322 = s2 * t318;
+    let t323 = s5 * t320;
+    let t324 = c5 * t318;
+    let t325 = T::fma(s5, t25, t324);
+    let t326 = T::fma(T::fma(c5, t25, t323), t11, T::fma(c5, t26 + t27, t319) * t5);
+    let t327 = T::fma(
         k0_5 * p37,
-        t9,
+        t8,
         T::fma(
             c6,
-            T::fma(c5, T::fma(k0_5, t72, p6), c4 * T::fma(p22, s5, t47)),
-            s6 * T::fma(c5, T::fma(s4, t158, p5), c4 * (t79 + t302 - t80)),
+            T::fma(c5, T::fma(k0_5, t90, p6), c4 * T::fma(p22, s5, t33)),
+            s6 * T::fma(c5, T::fma(s4, t142, p5), c4 * (t61 + t239 - t63)),
         ),
     );
-    let t313 = T::fma(
-        c6,
-        t246 + t18 - t78,
-        T::fma(
-            s6,
-            t302 + t121 - t275,
-            c4 * T::fma(t139, t15, T::fma(c5, T::fma(c6, t167, s6 * t179), t172)),
-        ),
+    let t328 = T::fma(c4, t320, t307 * t8);
+    let t329 = T::fma(c4, t318, t309 * t8);
+    let t330 = T::fma(t329, t11, t328 * t5);
+    let t331 = T::fma(t307, t0, s4 * t318);
+    let t332 = T::fma(
+        c2,
+        T::fma(t309, t313, c3 * t331),
+        s2 * T::fma(s5, t311, s3 * t331),
     );
-    let t314 = -t17 + t289;
-    let t315 = s5 * t314;
-    let t316 = t307 + t290;
-    let t317 = s4 * t316;
-    let t318 = -t307 - t290;
-    let t319 = s4 * t318;
-    let t320 = T::fma(c4, -t51 + t116 + t61, -t17 + t289 + t147);
-    let t321 = t318 * t183;
-    let t322 = T::fma(
-        c6,
-        T::fma(
-            p11,
-            T::fma(t29, t49, t192),
-            c6 * T::fma(k0_5, t280, p14 * T::fma(c5, t287 + t54, -s3)),
-        ),
-        T::fma(
-            s6,
-            T::fma(
-                s3,
-                t132,
-                c3
-                    * T::fma(
-                        t158,
-                        t15,
-                        c4 * T::fma(p15, t43, s5 * T::fma(k0_5, t48, t97)),
-                    ),
-            ),
-            t309,
-        ),
-    );
-    let t323 = s5 * p40;
-    let t324 = s4 * p22;
-    let t325 = c4 * t51;
-    let t326 = s6 * p17;
-    let t327 = c6 * p6;
-    let t328 = c5 * p7;
-    let t329 = s3 * p25;
-    let t330 = c3 * p21;
-    let t331 = t327 + t19;
-    let t332 = -t188 - p23 - t8 - t330;
-    let t333 = T::fma(
-        c3,
-        T::fma(t217, t0, t171),
-        s5 * T::fma(s3, t216, s4 * T::fma(c6, t257, s6 * (p23 + t8 + t330 + t188))),
-    );
-    let t334 = -t326 + t277;
-    let t335 = s5 * t334;
-    let t336 = t326 - t277;
-    let t337 = s2 * t336;
-    let t338 = s2 * t334;
-    let t339 = -t19 - t327;
-    let t340 = s5 * t336;
-    let t341 = c5 * t334;
-    let t342 = T::fma(s5, t35, t341);
-    let t343 = T::fma(T::fma(c5, t35, t340), t12, T::fma(c5, t36 + t37, t335) * t6);
-    let t344 = T::fma(c4, p42 + t303 + t155 + t254, t327 + t19);
-    let t345 = T::fma(c4, -t303 + t154 + t251 - p42, -t19 - t327);
-    let t346 = T::fma(t316, t0, s4 * t334);
-    let t347 = T::fma(t318, t0, s4 * t336);
-    let t348 = T::fma(c4, t336, t316 * t9);
-    let t349 = T::fma(c4, t334, t318 * t9);
-    let t350 = T::fma(
+    let t333 = T::fma(t309, t0, s4 * t320);
+    let t334 = T::fma(
         c4,
-        T::fma(t316, t10, t316 * t11),
-        s4 * T::fma(t342, t10, t342 * t11),
+        T::fma(t307, t9, t307 * t10),
+        s4 * T::fma(t325, t9, t325 * t10),
     );
-    let t351 = T::fma(t349, t12, t348 * t6);
-    let t352 = T::fma(c2, T::fma(c3, t346, t321), s2 * T::fma(t316, t227, s3 * t346));
-    let t353 = s4 * p42;
-    let t354 = s6 * p23;
-    let t355 = c6 * p24;
-    let t356 = c5 * p18;
-    let t357 = c3
-        * T::fma(
-            k0_5 * p34,
-            t2,
-            T::fma(
-                c6,
-                T::fma(t2, t105, t80 + t104),
-                T::fma(
-                    s4,
-                    t269 + t103,
+    let t335 = s4 * p7;
+    let t336 = s6 * p23;
+    let t337 = c6 * p24;
+    let t338 = c5 * p18;
+    let t339 = p41 - t182 - t183 + t335;
+    let t340 = -t38 - t292;
+    let t341 = T::fma(
+        -k0_5,
+        t297,
+        T::fma(
+            s6,
+            T::fma(t340, t62, s6 * T::fma(k0_5, t245, p14 * T::fma(c5, t300, -s3))),
+            c6
+                * T::fma(
+                    s3,
+                    t159,
                     T::fma(
-                        c5,
-                        T::fma(
-                            k2 * c4,
-                            t184,
-                            T::fma(
-                                t23,
-                                t51,
-                                T::fma(
-                                    s5,
-                                    T::fma(p40, t21, t21 * t50),
-                                    c6
-                                        * T::fma(
-                                            k1 - t2,
-                                            t48,
-                                            T::fma(
-                                                s4,
-                                                T::fma(c4, t140, t55),
-                                                c5 * T::fma(t23, t79, t21 * t80),
-                                            ),
-                                        ),
-                                ),
+                        c3,
+                        T::fma(T::fma(-k0_5, t61, t68), t13, -t64),
+                        c5
+                            * T::fma(
+                                s3,
+                                T::fma(c5, t158, -t114),
+                                T::fma(s5, t158, t211) * t34,
                             ),
-                        ),
-                        t24,
                     ),
                 ),
-            ),
-        );
-    let t358 = t229 - p22 - t74;
-    let t359 = T::fma(
-        t216,
-        t1,
-        s4 * T::fma(c5, T::fma(c6, t229 - t74, s6 * (t182 + t109)), -t228 - t186),
+        ),
     );
-    let t360 = t335 - t356 - p20;
-    let t361 = p20 + t356 + t340;
-    let t362 = c3 * t361;
-    let t363 = c3 * t360;
-    let t364 = t335 - t356;
-    let t365 = t356 + t340;
-    let t366 = s4 * qd4;
-    let t367 = s6 * p24;
-    let t368 = c6 * p23;
-    let t369 = c5 * p32;
-    let t370 = -k0_5 * t82;
-    let t371 = t367 + t337 - t368;
-    let t372 = t368 - t367 + t338;
-    let t373 = T::fma(
+    let t342 = T::fma(
+        s6,
+        T::fma(t300, t62, s6 * T::fma(-k0_5, t245, p14 * T::fma(c5, t340, s3))),
+        T::fma(
+            c6,
+            T::fma(
+                s3,
+                t158,
+                T::fma(
+                    c3,
+                    T::fma(T::fma(k0_5, t61, t78), t13, t64),
+                    c5
+                        * T::fma(
+                            s3,
+                            T::fma(c5, t159, t114),
+                            T::fma(s5, t159, -t211) * t34,
+                        ),
+                ),
+            ),
+            t302,
+        ),
+    );
+    let t343 = T::fma(
+        c2,
+        T::fma(c5, t311, s3 * t309 * t1),
+        s2 * T::fma(t307, t292, t307 * t38),
+    );
+    let t344 = t319 - t338 - p20;
+    let t345 = p20 + t338 + t323;
+    let t346 = c3 * t345;
+    let t347 = c3 * t344;
+    let t348 = t319 - t338;
+    let t349 = t338 + t323;
+    let t350 = s4 * p22;
+    let t351 = s6 * p24;
+    let t352 = s5 * c3;
+    let t353 = c5 * p32;
+    let t354 = -t67 - p25;
+    let t355 = c3 * t354;
+    let t356 = s5 * t354;
+    let t357 = t351 + t321 - t315;
+    let t358 = t315 - t351 + t322;
+    let t359 = T::fma(
         c5,
-        T::fma(c5, t148, c4 * T::fma(s3, t282, -p7)),
+        T::fma(c5, t132, c4 * T::fma(s3, t248, -p7)),
         T::fma(
             s5,
-            T::fma(c4, T::fma(s3, t372, t17 - t289), t51 + t118 + t69),
+            T::fma(c4, T::fma(s3, t358, t15 - t295), t37 + t85 + t49),
             c3
                 * T::fma(
                     s5,
                     T::fma(
                         c3,
-                        t149,
+                        t133,
                         T::fma(
                             s3,
-                            t267 - p7,
+                            t196 - p7,
                             T::fma(
                                 c4,
                                 T::fma(
                                     s3,
-                                    T::fma(c6, p21 + t91, t286 - t185),
+                                    T::fma(c6, p21 + t80, t210 - t209),
                                     c3
                                         * T::fma(
-                                            t67,
+                                            t47,
                                             t1,
-                                            T::fma(c6, T::fma(s4, t142, -p5 - t66), t184 + t289),
+                                            T::fma(c6, T::fma(s4, t126, -p5 - t83), t181 + t295),
                                         ),
                                 ),
-                                -t276 - p32,
+                                -t243 - p32,
                             ),
                         ),
                     ),
@@ -689,10 +662,10 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 c4,
                                 T::fma(
                                     s5,
-                                    T::fma(k4, p40, k4 * t50),
-                                    T::fma(c6, T::fma(-k4, t48, t85), -t51 - p25),
+                                    T::fma(k4, p40, k4 * t36),
+                                    T::fma(c6, T::fma(-k4, t62, t70), -t37 - p25),
                                 ),
-                                -t17 + t289 + t147,
+                                -t15 + t295 + t131,
                             ),
                             T::fma(
                                 c3,
@@ -700,43 +673,38 @@ pub fn coriolis_matrix<T: crate::Real>(
                                     c4,
                                     T::fma(
                                         c4,
-                                        T::fma(c5, t65, T::fma(c6, t182 + t86, -t286)),
-                                        p7 + t265,
+                                        T::fma(c5, t46, T::fma(c6, t240 + t73, -t210)),
+                                        p7 + t194,
                                     ),
-                                    -t286 + t208 + t245 - t274,
+                                    -t210 + t255 + t226 - t184,
                                 ),
-                                t367 + t337 - t368,
+                                t351 + t321 - t315,
                             ),
                         ),
                 ),
         ),
     );
-    let t374 = c5 * p41;
-    let t375 = T::fma(
-        c2,
-        T::fma(c3 * c5, t316, c4 * t321),
-        s2 * T::fma(t316, t287, t316 * t54),
-    );
-    let t376 = s4 * t52;
-    let t377 = s5 * p6;
-    let t378 = -t56 - p25;
-    let t379 = c3 * t378;
-    let t380 = s5 * t378;
-    let t381 = -t133 - t71;
-    let t382 = T::fma(c4, t381, -t72 - p6);
-    let t383 = T::fma(
+    let t360 = s4 * p42;
+    let t361 = s5 * p6;
+    let t362 = c5 * p41;
+    let t363 = T::fma(c6, -t115 + t45 + t16, -t121 - p33);
+    let t364 = s4 * qd4;
+    let t365 = s5 * p7;
+    let t366 = -t114 - t52;
+    let t367 = T::fma(c4, t283, s4 * T::fma(c5, t303, t365 + t103 + t205));
+    let t368 = T::fma(
         c6,
         T::fma(
             s3,
-            t47,
+            t33,
             T::fma(
                 s4,
-                T::fma(c3, -p21 + t370, -t188 - p23 - t8),
+                T::fma(c3, -p21 + t301, -t187 - p23 - t7),
                 c5
                     * T::fma(
                         s4,
-                        t291,
-                        T::fma(s3, t381, c4 * T::fma(c3, t358, -t232 - p24 - t230)),
+                        t216,
+                        T::fma(s3, t366, c4 * T::fma(c3, t281, -t213 - p24 - t185)),
                     ),
             ),
         ),
@@ -744,308 +712,193 @@ pub fn coriolis_matrix<T: crate::Real>(
             s6,
             T::fma(
                 s3,
-                t96,
+                t91,
                 T::fma(
-                    p15 * (k0_5 + t28),
-                    t49,
+                    p15 * (k1 - t4),
+                    t34,
                     T::fma(
                         s4,
-                        T::fma(c3, p22 + t162, p24 + t230 + t232),
+                        T::fma(c3, p22 + t150, p24 + t185 + t213),
                         c5
                             * T::fma(
-                                -s4,
-                                t279,
+                                -c3,
+                                t241,
                                 T::fma(
                                     s3,
-                                    t120,
-                                    c4
-                                        * T::fma(
-                                            c3,
-                                            T::fma(k0_5, t182, -p21 + t109),
-                                            -t188 - p23 - t8,
-                                        ),
+                                    t88,
+                                    c4 * T::fma(c3, -p21 + t101, -t187 - p23 - t7),
                                 ),
                             ),
                     ),
                 ),
             ),
-            t309,
+            t302,
         ),
     );
-    let t384 = T::fma(
+    let t369 = T::fma(c4, t366, -t90 - p6);
+    let t370 = T::fma(
         c6,
-        T::fma(s4, t199, T::fma(c5, T::fma(c4, t249, t133 + t71), -t47)),
+        T::fma(s4, t198, T::fma(c5, T::fma(c4, t230, t114 + t52), -t33)),
         T::fma(
             s6,
-            T::fma(s4, t248, T::fma(c5, T::fma(c4, t199, t48 + t97), -t79 + t80)),
+            T::fma(s4, t229, T::fma(c5, T::fma(c4, t198, t62 + t92), -t61 + t63)),
             c3
                 * T::fma(
                     c6,
                     T::fma(
                         s5,
-                        t239,
+                        t221,
                         T::fma(
                             s3,
                             T::fma(
                                 s4,
-                                p21 + t82 - t182,
-                                T::fma(
-                                    c4,
-                                    T::fma(c5, T::fma(k2, t74, p22 + t237), p11),
-                                    t377,
-                                ),
+                                p21 + t66 - t240,
+                                T::fma(c4, T::fma(c5, t280, p11), t361),
                             ),
                             c3
                                 * T::fma(
-                                    k2 - t3,
-                                    t47,
-                                    T::fma(c4, T::fma(c5, t382, -t55 - t73), t246 - t18),
+                                    k2 - t2,
+                                    t33,
+                                    T::fma(c4, T::fma(c5, t369, -t39 - t53), t227 - t16),
                                 ),
                         ),
                     ),
                     s6
                         * T::fma(
                             s5,
-                            t198,
+                            t197,
                             T::fma(
                                 s3,
                                 T::fma(
                                     c5,
-                                    T::fma(c4, t197, t305),
+                                    T::fma(c4, t249, t241),
                                     T::fma(
                                         s5,
-                                        T::fma(c4, T::fma(c5, t88 + t89, t48), p5 + t153),
-                                        -t324,
+                                        T::fma(c4, T::fma(c5, t77 + t78, t62), p5 + t137),
+                                        -t350,
                                     ),
                                 ),
                                 c3
                                     * T::fma(
                                         c4,
-                                        T::fma(c4, t93, T::fma(c5, t175, t95)),
-                                        t88 + t302 + t89 + t121 + t275,
+                                        T::fma(c4, t86, T::fma(c5, t170, t50)),
+                                        t77 + t239 + t78 + t89 + t116,
                                     ),
                             ),
                         ),
                 ),
         ),
     );
-    let t385 = s5 * p7;
-    let t386 = c5 * t48;
-    let t387 = T::fma(
-        k0_5,
-        t81,
-        T::fma(
-            s5,
-            t77 + t294,
-            T::fma(
-                c6,
-                T::fma(k2, t386, T::fma(k0_5 + t28 + t30, t79, (-k1 - t3 + t5) * t80)),
-                t25,
-            ),
-        ),
-    );
-    let t388 = T::fma(
-        -k0_5,
-        t81,
-        T::fma(
-            s5,
-            T::fma(c5, t60, t295),
-            T::fma(
-                c6,
-                T::fma(-k2, t386, T::fma(-k0_5 + t39 + t42, t79, (k1 + t3 - t5) * t80)),
-                t32,
-            ),
-        ),
-    );
-    let t389 = T::fma(c3, T::fma(s4, t311, c4 * t387), t178);
-    let t390 = T::fma(c4, t311, s4 * t388);
-    let t391 = T::fma(s3, t180, c3 * T::fma(s4, t310, c4 * t388));
-    let t392 = T::fma(c4, t310, s4 * t387);
-    let t393 = T::fma(c4, t344, s4 * T::fma(c5, t296, t385 + t110 + t271));
-    let t394 = s5 * p18;
-    let t395 = -t48 - t108;
-    let t396 = T::fma(c5, t336, -t394);
-    let t397 = c4 * t396;
-    let t398 = t394 + t341;
-    let t399 = c4 * t398;
-    let t400 = p19 + t397 + t317;
-    let t401 = s3 * t400;
-    let t402 = t399 + t319 - p19;
-    let t403 = s3 * t402;
-    let t404 = t397 + t317;
-    let t405 = t399 + t319;
-    let t406 = T::fma(
+    let t371 = s4 * t35;
+    let t372 = s5 * p18;
+    let t373 = -t62 - t100;
+    let t374 = T::fma(
         s3,
-        t359,
+        t286,
         c3
             * T::fma(
                 c4,
-                T::fma(
-                    c4,
-                    T::fma(c6, t395, s6 * t157),
-                    s4 * T::fma(c6, t156, s6 * t127),
-                ),
-                t214 + t160,
+                T::fma(c4, T::fma(c6, t373, s6 * t141), s4 * T::fma(c6, t140, s6 * t99)),
+                t145 + t146,
             ),
     );
-    let t407 = T::fma(
+    let t375 = T::fma(c5, t320, -t372);
+    let t376 = c4 * t375;
+    let t377 = t372 + t324;
+    let t378 = c4 * t377;
+    let t379 = p19 + t376 + t308;
+    let t380 = s3 * t379;
+    let t381 = t378 + t310 - p19;
+    let t382 = s3 * t381;
+    let t383 = t376 + t308;
+    let t384 = t378 + t310;
+    let t385 = T::fma(
         c2,
-        T::fma(s3, t398, t364 * t49),
-        s2 * T::fma(c3, t396, t364 * t306),
+        T::fma(s3, t377, t348 * t34),
+        s2 * T::fma(c3, t375, t348 * t242),
     );
-    let t408 = T::fma(
+    let t386 = T::fma(
         s2,
-        T::fma(-k0_5, p3, t304),
-        c2 * T::fma(k0_5, p28, t401 + t362 - t20 - t233),
+        T::fma(-k0_5, p3, t293),
+        c2 * T::fma(k0_5, p28, t380 + t346 - t18 - t214),
     );
-    let t409 = s5 * p25;
-    let t410 = s5 * p33;
-    let t411 = t410 + t261 + t252;
-    let t412 = -t410 + t262 + t258;
-    let t413 = T::fma(
-        c4,
-        T::fma(s3, t310, t411 * t49),
-        s4
-            * T::fma(
-                t3,
-                t176,
-                T::fma(
-                    s5,
-                    T::fma(s3, T::fma(c6, t193 + t106, t77 + t294), t119 * t49),
-                    t107,
-                ),
-            ),
-    );
-    let t414 = T::fma(
-        c3,
-        T::fma(t2, t411, -t410 + t262 + t258),
-        s4
-            * T::fma(
-                s3,
-                t32 + t112,
-                T::fma(
-                    c5,
-                    T::fma(c5, t176, t329 - t189),
-                    s5
-                        * T::fma(
-                            s3,
-                            t281 + t294,
-                            T::fma(
-                                t51 - t323,
-                                t49,
-                                T::fma(
-                                    s6,
-                                    T::fma(c3, -p6 - t137, s3 * t238),
-                                    c6 * T::fma(c3, T::fma(c4, t117, p5), s3 * t209),
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-    );
-    let t415 = T::fma(
-        c3,
-        T::fma(t2, t412, t410 + t261 + t252),
-        s4
+    let t387 = s5 * p25;
+    let t388 = s5 * p33;
+    let t389 = T::fma(c5, t202, T::fma(c6, t211 + t129, -t388));
+    let t390 = T::fma(c4, T::fma(c5, t200, T::fma(c6, t127 - t211, t388)), s4 * t171);
+    let t391 = T::fma(t259, t212, c4 * T::fma(s3, t278, c3 * t390));
+    let t392 = T::fma(
+        t267,
+        t212,
+        c3
             * T::fma(
                 c5,
-                T::fma(
-                    c5,
-                    T::fma(s3, T::fma(-k0_5, p13, t112), t163 * t49),
-                    t189 - t329,
-                ),
+                t339,
                 T::fma(
                     s5,
-                    T::fma(
-                        s3,
-                        t283 + t295,
-                        T::fma(
-                            -t51 + t323,
-                            t49,
-                            T::fma(
-                                s6,
-                                T::fma(c3, p6 + t137, s3 * t242),
-                                c6 * T::fma(c3, T::fma(c4, t128, -p5), s3 * t210),
-                            ),
-                        ),
-                    ),
-                    t107,
+                    T::fma(c6, t115 + t42 - t16, p33 + t121),
+                    c4 * T::fma(c4, t389, s4 * t172),
                 ),
             ),
     );
-    let t416 = T::fma(s6, t197, T::fma(c6, p22 + t143 - t229, p43 + t374 + t410));
-    let t417 = T::fma(s6, t194, T::fma(c6, t229 - p22 + t145, -t410 - t374 - p43));
-    let t418 = s4 * t417;
-    let t419 = c3 * t417;
-    let t420 = s4 * t416;
-    let t421 = T::fma(
-        -k0_5,
-        t308,
-        T::fma(
-            c6,
-            T::fma(
-                p11,
-                T::fma(t41, t49, -t192),
-                c6 * T::fma(-k0_5, t280, p14 * T::fma(c5, -t54 - t287, s3)),
-            ),
-            s6
-                * T::fma(
-                    s3,
-                    t131,
-                    c3
-                        * T::fma(
-                            t161,
-                            t15,
-                            c4 * T::fma(p15, t31, s5 * T::fma(-k0_5, t48, t94)),
-                        ),
-                ),
-        ),
+    let t393 = T::fma(s6, t249, T::fma(c6, p22 + t127 - t211, p43 + t362 + t388));
+    let t394 = T::fma(s6, t247, T::fma(c6, t211 - p22 + t129, -t388 - t362 - p43));
+    let t395 = s4 * t394;
+    let t396 = c3 * t394;
+    let t397 = s4 * t393;
+    let t398 = T::fma(
+        T::fma(c5, t58, T::fma(s5, t266, t29)),
+        t212,
+        c3 * T::fma(c5, t183 + t182 - p41 - t335, T::fma(s5, t363, c4 * t390)),
     );
-    let t422 = T::fma(
+    let t399 = T::fma(
         c4,
-        t331,
+        t231,
         T::fma(
             s4,
-            T::fma(c5, t292, t385),
+            T::fma(c5, t298, t365),
             T::fma(
                 s3,
                 T::fma(
                     c4,
-                    T::fma(s2, t316, t354 + t355),
-                    s4 * T::fma(s5, t284, c5 * t372),
+                    T::fma(s2, t307, t336 + t337),
+                    s4 * T::fma(s5, t250, c5 * t358),
                 ),
                 c3
                     * T::fma(
                         c4,
-                        T::fma(c3, t345, s3 * t416),
+                        T::fma(c3, t285, s3 * t393),
                         s4
                             * T::fma(
                                 s3,
-                                p48 - t50 + t63,
+                                p48 - t36 + t82,
                                 T::fma(
                                     c3,
-                                    -t385 + t87 + t268,
-                                    c5 * T::fma(s3, t297, c3 * t320),
+                                    -t365 + t75 + t199,
+                                    c5 * T::fma(s3, t264, c3 * t312),
                                 ),
                             ),
                     ),
             ),
         ),
     );
-    let t423 = T::fma(
+    let t400 = s5 * p40;
+    let t401 = k2 * t400;
+    let t402 = -k2 * t400;
+    let t403 = T::fma(
         s3,
         T::fma(
             c4,
             T::fma(
-                k0_5 + t39,
-                t135,
+                T::fma(k2, t4, -k1),
+                t117,
                 T::fma(
                     c5,
-                    T::fma(c6, T::fma(-k1_5, t182, p21 + t91), t286 + t243 + t283),
-                    p48 + t409 - t50,
+                    T::fma(c6, p21 + t66, T::fma(s6, t282, t210 + t192)),
+                    p48 + t387 - t36,
                 ),
             ),
-            t418,
+            t395,
         ),
         c3
             * T::fma(
@@ -1053,173 +906,140 @@ pub fn coriolis_matrix<T: crate::Real>(
                 p35,
                 T::fma(
                     c4,
-                    T::fma(c4, t113, -t385),
+                    T::fma(k0_5, t294, -t365),
                     T::fma(
-                        s4,
-                        t327 + t19 + t269 + t103,
-                        T::fma(
-                            c5,
-                            T::fma(
-                                -k0_5 + t22,
-                                t51,
-                                T::fma(
-                                    c4,
-                                    T::fma(-k0_5, t325, t196 + t289),
-                                    T::fma(
-                                        s5,
-                                        T::fma(p40, t38, t38 * t50),
-                                        c6
-                                            * T::fma(
-                                                -k1 + t13,
-                                                t48,
-                                                T::fma(
-                                                    c5,
-                                                    T::fma(t13, t100, t80 + t104),
-                                                    c4 * T::fma(c4, T::fma(c5, t105, -t48), -p5 + t141),
-                                                ),
-                                            ),
-                                    ),
-                                ),
-                            ),
-                            t101,
-                        ),
+                        c5,
+                        T::fma(s6, t120 + t272, T::fma(c6, t70 + t71 - t28, t401 - t37)),
+                        s4 * (t215 + t17 + t277 + t112),
                     ),
                 ),
             ),
     );
-    let t424 = T::fma(
+    let t404 = T::fma(
         s3,
         T::fma(
             c4,
             T::fma(
-                -k0_5 + t28,
-                t135,
+                T::fma(-k2, t4, k1),
+                t117,
                 T::fma(
                     c5,
-                    T::fma(c6, T::fma(k1_5, t182, t86 - p21), -t286 + t281 + t255),
-                    t50 - p48 - t409,
+                    T::fma(c6, -p21 - t66, T::fma(s6, t280, -t210 + t190)),
+                    t36 - p48 - t387,
                 ),
             ),
-            t420,
+            t397,
         ),
         c3
             * T::fma(
                 c4,
-                T::fma(c4, t102, t385),
+                T::fma(-k0_5, t294, t365),
                 T::fma(
-                    s4,
+                    c5,
+                    T::fma(s6, t123 - t272, T::fma(c6, t84 + t94 + t28, t37 + t402)),
                     T::fma(
                         s4,
-                        t113,
-                        T::fma(c4, T::fma(-k2, p42, s5 * t270), -t19 - t327),
-                    ),
-                    T::fma(
-                        c5,
                         T::fma(
-                            T::fma(-k0_5, t13, k0_5),
-                            t51,
+                            c4,
                             T::fma(
-                                c4,
-                                T::fma(k0_5, t325, -t289 + t203),
+                                -k2,
+                                p42,
                                 T::fma(
                                     s5,
-                                    T::fma(p40, t45, t45 * t50),
-                                    c6
-                                        * T::fma(
-                                            k1 - t13,
-                                            t48,
-                                            T::fma(
-                                                c5,
-                                                T::fma(t13, t105, -t80 + t99),
-                                                c4 * T::fma(c4, T::fma(c5, t100, t48), p5 + t165),
-                                            ),
-                                        ),
+                                    t6 + t204,
+                                    T::fma(c6, T::fma(c5, t154, t123), (-k2) * t269),
                                 ),
                             ),
+                            T::fma(
+                                s4,
+                                T::fma(k0_5, p34, T::fma(c5, t109, t74)),
+                                -t17 - t215,
+                            ),
                         ),
-                        t24 + t112,
+                        t22,
                     ),
                 ),
             ),
     );
-    let t425 = s5 * p37;
-    let t426 = T::fma(
+    let t405 = s5 * p37;
+    let t406 = T::fma(
         c5,
         T::fma(
             c3,
-            t216,
-            s4 * T::fma(c3, t331, s3 * T::fma(c6, t358, s6 * (t182 - p21 + t109))),
+            t148,
+            s4 * T::fma(c3, t231, s3 * T::fma(c6, t281, s6 * (t240 - p21 + t101))),
         ),
         c4
             * T::fma(
                 s3,
                 T::fma(
                     -k0_5,
-                    t425,
+                    t405,
                     T::fma(
                         c6,
-                        T::fma(k0_5, t82, p21 - t182),
-                        s6 * T::fma(s5, t158, t229 - p22),
+                        T::fma(k0_5, t66, p21 - t240),
+                        s6 * T::fma(s5, t142, t211 - p22),
                     ),
                 ),
                 c3
                     * T::fma(
                         c6,
-                        T::fma(c4, t395, T::fma(s4, t156, -p5)),
-                        s6 * T::fma(c4, t157, T::fma(s4, t127, p6)),
+                        T::fma(c4, t373, T::fma(s4, t140, -p5)),
+                        s6 * T::fma(c4, t141, T::fma(s4, t99, p6)),
                     ),
             ),
     );
-    let t427 = T::fma(
+    let t407 = T::fma(
         c5,
-        T::fma(c3, t217, s4 * T::fma(c3, t339, s3 * t272)),
+        T::fma(c3, t153, s4 * T::fma(c3, t258, s3 * t260)),
         c4
             * T::fma(
                 s3,
                 T::fma(
                     k0_5,
-                    t425,
-                    T::fma(c6, t182 - p21 + t370, s6 * (p22 - t229 + t162)),
+                    t405,
+                    T::fma(c6, t240 - p21 + t301, s6 * (p22 - t211 + t150)),
                 ),
                 c3
                     * T::fma(
                         c6,
                         T::fma(
                             c4,
-                            t48 + t108,
-                            T::fma(s4, T::fma(-k1 - t3, t47, -t138), p5),
+                            t62 + t100,
+                            T::fma(s4, T::fma(-k1 - t2, t33, -t122), p5),
                         ),
                         s6
                             * T::fma(
                                 c4,
-                                T::fma(c5, t152, -t133),
-                                T::fma(s4, -t79 + t80 + t121, -p6),
+                                T::fma(c5, t136, -t114),
+                                T::fma(s4, -t61 + t63 + t89, -p6),
                             ),
                     ),
             ),
     );
-    let t428 = s5 * p38;
-    let t429 = s5 * qd6;
-    let t430 = s5 * t185;
-    let t431 = T::fma(
+    let t408 = s5 * p38;
+    let t409 = s5 * qd6;
+    let t410 = s5 * t64;
+    let t411 = s5 * t209;
+    let t412 = T::fma(
         s3,
         T::fma(
             -k0_5,
             p29,
             T::fma(
                 s5,
-                t368 - t367,
+                t315 - t351,
                 T::fma(
                     s2,
-                    t360,
+                    t344,
                     T::fma(
                         s3,
                         T::fma(
                             c4,
-                            T::fma(c5, t297, p48 - t50 + t63),
-                            -t328 + t418 + t293 - p27,
+                            T::fma(c5, t264, p48 - t36 + t82),
+                            -t316 + t395 + t299 - p27,
                         ),
-                        -t369,
+                        -t353,
                     ),
                 ),
             ),
@@ -1230,66 +1050,70 @@ pub fn coriolis_matrix<T: crate::Real>(
                 p31,
                 T::fma(
                     c3,
-                    p27 + t328 + t315,
+                    p27 + t316 + t306,
                     T::fma(
                         s3,
                         T::fma(
                             -k2,
-                            t430,
+                            t411,
                             T::fma(
                                 c6,
-                                T::fma(k2, t302, T::fma(-k4, t80, t88)),
-                                T::fma(c5, T::fma(-k2, p25, -t51 + t116 + t61), -p30),
+                                T::fma(k2, t239, T::fma(-k4, t63, t77)),
+                                T::fma(c5, T::fma(-k2, p25, -t37 + t76 + t44), -p30),
                             ),
                         ),
                         T::fma(
                             s4,
                             T::fma(
                                 c6,
-                                T::fma(k2, t230, p24 + t232),
-                                T::fma(s6, T::fma(k2, t8, p23 + t188), c3 * t416),
+                                T::fma(k2, t185, p24 + t213),
+                                T::fma(s6, T::fma(k2, t7, p23 + t187), c3 * t393),
                             ),
                             T::fma(
                                 c4,
                                 T::fma(
                                     s3,
-                                    T::fma(k2, t353, t87),
+                                    T::fma(k2, t360, t75),
                                     T::fma(
                                         s5,
-                                        T::fma(s3, T::fma(-k2, p7, s4 * t263), t379 - t276 - p32),
+                                        T::fma(
+                                            s3,
+                                            T::fma(-k2, p7, s4 * T::fma(k2, t183, t191 + t14)),
+                                            t355 - t243 - p32,
+                                        ),
                                         T::fma(
                                             c5,
                                             T::fma(
                                                 c3,
-                                                -t286 + t281,
+                                                -t210 + t190,
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c4, T::fma(k2, t323, -t51), t196),
+                                                    T::fma(k2, t181, c4 * (t401 - t37)),
                                                     T::fma(
                                                         s6,
                                                         T::fma(
                                                             c3,
-                                                            t238,
-                                                            T::fma(s3, T::fma(k2, t137, k2 * p6), p24 + t232),
+                                                            t220,
+                                                            T::fma(s3, T::fma(k2, t410, k2 * p6), p24 + t213),
                                                         ),
                                                         c6
                                                             * T::fma(
                                                                 c3,
-                                                                t205,
+                                                                t252,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(-k2, p5, T::fma(c4, t115, t141)),
-                                                                    -t188 - p23,
+                                                                    T::fma(-k2, p5, T::fma(s4, t125, c4 * t72)),
+                                                                    -t187 - p23,
                                                                 ),
                                                             ),
                                                     ),
                                                 ),
                                             ),
-                                            t58,
+                                            t41,
                                         ),
                                     ),
                                 ),
-                                t288,
+                                t271,
                             ),
                         ),
                     ),
@@ -1299,38 +1123,38 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
     let c11 = T::fma(
         qd2,
-        t408,
-        T::fma(qd4, t422, T::fma(qd6, t384, T::fma(qd5, t373, qd3 * t431))),
+        t386,
+        T::fma(qd4, t399, T::fma(qd6, t370, T::fma(qd5, t359, qd3 * t412))),
     );
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
     let c12 = T::fma(
         qd2,
-        T::fma(s2, T::fma(c4, t316, T::fma(s4, t398, -p45)), (-p46) * c2),
-        qd1 * t408,
+        T::fma(s2, T::fma(c4, t307, T::fma(s4, t377, -p45)), (-p46) * c2),
+        qd1 * t386,
     );
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
     let c13 = T::fma(
-        qd6,
-        t406,
+        qd4,
+        t317,
         T::fma(
-            qd5,
-            t413,
+            qd6,
+            t374,
             T::fma(
-                qd4,
-                t357,
+                qd5,
+                t391,
                 T::fma(
                     qd3,
                     T::fma(
                         c3,
                         T::fma(
                             c4,
-                            t416,
+                            t393,
                             T::fma(
                                 s4,
                                 T::fma(
                                     c5,
-                                    T::fma(c6, p21 + t91 + t200, t286 + t243 + t283),
-                                    p48 + t135 + t409 - t50,
+                                    t210 + t224 + t192 + t256,
+                                    p48 + t117 + t387 - t36,
                                 ),
                                 -p44,
                             ),
@@ -1338,127 +1162,119 @@ pub fn coriolis_matrix<T: crate::Real>(
                         s3
                             * T::fma(
                                 s5,
-                                T::fma(p7, s4, p41 - t228 - t186),
+                                t339,
                                 T::fma(
                                     c5,
-                                    T::fma(-s6, t275, T::fma(c6, -t134 + t64 + t18, -p33)),
+                                    t363,
                                     T::fma(
                                         c4,
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                k2,
-                                                t303,
-                                                T::fma(
-                                                    s5,
-                                                    t240 + t16,
-                                                    T::fma(c6, T::fma(k2, t133, c5 * t140), t7),
-                                                ),
-                                            ),
-                                            T::fma(s4, T::fma(c5, t125, t98 - p34), t327 + t19),
-                                        ),
+                                        T::fma(s4, t111 + t97 - p34, t215 + t17 + t277),
                                         -p50,
                                     ),
                                 ),
                             ),
                     ),
-                    qd1 * t431,
+                    qd1 * t412,
                 ),
             ),
         ),
     );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
     let c14 = T::fma(
-        qd5,
-        t300,
+        qd3,
+        t317,
         T::fma(
-            qd3,
-            t357,
+            qd5,
+            t287,
             T::fma(
-                qd4,
+                qd6,
+                t368,
                 T::fma(
-                    c4,
-                    T::fma(c6, -t232 - p24 - t230, T::fma(s6, t211, t419)),
-                    s4
-                        * T::fma(
-                            s5,
-                            t379 - t276 - p32 - t278,
-                            T::fma(c5, T::fma(c3, t298, t256 + t212), t58),
-                        ),
+                    qd4,
+                    T::fma(
+                        c4,
+                        T::fma(c6, -t213 - p24 - t185, T::fma(s6, t207, t396)),
+                        s4
+                            * T::fma(
+                                s5,
+                                t355 - t243 - p32 - t274,
+                                T::fma(c5, T::fma(c3, t265, t237 + t208), t41),
+                            ),
+                    ),
+                    qd1 * t399,
                 ),
-                T::fma(qd6, t383, qd1 * t422),
             ),
         ),
     );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
     let c15 = T::fma(
         qd6,
-        t333,
+        t284,
         T::fma(
             qd5,
             T::fma(
                 s5,
                 T::fma(
                     s3,
-                    t266,
-                    T::fma(t146, t49, s4 * T::fma(-p25, c3, -t276 - p32 - t278)),
+                    t195,
+                    T::fma(t130, t34, s4 * T::fma(-p25, c3, -t243 - p32 - t274)),
                 ),
                 c5
                     * T::fma(
                         s3,
-                        t146,
-                        T::fma(t264, t49, s4 * T::fma(c6, t332, s6 * t257)),
+                        t130,
+                        T::fma(t193, t34, s4 * T::fma(c6, t276, s6 * t238)),
                     ),
             ),
-            T::fma(qd4, t300, T::fma(qd3, t413, qd1 * t373)),
+            T::fma(qd4, t287, T::fma(qd3, t391, qd1 * t359)),
         ),
     );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
     let c16 = T::fma(
         qd5,
-        t333,
+        t284,
         T::fma(
             qd6,
             T::fma(
                 c6,
                 T::fma(
                     -s3,
-                    t133,
+                    t114,
                     T::fma(
                         c4,
-                        T::fma(c3, t244, -t232 - p24 - t230),
-                        s4 * T::fma(c5, t332, t291),
+                        T::fma(c3, t225, -t213 - p24 - t185),
+                        s4 * T::fma(c5, t276, t216),
                     ),
                 ),
                 s6
                     * T::fma(
                         -s3,
-                        t48,
+                        t62,
                         T::fma(
                             c4,
-                            T::fma(c3, t194, -t188 - p23 - t8),
-                            s4 * T::fma(c5, t257, -t279),
+                            T::fma(c3, t247, -t187 - p23 - t7),
+                            s4 * T::fma(-p11, c3, c5 * t238),
                         ),
                     ),
             ),
-            T::fma(qd3, t406, T::fma(qd4, t383, qd1 * t384)),
+            T::fma(qd3, t374, T::fma(qd4, t368, qd1 * t370)),
         ),
     );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
     let c21 = T::fma(
-        c2 * t364,
-        t231,
+        c2 * t348,
+        t270,
         T::fma(
             qd6 * c2,
-            t348,
+            t328,
             T::fma(
                 qd4 * c2,
-                t404,
+                t383,
                 qd1
                     * T::fma(
                         s2,
-                        T::fma(k0_5, p3, -t304),
-                        c2 * T::fma(-k0_5, p28, t20 + t233 + t403 + t363),
+                        T::fma(k0_5, p3, -t293),
+                        c2 * T::fma(-k0_5, p28, t18 + t214 + t382 + t347),
                     ),
             ),
         ),
@@ -1468,93 +1284,93 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
     let c23 = T::fma(
         qd6,
-        t352,
+        t332,
         T::fma(
             qd5,
-            t407,
+            t385,
             T::fma(
                 qd4,
-                t350,
-                qd3 * T::fma(c2, t403 + t363, s2 * T::fma(s3, t360, c3 * t400)),
+                t334,
+                qd3 * T::fma(c2, t382 + t347, s2 * T::fma(s3, t344, c3 * t379)),
             ),
         ),
     );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
     let c24 = T::fma(
-        t404,
-        t52,
+        t383,
+        t35,
         T::fma(
             qd6,
-            t351,
+            t330,
             T::fma(
-                t343,
-                t231,
+                t326,
+                t270,
                 T::fma(
                     qd4,
                     T::fma(
                         s4,
-                        T::fma(t318, t12, t316 * t6),
-                        c4 * T::fma(t12 - t6, t428, c5 * T::fma(t334, t12, t336 * t6)),
+                        T::fma(t309, t11, t307 * t5),
+                        c4 * T::fma(t11 - t5, t408, c5 * T::fma(t318, t11, t320 * t5)),
                     ),
-                    qd3 * t350,
+                    qd3 * t334,
                 ),
             ),
         ),
     );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
     let c25 = T::fma(
-        t364,
-        t376,
+        t348,
+        t371,
         T::fma(
             qd6,
-            t375,
+            t343,
             T::fma(
-                t343,
-                t366,
+                t326,
+                t364,
                 T::fma(
                     qd5,
                     T::fma(
                         c2,
-                        T::fma(s3, t399, c3 * t364),
-                        s2 * T::fma(t396, t49, s3 * t364),
+                        T::fma(t377, t242, c3 * t348),
+                        s2 * T::fma(t375, t34, s3 * t348),
                     ),
-                    qd3 * t407,
+                    qd3 * t385,
                 ),
             ),
         ),
     );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
     let c26 = T::fma(
-        t348,
-        t52,
+        t328,
+        t35,
         T::fma(
             qd5,
-            t375,
+            t343,
             T::fma(
                 qd4,
-                t351,
+                t330,
                 T::fma(
                     qd6,
                     T::fma(
                         c2,
-                        T::fma(t334, t227, s3 * T::fma(t334, t0, t319)),
-                        s2 * T::fma(t334, t183, c3 * T::fma(t336, t0, t317)),
+                        T::fma(t318, t352, s3 * T::fma(t318, t0, t310)),
+                        s2 * T::fma(t318, t313, c3 * T::fma(t320, t0, t308)),
                     ),
-                    qd3 * t352,
+                    qd3 * t332,
                 ),
             ),
         ),
     );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
     let c31 = T::fma(
-        qd6,
-        t426,
+        qd5,
+        t398,
         T::fma(
-            qd5,
-            t414,
+            qd6,
+            t406,
             T::fma(
                 qd4,
-                t423,
+                t403,
                 qd1
                     * T::fma(
                         s3,
@@ -1563,18 +1379,18 @@ pub fn coriolis_matrix<T: crate::Real>(
                             p29,
                             T::fma(
                                 s5,
-                                t367 - t368,
+                                t351 - t315,
                                 T::fma(
                                     s2,
-                                    t361,
+                                    t345,
                                     T::fma(
                                         s3,
                                         T::fma(
                                             c4,
-                                            T::fma(c5, t298, t50 - p48 + t380),
-                                            p27 + t328 + t315 + t420,
+                                            T::fma(c5, t265, t36 - p48 + t356),
+                                            p27 + t316 + t306 + t397,
                                         ),
-                                        t369,
+                                        t353,
                                     ),
                                 ),
                             ),
@@ -1585,62 +1401,66 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 p31,
                                 T::fma(
                                     c3,
-                                    -t328 + t293 - p27,
+                                    -t316 + t299 - p27,
                                     T::fma(
                                         s3,
                                         T::fma(
                                             c6,
-                                            T::fma(-k2, t302, T::fma(k4, t80, t111)),
+                                            T::fma(-k2, t239, T::fma(k4, t63, t104)),
                                             T::fma(
                                                 c5,
-                                                T::fma(k2, p25, t51 + t124 + t76),
-                                                T::fma(k2, t430, p30),
+                                                T::fma(k2, p25, t37 + t96 + t56),
+                                                T::fma(k2, t411, p30),
                                             ),
                                         ),
                                         T::fma(
                                             s4,
                                             T::fma(
                                                 c6,
-                                                T::fma(-k2, t230, -t232 - p24),
-                                                T::fma(s6, T::fma(-k2, t8, -t188 - p23), t419),
+                                                T::fma(-k2, t185, -t213 - p24),
+                                                T::fma(s6, T::fma(-k2, t7, -t187 - p23), t396),
                                             ),
                                             T::fma(
                                                 c4,
                                                 T::fma(
                                                     c3,
-                                                    p48 - t50,
+                                                    p48 - t36,
                                                     T::fma(
                                                         s3,
-                                                        T::fma(-k2, t353, t110),
+                                                        T::fma(-k2, t360, t103),
                                                         T::fma(
                                                             s5,
                                                             T::fma(
                                                                 c3,
-                                                                t62,
-                                                                T::fma(s3, T::fma(s4, t270, k2 * p7), p32 + t276),
+                                                                t81,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(s4, T::fma(-k2, t183, t6 + t204), k2 * p7),
+                                                                    p32 + t243,
+                                                                ),
                                                             ),
                                                             c5
                                                                 * T::fma(
                                                                     c3,
-                                                                    t286 + t283,
+                                                                    t210 + t192,
                                                                     T::fma(
                                                                         s3,
-                                                                        T::fma(c4, T::fma(-k2, t323, t51), t203),
+                                                                        T::fma(-k2, t181, c4 * (t37 + t402)),
                                                                         T::fma(
                                                                             s6,
                                                                             T::fma(
                                                                                 c3,
-                                                                                t242,
-                                                                                T::fma(s3, T::fma(-k2, t137, (-k2) * p6), -t232 - p24),
+                                                                                t223,
+                                                                                T::fma(s3, T::fma(-k2, t410, (-k2) * p6), -t213 - p24),
                                                                             ),
                                                                             c6
                                                                                 * T::fma(
                                                                                     c3,
-                                                                                    t206,
+                                                                                    t253,
                                                                                     T::fma(
                                                                                         s3,
-                                                                                        T::fma(c4, t123, T::fma(k2, p5, t165)),
-                                                                                        p23 + t188,
+                                                                                        T::fma(s4, t154, T::fma(c4, t95, k2 * p5)),
+                                                                                        p23 + t187,
                                                                                     ),
                                                                                 ),
                                                                         ),
@@ -1649,7 +1469,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                         ),
                                                     ),
                                                 ),
-                                                -t288,
+                                                -t271,
                                             ),
                                         ),
                                     ),
@@ -1662,33 +1482,29 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
     let c32 = T::fma(
         qd4,
-        t191,
-        qd2 * T::fma(c2, t401 + t362, s2 * T::fma(s3, t361, c3 * t402)),
+        t188,
+        qd2 * T::fma(c2, t380 + t346, s2 * T::fma(s3, t345, c3 * t381)),
     );
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = T::fma(qd6, t313, T::fma(qd4, t393, qd5 * t301));
+    let c33 = T::fma(qd6, t262, T::fma(qd4, t367, qd5 * t304));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
     let c34 = T::fma(
         qd2,
-        t191,
+        t188,
         T::fma(
-            qd6,
-            t273,
+            t267,
+            t270,
             T::fma(
-                t299,
-                t231,
+                qd6,
+                t263,
                 T::fma(
                     qd4,
                     T::fma(
                         c4,
-                        T::fma(
-                            c5,
-                            T::fma(c6, t193 + t86 - p21, -t286 + t281 + t255),
-                            t50 - t135 - p48 - t409,
-                        ),
-                        t420,
+                        T::fma(c5, -t210 + t190 + t233 + t257, t36 - t117 - p48 - t387),
+                        t397,
                     ),
-                    T::fma(qd3, t393, qd1 * t423),
+                    T::fma(qd3, t367, qd1 * t403),
                 ),
             ),
         ),
@@ -1696,11 +1512,19 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
     let c35 = T::fma(
         qd6,
-        t312,
+        t327,
         T::fma(
-            qd5,
-            T::fma(c4, T::fma(c5, t185 + t44, -t409), T::fma(s4, t412, -t328 + t293)),
-            T::fma(t299, t366, T::fma(qd3, t301, qd1 * t414)),
+            t267,
+            t364,
+            T::fma(
+                qd5,
+                T::fma(
+                    c4,
+                    T::fma(c5, t209 + t31, -t387),
+                    T::fma(s4, t389, -t316 + t299),
+                ),
+                T::fma(qd3, t304, qd1 * t398),
+            ),
         ),
     );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
@@ -1708,50 +1532,50 @@ pub fn coriolis_matrix<T: crate::Real>(
         qd6,
         T::fma(
             c6,
-            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t241, p5 * s5)),
-            s6 * T::fma(c4, T::fma(p22, c5, -p11), T::fma(s4, t197, -t377)),
+            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t222, p5 * s5)),
+            s6 * T::fma(c4, T::fma(p22, c5, -p11), T::fma(s4, t249, -t361)),
         ),
-        T::fma(qd5, t312, T::fma(qd4, t273, T::fma(qd3, t313, qd1 * t426))),
+        T::fma(qd5, t327, T::fma(qd4, t263, T::fma(qd3, t262, qd1 * t406))),
     );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
     let c41 = T::fma(
-        t405,
-        t187,
+        t384,
+        t186,
         T::fma(
             qd6,
-            t421,
+            t341,
             T::fma(
                 qd5,
-                t389,
+                t288,
                 T::fma(
                     qd3,
-                    t424,
+                    t404,
                     qd1
                         * T::fma(
                             c4,
-                            t339,
+                            t258,
                             T::fma(
                                 s4,
-                                T::fma(c5, t314, -t385),
+                                T::fma(c5, t305, -t365),
                                 T::fma(
                                     s3,
                                     T::fma(
                                         c4,
-                                        T::fma(s2, t318, -t354 - t355),
-                                        s4 * T::fma(s5, t282, c5 * t371),
+                                        T::fma(s2, t309, -t336 - t337),
+                                        s4 * T::fma(s5, t248, c5 * t357),
                                     ),
                                     c3
                                         * T::fma(
                                             c4,
-                                            T::fma(c3, t344, s3 * t417),
+                                            T::fma(c3, t283, s3 * t394),
                                             s4
                                                 * T::fma(
                                                     s3,
-                                                    t50 - p48 + t380,
+                                                    t36 - p48 + t356,
                                                     T::fma(
                                                         c3,
-                                                        t385 + t110 + t271,
-                                                        c5 * T::fma(s3, t298, c3 * t296),
+                                                        t365 + t103 + t205,
+                                                        c5 * T::fma(s3, t265, c3 * t303),
                                                     ),
                                                 ),
                                         ),
@@ -1764,19 +1588,19 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
     let c42 = T::fma(
-        qd5,
-        t190,
+        qd5 * t106,
+        t8,
         T::fma(
             qd3,
-            t235,
+            t217,
             T::fma(
-                t405,
-                t52,
+                t384,
+                t35,
                 qd2
                     * T::fma(
                         c4,
-                        T::fma(t318, t10, t318 * t11),
-                        s4 * T::fma(-t11 - t10, t428, c5 * T::fma(t336, t10, t336 * t11)),
+                        T::fma(t309, t9, t309 * t10),
+                        s4 * T::fma(-t10 - t9, t408, c5 * T::fma(t320, t9, t320 * t10)),
                     ),
             ),
         ),
@@ -1784,85 +1608,85 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
     let c43 = T::fma(
         qd2,
-        t235,
+        t217,
         T::fma(
             qd6,
-            t285,
+            t268,
             T::fma(
                 qd5,
-                t390,
+                t289,
                 T::fma(
                     qd3,
-                    T::fma(c4, t345, s4 * T::fma(c5, t320, -t385 + t87 + t268)),
-                    qd1 * t424,
+                    T::fma(c4, t285, s4 * T::fma(c5, t312, -t365 + t75 + t199)),
+                    qd1 * t404,
                 ),
             ),
         ),
     );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = T::fma(qd6, t181, qd5 * t180);
+    let c44 = T::fma(qd6, t176, qd5 * t171);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
     let c45 = T::fma(
-        t217,
-        t429,
+        t153,
+        t409,
         T::fma(
-            qd2,
-            t190,
-            T::fma(qd5, t311, T::fma(qd4, t180, T::fma(qd3, t390, qd1 * t389))),
+            t106,
+            t119,
+            T::fma(qd5, t279, T::fma(qd4, t171, T::fma(qd3, t289, qd1 * t288))),
         ),
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
     let c46 = T::fma(
-        t186 + t228,
-        t429,
-        T::fma(qd5 * s5, t217, T::fma(qd4, t181, T::fma(qd3, t285, qd1 * t421))),
+        t183 + t182,
+        t409,
+        T::fma(qd5 * s5, t153, T::fma(qd4, t176, T::fma(qd3, t268, qd1 * t341))),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = T::fma(
-        s4 * t365,
-        t187,
+        s4 * t349,
+        t186,
         T::fma(
             qd6,
-            t223,
+            t177,
             T::fma(
                 qd4,
-                t391,
+                t290,
                 T::fma(
                     qd3,
-                    t415,
+                    t392,
                     qd1
                         * T::fma(
                             c5,
-                            T::fma(c4, T::fma(s3, t284, p7), c5 * t163),
+                            T::fma(c4, T::fma(s3, t250, p7), c5 * t151),
                             T::fma(
                                 s5,
                                 T::fma(
                                     c4,
-                                    T::fma(s3, t371, -t17 + t289),
-                                    -t51 + t68 + t129,
+                                    T::fma(s3, t357, -t15 + t295),
+                                    -t37 + t48 + t102,
                                 ),
                                 c3
                                     * T::fma(
                                         s5,
                                         T::fma(
                                             c3,
-                                            t168,
+                                            t160,
                                             T::fma(
                                                 s3,
-                                                p7 + t265,
+                                                p7 + t194,
                                                 T::fma(
                                                     c4,
                                                     T::fma(
                                                         s3,
-                                                        T::fma(c6, t86 - p21, -t286 + t185),
+                                                        T::fma(c6, t73 - p21, -t210 + t209),
                                                         c3
                                                             * T::fma(
-                                                                t65,
+                                                                t46,
                                                                 t1,
-                                                                T::fma(c6, T::fma(s4, t144, p5 + t66), -t289 - t184),
+                                                                T::fma(c6, T::fma(s4, t128, p5 + t83), -t295 - t181),
                                                             ),
                                                     ),
-                                                    p32 + t276,
+                                                    p32 + t243,
                                                 ),
                                             ),
                                         ),
@@ -1873,10 +1697,10 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                     c4,
                                                     T::fma(
                                                         s5,
-                                                        T::fma(-k4, p40, (-k4) * t50),
-                                                        T::fma(c6, T::fma(k4, t48, t92), p25 + t51),
+                                                        T::fma(-k4, p40, (-k4) * t36),
+                                                        T::fma(c6, T::fma(k4, t62, t84), p25 + t37),
                                                     ),
-                                                    t17 - t289 + t166,
+                                                    t15 - t295 + t155,
                                                 ),
                                                 T::fma(
                                                     c3,
@@ -1884,12 +1708,12 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                         c4,
                                                         T::fma(
                                                             c4,
-                                                            T::fma(c5, t67, T::fma(c6, -t182 + t91, t286)),
-                                                            t267 - p7,
+                                                            T::fma(c5, t47, T::fma(c6, -t240 + t80, t210)),
+                                                            t196 - p7,
                                                         ),
-                                                        t286 + t274 + t207 + t259,
+                                                        t210 + t184 + t254 + t235,
                                                     ),
-                                                    t368 - t367 + t338,
+                                                    t315 - t351 + t322,
                                                 ),
                                             ),
                                     ),
@@ -1901,133 +1725,129 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
     let c52 = T::fma(
-        t365,
-        t376,
+        t349,
+        t371,
         T::fma(
-            qd4,
-            t234,
+            qd4 * t107,
+            t8,
             qd2
                 * T::fma(
                     c2,
-                    T::fma(s3, t396, t365 * t49),
-                    s2 * T::fma(c3, t398, t365 * t306),
+                    T::fma(s3, t375, t349 * t34),
+                    s2 * T::fma(c3, t377, t349 * t242),
                 ),
         ),
     );
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
     let c53 = T::fma(
         qd6,
-        t224,
+        t178,
         T::fma(
             qd4,
-            t392,
+            t291,
             T::fma(
                 qd3,
                 T::fma(
                     s5,
-                    t168,
+                    t160,
                     T::fma(
                         c5,
-                        t286 + t274 + t207 + t259,
+                        t210 + t184 + t254 + t235,
                         c4
                             * T::fma(
                                 c5,
-                                T::fma(t163, t0, p7 + t265),
-                                s5 * T::fma(c4, t130, -t17 + t289 + t147),
+                                T::fma(t151, t0, p7 + t194),
+                                s5 * T::fma(c4, t113, -t15 + t295 + t131),
                             ),
                     ),
                 ),
-                qd1 * t415,
+                qd1 * t392,
             ),
         ),
     );
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
     let c54 = T::fma(
-        qd2,
-        t234,
-        T::fma(qd6, t222, T::fma(qd4, t177, T::fma(qd3, t392, qd1 * t391))),
+        t107,
+        t119,
+        T::fma(qd6, t164, T::fma(qd4, t172, T::fma(qd3, t291, qd1 * t290))),
     );
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = qd6 * t170;
+    let c55 = qd6 * t165;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
     let c56 = T::fma(
         qd6,
-        t139,
-        T::fma(qd5, t170, T::fma(qd4, t222, T::fma(qd3, t224, qd1 * t223))),
+        t124,
+        T::fma(qd5, t165, T::fma(qd4, t164, T::fma(qd3, t178, qd1 * t177))),
     );
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
     let c61 = T::fma(
-        t349,
-        t187,
+        t329,
+        t186,
         T::fma(
             qd5,
-            t225,
+            t179,
             T::fma(
                 qd4,
-                t322,
+                t342,
                 T::fma(
                     qd3,
-                    t427,
+                    t407,
                     qd1
                         * T::fma(
                             c6,
                             T::fma(
                                 s4,
-                                t204,
-                                T::fma(c5, T::fma(c4, t248, -t133 - t71), t47),
+                                t206,
+                                T::fma(c5, T::fma(c4, t229, -t114 - t52), t33),
                             ),
                             T::fma(
                                 s6,
                                 T::fma(
                                     s4,
-                                    t249,
-                                    T::fma(c5, T::fma(c4, t204, t94 - t48), t79 - t80),
+                                    t230,
+                                    T::fma(c5, T::fma(c4, t206, t87 - t62), t61 - t63),
                                 ),
                                 c3
                                     * T::fma(
                                         c6,
                                         T::fma(
                                             s5,
-                                            t247,
+                                            t228,
                                             T::fma(
                                                 s3,
                                                 T::fma(
                                                     s4,
-                                                    t182 - p21 - t82,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(c5, T::fma(-k2, t74, t236 - p22), -p11),
-                                                        -t377,
-                                                    ),
+                                                    t240 - p21 - t66,
+                                                    T::fma(c4, T::fma(c5, t282, -p11), -t361),
                                                 ),
                                                 c3
                                                     * T::fma(
-                                                        -k2 + t3,
-                                                        t47,
-                                                        T::fma(c4, T::fma(c5, t167, t55 + t73), t18 + t260),
+                                                        -k2 + t2,
+                                                        t33,
+                                                        T::fma(c4, T::fma(c5, t175, t39 + t53), t16 + t236),
                                                     ),
                                             ),
                                         ),
                                         s6
                                             * T::fma(
                                                 s5,
-                                                t195,
+                                                t189,
                                                 T::fma(
                                                     s3,
                                                     T::fma(
                                                         c5,
-                                                        T::fma(c4, t194, -t305),
+                                                        T::fma(c4, t247, -t241),
                                                         T::fma(
                                                             s5,
-                                                            T::fma(c4, T::fma(c5, t83 + t111, -t48), -p5 + t151),
-                                                            t324,
+                                                            T::fma(c4, T::fma(c5, t68 + t104, -t62), -p5 + t135),
+                                                            t350,
                                                         ),
                                                     ),
                                                     c3
                                                         * T::fma(
                                                             c4,
-                                                            T::fma(c4, t96, T::fma(c5, t179, -t95)),
-                                                            t83 + t126 + t111 - t275 - t302,
+                                                            T::fma(c4, t91, T::fma(c5, t174, -t50)),
+                                                            t68 + t98 + t104 - t116 - t239,
                                                         ),
                                                 ),
                                             ),
@@ -2040,54 +1860,54 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
     let c62 = T::fma(
-        t349,
-        t52,
+        t329,
+        t35,
         qd2
             * T::fma(
                 c2,
-                T::fma(t316, t183, c3 * t347),
-                s2 * T::fma(t318, t227, s3 * t347),
+                T::fma(t307, t313, c3 * t333),
+                s2 * T::fma(t309, t352, s3 * t333),
             ),
     );
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
     let c63 = T::fma(
         qd5,
-        t226,
+        t180,
         T::fma(
             qd4,
-            t359,
+            t286,
             T::fma(
                 qd3,
                 T::fma(
                     c6,
-                    -t18 + t78 + t260,
+                    -t16 + t60 + t236,
                     T::fma(
                         s6,
-                        t275 + t126 - t302,
+                        t116 + t98 - t239,
                         c4
                             * T::fma(
-                                t169,
-                                t15,
-                                T::fma(c5, T::fma(c6, t382, s6 * t175), t174),
+                                t161,
+                                t13,
+                                T::fma(c5, T::fma(c6, t369, s6 * t170), t169),
                             ),
                     ),
                 ),
-                qd1 * t427,
+                qd1 * t407,
             ),
         ),
     );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
     let c64 = T::fma(
         qd5,
-        t221,
+        t163,
         T::fma(
             qd4,
-            T::fma(c6, T::fma(t29, t47, -t138), s6 * t131),
-            T::fma(qd3, t359, qd1 * t322),
+            T::fma(c6, T::fma(k1 - t2, t33, -t122), s6 * (t61 + t89 - t63)),
+            T::fma(qd3, t286, qd1 * t342),
         ),
     );
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = T::fma(qd5, t173, T::fma(qd4, t221, T::fma(qd3, t226, qd1 * t225)));
+    let c65 = T::fma(qd5, t168, T::fma(qd4, t163, T::fma(qd3, t180, qd1 * t179)));
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = k0;
     CoriolisMatrix {

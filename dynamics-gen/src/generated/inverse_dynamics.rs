@@ -85,1981 +85,1280 @@ pub fn inverse_dynamics<T: crate::Real>(
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = s4 * s6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = s4 * c6;
-    let t4 = c4 * s5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = c6 * c6;
-    let t8 = k2 * t6;
-    let t9 = s6 * s6;
-    let t10 = t7 - t9;
-    let t11 = s5 * s5;
-    let t12 = s2 * c3;
-    let t13 = s3 * s3;
-    let t14 = t1 - t13;
-    let t15 = t6 - t11;
-    let t16 = k4 * t6;
-    let t17 = k2 * p42;
-    let t18 = c4 * c6;
-    let t19 = s3 * t6;
-    let t20 = p5 * s3;
-    let t21 = s4 * c5;
-    let t22 = c4 * s6;
+    let t0 = k2 * p6;
+    let t1 = c4 * c5;
+    let t2 = k2 * p7;
+    let t3 = c4 * s5;
+    let t4 = c5 * c5;
+    let t5 = c6 * c6;
+    let t6 = k2 * t4;
+    let t7 = s5 * s5;
+    let t8 = s2 * c3;
+    let t9 = k2 * p19;
+    let t10 = k2 * p21;
+    let t11 = k2 * p22;
+    let t12 = k2 * p23;
+    let t13 = k2 * p24;
+    let t14 = k2 * p25;
+    let t15 = k2 * p32;
+    let t16 = k2 * p33;
+    let t17 = k2 * p41;
+    let t18 = k2 * p42;
+    let t19 = k2 * p48;
+    let t20 = k2 * p40;
+    let t21 = p5 * s3;
+    let t22 = s4 * c5;
     let t23 = c2 * c3;
     let t24 = s2 * s3;
     let t25 = c2 * s3;
-    let t26 = t23 + t24;
-    let t27 = s4 * s4;
-    let t28 = p6 * c6;
+    let t26 = k2 * p5;
+    let t27 = k2 * p22 * s5;
+    let t28 = p12 * t5;
     let t29 = s4 * s5;
-    let t30 = -k2 * t11;
-    let t31 = -t6 + t11;
-    let t32 = -k2 * t1;
-    let t33 = k2 + t32;
-    let t34 = k1 - t1;
-    let t35 = -k1 + t1;
-    let t36 = k1 + t6;
-    let t37 = -k2 * t6;
-    let t38 = -k2 + t37;
-    let t39 = c3 * T::fma(t5, t38, k4 + t37);
-    let t40 = -k2 + t8;
-    let t41 = T::fma(t1, T::fma(-k2, t5, -k2), k2);
-    let t42 = k2 * p27;
-    let t43 = k2 * p19 * s3;
-    let t44 = -k2 * p49 * c2;
-    let t45 = -k1 - t6;
-    let t46 = k2 + t8;
-    let t47 = -k2 * p42;
-    let t48 = T::fma(k2, t13, t32);
-    let t49 = s5 * t48;
-    let t50 = -t1 + t13;
-    let t51 = k4 + t16;
-    let t52 = k1 + t37;
-    let t53 = p5 * c3;
-    let t54 = -k1 + t8;
-    let t55 = -k2 * p40 * t6;
-    let t56 = t5 * t31;
-    let t57 = t5 * t15;
-    let t58 = k2 * t11;
-    let t59 = t37 + t58;
-    let t60 = t9 * (k2 + t37);
-    let t61 = t7 * t40;
-    let t62 = p5 * c6;
-    let t63 = -t6 + t11 + t57;
-    let t64 = p5 * s6;
-    let t65 = s5 * s3;
-    let t66 = c6 * c3;
-    let t67 = s2 * p16;
-    let t68 = c2 * p17;
-    let t69 = t7 * p14;
-    let t70 = c6 * t2;
-    let t71 = s6 * t2;
-    let t72 = t71 + t3;
-    let t73 = c3 * t65;
-    let t74 = c3 * t2;
-    let t75 = s4 * t66;
-    let t76 = s5 * t66;
-    let t77 = s3 * t2;
-    let t78 = c4 * t65;
-    let t79 = t70 - t0;
-    let t80 = c6 * t65;
-    let t81 = s6 * t65;
-    let t82 = c5 * t0;
-    let t83 = -p24 * t79;
-    let t84 = p22 * t72;
-    let t85 = t0 * t65;
-    let t86 = t74 - t65;
-    let t87 = p41 * t86;
-    let t88 = T::fma(t34, t2, t73);
-    let t89 = k2 * t65;
-    let t90 = -k2 * t65;
-    let t91 = -k4 * t65;
-    let t92 = s6 * t86;
-    let t93 = t75 + t92;
-    let t94 = T::fma(t52, t0, t70);
-    let t95 = p11 * t94;
-    let t96 = s5 * c3;
-    let t97 = s2 * p17;
-    let t98 = c2 * p16;
-    let t99 = t2 * t65;
-    let t100 = p6 * t72;
-    let t101 = p12 * t66;
-    let t102 = p21 * t79;
-    let t103 = s3 * t3;
-    let t104 = s6 * t96;
-    let t105 = c4 * t96;
-    let t106 = c5 * t3;
-    let t107 = t106 + t22;
-    let t108 = p21 * t107;
-    let t109 = p15 * t107;
-    let t110 = p22 * t107;
-    let t111 = c3 * t82;
-    let t112 = t18 - t82;
-    let t113 = p11 * t112;
-    let t114 = -p24 * t112;
-    let t115 = t0 * t96;
-    let t116 = -k2 * t99;
-    let t117 = k4 * t99;
-    let t118 = T::fma(c3, t39 + t117, -k2 + t8);
-    let t119 = t96 + t77;
-    let t120 = T::fma(s6, t119, t103);
-    let t121 = t79 * t98;
-    let t122 = s3 * t108;
-    let t123 = -k4 * t99;
-    let t124 = c3 * t100;
-    let t125 = T::fma(t15, t3, t71);
-    let t126 = -t112 * t97;
-    let t127 = -t79 * t97;
-    let t128 = -k2 * t82;
-    let t129 = T::fma(c2, t86, s2 * t119);
-    let t130 = T::fma(t26, t3, s6 * t129);
-    let t131 = c6 * p12;
-    let t132 = c4 * c3;
-    let t133 = c5 * p13;
-    let t134 = s3 * t112;
-    let t135 = s6 * p15;
-    let t136 = s2 * p18;
-    let t137 = p6 * t107;
-    let t138 = p5 * t79;
-    let t139 = t3 * t33;
-    let t140 = p14 * t66;
-    let t141 = p7 * t29;
-    let t142 = p18 * t29;
-    let t143 = -t133 - p25;
-    let t144 = T::fma(s5, t143, -p48 + t55);
-    let t145 = k2 * t133;
-    let t146 = k2 * t131;
-    let t147 = c3 * t137;
-    let t148 = p6 * t134;
-    let t149 = c6 * p14;
-    let t150 = s4 * c3;
-    let t151 = c5 * s3;
-    let t152 = s6 * p17;
-    let t153 = t3 * t65;
-    let t154 = t29 * t66;
-    let t155 = s2 * p20;
-    let t156 = p6 * t79;
-    let t157 = c3 * t151;
-    let t158 = t4 * c2 * p18;
-    let t159 = T::fma(t35, t4, t157);
-    let t160 = -k2 * t151;
-    let t161 = -s3 * t156;
-    let t162 = t151 + t105;
-    let t163 = p41 * t162;
-    let t164 = T::fma(c5, t162, -s3);
-    let t165 = T::fma(-t27, t96, c4 * t162);
-    let t166 = T::fma(-t72, t68, t158 + t121);
-    let t167 = -k2 * t115;
-    let t168 = qd1 * t166;
-    let t169 = k4 * t154;
-    let t170 = k2 * t154;
-    let t171 = s5 * p11;
-    let t172 = s6 * p6;
-    let t173 = t65 * t132;
-    let t174 = s2 * t107;
-    let t175 = t7 * t150;
-    let t176 = p21 * t112;
-    let t177 = -k2 * t19;
-    let t178 = s5 * (t62 - t172);
-    let t179 = k2 * t74;
-    let t180 = t82 - t18;
-    let t181 = t65 - t74;
-    let t182 = -k2 * t74;
-    let t183 = t89 + t182;
-    let t184 = -k4 * t74;
-    let t185 = T::fma(k4, t65, t184);
-    let t186 = k4 * t74;
-    let t187 = t90 + t186;
-    let t188 = k8 * t74;
-    let t189 = t188 + t91;
-    let t190 = t65 + t182;
-    let t191 = T::fma(s5, t190, -t19);
-    let t192 = t186 + t91;
-    let t193 = t179 - t65;
-    let t194 = p14 * t180;
-    let t195 = T::fma(t10, t21, k2 * c6 * t22);
-    let t196 = T::fma(c2, t119, s2 * t181);
-    let t197 = T::fma(t46, t18, t128);
-    let t198 = p17 * t180;
-    let t199 = -k2 * t173;
-    let t200 = T::fma(c5, t14, t199);
-    let t201 = k2 * t173;
-    let t202 = c3 * p22;
-    let t203 = c5 * p40;
-    let t204 = s5 * p15;
-    let t205 = t0 * s3;
-    let t206 = s6 * p11;
-    let t207 = p5 * t107;
-    let t208 = p33 * t150;
-    let t209 = t98 * t112;
-    let t210 = k2 * t70;
-    let t211 = -k2 * t70;
-    let t212 = t0 - t70;
-    let t213 = -t79 * t202;
-    let t214 = k2 * t105;
-    let t215 = -k2 * t105;
-    let t216 = T::fma(p6, s3, p24 + t97 + t202);
-    let t217 = T::fma(-t107, t68, t209);
-    let t218 = t112 * t202;
-    let t219 = T::fma(c6, t119, -t205);
-    let t220 = qd1 * t217;
-    let t221 = T::fma(
-        -t112,
-        t68,
-        T::fma(-t107, t98, T::fma(c2, p45 - t142, (-p46) * s2)),
-    );
-    let t222 = p5 * t212;
-    let t223 = -t105 - t151;
-    let t224 = T::fma(c5, -t105 + t160, s3);
-    let t225 = T::fma(k2, t151, t214);
-    let t226 = T::fma(c5, t225, -s3);
-    let t227 = s6 * t226;
-    let t228 = T::fma(c4, -t151 + t215, t96);
-    let t229 = c5 * (t160 + t215);
-    let t230 = s3 + t229;
-    let t231 = T::fma(c4, t151 + t214, -t96);
-    let t232 = T::fma(c5, t223, s3);
-    let t233 = T::fma(c6, t228, t226 * t0);
-    let t234 = s6 * p11 * t223;
-    let t235 = c6 * c5;
-    let t236 = t0 * c3;
-    let t237 = s3 * p21;
-    let t238 = s4 * p33;
-    let t239 = p16 * t107;
-    let t240 = p40 * t21;
-    let t241 = p38 * t29;
-    let t242 = s5 * t235;
-    let t243 = k2 * t71;
-    let t244 = -k2 * t71;
-    let t245 = -k2 * t78;
-    let t246 = k2 * t78;
-    let t247 = -t3 - t71;
-    let t248 = p23 * t247;
-    let t249 = t247 * t67;
-    let t250 = T::fma(c6, t181, t236);
-    let t251 = s3 * p22 * t247;
-    let t252 = T::fma(-t26, t239, T::fma(t26, t198, (-t26) * t241));
-    let t253 = qd2 * t252;
-    let t254 = T::fma(p37, t4, T::fma(p15, t79, T::fma(p11, t247, -t176 + t110)));
-    let t255 = qd6 * t254;
-    let t256 = qd3 * t254;
-    let t257 = T::fma(-t247, t68, -t158 - t121);
-    let t258 = qd1 * t257;
-    let t259 = T::fma(
-        -t107,
-        t202,
-        T::fma(
-            c3,
-            t176,
-            T::fma(
-                -t107,
-                t97,
-                T::fma(
-                    t112,
-                    t67,
-                    T::fma(
-                        p15,
-                        t250,
-                        T::fma(
-                            p11,
-                            t93,
-                            T::fma(
-                                -s3,
-                                t137,
-                                T::fma(
-                                    p5,
-                                    t134,
-                                    T::fma(-p37, t162, T::fma(-p24, t107, p23 * t112)),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t260 = c5 * c3;
-    let t261 = c6 * p16;
-    let t262 = s5 * t131;
-    let t263 = s4 * p41;
-    let t264 = c4 * p34;
-    let t265 = s6 * p14;
-    let t266 = t21 * t66;
-    let t267 = t12 - t25;
-    let t268 = k2 * t264;
-    let t269 = t27 * t260;
-    let t270 = t78 - t260;
-    let t271 = t267 * p38;
-    let t272 = p16 * t267;
-    let t273 = qd5 * T::fma(s6, T::fma(-k2, t265, t146), k2 * t69);
-    let t274 = s5 * (t261 - t152);
-    let t275 = t267 * T::fma(-p38, c5, t274);
-    let t276 = T::fma(c2, t162, s2 * t270);
-    let t277 = s4 * qd2 * t275;
-    let t278 = s4 * qd4 * t275;
-    let t279 = p17 * t267;
-    let t280 = T::fma(c6, t196, t267 * t0);
-    let t281 = p16 * t280;
-    let t282 = T::fma(-t107, t272, T::fma(t267, t198, (-t271) * t29));
-    let t283 = T::fma(-t112, t272, t107 * t279);
-    let t284 = qd4 * t283;
-    let t285 = qd2 * t283;
-    let t286 = T::fma(-t79, t272, T::fma(t72, t279, (-t271) * t4));
-    let t287 = qd4 * t286;
-    let t288 = T::fma(c2, t270, s2 * t223);
-    let t289 = p18 * t288;
-    let t290 = t260 - t78;
-    let t291 = T::fma(c4, -t260 + t246, -t65);
-    let t292 = p18 * t290;
-    let t293 = T::fma(s2, t162, c2 * t290);
-    let t294 = T::fma(p17 * c6, t293, p16 * s6 * t293);
-    let t295 = qd6 * t294;
-    let t296 = qd5 * t294;
-    let t297 = k0_5 * qd2 * t294;
-    let t298 = T::fma(c2, t223, s2 * t290);
-    let t299 = T::fma(p18, t129, T::fma(t276, t152, t298 * t261));
-    let t300 = qd2 * t299;
-    let t301 = c3 * p21;
-    let t302 = s6 * c5;
-    let t303 = c6 * p11;
-    let t304 = s4 * p42;
-    let t305 = s5 * p7;
-    let t306 = s5 * t302;
-    let t307 = T::fma(c4, t72, -t302);
-    let t308 = t303 + t135;
-    let t309 = t303 + t135 - p41;
-    let t310 = s5 * t308 * qd6;
-    let t311 = T::fma(c6, -t20 - t301 - t67 - p23, s6 * t216);
-    let t312 = s5 * t311;
-    let t313 = T::fma(c6, t216, s6 * (p23 + t20 + t301 + t67)) * t29;
-    let t314 = t247 * t20;
-    let t315 = t247 * t301;
-    let t316 = c6 * p15;
-    let t317 = s6 * p22;
-    let t318 = s5 * p25;
-    let t319 = s4 * p34;
-    let t320 = p48 + t318;
-    let t321 = T::fma(s4, t320, T::fma(p43, c4, -p44));
-    let t322 = -k2 * t73;
-    let t323 = k2 * t73;
-    let t324 = k2 * t106;
-    let t325 = -t106 - t22;
-    let t326 = p23 * t325;
-    let t327 = T::fma(k2, t22, t324);
-    let t328 = -t96 - t77;
-    let t329 = T::fma(c2, t328, s2 * t86);
-    let t330 = t67 * t325;
-    let t331 = s3 * p22 * t325;
-    let t332 = p5 * t325;
-    let t333 = s3 * t332;
-    let t334 = T::fma(c2, t181, s2 * t328);
-    let t335 = T::fma(t26, t0, c6 * t334);
-    let t336 = T::fma(p15, t112, T::fma(p11, t325, -t102 + t84 + t178));
-    let t337 = qd6 * t336;
-    let t338 = T::fma(-t180, t97, T::fma(s2, t142 - p45, T::fma(-p46, c2, -t330)));
-    let t339 = t316 - t206;
-    let t340 = t206 - t316;
-    let t341 = T::fma(-k2, t316, T::fma(k2, t206, k2 * p40));
-    let t342 = T::fma(c5, t340, (-p37) * s5);
-    let t343 = qd6 * t342;
-    let t344 = T::fma(s5, t340, p37 * c5);
-    let t345 = qd4 * t342;
-    let t346 = t339 * qd6;
-    let t347 = T::fma(c6, t328, t205);
-    let t348 = T::fma(-t325, t68, -t209);
-    let t349 = qd1 * t348;
-    let t350 = p17 * T::fma(s6, t329, t267 * t3);
-    let t351 = t281 + t350;
-    let t352 = qd6 * t351;
-    let t353 = qd4
+    let t30 = T::fma(-pg7, s6, pg6 * c6);
+    let t31 = qd2 * qd2;
+    let t32 = -k2 * p21;
+    let t33 = -k2 * p23;
+    let t34 = -k4 * p41;
+    let t35 = -k2 * p25;
+    let t36 = -k2 * p32;
+    let t37 = -k2 * p48;
+    let t38 = p5 * c6;
+    let t39 = k2 * p27;
+    let t40 = -k2 * p22;
+    let t41 = -k2 * p40;
+    let t42 = -k2 * p5;
+    let t43 = -k2 * p41;
+    let t44 = -k2 * p7;
+    let t45 = -k2 * p6;
+    let t46 = -k2 * t4;
+    let t47 = p5 * s4;
+    let t48 = -k2 * p24;
+    let t49 = -k2 * p42;
+    let t50 = p5 * s6;
+    let t51 = p1 * s2;
+    let t52 = -k2 * p33;
+    let t53 = qd6 * qd6;
+    let t54 = p18 + p38;
+    let t55 = p5 * c4;
+    let t56 = p18 - p38;
+    let t57 = T::fma(-p21, c5, p15);
+    let t58 = T::fma(pg5, s5, c5 * t30);
+    let t59 = s5 * t30;
+    let t60 = -pg5 * c5;
+    let t61 = p38 - p18;
+    let t62 = c6 * p14;
+    let t63 = s5 * p15;
+    let t64 = c4 * c3;
+    let t65 = c5 * p11;
+    let t66 = s4 * p6;
+    let t67 = s6 * p12;
+    let t68 = s2 * p16;
+    let t69 = t4 * p13;
+    let t70 = s4 * t63;
+    let t71 = k2 * t65;
+    let t72 = c6 * t63;
+    let t73 = -k4 * t63;
+    let t74 = k8 * t62;
+    let t75 = T::fma(k4, t67, t74);
+    let t76 = -k2 * t68;
+    let t77 = -k4 * t65;
+    let t78 = t11 + t77;
+    let t79 = k2 * t67;
+    let t80 = k4 * t62;
+    let t81 = t79 + t80;
+    let t82 = s5 * t81;
+    let t83 = -k2 * t65;
+    let t84 = t11 + t83;
+    let t85 = k2 * t68;
+    let t86 = k4 * t65;
+    let t87 = s6 * (t40 + t86);
+    let t88 = -k2 * t67;
+    let t89 = -k4 * t62;
+    let t90 = t88 + t89;
+    let t91 = s5 * t90;
+    let t92 = s6 * t84;
+    let t93 = s4 * T::fma(c6, t81, t16);
+    let t94 = c4 * t63;
+    let t95 = k2 * t63;
+    let t96 = -k2 * t63;
+    let t97 = t74 + t79;
+    let t98 = k2 * t66;
+    let t99 = -k8 * t62;
+    let t100 = t88 + t99;
+    let t101 = s4 * t100;
+    let t102 = t12 + t85;
+    let t103 = c5 * t62;
+    let t104 = c4 * t62;
+    let t105 = s5 * t84;
+    let t106 = T::fma(s3, t102, t26);
+    let t107 = -k2 * t62;
+    let t108 = s6 * t66;
+    let t109 = t71 - p22;
+    let t110 = s6 * t109;
+    let t111 = k2 * t62;
+    let t112 = t67 + t111;
+    let t113 = s5 * t112;
+    let t114 = p22 - t65;
+    let t115 = t89 - t67;
+    let t116 = s6 * t115;
+    let t117 = t28 + t116 - p37;
+    let t118 = c5 * t117;
+    let t119 = p37 + t28 + t116;
+    let t120 = k4 * t63;
+    let t121 = s6 * (p22 + t83);
+    let t122 = t107 - t67;
+    let t123 = s5 * t122;
+    let t124 = t65 - p22;
+    let t125 = t67 + t80;
+    let t126 = s5 * t125;
+    let t127 = s6 * t78;
+    let t128 = s4 * T::fma(c6, t90, t52);
+    let t129 = -k2 * t66;
+    let t130 = c3 * (p25 + t72);
+    let t131 = T::fma(c6, t112, p33);
+    let t132 = s6 * t125;
+    let t133 = t4 * t62;
+    let t134 = s4 * t115;
+    let t135 = s4 * T::fma(c6, t122, -p33);
+    let t136 = t88 + t107;
+    let t137 = t79 + t111;
+    let t138 = s4 * t131;
+    let t139 = s6 * t124;
+    let t140 = s4 * t125;
+    let t141 = -t68 - p23;
+    let t142 = s5 * t124;
+    let t143 = T::fma(s3, t141, -p5);
+    let t144 = c6 * p12;
+    let t145 = s6 * p11;
+    let t146 = c2 * qd2;
+    let t147 = t5 * p14;
+    let t148 = s5 * t144;
+    let t149 = -k2 * t144;
+    let t150 = k2 * t145;
+    let t151 = T::fma(k4, p40, k4 * t145);
+    let t152 = s5 * t151;
+    let t153 = k4 * t144;
+    let t154 = k2 * t144;
+    let t155 = -k2 * t145;
+    let t156 = t155 + t41;
+    let t157 = t20 + t150;
+    let t158 = s5 * t157;
+    let t159 = s5 * t156;
+    let t160 = s4 * t144;
+    let t161 = T::fma(-k4, p40, (-k4) * t145);
+    let t162 = s5 * t161;
+    let t163 = -k2 * t21;
+    let t164 = c3 * (p48 - t145);
+    let t165 = p40 + t145;
+    let t166 = s5 * t165;
+    let t167 = -t68 - t21 - p23;
+    let t168 = s6 * p14;
+    let t169 = c6 * p15;
+    let t170 = c5 * p33;
+    let t171 = p11 * t29;
+    let t172 = k4 * t168;
+    let t173 = -k4 * t168;
+    let t174 = -k2 * t169;
+    let t175 = k2 * t168;
+    let t176 = -k2 * t47;
+    let t177 = -k2 * t168;
+    let t178 = -k2 * t170;
+    let t179 = k2 * t170;
+    let t180 = k2 * t169;
+    let t181 = k2 * t47;
+    let t182 = -t28 - p37 + t132;
+    let t183 = p37 - t28 + t132;
+    let t184 = s5 * t183;
+    let t185 = t169 - t145;
+    let t186 = t172 + t149;
+    let t187 = c5 * t186;
+    let t188 = s5 * t186;
+    let t189 = c6 * t186;
+    let t190 = c4 * T::fma(k2, p34, t189);
+    let t191 = t173 + t154;
+    let t192 = s5 * t191;
+    let t193 = t20 + t150 + t174;
+    let t194 = T::fma(s5, t193, t35);
+    let t195 = c5 * t191;
+    let t196 = t149 + t175;
+    let t197 = c5 * t196;
+    let t198 = t154 + t177;
+    let t199 = c5 * t198;
+    let t200 = t144 + t177;
+    let t201 = c5 * t200;
+    let t202 = c6 * t200;
+    let t203 = s5 * t200;
+    let t204 = c6 * t191;
+    let t205 = t155 + t180;
+    let t206 = s5 * t205;
+    let t207 = s5 * t196;
+    let t208 = t175 - t144;
+    let t209 = s5 * t208;
+    let t210 = c4 * (t202 - p34);
+    let t211 = c5 * t208;
+    let t212 = c6 * t208;
+    let t213 = T::fma(s6, t198, k2 * t147);
+    let t214 = s4 * t213;
+    let t215 = p36 + t212;
+    let t216 = c4 * t213;
+    let t217 = s5 * t198;
+    let t218 = c4 * (p34 + t212);
+    let t219 = t145 - t169;
+    let t220 = t169 - t145 - p40;
+    let t221 = T::fma(s5, t220, p25);
+    let t222 = t150 + t174;
+    let t223 = t144 - t168;
+    let t224 = t168 - t144;
+    let t225 = c5 * t224;
+    let t226 = T::fma(-k2, t147, s6 * t196);
+    let t227 = T::fma(s6, t224, -t147);
+    let t228 = t187 + t73;
+    let t229 = c6 * t228;
+    let t230 = c6 * (t195 + t95);
+    let t231 = t197 + t96;
+    let t232 = c5 * t231;
+    let t233 = t95 + t199;
+    let t234 = t95 + t201;
+    let t235 = c6 * t234;
+    let t236 = c5 * t233;
+    let t237 = t154 + t177 + t236;
+    let t238 = t118 + t206;
+    let t239 = c6 * (t96 + t211);
+    let t240 = c6 * (t211 - t63);
+    let t241 = T::fma(s5, t222, c5 * t183);
+    let t242 = T::fma(c5, t222, s5 * t117);
+    let t243 = T::fma(c5, t205, t184);
+    let t244 = T::fma(c5, t223, t63);
+    let t245 = c5 * t244;
+    let t246 = -t63 + t225;
+    let t247 = s5 * p11;
+    let t248 = s6 * p15;
+    let t249 = s3 * p6;
+    let t250 = s2 * p17;
+    let t251 = c3 * t29;
+    let t252 = c2 * p49;
+    let t253 = c4 * p34;
+    let t254 = k2 * t250;
+    let t255 = t13 + t254;
+    let t256 = k4 * t248;
+    let t257 = -k2 * t38;
+    let t258 = k2 * t38;
+    let t259 = -k2 * t248;
+    let t260 = k2 * t248;
+    let t261 = -k2 * t247;
+    let t262 = -k2 * t250;
+    let t263 = k2 * t247;
+    let t264 = t17 + t259;
+    let t265 = s5 * t264;
+    let t266 = t260 + t43;
+    let t267 = s5 * t266;
+    let t268 = k4 * t247;
+    let t269 = -t250 - t249 - p24;
+    let t270 = k2 * t249;
+    let t271 = -k2 * t249;
+    let t272 = p41 - t248;
+    let t273 = s5 * t272;
+    let t274 = -t250 - p24;
+    let t275 = t248 - p41;
+    let t276 = -k4 * t247;
+    let t277 = c6 * T::fma(c5, t90, t261);
+    let t278 = c6 * T::fma(c5, t81, t263);
+    let t279 = T::fma(c5, t97, t263);
+    let t280 = c6 * T::fma(c5, t122, -t247);
+    let t281 = T::fma(c3, t124, -t250 - t249 - p24);
+    let t282 = T::fma(c5, t112, t247);
+    let t283 = p37 * t251;
+    let t284 = p12 * t251;
+    let t285 = c4 * (t277 + t265 + t178 + t49);
+    let t286 = c4 * (t18 + t278 + t267 + t179);
+    let t287 = t278 + t267 + t179;
+    let t288 = c4
         * T::fma(
-            t6,
-            t341,
-            s5
-                * T::fma(
-                    s5,
-                    T::fma(-k2, p40, (-k2) * t206),
-                    T::fma(c6, T::fma(k2, t204, c5 * T::fma(-k4, t265, t146)), t145),
-                ),
+            k4,
+            p42,
+            T::fma(k4, t170, T::fma(s5, t256 + t34, c6 * T::fma(c5, t75, t268))),
         );
-    let t354 = T::fma(t329, t152, T::fma(t196, t261, t289));
-    let t355 = qd5 * t354;
-    let t356 = T::fma(p18, t329, T::fma(t293, t152, t288 * t261));
-    let t357 = T::fma(
-        p18,
-        t298,
-        T::fma(p17, t130, T::fma(p16, t335, T::fma(p20, t267, p19 * t26))),
+    let t289 = -t170 + t280 + t273;
+    let t290 = t277 + t265 + t178;
+    let t291 = s6 * p22;
+    let t292 = c5 * p15;
+    let t293 = s4 * p33;
+    let t294 = c6 * p11;
+    let t295 = s5 * c3;
+    let t296 = s2 * p18;
+    let t297 = c4 * s3;
+    let t298 = t22 * qd2;
+    let t299 = k2 * t292;
+    let t300 = -k2 * t296;
+    let t301 = -k2 * t292;
+    let t302 = t10 + t301;
+    let t303 = -k2 * t294;
+    let t304 = k2 * t294;
+    let t305 = k2 * t296;
+    let t306 = p21 - t292;
+    let t307 = k4 * t292;
+    let t308 = t292 - p21;
+    let t309 = k2 * t291;
+    let t310 = -k4 * t292;
+    let t311 = t299 + t188 + t32;
+    let t312 = c6 * t311;
+    let t313 = p21 + t203 - t292;
+    let t314 = c6 * t313;
+    let t315 = t294 + t248;
+    let t316 = t17 + t259 + t303;
+    let t317 = s4 * t316;
+    let t318 = t260 + t304 + t43;
+    let t319 = s4 * t318;
+    let t320 = s4 * T::fma(s5, t318, t18);
+    let t321 = s4 * T::fma(s5, t316, t49);
+    let t322 = t294 + t248 - p41;
+    let t323 = p41 - t248 - t294;
+    let t324 = s4 * t322;
+    let t325 = s4 * t323;
+    let t326 = c5 * p40;
+    let t327 = s4 * p7;
+    let t328 = c6 * p6;
+    let t329 = s5 * s3;
+    let t330 = s2 * p49;
+    let t331 = c3 * p22;
+    let t332 = c4 * p11;
+    let t333 = t29 * qd2;
+    let t334 = -k4 * t326;
+    let t335 = k4 * t326;
+    let t336 = -k2 * t326;
+    let t337 = -k2 * t50;
+    let t338 = -k2 * t328;
+    let t339 = k2 * t50;
+    let t340 = k2 * t328;
+    let t341 = t339 + t340;
+    let t342 = k2 * t326;
+    let t343 = p24 + t249 + t250 + t331;
+    let t344 = s6 * p6;
+    let t345 = c6 * p16;
+    let t346 = s5 * p7;
+    let t347 = c5 * p13;
+    let t348 = c3 * p11;
+    let t349 = -k2 * t347;
+    let t350 = k2 * t344;
+    let t351 = -k2 * t344;
+    let t352 = k2 * t347;
+    let t353 = -k2 * t346;
+    let t354 = k2 * t346;
+    let t355 = t14 + t347;
+    let t356 = s5 * (t38 - t344);
+    let t357 = t230 + t159 + t352;
+    let t358 = t349 + t229 + t152;
+    let t359 = t347 + t159 + t235;
+    let t360 = T::fma(t4, t193, s5 * t357);
+    let t361 = T::fma(c6, t195 + t120, t352 + t162);
+    let t362 = s4 * T::fma(c5, t361, -p34 + t204);
+    let t363 = T::fma(t4, t155 + t41 + t180, s5 * T::fma(c6, t187 + t96, t349 + t158));
+    let t364 = s3 * t363;
+    let t365 = c4 * t359;
+    let t366 = t158 + t239 - t347;
+    let t367 = c5 * t366;
+    let t368 = c5 * (t14 + t347 + t159 + t235);
+    let t369 = c4 * t366;
+    let t370 = -t347 + t240 + t166;
+    let t371 = s5 * (t257 + t350);
+    let t372 = t258 + t351;
+    let t373 = t344 - t38;
+    let t374 = s6 * p16;
+    let t375 = c6 * p17;
+    let t376 = s5 * p13;
+    let t377 = c5 * p7;
+    let t378 = s4 * s3;
+    let t379 = s2 * p19;
+    let t380 = c4 * p6;
+    let t381 = c3 * p15;
+    let t382 = t3 * p11;
+    let t383 = -k2 * t376;
+    let t384 = k2 * t377;
+    let t385 = k2 * t376;
+    let t386 = T::fma(k2, t375, k2 * t374);
+    let t387 = s4 * t386;
+    let t388 = t374 + t375;
+    let t389 = -t374 - t375;
+    let t390 = s4 * t388;
+    let t391 = s4 * t389;
+    let t392 = T::fma(-k2, t375, (-k2) * t374);
+    let t393 = T::fma(
+        s5,
+        T::fma(c5, t161, T::fma(c6, t188 + t307, -t376)),
+        t69 + t204 - p36,
     );
-    let t358 = T::fma(p18, t334, T::fma(t298, t152, t276 * t261));
-    let t359 = qd5 * t358;
-    let t360 = qd3 * t358;
-    let t361 = k0_5 * qd2 * t358;
-    let t362 = t325 * t301;
-    let t363 = T::fma(t162, t316, T::fma(-p37, t86, t313 + t234));
-    let t364 = qd1 * t363;
-    let t365 = T::fma(
-        p15,
-        t93,
+    let t394 = T::fma(
+        s5,
+        T::fma(c5, t151, T::fma(c6, t192 + t310, t376)),
+        p36 - t69 + t189,
+    );
+    let t395 = T::fma(c6, t10 + t301 + t192, t87 + t385 + t335);
+    let t396 = T::fma(c6, t292 + t209 - p21, t336 - t376 + t121);
+    let t397 = T::fma(c6, t188 + t32 + t307, t334 - t376 + t127);
+    let t398 = T::fma(
+        c5,
+        t35 - t347,
+        T::fma(s5, T::fma(c6, t10 + t192 + t310, t376 + t87 + t335), -p36),
+    );
+    let t399 = s6 * p17;
+    let t400 = c6 * p23;
+    let t401 = s5 * p18;
+    let t402 = c5 * p41;
+    let t403 = s3 * p7;
+    let t404 = s4 * p11;
+    let t405 = c3 * p21;
+    let t406 = k2 * t400;
+    let t407 = -k2 * t400;
+    let t408 = -t68 - t21 - p23 - t405;
+    let t409 = s6 * t408;
+    let t410 = T::fma(c6, t408, s6 * t343);
+    let t411 = T::fma(k2, t345, (-k2) * t399);
+    let t412 = s5 * t411;
+    let t413 = T::fma(-k2, t345, k2 * t399);
+    let t414 = s2 * t413;
+    let t415 = T::fma(-k2, t401, c5 * t413);
+    let t416 = c4 * t415;
+    let t417 = s5 * t413;
+    let t418 = t345 - t399;
+    let t419 = T::fma(c5, t418, t401);
+    let t420 = t399 - t345;
+    let t421 = T::fma(c5, t420, -t401);
+    let t422 = s5 * t418;
+    let t423 = c5 * t411;
+    let t424 = T::fma(s5, t54, t423);
+    let t425 = T::fma(k2, t401, t423);
+    let t426 = s5 * t420;
+    let t427 = T::fma(c2, T::fma(c4, t389, T::fma(s4, t421, p45)), (-p46) * s2);
+    let t428 = T::fma(c4, t421, p19 + t390);
+    let t429 = T::fma(c4, t419, t391 - p19);
+    let t430 = s3 * t429;
+    let t431 = T::fma(t386, t1, s4 * t411);
+    let t432 = T::fma(t389, t1, s4 * t420);
+    let t433 = T::fma(c4, t413, t386 * t22);
+    let t434 = T::fma(c4, t411, t392 * t22);
+    let t435 = T::fma(t388, t329, c3 * t432);
+    let t436 = T::fma(
+        c2,
+        T::fma(t388, t295, s3 * T::fma(t388, t1, s4 * t418)),
+        s2 * t435,
+    );
+    let t437 = s6 * p24;
+    let t438 = s5 * p21;
+    let t439 = c5 * p18;
+    let t440 = s4 * p22;
+    let t441 = c3 * p25;
+    let t442 = -k2 * t439;
+    let t443 = -k2 * t437;
+    let t444 = k2 * t437;
+    let t445 = k2 * t438;
+    let t446 = k2 * t439;
+    let t447 = -k2 * t438;
+    let t448 = T::fma(-k2, t72, t35);
+    let t449 = s5 * T::fma(k2, t72, t14);
+    let t450 = -t72 - p25;
+    let t451 = s5 * t450;
+    let t452 = T::fma(
+        c5,
+        T::fma(p25, c4, t293 + t344),
         T::fma(
-            p11,
-            T::fma(c6, t86, -t236),
-            t326 + t114 + t330 + t333 - t148 + t126 + t362 - t218,
+            s5,
+            T::fma(c4, t291, T::fma(s4, t275, -p7)),
+            T::fma(
+                c6,
+                T::fma(c4, t175 - t144 - t438, T::fma(s4, t282, (-p5) * c5)),
+                p36 * c4,
+            ),
         ),
     );
-    let t366 = c5 * p33;
-    let t367 = c3 * p25;
-    let t368 = s5 * p41;
-    let t369 = s4 * p43;
-    let t370 = k2 * t369;
-    let t371 = -k2 * t366;
-    let t372 = k2 * t366;
-    let t373 = -t366 + t368;
-    let t374 = T::fma(-k2, t368, t17 + t372);
-    let t375 = c5 * (-t103 - t104);
-    let t376 = qd3
+    let t453 = T::fma(s2, t411, t443 + t406);
+    let t454 = T::fma(k2, p20, t417 + t446);
+    let t455 = t422 - t439 - p20;
+    let t456 = c3 * t455;
+    let t457 = t412 + t442;
+    let t458 = t422 - t439;
+    let t459 = p20 + t439 + t426;
+    let t460 = t439 + t426;
+    let t461 = T::fma(s2, t420, t437 - t400);
+    let t462 = T::fma(s3, t421, t460 * t64);
+    let t463 = T::fma(c2, T::fma(t458, t297, c3 * t421), s2 * t462);
+    let t464 = T::fma(s3, t455, c3 * t428);
+    let t465 = T::fma(c3, t459, s3 * t428);
+    let t466 = T::fma(c2, t464, s2 * t465);
+    let t467 = s5 * p25;
+    let t468 = s4 * p42;
+    let t469 = c6 * p21;
+    let t470 = -k2 * t469;
+    let t471 = k2 * t103;
+    let t472 = T::fma(-k2, t103, t261);
+    let t473 = T::fma(
+        c5,
+        T::fma(c6, t299 + t209 - p21, t336 - t376 + t121),
+        t145 - p48 - t169 - t467,
+    );
+    let t474 = s5 * p33;
+    let t475 = c5 * s3;
+    let t476 = s4 * qd5;
+    let t477 = s6 * p23;
+    let t478 = c6 * p24;
+    let t479 = k2 * t474;
+    let t480 = -k2 * t474;
+    let t481 = k2 * t477;
+    let t482 = k2 * t478;
+    let t483 = T::fma(c5, t275, T::fma(c6, t65 + t123, -t474));
+    let t484 = T::fma(c4, T::fma(c5, t264, T::fma(c6, t82 + t83, t479)), s4 * t360);
+    let t485 = T::fma(
+        k2,
+        t402,
+        T::fma(s6, t302, T::fma(c6, t11 + t82 + t83, T::fma(k2, p43, t479))),
+    );
+    let t486 = s4
         * T::fma(
-            k2 * T::fma(t5, s6, s4 * (t210 - t0)),
-            t204,
-            T::fma(
-                k2 * T::fma(k2 * t5, t235, s4 * T::fma(-k2, t106, t38 * t22)),
-                t149,
-                T::fma(
-                    T::fma(k2 * t5, t302, s4 * t197),
-                    t131,
-                    T::fma(
-                        k2 * T::fma(s4, -t3 + t244, t5 * c6),
-                        t171,
-                        T::fma(
-                            t5,
-                            t374,
-                            T::fma(
-                                s4,
-                                T::fma(
-                                    k2,
-                                    t305,
-                                    T::fma(
-                                        c4,
-                                        T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, t145)),
-                                        s4 * T::fma(k2, t368, t47 + t371),
-                                    ),
-                                ),
-                                T::fma(k2 * p6, t112, k2 * t207),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
+            -k2,
+            p43,
+            T::fma(-k2, t402, T::fma(s6, t299 + t32, T::fma(c6, t71 + t40 + t91, t480))),
         );
-    let t377 = c5 * t65;
-    let t378 = s6 * t290;
-    let t379 = c6 * p21;
-    let t380 = s3 * t74;
-    let t381 = s4 * p37;
-    let t382 = t28 + t381 + t64;
-    let t383 = k2 * t377;
-    let t384 = -k2 * t377;
-    let t385 = T::fma(t54, t132, t384);
-    let t386 = T::fma(t31, t132, t383);
-    let t387 = T::fma(t15, t132, t384);
-    let t388 = -k4 * t380;
-    let t389 = -k2 * t380;
-    let t390 = T::fma(s5, t50, t389);
-    let t391 = T::fma(s5, t382, T::fma(p22, t212, T::fma(-p21, t72, t113 + t109)));
-    let t392 = T::fma(
-        t26,
-        t142,
-        T::fma(p17, T::fma(t112, t23, s2 * t134), p16 * T::fma(t107, t23, s3 * t174)),
-    );
-    let t393 = qd3 * t392;
-    let t394 = qd2 * t392;
-    let t395 = T::fma(
-        c3,
-        t109,
+    let t487 = T::fma(s6, t306, T::fma(c6, p22 + t113 - t65, p43 + t402 + t474));
+    let t488 = T::fma(s6, t308, T::fma(c6, t65 - p22 + t123, -t474 - t402 - p43));
+    let t489 = c3 * t488;
+    let t490 = s4 * t485;
+    let t491 = s4 * t487;
+    let t492 = T::fma(
+        s3,
+        T::fma(c5, t272, T::fma(c6, t113 - t65, t474)),
         T::fma(
-            c3,
-            t113,
-            T::fma(t96, t381, t248 + t83 + t314 + t161 + t249 + t127 + t315 + t213),
+            t289,
+            t64,
+            s4 * T::fma(c3, t215, T::fma(c5, p32 + t441 + t296 + t403, s5 * t410)),
         ),
     );
-    let t396 = qd1 * t395;
-    let t397 = T::fma(k2, t317, (-k2) * t379);
-    let t398 = t317 - t379;
-    let t399 = T::fma(
-        T::fma(-k4, t106, -t22),
-        t204,
+    let t493 = T::fma(
+        c4,
+        t487,
         T::fma(
-            k2 * T::fma(t15, t0, -t70),
-            t149,
-            T::fma(
-                -t125,
-                t131,
-                T::fma(
-                    T::fma(k4, t82, -t18),
-                    t171,
-                    T::fma(
-                        c4,
-                        t373,
-                        s4
-                            * T::fma(
-                                c5,
-                                t143,
-                                s5 * T::fma(k4, t203, T::fma(p13, s5, t379 - t317)),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t400 = qd4 * t399;
-    let t401 = qd3 * t399;
-    let t402 = T::fma(
-        k2 * t107,
-        t149,
-        T::fma(
-            t180,
-            t131,
+            s4,
             T::fma(
                 c5,
-                T::fma(p25, c4, -t62 + t172 + t238),
-                T::fma(s5, T::fma(c4, t398, T::fma(s4, t309, -p7)), p36 * c4),
+                T::fma(c6, p21 + t301 + t203, t376 + t110 + t342),
+                p48 + t169 + t467 - t145,
             ),
+            -p44,
         ),
     );
-    let t403 = s4 * t133;
-    let t404 = s6 * t6;
-    let t405 = s5 * t1;
-    let t406 = c5 * p11;
-    let t407 = -t24 - t23;
-    let t408 = T::fma(p17, T::fma(t407, t0, c6 * t129), p16 * t130);
-    let t409 = qd6 * t408;
-    let t410 = qd3 * t408;
-    let t411 = k0_5 * qd2 * t408;
-    let t412 = T::fma(-t407, t239, T::fma(t407, t198, (-t407) * t241));
-    let t413 = qd4 * t412;
-    let t414 = qd2 * t412;
-    let t415 = T::fma(p17, t335, p16 * T::fma(t407, t3, s6 * t334));
-    let t416 = qd2 * t415;
-    let t417 = T::fma(p20, t407, T::fma(p19, t267, t281 + t350 + t289));
-    let t418 = qd3 * t417;
-    let t419 = c6 * t82;
-    let t420 = c4 * s3;
-    let t421 = s6 * p12;
-    let t422 = s5 * p33;
-    let t423 = c5 * p18;
-    let t424 = t25 - t12;
-    let t425 = T::fma(c4, t10, (-k2) * t419);
-    let t426 = T::fma(-k2, t149, -t421);
-    let t427 = t0 * t424;
-    let t428 = T::fma(t424, t3, s6 * t196);
-    let t429 = T::fma(
-        p15,
-        t94,
-        T::fma(
-            k2 * p14 * s5,
-            t195,
-            T::fma(-p12 * s5, t425, T::fma(p11, T::fma(t52, t3, -t71), -t176 + t110)),
-        ),
-    );
-    let t430 = qd4 * t429;
-    let t431 = qd3 * t429;
-    let t432 = T::fma(s5, -t261 + t152, t423);
-    let t433 = c2 * (t274 - t423);
-    let t434 = T::fma(p17, t280, p16 * t428);
-    let t435 = T::fma(p18 * t424, t21, T::fma(p17 * s5, t427, s5 * t3 * t272));
-    let t436 = qd5 * t435;
-    let t437 = qd2 * t435;
-    let t438 = s4 * c2 * qd1 * t432;
-    let t439 = s4 * qd1 * t433;
-    let t440 = T::fma(
-        p17,
-        T::fma(t325, t25, c3 * t174),
-        p16 * T::fma(c2, t134, t180 * t12),
-    );
-    let t441 = qd6 * t440;
-    let t442 = qd2 * t440;
-    let t443 = T::fma(
-        qd6,
-        t217,
-        T::fma(
-            qd5 * c2 * s4,
-            t432,
-            T::fma(
-                qd4,
-                t166,
-                T::fma(
-                    qd2,
-                    t338,
-                    qd1
-                        * T::fma(
-                            k2 * c2,
-                            t292,
-                            T::fma(
-                                k2 * t120,
-                                t68,
-                                T::fma(
-                                    k2 * t347,
-                                    t98,
-                                    T::fma(
-                                        s2,
-                                        T::fma(k2 * p49, s2, -p3),
-                                        c2
-                                            * T::fma(
-                                                -k2 * p1,
-                                                s2,
-                                                T::fma(k2 * p20, c3, p28 + t43 + t44),
-                                            ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t444 = T::fma(s5, p41 - t135, T::fma(c6, T::fma(c5, t426, -t171), -t366));
-    let t445 = qd5 * t444;
-    let t446 = T::fma(c5, t135 - p41, T::fma(c6, T::fma(s5, t426, t406), -t422));
-    let t447 = T::fma(
-        c6,
-        T::fma(p15, c5, -t262),
-        s6 * T::fma(s5, T::fma(k4, t149, t421), -t406),
-    );
-    let t448 = qd5 * t447;
-    let t449 = qd4 * t447;
-    let t450 = T::fma(
-        c4,
-        T::fma(c5, t398, -t318),
-        T::fma(s4, t446, T::fma(-p7, c5, t178)),
-    );
-    let t451 = qd5 * t450;
-    let t452 = c3 * p6;
-    let t453 = s6 * s3;
-    let t454 = c6 * p22;
-    let t455 = s5 * t149;
-    let t456 = c5 * p25;
-    let t457 = T::fma(
-        k2 * t79,
-        t149,
-        T::fma(
-            t72,
-            t131,
-            T::fma(
-                s4,
-                -t456 - p36,
-                T::fma(s5, T::fma(s4, t379 - t317, c4 * t309), p33 * t2),
-            ),
-        ),
-    );
-    let t458 = qd5 * t457;
-    let t459 = qd3 * t457;
-    let t460 = qd3
-        * T::fma(
-            k2 * p40,
-            t63,
-            T::fma(
-                k2 * p15,
-                T::fma(c6, t6 - t11 + t56, t0 * t2),
-                T::fma(
-                    k2 * T::fma(k2, t302, c4 * T::fma(-k2, t3, t244)),
-                    t455,
-                    T::fma(
-                        s5 * T::fma(k2, t5, -k2),
-                        t133,
-                        T::fma(
-                            T::fma(-k2, t235, c4 * T::fma(-k2, t0, t210)),
-                            t262,
-                            T::fma(
-                                k2 * p11,
-                                T::fma(s6, t63, t2 * t3),
-                                T::fma(
-                                    c5,
-                                    t397,
-                                    T::fma(
-                                        c4,
-                                        T::fma(
-                                            c5,
-                                            T::fma(-k2, t263, (-k2) * p7),
-                                            s5 * T::fma(-k2, t238, T::fma(-k2, t172, k2 * t62)),
-                                        ),
-                                        (-k2) * t318,
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t461 = s6 * p21;
-    let t462 = c6 * s3;
-    let t463 = c5 * p41;
-    let t464 = T::fma(
-        p15,
-        T::fma(s6, t387, t266),
-        T::fma(
-            k2 * p14,
-            T::fma(t7, t232, s6 * T::fma(s6, t164, t170)),
-            T::fma(
-                p12,
-                T::fma(s6, T::fma(c6, T::fma(k2, s3, t229), t115), (-s4 * t7) * t96),
-                T::fma(
-                    p11,
-                    T::fma(c6, t385, -t111),
-                    t248 + t83 + t314 + t161 + t249 + t127 + t315 + t213,
-                ),
-            ),
-        ),
-    );
-    let t465 = qd1 * t464;
-    let t466 = s4 * (p43 + t463 + t422);
-    let t467 = -t422 - t463 - p43;
-    let t468 = T::fma(
-        p15,
-        T::fma(t54, t3, t71),
-        T::fma(
-            k2 * s5 * c6,
-            t194,
-            T::fma(
-                -t107,
-                t262,
-                T::fma(c4, t467, T::fma(s4, t144, T::fma(p22, t180, -t108 + t95))),
-            ),
-        ),
-    );
-    let t469 = c4 * (t461 + t454);
-    let t470 = T::fma(c5, t382, s5 * T::fma(s4, t340, t469));
-    let t471 = qd6 * t470;
-    let t472 = qd3 * t470;
-    let t473 = T::fma(
-        p41,
-        T::fma(c4, t260 + t245, t65),
-        T::fma(
-            k2 * t290,
-            t240,
-            T::fma(
-                c3,
-                t108,
-                T::fma(
-                    p15,
-                    T::fma(s6, t291, T::fma(c5, T::fma(-k2, t260, t246), c3) * t3),
-                    T::fma(
-                        T::fma(
-                            c5,
-                            T::fma(-k2, t462, t167),
-                            c4 * T::fma(k2, t76, s3 * T::fma(k4, t70, t38 * t0)),
-                        ),
-                        t149,
-                        T::fma(
-                            t119,
-                            t403,
-                            T::fma(
-                                T::fma(
-                                    c5,
-                                    t154 - t453,
-                                    c4 * T::fma(s3, T::fma(t36, t3, t243), t104),
-                                ),
-                                t131,
-                                T::fma(
-                                    p11,
-                                    T::fma(
-                                        c6,
-                                        t291,
-                                        T::fma(c5, T::fma(k2, t260, t245), -c3) * t0,
-                                    ),
-                                    T::fma(
-                                        s3,
-                                        t207,
-                                        T::fma(
-                                            c3,
-                                            t321,
-                                            T::fma(
-                                                s3,
-                                                T::fma(c4, T::fma(c4, t17 + t372, -t319), t141 - p50),
-                                                T::fma(p33, t105 - t151, t148 + t218),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t474 = T::fma(
-        k2 * p14,
-        t425,
-        T::fma(p12, t195, T::fma(c5, t28 + t64, s5 * T::fma(s4, t339, t469))),
-    );
-    let t475 = qd5 * t474;
-    let t476 = qd3 * t474;
-    let t477 = T::fma(
-        p15,
-        T::fma(t54, t18, -t82),
-        T::fma(
-            k2 * t72,
-            t455,
-            T::fma(
-                -t79,
-                t262,
-                T::fma(
-                    p11,
-                    T::fma(t52, t22, -t106),
-                    T::fma(c4, t144, -t102 + t84 + t466),
-                ),
-            ),
-        ),
-    );
-    let t478 = qd4 * t477;
-    let t479 = T::fma(
-        T::fma(-k4, t105, -t151),
-        t263,
-        T::fma(
-            k2 * t165,
-            t203,
-            T::fma(
-                s3,
-                t102,
-                T::fma(
-                    p15,
-                    T::fma(t453 + t170, t21, c4 * T::fma(k4, t115, c6 * t230)),
-                    T::fma(
-                        T::fma(
-                            t90 + t188,
-                            t3,
-                            s6 * T::fma(c3, T::fma(t5, t46, t27 * t38), t116),
-                        ),
-                        t149,
-                        T::fma(
-                            T::fma(c4, t181, t269),
-                            t133,
-                            T::fma(
-                                T::fma(
-                                    -t65 + t186,
-                                    t0,
-                                    c6 * T::fma(c3, T::fma(t5, t45, t27 * t36), t99),
-                                ),
-                                t131,
-                                T::fma(
-                                    p11,
-                                    T::fma(t462 + t167, t21, c4 * (t227 + t169)),
-                                    T::fma(
-                                        c3,
-                                        t222,
-                                        T::fma(
-                                            s4,
-                                            T::fma(-p34, t150, s3 * (-t422 - p43)),
-                                            T::fma(
-                                                c4,
-                                                T::fma(
-                                                    s3,
-                                                    t320,
-                                                    c3 * T::fma(s4, T::fma(k4, t366, k4 * p42), t264 - t305),
-                                                ),
-                                                t124 + t251,
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t480 = qd1 * t479;
-    let t481 = qd3
-        * T::fma(
-            k2 * t307,
-            t204,
-            T::fma(
-                k2 * p14,
-                T::fma(
-                    t6,
-                    t9 - t7,
-                    c4 * T::fma(-k4, t419, c4 * T::fma(t7, t36, t9 * t45)),
-                ),
-                T::fma(
-                    p12,
-                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t197), (-k2 * c6) * t404),
-                    T::fma(
-                        k2 * T::fma(c4, t79, -t235),
-                        t171,
-                        T::fma(
-                            s5,
-                            T::fma(k2, t454, k2 * t461),
-                            T::fma(k2, t156, k2 * p5 * t72),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t482 = s6 * c3;
-    let t483 = c6 * t270;
-    let t484 = c5 * t96;
-    let t485 = s3 * p7;
-    let t486 = p32 + t367 + t485 + t136;
-    let t487 = c5 * t486;
-    let t488 = T::fma(p36, c3, t312 + t487);
-    let t489 = T::fma(
-        t181,
-        t135,
-        T::fma(
-            t225,
-            t69,
-            T::fma(
-                s6 * t162,
-                t131,
-                T::fma(
-                    -t86,
-                    t303,
-                    T::fma(
-                        p33,
-                        t162,
-                        T::fma(s4, T::fma(s5, -t485 - t136 - p32 - t367, c5 * t311), t87),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t490 = T::fma(
-        t223,
-        t135,
-        T::fma(
-            T::fma(k2, t236, c6 * t183),
-            t149,
-            T::fma(
-                T::fma(s6, t181, -t75),
-                t131,
-                T::fma(-t162, t303, T::fma(p33, t181, T::fma(s4, t488, t163))),
-            ),
-        ),
-    );
-    let t491 = T::fma(
-        t327,
-        t140,
-        T::fma(t180, t101, T::fma(T::fma(s5, t309, t366), t150, c4 * t488)),
-    );
-    let t492 = qd1 * t491;
-    let t493 = T::fma(
-        p41,
-        t231,
-        T::fma(
-            k2 * t162,
-            t240,
-            T::fma(
-                p22,
-                t134,
-                T::fma(
-                    p15,
-                    T::fma(s6, t228, t230 * t3),
-                    T::fma(
-                        T::fma(
-                            c5,
-                            T::fma(-k2, t85, k2 * t66),
-                            c4 * T::fma(k2, t80, c3 * T::fma(-k4, t70, t46 * t0)),
-                        ),
-                        t149,
-                        T::fma(
-                            t181,
-                            t403,
-                            T::fma(
-                                T::fma(
-                                    c5,
-                                    t153 + t482,
-                                    c4 * T::fma(c3, T::fma(t45, t3, t244), t81),
-                                ),
-                                t131,
-                                T::fma(
-                                    p11,
-                                    t233,
-                                    T::fma(
-                                        t180,
-                                        t452,
-                                        T::fma(
-                                            c3,
-                                            t332,
-                                            T::fma(
-                                                s3,
-                                                t321,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(c4, T::fma(c4, t47 + t371, t319), p50 - t141),
-                                                    T::fma(p33, t260 + t78, t122),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t494 = T::fma(
-        k2 * p40,
-        t191,
-        T::fma(
-            p15,
-            T::fma(c6, T::fma(s5, t187, k2 * t19), -t115),
-            T::fma(
-                k2 * T::fma(s6, t386, -t266),
-                t149,
-                T::fma(
-                    p13,
-                    t387,
-                    T::fma(
-                        T::fma(c6, t387, -t111),
-                        t131,
-                        T::fma(
-                            p11,
-                            T::fma(s6, T::fma(s5, t89 + t184, t177), -t154),
-                            T::fma(t373, t150, c4 * (t312 + t487)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t495 = qd1 * t494;
-    let t496 = s6 * t40;
-    let t497 = s3 * p22;
-    let t498 = c3 * p7;
-    let t499 = qd4
-        * T::fma(
-            p14,
-            t60 + t61,
-            T::fma(t131, t496, c5 * s5 * T::fma(k2, t135, k2 * t303)),
-        );
-    let t500 = s3 * p25;
-    let t501 = c3 * p15;
-    let t502 = T::fma(
-        p21,
-        t134,
-        T::fma(
-            p15,
-            t233,
-            T::fma(
-                p14,
-                T::fma(
-                    c6 * s6,
-                    T::fma(-k4, t260, c4 * t189),
-                    s4
-                        * T::fma(
-                            T::fma(-k2, t7, k2 * t9),
-                            t377,
-                            T::fma(t7, t46, t9 * t38) * t132,
-                        ),
-                ),
-                T::fma(
-                    p12,
-                    T::fma(
-                        c5,
-                        T::fma(s6, T::fma(-k2, t153, -t482), c3 * t7),
-                        c4
-                            * T::fma(
-                                t7,
-                                t190,
-                                s6 * T::fma(c3, T::fma(t46, t3, t243), -t81),
-                            ),
-                    ),
-                    T::fma(
-                        p11,
-                        T::fma(s6, t231, t226 * t3),
-                        T::fma(t180, t53, t147 + t331),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t503 = qd1 * t502;
-    let t504 = T::fma(
-        t125,
-        t501,
-        T::fma(
-            k2 * t194,
-            t76,
-            T::fma(
-                s5 * t325,
-                t101,
-                T::fma(
-                    c3,
-                    t95,
-                    T::fma(
-                        t467,
-                        t132,
-                        T::fma(
-                            s4,
-                            T::fma(
-                                c3,
-                                -p48 + t55,
-                                s5 * T::fma(c3, t143, -t485 - t136 - p32),
-                            ),
-                            t326 + t114 + t330 + t333 - t148 + t126 + t362 - t218,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t505 = T::fma(
-        t270,
-        t135,
-        T::fma(
-            T::fma(-k2, t205, c6 * T::fma(k2, t77, k2 * t96)),
-            t149,
-            T::fma(
-                t120,
-                t131,
-                T::fma(
-                    -t290,
-                    t303,
-                    T::fma(
-                        p33,
-                        t119,
-                        T::fma(
-                            s4,
-                            T::fma(
-                                -p36,
-                                s3,
-                                T::fma(
-                                    c5,
-                                    t498 - t500,
-                                    s5 * T::fma(c6, -t53 + t237, s6 * (t452 - t497)),
-                                ),
-                            ),
-                            p41 * t290,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t506 = qd1 * t505;
-    let t507 = T::fma(
-        p41,
-        T::fma(c4, t193, -t260),
-        T::fma(
-            k2 * p40 * s4,
-            t387,
-            T::fma(
-                p15,
+    let t494 = T::fma(c4, t488, s4 * t473);
+    let t495 = T::fma(
+        s3,
+        t493,
+        c3
+            * T::fma(
+                s5,
+                t294 + t248 - t327 - p41,
                 T::fma(
                     c5,
-                    T::fma(k4, t153, t482),
-                    c4 * T::fma(c3, T::fma(t59, t3, t244), t81),
+                    T::fma(c6, t67 + t111 - t47, p33 + t108),
+                    T::fma(c4, T::fma(s4, p34 + t367 + t212, t285 - t50 - t328), p50),
                 ),
+            ),
+    );
+    let t496 = s5 * t62;
+    let t497 = c5 * p32;
+    let t498 = s6 * pg6;
+    let t499 = c6 * pg7;
+    let t500 = -t498 - t499;
+    let t501 = t498 + t499;
+    let t502 = T::fma(k4, t496, t11 + t77);
+    let t503 = -k2 * t496;
+    let t504 = t71 + t40 + t503;
+    let t505 = k2 * t496;
+    let t506 = T::fma(c6, t11 + t83 + t505, s6 * (t10 + t301 + t217));
+    let t507 = T::fma(
+        t119,
+        t3,
+        s4 * T::fma(c5, T::fma(c6, t71 + t503, s6 * (t299 + t207)), t259 + t303),
+    );
+    let t508 = c5 * p22;
+    let t509 = k2 * t148;
+    let t510 = T::fma(
+        s3,
+        -p35 + t212,
+        T::fma(
+            c4,
+            T::fma(s5, p32 + t296 + t403 + t130, t164),
+            T::fma(
+                s4,
                 T::fma(
-                    T::fma(
-                        T::fma(k2, t18, t128),
-                        t151,
-                        s5
-                            * T::fma(
-                                k2,
-                                t85,
-                                c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t82, k4 * t18)),
-                            ),
-                    ),
-                    t149,
-                    T::fma(
-                        p13 * s4,
-                        T::fma(s5, t193, t19),
+                    c3,
+                    -t474 - p43,
+                    T::fma(c6, T::fma(c3, -p22 + t123, -t250 - t249 - p24), t409),
+                ),
+                c5
+                    * T::fma(
+                        c3,
+                        t324,
                         T::fma(
-                            T::fma(
-                                t107,
-                                t151,
-                                s5 * T::fma(c3, T::fma(c4, t327, -s6), -t153),
-                            ),
-                            t131,
-                            T::fma(
-                                p11,
-                                T::fma(
-                                    c5,
-                                    T::fma(-k4, t85, t66),
-                                    c4 * T::fma(c3, T::fma(t8 + t30, t0, t211), t80),
+                            s3,
+                            t359,
+                            c4
+                                * T::fma(
+                                    c6,
+                                    p23 + t21 + t68,
+                                    T::fma(s6, t269, c3 * (t376 + t110 + t342 + t314)),
                                 ),
-                                T::fma(
-                                    p33,
-                                    T::fma(k2 * t5, t96, t77 - t96),
-                                    s4
-                                        * T::fma(
-                                            c5,
-                                            t500 - t498,
-                                            s5 * T::fma(c6, t53 - t237, s6 * (t497 - t452)),
-                                        ),
-                                ),
-                            ),
                         ),
                     ),
-                ),
             ),
         ),
     );
-    let t508 = qd1 * t507;
-    let t509 = s3 * p48;
-    let t510 = c3 * p30;
-    let t511 = T::fma(
-        t223,
-        t316,
+    let t511 = s5 * p40;
+    let t512 = c5 * p37;
+    let t513 = k4 * t511;
+    let t514 = T::fma(s5, t219, t512);
+    let t515 = T::fma(
+        s3,
+        T::fma(s5, t185, -t512),
         T::fma(
-            p14,
-            T::fma(s6, T::fma(-k2, t236, c6 * t192), k2 * t175),
-            T::fma(p12, T::fma(t7, t181, s6 * T::fma(k2, t75, t92)), t313 - t234),
+            s4,
+            T::fma(c3, t315, c5 * T::fma(c6, -t250 - t249 - p24 - t331, t409)),
+            c4
+                * T::fma(
+                    -p37,
+                    t295,
+                    T::fma(c6, T::fma(c3, t306, p23 + t21 + t68), s6 * t281),
+                ),
         ),
     );
-    let t512 = qd1 * t511;
-    let t513 = T::fma(
-        qd6,
-        t365,
+    let t516 = s5 * t64;
+    let t517 = c5 * t144;
+    let t518 = T::fma(-k2, t517, t96);
+    let t519 = T::fma(k2, t516, k2 * t475);
+    let t520 = T::fma(-k2, t475, (-k2) * t516);
+    let t521 = s5 * t65;
+    let t522 = k2 * t521;
+    let t523 = T::fma(k2 + t6, t62, t522);
+    let t524 = s5 * p6;
+    let t525 = s5 * p37;
+    let t526 = T::fma(
+        s5,
+        t328 + t50,
         T::fma(
-            qd5,
-            t511,
+            c4,
+            T::fma(c6, p11 - t508, s6 * t57),
+            s4 * T::fma(c6, t308, T::fma(s6, t114, t525)),
+        ),
+    );
+    let t527 = s5 * p38;
+    let t528 = T::fma(t25 - t8, t527, c5 * T::fma(t418, t25, t420 * t8));
+    let t529 = T::fma(c4, T::fma(t388, t25, t389 * t8), s4 * t528);
+    let t530 = s5 * qd6;
+    let t531 = s5 * t291;
+    // τ, joint 1
+    let tau_1 = T::fma(
+        qdd2,
+        t427,
+        T::fma(
+            t31,
+            T::fma(s2, T::fma(c4, t388, T::fma(s4, t419, -p45)), (-p46) * c2),
             T::fma(
-                qd4,
-                t464,
+                t53,
                 T::fma(
-                    qd3,
-                    t502,
+                    c6,
+                    T::fma(-s3, t247, T::fma(c4, t281, s4 * T::fma(c5, t408, t381))),
+                    s6
+                        * T::fma(
+                            -s3,
+                            t63,
+                            T::fma(
+                                c4,
+                                T::fma(c3, t308, -t68 - t21 - p23),
+                                s4 * T::fma(c5, t343, -t348),
+                            ),
+                        ),
+                ),
+                T::fma(
+                    qdd6,
+                    t515,
                     T::fma(
-                        qd2,
-                        t348,
-                        qd1
-                            * T::fma(
-                                k2 * p24,
-                                t219,
+                        qdd5,
+                        t492,
+                        T::fma(
+                            qd5,
+                            T::fma(
+                                qd6,
                                 T::fma(
-                                    k2 * p23,
-                                    t120,
-                                    T::fma(
-                                        k2 * t219,
-                                        t202,
+                                    c3,
+                                    T::fma(t182, t1, t214),
+                                    s5
+                                        * T::fma(
+                                            s3,
+                                            t119,
+                                            s4
+                                                * T::fma(
+                                                    c6,
+                                                    T::fma(k2, t331, t13 + t254 + t270),
+                                                    s6 * T::fma(k2, t405, T::fma(k2, t21, t12 + t85)),
+                                                ),
+                                        ),
+                                ),
+                                qd5
+                                    * T::fma(
+                                        s5,
                                         T::fma(
-                                            k2 * t120,
-                                            t301,
+                                            s3,
+                                            t322,
+                                            T::fma(t131, t64, s4 * (-t296 - t403 - p32 - t441)),
+                                        ),
+                                        c5 * T::fma(s3, t131, T::fma(t323, t64, s4 * t410)),
+                                    ),
+                            ),
+                            T::fma(
+                                qdd4,
+                                t510,
+                                T::fma(
+                                    qdd3,
+                                    t495,
+                                    T::fma(
+                                        qdd1,
+                                        T::fma(
+                                            k2 * s6,
+                                            t47,
                                             T::fma(
-                                                k2 * t219,
-                                                t97,
+                                                c6,
+                                                t144 + t98 + t177,
                                                 T::fma(
-                                                    k2 * t120,
-                                                    t67,
+                                                    c2,
+                                                    T::fma(-k2, t330, T::fma(p1, c2, p3)),
                                                     T::fma(
-                                                        k2 * p15,
+                                                        s3,
                                                         T::fma(
-                                                            c3,
-                                                            T::fma(c4, T::fma(s6, T::fma(s5, t181, -t19), -t154), t375),
-                                                            t306,
+                                                            -k2 * p32,
+                                                            t3,
+                                                            T::fma(
+                                                                s4,
+                                                                t481 + t482,
+                                                                T::fma(s2, T::fma(-k2 * p18, t3, t9 + t387), p31),
+                                                            ),
                                                         ),
                                                         T::fma(
-                                                            p14,
+                                                            c5,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(s3, t414 + t444 + t407, t257 + t350),
+                                                                t158 + t239 - t347,
+                                                            ),
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
-                                                                    T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
-                                                                    t65,
-                                                                    c3
-                                                                        * T::fma(
-                                                                            t7,
-                                                                            k4 + t37,
-                                                                            T::fma(
-                                                                                t9,
-                                                                                t8 - k4,
-                                                                                c4 * T::fma(k8, t419, c4 * T::fma(t7, t38, t9 * t46)),
-                                                                            ),
-                                                                        ),
-                                                                ),
-                                                                t60 + t61,
-                                                            ),
-                                                            T::fma(
-                                                                p12,
-                                                                T::fma(
-                                                                    t183,
-                                                                    t175,
-                                                                    s6 * T::fma(t179 + t90, t236, c6 * t118),
-                                                                ),
-                                                                T::fma(
-                                                                    k2 * p11,
+                                                                    k2,
+                                                                    t497,
                                                                     T::fma(
-                                                                        c3,
-                                                                        T::fma(c5, t205 - t76, c4 * T::fma(c6, t224, t115)),
-                                                                        t242,
-                                                                    ),
-                                                                    T::fma(
-                                                                        k2 * p6,
-                                                                        T::fma(t35, t0, c6 * t88),
-                                                                        p5 * T::fma(s6, T::fma(t33, t2, t323), t139),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t514 = s3 * t107;
-    let t515 = c3 * p48;
-    let t516 = T::fma(
-        k2 * t86,
-        t203,
-        T::fma(
-            -c3,
-            t84,
-            T::fma(
-                c3,
-                t102,
-                T::fma(
-                    -t72,
-                    t97,
-                    T::fma(
-                        t79,
-                        t67,
-                        T::fma(
-                            p15,
-                            T::fma(c6, t386, t111),
-                            T::fma(
-                                k2 * T::fma(s6, t232, -t154),
-                                t149,
-                                T::fma(
-                                    t162,
-                                    t133,
-                                    T::fma(
-                                        T::fma(c6, t164, -t115),
-                                        t131,
-                                        T::fma(
-                                            p11,
-                                            T::fma(s6, t385, t266),
-                                            T::fma(
-                                                -s3,
-                                                t100,
-                                                T::fma(
-                                                    s3,
-                                                    t138,
-                                                    T::fma(
-                                                        t467,
-                                                        t150,
-                                                        T::fma(
-                                                            c4,
-                                                            T::fma(s5, t486, t515),
-                                                            T::fma(-p35, s3, T::fma(-p24, t72, p23 * t79)),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t517 = T::fma(
-        qd6,
-        t395,
-        T::fma(
-            qd5,
-            t491,
-            T::fma(
-                qd4,
-                t504,
-                T::fma(
-                    qd3,
-                    t479,
-                    T::fma(
-                        qd2,
-                        t257,
-                        qd1
-                            * T::fma(
-                                k2 * p41 * c3,
-                                t165,
-                                T::fma(
-                                    T::fma(k4, t151, k4 * t105) * t150,
-                                    t203,
-                                    T::fma(
-                                        -k2 * p33 * c3,
-                                        T::fma(c4, t86, -t269),
-                                        T::fma(
-                                            k2 * p24,
-                                            t134,
-                                            T::fma(
-                                                k2 * p23,
-                                                t514,
-                                                T::fma(
-                                                    k2 * t134,
-                                                    t202,
-                                                    T::fma(
-                                                        k2 * c3,
-                                                        t122,
-                                                        T::fma(
-                                                            k2 * t97,
-                                                            t134,
-                                                            T::fma(
-                                                                k2 * t67,
-                                                                t514,
-                                                                T::fma(
-                                                                    k2 * T::fma(t223, t22, s4 * T::fma(c6, t191, t115)),
-                                                                    t501,
-                                                                    T::fma(
+                                                                        s5,
+                                                                        t444 + t407,
                                                                         T::fma(
-                                                                            t185,
-                                                                            t18,
-                                                                            s4 * T::fma(k4, t266, s6 * T::fma(-k4, t377, t51 * t132)),
-                                                                        ),
-                                                                        t140,
-                                                                        T::fma(
-                                                                            t183 * t133,
-                                                                            t150,
+                                                                            s2,
+                                                                            t454,
                                                                             T::fma(
+                                                                                s3,
                                                                                 T::fma(
-                                                                                    t183,
-                                                                                    t22,
-                                                                                    s4 * T::fma(k2, t111, c6 * T::fma(t38, t132, t383)),
-                                                                                ),
-                                                                                t101,
-                                                                                T::fma(
-                                                                                    k2 * p11 * c3,
-                                                                                    T::fma(t223, t18, s4 * (t154 + t227)),
+                                                                                    c4,
                                                                                     T::fma(
-                                                                                        k2 * t34,
-                                                                                        t141,
-                                                                                        T::fma(
-                                                                                            k2 * p6,
-                                                                                            T::fma(t34, t18, t35 * t82),
-                                                                                            T::fma(
-                                                                                                p5,
-                                                                                                T::fma(t33, t22, c5 * t139),
-                                                                                                T::fma(
-                                                                                                    T::fma(k2 * p43, s3, (-k2 * p42) * t132),
-                                                                                                    t132,
-                                                                                                    s4
-                                                                                                        * T::fma(
-                                                                                                            t1,
-                                                                                                            T::fma(k2, t304, t268),
-                                                                                                            s3
-                                                                                                                * T::fma(
-                                                                                                                    s5,
-                                                                                                                    T::fma(k2, t367, T::fma(k2, t136, k2 * p32)),
-                                                                                                                    k2 * t515,
-                                                                                                                ),
-                                                                                                        ),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
+                                                                                        s5,
+                                                                                        t448,
+                                                                                        T::fma(c5, t383 + t334 + t312 + t127, t150 + t37),
                                                                                     ),
+                                                                                    t371 + t384 + t39 + t490,
                                                                                 ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t518 = T::fma(
-        k2 * t328,
-        t203,
-        T::fma(
-            t212,
-            t237,
-            T::fma(
-                p15,
-                T::fma(c6, T::fma(k2, t484, t15 * t420), (-s3) * t82),
-                T::fma(
-                    k2 * T::fma(s6, T::fma(c5, t270, c3), t153),
-                    t149,
-                    T::fma(
-                        t290,
-                        t133,
-                        T::fma(
-                            T::fma(c6, T::fma(c5, t290, -c3), t85),
-                            t131,
-                            T::fma(
-                                p11,
-                                T::fma(s6, T::fma(-k2, t484, t52 * t420), (-t3) * t151),
-                                T::fma(
-                                    c3,
-                                    t138,
-                                    T::fma(
-                                        c3,
-                                        T::fma(p7, t4, -p35),
-                                        T::fma(s3, T::fma(c4, -t318 - p48, t466), -t124 - t251),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t519 = qd1 * t518;
-    let t520 = -k2 * t157;
-    let t521 = T::fma(
-        qd6,
-        t363,
-        T::fma(
-            qd5,
-            t489,
-            T::fma(
-                qd4,
-                t494,
-                T::fma(
-                    qd3,
-                    t507,
-                    T::fma(
-                        qd2 * s4,
-                        t433,
-                        qd1
-                            * T::fma(
-                                k2 * t87,
-                                t150,
-                                T::fma(
-                                    p40,
-                                    T::fma(
-                                        c3,
-                                        T::fma(k8, t99, c3 * T::fma(t5, t59, t37 + t58)),
-                                        t8 + t30,
-                                    ),
-                                    T::fma(
-                                        -k2 * t223,
-                                        t208,
-                                        T::fma(
-                                            k2 * t328,
-                                            t367,
-                                            T::fma(
-                                                k2 * p24,
-                                                t378,
-                                                T::fma(
-                                                    k2 * p23,
-                                                    t483,
-                                                    T::fma(
-                                                        k2 * t202,
-                                                        t378,
-                                                        T::fma(
-                                                            k2 * p21 * t270,
-                                                            t66,
-                                                            T::fma(
-                                                                k2 * t328,
-                                                                t136,
-                                                                T::fma(
-                                                                    k2 * t97,
-                                                                    t378,
-                                                                    T::fma(
-                                                                        k2 * t67,
-                                                                        t483,
-                                                                        T::fma(
-                                                                            k2 * p15,
-                                                                            T::fma(
-                                                                                t181,
-                                                                                t236,
-                                                                                c6 * T::fma(c3, T::fma(c3, t6 - t11 + t57, t123), -t6 + t11),
-                                                                            ),
-                                                                            T::fma(
                                                                                 T::fma(
-                                                                                    -k4,
-                                                                                    t306,
-                                                                                    c3
-                                                                                        * T::fma(
+                                                                                    c3,
+                                                                                    T::fma(
+                                                                                        s6,
+                                                                                        t27 + t176,
+                                                                                        T::fma(
                                                                                             c5,
-                                                                                            T::fma(k4, t103, k4 * t104),
-                                                                                            c4 * T::fma(s6, T::fma(k4, t19, s5 * t192), t169),
-                                                                                        ),
-                                                                                ),
-                                                                                t149,
-                                                                                T::fma(
-                                                                                    p13,
-                                                                                    T::fma(s5, T::fma(c5, t41, t201), (-k2 * t132) * t19),
-                                                                                    T::fma(
-                                                                                        T::fma(
-                                                                                            k2,
-                                                                                            t242,
-                                                                                            c3
-                                                                                                * T::fma(
-                                                                                                    c5,
-                                                                                                    T::fma(k2, t205, (-k2) * t76),
-                                                                                                    c4 * T::fma(k2, t115, c6 * T::fma(s5, t183, t177)),
-                                                                                                ),
-                                                                                        ),
-                                                                                        t131,
-                                                                                        T::fma(
-                                                                                            k2 * p11,
+                                                                                            t14 + t347 + t159,
                                                                                             T::fma(
-                                                                                                t181,
-                                                                                                t75,
-                                                                                                s6 * T::fma(c3, T::fma(c3, -t6 + t11 + t56, t117), t6 - t11),
-                                                                                            ),
-                                                                                            T::fma(
-                                                                                                k2 * p7,
-                                                                                                T::fma(t35, t2, -t73),
+                                                                                                c6,
+                                                                                                T::fma(c5, t234, t172 + t149 + t129 + t447),
                                                                                                 T::fma(
-                                                                                                    k2 * t159,
-                                                                                                    t172,
-                                                                                                    T::fma(T::fma(t33, t4, t520), t62, k2 * p32 * t328),
+                                                                                                    c4,
+                                                                                                    T::fma(c5, t258 + t351 + t365 + t128, t354 + t321 + t210),
+                                                                                                    p30,
                                                                                                 ),
                                                                                             ),
                                                                                         ),
                                                                                     ),
+                                                                                    p29,
                                                                                 ),
                                                                             ),
                                                                         ),
                                                                     ),
                                                                 ),
+                                                                T::fma(-k2 * p7, t3, T::fma(p28, s2, p4)),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
                                             ),
                                         ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t522 = T::fma(
-        t180,
-        t237,
-        T::fma(
-            p15,
-            t219,
-            T::fma(
-                p11,
-                T::fma(s6, t328, -t103),
-                T::fma(t112, t53, T::fma(-p37, t290, -t147 - t331)),
-            ),
-        ),
-    );
-    let t523 = qd1 * t522;
-    let t524 = T::fma(
-        qd6,
-        t522,
-        T::fma(
-            qd5,
-            t505,
-            T::fma(
-                qd4,
-                t518,
-                T::fma(
-                    qd3,
-                    t473,
-                    qd1
-                        * T::fma(
-                            k2 * t200,
-                            t263,
-                            T::fma(
-                                T::fma(
-                                    k4,
-                                    t73,
-                                    c4 * T::fma(k4, t173, c5 * T::fma(-k4, t1, k4 * t13)),
-                                ),
-                                t203,
-                                T::fma(
-                                    -k2 * t390,
-                                    t238,
-                                    T::fma(
-                                        k2 * p25,
-                                        T::fma(t50, t4, t520),
                                         T::fma(
-                                            k2 * p24,
-                                            t93,
+                                            qd4,
                                             T::fma(
-                                                k2 * p23,
-                                                t250,
+                                                qd5,
                                                 T::fma(
-                                                    k2 * p22,
-                                                    T::fma(t14, t3, s6 * T::fma(t14, t2, t322)),
+                                                    c4,
                                                     T::fma(
-                                                        k2 * p21,
-                                                        T::fma(t14, t0, c6 * T::fma(t50, t2, t323)),
+                                                        c5,
+                                                        T::fma(k2, t403, T::fma(c3, t355, t15 + t305)),
                                                         T::fma(
-                                                            k2 * t223,
-                                                            t136,
+                                                            s5,
                                                             T::fma(
-                                                                k2 * t93,
-                                                                t97,
+                                                                c6,
+                                                                t76 + t33 + t163,
+                                                                T::fma(s6, t13 + t254 + t270, c3 * t397),
+                                                            ),
+                                                            p36 * c3,
+                                                        ),
+                                                    ),
+                                                    t364,
+                                                ),
+                                                T::fma(
+                                                    qd6,
+                                                    T::fma(
+                                                        c6,
+                                                        T::fma(
+                                                            k2 * s3,
+                                                            t62,
+                                                            T::fma(
+                                                                s4,
+                                                                T::fma(c3, t32 - t148, t76 + t33 + t163),
+                                                                c5
+                                                                    * T::fma(
+                                                                        k2 * s4,
+                                                                        t381,
+                                                                        T::fma(s3, t472, c4 * T::fma(c3, t504, t262 + t48 + t271)),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            s6,
+                                                            T::fma(
+                                                                s3,
+                                                                t198,
                                                                 T::fma(
-                                                                    k2 * t250,
-                                                                    t67,
+                                                                    p15 * T::fma(-k2, t7, k2),
+                                                                    t64,
                                                                     T::fma(
-                                                                        k2 * p15,
+                                                                        s4,
+                                                                        T::fma(c3, t11 + t126, t13 + t254 + t270),
+                                                                        c5
+                                                                            * T::fma(
+                                                                                -k2 * s4,
+                                                                                t348,
+                                                                                T::fma(
+                                                                                    s3,
+                                                                                    t231,
+                                                                                    c4 * T::fma(c3, t32 + t207, t76 + t33 + t163),
+                                                                                ),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            t283,
+                                                        ),
+                                                    ),
+                                                    qd4
+                                                        * T::fma(
+                                                            c4,
+                                                            T::fma(c6, t269, T::fma(s6, t167, t489)),
+                                                            s4
+                                                                * T::fma(
+                                                                    c3,
+                                                                    t145 - p48,
+                                                                    T::fma(
+                                                                        s5,
+                                                                        T::fma(c3, t450, -t296 - t403 - p32),
+                                                                        c5
+                                                                            * T::fma(c6, t167, T::fma(s6, p24 + t249 + t250, c3 * t396)),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                qd3,
+                                                T::fma(
+                                                    qd4 * c3,
+                                                    T::fma(s4, t362 + t288, T::fma(p34, c4 * c4, t189 - p35)),
+                                                    T::fma(
+                                                        qd6,
+                                                        T::fma(
+                                                            s3,
+                                                            t507,
+                                                            c3
+                                                                * T::fma(
+                                                                    c4,
+                                                                    T::fma(
+                                                                        c4,
+                                                                        T::fma(c6, t518, s6 * t279),
+                                                                        s4 * T::fma(c6, t523, s6 * t237),
+                                                                    ),
+                                                                    t118 + t206,
+                                                                ),
+                                                        ),
+                                                        T::fma(
+                                                            qd5,
+                                                            T::fma(t393, t378, c4 * T::fma(s3, t287, c3 * t484)),
+                                                            qd3
+                                                                * T::fma(
+                                                                    c3,
+                                                                    t493,
+                                                                    s3
+                                                                        * T::fma(
+                                                                            s5,
+                                                                            p41 + t327 - t248 - t294,
+                                                                            T::fma(
+                                                                                c5,
+                                                                                T::fma(c6, t47 + t107 - t67, -t108 - p33),
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(s4, T::fma(c5, t359, t202 - p34), t328 + t50 + t286),
+                                                                                    -p50,
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                qd1
+                                                    * T::fma(
+                                                        qd2,
+                                                        T::fma(
+                                                            s2,
+                                                            T::fma(k2, t330, -p3),
+                                                            c2
+                                                                * T::fma(
+                                                                    -k2,
+                                                                    t252,
+                                                                    T::fma(
+                                                                        -k2,
+                                                                        t51,
+                                                                        T::fma(c3, t454, T::fma(s3, t9 + t416 + t387, p28)),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                        T::fma(
+                                                            qd4,
+                                                            T::fma(
+                                                                c4,
+                                                                t341,
+                                                                T::fma(
+                                                                    s4,
+                                                                    T::fma(c5, t372, t354),
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(s2, t386, t481 + t482),
+                                                                            s4 * T::fma(s5, t15 + t305, c5 * t453),
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c4,
+                                                                                T::fma(c3, t285 + t337 + t338, s3 * t485),
+                                                                                s4
+                                                                                    * T::fma(
+                                                                                        s3,
+                                                                                        t19 + t449 + t155,
+                                                                                        T::fma(
+                                                                                            c3,
+                                                                                            t190 + t320 + t353,
+                                                                                            c5
+                                                                                                * T::fma(s3, t395, c3 * T::fma(c4, t358, t257 + t350 + t93)),
+                                                                                        ),
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            T::fma(
+                                                                qd6,
+                                                                T::fma(
+                                                                    c6,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        t106,
                                                                         T::fma(
                                                                             c5,
-                                                                            T::fma(t50, t0, (-k2 * t65) * t66),
-                                                                            c4 * T::fma(k2 * c3, t85, c6 * T::fma(t6, t14, s5 * t390)),
+                                                                            T::fma(c4, T::fma(s3, t255, t0), t263 + t471),
+                                                                            t107,
                                                                         ),
+                                                                    ),
+                                                                    T::fma(
+                                                                        s6,
                                                                         T::fma(
-                                                                            T::fma(
-                                                                                T::fma(k4, t3, k4 * t71),
-                                                                                t405,
-                                                                                s3
-                                                                                    * T::fma(
-                                                                                        t189,
-                                                                                        t3,
-                                                                                        s6 * T::fma(c3, T::fma(t5, t51, t16 - k8), t123),
-                                                                                    ),
-                                                                            ),
-                                                                            t149,
-                                                                            T::fma(
-                                                                                T::fma(c4, t49 + t389, t520),
-                                                                                t133,
+                                                                            s4,
+                                                                            T::fma(s3, t262 + t48, t45),
+                                                                            T::fma(c5, T::fma(c4, t106, t95 + t199), t149 + t175),
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c6,
                                                                                 T::fma(
+                                                                                    s5,
+                                                                                    t255,
                                                                                     T::fma(
-                                                                                        T::fma(k2, t0, t211),
-                                                                                        t405,
-                                                                                        s3 * T::fma(t187, t0, c6 * T::fma(k2, t99, t39)),
-                                                                                    ),
-                                                                                    t131,
-                                                                                    T::fma(
-                                                                                        k2 * p11,
+                                                                                        s3,
                                                                                         T::fma(
-                                                                                            c5,
-                                                                                            T::fma(t50, t3, k2 * s6 * t73),
-                                                                                            c4
+                                                                                            k2,
+                                                                                            t524,
+                                                                                            T::fma(
+                                                                                                s4,
+                                                                                                t10 + t301 + t509,
+                                                                                                c4 * T::fma(c5, t502, k2 * p11),
+                                                                                            ),
+                                                                                        ),
+                                                                                        c3
+                                                                                            * T::fma(
+                                                                                                k4 + t46,
+                                                                                                t62,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(
+                                                                                                        -k2,
+                                                                                                        t104,
+                                                                                                        T::fma(
+                                                                                                            -k2,
+                                                                                                            t70,
+                                                                                                            c5 * T::fma(-k2, t160, T::fma(c4, t472, t45)),
+                                                                                                        ),
+                                                                                                    ),
+                                                                                                    t105 + t176,
+                                                                                                ),
+                                                                                            ),
+                                                                                    ),
+                                                                                ),
+                                                                                s6
+                                                                                    * T::fma(
+                                                                                        s5,
+                                                                                        t102,
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                -k2,
+                                                                                                t440,
+                                                                                                T::fma(
+                                                                                                    c5,
+                                                                                                    T::fma(k2, t404, c4 * t302),
+                                                                                                    s5 * T::fma(c4, T::fma(c5, t153 + t173, t95), t26 + t101),
+                                                                                                ),
+                                                                                            ),
+                                                                                            c3
                                                                                                 * T::fma(
-                                                                                                    k2 * t65,
-                                                                                                    t75,
-                                                                                                    s6 * T::fma(c5, T::fma(c5, t48, t201), t1 - t13),
+                                                                                                    c4,
+                                                                                                    T::fma(
+                                                                                                        k2,
+                                                                                                        t171,
+                                                                                                        T::fma(
+                                                                                                            c4,
+                                                                                                            t196,
+                                                                                                            c5 * T::fma(s4, t97, T::fma(c4, t231, t42)),
+                                                                                                        ),
+                                                                                                    ),
+                                                                                                    t153 + t173 + t232 + t98 + t445,
                                                                                                 ),
                                                                                         ),
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                                T::fma(
+                                                                    qd5,
+                                                                    T::fma(
+                                                                        c5,
+                                                                        T::fma(c5, t193, c4 * T::fma(s3, t300 + t36, t44)),
+                                                                        T::fma(
+                                                                            s5,
+                                                                            T::fma(
+                                                                                c4,
+                                                                                T::fma(s3, t453, t258 + t351),
+                                                                                t230 + t159 + t352,
+                                                                            ),
+                                                                            c3
+                                                                                * T::fma(
+                                                                                    s5,
+                                                                                    T::fma(
+                                                                                        c3,
+                                                                                        t194,
                                                                                         T::fma(
-                                                                                            k2 * p7,
-                                                                                            t200,
+                                                                                            s3,
+                                                                                            t319 + t44,
                                                                                             T::fma(
-                                                                                                k2 * p6,
-                                                                                                T::fma(s6, T::fma(s5, t14, k2 * t380), k2 * s3 * t75),
+                                                                                                c4,
                                                                                                 T::fma(
-                                                                                                    p5,
-                                                                                                    T::fma(c6, t388 + t49, k4 * c3 * t205),
-                                                                                                    T::fma(
-                                                                                                        c3,
-                                                                                                        T::fma(
-                                                                                                            c3,
-                                                                                                            T::fma(-k2 * p48, c4, t42 + t370),
-                                                                                                            T::fma(k2 * p19, s2, p31),
-                                                                                                        ),
-                                                                                                        T::fma(
-                                                                                                            s3,
+                                                                                                    s3,
+                                                                                                    T::fma(-k2, t291, T::fma(c6, t10 + t192, t385)),
+                                                                                                    c3
+                                                                                                        * T::fma(
+                                                                                                            k2,
+                                                                                                            t293,
                                                                                                             T::fma(
-                                                                                                                -k2,
-                                                                                                                t510,
-                                                                                                                T::fma(
-                                                                                                                    -k2,
-                                                                                                                    t155,
-                                                                                                                    T::fma(
-                                                                                                                        s3,
-                                                                                                                        T::fma(-k2, t369, (-k2) * p27),
-                                                                                                                        T::fma(
-                                                                                                                            c4,
-                                                                                                                            T::fma(k2, t509, c3 * T::fma(k4, t304, t268)),
-                                                                                                                            -p29,
-                                                                                                                        ),
-                                                                                                                    ),
-                                                                                                                ),
+                                                                                                                t157,
+                                                                                                                t3,
+                                                                                                                T::fma(c6, T::fma(-k2, t94, T::fma(s4, t81, t42)), t350),
                                                                                                             ),
-                                                                                                            k2 * p32 * t223,
                                                                                                         ),
+                                                                                                ),
+                                                                                                t300 + t36,
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                    c5
+                                                                                        * T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                c4,
+                                                                                                T::fma(
+                                                                                                    s5,
+                                                                                                    T::fma(k8, p40, k8 * t145),
+                                                                                                    T::fma(c6, T::fma(-k8, t63, t187), t349 + t35),
+                                                                                                ),
+                                                                                                t257 + t350 + t93,
+                                                                                            ),
+                                                                                            T::fma(
+                                                                                                c3,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(
+                                                                                                        c4,
+                                                                                                        T::fma(c5, t156, T::fma(c6, t299 + t188, t383)),
+                                                                                                        t2 + t317,
+                                                                                                    ),
+                                                                                                    t383 + t312 + t92 + t336,
+                                                                                                ),
+                                                                                                t414 + t444 + t407,
+                                                                                            ),
+                                                                                        ),
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                                    qd3
+                                                                        * T::fma(
+                                                                            s3,
+                                                                            T::fma(
+                                                                                -k2,
+                                                                                t497,
+                                                                                T::fma(
+                                                                                    s5,
+                                                                                    t443 + t406,
+                                                                                    T::fma(
+                                                                                        s2,
+                                                                                        T::fma(-k2, p20, t412 + t442),
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                -k2,
+                                                                                                p27,
+                                                                                                T::fma(
+                                                                                                    -k2,
+                                                                                                    t377,
+                                                                                                    T::fma(
+                                                                                                        s5,
+                                                                                                        t372,
+                                                                                                        T::fma(c4, T::fma(c5, t395, t19 + t449 + t155), t486),
                                                                                                     ),
                                                                                                 ),
                                                                                             ),
+                                                                                            -p29,
                                                                                         ),
                                                                                     ),
                                                                                 ),
                                                                             ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    // τ, joint 1
-    let tau_1 = T::fma(
-        qd6,
-        t513,
-        T::fma(
-            qdd6,
-            t259,
-            T::fma(
-                qd5,
-                t521,
-                T::fma(
-                    qdd5,
-                    t490,
-                    T::fma(
-                        qd4,
-                        t517,
-                        T::fma(
-                            qdd4,
-                            t516,
-                            T::fma(
-                                qd3,
-                                t524,
-                                T::fma(
-                                    qdd3,
-                                    t493,
-                                    T::fma(
-                                        qd2,
-                                        t443,
-                                        T::fma(
-                                            qdd2,
-                                            t221,
-                                            qdd1
-                                                * T::fma(
-                                                    k2 * t163,
-                                                    t150,
-                                                    T::fma(
-                                                        T::fma(s5, t41, t388),
-                                                        t203,
-                                                        T::fma(
-                                                            -k2 * t86,
-                                                            t208,
-                                                            T::fma(
-                                                                k2 * t290,
-                                                                t367,
-                                                                T::fma(
-                                                                    k2 * p24,
-                                                                    t120,
-                                                                    T::fma(
-                                                                        k2 * p23,
-                                                                        t347,
-                                                                        T::fma(
-                                                                            k2 * t120,
-                                                                            t202,
-                                                                            T::fma(
-                                                                                k2 * t347,
-                                                                                t301,
-                                                                                T::fma(
-                                                                                    k2 * s2,
-                                                                                    t292,
+                                                                            c3
+                                                                                * T::fma(
+                                                                                    c3,
+                                                                                    t371 + t384 + t39,
                                                                                     T::fma(
-                                                                                        k2 * t120,
-                                                                                        t97,
+                                                                                        s3,
                                                                                         T::fma(
-                                                                                            k2 * t347,
-                                                                                            t67,
+                                                                                            -k2,
+                                                                                            p30,
                                                                                             T::fma(
-                                                                                                k2 * p15,
+                                                                                                -k4,
+                                                                                                t531,
+                                                                                                T::fma(
+                                                                                                    c6,
+                                                                                                    T::fma(k4, t438, T::fma(-k8, t168, t153)),
+                                                                                                    c5 * T::fma(-k4, p25, t349 + t229 + t152),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                        T::fma(
+                                                                                            s4,
+                                                                                            T::fma(
+                                                                                                c6,
+                                                                                                T::fma(k4, t249, t13 + t254),
+                                                                                                T::fma(s6, T::fma(k4, t21, t12 + t85), c3 * t485),
+                                                                                            ),
+                                                                                            T::fma(
+                                                                                                c4,
                                                                                                 T::fma(
                                                                                                     c3,
+                                                                                                    t150 + t37,
                                                                                                     T::fma(
-                                                                                                        c5,
-                                                                                                        t76 - t205,
-                                                                                                        c4 * T::fma(c6, T::fma(s5, t86, t19), -t115),
-                                                                                                    ),
-                                                                                                    -t242,
-                                                                                                ),
-                                                                                                T::fma(
-                                                                                                    T::fma(t185, t75, s6 * t118),
-                                                                                                    t149,
-                                                                                                    T::fma(
-                                                                                                        T::fma(c5, T::fma(t1, k1 + t5, -k1), t199),
-                                                                                                        t133,
+                                                                                                        s3,
+                                                                                                        T::fma(k4, t468, t190),
                                                                                                         T::fma(
+                                                                                                            s5,
                                                                                                             T::fma(
-                                                                                                                t183,
-                                                                                                                t236,
-                                                                                                                c6
-                                                                                                                    * T::fma(
-                                                                                                                        c3,
-                                                                                                                        T::fma(c3, T::fma(t5, t36, -k2 + t6), t116),
-                                                                                                                        k1 - t6,
-                                                                                                                    ),
-                                                                                                            ),
-                                                                                                            t131,
-                                                                                                            T::fma(
-                                                                                                                k2 * p11,
-                                                                                                                T::fma(c3, T::fma(c4, T::fma(s6, t224, -t154), t375), t306),
+                                                                                                                c3,
+                                                                                                                t448,
                                                                                                                 T::fma(
-                                                                                                                    k2 * p7,
-                                                                                                                    t159,
+                                                                                                                    s3,
+                                                                                                                    T::fma(-k4, p7, s4 * T::fma(k4, t294, t256 + t34)),
+                                                                                                                    t300 + t36,
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                            c5
+                                                                                                                * T::fma(
+                                                                                                                    c3,
+                                                                                                                    t383 + t334,
                                                                                                                     T::fma(
-                                                                                                                        k2 * p6,
-                                                                                                                        T::fma(t34, t3, s6 * t88),
+                                                                                                                        s3,
+                                                                                                                        T::fma(k4, t293, c4 * (t513 + t349)),
                                                                                                                         T::fma(
-                                                                                                                            p5,
-                                                                                                                            T::fma(t33, t0, c6 * T::fma(T::fma(k2, t1, -k2), t2, t322)),
+                                                                                                                            s6,
                                                                                                                             T::fma(
-                                                                                                                                c2,
-                                                                                                                                T::fma(p1, c2, p3),
-                                                                                                                                T::fma(
-                                                                                                                                    s2,
-                                                                                                                                    p28 + t43 + t44,
+                                                                                                                                c3,
+                                                                                                                                t78,
+                                                                                                                                T::fma(s3, T::fma(k4, t382, k4 * p6), t13 + t254),
+                                                                                                                            ),
+                                                                                                                            c6
+                                                                                                                                * T::fma(
+                                                                                                                                    c3,
+                                                                                                                                    t311,
                                                                                                                                     T::fma(
-                                                                                                                                        c3,
-                                                                                                                                        T::fma(
-                                                                                                                                            k2,
-                                                                                                                                            t155,
-                                                                                                                                            T::fma(
-                                                                                                                                                s3,
-                                                                                                                                                t42 + t370,
-                                                                                                                                                T::fma(
-                                                                                                                                                    c4,
-                                                                                                                                                    T::fma(-k2, t509, c3 * T::fma(-k2, t304, -t264)),
-                                                                                                                                                    p29 + t510,
-                                                                                                                                                ),
-                                                                                                                                            ),
-                                                                                                                                        ),
-                                                                                                                                        T::fma(k2 * p32, t290, T::fma(p31, s3, p4)),
+                                                                                                                                        s3,
+                                                                                                                                        T::fma(-k4, p5, T::fma(s4, t75, c4 * t228)),
+                                                                                                                                        t76 + t33,
                                                                                                                                     ),
                                                                                                                                 ),
-                                                                                                                            ),
                                                                                                                         ),
                                                                                                                     ),
                                                                                                                 ),
-                                                                                                            ),
                                                                                                         ),
                                                                                                     ),
                                                                                                 ),
+                                                                                                T::fma(k2, t379, p31),
                                                                                             ),
                                                                                         ),
                                                                                     ),
                                                                                 ),
-                                                                            ),
                                                                         ),
-                                                                    ),
                                                                 ),
                                                             ),
                                                         ),
                                                     ),
-                                                ),
+                                            ),
                                         ),
                                     ),
                                 ),
@@ -2072,59 +1371,110 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 2
     let tau_2 = T::fma(
-        qdd6,
-        t434,
+        g0,
+        T::fma(-pg2, c2, (-pg1) * s2),
         T::fma(
-            qdd5,
-            t356,
+            qdd1,
+            t427,
             T::fma(
                 qdd4,
-                t282,
+                t529,
                 T::fma(
-                    qd3,
-                    t418 + t413 + t359 + t409,
+                    qd4 * qd4,
+                    T::fma(s4, T::fma(t389, t25, t388 * t8), c4 * t528),
                     T::fma(
-                        qdd3,
-                        t357,
+                        qdd6,
+                        t436,
                         T::fma(
-                            -k0_5 * qd1,
-                            t443,
+                            qdd5,
+                            t463,
                             T::fma(
-                                qdd1,
-                                t221,
+                                qdd3,
+                                t466,
                                 T::fma(
-                                    qd6,
+                                    qd5,
                                     T::fma(
-                                        -k0_5,
-                                        t220,
-                                        T::fma(-k0_5, t416, t349 + t410 + t284 + t296 + t352),
+                                        qd4 * s4,
+                                        T::fma(
+                                            T::fma(c5, t54, t417),
+                                            t25,
+                                            T::fma(c5, -p18 - p38, t412) * t8,
+                                        ),
+                                        qd5
+                                            * T::fma(
+                                                c2,
+                                                T::fma(c3, t458, t419 * t297),
+                                                s2 * T::fma(s3, t458, t421 * t64),
+                                            ),
                                     ),
                                     T::fma(
-                                        qd5,
+                                        qd1,
                                         T::fma(
-                                            -k0_5,
-                                            t438,
-                                            T::fma(-k0_5, t300, t439 + t360 + t278 + t355 + t295),
+                                            c2 * t457,
+                                            t476,
+                                            T::fma(
+                                                qd4 * c2,
+                                                t416 + t387,
+                                                qd1
+                                                    * T::fma(
+                                                        s2,
+                                                        T::fma(k0_5, p3, -t330),
+                                                        c2 * T::fma(-k0_5, p28, t51 + t252 + t430 + t456),
+                                                    ),
+                                            ),
                                         ),
                                         T::fma(
-                                            qd4,
+                                            qd6,
                                             T::fma(
-                                                -k0_5,
-                                                t168,
-                                                T::fma(-k0_5, t253, t258 + t393 + t287 + t436 + t441),
-                                            ),
-                                            T::fma(
-                                                qd2,
+                                                qd1 * c2,
+                                                t433,
                                                 T::fma(
-                                                    k0_5 * qd1,
-                                                    t338,
+                                                    qd5,
                                                     T::fma(
-                                                        k0_5 * qd4,
-                                                        t252,
-                                                        T::fma(k0_5 * qd5, t299, k0_5 * qd6 * t415),
+                                                        c2,
+                                                        T::fma(c3 * c5, t386, s3 * t392 * t3),
+                                                        s2 * T::fma(t386, t475, t386 * t516),
+                                                    ),
+                                                    T::fma(
+                                                        qd4,
+                                                        T::fma(t434, t25, t433 * t8),
+                                                        qd6
+                                                            * T::fma(
+                                                                c2,
+                                                                T::fma(t418, t295, s3 * T::fma(t418, t1, t391)),
+                                                                s2 * T::fma(t418, t329, c3 * T::fma(t420, t1, t390)),
+                                                            ),
                                                     ),
                                                 ),
-                                                T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
+                                            ),
+                                            T::fma(
+                                                qd3,
+                                                T::fma(
+                                                    qd6,
+                                                    T::fma(
+                                                        c2,
+                                                        T::fma(t392, t329, c3 * t431),
+                                                        s2 * T::fma(t386, t295, s3 * t431),
+                                                    ),
+                                                    T::fma(
+                                                        qd5,
+                                                        T::fma(
+                                                            c2,
+                                                            T::fma(s3, t425, t457 * t64),
+                                                            s2 * T::fma(c3, t415, t457 * t297),
+                                                        ),
+                                                        T::fma(
+                                                            qd4,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(t386, t23, t386 * t24),
+                                                                s4 * T::fma(t424, t23, t424 * t24),
+                                                            ),
+                                                            qd3 * T::fma(c2, t430 + t456, s2 * t464),
+                                                        ),
+                                                    ),
+                                                ),
+                                                p51 * qdd2,
                                             ),
                                         ),
                                     ),
@@ -2138,122 +1488,330 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 3
     let tau_3 = T::fma(
-        k0_5 * qd3,
-        T::fma(qd2, t417, qd1 * t473),
+        g0,
+        T::fma(c3, t59 + t60 - pg4, s3 * T::fma(s4, t500, T::fma(c4, t58, -pg3))),
         T::fma(
-            qdd6,
-            t391,
+            t53,
             T::fma(
-                qdd5,
-                t402,
+                c6,
+                T::fma(c4, t57, T::fma(s4, t114, p5 * s5)),
+                s6 * T::fma(c4, t508 - p11, T::fma(s4, t306, -t524)),
+            ),
+            T::fma(
+                qdd6,
+                t526,
                 T::fma(
-                    qdd4,
-                    t468,
+                    qdd5,
+                    t452,
                     T::fma(
-                        qdd3,
+                        qdd2,
+                        t466,
                         T::fma(
-                            k2 * s5 * (-k1 + t5),
-                            t203,
+                            t31,
+                            T::fma(c2, t465, s2 * T::fma(s3, t459, c3 * t429)),
                             T::fma(
-                                k2 * T::fma(c4, t212, t235),
-                                t204,
+                                qdd4,
+                                t494,
                                 T::fma(
-                                    k2 * T::fma(c4, T::fma(t36, t22, t324), -t404),
-                                    t149,
-                                    T::fma(
-                                        p13 * t6,
-                                        k1 - t5,
-                                        T::fma(
-                                            T::fma(c4, T::fma(k2, t82, t45 * t18), t6 * c6),
-                                            t131,
-                                            T::fma(
-                                                k2 * t307,
-                                                t171,
-                                                T::fma(
-                                                    s5,
-                                                    t397,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(-k2, t305, T::fma(s4, t374, t264)),
-                                                        T::fma(k2, t456, T::fma(k2, t100, T::fma(k2, t222, p47))),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            qdd2,
-                            t357,
-                            T::fma(
-                                -k0_5 * qd1,
-                                t524,
-                                T::fma(
-                                    qdd1,
-                                    t493,
+                                    qd5,
                                     T::fma(
                                         qd6,
                                         T::fma(
-                                            -k0_5,
-                                            t523,
-                                            t503 + t481 + t430 + t475 + t337 + t411,
+                                            c6,
+                                            T::fma(c5, t0 + t160, c4 * (t27 + t111)),
+                                            T::fma(
+                                                s6,
+                                                T::fma(c5, t26 + t134, c4 * (t154 + t445 + t177)),
+                                                p37 * t22,
+                                            ),
+                                        ),
+                                        qd5
+                                            * T::fma(
+                                                c4,
+                                                T::fma(c5, t291 - t469, -t467),
+                                                T::fma(s4, t483, -t377 + t356),
+                                            ),
+                                    ),
+                                    T::fma(
+                                        qdd3,
+                                        T::fma(
+                                            s5,
+                                            t309 + t470,
+                                            T::fma(
+                                                s4,
+                                                t341,
+                                                T::fma(
+                                                    c4,
+                                                    T::fma(c5, t257 + t350 + t93 + t369, t320 + t353 + t218),
+                                                    p47 + t368,
+                                                ),
+                                            ),
                                         ),
                                         T::fma(
-                                            qd5,
-                                            T::fma(
-                                                -k0_5,
-                                                t506,
-                                                t508 + t460 + t400 + t451 + t471 + t361,
-                                            ),
+                                            qdd1,
+                                            t495,
                                             T::fma(
                                                 qd4,
                                                 T::fma(
-                                                    -k0_5,
-                                                    t519,
-                                                    T::fma(-k0_5, t414, t255 + t480 + t394 + t376 + t478 + t458),
-                                                ),
-                                                T::fma(
-                                                    qd2,
+                                                    T::fma(t56, t23, t56 * t24),
+                                                    t333,
                                                     T::fma(
-                                                        -k0_5,
-                                                        t418,
+                                                        t398,
+                                                        t476,
                                                         T::fma(
-                                                            -k0_5,
-                                                            t413,
+                                                            qd6,
                                                             T::fma(
-                                                                -k0_5,
-                                                                t359,
-                                                                T::fma(
-                                                                    -k0_5,
-                                                                    t409,
-                                                                    qd2
-                                                                        * T::fma(
-                                                                            p18,
-                                                                            t293,
-                                                                            T::fma(
-                                                                                p17,
-                                                                                t428,
-                                                                                T::fma(
-                                                                                    p16,
-                                                                                    T::fma(c6, t329, t427),
-                                                                                    T::fma(p20, t26, p19 * t424),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                ),
+                                                                c4,
+                                                                t184 + t309 + t470,
+                                                                c5 * T::fma(c4, t205, s4 * t506),
                                                             ),
+                                                            qd4 * T::fma(c4, t473, t491),
                                                         ),
                                                     ),
-                                                    g0
-                                                        * T::fma(
-                                                            -pg7,
-                                                            T::fma(s3, t72, t104),
+                                                ),
+                                                T::fma(
+                                                    qd3,
+                                                    T::fma(
+                                                        qd6,
+                                                        T::fma(
+                                                            c6,
+                                                            T::fma(-k2, t133, t105 + t181),
                                                             T::fma(
-                                                                pg6,
-                                                                T::fma(s3, t79, t76),
-                                                                T::fma(pg5, t270, T::fma(-pg4, c3, (-pg3) * s3)),
+                                                                s6,
+                                                                t232 + t445 + t129,
+                                                                c4
+                                                                    * T::fma(
+                                                                        t205,
+                                                                        t29,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(
+                                                                                c6,
+                                                                                T::fma(k2, t160, T::fma(c4, t263 + t471, t0)),
+                                                                                s6 * T::fma(c4, t233, t26 + t101),
+                                                                            ),
+                                                                            t216,
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            qd4,
+                                                            T::fma(
+                                                                c4,
+                                                                t339 + t340 + t286,
+                                                                s4
+                                                                    * T::fma(
+                                                                        c4,
+                                                                        T::fma(-k2, p34, t204),
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(c4, t361, t258 + t351 + t128),
+                                                                            t354 + t321,
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                            qd5
+                                                                * T::fma(
+                                                                    s5,
+                                                                    t194,
+                                                                    T::fma(
+                                                                        c5,
+                                                                        t383 + t312 + t92 + t336,
+                                                                        c4
+                                                                            * T::fma(
+                                                                                c5,
+                                                                                T::fma(t193, t1, t319 + t44),
+                                                                                s5 * T::fma(c4, t357, t258 + t351 + t128),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                    ),
+                                                    qd1
+                                                        * T::fma(
+                                                            qd5,
+                                                            T::fma(
+                                                                T::fma(c5, t355, T::fma(s5, t397, p36)),
+                                                                t378,
+                                                                c3
+                                                                    * T::fma(
+                                                                        c5,
+                                                                        T::fma(-k2, t327, t260 + t304 + t43),
+                                                                        T::fma(
+                                                                            s5,
+                                                                            T::fma(-k2, t108, T::fma(c6, t88 + t89 + t181, t52)),
+                                                                            c4 * t484,
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                            T::fma(
+                                                                qd6,
+                                                                T::fma(
+                                                                    c5,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        t119,
+                                                                        s4
+                                                                            * T::fma(
+                                                                                c3,
+                                                                                t341,
+                                                                                s3 * T::fma(c6, t504, s6 * (t299 + t32 + t207)),
+                                                                            ),
+                                                                    ),
+                                                                    c4
+                                                                        * T::fma(
+                                                                            s3,
+                                                                            T::fma(
+                                                                                c6,
+                                                                                t10 + t148 + t301,
+                                                                                T::fma(s6, T::fma(s5, t115, t71 + t40), -t525),
+                                                                            ),
+                                                                            c3
+                                                                                * T::fma(
+                                                                                    c6,
+                                                                                    T::fma(c4, t518, T::fma(s4, t523, t42)),
+                                                                                    s6 * T::fma(c4, t279, T::fma(s4, t237, t0)),
+                                                                                ),
+                                                                        ),
+                                                                ),
+                                                                T::fma(
+                                                                    qd4,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(
+                                                                                k2,
+                                                                                t467,
+                                                                                T::fma(
+                                                                                    T::fma(k4, t7, -k2),
+                                                                                    t169,
+                                                                                    T::fma(
+                                                                                        c5,
+                                                                                        T::fma(
+                                                                                            c6,
+                                                                                            t10 + t509,
+                                                                                            T::fma(s6, T::fma(-k4, t496, t40 + t86), t385 + t335),
+                                                                                        ),
+                                                                                        t19 + t155,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                            t486,
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c4,
+                                                                                t253 + t353,
+                                                                                T::fma(
+                                                                                    c5,
+                                                                                    T::fma(
+                                                                                        s6,
+                                                                                        T::fma(k2, t380, t268),
+                                                                                        T::fma(c6, T::fma(-k2, t55, t187 + t73), t513 + t349),
+                                                                                    ),
+                                                                                    T::fma(s4, t339 + t340 + t362 + t288, p35),
+                                                                                ),
+                                                                            ),
+                                                                    ),
+                                                                    qd1
+                                                                        * T::fma(
+                                                                            s3,
+                                                                            T::fma(
+                                                                                k0_5,
+                                                                                p29,
+                                                                                T::fma(
+                                                                                    s5,
+                                                                                    t437 - t400,
+                                                                                    T::fma(
+                                                                                        s2,
+                                                                                        t459,
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                s5,
+                                                                                                t373,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(c5, t396, t145 - p48 + t451),
+                                                                                                    p27 + t377 + t491,
+                                                                                                ),
+                                                                                            ),
+                                                                                            t497,
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                            c3
+                                                                                * T::fma(
+                                                                                    -k0_5,
+                                                                                    p31,
+                                                                                    T::fma(
+                                                                                        c3,
+                                                                                        -t377 + t356 - p27,
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                c6,
+                                                                                                t172 + t149 + t447,
+                                                                                                T::fma(k2, t531, p30 + t368),
+                                                                                            ),
+                                                                                            T::fma(
+                                                                                                s4,
+                                                                                                T::fma(
+                                                                                                    c6,
+                                                                                                    -t250 - p24 + t271,
+                                                                                                    T::fma(s6, -t68 - p23 + t163, t489),
+                                                                                                ),
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(
+                                                                                                        s3,
+                                                                                                        T::fma(-k2, t468, t210),
+                                                                                                        T::fma(
+                                                                                                            s5,
+                                                                                                            T::fma(s3, t2 + t317, p32 + t296 + t130),
+                                                                                                            T::fma(
+                                                                                                                c5,
+                                                                                                                T::fma(
+                                                                                                                    c3,
+                                                                                                                    t376 + t342,
+                                                                                                                    T::fma(
+                                                                                                                        s3,
+                                                                                                                        T::fma(-k2, t293, c4 * T::fma(-k2, t511, t347)),
+                                                                                                                        T::fma(
+                                                                                                                            s6,
+                                                                                                                            T::fma(
+                                                                                                                                c3,
+                                                                                                                                t109,
+                                                                                                                                T::fma(s3, T::fma(-k2, t382, t45), -t250 - p24),
+                                                                                                                            ),
+                                                                                                                            c6
+                                                                                                                                * T::fma(
+                                                                                                                                    c3,
+                                                                                                                                    t313,
+                                                                                                                                    T::fma(
+                                                                                                                                        s3,
+                                                                                                                                        T::fma(s4, t90, T::fma(c4, t234, t26)),
+                                                                                                                                        p23 + t68,
+                                                                                                                                    ),
+                                                                                                                                ),
+                                                                                                                        ),
+                                                                                                                    ),
+                                                                                                                ),
+                                                                                                                t164,
+                                                                                                            ),
+                                                                                                        ),
+                                                                                                    ),
+                                                                                                    -t379,
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                        ),
+                                                                ),
                                                             ),
                                                         ),
                                                 ),
@@ -2270,95 +1828,234 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 4
     let tau_4 = T::fma(
-        k0_5 * qd4,
-        T::fma(qd3, t477, T::fma(qd2, t286, qd1 * t504)),
+        g0 * c3,
+        T::fma(c4, t501, s4 * t58),
         T::fma(
             qdd6,
-            t344,
+            t514,
             T::fma(
                 qdd5,
-                t446,
+                t483,
                 T::fma(
                     qdd4,
+                    p35 + t202 + t367,
                     T::fma(
-                        t149,
-                        t496,
+                        qdd2,
+                        t529,
                         T::fma(
-                            p12 * t7,
-                            k1 - t6,
-                            T::fma(c5, T::fma(s5, t341, -t133), p35),
-                        ),
-                    ),
-                    T::fma(
-                        qdd3,
-                        t468,
-                        T::fma(
-                            qdd2,
-                            t282,
+                            qd6,
                             T::fma(
-                                -k0_5 * qd1,
-                                t517,
+                                t315,
+                                t530,
+                                qd4
+                                    * T::fma(
+                                        c6,
+                                        T::fma(-k2 + t6, t62, t522),
+                                        s6 * (t149 + t175 + t236),
+                                    ),
+                            ),
+                            T::fma(
+                                t31,
                                 T::fma(
-                                    qdd1,
-                                    t516,
+                                    c4,
+                                    T::fma(t389, t23, t389 * t24),
+                                    s4
+                                        * T::fma(
+                                            -t24 - t23,
+                                            t527,
+                                            c5 * T::fma(t420, t23, t420 * t24),
+                                        ),
+                                ),
+                                T::fma(
+                                    qdd3,
+                                    t494,
                                     T::fma(
-                                        qd6,
+                                        qd5,
                                         T::fma(
-                                            -k0_5,
-                                            t256,
+                                            t182,
+                                            t530,
                                             T::fma(
-                                                -k0_5,
-                                                t396,
-                                                T::fma(-k0_5, t442, t465 + t285 + t431 + t499 + t448 + t310),
+                                                T::fma(t61, t25, t56 * t8),
+                                                t298,
+                                                T::fma(qd5, t289, qd4 * t360),
                                             ),
                                         ),
                                         T::fma(
-                                            qd5,
-                                            T::fma(
-                                                -k0_5,
-                                                t492,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t437,
-                                                    T::fma(-k0_5, t459, t495 + t277 + t401 + t353 + t445 + t343),
-                                                ),
-                                            ),
+                                            qdd1,
+                                            t510,
                                             T::fma(
                                                 qd3,
                                                 T::fma(
-                                                    -k0_5,
-                                                    t255,
+                                                    T::fma(t61, t23, t61 * t24),
+                                                    t333,
                                                     T::fma(
-                                                        -k0_5,
-                                                        t480,
+                                                        qd6,
                                                         T::fma(
-                                                            -k0_5,
-                                                            t394,
-                                                            T::fma(
-                                                                -k0_5,
-                                                                t376,
-                                                                T::fma(-k0_5, t478, T::fma(-k0_5, t458, t519 + t414)),
-                                                            ),
+                                                            t182,
+                                                            t3,
+                                                            s4
+                                                                * T::fma(
+                                                                    c5,
+                                                                    T::fma(c6, t83 + t505, s6 * (t301 + t217)),
+                                                                    t260 + t304,
+                                                                ),
+                                                        ),
+                                                        T::fma(
+                                                            qd5,
+                                                            T::fma(c4, t290, s4 * t394),
+                                                            qd3
+                                                                * T::fma(
+                                                                    c4,
+                                                                    T::fma(c4, -t170 + t280 + t273 - p42, -t50 - t328),
+                                                                    s4
+                                                                        * T::fma(
+                                                                            s4,
+                                                                            T::fma(s5, t322, p42),
+                                                                            T::fma(c5, t344 - t38 + t369 + t138, -t346 + t218),
+                                                                        ),
+                                                                ),
                                                         ),
                                                     ),
                                                 ),
-                                                T::fma(
-                                                    qd2,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t258,
+                                                qd1
+                                                    * T::fma(
+                                                        T::fma(s4, t392, c4 * t425),
+                                                        t146,
                                                         T::fma(
-                                                            -k0_5,
-                                                            t393,
+                                                            qd6,
                                                             T::fma(
-                                                                -k0_5,
-                                                                t287,
-                                                                T::fma(-k0_5, t436, T::fma(-k0_5, t441, t168 + t253)),
+                                                                s6,
+                                                                T::fma(
+                                                                    t520,
+                                                                    t63,
+                                                                    s6 * T::fma(p14, T::fma(-k2, s3, c5 * t519), t284),
+                                                                ),
+                                                                T::fma(
+                                                                    c6,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        t137,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(-k2, t332, (t172 - t144) * t29),
+                                                                            c5
+                                                                                * T::fma(
+                                                                                    s3,
+                                                                                    T::fma(c5, t136, t261),
+                                                                                    T::fma(s5, t136, t71) * t64,
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                                    -t283,
+                                                                ),
+                                                            ),
+                                                            T::fma(
+                                                                qd5,
+                                                                T::fma(c3, T::fma(s4, t290, c4 * t393), t364),
+                                                                T::fma(
+                                                                    qd3,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(
+                                                                                T::fma(-k4, t7, k2),
+                                                                                t169,
+                                                                                T::fma(
+                                                                                    c5,
+                                                                                    T::fma(
+                                                                                        c6,
+                                                                                        T::fma(-k2, t148, t32),
+                                                                                        T::fma(s6, t502, t383 + t334),
+                                                                                    ),
+                                                                                    T::fma(-k2, t467, t150 + t37),
+                                                                                ),
+                                                                            ),
+                                                                            t490,
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c4,
+                                                                                t354 - t253,
+                                                                                T::fma(
+                                                                                    c5,
+                                                                                    T::fma(
+                                                                                        -k4,
+                                                                                        t511,
+                                                                                        T::fma(
+                                                                                            s6,
+                                                                                            T::fma(-k2, t380, t276),
+                                                                                            T::fma(c6, T::fma(k2, t55, t195 + t120), t352),
+                                                                                        ),
+                                                                                    ),
+                                                                                    T::fma(
+                                                                                        s4,
+                                                                                        T::fma(
+                                                                                            c4,
+                                                                                            T::fma(
+                                                                                                -k4,
+                                                                                                p42,
+                                                                                                T::fma(
+                                                                                                    -k4,
+                                                                                                    t170,
+                                                                                                    T::fma(
+                                                                                                        s5,
+                                                                                                        T::fma(k4, p41, (-k4) * t248),
+                                                                                                        c6 * T::fma(c5, T::fma(-k4, t67, t99), t276),
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
+                                                                                            T::fma(s4, T::fma(c5, t358, p34 + t189), t337 + t338),
+                                                                                        ),
+                                                                                        -p35,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                    ),
+                                                                    qd1
+                                                                        * T::fma(
+                                                                            c4,
+                                                                            -t50 - t328,
+                                                                            T::fma(
+                                                                                s4,
+                                                                                T::fma(c5, t373, -t346),
+                                                                                T::fma(
+                                                                                    s3,
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(s2, t389, -t477 - t478),
+                                                                                        s4 * T::fma(s5, -t296 - p32, c5 * t461),
+                                                                                    ),
+                                                                                    c3
+                                                                                        * T::fma(
+                                                                                            c4,
+                                                                                            T::fma(
+                                                                                                c3,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(s5, t275, T::fma(c6, t282, p42 + t170)),
+                                                                                                    t328 + t50,
+                                                                                                ),
+                                                                                                s3 * t488,
+                                                                                            ),
+                                                                                            s4
+                                                                                                * T::fma(
+                                                                                                    s3,
+                                                                                                    t145 - p48 + t451,
+                                                                                                    T::fma(
+                                                                                                        c3,
+                                                                                                        T::fma(s4, T::fma(s5, t323, -p42), t346 + t210),
+                                                                                                        c5 * T::fma(s3, t396, c3 * (t38 + t365 - t344 + t135)),
+                                                                                                    ),
+                                                                                                ),
+                                                                                        ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                ),
                                                             ),
                                                         ),
                                                     ),
-                                                    g0 * c3 * T::fma(pg7, t112, T::fma(pg6, t107, pg5 * t29)),
-                                                ),
                                             ),
                                         ),
                                     ),
@@ -2372,91 +2069,163 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 5
     let tau_5 = T::fma(
-        k0_5 * qd5,
-        T::fma(qd4, t444, T::fma(qd3, t450, T::fma(qd2, t354, qd1 * t489))),
+        g0,
+        T::fma(s3, t58, (t59 + t60) * t64),
         T::fma(
             qdd5,
-            T::fma(c6, T::fma(k2, t265, -t131), p36),
+            t215,
             T::fma(
-                qdd4,
-                t446,
+                qd6,
+                T::fma(qd5, t213, qd6 * t185),
                 T::fma(
-                    qdd3,
-                    t402,
+                    qdd4,
+                    t483,
                     T::fma(
                         qdd2,
-                        t356,
+                        t463,
                         T::fma(
-                            -k0_5 * qd1,
-                            t521,
+                            t31,
+                            T::fma(c2, t462, s2 * T::fma(c3, t419, t460 * t297)),
                             T::fma(
-                                qdd1,
-                                t490,
+                                qdd3,
+                                t452,
                                 T::fma(
-                                    qd6,
+                                    qd4,
                                     T::fma(
-                                        -k0_5,
-                                        t364,
-                                        T::fma(
-                                            -k0_5,
-                                            t472,
-                                            T::fma(-k0_5, t345, t346 + t512 + t476 + t449 + t273 + t297),
-                                        ),
+                                        T::fma(t56, t25, t61 * t8),
+                                        t298,
+                                        T::fma(qd6, t243, qd4 * T::fma(t4, t220, s5 * t370)),
                                     ),
                                     T::fma(
-                                        qd4,
-                                        T::fma(
-                                            -k0_5,
-                                            t495,
-                                            T::fma(
-                                                -k0_5,
-                                                t277,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t401,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t353,
-                                                        T::fma(-k0_5, t445, T::fma(-k0_5, t343, t492 + t437 + t459)),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
+                                        qdd1,
+                                        t492,
                                         T::fma(
                                             qd3,
                                             T::fma(
-                                                -k0_5,
-                                                t508,
+                                                qd6,
+                                                T::fma(s4, t238, t216),
                                                 T::fma(
-                                                    -k0_5,
-                                                    t460,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t400,
-                                                        T::fma(-k0_5, t451, T::fma(-k0_5, t471, t506 + t361)),
-                                                    ),
+                                                    qd4,
+                                                    T::fma(c4, t287, s4 * t393),
+                                                    qd3
+                                                        * T::fma(
+                                                            s5,
+                                                            t221,
+                                                            T::fma(
+                                                                c5,
+                                                                t376 + t326 + t314 + t139,
+                                                                c4
+                                                                    * T::fma(
+                                                                        c5,
+                                                                        T::fma(t220, t1, p7 + t325),
+                                                                        s5 * T::fma(c4, t370, t344 - t38 + t138),
+                                                                    ),
+                                                            ),
+                                                        ),
                                                 ),
                                             ),
                                             T::fma(
-                                                qd2,
+                                                qd1,
                                                 T::fma(
-                                                    -k0_5,
-                                                    t439,
+                                                    s4 * (t417 + t446),
+                                                    t146,
                                                     T::fma(
-                                                        -k0_5,
-                                                        t360,
+                                                        qd6,
+                                                        T::fma(s3, t242, c3 * T::fma(c4, t241, t214)),
                                                         T::fma(
-                                                            -k0_5,
-                                                            t278,
-                                                            T::fma(-k0_5, t355, T::fma(-k0_5, t295, t438 + t300)),
+                                                            qd4,
+                                                            T::fma(s3, t360, c3 * T::fma(s4, t287, c4 * t394)),
+                                                            T::fma(
+                                                                qd3,
+                                                                T::fma(
+                                                                    t398,
+                                                                    t378,
+                                                                    c3
+                                                                        * T::fma(
+                                                                            c5,
+                                                                            T::fma(k2, t327, t17 + t259 + t303),
+                                                                            T::fma(
+                                                                                s5,
+                                                                                T::fma(k2, t108, T::fma(c6, t79 + t80 + t176, t16)),
+                                                                                c4
+                                                                                    * T::fma(
+                                                                                        c4,
+                                                                                        T::fma(c5, t266, T::fma(c6, t71 + t91, t480)),
+                                                                                        s4 * t363,
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                                qd1
+                                                                    * T::fma(
+                                                                        c5,
+                                                                        T::fma(c5, t220, c4 * T::fma(s3, p32 + t296, p7)),
+                                                                        T::fma(
+                                                                            s5,
+                                                                            T::fma(
+                                                                                c4,
+                                                                                T::fma(s3, t461, t344 - t38),
+                                                                                -t347 + t240 + t166,
+                                                                            ),
+                                                                            c3
+                                                                                * T::fma(
+                                                                                    s5,
+                                                                                    T::fma(
+                                                                                        c3,
+                                                                                        t221,
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            p7 + t325,
+                                                                                            T::fma(
+                                                                                                c4,
+                                                                                                T::fma(
+                                                                                                    s3,
+                                                                                                    T::fma(c6, t209 - p21, t291 - t376),
+                                                                                                    c3
+                                                                                                        * T::fma(
+                                                                                                            -t145 - p40,
+                                                                                                            t3,
+                                                                                                            T::fma(c6, T::fma(s4, t122, p5 + t94), -t344 - t293),
+                                                                                                        ),
+                                                                                                ),
+                                                                                                p32 + t296,
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                    c5
+                                                                                        * T::fma(
+                                                                                            s2,
+                                                                                            t418,
+                                                                                            T::fma(
+                                                                                                s3,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(c6, t201 + t120, p25 + t347 + t162),
+                                                                                                    t38 - t344 + t135,
+                                                                                                ),
+                                                                                                T::fma(
+                                                                                                    c3,
+                                                                                                    T::fma(
+                                                                                                        c4,
+                                                                                                        T::fma(
+                                                                                                            c4,
+                                                                                                            T::fma(c5, t165, T::fma(c6, t203 - t292, t376)),
+                                                                                                            -p7 + t324,
+                                                                                                        ),
+                                                                                                        t376 + t326 + t314 + t139,
+                                                                                                    ),
+                                                                                                    t400 - t437,
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                            ),
                                                         ),
                                                     ),
                                                 ),
-                                                T::fma(
-                                                    qdd6,
-                                                    t308,
-                                                    g0 * T::fma(t162, T::fma(-pg7, s6, pg6 * c6), pg5 * t181),
-                                                ),
+                                                qdd6 * t315,
                                             ),
                                         ),
                                     ),
@@ -2470,109 +2239,213 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 6
     let tau_6 = T::fma(
-        k0_5 * qd6,
-        T::fma(
-            qd4 * s5,
-            t308,
-            T::fma(qd3, t336, T::fma(qd2, t351, T::fma(qd1, t365, qd5 * t339))),
-        ),
+        g0,
+        T::fma(t500, t329, c3 * T::fma(t501, t1, s4 * t30)),
         T::fma(
             qdd4,
-            t344,
+            t514,
             T::fma(
-                qdd3,
-                t391,
+                qd5 * qd5,
+                t227,
                 T::fma(
-                    qdd2,
-                    t434,
+                    qdd3,
+                    t526,
                     T::fma(
-                        -k0_5 * qd1,
-                        t513,
+                        qdd2,
+                        t436,
                         T::fma(
-                            qdd1,
-                            t259,
+                            t31,
+                            T::fma(c2, t435, s2 * T::fma(t389, t295, s3 * t432)),
                             T::fma(
-                                qd5,
+                                qd4,
                                 T::fma(
-                                    -k0_5,
-                                    t346,
-                                    T::fma(
-                                        -k0_5,
-                                        t512,
-                                        T::fma(
-                                            -k0_5,
-                                            t476,
-                                            T::fma(
-                                                -k0_5,
-                                                t449,
-                                                T::fma(-k0_5, t273, t364 + t472 + t345 + t297),
-                                            ),
+                                    qd5,
+                                    t242,
+                                    qd4
+                                        * T::fma(
+                                            c6,
+                                            T::fma(k1 - t4, t62, -t521),
+                                            s6 * T::fma(c5, t246, t144 - t168),
                                         ),
-                                    ),
                                 ),
                                 T::fma(
-                                    qd4,
-                                    T::fma(
-                                        -k0_5,
-                                        t465,
-                                        T::fma(
-                                            -k0_5,
-                                            t285,
-                                            T::fma(
-                                                -k0_5,
-                                                t431,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t499,
-                                                    T::fma(-k0_5, t448, T::fma(-k0_5, t310, t256 + t396 + t442)),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
+                                    qdd1,
+                                    t515,
                                     T::fma(
                                         qd3,
                                         T::fma(
-                                            -k0_5,
-                                            t503,
+                                            qd5,
+                                            T::fma(c4, t226, s4 * t241),
                                             T::fma(
-                                                -k0_5,
-                                                t481,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t430,
-                                                    T::fma(-k0_5, t475, T::fma(-k0_5, t337, t523 + t411)),
-                                                ),
+                                                qd4,
+                                                t507,
+                                                qd3
+                                                    * T::fma(
+                                                        c6,
+                                                        -t47 + t133 + t142,
+                                                        T::fma(
+                                                            s6,
+                                                            t66 - t438 + t245,
+                                                            c4
+                                                                * T::fma(
+                                                                    t219,
+                                                                    t29,
+                                                                    T::fma(
+                                                                        c4,
+                                                                        t227,
+                                                                        c5
+                                                                            * T::fma(
+                                                                                c6,
+                                                                                T::fma(c4, -t247 - t103, -p6 - t160),
+                                                                                s6 * T::fma(c4, t246, -p5 + t140),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                    ),
                                             ),
                                         ),
                                         T::fma(
-                                            qd2,
+                                            qd1,
                                             T::fma(
-                                                -k0_5,
-                                                t349,
+                                                t434,
+                                                t146,
                                                 T::fma(
-                                                    -k0_5,
-                                                    t410,
+                                                    qd5,
+                                                    T::fma(s3, t243, c3 * T::fma(s4, t226, c4 * t238)),
                                                     T::fma(
-                                                        -k0_5,
-                                                        t284,
-                                                        T::fma(-k0_5, t296, T::fma(-k0_5, t352, t220 + t416)),
+                                                        qd4,
+                                                        T::fma(
+                                                            s6,
+                                                            T::fma(
+                                                                t519,
+                                                                t63,
+                                                                s6 * T::fma(p14, T::fma(k2, s3, c5 * t520), -t284),
+                                                            ),
+                                                            T::fma(
+                                                                c6,
+                                                                T::fma(
+                                                                    s3,
+                                                                    t136,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(k2, t332, (t144 + t173) * t29),
+                                                                        c5
+                                                                            * T::fma(
+                                                                                s3,
+                                                                                T::fma(c5, t137, t263),
+                                                                                T::fma(s5, t137, t83) * t64,
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                                t283,
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            qd3,
+                                                            T::fma(
+                                                                c5,
+                                                                T::fma(c3, t182, s4 * T::fma(c3, t337 + t338, s3 * t506)),
+                                                                c4
+                                                                    * T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            c6,
+                                                                            t299 + t32 - t148,
+                                                                            T::fma(s6, t11 + t83 + t126, t525),
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c6,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(k2, t517, t95),
+                                                                                    T::fma(s4, T::fma(-k2, t521, (-k2 + t46) * t62), t26),
+                                                                                ),
+                                                                                s6
+                                                                                    * T::fma(
+                                                                                        c4,
+                                                                                        T::fma(c5, t100, t261),
+                                                                                        T::fma(s4, t149 + t175 + t232, t45),
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                            ),
+                                                            qd1
+                                                                * T::fma(
+                                                                    c6,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        t143,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(c4, T::fma(s3, t274, -p6), -t247 - t103),
+                                                                            t62,
+                                                                        ),
+                                                                    ),
+                                                                    T::fma(
+                                                                        s6,
+                                                                        T::fma(
+                                                                            s4,
+                                                                            T::fma(s3, p24 + t250, p6),
+                                                                            T::fma(c5, T::fma(c4, t143, -t63 + t225), t144 - t168),
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c6,
+                                                                                T::fma(
+                                                                                    s5,
+                                                                                    t274,
+                                                                                    T::fma(
+                                                                                        s3,
+                                                                                        T::fma(
+                                                                                            s4,
+                                                                                            t292 - p21 - t148,
+                                                                                            T::fma(c4, T::fma(c5, t71 - p22 + t503, -p11), -t524),
+                                                                                        ),
+                                                                                        c3
+                                                                                            * T::fma(
+                                                                                                -k2 + t4,
+                                                                                                t62,
+                                                                                                T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(c5, T::fma(c4, t247 + t103, p6 + t160), t70 + t104),
+                                                                                                    t47 + t142,
+                                                                                                ),
+                                                                                            ),
+                                                                                    ),
+                                                                                ),
+                                                                                s6
+                                                                                    * T::fma(
+                                                                                        s5,
+                                                                                        t141,
+                                                                                        T::fma(
+                                                                                            s3,
+                                                                                            T::fma(
+                                                                                                c5,
+                                                                                                T::fma(c4, t308, -t404),
+                                                                                                T::fma(s5, T::fma(c4, t197 - t63, -p5 + t140), t440),
+                                                                                            ),
+                                                                                            c3
+                                                                                                * T::fma(
+                                                                                                    c4,
+                                                                                                    T::fma(
+                                                                                                        c4,
+                                                                                                        t223,
+                                                                                                        T::fma(c5, T::fma(c4, t244, p5 + t134), -t171),
+                                                                                                    ),
+                                                                                                    t149 + t175 - t438 + t245 - t66,
+                                                                                                ),
+                                                                                        ),
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                        ),
                                                     ),
                                                 ),
                                             ),
-                                            T::fma(
-                                                p37,
-                                                qdd6,
-                                                T::fma(
-                                                    qdd5,
-                                                    t308,
-                                                    g0
-                                                        * T::fma(
-                                                            pg7,
-                                                            T::fma(c3, t79, -t80),
-                                                            pg6 * T::fma(c3, t72, -t81),
-                                                        ),
-                                                ),
-                                            ),
+                                            T::fma(p37, qdd6, qdd5 * t315),
                                         ),
                                     ),
                                 ),

@@ -74,7 +74,6 @@ pub fn link_kinematics<T: crate::Real>(
     let y_ct = T::splat(g.y_ct);
     let z_ct = T::splat(g.z_ct);
     let k0 = T::splat(0.0);
-    let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
@@ -96,269 +95,268 @@ pub fn link_kinematics<T: crate::Real>(
     let t15 = d7 + z_ct;
     let t16 = t3 - qd4;
     let t17 = -y_s2 * c2;
-    let t18 = T::fma(-k0_5, t8, -t11);
-    let t19 = -d4 - z_s4;
-    let t20 = a1 * t8;
-    let t21 = a3 * (-t8 - t11);
-    let t22 = a3 * (t8 + t11);
-    let t23 = t8 * t10;
-    let t24 = -t11 + t23;
-    let t25 = k2 * qd4;
-    let t26 = -k2 * qd4;
-    let t27 = -k2 * qd5;
-    let t28 = k2 * qd5;
-    let t29 = -d7 - z_ct;
-    let t30 = T::fma(-k2, z_ct, (-k2) * d7);
-    let t31 = T::fma(k2, z_ct, k2 * d7);
-    let t32 = qd4 * t31;
-    let t33 = t11 - t8 - t13;
-    let t34 = qd4 * t30;
-    let t35 = qd5 * t30;
-    let t36 = qdd3 * t29;
-    let t37 = t8 + t13 - t11;
-    let t38 = -t8 - t13 - t14;
-    let t39 = s3 * t8;
-    let t40 = c4 * x_ct;
-    let t41 = qd6 * y_ct;
-    let t42 = s2 * a2;
-    let t43 = c2 * qd2;
-    let t44 = qdd1 * a3;
-    let t45 = qdd3 * d4;
-    let t46 = (-t9 - t8) * t42;
-    let t47 = qdd1 * (a1 + t42);
-    let t48 = qdd1 * (-a1 - t42);
-    let t49 = (t8 + t9) * t42;
-    let t50 = c3 * t39;
-    let t51 = t24 * t40;
-    let t52 = qd1 * t32;
-    let t53 = qd3 * t32;
-    let t54 = t29 * t39;
-    let t55 = t0 * y_ct;
-    let t56 = qd6 * x_ct;
-    let t57 = t1 * qd5;
-    let t58 = c3 * qdd1;
-    let t59 = s4 * z_s6;
-    let t60 = s2 * qdd2;
-    let t61 = c2 * t9;
-    let t62 = qdd3 * a3;
-    let t63 = t11 * d4;
-    let t64 = -t3 + qd4;
-    let t65 = T::fma(qd3, -t3 - qd4, t58);
-    let t66 = c4 * t65;
-    let t67 = T::fma(qd3, qd4 + t3, -t58);
-    let t68 = s4 * t65;
-    let t69 = a2 * (-t60 - t61);
-    let t70 = a2 * (t60 + t61);
-    let t71 = T::fma(-k2, t3, t25);
-    let t72 = z_s6 * t71;
-    let t73 = T::fma(k2, t3, t26);
-    let t74 = -t3 + t25;
-    let t75 = t11 - t23;
-    let t76 = T::fma(k2, t11, (-k2) * t23);
-    let t77 = T::fma(-k4, t2, t27);
-    let t78 = t15 * t23;
-    let t79 = c4 * T::fma(t11, t29, t78);
-    let t80 = qd1 * t34;
-    let t81 = t15 * t58;
-    let t82 = qd3 * t34;
-    let t83 = t29 * t23;
-    let t84 = T::fma(t11, t15, t83);
-    let t85 = -k2 * qd4 * t56;
-    let t86 = t64 * s5;
-    let t87 = t32 * t3;
-    let t88 = t75 * t40;
-    let t89 = t0 * x_ct;
-    let t90 = c3 * t8;
-    let t91 = s4 * y_ct;
-    let t92 = c4 * z_s6;
-    let t93 = s3 * qdd1;
-    let t94 = t1 * t73;
-    let t95 = qd4 * t41;
-    let t96 = t55 * t71;
-    let t97 = a2 * c2 * qdd2;
-    let t98 = t19 * t90;
-    let t99 = a3 * t90;
-    let t100 = t24 * t92;
-    let t101 = c3 * (t69 + t99);
-    let t102 = c5 * T::fma(t73 * t0, t92, t1 * t72);
-    let t103 = s5
+    let t18 = -x_s3 * s3;
+    let t19 = -t8 - t11;
+    let t20 = -d4 - z_s4;
+    let t21 = a1 * t8;
+    let t22 = a3 * t19;
+    let t23 = a3 * (t8 + t11);
+    let t24 = t8 * t10;
+    let t25 = -t11 + t24;
+    let t26 = k2 * qd4;
+    let t27 = -k2 * qd4;
+    let t28 = -k2 * qd5;
+    let t29 = k2 * qd5;
+    let t30 = -d7 - z_ct;
+    let t31 = T::fma(-k2, z_ct, (-k2) * d7);
+    let t32 = T::fma(k2, z_ct, k2 * d7);
+    let t33 = qd4 * t32;
+    let t34 = t11 - t8 - t13;
+    let t35 = qd4 * t31;
+    let t36 = qd5 * t31;
+    let t37 = qdd3 * t30;
+    let t38 = t8 + t13 - t11;
+    let t39 = -t8 - t13 - t14;
+    let t40 = s3 * t8;
+    let t41 = c4 * x_ct;
+    let t42 = qd6 * y_ct;
+    let t43 = s2 * a2;
+    let t44 = c2 * qd2;
+    let t45 = qdd1 * a3;
+    let t46 = qdd3 * d4;
+    let t47 = (-t9 - t8) * t43;
+    let t48 = qdd1 * (a1 + t43);
+    let t49 = qdd1 * (-a1 - t43);
+    let t50 = (t8 + t9) * t43;
+    let t51 = c3 * t40;
+    let t52 = t25 * t41;
+    let t53 = qd1 * t33;
+    let t54 = qd3 * t33;
+    let t55 = t30 * t40;
+    let t56 = t0 * y_ct;
+    let t57 = qd6 * x_ct;
+    let t58 = t1 * qd5;
+    let t59 = c3 * qdd1;
+    let t60 = s4 * z_s6;
+    let t61 = s2 * qdd2;
+    let t62 = c2 * t9;
+    let t63 = qdd3 * a3;
+    let t64 = t11 * d4;
+    let t65 = -t3 + qd4;
+    let t66 = T::fma(qd3, -t3 - qd4, t59);
+    let t67 = c4 * t66;
+    let t68 = T::fma(qd3, qd4 + t3, -t59);
+    let t69 = s4 * t66;
+    let t70 = a2 * (-t61 - t62);
+    let t71 = a2 * (t61 + t62);
+    let t72 = T::fma(-k2, t3, t26);
+    let t73 = z_s6 * t72;
+    let t74 = T::fma(k2, t3, t27);
+    let t75 = -t3 + t26;
+    let t76 = t11 - t24;
+    let t77 = T::fma(k2, t11, (-k2) * t24);
+    let t78 = T::fma(-k4, t2, t28);
+    let t79 = t15 * t24;
+    let t80 = c4 * T::fma(t11, t30, t79);
+    let t81 = qd1 * t35;
+    let t82 = t15 * t59;
+    let t83 = qd3 * t35;
+    let t84 = t30 * t24;
+    let t85 = T::fma(t11, t15, t84);
+    let t86 = -k2 * qd4 * t57;
+    let t87 = t65 * s5;
+    let t88 = t33 * t3;
+    let t89 = t76 * t41;
+    let t90 = t0 * x_ct;
+    let t91 = c3 * t8;
+    let t92 = s4 * y_ct;
+    let t93 = c4 * z_s6;
+    let t94 = s3 * qdd1;
+    let t95 = t1 * t74;
+    let t96 = qd4 * t42;
+    let t97 = t56 * t72;
+    let t98 = a2 * c2 * qdd2;
+    let t99 = t20 * t91;
+    let t100 = a3 * t91;
+    let t101 = t25 * t93;
+    let t102 = c3 * (t70 + t100);
+    let t103 = c5 * T::fma(t74 * t0, t93, t1 * t73);
+    let t104 = s5
         * T::fma(
             qdd4,
             t15,
             T::fma(
-                t29,
-                t93,
-                T::fma(t31, t57, c4 * T::fma(t0, t35, T::fma(t30 * t0, t2, s4 * t84))),
+                t30,
+                t94,
+                T::fma(t32, t58, c4 * T::fma(t0, t36, T::fma(t31 * t0, t2, s4 * t85))),
             ),
         );
-    let t104 = T::fma(c4, t96, y_ct * t94);
-    let t105 = qd3 * t3;
-    let t106 = t0 * s4;
-    let t107 = c4 * qd5;
-    let t108 = y_ct * t71;
-    let t109 = s3 * qd4;
-    let t110 = c3 * y_s3;
-    let t111 = qdd1 * d4;
-    let t112 = t5 * a3;
-    let t113 = t40 * t73;
-    let t114 = k2 * t109;
-    let t115 = qd1 * T::fma(qd1, -k1 + t10, t114);
-    let t116 = t11 + t115 - t13;
-    let t117 = -k2 * t109;
-    let t118 = T::fma(qd1, T::fma(qd1, k1 - t10, t117), t13 - t11);
-    let t119 = T::fma(qd1, -qd1 + t114, t14 - t13);
-    let t120 = t106 + t2 + qd5;
-    let t121 = T::fma(-k2, t106, t27);
-    let t122 = T::fma(k2, t106, t28);
-    let t123 = t30 * t105;
-    let t124 = qd5 * t108;
-    let t125 = c5
+    let t105 = T::fma(c4, t97, y_ct * t95);
+    let t106 = qd3 * t3;
+    let t107 = t0 * s4;
+    let t108 = c4 * qd5;
+    let t109 = y_ct * t72;
+    let t110 = s3 * qd4;
+    let t111 = c3 * d4;
+    let t112 = qdd1 * x_ct;
+    let t113 = t5 * a3;
+    let t114 = t41 * t74;
+    let t115 = k2 * t110;
+    let t116 = qd1 * T::fma(qd1, -k1 + t10, t115);
+    let t117 = t11 + t116 - t13;
+    let t118 = -k2 * t110;
+    let t119 = T::fma(qd1, T::fma(qd1, k1 - t10, t118), t13 - t11);
+    let t120 = T::fma(qd1, -qd1 + t115, t14 - t13);
+    let t121 = t107 + t2 + qd5;
+    let t122 = T::fma(-k2, t107, t28);
+    let t123 = T::fma(k2, t107, t29);
+    let t124 = t31 * t106;
+    let t125 = qd5 * t109;
+    let t126 = c5
         * T::fma(
             qd5,
-            t32,
-            T::fma(t35, t3, T::fma(c4, t123 + t81, s4 * T::fma(c3, t54, t36))),
+            t33,
+            T::fma(t36, t3, T::fma(c4, t124 + t82, s4 * T::fma(c3, t55, t37))),
         );
-    let t126 = T::fma(t0, t113, x_ct * t71 * t1);
-    let t127 = -k2 * t112;
-    let t128 = T::fma(qd3 + t107, t0, t93 - t57 - qdd4);
-    let t129 = s5 * t128;
-    let t130 = T::fma(-qd3 - t107, t0, -t93 + qdd4 + t57);
-    let t131 = t0 * qd3;
-    let t132 = s4 * qd5;
-    let t133 = qd1 * t41;
-    let t134 = s3 * x_s3;
-    let t135 = t1 * t55;
-    let t136 = qdd1 * x_ct;
-    let t137 = t5 * d4;
-    let t138 = qdd3 * z_s6;
-    let t139 = y_ct * t73;
-    let t140 = -k2 * t132;
-    let t141 = T::fma(k2, t132, k2 * t0);
-    let t142 = T::fma(-k2, t0, t140);
-    let t143 = T::fma(k2, t133, -t136);
-    let t144 = c3 * t143;
-    let t145 = T::fma(k2, t131, -qdd4);
-    let t146 = s3 * t70;
-    let t147 = c3 * (t70 - t99);
-    let t148 = T::fma(T::fma(t31, t39, t80), t7, s4 * (t123 + t53));
-    let t149 = t0 * c4;
-    let t150 = s4 * x_ct;
-    let t151 = qd1 * t56;
-    let t152 = s3 * a3;
-    let t153 = c3 * d4;
-    let t154 = t1 * t89;
-    let t155 = qdd1 * y_ct;
-    let t156 = qdd5 * z_s6;
-    let t157 = t40 * t131;
-    let t158 = t55 * t73;
-    let t159 = -t1 + t149;
-    let t160 = t1 - t149;
-    let t161 = T::fma(s5, t16, c5 * t160);
-    let t162 = c5 * t159;
-    let t163 = T::fma(k2, t151, t155);
-    let t164 = s3 * t163;
-    let t165 = c3 * T::fma(t8, -a1 - t152 - t153, t46 + t97);
-    let t166 = T::fma(s3, T::fma(t8, -a1 - t153, t46 + t97), t101 + t21 - t45);
-    let t167 = c4 * t166;
-    let t168 = s4 * t166;
-    let t169 = c4 * T::fma(k2, t154, t88);
-    let t170 = T::fma(-k2 * y_ct, t105, c3 * t163);
-    let t171 = T::fma(x_ct, t116, c4 * T::fma(-k2, t154, t51));
-    let t172 = T::fma(
+    let t127 = T::fma(t0, t114, x_ct * t72 * t1);
+    let t128 = -k2 * t113;
+    let t129 = T::fma(qd3 + t108, t0, t94 - t58 - qdd4);
+    let t130 = s5 * t129;
+    let t131 = T::fma(-qd3 - t108, t0, -t94 + qdd4 + t58);
+    let t132 = T::fma(s3, T::fma(t8, -a1 - t111, t47 + t98), t102 + t22 - t46);
+    let t133 = c4 * t132;
+    let t134 = s4 * t132;
+    let t135 = t0 * qd3;
+    let t136 = s4 * qd5;
+    let t137 = qd1 * t42;
+    let t138 = s3 * a3;
+    let t139 = t1 * t56;
+    let t140 = qdd1 * d4;
+    let t141 = qdd3 * z_s6;
+    let t142 = y_ct * t74;
+    let t143 = -k2 * t136;
+    let t144 = T::fma(k2, t136, k2 * t0);
+    let t145 = T::fma(-k2, t0, t143);
+    let t146 = T::fma(k2, t135, -qdd4);
+    let t147 = s3 * t71;
+    let t148 = T::fma(k2, t137, -t112);
+    let t149 = c3 * t148;
+    let t150 = T::fma(T::fma(t32, t40, t81), t7, s4 * (t124 + t54));
+    let t151 = c3 * T::fma(t8, -a1 - t138 - t111, t47 + t98);
+    let t152 = s5 * (t63 + t147 + t151 - t64);
+    let t153 = t0 * c4;
+    let t154 = s4 * x_ct;
+    let t155 = qd1 * t57;
+    let t156 = t1 * t90;
+    let t157 = qdd1 * y_ct;
+    let t158 = t5 * d4;
+    let t159 = qdd5 * z_s6;
+    let t160 = t41 * t135;
+    let t161 = t56 * t74;
+    let t162 = -t1 + t153;
+    let t163 = t1 - t153;
+    let t164 = T::fma(s5, t16, c5 * t163);
+    let t165 = c5 * t162;
+    let t166 = -qdd3 - t51;
+    let t167 = T::fma(k2, t155, t157);
+    let t168 = s3 * t167;
+    let t169 = c3 * (t71 - t100);
+    let t170 = c4 * T::fma(k2, t156, t89);
+    let t171 = T::fma(-k2 * y_ct, t106, c3 * t167);
+    let t172 = T::fma(x_ct, t117, c4 * T::fma(-k2, t156, t52));
+    let t173 = c4 * T::fma(s3, T::fma(t8, a1 + t111, t50 - t98), t169 + t23 + t46);
+    let t174 = c4 * T::fma(k2 * x_ct, t6, t149);
+    let t175 = T::fma(
         s3,
-        t69,
-        T::fma(c3, T::fma(t8, a1 + t153 + t152, t49 - t97), t63 - t62),
+        t70,
+        T::fma(c3, T::fma(t8, a1 + t111 + t138, t50 - t98), t64 - t63),
     );
-    let t173 = s5 * t172;
-    let t174 = c4 * T::fma(k2 * x_ct, t6, t144);
-    let t175 = c4 * T::fma(s3, T::fma(t8, a1 + t153, t49 - t97), t147 + t22 + t45);
-    let t176 = s5 * (t62 + t146 + t165 - t63);
+    let t176 = s5 * t175;
     let t177 = t0 * z_s6;
     let t178 = qd3 * x_ct;
-    let t179 = qd1 * a2 * t43;
+    let t179 = qd1 * a2 * t44;
     let t180 = c4 * y_ct;
-    let t181 = -qdd3 - t50;
-    let t182 = t75 * t180;
-    let t183 = k2 * t179;
-    let t184 = -k2 * t179;
-    let t185 = T::fma(
+    let t181 = t76 * t180;
+    let t182 = k2 * t179;
+    let t183 = -k2 * t179;
+    let t184 = T::fma(
         c3,
-        T::fma(qdd1, t19, t127),
-        T::fma(s3, T::fma(T::fma(k2, z_s4, k2 * d4), t5, -t44), t48 + t184),
+        T::fma(qdd1, t20, t128),
+        T::fma(s3, T::fma(T::fma(k2, z_s4, k2 * d4), t5, -t45), t49 + t183),
     );
-    let t186 = T::fma(y_ct, t118, c4 * T::fma(k2, t135, t182));
-    let t187 = T::fma(
+    let t185 = T::fma(y_ct, t119, c4 * T::fma(k2, t139, t181));
+    let t186 = T::fma(
         c3,
-        T::fma(k2, t112, t111),
-        T::fma(s3, T::fma(-k2, t137, t44), t183 + t47),
+        T::fma(k2, t113, t140),
+        T::fma(s3, T::fma(-k2, t158, t45), t182 + t48),
     );
-    let t188 = s4 * t187;
-    let t189 = s4
-        * T::fma(c3, t127 - t111, T::fma(s3, T::fma(k2, t137, -t44), t48 + t184));
-    let t190 = c4 * t187;
-    let t191 = t175 + t188;
-    let t192 = T::fma(
+    let t187 = s4 * t186;
+    let t188 = s4
+        * T::fma(c3, t128 - t140, T::fma(s3, T::fma(k2, t158, -t45), t49 + t183));
+    let t189 = c4 * t186;
+    let t190 = t173 + t187;
+    let t191 = T::fma(
         c5,
-        T::fma(qd5, t72, T::fma(T::fma(-k2, t105, t58), t92, t181 * t59)),
+        T::fma(qd5, t73, T::fma(T::fma(-k2, t106, t59), t93, t166 * t60)),
         T::fma(
             s5,
             T::fma(
                 z_s6,
-                T::fma(k2, t57, -t93 + qdd4),
-                c4 * T::fma(T::fma(-k2, t2, t27), t177, t75 * t59),
+                T::fma(k2, t58, -t94 + qdd4),
+                c4 * T::fma(T::fma(-k2, t2, t28), t177, t76 * t60),
             ),
-            t168 + t190,
+            t134 + t189,
         ),
     );
-    let t193 = qd3 * y_ct;
-    let t194 = t0 * t1;
-    let t195 = t30 * t194;
-    let t196 = T::fma(
+    let t192 = qd3 * y_ct;
+    let t193 = t0 * t1;
+    let t194 = t31 * t193;
+    let t195 = T::fma(
         z_ct,
-        t37,
-        T::fma(d7, t37, T::fma(t3, t34, T::fma(c4, T::fma(t31, t194, c4 * t84), t83))),
+        t38,
+        T::fma(d7, t38, T::fma(t3, t35, T::fma(c4, T::fma(t32, t193, c4 * t85), t84))),
     );
-    let t197 = T::fma(
+    let t196 = T::fma(
         y_ct,
-        t119,
+        t120,
         T::fma(
-            t141,
-            t55,
+            t144,
+            t56,
             T::fma(
                 c4,
-                T::fma(t122, t193, t182),
+                T::fma(t123, t192, t181),
                 T::fma(
                     s5,
-                    T::fma(x_ct * qd5, t73, T::fma(qd3, t113, s4 * t73 * t89)),
+                    T::fma(x_ct * qd5, t74, T::fma(qd3, t114, s4 * t74 * t90)),
                     c5
                         * T::fma(
-                            t141,
+                            t144,
                             t178,
                             T::fma(
                                 c4,
-                                T::fma(t77, t89, t76 * t150),
-                                T::fma(s5, T::fma(c4, t158, t1 * t108), c5 * t186),
+                                T::fma(t78, t90, t77 * t154),
+                                T::fma(s5, T::fma(c4, t161, t1 * t109), c5 * t185),
                             ),
                         ),
                 ),
             ),
         ),
     );
-    let t198 = t0 * qd4;
-    let t199 = qd3 * t41;
-    let t200 = -t198 - qdd3;
-    let t201 = s4 * t200;
-    let t202 = qdd3 + t198;
-    let t203 = c4 * t202;
-    let t204 = T::fma(qd5, t16, T::fma(s4, t202, c4 * t67));
-    let t205 = c5 * t204;
-    let t206 = T::fma(qd5, t64, t66 + t201);
-    let t207 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t199, t74 * t89));
-    let t208 = T::fma(qd6, t162, T::fma(qd6, t86, qdd5 + t68 + t203));
-    let t209 = t0 * t1 * z_s6;
-    let t210 = qd3 * t56;
-    let t211 = k2 * t210;
-    let t212 = T::fma(z_s6, t118, c4 * T::fma(k2, t209, t75 * t92));
+    let t197 = t0 * qd4;
+    let t198 = qd3 * t42;
+    let t199 = -t197 - qdd3;
+    let t200 = s4 * t199;
+    let t201 = qdd3 + t197;
+    let t202 = c4 * t201;
+    let t203 = T::fma(qd5, t16, T::fma(s4, t201, c4 * t68));
+    let t204 = c5 * t203;
+    let t205 = T::fma(qd5, t65, t67 + t200);
+    let t206 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t198, t75 * t90));
+    let t207 = T::fma(qd6, t165, T::fma(qd6, t87, qdd5 + t69 + t202));
+    let t208 = t0 * t1 * z_s6;
+    let t209 = qd3 * t57;
+    let t210 = k2 * t209;
+    let t211 = T::fma(z_s6, t119, c4 * T::fma(k2, t208, t76 * t93));
     // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
     let omega1_x = k0;
     // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
@@ -378,23 +376,23 @@ pub fn link_kinematics<T: crate::Real>(
     // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
     let omega3_z = qd3;
     // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t159;
+    let omega4_x = t162;
     // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -t2 - t106;
+    let omega4_y = -t2 - t107;
     // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t64;
+    let omega4_z = t65;
     // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t161;
+    let omega5_x = t164;
     // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = T::fma(c5, t16, s5 * t159);
+    let omega5_y = T::fma(c5, t16, s5 * t162);
     // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t120;
+    let omega5_z = t121;
     // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = T::fma(c6, t161, s6 * t120);
+    let omega6_x = T::fma(c6, t164, s6 * t121);
     // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = T::fma(s6, t86 + t162, c6 * t120);
+    let omega6_y = T::fma(s6, t87 + t165, c6 * t121);
     // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = T::fma(s5, t160, T::fma(c5, t64, qd6));
+    let omega6_z = T::fma(s5, t163, T::fma(c5, t65, qd6));
     // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
     let eps1_x = k0;
     // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
@@ -404,37 +402,37 @@ pub fn link_kinematics<T: crate::Real>(
     // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_x = T::fma(-s2, t4, qdd1 * c2);
     // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = T::fma(-qd1, t43, (-qdd1) * s2);
+    let eps2_y = T::fma(-qd1, t44, (-qdd1) * s2);
     // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
     let eps2_z = qdd2;
     // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t58 - t105;
+    let eps3_x = t59 - t106;
     // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = -t93 - t131;
+    let eps3_y = -t94 - t135;
     // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
     let eps3_z = qdd3;
     // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = t66 + t201;
+    let eps4_x = t67 + t200;
     // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = T::fma(c4, t200, s4 * t67);
+    let eps4_y = T::fma(c4, t199, s4 * t68);
     // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = -t93 - t131 + qdd4;
+    let eps4_z = -t94 - t135 + qdd4;
     // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t205 + t129;
+    let eps5_x = t204 + t130;
     // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = T::fma(c5, t128, s5 * t206);
+    let eps5_y = T::fma(c5, t129, s5 * t205);
     // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = qdd5 + t68 + t203;
+    let eps5_z = qdd5 + t69 + t202;
     // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = T::fma(s6, t208, c6 * T::fma(qd6, t120, t205 + t129));
+    let eps6_x = T::fma(s6, t207, c6 * T::fma(qd6, t121, t204 + t130));
     // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
     let eps6_y = T::fma(
         c6,
-        t208,
-        s6 * T::fma(qd6, -t2 - t106 - qd5, T::fma(s5, t130, c5 * t206)),
+        t207,
+        s6 * T::fma(qd6, -t2 - t107 - qd5, T::fma(s5, t131, c5 * t205)),
     );
     // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = T::fma(c5, t130, T::fma(s5, t204, qdd6));
+    let eps6_z = T::fma(c5, t131, T::fma(s5, t203, qdd6));
     // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
     let a_s1_x = k0;
     // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
@@ -465,81 +463,73 @@ pub fn link_kinematics<T: crate::Real>(
     );
     // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_x = T::fma(
-        x_s3,
-        t18,
+        c3,
+        t70,
         T::fma(
-            c3,
-            T::fma(k0_5 * x_s3, t90, t69),
-            T::fma(
-                s3,
-                T::fma(t8, T::fma(-k0_5, t134, -a1 - t110), t46 + t97),
-                (-y_s3) * qdd3,
-            ),
+            s3,
+            T::fma(t8, T::fma(-y_s3, c3, -a1 + t18), t47 + t98),
+            T::fma(-y_s3, qdd3, (-x_s3) * t11),
         ),
     );
     // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_y = T::fma(
         y_s3,
-        t18,
+        t19,
         T::fma(
             s3,
-            T::fma(k0_5 * y_s3, t39, t70),
-            T::fma(
-                c3,
-                T::fma(t8, T::fma(-k0_5, t110, -a1 - t134), t46 + t97),
-                x_s3 * qdd3,
-            ),
+            T::fma(y_s3, t40, t71),
+            T::fma(c3, T::fma(t8, -a1 + t18, t47 + t98), x_s3 * qdd3),
         ),
     );
     // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
     let a_s3_z = T::fma(
         c3,
         T::fma(y_s3, qdd1, k2 * x_s3 * t5),
-        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t5), t183 + t47),
+        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t5), t182 + t48),
     );
     // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_x = T::fma(
         s4,
-        t185,
-        c4 * T::fma(qdd3, t19, T::fma(s3, t46 + t97 + t98 - t20, t101 + t21)),
+        t184,
+        c4 * T::fma(qdd3, t20, T::fma(s3, t47 + t98 + t99 - t21, t102 + t22)),
     );
     // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_y = T::fma(
         c4,
-        t185,
-        s4 * T::fma(qdd3, t12, T::fma(s3, T::fma(t12, t90, t20 + t49 - t97), t147 + t22)),
+        t184,
+        s4 * T::fma(qdd3, t12, T::fma(s3, T::fma(t12, t91, t21 + t50 - t98), t169 + t23)),
     );
     // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
     let a_s4_z = T::fma(
         t11,
-        t19,
-        T::fma(c3, T::fma(t8, -a1 - t152, t46 + t97 + t98), t62 + t146),
+        t20,
+        T::fma(c3, T::fma(t8, -a1 - t138, t47 + t98 + t99), t63 + t147),
     );
     // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = T::fma(c5, t191, t173);
+    let a_s5_x = T::fma(c5, t190, t176);
     // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = T::fma(c5, t172, s5 * (t167 + t189));
+    let a_s5_y = T::fma(c5, t175, s5 * (t133 + t188));
     // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = t168 + t190;
+    let a_s5_z = t134 + t189;
     // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
     let a_s6_x = T::fma(
         s6,
-        t192,
+        t191,
         c6
             * T::fma(
-                T::fma(-k2, t6, t58),
-                t59,
+                T::fma(-k2, t6, t59),
+                t60,
                 T::fma(
                     c4,
-                    T::fma(t74, t177, t138),
+                    T::fma(t75, t177, t141),
                     T::fma(
                         c5,
                         T::fma(
                             s5,
-                            T::fma(z_s6, t116, c4 * T::fma(-k2, t209, t100)),
-                            t175 + t188 + t102,
+                            T::fma(z_s6, t117, c4 * T::fma(-k2, t208, t101)),
+                            t173 + t187 + t103,
                         ),
-                        t173 + t156,
+                        t176 + t159,
                     ),
                 ),
             ),
@@ -547,22 +537,22 @@ pub fn link_kinematics<T: crate::Real>(
     // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
     let a_s6_y = T::fma(
         c6,
-        t192,
+        t191,
         s6
             * T::fma(
-                T::fma(k2, t6, -t58),
-                t59,
+                T::fma(k2, t6, -t59),
+                t60,
                 T::fma(
                     c4,
-                    T::fma(t3 + t26, t177, -t138),
+                    T::fma(t3 + t27, t177, -t141),
                     T::fma(
                         c5,
                         T::fma(
                             c5,
-                            T::fma(t72, t149, z_s6 * t94),
-                            T::fma(s5, t212, t167 + t189),
+                            T::fma(t73, t153, z_s6 * t95),
+                            T::fma(s5, t211, t133 + t188),
                         ),
-                        t176 - t156,
+                        t152 - t159,
                     ),
                 ),
             ),
@@ -570,34 +560,34 @@ pub fn link_kinematics<T: crate::Real>(
     // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
     let a_s6_z = T::fma(
         z_s6,
-        T::fma(qd1, T::fma(-k2 * c3, t132, -qd1 + t114), -t13 - t14),
+        T::fma(qd1, T::fma(-k2 * c3, t136, -qd1 + t115), -t13 - t14),
         T::fma(
             c4,
-            T::fma(z_s6 * qd3, t121, t100),
+            T::fma(z_s6 * qd3, t122, t101),
             T::fma(
                 c5,
-                T::fma(c5, t212, t62 + t146 + t165 - t63),
-                s5 * (t175 + t188 + t102),
+                T::fma(c5, t211, t63 + t147 + t151 - t64),
+                s5 * (t173 + t187 + t103),
             ),
         ),
     );
     // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_x = T::fma(
         x_ct,
-        -t11 + t115 - t13 - qd6 * qd6,
+        -t11 + t116 - t13 - qd6 * qd6,
         T::fma(
             s5,
-            T::fma(c4, t170, T::fma(s4, T::fma(-k2, t210, y_ct * t181), t124)),
+            T::fma(c4, t171, T::fma(s4, T::fma(-k2, t209, y_ct * t166), t125)),
             T::fma(
                 c5,
                 T::fma(
                     y_ct,
-                    T::fma(-k2, t57, -qdd4),
-                    T::fma(c4, T::fma(T::fma(k2, t2, t28), t55, t24 * t91), t164 + t85),
+                    T::fma(-k2, t58, -qdd4),
+                    T::fma(c4, T::fma(T::fma(k2, t2, t29), t56, t25 * t92), t168 + t86),
                 ),
                 T::fma(
                     s6,
-                    t168 + t190 + t103 + t125,
+                    t134 + t189 + t104 + t126,
                     T::fma(
                         c6,
                         T::fma(
@@ -605,60 +595,60 @@ pub fn link_kinematics<T: crate::Real>(
                             t15,
                             T::fma(
                                 s4,
-                                t81 + t82,
+                                t82 + t83,
                                 T::fma(
                                     c4,
-                                    T::fma(qdd3, t15, c3 * (t52 + t54)),
+                                    T::fma(qdd3, t15, c3 * (t53 + t55)),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             c5,
-                                            t148,
+                                            t150,
                                             T::fma(
                                                 s5,
                                                 T::fma(
                                                     z_ct,
-                                                    t33,
-                                                    T::fma(d7, t33, T::fma(c4, t79 + t195, t78 + t87)),
+                                                    t34,
+                                                    T::fma(d7, t34, T::fma(c4, t80 + t194, t79 + t88)),
                                                 ),
-                                                t175 + t188,
+                                                t173 + t187,
                                             ),
                                         ),
                                         T::fma(
                                             c6,
                                             T::fma(
                                                 x_ct,
-                                                T::fma(qd1, qd1 + t117, t13 - t14),
+                                                T::fma(qd1, qd1 + t118, t13 - t14),
                                                 T::fma(
-                                                    t142,
-                                                    t89,
+                                                    t145,
+                                                    t90,
                                                     T::fma(
                                                         c4,
-                                                        T::fma(t121, t178, t51),
+                                                        T::fma(t122, t178, t52),
                                                         T::fma(
                                                             s5,
-                                                            T::fma(qd5, t139, T::fma(t2, t139, s4 * t158)),
+                                                            T::fma(qd5, t142, T::fma(t2, t142, s4 * t161)),
                                                             c5
                                                                 * T::fma(
-                                                                    t141,
-                                                                    t193,
+                                                                    t144,
+                                                                    t192,
                                                                     T::fma(
                                                                         c4,
-                                                                        T::fma(t77, t55, t76 * t91),
-                                                                        T::fma(s5, T::fma(t71 * t0, t40, x_ct * t94), c5 * t171),
+                                                                        T::fma(t78, t56, t77 * t92),
+                                                                        T::fma(s5, T::fma(t72 * t0, t41, x_ct * t95), c5 * t172),
                                                                     ),
                                                                 ),
                                                         ),
                                                     ),
                                                 ),
                                             ),
-                                            T::fma(s6, t197, t173),
+                                            T::fma(s6, t196, t176),
                                         ),
                                     ),
                                 ),
                             ),
                         ),
-                        T::fma(-y_ct, qdd6, t169),
+                        T::fma(-y_ct, qdd6, t170),
                     ),
                 ),
             ),
@@ -667,31 +657,31 @@ pub fn link_kinematics<T: crate::Real>(
     // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_y = T::fma(
         y_ct,
-        T::fma(qd3, T::fma(-k2, t107, -qd3), -t14 - qd6 * qd6),
+        T::fma(qd3, T::fma(-k2, t108, -qd3), -t14 - qd6 * qd6),
         T::fma(
-            t140 - t0,
-            t55,
+            t143 - t0,
+            t56,
             T::fma(
                 s5,
-                t207 + t174,
+                t206 + t174,
                 T::fma(
                     c5,
                     T::fma(
                         -k2,
-                        t95,
+                        t96,
                         T::fma(
                             x_ct,
-                            T::fma(-k2, t131, qdd4),
+                            T::fma(-k2, t135, qdd4),
                             T::fma(
                                 s3,
-                                t143,
+                                t148,
                                 T::fma(
                                     c4,
-                                    T::fma(k2, t157, t24 * t150),
+                                    T::fma(k2, t160, t25 * t154),
                                     T::fma(
                                         s5,
-                                        t104,
-                                        c5 * T::fma(y_ct, t116, c4 * T::fma(-k2, t135, t24 * t180)),
+                                        t105,
+                                        c5 * T::fma(y_ct, t117, c4 * T::fma(-k2, t139, t25 * t180)),
                                     ),
                                 ),
                             ),
@@ -701,25 +691,25 @@ pub fn link_kinematics<T: crate::Real>(
                         s6,
                         T::fma(
                             qdd5,
-                            t29,
+                            t30,
                             T::fma(
                                 s4,
-                                T::fma(t29, t58, t53),
+                                T::fma(t30, t59, t54),
                                 T::fma(
                                     c4,
-                                    T::fma(c3, T::fma(t15, t39, t80), t36),
+                                    T::fma(c3, T::fma(t15, t40, t81), t37),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             c5,
                                             T::fma(
-                                                T::fma(t30, t39, t52),
+                                                T::fma(t31, t40, t53),
                                                 t7,
-                                                s4 * T::fma(t31, t105, t82),
+                                                s4 * T::fma(t32, t106, t83),
                                             ),
-                                            T::fma(s5, t196, t167 + t189),
+                                            T::fma(s5, t195, t133 + t188),
                                         ),
-                                        t176,
+                                        t152,
                                     ),
                                 ),
                             ),
@@ -728,40 +718,40 @@ pub fn link_kinematics<T: crate::Real>(
                             c6,
                             T::fma(
                                 c6,
-                                t197,
+                                t196,
                                 T::fma(
                                     s6,
                                     T::fma(
                                         x_ct,
-                                        t119,
+                                        t120,
                                         T::fma(
-                                            t141,
-                                            t89,
+                                            t144,
+                                            t90,
                                             T::fma(
                                                 c4,
-                                                T::fma(t122, t178, t88),
+                                                T::fma(t123, t178, t89),
                                                 T::fma(
                                                     s5,
-                                                    T::fma(t2, t108, T::fma(s4, t96, t124)),
+                                                    T::fma(t2, t109, T::fma(s4, t97, t125)),
                                                     c5
                                                         * T::fma(
-                                                            t142,
-                                                            t193,
+                                                            t145,
+                                                            t192,
                                                             T::fma(
                                                                 c4,
                                                                 T::fma(
-                                                                    T::fma(k4, t2, t28),
-                                                                    t55,
-                                                                    T::fma(-k2, t11, k2 * t23) * t91,
+                                                                    T::fma(k4, t2, t29),
+                                                                    t56,
+                                                                    T::fma(-k2, t11, k2 * t24) * t92,
                                                                 ),
-                                                                T::fma(s5, t126, c5 * T::fma(x_ct, t118, t169)),
+                                                                T::fma(s5, t127, c5 * T::fma(x_ct, t119, t170)),
                                                             ),
                                                         ),
                                                 ),
                                             ),
                                         ),
                                     ),
-                                    t168 + t190 + t103 + t125,
+                                    t134 + t189 + t104 + t126,
                                 ),
                             ),
                             x_ct * qdd6,
@@ -774,22 +764,22 @@ pub fn link_kinematics<T: crate::Real>(
     // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
     let a_st_z = T::fma(
         z_ct,
-        t38,
+        t39,
         T::fma(
             d7,
-            t38,
+            t39,
             T::fma(
-                t35,
-                t106,
+                t36,
+                t107,
                 T::fma(
                     c4,
-                    T::fma(qd3, t35, t79 + t195),
+                    T::fma(qd3, t36, t80 + t194),
                     T::fma(
                         s5,
-                        t191,
+                        t190,
                         T::fma(
                             c5,
-                            T::fma(s5, t148, T::fma(c5, t196, t62 + t146 + t165 - t63)),
+                            T::fma(s5, t150, T::fma(c5, t195, t63 + t147 + t151 - t64)),
                             T::fma(
                                 c6,
                                 T::fma(
@@ -797,28 +787,28 @@ pub fn link_kinematics<T: crate::Real>(
                                     qdd5,
                                     T::fma(
                                         k2 * qd5,
-                                        t41,
+                                        t42,
                                         T::fma(
                                             c4,
-                                            T::fma(k2, t199, x_ct * t181),
+                                            T::fma(k2, t198, x_ct * t166),
                                             T::fma(
                                                 s4,
-                                                T::fma(k2 * x_ct, t105, t144),
+                                                T::fma(k2 * x_ct, t106, t149),
                                                 T::fma(
                                                     s5,
                                                     T::fma(
                                                         y_ct,
-                                                        t145,
-                                                        T::fma(c4, T::fma(-k2 * t55, t2, t75 * t91), t164 + t85),
+                                                        t146,
+                                                        T::fma(c4, T::fma(-k2 * t56, t2, t76 * t92), t168 + t86),
                                                     ),
                                                     c5
                                                         * T::fma(
                                                             c4,
-                                                            T::fma(k2 * y_ct, t6, c3 * T::fma(-k2, t151, -t155)),
+                                                            T::fma(k2 * y_ct, t6, c3 * T::fma(-k2, t155, -t157)),
                                                             T::fma(
                                                                 s4,
-                                                                T::fma(y_ct, qdd3, T::fma(t74, t55, t211)),
-                                                                T::fma(c5, t126, s5 * t171),
+                                                                T::fma(y_ct, qdd3, T::fma(t75, t56, t210)),
+                                                                T::fma(c5, t127, s5 * t172),
                                                             ),
                                                         ),
                                                 ),
@@ -833,35 +823,35 @@ pub fn link_kinematics<T: crate::Real>(
                                         qdd5,
                                         T::fma(
                                             k2 * qd5,
-                                            t56,
+                                            t57,
                                             T::fma(
                                                 c4,
-                                                T::fma(y_ct, qdd3 + t50, t211),
+                                                T::fma(y_ct, qdd3 + t51, t210),
                                                 T::fma(
                                                     s4,
-                                                    t170,
+                                                    t171,
                                                     T::fma(
                                                         s5,
                                                         T::fma(
                                                             k2,
-                                                            t95,
+                                                            t96,
                                                             T::fma(
                                                                 x_ct,
-                                                                t145,
+                                                                t146,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(-k2, t133, t136),
-                                                                    c4 * T::fma(-k2, t157, t75 * t150),
+                                                                    T::fma(-k2, t137, t112),
+                                                                    c4 * T::fma(-k2, t160, t76 * t154),
                                                                 ),
                                                             ),
                                                         ),
-                                                        c5 * T::fma(c5, t104, T::fma(s5, t186, t207 + t174)),
+                                                        c5 * T::fma(c5, t105, T::fma(s5, t185, t206 + t174)),
                                                     ),
                                                 ),
                                             ),
                                         ),
                                     ),
-                                    t87,
+                                    t88,
                                 ),
                             ),
                         ),

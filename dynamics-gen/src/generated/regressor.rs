@@ -37,7 +37,6 @@ pub fn regressor<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
     let t0 = c2 * c2;
@@ -57,732 +56,707 @@ pub fn regressor<T: crate::Real>(
     let t14 = s4 * s4;
     let t15 = s4 * s5;
     let t16 = qd2 * qd2;
-    let t17 = qd3 * qd3;
-    let t18 = qd1 * qd1;
-    let t19 = qd4 * qd4;
-    let t20 = qd5 * qd5;
-    let t21 = qd6 * qd6;
-    let t22 = qd1 * qd4;
-    let t23 = T::fma(k2, t1, -k2);
-    let t24 = T::fma(-k2, t1, k2);
-    let t25 = qd1 * t24;
-    let t26 = k2 * qdd3;
-    let t27 = k2 * qd4;
-    let t28 = -k4 * qd4;
-    let t29 = -k2 * qd4;
-    let t30 = k2 * qdd1;
-    let t31 = k2 * qdd4;
-    let t32 = k2 * t17;
-    let t33 = k4 * qd4;
-    let t34 = -k2 * qdd3;
-    let t35 = s3 * (t20 - t21 - t17);
-    let t36 = s3 * (t20 - t17);
-    let t37 = k2 * qd5;
-    let t38 = -k2 * t3;
-    let t39 = -k2 * qd1;
-    let t40 = -k2 * qdd4;
-    let t41 = -k2 * t17;
-    let t42 = k4 * qd5;
-    let t43 = -k4 * qd5;
-    let t44 = k2 * qdd5;
-    let t45 = -k2 * qdd1;
-    let t46 = k8 * qd4;
-    let t47 = -k2 * qd5;
-    let t48 = k2 * qd1;
-    let t49 = qd3 * qd4;
-    let t50 = qd4 * qd5;
-    let t51 = qd3 * qd5;
-    let t52 = qd3 * qd6;
-    let t53 = k2 * t19;
-    let t54 = -k1 + t1;
-    let t55 = T::fma(t18, t54, -t17);
-    let t56 = k1 - t1;
-    let t57 = T::fma(t18, t56, t17);
-    let t58 = qd3 - qd2;
-    let t59 = c3 * qd1;
-    let t60 = s4 * qd3;
-    let t61 = c4 * qd6;
-    let t62 = s3 * qd5;
-    let t63 = s2 * qd4;
-    let t64 = c2 * qd2;
-    let t65 = s6 * c5;
-    let t66 = c6 * g0;
-    let t67 = t1 * t18;
-    let t68 = qd1 * t64;
-    let t69 = qd3 * t59;
-    let t70 = qd4 * t59;
-    let t71 = c4 * t59;
-    let t72 = s4 * t59;
-    let t73 = t59 * t60;
-    let t74 = qd5 * t60;
-    let t75 = -k2 * t60;
-    let t76 = k2 * t60;
-    let t77 = qd3 * t62;
-    let t78 = k2 * t62;
-    let t79 = qd4 * t60;
-    let t80 = k4 * t62;
-    let t81 = qd3 * t63;
-    let t82 = -k2 * t59;
-    let t83 = -k2 * t67;
-    let t84 = t32 + t83;
-    let t85 = c4 * t84;
-    let t86 = t17 - t67;
-    let t87 = s4 * t86;
-    let t88 = -t17 + t67;
-    let t89 = c4 * t88;
-    let t90 = s4 * t84;
-    let t91 = c4 * T::fma(k2, t67, t41);
-    let t92 = -k4 * t60;
-    let t93 = c4 * t86;
-    let t94 = s4 * t88;
-    let t95 = t17 + t67;
-    let t96 = -t17 - t67;
-    let t97 = qdd3 + t70;
-    let t98 = c4 * t97;
-    let t99 = c4 * qd5;
-    let t100 = s3 * qd1;
-    let t101 = s4 * c3;
-    let t102 = s5 * qd6;
-    let t103 = s2 * qdd6;
-    let t104 = s6 * g0;
-    let t105 = c6 * c5;
-    let t106 = c2 * qdd1;
-    let t107 = t10 * t18;
-    let t108 = c3 * t49;
-    let t109 = qd4 * t101;
-    let t110 = k4 * t100;
-    let t111 = k8 * t100;
-    let t112 = t110 + t29;
-    let t113 = -k2 * t99;
-    let t114 = qd4 * t112;
-    let t115 = k2 * t100;
-    let t116 = t29 + t115;
-    let t117 = qd6 * t116;
-    let t118 = -k2 * t100;
-    let t119 = qd4 + t118;
-    let t120 = qd4 * t119;
-    let t121 = -k4 * t100;
-    let t122 = t27 + t121;
-    let t123 = t115 - qd4;
-    let t124 = qd4 * t123;
-    let t125 = -k8 * t100;
-    let t126 = t33 + t125;
-    let t127 = T::fma(k2, t99, k2 * qd3);
-    let t128 = t27 + t118;
-    let t129 = qd6 * t128;
-    let t130 = qd5 * t116;
-    let t131 = c4 * t103;
-    let t132 = qd5 * t128;
-    let t133 = -t99 - qd3;
-    let t134 = c2 * t49;
-    let t135 = k2 * t49;
-    let t136 = -k2 * t49;
-    let t137 = t118 + t33;
-    let t138 = t100 + t29;
-    let t139 = t138 * t100;
-    let t140 = -t100 + t27;
-    let t141 = t140 * t100;
-    let t142 = t100 - qd4;
-    let t143 = qd4 - t100;
-    let t144 = t28 + t115;
-    let t145 = t144 * t100;
-    let t146 = t121 + t33;
-    let t147 = k4 * t49;
-    let t148 = qd5 * t142;
-    let t149 = t110 + t28;
-    let t150 = qd5 * t149;
-    let t151 = t8 * t143;
-    let t152 = t109 + t62;
-    let t153 = t116 * t59;
-    let t154 = t34 + t153;
-    let t155 = t128 * t59;
-    let t156 = t26 + t155;
-    let t157 = c4 * t156;
-    let t158 = t3 * t156;
-    let t159 = T::fma(t137, t59, t26);
-    let t160 = t142 * t59;
-    let t161 = -qdd3 + t160;
-    let t162 = t128 * t61;
-    let t163 = s4 * t159;
-    let t164 = T::fma(t140, t59, qdd3);
-    let t165 = t128 * t60;
-    let t166 = s4 * qd5;
-    let t167 = c3 * t61;
-    let t168 = s3 * t18;
-    let t169 = t1 * qd1;
-    let t170 = s2 * qd2;
-    let t171 = t99 * t116;
-    let t172 = s5 * t143;
-    let t173 = t60 * t62;
-    let t174 = c3 * t168;
-    let t175 = k2 * t166;
-    let t176 = c3 * t52;
-    let t177 = s3 * t52;
-    let t178 = -k2 * t166;
-    let t179 = qdd3 + t174;
-    let t180 = s4 * t179;
-    let t181 = c4 * t179;
-    let t182 = c4 * t168;
-    let t183 = s4 * t168;
-    let t184 = t174 - qdd3;
-    let t185 = t60 - t71;
-    let t186 = T::fma(k2, t59, t175);
-    let t187 = T::fma(k2, t71, t75);
-    let t188 = T::fma(-k2, t71, t76);
-    let t189 = qd6 * t188;
-    let t190 = qd6 * t187;
-    let t191 = (t59 + t175) * t59;
-    let t192 = (-t59 + t178) * t59;
-    let t193 = t186 * t59;
-    let t194 = t59 + t166;
-    let t195 = qd5 * t185;
-    let t196 = -k2 * t109;
-    let t197 = k2 * t109;
-    let t198 = T::fma(-k4, t62, t196);
-    let t199 = T::fma(-k2, t62, t196);
-    let t200 = t197 + t80;
-    let t201 = t188 * t102;
-    let t202 = c5 * T::fma(t146, t71, t149 * t60);
-    let t203 = s5 * T::fma(t143, t71, t142 * t60);
-    let t204 = t142 * t71;
-    let t205 = T::fma(t143, t60, t204);
-    let t206 = T::fma(t116, t71, t165);
-    let t207 = s5 * t206;
-    let t208 = T::fma(t128, t71, t116 * t60);
-    let t209 = c4 * qd3;
-    let t210 = c3 * qd5;
-    let t211 = c5 * qd6;
-    let t212 = s3 * qdd1;
-    let t213 = t102 * t186;
-    let t214 = t99 * t128;
-    let t215 = s2 * qdd2;
-    let t216 = c2 * qdd3;
-    let t217 = s6 * t18;
-    let t218 = s5 * t116;
-    let t219 = t14 * t49;
-    let t220 = k2 * t209;
-    let t221 = k2 * t212;
-    let t222 = -k2 * t209;
-    let t223 = -k2 * t212;
-    let t224 = qd5 + t209;
-    let t225 = t220 + t37;
-    let t226 = k4 * t212;
-    let t227 = -k4 * t209;
-    let t228 = k4 * t209;
-    let t229 = t222 + t47;
-    let t230 = T::fma(s2, -t20 - t17, -t216);
-    let t231 = qd5 + t220;
-    let t232 = qd5 * t231;
-    let t233 = -qd5 + t222;
-    let t234 = qd5 * t233;
-    let t235 = s4 * (qdd4 - t212);
-    let t236 = t212 - qdd4;
-    let t237 = s4 * t236;
-    let t238 = s4 * (t31 + t223);
-    let t239 = T::fma(-k8, t209, t43);
-    let t240 = t227 + t47;
-    let t241 = c4 * t236;
-    let t242 = k2 * t72;
-    let t243 = t242 + t220;
-    let t244 = -k2 * t72;
-    let t245 = t244 - qd5 + t222;
-    let t246 = qd5 + t242 + t220;
-    let t247 = -k2 * t79;
-    let t248 = k4 * t72;
-    let t249 = t244 + t222;
-    let t250 = t242 + t220 + t37;
-    let t251 = qd6 * t250;
-    let t252 = t250 * t61;
-    let t253 = t244 + t222 + t47;
-    let t254 = s4 * T::fma(t240, t59, t87);
-    let t255 = s4 * T::fma(qd3, -t72 - qd5, t89);
-    let t256 = -t72 - t209 - qd5;
-    let t257 = qd3 * (t242 + t37);
-    let t258 = s4 * (t85 + t257);
-    let t259 = t239 * t59;
-    let t260 = t128 * t211;
-    let t261 = t116 * t211;
-    let t262 = s4 * T::fma(c4, t159, qdd5 + t247);
-    let t263 = T::fma(t71 - t60, t211, t143 * t102);
-    let t264 = T::fma(-k2, t52, t243 * t61);
-    let t265 = c5 * t264;
-    let t266 = t224 * t71;
-    let t267 = t229 * t71;
-    let t268 = (t78 + t197) * t72;
-    let t269 = c4 * c3;
-    let t270 = s4 * qd6;
-    let t271 = s3 * qdd6;
-    let t272 = s2 * qdd1;
-    let t273 = t63 * t210;
-    let t274 = c2 * qdd2;
-    let t275 = c6 * t18;
-    let t276 = t61 * t116;
-    let t277 = c5 * t269;
-    let t278 = s5 * t269;
-    let t279 = c4 * t271;
-    let t280 = qdd6 * t269;
-    let t281 = -k2 * t51;
-    let t282 = k2 * t51;
-    let t283 = T::fma(s2, -t16 - t18, t274);
-    let t284 = T::fma(s2, t16 + t18, -t274);
-    let t285 = -k2 * t70;
-    let t286 = c3 * (-qdd3 + t285);
-    let t287 = k2 * t70;
-    let t288 = c3 * (qdd3 + t287);
-    let t289 = -k4 * t70;
-    let t290 = -k2 * t68;
-    let t291 = T::fma(-k2, t272, t290);
-    let t292 = k2 * t68;
-    let t293 = T::fma(k2, t272, t292);
-    let t294 = s3 * t293;
-    let t295 = c3 * t293;
-    let t296 = t287 + t26;
-    let t297 = c4 * (t281 + t89);
-    let t298 = -t272 + t290;
-    let t299 = t272 + t292;
-    let t300 = c4 * t299;
-    let t301 = t116 * t270;
-    let t302 = t128 * t270;
-    let t303 = T::fma(t249, t99, t282);
-    let t304 = qd6 * t101;
-    let t305 = c3 * qdd1;
-    let t306 = s3 * t17;
-    let t307 = qd1 * t170;
-    let t308 = s2 * qdd3;
-    let t309 = c2 * qdd4;
-    let t310 = s3 * t2;
-    let t311 = -k2 * t305;
-    let t312 = k2 * t305;
-    let t313 = -k2 * t306;
-    let t314 = k2 * t306;
-    let t315 = -k4 * t305;
-    let t316 = T::fma(c2, -t17 - t18, t308);
-    let t317 = k2 * t50;
-    let t318 = c4 * T::fma(qdd1, t23, s3 * T::fma(-k4, t69, qdd4));
-    let t319 = k4 * t69;
-    let t320 = T::fma(qdd1, t24, s3 * (t319 - qdd4));
-    let t321 = k2 * t69;
-    let t322 = -k2 * t69;
-    let t323 = c3 * T::fma(qd3, t112, t311);
-    let t324 = t116 * t304;
-    let t325 = T::fma(qd3, t110 + t33, t311) * t101;
-    let t326 = t128 * t304;
-    let t327 = -t305 + t135;
-    let t328 = s4 * t327;
-    let t329 = c4 * t327;
-    let t330 = t305 + t136;
-    let t331 = s4 * t330;
-    let t332 = T::fma(-k4, t49, t312);
-    let t333 = c4 * t332;
-    let t334 = t311 + t135;
-    let t335 = t3 * t334;
-    let t336 = c4 * (t311 + t147);
-    let t337 = T::fma(qd3, qd4 + t100, -t305);
-    let t338 = T::fma(c4, t154, -qdd5 + t328);
-    let t339 = c5
-        * T::fma(t3, t161, T::fma(s4, T::fma(qd1, t152, t329 - t50), qdd3 + t160));
-    let t340 = T::fma(s4, t164, t329);
-    let t341 = c5 * t340;
-    let t342 = s5
-        * T::fma(s4, T::fma(k4, t50, T::fma(qd1, t198, t333)), t34 + t155 + t158);
-    let t343 = -qdd4 + t221 + t321;
-    let t344 = qdd4 + t223 + t322;
-    let t345 = c4 * t344;
-    let t346 = -t212 + t322;
-    let t347 = T::fma(s4, t346, c4 * t55);
-    let t348 = t212 + t321;
-    let t349 = T::fma(c4, t348, s4 * t55);
-    let t350 = T::fma(c4, t346, s4 * t57);
-    let t351 = T::fma(s4, t348, c4 * t57);
-    let t352 = t225 * t304;
-    let t353 = T::fma(qdd6, s5, T::fma(s4, t156, T::fma(t250, t211, t329)));
-    let t354 = t305 + t262 + t335;
-    let t355 = s4 * T::fma(c3, T::fma(k4, t70, t26), t313);
-    let t356 = c4 * T::fma(c3, t285 + t34, t314);
-    let t357 = s4 * (t306 + t286);
-    let t358 = c4 * T::fma(s2, qdd4 + t322, s3 * t291);
-    let t359 = T::fma(s2, -qdd4 + t321, t294);
-    let t360 = T::fma(qd3, t110 + t27, t311) * t269;
-    let t361 = T::fma(qd3, t118 - qd4, t305) * t269;
-    let t362 = T::fma(
-        s4,
-        t359,
+    let t17 = c3 * t3;
+    let t18 = qd3 * qd3;
+    let t19 = qd1 * qd1;
+    let t20 = qd4 * qd4;
+    let t21 = qd5 * qd5;
+    let t22 = qd6 * qd6;
+    let t23 = qd1 * qd4;
+    let t24 = T::fma(k2, t1, -k2);
+    let t25 = qdd1 * t24;
+    let t26 = T::fma(-k2, t1, k2);
+    let t27 = qd1 * t26;
+    let t28 = qdd1 * t26;
+    let t29 = k2 * qdd3;
+    let t30 = -k4 * qd4;
+    let t31 = -k2 * qdd4;
+    let t32 = -k4 * qd3;
+    let t33 = k2 * qdd4;
+    let t34 = -k2 * qd4;
+    let t35 = k2 * t18;
+    let t36 = k2 * qd4;
+    let t37 = k4 * qd4;
+    let t38 = -k2 * qdd3;
+    let t39 = s3 * (t21 - t22 - t18);
+    let t40 = s3 * (t21 - t18);
+    let t41 = k2 * qd5;
+    let t42 = -k2 * t3;
+    let t43 = -k2 * qd1;
+    let t44 = -k1 + t1;
+    let t45 = -k2 * t18;
+    let t46 = k4 * qd5;
+    let t47 = -k4 * qd5;
+    let t48 = k2 * qdd5;
+    let t49 = k8 * qd4;
+    let t50 = -k2 * qd5;
+    let t51 = k2 * qd1;
+    let t52 = k2 * qd3;
+    let t53 = qd3 * qd4;
+    let t54 = qd4 * qd5;
+    let t55 = qd3 * qd5;
+    let t56 = qd3 * qd6;
+    let t57 = k2 * t20;
+    let t58 = T::fma(t19, t44, -t18);
+    let t59 = k1 - t1;
+    let t60 = T::fma(t19, t59, t18);
+    let t61 = qd3 - qd2;
+    let t62 = c3 * qd1;
+    let t63 = s4 * qd3;
+    let t64 = c4 * qd6;
+    let t65 = s3 * qd5;
+    let t66 = s2 * qd4;
+    let t67 = c2 * qd2;
+    let t68 = s6 * c5;
+    let t69 = c6 * g0;
+    let t70 = t1 * t19;
+    let t71 = qd1 * t67;
+    let t72 = qd3 * t62;
+    let t73 = qd4 * t62;
+    let t74 = c4 * t62;
+    let t75 = s4 * t62;
+    let t76 = t62 * t63;
+    let t77 = qd5 * t63;
+    let t78 = qd3 * t66;
+    let t79 = -k2 * t62;
+    let t80 = -k2 * t70;
+    let t81 = t35 + t80;
+    let t82 = c4 * t81;
+    let t83 = t18 - t70;
+    let t84 = s4 * t83;
+    let t85 = -t18 + t70;
+    let t86 = c4 * t85;
+    let t87 = -k4 * t63;
+    let t88 = s4 * t81;
+    let t89 = c4 * T::fma(k2, t70, t45);
+    let t90 = qd6 * t63;
+    let t91 = c4 * t83;
+    let t92 = s4 * t85;
+    let t93 = t18 + t70;
+    let t94 = -t18 - t70;
+    let t95 = qdd3 + t73;
+    let t96 = c4 * qd5;
+    let t97 = s3 * qd1;
+    let t98 = s4 * c3;
+    let t99 = s5 * qd6;
+    let t100 = s2 * qdd6;
+    let t101 = s6 * g0;
+    let t102 = c6 * c5;
+    let t103 = c2 * qdd1;
+    let t104 = t10 * t19;
+    let t105 = c3 * t53;
+    let t106 = qd4 * t98;
+    let t107 = k8 * t97;
+    let t108 = -k2 * t96;
+    let t109 = k4 * t97;
+    let t110 = t109 + t34;
+    let t111 = qd4 * t110;
+    let t112 = k2 * t97;
+    let t113 = t34 + t112;
+    let t114 = qd6 * t113;
+    let t115 = -k2 * t97;
+    let t116 = qd4 + t115;
+    let t117 = qd4 * t116;
+    let t118 = -k4 * t97;
+    let t119 = t118 + t36;
+    let t120 = t112 - qd4;
+    let t121 = qd4 * t120;
+    let t122 = qd5 * t113;
+    let t123 = t118 + t37;
+    let t124 = T::fma(-k8, t97, t37);
+    let t125 = T::fma(k2, t96, t52);
+    let t126 = t115 + t36;
+    let t127 = qd6 * t126;
+    let t128 = c4 * t100;
+    let t129 = qd5 * t126;
+    let t130 = -t96 - qd3;
+    let t131 = c2 * t53;
+    let t132 = k2 * t53;
+    let t133 = -k2 * t53;
+    let t134 = t115 + t37;
+    let t135 = t97 + t34;
+    let t136 = t135 * t97;
+    let t137 = -t97 + t36;
+    let t138 = t137 * t97;
+    let t139 = t97 - qd4;
+    let t140 = qd4 - t97;
+    let t141 = t30 + t112;
+    let t142 = t141 * t97;
+    let t143 = t30 + t109;
+    let t144 = qd5 * t143;
+    let t145 = k4 * t53;
+    let t146 = qd5 * t139;
+    let t147 = c5 * t97;
+    let t148 = T::fma(k4, t96, k4 * qd3) * t62;
+    let t149 = T::fma(t126, t62, t29);
+    let t150 = t134 * t62;
+    let t151 = t29 + t150;
+    let t152 = t135 * t62;
+    let t153 = t141 * t62;
+    let t154 = t126 * t64;
+    let t155 = s4 * t151;
+    let t156 = T::fma(-k2, t76, t86);
+    let t157 = T::fma(k4, t76, t82);
+    let t158 = T::fma(t137, t62, qdd3);
+    let t159 = t113 * t63;
+    let t160 = t123 * t63;
+    let t161 = t126 * t63;
+    let t162 = s4 * qd5;
+    let t163 = c3 * t64;
+    let t164 = s3 * t19;
+    let t165 = t1 * qd1;
+    let t166 = s2 * qd2;
+    let t167 = t63 * t65;
+    let t168 = t96 * t113;
+    let t169 = c3 * t164;
+    let t170 = k2 * t162;
+    let t171 = c3 * t56;
+    let t172 = s3 * t56;
+    let t173 = -k2 * t162;
+    let t174 = t169 - qdd3;
+    let t175 = c4 * t174;
+    let t176 = qdd3 + t169;
+    let t177 = s4 * t176;
+    let t178 = c4 * t176;
+    let t179 = c4 * t164;
+    let t180 = s4 * t164;
+    let t181 = t63 - t74;
+    let t182 = T::fma(k2, t62, t170);
+    let t183 = T::fma(k2, t74, (-k2) * t63);
+    let t184 = T::fma(-k2, t74, k2 * t63);
+    let t185 = qd6 * t184;
+    let t186 = qd6 * t183;
+    let t187 = (t62 + t170) * t62;
+    let t188 = (-t62 + t173) * t62;
+    let t189 = t182 * t62;
+    let t190 = t62 + t162;
+    let t191 = k2 * t106;
+    let t192 = c3 * t168;
+    let t193 = T::fma(-k4, t106, (-k4) * t65);
+    let t194 = t65 + t191;
+    let t195 = T::fma(k4, t106, k4 * t65);
+    let t196 = t184 * t99;
+    let t197 = c5 * T::fma(t123, t74, t143 * t63);
+    let t198 = T::fma(t113, t74, t161);
+    let t199 = c4 * c3;
+    let t200 = c5 * qd6;
+    let t201 = s3 * qdd1;
+    let t202 = t14 * qd4;
+    let t203 = t99 * t182;
+    let t204 = t96 * t126;
+    let t205 = s2 * qdd2;
+    let t206 = c2 * qdd3;
+    let t207 = s6 * t19;
+    let t208 = s5 * t113;
+    let t209 = t64 * t140;
+    let t210 = t74 * t137;
+    let t211 = c5 * t199;
+    let t212 = s5 * t199;
+    let t213 = qdd6 * t199;
+    let t214 = k2 * t201;
+    let t215 = -k2 * t201;
+    let t216 = k4 * t201;
+    let t217 = T::fma(s2, -t21 - t18, -t206);
+    let t218 = -k2 * t55;
+    let t219 = k2 * t55;
+    let t220 = s4 * (qdd4 - t201);
+    let t221 = t201 - qdd4;
+    let t222 = s4 * t221;
+    let t223 = s4 * (t33 + t215);
+    let t224 = c4 * t221;
+    let t225 = k2 * t75;
+    let t226 = -k2 * t75;
+    let t227 = k4 * t75;
+    let t228 = s4 * T::fma(qd3, t46 + t227, t82);
+    let t229 = c4 * (t218 + t86);
+    let t230 = T::fma(qd3, t226 + t50, t86);
+    let t231 = T::fma(k2, t202, t115);
+    let t232 = T::fma(-k4, t202, t109);
+    let t233 = t126 * t200;
+    let t234 = t113 * t200;
+    let t235 = T::fma(t74 - t63, t200, t140 * t99);
+    let t236 = T::fma(k2, t65, t191) * t75;
+    let t237 = c4 * qd3;
+    let t238 = s4 * qd6;
+    let t239 = c3 * qd5;
+    let t240 = s3 * qd4;
+    let t241 = s2 * qdd1;
+    let t242 = t62 * t96;
+    let t243 = c2 * qdd2;
+    let t244 = c6 * t19;
+    let t245 = s5 * t162;
+    let t246 = t14 * t53;
+    let t247 = t64 * t113;
+    let t248 = -k2 * t240;
+    let t249 = t27 + t248;
+    let t250 = qd5 * t249;
+    let t251 = k2 * t240;
+    let t252 = T::fma(qd1, t24, t251);
+    let t253 = qd5 * t252;
+    let t254 = k2 * t237;
+    let t255 = -k2 * t237;
+    let t256 = t254 + t41;
+    let t257 = t251 + t43;
+    let t258 = qd6 * t257;
+    let t259 = -k4 * t237;
+    let t260 = k4 * t237;
+    let t261 = t255 + t50;
+    let t262 = t248 + t51;
+    let t263 = qd5 + t254;
+    let t264 = qd5 * t263;
+    let t265 = -qd5 + t255;
+    let t266 = qd5 * t265;
+    let t267 = T::fma(-k8, t237, t47);
+    let t268 = t259 + t50;
+    let t269 = T::fma(s2, -t16 - t19, t243);
+    let t270 = T::fma(s2, t16 + t19, -t243);
+    let t271 = -k2 * t71;
+    let t272 = T::fma(-k2, t241, t271);
+    let t273 = k2 * t71;
+    let t274 = T::fma(k2, t241, t273);
+    let t275 = s3 * t274;
+    let t276 = c3 * t274;
+    let t277 = s4 * T::fma(t268, t62, t84);
+    let t278 = t267 * t62;
+    let t279 = -t241 + t271;
+    let t280 = t241 + t273;
+    let t281 = c4 * t280;
+    let t282 = t113 * t238;
+    let t283 = t126 * t238;
+    let t284 = k2 * t242;
+    let t285 = T::fma(
+        qd1,
+        T::fma(qd1, t59, t248),
+        T::fma(c4, T::fma(k2, t76, t91), t20 - t18),
+    );
+    let t286 = s5 * t285;
+    let t287 = T::fma(qd1, T::fma(qd1, t44, t251), T::fma(c4, t156, t18 - t20));
+    let t288 = c5 * t287;
+    let t289 = s5 * t287;
+    let t290 = c5 * t285;
+    let t291 = T::fma(t184, t163, qd6 * t249);
+    let t292 = c5 * t291;
+    let t293 = t225 + t254;
+    let t294 = t226 - qd5 + t255;
+    let t295 = qd5 + t225 + t254;
+    let t296 = t226 + t255;
+    let t297 = t225 + t254 + t41;
+    let t298 = qd6 * t297;
+    let t299 = t297 * t64;
+    let t300 = t226 + t255 + t50;
+    let t301 = -t75 - t237 - qd5;
+    let t302 = T::fma(t296, t96, t219);
+    let t303 = T::fma(-k2, t56, t293 * t64);
+    let t304 = c5 * t303;
+    let t305 = T::fma(
+        qd1,
+        qd1 + t248,
         T::fma(
-            c4,
-            T::fma(s2, t16 - t21 + t124, -t274),
-            T::fma(s2, t213, c5 * T::fma(-s4, t103, s2 * t276)),
+            t173 + t79,
+            t62,
+            T::fma(
+                c4,
+                t230,
+                T::fma(c5, T::fma(s5, T::fma(t126, t74, t159), t288), t20 - t21),
+            ),
         ),
     );
-    let t363 = qd3 * t100;
-    let t364 = s3 * qd4;
-    let t365 = c3 * t18;
-    let t366 = qd5 * t59;
-    let t367 = s2 * qdd4;
-    let t368 = s4 * qdd1;
-    let t369 = c4 * qdd5;
-    let t370 = -k2 * t364;
-    let t371 = t25 + t370;
-    let t372 = qd5 * t371;
-    let t373 = k2 * t364;
-    let t374 = T::fma(qd1, t23, t373);
-    let t375 = qd5 * t374;
-    let t376 = t373 + t39;
-    let t377 = qd6 * t376;
-    let t378 = t370 + t48;
-    let t379 = c5 * t365;
-    let t380 = s5 * t365;
-    let t381 = -k2 * t366;
-    let t382 = k2 * t366;
-    let t383 = k2 * t363;
-    let t384 = -k2 * t363;
-    let t385 = k4 * t363;
-    let t386 = -k4 * t363;
-    let t387 = T::fma(
-        qd1,
-        T::fma(qd1, t56, t370),
-        T::fma(c4, T::fma(k2, t73, t93), t19 - t17),
+    let t306 = qd6 * t98;
+    let t307 = c3 * qdd1;
+    let t308 = c4 * s3;
+    let t309 = s4 * qdd6;
+    let t310 = t66 * t239;
+    let t311 = s2 * qdd3;
+    let t312 = c2 * qdd4;
+    let t313 = c5 * t308;
+    let t314 = k2 * t23;
+    let t315 = -k2 * t307;
+    let t316 = qdd6 * t308;
+    let t317 = k2 * t307;
+    let t318 = -k4 * t307;
+    let t319 = T::fma(c2, -t18 - t19, t311);
+    let t320 = c3 * s5 * t19;
+    let t321 = -k4 * t72;
+    let t322 = c4 * T::fma(s3, qdd4 + t321, t25);
+    let t323 = k4 * t72;
+    let t324 = T::fma(s3, t323 - qdd4, t28);
+    let t325 = k2 * t77;
+    let t326 = k2 * t72;
+    let t327 = -k2 * t72;
+    let t328 = qdd4 + t327;
+    let t329 = -k2 * t77;
+    let t330 = t113 * t306;
+    let t331 = T::fma(qd3, t109 + t37, t315) * t98;
+    let t332 = t126 * t306;
+    let t333 = -t307 + t132;
+    let t334 = s4 * t333;
+    let t335 = c4 * t333;
+    let t336 = t307 + t133;
+    let t337 = s4 * t336;
+    let t338 = T::fma(-k4, t53, t317);
+    let t339 = t315 + t132;
+    let t340 = t3 * t339;
+    let t341 = s4 * t338;
+    let t342 = c4 * (t315 + t145);
+    let t343 = T::fma(c4, T::fma(t113, t62, t38), -qdd5 + t334);
+    let t344 = T::fma(s4, t158, t335);
+    let t345 = c5 * t344;
+    let t346 = -qdd4 + t214 + t326;
+    let t347 = qdd4 + t215 + t327;
+    let t348 = c4 * t347;
+    let t349 = -t201 + t327;
+    let t350 = T::fma(s4, t349, c4 * t58);
+    let t351 = t201 + t326;
+    let t352 = T::fma(c4, t351, s4 * t58);
+    let t353 = T::fma(c4, t349, s4 * t60);
+    let t354 = T::fma(s4, t351, c4 * t60);
+    let t355 = c4 * T::fma(s2, t328, s3 * t272);
+    let t356 = T::fma(s2, -qdd4 + t326, t275);
+    let t357 = t256 * t306;
+    let t358 = T::fma(qdd6, s5, T::fma(s4, t149, T::fma(t297, t200, t335)));
+    let t359 = T::fma(
+        s4,
+        t356,
+        T::fma(
+            c4,
+            T::fma(s2, t16 - t22 + t121, -t243),
+            T::fma(s2, t203, c5 * T::fma(-s4, t100, s2 * t247)),
+        ),
     );
-    let t388 = s5 * t387;
+    let t360 = T::fma(c4, -t22 + t121, T::fma(s4, t346, T::fma(c5, t247 - t309, t203)));
+    let t361 = qd3 * t97;
+    let t362 = s3 * qd6;
+    let t363 = c2 * qd5;
+    let t364 = qd1 * t166;
+    let t365 = s2 * qdd4;
+    let t366 = -k2 * t73;
+    let t367 = -qdd3 + t366;
+    let t368 = c3 * t367;
+    let t369 = k2 * t73;
+    let t370 = c3 * (qdd3 + t369);
+    let t371 = T::fma(k4, t73, t29);
+    let t372 = -k4 * t73;
+    let t373 = k2 * t361;
+    let t374 = -k2 * t361;
+    let t375 = k4 * t361;
+    let t376 = -k4 * t361;
+    let t377 = t315 + t375;
+    let t378 = t307 + t374;
+    let t379 = t317 + t376;
+    let t380 = t373 - t307;
+    let t381 = c4 * t380;
+    let t382 = s4 * t378;
+    let t383 = c4 * t378;
+    let t384 = s4 * t380;
+    let t385 = t177 + t381;
+    let t386 = t382 + t178;
+    let t387 = t377 * t199;
+    let t388 = t378 * t199;
     let t389 = T::fma(
-        qd1,
-        T::fma(qd1, t54, t373),
-        T::fma(c4, T::fma(-k2, t73, t89), t17 - t19),
-    );
-    let t390 = c5 * t389;
-    let t391 = s5 * t389;
-    let t392 = c5 * t387;
-    let t393 = t368 + t182;
-    let t394 = T::fma(t188, t167, qd6 * t371);
-    let t395 = c5 * t394;
-    let t396 = T::fma(
-        qd1,
-        qd1 + t370,
-        T::fma(
-            t178 + t82,
-            t59,
-            T::fma(
-                c4,
-                T::fma(qd3, t244 + t47, t89),
-                T::fma(c5, T::fma(s5, t208, t390), t19 - t20),
-            ),
-        ),
-    );
-    let t397 = t305 - t363;
-    let t398 = t305 + t384;
-    let t399 = t383 - t305;
-    let t400 = c4 * t399;
-    let t401 = s4 * t398;
-    let t402 = c4 * t398;
-    let t403 = s4 * t399;
-    let t404 = t311 + t385;
-    let t405 = t180 + t400;
-    let t406 = t401 + t181;
-    let t407 = s3 * qd6;
-    let t408 = qd2 * qd4;
-    let t409 = t59 * t99;
-    let t410 = s2 * qdd5;
-    let t411 = c2 * qdd6;
-    let t412 = s4 * t102;
-    let t413 = c4 * qdd1;
-    let t414 = k2 * t74;
-    let t415 = -k2 * t77;
-    let t416 = -k2 * t74;
-    let t417 = t128 * t412;
-    let t418 = t183 - t413;
-    let t419 = T::fma(
-        c4,
-        T::fma(k2, t409, t212 - qdd4),
-        T::fma(s4, t19 + t234 + t139 - t67, t381),
-    );
-    let t420 = s5 * t419;
-    let t421 = c3 * t99;
-    let t422 = c2 * qd5;
-    let t423 = qd6 * t59;
-    let t424 = s4 * qdd5;
-    let t425 = c4 * qdd6;
-    let t426 = t60 * t407;
-    let t427 = k2 * t22;
-    let t428 = T::fma(t123, t421, -t173);
-    let t429 = T::fma(
         s4,
-        t19 + t21 + t139 - t67,
-        T::fma(t127, t102, T::fma(c5, t302 - t425, t241)),
-    );
-    let t430 = T::fma(t187, t421, t375);
-    let t431 = T::fma(s2, t424 + t384, T::fma(s2, t214, t295));
-    let t432 = T::fma(
-        c3,
-        T::fma(k2, t134, -t367),
-        T::fma(s3, T::fma(k2, t81, t309), -t106),
-    );
-    let t433 = T::fma(c3, t424 + t312 + t386, c3 * t214);
-    let t434 = t424 + t312 + t384 + t214;
-    let t435 = T::fma(
-        s4,
-        t320,
+        t324,
         T::fma(
             c4,
-            T::fma(s3, t17 - t19 - t21, t286 + t427),
-            T::fma(s3, t213, c5 * T::fma(-s4, t271, t371 * t61)),
+            T::fma(s3, t18 - t20 - t22, t368 + t314),
+            T::fma(s3, t203, c5 * T::fma(-s3, t309, t249 * t64)),
         ),
     );
-    let t436 = k2 * t426;
-    let t437 = T::fma(t122, t167, t436);
-    let t438 = s5 * T::fma(-k2, t426, t112 * t167);
-    let t439 = T::fma(
-        s5,
-        t354,
-        T::fma(
-            c5,
-            T::fma(
-                c4,
-                T::fma(-k2, t409, qdd4 - t212),
-                T::fma(
-                    s4,
-                    -t19 - t21 + t232 + t67 + t141,
-                    T::fma(s4, t261, T::fma(s5, t264, t382)),
-                ),
-            ),
-            t425,
-        ),
+    let t390 = s3 * t18;
+    let t391 = qd3 * t65;
+    let t392 = qd5 * t62;
+    let t393 = c3 * t96;
+    let t394 = qd2 * qd4;
+    let t395 = s2 * qdd5;
+    let t396 = c2 * qdd6;
+    let t397 = s4 * qdd1;
+    let t398 = -k2 * t390;
+    let t399 = k2 * t390;
+    let t400 = c3 * c5 * t19;
+    let t401 = k2 * t391;
+    let t402 = -k2 * t392;
+    let t403 = k2 * t392;
+    let t404 = t397 + t179;
+    let t405 = T::fma(t183, t393, t253);
+    let t406 = T::fma(c4, t201 - qdd4 + t284, T::fma(s4, t20 + t266 + t136 - t70, t402));
+    let t407 = s5 * t406;
+    let t408 = T::fma(c3, t371, t398);
+    let t409 = s4 * t408;
+    let t410 = c4 * T::fma(c3, t366 + t38, t399);
+    let t411 = t390 + t368;
+    let t412 = s4 * t411;
+    let t413 = s5
+        * T::fma(
+            s3,
+            t323 + t31,
+            T::fma(t193, t63, T::fma(c4, T::fma(t107 + t30, t239, t409 + t387), t28)),
+        );
+    let t414 = qd6 * t62;
+    let t415 = c2 * qdd5;
+    let t416 = s4 * t99;
+    let t417 = c4 * qdd1;
+    let t418 = t63 * t362;
+    let t419 = t126 * t416;
+    let t420 = -k2 * t169;
+    let t421 = t29 + t420;
+    let t422 = c4 * t421;
+    let t423 = k2 * t169;
+    let t424 = t38 + t420;
+    let t425 = -qdd3 - t169;
+    let t426 = s4 * t425;
+    let t427 = c4 * t425;
+    let t428 = t180 - t417;
+    let t429 = qdd3 - t169;
+    let t430 = s5
+        * T::fma(
+            t3,
+            t421,
+            T::fma(s4, T::fma(k4, t54, T::fma(qd1, t193, c4 * t338)), t38 + t150),
+        );
+    let t431 = T::fma(s5, t429, c5 * t350);
+    let t432 = T::fma(k2, t418, t119 * t163);
+    let t433 = s5 * T::fma(-k2, t418, t110 * t163);
+    let t434 = t129 + t426 + t383;
+    let t435 = s5 * t434;
+    let t436 = -qdd5 + t384 + t427;
+    let t437 = s5 * t436;
+    let t438 = t384 + t427;
+    let t439 = t426 + t383;
+    let t440 = T::fma(
+        c3,
+        T::fma(k2, t131, -t365),
+        T::fma(s3, T::fma(k2, t78, t312), -t103),
     );
-    let t440 = s3 * qdd3;
-    let t441 = qd3 * t10 * qd1;
-    let t442 = s2 * t17;
-    let t443 = c2 * qd6;
-    let t444 = s4 * qdd6;
-    let t445 = qd4 * t210;
-    let t446 = t59 * t62;
-    let t447 = k2 * t440;
-    let t448 = -k2 * t440;
-    let t449 = -k2 * t446;
-    let t450 = T::fma(c3, t17 + t124, t440);
-    let t451 = s4 * t450;
-    let t452 = -k2 * t174;
-    let t453 = k2 * t174;
-    let t454 = t34 + t452;
-    let t455 = -qdd3 - t174;
-    let t456 = s4 * t455;
-    let t457 = c4 * t455;
-    let t458 = qdd3 - t174;
-    let t459 = -k2 * t441;
-    let t460 = k2 * t441;
-    let t461 = -k4 * t441;
-    let t462 = c4 * T::fma(c3, T::fma(qd5, t245, t21 - t17 + t120), -t440);
-    let t463 = T::fma(c3, t343, t459);
-    let t464 = c4 * t463;
-    let t465 = T::fma(c3, t344, t460);
-    let t466 = s4 * t465;
-    let t467 = s4 * t463;
-    let t468 = c4 * t465;
-    let t469 = T::fma(s5, t458, c5 * t347);
-    let t470 = T::fma(
-        c4,
-        T::fma(c3, t17 - t21 + t124, t440),
-        T::fma(c3, t213, T::fma(c5, T::fma(-qdd6, t101, t116 * t167), t467)),
-    );
-    let t471 = T::fma(c4, -t21 + t124, T::fma(s4, t343, T::fma(c5, t276 - t444, t213)));
-    let t472 = T::fma(t116, t166, t369 + t26 + t453);
-    let t473 = t132 + t456 + t402;
-    let t474 = -qdd5 + t403 + t457;
-    let t475 = s5 * t474;
-    let t476 = t403 + t457;
-    let t477 = t456 + t402;
-    let t478 = T::fma(s5, t96, c5 * t476);
-    let t479 = c5
+    let t441 = T::fma(s5, t94, c5 * t438);
+    let t442 = c5
         * T::fma(
             c5,
-            T::fma(c4, t312 + t386, T::fma(s4, t454, t132)),
-            s5
-                * T::fma(
-                    t222 + t43,
-                    t71,
-                    T::fma(s4, T::fma(qd3, t242 + t42, t85), t31 + t223 + t322),
-                ),
+            T::fma(c4, t379, T::fma(s4, t424, t129)),
+            s5 * T::fma(T::fma(-k4, t96, t32), t62, t33 + t215 + t228),
         );
-    let t480 = c5 * T::fma(s5, t473, c5 * (t212 + t69 - qdd4 + t255 + t266));
-    let t481 = c4
-        * T::fma(c3, T::fma(T::fma(-k2, qd3, t113), t59, qdd4 + t414 + t223), t460);
-    let t482 = c5
+    let t443 = s3 * qdd3;
+    let t444 = qd3 * t10 * qd1;
+    let t445 = qd4 * t63;
+    let t446 = t62 * t65;
+    let t447 = c2 * qd6;
+    let t448 = s4 * qdd5;
+    let t449 = c4 * qdd6;
+    let t450 = s5 * qd5;
+    let t451 = t13 - t9;
+    let t452 = k2 * t443;
+    let t453 = -k2 * t443;
+    let t454 = -k2 * t446;
+    let t455 = k2 * t445;
+    let t456 = -k4 * t445;
+    let t457 = T::fma(c3, t18 + t121, t443);
+    let t458 = s4 * t457;
+    let t459 = s4 * T::fma(-k2, t445, T::fma(c4, t151, qdd5));
+    let t460 = t162 * c5 * t451;
+    let t461 = -k2 * t444;
+    let t462 = k2 * t444;
+    let t463 = -k4 * t444;
+    let t464 = c4 * T::fma(c3, T::fma(qd5, t294, t22 - t18 + t117), -t443);
+    let t465 = T::fma(
+        s4,
+        t20 + t22 + t136 - t70,
+        T::fma(t125, t99, T::fma(c5, t283 - t449, t224)),
+    );
+    let t466 = t307 + t459 + t340;
+    let t467 = T::fma(c3, t346, t461);
+    let t468 = c4 * t467;
+    let t469 = T::fma(c3, t347, t462);
+    let t470 = s4 * t469;
+    let t471 = s4 * t467;
+    let t472 = c4 * t469;
+    let t473 = c4
+        * T::fma(c3, T::fma(T::fma(-k2, qd3, t108), t62, qdd4 + t325 + t215), t462);
+    let t474 = T::fma(
+        c4,
+        T::fma(c3, t18 - t22 + t121, t443),
+        T::fma(c3, t203, T::fma(c5, T::fma(-qdd6, t98, t113 * t163), t471)),
+    );
+    let t475 = c5
         * T::fma(
             s4,
-            T::fma(c3, t114 + t32, t447),
+            T::fma(c3, t111 + t35, t452),
             T::fma(
                 c4,
                 T::fma(
                     k4,
-                    t441,
-                    c3
-                        * T::fma(
-                            -k4,
-                            t212,
-                            T::fma(T::fma(-k4, qd3, t113), t59, t414 + t31),
-                        ),
+                    t444,
+                    c3 * T::fma(-k4, t201, T::fma(t32 + t108, t62, t325 + t33)),
                 ),
-                t372,
+                t250,
             ),
         );
-    let t483 = s5 * (t372 + t481 + t451);
-    let t484 = s3 * qdd4;
-    let t485 = qd3 * t71;
-    let t486 = c2 * qdd5;
-    let t487 = qd4 * c2 * qd1;
-    let t488 = t13 - t9;
-    let t489 = -k2 * t484;
-    let t490 = k2 * t484;
-    let t491 = -k4 * t485;
-    let t492 = t166 * c5 * t488;
-    let t493 = T::fma(c4, T::fma(-k2, t485, t87), t212 - qdd4 + t321);
-    let t494 = s5 * t493;
-    let t495 = T::fma(
+    let t476 = s5 * (t250 + t473 + t458);
+    let t477 = T::fma(s2, t448 + t374, T::fma(s2, t204, t276));
+    let t478 = T::fma(c3, t448 + t317 + t376, c3 * t204);
+    let t479 = t448 + t317 + t374 + t204;
+    let t480 = T::fma(
         s5,
-        t340,
-        T::fma(c5, T::fma(c4, T::fma(k2, t485, t94), qdd4 - t212 + t322), qdd6),
+        t466,
+        T::fma(
+            c5,
+            T::fma(
+                c4,
+                T::fma(-k2, t242, qdd4 - t201),
+                T::fma(
+                    s4,
+                    -t20 - t22 + t264 + t70 + t138,
+                    T::fma(s4, t234, T::fma(s5, t303, t403)),
+                ),
+            ),
+            t449,
+        ),
     );
-    let t496 = c5
-        * T::fma(
-            c3,
-            T::fma(qd3, t119, t305),
-            T::fma(t152, t60, T::fma(c4, T::fma(t119, t210, t357 + t361), t484 - qdd1)),
-        );
-    let t497 = s5
-        * T::fma(
-            t198,
-            t60,
-            T::fma(c4, T::fma(t111 + t28, t210, t355 + t360), t323 + t489 + t30),
-        );
-    let t498 = -k2 * t487;
-    let t499 = k2 * t487;
-    let t500 = -t183 + t413;
-    let t501 = c3 * g0;
-    let t502 = qd3 * t99;
-    let t503 = s2 * t18;
-    let t504 = qd5 * t169;
-    let t505 = k2 * t502;
-    let t506 = -k2 * t504;
-    let t507 = c5 * (t9 - t13) * qd2;
-    let t508 = c5
+    let t481 = s3 * qdd4;
+    let t482 = qd3 * t74;
+    let t483 = s2 * t18;
+    let t484 = c4 * qdd5;
+    let t485 = t8 * qd5;
+    let t486 = -k4 * t482;
+    let t487 = T::fma(c4, T::fma(-k2, t482, t84), t201 - qdd4 + t326);
+    let t488 = s5 * t487;
+    let t489 = T::fma(
+        s5,
+        t344,
+        T::fma(c5, T::fma(c4, T::fma(k2, t482, t92), qdd4 - t201 + t327), qdd6),
+    );
+    let t490 = -t180 + t417;
+    let t491 = T::fma(t113, t162, t484 + t29 + t423);
+    let t492 = c3 * g0;
+    let t493 = qd3 * t96;
+    let t494 = s2 * t19;
+    let t495 = qd5 * t165;
+    let t496 = k2 * t493;
+    let t497 = -k2 * t495;
+    let t498 = c5
         * T::fma(
             s4,
-            t221 + t40,
-            T::fma(c4, T::fma(-k2, t19, T::fma(t137, t100, t193 + t505)), t281),
+            t31 + t214,
+            T::fma(c4, T::fma(-k2, t20, T::fma(t134, t97, t189 + t496)), t218),
         );
-    let t509 = s5 * T::fma(c4, -t19 + t191 + t505 + t141, t281 + t237);
-    let t510 = -t368 - t182;
-    let t511 = T::fma(c5, t510, -t380);
-    let t512 = s5 * s3;
-    let t513 = s2 * t51;
-    let t514 = qd3 * t169;
-    let t515 = k2 * t514;
-    let t516 = t277 - t512;
-    let t517 = t512 - t277;
-    let t518 = T::fma(s3, t424 + t312 + t384, T::fma(t374, t99, t515));
-    let t519 = T::fma(-k2, t513, -t486);
+    let t499 = s5 * T::fma(c4, -t20 + t187 + t496 + t138, t218 + t222);
+    let t500 = c5 * (t9 - t13) * qd2;
+    let t501 = -t397 - t179;
+    let t502 = s3 * qdd5;
+    let t503 = c3 * qdd3;
+    let t504 = s2 * t55;
+    let t505 = c2 * t16;
+    let t506 = qd3 * t165;
+    let t507 = k2 * t506;
+    let t508 = -t205 - t505;
+    let t509 = t205 + t505;
+    let t510 = T::fma(c3, t508, s3 * t269);
+    let t511 = T::fma(s3, t508, c3 * t270);
+    let t512 = T::fma(s3, t509, c3 * t269);
+    let t513 = T::fma(c3, t509, s3 * t270);
+    let t514 = c4 * t513;
+    let t515 = T::fma(s4, t279, c4 * t510);
+    let t516 = T::fma(s4, t510, t281);
+    let t517 = T::fma(c4, t279, s4 * t513);
+    let t518 = T::fma(s5, t512, c5 * t515);
+    let t519 = T::fma(-k2, t504, -t415);
     let t520 = c3 * t519;
-    let t521 = T::fma(k2, t513, t486);
-    let t522 = s3 * qdd5;
-    let t523 = c3 * qdd3;
-    let t524 = s2 * t52;
-    let t525 = c2 * t16;
-    let t526 = qd6 * t169;
-    let t527 = (k4 + t38) * t526;
-    let t528 = -t215 - t525;
-    let t529 = t215 + t525;
-    let t530 = T::fma(c3, t528, s3 * t283);
-    let t531 = T::fma(s3, t528, c3 * t284);
-    let t532 = T::fma(s3, t529, c3 * t283);
-    let t533 = T::fma(c3, t529, s3 * t284);
-    let t534 = c4 * t533;
-    let t535 = T::fma(s4, t298, c4 * t530);
-    let t536 = T::fma(s4, t530, t300);
-    let t537 = T::fma(c4, t298, s4 * t533);
-    let t538 = T::fma(s5, t532, c5 * t535);
-    let t539 = T::fma(k2, t524, t411);
-    let t540 = T::fma(c4, T::fma(c3, T::fma(qd5, t246, t17 + t124), t440), t522 + t467);
-    let t541 = s5 * t540;
-    let t542 = s4 * t532;
-    let t543 = c3 * qdd5;
-    let t544 = s2 * t366;
-    let t545 = c2 * t51;
-    let t546 = s4 * s3;
-    let t547 = -k2 * t544;
-    let t548 = T::fma(k2, t545, -t410);
-    let t549 = s3 * t548;
-    let t550 = T::fma(-k2, t545, t410);
-    let t551 = c4 * T::fma(k2, t77, t325 + t356 - t543);
-    let t552 = c4 * T::fma(c3, t550, s3 * t519);
-    let t553 = c2 * t52;
-    let t554 = s5 * c3;
-    let t555 = c5 * s3;
-    let t556 = T::fma(-k2, t553, t103);
-    let t557 = t555 + t278;
-    let t558 = T::fma(c3, T::fma(k2, t553, -t103), s3 * t539);
-    let t559 = c3 * qdd6;
-    let t560 = s4 * T::fma(-k2, t177, t559);
-    let t561 = c3 * qd6 * t63;
-    let t562 = T::fma(k2, t561, t378 * t443);
-    let t563 = T::fma(
+    let t521 = T::fma(k2, t504, t415);
+    let t522 = T::fma(c4, T::fma(c3, T::fma(qd5, t295, t18 + t121), t443), t502 + t471);
+    let t523 = s5 * t522;
+    let t524 = T::fma(s3, t448 + t317 + t374, T::fma(t252, t96, t507));
+    let t525 = s4 * t512;
+    let t526 = c3 * qdd5;
+    let t527 = s2 * t56;
+    let t528 = c2 * t23;
+    let t529 = s4 * s3;
+    let t530 = qd6 * t165;
+    let t531 = (k4 + t42) * t530;
+    let t532 = -k2 * t528;
+    let t533 = k2 * t528;
+    let t534 = T::fma(k2, t527, t396);
+    let t535 = c4 * (t331 + t410 + t401 - t526);
+    let t536 = s2 * t392;
+    let t537 = c2 * t55;
+    let t538 = s5 * s3;
+    let t539 = t211 - t538;
+    let t540 = -k2 * t536;
+    let t541 = T::fma(k2, t537, -t395);
+    let t542 = s3 * t541;
+    let t543 = T::fma(-k2, t537, t395);
+    let t544 = t538 - t211;
+    let t545 = c4 * T::fma(c3, t543, s3 * t519);
+    let t546 = c2 * t56;
+    let t547 = s5 * c3;
+    let t548 = c5 * s3;
+    let t549 = T::fma(-k2, t546, t100);
+    let t550 = t548 + t212;
+    let t551 = T::fma(c3, T::fma(k2, t546, -t100), s3 * t534);
+    let t552 = s3 * qdd6;
+    let t553 = c3 * qdd6;
+    let t554 = s4 * T::fma(-k2, t172, t553);
+    let t555 = T::fma(c5, t501, -t320);
+    let t556 = c3 * qd6 * t66;
+    let t557 = T::fma(k2, t556, t262 * t447);
+    let t558 = T::fma(
         c4,
-        t432,
+        t440,
         T::fma(
             s4,
             T::fma(
                 c3,
-                T::fma(s2, t17 + t19 + t21, t216),
-                T::fma(s3, T::fma(c2, -t19 - t21 - t17 - t18, t308), t499),
+                T::fma(s2, t18 + t20 + t22, t206),
+                T::fma(s3, T::fma(c2, -t20 - t22 - t18 - t19, t311), t533),
             ),
             T::fma(
                 s5,
                 T::fma(
                     c3,
-                    t539,
-                    T::fma(s3, t556, qd5 * T::fma(-k2, t13, k2 * t9) * t61),
+                    t534,
+                    T::fma(s3, t549, qd5 * T::fma(-k2, t13, k2 * t9) * t64),
                 ),
                 c5
                     * T::fma(
                         qd5 * qd6,
                         T::fma(k2, t11, k2 * t12),
-                        T::fma(s4, t562, c4 * t558),
+                        T::fma(s4, t557, c4 * t551),
                     ),
             ),
         ),
     );
-    let y1_1 = c2 * T::fma(-k2, t307, t106);
+    let y1_1 = c2 * T::fma(-k2, t364, t103);
     let y1_2 = k0;
-    let y1_3 = t106 - t307;
+    let y1_3 = t103 - t364;
     let y1_4 = qdd1;
     let y1_5 = T::fma(
         s6,
-        t435,
+        t389,
         c6
             * T::fma(
-                t371,
-                t270,
+                t249,
+                t238,
                 T::fma(
                     s5,
-                    T::fma(-k2, t514, T::fma(s3, -t424 + t311 + t383, t371 * t99)),
+                    T::fma(-k2, t506, T::fma(s3, -t448 + t315 + t373, t249 * t96)),
                     T::fma(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s3, t17 - t19 - t20 - t21, t286 + t427),
-                            t318 + t449,
+                            T::fma(s3, t18 - t20 - t21 - t22, t368 + t314),
+                            t322 + t454,
                         ),
-                        t279,
+                        t316,
                     ),
                 ),
             ),
     );
     let y1_6 = T::fma(
         c6,
-        t435,
+        t389,
         s6
             * T::fma(
-                t374,
-                t270,
+                t252,
+                t238,
                 T::fma(
                     s5,
-                    t518,
+                    t524,
                     T::fma(
                         c5,
                         T::fma(
@@ -790,42 +764,42 @@ pub fn regressor<T: crate::Real>(
                             t446,
                             T::fma(
                                 c4,
-                                t320,
+                                t324,
                                 s4
-                                    * T::fma(-k2, t22, T::fma(s3, t19 + t20 + t21 - t17, t288)),
+                                    * T::fma(-k2, t23, T::fma(s3, t20 + t21 + t22 - t18, t370)),
                             ),
                         ),
-                        -t279,
+                        -t316,
                     ),
                 ),
             ),
     );
     let y1_7 = T::fma(
         c5,
-        t518,
-        s5 * T::fma(s4, T::fma(s3, t17 - t19 - t20, t286 + t427), t318 + t449),
+        t524,
+        s5 * T::fma(s4, T::fma(s3, t18 - t20 - t21, t368 + t314), t322 + t454),
     );
     let y1_8 = k0;
     let y1_9 = k0;
     let y1_10 = T::fma(
         c6,
         T::fma(
-            k2 * s3 * t59,
-            t61,
+            k2 * s3 * t62,
+            t64,
             T::fma(
                 s5,
-                t523 + t551 + t268 + t35,
-                T::fma(c5, T::fma(c5, t437, T::fma(s5, t394, t462 + t466 - t522)), t560),
+                t503 + t535 + t236 + t39,
+                T::fma(c5, T::fma(c5, t432, T::fma(s5, t291, t464 + t470 - t502)), t554),
             ),
         ),
         s6
             * T::fma(
                 s4,
-                T::fma(c3, -t21 - t17 + t120, -t440),
+                T::fma(c3, -t22 - t18 + t117, -t443),
                 T::fma(
                     s5,
-                    T::fma(-k2, t176, T::fma(t243, t167, T::fma(s5, t430, -t271))),
-                    T::fma(c5, t497 + t482 + t324 + t280, t464),
+                    T::fma(-k2, t171, T::fma(t293, t163, T::fma(s5, t405, -t552))),
+                    T::fma(c5, t413 + t475 + t330 + t213, t468),
                 ),
             ),
     );
@@ -833,34 +807,50 @@ pub fn regressor<T: crate::Real>(
         t6,
         T::fma(
             c5,
-            T::fma(t246, t167, -t176),
-            s5 * T::fma(-t209 - qd5, t407, t119 * t304),
+            T::fma(t295, t163, -t171),
+            s5 * T::fma(-t237 - qd5, t362, t116 * t306),
         ),
         c6
             * T::fma(
                 s6,
                 T::fma(
                     c5,
-                    t523 + t551 + t268 + t395 + t438 + t36,
-                    t541 + t352 + t527 + t377,
+                    t503 + t535 + t236 + t292 + t433 + t40,
+                    t523 + t357 + t531 + t258,
                 ),
                 c6
                     * T::fma(
                         c3,
-                        T::fma(qd3, t110 - qd4, t311),
+                        T::fma(qd3, t110, t315),
                         T::fma(
-                            s4,
-                            T::fma(c3, -qdd5 + t79, t77),
+                            t378,
+                            t17,
                             T::fma(
-                                c4,
-                                t357 + t361 - t445,
+                                s4,
+                                T::fma(c3, -qdd5 + t455, T::fma(c4, t411, t401)),
                                 T::fma(
                                     s5,
-                                    T::fma(t224, t407, T::fma(t123, t304, s5 * t428)),
+                                    T::fma(
+                                        qd5 + t237,
+                                        t362,
+                                        T::fma(t120, t306, s5 * T::fma(-k2, t167, t192)),
+                                    ),
                                     T::fma(
                                         c5,
-                                        T::fma(t245, t167, t176 + t496 + t483),
-                                        qdd1 - t484,
+                                        T::fma(
+                                            t294,
+                                            t163,
+                                            T::fma(
+                                                c5,
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(qd3, t231, t307),
+                                                    T::fma(c4, t454 + t412 + t388, t481 - qdd1),
+                                                ),
+                                                t171 + t476,
+                                            ),
+                                        ),
+                                        qdd1 - t481,
                                     ),
                                 ),
                             ),
@@ -868,19 +858,36 @@ pub fn regressor<T: crate::Real>(
                     ),
             ),
     );
-    let y1_12 = T::fma(t8, t428, c5 * (t496 + t483));
+    let y1_12 = T::fma(
+        t8,
+        T::fma(t120, t393, -t167),
+        c5
+            * T::fma(
+                c5,
+                T::fma(
+                    qdd1,
+                    t44,
+                    T::fma(
+                        s3,
+                        t328,
+                        T::fma(t194, t63, c4 * T::fma(t116, t239, t412 + t388)),
+                    ),
+                ),
+                t476,
+            ),
+    );
     let y1_13 = T::fma(
         t6,
         T::fma(
             qd6,
-            t378,
+            t262,
             T::fma(
                 t7 - k4,
-                t526,
+                t530,
                 T::fma(
-                    t229,
-                    t304,
-                    c5 * T::fma(s5, t437, c5 * T::fma(t187, t167, qd6 * t374)),
+                    t261,
+                    t306,
+                    c5 * T::fma(s5, t432, c5 * T::fma(t183, t163, qd6 * t252)),
                 ),
             ),
         ),
@@ -891,15 +898,15 @@ pub fn regressor<T: crate::Real>(
                     s5,
                     T::fma(
                         k2,
-                        t522,
+                        t502,
                         T::fma(
                             s4,
-                            T::fma(c3, t319 + t226 + t40, t461),
+                            T::fma(c3, t323 + t31 + t216, t463),
                             c4
                                 * T::fma(
                                     c3,
-                                    T::fma(qd5, t37 + t248 + t228, t114 + t32),
-                                    t447,
+                                    T::fma(qd5, t41 + t227 + t260, t111 + t35),
+                                    t452,
                                 ),
                         ),
                     ),
@@ -907,95 +914,95 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             k2,
-                            t523,
+                            t503,
                             T::fma(
                                 s3,
-                                T::fma(k2, t20, t41),
+                                T::fma(k2, t21, t45),
                                 T::fma(
-                                    T::fma(k4, t109, t80),
-                                    t72,
+                                    t195,
+                                    t75,
                                     T::fma(
                                         c4,
                                         T::fma(
                                             -k2,
-                                            t543,
+                                            t526,
                                             T::fma(
                                                 k4,
-                                                t77,
+                                                t391,
                                                 T::fma(
                                                     c4,
-                                                    T::fma(k4, t306, c3 * T::fma(-k4, qdd3, t289)),
-                                                    T::fma(qd3, t111 + t46, t315) * t101,
+                                                    T::fma(k4, t390, c3 * T::fma(-k4, qdd3, t372)),
+                                                    T::fma(qd3, t107 + t49, t318) * t98,
                                                 ),
                                             ),
                                         ),
-                                        t395 + t438,
+                                        t292 + t433,
                                     ),
                                 ),
                             ),
                         ),
-                        t352 + t527 + t377,
+                        t357 + t531 + t258,
                     ),
                 ),
                 s6
                     * T::fma(
-                        c3,
-                        T::fma(k4, t305, qd3 * (t27 + t125)),
+                        -k2,
+                        qdd1,
                         T::fma(
-                            s4,
-                            T::fma(c3, t44 + t247, t415),
+                            k2,
+                            t481,
                             T::fma(
-                                c4,
-                                T::fma(k2, t445, t355 + t360),
+                                c3,
+                                T::fma(k4, t307, qd3 * t124),
                                 T::fma(
-                                    s5,
+                                    t377,
+                                    t17,
                                     T::fma(
-                                        t227 + t43,
-                                        t407,
-                                        T::fma(t126, t304, s5 * T::fma(k2, t173, t122 * t421)),
-                                    ),
-                                    T::fma(
-                                        c5,
+                                        s4,
+                                        T::fma(-k4, t391, T::fma(c3, t48 + t456, c4 * t408)),
                                         T::fma(
-                                            -k4,
-                                            t176,
+                                            s5,
                                             T::fma(
-                                                T::fma(k8, t209, T::fma(k8, t72, t42)),
-                                                t167,
-                                                T::fma(
-                                                    s5,
+                                                t259 + t47,
+                                                t362,
+                                                T::fma(t124, t306, s5 * T::fma(k4, t167, t123 * t393)),
+                                            ),
+                                            c5
+                                                * T::fma(
+                                                    -k4,
+                                                    t171,
                                                     T::fma(
-                                                        qd5,
-                                                        T::fma(k4, t364, qd1 * T::fma(k4, t1, -k4)),
+                                                        T::fma(k8, t237, T::fma(k8, t75, t46)),
+                                                        t163,
                                                         T::fma(
-                                                            s4,
-                                                            T::fma(c3, T::fma(qd4, t122, t41), t448),
-                                                            c4
-                                                                * T::fma(
-                                                                    c3,
+                                                            c5,
+                                                            T::fma(
+                                                                k2,
+                                                                qdd1,
+                                                                T::fma(
+                                                                    -k2,
+                                                                    t481,
                                                                     T::fma(
-                                                                        -k4,
-                                                                        t74,
-                                                                        T::fma(T::fma(k4, t99, k4 * qd3), t59, t226 + t40),
+                                                                        c3,
+                                                                        T::fma(qd3, t232, t315),
+                                                                        c4 * T::fma(k4, t446, t409 + t387),
                                                                     ),
-                                                                    t461,
+                                                                ),
+                                                            ),
+                                                            s5
+                                                                * T::fma(
+                                                                    qd5,
+                                                                    T::fma(k4, t240, qd1 * T::fma(k4, t1, -k4)),
+                                                                    T::fma(
+                                                                        s4,
+                                                                        T::fma(c3, T::fma(qd4, t119, t45), t453),
+                                                                        c4 * T::fma(c3, T::fma(-k4, t77, t31 + t148 + t216), t463),
+                                                                    ),
                                                                 ),
                                                         ),
                                                     ),
-                                                    c5
-                                                        * T::fma(
-                                                            t199,
-                                                            t60,
-                                                            T::fma(
-                                                                c4,
-                                                                T::fma(t112, t210, t355 + t360),
-                                                                t323 + t489 + t30,
-                                                            ),
-                                                        ),
                                                 ),
-                                            ),
                                         ),
-                                        t490 + t45,
                                     ),
                                 ),
                             ),
@@ -1006,31 +1013,27 @@ pub fn regressor<T: crate::Real>(
     let y1_14 = T::fma(
         s6,
         T::fma(
-            qd4,
-            t167,
+            k2 * qd4,
+            t163,
             T::fma(
                 c5,
-                T::fma(c5, T::fma(t119, t167, t436), t462 + t466 - t522),
-                T::fma(
-                    s5,
-                    T::fma(s5 * t123, t167, t523 + t551 + t268 + t35 + t395),
-                    t560,
-                ),
+                T::fma(s3 * t184, t200, t464 + t470 - t502),
+                T::fma(s5, T::fma(t163, t208, t503 + t535 + t236 + t39 + t292), t554),
             ),
         ),
         c6
             * T::fma(
                 s4,
-                T::fma(c3, t17 + t21, t440),
+                T::fma(c3, t18 + t22, t443),
                 T::fma(
                     s5,
                     T::fma(
                         k2,
-                        t176,
+                        t171,
                         T::fma(
-                            t249,
-                            t167,
-                            T::fma(s5, T::fma(t123, t109, t372 + t481), t271),
+                            t296,
+                            t163,
+                            T::fma(s5, T::fma(t120, t106, t250 + t473), t552),
                         ),
                     ),
                     c5
@@ -1038,37 +1041,33 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 s4,
-                                T::fma(c3, t120 + t41, t448),
+                                T::fma(c3, t117 + t45, t453),
                                 T::fma(
                                     c4,
-                                    T::fma(c3, T::fma(t127, t59, -qdd4 + t221 + t416), t459),
-                                    t375,
+                                    T::fma(c3, T::fma(t125, t62, -qdd4 + t214 + t329), t461),
+                                    t253,
                                 ),
                             ),
                             T::fma(
                                 s5,
                                 T::fma(
-                                    c3,
-                                    T::fma(qd3, t122, t312),
+                                    s3,
+                                    t321 + t33,
                                     T::fma(
-                                        t200,
-                                        t60,
+                                        t195,
+                                        t63,
                                         T::fma(
                                             c4,
                                             T::fma(
-                                                t126,
-                                                t210,
-                                                T::fma(
-                                                    T::fma(qd3, t29 + t121, t312),
-                                                    t269,
-                                                    s4 * T::fma(c3, t34 + t289, t314),
-                                                ),
+                                                t124,
+                                                t239,
+                                                T::fma(t379, t199, s4 * T::fma(c3, t38 + t372, t399)),
                                             ),
-                                            t490 + t45,
+                                            t25,
                                         ),
                                     ),
                                 ),
-                                t326 - t280,
+                                t332 - t213,
                             ),
                         ),
                 ),
@@ -1076,174 +1075,178 @@ pub fn regressor<T: crate::Real>(
     );
     let y1_15 = T::fma(
         s6,
-        t362,
+        t359,
         c6
             * T::fma(
                 s2,
-                t301,
+                t282,
                 T::fma(
                     s5,
-                    T::fma(s2, -t424 + t383, T::fma(c3, t291, s2 * t171)),
+                    T::fma(s2, -t448 + t373, T::fma(c3, t272, s2 * t168)),
                     T::fma(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s2, t16 - t20 - t21 + t124, -t274),
-                            t358 + t547,
+                            T::fma(s2, t16 - t21 - t22 + t121, -t243),
+                            t355 + t540,
                         ),
-                        t131,
+                        t128,
                     ),
                 ),
             ),
     );
     let y1_16 = T::fma(
         c6,
-        t362,
+        t359,
         s6
             * T::fma(
                 s2,
-                t302,
+                t283,
                 T::fma(
                     s5,
-                    t431,
+                    t477,
                     T::fma(
                         c5,
                         T::fma(
                             k2,
-                            t544,
+                            t536,
                             T::fma(
                                 c4,
-                                t359,
-                                s4 * T::fma(s2, t20 + t21 + t120 - t16, t274),
+                                t356,
+                                s4 * T::fma(s2, t21 + t22 + t117 - t16, t243),
                             ),
                         ),
-                        -t131,
+                        -t128,
                     ),
                 ),
             ),
     );
     let y1_17 = T::fma(
         c5,
-        t431,
-        s5 * T::fma(s4, T::fma(s2, t16 - t20 + t124, -t274), t358 + t547),
+        t477,
+        s5 * T::fma(s4, T::fma(s2, t16 - t21 + t121, -t243), t355 + t540),
     );
-    let y1_18 = T::fma(k2 * s2, t69, t294);
-    let y1_19 = T::fma(-k2 * s2, t363, t295);
+    let y1_18 = T::fma(k2 * s2, t72, t275);
+    let y1_19 = T::fma(-k2 * s2, t361, t276);
     let y1_20 = T::fma(
         s6,
-        t470,
+        t474,
         c6
             * T::fma(
                 s5,
-                T::fma(c3, -t424 + t311 + t385, c3 * t171),
+                T::fma(c3, -t448 + t315 + t375, t192),
                 T::fma(
                     c5,
-                    T::fma(s4, T::fma(c3, t17 - t20 - t21 + t124, t440), t468 + t506),
-                    t324 + t280,
+                    T::fma(s4, T::fma(c3, t18 - t21 - t22 + t121, t443), t472 + t497),
+                    t330 + t213,
                 ),
             ),
     );
     let y1_21 = T::fma(
         c6,
-        t470,
+        t474,
         s6
             * T::fma(
                 s5,
-                t433,
+                t478,
                 T::fma(
                     c5,
                     T::fma(
                         k2,
-                        t504,
-                        T::fma(s4, T::fma(c3, t20 + t21 - t17 + t120, -t440), t464),
+                        t495,
+                        T::fma(s4, T::fma(c3, t21 + t22 - t18 + t117, -t443), t468),
                     ),
-                    t326 - t280,
+                    t332 - t213,
                 ),
             ),
     );
     let y1_22 = T::fma(
         s6,
-        t471,
+        t360,
         c6
             * T::fma(
                 s5,
-                -t424 + t311 + t383 + t171,
-                T::fma(c5, T::fma(s4, -t20 - t21 + t124, t345 + t381), t301 + t425),
+                -t448 + t315 + t373 + t168,
+                T::fma(c5, T::fma(s4, -t21 - t22 + t121, t348 + t402), t282 + t449),
             ),
     );
     let y1_23 = T::fma(
         c6,
-        t471,
+        t360,
         s6
             * T::fma(
                 s5,
-                t434,
+                t479,
                 T::fma(
                     c5,
-                    T::fma(c4, t343, T::fma(s4, t20 + t21 + t120, t382)),
-                    t302 - t425,
+                    T::fma(c4, t346, T::fma(s4, t21 + t22 + t117, t403)),
+                    t283 - t449,
                 ),
             ),
     );
     let y1_24 = T::fma(
         c5,
-        t433,
-        s5 * T::fma(s4, T::fma(c3, t17 - t20 + t124, t440), t468 + t506),
+        t478,
+        s5 * T::fma(s4, T::fma(c3, t18 - t21 + t121, t443), t472 + t497),
     );
     let y1_25 = k0;
-    let y1_26 = T::fma(s3, t312 + t384, t515);
-    let y1_27 = t272 + t68;
-    let y1_28 = t397;
-    let y1_29 = c3 * t398;
-    let y1_30 = t212 + t69;
-    let y1_31 = T::fma(c5, t434, s5 * T::fma(s4, -t20 + t124, t345 + t381));
-    let y1_32 = T::fma(c5, t523 + t551 + t268 + t36, t541);
+    let y1_26 = T::fma(s3, t317 + t374, t507);
+    let y1_27 = t241 + t71;
+    let y1_28 = t307 - t361;
+    let y1_29 = c3 * t378;
+    let y1_30 = t201 + t72;
+    let y1_31 = T::fma(c5, t479, s5 * T::fma(s4, -t21 + t121, t348 + t402));
+    let y1_32 = T::fma(c5, t503 + t535 + t236 + t40, t523);
     let y1_33 = T::fma(
         -c3,
-        t219,
-        c4 * T::fma(T::fma(qd3, qd4 + t115, -t305), t269, s4 * (-t306 + t288)),
+        t246,
+        c4 * T::fma(T::fma(qd3, qd4 + t112, -t307), t199, s4 * (-t390 + t370)),
     );
-    let y1_34 = -t108 - t484;
-    let y1_35 = T::fma(s4, t543 - t77, qd4 * t421);
+    let y1_34 = -t105 - t481;
+    let y1_35 = T::fma(s4, t526 - t391, qd4 * t393);
     let y1_36 = T::fma(
         c5,
-        T::fma(qd6 * c3, t133, -t271),
-        s5 * T::fma(qd6, t152, c4 * (t177 - t559)),
+        T::fma(qd6 * c3, t130, -t552),
+        s5 * T::fma(qd6, t106 + t65, c4 * (t172 - t553)),
     );
     let y1_37 = k0;
     let y1_38 = k0;
-    let y1_39 = T::fma(t8, t430, c5 * (t497 + t482));
+    let y1_39 = T::fma(t8, t405, c5 * (t413 + t475));
     let y1_40 = T::fma(
         c5,
-        t540,
+        t522,
         s5
             * T::fma(
                 s3,
-                t17 - t20,
+                t18 - t21,
                 T::fma(
-                    t199,
-                    t72,
+                    T::fma(-k2, t106, (-k2) * t65),
+                    t75,
                     T::fma(
                         c4,
                         T::fma(
-                            c4,
-                            T::fma(c3, t296, t313),
-                            T::fma(T::fma(qd3, t28 + t121, t312), t101, t543 + t415),
+                            -k2,
+                            t391,
+                            T::fma(
+                                c4,
+                                T::fma(c3, t369 + t29, t398),
+                                T::fma(T::fma(qd3, t30 + t118, t317), t98, t526),
+                            ),
                         ),
-                        -t523,
+                        -t503,
                     ),
                 ),
             ),
     );
-    let y1_41 = T::fma(k2 * qd4 * t14, t169, c4 * (t325 + t356));
-    let y1_42 = T::fma(c4, t450, t467);
-    let y1_43 = T::fma(-t17, c3, -t440);
-    let y1_44 = T::fma(-t16, s2, t274);
-    let y1_45 = t528;
+    let y1_41 = T::fma(k2 * t165, t202, c4 * (t331 + t410));
+    let y1_42 = T::fma(c4, t457, t471);
+    let y1_43 = T::fma(-t18, c3, -t443);
+    let y1_44 = T::fma(-t16, s2, t243);
+    let y1_45 = t508;
     let y1_46 = k0;
-    let y1_47 = t451 + t468;
-    let y1_48 = T::fma(-k2 * qd1 * qd2, t0, s2 * T::fma(k2, t307, (-k2) * t106));
-    let y1_49 = t523 - t306;
+    let y1_47 = t458 + t472;
+    let y1_48 = T::fma(-k2 * qd1 * qd2, t0, s2 * T::fma(k2, t364, (-k2) * t103));
+    let y1_49 = t503 - t390;
     let y1_50 = k0;
     let y1_51 = k0;
     let y1_52 = k0;
@@ -1252,9 +1255,9 @@ pub fn regressor<T: crate::Real>(
     let y1_55 = k0;
     let y1_56 = k0;
     let y1_57 = k0;
-    let y2_1 = c2 * t503;
+    let y2_1 = c2 * t494;
     let y2_2 = k0;
-    let y2_3 = k0_5 * t503;
+    let y2_3 = k0_5 * t494;
     let y2_4 = k0;
     let y2_5 = k0;
     let y2_6 = k0;
@@ -1268,45 +1271,45 @@ pub fn regressor<T: crate::Real>(
     let y2_14 = k0;
     let y2_15 = T::fma(
         s6,
-        t563,
+        t558,
         c6
             * T::fma(
                 c4,
-                T::fma(-k2, t561, t376 * t443),
+                T::fma(-k2, t556, t257 * t447),
                 T::fma(
                     s4,
-                    t558,
+                    t551,
                     T::fma(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, t17 + t20 + t21, t216),
+                            T::fma(s2, t18 + t21 + t22, t206),
                             T::fma(
                                 c3,
-                                T::fma(c2, t17 + t18 + t20 + t21, -t308),
+                                T::fma(c2, t18 + t19 + t21 + t22, -t311),
                                 T::fma(
                                     s4,
-                                    T::fma(k2, t273, t378 * t422),
-                                    c4 * T::fma(c3, t548, s3 * t521),
+                                    T::fma(k2, t310, t262 * t363),
+                                    c4 * T::fma(c3, t541, s3 * t521),
                                 ),
                             ),
                         ),
                         c5
                             * T::fma(
                                 s4,
-                                t432,
+                                t440,
                                 T::fma(
                                     c4,
                                     T::fma(
                                         c3,
-                                        T::fma(s2, -t19 - t20 - t21 - t17, -t216),
+                                        T::fma(s2, -t20 - t21 - t22 - t18, -t206),
                                         T::fma(
                                             s3,
-                                            T::fma(c2, t17 + t18 + t19 + t20 + t21, -t308),
-                                            t498,
+                                            T::fma(c2, t18 + t19 + t20 + t21 + t22, -t311),
+                                            t532,
                                         ),
                                     ),
-                                    t549 + t520,
+                                    t542 + t520,
                                 ),
                             ),
                     ),
@@ -1315,23 +1318,23 @@ pub fn regressor<T: crate::Real>(
     );
     let y2_16 = T::fma(
         c6,
-        t563,
+        t558,
         s6
             * T::fma(
                 c4,
-                t562,
+                t557,
                 T::fma(
                     s4,
-                    T::fma(c3, t556, s3 * T::fma(-k2, t524, -t411)),
+                    T::fma(c3, t549, s3 * T::fma(-k2, t527, -t396)),
                     T::fma(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, -t20 - t21 - t17, -t216),
+                            T::fma(s2, -t21 - t22 - t18, -t206),
                             T::fma(
                                 c3,
-                                T::fma(c2, -t20 - t21 - t17 - t18, t308),
-                                T::fma(s4, T::fma(-k2, t273, t376 * t422), t552),
+                                T::fma(c2, -t21 - t22 - t18 - t19, t311),
+                                T::fma(s4, T::fma(-k2, t310, t257 * t363), t545),
                             ),
                         ),
                         c5
@@ -1340,22 +1343,22 @@ pub fn regressor<T: crate::Real>(
                                 t521,
                                 T::fma(
                                     s3,
-                                    t550,
+                                    t543,
                                     T::fma(
                                         s4,
                                         T::fma(
                                             c3,
-                                            T::fma(-k2, t134, t367),
-                                            T::fma(s3, T::fma(-k2, t81, -t309), t106),
+                                            T::fma(-k2, t131, t365),
+                                            T::fma(s3, T::fma(-k2, t78, -t312), t103),
                                         ),
                                         c4
                                             * T::fma(
                                                 c3,
-                                                T::fma(s2, t17 + t19 + t20 + t21, t216),
+                                                T::fma(s2, t18 + t20 + t21 + t22, t206),
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c2, -t19 - t20 - t21 - t17 - t18, t308),
-                                                    t499,
+                                                    T::fma(c2, -t20 - t21 - t22 - t18 - t19, t311),
+                                                    t533,
                                                 ),
                                             ),
                                     ),
@@ -1369,30 +1372,30 @@ pub fn regressor<T: crate::Real>(
         c5,
         T::fma(
             s3,
-            t230,
+            t217,
             T::fma(
                 c3,
-                T::fma(c2, -t20 - t17 - t18, t308),
-                T::fma(s4, T::fma(t364 + t39, t422, -t273), t552),
+                T::fma(c2, -t21 - t18 - t19, t311),
+                T::fma(s4, T::fma(t240 + t43, t363, -t310), t545),
             ),
         ),
         s5
             * T::fma(
                 s4,
-                T::fma(s3, t81, c2 * (t108 - qdd1)),
+                T::fma(s3, t78, c2 * (t105 - qdd1)),
                 T::fma(
                     c4,
                     T::fma(
                         c3,
-                        t230,
-                        T::fma(s3, T::fma(c2, t17 + t18 + t20, -t308), t498),
+                        t217,
+                        T::fma(s3, T::fma(c2, t18 + t19 + t21, -t311), t532),
                     ),
-                    t549 + t520,
+                    t542 + t520,
                 ),
             ),
     );
-    let y2_18 = T::fma(c3, t216 + t442, s3 * t316);
-    let y2_19 = T::fma(s3, -t216 - t442, c3 * t316);
+    let y2_18 = T::fma(c3, t206 + t483, s3 * t319);
+    let y2_19 = T::fma(s3, -t206 - t483, c3 * t319);
     let y2_20 = k0;
     let y2_21 = k0;
     let y2_22 = k0;
@@ -1400,7 +1403,7 @@ pub fn regressor<T: crate::Real>(
     let y2_24 = k0;
     let y2_25 = k0;
     let y2_26 = k0;
-    let y2_27 = -k0_5 * t18 * c2;
+    let y2_27 = -k0_5 * t19 * c2;
     let y2_28 = k0;
     let y2_29 = k0;
     let y2_30 = k0;
@@ -1412,8 +1415,8 @@ pub fn regressor<T: crate::Real>(
     let y2_36 = k0;
     let y2_37 = T::fma(
         qd4,
-        t492,
-        s5 * T::fma(t19 * c4, t488, s4 * T::fma(c3, -t367 + t134, s3 * (t309 + t81))),
+        t460,
+        s5 * T::fma(t20 * c4, t451, s4 * T::fma(c3, -t365 + t131, s3 * (t312 + t78))),
     );
     let y2_38 = k0;
     let y2_39 = k0;
@@ -1421,11 +1424,11 @@ pub fn regressor<T: crate::Real>(
     let y2_41 = k0;
     let y2_42 = k0;
     let y2_43 = k0;
-    let y2_44 = t106;
-    let y2_45 = -t272;
+    let y2_44 = t103;
+    let y2_45 = -t241;
     let y2_46 = k0;
     let y2_47 = k0;
-    let y2_48 = t18 * (t0 - s2 * s2);
+    let y2_48 = t19 * (t0 - s2 * s2);
     let y2_49 = k0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -1441,62 +1444,89 @@ pub fn regressor<T: crate::Real>(
     let y3_4 = k0;
     let y3_5 = T::fma(
         s6,
-        t353,
-        c6 * T::fma(c5, t338, T::fma(s5, t21 + t191 + t232 - t107, t189)),
+        t358,
+        c6 * T::fma(c5, t343, T::fma(s5, t22 + t187 + t264 - t104, t185)),
     );
     let y3_6 = T::fma(
         c6,
-        t353,
-        s6 * T::fma(c5, qdd5 + t157 + t331, T::fma(s5, -t21 + t107 + t192 + t234, t190)),
+        t358,
+        s6
+            * T::fma(
+                c5,
+                T::fma(c4, t149, qdd5 + t337),
+                T::fma(s5, -t22 + t104 + t188 + t266, t186),
+            ),
     );
-    let y3_7 = T::fma(c5, t107 + t192 + t234, s5 * t338);
+    let y3_7 = T::fma(c5, t104 + t188 + t266, s5 * t343);
     let y3_8 = k0;
     let y3_9 = k0;
     let y3_10 = T::fma(
         c6,
-        t439,
+        t480,
         s6
             * T::fma(
                 c4,
-                t19 - t21 + t139 - t67,
+                t20 - t22 + t136 - t70,
                 T::fma(
                     s5,
-                    T::fma(t187, t61, s5 * t303),
-                    T::fma(c5, t276 - t444 + t342 + t508, t235),
+                    T::fma(t183, t64, s5 * t302),
+                    T::fma(c5, t247 - t309 + t430 + t498, t220),
                 ),
             ),
     );
     let y3_11 = T::fma(
         t6,
-        T::fma(t61, t172, c5 * T::fma(-k1 + t7, t423, t233 * t270)),
+        T::fma(s5, t209, c5 * T::fma(-k1 + t7, t414, t265 * t238)),
         c6
             * T::fma(
                 s6,
-                T::fma(c5, t305 + t262 + t335 + t265 + t417, t420 + t252),
+                T::fma(c5, t307 + t459 + t340 + t304 + t419, t407 + t299),
                 c6
                     * T::fma(
-                        t119,
-                        t59,
+                        t231,
+                        t62,
                         T::fma(
-                            s4,
-                            T::fma(qd1, t109 - t62, t50),
+                            c4,
+                            -qdd5 + t334 + t175,
                             T::fma(
-                                c4,
-                                T::fma(c4, t161, -qdd5 + t328),
-                                T::fma(
-                                    s5,
-                                    T::fma(t142, t61, t166 * t172),
-                                    c5 * T::fma(k1 + t38, t423, T::fma(t231, t270, t339 + t509)),
-                                ),
+                                s5,
+                                T::fma(t139, t64, t126 * t245),
+                                c5
+                                    * T::fma(
+                                        k1 + t42,
+                                        t414,
+                                        T::fma(
+                                            t263,
+                                            t238,
+                                            T::fma(
+                                                c5,
+                                                T::fma(
+                                                    T::fma(qd4, T::fma(k2, t14, -k2), t97),
+                                                    t62,
+                                                    T::fma(c4, t334 + t175, qdd3),
+                                                ),
+                                                t499,
+                                            ),
+                                        ),
+                                    ),
                             ),
                         ),
                     ),
             ),
     );
-    let y3_12 = T::fma(t151, t166, c5 * (t339 + t509));
+    let y3_12 = T::fma(
+        t8 * t140,
+        t162,
+        c5
+            * T::fma(
+                c5,
+                T::fma(t3, t174, T::fma(s4, T::fma(qd1, t194, t335 - t54), qdd3 + t152)),
+                t499,
+            ),
+    );
     let y3_13 = T::fma(
         t6,
-        T::fma(t253, t61, c5 * T::fma(t116, t412, c5 * T::fma(k2, t52, t249 * t61))),
+        T::fma(t300, t64, c5 * T::fma(t113, t416, c5 * T::fma(k2, t56, t296 * t64))),
         c6
             * T::fma(
                 c6,
@@ -1504,76 +1534,72 @@ pub fn regressor<T: crate::Real>(
                     s5,
                     T::fma(
                         -k4,
-                        t366,
+                        t392,
                         T::fma(
                             c4,
-                            T::fma(k4, t409, t221 + t40),
-                            s4 * T::fma(qd5, t240, t145 + t53 + t83),
+                            T::fma(k4, t242, t31 + t214),
+                            s4 * T::fma(qd5, t268, t142 + t57 + t80),
                         ),
                     ),
                     T::fma(
                         c5,
                         T::fma(
                             t3,
-                            t315 + t147,
+                            t318 + t145,
                             T::fma(
                                 s4,
                                 T::fma(
-                                    -k4,
-                                    t79,
-                                    T::fma(c4, T::fma(k4, qdd3, (t121 + t46) * t59), t44),
+                                    c4,
+                                    T::fma(k4, qdd3, (t118 + t49) * t62),
+                                    t48 + t456,
                                 ),
-                                t312 + t265 + t417,
+                                t317 + t304 + t419,
                             ),
                         ),
-                        t252,
+                        t299,
                     ),
                 ),
                 s6
                     * T::fma(
-                        t112,
-                        t59,
+                        t232,
+                        t62,
                         T::fma(
-                            s4,
-                            T::fma(-k2, t50, qd1 * (t196 + t78)),
+                            c4,
+                            t48 + t422 + t341,
                             T::fma(
-                                c4,
-                                T::fma(s4, t332, t44 + t157),
-                                T::fma(
-                                    s5,
-                                    T::fma(t146, t61, t166 * t218),
-                                    c5
-                                        * T::fma(
-                                            T::fma(k8, t3, -k4),
-                                            t423,
+                                s5,
+                                T::fma(t123, t64, t143 * t245),
+                                c5
+                                    * T::fma(
+                                        T::fma(k8, t3, -k4),
+                                        t414,
+                                        T::fma(
+                                            t267,
+                                            t238,
                                             T::fma(
-                                                t239,
-                                                t270,
+                                                c5,
                                                 T::fma(
-                                                    s5,
-                                                    T::fma(
+                                                    T::fma(qd4, T::fma(-k4, t14, k4), t115),
+                                                    t62,
+                                                    T::fma(c4, t422 + t341, t38),
+                                                ),
+                                                s5
+                                                    * T::fma(
                                                         k4,
-                                                        t51,
+                                                        t55,
                                                         T::fma(
                                                             c4,
                                                             T::fma(
                                                                 -k4,
-                                                                t502,
-                                                                T::fma(T::fma(-k4, t166, t82), t59, t145 + t53),
+                                                                t493,
+                                                                T::fma(T::fma(-k4, t162, t79), t62, t142 + t57),
                                                             ),
-                                                            t238,
+                                                            t223,
                                                         ),
                                                     ),
-                                                    c5
-                                                        * T::fma(
-                                                            s4,
-                                                            T::fma(qd1, t199, t333 + t317),
-                                                            t34 + t155 + t158,
-                                                        ),
-                                                ),
                                             ),
                                         ),
-                                ),
+                                    ),
                             ),
                         ),
                     ),
@@ -1581,17 +1607,17 @@ pub fn regressor<T: crate::Real>(
     );
     let y3_14 = T::fma(
         s6,
-        t439,
+        t480,
         c6
             * T::fma(
                 c4,
-                T::fma(qd4, t142, t21),
+                T::fma(qd4, t115 - qd4, t22),
                 T::fma(
                     s5,
                     T::fma(
-                        t188,
-                        t61,
-                        s5 * T::fma(c4, T::fma(t143, t100, t191 + t505), t281),
+                        t184,
+                        t64,
+                        s5 * T::fma(c4, T::fma(-t97 + t37, t97, t187 + t496), t218),
                     ),
                     T::fma(
                         c5,
@@ -1599,178 +1625,195 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 c4,
-                                T::fma(
-                                    -k2,
-                                    t502,
-                                    T::fma(T::fma(-k3, qd4, t100), t100, t192 + t53),
-                                ),
-                                t282 + t238,
+                                T::fma(-k2, t493, t104 + t188 + t57),
+                                t219 + t223,
                             ),
                             T::fma(
                                 s5,
                                 T::fma(
                                     t3,
-                                    t154,
+                                    t38 + t423,
                                     T::fma(
                                         s4,
-                                        T::fma(-k4, t50, T::fma(qd1, t200, t336)),
-                                        t26 + t153,
+                                        T::fma(-k4, t54, T::fma(qd1, t195, t342)),
+                                        t29 + t153,
                                     ),
                                 ),
-                                t444 + t162,
+                                t309 + t154,
                             ),
                         ),
-                        t237,
+                        t222,
                     ),
                 ),
             ),
     );
-    let y3_15 = T::fma(s6, t542, c6 * T::fma(t531, t2, s5 * t530));
-    let y3_16 = T::fma(c6, t542, s6 * T::fma(t532, t2, s5 * t533));
-    let y3_17 = T::fma(c5, t533, s5 * T::fma(s4 * (t11 + t12), t408, c4 * t531));
-    let y3_18 = t532;
-    let y3_19 = t533;
+    let y3_15 = T::fma(s6, t525, c6 * T::fma(t511, t2, s5 * t510));
+    let y3_16 = T::fma(c6, t525, s6 * T::fma(t512, t2, s5 * t513));
+    let y3_17 = T::fma(c5, t513, s5 * T::fma(s4 * (t11 + t12), t394, c4 * t511));
+    let y3_18 = t512;
+    let y3_19 = t513;
     let y3_20 = T::fma(
         s6,
-        t429,
+        t465,
         c6
             * T::fma(
                 s5,
-                T::fma(t128, t166, t34 - t369 + t452),
+                T::fma(t126, t162, t38 + t420 - t484),
                 T::fma(
                     c5,
-                    T::fma(c4, -t19 - t20 - t21 + t67 + t141, t281 + t237),
-                    t276 - t444,
+                    T::fma(c4, -t20 - t21 - t22 + t70 + t138, t218 + t222),
+                    t247 - t309,
                 ),
             ),
     );
     let y3_21 = T::fma(
         c6,
-        t429,
+        t465,
         s6
             * T::fma(
                 s5,
-                t472,
+                t491,
                 T::fma(
                     c5,
-                    T::fma(c4, t19 + t20 + t21 + t139 - t67, t282 + t235),
-                    t444 + t162,
+                    T::fma(c4, t20 + t21 + t22 + t136 - t70, t219 + t220),
+                    t309 + t154,
                 ),
             ),
     );
-    let y3_22 = T::fma(-t101, t217, t516 * t275);
-    let y3_23 = T::fma(-t101, t275, t517 * t217);
-    let y3_24 = T::fma(c5, t472, s5 * T::fma(c4, -t19 - t20 + t67 + t141, t281 + t237));
+    let y3_22 = T::fma(-t98, t207, t539 * t244);
+    let y3_23 = T::fma(-t98, t244, t544 * t207);
+    let y3_24 = T::fma(c5, t491, s5 * T::fma(c4, -t20 - t21 + t70 + t138, t218 + t222));
     let y3_25 = k0;
-    let y3_26 = t18 * (-t1 + t10);
+    let y3_26 = t19 * (-t1 + t10);
     let y3_27 = k0;
-    let y3_28 = k0_5 * t168;
-    let y3_29 = t174;
-    let y3_30 = -k0_5 * t365;
-    let y3_31 = t18 * t557;
-    let y3_32 = T::fma(c5, t354, t420);
-    let y3_33 = T::fma(-t14, t70, c4 * T::fma(c4, T::fma(t143, t59, qdd3), t331));
-    let y3_34 = t70;
-    let y3_35 = T::fma(t142, t166, t369);
-    let y3_36 = T::fma(t194, t211, s5 * T::fma(t143, t61, t444));
-    let y3_37 = (-t12 - t11) * t15 * t408;
+    let y3_28 = k0_5 * t164;
+    let y3_29 = t169;
+    let y3_30 = -k0_5 * t19 * c3;
+    let y3_31 = t19 * t550;
+    let y3_32 = T::fma(c5, t466, t407);
+    let y3_33 = T::fma(-t62, t202, c4 * T::fma(c4, T::fma(t140, t62, qdd3), t337));
+    let y3_34 = t73;
+    let y3_35 = T::fma(t139, t162, t484);
+    let y3_36 = T::fma(t190, t200, s5 * (t309 + t209));
+    let y3_37 = (-t12 - t11) * t15 * t394;
     let y3_38 = k0;
-    let y3_39 = T::fma(t8, t303, c5 * (t342 + t508));
+    let y3_39 = T::fma(t8, t302, c5 * (t430 + t498));
     let y3_40 = T::fma(
         s5,
-        T::fma(
-            t3,
-            t312 + t136,
-            T::fma(s4, T::fma(k2, t79, T::fma(c4, T::fma(t144, t59, t34), -qdd5)), -t305),
-        ),
-        c5 * t419,
+        T::fma(t3, t317 + t133, T::fma(s4, T::fma(c4, t38 + t153, -qdd5 + t455), -t307)),
+        c5 * t406,
     );
-    let y3_41 = T::fma(-k2, t219, c4 * T::fma(c4, t334, t163));
-    let y3_42 = T::fma(s4, t19 + t139 - t67, t241);
-    let y3_43 = -t212;
+    let y3_41 = T::fma(-k2, t246, c4 * T::fma(c4, t339, t155));
+    let y3_42 = T::fma(s4, t20 + t136 - t70, t224);
+    let y3_43 = -t201;
     let y3_44 = k0;
     let y3_45 = k0;
     let y3_46 = qdd3;
-    let y3_47 = T::fma(c4, -t19 + t67 + t141, t237);
+    let y3_47 = T::fma(c4, -t20 + t70 + t138, t222);
     let y3_48 = k0;
-    let y3_49 = t305;
+    let y3_49 = t307;
     let y3_50 = k0;
     let y3_51 = k0;
     let y3_52 = k0;
     let y3_53 = -g0 * s3;
-    let y3_54 = -t501;
-    let y3_55 = g0 * T::fma(-c3, c5, c4 * t512);
-    let y3_56 = T::fma(-t104, t546, (t554 + t310) * t66);
-    let y3_57 = T::fma(-t66, t546, (-t554 - t310) * t104);
+    let y3_54 = -t492;
+    let y3_55 = g0 * T::fma(-c3, c5, s5 * t308);
+    let y3_56 = T::fma(-t101, t529, (t547 + t313) * t69);
+    let y3_57 = T::fma(-t69, t529, (-t547 - t313) * t101);
     let y4_1 = k0;
     let y4_2 = k0;
     let y4_3 = k0;
     let y4_4 = k0;
-    let y4_5 = T::fma(t349, t105, s6 * t347);
-    let y4_6 = T::fma(c6, t347, t350 * t65);
-    let y4_7 = s5 * t349;
+    let y4_5 = T::fma(t352, t102, s6 * t350);
+    let y4_6 = T::fma(c6, t350, t353 * t68);
+    let y4_7 = s5 * t352;
     let y4_8 = k0;
     let y4_9 = k0;
     let y4_10 = T::fma(
         c6,
         T::fma(
             c5,
-            T::fma(t187, t211, qdd5 + t401 + t181),
-            T::fma(s5, -t20 + t21 + t260 + t254 + t297, t189),
+            T::fma(t183, t200, qdd5 + t382 + t178),
+            T::fma(s5, -t21 + t22 + t233 + t277 + t229, t185),
         ),
-        s6 * T::fma(s5, T::fma(qd5, t218, qdd6), t479 + t180 + t400),
+        s6 * T::fma(s5, T::fma(qd5, t208, qdd6), t442 + t177 + t381),
     );
     let y4_11 = T::fma(
-        t6 * (qd5 + t72 + t209),
-        t102,
+        t6 * (qd5 + t75 + t237),
+        t99,
         c6
             * T::fma(
                 s6,
-                T::fma(c5, -t20 + t260 + t254 + t297 + t201, t117 + t475),
+                T::fma(c5, -t21 + t233 + t277 + t229 + t196, t114 + t437),
                 c6
                     * T::fma(
-                        s5,
-                        T::fma(qd6, t256, s5 * t195),
-                        qdd4 - t212 - t69 + t255 + t266 + t480,
+                        s4,
+                        t230,
+                        T::fma(
+                            s5,
+                            T::fma(qd6, t301, t184 * t450),
+                            T::fma(
+                                c5,
+                                T::fma(c5, T::fma(s4, t156, t201 - qdd4 + t326), t435),
+                                qdd4 - t201 + t284,
+                            ),
+                        ),
                     ),
             ),
     );
-    let y4_12 = T::fma(t8, t195, t480);
+    let y4_12 = T::fma(
+        t181,
+        t485,
+        c5
+            * T::fma(
+                c5,
+                T::fma(
+                    t96 + t52,
+                    t62,
+                    T::fma(s4, T::fma(qd3, t226 - qd5, t86), t201 - qdd4),
+                ),
+                t435,
+            ),
+    );
     let y4_13 = T::fma(
         t6,
-        T::fma(c5, T::fma(t187, t102, t261), t129),
+        T::fma(c5, T::fma(t183, t99, t234), t127),
         c6
             * T::fma(
                 c6,
                 T::fma(
                     s5,
-                    T::fma(-k2, qdd5, T::fma(c4, t454, s4 * t404)),
+                    T::fma(-k2, qdd5, T::fma(c4, t424, s4 * t377)),
                     T::fma(
                         c5,
                         T::fma(
                             -k2,
-                            t20,
+                            t21,
                             T::fma(
                                 c4,
-                                T::fma(-k4, t51, t91),
-                                T::fma(s4, t90 + t259, t260 + t201),
+                                T::fma(-k4, t55, t89),
+                                T::fma(s4, t88 + t278, t233 + t196),
                             ),
                         ),
-                        t117,
+                        t114,
                     ),
                 ),
                 s6
                     * T::fma(
-                        s5,
-                        T::fma(qd6, t42 + t248 + t228, qd5 * s5 * t187),
+                        -k4,
+                        t242,
                         T::fma(
-                            c5,
+                            s5,
+                            T::fma(qd6, t46 + t227 + t260, T::fma(k4, t74, t87) * t450),
                             T::fma(
-                                s5,
-                                T::fma(c4, t404, T::fma(s4, t26 + t453, t150)),
-                                c5 * (t31 + t223 + t322 + t258 + t267),
+                                c5,
+                                T::fma(
+                                    c5,
+                                    T::fma(s4, t157, t321 + t33 + t215),
+                                    s5 * T::fma(c4, t377, T::fma(s4, t29 + t423, t144)),
+                                ),
+                                t31 + t214 + t228,
                             ),
-                            t221 + t321 + t40 + t258 + t267,
                         ),
                     ),
             ),
@@ -1778,91 +1821,95 @@ pub fn regressor<T: crate::Real>(
     let y4_14 = T::fma(
         s6,
         T::fma(
-            qd6,
-            -t71 + t76,
+            k2,
+            t90,
             T::fma(
                 c5,
-                T::fma(t71 + t75, t211, qdd5 + t401 + t181),
+                T::fma(s4, T::fma(qd3, T::fma(-k2, t200, t115), t307), qdd5 + t178),
                 s5
                     * T::fma(
                         s4,
-                        t381 + t87,
+                        t402 + t84,
                         T::fma(
                             c4,
-                            T::fma(-t102 + t92, t59, t281 + t89),
-                            -t20 + t21 + t260,
+                            T::fma(T::fma(-k2, t99, t87), t62, t218 + t86),
+                            -t21 + t22 + t233,
                         ),
                     ),
             ),
         ),
         c6
             * T::fma(
-                t4,
-                T::fma(c4, T::fma(k3, t363, -t305), T::fma(s4, t174 + t26, t130)),
+                k2 * t97,
+                t237,
                 T::fma(
-                    s5,
+                    t4,
+                    T::fma(-qdd1, t199, T::fma(s4, t169 + t29, t122)),
                     T::fma(
                         s5,
-                        T::fma(-t72 + t47, t100, T::fma(c4, t397, t317)),
                         T::fma(
-                            c5,
+                            s5,
+                            T::fma(k2, t54, T::fma(-t75 + t50, t97, c4 * (t307 + t376))),
                             T::fma(
-                                t220 + t42,
-                                t71,
-                                T::fma(s4, T::fma(qd3, t244 + t43, t91), t221 + t321 + t40),
+                                c5,
+                                T::fma(
+                                    s4,
+                                    T::fma(qd3, T::fma(-k4, t75, t47), t89),
+                                    t31 + t214 + t148,
+                                ),
+                                -qdd6,
                             ),
-                            -qdd6,
                         ),
+                        (-qdd3) * s4,
                     ),
-                    T::fma(-t100, t209, (-qdd3) * s4),
                 ),
             ),
     );
-    let y4_15 = T::fma(t536, t105, s6 * t535);
-    let y4_16 = T::fma(c6, t535, t537 * t65);
+    let y4_15 = T::fma(t516, t102, s6 * t515);
+    let y4_16 = T::fma(c6, t515, t517 * t68);
     let y4_17 = T::fma(
         s5,
-        T::fma(s4, T::fma(-qd3 * c3, t64, T::fma(-qd2, qd3, -t18) * t12), t300),
-        t166 * t507,
+        T::fma(s4, T::fma(-qd3 * c3, t67, T::fma(-qd2, qd3, -t19) * t12), t281),
+        t162 * t500,
     );
     let y4_18 = k0;
     let y4_19 = k0;
-    let y4_20 = T::fma(t477, t105, s6 * t476);
-    let y4_21 = T::fma(c6, t476, t405 * t65);
-    let y4_22 = T::fma(t500, t105, s6 * t510);
-    let y4_23 = T::fma(c6, t510, t418 * t65);
-    let y4_24 = s5 * t477;
+    let y4_20 = T::fma(t439, t102, s6 * t438);
+    let y4_21 = T::fma(c6, t438, t385 * t68);
+    let y4_22 = T::fma(t490, t102, s6 * t501);
+    let y4_23 = T::fma(c6, t501, t428 * t68);
+    let y4_24 = s5 * t439;
     let y4_25 = k0;
     let y4_26 = k0;
     let y4_27 = k0;
     let y4_28 = k0;
     let y4_29 = k0;
     let y4_30 = k0;
-    let y4_31 = s5 * t500;
-    let y4_32 = T::fma(c5, -t20 + t254 + t297, t475);
-    let y4_33 = T::fma(-t3, t69, s4 * (t73 + t93));
-    let y4_34 = qdd4 - t212 - t69;
-    let y4_35 = t195;
-    let y4_36 = T::fma(t256, t102, qdd6 * c5);
+    let y4_31 = s5 * t490;
+    let y4_32 = T::fma(c5, -t21 + t277 + t229, t437);
+    let y4_33 = T::fma(-t3, t72, s4 * (t76 + t91));
+    let y4_34 = qdd4 - t201 - t72;
+    let y4_35 = qd5 * t181;
+    let y4_36 = T::fma(t301, t99, qdd6 * c5);
     let y4_37 = T::fma(
         qd2,
-        t492,
-        T::fma(c3, T::fma(t58, t64, -t215), s3 * T::fma(t58, t170, t274)) * t15,
+        t460,
+        T::fma(c3, T::fma(t61, t67, -t205), s3 * T::fma(t61, t166, t243)) * t15,
     );
     let y4_38 = k0;
-    let y4_39 = T::fma(t8, t130, t479);
+    let y4_39 = T::fma(t113, t485, t442);
     let y4_40 = T::fma(
         c5,
-        t474,
-        s5 * T::fma(c4, t282 + t93, T::fma(s4, T::fma(t37 + t228, t59, t94), t20)),
+        t436,
+        s5 * T::fma(c4, t219 + t91, T::fma(s4, T::fma(t41 + t260, t62, t92), t21)),
     );
-    let y4_41 = T::fma(t3, t88, s4 * (t87 + t491));
-    let y4_42 = t476;
+    let y4_41 = T::fma(t3, t85, s4 * (t84 + t486));
+    let y4_42 = t438;
     let y4_43 = k0;
     let y4_44 = k0;
     let y4_45 = k0;
     let y4_46 = k0;
-    let y4_47 = t477;
+    let y4_47 = t439;
     let y4_48 = k0;
     let y4_49 = k0;
     let y4_50 = k0;
@@ -1870,81 +1917,85 @@ pub fn regressor<T: crate::Real>(
     let y4_52 = k0;
     let y4_53 = k0;
     let y4_54 = k0;
-    let y4_55 = g0 * s5 * t101;
-    let y4_56 = T::fma(c4, s6, s4 * t105) * t501;
-    let y4_57 = T::fma(-s4, t65, c4 * c6) * t501;
+    let y4_55 = g0 * s5 * t98;
+    let y4_56 = T::fma(c4, s6, s4 * t102) * t492;
+    let y4_57 = T::fma(-s4, t68, c4 * c6) * t492;
     let y5_1 = k0;
     let y5_2 = k0;
     let y5_3 = k0;
     let y5_4 = k0;
-    let y5_5 = c6 * T::fma(c5, t184, s5 * t347);
-    let y5_6 = s6 * T::fma(c5, t458, s5 * t351);
-    let y5_7 = T::fma(s5, t184, c5 * t351);
+    let y5_5 = c6 * T::fma(c5, t174, s5 * t350);
+    let y5_6 = s6 * T::fma(c5, t429, s5 * t354);
+    let y5_7 = T::fma(s5, t174, c5 * t354);
     let y5_8 = k0;
     let y5_9 = k0;
     let y5_10 = T::fma(
         c6,
-        t495,
-        s6 * T::fma(c5, t117 + t390, T::fma(s5, t190 + t388 + t202, -t21)),
+        t489,
+        s6 * T::fma(c5, t114 + t288, T::fma(s5, t186 + t286 + t197, -t22)),
     );
     let y5_11 = T::fma(
         t6,
-        t263,
+        t235,
         c6
             * T::fma(
                 s6,
-                t251 + t494 + t341,
+                t298 + t488 + t345,
                 c6
                     * T::fma(
                         c4,
-                        -qdd3 - t70,
+                        t367,
                         T::fma(
-                            s4,
-                            t337,
+                            c5,
+                            T::fma(-qd6 + t147, t74, t90),
                             T::fma(
-                                c5,
-                                T::fma(qd6, t185, c5 * t205),
-                                T::fma(s5, T::fma(qd6, t142, t390 + t203), -qdd5),
+                                s5,
+                                T::fma(s5, t159 + t210, T::fma(qd6, t139, t288)),
+                                -qdd5 + t334,
                             ),
                         ),
                     ),
             ),
     );
-    let y5_12 = T::fma(t4, t205, s5 * (t390 + t203));
+    let y5_12 = T::fma(
+        t4,
+        T::fma(t139, t74, t140 * t63),
+        s5 * T::fma(s5, T::fma(t140, t74, t139 * t63), t288),
+    );
     let y5_13 = T::fma(
         qd6 * t6,
-        t253,
+        t300,
         c6
             * T::fma(
                 c6,
                 T::fma(
                     c5,
-                    t336 + t163,
-                    T::fma(s5, T::fma(c4, t90 + t491, t319 + t221 + t40), t251),
+                    t342 + t155,
+                    T::fma(s5, T::fma(c4, t88 + t486, t323 + t31 + t214), t298),
                 ),
                 s6
                     * T::fma(
                         c4,
-                        t296,
+                        t371,
                         T::fma(
-                            s4,
-                            T::fma(qd3, t29 + t118, t312),
+                            c5,
+                            T::fma(-k4, t90, T::fma(-k2, t147, k4 * qd6) * t74),
                             T::fma(
-                                c5,
-                                T::fma(qd6, T::fma(k4, t71, t92), c5 * t208),
+                                s5,
                                 T::fma(
                                     s5,
+                                    T::fma(t141, t74, t160),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             qd1,
-                                            T::fma(-k4, t364, t25),
-                                            T::fma(c4, T::fma(k4, t73, t85), t41 + t53),
+                                            T::fma(-k4, t240, t27),
+                                            T::fma(c4, t157, t45 + t57),
                                         ),
-                                        T::fma(qd6, t146, t207),
+                                        qd6 * t123,
                                     ),
-                                    t44,
                                 ),
+                                t48 + t341,
                             ),
                         ),
                     ),
@@ -1952,44 +2003,44 @@ pub fn regressor<T: crate::Real>(
     );
     let y5_14 = T::fma(
         s6,
-        t495,
+        t489,
         c6
             * T::fma(
                 c5,
-                t129 + t392,
-                T::fma(s5, T::fma(c5, T::fma(t149, t71, t146 * t60), t189 + t391), t21),
+                t127 + t290,
+                T::fma(s5, T::fma(c5, T::fma(t143, t74, t160), t185 + t289), t22),
             ),
     );
-    let y5_15 = c6 * T::fma(c5, t531, s5 * t535);
-    let y5_16 = s6 * T::fma(c5, t532, s5 * T::fma(s4, t299, t534));
+    let y5_15 = c6 * T::fma(c5, t511, s5 * t515);
+    let y5_16 = s6 * T::fma(c5, t512, s5 * T::fma(s4, t280, t514));
     let y5_17 = T::fma(
         s5,
-        t531,
-        c5 * T::fma(s4, T::fma(t364 + t48, t64, s2 * T::fma(-c3, t408, qdd1)), t534),
+        t511,
+        c5 * T::fma(s4, T::fma(t240 + t51, t67, s2 * T::fma(-c3, t394, qdd1)), t514),
     );
     let y5_18 = k0;
     let y5_19 = k0;
-    let y5_20 = c6 * T::fma(c5, t95, s5 * t476);
-    let y5_21 = s6 * T::fma(c5, t96, s5 * t406);
-    let y5_22 = c6 * T::fma(s5, t510, t379);
-    let y5_23 = s6 * T::fma(s5, t393, -t379);
-    let y5_24 = T::fma(s5, t95, c5 * t406);
+    let y5_20 = c6 * T::fma(c5, t93, s5 * t438);
+    let y5_21 = s6 * T::fma(c5, t94, s5 * t386);
+    let y5_22 = c6 * T::fma(s5, t501, t400);
+    let y5_23 = s6 * T::fma(s5, t404, -t400);
+    let y5_24 = T::fma(s5, t93, c5 * t386);
     let y5_25 = k0;
     let y5_26 = k0;
     let y5_27 = k0;
     let y5_28 = k0;
     let y5_29 = k0;
     let y5_30 = k0;
-    let y5_31 = T::fma(c5, t393, t380);
-    let y5_32 = t494 + t341;
+    let y5_31 = T::fma(c5, t404, t320);
+    let y5_32 = t488 + t345;
     let y5_33 = k0;
     let y5_34 = k0;
-    let y5_35 = T::fma(s4, T::fma(qd3, -t100 - qd4, t305), qdd5 + t98);
-    let y5_36 = t263;
-    let y5_37 = qd4 * s4 * t507;
+    let y5_35 = T::fma(c4, t95, T::fma(s4, T::fma(qd3, -t97 - qd4, t307), qdd5));
+    let y5_36 = t235;
+    let y5_37 = qd4 * s4 * t500;
     let y5_38 = k0;
-    let y5_39 = T::fma(t4, t389, s5 * (t388 + t202));
-    let y5_40 = T::fma(s5, T::fma(c4, t330, s4 * T::fma(t138, t59, -qdd3)), c5 * t493);
+    let y5_39 = T::fma(t4, t287, s5 * (t286 + t197));
+    let y5_40 = T::fma(s5, T::fma(c4, t336, s4 * (-qdd3 + t152)), c5 * t487);
     let y5_41 = k0;
     let y5_42 = k0;
     let y5_43 = k0;
@@ -2004,45 +2055,45 @@ pub fn regressor<T: crate::Real>(
     let y5_52 = k0;
     let y5_53 = k0;
     let y5_54 = k0;
-    let y5_55 = g0 * t517;
-    let y5_56 = t557 * t66;
-    let y5_57 = (-t278 - t555) * t104;
+    let y5_55 = g0 * t544;
+    let y5_56 = t550 * t69;
+    let y5_57 = (-t212 - t548) * t101;
     let y6_1 = k0;
     let y6_2 = k0;
     let y6_3 = k0;
     let y6_4 = k0;
-    let y6_5 = T::fma(c6, t349, s6 * t469);
-    let y6_6 = T::fma(s6, t350, c6 * t469);
+    let y6_5 = T::fma(c6, t352, s6 * t431);
+    let y6_6 = T::fma(s6, t353, c6 * t431);
     let y6_7 = k0;
     let y6_8 = k0;
     let y6_9 = k0;
     let y6_10 = T::fma(
         s6,
-        T::fma(c5, t473, s5 * T::fma(c4, T::fma(t229, t59, t87), qdd4 - t212 + t414)),
-        c6 * T::fma(c4, t164, T::fma(c5, T::fma(c5, t206, t391), qdd5 + t331)),
+        T::fma(c5, t434, s5 * T::fma(c4, T::fma(t261, t62, t84), qdd4 - t201 + t325)),
+        c6 * T::fma(c4, t158, T::fma(c5, T::fma(c5, t198, t289), qdd5 + t337)),
     );
     let y6_11 = T::fma(
         t5,
         T::fma(
             c5,
-            T::fma(qd3, -t59 - t166, c4 * T::fma(t231, t59, t94)),
-            s5 * T::fma(t143, t209, T::fma(t143, t72, qd5 * t143)),
+            T::fma(qd3, -t62 - t162, c4 * T::fma(t263, t62, t92)),
+            s5 * T::fma(t140, t237, T::fma(t140, t75, qd5 * t140)),
         ),
         s6
             * T::fma(
                 s6,
                 T::fma(
                     c5,
-                    T::fma(qd3, t194, c4 * T::fma(t233, t59, t87)),
-                    s5 * T::fma(t142, t209, T::fma(t142, t72, t148)),
+                    T::fma(qd3, t190, c4 * T::fma(t265, t62, t84)),
+                    s5 * T::fma(t139, t237, T::fma(t139, t75, t146)),
                 ),
-                c6 * t396,
+                c6 * t305,
             ),
     );
     let y6_12 = k0;
     let y6_13 = T::fma(
         t5,
-        t396,
+        t305,
         s6
             * T::fma(
                 c6,
@@ -2050,19 +2101,19 @@ pub fn regressor<T: crate::Real>(
                     c5,
                     T::fma(
                         qd3,
-                        T::fma(k4, t59, k4 * t166),
-                        c4 * T::fma(s4, T::fma(k4, t17, (-k4) * t67), t259),
+                        T::fma(k4, t62, k4 * t162),
+                        c4 * T::fma(s4, T::fma(k4, t18, (-k4) * t70), t278),
                     ),
-                    s5 * T::fma(t149, t209, T::fma(t149, t72, t150)),
+                    s5 * T::fma(t143, t237, T::fma(t143, t75, t144)),
                 ),
                 s6
                     * T::fma(
                         qd1,
-                        t373 - qd1,
+                        t251 - qd1,
                         T::fma(
                             c4,
-                            t257 + t93,
-                            T::fma(c5, t207 + t392, -t19 + t20 + t193),
+                            T::fma(qd3, t225 + t41, t91),
+                            T::fma(c5, T::fma(s5, t198, t290), -t20 + t21 + t189),
                         ),
                     ),
             ),
@@ -2071,25 +2122,29 @@ pub fn regressor<T: crate::Real>(
         c6,
         T::fma(
             c5,
-            t130 + t180 + t400,
-            s5 * T::fma(c4, T::fma(t225, t59, t94), t212 - qdd4 + t416),
+            t122 + t177 + t381,
+            s5 * T::fma(c4, T::fma(t256, t62, t92), t201 - qdd4 + t329),
         ),
         s6
             * T::fma(
-                t151,
-                t71,
-                T::fma(c5, T::fma(c5, t204 + t165, t391), qdd5 + t331 + t98),
+                t8,
+                t210,
+                T::fma(
+                    c5,
+                    T::fma(c5, T::fma(t164, t199, t161), t289),
+                    T::fma(qdd3, c4, qdd5 + t337),
+                ),
             ),
     );
-    let y6_15 = T::fma(c6, t536, s6 * t538);
-    let y6_16 = T::fma(s6, t537, c6 * t538);
+    let y6_15 = T::fma(c6, t516, s6 * t518);
+    let y6_16 = T::fma(s6, t517, c6 * t518);
     let y6_17 = k0;
     let y6_18 = k0;
     let y6_19 = k0;
-    let y6_20 = T::fma(c6, t477, s6 * t478);
-    let y6_21 = T::fma(s6, t405, c6 * t478);
-    let y6_22 = T::fma(c6, t500, s6 * t511);
-    let y6_23 = T::fma(s6, t418, c6 * t511);
+    let y6_20 = T::fma(c6, t439, s6 * t441);
+    let y6_21 = T::fma(s6, t385, c6 * t441);
+    let y6_22 = T::fma(c6, t490, s6 * t555);
+    let y6_23 = T::fma(s6, t428, c6 * t555);
     let y6_24 = k0;
     let y6_25 = k0;
     let y6_26 = k0;
@@ -2104,8 +2159,12 @@ pub fn regressor<T: crate::Real>(
     let y6_35 = k0;
     let y6_36 = T::fma(
         c5,
-        T::fma(t133, t59, qdd4 - t212 + t74),
-        T::fma(s5, T::fma(s4, t97, T::fma(c4, t337, t148)), qdd6),
+        T::fma(t130, t62, qdd4 - t201 + t77),
+        T::fma(
+            s5,
+            T::fma(s4, t95, T::fma(c4, T::fma(qd3, qd4 + t97, -t307), t146)),
+            qdd6,
+        ),
     );
     let y6_37 = k0;
     let y6_38 = k0;
@@ -2126,8 +2185,8 @@ pub fn regressor<T: crate::Real>(
     let y6_53 = k0;
     let y6_54 = k0;
     let y6_55 = k0;
-    let y6_56 = T::fma(t66, t101, t516 * t104);
-    let y6_57 = T::fma(-t101, t104, t516 * t66);
+    let y6_56 = T::fma(t69, t98, t539 * t101);
+    let y6_57 = T::fma(-t98, t101, t539 * t69);
     Regressor {
         y1: [
             y1_1,
