@@ -441,6 +441,11 @@ pub(crate) fn check_items(
     }
     // Second pass: resolve the bodies.
     let groups: Vec<Group> = spec.defs.iter().map(|d| d.group).collect();
+    let vectors: Vec<bool> = spec
+        .defs
+        .iter()
+        .map(|d| Group::of_name(&d.name).is_ok_and(|(_, v)| v))
+        .collect();
     for (idx, item) in pending {
         let group = spec.defs[idx].group;
         let mut c = Checker {
@@ -451,7 +456,8 @@ pub(crate) fn check_items(
             names
                 .get(n)
                 .map(|(i, _)| *i)
-                .filter(|&i| groups[i] == group)
+                // Only scalar definitions are values (a base parameter in another).
+                .filter(|&i| groups[i] == group && !vectors[i])
         };
         match item {
             Item::Scalar { value, label, name } => {
@@ -677,7 +683,12 @@ impl Checker<'_> {
                         Expr::Sin(q)
                     };
                 }
-                if name.starts_with("sigma") {
+                if Group::of_name(name).is_ok_and(|(_, vector)| vector) {
+                    self.push(
+                        e.span,
+                        format!("`{name}` is a vector equation and cannot be used as a value; write the expression it stands for"),
+                    );
+                } else if name.starts_with("sigma") {
                     self.push(e.span, format!("undefined name `{name}`: no local of that name is defined before this point in the where block"));
                 } else if group == Group::BaseParams && name.starts_with('p') {
                     self.push(
