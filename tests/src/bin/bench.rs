@@ -27,8 +27,12 @@ struct State {
 }
 
 /// Median ns per evaluated state of `f` over `items`, each item holding `per_item` states.
-fn time_over<S>(
-    mut f: impl FnMut(&S) -> f64,
+///
+/// The whole result goes through `black_box`: the generated functions are generic and so
+/// inlined here, and a benchmark that kept one output would let the compiler drop the work
+/// of all the others.
+fn time_over<S, R>(
+    mut f: impl FnMut(&S) -> R,
     items: &[S],
     per_item: usize,
     min_calls: usize,
@@ -37,13 +41,11 @@ fn time_over<S>(
     let mut samples = Vec::with_capacity(SAMPLES);
     for _ in 0..SAMPLES {
         let start = Instant::now();
-        let mut sink = 0.0;
         for _ in 0..reps {
             for s in items {
-                sink += f(black_box(s));
+                black_box(f(black_box(s)));
             }
         }
-        black_box(sink);
         samples.push(start.elapsed().as_nanos() as f64 / (reps * items.len() * per_item) as f64);
     }
     samples.sort_by(f64::total_cmp);
@@ -51,12 +53,12 @@ fn time_over<S>(
 }
 
 /// Median ns per call of `f` over single states.
-fn time(f: impl FnMut(&State) -> f64, states: &[State], min_calls: usize) -> f64 {
+fn time<R>(f: impl FnMut(&State) -> R, states: &[State], min_calls: usize) -> f64 {
     time_over(f, states, 1, min_calls)
 }
 
 /// Median ns per state of `f` over groups of four states.
-fn time4(f: impl FnMut(&State4) -> f64, groups: &[State4], min_calls: usize) -> f64 {
+fn time4<R>(f: impl FnMut(&State4) -> R, groups: &[State4], min_calls: usize) -> f64 {
     time_over(f, groups, 4, min_calls)
 }
 
@@ -213,35 +215,41 @@ fn main() {
     let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
     let calls = 200_000;
 
-    let gen_m = time(|s| raw::mass_matrix_upper(&s.q, &p).m11, &states, calls);
-    let gen_c = time(
-        |s| raw::coriolis_matrix(&s.q, &s.qd, &p).c12,
-        &states,
-        calls,
-    );
+    let (gv, g0) = (&params.gravity, params.g0);
+    let gen_m = time(|s| raw::mass_matrix_upper(&s.q, &p), &states, calls);
+    let gen_c = time(|s| raw::coriolis_matrix(&s.q, &s.qd, &p), &states, calls);
     let gen_mc = time(
-        |s| raw::mass_matrix_upper(&s.q, &p).m11 + raw::coriolis_matrix(&s.q, &s.qd, &p).c12,
+        |s| {
+            (
+                raw::mass_matrix_upper(&s.q, &p),
+                raw::coriolis_matrix(&s.q, &s.qd, &p),
+            )
+        },
         &states,
         calls,
     );
     let gen_k = time(
-        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g).a_st[0],
+        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g),
         &states,
         calls,
     );
-    let gen_p = time(|_| raw::base_parameters(&g, &ip).p1, &states, calls);
+    let gen_p = time(
+        |_| raw::base_parameters(black_box(&g), black_box(&ip)),
+        &states,
+        calls,
+    );
     let gen_tau = time(
-        |s| raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, &params.gravity, params.g0).tau[0],
+        |s| raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, gv, g0),
         &states,
         calls,
     );
     let gen_bias = time(
-        |s| raw::bias_forces(&s.q, &s.qd, &p, &params.gravity, params.g0).bias[0],
+        |s| raw::bias_forces(&s.q, &s.qd, &p, gv, g0),
         &states,
         calls,
     );
     let gen_y = time(
-        |s| raw::regressor(&s.q, &s.qd, &s.qdd, params.g0).y1[0],
+        |s| raw::regressor(&s.q, &s.qd, &s.qdd, g0),
         &states,
         calls / 4,
     );
@@ -255,55 +263,50 @@ fn main() {
             qdd: F64x4::from_states(&[c[0].qdd, c[1].qdd, c[2].qdd, c[3].qdd]),
         })
         .collect();
-    let x4_m = time4(
-        |s| raw::mass_matrix_upper(&s.q, &p).m11.to_array()[0],
-        &groups,
-        calls / 4,
-    );
+    let x4_m = time4(|s| raw::mass_matrix_upper(&s.q, &p), &groups, calls / 4);
     let x4_c = time4(
-        |s| raw::coriolis_matrix(&s.q, &s.qd, &p).c12.to_array()[0],
+        |s| raw::coriolis_matrix(&s.q, &s.qd, &p),
         &groups,
         calls / 4,
     );
     let x4_mc = time4(
         |s| {
-            raw::mass_matrix_upper(&s.q, &p).m11.to_array()[0]
-                + raw::coriolis_matrix(&s.q, &s.qd, &p).c12.to_array()[0]
+            (
+                raw::mass_matrix_upper(&s.q, &p),
+                raw::coriolis_matrix(&s.q, &s.qd, &p),
+            )
         },
         &groups,
         calls / 4,
     );
     let x4_tau = time4(
-        |s| {
-            raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, &params.gravity, params.g0).tau[0]
-                .to_array()[0]
-        },
+        |s| raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, gv, g0),
         &groups,
         calls / 4,
     );
     let x4_k = time4(
-        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g).a_st[0].to_array()[0],
+        |s| raw::link_kinematics(&s.q, &s.qd, &s.qdd, &g),
         &groups,
         calls / 4,
     );
 
     let ref_m = time(
-        |s| reference::mass_matrix(&s.q, &g, &ip)[(0, 0)],
+        |s| reference::mass_matrix(&s.q, &g, &ip),
         &states,
         calls / 10,
     );
     let ref_k = time(
-        |s| reference::kinematics(&s.q, &s.qd, &s.qdd, &g).a_tool[0],
+        |s| reference::kinematics(&s.q, &s.qd, &s.qdd, &g),
         &states,
         calls / 10,
     );
     let ref_bias = time(
-        |s| reference::bias(&s.q, &s.qd, &g, &ip)[0],
+        |s| reference::bias(&s.q, &s.qd, &g, &ip),
         &states,
         calls / 10,
     );
     let ref_tau = time(
-        |s| reference::rnea(&s.q, &s.qd, &s.qdd, &g, &ip, params.g0)[0],
+        |s| reference::rnea(&s.q, &s.qd, &s.qdd, &g, &ip, g0),
         &states,
         calls / 10,
     );
