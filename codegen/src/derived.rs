@@ -279,6 +279,22 @@ fn mass_derivatives(spec: &Spec) -> Option<MassDerivatives> {
         m[j][i] = node;
     }
     let mut dag = lowerer.dag;
+    // Differentiate the factorised M: the derivative of a nested product shares the
+    // factors of M itself, where that of the flat canonical form repeats them.
+    let flat: Vec<dag::NodeId> = (0..6)
+        .flat_map(|i| (i..6).map(move |j| (i, j)))
+        .map(|(i, j)| m[i][j])
+        .collect();
+    let factored = crate::factor::factorise(&mut dag, &flat, crate::factor::Strategy::Frequent);
+    let mut it = factored.into_iter();
+    for i in 0..6 {
+        for j in i..6 {
+            if let Some(n) = it.next() {
+                m[i][j] = n;
+                m[j][i] = n;
+            }
+        }
+    }
     let mut d = [[[zero; 6]; 6]; 6];
     for (i, di) in d.iter_mut().enumerate() {
         let joint = i as u8 + 1;

@@ -78,8 +78,8 @@ pub fn bias_forces<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
+    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
-    let k8 = T::splat(8.0);
     let t0 = s4 * s6;
     let t1 = c3 * c3;
     let t2 = c4 * c5;
@@ -87,962 +87,458 @@ pub fn bias_forces<T: crate::Real>(
     let t4 = c4 * s5;
     let t5 = c4 * c4;
     let t6 = c5 * c5;
-    let t7 = c6 * c6;
-    let t8 = k2 * t6;
-    let t9 = s6 * s6;
-    let t10 = t7 - t9;
-    let t11 = k2 * t5;
-    let t12 = s5 * s5;
-    let t13 = s2 * c3;
-    let t14 = s3 * s3;
-    let t15 = t1 - t14;
-    let t16 = t6 - t12;
-    let t17 = k4 * t6;
-    let t18 = c4 * c6;
-    let t19 = s3 * t6;
-    let t20 = p5 * s3;
-    let t21 = s4 * c5;
-    let t22 = c4 * s6;
-    let t23 = c2 * c3;
-    let t24 = s2 * s3;
-    let t25 = c2 * s3;
-    let t26 = t23 + t24;
-    let t27 = s4 * s4;
-    let t28 = p6 * c6;
-    let t29 = s4 * s5;
-    let t30 = -k2 * t12;
-    let t31 = t8 + t30;
-    let t32 = -t6 + t12;
-    let t33 = -k2 * t1;
-    let t34 = T::fma(k2, t14, t33);
-    let t35 = s5 * t34;
-    let t36 = -t1 + t14;
-    let t37 = -k2 * t6;
-    let t38 = -k2 + t37;
-    let t39 = c3 * T::fma(t5, t38, k4 + t37);
-    let t40 = k4 + t17;
-    let t41 = T::fma(-k2, t14, k2 * t1);
-    let t42 = k1 + t6;
-    let t43 = k1 + t37;
-    let t44 = p5 * c3;
-    let t45 = k2 + t33;
-    let t46 = -k1 + t1;
-    let t47 = k1 - t1;
-    let t48 = -k2 * t5;
-    let t49 = T::fma(k2, t27, t48);
-    let t50 = -k1 - t6;
-    let t51 = k2 + t8;
-    let t52 = -k2 * p40 * t6;
-    let t53 = t5 * t32;
-    let t54 = t5 * t16;
-    let t55 = k2 * t12;
-    let t56 = t37 + t55;
-    let t57 = -k2 + t8;
-    let t58 = t9 * (k2 + t37);
-    let t59 = t7 * t57;
-    let t60 = -k1 + t8;
-    let t61 = T::fma(-k2, t27, t11);
-    let t62 = -p25 * c5;
-    let t63 = -t6 + t12 + t54;
-    let t64 = p5 * c6;
-    let t65 = p5 * s6;
-    let t66 = t9 - t7;
-    let t67 = s5 * c3;
-    let t68 = c6 * p12;
-    let t69 = s2 * p16;
-    let t70 = c2 * p17;
-    let t71 = c6 * t2;
-    let t72 = s6 * t2;
-    let t73 = t72 + t3;
-    let t74 = s3 * t67;
-    let t75 = c3 * t2;
-    let t76 = c6 * t67;
-    let t77 = s6 * t67;
-    let t78 = s3 * t2;
-    let t79 = t71 - t0;
-    let t80 = c4 * t67;
-    let t81 = c5 * t0;
-    let t82 = t0 * t67;
-    let t83 = -p24 * t79;
-    let t84 = p22 * t73;
-    let t85 = t67 + t78;
-    let t86 = T::fma(t43, t0, t71);
-    let t87 = s5 * s3;
-    let t88 = c5 * c3;
-    let t89 = s2 * p17;
-    let t90 = c2 * p16;
-    let t91 = s3 * t88;
-    let t92 = c3 * t3;
-    let t93 = s3 * t3;
-    let t94 = c4 * t87;
-    let t95 = t3 * t88;
-    let t96 = c6 * t87;
-    let t97 = s6 * t87;
-    let t98 = c5 * t3;
-    let t99 = t98 + t22;
-    let t100 = p5 * t99;
-    let t101 = p22 * t99;
-    let t102 = t3 * t87;
-    let t103 = t94 - t88;
-    let t104 = -k2 * t87;
-    let t105 = -k4 * t87;
-    let t106 = k2 * t87;
-    let t107 = t27 * t88;
-    let t108 = t2 * t87;
-    let t109 = t0 * t87;
-    let t110 = t75 - t87;
-    let t111 = p41 * t110;
-    let t112 = T::fma(s6, t85, t93);
-    let t113 = t79 * t90;
-    let t114 = s6 * t110;
-    let t115 = t92 + t114;
-    let t116 = -k2 * t82;
-    let t117 = T::fma(t16, t3, t72);
-    let t118 = -t79 * t89;
-    let t119 = T::fma(c2, t110, s2 * t85);
-    let t120 = c6 * p14;
-    let t121 = c2 * s4;
-    let t122 = s2 * p18;
-    let t123 = s6 * p15;
-    let t124 = p21 * t79;
-    let t125 = T::fma(-k2, t120, (-p12) * s6);
-    let t126 = k2 * t75;
-    let t127 = t18 - t81;
-    let t128 = k4 * t75;
-    let t129 = k8 * t75;
-    let t130 = k2 * t74;
-    let t131 = c3 * p6 * t73;
-    let t132 = -k2 * t75;
-    let t133 = -k4 * t75;
-    let t134 = -k2 * t81;
-    let t135 = p6 * t127;
-    let t136 = t87 - t75;
-    let t137 = t104 + t128;
-    let t138 = t129 + t105;
-    let t139 = s3 * t135;
-    let t140 = t106 + t132;
-    let t141 = t87 + t132;
-    let t142 = -t87 + t128;
-    let t143 = t128 + t105;
-    let t144 = t126 - t87;
-    let t145 = T::fma(c2, t85, s2 * t136);
-    let t146 = c5 * s3;
-    let t147 = c3 * p21;
-    let t148 = s6 * p17;
-    let t149 = t3 * t67;
-    let t150 = c2 * p18;
-    let t151 = s2 * t99;
-    let t152 = p6 * t79;
-    let t153 = p18 * t29;
-    let t154 = -k2 * t146;
-    let t155 = t146 + t80;
-    let t156 = t81 - t18;
-    let t157 = T::fma(-t27, t67, c4 * t155);
-    let t158 = -s3 * t152;
-    let t159 = t99 * t147;
-    let t160 = -k4 * t108;
-    let t161 = k4 * t149;
-    let t162 = k2 * t149;
-    let t163 = k4 * t108;
-    let t164 = T::fma(c2, t155, s2 * t103);
-    let t165 = p17 * t156;
-    let t166 = t4 * t150;
-    let t167 = c3 * p22 * t127;
-    let t168 = T::fma(t51, t18, t134);
-    let t169 = T::fma(-t73, t70, t166 + t113);
-    let t170 = qd1 * t169;
-    let t171 = c4 * c3;
-    let t172 = c6 * p15;
-    let t173 = s5 * p11;
-    let t174 = c2 * t127;
-    let t175 = -k2 * t19;
-    let t176 = k2 * t72;
-    let t177 = -k2 * t72;
-    let t178 = c3 * p6 * t99;
-    let t179 = T::fma(t10, t21, k2 * c6 * t22);
-    let t180 = -t3 - t72;
-    let t181 = p23 * t180;
-    let t182 = t180 * t69;
-    let t183 = T::fma(s5, t141, -t19);
-    let t184 = t180 * t147;
-    let t185 = T::fma(-t180, t70, -t166 - t113);
-    let t186 = qd1 * t185;
-    let t187 = s4 * c3;
-    let t188 = s5 * c5;
-    let t189 = t0 * s3;
-    let t190 = s6 * p22;
-    let t191 = t3 * t45;
-    let t192 = p16 * t99;
-    let t193 = p21 * t127;
-    let t194 = p38 * t29;
-    let t195 = s6 * t188;
-    let t196 = c6 * t188;
-    let t197 = k2 * t71;
-    let t198 = -k2 * t71;
-    let t199 = t0 - t71;
-    let t200 = T::fma(c6, t85, -t189);
-    let t201 = k2 * t80;
-    let t202 = -k2 * t80;
-    let t203 = -t80 - t146;
-    let t204 = T::fma(k2, t146, t201);
-    let t205 = T::fma(c5, t204, -s3);
-    let t206 = s6 * t205;
-    let t207 = c5 * (t154 + t202);
-    let t208 = s6 * p11 * t203;
-    let t209 = p18 * T::fma(c2, t103, s2 * t203);
-    let t210 = T::fma(-t26, t192, T::fma(t26, t165, (-t26) * t194));
-    let t211 = qd2 * t210;
-    let t212 = T::fma(p37, t4, T::fma(p15, t79, T::fma(p11, t180, -t193 + t101)));
-    let t213 = qd6 * t212;
-    let t214 = qd3 * t212;
-    let t215 = c6 * p16;
-    let t216 = c4 * s3;
-    let t217 = s4 * p13;
-    let t218 = s6 * p6;
-    let t219 = s5 * p15;
-    let t220 = t0 * t88;
-    let t221 = t7 * t187;
-    let t222 = p24 * t127;
-    let t223 = s5 * (t64 - t218);
-    let t224 = -t98 - t22;
-    let t225 = p23 * t224;
-    let t226 = T::fma(k2, t98, k2 * t22);
-    let t227 = s3 * p22 * t224;
-    let t228 = t69 * t224;
-    let t229 = T::fma(p15, t127, T::fma(p11, t224, -t124 + t84 + t223));
-    let t230 = qd6 * t229;
-    let t231 = s5 * (t215 - t148);
-    let t232 = t224 * t147;
-    let t233 = T::fma(-t156, t89, T::fma(s2, -p45 + t153, T::fma(-p46, c2, -t228)));
-    let t234 = s3 * p22 * t180;
-    let t235 = c5 * p13;
-    let t236 = t0 * c3;
-    let t237 = c6 * p11;
-    let t238 = s4 * p33;
-    let t239 = s5 * t120;
-    let t240 = t89 * t127;
-    let t241 = -t235 - p25;
-    let t242 = t88 - t94;
-    let t243 = -k2 * t94;
-    let t244 = k2 * t94;
-    let t245 = T::fma(c4, -t88 + t244, -t87);
-    let t246 = t237 + t123;
-    let t247 = t237 + t123 - p41;
-    let t248 = s5 * t246 * qd6;
-    let t249 = T::fma(c6, t136, t236);
-    let t250 = T::fma(s2, t155, c2 * t242);
-    let t251 = T::fma(p17 * c6, t250, p16 * s6 * t250);
-    let t252 = qd6 * t251;
-    let t253 = qd5 * t251;
-    let t254 = k0_5 * qd2 * t251;
-    let t255 = t180 * t20;
-    let t256 = T::fma(c2, t203, s2 * t242);
-    let t257 = t224 * t20;
-    let t258 = T::fma(p18, t119, T::fma(t164, t148, t256 * t215));
-    let t259 = qd2 * t258;
-    let t260 = c5 * p40;
-    let t261 = c3 * p25;
-    let t262 = s4 * p41;
-    let t263 = c4 * t74;
-    let t264 = s6 * p11;
-    let t265 = s5 * t1;
-    let t266 = t90 * t127;
-    let t267 = T::fma(c5, t15, (-k2) * t263);
-    let t268 = k2 * t263;
-    let t269 = T::fma(-t99, t70, t266);
-    let t270 = qd1 * t269;
-    let t271 = t172 - t264;
-    let t272 = t264 - t172;
-    let t273 = T::fma(c5, t272, (-p37) * s5);
-    let t274 = qd6 * t273;
-    let t275 = qd4 * t273;
-    let t276 = t271 * qd6;
-    let t277 = qd4
-        * T::fma(
-            T::fma(k2, p13, c6 * T::fma(-k4 * p14, s6, k2 * t68)),
-            t188,
-            T::fma(p40, t31, T::fma(t56, t172, t31 * t264)),
-        );
-    let t278 = T::fma(-t224, t70, -t266);
-    let t279 = qd1 * t278;
-    let t280 = c5 * t87;
-    let t281 = s3 * p21;
-    let t282 = s6 * t68;
-    let t283 = s4 * p40;
-    let t284 = c4 * p34;
-    let t285 = s5 * p12;
-    let t286 = t25 - t13;
-    let t287 = qd5 * T::fma(p14, T::fma(-k2, t9, k2 * t7), k2 * t282);
-    let t288 = k2 * t280;
-    let t289 = -k2 * t280;
-    let t290 = t0 * t286;
-    let t291 = T::fma(t16, t171, t289);
-    let t292 = qd4
-        * T::fma(p14, t58 + t59, T::fma(t57, t282, T::fma(k2, t123, k2 * t237) * t188));
-    let t293 = s6 * c5;
-    let t294 = c6 * p21;
-    let t295 = s4 * p43;
-    let t296 = s5 * p25;
-    let t297 = -t24 - t23;
-    let t298 = T::fma(
-        p17,
-        T::fma(t297, t0, c6 * t119),
-        p16 * T::fma(t26, t3, s6 * t119),
+    let t7 = k2 * t6;
+    let t8 = s5 * s5;
+    let t9 = s2 * c3;
+    let t10 = s3 * s3;
+    let t11 = t1 - t10;
+    let t12 = c4 * c6;
+    let t13 = s3 * t6;
+    let t14 = p5 * s3;
+    let t15 = s4 * c5;
+    let t16 = c4 * s6;
+    let t17 = c2 * c3;
+    let t18 = s2 * s3;
+    let t19 = c2 * s3;
+    let t20 = t17 + t18;
+    let t21 = s4 * s4;
+    let t22 = p6 * c6;
+    let t23 = T::fma(k2, t1, -k2);
+    let t24 = -k2 * t1;
+    let t25 = k2 + t24;
+    let t26 = k1 - t1;
+    let t27 = -k1 + t1;
+    let t28 = k1 + t6;
+    let t29 = T::fma(t5, t28, -k2 + t6);
+    let t30 = k1 + t5;
+    let t31 = T::fma(t1, t30, -k1);
+    let t32 = -k2 * t6;
+    let t33 = -k2 + t32;
+    let t34 = T::fma(t5, t33, k4 + t32);
+    let t35 = T::fma(-k2, t5, -k2);
+    let t36 = T::fma(t1, t35, k2);
+    let t37 = -k1 - t6;
+    let t38 = k2 + t7;
+    let t39 = T::fma(p25, s5, p48);
+    let t40 = -k1 + t7;
+    let t41 = -t6 + t8;
+    let t42 = k1 - t5;
+    let t43 = -t6 * s6;
+    let t44 = -k1 + t5;
+    let t45 = k1 + t32;
+    let t46 = p5 * c6;
+    let t47 = p5 * s6;
+    let t48 = p5 * c3;
+    let t49 = T::fma(k2, t10, t24);
+    let t50 = s5 * c3;
+    let t51 = c6 * s3;
+    let t52 = c2 * qd1;
+    let t53 = s2 * p16;
+    let t54 = p40 * t44;
+    let t55 = c6 * t2;
+    let t56 = s6 * t2;
+    let t57 = t56 + t3;
+    let t58 = s3 * t50;
+    let t59 = c3 * t2;
+    let t60 = c6 * t50;
+    let t61 = s4 * t51;
+    let t62 = s6 * t50;
+    let t63 = s3 * t2;
+    let t64 = t55 - t0;
+    let t65 = s5 * t51;
+    let t66 = c4 * t50;
+    let t67 = c5 * t0;
+    let t68 = p6 * t57;
+    let t69 = t0 * t50;
+    let t70 = t50 + t63;
+    let t71 = T::fma(s6, t70, t61);
+    let t72 = s2 * t70;
+    let t73 = c2 * t70;
+    let t74 = T::fma(-c5, s6, c4 * t57);
+    let t75 = p21 * t64;
+    let t76 = p22 * t57;
+    let t77 = T::fma(-t40, t0, t55);
+    let t78 = p16 * t64;
+    let t79 = p17 * t57;
+    let t80 = s5 * s3;
+    let t81 = c5 * c3;
+    let t82 = s2 * p17;
+    let t83 = t2 * t50;
+    let t84 = s3 * t81;
+    let t85 = c3 * t3;
+    let t86 = c4 * t80;
+    let t87 = t3 * t81;
+    let t88 = s6 * t80;
+    let t89 = c5 * t3;
+    let t90 = t89 + t16;
+    let t91 = p21 * t90;
+    let t92 = k2 * t80;
+    let t93 = t86 - t81;
+    let t94 = s2 * t93;
+    let t95 = -k2 * t81;
+    let t96 = p22 * t90;
+    let t97 = -k2 * t80;
+    let t98 = p16 * t90;
+    let t99 = p17 * t90;
+    let t100 = p6 * t90;
+    let t101 = p12 * t90;
+    let t102 = -t0 * t81;
+    let t103 = t59 - t80;
+    let t104 = T::fma(s5, t103, t13);
+    let t105 = t0 * t80;
+    let t106 = c5 * t103;
+    let t107 = T::fma(s6, t103, t85);
+    let t108 = c2 * t103;
+    let t109 = t72 + t108;
+    let t110 = s2 * t103;
+    let t111 = c6 * t109;
+    let t112 = p41 * t103;
+    let t113 = s4 * s5;
+    let t114 = s6 * p11;
+    let t115 = c2 * qd2;
+    let t116 = s2 * p18;
+    let t117 = p14 * (-k2 + t7);
+    let t118 = p33 * t103;
+    let t119 = t21 * t81;
+    let t120 = p18 * t113;
+    let t121 = T::fma(p7, s3, T::fma(p25, c3, p32 + t116));
+    let t122 = s5 * t121;
+    let t123 = k2 * t59;
+    let t124 = t12 - t67;
+    let t125 = t67 - t12;
+    let t126 = -k2 * t59;
+    let t127 = -k4 * t59;
+    let t128 = t51 * t113;
+    let t129 = T::fma(k2, t67, t37 * t12);
+    let t130 = p21 * t124;
+    let t131 = p17 * t124;
+    let t132 = p16 * t124;
+    let t133 = p22 * t124;
+    let t134 = p14 * t125;
+    let t135 = t92 + t126;
+    let t136 = T::fma(k4, t80, t127);
+    let t137 = t80 - t59;
+    let t138 = s6 * t137;
+    let t139 = c2 * t137;
+    let t140 = s2 * t137;
+    let t141 = t140 + t73;
+    let t142 = c6 * t141;
+    let t143 = T::fma(c4, t80 + t126, t81);
+    let t144 = T::fma(s2, t120 + t98 + t131 - p45, (-p46) * c2);
+    let t145 = p13 * t137;
+    let t146 = T::fma(p17, t125, T::fma(-p38, t113, -t98));
+    let t147 = c5 * s3;
+    let t148 = t0 * c3;
+    let t149 = c6 * p15;
+    let t150 = t3 * t20;
+    let t151 = p12 * t125;
+    let t152 = p40 * t103;
+    let t153 = s6 * t147;
+    let t154 = -k2 * t147;
+    let t155 = t147 + t66;
+    let t156 = -k2 * t56;
+    let t157 = T::fma(c5, t155, -s3);
+    let t158 = c2 * t155;
+    let t159 = p13 * t155;
+    let t160 = T::fma(-p38, t4, t79 - t78);
+    let t161 = -t3 - t56;
+    let t162 = p40 * t155;
+    let t163 = T::fma(-k2, t149, T::fma(k2, t114, k2 * p40));
+    let t164 = t114 - t149;
+    let t165 = T::fma(c5, t164, (-p37) * s5);
+    let t166 = t149 - t114;
+    let t167 = qd6 * t165;
+    let t168 = t165 * qd4;
+    let t169 = t166 * qd6;
+    let t170 = T::fma(c6, t137, t148);
+    let t171 = s5 * c5;
+    let t172 = s6 * p17;
+    let t173 = t0 * s3;
+    let t174 = s4 * p18;
+    let t175 = p6 * t124;
+    let t176 = p14 * t90;
+    let t177 = t20 * qd2 * t146;
+    let t178 = s6 * t171;
+    let t179 = c6 * t171;
+    let t180 = k2 * t55;
+    let t181 = t0 - t55;
+    let t182 = t60 - t173;
+    let t183 = -k2 * t66;
+    let t184 = T::fma(-k4, t55, t38 * t0);
+    let t185 = T::fma(c6, t70, -t173);
+    let t186 = k4 * t66;
+    let t187 = t139 - t72;
+    let t188 = -t66 + t154;
+    let t189 = T::fma(c5, t188, s3);
+    let t190 = T::fma(k2, t66, k2 * t147);
+    let t191 = T::fma(c5, t190, -s3);
+    let t192 = T::fma(c4, -t147 + t183, t50);
+    let t193 = t154 + t183;
+    let t194 = T::fma(c5, t193, s3);
+    let t195 = -t66 - t147;
+    let t196 = T::fma(c5, t195, s3);
+    let t197 = c2 * t195;
+    let t198 = s2 * t195;
+    let t199 = T::fma(k4, t147, t186);
+    let t200 = t147 + t186;
+    let t201 = T::fma(c2, t93, t198);
+    let t202 = p18 * t201;
+    let t203 = s4 * c3;
+    let t204 = c6 * p16;
+    let t205 = c4 * s3;
+    let t206 = s6 * p15;
+    let t207 = s5 * p33;
+    let t208 = t2 * t80;
+    let t209 = t4 * p18;
+    let t210 = p41 * t155;
+    let t211 = -t89 - t16;
+    let t212 = k2 * t89;
+    let t213 = T::fma(t28, t16, t212);
+    let t214 = T::fma(k2, t16, t212);
+    let t215 = T::fma(-k2, t208, c3 * t29);
+    let t216 = T::fma(c3, t215, k1 - t6);
+    let t217 = T::fma(k4, t208, c3 * t34);
+    let t218 = T::fma(c3, t217, -k2 + t7);
+    let t219 = T::fma(c6, t104, -t69);
+    let t220 = t132 - t99;
+    let t221 = T::fma(-p17, t161, -t209 - t78);
+    let t222 = t209 + t78 - t79;
+    let t223 = T::fma(p37, t4, T::fma(p15, t64, T::fma(p11, t161, -t130 + t96)));
+    let t224 = qd6 * t223;
+    let t225 = qd3 * t223;
+    let t226 = t52 * t220;
+    let t227 = s5 * (t204 - t172);
+    let t228 = T::fma(-p38, c5, t227);
+    let t229 = T::fma(
+        s5,
+        T::fma(c6, T::fma(k2, t176, (-p12) * t124), s6 * T::fma(-k2, t134, t101)),
+        T::fma(p15, t77, T::fma(p11, T::fma(t45, t3, -t56), -t130 + t96)),
     );
-    let t299 = qd6 * t298;
-    let t300 = qd3 * t298;
-    let t301 = k0_5 * qd2 * t298;
-    let t302 = T::fma(
-        t26,
-        t153,
-        T::fma(p17, T::fma(c3, t174, t127 * t24), p16 * T::fma(t99, t23, s3 * t151)),
-    );
-    let t303 = qd3 * t302;
-    let t304 = qd2 * t302;
-    let t305 = T::fma(-t297, t192, T::fma(t297, t165, (-t297) * t194));
-    let t306 = qd4 * t305;
-    let t307 = qd2 * t305;
-    let t308 = T::fma(
-        k2 * t79,
-        t120,
+    let t230 = qd4 * t229;
+    let t231 = qd3 * t229;
+    let t232 = c4 * c3;
+    let t233 = c6 * c5;
+    let t234 = s4 * p34;
+    let t235 = t0 * t20;
+    let t236 = t3 * t37;
+    let t237 = t50 * t211;
+    let t238 = -t50 - t63;
+    let t239 = s2 * t238;
+    let t240 = c2 * t238;
+    let t241 = T::fma(k2, t63, k2 * t50);
+    let t242 = s6 * t238;
+    let t243 = t110 + t240;
+    let t244 = t239 + t139;
+    let t245 = t99 - t132;
+    let t246 = t236 + t156;
+    let t247 = T::fma(c3, t246, t88);
+    let t248 = T::fma(p17, t111 - t235, p16 * T::fma(-s6, t244, t150));
+    let t249 = qd3 * t248;
+    let t250 = qd2 * t248;
+    let t251 = T::fma(c6, t238, t173);
+    let t252 = T::fma(k2, t65, c3 * t184);
+    let t253 = T::fma(-p17, t211, -t132);
+    let t254 = T::fma(t243, t172, T::fma(t141, t204, t202));
+    let t255 = qd5 * t254;
+    let t256 = c6 * p12;
+    let t257 = c5 * p13;
+    let t258 = s6 * c3;
+    let t259 = s4 * p43;
+    let t260 = s5 * p7;
+    let t261 = t3 * t50;
+    let t262 = t52 * t221;
+    let t263 = T::fma(k2, t259, k2 * p27);
+    let t264 = -t257 - p25;
+    let t265 = t81 - t86;
+    let t266 = s2 * t265;
+    let t267 = c2 * t265;
+    let t268 = -k2 * t86;
+    let t269 = k2 * t86;
+    let t270 = T::fma(c4, -t81 + t269, -t80);
+    let t271 = t265 * p41;
+    let t272 = t258 + t128;
+    let t273 = T::fma(s2, t155, t267);
+    let t274 = T::fma(s6, t189, -t261);
+    let t275 = T::fma(p18, t108 - t239, T::fma(t158 - t266, t172, (t197 - t94) * t204));
+    let t276 = qd2 * t275;
+    let t277 = T::fma(p18, t244, T::fma(t266 + t197, t172, (t94 + t158) * t204));
+    let t278 = qd5 * t277;
+    let t279 = qd3 * t277;
+    let t280 = T::fma(
+        c3,
+        T::fma(p5, t124, -t100),
         T::fma(
-            t73,
-            t68,
+            s3,
+            -t130 + t96,
+            T::fma(p15, t185, T::fma(p11, -t61 + t242, (-p37) * t265)),
+        ),
+    );
+    let t281 = qd1 * t280;
+    let t282 = k0_5 * qd2 * t277;
+    let t283 = c5 * p33;
+    let t284 = s6 * p12;
+    let t285 = c6 * c3;
+    let t286 = s3 * t59;
+    let t287 = s4 * p37;
+    let t288 = c4 * p34;
+    let t289 = s5 * p11;
+    let t290 = t52 * t222;
+    let t291 = T::fma(-k2 * p42, s4, -t288);
+    let t292 = T::fma(-k2, t283, (-k2) * p42);
+    let t293 = k2 * t283;
+    let t294 = T::fma(-k2, t105, k2 * t285);
+    let t295 = -k4 * t286;
+    let t296 = T::fma(c4, t292, t234);
+    let t297 = T::fma(
+        c3,
+        T::fma(p5, t125, t100),
+        T::fma(
+            s3,
+            T::fma(p22, t211, t130),
             T::fma(
-                s4,
-                t62 - p36,
-                T::fma(s5, T::fma(s4, t294 - t190, c4 * t247), p33 * t2),
+                c6,
+                T::fma(
+                    p14,
+                    T::fma(
+                        c5,
+                        T::fma(-k2, t128, (-k2) * t258),
+                        c4 * T::fma(-k2, t88, c3 * T::fma(k4, t56, t38 * t3)),
+                    ),
+                    p12
+                        * T::fma(
+                            c5,
+                            t285 - t105,
+                            c4 * T::fma(c3, T::fma(-t37, t0, (-k2) * t55), t65),
+                        ),
+                ),
+                T::fma(
+                    s6,
+                    T::fma(
+                        -p14,
+                        T::fma(c5, t294, c4 * t252),
+                        (-p12) * T::fma(c5, t272, c4 * t247),
+                    ),
+                    T::fma(
+                        p15,
+                        T::fma(-t194, t0, c6 * t192),
+                        p11 * T::fma(-s6, t192, t191 * t3),
+                    ),
+                ),
             ),
         ),
     );
-    let t309 = qd5 * t308;
-    let t310 = qd3 * t308;
-    let t311 = c6 * c5;
-    let t312 = s4 * p37;
-    let t313 = s6 * p21;
-    let t314 = s5 * p33;
-    let t315 = t13 - t25;
-    let t316 = p16 * t315;
-    let t317 = p16 * T::fma(c6, t145, t315 * t0);
-    let t318 = p17 * t315;
-    let t319 = T::fma(-t79, t316, T::fma(t73, t318, (-p38 * t315) * t4));
-    let t320 = qd4 * t319;
-    let t321 = T::fma(-t127, t316, t99 * t318);
-    let t322 = qd4 * t321;
-    let t323 = qd2 * t321;
-    let t324 = t315 * T::fma(-p38, c5, t231);
-    let t325 = s4 * qd2 * t324;
-    let t326 = s4 * qd4 * t324;
-    let t327 = T::fma(p18 * t286, t21, T::fma(p17 * s5, t290, s5 * t3 * t316));
-    let t328 = qd5 * t327;
-    let t329 = qd2 * t327;
-    let t330 = T::fma(
-        p17,
-        T::fma(t224, t25, c3 * t151),
-        p16 * T::fma(s3, t174, t156 * t13),
+    let t298 = qd1 * t297;
+    let t299 = c5 * t50;
+    let t300 = s6 * p14;
+    let t301 = c3 * p21;
+    let t302 = c4 * t58;
+    let t303 = s5 * p13;
+    let t304 = t52 * t253;
+    let t305 = p23 + t14 + t301 + t53;
+    let t306 = T::fma(k2, t301, T::fma(k2, t53, k2 * p23));
+    let t307 = -k2 * t302;
+    let t308 = t161 * t305;
+    let t309 = T::fma(k2, t300, -t256);
+    let t310 = qd4
+        * T::fma(
+            s5,
+            T::fma(-s5, t163, T::fma(T::fma(-k4, t300, k2 * t256), t233, t257)),
+            c5 * T::fma(c5, t163, t303),
+        );
+    let t311 = s6 * p22;
+    let t312 = c6 * p14;
+    let t313 = s5 * p40;
+    let t314 = -t18 - t17;
+    let t315 = t314 * t146;
+    let t316 = T::fma(p17, T::fma(t314, t0, t111), p16 * T::fma(s6, t109, t150));
+    let t317 = qd6 * t316;
+    let t318 = qd2 * t316;
+    let t319 = qd4 * t315;
+    let t320 = T::fma(
+        t20,
+        t120,
+        T::fma(p17, T::fma(t314, t67, t20 * t12), p16 * T::fma(c5, t150, t20 * t16)),
     );
-    let t331 = qd6 * t330;
-    let t332 = qd2 * t330;
-    let t333 = c6 * t81;
-    let t334 = c5 * p33;
-    let t335 = c3 * p11;
+    let t321 = qd3 * t320;
+    let t322 = qd2 * t320;
+    let t323 = qd2 * t315;
+    let t324 = T::fma(p17, T::fma(c6, t187, t235), p16 * T::fma(t314, t3, s6 * t187));
+    let t325 = qd2 * t324;
+    let t326 = T::fma(-k2, t312, -t284);
+    let t327 = T::fma(-s5, t206 - p41, T::fma(c6, T::fma(c5, t326, -t289), -t283));
+    let t328 = t327 * qd5;
+    let t329 = T::fma(
+        c6,
+        T::fma(s5, t309, p15 * c5),
+        (-s6) * T::fma(s5, t326, p11 * c5),
+    );
+    let t330 = qd5 * t329;
+    let t331 = qd4 * t329;
+    let t332 = T::fma(c6, T::fma(k2, t312, t284), (-s6) * t309) * qd5;
+    let t333 = c5 * t80;
+    let t334 = c3 * p22;
+    let t335 = s6 * p6;
     let t336 = s5 * p41;
-    let t337 = -t334 + t336;
-    let t338 = -t67 - t78;
-    let t339 = T::fma(c2, t338, s2 * t110);
-    let t340 = T::fma(c4, t10, (-k2) * t333);
-    let t341 = T::fma(c2, t136, s2 * t338);
-    let t342 = T::fma(s5, p41 - t123, T::fma(c6, T::fma(c5, t125, -t173), -t334));
-    let t343 = qd5 * t342;
-    let t344 = T::fma(t339, t148, T::fma(t145, t215, t209));
-    let t345 = qd5 * t344;
-    let t346 = T::fma(p18, t341, T::fma(t256, t148, t164 * t215));
-    let t347 = qd5 * t346;
-    let t348 = qd3 * t346;
-    let t349 = k0_5 * qd2 * t346;
-    let t350 = T::fma(
-        p15,
-        t86,
-        T::fma(
-            k2 * p14 * s5,
-            t179,
-            T::fma(-t340, t285, T::fma(p11, T::fma(t43, t3, -t72), -t193 + t101)),
-        ),
-    );
-    let t351 = qd4 * t350;
-    let t352 = qd3 * t350;
+    let t337 = t9 - t19;
+    let t338 = -k2 * t336;
+    let t339 = t337 * qd4;
+    let t340 = t337 * qd2;
+    let t341 = k2 * t333;
+    let t342 = T::fma(k2, t334, T::fma(k2, t82, k2 * p24));
+    let t343 = t3 * t337;
+    let t344 = t339 * t160;
+    let t345 = T::fma(s5, t46 - t335, T::fma(p15, t124, T::fma(p11, t211, -t75 + t76)));
+    let t346 = qd6 * t345;
+    let t347 = s4 * t228 * t339;
+    let t348 = s4 * t228 * t340;
+    let t349 = t339 * t245;
+    let t350 = t340 * t245;
+    let t351 = T::fma(k2, p42, t293 + t338);
+    let t352 = t336 - t283;
     let t353 = T::fma(
         p17,
-        T::fma(t26, t0, c6 * t341),
-        p16 * T::fma(t297, t3, s6 * t341),
+        T::fma(s6, t243, t343),
+        T::fma(p16, T::fma(t337, t0, t142), T::fma(p20, t314, T::fma(p19, t337, t202))),
     );
-    let t354 = qd2 * t353;
+    let t354 = qd3 * t353;
     let t355 = T::fma(
-        T::fma(-k4, t98, -t22),
-        t219,
-        T::fma(
-            k2 * T::fma(t16, t0, -t71),
-            t120,
-            T::fma(
-                -t117,
-                t68,
-                T::fma(
-                    T::fma(k4, t81, -t18),
-                    t173,
-                    T::fma(
-                        c4,
-                        t337,
-                        T::fma(
-                            s4,
-                            T::fma(s5, T::fma(k4, t260, t294 - t190), t62),
-                            t32 * t217,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t356 = qd4 * t355;
-    let t357 = qd3 * t355;
-    let t358 = p17 * T::fma(s6, t339, t315 * t3);
-    let t359 = t317 + t358;
-    let t360 = qd6 * t359;
-    let t361 = T::fma(p20, t297, T::fma(p19, t315, t317 + t358 + t209));
-    let t362 = qd3 * t361;
-    let t363 = qd3
-        * T::fma(
-            k2 * T::fma(t5, s6, s4 * (t197 - t0)),
-            t219,
-            T::fma(
-                k2 * T::fma(k2 * t5, t311, s4 * T::fma(-k2, t98, t38 * t22)),
-                t120,
-                T::fma(
-                    T::fma(k2 * t5, t293, s4 * t168),
-                    t68,
-                    T::fma(
-                        k2 * T::fma(s4, -t3 + t177, t5 * c6),
-                        t173,
-                        T::fma(
-                            s4,
-                            T::fma(
-                                k2 * p7,
-                                s5,
-                                c4 * T::fma(-k2, p34, c5 * T::fma(-k4 * p40, s5, k2 * t235)),
-                            ),
-                            T::fma(
-                                p42,
-                                t61,
-                                T::fma(
-                                    t49,
-                                    t336,
-                                    T::fma(t61, t334, T::fma(k2, t135, k2 * t100)),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t364 = c6 * t103;
-    let t365 = s3 * t75;
-    let t366 = c3 * p15;
-    let t367 = s5 * t68;
-    let t368 = c5 * p11;
-    let t369 = -k2 * t365;
-    let t370 = T::fma(s5, t36, t369);
-    let t371 = T::fma(s6, T::fma(k4, t239, -t368), T::fma(t66, t285, c5 * t172));
-    let t372 = qd5 * t371;
-    let t373 = qd4 * t371;
-    let t374 = T::fma(
-        c4,
-        T::fma(c5, t190 - t294, -t296),
-        T::fma(
-            s4,
-            T::fma(c5, t123 - p41, T::fma(c6, T::fma(s5, t125, t368), -t314)),
-            T::fma(-p7, c5, t223),
-        ),
-    );
-    let t375 = qd5 * t374;
-    let t376 = qd3
-        * T::fma(
-            k2 * p40,
-            t63,
-            T::fma(
-                k2 * p15,
-                T::fma(c6, t6 - t12 + t53, t0 * t2),
-                T::fma(
-                    k2 * T::fma(k2, t293, c4 * T::fma(-k2, t3, t177)),
-                    t239,
-                    T::fma(
-                        p13 * (-k2 + t11),
-                        t188,
-                        T::fma(
-                            T::fma(-k2, t311, c4 * T::fma(-k2, t0, t197)),
-                            t367,
-                            T::fma(
-                                k2 * p11,
-                                T::fma(s6, t63, t2 * t3),
-                                T::fma(
-                                    c5,
-                                    T::fma(k2, t190, (-k2) * t294),
-                                    T::fma(
-                                        c4,
-                                        T::fma(
-                                            c5,
-                                            T::fma(-k2, t262, (-k2) * p7),
-                                            s5 * T::fma(-k2, t238, T::fma(-k2, t218, k2 * t64)),
-                                        ),
-                                        (-k2) * t296,
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t377 = c3 * p22;
-    let t378 = s6 * c6;
-    let t379 = c5 * p18;
-    let t380 = s3 * p7;
-    let t381 = -t79 * t377;
-    let t382 = T::fma(p6, s3, p24 + t89 + t377);
-    let t383 = T::fma(c6, t382, s6 * (p23 + t20 + t147 + t69)) * t29;
-    let t384 = T::fma(t155, t172, T::fma(-p37, t110, t383 + t208));
-    let t385 = qd1 * t384;
-    let t386 = T::fma(s5, -t215 + t148, t379);
-    let t387 = t231 - t379;
-    let t388 = t121 * qd1 * t387;
-    let t389 = t121 * qd1 * t386;
-    let t390 = T::fma(c6, -t20 - t147 - t69 - p23, s6 * t382);
-    let t391 = s5 * t390;
-    let t392 = c5 * (p32 + t261 + t380 + t122);
-    let t393 = T::fma(
-        p15,
-        T::fma(s6, t291, t95),
-        T::fma(
-            k2 * p14,
-            T::fma(
-                t7,
-                T::fma(c5, t203, s3),
-                s6 * T::fma(s6, T::fma(c5, t155, -s3), t162),
-            ),
-            T::fma(
-                p12,
-                T::fma(s6, T::fma(c6, T::fma(k2, s3, t207), t82), (-s4 * t7) * t67),
-                T::fma(
-                    p11,
-                    T::fma(c6, T::fma(t60, t171, t289), -t220),
-                    t181 + t83 + t255 + t158 + t182 + t118 + t184 + t381,
-                ),
-            ),
-        ),
-    );
-    let t394 = qd1 * t393;
-    let t395 = T::fma(
-        t136,
-        t123,
-        T::fma(
-            p14 * t7,
-            t204,
-            T::fma(
-                t155,
-                t282,
-                T::fma(
-                    -t110,
-                    t237,
-                    T::fma(
-                        s4,
-                        T::fma(s5, -t380 - t122 - p32 - t261, c5 * t390),
-                        T::fma(p33, t155, t111),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t396 = T::fma(
-        qd6,
-        t269,
-        T::fma(
-            qd5 * t386,
-            t121,
-            T::fma(
-                qd4,
-                t169,
-                T::fma(
-                    qd2,
-                    t233,
-                    qd1
-                        * T::fma(
-                            k2 * t242,
-                            t150,
-                            T::fma(
-                                k2 * t112,
-                                t70,
-                                T::fma(
-                                    k2 * T::fma(c6, t338, t189),
-                                    t90,
-                                    T::fma(
-                                        c2,
-                                        T::fma(
-                                            k2 * p19,
-                                            s3,
-                                            T::fma(-k2 * p1, s2, T::fma(k2 * p20, c3, p28)),
-                                        ),
-                                        T::fma(p49, T::fma(-k2, c2 * c2, k2 * s2 * s2), (-p3) * s2),
-                                    ),
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t397 = T::fma(
-        k2 * p40,
-        t183,
-        T::fma(
-            p15,
-            T::fma(c6, T::fma(s5, t137, k2 * t19), -t82),
-            T::fma(
-                k2 * T::fma(s6, T::fma(t32, t171, t288), -t95),
-                t120,
-                T::fma(
-                    p13,
-                    t291,
-                    T::fma(
-                        T::fma(c6, t291, -t220),
-                        t68,
-                        T::fma(
-                            p11,
-                            T::fma(s6, T::fma(s5, t106 + t133, t175), -t149),
-                            T::fma(t337, t187, c4 * (t391 + t392)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t398 = qd1 * t397;
-    let t399 = T::fma(
-        t99,
-        t366,
-        T::fma(
-            t127,
-            t335,
-            T::fma(t67, t312, t181 + t83 + t255 + t158 + t182 + t118 + t184 + t381),
-        ),
-    );
-    let t400 = qd1 * t399;
-    let t401 = s6 * s3;
-    let t402 = c6 * p22;
-    let t403 = c5 * p41;
-    let t404 = s4 * (p43 + t403 + t314);
-    let t405 = c4 * (t313 + t402);
-    let t406 = T::fma(c5, t28 + t312 + t65, s5 * T::fma(s4, t272, t405));
-    let t407 = qd6 * t406;
-    let t408 = qd3 * t406;
-    let t409 = T::fma(
-        k2 * p14,
-        t340,
-        T::fma(p12, t179, T::fma(c5, t28 + t65, s5 * T::fma(s4, t271, t405))),
-    );
-    let t410 = qd5 * t409;
-    let t411 = qd3 * t409;
-    let t412 = T::fma(
-        p15,
-        T::fma(t60, t18, -t81),
-        T::fma(
-            k2 * t73,
-            t239,
-            T::fma(
-                -t79,
-                t367,
-                T::fma(
-                    p11,
-                    T::fma(t43, t22, -t98),
-                    T::fma(c4, T::fma(s5, t241, -p48 + t52), -t124 + t84 + t404),
-                ),
-            ),
-        ),
-    );
-    let t413 = qd4 * t412;
-    let t414 = qd3
-        * T::fma(
-            k2 * T::fma(c4, t73, -t293),
-            t219,
-            T::fma(
-                k2 * p14,
-                T::fma(t6, t66, c4 * T::fma(-k4, t333, c4 * T::fma(t7, t42, t9 * t50))),
-                T::fma(
-                    p12,
-                    T::fma(c4, T::fma(k2 * t7, t21, s6 * t168), (-k2 * t6) * t378),
-                    T::fma(
-                        k2 * T::fma(c4, t79, -t311),
-                        t173,
-                        T::fma(
-                            s5,
-                            T::fma(k2, t402, k2 * t313),
-                            T::fma(k2, t152, k2 * p5 * t73),
-                        ),
-                    ),
-                ),
-            ),
-        );
-    let t415 = s6 * c3;
-    let t416 = c6 * s3;
-    let t417 = c5 * t67;
-    let t418 = T::fma(
-        s3,
-        t193,
-        T::fma(
-            p15,
-            T::fma(c6, T::fma(c4, -t146 + t202, t67), t205 * t0),
-            T::fma(
-                p14,
-                T::fma(
-                    T::fma(-k4, t88, c4 * t138),
-                    t378,
-                    s4
-                        * T::fma(
-                            T::fma(-k2, t7, k2 * t9),
-                            t280,
-                            T::fma(t7, t51, t9 * t38) * t171,
-                        ),
-                ),
-                T::fma(
-                    p12,
-                    T::fma(
-                        c5,
-                        T::fma(s6, T::fma(-k2, t102, -t415), c3 * t7),
-                        c4
-                            * T::fma(
-                                t7,
-                                t141,
-                                s6 * T::fma(c3, T::fma(t51, t3, t176), -t97),
-                            ),
-                    ),
-                    T::fma(
-                        p11,
-                        T::fma(s6, T::fma(c4, t146 + t201, -t67), t205 * t3),
-                        T::fma(t156, t44, t178 + t227),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t419 = qd1 * t418;
-    let t420 = s3 * p22;
-    let t421 = c3 * p6;
-    let t422 = T::fma(
-        t203,
-        t172,
+        c6,
         T::fma(
             p14,
-            T::fma(s6, T::fma(-k2, t236, c6 * t143), k2 * t221),
-            T::fma(p12, T::fma(t7, t136, s6 * T::fma(k2, t92, t114)), t383 - t208),
-        ),
-    );
-    let t423 = qd1 * t422;
-    let t424 = s6 * t242;
-    let t425 = s3 * p25;
-    let t426 = c3 * p7;
-    let t427 = t425 - t426;
-    let t428 = T::fma(
-        T::fma(-k4, t80, -t146),
-        t262,
-        T::fma(
-            k2 * t157,
-            t260,
             T::fma(
-                s3,
-                t124,
-                T::fma(
-                    p15,
-                    T::fma(t401 + t162, t21, c4 * T::fma(k4, t82, c6 * (s3 + t207))),
-                    T::fma(
-                        T::fma(
-                            t104 + t129,
-                            t3,
-                            s6 * T::fma(-k2, t108, c3 * T::fma(t5, t51, t27 * t38)),
-                        ),
-                        t120,
-                        T::fma(
-                            T::fma(c4, t136, t107),
-                            t235,
-                            T::fma(
-                                T::fma(
-                                    t142,
-                                    t0,
-                                    c6 * T::fma(c3, T::fma(t5, t50, t27 * t42), t108),
-                                ),
-                                t68,
-                                T::fma(
-                                    p11,
-                                    T::fma(t416 + t116, t21, c4 * (t206 + t161)),
-                                    T::fma(
-                                        t199,
-                                        t44,
-                                        T::fma(
-                                            c4,
-                                            T::fma(k4 * p42, t187, T::fma(p48, s3, s5 * t427)),
-                                            T::fma(
-                                                p34 * c3,
-                                                t5 - t27,
-                                                T::fma(t142, t238, T::fma(-s3, t295, t131 + t234)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
+                c5,
+                T::fma(-k2, t69, (-k2) * t51),
+                c4 * T::fma(k2, t60, (-s3) * t184),
             ),
+            p12 * T::fma(c5, T::fma(-s3, s6, t261), c4 * T::fma(-s3, t246, t62)),
         ),
-    );
-    let t429 = qd1 * t428;
-    let t430 = T::fma(
-        t103,
-        t123,
         T::fma(
-            T::fma(-k2, t189, c6 * T::fma(k2, t78, k2 * t67)),
-            t120,
+            T::fma(k2 * p40, t265, p13 * t70),
+            t15,
             T::fma(
-                t112,
-                t68,
+                c3,
+                T::fma(s4, t39, T::fma(p43, c4, t91 - p44 + t133)),
                 T::fma(
-                    -t242,
-                    t237,
+                    s3,
                     T::fma(
-                        s4,
+                        -c4,
+                        t296,
+                        T::fma(-p6, t125, T::fma(-p5, t211, T::fma(p7, t113, -p50))),
+                    ),
+                    T::fma(
+                        p41,
+                        T::fma(c4, t81 + t268, t80),
                         T::fma(
-                            -p36,
-                            s3,
-                            T::fma(
-                                c5,
-                                t426 - t425,
-                                s5 * T::fma(c6, -t44 + t281, s6 * (t421 - t420)),
-                            ),
-                        ),
-                        T::fma(p33, t85, p41 * t242),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t431 = qd1 * t430;
-    let t432 = T::fma(
-        p41,
-        T::fma(c4, t144, -t88),
-        T::fma(
-            k2 * t291,
-            t283,
-            T::fma(
-                p15,
-                T::fma(
-                    c5,
-                    T::fma(k4, t102, t415),
-                    c4 * T::fma(c3, T::fma(t56, t3, t177), t97),
-                ),
-                T::fma(
-                    T::fma(
-                        T::fma(k2, t18, t134),
-                        t146,
-                        s5
-                            * T::fma(
-                                k2,
-                                t109,
-                                c3 * T::fma(-k2, c6, c4 * T::fma(-k4, t81, k4 * t18)),
-                            ),
-                    ),
-                    t120,
-                    T::fma(
-                        T::fma(s5, t144, t19),
-                        t217,
-                        T::fma(
-                            T::fma(
-                                t99,
-                                t146,
-                                s5 * T::fma(c3, T::fma(c4, t226, -s6), -t102),
-                            ),
-                            t68,
-                            T::fma(
-                                p11,
-                                T::fma(
-                                    c5,
-                                    T::fma(-k4, t109, c3 * c6),
-                                    c4 * T::fma(c3, T::fma(t31, t0, t198), t96),
-                                ),
-                                T::fma(
-                                    s4,
-                                    T::fma(
-                                        c5,
-                                        t427,
-                                        s5 * T::fma(c6, t44 - t281, s6 * (t420 - t421)),
-                                    ),
-                                    p33 * T::fma(k2 * t5, t67, t78 - t67),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t433 = qd1 * t432;
-    let t434 = c3 * p48;
-    let t435 = -k2 * t91;
-    let t436 = T::fma(
-        p41,
-        T::fma(c4, t88 + t243, t87),
-        T::fma(
-            k2 * p40 * t242,
-            t21,
-            T::fma(
-                p15,
-                T::fma(s6, t245, T::fma(c5, T::fma(-k2, t88, t244), c3) * t3),
-                T::fma(
-                    T::fma(
-                        c5,
-                        T::fma(-k2, t416, t116),
-                        c4 * T::fma(k2, t76, s3 * T::fma(k4, t71, t38 * t0)),
-                    ),
-                    t120,
-                    T::fma(
-                        p13 * t85,
-                        t21,
-                        T::fma(
-                            T::fma(
-                                c5,
-                                t149 - t401,
-                                c4 * T::fma(s3, T::fma(t42, t3, t176), t77),
-                            ),
-                            t68,
+                            p15,
+                            T::fma(s6, t270, T::fma(c5, t95 + t269, c3) * t3),
                             T::fma(
                                 p11,
                                 T::fma(
                                     c6,
-                                    t245,
-                                    T::fma(c5, T::fma(k2, t88, t243), -c3) * t0,
+                                    t270,
+                                    T::fma(c5, T::fma(k2, t81, t268), -c3) * t0,
                                 ),
-                                T::fma(
-                                    s3,
-                                    t100,
-                                    T::fma(
-                                        c4,
-                                        T::fma(k2 * p42, t216, p43 * c3),
-                                        T::fma(
-                                            s4,
-                                            T::fma(-p34, t216, T::fma(s5, t261 + t380, t434)),
-                                            T::fma(
-                                                p33,
-                                                T::fma(k2 * t5, t146, t80 - t146),
-                                                T::fma(-p44, c3, T::fma(-p50, s3, t139 + t159 + t167)),
-                                            ),
-                                        ),
-                                    ),
-                                ),
+                                p33 * (t66 - t147),
                             ),
                         ),
                     ),
@@ -1050,584 +546,865 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    let t437 = T::fma(
-        qd6,
-        t384,
-        T::fma(
-            qd5,
-            t395,
+    let t356 = qd3
+        * T::fma(
+            s5,
             T::fma(
-                qd4,
-                t397,
+                k2 * p15,
+                T::fma(c4, t90, (-s4) * t181),
+                k2 * p11 * T::fma(c4, t124, (-s4) * t57),
+            ),
+            T::fma(
+                c6,
                 T::fma(
-                    qd3,
-                    t432,
+                    k2 * p14,
+                    T::fma(c4, T::fma(-t28, t0, t180), (-s4) * t213),
+                    p12 * T::fma(c4, T::fma(k2, t56, -t236), (-s4) * t129),
+                ),
+                T::fma(
+                    s4,
                     T::fma(
-                        qd2 * t387,
-                        t121,
-                        qd1
-                            * T::fma(
-                                k2 * t111,
-                                t187,
-                                T::fma(
-                                    p40,
+                        -s4,
+                        t351,
+                        T::fma(k2, t260, T::fma(T::fma(-k4, t313, k2 * t257), t2, -t288)),
+                    ),
+                    T::fma(c4, T::fma(c4, t351, -t234), T::fma(k2, t175, k2 * p5 * t90)),
+                ),
+            ),
+        );
+    let t357 = s6 * p16;
+    let t358 = c6 * p11;
+    let t359 = c5 * p18;
+    let t360 = t19 - t9;
+    let t361 = t0 * t360;
+    let t362 = t358 + t206;
+    let t363 = t358 + t206 - p41;
+    let t364 = s5 * t362 * qd6;
+    let t365 = T::fma(c2 * s5, t172 - t204, c2 * t359);
+    let t366 = t227 - t359;
+    let t367 = s4 * qd1 * t365;
+    let t368 = s4 * t366 * t52;
+    let t369 = qd4
+        * T::fma(
+            s6,
+            T::fma(-s6, t117, (-k2 * (k1 - t6)) * t256),
+            T::fma(c6 * c6, t117, T::fma(k2, t206, k2 * t358) * t171),
+        );
+    let t370 = T::fma(
+        qd6 * c2,
+        t220,
+        T::fma(
+            qd5 * s4,
+            t365,
+            T::fma(
+                qd4 * c2,
+                t222,
+                T::fma(
+                    qd2,
+                    t144,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(-p1, c2, T::fma(k2 * p49, s2, -p3)),
+                            c2
+                                * T::fma(
+                                    k2 * p18,
+                                    t265,
                                     T::fma(
-                                        c3,
-                                        T::fma(k8, t108, c3 * T::fma(t5, t56, t37 + t55)),
-                                        t8 + t30,
-                                    ),
-                                    T::fma(
-                                        -k2 * p33 * t203,
-                                        t187,
+                                        k2 * p17,
+                                        t71,
                                         T::fma(
-                                            k2 * t338,
-                                            t261,
+                                            k2 * p16,
+                                            t251,
                                             T::fma(
-                                                k2 * p24,
-                                                t424,
+                                                -p1,
+                                                s2,
                                                 T::fma(
-                                                    k2 * p23,
-                                                    t364,
-                                                    T::fma(
-                                                        k2 * c3 * t242,
-                                                        t190,
-                                                        T::fma(
-                                                            k2 * t147,
-                                                            t364,
-                                                            T::fma(
-                                                                k2 * t338,
-                                                                t122,
-                                                                T::fma(
-                                                                    k2 * t89,
-                                                                    t424,
-                                                                    T::fma(
-                                                                        k2 * t69,
-                                                                        t364,
-                                                                        T::fma(
-                                                                            k2 * p15,
-                                                                            T::fma(
-                                                                                t136,
-                                                                                t236,
-                                                                                c6 * T::fma(c3, T::fma(c3, t6 - t12 + t54, t160), -t6 + t12),
-                                                                            ),
-                                                                            T::fma(
-                                                                                T::fma(
-                                                                                    -k4,
-                                                                                    t195,
-                                                                                    c3
-                                                                                        * T::fma(
-                                                                                            c5,
-                                                                                            T::fma(k4, t93, k4 * t77),
-                                                                                            c4 * T::fma(s6, T::fma(k4, t19, s5 * t143), t161),
-                                                                                        ),
-                                                                                ),
-                                                                                t120,
-                                                                                T::fma(
-                                                                                    p13,
-                                                                                    T::fma(
-                                                                                        s5,
-                                                                                        T::fma(c5, T::fma(t1, -k2 + t48, k2), t268),
-                                                                                        (-k2 * t171) * t19,
-                                                                                    ),
-                                                                                    T::fma(
-                                                                                        T::fma(
-                                                                                            k2,
-                                                                                            t196,
-                                                                                            c3
-                                                                                                * T::fma(
-                                                                                                    c5,
-                                                                                                    T::fma(k2, t189, (-k2) * t76),
-                                                                                                    c4 * T::fma(k2, t82, c6 * T::fma(s5, t140, t175)),
-                                                                                                ),
-                                                                                        ),
-                                                                                        t68,
-                                                                                        T::fma(
-                                                                                            k2 * p11,
-                                                                                            T::fma(
-                                                                                                t136,
-                                                                                                t92,
-                                                                                                s6 * T::fma(c3, T::fma(c3, -t6 + t12 + t53, t163), t6 - t12),
-                                                                                            ),
-                                                                                            T::fma(
-                                                                                                k2 * p7,
-                                                                                                T::fma(t46, t2, -t74),
-                                                                                                T::fma(
-                                                                                                    k2 * T::fma(t46, t4, t91),
-                                                                                                    t218,
-                                                                                                    T::fma(T::fma(t45, t4, t435), t64, k2 * p32 * t338),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
+                                                    -k2 * p49,
+                                                    c2,
+                                                    T::fma(k2 * p19, s3, T::fma(k2 * p20, c3, p28)),
                                                 ),
                                             ),
                                         ),
                                     ),
                                 ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t438 = s3 * t99;
-    let t439 = c3 * t68;
-    let t440 = c3 * t120;
-    let t441 = T::fma(
-        p15,
-        t115,
-        T::fma(
-            p11,
-            T::fma(c6, t110, -t236),
-            t225 - t222 + t228 + t257 - t139 - t240 + t232 - t167,
-        ),
-    );
-    let t442 = T::fma(
-        t117,
-        t366,
-        T::fma(
-            k2 * t156 * t67,
-            t120,
-            T::fma(
-                t224 * t67,
-                t68,
-                T::fma(
-                    t86,
-                    t335,
-                    T::fma(
-                        -t314 - t403 - p43,
-                        t171,
-                        T::fma(
-                            s4,
-                            T::fma(
-                                c3,
-                                -p48 + t52,
-                                s5 * T::fma(c3, t241, -t380 - t122 - p32),
-                            ),
-                            t225 - t222 + t228 + t257 - t139 - t240 + t232 - t167,
                         ),
-                    ),
                 ),
             ),
         ),
     );
-    let t443 = T::fma(
-        qd6,
-        t441,
-        T::fma(
-            qd5,
-            t422,
-            T::fma(
-                qd4,
-                t393,
-                T::fma(
-                    qd3,
-                    t418,
-                    T::fma(
-                        qd2,
-                        t278,
-                        qd1
-                            * T::fma(
-                                k2 * p24,
-                                t200,
-                                T::fma(
-                                    k2 * p23,
-                                    t112,
-                                    T::fma(
-                                        k2 * t200,
-                                        t377,
-                                        T::fma(
-                                            k2 * t112,
-                                            t147,
-                                            T::fma(
-                                                k2 * t200,
-                                                t89,
-                                                T::fma(
-                                                    k2 * t112,
-                                                    t69,
-                                                    T::fma(
-                                                        k2 * p15,
-                                                        T::fma(
-                                                            c3,
-                                                            T::fma(
-                                                                c5,
-                                                                -t93 - t77,
-                                                                c4 * T::fma(s6, T::fma(s5, t136, -t19), -t149),
-                                                            ),
-                                                            t195,
-                                                        ),
-                                                        T::fma(
-                                                            p14,
-                                                            T::fma(
-                                                                c3,
-                                                                T::fma(
-                                                                    T::fma(-k8 * c6, t0, T::fma(-k4, t9, k4 * t7) * t2),
-                                                                    t87,
-                                                                    c3
-                                                                        * T::fma(
-                                                                            t7,
-                                                                            k4 + t37,
-                                                                            T::fma(
-                                                                                t9,
-                                                                                t8 - k4,
-                                                                                c4 * T::fma(k8, t333, c4 * T::fma(t7, t38, t9 * t51)),
-                                                                            ),
-                                                                        ),
-                                                                ),
-                                                                t58 + t59,
-                                                            ),
-                                                            T::fma(
-                                                                p12,
-                                                                T::fma(
-                                                                    t140,
-                                                                    t221,
-                                                                    s6
-                                                                        * T::fma(
-                                                                            t126 + t104,
-                                                                            t236,
-                                                                            c6 * T::fma(c3, t39 + t163, -k2 + t8),
-                                                                        ),
-                                                                ),
-                                                                T::fma(
-                                                                    k2 * p11,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            t189 - t76,
-                                                                            c4 * T::fma(c6, T::fma(c5, -t80 + t154, s3), t82),
-                                                                        ),
-                                                                        t196,
-                                                                    ),
-                                                                    T::fma(
-                                                                        k2 * p6,
-                                                                        T::fma(t46, t0, c6 * T::fma(t47, t2, t74)),
-                                                                        p5 * T::fma(s6, T::fma(t45, t2, t130), t191),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
+    let t371 = -t14 - t301 - t53 - p23;
+    let t372 = T::fma(p17, T::fma(-s6, t141, t343), p16 * (t142 - t361));
+    let t373 = qd6 * t372;
+    let t374 = T::fma(
+        p17,
+        T::fma(c5, t343, t337 * t16),
+        p16 * T::fma(t360, t12, t337 * t67),
     );
-    let t444 = T::fma(
-        t226,
-        t440,
-        T::fma(
-            t156,
-            t439,
-            T::fma(T::fma(s5, t247, t334), t187, c4 * T::fma(p36, c3, t391 + t392)),
-        ),
+    let t375 = qd6 * t374;
+    let t376 = qd2 * t374;
+    let t377 = T::fma(c5 * t360, t174, T::fma(p17 * s5, t361, p16 * s5 * t343));
+    let t378 = qd5 * t377;
+    let t379 = qd2 * t377;
+    let t380 = s6 * p21;
+    let t381 = c6 * t6;
+    let t382 = c5 * p40;
+    let t383 = s3 * p6;
+    let t384 = p24 + t383 + t82 + t334;
+    let t385 = c6 * t384;
+    let t386 = -p24 - t383 - t82 - t334;
+    let t387 = t64 * t386;
+    let t388 = T::fma(
+        T::fma(s6, t305, t385),
+        t113,
+        T::fma(t155, t149, T::fma(t195, t114, (-p37) * t103)),
     );
-    let t445 = qd1 * t444;
-    let t446 = T::fma(
-        qd6,
-        t399,
+    let t389 = qd1 * t388;
+    let t390 = T::fma(
+        c6,
+        T::fma(k2 * p14, T::fma(c6, t196, t69), p12 * T::fma(-s6, t157, -t261)),
         T::fma(
-            qd5,
-            t444,
-            T::fma(
-                qd4,
-                t442,
-                T::fma(
-                    qd3,
-                    t428,
-                    T::fma(
-                        qd2,
-                        t185,
-                        qd1
-                            * T::fma(
-                                k2 * p41 * c3,
-                                t157,
-                                T::fma(
-                                    T::fma(k4, t146, k4 * t80) * t88,
-                                    t283,
-                                    T::fma(
-                                        -k2 * p33 * c3,
-                                        T::fma(c4, t110, -t107),
-                                        T::fma(
-                                            k2 * s3,
-                                            t222,
-                                            T::fma(
-                                                k2 * p23,
-                                                t438,
-                                                T::fma(
-                                                    k2 * s3,
-                                                    t167,
-                                                    T::fma(
-                                                        k2 * s3,
-                                                        t159,
-                                                        T::fma(
-                                                            k2 * s3,
-                                                            t240,
-                                                            T::fma(
-                                                                k2 * t69,
-                                                                t438,
-                                                                T::fma(
-                                                                    k2 * T::fma(t203, t22, s4 * T::fma(c6, t183, t82)),
-                                                                    t366,
-                                                                    T::fma(
-                                                                        T::fma(
-                                                                            T::fma(k4, t87, t133),
-                                                                            t18,
-                                                                            s4 * T::fma(k4, t95, s6 * T::fma(-k4, t280, t40 * t171)),
-                                                                        ),
-                                                                        t440,
-                                                                        T::fma(
-                                                                            t140 * t88,
-                                                                            t217,
-                                                                            T::fma(
-                                                                                T::fma(
-                                                                                    t140,
-                                                                                    t22,
-                                                                                    s4 * T::fma(k2, t220, c6 * T::fma(t38, t171, t288)),
-                                                                                ),
-                                                                                t439,
-                                                                                T::fma(
-                                                                                    k2 * T::fma(t203, t18, s4 * (t149 + t206)),
-                                                                                    t335,
-                                                                                    T::fma(
-                                                                                        k2 * p7 * t47,
-                                                                                        t29,
-                                                                                        T::fma(
-                                                                                            k2 * p6,
-                                                                                            T::fma(t47, t18, t46 * t81),
-                                                                                            T::fma(
-                                                                                                p5,
-                                                                                                T::fma(t45, t22, c5 * t191),
-                                                                                                T::fma(
-                                                                                                    s4,
-                                                                                                    T::fma(
-                                                                                                        k2 * t1,
-                                                                                                        t284,
-                                                                                                        s3
-                                                                                                            * T::fma(
-                                                                                                                s5,
-                                                                                                                T::fma(k2, t261, T::fma(k2, t122, k2 * p32)),
-                                                                                                                k2 * t434,
-                                                                                                            ),
-                                                                                                    ),
-                                                                                                    T::fma(p42 * t1, t49, k2 * p43 * s3 * t171),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t447 = T::fma(
-        k2 * t338,
-        t260,
-        T::fma(
-            t199,
-            t281,
+            s6,
+            T::fma(-k2 * p14, T::fma(s6, t196, -t261), (-p12) * T::fma(c6, t157, -t69)),
             T::fma(
                 p15,
-                T::fma(c6, T::fma(k2, t417, t16 * t216), (-s3) * t81),
+                T::fma(-s6, T::fma(t41, t232, t341), t87),
+                T::fma(p11, T::fma(c6, T::fma(-k2, t333, t40 * t232), t102), t387 + t308),
+            ),
+        ),
+    );
+    let t391 = qd1 * t390;
+    let t392 = T::fma(
+        p15 * s5,
+        T::fma(-k4, t89, -t16),
+        T::fma(
+            T::fma(k4, t67, -t12),
+            t289,
+            T::fma(
+                T::fma(k2, t134, -t101),
+                t233,
                 T::fma(
-                    k2 * T::fma(s6, T::fma(c5, t103, c3), t102),
-                    t120,
+                    s4,
                     T::fma(
-                        t242,
-                        t235,
+                        s5,
+                        T::fma(c6, T::fma(s5, T::fma(-k2, t300, t256), p21), -t311),
+                        T::fma(s5, T::fma(k4, t382, t303), c5 * t264),
+                    ),
+                    c4 * t352,
+                ),
+            ),
+        ),
+    );
+    let t393 = qd4 * t392;
+    let t394 = qd3 * t392;
+    let t395 = T::fma(c6, t371, s6 * t384);
+    let t396 = T::fma(
+        c6,
+        T::fma(p15, t195, T::fma(p14, T::fma(-s6, t135, k2 * t85), p12 * t170)),
+        T::fma(
+            s6,
+            T::fma(
+                -p14,
+                T::fma(k2, t148, c6 * t135),
+                T::fma(-p12, t138 - t85, p11 * t155),
+            ),
+            T::fma(-s6, t371, t385) * t113,
+        ),
+    );
+    let t397 = qd1 * t396;
+    let t398 = T::fma(
+        p15,
+        T::fma(c6, T::fma(s5, T::fma(k4, t59, t97), k2 * t13), -t69),
+        T::fma(
+            p11,
+            T::fma(s6, T::fma(s5, t92 + t127, (-k2) * t13), -t261),
+            T::fma(
+                c6,
+                T::fma(
+                    k2 * p14,
+                    T::fma(s6, T::fma(-s5, t195, c5 * t137), -t87),
+                    p12 * T::fma(c6, T::fma(-s5, t155, t106), t102),
+                ),
+                T::fma(
+                    c5,
+                    T::fma(k2 * p40, t195, T::fma(p13, t103, c4 * t121)),
+                    T::fma(s5, T::fma(-k2, t152, T::fma(c4, t395, -t159)), t352 * t203),
+                ),
+            ),
+        ),
+    );
+    let t399 = qd1 * t398;
+    let t400 = T::fma(
+        c6,
+        T::fma(t190, t312, T::fma(t155, t284, (-p11) * t103)),
+        T::fma(t137, t206, T::fma(p33, t155, T::fma(s4, T::fma(c5, t395, -t122), t112))),
+    );
+    let t401 = c6 * p17;
+    let t402 = c5 * p41;
+    let t403 = s3 * p21;
+    let t404 = c3 * p6;
+    let t405 = -t62 - t61;
+    let t406 = c5 * t405;
+    let t407 = -t207 - t402 - p43;
+    let t408 = -s4 * t407;
+    let t409 = T::fma(
+        s5 * c6,
+        T::fma(k2 * p14, t57, (-p12) * t64),
+        T::fma(
+            p15,
+            T::fma(t40, t12, -t67),
+            T::fma(
+                p11,
+                T::fma(t45, t16, -t89),
+                T::fma(
+                    c4,
+                    T::fma(-k2 * p40, t6, T::fma(s5, t264, -p48)),
+                    -t75 + t76 + t408,
+                ),
+            ),
+        ),
+    );
+    let t410 = qd4 * t409;
+    let t411 = (t357 + t401) * t273;
+    let t412 = qd6 * t411;
+    let t413 = qd2 * t411;
+    let t414 = T::fma(-t201, t357, t273 * t401);
+    let t415 = qd5 * t414;
+    let t416 = qd2 * t414;
+    let t417 = c6 * p21;
+    let t418 = c5 * t51;
+    let t419 = s3 * p22;
+    let t420 = c3 * p11;
+    let t421 = t311 - t417;
+    let t422 = T::fma(
+        c6,
+        T::fma(k2 * p14, t64, p12 * t57),
+        T::fma(
+            c5,
+            T::fma(-p25, s4, p33 * c4),
+            T::fma(s5, T::fma(-s4, t421, c4 * t363), (-p36) * s4),
+        ),
+    );
+    let t423 = qd5 * t422;
+    let t424 = qd3 * t422;
+    let t425 = T::fma(
+        s5,
+        T::fma(-p25, c4, T::fma(-p33, s4, T::fma(t326, t3, t46 - t335))),
+        c5 * T::fma(c4, t421, T::fma(s4, t363, -p7)),
+    );
+    let t426 = qd5 * t425;
+    let t427 = T::fma(
+        t211,
+        t305,
+        T::fma(t124, t386, T::fma(p15, t85 - t138, p11 * T::fma(c6, t103, -t148))),
+    );
+    let t428 = c6 * p22;
+    let t429 = c5 * t21 * t50;
+    let t430 = s3 * p25;
+    let t431 = c3 * p14;
+    let t432 = T::fma(p7, c3, -t430);
+    let t433 = T::fma(
+        p41 * s4,
+        T::fma(-k4, t66, -t147),
+        T::fma(
+            p15,
+            T::fma(t200, t0, c6 * T::fma(k2, t429, c4 * t194)),
+            T::fma(
+                p11,
+                T::fma(t200, t3, s6 * T::fma(-k2, t429, c4 * t191)),
+                T::fma(
+                    c6,
+                    T::fma(
+                        p14,
                         T::fma(
-                            T::fma(c6, T::fma(c5, t242, -c3), t109),
-                            t68,
+                            c4,
+                            T::fma(c3, T::fma(k4, t89, t38 * t16), (-k2 * c5) * t88),
+                            (-s4) * t252,
+                        ),
+                        p12 * T::fma(c4, T::fma(c3, t129, t51 * t171), (-s4) * t247),
+                    ),
+                    T::fma(
+                        T::fma(k2, t162, t145),
+                        t2,
+                        T::fma(
+                            s3,
                             T::fma(
-                                p11,
-                                T::fma(s6, T::fma(-k2, t417, t43 * t216), (-t3) * t146),
-                                T::fma(
-                                    t79,
-                                    t44,
+                                p22,
+                                t161,
+                                T::fma(-p33, t113, T::fma(c4, t39, -t259 + t75)),
+                            ),
+                            c3
+                                * T::fma(
+                                    t21 * c5,
+                                    T::fma(-k2, t313, t257),
                                     T::fma(
-                                        c3,
-                                        T::fma(p7, t4, -p35),
-                                        T::fma(s3, T::fma(c4, -t296 - p48, t404), -t131 - t234),
+                                        c4,
+                                        T::fma(-s4, t292, t288 - t260),
+                                        T::fma(-s4, t296, T::fma(p5, t181, t68)),
                                     ),
                                 ),
-                            ),
                         ),
                     ),
+                ),
+            ),
+        ),
+    );
+    let t434 = qd1 * t433;
+    let t435 = c4 * (t380 + t428);
+    let t436 = T::fma(
+        c6,
+        T::fma(k2 * p14, t124, t101),
+        T::fma(
+            s6,
+            T::fma(-k2, t176, -t151),
+            T::fma(c5, t22 + t47, s5 * T::fma(s4, t166, t435)),
+        ),
+    );
+    let t437 = qd5 * t436;
+    let t438 = qd3 * t436;
+    let t439 = qd3
+        * T::fma(
+            c6,
+            T::fma(
+                k2 * p14,
+                T::fma(c4, T::fma(-k2, t67, t28 * t12), -t381),
+                p12 * T::fma(c4, T::fma(-t37, t16, t212), t43),
+            ),
+            T::fma(
+                s6,
+                T::fma(
+                    -k2 * p14,
+                    T::fma(c4, t213, t43),
+                    (-p12) * T::fma(c4, t129, t381),
+                ),
+                T::fma(
+                    s5,
+                    T::fma(
+                        k2 * p15,
+                        t74,
+                        T::fma(
+                            k2 * p11,
+                            T::fma(c4, t64, -t233),
+                            T::fma(k2, t428, k2 * t380),
+                        ),
+                    ),
+                    T::fma(k2 * p6, t64, k2 * p5 * t57),
+                ),
+            ),
+        );
+    let t440 = T::fma(s5, T::fma(s4, t164, t435), c5 * (t22 + t287 + t47));
+    let t441 = qd6 * t440;
+    let t442 = qd3 * t440;
+    let t443 = T::fma(
+        c6,
+        T::fma(t214, t431, c3 * t151),
+        T::fma(
+            T::fma(s5, t363, t283),
+            t203,
+            c4 * T::fma(c5, t121, T::fma(s5, t395, p36 * c3)),
+        ),
+    );
+    let t444 = qd1 * t443;
+    let t445 = T::fma(
+        c6,
+        T::fma(
+            p14,
+            T::fma(
+                c4,
+                T::fma(T::fma(-k4, t67, k4 * t12), t50, k2 * t418),
+                T::fma(-k2 * t6, t173, (-s5) * t294),
+            ),
+            p12 * T::fma(c4, T::fma(t214, t50, t153), T::fma(-s5, t272, t6 * t61)),
+        ),
+        T::fma(
+            s4,
+            T::fma(
+                c5,
+                T::fma(k2, t152, t430 + t159),
+                s5
+                    * T::fma(
+                        -k2,
+                        t162,
+                        T::fma(c6, t48 - t403, T::fma(s6, t419 - t404, -t145)),
+                    ),
+            ),
+            T::fma(
+                p41,
+                T::fma(c4, t123 - t80, -t81),
+                T::fma(
+                    p15,
+                    T::fma(s6, t143, T::fma(c5, t135, (-s5) * t193) * t3),
+                    T::fma(
+                        p11,
+                        T::fma(c6, t143, T::fma(c5, t123 + t97, (-s5) * t190) * t0),
+                        T::fma(c3, T::fma(-p7, t15, k2 * t5 * t207), p33 * (t63 - t50)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t446 = qd1 * t445;
+    let t447 = T::fma(
+        c6,
+        T::fma(p14, T::fma(-k2, t173, c6 * t241), T::fma(p12, t71, (-p11) * t265)),
+        T::fma(
+            t93,
+            t206,
+            T::fma(
+                p33,
+                t70,
+                T::fma(
+                    s4,
+                    T::fma(
+                        c5,
+                        t432,
+                        T::fma(
+                            s5,
+                            T::fma(c6, -t48 + t403, s6 * (t404 - t419)),
+                            (-p36) * s3,
+                        ),
+                    ),
+                    t271,
                 ),
             ),
         ),
     );
     let t448 = qd1 * t447;
     let t449 = T::fma(
-        t156,
-        t281,
+        qd6,
+        t388,
         T::fma(
-            p15,
-            t200,
+            qd5,
+            t400,
             T::fma(
-                p11,
-                T::fma(s6, t338, -t93),
-                T::fma(t127, t44, T::fma(-p37, t242, -t178 - t227)),
+                qd4,
+                t398,
+                T::fma(
+                    qd3,
+                    t445,
+                    T::fma(
+                        s4 * t366,
+                        t115,
+                        qd1
+                            * T::fma(
+                                k2 * p15,
+                                T::fma(
+                                    c3,
+                                    T::fma(
+                                        c4,
+                                        T::fma(c6, T::fma(s5, T::fma(-k3, t147, -t66), t106), t102),
+                                        T::fma(t6, t285, (-s5) * t182),
+                                    ),
+                                    c6 * t41,
+                                ),
+                                T::fma(
+                                    k2 * p11,
+                                    T::fma(
+                                        s6,
+                                        t6 - t8,
+                                        c3
+                                            * T::fma(
+                                                -t6,
+                                                t258,
+                                                T::fma(
+                                                    -s5,
+                                                    t405,
+                                                    c4 * T::fma(s6, T::fma(c5, t92 - t59, (-s5) * t188), -t87),
+                                                ),
+                                            ),
+                                    ),
+                                    T::fma(
+                                        t238,
+                                        T::fma(k2, t116, k2 * p32),
+                                        T::fma(
+                                            c5,
+                                            T::fma(
+                                                p40,
+                                                T::fma(k4, t302, c5 * t36),
+                                                p13 * T::fma(-k2, t286, (-s5) * t31),
+                                            ),
+                                            T::fma(
+                                                s5,
+                                                T::fma(
+                                                    -p40,
+                                                    T::fma(s5, t36, t295),
+                                                    (-p13) * T::fma(c5, t31, t307),
+                                                ),
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(
+                                                        k2 * p25,
+                                                        t238,
+                                                        s4 * T::fma(k2, t112, (-k2 * p33) * t195),
+                                                    ),
+                                                    T::fma(
+                                                        s6,
+                                                        T::fma(k2 * p6, T::fma(-t26, t4, t84), t265 * t342),
+                                                        T::fma(
+                                                            c6,
+                                                            T::fma(
+                                                                p14,
+                                                                T::fma(
+                                                                    s6,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            T::fma(k4, t5, k4),
+                                                                            t299,
+                                                                            T::fma(-k4, t8, k4 * t6) * t205,
+                                                                        ),
+                                                                        (-k4) * t171,
+                                                                    ),
+                                                                    t199 * t85,
+                                                                ),
+                                                                T::fma(
+                                                                    p12,
+                                                                    T::fma(
+                                                                        c6,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(t35, t299, T::fma(k2, t8, t32) * t205),
+                                                                            k2 * t171,
+                                                                        ),
+                                                                        t190 * t148,
+                                                                    ),
+                                                                    T::fma(p5, T::fma(-k2, t84, (-t23) * t4), t93 * t306),
+                                                                ),
+                                                            ),
+                                                            k2 * p7 * T::fma(t27, t2, -t58),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
             ),
         ),
     );
-    let t450 = qd1 * t449;
-    let t451 = T::fma(
+    let t450 = s3 * p48;
+    let t451 = c3 * p15;
+    let t452 = T::fma(-k2, t450, c3 * t291);
+    let t453 = T::fma(t90, t451, T::fma(t124, t420, T::fma(t50, t287, t387 + t308)));
+    let t454 = qd1 * t453;
+    let t455 = T::fma(
+        c5,
+        T::fma(k2 * p40, t238, p13 * t265),
+        T::fma(
+            c6,
+            T::fma(
+                k2 * p14,
+                T::fma(s6, T::fma(c5, t93, c3), t128),
+                p12 * T::fma(c6, T::fma(c5, t265, -c3), t105),
+            ),
+            T::fma(
+                c3,
+                T::fma(p5, t64, -p35 - t68),
+                T::fma(
+                    s3,
+                    -t75 + t76 + t408,
+                    T::fma(
+                        p15,
+                        T::fma(c6, T::fma(-t41, t205, k2 * t299), (-s3) * t67),
+                        T::fma(
+                            p11,
+                            T::fma(s6, T::fma(-k2, t299, (-t40) * t205), (-c5) * t61),
+                            c4 * T::fma(s5, t432, -t450),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t456 = qd1 * t455;
+    let t457 = c3 * p48;
+    let t458 = T::fma(
         qd6,
-        t449,
+        t427,
         T::fma(
             qd5,
-            t430,
+            t396,
             T::fma(
                 qd4,
-                t447,
+                t390,
                 T::fma(
                     qd3,
-                    t436,
+                    t297,
+                    T::fma(
+                        t253,
+                        t115,
+                        qd1
+                            * T::fma(
+                                c6,
+                                T::fma(
+                                    p14,
+                                    T::fma(-t136, t148, c6 * t218),
+                                    p12 * T::fma(t135, t85, (-s6) * t216),
+                                ),
+                                T::fma(
+                                    s6,
+                                    T::fma(
+                                        -p14,
+                                        T::fma(t136, t85, s6 * t218),
+                                        (-p12) * T::fma(t135, t148, c6 * t216),
+                                    ),
+                                    T::fma(
+                                        t61 - t242,
+                                        t306,
+                                        T::fma(
+                                            t185,
+                                            t342,
+                                            T::fma(
+                                                k2 * p15,
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(c4, T::fma(-s6, t104, -t261), t406),
+                                                    t178,
+                                                ),
+                                                T::fma(
+                                                    k2 * p11,
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(c5, t173 - t60, c4 * T::fma(c6, t189, t69)),
+                                                        t179,
+                                                    ),
+                                                    T::fma(
+                                                        k2 * p6,
+                                                        T::fma(-t26, t0, c6 * T::fma(t26, t2, t58)),
+                                                        p5 * T::fma(t25, t3, (-s6) * T::fma(-k2, t58, t23 * t2)),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t459 = qd3
+        * T::fma(
+            c6,
+            T::fma(
+                k2 * p14,
+                T::fma(T::fma(-k2, t3, t156), t4, k2 * t178),
+                p12 * T::fma(T::fma(-k2, t0, t180), t4, (-k2) * t179),
+            ),
+            T::fma(
+                c5,
+                T::fma(
+                    k2 * c5,
+                    t54,
+                    T::fma(
+                        k2 * p15,
+                        T::fma(c4, t181, t233),
+                        T::fma(k2 * p11, t74, T::fma(k2, t311, (-k2) * t417)),
+                    ),
+                ),
+                T::fma(
+                    s5,
+                    T::fma(
+                        -k2 * s5,
+                        t54,
+                        T::fma(
+                            k2 * s5 * t44,
+                            t149,
+                            T::fma(
+                                -k2 * t42,
+                                t257,
+                                T::fma(
+                                    k2 * s5 * t42,
+                                    t114,
+                                    T::fma(-k2, p25, c4 * T::fma(-k2, t335, k2 * t46)),
+                                ),
+                            ),
+                        ),
+                    ),
+                    c4 * T::fma(-k2 * p7, c5, s4 * T::fma(-k2, t402, (-k2) * t207)),
+                ),
+            ),
+        );
+    let t460 = T::fma(
+        T::fma(-t41, t3, t56),
+        t451,
+        T::fma(
+            t77,
+            t420,
+            T::fma(
+                c6,
+                T::fma(k2 * t50, t134, p12 * t237),
+                T::fma(
+                    t211,
+                    p23 + t14 + t53,
+                    T::fma(
+                        t124,
+                        -p24 - t383 - t82,
+                        T::fma(
+                            c3,
+                            T::fma(
+                                p21,
+                                t211,
+                                T::fma(
+                                    T::fma(-k2, t382, -t303),
+                                    t15,
+                                    T::fma(c4, t407, -t133),
+                                ),
+                            ),
+                            (-s4) * (t457 + t122),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t461 = T::fma(
+        qd6,
+        t280,
+        T::fma(
+            qd5,
+            t447,
+            T::fma(
+                qd4,
+                t455,
+                T::fma(
+                    qd3,
+                    t355,
                     qd1
                         * T::fma(
-                            k2 * t267,
-                            t262,
+                            k2 * p7,
+                            T::fma(c5, t11, t307),
                             T::fma(
+                                k2 * p6,
+                                T::fma(s6, T::fma(s5, t11, k2 * t286), k2 * c3 * t61),
                                 T::fma(
-                                    k4,
-                                    t74,
-                                    c4 * T::fma(k4, t263, c5 * T::fma(-k4, t1, k4 * t14)),
-                                ),
-                                t260,
-                                T::fma(
-                                    -k2 * t370,
-                                    t238,
+                                    p5,
+                                    T::fma(c6, T::fma(s5, t49, t295), k4 * s3 * t148),
                                     T::fma(
-                                        k2 * p25,
-                                        T::fma(t36, t4, t435),
+                                        c5,
                                         T::fma(
-                                            k2 * p24,
-                                            t115,
+                                            p40,
+                                            T::fma(T::fma(-k4, t1, k4 * t10), t2, (-k2 * t35) * t58),
+                                            p13 * T::fma(t49, t4, (-k2 * t30) * t84),
+                                        ),
+                                        T::fma(
+                                            c6,
                                             T::fma(
-                                                k2 * p23,
-                                                t249,
+                                                p14,
                                                 T::fma(
-                                                    k2 * p22,
-                                                    T::fma(t15, t3, s6 * T::fma(-k2, t74, t15 * t2)),
+                                                    T::fma(c3, T::fma(k4, t50, k4 * t63), (-s3) * t136),
+                                                    t3,
+                                                    s6 * T::fma(c3, T::fma(k4, t83, (-s3) * t34), (-s3) * t217),
+                                                ),
+                                                p12
+                                                    * T::fma(
+                                                        T::fma(c3, t241, (-s3) * t135),
+                                                        t0,
+                                                        c6 * T::fma(c3, T::fma(-k2, t83, (-s3) * t29), (-s3) * t215),
+                                                    ),
+                                            ),
+                                            T::fma(
+                                                s2,
+                                                T::fma(
+                                                    k2 * p18,
+                                                    t195,
+                                                    T::fma(k2 * p17, t107, k2 * p16 * t170),
+                                                ),
+                                                T::fma(
+                                                    s3,
                                                     T::fma(
-                                                        k2 * p21,
-                                                        T::fma(t15, t0, c6 * T::fma(t36, t2, t130)),
+                                                        -c4,
+                                                        t452,
                                                         T::fma(
-                                                            k2 * t203,
-                                                            t122,
+                                                            -s3,
+                                                            t263,
                                                             T::fma(
-                                                                k2 * t115,
-                                                                t89,
+                                                                -k2 * p20,
+                                                                s2,
                                                                 T::fma(
-                                                                    k2 * t249,
-                                                                    t69,
+                                                                    -p30,
+                                                                    c3,
                                                                     T::fma(
-                                                                        k2 * p15,
+                                                                        -k2 * p25,
+                                                                        t265,
                                                                         T::fma(
-                                                                            c5,
-                                                                            T::fma(t36, t0, (-k2 * c6) * t74),
-                                                                            c4 * T::fma(k2 * s3, t82, c6 * T::fma(t6, t15, s5 * t370)),
-                                                                        ),
-                                                                        T::fma(
+                                                                            -k2 * p22,
+                                                                            t71,
                                                                             T::fma(
-                                                                                T::fma(k4, t3, k4 * t72),
-                                                                                t265,
-                                                                                s3
-                                                                                    * T::fma(
-                                                                                        t138,
-                                                                                        t3,
-                                                                                        s6 * T::fma(c3, T::fma(t5, t40, t17 - k8), t160),
-                                                                                    ),
+                                                                                -k2 * p21,
+                                                                                t251,
+                                                                                T::fma(s4, T::fma(-k2, t210, k2 * t118), -p29),
                                                                             ),
-                                                                            t120,
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(
+                                                            k2 * p25,
+                                                            t195,
+                                                            T::fma(
+                                                                k2 * p22,
+                                                                t107,
+                                                                T::fma(
+                                                                    k2 * p21,
+                                                                    t170,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        T::fma(k2, t271, (-k2 * p33) * t238),
+                                                                        T::fma(
+                                                                            -p30,
+                                                                            s3,
                                                                             T::fma(
-                                                                                T::fma(c4, t35 + t369, t435),
-                                                                                t235,
+                                                                                c3,
+                                                                                t263,
                                                                                 T::fma(
-                                                                                    T::fma(
-                                                                                        T::fma(k2, t0, t198),
-                                                                                        t265,
-                                                                                        s3 * T::fma(t137, t0, c6 * T::fma(k2, t108, t39)),
-                                                                                    ),
-                                                                                    t68,
-                                                                                    T::fma(
-                                                                                        k2 * p11,
-                                                                                        T::fma(
-                                                                                            c5,
-                                                                                            T::fma(t36, t3, k2 * s6 * t74),
-                                                                                            c4
-                                                                                                * T::fma(
-                                                                                                    k2 * t3,
-                                                                                                    t74,
-                                                                                                    s6 * T::fma(c5, T::fma(c5, t34, t268), t1 - t14),
-                                                                                                ),
-                                                                                        ),
-                                                                                        T::fma(
-                                                                                            k2 * p7,
-                                                                                            t267,
-                                                                                            T::fma(
-                                                                                                k2 * p6,
-                                                                                                T::fma(s6, T::fma(s5, t15, k2 * t365), k2 * c3 * t93),
-                                                                                                T::fma(
-                                                                                                    p5,
-                                                                                                    T::fma(c6, T::fma(-k4, t365, t35), k4 * c3 * t189),
-                                                                                                    T::fma(
-                                                                                                        c3,
-                                                                                                        T::fma(k2 * p19, s2, p31),
-                                                                                                        T::fma(
-                                                                                                            s3,
-                                                                                                            T::fma(
-                                                                                                                -k2 * p20,
-                                                                                                                s2,
-                                                                                                                T::fma(
-                                                                                                                    c3,
-                                                                                                                    T::fma(-k2, p30, c4 * T::fma(k4 * p42, s4, k2 * t284)),
-                                                                                                                    -p29,
-                                                                                                                ),
-                                                                                                            ),
-                                                                                                            T::fma(
-                                                                                                                p48 * c4,
-                                                                                                                t34,
-                                                                                                                T::fma(t41, t295, T::fma(p27, t41, k2 * p32 * t203)),
-                                                                                                            ),
-                                                                                                        ),
-                                                                                                    ),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
+                                                                                    c4,
+                                                                                    T::fma(-k2, t457, (-s3) * t291),
+                                                                                    T::fma(k2 * p19, s2, p31),
                                                                                 ),
                                                                             ),
                                                                         ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            k2 * p24,
+                                                            t107,
+                                                            T::fma(
+                                                                k2 * p23,
+                                                                t170,
+                                                                T::fma(
+                                                                    k2 * p15,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            -t148 - t65,
+                                                                            c4 * T::fma(c6, T::fma(s5, t238, c3 * t6), t105),
+                                                                        ),
+                                                                        (-s3) * T::fma(c5, t182, c4 * t219),
+                                                                    ),
+                                                                    T::fma(
+                                                                        k2 * p11,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                c5,
+                                                                                t88 - t85,
+                                                                                c4 * T::fma(s6, T::fma(c5, t86 + t95, c3), t128),
+                                                                            ),
+                                                                            (-s3) * T::fma(c4, t274, t406),
+                                                                        ),
+                                                                        k2 * p32 * t195,
                                                                     ),
                                                                 ),
                                                             ),
@@ -1640,6 +1417,105 @@ pub fn bias_forces<T: crate::Real>(
                                 ),
                             ),
                         ),
+                ),
+            ),
+        ),
+    );
+    let t462 = T::fma(
+        qd6,
+        t453,
+        T::fma(
+            qd5,
+            t443,
+            T::fma(
+                qd4,
+                t460,
+                T::fma(
+                    qd3,
+                    t433,
+                    T::fma(
+                        t221,
+                        t115,
+                        qd1
+                            * T::fma(
+                                k2 * p24 * s3,
+                                t124,
+                                T::fma(
+                                    k2 * p23 * s3,
+                                    t90,
+                                    T::fma(
+                                        k2 * t26,
+                                        t175,
+                                        T::fma(
+                                            c5,
+                                            T::fma(p40 * t199, t203, p13 * t135 * t203),
+                                            T::fma(
+                                                c6,
+                                                T::fma(
+                                                    T::fma(
+                                                        T::fma(-k4, t333, (-k2 * t33) * t232),
+                                                        t0,
+                                                        c6 * T::fma(k4, t119, c4 * t136),
+                                                    ),
+                                                    t431,
+                                                    p12 * c3
+                                                        * T::fma(
+                                                            T::fma(-k2 * t28, t232, t341),
+                                                            t3,
+                                                            s6 * T::fma(k2, t119, c4 * t135),
+                                                        ),
+                                                ),
+                                                T::fma(
+                                                    T::fma(-k2 * p7, t27, k2 * p32 * s3),
+                                                    t113,
+                                                    T::fma(
+                                                        s2,
+                                                        T::fma(
+                                                            k2 * t80,
+                                                            t174,
+                                                            T::fma(k2 * s3, t131, k2 * s3 * t98),
+                                                        ),
+                                                        T::fma(
+                                                            c3,
+                                                            T::fma(
+                                                                k2 * s3,
+                                                                t133,
+                                                                T::fma(
+                                                                    k2 * s3,
+                                                                    t91,
+                                                                    T::fma(
+                                                                        k2 * p15,
+                                                                        T::fma(c4, -t153 + t237, (-s4) * t219),
+                                                                        T::fma(
+                                                                            k2 * p11,
+                                                                            T::fma(c4, T::fma(t125, t50, -t418), (-s4) * t274),
+                                                                            T::fma(
+                                                                                c4,
+                                                                                T::fma(k2, t210, (-k2) * t118),
+                                                                                T::fma(
+                                                                                    s4,
+                                                                                    T::fma(k2 * p25, t80, (t293 + t338) * t203),
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(k2 * p43, s3, c3 * T::fma(-k2 * p42, c4, t234)),
+                                                                                        (-s4) * t452,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            p5 * T::fma(t25, t16, (-t23) * t89),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
                 ),
             ),
         ),
@@ -1647,46 +1523,46 @@ pub fn bias_forces<T: crate::Real>(
     // C q̇ + G, joint 1
     let bias_1 = T::fma(
         qd6,
-        t443,
-        T::fma(qd5, t437, T::fma(qd4, t446, T::fma(qd3, t451, qd2 * t396))),
+        t458,
+        T::fma(qd5, t449, T::fma(qd4, t462, T::fma(qd3, t461, qd2 * t370))),
     );
     // C q̇ + G, joint 2
     let bias_2 = T::fma(
         qd3,
-        t362 + t306 + t347 + t299,
+        t354 + t278 + t317 + t319,
         T::fma(
             -k0_5 * qd1,
-            t396,
+            t370,
             T::fma(
                 qd6,
                 T::fma(
                     -k0_5,
-                    t270,
-                    T::fma(-k0_5, t354, t279 + t300 + t322 + t253 + t360),
+                    t325,
+                    T::fma(-k0_5, t226, t249 + t415 + t373 + t304 + t349),
                 ),
                 T::fma(
                     qd5,
                     T::fma(
                         -k0_5,
-                        t389,
-                        T::fma(-k0_5, t259, t388 + t348 + t326 + t345 + t252),
+                        t276,
+                        T::fma(-k0_5, t367, t279 + t255 + t368 + t347 + t412),
                     ),
                     T::fma(
                         qd4,
                         T::fma(
                             -k0_5,
-                            t170,
-                            T::fma(-k0_5, t211, t186 + t303 + t320 + t328 + t331),
+                            t290,
+                            T::fma(-k0_5, t177, t262 + t321 + t344 + t378 + t375),
                         ),
                         T::fma(
                             qd2,
                             T::fma(
-                                k0_5 * qd1,
-                                t233,
+                                k0_5 * qd5,
+                                t275,
                                 T::fma(
-                                    k0_5 * qd4,
-                                    t210,
-                                    T::fma(k0_5 * qd5, t258, k0_5 * qd6 * t353),
+                                    k0_5 * qd6,
+                                    t324,
+                                    T::fma(k0_5 * qd1, t144, k0_5 * qd4 * t20 * t146),
                                 ),
                             ),
                             (-g0) * T::fma(pg2, c2, pg1 * s2),
@@ -1699,48 +1575,52 @@ pub fn bias_forces<T: crate::Real>(
     // C q̇ + G, joint 3
     let bias_3 = T::fma(
         k0_5 * qd3,
-        T::fma(qd2, t361, qd1 * t436),
+        T::fma(qd1, t355, qd2 * t353),
         T::fma(
             -k0_5 * qd1,
-            t451,
+            t461,
             T::fma(
                 qd6,
-                T::fma(-k0_5, t450, t419 + t414 + t351 + t410 + t230 + t301),
+                T::fma(
+                    -k0_5,
+                    t318,
+                    T::fma(-k0_5, t281, t250 + t346 + t298 + t439 + t230 + t437),
+                ),
                 T::fma(
                     qd5,
-                    T::fma(-k0_5, t431, t433 + t376 + t356 + t375 + t407 + t349),
+                    T::fma(-k0_5, t448, t446 + t459 + t393 + t426 + t441 + t282),
                     T::fma(
                         qd4,
                         T::fma(
                             -k0_5,
-                            t448,
-                            T::fma(-k0_5, t307, t213 + t429 + t304 + t363 + t413 + t309),
+                            t456,
+                            T::fma(-k0_5, t323, t224 + t434 + t322 + t356 + t410 + t423),
                         ),
                         T::fma(
                             qd2,
                             T::fma(
                                 -k0_5,
-                                t362,
+                                t354,
                                 T::fma(
                                     -k0_5,
-                                    t306,
+                                    t278,
                                     T::fma(
                                         -k0_5,
-                                        t347,
+                                        t317,
                                         T::fma(
                                             -k0_5,
-                                            t299,
+                                            t319,
                                             qd2
                                                 * T::fma(
                                                     p18,
-                                                    t250,
+                                                    t267 - t198,
                                                     T::fma(
                                                         p17,
-                                                        T::fma(t286, t3, s6 * t145),
+                                                        T::fma(s6, t73 - t110, t360 * t3),
                                                         T::fma(
                                                             p16,
-                                                            T::fma(c6, t339, t290),
-                                                            T::fma(p20, t26, p19 * t286),
+                                                            T::fma(c6, t240 - t140, t361),
+                                                            T::fma(p20, t20, p19 * t360),
                                                         ),
                                                     ),
                                                 ),
@@ -1751,11 +1631,11 @@ pub fn bias_forces<T: crate::Real>(
                             g0
                                 * T::fma(
                                     -pg7,
-                                    T::fma(s3, t73, t77),
+                                    T::fma(s3, t57, t62),
                                     T::fma(
                                         pg6,
-                                        T::fma(s3, t79, t76),
-                                        T::fma(pg5, t103, T::fma(-pg4, c3, (-pg3) * s3)),
+                                        T::fma(s3, t64, t60),
+                                        T::fma(pg5, t93, T::fma(-pg4, c3, (-pg3) * s3)),
                                     ),
                                 ),
                         ),
@@ -1767,47 +1647,47 @@ pub fn bias_forces<T: crate::Real>(
     // C q̇ + G, joint 4
     let bias_4 = T::fma(
         k0_5 * qd4,
-        T::fma(qd3, t412, T::fma(qd2, t319, qd1 * t442)),
+        T::fma(qd3, t409, T::fma(t160, t340, qd1 * t460)),
         T::fma(
             -k0_5 * qd1,
-            t446,
+            t462,
             T::fma(
                 qd6,
                 T::fma(
                     -k0_5,
-                    t214,
+                    t225,
                     T::fma(
                         -k0_5,
-                        t400,
-                        T::fma(-k0_5, t332, t394 + t323 + t352 + t292 + t372 + t248),
+                        t454,
+                        T::fma(-k0_5, t376, t364 + t391 + t350 + t231 + t369 + t330),
                     ),
                 ),
                 T::fma(
                     qd5,
                     T::fma(
                         -k0_5,
-                        t445,
+                        t444,
                         T::fma(
                             -k0_5,
-                            t329,
-                            T::fma(-k0_5, t310, t398 + t325 + t357 + t277 + t343 + t274),
+                            t379,
+                            T::fma(-k0_5, t424, t328 + t167 + t399 + t348 + t394 + t310),
                         ),
                     ),
                     T::fma(
                         qd3,
                         T::fma(
                             -k0_5,
-                            t213,
+                            t224,
                             T::fma(
                                 -k0_5,
-                                t429,
+                                t434,
                                 T::fma(
                                     -k0_5,
-                                    t304,
+                                    t322,
                                     T::fma(
                                         -k0_5,
-                                        t363,
-                                        T::fma(-k0_5, t413, T::fma(-k0_5, t309, t448 + t307)),
+                                        t356,
+                                        T::fma(-k0_5, t410, T::fma(-k0_5, t423, t456 + t323)),
                                     ),
                                 ),
                             ),
@@ -1816,18 +1696,18 @@ pub fn bias_forces<T: crate::Real>(
                             qd2,
                             T::fma(
                                 -k0_5,
-                                t186,
+                                t262,
                                 T::fma(
                                     -k0_5,
-                                    t303,
+                                    t321,
                                     T::fma(
                                         -k0_5,
-                                        t320,
-                                        T::fma(-k0_5, t328, T::fma(-k0_5, t331, t170 + t211)),
+                                        t344,
+                                        T::fma(-k0_5, t378, T::fma(-k0_5, t375, t290 + t177)),
                                     ),
                                 ),
                             ),
-                            g0 * c3 * T::fma(pg7, t127, T::fma(pg6, t99, pg5 * t29)),
+                            g0 * c3 * T::fma(pg7, t124, T::fma(pg6, t90, pg5 * t113)),
                         ),
                     ),
                 ),
@@ -1837,122 +1717,40 @@ pub fn bias_forces<T: crate::Real>(
     // C q̇ + G, joint 5
     let bias_5 = T::fma(
         k0_5 * qd5,
-        T::fma(qd4, t342, T::fma(qd3, t374, T::fma(qd2, t344, qd1 * t395))),
+        T::fma(qd3, t425, T::fma(qd1, t400, T::fma(qd4, t327, qd2 * t254))),
         T::fma(
             -k0_5 * qd1,
-            t437,
+            t449,
             T::fma(
                 qd6,
                 T::fma(
                     -k0_5,
-                    t385,
+                    t168,
                     T::fma(
                         -k0_5,
-                        t408,
-                        T::fma(-k0_5, t275, t276 + t423 + t411 + t373 + t287 + t254),
+                        t389,
+                        T::fma(
+                            -k0_5,
+                            t413,
+                            T::fma(-k0_5, t442, t416 + t332 + t169 + t397 + t438 + t331),
+                        ),
                     ),
                 ),
                 T::fma(
                     qd4,
                     T::fma(
                         -k0_5,
-                        t398,
+                        t328,
                         T::fma(
                             -k0_5,
-                            t325,
+                            t167,
                             T::fma(
                                 -k0_5,
-                                t357,
-                                T::fma(
-                                    -k0_5,
-                                    t277,
-                                    T::fma(-k0_5, t343, T::fma(-k0_5, t274, t445 + t329 + t310)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qd3,
-                        T::fma(
-                            -k0_5,
-                            t433,
-                            T::fma(
-                                -k0_5,
-                                t376,
-                                T::fma(
-                                    -k0_5,
-                                    t356,
-                                    T::fma(-k0_5, t375, T::fma(-k0_5, t407, t431 + t349)),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            qd2,
-                            T::fma(
-                                -k0_5,
-                                t388,
+                                t399,
                                 T::fma(
                                     -k0_5,
                                     t348,
-                                    T::fma(
-                                        -k0_5,
-                                        t326,
-                                        T::fma(-k0_5, t345, T::fma(-k0_5, t252, t389 + t259)),
-                                    ),
-                                ),
-                            ),
-                            g0 * T::fma(t155, T::fma(-pg7, s6, pg6 * c6), pg5 * t136),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // C q̇ + G, joint 6
-    let bias_6 = T::fma(
-        k0_5 * qd6,
-        T::fma(
-            qd4 * s5,
-            t246,
-            T::fma(qd3, t229, T::fma(qd2, t359, T::fma(qd1, t441, qd5 * t271))),
-        ),
-        T::fma(
-            -k0_5 * qd1,
-            t443,
-            T::fma(
-                qd5,
-                T::fma(
-                    -k0_5,
-                    t276,
-                    T::fma(
-                        -k0_5,
-                        t423,
-                        T::fma(
-                            -k0_5,
-                            t411,
-                            T::fma(
-                                -k0_5,
-                                t373,
-                                T::fma(-k0_5, t287, t385 + t408 + t275 + t254),
-                            ),
-                        ),
-                    ),
-                ),
-                T::fma(
-                    qd4,
-                    T::fma(
-                        -k0_5,
-                        t394,
-                        T::fma(
-                            -k0_5,
-                            t323,
-                            T::fma(
-                                -k0_5,
-                                t352,
-                                T::fma(
-                                    -k0_5,
-                                    t292,
-                                    T::fma(-k0_5, t372, T::fma(-k0_5, t248, t214 + t400 + t332)),
+                                    T::fma(-k0_5, t394, T::fma(-k0_5, t310, t444 + t379 + t424)),
                                 ),
                             ),
                         ),
@@ -1961,14 +1759,14 @@ pub fn bias_forces<T: crate::Real>(
                         qd3,
                         T::fma(
                             -k0_5,
-                            t419,
+                            t446,
                             T::fma(
                                 -k0_5,
-                                t414,
+                                t459,
                                 T::fma(
                                     -k0_5,
-                                    t351,
-                                    T::fma(-k0_5, t410, T::fma(-k0_5, t230, t450 + t301)),
+                                    t393,
+                                    T::fma(-k0_5, t426, T::fma(-k0_5, t441, t448 + t282)),
                                 ),
                             ),
                         ),
@@ -1979,19 +1777,113 @@ pub fn bias_forces<T: crate::Real>(
                                 t279,
                                 T::fma(
                                     -k0_5,
-                                    t300,
+                                    t255,
                                     T::fma(
                                         -k0_5,
-                                        t322,
-                                        T::fma(-k0_5, t253, T::fma(-k0_5, t360, t270 + t354)),
+                                        t368,
+                                        T::fma(-k0_5, t347, T::fma(-k0_5, t412, t276 + t367)),
+                                    ),
+                                ),
+                            ),
+                            g0 * T::fma(t155, T::fma(-pg7, s6, pg6 * c6), pg5 * t137),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // C q̇ + G, joint 6
+    let bias_6 = T::fma(
+        k0_5 * qd6,
+        T::fma(
+            qd1,
+            t427,
+            T::fma(qd5, t166, T::fma(qd4 * s5, t362, T::fma(qd3, t345, qd2 * t372))),
+        ),
+        T::fma(
+            -k0_5 * qd1,
+            t458,
+            T::fma(
+                qd5,
+                T::fma(
+                    -k0_5,
+                    t416,
+                    T::fma(
+                        -k0_5,
+                        t332,
+                        T::fma(
+                            -k0_5,
+                            t169,
+                            T::fma(
+                                -k0_5,
+                                t397,
+                                T::fma(
+                                    -k0_5,
+                                    t438,
+                                    T::fma(-k0_5, t331, t168 + t389 + t413 + t442),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    qd4,
+                    T::fma(
+                        -k0_5,
+                        t364,
+                        T::fma(
+                            -k0_5,
+                            t391,
+                            T::fma(
+                                -k0_5,
+                                t350,
+                                T::fma(
+                                    -k0_5,
+                                    t231,
+                                    T::fma(-k0_5, t369, T::fma(-k0_5, t330, t225 + t454 + t376)),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        qd3,
+                        T::fma(
+                            -k0_5,
+                            t250,
+                            T::fma(
+                                -k0_5,
+                                t346,
+                                T::fma(
+                                    -k0_5,
+                                    t298,
+                                    T::fma(
+                                        -k0_5,
+                                        t439,
+                                        T::fma(-k0_5, t230, T::fma(-k0_5, t437, t318 + t281)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        T::fma(
+                            qd2,
+                            T::fma(
+                                -k0_5,
+                                t249,
+                                T::fma(
+                                    -k0_5,
+                                    t415,
+                                    T::fma(
+                                        -k0_5,
+                                        t373,
+                                        T::fma(-k0_5, t304, T::fma(-k0_5, t349, t325 + t226)),
                                     ),
                                 ),
                             ),
                             g0
                                 * T::fma(
                                     pg7,
-                                    T::fma(c3, t79, -t96),
-                                    pg6 * T::fma(c3, t73, -t97),
+                                    T::fma(c3, t64, -t65),
+                                    pg6 * T::fma(c3, t57, -t88),
                                 ),
                         ),
                     ),

@@ -153,12 +153,12 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t10 = s2 * s3;
     let t11 = c2 * s3;
     let t12 = p12 * t3;
-    let t13 = s4 * s5;
-    let t14 = -k2 * p41;
-    let t15 = p5 * c6;
-    let t16 = p5 * s4;
-    let t17 = p5 * s6;
-    let t18 = p1 * s2;
+    let t13 = -p21 * c6;
+    let t14 = p5 * c6;
+    let t15 = p5 * s6;
+    let t16 = p1 * s2;
+    let t17 = -k2 * p41;
+    let t18 = p5 * s4;
     let t19 = -k0_5 * p36;
     let t20 = -k0_5 * p37;
     let t21 = k0_5 * p37;
@@ -171,36 +171,36 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t28 = p5 * c4;
     let t29 = k0_5 * p36;
     let t30 = t23 + t27;
-    let t31 = -p21 * c6;
-    let t32 = t24 + t26;
-    let t33 = c6 * p14;
+    let t31 = t24 + t26;
+    let t32 = c6 * p14;
+    let t33 = s4 * s5;
     let t34 = c4 * c3;
     let t35 = c2 * qd1;
     let t36 = s6 * p11;
     let t37 = c5 * p13;
     let t38 = s5 * t34;
-    let t39 = p15 * t13;
-    let t40 = k4 * t33;
-    let t41 = c3 * (t36 - p48);
-    let t42 = k2 * t33;
-    let t43 = T::fma(k2, t36, k2 * p40);
-    let t44 = s5 * t43;
-    let t45 = -k2 * t33;
+    let t39 = p15 * t33;
+    let t40 = -k2 * t32;
+    let t41 = k2 * t32;
+    let t42 = k4 * t32;
+    let t43 = c3 * (-p48 + t36);
+    let t44 = T::fma(k2, t36, k2 * p40);
+    let t45 = s5 * t44;
     let t46 = -t36 - p40;
     let t47 = p40 + t36;
     let t48 = s5 * t47;
     let t49 = s5 * t46;
-    let t50 = p11 * t13;
-    let t51 = -k4 * t33;
-    let t52 = c5 * t33;
-    let t53 = c4 * t33;
-    let t54 = s5 * t33;
+    let t50 = p11 * t33;
+    let t51 = -k4 * t32;
+    let t52 = c5 * t32;
+    let t53 = c4 * t32;
+    let t54 = s5 * t32;
     let t55 = T::fma(-k2, p40, (-k2) * t36);
     let t56 = s5 * t55;
     let t57 = k0_5 * t12;
     let t58 = T::fma(k0_5, t37, p25);
     let t59 = -k0_5 * t12;
-    let t60 = t2 * t33;
+    let t60 = t2 * t32;
     let t61 = c6 * p12;
     let t62 = s5 * p15;
     let t63 = s6 * p14;
@@ -210,13 +210,13 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t67 = c6 * t62;
     let t68 = k2 * t63;
     let t69 = t68 - t61;
-    let t70 = c5 * t69;
-    let t71 = -k2 * t62;
-    let t72 = t70 + t71;
-    let t73 = s5 * t69;
-    let t74 = c6 * t69;
-    let t75 = c4 * (p34 + t74);
-    let t76 = c6 * t72;
+    let t70 = c6 * t69;
+    let t71 = s5 * t69;
+    let t72 = c5 * t69;
+    let t73 = -k2 * t62;
+    let t74 = t72 + t73;
+    let t75 = c4 * (p34 + t70);
+    let t76 = c6 * t74;
     let t77 = k2 * t61;
     let t78 = -k2 * t63;
     let t79 = t61 + t78;
@@ -242,14 +242,14 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t99 = t61 - t63 + t98;
     let t100 = c5 * t61;
     let t101 = s5 * t86;
-    let t102 = c6 * (t70 - t62);
+    let t102 = c6 * (t72 - t62);
     let t103 = c4 * (t97 - p34);
     let t104 = -k2 * t61;
     let t105 = s5 * t91;
-    let t106 = T::fma(t32, t11, t30 * t5);
-    let t107 = T::fma(t30, t11, t32 * t5);
+    let t106 = T::fma(t31, t11, t30 * t5);
+    let t107 = T::fma(t30, t11, t31 * t5);
     let t108 = t37 + t85 + t49;
-    let t109 = -t37 + t76 + t44;
+    let t109 = -t37 + t76 + t45;
     let t110 = t37 + t96 + t56;
     let t111 = c5 * t110;
     let t112 = s4 * T::fma(-k0_5, p34, t111 + t97);
@@ -264,62 +264,62 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t121 = s6 * t116;
     let t122 = c5 * t114;
     let t123 = -k2 * t114;
-    let t124 = t117 - t36;
-    let t125 = T::fma(k2, t115, t40);
-    let t126 = t115 + t42;
-    let t127 = s5 * t126;
-    let t128 = -t115 + t45;
-    let t129 = s5 * t128;
-    let t130 = T::fma(c6, t126, p33);
-    let t131 = s4 * t130;
-    let t132 = p40 + t36 - t117;
-    let t133 = T::fma(s5, t132, -p25);
-    let t134 = t40 + t115;
-    let t135 = s4 * t134;
-    let t136 = -t115 + t51;
+    let t124 = -t115 + t40;
+    let t125 = s5 * t124;
+    let t126 = t36 - t117;
+    let t127 = c6 * T::fma(c5, t124, -t114);
+    let t128 = t117 - t36;
+    let t129 = t115 + t41;
+    let t130 = T::fma(k2, t115, t42);
+    let t131 = s5 * t129;
+    let t132 = T::fma(c6, t129, p33);
+    let t133 = s4 * t132;
+    let t134 = p40 + t36 - t117;
+    let t135 = T::fma(s5, t134, -p25);
+    let t136 = t115 + t42;
     let t137 = s4 * t136;
-    let t138 = c6 * T::fma(c5, t128, -t114);
-    let t139 = c6 * T::fma(c5, t126, t114);
-    let t140 = T::fma(k1 + t2, t33, t122);
-    let t141 = T::fma(c5, t134, t114);
-    let t142 = T::fma(-k0_5, t115, t45);
-    let t143 = s6 * t142;
-    let t144 = t143 + t57 + t20;
-    let t145 = c5 * t144;
-    let t146 = s5 * t124;
-    let t147 = t145 + t146;
-    let t148 = t143 + t57 + t21;
-    let t149 = T::fma(k0_5, t115, t42);
-    let t150 = s5 * t149;
-    let t151 = t117 - t36 - p40;
-    let t152 = s6 * t149;
-    let t153 = t20 + t152 + t59;
-    let t154 = T::fma(-k2, t115, t51);
-    let t155 = s4 * T::fma(c6, t128, -p33);
-    let t156 = t21 + t152 + t59;
-    let t157 = s5 * t156;
-    let t158 = -t115 - t33;
-    let t159 = t115 + t33;
-    let t160 = T::fma(s5, t151, p25);
-    let t161 = t36 - t117;
-    let t162 = T::fma(s5, t161, c5 * t156);
-    let t163 = T::fma(c5, t161, s5 * t144);
-    let t164 = T::fma(c5, t124, t157);
+    let t138 = -t115 + t51;
+    let t139 = s4 * t138;
+    let t140 = c6 * T::fma(c5, t129, t114);
+    let t141 = T::fma(k1 + t2, t32, t122);
+    let t142 = T::fma(c5, t136, t114);
+    let t143 = T::fma(-k0_5, t115, t40);
+    let t144 = s6 * t143;
+    let t145 = t144 + t57 + t20;
+    let t146 = c5 * t145;
+    let t147 = s5 * t128;
+    let t148 = t146 + t147;
+    let t149 = t144 + t57 + t21;
+    let t150 = T::fma(k0_5, t115, t41);
+    let t151 = s5 * t150;
+    let t152 = t117 - t36 - p40;
+    let t153 = s6 * t150;
+    let t154 = t20 + t153 + t59;
+    let t155 = T::fma(-k2, t115, t51);
+    let t156 = s4 * T::fma(c6, t124, -p33);
+    let t157 = t21 + t153 + t59;
+    let t158 = s5 * t157;
+    let t159 = -t115 - t32;
+    let t160 = t115 + t32;
+    let t161 = T::fma(s5, t152, p25);
+    let t162 = T::fma(c5, t157, s5 * t126);
+    let t163 = T::fma(s5, t145, c5 * t126);
+    let t164 = T::fma(c5, t128, t158);
     let t165 = T::fma(s6, t91, t118);
     let t166 = s4 * t165;
     let t167 = c4 * t165;
     let t168 = T::fma(s6, t86, -t118);
     let t169 = c4 * t168;
-    let t170 = T::fma(c4, t88, -p5 + t135);
-    let t171 = T::fma(t2, t132, s5 * t108);
-    let t172 = T::fma(t2, t151, s5 * t113);
+    let t170 = T::fma(c4, t88, -p5 + t137);
+    let t171 = T::fma(t2, t134, s5 * t108);
+    let t172 = T::fma(t2, t152, s5 * t113);
     let t173 = s3 * t172;
-    let t174 = T::fma(c4, t93, p5 + t137);
+    let t174 = T::fma(c4, t93, p5 + t139);
     let t175 = T::fma(c4, t114 + t52, p6 + t90);
-    let t176 = T::fma(c6, T::fma(-k1 + t2, t33, t122), s6 * (-t61 + t63 + t98));
+    let t176 = T::fma(c6, T::fma(-k1 + t2, t32, t122), s6 * (-t61 + t63 + t98));
     let t177 = T::fma(s3, t163, c3 * T::fma(c4, t162, t166));
-    let t178 = T::fma(s4, t147, t167);
-    let t179 = T::fma(s3, t164, c3 * T::fma(s4, t168, c4 * t147));
+    let t178 = T::fma(s4, t148, t167);
+    let t179 = T::fma(s3, t164, c3 * T::fma(s4, t168, c4 * t148));
     let t180 = T::fma(s4, t162, t169);
     let t181 = s4 * p33;
     let t182 = s6 * p15;
@@ -328,26 +328,26 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t185 = s3 * p6;
     let t186 = c2 * qd2;
     let t187 = s2 * p16;
-    let t188 = t13 * T::fma(t30, t9, t30 * t10);
-    let t189 = -t187 - p23;
-    let t190 = -k2 * t184;
-    let t191 = k2 * t182;
-    let t192 = k2 * t184;
-    let t193 = p41 - t182 - t183;
-    let t194 = s4 * t193;
-    let t195 = t183 + t182 - p41;
-    let t196 = s4 * t195;
-    let t197 = p23 + t187;
-    let t198 = T::fma(s3, t197, p5);
-    let t199 = s4 * T::fma(s5, t195, p42);
-    let t200 = p41 - t182;
-    let t201 = s5 * t200;
-    let t202 = t182 - p41;
+    let t188 = t33 * T::fma(t30, t9, t30 * t10);
+    let t189 = t183 + t182 - p41;
+    let t190 = s4 * t189;
+    let t191 = t182 - p41;
+    let t192 = s5 * t191;
+    let t193 = k2 * t182;
+    let t194 = -t187 - p23;
+    let t195 = -k2 * t184;
+    let t196 = k2 * t184;
+    let t197 = p41 - t182 - t183;
+    let t198 = s4 * t197;
+    let t199 = p23 + t187;
+    let t200 = T::fma(s3, t199, p5);
+    let t201 = s4 * T::fma(s5, t189, p42);
+    let t202 = p41 - t182;
     let t203 = s5 * t202;
     let t204 = -k2 * t182;
-    let t205 = s4 * T::fma(s5, t193, -p42);
-    let t206 = T::fma(s3, t189, -p5);
-    let t207 = -t187 - p23 - t7;
+    let t205 = s4 * T::fma(s5, t197, -p42);
+    let t206 = T::fma(s3, t194, -p5);
+    let t207 = -t7 - t187 - p23;
     let t208 = c6 * t207;
     let t209 = s6 * p22;
     let t210 = s5 * p13;
@@ -357,79 +357,79 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t214 = c2 * p49;
     let t215 = c6 * p6;
     let t216 = c3 * p15;
-    let t217 = t13 * T::fma(t32, t9, t32 * t10);
+    let t217 = t33 * T::fma(t31, t9, t31 * t10);
     let t218 = k2 * t211;
-    let t219 = -k2 * t211;
-    let t220 = p22 + t219;
-    let t221 = p24 + t213;
-    let t222 = p22 - t211;
-    let t223 = t218 - p22;
-    let t224 = s6 * t223;
-    let t225 = t211 - p22;
-    let t226 = s6 * t222;
-    let t227 = s5 * t222;
-    let t228 = -t213 - p24;
-    let t229 = T::fma(s3, t228, -p6);
-    let t230 = T::fma(s3, t221, p6);
-    let t231 = t215 + t17;
+    let t219 = t215 + t15;
+    let t220 = -k2 * t211;
+    let t221 = p22 + t220;
+    let t222 = p24 + t213;
+    let t223 = p22 - t211;
+    let t224 = t218 - p22;
+    let t225 = s6 * t224;
+    let t226 = t211 - p22;
+    let t227 = s6 * t223;
+    let t228 = s5 * t223;
+    let t229 = -t213 - p24;
+    let t230 = T::fma(s3, t229, -p6);
+    let t231 = T::fma(s3, t222, p6);
     let t232 = -k0_5 * t210;
-    let t233 = s6 * t220;
+    let t233 = s6 * t221;
     let t234 = k0_5 * t210;
-    let t235 = s6 * t225;
-    let t236 = s5 * t225;
-    let t237 = s6 * (p24 + t185 + t213);
-    let t238 = T::fma(p22, c3, p24 + t185 + t213);
+    let t235 = s6 * t226;
+    let t236 = s5 * t226;
+    let t237 = T::fma(p22, c3, p24 + t185 + t213);
+    let t238 = s6 * (p24 + t185 + t213);
     let t239 = s5 * p21;
     let t240 = c5 * p15;
     let t241 = s4 * p11;
     let t242 = c4 * s3;
     let t243 = s2 * p18;
     let t244 = c6 * p16;
-    let t245 = t13 * c3 * p12;
+    let t245 = t33 * c3 * p12;
     let t246 = k2 * t240;
     let t247 = t240 - p21;
     let t248 = -t243 - p32;
     let t249 = p21 - t240;
     let t250 = p32 + t243;
     let t251 = -k2 * t240;
-    let t252 = t240 + t73 - p21;
+    let t252 = t240 + t71 - p21;
     let t253 = p21 - t240 + t80;
     let t254 = c6 * t253;
     let t255 = c6 * t252;
     let t256 = c6 * (p21 + t80 + t251);
-    let t257 = c6 * (t246 + t73 - p21);
-    let t258 = -t17 - t215;
+    let t257 = c6 * (t246 + t71 - p21);
+    let t258 = -t15 - t215;
     let t259 = T::fma(
         k0_5,
         t65,
-        T::fma(s5, T::fma(c5, t55, T::fma(c6, t246 + t73, t232)), t97 + t19),
+        T::fma(s5, T::fma(c5, t55, T::fma(c6, t246 + t71, t232)), t97 + t19),
     );
     let t260 = T::fma(c6, p22 - t211 + t54, s6 * (p21 - t240 + t105));
     let t261 = T::fma(
         -k0_5,
         t65,
-        T::fma(s5, T::fma(c5, t43, T::fma(c6, t80 + t251, t234)), t74 + t29),
+        T::fma(s5, T::fma(c5, t44, T::fma(c6, t80 + t251, t234)), t70 + t29),
     );
     let t262 = T::fma(
         c6,
-        t227 + t16 - t60,
+        t228 + t18 - t60,
         T::fma(
             s6,
             t239 + t89 - t116,
-            c4 * T::fma(t124, t13, T::fma(c5, T::fma(c6, t175, s6 * t174), t167)),
+            c4 * T::fma(t128, t33, T::fma(c5, T::fma(c6, t175, s6 * t174), t167)),
         ),
     );
-    let t263 = T::fma(c4, t209 + t157 + t31, c5 * T::fma(c4, t124, s4 * t260));
-    let t264 = t210 + t254 + t224 + t192;
-    let t265 = -t210 + t190 + t255 + t233;
-    let t266 = t190 + t232 + t233 + t257;
+    let t263 = T::fma(c4, t209 + t13 + t158, c5 * T::fma(c4, t128, s4 * t260));
+    let t264 = t210 + t254 + t225 + t196;
+    let t265 = -t210 + t195 + t255 + t233;
+    let t266 = t195 + t232 + t233 + t257;
     let t267 = T::fma(
         c5,
         T::fma(-k0_5, t37, -p25),
-        T::fma(s5, t224 + t192 + t256 + t234, t19),
+        T::fma(s5, t225 + t196 + t256 + t234, t19),
     );
     let t268 = T::fma(
-        t153,
+        t154,
         t1,
         s4 * T::fma(c5, T::fma(c6, -t211 + t54, s6 * (-t240 + t105)), t183 + t182),
     );
@@ -440,27 +440,27 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t273 = s6 * p16;
     let t274 = s3 * p7;
     let t275 = c3 * p21;
-    let t276 = -t187 - p23 - t7 - t275;
+    let t276 = -t7 - t275 - t187 - p23;
     let t277 = c4
         * T::fma(
-            k2,
-            t269,
-            T::fma(s5, t191 + t14, T::fma(c6, T::fma(c5, t125, t120), k2 * p42)),
+            s5,
+            t193 + t17,
+            T::fma(c6, T::fma(c5, t130, t120), T::fma(k2, t269, k2 * p42)),
         );
-    let t278 = t269 + t139 + t203;
-    let t279 = -t269 + t138 + t201;
-    let t280 = T::fma(k2, t54, p22 + t219);
+    let t278 = t269 + t192 + t140;
+    let t279 = -t269 + t127 + t203;
+    let t280 = T::fma(k2, t54, p22 + t220);
     let t281 = t211 - p22 - t54;
     let t282 = T::fma(-k2, t54, t218 - p22);
-    let t283 = T::fma(c4, p42 + t269 + t139 + t203, t215 + t17);
+    let t283 = T::fma(c4, p42 + t269 + t192 + t140, t215 + t15);
     let t284 = T::fma(
         c3,
-        T::fma(t153, t0, t166),
-        s5 * T::fma(s3, t148, s4 * T::fma(c6, t238, s6 * (p23 + t7 + t275 + t187))),
+        T::fma(t154, t0, t166),
+        s5 * T::fma(s3, t149, s4 * T::fma(s6, p23 + t7 + t275 + t187, c6 * t237)),
     );
-    let t285 = T::fma(c4, -t269 + t138 + t201 - p42, -t17 - t215);
+    let t285 = T::fma(c4, -t269 + t127 + t203 - p42, -t15 - t215);
     let t286 = T::fma(
-        t148,
+        t149,
         t1,
         s4 * T::fma(c5, T::fma(c6, t211 - t54, s6 * (t240 + t101)), -t182 - t183),
     );
@@ -471,8 +471,8 @@ pub fn coriolis_matrix<T: crate::Real>(
             c3,
             T::fma(
                 c5,
-                T::fma(c3, t58, p32 + t243 + t274),
-                s5 * T::fma(c3, t266, t237 + t208),
+                T::fma(c3, t58, p32 + t274 + t243),
+                s5 * T::fma(c3, t266, t238 + t208),
             ),
         ),
         t173,
@@ -486,40 +486,40 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t294 = c4 * p34;
     let t295 = s6 * p6;
     let t296 = c6 * p17;
-    let t297 = c3 * p37 * t13;
-    let t298 = t15 - t295;
+    let t297 = c3 * p37 * t33;
+    let t298 = t14 - t295;
     let t299 = s5 * t298;
     let t300 = t292 + t38;
     let t301 = -k0_5 * t66;
     let t302 = k0_5 * t297;
-    let t303 = T::fma(c4, t110, t15 - t295 + t155);
+    let t303 = T::fma(c4, t110, t14 - t295 + t156);
     let t304 = T::fma(
         s5,
-        t133,
+        t135,
         T::fma(
             c5,
-            -t210 + t255 + t226 - t184,
+            -t210 + t255 + t227 - t184,
             c4
                 * T::fma(
                     c5,
-                    T::fma(t132, t0, t196 - p7),
-                    s5 * T::fma(c4, t108, t15 - t295 + t155),
+                    T::fma(t134, t0, t190 - p7),
+                    s5 * T::fma(c4, t108, t14 - t295 + t156),
                 ),
         ),
     );
-    let t305 = -t15 + t295;
+    let t305 = -t14 + t295;
     let t306 = s5 * t305;
     let t307 = t273 + t296;
     let t308 = s4 * t307;
     let t309 = -t273 - t296;
     let t310 = s4 * t309;
     let t311 = c3 * t307;
-    let t312 = T::fma(c4, t109, -t15 + t295 + t131);
+    let t312 = T::fma(c4, t109, -t14 + t295 + t133);
     let t313 = s5 * s3;
     let t314 = s6 * p17;
     let t315 = c6 * p23;
     let t316 = c5 * p7;
-    let t317 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t277 + t112, t74 + t22));
+    let t317 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t277 + t112, t70 + t22));
     let t318 = -t314 + t244;
     let t319 = s5 * t318;
     let t320 = t314 - t244;
@@ -534,8 +534,8 @@ pub fn coriolis_matrix<T: crate::Real>(
         t8,
         T::fma(
             c6,
-            T::fma(c5, T::fma(k0_5, t90, p6), c4 * T::fma(p22, s5, t33)),
-            s6 * T::fma(c5, T::fma(s4, t142, p5), c4 * (t61 + t239 - t63)),
+            T::fma(c5, T::fma(k0_5, t90, p6), c4 * T::fma(p22, s5, t32)),
+            s6 * T::fma(c5, T::fma(s4, t143, p5), c4 * (t61 + t239 - t63)),
         ),
     );
     let t328 = T::fma(c4, t320, t307 * t8);
@@ -568,15 +568,15 @@ pub fn coriolis_matrix<T: crate::Real>(
             c6
                 * T::fma(
                     s3,
-                    t159,
+                    t160,
                     T::fma(
                         c3,
-                        T::fma(T::fma(-k0_5, t61, t68), t13, -t64),
+                        T::fma(T::fma(-k0_5, t61, t68), t33, -t64),
                         c5
                             * T::fma(
                                 s3,
-                                T::fma(c5, t158, -t114),
-                                T::fma(s5, t158, t211) * t34,
+                                T::fma(c5, t159, -t114),
+                                T::fma(s5, t159, t211) * t34,
                             ),
                     ),
                 ),
@@ -589,15 +589,15 @@ pub fn coriolis_matrix<T: crate::Real>(
             c6,
             T::fma(
                 s3,
-                t158,
+                t159,
                 T::fma(
                     c3,
-                    T::fma(T::fma(k0_5, t61, t78), t13, t64),
+                    T::fma(T::fma(k0_5, t61, t78), t33, t64),
                     c5
                         * T::fma(
                             s3,
-                            T::fma(c5, t159, t114),
-                            T::fma(s5, t159, -t211) * t34,
+                            T::fma(c5, t160, t114),
+                            T::fma(s5, t160, -t211) * t34,
                         ),
                 ),
             ),
@@ -626,19 +626,19 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t358 = t315 - t351 + t322;
     let t359 = T::fma(
         c5,
-        T::fma(c5, t132, c4 * T::fma(s3, t248, -p7)),
+        T::fma(c5, t134, c4 * T::fma(s3, t248, -p7)),
         T::fma(
             s5,
-            T::fma(c4, T::fma(s3, t358, t15 - t295), t37 + t85 + t49),
+            T::fma(c4, T::fma(s3, t358, t14 - t295), t37 + t85 + t49),
             c3
                 * T::fma(
                     s5,
                     T::fma(
                         c3,
-                        t133,
+                        t135,
                         T::fma(
                             s3,
-                            t196 - p7,
+                            t190 - p7,
                             T::fma(
                                 c4,
                                 T::fma(
@@ -648,7 +648,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         * T::fma(
                                             t47,
                                             t1,
-                                            T::fma(c6, T::fma(s4, t126, -p5 - t83), t181 + t295),
+                                            T::fma(c6, T::fma(s4, t129, -p5 - t83), t295 + t181),
                                         ),
                                 ),
                                 -t243 - p32,
@@ -663,9 +663,9 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 T::fma(
                                     s5,
                                     T::fma(k4, p40, k4 * t36),
-                                    T::fma(c6, T::fma(-k4, t62, t70), -t37 - p25),
+                                    T::fma(c6, T::fma(-k4, t62, t72), -t37 - p25),
                                 ),
-                                -t15 + t295 + t131,
+                                -t14 + t295 + t133,
                             ),
                             T::fma(
                                 c3,
@@ -673,10 +673,10 @@ pub fn coriolis_matrix<T: crate::Real>(
                                     c4,
                                     T::fma(
                                         c4,
-                                        T::fma(c5, t46, T::fma(c6, t240 + t73, -t210)),
-                                        p7 + t194,
+                                        T::fma(c5, t46, T::fma(c6, t240 + t71, -t210)),
+                                        p7 + t198,
                                     ),
-                                    -t210 + t255 + t226 - t184,
+                                    -t210 + t255 + t227 - t184,
                                 ),
                                 t351 + t321 - t315,
                             ),
@@ -687,7 +687,7 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t360 = s4 * p42;
     let t361 = s5 * p6;
     let t362 = c5 * p41;
-    let t363 = T::fma(c6, -t115 + t45 + t16, -t121 - p33);
+    let t363 = T::fma(c6, -t115 + t40 + t18, -t121 - p33);
     let t364 = s4 * qd4;
     let t365 = s5 * p7;
     let t366 = -t114 - t52;
@@ -696,10 +696,10 @@ pub fn coriolis_matrix<T: crate::Real>(
         c6,
         T::fma(
             s3,
-            t33,
+            t32,
             T::fma(
                 s4,
-                T::fma(c3, -p21 + t301, -t187 - p23 - t7),
+                T::fma(c3, -p21 + t301, -t7 - t187 - p23),
                 c5
                     * T::fma(
                         s4,
@@ -718,7 +718,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                     t34,
                     T::fma(
                         s4,
-                        T::fma(c3, p22 + t150, p24 + t185 + t213),
+                        T::fma(c3, p22 + t151, p24 + t185 + t213),
                         c5
                             * T::fma(
                                 -c3,
@@ -726,7 +726,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 T::fma(
                                     s3,
                                     t88,
-                                    c4 * T::fma(c3, -p21 + t101, -t187 - p23 - t7),
+                                    c4 * T::fma(c3, -p21 + t101, -t7 - t187 - p23),
                                 ),
                             ),
                     ),
@@ -738,16 +738,16 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t369 = T::fma(c4, t366, -t90 - p6);
     let t370 = T::fma(
         c6,
-        T::fma(s4, t198, T::fma(c5, T::fma(c4, t230, t114 + t52), -t33)),
+        T::fma(s4, t200, T::fma(c5, T::fma(c4, t231, t114 + t52), -t32)),
         T::fma(
             s6,
-            T::fma(s4, t229, T::fma(c5, T::fma(c4, t198, t62 + t92), -t61 + t63)),
+            T::fma(s4, t230, T::fma(c5, T::fma(c4, t200, t62 + t92), -t61 + t63)),
             c3
                 * T::fma(
                     c6,
                     T::fma(
                         s5,
-                        t221,
+                        t222,
                         T::fma(
                             s3,
                             T::fma(
@@ -758,15 +758,15 @@ pub fn coriolis_matrix<T: crate::Real>(
                             c3
                                 * T::fma(
                                     k2 - t2,
-                                    t33,
-                                    T::fma(c4, T::fma(c5, t369, -t39 - t53), t227 - t16),
+                                    t32,
+                                    T::fma(c4, T::fma(c5, t369, -t39 - t53), t228 - t18),
                                 ),
                         ),
                     ),
                     s6
                         * T::fma(
                             s5,
-                            t197,
+                            t199,
                             T::fma(
                                 s3,
                                 T::fma(
@@ -774,7 +774,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                     T::fma(c4, t249, t241),
                                     T::fma(
                                         s5,
-                                        T::fma(c4, T::fma(c5, t77 + t78, t62), p5 + t137),
+                                        T::fma(c4, T::fma(c5, t77 + t78, t62), p5 + t139),
                                         -t350,
                                     ),
                                 ),
@@ -798,8 +798,8 @@ pub fn coriolis_matrix<T: crate::Real>(
         c3
             * T::fma(
                 c4,
-                T::fma(c4, T::fma(c6, t373, s6 * t141), s4 * T::fma(c6, t140, s6 * t99)),
-                t145 + t146,
+                T::fma(c4, T::fma(c6, t373, s6 * t142), s4 * T::fma(c6, t141, s6 * t99)),
+                t146 + t147,
             ),
     );
     let t375 = T::fma(c5, t320, -t372);
@@ -820,12 +820,12 @@ pub fn coriolis_matrix<T: crate::Real>(
     let t386 = T::fma(
         s2,
         T::fma(-k0_5, p3, t293),
-        c2 * T::fma(k0_5, p28, t380 + t346 - t18 - t214),
+        c2 * T::fma(k0_5, p28, -t16 + t380 + t346 - t214),
     );
     let t387 = s5 * p25;
     let t388 = s5 * p33;
-    let t389 = T::fma(c5, t202, T::fma(c6, t211 + t129, -t388));
-    let t390 = T::fma(c4, T::fma(c5, t200, T::fma(c6, t127 - t211, t388)), s4 * t171);
+    let t389 = T::fma(c5, t191, T::fma(c6, t211 + t125, -t388));
+    let t390 = T::fma(c4, T::fma(c5, t202, T::fma(c6, t131 - t211, t388)), s4 * t171);
     let t391 = T::fma(t259, t212, c4 * T::fma(s3, t278, c3 * t390));
     let t392 = T::fma(
         t267,
@@ -836,13 +836,13 @@ pub fn coriolis_matrix<T: crate::Real>(
                 t339,
                 T::fma(
                     s5,
-                    T::fma(c6, t115 + t42 - t16, p33 + t121),
+                    T::fma(c6, t115 + t41 - t18, p33 + t121),
                     c4 * T::fma(c4, t389, s4 * t172),
                 ),
             ),
     );
-    let t393 = T::fma(s6, t249, T::fma(c6, p22 + t127 - t211, p43 + t362 + t388));
-    let t394 = T::fma(s6, t247, T::fma(c6, t211 - p22 + t129, -t388 - t362 - p43));
+    let t393 = T::fma(s6, t249, T::fma(c6, p22 + t131 - t211, p43 + t362 + t388));
+    let t394 = T::fma(s6, t247, T::fma(c6, t211 + t125 - p22, -t388 - t362 - p43));
     let t395 = s4 * t394;
     let t396 = c3 * t394;
     let t397 = s4 * t393;
@@ -853,7 +853,7 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     let t399 = T::fma(
         c4,
-        t231,
+        t219,
         T::fma(
             s4,
             T::fma(c5, t298, t365),
@@ -874,7 +874,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 p48 - t36 + t82,
                                 T::fma(
                                     c3,
-                                    -t365 + t75 + t199,
+                                    -t365 + t75 + t201,
                                     c5 * T::fma(s3, t264, c3 * t312),
                                 ),
                             ),
@@ -894,7 +894,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                 t117,
                 T::fma(
                     c5,
-                    T::fma(c6, p21 + t66, T::fma(s6, t282, t210 + t192)),
+                    T::fma(c6, p21 + t66, T::fma(s6, t282, t210 + t196)),
                     p48 + t387 - t36,
                 ),
             ),
@@ -909,8 +909,12 @@ pub fn coriolis_matrix<T: crate::Real>(
                     T::fma(k0_5, t294, -t365),
                     T::fma(
                         c5,
-                        T::fma(s6, t120 + t272, T::fma(c6, t70 + t71 - t28, t401 - t37)),
-                        s4 * (t215 + t17 + t277 + t112),
+                        T::fma(
+                            s6,
+                            t120 + t272,
+                            T::fma(c6, t72 + t73 - t28, -t37 + t401),
+                        ),
+                        s4 * (t215 + t15 + t277 + t112),
                     ),
                 ),
             ),
@@ -924,8 +928,8 @@ pub fn coriolis_matrix<T: crate::Real>(
                 t117,
                 T::fma(
                     c5,
-                    T::fma(c6, -p21 - t66, T::fma(s6, t280, -t210 + t190)),
-                    t36 - p48 - t387,
+                    T::fma(c6, -p21 - t66, T::fma(s6, t280, -t210 + t195)),
+                    -p48 + t36 - t387,
                 ),
             ),
             t397,
@@ -942,18 +946,18 @@ pub fn coriolis_matrix<T: crate::Real>(
                         T::fma(
                             c4,
                             T::fma(
-                                -k2,
-                                p42,
+                                s5,
+                                t6 + t204,
                                 T::fma(
-                                    s5,
-                                    t6 + t204,
-                                    T::fma(c6, T::fma(c5, t154, t123), (-k2) * t269),
+                                    c6,
+                                    T::fma(c5, t155, t123),
+                                    T::fma(-k2, t269, (-k2) * p42),
                                 ),
                             ),
                             T::fma(
                                 s4,
-                                T::fma(k0_5, p34, T::fma(c5, t109, t74)),
-                                -t17 - t215,
+                                T::fma(k0_5, p34, T::fma(c5, t109, t70)),
+                                -t15 - t215,
                             ),
                         ),
                         t22,
@@ -966,8 +970,8 @@ pub fn coriolis_matrix<T: crate::Real>(
         c5,
         T::fma(
             c3,
-            t148,
-            s4 * T::fma(c3, t231, s3 * T::fma(c6, t281, s6 * (t240 - p21 + t101))),
+            t149,
+            s4 * T::fma(c3, t219, s3 * T::fma(c6, t281, s6 * (t240 - p21 + t101))),
         ),
         c4
             * T::fma(
@@ -978,27 +982,27 @@ pub fn coriolis_matrix<T: crate::Real>(
                     T::fma(
                         c6,
                         T::fma(k0_5, t66, p21 - t240),
-                        s6 * T::fma(s5, t142, t211 - p22),
+                        s6 * T::fma(s5, t143, t211 - p22),
                     ),
                 ),
                 c3
                     * T::fma(
                         c6,
-                        T::fma(c4, t373, T::fma(s4, t140, -p5)),
-                        s6 * T::fma(c4, t141, T::fma(s4, t99, p6)),
+                        T::fma(c4, t373, T::fma(s4, t141, -p5)),
+                        s6 * T::fma(c4, t142, T::fma(s4, t99, p6)),
                     ),
             ),
     );
     let t407 = T::fma(
         c5,
-        T::fma(c3, t153, s4 * T::fma(c3, t258, s3 * t260)),
+        T::fma(c3, t154, s4 * T::fma(c3, t258, s3 * t260)),
         c4
             * T::fma(
                 s3,
                 T::fma(
                     k0_5,
                     t405,
-                    T::fma(c6, t240 - p21 + t301, s6 * (p22 - t211 + t150)),
+                    T::fma(c6, t240 - p21 + t301, s6 * (p22 - t211 + t151)),
                 ),
                 c3
                     * T::fma(
@@ -1006,12 +1010,12 @@ pub fn coriolis_matrix<T: crate::Real>(
                         T::fma(
                             c4,
                             t62 + t100,
-                            T::fma(s4, T::fma(-k1 - t2, t33, -t122), p5),
+                            T::fma(s4, T::fma(-k1 - t2, t32, -t122), p5),
                         ),
                         s6
                             * T::fma(
                                 c4,
-                                T::fma(c5, t136, -t114),
+                                T::fma(c5, t138, -t114),
                                 T::fma(s4, -t61 + t63 + t89, -p6),
                             ),
                     ),
@@ -1037,7 +1041,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                         T::fma(
                             c4,
                             T::fma(c5, t264, p48 - t36 + t82),
-                            -t316 + t395 + t299 - p27,
+                            t299 + t395 - t316 - p27,
                         ),
                         -t353,
                     ),
@@ -1059,7 +1063,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                             T::fma(
                                 c6,
                                 T::fma(k2, t239, T::fma(-k4, t63, t77)),
-                                T::fma(c5, T::fma(-k2, p25, -t37 + t76 + t44), -p30),
+                                T::fma(c5, T::fma(-k2, p25, -t37 + t76 + t45), -p30),
                             ),
                         ),
                         T::fma(
@@ -1078,22 +1082,22 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         s5,
                                         T::fma(
                                             s3,
-                                            T::fma(-k2, p7, s4 * T::fma(k2, t183, t191 + t14)),
+                                            T::fma(-k2, p7, s4 * T::fma(k2, t183, t193 + t17)),
                                             t355 - t243 - p32,
                                         ),
                                         T::fma(
                                             c5,
                                             T::fma(
                                                 c3,
-                                                -t210 + t190,
+                                                -t210 + t195,
                                                 T::fma(
                                                     s3,
-                                                    T::fma(k2, t181, c4 * (t401 - t37)),
+                                                    T::fma(k2, t181, c4 * (-t37 + t401)),
                                                     T::fma(
                                                         s6,
                                                         T::fma(
                                                             c3,
-                                                            t220,
+                                                            t221,
                                                             T::fma(s3, T::fma(k2, t410, k2 * p6), p24 + t213),
                                                         ),
                                                         c6
@@ -1102,14 +1106,14 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                                 t252,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(-k2, p5, T::fma(s4, t125, c4 * t72)),
+                                                                    T::fma(-k2, p5, T::fma(s4, t130, c4 * t74)),
                                                                     -t187 - p23,
                                                                 ),
                                                             ),
                                                     ),
                                                 ),
                                             ),
-                                            t41,
+                                            t43,
                                         ),
                                     ),
                                 ),
@@ -1153,7 +1157,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 s4,
                                 T::fma(
                                     c5,
-                                    t210 + t224 + t192 + t256,
+                                    t210 + t225 + t196 + t256,
                                     p48 + t117 + t387 - t36,
                                 ),
                                 -p44,
@@ -1168,7 +1172,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                     t363,
                                     T::fma(
                                         c4,
-                                        T::fma(s4, t111 + t97 - p34, t215 + t17 + t277),
+                                        T::fma(s4, t111 + t97 - p34, t215 + t15 + t277),
                                         -p50,
                                     ),
                                 ),
@@ -1198,7 +1202,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                             * T::fma(
                                 s5,
                                 t355 - t243 - p32 - t274,
-                                T::fma(c5, T::fma(c3, t265, t237 + t208), t41),
+                                T::fma(c5, T::fma(c3, t265, t238 + t208), t43),
                             ),
                     ),
                     qd1 * t399,
@@ -1216,14 +1220,14 @@ pub fn coriolis_matrix<T: crate::Real>(
                 s5,
                 T::fma(
                     s3,
-                    t195,
-                    T::fma(t130, t34, s4 * T::fma(-p25, c3, -t243 - p32 - t274)),
+                    t189,
+                    T::fma(t132, t34, s4 * T::fma(-p25, c3, -t243 - p32 - t274)),
                 ),
                 c5
                     * T::fma(
                         s3,
-                        t130,
-                        T::fma(t193, t34, s4 * T::fma(c6, t276, s6 * t238)),
+                        t132,
+                        T::fma(t197, t34, s4 * T::fma(c6, t276, s6 * t237)),
                     ),
             ),
             T::fma(qd4, t287, T::fma(qd3, t391, qd1 * t359)),
@@ -1242,7 +1246,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                     t114,
                     T::fma(
                         c4,
-                        T::fma(c3, t225, -t213 - p24 - t185),
+                        T::fma(c3, t226, -t213 - p24 - t185),
                         s4 * T::fma(c5, t276, t216),
                     ),
                 ),
@@ -1252,8 +1256,8 @@ pub fn coriolis_matrix<T: crate::Real>(
                         t62,
                         T::fma(
                             c4,
-                            T::fma(c3, t247, -t187 - p23 - t7),
-                            s4 * T::fma(-p11, c3, c5 * t238),
+                            T::fma(c3, t247, -t7 - t187 - p23),
+                            s4 * T::fma(-p11, c3, c5 * t237),
                         ),
                     ),
             ),
@@ -1274,7 +1278,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                     * T::fma(
                         s2,
                         T::fma(k0_5, p3, -t293),
-                        c2 * T::fma(-k0_5, p28, t18 + t214 + t382 + t347),
+                        c2 * T::fma(-k0_5, p28, t214 + t16 + t382 + t347),
                     ),
             ),
         ),
@@ -1387,7 +1391,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         s3,
                                         T::fma(
                                             c4,
-                                            T::fma(c5, t265, t36 - p48 + t356),
+                                            T::fma(c5, t265, -p48 + t36 + t356),
                                             p27 + t316 + t306 + t397,
                                         ),
                                         t353,
@@ -1401,7 +1405,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 p31,
                                 T::fma(
                                     c3,
-                                    -t316 + t299 - p27,
+                                    t299 - t316 - p27,
                                     T::fma(
                                         s3,
                                         T::fma(
@@ -1442,7 +1446,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                             c5
                                                                 * T::fma(
                                                                     c3,
-                                                                    t210 + t192,
+                                                                    t210 + t196,
                                                                     T::fma(
                                                                         s3,
                                                                         T::fma(-k2, t181, c4 * (t37 + t402)),
@@ -1450,7 +1454,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                                             s6,
                                                                             T::fma(
                                                                                 c3,
-                                                                                t223,
+                                                                                t224,
                                                                                 T::fma(s3, T::fma(-k2, t410, (-k2) * p6), -t213 - p24),
                                                                             ),
                                                                             c6
@@ -1459,7 +1463,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                                                     t253,
                                                                                     T::fma(
                                                                                         s3,
-                                                                                        T::fma(s4, t154, T::fma(c4, t95, k2 * p5)),
+                                                                                        T::fma(s4, t155, T::fma(c4, t95, k2 * p5)),
                                                                                         p23 + t187,
                                                                                     ),
                                                                                 ),
@@ -1501,7 +1505,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                     qd4,
                     T::fma(
                         c4,
-                        T::fma(c5, -t210 + t190 + t233 + t257, t36 - t117 - p48 - t387),
+                        T::fma(c5, -t210 + t195 + t233 + t257, -p48 + t36 - t117 - t387),
                         t397,
                     ),
                     T::fma(qd3, t367, qd1 * t403),
@@ -1518,11 +1522,7 @@ pub fn coriolis_matrix<T: crate::Real>(
             t364,
             T::fma(
                 qd5,
-                T::fma(
-                    c4,
-                    T::fma(c5, t209 + t31, -t387),
-                    T::fma(s4, t389, -t316 + t299),
-                ),
+                T::fma(c4, T::fma(c5, t209 + t13, -t387), T::fma(s4, t389, t299 - t316)),
                 T::fma(qd3, t304, qd1 * t398),
             ),
         ),
@@ -1532,7 +1532,7 @@ pub fn coriolis_matrix<T: crate::Real>(
         qd6,
         T::fma(
             c6,
-            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t222, p5 * s5)),
+            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t223, p5 * s5)),
             s6 * T::fma(c4, T::fma(p22, c5, -p11), T::fma(s4, t249, -t361)),
         ),
         T::fma(qd5, t327, T::fma(qd4, t263, T::fma(qd3, t262, qd1 * t406))),
@@ -1571,7 +1571,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                             s4
                                                 * T::fma(
                                                     s3,
-                                                    t36 - p48 + t356,
+                                                    -p48 + t36 + t356,
                                                     T::fma(
                                                         c3,
                                                         t365 + t103 + t205,
@@ -1617,7 +1617,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                 t289,
                 T::fma(
                     qd3,
-                    T::fma(c4, t285, s4 * T::fma(c5, t312, -t365 + t75 + t199)),
+                    T::fma(c4, t285, s4 * T::fma(c5, t312, -t365 + t75 + t201)),
                     qd1 * t404,
                 ),
             ),
@@ -1627,7 +1627,7 @@ pub fn coriolis_matrix<T: crate::Real>(
     let c44 = T::fma(qd6, t176, qd5 * t171);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
     let c45 = T::fma(
-        t153,
+        t154,
         t409,
         T::fma(
             t106,
@@ -1637,9 +1637,9 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
     let c46 = T::fma(
-        t183 + t182,
-        t409,
-        T::fma(qd5 * s5, t153, T::fma(qd4, t176, T::fma(qd3, t268, qd1 * t341))),
+        qd5 * s5,
+        t154,
+        T::fma(qd4, t176, T::fma(qd3, t268, T::fma(qd1, t341, (t183 + t182) * t409))),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = T::fma(
@@ -1657,12 +1657,12 @@ pub fn coriolis_matrix<T: crate::Real>(
                     qd1
                         * T::fma(
                             c5,
-                            T::fma(c4, T::fma(s3, t250, p7), c5 * t151),
+                            T::fma(c4, T::fma(s3, t250, p7), c5 * t152),
                             T::fma(
                                 s5,
                                 T::fma(
                                     c4,
-                                    T::fma(s3, t357, -t15 + t295),
+                                    T::fma(s3, t357, -t14 + t295),
                                     -t37 + t48 + t102,
                                 ),
                                 c3
@@ -1670,20 +1670,20 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         s5,
                                         T::fma(
                                             c3,
-                                            t160,
+                                            t161,
                                             T::fma(
                                                 s3,
-                                                p7 + t194,
+                                                p7 + t198,
                                                 T::fma(
                                                     c4,
                                                     T::fma(
                                                         s3,
-                                                        T::fma(c6, t73 - p21, -t210 + t209),
+                                                        T::fma(c6, t71 - p21, t209 - t210),
                                                         c3
                                                             * T::fma(
                                                                 t46,
                                                                 t1,
-                                                                T::fma(c6, T::fma(s4, t128, p5 + t83), -t295 - t181),
+                                                                T::fma(c6, T::fma(s4, t124, p5 + t83), -t295 - t181),
                                                             ),
                                                     ),
                                                     p32 + t243,
@@ -1700,7 +1700,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                         T::fma(-k4, p40, (-k4) * t36),
                                                         T::fma(c6, T::fma(k4, t62, t84), p25 + t37),
                                                     ),
-                                                    t15 - t295 + t155,
+                                                    t14 - t295 + t156,
                                                 ),
                                                 T::fma(
                                                     c3,
@@ -1709,7 +1709,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                         T::fma(
                                                             c4,
                                                             T::fma(c5, t47, T::fma(c6, -t240 + t80, t210)),
-                                                            t196 - p7,
+                                                            t190 - p7,
                                                         ),
                                                         t210 + t184 + t254 + t235,
                                                     ),
@@ -1749,15 +1749,15 @@ pub fn coriolis_matrix<T: crate::Real>(
                 qd3,
                 T::fma(
                     s5,
-                    t160,
+                    t161,
                     T::fma(
                         c5,
                         t210 + t184 + t254 + t235,
                         c4
                             * T::fma(
                                 c5,
-                                T::fma(t151, t0, p7 + t194),
-                                s5 * T::fma(c4, t113, -t15 + t295 + t131),
+                                T::fma(t152, t0, p7 + t198),
+                                s5 * T::fma(c4, t113, -t14 + t295 + t133),
                             ),
                     ),
                 ),
@@ -1776,7 +1776,7 @@ pub fn coriolis_matrix<T: crate::Real>(
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
     let c56 = T::fma(
         qd6,
-        t124,
+        t128,
         T::fma(qd5, t165, T::fma(qd4, t164, T::fma(qd3, t178, qd1 * t177))),
     );
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
@@ -1798,13 +1798,13 @@ pub fn coriolis_matrix<T: crate::Real>(
                             T::fma(
                                 s4,
                                 t206,
-                                T::fma(c5, T::fma(c4, t229, -t114 - t52), t33),
+                                T::fma(c5, T::fma(c4, t230, -t114 - t52), t32),
                             ),
                             T::fma(
                                 s6,
                                 T::fma(
                                     s4,
-                                    t230,
+                                    t231,
                                     T::fma(c5, T::fma(c4, t206, t87 - t62), t61 - t63),
                                 ),
                                 c3
@@ -1812,7 +1812,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         c6,
                                         T::fma(
                                             s5,
-                                            t228,
+                                            t229,
                                             T::fma(
                                                 s3,
                                                 T::fma(
@@ -1823,15 +1823,15 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                 c3
                                                     * T::fma(
                                                         -k2 + t2,
-                                                        t33,
-                                                        T::fma(c4, T::fma(c5, t175, t39 + t53), t16 + t236),
+                                                        t32,
+                                                        T::fma(c4, T::fma(c5, t175, t39 + t53), t18 + t236),
                                                     ),
                                             ),
                                         ),
                                         s6
                                             * T::fma(
                                                 s5,
-                                                t189,
+                                                t194,
                                                 T::fma(
                                                     s3,
                                                     T::fma(
@@ -1839,7 +1839,7 @@ pub fn coriolis_matrix<T: crate::Real>(
                                                         T::fma(c4, t247, -t241),
                                                         T::fma(
                                                             s5,
-                                                            T::fma(c4, T::fma(c5, t68 + t104, -t62), -p5 + t135),
+                                                            T::fma(c4, T::fma(c5, t68 + t104, -t62), -p5 + t137),
                                                             t350,
                                                         ),
                                                     ),
@@ -1880,14 +1880,14 @@ pub fn coriolis_matrix<T: crate::Real>(
                 qd3,
                 T::fma(
                     c6,
-                    -t16 + t60 + t236,
+                    -t18 + t60 + t236,
                     T::fma(
                         s6,
                         t116 + t98 - t239,
                         c4
                             * T::fma(
-                                t161,
-                                t13,
+                                t126,
+                                t33,
                                 T::fma(c5, T::fma(c6, t369, s6 * t170), t169),
                             ),
                     ),
@@ -1902,7 +1902,7 @@ pub fn coriolis_matrix<T: crate::Real>(
         t163,
         T::fma(
             qd4,
-            T::fma(c6, T::fma(k1 - t2, t33, -t122), s6 * (t61 + t89 - t63)),
+            T::fma(c6, T::fma(k1 - t2, t32, -t122), s6 * (t61 + t89 - t63)),
             T::fma(qd3, t286, qd1 * t342),
         ),
     );

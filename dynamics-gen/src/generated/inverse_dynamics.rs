@@ -83,1282 +83,1629 @@ pub fn inverse_dynamics<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
+    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
-    let k8 = T::splat(8.0);
-    let t0 = k2 * p6;
-    let t1 = c4 * c5;
-    let t2 = k2 * p7;
-    let t3 = c4 * s5;
-    let t4 = c5 * c5;
-    let t5 = c6 * c6;
-    let t6 = k2 * t4;
-    let t7 = s5 * s5;
-    let t8 = s2 * c3;
-    let t9 = k2 * p19;
-    let t10 = k2 * p21;
-    let t11 = k2 * p22;
-    let t12 = k2 * p23;
-    let t13 = k2 * p24;
-    let t14 = k2 * p25;
-    let t15 = k2 * p32;
-    let t16 = k2 * p33;
-    let t17 = k2 * p41;
-    let t18 = k2 * p42;
-    let t19 = k2 * p48;
-    let t20 = k2 * p40;
-    let t21 = p5 * s3;
-    let t22 = s4 * c5;
-    let t23 = c2 * c3;
-    let t24 = s2 * s3;
-    let t25 = c2 * s3;
-    let t26 = k2 * p5;
-    let t27 = k2 * p22 * s5;
-    let t28 = p12 * t5;
-    let t29 = s4 * s5;
-    let t30 = T::fma(-pg7, s6, pg6 * c6);
-    let t31 = qd2 * qd2;
-    let t32 = -k2 * p21;
-    let t33 = -k2 * p23;
-    let t34 = -k4 * p41;
-    let t35 = -k2 * p25;
-    let t36 = -k2 * p32;
-    let t37 = -k2 * p48;
-    let t38 = p5 * c6;
-    let t39 = k2 * p27;
-    let t40 = -k2 * p22;
-    let t41 = -k2 * p40;
-    let t42 = -k2 * p5;
-    let t43 = -k2 * p41;
-    let t44 = -k2 * p7;
-    let t45 = -k2 * p6;
-    let t46 = -k2 * t4;
-    let t47 = p5 * s4;
-    let t48 = -k2 * p24;
-    let t49 = -k2 * p42;
-    let t50 = p5 * s6;
-    let t51 = p1 * s2;
-    let t52 = -k2 * p33;
-    let t53 = qd6 * qd6;
-    let t54 = p18 + p38;
-    let t55 = p5 * c4;
-    let t56 = p18 - p38;
-    let t57 = T::fma(-p21, c5, p15);
-    let t58 = T::fma(pg5, s5, c5 * t30);
-    let t59 = s5 * t30;
-    let t60 = -pg5 * c5;
-    let t61 = p38 - p18;
-    let t62 = c6 * p14;
-    let t63 = s5 * p15;
-    let t64 = c4 * c3;
-    let t65 = c5 * p11;
-    let t66 = s4 * p6;
-    let t67 = s6 * p12;
-    let t68 = s2 * p16;
-    let t69 = t4 * p13;
-    let t70 = s4 * t63;
-    let t71 = k2 * t65;
-    let t72 = c6 * t63;
-    let t73 = -k4 * t63;
-    let t74 = k8 * t62;
-    let t75 = T::fma(k4, t67, t74);
-    let t76 = -k2 * t68;
-    let t77 = -k4 * t65;
-    let t78 = t11 + t77;
-    let t79 = k2 * t67;
-    let t80 = k4 * t62;
-    let t81 = t79 + t80;
-    let t82 = s5 * t81;
-    let t83 = -k2 * t65;
-    let t84 = t11 + t83;
-    let t85 = k2 * t68;
-    let t86 = k4 * t65;
-    let t87 = s6 * (t40 + t86);
-    let t88 = -k2 * t67;
-    let t89 = -k4 * t62;
-    let t90 = t88 + t89;
-    let t91 = s5 * t90;
-    let t92 = s6 * t84;
-    let t93 = s4 * T::fma(c6, t81, t16);
-    let t94 = c4 * t63;
-    let t95 = k2 * t63;
-    let t96 = -k2 * t63;
-    let t97 = t74 + t79;
-    let t98 = k2 * t66;
-    let t99 = -k8 * t62;
-    let t100 = t88 + t99;
-    let t101 = s4 * t100;
-    let t102 = t12 + t85;
-    let t103 = c5 * t62;
-    let t104 = c4 * t62;
-    let t105 = s5 * t84;
-    let t106 = T::fma(s3, t102, t26);
-    let t107 = -k2 * t62;
-    let t108 = s6 * t66;
-    let t109 = t71 - p22;
-    let t110 = s6 * t109;
-    let t111 = k2 * t62;
-    let t112 = t67 + t111;
-    let t113 = s5 * t112;
-    let t114 = p22 - t65;
-    let t115 = t89 - t67;
-    let t116 = s6 * t115;
-    let t117 = t28 + t116 - p37;
-    let t118 = c5 * t117;
-    let t119 = p37 + t28 + t116;
-    let t120 = k4 * t63;
-    let t121 = s6 * (p22 + t83);
-    let t122 = t107 - t67;
-    let t123 = s5 * t122;
-    let t124 = t65 - p22;
-    let t125 = t67 + t80;
-    let t126 = s5 * t125;
-    let t127 = s6 * t78;
-    let t128 = s4 * T::fma(c6, t90, t52);
-    let t129 = -k2 * t66;
-    let t130 = c3 * (p25 + t72);
-    let t131 = T::fma(c6, t112, p33);
-    let t132 = s6 * t125;
-    let t133 = t4 * t62;
-    let t134 = s4 * t115;
-    let t135 = s4 * T::fma(c6, t122, -p33);
-    let t136 = t88 + t107;
-    let t137 = t79 + t111;
-    let t138 = s4 * t131;
-    let t139 = s6 * t124;
-    let t140 = s4 * t125;
-    let t141 = -t68 - p23;
-    let t142 = s5 * t124;
-    let t143 = T::fma(s3, t141, -p5);
-    let t144 = c6 * p12;
-    let t145 = s6 * p11;
-    let t146 = c2 * qd2;
-    let t147 = t5 * p14;
-    let t148 = s5 * t144;
-    let t149 = -k2 * t144;
-    let t150 = k2 * t145;
-    let t151 = T::fma(k4, p40, k4 * t145);
-    let t152 = s5 * t151;
-    let t153 = k4 * t144;
-    let t154 = k2 * t144;
-    let t155 = -k2 * t145;
-    let t156 = t155 + t41;
-    let t157 = t20 + t150;
-    let t158 = s5 * t157;
-    let t159 = s5 * t156;
-    let t160 = s4 * t144;
-    let t161 = T::fma(-k4, p40, (-k4) * t145);
-    let t162 = s5 * t161;
-    let t163 = -k2 * t21;
-    let t164 = c3 * (p48 - t145);
-    let t165 = p40 + t145;
-    let t166 = s5 * t165;
-    let t167 = -t68 - t21 - p23;
-    let t168 = s6 * p14;
-    let t169 = c6 * p15;
-    let t170 = c5 * p33;
-    let t171 = p11 * t29;
-    let t172 = k4 * t168;
-    let t173 = -k4 * t168;
-    let t174 = -k2 * t169;
-    let t175 = k2 * t168;
-    let t176 = -k2 * t47;
-    let t177 = -k2 * t168;
-    let t178 = -k2 * t170;
-    let t179 = k2 * t170;
-    let t180 = k2 * t169;
-    let t181 = k2 * t47;
-    let t182 = -t28 - p37 + t132;
-    let t183 = p37 - t28 + t132;
-    let t184 = s5 * t183;
-    let t185 = t169 - t145;
-    let t186 = t172 + t149;
-    let t187 = c5 * t186;
-    let t188 = s5 * t186;
-    let t189 = c6 * t186;
-    let t190 = c4 * T::fma(k2, p34, t189);
-    let t191 = t173 + t154;
-    let t192 = s5 * t191;
-    let t193 = t20 + t150 + t174;
-    let t194 = T::fma(s5, t193, t35);
-    let t195 = c5 * t191;
-    let t196 = t149 + t175;
-    let t197 = c5 * t196;
-    let t198 = t154 + t177;
-    let t199 = c5 * t198;
-    let t200 = t144 + t177;
-    let t201 = c5 * t200;
-    let t202 = c6 * t200;
-    let t203 = s5 * t200;
-    let t204 = c6 * t191;
-    let t205 = t155 + t180;
-    let t206 = s5 * t205;
-    let t207 = s5 * t196;
-    let t208 = t175 - t144;
-    let t209 = s5 * t208;
-    let t210 = c4 * (t202 - p34);
-    let t211 = c5 * t208;
-    let t212 = c6 * t208;
-    let t213 = T::fma(s6, t198, k2 * t147);
-    let t214 = s4 * t213;
-    let t215 = p36 + t212;
-    let t216 = c4 * t213;
-    let t217 = s5 * t198;
-    let t218 = c4 * (p34 + t212);
-    let t219 = t145 - t169;
-    let t220 = t169 - t145 - p40;
-    let t221 = T::fma(s5, t220, p25);
-    let t222 = t150 + t174;
-    let t223 = t144 - t168;
-    let t224 = t168 - t144;
-    let t225 = c5 * t224;
-    let t226 = T::fma(-k2, t147, s6 * t196);
-    let t227 = T::fma(s6, t224, -t147);
-    let t228 = t187 + t73;
-    let t229 = c6 * t228;
-    let t230 = c6 * (t195 + t95);
-    let t231 = t197 + t96;
-    let t232 = c5 * t231;
-    let t233 = t95 + t199;
-    let t234 = t95 + t201;
-    let t235 = c6 * t234;
-    let t236 = c5 * t233;
-    let t237 = t154 + t177 + t236;
-    let t238 = t118 + t206;
-    let t239 = c6 * (t96 + t211);
-    let t240 = c6 * (t211 - t63);
-    let t241 = T::fma(s5, t222, c5 * t183);
-    let t242 = T::fma(c5, t222, s5 * t117);
-    let t243 = T::fma(c5, t205, t184);
-    let t244 = T::fma(c5, t223, t63);
-    let t245 = c5 * t244;
-    let t246 = -t63 + t225;
-    let t247 = s5 * p11;
-    let t248 = s6 * p15;
-    let t249 = s3 * p6;
-    let t250 = s2 * p17;
-    let t251 = c3 * t29;
-    let t252 = c2 * p49;
-    let t253 = c4 * p34;
-    let t254 = k2 * t250;
-    let t255 = t13 + t254;
-    let t256 = k4 * t248;
-    let t257 = -k2 * t38;
-    let t258 = k2 * t38;
-    let t259 = -k2 * t248;
-    let t260 = k2 * t248;
-    let t261 = -k2 * t247;
-    let t262 = -k2 * t250;
-    let t263 = k2 * t247;
-    let t264 = t17 + t259;
-    let t265 = s5 * t264;
-    let t266 = t260 + t43;
-    let t267 = s5 * t266;
-    let t268 = k4 * t247;
-    let t269 = -t250 - t249 - p24;
-    let t270 = k2 * t249;
-    let t271 = -k2 * t249;
-    let t272 = p41 - t248;
-    let t273 = s5 * t272;
-    let t274 = -t250 - p24;
-    let t275 = t248 - p41;
-    let t276 = -k4 * t247;
-    let t277 = c6 * T::fma(c5, t90, t261);
-    let t278 = c6 * T::fma(c5, t81, t263);
-    let t279 = T::fma(c5, t97, t263);
-    let t280 = c6 * T::fma(c5, t122, -t247);
-    let t281 = T::fma(c3, t124, -t250 - t249 - p24);
-    let t282 = T::fma(c5, t112, t247);
-    let t283 = p37 * t251;
-    let t284 = p12 * t251;
-    let t285 = c4 * (t277 + t265 + t178 + t49);
-    let t286 = c4 * (t18 + t278 + t267 + t179);
-    let t287 = t278 + t267 + t179;
-    let t288 = c4
-        * T::fma(
-            k4,
-            p42,
-            T::fma(k4, t170, T::fma(s5, t256 + t34, c6 * T::fma(c5, t75, t268))),
-        );
-    let t289 = -t170 + t280 + t273;
-    let t290 = t277 + t265 + t178;
-    let t291 = s6 * p22;
-    let t292 = c5 * p15;
-    let t293 = s4 * p33;
-    let t294 = c6 * p11;
-    let t295 = s5 * c3;
-    let t296 = s2 * p18;
-    let t297 = c4 * s3;
-    let t298 = t22 * qd2;
-    let t299 = k2 * t292;
-    let t300 = -k2 * t296;
-    let t301 = -k2 * t292;
-    let t302 = t10 + t301;
-    let t303 = -k2 * t294;
-    let t304 = k2 * t294;
-    let t305 = k2 * t296;
-    let t306 = p21 - t292;
-    let t307 = k4 * t292;
-    let t308 = t292 - p21;
-    let t309 = k2 * t291;
-    let t310 = -k4 * t292;
-    let t311 = t299 + t188 + t32;
-    let t312 = c6 * t311;
-    let t313 = p21 + t203 - t292;
-    let t314 = c6 * t313;
-    let t315 = t294 + t248;
-    let t316 = t17 + t259 + t303;
-    let t317 = s4 * t316;
-    let t318 = t260 + t304 + t43;
-    let t319 = s4 * t318;
-    let t320 = s4 * T::fma(s5, t318, t18);
-    let t321 = s4 * T::fma(s5, t316, t49);
-    let t322 = t294 + t248 - p41;
-    let t323 = p41 - t248 - t294;
-    let t324 = s4 * t322;
-    let t325 = s4 * t323;
-    let t326 = c5 * p40;
-    let t327 = s4 * p7;
-    let t328 = c6 * p6;
-    let t329 = s5 * s3;
-    let t330 = s2 * p49;
-    let t331 = c3 * p22;
-    let t332 = c4 * p11;
-    let t333 = t29 * qd2;
-    let t334 = -k4 * t326;
-    let t335 = k4 * t326;
-    let t336 = -k2 * t326;
-    let t337 = -k2 * t50;
-    let t338 = -k2 * t328;
-    let t339 = k2 * t50;
-    let t340 = k2 * t328;
-    let t341 = t339 + t340;
-    let t342 = k2 * t326;
-    let t343 = p24 + t249 + t250 + t331;
-    let t344 = s6 * p6;
-    let t345 = c6 * p16;
-    let t346 = s5 * p7;
-    let t347 = c5 * p13;
-    let t348 = c3 * p11;
-    let t349 = -k2 * t347;
-    let t350 = k2 * t344;
-    let t351 = -k2 * t344;
-    let t352 = k2 * t347;
-    let t353 = -k2 * t346;
-    let t354 = k2 * t346;
-    let t355 = t14 + t347;
-    let t356 = s5 * (t38 - t344);
-    let t357 = t230 + t159 + t352;
-    let t358 = t349 + t229 + t152;
-    let t359 = t347 + t159 + t235;
-    let t360 = T::fma(t4, t193, s5 * t357);
-    let t361 = T::fma(c6, t195 + t120, t352 + t162);
-    let t362 = s4 * T::fma(c5, t361, -p34 + t204);
-    let t363 = T::fma(t4, t155 + t41 + t180, s5 * T::fma(c6, t187 + t96, t349 + t158));
-    let t364 = s3 * t363;
-    let t365 = c4 * t359;
-    let t366 = t158 + t239 - t347;
-    let t367 = c5 * t366;
-    let t368 = c5 * (t14 + t347 + t159 + t235);
-    let t369 = c4 * t366;
-    let t370 = -t347 + t240 + t166;
-    let t371 = s5 * (t257 + t350);
-    let t372 = t258 + t351;
-    let t373 = t344 - t38;
-    let t374 = s6 * p16;
-    let t375 = c6 * p17;
-    let t376 = s5 * p13;
-    let t377 = c5 * p7;
-    let t378 = s4 * s3;
-    let t379 = s2 * p19;
-    let t380 = c4 * p6;
-    let t381 = c3 * p15;
-    let t382 = t3 * p11;
-    let t383 = -k2 * t376;
-    let t384 = k2 * t377;
-    let t385 = k2 * t376;
-    let t386 = T::fma(k2, t375, k2 * t374);
-    let t387 = s4 * t386;
-    let t388 = t374 + t375;
-    let t389 = -t374 - t375;
-    let t390 = s4 * t388;
-    let t391 = s4 * t389;
-    let t392 = T::fma(-k2, t375, (-k2) * t374);
-    let t393 = T::fma(
+    let t0 = s4 * s6;
+    let t1 = c3 * c3;
+    let t2 = c4 * c5;
+    let t3 = s4 * c6;
+    let t4 = c4 * s5;
+    let t5 = c4 * c4;
+    let t6 = c5 * c5;
+    let t7 = k2 * t6;
+    let t8 = c3 * t6;
+    let t9 = s5 * s5;
+    let t10 = s2 * c3;
+    let t11 = s3 * s3;
+    let t12 = t1 - t11;
+    let t13 = c4 * c6;
+    let t14 = s3 * t6;
+    let t15 = p5 * s3;
+    let t16 = s4 * c5;
+    let t17 = c4 * s6;
+    let t18 = c2 * c3;
+    let t19 = s2 * s3;
+    let t20 = c2 * s3;
+    let t21 = t18 + t19;
+    let t22 = s4 * s4;
+    let t23 = p6 * c6;
+    let t24 = T::fma(k2, t1, -k2);
+    let t25 = -k2 * t1;
+    let t26 = k2 + t25;
+    let t27 = k1 - t1;
+    let t28 = -k1 + t1;
+    let t29 = k1 + t6;
+    let t30 = T::fma(t5, t29, -k2 + t6);
+    let t31 = k1 + t5;
+    let t32 = T::fma(t1, t31, -k1);
+    let t33 = -k2 * t6;
+    let t34 = -k2 + t33;
+    let t35 = T::fma(t5, t34, k4 + t33);
+    let t36 = T::fma(-k2, t5, -k2);
+    let t37 = T::fma(t1, t36, k2);
+    let t38 = k2 * p19 * s3;
+    let t39 = -k2 * p49 * c2;
+    let t40 = p1 * c2;
+    let t41 = -k1 - t6;
+    let t42 = k2 + t7;
+    let t43 = T::fma(p25, s5, p48);
+    let t44 = -k1 + t7;
+    let t45 = -t6 + t9;
+    let t46 = k1 - t5;
+    let t47 = -t6 * s6;
+    let t48 = -k1 + t5;
+    let t49 = k1 + t33;
+    let t50 = p5 * c6;
+    let t51 = p5 * s6;
+    let t52 = p5 * c3;
+    let t53 = T::fma(k2, t11, t25);
+    let t54 = s5 * c3;
+    let t55 = c6 * s3;
+    let t56 = c2 * qd1;
+    let t57 = s2 * p16;
+    let t58 = p14 * (-k2 + t7);
+    let t59 = c6 * t2;
+    let t60 = s6 * t2;
+    let t61 = t60 + t3;
+    let t62 = s3 * t54;
+    let t63 = c3 * t2;
+    let t64 = c6 * t54;
+    let t65 = s4 * t55;
+    let t66 = s6 * t54;
+    let t67 = s3 * t2;
+    let t68 = t59 - t0;
+    let t69 = s5 * t55;
+    let t70 = c4 * t54;
+    let t71 = c5 * t0;
+    let t72 = p6 * t61;
+    let t73 = T::fma(t27, t2, t62);
+    let t74 = t0 * t54;
+    let t75 = t54 + t67;
+    let t76 = T::fma(s6, t75, t65);
+    let t77 = s2 * t75;
+    let t78 = c2 * t75;
+    let t79 = T::fma(-c5, s6, c4 * t61);
+    let t80 = p21 * t68;
+    let t81 = p22 * t61;
+    let t82 = T::fma(-t44, t0, t59);
+    let t83 = k2 * p17 * t76;
+    let t84 = p16 * t68;
+    let t85 = p17 * t61;
+    let t86 = s6 * t58;
+    let t87 = s5 * s3;
+    let t88 = c5 * c3;
+    let t89 = s2 * p17;
+    let t90 = t2 * t54;
+    let t91 = p40 * t48;
+    let t92 = s3 * t88;
+    let t93 = c3 * t3;
+    let t94 = c4 * t87;
+    let t95 = t3 * t88;
+    let t96 = s6 * t87;
+    let t97 = c5 * t3;
+    let t98 = t97 + t17;
+    let t99 = p21 * t98;
+    let t100 = p15 * t98;
+    let t101 = k2 * t87;
+    let t102 = t94 - t88;
+    let t103 = s2 * t102;
+    let t104 = -k2 * t88;
+    let t105 = p22 * t98;
+    let t106 = -k2 * t87;
+    let t107 = p16 * t98;
+    let t108 = p17 * t98;
+    let t109 = p6 * t98;
+    let t110 = c5 * p13 * t46;
+    let t111 = p12 * t98;
+    let t112 = t0 * t88;
+    let t113 = t63 - t87;
+    let t114 = T::fma(s5, t113, t14);
+    let t115 = t0 * t87;
+    let t116 = c5 * t113;
+    let t117 = T::fma(s6, t113, t93);
+    let t118 = c2 * t113;
+    let t119 = t77 + t118;
+    let t120 = s2 * t113;
+    let t121 = c6 * t119;
+    let t122 = p41 * t113;
+    let t123 = s4 * s5;
+    let t124 = s6 * p17;
+    let t125 = c2 * qd2;
+    let t126 = s2 * p18;
+    let t127 = p22 * t76;
+    let t128 = p33 * t113;
+    let t129 = t22 * t88;
+    let t130 = p18 * t123;
+    let t131 = p7 * t123;
+    let t132 = T::fma(p7, s3, T::fma(p25, c3, p32 + t126));
+    let t133 = s5 * t132;
+    let t134 = c6 * p12 * (k1 - t6);
+    let t135 = k2 * t63;
+    let t136 = t13 - t71;
+    let t137 = t71 - t13;
+    let t138 = p11 * t136;
+    let t139 = T::fma(-k2, t62, t24 * t2);
+    let t140 = -k2 * t63;
+    let t141 = -k4 * t63;
+    let t142 = t55 * t123;
+    let t143 = T::fma(k2, t71, t41 * t13);
+    let t144 = p21 * t136;
+    let t145 = p17 * t136;
+    let t146 = p16 * t136;
+    let t147 = p22 * t136;
+    let t148 = p6 * t137;
+    let t149 = p12 * t137;
+    let t150 = t101 + t140;
+    let t151 = T::fma(k4, t87, t141);
+    let t152 = t87 - t63;
+    let t153 = s6 * t152;
+    let t154 = c2 * t152;
+    let t155 = s2 * t152;
+    let t156 = t155 + t78;
+    let t157 = s6 * t156;
+    let t158 = c6 * t156;
+    let t159 = T::fma(c4, t87 + t140, t88);
+    let t160 = T::fma(s2, t130 + t107 + t145 - p45, (-p46) * c2);
+    let t161 = T::fma(s4, t43, T::fma(p43, c4, t99 - p44 + t147));
+    let t162 = p13 * t152;
+    let t163 = T::fma(p17, t137, T::fma(-p38, t123, -t107));
+    let t164 = c5 * s3;
+    let t165 = s4 * c3;
+    let t166 = c6 * p16;
+    let t167 = p14 * t137;
+    let t168 = s2 * p20;
+    let t169 = t3 * t21;
+    let t170 = p40 * t113;
+    let t171 = s6 * t164;
+    let t172 = -k2 * t164;
+    let t173 = t164 + t70;
+    let t174 = p41 * t173;
+    let t175 = -k2 * t60;
+    let t176 = T::fma(c5, t173, -s3);
+    let t177 = c2 * t173;
+    let t178 = p12 * T::fma(c6, t176, -t74);
+    let t179 = p13 * t173;
+    let t180 = p11 * t173;
+    let t181 = T::fma(c6, t114, -t74);
+    let t182 = T::fma(s6, t119, t169);
+    let t183 = -t3 - t60;
+    let t184 = k2 * t170;
+    let t185 = s5 * (t166 - t124);
+    let t186 = T::fma(-p38, c5, t185);
+    let t187 = T::fma(k2, t174, (-k2) * t128);
+    let t188 = T::fma(c2, p45 - t130 - t107 - t145, (-p46) * s2);
+    let t189 = s5 * c5;
+    let t190 = t0 * c3;
+    let t191 = s6 * p11;
+    let t192 = p6 * t136;
+    let t193 = t3 * t41;
+    let t194 = t4 * p18;
+    let t195 = s6 * t189;
+    let t196 = c6 * t189;
+    let t197 = k2 * t59;
+    let t198 = t0 - t59;
+    let t199 = p5 * t198;
+    let t200 = k2 * t70;
+    let t201 = -k2 * t70;
+    let t202 = T::fma(-k4, t59, t42 * t0);
+    let t203 = k4 * t70;
+    let t204 = T::fma(c6, t152, t190);
+    let t205 = p14 * T::fma(k2, t190, c6 * t150);
+    let t206 = -t70 + t172;
+    let t207 = T::fma(c5, t206, s3);
+    let t208 = T::fma(k2, t164, t200);
+    let t209 = T::fma(c5, t208, -s3);
+    let t210 = T::fma(c4, -t164 + t201, t54);
+    let t211 = c6 * t210;
+    let t212 = t172 + t201;
+    let t213 = T::fma(c5, t212, s3);
+    let t214 = s6 * t210;
+    let t215 = -t70 - t164;
+    let t216 = T::fma(c5, t215, s3);
+    let t217 = c2 * t215;
+    let t218 = s2 * t215;
+    let t219 = T::fma(k4, t164, t203);
+    let t220 = t194 + t84 - t85;
+    let t221 = t164 + t203;
+    let t222 = p15 * t215;
+    let t223 = T::fma(-p38, t4, t85 - t84);
+    let t224 = t193 + t175;
+    let t225 = T::fma(c3, t224, t96);
+    let t226 = T::fma(c2, t102, t218);
+    let t227 = p18 * t226;
+    let t228 = T::fma(-p17, t183, -t194 - t84);
+    let t229 = t56 * t220;
+    let t230 = T::fma(k2, t167, -t111);
+    let t231 = c6 * p15;
+    let t232 = c4 * s3;
+    let t233 = s5 * p7;
+    let t234 = s4 * p18;
+    let t235 = t0 * t21;
+    let t236 = p14 * t98;
+    let t237 = p40 * t173;
+    let t238 = t21 * qd2 * t163;
+    let t239 = -t97 - t17;
+    let t240 = k2 * t97;
+    let t241 = T::fma(t29, t17, t240);
+    let t242 = p5 * t239;
+    let t243 = T::fma(k2, t17, t240);
+    let t244 = k2 * t236;
+    let t245 = t154 - t77;
+    let t246 = T::fma(k2, t237, t162);
+    let t247 = p14 * T::fma(c4, t241, t47);
+    let t248 = T::fma(-k2, t231, T::fma(k2, t191, k2 * p40));
+    let t249 = s5 * t248;
+    let t250 = t191 - t231;
+    let t251 = T::fma(s5, t250, p37 * c5);
+    let t252 = T::fma(c5, t250, (-p37) * s5);
+    let t253 = t231 - t191;
+    let t254 = t252 * qd4;
+    let t255 = t253 * qd6;
+    let t256 = t252 * qd6;
+    let t257 = s6 * p15;
+    let t258 = s5 * p33;
+    let t259 = t54 * t239;
+    let t260 = t56 * t228;
+    let t261 = t257 - p41;
+    let t262 = -t54 - t67;
+    let t263 = s2 * t262;
+    let t264 = c2 * t262;
+    let t265 = T::fma(k2, t67, k2 * t54);
+    let t266 = s6 * t262;
+    let t267 = t88 - t94;
+    let t268 = s2 * t267;
+    let t269 = c2 * t267;
+    let t270 = -k2 * t94;
+    let t271 = k2 * t94;
+    let t272 = T::fma(c4, -t88 + t271, -t87);
+    let t273 = p41 * t267;
+    let t274 = p25 * t267;
+    let t275 = k2 * p18 * t267;
+    let t276 = t120 + t264;
+    let t277 = t263 + t154;
+    let t278 = t146 - t108;
+    let t279 = p12 * (t153 - t93);
+    let t280 = t108 - t146;
+    let t281 = T::fma(s2, t173, t269);
+    let t282 = t56 * t278;
+    let t283 = t268 + t217;
+    let t284 = T::fma(p18, t276, T::fma(t281, t124, t226 * t166));
+    let t285 = T::fma(p18, t277, T::fma(t283, t124, (t103 + t177) * t166));
+    let t286 = T::fma(t276, t124, T::fma(t156, t166, t227));
+    let t287 = qd5 * t285;
+    let t288 = qd3 * t285;
+    let t289 = qd5 * t286;
+    let t290 = k0_5 * qd2 * t285;
+    let t291 = T::fma(-p17, t239, -t146);
+    let t292 = T::fma(p17, t121 - t235, p16 * T::fma(-s6, t277, t169));
+    let t293 = qd3 * t292;
+    let t294 = qd2 * t292;
+    let t295 = c4 * c3;
+    let t296 = c6 * c5;
+    let t297 = s6 * p6;
+    let t298 = t0 * s3;
+    let t299 = s4 * p33;
+    let t300 = t2 * t87;
+    let t301 = t3 * t54;
+    let t302 = t56 * t291;
+    let t303 = t64 - t298;
+    let t304 = T::fma(c6, t75, -t298);
+    let t305 = T::fma(-k2, t300, c3 * t30);
+    let t306 = T::fma(c3, t305, k1 - t6);
+    let t307 = T::fma(k4, t300, c3 * t35);
+    let t308 = T::fma(c3, t307, -k2 + t7);
+    let t309 = T::fma(c5, t303, c4 * t181);
+    let t310 = T::fma(p37, t4, T::fma(p15, t68, T::fma(p11, t183, -t144 + t105)));
+    let t311 = qd6 * t310;
+    let t312 = qd3 * t310;
+    let t313 = T::fma(k2, t69, c3 * t202);
+    let t314 = p12 * T::fma(t150, t190, c6 * t306);
+    let t315 = T::fma(s6, t207, -t301);
+    let t316 = T::fma(s5, t50 - t297, T::fma(p15, t136, T::fma(p11, t239, -t80 + t81)));
+    let t317 = qd6 * t316;
+    let t318 = T::fma(
         s5,
-        T::fma(c5, t161, T::fma(c6, t188 + t307, -t376)),
-        t69 + t204 - p36,
+        T::fma(c6, T::fma(-p12, t136, t244), s6 * T::fma(-k2, t167, t111)),
+        T::fma(p15, t82, T::fma(p11, T::fma(t49, t3, -t60), -t144 + t105)),
     );
-    let t394 = T::fma(
-        s5,
-        T::fma(c5, t151, T::fma(c6, t192 + t310, t376)),
-        p36 - t69 + t189,
-    );
-    let t395 = T::fma(c6, t10 + t301 + t192, t87 + t385 + t335);
-    let t396 = T::fma(c6, t292 + t209 - p21, t336 - t376 + t121);
-    let t397 = T::fma(c6, t188 + t32 + t307, t334 - t376 + t127);
-    let t398 = T::fma(
-        c5,
-        t35 - t347,
-        T::fma(s5, T::fma(c6, t10 + t192 + t310, t376 + t87 + t335), -p36),
-    );
-    let t399 = s6 * p17;
-    let t400 = c6 * p23;
-    let t401 = s5 * p18;
-    let t402 = c5 * p41;
-    let t403 = s3 * p7;
-    let t404 = s4 * p11;
-    let t405 = c3 * p21;
-    let t406 = k2 * t400;
-    let t407 = -k2 * t400;
-    let t408 = -t68 - t21 - p23 - t405;
-    let t409 = s6 * t408;
-    let t410 = T::fma(c6, t408, s6 * t343);
-    let t411 = T::fma(k2, t345, (-k2) * t399);
-    let t412 = s5 * t411;
-    let t413 = T::fma(-k2, t345, k2 * t399);
-    let t414 = s2 * t413;
-    let t415 = T::fma(-k2, t401, c5 * t413);
-    let t416 = c4 * t415;
-    let t417 = s5 * t413;
-    let t418 = t345 - t399;
-    let t419 = T::fma(c5, t418, t401);
-    let t420 = t399 - t345;
-    let t421 = T::fma(c5, t420, -t401);
-    let t422 = s5 * t418;
-    let t423 = c5 * t411;
-    let t424 = T::fma(s5, t54, t423);
-    let t425 = T::fma(k2, t401, t423);
-    let t426 = s5 * t420;
-    let t427 = T::fma(c2, T::fma(c4, t389, T::fma(s4, t421, p45)), (-p46) * s2);
-    let t428 = T::fma(c4, t421, p19 + t390);
-    let t429 = T::fma(c4, t419, t391 - p19);
-    let t430 = s3 * t429;
-    let t431 = T::fma(t386, t1, s4 * t411);
-    let t432 = T::fma(t389, t1, s4 * t420);
-    let t433 = T::fma(c4, t413, t386 * t22);
-    let t434 = T::fma(c4, t411, t392 * t22);
-    let t435 = T::fma(t388, t329, c3 * t432);
-    let t436 = T::fma(
-        c2,
-        T::fma(t388, t295, s3 * T::fma(t388, t1, s4 * t418)),
-        s2 * t435,
-    );
-    let t437 = s6 * p24;
-    let t438 = s5 * p21;
-    let t439 = c5 * p18;
-    let t440 = s4 * p22;
-    let t441 = c3 * p25;
-    let t442 = -k2 * t439;
-    let t443 = -k2 * t437;
-    let t444 = k2 * t437;
-    let t445 = k2 * t438;
-    let t446 = k2 * t439;
-    let t447 = -k2 * t438;
-    let t448 = T::fma(-k2, t72, t35);
-    let t449 = s5 * T::fma(k2, t72, t14);
-    let t450 = -t72 - p25;
-    let t451 = s5 * t450;
-    let t452 = T::fma(
-        c5,
-        T::fma(p25, c4, t293 + t344),
+    let t319 = qd4 * t318;
+    let t320 = qd3 * t318;
+    let t321 = T::fma(c6, t262, t298);
+    let t322 = k2 * p16 * t321;
+    let t323 = p21 * t321;
+    let t324 = p14 * T::fma(t151, t93, s6 * t308);
+    let t325 = T::fma(
+        c3,
+        T::fma(p5, t136, -t109),
         T::fma(
-            s5,
-            T::fma(c4, t291, T::fma(s4, t275, -p7)),
+            s3,
+            -t144 + t105,
+            T::fma(p15, t304, T::fma(p11, -t65 + t266, (-p37) * t267)),
+        ),
+    );
+    let t326 = qd1 * t325;
+    let t327 = c5 * p33;
+    let t328 = s6 * p12;
+    let t329 = c6 * p14;
+    let t330 = s3 * t63;
+    let t331 = c3 * p21;
+    let t332 = s4 * p34;
+    let t333 = c4 * p25;
+    let t334 = s5 * p11;
+    let t335 = T::fma(-k2, t327, (-k2) * p42);
+    let t336 = T::fma(c4, t335, t332);
+    let t337 = c4 * t336;
+    let t338 = k2 * t327;
+    let t339 = T::fma(-k2, t329, -t328);
+    let t340 = T::fma(s5, t339, p11 * c5);
+    let t341 = p23 + t15 + t331 + t57;
+    let t342 = T::fma(k2, t331, T::fma(k2, t57, k2 * p23));
+    let t343 = -k4 * t330;
+    let t344 = p40 * T::fma(s5, t37, t343);
+    let t345 = t183 * t341;
+    let t346 = T::fma(c5, t261, T::fma(c6, t340, -t258));
+    let t347 = T::fma(-s5, t261, T::fma(c6, T::fma(c5, t339, -t334), -t327));
+    let t348 = t347 * qd5;
+    let t349 = c5 * t54;
+    let t350 = s6 * p14;
+    let t351 = c6 * p12;
+    let t352 = c3 * p22;
+    let t353 = s4 * p43;
+    let t354 = c4 * p34;
+    let t355 = s5 * p13;
+    let t356 = T::fma(-k2 * p42, s4, -t354);
+    let t357 = T::fma(k2, t353, k2 * p27);
+    let t358 = s3 * t357;
+    let t359 = T::fma(k2, t350, -t351);
+    let t360 = T::fma(k2, t352, T::fma(k2, t89, k2 * p24));
+    let t361 = T::fma(c6, T::fma(s5, t359, p15 * c5), (-s6) * t340);
+    let t362 = qd5 * t361;
+    let t363 = qd4 * t361;
+    let t364 = T::fma(c6, T::fma(k2, t329, t328), (-s6) * t359) * qd5;
+    let t365 = s6 * p22;
+    let t366 = c5 * p13;
+    let t367 = s4 * p37;
+    let t368 = c4 * t62;
+    let t369 = s5 * p40;
+    let t370 = -t366 - p25;
+    let t371 = T::fma(-k2 * p40, t6, T::fma(s5, t370, -p48));
+    let t372 = t23 + t367 + t51;
+    let t373 = -t19 - t18;
+    let t374 = -k2 * t368;
+    let t375 = p13 * T::fma(c5, t32, t374);
+    let t376 = t373 * t163;
+    let t377 = T::fma(p17, T::fma(t373, t0, t121), p16 * t182);
+    let t378 = qd6 * t377;
+    let t379 = qd2 * t377;
+    let t380 = qd4 * t376;
+    let t381 = T::fma(
+        t21,
+        t130,
+        T::fma(p17, T::fma(t373, t71, t21 * t13), p16 * T::fma(c5, t169, t21 * t17)),
+    );
+    let t382 = qd3 * t381;
+    let t383 = qd2 * t381;
+    let t384 = qd2 * t376;
+    let t385 = T::fma(s5, t372, T::fma(p22, t198, T::fma(-p21, t61, t138 + t100)));
+    let t386 = T::fma(p17, T::fma(c6, t245, t235), p16 * T::fma(t373, t3, s6 * t245));
+    let t387 = qd2 * t386;
+    let t388 = c5 * t87;
+    let t389 = s6 * p16;
+    let t390 = s5 * p41;
+    let t391 = p14 * T::fma(s6, t216, -t301);
+    let t392 = t10 - t20;
+    let t393 = t20 - t10;
+    let t394 = -k2 * t390;
+    let t395 = t392 * qd4;
+    let t396 = t392 * qd2;
+    let t397 = t0 * t393;
+    let t398 = k2 * t388;
+    let t399 = t393 * t3;
+    let t400 = t3 * t392;
+    let t401 = T::fma(t392, t0, t158);
+    let t402 = T::fma(p17, t401, p16 * (t157 + t399));
+    let t403 = T::fma(
+        p17,
+        T::fma(c5, t400, t392 * t17),
+        p16 * T::fma(t393, t13, t392 * t71),
+    );
+    let t404 = qd6 * t403;
+    let t405 = qd2 * t403;
+    let t406 = s4 * t186 * t395;
+    let t407 = t392 * t163;
+    let t408 = t395 * t223;
+    let t409 = T::fma(c5 * t393, t234, T::fma(p17 * s5, t397, p16 * s5 * t400));
+    let t410 = qd5 * t409;
+    let t411 = qd2 * t409;
+    let t412 = s4 * t396 * t186;
+    let t413 = t395 * t280;
+    let t414 = t396 * t280;
+    let t415 = T::fma(
+        p18,
+        t283,
+        T::fma(
+            p17,
+            t182,
+            T::fma(p16, T::fma(c6, t277, t235), T::fma(p20, t392, p19 * t21)),
+        ),
+    );
+    let t416 = T::fma(-k2, t388, t44 * t295);
+    let t417 = T::fma(t45, t295, t398);
+    let t418 = T::fma(k2, p42, t338 + t394);
+    let t419 = s4 * t418;
+    let t420 = t390 - t327;
+    let t421 = T::fma(
+        p17,
+        T::fma(s6, t276, t400),
+        T::fma(p16, t401, T::fma(p20, t373, T::fma(p19, t392, t227))),
+    );
+    let t422 = qd3 * t421;
+    let t423 = T::fma(
+        c6,
+        T::fma(
+            p14,
             T::fma(
-                c6,
-                T::fma(c4, t175 - t144 - t438, T::fma(s4, t282, (-p5) * c5)),
-                p36 * c4,
+                c5,
+                T::fma(-k2, t74, (-k2) * t55),
+                c4 * T::fma(k2, t64, (-s3) * t202),
+            ),
+            p12 * T::fma(c5, T::fma(-s3, s6, t301), c4 * T::fma(-s3, t224, t66)),
+        ),
+        T::fma(
+            T::fma(k2 * p40, t267, p13 * t75),
+            t16,
+            T::fma(
+                c3,
+                t161,
+                T::fma(
+                    s3,
+                    t131 - t242 - t148 - t337 - p50,
+                    T::fma(
+                        p41,
+                        T::fma(c4, t88 + t270, t87),
+                        T::fma(
+                            p15,
+                            T::fma(s6, t272, T::fma(c5, t104 + t271, c3) * t3),
+                            T::fma(
+                                p11,
+                                T::fma(
+                                    c6,
+                                    t272,
+                                    T::fma(c5, T::fma(k2, t88, t270), -c3) * t0,
+                                ),
+                                p33 * (t70 - t164),
+                            ),
+                        ),
+                    ),
+                ),
             ),
         ),
     );
-    let t453 = T::fma(s2, t411, t443 + t406);
-    let t454 = T::fma(k2, p20, t417 + t446);
-    let t455 = t422 - t439 - p20;
-    let t456 = c3 * t455;
-    let t457 = t412 + t442;
-    let t458 = t422 - t439;
-    let t459 = p20 + t439 + t426;
-    let t460 = t439 + t426;
-    let t461 = T::fma(s2, t420, t437 - t400);
-    let t462 = T::fma(s3, t421, t460 * t64);
-    let t463 = T::fma(c2, T::fma(t458, t297, c3 * t421), s2 * t462);
-    let t464 = T::fma(s3, t455, c3 * t428);
-    let t465 = T::fma(c3, t459, s3 * t428);
-    let t466 = T::fma(c2, t464, s2 * t465);
-    let t467 = s5 * p25;
-    let t468 = s4 * p42;
-    let t469 = c6 * p21;
-    let t470 = -k2 * t469;
-    let t471 = k2 * t103;
-    let t472 = T::fma(-k2, t103, t261);
-    let t473 = T::fma(
-        c5,
-        T::fma(c6, t299 + t209 - p21, t336 - t376 + t121),
-        t145 - p48 - t169 - t467,
-    );
-    let t474 = s5 * p33;
-    let t475 = c5 * s3;
-    let t476 = s4 * qd5;
-    let t477 = s6 * p23;
-    let t478 = c6 * p24;
-    let t479 = k2 * t474;
-    let t480 = -k2 * t474;
-    let t481 = k2 * t477;
-    let t482 = k2 * t478;
-    let t483 = T::fma(c5, t275, T::fma(c6, t65 + t123, -t474));
-    let t484 = T::fma(c4, T::fma(c5, t264, T::fma(c6, t82 + t83, t479)), s4 * t360);
-    let t485 = T::fma(
-        k2,
-        t402,
-        T::fma(s6, t302, T::fma(c6, t11 + t82 + t83, T::fma(k2, p43, t479))),
-    );
-    let t486 = s4
-        * T::fma(
-            -k2,
-            p43,
-            T::fma(-k2, t402, T::fma(s6, t299 + t32, T::fma(c6, t71 + t40 + t91, t480))),
-        );
-    let t487 = T::fma(s6, t306, T::fma(c6, p22 + t113 - t65, p43 + t402 + t474));
-    let t488 = T::fma(s6, t308, T::fma(c6, t65 - p22 + t123, -t474 - t402 - p43));
-    let t489 = c3 * t488;
-    let t490 = s4 * t485;
-    let t491 = s4 * t487;
-    let t492 = T::fma(
-        s3,
-        T::fma(c5, t272, T::fma(c6, t113 - t65, t474)),
+    let t424 = s6 * c3;
+    let t425 = c6 * s5;
+    let t426 = c5 * p18;
+    let t427 = t424 + t142;
+    let t428 = T::fma(c2 * s5, t124 - t166, c2 * t426);
+    let t429 = t185 - t426;
+    let t430 = s4 * qd1 * t428;
+    let t431 = s4 * t429 * t56;
+    let t432 = p12 * T::fma(c5, t427, c4 * t225);
+    let t433 = T::fma(
+        qd6 * c2,
+        t278,
         T::fma(
-            t289,
-            t64,
-            s4 * T::fma(c3, t215, T::fma(c5, p32 + t441 + t296 + t403, s5 * t410)),
+            qd5 * s4,
+            t428,
+            T::fma(
+                qd4 * c2,
+                t220,
+                T::fma(
+                    qd2,
+                    t160,
+                    qd1
+                        * T::fma(
+                            s2,
+                            T::fma(k2 * p49, s2, -t40 - p3),
+                            c2
+                                * T::fma(
+                                    -p1,
+                                    s2,
+                                    T::fma(k2 * p20, c3, p28 + t38 + t39 + t322 + t83 + t275),
+                                ),
+                        ),
+                ),
+            ),
         ),
     );
-    let t493 = T::fma(
-        c4,
-        t487,
+    let t434 = -t15 - t331 - t57 - p23;
+    let t435 = s6 * p21;
+    let t436 = c6 * p11;
+    let t437 = c5 * p40;
+    let t438 = s3 * p6;
+    let t439 = t436 + t257;
+    let t440 = t436 + t257 - p41;
+    let t441 = s5 * t439 * qd6;
+    let t442 = T::fma(p18, t118 - t263, T::fma(t177 - t268, t124, (t217 - t103) * t166));
+    let t443 = qd2 * t442;
+    let t444 = p24 + t438 + t89 + t352;
+    let t445 = c6 * t444;
+    let t446 = -p24 - t438 - t89 - t352;
+    let t447 = t68 * t446;
+    let t448 = T::fma(
+        t98,
+        t446,
+        T::fma(t136, t341, T::fma(p15, t204, T::fma(p11, t117, (-p37) * t173))),
+    );
+    let t449 = T::fma(
+        T::fma(s6, t341, t445),
+        t123,
+        T::fma(t173, t231, T::fma(t215, t191, (-p37) * t113)),
+    );
+    let t450 = qd1 * t449;
+    let t451 = T::fma(c3, t100, T::fma(c3, t138, T::fma(t54, t367, t447 + t345)));
+    let t452 = qd1 * t451;
+    let t453 = T::fma(
+        c6,
+        T::fma(k2 * p14, T::fma(c6, t216, t74), p12 * T::fma(-s6, t176, -t301)),
+        T::fma(
+            s6,
+            T::fma(-k2, t391, -t178),
+            T::fma(
+                p15,
+                T::fma(-s6, t417, t95),
+                T::fma(p11, T::fma(c6, t416, -t112), t447 + t345),
+            ),
+        ),
+    );
+    let t454 = qd1 * t453;
+    let t455 = T::fma(
+        p15 * s5,
+        T::fma(-k4, t97, -t17),
+        T::fma(
+            T::fma(k4, t71, -t13),
+            t334,
+            T::fma(
+                t230,
+                t296,
+                T::fma(
+                    s4,
+                    T::fma(
+                        s5,
+                        T::fma(c6, T::fma(s5, T::fma(-k2, t350, t351), p21), -t365),
+                        T::fma(s5, T::fma(k4, t437, t355), c5 * t370),
+                    ),
+                    c4 * t420,
+                ),
+            ),
+        ),
+    );
+    let t456 = qd4 * t455;
+    let t457 = qd3 * t455;
+    let t458 = T::fma(c6, t434, s6 * t444);
+    let t459 = T::fma(c5, t132, T::fma(s5, t458, p36 * c3));
+    let t460 = T::fma(
+        c6,
+        -t180 + t279 + t205,
+        T::fma(s6, t222, T::fma(p33, t152, T::fma(s4, t459, t174))),
+    );
+    let t461 = T::fma(
+        c6,
+        T::fma(t208, t329, T::fma(t173, t328, (-p11) * t113)),
+        T::fma(t152, t257, T::fma(p33, t173, T::fma(s4, T::fma(c5, t458, -t133), t122))),
+    );
+    let t462 = T::fma(
+        p15,
+        T::fma(c6, T::fma(s5, T::fma(k4, t63, t106), k2 * t14), -t74),
+        T::fma(
+            p11,
+            T::fma(s6, T::fma(s5, t101 + t141, (-k2) * t14), -t301),
+            T::fma(
+                c6,
+                T::fma(
+                    k2 * p14,
+                    T::fma(s6, T::fma(-s5, t215, c5 * t152), -t95),
+                    p12 * T::fma(c6, T::fma(-s5, t173, t116), -t112),
+                ),
+                T::fma(
+                    c5,
+                    T::fma(k2 * p40, t215, T::fma(p13, t113, c4 * t132)),
+                    T::fma(s5, T::fma(-k2, t170, T::fma(c4, t458, -t179)), t420 * t165),
+                ),
+            ),
+        ),
+    );
+    let t463 = qd1 * t462;
+    let t464 = T::fma(
+        c6,
+        T::fma(p14, T::fma(-s6, t150, k2 * t93), T::fma(p12, t204, t222)),
+        T::fma(s6, t180 - t279 - t205, T::fma(-s6, t434, t445) * t123),
+    );
+    let t465 = qd1 * t464;
+    let t466 = c6 * c3;
+    let t467 = c5 * p41;
+    let t468 = s3 * p21;
+    let t469 = -t66 - t65;
+    let t470 = c5 * t469;
+    let t471 = -t258 - t467 - p43;
+    let t472 = c4 * t471;
+    let t473 = -s4 * t471;
+    let t474 = T::fma(c4, t315, t470);
+    let t475 = T::fma(-k2, t115, k2 * t466);
+    let t476 = p14 * T::fma(c5, t475, c4 * t313);
+    let t477 = qd4
+        * T::fma(
+            s5,
+            T::fma(T::fma(-k4, t350, k2 * t351), t296, t366 - t249),
+            c5 * T::fma(c5, t248, t355),
+        );
+    let t478 = T::fma(
+        c6,
+        t432 + t476,
+        T::fma(
+            t246,
+            t16,
+            T::fma(
+                c3,
+                p50 + t337 - t131 + t242 + t148,
+                T::fma(
+                    s3,
+                    t161,
+                    T::fma(
+                        p41,
+                        T::fma(c4, t164 + t200, -t54),
+                        T::fma(
+                            p15,
+                            T::fma(t213, t3, t214),
+                            T::fma(p11, T::fma(t209, t0, t211), p33 * (t88 + t94)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t479 = T::fma(
+        t230,
+        t425,
+        T::fma(
+            p15,
+            T::fma(t44, t3, t60),
+            T::fma(
+                p11,
+                T::fma(t49, t0, t59),
+                T::fma(s4, t371, T::fma(p22, t137, -t99 + t472)),
+            ),
+        ),
+    );
+    let t480 = T::fma(
+        T::fma(k2 * p14, t61, (-p12) * t68),
+        t425,
+        T::fma(
+            p15,
+            T::fma(t44, t13, -t71),
+            T::fma(p11, T::fma(t49, t17, -t97), T::fma(c4, t371, -t80 + t81 + t473)),
+        ),
+    );
+    let t481 = qd4 * t480;
+    let t482 = c6 * t6;
+    let t483 = c5 * t55;
+    let t484 = s3 * p22;
+    let t485 = c3 * p6;
+    let t486 = p12 * T::fma(c4, t143, t482);
+    let t487 = qd3
+        * T::fma(
+            s5,
+            T::fma(
+                k2 * p15,
+                T::fma(c4, t98, (-s4) * t198),
+                k2 * p11 * T::fma(c4, t136, (-s4) * t61),
+            ),
+            T::fma(
+                c6,
+                T::fma(
+                    k2 * p14,
+                    T::fma(c4, T::fma(-t29, t0, t197), (-s4) * t241),
+                    p12 * T::fma(c4, T::fma(k2, t60, -t193), (-s4) * t143),
+                ),
+                T::fma(
+                    s4,
+                    T::fma(
+                        k2,
+                        t233,
+                        T::fma(T::fma(-k4, t369, k2 * t366), t2, -t354 - t419),
+                    ),
+                    T::fma(c4, T::fma(c4, t418, -t332), T::fma(k2, t192, k2 * p5 * t98)),
+                ),
+            ),
+        );
+    let t488 = c6 * p17;
+    let t489 = s3 * p25;
+    let t490 = c3 * p14;
+    let t491 = T::fma(p7, c3, -t489);
+    let t492 = (t389 + t488) * t281;
+    let t493 = qd6 * t492;
+    let t494 = qd2 * t492;
+    let t495 = T::fma(-t226, t389, t281 * t488);
+    let t496 = qd5 * t495;
+    let t497 = qd2 * t495;
+    let t498 = T::fma(
+        t239,
+        t341,
+        T::fma(t136, t446, T::fma(p15, t93 - t153, p11 * T::fma(c6, t113, -t190))),
+    );
+    let t499 = T::fma(
+        c6,
+        T::fma(t243, t490, c3 * t149),
+        T::fma(T::fma(s5, t440, t327), t165, c4 * t459),
+    );
+    let t500 = qd1 * t499;
+    let t501 = T::fma(
+        c6,
+        T::fma(
+            p14,
+            T::fma(
+                c4,
+                T::fma(T::fma(-k4, t71, k4 * t13), t54, k2 * t483),
+                T::fma(-k2 * t0, t14, (-s5) * t475),
+            ),
+            p12 * T::fma(c4, T::fma(t243, t54, t171), T::fma(-s5, t427, t6 * t65)),
+        ),
         T::fma(
             s4,
             T::fma(
                 c5,
-                T::fma(c6, p21 + t301 + t203, t376 + t110 + t342),
-                p48 + t169 + t467 - t145,
+                t489 + t179 + t184,
+                s5
+                    * T::fma(
+                        -k2,
+                        t237,
+                        T::fma(c6, t52 - t468, T::fma(s6, t484 - t485, -t162)),
+                    ),
             ),
-            -p44,
+            T::fma(
+                p41,
+                T::fma(c4, t135 - t87, -t88),
+                T::fma(
+                    p15,
+                    T::fma(s6, t159, T::fma(c5, t150, (-s5) * t212) * t3),
+                    T::fma(
+                        p11,
+                        T::fma(c6, t159, T::fma(c5, t135 + t106, (-s5) * t208) * t0),
+                        T::fma(c3, T::fma(-p7, t16, k2 * t5 * t258), p33 * (t67 - t54)),
+                    ),
+                ),
+            ),
         ),
     );
-    let t494 = T::fma(c4, t488, s4 * t473);
-    let t495 = T::fma(
-        s3,
-        t493,
-        c3
-            * T::fma(
-                s5,
-                t294 + t248 - t327 - p41,
+    let t502 = qd1 * t501;
+    let t503 = T::fma(
+        c6,
+        T::fma(p14, T::fma(-k2, t298, c6 * t265), T::fma(p12, t76, (-p11) * t267)),
+        T::fma(
+            t102,
+            t257,
+            T::fma(
+                p33,
+                t75,
                 T::fma(
-                    c5,
-                    T::fma(c6, t67 + t111 - t47, p33 + t108),
-                    T::fma(c4, T::fma(s4, p34 + t367 + t212, t285 - t50 - t328), p50),
+                    s4,
+                    T::fma(
+                        c5,
+                        t491,
+                        T::fma(
+                            s5,
+                            T::fma(c6, -t52 + t468, s6 * (t485 - t484)),
+                            (-p36) * s3,
+                        ),
+                    ),
+                    t273,
                 ),
             ),
+        ),
     );
-    let t496 = s5 * t62;
-    let t497 = c5 * p32;
-    let t498 = s6 * pg6;
-    let t499 = c6 * pg7;
-    let t500 = -t498 - t499;
-    let t501 = t498 + t499;
-    let t502 = T::fma(k4, t496, t11 + t77);
-    let t503 = -k2 * t496;
-    let t504 = t71 + t40 + t503;
-    let t505 = k2 * t496;
-    let t506 = T::fma(c6, t11 + t83 + t505, s6 * (t10 + t301 + t217));
-    let t507 = T::fma(
-        t119,
-        t3,
-        s4 * T::fma(c5, T::fma(c6, t71 + t503, s6 * (t299 + t207)), t259 + t303),
-    );
-    let t508 = c5 * p22;
-    let t509 = k2 * t148;
-    let t510 = T::fma(
-        s3,
-        -p35 + t212,
+    let t504 = qd1 * t503;
+    let t505 = T::fma(
+        qd6,
+        t449,
         T::fma(
-            c4,
-            T::fma(s5, p32 + t296 + t403 + t130, t164),
+            qd5,
+            t461,
             T::fma(
-                s4,
+                qd4,
+                t462,
                 T::fma(
-                    c3,
-                    -t474 - p43,
-                    T::fma(c6, T::fma(c3, -p22 + t123, -t250 - t249 - p24), t409),
+                    qd3,
+                    t501,
+                    T::fma(
+                        s4 * t429,
+                        t125,
+                        qd1
+                            * T::fma(
+                                k2 * p15,
+                                T::fma(
+                                    c3,
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            c6,
+                                            T::fma(s5, T::fma(-k3, t164, -t70), t116),
+                                            -t112,
+                                        ),
+                                        T::fma(c6, t8, (-s5) * t303),
+                                    ),
+                                    c6 * t45,
+                                ),
+                                T::fma(
+                                    k2 * p11,
+                                    T::fma(
+                                        s6,
+                                        t6 - t9,
+                                        c3
+                                            * T::fma(
+                                                -s6,
+                                                t8,
+                                                T::fma(
+                                                    -s5,
+                                                    t469,
+                                                    c4 * T::fma(s6, T::fma(c5, t101 - t63, (-s5) * t206), -t95),
+                                                ),
+                                            ),
+                                    ),
+                                    T::fma(
+                                        t262,
+                                        T::fma(k2, t126, k2 * p32),
+                                        T::fma(
+                                            c5,
+                                            T::fma(
+                                                p40,
+                                                T::fma(k4, t368, c5 * t37),
+                                                p13 * T::fma(-k2, t330, (-s5) * t32),
+                                            ),
+                                            T::fma(
+                                                s5,
+                                                -t375 - t344,
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(
+                                                        k2 * p25,
+                                                        t262,
+                                                        s4 * T::fma(k2, t122, (-k2 * p33) * t215),
+                                                    ),
+                                                    T::fma(
+                                                        s6,
+                                                        T::fma(k2 * p6, T::fma(-t27, t4, t92), t267 * t360),
+                                                        T::fma(
+                                                            c6,
+                                                            T::fma(
+                                                                p14,
+                                                                T::fma(
+                                                                    s6,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            T::fma(k4, t5, k4),
+                                                                            t349,
+                                                                            T::fma(-k4, t9, k4 * t6) * t232,
+                                                                        ),
+                                                                        (-k4) * t189,
+                                                                    ),
+                                                                    t219 * t93,
+                                                                ),
+                                                                T::fma(
+                                                                    p12,
+                                                                    T::fma(
+                                                                        c6,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(t36, t349, T::fma(k2, t9, t33) * t232),
+                                                                            k2 * t189,
+                                                                        ),
+                                                                        t208 * t190,
+                                                                    ),
+                                                                    T::fma(p5, T::fma(-k2, t92, (-t24) * t4), t102 * t342),
+                                                                ),
+                                                            ),
+                                                            k2 * p7 * T::fma(t28, t2, -t62),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
                 ),
-                c5
-                    * T::fma(
-                        c3,
-                        t324,
+            ),
+        ),
+    );
+    let t506 = c6 * p21;
+    let t507 = c5 * t22 * t54;
+    let t508 = s3 * p48;
+    let t509 = c3 * p30;
+    let t510 = T::fma(-k2, t508, c3 * t356);
+    let t511 = c4 * t510;
+    let t512 = t365 - t506;
+    let t513 = T::fma(
+        k2 * c5,
+        t91,
+        T::fma(
+            k2 * p15,
+            T::fma(c4, t198, t296),
+            T::fma(k2 * p11, t79, T::fma(k2, t365, (-k2) * t506)),
+        ),
+    );
+    let t514 = T::fma(
+        p41 * s4,
+        T::fma(-k4, t70, -t164),
+        T::fma(
+            p15,
+            T::fma(t221, t0, c6 * T::fma(k2, t507, c4 * t213)),
+            T::fma(
+                p11,
+                T::fma(t221, t3, s6 * T::fma(-k2, t507, c4 * t209)),
+                T::fma(
+                    c6,
+                    T::fma(
+                        p14,
+                        T::fma(
+                            c4,
+                            T::fma(c3, T::fma(k4, t97, t42 * t17), (-k2 * c5) * t96),
+                            (-s4) * t313,
+                        ),
+                        p12 * T::fma(c4, T::fma(c3, t143, t55 * t189), (-s4) * t225),
+                    ),
+                    T::fma(
+                        t246,
+                        t2,
                         T::fma(
                             s3,
-                            t359,
-                            c4
+                            T::fma(
+                                p22,
+                                t183,
+                                T::fma(-p33, t123, T::fma(c4, t43, -t353 + t80)),
+                            ),
+                            c3
                                 * T::fma(
-                                    c6,
-                                    p23 + t21 + t68,
-                                    T::fma(s6, t269, c3 * (t376 + t110 + t342 + t314)),
+                                    t22 * c5,
+                                    T::fma(-k2, t369, t366),
+                                    T::fma(
+                                        c4,
+                                        T::fma(-s4, t335, t354 - t233),
+                                        T::fma(-s4, t336, t199 + t72),
+                                    ),
                                 ),
                         ),
                     ),
+                ),
             ),
         ),
     );
-    let t511 = s5 * p40;
-    let t512 = c5 * p37;
-    let t513 = k4 * t511;
-    let t514 = T::fma(s5, t219, t512);
-    let t515 = T::fma(
-        s3,
-        T::fma(s5, t185, -t512),
+    let t515 = qd1 * t514;
+    let t516 = T::fma(p17, t400 - t157, p16 * (t158 - t397));
+    let t517 = qd6 * t516;
+    let t518 = T::fma(c4, t512, T::fma(s4, t440, -p7));
+    let t519 = T::fma(
+        c6,
+        T::fma(k2 * p14, t68, p12 * t61),
         T::fma(
-            s4,
-            T::fma(c3, t315, c5 * T::fma(c6, -t250 - t249 - p24 - t331, t409)),
-            c4
-                * T::fma(
-                    -p37,
-                    t295,
-                    T::fma(c6, T::fma(c3, t306, p23 + t21 + t68), s6 * t281),
-                ),
+            c5,
+            T::fma(-p25, s4, p33 * c4),
+            T::fma(s5, T::fma(-s4, t512, c4 * t440), (-p36) * s4),
         ),
     );
-    let t516 = s5 * t64;
-    let t517 = c5 * t144;
-    let t518 = T::fma(-k2, t517, t96);
-    let t519 = T::fma(k2, t516, k2 * t475);
-    let t520 = T::fma(-k2, t475, (-k2) * t516);
-    let t521 = s5 * t65;
-    let t522 = k2 * t521;
-    let t523 = T::fma(k2 + t6, t62, t522);
-    let t524 = s5 * p6;
-    let t525 = s5 * p37;
-    let t526 = T::fma(
-        s5,
-        t328 + t50,
-        T::fma(
-            c4,
-            T::fma(c6, p11 - t508, s6 * t57),
-            s4 * T::fma(c6, t308, T::fma(s6, t114, t525)),
-        ),
+    let t520 = qd5 * t519;
+    let t521 = qd3 * t519;
+    let t522 = T::fma(s5, T::fma(t339, t3, t50 - t297 - t299 - t333), c5 * t518);
+    let t523 = qd5 * t522;
+    let t524 = T::fma(
+        c6,
+        t149 + t244,
+        T::fma(c5, t333 - t50 + t297 + t299, T::fma(s5, t518, p36 * c4)),
     );
-    let t527 = s5 * p38;
-    let t528 = T::fma(t25 - t8, t527, c5 * T::fma(t418, t25, t420 * t8));
-    let t529 = T::fma(c4, T::fma(t388, t25, t389 * t8), s4 * t528);
-    let t530 = s5 * qd6;
-    let t531 = s5 * t291;
-    // τ, joint 1
-    let tau_1 = T::fma(
-        qdd2,
-        t427,
+    let t525 = T::fma(
+        c5,
+        T::fma(k2 * p40, t262, p13 * t267),
         T::fma(
-            t31,
-            T::fma(s2, T::fma(c4, t388, T::fma(s4, t419, -p45)), (-p46) * c2),
+            c6,
             T::fma(
-                t53,
+                k2 * p14,
+                T::fma(s6, T::fma(c5, t102, c3), t142),
+                p12 * T::fma(c6, T::fma(c5, t267, -c3), t115),
+            ),
+            T::fma(
+                c3,
+                T::fma(p5, t68, -p35 - t72),
                 T::fma(
-                    c6,
-                    T::fma(-s3, t247, T::fma(c4, t281, s4 * T::fma(c5, t408, t381))),
-                    s6
-                        * T::fma(
-                            -s3,
-                            t63,
-                            T::fma(
-                                c4,
-                                T::fma(c3, t308, -t68 - t21 - p23),
-                                s4 * T::fma(c5, t343, -t348),
-                            ),
-                        ),
-                ),
-                T::fma(
-                    qdd6,
-                    t515,
+                    s3,
+                    -t80 + t81 + t473,
                     T::fma(
-                        qdd5,
-                        t492,
+                        p15,
+                        T::fma(c6, T::fma(-t45, t232, k2 * t349), (-s3) * t71),
                         T::fma(
-                            qd5,
+                            p11,
+                            T::fma(s6, T::fma(-k2, t349, (-t44) * t232), (-c5) * t65),
+                            c4 * T::fma(s5, t491, -t508),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t526 = qd1 * t525;
+    let t527 = c6 * p22;
+    let t528 = c3 * p48;
+    let t529 = t528 + t133;
+    let t530 = c4 * (t435 + t527);
+    let t531 = T::fma(
+        c6,
+        T::fma(k2 * p14, t136, t111),
+        T::fma(
+            s6,
+            T::fma(-k2, t236, -t149),
+            T::fma(c5, t23 + t51, s5 * T::fma(s4, t253, t530)),
+        ),
+    );
+    let t532 = qd5 * t531;
+    let t533 = qd3 * t531;
+    let t534 = T::fma(s5, T::fma(s4, t250, t530), c5 * t372);
+    let t535 = qd6 * t534;
+    let t536 = qd3 * t534;
+    let t537 = T::fma(
+        p15 * c3,
+        T::fma(-t45, t3, t60),
+        T::fma(
+            p11 * c3,
+            t82,
+            T::fma(
+                c6,
+                T::fma(k2 * t54, t167, p12 * t259),
+                T::fma(
+                    t239,
+                    p23 + t15 + t57,
+                    T::fma(
+                        t136,
+                        -p24 - t438 - t89,
+                        T::fma(
+                            c3,
                             T::fma(
-                                qd6,
-                                T::fma(
-                                    c3,
-                                    T::fma(t182, t1, t214),
-                                    s5
-                                        * T::fma(
-                                            s3,
-                                            t119,
-                                            s4
-                                                * T::fma(
-                                                    c6,
-                                                    T::fma(k2, t331, t13 + t254 + t270),
-                                                    s6 * T::fma(k2, t405, T::fma(k2, t21, t12 + t85)),
-                                                ),
-                                        ),
-                                ),
-                                qd5
-                                    * T::fma(
-                                        s5,
-                                        T::fma(
-                                            s3,
-                                            t322,
-                                            T::fma(t131, t64, s4 * (-t296 - t403 - p32 - t441)),
-                                        ),
-                                        c5 * T::fma(s3, t131, T::fma(t323, t64, s4 * t410)),
-                                    ),
+                                p21,
+                                t239,
+                                T::fma(T::fma(-k2, t437, -t355), t16, t472 - t147),
                             ),
+                            (-s4) * t529,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t538 = T::fma(
+        c5,
+        t179 + t184,
+        T::fma(
+            c6,
+            T::fma(k2, t391, t178),
+            T::fma(
+                t68,
+                t341,
+                T::fma(
+                    t61,
+                    t446,
+                    T::fma(
+                        p15,
+                        T::fma(c6, t417, t112),
+                        T::fma(
+                            p11,
+                            T::fma(s6, t416, t95),
+                            T::fma(t471, t165, T::fma(c4, t529, (-p35) * s3)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t539 = qd3
+        * T::fma(
+            c6,
+            T::fma(
+                k2 * p14,
+                T::fma(c4, T::fma(-k2, t71, t29 * t13), -t482),
+                p12 * T::fma(c4, T::fma(-t41, t17, t240), t47),
+            ),
+            T::fma(
+                s6,
+                T::fma(-k2, t247, -t486),
+                T::fma(
+                    s5,
+                    T::fma(
+                        k2 * p15,
+                        t79,
+                        T::fma(
+                            k2 * p11,
+                            T::fma(c4, t68, -t296),
+                            T::fma(k2, t527, k2 * t435),
+                        ),
+                    ),
+                    T::fma(k2 * p6, t68, k2 * p5 * t61),
+                ),
+            ),
+        );
+    let t540 = T::fma(
+        qd6,
+        t325,
+        T::fma(
+            qd5,
+            t503,
+            T::fma(
+                qd4,
+                t525,
+                T::fma(
+                    qd3,
+                    t423,
+                    qd1
+                        * T::fma(
+                            k2 * p7,
+                            T::fma(c5, t12, t374),
                             T::fma(
-                                qdd4,
-                                t510,
+                                k2 * p6,
+                                T::fma(s6, T::fma(s5, t12, k2 * t330), k2 * t55 * t165),
                                 T::fma(
-                                    qdd3,
-                                    t495,
+                                    p5,
+                                    T::fma(c6, T::fma(s5, t53, t343), k4 * s3 * t190),
                                     T::fma(
-                                        qdd1,
+                                        c5,
                                         T::fma(
-                                            k2 * s6,
-                                            t47,
+                                            p40,
+                                            T::fma(T::fma(-k4, t1, k4 * t11), t2, (-k2 * t36) * t62),
+                                            p13 * T::fma(t53, t4, (-k2 * t31) * t92),
+                                        ),
+                                        T::fma(
+                                            c6,
                                             T::fma(
-                                                c6,
-                                                t144 + t98 + t177,
+                                                p14,
                                                 T::fma(
-                                                    c2,
-                                                    T::fma(-k2, t330, T::fma(p1, c2, p3)),
+                                                    T::fma(c3, T::fma(k4, t54, k4 * t67), (-s3) * t151),
+                                                    t3,
+                                                    s6 * T::fma(c3, T::fma(k4, t90, (-s3) * t35), (-s3) * t307),
+                                                ),
+                                                p12
+                                                    * T::fma(
+                                                        T::fma(c3, t265, (-s3) * t150),
+                                                        t0,
+                                                        c6 * T::fma(c3, T::fma(-k2, t90, (-s3) * t30), (-s3) * t305),
+                                                    ),
+                                            ),
+                                            T::fma(
+                                                s2,
+                                                T::fma(
+                                                    k2 * p18,
+                                                    t215,
+                                                    T::fma(k2 * p17, t117, k2 * p16 * t204),
+                                                ),
+                                                T::fma(
+                                                    s3,
                                                     T::fma(
-                                                        s3,
+                                                        -k2,
+                                                        t168,
                                                         T::fma(
-                                                            -k2 * p32,
-                                                            t3,
+                                                            -k2,
+                                                            t274,
                                                             T::fma(
-                                                                s4,
-                                                                t481 + t482,
-                                                                T::fma(s2, T::fma(-k2 * p18, t3, t9 + t387), p31),
+                                                                -k2,
+                                                                t127,
+                                                                T::fma(
+                                                                    -k2,
+                                                                    t323,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        T::fma(-k2, t174, k2 * t128),
+                                                                        -t509 - t358 - t511 - p29,
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(
+                                                            k2 * p25,
+                                                            t215,
+                                                            T::fma(
+                                                                k2 * p22,
+                                                                t117,
+                                                                T::fma(
+                                                                    k2 * p21,
+                                                                    t204,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        T::fma(k2, t273, (-k2 * p33) * t262),
+                                                                        T::fma(
+                                                                            -p30,
+                                                                            s3,
+                                                                            T::fma(
+                                                                                c3,
+                                                                                t357,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(-k2, t528, (-s3) * t356),
+                                                                                    T::fma(k2 * p19, s2, p31),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
                                                             ),
                                                         ),
                                                         T::fma(
-                                                            c5,
+                                                            k2 * p24,
+                                                            t117,
                                                             T::fma(
-                                                                c4,
-                                                                T::fma(s3, t414 + t444 + t407, t257 + t350),
-                                                                t158 + t239 - t347,
+                                                                k2 * p23,
+                                                                t204,
+                                                                T::fma(
+                                                                    k2 * p15,
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            -t190 - t69,
+                                                                            c4 * T::fma(c6, T::fma(s5, t262, t8), t115),
+                                                                        ),
+                                                                        (-s3) * t309,
+                                                                    ),
+                                                                    T::fma(
+                                                                        k2 * p11,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                c5,
+                                                                                t96 - t93,
+                                                                                c4 * T::fma(s6, T::fma(c5, t94 + t104, c3), t142),
+                                                                            ),
+                                                                            (-s3) * t474,
+                                                                        ),
+                                                                        k2 * p32 * t215,
+                                                                    ),
+                                                                ),
                                                             ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t541 = T::fma(
+        qd6,
+        t451,
+        T::fma(
+            qd5,
+            t499,
+            T::fma(
+                qd4,
+                t537,
+                T::fma(
+                    qd3,
+                    t514,
+                    T::fma(
+                        t228,
+                        t125,
+                        qd1
+                            * T::fma(
+                                k2 * p24 * s3,
+                                t136,
+                                T::fma(
+                                    k2 * p23 * s3,
+                                    t98,
+                                    T::fma(
+                                        k2 * t27,
+                                        t192,
+                                        T::fma(
+                                            c5,
+                                            T::fma(p40 * t219, t165, p13 * t150 * t165),
+                                            T::fma(
+                                                c6,
+                                                T::fma(
+                                                    T::fma(
+                                                        T::fma(-k4, t388, (-k2 * t34) * t295),
+                                                        t0,
+                                                        c6 * T::fma(k4, t129, c4 * t151),
+                                                    ),
+                                                    t490,
+                                                    p12 * c3
+                                                        * T::fma(
+                                                            T::fma(-k2 * t29, t295, t398),
+                                                            t3,
+                                                            s6 * T::fma(k2, t129, c4 * t150),
+                                                        ),
+                                                ),
+                                                T::fma(
+                                                    T::fma(-k2 * p7, t28, k2 * p32 * s3),
+                                                    t123,
+                                                    T::fma(
+                                                        s2,
+                                                        T::fma(
+                                                            k2 * t87,
+                                                            t234,
+                                                            T::fma(k2 * s3, t145, k2 * s3 * t107),
+                                                        ),
+                                                        T::fma(
+                                                            c3,
+                                                            T::fma(
+                                                                k2 * s3,
+                                                                t147,
+                                                                T::fma(
+                                                                    k2 * s3,
+                                                                    t99,
+                                                                    T::fma(
+                                                                        k2 * p15,
+                                                                        T::fma(c4, -t171 + t259, (-s4) * t181),
+                                                                        T::fma(
+                                                                            k2 * p11,
+                                                                            T::fma(c4, T::fma(t137, t54, -t483), (-s4) * t315),
+                                                                            T::fma(
+                                                                                c4,
+                                                                                t187,
+                                                                                T::fma(
+                                                                                    s4,
+                                                                                    T::fma(k2 * p25, t87, (t338 + t394) * t165),
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(k2 * p43, s3, c3 * T::fma(-k2 * p42, c4, t332)),
+                                                                                        (-s4) * t510,
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            p5 * T::fma(t26, t17, (-t24) * t97),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t542 = qd4
+        * T::fma(
+            s6,
+            T::fma(-k2, t134, -t86),
+            T::fma(c6 * c6, t58, T::fma(k2, t257, k2 * t436) * t189),
+        );
+    let t543 = qd3
+        * T::fma(
+            c6,
+            T::fma(
+                k2 * p14,
+                T::fma(T::fma(-k2, t3, t175), t4, k2 * t195),
+                p12 * T::fma(T::fma(-k2, t0, t197), t4, (-k2) * t196),
+            ),
+            T::fma(
+                c5,
+                t513,
+                T::fma(
+                    s5,
+                    T::fma(
+                        -k2 * s5,
+                        t91,
+                        T::fma(
+                            k2 * s5 * t48,
+                            t231,
+                            T::fma(
+                                -k2,
+                                t110,
+                                T::fma(
+                                    k2 * s5 * t46,
+                                    t191,
+                                    T::fma(-k2, p25, c4 * T::fma(-k2, t297, k2 * t50)),
+                                ),
+                            ),
+                        ),
+                    ),
+                    c4 * T::fma(-k2 * p7, c5, s4 * T::fma(-k2, t467, (-k2) * t258)),
+                ),
+            ),
+        );
+    let t544 = T::fma(
+        c3,
+        T::fma(p5, t137, t109),
+        T::fma(
+            s3,
+            T::fma(p22, t239, t144),
+            T::fma(
+                c6,
+                T::fma(
+                    p14,
+                    T::fma(
+                        c5,
+                        T::fma(-k2, t142, (-k2) * t424),
+                        c4 * T::fma(-k2, t96, c3 * T::fma(k4, t60, t42 * t3)),
+                    ),
+                    p12
+                        * T::fma(
+                            c5,
+                            t466 - t115,
+                            c4 * T::fma(c3, T::fma(-t41, t0, (-k2) * t59), t69),
+                        ),
+                ),
+                T::fma(
+                    s6,
+                    -t432 - t476,
+                    T::fma(p15, T::fma(-t213, t0, t211), p11 * T::fma(t209, t3, -t214)),
+                ),
+            ),
+        ),
+    );
+    let t545 = qd1 * t544;
+    let t546 = T::fma(
+        qd6,
+        t498,
+        T::fma(
+            qd5,
+            t464,
+            T::fma(
+                qd4,
+                t453,
+                T::fma(
+                    qd3,
+                    t544,
+                    T::fma(
+                        t291,
+                        t125,
+                        qd1
+                            * T::fma(
+                                c6,
+                                T::fma(
+                                    p14,
+                                    T::fma(-t151, t190, c6 * t308),
+                                    p12 * T::fma(t150, t93, (-s6) * t306),
+                                ),
+                                T::fma(
+                                    s6,
+                                    -t314 - t324,
+                                    T::fma(
+                                        t65 - t266,
+                                        t342,
+                                        T::fma(
+                                            t304,
+                                            t360,
+                                            T::fma(
+                                                k2 * p15,
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(c4, T::fma(-s6, t114, -t301), t470),
+                                                    t195,
+                                                ),
+                                                T::fma(
+                                                    k2 * p11,
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(c5, t298 - t64, c4 * T::fma(c6, t207, t74)),
+                                                        t196,
+                                                    ),
+                                                    T::fma(
+                                                        k2 * p6,
+                                                        T::fma(-t27, t0, c6 * t73),
+                                                        p5 * T::fma(t26, t3, (-s6) * t139),
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // τ, joint 1
+    let tau_1 = T::fma(
+        qd6,
+        t546,
+        T::fma(
+            qdd6,
+            t448,
+            T::fma(
+                qd5,
+                t505,
+                T::fma(
+                    qdd5,
+                    t460,
+                    T::fma(
+                        qd4,
+                        t541,
+                        T::fma(
+                            qdd4,
+                            t538,
+                            T::fma(
+                                qd3,
+                                t540,
+                                T::fma(
+                                    qdd3,
+                                    t478,
+                                    T::fma(
+                                        qd2,
+                                        t433,
+                                        T::fma(
+                                            qdd2,
+                                            t188,
+                                            qdd1
+                                                * T::fma(
+                                                    c5,
+                                                    t375 + t344,
+                                                    T::fma(
+                                                        c6,
+                                                        t314 + t324,
+                                                        T::fma(
+                                                            s2,
+                                                            p28 + t38 + t39 + t322 + t83 + t275,
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     k2,
-                                                                    t497,
+                                                                    t274,
                                                                     T::fma(
-                                                                        s5,
-                                                                        t444 + t407,
+                                                                        k2,
+                                                                        t127,
                                                                         T::fma(
-                                                                            s2,
-                                                                            t454,
+                                                                            k2,
+                                                                            t323,
+                                                                            T::fma(s4, t187, T::fma(k2, t168, p29 + t511 + t358 + t509)),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                                T::fma(
+                                                                    k2 * p24,
+                                                                    t76,
+                                                                    T::fma(
+                                                                        k2 * p23,
+                                                                        t321,
+                                                                        T::fma(
+                                                                            k2 * p15,
+                                                                            T::fma(c3, t309, -t196),
                                                                             T::fma(
-                                                                                s3,
+                                                                                k2 * p11,
+                                                                                T::fma(c3, t474, t195),
                                                                                 T::fma(
-                                                                                    c4,
+                                                                                    k2 * p7,
+                                                                                    T::fma(t28, t4, t92),
                                                                                     T::fma(
-                                                                                        s5,
-                                                                                        t448,
-                                                                                        T::fma(c5, t383 + t334 + t312 + t127, t150 + t37),
-                                                                                    ),
-                                                                                    t371 + t384 + t39 + t490,
-                                                                                ),
-                                                                                T::fma(
-                                                                                    c3,
-                                                                                    T::fma(
-                                                                                        s6,
-                                                                                        t27 + t176,
+                                                                                        k2 * p6,
+                                                                                        T::fma(t27, t3, s6 * t73),
                                                                                         T::fma(
-                                                                                            c5,
-                                                                                            t14 + t347 + t159,
+                                                                                            p5,
+                                                                                            T::fma(t26, t0, c6 * t139),
                                                                                             T::fma(
-                                                                                                c6,
-                                                                                                T::fma(c5, t234, t172 + t149 + t129 + t447),
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(c5, t258 + t351 + t365 + t128, t354 + t321 + t210),
-                                                                                                    p30,
-                                                                                                ),
+                                                                                                c2,
+                                                                                                p3 + t40,
+                                                                                                T::fma(k2 * p32, t267, T::fma(p31, s3, p4)),
                                                                                             ),
                                                                                         ),
                                                                                     ),
-                                                                                    p29,
                                                                                 ),
                                                                             ),
                                                                         ),
                                                                     ),
                                                                 ),
-                                                                T::fma(-k2 * p7, t3, T::fma(p28, s2, p4)),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            qd4,
-                                            T::fma(
-                                                qd5,
-                                                T::fma(
-                                                    c4,
-                                                    T::fma(
-                                                        c5,
-                                                        T::fma(k2, t403, T::fma(c3, t355, t15 + t305)),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(
-                                                                c6,
-                                                                t76 + t33 + t163,
-                                                                T::fma(s6, t13 + t254 + t270, c3 * t397),
-                                                            ),
-                                                            p36 * c3,
-                                                        ),
-                                                    ),
-                                                    t364,
-                                                ),
-                                                T::fma(
-                                                    qd6,
-                                                    T::fma(
-                                                        c6,
-                                                        T::fma(
-                                                            k2 * s3,
-                                                            t62,
-                                                            T::fma(
-                                                                s4,
-                                                                T::fma(c3, t32 - t148, t76 + t33 + t163),
-                                                                c5
-                                                                    * T::fma(
-                                                                        k2 * s4,
-                                                                        t381,
-                                                                        T::fma(s3, t472, c4 * T::fma(c3, t504, t262 + t48 + t271)),
-                                                                    ),
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            s6,
-                                                            T::fma(
-                                                                s3,
-                                                                t198,
-                                                                T::fma(
-                                                                    p15 * T::fma(-k2, t7, k2),
-                                                                    t64,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        T::fma(c3, t11 + t126, t13 + t254 + t270),
-                                                                        c5
-                                                                            * T::fma(
-                                                                                -k2 * s4,
-                                                                                t348,
-                                                                                T::fma(
-                                                                                    s3,
-                                                                                    t231,
-                                                                                    c4 * T::fma(c3, t32 + t207, t76 + t33 + t163),
-                                                                                ),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            t283,
-                                                        ),
-                                                    ),
-                                                    qd4
-                                                        * T::fma(
-                                                            c4,
-                                                            T::fma(c6, t269, T::fma(s6, t167, t489)),
-                                                            s4
-                                                                * T::fma(
-                                                                    c3,
-                                                                    t145 - p48,
-                                                                    T::fma(
-                                                                        s5,
-                                                                        T::fma(c3, t450, -t296 - t403 - p32),
-                                                                        c5
-                                                                            * T::fma(c6, t167, T::fma(s6, p24 + t249 + t250, c3 * t396)),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                ),
-                                            ),
-                                            T::fma(
-                                                qd3,
-                                                T::fma(
-                                                    qd4 * c3,
-                                                    T::fma(s4, t362 + t288, T::fma(p34, c4 * c4, t189 - p35)),
-                                                    T::fma(
-                                                        qd6,
-                                                        T::fma(
-                                                            s3,
-                                                            t507,
-                                                            c3
-                                                                * T::fma(
-                                                                    c4,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        T::fma(c6, t518, s6 * t279),
-                                                                        s4 * T::fma(c6, t523, s6 * t237),
-                                                                    ),
-                                                                    t118 + t206,
-                                                                ),
-                                                        ),
-                                                        T::fma(
-                                                            qd5,
-                                                            T::fma(t393, t378, c4 * T::fma(s3, t287, c3 * t484)),
-                                                            qd3
-                                                                * T::fma(
-                                                                    c3,
-                                                                    t493,
-                                                                    s3
-                                                                        * T::fma(
-                                                                            s5,
-                                                                            p41 + t327 - t248 - t294,
-                                                                            T::fma(
-                                                                                c5,
-                                                                                T::fma(c6, t47 + t107 - t67, -t108 - p33),
-                                                                                T::fma(
-                                                                                    c4,
-                                                                                    T::fma(s4, T::fma(c5, t359, t202 - p34), t328 + t50 + t286),
-                                                                                    -p50,
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
-                                                qd1
-                                                    * T::fma(
-                                                        qd2,
-                                                        T::fma(
-                                                            s2,
-                                                            T::fma(k2, t330, -p3),
-                                                            c2
-                                                                * T::fma(
-                                                                    -k2,
-                                                                    t252,
-                                                                    T::fma(
-                                                                        -k2,
-                                                                        t51,
-                                                                        T::fma(c3, t454, T::fma(s3, t9 + t416 + t387, p28)),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                        T::fma(
-                                                            qd4,
-                                                            T::fma(
-                                                                c4,
-                                                                t341,
-                                                                T::fma(
-                                                                    s4,
-                                                                    T::fma(c5, t372, t354),
-                                                                    T::fma(
-                                                                        s3,
-                                                                        T::fma(
-                                                                            c4,
-                                                                            T::fma(s2, t386, t481 + t482),
-                                                                            s4 * T::fma(s5, t15 + t305, c5 * t453),
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c4,
-                                                                                T::fma(c3, t285 + t337 + t338, s3 * t485),
-                                                                                s4
-                                                                                    * T::fma(
-                                                                                        s3,
-                                                                                        t19 + t449 + t155,
-                                                                                        T::fma(
-                                                                                            c3,
-                                                                                            t190 + t320 + t353,
-                                                                                            c5
-                                                                                                * T::fma(s3, t395, c3 * T::fma(c4, t358, t257 + t350 + t93)),
-                                                                                        ),
-                                                                                    ),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            T::fma(
-                                                                qd6,
-                                                                T::fma(
-                                                                    c6,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        t106,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            T::fma(c4, T::fma(s3, t255, t0), t263 + t471),
-                                                                            t107,
-                                                                        ),
-                                                                    ),
-                                                                    T::fma(
-                                                                        s6,
-                                                                        T::fma(
-                                                                            s4,
-                                                                            T::fma(s3, t262 + t48, t45),
-                                                                            T::fma(c5, T::fma(c4, t106, t95 + t199), t149 + t175),
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c6,
-                                                                                T::fma(
-                                                                                    s5,
-                                                                                    t255,
-                                                                                    T::fma(
-                                                                                        s3,
-                                                                                        T::fma(
-                                                                                            k2,
-                                                                                            t524,
-                                                                                            T::fma(
-                                                                                                s4,
-                                                                                                t10 + t301 + t509,
-                                                                                                c4 * T::fma(c5, t502, k2 * p11),
-                                                                                            ),
-                                                                                        ),
-                                                                                        c3
-                                                                                            * T::fma(
-                                                                                                k4 + t46,
-                                                                                                t62,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(
-                                                                                                        -k2,
-                                                                                                        t104,
-                                                                                                        T::fma(
-                                                                                                            -k2,
-                                                                                                            t70,
-                                                                                                            c5 * T::fma(-k2, t160, T::fma(c4, t472, t45)),
-                                                                                                        ),
-                                                                                                    ),
-                                                                                                    t105 + t176,
-                                                                                                ),
-                                                                                            ),
-                                                                                    ),
-                                                                                ),
-                                                                                s6
-                                                                                    * T::fma(
-                                                                                        s5,
-                                                                                        t102,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                -k2,
-                                                                                                t440,
-                                                                                                T::fma(
-                                                                                                    c5,
-                                                                                                    T::fma(k2, t404, c4 * t302),
-                                                                                                    s5 * T::fma(c4, T::fma(c5, t153 + t173, t95), t26 + t101),
-                                                                                                ),
-                                                                                            ),
-                                                                                            c3
-                                                                                                * T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(
-                                                                                                        k2,
-                                                                                                        t171,
-                                                                                                        T::fma(
-                                                                                                            c4,
-                                                                                                            t196,
-                                                                                                            c5 * T::fma(s4, t97, T::fma(c4, t231, t42)),
-                                                                                                        ),
-                                                                                                    ),
-                                                                                                    t153 + t173 + t232 + t98 + t445,
-                                                                                                ),
-                                                                                        ),
-                                                                                    ),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                                T::fma(
-                                                                    qd5,
-                                                                    T::fma(
-                                                                        c5,
-                                                                        T::fma(c5, t193, c4 * T::fma(s3, t300 + t36, t44)),
-                                                                        T::fma(
-                                                                            s5,
-                                                                            T::fma(
-                                                                                c4,
-                                                                                T::fma(s3, t453, t258 + t351),
-                                                                                t230 + t159 + t352,
-                                                                            ),
-                                                                            c3
-                                                                                * T::fma(
-                                                                                    s5,
-                                                                                    T::fma(
-                                                                                        c3,
-                                                                                        t194,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            t319 + t44,
-                                                                                            T::fma(
-                                                                                                c4,
-                                                                                                T::fma(
-                                                                                                    s3,
-                                                                                                    T::fma(-k2, t291, T::fma(c6, t10 + t192, t385)),
-                                                                                                    c3
-                                                                                                        * T::fma(
-                                                                                                            k2,
-                                                                                                            t293,
-                                                                                                            T::fma(
-                                                                                                                t157,
-                                                                                                                t3,
-                                                                                                                T::fma(c6, T::fma(-k2, t94, T::fma(s4, t81, t42)), t350),
-                                                                                                            ),
-                                                                                                        ),
-                                                                                                ),
-                                                                                                t300 + t36,
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                    c5
-                                                                                        * T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                c4,
-                                                                                                T::fma(
-                                                                                                    s5,
-                                                                                                    T::fma(k8, p40, k8 * t145),
-                                                                                                    T::fma(c6, T::fma(-k8, t63, t187), t349 + t35),
-                                                                                                ),
-                                                                                                t257 + t350 + t93,
-                                                                                            ),
-                                                                                            T::fma(
-                                                                                                c3,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(
-                                                                                                        c4,
-                                                                                                        T::fma(c5, t156, T::fma(c6, t299 + t188, t383)),
-                                                                                                        t2 + t317,
-                                                                                                    ),
-                                                                                                    t383 + t312 + t92 + t336,
-                                                                                                ),
-                                                                                                t414 + t444 + t407,
-                                                                                            ),
-                                                                                        ),
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                                    qd3
-                                                                        * T::fma(
-                                                                            s3,
-                                                                            T::fma(
-                                                                                -k2,
-                                                                                t497,
-                                                                                T::fma(
-                                                                                    s5,
-                                                                                    t443 + t406,
-                                                                                    T::fma(
-                                                                                        s2,
-                                                                                        T::fma(-k2, p20, t412 + t442),
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                -k2,
-                                                                                                p27,
-                                                                                                T::fma(
-                                                                                                    -k2,
-                                                                                                    t377,
-                                                                                                    T::fma(
-                                                                                                        s5,
-                                                                                                        t372,
-                                                                                                        T::fma(c4, T::fma(c5, t395, t19 + t449 + t155), t486),
-                                                                                                    ),
-                                                                                                ),
-                                                                                            ),
-                                                                                            -p29,
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                            c3
-                                                                                * T::fma(
-                                                                                    c3,
-                                                                                    t371 + t384 + t39,
-                                                                                    T::fma(
-                                                                                        s3,
-                                                                                        T::fma(
-                                                                                            -k2,
-                                                                                            p30,
-                                                                                            T::fma(
-                                                                                                -k4,
-                                                                                                t531,
-                                                                                                T::fma(
-                                                                                                    c6,
-                                                                                                    T::fma(k4, t438, T::fma(-k8, t168, t153)),
-                                                                                                    c5 * T::fma(-k4, p25, t349 + t229 + t152),
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                        T::fma(
-                                                                                            s4,
-                                                                                            T::fma(
-                                                                                                c6,
-                                                                                                T::fma(k4, t249, t13 + t254),
-                                                                                                T::fma(s6, T::fma(k4, t21, t12 + t85), c3 * t485),
-                                                                                            ),
-                                                                                            T::fma(
-                                                                                                c4,
-                                                                                                T::fma(
-                                                                                                    c3,
-                                                                                                    t150 + t37,
-                                                                                                    T::fma(
-                                                                                                        s3,
-                                                                                                        T::fma(k4, t468, t190),
-                                                                                                        T::fma(
-                                                                                                            s5,
-                                                                                                            T::fma(
-                                                                                                                c3,
-                                                                                                                t448,
-                                                                                                                T::fma(
-                                                                                                                    s3,
-                                                                                                                    T::fma(-k4, p7, s4 * T::fma(k4, t294, t256 + t34)),
-                                                                                                                    t300 + t36,
-                                                                                                                ),
-                                                                                                            ),
-                                                                                                            c5
-                                                                                                                * T::fma(
-                                                                                                                    c3,
-                                                                                                                    t383 + t334,
-                                                                                                                    T::fma(
-                                                                                                                        s3,
-                                                                                                                        T::fma(k4, t293, c4 * (t513 + t349)),
-                                                                                                                        T::fma(
-                                                                                                                            s6,
-                                                                                                                            T::fma(
-                                                                                                                                c3,
-                                                                                                                                t78,
-                                                                                                                                T::fma(s3, T::fma(k4, t382, k4 * p6), t13 + t254),
-                                                                                                                            ),
-                                                                                                                            c6
-                                                                                                                                * T::fma(
-                                                                                                                                    c3,
-                                                                                                                                    t311,
-                                                                                                                                    T::fma(
-                                                                                                                                        s3,
-                                                                                                                                        T::fma(-k4, p5, T::fma(s4, t75, c4 * t228)),
-                                                                                                                                        t76 + t33,
-                                                                                                                                    ),
-                                                                                                                                ),
-                                                                                                                        ),
-                                                                                                                    ),
-                                                                                                                ),
-                                                                                                        ),
-                                                                                                    ),
-                                                                                                ),
-                                                                                                T::fma(k2, t379, p31),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                        ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                            ),
                                         ),
                                     ),
                                 ),
@@ -1371,110 +1718,59 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 2
     let tau_2 = T::fma(
-        g0,
-        T::fma(-pg2, c2, (-pg1) * s2),
+        qdd4,
+        t407,
         T::fma(
-            qdd1,
-            t427,
+            qd3,
+            t422 + t287 + t378 + t380,
             T::fma(
-                qdd4,
-                t529,
+                -k0_5 * qd1,
+                t433,
                 T::fma(
-                    qd4 * qd4,
-                    T::fma(s4, T::fma(t389, t25, t388 * t8), c4 * t528),
+                    qdd1,
+                    t188,
                     T::fma(
-                        qdd6,
-                        t436,
+                        qd6,
                         T::fma(
-                            qdd5,
-                            t463,
+                            -k0_5,
+                            t387,
+                            T::fma(-k0_5, t282, t293 + t496 + t517 + t302 + t413),
+                        ),
+                        T::fma(
+                            qd5,
                             T::fma(
-                                qdd3,
-                                t466,
+                                -k0_5,
+                                t443,
+                                T::fma(-k0_5, t430, t288 + t289 + t431 + t406 + t493),
+                            ),
+                            T::fma(
+                                qd4,
                                 T::fma(
-                                    qd5,
+                                    -k0_5,
+                                    t229,
+                                    T::fma(-k0_5, t238, t260 + t382 + t408 + t410 + t404),
+                                ),
+                                T::fma(
+                                    qd2,
                                     T::fma(
-                                        qd4 * s4,
+                                        k0_5 * qd5,
+                                        t442,
                                         T::fma(
-                                            T::fma(c5, t54, t417),
-                                            t25,
-                                            T::fma(c5, -p18 - p38, t412) * t8,
+                                            k0_5 * qd6,
+                                            t386,
+                                            T::fma(k0_5 * qd1, t160, k0_5 * qd4 * t21 * t163),
                                         ),
-                                        qd5
-                                            * T::fma(
-                                                c2,
-                                                T::fma(c3, t458, t419 * t297),
-                                                s2 * T::fma(s3, t458, t421 * t64),
-                                            ),
                                     ),
                                     T::fma(
-                                        qd1,
+                                        qdd6,
+                                        t402,
                                         T::fma(
-                                            c2 * t457,
-                                            t476,
+                                            qdd5,
+                                            t284,
                                             T::fma(
-                                                qd4 * c2,
-                                                t416 + t387,
-                                                qd1
-                                                    * T::fma(
-                                                        s2,
-                                                        T::fma(k0_5, p3, -t330),
-                                                        c2 * T::fma(-k0_5, p28, t51 + t252 + t430 + t456),
-                                                    ),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            qd6,
-                                            T::fma(
-                                                qd1 * c2,
-                                                t433,
-                                                T::fma(
-                                                    qd5,
-                                                    T::fma(
-                                                        c2,
-                                                        T::fma(c3 * c5, t386, s3 * t392 * t3),
-                                                        s2 * T::fma(t386, t475, t386 * t516),
-                                                    ),
-                                                    T::fma(
-                                                        qd4,
-                                                        T::fma(t434, t25, t433 * t8),
-                                                        qd6
-                                                            * T::fma(
-                                                                c2,
-                                                                T::fma(t418, t295, s3 * T::fma(t418, t1, t391)),
-                                                                s2 * T::fma(t418, t329, c3 * T::fma(t420, t1, t390)),
-                                                            ),
-                                                    ),
-                                                ),
-                                            ),
-                                            T::fma(
-                                                qd3,
-                                                T::fma(
-                                                    qd6,
-                                                    T::fma(
-                                                        c2,
-                                                        T::fma(t392, t329, c3 * t431),
-                                                        s2 * T::fma(t386, t295, s3 * t431),
-                                                    ),
-                                                    T::fma(
-                                                        qd5,
-                                                        T::fma(
-                                                            c2,
-                                                            T::fma(s3, t425, t457 * t64),
-                                                            s2 * T::fma(c3, t415, t457 * t297),
-                                                        ),
-                                                        T::fma(
-                                                            qd4,
-                                                            T::fma(
-                                                                c4,
-                                                                T::fma(t386, t23, t386 * t24),
-                                                                s4 * T::fma(t424, t23, t424 * t24),
-                                                            ),
-                                                            qd3 * T::fma(c2, t430 + t456, s2 * t464),
-                                                        ),
-                                                    ),
-                                                ),
-                                                p51 * qdd2,
+                                                qdd3,
+                                                t415,
+                                                T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
                                             ),
                                         ),
                                     ),
@@ -1488,330 +1784,106 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 3
     let tau_3 = T::fma(
-        g0,
-        T::fma(c3, t59 + t60 - pg4, s3 * T::fma(s4, t500, T::fma(c4, t58, -pg3))),
+        k0_5 * qd3,
+        T::fma(qd1, t423, qd2 * t421),
         T::fma(
-            t53,
+            qdd5,
+            t524,
             T::fma(
-                c6,
-                T::fma(c4, t57, T::fma(s4, t114, p5 * s5)),
-                s6 * T::fma(c4, t508 - p11, T::fma(s4, t306, -t524)),
-            ),
-            T::fma(
-                qdd6,
-                t526,
+                qdd4,
+                t479,
                 T::fma(
-                    qdd5,
-                    t452,
+                    qdd3,
                     T::fma(
-                        qdd2,
-                        t466,
+                        c5,
+                        T::fma(k2, p25, t110),
                         T::fma(
-                            t31,
-                            T::fma(c2, t465, s2 * T::fma(s3, t459, c3 * t429)),
+                            c6,
+                            T::fma(k2, t247, t486),
                             T::fma(
-                                qdd4,
-                                t494,
+                                s5,
+                                t513,
+                                T::fma(
+                                    c4,
+                                    T::fma(-k2, t233, t354 + t419),
+                                    T::fma(k2, t72, T::fma(k2, t199, p47)),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        -k0_5 * qd1,
+                        t540,
+                        T::fma(
+                            qdd1,
+                            t478,
+                            T::fma(
+                                qd6,
+                                T::fma(
+                                    -k0_5,
+                                    t379,
+                                    T::fma(-k0_5, t326, t294 + t317 + t545 + t539 + t319 + t532),
+                                ),
                                 T::fma(
                                     qd5,
                                     T::fma(
-                                        qd6,
-                                        T::fma(
-                                            c6,
-                                            T::fma(c5, t0 + t160, c4 * (t27 + t111)),
-                                            T::fma(
-                                                s6,
-                                                T::fma(c5, t26 + t134, c4 * (t154 + t445 + t177)),
-                                                p37 * t22,
-                                            ),
-                                        ),
-                                        qd5
-                                            * T::fma(
-                                                c4,
-                                                T::fma(c5, t291 - t469, -t467),
-                                                T::fma(s4, t483, -t377 + t356),
-                                            ),
+                                        -k0_5,
+                                        t504,
+                                        t502 + t543 + t456 + t523 + t535 + t290,
                                     ),
                                     T::fma(
-                                        qdd3,
+                                        qd4,
                                         T::fma(
-                                            s5,
-                                            t309 + t470,
-                                            T::fma(
-                                                s4,
-                                                t341,
-                                                T::fma(
-                                                    c4,
-                                                    T::fma(c5, t257 + t350 + t93 + t369, t320 + t353 + t218),
-                                                    p47 + t368,
-                                                ),
-                                            ),
+                                            -k0_5,
+                                            t526,
+                                            T::fma(-k0_5, t384, t311 + t515 + t383 + t487 + t481 + t520),
                                         ),
                                         T::fma(
-                                            qdd1,
-                                            t495,
+                                            qd2,
                                             T::fma(
-                                                qd4,
+                                                -k0_5,
+                                                t422,
                                                 T::fma(
-                                                    T::fma(t56, t23, t56 * t24),
-                                                    t333,
+                                                    -k0_5,
+                                                    t287,
                                                     T::fma(
-                                                        t398,
-                                                        t476,
+                                                        -k0_5,
+                                                        t378,
                                                         T::fma(
-                                                            qd6,
-                                                            T::fma(
-                                                                c4,
-                                                                t184 + t309 + t470,
-                                                                c5 * T::fma(c4, t205, s4 * t506),
-                                                            ),
-                                                            qd4 * T::fma(c4, t473, t491),
+                                                            -k0_5,
+                                                            t380,
+                                                            qd2
+                                                                * T::fma(
+                                                                    p18,
+                                                                    t269 - t218,
+                                                                    T::fma(
+                                                                        p17,
+                                                                        T::fma(s6, t78 - t120, t399),
+                                                                        T::fma(
+                                                                            p16,
+                                                                            T::fma(c6, t264 - t155, t397),
+                                                                            T::fma(p20, t21, p19 * t393),
+                                                                        ),
+                                                                    ),
+                                                                ),
                                                         ),
                                                     ),
                                                 ),
+                                            ),
+                                            T::fma(
+                                                qdd6,
+                                                t385,
                                                 T::fma(
-                                                    qd3,
-                                                    T::fma(
-                                                        qd6,
-                                                        T::fma(
-                                                            c6,
-                                                            T::fma(-k2, t133, t105 + t181),
-                                                            T::fma(
-                                                                s6,
-                                                                t232 + t445 + t129,
-                                                                c4
-                                                                    * T::fma(
-                                                                        t205,
-                                                                        t29,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            T::fma(
-                                                                                c6,
-                                                                                T::fma(k2, t160, T::fma(c4, t263 + t471, t0)),
-                                                                                s6 * T::fma(c4, t233, t26 + t101),
-                                                                            ),
-                                                                            t216,
-                                                                        ),
-                                                                    ),
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            qd4,
-                                                            T::fma(
-                                                                c4,
-                                                                t339 + t340 + t286,
-                                                                s4
-                                                                    * T::fma(
-                                                                        c4,
-                                                                        T::fma(-k2, p34, t204),
-                                                                        T::fma(
-                                                                            c5,
-                                                                            T::fma(c4, t361, t258 + t351 + t128),
-                                                                            t354 + t321,
-                                                                        ),
-                                                                    ),
-                                                            ),
-                                                            qd5
-                                                                * T::fma(
-                                                                    s5,
-                                                                    t194,
-                                                                    T::fma(
-                                                                        c5,
-                                                                        t383 + t312 + t92 + t336,
-                                                                        c4
-                                                                            * T::fma(
-                                                                                c5,
-                                                                                T::fma(t193, t1, t319 + t44),
-                                                                                s5 * T::fma(c4, t357, t258 + t351 + t128),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                    qd1
+                                                    qdd2,
+                                                    t415,
+                                                    g0
                                                         * T::fma(
-                                                            qd5,
+                                                            -pg7,
+                                                            T::fma(s3, t61, t66),
                                                             T::fma(
-                                                                T::fma(c5, t355, T::fma(s5, t397, p36)),
-                                                                t378,
-                                                                c3
-                                                                    * T::fma(
-                                                                        c5,
-                                                                        T::fma(-k2, t327, t260 + t304 + t43),
-                                                                        T::fma(
-                                                                            s5,
-                                                                            T::fma(-k2, t108, T::fma(c6, t88 + t89 + t181, t52)),
-                                                                            c4 * t484,
-                                                                        ),
-                                                                    ),
-                                                            ),
-                                                            T::fma(
-                                                                qd6,
-                                                                T::fma(
-                                                                    c5,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        t119,
-                                                                        s4
-                                                                            * T::fma(
-                                                                                c3,
-                                                                                t341,
-                                                                                s3 * T::fma(c6, t504, s6 * (t299 + t32 + t207)),
-                                                                            ),
-                                                                    ),
-                                                                    c4
-                                                                        * T::fma(
-                                                                            s3,
-                                                                            T::fma(
-                                                                                c6,
-                                                                                t10 + t148 + t301,
-                                                                                T::fma(s6, T::fma(s5, t115, t71 + t40), -t525),
-                                                                            ),
-                                                                            c3
-                                                                                * T::fma(
-                                                                                    c6,
-                                                                                    T::fma(c4, t518, T::fma(s4, t523, t42)),
-                                                                                    s6 * T::fma(c4, t279, T::fma(s4, t237, t0)),
-                                                                                ),
-                                                                        ),
-                                                                ),
-                                                                T::fma(
-                                                                    qd4,
-                                                                    T::fma(
-                                                                        s3,
-                                                                        T::fma(
-                                                                            c4,
-                                                                            T::fma(
-                                                                                k2,
-                                                                                t467,
-                                                                                T::fma(
-                                                                                    T::fma(k4, t7, -k2),
-                                                                                    t169,
-                                                                                    T::fma(
-                                                                                        c5,
-                                                                                        T::fma(
-                                                                                            c6,
-                                                                                            t10 + t509,
-                                                                                            T::fma(s6, T::fma(-k4, t496, t40 + t86), t385 + t335),
-                                                                                        ),
-                                                                                        t19 + t155,
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                            t486,
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c4,
-                                                                                t253 + t353,
-                                                                                T::fma(
-                                                                                    c5,
-                                                                                    T::fma(
-                                                                                        s6,
-                                                                                        T::fma(k2, t380, t268),
-                                                                                        T::fma(c6, T::fma(-k2, t55, t187 + t73), t513 + t349),
-                                                                                    ),
-                                                                                    T::fma(s4, t339 + t340 + t362 + t288, p35),
-                                                                                ),
-                                                                            ),
-                                                                    ),
-                                                                    qd1
-                                                                        * T::fma(
-                                                                            s3,
-                                                                            T::fma(
-                                                                                k0_5,
-                                                                                p29,
-                                                                                T::fma(
-                                                                                    s5,
-                                                                                    t437 - t400,
-                                                                                    T::fma(
-                                                                                        s2,
-                                                                                        t459,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                s5,
-                                                                                                t373,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(c5, t396, t145 - p48 + t451),
-                                                                                                    p27 + t377 + t491,
-                                                                                                ),
-                                                                                            ),
-                                                                                            t497,
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                            c3
-                                                                                * T::fma(
-                                                                                    -k0_5,
-                                                                                    p31,
-                                                                                    T::fma(
-                                                                                        c3,
-                                                                                        -t377 + t356 - p27,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                c6,
-                                                                                                t172 + t149 + t447,
-                                                                                                T::fma(k2, t531, p30 + t368),
-                                                                                            ),
-                                                                                            T::fma(
-                                                                                                s4,
-                                                                                                T::fma(
-                                                                                                    c6,
-                                                                                                    -t250 - p24 + t271,
-                                                                                                    T::fma(s6, -t68 - p23 + t163, t489),
-                                                                                                ),
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(
-                                                                                                        s3,
-                                                                                                        T::fma(-k2, t468, t210),
-                                                                                                        T::fma(
-                                                                                                            s5,
-                                                                                                            T::fma(s3, t2 + t317, p32 + t296 + t130),
-                                                                                                            T::fma(
-                                                                                                                c5,
-                                                                                                                T::fma(
-                                                                                                                    c3,
-                                                                                                                    t376 + t342,
-                                                                                                                    T::fma(
-                                                                                                                        s3,
-                                                                                                                        T::fma(-k2, t293, c4 * T::fma(-k2, t511, t347)),
-                                                                                                                        T::fma(
-                                                                                                                            s6,
-                                                                                                                            T::fma(
-                                                                                                                                c3,
-                                                                                                                                t109,
-                                                                                                                                T::fma(s3, T::fma(-k2, t382, t45), -t250 - p24),
-                                                                                                                            ),
-                                                                                                                            c6
-                                                                                                                                * T::fma(
-                                                                                                                                    c3,
-                                                                                                                                    t313,
-                                                                                                                                    T::fma(
-                                                                                                                                        s3,
-                                                                                                                                        T::fma(s4, t90, T::fma(c4, t234, t26)),
-                                                                                                                                        p23 + t68,
-                                                                                                                                    ),
-                                                                                                                                ),
-                                                                                                                        ),
-                                                                                                                    ),
-                                                                                                                ),
-                                                                                                                t164,
-                                                                                                            ),
-                                                                                                        ),
-                                                                                                    ),
-                                                                                                    -t379,
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                        ),
-                                                                ),
+                                                                pg6,
+                                                                T::fma(s3, t68, t64),
+                                                                T::fma(pg5, t102, T::fma(-pg4, c3, (-pg3) * s3)),
                                                             ),
                                                         ),
                                                 ),
@@ -1828,234 +1900,87 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 4
     let tau_4 = T::fma(
-        g0 * c3,
-        T::fma(c4, t501, s4 * t58),
+        k0_5 * qd4,
+        T::fma(qd3, t480, T::fma(t223, t396, qd1 * t537)),
         T::fma(
-            qdd6,
-            t514,
+            qdd4,
+            T::fma(c6, t134 + t86, T::fma(c5, -t366 + t249, p35)),
             T::fma(
-                qdd5,
-                t483,
+                qdd3,
+                t479,
                 T::fma(
-                    qdd4,
-                    p35 + t202 + t367,
+                    qdd2,
+                    t407,
                     T::fma(
-                        qdd2,
-                        t529,
+                        -k0_5 * qd1,
+                        t541,
                         T::fma(
-                            qd6,
+                            qdd1,
+                            t538,
                             T::fma(
-                                t315,
-                                t530,
-                                qd4
-                                    * T::fma(
-                                        c6,
-                                        T::fma(-k2 + t6, t62, t522),
-                                        s6 * (t149 + t175 + t236),
-                                    ),
-                            ),
-                            T::fma(
-                                t31,
+                                qd6,
                                 T::fma(
-                                    c4,
-                                    T::fma(t389, t23, t389 * t24),
-                                    s4
-                                        * T::fma(
-                                            -t24 - t23,
-                                            t527,
-                                            c5 * T::fma(t420, t23, t420 * t24),
-                                        ),
+                                    -k0_5,
+                                    t312,
+                                    T::fma(
+                                        -k0_5,
+                                        t452,
+                                        T::fma(-k0_5, t405, t441 + t454 + t414 + t320 + t542 + t362),
+                                    ),
                                 ),
                                 T::fma(
-                                    qdd3,
-                                    t494,
+                                    qd5,
                                     T::fma(
-                                        qd5,
+                                        -k0_5,
+                                        t500,
                                         T::fma(
-                                            t182,
-                                            t530,
+                                            -k0_5,
+                                            t411,
+                                            T::fma(-k0_5, t521, t348 + t256 + t463 + t412 + t457 + t477),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        qd3,
+                                        T::fma(
+                                            -k0_5,
+                                            t311,
                                             T::fma(
-                                                T::fma(t61, t25, t56 * t8),
-                                                t298,
-                                                T::fma(qd5, t289, qd4 * t360),
+                                                -k0_5,
+                                                t515,
+                                                T::fma(
+                                                    -k0_5,
+                                                    t383,
+                                                    T::fma(
+                                                        -k0_5,
+                                                        t487,
+                                                        T::fma(-k0_5, t481, T::fma(-k0_5, t520, t526 + t384)),
+                                                    ),
+                                                ),
                                             ),
                                         ),
                                         T::fma(
-                                            qdd1,
-                                            t510,
+                                            qd2,
                                             T::fma(
-                                                qd3,
+                                                -k0_5,
+                                                t260,
                                                 T::fma(
-                                                    T::fma(t61, t23, t61 * t24),
-                                                    t333,
+                                                    -k0_5,
+                                                    t382,
                                                     T::fma(
-                                                        qd6,
-                                                        T::fma(
-                                                            t182,
-                                                            t3,
-                                                            s4
-                                                                * T::fma(
-                                                                    c5,
-                                                                    T::fma(c6, t83 + t505, s6 * (t301 + t217)),
-                                                                    t260 + t304,
-                                                                ),
-                                                        ),
-                                                        T::fma(
-                                                            qd5,
-                                                            T::fma(c4, t290, s4 * t394),
-                                                            qd3
-                                                                * T::fma(
-                                                                    c4,
-                                                                    T::fma(c4, -t170 + t280 + t273 - p42, -t50 - t328),
-                                                                    s4
-                                                                        * T::fma(
-                                                                            s4,
-                                                                            T::fma(s5, t322, p42),
-                                                                            T::fma(c5, t344 - t38 + t369 + t138, -t346 + t218),
-                                                                        ),
-                                                                ),
-                                                        ),
+                                                        -k0_5,
+                                                        t408,
+                                                        T::fma(-k0_5, t410, T::fma(-k0_5, t404, t229 + t238)),
                                                     ),
                                                 ),
-                                                qd1
-                                                    * T::fma(
-                                                        T::fma(s4, t392, c4 * t425),
-                                                        t146,
-                                                        T::fma(
-                                                            qd6,
-                                                            T::fma(
-                                                                s6,
-                                                                T::fma(
-                                                                    t520,
-                                                                    t63,
-                                                                    s6 * T::fma(p14, T::fma(-k2, s3, c5 * t519), t284),
-                                                                ),
-                                                                T::fma(
-                                                                    c6,
-                                                                    T::fma(
-                                                                        s3,
-                                                                        t137,
-                                                                        T::fma(
-                                                                            c3,
-                                                                            T::fma(-k2, t332, (t172 - t144) * t29),
-                                                                            c5
-                                                                                * T::fma(
-                                                                                    s3,
-                                                                                    T::fma(c5, t136, t261),
-                                                                                    T::fma(s5, t136, t71) * t64,
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                                    -t283,
-                                                                ),
-                                                            ),
-                                                            T::fma(
-                                                                qd5,
-                                                                T::fma(c3, T::fma(s4, t290, c4 * t393), t364),
-                                                                T::fma(
-                                                                    qd3,
-                                                                    T::fma(
-                                                                        s3,
-                                                                        T::fma(
-                                                                            c4,
-                                                                            T::fma(
-                                                                                T::fma(-k4, t7, k2),
-                                                                                t169,
-                                                                                T::fma(
-                                                                                    c5,
-                                                                                    T::fma(
-                                                                                        c6,
-                                                                                        T::fma(-k2, t148, t32),
-                                                                                        T::fma(s6, t502, t383 + t334),
-                                                                                    ),
-                                                                                    T::fma(-k2, t467, t150 + t37),
-                                                                                ),
-                                                                            ),
-                                                                            t490,
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c4,
-                                                                                t354 - t253,
-                                                                                T::fma(
-                                                                                    c5,
-                                                                                    T::fma(
-                                                                                        -k4,
-                                                                                        t511,
-                                                                                        T::fma(
-                                                                                            s6,
-                                                                                            T::fma(-k2, t380, t276),
-                                                                                            T::fma(c6, T::fma(k2, t55, t195 + t120), t352),
-                                                                                        ),
-                                                                                    ),
-                                                                                    T::fma(
-                                                                                        s4,
-                                                                                        T::fma(
-                                                                                            c4,
-                                                                                            T::fma(
-                                                                                                -k4,
-                                                                                                p42,
-                                                                                                T::fma(
-                                                                                                    -k4,
-                                                                                                    t170,
-                                                                                                    T::fma(
-                                                                                                        s5,
-                                                                                                        T::fma(k4, p41, (-k4) * t248),
-                                                                                                        c6 * T::fma(c5, T::fma(-k4, t67, t99), t276),
-                                                                                                    ),
-                                                                                                ),
-                                                                                            ),
-                                                                                            T::fma(s4, T::fma(c5, t358, p34 + t189), t337 + t338),
-                                                                                        ),
-                                                                                        -p35,
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                    ),
-                                                                    qd1
-                                                                        * T::fma(
-                                                                            c4,
-                                                                            -t50 - t328,
-                                                                            T::fma(
-                                                                                s4,
-                                                                                T::fma(c5, t373, -t346),
-                                                                                T::fma(
-                                                                                    s3,
-                                                                                    T::fma(
-                                                                                        c4,
-                                                                                        T::fma(s2, t389, -t477 - t478),
-                                                                                        s4 * T::fma(s5, -t296 - p32, c5 * t461),
-                                                                                    ),
-                                                                                    c3
-                                                                                        * T::fma(
-                                                                                            c4,
-                                                                                            T::fma(
-                                                                                                c3,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(s5, t275, T::fma(c6, t282, p42 + t170)),
-                                                                                                    t328 + t50,
-                                                                                                ),
-                                                                                                s3 * t488,
-                                                                                            ),
-                                                                                            s4
-                                                                                                * T::fma(
-                                                                                                    s3,
-                                                                                                    t145 - p48 + t451,
-                                                                                                    T::fma(
-                                                                                                        c3,
-                                                                                                        T::fma(s4, T::fma(s5, t323, -p42), t346 + t210),
-                                                                                                        c5 * T::fma(s3, t396, c3 * (t38 + t365 - t344 + t135)),
-                                                                                                    ),
-                                                                                                ),
-                                                                                        ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
+                                            ),
+                                            T::fma(
+                                                qdd6,
+                                                t251,
+                                                T::fma(
+                                                    qdd5,
+                                                    t346,
+                                                    g0 * c3 * T::fma(pg7, t136, T::fma(pg6, t98, pg5 * t123)),
+                                                ),
                                             ),
                                         ),
                                     ),
@@ -2069,163 +1994,95 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 5
     let tau_5 = T::fma(
-        g0,
-        T::fma(s3, t58, (t59 + t60) * t64),
+        k0_5 * qd5,
+        T::fma(qd3, t522, T::fma(qd1, t461, T::fma(qd4, t347, qd2 * t286))),
         T::fma(
-            qdd5,
-            t215,
+            qdd3,
+            t524,
             T::fma(
-                qd6,
-                T::fma(qd5, t213, qd6 * t185),
+                -k0_5 * qd1,
+                t505,
                 T::fma(
-                    qdd4,
-                    t483,
+                    qdd1,
+                    t460,
                     T::fma(
-                        qdd2,
-                        t463,
+                        qd6,
                         T::fma(
-                            t31,
-                            T::fma(c2, t462, s2 * T::fma(c3, t419, t460 * t297)),
+                            -k0_5,
+                            t254,
                             T::fma(
-                                qdd3,
-                                t452,
+                                -k0_5,
+                                t450,
                                 T::fma(
-                                    qd4,
+                                    -k0_5,
+                                    t494,
+                                    T::fma(-k0_5, t536, t497 + t364 + t255 + t465 + t533 + t363),
+                                ),
+                            ),
+                        ),
+                        T::fma(
+                            qd4,
+                            T::fma(
+                                -k0_5,
+                                t348,
+                                T::fma(
+                                    -k0_5,
+                                    t256,
                                     T::fma(
-                                        T::fma(t56, t25, t61 * t8),
-                                        t298,
-                                        T::fma(qd6, t243, qd4 * T::fma(t4, t220, s5 * t370)),
+                                        -k0_5,
+                                        t463,
+                                        T::fma(
+                                            -k0_5,
+                                            t412,
+                                            T::fma(-k0_5, t457, T::fma(-k0_5, t477, t500 + t411 + t521)),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            T::fma(
+                                qd3,
+                                T::fma(
+                                    -k0_5,
+                                    t502,
+                                    T::fma(
+                                        -k0_5,
+                                        t543,
+                                        T::fma(
+                                            -k0_5,
+                                            t456,
+                                            T::fma(-k0_5, t523, T::fma(-k0_5, t535, t504 + t290)),
+                                        ),
+                                    ),
+                                ),
+                                T::fma(
+                                    qd2,
+                                    T::fma(
+                                        -k0_5,
+                                        t288,
+                                        T::fma(
+                                            -k0_5,
+                                            t289,
+                                            T::fma(
+                                                -k0_5,
+                                                t431,
+                                                T::fma(-k0_5, t406, T::fma(-k0_5, t493, t443 + t430)),
+                                            ),
+                                        ),
                                     ),
                                     T::fma(
-                                        qdd1,
-                                        t492,
+                                        qdd6,
+                                        t439,
                                         T::fma(
-                                            qd3,
+                                            qdd5,
+                                            T::fma(c6, t359, p36),
                                             T::fma(
-                                                qd6,
-                                                T::fma(s4, t238, t216),
+                                                qdd4,
+                                                t346,
                                                 T::fma(
-                                                    qd4,
-                                                    T::fma(c4, t287, s4 * t393),
-                                                    qd3
-                                                        * T::fma(
-                                                            s5,
-                                                            t221,
-                                                            T::fma(
-                                                                c5,
-                                                                t376 + t326 + t314 + t139,
-                                                                c4
-                                                                    * T::fma(
-                                                                        c5,
-                                                                        T::fma(t220, t1, p7 + t325),
-                                                                        s5 * T::fma(c4, t370, t344 - t38 + t138),
-                                                                    ),
-                                                            ),
-                                                        ),
+                                                    qdd2,
+                                                    t284,
+                                                    g0 * T::fma(t173, T::fma(-pg7, s6, pg6 * c6), pg5 * t152),
                                                 ),
-                                            ),
-                                            T::fma(
-                                                qd1,
-                                                T::fma(
-                                                    s4 * (t417 + t446),
-                                                    t146,
-                                                    T::fma(
-                                                        qd6,
-                                                        T::fma(s3, t242, c3 * T::fma(c4, t241, t214)),
-                                                        T::fma(
-                                                            qd4,
-                                                            T::fma(s3, t360, c3 * T::fma(s4, t287, c4 * t394)),
-                                                            T::fma(
-                                                                qd3,
-                                                                T::fma(
-                                                                    t398,
-                                                                    t378,
-                                                                    c3
-                                                                        * T::fma(
-                                                                            c5,
-                                                                            T::fma(k2, t327, t17 + t259 + t303),
-                                                                            T::fma(
-                                                                                s5,
-                                                                                T::fma(k2, t108, T::fma(c6, t79 + t80 + t176, t16)),
-                                                                                c4
-                                                                                    * T::fma(
-                                                                                        c4,
-                                                                                        T::fma(c5, t266, T::fma(c6, t71 + t91, t480)),
-                                                                                        s4 * t363,
-                                                                                    ),
-                                                                            ),
-                                                                        ),
-                                                                ),
-                                                                qd1
-                                                                    * T::fma(
-                                                                        c5,
-                                                                        T::fma(c5, t220, c4 * T::fma(s3, p32 + t296, p7)),
-                                                                        T::fma(
-                                                                            s5,
-                                                                            T::fma(
-                                                                                c4,
-                                                                                T::fma(s3, t461, t344 - t38),
-                                                                                -t347 + t240 + t166,
-                                                                            ),
-                                                                            c3
-                                                                                * T::fma(
-                                                                                    s5,
-                                                                                    T::fma(
-                                                                                        c3,
-                                                                                        t221,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            p7 + t325,
-                                                                                            T::fma(
-                                                                                                c4,
-                                                                                                T::fma(
-                                                                                                    s3,
-                                                                                                    T::fma(c6, t209 - p21, t291 - t376),
-                                                                                                    c3
-                                                                                                        * T::fma(
-                                                                                                            -t145 - p40,
-                                                                                                            t3,
-                                                                                                            T::fma(c6, T::fma(s4, t122, p5 + t94), -t344 - t293),
-                                                                                                        ),
-                                                                                                ),
-                                                                                                p32 + t296,
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                    c5
-                                                                                        * T::fma(
-                                                                                            s2,
-                                                                                            t418,
-                                                                                            T::fma(
-                                                                                                s3,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(c6, t201 + t120, p25 + t347 + t162),
-                                                                                                    t38 - t344 + t135,
-                                                                                                ),
-                                                                                                T::fma(
-                                                                                                    c3,
-                                                                                                    T::fma(
-                                                                                                        c4,
-                                                                                                        T::fma(
-                                                                                                            c4,
-                                                                                                            T::fma(c5, t165, T::fma(c6, t203 - t292, t376)),
-                                                                                                            -p7 + t324,
-                                                                                                        ),
-                                                                                                        t376 + t326 + t314 + t139,
-                                                                                                    ),
-                                                                                                    t400 - t437,
-                                                                                                ),
-                                                                                            ),
-                                                                                        ),
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                                qdd6 * t315,
                                             ),
                                         ),
                                     ),
@@ -2239,213 +2096,117 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 6
     let tau_6 = T::fma(
-        g0,
-        T::fma(t500, t329, c3 * T::fma(t501, t1, s4 * t30)),
+        k0_5 * qd6,
         T::fma(
-            qdd4,
-            t514,
+            qd1,
+            t498,
+            T::fma(qd5, t253, T::fma(qd4 * s5, t439, T::fma(qd3, t316, qd2 * t516))),
+        ),
+        T::fma(
+            -k0_5 * qd1,
+            t546,
             T::fma(
-                qd5 * qd5,
-                t227,
+                qdd1,
+                t448,
                 T::fma(
-                    qdd3,
-                    t526,
+                    qd5,
                     T::fma(
-                        qdd2,
-                        t436,
+                        -k0_5,
+                        t497,
                         T::fma(
-                            t31,
-                            T::fma(c2, t435, s2 * T::fma(t389, t295, s3 * t432)),
+                            -k0_5,
+                            t364,
                             T::fma(
-                                qd4,
+                                -k0_5,
+                                t255,
                                 T::fma(
-                                    qd5,
-                                    t242,
-                                    qd4
-                                        * T::fma(
-                                            c6,
-                                            T::fma(k1 - t4, t62, -t521),
-                                            s6 * T::fma(c5, t246, t144 - t168),
+                                    -k0_5,
+                                    t465,
+                                    T::fma(
+                                        -k0_5,
+                                        t533,
+                                        T::fma(-k0_5, t363, t254 + t450 + t494 + t536),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        qd4,
+                        T::fma(
+                            -k0_5,
+                            t441,
+                            T::fma(
+                                -k0_5,
+                                t454,
+                                T::fma(
+                                    -k0_5,
+                                    t414,
+                                    T::fma(
+                                        -k0_5,
+                                        t320,
+                                        T::fma(-k0_5, t542, T::fma(-k0_5, t362, t312 + t452 + t405)),
+                                    ),
+                                ),
+                            ),
+                        ),
+                        T::fma(
+                            qd3,
+                            T::fma(
+                                -k0_5,
+                                t294,
+                                T::fma(
+                                    -k0_5,
+                                    t317,
+                                    T::fma(
+                                        -k0_5,
+                                        t545,
+                                        T::fma(
+                                            -k0_5,
+                                            t539,
+                                            T::fma(-k0_5, t319, T::fma(-k0_5, t532, t379 + t326)),
                                         ),
+                                    ),
+                                ),
+                            ),
+                            T::fma(
+                                qd2,
+                                T::fma(
+                                    -k0_5,
+                                    t293,
+                                    T::fma(
+                                        -k0_5,
+                                        t496,
+                                        T::fma(
+                                            -k0_5,
+                                            t517,
+                                            T::fma(-k0_5, t302, T::fma(-k0_5, t413, t387 + t282)),
+                                        ),
+                                    ),
                                 ),
                                 T::fma(
-                                    qdd1,
-                                    t515,
+                                    p37,
+                                    qdd6,
                                     T::fma(
-                                        qd3,
+                                        qdd5,
+                                        t439,
                                         T::fma(
-                                            qd5,
-                                            T::fma(c4, t226, s4 * t241),
+                                            qdd4,
+                                            t251,
                                             T::fma(
-                                                qd4,
-                                                t507,
-                                                qd3
-                                                    * T::fma(
-                                                        c6,
-                                                        -t47 + t133 + t142,
-                                                        T::fma(
-                                                            s6,
-                                                            t66 - t438 + t245,
-                                                            c4
-                                                                * T::fma(
-                                                                    t219,
-                                                                    t29,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        t227,
-                                                                        c5
-                                                                            * T::fma(
-                                                                                c6,
-                                                                                T::fma(c4, -t247 - t103, -p6 - t160),
-                                                                                s6 * T::fma(c4, t246, -p5 + t140),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            qd1,
-                                            T::fma(
-                                                t434,
-                                                t146,
+                                                qdd3,
+                                                t385,
                                                 T::fma(
-                                                    qd5,
-                                                    T::fma(s3, t243, c3 * T::fma(s4, t226, c4 * t238)),
-                                                    T::fma(
-                                                        qd4,
-                                                        T::fma(
-                                                            s6,
-                                                            T::fma(
-                                                                t519,
-                                                                t63,
-                                                                s6 * T::fma(p14, T::fma(k2, s3, c5 * t520), -t284),
-                                                            ),
-                                                            T::fma(
-                                                                c6,
-                                                                T::fma(
-                                                                    s3,
-                                                                    t136,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(k2, t332, (t144 + t173) * t29),
-                                                                        c5
-                                                                            * T::fma(
-                                                                                s3,
-                                                                                T::fma(c5, t137, t263),
-                                                                                T::fma(s5, t137, t83) * t64,
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                                t283,
-                                                            ),
+                                                    qdd2,
+                                                    t402,
+                                                    g0
+                                                        * T::fma(
+                                                            pg7,
+                                                            T::fma(c3, t68, -t69),
+                                                            pg6 * T::fma(c3, t61, -t96),
                                                         ),
-                                                        T::fma(
-                                                            qd3,
-                                                            T::fma(
-                                                                c5,
-                                                                T::fma(c3, t182, s4 * T::fma(c3, t337 + t338, s3 * t506)),
-                                                                c4
-                                                                    * T::fma(
-                                                                        s3,
-                                                                        T::fma(
-                                                                            c6,
-                                                                            t299 + t32 - t148,
-                                                                            T::fma(s6, t11 + t83 + t126, t525),
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c6,
-                                                                                T::fma(
-                                                                                    c4,
-                                                                                    T::fma(k2, t517, t95),
-                                                                                    T::fma(s4, T::fma(-k2, t521, (-k2 + t46) * t62), t26),
-                                                                                ),
-                                                                                s6
-                                                                                    * T::fma(
-                                                                                        c4,
-                                                                                        T::fma(c5, t100, t261),
-                                                                                        T::fma(s4, t149 + t175 + t232, t45),
-                                                                                    ),
-                                                                            ),
-                                                                    ),
-                                                            ),
-                                                            qd1
-                                                                * T::fma(
-                                                                    c6,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        t143,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            T::fma(c4, T::fma(s3, t274, -p6), -t247 - t103),
-                                                                            t62,
-                                                                        ),
-                                                                    ),
-                                                                    T::fma(
-                                                                        s6,
-                                                                        T::fma(
-                                                                            s4,
-                                                                            T::fma(s3, p24 + t250, p6),
-                                                                            T::fma(c5, T::fma(c4, t143, -t63 + t225), t144 - t168),
-                                                                        ),
-                                                                        c3
-                                                                            * T::fma(
-                                                                                c6,
-                                                                                T::fma(
-                                                                                    s5,
-                                                                                    t274,
-                                                                                    T::fma(
-                                                                                        s3,
-                                                                                        T::fma(
-                                                                                            s4,
-                                                                                            t292 - p21 - t148,
-                                                                                            T::fma(c4, T::fma(c5, t71 - p22 + t503, -p11), -t524),
-                                                                                        ),
-                                                                                        c3
-                                                                                            * T::fma(
-                                                                                                -k2 + t4,
-                                                                                                t62,
-                                                                                                T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(c5, T::fma(c4, t247 + t103, p6 + t160), t70 + t104),
-                                                                                                    t47 + t142,
-                                                                                                ),
-                                                                                            ),
-                                                                                    ),
-                                                                                ),
-                                                                                s6
-                                                                                    * T::fma(
-                                                                                        s5,
-                                                                                        t141,
-                                                                                        T::fma(
-                                                                                            s3,
-                                                                                            T::fma(
-                                                                                                c5,
-                                                                                                T::fma(c4, t308, -t404),
-                                                                                                T::fma(s5, T::fma(c4, t197 - t63, -p5 + t140), t440),
-                                                                                            ),
-                                                                                            c3
-                                                                                                * T::fma(
-                                                                                                    c4,
-                                                                                                    T::fma(
-                                                                                                        c4,
-                                                                                                        t223,
-                                                                                                        T::fma(c5, T::fma(c4, t244, p5 + t134), -t171),
-                                                                                                    ),
-                                                                                                    t149 + t175 - t438 + t245 - t66,
-                                                                                                ),
-                                                                                        ),
-                                                                                    ),
-                                                                            ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
                                                 ),
                                             ),
-                                            T::fma(p37, qdd6, qdd5 * t315),
                                         ),
                                     ),
                                 ),

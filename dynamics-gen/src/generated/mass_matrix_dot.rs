@@ -82,19 +82,19 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t17 = c2 * s3;
     let t18 = t15 + t16;
     let t19 = k2 * p5;
-    let t20 = -k2 * p21;
-    let t21 = -k2 * p25;
-    let t22 = -k2 * p32;
-    let t23 = p5 * c6;
-    let t24 = -k2 * p22;
-    let t25 = -k2 * p40;
-    let t26 = -k2 * p5;
-    let t27 = -k2 * p41;
-    let t28 = -k2 * p7;
-    let t29 = -k2 * p6;
-    let t30 = p5 * s4;
-    let t31 = -k2 * p42;
-    let t32 = p5 * s6;
+    let t20 = -k2 * p42;
+    let t21 = p5 * c6;
+    let t22 = p5 * s6;
+    let t23 = -k2 * p21;
+    let t24 = -k2 * p25;
+    let t25 = -k2 * p32;
+    let t26 = -k2 * p22;
+    let t27 = -k2 * p40;
+    let t28 = -k2 * p5;
+    let t29 = -k2 * p41;
+    let t30 = -k2 * p7;
+    let t31 = -k2 * p6;
+    let t32 = p5 * s4;
     let t33 = p5 * c4;
     let t34 = -p6 * c4;
     let t35 = T::fma(p22, c5, -p11);
@@ -104,19 +104,19 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t39 = s6 * p11;
     let t40 = c5 * p18;
     let t41 = c2 * qd2;
-    let t42 = k8 * t36;
-    let t43 = k2 * t39;
-    let t44 = k4 * t36;
-    let t45 = s5 * T::fma(k4, p40, k4 * t39);
-    let t46 = -k2 * t39;
-    let t47 = -k4 * t36;
-    let t48 = t46 + t25;
-    let t49 = s5 * (t13 + t43);
-    let t50 = k2 * t38;
-    let t51 = s5 * t48;
-    let t52 = -k2 * t38;
-    let t53 = -k2 * t36;
-    let t54 = k2 * t36;
+    let t42 = k2 * t39;
+    let t43 = -k2 * t36;
+    let t44 = k2 * t36;
+    let t45 = k8 * t36;
+    let t46 = k4 * t36;
+    let t47 = s5 * T::fma(k4, p40, k4 * t39);
+    let t48 = -k2 * t39;
+    let t49 = -k4 * t36;
+    let t50 = t48 + t27;
+    let t51 = s5 * (t13 + t42);
+    let t52 = k2 * t38;
+    let t53 = s5 * t50;
+    let t54 = -k2 * t38;
     let t55 = p11 * t37;
     let t56 = c6 * p12;
     let t57 = s5 * p11;
@@ -126,48 +126,48 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t61 = p15 * t37;
     let t62 = k2 * c5 * t57;
     let t63 = s5 * t56;
-    let t64 = -k2 * t56;
-    let t65 = T::fma(k4, t59, t64);
-    let t66 = c5 * t65;
+    let t64 = k2 * t59;
+    let t65 = t64 - t56;
+    let t66 = c6 * t65;
     let t67 = s5 * t65;
-    let t68 = c4 * T::fma(k2, p34, c6 * t65);
-    let t69 = k2 * t60;
-    let t70 = k4 * t56;
-    let t71 = -k4 * t59;
-    let t72 = k2 * t56;
-    let t73 = t71 + t72;
-    let t74 = s5 * t73;
-    let t75 = c5 * t73;
-    let t76 = k2 * t59;
-    let t77 = t64 + t76;
-    let t78 = t8 + t69;
-    let t79 = -k2 * t57;
-    let t80 = T::fma(s3, t78, t19);
-    let t81 = -k2 * t59;
-    let t82 = t72 + t81;
-    let t83 = c5 * t82;
-    let t84 = k2 * t57;
-    let t85 = t76 - t56;
-    let t86 = t56 + t81;
-    let t87 = s5 * t86;
-    let t88 = c6 * t85;
-    let t89 = c5 * t86;
-    let t90 = c6 * t86;
-    let t91 = s6 * t58;
-    let t92 = s5 * t85;
-    let t93 = T::fma(c5, p13 + t90, p25);
+    let t68 = -k2 * t56;
+    let t69 = T::fma(k4, t59, t68);
+    let t70 = c5 * t69;
+    let t71 = s5 * t69;
+    let t72 = c4 * T::fma(k2, p34, c6 * t69);
+    let t73 = k2 * t60;
+    let t74 = k4 * t56;
+    let t75 = -k4 * t59;
+    let t76 = k2 * t56;
+    let t77 = t75 + t76;
+    let t78 = s5 * t77;
+    let t79 = c5 * t77;
+    let t80 = t64 + t68;
+    let t81 = t8 + t73;
+    let t82 = -k2 * t57;
+    let t83 = T::fma(s3, t81, t19);
+    let t84 = -k2 * t59;
+    let t85 = t76 + t84;
+    let t86 = c5 * t85;
+    let t87 = k2 * t57;
+    let t88 = t56 + t84;
+    let t89 = s5 * t88;
+    let t90 = c5 * t88;
+    let t91 = c6 * t88;
+    let t92 = s6 * t58;
+    let t93 = T::fma(c5, p13 + t91, p25);
     let t94 = c5 * t56;
-    let t95 = s5 * t77;
-    let t96 = -t60 - t14 - p23;
+    let t95 = s5 * t80;
+    let t96 = -t14 - t60 - p23;
     let t97 = c6 * t96;
-    let t98 = T::fma(s6, t82, k2 * p14 * t3);
-    let t99 = T::fma(-k4, t38, t66);
+    let t98 = T::fma(s6, t85, k2 * p14 * t3);
+    let t99 = T::fma(-k4, t38, t70);
     let t100 = c6 * t99;
-    let t101 = t75 + t50;
+    let t101 = t79 + t52;
     let t102 = c6 * t101;
-    let t103 = T::fma(c5, t77, t52);
+    let t103 = T::fma(c5, t80, t54);
     let t104 = c5 * t103;
-    let t105 = t50 + t83;
+    let t105 = t52 + t86;
     let t106 = c5 * t105;
     let t107 = c5 * p11;
     let t108 = s6 * p12;
@@ -179,10 +179,10 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t114 = k2 * t108;
     let t115 = -k2 * t107;
     let t116 = t7 + t115;
-    let t117 = -k2 * t23;
+    let t117 = -k2 * t21;
     let t118 = k4 * t107;
     let t119 = -k2 * t108;
-    let t120 = k2 * t23;
+    let t120 = k2 * t21;
     let t121 = s6 * t116;
     let t122 = s5 * t116;
     let t123 = k2 * t109;
@@ -190,22 +190,22 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t125 = p22 + t113;
     let t126 = s6 * (p22 + t115);
     let t127 = p38 * t112;
-    let t128 = T::fma(k4, t108, t42);
-    let t129 = t114 + t44;
-    let t130 = t119 + t47;
-    let t131 = T::fma(c6, t129, k2 * p33);
-    let t132 = s4 * t131;
-    let t133 = t42 + t114;
-    let t134 = s4 * T::fma(-k8, t36, t119);
-    let t135 = t53 - t108;
-    let t136 = s5 * t135;
-    let t137 = t108 + t54;
-    let t138 = T::fma(c6, t135, -p33);
-    let t139 = T::fma(c6, t137, p33);
-    let t140 = t47 - t108;
-    let t141 = t108 + t44;
+    let t128 = -t108 + t43;
+    let t129 = s5 * t128;
+    let t130 = t108 + t44;
+    let t131 = T::fma(k4, t108, t45);
+    let t132 = t114 + t46;
+    let t133 = t119 + t49;
+    let t134 = T::fma(c6, t132, k2 * p33);
+    let t135 = s4 * t134;
+    let t136 = t45 + t114;
+    let t137 = s4 * T::fma(-k8, t36, t119);
+    let t138 = T::fma(c6, t128, -p33);
+    let t139 = T::fma(c6, t130, p33);
+    let t140 = -t108 + t49;
+    let t141 = t108 + t46;
     let t142 = s5 * t141;
-    let t143 = s4 * T::fma(-k2, p33, c6 * t130);
+    let t143 = s4 * T::fma(-k2, p33, c6 * t133);
     let t144 = c5 * p15;
     let t145 = s4 * c3;
     let t146 = c6 * p11;
@@ -222,10 +222,10 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t157 = -k2 * t148;
     let t158 = t144 - p21;
     let t159 = p21 - t144;
-    let t160 = t151 + t67 + t20;
+    let t160 = t151 + t71 + t23;
     let t161 = c6 * t160;
-    let t162 = T::fma(k4, t144, -p21 + t92);
-    let t163 = T::fma(c3, t158, -t60 - t14 - p23);
+    let t162 = T::fma(k4, t144, t67 - p21);
+    let t163 = T::fma(c3, t158, -t14 - t60 - p23);
     let t164 = t120 + t157;
     let t165 = s6 * p15;
     let t166 = s5 * c3;
@@ -234,18 +234,18 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t169 = c5 * p13;
     let t170 = s3 * p6;
     let t171 = s4 * p7;
-    let t172 = -k2 * t169;
-    let t173 = -k2 * t167;
-    let t174 = -k2 * t165;
-    let t175 = k2 * t165;
-    let t176 = k2 * t169;
-    let t177 = t165 - p41;
-    let t178 = t102 + t51 + t176;
-    let t179 = s4 * T::fma(c5, T::fma(c6, t50 + t89, t169 + t51), t90 - p34);
+    let t172 = t165 - p41;
+    let t173 = k2 * t165;
+    let t174 = -k2 * t169;
+    let t175 = -k2 * t167;
+    let t176 = -k2 * t165;
+    let t177 = k2 * t169;
+    let t178 = t102 + t53 + t177;
+    let t179 = s4 * T::fma(c5, T::fma(c6, t52 + t90, t169 + t53), t91 - p34);
     let t180 = t146 + t165;
     let t181 = T::fma(-k4, p41, T::fma(k4, t146, k4 * t165));
-    let t182 = T::fma(-k2, t146, t10 + t174);
-    let t183 = T::fma(k2, t146, t175 + t27);
+    let t182 = T::fma(-k2, t146, t10 + t176);
+    let t183 = T::fma(k2, t146, t173 + t29);
     let t184 = s4 * t183;
     let t185 = p41 + t171 - t165 - t146;
     let t186 = s3 * (t146 + t165 - p41);
@@ -261,12 +261,12 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t196 = -k2 * t191;
     let t197 = k2 * t191;
     let t198 = k2 * t190;
-    let t199 = t190 - t39;
-    let t200 = T::fma(-k2, t190, t13 + t43);
-    let t201 = T::fma(s5, t200, t21);
-    let t202 = c5 * t200;
-    let t203 = t39 - t190;
-    let t204 = -t60 - t14 - p23 - t195;
+    let t199 = T::fma(-k2, t190, t13 + t42);
+    let t200 = t39 - t190;
+    let t201 = c5 * t199;
+    let t202 = t190 - t39;
+    let t203 = T::fma(s5, t199, t24);
+    let t204 = -t14 - t195 - t60 - p23;
     let t205 = T::fma(k2, t168, (-k2) * t189);
     let t206 = T::fma(-k2, t168, k2 * t189);
     let t207 = t168 - t189;
@@ -281,12 +281,12 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t216 = s5 * T::fma(t208, t17, t207 * t5);
     let t217 = c4
         * T::fma(
-            k2,
-            t192,
-            T::fma(s5, t175 + t27, T::fma(c6, T::fma(c5, t129, t84), t11)),
+            s5,
+            t173 + t29,
+            T::fma(c6, T::fma(c5, t132, t87), T::fma(k2, t192, t11)),
         );
-    let t218 = T::fma(s5, t177, T::fma(c6, T::fma(c5, t137, t57), t192));
-    let t219 = T::fma(s5, p41 - t165, T::fma(c6, T::fma(c5, t135, -t57), -t192));
+    let t218 = T::fma(c6, T::fma(c5, t130, t57), T::fma(s5, t172, t192));
+    let t219 = T::fma(s5, p41 - t165, T::fma(c6, T::fma(c5, t128, -t57), -t192));
     let t220 = s6 * p22;
     let t221 = s5 * p18;
     let t222 = c5 * p40;
@@ -297,13 +297,13 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t227 = k4 * t222;
     let t228 = -k2 * t222;
     let t229 = k2 * t223;
-    let t230 = T::fma(s6, t24 + t118, T::fma(c6, t6 + t154 + t74, t197 + t227));
+    let t230 = T::fma(s6, t26 + t118, T::fma(c6, t6 + t154 + t78, t197 + t227));
     let t231 = T::fma(
         k2,
         t222,
-        T::fma(s6, t111 - p22, T::fma(c6, p21 + t154 + t87, t191)),
+        T::fma(s6, t111 - p22, T::fma(c6, p21 + t154 + t89, t191)),
     );
-    let t232 = T::fma(c6, t144 - p21 + t92, t228 - t191 + t126);
+    let t232 = T::fma(c6, t144 + t67 - p21, t228 - t191 + t126);
     let t233 = T::fma(c5, t207, t221);
     let t234 = T::fma(c5, t208, -t221);
     let t235 = c4 * t234;
@@ -317,26 +317,26 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t239 = c5 * p41;
     let t240 = c6 * p17;
     let t241 = c3 * p22;
-    let t242 = k2 * t32;
+    let t242 = k2 * t22;
     let t243 = T::fma(
         k2,
         t239,
         T::fma(
-            k2,
-            t238,
-            T::fma(s6, t155, T::fma(c6, T::fma(s5, t129, t7 + t115), k2 * p43)),
+            s6,
+            t155,
+            T::fma(c6, T::fma(s5, t132, t7 + t115), T::fma(k2, t238, k2 * p43)),
         ),
     );
-    let t244 = T::fma(s6, t158, T::fma(c6, t107 - p22 + t136, -t238 - t239 - p43));
+    let t244 = T::fma(s6, t158, T::fma(c6, t107 + t129 - p22, -t238 - t239 - p43));
     let t245 = T::fma(
         s6,
         t159,
-        T::fma(c6, T::fma(s5, t137, p22 - t107), p43 + t239 + t238),
+        T::fma(c6, T::fma(s5, t130, p22 - t107), p43 + t239 + t238),
     );
     let t246 = s4 * t245;
     let t247 = p24 + t170 + t147 + t241;
     let t248 = T::fma(c6, t204, s6 * t247);
-    let t249 = s4 * T::fma(c6, t247, s6 * (p23 + t14 + t195 + t60));
+    let t249 = s4 * T::fma(s6, p23 + t14 + t195 + t60, c6 * t247);
     let t250 = s6 * p16;
     let t251 = c6 * t38;
     let t252 = s5 * p21;
@@ -377,7 +377,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t283 = s5 * p6;
     let t284 = c5 * t36;
     let t285 = k2 * t284;
-    let t286 = T::fma(-k2, t284, t79);
+    let t286 = T::fma(-k2, t284, t82);
     let t287 = s5 * p25;
     let t288 = s5 * p40;
     let t289 = -k2 * t288;
@@ -392,7 +392,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let t294 = T::fma(
         c4,
         t218,
-        s4 * T::fma(-p25, c5, T::fma(c6, t56 + t252 + t81, -t293 - p36)),
+        s4 * T::fma(-p25, c5, T::fma(c6, t56 + t252 + t84, -t293 - p36)),
     );
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m11 = T::fma(
@@ -402,23 +402,19 @@ pub fn mass_matrix_dot<T: crate::Real>(
             T::fma(k2 * p49, s2, -p3),
             c2
                 * T::fma(
-                    -k2 * p49,
-                    c2,
+                    -k2 * p1,
+                    s2,
                     T::fma(
-                        -k2 * p1,
-                        s2,
+                        c3,
+                        T::fma(k2, t40, T::fma(s5, t206, k2 * p20)),
                         T::fma(
-                            c3,
-                            T::fma(k2, t40, T::fma(s5, t206, k2 * p20)),
+                            s3,
                             T::fma(
-                                s3,
-                                T::fma(
-                                    s4,
-                                    t258,
-                                    T::fma(c4, T::fma(-k2, t221, c5 * t206), k2 * p19),
-                                ),
-                                p28,
+                                s4,
+                                t258,
+                                T::fma(c4, T::fma(-k2, t221, c5 * t206), k2 * p19),
                             ),
+                            T::fma(-k2 * p49, c2, p28),
                         ),
                     ),
                 ),
@@ -448,16 +444,12 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                         t223,
                                         T::fma(
                                             -k2,
-                                            t32,
+                                            t22,
                                             c4
                                                 * T::fma(
-                                                    -k2,
-                                                    t192,
-                                                    T::fma(
-                                                        s5,
-                                                        t10 + t174,
-                                                        T::fma(c6, T::fma(c5, t130, t79), t31),
-                                                    ),
+                                                    s5,
+                                                    t10 + t176,
+                                                    T::fma(c6, T::fma(c5, t133, t82), T::fma(-k2, t192, t20)),
                                                 ),
                                         ),
                                     ),
@@ -466,15 +458,15 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                 s4
                                     * T::fma(
                                         s3,
-                                        t12 + t256 + t46,
+                                        t12 + t256 + t48,
                                         T::fma(
                                             c3,
-                                            T::fma(-k2, t109, T::fma(s4, T::fma(s5, t183, t11), t68)),
+                                            T::fma(s4, T::fma(s5, t183, t11), T::fma(-k2, t109, t72)),
                                             c5
                                                 * T::fma(
                                                     s3,
                                                     t230,
-                                                    c3 * T::fma(c4, t172 + t100 + t45, t117 + t156 + t132),
+                                                    c3 * T::fma(c4, t174 + t100 + t47, t117 + t156 + t135),
                                                 ),
                                         ),
                                     ),
@@ -488,15 +480,15 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     c6,
                     T::fma(
                         s4,
-                        t80,
-                        T::fma(c5, T::fma(c4, T::fma(s3, t153, t0), t84 + t285), t53),
+                        t83,
+                        T::fma(c5, T::fma(c4, T::fma(s3, t153, t0), t87 + t285), t43),
                     ),
                     T::fma(
                         s6,
                         T::fma(
                             s4,
-                            T::fma(s3, T::fma(-k2, p24, (-k2) * t147), t29),
-                            T::fma(c5, T::fma(c4, t80, t50 + t83), t64 + t76),
+                            T::fma(s3, T::fma(-k2, p24, (-k2) * t147), t31),
+                            T::fma(c5, T::fma(c4, t83, t52 + t86), t64 + t68),
                         ),
                         c3
                             * T::fma(
@@ -518,7 +510,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                         c3
                                             * T::fma(
                                                 -k2,
-                                                t30,
+                                                t32,
                                                 T::fma(
                                                     T::fma(-k2, t2, k4),
                                                     t36,
@@ -530,7 +522,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                             T::fma(
                                                                 -k2 * s4,
                                                                 t38,
-                                                                c5 * T::fma(-k2, t254, T::fma(c4, t286, t29)),
+                                                                c5 * T::fma(-k2, t254, T::fma(c4, t286, t31)),
                                                             ),
                                                         ),
                                                         t122,
@@ -542,7 +534,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                 s6
                                     * T::fma(
                                         s5,
-                                        t78,
+                                        t81,
                                         T::fma(
                                             s3,
                                             T::fma(
@@ -551,7 +543,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                 T::fma(
                                                     c5,
                                                     T::fma(k2 * p11, s4, c4 * t155),
-                                                    s5 * T::fma(c4, T::fma(c5, t70 + t71, t50), t19 + t134),
+                                                    s5 * T::fma(c4, T::fma(c5, t74 + t75, t52), t19 + t137),
                                                 ),
                                             ),
                                             c3
@@ -565,11 +557,11 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                             t57,
                                                             T::fma(
                                                                 c4,
-                                                                t77,
-                                                                c5 * T::fma(s4, t133, T::fma(c4, t103, t26)),
+                                                                t80,
+                                                                c5 * T::fma(s4, t136, T::fma(c4, t103, t28)),
                                                             ),
                                                         ),
-                                                        t70 + t71 + t104 + t255,
+                                                        t74 + t75 + t104 + t255,
                                                     ),
                                                 ),
                                         ),
@@ -581,40 +573,40 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     qd5,
                     T::fma(
                         c5,
-                        T::fma(c4, T::fma(s3, t173 + t22, t28), t202),
+                        T::fma(c4, T::fma(s3, t175 + t25, t30), t201),
                         T::fma(
                             s5,
-                            T::fma(c4, T::fma(s3, t279, t120 + t157), t102 + t51 + t176),
+                            T::fma(c4, T::fma(s3, t279, t120 + t157), t102 + t53 + t177),
                             c3
                                 * T::fma(
                                     s5,
                                     T::fma(
                                         c3,
-                                        t201,
+                                        t203,
                                         T::fma(
                                             s3,
-                                            t184 + t28,
+                                            t184 + t30,
                                             T::fma(
                                                 c4,
                                                 T::fma(
                                                     s3,
-                                                    T::fma(-k2, t220, T::fma(c6, t6 + t74, t197)),
+                                                    T::fma(-k2, t220, T::fma(c6, t6 + t78, t197)),
                                                     c3
                                                         * T::fma(
                                                             k2,
                                                             t110,
                                                             T::fma(
                                                                 c4,
-                                                                t49,
+                                                                t51,
                                                                 T::fma(
                                                                     c6,
-                                                                    T::fma(-k2 * c4, t38, T::fma(s4, t129, t26)),
+                                                                    T::fma(-k2 * c4, t38, T::fma(s4, t132, t28)),
                                                                     t156,
                                                                 ),
                                                             ),
                                                         ),
                                                 ),
-                                                t173 + t22,
+                                                t175 + t25,
                                             ),
                                         ),
                                     ),
@@ -635,9 +627,9 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                             T::fma(
                                                                 s5,
                                                                 T::fma(k8, p40, k8 * t39),
-                                                                T::fma(c6, T::fma(-k8, t38, t66), t172 + t21),
+                                                                T::fma(c6, T::fma(-k8, t38, t70), t174 + t24),
                                                             ),
-                                                            t117 + t156 + t132,
+                                                            t117 + t156 + t135,
                                                         ),
                                                         c3
                                                             * T::fma(
@@ -647,7 +639,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                                     t182,
                                                                     T::fma(
                                                                         c4,
-                                                                        T::fma(c5, t48, T::fma(c6, t151 + t67, t196)),
+                                                                        T::fma(c5, t50, T::fma(c6, t151 + t71, t196)),
                                                                         k2 * p7,
                                                                     ),
                                                                 ),
@@ -678,28 +670,24 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                 -k2,
                                                 p27,
                                                 T::fma(
-                                                    -k2,
-                                                    t273,
+                                                    s5,
+                                                    t164,
                                                     T::fma(
-                                                        s5,
-                                                        t164,
+                                                        s4,
                                                         T::fma(
-                                                            s4,
+                                                            -k2,
+                                                            p43,
                                                             T::fma(
-                                                                -k2,
-                                                                p43,
+                                                                s6,
+                                                                t151 + t23,
                                                                 T::fma(
-                                                                    -k2,
-                                                                    t239,
-                                                                    T::fma(
-                                                                        -k2,
-                                                                        t238,
-                                                                        T::fma(s6, t151 + t20, c6 * T::fma(s5, t130, t111 + t24)),
-                                                                    ),
+                                                                    c6,
+                                                                    T::fma(s5, t133, t111 + t26),
+                                                                    T::fma(-k2, t239, (-k2) * t238),
                                                                 ),
                                                             ),
-                                                            c4 * T::fma(c5, t230, t12 + t256 + t46),
                                                         ),
+                                                        T::fma(c4, T::fma(c5, t230, t12 + t256 + t48), (-k2) * t273),
                                                     ),
                                                 ),
                                             ),
@@ -711,7 +699,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                             c3
                                 * T::fma(
                                     c3,
-                                    T::fma(k2, p27, T::fma(k2, t273, s5 * (t117 + t156))),
+                                    T::fma(k2, t273, T::fma(s5, t117 + t156, k2 * p27)),
                                     T::fma(
                                         s3,
                                         T::fma(
@@ -722,8 +710,8 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                 t293,
                                                 T::fma(
                                                     c6,
-                                                    T::fma(k4, t252, T::fma(-k8, t59, t70)),
-                                                    c5 * T::fma(-k4, p25, t172 + t100 + t45),
+                                                    T::fma(k4, t252, T::fma(-k8, t59, t74)),
+                                                    c5 * T::fma(-k4, p25, t174 + t100 + t47),
                                                 ),
                                             ),
                                         ),
@@ -732,22 +720,22 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                             T::fma(
                                                 c6,
                                                 T::fma(k4, t170, t9 + t152),
-                                                T::fma(s6, T::fma(k4, t14, t8 + t69), c3 * t243),
+                                                T::fma(s6, T::fma(k4, t14, t8 + t73), c3 * t243),
                                             ),
                                             T::fma(
                                                 c4,
                                                 T::fma(
                                                     c3,
-                                                    T::fma(-k2, p48, t43),
+                                                    T::fma(-k2, p48, t42),
                                                     T::fma(
                                                         s3,
-                                                        T::fma(k4 * p42, s4, t68),
+                                                        T::fma(k4 * p42, s4, t72),
                                                         T::fma(
                                                             s5,
                                                             T::fma(
                                                                 c3,
-                                                                T::fma(-k2, t251, t21),
-                                                                T::fma(s3, T::fma(-k4, p7, s4 * t181), t173 + t22),
+                                                                T::fma(-k2, t251, t24),
+                                                                T::fma(s3, T::fma(-k4, p7, s4 * t181), t175 + t25),
                                                             ),
                                                             c5
                                                                 * T::fma(
@@ -755,7 +743,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                                     t196 + t226,
                                                                     T::fma(
                                                                         s3,
-                                                                        T::fma(k4, t110, c4 * T::fma(k4, t288, t172)),
+                                                                        T::fma(k4, t110, c4 * T::fma(k4, t288, t174)),
                                                                         T::fma(
                                                                             s6,
                                                                             T::fma(
@@ -773,7 +761,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                                                         T::fma(
                                                                                             c3,
                                                                                             t160,
-                                                                                            s3 * T::fma(-k4, p5, T::fma(s4, t128, c4 * t99)),
+                                                                                            s3 * T::fma(-k4, p5, T::fma(s4, t131, c4 * t99)),
                                                                                         ),
                                                                                     ),
                                                                                 ),
@@ -811,7 +799,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m13 = T::fma(
         qd6,
         T::fma(
-            t199,
+            t202,
             t166,
             T::fma(
                 s3 * s4,
@@ -824,7 +812,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                         s4
                             * T::fma(
                                 c3,
-                                t223 + t32,
+                                t223 + t22,
                                 s3 * T::fma(c6, t278, s6 * (t151 - p21 + t95)),
                             ),
                     ),
@@ -841,14 +829,14 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                     c6,
                                     T::fma(
                                         c4,
-                                        T::fma(-k2, t94, t52),
+                                        T::fma(-k2, t94, t54),
                                         T::fma(s4, T::fma(k2 + t4, t36, t62), -p5),
                                     ),
                                     s6
                                         * T::fma(
                                             c4,
-                                            T::fma(c5, t133, t84),
-                                            T::fma(s4, t72 + t81 + t106, p6),
+                                            T::fma(c5, t136, t87),
+                                            T::fma(s4, t76 + t84 + t106, p6),
                                         ),
                                 ),
                         ),
@@ -865,7 +853,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     c3
                         * T::fma(
                             c4,
-                            T::fma(c4, t182, s4 * t202),
+                            T::fma(c4, t182, s4 * t201),
                             t146 + t165 - p41 - t171,
                         ),
                 ),
@@ -875,13 +863,13 @@ pub fn mass_matrix_dot<T: crate::Real>(
                         t138,
                         T::fma(
                             c4,
-                            T::fma(t131, t37, t186),
+                            T::fma(t134, t37, t186),
                             s4
                                 * T::fma(
                                     s3,
                                     t226 - t191,
                                     T::fma(
-                                        t176 + t289,
+                                        t177 + t289,
                                         t37,
                                         T::fma(
                                             s6,
@@ -908,15 +896,15 @@ pub fn mass_matrix_dot<T: crate::Real>(
                             t185,
                             T::fma(
                                 c5,
-                                T::fma(c6, t30 + t53 - t108, -t91 - p33),
-                                T::fma(c4, t223 + t32 + t179 + t217, -p50),
+                                T::fma(c6, -t108 + t43 + t32, -t92 - p33),
+                                T::fma(c4, t223 + t22 + t179 + t217, -p50),
                             ),
                         ),
                 ),
                 qd4
                     * T::fma(
                         s4,
-                        T::fma(s3, t244, c3 * (t223 + t32 + t179)),
+                        T::fma(s3, t244, c3 * (t223 + t22 + t179)),
                         c4
                             * T::fma(
                                 s3,
@@ -925,7 +913,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                     c3,
                                     T::fma(
                                         c4,
-                                        p34 + t88,
+                                        p34 + t66,
                                         T::fma(s4, T::fma(k4, p42, s5 * t181), -t109),
                                     ),
                                     c5
@@ -935,11 +923,11 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                             c3
                                                 * T::fma(
                                                     s4,
-                                                    T::fma(k4, p33, c6 * t128),
+                                                    T::fma(k4, p33, c6 * t131),
                                                     T::fma(
                                                         c4,
-                                                        T::fma(c6, T::fma(c5, t85, t52), t49 - t169),
-                                                        t148 - t23,
+                                                        T::fma(c6, T::fma(c5, t65, t54), -t169 + t51),
+                                                        -t21 + t148,
                                                     ),
                                                 ),
                                         ),
@@ -959,22 +947,22 @@ pub fn mass_matrix_dot<T: crate::Real>(
                 c3,
                 T::fma(
                     -s6,
-                    t30,
+                    t32,
                     T::fma(
                         c6,
-                        t76 - t56 - t58,
+                        t64 - t56 - t58,
                         T::fma(
                             c5,
                             T::fma(
                                 s6,
-                                t79 + t34,
-                                T::fma(c6, t50 + t89 + t33, t169 + t289),
+                                t82 + t34,
+                                T::fma(c6, t52 + t90 + t33, t169 + t289),
                             ),
                             T::fma(c4, t109, -p35),
                         ),
                     ),
                 ),
-                s3 * T::fma(c4, T::fma(s5, t257, T::fma(c5, t232, t39 - p48)), t246),
+                s3 * T::fma(c4, T::fma(s5, t257, T::fma(c5, t232, -p48 + t39)), t246),
             ),
             T::fma(
                 qd6,
@@ -985,7 +973,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                         t36,
                         T::fma(
                             s4,
-                            T::fma(c3, -p21 - t63, -t60 - t14 - p23),
+                            T::fma(c3, -p21 - t63, -t14 - t60 - p23),
                             T::fma(
                                 c5,
                                 T::fma(
@@ -1003,7 +991,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                             t61,
                             T::fma(
                                 s3,
-                                t82,
+                                t85,
                                 T::fma(
                                     s4,
                                     T::fma(c3, p22 + t142, p24 + t170 + t147),
@@ -1014,7 +1002,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                             T::fma(
                                                 s3,
                                                 t103,
-                                                c4 * T::fma(c3, t144 - p21 + t95, -t60 - t14 - p23),
+                                                c4 * T::fma(c3, t144 - p21 + t95, -t14 - t60 - p23),
                                             ),
                                         ),
                                 ),
@@ -1026,9 +1014,9 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     T::fma(
                         c5,
                         T::fma(
-                            t46 + t25 + t198,
+                            t48 + t27 + t198,
                             t253,
-                            T::fma(t138, t145, c4 * T::fma(c3, t93, p32 + t167 + t224)),
+                            T::fma(t138, t145, c4 * T::fma(c3, t93, p32 + t224 + t167)),
                         ),
                         s5
                             * T::fma(
@@ -1036,7 +1024,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                 t145,
                                 T::fma(
                                     s3,
-                                    T::fma(c6, t66 + t52, t172 + t49),
+                                    T::fma(c6, t70 + t54, t174 + t51),
                                     c4
                                         * T::fma(
                                             c3,
@@ -1053,7 +1041,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                             s4
                                 * T::fma(
                                     c3,
-                                    t39 - p48,
+                                    -p48 + t39,
                                     T::fma(
                                         s5,
                                         T::fma(c3, t257, -t167 - t224 - p32),
@@ -1072,14 +1060,14 @@ pub fn mass_matrix_dot<T: crate::Real>(
         T::fma(
             qd6,
             T::fma(
-                t203,
+                t200,
                 t253,
                 T::fma(
                     c3,
                     T::fma(
                         t3,
                         T::fma(-p12, t1, k2 * p14 * s4),
-                        s6 * T::fma(t141, t1, s4 * t82),
+                        s6 * T::fma(t141, t1, s4 * t85),
                     ),
                     s5
                         * T::fma(
@@ -1097,15 +1085,15 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     c4
                         * T::fma(
                             c3,
-                            p36 + t88,
-                            T::fma(c5, p32 + t225 + t167 + t224, s5 * t248),
+                            p36 + t66,
+                            T::fma(c5, p32 + t225 + t224 + t167, s5 * t248),
                         ),
                 ),
                 T::fma(
                     qd3,
                     T::fma(
                         c3,
-                        T::fma(c5, t185, s5 * T::fma(c6, t108 + t54 - t30, p33 + t91)),
+                        T::fma(c5, t185, s5 * T::fma(c6, t108 + t44 - t32, p33 + t92)),
                         s3 * t294,
                     ),
                     qd5
@@ -1130,8 +1118,8 @@ pub fn mass_matrix_dot<T: crate::Real>(
             qd5,
             T::fma(
                 c5,
-                T::fma(-p37, t37, s3 * t199),
-                s5 * T::fma(p37, s3, T::fma(t199, t37, t249)),
+                T::fma(-p37, t37, s3 * t202),
+                s5 * T::fma(p37, s3, T::fma(t202, t37, t249)),
             ),
             T::fma(
                 qd3,
@@ -1143,7 +1131,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                         T::fma(
                             c6,
                             T::fma(-c5, t58, t38 + t33),
-                            s6 * T::fma(-c5, t30, t34 - t57),
+                            s6 * T::fma(-c5, t32, -t57 + t34),
                         ),
                     ),
                     s3 * t291,
@@ -1307,22 +1295,22 @@ pub fn mass_matrix_dot<T: crate::Real>(
         qd6,
         T::fma(
             c6,
-            T::fma(-k2 * t2, t36, T::fma(k2, t30, t122)),
+            T::fma(-k2 * t2, t36, T::fma(k2, t32, t122)),
             T::fma(
                 s6,
                 T::fma(-k2, t58, t104 + t255),
                 c4
                     * T::fma(
                         s4 * s5,
-                        t46 + t198,
+                        t48 + t198,
                         T::fma(
                             c4,
                             t98,
                             c5
                                 * T::fma(
                                     c6,
-                                    T::fma(k2, t254, T::fma(c4, t84 + t285, t0)),
-                                    s6 * T::fma(c4, t105, t19 + t134),
+                                    T::fma(k2, t254, T::fma(c4, t87 + t285, t0)),
+                                    s6 * T::fma(c4, t105, t19 + t137),
                                 ),
                         ),
                     ),
@@ -1336,10 +1324,10 @@ pub fn mass_matrix_dot<T: crate::Real>(
                 s4
                     * T::fma(
                         c4,
-                        T::fma(-k2, p34, c6 * t73),
+                        T::fma(-k2, p34, c6 * t77),
                         T::fma(
                             s4,
-                            T::fma(s5, t182, t31),
+                            T::fma(s5, t182, t20),
                             T::fma(
                                 c5,
                                 T::fma(
@@ -1347,7 +1335,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                     T::fma(
                                         s5,
                                         T::fma(-k4, p40, (-k4) * t39),
-                                        T::fma(c6, T::fma(k4, t38, t75), t176),
+                                        T::fma(c6, T::fma(k4, t38, t79), t177),
                                     ),
                                     t120 + t157 + t143,
                                 ),
@@ -1359,14 +1347,14 @@ pub fn mass_matrix_dot<T: crate::Real>(
             qd5
                 * T::fma(
                     s5,
-                    t201,
+                    t203,
                     T::fma(
                         c5,
                         t196 + t161 + t121 + t228,
                         c4
                             * T::fma(
                                 c5,
-                                T::fma(t200, t1, t184 + t28),
+                                T::fma(t199, t1, t184 + t30),
                                 s5 * T::fma(c4, t178, t120 + t157 + t143),
                             ),
                     ),
@@ -1385,7 +1373,7 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     T::fma(
                         c6,
                         T::fma(k2, t272, p22 + t115),
-                        s6 * T::fma(s5, t82, p21 + t154),
+                        s6 * T::fma(s5, t85, p21 + t154),
                     ),
                     t146 + t165,
                 ),
@@ -1398,12 +1386,12 @@ pub fn mass_matrix_dot<T: crate::Real>(
                 s4
                     * T::fma(
                         c5,
-                        T::fma(c5, t88 - p13, -p25),
+                        T::fma(c5, t66 - p13, -p25),
                         s5
                             * T::fma(
                                 s6,
                                 t118 - p22,
-                                T::fma(c6, T::fma(-k4, t144, p21 + t87), t191 + t227),
+                                T::fma(c6, T::fma(-k4, t144, p21 + t89), t191 + t227),
                             ),
                     ),
             ),
@@ -1412,8 +1400,8 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     c4,
                     T::fma(
                         c5,
-                        T::fma(c6, t151 - p21 + t92, t228 - t191 + t126),
-                        t39 - p48 - t190 - t287,
+                        T::fma(c6, t151 + t67 - p21, t228 - t191 + t126),
+                        -p48 + t39 - t190 - t287,
                     ),
                     t246,
                 ),
@@ -1424,23 +1412,23 @@ pub fn mass_matrix_dot<T: crate::Real>(
         qd6,
         T::fma(
             c6,
-            T::fma(c4, T::fma(p22, s5, t54), T::fma(s4, t38 + t94, p6 * c5)),
+            T::fma(c4, T::fma(p22, s5, t44), T::fma(s4, t38 + t94, p6 * c5)),
             s6
                 * T::fma(
                     p5,
                     c5,
-                    T::fma(c4, t252 + t72 + t81, s4 * T::fma(c5, t140, -t57)),
+                    T::fma(c4, t252 + t76 + t84, s4 * T::fma(c5, t140, -t57)),
                 ),
         ),
         T::fma(
             qd5,
             T::fma(
-                s5,
-                t23 - t148,
+                c4,
+                T::fma(c5, T::fma(-p21, c6, t220), -t287),
                 T::fma(
-                    c4,
-                    T::fma(c5, T::fma(-p21, c6, t220), -t287),
-                    T::fma(s4, T::fma(c5, t177, T::fma(c6, t107 + t136, -t238)), -t273),
+                    s4,
+                    T::fma(c5, t172, T::fma(c6, t107 + t129, -t238)),
+                    T::fma(s5, t21 - t148, -t273),
                 ),
             ),
             qd4 * t294,
@@ -1450,9 +1438,9 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m36 = T::fma(
         qd5,
         T::fma(
-            c5,
-            T::fma(p37, s4, t223 + t32),
-            s5 * T::fma(c4, T::fma(p22, c6, p21 * s6), s4 * t203),
+            s5,
+            T::fma(s4, t200, c4 * T::fma(p22, c6, p21 * s6)),
+            c5 * T::fma(p37, s4, t223 + t22),
         ),
         T::fma(
             qd4,
@@ -1468,17 +1456,17 @@ pub fn mass_matrix_dot<T: crate::Real>(
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m44 = T::fma(
         qd6,
-        T::fma(c6, T::fma(-k2 + t4, t36, t62), s6 * (t64 + t76 + t106)),
-        qd5 * T::fma(t2, t200, s5 * t178),
+        T::fma(c6, T::fma(-k2 + t4, t36, t62), s6 * (t64 + t68 + t106)),
+        qd5 * T::fma(t2, t199, s5 * t178),
     );
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m45 = T::fma(qd6, T::fma(c6, t144 - t63, s6 * (-t107 + t142)), qd5 * t219);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = T::fma(qd6 * s5, t180, qd5 * T::fma(c5, t203, -t290));
+    let m46 = T::fma(qd6 * s5, t180, qd5 * T::fma(c5, t200, -t290));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m55 = qd6 * t98;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t199;
+    let m56 = qd6 * t202;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = k0;
     MassMatrixUpper {
