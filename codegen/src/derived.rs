@@ -281,19 +281,12 @@ fn mass_derivatives(spec: &Spec) -> Option<MassDerivatives> {
     let mut dag = lowerer.dag;
     // Differentiate the factorised M: the derivative of a nested product shares the
     // factors of M itself, where that of the flat canonical form repeats them.
-    let flat: Vec<dag::NodeId> = (0..6)
-        .flat_map(|i| (i..6).map(move |j| (i, j)))
-        .map(|(i, j)| m[i][j])
-        .collect();
+    let pairs: Vec<(usize, usize)> = (0..6).flat_map(|i| (i..6).map(move |j| (i, j))).collect();
+    let flat: Vec<dag::NodeId> = pairs.iter().map(|&(i, j)| m[i][j]).collect();
     let factored = crate::factor::factorise(&mut dag, &flat, crate::factor::Strategy::Frequent);
-    let mut it = factored.into_iter();
-    for i in 0..6 {
-        for j in i..6 {
-            if let Some(n) = it.next() {
-                m[i][j] = n;
-                m[j][i] = n;
-            }
-        }
+    for (&(i, j), n) in pairs.iter().zip(factored) {
+        m[i][j] = n;
+        m[j][i] = n;
     }
     let mut d = [[[zero; 6]; 6]; 6];
     for (i, di) in d.iter_mut().enumerate() {
