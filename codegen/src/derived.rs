@@ -279,11 +279,20 @@ fn mass_derivatives(spec: &Spec) -> Option<MassDerivatives> {
         m[j][i] = node;
     }
     let mut dag = lowerer.dag;
-    // Differentiate the factorised M: the derivative of a nested product shares the
-    // factors of M itself, where that of the flat canonical form repeats them.
+    // Differentiate M in its polynomial normal form, refactorised (X·s² + X·c² collected
+    // first, then the shared factors taken out): its derivatives are much smaller than
+    // those of the printed forms, and a nested product differentiates into terms that
+    // share M's own factors. τ: 2948 → 2112 operations.
     let pairs: Vec<(usize, usize)> = (0..6).flat_map(|i| (i..6).map(move |j| (i, j))).collect();
     let flat: Vec<dag::NodeId> = pairs.iter().map(|&(i, j)| m[i][j]).collect();
-    let factored = crate::factor::factorise(&mut dag, &flat, crate::factor::Strategy::Frequent);
+    let mut expander = crate::poly::Expander::new();
+    let factored: Vec<dag::NodeId> = flat
+        .iter()
+        .map(|&r| {
+            let p = expander.expand(&dag, r);
+            crate::poly::rebuild(&mut dag, &p, crate::factor::Strategy::Frequent)
+        })
+        .collect();
     for (&(i, j), n) in pairs.iter().zip(factored) {
         m[i][j] = n;
         m[j][i] = n;

@@ -76,1446 +76,989 @@ pub fn bias_forces<T: crate::Real>(
     let pg7 = T::splat(pg.pg7);
     let g0 = T::splat(g0);
     let k0_5 = T::splat(0.5);
-    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let t0 = s4 * s6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = s4 * c6;
-    let t4 = c4 * s5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = k2 * t6;
-    let t8 = s5 * s5;
-    let t9 = s2 * c3;
-    let t10 = s3 * s3;
-    let t11 = t1 - t10;
-    let t12 = c4 * c6;
-    let t13 = s3 * t6;
-    let t14 = p5 * s3;
-    let t15 = s4 * c5;
-    let t16 = c4 * s6;
-    let t17 = c2 * c3;
-    let t18 = s2 * s3;
-    let t19 = c2 * s3;
-    let t20 = t17 + t18;
-    let t21 = s4 * s4;
-    let t22 = p6 * c6;
-    let t23 = T::fma(k2, t1, -k2);
-    let t24 = -k2 * t1;
-    let t25 = k2 + t24;
-    let t26 = k1 - t1;
-    let t27 = -k1 + t1;
-    let t28 = k1 + t6;
-    let t29 = T::fma(t5, t28, -k2 + t6);
-    let t30 = k1 + t5;
-    let t31 = T::fma(t1, t30, -k1);
-    let t32 = -k2 * t6;
-    let t33 = -k2 + t32;
-    let t34 = T::fma(t5, t33, k4 + t32);
-    let t35 = T::fma(-k2, t5, -k2);
-    let t36 = T::fma(t1, t35, k2);
-    let t37 = -k1 - t6;
-    let t38 = k2 + t7;
-    let t39 = T::fma(p25, s5, p48);
-    let t40 = -k1 + t7;
-    let t41 = -t6 + t8;
-    let t42 = k1 - t5;
-    let t43 = -t6 * s6;
-    let t44 = -k1 + t5;
-    let t45 = k1 + t32;
-    let t46 = p5 * c6;
-    let t47 = p5 * s6;
-    let t48 = p5 * c3;
-    let t49 = T::fma(k2, t10, t24);
-    let t50 = s5 * c3;
-    let t51 = c6 * s3;
-    let t52 = c2 * qd1;
-    let t53 = s2 * p16;
-    let t54 = p40 * t44;
-    let t55 = c6 * t2;
-    let t56 = s6 * t2;
-    let t57 = t56 + t3;
-    let t58 = s3 * t50;
-    let t59 = c3 * t2;
-    let t60 = c6 * t50;
-    let t61 = s4 * t51;
-    let t62 = s6 * t50;
-    let t63 = s3 * t2;
-    let t64 = t55 - t0;
-    let t65 = s5 * t51;
-    let t66 = c4 * t50;
-    let t67 = c5 * t0;
-    let t68 = p6 * t57;
-    let t69 = t0 * t50;
-    let t70 = t50 + t63;
-    let t71 = T::fma(s6, t70, t61);
-    let t72 = s2 * t70;
-    let t73 = c2 * t70;
-    let t74 = T::fma(-c5, s6, c4 * t57);
-    let t75 = p21 * t64;
-    let t76 = p22 * t57;
-    let t77 = T::fma(-t40, t0, t55);
-    let t78 = p16 * t64;
-    let t79 = p17 * t57;
-    let t80 = s5 * s3;
-    let t81 = c5 * c3;
-    let t82 = s2 * p17;
-    let t83 = t2 * t50;
-    let t84 = s3 * t81;
-    let t85 = c3 * t3;
-    let t86 = c4 * t80;
-    let t87 = t3 * t81;
-    let t88 = s6 * t80;
-    let t89 = c5 * t3;
-    let t90 = t89 + t16;
-    let t91 = p21 * t90;
-    let t92 = k2 * t80;
-    let t93 = t86 - t81;
-    let t94 = s2 * t93;
-    let t95 = -k2 * t81;
-    let t96 = p22 * t90;
-    let t97 = -k2 * t80;
-    let t98 = p16 * t90;
-    let t99 = p17 * t90;
-    let t100 = p6 * t90;
-    let t101 = p12 * t90;
-    let t102 = -t0 * t81;
-    let t103 = t59 - t80;
-    let t104 = T::fma(s5, t103, t13);
-    let t105 = t0 * t80;
-    let t106 = c5 * t103;
-    let t107 = T::fma(s6, t103, t85);
-    let t108 = c2 * t103;
-    let t109 = t72 + t108;
-    let t110 = s2 * t103;
-    let t111 = c6 * t109;
-    let t112 = p41 * t103;
-    let t113 = s4 * s5;
-    let t114 = s6 * p11;
-    let t115 = c2 * qd2;
-    let t116 = s2 * p18;
-    let t117 = p14 * (-k2 + t7);
-    let t118 = p33 * t103;
-    let t119 = t21 * t81;
-    let t120 = p18 * t113;
-    let t121 = T::fma(p7, s3, T::fma(p25, c3, p32 + t116));
-    let t122 = s5 * t121;
-    let t123 = k2 * t59;
-    let t124 = t12 - t67;
-    let t125 = t67 - t12;
-    let t126 = -k2 * t59;
-    let t127 = -k4 * t59;
-    let t128 = t51 * t113;
-    let t129 = T::fma(k2, t67, t37 * t12);
-    let t130 = p21 * t124;
-    let t131 = p17 * t124;
-    let t132 = p16 * t124;
-    let t133 = p22 * t124;
-    let t134 = p14 * t125;
-    let t135 = t92 + t126;
-    let t136 = T::fma(k4, t80, t127);
-    let t137 = t80 - t59;
-    let t138 = s6 * t137;
-    let t139 = c2 * t137;
-    let t140 = s2 * t137;
-    let t141 = t140 + t73;
-    let t142 = c6 * t141;
-    let t143 = T::fma(c4, t80 + t126, t81);
-    let t144 = T::fma(s2, t120 + t98 + t131 - p45, (-p46) * c2);
-    let t145 = p13 * t137;
-    let t146 = T::fma(p17, t125, T::fma(-p38, t113, -t98));
-    let t147 = c5 * s3;
-    let t148 = t0 * c3;
-    let t149 = c6 * p15;
-    let t150 = t3 * t20;
-    let t151 = p12 * t125;
-    let t152 = p40 * t103;
-    let t153 = s6 * t147;
-    let t154 = -k2 * t147;
-    let t155 = t147 + t66;
-    let t156 = -k2 * t56;
-    let t157 = T::fma(c5, t155, -s3);
-    let t158 = c2 * t155;
-    let t159 = p13 * t155;
-    let t160 = T::fma(-p38, t4, t79 - t78);
-    let t161 = -t3 - t56;
-    let t162 = p40 * t155;
-    let t163 = T::fma(-k2, t149, T::fma(k2, t114, k2 * p40));
-    let t164 = t114 - t149;
-    let t165 = T::fma(c5, t164, (-p37) * s5);
-    let t166 = t149 - t114;
-    let t167 = qd6 * t165;
-    let t168 = t165 * qd4;
-    let t169 = t166 * qd6;
-    let t170 = T::fma(c6, t137, t148);
-    let t171 = s5 * c5;
-    let t172 = s6 * p17;
-    let t173 = t0 * s3;
-    let t174 = s4 * p18;
-    let t175 = p6 * t124;
-    let t176 = p14 * t90;
-    let t177 = t20 * qd2 * t146;
-    let t178 = s6 * t171;
-    let t179 = c6 * t171;
-    let t180 = k2 * t55;
-    let t181 = t0 - t55;
-    let t182 = t60 - t173;
-    let t183 = -k2 * t66;
-    let t184 = T::fma(-k4, t55, t38 * t0);
-    let t185 = T::fma(c6, t70, -t173);
-    let t186 = k4 * t66;
-    let t187 = t139 - t72;
-    let t188 = -t66 + t154;
-    let t189 = T::fma(c5, t188, s3);
-    let t190 = T::fma(k2, t66, k2 * t147);
-    let t191 = T::fma(c5, t190, -s3);
-    let t192 = T::fma(c4, -t147 + t183, t50);
-    let t193 = t154 + t183;
-    let t194 = T::fma(c5, t193, s3);
-    let t195 = -t66 - t147;
-    let t196 = T::fma(c5, t195, s3);
-    let t197 = c2 * t195;
-    let t198 = s2 * t195;
-    let t199 = T::fma(k4, t147, t186);
-    let t200 = t147 + t186;
-    let t201 = T::fma(c2, t93, t198);
-    let t202 = p18 * t201;
-    let t203 = s4 * c3;
-    let t204 = c6 * p16;
-    let t205 = c4 * s3;
-    let t206 = s6 * p15;
-    let t207 = s5 * p33;
-    let t208 = t2 * t80;
-    let t209 = t4 * p18;
-    let t210 = p41 * t155;
-    let t211 = -t89 - t16;
-    let t212 = k2 * t89;
-    let t213 = T::fma(t28, t16, t212);
-    let t214 = T::fma(k2, t16, t212);
-    let t215 = T::fma(-k2, t208, c3 * t29);
-    let t216 = T::fma(c3, t215, k1 - t6);
-    let t217 = T::fma(k4, t208, c3 * t34);
-    let t218 = T::fma(c3, t217, -k2 + t7);
-    let t219 = T::fma(c6, t104, -t69);
-    let t220 = t132 - t99;
-    let t221 = T::fma(-p17, t161, -t209 - t78);
-    let t222 = t209 + t78 - t79;
-    let t223 = T::fma(p37, t4, T::fma(p15, t64, T::fma(p11, t161, -t130 + t96)));
-    let t224 = qd6 * t223;
-    let t225 = qd3 * t223;
-    let t226 = t52 * t220;
-    let t227 = s5 * (t204 - t172);
-    let t228 = T::fma(-p38, c5, t227);
-    let t229 = T::fma(
-        s5,
-        T::fma(c6, T::fma(k2, t176, (-p12) * t124), s6 * T::fma(-k2, t134, t101)),
-        T::fma(p15, t77, T::fma(p11, T::fma(t45, t3, -t56), -t130 + t96)),
+    let t1 = c4 * c5;
+    let t2 = c4 * s5;
+    let t3 = s2 * c3;
+    let t4 = k2 * p19;
+    let t5 = k2 * p21;
+    let t6 = k2 * p22;
+    let t7 = k2 * p25;
+    let t8 = k2 * p41;
+    let t9 = p7 * c3;
+    let t10 = p5 * s3;
+    let t11 = s4 * c5;
+    let t12 = c2 * c3;
+    let t13 = s2 * s3;
+    let t14 = c2 * s3;
+    let t15 = t12 + t13;
+    let t16 = k2 * p22 * s5;
+    let t17 = p5 * c6;
+    let t18 = -k2 * p42;
+    let t19 = p5 * s4;
+    let t20 = -k2 * p21;
+    let t21 = -k2 * p25;
+    let t22 = k2 * p23 * s6;
+    let t23 = k2 * p24 * c6;
+    let t24 = t22 + t23;
+    let t25 = p5 * s6;
+    let t26 = -p21 * c3;
+    let t27 = p7 * s3;
+    let t28 = -k2 * p41;
+    let t29 = k2 * p22 * s6;
+    let t30 = T::fma(-p21, c5, p15);
+    let t31 = T::fma(-p22, c5, p11);
+    let t32 = p5 * c3;
+    let t33 = s5 * s3;
+    let t34 = c6 * p15;
+    let t35 = c2 * qd1;
+    let t36 = s6 * p6;
+    let t37 = T::fma(s4, c6, s6 * t1);
+    let t38 = c4 * t33;
+    let t39 = s5 * t34;
+    let t40 = -k2 * t36;
+    let t41 = k2 * t36;
+    let t42 = p25 + t39;
+    let t43 = c3 * t42;
+    let t44 = t17 - t36;
+    let t45 = c4 * c3;
+    let t46 = s6 * p15;
+    let t47 = s5 * p18;
+    let t48 = p38 * (t14 - t3);
+    let t49 = s5 * t45;
+    let t50 = k2 * t17;
+    let t51 = -k2 * t46;
+    let t52 = -k2 * t17;
+    let t53 = -k2 * c4 * t47;
+    let t54 = t8 + t51;
+    let t55 = p41 - t46;
+    let t56 = s5 * t55;
+    let t57 = c5 * t55;
+    let t58 = k2 * t46;
+    let t59 = t46 - p41;
+    let t60 = s5 * t59;
+    let t61 = t52 + t41;
+    let t62 = s5 * c3;
+    let t63 = c5 * p11;
+    let t64 = s4 * qd2;
+    let t65 = c6 * p6;
+    let t66 = s2 * p16;
+    let t67 = c4 * p22;
+    let t68 = s5 * s5 * t46;
+    let t69 = k2 * t63;
+    let t70 = -k4 * t63;
+    let t71 = -k2 * t63;
+    let t72 = s6 * (t69 - p22);
+    let t73 = p22 - t63;
+    let t74 = p23 + t10 + t66;
+    let t75 = t63 - p22;
+    let t76 = k2 * t25;
+    let t77 = k2 * t65;
+    let t78 = t76 + t77;
+    let t79 = -k2 * t25;
+    let t80 = -k2 * t65;
+    let t81 = s4 * s5;
+    let t82 = c4 * s3;
+    let t83 = s6 * p11;
+    let t84 = c6 * p12;
+    let t85 = c5 * p15;
+    let t86 = s2 * p17;
+    let t87 = k2 * t85;
+    let t88 = -k2 * t83;
+    let t89 = T::fma(-k2, p40, t88);
+    let t90 = s5 * t89;
+    let t91 = -k2 * t84;
+    let t92 = k2 * t83;
+    let t93 = -k2 * t85;
+    let t94 = T::fma(k2, p40, t92);
+    let t95 = s5 * t94;
+    let t96 = p21 - t85;
+    let t97 = p48 - t83;
+    let t98 = t85 - p21;
+    let t99 = s6 * t98;
+    let t100 = c5 * t89;
+    let t101 = c5 * t94;
+    let t102 = t34 - t83;
+    let t103 = s5 * t102;
+    let t104 = t83 - t34;
+    let t105 = qd6 * t102;
+    let t106 = T::fma(c3, t96, p23 + t10 + t66);
+    let t107 = s6 * p12;
+    let t108 = c6 * p11;
+    let t109 = s5 * p15;
+    let t110 = c5 * p18;
+    let t111 = s3 * p6;
+    let t112 = c3 * p22;
+    let t113 = -k2 * t19;
+    let t114 = k2 * t107;
+    let t115 = -k2 * t109;
+    let t116 = k2 * t108;
+    let t117 = t108 + t46;
+    let t118 = T::fma(-k2, t108, t8 + t51);
+    let t119 = T::fma(s5, t118, t18);
+    let t120 = T::fma(-p7, s4, t108 + t46 - p41);
+    let t121 = t108 + t46 - p41;
+    let t122 = t58 + t116 + t28;
+    let t123 = T::fma(s5, t122, k2 * p42);
+    let t124 = s5 * t117 * qd6;
+    let t125 = -t86 - t111 - p24;
+    let t126 = p24 + t111 + t86 + t112;
+    let t127 = -t86 - t111 - p24 - t112;
+    let t128 = T::fma(c3, t75, -t86 - t111 - p24);
+    let t129 = s6 * p14;
+    let t130 = c6 * p16;
+    let t131 = s5 * p11;
+    let t132 = c5 * p33;
+    let t133 = s4 * c3;
+    let t134 = s2 * p18;
+    let t135 = c2 * qd2;
+    let t136 = -k2 * t129;
+    let t137 = k4 * t129;
+    let t138 = k2 * t129;
+    let t139 = -k2 * t131;
+    let t140 = T::fma(p25, c3, p32 + t134 + t27);
+    let t141 = k2 * t131;
+    let t142 = -t66 - t10 + t26 - p23;
+    let t143 = s6 * t142;
+    let t144 = c6 * t142;
+    let t145 = t84 + t136;
+    let t146 = c5 * t145;
+    let t147 = T::fma(c6, t145, -p34);
+    let t148 = t137 + t91;
+    let t149 = T::fma(s5, t148, t87 + t20);
+    let t150 = t138 - t84;
+    let t151 = c5 * t150;
+    let t152 = c6 * t150;
+    let t153 = p34 + t152;
+    let t154 = s5 * t145;
+    let t155 = p21 + t93 + t154;
+    let t156 = p21 + t154 - t85;
+    let t157 = c6 * t156;
+    let t158 = p36 + t152;
+    let t159 = s5 * t150;
+    let t160 = t87 + t159 - p21;
+    let t161 = -s6 * t145;
+    let t162 = T::fma(-k4, t129, k2 * t84);
+    let t163 = -s6 * t150;
+    let t164 = T::fma(k2, t109, t146);
+    let t165 = c6 * t164;
+    let t166 = t151 + t115;
+    let t167 = c6 * t166;
+    let t168 = c6 * T::fma(c5, t148, t115);
+    let t169 = -s6 * t166;
+    let t170 = T::fma(s6, t126, t144);
+    let t171 = T::fma(c6, t127, t143);
+    let t172 = T::fma(
+        c4,
+        T::fma(c3, t117, c5 * t171),
+        (-s4) * T::fma(-p37, t62, T::fma(c6, t106, s6 * t128)),
     );
-    let t230 = qd4 * t229;
-    let t231 = qd3 * t229;
-    let t232 = c4 * c3;
-    let t233 = c6 * c5;
-    let t234 = s4 * p34;
-    let t235 = t0 * t20;
-    let t236 = t3 * t37;
-    let t237 = t50 * t211;
-    let t238 = -t50 - t63;
-    let t239 = s2 * t238;
-    let t240 = c2 * t238;
-    let t241 = T::fma(k2, t63, k2 * t50);
-    let t242 = s6 * t238;
-    let t243 = t110 + t240;
-    let t244 = t239 + t139;
-    let t245 = t99 - t132;
-    let t246 = t236 + t156;
-    let t247 = T::fma(c3, t246, t88);
-    let t248 = T::fma(p17, t111 - t235, p16 * T::fma(-s6, t244, t150));
-    let t249 = qd3 * t248;
-    let t250 = qd2 * t248;
-    let t251 = T::fma(c6, t238, t173);
-    let t252 = T::fma(k2, t65, c3 * t184);
-    let t253 = T::fma(-p17, t211, -t132);
-    let t254 = T::fma(t243, t172, T::fma(t141, t204, t202));
-    let t255 = qd5 * t254;
-    let t256 = c6 * p12;
-    let t257 = c5 * p13;
-    let t258 = s6 * c3;
-    let t259 = s4 * p43;
-    let t260 = s5 * p7;
-    let t261 = t3 * t50;
-    let t262 = t52 * t221;
-    let t263 = T::fma(k2, t259, k2 * p27);
-    let t264 = -t257 - p25;
-    let t265 = t81 - t86;
-    let t266 = s2 * t265;
-    let t267 = c2 * t265;
-    let t268 = -k2 * t86;
-    let t269 = k2 * t86;
-    let t270 = T::fma(c4, -t81 + t269, -t80);
-    let t271 = t265 * p41;
-    let t272 = t258 + t128;
-    let t273 = T::fma(s2, t155, t267);
-    let t274 = T::fma(s6, t189, -t261);
-    let t275 = T::fma(p18, t108 - t239, T::fma(t158 - t266, t172, (t197 - t94) * t204));
-    let t276 = qd2 * t275;
-    let t277 = T::fma(p18, t244, T::fma(t266 + t197, t172, (t94 + t158) * t204));
-    let t278 = qd5 * t277;
-    let t279 = qd3 * t277;
-    let t280 = T::fma(
-        c3,
-        T::fma(p5, t124, -t100),
-        T::fma(
-            s3,
-            -t130 + t96,
-            T::fma(p15, t185, T::fma(p11, -t61 + t242, (-p37) * t265)),
-        ),
-    );
-    let t281 = qd1 * t280;
-    let t282 = k0_5 * qd2 * t277;
-    let t283 = c5 * p33;
-    let t284 = s6 * p12;
-    let t285 = c6 * c3;
-    let t286 = s3 * t59;
-    let t287 = s4 * p37;
-    let t288 = c4 * p34;
-    let t289 = s5 * p11;
-    let t290 = t52 * t222;
-    let t291 = T::fma(-k2 * p42, s4, -t288);
-    let t292 = T::fma(-k2, t283, (-k2) * p42);
-    let t293 = k2 * t283;
-    let t294 = T::fma(-k2, t105, k2 * t285);
-    let t295 = -k4 * t286;
-    let t296 = T::fma(c4, t292, t234);
-    let t297 = T::fma(
-        c3,
-        T::fma(p5, t125, t100),
-        T::fma(
-            s3,
-            T::fma(p22, t211, t130),
-            T::fma(
-                c6,
-                T::fma(
-                    p14,
-                    T::fma(
-                        c5,
-                        T::fma(-k2, t128, (-k2) * t258),
-                        c4 * T::fma(-k2, t88, c3 * T::fma(k4, t56, t38 * t3)),
-                    ),
-                    p12
-                        * T::fma(
-                            c5,
-                            t285 - t105,
-                            c4 * T::fma(c3, T::fma(-t37, t0, (-k2) * t55), t65),
-                        ),
-                ),
-                T::fma(
-                    s6,
-                    T::fma(
-                        -p14,
-                        T::fma(c5, t294, c4 * t252),
-                        (-p12) * T::fma(c5, t272, c4 * t247),
-                    ),
-                    T::fma(
-                        p15,
-                        T::fma(-t194, t0, c6 * t192),
-                        p11 * T::fma(-s6, t192, t191 * t3),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t298 = qd1 * t297;
-    let t299 = c5 * t50;
-    let t300 = s6 * p14;
-    let t301 = c3 * p21;
-    let t302 = c4 * t58;
-    let t303 = s5 * p13;
-    let t304 = t52 * t253;
-    let t305 = p23 + t14 + t301 + t53;
-    let t306 = T::fma(k2, t301, T::fma(k2, t53, k2 * p23));
-    let t307 = -k2 * t302;
-    let t308 = t161 * t305;
-    let t309 = T::fma(k2, t300, -t256);
-    let t310 = qd4
-        * T::fma(
-            s5,
-            T::fma(-s5, t163, T::fma(T::fma(-k4, t300, k2 * t256), t233, t257)),
-            c5 * T::fma(c5, t163, t303),
-        );
-    let t311 = s6 * p22;
-    let t312 = c6 * p14;
-    let t313 = s5 * p40;
-    let t314 = -t18 - t17;
-    let t315 = t314 * t146;
-    let t316 = T::fma(p17, T::fma(t314, t0, t111), p16 * T::fma(s6, t109, t150));
-    let t317 = qd6 * t316;
-    let t318 = qd2 * t316;
-    let t319 = qd4 * t315;
-    let t320 = T::fma(
-        t20,
-        t120,
-        T::fma(p17, T::fma(t314, t67, t20 * t12), p16 * T::fma(c5, t150, t20 * t16)),
-    );
-    let t321 = qd3 * t320;
-    let t322 = qd2 * t320;
-    let t323 = qd2 * t315;
-    let t324 = T::fma(p17, T::fma(c6, t187, t235), p16 * T::fma(t314, t3, s6 * t187));
-    let t325 = qd2 * t324;
-    let t326 = T::fma(-k2, t312, -t284);
-    let t327 = T::fma(-s5, t206 - p41, T::fma(c6, T::fma(c5, t326, -t289), -t283));
-    let t328 = t327 * qd5;
-    let t329 = T::fma(
-        c6,
-        T::fma(s5, t309, p15 * c5),
-        (-s6) * T::fma(s5, t326, p11 * c5),
-    );
-    let t330 = qd5 * t329;
-    let t331 = qd4 * t329;
-    let t332 = T::fma(c6, T::fma(k2, t312, t284), (-s6) * t309) * qd5;
-    let t333 = c5 * t80;
-    let t334 = c3 * p22;
-    let t335 = s6 * p6;
-    let t336 = s5 * p41;
-    let t337 = t9 - t19;
-    let t338 = -k2 * t336;
-    let t339 = t337 * qd4;
-    let t340 = t337 * qd2;
-    let t341 = k2 * t333;
-    let t342 = T::fma(k2, t334, T::fma(k2, t82, k2 * p24));
-    let t343 = t3 * t337;
-    let t344 = t339 * t160;
-    let t345 = T::fma(s5, t46 - t335, T::fma(p15, t124, T::fma(p11, t211, -t75 + t76)));
-    let t346 = qd6 * t345;
-    let t347 = s4 * t228 * t339;
-    let t348 = s4 * t228 * t340;
-    let t349 = t339 * t245;
-    let t350 = t340 * t245;
-    let t351 = T::fma(k2, p42, t293 + t338);
-    let t352 = t336 - t283;
-    let t353 = T::fma(
-        p17,
-        T::fma(s6, t243, t343),
-        T::fma(p16, T::fma(t337, t0, t142), T::fma(p20, t314, T::fma(p19, t337, t202))),
-    );
-    let t354 = qd3 * t353;
-    let t355 = T::fma(
-        c6,
-        T::fma(
-            p14,
-            T::fma(
-                c5,
-                T::fma(-k2, t69, (-k2) * t51),
-                c4 * T::fma(k2, t60, (-s3) * t184),
-            ),
-            p12 * T::fma(c5, T::fma(-s3, s6, t261), c4 * T::fma(-s3, t246, t62)),
-        ),
-        T::fma(
-            T::fma(k2 * p40, t265, p13 * t70),
-            t15,
-            T::fma(
-                c3,
-                T::fma(s4, t39, T::fma(p43, c4, t91 - p44 + t133)),
-                T::fma(
-                    s3,
-                    T::fma(
-                        -c4,
-                        t296,
-                        T::fma(-p6, t125, T::fma(-p5, t211, T::fma(p7, t113, -p50))),
-                    ),
-                    T::fma(
-                        p41,
-                        T::fma(c4, t81 + t268, t80),
-                        T::fma(
-                            p15,
-                            T::fma(s6, t270, T::fma(c5, t95 + t269, c3) * t3),
-                            T::fma(
-                                p11,
-                                T::fma(
-                                    c6,
-                                    t270,
-                                    T::fma(c5, T::fma(k2, t81, t268), -c3) * t0,
-                                ),
-                                p33 * (t66 - t147),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t356 = qd3
-        * T::fma(
-            s5,
-            T::fma(
-                k2 * p15,
-                T::fma(c4, t90, (-s4) * t181),
-                k2 * p11 * T::fma(c4, t124, (-s4) * t57),
-            ),
-            T::fma(
-                c6,
-                T::fma(
-                    k2 * p14,
-                    T::fma(c4, T::fma(-t28, t0, t180), (-s4) * t213),
-                    p12 * T::fma(c4, T::fma(k2, t56, -t236), (-s4) * t129),
-                ),
-                T::fma(
-                    s4,
-                    T::fma(
-                        -s4,
-                        t351,
-                        T::fma(k2, t260, T::fma(T::fma(-k4, t313, k2 * t257), t2, -t288)),
-                    ),
-                    T::fma(c4, T::fma(c4, t351, -t234), T::fma(k2, t175, k2 * p5 * t90)),
-                ),
-            ),
-        );
-    let t357 = s6 * p16;
-    let t358 = c6 * p11;
-    let t359 = c5 * p18;
-    let t360 = t19 - t9;
-    let t361 = t0 * t360;
-    let t362 = t358 + t206;
-    let t363 = t358 + t206 - p41;
-    let t364 = s5 * t362 * qd6;
-    let t365 = T::fma(c2 * s5, t172 - t204, c2 * t359);
-    let t366 = t227 - t359;
-    let t367 = s4 * qd1 * t365;
-    let t368 = s4 * t366 * t52;
-    let t369 = qd4
-        * T::fma(
-            s6,
-            T::fma(-s6, t117, (-k2 * (k1 - t6)) * t256),
-            T::fma(c6 * c6, t117, T::fma(k2, t206, k2 * t358) * t171),
-        );
-    let t370 = T::fma(
-        qd6 * c2,
-        t220,
-        T::fma(
-            qd5 * s4,
-            t365,
-            T::fma(
-                qd4 * c2,
-                t222,
-                T::fma(
-                    qd2,
-                    t144,
-                    qd1
-                        * T::fma(
-                            s2,
-                            T::fma(-p1, c2, T::fma(k2 * p49, s2, -p3)),
-                            c2
-                                * T::fma(
-                                    k2 * p18,
-                                    t265,
-                                    T::fma(
-                                        k2 * p17,
-                                        t71,
-                                        T::fma(
-                                            k2 * p16,
-                                            t251,
-                                            T::fma(
-                                                -p1,
-                                                s2,
-                                                T::fma(
-                                                    -k2 * p49,
-                                                    c2,
-                                                    T::fma(k2 * p19, s3, T::fma(k2 * p20, c3, p28)),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t371 = -t14 - t301 - t53 - p23;
-    let t372 = T::fma(p17, T::fma(-s6, t141, t343), p16 * (t142 - t361));
-    let t373 = qd6 * t372;
-    let t374 = T::fma(
-        p17,
-        T::fma(c5, t343, t337 * t16),
-        p16 * T::fma(t360, t12, t337 * t67),
-    );
-    let t375 = qd6 * t374;
-    let t376 = qd2 * t374;
-    let t377 = T::fma(c5 * t360, t174, T::fma(p17 * s5, t361, p16 * s5 * t343));
-    let t378 = qd5 * t377;
-    let t379 = qd2 * t377;
-    let t380 = s6 * p21;
-    let t381 = c6 * t6;
-    let t382 = c5 * p40;
-    let t383 = s3 * p6;
-    let t384 = p24 + t383 + t82 + t334;
-    let t385 = c6 * t384;
-    let t386 = -p24 - t383 - t82 - t334;
-    let t387 = t64 * t386;
-    let t388 = T::fma(
-        T::fma(s6, t305, t385),
-        t113,
-        T::fma(t155, t149, T::fma(t195, t114, (-p37) * t103)),
-    );
-    let t389 = qd1 * t388;
-    let t390 = T::fma(
-        c6,
-        T::fma(k2 * p14, T::fma(c6, t196, t69), p12 * T::fma(-s6, t157, -t261)),
-        T::fma(
-            s6,
-            T::fma(-k2 * p14, T::fma(s6, t196, -t261), (-p12) * T::fma(c6, t157, -t69)),
-            T::fma(
-                p15,
-                T::fma(-s6, T::fma(t41, t232, t341), t87),
-                T::fma(p11, T::fma(c6, T::fma(-k2, t333, t40 * t232), t102), t387 + t308),
-            ),
-        ),
-    );
-    let t391 = qd1 * t390;
-    let t392 = T::fma(
-        p15 * s5,
-        T::fma(-k4, t89, -t16),
-        T::fma(
-            T::fma(k4, t67, -t12),
-            t289,
-            T::fma(
-                T::fma(k2, t134, -t101),
-                t233,
-                T::fma(
-                    s4,
-                    T::fma(
-                        s5,
-                        T::fma(c6, T::fma(s5, T::fma(-k2, t300, t256), p21), -t311),
-                        T::fma(s5, T::fma(k4, t382, t303), c5 * t264),
-                    ),
-                    c4 * t352,
-                ),
-            ),
-        ),
-    );
-    let t393 = qd4 * t392;
-    let t394 = qd3 * t392;
-    let t395 = T::fma(c6, t371, s6 * t384);
-    let t396 = T::fma(
-        c6,
-        T::fma(p15, t195, T::fma(p14, T::fma(-s6, t135, k2 * t85), p12 * t170)),
-        T::fma(
-            s6,
-            T::fma(
-                -p14,
-                T::fma(k2, t148, c6 * t135),
-                T::fma(-p12, t138 - t85, p11 * t155),
-            ),
-            T::fma(-s6, t371, t385) * t113,
-        ),
-    );
-    let t397 = qd1 * t396;
-    let t398 = T::fma(
-        p15,
-        T::fma(c6, T::fma(s5, T::fma(k4, t59, t97), k2 * t13), -t69),
-        T::fma(
-            p11,
-            T::fma(s6, T::fma(s5, t92 + t127, (-k2) * t13), -t261),
-            T::fma(
-                c6,
-                T::fma(
-                    k2 * p14,
-                    T::fma(s6, T::fma(-s5, t195, c5 * t137), -t87),
-                    p12 * T::fma(c6, T::fma(-s5, t155, t106), t102),
-                ),
-                T::fma(
-                    c5,
-                    T::fma(k2 * p40, t195, T::fma(p13, t103, c4 * t121)),
-                    T::fma(s5, T::fma(-k2, t152, T::fma(c4, t395, -t159)), t352 * t203),
-                ),
-            ),
-        ),
-    );
-    let t399 = qd1 * t398;
-    let t400 = T::fma(
-        c6,
-        T::fma(t190, t312, T::fma(t155, t284, (-p11) * t103)),
-        T::fma(t137, t206, T::fma(p33, t155, T::fma(s4, T::fma(c5, t395, -t122), t112))),
-    );
-    let t401 = c6 * p17;
-    let t402 = c5 * p41;
-    let t403 = s3 * p21;
-    let t404 = c3 * p6;
-    let t405 = -t62 - t61;
-    let t406 = c5 * t405;
-    let t407 = -t207 - t402 - p43;
-    let t408 = -s4 * t407;
-    let t409 = T::fma(
-        s5 * c6,
-        T::fma(k2 * p14, t57, (-p12) * t64),
-        T::fma(
-            p15,
-            T::fma(t40, t12, -t67),
-            T::fma(
-                p11,
-                T::fma(t45, t16, -t89),
-                T::fma(
-                    c4,
-                    T::fma(-k2 * p40, t6, T::fma(s5, t264, -p48)),
-                    -t75 + t76 + t408,
-                ),
-            ),
-        ),
-    );
-    let t410 = qd4 * t409;
-    let t411 = (t357 + t401) * t273;
-    let t412 = qd6 * t411;
-    let t413 = qd2 * t411;
-    let t414 = T::fma(-t201, t357, t273 * t401);
-    let t415 = qd5 * t414;
-    let t416 = qd2 * t414;
-    let t417 = c6 * p21;
-    let t418 = c5 * t51;
-    let t419 = s3 * p22;
-    let t420 = c3 * p11;
-    let t421 = t311 - t417;
-    let t422 = T::fma(
-        c6,
-        T::fma(k2 * p14, t64, p12 * t57),
-        T::fma(
-            c5,
-            T::fma(-p25, s4, p33 * c4),
-            T::fma(s5, T::fma(-s4, t421, c4 * t363), (-p36) * s4),
-        ),
-    );
-    let t423 = qd5 * t422;
-    let t424 = qd3 * t422;
-    let t425 = T::fma(
-        s5,
-        T::fma(-p25, c4, T::fma(-p33, s4, T::fma(t326, t3, t46 - t335))),
-        c5 * T::fma(c4, t421, T::fma(s4, t363, -p7)),
-    );
-    let t426 = qd5 * t425;
-    let t427 = T::fma(
-        t211,
-        t305,
-        T::fma(t124, t386, T::fma(p15, t85 - t138, p11 * T::fma(c6, t103, -t148))),
-    );
-    let t428 = c6 * p22;
-    let t429 = c5 * t21 * t50;
-    let t430 = s3 * p25;
-    let t431 = c3 * p14;
-    let t432 = T::fma(p7, c3, -t430);
-    let t433 = T::fma(
-        p41 * s4,
-        T::fma(-k4, t66, -t147),
-        T::fma(
-            p15,
-            T::fma(t200, t0, c6 * T::fma(k2, t429, c4 * t194)),
-            T::fma(
-                p11,
-                T::fma(t200, t3, s6 * T::fma(-k2, t429, c4 * t191)),
-                T::fma(
-                    c6,
-                    T::fma(
-                        p14,
-                        T::fma(
-                            c4,
-                            T::fma(c3, T::fma(k4, t89, t38 * t16), (-k2 * c5) * t88),
-                            (-s4) * t252,
-                        ),
-                        p12 * T::fma(c4, T::fma(c3, t129, t51 * t171), (-s4) * t247),
-                    ),
-                    T::fma(
-                        T::fma(k2, t162, t145),
-                        t2,
-                        T::fma(
-                            s3,
-                            T::fma(
-                                p22,
-                                t161,
-                                T::fma(-p33, t113, T::fma(c4, t39, -t259 + t75)),
-                            ),
-                            c3
-                                * T::fma(
-                                    t21 * c5,
-                                    T::fma(-k2, t313, t257),
-                                    T::fma(
-                                        c4,
-                                        T::fma(-s4, t292, t288 - t260),
-                                        T::fma(-s4, t296, T::fma(p5, t181, t68)),
-                                    ),
-                                ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t434 = qd1 * t433;
-    let t435 = c4 * (t380 + t428);
-    let t436 = T::fma(
-        c6,
-        T::fma(k2 * p14, t124, t101),
-        T::fma(
-            s6,
-            T::fma(-k2, t176, -t151),
-            T::fma(c5, t22 + t47, s5 * T::fma(s4, t166, t435)),
-        ),
-    );
-    let t437 = qd5 * t436;
-    let t438 = qd3 * t436;
-    let t439 = qd3
-        * T::fma(
-            c6,
-            T::fma(
-                k2 * p14,
-                T::fma(c4, T::fma(-k2, t67, t28 * t12), -t381),
-                p12 * T::fma(c4, T::fma(-t37, t16, t212), t43),
-            ),
-            T::fma(
-                s6,
-                T::fma(
-                    -k2 * p14,
-                    T::fma(c4, t213, t43),
-                    (-p12) * T::fma(c4, t129, t381),
-                ),
-                T::fma(
-                    s5,
-                    T::fma(
-                        k2 * p15,
-                        t74,
-                        T::fma(
-                            k2 * p11,
-                            T::fma(c4, t64, -t233),
-                            T::fma(k2, t428, k2 * t380),
-                        ),
-                    ),
-                    T::fma(k2 * p6, t64, k2 * p5 * t57),
-                ),
-            ),
-        );
-    let t440 = T::fma(s5, T::fma(s4, t164, t435), c5 * (t22 + t287 + t47));
-    let t441 = qd6 * t440;
-    let t442 = qd3 * t440;
-    let t443 = T::fma(
-        c6,
-        T::fma(t214, t431, c3 * t151),
-        T::fma(
-            T::fma(s5, t363, t283),
-            t203,
-            c4 * T::fma(c5, t121, T::fma(s5, t395, p36 * c3)),
-        ),
-    );
-    let t444 = qd1 * t443;
-    let t445 = T::fma(
-        c6,
-        T::fma(
-            p14,
-            T::fma(
-                c4,
-                T::fma(T::fma(-k4, t67, k4 * t12), t50, k2 * t418),
-                T::fma(-k2 * t6, t173, (-s5) * t294),
-            ),
-            p12 * T::fma(c4, T::fma(t214, t50, t153), T::fma(-s5, t272, t6 * t61)),
-        ),
+    let t173 = qd1 * t172;
+    let t174 = T::fma(
+        -t46 - t108,
+        t33,
         T::fma(
             s4,
+            T::fma(c3, t102, c5 * T::fma(-s6, t127, t144)),
+            c4 * T::fma(-s6, t106, c6 * t128),
+        ),
+    );
+    let t175 = s6 * p17;
+    let t176 = c6 * p14;
+    let t177 = s4 * p6;
+    let t178 = s5 * p7;
+    let t179 = c5 * c3;
+    let t180 = s3 * p22;
+    let t181 = k2 * t178;
+    let t182 = k4 * t176;
+    let t183 = k2 * t176;
+    let t184 = -k2 * t176;
+    let t185 = -k2 * t178;
+    let t186 = T::fma(-k4, t176, (-k2) * t107);
+    let t187 = T::fma(-k2, p33, c6 * t186);
+    let t188 = t114 + t182;
+    let t189 = s5 * t188;
+    let t190 = t107 - t19 + t183;
+    let t191 = t107 + t183;
+    let t192 = s5 * t191;
+    let t193 = -t107 + t184;
+    let t194 = s5 * t193;
+    let t195 = -p22 + t194;
+    let t196 = c5 * t193;
+    let t197 = T::fma(c6, t188, k2 * p33);
+    let t198 = c5 * t191;
+    let t199 = c6 * t193;
+    let t200 = c6 * t191;
+    let t201 = T::fma(s4, t36, T::fma(c6, t190, p33));
+    let t202 = t6 + t189 + t71;
+    let t203 = p22 + t192 - t63;
+    let t204 = t192 - t63;
+    let t205 = t63 - p22 + t194;
+    let t206 = c6 * (t69 - p22 + t194);
+    let t207 = T::fma(c3, t195, -t86 - t111 - p24);
+    let t208 = T::fma(-k2, t130, k2 * t175);
+    let t209 = t175 - t130;
+    let t210 = s5 * t209;
+    let t211 = t130 - t175;
+    let t212 = s5 * t211;
+    let t213 = c4 * t209;
+    let t214 = c2 * t211;
+    let t215 = T::fma(c5, t209, -t47);
+    let t216 = s4 * t215;
+    let t217 = c4 * t215;
+    let t218 = s3 * t215;
+    let t219 = c3 * t215;
+    let t220 = T::fma(c5, t211, t47);
+    let t221 = T::fma(s3, t214, t209 * t3);
+    let t222 = T::fma(c5, t48, (-s5) * t221);
+    let t223 = t222 * t64;
+    let t224 = T::fma(k2, t110, T::fma(s5, t208, k2 * p20));
+    let t225 = T::fma(c5, t186, t139);
+    let t226 = t196 - t131;
+    let t227 = c6 * t226;
+    let t228 = p20 + t110 + t210;
+    let t229 = t212 - t110 - p20;
+    let t230 = t110 + t210;
+    let t231 = t212 - t110;
+    let t232 = t131 + t198;
+    let t233 = c6 * t232;
+    let t234 = c6 * (t198 + t141);
+    let t235 = T::fma(-k2, t132, T::fma(s5, t54, T::fma(c6, t225, t18)));
+    let t236 = t227 + t56 - t132;
+    let t237 = T::fma(-t231, t14, (-t230) * t3);
+    let t238 = t163 + t200;
+    let t239 = T::fma(c6, t139 + t196, (-s6) * t164);
+    let t240 = t169 + t234;
+    let t241 = c5 * t240;
+    let t242 = qd4 * (t161 + t199 + t241);
+    let t243 = T::fma(-s2, T::fma(t231, t82, t219), c2 * T::fma(t230, t45, t218));
+    let t244 = qd2 * t243;
+    let t245 = t238 * qd5;
+    let t246 = T::fma(c6, t85 + t159, (-s6) * (t63 + t194));
+    let t247 = qd5 * t246;
+    let t248 = qd4 * t246;
+    let t249 = T::fma(-t236, t133, c4 * T::fma(c3, t158, T::fma(c5, t140, s5 * t170)));
+    let t250 = qd1 * t249;
+    let t251 = T::fma(
+        c4,
+        T::fma(c6, t85 + t159 - p21, (-s6) * t205),
+        s4 * T::fma(c5, T::fma(c6, p22 + t71 + t192, (-s6) * t160), t108 + t46),
+    );
+    let t252 = qd4 * t251;
+    let t253 = qd3 * t251;
+    let t254 = T::fma(
+        s3,
+        T::fma(
+            c4,
+            T::fma(-s6, t203, t157),
+            s4 * T::fma(c5, T::fma(-s6, t155, t206), -t46 - t108),
+        ),
+        c3
+            * T::fma(
+                c5,
+                T::fma(c6, t84 + t136 + t177, (-s6) * t190),
+                T::fma(
+                    c4,
+                    T::fma(
+                        c4,
+                        T::fma(-s6, t225, t168),
+                        T::fma(s4, t163 + t200 + t241, t36 - t17),
+                    ),
+                    t103,
+                ),
+            ),
+    );
+    let t255 = T::fma(
+        -t108 - t68,
+        t45,
+        T::fma(
+            s4,
+            T::fma(c6, T::fma(t150, t62, -t66 - t10 + t26 - p23), (-s6) * t207),
             T::fma(
                 c5,
-                T::fma(k2, t152, t430 + t159),
-                s5
-                    * T::fma(
-                        -k2,
-                        t162,
-                        T::fma(c6, t48 - t403, T::fma(s6, t419 - t404, -t145)),
-                    ),
-            ),
-            T::fma(
-                p41,
-                T::fma(c4, t123 - t80, -t81),
-                T::fma(
-                    p15,
-                    T::fma(s6, t143, T::fma(c5, t135, (-s5) * t193) * t3),
-                    T::fma(
-                        p11,
-                        T::fma(c6, t143, T::fma(c5, t123 + t97, (-s5) * t190) * t0),
-                        T::fma(c3, T::fma(-p7, t15, k2 * t5 * t207), p33 * (t63 - t50)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t446 = qd1 * t445;
-    let t447 = T::fma(
-        c6,
-        T::fma(p14, T::fma(-k2, t173, c6 * t241), T::fma(p12, t71, (-p11) * t265)),
-        T::fma(
-            t93,
-            t206,
-            T::fma(
-                p33,
-                t70,
-                T::fma(
-                    s4,
-                    T::fma(
-                        c5,
-                        t432,
-                        T::fma(
-                            s5,
-                            T::fma(c6, -t48 + t403, s6 * (t404 - t419)),
-                            (-p36) * s3,
-                        ),
-                    ),
-                    t271,
-                ),
-            ),
-        ),
-    );
-    let t448 = qd1 * t447;
-    let t449 = T::fma(
-        qd6,
-        t388,
-        T::fma(
-            qd5,
-            t400,
-            T::fma(
-                qd4,
-                t398,
-                T::fma(
-                    qd3,
-                    t445,
-                    T::fma(
-                        s4 * t366,
-                        t115,
-                        qd1
-                            * T::fma(
-                                k2 * p15,
-                                T::fma(
-                                    c3,
-                                    T::fma(
-                                        c4,
-                                        T::fma(c6, T::fma(s5, T::fma(-k3, t147, -t66), t106), t102),
-                                        T::fma(t6, t285, (-s5) * t182),
-                                    ),
-                                    c6 * t41,
-                                ),
-                                T::fma(
-                                    k2 * p11,
-                                    T::fma(
-                                        s6,
-                                        t6 - t8,
-                                        c3
-                                            * T::fma(
-                                                -t6,
-                                                t258,
-                                                T::fma(
-                                                    -s5,
-                                                    t405,
-                                                    c4 * T::fma(s6, T::fma(c5, t92 - t59, (-s5) * t188), -t87),
-                                                ),
-                                            ),
-                                    ),
-                                    T::fma(
-                                        t238,
-                                        T::fma(k2, t116, k2 * p32),
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                p40,
-                                                T::fma(k4, t302, c5 * t36),
-                                                p13 * T::fma(-k2, t286, (-s5) * t31),
-                                            ),
-                                            T::fma(
-                                                s5,
-                                                T::fma(
-                                                    -p40,
-                                                    T::fma(s5, t36, t295),
-                                                    (-p13) * T::fma(c5, t31, t307),
-                                                ),
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(
-                                                        k2 * p25,
-                                                        t238,
-                                                        s4 * T::fma(k2, t112, (-k2 * p33) * t195),
-                                                    ),
-                                                    T::fma(
-                                                        s6,
-                                                        T::fma(k2 * p6, T::fma(-t26, t4, t84), t265 * t342),
-                                                        T::fma(
-                                                            c6,
-                                                            T::fma(
-                                                                p14,
-                                                                T::fma(
-                                                                    s6,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(
-                                                                            T::fma(k4, t5, k4),
-                                                                            t299,
-                                                                            T::fma(-k4, t8, k4 * t6) * t205,
-                                                                        ),
-                                                                        (-k4) * t171,
-                                                                    ),
-                                                                    t199 * t85,
-                                                                ),
-                                                                T::fma(
-                                                                    p12,
-                                                                    T::fma(
-                                                                        c6,
-                                                                        T::fma(
-                                                                            c3,
-                                                                            T::fma(t35, t299, T::fma(k2, t8, t32) * t205),
-                                                                            k2 * t171,
-                                                                        ),
-                                                                        t190 * t148,
-                                                                    ),
-                                                                    T::fma(p5, T::fma(-k2, t84, (-t23) * t4), t93 * t306),
-                                                                ),
-                                                            ),
-                                                            k2 * p7 * T::fma(t27, t2, -t58),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t450 = s3 * p48;
-    let t451 = c3 * p15;
-    let t452 = T::fma(-k2, t450, c3 * t291);
-    let t453 = T::fma(t90, t451, T::fma(t124, t420, T::fma(t50, t287, t387 + t308)));
-    let t454 = qd1 * t453;
-    let t455 = T::fma(
-        c5,
-        T::fma(k2 * p40, t238, p13 * t265),
-        T::fma(
-            c6,
-            T::fma(
-                k2 * p14,
-                T::fma(s6, T::fma(c5, t93, c3), t128),
-                p12 * T::fma(c6, T::fma(c5, t265, -c3), t105),
-            ),
-            T::fma(
-                c3,
-                T::fma(p5, t64, -p35 - t68),
                 T::fma(
                     s3,
-                    -t75 + t76 + t408,
+                    t239,
                     T::fma(
-                        p15,
-                        T::fma(c6, T::fma(-t41, t205, k2 * t299), (-s3) * t67),
-                        T::fma(
-                            p11,
-                            T::fma(s6, T::fma(-k2, t299, (-t40) * t205), (-c5) * t61),
-                            c4 * T::fma(s5, t432, -t450),
-                        ),
+                        c4,
+                        T::fma(c3, T::fma(-s6, t156, t206), T::fma(-s6, t74, c6 * t125)),
+                        t102 * t133,
                     ),
                 ),
+                s3 * t238,
             ),
         ),
     );
-    let t456 = qd1 * t455;
-    let t457 = c3 * p48;
-    let t458 = T::fma(
-        qd6,
-        t427,
-        T::fma(
-            qd5,
-            t396,
-            T::fma(
-                qd4,
-                t390,
-                T::fma(
-                    qd3,
-                    t297,
-                    T::fma(
-                        t253,
-                        t115,
-                        qd1
-                            * T::fma(
-                                c6,
-                                T::fma(
-                                    p14,
-                                    T::fma(-t136, t148, c6 * t218),
-                                    p12 * T::fma(t135, t85, (-s6) * t216),
-                                ),
-                                T::fma(
-                                    s6,
-                                    T::fma(
-                                        -p14,
-                                        T::fma(t136, t85, s6 * t218),
-                                        (-p12) * T::fma(t135, t148, c6 * t216),
-                                    ),
-                                    T::fma(
-                                        t61 - t242,
-                                        t306,
-                                        T::fma(
-                                            t185,
-                                            t342,
-                                            T::fma(
-                                                k2 * p15,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(c4, T::fma(-s6, t104, -t261), t406),
-                                                    t178,
-                                                ),
-                                                T::fma(
-                                                    k2 * p11,
-                                                    T::fma(
-                                                        c3,
-                                                        T::fma(c5, t173 - t60, c4 * T::fma(c6, t189, t69)),
-                                                        t179,
-                                                    ),
-                                                    T::fma(
-                                                        k2 * p6,
-                                                        T::fma(-t26, t0, c6 * T::fma(t26, t2, t58)),
-                                                        p5 * T::fma(t25, t3, (-s6) * T::fma(-k2, t58, t23 * t2)),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
+    let t256 = qd1 * t254;
+    let t257 = qd1 * t255;
+    let t258 = s4 * qd5;
+    let t259 = s6 * p16;
+    let t260 = c6 * p17;
+    let t261 = s5 * p13;
+    let t262 = c5 * p40;
+    let t263 = t64 * t237;
+    let t264 = T::fma(k2, t260, k2 * t259);
+    let t265 = s4 * t264;
+    let t266 = -t259 - t260;
+    let t267 = k2 * t262;
+    let t268 = t259 + t260;
+    let t269 = s4 * t268;
+    let t270 = T::fma(p21, s3, -t32);
+    let t271 = s6 * t270;
+    let t272 = s4 * t266;
+    let t273 = T::fma(s2, t264, t22 + t23);
+    let t274 = t268 * t33;
+    let t275 = t266 * t33;
+    let t276 = c2 * t272;
+    let t277 = t11 * t268;
+    let t278 = t268 * t62;
+    let t279 = T::fma(-k4, t262, T::fma(-k2, t261, T::fma(s6, t6 + t70, c6 * t149)));
+    let t280 = T::fma(c6, t155, t261 + t72 + t267);
+    let t281 = t261 + t72 + t267 + t157;
+    let t282 = T::fma(-k2, t262, T::fma(s6, p22 + t71, T::fma(c6, t160, -t261)));
+    let t283 = T::fma(c6, t74, T::fma(s6, t125, c3 * t281));
+    let t284 = T::fma(t266, t1, s4 * t209);
+    let t285 = T::fma(t268, t1, s4 * t211);
+    let t286 = c3 * t285;
+    let t287 = p19 + t217 + t269;
+    let t288 = s3 * t287;
+    let t289 = c3 * t287;
+    let t290 = T::fma(-s2, T::fma(c4, t266, p45 + t216), (-p46) * c2);
+    let t291 = t217 - t272;
+    let t292 = T::fma(c4, T::fma(c5, t214, c2 * t47), t276);
+    let t293 = qd1 * t292;
+    let t294 = s2 * T::fma(s3, t285, t278);
+    let t295 = T::fma(c2, t286 + t275, t294);
+    let t296 = T::fma(
+        c2,
+        T::fma(t211, t62, s3 * T::fma(t211, t1, t272)),
+        s2 * T::fma(t211, t33, c3 * T::fma(t209, t1, t269)),
     );
-    let t459 = qd3
+    let t297 = qd3 * t295;
+    let t298 = qd6 * t296;
+    let t299 = qd2 * t295;
+    let t300 = t213 + t277;
+    let t301 = T::fma(
+        -s4,
+        T::fma(t268, t14, t266 * t3),
+        c4 * T::fma(s5, t48, c5 * t221),
+    );
+    let t302 = T::fma(T::fma(c4, t211, -t277), t14, T::fma(-c5, t272, t213) * t3);
+    let t303 = T::fma(c4, t221, T::fma(t266, t14, t268 * t3) * t11);
+    let t304 = qd4 * t301;
+    let t305 = qd6 * t302;
+    let t306 = qd2 * t302;
+    let t307 = qd4 * t303;
+    let t308 = qd2 * t303;
+    let t309 = t35 * t291;
+    let t310 = T::fma(c2, t286 - t274, s2 * T::fma(-s3, t284, t278));
+    let t311 = qd6 * t310;
+    let t312 = qd2 * t310;
+    let t313 = t35 * t300;
+    let t314 = T::fma(c5, t276, c4 * t214);
+    let t315 = qd1 * t314;
+    let t316 = T::fma(c2, T::fma(c3, t284, t274), -t294);
+    let t317 = qd2 * t316;
+    let t318 = t237 * t258;
+    let t319 = T::fma(c2, T::fma(t231, t45, -t218), s2 * T::fma(-t230, t82, t219));
+    let t320 = qd2 * t319;
+    let t321 = t319 * qd5;
+    let t322 = s5 * p33;
+    let t323 = c5 * p13;
+    let t324 = c6 * p22;
+    let t325 = c3 * p6;
+    let t326 = k2 * t322;
+    let t327 = -t322 - p43;
+    let t328 = T::fma(c6, t1, -t0);
+    let t329 = t7 + t323 + t90;
+    let t330 = t323 + t165 + t90;
+    let t331 = t167 + t95 - t323;
+    let t332 = T::fma(c5, t331, p34 + t152);
+    let t333 = T::fma(s4, t187, T::fma(c4, t330, t50 + t40));
+    let t334 = T::fma(c4, t147, T::fma(s4, t119, T::fma(c5, t333, t181)));
+    let t335 = T::fma(s4, t197, T::fma(c4, t331, t52 + t41));
+    let t336 = T::fma(c4, t235, T::fma(s4, t332, -t25 - t65));
+    let t337 = qd3
         * T::fma(
-            c6,
+            c4,
             T::fma(
-                k2 * p14,
-                T::fma(T::fma(-k2, t3, t156), t4, k2 * t178),
-                p12 * T::fma(T::fma(-k2, t0, t180), t4, (-k2) * t179),
+                -s4,
+                t153,
+                T::fma(c4, t123, T::fma(c5, T::fma(c4, t197, (-s4) * t331), t76 + t77)),
             ),
+            (-s4) * T::fma(c4, t153, T::fma(s4, t123, T::fma(c5, t335, t185))),
+        );
+    let t338 = T::fma(c2, T::fma(c3, t229, -t288), s2 * T::fma(-s3, t228, t289));
+    let t339 = t338 * qd3;
+    let t340 = T::fma(
+        c3,
+        T::fma(c6, t204, t322 + t57),
+        T::fma(
+            -t236,
+            t82,
+            s4
+                * T::fma(
+                    -s3,
+                    t158,
+                    T::fma(
+                        c5,
+                        T::fma(-p25, s3, t9),
+                        s5 * T::fma(c6, t270, s6 * (t325 - t180)),
+                    ),
+                ),
+        ),
+    );
+    let t341 = qd1 * t340;
+    let t342 = T::fma(c4, t236, s4 * T::fma(c5, t167 + t95 - t323 - p25, (-s5) * t282));
+    let t343 = qd4 * t342;
+    let t344 = qd3 * t342;
+    let t345 = T::fma(
+        -s4,
+        T::fma(c3, t97, s5 * (p32 + t43 + t134 + t27)),
+        T::fma(
+            c4,
+            T::fma(c3, t327, T::fma(c6, t207, t143)),
+            c5 * T::fma(t121, t45, (-s4) * t283),
+        ),
+    );
+    let t346 = c5 * p41;
+    let t347 = s4 * s3;
+    let t348 = s6 * p21;
+    let t349 = c6 * p23;
+    let t350 = -k2 * t349;
+    let t351 = T::fma(
+        -k2,
+        p48,
+        T::fma(s5, T::fma(-k2, t39, t21), T::fma(c5, t279, t92)),
+    );
+    let t352 = T::fma(
+        k2,
+        t346,
+        T::fma(s6, t5 + t93, T::fma(c6, t202, T::fma(k2, p43, t326))),
+    );
+    let t353 = T::fma(s6, t96, T::fma(c6, t203, p43 + t346 + t322));
+    let t354 = qd3
+        * T::fma(
+            c5,
+            t239,
             T::fma(
-                c5,
+                c4,
                 T::fma(
-                    k2 * c5,
-                    t54,
+                    c5,
                     T::fma(
-                        k2 * p15,
-                        T::fma(c4, t181, t233),
-                        T::fma(k2 * p11, t74, T::fma(k2, t311, (-k2) * t417)),
+                        c4,
+                        t240,
+                        T::fma(s4, T::fma(c6, t162, (-s6) * t188), t76 + t77),
                     ),
+                    T::fma(c4, t238, T::fma(k2, t34, t88) * t81),
                 ),
-                T::fma(
-                    s5,
-                    T::fma(
-                        -k2 * s5,
-                        t54,
-                        T::fma(
-                            k2 * s5 * t44,
-                            t149,
-                            T::fma(
-                                -k2 * t42,
-                                t257,
-                                T::fma(
-                                    k2 * s5 * t42,
-                                    t114,
-                                    T::fma(-k2, p25, c4 * T::fma(-k2, t335, k2 * t46)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    c4 * T::fma(-k2 * p7, c5, s4 * T::fma(-k2, t402, (-k2) * t207)),
-                ),
+                T::fma(s5, T::fma(k2, t348, k2 * t324), s4 * (t50 + t40)),
             ),
         );
-    let t460 = T::fma(
-        T::fma(-t41, t3, t56),
-        t451,
+    let t355 = T::fma(
+        k2,
+        p27,
+        T::fma(k2 * p7, c5, T::fma(s5, t61, T::fma(s4, t352, c4 * t351))),
+    );
+    let t356 = T::fma(
+        c5,
+        T::fma(c4, T::fma(c3, t44, (-s3) * t281), T::fma(-t121, t347, c3 * t330)),
         T::fma(
-            t77,
-            t420,
+            c3,
+            t152 - p35,
             T::fma(
-                c6,
-                T::fma(k2 * t50, t134, p12 * t237),
+                c4,
+                T::fma(-s3, t97, s5 * T::fma(-s3, t42, t9)),
+                s4 * T::fma(-s3, t327, T::fma(c6, T::fma(-s3, t195, -t325), t271)),
+            ),
+        ),
+    );
+    let t357 = qd1 * t356;
+    let t358 = s6 * p24;
+    let t359 = c5 * s3;
+    let t360 = k2 * t358;
+    let t361 = t359 + t49;
+    let t362 = -t110 - t210;
+    let t363 = T::fma(c2, t210, c2 * t110);
+    let t364 = s4 * T::fma(qd4, t222, t362 * t35);
+    let t365 = s4 * qd1 * t363;
+    let t366 = T::fma(c2, T::fma(s3, t220, t362 * t45), s2 * T::fma(t362, t82, t219));
+    let t367 = T::fma(
+        c2,
+        T::fma(c3, t362, t220 * t82),
+        s2 * T::fma(s3, t362, t215 * t45),
+    );
+    let t368 = qd3 * t366;
+    let t369 = qd5 * t367;
+    let t370 = qd2 * t366;
+    let t371 = T::fma(s2 * t361, t268, c2 * T::fma(c4, t275, t268 * t179));
+    let t372 = qd5 * t371;
+    let t373 = qd2 * t371;
+    let t374 = t15 * T::fma(c4, t268, -t216);
+    let t375 = qd3 * t374;
+    let t376 = qd2 * t374;
+    let t377 = T::fma(
+        qd6,
+        t314,
+        T::fma(
+            t363,
+            t258,
+            T::fma(
+                qd4,
+                t292,
                 T::fma(
-                    t211,
-                    p23 + t14 + t53,
+                    qd1,
                     T::fma(
-                        t124,
-                        -p24 - t383 - t82,
+                        c2,
                         T::fma(
                             c3,
+                            t224,
                             T::fma(
-                                p21,
-                                t211,
-                                T::fma(
-                                    T::fma(-k2, t382, -t303),
-                                    t15,
-                                    T::fma(c4, t407, -t133),
-                                ),
+                                s3,
+                                T::fma(t208, t1, t4 + t265 + t53),
+                                T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
                             ),
-                            (-s4) * (t457 + t122),
                         ),
+                        (-s2) * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
                     ),
+                    qd2 * t290,
                 ),
             ),
         ),
     );
-    let t461 = T::fma(
-        qd6,
-        t280,
+    let t378 = t360 + t350;
+    let t379 = T::fma(s2, t208, t360 + t350);
+    let t380 = T::fma(s3, t379, t52 + t41);
+    let t381 = c5 * p37;
+    let t382 = t103 - t381;
+    let t383 = T::fma(
+        s5,
+        t44,
+        T::fma(c4, T::fma(-s6, t31, c6 * t30), s4 * T::fma(c6, t73, -t99)),
+    );
+    let t384 = qd6 * t383;
+    let t385 = T::fma(
+        c3,
+        t382,
         T::fma(
-            qd5,
-            t447,
+            s4,
+            T::fma(-s3, t117, c5 * T::fma(c6, -t325 + t180, t271)),
+            c4
+                * T::fma(
+                    p37,
+                    t33,
+                    T::fma(c6, T::fma(-s3, t96, t32), s6 * T::fma(-s3, t75, -t325)),
+                ),
+        ),
+    );
+    let t386 = qd1 * t385;
+    let t387 = T::fma(
+        t324 + t348,
+        t2,
+        T::fma(s4, T::fma(s5, t104, t381), c5 * (t65 + t25)),
+    );
+    let t388 = qd6 * t387;
+    let t389 = qd3 * t387;
+    let t390 = s5 * p21;
+    let t391 = t138 - t84 - t390;
+    let t392 = T::fma(-k2, t390, T::fma(-k2, t177, T::fma(c5, t164, t137 + t91)));
+    let t393 = T::fma(
+        s3,
+        T::fma(c6, t154 - t85, (-s6) * t204),
+        T::fma(
+            T::fma(c6, t151 - t109, (-s6) * t226),
+            t45,
+            s4 * T::fma(c3, t238, s5 * T::fma(c6, t126, -t143)),
+        ),
+    );
+    let t394 = T::fma(
+        s5 * c6,
+        T::fma(p15, s4, t67),
+        T::fma(
+            c6,
+            T::fma(c4, t191, T::fma(t145, t11, p6 * c5)),
+            (-s6) * T::fma(c4, t391, T::fma(s4, t232, (-p5) * c5)),
+        ),
+    );
+    let t395 = qd5 * t394;
+    let t396 = qd1 * t393;
+    let t397 = qd3 * t394;
+    let t398 = T::fma(
+        c5,
+        T::fma(-p25, s4, p33 * c4),
+        T::fma(
+            s5,
+            T::fma(-p22, t0, c4 * t59),
+            T::fma(c6, T::fma(-s4, t391, c4 * t232), (-p36) * s4),
+        ),
+    );
+    let t399 = qd5 * t398;
+    let t400 = qd3 * t398;
+    let t401 = T::fma(
+        s6,
+        t16 + t113,
+        T::fma(c5, t329, T::fma(c6, t392, T::fma(c4, t334, p30))),
+    );
+    let t402 = T::fma(
+        qd5,
+        t393,
+        T::fma(
+            qd4,
+            t255,
             T::fma(
-                qd4,
-                t455,
+                qd3,
+                t254,
                 T::fma(
-                    qd3,
-                    t355,
-                    qd1
-                        * T::fma(
-                            k2 * p7,
-                            T::fma(c5, t11, t307),
+                    qd1,
+                    T::fma(
+                        T::fma(
+                            s2,
+                            T::fma(-k2, t175, k2 * t130),
+                            T::fma(-k2, t358, k2 * t349),
+                        ),
+                        t347,
+                        T::fma(
+                            c5,
+                            T::fma(c4, T::fma(s3, t273, t76 + t77), t169 + t234),
                             T::fma(
-                                k2 * p6,
-                                T::fma(s6, T::fma(s5, t11, k2 * t286), k2 * c3 * t61),
+                                c3,
                                 T::fma(
-                                    p5,
-                                    T::fma(c6, T::fma(s5, t49, t295), k4 * s3 * t148),
+                                    s3,
                                     T::fma(
-                                        c5,
+                                        s4,
+                                        T::fma(c6, T::fma(s5, t162, t5 + t93), (-s6) * t202),
                                         T::fma(
-                                            p40,
-                                            T::fma(T::fma(-k4, t1, k4 * t10), t2, (-k2 * t35) * t58),
-                                            p13 * T::fma(t49, t4, (-k2 * t30) * t84),
-                                        ),
-                                        T::fma(
-                                            c6,
+                                            c4,
                                             T::fma(
-                                                p14,
-                                                T::fma(
-                                                    T::fma(c3, T::fma(k4, t50, k4 * t63), (-s3) * t136),
-                                                    t3,
-                                                    s6 * T::fma(c3, T::fma(k4, t83, (-s3) * t34), (-s3) * t217),
-                                                ),
-                                                p12
-                                                    * T::fma(
-                                                        T::fma(c3, t241, (-s3) * t135),
-                                                        t0,
-                                                        c6 * T::fma(c3, T::fma(-k2, t83, (-s3) * t29), (-s3) * t215),
-                                                    ),
+                                                c5,
+                                                T::fma(c6, t6 + t70 + t189, (-s6) * t149),
+                                                T::fma(k2, t68, t116),
                                             ),
-                                            T::fma(
-                                                s2,
-                                                T::fma(
-                                                    k2 * p18,
-                                                    t195,
-                                                    T::fma(k2 * p17, t107, k2 * p16 * t170),
-                                                ),
-                                                T::fma(
-                                                    s3,
-                                                    T::fma(
-                                                        -c4,
-                                                        t452,
-                                                        T::fma(
-                                                            -s3,
-                                                            t263,
-                                                            T::fma(
-                                                                -k2 * p20,
-                                                                s2,
-                                                                T::fma(
-                                                                    -p30,
-                                                                    c3,
-                                                                    T::fma(
-                                                                        -k2 * p25,
-                                                                        t265,
-                                                                        T::fma(
-                                                                            -k2 * p22,
-                                                                            t71,
-                                                                            T::fma(
-                                                                                -k2 * p21,
-                                                                                t251,
-                                                                                T::fma(s4, T::fma(-k2, t210, k2 * t118), -p29),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                    T::fma(
-                                                        c3,
-                                                        T::fma(
-                                                            k2 * p25,
-                                                            t195,
-                                                            T::fma(
-                                                                k2 * p22,
-                                                                t107,
-                                                                T::fma(
-                                                                    k2 * p21,
-                                                                    t170,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        T::fma(k2, t271, (-k2 * p33) * t238),
-                                                                        T::fma(
-                                                                            -p30,
-                                                                            s3,
-                                                                            T::fma(
-                                                                                c3,
-                                                                                t263,
-                                                                                T::fma(
-                                                                                    c4,
-                                                                                    T::fma(-k2, t457, (-s3) * t291),
-                                                                                    T::fma(k2 * p19, s2, p31),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            k2 * p24,
-                                                            t107,
-                                                            T::fma(
-                                                                k2 * p23,
-                                                                t170,
-                                                                T::fma(
-                                                                    k2 * p15,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            -t148 - t65,
-                                                                            c4 * T::fma(c6, T::fma(s5, t238, c3 * t6), t105),
-                                                                        ),
-                                                                        (-s3) * T::fma(c5, t182, c4 * t219),
-                                                                    ),
-                                                                    T::fma(
-                                                                        k2 * p11,
-                                                                        T::fma(
-                                                                            c3,
-                                                                            T::fma(
-                                                                                c5,
-                                                                                t88 - t85,
-                                                                                c4 * T::fma(s6, T::fma(c5, t86 + t95, c3), t128),
-                                                                            ),
-                                                                            (-s3) * T::fma(c4, t274, t406),
-                                                                        ),
-                                                                        k2 * p32 * t195,
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
+                                            s5 * t78,
                                         ),
                                     ),
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t462 = T::fma(
-        qd6,
-        t453,
-        T::fma(
-            qd5,
-            t443,
-            T::fma(
-                qd4,
-                t460,
-                T::fma(
-                    qd3,
-                    t433,
-                    T::fma(
-                        t221,
-                        t115,
-                        qd1
-                            * T::fma(
-                                k2 * p24 * s3,
-                                t124,
-                                T::fma(
-                                    k2 * p23 * s3,
-                                    t90,
                                     T::fma(
-                                        k2 * t26,
-                                        t175,
+                                        c3,
                                         T::fma(
-                                            c5,
-                                            T::fma(p40 * t199, t203, p13 * t135 * t203),
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                T::fma(
+                                                    c4,
+                                                    t239,
+                                                    T::fma(s4, T::fma(c6, t148, (-s6) * t186), t79 + t80),
+                                                ),
+                                                T::fma(c4, t161 + t199, T::fma(-k2, t34, t92) * t81),
+                                            ),
                                             T::fma(
                                                 c6,
                                                 T::fma(
-                                                    T::fma(
-                                                        T::fma(-k4, t333, (-k2 * t33) * t232),
-                                                        t0,
-                                                        c6 * T::fma(k4, t119, c4 * t136),
-                                                    ),
-                                                    t431,
-                                                    p12 * c3
-                                                        * T::fma(
-                                                            T::fma(-k2 * t28, t232, t341),
-                                                            t3,
-                                                            s6 * T::fma(k2, t119, c4 * t135),
-                                                        ),
+                                                    -k2 * s5,
+                                                    t63,
+                                                    T::fma(c5 * c5, t193, t16 + t113 + t114 + t182),
                                                 ),
-                                                T::fma(
-                                                    T::fma(-k2 * p7, t27, k2 * p32 * s3),
-                                                    t113,
-                                                    T::fma(
-                                                        s2,
-                                                        T::fma(
-                                                            k2 * t80,
-                                                            t174,
-                                                            T::fma(k2 * s3, t131, k2 * s3 * t98),
-                                                        ),
-                                                        T::fma(
-                                                            c3,
-                                                            T::fma(
-                                                                k2 * s3,
-                                                                t133,
-                                                                T::fma(
-                                                                    k2 * s3,
-                                                                    t91,
-                                                                    T::fma(
-                                                                        k2 * p15,
-                                                                        T::fma(c4, -t153 + t237, (-s4) * t219),
-                                                                        T::fma(
-                                                                            k2 * p11,
-                                                                            T::fma(c4, T::fma(t125, t50, -t418), (-s4) * t274),
-                                                                            T::fma(
-                                                                                c4,
-                                                                                T::fma(k2, t210, (-k2) * t118),
-                                                                                T::fma(
-                                                                                    s4,
-                                                                                    T::fma(k2 * p25, t80, (t293 + t338) * t203),
-                                                                                    T::fma(
-                                                                                        c4,
-                                                                                        T::fma(k2 * p43, s3, c3 * T::fma(-k2 * p42, c4, t234)),
-                                                                                        (-s4) * t452,
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            p5 * T::fma(t25, t16, (-t23) * t89),
-                                                        ),
-                                                    ),
-                                                ),
+                                                (-s6) * t392,
                                             ),
                                         ),
+                                        s5 * t273,
+                                    ),
+                                ),
+                                T::fma(
+                                    c6,
+                                    T::fma(k2, t19, -t107 + t184),
+                                    (-s6) * T::fma(k2, t177, t84 + t136),
+                                ),
+                            ),
+                        ),
+                    ),
+                    T::fma(qd6, t174, t300 * t135),
+                ),
+            ),
+        ),
+    );
+    let t403 = s5 * p25;
+    let t404 = T::fma(c5, t280, p48 + t34 - t83 + t403);
+    let t405 = T::fma(
+        -s4,
+        T::fma(c6, t205, -t322 - t346 - p43 + t99),
+        c4 * T::fma(c5, t282, t83 - t34 - t403 - p48),
+    );
+    let t406 = qd4 * t405;
+    let t407 = T::fma(
+        c3,
+        T::fma(c4, t353, T::fma(s4, t404, -p44)),
+        (-s3) * T::fma(s5, t120, T::fma(c5, t201, T::fma(c4, t336, p50))),
+    );
+    let t408 = T::fma(
+        c3,
+        T::fma(
+            t36 - t17,
+            t1,
+            T::fma(c4, T::fma(-s4, t235, T::fma(c4, t332, -t178)), (-s4) * t336),
+        ),
+        s3 * T::fma(-s4, t353, c4 * t404),
+    );
+    let t409 = qd1 * t408;
+    let t410 = T::fma(
+        qd3,
+        t408,
+        T::fma(
+            qd1,
+            T::fma(
+                c3,
+                T::fma(
+                    c3,
+                    T::fma(
+                        c4,
+                        T::fma(
+                            -s4,
+                            t147,
+                            T::fma(
+                                c4,
+                                t119,
+                                T::fma(c5, T::fma(c4, t187, (-s4) * t330), t79 + t80),
+                            ),
+                        ),
+                        (-s4) * t334,
+                    ),
+                    s3 * T::fma(c4, t352, (-s4) * t351),
+                ),
+                T::fma(
+                    s4,
+                    T::fma(-c5, t380, t181),
+                    T::fma(
+                        c4,
+                        t78,
+                        s3
+                            * T::fma(
+                                k2 * p32,
+                                t81,
+                                T::fma(c4, t24, s2 * T::fma(k2 * s4, t47, c4 * t264)),
+                            ),
+                    ),
+                ),
+            ),
+            T::fma(qd6, t172, T::fma(qd5, t249, T::fma(qd4, t345, t291 * t135))),
+        ),
+    );
+    let t411 = T::fma(
+        qd4,
+        t356,
+        T::fma(
+            qd1,
+            T::fma(
+                c3,
+                T::fma(
+                    t379,
+                    t1,
+                    T::fma(
+                        c3,
+                        t355,
+                        T::fma(
+                            -s3,
+                            t401,
+                            T::fma(
+                                -k2 * p32,
+                                t2,
+                                T::fma(s4, t24, T::fma(s2, t4 + t265 + t53, p31)),
+                            ),
+                        ),
+                    ),
+                ),
+                (-s3)
+                    * T::fma(
+                        k2 * p32,
+                        c5,
+                        T::fma(
+                            s5,
+                            t378,
+                            T::fma(s2, t224, T::fma(s3, t355, T::fma(c3, t401, p29))),
+                        ),
+                    ),
+            ),
+            T::fma(qd6, t385, T::fma(qd5, t340, qd3 * t407)),
+        ),
+    );
+    let t412 = s5 * p37;
+    let t413 = T::fma(c5, t104, -t412);
+    let t414 = qd6 * t413;
+    let t415 = qd4 * t413;
+    let t416 = T::fma(
+        -s4,
+        T::fma(c6, t31, s6 * t30),
+        c4 * T::fma(c6, t98, T::fma(s6, t73, t412)),
+    );
+    let t417 = qd3 * t416;
+    let t418 = t416 * qd6;
+    let t419 = T::fma(t382, t45, T::fma(s3, T::fma(c5, t102, t412), (-t171) * t81));
+    let t420 = qd1 * t419;
+    let t421 = s5 * p38;
+    let t422 = T::fma(
+        c4,
+        T::fma(-t268, t13, t266 * t12),
+        s4 * T::fma(-t13 - t12, t421, c5 * T::fma(-t211, t13, t209 * t12)),
+    );
+    let t423 = T::fma(
+        c4,
+        T::fma(t268, t12, (-t266) * t13),
+        s4 * T::fma(t15, t421, c5 * T::fma(c3, t214, (-t209) * t13)),
+    );
+    let t424 = qd2 * t423;
+    let t425 = t422 * qd2;
+    let t426 = t423 * qd4;
+    let t427 = T::fma(c2 * (t179 - t38), t268, s2 * T::fma(t268, t359, (-t266) * t49));
+    let t428 = qd6 * t427;
+    let t429 = qd2 * t427;
+    let t430 = t227 - t132 - t60;
+    let t431 = qd5 * t430;
+    let t432 = c6 * (t87 - t154);
+    let t433 = -t261 + t432 + t100;
+    let t434 = T::fma(
+        T::fma(t34, t62, p32 + t43 + t134 + t27),
+        t1,
+        T::fma(
+            c3 * (t199 - p33),
+            t11,
+            T::fma(
+                c5,
+                T::fma(T::fma(c6, t146 + t109, t323 + t90), t45, s3 * t433),
+                (-s5) * T::fma(t121, t133, T::fma(s3, t330, c4 * t283)),
+            ),
+        ),
+    );
+    let t435 = qd1 * t434;
+    let t436 = c6 * (t93 - t159);
+    let t437 = t261 + t436 + t101;
+    let t438 = T::fma(-s5, t331, c5 * t437);
+    let t439 = t438 * qd4;
+    let t440 = T::fma(
+        s3,
+        T::fma(
+            c4,
+            t132 + t233 + t60,
+            s4 * T::fma(c5, p25 + t323 + t165 + t90, (-s5) * t280),
+        ),
+        c3
+            * T::fma(
+                c5,
+                t120,
+                T::fma(
+                    -s5,
+                    t201,
+                    c4
+                        * T::fma(
+                            c4,
+                            T::fma(c5, t54, T::fma(c6, T::fma(-s5, t186, t71), t326)),
+                            s4 * t438,
+                        ),
+                ),
+            ),
+    );
+    let t441 = qd1 * t440;
+    let t442 = qd3
+        * T::fma(
+            c4,
+            T::fma(c5, T::fma(-k2, p7, T::fma(s4, t122, c4 * t437)), (-s5) * t335),
+            T::fma(
+                c5,
+                T::fma(-k2 * p21, c6, t29 - t261 + t432 + t100),
+                (-s5) * (t7 + t323 + t165 + t90),
+            ),
+        );
+    let t443 = T::fma(
+        -s5,
+        T::fma(p33, s4, T::fma(p25, c4, t36)),
+        T::fma(
+            c5,
+            T::fma(s6, t67, T::fma(s4, t59, -p7)),
+            c6 * T::fma(-p21, t1, T::fma(s4, t63 - t192, p5 * s5)),
+        ),
+    );
+    let t444 = qd5 * t443;
+    let t445 = T::fma(
+        s3,
+        t132 + t233 - t56,
+        T::fma(
+            T::fma(c6, -t63 - t194, t322 + t57),
+            t45,
+            s4 * T::fma(-s5, t140, c5 * t170),
+        ),
+    );
+    let t446 = T::fma(
+        qd6,
+        t419,
+        T::fma(
+            qd4,
+            t434,
+            T::fma(
+                qd3,
+                t440,
+                T::fma(
+                    qd1,
+                    T::fma(
+                        s3 * T::fma(-k2, p32, (-k2) * t134),
+                        t1,
+                        T::fma(
+                            c3,
+                            T::fma(
+                                s3,
+                                T::fma(
+                                    s4,
+                                    T::fma(
+                                        s5,
+                                        t58 + t28,
+                                        T::fma(k2, t132, c6 * T::fma(c5, t188, t141)),
+                                    ),
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            c5,
+                                            T::fma(
+                                                -k4,
+                                                t39,
+                                                T::fma(
+                                                    s5,
+                                                    T::fma(k4, p40, k4 * t83),
+                                                    T::fma(-k2, t323, t21 + t168),
+                                                ),
+                                            ),
+                                            (-s5) * t279,
+                                        ),
+                                        T::fma(c5, t61, t185),
+                                    ),
+                                ),
+                                T::fma(
+                                    c3,
+                                    T::fma(
+                                        c6,
+                                        T::fma(c5, t87 + t20 - t154, (-s5) * t164),
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                T::fma(s4, t118, T::fma(c4, t433, k2 * p7)),
+                                                (-s5) * t333,
+                                            ),
+                                            T::fma(c5, t29 - t261 + t100, (-s5) * t329),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        -k2 * p32,
+                                        s5,
+                                        T::fma(c5, t378, s2 * T::fma(-k2, t47, c5 * t208)),
                                     ),
                                 ),
                             ),
+                            T::fma(
+                                c5,
+                                T::fma(-k2 * p7, c4, t261 + t436 + t101),
+                                (-s5) * T::fma(c4, t380, t167 + t95 - t323),
+                            ),
+                        ),
                     ),
+                    T::fma(qd5, t445, c2 * t362 * t64),
                 ),
             ),
         ),
@@ -1523,48 +1066,40 @@ pub fn bias_forces<T: crate::Real>(
     // C q̇ + G, joint 1
     let bias_1 = T::fma(
         qd6,
-        t458,
-        T::fma(qd5, t449, T::fma(qd4, t462, T::fma(qd3, t461, qd2 * t370))),
+        t402,
+        T::fma(qd5, t446, T::fma(qd4, t410, T::fma(qd3, t411, qd2 * t377))),
     );
     // C q̇ + G, joint 2
     let bias_2 = T::fma(
-        qd3,
-        t354 + t278 + t317 + t319,
+        -k0_5 * qd1,
+        t377,
         T::fma(
-            -k0_5 * qd1,
-            t370,
+            qd6,
+            T::fma(-k0_5, t317, T::fma(-k0_5, t315, t313 + t297 + t307 + t298 + t372)),
             T::fma(
-                qd6,
+                qd5,
+                T::fma(-k0_5, t244, T::fma(-k0_5, t365, t368 + t369 + t364 + t428)),
                 T::fma(
-                    -k0_5,
-                    t325,
-                    T::fma(-k0_5, t226, t249 + t415 + t373 + t304 + t349),
-                ),
-                T::fma(
-                    qd5,
+                    qd4,
                     T::fma(
                         -k0_5,
-                        t276,
-                        T::fma(-k0_5, t367, t279 + t255 + t368 + t347 + t412),
+                        t425,
+                        T::fma(-k0_5, t293, t309 + t304 + t305 + t375 + t318),
                     ),
                     T::fma(
-                        qd4,
+                        qd2,
                         T::fma(
-                            -k0_5,
+                            k0_5 * qd1,
                             t290,
-                            T::fma(-k0_5, t177, t262 + t321 + t344 + t378 + t375),
+                            T::fma(
+                                k0_5 * qd4,
+                                t422,
+                                T::fma(k0_5 * qd5, t243, k0_5 * qd6 * t316),
+                            ),
                         ),
                         T::fma(
-                            qd2,
-                            T::fma(
-                                k0_5 * qd5,
-                                t275,
-                                T::fma(
-                                    k0_5 * qd6,
-                                    t324,
-                                    T::fma(k0_5 * qd1, t144, k0_5 * qd4 * t20 * t146),
-                                ),
-                            ),
+                            qd3,
+                            t339 + t426 + t321 + t311,
                             (-g0) * T::fma(pg2, c2, pg1 * s2),
                         ),
                     ),
@@ -1574,68 +1109,64 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 3
     let bias_3 = T::fma(
-        k0_5 * qd3,
-        T::fma(qd1, t355, qd2 * t353),
+        -k0_5 * qd1,
+        t411,
         T::fma(
-            -k0_5 * qd1,
-            t461,
+            qd6,
             T::fma(
-                qd6,
+                -k0_5,
+                t386,
+                T::fma(-k0_5, t312, t299 + t384 + t256 + t354 + t252 + t395),
+            ),
+            T::fma(
+                qd5,
                 T::fma(
                     -k0_5,
-                    t318,
-                    T::fma(-k0_5, t281, t250 + t346 + t298 + t439 + t230 + t437),
+                    t341,
+                    T::fma(-k0_5, t320, t370 + t444 + t441 + t442 + t343 + t388),
                 ),
                 T::fma(
-                    qd5,
-                    T::fma(-k0_5, t448, t446 + t459 + t393 + t426 + t441 + t282),
+                    qd4,
                     T::fma(
-                        qd4,
+                        -k0_5,
+                        t424,
+                        T::fma(-k0_5, t357, t406 + t399 + t418 + t409 + t376 + t337),
+                    ),
+                    T::fma(
+                        qd2,
                         T::fma(
                             -k0_5,
-                            t456,
-                            T::fma(-k0_5, t323, t224 + t434 + t322 + t356 + t410 + t423),
-                        ),
-                        T::fma(
-                            qd2,
+                            t339,
                             T::fma(
                                 -k0_5,
-                                t354,
+                                t426,
                                 T::fma(
                                     -k0_5,
-                                    t278,
+                                    t321,
                                     T::fma(
                                         -k0_5,
-                                        t317,
-                                        T::fma(
-                                            -k0_5,
-                                            t319,
-                                            qd2
-                                                * T::fma(
-                                                    p18,
-                                                    t267 - t198,
-                                                    T::fma(
-                                                        p17,
-                                                        T::fma(s6, t73 - t110, t360 * t3),
-                                                        T::fma(
-                                                            p16,
-                                                            T::fma(c6, t240 - t140, t361),
-                                                            T::fma(p20, t20, p19 * t360),
-                                                        ),
-                                                    ),
-                                                ),
-                                        ),
+                                        t311,
+                                        qd2
+                                            * T::fma(
+                                                -s2,
+                                                T::fma(s3, t229, t289),
+                                                c2 * T::fma(c3, t228, t288),
+                                            ),
                                     ),
                                 ),
                             ),
+                        ),
+                        T::fma(
+                            k0_5 * qd3,
+                            T::fma(qd2, t338, qd1 * t407),
                             g0
                                 * T::fma(
                                     -pg7,
-                                    T::fma(s3, t57, t62),
+                                    T::fma(s3, t37, s6 * t62),
                                     T::fma(
                                         pg6,
-                                        T::fma(s3, t64, t60),
-                                        T::fma(pg5, t93, T::fma(-pg4, c3, (-pg3) * s3)),
+                                        T::fma(s3, t328, c6 * t62),
+                                        T::fma(pg5, t38 - t179, T::fma(-pg4, c3, (-pg3) * s3)),
                                     ),
                                 ),
                         ),
@@ -1646,68 +1177,73 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 4
     let bias_4 = T::fma(
-        k0_5 * qd4,
-        T::fma(qd3, t409, T::fma(t160, t340, qd1 * t460)),
+        -k0_5 * qd1,
+        t410,
         T::fma(
-            -k0_5 * qd1,
-            t462,
+            qd6,
             T::fma(
-                qd6,
+                -k0_5,
+                t173,
                 T::fma(
                     -k0_5,
-                    t225,
+                    t306,
+                    T::fma(-k0_5, t417, t308 + t124 + t257 + t253 + t242 + t247),
+                ),
+            ),
+            T::fma(
+                qd5,
+                T::fma(
+                    -k0_5,
+                    t250,
                     T::fma(
                         -k0_5,
-                        t454,
-                        T::fma(-k0_5, t376, t364 + t391 + t350 + t231 + t369 + t330),
+                        t400,
+                        T::fma(-k0_5, t263, t223 + t439 + t431 + t414 + t435 + t344),
                     ),
                 ),
                 T::fma(
-                    qd5,
+                    qd3,
                     T::fma(
                         -k0_5,
-                        t444,
+                        t406,
                         T::fma(
                             -k0_5,
-                            t379,
-                            T::fma(-k0_5, t424, t328 + t167 + t399 + t348 + t394 + t310),
+                            t399,
+                            T::fma(
+                                -k0_5,
+                                t418,
+                                T::fma(
+                                    -k0_5,
+                                    t409,
+                                    T::fma(-k0_5, t376, T::fma(-k0_5, t337, t424 + t357)),
+                                ),
+                            ),
                         ),
                     ),
                     T::fma(
-                        qd3,
+                        qd2,
                         T::fma(
                             -k0_5,
-                            t224,
+                            t309,
                             T::fma(
                                 -k0_5,
-                                t434,
+                                t304,
                                 T::fma(
                                     -k0_5,
-                                    t322,
-                                    T::fma(
-                                        -k0_5,
-                                        t356,
-                                        T::fma(-k0_5, t410, T::fma(-k0_5, t423, t456 + t323)),
-                                    ),
+                                    t305,
+                                    T::fma(-k0_5, t375, T::fma(-k0_5, t318, t425 + t293)),
                                 ),
                             ),
                         ),
                         T::fma(
-                            qd2,
-                            T::fma(
-                                -k0_5,
-                                t262,
-                                T::fma(
-                                    -k0_5,
-                                    t321,
-                                    T::fma(
-                                        -k0_5,
-                                        t344,
-                                        T::fma(-k0_5, t378, T::fma(-k0_5, t375, t290 + t177)),
-                                    ),
+                            k0_5 * qd4,
+                            T::fma(qd3, t405, T::fma(qd2, t301, qd1 * t345)),
+                            g0 * c3
+                                * T::fma(
+                                    pg7,
+                                    T::fma(-s6, t11, c4 * c6),
+                                    T::fma(pg6, T::fma(c4, s6, c6 * t11), pg5 * t81),
                                 ),
-                            ),
-                            g0 * c3 * T::fma(pg7, t124, T::fma(pg6, t90, pg5 * t113)),
                         ),
                     ),
                 ),
@@ -1716,76 +1252,85 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 5
     let bias_5 = T::fma(
-        k0_5 * qd5,
-        T::fma(qd3, t425, T::fma(qd1, t400, T::fma(qd4, t327, qd2 * t254))),
+        -k0_5 * qd1,
+        t446,
         T::fma(
-            -k0_5 * qd1,
-            t449,
+            qd6,
             T::fma(
-                qd6,
+                -k0_5,
+                t415,
                 T::fma(
                     -k0_5,
-                    t168,
+                    t420,
                     T::fma(
                         -k0_5,
-                        t389,
+                        t429,
+                        T::fma(-k0_5, t389, t245 + t105 + t396 + t373 + t397 + t248),
+                    ),
+                ),
+            ),
+            T::fma(
+                qd4,
+                T::fma(
+                    -k0_5,
+                    t223,
+                    T::fma(
+                        -k0_5,
+                        t439,
                         T::fma(
                             -k0_5,
-                            t413,
-                            T::fma(-k0_5, t442, t416 + t332 + t169 + t397 + t438 + t331),
+                            t431,
+                            T::fma(
+                                -k0_5,
+                                t414,
+                                T::fma(-k0_5, t435, T::fma(-k0_5, t344, t250 + t400 + t263)),
+                            ),
                         ),
                     ),
                 ),
                 T::fma(
-                    qd4,
+                    qd3,
                     T::fma(
                         -k0_5,
-                        t328,
+                        t370,
                         T::fma(
                             -k0_5,
-                            t167,
+                            t444,
                             T::fma(
                                 -k0_5,
-                                t399,
+                                t441,
                                 T::fma(
                                     -k0_5,
-                                    t348,
-                                    T::fma(-k0_5, t394, T::fma(-k0_5, t310, t444 + t379 + t424)),
+                                    t442,
+                                    T::fma(-k0_5, t343, T::fma(-k0_5, t388, t341 + t320)),
                                 ),
                             ),
                         ),
                     ),
                     T::fma(
-                        qd3,
+                        qd2,
                         T::fma(
                             -k0_5,
-                            t446,
+                            t368,
                             T::fma(
                                 -k0_5,
-                                t459,
-                                T::fma(
-                                    -k0_5,
-                                    t393,
-                                    T::fma(-k0_5, t426, T::fma(-k0_5, t441, t448 + t282)),
-                                ),
+                                t369,
+                                T::fma(-k0_5, t364, T::fma(-k0_5, t428, t244 + t365)),
                             ),
                         ),
                         T::fma(
-                            qd2,
+                            k0_5 * qd5,
                             T::fma(
-                                -k0_5,
-                                t279,
-                                T::fma(
-                                    -k0_5,
-                                    t255,
-                                    T::fma(
-                                        -k0_5,
-                                        t368,
-                                        T::fma(-k0_5, t347, T::fma(-k0_5, t412, t276 + t367)),
-                                    ),
-                                ),
+                                qd4,
+                                t430,
+                                T::fma(qd3, t443, T::fma(qd2, t367, qd1 * t445)),
                             ),
-                            g0 * T::fma(t155, T::fma(-pg7, s6, pg6 * c6), pg5 * t137),
+                            g0
+                                * T::fma(
+                                    t361,
+                                    T::fma(-pg7, s6, pg6 * c6),
+                                    pg5 * T::fma(-c3, t1, t33),
+                                ),
                         ),
                     ),
                 ),
@@ -1794,96 +1339,100 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 6
     let bias_6 = T::fma(
-        k0_5 * qd6,
+        -k0_5 * qd1,
+        t402,
         T::fma(
-            qd1,
-            t427,
-            T::fma(qd5, t166, T::fma(qd4 * s5, t362, T::fma(qd3, t345, qd2 * t372))),
-        ),
-        T::fma(
-            -k0_5 * qd1,
-            t458,
+            qd5,
             T::fma(
-                qd5,
+                -k0_5,
+                t245,
                 T::fma(
                     -k0_5,
-                    t416,
+                    t105,
                     T::fma(
                         -k0_5,
-                        t332,
+                        t396,
                         T::fma(
                             -k0_5,
-                            t169,
+                            t373,
                             T::fma(
                                 -k0_5,
                                 t397,
-                                T::fma(
-                                    -k0_5,
-                                    t438,
-                                    T::fma(-k0_5, t331, t168 + t389 + t413 + t442),
-                                ),
+                                T::fma(-k0_5, t248, t415 + t420 + t429 + t389),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            T::fma(
+                qd4,
+                T::fma(
+                    -k0_5,
+                    t308,
+                    T::fma(
+                        -k0_5,
+                        t124,
+                        T::fma(
+                            -k0_5,
+                            t257,
+                            T::fma(
+                                -k0_5,
+                                t253,
+                                T::fma(-k0_5, t242, T::fma(-k0_5, t247, t173 + t306 + t417)),
                             ),
                         ),
                     ),
                 ),
                 T::fma(
-                    qd4,
+                    qd3,
                     T::fma(
                         -k0_5,
-                        t364,
+                        t299,
                         T::fma(
                             -k0_5,
-                            t391,
+                            t384,
                             T::fma(
                                 -k0_5,
-                                t350,
+                                t256,
                                 T::fma(
                                     -k0_5,
-                                    t231,
-                                    T::fma(-k0_5, t369, T::fma(-k0_5, t330, t225 + t454 + t376)),
+                                    t354,
+                                    T::fma(-k0_5, t252, T::fma(-k0_5, t395, t386 + t312)),
                                 ),
                             ),
                         ),
                     ),
                     T::fma(
-                        qd3,
+                        qd2,
                         T::fma(
                             -k0_5,
-                            t250,
+                            t313,
                             T::fma(
                                 -k0_5,
-                                t346,
+                                t297,
                                 T::fma(
                                     -k0_5,
-                                    t298,
-                                    T::fma(
-                                        -k0_5,
-                                        t439,
-                                        T::fma(-k0_5, t230, T::fma(-k0_5, t437, t318 + t281)),
-                                    ),
+                                    t307,
+                                    T::fma(-k0_5, t298, T::fma(-k0_5, t372, t317 + t315)),
                                 ),
                             ),
                         ),
                         T::fma(
-                            qd2,
+                            k0_5 * qd6,
                             T::fma(
-                                -k0_5,
-                                t249,
+                                qd5,
+                                t102,
                                 T::fma(
-                                    -k0_5,
-                                    t415,
-                                    T::fma(
-                                        -k0_5,
-                                        t373,
-                                        T::fma(-k0_5, t304, T::fma(-k0_5, t349, t325 + t226)),
-                                    ),
+                                    qd4 * s5,
+                                    t117,
+                                    T::fma(qd3, t383, T::fma(qd2, t296, qd1 * t174)),
                                 ),
                             ),
                             g0
                                 * T::fma(
                                     pg7,
-                                    T::fma(c3, t64, -t65),
-                                    pg6 * T::fma(c3, t57, -t88),
+                                    T::fma(-c6, t33, c3 * t328),
+                                    pg6 * T::fma(c3, t37, (-s6) * t33),
                                 ),
                         ),
                     ),

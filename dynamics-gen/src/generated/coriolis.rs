@@ -137,1148 +137,933 @@ pub fn coriolis_matrix<T: crate::Real>(
     let p50 = T::splat(p.p50);
     let k0 = T::splat(0.0);
     let k0_5 = T::splat(0.5);
-    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let t0 = c4 * c5;
     let t1 = c4 * s5;
-    let t2 = c5 * c5;
-    let t3 = c6 * c6;
-    let t4 = s5 * s5;
-    let t5 = s2 * c3;
-    let t6 = k2 * p41;
-    let t7 = p5 * s3;
-    let t8 = s4 * c5;
-    let t9 = c2 * c3;
-    let t10 = s2 * s3;
-    let t11 = c2 * s3;
-    let t12 = p12 * t3;
-    let t13 = -p21 * c6;
-    let t14 = p5 * c6;
-    let t15 = p5 * s6;
-    let t16 = p1 * s2;
-    let t17 = -k2 * p41;
+    let t2 = s2 * c3;
+    let t3 = k2 * p19;
+    let t4 = k2 * p21;
+    let t5 = k2 * p22;
+    let t6 = k2 * p25;
+    let t7 = k2 * p41;
+    let t8 = p7 * c3;
+    let t9 = p5 * s3;
+    let t10 = s4 * c5;
+    let t11 = c2 * c3;
+    let t12 = s2 * s3;
+    let t13 = c2 * s3;
+    let t14 = t11 + t12;
+    let t15 = k2 * p22 * s5;
+    let t16 = p5 * c6;
+    let t17 = -k2 * p42;
     let t18 = p5 * s4;
-    let t19 = -k0_5 * p36;
-    let t20 = -k0_5 * p37;
-    let t21 = k0_5 * p37;
-    let t22 = -k0_5 * p35;
-    let t23 = k0_5 * p18;
-    let t24 = k0_5 * p38;
-    let t25 = t23 + t24;
-    let t26 = -k0_5 * p18;
-    let t27 = -k0_5 * p38;
-    let t28 = p5 * c4;
-    let t29 = k0_5 * p36;
-    let t30 = t23 + t27;
-    let t31 = t24 + t26;
-    let t32 = c6 * p14;
-    let t33 = s4 * s5;
-    let t34 = c4 * c3;
-    let t35 = c2 * qd1;
-    let t36 = s6 * p11;
-    let t37 = c5 * p13;
-    let t38 = s5 * t34;
-    let t39 = p15 * t33;
-    let t40 = -k2 * t32;
-    let t41 = k2 * t32;
-    let t42 = k4 * t32;
-    let t43 = c3 * (-p48 + t36);
-    let t44 = T::fma(k2, t36, k2 * p40);
-    let t45 = s5 * t44;
-    let t46 = -t36 - p40;
-    let t47 = p40 + t36;
-    let t48 = s5 * t47;
-    let t49 = s5 * t46;
-    let t50 = p11 * t33;
-    let t51 = -k4 * t32;
-    let t52 = c5 * t32;
-    let t53 = c4 * t32;
-    let t54 = s5 * t32;
-    let t55 = T::fma(-k2, p40, (-k2) * t36);
+    let t19 = -k2 * p21;
+    let t20 = -k2 * p25;
+    let t21 = k2 * p23 * s6;
+    let t22 = k2 * p24 * c6;
+    let t23 = t21 + t22;
+    let t24 = s4 * t23;
+    let t25 = p5 * s6;
+    let t26 = -p21 * c3;
+    let t27 = p7 * s3;
+    let t28 = -k2 * p41;
+    let t29 = T::fma(-p21, c5, p15);
+    let t30 = s6 * t29;
+    let t31 = T::fma(-p22, c5, p11);
+    let t32 = c6 * t31;
+    let t33 = p1 * s2;
+    let t34 = s2 * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3));
+    let t35 = p5 * c3;
+    let t36 = c5 * T::fma(-p25, s4, p33 * c4);
+    let t37 = s5 * s3;
+    let t38 = c6 * p15;
+    let t39 = s6 * p6;
+    let t40 = s5 * t38;
+    let t41 = -k2 * t39;
+    let t42 = k2 * t39;
+    let t43 = p25 + t40;
+    let t44 = c3 * t43;
+    let t45 = t16 - t39;
+    let t46 = c4 * c3;
+    let t47 = s5 * p18;
+    let t48 = s6 * p15;
+    let t49 = p38 * (t13 - t2);
+    let t50 = k2 * t16;
+    let t51 = -k2 * t48;
+    let t52 = -k2 * t16;
+    let t53 = c4 * t47;
+    let t54 = t7 + t51;
+    let t55 = p41 - t48;
     let t56 = s5 * t55;
-    let t57 = k0_5 * t12;
-    let t58 = T::fma(k0_5, t37, p25);
-    let t59 = -k0_5 * t12;
-    let t60 = t2 * t32;
-    let t61 = c6 * p12;
-    let t62 = s5 * p15;
-    let t63 = s6 * p14;
-    let t64 = c4 * p11;
-    let t65 = t2 * p13;
-    let t66 = s5 * t61;
-    let t67 = c6 * t62;
-    let t68 = k2 * t63;
-    let t69 = t68 - t61;
-    let t70 = c6 * t69;
-    let t71 = s5 * t69;
-    let t72 = c5 * t69;
-    let t73 = -k2 * t62;
-    let t74 = t72 + t73;
-    let t75 = c4 * (p34 + t70);
-    let t76 = c6 * t74;
-    let t77 = k2 * t61;
-    let t78 = -k2 * t63;
-    let t79 = t61 + t78;
-    let t80 = s5 * t79;
-    let t81 = p25 + t67;
-    let t82 = s5 * t81;
-    let t83 = c4 * t62;
-    let t84 = c5 * t79;
-    let t85 = c6 * (t62 + t84);
-    let t86 = -t61 + t63;
-    let t87 = c5 * t86;
-    let t88 = t87 - t62;
-    let t89 = c5 * t88;
-    let t90 = s4 * t61;
-    let t91 = t61 - t63;
-    let t92 = c5 * t91;
-    let t93 = t62 + t92;
-    let t94 = k2 * t62;
-    let t95 = t84 + t94;
-    let t96 = c6 * t95;
-    let t97 = c6 * t79;
-    let t98 = c5 * t93;
-    let t99 = t61 - t63 + t98;
-    let t100 = c5 * t61;
-    let t101 = s5 * t86;
-    let t102 = c6 * (t72 - t62);
-    let t103 = c4 * (t97 - p34);
-    let t104 = -k2 * t61;
-    let t105 = s5 * t91;
-    let t106 = T::fma(t31, t11, t30 * t5);
-    let t107 = T::fma(t30, t11, t31 * t5);
-    let t108 = t37 + t85 + t49;
-    let t109 = -t37 + t76 + t45;
-    let t110 = t37 + t96 + t56;
-    let t111 = c5 * t110;
-    let t112 = s4 * T::fma(-k0_5, p34, t111 + t97);
-    let t113 = -t37 + t48 + t102;
-    let t114 = s5 * p11;
-    let t115 = s6 * p12;
-    let t116 = s4 * p6;
-    let t117 = c6 * p15;
-    let t118 = t3 * p14;
-    let t119 = t8 * qd2;
+    let t57 = c5 * t55;
+    let t58 = k2 * t48;
+    let t59 = t48 - p41;
+    let t60 = s5 * t59;
+    let t61 = t52 + t42;
+    let t62 = c5 * t49;
+    let t63 = s4 * (t50 + t41);
+    let t64 = s5 * c3;
+    let t65 = c5 * p11;
+    let t66 = s4 * qd2;
+    let t67 = c6 * p6;
+    let t68 = s5 * s5 * t48;
+    let t69 = k2 * t65;
+    let t70 = -k4 * t65;
+    let t71 = -k2 * t65;
+    let t72 = s6 * (t69 - p22);
+    let t73 = p22 - t65;
+    let t74 = t65 - p22;
+    let t75 = p37 * t64;
+    let t76 = k2 * t25;
+    let t77 = k2 * t67;
+    let t78 = t76 + t77;
+    let t79 = s6 * t73;
+    let t80 = c5 * (t67 + t25);
+    let t81 = -k2 * t25;
+    let t82 = -k2 * t67;
+    let t83 = -k2 * t53;
+    let t84 = c4 * s3;
+    let t85 = s6 * p11;
+    let t86 = c5 * p18;
+    let t87 = s4 * qd5;
+    let t88 = c6 * p12;
+    let t89 = s5 * p15;
+    let t90 = s2 * p16;
+    let t91 = -k2 * t85;
+    let t92 = T::fma(-k2, p40, t91);
+    let t93 = s5 * t92;
+    let t94 = -k2 * t88;
+    let t95 = k2 * t85;
+    let t96 = -k2 * t89;
+    let t97 = T::fma(k2, p40, t95);
+    let t98 = s5 * t97;
+    let t99 = p23 + t9 + t90;
+    let t100 = p48 - t85;
+    let t101 = c2 * t86;
+    let t102 = c5 * t92;
+    let t103 = c5 * t97;
+    let t104 = t38 - t85;
+    let t105 = s5 * t104;
+    let t106 = t85 - t38;
+    let t107 = c4 * T::fma(-s3, t100, s5 * T::fma(-s3, t43, t8));
+    let t108 = c5 * t104;
+    let t109 = c5 * t106;
+    let t110 = c3 * t104;
+    let t111 = T::fma(k2, t38, t91);
+    let t112 = -t12 - t11;
+    let t113 = c5 * c3;
+    let t114 = s6 * p12;
+    let t115 = c6 * p11;
+    let t116 = s2 * p17;
+    let t117 = c2 * p49;
+    let t118 = s3 * p6;
+    let t119 = -k2 * t18;
     let t120 = k2 * t114;
-    let t121 = s6 * t116;
-    let t122 = c5 * t114;
-    let t123 = -k2 * t114;
-    let t124 = -t115 + t40;
-    let t125 = s5 * t124;
-    let t126 = t36 - t117;
-    let t127 = c6 * T::fma(c5, t124, -t114);
-    let t128 = t117 - t36;
-    let t129 = t115 + t41;
-    let t130 = T::fma(k2, t115, t42);
-    let t131 = s5 * t129;
-    let t132 = T::fma(c6, t129, p33);
-    let t133 = s4 * t132;
-    let t134 = p40 + t36 - t117;
-    let t135 = T::fma(s5, t134, -p25);
-    let t136 = t115 + t42;
-    let t137 = s4 * t136;
-    let t138 = -t115 + t51;
-    let t139 = s4 * t138;
-    let t140 = c6 * T::fma(c5, t129, t114);
-    let t141 = T::fma(k1 + t2, t32, t122);
-    let t142 = T::fma(c5, t136, t114);
-    let t143 = T::fma(-k0_5, t115, t40);
-    let t144 = s6 * t143;
-    let t145 = t144 + t57 + t20;
-    let t146 = c5 * t145;
-    let t147 = s5 * t128;
-    let t148 = t146 + t147;
-    let t149 = t144 + t57 + t21;
-    let t150 = T::fma(k0_5, t115, t41);
-    let t151 = s5 * t150;
-    let t152 = t117 - t36 - p40;
-    let t153 = s6 * t150;
-    let t154 = t20 + t153 + t59;
-    let t155 = T::fma(-k2, t115, t51);
-    let t156 = s4 * T::fma(c6, t124, -p33);
-    let t157 = t21 + t153 + t59;
-    let t158 = s5 * t157;
-    let t159 = -t115 - t32;
-    let t160 = t115 + t32;
-    let t161 = T::fma(s5, t152, p25);
-    let t162 = T::fma(c5, t157, s5 * t126);
-    let t163 = T::fma(s5, t145, c5 * t126);
-    let t164 = T::fma(c5, t128, t158);
-    let t165 = T::fma(s6, t91, t118);
-    let t166 = s4 * t165;
-    let t167 = c4 * t165;
-    let t168 = T::fma(s6, t86, -t118);
-    let t169 = c4 * t168;
-    let t170 = T::fma(c4, t88, -p5 + t137);
-    let t171 = T::fma(t2, t134, s5 * t108);
-    let t172 = T::fma(t2, t152, s5 * t113);
-    let t173 = s3 * t172;
-    let t174 = T::fma(c4, t93, p5 + t139);
-    let t175 = T::fma(c4, t114 + t52, p6 + t90);
-    let t176 = T::fma(c6, T::fma(-k1 + t2, t32, t122), s6 * (-t61 + t63 + t98));
-    let t177 = T::fma(s3, t163, c3 * T::fma(c4, t162, t166));
-    let t178 = T::fma(s4, t148, t167);
-    let t179 = T::fma(s3, t164, c3 * T::fma(s4, t168, c4 * t148));
-    let t180 = T::fma(s4, t162, t169);
-    let t181 = s4 * p33;
-    let t182 = s6 * p15;
-    let t183 = c6 * p11;
-    let t184 = c5 * p40;
-    let t185 = s3 * p6;
-    let t186 = c2 * qd2;
-    let t187 = s2 * p16;
-    let t188 = t33 * T::fma(t30, t9, t30 * t10);
-    let t189 = t183 + t182 - p41;
-    let t190 = s4 * t189;
-    let t191 = t182 - p41;
-    let t192 = s5 * t191;
-    let t193 = k2 * t182;
-    let t194 = -t187 - p23;
-    let t195 = -k2 * t184;
-    let t196 = k2 * t184;
-    let t197 = p41 - t182 - t183;
-    let t198 = s4 * t197;
-    let t199 = p23 + t187;
-    let t200 = T::fma(s3, t199, p5);
-    let t201 = s4 * T::fma(s5, t189, p42);
-    let t202 = p41 - t182;
-    let t203 = s5 * t202;
-    let t204 = -k2 * t182;
-    let t205 = s4 * T::fma(s5, t197, -p42);
-    let t206 = T::fma(s3, t194, -p5);
-    let t207 = -t7 - t187 - p23;
-    let t208 = c6 * t207;
-    let t209 = s6 * p22;
-    let t210 = s5 * p13;
-    let t211 = c5 * p11;
-    let t212 = s4 * s3;
-    let t213 = s2 * p17;
-    let t214 = c2 * p49;
-    let t215 = c6 * p6;
-    let t216 = c3 * p15;
-    let t217 = t33 * T::fma(t31, t9, t31 * t10);
-    let t218 = k2 * t211;
-    let t219 = t215 + t15;
-    let t220 = -k2 * t211;
-    let t221 = p22 + t220;
-    let t222 = p24 + t213;
-    let t223 = p22 - t211;
-    let t224 = t218 - p22;
-    let t225 = s6 * t224;
-    let t226 = t211 - p22;
-    let t227 = s6 * t223;
-    let t228 = s5 * t223;
-    let t229 = -t213 - p24;
-    let t230 = T::fma(s3, t229, -p6);
-    let t231 = T::fma(s3, t222, p6);
-    let t232 = -k0_5 * t210;
-    let t233 = s6 * t221;
-    let t234 = k0_5 * t210;
-    let t235 = s6 * t226;
-    let t236 = s5 * t226;
-    let t237 = T::fma(p22, c3, p24 + t185 + t213);
-    let t238 = s6 * (p24 + t185 + t213);
-    let t239 = s5 * p21;
-    let t240 = c5 * p15;
-    let t241 = s4 * p11;
-    let t242 = c4 * s3;
-    let t243 = s2 * p18;
-    let t244 = c6 * p16;
-    let t245 = t33 * c3 * p12;
-    let t246 = k2 * t240;
-    let t247 = t240 - p21;
-    let t248 = -t243 - p32;
-    let t249 = p21 - t240;
-    let t250 = p32 + t243;
-    let t251 = -k2 * t240;
-    let t252 = t240 + t71 - p21;
-    let t253 = p21 - t240 + t80;
-    let t254 = c6 * t253;
-    let t255 = c6 * t252;
-    let t256 = c6 * (p21 + t80 + t251);
-    let t257 = c6 * (t246 + t71 - p21);
-    let t258 = -t15 - t215;
-    let t259 = T::fma(
-        k0_5,
-        t65,
-        T::fma(s5, T::fma(c5, t55, T::fma(c6, t246 + t71, t232)), t97 + t19),
-    );
-    let t260 = T::fma(c6, p22 - t211 + t54, s6 * (p21 - t240 + t105));
-    let t261 = T::fma(
-        -k0_5,
-        t65,
-        T::fma(s5, T::fma(c5, t44, T::fma(c6, t80 + t251, t234)), t70 + t29),
-    );
-    let t262 = T::fma(
-        c6,
-        t228 + t18 - t60,
-        T::fma(
-            s6,
-            t239 + t89 - t116,
-            c4 * T::fma(t128, t33, T::fma(c5, T::fma(c6, t175, s6 * t174), t167)),
-        ),
-    );
-    let t263 = T::fma(c4, t209 + t13 + t158, c5 * T::fma(c4, t128, s4 * t260));
-    let t264 = t210 + t254 + t225 + t196;
-    let t265 = -t210 + t195 + t255 + t233;
-    let t266 = t195 + t232 + t233 + t257;
-    let t267 = T::fma(
-        c5,
-        T::fma(-k0_5, t37, -p25),
-        T::fma(s5, t225 + t196 + t256 + t234, t19),
-    );
-    let t268 = T::fma(
-        t154,
-        t1,
-        s4 * T::fma(c5, T::fma(c6, -t211 + t54, s6 * (-t240 + t105)), t183 + t182),
-    );
-    let t269 = c5 * p33;
-    let t270 = s4 * qd5;
-    let t271 = s2 * p19;
-    let t272 = c4 * p6;
-    let t273 = s6 * p16;
-    let t274 = s3 * p7;
-    let t275 = c3 * p21;
-    let t276 = -t7 - t275 - t187 - p23;
-    let t277 = c4
+    let t121 = -t116 - t118 - p24;
+    let t122 = k2 * t115;
+    let t123 = t115 + t48;
+    let t124 = T::fma(-k2, t115, t7 + t51);
+    let t125 = T::fma(s5, t124, t17);
+    let t126 = T::fma(-p7, s4, t115 + t48 - p41);
+    let t127 = t115 + t48 - p41;
+    let t128 = c3 * t123;
+    let t129 = t58 + t122 + t28;
+    let t130 = T::fma(s5, t129, k2 * p42);
+    let t131 = c4 * t130;
+    let t132 = c5 * t126;
+    let t133 = T::fma(c3, t74, -t116 - t118 - p24);
+    let t134 = s6 * t133;
+    let t135 = c3 * (-t115 - t68);
+    let t136 = s6 * p14;
+    let t137 = c6 * p16;
+    let t138 = s5 * p11;
+    let t139 = c5 * p15;
+    let t140 = s4 * s3;
+    let t141 = s2 * p18;
+    let t142 = c4 * p7;
+    let t143 = t0 * (t39 - t16);
+    let t144 = t1 * p32;
+    let t145 = k2 * t139;
+    let t146 = -k2 * t136;
+    let t147 = k4 * t136;
+    let t148 = -k2 * t139;
+    let t149 = k2 * t136;
+    let t150 = -k2 * t138;
+    let t151 = p21 - t139;
+    let t152 = T::fma(p25, c3, p32 + t141 + t27);
+    let t153 = c5 * t152;
+    let t154 = t139 - p21;
+    let t155 = s6 * t154;
+    let t156 = c6 * t154;
+    let t157 = T::fma(p21, s3, -t35);
+    let t158 = s6 * t157;
+    let t159 = k2 * t138;
+    let t160 = c5 * T::fma(t38, t64, p32 + t44 + t141 + t27);
+    let t161 = t88 + t146;
+    let t162 = c5 * t161;
+    let t163 = T::fma(k2, t89, t162);
+    let t164 = c6 * t163;
+    let t165 = T::fma(c6, t161, -p34);
+    let t166 = t147 + t94;
+    let t167 = T::fma(s5, t166, t145 + t19);
+    let t168 = t149 - t88;
+    let t169 = c5 * t168;
+    let t170 = t169 + t96;
+    let t171 = c6 * t170;
+    let t172 = c6 * t168;
+    let t173 = p34 + t172;
+    let t174 = s5 * t161;
+    let t175 = p21 + t148 + t174;
+    let t176 = p21 + t174 - t139;
+    let t177 = c6 * t176;
+    let t178 = p36 + t172;
+    let t179 = c3 * t178;
+    let t180 = T::fma(c3, t151, p23 + t9 + t90);
+    let t181 = c6 * t180;
+    let t182 = s5 * t168;
+    let t183 = t145 + t182 - p21;
+    let t184 = s4 * t173;
+    let t185 = c6 * T::fma(c5, t166, t96);
+    let t186 = s6 * t161;
+    let t187 = T::fma(-k4, t136, k2 * t88);
+    let t188 = -s6 * t170;
+    let t189 = s6 * t168;
+    let t190 = c6 * (t174 - t139);
+    let t191 = c6 * (t139 + t182 - p21);
+    let t192 = c6 * (t139 + t182);
+    let t193 = s3 * t0 * T::fma(-k2, p32, (-k2) * t141);
+    let t194 = t10 * t161;
+    let t195 = s6 * p17;
+    let t196 = c6 * p14;
+    let t197 = c5 * p33;
+    let t198 = s4 * p6;
+    let t199 = c4 * p22;
+    let t200 = k4 * t196;
+    let t201 = -k2 * t197;
+    let t202 = k2 * t196;
+    let t203 = -k2 * t196;
+    let t204 = -t90 - t9 + t26 - p23;
+    let t205 = s6 * t204;
+    let t206 = c6 * t204;
+    let t207 = T::fma(-k4, t196, (-k2) * t114);
+    let t208 = T::fma(-k2, p33, c6 * t207);
+    let t209 = t120 + t200;
+    let t210 = s5 * t209;
+    let t211 = t114 - t18 + t202;
+    let t212 = t114 + t202;
+    let t213 = s5 * t212;
+    let t214 = -t114 + t203;
+    let t215 = s5 * t214;
+    let t216 = -p22 + t215;
+    let t217 = T::fma(c3, t216, -t116 - t118 - p24);
+    let t218 = c5 * t214;
+    let t219 = T::fma(c6, t209, k2 * p33);
+    let t220 = c5 * t212;
+    let t221 = c6 * t214;
+    let t222 = c6 * t212;
+    let t223 = s6 * t217;
+    let t224 = c4 * t212;
+    let t225 = T::fma(s4, t39, T::fma(c6, t211, p33));
+    let t226 = s5 * t225;
+    let t227 = t5 + t210 + t71;
+    let t228 = p22 + t213 - t65;
+    let t229 = t213 - t65;
+    let t230 = c6 * t229;
+    let t231 = t65 - p22 + t215;
+    let t232 = s6 * t229;
+    let t233 = s6 * t231;
+    let t234 = s6 * (t65 + t215);
+    let t235 = c6 * (t69 - p22 + t215);
+    let t236 = t113 * (t221 - p33);
+    let t237 = T::fma(-k2, t137, k2 * t195);
+    let t238 = t195 - t137;
+    let t239 = s5 * t238;
+    let t240 = t137 - t195;
+    let t241 = s5 * t240;
+    let t242 = c4 * t238;
+    let t243 = c2 * t240;
+    let t244 = T::fma(s3, t243, t238 * t2);
+    let t245 = s5 * t244;
+    let t246 = c4 * t244;
+    let t247 = t0 * t243;
+    let t248 = c4 * t243;
+    let t249 = t0 * t237;
+    let t250 = T::fma(c5, t238, -t47);
+    let t251 = s4 * t250;
+    let t252 = c4 * t250;
+    let t253 = s3 * t250;
+    let t254 = c3 * t250;
+    let t255 = T::fma(c5, t240, t47);
+    let t256 = s3 * t255;
+    let t257 = T::fma(k2, t86, T::fma(s5, t237, k2 * p20));
+    let t258 = p20 + t86 + t239;
+    let t259 = t241 - t86 - p20;
+    let t260 = t86 + t239;
+    let t261 = t241 - t86;
+    let t262 = s6 * T::fma(k2, t198, t88 + t146);
+    let t263 = c3 * t257;
+    let t264 = t2 * t260;
+    let t265 = t13 * t261;
+    let t266 = c6 * T::fma(t168, t64, -t90 - t9 + t26 - p23);
+    let t267 = t46 * t261;
+    let t268 = t84 * t260;
+    let t269 = T::fma(c5, t207, t150);
+    let t270 = t218 - t138;
+    let t271 = c6 * t270;
+    let t272 = t138 + t220;
+    let t273 = c6 * t272;
+    let t274 = c6 * (t220 + t159);
+    let t275 = T::fma(s5, t54, T::fma(c6, t269, t17 + t201));
+    let t276 = t271 + t56 - t197;
+    let t277 = c3 * t276;
+    let t278 = c4 * (t197 + t273 + t60);
+    let t279 = c4 * t276;
+    let t280 = T::fma(c6, t150 + t218, (-s6) * t163);
+    let t281 = t188 + t274;
+    let t282 = c5 * t281;
+    let t283 = c5 * T::fma(c6, t88 + t146 + t198, (-s6) * t211);
+    let t284 = c3 * T::fma(c6, t169 - t89, (-s6) * t270);
+    let t285 = c5 * t280;
+    let t286 = c5 * T::fma(c6, p22 + t71 + t213, (-s6) * t183);
+    let t287 = c5
         * T::fma(
-            s5,
-            t193 + t17,
-            T::fma(c6, T::fma(c5, t130, t120), T::fma(k2, t269, k2 * p42)),
+            s3,
+            t280,
+            T::fma(
+                c4,
+                T::fma(c3, T::fma(-s6, t176, t235), T::fma(-s6, t99, c6 * t121)),
+                s4 * t110,
+            ),
         );
-    let t278 = t269 + t192 + t140;
-    let t279 = -t269 + t127 + t203;
-    let t280 = T::fma(k2, t54, p22 + t220);
-    let t281 = t211 - p22 - t54;
-    let t282 = T::fma(-k2, t54, t218 - p22);
-    let t283 = T::fma(c4, p42 + t269 + t192 + t140, t215 + t15);
-    let t284 = T::fma(
-        c3,
-        T::fma(t154, t0, t166),
-        s5 * T::fma(s3, t149, s4 * T::fma(s6, p23 + t7 + t275 + t187, c6 * t237)),
+    let t288 = s3
+        * T::fma(
+            c4,
+            T::fma(-s6, t228, t177),
+            s4 * T::fma(c5, T::fma(-s6, t175, t235), -t48 - t115),
+        );
+    let t289 = s6 * p16;
+    let t290 = c6 * p17;
+    let t291 = c5 * s3;
+    let t292 = c3 * p6;
+    let t293 = T::fma(k2, t290, k2 * t289);
+    let t294 = s4 * t293;
+    let t295 = -t289 - t290;
+    let t296 = t289 + t290;
+    let t297 = s4 * t296;
+    let t298 = s4 * t295;
+    let t299 = T::fma(s2, t293, t21 + t22);
+    let t300 = t296 * t37;
+    let t301 = t295 * t37;
+    let t302 = c2 * t298;
+    let t303 = c4 * t301;
+    let t304 = t296 * t64;
+    let t305 = c5 * t302;
+    let t306 = s2 * (t3 + t294 + t83);
+    let t307 = s5 * t295 * t46;
+    let t308 = t10 * t296;
+    let t309 = c4 * T::fma(t296, t11, (-t295) * t12);
+    let t310 = t10 * T::fma(t295, t13, t296 * t2);
+    let t311 = T::fma(-c4, t37, t113) * t296;
+    let t312 = t296 * T::fma(s5, t46, t291);
+    let t313 = c4
+        * T::fma(
+            p37,
+            t37,
+            T::fma(c6, T::fma(-s3, t151, t35), s6 * T::fma(-s3, t74, -t292)),
+        );
+    let t314 = c2 * t239;
+    let t315 = T::fma(t295, t0, s4 * t238);
+    let t316 = T::fma(t296, t0, s4 * t240);
+    let t317 = s3 * t316;
+    let t318 = s3 * t315;
+    let t319 = T::fma(c2, t300 + t301, s2 * (t317 + t318));
+    let t320 = p19 + t252 + t297;
+    let t321 = s3 * t320;
+    let t322 = c3 * t320;
+    let t323 = T::fma(c2, t53 + t252 - t298, t247 + t302);
+    let t324 = t2 * T::fma(-c5, t298, t242);
+    let t325 = -t86 - t239;
+    let t326 = c2 * t325;
+    let t327 = t101 + t314 + t326;
+    let t328 = c2 * (t242 + t308);
+    let t329 = t328 + t248 + t305;
+    let t330 = t13 * T::fma(c4, t240, -t308);
+    let t331 = T::fma(c2, t252 - t298 - t53, -t302 - t247);
+    let t332 = c5 * T::fma(c4, T::fma(s3, t299, t76 + t77), t188 + t274);
+    let t333 = t324 + t330 + t310 + t246;
+    let t334 = t310 + t246 - t330 - t324;
+    let t335 = T::fma(
+        c2,
+        T::fma(s3, t3 + t294 + t83 + t249, T::fma(-k2, t117, p28 - t33 + t263)),
+        -t34,
     );
-    let t285 = T::fma(c4, -t269 + t127 + t203 - p42, -t15 - t215);
-    let t286 = T::fma(
-        t149,
-        t1,
-        s4 * T::fma(c5, T::fma(c6, t211 - t54, s6 * (t240 + t101)), -t182 - t183),
+    let t336 = s4 * s5;
+    let t337 = s6 * p22;
+    let t338 = c5 * p13;
+    let t339 = c6 * p21;
+    let t340 = t46 * t325;
+    let t341 = t113 * t296;
+    let t342 = k2 * t337;
+    let t343 = s5 * T::fma(-s4, t337, c4 * t59);
+    let t344 = t6 + t338 + t93;
+    let t345 = t338 + t164 + t93;
+    let t346 = t171 + t98 - t338;
+    let t347 = T::fma(c5, t346, p34 + t172);
+    let t348 = s5 * t346;
+    let t349 = s5 * (t6 + t338 + t164 + t93);
+    let t350 = c5 * (t171 + t98 - t338 - p25);
+    let t351 = c5 * T::fma(c4, t219, (-s4) * t346);
+    let t352 = T::fma(s4, t208, T::fma(c4, t345, t50 + t41));
+    let t353 = T::fma(s4, t219, T::fma(c4, t346, t52 + t42));
+    let t354 = T::fma(c4, t275, T::fma(s4, t347, -t25 - t67));
+    let t355 = s4 * t354;
+    let t356 = s3
+        * T::fma(k2 * p32, t336, T::fma(c4, t23, s2 * T::fma(k2 * s4, t47, c4 * t293)));
+    let t357 = t326 - t314 - t101;
+    let t358 = s5 * p7;
+    let t359 = c5 * p40;
+    let t360 = s6 * p21;
+    let t361 = c6 * p22;
+    let t362 = k2 * t358;
+    let t363 = k2 * t359;
+    let t364 = -k2 * t358;
+    let t365 = s5 * T::fma(k2, t360, k2 * t361);
+    let t366 = t1 * (t361 + t360);
+    let t367 = t101 + t314 - t326;
+    let t368 = c4 * T::fma(-s4, t275, T::fma(c4, t347, -t358));
+    let t369 = T::fma(c4, t165, T::fma(s4, t125, T::fma(c5, t352, t362)));
+    let t370 = s4 * T::fma(c4, t173, T::fma(s4, t130, T::fma(c5, t353, t364)));
+    let t371 = s5 * p13;
+    let t372 = c5 * p41;
+    let t373 = s4 * qd1;
+    let t374 = s6 * p24;
+    let t375 = c6 * p23;
+    let t376 = s3 * p22;
+    let t377 = t84 * t325;
+    let t378 = t291 * t296;
+    let t379 = k2 * t374;
+    let t380 = -k2 * t375;
+    let t381 = t379 + t380;
+    let t382 = T::fma(s2, t237, t379 + t380);
+    let t383 = T::fma(s3, t382, t52 + t42);
+    let t384 = c5 * t383;
+    let t385 = t0 * t382;
+    let t386 = t140
+        * T::fma(s2, T::fma(-k2, t195, k2 * t137), T::fma(-k2, t374, k2 * t375));
+    let t387 = s4
+        * T::fma(
+            -s3,
+            t178,
+            T::fma(c5, T::fma(-p25, s3, t8), s5 * T::fma(c6, t157, s6 * (t292 - t376))),
+        );
+    let t388 = s4 * T::fma(-s3, t123, c5 * T::fma(c6, -t292 + t376, t158));
+    let t389 = -t328 + t248 + t305;
+    let t390 = s5 * T::fma(c4, t383, t171 + t98 - t338);
+    let t391 = T::fma(c2, t253 + t340 + t256 - t267, s2 * (t268 + t377));
+    let t392 = T::fma(-k4, t359, T::fma(-k2, t371, T::fma(s6, t5 + t70, c6 * t167)));
+    let t393 = T::fma(c6, t175, t371 + t72 + t363);
+    let t394 = t371 + t72 + t363 + t177;
+    let t395 = T::fma(-k2, t359, T::fma(s6, p22 + t71, T::fma(c6, t183, -t371)));
+    let t396 = s5 * t395;
+    let t397 = T::fma(c6, t99, T::fma(s6, t121, c3 * t394));
+    let t398 = s4 * T::fma(c5, p25 + t338 + t164 + t93, (-s5) * t393);
+    let t399 = s5 * T::fma(c3 * s4, t127, T::fma(s3, t345, c4 * t397));
+    let t400 = c5
+        * T::fma(c4, T::fma(c3, t45, (-s3) * t394), T::fma(-t127, t140, c3 * t345));
+    let t401 = T::fma(c2, t341 + t303 - t311, s2 * (t307 + t312 - t378));
+    let t402 = s5 * p33;
+    let t403 = s4 * qd4;
+    let t404 = c5 * p6;
+    let t405 = c3 * p22;
+    let t406 = k2 * t402;
+    let t407 = -t402 - p43;
+    let t408 = p24 + t118 + t116 + t405;
+    let t409 = -t116 - t118 - p24 - t405;
+    let t410 = T::fma(s6, t408, t206);
+    let t411 = s5 * t410;
+    let t412 = T::fma(c6, t409, t205);
+    let t413 = c5 * t412;
+    let t414 = s5 * t412;
+    let t415 = c6 * (t404 + t194 + t224);
+    let t416 = s4 * T::fma(-s3, t407, T::fma(c6, T::fma(-s3, t216, -t292), t158));
+    let t417 = T::fma(
+        k2,
+        t372,
+        T::fma(s6, t4 + t148, T::fma(c6, t227, T::fma(k2, p43, t406))),
     );
-    let t287 = T::fma(
-        c4,
-        T::fma(
-            k0_5 * p36,
+    let t418 = T::fma(s6, t151, T::fma(c6, t228, p43 + t372 + t402));
+    let t419 = T::fma(c2, t267 - t253 - t256 - t340, s2 * (-t268 - t377));
+    let t420 = c5 * p37;
+    let t421 = c3 * (t105 - t420);
+    let t422 = s4 * T::fma(s5, t106, t420);
+    let t423 = t324 + t330 - t246 - t310;
+    let t424 = T::fma(
+        -k2,
+        p48,
+        T::fma(s5, T::fma(-k2, t40, t20), T::fma(c5, t392, t95)),
+    );
+    let t425 = T::fma(
+        k2,
+        p27,
+        T::fma(k2 * p7, c5, T::fma(s5, t61, T::fma(s4, t417, c4 * t424))),
+    );
+    let t426 = c3 * t425;
+    let t427 = c3
+        * T::fma(
             c3,
             T::fma(
-                c5,
-                T::fma(c3, t58, p32 + t274 + t243),
-                s5 * T::fma(c3, t266, t238 + t208),
-            ),
-        ),
-        t173,
-    );
-    let t288 = T::fma(c3, T::fma(s4, t279, c4 * t259), t173);
-    let t289 = T::fma(c4, t279, s4 * t261);
-    let t290 = T::fma(s3, t171, c3 * T::fma(s4, t278, c4 * t261));
-    let t291 = T::fma(c4, t278, s4 * t259);
-    let t292 = c5 * s3;
-    let t293 = s2 * p49;
-    let t294 = c4 * p34;
-    let t295 = s6 * p6;
-    let t296 = c6 * p17;
-    let t297 = c3 * p37 * t33;
-    let t298 = t14 - t295;
-    let t299 = s5 * t298;
-    let t300 = t292 + t38;
-    let t301 = -k0_5 * t66;
-    let t302 = k0_5 * t297;
-    let t303 = T::fma(c4, t110, t14 - t295 + t156);
-    let t304 = T::fma(
-        s5,
-        t135,
-        T::fma(
-            c5,
-            -t210 + t255 + t227 - t184,
-            c4
-                * T::fma(
-                    c5,
-                    T::fma(t134, t0, t190 - p7),
-                    s5 * T::fma(c4, t108, t14 - t295 + t156),
-                ),
-        ),
-    );
-    let t305 = -t14 + t295;
-    let t306 = s5 * t305;
-    let t307 = t273 + t296;
-    let t308 = s4 * t307;
-    let t309 = -t273 - t296;
-    let t310 = s4 * t309;
-    let t311 = c3 * t307;
-    let t312 = T::fma(c4, t109, -t14 + t295 + t133);
-    let t313 = s5 * s3;
-    let t314 = s6 * p17;
-    let t315 = c6 * p23;
-    let t316 = c5 * p7;
-    let t317 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t277 + t112, t70 + t22));
-    let t318 = -t314 + t244;
-    let t319 = s5 * t318;
-    let t320 = t314 - t244;
-    let t321 = s2 * t320;
-    let t322 = s2 * t318;
-    let t323 = s5 * t320;
-    let t324 = c5 * t318;
-    let t325 = T::fma(s5, t25, t324);
-    let t326 = T::fma(T::fma(c5, t25, t323), t11, T::fma(c5, t26 + t27, t319) * t5);
-    let t327 = T::fma(
-        k0_5 * p37,
-        t8,
-        T::fma(
-            c6,
-            T::fma(c5, T::fma(k0_5, t90, p6), c4 * T::fma(p22, s5, t32)),
-            s6 * T::fma(c5, T::fma(s4, t143, p5), c4 * (t61 + t239 - t63)),
-        ),
-    );
-    let t328 = T::fma(c4, t320, t307 * t8);
-    let t329 = T::fma(c4, t318, t309 * t8);
-    let t330 = T::fma(t329, t11, t328 * t5);
-    let t331 = T::fma(t307, t0, s4 * t318);
-    let t332 = T::fma(
-        c2,
-        T::fma(t309, t313, c3 * t331),
-        s2 * T::fma(s5, t311, s3 * t331),
-    );
-    let t333 = T::fma(t309, t0, s4 * t320);
-    let t334 = T::fma(
-        c4,
-        T::fma(t307, t9, t307 * t10),
-        s4 * T::fma(t325, t9, t325 * t10),
-    );
-    let t335 = s4 * p7;
-    let t336 = s6 * p23;
-    let t337 = c6 * p24;
-    let t338 = c5 * p18;
-    let t339 = p41 - t182 - t183 + t335;
-    let t340 = -t38 - t292;
-    let t341 = T::fma(
-        -k0_5,
-        t297,
-        T::fma(
-            s6,
-            T::fma(t340, t62, s6 * T::fma(k0_5, t245, p14 * T::fma(c5, t300, -s3))),
-            c6
-                * T::fma(
-                    s3,
-                    t160,
-                    T::fma(
-                        c3,
-                        T::fma(T::fma(-k0_5, t61, t68), t33, -t64),
-                        c5
-                            * T::fma(
-                                s3,
-                                T::fma(c5, t159, -t114),
-                                T::fma(s5, t159, t211) * t34,
-                            ),
-                    ),
-                ),
-        ),
-    );
-    let t342 = T::fma(
-        s6,
-        T::fma(t300, t62, s6 * T::fma(-k0_5, t245, p14 * T::fma(c5, t340, s3))),
-        T::fma(
-            c6,
-            T::fma(
-                s3,
-                t159,
+                c4,
                 T::fma(
-                    c3,
-                    T::fma(T::fma(k0_5, t61, t78), t33, t64),
-                    c5
-                        * T::fma(
-                            s3,
-                            T::fma(c5, t160, t114),
-                            T::fma(s5, t160, -t211) * t34,
-                        ),
-                ),
-            ),
-            t302,
-        ),
-    );
-    let t343 = T::fma(
-        c2,
-        T::fma(c5, t311, s3 * t309 * t1),
-        s2 * T::fma(t307, t292, t307 * t38),
-    );
-    let t344 = t319 - t338 - p20;
-    let t345 = p20 + t338 + t323;
-    let t346 = c3 * t345;
-    let t347 = c3 * t344;
-    let t348 = t319 - t338;
-    let t349 = t338 + t323;
-    let t350 = s4 * p22;
-    let t351 = s6 * p24;
-    let t352 = s5 * c3;
-    let t353 = c5 * p32;
-    let t354 = -t67 - p25;
-    let t355 = c3 * t354;
-    let t356 = s5 * t354;
-    let t357 = t351 + t321 - t315;
-    let t358 = t315 - t351 + t322;
-    let t359 = T::fma(
-        c5,
-        T::fma(c5, t134, c4 * T::fma(s3, t248, -p7)),
-        T::fma(
-            s5,
-            T::fma(c4, T::fma(s3, t358, t14 - t295), t37 + t85 + t49),
-            c3
-                * T::fma(
-                    s5,
+                    -s4,
+                    t165,
                     T::fma(
-                        c3,
-                        t135,
-                        T::fma(
-                            s3,
-                            t190 - p7,
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    s3,
-                                    T::fma(c6, p21 + t80, t210 - t209),
-                                    c3
-                                        * T::fma(
-                                            t47,
-                                            t1,
-                                            T::fma(c6, T::fma(s4, t129, -p5 - t83), t295 + t181),
-                                        ),
-                                ),
-                                -t243 - p32,
-                            ),
-                        ),
+                        c4,
+                        t125,
+                        T::fma(c5, T::fma(c4, t208, (-s4) * t345), t81 + t82),
                     ),
-                    c5
-                        * T::fma(
-                            s3,
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    s5,
-                                    T::fma(k4, p40, k4 * t36),
-                                    T::fma(c6, T::fma(-k4, t62, t72), -t37 - p25),
-                                ),
-                                -t14 + t295 + t133,
-                            ),
-                            T::fma(
-                                c3,
-                                T::fma(
-                                    c4,
-                                    T::fma(
-                                        c4,
-                                        T::fma(c5, t46, T::fma(c6, t240 + t71, -t210)),
-                                        p7 + t198,
-                                    ),
-                                    -t210 + t255 + t227 - t184,
-                                ),
-                                t351 + t321 - t315,
-                            ),
-                        ),
                 ),
-        ),
+                (-s4) * t369,
+            ),
+            s3 * T::fma(c4, t417, (-s4) * t424),
+        );
+    let t428 = T::fma(p15, s4, t199) * c6 * s5;
+    let t429 = T::fma(c2, t53 + t298 - t252, t247 + t302);
+    let t430 = s5 * p21;
+    let t431 = t149 - t88 - t430;
+    let t432 = T::fma(-k2, t430, T::fma(-k2, t198, T::fma(c5, t163, t147 + t94)));
+    let t433 = t245 - t264 - t265 - t62;
+    let t434 = c6 * T::fma(-s4, t431, c4 * t272);
+    let t435 = s6 * T::fma(c4, t431, T::fma(s4, t272, (-p5) * c5));
+    let t436 = T::fma(c4, t296, -t251);
+    let t437 = t14 * t436;
+    let t438 = T::fma(
+        c2,
+        T::fma(k2 * c3, t316, -t300 + t301),
+        s2 * T::fma(k2, t304, t317 - t318),
     );
-    let t360 = s4 * p42;
-    let t361 = s5 * p6;
-    let t362 = c5 * p41;
-    let t363 = T::fma(c6, -t115 + t40 + t18, -t121 - p33);
-    let t364 = s4 * qd4;
-    let t365 = s5 * p7;
-    let t366 = -t114 - t52;
-    let t367 = T::fma(c4, t283, s4 * T::fma(c5, t303, t365 + t103 + t205));
-    let t368 = T::fma(
-        c6,
-        T::fma(
+    let t439 = T::fma(
+        s6,
+        t15 + t119,
+        T::fma(c5, t344, T::fma(c6, t432, T::fma(c4, t369, p30))),
+    );
+    let t440 = s3 * t439;
+    let t441 = s3
+        * T::fma(
+            k2 * p32,
+            c5,
+            T::fma(s5, t381, T::fma(s2, t257, T::fma(s3, t425, T::fma(c3, t439, p29)))),
+        );
+    let t442 = T::fma(c6, -t404 - t224 - t194, t80 + t435 + t422 + t366 - t428);
+    let t443 = s5 * p25;
+    let t444 = -t186 + t221 + t282;
+    let t445 = T::fma(c5, t393, p48 + t38 - t85 + t443);
+    let t446 = T::fma(
+        c2,
+        t267 - t253 + t340 + t256,
+        s2 * T::fma(k2, t254, -t268 + t377),
+    );
+    let t447 = s3 * T::fma(-s4, t418, c4 * t445);
+    let t448 = T::fma(c2, -t300 - t301, s2 * (-t318 - t317));
+    let t449 = c3
+        * T::fma(
             s3,
-            t32,
             T::fma(
                 s4,
-                T::fma(c3, -p21 + t301, -t7 - t187 - p23),
-                c5
-                    * T::fma(
-                        s4,
-                        t216,
-                        T::fma(s3, t366, c4 * T::fma(c3, t281, -t213 - p24 - t185)),
-                    ),
-            ),
-        ),
-        T::fma(
-            s6,
-            T::fma(
-                s3,
-                t91,
-                T::fma(
-                    p15 * (k1 - t4),
-                    t34,
-                    T::fma(
-                        s4,
-                        T::fma(c3, p22 + t151, p24 + t185 + t213),
-                        c5
-                            * T::fma(
-                                -c3,
-                                t241,
-                                T::fma(
-                                    s3,
-                                    t88,
-                                    c4 * T::fma(c3, -p21 + t101, -t7 - t187 - p23),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-            t302,
-        ),
-    );
-    let t369 = T::fma(c4, t366, -t90 - p6);
-    let t370 = T::fma(
-        c6,
-        T::fma(s4, t200, T::fma(c5, T::fma(c4, t231, t114 + t52), -t32)),
-        T::fma(
-            s6,
-            T::fma(s4, t230, T::fma(c5, T::fma(c4, t200, t62 + t92), -t61 + t63)),
-            c3
-                * T::fma(
-                    c6,
-                    T::fma(
-                        s5,
-                        t222,
-                        T::fma(
-                            s3,
-                            T::fma(
-                                s4,
-                                p21 + t66 - t240,
-                                T::fma(c4, T::fma(c5, t280, p11), t361),
-                            ),
-                            c3
-                                * T::fma(
-                                    k2 - t2,
-                                    t32,
-                                    T::fma(c4, T::fma(c5, t369, -t39 - t53), t228 - t18),
-                                ),
-                        ),
-                    ),
-                    s6
-                        * T::fma(
-                            s5,
-                            t199,
-                            T::fma(
-                                s3,
-                                T::fma(
-                                    c5,
-                                    T::fma(c4, t249, t241),
-                                    T::fma(
-                                        s5,
-                                        T::fma(c4, T::fma(c5, t77 + t78, t62), p5 + t139),
-                                        -t350,
-                                    ),
-                                ),
-                                c3
-                                    * T::fma(
-                                        c4,
-                                        T::fma(c4, t86, T::fma(c5, t170, t50)),
-                                        t77 + t239 + t78 + t89 + t116,
-                                    ),
-                            ),
-                        ),
-                ),
-        ),
-    );
-    let t371 = s4 * t35;
-    let t372 = s5 * p18;
-    let t373 = -t62 - t100;
-    let t374 = T::fma(
-        s3,
-        t286,
-        c3
-            * T::fma(
-                c4,
-                T::fma(c4, T::fma(c6, t373, s6 * t142), s4 * T::fma(c6, t141, s6 * t99)),
-                t146 + t147,
-            ),
-    );
-    let t375 = T::fma(c5, t320, -t372);
-    let t376 = c4 * t375;
-    let t377 = t372 + t324;
-    let t378 = c4 * t377;
-    let t379 = p19 + t376 + t308;
-    let t380 = s3 * t379;
-    let t381 = t378 + t310 - p19;
-    let t382 = s3 * t381;
-    let t383 = t376 + t308;
-    let t384 = t378 + t310;
-    let t385 = T::fma(
-        c2,
-        T::fma(s3, t377, t348 * t34),
-        s2 * T::fma(c3, t375, t348 * t242),
-    );
-    let t386 = T::fma(
-        s2,
-        T::fma(-k0_5, p3, t293),
-        c2 * T::fma(k0_5, p28, -t16 + t380 + t346 - t214),
-    );
-    let t387 = s5 * p25;
-    let t388 = s5 * p33;
-    let t389 = T::fma(c5, t191, T::fma(c6, t211 + t125, -t388));
-    let t390 = T::fma(c4, T::fma(c5, t202, T::fma(c6, t131 - t211, t388)), s4 * t171);
-    let t391 = T::fma(t259, t212, c4 * T::fma(s3, t278, c3 * t390));
-    let t392 = T::fma(
-        t267,
-        t212,
-        c3
-            * T::fma(
-                c5,
-                t339,
-                T::fma(
-                    s5,
-                    T::fma(c6, t115 + t41 - t18, p33 + t121),
-                    c4 * T::fma(c4, t389, s4 * t172),
-                ),
-            ),
-    );
-    let t393 = T::fma(s6, t249, T::fma(c6, p22 + t131 - t211, p43 + t362 + t388));
-    let t394 = T::fma(s6, t247, T::fma(c6, t211 + t125 - p22, -t388 - t362 - p43));
-    let t395 = s4 * t394;
-    let t396 = c3 * t394;
-    let t397 = s4 * t393;
-    let t398 = T::fma(
-        T::fma(c5, t58, T::fma(s5, t266, t29)),
-        t212,
-        c3 * T::fma(c5, t183 + t182 - p41 - t335, T::fma(s5, t363, c4 * t390)),
-    );
-    let t399 = T::fma(
-        c4,
-        t219,
-        T::fma(
-            s4,
-            T::fma(c5, t298, t365),
-            T::fma(
-                s3,
+                T::fma(c6, T::fma(s5, t187, t4 + t148), (-s6) * t227),
                 T::fma(
                     c4,
-                    T::fma(s2, t307, t336 + t337),
-                    s4 * T::fma(s5, t250, c5 * t358),
-                ),
-                c3
-                    * T::fma(
-                        c4,
-                        T::fma(c3, t285, s3 * t393),
-                        s4
-                            * T::fma(
-                                s3,
-                                p48 - t36 + t82,
-                                T::fma(
-                                    c3,
-                                    -t365 + t75 + t201,
-                                    c5 * T::fma(s3, t264, c3 * t312),
-                                ),
-                            ),
+                    T::fma(
+                        c5,
+                        T::fma(c6, t5 + t70 + t210, (-s6) * t167),
+                        T::fma(k2, t68, t122),
                     ),
-            ),
-        ),
-    );
-    let t400 = s5 * p40;
-    let t401 = k2 * t400;
-    let t402 = -k2 * t400;
-    let t403 = T::fma(
-        s3,
-        T::fma(
-            c4,
-            T::fma(
-                T::fma(k2, t4, -k1),
-                t117,
-                T::fma(
-                    c5,
-                    T::fma(c6, p21 + t66, T::fma(s6, t282, t210 + t196)),
-                    p48 + t387 - t36,
+                    s5 * t78,
                 ),
             ),
-            t395,
-        ),
-        c3
-            * T::fma(
-                k0_5,
-                p35,
+            T::fma(
+                c3,
                 T::fma(
                     c4,
-                    T::fma(k0_5, t294, -t365),
                     T::fma(
                         c5,
                         T::fma(
-                            s6,
-                            t120 + t272,
-                            T::fma(c6, t72 + t73 - t28, -t37 + t401),
+                            c4,
+                            t280,
+                            T::fma(s4, T::fma(c6, t166, (-s6) * t207), t81 + t82),
                         ),
-                        s4 * (t215 + t15 + t277 + t112),
+                        T::fma(c4, -t186 + t221, T::fma(-k2, t38, t95) * t336),
+                    ),
+                    T::fma(
+                        c6,
+                        T::fma(
+                            -k2 * s5,
+                            t65,
+                            T::fma(c5 * c5, t214, t15 + t119 + t120 + t200),
+                        ),
+                        (-s6) * t432,
                     ),
                 ),
+                s5 * t299,
             ),
-    );
-    let t404 = T::fma(
-        s3,
-        T::fma(
+        );
+    let t450 = s5 * p37;
+    let t451 = -t189 + t222;
+    let t452 = s3 * t451;
+    let t453 = c3 * t451;
+    let t454 = c4
+        * T::fma(
             c4,
+            T::fma(-s6, t269, t185),
+            T::fma(s4, -t189 + t222 + t282, t39 - t16),
+        );
+    let t455 = c4
+        * T::fma(
+            c5,
+            T::fma(c4, t281, T::fma(s4, T::fma(c6, t187, (-s6) * t209), t76 + t77)),
+            T::fma(c4, t451, t111 * t336),
+        );
+    let t456 = t63 + t365 + t455 + t285;
+    let t457 = s5 * p38;
+    let t458 = s4 * T::fma(t14, t457, c5 * T::fma(c3, t243, (-t238) * t12));
+    let t459 = s5 * T::fma(c6, t408, -t205);
+    let t460 = t458 + t309 + t437;
+    let t461 = T::fma(t112, t436, t458 + t309);
+    let t462 = T::fma(c3, t172 - p35 - t355 + t368 + t143, t416 + t107 + t447 + t400);
+    let t463 = T::fma(c4, t76 + t77 + t351 + t131 - t184, -t370);
+    let t464 = T::fma(
+        c4,
+        t413 + t128 + t135,
+        T::fma(s4, t75 - t223 + t266 - t181 - t134, t452 + t287),
+    );
+    let t465 = -t309 - t458 + t437;
+    let t466 = T::fma(
+        s3,
+        -t450 - t232 + t190 - t108,
+        T::fma(c4, -t421 + t284, s4 * (t414 + t459 + t453)),
+    );
+    let t467 = T::fma(
+        c3,
+        T::fma(-k2, t144, p31 + t306 + t24 - t440 + t426 + t385),
+        -t441,
+    );
+    let t468 = T::fma(c3, t172 - p35 + t355 - t143 - t368, t416 + t107 - t447 + t400);
+    let t469 = T::fma(
+        c4,
+        t79 + t156 + t450 - t233 + t191,
+        s4 * (t115 + t48 + t286 - t32 - t30),
+    );
+    let t470 = T::fma(
+        c4,
+        -t450 - t233 + t191 - t156 - t79,
+        s4 * (t115 + t48 + t30 + t32 + t286),
+    );
+    let t471 = T::fma(c3, T::fma(k2, t105, -t420 + t454 + t283), t313 + t388 + t288);
+    let t472 = T::fma(c3, t420 + t454 + t283, -t388 - t313 + t288);
+    let t473 = c6 * (t145 - t174);
+    let t474 = -t371 + t473 + t102;
+    let t475 = c5 * T::fma(T::fma(c6, t162 + t89, t338 + t93), t46, s3 * t474);
+    let t476 = c3
+        * T::fma(
+            s3,
             T::fma(
-                T::fma(-k2, t4, k1),
-                t117,
+                s4,
+                T::fma(s5, t58 + t28, T::fma(k2, t197, c6 * T::fma(c5, t209, t159))),
                 T::fma(
-                    c5,
-                    T::fma(c6, -p21 - t66, T::fma(s6, t280, -t210 + t195)),
-                    -p48 + t36 - t387,
-                ),
-            ),
-            t397,
-        ),
-        c3
-            * T::fma(
-                c4,
-                T::fma(-k0_5, t294, t365),
-                T::fma(
-                    c5,
-                    T::fma(s6, t123 - t272, T::fma(c6, t84 + t94 + t28, t37 + t402)),
+                    c4,
                     T::fma(
-                        s4,
+                        c5,
                         T::fma(
-                            c4,
+                            -k4,
+                            t40,
                             T::fma(
                                 s5,
-                                t6 + t204,
-                                T::fma(
-                                    c6,
-                                    T::fma(c5, t155, t123),
-                                    T::fma(-k2, t269, (-k2) * p42),
-                                ),
-                            ),
-                            T::fma(
-                                s4,
-                                T::fma(k0_5, p34, T::fma(c5, t109, t70)),
-                                -t15 - t215,
+                                T::fma(k4, p40, k4 * t85),
+                                T::fma(-k2, t338, t20 + t185),
                             ),
                         ),
-                        t22,
+                        (-s5) * t392,
                     ),
+                    T::fma(c5, t61, t364),
                 ),
             ),
-    );
-    let t405 = s5 * p37;
-    let t406 = T::fma(
-        c5,
-        T::fma(
-            c3,
-            t149,
-            s4 * T::fma(c3, t219, s3 * T::fma(c6, t281, s6 * (t240 - p21 + t101))),
-        ),
-        c4
-            * T::fma(
-                s3,
-                T::fma(
-                    -k0_5,
-                    t405,
-                    T::fma(
-                        c6,
-                        T::fma(k0_5, t66, p21 - t240),
-                        s6 * T::fma(s5, t143, t211 - p22),
-                    ),
-                ),
-                c3
-                    * T::fma(
-                        c6,
-                        T::fma(c4, t373, T::fma(s4, t141, -p5)),
-                        s6 * T::fma(c4, t142, T::fma(s4, t99, p6)),
-                    ),
-            ),
-    );
-    let t407 = T::fma(
-        c5,
-        T::fma(c3, t154, s4 * T::fma(c3, t258, s3 * t260)),
-        c4
-            * T::fma(
-                s3,
-                T::fma(
-                    k0_5,
-                    t405,
-                    T::fma(c6, t240 - p21 + t301, s6 * (p22 - t211 + t151)),
-                ),
-                c3
-                    * T::fma(
-                        c6,
-                        T::fma(
-                            c4,
-                            t62 + t100,
-                            T::fma(s4, T::fma(-k1 - t2, t32, -t122), p5),
-                        ),
-                        s6
-                            * T::fma(
-                                c4,
-                                T::fma(c5, t138, -t114),
-                                T::fma(s4, -t61 + t63 + t89, -p6),
-                            ),
-                    ),
-            ),
-    );
-    let t408 = s5 * p38;
-    let t409 = s5 * qd6;
-    let t410 = s5 * t64;
-    let t411 = s5 * t209;
-    let t412 = T::fma(
-        s3,
-        T::fma(
-            -k0_5,
-            p29,
             T::fma(
-                s5,
-                t315 - t351,
+                c3,
                 T::fma(
-                    s2,
-                    t344,
+                    c6,
+                    T::fma(c5, t145 + t19 - t174, (-s5) * t163),
                     T::fma(
-                        s3,
+                        c4,
                         T::fma(
-                            c4,
-                            T::fma(c5, t264, p48 - t36 + t82),
-                            t299 + t395 - t316 - p27,
+                            c5,
+                            T::fma(s4, t124, T::fma(c4, t474, k2 * p7)),
+                            (-s5) * t352,
                         ),
-                        -t353,
+                        T::fma(c5, t342 - t371 + t102, (-s5) * t344),
                     ),
                 ),
+                T::fma(-k2 * p32, s5, T::fma(c5, t381, s2 * T::fma(-k2, t47, c5 * t237))),
             ),
-        ),
-        c3
-            * T::fma(
-                k0_5,
-                p31,
-                T::fma(
-                    c3,
-                    p27 + t316 + t306,
-                    T::fma(
-                        s3,
-                        T::fma(
-                            -k2,
-                            t411,
-                            T::fma(
-                                c6,
-                                T::fma(k2, t239, T::fma(-k4, t63, t77)),
-                                T::fma(c5, T::fma(-k2, p25, -t37 + t76 + t45), -p30),
-                            ),
-                        ),
-                        T::fma(
-                            s4,
-                            T::fma(
-                                c6,
-                                T::fma(k2, t185, p24 + t213),
-                                T::fma(s6, T::fma(k2, t7, p23 + t187), c3 * t393),
-                            ),
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    s3,
-                                    T::fma(k2, t360, t75),
-                                    T::fma(
-                                        s5,
-                                        T::fma(
-                                            s3,
-                                            T::fma(-k2, p7, s4 * T::fma(k2, t183, t193 + t17)),
-                                            t355 - t243 - p32,
-                                        ),
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                c3,
-                                                -t210 + t195,
-                                                T::fma(
-                                                    s3,
-                                                    T::fma(k2, t181, c4 * (-t37 + t401)),
-                                                    T::fma(
-                                                        s6,
-                                                        T::fma(
-                                                            c3,
-                                                            t221,
-                                                            T::fma(s3, T::fma(k2, t410, k2 * p6), p24 + t213),
-                                                        ),
-                                                        c6
-                                                            * T::fma(
-                                                                c3,
-                                                                t252,
-                                                                T::fma(
-                                                                    s3,
-                                                                    T::fma(-k2, p5, T::fma(s4, t130, c4 * t74)),
-                                                                    -t187 - p23,
-                                                                ),
-                                                            ),
-                                                    ),
-                                                ),
-                                            ),
-                                            t43,
-                                        ),
-                                    ),
-                                ),
-                                t271,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
+        );
+    let t477 = -t450 + t109 - t234 + t192;
+    let t478 = t450 - t234 - t109 + t192;
+    let t479 = c6 * (t148 - t182);
+    let t480 = t371 + t479 + t103;
+    let t481 = c5 * t480;
+    let t482 = c4
+        * T::fma(c5, T::fma(-k2, p7, T::fma(s4, t129, c4 * t480)), (-s5) * t353);
+    let t483 = T::fma(c6, T::fma(k2, t18, -t114 + t203), -t262 + t449 + t332 + t386);
+    let t484 = T::fma(c6, -t139 - t182, -t450 + t109 + t234);
+    let t485 = t80 - t435 + t415 + t422 + t366 + t428;
+    let t486 = -t435 - t80 + t415 + t428 - t366 - t422;
+    let t487 = -t245 + t62 - t264 - t265;
+    let t488 = -t245 + t62 + t264 + t265;
+    let t489 = T::fma(c3, -t420 - t283 - t454, t313 + t388 - t288);
+    let t490 = T::fma(c2, t341 + t303 + t311, s2 * (-t307 + t378 + t312));
+    let t491 = T::fma(c2, t311 - t303 - t341, s2 * (-t307 + t378 - t312));
+    let t492 = T::fma(
+        c4,
+        t79 + t156 + t450 + t233 - t191,
+        s4 * (-t48 - t115 - t32 - t30 - t286),
+    );
+    let t493 = T::fma(
+        c4,
+        t413 + t128 - t135,
+        T::fma(s4, t75 + t223 - t181 - t134 - t266, -t452 - t287),
+    );
+    let t494 = t328 - t305 - t248;
+    let t495 = t481 - t348;
+    let t496 = c4
+        * T::fma(
+            c4,
+            T::fma(c5, t54, T::fma(c6, T::fma(-s5, t207, t71), t406)),
+            s4 * t495,
+        );
+    let t497 = T::fma(
+        c3,
+        t402 + t230 + t57 + t496 - t226 + t132,
+        T::fma(s3, t398 + t278 - t279, t387),
+    );
+    let t498 = T::fma(
+        c3,
+        -t402 + t496 - t226 + t132 - t57 - t230,
+        T::fma(s3, t398 + t278 + t279, -t387),
+    );
+    let t499 = T::fma(
+        c3,
+        t402 + t230 + t57 + t226 - t132 - t496,
+        T::fma(s3, -t279 - t278 - t398, t387),
+    );
+    let t500 = T::fma(c5, T::fma(-k2, t339, t342 - t371 + t473 + t102), -t349 + t482);
+    let t501 = T::fma(s4, t396 - p36 - t350, t434 + t343 + t36 - t279);
+    let t502 = T::fma(c5, T::fma(-k2, t142, t371 + t479 + t103), -t390 + t476 + t193);
+    let t503 = T::fma(s4, t362 - t384, T::fma(c4, t78, t356 + t427));
+    let t504 = T::fma(s4, -t396 + t350 - p36, t434 + t343 + t36 + t279);
+    let t505 = T::fma(s4, p36 - t396 + t350, -t36 - t343 - t434 + t279);
+    let t506 = T::fma(
+        c4,
+        t411 + t153 + t179 + t160,
+        T::fma(s4, t236 - t277, -t399 + t475),
+    );
+    let t507 = T::fma(c3, p35 - t355 + t368 + t143 - t172, t447 - t107 - t416 - t400);
+    let t508 = T::fma(
+        c4,
+        t135 - t128 - t413,
+        T::fma(s4, t134 + t181 - t75 - t223 + t266, t452 + t287),
+    );
+    let t509 = T::fma(
+        c4,
+        t160 - t179 - t153 - t411,
+        T::fma(s4, t277 + t236, -t399 + t475),
+    );
+    let t510 = T::fma(
+        s3,
+        t450 + t108 - t232 + t190,
+        T::fma(c4, t421 + t284, s4 * (-t414 + t459 + t453)),
+    );
+    let t511 = T::fma(
+        c4,
+        t411 + t153 + t179 - t160,
+        T::fma(s4, -t277 - t236, t399 - t475),
+    );
+    let t512 = T::fma(
+        s3,
+        t450 + t108 + t232 - t190,
+        T::fma(c4, t421 - t284, s4 * (-t414 - t453 - t459)),
     );
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
     let c11 = T::fma(
-        qd2,
-        t386,
-        T::fma(qd4, t399, T::fma(qd6, t370, T::fma(qd5, t359, qd3 * t412))),
+        k0_5 * qd6,
+        t483,
+        T::fma(
+            k0_5 * qd5,
+            t502,
+            T::fma(k0_5 * qd4, t503, T::fma(k0_5 * qd3, t467, k0_5 * qd2 * t335)),
+        ),
     );
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
     let c12 = T::fma(
-        qd2,
-        T::fma(s2, T::fma(c4, t307, T::fma(s4, t377, -p45)), (-p46) * c2),
-        qd1 * t386,
+        k0_5 * qd6,
+        t329,
+        T::fma(
+            k0_5 * t327,
+            t87,
+            T::fma(
+                k0_5 * qd4,
+                t323,
+                T::fma(
+                    k0_5 * qd1,
+                    t335,
+                    k0_5 * qd2
+                        * T::fma(
+                            -k2 * s2,
+                            T::fma(c4, t295, p45 + t251),
+                            (-k2 * p46) * c2,
+                        ),
+                ),
+            ),
+        ),
     );
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
     let c13 = T::fma(
-        qd4,
-        t317,
+        k0_5 * qd6,
+        t471,
         T::fma(
-            qd6,
-            t374,
+            k0_5 * qd5,
+            t497,
             T::fma(
-                qd5,
-                t391,
+                k0_5 * qd4,
+                t462,
                 T::fma(
-                    qd3,
-                    T::fma(
-                        c3,
-                        T::fma(
-                            c4,
-                            t393,
-                            T::fma(
-                                s4,
-                                T::fma(
-                                    c5,
-                                    t210 + t225 + t196 + t256,
-                                    p48 + t117 + t387 - t36,
-                                ),
-                                -p44,
-                            ),
+                    k0_5 * qd1,
+                    t467,
+                    k0_5 * qd3
+                        * T::fma(
+                            k2 * c3,
+                            T::fma(c4, t418, T::fma(s4, t445, -p44)),
+                            (-k2 * s3)
+                                * T::fma(s5, t126, T::fma(c5, t225, T::fma(c4, t354, p50))),
                         ),
-                        s3
-                            * T::fma(
-                                s5,
-                                t339,
-                                T::fma(
-                                    c5,
-                                    t363,
-                                    T::fma(
-                                        c4,
-                                        T::fma(s4, t111 + t97 - p34, t215 + t15 + t277),
-                                        -p50,
-                                    ),
-                                ),
-                            ),
-                    ),
-                    qd1 * t412,
                 ),
             ),
         ),
     );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
     let c14 = T::fma(
-        qd3,
-        t317,
+        k0_5 * qd6,
+        t464,
         T::fma(
-            qd5,
-            t287,
+            k0_5 * qd5,
+            t506,
             T::fma(
-                qd6,
-                t368,
+                k0_5 * qd3,
+                t462,
                 T::fma(
-                    qd4,
+                    k0_5 * qd2,
+                    t323,
                     T::fma(
-                        c4,
-                        T::fma(c6, -t213 - p24 - t185, T::fma(s6, t207, t396)),
-                        s4
+                        k0_5 * qd1,
+                        t503,
+                        k0_5 * qd4
                             * T::fma(
-                                s5,
-                                t355 - t243 - p32 - t274,
-                                T::fma(c5, T::fma(c3, t265, t238 + t208), t43),
+                                -k2 * s4,
+                                T::fma(c3, t100, s5 * (p32 + t44 + t141 + t27)),
+                                T::fma(
+                                    k2 * c4,
+                                    T::fma(c3, t407, T::fma(c6, t217, t205)),
+                                    k2 * c5 * T::fma(t127, t46, (-s4) * t397),
+                                ),
                             ),
                     ),
-                    qd1 * t399,
                 ),
             ),
         ),
     );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
     let c15 = T::fma(
-        qd6,
-        t284,
+        k0_5 * qd6,
+        t510,
         T::fma(
-            qd5,
+            k0_5 * qd4,
+            t506,
             T::fma(
-                s5,
+                k0_5 * qd3,
+                t497,
                 T::fma(
-                    s3,
-                    t189,
-                    T::fma(t132, t34, s4 * T::fma(-p25, c3, -t243 - p32 - t274)),
-                ),
-                c5
-                    * T::fma(
-                        s3,
-                        t132,
-                        T::fma(t197, t34, s4 * T::fma(c6, t276, s6 * t237)),
+                    k0_5 * t327,
+                    t66,
+                    T::fma(
+                        k0_5 * qd1,
+                        t502,
+                        k0_5 * qd5
+                            * T::fma(
+                                k2 * s3,
+                                t197 + t273 - t56,
+                                T::fma(
+                                    k2 * T::fma(c6, -t65 - t215, t402 + t57),
+                                    t46,
+                                    k2 * s4 * T::fma(-s5, t152, c5 * t410),
+                                ),
+                            ),
                     ),
+                ),
             ),
-            T::fma(qd4, t287, T::fma(qd3, t391, qd1 * t359)),
         ),
     );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
     let c16 = T::fma(
-        qd5,
-        t284,
+        k0_5 * qd5,
+        t510,
         T::fma(
-            qd6,
+            k0_5 * qd4,
+            t464,
             T::fma(
-                c6,
+                k0_5 * qd3,
+                t471,
                 T::fma(
-                    -s3,
-                    t114,
+                    k0_5 * qd2,
+                    t329,
                     T::fma(
-                        c4,
-                        T::fma(c3, t226, -t213 - p24 - t185),
-                        s4 * T::fma(c5, t276, t216),
+                        k0_5 * qd1,
+                        t483,
+                        k0_5 * qd6
+                            * T::fma(
+                                k2 * (-t48 - t115),
+                                t37,
+                                T::fma(
+                                    k2 * s4,
+                                    T::fma(c5, T::fma(-s6, t409, t206), t110),
+                                    k2 * c4 * T::fma(-s6, t180, c6 * t133),
+                                ),
+                            ),
                     ),
                 ),
-                s6
-                    * T::fma(
-                        -s3,
-                        t62,
-                        T::fma(
-                            c4,
-                            T::fma(c3, t247, -t7 - t187 - p23),
-                            s4 * T::fma(-p11, c3, c5 * t237),
-                        ),
-                    ),
             ),
-            T::fma(qd3, t374, T::fma(qd4, t368, qd1 * t370)),
         ),
     );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
     let c21 = T::fma(
-        c2 * t348,
-        t270,
+        k0_5 * qd6,
+        t494,
         T::fma(
-            qd6 * c2,
-            t328,
+            k0_5 * t357,
+            t87,
             T::fma(
-                qd4 * c2,
-                t383,
-                qd1
+                k0_5 * qd4,
+                t331,
+                k0_5 * qd1
                     * T::fma(
-                        s2,
-                        T::fma(k0_5, p3, -t293),
-                        c2 * T::fma(-k0_5, p28, t214 + t16 + t382 + t347),
+                        c2,
+                        T::fma(
+                            k2,
+                            t117,
+                            T::fma(
+                                s3,
+                                T::fma(-k2, p19, T::fma(k2, t53, -t249 - t294)),
+                                t33 - t263 - p28,
+                            ),
+                        ),
+                        t34,
                     ),
             ),
         ),
@@ -1287,437 +1072,333 @@ pub fn coriolis_matrix<T: crate::Real>(
     let c22 = k0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
     let c23 = T::fma(
-        qd6,
-        t332,
+        k0_5 * qd6,
+        t438,
         T::fma(
-            qd5,
-            t385,
+            k0_5 * qd5,
+            t446,
             T::fma(
-                qd4,
-                t334,
-                qd3 * T::fma(c2, t382 + t347, s2 * T::fma(s3, t344, c3 * t379)),
+                k0_5 * qd4,
+                t460,
+                k0_5 * qd3
+                    * T::fma(
+                        k2 * c2,
+                        T::fma(c3, t259, -t321),
+                        k2 * s2 * T::fma(-s3, t258, t322),
+                    ),
             ),
         ),
     );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
     let c24 = T::fma(
-        t383,
-        t35,
+        k0_5 * t487,
+        t87,
         T::fma(
-            qd6,
-            t330,
+            k0_5 * qd3,
+            t460,
             T::fma(
-                t326,
-                t270,
+                k0_5 * qd1,
+                t331,
                 T::fma(
-                    qd4,
-                    T::fma(
-                        s4,
-                        T::fma(t309, t11, t307 * t5),
-                        c4 * T::fma(t11 - t5, t408, c5 * T::fma(t318, t11, t320 * t5)),
-                    ),
-                    qd3 * t334,
+                    k0_5 * qd6,
+                    t333,
+                    k0_5 * qd4
+                        * T::fma(
+                            -k2 * s4,
+                            T::fma(t296, t13, t295 * t2),
+                            k2 * c4 * T::fma(s5, t49, c5 * t244),
+                        ),
                 ),
             ),
         ),
     );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
     let c25 = T::fma(
-        t348,
-        t371,
+        k0_5 * qd6,
+        t490,
         T::fma(
-            qd6,
-            t343,
+            k0_5 * t487,
+            t403,
             T::fma(
-                t326,
-                t364,
+                k0_5 * qd3,
+                t446,
                 T::fma(
-                    qd5,
-                    T::fma(
-                        c2,
-                        T::fma(t377, t242, c3 * t348),
-                        s2 * T::fma(t375, t34, s3 * t348),
-                    ),
-                    qd3 * t385,
+                    k0_5 * t357,
+                    t373,
+                    k0_5 * qd5
+                        * T::fma(
+                            k2 * c2,
+                            T::fma(c3, t325, t255 * t84),
+                            k2 * s2 * T::fma(s3, t325, t250 * t46),
+                        ),
                 ),
             ),
         ),
     );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
     let c26 = T::fma(
-        t328,
-        t35,
+        k0_5 * qd5,
+        t490,
         T::fma(
-            qd5,
-            t343,
+            k0_5 * qd3,
+            t438,
             T::fma(
-                qd4,
-                t330,
+                k0_5 * qd1,
+                t494,
                 T::fma(
-                    qd6,
+                    k0_5 * qd6,
                     T::fma(
-                        c2,
-                        T::fma(t318, t352, s3 * T::fma(t318, t0, t310)),
-                        s2 * T::fma(t318, t313, c3 * T::fma(t320, t0, t308)),
+                        k2 * c2,
+                        T::fma(t240, t64, s3 * T::fma(t240, t0, t298)),
+                        k2 * s2 * T::fma(t240, t37, c3 * T::fma(t238, t0, t297)),
                     ),
-                    qd3 * t332,
+                    k0_5 * qd4 * t333,
                 ),
             ),
         ),
     );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
     let c31 = T::fma(
-        qd5,
-        t398,
+        k0_5 * qd6,
+        t472,
         T::fma(
-            qd6,
-            t406,
+            k0_5 * qd5,
+            t498,
             T::fma(
-                qd4,
-                t403,
-                qd1
+                k0_5 * qd4,
+                t507,
+                k0_5 * qd1
                     * T::fma(
-                        s3,
-                        T::fma(
-                            k0_5,
-                            p29,
-                            T::fma(
-                                s5,
-                                t351 - t315,
-                                T::fma(
-                                    s2,
-                                    t345,
-                                    T::fma(
-                                        s3,
-                                        T::fma(
-                                            c4,
-                                            T::fma(c5, t265, -p48 + t36 + t356),
-                                            p27 + t316 + t306 + t397,
-                                        ),
-                                        t353,
-                                    ),
-                                ),
-                            ),
-                        ),
-                        c3
-                            * T::fma(
-                                -k0_5,
-                                p31,
-                                T::fma(
-                                    c3,
-                                    t299 - t316 - p27,
-                                    T::fma(
-                                        s3,
-                                        T::fma(
-                                            c6,
-                                            T::fma(-k2, t239, T::fma(k4, t63, t104)),
-                                            T::fma(
-                                                c5,
-                                                T::fma(k2, p25, t37 + t96 + t56),
-                                                T::fma(k2, t411, p30),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            s4,
-                                            T::fma(
-                                                c6,
-                                                T::fma(-k2, t185, -t213 - p24),
-                                                T::fma(s6, T::fma(-k2, t7, -t187 - p23), t396),
-                                            ),
-                                            T::fma(
-                                                c4,
-                                                T::fma(
-                                                    c3,
-                                                    p48 - t36,
-                                                    T::fma(
-                                                        s3,
-                                                        T::fma(-k2, t360, t103),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(
-                                                                c3,
-                                                                t81,
-                                                                T::fma(
-                                                                    s3,
-                                                                    T::fma(s4, T::fma(-k2, t183, t6 + t204), k2 * p7),
-                                                                    p32 + t243,
-                                                                ),
-                                                            ),
-                                                            c5
-                                                                * T::fma(
-                                                                    c3,
-                                                                    t210 + t196,
-                                                                    T::fma(
-                                                                        s3,
-                                                                        T::fma(-k2, t181, c4 * (t37 + t402)),
-                                                                        T::fma(
-                                                                            s6,
-                                                                            T::fma(
-                                                                                c3,
-                                                                                t224,
-                                                                                T::fma(s3, T::fma(-k2, t410, (-k2) * p6), -t213 - p24),
-                                                                            ),
-                                                                            c6
-                                                                                * T::fma(
-                                                                                    c3,
-                                                                                    t253,
-                                                                                    T::fma(
-                                                                                        s3,
-                                                                                        T::fma(s4, t155, T::fma(c4, t95, k2 * p5)),
-                                                                                        p23 + t187,
-                                                                                    ),
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
-                                                -t271,
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                        c3,
+                        T::fma(k2, t144, t440 - t385 - t24 - t306 - p31 - t426),
+                        t441,
                     ),
             ),
         ),
     );
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
     let c32 = T::fma(
-        qd4,
-        t188,
-        qd2 * T::fma(c2, t380 + t346, s2 * T::fma(s3, t345, c3 * t381)),
+        k0_5 * qd6,
+        t319,
+        T::fma(
+            k0_5 * qd5,
+            t391,
+            T::fma(
+                k0_5 * qd4,
+                t465,
+                k0_5 * qd2
+                    * T::fma(
+                        -k2 * s2,
+                        T::fma(s3, t259, t322),
+                        k2 * c2 * T::fma(c3, t258, t321),
+                    ),
+            ),
+        ),
     );
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = T::fma(qd6, t262, T::fma(qd4, t367, qd5 * t304));
+    let c33 = T::fma(k0_5 * qd6, t456, T::fma(k0_5 * qd5, t500, k0_5 * qd4 * t463));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
     let c34 = T::fma(
-        qd2,
-        t188,
+        k0_5 * qd6,
+        t469,
         T::fma(
-            t267,
-            t270,
+            k0_5 * qd5,
+            t504,
             T::fma(
-                qd6,
-                t263,
+                k0_5 * qd3,
+                t463,
                 T::fma(
-                    qd4,
+                    k0_5 * qd2,
+                    t465,
                     T::fma(
-                        c4,
-                        T::fma(c5, -t210 + t195 + t233 + t257, -p48 + t36 - t117 - t387),
-                        t397,
+                        k0_5 * qd1,
+                        t507,
+                        k0_5 * qd4
+                            * T::fma(
+                                -k2 * s4,
+                                T::fma(c6, t231, -t402 - t372 - p43 + t155),
+                                k2 * c4 * T::fma(c5, t395, t85 - t38 - t443 - p48),
+                            ),
                     ),
-                    T::fma(qd3, t367, qd1 * t403),
                 ),
             ),
         ),
     );
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
     let c35 = T::fma(
-        qd6,
-        t327,
+        k0_5 * qd6,
+        t485,
         T::fma(
-            t267,
-            t364,
+            k0_5 * qd4,
+            t504,
             T::fma(
-                qd5,
-                T::fma(c4, T::fma(c5, t209 + t13, -t387), T::fma(s4, t389, t299 - t316)),
-                T::fma(qd3, t304, qd1 * t398),
+                k0_5 * qd3,
+                t500,
+                T::fma(
+                    k0_5 * qd2,
+                    t391,
+                    T::fma(
+                        k0_5 * qd1,
+                        t498,
+                        k0_5 * qd5
+                            * T::fma(
+                                -k2 * s5,
+                                T::fma(p33, s4, T::fma(p25, c4, t39)),
+                                T::fma(
+                                    k2 * c5,
+                                    T::fma(s6, t199, T::fma(s4, t59, -p7)),
+                                    k2 * c6 * T::fma(-p21, t0, T::fma(s4, t65 - t213, p5 * s5)),
+                                ),
+                            ),
+                    ),
+                ),
             ),
         ),
     );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
     let c36 = T::fma(
-        qd6,
+        k0_5 * qd5,
+        t485,
         T::fma(
-            c6,
-            T::fma(c4, T::fma(-p21, c5, p15), T::fma(s4, t223, p5 * s5)),
-            s6 * T::fma(c4, T::fma(p22, c5, -p11), T::fma(s4, t249, -t361)),
+            k0_5 * qd4,
+            t469,
+            T::fma(
+                k0_5 * qd3,
+                t456,
+                T::fma(
+                    k0_5 * qd2,
+                    t319,
+                    T::fma(
+                        k0_5 * qd1,
+                        t472,
+                        k0_5 * qd6
+                            * T::fma(
+                                k2 * s5,
+                                t45,
+                                T::fma(
+                                    k2 * c4,
+                                    T::fma(-s6, t31, c6 * t29),
+                                    k2 * s4 * T::fma(c6, t73, -t155),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
         ),
-        T::fma(qd5, t327, T::fma(qd4, t263, T::fma(qd3, t262, qd1 * t406))),
     );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
     let c41 = T::fma(
-        t384,
-        t186,
+        k0_5 * qd6,
+        t508,
         T::fma(
-            qd6,
-            t341,
+            k0_5 * qd5,
+            t509,
             T::fma(
-                qd5,
-                t288,
+                k0_5 * qd3,
+                t468,
                 T::fma(
-                    qd3,
-                    t404,
-                    qd1
-                        * T::fma(
-                            c4,
-                            t258,
-                            T::fma(
-                                s4,
-                                T::fma(c5, t305, -t365),
-                                T::fma(
-                                    s3,
-                                    T::fma(
-                                        c4,
-                                        T::fma(s2, t309, -t336 - t337),
-                                        s4 * T::fma(s5, t248, c5 * t357),
-                                    ),
-                                    c3
-                                        * T::fma(
-                                            c4,
-                                            T::fma(c3, t283, s3 * t394),
-                                            s4
-                                                * T::fma(
-                                                    s3,
-                                                    -p48 + t36 + t356,
-                                                    T::fma(
-                                                        c3,
-                                                        t365 + t103 + t205,
-                                                        c5 * T::fma(s3, t265, c3 * t303),
-                                                    ),
-                                                ),
-                                        ),
-                                ),
-                            ),
-                        ),
+                    k0_5 * qd2,
+                    t429,
+                    k0_5 * qd1
+                        * T::fma(c4, t81 + t82, T::fma(s4, t364 + t384, -t356 - t427)),
                 ),
             ),
         ),
     );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
     let c42 = T::fma(
-        qd5 * t106,
-        t8,
+        k0_5 * t488,
+        t87,
         T::fma(
-            qd3,
-            t217,
+            k0_5 * qd3,
+            t461,
             T::fma(
-                t384,
-                t35,
-                qd2
-                    * T::fma(
-                        c4,
-                        T::fma(t309, t9, t309 * t10),
-                        s4 * T::fma(-t10 - t9, t408, c5 * T::fma(t320, t9, t320 * t10)),
-                    ),
+                k0_5 * qd1,
+                t429,
+                T::fma(
+                    k0_5 * qd6,
+                    t334,
+                    k0_5 * qd2
+                        * T::fma(
+                            k2 * c4,
+                            T::fma(-t296, t12, t295 * t11),
+                            k2 * s4
+                                * T::fma(t112, t457, c5 * T::fma(-t240, t12, t238 * t11)),
+                        ),
+                ),
             ),
         ),
     );
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
     let c43 = T::fma(
-        qd2,
-        t217,
+        k0_5 * qd6,
+        t470,
         T::fma(
-            qd6,
-            t268,
+            k0_5 * qd5,
+            t505,
             T::fma(
-                qd5,
-                t289,
-                T::fma(
-                    qd3,
-                    T::fma(c4, t285, s4 * T::fma(c5, t312, -t365 + t75 + t201)),
-                    qd1 * t404,
-                ),
+                k0_5 * qd3,
+                T::fma(c4, t184 + t81 + t82 - t131 - t351, t370),
+                T::fma(k0_5 * qd2, t461, k0_5 * qd1 * t468),
             ),
         ),
     );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = T::fma(qd6, t176, qd5 * t171);
+    let c44 = T::fma(k0_5 * qd6, t444, k0_5 * qd5 * t495);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
     let c45 = T::fma(
-        t154,
-        t409,
+        k0_5 * qd6,
+        t477,
         T::fma(
-            t106,
-            t119,
-            T::fma(qd5, t279, T::fma(qd4, t171, T::fma(qd3, t289, qd1 * t288))),
+            k0_5 * qd3,
+            t505,
+            T::fma(
+                k0_5 * t488,
+                t66,
+                T::fma(
+                    k0_5 * qd1,
+                    t509,
+                    T::fma(
+                        k0_5 * qd5,
+                        T::fma(-k2, t60, T::fma(k2, t271, t201)),
+                        k0_5 * qd4 * t495,
+                    ),
+                ),
+            ),
         ),
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
     let c46 = T::fma(
-        qd5 * s5,
-        t154,
-        T::fma(qd4, t176, T::fma(qd3, t268, T::fma(qd1, t341, (t183 + t182) * t409))),
+        k0_5 * qd5,
+        t477,
+        T::fma(
+            k0_5 * qd4,
+            t444,
+            T::fma(
+                k0_5 * qd3,
+                t470,
+                T::fma(k0_5 * qd1, t508, T::fma(qd6 * s5, t123, k0_5 * qd2 * t334)),
+            ),
+        ),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = T::fma(
-        s4 * t349,
-        t186,
+        k0_5 * qd6,
+        t466,
         T::fma(
-            qd6,
-            t177,
+            k0_5 * qd4,
+            t511,
             T::fma(
-                qd4,
-                t290,
+                k0_5 * qd3,
+                t499,
                 T::fma(
-                    qd3,
-                    t392,
-                    qd1
+                    k0_5 * t367,
+                    t66,
+                    k0_5 * qd1
                         * T::fma(
                             c5,
-                            T::fma(c4, T::fma(s3, t250, p7), c5 * t152),
-                            T::fma(
-                                s5,
-                                T::fma(
-                                    c4,
-                                    T::fma(s3, t357, -t14 + t295),
-                                    -t37 + t48 + t102,
-                                ),
-                                c3
-                                    * T::fma(
-                                        s5,
-                                        T::fma(
-                                            c3,
-                                            t161,
-                                            T::fma(
-                                                s3,
-                                                p7 + t198,
-                                                T::fma(
-                                                    c4,
-                                                    T::fma(
-                                                        s3,
-                                                        T::fma(c6, t71 - p21, t209 - t210),
-                                                        c3
-                                                            * T::fma(
-                                                                t46,
-                                                                t1,
-                                                                T::fma(c6, T::fma(s4, t124, p5 + t83), -t295 - t181),
-                                                            ),
-                                                    ),
-                                                    p32 + t243,
-                                                ),
-                                            ),
-                                        ),
-                                        c5
-                                            * T::fma(
-                                                s3,
-                                                T::fma(
-                                                    c4,
-                                                    T::fma(
-                                                        s5,
-                                                        T::fma(-k4, p40, (-k4) * t36),
-                                                        T::fma(c6, T::fma(k4, t62, t84), p25 + t37),
-                                                    ),
-                                                    t14 - t295 + t156,
-                                                ),
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(
-                                                            c4,
-                                                            T::fma(c5, t47, T::fma(c6, -t240 + t80, t210)),
-                                                            t190 - p7,
-                                                        ),
-                                                        t210 + t184 + t254 + t235,
-                                                    ),
-                                                    t315 - t351 + t322,
-                                                ),
-                                            ),
-                                    ),
-                            ),
+                            T::fma(k2, t142, -t371 - t103 - t479),
+                            t390 - t193 - t476,
                         ),
                 ),
             ),
@@ -1725,189 +1406,151 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
     let c52 = T::fma(
-        t349,
-        t371,
+        k0_5 * qd6,
+        t401,
         T::fma(
-            qd4 * t107,
-            t8,
-            qd2
-                * T::fma(
-                    c2,
-                    T::fma(s3, t375, t349 * t34),
-                    s2 * T::fma(c3, t377, t349 * t242),
+            k0_5 * t433,
+            t403,
+            T::fma(
+                k0_5 * qd3,
+                t419,
+                T::fma(
+                    k0_5 * t367,
+                    t373,
+                    k0_5 * qd2
+                        * T::fma(
+                            -k2 * s2,
+                            T::fma(t261, t84, t254),
+                            k2 * c2 * T::fma(t260, t46, t253),
+                        ),
                 ),
+            ),
         ),
     );
     // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
     let c53 = T::fma(
-        qd6,
-        t178,
+        k0_5 * qd6,
+        t486,
         T::fma(
-            qd4,
-            t291,
+            k0_5 * qd4,
+            t501,
             T::fma(
-                qd3,
+                k0_5 * qd3,
                 T::fma(
-                    s5,
-                    t161,
-                    T::fma(
-                        c5,
-                        t210 + t184 + t254 + t235,
-                        c4
-                            * T::fma(
-                                c5,
-                                T::fma(t152, t0, p7 + t198),
-                                s5 * T::fma(c4, t113, -t14 + t295 + t133),
-                            ),
-                    ),
+                    c5,
+                    T::fma(-k2, t337, T::fma(k2, t339, t371 - t102 - t473)),
+                    t349 - t482,
                 ),
-                qd1 * t392,
+                T::fma(k0_5 * qd2, t419, k0_5 * qd1 * t499),
             ),
         ),
     );
     // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
     let c54 = T::fma(
-        t107,
-        t119,
-        T::fma(qd6, t164, T::fma(qd4, t172, T::fma(qd3, t291, qd1 * t290))),
+        k0_5 * qd6,
+        t478,
+        T::fma(
+            k0_5 * qd3,
+            t501,
+            T::fma(
+                k0_5 * t433,
+                t66,
+                T::fma(k0_5 * qd1, t511, k0_5 * qd4 * (t348 - t481)),
+            ),
+        ),
     );
     // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = qd6 * t165;
+    let c55 = k0_5 * qd6 * t451;
     // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
     let c56 = T::fma(
-        qd6,
-        t128,
-        T::fma(qd5, t165, T::fma(qd4, t164, T::fma(qd3, t178, qd1 * t177))),
+        k0_5 * qd4,
+        t478,
+        T::fma(
+            k0_5 * qd3,
+            t486,
+            T::fma(
+                k0_5 * qd2,
+                t401,
+                T::fma(k0_5 * qd1, t466, T::fma(k0_5 * qd6, t111, k0_5 * qd5 * t451)),
+            ),
+        ),
     );
     // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
     let c61 = T::fma(
-        t329,
-        t186,
+        k0_5 * qd5,
+        t512,
         T::fma(
-            qd5,
-            t179,
+            k0_5 * qd4,
+            t493,
             T::fma(
-                qd4,
-                t342,
+                k0_5 * qd3,
+                t489,
                 T::fma(
-                    qd3,
-                    t407,
-                    qd1
-                        * T::fma(
-                            c6,
-                            T::fma(
-                                s4,
-                                t206,
-                                T::fma(c5, T::fma(c4, t230, -t114 - t52), t32),
-                            ),
-                            T::fma(
-                                s6,
-                                T::fma(
-                                    s4,
-                                    t231,
-                                    T::fma(c5, T::fma(c4, t206, t87 - t62), t61 - t63),
-                                ),
-                                c3
-                                    * T::fma(
-                                        c6,
-                                        T::fma(
-                                            s5,
-                                            t229,
-                                            T::fma(
-                                                s3,
-                                                T::fma(
-                                                    s4,
-                                                    t240 - p21 - t66,
-                                                    T::fma(c4, T::fma(c5, t282, -p11), -t361),
-                                                ),
-                                                c3
-                                                    * T::fma(
-                                                        -k2 + t2,
-                                                        t32,
-                                                        T::fma(c4, T::fma(c5, t175, t39 + t53), t18 + t236),
-                                                    ),
-                                            ),
-                                        ),
-                                        s6
-                                            * T::fma(
-                                                s5,
-                                                t194,
-                                                T::fma(
-                                                    s3,
-                                                    T::fma(
-                                                        c5,
-                                                        T::fma(c4, t247, -t241),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(c4, T::fma(c5, t68 + t104, -t62), -p5 + t137),
-                                                            t350,
-                                                        ),
-                                                    ),
-                                                    c3
-                                                        * T::fma(
-                                                            c4,
-                                                            T::fma(c4, t91, T::fma(c5, t174, -t50)),
-                                                            t68 + t98 + t104 - t116 - t239,
-                                                        ),
-                                                ),
-                                            ),
-                                    ),
-                            ),
-                        ),
+                    k0_5 * qd2,
+                    t389,
+                    k0_5 * qd1
+                        * T::fma(c6, t114 + t119 + t202, t262 - t386 - t332 - t449),
                 ),
             ),
         ),
     );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
     let c62 = T::fma(
-        t329,
-        t35,
-        qd2
-            * T::fma(
-                c2,
-                T::fma(t307, t313, c3 * t333),
-                s2 * T::fma(t309, t352, s3 * t333),
+        k0_5 * qd5,
+        t491,
+        T::fma(
+            k0_5 * qd3,
+            t448,
+            T::fma(
+                k0_5 * qd1,
+                t389,
+                T::fma(
+                    k0_5 * qd4,
+                    t423,
+                    k0_5 * qd2
+                        * T::fma(-k2 * s2, t317 + t304, k2 * c2 * T::fma(c3, t315, t300)),
+                ),
             ),
+        ),
     );
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
     let c63 = T::fma(
-        qd5,
-        t180,
+        k0_5 * qd5,
+        t442,
         T::fma(
-            qd4,
-            t286,
+            k0_5 * qd4,
+            t492,
             T::fma(
-                qd3,
-                T::fma(
-                    c6,
-                    -t18 + t60 + t236,
-                    T::fma(
-                        s6,
-                        t116 + t98 - t239,
-                        c4
-                            * T::fma(
-                                t126,
-                                t33,
-                                T::fma(c5, T::fma(c6, t369, s6 * t170), t169),
-                            ),
-                    ),
-                ),
-                qd1 * t407,
+                k0_5 * qd3,
+                -t365 - t63 - t285 - t455,
+                T::fma(k0_5 * qd2, t448, k0_5 * qd1 * t489),
             ),
         ),
     );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
     let c64 = T::fma(
-        qd5,
-        t163,
+        k0_5 * qd5,
+        t484,
         T::fma(
-            qd4,
-            T::fma(c6, T::fma(k1 - t2, t32, -t122), s6 * (t61 + t89 - t63)),
-            T::fma(qd3, t286, qd1 * t342),
+            k0_5 * qd4,
+            t186 - t221 - t282,
+            T::fma(k0_5 * qd3, t492, T::fma(k0_5 * qd1, t493, k0_5 * qd2 * t423)),
         ),
     );
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = T::fma(qd5, t168, T::fma(qd4, t163, T::fma(qd3, t180, qd1 * t179)));
+    let c65 = T::fma(
+        k0_5 * qd4,
+        t484,
+        T::fma(
+            k0_5 * qd3,
+            t442,
+            T::fma(
+                k0_5 * qd2,
+                t491,
+                T::fma(k0_5 * qd1, t512, k0_5 * qd5 * (t189 - t222)),
+            ),
+        ),
+    );
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = k0;
     CoriolisMatrix {

@@ -81,1534 +81,978 @@ pub fn inverse_dynamics<T: crate::Real>(
     let pg7 = T::splat(pg.pg7);
     let g0 = T::splat(g0);
     let k0_5 = T::splat(0.5);
-    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let t0 = s4 * s6;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = s4 * c6;
-    let t4 = c4 * s5;
-    let t5 = c4 * c4;
-    let t6 = c5 * c5;
-    let t7 = k2 * t6;
-    let t8 = c3 * t6;
-    let t9 = s5 * s5;
-    let t10 = s2 * c3;
-    let t11 = s3 * s3;
-    let t12 = t1 - t11;
-    let t13 = c4 * c6;
-    let t14 = s3 * t6;
-    let t15 = p5 * s3;
-    let t16 = s4 * c5;
-    let t17 = c4 * s6;
-    let t18 = c2 * c3;
-    let t19 = s2 * s3;
-    let t20 = c2 * s3;
-    let t21 = t18 + t19;
-    let t22 = s4 * s4;
-    let t23 = p6 * c6;
-    let t24 = T::fma(k2, t1, -k2);
-    let t25 = -k2 * t1;
-    let t26 = k2 + t25;
-    let t27 = k1 - t1;
-    let t28 = -k1 + t1;
-    let t29 = k1 + t6;
-    let t30 = T::fma(t5, t29, -k2 + t6);
-    let t31 = k1 + t5;
-    let t32 = T::fma(t1, t31, -k1);
-    let t33 = -k2 * t6;
-    let t34 = -k2 + t33;
-    let t35 = T::fma(t5, t34, k4 + t33);
-    let t36 = T::fma(-k2, t5, -k2);
-    let t37 = T::fma(t1, t36, k2);
-    let t38 = k2 * p19 * s3;
-    let t39 = -k2 * p49 * c2;
-    let t40 = p1 * c2;
-    let t41 = -k1 - t6;
-    let t42 = k2 + t7;
-    let t43 = T::fma(p25, s5, p48);
-    let t44 = -k1 + t7;
-    let t45 = -t6 + t9;
-    let t46 = k1 - t5;
-    let t47 = -t6 * s6;
-    let t48 = -k1 + t5;
-    let t49 = k1 + t33;
-    let t50 = p5 * c6;
-    let t51 = p5 * s6;
-    let t52 = p5 * c3;
-    let t53 = T::fma(k2, t11, t25);
-    let t54 = s5 * c3;
-    let t55 = c6 * s3;
-    let t56 = c2 * qd1;
-    let t57 = s2 * p16;
-    let t58 = p14 * (-k2 + t7);
-    let t59 = c6 * t2;
-    let t60 = s6 * t2;
-    let t61 = t60 + t3;
-    let t62 = s3 * t54;
-    let t63 = c3 * t2;
-    let t64 = c6 * t54;
-    let t65 = s4 * t55;
-    let t66 = s6 * t54;
-    let t67 = s3 * t2;
-    let t68 = t59 - t0;
-    let t69 = s5 * t55;
-    let t70 = c4 * t54;
-    let t71 = c5 * t0;
-    let t72 = p6 * t61;
-    let t73 = T::fma(t27, t2, t62);
-    let t74 = t0 * t54;
-    let t75 = t54 + t67;
-    let t76 = T::fma(s6, t75, t65);
-    let t77 = s2 * t75;
-    let t78 = c2 * t75;
-    let t79 = T::fma(-c5, s6, c4 * t61);
-    let t80 = p21 * t68;
-    let t81 = p22 * t61;
-    let t82 = T::fma(-t44, t0, t59);
-    let t83 = k2 * p17 * t76;
-    let t84 = p16 * t68;
-    let t85 = p17 * t61;
-    let t86 = s6 * t58;
-    let t87 = s5 * s3;
-    let t88 = c5 * c3;
-    let t89 = s2 * p17;
-    let t90 = t2 * t54;
-    let t91 = p40 * t48;
-    let t92 = s3 * t88;
-    let t93 = c3 * t3;
-    let t94 = c4 * t87;
-    let t95 = t3 * t88;
-    let t96 = s6 * t87;
-    let t97 = c5 * t3;
-    let t98 = t97 + t17;
-    let t99 = p21 * t98;
-    let t100 = p15 * t98;
-    let t101 = k2 * t87;
-    let t102 = t94 - t88;
-    let t103 = s2 * t102;
-    let t104 = -k2 * t88;
-    let t105 = p22 * t98;
-    let t106 = -k2 * t87;
-    let t107 = p16 * t98;
-    let t108 = p17 * t98;
-    let t109 = p6 * t98;
-    let t110 = c5 * p13 * t46;
-    let t111 = p12 * t98;
-    let t112 = t0 * t88;
-    let t113 = t63 - t87;
-    let t114 = T::fma(s5, t113, t14);
-    let t115 = t0 * t87;
-    let t116 = c5 * t113;
-    let t117 = T::fma(s6, t113, t93);
-    let t118 = c2 * t113;
-    let t119 = t77 + t118;
-    let t120 = s2 * t113;
-    let t121 = c6 * t119;
-    let t122 = p41 * t113;
-    let t123 = s4 * s5;
-    let t124 = s6 * p17;
-    let t125 = c2 * qd2;
-    let t126 = s2 * p18;
-    let t127 = p22 * t76;
-    let t128 = p33 * t113;
-    let t129 = t22 * t88;
-    let t130 = p18 * t123;
-    let t131 = p7 * t123;
-    let t132 = T::fma(p7, s3, T::fma(p25, c3, p32 + t126));
-    let t133 = s5 * t132;
-    let t134 = c6 * p12 * (k1 - t6);
-    let t135 = k2 * t63;
-    let t136 = t13 - t71;
-    let t137 = t71 - t13;
-    let t138 = p11 * t136;
-    let t139 = T::fma(-k2, t62, t24 * t2);
-    let t140 = -k2 * t63;
-    let t141 = -k4 * t63;
-    let t142 = t55 * t123;
-    let t143 = T::fma(k2, t71, t41 * t13);
-    let t144 = p21 * t136;
-    let t145 = p17 * t136;
-    let t146 = p16 * t136;
-    let t147 = p22 * t136;
-    let t148 = p6 * t137;
-    let t149 = p12 * t137;
-    let t150 = t101 + t140;
-    let t151 = T::fma(k4, t87, t141);
-    let t152 = t87 - t63;
-    let t153 = s6 * t152;
-    let t154 = c2 * t152;
-    let t155 = s2 * t152;
-    let t156 = t155 + t78;
-    let t157 = s6 * t156;
-    let t158 = c6 * t156;
-    let t159 = T::fma(c4, t87 + t140, t88);
-    let t160 = T::fma(s2, t130 + t107 + t145 - p45, (-p46) * c2);
-    let t161 = T::fma(s4, t43, T::fma(p43, c4, t99 - p44 + t147));
-    let t162 = p13 * t152;
-    let t163 = T::fma(p17, t137, T::fma(-p38, t123, -t107));
-    let t164 = c5 * s3;
-    let t165 = s4 * c3;
-    let t166 = c6 * p16;
-    let t167 = p14 * t137;
-    let t168 = s2 * p20;
-    let t169 = t3 * t21;
-    let t170 = p40 * t113;
-    let t171 = s6 * t164;
-    let t172 = -k2 * t164;
-    let t173 = t164 + t70;
-    let t174 = p41 * t173;
-    let t175 = -k2 * t60;
-    let t176 = T::fma(c5, t173, -s3);
-    let t177 = c2 * t173;
-    let t178 = p12 * T::fma(c6, t176, -t74);
-    let t179 = p13 * t173;
-    let t180 = p11 * t173;
-    let t181 = T::fma(c6, t114, -t74);
-    let t182 = T::fma(s6, t119, t169);
-    let t183 = -t3 - t60;
-    let t184 = k2 * t170;
-    let t185 = s5 * (t166 - t124);
-    let t186 = T::fma(-p38, c5, t185);
-    let t187 = T::fma(k2, t174, (-k2) * t128);
-    let t188 = T::fma(c2, p45 - t130 - t107 - t145, (-p46) * s2);
-    let t189 = s5 * c5;
-    let t190 = t0 * c3;
-    let t191 = s6 * p11;
-    let t192 = p6 * t136;
-    let t193 = t3 * t41;
-    let t194 = t4 * p18;
-    let t195 = s6 * t189;
-    let t196 = c6 * t189;
-    let t197 = k2 * t59;
-    let t198 = t0 - t59;
-    let t199 = p5 * t198;
-    let t200 = k2 * t70;
-    let t201 = -k2 * t70;
-    let t202 = T::fma(-k4, t59, t42 * t0);
-    let t203 = k4 * t70;
-    let t204 = T::fma(c6, t152, t190);
-    let t205 = p14 * T::fma(k2, t190, c6 * t150);
-    let t206 = -t70 + t172;
-    let t207 = T::fma(c5, t206, s3);
-    let t208 = T::fma(k2, t164, t200);
-    let t209 = T::fma(c5, t208, -s3);
-    let t210 = T::fma(c4, -t164 + t201, t54);
-    let t211 = c6 * t210;
-    let t212 = t172 + t201;
-    let t213 = T::fma(c5, t212, s3);
-    let t214 = s6 * t210;
-    let t215 = -t70 - t164;
-    let t216 = T::fma(c5, t215, s3);
-    let t217 = c2 * t215;
-    let t218 = s2 * t215;
-    let t219 = T::fma(k4, t164, t203);
-    let t220 = t194 + t84 - t85;
-    let t221 = t164 + t203;
-    let t222 = p15 * t215;
-    let t223 = T::fma(-p38, t4, t85 - t84);
-    let t224 = t193 + t175;
-    let t225 = T::fma(c3, t224, t96);
-    let t226 = T::fma(c2, t102, t218);
-    let t227 = p18 * t226;
-    let t228 = T::fma(-p17, t183, -t194 - t84);
-    let t229 = t56 * t220;
-    let t230 = T::fma(k2, t167, -t111);
-    let t231 = c6 * p15;
-    let t232 = c4 * s3;
-    let t233 = s5 * p7;
-    let t234 = s4 * p18;
-    let t235 = t0 * t21;
-    let t236 = p14 * t98;
-    let t237 = p40 * t173;
-    let t238 = t21 * qd2 * t163;
-    let t239 = -t97 - t17;
-    let t240 = k2 * t97;
-    let t241 = T::fma(t29, t17, t240);
-    let t242 = p5 * t239;
-    let t243 = T::fma(k2, t17, t240);
-    let t244 = k2 * t236;
-    let t245 = t154 - t77;
-    let t246 = T::fma(k2, t237, t162);
-    let t247 = p14 * T::fma(c4, t241, t47);
-    let t248 = T::fma(-k2, t231, T::fma(k2, t191, k2 * p40));
-    let t249 = s5 * t248;
-    let t250 = t191 - t231;
-    let t251 = T::fma(s5, t250, p37 * c5);
-    let t252 = T::fma(c5, t250, (-p37) * s5);
-    let t253 = t231 - t191;
-    let t254 = t252 * qd4;
-    let t255 = t253 * qd6;
-    let t256 = t252 * qd6;
-    let t257 = s6 * p15;
-    let t258 = s5 * p33;
-    let t259 = t54 * t239;
-    let t260 = t56 * t228;
-    let t261 = t257 - p41;
-    let t262 = -t54 - t67;
-    let t263 = s2 * t262;
-    let t264 = c2 * t262;
-    let t265 = T::fma(k2, t67, k2 * t54);
-    let t266 = s6 * t262;
-    let t267 = t88 - t94;
-    let t268 = s2 * t267;
-    let t269 = c2 * t267;
-    let t270 = -k2 * t94;
-    let t271 = k2 * t94;
-    let t272 = T::fma(c4, -t88 + t271, -t87);
-    let t273 = p41 * t267;
-    let t274 = p25 * t267;
-    let t275 = k2 * p18 * t267;
-    let t276 = t120 + t264;
-    let t277 = t263 + t154;
-    let t278 = t146 - t108;
-    let t279 = p12 * (t153 - t93);
-    let t280 = t108 - t146;
-    let t281 = T::fma(s2, t173, t269);
-    let t282 = t56 * t278;
-    let t283 = t268 + t217;
-    let t284 = T::fma(p18, t276, T::fma(t281, t124, t226 * t166));
-    let t285 = T::fma(p18, t277, T::fma(t283, t124, (t103 + t177) * t166));
-    let t286 = T::fma(t276, t124, T::fma(t156, t166, t227));
-    let t287 = qd5 * t285;
-    let t288 = qd3 * t285;
-    let t289 = qd5 * t286;
-    let t290 = k0_5 * qd2 * t285;
-    let t291 = T::fma(-p17, t239, -t146);
-    let t292 = T::fma(p17, t121 - t235, p16 * T::fma(-s6, t277, t169));
-    let t293 = qd3 * t292;
-    let t294 = qd2 * t292;
-    let t295 = c4 * c3;
-    let t296 = c6 * c5;
-    let t297 = s6 * p6;
-    let t298 = t0 * s3;
-    let t299 = s4 * p33;
-    let t300 = t2 * t87;
-    let t301 = t3 * t54;
-    let t302 = t56 * t291;
-    let t303 = t64 - t298;
-    let t304 = T::fma(c6, t75, -t298);
-    let t305 = T::fma(-k2, t300, c3 * t30);
-    let t306 = T::fma(c3, t305, k1 - t6);
-    let t307 = T::fma(k4, t300, c3 * t35);
-    let t308 = T::fma(c3, t307, -k2 + t7);
-    let t309 = T::fma(c5, t303, c4 * t181);
-    let t310 = T::fma(p37, t4, T::fma(p15, t68, T::fma(p11, t183, -t144 + t105)));
-    let t311 = qd6 * t310;
-    let t312 = qd3 * t310;
-    let t313 = T::fma(k2, t69, c3 * t202);
-    let t314 = p12 * T::fma(t150, t190, c6 * t306);
-    let t315 = T::fma(s6, t207, -t301);
-    let t316 = T::fma(s5, t50 - t297, T::fma(p15, t136, T::fma(p11, t239, -t80 + t81)));
-    let t317 = qd6 * t316;
-    let t318 = T::fma(
-        s5,
-        T::fma(c6, T::fma(-p12, t136, t244), s6 * T::fma(-k2, t167, t111)),
-        T::fma(p15, t82, T::fma(p11, T::fma(t49, t3, -t60), -t144 + t105)),
+    let t1 = c4 * c5;
+    let t2 = c4 * s5;
+    let t3 = s2 * c3;
+    let t4 = k2 * p19;
+    let t5 = k2 * p21;
+    let t6 = k2 * p22;
+    let t7 = k2 * p25;
+    let t8 = k2 * p41;
+    let t9 = p7 * c3;
+    let t10 = p5 * s3;
+    let t11 = s4 * c5;
+    let t12 = c2 * c3;
+    let t13 = s2 * s3;
+    let t14 = c2 * s3;
+    let t15 = t12 + t13;
+    let t16 = k2 * p22 * s5;
+    let t17 = p5 * c6;
+    let t18 = -k2 * p42;
+    let t19 = p5 * s4;
+    let t20 = -k2 * p21;
+    let t21 = -k2 * p25;
+    let t22 = k2 * p23 * s6;
+    let t23 = k2 * p24 * c6;
+    let t24 = t22 + t23;
+    let t25 = s4 * t24;
+    let t26 = T::fma(-k2 * p49, s2, T::fma(p1, c2, p3));
+    let t27 = p5 * s6;
+    let t28 = -p21 * c3;
+    let t29 = p7 * s3;
+    let t30 = -k2 * p41;
+    let t31 = k2 * p22 * s6;
+    let t32 = -k2 * p21 * c6;
+    let t33 = T::fma(-p21, c5, p15);
+    let t34 = T::fma(-p22, c5, p11);
+    let t35 = T::fma(c6, t34, s6 * t33);
+    let t36 = p5 * c3;
+    let t37 = c4 * c3;
+    let t38 = s5 * s3;
+    let t39 = c6 * p15;
+    let t40 = c2 * qd1;
+    let t41 = c4 * t38;
+    let t42 = s5 * t37;
+    let t43 = s5 * t39;
+    let t44 = p25 + t43;
+    let t45 = c3 * t44;
+    let t46 = k2 * t27;
+    let t47 = -k2 * t27;
+    let t48 = s5 * c3;
+    let t49 = s6 * p15;
+    let t50 = s4 * qd2;
+    let t51 = s2 * p16;
+    let t52 = T::fma(s4, c6, s6 * t1);
+    let t53 = k2 * t17;
+    let t54 = -k2 * t49;
+    let t55 = -k2 * t17;
+    let t56 = t8 + t54;
+    let t57 = p23 + t10 + t51;
+    let t58 = p41 - t49;
+    let t59 = s5 * t58;
+    let t60 = c5 * t58;
+    let t61 = k2 * t49;
+    let t62 = t49 - p41;
+    let t63 = s5 * t62;
+    let t64 = s4 * s5;
+    let t65 = c5 * p11;
+    let t66 = s6 * p6;
+    let t67 = c6 * p12;
+    let t68 = s5 * s5 * t49;
+    let t69 = k2 * t65;
+    let t70 = -k2 * t66;
+    let t71 = -k2 * t67;
+    let t72 = -k4 * t65;
+    let t73 = -k2 * t65;
+    let t74 = k2 * t66;
+    let t75 = s6 * (t69 - p22);
+    let t76 = p22 - t65;
+    let t77 = t65 - p22;
+    let t78 = T::fma(p33, s4, T::fma(p25, c4, t66));
+    let t79 = t17 - t66;
+    let t80 = t55 + t74;
+    let t81 = c4 * s3;
+    let t82 = s6 * p11;
+    let t83 = s5 * p18;
+    let t84 = c6 * p6;
+    let t85 = c5 * p15;
+    let t86 = k2 * t85;
+    let t87 = -k2 * t82;
+    let t88 = T::fma(-k2, p40, t87);
+    let t89 = s5 * t88;
+    let t90 = -k2 * t19;
+    let t91 = k2 * t82;
+    let t92 = -k2 * t85;
+    let t93 = T::fma(k2, p40, t91);
+    let t94 = s5 * t93;
+    let t95 = -k2 * c4 * t83;
+    let t96 = p21 - t85;
+    let t97 = p48 - t82;
+    let t98 = p38 * (t14 - t3);
+    let t99 = k2 * t84;
+    let t100 = t85 - p21;
+    let t101 = s6 * t100;
+    let t102 = t84 + t27;
+    let t103 = c5 * t88;
+    let t104 = c5 * t93;
+    let t105 = -k2 * t84;
+    let t106 = t39 - t82;
+    let t107 = s5 * t106;
+    let t108 = t46 + t99;
+    let t109 = t82 - t39;
+    let t110 = qd6 * t106;
+    let t111 = T::fma(c3, t96, p23 + t10 + t51);
+    let t112 = s6 * p12;
+    let t113 = c6 * p11;
+    let t114 = s5 * p7;
+    let t115 = c5 * p18;
+    let t116 = s4 * c3;
+    let t117 = s2 * p17;
+    let t118 = c2 * qd2;
+    let t119 = c4 * p22;
+    let t120 = k2 * t114;
+    let t121 = k2 * t112;
+    let t122 = k2 * t113;
+    let t123 = -k2 * t114;
+    let t124 = t113 + t49;
+    let t125 = T::fma(-k2, t113, t8 + t54);
+    let t126 = T::fma(s5, t125, t18);
+    let t127 = T::fma(-p7, s4, t113 + t49 - p41);
+    let t128 = t113 + t49 - p41;
+    let t129 = -t51 - t10 + t28 - p23;
+    let t130 = s6 * t129;
+    let t131 = c6 * t129;
+    let t132 = t61 + t122 + t30;
+    let t133 = T::fma(s5, t132, k2 * p42);
+    let t134 = T::fma(s6, t119, T::fma(s4, t62, -p7));
+    let t135 = s5 * t124 * qd6;
+    let t136 = s6 * p14;
+    let t137 = c6 * p16;
+    let t138 = s5 * p11;
+    let t139 = c5 * p33;
+    let t140 = s4 * p6;
+    let t141 = s2 * p18;
+    let t142 = s3 * p22;
+    let t143 = -k2 * t136;
+    let t144 = k4 * t136;
+    let t145 = k2 * t136;
+    let t146 = -k2 * t138;
+    let t147 = T::fma(p25, c3, p32 + t141 + t29);
+    let t148 = T::fma(p21, s3, -t36);
+    let t149 = s6 * t148;
+    let t150 = k2 * t138;
+    let t151 = t67 + t143;
+    let t152 = c5 * t151;
+    let t153 = c6 * t151;
+    let t154 = t153 - p34;
+    let t155 = t144 + t71;
+    let t156 = t145 - t67;
+    let t157 = c5 * t156;
+    let t158 = T::fma(k2, t140, t67 + t143);
+    let t159 = c6 * t156;
+    let t160 = p34 + t159;
+    let t161 = s5 * t151;
+    let t162 = t159 - p35;
+    let t163 = p36 + t159;
+    let t164 = s5 * t156;
+    let t165 = -s6 * t151;
+    let t166 = T::fma(-k4, t136, k2 * t67);
+    let t167 = -s6 * t156;
+    let t168 = T::fma(c3, t97, s5 * (p32 + t45 + t141 + t29));
+    let t169 = T::fma(s5, t155, t86 + t20);
+    let t170 = p21 + t92 + t161;
+    let t171 = p21 + t161 - t85;
+    let t172 = c6 * t171;
+    let t173 = t86 + t164 - p21;
+    let t174 = s6 * p17;
+    let t175 = c6 * p14;
+    let t176 = s5 * p15;
+    let t177 = c5 * c3;
+    let t178 = s3 * p6;
+    let t179 = k4 * t175;
+    let t180 = -k2 * t176;
+    let t181 = k2 * t175;
+    let t182 = -k2 * t175;
+    let t183 = T::fma(-k4, t175, (-k2) * t112);
+    let t184 = T::fma(-k2, p33, c6 * t183);
+    let t185 = t121 + t179;
+    let t186 = s5 * t185;
+    let t187 = t112 + t181;
+    let t188 = s5 * t187;
+    let t189 = -t117 - t178 - p24;
+    let t190 = -t112 + t182;
+    let t191 = s5 * t190;
+    let t192 = -p22 + t191;
+    let t193 = T::fma(c3, t192, -t117 - t178 - p24);
+    let t194 = c5 * t190;
+    let t195 = T::fma(c6, t185, k2 * p33);
+    let t196 = c5 * t187;
+    let t197 = c6 * t190;
+    let t198 = c6 * t187;
+    let t199 = t6 + t186 + t73;
+    let t200 = p22 + t188 - t65;
+    let t201 = t188 - t65;
+    let t202 = T::fma(c3, t77, -t117 - t178 - p24);
+    let t203 = t65 - p22 + t191;
+    let t204 = t65 + t191;
+    let t205 = c6 * (t69 - p22 + t191);
+    let t206 = t112 - t19 + t181;
+    let t207 = T::fma(s4, t66, T::fma(c6, t206, p33));
+    let t208 = T::fma(-p37, t48, T::fma(c6, t111, s6 * t202));
+    let t209 = T::fma(-k2, t137, k2 * t174);
+    let t210 = t174 - t137;
+    let t211 = s5 * t210;
+    let t212 = t137 - t174;
+    let t213 = s5 * t212;
+    let t214 = c4 * t210;
+    let t215 = c2 * t212;
+    let t216 = T::fma(k2, t176, t152);
+    let t217 = c6 * t216;
+    let t218 = t157 + t180;
+    let t219 = c6 * t218;
+    let t220 = c6 * T::fma(c5, t155, t180);
+    let t221 = -s6 * t218;
+    let t222 = T::fma(c5, t210, -t83);
+    let t223 = s4 * t222;
+    let t224 = c4 * t222;
+    let t225 = s3 * t222;
+    let t226 = c3 * t222;
+    let t227 = T::fma(c5, t212, t83);
+    let t228 = T::fma(t212, t14, t210 * t3);
+    let t229 = T::fma(s5, t98, c5 * t228);
+    let t230 = T::fma(c5, t98, (-s5) * t228);
+    let t231 = t50 * t230;
+    let t232 = T::fma(k2, t115, T::fma(s5, t209, k2 * p20));
+    let t233 = T::fma(c5, t183, t146);
+    let t234 = t194 - t138;
+    let t235 = c6 * t234;
+    let t236 = p20 + t115 + t211;
+    let t237 = t213 - t115 - p20;
+    let t238 = t115 + t211;
+    let t239 = t213 - t115;
+    let t240 = t138 + t196;
+    let t241 = c6 * t240;
+    let t242 = c6 * (t196 + t150);
+    let t243 = T::fma(-k2, t139, T::fma(s5, t56, T::fma(c6, t233, t18)));
+    let t244 = t235 + t59 - t139;
+    let t245 = t167 + t198;
+    let t246 = qd5 * t245;
+    let t247 = T::fma(c6, t146 + t194, (-s6) * t216);
+    let t248 = t221 + t242;
+    let t249 = c5 * t248;
+    let t250 = qd4 * (t165 + t197 + t249);
+    let t251 = T::fma(t239, t81, t226);
+    let t252 = T::fma(t238, t37, t225);
+    let t253 = T::fma(c2, t251, s2 * t252);
+    let t254 = T::fma(-s2, t251, c2 * t252);
+    let t255 = qd2 * t254;
+    let t256 = T::fma(-t239, t14, (-t238) * t3);
+    let t257 = t50 * t256;
+    let t258 = T::fma(c6, t85 + t164, (-s6) * t204);
+    let t259 = qd5 * t258;
+    let t260 = qd4 * t258;
+    let t261 = T::fma(
+        c4,
+        T::fma(c6, t85 + t164 - p21, (-s6) * t203),
+        s4 * T::fma(c5, T::fma(c6, p22 + t73 + t188, (-s6) * t173), t113 + t49),
     );
-    let t319 = qd4 * t318;
-    let t320 = qd3 * t318;
-    let t321 = T::fma(c6, t262, t298);
-    let t322 = k2 * p16 * t321;
-    let t323 = p21 * t321;
-    let t324 = p14 * T::fma(t151, t93, s6 * t308);
-    let t325 = T::fma(
-        c3,
-        T::fma(p5, t136, -t109),
+    let t262 = qd4 * t261;
+    let t263 = qd3 * t261;
+    let t264 = T::fma(
+        s3,
         T::fma(
-            s3,
-            -t144 + t105,
-            T::fma(p15, t304, T::fma(p11, -t65 + t266, (-p37) * t267)),
+            c4,
+            T::fma(-s6, t200, t172),
+            s4 * T::fma(c5, T::fma(-s6, t170, t205), -t49 - t113),
         ),
-    );
-    let t326 = qd1 * t325;
-    let t327 = c5 * p33;
-    let t328 = s6 * p12;
-    let t329 = c6 * p14;
-    let t330 = s3 * t63;
-    let t331 = c3 * p21;
-    let t332 = s4 * p34;
-    let t333 = c4 * p25;
-    let t334 = s5 * p11;
-    let t335 = T::fma(-k2, t327, (-k2) * p42);
-    let t336 = T::fma(c4, t335, t332);
-    let t337 = c4 * t336;
-    let t338 = k2 * t327;
-    let t339 = T::fma(-k2, t329, -t328);
-    let t340 = T::fma(s5, t339, p11 * c5);
-    let t341 = p23 + t15 + t331 + t57;
-    let t342 = T::fma(k2, t331, T::fma(k2, t57, k2 * p23));
-    let t343 = -k4 * t330;
-    let t344 = p40 * T::fma(s5, t37, t343);
-    let t345 = t183 * t341;
-    let t346 = T::fma(c5, t261, T::fma(c6, t340, -t258));
-    let t347 = T::fma(-s5, t261, T::fma(c6, T::fma(c5, t339, -t334), -t327));
-    let t348 = t347 * qd5;
-    let t349 = c5 * t54;
-    let t350 = s6 * p14;
-    let t351 = c6 * p12;
-    let t352 = c3 * p22;
-    let t353 = s4 * p43;
-    let t354 = c4 * p34;
-    let t355 = s5 * p13;
-    let t356 = T::fma(-k2 * p42, s4, -t354);
-    let t357 = T::fma(k2, t353, k2 * p27);
-    let t358 = s3 * t357;
-    let t359 = T::fma(k2, t350, -t351);
-    let t360 = T::fma(k2, t352, T::fma(k2, t89, k2 * p24));
-    let t361 = T::fma(c6, T::fma(s5, t359, p15 * c5), (-s6) * t340);
-    let t362 = qd5 * t361;
-    let t363 = qd4 * t361;
-    let t364 = T::fma(c6, T::fma(k2, t329, t328), (-s6) * t359) * qd5;
-    let t365 = s6 * p22;
-    let t366 = c5 * p13;
-    let t367 = s4 * p37;
-    let t368 = c4 * t62;
-    let t369 = s5 * p40;
-    let t370 = -t366 - p25;
-    let t371 = T::fma(-k2 * p40, t6, T::fma(s5, t370, -p48));
-    let t372 = t23 + t367 + t51;
-    let t373 = -t19 - t18;
-    let t374 = -k2 * t368;
-    let t375 = p13 * T::fma(c5, t32, t374);
-    let t376 = t373 * t163;
-    let t377 = T::fma(p17, T::fma(t373, t0, t121), p16 * t182);
-    let t378 = qd6 * t377;
-    let t379 = qd2 * t377;
-    let t380 = qd4 * t376;
-    let t381 = T::fma(
-        t21,
-        t130,
-        T::fma(p17, T::fma(t373, t71, t21 * t13), p16 * T::fma(c5, t169, t21 * t17)),
-    );
-    let t382 = qd3 * t381;
-    let t383 = qd2 * t381;
-    let t384 = qd2 * t376;
-    let t385 = T::fma(s5, t372, T::fma(p22, t198, T::fma(-p21, t61, t138 + t100)));
-    let t386 = T::fma(p17, T::fma(c6, t245, t235), p16 * T::fma(t373, t3, s6 * t245));
-    let t387 = qd2 * t386;
-    let t388 = c5 * t87;
-    let t389 = s6 * p16;
-    let t390 = s5 * p41;
-    let t391 = p14 * T::fma(s6, t216, -t301);
-    let t392 = t10 - t20;
-    let t393 = t20 - t10;
-    let t394 = -k2 * t390;
-    let t395 = t392 * qd4;
-    let t396 = t392 * qd2;
-    let t397 = t0 * t393;
-    let t398 = k2 * t388;
-    let t399 = t393 * t3;
-    let t400 = t3 * t392;
-    let t401 = T::fma(t392, t0, t158);
-    let t402 = T::fma(p17, t401, p16 * (t157 + t399));
-    let t403 = T::fma(
-        p17,
-        T::fma(c5, t400, t392 * t17),
-        p16 * T::fma(t393, t13, t392 * t71),
-    );
-    let t404 = qd6 * t403;
-    let t405 = qd2 * t403;
-    let t406 = s4 * t186 * t395;
-    let t407 = t392 * t163;
-    let t408 = t395 * t223;
-    let t409 = T::fma(c5 * t393, t234, T::fma(p17 * s5, t397, p16 * s5 * t400));
-    let t410 = qd5 * t409;
-    let t411 = qd2 * t409;
-    let t412 = s4 * t396 * t186;
-    let t413 = t395 * t280;
-    let t414 = t396 * t280;
-    let t415 = T::fma(
-        p18,
-        t283,
-        T::fma(
-            p17,
-            t182,
-            T::fma(p16, T::fma(c6, t277, t235), T::fma(p20, t392, p19 * t21)),
-        ),
-    );
-    let t416 = T::fma(-k2, t388, t44 * t295);
-    let t417 = T::fma(t45, t295, t398);
-    let t418 = T::fma(k2, p42, t338 + t394);
-    let t419 = s4 * t418;
-    let t420 = t390 - t327;
-    let t421 = T::fma(
-        p17,
-        T::fma(s6, t276, t400),
-        T::fma(p16, t401, T::fma(p20, t373, T::fma(p19, t392, t227))),
-    );
-    let t422 = qd3 * t421;
-    let t423 = T::fma(
-        c6,
-        T::fma(
-            p14,
-            T::fma(
+        c3
+            * T::fma(
                 c5,
-                T::fma(-k2, t74, (-k2) * t55),
-                c4 * T::fma(k2, t64, (-s3) * t202),
-            ),
-            p12 * T::fma(c5, T::fma(-s3, s6, t301), c4 * T::fma(-s3, t224, t66)),
-        ),
-        T::fma(
-            T::fma(k2 * p40, t267, p13 * t75),
-            t16,
-            T::fma(
-                c3,
-                t161,
+                T::fma(c6, t67 + t143 + t140, (-s6) * t206),
                 T::fma(
-                    s3,
-                    t131 - t242 - t148 - t337 - p50,
+                    c4,
                     T::fma(
-                        p41,
-                        T::fma(c4, t88 + t270, t87),
-                        T::fma(
-                            p15,
-                            T::fma(s6, t272, T::fma(c5, t104 + t271, c3) * t3),
-                            T::fma(
-                                p11,
-                                T::fma(
-                                    c6,
-                                    t272,
-                                    T::fma(c5, T::fma(k2, t88, t270), -c3) * t0,
-                                ),
-                                p33 * (t70 - t164),
-                            ),
-                        ),
+                        c4,
+                        T::fma(-s6, t233, t220),
+                        T::fma(s4, t167 + t198 + t249, t66 - t17),
                     ),
+                    t107,
                 ),
             ),
-        ),
     );
-    let t424 = s6 * c3;
-    let t425 = c6 * s5;
-    let t426 = c5 * p18;
-    let t427 = t424 + t142;
-    let t428 = T::fma(c2 * s5, t124 - t166, c2 * t426);
-    let t429 = t185 - t426;
-    let t430 = s4 * qd1 * t428;
-    let t431 = s4 * t429 * t56;
-    let t432 = p12 * T::fma(c5, t427, c4 * t225);
-    let t433 = T::fma(
-        qd6 * c2,
-        t278,
-        T::fma(
-            qd5 * s4,
-            t428,
-            T::fma(
-                qd4 * c2,
-                t220,
-                T::fma(
-                    qd2,
-                    t160,
-                    qd1
-                        * T::fma(
-                            s2,
-                            T::fma(k2 * p49, s2, -t40 - p3),
-                            c2
-                                * T::fma(
-                                    -p1,
-                                    s2,
-                                    T::fma(k2 * p20, c3, p28 + t38 + t39 + t322 + t83 + t275),
-                                ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t434 = -t15 - t331 - t57 - p23;
-    let t435 = s6 * p21;
-    let t436 = c6 * p11;
-    let t437 = c5 * p40;
-    let t438 = s3 * p6;
-    let t439 = t436 + t257;
-    let t440 = t436 + t257 - p41;
-    let t441 = s5 * t439 * qd6;
-    let t442 = T::fma(p18, t118 - t263, T::fma(t177 - t268, t124, (t217 - t103) * t166));
-    let t443 = qd2 * t442;
-    let t444 = p24 + t438 + t89 + t352;
-    let t445 = c6 * t444;
-    let t446 = -p24 - t438 - t89 - t352;
-    let t447 = t68 * t446;
-    let t448 = T::fma(
-        t98,
-        t446,
-        T::fma(t136, t341, T::fma(p15, t204, T::fma(p11, t117, (-p37) * t173))),
-    );
-    let t449 = T::fma(
-        T::fma(s6, t341, t445),
-        t123,
-        T::fma(t173, t231, T::fma(t215, t191, (-p37) * t113)),
-    );
-    let t450 = qd1 * t449;
-    let t451 = T::fma(c3, t100, T::fma(c3, t138, T::fma(t54, t367, t447 + t345)));
-    let t452 = qd1 * t451;
-    let t453 = T::fma(
-        c6,
-        T::fma(k2 * p14, T::fma(c6, t216, t74), p12 * T::fma(-s6, t176, -t301)),
-        T::fma(
-            s6,
-            T::fma(-k2, t391, -t178),
-            T::fma(
-                p15,
-                T::fma(-s6, t417, t95),
-                T::fma(p11, T::fma(c6, t416, -t112), t447 + t345),
-            ),
-        ),
-    );
-    let t454 = qd1 * t453;
-    let t455 = T::fma(
-        p15 * s5,
-        T::fma(-k4, t97, -t17),
-        T::fma(
-            T::fma(k4, t71, -t13),
-            t334,
-            T::fma(
-                t230,
-                t296,
-                T::fma(
-                    s4,
-                    T::fma(
-                        s5,
-                        T::fma(c6, T::fma(s5, T::fma(-k2, t350, t351), p21), -t365),
-                        T::fma(s5, T::fma(k4, t437, t355), c5 * t370),
-                    ),
-                    c4 * t420,
-                ),
-            ),
-        ),
-    );
-    let t456 = qd4 * t455;
-    let t457 = qd3 * t455;
-    let t458 = T::fma(c6, t434, s6 * t444);
-    let t459 = T::fma(c5, t132, T::fma(s5, t458, p36 * c3));
-    let t460 = T::fma(
-        c6,
-        -t180 + t279 + t205,
-        T::fma(s6, t222, T::fma(p33, t152, T::fma(s4, t459, t174))),
-    );
-    let t461 = T::fma(
-        c6,
-        T::fma(t208, t329, T::fma(t173, t328, (-p11) * t113)),
-        T::fma(t152, t257, T::fma(p33, t173, T::fma(s4, T::fma(c5, t458, -t133), t122))),
-    );
-    let t462 = T::fma(
-        p15,
-        T::fma(c6, T::fma(s5, T::fma(k4, t63, t106), k2 * t14), -t74),
-        T::fma(
-            p11,
-            T::fma(s6, T::fma(s5, t101 + t141, (-k2) * t14), -t301),
-            T::fma(
-                c6,
-                T::fma(
-                    k2 * p14,
-                    T::fma(s6, T::fma(-s5, t215, c5 * t152), -t95),
-                    p12 * T::fma(c6, T::fma(-s5, t173, t116), -t112),
-                ),
-                T::fma(
-                    c5,
-                    T::fma(k2 * p40, t215, T::fma(p13, t113, c4 * t132)),
-                    T::fma(s5, T::fma(-k2, t170, T::fma(c4, t458, -t179)), t420 * t165),
-                ),
-            ),
-        ),
-    );
-    let t463 = qd1 * t462;
-    let t464 = T::fma(
-        c6,
-        T::fma(p14, T::fma(-s6, t150, k2 * t93), T::fma(p12, t204, t222)),
-        T::fma(s6, t180 - t279 - t205, T::fma(-s6, t434, t445) * t123),
-    );
-    let t465 = qd1 * t464;
-    let t466 = c6 * c3;
-    let t467 = c5 * p41;
-    let t468 = s3 * p21;
-    let t469 = -t66 - t65;
-    let t470 = c5 * t469;
-    let t471 = -t258 - t467 - p43;
-    let t472 = c4 * t471;
-    let t473 = -s4 * t471;
-    let t474 = T::fma(c4, t315, t470);
-    let t475 = T::fma(-k2, t115, k2 * t466);
-    let t476 = p14 * T::fma(c5, t475, c4 * t313);
-    let t477 = qd4
-        * T::fma(
-            s5,
-            T::fma(T::fma(-k4, t350, k2 * t351), t296, t366 - t249),
-            c5 * T::fma(c5, t248, t355),
-        );
-    let t478 = T::fma(
-        c6,
-        t432 + t476,
-        T::fma(
-            t246,
-            t16,
-            T::fma(
-                c3,
-                p50 + t337 - t131 + t242 + t148,
-                T::fma(
-                    s3,
-                    t161,
-                    T::fma(
-                        p41,
-                        T::fma(c4, t164 + t200, -t54),
-                        T::fma(
-                            p15,
-                            T::fma(t213, t3, t214),
-                            T::fma(p11, T::fma(t209, t0, t211), p33 * (t88 + t94)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t479 = T::fma(
-        t230,
-        t425,
-        T::fma(
-            p15,
-            T::fma(t44, t3, t60),
-            T::fma(
-                p11,
-                T::fma(t49, t0, t59),
-                T::fma(s4, t371, T::fma(p22, t137, -t99 + t472)),
-            ),
-        ),
-    );
-    let t480 = T::fma(
-        T::fma(k2 * p14, t61, (-p12) * t68),
-        t425,
-        T::fma(
-            p15,
-            T::fma(t44, t13, -t71),
-            T::fma(p11, T::fma(t49, t17, -t97), T::fma(c4, t371, -t80 + t81 + t473)),
-        ),
-    );
-    let t481 = qd4 * t480;
-    let t482 = c6 * t6;
-    let t483 = c5 * t55;
-    let t484 = s3 * p22;
-    let t485 = c3 * p6;
-    let t486 = p12 * T::fma(c4, t143, t482);
-    let t487 = qd3
-        * T::fma(
-            s5,
-            T::fma(
-                k2 * p15,
-                T::fma(c4, t98, (-s4) * t198),
-                k2 * p11 * T::fma(c4, t136, (-s4) * t61),
-            ),
-            T::fma(
-                c6,
-                T::fma(
-                    k2 * p14,
-                    T::fma(c4, T::fma(-t29, t0, t197), (-s4) * t241),
-                    p12 * T::fma(c4, T::fma(k2, t60, -t193), (-s4) * t143),
-                ),
-                T::fma(
-                    s4,
-                    T::fma(
-                        k2,
-                        t233,
-                        T::fma(T::fma(-k4, t369, k2 * t366), t2, -t354 - t419),
-                    ),
-                    T::fma(c4, T::fma(c4, t418, -t332), T::fma(k2, t192, k2 * p5 * t98)),
-                ),
-            ),
-        );
-    let t488 = c6 * p17;
-    let t489 = s3 * p25;
-    let t490 = c3 * p14;
-    let t491 = T::fma(p7, c3, -t489);
-    let t492 = (t389 + t488) * t281;
-    let t493 = qd6 * t492;
-    let t494 = qd2 * t492;
-    let t495 = T::fma(-t226, t389, t281 * t488);
-    let t496 = qd5 * t495;
-    let t497 = qd2 * t495;
-    let t498 = T::fma(
-        t239,
-        t341,
-        T::fma(t136, t446, T::fma(p15, t93 - t153, p11 * T::fma(c6, t113, -t190))),
-    );
-    let t499 = T::fma(
-        c6,
-        T::fma(t243, t490, c3 * t149),
-        T::fma(T::fma(s5, t440, t327), t165, c4 * t459),
-    );
-    let t500 = qd1 * t499;
-    let t501 = T::fma(
-        c6,
-        T::fma(
-            p14,
-            T::fma(
-                c4,
-                T::fma(T::fma(-k4, t71, k4 * t13), t54, k2 * t483),
-                T::fma(-k2 * t0, t14, (-s5) * t475),
-            ),
-            p12 * T::fma(c4, T::fma(t243, t54, t171), T::fma(-s5, t427, t6 * t65)),
-        ),
+    let t265 = T::fma(
+        -t113 - t68,
+        t37,
         T::fma(
             s4,
+            T::fma(c6, T::fma(t156, t48, -t51 - t10 + t28 - p23), (-s6) * t193),
             T::fma(
                 c5,
-                t489 + t179 + t184,
-                s5
-                    * T::fma(
-                        -k2,
-                        t237,
-                        T::fma(c6, t52 - t468, T::fma(s6, t484 - t485, -t162)),
-                    ),
-            ),
-            T::fma(
-                p41,
-                T::fma(c4, t135 - t87, -t88),
-                T::fma(
-                    p15,
-                    T::fma(s6, t159, T::fma(c5, t150, (-s5) * t212) * t3),
-                    T::fma(
-                        p11,
-                        T::fma(c6, t159, T::fma(c5, t135 + t106, (-s5) * t208) * t0),
-                        T::fma(c3, T::fma(-p7, t16, k2 * t5 * t258), p33 * (t67 - t54)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t502 = qd1 * t501;
-    let t503 = T::fma(
-        c6,
-        T::fma(p14, T::fma(-k2, t298, c6 * t265), T::fma(p12, t76, (-p11) * t267)),
-        T::fma(
-            t102,
-            t257,
-            T::fma(
-                p33,
-                t75,
-                T::fma(
-                    s4,
-                    T::fma(
-                        c5,
-                        t491,
-                        T::fma(
-                            s5,
-                            T::fma(c6, -t52 + t468, s6 * (t485 - t484)),
-                            (-p36) * s3,
-                        ),
-                    ),
-                    t273,
-                ),
-            ),
-        ),
-    );
-    let t504 = qd1 * t503;
-    let t505 = T::fma(
-        qd6,
-        t449,
-        T::fma(
-            qd5,
-            t461,
-            T::fma(
-                qd4,
-                t462,
-                T::fma(
-                    qd3,
-                    t501,
-                    T::fma(
-                        s4 * t429,
-                        t125,
-                        qd1
-                            * T::fma(
-                                k2 * p15,
-                                T::fma(
-                                    c3,
-                                    T::fma(
-                                        c4,
-                                        T::fma(
-                                            c6,
-                                            T::fma(s5, T::fma(-k3, t164, -t70), t116),
-                                            -t112,
-                                        ),
-                                        T::fma(c6, t8, (-s5) * t303),
-                                    ),
-                                    c6 * t45,
-                                ),
-                                T::fma(
-                                    k2 * p11,
-                                    T::fma(
-                                        s6,
-                                        t6 - t9,
-                                        c3
-                                            * T::fma(
-                                                -s6,
-                                                t8,
-                                                T::fma(
-                                                    -s5,
-                                                    t469,
-                                                    c4 * T::fma(s6, T::fma(c5, t101 - t63, (-s5) * t206), -t95),
-                                                ),
-                                            ),
-                                    ),
-                                    T::fma(
-                                        t262,
-                                        T::fma(k2, t126, k2 * p32),
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                p40,
-                                                T::fma(k4, t368, c5 * t37),
-                                                p13 * T::fma(-k2, t330, (-s5) * t32),
-                                            ),
-                                            T::fma(
-                                                s5,
-                                                -t375 - t344,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(
-                                                        k2 * p25,
-                                                        t262,
-                                                        s4 * T::fma(k2, t122, (-k2 * p33) * t215),
-                                                    ),
-                                                    T::fma(
-                                                        s6,
-                                                        T::fma(k2 * p6, T::fma(-t27, t4, t92), t267 * t360),
-                                                        T::fma(
-                                                            c6,
-                                                            T::fma(
-                                                                p14,
-                                                                T::fma(
-                                                                    s6,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(
-                                                                            T::fma(k4, t5, k4),
-                                                                            t349,
-                                                                            T::fma(-k4, t9, k4 * t6) * t232,
-                                                                        ),
-                                                                        (-k4) * t189,
-                                                                    ),
-                                                                    t219 * t93,
-                                                                ),
-                                                                T::fma(
-                                                                    p12,
-                                                                    T::fma(
-                                                                        c6,
-                                                                        T::fma(
-                                                                            c3,
-                                                                            T::fma(t36, t349, T::fma(k2, t9, t33) * t232),
-                                                                            k2 * t189,
-                                                                        ),
-                                                                        t208 * t190,
-                                                                    ),
-                                                                    T::fma(p5, T::fma(-k2, t92, (-t24) * t4), t102 * t342),
-                                                                ),
-                                                            ),
-                                                            k2 * p7 * T::fma(t28, t2, -t62),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t506 = c6 * p21;
-    let t507 = c5 * t22 * t54;
-    let t508 = s3 * p48;
-    let t509 = c3 * p30;
-    let t510 = T::fma(-k2, t508, c3 * t356);
-    let t511 = c4 * t510;
-    let t512 = t365 - t506;
-    let t513 = T::fma(
-        k2 * c5,
-        t91,
-        T::fma(
-            k2 * p15,
-            T::fma(c4, t198, t296),
-            T::fma(k2 * p11, t79, T::fma(k2, t365, (-k2) * t506)),
-        ),
-    );
-    let t514 = T::fma(
-        p41 * s4,
-        T::fma(-k4, t70, -t164),
-        T::fma(
-            p15,
-            T::fma(t221, t0, c6 * T::fma(k2, t507, c4 * t213)),
-            T::fma(
-                p11,
-                T::fma(t221, t3, s6 * T::fma(-k2, t507, c4 * t209)),
-                T::fma(
-                    c6,
-                    T::fma(
-                        p14,
-                        T::fma(
-                            c4,
-                            T::fma(c3, T::fma(k4, t97, t42 * t17), (-k2 * c5) * t96),
-                            (-s4) * t313,
-                        ),
-                        p12 * T::fma(c4, T::fma(c3, t143, t55 * t189), (-s4) * t225),
-                    ),
-                    T::fma(
-                        t246,
-                        t2,
-                        T::fma(
-                            s3,
-                            T::fma(
-                                p22,
-                                t183,
-                                T::fma(-p33, t123, T::fma(c4, t43, -t353 + t80)),
-                            ),
-                            c3
-                                * T::fma(
-                                    t22 * c5,
-                                    T::fma(-k2, t369, t366),
-                                    T::fma(
-                                        c4,
-                                        T::fma(-s4, t335, t354 - t233),
-                                        T::fma(-s4, t336, t199 + t72),
-                                    ),
-                                ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t515 = qd1 * t514;
-    let t516 = T::fma(p17, t400 - t157, p16 * (t158 - t397));
-    let t517 = qd6 * t516;
-    let t518 = T::fma(c4, t512, T::fma(s4, t440, -p7));
-    let t519 = T::fma(
-        c6,
-        T::fma(k2 * p14, t68, p12 * t61),
-        T::fma(
-            c5,
-            T::fma(-p25, s4, p33 * c4),
-            T::fma(s5, T::fma(-s4, t512, c4 * t440), (-p36) * s4),
-        ),
-    );
-    let t520 = qd5 * t519;
-    let t521 = qd3 * t519;
-    let t522 = T::fma(s5, T::fma(t339, t3, t50 - t297 - t299 - t333), c5 * t518);
-    let t523 = qd5 * t522;
-    let t524 = T::fma(
-        c6,
-        t149 + t244,
-        T::fma(c5, t333 - t50 + t297 + t299, T::fma(s5, t518, p36 * c4)),
-    );
-    let t525 = T::fma(
-        c5,
-        T::fma(k2 * p40, t262, p13 * t267),
-        T::fma(
-            c6,
-            T::fma(
-                k2 * p14,
-                T::fma(s6, T::fma(c5, t102, c3), t142),
-                p12 * T::fma(c6, T::fma(c5, t267, -c3), t115),
-            ),
-            T::fma(
-                c3,
-                T::fma(p5, t68, -p35 - t72),
                 T::fma(
                     s3,
-                    -t80 + t81 + t473,
+                    t247,
                     T::fma(
-                        p15,
-                        T::fma(c6, T::fma(-t45, t232, k2 * t349), (-s3) * t71),
-                        T::fma(
-                            p11,
-                            T::fma(s6, T::fma(-k2, t349, (-t44) * t232), (-c5) * t65),
-                            c4 * T::fma(s5, t491, -t508),
-                        ),
+                        c4,
+                        T::fma(c3, T::fma(-s6, t171, t205), T::fma(-s6, t57, c6 * t189)),
+                        t106 * t116,
                     ),
                 ),
+                s3 * t245,
             ),
         ),
     );
-    let t526 = qd1 * t525;
-    let t527 = c6 * p22;
-    let t528 = c3 * p48;
-    let t529 = t528 + t133;
-    let t530 = c4 * (t435 + t527);
-    let t531 = T::fma(
-        c6,
-        T::fma(k2 * p14, t136, t111),
-        T::fma(
-            s6,
-            T::fma(-k2, t236, -t149),
-            T::fma(c5, t23 + t51, s5 * T::fma(s4, t253, t530)),
-        ),
+    let t266 = qd1 * t264;
+    let t267 = qd1 * t265;
+    let t268 = s4 * qd5;
+    let t269 = s6 * p16;
+    let t270 = c6 * p17;
+    let t271 = s5 * p13;
+    let t272 = c5 * p40;
+    let t273 = c3 * p6;
+    let t274 = T::fma(k2, t270, k2 * t269);
+    let t275 = s4 * t274;
+    let t276 = -t269 - t270;
+    let t277 = k2 * t272;
+    let t278 = t269 + t270;
+    let t279 = s4 * t278;
+    let t280 = s4 * t276;
+    let t281 = T::fma(s2, t274, t22 + t23);
+    let t282 = s2 * t278;
+    let t283 = t278 * t38;
+    let t284 = t11 * t276;
+    let t285 = t278 * t48;
+    let t286 = t11 * t278;
+    let t287 = s2 * (t4 + t275 + t95);
+    let t288 = T::fma(t278, t14, t276 * t3);
+    let t289 = T::fma(-k4, t272, T::fma(-k2, t271, T::fma(s6, t6 + t72, c6 * t169)));
+    let t290 = T::fma(c6, t170, t271 + t75 + t277);
+    let t291 = t271 + t75 + t277 + t172;
+    let t292 = T::fma(-k2, t272, T::fma(s6, p22 + t73, T::fma(c6, t173, -t271)));
+    let t293 = T::fma(t276, t1, s4 * t210);
+    let t294 = T::fma(t278, t1, s4 * t212);
+    let t295 = T::fma(s3, t294, t285);
+    let t296 = s2 * t295;
+    let t297 = c3 * t294;
+    let t298 = T::fma(c3, t293, t283);
+    let t299 = T::fma(c2, t295, s2 * t298);
+    let t300 = T::fma(c2, t297 - t283, s2 * T::fma(-s3, t293, t285));
+    let t301 = T::fma(c2, T::fma(t276, t38, t297), t296);
+    let t302 = T::fma(
+        c2,
+        T::fma(t212, t48, s3 * T::fma(t212, t1, t280)),
+        s2 * T::fma(t212, t38, c3 * T::fma(t210, t1, t279)),
     );
-    let t532 = qd5 * t531;
-    let t533 = qd3 * t531;
-    let t534 = T::fma(s5, T::fma(s4, t250, t530), c5 * t372);
-    let t535 = qd6 * t534;
-    let t536 = qd3 * t534;
-    let t537 = T::fma(
-        p15 * c3,
-        T::fma(-t45, t3, t60),
-        T::fma(
-            p11 * c3,
-            t82,
-            T::fma(
-                c6,
-                T::fma(k2 * t54, t167, p12 * t259),
-                T::fma(
-                    t239,
-                    p23 + t15 + t57,
-                    T::fma(
-                        t136,
-                        -p24 - t438 - t89,
-                        T::fma(
-                            c3,
-                            T::fma(
-                                p21,
-                                t239,
-                                T::fma(T::fma(-k2, t437, -t355), t16, t472 - t147),
-                            ),
-                            (-s4) * t529,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t538 = T::fma(
-        c5,
-        t179 + t184,
-        T::fma(
-            c6,
-            T::fma(k2, t391, t178),
-            T::fma(
-                t68,
-                t341,
-                T::fma(
-                    t61,
-                    t446,
-                    T::fma(
-                        p15,
-                        T::fma(c6, t417, t112),
-                        T::fma(
-                            p11,
-                            T::fma(s6, t416, t95),
-                            T::fma(t471, t165, T::fma(c4, t529, (-p35) * s3)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t539 = qd3
+    let t303 = qd6 * t300;
+    let t304 = qd2 * t300;
+    let t305 = qd3 * t301;
+    let t306 = qd6 * t302;
+    let t307 = qd2 * t301;
+    let t308 = t214 + t286;
+    let t309 = t40 * t308;
+    let t310 = T::fma(c4, t276, p45 + t223);
+    let t311 = T::fma(c2, t310, (-p46) * s2);
+    let t312 = p19 + t224 + t279;
+    let t313 = s3 * t312;
+    let t314 = c3 * t312;
+    let t315 = T::fma(-s2, t310, (-p46) * c2);
+    let t316 = t224 - t280;
+    let t317 = T::fma(c2, t280, c4 * T::fma(c5, t215, c2 * t83));
+    let t318 = qd1 * t317;
+    let t319 = t316 * t40;
+    let t320 = T::fma(c4, t288, s4 * t229);
+    let t321 = T::fma(-s4, t288, c4 * t229);
+    let t322 = T::fma(c4, t228, T::fma(t276, t14, c3 * t282) * t11);
+    let t323 = qd4 * t321;
+    let t324 = qd4 * t322;
+    let t325 = qd2 * t322;
+    let t326 = T::fma(c2, t284, c4 * t215);
+    let t327 = qd1 * t326;
+    let t328 = T::fma(T::fma(c4, t212, -t286), t14, (t214 - t284) * t3);
+    let t329 = qd6 * t328;
+    let t330 = qd2 * t328;
+    let t331 = T::fma(c3, t236, t313);
+    let t332 = T::fma(s3, t237, t314);
+    let t333 = T::fma(c2, t332, s2 * t331);
+    let t334 = T::fma(c2, T::fma(t239, t37, -t225), s2 * T::fma(-t238, t81, t226));
+    let t335 = qd5 * t334;
+    let t336 = qd2 * t334;
+    let t337 = t256 * t268;
+    let t338 = T::fma(c6, t57, T::fma(s6, t189, c3 * t291));
+    let t339 = s5 * p33;
+    let t340 = c5 * p13;
+    let t341 = c6 * p22;
+    let t342 = k2 * t339;
+    let t343 = -t339 - p43;
+    let t344 = T::fma(c6, t1, -t0);
+    let t345 = t7 + t340 + t89;
+    let t346 = T::fma(c3, t343, T::fma(c6, t193, t130));
+    let t347 = T::fma(c6, t201, t339 + t60);
+    let t348 = T::fma(c5, t62, T::fma(c6, t204, -t339));
+    let t349 = t340 + t217 + t89;
+    let t350 = t219 + t94 - t340;
+    let t351 = c5 * t350;
+    let t352 = p34 + t351 + t159;
+    let t353 = t7 + t340 + t217 + t89;
+    let t354 = T::fma(s4, t184, T::fma(c4, t349, t53 + t70));
+    let t355 = T::fma(c4, t154, T::fma(s4, t126, T::fma(c5, t354, t120)));
+    let t356 = T::fma(s4, t195, T::fma(c4, t350, t55 + t74));
+    let t357 = T::fma(c4, t160, T::fma(s4, t133, T::fma(c5, t356, t123)));
+    let t358 = T::fma(c4, t243, T::fma(s4, t352, -t27 - t84));
+    let t359 = T::fma(s5, t127, T::fma(c5, t207, T::fma(c4, t358, p50)));
+    let t360 = qd3
         * T::fma(
-            c6,
+            c4,
             T::fma(
-                k2 * p14,
-                T::fma(c4, T::fma(-k2, t71, t29 * t13), -t482),
-                p12 * T::fma(c4, T::fma(-t41, t17, t240), t47),
+                -s4,
+                t160,
+                T::fma(c4, t133, T::fma(c5, T::fma(c4, t195, (-s4) * t350), t46 + t99)),
             ),
-            T::fma(
-                s6,
-                T::fma(-k2, t247, -t486),
-                T::fma(
-                    s5,
+            (-s4) * t357,
+        );
+    let t361 = T::fma(c2, t298, -t296);
+    let t362 = qd2 * t361;
+    let t363 = T::fma(c2, T::fma(c3, t237, -t313), s2 * T::fma(-s3, t236, t314));
+    let t364 = t363 * qd3;
+    let t365 = T::fma(t128, t116, T::fma(s3, t349, c4 * t338));
+    let t366 = T::fma(
+        c3,
+        t347,
+        T::fma(
+            -t244,
+            t81,
+            s4
+                * T::fma(
+                    -s3,
+                    t163,
                     T::fma(
-                        k2 * p15,
-                        t79,
-                        T::fma(
-                            k2 * p11,
-                            T::fma(c4, t68, -t296),
-                            T::fma(k2, t527, k2 * t435),
-                        ),
+                        c5,
+                        T::fma(-p25, s3, t9),
+                        s5 * T::fma(c6, t148, s6 * (t273 - t142)),
                     ),
-                    T::fma(k2 * p6, t68, k2 * p5 * t61),
                 ),
+        ),
+    );
+    let t367 = qd1 * t366;
+    let t368 = T::fma(c4, t244, s4 * T::fma(c5, t219 + t94 - t340 - p25, (-s5) * t292));
+    let t369 = qd4 * t368;
+    let t370 = qd3 * t368;
+    let t371 = T::fma(s3, t162, T::fma(c4, t168, T::fma(s4, t346, c5 * t365)));
+    let t372 = T::fma(-s4, t168, T::fma(c4, t346, c5 * T::fma(t128, t37, (-s4) * t338)));
+    let t373 = c5 * p41;
+    let t374 = s4 * s3;
+    let t375 = s6 * p21;
+    let t376 = c6 * p23;
+    let t377 = c3 * p22;
+    let t378 = -k2 * t376;
+    let t379 = p24 + t178 + t117 + t377;
+    let t380 = -t117 - t178 - p24 - t377;
+    let t381 = T::fma(s6, t379, t131);
+    let t382 = T::fma(c6, t380, t130);
+    let t383 = T::fma(c3, t124, c5 * t382);
+    let t384 = T::fma(c4, t383, (-s4) * t208);
+    let t385 = qd1 * t384;
+    let t386 = T::fma(
+        -t49 - t113,
+        t38,
+        T::fma(
+            s4,
+            T::fma(c3, t106, c5 * T::fma(-s6, t380, t131)),
+            c4 * T::fma(-s6, t111, c6 * t202),
+        ),
+    );
+    let t387 = T::fma(c3, t163, T::fma(c5, t147, s5 * t381));
+    let t388 = T::fma(-t244, t116, c4 * t387);
+    let t389 = qd1 * t388;
+    let t390 = T::fma(
+        -k2,
+        p48,
+        T::fma(s5, T::fma(-k2, t43, t21), T::fma(c5, t289, t91)),
+    );
+    let t391 = T::fma(
+        k2,
+        t373,
+        T::fma(s6, t5 + t92, T::fma(c6, t199, T::fma(k2, p43, t342))),
+    );
+    let t392 = T::fma(s6, t96, T::fma(c6, t200, p43 + t373 + t339));
+    let t393 = T::fma(c6, t203, -t339 - t373 - p43 + t101);
+    let t394 = T::fma(s3, t347, T::fma(t244, t37, s4 * t387));
+    let t395 = qd3
+        * T::fma(
+            c5,
+            t247,
+            T::fma(
+                c4,
+                T::fma(
+                    c5,
+                    T::fma(
+                        c4,
+                        t248,
+                        T::fma(s4, T::fma(c6, t166, (-s6) * t185), t46 + t99),
+                    ),
+                    T::fma(c4, t245, T::fma(k2, t39, t87) * t64),
+                ),
+                T::fma(s5, T::fma(k2, t375, k2 * t341), s4 * (t53 + t70)),
             ),
         );
-    let t540 = T::fma(
-        qd6,
-        t325,
+    let t396 = T::fma(
+        k2,
+        p27,
+        T::fma(k2 * p7, c5, T::fma(s5, t80, T::fma(s4, t391, c4 * t390))),
+    );
+    let t397 = T::fma(
+        c5,
+        T::fma(c4, T::fma(c3, t79, (-s3) * t291), T::fma(-t128, t374, c3 * t349)),
         T::fma(
-            qd5,
-            t503,
+            c3,
+            t162,
+            T::fma(
+                c4,
+                T::fma(-s3, t97, s5 * T::fma(-s3, t44, t9)),
+                s4 * T::fma(-s3, t343, T::fma(c6, T::fma(-s3, t192, -t273), t149)),
+            ),
+        ),
+    );
+    let t398 = qd1 * t397;
+    let t399 = s6 * p24;
+    let t400 = c5 * s3;
+    let t401 = k2 * t399;
+    let t402 = t400 + t42;
+    let t403 = -t115 - t211;
+    let t404 = T::fma(c2, t211, c2 * t115);
+    let t405 = s4 * qd1 * t404;
+    let t406 = T::fma(c2, T::fma(s3, t227, t403 * t37), s2 * T::fma(t403, t81, t226));
+    let t407 = T::fma(
+        c2,
+        T::fma(c3, t403, t227 * t81),
+        s2 * T::fma(s3, t403, t222 * t37),
+    );
+    let t408 = qd3 * t406;
+    let t409 = qd5 * t407;
+    let t410 = qd2 * t406;
+    let t411 = s4 * T::fma(qd4, t230, t403 * t40);
+    let t412 = T::fma(t402, t282, c2 * T::fma(t276, t41, t278 * t177));
+    let t413 = qd5 * t412;
+    let t414 = qd2 * t412;
+    let t415 = t15 * T::fma(c4, t278, -t223);
+    let t416 = qd3 * t415;
+    let t417 = qd2 * t415;
+    let t418 = T::fma(
+        qd6,
+        t326,
+        T::fma(
+            t404,
+            t268,
             T::fma(
                 qd4,
-                t525,
+                t317,
                 T::fma(
-                    qd3,
-                    t423,
-                    qd1
-                        * T::fma(
-                            k2 * p7,
-                            T::fma(c5, t12, t374),
+                    qd1,
+                    T::fma(
+                        c2,
+                        T::fma(
+                            c3,
+                            t232,
                             T::fma(
-                                k2 * p6,
-                                T::fma(s6, T::fma(s5, t12, k2 * t330), k2 * t55 * t165),
-                                T::fma(
-                                    p5,
-                                    T::fma(c6, T::fma(s5, t53, t343), k4 * s3 * t190),
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            p40,
-                                            T::fma(T::fma(-k4, t1, k4 * t11), t2, (-k2 * t36) * t62),
-                                            p13 * T::fma(t53, t4, (-k2 * t31) * t92),
-                                        ),
-                                        T::fma(
-                                            c6,
-                                            T::fma(
-                                                p14,
-                                                T::fma(
-                                                    T::fma(c3, T::fma(k4, t54, k4 * t67), (-s3) * t151),
-                                                    t3,
-                                                    s6 * T::fma(c3, T::fma(k4, t90, (-s3) * t35), (-s3) * t307),
-                                                ),
-                                                p12
-                                                    * T::fma(
-                                                        T::fma(c3, t265, (-s3) * t150),
-                                                        t0,
-                                                        c6 * T::fma(c3, T::fma(-k2, t90, (-s3) * t30), (-s3) * t305),
-                                                    ),
-                                            ),
-                                            T::fma(
-                                                s2,
-                                                T::fma(
-                                                    k2 * p18,
-                                                    t215,
-                                                    T::fma(k2 * p17, t117, k2 * p16 * t204),
-                                                ),
-                                                T::fma(
-                                                    s3,
-                                                    T::fma(
-                                                        -k2,
-                                                        t168,
-                                                        T::fma(
-                                                            -k2,
-                                                            t274,
-                                                            T::fma(
-                                                                -k2,
-                                                                t127,
-                                                                T::fma(
-                                                                    -k2,
-                                                                    t323,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        T::fma(-k2, t174, k2 * t128),
-                                                                        -t509 - t358 - t511 - p29,
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                    T::fma(
-                                                        c3,
-                                                        T::fma(
-                                                            k2 * p25,
-                                                            t215,
-                                                            T::fma(
-                                                                k2 * p22,
-                                                                t117,
-                                                                T::fma(
-                                                                    k2 * p21,
-                                                                    t204,
-                                                                    T::fma(
-                                                                        s4,
-                                                                        T::fma(k2, t273, (-k2 * p33) * t262),
-                                                                        T::fma(
-                                                                            -p30,
-                                                                            s3,
-                                                                            T::fma(
-                                                                                c3,
-                                                                                t357,
-                                                                                T::fma(
-                                                                                    c4,
-                                                                                    T::fma(-k2, t528, (-s3) * t356),
-                                                                                    T::fma(k2 * p19, s2, p31),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        T::fma(
-                                                            k2 * p24,
-                                                            t117,
-                                                            T::fma(
-                                                                k2 * p23,
-                                                                t204,
-                                                                T::fma(
-                                                                    k2 * p15,
-                                                                    T::fma(
-                                                                        c3,
-                                                                        T::fma(
-                                                                            c5,
-                                                                            -t190 - t69,
-                                                                            c4 * T::fma(c6, T::fma(s5, t262, t8), t115),
-                                                                        ),
-                                                                        (-s3) * t309,
-                                                                    ),
-                                                                    T::fma(
-                                                                        k2 * p11,
-                                                                        T::fma(
-                                                                            c3,
-                                                                            T::fma(
-                                                                                c5,
-                                                                                t96 - t93,
-                                                                                c4 * T::fma(s6, T::fma(c5, t94 + t104, c3), t142),
-                                                                            ),
-                                                                            (-s3) * t474,
-                                                                        ),
-                                                                        k2 * p32 * t215,
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
+                                s3,
+                                T::fma(t209, t1, t4 + t275 + t95),
+                                T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
                             ),
                         ),
+                        (-s2) * t26,
+                    ),
+                    qd2 * t315,
                 ),
             ),
         ),
     );
-    let t541 = T::fma(
-        qd6,
-        t451,
+    let t419 = t401 + t378;
+    let t420 = T::fma(s2, t209, t401 + t378);
+    let t421 = T::fma(s3, t420, t55 + t74);
+    let t422 = T::fma(c4, t421, t219 + t94 - t340);
+    let t423 = c5 * p37;
+    let t424 = -k2 * p32 * t2;
+    let t425 = t107 - t423;
+    let t426 = T::fma(s5, t109, t423);
+    let t427 = T::fma(
+        s5,
+        t79,
+        T::fma(c4, T::fma(-s6, t34, c6 * t33), s4 * T::fma(c6, t76, -t101)),
+    );
+    let t428 = qd6 * t427;
+    let t429 = T::fma(
+        c3,
+        t425,
         T::fma(
-            qd5,
-            t499,
+            s4,
+            T::fma(-s3, t124, c5 * T::fma(c6, -t273 + t142, t149)),
+            c4
+                * T::fma(
+                    p37,
+                    t38,
+                    T::fma(c6, T::fma(-s3, t96, t36), s6 * T::fma(-s3, t77, -t273)),
+                ),
+        ),
+    );
+    let t430 = qd1 * t429;
+    let t431 = T::fma(s3, t425, T::fma(s4, t383, c4 * t208));
+    let t432 = T::fma(t341 + t375, t2, T::fma(s4, t426, c5 * t102));
+    let t433 = qd6 * t432;
+    let t434 = qd3 * t432;
+    let t435 = s5 * p21;
+    let t436 = t145 - t67 - t435;
+    let t437 = T::fma(-k2, t435, T::fma(-k2, t140, T::fma(c5, t216, t144 + t71)));
+    let t438 = T::fma(c4, t436, T::fma(s4, t240, (-p5) * c5));
+    let t439 = T::fma(
+        s5 * c6,
+        T::fma(p15, s4, t119),
+        T::fma(c6, T::fma(c4, t187, T::fma(t151, t11, p6 * c5)), (-s6) * t438),
+    );
+    let t440 = qd5 * t439;
+    let t441 = qd3 * t439;
+    let t442 = T::fma(c5, t78, T::fma(s5, t134, T::fma(c6, t438, p36 * c4)));
+    let t443 = T::fma(
+        c5,
+        T::fma(-p25, s4, p33 * c4),
+        T::fma(
+            s5,
+            T::fma(-p22, t0, c4 * t62),
+            T::fma(c6, T::fma(-s4, t436, c4 * t240), (-p36) * s4),
+        ),
+    );
+    let t444 = qd5 * t443;
+    let t445 = qd3 * t443;
+    let t446 = T::fma(
+        s6,
+        t16 + t90,
+        T::fma(c5, t345, T::fma(c6, t437, T::fma(c4, t355, p30))),
+    );
+    let t447 = T::fma(
+        s3,
+        T::fma(c6, t161 - t85, (-s6) * t201),
+        T::fma(
+            T::fma(c6, t157 - t176, (-s6) * t234),
+            t37,
+            s4 * T::fma(c3, t245, s5 * T::fma(c6, t379, -t130)),
+        ),
+    );
+    let t448 = qd1 * t447;
+    let t449 = T::fma(
+        qd5,
+        t447,
+        T::fma(
+            qd4,
+            t265,
             T::fma(
-                qd4,
-                t537,
+                qd3,
+                t264,
                 T::fma(
-                    qd3,
-                    t514,
+                    qd1,
                     T::fma(
-                        t228,
-                        t125,
-                        qd1
-                            * T::fma(
-                                k2 * p24 * s3,
-                                t136,
+                        T::fma(
+                            s2,
+                            T::fma(-k2, t174, k2 * t137),
+                            T::fma(-k2, t399, k2 * t376),
+                        ),
+                        t374,
+                        T::fma(
+                            c5,
+                            T::fma(c4, T::fma(s3, t281, t46 + t99), t221 + t242),
+                            T::fma(
+                                c3,
                                 T::fma(
-                                    k2 * p23 * s3,
-                                    t98,
+                                    s3,
                                     T::fma(
-                                        k2 * t27,
-                                        t192,
+                                        s4,
+                                        T::fma(c6, T::fma(s5, t166, t5 + t92), (-s6) * t199),
                                         T::fma(
-                                            c5,
-                                            T::fma(p40 * t219, t165, p13 * t150 * t165),
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                T::fma(c6, t6 + t72 + t186, (-s6) * t169),
+                                                T::fma(k2, t68, t122),
+                                            ),
+                                            s5 * t108,
+                                        ),
+                                    ),
+                                    T::fma(
+                                        c3,
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                T::fma(
+                                                    c4,
+                                                    t247,
+                                                    T::fma(s4, T::fma(c6, t155, (-s6) * t183), t47 + t105),
+                                                ),
+                                                T::fma(c4, t165 + t197, T::fma(-k2, t39, t91) * t64),
+                                            ),
                                             T::fma(
                                                 c6,
                                                 T::fma(
-                                                    T::fma(
-                                                        T::fma(-k4, t388, (-k2 * t34) * t295),
-                                                        t0,
-                                                        c6 * T::fma(k4, t129, c4 * t151),
-                                                    ),
-                                                    t490,
-                                                    p12 * c3
-                                                        * T::fma(
-                                                            T::fma(-k2 * t29, t295, t398),
-                                                            t3,
-                                                            s6 * T::fma(k2, t129, c4 * t150),
-                                                        ),
+                                                    -k2 * s5,
+                                                    t65,
+                                                    T::fma(c5 * c5, t190, t16 + t90 + t121 + t179),
                                                 ),
-                                                T::fma(
-                                                    T::fma(-k2 * p7, t28, k2 * p32 * s3),
-                                                    t123,
-                                                    T::fma(
-                                                        s2,
-                                                        T::fma(
-                                                            k2 * t87,
-                                                            t234,
-                                                            T::fma(k2 * s3, t145, k2 * s3 * t107),
-                                                        ),
-                                                        T::fma(
-                                                            c3,
-                                                            T::fma(
-                                                                k2 * s3,
-                                                                t147,
-                                                                T::fma(
-                                                                    k2 * s3,
-                                                                    t99,
-                                                                    T::fma(
-                                                                        k2 * p15,
-                                                                        T::fma(c4, -t171 + t259, (-s4) * t181),
-                                                                        T::fma(
-                                                                            k2 * p11,
-                                                                            T::fma(c4, T::fma(t137, t54, -t483), (-s4) * t315),
-                                                                            T::fma(
-                                                                                c4,
-                                                                                t187,
-                                                                                T::fma(
-                                                                                    s4,
-                                                                                    T::fma(k2 * p25, t87, (t338 + t394) * t165),
-                                                                                    T::fma(
-                                                                                        c4,
-                                                                                        T::fma(k2 * p43, s3, c3 * T::fma(-k2 * p42, c4, t332)),
-                                                                                        (-s4) * t510,
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                            ),
-                                                            p5 * T::fma(t26, t17, (-t24) * t97),
-                                                        ),
-                                                    ),
-                                                ),
+                                                (-s6) * t437,
                                             ),
                                         ),
+                                        s5 * t281,
                                     ),
                                 ),
+                                T::fma(c6, T::fma(k2, t19, -t112 + t182), (-s6) * t158),
                             ),
+                        ),
                     ),
+                    T::fma(qd6, t386, t308 * t118),
                 ),
             ),
         ),
     );
-    let t542 = qd4
-        * T::fma(
-            s6,
-            T::fma(-k2, t134, -t86),
-            T::fma(c6 * c6, t58, T::fma(k2, t257, k2 * t436) * t189),
-        );
-    let t543 = qd3
-        * T::fma(
-            c6,
+    let t450 = T::fma(
+        k2 * p32,
+        c5,
+        T::fma(s5, t419, T::fma(s2, t232, T::fma(s3, t396, T::fma(c3, t446, p29)))),
+    );
+    let t451 = s5 * p25;
+    let t452 = T::fma(c5, t290, p48 + t39 - t82 + t451);
+    let t453 = T::fma(c5, t292, t82 - t39 - t451 - p48);
+    let t454 = T::fma(c4, t392, T::fma(s4, t452, -p44));
+    let t455 = T::fma(c4, t393, s4 * t453);
+    let t456 = T::fma(-s4, t393, c4 * t453);
+    let t457 = qd4 * t456;
+    let t458 = T::fma(s3, t454, c3 * t359);
+    let t459 = T::fma(c3, t454, (-s3) * t359);
+    let t460 = T::fma(
+        c3,
+        T::fma(
+            t66 - t17,
+            t1,
+            T::fma(c4, T::fma(-s4, t243, T::fma(c4, t352, -t114)), (-s4) * t358),
+        ),
+        s3 * T::fma(-s4, t392, c4 * t452),
+    );
+    let t461 = qd1 * t460;
+    let t462 = T::fma(
+        qd3,
+        t460,
+        T::fma(
+            qd1,
             T::fma(
-                k2 * p14,
-                T::fma(T::fma(-k2, t3, t175), t4, k2 * t195),
-                p12 * T::fma(T::fma(-k2, t0, t197), t4, (-k2) * t196),
+                c3,
+                T::fma(
+                    c3,
+                    T::fma(
+                        c4,
+                        T::fma(
+                            -s4,
+                            t154,
+                            T::fma(
+                                c4,
+                                t126,
+                                T::fma(c5, T::fma(c4, t184, (-s4) * t349), t47 + t105),
+                            ),
+                        ),
+                        (-s4) * t355,
+                    ),
+                    s3 * T::fma(c4, t391, (-s4) * t390),
+                ),
+                T::fma(
+                    s4,
+                    T::fma(-c5, t421, t120),
+                    T::fma(
+                        c4,
+                        t108,
+                        s3
+                            * T::fma(
+                                k2 * p32,
+                                t64,
+                                T::fma(c4, t24, s2 * T::fma(k2 * p18, t64, c4 * t274)),
+                            ),
+                    ),
+                ),
             ),
+            T::fma(qd6, t384, T::fma(qd5, t388, T::fma(qd4, t372, t316 * t118))),
+        ),
+    );
+    let t463 = T::fma(
+        qd4,
+        t397,
+        T::fma(
+            qd1,
+            T::fma(
+                c3,
+                T::fma(
+                    t420,
+                    t1,
+                    T::fma(c3, t396, T::fma(-s3, t446, p31 + t287 + t25 + t424)),
+                ),
+                (-s3) * t450,
+            ),
+            T::fma(qd6, t429, T::fma(qd5, t366, qd3 * t459)),
+        ),
+    );
+    let t464 = s5 * p37;
+    let t465 = T::fma(c5, t109, -t464);
+    let t466 = qd6 * t465;
+    let t467 = qd4 * t465;
+    let t468 = T::fma(c6, t100, T::fma(s6, t76, t464));
+    let t469 = T::fma(s5, t102, T::fma(c4, t35, s4 * t468));
+    let t470 = T::fma(-s4, t35, c4 * t468);
+    let t471 = qd3 * t470;
+    let t472 = t470 * qd6;
+    let t473 = T::fma(t425, t37, T::fma(s3, T::fma(c5, t106, t464), (-t382) * t64));
+    let t474 = qd1 * t473;
+    let t475 = s5 * p38;
+    let t476 = T::fma(
+        c4,
+        T::fma(t278, t12, (-t276) * t13),
+        s4 * T::fma(t15, t475, c5 * T::fma(t212, t12, (-t210) * t13)),
+    );
+    let t477 = qd2 * t476;
+    let t478 = t476 * qd4;
+    let t479 = T::fma(
+        c4,
+        T::fma(-s3, t282, t276 * t12),
+        s4 * T::fma(-t13 - t12, t475, c5 * T::fma(-t212, t13, t210 * t12)),
+    );
+    let t480 = qd2 * t479;
+    let t481 = T::fma(c2 * (t177 - t41), t278, s2 * T::fma(t278, t400, (-t276) * t42));
+    let t482 = qd6 * t481;
+    let t483 = qd2 * t481;
+    let t484 = t235 - t139 - t63;
+    let t485 = qd5 * t484;
+    let t486 = c6 * (t86 - t161);
+    let t487 = -t271 + t486 + t103;
+    let t488 = T::fma(
+        T::fma(t39, t48, p32 + t45 + t141 + t29),
+        t1,
+        T::fma(
+            c3 * (t197 - p33),
+            t11,
             T::fma(
                 c5,
-                t513,
-                T::fma(
-                    s5,
-                    T::fma(
-                        -k2 * s5,
-                        t91,
-                        T::fma(
-                            k2 * s5 * t48,
-                            t231,
-                            T::fma(
-                                -k2,
-                                t110,
-                                T::fma(
-                                    k2 * s5 * t46,
-                                    t191,
-                                    T::fma(-k2, p25, c4 * T::fma(-k2, t297, k2 * t50)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    c4 * T::fma(-k2 * p7, c5, s4 * T::fma(-k2, t467, (-k2) * t258)),
-                ),
-            ),
-        );
-    let t544 = T::fma(
-        c3,
-        T::fma(p5, t137, t109),
-        T::fma(
-            s3,
-            T::fma(p22, t239, t144),
-            T::fma(
-                c6,
-                T::fma(
-                    p14,
-                    T::fma(
-                        c5,
-                        T::fma(-k2, t142, (-k2) * t424),
-                        c4 * T::fma(-k2, t96, c3 * T::fma(k4, t60, t42 * t3)),
-                    ),
-                    p12
-                        * T::fma(
-                            c5,
-                            t466 - t115,
-                            c4 * T::fma(c3, T::fma(-t41, t0, (-k2) * t59), t69),
-                        ),
-                ),
-                T::fma(
-                    s6,
-                    -t432 - t476,
-                    T::fma(p15, T::fma(-t213, t0, t211), p11 * T::fma(t209, t3, -t214)),
-                ),
+                T::fma(T::fma(c6, t152 + t176, t340 + t89), t37, s3 * t487),
+                (-s5) * t365,
             ),
         ),
     );
-    let t545 = qd1 * t544;
-    let t546 = T::fma(
-        qd6,
-        t498,
+    let t489 = qd1 * t488;
+    let t490 = c6 * (t92 - t164);
+    let t491 = t271 + t490 + t104;
+    let t492 = T::fma(-s5, t350, c5 * t491);
+    let t493 = t492 * qd4;
+    let t494 = T::fma(
+        s3,
         T::fma(
-            qd5,
-            t464,
-            T::fma(
-                qd4,
-                t453,
+            c4,
+            t139 + t241 + t63,
+            s4 * T::fma(c5, p25 + t340 + t217 + t89, (-s5) * t290),
+        ),
+        c3
+            * T::fma(
+                c5,
+                t127,
                 T::fma(
-                    qd3,
-                    t544,
+                    -s5,
+                    t207,
+                    c4
+                        * T::fma(
+                            c4,
+                            T::fma(c5, t56, T::fma(c6, T::fma(-s5, t183, t73), t342)),
+                            s4 * t492,
+                        ),
+                ),
+            ),
+    );
+    let t495 = qd1 * t494;
+    let t496 = qd3
+        * T::fma(
+            c4,
+            T::fma(c5, T::fma(-k2, p7, T::fma(s4, t132, c4 * t491)), (-s5) * t356),
+            T::fma(c5, t31 + t32 - t271 + t486 + t103, (-s5) * t353),
+        );
+    let t497 = T::fma(
+        -s5,
+        t78,
+        T::fma(c5, t134, c6 * T::fma(-p21, t1, T::fma(s4, t65 - t188, p5 * s5))),
+    );
+    let t498 = qd5 * t497;
+    let t499 = T::fma(
+        s3,
+        t139 + t241 - t59,
+        T::fma(
+            T::fma(c6, -t65 - t191, t339 + t60),
+            t37,
+            s4 * T::fma(-s5, t147, c5 * t381),
+        ),
+    );
+    let t500 = T::fma(
+        qd6,
+        t473,
+        T::fma(
+            qd4,
+            t488,
+            T::fma(
+                qd3,
+                t494,
+                T::fma(
+                    qd1,
                     T::fma(
-                        t291,
-                        t125,
-                        qd1
-                            * T::fma(
-                                c6,
+                        s3 * T::fma(-k2, p32, (-k2) * t141),
+                        t1,
+                        T::fma(
+                            c3,
+                            T::fma(
+                                s3,
                                 T::fma(
-                                    p14,
-                                    T::fma(-t151, t190, c6 * t308),
-                                    p12 * T::fma(t150, t93, (-s6) * t306),
-                                ),
-                                T::fma(
-                                    s6,
-                                    -t314 - t324,
+                                    s4,
                                     T::fma(
-                                        t65 - t266,
-                                        t342,
+                                        s5,
+                                        t61 + t30,
+                                        T::fma(k2, t139, c6 * T::fma(c5, t185, t150)),
+                                    ),
+                                    T::fma(
+                                        c4,
                                         T::fma(
-                                            t304,
-                                            t360,
+                                            c5,
                                             T::fma(
-                                                k2 * p15,
+                                                -k4,
+                                                t43,
                                                 T::fma(
-                                                    c3,
-                                                    T::fma(c4, T::fma(-s6, t114, -t301), t470),
-                                                    t195,
-                                                ),
-                                                T::fma(
-                                                    k2 * p11,
-                                                    T::fma(
-                                                        c3,
-                                                        T::fma(c5, t298 - t64, c4 * T::fma(c6, t207, t74)),
-                                                        t196,
-                                                    ),
-                                                    T::fma(
-                                                        k2 * p6,
-                                                        T::fma(-t27, t0, c6 * t73),
-                                                        p5 * T::fma(t26, t3, (-s6) * t139),
-                                                    ),
+                                                    s5,
+                                                    T::fma(k4, p40, k4 * t82),
+                                                    T::fma(-k2, t340, t21 + t220),
                                                 ),
                                             ),
+                                            (-s5) * t289,
                                         ),
+                                        T::fma(c5, t80, t123),
+                                    ),
+                                ),
+                                T::fma(
+                                    c3,
+                                    T::fma(
+                                        c6,
+                                        T::fma(c5, t86 + t20 - t161, (-s5) * t216),
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                T::fma(s4, t125, T::fma(c4, t487, k2 * p7)),
+                                                (-s5) * t354,
+                                            ),
+                                            T::fma(c5, t31 - t271 + t103, (-s5) * t345),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        -k2 * p32,
+                                        s5,
+                                        T::fma(c5, t419, s2 * T::fma(-k2, t83, c5 * t209)),
                                     ),
                                 ),
                             ),
+                            T::fma(
+                                c5,
+                                T::fma(-k2 * p7, c4, t271 + t490 + t104),
+                                (-s5) * t422,
+                            ),
+                        ),
                     ),
+                    T::fma(qd5, t499, c2 * t403 * t50),
                 ),
             ),
         ),
@@ -1616,90 +1060,54 @@ pub fn inverse_dynamics<T: crate::Real>(
     // τ, joint 1
     let tau_1 = T::fma(
         qd6,
-        t546,
+        t449,
         T::fma(
-            qdd6,
-            t448,
+            qd5,
+            t500,
             T::fma(
-                qd5,
-                t505,
+                qd4,
+                t462,
                 T::fma(
-                    qdd5,
-                    t460,
+                    qd3,
+                    t463,
                     T::fma(
-                        qd4,
-                        t541,
+                        qd2,
+                        t418,
                         T::fma(
-                            qdd4,
-                            t538,
+                            qdd6,
+                            t431,
                             T::fma(
-                                qd3,
-                                t540,
+                                qdd5,
+                                t394,
                                 T::fma(
-                                    qdd3,
-                                    t478,
+                                    qdd4,
+                                    t371,
                                     T::fma(
-                                        qd2,
-                                        t433,
+                                        qdd3,
+                                        t458,
                                         T::fma(
                                             qdd2,
-                                            t188,
+                                            t311,
                                             qdd1
                                                 * T::fma(
-                                                    c5,
-                                                    t375 + t344,
+                                                    k2 * s4,
+                                                    t27,
                                                     T::fma(
                                                         c6,
-                                                        t314 + t324,
+                                                        t158,
                                                         T::fma(
-                                                            s2,
-                                                            p28 + t38 + t39 + t322 + t83 + t275,
+                                                            c2,
+                                                            t26,
                                                             T::fma(
-                                                                c3,
+                                                                s3,
+                                                                p31 + t287 + t25 + t424,
                                                                 T::fma(
-                                                                    k2,
-                                                                    t274,
+                                                                    c5,
+                                                                    t422,
                                                                     T::fma(
-                                                                        k2,
-                                                                        t127,
-                                                                        T::fma(
-                                                                            k2,
-                                                                            t323,
-                                                                            T::fma(s4, t187, T::fma(k2, t168, p29 + t511 + t358 + t509)),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                                T::fma(
-                                                                    k2 * p24,
-                                                                    t76,
-                                                                    T::fma(
-                                                                        k2 * p23,
-                                                                        t321,
-                                                                        T::fma(
-                                                                            k2 * p15,
-                                                                            T::fma(c3, t309, -t196),
-                                                                            T::fma(
-                                                                                k2 * p11,
-                                                                                T::fma(c3, t474, t195),
-                                                                                T::fma(
-                                                                                    k2 * p7,
-                                                                                    T::fma(t28, t4, t92),
-                                                                                    T::fma(
-                                                                                        k2 * p6,
-                                                                                        T::fma(t27, t3, s6 * t73),
-                                                                                        T::fma(
-                                                                                            p5,
-                                                                                            T::fma(t26, t0, c6 * t139),
-                                                                                            T::fma(
-                                                                                                c2,
-                                                                                                p3 + t40,
-                                                                                                T::fma(k2 * p32, t267, T::fma(p31, s3, p4)),
-                                                                                            ),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                        ),
+                                                                        c3,
+                                                                        t450,
+                                                                        T::fma(-k2 * c4, t114, T::fma(p28, s2, p4)),
                                                                     ),
                                                                 ),
                                                             ),
@@ -1718,59 +1126,51 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 2
     let tau_2 = T::fma(
-        qdd4,
-        t407,
+        -k0_5 * qd1,
+        t418,
         T::fma(
-            qd3,
-            t422 + t287 + t378 + t380,
+            qd6,
+            T::fma(-k0_5, t362, T::fma(-k0_5, t327, t309 + t305 + t324 + t306 + t413)),
             T::fma(
-                -k0_5 * qd1,
-                t433,
+                qd5,
+                T::fma(-k0_5, t255, T::fma(-k0_5, t405, t408 + t409 + t411 + t482)),
                 T::fma(
-                    qdd1,
-                    t188,
+                    qd4,
                     T::fma(
-                        qd6,
+                        -k0_5,
+                        t480,
+                        T::fma(-k0_5, t318, t319 + t323 + t329 + t416 + t337),
+                    ),
+                    T::fma(
+                        qd2,
                         T::fma(
-                            -k0_5,
-                            t387,
-                            T::fma(-k0_5, t282, t293 + t496 + t517 + t302 + t413),
+                            k0_5 * qd1,
+                            t315,
+                            T::fma(
+                                k0_5 * qd4,
+                                t479,
+                                T::fma(k0_5 * qd5, t254, k0_5 * qd6 * t361),
+                            ),
                         ),
                         T::fma(
-                            qd5,
+                            qdd6,
+                            t299,
                             T::fma(
-                                -k0_5,
-                                t443,
-                                T::fma(-k0_5, t430, t288 + t289 + t431 + t406 + t493),
-                            ),
-                            T::fma(
-                                qd4,
+                                qdd5,
+                                t253,
                                 T::fma(
-                                    -k0_5,
-                                    t229,
-                                    T::fma(-k0_5, t238, t260 + t382 + t408 + t410 + t404),
-                                ),
-                                T::fma(
-                                    qd2,
+                                    qdd4,
+                                    t320,
                                     T::fma(
-                                        k0_5 * qd5,
-                                        t442,
+                                        qd3,
+                                        t364 + t478 + t335 + t303,
                                         T::fma(
-                                            k0_5 * qd6,
-                                            t386,
-                                            T::fma(k0_5 * qd1, t160, k0_5 * qd4 * t21 * t163),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qdd6,
-                                        t402,
-                                        T::fma(
-                                            qdd5,
-                                            t284,
+                                            qdd3,
+                                            t333,
                                             T::fma(
-                                                qdd3,
-                                                t415,
-                                                T::fma(p51, qdd2, (-g0) * T::fma(pg2, c2, pg1 * s2)),
+                                                p51,
+                                                qdd2,
+                                                T::fma(qdd1, t311, (-g0) * T::fma(pg2, c2, pg1 * s2)),
                                             ),
                                         ),
                                     ),
@@ -1784,106 +1184,77 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 3
     let tau_3 = T::fma(
-        k0_5 * qd3,
-        T::fma(qd1, t423, qd2 * t421),
+        -k0_5 * qd1,
+        t463,
         T::fma(
-            qdd5,
-            t524,
+            qd6,
             T::fma(
-                qdd4,
-                t479,
+                -k0_5,
+                t430,
+                T::fma(-k0_5, t304, t307 + t428 + t266 + t395 + t262 + t440),
+            ),
+            T::fma(
+                qd5,
                 T::fma(
-                    qdd3,
+                    -k0_5,
+                    t367,
+                    T::fma(-k0_5, t336, t410 + t498 + t495 + t496 + t369 + t433),
+                ),
+                T::fma(
+                    qd4,
                     T::fma(
-                        c5,
-                        T::fma(k2, p25, t110),
+                        -k0_5,
+                        t477,
+                        T::fma(-k0_5, t398, t457 + t444 + t472 + t461 + t417 + t360),
+                    ),
+                    T::fma(
+                        qd2,
                         T::fma(
-                            c6,
-                            T::fma(k2, t247, t486),
+                            -k0_5,
+                            t364,
                             T::fma(
-                                s5,
-                                t513,
+                                -k0_5,
+                                t478,
                                 T::fma(
-                                    c4,
-                                    T::fma(-k2, t233, t354 + t419),
-                                    T::fma(k2, t72, T::fma(k2, t199, p47)),
+                                    -k0_5,
+                                    t335,
+                                    T::fma(-k0_5, t303, qd2 * T::fma(-s2, t332, c2 * t331)),
                                 ),
                             ),
                         ),
-                    ),
-                    T::fma(
-                        -k0_5 * qd1,
-                        t540,
                         T::fma(
-                            qdd1,
-                            t478,
+                            k0_5 * qd3,
+                            T::fma(qd2, t363, qd1 * t459),
                             T::fma(
-                                qd6,
+                                qdd6,
+                                t469,
                                 T::fma(
-                                    -k0_5,
-                                    t379,
-                                    T::fma(-k0_5, t326, t294 + t317 + t545 + t539 + t319 + t532),
-                                ),
-                                T::fma(
-                                    qd5,
+                                    qdd5,
+                                    t442,
                                     T::fma(
-                                        -k0_5,
-                                        t504,
-                                        t502 + t543 + t456 + t523 + t535 + t290,
-                                    ),
-                                    T::fma(
-                                        qd4,
+                                        qdd4,
+                                        t455,
                                         T::fma(
-                                            -k0_5,
-                                            t526,
-                                            T::fma(-k0_5, t384, t311 + t515 + t383 + t487 + t481 + t520),
-                                        ),
-                                        T::fma(
-                                            qd2,
+                                            qdd3,
                                             T::fma(
-                                                -k0_5,
-                                                t422,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t287,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t378,
-                                                        T::fma(
-                                                            -k0_5,
-                                                            t380,
-                                                            qd2
-                                                                * T::fma(
-                                                                    p18,
-                                                                    t269 - t218,
-                                                                    T::fma(
-                                                                        p17,
-                                                                        T::fma(s6, t78 - t120, t399),
-                                                                        T::fma(
-                                                                            p16,
-                                                                            T::fma(c6, t264 - t155, t397),
-                                                                            T::fma(p20, t21, p19 * t393),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
+                                                s5,
+                                                t31 + t32,
+                                                T::fma(s4, t108, T::fma(c5, t353, T::fma(c4, t357, p47))),
                                             ),
                                             T::fma(
-                                                qdd6,
-                                                t385,
+                                                qdd2,
+                                                t333,
                                                 T::fma(
-                                                    qdd2,
-                                                    t415,
+                                                    qdd1,
+                                                    t458,
                                                     g0
                                                         * T::fma(
                                                             -pg7,
-                                                            T::fma(s3, t61, t66),
+                                                            T::fma(s3, t52, s6 * t48),
                                                             T::fma(
                                                                 pg6,
-                                                                T::fma(s3, t68, t64),
-                                                                T::fma(pg5, t102, T::fma(-pg4, c3, (-pg3) * s3)),
+                                                                T::fma(s3, t344, c6 * t48),
+                                                                T::fma(pg5, t41 - t177, T::fma(-pg4, c3, (-pg3) * s3)),
                                                             ),
                                                         ),
                                                 ),
@@ -1900,86 +1271,91 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 4
     let tau_4 = T::fma(
-        k0_5 * qd4,
-        T::fma(qd3, t480, T::fma(t223, t396, qd1 * t537)),
+        -k0_5 * qd1,
+        t462,
         T::fma(
-            qdd4,
-            T::fma(c6, t134 + t86, T::fma(c5, -t366 + t249, p35)),
+            qd6,
             T::fma(
-                qdd3,
-                t479,
+                -k0_5,
+                t385,
                 T::fma(
-                    qdd2,
-                    t407,
+                    -k0_5,
+                    t330,
+                    T::fma(-k0_5, t471, t325 + t135 + t267 + t263 + t250 + t259),
+                ),
+            ),
+            T::fma(
+                qd5,
+                T::fma(
+                    -k0_5,
+                    t389,
                     T::fma(
-                        -k0_5 * qd1,
-                        t541,
+                        -k0_5,
+                        t445,
+                        T::fma(-k0_5, t257, t231 + t493 + t485 + t466 + t489 + t370),
+                    ),
+                ),
+                T::fma(
+                    qd3,
+                    T::fma(
+                        -k0_5,
+                        t457,
                         T::fma(
-                            qdd1,
-                            t538,
+                            -k0_5,
+                            t444,
                             T::fma(
-                                qd6,
+                                -k0_5,
+                                t472,
                                 T::fma(
                                     -k0_5,
-                                    t312,
-                                    T::fma(
-                                        -k0_5,
-                                        t452,
-                                        T::fma(-k0_5, t405, t441 + t454 + t414 + t320 + t542 + t362),
-                                    ),
+                                    t461,
+                                    T::fma(-k0_5, t417, T::fma(-k0_5, t360, t477 + t398)),
                                 ),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        qd2,
+                        T::fma(
+                            -k0_5,
+                            t319,
+                            T::fma(
+                                -k0_5,
+                                t323,
                                 T::fma(
-                                    qd5,
+                                    -k0_5,
+                                    t329,
+                                    T::fma(-k0_5, t416, T::fma(-k0_5, t337, t480 + t318)),
+                                ),
+                            ),
+                        ),
+                        T::fma(
+                            k0_5 * qd4,
+                            T::fma(qd3, t456, T::fma(qd2, t321, qd1 * t372)),
+                            T::fma(
+                                qdd6,
+                                t426,
+                                T::fma(
+                                    qdd5,
+                                    t348,
                                     T::fma(
-                                        -k0_5,
-                                        t500,
+                                        qdd4,
+                                        p35 + t153 + t351,
                                         T::fma(
-                                            -k0_5,
-                                            t411,
-                                            T::fma(-k0_5, t521, t348 + t256 + t463 + t412 + t457 + t477),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qd3,
-                                        T::fma(
-                                            -k0_5,
-                                            t311,
+                                            qdd3,
+                                            t455,
                                             T::fma(
-                                                -k0_5,
-                                                t515,
+                                                qdd2,
+                                                t320,
                                                 T::fma(
-                                                    -k0_5,
-                                                    t383,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t487,
-                                                        T::fma(-k0_5, t481, T::fma(-k0_5, t520, t526 + t384)),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            qd2,
-                                            T::fma(
-                                                -k0_5,
-                                                t260,
-                                                T::fma(
-                                                    -k0_5,
-                                                    t382,
-                                                    T::fma(
-                                                        -k0_5,
-                                                        t408,
-                                                        T::fma(-k0_5, t410, T::fma(-k0_5, t404, t229 + t238)),
-                                                    ),
-                                                ),
-                                            ),
-                                            T::fma(
-                                                qdd6,
-                                                t251,
-                                                T::fma(
-                                                    qdd5,
-                                                    t346,
-                                                    g0 * c3 * T::fma(pg7, t136, T::fma(pg6, t98, pg5 * t123)),
+                                                    qdd1,
+                                                    t371,
+                                                    g0 * c3
+                                                        * T::fma(
+                                                            pg7,
+                                                            T::fma(-s6, t11, c4 * c6),
+                                                            T::fma(pg6, T::fma(c4, s6, c6 * t11), pg5 * t64),
+                                                        ),
                                                 ),
                                             ),
                                         ),
@@ -1994,94 +1370,103 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 5
     let tau_5 = T::fma(
-        k0_5 * qd5,
-        T::fma(qd3, t522, T::fma(qd1, t461, T::fma(qd4, t347, qd2 * t286))),
+        -k0_5 * qd1,
+        t500,
         T::fma(
-            qdd3,
-            t524,
+            qd6,
             T::fma(
-                -k0_5 * qd1,
-                t505,
+                -k0_5,
+                t467,
                 T::fma(
-                    qdd1,
-                    t460,
+                    -k0_5,
+                    t474,
                     T::fma(
-                        qd6,
+                        -k0_5,
+                        t483,
+                        T::fma(-k0_5, t434, t246 + t110 + t448 + t414 + t441 + t260),
+                    ),
+                ),
+            ),
+            T::fma(
+                qd4,
+                T::fma(
+                    -k0_5,
+                    t231,
+                    T::fma(
+                        -k0_5,
+                        t493,
                         T::fma(
                             -k0_5,
-                            t254,
+                            t485,
                             T::fma(
                                 -k0_5,
-                                t450,
+                                t466,
+                                T::fma(-k0_5, t489, T::fma(-k0_5, t370, t389 + t445 + t257)),
+                            ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    qd3,
+                    T::fma(
+                        -k0_5,
+                        t410,
+                        T::fma(
+                            -k0_5,
+                            t498,
+                            T::fma(
+                                -k0_5,
+                                t495,
                                 T::fma(
                                     -k0_5,
-                                    t494,
-                                    T::fma(-k0_5, t536, t497 + t364 + t255 + t465 + t533 + t363),
+                                    t496,
+                                    T::fma(-k0_5, t369, T::fma(-k0_5, t433, t367 + t336)),
                                 ),
                             ),
                         ),
+                    ),
+                    T::fma(
+                        qd2,
                         T::fma(
-                            qd4,
+                            -k0_5,
+                            t408,
                             T::fma(
                                 -k0_5,
-                                t348,
-                                T::fma(
-                                    -k0_5,
-                                    t256,
-                                    T::fma(
-                                        -k0_5,
-                                        t463,
-                                        T::fma(
-                                            -k0_5,
-                                            t412,
-                                            T::fma(-k0_5, t457, T::fma(-k0_5, t477, t500 + t411 + t521)),
-                                        ),
-                                    ),
-                                ),
+                                t409,
+                                T::fma(-k0_5, t411, T::fma(-k0_5, t482, t255 + t405)),
+                            ),
+                        ),
+                        T::fma(
+                            k0_5 * qd5,
+                            T::fma(
+                                qd4,
+                                t484,
+                                T::fma(qd3, t497, T::fma(qd2, t407, qd1 * t499)),
                             ),
                             T::fma(
-                                qd3,
+                                qdd6,
+                                t124,
                                 T::fma(
-                                    -k0_5,
-                                    t502,
+                                    qdd5,
+                                    t163,
                                     T::fma(
-                                        -k0_5,
-                                        t543,
+                                        qdd4,
+                                        t348,
                                         T::fma(
-                                            -k0_5,
-                                            t456,
-                                            T::fma(-k0_5, t523, T::fma(-k0_5, t535, t504 + t290)),
-                                        ),
-                                    ),
-                                ),
-                                T::fma(
-                                    qd2,
-                                    T::fma(
-                                        -k0_5,
-                                        t288,
-                                        T::fma(
-                                            -k0_5,
-                                            t289,
+                                            qdd3,
+                                            t442,
                                             T::fma(
-                                                -k0_5,
-                                                t431,
-                                                T::fma(-k0_5, t406, T::fma(-k0_5, t493, t443 + t430)),
-                                            ),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        qdd6,
-                                        t439,
-                                        T::fma(
-                                            qdd5,
-                                            T::fma(c6, t359, p36),
-                                            T::fma(
-                                                qdd4,
-                                                t346,
+                                                qdd2,
+                                                t253,
                                                 T::fma(
-                                                    qdd2,
-                                                    t284,
-                                                    g0 * T::fma(t173, T::fma(-pg7, s6, pg6 * c6), pg5 * t152),
+                                                    qdd1,
+                                                    t394,
+                                                    g0
+                                                        * T::fma(
+                                                            t402,
+                                                            T::fma(-pg7, s6, pg6 * c6),
+                                                            pg5 * T::fma(-c5, t37, t38),
+                                                        ),
                                                 ),
                                             ),
                                         ),
@@ -2096,114 +1481,118 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 6
     let tau_6 = T::fma(
-        k0_5 * qd6,
+        -k0_5 * qd1,
+        t449,
         T::fma(
-            qd1,
-            t498,
-            T::fma(qd5, t253, T::fma(qd4 * s5, t439, T::fma(qd3, t316, qd2 * t516))),
-        ),
-        T::fma(
-            -k0_5 * qd1,
-            t546,
+            qd5,
             T::fma(
-                qdd1,
-                t448,
+                -k0_5,
+                t246,
                 T::fma(
-                    qd5,
+                    -k0_5,
+                    t110,
                     T::fma(
                         -k0_5,
-                        t497,
+                        t448,
                         T::fma(
                             -k0_5,
-                            t364,
+                            t414,
                             T::fma(
                                 -k0_5,
-                                t255,
+                                t441,
+                                T::fma(-k0_5, t260, t467 + t474 + t483 + t434),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            T::fma(
+                qd4,
+                T::fma(
+                    -k0_5,
+                    t325,
+                    T::fma(
+                        -k0_5,
+                        t135,
+                        T::fma(
+                            -k0_5,
+                            t267,
+                            T::fma(
+                                -k0_5,
+                                t263,
+                                T::fma(-k0_5, t250, T::fma(-k0_5, t259, t385 + t330 + t471)),
+                            ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    qd3,
+                    T::fma(
+                        -k0_5,
+                        t307,
+                        T::fma(
+                            -k0_5,
+                            t428,
+                            T::fma(
+                                -k0_5,
+                                t266,
                                 T::fma(
                                     -k0_5,
-                                    t465,
-                                    T::fma(
-                                        -k0_5,
-                                        t533,
-                                        T::fma(-k0_5, t363, t254 + t450 + t494 + t536),
-                                    ),
+                                    t395,
+                                    T::fma(-k0_5, t262, T::fma(-k0_5, t440, t430 + t304)),
                                 ),
                             ),
                         ),
                     ),
                     T::fma(
-                        qd4,
+                        qd2,
                         T::fma(
                             -k0_5,
-                            t441,
+                            t309,
                             T::fma(
                                 -k0_5,
-                                t454,
+                                t305,
                                 T::fma(
                                     -k0_5,
-                                    t414,
-                                    T::fma(
-                                        -k0_5,
-                                        t320,
-                                        T::fma(-k0_5, t542, T::fma(-k0_5, t362, t312 + t452 + t405)),
-                                    ),
+                                    t324,
+                                    T::fma(-k0_5, t306, T::fma(-k0_5, t413, t362 + t327)),
                                 ),
                             ),
                         ),
                         T::fma(
-                            qd3,
+                            k0_5 * qd6,
                             T::fma(
-                                -k0_5,
-                                t294,
+                                qd5,
+                                t106,
                                 T::fma(
-                                    -k0_5,
-                                    t317,
-                                    T::fma(
-                                        -k0_5,
-                                        t545,
-                                        T::fma(
-                                            -k0_5,
-                                            t539,
-                                            T::fma(-k0_5, t319, T::fma(-k0_5, t532, t379 + t326)),
-                                        ),
-                                    ),
+                                    qd4 * s5,
+                                    t124,
+                                    T::fma(qd3, t427, T::fma(qd2, t302, qd1 * t386)),
                                 ),
                             ),
                             T::fma(
-                                qd2,
+                                p37,
+                                qdd6,
                                 T::fma(
-                                    -k0_5,
-                                    t293,
+                                    qdd5,
+                                    t124,
                                     T::fma(
-                                        -k0_5,
-                                        t496,
+                                        qdd4,
+                                        t426,
                                         T::fma(
-                                            -k0_5,
-                                            t517,
-                                            T::fma(-k0_5, t302, T::fma(-k0_5, t413, t387 + t282)),
-                                        ),
-                                    ),
-                                ),
-                                T::fma(
-                                    p37,
-                                    qdd6,
-                                    T::fma(
-                                        qdd5,
-                                        t439,
-                                        T::fma(
-                                            qdd4,
-                                            t251,
+                                            qdd3,
+                                            t469,
                                             T::fma(
-                                                qdd3,
-                                                t385,
+                                                qdd2,
+                                                t299,
                                                 T::fma(
-                                                    qdd2,
-                                                    t402,
+                                                    qdd1,
+                                                    t431,
                                                     g0
                                                         * T::fma(
                                                             pg7,
-                                                            T::fma(c3, t68, -t69),
-                                                            pg6 * T::fma(c3, t61, -t96),
+                                                            T::fma(-c6, t38, c3 * t344),
+                                                            pg6 * T::fma(c3, t52, (-s6) * t38),
                                                         ),
                                                 ),
                                             ),

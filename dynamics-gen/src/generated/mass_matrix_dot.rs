@@ -61,721 +61,533 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let k8 = T::splat(8.0);
-    let t0 = k2 * p6;
-    let t1 = c4 * c5;
-    let t2 = c5 * c5;
-    let t3 = c6 * c6;
-    let t4 = k2 * t2;
-    let t5 = s2 * c3;
-    let t6 = k2 * p21;
-    let t7 = k2 * p22;
-    let t8 = k2 * p23;
-    let t9 = k2 * p24;
-    let t10 = k2 * p41;
-    let t11 = k2 * p42;
-    let t12 = k2 * p48;
-    let t13 = k2 * p40;
-    let t14 = p5 * s3;
-    let t15 = c2 * c3;
-    let t16 = s2 * s3;
-    let t17 = c2 * s3;
-    let t18 = t15 + t16;
-    let t19 = k2 * p5;
-    let t20 = -k2 * p42;
-    let t21 = p5 * c6;
-    let t22 = p5 * s6;
-    let t23 = -k2 * p21;
-    let t24 = -k2 * p25;
-    let t25 = -k2 * p32;
-    let t26 = -k2 * p22;
-    let t27 = -k2 * p40;
-    let t28 = -k2 * p5;
-    let t29 = -k2 * p41;
-    let t30 = -k2 * p7;
-    let t31 = -k2 * p6;
-    let t32 = p5 * s4;
-    let t33 = p5 * c4;
-    let t34 = -p6 * c4;
-    let t35 = T::fma(p22, c5, -p11);
-    let t36 = c6 * p14;
-    let t37 = c4 * c3;
-    let t38 = s5 * p15;
-    let t39 = s6 * p11;
-    let t40 = c5 * p18;
-    let t41 = c2 * qd2;
-    let t42 = k2 * t39;
-    let t43 = -k2 * t36;
-    let t44 = k2 * t36;
-    let t45 = k8 * t36;
-    let t46 = k4 * t36;
-    let t47 = s5 * T::fma(k4, p40, k4 * t39);
-    let t48 = -k2 * t39;
-    let t49 = -k4 * t36;
-    let t50 = t48 + t27;
-    let t51 = s5 * (t13 + t42);
-    let t52 = k2 * t38;
-    let t53 = s5 * t50;
-    let t54 = -k2 * t38;
-    let t55 = p11 * t37;
-    let t56 = c6 * p12;
-    let t57 = s5 * p11;
-    let t58 = s4 * p6;
-    let t59 = s6 * p14;
-    let t60 = s2 * p16;
-    let t61 = p15 * t37;
-    let t62 = k2 * c5 * t57;
-    let t63 = s5 * t56;
-    let t64 = k2 * t59;
-    let t65 = t64 - t56;
-    let t66 = c6 * t65;
-    let t67 = s5 * t65;
-    let t68 = -k2 * t56;
-    let t69 = T::fma(k4, t59, t68);
-    let t70 = c5 * t69;
-    let t71 = s5 * t69;
-    let t72 = c4 * T::fma(k2, p34, c6 * t69);
-    let t73 = k2 * t60;
-    let t74 = k4 * t56;
-    let t75 = -k4 * t59;
-    let t76 = k2 * t56;
-    let t77 = t75 + t76;
-    let t78 = s5 * t77;
-    let t79 = c5 * t77;
-    let t80 = t64 + t68;
-    let t81 = t8 + t73;
-    let t82 = -k2 * t57;
-    let t83 = T::fma(s3, t81, t19);
-    let t84 = -k2 * t59;
-    let t85 = t76 + t84;
-    let t86 = c5 * t85;
-    let t87 = k2 * t57;
-    let t88 = t56 + t84;
+    let t0 = c4 * c5;
+    let t1 = c4 * s5;
+    let t2 = s2 * c3;
+    let t3 = k2 * p19;
+    let t4 = k2 * p21;
+    let t5 = k2 * p22;
+    let t6 = k2 * p25;
+    let t7 = k2 * p41;
+    let t8 = p7 * c3;
+    let t9 = p5 * s3;
+    let t10 = s4 * c5;
+    let t11 = c2 * c3;
+    let t12 = s2 * s3;
+    let t13 = c2 * s3;
+    let t14 = t11 + t12;
+    let t15 = k2 * p22 * s5;
+    let t16 = p5 * c6;
+    let t17 = -k2 * p42;
+    let t18 = p5 * s4;
+    let t19 = -k2 * p21;
+    let t20 = -k2 * p25;
+    let t21 = k2 * p23 * s6;
+    let t22 = k2 * p24 * c6;
+    let t23 = t21 + t22;
+    let t24 = p5 * s6;
+    let t25 = -p21 * c3;
+    let t26 = p7 * s3;
+    let t27 = -k2 * p41;
+    let t28 = T::fma(-p21, c5, p15);
+    let t29 = T::fma(-p22, c5, p11);
+    let t30 = p5 * c3;
+    let t31 = c4 * c3;
+    let t32 = c6 * p15;
+    let t33 = s5 * s3;
+    let t34 = s6 * p6;
+    let t35 = s5 * t31;
+    let t36 = s5 * t32;
+    let t37 = -k2 * t34;
+    let t38 = k2 * t34;
+    let t39 = p25 + t36;
+    let t40 = c3 * t39;
+    let t41 = t16 - t34;
+    let t42 = s6 * p15;
+    let t43 = s5 * p18;
+    let t44 = s4 * p6;
+    let t45 = k2 * t16;
+    let t46 = -k2 * t42;
+    let t47 = -k2 * t16;
+    let t48 = -k2 * c4 * t43;
+    let t49 = t7 + t46;
+    let t50 = p41 - t42;
+    let t51 = s5 * t50;
+    let t52 = c5 * t50;
+    let t53 = k2 * t42;
+    let t54 = t42 - p41;
+    let t55 = s5 * t54;
+    let t56 = t47 + t38;
+    let t57 = c5 * p11;
+    let t58 = s4 * s5;
+    let t59 = c6 * p6;
+    let t60 = c4 * p22;
+    let t61 = s5 * s5 * t42;
+    let t62 = k2 * t57;
+    let t63 = -k4 * t57;
+    let t64 = -k2 * t57;
+    let t65 = s6 * (t62 - p22);
+    let t66 = p22 - t57;
+    let t67 = t57 - p22;
+    let t68 = p38 * (t13 - t2);
+    let t69 = k2 * t24;
+    let t70 = k2 * t59;
+    let t71 = t69 + t70;
+    let t72 = -k2 * t24;
+    let t73 = -k2 * t59;
+    let t74 = c4 * s3;
+    let t75 = s6 * p11;
+    let t76 = s5 * c3;
+    let t77 = c6 * p12;
+    let t78 = c5 * p15;
+    let t79 = s2 * p16;
+    let t80 = k2 * t78;
+    let t81 = -k2 * t75;
+    let t82 = T::fma(-k2, p40, t81);
+    let t83 = s5 * t82;
+    let t84 = -k2 * t77;
+    let t85 = -k2 * t18;
+    let t86 = k2 * t75;
+    let t87 = -k2 * t78;
+    let t88 = T::fma(k2, p40, t86);
     let t89 = s5 * t88;
-    let t90 = c5 * t88;
-    let t91 = c6 * t88;
-    let t92 = s6 * t58;
-    let t93 = T::fma(c5, p13 + t91, p25);
-    let t94 = c5 * t56;
-    let t95 = s5 * t80;
-    let t96 = -t14 - t60 - p23;
-    let t97 = c6 * t96;
-    let t98 = T::fma(s6, t85, k2 * p14 * t3);
-    let t99 = T::fma(-k4, t38, t70);
-    let t100 = c6 * t99;
-    let t101 = t79 + t52;
-    let t102 = c6 * t101;
-    let t103 = T::fma(c5, t80, t54);
-    let t104 = c5 * t103;
-    let t105 = t52 + t86;
-    let t106 = c5 * t105;
-    let t107 = c5 * p11;
-    let t108 = s6 * p12;
-    let t109 = s5 * p7;
-    let t110 = s4 * p33;
-    let t111 = k2 * t107;
-    let t112 = t17 - t5;
-    let t113 = -k4 * t107;
-    let t114 = k2 * t108;
-    let t115 = -k2 * t107;
-    let t116 = t7 + t115;
-    let t117 = -k2 * t21;
-    let t118 = k4 * t107;
-    let t119 = -k2 * t108;
-    let t120 = k2 * t21;
-    let t121 = s6 * t116;
-    let t122 = s5 * t116;
-    let t123 = k2 * t109;
-    let t124 = p22 - t107;
-    let t125 = p22 + t113;
-    let t126 = s6 * (p22 + t115);
-    let t127 = p38 * t112;
-    let t128 = -t108 + t43;
-    let t129 = s5 * t128;
-    let t130 = t108 + t44;
-    let t131 = T::fma(k4, t108, t45);
-    let t132 = t114 + t46;
-    let t133 = t119 + t49;
-    let t134 = T::fma(c6, t132, k2 * p33);
-    let t135 = s4 * t134;
-    let t136 = t45 + t114;
-    let t137 = s4 * T::fma(-k8, t36, t119);
-    let t138 = T::fma(c6, t128, -p33);
-    let t139 = T::fma(c6, t130, p33);
-    let t140 = -t108 + t49;
-    let t141 = t108 + t46;
-    let t142 = s5 * t141;
-    let t143 = s4 * T::fma(-k2, p33, c6 * t133);
-    let t144 = c5 * p15;
-    let t145 = s4 * c3;
-    let t146 = c6 * p11;
-    let t147 = s2 * p17;
-    let t148 = s6 * p6;
-    let t149 = s5 * s3;
-    let t150 = c4 * t57;
-    let t151 = k2 * t144;
-    let t152 = k2 * t147;
-    let t153 = t9 + t152;
-    let t154 = -k2 * t144;
-    let t155 = t6 + t154;
-    let t156 = k2 * t148;
-    let t157 = -k2 * t148;
-    let t158 = t144 - p21;
-    let t159 = p21 - t144;
-    let t160 = t151 + t71 + t23;
-    let t161 = c6 * t160;
-    let t162 = T::fma(k4, t144, t67 - p21);
-    let t163 = T::fma(c3, t158, -t14 - t60 - p23);
-    let t164 = t120 + t157;
-    let t165 = s6 * p15;
-    let t166 = s5 * c3;
-    let t167 = s2 * p18;
-    let t168 = c6 * p16;
-    let t169 = c5 * p13;
-    let t170 = s3 * p6;
-    let t171 = s4 * p7;
-    let t172 = t165 - p41;
-    let t173 = k2 * t165;
-    let t174 = -k2 * t169;
-    let t175 = -k2 * t167;
-    let t176 = -k2 * t165;
-    let t177 = k2 * t169;
-    let t178 = t102 + t53 + t177;
-    let t179 = s4 * T::fma(c5, T::fma(c6, t52 + t90, t169 + t53), t91 - p34);
-    let t180 = t146 + t165;
-    let t181 = T::fma(-k4, p41, T::fma(k4, t146, k4 * t165));
-    let t182 = T::fma(-k2, t146, t10 + t176);
-    let t183 = T::fma(k2, t146, t173 + t29);
-    let t184 = s4 * t183;
-    let t185 = p41 + t171 - t165 - t146;
-    let t186 = s3 * (t146 + t165 - p41);
-    let t187 = s6 * (p24 + t170 + t147);
-    let t188 = p41 - t165 - t146;
-    let t189 = s6 * p17;
-    let t190 = c6 * p15;
-    let t191 = s5 * p13;
-    let t192 = c5 * p33;
-    let t193 = s4 * qd5;
-    let t194 = c4 * s3;
-    let t195 = c3 * p21;
-    let t196 = -k2 * t191;
-    let t197 = k2 * t191;
-    let t198 = k2 * t190;
-    let t199 = T::fma(-k2, t190, t13 + t42);
-    let t200 = t39 - t190;
-    let t201 = c5 * t199;
-    let t202 = t190 - t39;
-    let t203 = T::fma(s5, t199, t24);
-    let t204 = -t14 - t195 - t60 - p23;
-    let t205 = T::fma(k2, t168, (-k2) * t189);
-    let t206 = T::fma(-k2, t168, k2 * t189);
-    let t207 = t168 - t189;
-    let t208 = t189 - t168;
-    let t209 = s5 * t207;
-    let t210 = s5 * t208;
-    let t211 = t209 - t40;
-    let t212 = t40 + t210;
-    let t213 = p20 + t40 + t210;
-    let t214 = t209 - t40 - p20;
-    let t215 = c5 * T::fma(t207, t15, t207 * t16);
-    let t216 = s5 * T::fma(t208, t17, t207 * t5);
-    let t217 = c4
-        * T::fma(
-            s5,
-            t173 + t29,
-            T::fma(c6, T::fma(c5, t132, t87), T::fma(k2, t192, t11)),
-        );
-    let t218 = T::fma(c6, T::fma(c5, t130, t57), T::fma(s5, t172, t192));
-    let t219 = T::fma(s5, p41 - t165, T::fma(c6, T::fma(c5, t128, -t57), -t192));
-    let t220 = s6 * p22;
-    let t221 = s5 * p18;
-    let t222 = c5 * p40;
-    let t223 = c6 * p6;
-    let t224 = s3 * p7;
-    let t225 = c3 * p25;
-    let t226 = -k4 * t222;
-    let t227 = k4 * t222;
-    let t228 = -k2 * t222;
-    let t229 = k2 * t223;
-    let t230 = T::fma(s6, t26 + t118, T::fma(c6, t6 + t154 + t78, t197 + t227));
-    let t231 = T::fma(
+    let t90 = p21 - t78;
+    let t91 = p23 + t9 + t79;
+    let t92 = p48 - t75;
+    let t93 = T::fma(c3, t90, p23 + t9 + t79);
+    let t94 = t78 - p21;
+    let t95 = s6 * t94;
+    let t96 = c5 * t82;
+    let t97 = c5 * t88;
+    let t98 = t32 - t75;
+    let t99 = s5 * t98;
+    let t100 = t75 - t32;
+    let t101 = s6 * p12;
+    let t102 = c6 * p11;
+    let t103 = s5 * p15;
+    let t104 = c5 * p18;
+    let t105 = s4 * c3;
+    let t106 = s2 * p17;
+    let t107 = k2 * t101;
+    let t108 = -k2 * t103;
+    let t109 = k2 * t102;
+    let t110 = t102 + t42;
+    let t111 = T::fma(-k2, t102, t7 + t46);
+    let t112 = T::fma(s5, t111, t17);
+    let t113 = T::fma(-p7, s4, t102 + t42 - p41);
+    let t114 = t102 + t42 - p41;
+    let t115 = t53 + t109 + t27;
+    let t116 = T::fma(s5, t115, k2 * p42);
+    let t117 = -t79 - t9 + t25 - p23;
+    let t118 = s6 * t117;
+    let t119 = c6 * t117;
+    let t120 = s6 * p14;
+    let t121 = c6 * p16;
+    let t122 = s5 * p11;
+    let t123 = c5 * p33;
+    let t124 = s2 * p18;
+    let t125 = s4 * s3;
+    let t126 = -k2 * t120;
+    let t127 = k4 * t120;
+    let t128 = k2 * t120;
+    let t129 = -k2 * t122;
+    let t130 = T::fma(p25, c3, p32 + t124 + t26);
+    let t131 = T::fma(p21, s3, -t30);
+    let t132 = s6 * t131;
+    let t133 = k2 * t122;
+    let t134 = t77 + t126;
+    let t135 = c5 * t134;
+    let t136 = T::fma(c6, t134, -p34);
+    let t137 = t127 + t84;
+    let t138 = T::fma(s5, t137, t80 + t19);
+    let t139 = t128 - t77;
+    let t140 = c5 * t139;
+    let t141 = c6 * t139;
+    let t142 = p34 + t141;
+    let t143 = s5 * t134;
+    let t144 = p21 + t87 + t143;
+    let t145 = p21 + t143 - t78;
+    let t146 = c6 * t145;
+    let t147 = p36 + t141;
+    let t148 = s5 * t139;
+    let t149 = t80 + t148 - p21;
+    let t150 = -s6 * t134;
+    let t151 = T::fma(-k4, t120, k2 * t77);
+    let t152 = -s6 * t139;
+    let t153 = T::fma(k2, t103, t135);
+    let t154 = c6 * t153;
+    let t155 = t140 + t108;
+    let t156 = c6 * t155;
+    let t157 = c6 * T::fma(c5, t137, t108);
+    let t158 = -s6 * t155;
+    let t159 = s6 * p17;
+    let t160 = c6 * p14;
+    let t161 = s5 * p7;
+    let t162 = c5 * p13;
+    let t163 = s3 * p6;
+    let t164 = c3 * p22;
+    let t165 = k2 * t161;
+    let t166 = k4 * t160;
+    let t167 = k2 * t160;
+    let t168 = -k2 * t160;
+    let t169 = -k2 * t161;
+    let t170 = t6 + t162 + t83;
+    let t171 = T::fma(-k4, t160, (-k2) * t101);
+    let t172 = T::fma(-k2, p33, c6 * t171);
+    let t173 = t107 + t166;
+    let t174 = s5 * t173;
+    let t175 = t101 + t167;
+    let t176 = s5 * t175;
+    let t177 = -t106 - t163 - p24;
+    let t178 = -t101 + t168;
+    let t179 = s5 * t178;
+    let t180 = -p22 + t179;
+    let t181 = T::fma(c3, t180, -t106 - t163 - p24);
+    let t182 = p24 + t163 + t106 + t164;
+    let t183 = c5 * t178;
+    let t184 = -t106 - t163 - p24 - t164;
+    let t185 = T::fma(c6, t173, k2 * p33);
+    let t186 = c5 * t175;
+    let t187 = c6 * t178;
+    let t188 = c6 * t175;
+    let t189 = t5 + t174 + t64;
+    let t190 = p22 + t176 - t57;
+    let t191 = t176 - t57;
+    let t192 = T::fma(c3, t67, -t106 - t163 - p24);
+    let t193 = t57 - p22 + t179;
+    let t194 = c6 * (t62 - p22 + t179);
+    let t195 = t101 - t18 + t167;
+    let t196 = T::fma(s6, t182, t119);
+    let t197 = T::fma(c6, t184, t118);
+    let t198 = T::fma(s4, t34, T::fma(c6, t195, p33));
+    let t199 = T::fma(-k2, t121, k2 * t159);
+    let t200 = t159 - t121;
+    let t201 = s5 * t200;
+    let t202 = t121 - t159;
+    let t203 = s5 * t202;
+    let t204 = c4 * t200;
+    let t205 = c2 * t202;
+    let t206 = T::fma(c5, t200, -t43);
+    let t207 = s4 * t206;
+    let t208 = c4 * t206;
+    let t209 = s3 * t206;
+    let t210 = c3 * t206;
+    let t211 = T::fma(c5, t202, t43);
+    let t212 = T::fma(t202, t13, t200 * t2);
+    let t213 = T::fma(k2, t104, T::fma(s5, t199, k2 * p20));
+    let t214 = T::fma(c5, t171, t129);
+    let t215 = t183 - t122;
+    let t216 = c6 * t215;
+    let t217 = p20 + t104 + t201;
+    let t218 = t203 - t104 - p20;
+    let t219 = t104 + t201;
+    let t220 = t203 - t104;
+    let t221 = t122 + t186;
+    let t222 = c6 * t221;
+    let t223 = c6 * (t186 + t133);
+    let t224 = T::fma(-k2, t123, T::fma(s5, t49, T::fma(c6, t214, t17)));
+    let t225 = t216 + t51 - t123;
+    let t226 = t162 + t154 + t83;
+    let t227 = t156 + t89 - t162;
+    let t228 = T::fma(c5, t227, p34 + t141);
+    let t229 = t152 + t188;
+    let t230 = T::fma(c6, t129 + t183, (-s6) * t153);
+    let t231 = t158 + t223;
+    let t232 = c5 * t231;
+    let t233 = T::fma(s4, t172, T::fma(c4, t226, t45 + t37));
+    let t234 = T::fma(c4, t136, T::fma(s4, t112, T::fma(c5, t233, t165)));
+    let t235 = T::fma(s4, t185, T::fma(c4, t227, t47 + t38));
+    let t236 = T::fma(c4, t224, T::fma(s4, t228, -t24 - t59));
+    let t237 = s6 * p16;
+    let t238 = c6 * p17;
+    let t239 = s5 * p13;
+    let t240 = c5 * p40;
+    let t241 = s4 * qd5;
+    let t242 = s3 * p22;
+    let t243 = c3 * p6;
+    let t244 = T::fma(k2, t238, k2 * t237);
+    let t245 = s4 * t244;
+    let t246 = -t237 - t238;
+    let t247 = k2 * t240;
+    let t248 = t237 + t238;
+    let t249 = s4 * t248;
+    let t250 = s4 * t246;
+    let t251 = T::fma(s2, t244, t21 + t22);
+    let t252 = c2 * t246;
+    let t253 = s2 * t248;
+    let t254 = t248 * t33;
+    let t255 = t246 * t33;
+    let t256 = t10 * t248;
+    let t257 = t248 * t76;
+    let t258 = T::fma(-k4, t240, T::fma(-k2, t239, T::fma(s6, t5 + t63, c6 * t138)));
+    let t259 = T::fma(c6, t144, t239 + t65 + t247);
+    let t260 = t239 + t65 + t247 + t146;
+    let t261 = T::fma(-k2, t240, T::fma(s6, p22 + t64, T::fma(c6, t149, -t239)));
+    let t262 = p19 + t208 + t249;
+    let t263 = s3 * t262;
+    let t264 = c3 * t262;
+    let t265 = T::fma(t246, t0, s4 * t200);
+    let t266 = T::fma(t248, t0, s4 * t202);
+    let t267 = c3 * t266;
+    let t268 = s2 * T::fma(s3, t266, t257);
+    let t269 = T::fma(c6, t91, T::fma(s6, t177, c3 * t260));
+    let t270 = s5 * p33;
+    let t271 = c5 * p41;
+    let t272 = s6 * p21;
+    let t273 = c6 * p22;
+    let t274 = k2 * t270;
+    let t275 = -t270 - p43;
+    let t276 = T::fma(
         k2,
-        t222,
-        T::fma(s6, t111 - p22, T::fma(c6, p21 + t154 + t89, t191)),
+        t271,
+        T::fma(s6, t4 + t87, T::fma(c6, t189, T::fma(k2, p43, t274))),
     );
-    let t232 = T::fma(c6, t144 + t67 - p21, t228 - t191 + t126);
-    let t233 = T::fma(c5, t207, t221);
-    let t234 = T::fma(c5, t208, -t221);
-    let t235 = c4 * t234;
-    let t236 = c4 * t233;
-    let t237 = T::fma(
-        c2,
-        T::fma(s3, t233, t211 * t37),
-        s2 * T::fma(c3, t234, t211 * t194),
+    let t277 = T::fma(s6, t90, T::fma(c6, t190, p43 + t271 + t270));
+    let t278 = s6 * p22;
+    let t279 = c6 * p23;
+    let t280 = c5 * s3;
+    let t281 = -k2 * t279;
+    let t282 = k2 * t278;
+    let t283 = T::fma(
+        -k2,
+        p48,
+        T::fma(s5, T::fma(-k2, t36, t20), T::fma(c5, t258, t86)),
     );
-    let t238 = s5 * p33;
-    let t239 = c5 * p41;
-    let t240 = c6 * p17;
-    let t241 = c3 * p22;
-    let t242 = k2 * t22;
-    let t243 = T::fma(
+    let t284 = T::fma(
         k2,
-        t239,
-        T::fma(
-            s6,
-            t155,
-            T::fma(c6, T::fma(s5, t132, t7 + t115), T::fma(k2, t238, k2 * p43)),
-        ),
+        p27,
+        T::fma(k2 * p7, c5, T::fma(s5, t56, T::fma(s4, t276, c4 * t283))),
     );
-    let t244 = T::fma(s6, t158, T::fma(c6, t107 + t129 - p22, -t238 - t239 - p43));
-    let t245 = T::fma(
+    let t285 = s6 * p24;
+    let t286 = c5 * c3;
+    let t287 = k2 * t285;
+    let t288 = -t104 - t201;
+    let t289 = t287 + t281;
+    let t290 = T::fma(s2, t199, t287 + t281);
+    let t291 = T::fma(s3, t290, t47 + t38);
+    let t292 = c5 * p37;
+    let t293 = t99 - t292;
+    let t294 = s5 * p21;
+    let t295 = t128 - t77 - t294;
+    let t296 = T::fma(-k2, t294, T::fma(-k2, t44, T::fma(c5, t153, t127 + t84)));
+    let t297 = T::fma(
         s6,
-        t159,
-        T::fma(c6, T::fma(s5, t130, p22 - t107), p43 + t239 + t238),
+        t15 + t85,
+        T::fma(c5, t170, T::fma(c6, t296, T::fma(c4, t234, p30))),
     );
-    let t246 = s4 * t245;
-    let t247 = p24 + t170 + t147 + t241;
-    let t248 = T::fma(c6, t204, s6 * t247);
-    let t249 = s4 * T::fma(s6, p23 + t14 + t195 + t60, c6 * t247);
-    let t250 = s6 * p16;
-    let t251 = c6 * t38;
-    let t252 = s5 * p21;
-    let t253 = c5 * s3;
-    let t254 = s4 * t56;
-    let t255 = k2 * t252;
-    let t256 = s5 * T::fma(k2, t251, k2 * p25);
-    let t257 = -t251 - p25;
-    let t258 = T::fma(k2, t240, k2 * t250);
-    let t259 = t250 + t240;
-    let t260 = s4 * t259;
-    let t261 = -t250 - t240;
-    let t262 = s4 * t261;
-    let t263 = c4 * T::fma(t259, t15, t259 * t16);
-    let t264 = t261 * t149;
-    let t265 = T::fma(
-        c2,
-        T::fma(c3 * c5, t259, c4 * t264),
-        s2 * T::fma(t259, t253, s5 * t259 * t37),
-    );
-    let t266 = T::fma(t259, t1, s4 * t207);
-    let t267 = T::fma(t261, t1, s4 * t208);
-    let t268 = T::fma(c2, T::fma(c3, t266, t264), s2 * T::fma(t259, t166, s3 * t266));
-    let t269 = T::fma(c4, t208, c5 * t260);
-    let t270 = t236 + t262 - p19;
-    let t271 = p19 + t235 + t260;
-    let t272 = s5 * t36;
-    let t273 = c5 * p7;
-    let t274 = s6 * p24;
-    let t275 = c6 * p23;
-    let t276 = -k2 * t274;
-    let t277 = k2 * t275;
-    let t278 = T::fma(-k2, t272, t111 - p22);
-    let t279 = T::fma(s2, t205, t276 + t277);
-    let t280 = T::fma(c4, t207, c5 * t262);
-    let t281 = T::fma(t280, t17, t269 * t5);
-    let t282 = c5 * p21;
-    let t283 = s5 * p6;
-    let t284 = c5 * t36;
-    let t285 = k2 * t284;
-    let t286 = T::fma(-k2, t284, t82);
-    let t287 = s5 * p25;
-    let t288 = s5 * p40;
-    let t289 = -k2 * t288;
-    let t290 = s5 * p37;
-    let t291 = T::fma(
-        s4,
-        T::fma(c6, t35, s6 * (t282 - p15)),
-        c4 * T::fma(c6, t158, T::fma(s6, t124, t290)),
-    );
-    let t292 = s5 * p38;
-    let t293 = s5 * t220;
-    let t294 = T::fma(
-        c4,
-        t218,
-        s4 * T::fma(-p25, c5, T::fma(c6, t56 + t252 + t84, -t293 - p36)),
-    );
+    let t298 = s5 * p25;
+    let t299 = T::fma(c5, t259, p48 + t32 - t75 + t298);
+    let t300 = s5 * p37;
+    let t301 = s5 * p38;
+    let t302 = c6 * (t80 - t143);
+    let t303 = -t239 + t302 + t96;
+    let t304 = c6 * (t87 - t148);
+    let t305 = t239 + t304 + t97;
+    let t306 = T::fma(-s5, t227, c5 * t305);
     // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m11 = T::fma(
-        qd2,
+        qd6,
         T::fma(
-            s2,
-            T::fma(k2 * p49, s2, -p3),
-            c2
-                * T::fma(
-                    -k2 * p1,
-                    s2,
-                    T::fma(
-                        c3,
-                        T::fma(k2, t40, T::fma(s5, t206, k2 * p20)),
-                        T::fma(
-                            s3,
-                            T::fma(
-                                s4,
-                                t258,
-                                T::fma(c4, T::fma(-k2, t221, c5 * t206), k2 * p19),
-                            ),
-                            T::fma(-k2 * p49, c2, p28),
-                        ),
-                    ),
-                ),
-        ),
-        T::fma(
-            qd4,
+            T::fma(s2, T::fma(-k2, t159, k2 * t121), T::fma(-k2, t285, k2 * t279)),
+            t125,
             T::fma(
-                c4,
-                t242 + t229,
+                c5,
+                T::fma(c4, T::fma(s3, t251, t69 + t70), t158 + t223),
                 T::fma(
-                    s4,
-                    T::fma(c5, t164, t123),
+                    c3,
                     T::fma(
                         s3,
                         T::fma(
-                            c4,
-                            T::fma(k2 * p24, c6, T::fma(k2 * p23, s6, s2 * t258)),
-                            s4 * T::fma(s5, T::fma(k2, t167, k2 * p32), c5 * t279),
-                        ),
-                        c3
-                            * T::fma(
+                            s4,
+                            T::fma(c6, T::fma(s5, t151, t4 + t87), (-s6) * t189),
+                            T::fma(
                                 c4,
                                 T::fma(
-                                    c3,
-                                    T::fma(
-                                        -k2,
-                                        t223,
-                                        T::fma(
-                                            -k2,
-                                            t22,
-                                            c4
-                                                * T::fma(
-                                                    s5,
-                                                    t10 + t176,
-                                                    T::fma(c6, T::fma(c5, t133, t82), T::fma(-k2, t192, t20)),
-                                                ),
-                                        ),
-                                    ),
-                                    s3 * t243,
+                                    c5,
+                                    T::fma(c6, t5 + t63 + t174, (-s6) * t138),
+                                    T::fma(k2, t61, t109),
                                 ),
-                                s4
-                                    * T::fma(
-                                        s3,
-                                        t12 + t256 + t48,
+                                s5 * t71,
+                            ),
+                        ),
+                        T::fma(
+                            c3,
+                            T::fma(
+                                c4,
+                                T::fma(
+                                    c5,
+                                    T::fma(
+                                        c4,
+                                        t230,
+                                        T::fma(s4, T::fma(c6, t137, (-s6) * t171), t72 + t73),
+                                    ),
+                                    T::fma(c4, t150 + t187, T::fma(-k2, t32, t86) * t58),
+                                ),
+                                T::fma(
+                                    c6,
+                                    T::fma(
+                                        -k2 * s5,
+                                        t57,
+                                        T::fma(c5 * c5, t178, t15 + t85 + t107 + t166),
+                                    ),
+                                    (-s6) * t296,
+                                ),
+                            ),
+                            s5 * t251,
+                        ),
+                    ),
+                    T::fma(
+                        c6,
+                        T::fma(k2, t18, -t101 + t168),
+                        (-s6) * T::fma(k2, t44, t77 + t126),
+                    ),
+                ),
+            ),
+        ),
+        T::fma(
+            qd5,
+            T::fma(
+                s3 * T::fma(-k2, p32, (-k2) * t124),
+                t0,
+                T::fma(
+                    c3,
+                    T::fma(
+                        s3,
+                        T::fma(
+                            s4,
+                            T::fma(
+                                s5,
+                                t53 + t27,
+                                T::fma(k2, t123, c6 * T::fma(c5, t173, t133)),
+                            ),
+                            T::fma(
+                                c4,
+                                T::fma(
+                                    c5,
+                                    T::fma(
+                                        -k4,
+                                        t36,
                                         T::fma(
-                                            c3,
-                                            T::fma(s4, T::fma(s5, t183, t11), T::fma(-k2, t109, t72)),
-                                            c5
-                                                * T::fma(
-                                                    s3,
-                                                    t230,
-                                                    c3 * T::fma(c4, t174 + t100 + t47, t117 + t156 + t135),
-                                                ),
+                                            s5,
+                                            T::fma(k4, p40, k4 * t75),
+                                            T::fma(-k2, t162, t20 + t157),
                                         ),
                                     ),
+                                    (-s5) * t258,
+                                ),
+                                T::fma(c5, t56, t169),
                             ),
+                        ),
+                        T::fma(
+                            c3,
+                            T::fma(
+                                c6,
+                                T::fma(c5, t80 + t19 - t143, (-s5) * t153),
+                                T::fma(
+                                    c4,
+                                    T::fma(
+                                        c5,
+                                        T::fma(s4, t111, T::fma(c4, t303, k2 * p7)),
+                                        (-s5) * t233,
+                                    ),
+                                    T::fma(c5, t282 - t239 + t96, (-s5) * t170),
+                                ),
+                            ),
+                            T::fma(
+                                -k2 * p32,
+                                s5,
+                                T::fma(c5, t289, s2 * T::fma(-k2, t43, c5 * t199)),
+                            ),
+                        ),
+                    ),
+                    T::fma(
+                        c5,
+                        T::fma(-k2 * p7, c4, t239 + t304 + t97),
+                        (-s5) * T::fma(c4, t291, t156 + t89 - t162),
                     ),
                 ),
             ),
             T::fma(
-                qd6,
+                qd4,
                 T::fma(
-                    c6,
+                    c3,
                     T::fma(
-                        s4,
-                        t83,
-                        T::fma(c5, T::fma(c4, T::fma(s3, t153, t0), t87 + t285), t43),
+                        c3,
+                        T::fma(
+                            c4,
+                            T::fma(
+                                -s4,
+                                t136,
+                                T::fma(
+                                    c4,
+                                    t112,
+                                    T::fma(c5, T::fma(c4, t172, (-s4) * t226), t72 + t73),
+                                ),
+                            ),
+                            (-s4) * t234,
+                        ),
+                        s3 * T::fma(c4, t276, (-s4) * t283),
                     ),
                     T::fma(
-                        s6,
+                        s4,
+                        T::fma(-c5, t291, t165),
                         T::fma(
-                            s4,
-                            T::fma(s3, T::fma(-k2, p24, (-k2) * t147), t31),
-                            T::fma(c5, T::fma(c4, t83, t52 + t86), t64 + t68),
-                        ),
-                        c3
-                            * T::fma(
-                                c6,
-                                T::fma(
-                                    s5,
-                                    t153,
-                                    T::fma(
-                                        s3,
-                                        T::fma(
-                                            k2,
-                                            t283,
-                                            T::fma(
-                                                s4,
-                                                T::fma(k2, t63, t6 + t154),
-                                                c4 * T::fma(c5, T::fma(k4, t272, t7 + t113), k2 * p11),
-                                            ),
-                                        ),
-                                        c3
-                                            * T::fma(
-                                                -k2,
-                                                t32,
-                                                T::fma(
-                                                    T::fma(-k2, t2, k4),
-                                                    t36,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(
-                                                            -k2 * c4,
-                                                            t36,
-                                                            T::fma(
-                                                                -k2 * s4,
-                                                                t38,
-                                                                c5 * T::fma(-k2, t254, T::fma(c4, t286, t31)),
-                                                            ),
-                                                        ),
-                                                        t122,
-                                                    ),
-                                                ),
-                                            ),
-                                    ),
+                            c4,
+                            t71,
+                            s3
+                                * T::fma(
+                                    k2 * p32,
+                                    t58,
+                                    T::fma(c4, t23, s2 * T::fma(k2 * s4, t43, c4 * t244)),
                                 ),
-                                s6
-                                    * T::fma(
-                                        s5,
-                                        t81,
-                                        T::fma(
-                                            s3,
-                                            T::fma(
-                                                -k2 * p22,
-                                                s4,
-                                                T::fma(
-                                                    c5,
-                                                    T::fma(k2 * p11, s4, c4 * t155),
-                                                    s5 * T::fma(c4, T::fma(c5, t74 + t75, t52), t19 + t137),
-                                                ),
-                                            ),
-                                            c3
-                                                * T::fma(
-                                                    k2,
-                                                    t58,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(
-                                                            k2 * s4,
-                                                            t57,
-                                                            T::fma(
-                                                                c4,
-                                                                t80,
-                                                                c5 * T::fma(s4, t136, T::fma(c4, t103, t28)),
-                                                            ),
-                                                        ),
-                                                        t74 + t75 + t104 + t255,
-                                                    ),
-                                                ),
-                                        ),
-                                    ),
-                            ),
+                        ),
                     ),
                 ),
                 T::fma(
-                    qd5,
+                    qd3,
                     T::fma(
-                        c5,
-                        T::fma(c4, T::fma(s3, t175 + t25, t30), t201),
+                        c3,
                         T::fma(
-                            s5,
-                            T::fma(c4, T::fma(s3, t279, t120 + t157), t102 + t53 + t177),
-                            c3
-                                * T::fma(
-                                    s5,
-                                    T::fma(
-                                        c3,
-                                        t203,
-                                        T::fma(
-                                            s3,
-                                            t184 + t30,
-                                            T::fma(
-                                                c4,
-                                                T::fma(
-                                                    s3,
-                                                    T::fma(-k2, t220, T::fma(c6, t6 + t78, t197)),
-                                                    c3
-                                                        * T::fma(
-                                                            k2,
-                                                            t110,
-                                                            T::fma(
-                                                                c4,
-                                                                t51,
-                                                                T::fma(
-                                                                    c6,
-                                                                    T::fma(-k2 * c4, t38, T::fma(s4, t132, t28)),
-                                                                    t156,
-                                                                ),
-                                                            ),
-                                                        ),
-                                                ),
-                                                t175 + t25,
-                                            ),
-                                        ),
-                                    ),
-                                    c5
-                                        * T::fma(
-                                            -k2,
-                                            t275,
-                                            T::fma(
-                                                k2,
-                                                t274,
-                                                T::fma(
-                                                    s2,
-                                                    t206,
-                                                    T::fma(
-                                                        s3,
-                                                        T::fma(
-                                                            c4,
-                                                            T::fma(
-                                                                s5,
-                                                                T::fma(k8, p40, k8 * t39),
-                                                                T::fma(c6, T::fma(-k8, t38, t70), t174 + t24),
-                                                            ),
-                                                            t117 + t156 + t135,
-                                                        ),
-                                                        c3
-                                                            * T::fma(
-                                                                c4,
-                                                                T::fma(
-                                                                    s4,
-                                                                    t182,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        T::fma(c5, t50, T::fma(c6, t151 + t71, t196)),
-                                                                        k2 * p7,
-                                                                    ),
-                                                                ),
-                                                                t196 + t161 + t121 + t228,
-                                                            ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                ),
-                        ),
-                    ),
-                    qd3
-                        * T::fma(
-                            s3,
+                            t290,
+                            t0,
                             T::fma(
-                                -k2 * p32,
-                                c5,
+                                c3,
+                                t284,
                                 T::fma(
-                                    s5,
-                                    t276 + t277,
+                                    -s3,
+                                    t297,
                                     T::fma(
-                                        s2,
-                                        T::fma(-k2, p20, T::fma(-k2, t40, s5 * t205)),
-                                        T::fma(
-                                            s3,
-                                            T::fma(
-                                                -k2,
-                                                p27,
-                                                T::fma(
-                                                    s5,
-                                                    t164,
-                                                    T::fma(
-                                                        s4,
-                                                        T::fma(
-                                                            -k2,
-                                                            p43,
-                                                            T::fma(
-                                                                s6,
-                                                                t151 + t23,
-                                                                T::fma(
-                                                                    c6,
-                                                                    T::fma(s5, t133, t111 + t26),
-                                                                    T::fma(-k2, t239, (-k2) * t238),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        T::fma(c4, T::fma(c5, t230, t12 + t256 + t48), (-k2) * t273),
-                                                    ),
-                                                ),
-                                            ),
-                                            -p29,
-                                        ),
+                                        -k2 * p32,
+                                        t1,
+                                        T::fma(s4, t23, T::fma(s2, t3 + t245 + t48, p31)),
                                     ),
                                 ),
                             ),
-                            c3
-                                * T::fma(
-                                    c3,
-                                    T::fma(k2, t273, T::fma(s5, t117 + t156, k2 * p27)),
-                                    T::fma(
-                                        s3,
-                                        T::fma(
-                                            -k2,
-                                            p30,
-                                            T::fma(
-                                                -k4,
-                                                t293,
-                                                T::fma(
-                                                    c6,
-                                                    T::fma(k4, t252, T::fma(-k8, t59, t74)),
-                                                    c5 * T::fma(-k4, p25, t174 + t100 + t47),
-                                                ),
-                                            ),
-                                        ),
-                                        T::fma(
-                                            s4,
-                                            T::fma(
-                                                c6,
-                                                T::fma(k4, t170, t9 + t152),
-                                                T::fma(s6, T::fma(k4, t14, t8 + t73), c3 * t243),
-                                            ),
-                                            T::fma(
-                                                c4,
-                                                T::fma(
-                                                    c3,
-                                                    T::fma(-k2, p48, t42),
-                                                    T::fma(
-                                                        s3,
-                                                        T::fma(k4 * p42, s4, t72),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(
-                                                                c3,
-                                                                T::fma(-k2, t251, t24),
-                                                                T::fma(s3, T::fma(-k4, p7, s4 * t181), t175 + t25),
-                                                            ),
-                                                            c5
-                                                                * T::fma(
-                                                                    c3,
-                                                                    t196 + t226,
-                                                                    T::fma(
-                                                                        s3,
-                                                                        T::fma(k4, t110, c4 * T::fma(k4, t288, t174)),
-                                                                        T::fma(
-                                                                            s6,
-                                                                            T::fma(
-                                                                                c3,
-                                                                                t7 + t113,
-                                                                                T::fma(s3, T::fma(k4, t150, k4 * p6), t9 + t152),
-                                                                            ),
-                                                                            c6
-                                                                                * T::fma(
-                                                                                    -k2,
-                                                                                    p23,
-                                                                                    T::fma(
-                                                                                        -k2,
-                                                                                        t60,
-                                                                                        T::fma(
-                                                                                            c3,
-                                                                                            t160,
-                                                                                            s3 * T::fma(-k4, p5, T::fma(s4, t131, c4 * t99)),
-                                                                                        ),
-                                                                                    ),
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
-                                                T::fma(k2 * p19, s2, p31),
-                                            ),
-                                        ),
-                                    ),
+                        ),
+                        (-s3)
+                            * T::fma(
+                                k2 * p32,
+                                c5,
+                                T::fma(
+                                    s5,
+                                    t289,
+                                    T::fma(s2, t213, T::fma(s3, t284, T::fma(c3, t297, p29))),
                                 ),
+                            ),
+                    ),
+                    qd2
+                        * T::fma(
+                            c2,
+                            T::fma(
+                                c3,
+                                t213,
+                                T::fma(
+                                    s3,
+                                    T::fma(t199, t0, t3 + t245 + t48),
+                                    T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
+                                ),
+                            ),
+                            (-s2) * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
                         ),
                 ),
             ),
@@ -783,271 +595,163 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m12 = T::fma(
-        c2 * t211,
-        t193,
-        T::fma(
-            qd6 * c2,
-            t269,
-            T::fma(
-                qd4 * c2,
-                t235 + t260,
-                qd2 * T::fma(s2, T::fma(c4, t259, T::fma(s4, t233, -p45)), (-p46) * c2),
-            ),
-        ),
+        c2,
+        T::fma(qd6, t204 + t256, T::fma(t288, t241, qd4 * (t208 - t250))),
+        qd2 * T::fma(-s2, T::fma(c4, t246, p45 + t207), (-p46) * c2),
     );
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m13 = T::fma(
         qd6,
         T::fma(
-            t202,
-            t166,
+            s3,
             T::fma(
-                s3 * s4,
-                -t165 - t146,
-                T::fma(
-                    c5,
-                    T::fma(
-                        c3,
-                        T::fma(s6, t140, p12 * t3),
-                        s4
-                            * T::fma(
-                                c3,
-                                t223 + t22,
-                                s3 * T::fma(c6, t278, s6 * (t151 - p21 + t95)),
-                            ),
-                    ),
-                    c4
-                        * T::fma(
-                            s3,
-                            T::fma(
-                                c6,
-                                p21 + t63 - t144,
-                                s6 * T::fma(s5, t140, t107 - p22),
-                            ),
-                            c3
-                                * T::fma(
-                                    c6,
-                                    T::fma(
-                                        c4,
-                                        T::fma(-k2, t94, t54),
-                                        T::fma(s4, T::fma(k2 + t4, t36, t62), -p5),
-                                    ),
-                                    s6
-                                        * T::fma(
-                                            c4,
-                                            T::fma(c5, t136, t87),
-                                            T::fma(s4, t76 + t84 + t106, p6),
-                                        ),
-                                ),
-                        ),
-                ),
+                c4,
+                T::fma(-s6, t190, t146),
+                s4 * T::fma(c5, T::fma(-s6, t144, t194), -t42 - t102),
             ),
+            c3
+                * T::fma(
+                    c5,
+                    T::fma(c6, t77 + t126 + t44, (-s6) * t195),
+                    T::fma(
+                        c4,
+                        T::fma(
+                            c4,
+                            T::fma(-s6, t214, t157),
+                            T::fma(s4, t152 + t188 + t232, t34 - t16),
+                        ),
+                        t99,
+                    ),
+                ),
         ),
         T::fma(
             qd5,
             T::fma(
-                c5,
+                s3,
                 T::fma(
-                    s3,
-                    T::fma(c4, t139, s4 * t93),
-                    c3
-                        * T::fma(
-                            c4,
-                            T::fma(c4, t182, s4 * t201),
-                            t146 + t165 - p41 - t171,
-                        ),
+                    c4,
+                    t123 + t222 + t55,
+                    s4 * T::fma(c5, p25 + t162 + t154 + t83, (-s5) * t259),
                 ),
-                s5
+                c3
                     * T::fma(
-                        c3,
-                        t138,
+                        c5,
+                        t113,
                         T::fma(
-                            c4,
-                            T::fma(t134, t37, t186),
-                            s4
+                            -s5,
+                            t198,
+                            c4
                                 * T::fma(
-                                    s3,
-                                    t226 - t191,
-                                    T::fma(
-                                        t177 + t289,
-                                        t37,
-                                        T::fma(
-                                            s6,
-                                            T::fma(c3, T::fma(-k2, t150, -p6), s3 * t125),
-                                            c6 * T::fma(c3, T::fma(c4, t101, p5), s3 * t162),
-                                        ),
-                                    ),
+                                    c4,
+                                    T::fma(c5, t49, T::fma(c6, T::fma(-s5, t171, t64), t274)),
+                                    s4 * t306,
                                 ),
                         ),
                     ),
             ),
             T::fma(
-                qd3,
+                qd4,
                 T::fma(
                     c3,
                     T::fma(
-                        c4,
-                        t245,
-                        T::fma(s4, T::fma(c5, t231, p48 + t190 + t287 - t39), -p44),
-                    ),
-                    s3
-                        * T::fma(
-                            s5,
-                            t185,
-                            T::fma(
-                                c5,
-                                T::fma(c6, -t108 + t43 + t32, -t92 - p33),
-                                T::fma(c4, t223 + t22 + t179 + t217, -p50),
-                            ),
+                        t34 - t16,
+                        t0,
+                        T::fma(
+                            c4,
+                            T::fma(-s4, t224, T::fma(c4, t228, -t161)),
+                            (-s4) * t236,
                         ),
+                    ),
+                    s3 * T::fma(-s4, t277, c4 * t299),
                 ),
-                qd4
+                qd3
                     * T::fma(
-                        s4,
-                        T::fma(s3, t244, c3 * (t223 + t22 + t179)),
-                        c4
-                            * T::fma(
-                                s3,
-                                p48 + t190 + t287 - t39,
-                                T::fma(
-                                    c3,
-                                    T::fma(
-                                        c4,
-                                        p34 + t66,
-                                        T::fma(s4, T::fma(k4, p42, s5 * t181), -t109),
-                                    ),
-                                    c5
-                                        * T::fma(
-                                            s3,
-                                            t231,
-                                            c3
-                                                * T::fma(
-                                                    s4,
-                                                    T::fma(k4, p33, c6 * t131),
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(c6, T::fma(c5, t65, t54), -t169 + t51),
-                                                        -t21 + t148,
-                                                    ),
-                                                ),
-                                        ),
-                                ),
-                            ),
+                        c3,
+                        T::fma(c4, t277, T::fma(s4, t299, -p44)),
+                        (-s3) * T::fma(s5, t113, T::fma(c5, t198, T::fma(c4, t236, p50))),
                     ),
             ),
         ),
     );
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m14 = T::fma(
-        t236 + t262,
-        t41,
+        qd6,
         T::fma(
-            qd3,
+            -t102 - t61,
+            t31,
             T::fma(
-                c3,
+                s4,
+                T::fma(c6, T::fma(t139, t76, -t79 - t9 + t25 - p23), (-s6) * t181),
                 T::fma(
-                    -s6,
-                    t32,
+                    c5,
                     T::fma(
-                        c6,
-                        t64 - t56 - t58,
+                        s3,
+                        t230,
                         T::fma(
-                            c5,
+                            c4,
                             T::fma(
-                                s6,
-                                t82 + t34,
-                                T::fma(c6, t52 + t90 + t33, t169 + t289),
+                                c3,
+                                T::fma(-s6, t145, t194),
+                                T::fma(-s6, t91, c6 * t177),
                             ),
-                            T::fma(c4, t109, -p35),
+                            t98 * t105,
                         ),
                     ),
+                    s3 * t229,
                 ),
-                s3 * T::fma(c4, T::fma(s5, t257, T::fma(c5, t232, -p48 + t39)), t246),
             ),
+        ),
+        T::fma(
+            qd5,
             T::fma(
-                qd6,
+                T::fma(t32, t76, p32 + t40 + t124 + t26),
+                t0,
                 T::fma(
-                    c6,
-                    T::fma(
-                        k2 * s3,
-                        t36,
-                        T::fma(
-                            s4,
-                            T::fma(c3, -p21 - t63, -t14 - t60 - p23),
-                            T::fma(
-                                c5,
-                                T::fma(
-                                    p15,
-                                    t145,
-                                    T::fma(s3, t286, c4 * T::fma(c3, t278, -t147 - t170 - p24)),
-                                ),
-                                -t55,
-                            ),
-                        ),
-                    ),
-                    s6
-                        * T::fma(
-                            -s5 * s5,
-                            t61,
-                            T::fma(
-                                s3,
-                                t85,
-                                T::fma(
-                                    s4,
-                                    T::fma(c3, p22 + t142, p24 + t170 + t147),
-                                    c5
-                                        * T::fma(
-                                            -p11,
-                                            t145,
-                                            T::fma(
-                                                s3,
-                                                t103,
-                                                c4 * T::fma(c3, t144 - p21 + t95, -t14 - t60 - p23),
-                                            ),
-                                        ),
-                                ),
-                            ),
-                        ),
-                ),
-                T::fma(
-                    qd5,
+                    c3 * (t187 - p33),
+                    t10,
                     T::fma(
                         c5,
-                        T::fma(
-                            t48 + t27 + t198,
-                            t253,
-                            T::fma(t138, t145, c4 * T::fma(c3, t93, p32 + t224 + t167)),
-                        ),
-                        s5
-                            * T::fma(
-                                t188,
-                                t145,
-                                T::fma(
-                                    s3,
-                                    T::fma(c6, t70 + t54, t174 + t51),
-                                    c4
-                                        * T::fma(
-                                            c3,
-                                            T::fma(s6, t125, T::fma(c6, t162, t226 - t191)),
-                                            t187 + t97,
-                                        ),
-                                ),
-                            ),
+                        T::fma(T::fma(c6, t135 + t103, t162 + t83), t31, s3 * t303),
+                        (-s5) * T::fma(t114, t105, T::fma(s3, t226, c4 * t269)),
                     ),
-                    qd4
-                        * T::fma(
+                ),
+            ),
+            T::fma(
+                qd3,
+                T::fma(
+                    c5,
+                    T::fma(
+                        c4,
+                        T::fma(c3, t41, (-s3) * t260),
+                        T::fma(-t114, t125, c3 * t226),
+                    ),
+                    T::fma(
+                        c3,
+                        t141 - p35,
+                        T::fma(
                             c4,
-                            T::fma(c6, -t147 - t170 - p24, T::fma(s6, t96, c3 * t244)),
+                            T::fma(-s3, t92, s5 * T::fma(-s3, t39, t8)),
                             s4
                                 * T::fma(
-                                    c3,
-                                    -p48 + t39,
-                                    T::fma(
-                                        s5,
-                                        T::fma(c3, t257, -t167 - t224 - p32),
-                                        c5 * T::fma(c3, t232, t187 + t97),
-                                    ),
+                                    -s3,
+                                    t275,
+                                    T::fma(c6, T::fma(-s3, t180, -t243), t132),
                                 ),
+                        ),
+                    ),
+                ),
+                T::fma(
+                    qd2,
+                    T::fma(s4, t252, c4 * T::fma(c5, t205, c2 * t43)),
+                    qd4
+                        * T::fma(
+                            -s4,
+                            T::fma(c3, t92, s5 * (p32 + t40 + t124 + t26)),
+                            T::fma(
+                                c4,
+                                T::fma(c3, t275, T::fma(c6, t181, t118)),
+                                c5 * T::fma(t114, t31, (-s4) * t269),
+                            ),
                         ),
                 ),
             ),
@@ -1055,56 +759,55 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m15 = T::fma(
-        s4 * t212,
-        t41,
+        qd6,
         T::fma(
-            qd6,
+            s3,
+            T::fma(c6, t143 - t78, (-s6) * t191),
             T::fma(
-                t200,
-                t253,
-                T::fma(
-                    c3,
-                    T::fma(
-                        t3,
-                        T::fma(-p12, t1, k2 * p14 * s4),
-                        s6 * T::fma(t141, t1, s4 * t85),
-                    ),
-                    s5
-                        * T::fma(
-                            c6,
-                            T::fma(s3, t56, -t61),
-                            T::fma(s6, T::fma(s3, t140, t55), t249),
-                        ),
-                ),
+                T::fma(c6, t140 - t103, (-s6) * t215),
+                t31,
+                s4 * T::fma(c3, t229, s5 * T::fma(c6, t182, -t118)),
             ),
+        ),
+        T::fma(
+            qd2 * s4,
+            T::fma(c2, t201, c2 * t104),
             T::fma(
-                qd4,
+                qd5,
                 T::fma(
-                    t218,
-                    t145,
-                    c4
+                    s3,
+                    t123 + t222 - t51,
+                    T::fma(
+                        T::fma(c6, -t57 - t179, t270 + t52),
+                        t31,
+                        s4 * T::fma(-s5, t130, c5 * t196),
+                    ),
+                ),
+                T::fma(
+                    qd4,
+                    T::fma(
+                        -t225,
+                        t105,
+                        c4 * T::fma(c3, t147, T::fma(c5, t130, s5 * t196)),
+                    ),
+                    qd3
                         * T::fma(
                             c3,
-                            p36 + t66,
-                            T::fma(c5, p32 + t225 + t224 + t167, s5 * t248),
-                        ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        c3,
-                        T::fma(c5, t185, s5 * T::fma(c6, t108 + t44 - t32, p33 + t92)),
-                        s3 * t294,
-                    ),
-                    qd5
-                        * T::fma(
-                            s5,
+                            T::fma(c6, t191, t270 + t52),
                             T::fma(
-                                t139,
-                                t37,
-                                T::fma(s4, -t167 - t224 - p32 - t225, t186),
+                                -t225,
+                                t74,
+                                s4
+                                    * T::fma(
+                                        -s3,
+                                        t147,
+                                        T::fma(
+                                            c5,
+                                            T::fma(-p25, s3, t8),
+                                            s5 * T::fma(c6, t131, s6 * (t243 - t242)),
+                                        ),
+                                    ),
                             ),
-                            c5 * T::fma(s3, t139, T::fma(t188, t37, s4 * t248)),
                         ),
                 ),
             ),
@@ -1112,64 +815,47 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m16 = T::fma(
-        t280,
-        t41,
+        qd5,
+        T::fma(t293, t31, T::fma(s3, T::fma(c5, t98, t300), (-t197) * t58)),
         T::fma(
-            qd5,
+            qd2,
+            T::fma(t10, t252, c4 * t205),
             T::fma(
-                c5,
-                T::fma(-p37, t37, s3 * t202),
-                s5 * T::fma(p37, s3, T::fma(t202, t37, t249)),
-            ),
-            T::fma(
-                qd3,
+                qd6,
                 T::fma(
-                    c3,
+                    -t42 - t102,
+                    t33,
                     T::fma(
-                        -p37,
-                        c5,
-                        T::fma(
-                            c6,
-                            T::fma(-c5, t58, t38 + t33),
-                            s6 * T::fma(-c5, t32, -t57 + t34),
-                        ),
+                        s4,
+                        T::fma(c3, t98, c5 * T::fma(-s6, t184, t119)),
+                        c4 * T::fma(-s6, t93, c6 * t192),
                     ),
-                    s3 * t291,
                 ),
                 T::fma(
                     qd4,
                     T::fma(
                         c4,
-                        T::fma(
-                            c3,
-                            t180,
-                            c5 * T::fma(c6, -t147 - t170 - p24 - t241, s6 * t204),
-                        ),
-                        s4
-                            * T::fma(
-                                p37,
-                                t166,
-                                T::fma(c6, t163, s6 * T::fma(c3, t124, p24 + t170 + t147)),
-                            ),
+                        T::fma(c3, t110, c5 * t197),
+                        (-s4) * T::fma(-p37, t76, T::fma(c6, t93, s6 * t192)),
                     ),
-                    qd6
+                    qd3
                         * T::fma(
-                            c6,
+                            c3,
+                            t293,
                             T::fma(
-                                -s3,
-                                t57,
-                                T::fma(
-                                    c4,
-                                    T::fma(c3, t107 - p22, -t147 - t170 - p24),
-                                    s4 * T::fma(p15, c3, c5 * t204),
-                                ),
+                                s4,
+                                T::fma(-s3, t110, c5 * T::fma(c6, -t243 + t242, t132)),
+                                c4
+                                    * T::fma(
+                                        p37,
+                                        t33,
+                                        T::fma(
+                                            c6,
+                                            T::fma(-s3, t90, t30),
+                                            s6 * T::fma(-s3, t67, -t243),
+                                        ),
+                                    ),
                             ),
-                            s6
-                                * T::fma(
-                                    -s3,
-                                    t38,
-                                    T::fma(c4, t163, s4 * T::fma(-p11, c3, c5 * t247)),
-                                ),
                         ),
                 ),
             ),
@@ -1179,26 +865,22 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m22 = k0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m23 = T::fma(
-        qd4,
-        T::fma(s4, T::fma(t18, t221, t215), t263),
+        qd4 * t14,
+        T::fma(c4, t248, -t207),
         T::fma(
             qd6,
-            t268,
+            T::fma(c2, t267 + t255, t268),
             T::fma(
                 qd5,
-                t237,
+                T::fma(c2, T::fma(s3, t211, t288 * t31), s2 * T::fma(t288, t74, t210)),
                 T::fma(
                     qd3,
-                    T::fma(
-                        c2,
-                        T::fma(c3, t214, s3 * t270),
-                        s2 * T::fma(s3, t214, c3 * t271),
-                    ),
+                    T::fma(c2, T::fma(c3, t218, -t263), s2 * T::fma(-s3, t217, t264)),
                     qd2
                         * T::fma(
-                            c2,
-                            T::fma(c3, t213, s3 * t271),
-                            s2 * T::fma(s3, t213, c3 * t270),
+                            -s2,
+                            T::fma(s3, t218, t264),
+                            c2 * T::fma(c3, t217, t263),
                         ),
                 ),
             ),
@@ -1206,30 +888,34 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m24 = T::fma(
-        T::fma(c5, t127, t216),
-        t193,
+        qd6,
+        T::fma(c4, t212, T::fma(s3, t252, c3 * t253) * t10),
         T::fma(
-            qd6,
-            t281,
+            T::fma(c5, t68, (-s5) * t212),
+            t241,
             T::fma(
                 qd4,
                 T::fma(
-                    s4,
-                    T::fma(t261, t17, t259 * t5),
-                    c4 * T::fma(s5, t127, c5 * T::fma(t207, t17, t208 * t5)),
+                    -s4,
+                    T::fma(t248, t13, t246 * t2),
+                    c4 * T::fma(s5, t68, c5 * t212),
                 ),
                 T::fma(
                     qd3,
-                    T::fma(s4, T::fma(t18, t292, t215), t263),
+                    T::fma(
+                        c4,
+                        T::fma(t248, t11, (-t246) * t12),
+                        s4 * T::fma(t14, t301, c5 * T::fma(t202, t11, (-t200) * t12)),
+                    ),
                     qd2
                         * T::fma(
                             c4,
-                            T::fma(t261, t15, t261 * t16),
+                            T::fma(-s3, t253, c3 * t252),
                             s4
                                 * T::fma(
-                                    -t16 - t15,
-                                    t292,
-                                    c5 * T::fma(t208, t15, t208 * t16),
+                                    -t12 - t11,
+                                    t301,
+                                    c5 * T::fma(-t202, t12, t200 * t11),
                                 ),
                         ),
                 ),
@@ -1238,26 +924,26 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m25 = T::fma(
-        qd4 * s4,
-        T::fma(t112, t40, t216),
+        qd6,
+        T::fma(t280 + t35, t253, c2 * T::fma(c4, t255, t248 * t286)),
         T::fma(
-            qd6,
-            t265,
+            qd4 * s4,
+            T::fma(-t220, t13, (-t219) * t2),
             T::fma(
                 qd5,
                 T::fma(
                     c2,
-                    T::fma(s3, t236, c3 * t211),
-                    s2 * T::fma(t234, t37, s3 * t211),
+                    T::fma(c3, t288, t211 * t74),
+                    s2 * T::fma(s3, t288, t206 * t31),
                 ),
                 T::fma(
                     qd3,
-                    t237,
+                    T::fma(c2, T::fma(t220, t31, -t209), s2 * T::fma(-t219, t74, t210)),
                     qd2
                         * T::fma(
-                            c2,
-                            T::fma(s3, t234, t212 * t37),
-                            s2 * T::fma(c3, t233, t212 * t194),
+                            -s2,
+                            T::fma(t220, t74, t210),
+                            c2 * T::fma(t219, t31, t209),
                         ),
                 ),
             ),
@@ -1266,26 +952,25 @@ pub fn mass_matrix_dot<T: crate::Real>(
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m26 = T::fma(
         qd5,
-        t265,
         T::fma(
-            qd4,
-            t281,
+            c2 * T::fma(-c4, t33, t286),
+            t248,
+            s2 * T::fma(t248, t280, (-t246) * t35),
+        ),
+        T::fma(
+            qd6,
             T::fma(
-                qd6,
-                T::fma(
-                    c2,
-                    T::fma(t207, t166, s3 * T::fma(t207, t1, t262)),
-                    s2 * T::fma(t207, t149, c3 * T::fma(t208, t1, t260)),
-                ),
+                c2,
+                T::fma(t202, t76, s3 * T::fma(t202, t0, t250)),
+                s2 * T::fma(t202, t33, c3 * T::fma(t200, t0, t249)),
+            ),
+            T::fma(
+                qd4,
+                T::fma(T::fma(c4, t202, -t256), t13, T::fma(-t246, t10, t204) * t2),
                 T::fma(
                     qd3,
-                    t268,
-                    qd2
-                        * T::fma(
-                            c2,
-                            T::fma(t259, t149, c3 * t267),
-                            s2 * T::fma(t261, t166, s3 * t267),
-                        ),
+                    T::fma(c2, t267 - t254, s2 * T::fma(-s3, t265, t257)),
+                    qd2 * T::fma(c2, T::fma(c3, t265, t254), -t268),
                 ),
             ),
         ),
@@ -1294,70 +979,46 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m33 = T::fma(
         qd6,
         T::fma(
-            c6,
-            T::fma(-k2 * t2, t36, T::fma(k2, t32, t122)),
+            c5,
+            t230,
             T::fma(
-                s6,
-                T::fma(-k2, t58, t104 + t255),
-                c4
-                    * T::fma(
-                        s4 * s5,
-                        t48 + t198,
-                        T::fma(
-                            c4,
-                            t98,
-                            c5
-                                * T::fma(
-                                    c6,
-                                    T::fma(k2, t254, T::fma(c4, t87 + t285, t0)),
-                                    s6 * T::fma(c4, t105, t19 + t137),
-                                ),
-                        ),
+                c4,
+                T::fma(
+                    c5,
+                    T::fma(
+                        c4,
+                        t231,
+                        T::fma(s4, T::fma(c6, t151, (-s6) * t173), t69 + t70),
                     ),
+                    T::fma(c4, t229, T::fma(k2, t32, t81) * t58),
+                ),
+                T::fma(s5, T::fma(k2, t272, k2 * t273), s4 * (t45 + t37)),
             ),
         ),
         T::fma(
-            qd4,
+            qd5,
             T::fma(
                 c4,
-                t242 + t229 + t217,
-                s4
-                    * T::fma(
-                        c4,
-                        T::fma(-k2, p34, c6 * t77),
+                T::fma(c5, T::fma(-k2, p7, T::fma(s4, t115, c4 * t305)), (-s5) * t235),
+                T::fma(
+                    c5,
+                    T::fma(-k2 * p21, c6, t282 - t239 + t302 + t96),
+                    (-s5) * (t6 + t162 + t154 + t83),
+                ),
+            ),
+            qd4
+                * T::fma(
+                    c4,
+                    T::fma(
+                        -s4,
+                        t142,
                         T::fma(
-                            s4,
-                            T::fma(s5, t182, t20),
-                            T::fma(
-                                c5,
-                                T::fma(
-                                    c4,
-                                    T::fma(
-                                        s5,
-                                        T::fma(-k4, p40, (-k4) * t39),
-                                        T::fma(c6, T::fma(k4, t38, t79), t177),
-                                    ),
-                                    t120 + t157 + t143,
-                                ),
-                                t123,
-                            ),
+                            c4,
+                            t116,
+                            T::fma(c5, T::fma(c4, t185, (-s4) * t227), t69 + t70),
                         ),
                     ),
-            ),
-            qd5
-                * T::fma(
-                    s5,
-                    t203,
-                    T::fma(
-                        c5,
-                        t196 + t161 + t121 + t228,
-                        c4
-                            * T::fma(
-                                c5,
-                                T::fma(t199, t1, t184 + t30),
-                                s5 * T::fma(c4, t178, t120 + t157 + t143),
-                            ),
-                    ),
+                    (-s4) * T::fma(c4, t142, T::fma(s4, t116, T::fma(c5, t235, t169))),
                 ),
         ),
     );
@@ -1366,44 +1027,17 @@ pub fn mass_matrix_dot<T: crate::Real>(
         qd6,
         T::fma(
             c4,
-            T::fma(c6, t144 - p21 - t63, s6 * (p22 - t107 + t142)),
-            s4
-                * T::fma(
-                    c5,
-                    T::fma(
-                        c6,
-                        T::fma(k2, t272, p22 + t115),
-                        s6 * T::fma(s5, t85, p21 + t154),
-                    ),
-                    t146 + t165,
-                ),
+            T::fma(c6, t78 + t148 - p21, (-s6) * t193),
+            s4 * T::fma(c5, T::fma(c6, p22 + t64 + t176, (-s6) * t149), t102 + t42),
         ),
         T::fma(
             qd5,
-            T::fma(
-                c4,
-                t219,
-                s4
-                    * T::fma(
-                        c5,
-                        T::fma(c5, t66 - p13, -p25),
-                        s5
-                            * T::fma(
-                                s6,
-                                t118 - p22,
-                                T::fma(c6, T::fma(-k4, t144, p21 + t89), t191 + t227),
-                            ),
-                    ),
-            ),
+            T::fma(c4, t225, s4 * T::fma(c5, t156 + t89 - t162 - p25, (-s5) * t261)),
             qd4
                 * T::fma(
-                    c4,
-                    T::fma(
-                        c5,
-                        T::fma(c6, t151 + t67 - p21, t228 - t191 + t126),
-                        -p48 + t39 - t190 - t287,
-                    ),
-                    t246,
+                    -s4,
+                    T::fma(c6, t193, -t270 - t271 - p43 + t95),
+                    c4 * T::fma(c5, t261, t75 - t32 - t298 - p48),
                 ),
         ),
     );
@@ -1411,62 +1045,70 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m35 = T::fma(
         qd6,
         T::fma(
-            c6,
-            T::fma(c4, T::fma(p22, s5, t44), T::fma(s4, t38 + t94, p6 * c5)),
-            s6
-                * T::fma(
-                    p5,
-                    c5,
-                    T::fma(c4, t252 + t76 + t84, s4 * T::fma(c5, t140, -t57)),
-                ),
+            s5 * c6,
+            T::fma(p15, s4, t60),
+            T::fma(
+                c6,
+                T::fma(c4, t175, T::fma(t134, t10, p6 * c5)),
+                (-s6) * T::fma(c4, t295, T::fma(s4, t221, (-p5) * c5)),
+            ),
         ),
         T::fma(
             qd5,
             T::fma(
-                c4,
-                T::fma(c5, T::fma(-p21, c6, t220), -t287),
+                -s5,
+                T::fma(p33, s4, T::fma(p25, c4, t34)),
                 T::fma(
-                    s4,
-                    T::fma(c5, t172, T::fma(c6, t107 + t129, -t238)),
-                    T::fma(s5, t21 - t148, -t273),
+                    c5,
+                    T::fma(s6, t60, T::fma(s4, t54, -p7)),
+                    c6 * T::fma(-p21, t0, T::fma(s4, t57 - t176, p5 * s5)),
                 ),
             ),
-            qd4 * t294,
+            qd4
+                * T::fma(
+                    c5,
+                    T::fma(-p25, s4, p33 * c4),
+                    T::fma(
+                        s5,
+                        T::fma(-s4, t278, c4 * t54),
+                        T::fma(c6, T::fma(-s4, t295, c4 * t221), (-p36) * s4),
+                    ),
+                ),
         ),
     );
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m36 = T::fma(
         qd5,
+        T::fma(t273 + t272, t1, T::fma(s4, T::fma(s5, t100, t292), c5 * (t59 + t24))),
         T::fma(
-            s5,
-            T::fma(s4, t200, c4 * T::fma(p22, c6, p21 * s6)),
-            c5 * T::fma(p37, s4, t223 + t22),
-        ),
-        T::fma(
-            qd4,
-            t291,
-            qd6
+            qd6,
+            T::fma(
+                s5,
+                t41,
+                T::fma(c4, T::fma(-s6, t29, c6 * t28), s4 * T::fma(c6, t66, -t95)),
+            ),
+            qd4
                 * T::fma(
-                    c6,
-                    T::fma(c4, p15 - t282, T::fma(s4, t124, p5 * s5)),
-                    s6 * T::fma(c4, t35, T::fma(s4, t159, -t283)),
+                    -s4,
+                    T::fma(c6, t29, s6 * t28),
+                    c4 * T::fma(c6, t94, T::fma(s6, t66, t300)),
                 ),
         ),
     );
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = T::fma(
-        qd6,
-        T::fma(c6, T::fma(-k2 + t4, t36, t62), s6 * (t64 + t68 + t106)),
-        qd5 * T::fma(t2, t199, s5 * t178),
-    );
+    let m44 = T::fma(qd6, t150 + t187 + t232, qd5 * t306);
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = T::fma(qd6, T::fma(c6, t144 - t63, s6 * (-t107 + t142)), qd5 * t219);
+    let m45 = T::fma(
+        qd6,
+        T::fma(c6, t78 + t148, (-s6) * (t57 + t179)),
+        qd5 * (t216 - t123 - t55),
+    );
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = T::fma(qd6 * s5, t180, qd5 * T::fma(c5, t200, -t290));
+    let m46 = T::fma(qd6 * s5, t110, qd5 * T::fma(c5, t100, -t300));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * t98;
+    let m55 = qd6 * t229;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t202;
+    let m56 = qd6 * t98;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = k0;
     MassMatrixUpper {

@@ -54,52 +54,52 @@ pub fn regressor<T: crate::Real>(
     let t12 = s2 * s3;
     let t13 = c2 * s3;
     let t14 = s4 * s4;
-    let t15 = T::fma(k2, t1, -k2);
-    let t16 = T::fma(-k2, t1, k2);
-    let t17 = k1 - t1;
-    let t18 = -k1 + t1;
-    let t19 = -k2 * t3;
-    let t20 = qd2 * qd2;
-    let t21 = s4 * s5;
-    let t22 = c3 * t3;
-    let t23 = qd3 * qd3;
-    let t24 = qd1 * qd1;
-    let t25 = qd4 * qd4;
-    let t26 = qd5 * qd5;
-    let t27 = qd6 * qd6;
-    let t28 = qd1 * qd4;
-    let t29 = qdd1 * t15;
-    let t30 = qd1 * t16;
-    let t31 = qdd1 * t16;
-    let t32 = k2 * qdd3;
-    let t33 = -k4 * qd4;
-    let t34 = -k2 * qdd4;
-    let t35 = -k4 * qd3;
-    let t36 = k2 * qdd4;
-    let t37 = -k2 * qd4;
-    let t38 = k2 * t23;
-    let t39 = k2 * qd4;
-    let t40 = k4 * qd4;
-    let t41 = -k2 * qdd3;
-    let t42 = s3 * (t26 - t27 - t23);
-    let t43 = s3 * (t26 - t23);
-    let t44 = k2 * qd5;
-    let t45 = -k2 * qd1;
-    let t46 = -k2 * t23;
-    let t47 = k4 * qd5;
-    let t48 = -k4 * qd5;
-    let t49 = k2 * qdd5;
-    let t50 = k8 * qd4;
-    let t51 = -k2 * qd5;
-    let t52 = k2 * qd1;
-    let t53 = k2 * qd3;
-    let t54 = qd3 * qd4;
-    let t55 = qd4 * qd5;
-    let t56 = qd3 * qd5;
-    let t57 = qd3 * qd6;
-    let t58 = k2 * t25;
-    let t59 = T::fma(t24, t18, -t23);
-    let t60 = T::fma(t24, t17, t23);
+    let t15 = qd2 * qd2;
+    let t16 = s4 * s5;
+    let t17 = c3 * t3;
+    let t18 = -k2 * t3;
+    let t19 = qd3 * qd3;
+    let t20 = qd1 * qd1;
+    let t21 = qd4 * qd4;
+    let t22 = qd5 * qd5;
+    let t23 = qd6 * qd6;
+    let t24 = qd1 * qd4;
+    let t25 = T::fma(k2, t1, -k2);
+    let t26 = qdd1 * t25;
+    let t27 = T::fma(-k2, t1, k2);
+    let t28 = qd1 * t27;
+    let t29 = qdd1 * t27;
+    let t30 = k2 * qdd3;
+    let t31 = -k4 * qd4;
+    let t32 = -k2 * qdd4;
+    let t33 = -k4 * qd3;
+    let t34 = k2 * qdd4;
+    let t35 = -k2 * qd4;
+    let t36 = k2 * t19;
+    let t37 = k2 * qd4;
+    let t38 = k4 * qd4;
+    let t39 = -k2 * qdd3;
+    let t40 = s3 * (t22 - t23 - t19);
+    let t41 = s3 * (t22 - t19);
+    let t42 = k2 * qd5;
+    let t43 = -k2 * qd1;
+    let t44 = -k1 + t1;
+    let t45 = -k2 * t19;
+    let t46 = k4 * qd5;
+    let t47 = -k4 * qd5;
+    let t48 = k2 * qdd5;
+    let t49 = k8 * qd4;
+    let t50 = -k2 * qd5;
+    let t51 = k2 * qd1;
+    let t52 = k2 * qd3;
+    let t53 = qd3 * qd4;
+    let t54 = qd4 * qd5;
+    let t55 = qd3 * qd5;
+    let t56 = qd3 * qd6;
+    let t57 = k2 * t21;
+    let t58 = T::fma(t20, t44, -t19);
+    let t59 = k1 - t1;
+    let t60 = T::fma(t20, t59, t19);
     let t61 = qd3 - qd2;
     let t62 = c3 * qd1;
     let t63 = s4 * qd3;
@@ -109,7 +109,7 @@ pub fn regressor<T: crate::Real>(
     let t67 = c2 * qd2;
     let t68 = s6 * c5;
     let t69 = c6 * g0;
-    let t70 = t1 * t24;
+    let t70 = t1 * t20;
     let t71 = qd1 * t67;
     let t72 = qd3 * t62;
     let t73 = qd4 * t62;
@@ -120,20 +120,20 @@ pub fn regressor<T: crate::Real>(
     let t78 = qd3 * t66;
     let t79 = -k2 * t62;
     let t80 = -k2 * t70;
-    let t81 = t38 + t80;
+    let t81 = t36 + t80;
     let t82 = c4 * t81;
-    let t83 = t23 - t70;
+    let t83 = t19 - t70;
     let t84 = s4 * t83;
-    let t85 = -t23 + t70;
+    let t85 = -t19 + t70;
     let t86 = c4 * t85;
     let t87 = -k4 * t63;
     let t88 = s4 * t81;
-    let t89 = c4 * T::fma(k2, t70, t46);
+    let t89 = c4 * T::fma(k2, t70, t45);
     let t90 = qd6 * t63;
     let t91 = c4 * t83;
     let t92 = s4 * t85;
-    let t93 = t23 + t70;
-    let t94 = -t23 - t70;
+    let t93 = t19 + t70;
+    let t94 = -t19 - t70;
     let t95 = qdd3 + t73;
     let t96 = c4 * qd5;
     let t97 = s3 * qd1;
@@ -143,54 +143,54 @@ pub fn regressor<T: crate::Real>(
     let t101 = s6 * g0;
     let t102 = c6 * c5;
     let t103 = c2 * qdd1;
-    let t104 = t10 * t24;
-    let t105 = c3 * t54;
+    let t104 = t10 * t20;
+    let t105 = c3 * t53;
     let t106 = qd4 * t98;
     let t107 = k8 * t97;
     let t108 = -k2 * t96;
     let t109 = k4 * t97;
-    let t110 = t109 + t37;
+    let t110 = t109 + t35;
     let t111 = qd4 * t110;
     let t112 = k2 * t97;
-    let t113 = t37 + t112;
+    let t113 = t35 + t112;
     let t114 = qd6 * t113;
     let t115 = -k2 * t97;
     let t116 = qd4 + t115;
     let t117 = qd4 * t116;
     let t118 = -k4 * t97;
-    let t119 = t118 + t39;
+    let t119 = t118 + t37;
     let t120 = t112 - qd4;
     let t121 = qd4 * t120;
     let t122 = qd5 * t113;
-    let t123 = t118 + t40;
-    let t124 = T::fma(-k8, t97, t40);
-    let t125 = T::fma(k2, t96, t53);
-    let t126 = t115 + t39;
+    let t123 = t118 + t38;
+    let t124 = T::fma(-k8, t97, t38);
+    let t125 = T::fma(k2, t96, t52);
+    let t126 = t115 + t37;
     let t127 = qd6 * t126;
     let t128 = c4 * t100;
     let t129 = qd5 * t126;
     let t130 = -t96 - qd3;
-    let t131 = c2 * t54;
-    let t132 = k2 * t54;
-    let t133 = -k2 * t54;
-    let t134 = t115 + t40;
-    let t135 = t97 + t37;
+    let t131 = c2 * t53;
+    let t132 = k2 * t53;
+    let t133 = -k2 * t53;
+    let t134 = t115 + t38;
+    let t135 = t97 + t35;
     let t136 = t135 * t97;
-    let t137 = -t97 + t39;
+    let t137 = -t97 + t37;
     let t138 = t137 * t97;
     let t139 = t97 - qd4;
     let t140 = qd4 - t97;
-    let t141 = t33 + t112;
+    let t141 = t31 + t112;
     let t142 = t141 * t97;
-    let t143 = t33 + t109;
+    let t143 = t31 + t109;
     let t144 = qd5 * t143;
-    let t145 = k4 * t54;
+    let t145 = k4 * t53;
     let t146 = qd5 * t139;
     let t147 = c5 * t97;
     let t148 = T::fma(k4, t96, k4 * qd3) * t62;
-    let t149 = T::fma(t126, t62, t32);
+    let t149 = T::fma(t126, t62, t30);
     let t150 = t134 * t62;
-    let t151 = t32 + t150;
+    let t151 = t30 + t150;
     let t152 = t135 * t62;
     let t153 = t141 * t62;
     let t154 = t126 * t64;
@@ -203,15 +203,15 @@ pub fn regressor<T: crate::Real>(
     let t161 = t126 * t63;
     let t162 = s4 * qd5;
     let t163 = c3 * t64;
-    let t164 = s3 * t24;
+    let t164 = s3 * t20;
     let t165 = t1 * qd1;
     let t166 = s2 * qd2;
     let t167 = t63 * t65;
     let t168 = t96 * t113;
     let t169 = c3 * t164;
     let t170 = k2 * t162;
-    let t171 = c3 * t57;
-    let t172 = s3 * t57;
+    let t171 = c3 * t56;
+    let t172 = s3 * t56;
     let t173 = -k2 * t162;
     let t174 = t169 - qdd3;
     let t175 = c4 * t174;
@@ -246,7 +246,7 @@ pub fn regressor<T: crate::Real>(
     let t204 = t96 * t126;
     let t205 = s2 * qdd2;
     let t206 = c2 * qdd3;
-    let t207 = s6 * t24;
+    let t207 = s6 * t20;
     let t208 = s5 * t113;
     let t209 = t64 * t140;
     let t210 = t74 * t137;
@@ -256,20 +256,20 @@ pub fn regressor<T: crate::Real>(
     let t214 = k2 * t201;
     let t215 = -k2 * t201;
     let t216 = k4 * t201;
-    let t217 = T::fma(s2, -t26 - t23, -t206);
-    let t218 = -k2 * t56;
-    let t219 = k2 * t56;
+    let t217 = T::fma(s2, -t22 - t19, -t206);
+    let t218 = -k2 * t55;
+    let t219 = k2 * t55;
     let t220 = s4 * (qdd4 - t201);
     let t221 = t201 - qdd4;
     let t222 = s4 * t221;
-    let t223 = s4 * (t36 + t215);
+    let t223 = s4 * (t34 + t215);
     let t224 = c4 * t221;
     let t225 = k2 * t75;
     let t226 = -k2 * t75;
     let t227 = k4 * t75;
-    let t228 = s4 * T::fma(qd3, t47 + t227, t82);
+    let t228 = s4 * T::fma(qd3, t46 + t227, t82);
     let t229 = c4 * (t218 + t86);
-    let t230 = T::fma(qd3, t226 + t51, t86);
+    let t230 = T::fma(qd3, t226 + t50, t86);
     let t231 = T::fma(k2, t202, t115);
     let t232 = T::fma(-k4, t202, t109);
     let t233 = t126 * t200;
@@ -283,33 +283,33 @@ pub fn regressor<T: crate::Real>(
     let t241 = s2 * qdd1;
     let t242 = t62 * t96;
     let t243 = c2 * qdd2;
-    let t244 = c6 * t24;
+    let t244 = c6 * t20;
     let t245 = s5 * t162;
-    let t246 = t14 * t54;
+    let t246 = t14 * t53;
     let t247 = t64 * t113;
     let t248 = -k2 * t240;
-    let t249 = t30 + t248;
+    let t249 = t28 + t248;
     let t250 = qd5 * t249;
     let t251 = k2 * t240;
-    let t252 = T::fma(qd1, t15, t251);
+    let t252 = T::fma(qd1, t25, t251);
     let t253 = qd5 * t252;
     let t254 = k2 * t237;
     let t255 = -k2 * t237;
-    let t256 = t254 + t44;
-    let t257 = t251 + t45;
+    let t256 = t254 + t42;
+    let t257 = t251 + t43;
     let t258 = qd6 * t257;
     let t259 = -k4 * t237;
     let t260 = k4 * t237;
-    let t261 = t255 + t51;
-    let t262 = t248 + t52;
+    let t261 = t255 + t50;
+    let t262 = t248 + t51;
     let t263 = qd5 + t254;
     let t264 = qd5 * t263;
     let t265 = -qd5 + t255;
     let t266 = qd5 * t265;
-    let t267 = T::fma(-k8, t237, t48);
-    let t268 = t259 + t51;
-    let t269 = T::fma(s2, -t20 - t24, t243);
-    let t270 = T::fma(s2, t20 + t24, -t243);
+    let t267 = T::fma(-k8, t237, t47);
+    let t268 = t259 + t50;
+    let t269 = T::fma(s2, -t15 - t20, t243);
+    let t270 = T::fma(s2, t15 + t20, -t243);
     let t271 = -k2 * t71;
     let t272 = T::fma(-k2, t241, t271);
     let t273 = k2 * t71;
@@ -326,11 +326,11 @@ pub fn regressor<T: crate::Real>(
     let t284 = k2 * t242;
     let t285 = T::fma(
         qd1,
-        T::fma(qd1, t17, t248),
-        T::fma(c4, T::fma(k2, t76, t91), t25 - t23),
+        T::fma(qd1, t59, t248),
+        T::fma(c4, T::fma(k2, t76, t91), t21 - t19),
     );
     let t286 = s5 * t285;
-    let t287 = T::fma(qd1, T::fma(qd1, t18, t251), T::fma(c4, t156, t23 - t25));
+    let t287 = T::fma(qd1, T::fma(qd1, t44, t251), T::fma(c4, t156, t19 - t21));
     let t288 = c5 * t287;
     let t289 = s5 * t287;
     let t290 = c5 * t285;
@@ -340,13 +340,13 @@ pub fn regressor<T: crate::Real>(
     let t294 = t226 - qd5 + t255;
     let t295 = qd5 + t225 + t254;
     let t296 = t226 + t255;
-    let t297 = t225 + t254 + t44;
+    let t297 = t225 + t254 + t42;
     let t298 = qd6 * t297;
     let t299 = t297 * t64;
-    let t300 = t226 + t255 + t51;
+    let t300 = t226 + t255 + t50;
     let t301 = -t75 - t237 - qd5;
     let t302 = T::fma(t296, t96, t219);
-    let t303 = T::fma(-k2, t57, t293 * t64);
+    let t303 = T::fma(-k2, t56, t293 * t64);
     let t304 = c5 * t303;
     let t305 = T::fma(
         qd1,
@@ -357,7 +357,7 @@ pub fn regressor<T: crate::Real>(
             T::fma(
                 c4,
                 t230,
-                T::fma(c5, T::fma(s5, T::fma(t126, t74, t159), t288), t25 - t26),
+                T::fma(c5, T::fma(s5, T::fma(t126, t74, t159), t288), t21 - t22),
             ),
         ),
     );
@@ -369,45 +369,45 @@ pub fn regressor<T: crate::Real>(
     let t311 = s2 * qdd3;
     let t312 = c2 * qdd4;
     let t313 = c5 * t308;
-    let t314 = k2 * t28;
+    let t314 = k2 * t24;
     let t315 = -k2 * t307;
     let t316 = qdd6 * t308;
     let t317 = k2 * t307;
     let t318 = -k4 * t307;
-    let t319 = T::fma(c2, -t23 - t24, t311);
-    let t320 = c3 * s5 * t24;
+    let t319 = T::fma(c2, -t19 - t20, t311);
+    let t320 = c3 * s5 * t20;
     let t321 = -k4 * t72;
-    let t322 = c4 * T::fma(s3, qdd4 + t321, t29);
+    let t322 = c4 * T::fma(s3, qdd4 + t321, t26);
     let t323 = k4 * t72;
-    let t324 = T::fma(s3, t323 - qdd4, t31);
+    let t324 = T::fma(s3, t323 - qdd4, t29);
     let t325 = k2 * t77;
     let t326 = k2 * t72;
     let t327 = -k2 * t72;
     let t328 = qdd4 + t327;
     let t329 = -k2 * t77;
     let t330 = t113 * t306;
-    let t331 = T::fma(qd3, t109 + t40, t315) * t98;
+    let t331 = T::fma(qd3, t109 + t38, t315) * t98;
     let t332 = t126 * t306;
     let t333 = -t307 + t132;
     let t334 = s4 * t333;
     let t335 = c4 * t333;
     let t336 = t307 + t133;
     let t337 = s4 * t336;
-    let t338 = T::fma(-k4, t54, t317);
+    let t338 = T::fma(-k4, t53, t317);
     let t339 = t315 + t132;
     let t340 = t3 * t339;
     let t341 = s4 * t338;
     let t342 = c4 * (t315 + t145);
-    let t343 = T::fma(c4, T::fma(t113, t62, t41), -qdd5 + t334);
+    let t343 = T::fma(c4, T::fma(t113, t62, t39), -qdd5 + t334);
     let t344 = T::fma(s4, t158, t335);
     let t345 = c5 * t344;
     let t346 = -qdd4 + t214 + t326;
     let t347 = qdd4 + t215 + t327;
     let t348 = c4 * t347;
     let t349 = -t201 + t327;
-    let t350 = T::fma(s4, t349, c4 * t59);
+    let t350 = T::fma(s4, t349, c4 * t58);
     let t351 = t201 + t326;
-    let t352 = T::fma(c4, t351, s4 * t59);
+    let t352 = T::fma(c4, t351, s4 * t58);
     let t353 = T::fma(c4, t349, s4 * t60);
     let t354 = T::fma(s4, t351, c4 * t60);
     let t355 = c4 * T::fma(s2, t328, s3 * t272);
@@ -419,11 +419,11 @@ pub fn regressor<T: crate::Real>(
         t356,
         T::fma(
             c4,
-            T::fma(s2, t20 - t27 + t121, -t243),
+            T::fma(s2, t15 - t23 + t121, -t243),
             T::fma(s2, t203, c5 * T::fma(-s4, t100, s2 * t247)),
         ),
     );
-    let t360 = T::fma(c4, -t27 + t121, T::fma(s4, t346, T::fma(c5, t247 - t309, t203)));
+    let t360 = T::fma(c4, -t23 + t121, T::fma(s4, t346, T::fma(c5, t247 - t309, t203)));
     let t361 = qd3 * t97;
     let t362 = s3 * qd6;
     let t363 = c2 * qd5;
@@ -434,7 +434,7 @@ pub fn regressor<T: crate::Real>(
     let t368 = c3 * t367;
     let t369 = k2 * t73;
     let t370 = c3 * (qdd3 + t369);
-    let t371 = T::fma(k4, t73, t32);
+    let t371 = T::fma(k4, t73, t30);
     let t372 = -k4 * t73;
     let t373 = k2 * t361;
     let t374 = -k2 * t361;
@@ -457,11 +457,11 @@ pub fn regressor<T: crate::Real>(
         t324,
         T::fma(
             c4,
-            T::fma(s3, t23 - t25 - t27, t368 + t314),
+            T::fma(s3, t19 - t21 - t23, t368 + t314),
             T::fma(s3, t203, c5 * T::fma(-s3, t309, t249 * t64)),
         ),
     );
-    let t390 = s3 * t23;
+    let t390 = s3 * t19;
     let t391 = qd3 * t65;
     let t392 = qd5 * t62;
     let t393 = c3 * t96;
@@ -471,24 +471,24 @@ pub fn regressor<T: crate::Real>(
     let t397 = s4 * qdd1;
     let t398 = -k2 * t390;
     let t399 = k2 * t390;
-    let t400 = c3 * c5 * t24;
+    let t400 = c3 * c5 * t20;
     let t401 = k2 * t391;
     let t402 = -k2 * t392;
     let t403 = k2 * t392;
     let t404 = t397 + t179;
     let t405 = T::fma(t183, t393, t253);
-    let t406 = T::fma(c4, t201 - qdd4 + t284, T::fma(s4, t25 + t266 + t136 - t70, t402));
+    let t406 = T::fma(c4, t201 - qdd4 + t284, T::fma(s4, t21 + t266 + t136 - t70, t402));
     let t407 = s5 * t406;
     let t408 = T::fma(c3, t371, t398);
     let t409 = s4 * t408;
-    let t410 = c4 * T::fma(c3, t366 + t41, t399);
+    let t410 = c4 * T::fma(c3, t366 + t39, t399);
     let t411 = t390 + t368;
     let t412 = s4 * t411;
     let t413 = s5
         * T::fma(
             s3,
-            t323 + t34,
-            T::fma(t193, t63, T::fma(c4, T::fma(t107 + t33, t239, t409 + t387), t31)),
+            t323 + t32,
+            T::fma(t193, t63, T::fma(c4, T::fma(t107 + t31, t239, t409 + t387), t29)),
         );
     let t414 = qd6 * t62;
     let t415 = c2 * qdd5;
@@ -497,10 +497,10 @@ pub fn regressor<T: crate::Real>(
     let t418 = t63 * t362;
     let t419 = t126 * t416;
     let t420 = -k2 * t169;
-    let t421 = t32 + t420;
+    let t421 = t30 + t420;
     let t422 = c4 * t421;
     let t423 = k2 * t169;
-    let t424 = t41 + t420;
+    let t424 = t39 + t420;
     let t425 = -qdd3 - t169;
     let t426 = s4 * t425;
     let t427 = c4 * t425;
@@ -510,7 +510,7 @@ pub fn regressor<T: crate::Real>(
         * T::fma(
             t3,
             t421,
-            T::fma(s4, T::fma(k4, t55, T::fma(qd1, t193, c4 * t338)), t41 + t150),
+            T::fma(s4, T::fma(k4, t54, T::fma(qd1, t193, c4 * t338)), t39 + t150),
         );
     let t431 = T::fma(s5, t429, c5 * t350);
     let t432 = T::fma(k2, t418, t119 * t163);
@@ -531,7 +531,7 @@ pub fn regressor<T: crate::Real>(
         * T::fma(
             c5,
             T::fma(c4, t379, T::fma(s4, t424, t129)),
-            s5 * T::fma(T::fma(-k4, t96, t35), t62, t36 + t215 + t228),
+            s5 * T::fma(T::fma(-k4, t96, t33), t62, t34 + t215 + t228),
         );
     let t443 = s3 * qdd3;
     let t444 = qd3 * t10 * qd1;
@@ -547,17 +547,17 @@ pub fn regressor<T: crate::Real>(
     let t454 = -k2 * t446;
     let t455 = k2 * t445;
     let t456 = -k4 * t445;
-    let t457 = T::fma(c3, t23 + t121, t443);
+    let t457 = T::fma(c3, t19 + t121, t443);
     let t458 = s4 * t457;
     let t459 = s4 * T::fma(-k2, t445, T::fma(c4, t151, qdd5));
-    let t460 = t162 * c5 * t451;
+    let t460 = c5 * t451 * t162;
     let t461 = -k2 * t444;
     let t462 = k2 * t444;
     let t463 = -k4 * t444;
-    let t464 = c4 * T::fma(c3, T::fma(qd5, t294, t27 - t23 + t117), -t443);
+    let t464 = c4 * T::fma(c3, T::fma(qd5, t294, t23 - t19 + t117), -t443);
     let t465 = T::fma(
         s4,
-        t25 + t27 + t136 - t70,
+        t21 + t23 + t136 - t70,
         T::fma(t125, t99, T::fma(c5, t283 - t449, t224)),
     );
     let t466 = t307 + t459 + t340;
@@ -571,19 +571,19 @@ pub fn regressor<T: crate::Real>(
         * T::fma(c3, T::fma(T::fma(-k2, qd3, t108), t62, qdd4 + t325 + t215), t462);
     let t474 = T::fma(
         c4,
-        T::fma(c3, t23 - t27 + t121, t443),
+        T::fma(c3, t19 - t23 + t121, t443),
         T::fma(c3, t203, T::fma(c5, T::fma(-qdd6, t98, t113 * t163), t471)),
     );
     let t475 = c5
         * T::fma(
             s4,
-            T::fma(c3, t111 + t38, t452),
+            T::fma(c3, t111 + t36, t452),
             T::fma(
                 c4,
                 T::fma(
                     k4,
                     t444,
-                    c3 * T::fma(-k4, t201, T::fma(t35 + t108, t62, t325 + t36)),
+                    c3 * T::fma(-k4, t201, T::fma(t33 + t108, t62, t325 + t34)),
                 ),
                 t250,
             ),
@@ -602,7 +602,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(-k2, t242, qdd4 - t201),
                 T::fma(
                     s4,
-                    -t25 - t27 + t264 + t70 + t138,
+                    -t21 - t23 + t264 + t70 + t138,
                     T::fma(s4, t234, T::fma(s5, t303, t403)),
                 ),
             ),
@@ -611,7 +611,7 @@ pub fn regressor<T: crate::Real>(
     );
     let t481 = s3 * qdd4;
     let t482 = qd3 * t74;
-    let t483 = s2 * t23;
+    let t483 = s2 * t19;
     let t484 = c4 * qdd5;
     let t485 = t8 * qd5;
     let t486 = -k4 * t482;
@@ -623,26 +623,26 @@ pub fn regressor<T: crate::Real>(
         T::fma(c5, T::fma(c4, T::fma(k2, t482, t92), qdd4 - t201 + t327), qdd6),
     );
     let t490 = -t180 + t417;
-    let t491 = T::fma(t113, t162, t484 + t32 + t423);
+    let t491 = T::fma(t113, t162, t484 + t30 + t423);
     let t492 = c3 * g0;
     let t493 = qd3 * t96;
-    let t494 = s2 * t24;
+    let t494 = s2 * t20;
     let t495 = qd5 * t165;
     let t496 = k2 * t493;
     let t497 = -k2 * t495;
     let t498 = c5
         * T::fma(
             s4,
-            t34 + t214,
-            T::fma(c4, T::fma(-k2, t25, T::fma(t134, t97, t189 + t496)), t218),
+            t32 + t214,
+            T::fma(c4, T::fma(-k2, t21, T::fma(t134, t97, t189 + t496)), t218),
         );
-    let t499 = s5 * T::fma(c4, -t25 + t187 + t496 + t138, t218 + t222);
+    let t499 = s5 * T::fma(c4, -t21 + t187 + t496 + t138, t218 + t222);
     let t500 = c5 * (t9 - t13) * qd2;
     let t501 = -t397 - t179;
     let t502 = s3 * qdd5;
     let t503 = c3 * qdd3;
-    let t504 = s2 * t56;
-    let t505 = c2 * t20;
+    let t504 = s2 * t55;
+    let t505 = c2 * t15;
     let t506 = qd3 * t165;
     let t507 = k2 * t506;
     let t508 = -t205 - t505;
@@ -659,22 +659,22 @@ pub fn regressor<T: crate::Real>(
     let t519 = T::fma(-k2, t504, -t415);
     let t520 = c3 * t519;
     let t521 = T::fma(k2, t504, t415);
-    let t522 = T::fma(c4, T::fma(c3, T::fma(qd5, t295, t23 + t121), t443), t502 + t471);
+    let t522 = T::fma(c4, T::fma(c3, T::fma(qd5, t295, t19 + t121), t443), t502 + t471);
     let t523 = s5 * t522;
     let t524 = T::fma(s3, t448 + t317 + t374, T::fma(t252, t96, t507));
     let t525 = s4 * t512;
     let t526 = c3 * qdd5;
-    let t527 = s2 * t57;
-    let t528 = c2 * t28;
+    let t527 = s2 * t56;
+    let t528 = c2 * t24;
     let t529 = s4 * s3;
     let t530 = qd6 * t165;
-    let t531 = (k4 + t19) * t530;
+    let t531 = (k4 + t18) * t530;
     let t532 = -k2 * t528;
     let t533 = k2 * t528;
     let t534 = T::fma(k2, t527, t396);
     let t535 = c4 * (t331 + t410 + t401 - t526);
     let t536 = s2 * t392;
-    let t537 = c2 * t56;
+    let t537 = c2 * t55;
     let t538 = s5 * s3;
     let t539 = t211 - t538;
     let t540 = -k2 * t536;
@@ -683,7 +683,7 @@ pub fn regressor<T: crate::Real>(
     let t543 = T::fma(-k2, t537, t395);
     let t544 = t538 - t211;
     let t545 = c4 * T::fma(c3, t543, s3 * t519);
-    let t546 = c2 * t57;
+    let t546 = c2 * t56;
     let t547 = s5 * c3;
     let t548 = c5 * s3;
     let t549 = T::fma(-k2, t546, t100);
@@ -702,8 +702,8 @@ pub fn regressor<T: crate::Real>(
             s4,
             T::fma(
                 c3,
-                T::fma(s2, t23 + t25 + t27, t206),
-                T::fma(s3, T::fma(c2, -t25 - t27 - t23 - t24, t311), t533),
+                T::fma(s2, t19 + t21 + t23, t206),
+                T::fma(s3, T::fma(c2, -t21 - t23 - t19 - t20, t311), t533),
             ),
             T::fma(
                 s5,
@@ -739,7 +739,7 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s3, t23 - t25 - t26 - t27, t368 + t314),
+                            T::fma(s3, t19 - t21 - t22 - t23, t368 + t314),
                             t322 + t454,
                         ),
                         t316,
@@ -766,7 +766,7 @@ pub fn regressor<T: crate::Real>(
                                 c4,
                                 t324,
                                 s4
-                                    * T::fma(-k2, t28, T::fma(s3, t25 + t26 + t27 - t23, t370)),
+                                    * T::fma(-k2, t24, T::fma(s3, t21 + t22 + t23 - t19, t370)),
                             ),
                         ),
                         -t316,
@@ -777,7 +777,7 @@ pub fn regressor<T: crate::Real>(
     let y1_7 = T::fma(
         c5,
         t524,
-        s5 * T::fma(s4, T::fma(s3, t23 - t25 - t26, t368 + t314), t322 + t454),
+        s5 * T::fma(s4, T::fma(s3, t19 - t21 - t22, t368 + t314), t322 + t454),
     );
     let y1_8 = k0;
     let y1_9 = k0;
@@ -788,14 +788,14 @@ pub fn regressor<T: crate::Real>(
             t64,
             T::fma(
                 s5,
-                t503 + t535 + t236 + t42,
+                t503 + t535 + t236 + t40,
                 T::fma(c5, T::fma(c5, t432, T::fma(s5, t291, t464 + t470 - t502)), t554),
             ),
         ),
         s6
             * T::fma(
                 s4,
-                T::fma(c3, -t27 - t23 + t117, -t443),
+                T::fma(c3, -t23 - t19 + t117, -t443),
                 T::fma(
                     s5,
                     T::fma(-k2, t171, T::fma(t293, t163, T::fma(s5, t405, -t552))),
@@ -815,7 +815,7 @@ pub fn regressor<T: crate::Real>(
                 s6,
                 T::fma(
                     c5,
-                    t503 + t535 + t236 + t292 + t433 + t43,
+                    t503 + t535 + t236 + t292 + t433 + t41,
                     t523 + t357 + t531 + t258,
                 ),
                 c6
@@ -824,7 +824,7 @@ pub fn regressor<T: crate::Real>(
                         T::fma(qd3, t110, t315),
                         T::fma(
                             t378,
-                            t22,
+                            t17,
                             T::fma(
                                 s4,
                                 T::fma(c3, -qdd5 + t455, T::fma(c4, t411, t401)),
@@ -866,7 +866,7 @@ pub fn regressor<T: crate::Real>(
                 c5,
                 T::fma(
                     qdd1,
-                    t18,
+                    t44,
                     T::fma(
                         s3,
                         t328,
@@ -901,11 +901,11 @@ pub fn regressor<T: crate::Real>(
                         t502,
                         T::fma(
                             s4,
-                            T::fma(c3, t323 + t34 + t216, t463),
+                            T::fma(c3, t323 + t32 + t216, t463),
                             c4
                                 * T::fma(
                                     c3,
-                                    T::fma(qd5, t44 + t227 + t260, t111 + t38),
+                                    T::fma(qd5, t42 + t227 + t260, t111 + t36),
                                     t452,
                                 ),
                         ),
@@ -917,7 +917,7 @@ pub fn regressor<T: crate::Real>(
                             t503,
                             T::fma(
                                 s3,
-                                T::fma(k2, t26, t46),
+                                T::fma(k2, t22, t45),
                                 T::fma(
                                     t195,
                                     t75,
@@ -932,7 +932,7 @@ pub fn regressor<T: crate::Real>(
                                                 T::fma(
                                                     c4,
                                                     T::fma(k4, t390, c3 * T::fma(-k4, qdd3, t372)),
-                                                    T::fma(qd3, t107 + t50, t318) * t98,
+                                                    T::fma(qd3, t107 + t49, t318) * t98,
                                                 ),
                                             ),
                                         ),
@@ -956,14 +956,14 @@ pub fn regressor<T: crate::Real>(
                                 T::fma(k4, t307, qd3 * t124),
                                 T::fma(
                                     t377,
-                                    t22,
+                                    t17,
                                     T::fma(
                                         s4,
-                                        T::fma(-k4, t391, T::fma(c3, t49 + t456, c4 * t408)),
+                                        T::fma(-k4, t391, T::fma(c3, t48 + t456, c4 * t408)),
                                         T::fma(
                                             s5,
                                             T::fma(
-                                                t259 + t48,
+                                                t259 + t47,
                                                 t362,
                                                 T::fma(t124, t306, s5 * T::fma(k4, t167, t123 * t393)),
                                             ),
@@ -972,7 +972,7 @@ pub fn regressor<T: crate::Real>(
                                                     -k4,
                                                     t171,
                                                     T::fma(
-                                                        T::fma(k8, t237, T::fma(k8, t75, t47)),
+                                                        T::fma(k8, t237, T::fma(k8, t75, t46)),
                                                         t163,
                                                         T::fma(
                                                             c5,
@@ -995,8 +995,8 @@ pub fn regressor<T: crate::Real>(
                                                                     T::fma(k4, t240, qd1 * T::fma(k4, t1, -k4)),
                                                                     T::fma(
                                                                         s4,
-                                                                        T::fma(c3, T::fma(qd4, t119, t46), t453),
-                                                                        c4 * T::fma(c3, T::fma(-k4, t77, t34 + t148 + t216), t463),
+                                                                        T::fma(c3, T::fma(qd4, t119, t45), t453),
+                                                                        c4 * T::fma(c3, T::fma(-k4, t77, t32 + t148 + t216), t463),
                                                                     ),
                                                                 ),
                                                         ),
@@ -1018,13 +1018,13 @@ pub fn regressor<T: crate::Real>(
             T::fma(
                 c5,
                 T::fma(s3 * t184, t200, t464 + t470 - t502),
-                T::fma(s5, T::fma(t163, t208, t503 + t535 + t236 + t42 + t292), t554),
+                T::fma(s5, T::fma(t163, t208, t503 + t535 + t236 + t40 + t292), t554),
             ),
         ),
         c6
             * T::fma(
                 s4,
-                T::fma(c3, t23 + t27, t443),
+                T::fma(c3, t19 + t23, t443),
                 T::fma(
                     s5,
                     T::fma(
@@ -1041,7 +1041,7 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 s4,
-                                T::fma(c3, t117 + t46, t453),
+                                T::fma(c3, t117 + t45, t453),
                                 T::fma(
                                     c4,
                                     T::fma(c3, T::fma(t125, t62, -qdd4 + t214 + t329), t461),
@@ -1052,7 +1052,7 @@ pub fn regressor<T: crate::Real>(
                                 s5,
                                 T::fma(
                                     s3,
-                                    t321 + t36,
+                                    t321 + t34,
                                     T::fma(
                                         t195,
                                         t63,
@@ -1061,9 +1061,9 @@ pub fn regressor<T: crate::Real>(
                                             T::fma(
                                                 t124,
                                                 t239,
-                                                T::fma(t379, t199, s4 * T::fma(c3, t41 + t372, t399)),
+                                                T::fma(t379, t199, s4 * T::fma(c3, t39 + t372, t399)),
                                             ),
-                                            t29,
+                                            t26,
                                         ),
                                     ),
                                 ),
@@ -1087,7 +1087,7 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s2, t20 - t26 - t27 + t121, -t243),
+                            T::fma(s2, t15 - t22 - t23 + t121, -t243),
                             t355 + t540,
                         ),
                         t128,
@@ -1113,7 +1113,7 @@ pub fn regressor<T: crate::Real>(
                             T::fma(
                                 c4,
                                 t356,
-                                s4 * T::fma(s2, t26 + t27 + t117 - t20, t243),
+                                s4 * T::fma(s2, t22 + t23 + t117 - t15, t243),
                             ),
                         ),
                         -t128,
@@ -1124,7 +1124,7 @@ pub fn regressor<T: crate::Real>(
     let y1_17 = T::fma(
         c5,
         t477,
-        s5 * T::fma(s4, T::fma(s2, t20 - t26 + t121, -t243), t355 + t540),
+        s5 * T::fma(s4, T::fma(s2, t15 - t22 + t121, -t243), t355 + t540),
     );
     let y1_18 = T::fma(k2 * s2, t72, t275);
     let y1_19 = T::fma(-k2 * s2, t361, t276);
@@ -1137,7 +1137,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(c3, -t448 + t315 + t375, t192),
                 T::fma(
                     c5,
-                    T::fma(s4, T::fma(c3, t23 - t26 - t27 + t121, t443), t472 + t497),
+                    T::fma(s4, T::fma(c3, t19 - t22 - t23 + t121, t443), t472 + t497),
                     t330 + t213,
                 ),
             ),
@@ -1154,7 +1154,7 @@ pub fn regressor<T: crate::Real>(
                     T::fma(
                         k2,
                         t495,
-                        T::fma(s4, T::fma(c3, t26 + t27 - t23 + t117, -t443), t468),
+                        T::fma(s4, T::fma(c3, t22 + t23 - t19 + t117, -t443), t468),
                     ),
                     t332 - t213,
                 ),
@@ -1167,7 +1167,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 s5,
                 -t448 + t315 + t373 + t168,
-                T::fma(c5, T::fma(s4, -t26 - t27 + t121, t348 + t402), t282 + t449),
+                T::fma(c5, T::fma(s4, -t22 - t23 + t121, t348 + t402), t282 + t449),
             ),
     );
     let y1_23 = T::fma(
@@ -1179,7 +1179,7 @@ pub fn regressor<T: crate::Real>(
                 t479,
                 T::fma(
                     c5,
-                    T::fma(c4, t346, T::fma(s4, t26 + t27 + t117, t403)),
+                    T::fma(c4, t346, T::fma(s4, t22 + t23 + t117, t403)),
                     t283 - t449,
                 ),
             ),
@@ -1187,7 +1187,7 @@ pub fn regressor<T: crate::Real>(
     let y1_24 = T::fma(
         c5,
         t478,
-        s5 * T::fma(s4, T::fma(c3, t23 - t26 + t121, t443), t472 + t497),
+        s5 * T::fma(s4, T::fma(c3, t19 - t22 + t121, t443), t472 + t497),
     );
     let y1_25 = k0;
     let y1_26 = T::fma(s3, t317 + t374, t507);
@@ -1195,8 +1195,8 @@ pub fn regressor<T: crate::Real>(
     let y1_28 = t307 - t361;
     let y1_29 = c3 * t378;
     let y1_30 = t201 + t72;
-    let y1_31 = T::fma(c5, t479, s5 * T::fma(s4, -t26 + t121, t348 + t402));
-    let y1_32 = T::fma(c5, t503 + t535 + t236 + t43, t523);
+    let y1_31 = T::fma(c5, t479, s5 * T::fma(s4, -t22 + t121, t348 + t402));
+    let y1_32 = T::fma(c5, t503 + t535 + t236 + t41, t523);
     let y1_33 = T::fma(
         -c3,
         t246,
@@ -1218,7 +1218,7 @@ pub fn regressor<T: crate::Real>(
         s5
             * T::fma(
                 s3,
-                t23 - t26,
+                t19 - t22,
                 T::fma(
                     T::fma(-k2, t106, (-k2) * t65),
                     t75,
@@ -1229,8 +1229,8 @@ pub fn regressor<T: crate::Real>(
                             t391,
                             T::fma(
                                 c4,
-                                T::fma(c3, t369 + t32, t398),
-                                T::fma(T::fma(qd3, t33 + t118, t317), t98, t526),
+                                T::fma(c3, t369 + t30, t398),
+                                T::fma(T::fma(qd3, t31 + t118, t317), t98, t526),
                             ),
                         ),
                         -t503,
@@ -1240,8 +1240,8 @@ pub fn regressor<T: crate::Real>(
     );
     let y1_41 = T::fma(k2 * t165, t202, c4 * (t331 + t410));
     let y1_42 = T::fma(c4, t457, t471);
-    let y1_43 = T::fma(-t23, c3, -t443);
-    let y1_44 = T::fma(-t20, s2, t243);
+    let y1_43 = T::fma(-t19, c3, -t443);
+    let y1_44 = T::fma(-t15, s2, t243);
     let y1_45 = t508;
     let y1_46 = k0;
     let y1_47 = t458 + t472;
@@ -1283,10 +1283,10 @@ pub fn regressor<T: crate::Real>(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, t23 + t26 + t27, t206),
+                            T::fma(s2, t19 + t22 + t23, t206),
                             T::fma(
                                 c3,
-                                T::fma(c2, t23 + t24 + t26 + t27, -t311),
+                                T::fma(c2, t19 + t20 + t22 + t23, -t311),
                                 T::fma(
                                     s4,
                                     T::fma(k2, t310, t262 * t363),
@@ -1302,10 +1302,10 @@ pub fn regressor<T: crate::Real>(
                                     c4,
                                     T::fma(
                                         c3,
-                                        T::fma(s2, -t25 - t26 - t27 - t23, -t206),
+                                        T::fma(s2, -t21 - t22 - t23 - t19, -t206),
                                         T::fma(
                                             s3,
-                                            T::fma(c2, t23 + t24 + t25 + t26 + t27, -t311),
+                                            T::fma(c2, t19 + t20 + t21 + t22 + t23, -t311),
                                             t532,
                                         ),
                                     ),
@@ -1330,10 +1330,10 @@ pub fn regressor<T: crate::Real>(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, -t26 - t27 - t23, -t206),
+                            T::fma(s2, -t22 - t23 - t19, -t206),
                             T::fma(
                                 c3,
-                                T::fma(c2, -t26 - t27 - t23 - t24, t311),
+                                T::fma(c2, -t22 - t23 - t19 - t20, t311),
                                 T::fma(s4, T::fma(-k2, t310, t257 * t363), t545),
                             ),
                         ),
@@ -1354,10 +1354,10 @@ pub fn regressor<T: crate::Real>(
                                         c4
                                             * T::fma(
                                                 c3,
-                                                T::fma(s2, t23 + t25 + t26 + t27, t206),
+                                                T::fma(s2, t19 + t21 + t22 + t23, t206),
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c2, -t25 - t26 - t27 - t23 - t24, t311),
+                                                    T::fma(c2, -t21 - t22 - t23 - t19 - t20, t311),
                                                     t533,
                                                 ),
                                             ),
@@ -1375,8 +1375,8 @@ pub fn regressor<T: crate::Real>(
             t217,
             T::fma(
                 c3,
-                T::fma(c2, -t26 - t23 - t24, t311),
-                T::fma(s4, T::fma(t240 + t45, t363, -t310), t545),
+                T::fma(c2, -t22 - t19 - t20, t311),
+                T::fma(s4, T::fma(t240 + t43, t363, -t310), t545),
             ),
         ),
         s5
@@ -1388,7 +1388,7 @@ pub fn regressor<T: crate::Real>(
                     T::fma(
                         c3,
                         t217,
-                        T::fma(s3, T::fma(c2, t23 + t24 + t26, -t311), t532),
+                        T::fma(s3, T::fma(c2, t19 + t20 + t22, -t311), t532),
                     ),
                     t542 + t520,
                 ),
@@ -1403,7 +1403,7 @@ pub fn regressor<T: crate::Real>(
     let y2_24 = k0;
     let y2_25 = k0;
     let y2_26 = k0;
-    let y2_27 = -k0_5 * t24 * c2;
+    let y2_27 = -k0_5 * t20 * c2;
     let y2_28 = k0;
     let y2_29 = k0;
     let y2_30 = k0;
@@ -1414,9 +1414,9 @@ pub fn regressor<T: crate::Real>(
     let y2_35 = k0;
     let y2_36 = k0;
     let y2_37 = T::fma(
-        qd4,
-        t460,
-        s5 * T::fma(t25 * c4, t451, s4 * T::fma(c3, -t365 + t131, s3 * (t312 + t78))),
+        s5,
+        T::fma(t21 * c4, t451, s4 * T::fma(c3, -t365 + t131, s3 * (t312 + t78))),
+        qd4 * t460,
     );
     let y2_38 = k0;
     let y2_39 = k0;
@@ -1428,7 +1428,7 @@ pub fn regressor<T: crate::Real>(
     let y2_45 = -t241;
     let y2_46 = k0;
     let y2_47 = k0;
-    let y2_48 = t24 * (t0 - s2 * s2);
+    let y2_48 = t20 * (t0 - s2 * s2);
     let y2_49 = k0;
     let y2_50 = qdd2;
     let y2_51 = -g0 * s2;
@@ -1445,7 +1445,7 @@ pub fn regressor<T: crate::Real>(
     let y3_5 = T::fma(
         s6,
         t358,
-        c6 * T::fma(c5, t343, T::fma(s5, t27 + t187 + t264 - t104, t185)),
+        c6 * T::fma(c5, t343, T::fma(s5, t23 + t187 + t264 - t104, t185)),
     );
     let y3_6 = T::fma(
         c6,
@@ -1454,7 +1454,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 c5,
                 T::fma(c4, t149, qdd5 + t337),
-                T::fma(s5, -t27 + t104 + t188 + t266, t186),
+                T::fma(s5, -t23 + t104 + t188 + t266, t186),
             ),
     );
     let y3_7 = T::fma(c5, t104 + t188 + t266, s5 * t343);
@@ -1466,7 +1466,7 @@ pub fn regressor<T: crate::Real>(
         s6
             * T::fma(
                 c4,
-                t25 - t27 + t136 - t70,
+                t21 - t23 + t136 - t70,
                 T::fma(
                     s5,
                     T::fma(t183, t64, s5 * t302),
@@ -1493,7 +1493,7 @@ pub fn regressor<T: crate::Real>(
                                 T::fma(t139, t64, t126 * t245),
                                 c5
                                     * T::fma(
-                                        k1 + t19,
+                                        k1 + t18,
                                         t414,
                                         T::fma(
                                             t263,
@@ -1520,13 +1520,13 @@ pub fn regressor<T: crate::Real>(
         c5
             * T::fma(
                 c5,
-                T::fma(t3, t174, T::fma(s4, T::fma(qd1, t194, t335 - t55), qdd3 + t152)),
+                T::fma(t3, t174, T::fma(s4, T::fma(qd1, t194, t335 - t54), qdd3 + t152)),
                 t499,
             ),
     );
     let y3_13 = T::fma(
         t6,
-        T::fma(t300, t64, c5 * T::fma(t113, t416, c5 * T::fma(k2, t57, t296 * t64))),
+        T::fma(t300, t64, c5 * T::fma(t113, t416, c5 * T::fma(k2, t56, t296 * t64))),
         c6
             * T::fma(
                 c6,
@@ -1537,8 +1537,8 @@ pub fn regressor<T: crate::Real>(
                         t392,
                         T::fma(
                             c4,
-                            T::fma(k4, t242, t34 + t214),
-                            s4 * T::fma(qd5, t268, t142 + t58 + t80),
+                            T::fma(k4, t242, t32 + t214),
+                            s4 * T::fma(qd5, t268, t142 + t57 + t80),
                         ),
                     ),
                     T::fma(
@@ -1550,8 +1550,8 @@ pub fn regressor<T: crate::Real>(
                                 s4,
                                 T::fma(
                                     c4,
-                                    T::fma(k4, qdd3, (t118 + t50) * t62),
-                                    t49 + t456,
+                                    T::fma(k4, qdd3, (t118 + t49) * t62),
+                                    t48 + t456,
                                 ),
                                 t317 + t304 + t419,
                             ),
@@ -1565,7 +1565,7 @@ pub fn regressor<T: crate::Real>(
                         t62,
                         T::fma(
                             c4,
-                            t49 + t422 + t341,
+                            t48 + t422 + t341,
                             T::fma(
                                 s5,
                                 T::fma(t123, t64, t143 * t245),
@@ -1581,18 +1581,18 @@ pub fn regressor<T: crate::Real>(
                                                 T::fma(
                                                     T::fma(qd4, T::fma(-k4, t14, k4), t115),
                                                     t62,
-                                                    T::fma(c4, t422 + t341, t41),
+                                                    T::fma(c4, t422 + t341, t39),
                                                 ),
                                                 s5
                                                     * T::fma(
                                                         k4,
-                                                        t56,
+                                                        t55,
                                                         T::fma(
                                                             c4,
                                                             T::fma(
                                                                 -k4,
                                                                 t493,
-                                                                T::fma(T::fma(-k4, t162, t79), t62, t142 + t58),
+                                                                T::fma(T::fma(-k4, t162, t79), t62, t142 + t57),
                                                             ),
                                                             t223,
                                                         ),
@@ -1611,13 +1611,13 @@ pub fn regressor<T: crate::Real>(
         c6
             * T::fma(
                 c4,
-                T::fma(qd4, t115 - qd4, t27),
+                T::fma(qd4, t115 - qd4, t23),
                 T::fma(
                     s5,
                     T::fma(
                         t184,
                         t64,
-                        s5 * T::fma(c4, T::fma(-t97 + t40, t97, t187 + t496), t218),
+                        s5 * T::fma(c4, T::fma(-t97 + t38, t97, t187 + t496), t218),
                     ),
                     T::fma(
                         c5,
@@ -1625,18 +1625,18 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 c4,
-                                T::fma(-k2, t493, t104 + t188 + t58),
+                                T::fma(-k2, t493, t104 + t188 + t57),
                                 t219 + t223,
                             ),
                             T::fma(
                                 s5,
                                 T::fma(
                                     t3,
-                                    t41 + t423,
+                                    t39 + t423,
                                     T::fma(
                                         s4,
-                                        T::fma(-k4, t55, T::fma(qd1, t195, t342)),
-                                        t32 + t153,
+                                        T::fma(-k4, t54, T::fma(qd1, t195, t342)),
+                                        t30 + t153,
                                     ),
                                 ),
                                 t309 + t154,
@@ -1658,10 +1658,10 @@ pub fn regressor<T: crate::Real>(
         c6
             * T::fma(
                 s5,
-                T::fma(t126, t162, t41 + t420 - t484),
+                T::fma(t126, t162, t39 + t420 - t484),
                 T::fma(
                     c5,
-                    T::fma(c4, -t25 - t26 - t27 + t70 + t138, t218 + t222),
+                    T::fma(c4, -t21 - t22 - t23 + t70 + t138, t218 + t222),
                     t247 - t309,
                 ),
             ),
@@ -1675,41 +1675,41 @@ pub fn regressor<T: crate::Real>(
                 t491,
                 T::fma(
                     c5,
-                    T::fma(c4, t25 + t26 + t27 + t136 - t70, t219 + t220),
+                    T::fma(c4, t21 + t22 + t23 + t136 - t70, t219 + t220),
                     t309 + t154,
                 ),
             ),
     );
     let y3_22 = T::fma(-t98, t207, t539 * t244);
     let y3_23 = T::fma(-t98, t244, t544 * t207);
-    let y3_24 = T::fma(c5, t491, s5 * T::fma(c4, -t25 - t26 + t70 + t138, t218 + t222));
+    let y3_24 = T::fma(c5, t491, s5 * T::fma(c4, -t21 - t22 + t70 + t138, t218 + t222));
     let y3_25 = k0;
-    let y3_26 = t24 * (-t1 + t10);
+    let y3_26 = t20 * (-t1 + t10);
     let y3_27 = k0;
     let y3_28 = k0_5 * t164;
     let y3_29 = t169;
-    let y3_30 = -k0_5 * t24 * c3;
-    let y3_31 = t24 * t550;
+    let y3_30 = -k0_5 * t20 * c3;
+    let y3_31 = t20 * t550;
     let y3_32 = T::fma(c5, t466, t407);
     let y3_33 = T::fma(-t62, t202, c4 * T::fma(c4, T::fma(t140, t62, qdd3), t337));
     let y3_34 = t73;
     let y3_35 = T::fma(t139, t162, t484);
     let y3_36 = T::fma(t190, t200, s5 * (t309 + t209));
-    let y3_37 = (-t12 - t11) * t21 * t394;
+    let y3_37 = (-t12 - t11) * t16 * t394;
     let y3_38 = k0;
     let y3_39 = T::fma(t8, t302, c5 * (t430 + t498));
     let y3_40 = T::fma(
         s5,
-        T::fma(t3, t317 + t133, T::fma(s4, T::fma(c4, t41 + t153, -qdd5 + t455), -t307)),
+        T::fma(t3, t317 + t133, T::fma(s4, T::fma(c4, t39 + t153, -qdd5 + t455), -t307)),
         c5 * t406,
     );
     let y3_41 = T::fma(-k2, t246, c4 * T::fma(c4, t339, t155));
-    let y3_42 = T::fma(s4, t25 + t136 - t70, t224);
+    let y3_42 = T::fma(s4, t21 + t136 - t70, t224);
     let y3_43 = -t201;
     let y3_44 = k0;
     let y3_45 = k0;
     let y3_46 = qdd3;
-    let y3_47 = T::fma(c4, -t25 + t70 + t138, t222);
+    let y3_47 = T::fma(c4, -t21 + t70 + t138, t222);
     let y3_48 = k0;
     let y3_49 = t307;
     let y3_50 = k0;
@@ -1734,7 +1734,7 @@ pub fn regressor<T: crate::Real>(
         T::fma(
             c5,
             T::fma(t183, t200, qdd5 + t382 + t178),
-            T::fma(s5, -t26 + t27 + t233 + t277 + t229, t185),
+            T::fma(s5, -t22 + t23 + t233 + t277 + t229, t185),
         ),
         s6 * T::fma(s5, T::fma(qd5, t208, qdd6), t442 + t177 + t381),
     );
@@ -1744,7 +1744,7 @@ pub fn regressor<T: crate::Real>(
         c6
             * T::fma(
                 s6,
-                T::fma(c5, -t26 + t233 + t277 + t229 + t196, t114 + t437),
+                T::fma(c5, -t22 + t233 + t277 + t229 + t196, t114 + t437),
                 c6
                     * T::fma(
                         s4,
@@ -1768,7 +1768,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 c5,
                 T::fma(
-                    t96 + t53,
+                    t96 + t52,
                     t62,
                     T::fma(s4, T::fma(qd3, t226 - qd5, t86), t201 - qdd4),
                 ),
@@ -1788,10 +1788,10 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             -k2,
-                            t26,
+                            t22,
                             T::fma(
                                 c4,
-                                T::fma(-k4, t56, t89),
+                                T::fma(-k4, t55, t89),
                                 T::fma(s4, t88 + t278, t233 + t196),
                             ),
                         ),
@@ -1804,15 +1804,15 @@ pub fn regressor<T: crate::Real>(
                         t242,
                         T::fma(
                             s5,
-                            T::fma(qd6, t47 + t227 + t260, T::fma(k4, t74, t87) * t450),
+                            T::fma(qd6, t46 + t227 + t260, T::fma(k4, t74, t87) * t450),
                             T::fma(
                                 c5,
                                 T::fma(
                                     c5,
-                                    T::fma(s4, t157, t321 + t36 + t215),
-                                    s5 * T::fma(c4, t377, T::fma(s4, t32 + t423, t144)),
+                                    T::fma(s4, t157, t321 + t34 + t215),
+                                    s5 * T::fma(c4, t377, T::fma(s4, t30 + t423, t144)),
                                 ),
-                                t34 + t214 + t228,
+                                t32 + t214 + t228,
                             ),
                         ),
                     ),
@@ -1833,7 +1833,7 @@ pub fn regressor<T: crate::Real>(
                         T::fma(
                             c4,
                             T::fma(T::fma(-k2, t99, t87), t62, t218 + t86),
-                            -t26 + t27 + t233,
+                            -t22 + t23 + t233,
                         ),
                     ),
             ),
@@ -1844,18 +1844,18 @@ pub fn regressor<T: crate::Real>(
                 t237,
                 T::fma(
                     t4,
-                    T::fma(-qdd1, t199, T::fma(s4, t169 + t32, t122)),
+                    T::fma(-qdd1, t199, T::fma(s4, t169 + t30, t122)),
                     T::fma(
                         s5,
                         T::fma(
                             s5,
-                            T::fma(k2, t55, T::fma(-t75 + t51, t97, c4 * (t307 + t376))),
+                            T::fma(k2, t54, T::fma(-t75 + t50, t97, c4 * (t307 + t376))),
                             T::fma(
                                 c5,
                                 T::fma(
                                     s4,
-                                    T::fma(qd3, T::fma(-k4, t75, t48), t89),
-                                    t34 + t214 + t148,
+                                    T::fma(qd3, T::fma(-k4, t75, t47), t89),
+                                    t32 + t214 + t148,
                                 ),
                                 -qdd6,
                             ),
@@ -1868,9 +1868,9 @@ pub fn regressor<T: crate::Real>(
     let y4_15 = T::fma(t516, t102, s6 * t515);
     let y4_16 = T::fma(c6, t515, t517 * t68);
     let y4_17 = T::fma(
-        s5,
-        T::fma(s4, T::fma(-qd3 * c3, t67, T::fma(-qd2, qd3, -t24) * t12), t281),
-        t162 * t500,
+        t162,
+        t500,
+        s5 * T::fma(s4, T::fma(-qd3 * c3, t67, T::fma(-qd2, qd3, -t20) * t12), t281),
     );
     let y4_18 = k0;
     let y4_19 = k0;
@@ -1886,22 +1886,22 @@ pub fn regressor<T: crate::Real>(
     let y4_29 = k0;
     let y4_30 = k0;
     let y4_31 = s5 * t490;
-    let y4_32 = T::fma(c5, -t26 + t277 + t229, t437);
+    let y4_32 = T::fma(c5, -t22 + t277 + t229, t437);
     let y4_33 = T::fma(-t3, t72, s4 * (t76 + t91));
     let y4_34 = qdd4 - t201 - t72;
     let y4_35 = qd5 * t181;
     let y4_36 = T::fma(t301, t99, qdd6 * c5);
     let y4_37 = T::fma(
-        qd2,
-        t460,
-        T::fma(c3, T::fma(t61, t67, -t205), s3 * T::fma(t61, t166, t243)) * t21,
+        T::fma(c3, T::fma(t61, t67, -t205), s3 * T::fma(t61, t166, t243)),
+        t16,
+        qd2 * t460,
     );
     let y4_38 = k0;
     let y4_39 = T::fma(t113, t485, t442);
     let y4_40 = T::fma(
         c5,
         t436,
-        s5 * T::fma(c4, t219 + t91, T::fma(s4, T::fma(t44 + t260, t62, t92), t26)),
+        s5 * T::fma(c4, t219 + t91, T::fma(s4, T::fma(t42 + t260, t62, t92), t22)),
     );
     let y4_41 = T::fma(t3, t85, s4 * (t84 + t486));
     let y4_42 = t438;
@@ -1932,7 +1932,7 @@ pub fn regressor<T: crate::Real>(
     let y5_10 = T::fma(
         c6,
         t489,
-        s6 * T::fma(c5, t114 + t288, T::fma(s5, t186 + t286 + t197, -t27)),
+        s6 * T::fma(c5, t114 + t288, T::fma(s5, t186 + t286 + t197, -t23)),
     );
     let y5_11 = T::fma(
         t6,
@@ -1971,7 +1971,7 @@ pub fn regressor<T: crate::Real>(
                 T::fma(
                     c5,
                     t342 + t155,
-                    T::fma(s5, T::fma(c4, t88 + t486, t323 + t34 + t214), t298),
+                    T::fma(s5, T::fma(c4, t88 + t486, t323 + t32 + t214), t298),
                 ),
                 s6
                     * T::fma(
@@ -1989,13 +1989,13 @@ pub fn regressor<T: crate::Real>(
                                         c5,
                                         T::fma(
                                             qd1,
-                                            T::fma(-k4, t240, t30),
-                                            T::fma(c4, t157, t46 + t58),
+                                            T::fma(-k4, t240, t28),
+                                            T::fma(c4, t157, t45 + t57),
                                         ),
                                         qd6 * t123,
                                     ),
                                 ),
-                                t49 + t341,
+                                t48 + t341,
                             ),
                         ),
                     ),
@@ -2008,7 +2008,7 @@ pub fn regressor<T: crate::Real>(
             * T::fma(
                 c5,
                 t127 + t290,
-                T::fma(s5, T::fma(c5, T::fma(t143, t74, t160), t185 + t289), t27),
+                T::fma(s5, T::fma(c5, T::fma(t143, t74, t160), t185 + t289), t23),
             ),
     );
     let y5_15 = c6 * T::fma(c5, t511, s5 * t515);
@@ -2016,7 +2016,7 @@ pub fn regressor<T: crate::Real>(
     let y5_17 = T::fma(
         s5,
         t511,
-        c5 * T::fma(s4, T::fma(t240 + t52, t67, s2 * T::fma(-c3, t394, qdd1)), t514),
+        c5 * T::fma(s4, T::fma(t240 + t51, t67, s2 * T::fma(-c3, t394, qdd1)), t514),
     );
     let y5_18 = k0;
     let y5_19 = k0;
@@ -2102,7 +2102,7 @@ pub fn regressor<T: crate::Real>(
                     T::fma(
                         qd3,
                         T::fma(k4, t62, k4 * t162),
-                        c4 * T::fma(s4, T::fma(k4, t23, (-k4) * t70), t278),
+                        c4 * T::fma(s4, T::fma(k4, t19, (-k4) * t70), t278),
                     ),
                     s5 * T::fma(t143, t237, T::fma(t143, t75, t144)),
                 ),
@@ -2112,8 +2112,8 @@ pub fn regressor<T: crate::Real>(
                         t251 - qd1,
                         T::fma(
                             c4,
-                            T::fma(qd3, t225 + t44, t91),
-                            T::fma(c5, T::fma(s5, t198, t290), -t25 + t26 + t189),
+                            T::fma(qd3, t225 + t42, t91),
+                            T::fma(c5, T::fma(s5, t198, t290), -t21 + t22 + t189),
                         ),
                     ),
             ),
