@@ -28,14 +28,17 @@ pub enum Strategy {
     ParametersFirst,
     /// sin q_i and cos q_i first, the highest joint first (wrist terms nest inside arm terms).
     TrigFirst,
+    /// sin q_i and cos q_i first, the lowest joint first (arm terms outside).
+    TrigLowFirst,
 }
 
 /// All strategies, in the order they are tried.
-pub const STRATEGIES: [Strategy; 4] = [
+pub const STRATEGIES: [Strategy; 5] = [
     Strategy::Frequent,
     Strategy::VelocitiesFirst,
     Strategy::ParametersFirst,
     Strategy::TrigFirst,
+    Strategy::TrigLowFirst,
 ];
 
 impl Strategy {
@@ -51,8 +54,14 @@ impl Strategy {
                 _ => 0,
             };
         }
+        if self == Strategy::TrigLowFirst {
+            return match dag.node(f) {
+                Node::SinQ(q) | Node::CosQ(q) => 8 - q,
+                _ => 0,
+            };
+        }
         match (self, kind) {
-            (Strategy::Frequent | Strategy::TrigFirst, _) => 0,
+            (Strategy::Frequent | Strategy::TrigFirst | Strategy::TrigLowFirst, _) => 0,
             (Strategy::VelocitiesFirst, Some(InputKind::Qd(_) | InputKind::Qdd(_))) => 1,
             (Strategy::ParametersFirst, Some(k))
                 if !matches!(k, InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)) =>

@@ -106,387 +106,299 @@ pub fn mass_matrix_upper<T: crate::Real>(
     let p51 = T::splat(p.p51);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = c4 * s5;
-    let t1 = s2 * c3;
-    let t2 = k2 * p22;
-    let t3 = k2 * p25;
-    let t4 = k2 * p41;
-    let t5 = p5 * s3;
-    let t6 = c2 * s3;
-    let t7 = p5 * c6;
-    let t8 = -k2 * p42;
-    let t9 = p5 * s4;
-    let t10 = k2 * p24 * s6;
-    let t11 = -k2 * p23 * c6;
-    let t12 = p5 * s6;
-    let t13 = p18 * s2;
-    let t14 = p7 * s3;
-    let t15 = c5 * p11;
-    let t16 = c6 * p14;
-    let t17 = s5 * p15;
-    let t18 = s4 * p6;
-    let t19 = c6 * t17;
-    let t20 = -k2 * t15;
-    let t21 = k2 * t16;
-    let t22 = s6 * T::fma(k2, t15, -p22);
-    let t23 = s6 * p11;
-    let t24 = c5 * p15;
-    let t25 = c6 * p6;
-    let t26 = s2 * p16;
-    let t27 = c3 * p22;
-    let t28 = k2 * t24;
-    let t29 = s5 * T::fma(-k2, p40, (-k2) * t23);
-    let t30 = k2 * t23;
-    let t31 = -k2 * t24;
-    let t32 = s5 * T::fma(k2, p40, t30);
-    let t33 = p21 - t24;
-    let t34 = t24 - p21;
-    let t35 = s6 * p12;
-    let t36 = c6 * p11;
-    let t37 = s5 * p13;
-    let t38 = c5 * p18;
-    let t39 = s2 * p17;
-    let t40 = c4 * c3;
-    let t41 = T::fma(-k4, t16, (-k2) * t35);
-    let t42 = T::fma(k4, t16, k2 * t35);
-    let t43 = t35 + t21;
-    let t44 = s5 * t43;
-    let t45 = T::fma(-k2, t16, -t35);
-    let t46 = s5 * t45;
-    let t47 = T::fma(-p21, c3, -t26 - t5 - p23);
-    let t48 = s6 * t47;
-    let t49 = s6 * p15;
-    let t50 = c6 * p12;
-    let t51 = s5 * p11;
-    let t52 = c5 * p40;
-    let t53 = s3 * p6;
-    let t54 = -k2 * t49;
-    let t55 = -k2 * t50;
-    let t56 = k2 * t52;
-    let t57 = p41 - t49;
-    let t58 = t49 - p41;
-    let t59 = t36 + t49;
-    let t60 = s6 * p6;
-    let t61 = c6 * p16;
-    let t62 = s5 * p33;
-    let t63 = c5 * p41;
-    let t64 = k2 * t60;
-    let t65 = s6 * p14;
-    let t66 = c6 * p17;
-    let t67 = s5 * c3;
-    let t68 = c5 * p13;
-    let t69 = -k2 * t65;
-    let t70 = k4 * t65;
-    let t71 = k2 * t65;
-    let t72 = t50 + t69;
-    let t73 = c6 * t72;
-    let t74 = t71 - t50;
-    let t75 = c6 * t74;
-    let t76 = s5 * t72;
-    let t77 = p36 + t75;
-    let t78 = T::fma(k2, t17, c5 * t72);
-    let t79 = c6 * t78;
-    let t80 = c6 * T::fma(-k2, t17, c5 * t74);
-    let t81 = t68 + t79 + t29;
-    let t82 = t80 + t32 - t68;
-    let t83 = c5 * t82;
-    let t84 = s6 * p16;
-    let t85 = s5 * p7;
-    let t86 = c5 * p33;
-    let t87 = -k2 * t7;
-    let t88 = -t84 - t66;
-    let t89 = c4 * t88;
-    let t90 = t84 + t66;
-    let t91 = s6 * p17;
-    let t92 = c6 * p15;
-    let t93 = s5 * p21;
-    let t94 = c5 * p37;
-    let t95 = T::fma(-k2, t61, k2 * t91);
-    let t96 = t91 - t61;
-    let t97 = T::fma(-p18, s5, c5 * t96);
-    let t98 = s5 * t96;
-    let t99 = t61 - t91;
-    let t100 = s5 * t99;
-    let t101 = T::fma(s4, t90, T::fma(c4, t97, p19));
-    let t102 = s6 * p22;
-    let t103 = s5 * p25;
+    let t0 = k2 * p40;
+    let t1 = s4 * c5;
+    let t2 = p5 * c6;
+    let t3 = p5 * s6;
+    let t4 = c6 * p15;
+    let t5 = s6 * p11;
+    let t6 = s5 * p7;
+    let t7 = s5 * t4;
+    let t8 = k2 * t4;
+    let t9 = T::fma(-k2, p40, T::fma(-k2, t5, t8));
+    let t10 = s5 * t9;
+    let t11 = k2 * t5;
+    let t12 = -k2 * t6;
+    let t13 = T::fma(-k2, t4, t0 + t11);
+    let t14 = t5 - t4;
+    let t15 = t4 - t5;
+    let t16 = c6 * p6;
+    let t17 = s5 * p18;
+    let t18 = c5 * p7;
+    let t19 = s4 * T::fma(k2, t16, k2 * t3);
+    let t20 = -t3 - t16;
+    let t21 = s6 * p6;
+    let t22 = c5 * p18;
+    let t23 = s5 * p25;
+    let t24 = T::fma(k2, t21, (-k2) * t2);
+    let t25 = c5 * t24;
+    let t26 = t21 - t2;
+    let t27 = c5 * t26;
+    let t28 = t2 - t21;
+    let t29 = s6 * p12;
+    let t30 = c6 * p11;
+    let t31 = s5 * p32;
+    let t32 = c5 * p37;
+    let t33 = s6 * p15;
+    let t34 = c6 * p14;
+    let t35 = s5 * p37;
+    let t36 = c5 * p32;
+    let t37 = T::fma(-k2, t30, T::fma(-k2, t33, k2 * p41));
+    let t38 = T::fma(
+        -k2,
+        p42,
+        T::fma(c5, T::fma(-k2, p33, c6 * T::fma(-k4, t34, (-k2) * t29)), s5 * t37),
+    );
+    let t39 = T::fma(c6, T::fma(k4, t34, k2 * t29), k2 * p33);
+    let t40 = t30 + t33 - p41;
+    let t41 = s5 * t40;
+    let t42 = T::fma(c6, T::fma(k2, t34, t29), p33);
+    let t43 = c5 * t42;
+    let t44 = s5 * t42;
+    let t45 = p41 - t33 - t30;
+    let t46 = c5 * t45;
+    let t47 = T::fma(c6, T::fma(-k2, t34, -t29), -p33);
+    let t48 = s5 * t47;
+    let t49 = c5 * t40;
+    let t50 = s6 * p14;
+    let t51 = c6 * p12;
+    let t52 = s5 * p38;
+    let t53 = c6 * T::fma(-k2, t50, t51);
+    let t54 = p13 + t53;
+    let t55 = c5 * t54;
+    let t56 = c6 * T::fma(-k2, t51, k4 * t50);
+    let t57 = c6 * T::fma(k2, t50, -t51);
+    let t58 = t57 - p13;
+    let t59 = s5 * t54;
+    let t60 = c5 * (t10 + t55);
+    let t61 = c5 * T::fma(k2, p25, t10 + t55);
+    let t62 = c5 * T::fma(c5, t58, s5 * t13);
+    let t63 = p34 + t57 + t62;
+    let t64 = s6 * p16;
+    let t65 = c6 * p17;
+    let t66 = -t64 - t65;
+    let t67 = c4 * t66;
+    let t68 = t64 + t65;
+    let t69 = c4 * t68;
+    let t70 = s6 * p17;
+    let t71 = c6 * p16;
+    let t72 = T::fma(-k2, t71, k2 * t70);
+    let t73 = t70 - t71;
+    let t74 = c5 * t73;
+    let t75 = t71 - t70;
+    let t76 = c5 * t75;
+    let t77 = s5 * t73;
+    let t78 = s5 * t75;
+    let t79 = t74 - t17;
+    let t80 = t22 + t77;
+    let t81 = T::fma(s4, t68, T::fma(c4, t79, p19));
+    let t82 = s6 * p21;
+    let t83 = c6 * p22;
+    let t84 = s5 * t68;
+    let t85 = t48 + t49 - t82 - t83 - p43;
+    let t86 = T::fma(c5, -t82 - t83, t30 + t33);
+    let t87 = s6 * p22;
+    let t88 = c6 * p21;
+    let t89 = k2 * t87;
+    let t90 = -k2 * t88;
+    let t91 = s5 * (t89 + t90);
+    let t92 = T::fma(s5, t87 - t88, T::fma(p25, c5, p36 + t57));
+    let t93 = s6 * p24;
+    let t94 = c6 * p23;
+    let t95 = T::fma(-k2, t94, k2 * t93);
+    let t96 = t94 - t93;
+    let t97 = s6 * p23;
+    let t98 = c6 * p24;
+    let t99 = -t97 - t98;
     // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
     let m11 = T::fma(
-        k2 * s4,
-        t12,
+        c4,
+        t25 + t12,
         T::fma(
-            c6,
-            T::fma(k2, t18, t50 + t69),
+            s3,
             T::fma(
-                c2,
-                T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
+                s4,
+                T::fma(k2, t98, k2 * t97),
+                T::fma(c4, T::fma(-k2, t31, c5 * t95), p31),
+            ),
+            T::fma(
+                c3,
                 T::fma(
-                    s3,
+                    k2,
+                    t36,
                     T::fma(
-                        -k2 * p32,
-                        t0,
+                        s5,
+                        t95,
                         T::fma(
-                            s4,
-                            T::fma(k2 * p24, c6, k2 * p23 * s6),
+                            s3,
                             T::fma(
-                                s2,
+                                k2,
+                                p27,
                                 T::fma(
-                                    -k2 * p18,
-                                    t0,
-                                    T::fma(s4, T::fma(k2, t66, k2 * t84), k2 * p19),
-                                ),
-                                p31,
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            c4,
-                            T::fma(s3, T::fma(s2, t95, t10 + t11), t87 + t64),
-                            t80 + t32 - t68,
-                        ),
-                        T::fma(
-                            c3,
-                            T::fma(
-                                k2 * p32,
-                                c5,
-                                T::fma(
-                                    s5,
-                                    t10 + t11,
+                                    k2,
+                                    t18,
                                     T::fma(
-                                        s2,
-                                        T::fma(k2, t38, T::fma(s5, t95, k2 * p20)),
+                                        s5,
+                                        t24,
                                         T::fma(
-                                            s3,
+                                            s4,
                                             T::fma(
                                                 k2,
-                                                p27,
-                                                T::fma(
-                                                    k2 * p7,
-                                                    c5,
+                                                t83,
+                                                T::fma(k2, t82, T::fma(c5, t37, T::fma(s5, t39, k2 * p43))),
+                                            ),
+                                            c4
+                                                * T::fma(
+                                                    -k2,
+                                                    p48,
                                                     T::fma(
                                                         s5,
-                                                        t87 + t64,
+                                                        T::fma(-k2, p25, (-k2) * t7),
                                                         T::fma(
-                                                            s4,
+                                                            c5,
                                                             T::fma(
-                                                                k2,
-                                                                t63,
-                                                                T::fma(
-                                                                    k2,
-                                                                    t62,
-                                                                    T::fma(
-                                                                        s6,
-                                                                        T::fma(k2, p21, t31),
-                                                                        T::fma(c6, T::fma(s5, t42, t2 + t20), k2 * p43),
-                                                                    ),
-                                                                ),
+                                                                c5,
+                                                                T::fma(-k4, p40, T::fma(-k4, t5, t8)),
+                                                                T::fma(s5, T::fma(-k2, p13, t56), t89 + t90),
                                                             ),
-                                                            c4
-                                                                * T::fma(
-                                                                    -k2,
-                                                                    p48,
-                                                                    T::fma(
-                                                                        s5,
-                                                                        T::fma(-k2, p25, (-k2) * t19),
-                                                                        T::fma(
-                                                                            c5,
-                                                                            T::fma(
-                                                                                -k4,
-                                                                                t52,
-                                                                                T::fma(
-                                                                                    -k2,
-                                                                                    t37,
-                                                                                    T::fma(
-                                                                                        s6,
-                                                                                        T::fma(-k4, t15, t2),
-                                                                                        c6 * T::fma(-k2, p21, T::fma(s5, t70 + t55, t28)),
-                                                                                    ),
-                                                                                ),
-                                                                            ),
-                                                                            t30,
-                                                                        ),
-                                                                    ),
-                                                                ),
+                                                            t11,
                                                         ),
                                                     ),
                                                 ),
-                                            ),
-                                            T::fma(
-                                                c3,
-                                                T::fma(
-                                                    s6,
-                                                    T::fma(-k2, t9, k2 * p22 * s5),
-                                                    T::fma(
-                                                        c5,
-                                                        t3 + t68 + t29,
-                                                        T::fma(
-                                                            c6,
-                                                            T::fma(
-                                                                -k2,
-                                                                t93,
-                                                                T::fma(-k2, t18, T::fma(c5, t78, t70 + t55)),
-                                                            ),
-                                                            T::fma(
-                                                                c4,
-                                                                T::fma(
-                                                                    k2,
-                                                                    t85,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        t73 - p34,
-                                                                        T::fma(
-                                                                            s4,
-                                                                            T::fma(s5, T::fma(-k2, t36, t4 + t54), t8),
-                                                                            c5
-                                                                                * T::fma(
-                                                                                    -k2,
-                                                                                    t60,
-                                                                                    T::fma(
-                                                                                        k2,
-                                                                                        t7,
-                                                                                        T::fma(s4, T::fma(-k2, p33, c6 * t41), c4 * t81),
-                                                                                    ),
-                                                                                ),
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                                p30,
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                                p29,
-                                            ),
                                         ),
                                     ),
                                 ),
                             ),
-                            T::fma(-k2 * p7, t0, T::fma(p28, s2, p4)),
+                            T::fma(
+                                c3,
+                                T::fma(
+                                    s4,
+                                    T::fma(-k2, t16, (-k2) * t3),
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            k2,
+                                            t6,
+                                            T::fma(
+                                                c5,
+                                                T::fma(-k2, t21, k2 * t2),
+                                                T::fma(s4, t38, c4 * (t53 + t60 - p34)),
+                                            ),
+                                        ),
+                                        p30 + t61 + t91 + t56,
+                                    ),
+                                ),
+                                p29,
+                            ),
                         ),
+                    ),
+                ),
+                T::fma(
+                    c2,
+                    T::fma(p1, c2, p3),
+                    T::fma(
+                        s2,
+                        T::fma(
+                            -k2 * p49,
+                            c2,
+                            T::fma(
+                                c3,
+                                T::fma(k2, t22, T::fma(s5, t72, k2 * p20)),
+                                T::fma(
+                                    s3,
+                                    T::fma(
+                                        s4,
+                                        T::fma(k2, t65, k2 * t64),
+                                        T::fma(c4, T::fma(-k2, t17, c5 * t72), k2 * p19),
+                                    ),
+                                    p28,
+                                ),
+                            ),
+                        ),
+                        p4 + t53 + t19 + t62,
                     ),
                 ),
             ),
         ),
     );
     // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = T::fma(c2, T::fma(s4, t97, p45 + t89), (-p46) * s2);
+    let m12 = T::fma(c2, T::fma(s4, t79, p45 + t67), (-p46) * s2);
     // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
     let m13 = T::fma(
         s3,
         T::fma(
             c4,
-            T::fma(s6, t33, T::fma(c6, p22 + t44 - t15, p43 + t63 + t62)),
+            p43 + t82 + t83 + t44 + t46,
             T::fma(
                 s4,
-                T::fma(
-                    c5,
-                    T::fma(c6, p21 + t31 + t76, t37 + t22 + t56),
-                    p48 + t92 - t23 + t103,
-                ),
+                T::fma(c5, T::fma(c5, t13, t88 + t59 - t87), p48 + t4 - t5 + t23),
                 -p44,
             ),
         ),
         c3
             * T::fma(
-                s5,
-                T::fma(-p7, s4, t36 + t49 - p41),
-                T::fma(
-                    c5,
-                    T::fma(s6, t18, T::fma(c6, t35 - t9 + t21, p33)),
-                    T::fma(
-                        c4,
-                        T::fma(
-                            c4,
-                            T::fma(
-                                -k2,
-                                t86,
-                                T::fma(
-                                    s5,
-                                    t4 + t54,
-                                    T::fma(c6, T::fma(-k2, t51, c5 * t41), t8),
-                                ),
-                            ),
-                            T::fma(s4, p34 + t83 + t75, -t12 - t25),
-                        ),
-                        p50,
-                    ),
-                ),
+                s4,
+                -t6 + t27,
+                T::fma(c4, T::fma(c4, t38, T::fma(s4, t63, -t3 - t16)), p50 + t41 + t43),
             ),
     );
     // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
     let m14 = T::fma(
-        s3,
-        t75 - p35,
+        s4,
+        t99,
         T::fma(
             c4,
-            T::fma(c3, p48 - t23, s5 * T::fma(c3, p25 + t19, p32 + t13 + t14)),
+            T::fma(c5, t96, t31),
             T::fma(
-                s4,
+                s3,
+                T::fma(s4, t20, T::fma(c4, T::fma(c5, t28, t6), t60 + t57 - p35)),
                 T::fma(
                     c3,
-                    -t62 - p43,
-                    T::fma(c6, T::fma(c3, -p22 + t46, -t39 - t53 - p24), t48),
-                ),
-                c5
-                    * T::fma(
-                        c3 * s4,
-                        t36 + t49 - p41,
-                        T::fma(
-                            s3,
-                            t81,
-                            c4
-                                * T::fma(
-                                    c6,
-                                    p23 + t5 + t26,
-                                    T::fma(
-                                        s6,
-                                        -t39 - t53 - p24,
-                                        c3 * T::fma(c6, p21 + t76 - t24, t37 + t22 + t56),
-                                    ),
+                    T::fma(
+                        s4,
+                        t85,
+                        c4
+                            * T::fma(
+                                s5,
+                                p25 + t7,
+                                T::fma(
+                                    c5,
+                                    T::fma(c5, t0 + t11 - t4, t88 + t59 - t87),
+                                    p48 - t5,
                                 ),
-                        ),
+                            ),
                     ),
+                    s2 * T::fma(s4, t66, c4 * (t17 + t76)),
+                ),
             ),
         ),
     );
     // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
     let m15 = T::fma(
-        s3,
-        T::fma(c5, t57, T::fma(c6, t44 - t15, t62)),
+        s4,
+        T::fma(s5, t93 - t94, t36),
         T::fma(
-            T::fma(s5, t57, T::fma(c6, T::fma(c5, t45, -t51), -t86)),
-            t40,
-            s4
-                * T::fma(
-                    c3,
-                    t77,
-                    T::fma(
-                        c5,
-                        T::fma(p25, c3, p32 + t13 + t14),
-                        s5 * T::fma(c6, t47, s6 * (p24 + t53 + t39 + t27)),
-                    ),
-                ),
+            s3,
+            T::fma(s4, T::fma(s5, t26, t18), t44 + t46),
+            T::fma(c3, T::fma(c4, T::fma(c5, t47, s5 * t45), s4 * t92), s2 * s4 * t80),
         ),
     );
     // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
     let m16 = T::fma(
-        s3,
-        T::fma(s5, t92 - t23, -t94),
+        c4,
+        t96,
         T::fma(
-            s4,
-            T::fma(c3, t59, c5 * T::fma(c6, -t39 - t53 - p24 - t27, t48)),
-            c4
-                * T::fma(
-                    -p37,
-                    t67,
-                    T::fma(
-                        c6,
-                        T::fma(c3, t33, p23 + t5 + t26),
-                        s6 * T::fma(c3, t15 - p22, -t39 - t53 - p24),
-                    ),
+            t99,
+            t1,
+            T::fma(
+                s3,
+                T::fma(s5, t15, T::fma(c4, t28, T::fma(t20, t1, -t32))),
+                T::fma(
+                    c3,
+                    T::fma(s4, t86, c4 * T::fma(c5, t14, t88 - t87 - t35)),
+                    s2 * T::fma(c4, t75, t66 * t1),
                 ),
+            ),
         ),
     );
     // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
@@ -494,119 +406,65 @@ pub fn mass_matrix_upper<T: crate::Real>(
     // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
     let m23 = T::fma(
         c2,
-        T::fma(s3, t100 - t38 - p20, c3 * t101),
-        s2 * T::fma(c3, p20 + t38 + t98, s3 * t101),
+        T::fma(s3, t78 - t22 - p20, c3 * t81),
+        s2 * T::fma(c3, p20 + t22 + t77, s3 * t81),
     );
     // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
     let m24 = T::fma(
-        c4,
-        T::fma(t90, t6, t88 * t1),
-        s4 * T::fma(p38 * s5, t6 - t1, c5 * T::fma(t99, t6, t96 * t1)),
+        c2 * s3,
+        T::fma(s4, t76 + t52, t69),
+        s2 * c3 * T::fma(s4, t74 - t52, t67),
     );
     // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
     let m25 = T::fma(
         c2,
-        T::fma(c3, t97, s3 * c4 * (t100 - t38)),
-        s2 * T::fma(s3, t97, (t38 + t98) * t40),
+        T::fma(c3, t79, s3 * c4 * (t78 - t22)),
+        s2 * T::fma(c3 * c4, t80, s3 * t79),
     );
     // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
     let m26 = T::fma(
         c2,
-        T::fma(t90, t67, s3 * T::fma(c4 * c5, t90, s4 * t99)),
-        s2 * T::fma(s3 * s5, t90, c3 * T::fma(c5, t89, s4 * t96)),
+        T::fma(c3, t84, s3 * T::fma(c5, t69, s4 * t75)),
+        s2 * T::fma(s3, t84, c3 * T::fma(c5, t67, s4 * t73)),
     );
     // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
     let m33 = T::fma(
-        s5,
-        T::fma(-k2 * p21, c6, k2 * t102),
+        c4,
         T::fma(
             s4,
-            T::fma(k2, t25, k2 * t12),
             T::fma(
                 c5,
-                t3 + t68 + t79 + t29,
-                T::fma(
-                    c4,
-                    T::fma(
-                        -k2,
-                        t85,
-                        T::fma(
-                            c4,
-                            p34 + t75,
-                            T::fma(
-                                s4,
-                                T::fma(
-                                    s5,
-                                    T::fma(-k2, p41, T::fma(k2, t36, k2 * t49)),
-                                    k2 * p42,
-                                ),
-                                c5
-                                    * T::fma(
-                                        s4,
-                                        T::fma(c6, t42, k2 * p33),
-                                        T::fma(c4, t82, t87 + t64),
-                                    ),
-                            ),
-                        ),
-                    ),
-                    p47,
-                ),
+                t39,
+                T::fma(s5, T::fma(-k2, p41, T::fma(k2, t30, k2 * t33)), k2 * p42),
             ),
+            T::fma(c4, t63, t25 + t12),
         ),
+        p47 + t61 + t91 + t19,
     );
     // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
     let m34 = T::fma(
         c4,
-        T::fma(s6, t34, T::fma(c6, t15 - p22 + t46, -t62 - t63 - p43)),
-        s4
-            * T::fma(
-                c5,
-                T::fma(
-                    -k2,
-                    t52,
-                    T::fma(s6, p22 + t20, T::fma(c6, T::fma(s5, t74, t28 - p21), -t37)),
-                ),
-                t23 - t92 - t103 - p48,
-            ),
+        t85,
+        s4 * T::fma(c5, T::fma(c5, t9, T::fma(s5, t58, t87 - t88)), t5 - t4 - t23 - p48),
     );
     // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
-    let m35 = T::fma(
-        c5,
-        T::fma(p33, s4, T::fma(p25, c4, t60)),
-        T::fma(
-            s5,
-            T::fma(c4, t102, T::fma(s4, t58, -p7)),
-            T::fma(
-                c6,
-                T::fma(
-                    c4,
-                    t71 - t50 - t93,
-                    T::fma(s4, T::fma(c5, t43, t51), (-p5) * c5),
-                ),
-                p36 * c4,
-            ),
-        ),
-    );
+    let m35 = T::fma(c4, t92, T::fma(s4, t41 + t43, -t6 + t27));
     // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
     let m36 = T::fma(
         s5,
-        t25 + t12,
-        T::fma(
-            c4,
-            T::fma(c6, T::fma(-p22, c5, p11), s6 * T::fma(-p21, c5, p15)),
-            s4 * T::fma(p37, s5, T::fma(c6, t34, s6 * (p22 - t15))),
-        ),
+        t16 + t3,
+        T::fma(c4, t86, s4 * T::fma(c5, t15, t87 - t88 + t35)),
     );
     // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p35 + t73 + t83;
+    let m44 = p35 + t53 + t62;
     // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = T::fma(c5, t58, T::fma(c6, t15 + t46, -t62));
+    let m45 = t48 + t49;
     // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = T::fma(s5, t23 - t92, t94);
+    let m46 = T::fma(s5, t14, t32);
     // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = t77;
+    let m55 = p36 + t57;
     // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = t59;
+    let m56 = t30 + t33;
     // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
     let m66 = p37;
     MassMatrixUpper {
