@@ -30,10 +30,13 @@ pub enum Strategy {
     TrigFirst,
     /// sin q_i and cos q_i first, the lowest joint first (arm terms outside).
     TrigLowFirst,
+    /// Joint velocities and accelerations first, then sines and cosines lowest joint first.
+    VelocitiesThenTrigLow,
 }
 
 /// All strategies, in the order they are tried.
-pub const STRATEGIES: [Strategy; 5] = [
+pub const STRATEGIES: [Strategy; 6] = [
+    Strategy::VelocitiesThenTrigLow,
     Strategy::Frequent,
     Strategy::VelocitiesFirst,
     Strategy::ParametersFirst,
@@ -60,8 +63,21 @@ impl Strategy {
                 _ => 0,
             };
         }
+        if self == Strategy::VelocitiesThenTrigLow {
+            return match dag.node(f) {
+                Node::Input(i) if matches!(i.kind(), InputKind::Qd(_) | InputKind::Qdd(_)) => 10,
+                Node::SinQ(q) | Node::CosQ(q) => 8 - q,
+                _ => 0,
+            };
+        }
         match (self, kind) {
-            (Strategy::Frequent | Strategy::TrigFirst | Strategy::TrigLowFirst, _) => 0,
+            (
+                Strategy::Frequent
+                | Strategy::TrigFirst
+                | Strategy::TrigLowFirst
+                | Strategy::VelocitiesThenTrigLow,
+                _,
+            ) => 0,
             (Strategy::VelocitiesFirst, Some(InputKind::Qd(_) | InputKind::Qdd(_))) => 1,
             (Strategy::ParametersFirst, Some(k))
                 if !matches!(k, InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)) =>

@@ -78,1030 +78,811 @@ pub fn bias_forces<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = s4 * s6;
-    let t1 = c4 * c5;
-    let t2 = c4 * s5;
-    let t3 = s2 * c3;
-    let t4 = k2 * p19;
-    let t5 = k2 * p21;
-    let t6 = k2 * p22;
+    let k8 = T::splat(8.0);
+    let t0 = c4 * c5;
+    let t1 = c4 * s5;
+    let t2 = c5 * c5;
+    let t3 = c6 * c6;
+    let t4 = s5 * s5;
+    let t5 = s2 * s4;
+    let t6 = s2 * c3;
     let t7 = k2 * p25;
-    let t8 = k2 * p41;
-    let t9 = p7 * c3;
-    let t10 = p5 * s3;
-    let t11 = s4 * c5;
-    let t12 = c2 * c3;
-    let t13 = s2 * s3;
-    let t14 = c2 * s3;
-    let t15 = t12 + t13;
-    let t16 = k2 * p22 * s5;
-    let t17 = p5 * c6;
-    let t18 = -k2 * p42;
-    let t19 = p5 * s4;
-    let t20 = -k2 * p21;
-    let t21 = -k2 * p25;
-    let t22 = k2 * p23 * s6;
-    let t23 = k2 * p24 * c6;
-    let t24 = t22 + t23;
-    let t25 = p5 * s6;
-    let t26 = -p21 * c3;
-    let t27 = p7 * s3;
-    let t28 = -k2 * p41;
-    let t29 = k2 * p22 * s6;
-    let t30 = T::fma(-p21, c5, p15);
-    let t31 = T::fma(-p22, c5, p11);
-    let t32 = p5 * c3;
-    let t33 = s5 * s3;
-    let t34 = c6 * p15;
-    let t35 = c2 * qd1;
-    let t36 = s6 * p6;
-    let t37 = T::fma(s4, c6, s6 * t1);
-    let t38 = c4 * t33;
-    let t39 = s5 * t34;
-    let t40 = -k2 * t36;
-    let t41 = k2 * t36;
-    let t42 = p25 + t39;
-    let t43 = c3 * t42;
-    let t44 = t17 - t36;
-    let t45 = c4 * c3;
-    let t46 = s6 * p15;
-    let t47 = s5 * p18;
-    let t48 = p38 * (t14 - t3);
-    let t49 = s5 * t45;
-    let t50 = k2 * t17;
-    let t51 = -k2 * t46;
-    let t52 = -k2 * t17;
-    let t53 = -k2 * c4 * t47;
-    let t54 = t8 + t51;
-    let t55 = p41 - t46;
-    let t56 = s5 * t55;
-    let t57 = c5 * t55;
-    let t58 = k2 * t46;
-    let t59 = t46 - p41;
-    let t60 = s5 * t59;
-    let t61 = t52 + t41;
-    let t62 = s5 * c3;
-    let t63 = c5 * p11;
-    let t64 = s4 * qd2;
-    let t65 = c6 * p6;
-    let t66 = s2 * p16;
-    let t67 = c4 * p22;
-    let t68 = s5 * s5 * t46;
-    let t69 = k2 * t63;
-    let t70 = -k4 * t63;
-    let t71 = -k2 * t63;
-    let t72 = s6 * (t69 - p22);
-    let t73 = p22 - t63;
-    let t74 = p23 + t10 + t66;
-    let t75 = t63 - p22;
-    let t76 = k2 * t25;
-    let t77 = k2 * t65;
-    let t78 = t76 + t77;
-    let t79 = -k2 * t25;
-    let t80 = -k2 * t65;
-    let t81 = s4 * s5;
-    let t82 = c4 * s3;
-    let t83 = s6 * p11;
-    let t84 = c6 * p12;
-    let t85 = c5 * p15;
-    let t86 = s2 * p17;
-    let t87 = k2 * t85;
-    let t88 = -k2 * t83;
-    let t89 = T::fma(-k2, p40, t88);
+    let t8 = k2 * p48;
+    let t9 = k2 * p40;
+    let t10 = s4 * c5;
+    let t11 = c2 * c3;
+    let t12 = s2 * s3;
+    let t13 = c2 * s3;
+    let t14 = p12 * t3;
+    let t15 = -k2 * p40;
+    let t16 = p5 * c6;
+    let t17 = -k2 * p25;
+    let t18 = -k2 * p48;
+    let t19 = p5 * s6;
+    let t20 = p1 * s2;
+    let t21 = qd2 * qd2;
+    let t22 = k4 * p40;
+    let t23 = -k4 * p40;
+    let t24 = qd6 * qd6;
+    let t25 = p18 + p38;
+    let t26 = p18 - p38;
+    let t27 = g0 * T::fma(-pg7, s6, pg6 * c6);
+    let t28 = p38 - p18;
+    let t29 = c6 * p15;
+    let t30 = c4 * c3;
+    let t31 = s6 * p11;
+    let t32 = s5 * s3;
+    let t33 = t3 * p14;
+    let t34 = c2 * qd2;
+    let t35 = t2 * p13;
+    let t36 = k2 * t33;
+    let t37 = s5 * t29;
+    let t38 = -k2 * t31;
+    let t39 = k2 * t31;
+    let t40 = t29 - t31;
+    let t41 = -k2 * t29;
+    let t42 = t39 + t41;
+    let t43 = s5 * t42;
+    let t44 = k2 * t29;
+    let t45 = t38 + t44;
+    let t46 = s5 * t45;
+    let t47 = k4 * t31;
+    let t48 = T::fma(-k4, t29, t47 + t22);
+    let t49 = s5 * t48;
+    let t50 = -k4 * t31;
+    let t51 = t9 + t39 + t41;
+    let t52 = s5 * t51;
+    let t53 = t38 + t15 + t44;
+    let t54 = c5 * t53;
+    let t55 = t2 * t53;
+    let t56 = s5 * (t17 + t52);
+    let t57 = s5 * t53;
+    let t58 = t2 * t51;
+    let t59 = -k2 * t33;
+    let t60 = k4 * t33;
+    let t61 = c5 * t42;
+    let t62 = T::fma(k4, t29, t50 + t23);
+    let t63 = c5 * t62;
+    let t64 = c5 * t45;
+    let t65 = c5 * t48;
+    let t66 = s5 * t27;
+    let t67 = t29 - t31 - p40;
+    let t68 = s5 * t67;
+    let t69 = p40 + t31 - t29;
+    let t70 = s5 * (p25 + t68);
+    let t71 = t2 * t67;
+    let t72 = s6 * p15;
+    let t73 = c6 * p11;
+    let t74 = s4 * s5;
+    let t75 = t10 * t26;
+    let t76 = g0 * pg5;
+    let t77 = t73 + t72;
+    let t78 = -k2 * t72;
+    let t79 = -k2 * t73;
+    let t80 = T::fma(k2, p41, t78 + t79);
+    let t81 = s5 * t80;
+    let t82 = t73 + t72 - p41;
+    let t83 = k2 * t72;
+    let t84 = k2 * t73;
+    let t85 = T::fma(-k2, p41, t83 + t84);
+    let t86 = s5 * t85;
+    let t87 = c5 * t80;
+    let t88 = c5 * t85;
+    let t89 = -t72 - t73;
     let t90 = s5 * t89;
-    let t91 = -k2 * t84;
-    let t92 = k2 * t83;
-    let t93 = -k2 * t85;
-    let t94 = T::fma(k2, p40, t92);
+    let t91 = t78 + t79;
+    let t92 = -k4 * t73;
+    let t93 = t83 + t84;
+    let t94 = p41 - t72 - t73;
     let t95 = s5 * t94;
-    let t96 = p21 - t85;
-    let t97 = p48 - t83;
-    let t98 = t85 - p21;
-    let t99 = s6 * t98;
-    let t100 = c5 * t89;
-    let t101 = c5 * t94;
-    let t102 = t34 - t83;
-    let t103 = s5 * t102;
-    let t104 = t83 - t34;
-    let t105 = qd6 * t102;
-    let t106 = T::fma(c3, t96, p23 + t10 + t66);
-    let t107 = s6 * p12;
-    let t108 = c6 * p11;
-    let t109 = s5 * p15;
-    let t110 = c5 * p18;
-    let t111 = s3 * p6;
-    let t112 = c3 * p22;
-    let t113 = -k2 * t19;
-    let t114 = k2 * t107;
-    let t115 = -k2 * t109;
-    let t116 = k2 * t108;
-    let t117 = t108 + t46;
-    let t118 = T::fma(-k2, t108, t8 + t51);
-    let t119 = T::fma(s5, t118, t18);
-    let t120 = T::fma(-p7, s4, t108 + t46 - p41);
-    let t121 = t108 + t46 - p41;
-    let t122 = t58 + t116 + t28;
-    let t123 = T::fma(s5, t122, k2 * p42);
-    let t124 = s5 * t117 * qd6;
-    let t125 = -t86 - t111 - p24;
-    let t126 = p24 + t111 + t86 + t112;
-    let t127 = -t86 - t111 - p24 - t112;
-    let t128 = T::fma(c3, t75, -t86 - t111 - p24);
-    let t129 = s6 * p14;
-    let t130 = c6 * p16;
-    let t131 = s5 * p11;
-    let t132 = c5 * p33;
-    let t133 = s4 * c3;
-    let t134 = s2 * p18;
-    let t135 = c2 * qd2;
-    let t136 = -k2 * t129;
-    let t137 = k4 * t129;
-    let t138 = k2 * t129;
-    let t139 = -k2 * t131;
-    let t140 = T::fma(p25, c3, p32 + t134 + t27);
-    let t141 = k2 * t131;
-    let t142 = -t66 - t10 + t26 - p23;
-    let t143 = s6 * t142;
-    let t144 = c6 * t142;
-    let t145 = t84 + t136;
-    let t146 = c5 * t145;
-    let t147 = T::fma(c6, t145, -p34);
-    let t148 = t137 + t91;
-    let t149 = T::fma(s5, t148, t87 + t20);
-    let t150 = t138 - t84;
-    let t151 = c5 * t150;
-    let t152 = c6 * t150;
-    let t153 = p34 + t152;
-    let t154 = s5 * t145;
-    let t155 = p21 + t93 + t154;
-    let t156 = p21 + t154 - t85;
-    let t157 = c6 * t156;
-    let t158 = p36 + t152;
-    let t159 = s5 * t150;
-    let t160 = t87 + t159 - p21;
-    let t161 = -s6 * t145;
-    let t162 = T::fma(-k4, t129, k2 * t84);
-    let t163 = -s6 * t150;
-    let t164 = T::fma(k2, t109, t146);
-    let t165 = c6 * t164;
-    let t166 = t151 + t115;
-    let t167 = c6 * t166;
-    let t168 = c6 * T::fma(c5, t148, t115);
-    let t169 = -s6 * t166;
-    let t170 = T::fma(s6, t126, t144);
-    let t171 = T::fma(c6, t127, t143);
-    let t172 = T::fma(
-        c4,
-        T::fma(c3, t117, c5 * t171),
-        (-s4) * T::fma(-p37, t62, T::fma(c6, t106, s6 * t128)),
-    );
-    let t173 = qd1 * t172;
-    let t174 = T::fma(
-        -t46 - t108,
-        t33,
+    let t96 = c5 * t94;
+    let t97 = c5 * t93;
+    let t98 = c5 * t82;
+    let t99 = s5 * t82;
+    let t100 = c5 * t91;
+    let t101 = T::fma(s5, t76, c5 * t27);
+    let t102 = s6 * p14;
+    let t103 = c4 * s3;
+    let t104 = c5 * p7;
+    let t105 = t4 * t72;
+    let t106 = t10 * t28;
+    let t107 = -k2 * t102;
+    let t108 = k2 * t16;
+    let t109 = -k2 * t16;
+    let t110 = k2 * t104;
+    let t111 = k2 * t102;
+    let t112 = -k2 * t104;
+    let t113 = -k4 * t102;
+    let t114 = s6 * p12;
+    let t115 = c6 * p14;
+    let t116 = s5 * p7;
+    let t117 = c5 * p18;
+    let t118 = c2 * p49;
+    let t119 = s4 * qd5;
+    let t120 = c4 * p34;
+    let t121 = t5 * t32;
+    let t122 = t11 * t74;
+    let t123 = -k2 * t114;
+    let t124 = -k4 * t115;
+    let t125 = T::fma(-k2, p33, c6 * (t123 + t124));
+    let t126 = k2 * t116;
+    let t127 = k2 * t114;
+    let t128 = k4 * t115;
+    let t129 = k2 * t117;
+    let t130 = T::fma(c6, t127 + t128, k2 * p33);
+    let t131 = -k2 * t116;
+    let t132 = -k2 * t117;
+    let t133 = k8 * t115;
+    let t134 = s5 * t130;
+    let t135 = s5 * t125;
+    let t136 = c5 * t130;
+    let t137 = -k8 * t115;
+    let t138 = c5 * t125;
+    let t139 = T::fma(c6, T::fma(-k2, t115, -t114), -p33);
+    let t140 = c5 * t139;
+    let t141 = T::fma(c6, T::fma(k2, t115, t114), p33);
+    let t142 = s5 * t141;
+    let t143 = s6 * (t124 - t114);
+    let t144 = t14 + t143 - p37;
+    let t145 = c5 * t144;
+    let t146 = p37 + t14 + t143;
+    let t147 = s5 * t139;
+    let t148 = s6 * (t114 + t128);
+    let t149 = c5 * t141;
+    let t150 = s5 * t144;
+    let t151 = t46 + t145;
+    let t152 = t61 + t150;
+    let t153 = T::fma(
+        k4,
+        p42,
         T::fma(
-            s4,
-            T::fma(c3, t102, c5 * T::fma(-s6, t127, t144)),
-            c4 * T::fma(-s6, t106, c6 * t128),
+            c5,
+            T::fma(k4, p33, c6 * T::fma(k4, t114, t133)),
+            s5 * T::fma(-k4, p41, T::fma(k4, t73, k4 * t72)),
         ),
     );
-    let t175 = s6 * p17;
-    let t176 = c6 * p14;
-    let t177 = s4 * p6;
-    let t178 = s5 * p7;
-    let t179 = c5 * c3;
-    let t180 = s3 * p22;
-    let t181 = k2 * t178;
-    let t182 = k4 * t176;
-    let t183 = k2 * t176;
-    let t184 = -k2 * t176;
-    let t185 = -k2 * t178;
-    let t186 = T::fma(-k4, t176, (-k2) * t107);
-    let t187 = T::fma(-k2, p33, c6 * t186);
-    let t188 = t114 + t182;
-    let t189 = s5 * t188;
-    let t190 = t107 - t19 + t183;
-    let t191 = t107 + t183;
-    let t192 = s5 * t191;
-    let t193 = -t107 + t184;
-    let t194 = s5 * t193;
-    let t195 = -p22 + t194;
-    let t196 = c5 * t193;
-    let t197 = T::fma(c6, t188, k2 * p33);
-    let t198 = c5 * t191;
-    let t199 = c6 * t193;
-    let t200 = c6 * t191;
-    let t201 = T::fma(s4, t36, T::fma(c6, t190, p33));
-    let t202 = t6 + t189 + t71;
-    let t203 = p22 + t192 - t63;
-    let t204 = t192 - t63;
-    let t205 = t63 - p22 + t194;
-    let t206 = c6 * (t69 - p22 + t194);
-    let t207 = T::fma(c3, t195, -t86 - t111 - p24);
-    let t208 = T::fma(-k2, t130, k2 * t175);
-    let t209 = t175 - t130;
+    let t154 = t87 + t134;
+    let t155 = t86 + t136;
+    let t156 = s4 * t155;
+    let t157 = T::fma(k2, t14, s6 * (t123 + t137));
+    let t158 = T::fma(k2, p42, t86 + t136);
+    let t159 = T::fma(-k2, p42, t81 + t138);
+    let t160 = c4 * t158;
+    let t161 = c4 * t153;
+    let t162 = p37 - t14 + t148;
+    let t163 = s5 * t162;
+    let t164 = t142 + t96;
+    let t165 = -t14 - p37 + t148;
+    let t166 = s4 * t159;
+    let t167 = t88 + t135;
+    let t168 = s4 * (t147 + t98);
+    let t169 = t95 + t140 - p42;
+    let t170 = p42 + t99 + t149;
+    let t171 = t81 + t138;
+    let t172 = t95 + t140;
+    let t173 = -t14 + t148;
+    let t174 = T::fma(c5, T::fma(-k2, t14, s6 * (t127 + t133)), t43);
+    let t175 = c4 * t174;
+    let t176 = T::fma(c5, t157, t46);
+    let t177 = T::fma(c5, t162, t43);
+    let t178 = t163 + t64;
+    let t179 = c6 * p6;
+    let t180 = s5 * p18;
+    let t181 = c5 * p32;
+    let t182 = s2 * p49;
+    let t183 = s4 * s3;
+    let t184 = -t19 - t179;
+    let t185 = k2 * t19;
+    let t186 = k2 * t179;
+    let t187 = t185 + t186;
+    let t188 = -k2 * t19;
+    let t189 = -k2 * t179;
+    let t190 = -k2 * t181;
+    let t191 = t188 + t189;
+    let t192 = c5 * t187;
+    let t193 = c4 * t184;
+    let t194 = s6 * p6;
+    let t195 = c6 * p12;
+    let t196 = s5 * p32;
+    let t197 = c5 * p13;
+    let t198 = -k2 * t194;
+    let t199 = -k2 * t195;
+    let t200 = k2 * t194;
+    let t201 = -k2 * t196;
+    let t202 = k2 * t195;
+    let t203 = t16 - t194;
+    let t204 = s5 * t203;
+    let t205 = k4 * t195;
+    let t206 = c5 * t203;
+    let t207 = t108 + t198;
+    let t208 = c6 * (t195 + t107);
+    let t209 = t109 + t200;
     let t210 = s5 * t209;
-    let t211 = t130 - t175;
-    let t212 = s5 * t211;
-    let t213 = c4 * t209;
-    let t214 = c2 * t211;
-    let t215 = T::fma(c5, t209, -t47);
-    let t216 = s4 * t215;
-    let t217 = c4 * t215;
-    let t218 = s3 * t215;
-    let t219 = c3 * t215;
-    let t220 = T::fma(c5, t211, t47);
-    let t221 = T::fma(s3, t214, t209 * t3);
-    let t222 = T::fma(c5, t48, (-s5) * t221);
-    let t223 = t222 * t64;
-    let t224 = T::fma(k2, t110, T::fma(s5, t208, k2 * p20));
-    let t225 = T::fma(c5, t186, t139);
-    let t226 = t196 - t131;
-    let t227 = c6 * t226;
-    let t228 = p20 + t110 + t210;
-    let t229 = t212 - t110 - p20;
-    let t230 = t110 + t210;
-    let t231 = t212 - t110;
-    let t232 = t131 + t198;
-    let t233 = c6 * t232;
-    let t234 = c6 * (t198 + t141);
-    let t235 = T::fma(-k2, t132, T::fma(s5, t54, T::fma(c6, t225, t18)));
-    let t236 = t227 + t56 - t132;
-    let t237 = T::fma(-t231, t14, (-t230) * t3);
-    let t238 = t163 + t200;
-    let t239 = T::fma(c6, t139 + t196, (-s6) * t164);
-    let t240 = t169 + t234;
-    let t241 = c5 * t240;
-    let t242 = qd4 * (t161 + t199 + t241);
-    let t243 = T::fma(-s2, T::fma(t231, t82, t219), c2 * T::fma(t230, t45, t218));
-    let t244 = qd2 * t243;
-    let t245 = t238 * qd5;
-    let t246 = T::fma(c6, t85 + t159, (-s6) * (t63 + t194));
-    let t247 = qd5 * t246;
-    let t248 = qd4 * t246;
-    let t249 = T::fma(-t236, t133, c4 * T::fma(c3, t158, T::fma(c5, t140, s5 * t170)));
-    let t250 = qd1 * t249;
-    let t251 = T::fma(
-        c4,
-        T::fma(c6, t85 + t159 - p21, (-s6) * t205),
-        s4 * T::fma(c5, T::fma(c6, p22 + t71 + t192, (-s6) * t160), t108 + t46),
-    );
-    let t252 = qd4 * t251;
-    let t253 = qd3 * t251;
-    let t254 = T::fma(
-        s3,
-        T::fma(
-            c4,
-            T::fma(-s6, t203, t157),
-            s4 * T::fma(c5, T::fma(-s6, t155, t206), -t46 - t108),
-        ),
-        c3
-            * T::fma(
-                c5,
-                T::fma(c6, t84 + t136 + t177, (-s6) * t190),
-                T::fma(
-                    c4,
-                    T::fma(
-                        c4,
-                        T::fma(-s6, t225, t168),
-                        T::fma(s4, t163 + t200 + t241, t36 - t17),
-                    ),
-                    t103,
-                ),
-            ),
-    );
-    let t255 = T::fma(
-        -t108 - t68,
-        t45,
-        T::fma(
-            s4,
-            T::fma(c6, T::fma(t150, t62, -t66 - t10 + t26 - p23), (-s6) * t207),
-            T::fma(
-                c5,
-                T::fma(
-                    s3,
-                    t239,
-                    T::fma(
-                        c4,
-                        T::fma(c3, T::fma(-s6, t156, t206), T::fma(-s6, t74, c6 * t125)),
-                        t102 * t133,
-                    ),
-                ),
-                s3 * t238,
-            ),
-        ),
-    );
-    let t256 = qd1 * t254;
-    let t257 = qd1 * t255;
-    let t258 = s4 * qd5;
-    let t259 = s6 * p16;
-    let t260 = c6 * p17;
-    let t261 = s5 * p13;
-    let t262 = c5 * p40;
-    let t263 = t64 * t237;
-    let t264 = T::fma(k2, t260, k2 * t259);
-    let t265 = s4 * t264;
-    let t266 = -t259 - t260;
-    let t267 = k2 * t262;
-    let t268 = t259 + t260;
-    let t269 = s4 * t268;
-    let t270 = T::fma(p21, s3, -t32);
-    let t271 = s6 * t270;
-    let t272 = s4 * t266;
-    let t273 = T::fma(s2, t264, t22 + t23);
-    let t274 = t268 * t33;
-    let t275 = t266 * t33;
-    let t276 = c2 * t272;
-    let t277 = t11 * t268;
-    let t278 = t268 * t62;
-    let t279 = T::fma(-k4, t262, T::fma(-k2, t261, T::fma(s6, t6 + t70, c6 * t149)));
-    let t280 = T::fma(c6, t155, t261 + t72 + t267);
-    let t281 = t261 + t72 + t267 + t157;
-    let t282 = T::fma(-k2, t262, T::fma(s6, p22 + t71, T::fma(c6, t160, -t261)));
-    let t283 = T::fma(c6, t74, T::fma(s6, t125, c3 * t281));
-    let t284 = T::fma(t266, t1, s4 * t209);
-    let t285 = T::fma(t268, t1, s4 * t211);
-    let t286 = c3 * t285;
-    let t287 = p19 + t217 + t269;
-    let t288 = s3 * t287;
-    let t289 = c3 * t287;
-    let t290 = T::fma(-s2, T::fma(c4, t266, p45 + t216), (-p46) * c2);
-    let t291 = t217 - t272;
-    let t292 = T::fma(c4, T::fma(c5, t214, c2 * t47), t276);
-    let t293 = qd1 * t292;
-    let t294 = s2 * T::fma(s3, t285, t278);
-    let t295 = T::fma(c2, t286 + t275, t294);
-    let t296 = T::fma(
-        c2,
-        T::fma(t211, t62, s3 * T::fma(t211, t1, t272)),
-        s2 * T::fma(t211, t33, c3 * T::fma(t209, t1, t269)),
-    );
-    let t297 = qd3 * t295;
-    let t298 = qd6 * t296;
-    let t299 = qd2 * t295;
-    let t300 = t213 + t277;
-    let t301 = T::fma(
-        -s4,
-        T::fma(t268, t14, t266 * t3),
-        c4 * T::fma(s5, t48, c5 * t221),
-    );
-    let t302 = T::fma(T::fma(c4, t211, -t277), t14, T::fma(-c5, t272, t213) * t3);
-    let t303 = T::fma(c4, t221, T::fma(t266, t14, t268 * t3) * t11);
-    let t304 = qd4 * t301;
-    let t305 = qd6 * t302;
-    let t306 = qd2 * t302;
-    let t307 = qd4 * t303;
-    let t308 = qd2 * t303;
-    let t309 = t35 * t291;
-    let t310 = T::fma(c2, t286 - t274, s2 * T::fma(-s3, t284, t278));
-    let t311 = qd6 * t310;
-    let t312 = qd2 * t310;
-    let t313 = t35 * t300;
-    let t314 = T::fma(c5, t276, c4 * t214);
-    let t315 = qd1 * t314;
-    let t316 = T::fma(c2, T::fma(c3, t284, t274), -t294);
-    let t317 = qd2 * t316;
-    let t318 = t237 * t258;
-    let t319 = T::fma(c2, T::fma(t231, t45, -t218), s2 * T::fma(-t230, t82, t219));
-    let t320 = qd2 * t319;
-    let t321 = t319 * qd5;
-    let t322 = s5 * p33;
-    let t323 = c5 * p13;
-    let t324 = c6 * p22;
-    let t325 = c3 * p6;
-    let t326 = k2 * t322;
-    let t327 = -t322 - p43;
-    let t328 = T::fma(c6, t1, -t0);
-    let t329 = t7 + t323 + t90;
-    let t330 = t323 + t165 + t90;
-    let t331 = t167 + t95 - t323;
-    let t332 = T::fma(c5, t331, p34 + t152);
-    let t333 = T::fma(s4, t187, T::fma(c4, t330, t50 + t40));
-    let t334 = T::fma(c4, t147, T::fma(s4, t119, T::fma(c5, t333, t181)));
-    let t335 = T::fma(s4, t197, T::fma(c4, t331, t52 + t41));
-    let t336 = T::fma(c4, t235, T::fma(s4, t332, -t25 - t65));
-    let t337 = qd3
-        * T::fma(
-            c4,
-            T::fma(
-                -s4,
-                t153,
-                T::fma(c4, t123, T::fma(c5, T::fma(c4, t197, (-s4) * t331), t76 + t77)),
-            ),
-            (-s4) * T::fma(c4, t153, T::fma(s4, t123, T::fma(c5, t335, t185))),
-        );
-    let t338 = T::fma(c2, T::fma(c3, t229, -t288), s2 * T::fma(-s3, t228, t289));
-    let t339 = t338 * qd3;
-    let t340 = T::fma(
-        c3,
-        T::fma(c6, t204, t322 + t57),
-        T::fma(
-            -t236,
-            t82,
-            s4
-                * T::fma(
-                    -s3,
-                    t158,
-                    T::fma(
-                        c5,
-                        T::fma(-p25, s3, t9),
-                        s5 * T::fma(c6, t270, s6 * (t325 - t180)),
-                    ),
-                ),
-        ),
-    );
-    let t341 = qd1 * t340;
-    let t342 = T::fma(c4, t236, s4 * T::fma(c5, t167 + t95 - t323 - p25, (-s5) * t282));
-    let t343 = qd4 * t342;
-    let t344 = qd3 * t342;
-    let t345 = T::fma(
-        -s4,
-        T::fma(c3, t97, s5 * (p32 + t43 + t134 + t27)),
-        T::fma(
-            c4,
-            T::fma(c3, t327, T::fma(c6, t207, t143)),
-            c5 * T::fma(t121, t45, (-s4) * t283),
-        ),
-    );
-    let t346 = c5 * p41;
-    let t347 = s4 * s3;
-    let t348 = s6 * p21;
-    let t349 = c6 * p23;
-    let t350 = -k2 * t349;
-    let t351 = T::fma(
-        -k2,
-        p48,
-        T::fma(s5, T::fma(-k2, t39, t21), T::fma(c5, t279, t92)),
-    );
-    let t352 = T::fma(
-        k2,
-        t346,
-        T::fma(s6, t5 + t93, T::fma(c6, t202, T::fma(k2, p43, t326))),
-    );
-    let t353 = T::fma(s6, t96, T::fma(c6, t203, p43 + t346 + t322));
-    let t354 = qd3
-        * T::fma(
-            c5,
-            t239,
-            T::fma(
-                c4,
-                T::fma(
-                    c5,
-                    T::fma(
-                        c4,
-                        t240,
-                        T::fma(s4, T::fma(c6, t162, (-s6) * t188), t76 + t77),
-                    ),
-                    T::fma(c4, t238, T::fma(k2, t34, t88) * t81),
-                ),
-                T::fma(s5, T::fma(k2, t348, k2 * t324), s4 * (t50 + t40)),
-            ),
-        );
-    let t355 = T::fma(
-        k2,
-        p27,
-        T::fma(k2 * p7, c5, T::fma(s5, t61, T::fma(s4, t352, c4 * t351))),
-    );
-    let t356 = T::fma(
-        c5,
-        T::fma(c4, T::fma(c3, t44, (-s3) * t281), T::fma(-t121, t347, c3 * t330)),
-        T::fma(
-            c3,
-            t152 - p35,
-            T::fma(
-                c4,
-                T::fma(-s3, t97, s5 * T::fma(-s3, t42, t9)),
-                s4 * T::fma(-s3, t327, T::fma(c6, T::fma(-s3, t195, -t325), t271)),
-            ),
-        ),
-    );
-    let t357 = qd1 * t356;
-    let t358 = s6 * p24;
-    let t359 = c5 * s3;
-    let t360 = k2 * t358;
-    let t361 = t359 + t49;
-    let t362 = -t110 - t210;
-    let t363 = T::fma(c2, t210, c2 * t110);
-    let t364 = s4 * T::fma(qd4, t222, t362 * t35);
-    let t365 = s4 * qd1 * t363;
-    let t366 = T::fma(c2, T::fma(s3, t220, t362 * t45), s2 * T::fma(t362, t82, t219));
-    let t367 = T::fma(
-        c2,
-        T::fma(c3, t362, t220 * t82),
-        s2 * T::fma(s3, t362, t215 * t45),
-    );
-    let t368 = qd3 * t366;
-    let t369 = qd5 * t367;
-    let t370 = qd2 * t366;
-    let t371 = T::fma(s2 * t361, t268, c2 * T::fma(c4, t275, t268 * t179));
-    let t372 = qd5 * t371;
-    let t373 = qd2 * t371;
-    let t374 = t15 * T::fma(c4, t268, -t216);
-    let t375 = qd3 * t374;
-    let t376 = qd2 * t374;
-    let t377 = T::fma(
-        qd6,
-        t314,
-        T::fma(
-            t363,
-            t258,
-            T::fma(
-                qd4,
-                t292,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        c2,
-                        T::fma(
-                            c3,
-                            t224,
-                            T::fma(
-                                s3,
-                                T::fma(t208, t1, t4 + t265 + t53),
-                                T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
-                            ),
-                        ),
-                        (-s2) * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
-                    ),
-                    qd2 * t290,
-                ),
-            ),
-        ),
-    );
-    let t378 = t360 + t350;
-    let t379 = T::fma(s2, t208, t360 + t350);
-    let t380 = T::fma(s3, t379, t52 + t41);
-    let t381 = c5 * p37;
-    let t382 = t103 - t381;
-    let t383 = T::fma(
+    let t211 = c6 * (t111 - t195);
+    let t212 = c5 * t209;
+    let t213 = c6 * T::fma(k4, t102, t199);
+    let t214 = c6 * (t202 + t113);
+    let t215 = s4 * t207;
+    let t216 = T::fma(-k2, p13, t213);
+    let t217 = c5 * t216;
+    let t218 = s5 * t216;
+    let t219 = T::fma(k2, p13, t214);
+    let t220 = s5 * t219;
+    let t221 = s5 * t207;
+    let t222 = t210 + t110;
+    let t223 = t112 + t221;
+    let t224 = c5 * t219;
+    let t225 = s6 * (t199 + t111);
+    let t226 = s4 * t209;
+    let t227 = s6 * (t113 + t205);
+    let t228 = s6 * (t107 + t202);
+    let t229 = c5 * t207;
+    let t230 = p13 + t208;
+    let t231 = c5 * t230;
+    let t232 = s5 * t230;
+    let t233 = s5 * (t213 - p13);
+    let t234 = t211 - p13;
+    let t235 = s5 * t234;
+    let t236 = t194 - t16;
+    let t237 = c5 * t236;
+    let t238 = s5 * t236;
+    let t239 = s5 * (p13 + t214);
+    let t240 = c5 * t234;
+    let t241 = s6 * (t195 - t102);
+    let t242 = s4 * t236;
+    let t243 = s6 * (t102 - t195);
+    let t244 = c5 * (t49 + t217);
+    let t245 = c4 * T::fma(k2, p34, t213 + t244);
+    let t246 = s5 * (t217 + t52);
+    let t247 = t246 + t55;
+    let t248 = s5 * (t57 + t224);
+    let t249 = t248 + t58;
+    let t250 = t225 + t59;
+    let t251 = c5 * t250;
+    let t252 = t36 + t228;
+    let t253 = c5 * t252;
+    let t254 = T::fma(c5, t57 + t231, t208 - p34);
+    let t255 = T::fma(s5, t233 + t63, t35 + t214 - p36);
+    let t256 = s5 * t250;
+    let t257 = c5 * T::fma(s5, t62, t224);
+    let t258 = s4 * (-p34 + t214 + t257);
+    let t259 = c4 * t254;
+    let t260 = s5 * t252;
+    let t261 = T::fma(s5, t239 + t65, p36 - t35 + t213);
+    let t262 = s5 * T::fma(s5, t69, t240);
+    let t263 = t262 + t71;
+    let t264 = t243 - t33;
+    let t265 = c5 * T::fma(s5, t91, t251);
+    let t266 = t225 + t59 + t265;
+    let t267 = c5 * T::fma(s5, t93, t253);
+    let t268 = t225 + t59 + t267;
+    let t269 = t36 + t228 + t267;
+    let t270 = s4 * t269;
+    let t271 = c5 * T::fma(c5, t33 + t241, s5 * t77);
+    let t272 = c5 * T::fma(c5, t264, t90);
+    let t273 = s4 * (-t116 + t237);
+    let t274 = T::fma(c4, t155, s4 * t255);
+    let t275 = T::fma(c4, t154, s4 * t249);
+    let t276 = s6 * p22;
+    let t277 = c6 * p21;
+    let t278 = k2 * t277;
+    let t279 = k2 * t276;
+    let t280 = -k2 * t277;
+    let t281 = -k2 * t276;
+    let t282 = c5 * (t276 - t277);
+    let t283 = t29 - t31 + t282;
+    let t284 = t279 + t280 + t163 + t64;
+    let t285 = T::fma(
         s5,
-        t44,
-        T::fma(c4, T::fma(-s6, t31, c6 * t30), s4 * T::fma(c6, t73, -t99)),
+        T::fma(k2, t37, t7),
+        T::fma(c5, T::fma(c5, t41 + t47 + t22, t278 + t220 + t281), t8 + t38),
     );
-    let t384 = qd6 * t383;
-    let t385 = T::fma(
-        c3,
-        t382,
-        T::fma(
-            s4,
-            T::fma(-s3, t117, c5 * T::fma(c6, -t325 + t180, t271)),
-            c4
-                * T::fma(
-                    p37,
-                    t33,
-                    T::fma(c6, T::fma(-s3, t96, t32), s6 * T::fma(-s3, t75, -t325)),
-                ),
-        ),
+    let t286 = c5 * (t279 + t280 + t218 + t54);
+    let t287 = T::fma(
+        s5,
+        -t37 - p25,
+        T::fma(c5, T::fma(c5, t29 + t38 + t15, t276 + t235 - t277), t31 - p48),
     );
-    let t386 = qd1 * t385;
-    let t387 = T::fma(
-        t324 + t348,
-        t2,
-        T::fma(s4, T::fma(s5, t104, t381), c5 * (t65 + t25)),
-    );
-    let t388 = qd6 * t387;
-    let t389 = qd3 * t387;
-    let t390 = s5 * p21;
-    let t391 = t138 - t84 - t390;
-    let t392 = T::fma(-k2, t390, T::fma(-k2, t177, T::fma(c5, t164, t137 + t91)));
-    let t393 = T::fma(
-        s3,
-        T::fma(c6, t154 - t85, (-s6) * t204),
-        T::fma(
-            T::fma(c6, t151 - t109, (-s6) * t226),
-            t45,
-            s4 * T::fma(c3, t238, s5 * T::fma(c6, t126, -t143)),
-        ),
-    );
-    let t394 = T::fma(
-        s5 * c6,
-        T::fma(p15, s4, t67),
-        T::fma(
-            c6,
-            T::fma(c4, t191, T::fma(t145, t11, p6 * c5)),
-            (-s6) * T::fma(c4, t391, T::fma(s4, t232, (-p5) * c5)),
-        ),
-    );
-    let t395 = qd5 * t394;
-    let t396 = qd1 * t393;
-    let t397 = qd3 * t394;
-    let t398 = T::fma(
-        c5,
-        T::fma(-p25, s4, p33 * c4),
-        T::fma(
-            s5,
-            T::fma(-p22, t0, c4 * t59),
-            T::fma(c6, T::fma(-s4, t391, c4 * t232), (-p36) * s4),
-        ),
-    );
-    let t399 = qd5 * t398;
-    let t400 = qd3 * t398;
-    let t401 = T::fma(
-        s6,
-        t16 + t113,
-        T::fma(c5, t329, T::fma(c6, t392, T::fma(c4, t334, p30))),
-    );
-    let t402 = T::fma(
-        qd5,
-        t393,
-        T::fma(
-            qd4,
-            t255,
-            T::fma(
-                qd3,
-                t254,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        T::fma(
-                            s2,
-                            T::fma(-k2, t175, k2 * t130),
-                            T::fma(-k2, t358, k2 * t349),
-                        ),
-                        t347,
-                        T::fma(
-                            c5,
-                            T::fma(c4, T::fma(s3, t273, t76 + t77), t169 + t234),
-                            T::fma(
-                                c3,
-                                T::fma(
-                                    s3,
-                                    T::fma(
-                                        s4,
-                                        T::fma(c6, T::fma(s5, t162, t5 + t93), (-s6) * t202),
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(c6, t6 + t70 + t189, (-s6) * t149),
-                                                T::fma(k2, t68, t116),
-                                            ),
-                                            s5 * t78,
-                                        ),
-                                    ),
-                                    T::fma(
-                                        c3,
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(
-                                                    c4,
-                                                    t239,
-                                                    T::fma(s4, T::fma(c6, t148, (-s6) * t186), t79 + t80),
-                                                ),
-                                                T::fma(c4, t161 + t199, T::fma(-k2, t34, t92) * t81),
-                                            ),
-                                            T::fma(
-                                                c6,
-                                                T::fma(
-                                                    -k2 * s5,
-                                                    t63,
-                                                    T::fma(c5 * c5, t193, t16 + t113 + t114 + t182),
-                                                ),
-                                                (-s6) * t392,
-                                            ),
-                                        ),
-                                        s5 * t273,
-                                    ),
-                                ),
-                                T::fma(
-                                    c6,
-                                    T::fma(k2, t19, -t107 + t184),
-                                    (-s6) * T::fma(k2, t177, t84 + t136),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(qd6, t174, t300 * t135),
-                ),
-            ),
-        ),
-    );
-    let t403 = s5 * p25;
-    let t404 = T::fma(c5, t280, p48 + t34 - t83 + t403);
-    let t405 = T::fma(
-        -s4,
-        T::fma(c6, t205, -t322 - t346 - p43 + t99),
-        c4 * T::fma(c5, t282, t83 - t34 - t403 - p48),
-    );
-    let t406 = qd4 * t405;
-    let t407 = T::fma(
-        c3,
-        T::fma(c4, t353, T::fma(s4, t404, -p44)),
-        (-s3) * T::fma(s5, t120, T::fma(c5, t201, T::fma(c4, t336, p50))),
-    );
-    let t408 = T::fma(
-        c3,
-        T::fma(
-            t36 - t17,
-            t1,
-            T::fma(c4, T::fma(-s4, t235, T::fma(c4, t332, -t178)), (-s4) * t336),
-        ),
-        s3 * T::fma(-s4, t353, c4 * t404),
-    );
-    let t409 = qd1 * t408;
-    let t410 = T::fma(
-        qd3,
-        t408,
-        T::fma(
-            qd1,
-            T::fma(
-                c3,
-                T::fma(
-                    c3,
-                    T::fma(
-                        c4,
-                        T::fma(
-                            -s4,
-                            t147,
-                            T::fma(
-                                c4,
-                                t119,
-                                T::fma(c5, T::fma(c4, t187, (-s4) * t330), t79 + t80),
-                            ),
-                        ),
-                        (-s4) * t334,
-                    ),
-                    s3 * T::fma(c4, t352, (-s4) * t351),
-                ),
-                T::fma(
-                    s4,
-                    T::fma(-c5, t380, t181),
-                    T::fma(
-                        c4,
-                        t78,
-                        s3
-                            * T::fma(
-                                k2 * p32,
-                                t81,
-                                T::fma(c4, t24, s2 * T::fma(k2 * s4, t47, c4 * t264)),
-                            ),
-                    ),
-                ),
-            ),
-            T::fma(qd6, t172, T::fma(qd5, t249, T::fma(qd4, t345, t291 * t135))),
-        ),
-    );
-    let t411 = T::fma(
-        qd4,
-        t356,
-        T::fma(
-            qd1,
-            T::fma(
-                c3,
-                T::fma(
-                    t379,
-                    t1,
-                    T::fma(
-                        c3,
-                        t355,
-                        T::fma(
-                            -s3,
-                            t401,
-                            T::fma(
-                                -k2 * p32,
-                                t2,
-                                T::fma(s4, t24, T::fma(s2, t4 + t265 + t53, p31)),
-                            ),
-                        ),
-                    ),
-                ),
-                (-s3)
-                    * T::fma(
-                        k2 * p32,
-                        c5,
-                        T::fma(
-                            s5,
-                            t378,
-                            T::fma(s2, t224, T::fma(s3, t355, T::fma(c3, t401, p29))),
-                        ),
-                    ),
-            ),
-            T::fma(qd6, t385, T::fma(qd5, t340, qd3 * t407)),
-        ),
-    );
-    let t412 = s5 * p37;
-    let t413 = T::fma(c5, t104, -t412);
-    let t414 = qd6 * t413;
-    let t415 = qd4 * t413;
-    let t416 = T::fma(
-        -s4,
-        T::fma(c6, t31, s6 * t30),
-        c4 * T::fma(c6, t98, T::fma(s6, t73, t412)),
-    );
-    let t417 = qd3 * t416;
-    let t418 = t416 * qd6;
-    let t419 = T::fma(t382, t45, T::fma(s3, T::fma(c5, t102, t412), (-t171) * t81));
-    let t420 = qd1 * t419;
-    let t421 = s5 * p38;
-    let t422 = T::fma(
-        c4,
-        T::fma(-t268, t13, t266 * t12),
-        s4 * T::fma(-t13 - t12, t421, c5 * T::fma(-t211, t13, t209 * t12)),
-    );
-    let t423 = T::fma(
-        c4,
-        T::fma(t268, t12, (-t266) * t13),
-        s4 * T::fma(t15, t421, c5 * T::fma(c3, t214, (-t209) * t13)),
-    );
-    let t424 = qd2 * t423;
-    let t425 = t422 * qd2;
-    let t426 = t423 * qd4;
-    let t427 = T::fma(c2 * (t179 - t38), t268, s2 * T::fma(t268, t359, (-t266) * t49));
-    let t428 = qd6 * t427;
-    let t429 = qd2 * t427;
-    let t430 = t227 - t132 - t60;
-    let t431 = qd5 * t430;
-    let t432 = c6 * (t87 - t154);
-    let t433 = -t261 + t432 + t100;
-    let t434 = T::fma(
-        T::fma(t34, t62, p32 + t43 + t134 + t27),
-        t1,
-        T::fma(
-            c3 * (t199 - p33),
-            t11,
-            T::fma(
-                c5,
-                T::fma(T::fma(c6, t146 + t109, t323 + t90), t45, s3 * t433),
-                (-s5) * T::fma(t121, t133, T::fma(s3, t330, c4 * t283)),
-            ),
-        ),
-    );
-    let t435 = qd1 * t434;
-    let t436 = c6 * (t93 - t159);
-    let t437 = t261 + t436 + t101;
-    let t438 = T::fma(-s5, t331, c5 * t437);
-    let t439 = t438 * qd4;
-    let t440 = T::fma(
-        s3,
-        T::fma(
-            c4,
-            t132 + t233 + t60,
-            s4 * T::fma(c5, p25 + t323 + t165 + t90, (-s5) * t280),
-        ),
-        c3
-            * T::fma(
-                c5,
-                t120,
-                T::fma(
-                    -s5,
-                    t201,
-                    c4
-                        * T::fma(
-                            c4,
-                            T::fma(c5, t54, T::fma(c6, T::fma(-s5, t186, t71), t326)),
-                            s4 * t438,
-                        ),
-                ),
-            ),
-    );
-    let t441 = qd1 * t440;
-    let t442 = qd3
-        * T::fma(
-            c4,
-            T::fma(c5, T::fma(-k2, p7, T::fma(s4, t122, c4 * t437)), (-s5) * t335),
-            T::fma(
-                c5,
-                T::fma(-k2 * p21, c6, t29 - t261 + t432 + t100),
-                (-s5) * (t7 + t323 + t165 + t90),
-            ),
-        );
-    let t443 = T::fma(
-        -s5,
-        T::fma(p33, s4, T::fma(p25, c4, t36)),
-        T::fma(
-            c5,
-            T::fma(s6, t67, T::fma(s4, t59, -p7)),
-            c6 * T::fma(-p21, t1, T::fma(s4, t63 - t192, p5 * s5)),
-        ),
-    );
-    let t444 = qd5 * t443;
-    let t445 = T::fma(
-        s3,
-        t132 + t233 - t56,
-        T::fma(
-            T::fma(c6, -t63 - t194, t322 + t57),
-            t45,
-            s4 * T::fma(-s5, t140, c5 * t170),
-        ),
-    );
-    let t446 = T::fma(
-        qd6,
-        t419,
-        T::fma(
-            qd4,
-            t434,
-            T::fma(
-                qd3,
-                t440,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        s3 * T::fma(-k2, p32, (-k2) * t134),
-                        t1,
-                        T::fma(
-                            c3,
-                            T::fma(
-                                s3,
-                                T::fma(
-                                    s4,
-                                    T::fma(
-                                        s5,
-                                        t58 + t28,
-                                        T::fma(k2, t132, c6 * T::fma(c5, t188, t141)),
-                                    ),
-                                    T::fma(
-                                        c4,
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                -k4,
-                                                t39,
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(k4, p40, k4 * t83),
-                                                    T::fma(-k2, t323, t21 + t168),
-                                                ),
-                                            ),
-                                            (-s5) * t279,
-                                        ),
-                                        T::fma(c5, t61, t185),
-                                    ),
-                                ),
-                                T::fma(
-                                    c3,
-                                    T::fma(
-                                        c6,
-                                        T::fma(c5, t87 + t20 - t154, (-s5) * t164),
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(s4, t118, T::fma(c4, t433, k2 * p7)),
-                                                (-s5) * t333,
-                                            ),
-                                            T::fma(c5, t29 - t261 + t100, (-s5) * t329),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        -k2 * p32,
-                                        s5,
-                                        T::fma(c5, t378, s2 * T::fma(-k2, t47, c5 * t208)),
-                                    ),
-                                ),
-                            ),
-                            T::fma(
-                                c5,
-                                T::fma(-k2 * p7, c4, t261 + t436 + t101),
-                                (-s5) * T::fma(c4, t380, t167 + t95 - t323),
-                            ),
-                        ),
-                    ),
-                    T::fma(qd5, t445, c2 * t362 * t64),
-                ),
-            ),
-        ),
-    );
+    let t288 = T::fma(c5, t7 + t197, T::fma(s5, t279 + t280 + t233 + t63, p36));
+    let t289 = T::fma(c5, t17 - t197, T::fma(s5, t278 + t281 + t239 + t65, -p36));
+    let t290 = c5 * T::fma(c5, t69, t277 + t232 - t276);
+    let t291 = T::fma(t146, t1, s4 * T::fma(c5, t256 + t97, t78 + t79));
+    let t292 = s6 * p16;
+    let t293 = c6 * p17;
+    let t294 = s5 * c3;
+    let t295 = T::fma(k2, t293, k2 * t292);
+    let t296 = s4 * t295;
+    let t297 = -t292 - t293;
+    let t298 = c4 * t297;
+    let t299 = t292 + t293;
+    let t300 = s4 * t299;
+    let t301 = c4 * t295;
+    let t302 = s4 * t297;
+    let t303 = T::fma(-k2, t293, (-k2) * t292);
+    let t304 = t303 * t32;
+    let t305 = c3 * t295;
+    let t306 = s6 * p17;
+    let t307 = c6 * p16;
+    let t308 = s5 * p25;
+    let t309 = T::fma(-k2, t307, k2 * t306);
+    let t310 = s5 * t309;
+    let t311 = t306 - t307;
+    let t312 = c5 * t311;
+    let t313 = s5 * t311;
+    let t314 = t307 - t306;
+    let t315 = s5 * t314;
+    let t316 = c5 * t314;
+    let t317 = T::fma(-k2, t306, k2 * t307);
+    let t318 = s5 * t317;
+    let t319 = c5 * t317;
+    let t320 = p20 + t117 + t313;
+    let t321 = t315 - t117 - p20;
+    let t322 = t117 + t313;
+    let t323 = t315 - t117;
+    let t324 = c3 * t321;
+    let t325 = t318 + t132;
+    let t326 = t310 + t129;
+    let t327 = t312 - t180;
+    let t328 = T::fma(-k2, t180, c5 * t309);
+    let t329 = t180 + t316;
+    let t330 = c4 * t328;
+    let t331 = T::fma(k2, t180, t319);
+    let t332 = s2 * T::fma(c3, t328, t325 * t103);
+    let t333 = s2 * T::fma(c3, t329, t322 * t103);
+    let t334 = -t308 + t282;
+    let t335 = T::fma(s4, T::fma(s5, t25, t319), t301);
+    let t336 = T::fma(c4, t309, t295 * t10);
+    let t337 = T::fma(c4, t317, t303 * t10);
+    let t338 = T::fma(t297, t0, s4 * t311);
+    let t339 = T::fma(t295, t0, s4 * t317);
+    let t340 = s2 * T::fma(t297, t294, s3 * t338);
+    let t341 = s2 * T::fma(s5, t305, s3 * t339);
+    let t342 = T::fma(c4, t327, p19 + t300);
+    let t343 = T::fma(k2, p19, t296 + t330);
+    let t344 = T::fma(s4, t327, t298);
+    let t345 = T::fma(c4, t329, t302 - p19);
+    let t346 = s3 * t345;
+    let t347 = s2 * T::fma(c3, t345, s3 * t320);
+    let t348 = s6 * p21;
+    let t349 = c6 * p22;
+    let t350 = s5 * p38;
+    let t351 = k2 * t349;
+    let t352 = k2 * t348;
+    let t353 = s5 * (t351 + t352);
+    let t354 = -k2 * t348;
+    let t355 = -k2 * t349;
+    let t356 = s5 * (-t348 - t349);
+    let t357 = T::fma(k2, p43, t87 + t351 + t352 + t134);
+    let t358 = s4 * t357;
+    let t359 = s4 * T::fma(-k2, p43, t88 + t135 + t354 + t355);
+    let t360 = p43 + t349 + t348 + t142 + t96;
+    let t361 = -p43 + t147 + t98 - t348 - t349;
+    let t362 = s4 * t360;
+    let t363 = t36 + t353 + t228;
+    let t364 = T::fma(c4, t361, s4 * t287);
+    let t365 = T::fma(t351 + t352 + t260 + t100, t10, c4 * t284);
+    let t366 = t312 - t350;
+    let t367 = T::fma(s4, t366, t298);
+    let t368 = s6 * p24;
+    let t369 = c6 * p23;
+    let t370 = s5 * qd6;
+    let t371 = T::fma(-k2, t369, k2 * t368);
+    let t372 = c5 * t371;
+    let t373 = T::fma(-k2, t368, k2 * t369);
+    let t374 = s5 * t373;
+    let t375 = t368 - t369;
+    let t376 = c5 * (t369 - t368);
+    let t377 = s5 * t375;
+    let t378 = s4 * T::fma(c5, t375, -t196);
+    let t379 = s6 * p23;
+    let t380 = c6 * p24;
+    let t381 = s5 * t72;
+    let t382 = T::fma(k2, t380, k2 * t379);
+    let t383 = -t379 - t380;
+    let t384 = c4 * t383;
+    let t385 = s6 * pg6;
+    let t386 = c6 * pg7;
+    let t387 = g0 * (-t385 - t386);
+    let t388 = g0 * (t385 + t386);
     // C q̇ + G, joint 1
     let bias_1 = T::fma(
-        qd6,
-        t402,
-        T::fma(qd5, t446, T::fma(qd4, t410, T::fma(qd3, t411, qd2 * t377))),
-    );
-    // C q̇ + G, joint 2
-    let bias_2 = T::fma(
-        -k0_5 * qd1,
-        t377,
+        t21,
+        T::fma(s2, T::fma(s4, t329, T::fma(c4, t299, -p45)), (-p46) * c2),
         T::fma(
-            qd6,
-            T::fma(-k0_5, t317, T::fma(-k0_5, t315, t313 + t297 + t307 + t298 + t372)),
+            t24,
+            T::fma(
+                t375,
+                t10,
+                T::fma(
+                    s3,
+                    T::fma(t236, t10, t90 + t193),
+                    T::fma(
+                        c3,
+                        T::fma(c4, T::fma(c5, t77, -t348 - t349), s4 * t283),
+                        T::fma(s2, T::fma(t311, t10, t298), t384),
+                    ),
+                ),
+            ),
             T::fma(
                 qd5,
-                T::fma(-k0_5, t244, T::fma(-k0_5, t365, t368 + t369 + t364 + t428)),
+                T::fma(
+                    qd6,
+                    T::fma(
+                        t382,
+                        t74,
+                        T::fma(
+                            s3,
+                            T::fma(t187, t74, s5 * t146),
+                            T::fma(c3, T::fma(t165, t0, s4 * t363), s2 * t295 * t74),
+                        ),
+                    ),
+                    qd5
+                        * T::fma(
+                            c3,
+                            T::fma(s4, t334, c4 * t164),
+                            T::fma(s3, t273 + t99 + t149, T::fma(t327, t5, t378)),
+                        ),
+                ),
                 T::fma(
                     qd4,
                     T::fma(
-                        -k0_5,
-                        t425,
-                        T::fma(-k0_5, t293, t309 + t304 + t305 + t375 + t318),
-                    ),
-                    T::fma(
-                        qd2,
+                        qd5,
                         T::fma(
-                            k0_5 * qd1,
-                            t290,
+                            c4,
+                            T::fma(k2, t181, s5 * t371),
                             T::fma(
-                                k0_5 * qd4,
-                                t422,
-                                T::fma(k0_5 * qd5, t243, k0_5 * qd6 * t316),
+                                t288,
+                                t30,
+                                T::fma(s3, T::fma(c4, t222, t246 + t55), s2 * c4 * t326),
                             ),
                         ),
                         T::fma(
-                            qd3,
-                            t339 + t426 + t321 + t311,
-                            (-g0) * T::fma(pg2, c2, pg1 * s2),
+                            qd6,
+                            T::fma(
+                                T::fma(-k2, t380, (-k2) * t379),
+                                t0,
+                                T::fma(
+                                    s4,
+                                    t371,
+                                    T::fma(
+                                        s3,
+                                        T::fma(t191, t0, t36 + t265 + t226 + t228),
+                                        T::fma(
+                                            c3,
+                                            T::fma(
+                                                c4,
+                                                T::fma(
+                                                    T::fma(-k2, t4, k2),
+                                                    t72,
+                                                    c5
+                                                        * T::fma(c6, T::fma(-k2, p22, k2 * p11 * c5), t354 + t256),
+                                                ),
+                                                s4 * t284,
+                                            ),
+                                            s2 * T::fma(t303, t0, s4 * t309),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            qd4
+                                * T::fma(
+                                    s3,
+                                    t273 + t193,
+                                    T::fma(c3, t364, T::fma(s2, t344, t378 + t384)),
+                                ),
                         ),
+                    ),
+                    T::fma(
+                        qd3,
+                        T::fma(
+                            qd4 * c3,
+                            T::fma(s4, t258 + t161, T::fma(p34, c4 * c4, -p35 + t213)),
+                            T::fma(
+                                qd6,
+                                T::fma(s3, t291, c3 * T::fma(c4, t270 + t175, t46 + t145)),
+                                T::fma(
+                                    qd5,
+                                    T::fma(t275, t30, s3 * t274),
+                                    qd3
+                                        * T::fma(
+                                            c3,
+                                            T::fma(
+                                                c4,
+                                                t360,
+                                                T::fma(
+                                                    s4,
+                                                    T::fma(
+                                                        c5,
+                                                        T::fma(c5, t51, t277 + t232 - t276),
+                                                        p48 + t29 - t31 + t308,
+                                                    ),
+                                                    -p44,
+                                                ),
+                                            ),
+                                            s3
+                                                * T::fma(
+                                                    s4,
+                                                    t116 + t206,
+                                                    T::fma(
+                                                        c4,
+                                                        T::fma(s4, t254, t179 + t19 + t160),
+                                                        t95 + t140 - p50,
+                                                    ),
+                                                ),
+                                        ),
+                                ),
+                            ),
+                        ),
+                        qd1
+                            * T::fma(
+                                qd2,
+                                T::fma(
+                                    s2,
+                                    T::fma(k2, t182, -p3),
+                                    c2
+                                        * T::fma(
+                                            -k2,
+                                            t20,
+                                            T::fma(
+                                                c3,
+                                                T::fma(k2, p20, t310 + t129),
+                                                T::fma(s3, t343, T::fma(-k2, t118, p28)),
+                                            ),
+                                        ),
+                                ),
+                                T::fma(
+                                    qd4,
+                                    T::fma(
+                                        s4,
+                                        t126 + t229,
+                                        T::fma(
+                                            s3,
+                                            T::fma(s4, T::fma(k2, t196, c5 * t373), c4 * t382),
+                                            T::fma(
+                                                c3,
+                                                T::fma(
+                                                    s3,
+                                                    T::fma(c4, t357, s4 * t285),
+                                                    c3
+                                                        * T::fma(
+                                                            c4,
+                                                            T::fma(c4, t159, t188 + t189),
+                                                            s4 * T::fma(s4, t158, t131 + t212 + t245),
+                                                        ),
+                                                ),
+                                                T::fma(T::fma(s4, t331, t301), t12, c4 * t187),
+                                            ),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        qd6,
+                                        T::fma(
+                                            t187,
+                                            t0,
+                                            T::fma(
+                                                s3,
+                                                T::fma(t382, t0, s4 * t373),
+                                                T::fma(
+                                                    c3,
+                                                    T::fma(
+                                                        s3,
+                                                        T::fma(
+                                                            s4,
+                                                            T::fma(s5, t157, t278 + t281 + t61),
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(
+                                                                    c5,
+                                                                    T::fma(c5, t78 + t92, T::fma(s5, t227 + t60, t351 + t352)),
+                                                                    T::fma(k2, t105, t84),
+                                                                ),
+                                                                s5 * t187,
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            c3,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(c5, t191, T::fma(s4, t174, c4 * t266)),
+                                                                t353 + t265 + t226 + t227 + t60,
+                                                            ),
+                                                            s5 * t382,
+                                                        ),
+                                                    ),
+                                                    t215 + t341 + t225 + t59 + t267,
+                                                ),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            qd5,
+                                            T::fma(
+                                                c4,
+                                                t223,
+                                                T::fma(
+                                                    t374 + t190,
+                                                    t103,
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(
+                                                            s3,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(
+                                                                    c5,
+                                                                    t17 + t217,
+                                                                    s5
+                                                                        * T::fma(
+                                                                            c5,
+                                                                            T::fma(k8, p40, T::fma(-k8, t29, k8 * t31)),
+                                                                            t278 + t220 + t281,
+                                                                        ),
+                                                                ),
+                                                                t131 + t212 + t156,
+                                                            ),
+                                                            T::fma(
+                                                                c3,
+                                                                T::fma(
+                                                                    c4,
+                                                                    T::fma(s4, t154, T::fma(c4, t247, t210 + t110)),
+                                                                    t286 + t56,
+                                                                ),
+                                                                t372 + t201,
+                                                            ),
+                                                        ),
+                                                        t332 + t248 + t58,
+                                                    ),
+                                                ),
+                                            ),
+                                            qd3
+                                                * T::fma(
+                                                    s3,
+                                                    T::fma(
+                                                        s3,
+                                                        T::fma(-k2, p27, T::fma(c4, t285, t112 + t359 + t221)),
+                                                        t374 + t190 - p29,
+                                                    ),
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(
+                                                            c4,
+                                                            t372 + t201,
+                                                            T::fma(
+                                                                c3,
+                                                                T::fma(
+                                                                    c4,
+                                                                    T::fma(
+                                                                        c5,
+                                                                        T::fma(c5, t44 + t50 + t23, t279 + t280 + t218),
+                                                                        T::fma(s5, T::fma(-k2, t37, t17), t39 + t18),
+                                                                    ),
+                                                                    T::fma(k2, p27, t210 + t110 + t358),
+                                                                ),
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(
+                                                                        -k2,
+                                                                        p30,
+                                                                        T::fma(
+                                                                            c6,
+                                                                            T::fma(-k8, t102, t205),
+                                                                            T::fma(
+                                                                                s5,
+                                                                                T::fma(k4, t277, (-k4) * t276),
+                                                                                T::fma(
+                                                                                    c5,
+                                                                                    T::fma(-k4, p25, t49 + t217),
+                                                                                    T::fma(
+                                                                                        s4,
+                                                                                        T::fma(k4, t179, k4 * t19),
+                                                                                        c4
+                                                                                            * T::fma(
+                                                                                                -k4,
+                                                                                                t116,
+                                                                                                T::fma(
+                                                                                                    c5,
+                                                                                                    T::fma(k4, t194, (-k4) * t16),
+                                                                                                    T::fma(s4, t153, t245),
+                                                                                                ),
+                                                                                            ),
+                                                                                    ),
+                                                                                ),
+                                                                            ),
+                                                                        ),
+                                                                    ),
+                                                                    T::fma(s4, t382, p31),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                        s2 * T::fma(s3, T::fma(-k2, p20, t318 + t132), c3 * t343),
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // C q̇ + G, joint 2
+    let bias_2 = T::fma(
+        g0,
+        T::fma(-pg2, c2, (-pg1) * s2),
+        T::fma(
+            qd4 * qd4,
+            T::fma(T::fma(c4, t316 + t350, t302), t13, T::fma(c4, t366, t300) * t6),
+            T::fma(
+                qd5,
+                T::fma(
+                    qd4,
+                    T::fma(
+                        s4 * T::fma(c5, t25, t310),
+                        t13,
+                        s4 * T::fma(c5, -p18 - p38, t318) * t6,
+                    ),
+                    qd5
+                        * T::fma(
+                            c2,
+                            T::fma(c3, t323, t329 * t103),
+                            s2 * T::fma(t327, t30, s3 * t323),
+                        ),
+                ),
+                T::fma(
+                    qd1,
+                    T::fma(
+                        c2 * t325,
+                        t119,
+                        T::fma(
+                            qd4 * c2,
+                            t296 + t330,
+                            qd1
+                                * T::fma(
+                                    s2,
+                                    T::fma(k0_5, p3, -t182),
+                                    c2 * T::fma(-k0_5, p28, t20 + t118 + t324 + t346),
+                                ),
+                        ),
+                    ),
+                    T::fma(
+                        qd6,
+                        T::fma(
+                            qd1 * c2,
+                            t336,
+                            T::fma(
+                                qd5,
+                                T::fma(
+                                    c2,
+                                    T::fma(c5, t305, c4 * t304),
+                                    s2 * T::fma(s5 * t295, t30, s3 * c5 * t295),
+                                ),
+                                T::fma(
+                                    qd4,
+                                    T::fma(t337, t13, t336 * t6),
+                                    qd6
+                                        * T::fma(
+                                            c2,
+                                            T::fma(t314, t294, s3 * T::fma(t314, t0, t302)),
+                                            s2 * T::fma(t314, t32, c3 * T::fma(t311, t0, t300)),
+                                        ),
+                                ),
+                            ),
+                        ),
+                        qd3
+                            * T::fma(
+                                qd6,
+                                T::fma(c2, T::fma(c3, t339, t304), t341),
+                                T::fma(
+                                    qd5,
+                                    T::fma(c2, T::fma(t325, t30, s3 * t331), t332),
+                                    T::fma(
+                                        qd4,
+                                        T::fma(t335, t11, t335 * t12),
+                                        qd3
+                                            * T::fma(c2, t324 + t346, s2 * T::fma(s3, t321, c3 * t342)),
+                                    ),
+                                ),
+                            ),
                     ),
                 ),
             ),
@@ -1109,66 +890,192 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 3
     let bias_3 = T::fma(
-        -k0_5 * qd1,
-        t411,
+        c3,
+        T::fma(g0, T::fma(-pg5, c5, -pg4), t66),
         T::fma(
-            qd6,
+            s3,
+            T::fma(-g0, pg3, T::fma(s4, t387, c4 * t101)),
             T::fma(
-                -k0_5,
-                t386,
-                T::fma(-k0_5, t312, t299 + t384 + t256 + t354 + t252 + t395),
-            ),
-            T::fma(
-                qd5,
+                t24,
+                T::fma(c4, t283, T::fma(s4, T::fma(c5, t89, t349 + t348), t204)),
                 T::fma(
-                    -k0_5,
-                    t341,
-                    T::fma(-k0_5, t320, t370 + t444 + t441 + t442 + t343 + t388),
-                ),
-                T::fma(
-                    qd4,
+                    t21,
+                    T::fma(c2, T::fma(c3, t320, s3 * t342), t347),
                     T::fma(
-                        -k0_5,
-                        t424,
-                        T::fma(-k0_5, t357, t406 + t399 + t418 + t409 + t376 + t337),
-                    ),
-                    T::fma(
-                        qd2,
+                        qd5,
                         T::fma(
-                            -k0_5,
-                            t339,
+                            qd6,
+                            T::fma(t146, t10, T::fma(c4, t363, t192)),
+                            qd5 * T::fma(c4, t334, t204 - t104 + t168),
+                        ),
+                        T::fma(
+                            qd4,
                             T::fma(
-                                -k0_5,
-                                t426,
+                                qd2,
+                                T::fma(t26, t122, t26 * t121),
                                 T::fma(
-                                    -k0_5,
-                                    t321,
+                                    t289,
+                                    t119,
                                     T::fma(
-                                        -k0_5,
-                                        t311,
-                                        qd2
+                                        qd6,
+                                        t365,
+                                        qd4
                                             * T::fma(
-                                                -s2,
-                                                T::fma(s3, t229, t289),
-                                                c2 * T::fma(c3, t228, t288),
+                                                c4,
+                                                T::fma(
+                                                    c5,
+                                                    t276 + t54 + t235 - t277,
+                                                    t31 - t29 - t308 - p48,
+                                                ),
+                                                t362,
                                             ),
                                     ),
                                 ),
                             ),
-                        ),
-                        T::fma(
-                            k0_5 * qd3,
-                            T::fma(qd2, t338, qd1 * t407),
-                            g0
-                                * T::fma(
-                                    -pg7,
-                                    T::fma(s3, t37, s6 * t62),
+                            T::fma(
+                                qd3,
+                                T::fma(
+                                    qd6,
                                     T::fma(
-                                        pg6,
-                                        T::fma(s3, t328, c6 * t62),
-                                        T::fma(pg5, t38 - t179, T::fma(-pg4, c3, (-pg3) * s3)),
+                                        c4,
+                                        T::fma(s4, t176, T::fma(c4, t269, t192)),
+                                        t215 + t353 + t265,
+                                    ),
+                                    T::fma(
+                                        qd4,
+                                        T::fma(
+                                            c4,
+                                            t185 + t186 + t160,
+                                            s4
+                                                * T::fma(
+                                                    c4,
+                                                    T::fma(-k2, p34, t214 + t257),
+                                                    t126 + t229 + t166,
+                                                ),
+                                        ),
+                                        qd5
+                                            * T::fma(
+                                                c4,
+                                                T::fma(s4, t167, T::fma(c4, t249, t112 + t221)),
+                                                t286 + t56,
+                                            ),
                                     ),
                                 ),
+                                qd1
+                                    * T::fma(
+                                        qd5,
+                                        T::fma(
+                                            t288,
+                                            t183,
+                                            c3 * T::fma(s4, t223, T::fma(c4, t275, t88 + t135)),
+                                        ),
+                                        T::fma(
+                                            qd6,
+                                            T::fma(
+                                                s3,
+                                                T::fma(
+                                                    t354 + t355 + t256 + t97,
+                                                    t10,
+                                                    c4 * (t278 + t281 + t61 + t150),
+                                                ),
+                                                c3
+                                                    * T::fma(
+                                                        c5,
+                                                        t146,
+                                                        T::fma(t187, t10, c4 * (t109 + t200 + t270 + t175)),
+                                                    ),
+                                            ),
+                                            T::fma(
+                                                qd4,
+                                                T::fma(
+                                                    s3,
+                                                    T::fma(
+                                                        c4,
+                                                        T::fma(
+                                                            s5,
+                                                            T::fma(k4, t37, t7),
+                                                            T::fma(
+                                                                c5,
+                                                                T::fma(c5, t47 + t22, t278 + t220 + t281),
+                                                                t8 + t38 + t41,
+                                                            ),
+                                                        ),
+                                                        t359,
+                                                    ),
+                                                    c3
+                                                        * T::fma(
+                                                            c4,
+                                                            t120 + t131 + t212,
+                                                            T::fma(s4, t185 + t186 + t258 + t161, p35 + t244),
+                                                        ),
+                                                ),
+                                                qd1
+                                                    * T::fma(
+                                                        s3,
+                                                        T::fma(
+                                                            k0_5,
+                                                            p29,
+                                                            T::fma(
+                                                                s3,
+                                                                T::fma(c4, t287, p27 + t104 + t362 + t238),
+                                                                t181 + t377,
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            c3,
+                                                            T::fma(
+                                                                -k0_5,
+                                                                p31,
+                                                                T::fma(
+                                                                    s4,
+                                                                    t383,
+                                                                    T::fma(
+                                                                        c4,
+                                                                        t196 + t376,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                s4,
+                                                                                t361,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(
+                                                                                        s5,
+                                                                                        p25 + t37,
+                                                                                        T::fma(
+                                                                                            c5,
+                                                                                            T::fma(c5, t9 + t39 - t29, t277 + t232 - t276),
+                                                                                            p48 - t31,
+                                                                                        ),
+                                                                                    ),
+                                                                                    t204 - t104 - p27,
+                                                                                ),
+                                                                            ),
+                                                                            s3
+                                                                                * T::fma(
+                                                                                    c5,
+                                                                                    t7 + t57 + t231,
+                                                                                    T::fma(
+                                                                                        s4,
+                                                                                        t191,
+                                                                                        T::fma(
+                                                                                            c4,
+                                                                                            t126 + t229 + t259 + t166,
+                                                                                            T::fma(s5, t279 + t280, p30 + t213),
+                                                                                        ),
+                                                                                    ),
+                                                                                ),
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            t347,
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
+                            ),
                         ),
                     ),
                 ),
@@ -1177,74 +1084,137 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 4
     let bias_4 = T::fma(
-        -k0_5 * qd1,
-        t410,
+        c3,
+        T::fma(c4, t388, s4 * t101),
         T::fma(
             qd6,
+            T::fma(qd4, t268, t77 * t370),
             T::fma(
-                -k0_5,
-                t173,
+                t21,
+                T::fma(t367, t11, t367 * t12),
                 T::fma(
-                    -k0_5,
-                    t306,
-                    T::fma(-k0_5, t417, t308 + t124 + t257 + t253 + t242 + t247),
-                ),
-            ),
-            T::fma(
-                qd5,
-                T::fma(
-                    -k0_5,
-                    t250,
+                    qd5,
                     T::fma(
-                        -k0_5,
-                        t400,
-                        T::fma(-k0_5, t263, t223 + t439 + t431 + t414 + t435 + t344),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t406,
+                        t165,
+                        t370,
                         T::fma(
-                            -k0_5,
-                            t399,
-                            T::fma(
-                                -k0_5,
-                                t418,
-                                T::fma(
-                                    -k0_5,
-                                    t409,
-                                    T::fma(-k0_5, t376, T::fma(-k0_5, t337, t424 + t357)),
-                                ),
-                            ),
+                            qd2,
+                            T::fma(t13, t106, t6 * t75),
+                            T::fma(qd5, t172, qd4 * t249),
                         ),
                     ),
                     T::fma(
-                        qd2,
+                        qd3,
                         T::fma(
-                            -k0_5,
-                            t309,
+                            qd2,
+                            T::fma(t28, t122, t28 * t121),
                             T::fma(
-                                -k0_5,
-                                t304,
+                                qd6,
+                                T::fma(t165, t1, s4 * T::fma(c5, t260 + t100, t83 + t84)),
                                 T::fma(
-                                    -k0_5,
-                                    t305,
-                                    T::fma(-k0_5, t375, T::fma(-k0_5, t318, t425 + t293)),
+                                    qd5,
+                                    T::fma(c4, t171, s4 * t261),
+                                    qd3
+                                        * T::fma(
+                                            c4,
+                                            T::fma(c4, t169, -t19 - t179),
+                                            s4
+                                                * T::fma(
+                                                    s4,
+                                                    t170,
+                                                    T::fma(c4, T::fma(c5, t52 + t240, p34 + t211), -t116 + t237),
+                                                ),
+                                        ),
                                 ),
                             ),
                         ),
-                        T::fma(
-                            k0_5 * qd4,
-                            T::fma(qd3, t405, T::fma(qd2, t301, qd1 * t345)),
-                            g0 * c3
-                                * T::fma(
-                                    pg7,
-                                    T::fma(-s6, t11, c4 * c6),
-                                    T::fma(pg6, T::fma(c4, s6, c6 * t11), pg5 * t81),
+                        qd1
+                            * T::fma(
+                                T::fma(s4, t303, c4 * t331),
+                                t34,
+                                T::fma(
+                                    qd6,
+                                    T::fma(
+                                        s3,
+                                        t36 + t265 + t228,
+                                        c3
+                                            * T::fma(
+                                                t165,
+                                                t74,
+                                                c4
+                                                    * T::fma(
+                                                        T::fma(k2, t2, -k2),
+                                                        t73,
+                                                        s5 * T::fma(-k2, t381, t251),
+                                                    ),
+                                            ),
+                                    ),
+                                    T::fma(
+                                        qd5,
+                                        T::fma(s3, t247, c3 * T::fma(s4, t171, c4 * t255)),
+                                        T::fma(
+                                            qd3,
+                                            T::fma(
+                                                s3,
+                                                T::fma(
+                                                    c4,
+                                                    T::fma(
+                                                        s5,
+                                                        T::fma(-k4, t37, t17),
+                                                        T::fma(
+                                                            c5,
+                                                            T::fma(c5, t50 + t23, t279 + t280 + t218),
+                                                            t39 + t18 + t44,
+                                                        ),
+                                                    ),
+                                                    t358,
+                                                ),
+                                                c3
+                                                    * T::fma(
+                                                        c4,
+                                                        t126 + t229 - t120,
+                                                        T::fma(
+                                                            s4,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(
+                                                                    -k4,
+                                                                    p42,
+                                                                    T::fma(
+                                                                        c5,
+                                                                        T::fma(-k4, p33, c6 * T::fma(-k4, t114, t137)),
+                                                                        s5 * T::fma(k4, p41, T::fma(-k4, t72, t92)),
+                                                                    ),
+                                                                ),
+                                                                T::fma(s4, p34 + t213 + t244, t188 + t189),
+                                                            ),
+                                                            -p35 + t257,
+                                                        ),
+                                                    ),
+                                            ),
+                                            qd1
+                                                * T::fma(
+                                                    s3,
+                                                    t378 + t384,
+                                                    T::fma(
+                                                        c3,
+                                                        T::fma(
+                                                            s3,
+                                                            t364,
+                                                            c3
+                                                                * T::fma(
+                                                                    c4,
+                                                                    T::fma(c4, t170, t179 + t19),
+                                                                    s4 * T::fma(s4, t169, t116 + t206 + t259),
+                                                                ),
+                                                        ),
+                                                        T::fma(t344, t12, t273 + t193),
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
                                 ),
-                        ),
+                            ),
                     ),
                 ),
             ),
@@ -1252,84 +1222,103 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 5
     let bias_5 = T::fma(
-        -k0_5 * qd1,
-        t446,
+        T::fma(-c5, t76, t66),
+        t30,
         T::fma(
-            qd6,
+            s3,
+            t101,
             T::fma(
-                -k0_5,
-                t415,
+                qd6,
+                T::fma(qd5, t252, qd6 * t40),
                 T::fma(
-                    -k0_5,
-                    t420,
+                    t21,
+                    T::fma(c2, T::fma(s3, t327, t322 * t30), t333),
                     T::fma(
-                        -k0_5,
-                        t429,
-                        T::fma(-k0_5, t389, t245 + t105 + t396 + t373 + t397 + t248),
-                    ),
-                ),
-            ),
-            T::fma(
-                qd4,
-                T::fma(
-                    -k0_5,
-                    t223,
-                    T::fma(
-                        -k0_5,
-                        t439,
+                        qd4,
                         T::fma(
-                            -k0_5,
-                            t431,
-                            T::fma(
-                                -k0_5,
-                                t414,
-                                T::fma(-k0_5, t435, T::fma(-k0_5, t344, t250 + t400 + t263)),
-                            ),
+                            qd2,
+                            T::fma(t13, t75, t6 * t106),
+                            T::fma(qd6, t178, qd4 * t263),
                         ),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t370,
                         T::fma(
-                            -k0_5,
-                            t444,
+                            qd3,
                             T::fma(
-                                -k0_5,
-                                t441,
+                                qd6,
+                                T::fma(c4, t252, s4 * t151),
                                 T::fma(
-                                    -k0_5,
-                                    t442,
-                                    T::fma(-k0_5, t343, T::fma(-k0_5, t388, t341 + t320)),
+                                    qd4,
+                                    t274,
+                                    qd3
+                                        * T::fma(
+                                            c4,
+                                            T::fma(s4, t164, T::fma(c4, t263, t104 + t238)),
+                                            t290 + t70,
+                                        ),
                                 ),
                             ),
-                        ),
-                    ),
-                    T::fma(
-                        qd2,
-                        T::fma(
-                            -k0_5,
-                            t368,
-                            T::fma(
-                                -k0_5,
-                                t369,
-                                T::fma(-k0_5, t364, T::fma(-k0_5, t428, t244 + t365)),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd5,
-                            T::fma(
-                                qd4,
-                                t430,
-                                T::fma(qd3, t443, T::fma(qd2, t367, qd1 * t445)),
-                            ),
-                            g0
+                            qd1
                                 * T::fma(
-                                    t361,
-                                    T::fma(-pg7, s6, pg6 * c6),
-                                    pg5 * T::fma(-c3, t1, t33),
+                                    s4 * t326,
+                                    t34,
+                                    T::fma(
+                                        qd6,
+                                        T::fma(s3, t152, c3 * T::fma(s4, t252, c4 * t177)),
+                                        T::fma(
+                                            qd4,
+                                            T::fma(s3, t249, c3 * T::fma(c4, t261, t156)),
+                                            T::fma(
+                                                qd3,
+                                                T::fma(
+                                                    t289,
+                                                    t183,
+                                                    c3
+                                                        * T::fma(
+                                                            s4,
+                                                            t222,
+                                                            T::fma(c4, T::fma(c4, t167, s4 * t247), t87 + t134),
+                                                        ),
+                                                ),
+                                                qd1
+                                                    * T::fma(
+                                                        c4,
+                                                        t104 + t238,
+                                                        T::fma(
+                                                            t181 + t377,
+                                                            t103,
+                                                            T::fma(
+                                                                c3,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(
+                                                                        s4,
+                                                                        t172,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(c5, p25 + t231, s5 * (t276 + t63 + t235 - t277)),
+                                                                            t116 + t206,
+                                                                        ),
+                                                                    ),
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(
+                                                                                c4,
+                                                                                T::fma(t2, t69, s5 * (t231 + t68)),
+                                                                                t204 - t104 + t168,
+                                                                            ),
+                                                                            t290 + t70,
+                                                                        ),
+                                                                        t196 + t376,
+                                                                    ),
+                                                                ),
+                                                                t333 + t262 + t71,
+                                                            ),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
                                 ),
                         ),
                     ),
@@ -1339,100 +1328,131 @@ pub fn bias_forces<T: crate::Real>(
     );
     // C q̇ + G, joint 6
     let bias_6 = T::fma(
-        -k0_5 * qd1,
-        t402,
+        t32,
+        t387,
         T::fma(
-            qd5,
+            c3,
+            T::fma(t0, t388, s4 * t27),
             T::fma(
-                -k0_5,
-                t245,
+                qd5 * qd5,
+                t264,
                 T::fma(
-                    -k0_5,
-                    t105,
+                    t21,
+                    T::fma(c2, T::fma(t299, t32, c3 * t338), t340),
                     T::fma(
-                        -k0_5,
-                        t396,
+                        qd4,
+                        T::fma(qd5, t152, qd4 * (t33 + t241 + t272)),
                         T::fma(
-                            -k0_5,
-                            t373,
-                            T::fma(
-                                -k0_5,
-                                t397,
-                                T::fma(-k0_5, t248, t415 + t420 + t429 + t389),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            T::fma(
-                qd4,
-                T::fma(
-                    -k0_5,
-                    t308,
-                    T::fma(
-                        -k0_5,
-                        t124,
-                        T::fma(
-                            -k0_5,
-                            t257,
-                            T::fma(
-                                -k0_5,
-                                t253,
-                                T::fma(-k0_5, t242, T::fma(-k0_5, t247, t173 + t306 + t417)),
-                            ),
-                        ),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t299,
-                        T::fma(
-                            -k0_5,
-                            t384,
-                            T::fma(
-                                -k0_5,
-                                t256,
-                                T::fma(
-                                    -k0_5,
-                                    t354,
-                                    T::fma(-k0_5, t252, T::fma(-k0_5, t395, t386 + t312)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qd2,
-                        T::fma(
-                            -k0_5,
-                            t313,
-                            T::fma(
-                                -k0_5,
-                                t297,
-                                T::fma(
-                                    -k0_5,
-                                    t307,
-                                    T::fma(-k0_5, t298, T::fma(-k0_5, t372, t317 + t315)),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd6,
+                            qd3,
                             T::fma(
                                 qd5,
-                                t102,
+                                T::fma(c4, t250, s4 * t177),
                                 T::fma(
-                                    qd4 * s5,
-                                    t117,
-                                    T::fma(qd3, t383, T::fma(qd2, t296, qd1 * t174)),
+                                    qd4,
+                                    t291,
+                                    qd3
+                                        * T::fma(
+                                            c4,
+                                            T::fma(
+                                                s4,
+                                                T::fma(c5, t173, s5 * (t31 - t29)),
+                                                T::fma(c4, t243 - t33 + t272, c5 * t184),
+                                            ),
+                                            t271 + t356 + t242,
+                                        ),
                                 ),
                             ),
-                            g0
+                            qd1
                                 * T::fma(
-                                    pg7,
-                                    T::fma(-c6, t33, c3 * t328),
-                                    pg6 * T::fma(c3, t37, (-s6) * t33),
+                                    t337,
+                                    t34,
+                                    T::fma(
+                                        qd5,
+                                        T::fma(s3, t178, c3 * T::fma(s4, t250, c4 * t151)),
+                                        T::fma(
+                                            qd4,
+                                            T::fma(
+                                                s3,
+                                                t268,
+                                                c3
+                                                    * T::fma(
+                                                        t146,
+                                                        t74,
+                                                        c4
+                                                            * T::fma(
+                                                                T::fma(-k2, t2, k2),
+                                                                t73,
+                                                                s5 * T::fma(k2, t381, t253),
+                                                            ),
+                                                    ),
+                                            ),
+                                            T::fma(
+                                                qd3,
+                                                T::fma(
+                                                    s3,
+                                                    t365,
+                                                    c3
+                                                        * T::fma(
+                                                            t191,
+                                                            t10,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(c4, t176, T::fma(s4, t266, t108 + t198)),
+                                                                c5 * t165,
+                                                            ),
+                                                        ),
+                                                ),
+                                                qd1
+                                                    * T::fma(
+                                                        t184,
+                                                        t0,
+                                                        T::fma(
+                                                            s3,
+                                                            T::fma(t383, t0, s4 * t375),
+                                                            T::fma(
+                                                                c3,
+                                                                T::fma(
+                                                                    s5,
+                                                                    t383,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            s5,
+                                                                            t184,
+                                                                            T::fma(
+                                                                                s4,
+                                                                                T::fma(s5, t173, T::fma(c5, t40, t276 - t277)),
+                                                                                c4
+                                                                                    * T::fma(
+                                                                                        c5,
+                                                                                        T::fma(c5, t72 + t84, t256 - t348 - t349),
+                                                                                        -t73 - t105,
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                s4,
+                                                                                t203,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(
+                                                                                        s4,
+                                                                                        T::fma(c5, t14 + t143, s5 * t40),
+                                                                                        T::fma(c4, t33 + t241 + t271, c5 * (t179 + t19)),
+                                                                                    ),
+                                                                                    t225 + t59 + t271 + t356,
+                                                                                ),
+                                                                            ),
+                                                                    ),
+                                                                ),
+                                                                t33 + t340 + t241 + t242 + t272,
+                                                            ),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                    ),
                                 ),
                         ),
                     ),

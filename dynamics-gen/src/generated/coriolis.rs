@@ -137,933 +137,744 @@ pub fn coriolis_matrix<T: crate::Real>(
     let p50 = T::splat(p.p50);
     let k0 = T::splat(0.0);
     let k0_5 = T::splat(0.5);
+    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let t0 = c4 * c5;
-    let t1 = c4 * s5;
-    let t2 = s2 * c3;
-    let t3 = k2 * p19;
-    let t4 = k2 * p21;
-    let t5 = k2 * p22;
-    let t6 = k2 * p25;
-    let t7 = k2 * p41;
-    let t8 = p7 * c3;
-    let t9 = p5 * s3;
-    let t10 = s4 * c5;
-    let t11 = c2 * c3;
-    let t12 = s2 * s3;
-    let t13 = c2 * s3;
-    let t14 = t11 + t12;
-    let t15 = k2 * p22 * s5;
-    let t16 = p5 * c6;
-    let t17 = -k2 * p42;
-    let t18 = p5 * s4;
-    let t19 = -k2 * p21;
-    let t20 = -k2 * p25;
-    let t21 = k2 * p23 * s6;
-    let t22 = k2 * p24 * c6;
-    let t23 = t21 + t22;
-    let t24 = s4 * t23;
-    let t25 = p5 * s6;
-    let t26 = -p21 * c3;
-    let t27 = p7 * s3;
-    let t28 = -k2 * p41;
-    let t29 = T::fma(-p21, c5, p15);
-    let t30 = s6 * t29;
-    let t31 = T::fma(-p22, c5, p11);
-    let t32 = c6 * t31;
-    let t33 = p1 * s2;
-    let t34 = s2 * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3));
-    let t35 = p5 * c3;
-    let t36 = c5 * T::fma(-p25, s4, p33 * c4);
-    let t37 = s5 * s3;
-    let t38 = c6 * p15;
-    let t39 = s6 * p6;
-    let t40 = s5 * t38;
-    let t41 = -k2 * t39;
-    let t42 = k2 * t39;
-    let t43 = p25 + t40;
-    let t44 = c3 * t43;
-    let t45 = t16 - t39;
-    let t46 = c4 * c3;
-    let t47 = s5 * p18;
-    let t48 = s6 * p15;
-    let t49 = p38 * (t13 - t2);
-    let t50 = k2 * t16;
-    let t51 = -k2 * t48;
-    let t52 = -k2 * t16;
-    let t53 = c4 * t47;
-    let t54 = t7 + t51;
-    let t55 = p41 - t48;
-    let t56 = s5 * t55;
-    let t57 = c5 * t55;
-    let t58 = k2 * t48;
-    let t59 = t48 - p41;
-    let t60 = s5 * t59;
-    let t61 = t52 + t42;
-    let t62 = c5 * t49;
-    let t63 = s4 * (t50 + t41);
-    let t64 = s5 * c3;
-    let t65 = c5 * p11;
-    let t66 = s4 * qd2;
-    let t67 = c6 * p6;
-    let t68 = s5 * s5 * t48;
-    let t69 = k2 * t65;
-    let t70 = -k4 * t65;
-    let t71 = -k2 * t65;
-    let t72 = s6 * (t69 - p22);
-    let t73 = p22 - t65;
-    let t74 = t65 - p22;
-    let t75 = p37 * t64;
-    let t76 = k2 * t25;
-    let t77 = k2 * t67;
-    let t78 = t76 + t77;
-    let t79 = s6 * t73;
-    let t80 = c5 * (t67 + t25);
-    let t81 = -k2 * t25;
-    let t82 = -k2 * t67;
-    let t83 = -k2 * t53;
-    let t84 = c4 * s3;
-    let t85 = s6 * p11;
-    let t86 = c5 * p18;
-    let t87 = s4 * qd5;
-    let t88 = c6 * p12;
-    let t89 = s5 * p15;
-    let t90 = s2 * p16;
-    let t91 = -k2 * t85;
-    let t92 = T::fma(-k2, p40, t91);
-    let t93 = s5 * t92;
-    let t94 = -k2 * t88;
-    let t95 = k2 * t85;
-    let t96 = -k2 * t89;
-    let t97 = T::fma(k2, p40, t95);
-    let t98 = s5 * t97;
-    let t99 = p23 + t9 + t90;
-    let t100 = p48 - t85;
-    let t101 = c2 * t86;
-    let t102 = c5 * t92;
-    let t103 = c5 * t97;
-    let t104 = t38 - t85;
-    let t105 = s5 * t104;
-    let t106 = t85 - t38;
-    let t107 = c4 * T::fma(-s3, t100, s5 * T::fma(-s3, t43, t8));
-    let t108 = c5 * t104;
-    let t109 = c5 * t106;
-    let t110 = c3 * t104;
-    let t111 = T::fma(k2, t38, t91);
-    let t112 = -t12 - t11;
-    let t113 = c5 * c3;
-    let t114 = s6 * p12;
-    let t115 = c6 * p11;
-    let t116 = s2 * p17;
-    let t117 = c2 * p49;
-    let t118 = s3 * p6;
-    let t119 = -k2 * t18;
-    let t120 = k2 * t114;
-    let t121 = -t116 - t118 - p24;
-    let t122 = k2 * t115;
-    let t123 = t115 + t48;
-    let t124 = T::fma(-k2, t115, t7 + t51);
-    let t125 = T::fma(s5, t124, t17);
-    let t126 = T::fma(-p7, s4, t115 + t48 - p41);
-    let t127 = t115 + t48 - p41;
-    let t128 = c3 * t123;
-    let t129 = t58 + t122 + t28;
-    let t130 = T::fma(s5, t129, k2 * p42);
-    let t131 = c4 * t130;
-    let t132 = c5 * t126;
-    let t133 = T::fma(c3, t74, -t116 - t118 - p24);
-    let t134 = s6 * t133;
-    let t135 = c3 * (-t115 - t68);
-    let t136 = s6 * p14;
-    let t137 = c6 * p16;
-    let t138 = s5 * p11;
-    let t139 = c5 * p15;
-    let t140 = s4 * s3;
-    let t141 = s2 * p18;
-    let t142 = c4 * p7;
-    let t143 = t0 * (t39 - t16);
-    let t144 = t1 * p32;
-    let t145 = k2 * t139;
-    let t146 = -k2 * t136;
-    let t147 = k4 * t136;
-    let t148 = -k2 * t139;
-    let t149 = k2 * t136;
-    let t150 = -k2 * t138;
-    let t151 = p21 - t139;
-    let t152 = T::fma(p25, c3, p32 + t141 + t27);
-    let t153 = c5 * t152;
-    let t154 = t139 - p21;
-    let t155 = s6 * t154;
-    let t156 = c6 * t154;
-    let t157 = T::fma(p21, s3, -t35);
-    let t158 = s6 * t157;
-    let t159 = k2 * t138;
-    let t160 = c5 * T::fma(t38, t64, p32 + t44 + t141 + t27);
-    let t161 = t88 + t146;
-    let t162 = c5 * t161;
-    let t163 = T::fma(k2, t89, t162);
-    let t164 = c6 * t163;
-    let t165 = T::fma(c6, t161, -p34);
-    let t166 = t147 + t94;
-    let t167 = T::fma(s5, t166, t145 + t19);
-    let t168 = t149 - t88;
-    let t169 = c5 * t168;
-    let t170 = t169 + t96;
-    let t171 = c6 * t170;
-    let t172 = c6 * t168;
-    let t173 = p34 + t172;
-    let t174 = s5 * t161;
-    let t175 = p21 + t148 + t174;
-    let t176 = p21 + t174 - t139;
-    let t177 = c6 * t176;
-    let t178 = p36 + t172;
-    let t179 = c3 * t178;
-    let t180 = T::fma(c3, t151, p23 + t9 + t90);
-    let t181 = c6 * t180;
-    let t182 = s5 * t168;
-    let t183 = t145 + t182 - p21;
-    let t184 = s4 * t173;
-    let t185 = c6 * T::fma(c5, t166, t96);
-    let t186 = s6 * t161;
-    let t187 = T::fma(-k4, t136, k2 * t88);
-    let t188 = -s6 * t170;
-    let t189 = s6 * t168;
-    let t190 = c6 * (t174 - t139);
-    let t191 = c6 * (t139 + t182 - p21);
-    let t192 = c6 * (t139 + t182);
-    let t193 = s3 * t0 * T::fma(-k2, p32, (-k2) * t141);
-    let t194 = t10 * t161;
-    let t195 = s6 * p17;
-    let t196 = c6 * p14;
-    let t197 = c5 * p33;
-    let t198 = s4 * p6;
-    let t199 = c4 * p22;
-    let t200 = k4 * t196;
-    let t201 = -k2 * t197;
-    let t202 = k2 * t196;
-    let t203 = -k2 * t196;
-    let t204 = -t90 - t9 + t26 - p23;
-    let t205 = s6 * t204;
-    let t206 = c6 * t204;
-    let t207 = T::fma(-k4, t196, (-k2) * t114);
-    let t208 = T::fma(-k2, p33, c6 * t207);
-    let t209 = t120 + t200;
-    let t210 = s5 * t209;
-    let t211 = t114 - t18 + t202;
-    let t212 = t114 + t202;
-    let t213 = s5 * t212;
-    let t214 = -t114 + t203;
-    let t215 = s5 * t214;
-    let t216 = -p22 + t215;
-    let t217 = T::fma(c3, t216, -t116 - t118 - p24);
-    let t218 = c5 * t214;
-    let t219 = T::fma(c6, t209, k2 * p33);
-    let t220 = c5 * t212;
-    let t221 = c6 * t214;
-    let t222 = c6 * t212;
-    let t223 = s6 * t217;
-    let t224 = c4 * t212;
-    let t225 = T::fma(s4, t39, T::fma(c6, t211, p33));
-    let t226 = s5 * t225;
-    let t227 = t5 + t210 + t71;
-    let t228 = p22 + t213 - t65;
-    let t229 = t213 - t65;
-    let t230 = c6 * t229;
-    let t231 = t65 - p22 + t215;
-    let t232 = s6 * t229;
-    let t233 = s6 * t231;
-    let t234 = s6 * (t65 + t215);
-    let t235 = c6 * (t69 - p22 + t215);
-    let t236 = t113 * (t221 - p33);
-    let t237 = T::fma(-k2, t137, k2 * t195);
-    let t238 = t195 - t137;
-    let t239 = s5 * t238;
-    let t240 = t137 - t195;
-    let t241 = s5 * t240;
-    let t242 = c4 * t238;
-    let t243 = c2 * t240;
-    let t244 = T::fma(s3, t243, t238 * t2);
-    let t245 = s5 * t244;
-    let t246 = c4 * t244;
-    let t247 = t0 * t243;
-    let t248 = c4 * t243;
-    let t249 = t0 * t237;
-    let t250 = T::fma(c5, t238, -t47);
-    let t251 = s4 * t250;
-    let t252 = c4 * t250;
-    let t253 = s3 * t250;
-    let t254 = c3 * t250;
-    let t255 = T::fma(c5, t240, t47);
-    let t256 = s3 * t255;
-    let t257 = T::fma(k2, t86, T::fma(s5, t237, k2 * p20));
-    let t258 = p20 + t86 + t239;
-    let t259 = t241 - t86 - p20;
-    let t260 = t86 + t239;
-    let t261 = t241 - t86;
-    let t262 = s6 * T::fma(k2, t198, t88 + t146);
-    let t263 = c3 * t257;
-    let t264 = t2 * t260;
-    let t265 = t13 * t261;
-    let t266 = c6 * T::fma(t168, t64, -t90 - t9 + t26 - p23);
-    let t267 = t46 * t261;
-    let t268 = t84 * t260;
-    let t269 = T::fma(c5, t207, t150);
-    let t270 = t218 - t138;
-    let t271 = c6 * t270;
-    let t272 = t138 + t220;
-    let t273 = c6 * t272;
-    let t274 = c6 * (t220 + t159);
-    let t275 = T::fma(s5, t54, T::fma(c6, t269, t17 + t201));
-    let t276 = t271 + t56 - t197;
-    let t277 = c3 * t276;
-    let t278 = c4 * (t197 + t273 + t60);
-    let t279 = c4 * t276;
-    let t280 = T::fma(c6, t150 + t218, (-s6) * t163);
-    let t281 = t188 + t274;
-    let t282 = c5 * t281;
-    let t283 = c5 * T::fma(c6, t88 + t146 + t198, (-s6) * t211);
-    let t284 = c3 * T::fma(c6, t169 - t89, (-s6) * t270);
-    let t285 = c5 * t280;
-    let t286 = c5 * T::fma(c6, p22 + t71 + t213, (-s6) * t183);
-    let t287 = c5
+    let t1 = c5 * c5;
+    let t2 = c6 * c6;
+    let t3 = s5 * s5;
+    let t4 = s2 * c3;
+    let t5 = k2 * p40;
+    let t6 = s4 * c5;
+    let t7 = c2 * c3;
+    let t8 = s2 * s3;
+    let t9 = c2 * s3;
+    let t10 = p12 * t2;
+    let t11 = -k2 * p40;
+    let t12 = p5 * c6;
+    let t13 = p5 * s6;
+    let t14 = p1 * s2;
+    let t15 = -k0_5 * p36;
+    let t16 = -k0_5 * p37;
+    let t17 = k0_5 * p37;
+    let t18 = -k0_5 * p35;
+    let t19 = k0_5 * p36;
+    let t20 = k0_5 * p18;
+    let t21 = k0_5 * p38;
+    let t22 = t20 + t21;
+    let t23 = -k0_5 * p18;
+    let t24 = -k0_5 * p38;
+    let t25 = t20 + t24;
+    let t26 = t21 + t23;
+    let t27 = c6 * p15;
+    let t28 = c2 * qd1;
+    let t29 = c4 * c3;
+    let t30 = s6 * p11;
+    let t31 = s5 * p7;
+    let t32 = t1 * p13;
+    let t33 = s5 * t27;
+    let t34 = -k2 * t30;
+    let t35 = k2 * t30;
+    let t36 = t27 - t30;
+    let t37 = s5 * t36;
+    let t38 = t30 - t27;
+    let t39 = s5 * t38;
+    let t40 = c5 * t36;
+    let t41 = c5 * t38;
+    let t42 = T::fma(-k2, t27, t5 + t35);
+    let t43 = s5 * t42;
+    let t44 = p40 + t30 - t27;
+    let t45 = s5 * t44;
+    let t46 = t27 - t30 - p40;
+    let t47 = t1 * t46;
+    let t48 = s5 * (-p25 + t45);
+    let t49 = s5 * t46;
+    let t50 = t1 * t44;
+    let t51 = T::fma(k2, t27, t34 + t11);
+    let t52 = s5 * t51;
+    let t53 = c5 * t42;
+    let t54 = c5 * t51;
+    let t55 = k0_5 * t10;
+    let t56 = -k0_5 * t10;
+    let t57 = s5 * (p25 + t49);
+    let t58 = s4 * s5;
+    let t59 = s6 * p15;
+    let t60 = c6 * p11;
+    let t61 = t2 * p14;
+    let t62 = t6 * t25;
+    let t63 = k2 * t61;
+    let t64 = t60 + t59;
+    let t65 = -k2 * t60;
+    let t66 = t60 + t59 - p41;
+    let t67 = k2 * t60;
+    let t68 = s5 * t59;
+    let t69 = t3 * t59;
+    let t70 = -t59 - t60;
+    let t71 = s5 * t70;
+    let t72 = s5 * t64;
+    let t73 = p41 - t59 - t60;
+    let t74 = c5 * t73;
+    let t75 = c5 * t66;
+    let t76 = s5 * t66;
+    let t77 = s5 * t73;
+    let t78 = c5 * t64;
+    let t79 = c5 * t70;
+    let t80 = -k2 * t61;
+    let t81 = c4 * s3;
+    let t82 = s6 * p12;
+    let t83 = c5 * p7;
+    let t84 = t6 * t26;
+    let t85 = t8 * t58;
+    let t86 = T::fma(t9, t84, t4 * t62);
+    let t87 = T::fma(t9, t62, t4 * t84);
+    let t88 = s6 * p14;
+    let t89 = c6 * p6;
+    let t90 = c2 * qd2;
+    let t91 = s5 * s3;
+    let t92 = s2 * p49;
+    let t93 = c4 * p34;
+    let t94 = c5 * p13;
+    let t95 = t7 * t58;
+    let t96 = -k2 * t88;
+    let t97 = k2 * t88;
+    let t98 = t89 + t13;
+    let t99 = c5 * t98;
+    let t100 = T::fma(t25, t95, t25 * t85);
+    let t101 = T::fma(t26, t95, t26 * t85);
+    let t102 = c6 * p12;
+    let t103 = c2 * p49;
+    let t104 = c5 * p18;
+    let t105 = -k2 * t102;
+    let t106 = k2 * t102;
+    let t107 = c6 * (t102 + t96);
+    let t108 = c6 * (t97 - t102);
+    let t109 = -t13 - t89;
+    let t110 = t108 - p13;
+    let t111 = c5 * t110;
+    let t112 = s5 * t110;
+    let t113 = p13 + t107;
+    let t114 = s5 * t113;
+    let t115 = c5 * t113;
+    let t116 = s6 * (t88 - t102);
+    let t117 = s6 * (t96 + t106);
+    let t118 = s6 * (t102 - t88);
+    let t119 = s5 * T::fma(-k0_5, p13, t108);
+    let t120 = c4 * t109;
+    let t121 = s5 * T::fma(k0_5, p13, t107);
+    let t122 = s6 * (t105 + t97);
+    let t123 = c5 * (t43 + t111);
+    let t124 = c4 * (p34 + t108 + t123);
+    let t125 = s5 * (t111 + t45);
+    let t126 = t125 + t47;
+    let t127 = s5 * (t49 + t115);
+    let t128 = t127 + t50;
+    let t129 = c5 * (t115 + t52);
+    let t130 = t107 - p34 + t129;
+    let t131 = T::fma(k0_5, t32, T::fma(s5, t119 + t54, t107 + t15));
+    let t132 = s4 * T::fma(-k0_5, p34, t107 + t129);
+    let t133 = c4 * t130;
+    let t134 = T::fma(-k0_5, t32, T::fma(s5, t53 + t121, t108 + t19));
+    let t135 = t116 - t61;
+    let t136 = c5 * t135;
+    let t137 = c5 * (t71 + t136);
+    let t138 = t116 - t61 + t137;
+    let t139 = t61 + t118;
+    let t140 = c5 * t139;
+    let t141 = c5 * (t72 + t140);
+    let t142 = t116 - t61 + t141;
+    let t143 = t61 + t118 + t141;
+    let t144 = s4 * t143;
+    let t145 = s5 * t135;
+    let t146 = t109 * t0;
+    let t147 = t61 + t137 + t118;
+    let t148 = s5 * t139;
+    let t149 = s6 * p6;
+    let t150 = c6 * p14;
+    let t151 = s4 * t28;
+    let t152 = s5 * c3;
+    let t153 = c5 * p32;
+    let t154 = -k4 * t150;
+    let t155 = k4 * t150;
+    let t156 = k2 * t150;
+    let t157 = -k2 * t150;
+    let t158 = t12 - t149;
+    let t159 = s5 * t158;
+    let t160 = s4 * t158;
+    let t161 = c5 * t158;
+    let t162 = s4 * (t31 + t161);
+    let t163 = T::fma(c6, t82 + t156, p33);
+    let t164 = s5 * t163;
+    let t165 = t149 - t12;
+    let t166 = s5 * t165;
+    let t167 = T::fma(c6, -t82 + t157, -p33);
+    let t168 = s5 * t167;
+    let t169 = t83 + t166;
+    let t170 = c5 * t163;
+    let t171 = c5 * t165;
+    let t172 = t159 - t83;
+    let t173 = s4 * t165;
+    let t174 = T::fma(s6, t154 - t82, t10);
+    let t175 = c5 * t167;
+    let t176 = s6 * T::fma(-k0_5, t82, t157);
+    let t177 = s6 * T::fma(k0_5, t82, t156);
+    let t178 = c4 * t169;
+    let t179 = T::fma(s6, t82 + t155, -t10);
+    let t180 = T::fma(c5, t179, t39);
+    let t181 = c4 * t180;
+    let t182 = t176 + t55 + t16;
+    let t183 = c5 * t182;
+    let t184 = t37 + t183;
+    let t185 = t176 + t55 + t17;
+    let t186 = s5 * t185;
+    let t187 = s4 * (-t31 + t171);
+    let t188 = t17 + t177 + t56;
+    let t189 = s5 * t188;
+    let t190 = t16 + t177 + t56;
+    let t191 = s5 * t182;
+    let t192 = T::fma(c5, t174, t37);
+    let t193 = T::fma(c5, t188, t39);
+    let t194 = t41 + t191;
+    let t195 = t40 + t189;
+    let t196 = T::fma(
+        c5,
+        T::fma(c6, T::fma(k2, t82, t155), k2 * p33),
+        T::fma(s5, T::fma(-k2, p41, T::fma(k2, t59, t67)), k2 * p42),
+    );
+    let t197 = t164 + t74;
+    let t198 = t76 + t170;
+    let t199 = s4 * t198;
+    let t200 = p42 + t76 + t170;
+    let t201 = t77 + t175 - p42;
+    let t202 = c4 * t196;
+    let t203 = c4 * t197;
+    let t204 = T::fma(
+        c5,
+        T::fma(-k2, p33, c6 * T::fma(-k2, t82, t154)),
+        T::fma(-k2, p42, s5 * T::fma(-k2, t59, T::fma(k2, p41, t65))),
+    );
+    let t205 = t168 + t75;
+    let t206 = s4 * t205;
+    let t207 = t77 + t175;
+    let t208 = s4 * t207;
+    let t209 = s5 * t190;
+    let t210 = c4 * T::fma(s4, t197, T::fma(c4, t126, t83 + t166));
+    let t211 = c4 * T::fma(c5, t109, T::fma(s4, t180, c4 * t138));
+    let t212 = T::fma(
+        c4,
+        T::fma(c4, t201, -t13 - t89),
+        s4 * T::fma(s4, t200, -t31 + t124 + t171),
+    );
+    let t213 = T::fma(c4, t198, s4 * t131);
+    let t214 = T::fma(s4, t128, t203);
+    let t215 = T::fma(t214, t29, s3 * t213);
+    let t216 = c4 * T::fma(c4, t128, t159 - t83 + t206);
+    let t217 = T::fma(
+        c4,
+        T::fma(c4, t200, t89 + t13),
+        s4 * T::fma(s4, t201, t31 + t161 + t133),
+    );
+    let t218 = c4 * T::fma(s4, t192, T::fma(c4, t143, t99));
+    let t219 = T::fma(s3, t126, c3 * T::fma(c4, t131, t208));
+    let t220 = T::fma(c4, t207, s4 * t134);
+    let t221 = T::fma(c4, t209, s4 * T::fma(c5, t148 + t79, t60 + t59));
+    let t222 = T::fma(s3, t128, c3 * T::fma(c4, t134, t199));
+    let t223 = T::fma(s3, t194, c3 * T::fma(s4, t139, c4 * t193));
+    let t224 = T::fma(c4, t139, s4 * t184);
+    let t225 = T::fma(
+        s3,
+        t142,
+        c3 * T::fma(t185, t58, c4 * T::fma(k1 - t1, t60, s5 * (t68 + t140))),
+    );
+    let t226 = T::fma(s3, t195, c3 * T::fma(s4, t135, c4 * t184));
+    let t227 = T::fma(c4, t135, s4 * t193);
+    let t228 = s6 * p22;
+    let t229 = c6 * p21;
+    let t230 = s5 * p18;
+    let t231 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t202 + t132, t108 + t18));
+    let t232 = c5 * (t228 - t229);
+    let t233 = t27 - t30 + t232;
+    let t234 = T::fma(
+        s5,
+        p25 + t33,
+        T::fma(c5, T::fma(c5, t5 + t35 - t27, t229 + t114 - t228), p48 - t30),
+    );
+    let t235 = c5 * T::fma(c5, t46, t228 + t112 - t229);
+    let t236 = T::fma(
+        c5,
+        T::fma(k0_5, t94, p25),
+        T::fma(s5, t228 - t229 + t119 + t54, t19),
+    );
+    let t237 = c5 * T::fma(c5, t44, t229 + t114 - t228);
+    let t238 = s4
         * T::fma(
-            s3,
-            t280,
-            T::fma(
-                c4,
-                T::fma(c3, T::fma(-s6, t176, t235), T::fma(-s6, t99, c6 * t121)),
-                s4 * t110,
-            ),
+            c5,
+            T::fma(-k0_5, t94, -p25),
+            T::fma(s5, t229 - t228 + t53 + t121, t15),
         );
-    let t288 = s3
-        * T::fma(
-            c4,
-            T::fma(-s6, t228, t177),
-            s4 * T::fma(c5, T::fma(-s6, t175, t235), -t48 - t115),
-        );
-    let t289 = s6 * p16;
-    let t290 = c6 * p17;
-    let t291 = c5 * s3;
-    let t292 = c3 * p6;
-    let t293 = T::fma(k2, t290, k2 * t289);
-    let t294 = s4 * t293;
-    let t295 = -t289 - t290;
-    let t296 = t289 + t290;
-    let t297 = s4 * t296;
-    let t298 = s4 * t295;
-    let t299 = T::fma(s2, t293, t21 + t22);
-    let t300 = t296 * t37;
-    let t301 = t295 * t37;
-    let t302 = c2 * t298;
-    let t303 = c4 * t301;
-    let t304 = t296 * t64;
-    let t305 = c5 * t302;
-    let t306 = s2 * (t3 + t294 + t83);
-    let t307 = s5 * t295 * t46;
-    let t308 = t10 * t296;
-    let t309 = c4 * T::fma(t296, t11, (-t295) * t12);
-    let t310 = t10 * T::fma(t295, t13, t296 * t2);
-    let t311 = T::fma(-c4, t37, t113) * t296;
-    let t312 = t296 * T::fma(s5, t46, t291);
-    let t313 = c4
-        * T::fma(
-            p37,
-            t37,
-            T::fma(c6, T::fma(-s3, t151, t35), s6 * T::fma(-s3, t74, -t292)),
-        );
-    let t314 = c2 * t239;
-    let t315 = T::fma(t295, t0, s4 * t238);
-    let t316 = T::fma(t296, t0, s4 * t240);
-    let t317 = s3 * t316;
-    let t318 = s3 * t315;
-    let t319 = T::fma(c2, t300 + t301, s2 * (t317 + t318));
-    let t320 = p19 + t252 + t297;
-    let t321 = s3 * t320;
-    let t322 = c3 * t320;
-    let t323 = T::fma(c2, t53 + t252 - t298, t247 + t302);
-    let t324 = t2 * T::fma(-c5, t298, t242);
-    let t325 = -t86 - t239;
-    let t326 = c2 * t325;
-    let t327 = t101 + t314 + t326;
-    let t328 = c2 * (t242 + t308);
-    let t329 = t328 + t248 + t305;
-    let t330 = t13 * T::fma(c4, t240, -t308);
-    let t331 = T::fma(c2, t252 - t298 - t53, -t302 - t247);
-    let t332 = c5 * T::fma(c4, T::fma(s3, t299, t76 + t77), t188 + t274);
-    let t333 = t324 + t330 + t310 + t246;
-    let t334 = t310 + t246 - t330 - t324;
-    let t335 = T::fma(
+    let t239 = T::fma(
+        s5,
+        -t33 - p25,
+        T::fma(c5, T::fma(c5, t27 + t34 + t11, t228 + t112 - t229), t30 - p48),
+    );
+    let t240 = t228 + t40 - t229 + t189;
+    let t241 = T::fma(
+        s3 * s4,
+        t236,
+        c3 * T::fma(s4, t172, T::fma(c4, t214, t168 + t75)),
+    );
+    let t242 = t235 + t48 + t216;
+    let t243 = T::fma(
+        s3,
+        t238,
+        c3 * T::fma(s4, t169, T::fma(c4, T::fma(c4, t205, s4 * t126), t164 + t74)),
+    );
+    let t244 = s6 * p16;
+    let t245 = c6 * p17;
+    let t246 = s5 * p25;
+    let t247 = -t244 - t245;
+    let t248 = c4 * t247;
+    let t249 = t244 + t245;
+    let t250 = s4 * t249;
+    let t251 = c3 * t249;
+    let t252 = s4 * t247;
+    let t253 = c4 * t249;
+    let t254 = T::fma(
         c2,
-        T::fma(s3, t3 + t294 + t83 + t249, T::fma(-k2, t117, p28 - t33 + t263)),
-        -t34,
+        T::fma(s5 * t247, t81, c5 * t251),
+        s2 * T::fma(s5 * t249, t29, s3 * c5 * t249),
     );
-    let t336 = s4 * s5;
-    let t337 = s6 * p22;
-    let t338 = c5 * p13;
-    let t339 = c6 * p21;
-    let t340 = t46 * t325;
-    let t341 = t113 * t296;
-    let t342 = k2 * t337;
-    let t343 = s5 * T::fma(-s4, t337, c4 * t59);
-    let t344 = t6 + t338 + t93;
-    let t345 = t338 + t164 + t93;
-    let t346 = t171 + t98 - t338;
-    let t347 = T::fma(c5, t346, p34 + t172);
-    let t348 = s5 * t346;
-    let t349 = s5 * (t6 + t338 + t164 + t93);
-    let t350 = c5 * (t171 + t98 - t338 - p25);
-    let t351 = c5 * T::fma(c4, t219, (-s4) * t346);
-    let t352 = T::fma(s4, t208, T::fma(c4, t345, t50 + t41));
-    let t353 = T::fma(s4, t219, T::fma(c4, t346, t52 + t42));
-    let t354 = T::fma(c4, t275, T::fma(s4, t347, -t25 - t67));
-    let t355 = s4 * t354;
-    let t356 = s3
-        * T::fma(k2 * p32, t336, T::fma(c4, t23, s2 * T::fma(k2 * s4, t47, c4 * t293)));
-    let t357 = t326 - t314 - t101;
-    let t358 = s5 * p7;
-    let t359 = c5 * p40;
-    let t360 = s6 * p21;
-    let t361 = c6 * p22;
-    let t362 = k2 * t358;
-    let t363 = k2 * t359;
-    let t364 = -k2 * t358;
-    let t365 = s5 * T::fma(k2, t360, k2 * t361);
-    let t366 = t1 * (t361 + t360);
-    let t367 = t101 + t314 - t326;
-    let t368 = c4 * T::fma(-s4, t275, T::fma(c4, t347, -t358));
-    let t369 = T::fma(c4, t165, T::fma(s4, t125, T::fma(c5, t352, t362)));
-    let t370 = s4 * T::fma(c4, t173, T::fma(s4, t130, T::fma(c5, t353, t364)));
-    let t371 = s5 * p13;
-    let t372 = c5 * p41;
-    let t373 = s4 * qd1;
-    let t374 = s6 * p24;
-    let t375 = c6 * p23;
-    let t376 = s3 * p22;
-    let t377 = t84 * t325;
-    let t378 = t291 * t296;
-    let t379 = k2 * t374;
-    let t380 = -k2 * t375;
-    let t381 = t379 + t380;
-    let t382 = T::fma(s2, t237, t379 + t380);
-    let t383 = T::fma(s3, t382, t52 + t42);
-    let t384 = c5 * t383;
-    let t385 = t0 * t382;
-    let t386 = t140
-        * T::fma(s2, T::fma(-k2, t195, k2 * t137), T::fma(-k2, t374, k2 * t375));
-    let t387 = s4
-        * T::fma(
-            -s3,
-            t178,
-            T::fma(c5, T::fma(-p25, s3, t8), s5 * T::fma(c6, t157, s6 * (t292 - t376))),
-        );
-    let t388 = s4 * T::fma(-s3, t123, c5 * T::fma(c6, -t292 + t376, t158));
-    let t389 = -t328 + t248 + t305;
-    let t390 = s5 * T::fma(c4, t383, t171 + t98 - t338);
-    let t391 = T::fma(c2, t253 + t340 + t256 - t267, s2 * (t268 + t377));
-    let t392 = T::fma(-k4, t359, T::fma(-k2, t371, T::fma(s6, t5 + t70, c6 * t167)));
-    let t393 = T::fma(c6, t175, t371 + t72 + t363);
-    let t394 = t371 + t72 + t363 + t177;
-    let t395 = T::fma(-k2, t359, T::fma(s6, p22 + t71, T::fma(c6, t183, -t371)));
-    let t396 = s5 * t395;
-    let t397 = T::fma(c6, t99, T::fma(s6, t121, c3 * t394));
-    let t398 = s4 * T::fma(c5, p25 + t338 + t164 + t93, (-s5) * t393);
-    let t399 = s5 * T::fma(c3 * s4, t127, T::fma(s3, t345, c4 * t397));
-    let t400 = c5
-        * T::fma(c4, T::fma(c3, t45, (-s3) * t394), T::fma(-t127, t140, c3 * t345));
-    let t401 = T::fma(c2, t341 + t303 - t311, s2 * (t307 + t312 - t378));
-    let t402 = s5 * p33;
-    let t403 = s4 * qd4;
-    let t404 = c5 * p6;
-    let t405 = c3 * p22;
-    let t406 = k2 * t402;
-    let t407 = -t402 - p43;
-    let t408 = p24 + t118 + t116 + t405;
-    let t409 = -t116 - t118 - p24 - t405;
-    let t410 = T::fma(s6, t408, t206);
-    let t411 = s5 * t410;
-    let t412 = T::fma(c6, t409, t205);
-    let t413 = c5 * t412;
-    let t414 = s5 * t412;
-    let t415 = c6 * (t404 + t194 + t224);
-    let t416 = s4 * T::fma(-s3, t407, T::fma(c6, T::fma(-s3, t216, -t292), t158));
-    let t417 = T::fma(
-        k2,
-        t372,
-        T::fma(s6, t4 + t148, T::fma(c6, t227, T::fma(k2, p43, t406))),
+    let t255 = -t246 + t232;
+    let t256 = s6 * p17;
+    let t257 = c6 * p16;
+    let t258 = s5 * p32;
+    let t259 = t256 - t257;
+    let t260 = c5 * t259;
+    let t261 = s5 * t259;
+    let t262 = t257 - t256;
+    let t263 = s5 * t262;
+    let t264 = c5 * t262;
+    let t265 = T::fma(
+        s4 * T::fma(c5, t22, t261),
+        t9,
+        s4 * T::fma(c5, t23 + t24, t263) * t4,
     );
-    let t418 = T::fma(s6, t151, T::fma(c6, t228, p43 + t372 + t402));
-    let t419 = T::fma(c2, t267 - t253 - t256 - t340, s2 * (-t268 - t377));
-    let t420 = c5 * p37;
-    let t421 = c3 * (t105 - t420);
-    let t422 = s4 * T::fma(s5, t106, t420);
-    let t423 = t324 + t330 - t246 - t310;
-    let t424 = T::fma(
-        -k2,
-        p48,
-        T::fma(s5, T::fma(-k2, t40, t20), T::fma(c5, t392, t95)),
+    let t266 = p20 + t104 + t261;
+    let t267 = c3 * t266;
+    let t268 = t263 - t104 - p20;
+    let t269 = t104 + t261;
+    let t270 = t263 - t104;
+    let t271 = c3 * t268;
+    let t272 = t260 - t230;
+    let t273 = s4 * t272;
+    let t274 = c4 * t272;
+    let t275 = t230 + t264;
+    let t276 = s4 * t275;
+    let t277 = c4 * t275;
+    let t278 = s2 * T::fma(c3, t272, t270 * t81);
+    let t279 = s2 * T::fma(c3, t275, t269 * t81);
+    let t280 = T::fma(c2, T::fma(s3, t275, t270 * t29), t278);
+    let t281 = T::fma(s4, T::fma(s5, t22, t264), t253);
+    let t282 = T::fma(t249, t6, c4 * t259);
+    let t283 = T::fma(c4, t262, t247 * t6);
+    let t284 = T::fma(t247, t0, s4 * t259);
+    let t285 = T::fma(t249, t0, s4 * t262);
+    let t286 = T::fma(t283, t9, t282 * t4);
+    let t287 = T::fma(t281, t7, t281 * t8);
+    let t288 = s2 * T::fma(s5, t251, s3 * t285);
+    let t289 = T::fma(c2, T::fma(t247, t91, c3 * t285), t288);
+    let t290 = s2 * T::fma(t247, t152, s3 * t284);
+    let t291 = p19 + t274 + t250;
+    let t292 = s3 * t291;
+    let t293 = t273 + t248;
+    let t294 = t252 + t277 - p19;
+    let t295 = s3 * t294;
+    let t296 = t274 + t250;
+    let t297 = t252 + t277;
+    let t298 = s2 * T::fma(s3, t268, c3 * t291);
+    let t299 = s2 * T::fma(c3, t294, s3 * t266);
+    let t300 = T::fma(
+        s2,
+        T::fma(-k0_5, p3, t92),
+        c2 * T::fma(k0_5, p28, t292 + t267 - t14 - t103),
     );
-    let t425 = T::fma(
-        k2,
-        p27,
-        T::fma(k2 * p7, c5, T::fma(s5, t61, T::fma(s4, t417, c4 * t424))),
-    );
-    let t426 = c3 * t425;
-    let t427 = c3
-        * T::fma(
-            c3,
+    let t301 = s6 * p21;
+    let t302 = c6 * p22;
+    let t303 = s5 * p38;
+    let t304 = s5 * (t302 + t301);
+    let t305 = s5 * (-t301 - t302);
+    let t306 = t61 + t304 + t118;
+    let t307 = p43 + t302 + t301 + t164 + t74;
+    let t308 = s4 * t307;
+    let t309 = -p43 + t168 + t75 - t301 - t302;
+    let t310 = s4 * t309;
+    let t311 = c4 * t307;
+    let t312 = t137 + t304 + t160 + t218;
+    let t313 = T::fma(t185, t6, T::fma(c4, t306, t99));
+    let t314 = T::fma(c4, t239, p27 + t83 + t308 + t166);
+    let t315 = T::fma(c4, t234, t159 + t310 - t83 - p27);
+    let t316 = T::fma(c4, t309, s4 * t239);
+    let t317 = T::fma(
+        s3,
+        T::fma(
+            c4,
             T::fma(
-                c4,
+                s5,
+                T::fma(k2, t33, p25),
+                T::fma(c5, T::fma(c5, t5 + t35, t229 + t114 - t228), p48 - t30 - t27),
+            ),
+            t310,
+        ),
+        c3
+            * T::fma(
+                k0_5,
+                p35,
                 T::fma(
-                    -s4,
-                    t165,
+                    c4,
+                    T::fma(k0_5, t93, -t31 + t171),
+                    T::fma(s4, t89 + t13 + t202 + t132, t123),
+                ),
+            ),
+    );
+    let t318 = T::fma(
+        s3,
+        T::fma(-t301 - t302 + t145 + t78, t6, c4 * (t229 + t41 - t228 + t191)),
+        c3 * T::fma(c5, t185, T::fma(t98, t6, c4 * (t149 - t12 + t144 + t181))),
+    );
+    let t319 = T::fma(t302 + t301 + t148 + t79, t6, c4 * t240);
+    let t320 = T::fma(
+        s3,
+        T::fma(
+            c4,
+            T::fma(
+                s5,
+                T::fma(-k2, t33, -p25),
+                T::fma(c5, T::fma(c5, t34 + t11, t228 + t112 - t229), t27 + t30 - p48),
+            ),
+            t308,
+        ),
+        c3
+            * T::fma(
+                c4,
+                T::fma(-k0_5, t93, t31 + t161),
+                T::fma(
+                    s4,
                     T::fma(
                         c4,
-                        t125,
-                        T::fma(c5, T::fma(c4, t208, (-s4) * t345), t81 + t82),
+                        t204,
+                        T::fma(s4, T::fma(k0_5, p34, t108 + t123), -t13 - t89),
                     ),
-                ),
-                (-s4) * t369,
-            ),
-            s3 * T::fma(c4, t417, (-s4) * t424),
-        );
-    let t428 = T::fma(p15, s4, t199) * c6 * s5;
-    let t429 = T::fma(c2, t53 + t298 - t252, t247 + t302);
-    let t430 = s5 * p21;
-    let t431 = t149 - t88 - t430;
-    let t432 = T::fma(-k2, t430, T::fma(-k2, t198, T::fma(c5, t163, t147 + t94)));
-    let t433 = t245 - t264 - t265 - t62;
-    let t434 = c6 * T::fma(-s4, t431, c4 * t272);
-    let t435 = s6 * T::fma(c4, t431, T::fma(s4, t272, (-p5) * c5));
-    let t436 = T::fma(c4, t296, -t251);
-    let t437 = t14 * t436;
-    let t438 = T::fma(
-        c2,
-        T::fma(k2 * c3, t316, -t300 + t301),
-        s2 * T::fma(k2, t304, t317 - t318),
-    );
-    let t439 = T::fma(
-        s6,
-        t15 + t119,
-        T::fma(c5, t344, T::fma(c6, t432, T::fma(c4, t369, p30))),
-    );
-    let t440 = s3 * t439;
-    let t441 = s3
-        * T::fma(
-            k2 * p32,
-            c5,
-            T::fma(s5, t381, T::fma(s2, t257, T::fma(s3, t425, T::fma(c3, t439, p29)))),
-        );
-    let t442 = T::fma(c6, -t404 - t224 - t194, t80 + t435 + t422 + t366 - t428);
-    let t443 = s5 * p25;
-    let t444 = -t186 + t221 + t282;
-    let t445 = T::fma(c5, t393, p48 + t38 - t85 + t443);
-    let t446 = T::fma(
-        c2,
-        t267 - t253 + t340 + t256,
-        s2 * T::fma(k2, t254, -t268 + t377),
-    );
-    let t447 = s3 * T::fma(-s4, t418, c4 * t445);
-    let t448 = T::fma(c2, -t300 - t301, s2 * (-t318 - t317));
-    let t449 = c3
-        * T::fma(
-            s3,
-            T::fma(
-                s4,
-                T::fma(c6, T::fma(s5, t187, t4 + t148), (-s6) * t227),
-                T::fma(
-                    c4,
-                    T::fma(
-                        c5,
-                        T::fma(c6, t5 + t70 + t210, (-s6) * t167),
-                        T::fma(k2, t68, t122),
-                    ),
-                    s5 * t78,
+                    t129 + t18,
                 ),
             ),
-            T::fma(
-                c3,
-                T::fma(
-                    c4,
-                    T::fma(
-                        c5,
-                        T::fma(
-                            c4,
-                            t280,
-                            T::fma(s4, T::fma(c6, t166, (-s6) * t207), t81 + t82),
-                        ),
-                        T::fma(c4, -t186 + t221, T::fma(-k2, t38, t95) * t336),
-                    ),
-                    T::fma(
-                        c6,
-                        T::fma(
-                            -k2 * s5,
-                            t65,
-                            T::fma(c5 * c5, t214, t15 + t119 + t120 + t200),
-                        ),
-                        (-s6) * t432,
-                    ),
-                ),
-                s5 * t299,
-            ),
-        );
-    let t450 = s5 * p37;
-    let t451 = -t189 + t222;
-    let t452 = s3 * t451;
-    let t453 = c3 * t451;
-    let t454 = c4
-        * T::fma(
-            c4,
-            T::fma(-s6, t269, t185),
-            T::fma(s4, -t189 + t222 + t282, t39 - t16),
-        );
-    let t455 = c4
-        * T::fma(
-            c5,
-            T::fma(c4, t281, T::fma(s4, T::fma(c6, t187, (-s6) * t209), t76 + t77)),
-            T::fma(c4, t451, t111 * t336),
-        );
-    let t456 = t63 + t365 + t455 + t285;
-    let t457 = s5 * p38;
-    let t458 = s4 * T::fma(t14, t457, c5 * T::fma(c3, t243, (-t238) * t12));
-    let t459 = s5 * T::fma(c6, t408, -t205);
-    let t460 = t458 + t309 + t437;
-    let t461 = T::fma(t112, t436, t458 + t309);
-    let t462 = T::fma(c3, t172 - p35 - t355 + t368 + t143, t416 + t107 + t447 + t400);
-    let t463 = T::fma(c4, t76 + t77 + t351 + t131 - t184, -t370);
-    let t464 = T::fma(
-        c4,
-        t413 + t128 + t135,
-        T::fma(s4, t75 - t223 + t266 - t181 - t134, t452 + t287),
     );
-    let t465 = -t309 - t458 + t437;
-    let t466 = T::fma(
+    let t321 = T::fma(
         s3,
-        -t450 - t232 + t190 - t108,
-        T::fma(c4, -t421 + t284, s4 * (t414 + t459 + t453)),
-    );
-    let t467 = T::fma(
-        c3,
-        T::fma(-k2, t144, p31 + t306 + t24 - t440 + t426 + t385),
-        -t441,
-    );
-    let t468 = T::fma(c3, t172 - p35 + t355 - t143 - t368, t416 + t107 - t447 + t400);
-    let t469 = T::fma(
-        c4,
-        t79 + t156 + t450 - t233 + t191,
-        s4 * (t115 + t48 + t286 - t32 - t30),
-    );
-    let t470 = T::fma(
-        c4,
-        -t450 - t233 + t191 - t156 - t79,
-        s4 * (t115 + t48 + t30 + t32 + t286),
-    );
-    let t471 = T::fma(c3, T::fma(k2, t105, -t420 + t454 + t283), t313 + t388 + t288);
-    let t472 = T::fma(c3, t420 + t454 + t283, -t388 - t313 + t288);
-    let t473 = c6 * (t145 - t174);
-    let t474 = -t371 + t473 + t102;
-    let t475 = c5 * T::fma(T::fma(c6, t162 + t89, t338 + t93), t46, s3 * t474);
-    let t476 = c3
-        * T::fma(
-            s3,
-            T::fma(
-                s4,
-                T::fma(s5, t58 + t28, T::fma(k2, t197, c6 * T::fma(c5, t209, t159))),
-                T::fma(
-                    c4,
-                    T::fma(
-                        c5,
-                        T::fma(
-                            -k4,
-                            t40,
-                            T::fma(
-                                s5,
-                                T::fma(k4, p40, k4 * t85),
-                                T::fma(-k2, t338, t20 + t185),
-                            ),
-                        ),
-                        (-s5) * t392,
-                    ),
-                    T::fma(c5, t61, t364),
-                ),
+        t319,
+        c3
+            * T::fma(
+                t109,
+                t6,
+                T::fma(c4, T::fma(c4, t192, T::fma(s4, t138, t12 - t149)), c5 * t190),
             ),
+    );
+    let t322 = t260 - t303;
+    let t323 = T::fma(s4, t322, t248);
+    let t324 = s6 * p23;
+    let t325 = c6 * p24;
+    let t326 = t324 + t325;
+    let t327 = -t324 - t325;
+    let t328 = c4 * t327;
+    let t329 = t327 * t0;
+    let t330 = T::fma(
+        s3,
+        t147,
+        c3 * T::fma(t190, t58, c4 * T::fma(-k1 + t1, t60, s5 * (-t68 + t136))),
+    );
+    let t331 = T::fma(
+        t326,
+        t58,
+        T::fma(
+            s3,
+            T::fma(t98, t58, t186),
+            T::fma(c3, T::fma(t190, t0, s4 * t306), s2 * t249 * t58),
+        ),
+    );
+    let t332 = s6 * p24;
+    let t333 = c6 * p23;
+    let t334 = t332 - t333;
+    let t335 = c5 * t334;
+    let t336 = t333 - t332;
+    let t337 = s5 * t336;
+    let t338 = c5 * t336;
+    let t339 = s4 * t334;
+    let t340 = s5 * t334;
+    let t341 = t153 + t340;
+    let t342 = t335 - t258;
+    let t343 = t258 + t338;
+    let t344 = s4 * t342;
+    let t345 = T::fma(
+        c4,
+        t341,
+        T::fma(t236, t29, T::fma(s3, t125 + t47 + t178, s2 * c4 * t269)),
+    );
+    let t346 = T::fma(
+        c4,
+        t172,
+        T::fma(
+            t337 - t153,
+            t81,
             T::fma(
                 c3,
                 T::fma(
-                    c6,
-                    T::fma(c5, t145 + t19 - t174, (-s5) * t163),
+                    s3,
                     T::fma(
                         c4,
                         T::fma(
                             c5,
-                            T::fma(s4, t124, T::fma(c4, t474, k2 * p7)),
-                            (-s5) * t352,
+                            t111 - p25,
+                            s5
+                                * T::fma(
+                                    c5,
+                                    T::fma(k4, p40, T::fma(-k4, t27, k4 * t30)),
+                                    t229 + t114 - t228,
+                                ),
                         ),
-                        T::fma(c5, t342 - t371 + t102, (-s5) * t344),
+                        -t31 + t199 + t171,
+                    ),
+                    T::fma(c3, t210 + t235 + t48, t335 - t258),
+                ),
+                t278 + t127 + t50,
+            ),
+        ),
+    );
+    let t347 = T::fma(
+        s3,
+        T::fma(-k0_5, p29, T::fma(s3, t315, t337 - t153)),
+        T::fma(
+            c3,
+            T::fma(
+                k0_5,
+                p31,
+                T::fma(
+                    s4,
+                    t326,
+                    T::fma(
+                        c4,
+                        t342,
+                        T::fma(
+                            c3,
+                            t314,
+                            s3
+                                * T::fma(
+                                    s5,
+                                    T::fma(-k2, t228, k2 * t229),
+                                    T::fma(
+                                        c5,
+                                        T::fma(-k2, p25, t43 + t111),
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                s4,
+                                                t196,
+                                                T::fma(
+                                                    c5,
+                                                    T::fma(k2, t149, (-k2) * t12),
+                                                    T::fma(-k2, t31, t124),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                c6,
+                                                T::fma(-k4, t88, t106),
+                                                T::fma(s4, T::fma(k2, t89, k2 * t13), -p30),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                        ),
                     ),
                 ),
-                T::fma(-k2 * p32, s5, T::fma(c5, t381, s2 * T::fma(-k2, t47, c5 * t237))),
             ),
-        );
-    let t477 = -t450 + t109 - t234 + t192;
-    let t478 = t450 - t234 - t109 + t192;
-    let t479 = c6 * (t148 - t182);
-    let t480 = t371 + t479 + t103;
-    let t481 = c5 * t480;
-    let t482 = c4
-        * T::fma(c5, T::fma(-k2, p7, T::fma(s4, t129, c4 * t480)), (-s5) * t353);
-    let t483 = T::fma(c6, T::fma(k2, t18, -t114 + t203), -t262 + t449 + t332 + t386);
-    let t484 = T::fma(c6, -t139 - t182, -t450 + t109 + t234);
-    let t485 = t80 - t435 + t415 + t422 + t366 + t428;
-    let t486 = -t435 - t80 + t415 + t428 - t366 - t422;
-    let t487 = -t245 + t62 - t264 - t265;
-    let t488 = -t245 + t62 + t264 + t265;
-    let t489 = T::fma(c3, -t420 - t283 - t454, t313 + t388 - t288);
-    let t490 = T::fma(c2, t341 + t303 + t311, s2 * (-t307 + t378 + t312));
-    let t491 = T::fma(c2, t311 - t303 - t341, s2 * (-t307 + t378 - t312));
-    let t492 = T::fma(
+            t298,
+        ),
+    );
+    let t348 = T::fma(
+        t98,
+        t0,
+        T::fma(
+            s3,
+            T::fma(t326, t0, s4 * t336),
+            T::fma(
+                c3,
+                T::fma(
+                    s5,
+                    t326,
+                    T::fma(
+                        s3,
+                        T::fma(
+                            s4,
+                            T::fma(s5, t174, t229 + t41 - t228),
+                            T::fma(
+                                c4,
+                                T::fma(
+                                    c5,
+                                    T::fma(c5, t65 - t59, T::fma(s5, t63 + t117, t302 + t301)),
+                                    t60 + t69,
+                                ),
+                                s5 * t98,
+                            ),
+                        ),
+                        c3 * (t63 + t137 + t211 + t173 + t304 + t117),
+                    ),
+                ),
+                t288 + t116 - t61 + t160 + t141,
+            ),
+        ),
+    );
+    let t349 = T::fma(
         c4,
-        t79 + t156 + t450 + t233 - t191,
-        s4 * (-t48 - t115 - t32 - t30 - t286),
+        t98,
+        T::fma(
+            s3,
+            T::fma(c4, t326, s4 * t343),
+            T::fma(
+                c3,
+                T::fma(s3, T::fma(s4, t234, t311), c3 * t212),
+                T::fma(t253 + t276, t8, t162),
+            ),
+        ),
     );
-    let t493 = T::fma(
-        c4,
-        t413 + t128 - t135,
-        T::fma(s4, t75 + t223 - t181 - t134 - t266, -t452 - t287),
-    );
-    let t494 = t328 - t305 - t248;
-    let t495 = t481 - t348;
-    let t496 = c4
-        * T::fma(
-            c4,
-            T::fma(c5, t54, T::fma(c6, T::fma(-s5, t207, t71), t406)),
-            s4 * t495,
-        );
-    let t497 = T::fma(
-        c3,
-        t402 + t230 + t57 + t496 - t226 + t132,
-        T::fma(s3, t398 + t278 - t279, t387),
-    );
-    let t498 = T::fma(
-        c3,
-        -t402 + t496 - t226 + t132 - t57 - t230,
-        T::fma(s3, t398 + t278 + t279, -t387),
-    );
-    let t499 = T::fma(
-        c3,
-        t402 + t230 + t57 + t226 - t132 - t496,
-        T::fma(s3, -t279 - t278 - t398, t387),
-    );
-    let t500 = T::fma(c5, T::fma(-k2, t339, t342 - t371 + t473 + t102), -t349 + t482);
-    let t501 = T::fma(s4, t396 - p36 - t350, t434 + t343 + t36 - t279);
-    let t502 = T::fma(c5, T::fma(-k2, t142, t371 + t479 + t103), -t390 + t476 + t193);
-    let t503 = T::fma(s4, t362 - t384, T::fma(c4, t78, t356 + t427));
-    let t504 = T::fma(s4, -t396 + t350 - p36, t434 + t343 + t36 + t279);
-    let t505 = T::fma(s4, p36 - t396 + t350, -t36 - t343 - t434 + t279);
-    let t506 = T::fma(
-        c4,
-        t411 + t153 + t179 + t160,
-        T::fma(s4, t236 - t277, -t399 + t475),
-    );
-    let t507 = T::fma(c3, p35 - t355 + t368 + t143 - t172, t447 - t107 - t416 - t400);
-    let t508 = T::fma(
-        c4,
-        t135 - t128 - t413,
-        T::fma(s4, t134 + t181 - t75 - t223 + t266, t452 + t287),
-    );
-    let t509 = T::fma(
-        c4,
-        t160 - t179 - t153 - t411,
-        T::fma(s4, t277 + t236, -t399 + t475),
-    );
-    let t510 = T::fma(
+    let t350 = T::fma(
         s3,
-        t450 + t108 - t232 + t190,
-        T::fma(c4, t421 + t284, s4 * (-t414 + t459 + t453)),
+        t61 + t137 + t173 + t118 + t146,
+        T::fma(
+            c3,
+            T::fma(
+                c4,
+                T::fma(
+                    k1 - t3,
+                    t59,
+                    c5 * T::fma(c6, T::fma(p11, c5, -p22), -t301 + t145),
+                ),
+                s4 * t240,
+            ),
+            T::fma(s2, t284, t339 + t329),
+        ),
     );
-    let t511 = T::fma(
-        c4,
-        t411 + t153 + t179 - t160,
-        T::fma(s4, -t277 - t236, t399 - t475),
-    );
-    let t512 = T::fma(
-        s3,
-        t450 + t108 + t232 - t190,
-        T::fma(c4, t421 - t284, s4 * (-t414 - t453 - t459)),
-    );
+    let t351 = T::fma(c4, t186, s4 * T::fma(c5, t145 + t78, -t59 - t60));
+    let t352 = T::fma(s3, t351, c3 * T::fma(c4, t144 + t181, t37 + t183));
     // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
     let c11 = T::fma(
-        k0_5 * qd6,
-        t483,
-        T::fma(
-            k0_5 * qd5,
-            t502,
-            T::fma(k0_5 * qd4, t503, T::fma(k0_5 * qd3, t467, k0_5 * qd2 * t335)),
-        ),
+        qd2,
+        t300,
+        T::fma(qd4, t349, T::fma(qd6, t348, T::fma(qd5, t346, qd3 * t347))),
     );
     // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = T::fma(
-        k0_5 * qd6,
-        t329,
-        T::fma(
-            k0_5 * t327,
-            t87,
-            T::fma(
-                k0_5 * qd4,
-                t323,
-                T::fma(
-                    k0_5 * qd1,
-                    t335,
-                    k0_5 * qd2
-                        * T::fma(
-                            -k2 * s2,
-                            T::fma(c4, t295, p45 + t251),
-                            (-k2 * p46) * c2,
-                        ),
-                ),
-            ),
-        ),
-    );
+    let c12 = T::fma(qd2, T::fma(s2, t253 + t276 - p45, (-p46) * c2), qd1 * t300);
     // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
     let c13 = T::fma(
-        k0_5 * qd6,
-        t471,
+        qd4,
+        t231,
         T::fma(
-            k0_5 * qd5,
-            t497,
+            qd6,
+            t352,
             T::fma(
-                k0_5 * qd4,
-                t462,
+                qd5,
+                t215,
                 T::fma(
-                    k0_5 * qd1,
-                    t467,
-                    k0_5 * qd3
-                        * T::fma(
-                            k2 * c3,
-                            T::fma(c4, t418, T::fma(s4, t445, -p44)),
-                            (-k2 * s3)
-                                * T::fma(s5, t126, T::fma(c5, t225, T::fma(c4, t354, p50))),
+                    qd3,
+                    T::fma(
+                        c3,
+                        T::fma(
+                            s4,
+                            T::fma(c5, t229 + t114 - t228 + t53, p48 + t27 - t30 + t246),
+                            -p44 + t311,
                         ),
+                        s3
+                            * T::fma(
+                                c4,
+                                T::fma(s4, t130, t89 + t13 + t202),
+                                t77 + t175 + t162 - p50,
+                            ),
+                    ),
+                    qd1 * t347,
                 ),
             ),
         ),
     );
     // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
     let c14 = T::fma(
-        k0_5 * qd6,
-        t464,
+        qd3,
+        t231,
         T::fma(
-            k0_5 * qd5,
-            t506,
+            qd5,
+            t345,
             T::fma(
-                k0_5 * qd3,
-                t462,
+                qd6,
+                t350,
                 T::fma(
-                    k0_5 * qd2,
-                    t323,
+                    qd4,
                     T::fma(
-                        k0_5 * qd1,
-                        t503,
-                        k0_5 * qd4
-                            * T::fma(
-                                -k2 * s4,
-                                T::fma(c3, t100, s5 * (p32 + t44 + t141 + t27)),
-                                T::fma(
-                                    k2 * c4,
-                                    T::fma(c3, t407, T::fma(c6, t217, t205)),
-                                    k2 * c5 * T::fma(t127, t46, (-s4) * t397),
-                                ),
-                            ),
+                        s3,
+                        t187 + t120,
+                        T::fma(c3, t316, T::fma(s2, t293, t344 + t328)),
                     ),
+                    qd1 * t349,
                 ),
             ),
         ),
     );
     // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
     let c15 = T::fma(
-        k0_5 * qd6,
-        t510,
+        qd6,
+        t331,
         T::fma(
-            k0_5 * qd4,
-            t506,
+            qd5,
             T::fma(
-                k0_5 * qd3,
-                t497,
-                T::fma(
-                    k0_5 * t327,
-                    t66,
-                    T::fma(
-                        k0_5 * qd1,
-                        t502,
-                        k0_5 * qd5
-                            * T::fma(
-                                k2 * s3,
-                                t197 + t273 - t56,
-                                T::fma(
-                                    k2 * T::fma(c6, -t65 - t215, t402 + t57),
-                                    t46,
-                                    k2 * s4 * T::fma(-s5, t152, c5 * t410),
-                                ),
-                            ),
-                    ),
-                ),
+                c3,
+                T::fma(s4, t255, t203),
+                T::fma(s3, t76 + t170 + t187, T::fma(s2, t273, t344)),
             ),
+            T::fma(qd4, t345, T::fma(qd3, t215, qd1 * t346)),
         ),
     );
     // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
     let c16 = T::fma(
-        k0_5 * qd5,
-        t510,
+        qd5,
+        t331,
         T::fma(
-            k0_5 * qd4,
-            t464,
+            qd6,
             T::fma(
-                k0_5 * qd3,
-                t471,
+                t334,
+                t6,
                 T::fma(
-                    k0_5 * qd2,
-                    t329,
+                    s3,
+                    T::fma(t165, t6, t71 + t120),
                     T::fma(
-                        k0_5 * qd1,
-                        t483,
-                        k0_5 * qd6
-                            * T::fma(
-                                k2 * (-t48 - t115),
-                                t37,
-                                T::fma(
-                                    k2 * s4,
-                                    T::fma(c5, T::fma(-s6, t409, t206), t110),
-                                    k2 * c4 * T::fma(-s6, t180, c6 * t133),
-                                ),
-                            ),
+                        c3,
+                        T::fma(c4, -t301 - t302 + t78, s4 * t233),
+                        T::fma(s2, T::fma(t259, t6, t248), t328),
                     ),
                 ),
             ),
+            T::fma(qd3, t352, T::fma(qd4, t350, qd1 * t348)),
         ),
     );
     // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
     let c21 = T::fma(
-        k0_5 * qd6,
-        t494,
+        qd5 * c2 * s4,
+        t270,
         T::fma(
-            k0_5 * t357,
-            t87,
+            qd6 * c2,
+            t282,
             T::fma(
-                k0_5 * qd4,
-                t331,
-                k0_5 * qd1
+                qd4 * c2,
+                t296,
+                qd1
                     * T::fma(
-                        c2,
-                        T::fma(
-                            k2,
-                            t117,
-                            T::fma(
-                                s3,
-                                T::fma(-k2, p19, T::fma(k2, t53, -t249 - t294)),
-                                t33 - t263 - p28,
-                            ),
-                        ),
-                        t34,
+                        s2,
+                        T::fma(k0_5, p3, -t92),
+                        c2 * T::fma(-k0_5, p28, t14 + t103 + t271 + t295),
                     ),
             ),
         ),
@@ -1072,333 +883,278 @@ pub fn coriolis_matrix<T: crate::Real>(
     let c22 = k0;
     // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
     let c23 = T::fma(
-        k0_5 * qd6,
-        t438,
-        T::fma(
-            k0_5 * qd5,
-            t446,
-            T::fma(
-                k0_5 * qd4,
-                t460,
-                k0_5 * qd3
-                    * T::fma(
-                        k2 * c2,
-                        T::fma(c3, t259, -t321),
-                        k2 * s2 * T::fma(-s3, t258, t322),
-                    ),
-            ),
-        ),
+        qd6,
+        t289,
+        T::fma(qd5, t280, T::fma(qd4, t287, qd3 * T::fma(c2, t271 + t295, t298))),
     );
     // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
     let c24 = T::fma(
-        k0_5 * t487,
-        t87,
+        t296,
+        t28,
         T::fma(
-            k0_5 * qd3,
-            t460,
+            qd6,
+            t286,
             T::fma(
-                k0_5 * qd1,
-                t331,
+                qd5,
+                t265,
                 T::fma(
-                    k0_5 * qd6,
-                    t333,
-                    k0_5 * qd4
-                        * T::fma(
-                            -k2 * s4,
-                            T::fma(t296, t13, t295 * t2),
-                            k2 * c4 * T::fma(s5, t49, c5 * t244),
-                        ),
+                    qd4,
+                    T::fma(
+                        T::fma(c4, t264 + t303, t252),
+                        t9,
+                        T::fma(c4, t322, t250) * t4,
+                    ),
+                    qd3 * t287,
                 ),
             ),
         ),
     );
     // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
     let c25 = T::fma(
-        k0_5 * qd6,
-        t490,
+        t270,
+        t151,
         T::fma(
-            k0_5 * t487,
-            t403,
+            qd6,
+            t254,
             T::fma(
-                k0_5 * qd3,
-                t446,
+                qd4,
+                t265,
                 T::fma(
-                    k0_5 * t357,
-                    t373,
-                    k0_5 * qd5
-                        * T::fma(
-                            k2 * c2,
-                            T::fma(c3, t325, t255 * t84),
-                            k2 * s2 * T::fma(s3, t325, t250 * t46),
-                        ),
+                    qd5,
+                    T::fma(
+                        c2,
+                        T::fma(c3, t270, t275 * t81),
+                        s2 * T::fma(t272, t29, s3 * t270),
+                    ),
+                    qd3 * t280,
                 ),
             ),
         ),
     );
     // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
     let c26 = T::fma(
-        k0_5 * qd5,
-        t490,
+        t282,
+        t28,
         T::fma(
-            k0_5 * qd3,
-            t438,
+            qd5,
+            t254,
             T::fma(
-                k0_5 * qd1,
-                t494,
+                qd4,
+                t286,
                 T::fma(
-                    k0_5 * qd6,
+                    qd6,
                     T::fma(
-                        k2 * c2,
-                        T::fma(t240, t64, s3 * T::fma(t240, t0, t298)),
-                        k2 * s2 * T::fma(t240, t37, c3 * T::fma(t238, t0, t297)),
+                        c2,
+                        T::fma(t262, t152, s3 * T::fma(t262, t0, t252)),
+                        s2 * T::fma(t262, t91, c3 * T::fma(t259, t0, t250)),
                     ),
-                    k0_5 * qd4 * t333,
+                    qd3 * t289,
                 ),
             ),
         ),
     );
     // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
     let c31 = T::fma(
-        k0_5 * qd6,
-        t472,
+        qd5,
+        t241,
         T::fma(
-            k0_5 * qd5,
-            t498,
+            qd6,
+            t318,
             T::fma(
-                k0_5 * qd4,
-                t507,
-                k0_5 * qd1
+                qd4,
+                t317,
+                qd1
                     * T::fma(
-                        c3,
-                        T::fma(k2, t144, t440 - t385 - t24 - t306 - p31 - t426),
-                        t441,
+                        s3,
+                        T::fma(k0_5, p29, T::fma(s3, t314, t153 + t340)),
+                        T::fma(
+                            c3,
+                            T::fma(
+                                -k0_5,
+                                p31,
+                                T::fma(
+                                    s4,
+                                    t327,
+                                    T::fma(
+                                        c4,
+                                        t343,
+                                        T::fma(
+                                            c3,
+                                            t315,
+                                            s3
+                                                * T::fma(
+                                                    c5,
+                                                    T::fma(k2, p25, t115 + t52),
+                                                    T::fma(
+                                                        s4,
+                                                        T::fma(-k2, t89, (-k2) * t13),
+                                                        T::fma(
+                                                            c4,
+                                                            T::fma(
+                                                                c5,
+                                                                T::fma(-k2, t149, k2 * t12),
+                                                                T::fma(s4, t204, T::fma(k2, t31, t133)),
+                                                            ),
+                                                            T::fma(
+                                                                c6,
+                                                                T::fma(k4, t88, t105),
+                                                                T::fma(s5, T::fma(-k2, t229, k2 * t228), p30),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                            t299,
+                        ),
                     ),
             ),
         ),
     );
     // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
-    let c32 = T::fma(
-        k0_5 * qd6,
-        t319,
-        T::fma(
-            k0_5 * qd5,
-            t391,
-            T::fma(
-                k0_5 * qd4,
-                t465,
-                k0_5 * qd2
-                    * T::fma(
-                        -k2 * s2,
-                        T::fma(s3, t259, t322),
-                        k2 * c2 * T::fma(c3, t258, t321),
-                    ),
-            ),
-        ),
-    );
+    let c32 = T::fma(qd4, t100, qd2 * T::fma(c2, t292 + t267, t299));
     // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = T::fma(k0_5 * qd6, t456, T::fma(k0_5 * qd5, t500, k0_5 * qd4 * t463));
+    let c33 = T::fma(qd6, t312, T::fma(qd4, t217, qd5 * t242));
     // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
     let c34 = T::fma(
-        k0_5 * qd6,
-        t469,
+        qd2,
+        t100,
         T::fma(
-            k0_5 * qd5,
-            t504,
+            qd5,
+            t238,
             T::fma(
-                k0_5 * qd3,
-                t463,
+                qd6,
+                t319,
                 T::fma(
-                    k0_5 * qd2,
-                    t465,
+                    qd4,
                     T::fma(
-                        k0_5 * qd1,
-                        t507,
-                        k0_5 * qd4
-                            * T::fma(
-                                -k2 * s4,
-                                T::fma(c6, t231, -t402 - t372 - p43 + t155),
-                                k2 * c4 * T::fma(c5, t395, t85 - t38 - t443 - p48),
-                            ),
+                        c4,
+                        T::fma(c5, t228 + t112 - t229 + t54, t30 - t27 - t246 - p48),
+                        t308,
                     ),
+                    T::fma(qd3, t217, qd1 * t317),
                 ),
             ),
         ),
     );
     // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
     let c35 = T::fma(
-        k0_5 * qd6,
-        t485,
+        qd6,
+        t313,
         T::fma(
-            k0_5 * qd4,
-            t504,
+            qd4,
+            t238,
             T::fma(
-                k0_5 * qd3,
-                t500,
-                T::fma(
-                    k0_5 * qd2,
-                    t391,
-                    T::fma(
-                        k0_5 * qd1,
-                        t498,
-                        k0_5 * qd5
-                            * T::fma(
-                                -k2 * s5,
-                                T::fma(p33, s4, T::fma(p25, c4, t39)),
-                                T::fma(
-                                    k2 * c5,
-                                    T::fma(s6, t199, T::fma(s4, t59, -p7)),
-                                    k2 * c6 * T::fma(-p21, t0, T::fma(s4, t65 - t213, p5 * s5)),
-                                ),
-                            ),
-                    ),
-                ),
+                qd5,
+                T::fma(c4, t255, t159 - t83 + t206),
+                T::fma(qd3, t242, qd1 * t241),
             ),
         ),
     );
     // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
     let c36 = T::fma(
-        k0_5 * qd5,
-        t485,
-        T::fma(
-            k0_5 * qd4,
-            t469,
-            T::fma(
-                k0_5 * qd3,
-                t456,
-                T::fma(
-                    k0_5 * qd2,
-                    t319,
-                    T::fma(
-                        k0_5 * qd1,
-                        t472,
-                        k0_5 * qd6
-                            * T::fma(
-                                k2 * s5,
-                                t45,
-                                T::fma(
-                                    k2 * c4,
-                                    T::fma(-s6, t31, c6 * t29),
-                                    k2 * s4 * T::fma(c6, t73, -t155),
-                                ),
-                            ),
-                    ),
-                ),
-            ),
-        ),
+        qd6,
+        T::fma(c4, t233, T::fma(s4, t302 + t301 + t79, t159)),
+        T::fma(qd5, t313, T::fma(qd4, t319, T::fma(qd3, t312, qd1 * t318))),
     );
     // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
     let c41 = T::fma(
-        k0_5 * qd6,
-        t508,
+        t297,
+        t90,
         T::fma(
-            k0_5 * qd5,
-            t509,
+            qd6,
+            t330,
             T::fma(
-                k0_5 * qd3,
-                t468,
+                qd5,
+                t219,
                 T::fma(
-                    k0_5 * qd2,
-                    t429,
-                    k0_5 * qd1
-                        * T::fma(c4, t81 + t82, T::fma(s4, t364 + t384, -t356 - t427)),
+                    qd3,
+                    t320,
+                    qd1
+                        * T::fma(
+                            s3,
+                            t344 + t328,
+                            T::fma(
+                                c3,
+                                T::fma(s3, t316, c3 * t217),
+                                T::fma(t293, t8, t187 + t120),
+                            ),
+                        ),
                 ),
             ),
         ),
     );
     // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
     let c42 = T::fma(
-        k0_5 * t488,
-        t87,
-        T::fma(
-            k0_5 * qd3,
-            t461,
-            T::fma(
-                k0_5 * qd1,
-                t429,
-                T::fma(
-                    k0_5 * qd6,
-                    t334,
-                    k0_5 * qd2
-                        * T::fma(
-                            k2 * c4,
-                            T::fma(-t296, t12, t295 * t11),
-                            k2 * s4
-                                * T::fma(t112, t457, c5 * T::fma(-t240, t12, t238 * t11)),
-                        ),
-                ),
-            ),
-        ),
+        qd5,
+        t86,
+        T::fma(qd3, t101, T::fma(t297, t28, qd2 * T::fma(t323, t7, t323 * t8))),
     );
     // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
     let c43 = T::fma(
-        k0_5 * qd6,
-        t470,
-        T::fma(
-            k0_5 * qd5,
-            t505,
-            T::fma(
-                k0_5 * qd3,
-                T::fma(c4, t184 + t81 + t82 - t131 - t351, t370),
-                T::fma(k0_5 * qd2, t461, k0_5 * qd1 * t468),
-            ),
-        ),
+        qd2,
+        t101,
+        T::fma(qd6, t221, T::fma(qd5, t220, T::fma(qd3, t212, qd1 * t320))),
     );
     // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = T::fma(k0_5 * qd6, t444, k0_5 * qd5 * t495);
+    let c44 = T::fma(qd6, t142, qd5 * t128);
     // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
     let c45 = T::fma(
-        k0_5 * qd6,
-        t477,
+        qd6,
+        t209,
         T::fma(
-            k0_5 * qd3,
-            t505,
-            T::fma(
-                k0_5 * t488,
-                t66,
-                T::fma(
-                    k0_5 * qd1,
-                    t509,
-                    T::fma(
-                        k0_5 * qd5,
-                        T::fma(-k2, t60, T::fma(k2, t271, t201)),
-                        k0_5 * qd4 * t495,
-                    ),
-                ),
-            ),
+            qd2,
+            t86,
+            T::fma(qd5, t207, T::fma(qd4, t128, T::fma(qd3, t220, qd1 * t219))),
         ),
     );
     // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
     let c46 = T::fma(
-        k0_5 * qd5,
-        t477,
-        T::fma(
-            k0_5 * qd4,
-            t444,
-            T::fma(
-                k0_5 * qd3,
-                t470,
-                T::fma(k0_5 * qd1, t508, T::fma(qd6 * s5, t123, k0_5 * qd2 * t334)),
-            ),
-        ),
+        qd5,
+        t209,
+        T::fma(qd4, t142, T::fma(qd3, t221, T::fma(qd1, t330, qd6 * t72))),
     );
     // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
     let c51 = T::fma(
-        k0_5 * qd6,
-        t466,
+        s4 * t269,
+        t90,
         T::fma(
-            k0_5 * qd4,
-            t511,
+            qd6,
+            t223,
             T::fma(
-                k0_5 * qd3,
-                t499,
+                qd4,
+                t222,
                 T::fma(
-                    k0_5 * t367,
-                    t66,
-                    k0_5 * qd1
+                    qd3,
+                    t243,
+                    qd1
                         * T::fma(
-                            c5,
-                            T::fma(k2, t142, -t371 - t103 - t479),
-                            t390 - t193 - t476,
+                            t341,
+                            t81,
+                            T::fma(
+                                c3,
+                                T::fma(
+                                    s3,
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            c5,
+                                            p25 + t115,
+                                            s5
+                                                * T::fma(
+                                                    c5,
+                                                    T::fma(-k4, p40, T::fma(k4, t27, (-k4) * t30)),
+                                                    t228 + t112 - t229,
+                                                ),
+                                        ),
+                                        t31 + t161 + t208,
+                                    ),
+                                    T::fma(c3, t216 + t237 + t57, t258 + t338),
+                                ),
+                                t125 + t47 + t178 + t279,
+                            ),
                         ),
                 ),
             ),
@@ -1406,151 +1162,90 @@ pub fn coriolis_matrix<T: crate::Real>(
     );
     // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
     let c52 = T::fma(
-        k0_5 * qd6,
-        t401,
+        t269,
+        t151,
+        T::fma(qd4, t87, qd2 * T::fma(c2, T::fma(s3, t272, t269 * t29), t279)),
+    );
+    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
+    let c53 = T::fma(
+        qd6,
+        t224,
+        T::fma(qd4, t213, T::fma(qd3, t210 + t237 + t57, qd1 * t243)),
+    );
+    // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
+    let c54 = T::fma(
+        qd2,
+        t87,
+        T::fma(qd6, t195, T::fma(qd4, t126, T::fma(qd3, t213, qd1 * t222))),
+    );
+    // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
+    let c55 = qd6 * t139;
+    // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
+    let c56 = T::fma(
+        qd6,
+        t36,
+        T::fma(qd5, t139, T::fma(qd4, t195, T::fma(qd3, t224, qd1 * t223))),
+    );
+    // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
+    let c61 = T::fma(
+        t283,
+        t90,
         T::fma(
-            k0_5 * t433,
-            t403,
+            qd5,
+            t226,
             T::fma(
-                k0_5 * qd3,
-                t419,
+                qd4,
+                t225,
                 T::fma(
-                    k0_5 * t367,
-                    t373,
-                    k0_5 * qd2
+                    qd3,
+                    t321,
+                    qd1
                         * T::fma(
-                            -k2 * s2,
-                            T::fma(t261, t84, t254),
-                            k2 * c2 * T::fma(t260, t46, t253),
+                            s3,
+                            t339 + t329,
+                            T::fma(
+                                c3,
+                                T::fma(
+                                    s5,
+                                    t327,
+                                    T::fma(
+                                        s3,
+                                        T::fma(
+                                            s5,
+                                            t109,
+                                            T::fma(
+                                                s4,
+                                                T::fma(s5, t179, t228 + t40 - t229),
+                                                c4
+                                                    * T::fma(
+                                                        c5,
+                                                        T::fma(c5, t59 + t67, T::fma(s5, t122 + t80, -t301 - t302)),
+                                                        -t60 - t69,
+                                                    ),
+                                            ),
+                                        ),
+                                        c3 * (t160 + t141 + t218 + t305 + t122 + t80),
+                                    ),
+                                ),
+                                t61 + t137 + t173 + t118 + t146 + t290,
+                            ),
                         ),
                 ),
             ),
         ),
     );
-    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
-    let c53 = T::fma(
-        k0_5 * qd6,
-        t486,
-        T::fma(
-            k0_5 * qd4,
-            t501,
-            T::fma(
-                k0_5 * qd3,
-                T::fma(
-                    c5,
-                    T::fma(-k2, t337, T::fma(k2, t339, t371 - t102 - t473)),
-                    t349 - t482,
-                ),
-                T::fma(k0_5 * qd2, t419, k0_5 * qd1 * t499),
-            ),
-        ),
-    );
-    // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
-    let c54 = T::fma(
-        k0_5 * qd6,
-        t478,
-        T::fma(
-            k0_5 * qd3,
-            t501,
-            T::fma(
-                k0_5 * t433,
-                t66,
-                T::fma(k0_5 * qd1, t511, k0_5 * qd4 * (t348 - t481)),
-            ),
-        ),
-    );
-    // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = k0_5 * qd6 * t451;
-    // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
-    let c56 = T::fma(
-        k0_5 * qd4,
-        t478,
-        T::fma(
-            k0_5 * qd3,
-            t486,
-            T::fma(
-                k0_5 * qd2,
-                t401,
-                T::fma(k0_5 * qd1, t466, T::fma(k0_5 * qd6, t111, k0_5 * qd5 * t451)),
-            ),
-        ),
-    );
-    // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
-    let c61 = T::fma(
-        k0_5 * qd5,
-        t512,
-        T::fma(
-            k0_5 * qd4,
-            t493,
-            T::fma(
-                k0_5 * qd3,
-                t489,
-                T::fma(
-                    k0_5 * qd2,
-                    t389,
-                    k0_5 * qd1
-                        * T::fma(c6, t114 + t119 + t202, t262 - t386 - t332 - t449),
-                ),
-            ),
-        ),
-    );
     // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = T::fma(
-        k0_5 * qd5,
-        t491,
-        T::fma(
-            k0_5 * qd3,
-            t448,
-            T::fma(
-                k0_5 * qd1,
-                t389,
-                T::fma(
-                    k0_5 * qd4,
-                    t423,
-                    k0_5 * qd2
-                        * T::fma(-k2 * s2, t317 + t304, k2 * c2 * T::fma(c3, t315, t300)),
-                ),
-            ),
-        ),
-    );
+    let c62 = T::fma(t283, t28, qd2 * T::fma(c2, T::fma(t249, t91, c3 * t284), t290));
     // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
     let c63 = T::fma(
-        k0_5 * qd5,
-        t442,
-        T::fma(
-            k0_5 * qd4,
-            t492,
-            T::fma(
-                k0_5 * qd3,
-                -t365 - t63 - t285 - t455,
-                T::fma(k0_5 * qd2, t448, k0_5 * qd1 * t489),
-            ),
-        ),
+        qd5,
+        t227,
+        T::fma(qd4, t351, T::fma(qd3, t211 + t173 + t141 + t305, qd1 * t321)),
     );
     // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = T::fma(
-        k0_5 * qd5,
-        t484,
-        T::fma(
-            k0_5 * qd4,
-            t186 - t221 - t282,
-            T::fma(k0_5 * qd3, t492, T::fma(k0_5 * qd1, t493, k0_5 * qd2 * t423)),
-        ),
-    );
+    let c64 = T::fma(qd5, t194, T::fma(qd4, t147, T::fma(qd3, t351, qd1 * t225)));
     // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = T::fma(
-        k0_5 * qd4,
-        t484,
-        T::fma(
-            k0_5 * qd3,
-            t442,
-            T::fma(
-                k0_5 * qd2,
-                t491,
-                T::fma(k0_5 * qd1, t512, k0_5 * qd5 * (t189 - t222)),
-            ),
-        ),
-    );
+    let c65 = T::fma(qd5, t135, T::fma(qd4, t194, T::fma(qd3, t227, qd1 * t226)));
     // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
     let c66 = k0;
     CoriolisMatrix {

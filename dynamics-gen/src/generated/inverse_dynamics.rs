@@ -83,1037 +83,854 @@ pub fn inverse_dynamics<T: crate::Real>(
     let k0_5 = T::splat(0.5);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = s4 * s6;
-    let t1 = c4 * c5;
-    let t2 = c4 * s5;
-    let t3 = s2 * c3;
-    let t4 = k2 * p19;
-    let t5 = k2 * p21;
-    let t6 = k2 * p22;
-    let t7 = k2 * p25;
-    let t8 = k2 * p41;
-    let t9 = p7 * c3;
-    let t10 = p5 * s3;
-    let t11 = s4 * c5;
-    let t12 = c2 * c3;
-    let t13 = s2 * s3;
-    let t14 = c2 * s3;
-    let t15 = t12 + t13;
-    let t16 = k2 * p22 * s5;
-    let t17 = p5 * c6;
-    let t18 = -k2 * p42;
-    let t19 = p5 * s4;
-    let t20 = -k2 * p21;
-    let t21 = -k2 * p25;
-    let t22 = k2 * p23 * s6;
-    let t23 = k2 * p24 * c6;
-    let t24 = t22 + t23;
-    let t25 = s4 * t24;
-    let t26 = T::fma(-k2 * p49, s2, T::fma(p1, c2, p3));
-    let t27 = p5 * s6;
-    let t28 = -p21 * c3;
-    let t29 = p7 * s3;
-    let t30 = -k2 * p41;
-    let t31 = k2 * p22 * s6;
-    let t32 = -k2 * p21 * c6;
-    let t33 = T::fma(-p21, c5, p15);
-    let t34 = T::fma(-p22, c5, p11);
-    let t35 = T::fma(c6, t34, s6 * t33);
-    let t36 = p5 * c3;
-    let t37 = c4 * c3;
-    let t38 = s5 * s3;
-    let t39 = c6 * p15;
-    let t40 = c2 * qd1;
-    let t41 = c4 * t38;
-    let t42 = s5 * t37;
-    let t43 = s5 * t39;
-    let t44 = p25 + t43;
-    let t45 = c3 * t44;
-    let t46 = k2 * t27;
-    let t47 = -k2 * t27;
-    let t48 = s5 * c3;
-    let t49 = s6 * p15;
-    let t50 = s4 * qd2;
-    let t51 = s2 * p16;
-    let t52 = T::fma(s4, c6, s6 * t1);
-    let t53 = k2 * t17;
-    let t54 = -k2 * t49;
-    let t55 = -k2 * t17;
-    let t56 = t8 + t54;
-    let t57 = p23 + t10 + t51;
-    let t58 = p41 - t49;
-    let t59 = s5 * t58;
-    let t60 = c5 * t58;
-    let t61 = k2 * t49;
-    let t62 = t49 - p41;
-    let t63 = s5 * t62;
-    let t64 = s4 * s5;
-    let t65 = c5 * p11;
-    let t66 = s6 * p6;
-    let t67 = c6 * p12;
-    let t68 = s5 * s5 * t49;
-    let t69 = k2 * t65;
-    let t70 = -k2 * t66;
-    let t71 = -k2 * t67;
-    let t72 = -k4 * t65;
-    let t73 = -k2 * t65;
-    let t74 = k2 * t66;
-    let t75 = s6 * (t69 - p22);
-    let t76 = p22 - t65;
-    let t77 = t65 - p22;
-    let t78 = T::fma(p33, s4, T::fma(p25, c4, t66));
-    let t79 = t17 - t66;
-    let t80 = t55 + t74;
-    let t81 = c4 * s3;
-    let t82 = s6 * p11;
-    let t83 = s5 * p18;
-    let t84 = c6 * p6;
-    let t85 = c5 * p15;
-    let t86 = k2 * t85;
-    let t87 = -k2 * t82;
-    let t88 = T::fma(-k2, p40, t87);
+    let k8 = T::splat(8.0);
+    let t0 = c4 * c5;
+    let t1 = c4 * s5;
+    let t2 = c5 * c5;
+    let t3 = c6 * c6;
+    let t4 = s5 * s5;
+    let t5 = s2 * c3;
+    let t6 = k2 * p25;
+    let t7 = k2 * p48;
+    let t8 = k2 * p40;
+    let t9 = s4 * c5;
+    let t10 = c2 * c3;
+    let t11 = s2 * s3;
+    let t12 = c2 * s3;
+    let t13 = p12 * t3;
+    let t14 = -k2 * p40;
+    let t15 = p5 * c6;
+    let t16 = -k2 * p25;
+    let t17 = -k2 * p48;
+    let t18 = p5 * s6;
+    let t19 = p1 * s2;
+    let t20 = qd2 * qd2;
+    let t21 = k4 * p40;
+    let t22 = -k4 * p40;
+    let t23 = qd6 * qd6;
+    let t24 = p18 + p38;
+    let t25 = p18 - p38;
+    let t26 = g0 * T::fma(-pg7, s6, pg6 * c6);
+    let t27 = p38 - p18;
+    let t28 = c6 * p15;
+    let t29 = c4 * s3;
+    let t30 = s6 * p11;
+    let t31 = s5 * c3;
+    let t32 = t3 * p14;
+    let t33 = c2 * qd2;
+    let t34 = t2 * p13;
+    let t35 = k2 * t32;
+    let t36 = s5 * t28;
+    let t37 = -k2 * t30;
+    let t38 = k2 * t30;
+    let t39 = t28 - t30;
+    let t40 = s5 * t39;
+    let t41 = t30 - t28;
+    let t42 = s5 * t41;
+    let t43 = c5 * t39;
+    let t44 = -k2 * t28;
+    let t45 = t38 + t44;
+    let t46 = s5 * t45;
+    let t47 = k2 * t28;
+    let t48 = t37 + t47;
+    let t49 = s5 * t48;
+    let t50 = k4 * t30;
+    let t51 = T::fma(-k4, t28, t50 + t21);
+    let t52 = s5 * t51;
+    let t53 = -k4 * t30;
+    let t54 = t8 + t38 + t44;
+    let t55 = s5 * t54;
+    let t56 = t37 + t14 + t47;
+    let t57 = c5 * t56;
+    let t58 = t2 * t56;
+    let t59 = s5 * (t16 + t55);
+    let t60 = s5 * t56;
+    let t61 = t2 * t54;
+    let t62 = -k2 * t32;
+    let t63 = k4 * t32;
+    let t64 = c5 * t45;
+    let t65 = T::fma(k4, t28, t53 + t22);
+    let t66 = c5 * t65;
+    let t67 = c5 * t48;
+    let t68 = c5 * t51;
+    let t69 = s5 * t26;
+    let t70 = t28 - t30 - p40;
+    let t71 = s5 * t70;
+    let t72 = p40 + t30 - t28;
+    let t73 = s5 * (p25 + t71);
+    let t74 = t2 * t70;
+    let t75 = s6 * p15;
+    let t76 = c6 * p11;
+    let t77 = s4 * s5;
+    let t78 = t9 * t25;
+    let t79 = g0 * pg5;
+    let t80 = t76 + t75;
+    let t81 = -k2 * t75;
+    let t82 = -k2 * t76;
+    let t83 = T::fma(k2, p41, t81 + t82);
+    let t84 = s5 * t83;
+    let t85 = t76 + t75 - p41;
+    let t86 = k2 * t75;
+    let t87 = k2 * t76;
+    let t88 = T::fma(-k2, p41, t86 + t87);
     let t89 = s5 * t88;
-    let t90 = -k2 * t19;
-    let t91 = k2 * t82;
-    let t92 = -k2 * t85;
-    let t93 = T::fma(k2, p40, t91);
-    let t94 = s5 * t93;
-    let t95 = -k2 * c4 * t83;
-    let t96 = p21 - t85;
-    let t97 = p48 - t82;
-    let t98 = p38 * (t14 - t3);
-    let t99 = k2 * t84;
-    let t100 = t85 - p21;
-    let t101 = s6 * t100;
-    let t102 = t84 + t27;
-    let t103 = c5 * t88;
-    let t104 = c5 * t93;
-    let t105 = -k2 * t84;
-    let t106 = t39 - t82;
-    let t107 = s5 * t106;
-    let t108 = t46 + t99;
-    let t109 = t82 - t39;
-    let t110 = qd6 * t106;
-    let t111 = T::fma(c3, t96, p23 + t10 + t51);
-    let t112 = s6 * p12;
-    let t113 = c6 * p11;
-    let t114 = s5 * p7;
-    let t115 = c5 * p18;
-    let t116 = s4 * c3;
-    let t117 = s2 * p17;
-    let t118 = c2 * qd2;
-    let t119 = c4 * p22;
-    let t120 = k2 * t114;
-    let t121 = k2 * t112;
-    let t122 = k2 * t113;
-    let t123 = -k2 * t114;
-    let t124 = t113 + t49;
-    let t125 = T::fma(-k2, t113, t8 + t54);
-    let t126 = T::fma(s5, t125, t18);
-    let t127 = T::fma(-p7, s4, t113 + t49 - p41);
-    let t128 = t113 + t49 - p41;
-    let t129 = -t51 - t10 + t28 - p23;
-    let t130 = s6 * t129;
-    let t131 = c6 * t129;
-    let t132 = t61 + t122 + t30;
-    let t133 = T::fma(s5, t132, k2 * p42);
-    let t134 = T::fma(s6, t119, T::fma(s4, t62, -p7));
-    let t135 = s5 * t124 * qd6;
-    let t136 = s6 * p14;
-    let t137 = c6 * p16;
-    let t138 = s5 * p11;
-    let t139 = c5 * p33;
-    let t140 = s4 * p6;
-    let t141 = s2 * p18;
-    let t142 = s3 * p22;
-    let t143 = -k2 * t136;
-    let t144 = k4 * t136;
-    let t145 = k2 * t136;
-    let t146 = -k2 * t138;
-    let t147 = T::fma(p25, c3, p32 + t141 + t29);
-    let t148 = T::fma(p21, s3, -t36);
-    let t149 = s6 * t148;
-    let t150 = k2 * t138;
-    let t151 = t67 + t143;
-    let t152 = c5 * t151;
-    let t153 = c6 * t151;
-    let t154 = t153 - p34;
-    let t155 = t144 + t71;
-    let t156 = t145 - t67;
-    let t157 = c5 * t156;
-    let t158 = T::fma(k2, t140, t67 + t143);
-    let t159 = c6 * t156;
-    let t160 = p34 + t159;
-    let t161 = s5 * t151;
-    let t162 = t159 - p35;
-    let t163 = p36 + t159;
-    let t164 = s5 * t156;
-    let t165 = -s6 * t151;
-    let t166 = T::fma(-k4, t136, k2 * t67);
-    let t167 = -s6 * t156;
-    let t168 = T::fma(c3, t97, s5 * (p32 + t45 + t141 + t29));
-    let t169 = T::fma(s5, t155, t86 + t20);
-    let t170 = p21 + t92 + t161;
-    let t171 = p21 + t161 - t85;
-    let t172 = c6 * t171;
-    let t173 = t86 + t164 - p21;
-    let t174 = s6 * p17;
-    let t175 = c6 * p14;
-    let t176 = s5 * p15;
-    let t177 = c5 * c3;
-    let t178 = s3 * p6;
-    let t179 = k4 * t175;
-    let t180 = -k2 * t176;
-    let t181 = k2 * t175;
-    let t182 = -k2 * t175;
-    let t183 = T::fma(-k4, t175, (-k2) * t112);
-    let t184 = T::fma(-k2, p33, c6 * t183);
-    let t185 = t121 + t179;
-    let t186 = s5 * t185;
-    let t187 = t112 + t181;
-    let t188 = s5 * t187;
-    let t189 = -t117 - t178 - p24;
-    let t190 = -t112 + t182;
-    let t191 = s5 * t190;
-    let t192 = -p22 + t191;
-    let t193 = T::fma(c3, t192, -t117 - t178 - p24);
-    let t194 = c5 * t190;
-    let t195 = T::fma(c6, t185, k2 * p33);
-    let t196 = c5 * t187;
-    let t197 = c6 * t190;
-    let t198 = c6 * t187;
-    let t199 = t6 + t186 + t73;
-    let t200 = p22 + t188 - t65;
-    let t201 = t188 - t65;
-    let t202 = T::fma(c3, t77, -t117 - t178 - p24);
-    let t203 = t65 - p22 + t191;
-    let t204 = t65 + t191;
-    let t205 = c6 * (t69 - p22 + t191);
-    let t206 = t112 - t19 + t181;
-    let t207 = T::fma(s4, t66, T::fma(c6, t206, p33));
-    let t208 = T::fma(-p37, t48, T::fma(c6, t111, s6 * t202));
-    let t209 = T::fma(-k2, t137, k2 * t174);
-    let t210 = t174 - t137;
-    let t211 = s5 * t210;
-    let t212 = t137 - t174;
-    let t213 = s5 * t212;
-    let t214 = c4 * t210;
-    let t215 = c2 * t212;
-    let t216 = T::fma(k2, t176, t152);
-    let t217 = c6 * t216;
-    let t218 = t157 + t180;
-    let t219 = c6 * t218;
-    let t220 = c6 * T::fma(c5, t155, t180);
-    let t221 = -s6 * t218;
-    let t222 = T::fma(c5, t210, -t83);
-    let t223 = s4 * t222;
-    let t224 = c4 * t222;
-    let t225 = s3 * t222;
-    let t226 = c3 * t222;
-    let t227 = T::fma(c5, t212, t83);
-    let t228 = T::fma(t212, t14, t210 * t3);
-    let t229 = T::fma(s5, t98, c5 * t228);
-    let t230 = T::fma(c5, t98, (-s5) * t228);
-    let t231 = t50 * t230;
-    let t232 = T::fma(k2, t115, T::fma(s5, t209, k2 * p20));
-    let t233 = T::fma(c5, t183, t146);
-    let t234 = t194 - t138;
-    let t235 = c6 * t234;
-    let t236 = p20 + t115 + t211;
-    let t237 = t213 - t115 - p20;
-    let t238 = t115 + t211;
-    let t239 = t213 - t115;
-    let t240 = t138 + t196;
-    let t241 = c6 * t240;
-    let t242 = c6 * (t196 + t150);
-    let t243 = T::fma(-k2, t139, T::fma(s5, t56, T::fma(c6, t233, t18)));
-    let t244 = t235 + t59 - t139;
-    let t245 = t167 + t198;
-    let t246 = qd5 * t245;
-    let t247 = T::fma(c6, t146 + t194, (-s6) * t216);
-    let t248 = t221 + t242;
-    let t249 = c5 * t248;
-    let t250 = qd4 * (t165 + t197 + t249);
-    let t251 = T::fma(t239, t81, t226);
-    let t252 = T::fma(t238, t37, t225);
-    let t253 = T::fma(c2, t251, s2 * t252);
-    let t254 = T::fma(-s2, t251, c2 * t252);
-    let t255 = qd2 * t254;
-    let t256 = T::fma(-t239, t14, (-t238) * t3);
-    let t257 = t50 * t256;
-    let t258 = T::fma(c6, t85 + t164, (-s6) * t204);
-    let t259 = qd5 * t258;
-    let t260 = qd4 * t258;
-    let t261 = T::fma(
-        c4,
-        T::fma(c6, t85 + t164 - p21, (-s6) * t203),
-        s4 * T::fma(c5, T::fma(c6, p22 + t73 + t188, (-s6) * t173), t113 + t49),
-    );
-    let t262 = qd4 * t261;
-    let t263 = qd3 * t261;
-    let t264 = T::fma(
-        s3,
+    let t90 = c5 * t83;
+    let t91 = c5 * t88;
+    let t92 = -t75 - t76;
+    let t93 = s5 * t92;
+    let t94 = t81 + t82;
+    let t95 = -k4 * t76;
+    let t96 = t86 + t87;
+    let t97 = p41 - t75 - t76;
+    let t98 = s5 * t97;
+    let t99 = c5 * t97;
+    let t100 = c5 * t96;
+    let t101 = c5 * t85;
+    let t102 = s5 * t85;
+    let t103 = c5 * t94;
+    let t104 = T::fma(s5, t79, c5 * t26);
+    let t105 = s6 * p14;
+    let t106 = c5 * p7;
+    let t107 = c4 * p34;
+    let t108 = t4 * t75;
+    let t109 = t9 * t27;
+    let t110 = t11 * t77;
+    let t111 = -k2 * t105;
+    let t112 = k2 * t15;
+    let t113 = -k2 * t15;
+    let t114 = k2 * t106;
+    let t115 = k2 * t105;
+    let t116 = -k2 * t106;
+    let t117 = -k4 * t105;
+    let t118 = c4 * c3;
+    let t119 = s6 * p12;
+    let t120 = c6 * p14;
+    let t121 = s5 * p7;
+    let t122 = c5 * p18;
+    let t123 = c2 * s4;
+    let t124 = s2 * p49;
+    let t125 = -k2 * t119;
+    let t126 = -k4 * t120;
+    let t127 = T::fma(-k2, p33, c6 * (t125 + t126));
+    let t128 = k2 * t121;
+    let t129 = k2 * t119;
+    let t130 = k4 * t120;
+    let t131 = k2 * t122;
+    let t132 = T::fma(c6, t129 + t130, k2 * p33);
+    let t133 = -k2 * t121;
+    let t134 = -k2 * t122;
+    let t135 = k8 * t120;
+    let t136 = s5 * t132;
+    let t137 = s5 * t127;
+    let t138 = c5 * t132;
+    let t139 = -k8 * t120;
+    let t140 = c5 * t127;
+    let t141 = T::fma(c6, T::fma(-k2, t120, -t119), -p33);
+    let t142 = c5 * t141;
+    let t143 = T::fma(c6, T::fma(k2, t120, t119), p33);
+    let t144 = s5 * t143;
+    let t145 = s6 * (t126 - t119);
+    let t146 = t13 + t145 - p37;
+    let t147 = c5 * t146;
+    let t148 = p37 + t13 + t145;
+    let t149 = s5 * t141;
+    let t150 = s6 * (t119 + t130);
+    let t151 = c5 * t143;
+    let t152 = s5 * t146;
+    let t153 = t49 + t147;
+    let t154 = t64 + t152;
+    let t155 = T::fma(
+        k4,
+        p42,
         T::fma(
-            c4,
-            T::fma(-s6, t200, t172),
-            s4 * T::fma(c5, T::fma(-s6, t170, t205), -t49 - t113),
-        ),
-        c3
-            * T::fma(
-                c5,
-                T::fma(c6, t67 + t143 + t140, (-s6) * t206),
-                T::fma(
-                    c4,
-                    T::fma(
-                        c4,
-                        T::fma(-s6, t233, t220),
-                        T::fma(s4, t167 + t198 + t249, t66 - t17),
-                    ),
-                    t107,
-                ),
-            ),
-    );
-    let t265 = T::fma(
-        -t113 - t68,
-        t37,
-        T::fma(
-            s4,
-            T::fma(c6, T::fma(t156, t48, -t51 - t10 + t28 - p23), (-s6) * t193),
-            T::fma(
-                c5,
-                T::fma(
-                    s3,
-                    t247,
-                    T::fma(
-                        c4,
-                        T::fma(c3, T::fma(-s6, t171, t205), T::fma(-s6, t57, c6 * t189)),
-                        t106 * t116,
-                    ),
-                ),
-                s3 * t245,
-            ),
-        ),
-    );
-    let t266 = qd1 * t264;
-    let t267 = qd1 * t265;
-    let t268 = s4 * qd5;
-    let t269 = s6 * p16;
-    let t270 = c6 * p17;
-    let t271 = s5 * p13;
-    let t272 = c5 * p40;
-    let t273 = c3 * p6;
-    let t274 = T::fma(k2, t270, k2 * t269);
-    let t275 = s4 * t274;
-    let t276 = -t269 - t270;
-    let t277 = k2 * t272;
-    let t278 = t269 + t270;
-    let t279 = s4 * t278;
-    let t280 = s4 * t276;
-    let t281 = T::fma(s2, t274, t22 + t23);
-    let t282 = s2 * t278;
-    let t283 = t278 * t38;
-    let t284 = t11 * t276;
-    let t285 = t278 * t48;
-    let t286 = t11 * t278;
-    let t287 = s2 * (t4 + t275 + t95);
-    let t288 = T::fma(t278, t14, t276 * t3);
-    let t289 = T::fma(-k4, t272, T::fma(-k2, t271, T::fma(s6, t6 + t72, c6 * t169)));
-    let t290 = T::fma(c6, t170, t271 + t75 + t277);
-    let t291 = t271 + t75 + t277 + t172;
-    let t292 = T::fma(-k2, t272, T::fma(s6, p22 + t73, T::fma(c6, t173, -t271)));
-    let t293 = T::fma(t276, t1, s4 * t210);
-    let t294 = T::fma(t278, t1, s4 * t212);
-    let t295 = T::fma(s3, t294, t285);
-    let t296 = s2 * t295;
-    let t297 = c3 * t294;
-    let t298 = T::fma(c3, t293, t283);
-    let t299 = T::fma(c2, t295, s2 * t298);
-    let t300 = T::fma(c2, t297 - t283, s2 * T::fma(-s3, t293, t285));
-    let t301 = T::fma(c2, T::fma(t276, t38, t297), t296);
-    let t302 = T::fma(
-        c2,
-        T::fma(t212, t48, s3 * T::fma(t212, t1, t280)),
-        s2 * T::fma(t212, t38, c3 * T::fma(t210, t1, t279)),
-    );
-    let t303 = qd6 * t300;
-    let t304 = qd2 * t300;
-    let t305 = qd3 * t301;
-    let t306 = qd6 * t302;
-    let t307 = qd2 * t301;
-    let t308 = t214 + t286;
-    let t309 = t40 * t308;
-    let t310 = T::fma(c4, t276, p45 + t223);
-    let t311 = T::fma(c2, t310, (-p46) * s2);
-    let t312 = p19 + t224 + t279;
-    let t313 = s3 * t312;
-    let t314 = c3 * t312;
-    let t315 = T::fma(-s2, t310, (-p46) * c2);
-    let t316 = t224 - t280;
-    let t317 = T::fma(c2, t280, c4 * T::fma(c5, t215, c2 * t83));
-    let t318 = qd1 * t317;
-    let t319 = t316 * t40;
-    let t320 = T::fma(c4, t288, s4 * t229);
-    let t321 = T::fma(-s4, t288, c4 * t229);
-    let t322 = T::fma(c4, t228, T::fma(t276, t14, c3 * t282) * t11);
-    let t323 = qd4 * t321;
-    let t324 = qd4 * t322;
-    let t325 = qd2 * t322;
-    let t326 = T::fma(c2, t284, c4 * t215);
-    let t327 = qd1 * t326;
-    let t328 = T::fma(T::fma(c4, t212, -t286), t14, (t214 - t284) * t3);
-    let t329 = qd6 * t328;
-    let t330 = qd2 * t328;
-    let t331 = T::fma(c3, t236, t313);
-    let t332 = T::fma(s3, t237, t314);
-    let t333 = T::fma(c2, t332, s2 * t331);
-    let t334 = T::fma(c2, T::fma(t239, t37, -t225), s2 * T::fma(-t238, t81, t226));
-    let t335 = qd5 * t334;
-    let t336 = qd2 * t334;
-    let t337 = t256 * t268;
-    let t338 = T::fma(c6, t57, T::fma(s6, t189, c3 * t291));
-    let t339 = s5 * p33;
-    let t340 = c5 * p13;
-    let t341 = c6 * p22;
-    let t342 = k2 * t339;
-    let t343 = -t339 - p43;
-    let t344 = T::fma(c6, t1, -t0);
-    let t345 = t7 + t340 + t89;
-    let t346 = T::fma(c3, t343, T::fma(c6, t193, t130));
-    let t347 = T::fma(c6, t201, t339 + t60);
-    let t348 = T::fma(c5, t62, T::fma(c6, t204, -t339));
-    let t349 = t340 + t217 + t89;
-    let t350 = t219 + t94 - t340;
-    let t351 = c5 * t350;
-    let t352 = p34 + t351 + t159;
-    let t353 = t7 + t340 + t217 + t89;
-    let t354 = T::fma(s4, t184, T::fma(c4, t349, t53 + t70));
-    let t355 = T::fma(c4, t154, T::fma(s4, t126, T::fma(c5, t354, t120)));
-    let t356 = T::fma(s4, t195, T::fma(c4, t350, t55 + t74));
-    let t357 = T::fma(c4, t160, T::fma(s4, t133, T::fma(c5, t356, t123)));
-    let t358 = T::fma(c4, t243, T::fma(s4, t352, -t27 - t84));
-    let t359 = T::fma(s5, t127, T::fma(c5, t207, T::fma(c4, t358, p50)));
-    let t360 = qd3
-        * T::fma(
-            c4,
-            T::fma(
-                -s4,
-                t160,
-                T::fma(c4, t133, T::fma(c5, T::fma(c4, t195, (-s4) * t350), t46 + t99)),
-            ),
-            (-s4) * t357,
-        );
-    let t361 = T::fma(c2, t298, -t296);
-    let t362 = qd2 * t361;
-    let t363 = T::fma(c2, T::fma(c3, t237, -t313), s2 * T::fma(-s3, t236, t314));
-    let t364 = t363 * qd3;
-    let t365 = T::fma(t128, t116, T::fma(s3, t349, c4 * t338));
-    let t366 = T::fma(
-        c3,
-        t347,
-        T::fma(
-            -t244,
-            t81,
-            s4
-                * T::fma(
-                    -s3,
-                    t163,
-                    T::fma(
-                        c5,
-                        T::fma(-p25, s3, t9),
-                        s5 * T::fma(c6, t148, s6 * (t273 - t142)),
-                    ),
-                ),
-        ),
-    );
-    let t367 = qd1 * t366;
-    let t368 = T::fma(c4, t244, s4 * T::fma(c5, t219 + t94 - t340 - p25, (-s5) * t292));
-    let t369 = qd4 * t368;
-    let t370 = qd3 * t368;
-    let t371 = T::fma(s3, t162, T::fma(c4, t168, T::fma(s4, t346, c5 * t365)));
-    let t372 = T::fma(-s4, t168, T::fma(c4, t346, c5 * T::fma(t128, t37, (-s4) * t338)));
-    let t373 = c5 * p41;
-    let t374 = s4 * s3;
-    let t375 = s6 * p21;
-    let t376 = c6 * p23;
-    let t377 = c3 * p22;
-    let t378 = -k2 * t376;
-    let t379 = p24 + t178 + t117 + t377;
-    let t380 = -t117 - t178 - p24 - t377;
-    let t381 = T::fma(s6, t379, t131);
-    let t382 = T::fma(c6, t380, t130);
-    let t383 = T::fma(c3, t124, c5 * t382);
-    let t384 = T::fma(c4, t383, (-s4) * t208);
-    let t385 = qd1 * t384;
-    let t386 = T::fma(
-        -t49 - t113,
-        t38,
-        T::fma(
-            s4,
-            T::fma(c3, t106, c5 * T::fma(-s6, t380, t131)),
-            c4 * T::fma(-s6, t111, c6 * t202),
-        ),
-    );
-    let t387 = T::fma(c3, t163, T::fma(c5, t147, s5 * t381));
-    let t388 = T::fma(-t244, t116, c4 * t387);
-    let t389 = qd1 * t388;
-    let t390 = T::fma(
-        -k2,
-        p48,
-        T::fma(s5, T::fma(-k2, t43, t21), T::fma(c5, t289, t91)),
-    );
-    let t391 = T::fma(
-        k2,
-        t373,
-        T::fma(s6, t5 + t92, T::fma(c6, t199, T::fma(k2, p43, t342))),
-    );
-    let t392 = T::fma(s6, t96, T::fma(c6, t200, p43 + t373 + t339));
-    let t393 = T::fma(c6, t203, -t339 - t373 - p43 + t101);
-    let t394 = T::fma(s3, t347, T::fma(t244, t37, s4 * t387));
-    let t395 = qd3
-        * T::fma(
             c5,
-            t247,
-            T::fma(
-                c4,
-                T::fma(
-                    c5,
-                    T::fma(
-                        c4,
-                        t248,
-                        T::fma(s4, T::fma(c6, t166, (-s6) * t185), t46 + t99),
-                    ),
-                    T::fma(c4, t245, T::fma(k2, t39, t87) * t64),
-                ),
-                T::fma(s5, T::fma(k2, t375, k2 * t341), s4 * (t53 + t70)),
-            ),
-        );
-    let t396 = T::fma(
-        k2,
-        p27,
-        T::fma(k2 * p7, c5, T::fma(s5, t80, T::fma(s4, t391, c4 * t390))),
-    );
-    let t397 = T::fma(
-        c5,
-        T::fma(c4, T::fma(c3, t79, (-s3) * t291), T::fma(-t128, t374, c3 * t349)),
-        T::fma(
-            c3,
-            t162,
-            T::fma(
-                c4,
-                T::fma(-s3, t97, s5 * T::fma(-s3, t44, t9)),
-                s4 * T::fma(-s3, t343, T::fma(c6, T::fma(-s3, t192, -t273), t149)),
-            ),
+            T::fma(k4, p33, c6 * T::fma(k4, t119, t135)),
+            s5 * T::fma(-k4, p41, T::fma(k4, t76, k4 * t75)),
         ),
     );
-    let t398 = qd1 * t397;
-    let t399 = s6 * p24;
-    let t400 = c5 * s3;
-    let t401 = k2 * t399;
-    let t402 = t400 + t42;
-    let t403 = -t115 - t211;
-    let t404 = T::fma(c2, t211, c2 * t115);
-    let t405 = s4 * qd1 * t404;
-    let t406 = T::fma(c2, T::fma(s3, t227, t403 * t37), s2 * T::fma(t403, t81, t226));
-    let t407 = T::fma(
-        c2,
-        T::fma(c3, t403, t227 * t81),
-        s2 * T::fma(s3, t403, t222 * t37),
-    );
-    let t408 = qd3 * t406;
-    let t409 = qd5 * t407;
-    let t410 = qd2 * t406;
-    let t411 = s4 * T::fma(qd4, t230, t403 * t40);
-    let t412 = T::fma(t402, t282, c2 * T::fma(t276, t41, t278 * t177));
-    let t413 = qd5 * t412;
-    let t414 = qd2 * t412;
-    let t415 = t15 * T::fma(c4, t278, -t223);
-    let t416 = qd3 * t415;
-    let t417 = qd2 * t415;
-    let t418 = T::fma(
-        qd6,
-        t326,
-        T::fma(
-            t404,
-            t268,
-            T::fma(
-                qd4,
-                t317,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        c2,
-                        T::fma(
-                            c3,
-                            t232,
-                            T::fma(
-                                s3,
-                                T::fma(t209, t1, t4 + t275 + t95),
-                                T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
-                            ),
-                        ),
-                        (-s2) * t26,
-                    ),
-                    qd2 * t315,
-                ),
-            ),
-        ),
-    );
-    let t419 = t401 + t378;
-    let t420 = T::fma(s2, t209, t401 + t378);
-    let t421 = T::fma(s3, t420, t55 + t74);
-    let t422 = T::fma(c4, t421, t219 + t94 - t340);
-    let t423 = c5 * p37;
-    let t424 = -k2 * p32 * t2;
-    let t425 = t107 - t423;
-    let t426 = T::fma(s5, t109, t423);
-    let t427 = T::fma(
+    let t156 = t90 + t136;
+    let t157 = t89 + t138;
+    let t158 = s4 * t157;
+    let t159 = T::fma(k2, t13, s6 * (t125 + t139));
+    let t160 = T::fma(k2, p42, t89 + t138);
+    let t161 = s4 * t160;
+    let t162 = T::fma(-k2, p42, t84 + t140);
+    let t163 = c4 * t162;
+    let t164 = c4 * t160;
+    let t165 = c4 * t155;
+    let t166 = p37 - t13 + t150;
+    let t167 = s5 * t166;
+    let t168 = s4 * t162;
+    let t169 = t144 + t99;
+    let t170 = -t13 - p37 + t150;
+    let t171 = t98 + t142;
+    let t172 = t91 + t137;
+    let t173 = t149 + t101;
+    let t174 = s4 * t173;
+    let t175 = t98 + t142 - p42;
+    let t176 = p42 + t102 + t151;
+    let t177 = t84 + t140;
+    let t178 = -t13 + t150;
+    let t179 = T::fma(c5, T::fma(-k2, t13, s6 * (t129 + t135)), t46);
+    let t180 = c4 * t179;
+    let t181 = T::fma(c5, t159, t49);
+    let t182 = T::fma(c5, t166, t46);
+    let t183 = t167 + t67;
+    let t184 = c6 * p6;
+    let t185 = s5 * s3;
+    let t186 = c5 * p32;
+    let t187 = c2 * p49;
+    let t188 = t31 * t123;
+    let t189 = k2 * t186;
+    let t190 = -t18 - t184;
+    let t191 = k2 * t18;
+    let t192 = k2 * t184;
+    let t193 = t191 + t192;
+    let t194 = s4 * t193;
+    let t195 = t184 + t18;
+    let t196 = -k2 * t187;
+    let t197 = -k2 * t18;
+    let t198 = -k2 * t184;
+    let t199 = -k2 * t186;
+    let t200 = t197 + t198;
+    let t201 = c5 * t193;
+    let t202 = c4 * t190;
+    let t203 = s6 * p6;
+    let t204 = c6 * p12;
+    let t205 = s5 * p18;
+    let t206 = c5 * p13;
+    let t207 = -k2 * t203;
+    let t208 = -k2 * t204;
+    let t209 = k2 * t203;
+    let t210 = k2 * t204;
+    let t211 = t15 - t203;
+    let t212 = s5 * t211;
+    let t213 = k4 * t204;
+    let t214 = c5 * t211;
+    let t215 = t112 + t207;
+    let t216 = c6 * (t204 + t111);
+    let t217 = t113 + t209;
+    let t218 = s5 * t217;
+    let t219 = c6 * (t115 - t204);
+    let t220 = c5 * t217;
+    let t221 = c6 * T::fma(k4, t105, t208);
+    let t222 = c6 * (t210 + t117);
+    let t223 = s4 * t215;
+    let t224 = T::fma(-k2, p13, t221);
+    let t225 = c5 * t224;
+    let t226 = s5 * t224;
+    let t227 = T::fma(k2, p13, t222);
+    let t228 = s5 * t227;
+    let t229 = s5 * t215;
+    let t230 = t218 + t114;
+    let t231 = t116 + t229;
+    let t232 = c5 * t227;
+    let t233 = s6 * (t208 + t115);
+    let t234 = s4 * t217;
+    let t235 = s6 * (t117 + t213);
+    let t236 = s6 * (t111 + t210);
+    let t237 = c5 * t215;
+    let t238 = p13 + t216;
+    let t239 = c5 * t238;
+    let t240 = s5 * t238;
+    let t241 = s5 * (t221 - p13);
+    let t242 = t219 - p13;
+    let t243 = s5 * t242;
+    let t244 = t203 - t15;
+    let t245 = c5 * t244;
+    let t246 = c5 * t242;
+    let t247 = s5 * t244;
+    let t248 = t106 + t247;
+    let t249 = s5 * (p13 + t222);
+    let t250 = s6 * (t204 - t105);
+    let t251 = s4 * t244;
+    let t252 = s6 * (t105 - t204);
+    let t253 = c5 * (t52 + t225);
+    let t254 = c4 * T::fma(k2, p34, t221 + t253);
+    let t255 = s5 * (t225 + t55);
+    let t256 = t255 + t58;
+    let t257 = s5 * (t60 + t232);
+    let t258 = t257 + t61;
+    let t259 = t233 + t62;
+    let t260 = c5 * t259;
+    let t261 = t35 + t236;
+    let t262 = c5 * t261;
+    let t263 = c5 * (t60 + t239);
+    let t264 = t216 - p34 + t263;
+    let t265 = T::fma(s5, t241 + t66, t34 + t222 - p36);
+    let t266 = s5 * t259;
+    let t267 = c5 * T::fma(s5, t65, t232);
+    let t268 = s4 * (-p34 + t222 + t267);
+    let t269 = c4 * t264;
+    let t270 = c5 * (t6 + t60 + t239);
+    let t271 = c5 * (t55 + t246);
+    let t272 = p34 + t219 + t271;
+    let t273 = s5 * t261;
+    let t274 = c4 * t272;
+    let t275 = T::fma(s5, t249 + t68, p36 - t34 + t221);
+    let t276 = s5 * T::fma(s5, t72, t246);
+    let t277 = t276 + t74;
+    let t278 = t252 - t32;
+    let t279 = c5 * T::fma(s5, t94, t260);
+    let t280 = t233 + t62 + t279;
+    let t281 = c5 * T::fma(s5, t96, t262);
+    let t282 = t233 + t62 + t281;
+    let t283 = t35 + t236 + t281;
+    let t284 = s4 * t283;
+    let t285 = c5 * T::fma(c5, t32 + t250, s5 * t80);
+    let t286 = c5 * T::fma(c5, t278, t93);
+    let t287 = t121 + t214;
+    let t288 = s4 * (-t121 + t245);
+    let t289 = T::fma(c4, t157, s4 * t265);
+    let t290 = T::fma(c4, t156, s4 * t258);
+    let t291 = s6 * p22;
+    let t292 = c6 * p21;
+    let t293 = s5 * p32;
+    let t294 = c5 * p37;
+    let t295 = k2 * t292;
+    let t296 = k2 * t291;
+    let t297 = -k2 * t292;
+    let t298 = s5 * (t296 + t297);
+    let t299 = -k2 * t293;
+    let t300 = -k2 * t291;
+    let t301 = t291 - t292;
+    let t302 = c5 * t301;
+    let t303 = t294 + t42;
+    let t304 = t28 - t30 + t302;
+    let t305 = t296 + t297 + t167 + t67;
+    let t306 = T::fma(s5, t301, T::fma(p25, c5, p36 + t219));
+    let t307 = T::fma(
         s5,
-        t79,
-        T::fma(c4, T::fma(-s6, t34, c6 * t33), s4 * T::fma(c6, t76, -t101)),
+        T::fma(k2, t36, t6),
+        T::fma(c5, T::fma(c5, t44 + t50 + t21, t295 + t228 + t300), t7 + t37),
     );
-    let t428 = qd6 * t427;
-    let t429 = T::fma(
-        c3,
+    let t308 = c5 * (t296 + t297 + t226 + t57);
+    let t309 = T::fma(
+        s5,
+        -t36 - p25,
+        T::fma(c5, T::fma(c5, t28 + t37 + t14, t291 + t243 - t292), t30 - p48),
+    );
+    let t310 = T::fma(c5, t6 + t206, T::fma(s5, t296 + t297 + t241 + t66, p36));
+    let t311 = c4
+        * T::fma(
+            s5,
+            p25 + t36,
+            T::fma(c5, T::fma(c5, t8 + t38 - t28, t292 + t240 - t291), p48 - t30),
+        );
+    let t312 = c5 * T::fma(c5, t72, t292 + t240 - t291);
+    let t313 = T::fma(c4, t306, T::fma(s4, t102 + t151, -t121 + t245));
+    let t314 = s4 * T::fma(c5, t16 - t206, T::fma(s5, t295 + t300 + t249 + t68, -p36));
+    let t315 = T::fma(
+        s4,
+        t200,
+        T::fma(c4, t128 + t237 + t269 + t168, p30 + t298 + t221 + t270),
+    );
+    let t316 = s6 * p16;
+    let t317 = c6 * p17;
+    let t318 = T::fma(k2, t317, k2 * t316);
+    let t319 = s4 * t318;
+    let t320 = -t316 - t317;
+    let t321 = c4 * t320;
+    let t322 = t316 + t317;
+    let t323 = s4 * t322;
+    let t324 = c4 * t318;
+    let t325 = s4 * t320;
+    let t326 = c4 * t322;
+    let t327 = T::fma(-k2, t317, (-k2) * t316);
+    let t328 = t318 * t31;
+    let t329 = T::fma(t148, t1, s4 * T::fma(c5, t266 + t100, t81 + t82));
+    let t330 = s6 * p17;
+    let t331 = c6 * p16;
+    let t332 = s5 * p25;
+    let t333 = c5 * t318;
+    let t334 = T::fma(-k2, t331, k2 * t330);
+    let t335 = s5 * t334;
+    let t336 = t330 - t331;
+    let t337 = c5 * t336;
+    let t338 = s5 * t336;
+    let t339 = t331 - t330;
+    let t340 = s5 * t339;
+    let t341 = c5 * t339;
+    let t342 = T::fma(-k2, t330, k2 * t331);
+    let t343 = s5 * t342;
+    let t344 = c5 * t342;
+    let t345 = p20 + t122 + t338;
+    let t346 = t340 - t122 - p20;
+    let t347 = t122 + t338;
+    let t348 = t340 - t122;
+    let t349 = c3 * t346;
+    let t350 = t343 + t134;
+    let t351 = c3 * T::fma(k2, p20, t335 + t131);
+    let t352 = t335 + t131;
+    let t353 = t337 - t205;
+    let t354 = s4 * t353;
+    let t355 = T::fma(-k2, t205, c5 * t334);
+    let t356 = t205 + t341;
+    let t357 = c4 * t355;
+    let t358 = T::fma(k2, t205, t344);
+    let t359 = c4 * t356;
+    let t360 = T::fma(s3, t353, t347 * t118);
+    let t361 = T::fma(c2, T::fma(c3, t353, t348 * t29), s2 * t360);
+    let t362 = s2 * T::fma(c3, t355, t350 * t29);
+    let t363 = s2 * T::fma(c3, t356, t347 * t29);
+    let t364 = -t332 + t302;
+    let t365 = T::fma(c5, t291 + t57 + t243 - t292, t30 - t28 - t332 - p48);
+    let t366 = T::fma(s4, T::fma(s5, t24, t344), t324);
+    let t367 = T::fma(c4, t334, t318 * t9);
+    let t368 = T::fma(c4, t342, t327 * t9);
+    let t369 = T::fma(t320, t0, s4 * t336);
+    let t370 = T::fma(t318, t0, s4 * t342);
+    let t371 = s2 * T::fma(s3, t370, t328);
+    let t372 = s2 * T::fma(t320, t31, s3 * t369);
+    let t373 = T::fma(t322, t185, c3 * t369);
+    let t374 = T::fma(
+        c2,
+        T::fma(t322, t31, s3 * T::fma(t322, t0, s4 * t339)),
+        s2 * t373,
+    );
+    let t375 = T::fma(c2, p45 + t354 + t321, (-p46) * s2);
+    let t376 = T::fma(c4, t353, p19 + t323);
+    let t377 = T::fma(k2, p19, t319 + t357);
+    let t378 = s3 * t377;
+    let t379 = t354 + t321;
+    let t380 = t325 + t359 - p19;
+    let t381 = s3 * t380;
+    let t382 = T::fma(c3, t345, s3 * t376);
+    let t383 = T::fma(s3, t346, c3 * t376);
+    let t384 = T::fma(c2, t383, s2 * t382);
+    let t385 = s2 * T::fma(c3, t380, s3 * t345);
+    let t386 = s6 * p21;
+    let t387 = c6 * p22;
+    let t388 = s5 * p37;
+    let t389 = k2 * t387;
+    let t390 = k2 * t386;
+    let t391 = s5 * (t389 + t390);
+    let t392 = -k2 * t386;
+    let t393 = -k2 * t387;
+    let t394 = -t386 - t387;
+    let t395 = s5 * t394;
+    let t396 = T::fma(c5, t394, t76 + t75);
+    let t397 = T::fma(k2, p43, t90 + t389 + t390 + t136);
+    let t398 = s4 * t397;
+    let t399 = s4 * T::fma(-k2, p43, t91 + t137 + t392 + t393);
+    let t400 = p43 + t387 + t386 + t144 + t99;
+    let t401 = -p43 + t149 + t101 - t386 - t387;
+    let t402 = c4 * t401;
+    let t403 = s4 * t401;
+    let t404 = s4 * t400;
+    let t405 = t35 + t391 + t236;
+    let t406 = T::fma(c4, t396, T::fma(s4, t291 + t388 + t43 - t292, s5 * t195));
+    let t407 = T::fma(
+        c4,
+        T::fma(
+            c5,
+            T::fma(c5, t47 + t53 + t22, t296 + t297 + t226),
+            T::fma(s5, T::fma(-k2, t36, t16), t38 + t17),
+        ),
+        T::fma(k2, p27, t218 + t114 + t398),
+    );
+    let t408 = T::fma(s4, t309, t402);
+    let t409 = T::fma(t389 + t390 + t273 + t103, t9, c4 * t305);
+    let t410 = T::fma(
+        c4,
+        t400,
+        T::fma(
+            s4,
+            T::fma(c5, T::fma(c5, t54, t292 + t240 - t291), p48 + t28 - t30 + t332),
+            -p44,
+        ),
+    );
+    let t411 = T::fma(s4, t365, t402);
+    let t412 = T::fma(
+        s3,
+        t410,
+        c3 * T::fma(c4, T::fma(s4, t272, -t18 - t184 + t163), p50 + t288 + t102 + t151),
+    );
+    let t413 = s6 * p24;
+    let t414 = c6 * p23;
+    let t415 = s5 * p38;
+    let t416 = T::fma(-k2, t414, k2 * t413);
+    let t417 = s5 * t416;
+    let t418 = c5 * t416;
+    let t419 = T::fma(-k2, t413, k2 * t414);
+    let t420 = s5 * t419;
+    let t421 = t413 - t414;
+    let t422 = t414 - t413;
+    let t423 = c5 * t422;
+    let t424 = s5 * t421;
+    let t425 = t186 + t424;
+    let t426 = c4 * (t418 + t299);
+    let t427 = s4 * T::fma(c5, t421, -t293);
+    let t428 = c4 * (t293 + t423);
+    let t429 = t337 - t415;
+    let t430 = t341 + t415;
+    let t431 = T::fma(
+        s4,
         t425,
         T::fma(
-            s4,
-            T::fma(-s3, t124, c5 * T::fma(c6, -t273 + t142, t149)),
-            c4
-                * T::fma(
-                    p37,
-                    t38,
-                    T::fma(c6, T::fma(-s3, t96, t36), s6 * T::fma(-s3, t77, -t273)),
-                ),
+            s3,
+            T::fma(s4, t248, t144 + t99),
+            T::fma(c3, T::fma(c4, t171, s4 * t306), s2 * s4 * t347),
         ),
     );
-    let t430 = qd1 * t429;
-    let t431 = T::fma(s3, t425, T::fma(s4, t383, c4 * t208));
-    let t432 = T::fma(t341 + t375, t2, T::fma(s4, t426, c5 * t102));
-    let t433 = qd6 * t432;
-    let t434 = qd3 * t432;
-    let t435 = s5 * p21;
-    let t436 = t145 - t67 - t435;
-    let t437 = T::fma(-k2, t435, T::fma(-k2, t140, T::fma(c5, t216, t144 + t71)));
-    let t438 = T::fma(c4, t436, T::fma(s4, t240, (-p5) * c5));
-    let t439 = T::fma(
-        s5 * c6,
-        T::fma(p15, s4, t119),
-        T::fma(c6, T::fma(c4, t187, T::fma(t151, t11, p6 * c5)), (-s6) * t438),
-    );
-    let t440 = qd5 * t439;
-    let t441 = qd3 * t439;
-    let t442 = T::fma(c5, t78, T::fma(s5, t134, T::fma(c6, t438, p36 * c4)));
-    let t443 = T::fma(
-        c5,
-        T::fma(-p25, s4, p33 * c4),
+    let t432 = T::fma(s4, t429, t321);
+    let t433 = T::fma(T::fma(s4, t430, t326), t12, t432 * t5);
+    let t434 = s6 * p23;
+    let t435 = c6 * p24;
+    let t436 = s5 * qd6;
+    let t437 = T::fma(k2, t435, k2 * t434);
+    let t438 = s4 * t437;
+    let t439 = -t434 - t435;
+    let t440 = c4 * t439;
+    let t441 = s4 * t439;
+    let t442 = T::fma(
+        c4,
+        t422,
         T::fma(
-            s5,
-            T::fma(-p22, t0, c4 * t62),
-            T::fma(c6, T::fma(-s4, t436, c4 * t240), (-p36) * s4),
-        ),
-    );
-    let t444 = qd5 * t443;
-    let t445 = qd3 * t443;
-    let t446 = T::fma(
-        s6,
-        t16 + t90,
-        T::fma(c5, t345, T::fma(c6, t437, T::fma(c4, t355, p30))),
-    );
-    let t447 = T::fma(
-        s3,
-        T::fma(c6, t161 - t85, (-s6) * t201),
-        T::fma(
-            T::fma(c6, t157 - t176, (-s6) * t234),
-            t37,
-            s4 * T::fma(c3, t245, s5 * T::fma(c6, t379, -t130)),
-        ),
-    );
-    let t448 = qd1 * t447;
-    let t449 = T::fma(
-        qd5,
-        t447,
-        T::fma(
-            qd4,
-            t265,
+            t439,
+            t9,
             T::fma(
-                qd3,
-                t264,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        T::fma(
-                            s2,
-                            T::fma(-k2, t174, k2 * t137),
-                            T::fma(-k2, t399, k2 * t376),
-                        ),
-                        t374,
-                        T::fma(
-                            c5,
-                            T::fma(c4, T::fma(s3, t281, t46 + t99), t221 + t242),
-                            T::fma(
-                                c3,
-                                T::fma(
-                                    s3,
-                                    T::fma(
-                                        s4,
-                                        T::fma(c6, T::fma(s5, t166, t5 + t92), (-s6) * t199),
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(c6, t6 + t72 + t186, (-s6) * t169),
-                                                T::fma(k2, t68, t122),
-                                            ),
-                                            s5 * t108,
-                                        ),
-                                    ),
-                                    T::fma(
-                                        c3,
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(
-                                                    c4,
-                                                    t247,
-                                                    T::fma(s4, T::fma(c6, t155, (-s6) * t183), t47 + t105),
-                                                ),
-                                                T::fma(c4, t165 + t197, T::fma(-k2, t39, t91) * t64),
-                                            ),
-                                            T::fma(
-                                                c6,
-                                                T::fma(
-                                                    -k2 * s5,
-                                                    t65,
-                                                    T::fma(c5 * c5, t190, t16 + t90 + t121 + t179),
-                                                ),
-                                                (-s6) * t437,
-                                            ),
-                                        ),
-                                        s5 * t281,
-                                    ),
-                                ),
-                                T::fma(c6, T::fma(k2, t19, -t112 + t182), (-s6) * t158),
-                            ),
-                        ),
-                    ),
-                    T::fma(qd6, t386, t308 * t118),
-                ),
-            ),
-        ),
-    );
-    let t450 = T::fma(
-        k2 * p32,
-        c5,
-        T::fma(s5, t419, T::fma(s2, t232, T::fma(s3, t396, T::fma(c3, t446, p29)))),
-    );
-    let t451 = s5 * p25;
-    let t452 = T::fma(c5, t290, p48 + t39 - t82 + t451);
-    let t453 = T::fma(c5, t292, t82 - t39 - t451 - p48);
-    let t454 = T::fma(c4, t392, T::fma(s4, t452, -p44));
-    let t455 = T::fma(c4, t393, s4 * t453);
-    let t456 = T::fma(-s4, t393, c4 * t453);
-    let t457 = qd4 * t456;
-    let t458 = T::fma(s3, t454, c3 * t359);
-    let t459 = T::fma(c3, t454, (-s3) * t359);
-    let t460 = T::fma(
-        c3,
-        T::fma(
-            t66 - t17,
-            t1,
-            T::fma(c4, T::fma(-s4, t243, T::fma(c4, t352, -t114)), (-s4) * t358),
-        ),
-        s3 * T::fma(-s4, t392, c4 * t452),
-    );
-    let t461 = qd1 * t460;
-    let t462 = T::fma(
-        qd3,
-        t460,
-        T::fma(
-            qd1,
-            T::fma(
-                c3,
+                s3,
+                T::fma(c4, t211, T::fma(t190, t9, t40 - t294)),
                 T::fma(
                     c3,
-                    T::fma(
-                        c4,
-                        T::fma(
-                            -s4,
-                            t154,
-                            T::fma(
-                                c4,
-                                t126,
-                                T::fma(c5, T::fma(c4, t184, (-s4) * t349), t47 + t105),
-                            ),
-                        ),
-                        (-s4) * t355,
-                    ),
-                    s3 * T::fma(c4, t391, (-s4) * t390),
+                    T::fma(s4, t396, c4 * T::fma(c5, t41, t292 - t388 - t291)),
+                    s2 * T::fma(c4, t339, t320 * t9),
                 ),
-                T::fma(
-                    s4,
-                    T::fma(-c5, t421, t120),
-                    T::fma(
-                        c4,
-                        t108,
-                        s3
-                            * T::fma(
-                                k2 * p32,
-                                t64,
-                                T::fma(c4, t24, s2 * T::fma(k2 * p18, t64, c4 * t274)),
-                            ),
-                    ),
-                ),
-            ),
-            T::fma(qd6, t384, T::fma(qd5, t388, T::fma(qd4, t372, t316 * t118))),
-        ),
-    );
-    let t463 = T::fma(
-        qd4,
-        t397,
-        T::fma(
-            qd1,
-            T::fma(
-                c3,
-                T::fma(
-                    t420,
-                    t1,
-                    T::fma(c3, t396, T::fma(-s3, t446, p31 + t287 + t25 + t424)),
-                ),
-                (-s3) * t450,
-            ),
-            T::fma(qd6, t429, T::fma(qd5, t366, qd3 * t459)),
-        ),
-    );
-    let t464 = s5 * p37;
-    let t465 = T::fma(c5, t109, -t464);
-    let t466 = qd6 * t465;
-    let t467 = qd4 * t465;
-    let t468 = T::fma(c6, t100, T::fma(s6, t76, t464));
-    let t469 = T::fma(s5, t102, T::fma(c4, t35, s4 * t468));
-    let t470 = T::fma(-s4, t35, c4 * t468);
-    let t471 = qd3 * t470;
-    let t472 = t470 * qd6;
-    let t473 = T::fma(t425, t37, T::fma(s3, T::fma(c5, t106, t464), (-t382) * t64));
-    let t474 = qd1 * t473;
-    let t475 = s5 * p38;
-    let t476 = T::fma(
-        c4,
-        T::fma(t278, t12, (-t276) * t13),
-        s4 * T::fma(t15, t475, c5 * T::fma(t212, t12, (-t210) * t13)),
-    );
-    let t477 = qd2 * t476;
-    let t478 = t476 * qd4;
-    let t479 = T::fma(
-        c4,
-        T::fma(-s3, t282, t276 * t12),
-        s4 * T::fma(-t13 - t12, t475, c5 * T::fma(-t212, t13, t210 * t12)),
-    );
-    let t480 = qd2 * t479;
-    let t481 = T::fma(c2 * (t177 - t41), t278, s2 * T::fma(t278, t400, (-t276) * t42));
-    let t482 = qd6 * t481;
-    let t483 = qd2 * t481;
-    let t484 = t235 - t139 - t63;
-    let t485 = qd5 * t484;
-    let t486 = c6 * (t86 - t161);
-    let t487 = -t271 + t486 + t103;
-    let t488 = T::fma(
-        T::fma(t39, t48, p32 + t45 + t141 + t29),
-        t1,
-        T::fma(
-            c3 * (t197 - p33),
-            t11,
-            T::fma(
-                c5,
-                T::fma(T::fma(c6, t152 + t176, t340 + t89), t37, s3 * t487),
-                (-s5) * t365,
             ),
         ),
     );
-    let t489 = qd1 * t488;
-    let t490 = c6 * (t92 - t164);
-    let t491 = t271 + t490 + t104;
-    let t492 = T::fma(-s5, t350, c5 * t491);
-    let t493 = t492 * qd4;
-    let t494 = T::fma(
+    let t443 = T::fma(
         s3,
-        T::fma(
-            c4,
-            t139 + t241 + t63,
-            s4 * T::fma(c5, p25 + t340 + t217 + t89, (-s5) * t290),
-        ),
-        c3
-            * T::fma(
-                c5,
-                t127,
-                T::fma(
-                    -s5,
-                    t207,
-                    c4
-                        * T::fma(
-                            c4,
-                            T::fma(c5, t56, T::fma(c6, T::fma(-s5, t183, t73), t342)),
-                            s4 * t492,
-                        ),
-                ),
-            ),
+        T::fma(s4, t190, T::fma(c4, t287, t219 - p35 + t263)),
+        T::fma(c3, t311 + t403, T::fma(s2, t325 + t359, t428 + t441)),
     );
-    let t495 = qd1 * t494;
-    let t496 = qd3
-        * T::fma(
-            c4,
-            T::fma(c5, T::fma(-k2, p7, T::fma(s4, t132, c4 * t491)), (-s5) * t356),
-            T::fma(c5, t31 + t32 - t271 + t486 + t103, (-s5) * t353),
-        );
-    let t497 = T::fma(
-        -s5,
-        t78,
-        T::fma(c5, t134, c6 * T::fma(-p21, t1, T::fma(s4, t65 - t188, p5 * s5))),
-    );
-    let t498 = qd5 * t497;
-    let t499 = T::fma(
-        s3,
-        t139 + t241 - t59,
-        T::fma(
-            T::fma(c6, -t65 - t191, t339 + t60),
-            t37,
-            s4 * T::fma(-s5, t147, c5 * t381),
-        ),
-    );
-    let t500 = T::fma(
-        qd6,
-        t473,
-        T::fma(
-            qd4,
-            t488,
-            T::fma(
-                qd3,
-                t494,
-                T::fma(
-                    qd1,
-                    T::fma(
-                        s3 * T::fma(-k2, p32, (-k2) * t141),
-                        t1,
-                        T::fma(
-                            c3,
-                            T::fma(
-                                s3,
-                                T::fma(
-                                    s4,
-                                    T::fma(
-                                        s5,
-                                        t61 + t30,
-                                        T::fma(k2, t139, c6 * T::fma(c5, t185, t150)),
-                                    ),
-                                    T::fma(
-                                        c4,
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                -k4,
-                                                t43,
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(k4, p40, k4 * t82),
-                                                    T::fma(-k2, t340, t21 + t220),
-                                                ),
-                                            ),
-                                            (-s5) * t289,
-                                        ),
-                                        T::fma(c5, t80, t123),
-                                    ),
-                                ),
-                                T::fma(
-                                    c3,
-                                    T::fma(
-                                        c6,
-                                        T::fma(c5, t86 + t20 - t161, (-s5) * t216),
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                c5,
-                                                T::fma(s4, t125, T::fma(c4, t487, k2 * p7)),
-                                                (-s5) * t354,
-                                            ),
-                                            T::fma(c5, t31 - t271 + t103, (-s5) * t345),
-                                        ),
-                                    ),
-                                    T::fma(
-                                        -k2 * p32,
-                                        s5,
-                                        T::fma(c5, t419, s2 * T::fma(-k2, t83, c5 * t209)),
-                                    ),
-                                ),
-                            ),
-                            T::fma(
-                                c5,
-                                T::fma(-k2 * p7, c4, t271 + t490 + t104),
-                                (-s5) * t422,
-                            ),
-                        ),
-                    ),
-                    T::fma(qd5, t499, c2 * t403 * t50),
-                ),
-            ),
-        ),
-    );
+    let t444 = s6 * pg6;
+    let t445 = c6 * pg7;
+    let t446 = s5 * t75;
+    let t447 = g0 * (-t444 - t445);
+    let t448 = g0 * (t444 + t445);
     // τ, joint 1
     let tau_1 = T::fma(
-        qd6,
-        t449,
+        t20,
+        T::fma(s2, T::fma(s4, t356, t326 - p45), (-p46) * c2),
         T::fma(
-            qd5,
-            t500,
+            t23,
             T::fma(
-                qd4,
-                t462,
+                t421,
+                t9,
                 T::fma(
-                    qd3,
-                    t463,
+                    s3,
+                    T::fma(t244, t9, t93 + t202),
                     T::fma(
-                        qd2,
-                        t418,
+                        c3,
+                        T::fma(c4, T::fma(c5, t80, -t386 - t387), s4 * t304),
+                        T::fma(s2, T::fma(t336, t9, t321), t440),
+                    ),
+                ),
+            ),
+            T::fma(
+                qdd6,
+                t442,
+                T::fma(
+                    qdd5,
+                    t431,
+                    T::fma(
+                        qd5,
                         T::fma(
-                            qdd6,
-                            t431,
+                            qd6,
                             T::fma(
-                                qdd5,
-                                t394,
+                                t437,
+                                t77,
                                 T::fma(
-                                    qdd4,
-                                    t371,
+                                    s3,
+                                    T::fma(t193, t77, s5 * t148),
+                                    T::fma(c3, T::fma(t170, t0, s4 * t405), s2 * t318 * t77),
+                                ),
+                            ),
+                            qd5
+                                * T::fma(
+                                    c3,
+                                    T::fma(s4, t364, c4 * t169),
+                                    T::fma(s3, t288 + t102 + t151, T::fma(s2, t354, t427)),
+                                ),
+                        ),
+                        T::fma(
+                            qdd4,
+                            t443,
+                            T::fma(
+                                qdd3,
+                                t412,
+                                T::fma(
+                                    qdd1,
                                     T::fma(
-                                        qdd3,
-                                        t458,
+                                        c4,
+                                        t133 + t220,
                                         T::fma(
-                                            qdd2,
-                                            t311,
-                                            qdd1
-                                                * T::fma(
-                                                    k2 * s4,
-                                                    t27,
+                                            s3,
+                                            p31 + t438 + t426,
+                                            T::fma(
+                                                c3,
+                                                T::fma(s3, t407, T::fma(c3, t315, p29 + t417 + t189)),
+                                                T::fma(
+                                                    c2,
+                                                    T::fma(p1, c2, p3),
                                                     T::fma(
-                                                        c6,
-                                                        t158,
+                                                        s2,
+                                                        p28 + t196 + t378 + t351,
+                                                        p4 + t216 + t194 + t271,
+                                                    ),
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        qd4,
+                                        T::fma(
+                                            qd5,
+                                            T::fma(
+                                                c4,
+                                                t417 + t189,
+                                                T::fma(
+                                                    t310,
+                                                    t118,
+                                                    T::fma(s3, T::fma(c4, t230, t255 + t58), s2 * c4 * t352),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                qd6,
+                                                T::fma(
+                                                    T::fma(-k2, t435, (-k2) * t434),
+                                                    t0,
+                                                    T::fma(
+                                                        s4,
+                                                        t416,
                                                         T::fma(
-                                                            c2,
-                                                            t26,
+                                                            s3,
+                                                            T::fma(t200, t0, t35 + t279 + t234 + t236),
                                                             T::fma(
-                                                                s3,
-                                                                p31 + t287 + t25 + t424,
+                                                                c3,
                                                                 T::fma(
-                                                                    c5,
-                                                                    t422,
+                                                                    c4,
                                                                     T::fma(
-                                                                        c3,
-                                                                        t450,
-                                                                        T::fma(-k2 * c4, t114, T::fma(p28, s2, p4)),
+                                                                        T::fma(-k2, t4, k2),
+                                                                        t75,
+                                                                        c5
+                                                                            * T::fma(c6, T::fma(-k2, p22, k2 * p11 * c5), t392 + t266),
                                                                     ),
+                                                                    s4 * t305,
                                                                 ),
+                                                                s2 * T::fma(t327, t0, s4 * t334),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
+                                                qd4
+                                                    * T::fma(
+                                                        s3,
+                                                        t288 + t202,
+                                                        T::fma(c3, t408, T::fma(s2, t379, t427 + t440)),
+                                                    ),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            qd3,
+                                            T::fma(
+                                                qd4 * c3,
+                                                T::fma(s4, t268 + t165, T::fma(p34, c4 * c4, -p35 + t221)),
+                                                T::fma(
+                                                    qd6,
+                                                    T::fma(s3, t329, c3 * T::fma(c4, t284 + t180, t49 + t147)),
+                                                    T::fma(
+                                                        qd5,
+                                                        T::fma(t290, t118, s3 * t289),
+                                                        qd3
+                                                            * T::fma(
+                                                                c3,
+                                                                t410,
+                                                                s3
+                                                                    * T::fma(
+                                                                        s4,
+                                                                        t287,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(s4, t264, t184 + t18 + t164),
+                                                                            t98 + t142 - p50,
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                    ),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                qd1,
+                                                T::fma(
+                                                    qd2,
+                                                    T::fma(
+                                                        s2,
+                                                        T::fma(k2, t124, -p3),
+                                                        c2 * T::fma(-k2, t19, p28 + t196 + t378 + t351),
+                                                    ),
+                                                    T::fma(
+                                                        qd4,
+                                                        T::fma(
+                                                            s4,
+                                                            t128 + t237,
+                                                            T::fma(
+                                                                s3,
+                                                                T::fma(s4, T::fma(k2, t293, c5 * t419), c4 * t437),
+                                                                T::fma(
+                                                                    c3,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(c4, t397, s4 * t307),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c4,
+                                                                                t197 + t198 + t163,
+                                                                                s4 * (t133 + t220 + t254 + t161),
+                                                                            ),
+                                                                    ),
+                                                                    T::fma(T::fma(s4, t358, t324), t11, c4 * t193),
+                                                                ),
+                                                            ),
+                                                        ),
+                                                        T::fma(
+                                                            qd6,
+                                                            T::fma(
+                                                                t193,
+                                                                t0,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(t437, t0, s4 * t419),
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            s3,
+                                                                            T::fma(
+                                                                                s4,
+                                                                                T::fma(s5, t159, t295 + t300 + t64),
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(
+                                                                                        c5,
+                                                                                        T::fma(c5, t81 + t95, T::fma(s5, t235 + t63, t389 + t390)),
+                                                                                        T::fma(k2, t108, t87),
+                                                                                    ),
+                                                                                    s5 * t193,
+                                                                                ),
+                                                                            ),
+                                                                            T::fma(
+                                                                                c3,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(c5, t200, T::fma(s4, t179, c4 * t280)),
+                                                                                    t391 + t279 + t234 + t235 + t63,
+                                                                                ),
+                                                                                s5 * t437,
+                                                                            ),
+                                                                        ),
+                                                                        t223 + t371 + t233 + t62 + t281,
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                            T::fma(
+                                                                qd5,
+                                                                T::fma(
+                                                                    c4,
+                                                                    t231,
+                                                                    T::fma(
+                                                                        t420 + t199,
+                                                                        t29,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                s3,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(
+                                                                                        c5,
+                                                                                        t16 + t225,
+                                                                                        s5
+                                                                                            * T::fma(
+                                                                                                c5,
+                                                                                                T::fma(k8, p40, T::fma(-k8, t28, k8 * t30)),
+                                                                                                t295 + t228 + t300,
+                                                                                            ),
+                                                                                    ),
+                                                                                    t133 + t220 + t158,
+                                                                                ),
+                                                                                T::fma(
+                                                                                    c3,
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(s4, t156, T::fma(c4, t256, t218 + t114)),
+                                                                                        t308 + t59,
+                                                                                    ),
+                                                                                    t418 + t299,
+                                                                                ),
+                                                                            ),
+                                                                            t362 + t257 + t61,
+                                                                        ),
+                                                                    ),
+                                                                ),
+                                                                qd3
+                                                                    * T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            s3,
+                                                                            T::fma(-k2, p27, T::fma(c4, t307, t116 + t399 + t229)),
+                                                                            t420 + t199 - p29,
+                                                                        ),
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                c3,
+                                                                                t407,
+                                                                                T::fma(
+                                                                                    s3,
+                                                                                    T::fma(
+                                                                                        -k2,
+                                                                                        p30,
+                                                                                        T::fma(
+                                                                                            c6,
+                                                                                            T::fma(-k8, t105, t213),
+                                                                                            T::fma(
+                                                                                                s5,
+                                                                                                T::fma(k4, t292, (-k4) * t291),
+                                                                                                T::fma(
+                                                                                                    c5,
+                                                                                                    T::fma(-k4, p25, t52 + t225),
+                                                                                                    T::fma(
+                                                                                                        s4,
+                                                                                                        T::fma(k4, t184, k4 * t18),
+                                                                                                        c4
+                                                                                                            * T::fma(
+                                                                                                                -k4,
+                                                                                                                t121,
+                                                                                                                T::fma(
+                                                                                                                    c5,
+                                                                                                                    T::fma(k4, t203, (-k4) * t15),
+                                                                                                                    T::fma(s4, t155, t254),
+                                                                                                                ),
+                                                                                                            ),
+                                                                                                    ),
+                                                                                                ),
+                                                                                            ),
+                                                                                        ),
+                                                                                    ),
+                                                                                    p31 + t438 + t426,
+                                                                                ),
+                                                                            ),
+                                                                            s2 * T::fma(s3, T::fma(-k2, p20, t343 + t134), c3 * t377),
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                qdd2 * t375,
+                                            ),
                                         ),
                                     ),
                                 ),
@@ -1126,53 +943,92 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 2
     let tau_2 = T::fma(
-        -k0_5 * qd1,
-        t418,
+        g0,
+        T::fma(-pg2, c2, (-pg1) * s2),
         T::fma(
-            qd6,
-            T::fma(-k0_5, t362, T::fma(-k0_5, t327, t309 + t305 + t324 + t306 + t413)),
+            qdd4,
+            t433,
             T::fma(
-                qd5,
-                T::fma(-k0_5, t255, T::fma(-k0_5, t405, t408 + t409 + t411 + t482)),
+                qd4 * qd4,
+                T::fma(T::fma(c4, t430, t325), t12, T::fma(c4, t429, t323) * t5),
                 T::fma(
-                    qd4,
+                    qd5,
                     T::fma(
-                        -k0_5,
-                        t480,
-                        T::fma(-k0_5, t318, t319 + t323 + t329 + t416 + t337),
+                        qd4,
+                        T::fma(
+                            s4 * T::fma(c5, t24, t335),
+                            t12,
+                            s4 * T::fma(c5, -p18 - p38, t343) * t5,
+                        ),
+                        qd5
+                            * T::fma(
+                                c2,
+                                T::fma(c3, t348, t356 * t29),
+                                s2 * T::fma(t353, t118, s3 * t348),
+                            ),
                     ),
                     T::fma(
-                        qd2,
+                        qd1,
                         T::fma(
-                            k0_5 * qd1,
-                            t315,
+                            qd5 * t350,
+                            t123,
                             T::fma(
-                                k0_5 * qd4,
-                                t479,
-                                T::fma(k0_5 * qd5, t254, k0_5 * qd6 * t361),
+                                qd4 * c2,
+                                t319 + t357,
+                                qd1
+                                    * T::fma(
+                                        s2,
+                                        T::fma(k0_5, p3, -t124),
+                                        c2 * T::fma(-k0_5, p28, t19 + t187 + t349 + t381),
+                                    ),
                             ),
                         ),
                         T::fma(
-                            qdd6,
-                            t299,
+                            qd6,
                             T::fma(
-                                qdd5,
-                                t253,
+                                qd1 * c2,
+                                t367,
                                 T::fma(
-                                    qdd4,
-                                    t320,
+                                    qd5,
                                     T::fma(
-                                        qd3,
-                                        t364 + t478 + t335 + t303,
-                                        T::fma(
-                                            qdd3,
-                                            t333,
-                                            T::fma(
-                                                p51,
-                                                qdd2,
-                                                T::fma(qdd1, t311, (-g0) * T::fma(pg2, c2, pg1 * s2)),
+                                        c2,
+                                        T::fma(c3, t333, s5 * t327 * t29),
+                                        s2 * T::fma(c4, t328, s3 * t333),
+                                    ),
+                                    T::fma(
+                                        qd4,
+                                        T::fma(t368, t12, t367 * t5),
+                                        qd6
+                                            * T::fma(
+                                                c2,
+                                                T::fma(t339, t31, s3 * T::fma(t339, t0, t325)),
+                                                s2 * T::fma(t339, t185, c3 * T::fma(t336, t0, t323)),
                                             ),
+                                    ),
+                                ),
+                            ),
+                            T::fma(
+                                qd3,
+                                T::fma(
+                                    qd6,
+                                    T::fma(c2, T::fma(t327, t185, c3 * t370), t371),
+                                    T::fma(
+                                        qd5,
+                                        T::fma(c2, T::fma(t350, t118, s3 * t358), t362),
+                                        T::fma(
+                                            qd4,
+                                            T::fma(t366, t10, t366 * t11),
+                                            qd3 * T::fma(c2, t349 + t381, s2 * t383),
                                         ),
+                                    ),
+                                ),
+                                T::fma(
+                                    qdd6,
+                                    t374,
+                                    T::fma(
+                                        qdd5,
+                                        t361,
+                                        T::fma(qdd3, t384, T::fma(p51, qdd2, qdd1 * t375)),
                                     ),
                                 ),
                             ),
@@ -1184,79 +1040,163 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 3
     let tau_3 = T::fma(
-        -k0_5 * qd1,
-        t463,
+        c3,
+        T::fma(g0, T::fma(-pg5, c5, -pg4), t69),
         T::fma(
-            qd6,
+            s3,
+            T::fma(-g0, pg3, T::fma(s4, t447, c4 * t104)),
             T::fma(
-                -k0_5,
-                t430,
-                T::fma(-k0_5, t304, t307 + t428 + t266 + t395 + t262 + t440),
-            ),
-            T::fma(
-                qd5,
+                t23,
+                T::fma(c4, t304, T::fma(s4, T::fma(c5, t92, t387 + t386), t212)),
                 T::fma(
-                    -k0_5,
-                    t367,
-                    T::fma(-k0_5, t336, t410 + t498 + t495 + t496 + t369 + t433),
-                ),
-                T::fma(
-                    qd4,
+                    qdd6,
+                    t406,
                     T::fma(
-                        -k0_5,
-                        t477,
-                        T::fma(-k0_5, t398, t457 + t444 + t472 + t461 + t417 + t360),
-                    ),
-                    T::fma(
-                        qd2,
+                        qdd5,
+                        t313,
                         T::fma(
-                            -k0_5,
-                            t364,
+                            t20,
+                            T::fma(c2, t382, t385),
                             T::fma(
-                                -k0_5,
-                                t478,
+                                qdd4,
+                                t411,
                                 T::fma(
-                                    -k0_5,
-                                    t335,
-                                    T::fma(-k0_5, t303, qd2 * T::fma(-s2, t332, c2 * t331)),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd3,
-                            T::fma(qd2, t363, qd1 * t459),
-                            T::fma(
-                                qdd6,
-                                t469,
-                                T::fma(
-                                    qdd5,
-                                    t442,
+                                    qd5,
                                     T::fma(
-                                        qdd4,
-                                        t455,
+                                        qd6,
+                                        T::fma(t148, t9, T::fma(c4, t405, t201)),
+                                        qd5 * T::fma(c4, t364, t212 - t106 + t174),
+                                    ),
+                                    T::fma(
+                                        qdd3,
                                         T::fma(
-                                            qdd3,
+                                            c4,
+                                            t133 + t220 + t161 + t274,
+                                            p47 + t194 + t298 + t270,
+                                        ),
+                                        T::fma(
+                                            qdd1,
+                                            t412,
                                             T::fma(
-                                                s5,
-                                                t31 + t32,
-                                                T::fma(s4, t108, T::fma(c5, t353, T::fma(c4, t357, p47))),
-                                            ),
-                                            T::fma(
-                                                qdd2,
-                                                t333,
+                                                qd4,
                                                 T::fma(
-                                                    qdd1,
-                                                    t458,
-                                                    g0
-                                                        * T::fma(
-                                                            -pg7,
-                                                            T::fma(s3, t52, s6 * t48),
+                                                    qd2,
+                                                    T::fma(t25, t188, t25 * t110),
+                                                    T::fma(
+                                                        qd5,
+                                                        t314,
+                                                        T::fma(qd6, t409, qd4 * T::fma(c4, t365, t404)),
+                                                    ),
+                                                ),
+                                                T::fma(
+                                                    qd3,
+                                                    T::fma(
+                                                        qd6,
+                                                        T::fma(
+                                                            c4,
+                                                            T::fma(s4, t181, T::fma(c4, t283, t201)),
+                                                            t223 + t391 + t279,
+                                                        ),
+                                                        T::fma(
+                                                            qd4,
                                                             T::fma(
-                                                                pg6,
-                                                                T::fma(s3, t344, c6 * t48),
-                                                                T::fma(pg5, t41 - t177, T::fma(-pg4, c3, (-pg3) * s3)),
+                                                                c4,
+                                                                t191 + t192 + t164,
+                                                                s4
+                                                                    * T::fma(
+                                                                        c4,
+                                                                        T::fma(-k2, p34, t222 + t267),
+                                                                        t128 + t237 + t168,
+                                                                    ),
+                                                            ),
+                                                            qd5
+                                                                * T::fma(
+                                                                    c4,
+                                                                    T::fma(s4, t172, T::fma(c4, t258, t116 + t229)),
+                                                                    t308 + t59,
+                                                                ),
+                                                        ),
+                                                    ),
+                                                    T::fma(
+                                                        qd1,
+                                                        T::fma(
+                                                            qd5,
+                                                            T::fma(
+                                                                s3 * s4,
+                                                                t310,
+                                                                c3 * T::fma(s4, t231, T::fma(c4, t290, t91 + t137)),
+                                                            ),
+                                                            T::fma(
+                                                                qd6,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(
+                                                                        t392 + t393 + t266 + t100,
+                                                                        t9,
+                                                                        c4 * (t295 + t300 + t64 + t152),
+                                                                    ),
+                                                                    c3
+                                                                        * T::fma(
+                                                                            c5,
+                                                                            t148,
+                                                                            T::fma(t193, t9, c4 * (t113 + t209 + t284 + t180)),
+                                                                        ),
+                                                                ),
+                                                                T::fma(
+                                                                    qd4,
+                                                                    T::fma(
+                                                                        s3,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(
+                                                                                s5,
+                                                                                T::fma(k4, t36, t6),
+                                                                                T::fma(
+                                                                                    c5,
+                                                                                    T::fma(c5, t50 + t21, t295 + t228 + t300),
+                                                                                    t7 + t37 + t44,
+                                                                                ),
+                                                                            ),
+                                                                            t399,
+                                                                        ),
+                                                                        c3
+                                                                            * T::fma(
+                                                                                c4,
+                                                                                t107 + t133 + t220,
+                                                                                T::fma(s4, t191 + t192 + t268 + t165, p35 + t253),
+                                                                            ),
+                                                                    ),
+                                                                    qd1
+                                                                        * T::fma(
+                                                                            s3,
+                                                                            T::fma(
+                                                                                k0_5,
+                                                                                p29,
+                                                                                T::fma(
+                                                                                    s3,
+                                                                                    T::fma(c4, t309, p27 + t106 + t247 + t404),
+                                                                                    t186 + t424,
+                                                                                ),
+                                                                            ),
+                                                                            T::fma(
+                                                                                c3,
+                                                                                T::fma(
+                                                                                    -k0_5,
+                                                                                    p31,
+                                                                                    T::fma(
+                                                                                        c3,
+                                                                                        t212 + t311 + t403 - t106 - p27,
+                                                                                        T::fma(s3, t315, t428 + t441),
+                                                                                    ),
+                                                                                ),
+                                                                                t385,
+                                                                            ),
+                                                                        ),
+                                                                ),
                                                             ),
                                                         ),
+                                                        qdd2 * t384,
+                                                    ),
                                                 ),
                                             ),
                                         ),
@@ -1271,92 +1211,149 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 4
     let tau_4 = T::fma(
-        -k0_5 * qd1,
-        t462,
+        c3,
+        T::fma(c4, t448, s4 * t104),
         T::fma(
-            qd6,
+            qdd5,
+            t173,
             T::fma(
-                -k0_5,
-                t385,
+                qdd4,
+                p35 + t216 + t271,
                 T::fma(
-                    -k0_5,
-                    t330,
-                    T::fma(-k0_5, t471, t325 + t135 + t267 + t263 + t250 + t259),
-                ),
-            ),
-            T::fma(
-                qd5,
-                T::fma(
-                    -k0_5,
-                    t389,
+                    qdd2,
+                    t433,
                     T::fma(
-                        -k0_5,
-                        t445,
-                        T::fma(-k0_5, t257, t231 + t493 + t485 + t466 + t489 + t370),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t457,
+                        qd6,
+                        T::fma(qd4, t282, t80 * t436),
                         T::fma(
-                            -k0_5,
-                            t444,
+                            t20,
+                            T::fma(t432, t10, t432 * t11),
                             T::fma(
-                                -k0_5,
-                                t472,
+                                qdd3,
+                                t411,
                                 T::fma(
-                                    -k0_5,
-                                    t461,
-                                    T::fma(-k0_5, t417, T::fma(-k0_5, t360, t477 + t398)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qd2,
-                        T::fma(
-                            -k0_5,
-                            t319,
-                            T::fma(
-                                -k0_5,
-                                t323,
-                                T::fma(
-                                    -k0_5,
-                                    t329,
-                                    T::fma(-k0_5, t416, T::fma(-k0_5, t337, t480 + t318)),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd4,
-                            T::fma(qd3, t456, T::fma(qd2, t321, qd1 * t372)),
-                            T::fma(
-                                qdd6,
-                                t426,
-                                T::fma(
-                                    qdd5,
-                                    t348,
+                                    qd5,
                                     T::fma(
-                                        qdd4,
-                                        p35 + t153 + t351,
+                                        t170,
+                                        t436,
                                         T::fma(
-                                            qdd3,
-                                            t455,
+                                            qd2,
+                                            T::fma(t12, t109, t78 * t5),
+                                            T::fma(qd5, t171, qd4 * t258),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        qdd1,
+                                        t443,
+                                        T::fma(
+                                            qd3,
                                             T::fma(
-                                                qdd2,
-                                                t320,
+                                                qd2,
+                                                T::fma(t27, t188, t27 * t110),
                                                 T::fma(
-                                                    qdd1,
-                                                    t371,
-                                                    g0 * c3
-                                                        * T::fma(
-                                                            pg7,
-                                                            T::fma(-s6, t11, c4 * c6),
-                                                            T::fma(pg6, T::fma(c4, s6, c6 * t11), pg5 * t64),
-                                                        ),
+                                                    qd6,
+                                                    T::fma(t170, t1, s4 * T::fma(c5, t273 + t103, t86 + t87)),
+                                                    T::fma(
+                                                        qd5,
+                                                        T::fma(c4, t177, s4 * t275),
+                                                        qd3
+                                                            * T::fma(
+                                                                c4,
+                                                                T::fma(c4, t175, -t18 - t184),
+                                                                s4 * T::fma(s4, t176, -t121 + t245 + t274),
+                                                            ),
+                                                    ),
                                                 ),
+                                            ),
+                                            T::fma(
+                                                qd1,
+                                                T::fma(
+                                                    T::fma(s4, t327, c4 * t358),
+                                                    t33,
+                                                    T::fma(
+                                                        qd6,
+                                                        T::fma(
+                                                            s3,
+                                                            t35 + t279 + t236,
+                                                            c3
+                                                                * T::fma(
+                                                                    t170,
+                                                                    t77,
+                                                                    c4
+                                                                        * T::fma(
+                                                                            T::fma(k2, t2, -k2),
+                                                                            t76,
+                                                                            s5 * T::fma(-k2, t446, t260),
+                                                                        ),
+                                                                ),
+                                                        ),
+                                                        T::fma(
+                                                            qd5,
+                                                            T::fma(s3, t256, c3 * T::fma(s4, t177, c4 * t265)),
+                                                            T::fma(
+                                                                qd3,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(
+                                                                        c4,
+                                                                        T::fma(
+                                                                            s5,
+                                                                            T::fma(-k4, t36, t16),
+                                                                            T::fma(
+                                                                                c5,
+                                                                                T::fma(c5, t53 + t22, t296 + t297 + t226),
+                                                                                t38 + t17 + t47,
+                                                                            ),
+                                                                        ),
+                                                                        t398,
+                                                                    ),
+                                                                    c3
+                                                                        * T::fma(
+                                                                            c4,
+                                                                            t128 + t237 - t107,
+                                                                            T::fma(
+                                                                                s4,
+                                                                                T::fma(
+                                                                                    c4,
+                                                                                    T::fma(
+                                                                                        -k4,
+                                                                                        p42,
+                                                                                        T::fma(
+                                                                                            c5,
+                                                                                            T::fma(-k4, p33, c6 * T::fma(-k4, t119, t139)),
+                                                                                            s5 * T::fma(k4, p41, T::fma(-k4, t75, t95)),
+                                                                                        ),
+                                                                                    ),
+                                                                                    T::fma(s4, p34 + t221 + t253, t197 + t198),
+                                                                                ),
+                                                                                -p35 + t267,
+                                                                            ),
+                                                                        ),
+                                                                ),
+                                                                qd1
+                                                                    * T::fma(
+                                                                        s3,
+                                                                        t427 + t440,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                s3,
+                                                                                t408,
+                                                                                c3
+                                                                                    * T::fma(
+                                                                                        c4,
+                                                                                        T::fma(c4, t176, t184 + t18),
+                                                                                        s4 * T::fma(s4, t175, t121 + t214 + t269),
+                                                                                    ),
+                                                                            ),
+                                                                            T::fma(t379, t11, t288 + t202),
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                                qdd6 * t303,
                                             ),
                                         ),
                                     ),
@@ -1370,105 +1367,115 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 5
     let tau_5 = T::fma(
-        -k0_5 * qd1,
-        t500,
+        T::fma(-c5, t79, t69),
+        t118,
         T::fma(
-            qd6,
+            s3,
+            t104,
             T::fma(
-                -k0_5,
-                t467,
+                qd6,
+                T::fma(qd5, t261, qd6 * t39),
                 T::fma(
-                    -k0_5,
-                    t474,
+                    qdd4,
+                    t173,
                     T::fma(
-                        -k0_5,
-                        t483,
-                        T::fma(-k0_5, t434, t246 + t110 + t448 + t414 + t441 + t260),
-                    ),
-                ),
-            ),
-            T::fma(
-                qd4,
-                T::fma(
-                    -k0_5,
-                    t231,
-                    T::fma(
-                        -k0_5,
-                        t493,
+                        t20,
+                        T::fma(c2, t360, t363),
                         T::fma(
-                            -k0_5,
-                            t485,
-                            T::fma(
-                                -k0_5,
-                                t466,
-                                T::fma(-k0_5, t489, T::fma(-k0_5, t370, t389 + t445 + t257)),
-                            ),
-                        ),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t410,
-                        T::fma(
-                            -k0_5,
-                            t498,
-                            T::fma(
-                                -k0_5,
-                                t495,
-                                T::fma(
-                                    -k0_5,
-                                    t496,
-                                    T::fma(-k0_5, t369, T::fma(-k0_5, t433, t367 + t336)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qd2,
-                        T::fma(
-                            -k0_5,
-                            t408,
-                            T::fma(
-                                -k0_5,
-                                t409,
-                                T::fma(-k0_5, t411, T::fma(-k0_5, t482, t255 + t405)),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd5,
+                            qdd3,
+                            t313,
                             T::fma(
                                 qd4,
-                                t484,
-                                T::fma(qd3, t497, T::fma(qd2, t407, qd1 * t499)),
-                            ),
-                            T::fma(
-                                qdd6,
-                                t124,
                                 T::fma(
-                                    qdd5,
-                                    t163,
+                                    qd2,
+                                    T::fma(t78, t12, t5 * t109),
+                                    T::fma(qd6, t183, qd4 * t277),
+                                ),
+                                T::fma(
+                                    qdd1,
+                                    t431,
                                     T::fma(
-                                        qdd4,
-                                        t348,
+                                        qd3,
                                         T::fma(
-                                            qdd3,
-                                            t442,
+                                            qd6,
+                                            T::fma(c4, t261, s4 * t153),
                                             T::fma(
-                                                qdd2,
-                                                t253,
+                                                qd4,
+                                                t289,
+                                                qd3
+                                                    * T::fma(
+                                                        c4,
+                                                        T::fma(s4, t169, T::fma(c4, t277, t106 + t247)),
+                                                        t312 + t73,
+                                                    ),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            qd1,
+                                            T::fma(
+                                                s4 * t352,
+                                                t33,
                                                 T::fma(
-                                                    qdd1,
-                                                    t394,
-                                                    g0
-                                                        * T::fma(
-                                                            t402,
-                                                            T::fma(-pg7, s6, pg6 * c6),
-                                                            pg5 * T::fma(-c5, t37, t38),
+                                                    qd6,
+                                                    T::fma(s3, t154, c3 * T::fma(s4, t261, c4 * t182)),
+                                                    T::fma(
+                                                        qd4,
+                                                        T::fma(s3, t258, c3 * T::fma(c4, t275, t158)),
+                                                        T::fma(
+                                                            qd3,
+                                                            T::fma(
+                                                                s3,
+                                                                t314,
+                                                                c3
+                                                                    * T::fma(
+                                                                        s4,
+                                                                        t230,
+                                                                        T::fma(c4, T::fma(c4, t172, s4 * t256), t90 + t136),
+                                                                    ),
+                                                            ),
+                                                            qd1
+                                                                * T::fma(
+                                                                    c4,
+                                                                    t248,
+                                                                    T::fma(
+                                                                        t425,
+                                                                        t29,
+                                                                        T::fma(
+                                                                            c3,
+                                                                            T::fma(
+                                                                                s3,
+                                                                                T::fma(
+                                                                                    s4,
+                                                                                    t171,
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(c5, p25 + t239, s5 * (t291 + t66 + t243 - t292)),
+                                                                                        t121 + t214,
+                                                                                    ),
+                                                                                ),
+                                                                                T::fma(
+                                                                                    c3,
+                                                                                    T::fma(
+                                                                                        c4,
+                                                                                        T::fma(
+                                                                                            c4,
+                                                                                            T::fma(t2, t72, s5 * (t239 + t71)),
+                                                                                            t212 - t106 + t174,
+                                                                                        ),
+                                                                                        t312 + t73,
+                                                                                    ),
+                                                                                    t293 + t423,
+                                                                                ),
+                                                                            ),
+                                                                            t363 + t276 + t74,
+                                                                        ),
+                                                                    ),
+                                                                ),
                                                         ),
+                                                    ),
                                                 ),
                                             ),
+                                            T::fma(qdd6, t80, T::fma(qdd5, p36 + t219, qdd2 * t361)),
                                         ),
                                     ),
                                 ),
@@ -1481,121 +1488,143 @@ pub fn inverse_dynamics<T: crate::Real>(
     );
     // τ, joint 6
     let tau_6 = T::fma(
-        -k0_5 * qd1,
-        t449,
+        t447,
+        t185,
         T::fma(
-            qd5,
+            c3,
+            T::fma(t0, t448, s4 * t26),
             T::fma(
-                -k0_5,
-                t246,
+                qd5 * qd5,
+                t278,
                 T::fma(
-                    -k0_5,
-                    t110,
+                    qdd3,
+                    t406,
                     T::fma(
-                        -k0_5,
-                        t448,
+                        t20,
+                        T::fma(c2, t373, t372),
                         T::fma(
-                            -k0_5,
-                            t414,
+                            qd4,
+                            T::fma(qd5, t154, qd4 * (t32 + t250 + t286)),
                             T::fma(
-                                -k0_5,
-                                t441,
-                                T::fma(-k0_5, t260, t467 + t474 + t483 + t434),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-            T::fma(
-                qd4,
-                T::fma(
-                    -k0_5,
-                    t325,
-                    T::fma(
-                        -k0_5,
-                        t135,
-                        T::fma(
-                            -k0_5,
-                            t267,
-                            T::fma(
-                                -k0_5,
-                                t263,
-                                T::fma(-k0_5, t250, T::fma(-k0_5, t259, t385 + t330 + t471)),
-                            ),
-                        ),
-                    ),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(
-                        -k0_5,
-                        t307,
-                        T::fma(
-                            -k0_5,
-                            t428,
-                            T::fma(
-                                -k0_5,
-                                t266,
+                                qdd1,
+                                t442,
                                 T::fma(
-                                    -k0_5,
-                                    t395,
-                                    T::fma(-k0_5, t262, T::fma(-k0_5, t440, t430 + t304)),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        qd2,
-                        T::fma(
-                            -k0_5,
-                            t309,
-                            T::fma(
-                                -k0_5,
-                                t305,
-                                T::fma(
-                                    -k0_5,
-                                    t324,
-                                    T::fma(-k0_5, t306, T::fma(-k0_5, t413, t362 + t327)),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            k0_5 * qd6,
-                            T::fma(
-                                qd5,
-                                t106,
-                                T::fma(
-                                    qd4 * s5,
-                                    t124,
-                                    T::fma(qd3, t427, T::fma(qd2, t302, qd1 * t386)),
-                                ),
-                            ),
-                            T::fma(
-                                p37,
-                                qdd6,
-                                T::fma(
-                                    qdd5,
-                                    t124,
+                                    qd3,
                                     T::fma(
-                                        qdd4,
-                                        t426,
+                                        qd5,
+                                        T::fma(c4, t259, s4 * t182),
                                         T::fma(
-                                            qdd3,
-                                            t469,
+                                            qd4,
+                                            t329,
+                                            qd3
+                                                * T::fma(
+                                                    c4,
+                                                    T::fma(
+                                                        s4,
+                                                        T::fma(c5, t178, t42),
+                                                        T::fma(c4, t252 - t32 + t286, c5 * t190),
+                                                    ),
+                                                    t285 + t395 + t251,
+                                                ),
+                                        ),
+                                    ),
+                                    T::fma(
+                                        qd1,
+                                        T::fma(
+                                            t368,
+                                            t33,
                                             T::fma(
-                                                qdd2,
-                                                t299,
+                                                qd5,
+                                                T::fma(s3, t183, c3 * T::fma(s4, t259, c4 * t153)),
                                                 T::fma(
-                                                    qdd1,
-                                                    t431,
-                                                    g0
-                                                        * T::fma(
-                                                            pg7,
-                                                            T::fma(-c6, t38, c3 * t344),
-                                                            pg6 * T::fma(c3, t52, (-s6) * t38),
+                                                    qd4,
+                                                    T::fma(
+                                                        s3,
+                                                        t282,
+                                                        c3
+                                                            * T::fma(
+                                                                t148,
+                                                                t77,
+                                                                c4
+                                                                    * T::fma(
+                                                                        T::fma(-k2, t2, k2),
+                                                                        t76,
+                                                                        s5 * T::fma(k2, t446, t262),
+                                                                    ),
+                                                            ),
+                                                    ),
+                                                    T::fma(
+                                                        qd3,
+                                                        T::fma(
+                                                            s3,
+                                                            t409,
+                                                            c3
+                                                                * T::fma(
+                                                                    t200,
+                                                                    t9,
+                                                                    T::fma(
+                                                                        c4,
+                                                                        T::fma(c4, t181, T::fma(s4, t280, t112 + t207)),
+                                                                        c5 * t170,
+                                                                    ),
+                                                                ),
                                                         ),
+                                                        qd1
+                                                            * T::fma(
+                                                                t190,
+                                                                t0,
+                                                                T::fma(
+                                                                    s3,
+                                                                    T::fma(t439, t0, s4 * t421),
+                                                                    T::fma(
+                                                                        c3,
+                                                                        T::fma(
+                                                                            s5,
+                                                                            t439,
+                                                                            T::fma(
+                                                                                s3,
+                                                                                T::fma(
+                                                                                    s5,
+                                                                                    t190,
+                                                                                    T::fma(
+                                                                                        s4,
+                                                                                        T::fma(s5, t178, t291 + t43 - t292),
+                                                                                        c4
+                                                                                            * T::fma(
+                                                                                                c5,
+                                                                                                T::fma(c5, t75 + t87, t266 - t386 - t387),
+                                                                                                -t76 - t108,
+                                                                                            ),
+                                                                                    ),
+                                                                                ),
+                                                                                c3
+                                                                                    * T::fma(
+                                                                                        s4,
+                                                                                        t211,
+                                                                                        T::fma(
+                                                                                            c4,
+                                                                                            T::fma(
+                                                                                                s4,
+                                                                                                T::fma(c5, t13 + t145, t40),
+                                                                                                T::fma(c4, t32 + t250 + t285, c5 * t195),
+                                                                                            ),
+                                                                                            t233 + t62 + t285 + t395,
+                                                                                        ),
+                                                                                    ),
+                                                                            ),
+                                                                        ),
+                                                                        t32 + t372 + t250 + t251 + t286,
+                                                                    ),
+                                                                ),
+                                                            ),
+                                                    ),
                                                 ),
                                             ),
+                                        ),
+                                        T::fma(
+                                            p37,
+                                            qdd6,
+                                            T::fma(qdd5, t80, T::fma(qdd4, t303, qdd2 * t374)),
                                         ),
                                     ),
                                 ),

@@ -61,533 +61,544 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
+    let k8 = T::splat(8.0);
     let t0 = c4 * c5;
-    let t1 = c4 * s5;
-    let t2 = s2 * c3;
-    let t3 = k2 * p19;
-    let t4 = k2 * p21;
-    let t5 = k2 * p22;
-    let t6 = k2 * p25;
-    let t7 = k2 * p41;
-    let t8 = p7 * c3;
-    let t9 = p5 * s3;
-    let t10 = s4 * c5;
-    let t11 = c2 * c3;
-    let t12 = s2 * s3;
-    let t13 = c2 * s3;
-    let t14 = t11 + t12;
-    let t15 = k2 * p22 * s5;
-    let t16 = p5 * c6;
-    let t17 = -k2 * p42;
-    let t18 = p5 * s4;
-    let t19 = -k2 * p21;
-    let t20 = -k2 * p25;
-    let t21 = k2 * p23 * s6;
-    let t22 = k2 * p24 * c6;
-    let t23 = t21 + t22;
-    let t24 = p5 * s6;
-    let t25 = -p21 * c3;
-    let t26 = p7 * s3;
-    let t27 = -k2 * p41;
-    let t28 = T::fma(-p21, c5, p15);
-    let t29 = T::fma(-p22, c5, p11);
-    let t30 = p5 * c3;
-    let t31 = c4 * c3;
-    let t32 = c6 * p15;
-    let t33 = s5 * s3;
-    let t34 = s6 * p6;
-    let t35 = s5 * t31;
-    let t36 = s5 * t32;
-    let t37 = -k2 * t34;
-    let t38 = k2 * t34;
-    let t39 = p25 + t36;
-    let t40 = c3 * t39;
-    let t41 = t16 - t34;
-    let t42 = s6 * p15;
-    let t43 = s5 * p18;
-    let t44 = s4 * p6;
-    let t45 = k2 * t16;
-    let t46 = -k2 * t42;
-    let t47 = -k2 * t16;
-    let t48 = -k2 * c4 * t43;
-    let t49 = t7 + t46;
-    let t50 = p41 - t42;
-    let t51 = s5 * t50;
-    let t52 = c5 * t50;
-    let t53 = k2 * t42;
-    let t54 = t42 - p41;
-    let t55 = s5 * t54;
-    let t56 = t47 + t38;
-    let t57 = c5 * p11;
-    let t58 = s4 * s5;
-    let t59 = c6 * p6;
-    let t60 = c4 * p22;
-    let t61 = s5 * s5 * t42;
-    let t62 = k2 * t57;
-    let t63 = -k4 * t57;
-    let t64 = -k2 * t57;
-    let t65 = s6 * (t62 - p22);
-    let t66 = p22 - t57;
-    let t67 = t57 - p22;
-    let t68 = p38 * (t13 - t2);
-    let t69 = k2 * t24;
-    let t70 = k2 * t59;
-    let t71 = t69 + t70;
-    let t72 = -k2 * t24;
-    let t73 = -k2 * t59;
-    let t74 = c4 * s3;
-    let t75 = s6 * p11;
-    let t76 = s5 * c3;
-    let t77 = c6 * p12;
-    let t78 = c5 * p15;
-    let t79 = s2 * p16;
-    let t80 = k2 * t78;
-    let t81 = -k2 * t75;
-    let t82 = T::fma(-k2, p40, t81);
-    let t83 = s5 * t82;
-    let t84 = -k2 * t77;
-    let t85 = -k2 * t18;
-    let t86 = k2 * t75;
-    let t87 = -k2 * t78;
-    let t88 = T::fma(k2, p40, t86);
-    let t89 = s5 * t88;
-    let t90 = p21 - t78;
-    let t91 = p23 + t9 + t79;
-    let t92 = p48 - t75;
-    let t93 = T::fma(c3, t90, p23 + t9 + t79);
-    let t94 = t78 - p21;
-    let t95 = s6 * t94;
-    let t96 = c5 * t82;
-    let t97 = c5 * t88;
-    let t98 = t32 - t75;
-    let t99 = s5 * t98;
-    let t100 = t75 - t32;
-    let t101 = s6 * p12;
-    let t102 = c6 * p11;
-    let t103 = s5 * p15;
-    let t104 = c5 * p18;
-    let t105 = s4 * c3;
-    let t106 = s2 * p17;
-    let t107 = k2 * t101;
-    let t108 = -k2 * t103;
-    let t109 = k2 * t102;
-    let t110 = t102 + t42;
-    let t111 = T::fma(-k2, t102, t7 + t46);
-    let t112 = T::fma(s5, t111, t17);
-    let t113 = T::fma(-p7, s4, t102 + t42 - p41);
-    let t114 = t102 + t42 - p41;
-    let t115 = t53 + t109 + t27;
-    let t116 = T::fma(s5, t115, k2 * p42);
-    let t117 = -t79 - t9 + t25 - p23;
-    let t118 = s6 * t117;
-    let t119 = c6 * t117;
-    let t120 = s6 * p14;
-    let t121 = c6 * p16;
-    let t122 = s5 * p11;
-    let t123 = c5 * p33;
-    let t124 = s2 * p18;
-    let t125 = s4 * s3;
-    let t126 = -k2 * t120;
-    let t127 = k4 * t120;
-    let t128 = k2 * t120;
-    let t129 = -k2 * t122;
-    let t130 = T::fma(p25, c3, p32 + t124 + t26);
-    let t131 = T::fma(p21, s3, -t30);
-    let t132 = s6 * t131;
-    let t133 = k2 * t122;
-    let t134 = t77 + t126;
-    let t135 = c5 * t134;
-    let t136 = T::fma(c6, t134, -p34);
-    let t137 = t127 + t84;
-    let t138 = T::fma(s5, t137, t80 + t19);
-    let t139 = t128 - t77;
-    let t140 = c5 * t139;
-    let t141 = c6 * t139;
-    let t142 = p34 + t141;
-    let t143 = s5 * t134;
-    let t144 = p21 + t87 + t143;
-    let t145 = p21 + t143 - t78;
-    let t146 = c6 * t145;
-    let t147 = p36 + t141;
-    let t148 = s5 * t139;
-    let t149 = t80 + t148 - p21;
-    let t150 = -s6 * t134;
-    let t151 = T::fma(-k4, t120, k2 * t77);
-    let t152 = -s6 * t139;
-    let t153 = T::fma(k2, t103, t135);
-    let t154 = c6 * t153;
-    let t155 = t140 + t108;
-    let t156 = c6 * t155;
-    let t157 = c6 * T::fma(c5, t137, t108);
-    let t158 = -s6 * t155;
-    let t159 = s6 * p17;
-    let t160 = c6 * p14;
-    let t161 = s5 * p7;
-    let t162 = c5 * p13;
-    let t163 = s3 * p6;
-    let t164 = c3 * p22;
-    let t165 = k2 * t161;
-    let t166 = k4 * t160;
-    let t167 = k2 * t160;
-    let t168 = -k2 * t160;
-    let t169 = -k2 * t161;
-    let t170 = t6 + t162 + t83;
-    let t171 = T::fma(-k4, t160, (-k2) * t101);
-    let t172 = T::fma(-k2, p33, c6 * t171);
-    let t173 = t107 + t166;
-    let t174 = s5 * t173;
-    let t175 = t101 + t167;
-    let t176 = s5 * t175;
-    let t177 = -t106 - t163 - p24;
-    let t178 = -t101 + t168;
-    let t179 = s5 * t178;
-    let t180 = -p22 + t179;
-    let t181 = T::fma(c3, t180, -t106 - t163 - p24);
-    let t182 = p24 + t163 + t106 + t164;
-    let t183 = c5 * t178;
-    let t184 = -t106 - t163 - p24 - t164;
-    let t185 = T::fma(c6, t173, k2 * p33);
-    let t186 = c5 * t175;
-    let t187 = c6 * t178;
-    let t188 = c6 * t175;
-    let t189 = t5 + t174 + t64;
-    let t190 = p22 + t176 - t57;
-    let t191 = t176 - t57;
-    let t192 = T::fma(c3, t67, -t106 - t163 - p24);
-    let t193 = t57 - p22 + t179;
-    let t194 = c6 * (t62 - p22 + t179);
-    let t195 = t101 - t18 + t167;
-    let t196 = T::fma(s6, t182, t119);
-    let t197 = T::fma(c6, t184, t118);
-    let t198 = T::fma(s4, t34, T::fma(c6, t195, p33));
-    let t199 = T::fma(-k2, t121, k2 * t159);
-    let t200 = t159 - t121;
-    let t201 = s5 * t200;
-    let t202 = t121 - t159;
-    let t203 = s5 * t202;
-    let t204 = c4 * t200;
-    let t205 = c2 * t202;
-    let t206 = T::fma(c5, t200, -t43);
-    let t207 = s4 * t206;
-    let t208 = c4 * t206;
-    let t209 = s3 * t206;
-    let t210 = c3 * t206;
-    let t211 = T::fma(c5, t202, t43);
-    let t212 = T::fma(t202, t13, t200 * t2);
-    let t213 = T::fma(k2, t104, T::fma(s5, t199, k2 * p20));
-    let t214 = T::fma(c5, t171, t129);
-    let t215 = t183 - t122;
-    let t216 = c6 * t215;
-    let t217 = p20 + t104 + t201;
-    let t218 = t203 - t104 - p20;
-    let t219 = t104 + t201;
-    let t220 = t203 - t104;
-    let t221 = t122 + t186;
-    let t222 = c6 * t221;
-    let t223 = c6 * (t186 + t133);
-    let t224 = T::fma(-k2, t123, T::fma(s5, t49, T::fma(c6, t214, t17)));
-    let t225 = t216 + t51 - t123;
-    let t226 = t162 + t154 + t83;
-    let t227 = t156 + t89 - t162;
-    let t228 = T::fma(c5, t227, p34 + t141);
-    let t229 = t152 + t188;
-    let t230 = T::fma(c6, t129 + t183, (-s6) * t153);
-    let t231 = t158 + t223;
-    let t232 = c5 * t231;
-    let t233 = T::fma(s4, t172, T::fma(c4, t226, t45 + t37));
-    let t234 = T::fma(c4, t136, T::fma(s4, t112, T::fma(c5, t233, t165)));
-    let t235 = T::fma(s4, t185, T::fma(c4, t227, t47 + t38));
-    let t236 = T::fma(c4, t224, T::fma(s4, t228, -t24 - t59));
-    let t237 = s6 * p16;
-    let t238 = c6 * p17;
-    let t239 = s5 * p13;
-    let t240 = c5 * p40;
-    let t241 = s4 * qd5;
-    let t242 = s3 * p22;
-    let t243 = c3 * p6;
-    let t244 = T::fma(k2, t238, k2 * t237);
-    let t245 = s4 * t244;
-    let t246 = -t237 - t238;
-    let t247 = k2 * t240;
-    let t248 = t237 + t238;
-    let t249 = s4 * t248;
-    let t250 = s4 * t246;
-    let t251 = T::fma(s2, t244, t21 + t22);
-    let t252 = c2 * t246;
-    let t253 = s2 * t248;
-    let t254 = t248 * t33;
-    let t255 = t246 * t33;
-    let t256 = t10 * t248;
-    let t257 = t248 * t76;
-    let t258 = T::fma(-k4, t240, T::fma(-k2, t239, T::fma(s6, t5 + t63, c6 * t138)));
-    let t259 = T::fma(c6, t144, t239 + t65 + t247);
-    let t260 = t239 + t65 + t247 + t146;
-    let t261 = T::fma(-k2, t240, T::fma(s6, p22 + t64, T::fma(c6, t149, -t239)));
-    let t262 = p19 + t208 + t249;
-    let t263 = s3 * t262;
-    let t264 = c3 * t262;
-    let t265 = T::fma(t246, t0, s4 * t200);
-    let t266 = T::fma(t248, t0, s4 * t202);
-    let t267 = c3 * t266;
-    let t268 = s2 * T::fma(s3, t266, t257);
-    let t269 = T::fma(c6, t91, T::fma(s6, t177, c3 * t260));
-    let t270 = s5 * p33;
-    let t271 = c5 * p41;
-    let t272 = s6 * p21;
-    let t273 = c6 * p22;
-    let t274 = k2 * t270;
-    let t275 = -t270 - p43;
-    let t276 = T::fma(
-        k2,
-        t271,
-        T::fma(s6, t4 + t87, T::fma(c6, t189, T::fma(k2, p43, t274))),
-    );
-    let t277 = T::fma(s6, t90, T::fma(c6, t190, p43 + t271 + t270));
-    let t278 = s6 * p22;
-    let t279 = c6 * p23;
-    let t280 = c5 * s3;
-    let t281 = -k2 * t279;
-    let t282 = k2 * t278;
-    let t283 = T::fma(
-        -k2,
-        p48,
-        T::fma(s5, T::fma(-k2, t36, t20), T::fma(c5, t258, t86)),
-    );
-    let t284 = T::fma(
-        k2,
-        p27,
-        T::fma(k2 * p7, c5, T::fma(s5, t56, T::fma(s4, t276, c4 * t283))),
-    );
-    let t285 = s6 * p24;
-    let t286 = c5 * c3;
-    let t287 = k2 * t285;
-    let t288 = -t104 - t201;
-    let t289 = t287 + t281;
-    let t290 = T::fma(s2, t199, t287 + t281);
-    let t291 = T::fma(s3, t290, t47 + t38);
-    let t292 = c5 * p37;
-    let t293 = t99 - t292;
-    let t294 = s5 * p21;
-    let t295 = t128 - t77 - t294;
-    let t296 = T::fma(-k2, t294, T::fma(-k2, t44, T::fma(c5, t153, t127 + t84)));
-    let t297 = T::fma(
-        s6,
-        t15 + t85,
-        T::fma(c5, t170, T::fma(c6, t296, T::fma(c4, t234, p30))),
-    );
-    let t298 = s5 * p25;
-    let t299 = T::fma(c5, t259, p48 + t32 - t75 + t298);
-    let t300 = s5 * p37;
-    let t301 = s5 * p38;
-    let t302 = c6 * (t80 - t143);
-    let t303 = -t239 + t302 + t96;
-    let t304 = c6 * (t87 - t148);
-    let t305 = t239 + t304 + t97;
-    let t306 = T::fma(-s5, t227, c5 * t305);
-    // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m11 = T::fma(
-        qd6,
-        T::fma(
-            T::fma(s2, T::fma(-k2, t159, k2 * t121), T::fma(-k2, t285, k2 * t279)),
-            t125,
+    let t1 = c5 * c5;
+    let t2 = c6 * c6;
+    let t3 = s2 * s4;
+    let t4 = s2 * c3;
+    let t5 = s4 * c5;
+    let t6 = c2 * c3;
+    let t7 = s2 * s3;
+    let t8 = c2 * s3;
+    let t9 = p12 * t2;
+    let t10 = -k2 * p40;
+    let t11 = p5 * c6;
+    let t12 = -k2 * p25;
+    let t13 = p5 * s6;
+    let t14 = k4 * p40;
+    let t15 = -k4 * p40;
+    let t16 = c6 * p15;
+    let t17 = s6 * p11;
+    let t18 = s5 * c3;
+    let t19 = -k2 * t17;
+    let t20 = k2 * t17;
+    let t21 = t16 - t17;
+    let t22 = s5 * t21;
+    let t23 = t17 - t16;
+    let t24 = s5 * t23;
+    let t25 = c5 * t21;
+    let t26 = c5 * t23;
+    let t27 = -k2 * t16;
+    let t28 = t20 + t27;
+    let t29 = k2 * t16;
+    let t30 = k4 * t17;
+    let t31 = T::fma(-k4, t16, t30 + t14);
+    let t32 = s5 * t31;
+    let t33 = -k4 * t17;
+    let t34 = T::fma(k2, p40, t20 + t27);
+    let t35 = s5 * t34;
+    let t36 = t19 + t10 + t29;
+    let t37 = c5 * t36;
+    let t38 = t1 * t36;
+    let t39 = s5 * (t12 + t35);
+    let t40 = s5 * t36;
+    let t41 = t1 * t34;
+    let t42 = T::fma(k4, t16, t33 + t15);
+    let t43 = c4 * s3;
+    let t44 = s6 * p15;
+    let t45 = c6 * p11;
+    let t46 = s5 * p7;
+    let t47 = t2 * p14;
+    let t48 = k2 * t47;
+    let t49 = t45 + t44;
+    let t50 = -k2 * t44;
+    let t51 = -k2 * t45;
+    let t52 = T::fma(k2, p41, t50 + t51);
+    let t53 = k2 * t46;
+    let t54 = t45 + t44 - p41;
+    let t55 = k2 * t44;
+    let t56 = k2 * t45;
+    let t57 = T::fma(-k2, p41, t55 + t56);
+    let t58 = s5 * t57;
+    let t59 = -k2 * t46;
+    let t60 = c5 * t52;
+    let t61 = c5 * t57;
+    let t62 = -t44 - t45;
+    let t63 = -k2 * t47;
+    let t64 = t50 + t51;
+    let t65 = k4 * t47;
+    let t66 = t55 + t56;
+    let t67 = c5 * t54;
+    let t68 = p41 - t44 - t45;
+    let t69 = s5 * t68;
+    let t70 = c5 * t68;
+    let t71 = s5 * t54;
+    let t72 = c6 * p14;
+    let t73 = s5 * p18;
+    let t74 = c5 * p7;
+    let t75 = c2 * qd2;
+    let t76 = c4 * c3;
+    let t77 = s4 * t8;
+    let t78 = s5 * s5 * t44;
+    let t79 = -k4 * t72;
+    let t80 = k4 * t72;
+    let t81 = k2 * t74;
+    let t82 = k2 * t13;
+    let t83 = -k2 * t74;
+    let t84 = -k2 * t13;
+    let t85 = k8 * t72;
+    let t86 = s6 * p6;
+    let t87 = c5 * p18;
+    let t88 = s4 * s5;
+    let t89 = T::fma(-k2, t86, k2 * t11);
+    let t90 = T::fma(k2, t86, (-k2) * t11);
+    let t91 = s5 * t90;
+    let t92 = c5 * t90;
+    let t93 = s4 * t89;
+    let t94 = t11 - t86;
+    let t95 = s5 * t94;
+    let t96 = -k2 * t87;
+    let t97 = s5 * t89;
+    let t98 = c5 * t89;
+    let t99 = t86 - t11;
+    let t100 = c5 * t99;
+    let t101 = s4 * t99;
+    let t102 = T::fma(c5, t94, t46);
+    let t103 = s4 * (-t46 + t100);
+    let t104 = T::fma(s5, t99, t74);
+    let t105 = s6 * p12;
+    let t106 = c6 * p6;
+    let t107 = s5 * p32;
+    let t108 = c5 * p25;
+    let t109 = c3 * t3;
+    let t110 = -k2 * t105;
+    let t111 = k2 * t105;
+    let t112 = k2 * t106;
+    let t113 = t106 + t13;
+    let t114 = -k2 * t107;
+    let t115 = c5 * t113;
+    let t116 = -k2 * t106;
+    let t117 = T::fma(-k2, p33, c6 * (t110 + t79));
+    let t118 = -t13 - t106;
+    let t119 = T::fma(c6, t111 + t80, k2 * p33);
+    let t120 = t82 + t112;
+    let t121 = s5 * t119;
+    let t122 = s5 * t117;
+    let t123 = c5 * t119;
+    let t124 = T::fma(c6, T::fma(-k2, t72, -t105), -p33);
+    let t125 = s5 * t124;
+    let t126 = c5 * t124;
+    let t127 = T::fma(c6, T::fma(k2, t72, t105), p33);
+    let t128 = s5 * t127;
+    let t129 = c5 * t127;
+    let t130 = T::fma(s6, t79 - t105, t9);
+    let t131 = c5 * t130;
+    let t132 = s5 * t130;
+    let t133 = c4 * t118;
+    let t134 = T::fma(c5, T::fma(-k2, t9, s6 * (t111 + t85)), s5 * t28);
+    let t135 = T::fma(k2, t9, s6 * T::fma(-k8, t72, t110));
+    let t136 = T::fma(s6, t105 + t80, -t9);
+    let t137 = s5 * t136;
+    let t138 = t118 * t0;
+    let t139 = s4
+        * T::fma(
+            k4,
+            p42,
             T::fma(
                 c5,
-                T::fma(c4, T::fma(s3, t251, t69 + t70), t158 + t223),
-                T::fma(
-                    c3,
+                T::fma(k4, p33, c6 * T::fma(k4, t105, t85)),
+                s5 * T::fma(-k4, p41, T::fma(k4, t45, k4 * t44)),
+            ),
+        );
+    let t140 = t60 + t121;
+    let t141 = T::fma(k2, p42, t58 + t123);
+    let t142 = T::fma(c5, t117, T::fma(-k2, p42, s5 * t52));
+    let t143 = c4 * t141;
+    let t144 = t71 + t129;
+    let t145 = c4 * t144;
+    let t146 = t69 + t126;
+    let t147 = t113 * t88;
+    let t148 = s6 * p14;
+    let t149 = c6 * p12;
+    let t150 = s5 * t16;
+    let t151 = c5 * p32;
+    let t152 = -k2 * t148;
+    let t153 = c6 * (t149 + t152);
+    let t154 = -k2 * t149;
+    let t155 = k2 * t148;
+    let t156 = c6 * (t155 - t149);
+    let t157 = c6 * T::fma(k4, t148, t154);
+    let t158 = k2 * t149;
+    let t159 = -k4 * t148;
+    let t160 = c6 * (t158 + t159);
+    let t161 = T::fma(-k2, p13, t157);
+    let t162 = c5 * t161;
+    let t163 = k4 * t149;
+    let t164 = s5 * t161;
+    let t165 = T::fma(k2, p13, t160);
+    let t166 = s5 * t165;
+    let t167 = -k2 * t151;
+    let t168 = c5 * t165;
+    let t169 = s6 * (t154 + t155);
+    let t170 = s6 * (t159 + t163);
+    let t171 = s6 * (t152 + t158);
+    let t172 = t156 - p13;
+    let t173 = c5 * t172;
+    let t174 = p13 + t153;
+    let t175 = c5 * t174;
+    let t176 = s5 * t174;
+    let t177 = s5 * t172;
+    let t178 = c4 * T::fma(k2, p34, T::fma(c5, t32 + t162, t157));
+    let t179 = s5 * (t162 + t35);
+    let t180 = s5 * (t40 + t168);
+    let t181 = t180 + t41;
+    let t182 = c5 * (t40 + t175);
+    let t183 = s4 * (t153 - p34 + t182);
+    let t184 = t169 + t63;
+    let t185 = c5 * T::fma(s5, t64, c5 * t184);
+    let t186 = t48 + t171;
+    let t187 = c5 * T::fma(s5, t66, c5 * t186);
+    let t188 = t48 + t171 + t187;
+    let t189 = s5 * t184;
+    let t190 = s6 * p22;
+    let t191 = c6 * p21;
+    let t192 = s5 * s3;
+    let t193 = c5 * p37;
+    let t194 = k2 * t191;
+    let t195 = k2 * t190;
+    let t196 = -k2 * t191;
+    let t197 = -k2 * t190;
+    let t198 = t190 - t191;
+    let t199 = c5 * t198;
+    let t200 = t16 - t17 + t199;
+    let t201 = t190 + t25 - t191 + t137;
+    let t202 = T::fma(
+        s5,
+        T::fma(k2, t150, k2 * p25),
+        T::fma(c5, T::fma(c5, t27 + t30 + t14, t194 + t166 + t197), T::fma(k2, p48, t19)),
+    );
+    let t203 = c5 * (t195 + t196 + t164 + t37);
+    let t204 = T::fma(c5, p25 + t175, s5 * T::fma(c5, t42, t190 + t177 - t191));
+    let t205 = T::fma(
+        s5,
+        -t150 - p25,
+        T::fma(c5, T::fma(c5, t16 + t19 + t10, t190 + t177 - t191), t17 - p48),
+    );
+    let t206 = T::fma(s4, T::fma(s5, t191 - t190, t153 - t108 - p36), t145);
+    let t207 = s6 * p17;
+    let t208 = c6 * p16;
+    let t209 = s5 * p25;
+    let t210 = c5 * p38;
+    let t211 = T::fma(-k2, t208, k2 * t207);
+    let t212 = t207 - t208;
+    let t213 = c5 * t212;
+    let t214 = s5 * t212;
+    let t215 = t208 - t207;
+    let t216 = s5 * t215;
+    let t217 = c5 * t215;
+    let t218 = T::fma(-k2, t207, k2 * t208);
+    let t219 = s5 * t218;
+    let t220 = t213 - t73;
+    let t221 = c4 * t220;
+    let t222 = T::fma(-k2, t73, c5 * t211);
+    let t223 = t73 + t217;
+    let t224 = s4 * t223;
+    let t225 = c4 * t223;
+    let t226 = p20 + t87 + t214;
+    let t227 = t216 - t87 - p20;
+    let t228 = t87 + t214;
+    let t229 = t216 - t87;
+    let t230 = s2 * c4 * t228;
+    let t231 = T::fma(
+        c2,
+        T::fma(s3, t223, t229 * t76),
+        s2 * T::fma(c3, t220, t229 * t43),
+    );
+    let t232 = -t209 + t199;
+    let t233 = T::fma(c5, T::fma(c5, t34, t191 + t176 - t190), p48 + t16 - t17 + t209);
+    let t234 = s6 * p21;
+    let t235 = c6 * p22;
+    let t236 = s5 * p37;
+    let t237 = k2 * t235;
+    let t238 = k2 * t234;
+    let t239 = s5 * (t237 + t238);
+    let t240 = t235 + t234;
+    let t241 = s5 * t240;
+    let t242 = T::fma(k2, p43, t60 + t237 + t238 + t121);
+    let t243 = -p43 + t125 + t67 - t234 - t235;
+    let t244 = p43 + t235 + t234 + t128 + t70;
+    let t245 = s4 * t244;
+    let t246 = t48 + t171 + t241;
+    let t247 = t190 + t236 + t25 - t191;
+    let t248 = T::fma(s4, T::fma(c5, t240, -t44 - t45), c4 * t247);
+    let t249 = s6 * p16;
+    let t250 = c6 * p17;
+    let t251 = s5 * p38;
+    let t252 = T::fma(k2, t250, k2 * t249);
+    let t253 = -t249 - t250;
+    let t254 = c4 * t253;
+    let t255 = t249 + t250;
+    let t256 = s4 * t255;
+    let t257 = s3 * t255;
+    let t258 = s4 * t253;
+    let t259 = c4 * t255;
+    let t260 = t255 * t18;
+    let t261 = s5 * t255 * t3;
+    let t262 = T::fma(
+        c2,
+        T::fma(s5 * t253, t43, c3 * c5 * t255),
+        s2 * T::fma(c4, t260, c5 * t257),
+    );
+    let t263 = t213 - t251;
+    let t264 = T::fma(s4, t263, t254);
+    let t265 = t217 + t251;
+    let t266 = T::fma(s4, t265, t259);
+    let t267 = T::fma(t253, t0, s4 * t212);
+    let t268 = T::fma(t255, t0, s4 * t215);
+    let t269 = s2 * t267;
+    let t270 = T::fma(t255, t5, c4 * t212);
+    let t271 = T::fma(c4, t215, t253 * t5);
+    let t272 = p19 + t221 + t256;
+    let t273 = T::fma(c4, t222, T::fma(s4, t252, k2 * p19));
+    let t274 = t258 + t225 - p19;
+    let t275 = t259 + t224;
+    let t276 = T::fma(t271, t8, t270 * t4);
+    let t277 = T::fma(c2, T::fma(t253, t192, c3 * t268), s2 * T::fma(s3, t268, t260));
+    let t278 = s6 * p23;
+    let t279 = c6 * p24;
+    let t280 = T::fma(k2, t279, k2 * t278);
+    let t281 = -t278 - t279;
+    let t282 = c4 * t281;
+    let t283 = t281 * t0;
+    let t284 = (t278 + t279) * t88;
+    let t285 = s6 * p24;
+    let t286 = c6 * p23;
+    let t287 = c5 * T::fma(-k2, t286, k2 * t285);
+    let t288 = T::fma(-k2, t285, k2 * t286);
+    let t289 = s5 * t288;
+    let t290 = t285 - t286;
+    let t291 = s4 * t290;
+    let t292 = s4 * T::fma(c5, t290, -t107);
+    let t293 = c4 * T::fma(s5, t290, t151);
+    // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let m11 = T::fma(
+        qd2,
+        T::fma(
+            s2,
+            T::fma(k2 * p49, s2, -p3),
+            c2
+                * T::fma(
+                    -k2 * p1,
+                    s2,
                     T::fma(
-                        s3,
-                        T::fma(
-                            s4,
-                            T::fma(c6, T::fma(s5, t151, t4 + t87), (-s6) * t189),
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    c5,
-                                    T::fma(c6, t5 + t63 + t174, (-s6) * t138),
-                                    T::fma(k2, t61, t109),
-                                ),
-                                s5 * t71,
-                            ),
-                        ),
-                        T::fma(
-                            c3,
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    c5,
-                                    T::fma(
-                                        c4,
-                                        t230,
-                                        T::fma(s4, T::fma(c6, t137, (-s6) * t171), t72 + t73),
-                                    ),
-                                    T::fma(c4, t150 + t187, T::fma(-k2, t32, t86) * t58),
-                                ),
-                                T::fma(
-                                    c6,
-                                    T::fma(
-                                        -k2 * s5,
-                                        t57,
-                                        T::fma(c5 * c5, t178, t15 + t85 + t107 + t166),
-                                    ),
-                                    (-s6) * t296,
-                                ),
-                            ),
-                            s5 * t251,
-                        ),
-                    ),
-                    T::fma(
-                        c6,
-                        T::fma(k2, t18, -t101 + t168),
-                        (-s6) * T::fma(k2, t44, t77 + t126),
+                        c3,
+                        T::fma(k2, t87, T::fma(s5, t211, k2 * p20)),
+                        T::fma(s3, t273, T::fma(-k2 * p49, c2, p28)),
                     ),
                 ),
-            ),
         ),
         T::fma(
-            qd5,
+            qd4,
             T::fma(
-                s3 * T::fma(-k2, p32, (-k2) * t124),
-                t0,
+                s4,
+                t53 + t98,
                 T::fma(
-                    c3,
+                    s3,
+                    T::fma(s4, T::fma(k2, t107, c5 * t288), c4 * t280),
                     T::fma(
-                        s3,
+                        c3,
                         T::fma(
-                            s4,
-                            T::fma(
-                                s5,
-                                t53 + t27,
-                                T::fma(k2, t123, c6 * T::fma(c5, t173, t133)),
-                            ),
-                            T::fma(
-                                c4,
-                                T::fma(
-                                    c5,
-                                    T::fma(
-                                        -k4,
-                                        t36,
-                                        T::fma(
-                                            s5,
-                                            T::fma(k4, p40, k4 * t75),
-                                            T::fma(-k2, t162, t20 + t157),
-                                        ),
-                                    ),
-                                    (-s5) * t258,
-                                ),
-                                T::fma(c5, t56, t169),
-                            ),
-                        ),
-                        T::fma(
-                            c3,
-                            T::fma(
-                                c6,
-                                T::fma(c5, t80 + t19 - t143, (-s5) * t153),
-                                T::fma(
+                            s3,
+                            T::fma(c4, t242, s4 * t202),
+                            c3
+                                * T::fma(
                                     c4,
-                                    T::fma(
-                                        c5,
-                                        T::fma(s4, t111, T::fma(c4, t303, k2 * p7)),
-                                        (-s5) * t233,
-                                    ),
-                                    T::fma(c5, t282 - t239 + t96, (-s5) * t170),
+                                    T::fma(c4, t142, t84 + t116),
+                                    s4 * T::fma(s4, t141, t59 + t92 + t178),
                                 ),
-                            ),
-                            T::fma(
-                                -k2 * p32,
-                                s5,
-                                T::fma(c5, t289, s2 * T::fma(-k2, t43, c5 * t199)),
-                            ),
                         ),
-                    ),
-                    T::fma(
-                        c5,
-                        T::fma(-k2 * p7, c4, t239 + t304 + t97),
-                        (-s5) * T::fma(c4, t291, t156 + t89 - t162),
+                        T::fma(
+                            T::fma(s4, T::fma(k2, t73, c5 * t218), c4 * t252),
+                            t7,
+                            c4 * t120,
+                        ),
                     ),
                 ),
             ),
             T::fma(
-                qd4,
+                qd6,
                 T::fma(
-                    c3,
+                    t120,
+                    t0,
                     T::fma(
-                        c3,
+                        s3,
+                        T::fma(t280, t0, s4 * t288),
                         T::fma(
-                            c4,
+                            c3,
                             T::fma(
-                                -s4,
-                                t136,
+                                s3,
                                 T::fma(
-                                    c4,
-                                    t112,
-                                    T::fma(c5, T::fma(c4, t172, (-s4) * t226), t72 + t73),
+                                    s4,
+                                    T::fma(c5, t28, T::fma(s5, t135, t194 + t197)),
+                                    T::fma(
+                                        c4,
+                                        T::fma(
+                                            c5,
+                                            T::fma(
+                                                c5,
+                                                T::fma(-k4, t45, t50),
+                                                T::fma(s5, t170 + t65, t237 + t238),
+                                            ),
+                                            T::fma(k2, t78, t56),
+                                        ),
+                                        s5 * t120,
+                                    ),
+                                ),
+                                T::fma(
+                                    c3,
+                                    T::fma(
+                                        s4,
+                                        t90,
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                t84 + t116,
+                                                T::fma(s4, t134, c4 * (t169 + t63 + t185)),
+                                            ),
+                                            t239 + t185 + t170 + t65,
+                                        ),
+                                    ),
+                                    s5 * t280,
                                 ),
                             ),
-                            (-s4) * t234,
-                        ),
-                        s3 * T::fma(c4, t276, (-s4) * t283),
-                    ),
-                    T::fma(
-                        s4,
-                        T::fma(-c5, t291, t165),
-                        T::fma(
-                            c4,
-                            t71,
-                            s3
-                                * T::fma(
-                                    k2 * p32,
-                                    t58,
-                                    T::fma(c4, t23, s2 * T::fma(k2 * s4, t43, c4 * t244)),
-                                ),
+                            T::fma(
+                                s2,
+                                T::fma(t252, t18, s3 * T::fma(t252, t0, s4 * t218)),
+                                t93 + t169 + t63 + t187,
+                            ),
                         ),
                     ),
                 ),
                 T::fma(
-                    qd3,
+                    qd5,
                     T::fma(
-                        c3,
+                        c4,
+                        t83 + t97,
                         T::fma(
-                            t290,
-                            t0,
+                            t289 + t167,
+                            t43,
                             T::fma(
                                 c3,
-                                t284,
-                                T::fma(
-                                    -s3,
-                                    t297,
-                                    T::fma(
-                                        -k2 * p32,
-                                        t1,
-                                        T::fma(s4, t23, T::fma(s2, t3 + t245 + t48, p31)),
-                                    ),
-                                ),
-                            ),
-                        ),
-                        (-s3)
-                            * T::fma(
-                                k2 * p32,
-                                c5,
-                                T::fma(
-                                    s5,
-                                    t289,
-                                    T::fma(s2, t213, T::fma(s3, t284, T::fma(c3, t297, p29))),
-                                ),
-                            ),
-                    ),
-                    qd2
-                        * T::fma(
-                            c2,
-                            T::fma(
-                                c3,
-                                t213,
                                 T::fma(
                                     s3,
-                                    T::fma(t199, t0, t3 + t245 + t48),
-                                    T::fma(-k2 * p49, c2, T::fma(-p1, s2, p28)),
+                                    T::fma(
+                                        s4,
+                                        t58 + t123,
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                c5,
+                                                t12 + t162,
+                                                s5
+                                                    * T::fma(
+                                                        c5,
+                                                        T::fma(k8, p40, T::fma(-k8, t16, k8 * t17)),
+                                                        t194 + t166 + t197,
+                                                    ),
+                                            ),
+                                            t59 + t92,
+                                        ),
+                                    ),
+                                    T::fma(
+                                        c3,
+                                        T::fma(
+                                            c4,
+                                            T::fma(s4, t140, T::fma(c4, t179 + t38, t91 + t81)),
+                                            t203 + t39,
+                                        ),
+                                        t287 + t114,
+                                    ),
                                 ),
+                                T::fma(s2, T::fma(c3, t222, (t219 + t96) * t43), t180 + t41),
                             ),
-                            (-s2) * T::fma(-k2 * p49, s2, T::fma(p1, c2, p3)),
+                        ),
+                    ),
+                    qd3
+                        * T::fma(
+                            s3,
+                            T::fma(
+                                s3,
+                                T::fma(
+                                    -k2,
+                                    p27,
+                                    T::fma(
+                                        s4,
+                                        T::fma(
+                                            -k2,
+                                            p43,
+                                            T::fma(-k2, t235, T::fma(-k2, t234, t61 + t122)),
+                                        ),
+                                        T::fma(c4, t202, t83 + t97),
+                                    ),
+                                ),
+                                t289 + t167 - p29,
+                            ),
+                            T::fma(
+                                c3,
+                                T::fma(
+                                    c4,
+                                    t287 + t114,
+                                    T::fma(
+                                        c3,
+                                        T::fma(
+                                            s4,
+                                            t242,
+                                            T::fma(
+                                                c4,
+                                                T::fma(
+                                                    c5,
+                                                    T::fma(c5, t29 + t33 + t15, t195 + t196 + t164),
+                                                    T::fma(-k2, p48, T::fma(s5, T::fma(-k2, t150, t12), t20)),
+                                                ),
+                                                T::fma(k2, p27, t91 + t81),
+                                            ),
+                                        ),
+                                        T::fma(
+                                            s3,
+                                            T::fma(
+                                                -k2,
+                                                p30,
+                                                T::fma(
+                                                    c6,
+                                                    T::fma(-k8, t148, t163),
+                                                    T::fma(
+                                                        s5,
+                                                        T::fma(k4, t191, (-k4) * t190),
+                                                        T::fma(
+                                                            c5,
+                                                            T::fma(-k4, p25, t32 + t162),
+                                                            T::fma(
+                                                                s4,
+                                                                T::fma(k4, t106, k4 * t13),
+                                                                c4
+                                                                    * T::fma(
+                                                                        -k4,
+                                                                        t46,
+                                                                        T::fma(c5, T::fma(k4, t86, (-k4) * t11), t178 + t139),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                    ),
+                                                ),
+                                            ),
+                                            T::fma(s4, t280, p31),
+                                        ),
+                                    ),
+                                ),
+                                s2 * T::fma(s3, T::fma(-k2, p20, t219 + t96), c3 * t273),
+                            ),
                         ),
                 ),
             ),
@@ -595,9 +606,13 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m12 = T::fma(
-        c2,
-        T::fma(qd6, t204 + t256, T::fma(t288, t241, qd4 * (t208 - t250))),
-        qd2 * T::fma(-s2, T::fma(c4, t246, p45 + t207), (-p46) * c2),
+        qd5 * c2 * s4,
+        t229,
+        T::fma(
+            qd4 * c2,
+            t221 + t256,
+            T::fma(qd2, T::fma(s2, t259 + t224 - p45, (-p46) * c2), qd6 * c2 * t270),
+        ),
     );
     // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m13 = T::fma(
@@ -606,151 +621,105 @@ pub fn mass_matrix_dot<T: crate::Real>(
             s3,
             T::fma(
                 c4,
-                T::fma(-s6, t190, t146),
-                s4 * T::fma(c5, T::fma(-s6, t144, t194), -t42 - t102),
+                t191 + t26 - t190 + t132,
+                s4 * T::fma(c5, T::fma(c5, t66, -t234 - t235 + t189), -t44 - t45),
             ),
             c3
                 * T::fma(
-                    c5,
-                    T::fma(c6, t77 + t126 + t44, (-s6) * t195),
-                    T::fma(
-                        c4,
-                        T::fma(
-                            c4,
-                            T::fma(-s6, t214, t157),
-                            T::fma(s4, t152 + t188 + t232, t34 - t16),
-                        ),
-                        t99,
-                    ),
+                    t113,
+                    t5,
+                    T::fma(c4, T::fma(c4, t134, T::fma(s4, t188, t86 - t11)), t22 + t131),
                 ),
         ),
         T::fma(
             qd5,
             T::fma(
                 s3,
-                T::fma(
-                    c4,
-                    t123 + t222 + t55,
-                    s4 * T::fma(c5, p25 + t162 + t154 + t83, (-s5) * t259),
-                ),
+                T::fma(s4, t204, t145),
                 c3
                     * T::fma(
-                        c5,
-                        t113,
-                        T::fma(
-                            -s5,
-                            t198,
-                            c4
-                                * T::fma(
-                                    c4,
-                                    T::fma(c5, t49, T::fma(c6, T::fma(-s5, t171, t64), t274)),
-                                    s4 * t306,
-                                ),
-                        ),
+                        s4,
+                        t95 - t74,
+                        T::fma(c4, T::fma(c4, t140, s4 * t181), t125 + t67),
                     ),
             ),
             T::fma(
-                qd4,
+                qd3,
                 T::fma(
                     c3,
-                    T::fma(
-                        t34 - t16,
-                        t0,
-                        T::fma(
-                            c4,
-                            T::fma(-s4, t224, T::fma(c4, t228, -t161)),
-                            (-s4) * t236,
+                    T::fma(c4, t244, T::fma(s4, t233, -p44)),
+                    s3
+                        * T::fma(
+                            s4,
+                            t102,
+                            T::fma(c4, t106 + t13 + t183 + t143, t69 + t126 - p50),
                         ),
-                    ),
-                    s3 * T::fma(-s4, t277, c4 * t299),
                 ),
-                qd3
+                qd4
                     * T::fma(
-                        c3,
-                        T::fma(c4, t277, T::fma(s4, t299, -p44)),
-                        (-s3) * T::fma(s5, t113, T::fma(c5, t198, T::fma(c4, t236, p50))),
+                        s3,
+                        T::fma(s4, t243, c4 * t233),
+                        c3
+                            * T::fma(
+                                s4,
+                                t106 + t13 + t183,
+                                c4
+                                    * T::fma(
+                                        c4,
+                                        T::fma(c5, t35 + t173, p34 + t156),
+                                        -t46 + t139 + t100,
+                                    ),
+                            ),
                     ),
             ),
         ),
     );
     // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m14 = T::fma(
-        qd6,
+        t258 + t225,
+        t75,
         T::fma(
-            -t102 - t61,
-            t31,
+            qd3,
             T::fma(
-                s4,
-                T::fma(c6, T::fma(t139, t76, -t79 - t9 + t25 - p23), (-s6) * t181),
-                T::fma(
-                    c5,
-                    T::fma(
-                        s3,
-                        t230,
-                        T::fma(
-                            c4,
-                            T::fma(
-                                c3,
-                                T::fma(-s6, t145, t194),
-                                T::fma(-s6, t91, c6 * t177),
-                            ),
-                            t98 * t105,
-                        ),
-                    ),
-                    s3 * t229,
-                ),
-            ),
-        ),
-        T::fma(
-            qd5,
-            T::fma(
-                T::fma(t32, t76, p32 + t40 + t124 + t26),
-                t0,
-                T::fma(
-                    c3 * (t187 - p33),
-                    t10,
-                    T::fma(
-                        c5,
-                        T::fma(T::fma(c6, t135 + t103, t162 + t83), t31, s3 * t303),
-                        (-s5) * T::fma(t114, t105, T::fma(s3, t226, c4 * t269)),
-                    ),
-                ),
+                c3,
+                T::fma(s4, t118, T::fma(c4, t102, t156 - p35 + t182)),
+                s3 * T::fma(c4, t205, t245),
             ),
             T::fma(
-                qd3,
+                qd6,
                 T::fma(
-                    c5,
-                    T::fma(
-                        c4,
-                        T::fma(c3, t41, (-s3) * t260),
-                        T::fma(-t114, t125, c3 * t226),
-                    ),
+                    s3,
+                    t48 + t185 + t171 + t101 + t138,
                     T::fma(
                         c3,
-                        t141 - p35,
                         T::fma(
-                            c4,
-                            T::fma(-s3, t92, s5 * T::fma(-s3, t39, t8)),
-                            s4
+                            s4,
+                            t201,
+                            c4
                                 * T::fma(
-                                    -s3,
-                                    t275,
-                                    T::fma(c6, T::fma(-s3, t180, -t243), t132),
+                                    c5,
+                                    T::fma(c5, t44 + t56, -t234 - t235 + t189),
+                                    -t45 - t78,
                                 ),
                         ),
+                        t269 + t291 + t283,
                     ),
                 ),
                 T::fma(
-                    qd2,
-                    T::fma(s4, t252, c4 * T::fma(c5, t205, c2 * t43)),
+                    qd5,
+                    T::fma(
+                        s3,
+                        T::fma(c4, t104, t179 + t38),
+                        T::fma(c3, T::fma(s4, t146, c4 * t204), t230 + t293),
+                    ),
                     qd4
                         * T::fma(
-                            -s4,
-                            T::fma(c3, t92, s5 * (p32 + t40 + t124 + t26)),
+                            s3,
+                            t103 + t133,
                             T::fma(
-                                c4,
-                                T::fma(c3, t275, T::fma(c6, t181, t118)),
-                                c5 * T::fma(t114, t31, (-s4) * t269),
+                                c3,
+                                T::fma(c4, t243, s4 * t205),
+                                T::fma(s2, T::fma(s4, t220, t254), t292 + t282),
                             ),
                         ),
                 ),
@@ -759,55 +728,34 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m15 = T::fma(
-        qd6,
+        s4 * t228,
+        t75,
         T::fma(
-            s3,
-            T::fma(c6, t143 - t78, (-s6) * t191),
+            qd6,
             T::fma(
-                T::fma(c6, t140 - t103, (-s6) * t215),
-                t31,
-                s4 * T::fma(c3, t229, s5 * T::fma(c6, t182, -t118)),
+                s3,
+                t26 + t132 + t147,
+                T::fma(c3, T::fma(c4, T::fma(c5, t136, t24), s4 * t246), t261 + t284),
             ),
-        ),
-        T::fma(
-            qd2 * s4,
-            T::fma(c2, t201, c2 * t104),
             T::fma(
-                qd5,
+                qd4,
                 T::fma(
-                    s3,
-                    t123 + t222 - t51,
+                    t104,
+                    t43,
                     T::fma(
-                        T::fma(c6, -t57 - t179, t270 + t52),
-                        t31,
-                        s4 * T::fma(-s5, t130, c5 * t196),
+                        c3,
+                        T::fma(c4, T::fma(s5, t198, p36 + t108 + t156), s4 * t144),
+                        t230 + t293,
                     ),
                 ),
                 T::fma(
-                    qd4,
-                    T::fma(
-                        -t225,
-                        t105,
-                        c4 * T::fma(c3, t147, T::fma(c5, t130, s5 * t196)),
-                    ),
-                    qd3
+                    qd3,
+                    T::fma(c3, T::fma(s4, t104, t128 + t70), s3 * t206),
+                    qd5
                         * T::fma(
                             c3,
-                            T::fma(c6, t191, t270 + t52),
-                            T::fma(
-                                -t225,
-                                t74,
-                                s4
-                                    * T::fma(
-                                        -s3,
-                                        t147,
-                                        T::fma(
-                                            c5,
-                                            T::fma(-p25, s3, t8),
-                                            s5 * T::fma(c6, t131, s6 * (t243 - t242)),
-                                        ),
-                                    ),
-                            ),
+                            T::fma(s4, t232, c4 * (t128 + t70)),
+                            T::fma(s3, t71 + t129 + t103, T::fma(t220, t3, t292)),
                         ),
                 ),
             ),
@@ -815,46 +763,41 @@ pub fn mass_matrix_dot<T: crate::Real>(
     );
     // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m16 = T::fma(
-        qd5,
-        T::fma(t293, t31, T::fma(s3, T::fma(c5, t98, t300), (-t197) * t58)),
+        t271,
+        t75,
         T::fma(
-            qd2,
-            T::fma(t10, t252, c4 * t205),
+            qd5,
             T::fma(
-                qd6,
-                T::fma(
-                    -t42 - t102,
-                    t33,
-                    T::fma(
-                        s4,
-                        T::fma(c3, t98, c5 * T::fma(-s6, t184, t119)),
-                        c4 * T::fma(-s6, t93, c6 * t192),
-                    ),
-                ),
+                c3,
+                T::fma(t240, t88, c4 * (t22 - t193)),
+                T::fma(s3, t236 + t25 + t147, t261 + t284),
+            ),
+            T::fma(
+                qd3,
+                T::fma(c3, T::fma(c4, t94, T::fma(t118, t5, t22 - t193)), s3 * t248),
                 T::fma(
                     qd4,
                     T::fma(
-                        c4,
-                        T::fma(c3, t110, c5 * t197),
-                        (-s4) * T::fma(-p37, t76, T::fma(c6, t93, s6 * t192)),
-                    ),
-                    qd3
-                        * T::fma(
+                        s3,
+                        t101 + t138,
+                        T::fma(
                             c3,
-                            t293,
+                            T::fma(c4, T::fma(c5, -t234 - t235, t45 + t44), s4 * t247),
+                            t269 + t291 + t283,
+                        ),
+                    ),
+                    qd6
+                        * T::fma(
+                            t290,
+                            t5,
                             T::fma(
-                                s4,
-                                T::fma(-s3, t110, c5 * T::fma(c6, -t243 + t242, t132)),
-                                c4
-                                    * T::fma(
-                                        p37,
-                                        t33,
-                                        T::fma(
-                                            c6,
-                                            T::fma(-s3, t90, t30),
-                                            s6 * T::fma(-s3, t67, -t243),
-                                        ),
-                                    ),
+                                s3,
+                                T::fma(t99, t5, T::fma(s5, t62, t133)),
+                                T::fma(
+                                    c3,
+                                    T::fma(c4, T::fma(c5, t49, -t234 - t235), s4 * t200),
+                                    T::fma(s2, T::fma(t212, t5, t254), t282),
+                                ),
                             ),
                         ),
                 ),
@@ -865,86 +808,66 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m22 = k0;
     // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m23 = T::fma(
-        qd4 * t14,
-        T::fma(c4, t248, -t207),
+        qd4,
+        T::fma(t275, t6, t275 * t7),
         T::fma(
-            qd6,
-            T::fma(c2, t267 + t255, t268),
+            qd5,
+            t231,
             T::fma(
-                qd5,
-                T::fma(c2, T::fma(s3, t211, t288 * t31), s2 * T::fma(t288, t74, t210)),
+                qd3,
                 T::fma(
-                    qd3,
-                    T::fma(c2, T::fma(c3, t218, -t263), s2 * T::fma(-s3, t217, t264)),
-                    qd2
-                        * T::fma(
-                            -s2,
-                            T::fma(s3, t218, t264),
-                            c2 * T::fma(c3, t217, t263),
-                        ),
+                    c2,
+                    T::fma(s3, t274, c3 * t227),
+                    s2 * T::fma(s3, t227, c3 * t272),
+                ),
+                T::fma(
+                    qd2,
+                    T::fma(
+                        s2,
+                        T::fma(c3, t274, s3 * t226),
+                        c2 * T::fma(c3, t226, s3 * t272),
+                    ),
+                    qd6 * t277,
                 ),
             ),
         ),
     );
     // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m24 = T::fma(
-        qd6,
-        T::fma(c4, t212, T::fma(s3, t252, c3 * t253) * t10),
+        qd5,
+        T::fma(t214 + t210, t77, (t216 - t210) * t109),
         T::fma(
-            T::fma(c5, t68, (-s5) * t212),
-            t241,
+            qd6,
+            t276,
             T::fma(
                 qd4,
-                T::fma(
-                    -s4,
-                    T::fma(t248, t13, t246 * t2),
-                    c4 * T::fma(s5, t68, c5 * t212),
-                ),
+                T::fma(T::fma(c4, t265, t258), t8, T::fma(c4, t263, t256) * t4),
                 T::fma(
                     qd3,
-                    T::fma(
-                        c4,
-                        T::fma(t248, t11, (-t246) * t12),
-                        s4 * T::fma(t14, t301, c5 * T::fma(t202, t11, (-t200) * t12)),
-                    ),
-                    qd2
-                        * T::fma(
-                            c4,
-                            T::fma(-s3, t253, c3 * t252),
-                            s4
-                                * T::fma(
-                                    -t12 - t11,
-                                    t301,
-                                    c5 * T::fma(-t202, t12, t200 * t11),
-                                ),
-                        ),
+                    T::fma(t266, t6, t266 * t7),
+                    qd2 * T::fma(t264, t6, t264 * t7),
                 ),
             ),
         ),
     );
     // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m25 = T::fma(
-        qd6,
-        T::fma(t280 + t35, t253, c2 * T::fma(c4, t255, t248 * t286)),
+        qd4,
+        T::fma(t228, t77, t229 * t109),
         T::fma(
-            qd4 * s4,
-            T::fma(-t220, t13, (-t219) * t2),
+            qd5,
+            T::fma(c2, T::fma(c3, t229, t223 * t43), s2 * T::fma(t220, t76, s3 * t229)),
             T::fma(
-                qd5,
+                qd3,
+                t231,
                 T::fma(
-                    c2,
-                    T::fma(c3, t288, t211 * t74),
-                    s2 * T::fma(s3, t288, t206 * t31),
-                ),
-                T::fma(
-                    qd3,
-                    T::fma(c2, T::fma(t220, t31, -t209), s2 * T::fma(-t219, t74, t210)),
-                    qd2
-                        * T::fma(
-                            -s2,
-                            T::fma(t220, t74, t210),
-                            c2 * T::fma(t219, t31, t209),
-                        ),
+                    qd2,
+                    T::fma(
+                        s2,
+                        T::fma(c3, t223, t228 * t43),
+                        c2 * T::fma(s3, t220, t228 * t76),
+                    ),
+                    qd6 * t262,
                 ),
             ),
         ),
@@ -952,25 +875,26 @@ pub fn mass_matrix_dot<T: crate::Real>(
     // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m26 = T::fma(
         qd5,
+        t262,
         T::fma(
-            c2 * T::fma(-c4, t33, t286),
-            t248,
-            s2 * T::fma(t248, t280, (-t246) * t35),
-        ),
-        T::fma(
-            qd6,
+            qd4,
+            t276,
             T::fma(
-                c2,
-                T::fma(t202, t76, s3 * T::fma(t202, t0, t250)),
-                s2 * T::fma(t202, t33, c3 * T::fma(t200, t0, t249)),
-            ),
-            T::fma(
-                qd4,
-                T::fma(T::fma(c4, t202, -t256), t13, T::fma(-t246, t10, t204) * t2),
+                qd3,
+                t277,
                 T::fma(
-                    qd3,
-                    T::fma(c2, t267 - t254, s2 * T::fma(-s3, t265, t257)),
-                    qd2 * T::fma(c2, T::fma(c3, t265, t254), -t268),
+                    qd2,
+                    T::fma(
+                        s2,
+                        T::fma(t253, t18, s3 * t267),
+                        c2 * T::fma(s5, t257, c3 * t267),
+                    ),
+                    qd6
+                        * T::fma(
+                            c2,
+                            T::fma(t215, t18, s3 * T::fma(t215, t0, t258)),
+                            s2 * T::fma(t215, t192, c3 * T::fma(t212, t0, t256)),
+                        ),
                 ),
             ),
         ),
@@ -979,46 +903,31 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let m33 = T::fma(
         qd6,
         T::fma(
-            c5,
-            t230,
-            T::fma(
-                c4,
-                T::fma(
-                    c5,
-                    T::fma(
-                        c4,
-                        t231,
-                        T::fma(s4, T::fma(c6, t151, (-s6) * t173), t69 + t70),
-                    ),
-                    T::fma(c4, t229, T::fma(k2, t32, t81) * t58),
-                ),
-                T::fma(s5, T::fma(k2, t272, k2 * t273), s4 * (t45 + t37)),
-            ),
+            c4,
+            T::fma(s4, T::fma(c5, t135, s5 * (t19 + t29)), T::fma(c4, t188, c5 * t120)),
+            t93 + t239 + t185,
         ),
         T::fma(
-            qd5,
+            qd4,
             T::fma(
                 c4,
-                T::fma(c5, T::fma(-k2, p7, T::fma(s4, t115, c4 * t305)), (-s5) * t235),
-                T::fma(
-                    c5,
-                    T::fma(-k2 * p21, c6, t282 - t239 + t302 + t96),
-                    (-s5) * (t6 + t162 + t154 + t83),
-                ),
-            ),
-            qd4
-                * T::fma(
-                    c4,
-                    T::fma(
-                        -s4,
+                t82 + t112 + t143,
+                s4
+                    * T::fma(
+                        s4,
                         t142,
                         T::fma(
                             c4,
-                            t116,
-                            T::fma(c5, T::fma(c4, t185, (-s4) * t227), t69 + t70),
+                            T::fma(-k2, p34, T::fma(c5, T::fma(s5, t42, t168), t160)),
+                            t53 + t98,
                         ),
                     ),
-                    (-s4) * T::fma(c4, t142, T::fma(s4, t116, T::fma(c5, t235, t169))),
+            ),
+            qd5
+                * T::fma(
+                    c4,
+                    T::fma(s4, t61 + t122, T::fma(c4, t181, t83 + t97)),
+                    t203 + t39,
                 ),
         ),
     );
@@ -1027,88 +936,50 @@ pub fn mass_matrix_dot<T: crate::Real>(
         qd6,
         T::fma(
             c4,
-            T::fma(c6, t78 + t148 - p21, (-s6) * t193),
-            s4 * T::fma(c5, T::fma(c6, p22 + t64 + t176, (-s6) * t149), t102 + t42),
+            t201,
+            s4 * T::fma(c5, T::fma(c5, t64, T::fma(s5, t186, t235 + t234)), t45 + t44),
         ),
         T::fma(
             qd5,
-            T::fma(c4, t225, s4 * T::fma(c5, t156 + t89 - t162 - p25, (-s5) * t261)),
+            T::fma(
+                c4,
+                t146,
+                s4 * T::fma(c5, t173 - p25, s5 * T::fma(c5, t31, t191 + t176 - t190)),
+            ),
             qd4
                 * T::fma(
-                    -s4,
-                    T::fma(c6, t193, -t270 - t271 - p43 + t95),
-                    c4 * T::fma(c5, t261, t75 - t32 - t298 - p48),
+                    c4,
+                    T::fma(c5, t190 + t37 + t177 - t191, t17 - t16 - t209 - p48),
+                    t245,
                 ),
         ),
     );
     // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m35 = T::fma(
         qd6,
-        T::fma(
-            s5 * c6,
-            T::fma(p15, s4, t60),
-            T::fma(
-                c6,
-                T::fma(c4, t175, T::fma(t134, t10, p6 * c5)),
-                (-s6) * T::fma(c4, t295, T::fma(s4, t221, (-p5) * c5)),
-            ),
-        ),
-        T::fma(
-            qd5,
-            T::fma(
-                -s5,
-                T::fma(p33, s4, T::fma(p25, c4, t34)),
-                T::fma(
-                    c5,
-                    T::fma(s6, t60, T::fma(s4, t54, -p7)),
-                    c6 * T::fma(-p21, t0, T::fma(s4, t57 - t176, p5 * s5)),
-                ),
-            ),
-            qd4
-                * T::fma(
-                    c5,
-                    T::fma(-p25, s4, p33 * c4),
-                    T::fma(
-                        s5,
-                        T::fma(-s4, t278, c4 * t54),
-                        T::fma(c6, T::fma(-s4, t295, c4 * t221), (-p36) * s4),
-                    ),
-                ),
-        ),
+        T::fma(c4, t246, T::fma(s4, t22 + t131, t115)),
+        T::fma(qd5, T::fma(c4, t232, T::fma(s4, t125 + t67, t95 - t74)), qd4 * t206),
     );
     // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m36 = T::fma(
         qd5,
-        T::fma(t273 + t272, t1, T::fma(s4, T::fma(s5, t100, t292), c5 * (t59 + t24))),
+        T::fma(c4, t241, T::fma(s4, t193 + t24, t115)),
         T::fma(
-            qd6,
-            T::fma(
-                s5,
-                t41,
-                T::fma(c4, T::fma(-s6, t29, c6 * t28), s4 * T::fma(c6, t66, -t95)),
-            ),
-            qd4
-                * T::fma(
-                    -s4,
-                    T::fma(c6, t29, s6 * t28),
-                    c4 * T::fma(c6, t94, T::fma(s6, t66, t300)),
-                ),
+            qd4,
+            t248,
+            qd6 * T::fma(c4, t200, T::fma(s4, T::fma(c5, t62, t235 + t234), t95)),
         ),
     );
     // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = T::fma(qd6, t150 + t187 + t232, qd5 * t306);
+    let m44 = T::fma(qd6, t169 + t63 + t187, qd5 * t181);
     // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = T::fma(
-        qd6,
-        T::fma(c6, t78 + t148, (-s6) * (t57 + t179)),
-        qd5 * (t216 - t123 - t55),
-    );
+    let m45 = T::fma(qd6, t25 + t137, qd5 * t146);
     // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = T::fma(qd6 * s5, t110, qd5 * T::fma(c5, t100, -t300));
+    let m46 = T::fma(qd6 * s5, t49, qd5 * (-t236 + t26));
     // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * t229;
+    let m55 = qd6 * t186;
     // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t98;
+    let m56 = qd6 * t21;
     // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
     let m66 = k0;
     MassMatrixUpper {
