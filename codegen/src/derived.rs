@@ -9,17 +9,25 @@ use dynamics_spec::{Definition, Group, InputId, InputKind, Spec};
 
 /// Every derived function the spec allows (C and Ṁ need M; the rest also need G).
 pub(crate) fn all(spec: &Spec) -> Result<Vec<GeneratedFunction>, String> {
-    let regressor = generate_regressor(spec).transpose()?;
-    Ok([
-        generate_coriolis(spec),
-        generate_mass_matrix_dot(spec),
-        generate_torques(spec, Torques::Inverse),
-        generate_torques(spec, Torques::Bias),
-        regressor,
-    ]
-    .into_iter()
-    .flatten()
-    .collect())
+    // The functions are independent: generate them on all cores, collect them in order.
+    let (coriolis, mdot, inverse, bias, regressor) = std::thread::scope(|s| {
+        let c = s.spawn(|| generate_coriolis(spec));
+        let d = s.spawn(|| generate_mass_matrix_dot(spec));
+        let i = s.spawn(|| generate_torques(spec, Torques::Inverse));
+        let b = s.spawn(|| generate_torques(spec, Torques::Bias));
+        let r = generate_regressor(spec);
+        // A generator thread only panics on a bug in codegen; surface it as an error.
+        let join = |h: std::thread::ScopedJoinHandle<'_, Option<GeneratedFunction>>| {
+            h.join()
+                .map_err(|_| "a code generation thread panicked".to_string())
+        };
+        Ok::<_, String>((join(c)?, join(d)?, join(i)?, join(b)?, r))
+    })?;
+    let regressor = regressor.transpose()?;
+    Ok([coriolis, mdot, inverse, bias, regressor]
+        .into_iter()
+        .flatten()
+        .collect())
 }
 
 /// The first parameter input (p_k or pg_k) that `id` depends on, if any.
