@@ -115,6 +115,31 @@ fn eval_prints_the_library_values() {
     assert_eq!(v2["M"], v["M"]);
 }
 
+/// The example of the README runs and gives a full answer.
+#[test]
+fn the_readme_example_runs() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/state.json"))
+        .expect("example");
+    let (code, out, err) = run(&text);
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: Value = serde_json::from_str(&out).expect("output is JSON");
+    for key in [
+        "p", "pg", "M", "C", "c", "G", "tau", "qdd", "Y", "omega", "epsilon", "a_com", "a_tool",
+    ] {
+        assert!(v.get(key).is_some(), "output lacks {key}");
+    }
+    // With zero torque the arm falls: forward dynamics gives a non-zero, finite q̈.
+    let qdd: Vec<f64> = v["qdd"]
+        .as_array()
+        .expect("qdd")
+        .iter()
+        .filter_map(Value::as_f64)
+        .collect();
+    assert!(
+        qdd.len() == 6 && qdd.iter().all(|x| x.is_finite()) && qdd.iter().any(|x| x.abs() > 1e-3)
+    );
+}
+
 #[test]
 fn bad_input_names_the_place_and_exits_2() {
     let (code, _, err) = run("{\"q\": [1, 2,\n 3,, 4]}");
