@@ -24,8 +24,12 @@ fn main() -> ExitCode {
     }
     match run(&text) {
         Ok(out) => {
-            println!("{out}");
-            ExitCode::SUCCESS
+            // A closed pipe (`| head`) is not worth a panic.
+            use std::io::Write as _;
+            match writeln!(std::io::stdout(), "{out}") {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(_) => ExitCode::FAILURE,
+            }
         }
         Err(msg) => {
             eprintln!("error: {msg}");
