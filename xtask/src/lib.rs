@@ -83,7 +83,9 @@ pub fn generate(check: bool) -> Result<(), String> {
 pub fn stats() -> Result<(), String> {
     let spec = load_spec()?;
     let (_, stats) = codegen::generate(&spec)?;
-    print!("{}", codegen::stats_table(&stats));
+    // A closed pipe (`| head`) ends the output quietly.
+    use std::io::Write as _;
+    let _ = write!(std::io::stdout(), "{}", codegen::stats_table(&stats));
     Ok(())
 }
 
