@@ -9,13 +9,17 @@ use dynamics_spec::{Definition, Group, InputId, InputKind, Spec};
 
 /// Every derived function the spec allows (C and Ṁ need M; the rest also need G).
 pub(crate) fn all(spec: &Spec) -> Result<Vec<GeneratedFunction>, String> {
+    // M and its derivatives are computed once; each function works on its own copy.
+    let Some(md) = mass_derivatives(spec) else {
+        return Ok(Vec::new());
+    };
     // The functions are independent: generate them on all cores, collect them in order.
     let (coriolis, mdot, inverse, bias, regressor) = std::thread::scope(|s| {
-        let c = s.spawn(|| generate_coriolis(spec));
-        let d = s.spawn(|| generate_mass_matrix_dot(spec));
-        let i = s.spawn(|| generate_torques(spec, Torques::Inverse));
-        let b = s.spawn(|| generate_torques(spec, Torques::Bias));
-        let r = generate_regressor(spec);
+        let c = s.spawn(|| generate_coriolis(md.clone()));
+        let d = s.spawn(|| generate_mass_matrix_dot(md.clone()));
+        let i = s.spawn(|| generate_torques(spec, md.clone(), Torques::Inverse));
+        let b = s.spawn(|| generate_torques(spec, md.clone(), Torques::Bias));
+        let r = generate_regressor(spec, md.clone());
         // A generator thread only panics on a bug in codegen; surface it as an error.
         let join = |h: std::thread::ScopedJoinHandle<'_, Option<GeneratedFunction>>| {
             h.join()
@@ -124,8 +128,11 @@ fn gravity_nodes(spec: &Spec, md: &mut MassDerivatives) -> Option<[dag::NodeId; 
     Some(std::array::from_fn(|k| nodes[k]))
 }
 
-fn generate_torques(spec: &Spec, which: Torques) -> Option<GeneratedFunction> {
-    let mut md = mass_derivatives(spec)?;
+fn generate_torques(
+    spec: &Spec,
+    mut md: MassDerivatives,
+    which: Torques,
+) -> Option<GeneratedFunction> {
     let g = gravity_nodes(spec, &mut md)?;
     let tau = torque_nodes(&mut md, &g, which == Torques::Inverse);
     let (first, last, file) = md.source.clone();
@@ -180,8 +187,10 @@ fn generate_torques(spec: &Spec, which: Torques) -> Option<GeneratedFunction> {
 
 /// The identification regressor Y(q, q̇, q̈) with τ = Y π, π = (p1…p51, pg1…): column k is
 /// ∂τ/∂π_k, taken symbolically from the DAG of τ (τ is linear in π).
-fn generate_regressor(spec: &Spec) -> Option<Result<GeneratedFunction, String>> {
-    let mut md = mass_derivatives(spec)?;
+fn generate_regressor(
+    spec: &Spec,
+    mut md: MassDerivatives,
+) -> Option<Result<GeneratedFunction, String>> {
     let g = gravity_nodes(spec, &mut md)?;
     let tau = torque_nodes(&mut md, &g, true);
     let mut params: Vec<(String, InputId)> = Vec::new();
@@ -261,6 +270,7 @@ fn generate_regressor(spec: &Spec) -> Option<Result<GeneratedFunction, String>> 
 }
 
 /// The partial derivatives ∂M_ab/∂q_i of the spec's M, and M itself, in one DAG.
+#[derive(Clone)]
 struct MassDerivatives {
     dag: dag::Dag,
     /// M itself, symmetric.
@@ -337,13 +347,13 @@ fn qd_node(dag: &mut dag::Dag, i: usize) -> dag::NodeId {
 
 /// C(q, q̇) by the Christoffel symbols of the spec's M:
 /// C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i.
-pub(crate) fn generate_coriolis(spec: &Spec) -> Option<GeneratedFunction> {
+fn generate_coriolis(md: MassDerivatives) -> Option<GeneratedFunction> {
     let MassDerivatives {
         mut dag,
         d,
         source: (first, last, file),
         ..
-    } = mass_derivatives(spec)?;
+    } = md;
     let half = dag.constant(0.5);
     let mut outputs = Vec::new();
     for k in 0..6 {
@@ -398,13 +408,13 @@ pub(crate) fn generate_coriolis(spec: &Spec) -> Option<GeneratedFunction> {
 }
 
 /// Ṁ(q, q̇) = Σ_i ∂M/∂q_i q̇_i, upper triangle.
-pub(crate) fn generate_mass_matrix_dot(spec: &Spec) -> Option<GeneratedFunction> {
+fn generate_mass_matrix_dot(md: MassDerivatives) -> Option<GeneratedFunction> {
     let MassDerivatives {
         mut dag,
         d,
         source: (first, last, file),
         ..
-    } = mass_derivatives(spec)?;
+    } = md;
     let mut outputs = Vec::new();
     for a in 0..6 {
         for b in a..6 {
