@@ -40,6 +40,18 @@ pub enum Node {
     Div(NodeId, NodeId),
 }
 
+impl Node {
+    /// The operands of the node, in order (a power's base once).
+    pub fn children(&self) -> Vec<NodeId> {
+        match self {
+            Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => Vec::new(),
+            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => vec![*a],
+            Node::Div(a, b) => vec![*a, *b],
+            Node::Add(v) | Node::Mul(_, v) => v.clone(),
+        }
+    }
+}
+
 /// The arena.
 #[derive(Clone, Default)]
 pub struct Dag {
@@ -56,6 +68,21 @@ impl Dag {
     /// The node behind an id.
     pub fn node(&self, id: NodeId) -> &Node {
         &self.nodes[id.0 as usize]
+    }
+
+    /// The nodes reachable from `roots`, ascending (children before parents).
+    pub fn reachable(&self, roots: &[NodeId]) -> Vec<NodeId> {
+        let mut seen = vec![false; self.len()];
+        let mut stack = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if !std::mem::replace(&mut seen[id.0 as usize], true) {
+                stack.extend(self.node(id).children());
+            }
+        }
+        (0..self.len())
+            .filter(|&i| seen[i])
+            .map(|i| NodeId(i as u32))
+            .collect()
     }
 
     /// Number of nodes ever created.

@@ -36,28 +36,19 @@ pub(crate) fn all(spec: &Spec) -> Result<Vec<GeneratedFunction>, String> {
 
 /// The first parameter input (p_k or pg_k) that `id` depends on, if any.
 fn parameter_in(dag: &dag::Dag, id: dag::NodeId) -> Option<InputId> {
-    let mut stack = vec![id];
-    let mut seen = std::collections::HashSet::new();
-    while let Some(n) = stack.pop() {
-        if !seen.insert(n) {
-            continue;
-        }
-        match dag.node(n) {
+    dag.reachable(&[id])
+        .into_iter()
+        .find_map(|n| match dag.node(n) {
             dag::Node::Input(i)
                 if matches!(
                     i.kind(),
                     InputKind::BaseParam(_) | InputKind::GravityParam(_)
                 ) =>
             {
-                return Some(*i);
+                Some(*i)
             }
-            dag::Node::Sin(a) | dag::Node::Cos(a) | dag::Node::Pow(a, _) => stack.push(*a),
-            dag::Node::Div(a, b) => stack.extend([*a, *b]),
-            dag::Node::Add(v) | dag::Node::Mul(_, v) => stack.extend(v.iter().copied()),
-            _ => {}
-        }
-    }
-    None
+            _ => None,
+        })
 }
 
 /// Which torque function to emit.

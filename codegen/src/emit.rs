@@ -502,15 +502,13 @@ fn count_uses(dag: &Dag, roots: &[NodeId]) -> Vec<u32> {
         if std::mem::replace(&mut seen[id.0 as usize], true) {
             continue;
         }
-        let children: Vec<(NodeId, u32)> = match dag.node(id) {
-            Node::Sin(a) | Node::Cos(a) => vec![(*a, 1)],
-            // A power repeats its base: the base must be computed once, into a temporary.
-            Node::Pow(b, _) => vec![(*b, 2)],
-            Node::Div(a, b) => vec![(*a, 1), (*b, 1)],
-            Node::Add(v) | Node::Mul(_, v) => v.iter().map(|&c| (c, 1)).collect(),
-            _ => Vec::new(),
+        // A power repeats its base: the base must be computed once, into a temporary.
+        let k = if matches!(dag.node(id), Node::Pow(..)) {
+            2
+        } else {
+            1
         };
-        for (c, k) in children {
+        for c in dag.node(id).children() {
             uses[c.0 as usize] += k;
             stack.push(c);
         }

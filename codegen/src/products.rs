@@ -18,7 +18,7 @@ const MAX_ROUNDS: usize = 400;
 pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     let mut roots = roots.to_vec();
     for _ in 0..MAX_ROUNDS {
-        let reachable = reachable(dag, &roots);
+        let reachable = dag.reachable(&roots);
         // Count pairs of distinct factors over the reachable products.
         let mut count: HashMap<(NodeId, NodeId), usize> = HashMap::new();
         for &id in &reachable {
@@ -101,25 +101,4 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
         roots = roots.iter().map(|r| *map.get(r).unwrap_or(r)).collect();
     }
     roots
-}
-
-/// Reachable node ids, ascending (children before parents).
-fn reachable(dag: &Dag, roots: &[NodeId]) -> Vec<NodeId> {
-    let mut seen = vec![false; dag.len()];
-    let mut stack = roots.to_vec();
-    while let Some(id) = stack.pop() {
-        if std::mem::replace(&mut seen[id.0 as usize], true) {
-            continue;
-        }
-        match dag.node(id) {
-            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => stack.push(*a),
-            Node::Div(a, b) => stack.extend([*a, *b]),
-            Node::Add(v) | Node::Mul(_, v) => stack.extend(v.iter().copied()),
-            _ => {}
-        }
-    }
-    (0..dag.len())
-        .filter(|&i| seen[i])
-        .map(|i| NodeId(i as u32))
-        .collect()
 }

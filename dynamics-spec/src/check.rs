@@ -35,6 +35,21 @@ pub enum Expr {
     Cos(Box<Expr>),
 }
 
+impl Expr {
+    /// Calls `f` on this expression and every subexpression, parents first.
+    pub fn visit(&self, f: &mut impl FnMut(&Expr)) {
+        f(self);
+        match self {
+            Expr::Num(_) | Expr::Input(_) | Expr::Local(_) | Expr::Def(_) => {}
+            Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => a.visit(f),
+            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                a.visit(f);
+                b.visit(f);
+            }
+        }
+    }
+}
+
 /// Which generated function a definition belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Group {
@@ -327,17 +342,11 @@ impl Spec {
 }
 
 fn collect_inputs(e: &Expr, out: &mut std::collections::BTreeSet<InputId>) {
-    match e {
-        Expr::Input(id) => {
+    e.visit(&mut |x| {
+        if let Expr::Input(id) = x {
             out.insert(*id);
         }
-        Expr::Num(_) | Expr::Local(_) | Expr::Def(_) => {}
-        Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => collect_inputs(a, out),
-        Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
-            collect_inputs(a, out);
-            collect_inputs(b, out);
-        }
-    }
+    });
 }
 
 struct Checker<'a> {
@@ -715,15 +724,11 @@ fn shorthand_index(name: &str) -> Option<u8> {
 
 fn check_cycles(spec: &Spec, names: &BTreeMap<String, (usize, Span)>, diags: &mut Vec<Diagnostic>) {
     fn refs(e: &Expr, out: &mut Vec<usize>) {
-        match e {
-            Expr::Def(i) => out.push(*i),
-            Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => refs(a, out),
-            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
-                refs(a, out);
-                refs(b, out);
+        e.visit(&mut |x| {
+            if let Expr::Def(i) = x {
+                out.push(*i);
             }
-            Expr::Num(_) | Expr::Input(_) | Expr::Local(_) => {}
-        }
+        });
     }
     let n = spec.defs.len();
     let edges: Vec<Vec<usize>> = spec

@@ -229,29 +229,26 @@ fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
 
 /// Base parameters each definition uses, directly or through other base parameters.
 fn param_inputs(spec: &Spec, e: &Expr, out: &mut BTreeSet<u8>) {
-    match e {
+    let mut defs = Vec::new();
+    e.visit(&mut |x| match x {
         Expr::Input(id) => {
             if let InputKind::BaseParam(k) = id.kind() {
                 out.insert(k);
             }
         }
-        Expr::Def(i) => {
-            if let Some(k) = spec.defs[*i]
-                .name
-                .strip_prefix('p')
-                .and_then(|k| k.parse().ok())
-            {
-                out.insert(k);
-            }
-            for o in &spec.defs[*i].outputs {
-                param_inputs(spec, &o.expr, out);
-            }
+        Expr::Def(i) => defs.push(*i),
+        _ => {}
+    });
+    for i in defs {
+        if let Some(k) = spec.defs[i]
+            .name
+            .strip_prefix('p')
+            .and_then(|k| k.parse().ok())
+        {
+            out.insert(k);
         }
-        Expr::Num(_) | Expr::Local(_) => {}
-        Expr::Neg(a) | Expr::Pow(a, _) | Expr::Sin(a) | Expr::Cos(a) => param_inputs(spec, a, out),
-        Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
-            param_inputs(spec, a, out);
-            param_inputs(spec, b, out);
+        for o in &spec.defs[i].outputs {
+            param_inputs(spec, &o.expr, out);
         }
     }
 }
