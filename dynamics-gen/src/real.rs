@@ -64,12 +64,6 @@ impl F64x4 {
         self.0.to_array()
     }
 
-    /// Lane `i` of each of six values.
-    #[inline(always)]
-    fn lane6(v: &[[f64; 4]; 6], i: usize) -> [f64; 6] {
-        [v[0][i], v[1][i], v[2][i], v[3][i], v[4][i], v[5][i]]
-    }
-
     /// Six lane-vectors from four states of six values each.
     #[must_use]
     pub fn from_states(states: &[[f64; 6]; 4]) -> [Self; 6] {
@@ -126,25 +120,8 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sin_cos6(q: &[Self; 6]) -> ([Self; 6], [Self; 6]) {
-        let mut s = [F64x4::default(); 6];
-        let mut c = [F64x4::default(); 6];
-        for j in 0..6 {
-            let (sj, cj) = crate::trig::fast_x4(q[j].0);
-            (s[j], c[j]) = (F64x4(sj), F64x4(cj));
-        }
-        // Rare: a lane beyond the fast range, NaN or infinite: redo all with libm's path.
-        let arrays: [[f64; 4]; 6] = std::array::from_fn(|j| q[j].0.to_array());
-        if !arrays.iter().flatten().all(|x| x.abs() <= 1e5) {
-            let lanes: [([f64; 6], [f64; 6]); 4] =
-                std::array::from_fn(|i| crate::sin_cos6(&Self::lane6(&arrays, i)));
-            s = std::array::from_fn(|j| {
-                F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])))
-            });
-            c = std::array::from_fn(|j| {
-                F64x4(wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])))
-            });
-        }
-        (s, c)
+        let (s, c) = crate::trig::sin_cos6_x4(&q.map(|x| x.0));
+        (s.map(F64x4), c.map(F64x4))
     }
     #[inline(always)]
     fn sin(x: Self) -> Self {

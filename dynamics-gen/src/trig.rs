@@ -67,6 +67,31 @@ macro_rules! fast_lanes {
 }
 fast_lanes!(fast_x4, wide::f64x4);
 
+/// Whether the fast path is accurate for `x` (false for NaN and ±∞).
+fn fast_ok(x: f64) -> bool {
+    x.abs() <= FAST_LIMIT
+}
+
+/// sin and cos of six joint angles on four lanes (four robot states).
+#[inline]
+pub(crate) fn sin_cos6_x4(q: &[wide::f64x4; 6]) -> ([wide::f64x4; 6], [wide::f64x4; 6]) {
+    let mut s = [wide::f64x4::ZERO; 6];
+    let mut c = [wide::f64x4::ZERO; 6];
+    for j in 0..6 {
+        (s[j], c[j]) = fast_x4(q[j]);
+    }
+    // Rare: a lane beyond the fast range, NaN or infinite: redo its state on the scalar
+    // path, which takes libm for exactly those angles.
+    let arrays: [[f64; 4]; 6] = std::array::from_fn(|j| q[j].to_array());
+    if !arrays.iter().flatten().all(|&x| fast_ok(x)) {
+        let lanes: [([f64; 6], [f64; 6]); 4] =
+            std::array::from_fn(|i| sin_cos6(&std::array::from_fn(|j| arrays[j][i])));
+        s = std::array::from_fn(|j| wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])));
+        c = std::array::from_fn(|j| wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])));
+    }
+    (s, c)
+}
+
 /// sin and cos of the six joint angles.
 #[inline]
 pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
@@ -78,7 +103,6 @@ pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
     let mut s = [sa[0], sa[1], sa[2], sa[3], sb[0], sb[1]];
     let mut c = [ca[0], ca[1], ca[2], ca[3], cb[0], cb[1]];
     // Rare: huge angles, NaN or infinity. One predictable test for all six.
-    let fast_ok = |x: f64| x.abs() <= FAST_LIMIT; // false for NaN
     if !q.iter().all(|&x| fast_ok(x)) {
         for i in 0..6 {
             if !fast_ok(q[i]) {
@@ -141,6 +165,21 @@ mod tests {
             }
         }
         assert!(worst <= 4.0, "worst error {worst} ε");
+    }
+
+    #[test]
+    fn four_states_with_huge_and_non_finite_angles_take_libm() {
+        let q: [wide::f64x4; 6] = std::array::from_fn(|j| {
+            wide::f64x4::new([0.3 * j as f64, 1e300, f64::NAN, 2e5 + j as f64])
+        });
+        let (s, c) = sin_cos6_x4(&q);
+        for j in 0..6 {
+            let (s, c) = (s[j].to_array(), c[j].to_array());
+            assert!((s[0] - (0.3 * j as f64).sin()).abs() < 1e-15);
+            assert_eq!((s[1], c[1]), 1e300f64.sin_cos());
+            assert!(s[2].is_nan() && c[2].is_nan());
+            assert_eq!((s[3], c[3]), (2e5 + j as f64).sin_cos());
+        }
     }
 
     #[test]
