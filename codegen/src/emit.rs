@@ -307,40 +307,7 @@ impl Emitter<'_> {
             }
             Node::Add(terms) => {
                 self.ops.add += terms.len() as u64 - 1;
-                let mut out = TokenStream::new();
-                for (k, &t) in terms.iter().enumerate() {
-                    // A negative term is written as a subtraction of its magnitude.
-                    let neg = match self.dag.node(t) {
-                        Node::Mul(c, fs)
-                            if self.temp_name[t.0 as usize].is_none()
-                                && f64::from_bits(*c) < 0.0 =>
-                        {
-                            Some((f64::from_bits(*c).abs(), fs.clone()))
-                        }
-                        Node::Const(b) if f64::from_bits(*b) < 0.0 => {
-                            Some((f64::from_bits(*b).abs(), Vec::new()))
-                        }
-                        _ => None,
-                    };
-                    match neg {
-                        Some((mag, fs)) => {
-                            let body = if fs.is_empty() {
-                                self.lit(mag)
-                            } else {
-                                self.product(mag, &fs)
-                            };
-                            out.extend(quote!(- #body));
-                        }
-                        None => {
-                            let body = self.operand(t, Ctx::Top);
-                            if k == 0 {
-                                out.extend(body)
-                            } else {
-                                out.extend(quote!(+ #body))
-                            }
-                        }
-                    }
-                }
+                let out = self.plain_sum(&terms).unwrap_or_else(|| self.lit(0.0));
                 if ctx == Ctx::Factor {
                     quote!((#out))
                 } else {
@@ -348,6 +315,39 @@ impl Emitter<'_> {
                 }
             }
         }
+    }
+
+    /// The magnitude of a negative inlined term (a product with a negative coefficient, or
+    /// a negative constant), so that it can be written as a subtraction.
+    fn negated(&mut self, t: NodeId) -> Option<TokenStream> {
+        match self.dag.node(t).clone() {
+            Node::Mul(c, fs)
+                if self.temp_name[t.0 as usize].is_none() && f64::from_bits(c) < 0.0 =>
+            {
+                Some(self.product(f64::from_bits(c).abs(), &fs))
+            }
+            Node::Const(b) if f64::from_bits(b) < 0.0 => Some(self.lit(f64::from_bits(b).abs())),
+            _ => None,
+        }
+    }
+
+    /// `a + b − c …` with negative terms written as subtractions; `None` for no terms.
+    /// Operations are counted by the caller.
+    fn plain_sum(&mut self, terms: &[NodeId]) -> Option<TokenStream> {
+        let mut acc: Option<TokenStream> = None;
+        for &t in terms {
+            let neg = self.negated(t);
+            acc = Some(match (acc, neg) {
+                (None, Some(body)) => quote!(-#body),
+                (None, None) => self.operand(t, Ctx::Top),
+                (Some(a), Some(body)) => quote!(#a - #body),
+                (Some(a), None) => {
+                    let body = self.operand(t, Ctx::Top);
+                    quote!(#a + #body)
+                }
+            });
+        }
+        acc
     }
 
     /// An inlined product term of a sum that a fused multiply-add can absorb:
@@ -382,29 +382,7 @@ impl Emitter<'_> {
         self.ops.add += terms.len() as u64 - 1;
         let (products, others): (Vec<NodeId>, Vec<NodeId>) =
             terms.iter().partition(|&&t| self.fusable(t).is_some());
-        let mut acc: Option<TokenStream> = None;
-        for &t in &others {
-            let neg = match self.dag.node(t) {
-                Node::Mul(c, fs)
-                    if self.temp_name[t.0 as usize].is_none() && f64::from_bits(*c) < 0.0 =>
-                {
-                    Some(self.product(f64::from_bits(*c).abs(), &fs.clone()))
-                }
-                Node::Const(b) if f64::from_bits(*b) < 0.0 => {
-                    Some(self.lit(f64::from_bits(*b).abs()))
-                }
-                _ => None,
-            };
-            acc = Some(match (acc, neg) {
-                (None, Some(body)) => quote!(-#body),
-                (None, None) => self.operand(t, Ctx::Top),
-                (Some(a), Some(body)) => quote!(#a - #body),
-                (Some(a), None) => {
-                    let body = self.operand(t, Ctx::Top);
-                    quote!(#a + #body)
-                }
-            });
-        }
+        let mut acc = self.plain_sum(&others);
         for &t in &products {
             let Some((c, fs)) = self.fusable(t) else {
                 continue;
