@@ -5,7 +5,7 @@ use crate::dag::{Dag, Node, NodeId};
 use crate::stats::OpCount;
 use dynamics_spec::{GEOMETRY, InputId, InputKind, TENSOR_ENTRIES};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
-use quote::{format_ident, quote};
+use quote::{ToTokens, format_ident, quote};
 use std::collections::BTreeSet;
 
 /// An argument of a generated function.
@@ -119,15 +119,6 @@ fn input_tokens(id: InputId) -> TokenStream {
             quote!(pg.#f)
         }
         InputKind::GravityMagnitude => quote!(g0),
-    }
-}
-
-trait IntoTs {
-    fn into_token_stream(self) -> TokenStream;
-}
-impl IntoTs for Ident {
-    fn into_token_stream(self) -> TokenStream {
-        quote!(#self)
     }
 }
 
