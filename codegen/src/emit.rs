@@ -288,7 +288,7 @@ impl Emitter<'_> {
                     t
                 }
             }
-            Node::Add(terms) if self.fma_candidates(&terms) > 0 => {
+            Node::Add(terms) if self.has_fma_candidate(&terms) => {
                 let (out, call) = self.fused_sum(&terms);
                 if ctx == Ctx::Factor && !call {
                     quote!((#out))
@@ -361,8 +361,8 @@ impl Emitter<'_> {
         t.clone().into_iter().any(|tt| matches!(&tt, proc_macro2::TokenTree::Punct(p) if p.as_char() == '+' || p.as_char() == '-'))
     }
 
-    fn fma_candidates(&self, terms: &[NodeId]) -> usize {
-        terms.iter().filter(|&&t| self.fusable(t).is_some()).count()
+    fn has_fma_candidate(&self, terms: &[NodeId]) -> bool {
+        terms.iter().any(|&t| self.fusable(t).is_some())
     }
 
     /// A sum written as a chain of fused multiply-adds: the other terms first, then each

@@ -115,11 +115,6 @@ impl<'a> Evaluator<'a> {
         values
     }
 
-    /// The values of a definition by name, if it exists.
-    pub fn eval_named(&mut self, name: &str) -> Option<Vec<f64>> {
-        self.spec.index_of(name).map(|i| self.eval_def(i))
-    }
-
     /// Evaluates one expression with the given local values.
     pub fn eval(&mut self, e: &Expr, locals: &[f64]) -> f64 {
         match e {
