@@ -11,6 +11,7 @@ mod eval;
 mod inputs;
 mod lexer;
 mod parser;
+pub mod suggest;
 mod syntax;
 
 pub use check::{Definition, Erratum, Expr, Group, Local, MatrixDecl, Output, Spec};

@@ -171,3 +171,267 @@ fn bad_input_names_the_place_and_exits_2() {
     assert_eq!(code, 2);
     assert!(err.contains("missing key `inertia.IT.yz`"), "{err}");
 }
+
+/// Runs `input` and checks that it fails with `code`, nothing on stdout, and a message
+/// on stderr that contains every one of `parts`.
+fn fails_with(input: &Value, code: i32, parts: &[&str]) {
+    let (got, out, err) = run(&input.to_string());
+    assert_eq!(got, code, "exit code; stderr: {err}");
+    assert!(out.is_empty(), "nothing on stdout when it fails: {out}");
+    for part in parts {
+        assert!(err.contains(part), "stderr lacks {part:?}: {err}");
+    }
+}
+
+/// The example input with masses replaced by the `p` and `pg` it gives.
+fn state_with_p(rng: &mut Rng) -> Value {
+    let (mut input, _, g, ip) = state_json(rng);
+    let p = dynamics_gen::base_parameters(&g, &ip);
+    let pg = dynamics_gen::gravity_parameters(&g, &ip);
+    let obj = input.as_object_mut().expect("object");
+    obj.remove("masses");
+    obj.remove("inertia");
+    let named = |names: &[&str], values: &[f64]| {
+        Value::Object(
+            names
+                .iter()
+                .zip(values)
+                .map(|(n, v)| ((*n).to_string(), json!(v)))
+                .collect(),
+        )
+    };
+    obj.insert(
+        "p".into(),
+        named(&dynamics_gen::BaseParams::NAMES, &p.to_array()),
+    );
+    obj.insert(
+        "pg".into(),
+        named(&dynamics_gen::GravityParams::NAMES, &pg.to_array()),
+    );
+    input
+}
+
+/// Inserts `key: 1` into the object at the JSON pointer `at` ("" is the top level).
+fn with_key(mut input: Value, at: &str, key: &str) -> Value {
+    input
+        .pointer_mut(at)
+        .and_then(Value::as_object_mut)
+        .expect("an object at the pointer")
+        .insert(key.to_string(), json!(1.0));
+    input
+}
+
+#[test]
+fn unknown_keys_anywhere_are_errors_naming_the_place() {
+    let mut rng = Rng::new(13);
+    let (input, ..) = state_json(&mut rng);
+    // A misspelt `tau` would silently drop forward dynamics.
+    fails_with(
+        &with_key(input.clone(), "", "tua"),
+        2,
+        &["unknown key `tua` at the top level (did you mean `tau`?)"],
+    );
+    fails_with(
+        &with_key(input.clone(), "/geometry", "d5"),
+        2,
+        &["unknown key `geometry.d5`", "did you mean `geometry.d4`?"],
+    );
+    fails_with(
+        &with_key(input.clone(), "/masses", "m7"),
+        2,
+        &["unknown key `masses.m7`"],
+    );
+    fails_with(
+        &with_key(input.clone(), "/inertia", "I7"),
+        2,
+        &["unknown key `inertia.I7`"],
+    );
+    fails_with(
+        &with_key(input.clone(), "/inertia/I5", "zx"),
+        2,
+        &["unknown key `inertia.I5.zx`"],
+    );
+    // With no close name, a short list of the known keys helps more than nothing.
+    fails_with(
+        &with_key(input.clone(), "/inertia/I5", "mass"),
+        2,
+        &["unknown key `inertia.I5.mass` (known keys: xx, yy, zz, xy, xz, yz)"],
+    );
+    let with_p = state_with_p(&mut rng);
+    // p8 is not a base parameter (the paper has none), so it is unknown too.
+    fails_with(
+        &with_key(with_p.clone(), "/p", "p8"),
+        2,
+        &["unknown key `p.p8`"],
+    );
+    fails_with(
+        &with_key(with_p.clone(), "/pg", "pg8"),
+        2,
+        &["unknown key `pg.pg8`"],
+    );
+    // A well-formed input with every optional key is accepted: the check knows them all.
+    let mut full = with_key(input, "", "allow_unphysical");
+    full["allow_unphysical"] = json!(false);
+    full["g0"] = json!(9.81);
+    full["tau"] = json!([0.0f64; 6].to_vec());
+    let (code, _, err) = run(&full.to_string());
+    assert_eq!(code, 0, "stderr: {err}");
+    let mut full_p = with_p;
+    full_p["tau"] = json!([0.0f64; 6].to_vec());
+    let (code, _, err) = run(&full_p.to_string());
+    assert_eq!(code, 0, "stderr: {err}");
+}
+
+#[test]
+fn a_missing_key_points_at_a_misspelling_and_mixtures_are_refused() {
+    let mut rng = Rng::new(14);
+    let (mut input, ..) = state_json(&mut rng);
+    let geometry = input["geometry"].as_object_mut().expect("geometry");
+    let v = geometry.remove("xS2").expect("xS2");
+    geometry.insert("xs2".into(), v);
+    fails_with(
+        &input,
+        2,
+        &["missing key `geometry.xS2` (is `geometry.xs2` a misspelling of it?)"],
+    );
+
+    // `p` together with masses would leave one of them unused.
+    let (input, ..) = state_json(&mut rng);
+    let mut both = state_with_p(&mut rng);
+    both["masses"] = input["masses"].clone();
+    fails_with(&both, 2, &["either `p`", "not both"]);
+    let mut pg_with_masses = input;
+    pg_with_masses["pg"] = both["pg"].clone();
+    fails_with(&pg_with_masses, 2, &["`pg` goes with `p`"]);
+}
+
+#[test]
+fn non_finite_outputs_are_reported_not_written_as_null() {
+    let mut rng = Rng::new(15);
+    let (mut input, ..) = state_json(&mut rng);
+    // Finite inputs whose squares overflow: C q̇ holds q̇ᵢ q̇ⱼ.
+    input["qd"] = json!([1e200f64; 6].to_vec());
+    fails_with(
+        &input,
+        1,
+        &["outputs are not finite", "c[0]", "nothing written"],
+    );
+
+    // Masses near the largest double overflow the sums that make the base parameters:
+    // the places inside an object are named too.
+    let (mut input, ..) = state_json(&mut rng);
+    for m in input["masses"]
+        .as_object_mut()
+        .expect("masses")
+        .values_mut()
+    {
+        *m = json!(1e308);
+    }
+    fails_with(&input, 1, &["outputs are not finite", "p.p"]);
+
+    // JSON cannot hold a non-finite input either: a number beyond the doubles is refused
+    // where it stands.
+    let text = state_with_p(&mut rng)
+        .to_string()
+        .replacen("\"p1\":", "\"p1\":1e999,\"p1x\":", 1);
+    let (code, out, err) = run(&text);
+    assert_eq!((code, out.as_str()), (2, ""), "stderr: {err}");
+    assert!(
+        err.contains("invalid JSON at line 1 column") && err.contains("number out of range"),
+        "{err}"
+    );
+}
+
+/// `R diag(moments) Rᵀ` for a rotation about x by 45° and about z by 30°, as eval's keys.
+fn rotated_tensor(moments: [f64; 3]) -> Value {
+    let r = nalgebra::Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_4, 0.0, 0.5236)
+        .into_inner();
+    let m = r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(moments)) * r.transpose();
+    json!({"xx": m[(0, 0)], "yy": m[(1, 1)], "zz": m[(2, 2)], "xy": m[(0, 1)], "xz": m[(0, 2)], "yz": m[(1, 2)]})
+}
+
+#[test]
+fn unphysical_bodies_are_rejected_by_name_unless_allowed() {
+    let mut rng = Rng::new(16);
+    let (base, ..) = state_json(&mut rng);
+    let with = |pointer: &str, v: Value| {
+        let mut input = base.clone();
+        *input.pointer_mut(pointer).expect("pointer") = v;
+        input
+    };
+    let allow = "add `\"allow_unphysical\": true`";
+
+    let negative = with("/masses/m3", json!(-2.5));
+    fails_with(
+        &negative,
+        2,
+        &[
+            "link 3 is unphysical: mass `masses.m3` = -2.5 is not positive",
+            allow,
+        ],
+    );
+    fails_with(
+        &with("/masses/m5", json!(0.0)),
+        2,
+        &["link 5 is unphysical", "`masses.m5` = 0"],
+    );
+    // A zero tensor with mass is a point mass, which is fine; a tool with neither is no
+    // tool, also fine; a tool with inertia but no mass is not.
+    let zero = json!({"xx": 0, "yy": 0, "zz": 0, "xy": 0, "xz": 0, "yz": 0});
+    let mut no_tool = with("/masses/mT", json!(0.0));
+    no_tool["inertia"]["IT"] = zero.clone();
+    no_tool["inertia"]["I4"] = zero;
+    let (code, _, err) = run(&no_tool.to_string());
+    assert_eq!(code, 0, "stderr: {err}");
+    fails_with(
+        &with("/masses/mT", json!(0.0)),
+        2,
+        &["the tool is unphysical: mass `masses.mT` = 0"],
+    );
+
+    // Principal moments (−1, 2, 3): not positive semidefinite; the diagonal alone (a
+    // rotated tensor) looks harmless.
+    fails_with(
+        &with("/inertia/I4", rotated_tensor([-1.0, 2.0, 3.0])),
+        2,
+        &[
+            "link 4 is unphysical: inertia tensor `inertia.I4` is not positive semidefinite",
+            "principal moments -1, 2, 3",
+        ],
+    );
+    // Principal moments (1, 1, 2.5): 1 + 1 < 2.5, while every diagonal entry of the
+    // rotated tensor is less than the sum of the other two.
+    let bad = rotated_tensor([1.0, 1.0, 2.5]);
+    let d = |k: &str| bad[k].as_f64().expect("entry");
+    assert!(
+        d("xx") + d("yy") > d("zz") && d("yy") + d("zz") > d("xx") && d("xx") + d("zz") > d("yy")
+    );
+    fails_with(
+        &with("/inertia/IT", bad),
+        2,
+        &[
+            "the tool is unphysical: inertia tensor `inertia.IT` violates the triangle inequality",
+            "1 + 1 < 2.5",
+        ],
+    );
+    // A flat plate, 1 + 2 = 3 exactly, is a real body: rounding in the rotation must not
+    // reject it.
+    let (code, _, err) = run(&with("/inertia/I2", rotated_tensor([1.0, 2.0, 3.0])).to_string());
+    assert_eq!(code, 0, "stderr: {err}");
+
+    // Asked for explicitly, the unphysical parameters are evaluated: the numbers are the
+    // library's for those parameters.
+    let mut allowed = negative.clone();
+    allowed["allow_unphysical"] = json!(true);
+    let (code, out, err) = run(&allowed.to_string());
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: Value = serde_json::from_str(&out).expect("output is JSON");
+    assert_eq!(v["M"].as_array().map(Vec::len), Some(6));
+    let mut not_a_bool = negative;
+    not_a_bool["allow_unphysical"] = json!("yes");
+    fails_with(
+        &not_a_bool,
+        2,
+        &["`allow_unphysical` must be true or false"],
+    );
+}

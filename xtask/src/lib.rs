@@ -1,5 +1,7 @@
 //! The commands behind `cargo xtask`, as a library so that tests can call them.
 
+pub mod cli;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -96,26 +98,25 @@ pub fn run_test_binary(name: &str, args: &[String]) -> ExitCode {
     run_bin(name, args, &[])
 }
 
-/// `cargo run --release -p dynamics-tests --bin NAME -- ARGS` with extra environment.
+/// Builds the binary NAME of the test crate in release (cargo's progress on stderr, and
+/// only when it compiles), then `cargo run --quiet --release … --bin NAME -- ARGS` with
+/// extra environment. Stdout is the binary's alone: `eval` prints its JSON there.
 fn run_bin(name: &str, args: &[String], env: &[(&str, std::ffi::OsString)]) -> ExitCode {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let status = std::process::Command::new(cargo)
-        .args([
-            "run",
-            "--quiet",
-            "--release",
-            "--package",
-            "dynamics-tests",
-            "--bin",
-            name,
-            "--",
-        ])
+    let target = ["--release", "--package", "dynamics-tests", "--bin", name];
+    let note = format!("building the {name} binary (release; a first build takes about 1–2 min)…");
+    if let Err(code) = xtask_launch::build(&target, env, &workspace_root(), &note) {
+        return code;
+    }
+    let status = std::process::Command::new(xtask_launch::cargo())
+        .args(["run", "--quiet"])
+        .args(target)
+        .arg("--")
         .args(args)
         .envs(env.iter().map(|(k, v)| (*k, v)))
         .current_dir(workspace_root())
         .status();
     match status {
-        Ok(s) => ExitCode::from(s.code().map_or(1, |c| u8::try_from(c).unwrap_or(1))),
+        Ok(s) => xtask_launch::exit_code(s.code()),
         Err(e) => {
             eprintln!("cannot run the {name} binary: {e}");
             ExitCode::from(1)

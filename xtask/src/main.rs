@@ -1,4 +1,5 @@
-//! Project automation, run as `cargo xtask <command>` (see `.cargo/config.toml`).
+//! Project automation, run as `cargo xtask <command>` (see `.cargo/config.toml`);
+//! `cargo xtask --help` lists the commands, [`xtask::cli`] parses them.
 //!
 //! - `regen`: regenerate `dynamics-gen/src/generated/` from the spec.
 //! - `check`: fail, writing nothing, if the generated files are stale.
@@ -9,23 +10,39 @@
 //! - `verify`: check every printed equation against the physics reference, write ERRATA.md
 //!   (`--check`: fail if it is stale).
 
+use std::io::Write as _;
 use std::process::ExitCode;
+use xtask::cli::Command;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("regen") => xtask::generate(false),
-        Some("check") => xtask::generate(true),
-        Some("stats") => xtask::stats(),
-        Some("eval") => return xtask::run_test_binary("eval", &[]),
-        Some("verify") => return xtask::run_test_binary("verify", &args[1..]),
-        Some("bench") => return xtask::bench(args.iter().any(|a| a == "--no-pinocchio")),
-        _ => {
-            eprintln!(
-                "usage: cargo xtask <regen | check | stats | eval | verify | bench>\n\n  regen   regenerate dynamics-gen/src/generated from dynamics-spec/spec\n  check   fail if the generated files are stale (writes nothing)\n  stats   print operation counts per generated function\n  eval    read a state as JSON on stdin, print the model's values as JSON\n  verify  check every printed equation against the physics reference, write ERRATA.md (--check: fail if stale)\n  bench   ns per call of the generated code, the interpreter, the reference and Pinocchio (--no-pinocchio)"
-            );
+    let command = match xtask::cli::parse(&args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprint!("{e}");
             return ExitCode::from(2);
         }
+    };
+    let result = match command {
+        Command::Help(text) => {
+            // A closed pipe (`| head`) ends the help quietly.
+            let _ = write!(std::io::stdout(), "{text}");
+            return ExitCode::SUCCESS;
+        }
+        Command::Regen => xtask::generate(false),
+        Command::Check => xtask::generate(true),
+        Command::Stats => xtask::stats(),
+        Command::Eval => return xtask::run_test_binary("eval", &[]),
+        // Only flags the parser knows reach the binary, which would ignore any other.
+        Command::Verify { check } => {
+            let flags = if check {
+                vec!["--check".to_string()]
+            } else {
+                vec![]
+            };
+            return xtask::run_test_binary("verify", &flags);
+        }
+        Command::Bench { no_pinocchio } => return xtask::bench(no_pinocchio),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,12 +7,20 @@
 //! "a_tool":[3], "Y":[[57]×6], "pg":{…}, "G":[6], "tau":[6]}`, and `"qdd":[6]` (forward
 //! dynamics) when the input has `"tau":[6]`. `"g0"` (default 9.80665) sets gravity. With
 //! `p` instead of masses, G, τ and q̈ need `"pg":{"pg1",…}` too and are left out without it.
-//! Bad JSON or a missing key: a message naming it on stderr, exit code 2.
+//!
+//! Bad input gets a message naming the place on stderr and exit code 2: bad JSON, a
+//! missing or unknown key (anywhere: a typo such as `"tua"` must not silently drop q̈), and
+//! unphysical masses or inertia tensors (not positive, not positive semidefinite, or
+//! against the triangle inequality of the principal moments), unless the input says
+//! `"allow_unphysical": true`. An output that is not finite (JSON cannot hold NaN or ±∞)
+//! is reported by name with exit code 1, and nothing is printed on stdout.
 
 use dynamics_gen::{
     BaseParams, DynamicParams, Geometry, GravityParams, InertiaTensor, InertialParams,
 };
+use dynamics_spec::suggest::closest;
 use serde_json::{Map, Value, json};
+use std::cell::RefCell;
 use std::io::Read;
 use std::process::ExitCode;
 
@@ -22,19 +30,58 @@ fn main() -> ExitCode {
         eprintln!("error: cannot read stdin: {e}");
         return ExitCode::from(2);
     }
-    match run(&text) {
-        Ok(out) => {
-            // A closed pipe (`| head`) is not worth a panic.
-            use std::io::Write as _;
-            match writeln!(std::io::stdout(), "{out}") {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(_) => ExitCode::FAILURE,
-            }
-        }
+    let out = match run(&text) {
+        Ok(out) => out,
         Err(msg) => {
             eprintln!("error: {msg}");
-            ExitCode::from(2)
+            return ExitCode::from(2);
         }
+    };
+    let mut bad = Vec::new();
+    non_finite(&out, String::new(), &mut bad);
+    if !bad.is_empty() {
+        const SHOWN: usize = 8;
+        let more = match bad.len().saturating_sub(SHOWN) {
+            0 => String::new(),
+            n => format!(" and {n} more"),
+        };
+        eprintln!(
+            "error: {} outputs are not finite (NaN or ±∞, which JSON cannot hold): {}{more}; \
+             nothing written (are the inputs too large for f64 arithmetic?)",
+            bad.len(),
+            bad[..bad.len().min(SHOWN)].join(", ")
+        );
+        return ExitCode::FAILURE;
+    }
+    // A closed pipe (`| head`) is not worth a panic.
+    use std::io::Write as _;
+    match writeln!(std::io::stdout(), "{out}") {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(_) => ExitCode::FAILURE,
+    }
+}
+
+/// Collects the places (`c[2]`, `p.p13`) of the `null`s in the output: serde_json writes
+/// NaN and ±∞ as `null`, and every output is a number, so each `null` is a non-finite one.
+fn non_finite(v: &Value, place: String, found: &mut Vec<String>) {
+    match v {
+        Value::Null => found.push(place),
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                non_finite(x, format!("{place}[{i}]"), found);
+            }
+        }
+        Value::Object(o) => {
+            for (k, x) in o {
+                let inner = if place.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{place}.{k}")
+                };
+                non_finite(x, inner, found);
+            }
+        }
+        Value::Bool(_) | Value::Number(_) | Value::String(_) => {}
     }
 }
 
@@ -47,40 +94,62 @@ fn run(text: &str) -> Result<Value, String> {
             msg.strip_suffix(&place).unwrap_or(&msg)
         )
     })?;
-    let root = input.as_object().ok_or("the input must be a JSON object")?;
-    let q = vec6(root, "q")?;
-    let qd = vec6(root, "qd")?;
-    let qdd = vec6(root, "qdd")?;
-    let g = geometry(object(root, "geometry", "")?)?;
+    let root = Obj::new(
+        input.as_object().ok_or("the input must be a JSON object")?,
+        "",
+    );
+    let q = root.vec6("q")?;
+    let qd = root.vec6("qd")?;
+    let qdd = root.vec6("qdd")?;
+    let g = geometry(&root.object("geometry")?)?;
     let g0 = match root.get("g0") {
-        Some(v) => v.as_f64().ok_or("`g0` must be a number")?,
+        Some(_) => root.number("g0")?,
         None => DynamicParams::STANDARD_GRAVITY,
     };
+    let allow_unphysical = match root.get("allow_unphysical") {
+        Some(Value::Bool(b)) => *b,
+        Some(_) => return Err("`allow_unphysical` must be true or false".to_string()),
+        None => false,
+    };
+    let tau_in = match root.get("tau") {
+        Some(_) => Some(root.vec6("tau")?),
+        None => None,
+    };
     // With masses and inertia everything is known; with `p` the gravity parameters come
-    // from `pg` if given, and without them the outputs that need G are left out.
-    let (p, pg) = match root.get("p") {
-        Some(v) => {
-            let p = base_params(v.as_object().ok_or("`p` must be an object {\"p1\": …}")?)?;
-            let pg = match root.get("pg") {
-                Some(v) => Some(gravity_params(
-                    v.as_object().ok_or("`pg` must be an object {\"pg1\": …}")?,
-                )?),
+    // from `pg` if given, and without them the outputs that need G are left out. Mixing
+    // the two would leave one of them unused, so it is an error.
+    let physical = root.get("masses").is_some() || root.get("inertia").is_some();
+    let (p, pg) = match (root.optional_object("p")?, root.optional_object("pg")?) {
+        (Some(_), _) if physical => {
+            return Err("give either `p` (with `pg`) or `masses` and `inertia`, not both".into());
+        }
+        (Some(po), pgo) => {
+            let p = params(&po, &BaseParams::NAMES)?;
+            let pg = match pgo {
+                Some(o) => Some(GravityParams::from_array(params(
+                    &o,
+                    &GravityParams::NAMES,
+                )?)),
                 None => None,
             };
-            (p, pg)
+            (BaseParams::from_array(p), pg)
         }
-        None => {
-            let ip = inertials(root)?;
+        (None, Some(_)) => {
+            return Err(
+                "`pg` goes with `p`: with `masses` and `inertia` the gravity parameters are \
+                 computed from them"
+                    .into(),
+            );
+        }
+        (None, None) => {
+            let ip = inertials(&root, allow_unphysical)?;
             (
                 dynamics_gen::base_parameters(&g, &ip),
                 Some(dynamics_gen::gravity_parameters(&g, &ip)),
             )
         }
     };
-    let tau_in = match root.get("tau") {
-        Some(_) => Some(vec6(root, "tau")?),
-        None => None,
-    };
+    root.finish()?;
     let m = dynamics_gen::mass_matrix(&q.into(), &p);
     let qd_v = nalgebra::Vector6::from(qd);
     let c = dynamics_gen::coriolis_matrix(&q.into(), &qd_v, &p);
@@ -143,110 +212,234 @@ fn run(text: &str) -> Result<Value, String> {
     Ok(out)
 }
 
-fn gravity_params(o: &Map<String, Value>) -> Result<GravityParams, String> {
-    let mut a = [0.0; GravityParams::LEN];
-    for (slot, name) in a.iter_mut().zip(GravityParams::NAMES) {
-        *slot = number(o, name, "pg.")?;
-    }
-    Ok(GravityParams::from_array(a))
+/// A JSON object being read. It remembers every key the reader asks for, so that
+/// [`Obj::finish`] reports any other key as unknown, naming its place: the known keys are
+/// exactly those the code reads, with no second list to keep in step.
+struct Obj<'a> {
+    map: &'a Map<String, Value>,
+    /// Where the object is, as a prefix of its keys: "" (top level) or "inertia.I2.".
+    path: String,
+    asked: RefCell<Vec<String>>,
 }
 
-fn object<'a>(
-    parent: &'a Map<String, Value>,
-    key: &str,
-    path: &str,
-) -> Result<&'a Map<String, Value>, String> {
-    match parent.get(key) {
-        Some(Value::Object(o)) => Ok(o),
-        Some(_) => Err(format!("`{path}{key}` must be an object")),
-        None => Err(format!("missing key `{path}{key}`")),
+impl<'a> Obj<'a> {
+    fn new(map: &'a Map<String, Value>, path: &str) -> Self {
+        Obj {
+            map,
+            path: path.to_string(),
+            asked: RefCell::new(Vec::new()),
+        }
     }
-}
 
-fn number(parent: &Map<String, Value>, key: &str, path: &str) -> Result<f64, String> {
-    match parent.get(key) {
-        Some(v) => v.as_f64().ok_or(format!("`{path}{key}` must be a number")),
-        None => Err(format!("missing key `{path}{key}`")),
+    /// The value of `key`, if given; `key` is known from now on.
+    fn get(&self, key: &str) -> Option<&'a Value> {
+        self.asked.borrow_mut().push(key.to_string());
+        self.map.get(key)
     }
-}
 
-fn vec6(root: &Map<String, Value>, key: &str) -> Result<[f64; 6], String> {
-    let err = || format!("`{key}` must be an array of 6 numbers");
-    let a = root
-        .get(key)
-        .ok_or(format!("missing key `{key}`"))?
-        .as_array()
-        .ok_or_else(err)?;
-    if a.len() != 6 {
-        return Err(err());
-    }
-    let mut out = [0.0; 6];
-    for (o, v) in out.iter_mut().zip(a) {
-        *o = v.as_f64().ok_or_else(err)?;
-    }
-    Ok(out)
-}
-
-fn geometry(o: &Map<String, Value>) -> Result<Geometry, String> {
-    let n = |k: &str| number(o, k, "geometry.");
-    Ok(Geometry {
-        a1: n("a1")?,
-        a2: n("a2")?,
-        a3: n("a3")?,
-        d4: n("d4")?,
-        d7: n("d7")?,
-        x_s2: n("xS2")?,
-        y_s2: n("yS2")?,
-        x_s3: n("xS3")?,
-        y_s3: n("yS3")?,
-        z_s4: n("zS4")?,
-        z_s6: n("zS6")?,
-        x_ct: n("xcT")?,
-        y_ct: n("ycT")?,
-        z_ct: n("zcT")?,
-    })
-}
-
-fn inertials(root: &Map<String, Value>) -> Result<InertialParams, String> {
-    let masses = object(root, "masses", "")
-        .map_err(|e| format!("{e} (or give `p` instead of `masses` and `inertia`)"))?;
-    let inertia = object(root, "inertia", "")?;
-    let m = |k: &str| number(masses, k, "masses.");
-    let t = |k: &str| -> Result<InertiaTensor, String> {
-        let o = object(inertia, k, "inertia.")?;
-        let path = format!("inertia.{k}.");
-        let e = |e: &str| number(o, e, &path);
-        Ok(InertiaTensor {
-            xx: e("xx")?,
-            yy: e("yy")?,
-            zz: e("zz")?,
-            xy: e("xy")?,
-            xz: e("xz")?,
-            yz: e("yz")?,
+    /// The value of `key`; when it is missing, a key given instead that looks like it is
+    /// named, since it is the likelier mistake.
+    fn required(&self, key: &str) -> Result<&'a Value, String> {
+        self.get(key).ok_or_else(|| {
+            let path = &self.path;
+            let instead = closest(key, self.map.keys().map(String::as_str))
+                .map(|k| format!(" (is `{path}{k}` a misspelling of it?)"))
+                .unwrap_or_default();
+            format!("missing key `{path}{key}`{instead}")
         })
-    };
-    Ok(InertialParams {
-        m1: m("m1")?,
-        m2: m("m2")?,
-        m3: m("m3")?,
-        m4: m("m4")?,
-        m5: m("m5")?,
-        m6: m("m6")?,
-        m_t: m("mT")?,
-        i1: t("I1")?,
-        i2: t("I2")?,
-        i3: t("I3")?,
-        i4: t("I4")?,
-        i5: t("I5")?,
-        i6: t("I6")?,
-        i_t: t("IT")?,
+    }
+
+    fn number(&self, key: &str) -> Result<f64, String> {
+        self.required(key)?
+            .as_f64()
+            .ok_or_else(|| format!("`{}{key}` must be a number", self.path))
+    }
+
+    fn object(&self, key: &str) -> Result<Obj<'a>, String> {
+        match self.required(key)? {
+            Value::Object(o) => Ok(Obj::new(o, &format!("{}{key}.", self.path))),
+            _ => Err(format!("`{}{key}` must be an object", self.path)),
+        }
+    }
+
+    fn optional_object(&self, key: &str) -> Result<Option<Obj<'a>>, String> {
+        match self.get(key) {
+            Some(_) => self.object(key).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    fn vec6(&self, key: &str) -> Result<[f64; 6], String> {
+        let err = || format!("`{}{key}` must be an array of 6 numbers", self.path);
+        let a = self.required(key)?.as_array().ok_or_else(err)?;
+        if a.len() != 6 {
+            return Err(err());
+        }
+        let mut out = [0.0; 6];
+        for (o, v) in out.iter_mut().zip(a) {
+            *o = v.as_f64().ok_or_else(err)?;
+        }
+        Ok(out)
+    }
+
+    /// Fails on the first key that was never asked for, with the closest known key.
+    fn finish(&self) -> Result<(), String> {
+        let asked = self.asked.borrow();
+        let Some(unknown) = self.map.keys().find(|k| !asked.contains(k)) else {
+            return Ok(());
+        };
+        let path = &self.path;
+        let hint = match closest(unknown, asked.iter().map(String::as_str)) {
+            Some(k) => format!(" (did you mean `{path}{k}`?)"),
+            None if asked.len() <= 16 => format!(" (known keys: {})", asked.join(", ")),
+            None => String::new(),
+        };
+        let place = if path.is_empty() {
+            " at the top level"
+        } else {
+            ""
+        };
+        Err(format!("unknown key `{path}{unknown}`{place}{hint}"))
+    }
+}
+
+/// The numbers of `o` under `names`, in that order (p1…p51, pg1…pg7).
+fn params<const N: usize>(o: &Obj, names: &[&str; N]) -> Result<[f64; N], String> {
+    let mut a = [0.0; N];
+    for (slot, name) in a.iter_mut().zip(names) {
+        *slot = o.number(name)?;
+    }
+    o.finish()?;
+    Ok(a)
+}
+
+fn geometry(o: &Obj) -> Result<Geometry, String> {
+    let [
+        a1,
+        a2,
+        a3,
+        d4,
+        d7,
+        x_s2,
+        y_s2,
+        x_s3,
+        y_s3,
+        z_s4,
+        z_s6,
+        x_ct,
+        y_ct,
+        z_ct,
+    ] = params(o, &dynamics_spec::GEOMETRY)?;
+    Ok(Geometry {
+        a1,
+        a2,
+        a3,
+        d4,
+        d7,
+        x_s2,
+        y_s2,
+        x_s3,
+        y_s3,
+        z_s4,
+        z_s6,
+        x_ct,
+        y_ct,
+        z_ct,
     })
 }
 
-fn base_params(o: &Map<String, Value>) -> Result<BaseParams, String> {
-    let mut a = [0.0; BaseParams::LEN];
-    for (slot, name) in a.iter_mut().zip(BaseParams::NAMES) {
-        *slot = number(o, name, "p.")?;
+/// The bodies as their keys name them: `m3`/`I3` for link 3, `mT`/`IT` for the tool.
+const BODIES: [&str; 7] = ["1", "2", "3", "4", "5", "6", "T"];
+
+fn inertials(root: &Obj, allow_unphysical: bool) -> Result<InertialParams, String> {
+    let masses = root
+        .object("masses")
+        .map_err(|e| format!("{e} (or give `p` instead of `masses` and `inertia`)"))?;
+    let inertia = root.object("inertia")?;
+    let mut m = [0.0; 7];
+    let mut t = [InertiaTensor::default(); 7];
+    for (i, body) in BODIES.iter().enumerate() {
+        m[i] = masses.number(&format!("m{body}"))?;
+        let o = inertia.object(&format!("I{body}"))?;
+        let [xx, yy, zz, xy, xz, yz] = params(&o, &dynamics_spec::TENSOR_ENTRIES)?;
+        t[i] = InertiaTensor {
+            xx,
+            yy,
+            zz,
+            xy,
+            xz,
+            yz,
+        };
+        if !allow_unphysical {
+            physical(body, m[i], &t[i]).map_err(|e| {
+                format!("{e} (add `\"allow_unphysical\": true` to evaluate it anyway)")
+            })?;
+        }
     }
-    Ok(BaseParams::from_array(a))
+    masses.finish()?;
+    inertia.finish()?;
+    Ok(InertialParams {
+        m1: m[0],
+        m2: m[1],
+        m3: m[2],
+        m4: m[3],
+        m5: m[4],
+        m6: m[5],
+        m_t: m[6],
+        i1: t[0],
+        i2: t[1],
+        i3: t[2],
+        i4: t[3],
+        i5: t[4],
+        i6: t[5],
+        i_t: t[6],
+    })
+}
+
+/// Checks that a body can exist: a positive mass, and an inertia tensor about the centre
+/// of mass whose principal moments are non-negative and obey the triangle inequality
+/// (each at most the sum of the other two), to within 1e-9 of their sum so that a thin
+/// rod or a flat plate, exact cases, is not rejected for rounding. A massless tool with a
+/// zero tensor is no tool, which is allowed.
+fn physical(body: &str, mass: f64, t: &InertiaTensor) -> Result<(), String> {
+    let name = match body {
+        "T" => "the tool".to_string(),
+        n => format!("link {n}"),
+    };
+    if body == "T" && mass == 0.0 && *t == InertiaTensor::default() {
+        return Ok(());
+    }
+    if !(mass > 0.0) {
+        return Err(format!(
+            "{name} is unphysical: mass `masses.m{body}` = {mass} is not positive"
+        ));
+    }
+    let mut l: Vec<f64> = t
+        .to_matrix()
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    l.sort_by(f64::total_cmp);
+    let tol = 1e-9 * l.iter().map(|x| x.abs()).sum::<f64>();
+    // Six significant digits are enough to see why a tensor is rejected.
+    let r = |x: f64| format!("{x:.5e}").parse::<f64>().unwrap_or(x);
+    let moments = format!("principal moments {}, {}, {}", r(l[0]), r(l[1]), r(l[2]));
+    if l[0] < -tol {
+        return Err(format!(
+            "{name} is unphysical: inertia tensor `inertia.I{body}` is not positive \
+             semidefinite ({moments})"
+        ));
+    }
+    if l[0] + l[1] < l[2] - tol {
+        return Err(format!(
+            "{name} is unphysical: inertia tensor `inertia.I{body}` violates the triangle \
+             inequality ({moments}: {} + {} < {})",
+            r(l[0]),
+            r(l[1]),
+            r(l[2])
+        ));
+    }
+    Ok(())
 }

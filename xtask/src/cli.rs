@@ -1,0 +1,201 @@
+//! The command line of `cargo xtask`: one table of commands and flags, a parser that
+//! turns arguments into a [`Command`] or a [`UsageError`], and the help texts.
+//!
+//! Hand-written rather than clap: six commands with at most one flag each do not justify a
+//! dependency, and a parser on plain slices can be tested without spawning anything.
+
+use std::fmt;
+
+/// What `cargo xtask …` was asked to do.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Command {
+    /// Regenerate `dynamics-gen/src/generated/`.
+    Regen,
+    /// Fail, writing nothing, if the generated files are stale.
+    Check,
+    /// Print the operation counts.
+    Stats,
+    /// Run the JSON evaluator (stdin → stdout).
+    Eval,
+    /// Check the printed equations and write ERRATA.md (`check`: only compare).
+    Verify {
+        /// `--check`: fail, writing nothing, if ERRATA.md is stale.
+        check: bool,
+    },
+    /// Time everything.
+    Bench {
+        /// `--no-pinocchio`: time the Rust side alone.
+        no_pinocchio: bool,
+    },
+    /// Print this text on stdout and exit 0 (`--help`, `-h`, `help`, `<command> --help`).
+    Help(String),
+}
+
+/// A command line that does not parse: what is wrong, and the usage to show with it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UsageError {
+    /// One line naming the offending argument, without the `error: ` prefix.
+    pub message: String,
+    /// The usage of the whole tool, or of the command the error is about.
+    pub usage: String,
+}
+
+impl fmt::Display for UsageError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "error: {}\n\n{}", self.message, self.usage)
+    }
+}
+
+/// One command of the table: its name, a one-line summary, and its flags.
+struct Spec {
+    name: &'static str,
+    summary: &'static str,
+    /// More about the command, shown by `<command> --help`.
+    details: &'static str,
+    flags: &'static [(&'static str, &'static str)],
+    /// The command, from the flags given (each one of `flags`).
+    make: fn(&[&str]) -> Command,
+}
+
+const COMMANDS: &[Spec] = &[
+    Spec {
+        name: "regen",
+        summary: "regenerate dynamics-gen/src/generated from dynamics-spec/spec",
+        details: "Writes only the files whose contents change and removes generated files the\nspec no longer produces.",
+        flags: &[],
+        make: |_| Command::Regen,
+    },
+    Spec {
+        name: "check",
+        summary: "fail if the generated files are stale (writes nothing)",
+        details: "Exits 1 listing the stale files; `cargo xtask regen` updates them.",
+        flags: &[],
+        make: |_| Command::Check,
+    },
+    Spec {
+        name: "stats",
+        summary: "print operation counts per generated function",
+        details: "Counts before and after common-subexpression elimination.",
+        flags: &[],
+        make: |_| Command::Stats,
+    },
+    Spec {
+        name: "eval",
+        summary: "read a state as JSON on stdin, print the model's values as JSON",
+        details: "The input keys are described in the README (`cargo xtask eval`); an example is\ntests/data/state.json. Progress of the first (release) build goes to stderr;\nstdout carries the JSON answer only.",
+        flags: &[],
+        make: |_| Command::Eval,
+    },
+    Spec {
+        name: "verify",
+        summary: "check every printed equation against the physics reference, write ERRATA.md",
+        details: "Writes ERRATA.md unless it is up to date.",
+        flags: &[("--check", "fail, writing nothing, if ERRATA.md is stale")],
+        make: |f| Command::Verify {
+            check: f.contains(&"--check"),
+        },
+    },
+    Spec {
+        name: "bench",
+        summary: "ns per call of the generated code, the interpreter, the reference and Pinocchio",
+        details: "Builds the Pinocchio comparison on first use (tests/pinocchio/build.sh).",
+        flags: &[("--no-pinocchio", "time the Rust side alone")],
+        make: |f| Command::Bench {
+            no_pinocchio: f.contains(&"--no-pinocchio"),
+        },
+    },
+];
+
+const HELP_FLAG: (&str, &str) = ("-h, --help", "print this help");
+
+fn is_help(arg: &str) -> bool {
+    matches!(arg, "-h" | "--help")
+}
+
+/// The usage of the whole tool: every command with its summary.
+pub fn usage() -> String {
+    let mut s = String::from("usage: cargo xtask <command> [flags]\n\ncommands:\n");
+    for c in COMMANDS {
+        s.push_str(&format!("  {:<7} {}\n", c.name, c.summary));
+    }
+    s.push_str("  help    print this help\n\n`cargo xtask <command> --help` describes a command and its flags.\n");
+    s
+}
+
+fn command_usage(c: &Spec) -> String {
+    let mut s = format!("usage: cargo xtask {}", c.name);
+    for (flag, _) in c.flags {
+        s.push_str(&format!(" [{flag}]"));
+    }
+    s.push_str(&format!("\n\n{}.\n{}\n\nflags:\n", c.summary, c.details));
+    for (flag, what) in c.flags.iter().chain([&HELP_FLAG]) {
+        s.push_str(&format!("  {flag:<15} {what}\n"));
+    }
+    s
+}
+
+fn find(name: &str) -> Option<&'static Spec> {
+    COMMANDS.iter().find(|c| c.name == name)
+}
+
+fn unknown_command(name: &str) -> UsageError {
+    let hint = dynamics_spec::suggest::closest(name, COMMANDS.iter().map(|c| c.name))
+        .map(|c| format!(" (did you mean `{c}`?)"))
+        .unwrap_or_default();
+    UsageError {
+        message: format!("unknown command `{name}`{hint}"),
+        usage: usage(),
+    }
+}
+
+/// Parses the arguments after `cargo xtask` (without the program name).
+///
+/// Every argument must be known: an unknown command, flag or stray argument is an error
+/// that names it, so that a typo such as `verify --chek` never runs anything.
+pub fn parse(args: &[String]) -> Result<Command, UsageError> {
+    let Some((first, rest)) = args.split_first() else {
+        return Err(UsageError {
+            message: "no command given".to_string(),
+            usage: usage(),
+        });
+    };
+    if is_help(first) || first == "help" {
+        return match rest {
+            [] => Ok(Command::Help(usage())),
+            [name] => find(name)
+                .map(|c| Command::Help(command_usage(c)))
+                .ok_or_else(|| unknown_command(name)),
+            [_, extra, ..] => Err(UsageError {
+                message: format!("unexpected argument `{extra}` after `help <command>`"),
+                usage: usage(),
+            }),
+        };
+    }
+    let spec = find(first).ok_or_else(|| unknown_command(first))?;
+    let mut given: Vec<&str> = Vec::new();
+    for arg in rest {
+        if is_help(arg) {
+            return Ok(Command::Help(command_usage(spec)));
+        }
+        if spec.flags.iter().any(|(f, _)| f == arg) {
+            given.push(arg);
+            continue;
+        }
+        let message = if arg.starts_with('-') {
+            let hint = dynamics_spec::suggest::closest(arg, spec.flags.iter().map(|(f, _)| *f))
+                .map(|f| format!(" (did you mean `{f}`?)"))
+                .unwrap_or_default();
+            format!("unknown flag `{arg}` for `cargo xtask {}`{hint}", spec.name)
+        } else {
+            format!(
+                "unexpected argument `{arg}`: `cargo xtask {}` takes no arguments",
+                spec.name
+            )
+        };
+        return Err(UsageError {
+            message,
+            usage: command_usage(spec),
+        });
+    }
+    Ok((spec.make)(&given))
+}
