@@ -172,11 +172,12 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
         };
     }
     let spec = find(first).ok_or_else(|| unknown_command(first))?;
+    // Help wins over everything else on the line, so that asking never fails.
+    if rest.iter().any(|a| is_help(a)) {
+        return Ok(Command::Help(command_usage(spec)));
+    }
     let mut given: Vec<&str> = Vec::new();
     for arg in rest {
-        if is_help(arg) {
-            return Ok(Command::Help(command_usage(spec)));
-        }
         if spec.flags.iter().any(|(f, _)| f == arg) {
             given.push(arg);
             continue;
