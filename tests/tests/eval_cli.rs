@@ -342,12 +342,43 @@ fn non_finite_outputs_are_reported_not_written_as_null() {
     );
 }
 
-/// `R diag(moments) Rᵀ` for a rotation about x by 45° and about z by 30°, as eval's keys.
-fn rotated_tensor(moments: [f64; 3]) -> Value {
-    let r = nalgebra::Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_4, 0.0, 0.5236)
-        .into_inner();
+/// `R diag(moments) Rᵀ` as eval's keys, for the rotation of roll, pitch, yaw `angles`.
+fn rotated_tensor(moments: [f64; 3], angles: [f64; 3]) -> Value {
+    let r = nalgebra::Rotation3::from_euler_angles(angles[0], angles[1], angles[2]).into_inner();
     let m = r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(moments)) * r.transpose();
     json!({"xx": m[(0, 0)], "yy": m[(1, 1)], "zz": m[(2, 2)], "xy": m[(0, 1)], "xz": m[(0, 2)], "yz": m[(1, 2)]})
+}
+
+/// A rotation about x by 45° and about z by 30°: it mixes every entry.
+const TILTED: [f64; 3] = [
+    std::f64::consts::FRAC_PI_4,
+    0.0,
+    std::f64::consts::FRAC_PI_6,
+];
+
+/// Flat plates (a + b = c exactly) and thin rods (0, a, a) are real bodies at the edge of
+/// the rules: rounding in their rotated tensors must not get them rejected.
+#[test]
+fn plates_and_rods_at_the_edge_are_accepted() {
+    let mut rng = Rng::new(17);
+    let (mut input, ..) = state_json(&mut rng);
+    for case in 0..24 {
+        let a = rng.uniform(0.001, 2.0);
+        let b = rng.uniform(0.001, 2.0);
+        let moments = if case % 2 == 0 {
+            [a, b, a + b]
+        } else {
+            [0.0, a, a]
+        };
+        let angles = [
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.0, 3.0),
+        ];
+        input["inertia"]["I3"] = rotated_tensor(moments, angles);
+        let (code, _, err) = run(&input.to_string());
+        assert_eq!(code, 0, "moments {moments:?}, angles {angles:?}: {err}");
+    }
 }
 
 #[test]
@@ -392,7 +423,7 @@ fn unphysical_bodies_are_rejected_by_name_unless_allowed() {
     // Principal moments (−1, 2, 3): not positive semidefinite; the diagonal alone (a
     // rotated tensor) looks harmless.
     fails_with(
-        &with("/inertia/I4", rotated_tensor([-1.0, 2.0, 3.0])),
+        &with("/inertia/I4", rotated_tensor([-1.0, 2.0, 3.0], TILTED)),
         2,
         &[
             "link 4 is unphysical: inertia tensor `inertia.I4` is not positive semidefinite",
@@ -401,7 +432,7 @@ fn unphysical_bodies_are_rejected_by_name_unless_allowed() {
     );
     // Principal moments (1, 1, 2.5): 1 + 1 < 2.5, while every diagonal entry of the
     // rotated tensor is less than the sum of the other two.
-    let bad = rotated_tensor([1.0, 1.0, 2.5]);
+    let bad = rotated_tensor([1.0, 1.0, 2.5], TILTED);
     let d = |k: &str| bad[k].as_f64().expect("entry");
     assert!(
         d("xx") + d("yy") > d("zz") && d("yy") + d("zz") > d("xx") && d("xx") + d("zz") > d("yy")
@@ -414,11 +445,6 @@ fn unphysical_bodies_are_rejected_by_name_unless_allowed() {
             "1 + 1 < 2.5",
         ],
     );
-    // A flat plate, 1 + 2 = 3 exactly, is a real body: rounding in the rotation must not
-    // reject it.
-    let (code, _, err) = run(&with("/inertia/I2", rotated_tensor([1.0, 2.0, 3.0])).to_string());
-    assert_eq!(code, 0, "stderr: {err}");
-
     // Asked for explicitly, the unphysical parameters are evaluated: the numbers are the
     // library's for those parameters.
     let mut allowed = negative.clone();

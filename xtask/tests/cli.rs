@@ -1,0 +1,168 @@
+//! The command line of `cargo xtask`: the parser as a library function, and the binary's
+//! exit codes and streams for the cases that must not run anything.
+
+use std::process::Command as Process;
+use xtask::cli::{Command, UsageError, parse};
+
+fn args(line: &str) -> Vec<String> {
+    line.split_whitespace().map(String::from).collect()
+}
+
+fn error(line: &str) -> UsageError {
+    match parse(&args(line)) {
+        Err(e) => e,
+        Ok(c) => panic!("`{line}` parsed as {c:?}"),
+    }
+}
+
+fn help(line: &str) -> String {
+    match parse(&args(line)) {
+        Ok(Command::Help(text)) => text,
+        other => panic!("`{line}` gave {other:?}, not help"),
+    }
+}
+
+#[test]
+fn commands_and_their_flags() {
+    let cases = [
+        ("regen", Command::Regen),
+        ("check", Command::Check),
+        ("stats", Command::Stats),
+        ("eval", Command::Eval),
+        ("verify", Command::Verify { check: false }),
+        ("verify --check", Command::Verify { check: true }),
+        (
+            "bench",
+            Command::Bench {
+                no_pinocchio: false,
+            },
+        ),
+        (
+            "bench --no-pinocchio",
+            Command::Bench { no_pinocchio: true },
+        ),
+    ];
+    for (line, want) in cases {
+        assert_eq!(parse(&args(line)), Ok(want), "{line}");
+    }
+}
+
+#[test]
+fn unknown_commands_flags_and_arguments_are_named() {
+    let e = error("regn");
+    assert_eq!(e.message, "unknown command `regn` (did you mean `regen`?)");
+    assert!(
+        e.usage.starts_with("usage: cargo xtask <command>"),
+        "{}",
+        e.usage
+    );
+    assert_eq!(error("frobnicate").message, "unknown command `frobnicate`");
+    // The typo that used to rewrite ERRATA.md.
+    let e = error("verify --chek");
+    assert_eq!(
+        e.message,
+        "unknown flag `--chek` for `cargo xtask verify` (did you mean `--check`?)"
+    );
+    assert!(
+        e.usage.starts_with("usage: cargo xtask verify [--check]"),
+        "{}",
+        e.usage
+    );
+    // A flag of another command is unknown here, and bench's flag is checked too.
+    assert!(
+        error("regen --check")
+            .message
+            .starts_with("unknown flag `--check` for `cargo xtask regen`")
+    );
+    assert_eq!(
+        error("bench --no-pinochio").message,
+        "unknown flag `--no-pinochio` for `cargo xtask bench` (did you mean `--no-pinocchio`?)"
+    );
+    assert_eq!(
+        error("eval state.json").message,
+        "unexpected argument `state.json`: `cargo xtask eval` takes no arguments"
+    );
+    assert_eq!(error("").message, "no command given");
+    assert_eq!(error("help nope").message, "unknown command `nope`");
+    // The printed form is the message, then the usage.
+    let shown = error("regn").to_string();
+    assert!(
+        shown.starts_with("error: unknown command `regn`"),
+        "{shown}"
+    );
+    assert!(shown.contains("\n\nusage: cargo xtask"), "{shown}");
+}
+
+#[test]
+fn help_in_every_spelling() {
+    let all = help("--help");
+    for name in ["regen", "check", "stats", "eval", "verify", "bench"] {
+        assert!(
+            all.contains(&format!("\n  {name} ")),
+            "{name} missing from\n{all}"
+        );
+    }
+    assert_eq!(help("-h"), all);
+    assert_eq!(help("help"), all);
+    let verify = help("verify --help");
+    assert!(
+        verify.starts_with("usage: cargo xtask verify [--check]"),
+        "{verify}"
+    );
+    assert!(
+        verify.contains("--check") && verify.contains("ERRATA.md is stale"),
+        "{verify}"
+    );
+    assert_eq!(help("verify -h"), verify);
+    assert_eq!(help("help verify"), verify);
+    // Help wins over flags, known or not: asking must never run anything.
+    assert_eq!(help("verify --chek --help"), verify);
+    assert!(help("bench --help").contains("--no-pinocchio"));
+    assert!(help("regen --help").starts_with("usage: cargo xtask regen\n"));
+}
+
+/// The xtask binary itself (not through cargo): a usage error exits 2 with the message on
+/// stderr and writes nothing; help exits 0 on stdout.
+#[test]
+fn the_binary_exits_2_on_usage_errors_and_0_on_help() {
+    let run = |line: &str| {
+        let out = Process::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(args(line))
+            .output()
+            .expect("xtask runs");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let errata = xtask::workspace_root().join("ERRATA.md");
+    let before = std::fs::metadata(&errata).and_then(|m| m.modified()).ok();
+    let (code, out, err) = run("verify --chek");
+    assert_eq!(code, Some(2), "stderr: {err}");
+    assert!(out.is_empty(), "{out}");
+    assert!(err.starts_with("error: unknown flag `--chek`"), "{err}");
+    let after = std::fs::metadata(&errata).and_then(|m| m.modified()).ok();
+    assert_eq!(before, after, "ERRATA.md was touched");
+
+    let (code, out, err) = run("regn");
+    assert_eq!(code, Some(2));
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.starts_with("error: unknown command `regn` (did you mean `regen`?)\n\nusage:"),
+        "{err}"
+    );
+
+    for line in ["--help", "-h", "help"] {
+        let (code, out, err) = run(line);
+        assert_eq!(code, Some(0), "{line}: {err}");
+        assert!(err.is_empty(), "{line}: {err}");
+        assert!(
+            out.starts_with("usage: cargo xtask <command>"),
+            "{line}: {out}"
+        );
+    }
+    let (code, out, _) = run("verify --help");
+    assert_eq!(code, Some(0));
+    assert!(out.starts_with("usage: cargo xtask verify"), "{out}");
+}
