@@ -397,7 +397,7 @@ fn unphysical_bodies_are_rejected_by_name_unless_allowed() {
         &negative,
         2,
         &[
-            "link 3 is unphysical: mass `masses.m3` = -2.5 is not positive",
+            "link 3 is unphysical: mass `masses.m3` = -2.5 is not a positive finite number",
             allow,
         ],
     );

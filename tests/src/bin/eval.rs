@@ -409,9 +409,9 @@ fn physical(body: &str, mass: f64, t: &InertiaTensor) -> Result<(), String> {
     if body == "T" && mass == 0.0 && *t == InertiaTensor::default() {
         return Ok(());
     }
-    if !(mass > 0.0) {
+    if mass <= 0.0 || !mass.is_finite() {
         return Err(format!(
-            "{name} is unphysical: mass `masses.m{body}` = {mass} is not positive"
+            "{name} is unphysical: mass `masses.m{body}` = {mass} is not a positive finite number"
         ));
     }
     let mut l: Vec<f64> = t
