@@ -303,6 +303,17 @@ fn a_missing_key_points_at_a_misspelling_and_mixtures_are_refused() {
     let mut pg_with_masses = input;
     pg_with_masses["pg"] = both["pg"].clone();
     fails_with(&pg_with_masses, 2, &["`pg` goes with `p`"]);
+    // Without `pg` the outputs that need G are left out, but asking for q̈ is an error.
+    let mut tau_without_pg = both;
+    let obj = tau_without_pg.as_object_mut().expect("object");
+    obj.remove("masses");
+    obj.remove("pg");
+    obj.insert("tau".into(), json!([0.0f64; 6].to_vec()));
+    fails_with(
+        &tau_without_pg,
+        2,
+        &["`tau` (forward dynamics) needs", "`pg`"],
+    );
 }
 
 #[test]

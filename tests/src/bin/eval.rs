@@ -6,7 +6,8 @@
 //! Output: `{"p":{…}, "M":[[6]×6], "C":[[6]×6], "c":[6] (= C q̇), "omega":[[3]×6], "epsilon":[[3]×6], "a_com":[[3]×6],
 //! "a_tool":[3], "Y":[[57]×6], "pg":{…}, "G":[6], "tau":[6]}`, and `"qdd":[6]` (forward
 //! dynamics) when the input has `"tau":[6]`. `"g0"` (default 9.80665) sets gravity. With
-//! `p` instead of masses, G, τ and q̈ need `"pg":{"pg1",…}` too and are left out without it.
+//! `p` instead of masses, G, τ and q̈ need `"pg":{"pg1",…}` too: G and τ are left out
+//! without it, and an input `tau` is an error.
 //!
 //! Bad input gets a message naming the place on stderr and exit code 2: bad JSON, a
 //! missing or unknown key (anywhere: a typo such as `"tua"` must not silently drop q̈), and
