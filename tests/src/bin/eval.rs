@@ -151,6 +151,12 @@ fn run(text: &str) -> Result<Value, String> {
         }
     };
     root.finish()?;
+    // Forward dynamics needs G: asked for without it, it must not be left out silently.
+    if tau_in.is_some() && pg.is_none() {
+        return Err(
+            "`tau` (forward dynamics) needs the gravity parameters: give `pg` with `p`".into(),
+        );
+    }
     let m = dynamics_gen::mass_matrix(&q.into(), &p);
     let qd_v = nalgebra::Vector6::from(qd);
     let c = dynamics_gen::coriolis_matrix(&q.into(), &qd_v, &p);
