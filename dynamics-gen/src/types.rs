@@ -1,4 +1,4 @@
-//! Input types of the model, named as in `shared/robot-model.md` and the appendix.
+//! Input types of the model, named as in the kinematic model (MODEL.md) and the appendix.
 
 use nalgebra::Matrix3;
 

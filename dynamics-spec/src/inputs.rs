@@ -10,7 +10,7 @@ pub enum InputKind {
     Qd(u8),
     /// Joint acceleration q̈_i.
     Qdd(u8),
-    /// A length or COM coordinate of robot-model.md; the index is into [`GEOMETRY`].
+    /// A length or COM coordinate of the kinematic model (MODEL.md); the index is into [`GEOMETRY`].
     Geometry(u8),
     /// The mass of link 1…6, or 7 for the tool.
     Mass(u8),

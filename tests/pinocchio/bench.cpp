@@ -1,6 +1,6 @@
 // Pinocchio side of the dynamics benchmark for the 6-DOF parallelogram arm.
 //
-// Builds the arm of shared/robot-model.md as a pinocchio::Model (the same model as
+// Builds the arm of MODEL.md as a pinocchio::Model (the same model as
 // tests/src/reference.rs), prints M(q), c(q, q̇) and τ(q, q̇, q̈) for the states read from
 // stdin in the project's coordinates q1…q6, then times Pinocchio's crba,
 // computeCoriolisMatrix and rnea. Header-only build (see build.sh); C++17.

@@ -2,8 +2,8 @@
 //!
 //! The generated dynamics in `dynamics-gen` are transcribed from a printed appendix. To
 //! check them we need numbers that do not come from that appendix, so this module computes
-//! the same quantities from first principles, using only the kinematic model in
-//! `shared/robot-model.md` (frame table, parallelogram joint 3, centres of mass, inertia
+//! the same quantities from first principles, using only the kinematic model of the
+//! repository's `MODEL.md` (frame table, parallelogram joint 3, centres of mass, inertia
 //! conventions):
 //!
 //! - [`kinematics`]: link velocities and accelerations by the outward Newton–Euler recursion;
@@ -12,7 +12,7 @@
 //! - [`kinetic_energy`], [`potential_energy`], [`poses`]: energies and world-frame poses,
 //!   used by the self-checks to test the recursion against finite differences.
 //!
-//! Conventions (from the model sheet): every joint turns about the z axis of its own frame;
+//! Conventions (from MODEL.md): every joint turns about the z axis of its own frame;
 //! the frame table gives `R = Rx(α)·Rz(θ)` whose columns are the child's axes in parent
 //! coordinates (so a child vector `v` is `R v` in the parent), and the child's origin in
 //! parent coordinates. The generalised coordinates are the absolute q1…q6; the joint angles

@@ -3,29 +3,41 @@
 //! Each printed equation — a vector component, a σ, an entry of M, a base-parameter
 //! definition — is checked on its own: the spec is evaluated with that one equation in its
 //! printed form and everything else corrected, and compared with the reference at
-//! [`SAMPLES`] seeded random states and physical parameter sets. The residual is
-//! `max |spec − reference| / ‖reference quantity‖∞` (the quantity is the whole vector for
-//! kinematics, the whole matrix M for its entries and for base parameters), so a small
-//! entry of a large matrix is not judged on its own scale.
+//! [`SAMPLES`] seeded random states and physical parameter sets. One residual is used
+//! throughout, in the table and in every reason: `max |spec − reference| / ‖reference‖∞`,
+//! where the reference is the whole quantity the equation is part of (the vector for Part
+//! A, the matrix M for its entries and for base parameters, the matrix C for its entries,
+//! the vector G for the derived gravity), so a small entry of a large matrix is not judged
+//! on its own scale.
 //!
 //! A base parameter is checked through the entries of M that use it: the printed
 //! definition of p_k replaces the corrected one, and M is compared with the reference.
+//! A printed entry of C is compared with the Christoffel C of the corrected M and with
+//! that of the printed M, which tells an error of the paper's C apart from one it
+//! inherited from the paper's M.
+//!
+//! [`run`] is the `verify` command: the binary is a thin wrapper, so that its exit status
+//! and messages are tested as a library function.
 
 use crate::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
 use crate::reference::{self, random_geometry, random_inertials};
 use crate::rng::Rng;
 use dynamics_gen::{BaseParams, Geometry, InertialParams};
-use dynamics_spec::{Evaluator, Expr, Group, InputKind, Printed, Spec};
-use nalgebra::{Matrix6, Vector3};
+use dynamics_spec::{Definition, Evaluator, Expr, Group, INPUTS, InputKind, Printed, Spec};
+use nalgebra::{Matrix6, Vector3, Vector6};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 /// Number of random states and parameter sets per check.
 pub const SAMPLES: usize = 1000;
 /// A residual at or below this agrees with the reference.
 pub const AGREE: f64 = 1e-9;
+/// The longest first sentence of a `because` reason: it is the erratum's line in the list
+/// at the top of ERRATA.md, which must stay readable.
+pub const MAX_SUMMARY: usize = 300;
 
-/// What the check found for one printed equation.
+/// What the check found for one equation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
     /// The printed form agrees with the reference.
@@ -36,9 +48,12 @@ pub enum Verdict {
     Wrong,
     /// A base parameter that no entry of M uses, so M cannot check it.
     Unused,
-    /// A printed entry of C that differs from C derived from the corrected M. The
-    /// generated C is the derived one, so the printed form is recorded, not used.
-    Differs,
+    /// A printed entry of C that differs from the C of the corrected M but is the C of the
+    /// printed M: its error comes from M. (The generated C is derived, not this entry.)
+    InheritedFromM,
+    /// A printed entry of C that agrees with neither the C of the corrected M nor that of
+    /// the printed M: an error of the printed C itself.
+    WrongInC,
 }
 
 impl Verdict {
@@ -48,28 +63,31 @@ impl Verdict {
             Verdict::Corrected => "**erratum**, corrected",
             Verdict::Wrong => "**DISAGREES**",
             Verdict::Unused => "unused",
-            Verdict::Differs => "**erratum**, not used (C is derived from M)",
+            Verdict::InheritedFromM => "**wrong**, from M (C is derived)",
+            Verdict::WrongInC => "**wrong** in C itself (C is derived)",
         }
     }
 }
 
-/// One printed equation and its verdict.
+/// One checked equation and its verdict.
 #[derive(Clone, Debug)]
 pub struct Row {
-    /// Printed equation number.
+    /// Equation number (printed, or D.n for the derived gravity).
     pub label: String,
-    /// What it defines: `omega2.x`, `eps6 sigma1`, `M13`, `p4`.
+    /// What it defines: `omega2.x`, `eps6 sigma1`, `M13`, `p4`, `C12`, `G3`.
     pub what: String,
     /// The verdict.
     pub verdict: Verdict,
-    /// Residual of the printed form.
+    /// Residual of the printed form (for C: against the C of the corrected M).
     pub printed: f64,
-    /// Residual of the form in force.
+    /// Residual of the form in force (for C: against the C of the printed M).
     pub corrected: f64,
     /// For an erratum: (printed text, corrected text, reason).
     pub erratum: Option<(String, String, String)>,
     /// The generated value is derived (C from M), not this equation's corrected form.
     pub derived: bool,
+    /// One line on what is wrong, or why the verdict holds; empty when nothing needs saying.
+    pub why: String,
 }
 
 /// Everything ERRATA.md reports.
@@ -77,12 +95,53 @@ pub struct Row {
 pub struct Report {
     /// One row per printed equation, in the paper's order.
     pub rows: Vec<Row>,
+    /// One row per derived (not printed) gravity definition.
+    pub derived_rows: Vec<Row>,
     /// OCR repairs: (label, what, repair).
     pub ocr: Vec<(String, String, String)>,
     /// Base parameters that no entry of M uses.
     pub unused: Vec<String>,
     /// Pairs of base parameters that are equal for every parameter set.
     pub coincide: Vec<(String, String)>,
+    /// Base parameters the corrected M uses but no printed entry of M does, with the
+    /// entries that need them.
+    pub missing_from_printed: Vec<(String, Vec<String>)>,
+    /// Per row i of C: residual of the printed (C q̇)_i against the true one, scale ‖C q̇‖∞.
+    pub c_times_qd: Vec<f64>,
+    /// Residual of the Christoffel C of the corrected M, computed here, against the
+    /// generated `coriolis_matrix`: the check of the method.
+    pub c_method: f64,
+    /// Off-diagonal printed entries of C that would agree under the transposed convention
+    /// (C_ji of the corrected or the printed M), and how many there are.
+    pub c_transposed: (Vec<String>, usize),
+}
+
+impl Report {
+    /// The equations in force that disagree with the reference: `(label) what: residual`.
+    pub fn disagreeing(&self) -> Vec<String> {
+        self.rows
+            .iter()
+            .chain(&self.derived_rows)
+            .filter(|r| r.verdict == Verdict::Wrong)
+            .map(|r| format!("({}) {}: residual {}", r.label, r.what, fmt_res(r.corrected)))
+            .collect()
+    }
+}
+
+/// Why the verifier could not give every definition a verdict.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VerifyError(pub Vec<String>);
+
+impl std::fmt::Display for VerifyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, e) in self.0.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "error: {e}")?;
+        }
+        Ok(())
+    }
 }
 
 struct Sample {
@@ -120,39 +179,130 @@ fn rel(diff: f64, scale: f64) -> f64 {
     diff.abs() / scale.max(f64::MIN_POSITIVE)
 }
 
-/// The reference vector of a kinematic definition.
-fn reference_vector(k: &reference::Kinematics, name: &str) -> Option<Vector3<f64>> {
-    let idx = |p: &str| {
-        name.strip_prefix(p)
-            .and_then(|i| i.parse::<usize>().ok())
-            .filter(|i| (1..=6).contains(i))
-    };
-    if name == "aST" {
-        return Some(k.a_tool);
-    }
-    if let Some(i) = idx("omega") {
-        return Some(k.omega[i - 1]);
-    }
-    if let Some(i) = idx("eps") {
-        return Some(k.epsilon[i - 1]);
-    }
-    idx("aS").map(|i| k.a_com[i - 1])
+/// Which reference vector a kinematic definition is checked against.
+#[derive(Clone, Copy, Debug)]
+enum KinematicQuantity {
+    Omega(usize),
+    Epsilon(usize),
+    ComAcceleration(usize),
+    ToolAcceleration,
 }
 
-fn erratum_texts(e: Option<&dynamics_spec::Erratum>) -> Option<(String, String, String)> {
-    e.map(|e| {
-        (
+impl KinematicQuantity {
+    fn of(name: &str) -> Option<Self> {
+        let idx = |p: &str| {
+            name.strip_prefix(p)
+                .and_then(|i| i.parse::<usize>().ok())
+                .filter(|i| (1..=6).contains(i))
+        };
+        if name == "aST" {
+            return Some(Self::ToolAcceleration);
+        }
+        if let Some(i) = idx("omega") {
+            return Some(Self::Omega(i - 1));
+        }
+        if let Some(i) = idx("eps") {
+            return Some(Self::Epsilon(i - 1));
+        }
+        idx("aS").map(|i| Self::ComAcceleration(i - 1))
+    }
+
+    fn get(self, k: &reference::Kinematics) -> Vector3<f64> {
+        match self {
+            Self::Omega(i) => k.omega[i],
+            Self::Epsilon(i) => k.epsilon[i],
+            Self::ComAcceleration(i) => k.a_com[i],
+            Self::ToolAcceleration => k.a_tool,
+        }
+    }
+}
+
+/// The row and column of `Mij` or `Cij`, zero-based.
+fn entry_of(name: &str) -> Option<(usize, usize)> {
+    let b = name.as_bytes();
+    let digit = |c: u8| (b'1'..=b'6').contains(&c).then(|| usize::from(c - b'1'));
+    match b {
+        [_, i, j] => Some((digit(*i)?, digit(*j)?)),
+        _ => None,
+    }
+}
+
+fn gravity_index(name: &str) -> Option<usize> {
+    name.strip_prefix('G')
+        .and_then(|i| i.parse::<usize>().ok())
+        .filter(|i| (1..=6).contains(i))
+        .map(|i| i - 1)
+}
+
+/// Every definition must have a reference check; one without is an error, never "agrees".
+fn coverage(spec: &Spec) -> Vec<String> {
+    let mut errors = Vec::new();
+    for def in &spec.defs {
+        let checked = match def.group {
+            Group::Kinematics => KinematicQuantity::of(&def.name).is_some(),
+            Group::MassMatrix | Group::Coriolis => entry_of(&def.name).is_some(),
+            Group::BaseParams => BaseParams::NAMES.contains(&def.name.as_str()),
+            Group::GravityParams => def.name.strip_prefix("pg").is_some(),
+            Group::Gravity => gravity_index(&def.name).is_some(),
+        };
+        if !checked {
+            errors.push(format!(
+                "{} ({}) at {} has no reference check: the verifier cannot give it a verdict",
+                def.name, def.label, def.location
+            ));
+        }
+    }
+    errors
+}
+
+/// The first sentence of a reason: the erratum's one line in ERRATA.md.
+fn summary(def: &Definition, what: &str, reason: &str) -> Result<String, String> {
+    let first = reason
+        .find(". ")
+        .map_or(reason, |i| &reason[..i])
+        .trim_end_matches('.');
+    if first.chars().count() > MAX_SUMMARY {
+        return Err(format!(
+            "the reason of {what} ({}) at {} starts with a sentence of {} characters; its first sentence is the erratum's line in ERRATA.md and may have at most {MAX_SUMMARY}",
+            def.label,
+            def.location,
+            first.chars().count()
+        ));
+    }
+    Ok(first.to_string())
+}
+
+/// The texts of an erratum and the one line that summarises it.
+fn erratum_texts(
+    def: &Definition,
+    what: &str,
+    e: Option<&dynamics_spec::Erratum>,
+    errors: &mut Vec<String>,
+) -> (Option<(String, String, String)>, String) {
+    let Some(e) = e else {
+        return (None, String::new());
+    };
+    let why = summary(def, what, &e.reason).unwrap_or_else(|msg| {
+        errors.push(msg);
+        String::new()
+    });
+    (
+        Some((
             e.printed_text.clone(),
             e.corrected_text.clone(),
             e.reason.clone(),
-        )
-    })
+        )),
+        why,
+    )
 }
 
-fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
+fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>, errors: &mut Vec<String>) {
     let data = samples(0xA0);
     for (d, def) in spec.group(Group::Kinematics) {
-        // Selections to evaluate: each local and each output with a printed form, and none.
+        // `coverage` has made sure that every kinematic definition has a reference.
+        let Some(quantity) = KinematicQuantity::of(&def.name) else {
+            continue;
+        };
         let n_loc = def.locals.len();
         let n_out = def.outputs.len();
         let mut worst_local_printed = vec![0.0f64; n_loc];
@@ -160,18 +310,14 @@ fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
         let mut worst_out = vec![0.0f64; n_out];
         for s in &data {
             let k = reference::kinematics(&s.q, &s.qd, &s.qdd, &s.g);
-            let Some(want) = reference_vector(&k, &def.name) else {
-                continue;
-            };
+            let want = quantity.get(&k);
             let mut ev = Evaluator::new(spec);
             set_geometry(&mut ev, &s.g);
             set_joints(&mut ev, &s.q, &s.qd, &s.qdd);
+            let scale = want.amax();
             let residuals = |ev: &mut Evaluator<'_>, sel: Printed| -> Vec<f64> {
                 ev.use_printed(sel);
                 let got = ev.eval_def(d);
-                let scale = want
-                    .amax()
-                    .max(got.iter().fold(0.0f64, |m, v| m.max(v.abs())));
                 got.iter()
                     .zip(want.iter())
                     .map(|(g, w)| rel(g - w, scale))
@@ -201,38 +347,44 @@ fn kinematics_rows(spec: &Spec, rows: &mut Vec<Row>) {
         }
         let vec_worst = worst_out.iter().fold(0.0f64, |a, b| a.max(*b));
         for (i, l) in def.locals.iter().enumerate() {
-            let corrected = vec_worst;
+            let what = format!("{} {}", def.name, l.name);
+            let (erratum, why) = erratum_texts(def, &what, l.erratum.as_ref(), errors);
             rows.push(Row {
                 label: def.where_label.clone().unwrap_or_default(),
-                what: format!("{} {}", def.name, l.name),
-                verdict: verdict(worst_local_printed[i], corrected),
+                verdict: verdict(worst_local_printed[i], vec_worst),
                 printed: worst_local_printed[i],
-                corrected,
-                erratum: erratum_texts(l.erratum.as_ref()),
+                corrected: vec_worst,
+                erratum,
                 derived: false,
+                why,
+                what,
             });
         }
         for (o, out) in def.outputs.iter().enumerate() {
             let axis = out.component.map(String::from).unwrap_or_default();
+            let what = format!("{}.{axis}", def.name);
+            let (erratum, why) = erratum_texts(def, &what, out.erratum.as_ref(), errors);
             rows.push(Row {
                 label: out.label.clone(),
-                what: format!("{}.{axis}", def.name),
                 verdict: verdict(worst_out_printed[o], worst_out[o]),
                 printed: worst_out_printed[o],
                 corrected: worst_out[o],
-                erratum: erratum_texts(out.erratum.as_ref()),
+                erratum,
                 derived: false,
+                why,
+                what,
             });
         }
     }
 }
 
-/// Base parameters each definition uses, directly or through other base parameters.
-fn param_inputs(spec: &Spec, e: &Expr, out: &mut BTreeSet<u8>) {
+/// Parameters (base or gravity, by `pick`) each expression uses, directly or through the
+/// definitions of other parameters.
+fn param_inputs(spec: &Spec, e: &Expr, pick: fn(InputKind) -> Option<u8>, out: &mut BTreeSet<u8>) {
     let mut defs = Vec::new();
     e.visit(&mut |x| match x {
         Expr::Input(id) => {
-            if let InputKind::BaseParam(k) = id.kind() {
+            if let Some(k) = pick(id.kind()) {
                 out.insert(k);
             }
         }
@@ -248,8 +400,22 @@ fn param_inputs(spec: &Spec, e: &Expr, out: &mut BTreeSet<u8>) {
             out.insert(k);
         }
         for o in &spec.defs[i].outputs {
-            param_inputs(spec, &o.expr, out);
+            param_inputs(spec, &o.expr, pick, out);
         }
+    }
+}
+
+fn base_param(k: InputKind) -> Option<u8> {
+    match k {
+        InputKind::BaseParam(k) => Some(k),
+        _ => None,
+    }
+}
+
+fn gravity_param(k: InputKind) -> Option<u8> {
+    match k {
+        InputKind::GravityParam(k) => Some(k),
+        _ => None,
     }
 }
 
@@ -265,34 +431,55 @@ fn spec_params(ev: &mut Evaluator<'_>, spec: &Spec, sel: Printed) -> BaseParams 
     BaseParams::from_array(a)
 }
 
-fn mass_rows(spec: &Spec, report: &mut Report) {
+/// Entries `(definition, row, column)` of a matrix group.
+fn matrix_entries(spec: &Spec, group: Group) -> Vec<(usize, usize, usize)> {
+    spec.group(group)
+        .filter_map(|(d, def)| entry_of(&def.name).map(|(i, j)| (d, i, j)))
+        .collect()
+}
+
+fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
     let data = samples(0xB0);
-    let entries: Vec<(usize, usize, usize)> = spec
-        .group(Group::MassMatrix)
-        .map(|(d, def)| {
-            let b = def.name.as_bytes();
-            (d, usize::from(b[1] - b'1'), usize::from(b[2] - b'1'))
-        })
-        .collect();
-    // Which entries of M use each base parameter (directly, or through p4 = … + p2 + …).
+    let entries = matrix_entries(spec, Group::MassMatrix);
+    // Which entries of M use each base parameter (directly, or through p4 = … + p2 + …),
+    // in the corrected form or the printed one; and which the printed M uses directly.
     let mut uses: Vec<BTreeSet<u8>> = Vec::new();
+    let mut used_corrected: Vec<BTreeSet<u8>> = Vec::new();
+    let mut used_printed: BTreeSet<u8> = BTreeSet::new();
     for (d, ..) in &entries {
         let mut direct = BTreeSet::new();
+        let mut corrected = BTreeSet::new();
         for o in &spec.defs[*d].outputs {
-            param_inputs(spec, &o.expr, &mut direct);
-            if let Some(e) = &o.erratum {
-                param_inputs(spec, &e.printed, &mut direct);
+            param_inputs(spec, &o.expr, base_param, &mut direct);
+            param_inputs(spec, &o.expr, base_param, &mut corrected);
+            match &o.erratum {
+                Some(e) => {
+                    param_inputs(spec, &e.printed, base_param, &mut direct);
+                    param_inputs(spec, &e.printed, base_param, &mut used_printed);
+                }
+                None => param_inputs(spec, &o.expr, base_param, &mut used_printed),
             }
         }
         let mut all = direct.clone();
         for k in &direct {
             if let Some(pd) = spec.index_of(&format!("p{k}")) {
                 for o in &spec.defs[pd].outputs {
-                    param_inputs(spec, &o.expr, &mut all);
+                    param_inputs(spec, &o.expr, base_param, &mut all);
                 }
             }
         }
         uses.push(all);
+        used_corrected.push(corrected);
+    }
+    let all_corrected: BTreeSet<u8> = used_corrected.iter().flatten().copied().collect();
+    for k in all_corrected.difference(&used_printed) {
+        let needing: Vec<String> = entries
+            .iter()
+            .zip(&used_corrected)
+            .filter(|(_, u)| u.contains(k))
+            .map(|((d, ..), _)| spec.defs[*d].name.clone())
+            .collect();
+        report.missing_from_printed.push((format!("p{k}"), needing));
     }
     let params: Vec<(usize, u8)> = spec
         .group(Group::BaseParams)
@@ -377,14 +564,16 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
     }
     for (n, (d, ..)) in entries.iter().enumerate() {
         let def = &spec.defs[*d];
+        let (erratum, why) = erratum_texts(def, &def.name, def.outputs[0].erratum.as_ref(), errors);
         report.rows.push(Row {
             label: def.label.clone(),
             what: def.name.clone(),
             verdict: verdict(m_printed[n], m_corrected[n]),
             printed: m_printed[n],
             corrected: m_corrected[n],
-            erratum: erratum_texts(def.outputs[0].erratum.as_ref()),
+            erratum,
             derived: false,
+            why,
         });
     }
     for (n, (d, k)) in params.iter().enumerate() {
@@ -392,6 +581,11 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
         let used = uses.iter().any(|u| u.contains(k));
         if !used {
             report.unused.push(def.name.clone());
+        }
+        let (erratum, mut why) =
+            erratum_texts(def, &def.name, def.outputs[0].erratum.as_ref(), errors);
+        if !used && why.is_empty() {
+            why = "used by no entry of M, so M cannot check it".to_string();
         }
         report.rows.push(Row {
             label: def.label.clone(),
@@ -403,8 +597,9 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
             },
             printed: p_printed[n],
             corrected: p_corrected[n],
-            erratum: erratum_texts(def.outputs[0].erratum.as_ref()),
+            erratum,
             derived: false,
+            why,
         });
     }
     for (i, j) in equal_pairs.unwrap_or_default() {
@@ -415,64 +610,397 @@ fn mass_rows(spec: &Spec, report: &mut Report) {
     }
 }
 
-/// Each printed entry of C against C derived from the corrected M (the generated
-/// `coriolis_matrix`, itself checked against the reference: C q̇ = bias, Ṁ − 2C skew).
-fn coriolis_rows(spec: &Spec, report: &mut Report) {
-    let entries: Vec<(usize, usize, usize)> = spec
-        .group(Group::Coriolis)
-        .map(|(d, def)| {
-            let b = def.name.as_bytes();
-            (d, usize::from(b[1] - b'1'), usize::from(b[2] - b'1'))
+/// A value and its partial derivatives with respect to q1…q6 (forward-mode
+/// differentiation): derivatives of the interpreter's M that are exact up to rounding, so
+/// its Christoffel symbols need no step size and no looser tolerance.
+#[derive(Clone, Copy, Debug)]
+struct Dual {
+    v: f64,
+    d: [f64; 6],
+}
+
+impl Dual {
+    fn constant(v: f64) -> Self {
+        Dual { v, d: [0.0; 6] }
+    }
+    fn map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> [f64; 6] {
+        std::array::from_fn(|k| f(self.d[k], other.d[k]))
+    }
+    fn add(self, o: Self) -> Self {
+        Dual {
+            v: self.v + o.v,
+            d: self.map(o, |a, b| a + b),
+        }
+    }
+    fn sub(self, o: Self) -> Self {
+        Dual {
+            v: self.v - o.v,
+            d: self.map(o, |a, b| a - b),
+        }
+    }
+    fn mul(self, o: Self) -> Self {
+        Dual {
+            v: self.v * o.v,
+            d: self.map(o, |a, b| a * o.v + self.v * b),
+        }
+    }
+    fn div(self, o: Self) -> Self {
+        Dual {
+            v: self.v / o.v,
+            d: self.map(o, |a, b| (a * o.v - self.v * b) / (o.v * o.v)),
+        }
+    }
+    /// f(self) by the chain rule, given f(x) and f'(x).
+    fn chain(self, f: f64, df: f64) -> Self {
+        Dual {
+            v: f,
+            d: self.d.map(|a| a * df),
+        }
+    }
+}
+
+/// The values and q-derivatives of a definition's outputs, in the printed forms (all of
+/// them) or the corrected ones.
+fn dual_def(spec: &Spec, inputs: &[f64], d: usize, printed: bool) -> Vec<Dual> {
+    fn pick<'e>(expr: &'e Expr, e: Option<&'e dynamics_spec::Erratum>, printed: bool) -> &'e Expr {
+        match e {
+            Some(e) if printed => &e.printed,
+            _ => expr,
+        }
+    }
+    let def = &spec.defs[d];
+    let mut locals = Vec::with_capacity(def.locals.len());
+    for l in &def.locals {
+        let e = pick(&l.expr, l.erratum.as_ref(), printed);
+        let v = dual_eval(spec, inputs, e, &locals, printed);
+        locals.push(v);
+    }
+    def.outputs
+        .iter()
+        .map(|o| {
+            let e = pick(&o.expr, o.erratum.as_ref(), printed);
+            dual_eval(spec, inputs, e, &locals, printed)
         })
-        .collect();
+        .collect()
+}
+
+fn dual_eval(spec: &Spec, inputs: &[f64], e: &Expr, locals: &[Dual], printed: bool) -> Dual {
+    let ev = |a: &Expr| dual_eval(spec, inputs, a, locals, printed);
+    match e {
+        Expr::Num(n) => Dual::constant(*n),
+        Expr::Input(id) => {
+            let mut x = Dual::constant(inputs[usize::from(id.0)]);
+            if let InputKind::Q(i) = id.kind() {
+                x.d[usize::from(i) - 1] = 1.0;
+            }
+            x
+        }
+        Expr::Local(i) => locals[*i],
+        Expr::Def(i) => dual_def(spec, inputs, *i, printed)
+            .first()
+            .copied()
+            .unwrap_or(Dual::constant(f64::NAN)),
+        Expr::Neg(a) => Dual::constant(0.0).sub(ev(a)),
+        Expr::Add(a, b) => ev(a).add(ev(b)),
+        Expr::Sub(a, b) => ev(a).sub(ev(b)),
+        Expr::Mul(a, b) => ev(a).mul(ev(b)),
+        Expr::Div(a, b) => ev(a).div(ev(b)),
+        Expr::Pow(a, n) => {
+            let x = ev(a);
+            (0..*n).fold(Dual::constant(1.0), |acc, _| acc.mul(x))
+        }
+        Expr::Sin(a) => {
+            let x = ev(a);
+            x.chain(x.v.sin(), x.v.cos())
+        }
+        Expr::Cos(a) => {
+            let x = ev(a);
+            x.chain(x.v.cos(), -x.v.sin())
+        }
+    }
+}
+
+/// M and ∂M/∂q_k from the spec's entries, in printed or corrected form.
+fn dual_mass(
+    spec: &Spec,
+    entries: &[(usize, usize, usize)],
+    inputs: &[f64],
+    printed: bool,
+) -> [[Dual; 6]; 6] {
+    let mut m = [[Dual::constant(f64::NAN); 6]; 6];
+    for (d, i, j) in entries {
+        let v = dual_def(spec, inputs, *d, printed)
+            .first()
+            .copied()
+            .unwrap_or(Dual::constant(f64::NAN));
+        m[*i][*j] = v;
+        m[*j][*i] = v;
+    }
+    m
+}
+
+/// C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, the convention of the
+/// generated `coriolis_matrix` (Ṁ − 2C skew-symmetric).
+fn christoffel(m: &[[Dual; 6]; 6], qd: &[f64; 6]) -> Matrix6<f64> {
+    Matrix6::from_fn(|i, j| {
+        (0..6)
+            .map(|k| 0.5 * (m[i][j].d[k] + m[i][k].d[j] - m[j][k].d[i]) * qd[k])
+            .sum()
+    })
+}
+
+fn entry_list(names: &[String]) -> String {
+    if names.is_empty() {
+        "none".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
+/// Each printed entry of C against the Christoffel C of the corrected M and of the
+/// printed M.
+fn coriolis_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
+    let entries = matrix_entries(spec, Group::Coriolis);
     if entries.is_empty() {
         return;
     }
+    let m_entries = matrix_entries(spec, Group::MassMatrix);
+    let m_errata: Vec<(usize, usize, String)> = m_entries
+        .iter()
+        .filter(|(d, ..)| spec.defs[*d].outputs.iter().any(|o| o.erratum.is_some()))
+        .map(|(d, i, j)| (*i, *j, spec.defs[*d].name.clone()))
+        .collect();
     let data = samples(0xC0);
-    let mut worst = vec![0.0f64; entries.len()];
+    let mut vs_corrected = vec![0.0f64; entries.len()];
+    let mut vs_printed = vec![0.0f64; entries.len()];
+    // The same against the transposes: is the printed C written in the other convention?
+    let mut vs_transposed = vec![0.0f64; entries.len()];
+    // For each entry of C, which errata of M change it (their printed form alone).
+    let mut reached_by: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); entries.len()];
+    let mut rows_cqd = [0.0f64; 6];
+    let mut method = 0.0f64;
+    let mut inputs = vec![f64::NAN; INPUTS.len()];
+    let index = |name: &str| {
+        INPUTS
+            .iter()
+            .position(|i| i.name == name)
+            .unwrap_or_else(|| panic!("the spec has no input named {name}"))
+    };
+    let q_idx: Vec<usize> = (1..=6).map(|i| index(&format!("q{i}"))).collect();
+    let p_idx: Vec<usize> = BaseParams::NAMES.iter().map(|n| index(n)).collect();
     for s in &data {
         let p = dynamics_gen::base_parameters(&s.g, &s.ip);
-        let c = dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &p);
-        let scale = c.amax();
+        for (k, &i) in q_idx.iter().enumerate() {
+            inputs[i] = s.q[k];
+        }
+        for (&i, v) in p_idx.iter().zip(p.to_array()) {
+            inputs[i] = v;
+        }
+        let m_corr = dual_mass(spec, &m_entries, &inputs, false);
+        let m_pr = dual_mass(spec, &m_entries, &inputs, true);
+        let c_corr = christoffel(&m_corr, &s.qd);
+        let c_pr = christoffel(&m_pr, &s.qd);
+        let c_gen = dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &p);
+        method = method.max((c_corr - c_gen).amax() / c_gen.amax().max(f64::MIN_POSITIVE));
         let mut ev = Evaluator::new(spec);
         set_joints(&mut ev, &s.q, &s.qd, &[0.0; 6]);
         set_base_params(&mut ev, &p);
         ev.use_printed(Printed::All);
+        let mut c_book = Matrix6::from_element(f64::NAN);
         for (n, (d, i, j)) in entries.iter().enumerate() {
             let v = ev.eval_def(*d).first().copied().unwrap_or(f64::NAN);
-            worst[n] = worst[n].max(rel(v - c[(*i, *j)], scale));
+            c_book[(*i, *j)] = v;
+            vs_corrected[n] = vs_corrected[n].max(rel(v - c_corr[(*i, *j)], c_corr.amax()));
+            vs_printed[n] = vs_printed[n].max(rel(v - c_pr[(*i, *j)], c_pr.amax()));
+            let t = rel(v - c_corr[(*j, *i)], c_corr.amax()).min(rel(v - c_pr[(*j, *i)], c_pr.amax()));
+            vs_transposed[n] = vs_transposed[n].max(t);
+        }
+        let qd = Vector6::from(s.qd);
+        let (book, truth) = (c_book * qd, c_corr * qd);
+        for (i, r) in rows_cqd.iter_mut().enumerate() {
+            *r = r.max(rel(book[i] - truth[i], truth.amax()));
+        }
+        // One erratum of M at a time, in its printed form: the entries of C it changes.
+        for (e, (a, b, _)) in m_errata.iter().enumerate() {
+            let mut m_one = m_corr;
+            m_one[*a][*b] = m_pr[*a][*b];
+            m_one[*b][*a] = m_pr[*b][*a];
+            let c_one = christoffel(&m_one, &s.qd);
+            for (n, (_, i, j)) in entries.iter().enumerate() {
+                if rel(c_one[(*i, *j)] - c_corr[(*i, *j)], c_corr.amax()) > AGREE {
+                    reached_by[n].insert(e);
+                }
+            }
         }
     }
+    if method > AGREE {
+        errors.push(format!(
+            "the Christoffel C of the corrected M, computed by the verifier, differs from the generated coriolis_matrix by {} (more than {AGREE:.0e}): the printed C cannot be classified",
+            fmt_res(method)
+        ));
+    }
+    report.c_method = method;
+    report.c_times_qd = rows_cqd.to_vec();
+    let off_diagonal: Vec<usize> = (0..entries.len())
+        .filter(|&n| entries[n].1 != entries[n].2)
+        .collect();
+    report.c_transposed = (
+        off_diagonal
+            .iter()
+            .filter(|&&n| vs_transposed[n] <= AGREE)
+            .map(|&n| spec.defs[entries[n].0].name.clone())
+            .collect(),
+        off_diagonal.len(),
+    );
     for (n, (d, ..)) in entries.iter().enumerate() {
         let def = &spec.defs[*d];
-        let agrees = worst[n] <= AGREE;
+        let (rc, rp) = (vs_corrected[n], vs_printed[n]);
+        let from_m: Vec<String> = reached_by[n]
+            .iter()
+            .map(|&e| m_errata[e].2.clone())
+            .collect();
+        let reach = format!("errata of M that reach it: {}", entry_list(&from_m));
+        let (verdict, why) = if rc <= AGREE {
+            let why = if rp <= AGREE {
+                "agrees with the C of the corrected M and with that of the printed M".to_string()
+            } else {
+                format!(
+                    "agrees with the C of the corrected M, not with that of the printed M ({}; {reach})",
+                    fmt_res(rp)
+                )
+            };
+            (Verdict::Agrees, why)
+        } else if rp <= AGREE {
+            (
+                Verdict::InheritedFromM,
+                format!(
+                    "is the C of the printed M ({}), off from that of the corrected M by {}: the error comes from M ({reach})",
+                    fmt_res(rp),
+                    fmt_res(rc)
+                ),
+            )
+        } else {
+            (
+                Verdict::WrongInC,
+                format!(
+                    "agrees with neither the C of the corrected M ({}) nor that of the printed M ({}): an error of the printed C itself ({reach})",
+                    fmt_res(rc),
+                    fmt_res(rp)
+                ),
+            )
+        };
         report.rows.push(Row {
             label: def.label.clone(),
             what: def.name.clone(),
-            verdict: if agrees {
-                Verdict::Agrees
-            } else {
-                Verdict::Differs
-            },
-            printed: worst[n],
-            corrected: 0.0,
+            verdict,
+            printed: rc,
+            corrected: rp,
             erratum: None,
             derived: true,
+            why,
         });
     }
 }
 
-/// `# OCR:` comments of the spec files, each with the statement that follows it.
-fn ocr_repairs(spec: &Spec) -> Vec<(String, String, String)> {
+/// The derived gravity (not printed): G against the static RNEA torques of the reference,
+/// and each gravity parameter through the entries of G that use it.
+fn gravity_rows(spec: &Spec, report: &mut Report) {
+    let g_defs: Vec<(usize, usize)> = spec
+        .group(Group::Gravity)
+        .filter_map(|(d, def)| gravity_index(&def.name).map(|i| (d, i)))
+        .collect();
+    let pg_defs: Vec<usize> = spec.group(Group::GravityParams).map(|(d, _)| d).collect();
+    if g_defs.is_empty() && pg_defs.is_empty() {
+        return;
+    }
+    let data = samples(0xD0);
+    let g0 = 9.80665;
+    let uses: Vec<BTreeSet<u8>> = g_defs
+        .iter()
+        .map(|(d, _)| {
+            let mut u = BTreeSet::new();
+            for o in &spec.defs[*d].outputs {
+                param_inputs(spec, &o.expr, gravity_param, &mut u);
+            }
+            u
+        })
+        .collect();
+    let mut worst_g = vec![0.0f64; g_defs.len()];
+    for s in &data {
+        let want = reference::rnea(&s.q, &[0.0; 6], &[0.0; 6], &s.g, &s.ip, g0);
+        let mut ev = Evaluator::new(spec);
+        set_geometry(&mut ev, &s.g);
+        set_inertials(&mut ev, &s.ip);
+        let pg: Vec<(String, f64)> = pg_defs
+            .iter()
+            .map(|&d| {
+                let v = ev.eval_def(d).first().copied().unwrap_or(f64::NAN);
+                (spec.defs[d].name.clone(), v)
+            })
+            .collect();
+        let mut ev = Evaluator::new(spec);
+        set_joints(&mut ev, &s.q, &[0.0; 6], &[0.0; 6]);
+        for (name, v) in &pg {
+            ev.set_named(name, *v);
+        }
+        ev.set_named("g0", g0);
+        for (n, (d, i)) in g_defs.iter().enumerate() {
+            let v = ev.eval_def(*d).first().copied().unwrap_or(f64::NAN);
+            worst_g[n] = worst_g[n].max(rel(v - want[*i], want.amax()));
+        }
+    }
+    let row = |def: &Definition, r: f64, why: String| Row {
+        label: def.label.clone(),
+        what: def.name.clone(),
+        verdict: verdict(r, r),
+        printed: r,
+        corrected: r,
+        erratum: None,
+        derived: false,
+        why,
+    };
+    for &d in &pg_defs {
+        let def = &spec.defs[d];
+        let k: Option<u8> = def.name[2..].parse().ok();
+        let users: Vec<usize> = (0..g_defs.len())
+            .filter(|&n| k.is_some_and(|k| uses[n].contains(&k)))
+            .collect();
+        let r = users.iter().map(|&n| worst_g[n]).fold(0.0f64, f64::max);
+        let names: Vec<String> = users
+            .iter()
+            .map(|&n| spec.defs[g_defs[n].0].name.clone())
+            .collect();
+        report.derived_rows.push(if users.is_empty() {
+            // Nothing checks it: that is a disagreement, not a pass.
+            row(def, f64::NAN, "used by no entry of G, so nothing checks it".into())
+        } else {
+            row(def, r, format!("checked through {}", names.join(", ")))
+        });
+    }
+    for (n, (d, _)) in g_defs.iter().enumerate() {
+        let why = "against the static torques of the reference's RNEA".to_string();
+        report.derived_rows.push(row(&spec.defs[*d], worst_g[n], why));
+    }
+}
+
+/// `# OCR:` comments of the spec files, each with the statement that follows it. A spec
+/// file that cannot be read is an error: its repairs would be missing without a word.
+fn ocr_repairs(spec: &Spec, root: &Path) -> Result<Vec<(String, String, String)>, Vec<String>> {
     // Anchors: (file, line, label, what) of every definition, local and output.
     let mut anchors: Vec<(String, usize, String, String)> = Vec::new();
+    let mut errors = Vec::new();
     for def in &spec.defs {
-        let (file, line) = def
+        let Some((file, line)) = def
             .location
             .rsplit_once(':')
-            .map_or((def.location.as_str(), 0), |(f, l)| {
-                (f, l.parse().unwrap_or(0))
-            });
+            .and_then(|(f, l)| l.parse::<usize>().ok().map(|l| (f, l)))
+        else {
+            errors.push(format!(
+                "{} ({}): its location `{}` is not file:line",
+                def.name, def.label, def.location
+            ));
+            continue;
+        };
         anchors.push((file.to_string(), line, def.label.clone(), def.name.clone()));
         for l in &def.locals {
             anchors.push((
@@ -493,10 +1021,15 @@ fn ocr_repairs(spec: &Spec) -> Vec<(String, String, String)> {
     let mut files: Vec<&String> = anchors.iter().map(|a| &a.0).collect();
     files.dedup();
     let mut out = Vec::new();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for file in files {
-        let Ok(text) = std::fs::read_to_string(root.join(file)) else {
-            continue;
+        let text = match std::fs::read_to_string(root.join(file)) {
+            Ok(t) => t,
+            Err(e) => {
+                errors.push(format!(
+                    "cannot read the spec file {file} for its OCR repairs: {e}"
+                ));
+                continue;
+            }
         };
         let lines: Vec<&str> = text.lines().collect();
         let mut n = 0;
@@ -527,17 +1060,42 @@ fn ocr_repairs(spec: &Spec) -> Vec<(String, String, String)> {
             n += 1;
         }
     }
-    out
+    if errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(errors)
+    }
 }
 
-/// Runs every check.
-pub fn verify(spec: &Spec) -> Report {
-    let mut report = Report::default();
-    kinematics_rows(spec, &mut report.rows);
-    mass_rows(spec, &mut report);
-    coriolis_rows(spec, &mut report);
-    report.ocr = ocr_repairs(spec);
-    report
+/// Runs every check. `root` is the folder the spec's locations are relative to (the
+/// workspace root for the checked-in spec).
+///
+/// Errors — a definition without a reference check, a spec file that cannot be read, a
+/// reason whose first sentence is too long for the list of errata — are returned, never
+/// turned into a verdict.
+pub fn verify(spec: &Spec, root: &Path) -> Result<Report, VerifyError> {
+    // The cheap checks first, so that an error is reported at once.
+    let mut errors = coverage(spec);
+    let ocr = ocr_repairs(spec, root).unwrap_or_else(|e| {
+        errors.extend(e);
+        Vec::new()
+    });
+    if !errors.is_empty() {
+        return Err(VerifyError(errors));
+    }
+    let mut report = Report {
+        ocr,
+        ..Report::default()
+    };
+    kinematics_rows(spec, &mut report.rows, &mut errors);
+    mass_rows(spec, &mut report, &mut errors);
+    coriolis_rows(spec, &mut report, &mut errors);
+    gravity_rows(spec, &mut report);
+    if errors.is_empty() {
+        Ok(report)
+    } else {
+        Err(VerifyError(errors))
+    }
 }
 
 fn fmt_res(r: f64) -> String {
@@ -554,10 +1112,17 @@ fn cell(s: &str) -> String {
     s.replace('|', "\\|")
 }
 
+fn names_of<'a>(rows: impl Iterator<Item = &'a Row>) -> Vec<String> {
+    rows.map(|r| r.what.clone()).collect()
+}
+
 /// ERRATA.md.
 pub fn markdown(report: &Report) -> String {
     let mut s = String::new();
     let count = |v: Verdict| report.rows.iter().filter(|r| r.verdict == v).count();
+    let c_rows: Vec<&Row> = report.rows.iter().filter(|r| r.derived).collect();
+    let c_of = |v: Verdict| names_of(c_rows.iter().copied().filter(|r| r.verdict == v));
+    let disagreeing = report.disagreeing();
     let _ = writeln!(
         s,
         "<!-- @generated by `cargo xtask verify` from dynamics-spec/spec/*.eqs and the physics reference; do not edit. -->"
@@ -565,31 +1130,151 @@ pub fn markdown(report: &Report) -> String {
     let _ = writeln!(s, "# Errata of the appendix\n");
     let _ = writeln!(
         s,
-        "Every printed equation, checked against the independent physics reference (`tests/src/reference.rs`, built from \
-         `shared/robot-model.md` only) at {SAMPLES} seeded random states and physical parameter sets. Each equation is \
-         checked on its own: printed, with everything else in its corrected form. Residual = max |spec − reference| / \
-         ‖reference quantity‖∞ (the whole vector for Part A, the whole matrix M for its entries and for base parameters, \
-         which are checked through the entries of M that use them). A residual ≤ {AGREE:.0e} agrees.\n"
+        "Every printed equation of the appendix (numbers as in MODEL.md), checked against the independent physics \
+         reference (`tests/src/reference.rs`, built from the model of MODEL.md alone) at {SAMPLES} seeded random \
+         states and physical parameter sets. Each equation is checked on its own: printed, with everything else \
+         corrected. One residual throughout: max |spec − reference| / ‖reference‖∞, the reference being the whole \
+         quantity (the vector for Part A; the matrix M for its entries and for the base parameters, which are \
+         checked through the entries of M that use them; the matrix C for its entries). A residual ≤ {AGREE:.0e} \
+         agrees.\n"
     );
     let _ = writeln!(
         s,
-        "Summary: {} printed equations; {} agree as printed, {} are errata of the paper (corrected in the spec), {} printed entries of C differ from C derived from M, {} still disagree, {} base parameters are unused by M; {} OCR repairs (below, not errors of the paper).\n",
+        "Summary: {} printed equations; {} agree as printed; {} are errata of the paper, corrected in the spec; \
+         {} printed entries of C are wrong ({} only because M was wrong, {} on their own); {} base parameters are \
+         unused by M; {} equations in force disagree with the reference; {} OCR repairs (not errors of the paper).\n",
         report.rows.len(),
         count(Verdict::Agrees),
         count(Verdict::Corrected),
-        count(Verdict::Differs),
-        count(Verdict::Wrong),
+        count(Verdict::InheritedFromM) + count(Verdict::WrongInC),
+        count(Verdict::InheritedFromM),
+        count(Verdict::WrongInC),
         count(Verdict::Unused),
+        disagreeing.len(),
         report.ocr.len()
     );
-    let _ = writeln!(s, "## Every printed equation\n");
+    if !disagreeing.is_empty() {
+        let _ = writeln!(s, "**In force and disagreeing:** {}.\n", disagreeing.join("; "));
+    }
+
+    let _ = writeln!(s, "## The errata\n");
+    for r in report.rows.iter().filter(|r| r.erratum.is_some()) {
+        let _ = writeln!(s, "- ({}) `{}`: {}.", r.label, r.what, r.why);
+    }
+
+    let _ = writeln!(s, "\n## C (B.74–B.109): which printed entries are wrong, and why\n");
     let _ = writeln!(
         s,
-        "| label | equation | verdict | residual as printed | residual corrected | what is wrong |"
+        "The generated C is not the printed one: it is the Christoffel C of the corrected M, \
+         C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k. Each printed entry is compared with the \
+         Christoffel C of the corrected M and with that of the printed M (every printed entry of M at once). \
+         Both are computed here by forward-mode differentiation of the interpreter's M (dual numbers): the \
+         derivatives are exact up to rounding, with no step size, so the same tolerance {AGREE:.0e} applies; \
+         as a check of the method, the C of the corrected M equals the generated `coriolis_matrix` to {}.\n",
+        fmt_res(report.c_method)
+    );
+    let line = |s: &mut String, what: &str, v: &[String]| {
+        let _ = writeln!(s, "- {what}: {} ({}).", v.len(), entry_list(v));
+    };
+    line(
+        &mut s,
+        "Agree with the C of the corrected M",
+        &c_of(Verdict::Agrees),
+    );
+    line(
+        &mut s,
+        "Wrong only because the printed M was wrong (they are the C of the printed M)",
+        &c_of(Verdict::InheritedFromM),
+    );
+    line(
+        &mut s,
+        "Wrong on their own (they agree with neither)",
+        &c_of(Verdict::WrongInC),
+    );
+    let not_of_printed: Vec<String> =
+        names_of(c_rows.iter().copied().filter(|r| r.corrected > AGREE));
+    let _ = writeln!(
+        s,
+        "- The printed C is not the Christoffel C of the printed M in {} of its {} entries.",
+        not_of_printed.len(),
+        c_rows.len()
+    );
+    let bad_rows: Vec<String> = report
+        .c_times_qd
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| **r > AGREE)
+        .map(|(i, _)| format!("{}", i + 1))
+        .collect();
+    let (transposed, off_diagonal) = &report.c_transposed;
+    if transposed.is_empty() {
+        let _ = writeln!(
+            s,
+            "- In the transposed convention (C_ji of either M), none of the {off_diagonal} off-diagonal printed entries would agree: the convention is not the cause."
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "- In the transposed convention (C_ji of either M), {} of the {off_diagonal} off-diagonal printed entries would agree: {}.",
+            transposed.len(),
+            transposed.join(", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- A Coriolis matrix is not unique, but C q̇ is: the printed C q̇ differs from the true one in {} of 6 \
+         rows ({}), so the printed C is not merely another valid factorisation.",
+        bad_rows.len(),
+        entry_list(&bad_rows)
+    );
+
+    let _ = writeln!(s, "\n## Base parameters\n");
+    for (p, needing) in &report.missing_from_printed {
+        let _ = writeln!(
+            s,
+            "- {p} is needed by M ({}) but used by no printed entry of M.",
+            needing.join(", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- Defined but used by no entry of M: {}.",
+        entry_list(&report.unused)
+    );
+    let pairs: Vec<String> = report
+        .coincide
+        .iter()
+        .map(|(a, b)| format!("{a} = {b}"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "- Equal for every parameter set (the same definition): {}.",
+        entry_list(&pairs)
+    );
+
+    let _ = writeln!(s, "\n## Conventions the verdicts depend on\n");
+    for c in [
+        "Joint coordinates q1…q6 are the paper's; q3 is the absolute forearm angle (parallelogram), so link 3 turns relative to link 2 by q3 − q2.",
+        "Every vector of Part A is in its link's own frame (a_ST in frame T, oriented as frame 6); accelerations are absolute and without gravity.",
+        "Inertia tensors are about the link's centre of mass, in the link's frame, and their off-diagonal entries are the tensor's own: I_xy = −∫xy dm.",
+        "C is compared with the Christoffel C above (Ṁ − 2C skew-symmetric), with the row index that of the torque.",
+        "Random states: q uniform in (−π, π], q̇ in (−2, 2), q̈ in (−5, 5); lengths in [0.05, 1) m, centre-of-mass offsets in ±0.3 m, masses in [0.5, 20) kg, inertia tensors with positive principal moments obeying the strict triangle inequality, randomly oriented.",
+    ] {
+        let _ = writeln!(s, "- {c}");
+    }
+    let _ = writeln!(s, "\nMODEL.md states the whole model.");
+
+    let _ = writeln!(s, "\n## Every printed equation\n");
+    let _ = writeln!(
+        s,
+        "For C: \"residual as printed\" is against the C of the corrected M, and the next column against the C of the printed M.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| label | equation | verdict | residual as printed | residual corrected | what is wrong, or why |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for r in &report.rows {
-        let why = r.erratum.as_ref().map(|e| cell(&e.2)).unwrap_or_default();
         let _ = writeln!(
             s,
             "| {} | `{}` | {} | {} | {} | {} |",
@@ -598,13 +1283,35 @@ pub fn markdown(report: &Report) -> String {
             r.verdict.text(),
             fmt_res(r.printed),
             if r.derived {
-                "derived from M".to_string()
+                format!("{} (printed M)", fmt_res(r.corrected))
             } else {
                 fmt_res(r.corrected)
             },
-            why
+            cell(&r.why)
         );
     }
+
+    if !report.derived_rows.is_empty() {
+        let _ = writeln!(s, "\n## Derived here, not printed: gravity\n");
+        let _ = writeln!(
+            s,
+            "The appendix has no gravity; `dynamics-spec/spec/derived_gravity.eqs` derives it (gravity along base −z, g0 = 9.80665). Residual: max |spec − reference| / ‖G_reference‖∞.\n"
+        );
+        let _ = writeln!(s, "| label | definition | verdict | residual | checked |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for r in &report.derived_rows {
+            let _ = writeln!(
+                s,
+                "| {} | `{}` | {} | {} | {} |",
+                r.label,
+                r.what,
+                r.verdict.text(),
+                fmt_res(r.corrected),
+                cell(&r.why)
+            );
+        }
+    }
+
     let _ = writeln!(s, "\n## Errata in detail\n");
     for r in report.rows.iter().filter(|r| r.erratum.is_some()) {
         if let Some((printed, corrected, why)) = &r.erratum {
@@ -632,33 +1339,101 @@ pub fn markdown(report: &Report) -> String {
     for (label, what, repair) in &report.ocr {
         let _ = writeln!(s, "| {label} | `{what}` | {} |", cell(repair));
     }
-    let _ = writeln!(s, "\n## Base parameters\n");
-    let list = |v: &[String]| {
-        if v.is_empty() {
-            "none".to_string()
-        } else {
-            v.join(", ")
-        }
-    };
-    let _ = writeln!(
-        s,
-        "- Defined but used by no entry of M: {}.",
-        list(&report.unused)
-    );
-    let pairs: Vec<String> = report
-        .coincide
-        .iter()
-        .map(|(a, b)| format!("{a} = {b}"))
-        .collect();
-    let _ = writeln!(
-        s,
-        "- Equal for every parameter set (cannot be identified separately): {}.",
-        list(&pairs)
-    );
     s
 }
 
+/// The workspace root (the spec's locations and ERRATA.md are relative to it).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
 /// Path of ERRATA.md.
-pub fn errata_path() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../ERRATA.md")
+pub fn errata_path() -> PathBuf {
+    workspace_root().join("ERRATA.md")
+}
+
+/// The usage text of `cargo xtask verify`.
+pub const USAGE: &str = "usage: cargo xtask verify [--check]
+
+Checks every printed equation of the appendix against the physics reference and writes
+ERRATA.md.
+
+  --check   write nothing; fail if ERRATA.md is not what verify would write
+  --help    print this text
+
+Exit status: 0 when every equation in force agrees with the reference (and, with --check,
+ERRATA.md is up to date); 1 when one disagrees, ERRATA.md is stale or the check cannot be
+made; 2 for an unknown argument.";
+
+/// The `verify` command on the workspace at `root`: loads `root/dynamics-spec/spec`,
+/// checks it, writes (or with `--check` compares) `root/ERRATA.md`, and returns the exit
+/// status. Messages go to `err`.
+pub fn run(args: &[String], root: &Path, err: &mut dyn std::io::Write) -> u8 {
+    let mut check = false;
+    for a in args {
+        match a.as_str() {
+            "--check" => check = true,
+            "--help" | "-h" => {
+                let _ = writeln!(err, "{USAGE}");
+                return 0;
+            }
+            other => {
+                let _ = writeln!(
+                    err,
+                    "error: unknown argument `{other}` for verify\n\n{USAGE}"
+                );
+                return 2;
+            }
+        }
+    }
+    let spec = match dynamics_spec::load_dir(&root.join("dynamics-spec/spec"), "dynamics-spec/spec/")
+    {
+        Ok(s) => s,
+        Err(d) => {
+            let _ = writeln!(err, "{d}");
+            return 1;
+        }
+    };
+    let report = match verify(&spec, root) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(err, "{e}");
+            return 1;
+        }
+    };
+    let text = markdown(&report);
+    let path = root.join("ERRATA.md");
+    let current = std::fs::read_to_string(&path).unwrap_or_default();
+    let mut status = 0;
+    if current == text {
+        let _ = writeln!(err, "ERRATA.md is up to date");
+    } else if check {
+        let _ = writeln!(
+            err,
+            "error: ERRATA.md is stale: run `cargo xtask verify` and commit the result"
+        );
+        status = 1;
+    } else if let Err(e) = std::fs::write(&path, &text) {
+        let _ = writeln!(err, "error: cannot write {}: {e}", path.display());
+        return 1;
+    } else {
+        let _ = writeln!(err, "updated ERRATA.md");
+    }
+    let wrong = report.disagreeing();
+    if !wrong.is_empty() {
+        let _ = writeln!(
+            err,
+            "error: {} equation{} in force disagree{} with the physics reference:",
+            wrong.len(),
+            if wrong.len() == 1 { "" } else { "s" },
+            if wrong.len() == 1 { "s" } else { "" }
+        );
+        for w in &wrong {
+            let _ = writeln!(err, "  {w}");
+        }
+        status = 1;
+    }
+    status
 }

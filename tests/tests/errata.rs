@@ -2,18 +2,13 @@
 //! printed equation fails here until ERRATA.md is regenerated and reviewed. And no
 //! equation in force disagrees with the physics reference.
 
-use dynamics_tests::verify::{Verdict, errata_path, markdown, verify};
+use dynamics_tests::verify::{errata_path, markdown, verify, workspace_root};
 
 #[test]
 fn errata_md_is_up_to_date_and_nothing_disagrees() {
     let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-    let report = verify(&spec);
-    let wrong: Vec<String> = report
-        .rows
-        .iter()
-        .filter(|r| r.verdict == Verdict::Wrong)
-        .map(|r| format!("({}) {}", r.label, r.what))
-        .collect();
+    let report = verify(&spec, &workspace_root()).unwrap_or_else(|e| panic!("{e}"));
+    let wrong = report.disagreeing();
     assert!(
         wrong.is_empty(),
         "equations in force that disagree with the physics reference: {wrong:?}"
