@@ -123,7 +123,14 @@ impl Report {
             .iter()
             .chain(&self.derived_rows)
             .filter(|r| r.verdict == Verdict::Wrong)
-            .map(|r| format!("({}) {}: residual {}", r.label, r.what, fmt_res(r.corrected)))
+            .map(|r| {
+                format!(
+                    "({}) {}: residual {}",
+                    r.label,
+                    r.what,
+                    fmt_res(r.corrected)
+                )
+            })
             .collect()
     }
 }
@@ -812,7 +819,8 @@ fn coriolis_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
             c_book[(*i, *j)] = v;
             vs_corrected[n] = vs_corrected[n].max(rel(v - c_corr[(*i, *j)], c_corr.amax()));
             vs_printed[n] = vs_printed[n].max(rel(v - c_pr[(*i, *j)], c_pr.amax()));
-            let t = rel(v - c_corr[(*j, *i)], c_corr.amax()).min(rel(v - c_pr[(*j, *i)], c_pr.amax()));
+            let t =
+                rel(v - c_corr[(*j, *i)], c_corr.amax()).min(rel(v - c_pr[(*j, *i)], c_pr.amax()));
             vs_transposed[n] = vs_transposed[n].max(t);
         }
         let qd = Vector6::from(s.qd);
@@ -972,14 +980,20 @@ fn gravity_rows(spec: &Spec, report: &mut Report) {
             .collect();
         report.derived_rows.push(if users.is_empty() {
             // Nothing checks it: that is a disagreement, not a pass.
-            row(def, f64::NAN, "used by no entry of G, so nothing checks it".into())
+            row(
+                def,
+                f64::NAN,
+                "used by no entry of G, so nothing checks it".into(),
+            )
         } else {
             row(def, r, format!("checked through {}", names.join(", ")))
         });
     }
     for (n, (d, _)) in g_defs.iter().enumerate() {
         let why = "against the static torques of the reference's RNEA".to_string();
-        report.derived_rows.push(row(&spec.defs[*d], worst_g[n], why));
+        report
+            .derived_rows
+            .push(row(&spec.defs[*d], worst_g[n], why));
     }
 }
 
@@ -1154,7 +1168,11 @@ pub fn markdown(report: &Report) -> String {
         report.ocr.len()
     );
     if !disagreeing.is_empty() {
-        let _ = writeln!(s, "**In force and disagreeing:** {}.\n", disagreeing.join("; "));
+        let _ = writeln!(
+            s,
+            "**In force and disagreeing:** {}.\n",
+            disagreeing.join("; ")
+        );
     }
 
     let _ = writeln!(s, "## The errata\n");
@@ -1162,7 +1180,10 @@ pub fn markdown(report: &Report) -> String {
         let _ = writeln!(s, "- ({}) `{}`: {}.", r.label, r.what, r.why);
     }
 
-    let _ = writeln!(s, "\n## C (B.74–B.109): which printed entries are wrong, and why\n");
+    let _ = writeln!(
+        s,
+        "\n## C (B.74–B.109): which printed entries are wrong, and why\n"
+    );
     let _ = writeln!(
         s,
         "The generated C is not the printed one: it is the Christoffel C of the corrected M, \
@@ -1388,14 +1409,14 @@ pub fn run(args: &[String], root: &Path, err: &mut dyn std::io::Write) -> u8 {
             }
         }
     }
-    let spec = match dynamics_spec::load_dir(&root.join("dynamics-spec/spec"), "dynamics-spec/spec/")
-    {
-        Ok(s) => s,
-        Err(d) => {
-            let _ = writeln!(err, "{d}");
-            return 1;
-        }
-    };
+    let spec =
+        match dynamics_spec::load_dir(&root.join("dynamics-spec/spec"), "dynamics-spec/spec/") {
+            Ok(s) => s,
+            Err(d) => {
+                let _ = writeln!(err, "{d}");
+                return 1;
+            }
+        };
     let report = match verify(&spec, root) {
         Ok(r) => r,
         Err(e) => {

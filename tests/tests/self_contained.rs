@@ -7,18 +7,45 @@ use std::path::{Path, PathBuf};
 /// Substrings no file may contain. Each is written in two pieces so that this file does
 /// not match itself.
 const FORBIDDEN: [(&str, &str); 12] = [
-    (concat!("/wo", "rk/"), "an absolute path of the build machine"),
-    (concat!("/ho", "me/"), "an absolute path of a user's machine"),
-    (concat!("/Use", "rs/"), "an absolute path of a user's machine"),
-    (concat!("/t", "mp/"), "an absolute path of a temporary folder"),
+    (
+        concat!("/wo", "rk/"),
+        "an absolute path of the build machine",
+    ),
+    (
+        concat!("/ho", "me/"),
+        "an absolute path of a user's machine",
+    ),
+    (
+        concat!("/Use", "rs/"),
+        "an absolute path of a user's machine",
+    ),
+    (
+        concat!("/t", "mp/"),
+        "an absolute path of a temporary folder",
+    ),
     (concat!("C:", "\\"), "an absolute Windows path"),
     (concat!("sha", "red/"), "a folder outside the repository"),
-    (concat!("robot", "-model"), "the model sheet outside the repository (use MODEL.md)"),
-    (concat!("seed", "/appendix"), "the appendix's text outside the repository"),
-    (concat!("pinocchio", "-notes"), "notes outside the repository"),
+    (
+        concat!("robot", "-model"),
+        "the model sheet outside the repository (use MODEL.md)",
+    ),
+    (
+        concat!("seed", "/appendix"),
+        "the appendix's text outside the repository",
+    ),
+    (
+        concat!("pinocchio", "-notes"),
+        "notes outside the repository",
+    ),
     (concat!("casadi", "-peer"), "notes outside the repository"),
-    (concat!("STY", "LE.md"), "a style guide outside the repository"),
-    (concat!("DEVELO", "PERS.md"), "a guide outside the repository"),
+    (
+        concat!("STY", "LE.md"),
+        "a style guide outside the repository",
+    ),
+    (
+        concat!("DEVELO", "PERS.md"),
+        "a guide outside the repository",
+    ),
 ];
 
 /// Every file under `dir`, skipping build output and version-control folders.
@@ -109,8 +136,11 @@ fn a_path_outside_the_repository_is_found() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("a/b")).expect("a test folder");
     let up3 = "../".repeat(3);
-    std::fs::write(dir.join("a/b/x.rs"), format!("// see {up3}notes\n// ../../ok\n"))
-        .expect("a test file");
+    std::fs::write(
+        dir.join("a/b/x.rs"),
+        format!("// see {up3}notes\n// ../../ok\n"),
+    )
+    .expect("a test file");
     std::fs::write(
         dir.join("a/y.md"),
         format!("the {} sheet\n", concat!("robot", "-model")),

@@ -14,7 +14,11 @@ fn workspace(name: &str, edit: impl Fn(&str, String) -> String, errata: &str) ->
     let from = workspace_root().join("dynamics-spec/spec");
     for entry in std::fs::read_dir(&from).expect("the spec folder") {
         let path = entry.expect("a spec folder entry").path();
-        let file = path.file_name().expect("a file name").to_string_lossy().into_owned();
+        let file = path
+            .file_name()
+            .expect("a file name")
+            .to_string_lossy()
+            .into_owned();
         let text = std::fs::read_to_string(&path).expect("a spec file");
         std::fs::write(spec.join(&file), edit(&file, text)).expect("the copy of a spec file");
     }
@@ -44,7 +48,10 @@ fn help_prints_the_usage_and_succeeds() {
     let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("verify_no_spec");
     let (status, err) = run_in(&root, &["--help"]);
     assert_eq!(status, 0, "{err}");
-    assert!(err.starts_with("usage: cargo xtask verify [--check]"), "{err}");
+    assert!(
+        err.starts_with("usage: cargo xtask verify [--check]"),
+        "{err}"
+    );
     assert!(err.contains("Exit status"), "{err}");
 }
 
@@ -79,12 +86,19 @@ fn an_equation_in_force_that_disagrees_fails_and_is_named() {
     assert_eq!(status, 1, "{err}");
     // M22 itself, and the base parameters checked through it (p13, p51).
     assert!(err.contains("3 equations in force disagree"), "{err}");
-    for what in ["(B.8) M22: residual", "(B.34) p13: residual", "(B.72) p51: residual"] {
+    for what in [
+        "(B.8) M22: residual",
+        "(B.34) p13: residual",
+        "(B.72) p51: residual",
+    ] {
         assert!(err.contains(what), "{what} not named in: {err}");
     }
     // The report is still written, and says so too.
     let written = std::fs::read_to_string(root.join("ERRATA.md")).expect("ERRATA.md");
-    assert!(written.contains("| B.8 | `M22` | **DISAGREES** |"), "{written}");
+    assert!(
+        written.contains("| B.8 | `M22` | **DISAGREES** |"),
+        "{written}"
+    );
 }
 
 #[test]
