@@ -223,7 +223,10 @@ fn generate_regressor(
                 k + 1,
                 k + 1
             ),
-            comments: Vec::new(),
+            comments: params
+                .iter()
+                .map(|(name, _)| format!("∂τ{}/∂{name}", k + 1))
+                .collect(),
         });
     }
     let n = proc_macro2::Literal::usize_unsuffixed(params.len());

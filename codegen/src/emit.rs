@@ -1,5 +1,6 @@
 //! Turns the optimised DAG of one generated function into Rust tokens: a `let` per shared
-//! node (`t0`, `t1`, … in a stable order), one `let` per output, and a struct literal.
+//! node (`t_3fa91`, named by a hash of what it computes, written just before its first
+//! use), one `let` per output with its value fingerprint, and a struct literal.
 
 use crate::dag::{Dag, Node, NodeId};
 use crate::stats::OpCount;
@@ -67,9 +68,48 @@ pub struct Emitted {
     pub tokens: TokenStream,
     /// `(variable name, comment)` pairs, to be put above `let NAME =` after formatting.
     pub comments: Vec<(String, String)>,
+    /// `(variable name, value fingerprint)` of every output value, in output order.
+    pub values: Vec<(String, String)>,
     /// Operations of the emitted code, with common subexpressions shared.
     pub ops: OpCount,
 }
+
+/// What precedes an output's value fingerprint in its comment (`// M56: (B.21) … · value
+/// #3fa91c0d`); `cargo xtask regen` reads it back from the files on disk.
+pub const VALUE_MARK: &str = " · value #";
+
+/// Hex digits of a temporary's name at least; more where two names would share them.
+const NAME_DIGITS: usize = 5;
+
+/// The name of each shared node: `t_` and the shortest prefix (at least [`NAME_DIGITS`]
+/// hex digits) of its structural hash that no other temporary of the function shares. A
+/// name thus depends on the subexpression and on the few temporaries whose hashes begin
+/// alike, never on node ids. Equal 64-bit hashes of different nodes (about one function in
+/// 10¹³) are told apart by a suffix in id order.
+fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
+    let mut hex: Vec<(String, NodeId)> = shared
+        .iter()
+        .map(|&id| (format!("{:016x}", hashes[id.0 as usize]), id))
+        .collect();
+    hex.sort();
+    let common = |a: &str, b: &str| a.bytes().zip(b.bytes()).take_while(|(x, y)| x == y).count();
+    let mut out = Vec::with_capacity(hex.len());
+    for (k, (h, id)) in hex.iter().enumerate() {
+        let before = k.checked_sub(1).map_or(0, |j| common(&hex[j].0, h));
+        let after = hex.get(k + 1).map_or(0, |n| common(&n.0, h));
+        let digits = (before.max(after) + 1).clamp(NAME_DIGITS, h.len());
+        let mut name = format!("t_{}", &h[..digits]);
+        // Only a full 64-bit tie is left; number the tied nodes in id order.
+        let ties: Vec<NodeId> = hex.iter().filter(|(g, _)| g == h).map(|&(_, n)| n).collect();
+        if ties.len() > 1 {
+            let rank = ties.iter().filter(|&&n| n < *id).count();
+            name.push_str(&format!("_{rank}"));
+        }
+        out.push((*id, ident(&name)));
+    }
+    out
+}
+
 
 /// The Rust field name of a geometric constant of the spec (`xS2` → `x_s2`, `xcT` → `x_ct`).
 pub fn geometry_field(spec_name: &str) -> String {
@@ -220,6 +260,27 @@ impl Emitter<'_> {
             quote!(-#name)
         } else {
             quote!(#name)
+        }
+    }
+
+    /// The nodes below `root` not visited yet, children before parents, in operand order.
+    fn post_order(&self, root: NodeId, visited: &mut [bool], order: &mut Vec<NodeId>) {
+        // An explicit stack: derived functions nest deeply enough to strain a thread's stack.
+        let mut stack = vec![(root, false)];
+        while let Some((id, expanded)) = stack.pop() {
+            if expanded {
+                order.push(id);
+                continue;
+            }
+            if std::mem::replace(&mut visited[id.0 as usize], true) {
+                continue;
+            }
+            stack.push((id, true));
+            for c in self.dag.node(id).children().into_iter().rev() {
+                if !visited[c.0 as usize] {
+                    stack.push((c, false));
+                }
+            }
         }
     }
 
@@ -574,20 +635,32 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         head.extend(quote!(let ([#(#s),*], [#(#c),*]) = #call;));
     }
 
-    // Shared nodes, children first (ids grow from children to parents).
-    let mut next_temp = 0usize;
-    for i in 0..dag.len() {
-        let id = NodeId(i as u32);
-        if e.uses[i] >= 2 && !e.is_leaf(id) && !is_negation(dag, id) {
-            let value = e.inline(id, Ctx::Top);
-            let name = format_ident!("t{}", next_temp);
-            next_temp += 1;
-            body.extend(quote!(let #name = #value;));
-            e.temp_name[i] = Some(name);
-        }
+    // Shared nodes become temporaries named after what they compute, each written just
+    // before the first statement that uses it (a post-order walk from the outputs in output
+    // order), so that an edit renames and moves only the temporaries it really changes.
+    let shared: Vec<NodeId> = (0..dag.len())
+        .map(|i| NodeId(i as u32))
+        .filter(|&id| e.uses[id.0 as usize] >= 2 && !e.is_leaf(id) && !is_negation(dag, id))
+        .collect();
+    for (id, name) in temp_names(&crate::hash::structural(dag), &shared) {
+        e.temp_name[id.0 as usize] = Some(name);
     }
+    let mut visited = vec![false; dag.len()];
+    let mut temps_before = |e: &mut Emitter<'_>, root: NodeId, body: &mut TokenStream| {
+        let mut order = Vec::new();
+        e.post_order(root, &mut visited, &mut order);
+        for id in order {
+            if let Some(name) = e.temp_name[id.0 as usize].clone() {
+                let value = e.inline(id, Ctx::Top);
+                body.extend(quote!(let #name = #value;));
+            }
+        }
+    };
+    let fingerprints = crate::hash::fingerprints(dag, &roots);
+    let mut fingerprint = fingerprints.iter();
 
     let mut comments = Vec::new();
+    let mut values = Vec::new();
     let mut fields = Vec::new();
     let mut struct_fields = Vec::new();
     for out in &plan.outputs {
@@ -600,11 +673,16 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
                 _ => format!("{}_{}", out.field, k + 1),
             };
             let var_ident = ident(&var);
+            temps_before(&mut e, node, &mut body);
             let value = e.operand(node, Ctx::Top);
             body.extend(quote!(let #var_ident = #value;));
-            if let Some(c) = out.comments.get(k).filter(|c| !c.is_empty()) {
-                comments.push((var, c.clone()));
-            }
+            let value_mark = fingerprint.next().map_or(String::new(), |f| format!("{VALUE_MARK}{f}"));
+            let comment = match out.comments.get(k).filter(|c| !c.is_empty()) {
+                Some(c) => format!("{c}{value_mark}"),
+                None => format!("{var}{value_mark}"),
+            };
+            values.push((var.clone(), value_mark.trim_start_matches(VALUE_MARK).to_string()));
+            comments.push((var, comment));
             vars.push(var_ident);
         }
         let doc = &out.doc;
@@ -699,6 +777,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     Emitted {
         tokens,
         comments,
+        values,
         ops: e.ops,
     }
 }

@@ -10,6 +10,7 @@ pub mod dag;
 mod derived;
 pub mod emit;
 pub mod factor;
+pub mod hash;
 pub mod lower;
 pub mod poly;
 pub mod products;
@@ -26,7 +27,12 @@ pub struct GeneratedFile {
     pub path: String,
     /// The whole contents.
     pub contents: String,
+    /// `(variable, value fingerprint)` of each output of the file's function, in order
+    /// (empty for `mod.rs`); the same fingerprints are in the file, after [`VALUE_MARK`].
+    pub values: Vec<(String, String)>,
 }
+
+pub use emit::VALUE_MARK;
 
 /// Operation counts of one generated function.
 #[derive(Clone, Debug)]
@@ -49,6 +55,10 @@ pub(crate) struct GeneratedFunction {
     pub module: &'static str,
     /// Formatted source of the module.
     pub source: String,
+    /// `(variable, value fingerprint)` of each output.
+    pub values: Vec<(String, String)>,
+    /// Outputs whose value the optimisation changed (a bug of codegen; empty).
+    pub value_changed: Vec<String>,
     /// Operation counts.
     pub stats: FunctionStats,
 }
@@ -288,6 +298,17 @@ pub(crate) fn finish(
     }
     // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.
     let emitted = best.unwrap_or_else(|| emit::emit(dag, plan));
+    // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
+    // must be those of the emitted one. A difference is a bug of an optimisation pass,
+    // reported by `generate` rather than emitted as a wrong result.
+    let canonical = hash::fingerprints(dag, &roots);
+    let value_changed: Vec<String> = emitted
+        .values
+        .iter()
+        .zip(&canonical)
+        .filter(|((_, emitted), canonical)| emitted != *canonical)
+        .map(|((var, _), _)| var.clone())
+        .collect();
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let body = emitted.tokens;
     let tokens = quote::quote! {
@@ -300,6 +321,8 @@ pub(crate) fn finish(
     GeneratedFunction {
         module,
         source,
+        values: emitted.values,
+        value_changed,
         stats: FunctionStats {
             name: plan.name.clone(),
             outputs: n_out,
@@ -397,10 +420,18 @@ pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>),
         .filter_map(|info| generate_group(spec, info))
         .chain(derived);
     for f in functions {
+        if !f.value_changed.is_empty() {
+            return Err(format!(
+                "codegen bug: optimising {} changed the value of {}",
+                f.module,
+                f.value_changed.join(" ")
+            ));
+        }
         {
             files.push(GeneratedFile {
                 path: format!("{GENERATED_DIR}/{}.rs", f.module),
                 contents: f.source,
+                values: f.values,
             });
             modules.push(f.module);
             all_stats.push(f.stats);
@@ -418,6 +449,7 @@ pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>),
     files.push(GeneratedFile {
         path: format!("{GENERATED_DIR}/mod.rs"),
         contents: mod_rs,
+        values: Vec::new(),
     });
     files.sort_by(|a, b| a.path.cmp(&b.path));
     Ok((files, all_stats))

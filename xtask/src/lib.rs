@@ -16,12 +16,15 @@ fn load_spec() -> Result<dynamics_spec::Spec, String> {
 }
 
 /// Regenerates the generated files, or with `check` compares them and fails if any is
-/// stale, writing nothing (the rust-analyzer `ensure_file_contents` pattern).
+/// stale, writing nothing (the rust-analyzer `ensure_file_contents` pattern). Either way it
+/// prints (or, failing, reports) which outputs changed value compared with the files on
+/// disk, so that a reviewer knows what to look for before reading the diff.
 pub fn generate(check: bool) -> Result<(), String> {
     let spec = load_spec()?;
     let (files, _) = codegen::generate(&spec)?;
     let root = workspace_root();
     let mut stale = Vec::new();
+    let mut on_disk = Vec::new();
     for f in &files {
         let path = root.join(&f.path);
         let current = std::fs::read_to_string(&path)
@@ -30,6 +33,7 @@ pub fn generate(check: bool) -> Result<(), String> {
         if current.as_deref() == Some(f.contents.as_str()) {
             continue;
         }
+        on_disk.push((f.path.clone(), current));
         if check {
             stale.push(f.path.clone());
         } else {
@@ -69,14 +73,152 @@ pub fn generate(check: bool) -> Result<(), String> {
             }
         }
     }
+    let summary = change_summary(&on_disk, &files);
     if stale.is_empty() {
+        if !on_disk.is_empty() {
+            eprintln!("{summary}");
+        }
         Ok(())
     } else {
         Err(format!(
-            "generated files are stale:\n  {}\nrun `cargo xtask regen` and commit the result",
+            "generated files are stale:\n  {}\n{summary}\nrun `cargo xtask regen` and commit the result",
             stale.join("\n  ")
         ))
     }
+}
+
+/// Which outputs of one generated file changed value.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct FileChange {
+    /// The module name (`mass_matrix`, `coriolis`, …).
+    pub module: String,
+    /// Outputs whose value fingerprint differs, by variable name, in output order.
+    pub changed: Vec<String>,
+    /// Outputs that the file on disk does not have.
+    pub added: Vec<String>,
+    /// Outputs of the file on disk that are no longer generated.
+    pub removed: Vec<String>,
+    /// The file on disk is missing or carries no fingerprints, so nothing was compared.
+    pub new_file: bool,
+}
+
+/// The change summary of a regeneration: one entry per generated file whose contents
+/// differ from the file on disk (files whose form changed only have empty lists).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ChangeSummary {
+    /// The differing files, in path order.
+    pub files: Vec<FileChange>,
+}
+
+impl ChangeSummary {
+    /// `module → variable` of every output that changed value (added and removed ones
+    /// included), for tests.
+    pub fn changed_outputs(&self) -> Vec<(String, String)> {
+        self.files
+            .iter()
+            .flat_map(|f| {
+                f.changed
+                    .iter()
+                    .chain(&f.added)
+                    .chain(&f.removed)
+                    .map(|v| (f.module.clone(), v.clone()))
+            })
+            .collect()
+    }
+}
+
+impl std::fmt::Display for ChangeSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut parts = Vec::new();
+        let mut form_only = Vec::new();
+        for c in &self.files {
+            if c.new_file {
+                parts.push(format!("{}: new (no fingerprints to compare)", c.module));
+                continue;
+            }
+            let mut words: Vec<String> = c.changed.clone();
+            words.extend(c.added.iter().map(|v| format!("+{v}")));
+            words.extend(c.removed.iter().map(|v| format!("-{v}")));
+            if words.is_empty() {
+                if c.module != "mod" {
+                    form_only.push(c.module.as_str());
+                }
+            } else {
+                parts.push(format!("{}: {}", c.module, words.join(" ")));
+            }
+        }
+        if parts.is_empty() {
+            write!(f, "no output changed value")?;
+        } else {
+            write!(f, "changed value (+ added, - removed): {}", parts.join(" · "))?;
+        }
+        if !form_only.is_empty() {
+            write!(f, "\nchanged form only: {}", form_only.join(" "))?;
+        }
+        Ok(())
+    }
+}
+
+/// The `(variable, fingerprint)` pairs of a generated file: each fingerprint follows
+/// [`codegen::VALUE_MARK`] in the comment just above its output's `let`.
+pub fn fingerprints_in(contents: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut pending: Option<&str> = None;
+    for line in contents.lines() {
+        let t = line.trim_start();
+        if t.starts_with("//") {
+            pending = t
+                .rsplit_once(codegen::VALUE_MARK)
+                .map(|(_, fp)| fp.trim());
+            continue;
+        }
+        if let (Some(fp), Some(rest)) = (pending.take(), t.strip_prefix("let ")) {
+            let name = rest.split([' ', ':']).next().unwrap_or("");
+            out.push((name.to_string(), fp.to_string()));
+        }
+    }
+    out
+}
+
+/// Compares the generated files with what was on disk (`None`: no file), by the value
+/// fingerprints of their outputs. `old` lists the differing files only.
+pub fn change_summary(old: &[(String, Option<String>)], new: &[codegen::GeneratedFile]) -> ChangeSummary {
+    let mut files = Vec::new();
+    for (path, before) in old {
+        let module = path
+            .rsplit('/')
+            .next()
+            .unwrap_or(path)
+            .trim_end_matches(".rs")
+            .to_string();
+        let Some(now) = new.iter().find(|f| &f.path == path) else {
+            continue;
+        };
+        let before = before.as_deref().map(fingerprints_in).unwrap_or_default();
+        let mut change = FileChange {
+            module,
+            new_file: before.is_empty() && !now.values.is_empty(),
+            ..FileChange::default()
+        };
+        if !change.new_file {
+            let old_map: std::collections::BTreeMap<&str, &str> =
+                before.iter().map(|(v, f)| (v.as_str(), f.as_str())).collect();
+            for (var, fp) in &now.values {
+                match old_map.get(var.as_str()) {
+                    Some(old_fp) if old_fp == fp => {}
+                    Some(_) => change.changed.push(var.clone()),
+                    None => change.added.push(var.clone()),
+                }
+            }
+            change.removed = before
+                .iter()
+                .filter(|(v, _)| !now.values.iter().any(|(w, _)| w == v))
+                .map(|(v, _)| v.clone())
+                .collect();
+        }
+        files.push(change);
+    }
+    ChangeSummary { files }
 }
 
 /// Prints the operation-count table.

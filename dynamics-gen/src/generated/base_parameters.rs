@@ -114,173 +114,177 @@ pub struct BaseParams {
 #[must_use]
 pub fn base_parameters(g: &Geometry, ip: &InertialParams) -> BaseParams {
     use crate::fma;
-    let t0 = g.x_s2 * g.x_s2;
-    let t1 = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t2 = g.a2 * g.a2 * t1;
-    let t3 = g.y_s2 * g.y_s2;
-    let t4 = g.x_s3 * g.x_s3;
-    let t5 = g.x_ct * g.x_ct;
-    let t6 = g.z_ct * g.z_ct;
-    let t7 = ip.m6 * g.z_s6 * g.z_s6;
-    let t8 = g.a3 * g.a3;
-    let t9 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    let t10 = t8 * t9;
-    let t11 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
-    let t12 = ip.m_t * g.y_ct;
-    let t13 = g.y_ct * g.y_ct;
-    let t14 = ip.m_t * g.x_ct;
-    let t15 = ip.m3 * g.x_s3;
-    let t16 = ip.m2 * g.x_s2;
-    let t17 = ip.m4 * g.z_s4;
-    let t18 = g.y_s3 * g.y_s3;
-    let t19 = g.d4 * g.d4;
-    let t20 = g.d7 * fma(2.0, g.z_ct, g.d7);
-    let t21 = ip.m_t * (t5 + t6 + t20);
-    let t22 = fma(ip.m_t, g.d7 + g.z_ct, ip.m6 * g.z_s6);
-    let t23 = -g.d7 - g.z_ct;
-    let t24 = ip.m_t * (t13 - t5);
-    let t25 = g.a2 * t22;
-    let t26 = fma(g.a3, t9, t15);
-    let t27 = g.d4 * t9;
-    let t28 = fma(ip.m3, g.y_s3, t17 + t27);
-    let t29 = ip.m_t * (t5 + t13);
-    let t30 = g.y_ct * t14;
-    let t31 = fma(2.0, g.d4, g.z_s4) * t17;
-    // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:12
-    let p1 = fma(ip.m2, t3 - t0, ip.i2.xx - ip.i2.yy - t2);
-    // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:13
-    let p2 = t2;
-    // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:14
+    let t_2770a = ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t_40cb7 = g.a2 * g.a2 * t_2770a;
+    let t_ef651 = g.y_s2 * g.y_s2;
+    let t_55a23 = g.x_s2 * g.x_s2;
+    // p1: (B.23) dynamics-spec/spec/part_b_params.eqs:12 · value #310c680e
+    let p1 = fma(ip.m2, t_ef651 - t_55a23, ip.i2.xx - ip.i2.yy - t_40cb7);
+    // p2: (B.24) dynamics-spec/spec/part_b_params.eqs:13 · value #bb21e7cb
+    let p2 = t_40cb7;
+    // p3: (B.25) dynamics-spec/spec/part_b_params.eqs:14 · value #e15e5ba7
     let p3 = 2.0 * ip.m2 * g.y_s2 * g.a1;
-    // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:15
+    let t_61ac9 = g.x_s3 * g.x_s3;
+    let t_92551 = ip.m6 * g.z_s6 * g.z_s6;
+    let t_5214c = g.a3 * g.a3;
+    let t_1dede = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    let t_5b6b5 = t_5214c * t_1dede;
+    let t_82b94 = g.a1 * g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
+    let t_21d8e = g.x_ct * g.x_ct;
+    let t_a6c47 = g.z_ct * g.z_ct;
+    let t_368c3 = g.d7 * fma(2.0, g.z_ct, g.d7);
+    let t_da2ea = ip.m_t * (t_21d8e + t_a6c47 + t_368c3);
+    // p4: (B.26) dynamics-spec/spec/part_b_params.eqs:15 · value #56a57e97
     let p4 = fma(
         ip.m3,
-        t4,
+        t_61ac9,
         fma(
             ip.m2,
-            t0,
-            ip.i2.yy + t2 + ip.i1.zz + ip.i3.yy + t7 + t10 + t11 + ip.i5.xx + ip.i4.zz
-                + ip.i6.yy + ip.i_t.yy + t21,
+            t_55a23,
+            ip.i2.yy + t_40cb7 + ip.i1.zz + ip.i3.yy + t_92551 + t_5b6b5 + t_82b94
+                + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t_da2ea,
         ),
     );
-    // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:20
-    let p5 = g.a3 * t14;
-    // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:21
-    let p6 = g.a3 * t12;
-    // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:22
-    let p7 = g.a3 * t22;
-    // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:23
-    let p9 = t10;
-    // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:24
+    let t_fc866 = ip.m_t * g.x_ct;
+    // p5: (B.27) dynamics-spec/spec/part_b_params.eqs:20 · value #3491afe0
+    let p5 = g.a3 * t_fc866;
+    let t_dfa8a = ip.m_t * g.y_ct;
+    // p6: (B.28) dynamics-spec/spec/part_b_params.eqs:21 · value #310bec6c
+    let p6 = g.a3 * t_dfa8a;
+    let t_4cd14 = fma(ip.m_t, g.d7 + g.z_ct, ip.m6 * g.z_s6);
+    // p7: (B.29) dynamics-spec/spec/part_b_params.eqs:22 · value #3d9ffe06
+    let p7 = g.a3 * t_4cd14;
+    // p9: (B.30) dynamics-spec/spec/part_b_params.eqs:23 · value #7837ccf8
+    let p9 = t_5b6b5;
+    // p10: (B.31) dynamics-spec/spec/part_b_params.eqs:24 · value #403fc26c
     let p10 = ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy;
-    // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:25
-    let p11 = fma(t23, t12, ip.i6.yz + ip.i_t.yz);
-    // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:26
-    let p12 = ip.i6.xx - ip.i6.yy + ip.i_t.xx - ip.i_t.yy + t24;
-    // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:27
+    let t_5c27a = -g.d7 - g.z_ct;
+    // p11: (B.32) dynamics-spec/spec/part_b_params.eqs:25 · value #c5f9a673
+    let p11 = fma(t_5c27a, t_dfa8a, ip.i6.yz + ip.i_t.yz);
+    let t_9e3e1 = g.y_ct * g.y_ct;
+    let t_4d91b = ip.m_t * (t_9e3e1 - t_21d8e);
+    // p12: (B.33) dynamics-spec/spec/part_b_params.eqs:26 · value #8a7d37cf
+    let p12 = ip.i6.xx - ip.i6.yy + ip.i_t.xx - ip.i_t.yy + t_4d91b;
+    // p13: (B.34) dynamics-spec/spec/part_b_params.eqs:27 · value #b11bcf13
     let p13 = fma(
         ip.m_t,
-        t6 + t20 - t13,
-        t7 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.i5.yy - ip.i6.zz - ip.i_t.zz,
+        t_a6c47 + t_368c3 - t_9e3e1,
+        t_92551 + ip.i5.xx + ip.i6.yy + ip.i_t.yy - ip.i5.yy - ip.i6.zz - ip.i_t.zz,
     );
-    // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:29
-    let p14 = ip.i6.xy + ip.i_t.xy - t30;
-    // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:30
-    let p15 = fma(t23, t14, ip.i6.xz + ip.i_t.xz);
-    // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:31
-    let p16 = g.a2 * t14;
-    // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:32
-    let p17 = g.a2 * t12;
-    // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:33
-    let p18 = t25;
-    // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:34
-    let p19 = g.a2 * t26;
-    // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:35
-    let p20 = g.a2 * t28;
-    // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:36
-    let p21 = g.d4 * t14;
-    // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:37
-    let p22 = g.d4 * t12;
-    // p23: (B.44) dynamics-spec/spec/part_b_params.eqs:38
-    let p23 = g.a1 * t14;
-    // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:39
-    let p24 = g.a1 * t12;
-    // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:40
-    let p25 = g.d4 * t22;
-    // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:41
-    let p26 = t11;
-    // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:42
-    let p27 = fma(g.a3, t17 + t27, fma(g.y_s3, t15, -ip.i3.xy));
-    // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:43
-    let p28 = 2.0 * g.a1 * fma(g.a2, t1, t16);
-    // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:44
-    let p29 = 2.0 * g.a1 * t28;
-    // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:45
+    let t_79322 = g.y_ct * t_fc866;
+    // p14: (B.35) dynamics-spec/spec/part_b_params.eqs:29 · value #c154fc63
+    let p14 = ip.i6.xy + ip.i_t.xy - t_79322;
+    // p15: (B.36) dynamics-spec/spec/part_b_params.eqs:30 · value #10bd4f7d
+    let p15 = fma(t_5c27a, t_fc866, ip.i6.xz + ip.i_t.xz);
+    // p16: (B.37) dynamics-spec/spec/part_b_params.eqs:31 · value #bb1e1a02
+    let p16 = g.a2 * t_fc866;
+    // p17: (B.38) dynamics-spec/spec/part_b_params.eqs:32 · value #52c76983
+    let p17 = g.a2 * t_dfa8a;
+    let t_ee110 = g.a2 * t_4cd14;
+    // p18: (B.39) dynamics-spec/spec/part_b_params.eqs:33 · value #e11ee25c
+    let p18 = t_ee110;
+    let t_744e7 = ip.m3 * g.x_s3;
+    let t_38e94 = fma(g.a3, t_1dede, t_744e7);
+    // p19: (B.40) dynamics-spec/spec/part_b_params.eqs:34 · value #97c57f6d
+    let p19 = g.a2 * t_38e94;
+    let t_4b1b6 = ip.m4 * g.z_s4;
+    let t_fa87b = g.d4 * t_1dede;
+    let t_00132 = fma(ip.m3, g.y_s3, t_4b1b6 + t_fa87b);
+    // p20: (B.41) dynamics-spec/spec/part_b_params.eqs:35 · value #b673774e
+    let p20 = g.a2 * t_00132;
+    // p21: (B.42) dynamics-spec/spec/part_b_params.eqs:36 · value #9d80badd
+    let p21 = g.d4 * t_fc866;
+    // p22: (B.43) dynamics-spec/spec/part_b_params.eqs:37 · value #4eefe5c4
+    let p22 = g.d4 * t_dfa8a;
+    // p23: (B.44) dynamics-spec/spec/part_b_params.eqs:38 · value #6863126b
+    let p23 = g.a1 * t_fc866;
+    // p24: (B.45) dynamics-spec/spec/part_b_params.eqs:39 · value #b247c5da
+    let p24 = g.a1 * t_dfa8a;
+    // p25: (B.46) dynamics-spec/spec/part_b_params.eqs:40 · value #c8a22511
+    let p25 = g.d4 * t_4cd14;
+    // p26: (B.47) dynamics-spec/spec/part_b_params.eqs:41 · value #e36d7779
+    let p26 = t_82b94;
+    // p27: (B.48) dynamics-spec/spec/part_b_params.eqs:42 · value #e3fe20ce
+    let p27 = fma(g.a3, t_4b1b6 + t_fa87b, fma(g.y_s3, t_744e7, -ip.i3.xy));
+    let t_4410c = ip.m2 * g.x_s2;
+    // p28: (B.49) dynamics-spec/spec/part_b_params.eqs:43 · value #a505be1b
+    let p28 = 2.0 * g.a1 * fma(g.a2, t_2770a, t_4410c);
+    // p29: (B.50) dynamics-spec/spec/part_b_params.eqs:44 · value #bdaa9a0e
+    let p29 = 2.0 * g.a1 * t_00132;
+    let t_e84e7 = g.y_s3 * g.y_s3;
+    let t_7aa94 = fma(2.0, g.d4, g.z_s4) * t_4b1b6;
+    let t_8f64c = g.d4 * g.d4;
+    // p30: (B.51) dynamics-spec/spec/part_b_params.eqs:45 · value #45f85194
     let p30 = fma(
-        t9,
-        t19 - t8,
+        t_1dede,
+        t_8f64c - t_5214c,
         fma(
             ip.m3,
-            t18 - t4,
+            t_e84e7 - t_61ac9,
             ip.i6.xx - ip.i6.yy + ip.i_t.xx - ip.i_t.yy + ip.i3.xx - ip.i3.yy - ip.i5.xx
-                + ip.i4.yy - ip.i4.zz + ip.i5.zz + t24 + t31,
+                + ip.i4.yy - ip.i4.zz + ip.i5.zz + t_4d91b + t_7aa94,
         ),
     );
-    // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:47
-    let p31 = 2.0 * g.a1 * t26;
-    // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:48
-    let p32 = g.a1 * t22;
-    // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:49
-    let p33 = t30 + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
-    // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:50
+    // p31: (B.52) dynamics-spec/spec/part_b_params.eqs:47 · value #26c8b188
+    let p31 = 2.0 * g.a1 * t_38e94;
+    // p32: (B.53) dynamics-spec/spec/part_b_params.eqs:48 · value #f2022108
+    let p32 = g.a1 * t_4cd14;
+    // p33: (B.54) dynamics-spec/spec/part_b_params.eqs:49 · value #ed34bdbf
+    let p33 = t_79322 + ip.i5.xz - ip.i6.xy - ip.i_t.xy;
+    // p34: (B.55) dynamics-spec/spec/part_b_params.eqs:50 · value #0a8ab401
     let p34 = fma(
         ip.m_t,
-        t6 + t20 - t5,
-        t7 + ip.i6.xx + ip.i_t.xx - ip.i5.yy - ip.i6.zz - ip.i_t.zz + ip.i4.yy + ip.i5.zz
-            - ip.i4.xx,
+        t_a6c47 + t_368c3 - t_21d8e,
+        t_92551 + ip.i6.xx + ip.i_t.xx - ip.i5.yy - ip.i6.zz - ip.i_t.zz + ip.i4.yy
+            + ip.i5.zz - ip.i4.xx,
     );
-    // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:52
-    let p35 = t7 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t21;
-    // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:53
-    let p36 = fma(ip.m_t, t6 + t13 + t20, t7 + ip.i6.xx + ip.i_t.xx + ip.i5.zz);
-    // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:54
-    let p37 = ip.i6.zz + ip.i_t.zz + t29;
-    // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:55
-    let p38 = t25;
-    // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:56
-    let p39 = t19 * t9;
-    // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:57
+    // p35: (B.56) dynamics-spec/spec/part_b_params.eqs:52 · value #a280407e
+    let p35 = t_92551 + ip.i5.xx + ip.i4.zz + ip.i6.yy + ip.i_t.yy + t_da2ea;
+    // p36: (B.57) dynamics-spec/spec/part_b_params.eqs:53 · value #925928bf
+    let p36 = fma(
+        ip.m_t,
+        t_a6c47 + t_9e3e1 + t_368c3,
+        t_92551 + ip.i6.xx + ip.i_t.xx + ip.i5.zz,
+    );
+    let t_de44d = ip.m_t * (t_21d8e + t_9e3e1);
+    // p37: (B.58) dynamics-spec/spec/part_b_params.eqs:54 · value #57418c5c
+    let p37 = ip.i6.zz + ip.i_t.zz + t_de44d;
+    // p38: (B.59) dynamics-spec/spec/part_b_params.eqs:55 · value #e11ee25c
+    let p38 = t_ee110;
+    // p39: (B.60) dynamics-spec/spec/part_b_params.eqs:56 · value #7c7b6111
+    let p39 = t_8f64c * t_1dede;
+    // p40: (B.61) dynamics-spec/spec/part_b_params.eqs:57 · value #bd9ce8a8
     let p40 = ip.i5.xy;
-    // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:58
+    // p41: (B.62) dynamics-spec/spec/part_b_params.eqs:58 · value #89e62b78
     let p41 = ip.i5.yz;
-    // p42: (B.63) dynamics-spec/spec/part_b_params.eqs:59
+    // p42: (B.63) dynamics-spec/spec/part_b_params.eqs:59 · value #fa5b8a08
     let p42 = ip.i4.xy;
-    // p43: (B.64) dynamics-spec/spec/part_b_params.eqs:60
+    // p43: (B.64) dynamics-spec/spec/part_b_params.eqs:60 · value #c8fe4623
     let p43 = ip.i4.yz;
-    // p44: (B.65) dynamics-spec/spec/part_b_params.eqs:61
+    // p44: (B.65) dynamics-spec/spec/part_b_params.eqs:61 · value #0e7ff80b
     let p44 = ip.i3.yz;
-    // p45: (B.66) dynamics-spec/spec/part_b_params.eqs:62
+    // p45: (B.66) dynamics-spec/spec/part_b_params.eqs:62 · value #a5f089f8
     let p45 = ip.i2.xz;
-    // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:63
+    // p46: (B.67) dynamics-spec/spec/part_b_params.eqs:63 · value #8fd90d3f
     let p46 = ip.i2.yz;
-    // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:64
+    // p47: (B.68) dynamics-spec/spec/part_b_params.eqs:64 · value #4a744f21
     let p47 = fma(
-        t9,
-        t8 + t19,
+        t_1dede,
+        t_5214c + t_8f64c,
         fma(
             ip.m3,
-            t4 + t18,
-            ip.i5.yy + ip.i6.zz + ip.i_t.zz + ip.i4.xx + ip.i3.zz + t31 + t29,
+            t_61ac9 + t_e84e7,
+            ip.i5.yy + ip.i6.zz + ip.i_t.zz + ip.i4.xx + ip.i3.zz + t_7aa94 + t_de44d,
         ),
     );
-    // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:66
+    // p48: (B.69) dynamics-spec/spec/part_b_params.eqs:66 · value #977f9fb8
     let p48 = ip.i4.xz - ip.i5.xy;
-    // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:67
-    let p49 = fma(-g.y_s2, t16, ip.i2.xy);
-    // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:68
+    // p49: (B.70) dynamics-spec/spec/part_b_params.eqs:67 · value #146c308e
+    let p49 = fma(-g.y_s2, t_4410c, ip.i2.xy);
+    // p50: (B.71) dynamics-spec/spec/part_b_params.eqs:68 · value #0e7db148
     let p50 = ip.i4.xy + ip.i3.xz;
-    // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:69
-    let p51 = fma(ip.m2, t0 + t3, t2 + ip.i2.zz);
+    // p51: (B.72) dynamics-spec/spec/part_b_params.eqs:69 · value #2123afb3
+    let p51 = fma(ip.m2, t_55a23 + t_ef651, t_40cb7 + ip.i2.zz);
     BaseParams {
         p1,
         p2,

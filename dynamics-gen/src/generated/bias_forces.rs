@@ -79,427 +79,352 @@ pub fn bias_forces<T: crate::Real>(
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = c4 * c5;
-    let t1 = c4 * s5;
-    let t2 = c5 * c5;
-    let t3 = c6 * c6;
-    let t4 = s5 * s5;
-    let t5 = s2 * s4;
-    let t6 = s2 * c3;
-    let t7 = k2 * p25;
-    let t8 = k2 * p48;
-    let t9 = k2 * p40;
-    let t10 = s4 * c5;
-    let t11 = c2 * c3;
-    let t12 = s2 * s3;
-    let t13 = c2 * s3;
-    let t14 = p12 * t3;
-    let t15 = -k2 * p40;
-    let t16 = p5 * c6;
-    let t17 = -k2 * p25;
-    let t18 = -k2 * p48;
-    let t19 = p5 * s6;
-    let t20 = p1 * s2;
-    let t21 = qd2 * qd2;
-    let t22 = k4 * p40;
-    let t23 = -k4 * p40;
-    let t24 = qd6 * qd6;
-    let t25 = p18 + p38;
-    let t26 = p18 - p38;
-    let t27 = g0 * T::fma(-pg7, s6, pg6 * c6);
-    let t28 = p38 - p18;
-    let t29 = c6 * p15;
-    let t30 = c4 * c3;
-    let t31 = s6 * p11;
-    let t32 = s5 * s3;
-    let t33 = t3 * p14;
-    let t34 = c2 * qd2;
-    let t35 = t2 * p13;
-    let t36 = k2 * t33;
-    let t37 = s5 * t29;
-    let t38 = -k2 * t31;
-    let t39 = k2 * t31;
-    let t40 = t29 - t31;
-    let t41 = -k2 * t29;
-    let t42 = t39 + t41;
-    let t43 = s5 * t42;
-    let t44 = k2 * t29;
-    let t45 = t38 + t44;
-    let t46 = s5 * t45;
-    let t47 = k4 * t31;
-    let t48 = T::fma(-k4, t29, t47 + t22);
-    let t49 = s5 * t48;
-    let t50 = -k4 * t31;
-    let t51 = t9 + t39 + t41;
-    let t52 = s5 * t51;
-    let t53 = t38 + t15 + t44;
-    let t54 = c5 * t53;
-    let t55 = t2 * t53;
-    let t56 = s5 * (t17 + t52);
-    let t57 = s5 * t53;
-    let t58 = t2 * t51;
-    let t59 = -k2 * t33;
-    let t60 = k4 * t33;
-    let t61 = c5 * t42;
-    let t62 = T::fma(k4, t29, t50 + t23);
-    let t63 = c5 * t62;
-    let t64 = c5 * t45;
-    let t65 = c5 * t48;
-    let t66 = s5 * t27;
-    let t67 = t29 - t31 - p40;
-    let t68 = s5 * t67;
-    let t69 = p40 + t31 - t29;
-    let t70 = s5 * (p25 + t68);
-    let t71 = t2 * t67;
-    let t72 = s6 * p15;
-    let t73 = c6 * p11;
-    let t74 = s4 * s5;
-    let t75 = t10 * t26;
-    let t76 = g0 * pg5;
-    let t77 = t73 + t72;
-    let t78 = -k2 * t72;
-    let t79 = -k2 * t73;
-    let t80 = T::fma(k2, p41, t78 + t79);
-    let t81 = s5 * t80;
-    let t82 = t73 + t72 - p41;
-    let t83 = k2 * t72;
-    let t84 = k2 * t73;
-    let t85 = T::fma(-k2, p41, t83 + t84);
-    let t86 = s5 * t85;
-    let t87 = c5 * t80;
-    let t88 = c5 * t85;
-    let t89 = -t72 - t73;
-    let t90 = s5 * t89;
-    let t91 = t78 + t79;
-    let t92 = -k4 * t73;
-    let t93 = t83 + t84;
-    let t94 = p41 - t72 - t73;
-    let t95 = s5 * t94;
-    let t96 = c5 * t94;
-    let t97 = c5 * t93;
-    let t98 = c5 * t82;
-    let t99 = s5 * t82;
-    let t100 = c5 * t91;
-    let t101 = T::fma(s5, t76, c5 * t27);
-    let t102 = s6 * p14;
-    let t103 = c4 * s3;
-    let t104 = c5 * p7;
-    let t105 = t4 * t72;
-    let t106 = t10 * t28;
-    let t107 = -k2 * t102;
-    let t108 = k2 * t16;
-    let t109 = -k2 * t16;
-    let t110 = k2 * t104;
-    let t111 = k2 * t102;
-    let t112 = -k2 * t104;
-    let t113 = -k4 * t102;
-    let t114 = s6 * p12;
-    let t115 = c6 * p14;
-    let t116 = s5 * p7;
-    let t117 = c5 * p18;
-    let t118 = c2 * p49;
-    let t119 = s4 * qd5;
-    let t120 = c4 * p34;
-    let t121 = t5 * t32;
-    let t122 = t11 * t74;
-    let t123 = -k2 * t114;
-    let t124 = -k4 * t115;
-    let t125 = T::fma(-k2, p33, c6 * (t123 + t124));
-    let t126 = k2 * t116;
-    let t127 = k2 * t114;
-    let t128 = k4 * t115;
-    let t129 = k2 * t117;
-    let t130 = T::fma(c6, t127 + t128, k2 * p33);
-    let t131 = -k2 * t116;
-    let t132 = -k2 * t117;
-    let t133 = k8 * t115;
-    let t134 = s5 * t130;
-    let t135 = s5 * t125;
-    let t136 = c5 * t130;
-    let t137 = -k8 * t115;
-    let t138 = c5 * t125;
-    let t139 = T::fma(c6, T::fma(-k2, t115, -t114), -p33);
-    let t140 = c5 * t139;
-    let t141 = T::fma(c6, T::fma(k2, t115, t114), p33);
-    let t142 = s5 * t141;
-    let t143 = s6 * (t124 - t114);
-    let t144 = t14 + t143 - p37;
-    let t145 = c5 * t144;
-    let t146 = p37 + t14 + t143;
-    let t147 = s5 * t139;
-    let t148 = s6 * (t114 + t128);
-    let t149 = c5 * t141;
-    let t150 = s5 * t144;
-    let t151 = t46 + t145;
-    let t152 = t61 + t150;
-    let t153 = T::fma(
+    let t_845f1 = s6 * p16;
+    let t_f3f3c = c6 * p17;
+    let t_9eb3a = T::fma(k2, t_f3f3c, k2 * t_845f1);
+    let t_fad4f = s4 * t_9eb3a;
+    let t_cd4e8 = s6 * p17;
+    let t_54149 = c6 * p16;
+    let t_500a6 = T::fma(-k2, t_54149, k2 * t_cd4e8);
+    let t_dba09 = s5 * p18;
+    let t_070ce = T::fma(-k2, t_dba09, c5 * t_500a6);
+    let t_b5527 = c4 * t_070ce;
+    let t_b24da = T::fma(k2, p19, t_fad4f + t_b5527);
+    let t_a9321 = T::fma(-k2, t_cd4e8, k2 * t_54149);
+    let t_ba153 = s5 * t_a9321;
+    let t_72922 = c5 * p18;
+    let t_e24d9 = -k2 * t_72922;
+    let t_3f988 = s6 * p23;
+    let t_2503e = c6 * p24;
+    let t_d2bcc = T::fma(k2, t_2503e, k2 * t_3f988);
+    let t_8c61b = s6 * p14;
+    let t_49370 = c6 * p12;
+    let t_d6858 = -k2 * t_49370;
+    let t_37412 = c6 * T::fma(k4, t_8c61b, t_d6858);
+    let t_50f88 = s6 * p11;
+    let t_936a5 = k4 * t_50f88;
+    let t_f1dcd = c6 * p15;
+    let t_7acb2 = k4 * p40;
+    let t_50f6d = T::fma(-k4, t_f1dcd, t_936a5 + t_7acb2);
+    let t_932d3 = s5 * t_50f6d;
+    let t_40cdf = T::fma(-k2, p13, t_37412);
+    let t_e3622 = c5 * t_40cdf;
+    let t_5986e = c5 * (t_932d3 + t_e3622);
+    let t_64c09 = c4 * T::fma(k2, p34, t_37412 + t_5986e);
+    let t_b2123 = s6 * p15;
+    let t_f9f2b = c6 * p11;
+    let t_054eb = s6 * p12;
+    let t_94e8c = c6 * p14;
+    let t_dfcc1 = k8 * t_94e8c;
+    let t_1276a = T::fma(
         k4,
         p42,
         T::fma(
             c5,
-            T::fma(k4, p33, c6 * T::fma(k4, t114, t133)),
-            s5 * T::fma(-k4, p41, T::fma(k4, t73, k4 * t72)),
+            T::fma(k4, p33, c6 * T::fma(k4, t_054eb, t_dfcc1)),
+            s5 * T::fma(-k4, p41, T::fma(k4, t_f9f2b, k4 * t_b2123)),
         ),
     );
-    let t154 = t87 + t134;
-    let t155 = t86 + t136;
-    let t156 = s4 * t155;
-    let t157 = T::fma(k2, t14, s6 * (t123 + t137));
-    let t158 = T::fma(k2, p42, t86 + t136);
-    let t159 = T::fma(-k2, p42, t81 + t138);
-    let t160 = c4 * t158;
-    let t161 = c4 * t153;
-    let t162 = p37 - t14 + t148;
-    let t163 = s5 * t162;
-    let t164 = t142 + t96;
-    let t165 = -t14 - p37 + t148;
-    let t166 = s4 * t159;
-    let t167 = t88 + t135;
-    let t168 = s4 * (t147 + t98);
-    let t169 = t95 + t140 - p42;
-    let t170 = p42 + t99 + t149;
-    let t171 = t81 + t138;
-    let t172 = t95 + t140;
-    let t173 = -t14 + t148;
-    let t174 = T::fma(c5, T::fma(-k2, t14, s6 * (t127 + t133)), t43);
-    let t175 = c4 * t174;
-    let t176 = T::fma(c5, t157, t46);
-    let t177 = T::fma(c5, t162, t43);
-    let t178 = t163 + t64;
-    let t179 = c6 * p6;
-    let t180 = s5 * p18;
-    let t181 = c5 * p32;
-    let t182 = s2 * p49;
-    let t183 = s4 * s3;
-    let t184 = -t19 - t179;
-    let t185 = k2 * t19;
-    let t186 = k2 * t179;
-    let t187 = t185 + t186;
-    let t188 = -k2 * t19;
-    let t189 = -k2 * t179;
-    let t190 = -k2 * t181;
-    let t191 = t188 + t189;
-    let t192 = c5 * t187;
-    let t193 = c4 * t184;
-    let t194 = s6 * p6;
-    let t195 = c6 * p12;
-    let t196 = s5 * p32;
-    let t197 = c5 * p13;
-    let t198 = -k2 * t194;
-    let t199 = -k2 * t195;
-    let t200 = k2 * t194;
-    let t201 = -k2 * t196;
-    let t202 = k2 * t195;
-    let t203 = t16 - t194;
-    let t204 = s5 * t203;
-    let t205 = k4 * t195;
-    let t206 = c5 * t203;
-    let t207 = t108 + t198;
-    let t208 = c6 * (t195 + t107);
-    let t209 = t109 + t200;
-    let t210 = s5 * t209;
-    let t211 = c6 * (t111 - t195);
-    let t212 = c5 * t209;
-    let t213 = c6 * T::fma(k4, t102, t199);
-    let t214 = c6 * (t202 + t113);
-    let t215 = s4 * t207;
-    let t216 = T::fma(-k2, p13, t213);
-    let t217 = c5 * t216;
-    let t218 = s5 * t216;
-    let t219 = T::fma(k2, p13, t214);
-    let t220 = s5 * t219;
-    let t221 = s5 * t207;
-    let t222 = t210 + t110;
-    let t223 = t112 + t221;
-    let t224 = c5 * t219;
-    let t225 = s6 * (t199 + t111);
-    let t226 = s4 * t209;
-    let t227 = s6 * (t113 + t205);
-    let t228 = s6 * (t107 + t202);
-    let t229 = c5 * t207;
-    let t230 = p13 + t208;
-    let t231 = c5 * t230;
-    let t232 = s5 * t230;
-    let t233 = s5 * (t213 - p13);
-    let t234 = t211 - p13;
-    let t235 = s5 * t234;
-    let t236 = t194 - t16;
-    let t237 = c5 * t236;
-    let t238 = s5 * t236;
-    let t239 = s5 * (p13 + t214);
-    let t240 = c5 * t234;
-    let t241 = s6 * (t195 - t102);
-    let t242 = s4 * t236;
-    let t243 = s6 * (t102 - t195);
-    let t244 = c5 * (t49 + t217);
-    let t245 = c4 * T::fma(k2, p34, t213 + t244);
-    let t246 = s5 * (t217 + t52);
-    let t247 = t246 + t55;
-    let t248 = s5 * (t57 + t224);
-    let t249 = t248 + t58;
-    let t250 = t225 + t59;
-    let t251 = c5 * t250;
-    let t252 = t36 + t228;
-    let t253 = c5 * t252;
-    let t254 = T::fma(c5, t57 + t231, t208 - p34);
-    let t255 = T::fma(s5, t233 + t63, t35 + t214 - p36);
-    let t256 = s5 * t250;
-    let t257 = c5 * T::fma(s5, t62, t224);
-    let t258 = s4 * (-p34 + t214 + t257);
-    let t259 = c4 * t254;
-    let t260 = s5 * t252;
-    let t261 = T::fma(s5, t239 + t65, p36 - t35 + t213);
-    let t262 = s5 * T::fma(s5, t69, t240);
-    let t263 = t262 + t71;
-    let t264 = t243 - t33;
-    let t265 = c5 * T::fma(s5, t91, t251);
-    let t266 = t225 + t59 + t265;
-    let t267 = c5 * T::fma(s5, t93, t253);
-    let t268 = t225 + t59 + t267;
-    let t269 = t36 + t228 + t267;
-    let t270 = s4 * t269;
-    let t271 = c5 * T::fma(c5, t33 + t241, s5 * t77);
-    let t272 = c5 * T::fma(c5, t264, t90);
-    let t273 = s4 * (-t116 + t237);
-    let t274 = T::fma(c4, t155, s4 * t255);
-    let t275 = T::fma(c4, t154, s4 * t249);
-    let t276 = s6 * p22;
-    let t277 = c6 * p21;
-    let t278 = k2 * t277;
-    let t279 = k2 * t276;
-    let t280 = -k2 * t277;
-    let t281 = -k2 * t276;
-    let t282 = c5 * (t276 - t277);
-    let t283 = t29 - t31 + t282;
-    let t284 = t279 + t280 + t163 + t64;
-    let t285 = T::fma(
+    let t_2d98c = p5 * c6;
+    let t_aa86d = s6 * p6;
+    let t_a507a = s5 * p7;
+    let t_f1d77 = p5 * s6;
+    let t_d5cea = c6 * p6;
+    let t_d0cb3 = s6 * p22;
+    let t_7abf1 = c6 * p21;
+    let t_13376 = k4 * t_49370;
+    let t_fdfd6 = -k2 * t_2d98c;
+    let t_90756 = k2 * t_aa86d;
+    let t_c7eaa = t_fdfd6 + t_90756;
+    let t_5fa78 = s5 * t_c7eaa;
+    let t_7c2e8 = c5 * p7;
+    let t_507e3 = k2 * t_7c2e8;
+    let t_4c721 = s5 * t_f1dcd;
+    let t_db1d7 = -k2 * p25;
+    let t_2665a = k2 * t_50f88;
+    let t_d5346 = -k2 * p48;
+    let t_62195 = k2 * t_d0cb3;
+    let t_8ea86 = -k2 * t_7abf1;
+    let t_d5dba = s5 * t_40cdf;
+    let t_8043a = k2 * t_f1dcd;
+    let t_61520 = -k4 * t_50f88;
+    let t_5008f = -k4 * p40;
+    let t_e7e37 = -k2 * t_b2123;
+    let t_cf800 = -k2 * t_f9f2b;
+    let t_a8d43 = T::fma(k2, p41, t_e7e37 + t_cf800);
+    let t_f2627 = c5 * t_a8d43;
+    let t_ff444 = c6 * p22;
+    let t_07cab = k2 * t_ff444;
+    let t_0aef7 = s6 * p21;
+    let t_f68bf = k2 * t_0aef7;
+    let t_e1f3e = k2 * t_054eb;
+    let t_1283c = k4 * t_94e8c;
+    let t_a21d7 = T::fma(c6, t_e1f3e + t_1283c, k2 * p33);
+    let t_c060f = s5 * t_a21d7;
+    let t_c72e8 = T::fma(k2, p43, t_f2627 + t_07cab + t_f68bf + t_c060f);
+    let t_c7996 = s4 * t_c72e8;
+    let t_bed85 = s6 * p24;
+    let t_ffce1 = c6 * p23;
+    let t_22d74 = T::fma(-k2, t_ffce1, k2 * t_bed85);
+    let t_8e767 = c5 * t_22d74;
+    let t_46274 = s5 * p32;
+    let t_c9a8e = -k2 * t_46274;
+    let t_c6c15 = -k2 * t_7c2e8;
+    let t_cdf54 = k2 * p48;
+    let t_9a8b4 = -k2 * t_50f88;
+    let t_7cdd3 = k2 * t_7abf1;
+    let t_c2b30 = k2 * t_49370;
+    let t_ef039 = -k4 * t_8c61b;
+    let t_9535b = c6 * (t_c2b30 + t_ef039);
+    let t_6c286 = T::fma(k2, p13, t_9535b);
+    let t_2cd6c = s5 * t_6c286;
+    let t_3b8ad = -k2 * t_f1dcd;
+    let t_61fe4 = -k2 * t_d0cb3;
+    let t_d9174 = k2 * p25;
+    let t_1d386 = T::fma(
         s5,
-        T::fma(k2, t37, t7),
-        T::fma(c5, T::fma(c5, t41 + t47 + t22, t278 + t220 + t281), t8 + t38),
-    );
-    let t286 = c5 * (t279 + t280 + t218 + t54);
-    let t287 = T::fma(
-        s5,
-        -t37 - p25,
-        T::fma(c5, T::fma(c5, t29 + t38 + t15, t276 + t235 - t277), t31 - p48),
-    );
-    let t288 = T::fma(c5, t7 + t197, T::fma(s5, t279 + t280 + t233 + t63, p36));
-    let t289 = T::fma(c5, t17 - t197, T::fma(s5, t278 + t281 + t239 + t65, -p36));
-    let t290 = c5 * T::fma(c5, t69, t277 + t232 - t276);
-    let t291 = T::fma(t146, t1, s4 * T::fma(c5, t256 + t97, t78 + t79));
-    let t292 = s6 * p16;
-    let t293 = c6 * p17;
-    let t294 = s5 * c3;
-    let t295 = T::fma(k2, t293, k2 * t292);
-    let t296 = s4 * t295;
-    let t297 = -t292 - t293;
-    let t298 = c4 * t297;
-    let t299 = t292 + t293;
-    let t300 = s4 * t299;
-    let t301 = c4 * t295;
-    let t302 = s4 * t297;
-    let t303 = T::fma(-k2, t293, (-k2) * t292);
-    let t304 = t303 * t32;
-    let t305 = c3 * t295;
-    let t306 = s6 * p17;
-    let t307 = c6 * p16;
-    let t308 = s5 * p25;
-    let t309 = T::fma(-k2, t307, k2 * t306);
-    let t310 = s5 * t309;
-    let t311 = t306 - t307;
-    let t312 = c5 * t311;
-    let t313 = s5 * t311;
-    let t314 = t307 - t306;
-    let t315 = s5 * t314;
-    let t316 = c5 * t314;
-    let t317 = T::fma(-k2, t306, k2 * t307);
-    let t318 = s5 * t317;
-    let t319 = c5 * t317;
-    let t320 = p20 + t117 + t313;
-    let t321 = t315 - t117 - p20;
-    let t322 = t117 + t313;
-    let t323 = t315 - t117;
-    let t324 = c3 * t321;
-    let t325 = t318 + t132;
-    let t326 = t310 + t129;
-    let t327 = t312 - t180;
-    let t328 = T::fma(-k2, t180, c5 * t309);
-    let t329 = t180 + t316;
-    let t330 = c4 * t328;
-    let t331 = T::fma(k2, t180, t319);
-    let t332 = s2 * T::fma(c3, t328, t325 * t103);
-    let t333 = s2 * T::fma(c3, t329, t322 * t103);
-    let t334 = -t308 + t282;
-    let t335 = T::fma(s4, T::fma(s5, t25, t319), t301);
-    let t336 = T::fma(c4, t309, t295 * t10);
-    let t337 = T::fma(c4, t317, t303 * t10);
-    let t338 = T::fma(t297, t0, s4 * t311);
-    let t339 = T::fma(t295, t0, s4 * t317);
-    let t340 = s2 * T::fma(t297, t294, s3 * t338);
-    let t341 = s2 * T::fma(s5, t305, s3 * t339);
-    let t342 = T::fma(c4, t327, p19 + t300);
-    let t343 = T::fma(k2, p19, t296 + t330);
-    let t344 = T::fma(s4, t327, t298);
-    let t345 = T::fma(c4, t329, t302 - p19);
-    let t346 = s3 * t345;
-    let t347 = s2 * T::fma(c3, t345, s3 * t320);
-    let t348 = s6 * p21;
-    let t349 = c6 * p22;
-    let t350 = s5 * p38;
-    let t351 = k2 * t349;
-    let t352 = k2 * t348;
-    let t353 = s5 * (t351 + t352);
-    let t354 = -k2 * t348;
-    let t355 = -k2 * t349;
-    let t356 = s5 * (-t348 - t349);
-    let t357 = T::fma(k2, p43, t87 + t351 + t352 + t134);
-    let t358 = s4 * t357;
-    let t359 = s4 * T::fma(-k2, p43, t88 + t135 + t354 + t355);
-    let t360 = p43 + t349 + t348 + t142 + t96;
-    let t361 = -p43 + t147 + t98 - t348 - t349;
-    let t362 = s4 * t360;
-    let t363 = t36 + t353 + t228;
-    let t364 = T::fma(c4, t361, s4 * t287);
-    let t365 = T::fma(t351 + t352 + t260 + t100, t10, c4 * t284);
-    let t366 = t312 - t350;
-    let t367 = T::fma(s4, t366, t298);
-    let t368 = s6 * p24;
-    let t369 = c6 * p23;
-    let t370 = s5 * qd6;
-    let t371 = T::fma(-k2, t369, k2 * t368);
-    let t372 = c5 * t371;
-    let t373 = T::fma(-k2, t368, k2 * t369);
-    let t374 = s5 * t373;
-    let t375 = t368 - t369;
-    let t376 = c5 * (t369 - t368);
-    let t377 = s5 * t375;
-    let t378 = s4 * T::fma(c5, t375, -t196);
-    let t379 = s6 * p23;
-    let t380 = c6 * p24;
-    let t381 = s5 * t72;
-    let t382 = T::fma(k2, t380, k2 * t379);
-    let t383 = -t379 - t380;
-    let t384 = c4 * t383;
-    let t385 = s6 * pg6;
-    let t386 = c6 * pg7;
-    let t387 = g0 * (-t385 - t386);
-    let t388 = g0 * (t385 + t386);
-    // C q̇ + G, joint 1
-    let bias_1 = T::fma(
-        t21,
-        T::fma(s2, T::fma(s4, t329, T::fma(c4, t299, -p45)), (-p46) * c2),
+        T::fma(k2, t_4c721, t_d9174),
         T::fma(
-            t24,
+            c5,
+            T::fma(c5, t_3b8ad + t_936a5 + t_7acb2, t_7cdd3 + t_2cd6c + t_61fe4),
+            t_cdf54 + t_9a8b4,
+        ),
+    );
+    let t_7c427 = k2 * t_b2123;
+    let t_4f546 = k2 * t_f9f2b;
+    let t_b36ec = T::fma(-k2, p41, t_7c427 + t_4f546);
+    let t_489c3 = c5 * t_b36ec;
+    let t_ab2d0 = -k2 * t_054eb;
+    let t_d2bf7 = -k4 * t_94e8c;
+    let t_9740d = T::fma(-k2, p33, c6 * (t_ab2d0 + t_d2bf7));
+    let t_0d1fd = s5 * t_9740d;
+    let t_02605 = -k2 * t_0aef7;
+    let t_031f3 = -k2 * t_ff444;
+    let t_03172 = s4 * T::fma(-k2, p43, t_489c3 + t_0d1fd + t_02605 + t_031f3);
+    let t_7ed06 = k2 * t_2d98c;
+    let t_59c24 = -k2 * t_aa86d;
+    let t_91608 = t_7ed06 + t_59c24;
+    let t_96f6e = s5 * t_91608;
+    let t_89fd1 = T::fma(-k2, t_bed85, k2 * t_ffce1);
+    let t_93a95 = s5 * t_89fd1;
+    let t_40fed = c5 * p32;
+    let t_36d34 = -k2 * t_40fed;
+    let t_fd936 = t_ba153 + t_e24d9;
+    let t_99e30 = c4 * s3;
+    let t_86493 = s2 * T::fma(c3, t_070ce, t_fd936 * t_99e30);
+    let t_8fc2e = k2 * p40;
+    let t_670e5 = t_8fc2e + t_2665a + t_3b8ad;
+    let t_e4bdb = s5 * t_670e5;
+    let t_62271 = s5 * (t_e3622 + t_e4bdb);
+    let t_3200f = c5 * c5;
+    let t_6500b = -k2 * p40;
+    let t_f7109 = t_9a8b4 + t_6500b + t_8043a;
+    let t_dd5c7 = t_3200f * t_f7109;
+    let t_ecef3 = t_62271 + t_dd5c7;
+    let t_ba120 = t_f2627 + t_c060f;
+    let t_3657b = c5 * t_f7109;
+    let t_893dc = c5 * (t_62195 + t_8ea86 + t_d5dba + t_3657b);
+    let t_339e4 = s5 * (t_db1d7 + t_e4bdb);
+    let t_08517 = -k2 * t_a507a;
+    let t_c8102 = c5 * t_c7eaa;
+    let t_eeb29 = s5 * t_b36ec;
+    let t_01df3 = c5 * t_a21d7;
+    let t_f49e8 = t_eeb29 + t_01df3;
+    let t_b0f4c = s4 * t_f49e8;
+    let t_53d72 = t_c6c15 + t_96f6e;
+    let t_b5c1c = s5 * t_f7109;
+    let t_a24a4 = c5 * t_6c286;
+    let t_a9548 = s5 * (t_b5c1c + t_a24a4);
+    let t_3df41 = t_3200f * t_670e5;
+    let t_c4de2 = s4 * t_91608;
+    let t_0442c = c4 * c5;
+    let t_2b868 = T::fma(t_9eb3a, t_0442c, s4 * t_a9321);
+    let t_a5c80 = c3 * t_9eb3a;
+    let t_1d3c4 = s2 * T::fma(s5, t_a5c80, s3 * t_2b868);
+    let t_b6a43 = k2 * t_8c61b;
+    let t_4b472 = s6 * (t_d6858 + t_b6a43);
+    let t_89240 = c6 * c6;
+    let t_10fb2 = t_89240 * p14;
+    let t_61530 = -k2 * t_10fb2;
+    let t_15871 = s5 * (t_07cab + t_f68bf);
+    let t_34331 = t_4b472 + t_61530;
+    let t_d0243 = c5 * t_34331;
+    let t_ab279 = t_e7e37 + t_cf800;
+    let t_007bd = c5 * T::fma(s5, t_ab279, t_d0243);
+    let t_03092 = t_4b472 + t_61530 + t_007bd;
+    let t_cdf2d = t_2665a + t_3b8ad;
+    let t_2ad65 = s5 * t_cdf2d;
+    let t_90814 = p12 * t_89240;
+    let t_261f2 = T::fma(c5, T::fma(-k2, t_90814, s6 * (t_e1f3e + t_dfcc1)), t_2ad65);
+    let t_a96d3 = -k2 * t_f1d77;
+    let t_31999 = -k2 * t_d5cea;
+    let t_4f82f = t_a96d3 + t_31999;
+    let t_fd9e6 = s4 * t_c7eaa;
+    let t_f26ef = s6 * (t_ef039 + t_13376);
+    let t_416b1 = k4 * t_10fb2;
+    let t_862f1 = k2 * t_f1d77;
+    let t_58e29 = k2 * t_d5cea;
+    let t_642af = t_862f1 + t_58e29;
+    let t_10481 = s5 * s5;
+    let t_d4aba = t_10481 * t_b2123;
+    let t_aec31 = -k4 * t_f9f2b;
+    let t_1f926 = -k8 * t_94e8c;
+    let t_e4c84 = T::fma(k2, t_90814, s6 * (t_ab2d0 + t_1f926));
+    let t_2d2eb = c5 * t_cdf2d;
+    let t_8a424 = k2 * t_10fb2;
+    let t_22160 = -k2 * t_8c61b;
+    let t_8283b = s6 * (t_22160 + t_c2b30);
+    let t_f6cf6 = t_8a424 + t_8283b;
+    let t_445fb = c5 * t_f6cf6;
+    let t_027bb = t_7c427 + t_4f546;
+    let t_68b18 = c5 * T::fma(s5, t_027bb, t_445fb);
+    let t_28625 = c4 * t_9eb3a;
+    let t_4747a = c5 * t_a9321;
+    let t_838e5 = T::fma(k2, t_dba09, t_4747a);
+    let t_0861b = s2 * s3;
+    let t_8b4d5 = T::fma(k2, p42, t_eeb29 + t_01df3);
+    let t_cdb2d = s5 * t_a8d43;
+    let t_77058 = c5 * t_9740d;
+    let t_7b3b7 = T::fma(-k2, p42, t_cdb2d + t_77058);
+    let t_8cbb6 = k2 * t_a507a;
+    let t_7fa3a = c5 * t_91608;
+    let t_56e40 = c2 * p49;
+    let t_a72a1 = s5 * t_500a6;
+    let t_ad422 = k2 * t_72922;
+    let t_c62f5 = p1 * s2;
+    let t_a4a17 = s2 * p49;
+    let t_fe2c1 = c6 * (t_49370 + t_22160);
+    let t_591dc = p13 + t_fe2c1;
+    let t_239d3 = c5 * t_591dc;
+    let t_067f7 = T::fma(c5, t_b5c1c + t_239d3, t_fe2c1 - p34);
+    let t_5399c = c4 * t_8b4d5;
+    let t_5956f = t_2d98c - t_aa86d;
+    let t_0792f = c5 * t_5956f;
+    let t_e5308 = p41 - t_b2123 - t_f9f2b;
+    let t_a9b18 = s5 * t_e5308;
+    let t_4e579 = T::fma(c6, T::fma(-k2, t_94e8c, -t_054eb), -p33);
+    let t_dd6f7 = c5 * t_4e579;
+    let t_5aa96 = s5 * p25;
+    let t_d4826 = s5 * t_591dc;
+    let t_ceaf0 = T::fma(c6, T::fma(k2, t_94e8c, t_054eb), p33);
+    let t_fa542 = s5 * t_ceaf0;
+    let t_454e2 = c5 * t_e5308;
+    let t_b3374 = p43 + t_ff444 + t_0aef7 + t_fa542 + t_454e2;
+    let t_6f948 = t_3200f * p13;
+    let t_a6c05 = s5 * (t_37412 - p13);
+    let t_f375e = T::fma(k4, t_f1dcd, t_61520 + t_5008f);
+    let t_319e8 = c5 * t_f375e;
+    let t_2927b = T::fma(s5, t_a6c05 + t_319e8, t_6f948 + t_9535b - p36);
+    let t_004b7 = T::fma(c4, t_f49e8, s4 * t_2927b);
+    let t_0eaf7 = t_a9548 + t_3df41;
+    let t_e883a = T::fma(c4, t_ba120, s4 * t_0eaf7);
+    let t_a1755 = c4 * c3;
+    let t_4573d = t_9a8b4 + t_8043a;
+    let t_059d2 = s5 * t_4573d;
+    let t_1e0a6 = t_8a424 + t_8283b + t_68b18;
+    let t_79431 = s4 * t_1e0a6;
+    let t_3026f = c4 * t_261f2;
+    let t_6c831 = s6 * (t_d2bf7 - t_054eb);
+    let t_52b9d = t_90814 + t_6c831 - p37;
+    let t_57a06 = c5 * t_52b9d;
+    let t_8c983 = s5 * t_34331;
+    let t_f3193 = c5 * t_027bb;
+    let t_590be = p37 + t_90814 + t_6c831;
+    let t_92475 = c4 * s5;
+    let t_3c724 = T::fma(
+        t_590be,
+        t_92475,
+        s4 * T::fma(c5, t_8c983 + t_f3193, t_e7e37 + t_cf800),
+    );
+    let t_d2084 = c5 * T::fma(s5, t_f375e, t_a24a4);
+    let t_8210c = s4 * (-p34 + t_9535b + t_d2084);
+    let t_22173 = c4 * t_1276a;
+    let t_17793 = t_cd4e8 - t_54149;
+    let t_704b6 = c5 * t_17793;
+    let t_e8c7b = t_704b6 - t_dba09;
+    let t_528d6 = -t_845f1 - t_f3f3c;
+    let t_2f6e8 = c4 * t_528d6;
+    let t_12b31 = T::fma(s4, t_e8c7b, t_2f6e8);
+    let t_e4aab = c6 * (t_b6a43 - t_49370);
+    let t_9b988 = t_e4aab - p13;
+    let t_ff606 = s5 * t_9b988;
+    let t_8db7e = T::fma(
+        s5,
+        -t_4c721 - p25,
+        T::fma(
+            c5,
+            T::fma(c5, t_f1dcd + t_9a8b4 + t_6500b, t_d0cb3 + t_ff606 - t_7abf1),
+            t_50f88 - p48,
+        ),
+    );
+    let t_5cb42 = s5 * t_4e579;
+    let t_8b4b0 = t_f9f2b + t_b2123 - p41;
+    let t_36c82 = c5 * t_8b4b0;
+    let t_af033 = -p43 + t_5cb42 + t_36c82 - t_0aef7 - t_ff444;
+    let t_d1a1c = T::fma(c4, t_af033, s4 * t_8db7e);
+    let t_74dbb = t_aa86d - t_2d98c;
+    let t_8410a = c5 * t_74dbb;
+    let t_8fd4b = s4 * (-t_a507a + t_8410a);
+    let t_c5e30 = -t_f1d77 - t_d5cea;
+    let t_e1054 = c4 * t_c5e30;
+    let t_8aefc = t_bed85 - t_ffce1;
+    let t_de229 = s4 * T::fma(c5, t_8aefc, -t_46274);
+    let t_eab3e = -t_3f988 - t_2503e;
+    let t_085f8 = c4 * t_eab3e;
+    let t_42859 = T::fma(-k2, t_f3f3c, (-k2) * t_845f1);
+    let t_f97c6 = s6 * (t_054eb + t_1283c);
+    let t_db377 = p37 - t_90814 + t_f97c6;
+    let t_eb028 = s5 * t_db377;
+    let t_e4c4c = c5 * t_4573d;
+    let t_ee732 = t_62195 + t_8ea86 + t_eb028 + t_e4c4c;
+    let t_4b776 = t_a72a1 + t_ad422;
+    let t_6b97d = t_5fa78 + t_507e3;
+    let t_17c8f = c5 * p13;
+    let t_27011 = T::fma(
+        c5,
+        t_d9174 + t_17c8f,
+        T::fma(s5, t_62195 + t_8ea86 + t_a6c05 + t_319e8, p36),
+    );
+    let t_4dccc = s2 * s4;
+    let t_3e1ca = s5 * t_8b4b0;
+    let t_595b2 = c5 * t_ceaf0;
+    let t_1f184 = t_fa542 + t_454e2;
+    let t_bac96 = c5 * (t_d0cb3 - t_7abf1);
+    let t_ef4ce = -t_5aa96 + t_bac96;
+    let t_36191 = s4 * s5;
+    let t_824c7 = t_8a424 + t_15871 + t_8283b;
+    let t_a45fb = -t_90814 - p37 + t_f97c6;
+    let t_53f88 = qd6 * qd6;
+    let t_0d988 = s4 * c5;
+    let t_ef5bb = t_f1dcd - t_50f88 + t_bac96;
+    let t_4d4b8 = t_f9f2b + t_b2123;
+    let t_4bb95 = -t_b2123 - t_f9f2b;
+    let t_3d319 = s5 * t_4bb95;
+    let t_e579a = qd2 * qd2;
+    let t_ca804 = t_845f1 + t_f3f3c;
+    let t_8644f = t_54149 - t_cd4e8;
+    let t_f2c82 = c5 * t_8644f;
+    let t_f4209 = t_dba09 + t_f2c82;
+    // C q̇ + G, joint 1 · value #722ad657
+    let bias_1 = T::fma(
+        t_e579a,
+        T::fma(s2, T::fma(s4, t_f4209, T::fma(c4, t_ca804, -p45)), (-p46) * c2),
+        T::fma(
+            t_53f88,
             T::fma(
-                t375,
-                t10,
+                t_8aefc,
+                t_0d988,
                 T::fma(
                     s3,
-                    T::fma(t236, t10, t90 + t193),
+                    T::fma(t_74dbb, t_0d988, t_3d319 + t_e1054),
                     T::fma(
                         c3,
-                        T::fma(c4, T::fma(c5, t77, -t348 - t349), s4 * t283),
-                        T::fma(s2, T::fma(t311, t10, t298), t384),
+                        T::fma(
+                            c4,
+                            T::fma(c5, t_4d4b8, -t_0aef7 - t_ff444),
+                            s4 * t_ef5bb,
+                        ),
+                        T::fma(s2, T::fma(t_17793, t_0d988, t_2f6e8), t_085f8),
                     ),
                 ),
             ),
@@ -508,19 +433,27 @@ pub fn bias_forces<T: crate::Real>(
                 T::fma(
                     qd6,
                     T::fma(
-                        t382,
-                        t74,
+                        t_d2bcc,
+                        t_36191,
                         T::fma(
                             s3,
-                            T::fma(t187, t74, s5 * t146),
-                            T::fma(c3, T::fma(t165, t0, s4 * t363), s2 * t295 * t74),
+                            T::fma(t_642af, t_36191, s5 * t_590be),
+                            T::fma(
+                                c3,
+                                T::fma(t_a45fb, t_0442c, s4 * t_824c7),
+                                s2 * t_9eb3a * t_36191,
+                            ),
                         ),
                     ),
                     qd5
                         * T::fma(
                             c3,
-                            T::fma(s4, t334, c4 * t164),
-                            T::fma(s3, t273 + t99 + t149, T::fma(t327, t5, t378)),
+                            T::fma(s4, t_ef4ce, c4 * t_1f184),
+                            T::fma(
+                                s3,
+                                t_8fd4b + t_3e1ca + t_595b2,
+                                T::fma(t_e8c7b, t_4dccc, t_de229),
+                            ),
                         ),
                 ),
                 T::fma(
@@ -529,37 +462,49 @@ pub fn bias_forces<T: crate::Real>(
                         qd5,
                         T::fma(
                             c4,
-                            T::fma(k2, t181, s5 * t371),
+                            T::fma(k2, t_40fed, s5 * t_22d74),
                             T::fma(
-                                t288,
-                                t30,
-                                T::fma(s3, T::fma(c4, t222, t246 + t55), s2 * c4 * t326),
+                                t_27011,
+                                t_a1755,
+                                T::fma(
+                                    s3,
+                                    T::fma(c4, t_6b97d, t_62271 + t_dd5c7),
+                                    s2 * c4 * t_4b776,
+                                ),
                             ),
                         ),
                         T::fma(
                             qd6,
                             T::fma(
-                                T::fma(-k2, t380, (-k2) * t379),
-                                t0,
+                                T::fma(-k2, t_2503e, (-k2) * t_3f988),
+                                t_0442c,
                                 T::fma(
                                     s4,
-                                    t371,
+                                    t_22d74,
                                     T::fma(
                                         s3,
-                                        T::fma(t191, t0, t36 + t265 + t226 + t228),
+                                        T::fma(
+                                            t_4f82f,
+                                            t_0442c,
+                                            t_8a424 + t_007bd + t_fd9e6 + t_8283b,
+                                        ),
                                         T::fma(
                                             c3,
                                             T::fma(
                                                 c4,
                                                 T::fma(
-                                                    T::fma(-k2, t4, k2),
-                                                    t72,
+                                                    T::fma(-k2, t_10481, k2),
+                                                    t_b2123,
                                                     c5
-                                                        * T::fma(c6, T::fma(-k2, p22, k2 * p11 * c5), t354 + t256),
+                                                        * T::fma(
+                                                            c6,
+                                                            T::fma(-k2, p22, k2 * p11 * c5),
+                                                            t_02605 + t_8c983,
+                                                        ),
                                                 ),
-                                                s4 * t284,
+                                                s4 * t_ee732,
                                             ),
-                                            s2 * T::fma(t303, t0, s4 * t309),
+                                            s2 * T::fma(t_42859, t_0442c, s4 * t_500a6),
                                         ),
                                     ),
                                 ),
@@ -567,8 +512,8 @@ pub fn bias_forces<T: crate::Real>(
                             qd4
                                 * T::fma(
                                     s3,
-                                    t273 + t193,
-                                    T::fma(c3, t364, T::fma(s2, t344, t378 + t384)),
+                                    t_8fd4b + t_e1054,
+                                    T::fma(c3, t_d1a1c, T::fma(s2, t_12b31, t_de229 + t_085f8)),
                                 ),
                         ),
                     ),
@@ -576,25 +521,33 @@ pub fn bias_forces<T: crate::Real>(
                         qd3,
                         T::fma(
                             qd4 * c3,
-                            T::fma(s4, t258 + t161, T::fma(p34, c4 * c4, -p35 + t213)),
+                            T::fma(
+                                s4,
+                                t_8210c + t_22173,
+                                T::fma(p34, c4 * c4, -p35 + t_37412),
+                            ),
                             T::fma(
                                 qd6,
-                                T::fma(s3, t291, c3 * T::fma(c4, t270 + t175, t46 + t145)),
+                                T::fma(
+                                    s3,
+                                    t_3c724,
+                                    c3 * T::fma(c4, t_79431 + t_3026f, t_059d2 + t_57a06),
+                                ),
                                 T::fma(
                                     qd5,
-                                    T::fma(t275, t30, s3 * t274),
+                                    T::fma(t_e883a, t_a1755, s3 * t_004b7),
                                     qd3
                                         * T::fma(
                                             c3,
                                             T::fma(
                                                 c4,
-                                                t360,
+                                                t_b3374,
                                                 T::fma(
                                                     s4,
                                                     T::fma(
                                                         c5,
-                                                        T::fma(c5, t51, t277 + t232 - t276),
-                                                        p48 + t29 - t31 + t308,
+                                                        T::fma(c5, t_670e5, t_7abf1 + t_d4826 - t_d0cb3),
+                                                        p48 + t_f1dcd - t_50f88 + t_5aa96,
                                                     ),
                                                     -p44,
                                                 ),
@@ -602,11 +555,11 @@ pub fn bias_forces<T: crate::Real>(
                                             s3
                                                 * T::fma(
                                                     s4,
-                                                    t116 + t206,
+                                                    t_a507a + t_0792f,
                                                     T::fma(
                                                         c4,
-                                                        T::fma(s4, t254, t179 + t19 + t160),
-                                                        t95 + t140 - p50,
+                                                        T::fma(s4, t_067f7, t_d5cea + t_f1d77 + t_5399c),
+                                                        t_a9b18 + t_dd6f7 - p50,
                                                     ),
                                                 ),
                                         ),
@@ -618,15 +571,15 @@ pub fn bias_forces<T: crate::Real>(
                                 qd2,
                                 T::fma(
                                     s2,
-                                    T::fma(k2, t182, -p3),
+                                    T::fma(k2, t_a4a17, -p3),
                                     c2
                                         * T::fma(
                                             -k2,
-                                            t20,
+                                            t_c62f5,
                                             T::fma(
                                                 c3,
-                                                T::fma(k2, p20, t310 + t129),
-                                                T::fma(s3, t343, T::fma(-k2, t118, p28)),
+                                                T::fma(k2, p20, t_a72a1 + t_ad422),
+                                                T::fma(s3, t_b24da, T::fma(-k2, t_56e40, p28)),
                                             ),
                                         ),
                                 ),
@@ -634,62 +587,66 @@ pub fn bias_forces<T: crate::Real>(
                                     qd4,
                                     T::fma(
                                         s4,
-                                        t126 + t229,
+                                        t_8cbb6 + t_7fa3a,
                                         T::fma(
                                             s3,
-                                            T::fma(s4, T::fma(k2, t196, c5 * t373), c4 * t382),
+                                            T::fma(s4, T::fma(k2, t_46274, c5 * t_89fd1), c4 * t_d2bcc),
                                             T::fma(
                                                 c3,
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c4, t357, s4 * t285),
+                                                    T::fma(c4, t_c72e8, s4 * t_1d386),
                                                     c3
                                                         * T::fma(
                                                             c4,
-                                                            T::fma(c4, t159, t188 + t189),
-                                                            s4 * T::fma(s4, t158, t131 + t212 + t245),
+                                                            T::fma(c4, t_7b3b7, t_a96d3 + t_31999),
+                                                            s4 * T::fma(s4, t_8b4d5, t_08517 + t_c8102 + t_64c09),
                                                         ),
                                                 ),
-                                                T::fma(T::fma(s4, t331, t301), t12, c4 * t187),
+                                                T::fma(T::fma(s4, t_838e5, t_28625), t_0861b, c4 * t_642af),
                                             ),
                                         ),
                                     ),
                                     T::fma(
                                         qd6,
                                         T::fma(
-                                            t187,
-                                            t0,
+                                            t_642af,
+                                            t_0442c,
                                             T::fma(
                                                 s3,
-                                                T::fma(t382, t0, s4 * t373),
+                                                T::fma(t_d2bcc, t_0442c, s4 * t_89fd1),
                                                 T::fma(
                                                     c3,
                                                     T::fma(
                                                         s3,
                                                         T::fma(
                                                             s4,
-                                                            T::fma(s5, t157, t278 + t281 + t61),
+                                                            T::fma(s5, t_e4c84, t_7cdd3 + t_61fe4 + t_2d2eb),
                                                             T::fma(
                                                                 c4,
                                                                 T::fma(
                                                                     c5,
-                                                                    T::fma(c5, t78 + t92, T::fma(s5, t227 + t60, t351 + t352)),
-                                                                    T::fma(k2, t105, t84),
+                                                                    T::fma(
+                                                                        c5,
+                                                                        t_e7e37 + t_aec31,
+                                                                        T::fma(s5, t_f26ef + t_416b1, t_07cab + t_f68bf),
+                                                                    ),
+                                                                    T::fma(k2, t_d4aba, t_4f546),
                                                                 ),
-                                                                s5 * t187,
+                                                                s5 * t_642af,
                                                             ),
                                                         ),
                                                         T::fma(
                                                             c3,
                                                             T::fma(
                                                                 c4,
-                                                                T::fma(c5, t191, T::fma(s4, t174, c4 * t266)),
-                                                                t353 + t265 + t226 + t227 + t60,
+                                                                T::fma(c5, t_4f82f, T::fma(s4, t_261f2, c4 * t_03092)),
+                                                                t_15871 + t_007bd + t_fd9e6 + t_f26ef + t_416b1,
                                                             ),
-                                                            s5 * t382,
+                                                            s5 * t_d2bcc,
                                                         ),
                                                     ),
-                                                    t215 + t341 + t225 + t59 + t267,
+                                                    t_c4de2 + t_1d3c4 + t_4b472 + t_61530 + t_68b18,
                                                 ),
                                             ),
                                         ),
@@ -697,10 +654,10 @@ pub fn bias_forces<T: crate::Real>(
                                             qd5,
                                             T::fma(
                                                 c4,
-                                                t223,
+                                                t_53d72,
                                                 T::fma(
-                                                    t374 + t190,
-                                                    t103,
+                                                    t_93a95 + t_36d34,
+                                                    t_99e30,
                                                     T::fma(
                                                         c3,
                                                         T::fma(
@@ -709,27 +666,27 @@ pub fn bias_forces<T: crate::Real>(
                                                                 c4,
                                                                 T::fma(
                                                                     c5,
-                                                                    t17 + t217,
+                                                                    t_db1d7 + t_e3622,
                                                                     s5
                                                                         * T::fma(
                                                                             c5,
-                                                                            T::fma(k8, p40, T::fma(-k8, t29, k8 * t31)),
-                                                                            t278 + t220 + t281,
+                                                                            T::fma(k8, p40, T::fma(-k8, t_f1dcd, k8 * t_50f88)),
+                                                                            t_7cdd3 + t_2cd6c + t_61fe4,
                                                                         ),
                                                                 ),
-                                                                t131 + t212 + t156,
+                                                                t_08517 + t_c8102 + t_b0f4c,
                                                             ),
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     c4,
-                                                                    T::fma(s4, t154, T::fma(c4, t247, t210 + t110)),
-                                                                    t286 + t56,
+                                                                    T::fma(s4, t_ba120, T::fma(c4, t_ecef3, t_5fa78 + t_507e3)),
+                                                                    t_893dc + t_339e4,
                                                                 ),
-                                                                t372 + t201,
+                                                                t_8e767 + t_c9a8e,
                                                             ),
                                                         ),
-                                                        t332 + t248 + t58,
+                                                        t_86493 + t_a9548 + t_3df41,
                                                     ),
                                                 ),
                                             ),
@@ -738,24 +695,32 @@ pub fn bias_forces<T: crate::Real>(
                                                     s3,
                                                     T::fma(
                                                         s3,
-                                                        T::fma(-k2, p27, T::fma(c4, t285, t112 + t359 + t221)),
-                                                        t374 + t190 - p29,
+                                                        T::fma(
+                                                            -k2,
+                                                            p27,
+                                                            T::fma(c4, t_1d386, t_c6c15 + t_03172 + t_96f6e),
+                                                        ),
+                                                        t_93a95 + t_36d34 - p29,
                                                     ),
                                                     T::fma(
                                                         c3,
                                                         T::fma(
                                                             c4,
-                                                            t372 + t201,
+                                                            t_8e767 + t_c9a8e,
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     c4,
                                                                     T::fma(
                                                                         c5,
-                                                                        T::fma(c5, t44 + t50 + t23, t279 + t280 + t218),
-                                                                        T::fma(s5, T::fma(-k2, t37, t17), t39 + t18),
+                                                                        T::fma(
+                                                                            c5,
+                                                                            t_8043a + t_61520 + t_5008f,
+                                                                            t_62195 + t_8ea86 + t_d5dba,
+                                                                        ),
+                                                                        T::fma(s5, T::fma(-k2, t_4c721, t_db1d7), t_2665a + t_d5346),
                                                                     ),
-                                                                    T::fma(k2, p27, t210 + t110 + t358),
+                                                                    T::fma(k2, p27, t_5fa78 + t_507e3 + t_c7996),
                                                                 ),
                                                                 T::fma(
                                                                     s3,
@@ -764,24 +729,24 @@ pub fn bias_forces<T: crate::Real>(
                                                                         p30,
                                                                         T::fma(
                                                                             c6,
-                                                                            T::fma(-k8, t102, t205),
+                                                                            T::fma(-k8, t_8c61b, t_13376),
                                                                             T::fma(
                                                                                 s5,
-                                                                                T::fma(k4, t277, (-k4) * t276),
+                                                                                T::fma(k4, t_7abf1, (-k4) * t_d0cb3),
                                                                                 T::fma(
                                                                                     c5,
-                                                                                    T::fma(-k4, p25, t49 + t217),
+                                                                                    T::fma(-k4, p25, t_932d3 + t_e3622),
                                                                                     T::fma(
                                                                                         s4,
-                                                                                        T::fma(k4, t179, k4 * t19),
+                                                                                        T::fma(k4, t_d5cea, k4 * t_f1d77),
                                                                                         c4
                                                                                             * T::fma(
                                                                                                 -k4,
-                                                                                                t116,
+                                                                                                t_a507a,
                                                                                                 T::fma(
                                                                                                     c5,
-                                                                                                    T::fma(k4, t194, (-k4) * t16),
-                                                                                                    T::fma(s4, t153, t245),
+                                                                                                    T::fma(k4, t_aa86d, (-k4) * t_2d98c),
+                                                                                                    T::fma(s4, t_1276a, t_64c09),
                                                                                                 ),
                                                                                             ),
                                                                                     ),
@@ -789,11 +754,16 @@ pub fn bias_forces<T: crate::Real>(
                                                                             ),
                                                                         ),
                                                                     ),
-                                                                    T::fma(s4, t382, p31),
+                                                                    T::fma(s4, t_d2bcc, p31),
                                                                 ),
                                                             ),
                                                         ),
-                                                        s2 * T::fma(s3, T::fma(-k2, p20, t318 + t132), c3 * t343),
+                                                        s2
+                                                            * T::fma(
+                                                                s3,
+                                                                T::fma(-k2, p20, t_ba153 + t_e24d9),
+                                                                c3 * t_b24da,
+                                                            ),
                                                     ),
                                                 ),
                                         ),
@@ -805,42 +775,69 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    // C q̇ + G, joint 2
+    let t_5babd = s4 * t_ca804;
+    let t_f2706 = T::fma(c4, t_e8c7b, p19 + t_5babd);
+    let t_d8a01 = s5 * t_8644f;
+    let t_37bb2 = t_d8a01 - t_72922 - p20;
+    let t_6d99a = c3 * t_37bb2;
+    let t_6cef1 = s4 * t_528d6;
+    let t_5b799 = T::fma(c4, t_f4209, t_6cef1 - p19);
+    let t_93975 = s3 * t_5b799;
+    let t_ae082 = p18 + p38;
+    let t_0bd7c = T::fma(s4, T::fma(s5, t_ae082, t_4747a), t_28625);
+    let t_4858f = c2 * c3;
+    let t_801f8 = s5 * s3;
+    let t_8b539 = t_42859 * t_801f8;
+    let t_28376 = s5 * c3;
+    let t_fab20 = T::fma(c4, t_500a6, t_9eb3a * t_0d988);
+    let t_dff3d = s2 * c3;
+    let t_b9564 = T::fma(c4, t_a9321, t_42859 * t_0d988);
+    let t_beee6 = c2 * s3;
+    let t_0c75f = s4 * qd5;
+    let t_cffbc = t_d8a01 - t_72922;
+    let t_0670e = s5 * p38;
+    let t_d51b0 = t_704b6 - t_0670e;
+    // C q̇ + G, joint 2 · value #5a07fc44
     let bias_2 = T::fma(
         g0,
         T::fma(-pg2, c2, (-pg1) * s2),
         T::fma(
             qd4 * qd4,
-            T::fma(T::fma(c4, t316 + t350, t302), t13, T::fma(c4, t366, t300) * t6),
+            T::fma(
+                T::fma(c4, t_f2c82 + t_0670e, t_6cef1),
+                t_beee6,
+                T::fma(c4, t_d51b0, t_5babd) * t_dff3d,
+            ),
             T::fma(
                 qd5,
                 T::fma(
                     qd4,
                     T::fma(
-                        s4 * T::fma(c5, t25, t310),
-                        t13,
-                        s4 * T::fma(c5, -p18 - p38, t318) * t6,
+                        s4 * T::fma(c5, t_ae082, t_a72a1),
+                        t_beee6,
+                        s4 * T::fma(c5, -p18 - p38, t_ba153) * t_dff3d,
                     ),
                     qd5
                         * T::fma(
                             c2,
-                            T::fma(c3, t323, t329 * t103),
-                            s2 * T::fma(t327, t30, s3 * t323),
+                            T::fma(c3, t_cffbc, t_f4209 * t_99e30),
+                            s2 * T::fma(t_e8c7b, t_a1755, s3 * t_cffbc),
                         ),
                 ),
                 T::fma(
                     qd1,
                     T::fma(
-                        c2 * t325,
-                        t119,
+                        c2 * t_fd936,
+                        t_0c75f,
                         T::fma(
                             qd4 * c2,
-                            t296 + t330,
+                            t_fad4f + t_b5527,
                             qd1
                                 * T::fma(
                                     s2,
-                                    T::fma(k0_5, p3, -t182),
-                                    c2 * T::fma(-k0_5, p28, t20 + t118 + t324 + t346),
+                                    T::fma(k0_5, p3, -t_a4a17),
+                                    c2
+                                        * T::fma(-k0_5, p28, t_c62f5 + t_56e40 + t_6d99a + t_93975),
                                 ),
                         ),
                     ),
@@ -848,22 +845,31 @@ pub fn bias_forces<T: crate::Real>(
                         qd6,
                         T::fma(
                             qd1 * c2,
-                            t336,
+                            t_fab20,
                             T::fma(
                                 qd5,
                                 T::fma(
                                     c2,
-                                    T::fma(c5, t305, c4 * t304),
-                                    s2 * T::fma(s5 * t295, t30, s3 * c5 * t295),
+                                    T::fma(c5, t_a5c80, c4 * t_8b539),
+                                    s2 * T::fma(s5 * t_9eb3a, t_a1755, s3 * c5 * t_9eb3a),
                                 ),
                                 T::fma(
                                     qd4,
-                                    T::fma(t337, t13, t336 * t6),
+                                    T::fma(t_b9564, t_beee6, t_fab20 * t_dff3d),
                                     qd6
                                         * T::fma(
                                             c2,
-                                            T::fma(t314, t294, s3 * T::fma(t314, t0, t302)),
-                                            s2 * T::fma(t314, t32, c3 * T::fma(t311, t0, t300)),
+                                            T::fma(
+                                                t_8644f,
+                                                t_28376,
+                                                s3 * T::fma(t_8644f, t_0442c, t_6cef1),
+                                            ),
+                                            s2
+                                                * T::fma(
+                                                    t_8644f,
+                                                    t_801f8,
+                                                    c3 * T::fma(t_17793, t_0442c, t_5babd),
+                                                ),
                                         ),
                                 ),
                             ),
@@ -871,15 +877,19 @@ pub fn bias_forces<T: crate::Real>(
                         qd3
                             * T::fma(
                                 qd6,
-                                T::fma(c2, T::fma(c3, t339, t304), t341),
+                                T::fma(c2, T::fma(c3, t_2b868, t_8b539), t_1d3c4),
                                 T::fma(
                                     qd5,
-                                    T::fma(c2, T::fma(t325, t30, s3 * t331), t332),
+                                    T::fma(c2, T::fma(t_fd936, t_a1755, s3 * t_838e5), t_86493),
                                     T::fma(
                                         qd4,
-                                        T::fma(t335, t11, t335 * t12),
+                                        T::fma(t_0bd7c, t_4858f, t_0bd7c * t_0861b),
                                         qd3
-                                            * T::fma(c2, t324 + t346, s2 * T::fma(s3, t321, c3 * t342)),
+                                            * T::fma(
+                                                c2,
+                                                t_6d99a + t_93975,
+                                                s2 * T::fma(s3, t_37bb2, c3 * t_f2706),
+                                            ),
                                     ),
                                 ),
                             ),
@@ -888,46 +898,87 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    // C q̇ + G, joint 3
+    let t_18d0f = s5 * t_17793;
+    let t_6a319 = p20 + t_72922 + t_18d0f;
+    let t_80a0e = s2 * T::fma(c3, t_5b799, s3 * t_6a319);
+    let t_132d5 = c4 * t_067f7;
+    let t_2fbfc = s4 * t_7b3b7;
+    let t_87e15 = s5 * t_5956f;
+    let t_390a3 = c5 * (t_ffce1 - t_bed85);
+    let t_6e7d9 = s4 * t_b3374;
+    let t_428e7 = s5 * t_74dbb;
+    let t_46923 = s5 * t_8aefc;
+    let t_33dce = c4 * p34;
+    let t_4608b = s5 * t_52b9d;
+    let t_813bb = s4 * s3;
+    let t_b419d = t_489c3 + t_0d1fd;
+    let t_640d7 = c5 * t_642af;
+    let t_a14a0 = T::fma(c5, t_e4c84, t_059d2);
+    let t_4b0d8 = s5 * t_f6cf6;
+    let t_008b7 = c5 * t_ab279;
+    let t_5ef16 = T::fma(t_07cab + t_f68bf + t_4b0d8 + t_008b7, t_0d988, c4 * t_ee732);
+    let t_120fd = s5 * (p13 + t_9535b);
+    let t_47688 = c5 * t_50f6d;
+    let t_86c6e = T::fma(
+        c5,
+        t_db1d7 - t_17c8f,
+        T::fma(s5, t_7cdd3 + t_61fe4 + t_120fd + t_47688, -p36),
+    );
+    let t_bd69b = p18 - p38;
+    let t_40a68 = t_4dccc * t_801f8;
+    let t_ba3ee = t_4858f * t_36191;
+    let t_32c70 = s4 * (t_5cb42 + t_36c82);
+    let t_a31c3 = g0 * T::fma(-pg7, s6, pg6 * c6);
+    let t_db842 = g0 * pg5;
+    let t_b7924 = T::fma(s5, t_db842, c5 * t_a31c3);
+    let t_1920e = s6 * pg6;
+    let t_691f7 = c6 * pg7;
+    let t_11224 = g0 * (-t_1920e - t_691f7);
+    let t_5d488 = s5 * t_a31c3;
+    // C q̇ + G, joint 3 · value #1a44d105
     let bias_3 = T::fma(
         c3,
-        T::fma(g0, T::fma(-pg5, c5, -pg4), t66),
+        T::fma(g0, T::fma(-pg5, c5, -pg4), t_5d488),
         T::fma(
             s3,
-            T::fma(-g0, pg3, T::fma(s4, t387, c4 * t101)),
+            T::fma(-g0, pg3, T::fma(s4, t_11224, c4 * t_b7924)),
             T::fma(
-                t24,
-                T::fma(c4, t283, T::fma(s4, T::fma(c5, t89, t349 + t348), t204)),
+                t_53f88,
                 T::fma(
-                    t21,
-                    T::fma(c2, T::fma(c3, t320, s3 * t342), t347),
+                    c4,
+                    t_ef5bb,
+                    T::fma(s4, T::fma(c5, t_4bb95, t_ff444 + t_0aef7), t_87e15),
+                ),
+                T::fma(
+                    t_e579a,
+                    T::fma(c2, T::fma(c3, t_6a319, s3 * t_f2706), t_80a0e),
                     T::fma(
                         qd5,
                         T::fma(
                             qd6,
-                            T::fma(t146, t10, T::fma(c4, t363, t192)),
-                            qd5 * T::fma(c4, t334, t204 - t104 + t168),
+                            T::fma(t_590be, t_0d988, T::fma(c4, t_824c7, t_640d7)),
+                            qd5 * T::fma(c4, t_ef4ce, t_87e15 - t_7c2e8 + t_32c70),
                         ),
                         T::fma(
                             qd4,
                             T::fma(
                                 qd2,
-                                T::fma(t26, t122, t26 * t121),
+                                T::fma(t_bd69b, t_ba3ee, t_bd69b * t_40a68),
                                 T::fma(
-                                    t289,
-                                    t119,
+                                    t_86c6e,
+                                    t_0c75f,
                                     T::fma(
                                         qd6,
-                                        t365,
+                                        t_5ef16,
                                         qd4
                                             * T::fma(
                                                 c4,
                                                 T::fma(
                                                     c5,
-                                                    t276 + t54 + t235 - t277,
-                                                    t31 - t29 - t308 - p48,
+                                                    t_d0cb3 + t_3657b + t_ff606 - t_7abf1,
+                                                    t_50f88 - t_f1dcd - t_5aa96 - p48,
                                                 ),
-                                                t362,
+                                                t_6e7d9,
                                             ),
                                     ),
                                 ),
@@ -938,26 +989,26 @@ pub fn bias_forces<T: crate::Real>(
                                     qd6,
                                     T::fma(
                                         c4,
-                                        T::fma(s4, t176, T::fma(c4, t269, t192)),
-                                        t215 + t353 + t265,
+                                        T::fma(s4, t_a14a0, T::fma(c4, t_1e0a6, t_640d7)),
+                                        t_c4de2 + t_15871 + t_007bd,
                                     ),
                                     T::fma(
                                         qd4,
                                         T::fma(
                                             c4,
-                                            t185 + t186 + t160,
+                                            t_862f1 + t_58e29 + t_5399c,
                                             s4
                                                 * T::fma(
                                                     c4,
-                                                    T::fma(-k2, p34, t214 + t257),
-                                                    t126 + t229 + t166,
+                                                    T::fma(-k2, p34, t_9535b + t_d2084),
+                                                    t_8cbb6 + t_7fa3a + t_2fbfc,
                                                 ),
                                         ),
                                         qd5
                                             * T::fma(
                                                 c4,
-                                                T::fma(s4, t167, T::fma(c4, t249, t112 + t221)),
-                                                t286 + t56,
+                                                T::fma(s4, t_b419d, T::fma(c4, t_0eaf7, t_c6c15 + t_96f6e)),
+                                                t_893dc + t_339e4,
                                             ),
                                     ),
                                 ),
@@ -965,24 +1016,33 @@ pub fn bias_forces<T: crate::Real>(
                                     * T::fma(
                                         qd5,
                                         T::fma(
-                                            t288,
-                                            t183,
-                                            c3 * T::fma(s4, t223, T::fma(c4, t275, t88 + t135)),
+                                            t_27011,
+                                            t_813bb,
+                                            c3
+                                                * T::fma(
+                                                    s4,
+                                                    t_53d72,
+                                                    T::fma(c4, t_e883a, t_489c3 + t_0d1fd),
+                                                ),
                                         ),
                                         T::fma(
                                             qd6,
                                             T::fma(
                                                 s3,
                                                 T::fma(
-                                                    t354 + t355 + t256 + t97,
-                                                    t10,
-                                                    c4 * (t278 + t281 + t61 + t150),
+                                                    t_02605 + t_031f3 + t_8c983 + t_f3193,
+                                                    t_0d988,
+                                                    c4 * (t_7cdd3 + t_61fe4 + t_2d2eb + t_4608b),
                                                 ),
                                                 c3
                                                     * T::fma(
                                                         c5,
-                                                        t146,
-                                                        T::fma(t187, t10, c4 * (t109 + t200 + t270 + t175)),
+                                                        t_590be,
+                                                        T::fma(
+                                                            t_642af,
+                                                            t_0d988,
+                                                            c4 * (t_fdfd6 + t_90756 + t_79431 + t_3026f),
+                                                        ),
                                                     ),
                                             ),
                                             T::fma(
@@ -993,20 +1053,24 @@ pub fn bias_forces<T: crate::Real>(
                                                         c4,
                                                         T::fma(
                                                             s5,
-                                                            T::fma(k4, t37, t7),
+                                                            T::fma(k4, t_4c721, t_d9174),
                                                             T::fma(
                                                                 c5,
-                                                                T::fma(c5, t47 + t22, t278 + t220 + t281),
-                                                                t8 + t38 + t41,
+                                                                T::fma(c5, t_936a5 + t_7acb2, t_7cdd3 + t_2cd6c + t_61fe4),
+                                                                t_cdf54 + t_9a8b4 + t_3b8ad,
                                                             ),
                                                         ),
-                                                        t359,
+                                                        t_03172,
                                                     ),
                                                     c3
                                                         * T::fma(
                                                             c4,
-                                                            t120 + t131 + t212,
-                                                            T::fma(s4, t185 + t186 + t258 + t161, p35 + t244),
+                                                            t_33dce + t_08517 + t_c8102,
+                                                            T::fma(
+                                                                s4,
+                                                                t_862f1 + t_58e29 + t_8210c + t_22173,
+                                                                p35 + t_5986e,
+                                                            ),
                                                         ),
                                                 ),
                                                 qd1
@@ -1017,8 +1081,8 @@ pub fn bias_forces<T: crate::Real>(
                                                             p29,
                                                             T::fma(
                                                                 s3,
-                                                                T::fma(c4, t287, p27 + t104 + t362 + t238),
-                                                                t181 + t377,
+                                                                T::fma(c4, t_8db7e, p27 + t_7c2e8 + t_6e7d9 + t_428e7),
+                                                                t_40fed + t_46923,
                                                             ),
                                                         ),
                                                         T::fma(
@@ -1028,40 +1092,44 @@ pub fn bias_forces<T: crate::Real>(
                                                                 p31,
                                                                 T::fma(
                                                                     s4,
-                                                                    t383,
+                                                                    t_eab3e,
                                                                     T::fma(
                                                                         c4,
-                                                                        t196 + t376,
+                                                                        t_46274 + t_390a3,
                                                                         T::fma(
                                                                             c3,
                                                                             T::fma(
                                                                                 s4,
-                                                                                t361,
+                                                                                t_af033,
                                                                                 T::fma(
                                                                                     c4,
                                                                                     T::fma(
                                                                                         s5,
-                                                                                        p25 + t37,
+                                                                                        p25 + t_4c721,
                                                                                         T::fma(
                                                                                             c5,
-                                                                                            T::fma(c5, t9 + t39 - t29, t277 + t232 - t276),
-                                                                                            p48 - t31,
+                                                                                            T::fma(
+                                                                                                c5,
+                                                                                                t_8fc2e + t_2665a - t_f1dcd,
+                                                                                                t_7abf1 + t_d4826 - t_d0cb3,
+                                                                                            ),
+                                                                                            p48 - t_50f88,
                                                                                         ),
                                                                                     ),
-                                                                                    t204 - t104 - p27,
+                                                                                    t_87e15 - t_7c2e8 - p27,
                                                                                 ),
                                                                             ),
                                                                             s3
                                                                                 * T::fma(
                                                                                     c5,
-                                                                                    t7 + t57 + t231,
+                                                                                    t_d9174 + t_b5c1c + t_239d3,
                                                                                     T::fma(
                                                                                         s4,
-                                                                                        t191,
+                                                                                        t_4f82f,
                                                                                         T::fma(
                                                                                             c4,
-                                                                                            t126 + t229 + t259 + t166,
-                                                                                            T::fma(s5, t279 + t280, p30 + t213),
+                                                                                            t_8cbb6 + t_7fa3a + t_132d5 + t_2fbfc,
+                                                                                            T::fma(s5, t_62195 + t_8ea86, p30 + t_37412),
                                                                                         ),
                                                                                     ),
                                                                                 ),
@@ -1069,7 +1137,7 @@ pub fn bias_forces<T: crate::Real>(
                                                                     ),
                                                                 ),
                                                             ),
-                                                            t347,
+                                                            t_80a0e,
                                                         ),
                                                     ),
                                             ),
@@ -1082,47 +1150,70 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    // C q̇ + G, joint 4
+    let t_125a3 = t_a9b18 + t_dd6f7 - p42;
+    let t_01502 = p42 + t_3e1ca + t_595b2;
+    let t_b1f88 = t_cdb2d + t_77058;
+    let t_f14a5 = s5 * t_b2123;
+    let t_7a959 = c2 * qd2;
+    let t_b04d0 = c5 * t_9b988;
+    let t_46ec1 = T::fma(s5, t_120fd + t_47688, p36 - t_6f948 + t_37412);
+    let t_13df3 = p38 - p18;
+    let t_b8378 = t_a9b18 + t_dd6f7;
+    let t_18513 = t_0d988 * t_bd69b;
+    let t_0de31 = t_0d988 * t_13df3;
+    let t_8b3bd = s5 * qd6;
+    let t_516fb = T::fma(s4, t_d51b0, t_2f6e8);
+    let t_9f0c4 = t_4b472 + t_61530 + t_68b18;
+    let t_7c54c = g0 * (t_1920e + t_691f7);
+    // C q̇ + G, joint 4 · value #ad199d7f
     let bias_4 = T::fma(
         c3,
-        T::fma(c4, t388, s4 * t101),
+        T::fma(c4, t_7c54c, s4 * t_b7924),
         T::fma(
             qd6,
-            T::fma(qd4, t268, t77 * t370),
+            T::fma(qd4, t_9f0c4, t_4d4b8 * t_8b3bd),
             T::fma(
-                t21,
-                T::fma(t367, t11, t367 * t12),
+                t_e579a,
+                T::fma(t_516fb, t_4858f, t_516fb * t_0861b),
                 T::fma(
                     qd5,
                     T::fma(
-                        t165,
-                        t370,
+                        t_a45fb,
+                        t_8b3bd,
                         T::fma(
                             qd2,
-                            T::fma(t13, t106, t6 * t75),
-                            T::fma(qd5, t172, qd4 * t249),
+                            T::fma(t_beee6, t_0de31, t_dff3d * t_18513),
+                            T::fma(qd5, t_b8378, qd4 * t_0eaf7),
                         ),
                     ),
                     T::fma(
                         qd3,
                         T::fma(
                             qd2,
-                            T::fma(t28, t122, t28 * t121),
+                            T::fma(t_13df3, t_ba3ee, t_13df3 * t_40a68),
                             T::fma(
                                 qd6,
-                                T::fma(t165, t1, s4 * T::fma(c5, t260 + t100, t83 + t84)),
+                                T::fma(
+                                    t_a45fb,
+                                    t_92475,
+                                    s4 * T::fma(c5, t_4b0d8 + t_008b7, t_7c427 + t_4f546),
+                                ),
                                 T::fma(
                                     qd5,
-                                    T::fma(c4, t171, s4 * t261),
+                                    T::fma(c4, t_b1f88, s4 * t_46ec1),
                                     qd3
                                         * T::fma(
                                             c4,
-                                            T::fma(c4, t169, -t19 - t179),
+                                            T::fma(c4, t_125a3, -t_f1d77 - t_d5cea),
                                             s4
                                                 * T::fma(
                                                     s4,
-                                                    t170,
-                                                    T::fma(c4, T::fma(c5, t52 + t240, p34 + t211), -t116 + t237),
+                                                    t_01502,
+                                                    T::fma(
+                                                        c4,
+                                                        T::fma(c5, t_e4bdb + t_b04d0, p34 + t_e4aab),
+                                                        -t_a507a + t_8410a,
+                                                    ),
                                                 ),
                                         ),
                                 ),
@@ -1130,28 +1221,28 @@ pub fn bias_forces<T: crate::Real>(
                         ),
                         qd1
                             * T::fma(
-                                T::fma(s4, t303, c4 * t331),
-                                t34,
+                                T::fma(s4, t_42859, c4 * t_838e5),
+                                t_7a959,
                                 T::fma(
                                     qd6,
                                     T::fma(
                                         s3,
-                                        t36 + t265 + t228,
+                                        t_8a424 + t_007bd + t_8283b,
                                         c3
                                             * T::fma(
-                                                t165,
-                                                t74,
+                                                t_a45fb,
+                                                t_36191,
                                                 c4
                                                     * T::fma(
-                                                        T::fma(k2, t2, -k2),
-                                                        t73,
-                                                        s5 * T::fma(-k2, t381, t251),
+                                                        T::fma(k2, t_3200f, -k2),
+                                                        t_f9f2b,
+                                                        s5 * T::fma(-k2, t_f14a5, t_d0243),
                                                     ),
                                             ),
                                     ),
                                     T::fma(
                                         qd5,
-                                        T::fma(s3, t247, c3 * T::fma(s4, t171, c4 * t255)),
+                                        T::fma(s3, t_ecef3, c3 * T::fma(s4, t_b1f88, c4 * t_2927b)),
                                         T::fma(
                                             qd3,
                                             T::fma(
@@ -1160,19 +1251,19 @@ pub fn bias_forces<T: crate::Real>(
                                                     c4,
                                                     T::fma(
                                                         s5,
-                                                        T::fma(-k4, t37, t17),
+                                                        T::fma(-k4, t_4c721, t_db1d7),
                                                         T::fma(
                                                             c5,
-                                                            T::fma(c5, t50 + t23, t279 + t280 + t218),
-                                                            t39 + t18 + t44,
+                                                            T::fma(c5, t_61520 + t_5008f, t_62195 + t_8ea86 + t_d5dba),
+                                                            t_2665a + t_d5346 + t_8043a,
                                                         ),
                                                     ),
-                                                    t358,
+                                                    t_c7996,
                                                 ),
                                                 c3
                                                     * T::fma(
                                                         c4,
-                                                        t126 + t229 - t120,
+                                                        t_8cbb6 + t_7fa3a - t_33dce,
                                                         T::fma(
                                                             s4,
                                                             T::fma(
@@ -1182,33 +1273,33 @@ pub fn bias_forces<T: crate::Real>(
                                                                     p42,
                                                                     T::fma(
                                                                         c5,
-                                                                        T::fma(-k4, p33, c6 * T::fma(-k4, t114, t137)),
-                                                                        s5 * T::fma(k4, p41, T::fma(-k4, t72, t92)),
+                                                                        T::fma(-k4, p33, c6 * T::fma(-k4, t_054eb, t_1f926)),
+                                                                        s5 * T::fma(k4, p41, T::fma(-k4, t_b2123, t_aec31)),
                                                                     ),
                                                                 ),
-                                                                T::fma(s4, p34 + t213 + t244, t188 + t189),
+                                                                T::fma(s4, p34 + t_37412 + t_5986e, t_a96d3 + t_31999),
                                                             ),
-                                                            -p35 + t257,
+                                                            -p35 + t_d2084,
                                                         ),
                                                     ),
                                             ),
                                             qd1
                                                 * T::fma(
                                                     s3,
-                                                    t378 + t384,
+                                                    t_de229 + t_085f8,
                                                     T::fma(
                                                         c3,
                                                         T::fma(
                                                             s3,
-                                                            t364,
+                                                            t_d1a1c,
                                                             c3
                                                                 * T::fma(
                                                                     c4,
-                                                                    T::fma(c4, t170, t179 + t19),
-                                                                    s4 * T::fma(s4, t169, t116 + t206 + t259),
+                                                                    T::fma(c4, t_01502, t_d5cea + t_f1d77),
+                                                                    s4 * T::fma(s4, t_125a3, t_a507a + t_0792f + t_132d5),
                                                                 ),
                                                         ),
-                                                        T::fma(t344, t12, t273 + t193),
+                                                        T::fma(t_12b31, t_0861b, t_8fd4b + t_e1054),
                                                     ),
                                                 ),
                                         ),
@@ -1220,82 +1311,105 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    // C q̇ + G, joint 5
+    let t_23cd7 = t_72922 + t_18d0f;
+    let t_5be24 = s2 * T::fma(c3, t_f4209, t_23cd7 * t_99e30);
+    let t_a7e81 = t_f1dcd - t_50f88 - p40;
+    let t_c5e96 = s5 * t_a7e81;
+    let t_ce200 = p40 + t_50f88 - t_f1dcd;
+    let t_1e0ef = c5 * T::fma(c5, t_ce200, t_7abf1 + t_d4826 - t_d0cb3);
+    let t_d17c7 = s5 * (p25 + t_c5e96);
+    let t_050ea = s5 * T::fma(s5, t_ce200, t_b04d0);
+    let t_675f9 = t_3200f * t_a7e81;
+    let t_b42aa = T::fma(c5, t_db377, t_2ad65);
+    let t_71866 = t_2d2eb + t_4608b;
+    let t_46932 = t_050ea + t_675f9;
+    let t_3cd02 = t_059d2 + t_57a06;
+    let t_0ad96 = t_eb028 + t_e4c4c;
+    let t_0b725 = t_f1dcd - t_50f88;
+    // C q̇ + G, joint 5 · value #fe123e03
     let bias_5 = T::fma(
-        T::fma(-c5, t76, t66),
-        t30,
+        T::fma(-c5, t_db842, t_5d488),
+        t_a1755,
         T::fma(
             s3,
-            t101,
+            t_b7924,
             T::fma(
                 qd6,
-                T::fma(qd5, t252, qd6 * t40),
+                T::fma(qd5, t_f6cf6, qd6 * t_0b725),
                 T::fma(
-                    t21,
-                    T::fma(c2, T::fma(s3, t327, t322 * t30), t333),
+                    t_e579a,
+                    T::fma(c2, T::fma(s3, t_e8c7b, t_23cd7 * t_a1755), t_5be24),
                     T::fma(
                         qd4,
                         T::fma(
                             qd2,
-                            T::fma(t13, t75, t6 * t106),
-                            T::fma(qd6, t178, qd4 * t263),
+                            T::fma(t_beee6, t_18513, t_dff3d * t_0de31),
+                            T::fma(qd6, t_0ad96, qd4 * t_46932),
                         ),
                         T::fma(
                             qd3,
                             T::fma(
                                 qd6,
-                                T::fma(c4, t252, s4 * t151),
+                                T::fma(c4, t_f6cf6, s4 * t_3cd02),
                                 T::fma(
                                     qd4,
-                                    t274,
+                                    t_004b7,
                                     qd3
                                         * T::fma(
                                             c4,
-                                            T::fma(s4, t164, T::fma(c4, t263, t104 + t238)),
-                                            t290 + t70,
+                                            T::fma(s4, t_1f184, T::fma(c4, t_46932, t_7c2e8 + t_428e7)),
+                                            t_1e0ef + t_d17c7,
                                         ),
                                 ),
                             ),
                             qd1
                                 * T::fma(
-                                    s4 * t326,
-                                    t34,
+                                    s4 * t_4b776,
+                                    t_7a959,
                                     T::fma(
                                         qd6,
-                                        T::fma(s3, t152, c3 * T::fma(s4, t252, c4 * t177)),
+                                        T::fma(s3, t_71866, c3 * T::fma(s4, t_f6cf6, c4 * t_b42aa)),
                                         T::fma(
                                             qd4,
-                                            T::fma(s3, t249, c3 * T::fma(c4, t261, t156)),
+                                            T::fma(s3, t_0eaf7, c3 * T::fma(c4, t_46ec1, t_b0f4c)),
                                             T::fma(
                                                 qd3,
                                                 T::fma(
-                                                    t289,
-                                                    t183,
+                                                    t_86c6e,
+                                                    t_813bb,
                                                     c3
                                                         * T::fma(
                                                             s4,
-                                                            t222,
-                                                            T::fma(c4, T::fma(c4, t167, s4 * t247), t87 + t134),
+                                                            t_6b97d,
+                                                            T::fma(
+                                                                c4,
+                                                                T::fma(c4, t_b419d, s4 * t_ecef3),
+                                                                t_f2627 + t_c060f,
+                                                            ),
                                                         ),
                                                 ),
                                                 qd1
                                                     * T::fma(
                                                         c4,
-                                                        t104 + t238,
+                                                        t_7c2e8 + t_428e7,
                                                         T::fma(
-                                                            t181 + t377,
-                                                            t103,
+                                                            t_40fed + t_46923,
+                                                            t_99e30,
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     s3,
                                                                     T::fma(
                                                                         s4,
-                                                                        t172,
+                                                                        t_b8378,
                                                                         T::fma(
                                                                             c4,
-                                                                            T::fma(c5, p25 + t231, s5 * (t276 + t63 + t235 - t277)),
-                                                                            t116 + t206,
+                                                                            T::fma(
+                                                                                c5,
+                                                                                p25 + t_239d3,
+                                                                                s5 * (t_d0cb3 + t_319e8 + t_ff606 - t_7abf1),
+                                                                            ),
+                                                                            t_a507a + t_0792f,
                                                                         ),
                                                                     ),
                                                                     T::fma(
@@ -1304,15 +1418,15 @@ pub fn bias_forces<T: crate::Real>(
                                                                             c4,
                                                                             T::fma(
                                                                                 c4,
-                                                                                T::fma(t2, t69, s5 * (t231 + t68)),
-                                                                                t204 - t104 + t168,
+                                                                                T::fma(t_3200f, t_ce200, s5 * (t_239d3 + t_c5e96)),
+                                                                                t_87e15 - t_7c2e8 + t_32c70,
                                                                             ),
-                                                                            t290 + t70,
+                                                                            t_1e0ef + t_d17c7,
                                                                         ),
-                                                                        t196 + t376,
+                                                                        t_46274 + t_390a3,
                                                                     ),
                                                                 ),
-                                                                t333 + t262 + t71,
+                                                                t_5be24 + t_050ea + t_675f9,
                                                             ),
                                                         ),
                                                     ),
@@ -1326,63 +1440,73 @@ pub fn bias_forces<T: crate::Real>(
             ),
         ),
     );
-    // C q̇ + G, joint 6
+    let t_26c96 = T::fma(t_528d6, t_0442c, s4 * t_17793);
+    let t_1d684 = s2 * T::fma(t_528d6, t_28376, s3 * t_26c96);
+    let t_dfd82 = s6 * (t_49370 - t_8c61b);
+    let t_90132 = c5 * T::fma(c5, t_10fb2 + t_dfd82, s5 * t_4d4b8);
+    let t_0a08e = s5 * (-t_0aef7 - t_ff444);
+    let t_3d103 = -t_90814 + t_f97c6;
+    let t_9f865 = s4 * t_74dbb;
+    let t_73a50 = s6 * (t_8c61b - t_49370);
+    let t_d7d5a = t_73a50 - t_10fb2;
+    let t_c8ae7 = c5 * T::fma(c5, t_d7d5a, t_3d319);
+    // C q̇ + G, joint 6 · value #c85220ea
     let bias_6 = T::fma(
-        t32,
-        t387,
+        t_801f8,
+        t_11224,
         T::fma(
             c3,
-            T::fma(t0, t388, s4 * t27),
+            T::fma(t_0442c, t_7c54c, s4 * t_a31c3),
             T::fma(
                 qd5 * qd5,
-                t264,
+                t_d7d5a,
                 T::fma(
-                    t21,
-                    T::fma(c2, T::fma(t299, t32, c3 * t338), t340),
+                    t_e579a,
+                    T::fma(c2, T::fma(t_ca804, t_801f8, c3 * t_26c96), t_1d684),
                     T::fma(
                         qd4,
-                        T::fma(qd5, t152, qd4 * (t33 + t241 + t272)),
+                        T::fma(qd5, t_71866, qd4 * (t_10fb2 + t_dfd82 + t_c8ae7)),
                         T::fma(
                             qd3,
                             T::fma(
                                 qd5,
-                                T::fma(c4, t250, s4 * t177),
+                                T::fma(c4, t_34331, s4 * t_b42aa),
                                 T::fma(
                                     qd4,
-                                    t291,
+                                    t_3c724,
                                     qd3
                                         * T::fma(
                                             c4,
                                             T::fma(
                                                 s4,
-                                                T::fma(c5, t173, s5 * (t31 - t29)),
-                                                T::fma(c4, t243 - t33 + t272, c5 * t184),
+                                                T::fma(c5, t_3d103, s5 * (t_50f88 - t_f1dcd)),
+                                                T::fma(c4, t_73a50 - t_10fb2 + t_c8ae7, c5 * t_c5e30),
                                             ),
-                                            t271 + t356 + t242,
+                                            t_90132 + t_0a08e + t_9f865,
                                         ),
                                 ),
                             ),
                             qd1
                                 * T::fma(
-                                    t337,
-                                    t34,
+                                    t_b9564,
+                                    t_7a959,
                                     T::fma(
                                         qd5,
-                                        T::fma(s3, t178, c3 * T::fma(s4, t250, c4 * t151)),
+                                        T::fma(s3, t_0ad96, c3 * T::fma(s4, t_34331, c4 * t_3cd02)),
                                         T::fma(
                                             qd4,
                                             T::fma(
                                                 s3,
-                                                t268,
+                                                t_9f0c4,
                                                 c3
                                                     * T::fma(
-                                                        t146,
-                                                        t74,
+                                                        t_590be,
+                                                        t_36191,
                                                         c4
                                                             * T::fma(
-                                                                T::fma(-k2, t2, k2),
-                                                                t73,
-                                                                s5 * T::fma(k2, t381, t253),
+                                                                T::fma(-k2, t_3200f, k2),
+                                                                t_f9f2b,
+                                                                s5 * T::fma(k2, t_f14a5, t_445fb),
                                                             ),
                                                     ),
                                             ),
@@ -1390,63 +1514,67 @@ pub fn bias_forces<T: crate::Real>(
                                                 qd3,
                                                 T::fma(
                                                     s3,
-                                                    t365,
+                                                    t_5ef16,
                                                     c3
                                                         * T::fma(
-                                                            t191,
-                                                            t10,
+                                                            t_4f82f,
+                                                            t_0d988,
                                                             T::fma(
                                                                 c4,
-                                                                T::fma(c4, t176, T::fma(s4, t266, t108 + t198)),
-                                                                c5 * t165,
+                                                                T::fma(c4, t_a14a0, T::fma(s4, t_03092, t_7ed06 + t_59c24)),
+                                                                c5 * t_a45fb,
                                                             ),
                                                         ),
                                                 ),
                                                 qd1
                                                     * T::fma(
-                                                        t184,
-                                                        t0,
+                                                        t_c5e30,
+                                                        t_0442c,
                                                         T::fma(
                                                             s3,
-                                                            T::fma(t383, t0, s4 * t375),
+                                                            T::fma(t_eab3e, t_0442c, s4 * t_8aefc),
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     s5,
-                                                                    t383,
+                                                                    t_eab3e,
                                                                     T::fma(
                                                                         s3,
                                                                         T::fma(
                                                                             s5,
-                                                                            t184,
+                                                                            t_c5e30,
                                                                             T::fma(
                                                                                 s4,
-                                                                                T::fma(s5, t173, T::fma(c5, t40, t276 - t277)),
+                                                                                T::fma(s5, t_3d103, T::fma(c5, t_0b725, t_d0cb3 - t_7abf1)),
                                                                                 c4
                                                                                     * T::fma(
                                                                                         c5,
-                                                                                        T::fma(c5, t72 + t84, t256 - t348 - t349),
-                                                                                        -t73 - t105,
+                                                                                        T::fma(c5, t_b2123 + t_4f546, t_8c983 - t_0aef7 - t_ff444),
+                                                                                        -t_f9f2b - t_d4aba,
                                                                                     ),
                                                                             ),
                                                                         ),
                                                                         c3
                                                                             * T::fma(
                                                                                 s4,
-                                                                                t203,
+                                                                                t_5956f,
                                                                                 T::fma(
                                                                                     c4,
                                                                                     T::fma(
                                                                                         s4,
-                                                                                        T::fma(c5, t14 + t143, s5 * t40),
-                                                                                        T::fma(c4, t33 + t241 + t271, c5 * (t179 + t19)),
+                                                                                        T::fma(c5, t_90814 + t_6c831, s5 * t_0b725),
+                                                                                        T::fma(
+                                                                                            c4,
+                                                                                            t_10fb2 + t_dfd82 + t_90132,
+                                                                                            c5 * (t_d5cea + t_f1d77),
+                                                                                        ),
                                                                                     ),
-                                                                                    t225 + t59 + t271 + t356,
+                                                                                    t_4b472 + t_61530 + t_90132 + t_0a08e,
                                                                                 ),
                                                                             ),
                                                                     ),
                                                                 ),
-                                                                t33 + t340 + t241 + t242 + t272,
+                                                                t_10fb2 + t_1d684 + t_dfd82 + t_9f865 + t_c8ae7,
                                                             ),
                                                         ),
                                                     ),

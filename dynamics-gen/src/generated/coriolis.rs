@@ -140,490 +140,197 @@ pub fn coriolis_matrix<T: crate::Real>(
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = c4 * c5;
-    let t1 = c5 * c5;
-    let t2 = c6 * c6;
-    let t3 = s5 * s5;
-    let t4 = s2 * c3;
-    let t5 = k2 * p40;
-    let t6 = s4 * c5;
-    let t7 = c2 * c3;
-    let t8 = s2 * s3;
-    let t9 = c2 * s3;
-    let t10 = p12 * t2;
-    let t11 = -k2 * p40;
-    let t12 = p5 * c6;
-    let t13 = p5 * s6;
-    let t14 = p1 * s2;
-    let t15 = -k0_5 * p36;
-    let t16 = -k0_5 * p37;
-    let t17 = k0_5 * p37;
-    let t18 = -k0_5 * p35;
-    let t19 = k0_5 * p36;
-    let t20 = k0_5 * p18;
-    let t21 = k0_5 * p38;
-    let t22 = t20 + t21;
-    let t23 = -k0_5 * p18;
-    let t24 = -k0_5 * p38;
-    let t25 = t20 + t24;
-    let t26 = t21 + t23;
-    let t27 = c6 * p15;
-    let t28 = c2 * qd1;
-    let t29 = c4 * c3;
-    let t30 = s6 * p11;
-    let t31 = s5 * p7;
-    let t32 = t1 * p13;
-    let t33 = s5 * t27;
-    let t34 = -k2 * t30;
-    let t35 = k2 * t30;
-    let t36 = t27 - t30;
-    let t37 = s5 * t36;
-    let t38 = t30 - t27;
-    let t39 = s5 * t38;
-    let t40 = c5 * t36;
-    let t41 = c5 * t38;
-    let t42 = T::fma(-k2, t27, t5 + t35);
-    let t43 = s5 * t42;
-    let t44 = p40 + t30 - t27;
-    let t45 = s5 * t44;
-    let t46 = t27 - t30 - p40;
-    let t47 = t1 * t46;
-    let t48 = s5 * (-p25 + t45);
-    let t49 = s5 * t46;
-    let t50 = t1 * t44;
-    let t51 = T::fma(k2, t27, t34 + t11);
-    let t52 = s5 * t51;
-    let t53 = c5 * t42;
-    let t54 = c5 * t51;
-    let t55 = k0_5 * t10;
-    let t56 = -k0_5 * t10;
-    let t57 = s5 * (p25 + t49);
-    let t58 = s4 * s5;
-    let t59 = s6 * p15;
-    let t60 = c6 * p11;
-    let t61 = t2 * p14;
-    let t62 = t6 * t25;
-    let t63 = k2 * t61;
-    let t64 = t60 + t59;
-    let t65 = -k2 * t60;
-    let t66 = t60 + t59 - p41;
-    let t67 = k2 * t60;
-    let t68 = s5 * t59;
-    let t69 = t3 * t59;
-    let t70 = -t59 - t60;
-    let t71 = s5 * t70;
-    let t72 = s5 * t64;
-    let t73 = p41 - t59 - t60;
-    let t74 = c5 * t73;
-    let t75 = c5 * t66;
-    let t76 = s5 * t66;
-    let t77 = s5 * t73;
-    let t78 = c5 * t64;
-    let t79 = c5 * t70;
-    let t80 = -k2 * t61;
-    let t81 = c4 * s3;
-    let t82 = s6 * p12;
-    let t83 = c5 * p7;
-    let t84 = t6 * t26;
-    let t85 = t8 * t58;
-    let t86 = T::fma(t9, t84, t4 * t62);
-    let t87 = T::fma(t9, t62, t4 * t84);
-    let t88 = s6 * p14;
-    let t89 = c6 * p6;
-    let t90 = c2 * qd2;
-    let t91 = s5 * s3;
-    let t92 = s2 * p49;
-    let t93 = c4 * p34;
-    let t94 = c5 * p13;
-    let t95 = t7 * t58;
-    let t96 = -k2 * t88;
-    let t97 = k2 * t88;
-    let t98 = t89 + t13;
-    let t99 = c5 * t98;
-    let t100 = T::fma(t25, t95, t25 * t85);
-    let t101 = T::fma(t26, t95, t26 * t85);
-    let t102 = c6 * p12;
-    let t103 = c2 * p49;
-    let t104 = c5 * p18;
-    let t105 = -k2 * t102;
-    let t106 = k2 * t102;
-    let t107 = c6 * (t102 + t96);
-    let t108 = c6 * (t97 - t102);
-    let t109 = -t13 - t89;
-    let t110 = t108 - p13;
-    let t111 = c5 * t110;
-    let t112 = s5 * t110;
-    let t113 = p13 + t107;
-    let t114 = s5 * t113;
-    let t115 = c5 * t113;
-    let t116 = s6 * (t88 - t102);
-    let t117 = s6 * (t96 + t106);
-    let t118 = s6 * (t102 - t88);
-    let t119 = s5 * T::fma(-k0_5, p13, t108);
-    let t120 = c4 * t109;
-    let t121 = s5 * T::fma(k0_5, p13, t107);
-    let t122 = s6 * (t105 + t97);
-    let t123 = c5 * (t43 + t111);
-    let t124 = c4 * (p34 + t108 + t123);
-    let t125 = s5 * (t111 + t45);
-    let t126 = t125 + t47;
-    let t127 = s5 * (t49 + t115);
-    let t128 = t127 + t50;
-    let t129 = c5 * (t115 + t52);
-    let t130 = t107 - p34 + t129;
-    let t131 = T::fma(k0_5, t32, T::fma(s5, t119 + t54, t107 + t15));
-    let t132 = s4 * T::fma(-k0_5, p34, t107 + t129);
-    let t133 = c4 * t130;
-    let t134 = T::fma(-k0_5, t32, T::fma(s5, t53 + t121, t108 + t19));
-    let t135 = t116 - t61;
-    let t136 = c5 * t135;
-    let t137 = c5 * (t71 + t136);
-    let t138 = t116 - t61 + t137;
-    let t139 = t61 + t118;
-    let t140 = c5 * t139;
-    let t141 = c5 * (t72 + t140);
-    let t142 = t116 - t61 + t141;
-    let t143 = t61 + t118 + t141;
-    let t144 = s4 * t143;
-    let t145 = s5 * t135;
-    let t146 = t109 * t0;
-    let t147 = t61 + t137 + t118;
-    let t148 = s5 * t139;
-    let t149 = s6 * p6;
-    let t150 = c6 * p14;
-    let t151 = s4 * t28;
-    let t152 = s5 * c3;
-    let t153 = c5 * p32;
-    let t154 = -k4 * t150;
-    let t155 = k4 * t150;
-    let t156 = k2 * t150;
-    let t157 = -k2 * t150;
-    let t158 = t12 - t149;
-    let t159 = s5 * t158;
-    let t160 = s4 * t158;
-    let t161 = c5 * t158;
-    let t162 = s4 * (t31 + t161);
-    let t163 = T::fma(c6, t82 + t156, p33);
-    let t164 = s5 * t163;
-    let t165 = t149 - t12;
-    let t166 = s5 * t165;
-    let t167 = T::fma(c6, -t82 + t157, -p33);
-    let t168 = s5 * t167;
-    let t169 = t83 + t166;
-    let t170 = c5 * t163;
-    let t171 = c5 * t165;
-    let t172 = t159 - t83;
-    let t173 = s4 * t165;
-    let t174 = T::fma(s6, t154 - t82, t10);
-    let t175 = c5 * t167;
-    let t176 = s6 * T::fma(-k0_5, t82, t157);
-    let t177 = s6 * T::fma(k0_5, t82, t156);
-    let t178 = c4 * t169;
-    let t179 = T::fma(s6, t82 + t155, -t10);
-    let t180 = T::fma(c5, t179, t39);
-    let t181 = c4 * t180;
-    let t182 = t176 + t55 + t16;
-    let t183 = c5 * t182;
-    let t184 = t37 + t183;
-    let t185 = t176 + t55 + t17;
-    let t186 = s5 * t185;
-    let t187 = s4 * (-t31 + t171);
-    let t188 = t17 + t177 + t56;
-    let t189 = s5 * t188;
-    let t190 = t16 + t177 + t56;
-    let t191 = s5 * t182;
-    let t192 = T::fma(c5, t174, t37);
-    let t193 = T::fma(c5, t188, t39);
-    let t194 = t41 + t191;
-    let t195 = t40 + t189;
-    let t196 = T::fma(
+    let t_cd4e8 = s6 * p17;
+    let t_54149 = c6 * p16;
+    let t_17793 = t_cd4e8 - t_54149;
+    let t_704b6 = c5 * t_17793;
+    let t_dba09 = s5 * p18;
+    let t_e8c7b = t_704b6 - t_dba09;
+    let t_090d7 = c4 * t_e8c7b;
+    let t_845f1 = s6 * p16;
+    let t_f3f3c = c6 * p17;
+    let t_ca804 = t_845f1 + t_f3f3c;
+    let t_5babd = s4 * t_ca804;
+    let t_f2706 = p19 + t_090d7 + t_5babd;
+    let t_8644f = t_54149 - t_cd4e8;
+    let t_d8a01 = s5 * t_8644f;
+    let t_72922 = c5 * p18;
+    let t_37bb2 = t_d8a01 - t_72922 - p20;
+    let t_150b7 = s2 * T::fma(s3, t_37bb2, c3 * t_f2706);
+    let t_f1d77 = p5 * s6;
+    let t_d5cea = c6 * p6;
+    let t_49370 = c6 * p12;
+    let t_c2b30 = k2 * t_49370;
+    let t_8c61b = s6 * p14;
+    let t_a507a = s5 * p7;
+    let t_2d98c = p5 * c6;
+    let t_aa86d = s6 * p6;
+    let t_b6a43 = k2 * t_8c61b;
+    let t_e4aab = c6 * (t_b6a43 - t_49370);
+    let t_8fc2e = k2 * p40;
+    let t_50f88 = s6 * p11;
+    let t_2665a = k2 * t_50f88;
+    let t_f1dcd = c6 * p15;
+    let t_670e5 = T::fma(-k2, t_f1dcd, t_8fc2e + t_2665a);
+    let t_e4bdb = s5 * t_670e5;
+    let t_9b988 = t_e4aab - p13;
+    let t_b04d0 = c5 * t_9b988;
+    let t_7d2ec = c5 * (t_e4bdb + t_b04d0);
+    let t_d4b79 = c4 * (p34 + t_e4aab + t_7d2ec);
+    let t_b2123 = s6 * p15;
+    let t_f9f2b = c6 * p11;
+    let t_4f546 = k2 * t_f9f2b;
+    let t_054eb = s6 * p12;
+    let t_94e8c = c6 * p14;
+    let t_1283c = k4 * t_94e8c;
+    let t_8b4d5 = T::fma(
         c5,
-        T::fma(c6, T::fma(k2, t82, t155), k2 * p33),
-        T::fma(s5, T::fma(-k2, p41, T::fma(k2, t59, t67)), k2 * p42),
+        T::fma(c6, T::fma(k2, t_054eb, t_1283c), k2 * p33),
+        T::fma(s5, T::fma(-k2, p41, T::fma(k2, t_b2123, t_4f546)), k2 * p42),
     );
-    let t197 = t164 + t74;
-    let t198 = t76 + t170;
-    let t199 = s4 * t198;
-    let t200 = p42 + t76 + t170;
-    let t201 = t77 + t175 - p42;
-    let t202 = c4 * t196;
-    let t203 = c4 * t197;
-    let t204 = T::fma(
-        c5,
-        T::fma(-k2, p33, c6 * T::fma(-k2, t82, t154)),
-        T::fma(-k2, p42, s5 * T::fma(-k2, t59, T::fma(k2, p41, t65))),
-    );
-    let t205 = t168 + t75;
-    let t206 = s4 * t205;
-    let t207 = t77 + t175;
-    let t208 = s4 * t207;
-    let t209 = s5 * t190;
-    let t210 = c4 * T::fma(s4, t197, T::fma(c4, t126, t83 + t166));
-    let t211 = c4 * T::fma(c5, t109, T::fma(s4, t180, c4 * t138));
-    let t212 = T::fma(
-        c4,
-        T::fma(c4, t201, -t13 - t89),
-        s4 * T::fma(s4, t200, -t31 + t124 + t171),
-    );
-    let t213 = T::fma(c4, t198, s4 * t131);
-    let t214 = T::fma(s4, t128, t203);
-    let t215 = T::fma(t214, t29, s3 * t213);
-    let t216 = c4 * T::fma(c4, t128, t159 - t83 + t206);
-    let t217 = T::fma(
-        c4,
-        T::fma(c4, t200, t89 + t13),
-        s4 * T::fma(s4, t201, t31 + t161 + t133),
-    );
-    let t218 = c4 * T::fma(s4, t192, T::fma(c4, t143, t99));
-    let t219 = T::fma(s3, t126, c3 * T::fma(c4, t131, t208));
-    let t220 = T::fma(c4, t207, s4 * t134);
-    let t221 = T::fma(c4, t209, s4 * T::fma(c5, t148 + t79, t60 + t59));
-    let t222 = T::fma(s3, t128, c3 * T::fma(c4, t134, t199));
-    let t223 = T::fma(s3, t194, c3 * T::fma(s4, t139, c4 * t193));
-    let t224 = T::fma(c4, t139, s4 * t184);
-    let t225 = T::fma(
-        s3,
-        t142,
-        c3 * T::fma(t185, t58, c4 * T::fma(k1 - t1, t60, s5 * (t68 + t140))),
-    );
-    let t226 = T::fma(s3, t195, c3 * T::fma(s4, t135, c4 * t184));
-    let t227 = T::fma(c4, t135, s4 * t193);
-    let t228 = s6 * p22;
-    let t229 = c6 * p21;
-    let t230 = s5 * p18;
-    let t231 = c3 * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t202 + t132, t108 + t18));
-    let t232 = c5 * (t228 - t229);
-    let t233 = t27 - t30 + t232;
-    let t234 = T::fma(
+    let t_7abf1 = c6 * p21;
+    let t_d0cb3 = s6 * p22;
+    let t_7c2e8 = c5 * p7;
+    let t_ff606 = s5 * t_9b988;
+    let t_9a8b4 = -k2 * t_50f88;
+    let t_6500b = -k2 * p40;
+    let t_4c721 = s5 * t_f1dcd;
+    let t_8db7e = T::fma(
         s5,
-        p25 + t33,
-        T::fma(c5, T::fma(c5, t5 + t35 - t27, t229 + t114 - t228), p48 - t30),
-    );
-    let t235 = c5 * T::fma(c5, t46, t228 + t112 - t229);
-    let t236 = T::fma(
-        c5,
-        T::fma(k0_5, t94, p25),
-        T::fma(s5, t228 - t229 + t119 + t54, t19),
-    );
-    let t237 = c5 * T::fma(c5, t44, t229 + t114 - t228);
-    let t238 = s4
-        * T::fma(
+        -t_4c721 - p25,
+        T::fma(
             c5,
-            T::fma(-k0_5, t94, -p25),
-            T::fma(s5, t229 - t228 + t53 + t121, t15),
-        );
-    let t239 = T::fma(
+            T::fma(c5, t_f1dcd + t_9a8b4 + t_6500b, t_d0cb3 + t_ff606 - t_7abf1),
+            t_50f88 - p48,
+        ),
+    );
+    let t_ff444 = c6 * p22;
+    let t_0aef7 = s6 * p21;
+    let t_e5bfe = k2 * t_94e8c;
+    let t_ceaf0 = T::fma(c6, t_054eb + t_e5bfe, p33);
+    let t_fa542 = s5 * t_ceaf0;
+    let t_e5308 = p41 - t_b2123 - t_f9f2b;
+    let t_454e2 = c5 * t_e5308;
+    let t_b3374 = p43 + t_ff444 + t_0aef7 + t_fa542 + t_454e2;
+    let t_6e7d9 = s4 * t_b3374;
+    let t_74dbb = t_aa86d - t_2d98c;
+    let t_428e7 = s5 * t_74dbb;
+    let t_23331 = T::fma(c4, t_8db7e, p27 + t_7c2e8 + t_6e7d9 + t_428e7);
+    let t_bed85 = s6 * p24;
+    let t_ffce1 = c6 * p23;
+    let t_8aefc = t_bed85 - t_ffce1;
+    let t_7d2f1 = c5 * t_8aefc;
+    let t_46274 = s5 * p32;
+    let t_ec318 = t_7d2f1 - t_46274;
+    let t_3f988 = s6 * p23;
+    let t_2503e = c6 * p24;
+    let t_2b0e2 = t_3f988 + t_2503e;
+    let t_5956f = t_2d98c - t_aa86d;
+    let t_87e15 = s5 * t_5956f;
+    let t_22160 = -k2 * t_8c61b;
+    let t_fe2c1 = c6 * (t_49370 + t_22160);
+    let t_591dc = p13 + t_fe2c1;
+    let t_d4826 = s5 * t_591dc;
+    let t_07448 = T::fma(
         s5,
-        -t33 - p25,
-        T::fma(c5, T::fma(c5, t27 + t34 + t11, t228 + t112 - t229), t30 - p48),
-    );
-    let t240 = t228 + t40 - t229 + t189;
-    let t241 = T::fma(
-        s3 * s4,
-        t236,
-        c3 * T::fma(s4, t172, T::fma(c4, t214, t168 + t75)),
-    );
-    let t242 = t235 + t48 + t216;
-    let t243 = T::fma(
-        s3,
-        t238,
-        c3 * T::fma(s4, t169, T::fma(c4, T::fma(c4, t205, s4 * t126), t164 + t74)),
-    );
-    let t244 = s6 * p16;
-    let t245 = c6 * p17;
-    let t246 = s5 * p25;
-    let t247 = -t244 - t245;
-    let t248 = c4 * t247;
-    let t249 = t244 + t245;
-    let t250 = s4 * t249;
-    let t251 = c3 * t249;
-    let t252 = s4 * t247;
-    let t253 = c4 * t249;
-    let t254 = T::fma(
-        c2,
-        T::fma(s5 * t247, t81, c5 * t251),
-        s2 * T::fma(s5 * t249, t29, s3 * c5 * t249),
-    );
-    let t255 = -t246 + t232;
-    let t256 = s6 * p17;
-    let t257 = c6 * p16;
-    let t258 = s5 * p32;
-    let t259 = t256 - t257;
-    let t260 = c5 * t259;
-    let t261 = s5 * t259;
-    let t262 = t257 - t256;
-    let t263 = s5 * t262;
-    let t264 = c5 * t262;
-    let t265 = T::fma(
-        s4 * T::fma(c5, t22, t261),
-        t9,
-        s4 * T::fma(c5, t23 + t24, t263) * t4,
-    );
-    let t266 = p20 + t104 + t261;
-    let t267 = c3 * t266;
-    let t268 = t263 - t104 - p20;
-    let t269 = t104 + t261;
-    let t270 = t263 - t104;
-    let t271 = c3 * t268;
-    let t272 = t260 - t230;
-    let t273 = s4 * t272;
-    let t274 = c4 * t272;
-    let t275 = t230 + t264;
-    let t276 = s4 * t275;
-    let t277 = c4 * t275;
-    let t278 = s2 * T::fma(c3, t272, t270 * t81);
-    let t279 = s2 * T::fma(c3, t275, t269 * t81);
-    let t280 = T::fma(c2, T::fma(s3, t275, t270 * t29), t278);
-    let t281 = T::fma(s4, T::fma(s5, t22, t264), t253);
-    let t282 = T::fma(t249, t6, c4 * t259);
-    let t283 = T::fma(c4, t262, t247 * t6);
-    let t284 = T::fma(t247, t0, s4 * t259);
-    let t285 = T::fma(t249, t0, s4 * t262);
-    let t286 = T::fma(t283, t9, t282 * t4);
-    let t287 = T::fma(t281, t7, t281 * t8);
-    let t288 = s2 * T::fma(s5, t251, s3 * t285);
-    let t289 = T::fma(c2, T::fma(t247, t91, c3 * t285), t288);
-    let t290 = s2 * T::fma(t247, t152, s3 * t284);
-    let t291 = p19 + t274 + t250;
-    let t292 = s3 * t291;
-    let t293 = t273 + t248;
-    let t294 = t252 + t277 - p19;
-    let t295 = s3 * t294;
-    let t296 = t274 + t250;
-    let t297 = t252 + t277;
-    let t298 = s2 * T::fma(s3, t268, c3 * t291);
-    let t299 = s2 * T::fma(c3, t294, s3 * t266);
-    let t300 = T::fma(
-        s2,
-        T::fma(-k0_5, p3, t92),
-        c2 * T::fma(k0_5, p28, t292 + t267 - t14 - t103),
-    );
-    let t301 = s6 * p21;
-    let t302 = c6 * p22;
-    let t303 = s5 * p38;
-    let t304 = s5 * (t302 + t301);
-    let t305 = s5 * (-t301 - t302);
-    let t306 = t61 + t304 + t118;
-    let t307 = p43 + t302 + t301 + t164 + t74;
-    let t308 = s4 * t307;
-    let t309 = -p43 + t168 + t75 - t301 - t302;
-    let t310 = s4 * t309;
-    let t311 = c4 * t307;
-    let t312 = t137 + t304 + t160 + t218;
-    let t313 = T::fma(t185, t6, T::fma(c4, t306, t99));
-    let t314 = T::fma(c4, t239, p27 + t83 + t308 + t166);
-    let t315 = T::fma(c4, t234, t159 + t310 - t83 - p27);
-    let t316 = T::fma(c4, t309, s4 * t239);
-    let t317 = T::fma(
-        s3,
+        p25 + t_4c721,
         T::fma(
-            c4,
-            T::fma(
-                s5,
-                T::fma(k2, t33, p25),
-                T::fma(c5, T::fma(c5, t5 + t35, t229 + t114 - t228), p48 - t30 - t27),
-            ),
-            t310,
+            c5,
+            T::fma(c5, t_8fc2e + t_2665a - t_f1dcd, t_7abf1 + t_d4826 - t_d0cb3),
+            p48 - t_50f88,
         ),
-        c3
-            * T::fma(
+    );
+    let t_f8bb9 = -k2 * t_94e8c;
+    let t_4e579 = T::fma(c6, -t_054eb + t_f8bb9, -p33);
+    let t_5cb42 = s5 * t_4e579;
+    let t_8b4b0 = t_f9f2b + t_b2123 - p41;
+    let t_36c82 = c5 * t_8b4b0;
+    let t_af033 = -p43 + t_5cb42 + t_36c82 - t_0aef7 - t_ff444;
+    let t_19d12 = s4 * t_af033;
+    let t_24ed0 = T::fma(c4, t_07448, t_87e15 + t_19d12 - t_7c2e8 - p27);
+    let t_e4640 = t_ffce1 - t_bed85;
+    let t_609ef = s5 * t_e4640;
+    let t_40fed = c5 * p32;
+    let t_e38e6 = T::fma(
+        s3,
+        T::fma(-k0_5, p29, T::fma(s3, t_24ed0, t_609ef - t_40fed)),
+        T::fma(
+            c3,
+            T::fma(
                 k0_5,
-                p35,
-                T::fma(
-                    c4,
-                    T::fma(k0_5, t93, -t31 + t171),
-                    T::fma(s4, t89 + t13 + t202 + t132, t123),
-                ),
-            ),
-    );
-    let t318 = T::fma(
-        s3,
-        T::fma(-t301 - t302 + t145 + t78, t6, c4 * (t229 + t41 - t228 + t191)),
-        c3 * T::fma(c5, t185, T::fma(t98, t6, c4 * (t149 - t12 + t144 + t181))),
-    );
-    let t319 = T::fma(t302 + t301 + t148 + t79, t6, c4 * t240);
-    let t320 = T::fma(
-        s3,
-        T::fma(
-            c4,
-            T::fma(
-                s5,
-                T::fma(-k2, t33, -p25),
-                T::fma(c5, T::fma(c5, t34 + t11, t228 + t112 - t229), t27 + t30 - p48),
-            ),
-            t308,
-        ),
-        c3
-            * T::fma(
-                c4,
-                T::fma(-k0_5, t93, t31 + t161),
+                p31,
                 T::fma(
                     s4,
+                    t_2b0e2,
                     T::fma(
                         c4,
-                        t204,
-                        T::fma(s4, T::fma(k0_5, p34, t108 + t123), -t13 - t89),
+                        t_ec318,
+                        T::fma(
+                            c3,
+                            t_23331,
+                            s3
+                                * T::fma(
+                                    s5,
+                                    T::fma(-k2, t_d0cb3, k2 * t_7abf1),
+                                    T::fma(
+                                        c5,
+                                        T::fma(-k2, p25, t_e4bdb + t_b04d0),
+                                        T::fma(
+                                            c4,
+                                            T::fma(
+                                                s4,
+                                                t_8b4d5,
+                                                T::fma(
+                                                    c5,
+                                                    T::fma(k2, t_aa86d, (-k2) * t_2d98c),
+                                                    T::fma(-k2, t_a507a, t_d4b79),
+                                                ),
+                                            ),
+                                            T::fma(
+                                                c6,
+                                                T::fma(-k4, t_8c61b, t_c2b30),
+                                                T::fma(s4, T::fma(k2, t_d5cea, k2 * t_f1d77), -p30),
+                                            ),
+                                        ),
+                                    ),
+                                ),
+                        ),
                     ),
-                    t129 + t18,
                 ),
             ),
-    );
-    let t321 = T::fma(
-        s3,
-        t319,
-        c3
-            * T::fma(
-                t109,
-                t6,
-                T::fma(c4, T::fma(c4, t192, T::fma(s4, t138, t12 - t149)), c5 * t190),
-            ),
-    );
-    let t322 = t260 - t303;
-    let t323 = T::fma(s4, t322, t248);
-    let t324 = s6 * p23;
-    let t325 = c6 * p24;
-    let t326 = t324 + t325;
-    let t327 = -t324 - t325;
-    let t328 = c4 * t327;
-    let t329 = t327 * t0;
-    let t330 = T::fma(
-        s3,
-        t147,
-        c3 * T::fma(t190, t58, c4 * T::fma(-k1 + t1, t60, s5 * (-t68 + t136))),
-    );
-    let t331 = T::fma(
-        t326,
-        t58,
-        T::fma(
-            s3,
-            T::fma(t98, t58, t186),
-            T::fma(c3, T::fma(t190, t0, s4 * t306), s2 * t249 * t58),
+            t_150b7,
         ),
     );
-    let t332 = s6 * p24;
-    let t333 = c6 * p23;
-    let t334 = t332 - t333;
-    let t335 = c5 * t334;
-    let t336 = t333 - t332;
-    let t337 = s5 * t336;
-    let t338 = c5 * t336;
-    let t339 = s4 * t334;
-    let t340 = s5 * t334;
-    let t341 = t153 + t340;
-    let t342 = t335 - t258;
-    let t343 = t258 + t338;
-    let t344 = s4 * t342;
-    let t345 = T::fma(
+    let t_cffbc = t_d8a01 - t_72922;
+    let t_99e30 = c4 * s3;
+    let t_c86bf = s2 * T::fma(c3, t_e8c7b, t_cffbc * t_99e30);
+    let t_ce200 = p40 + t_50f88 - t_f1dcd;
+    let t_3a674 = s5 * t_ce200;
+    let t_050ea = s5 * (t_b04d0 + t_3a674);
+    let t_3200f = c5 * c5;
+    let t_a7e81 = t_f1dcd - t_50f88 - p40;
+    let t_675f9 = t_3200f * t_a7e81;
+    let t_46932 = t_050ea + t_675f9;
+    let t_1f184 = t_fa542 + t_454e2;
+    let t_2a0cf = c4 * T::fma(s4, t_1f184, T::fma(c4, t_46932, t_7c2e8 + t_428e7));
+    let t_4ea24 = c5 * T::fma(c5, t_a7e81, t_d0cb3 + t_ff606 - t_7abf1);
+    let t_648b5 = s5 * (-p25 + t_3a674);
+    let t_3e1ca = s5 * t_8b4b0;
+    let t_595b2 = c5 * t_ceaf0;
+    let t_4c866 = t_3e1ca + t_595b2;
+    let t_7ad0b = s4 * t_4c866;
+    let t_8410a = c5 * t_74dbb;
+    let t_49c56 = t_87e15 - t_7c2e8;
+    let t_c5e96 = s5 * t_a7e81;
+    let t_239d3 = c5 * t_591dc;
+    let t_a6c6f = s5 * (t_c5e96 + t_239d3);
+    let t_9f84b = t_3200f * t_ce200;
+    let t_1ebe6 = T::fma(
         c4,
-        t341,
-        T::fma(t236, t29, T::fma(s3, t125 + t47 + t178, s2 * c4 * t269)),
-    );
-    let t346 = T::fma(
-        c4,
-        t172,
+        t_49c56,
         T::fma(
-            t337 - t153,
-            t81,
+            t_609ef - t_40fed,
+            t_99e30,
             T::fma(
                 c3,
                 T::fma(
@@ -632,341 +339,579 @@ pub fn coriolis_matrix<T: crate::Real>(
                         c4,
                         T::fma(
                             c5,
-                            t111 - p25,
+                            t_b04d0 - p25,
                             s5
                                 * T::fma(
                                     c5,
-                                    T::fma(k4, p40, T::fma(-k4, t27, k4 * t30)),
-                                    t229 + t114 - t228,
+                                    T::fma(k4, p40, T::fma(-k4, t_f1dcd, k4 * t_50f88)),
+                                    t_7abf1 + t_d4826 - t_d0cb3,
                                 ),
                         ),
-                        -t31 + t199 + t171,
+                        -t_a507a + t_7ad0b + t_8410a,
                     ),
-                    T::fma(c3, t210 + t235 + t48, t335 - t258),
+                    T::fma(c3, t_2a0cf + t_4ea24 + t_648b5, t_7d2f1 - t_46274),
                 ),
-                t278 + t127 + t50,
+                t_c86bf + t_a6c6f + t_9f84b,
             ),
         ),
     );
-    let t347 = T::fma(
-        s3,
-        T::fma(-k0_5, p29, T::fma(s3, t315, t337 - t153)),
-        T::fma(
-            c3,
-            T::fma(
-                k0_5,
-                p31,
-                T::fma(
-                    s4,
-                    t326,
-                    T::fma(
-                        c4,
-                        t342,
-                        T::fma(
-                            c3,
-                            t314,
-                            s3
-                                * T::fma(
-                                    s5,
-                                    T::fma(-k2, t228, k2 * t229),
-                                    T::fma(
-                                        c5,
-                                        T::fma(-k2, p25, t43 + t111),
-                                        T::fma(
-                                            c4,
-                                            T::fma(
-                                                s4,
-                                                t196,
-                                                T::fma(
-                                                    c5,
-                                                    T::fma(k2, t149, (-k2) * t12),
-                                                    T::fma(-k2, t31, t124),
-                                                ),
-                                            ),
-                                            T::fma(
-                                                c6,
-                                                T::fma(-k4, t88, t106),
-                                                T::fma(s4, T::fma(k2, t89, k2 * t13), -p30),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                        ),
-                    ),
-                ),
-            ),
-            t298,
-        ),
-    );
-    let t348 = T::fma(
-        t98,
-        t0,
+    let t_0442c = c4 * c5;
+    let t_b191f = T::fma(t_ca804, t_0442c, s4 * t_8644f);
+    let t_fa915 = c3 * t_ca804;
+    let t_a44b7 = s2 * T::fma(s5, t_fa915, s3 * t_b191f);
+    let t_73a50 = s6 * (t_8c61b - t_49370);
+    let t_89240 = c6 * c6;
+    let t_10fb2 = t_89240 * p14;
+    let t_8a424 = k2 * t_10fb2;
+    let t_4bb95 = -t_b2123 - t_f9f2b;
+    let t_3d319 = s5 * t_4bb95;
+    let t_d7d5a = t_73a50 - t_10fb2;
+    let t_99fb1 = c5 * t_d7d5a;
+    let t_c8ae7 = c5 * (t_3d319 + t_99fb1);
+    let t_6d469 = t_73a50 - t_10fb2 + t_c8ae7;
+    let t_d6830 = t_50f88 - t_f1dcd;
+    let t_d1ac5 = s5 * t_d6830;
+    let t_90814 = p12 * t_89240;
+    let t_3d103 = T::fma(s6, t_054eb + t_1283c, -t_90814);
+    let t_880e2 = T::fma(c5, t_3d103, t_d1ac5);
+    let t_c5e30 = -t_f1d77 - t_d5cea;
+    let t_b40f9 = c4 * T::fma(c5, t_c5e30, T::fma(s4, t_880e2, c4 * t_6d469));
+    let t_9f865 = s4 * t_74dbb;
+    let t_2df2e = s5 * (t_ff444 + t_0aef7);
+    let t_8283b = s6 * (t_22160 + t_c2b30);
+    let t_e5617 = t_d5cea + t_f1d77;
+    let t_10481 = s5 * s5;
+    let t_d4aba = t_10481 * t_b2123;
+    let t_cf800 = -k2 * t_f9f2b;
+    let t_edcc5 = c5 * t_d6830;
+    let t_d2bf7 = -k4 * t_94e8c;
+    let t_d5ee2 = T::fma(s6, t_d2bf7 - t_054eb, t_90814);
+    let t_2ba40 = s4 * t_5956f;
+    let t_4d4b8 = t_f9f2b + t_b2123;
+    let t_d24ef = s5 * t_4d4b8;
+    let t_dfd82 = s6 * (t_49370 - t_8c61b);
+    let t_bd8c1 = t_10fb2 + t_dfd82;
+    let t_fd0dc = c5 * t_bd8c1;
+    let t_90132 = c5 * (t_d24ef + t_fd0dc);
+    let t_236eb = T::fma(
+        t_e5617,
+        t_0442c,
         T::fma(
             s3,
-            T::fma(t326, t0, s4 * t336),
+            T::fma(t_2b0e2, t_0442c, s4 * t_e4640),
             T::fma(
                 c3,
                 T::fma(
                     s5,
-                    t326,
+                    t_2b0e2,
                     T::fma(
                         s3,
                         T::fma(
                             s4,
-                            T::fma(s5, t174, t229 + t41 - t228),
+                            T::fma(s5, t_d5ee2, t_7abf1 + t_edcc5 - t_d0cb3),
                             T::fma(
                                 c4,
                                 T::fma(
                                     c5,
-                                    T::fma(c5, t65 - t59, T::fma(s5, t63 + t117, t302 + t301)),
-                                    t60 + t69,
+                                    T::fma(
+                                        c5,
+                                        t_cf800 - t_b2123,
+                                        T::fma(s5, t_8a424 + t_8283b, t_ff444 + t_0aef7),
+                                    ),
+                                    t_f9f2b + t_d4aba,
                                 ),
-                                s5 * t98,
+                                s5 * t_e5617,
                             ),
                         ),
-                        c3 * (t63 + t137 + t211 + t173 + t304 + t117),
+                        c3 * (t_8a424 + t_c8ae7 + t_b40f9 + t_9f865 + t_2df2e + t_8283b),
                     ),
                 ),
-                t288 + t116 - t61 + t160 + t141,
+                t_a44b7 + t_73a50 - t_10fb2 + t_2ba40 + t_90132,
             ),
         ),
     );
-    let t349 = T::fma(
+    let t_f6893 = c4 * t_ca804;
+    let t_f2c82 = c5 * t_8644f;
+    let t_f4209 = t_dba09 + t_f2c82;
+    let t_9349f = s4 * t_f4209;
+    let t_0861b = s2 * s3;
+    let t_01502 = p42 + t_3e1ca + t_595b2;
+    let t_a9b18 = s5 * t_e5308;
+    let t_dd6f7 = c5 * t_4e579;
+    let t_125a3 = t_a9b18 + t_dd6f7 - p42;
+    let t_1929c = T::fma(
         c4,
-        t98,
+        T::fma(c4, t_125a3, -t_f1d77 - t_d5cea),
+        s4 * T::fma(s4, t_01502, -t_a507a + t_d4b79 + t_8410a),
+    );
+    let t_7a1e3 = c4 * t_b3374;
+    let t_390a3 = c5 * t_e4640;
+    let t_70264 = t_46274 + t_390a3;
+    let t_0792f = c5 * t_5956f;
+    let t_e90b4 = s4 * (t_a507a + t_0792f);
+    let t_4c3df = T::fma(
+        c4,
+        t_e5617,
         T::fma(
             s3,
-            T::fma(c4, t326, s4 * t343),
+            T::fma(c4, t_2b0e2, s4 * t_70264),
             T::fma(
                 c3,
-                T::fma(s3, T::fma(s4, t234, t311), c3 * t212),
-                T::fma(t253 + t276, t8, t162),
+                T::fma(s3, T::fma(s4, t_07448, t_7a1e3), c3 * t_1929c),
+                T::fma(t_f6893 + t_9349f, t_0861b, t_e90b4),
             ),
         ),
     );
-    let t350 = T::fma(
-        s3,
-        t61 + t137 + t173 + t118 + t146,
-        T::fma(
-            c3,
-            T::fma(
-                c4,
-                T::fma(
-                    k1 - t3,
-                    t59,
-                    c5 * T::fma(c6, T::fma(p11, c5, -p22), -t301 + t145),
-                ),
-                s4 * t240,
-            ),
-            T::fma(s2, t284, t339 + t329),
-        ),
+    let t_558c0 = s3 * t_f2706;
+    let t_18d0f = s5 * t_17793;
+    let t_6a319 = p20 + t_72922 + t_18d0f;
+    let t_a7d8b = c3 * t_6a319;
+    let t_c62f5 = p1 * s2;
+    let t_56e40 = c2 * p49;
+    let t_a4a17 = s2 * p49;
+    let t_5eb80 = T::fma(
+        s2,
+        T::fma(-k0_5, p3, t_a4a17),
+        c2 * T::fma(k0_5, p28, t_558c0 + t_a7d8b - t_c62f5 - t_56e40),
     );
-    let t351 = T::fma(c4, t186, s4 * T::fma(c5, t145 + t78, -t59 - t60));
-    let t352 = T::fma(s3, t351, c3 * T::fma(c4, t144 + t181, t37 + t183));
-    // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74)
+    // C11: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.74) · value #941ce979
     let c11 = T::fma(
         qd2,
-        t300,
-        T::fma(qd4, t349, T::fma(qd6, t348, T::fma(qd5, t346, qd3 * t347))),
+        t_5eb80,
+        T::fma(qd4, t_4c3df, T::fma(qd6, t_236eb, T::fma(qd5, t_1ebe6, qd3 * t_e38e6))),
     );
-    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75)
-    let c12 = T::fma(qd2, T::fma(s2, t253 + t276 - p45, (-p46) * c2), qd1 * t300);
-    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76)
+    // C12: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.75) · value #dbee2278
+    let c12 = T::fma(
+        qd2,
+        T::fma(s2, t_f6893 + t_9349f - p45, (-p46) * c2),
+        qd1 * t_5eb80,
+    );
+    let t_f7109 = T::fma(k2, t_f1dcd, t_9a8b4 + t_6500b);
+    let t_b5c1c = s5 * t_f7109;
+    let t_6d984 = c5 * (t_239d3 + t_b5c1c);
+    let t_ec233 = t_fe2c1 - p34 + t_6d984;
+    let t_5399c = c4 * t_8b4d5;
+    let t_5aa96 = s5 * p25;
+    let t_a13f7 = c5 * t_670e5;
+    let t_28b4c = s5 * T::fma(-k0_5, p13, t_e4aab);
+    let t_3657b = c5 * t_f7109;
+    let t_6f948 = t_3200f * p13;
+    let t_97c13 = -k0_5 * p36;
+    let t_6c923 = T::fma(
+        k0_5,
+        t_6f948,
+        T::fma(s5, t_28b4c + t_3657b, t_fe2c1 + t_97c13),
+    );
+    let t_275b1 = T::fma(c4, t_4c866, s4 * t_6c923);
+    let t_82efd = t_a6c6f + t_9f84b;
+    let t_2031c = c4 * t_1f184;
+    let t_ce50f = T::fma(s4, t_82efd, t_2031c);
+    let t_a1755 = c4 * c3;
+    let t_ff80f = T::fma(t_ce50f, t_a1755, s3 * t_275b1);
+    let t_0b725 = t_f1dcd - t_50f88;
+    let t_1d506 = s5 * t_0b725;
+    let t_1e343 = t_10fb2 + t_dfd82 + t_90132;
+    let t_88c5c = s4 * t_1e343;
+    let t_a83d0 = c4 * t_880e2;
+    let t_aed01 = s6 * T::fma(-k0_5, t_054eb, t_f8bb9);
+    let t_4ad68 = k0_5 * t_90814;
+    let t_85ec7 = -k0_5 * p37;
+    let t_fa9e3 = t_aed01 + t_4ad68 + t_85ec7;
+    let t_c3cdf = c5 * t_fa9e3;
+    let t_6c41e = s5 * t_d7d5a;
+    let t_2f8af = c5 * t_4d4b8;
+    let t_36a3b = k0_5 * p37;
+    let t_abc9a = t_aed01 + t_4ad68 + t_36a3b;
+    let t_196d2 = s5 * t_abc9a;
+    let t_628cb = T::fma(
+        c4,
+        t_196d2,
+        s4 * T::fma(c5, t_6c41e + t_2f8af, -t_b2123 - t_f9f2b),
+    );
+    let t_b7173 = T::fma(
+        s3,
+        t_628cb,
+        c3 * T::fma(c4, t_88c5c + t_a83d0, t_1d506 + t_c3cdf),
+    );
+    let t_98e57 = s4 * T::fma(-k0_5, p34, t_fe2c1 + t_6d984);
+    let t_b0783 = -k0_5 * p35;
+    let t_de95e = c3
+        * T::fma(k0_5 * p34, c4 * c4, T::fma(s4, t_5399c + t_98e57, t_e4aab + t_b0783));
+    // C13: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.76) · value #6cc79666
     let c13 = T::fma(
         qd4,
-        t231,
+        t_de95e,
         T::fma(
             qd6,
-            t352,
+            t_b7173,
             T::fma(
                 qd5,
-                t215,
+                t_ff80f,
                 T::fma(
                     qd3,
                     T::fma(
                         c3,
                         T::fma(
                             s4,
-                            T::fma(c5, t229 + t114 - t228 + t53, p48 + t27 - t30 + t246),
-                            -p44 + t311,
+                            T::fma(
+                                c5,
+                                t_7abf1 + t_d4826 - t_d0cb3 + t_a13f7,
+                                p48 + t_f1dcd - t_50f88 + t_5aa96,
+                            ),
+                            -p44 + t_7a1e3,
                         ),
                         s3
                             * T::fma(
                                 c4,
-                                T::fma(s4, t130, t89 + t13 + t202),
-                                t77 + t175 + t162 - p50,
+                                T::fma(s4, t_ec233, t_d5cea + t_f1d77 + t_5399c),
+                                t_a9b18 + t_dd6f7 + t_e90b4 - p50,
                             ),
                     ),
-                    qd1 * t347,
+                    qd1 * t_e38e6,
                 ),
             ),
         ),
     );
-    // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77)
+    let t_291ed = s4 * t_e8c7b;
+    let t_528d6 = -t_845f1 - t_f3f3c;
+    let t_2f6e8 = c4 * t_528d6;
+    let t_12b31 = t_291ed + t_2f6e8;
+    let t_d1a1c = T::fma(c4, t_af033, s4 * t_8db7e);
+    let t_8fd4b = s4 * (-t_a507a + t_8410a);
+    let t_e1054 = c4 * t_c5e30;
+    let t_de229 = s4 * t_ec318;
+    let t_eab3e = -t_3f988 - t_2503e;
+    let t_085f8 = c4 * t_eab3e;
+    let t_26c96 = T::fma(t_528d6, t_0442c, s4 * t_17793);
+    let t_cdf82 = c5 * t_0b725;
+    let t_4f5b3 = s6 * T::fma(k0_5, t_054eb, t_e5bfe);
+    let t_9d845 = -k0_5 * t_90814;
+    let t_92428 = t_36a3b + t_4f5b3 + t_9d845;
+    let t_ef2c2 = s5 * t_92428;
+    let t_5bd59 = t_d0cb3 + t_cdf82 - t_7abf1 + t_ef2c2;
+    let t_9db50 = t_c5e30 * t_0442c;
+    let t_2d28d = s4 * t_8aefc;
+    let t_e2bca = t_eab3e * t_0442c;
+    let t_8cb62 = T::fma(
+        s3,
+        t_10fb2 + t_c8ae7 + t_9f865 + t_dfd82 + t_9db50,
+        T::fma(
+            c3,
+            T::fma(
+                c4,
+                T::fma(
+                    k1 - t_10481,
+                    t_b2123,
+                    c5 * T::fma(c6, T::fma(p11, c5, -p22), -t_0aef7 + t_6c41e),
+                ),
+                s4 * t_5bd59,
+            ),
+            T::fma(s2, t_26c96, t_2d28d + t_e2bca),
+        ),
+    );
+    let t_23cd7 = t_72922 + t_18d0f;
+    let t_7df0c = t_7c2e8 + t_428e7;
+    let t_3f79b = c4 * t_7df0c;
+    let t_17c8f = c5 * p13;
+    let t_1a37e = k0_5 * p36;
+    let t_b798a = T::fma(
+        c5,
+        T::fma(k0_5, t_17c8f, p25),
+        T::fma(s5, t_d0cb3 - t_7abf1 + t_28b4c + t_3657b, t_1a37e),
+    );
+    let t_46923 = s5 * t_8aefc;
+    let t_fde31 = t_40fed + t_46923;
+    let t_cdddd = T::fma(
+        c4,
+        t_fde31,
+        T::fma(
+            t_b798a,
+            t_a1755,
+            T::fma(s3, t_050ea + t_675f9 + t_3f79b, s2 * c4 * t_23cd7),
+        ),
+    );
+    // C14: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.77) · value #cca2ba6b
     let c14 = T::fma(
         qd3,
-        t231,
+        t_de95e,
         T::fma(
             qd5,
-            t345,
+            t_cdddd,
             T::fma(
                 qd6,
-                t350,
+                t_8cb62,
                 T::fma(
                     qd4,
                     T::fma(
                         s3,
-                        t187 + t120,
-                        T::fma(c3, t316, T::fma(s2, t293, t344 + t328)),
+                        t_8fd4b + t_e1054,
+                        T::fma(c3, t_d1a1c, T::fma(s2, t_12b31, t_de229 + t_085f8)),
                     ),
-                    qd1 * t349,
+                    qd1 * t_4c3df,
                 ),
             ),
         ),
     );
-    // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78)
+    let t_bac96 = c5 * (t_d0cb3 - t_7abf1);
+    let t_ef4ce = -t_5aa96 + t_bac96;
+    let t_36191 = s4 * s5;
+    let t_26480 = t_10fb2 + t_2df2e + t_dfd82;
+    let t_fae86 = t_85ec7 + t_4f5b3 + t_9d845;
+    let t_73a8f = T::fma(
+        t_2b0e2,
+        t_36191,
+        T::fma(
+            s3,
+            T::fma(t_e5617, t_36191, t_196d2),
+            T::fma(c3, T::fma(t_fae86, t_0442c, s4 * t_26480), s2 * t_ca804 * t_36191),
+        ),
+    );
+    // C15: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.78) · value #d9209b84
     let c15 = T::fma(
         qd6,
-        t331,
+        t_73a8f,
         T::fma(
             qd5,
             T::fma(
                 c3,
-                T::fma(s4, t255, t203),
-                T::fma(s3, t76 + t170 + t187, T::fma(s2, t273, t344)),
+                T::fma(s4, t_ef4ce, t_2031c),
+                T::fma(s3, t_3e1ca + t_595b2 + t_8fd4b, T::fma(s2, t_291ed, t_de229)),
             ),
-            T::fma(qd4, t345, T::fma(qd3, t215, qd1 * t346)),
+            T::fma(qd4, t_cdddd, T::fma(qd3, t_ff80f, qd1 * t_1ebe6)),
         ),
     );
-    // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79)
+    let t_0d988 = s4 * c5;
+    let t_ef5bb = t_f1dcd - t_50f88 + t_bac96;
+    // C16: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.79) · value #006a0804
     let c16 = T::fma(
         qd5,
-        t331,
+        t_73a8f,
         T::fma(
             qd6,
             T::fma(
-                t334,
-                t6,
+                t_8aefc,
+                t_0d988,
                 T::fma(
                     s3,
-                    T::fma(t165, t6, t71 + t120),
+                    T::fma(t_74dbb, t_0d988, t_3d319 + t_e1054),
                     T::fma(
                         c3,
-                        T::fma(c4, -t301 - t302 + t78, s4 * t233),
-                        T::fma(s2, T::fma(t259, t6, t248), t328),
+                        T::fma(c4, -t_0aef7 - t_ff444 + t_2f8af, s4 * t_ef5bb),
+                        T::fma(s2, T::fma(t_17793, t_0d988, t_2f6e8), t_085f8),
                     ),
                 ),
             ),
-            T::fma(qd3, t352, T::fma(qd4, t350, qd1 * t348)),
+            T::fma(qd3, t_b7173, T::fma(qd4, t_8cb62, qd1 * t_236eb)),
         ),
     );
-    // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80)
+    let t_6d99a = c3 * t_37bb2;
+    let t_6cef1 = s4 * t_528d6;
+    let t_97795 = c4 * t_f4209;
+    let t_5b799 = t_6cef1 + t_97795 - p19;
+    let t_93975 = s3 * t_5b799;
+    let t_72456 = t_090d7 + t_5babd;
+    let t_a1092 = T::fma(t_ca804, t_0d988, c4 * t_17793);
+    // C21: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.80) · value #bdb1c925
     let c21 = T::fma(
         qd5 * c2 * s4,
-        t270,
+        t_cffbc,
         T::fma(
             qd6 * c2,
-            t282,
+            t_a1092,
             T::fma(
                 qd4 * c2,
-                t296,
+                t_72456,
                 qd1
                     * T::fma(
                         s2,
-                        T::fma(k0_5, p3, -t92),
-                        c2 * T::fma(-k0_5, p28, t14 + t103 + t271 + t295),
+                        T::fma(k0_5, p3, -t_a4a17),
+                        c2 * T::fma(-k0_5, p28, t_c62f5 + t_56e40 + t_6d99a + t_93975),
                     ),
             ),
         ),
     );
-    // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81)
+    // C22: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.81) · value #88201fb9
     let c22 = k0;
-    // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82)
+    let t_7152e = k0_5 * p18;
+    let t_6cfed = k0_5 * p38;
+    let t_9e92b = t_7152e + t_6cfed;
+    let t_f4961 = T::fma(s4, T::fma(s5, t_9e92b, t_f2c82), t_f6893);
+    let t_4858f = c2 * c3;
+    let t_efbdb = T::fma(t_f4961, t_4858f, t_f4961 * t_0861b);
+    let t_ab00d = T::fma(c2, T::fma(s3, t_f4209, t_cffbc * t_a1755), t_c86bf);
+    let t_801f8 = s5 * s3;
+    let t_5c55b = T::fma(c2, T::fma(t_528d6, t_801f8, c3 * t_b191f), t_a44b7);
+    // C23: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.82) · value #4b00552d
     let c23 = T::fma(
         qd6,
-        t289,
-        T::fma(qd5, t280, T::fma(qd4, t287, qd3 * T::fma(c2, t271 + t295, t298))),
+        t_5c55b,
+        T::fma(
+            qd5,
+            t_ab00d,
+            T::fma(qd4, t_efbdb, qd3 * T::fma(c2, t_6d99a + t_93975, t_150b7)),
+        ),
     );
-    // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83)
+    let t_0670e = s5 * p38;
+    let t_d51b0 = t_704b6 - t_0670e;
+    let t_dff3d = s2 * c3;
+    let t_beee6 = c2 * s3;
+    let t_eedc3 = -k0_5 * p18;
+    let t_bc479 = -k0_5 * p38;
+    let t_f1c53 = T::fma(
+        s4 * T::fma(c5, t_9e92b, t_18d0f),
+        t_beee6,
+        s4 * T::fma(c5, t_eedc3 + t_bc479, t_d8a01) * t_dff3d,
+    );
+    let t_31625 = T::fma(c4, t_8644f, t_528d6 * t_0d988);
+    let t_f13a9 = T::fma(t_31625, t_beee6, t_a1092 * t_dff3d);
+    let t_0fff8 = c2 * qd1;
+    // C24: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.83) · value #fd866a08
     let c24 = T::fma(
-        t296,
-        t28,
+        t_72456,
+        t_0fff8,
         T::fma(
             qd6,
-            t286,
+            t_f13a9,
             T::fma(
                 qd5,
-                t265,
+                t_f1c53,
                 T::fma(
                     qd4,
                     T::fma(
-                        T::fma(c4, t264 + t303, t252),
-                        t9,
-                        T::fma(c4, t322, t250) * t4,
+                        T::fma(c4, t_f2c82 + t_0670e, t_6cef1),
+                        t_beee6,
+                        T::fma(c4, t_d51b0, t_5babd) * t_dff3d,
                     ),
-                    qd3 * t287,
+                    qd3 * t_efbdb,
                 ),
             ),
         ),
     );
-    // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84)
+    let t_bca06 = T::fma(
+        c2,
+        T::fma(s5 * t_528d6, t_99e30, c5 * t_fa915),
+        s2 * T::fma(s5 * t_ca804, t_a1755, s3 * c5 * t_ca804),
+    );
+    let t_290c1 = s4 * t_0fff8;
+    // C25: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.84) · value #e757028b
     let c25 = T::fma(
-        t270,
-        t151,
+        t_cffbc,
+        t_290c1,
         T::fma(
             qd6,
-            t254,
+            t_bca06,
             T::fma(
                 qd4,
-                t265,
+                t_f1c53,
                 T::fma(
                     qd5,
                     T::fma(
                         c2,
-                        T::fma(c3, t270, t275 * t81),
-                        s2 * T::fma(t272, t29, s3 * t270),
+                        T::fma(c3, t_cffbc, t_f4209 * t_99e30),
+                        s2 * T::fma(t_e8c7b, t_a1755, s3 * t_cffbc),
                     ),
-                    qd3 * t280,
+                    qd3 * t_ab00d,
                 ),
             ),
         ),
     );
-    // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85)
+    let t_28376 = s5 * c3;
+    // C26: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.85) · value #ec368e08
     let c26 = T::fma(
-        t282,
-        t28,
+        t_a1092,
+        t_0fff8,
         T::fma(
             qd5,
-            t254,
+            t_bca06,
             T::fma(
                 qd4,
-                t286,
+                t_f13a9,
                 T::fma(
                     qd6,
                     T::fma(
                         c2,
-                        T::fma(t262, t152, s3 * T::fma(t262, t0, t252)),
-                        s2 * T::fma(t262, t91, c3 * T::fma(t259, t0, t250)),
+                        T::fma(t_8644f, t_28376, s3 * T::fma(t_8644f, t_0442c, t_6cef1)),
+                        s2
+                            * T::fma(
+                                t_8644f,
+                                t_801f8,
+                                c3 * T::fma(t_17793, t_0442c, t_5babd),
+                            ),
                     ),
-                    qd3 * t289,
+                    qd3 * t_5c55b,
                 ),
             ),
         ),
     );
-    // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86)
+    let t_80a0e = s2 * T::fma(c3, t_5b799, s3 * t_6a319);
+    let t_d6858 = -k2 * t_49370;
+    let t_b4148 = c4 * t_ec233;
+    let t_7b3b7 = T::fma(
+        c5,
+        T::fma(-k2, p33, c6 * T::fma(-k2, t_054eb, t_d2bf7)),
+        T::fma(-k2, p42, s5 * T::fma(-k2, t_b2123, T::fma(k2, p41, t_cf800))),
+    );
+    let t_33dce = c4 * p34;
+    let t_9cf31 = T::fma(
+        s3,
+        T::fma(
+            c4,
+            T::fma(
+                s5,
+                T::fma(k2, t_4c721, p25),
+                T::fma(
+                    c5,
+                    T::fma(c5, t_8fc2e + t_2665a, t_7abf1 + t_d4826 - t_d0cb3),
+                    p48 - t_50f88 - t_f1dcd,
+                ),
+            ),
+            t_19d12,
+        ),
+        c3
+            * T::fma(
+                k0_5,
+                p35,
+                T::fma(
+                    c4,
+                    T::fma(k0_5, t_33dce, -t_a507a + t_8410a),
+                    T::fma(s4, t_d5cea + t_f1d77 + t_5399c + t_98e57, t_7d2ec),
+                ),
+            ),
+    );
+    let t_bd5a4 = s5 * t_fa9e3;
+    let t_0b1db = T::fma(
+        s3,
+        T::fma(
+            -t_0aef7 - t_ff444 + t_6c41e + t_2f8af,
+            t_0d988,
+            c4 * (t_7abf1 + t_edcc5 - t_d0cb3 + t_bd5a4),
+        ),
+        c3
+            * T::fma(
+                c5,
+                t_abc9a,
+                T::fma(t_e5617, t_0d988, c4 * (t_aa86d - t_2d98c + t_88c5c + t_a83d0)),
+            ),
+    );
+    let t_ffc23 = T::fma(
+        s3 * s4,
+        t_b798a,
+        c3 * T::fma(s4, t_49c56, T::fma(c4, t_ce50f, t_5cb42 + t_36c82)),
+    );
+    // C31: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.86) · value #bf050636
     let c31 = T::fma(
         qd5,
-        t241,
+        t_ffc23,
         T::fma(
             qd6,
-            t318,
+            t_0b1db,
             T::fma(
                 qd4,
-                t317,
+                t_9cf31,
                 qd1
                     * T::fma(
                         s3,
-                        T::fma(k0_5, p29, T::fma(s3, t314, t153 + t340)),
+                        T::fma(k0_5, p29, T::fma(s3, t_23331, t_40fed + t_46923)),
                         T::fma(
                             c3,
                             T::fma(
@@ -974,31 +919,31 @@ pub fn coriolis_matrix<T: crate::Real>(
                                 p31,
                                 T::fma(
                                     s4,
-                                    t327,
+                                    t_eab3e,
                                     T::fma(
                                         c4,
-                                        t343,
+                                        t_70264,
                                         T::fma(
                                             c3,
-                                            t315,
+                                            t_24ed0,
                                             s3
                                                 * T::fma(
                                                     c5,
-                                                    T::fma(k2, p25, t115 + t52),
+                                                    T::fma(k2, p25, t_239d3 + t_b5c1c),
                                                     T::fma(
                                                         s4,
-                                                        T::fma(-k2, t89, (-k2) * t13),
+                                                        T::fma(-k2, t_d5cea, (-k2) * t_f1d77),
                                                         T::fma(
                                                             c4,
                                                             T::fma(
                                                                 c5,
-                                                                T::fma(-k2, t149, k2 * t12),
-                                                                T::fma(s4, t204, T::fma(k2, t31, t133)),
+                                                                T::fma(-k2, t_aa86d, k2 * t_2d98c),
+                                                                T::fma(s4, t_7b3b7, T::fma(k2, t_a507a, t_b4148)),
                                                             ),
                                                             T::fma(
                                                                 c6,
-                                                                T::fma(k4, t88, t105),
-                                                                T::fma(s5, T::fma(-k2, t229, k2 * t228), p30),
+                                                                T::fma(k4, t_8c61b, t_d6858),
+                                                                T::fma(s5, T::fma(-k2, t_7abf1, k2 * t_d0cb3), p30),
                                                             ),
                                                         ),
                                                     ),
@@ -1007,132 +952,259 @@ pub fn coriolis_matrix<T: crate::Real>(
                                     ),
                                 ),
                             ),
-                            t299,
+                            t_80a0e,
                         ),
                     ),
             ),
         ),
     );
-    // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87)
-    let c32 = T::fma(qd4, t100, qd2 * T::fma(c2, t292 + t267, t299));
-    // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88)
-    let c33 = T::fma(qd6, t312, T::fma(qd4, t217, qd5 * t242));
-    // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89)
+    let t_8c978 = t_7152e + t_bc479;
+    let t_dcf3d = t_0861b * t_36191;
+    let t_ba3ee = t_4858f * t_36191;
+    let t_3bcbc = T::fma(t_8c978, t_ba3ee, t_8c978 * t_dcf3d);
+    // C32: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.87) · value #f8f99a85
+    let c32 = T::fma(qd4, t_3bcbc, qd2 * T::fma(c2, t_558c0 + t_a7d8b, t_80a0e));
+    let t_f3fd1 = t_5cb42 + t_36c82;
+    let t_32c70 = s4 * t_f3fd1;
+    let t_8308e = c4 * T::fma(c4, t_82efd, t_87e15 - t_7c2e8 + t_32c70);
+    let t_c79d9 = t_4ea24 + t_648b5 + t_8308e;
+    let t_251bb = T::fma(
+        c4,
+        T::fma(c4, t_01502, t_d5cea + t_f1d77),
+        s4 * T::fma(s4, t_125a3, t_a507a + t_0792f + t_b4148),
+    );
+    let t_deb95 = c5 * t_e5617;
+    let t_b43c2 = T::fma(c5, t_d5ee2, t_1d506);
+    let t_f66ec = c4 * T::fma(s4, t_b43c2, T::fma(c4, t_1e343, t_deb95));
+    let t_d832a = t_c8ae7 + t_2df2e + t_2ba40 + t_f66ec;
+    // C33: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.88) · value #3ea08197
+    let c33 = T::fma(qd6, t_d832a, T::fma(qd4, t_251bb, qd5 * t_c79d9));
+    let t_54e69 = s5 * t_bd8c1;
+    let t_b723c = c5 * t_4bb95;
+    let t_2ebfa = T::fma(t_ff444 + t_0aef7 + t_54e69 + t_b723c, t_0d988, c4 * t_5bd59);
+    let t_bb5d0 = s5 * T::fma(k0_5, p13, t_fe2c1);
+    let t_b83e5 = s4
+        * T::fma(
+            c5,
+            T::fma(-k0_5, t_17c8f, -p25),
+            T::fma(s5, t_7abf1 - t_d0cb3 + t_a13f7 + t_bb5d0, t_97c13),
+        );
+    // C34: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.89) · value #d085e375
     let c34 = T::fma(
         qd2,
-        t100,
+        t_3bcbc,
         T::fma(
             qd5,
-            t238,
+            t_b83e5,
             T::fma(
                 qd6,
-                t319,
+                t_2ebfa,
                 T::fma(
                     qd4,
                     T::fma(
                         c4,
-                        T::fma(c5, t228 + t112 - t229 + t54, t30 - t27 - t246 - p48),
-                        t308,
+                        T::fma(
+                            c5,
+                            t_d0cb3 + t_ff606 - t_7abf1 + t_3657b,
+                            t_50f88 - t_f1dcd - t_5aa96 - p48,
+                        ),
+                        t_6e7d9,
                     ),
-                    T::fma(qd3, t217, qd1 * t317),
+                    T::fma(qd3, t_251bb, qd1 * t_9cf31),
                 ),
             ),
         ),
     );
-    // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90)
+    let t_72849 = T::fma(t_abc9a, t_0d988, T::fma(c4, t_26480, t_deb95));
+    // C35: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.90) · value #cfc6fc54
     let c35 = T::fma(
         qd6,
-        t313,
+        t_72849,
         T::fma(
             qd4,
-            t238,
+            t_b83e5,
             T::fma(
                 qd5,
-                T::fma(c4, t255, t159 - t83 + t206),
-                T::fma(qd3, t242, qd1 * t241),
+                T::fma(c4, t_ef4ce, t_87e15 - t_7c2e8 + t_32c70),
+                T::fma(qd3, t_c79d9, qd1 * t_ffc23),
             ),
         ),
     );
-    // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91)
+    // C36: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.91) · value #95aa79c9
     let c36 = T::fma(
         qd6,
-        T::fma(c4, t233, T::fma(s4, t302 + t301 + t79, t159)),
-        T::fma(qd5, t313, T::fma(qd4, t319, T::fma(qd3, t312, qd1 * t318))),
+        T::fma(c4, t_ef5bb, T::fma(s4, t_ff444 + t_0aef7 + t_b723c, t_87e15)),
+        T::fma(qd5, t_72849, T::fma(qd4, t_2ebfa, T::fma(qd3, t_d832a, qd1 * t_0b1db))),
     );
-    // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92)
+    let t_a1123 = T::fma(
+        s3,
+        T::fma(
+            c4,
+            T::fma(
+                s5,
+                T::fma(-k2, t_4c721, -p25),
+                T::fma(
+                    c5,
+                    T::fma(c5, t_9a8b4 + t_6500b, t_d0cb3 + t_ff606 - t_7abf1),
+                    t_f1dcd + t_50f88 - p48,
+                ),
+            ),
+            t_6e7d9,
+        ),
+        c3
+            * T::fma(
+                c4,
+                T::fma(-k0_5, t_33dce, t_a507a + t_0792f),
+                T::fma(
+                    s4,
+                    T::fma(
+                        c4,
+                        t_7b3b7,
+                        T::fma(
+                            s4,
+                            T::fma(k0_5, p34, t_e4aab + t_7d2ec),
+                            -t_f1d77 - t_d5cea,
+                        ),
+                    ),
+                    t_6d984 + t_b0783,
+                ),
+            ),
+    );
+    let t_b8378 = t_a9b18 + t_dd6f7;
+    let t_5063f = s4 * t_b8378;
+    let t_5273b = T::fma(s3, t_46932, c3 * T::fma(c4, t_6c923, t_5063f));
+    let t_f14a5 = s5 * t_b2123;
+    let t_7cd43 = t_10fb2 + t_c8ae7 + t_dfd82;
+    let t_78de4 = T::fma(
+        s3,
+        t_7cd43,
+        c3
+            * T::fma(
+                t_fae86,
+                t_36191,
+                c4 * T::fma(-k1 + t_3200f, t_f9f2b, s5 * (-t_f14a5 + t_99fb1)),
+            ),
+    );
+    let t_2d697 = t_6cef1 + t_97795;
+    let t_7a959 = c2 * qd2;
+    // C41: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.92) · value #1601a613
     let c41 = T::fma(
-        t297,
-        t90,
+        t_2d697,
+        t_7a959,
         T::fma(
             qd6,
-            t330,
+            t_78de4,
             T::fma(
                 qd5,
-                t219,
+                t_5273b,
                 T::fma(
                     qd3,
-                    t320,
+                    t_a1123,
                     qd1
                         * T::fma(
                             s3,
-                            t344 + t328,
+                            t_de229 + t_085f8,
                             T::fma(
                                 c3,
-                                T::fma(s3, t316, c3 * t217),
-                                T::fma(t293, t8, t187 + t120),
+                                T::fma(s3, t_d1a1c, c3 * t_251bb),
+                                T::fma(t_12b31, t_0861b, t_8fd4b + t_e1054),
                             ),
                         ),
                 ),
             ),
         ),
     );
-    // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93)
+    let t_516fb = T::fma(s4, t_d51b0, t_2f6e8);
+    let t_860a3 = t_6cfed + t_eedc3;
+    let t_475c5 = T::fma(t_860a3, t_ba3ee, t_860a3 * t_dcf3d);
+    let t_b7fa6 = t_0d988 * t_8c978;
+    let t_73341 = t_0d988 * t_860a3;
+    let t_fe38b = T::fma(t_beee6, t_73341, t_dff3d * t_b7fa6);
+    // C42: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.93) · value #1094fd5b
     let c42 = T::fma(
         qd5,
-        t86,
-        T::fma(qd3, t101, T::fma(t297, t28, qd2 * T::fma(t323, t7, t323 * t8))),
-    );
-    // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94)
-    let c43 = T::fma(
-        qd2,
-        t101,
-        T::fma(qd6, t221, T::fma(qd5, t220, T::fma(qd3, t212, qd1 * t320))),
-    );
-    // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95)
-    let c44 = T::fma(qd6, t142, qd5 * t128);
-    // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96)
-    let c45 = T::fma(
-        qd6,
-        t209,
+        t_fe38b,
         T::fma(
-            qd2,
-            t86,
-            T::fma(qd5, t207, T::fma(qd4, t128, T::fma(qd3, t220, qd1 * t219))),
+            qd3,
+            t_475c5,
+            T::fma(t_2d697, t_0fff8, qd2 * T::fma(t_516fb, t_4858f, t_516fb * t_0861b)),
         ),
     );
-    // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97)
+    let t_e5dea = T::fma(
+        -k0_5,
+        t_6f948,
+        T::fma(s5, t_a13f7 + t_bb5d0, t_e4aab + t_1a37e),
+    );
+    let t_24541 = T::fma(c4, t_b8378, s4 * t_e5dea);
+    let t_b1741 = s5 * t_fae86;
+    let t_7ab3d = T::fma(
+        c4,
+        t_b1741,
+        s4 * T::fma(c5, t_54e69 + t_b723c, t_f9f2b + t_b2123),
+    );
+    // C43: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.94) · value #cf28b12d
+    let c43 = T::fma(
+        qd2,
+        t_475c5,
+        T::fma(qd6, t_7ab3d, T::fma(qd5, t_24541, T::fma(qd3, t_1929c, qd1 * t_a1123))),
+    );
+    let t_aeb53 = t_73a50 - t_10fb2 + t_90132;
+    // C44: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.95) · value #7faf36a4
+    let c44 = T::fma(qd6, t_aeb53, qd5 * t_82efd);
+    // C45: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.96) · value #751904f8
+    let c45 = T::fma(
+        qd6,
+        t_b1741,
+        T::fma(
+            qd2,
+            t_fe38b,
+            T::fma(
+                qd5,
+                t_b8378,
+                T::fma(qd4, t_82efd, T::fma(qd3, t_24541, qd1 * t_5273b)),
+            ),
+        ),
+    );
+    // C46: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.97) · value #5ea229a1
     let c46 = T::fma(
         qd5,
-        t209,
-        T::fma(qd4, t142, T::fma(qd3, t221, T::fma(qd1, t330, qd6 * t72))),
+        t_b1741,
+        T::fma(qd4, t_aeb53, T::fma(qd3, t_7ab3d, T::fma(qd1, t_78de4, qd6 * t_d24ef))),
     );
-    // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98)
+    let t_5be24 = s2 * T::fma(c3, t_f4209, t_23cd7 * t_99e30);
+    let t_1e0ef = c5 * T::fma(c5, t_ce200, t_7abf1 + t_d4826 - t_d0cb3);
+    let t_d17c7 = s5 * (p25 + t_c5e96);
+    let t_2ff05 = T::fma(
+        s3,
+        t_b83e5,
+        c3
+            * T::fma(
+                s4,
+                t_7df0c,
+                T::fma(c4, T::fma(c4, t_f3fd1, s4 * t_46932), t_fa542 + t_454e2),
+            ),
+    );
+    let t_63199 = T::fma(s3, t_82efd, c3 * T::fma(c4, t_e5dea, t_7ad0b));
+    let t_36c61 = T::fma(c5, t_92428, t_d1ac5);
+    let t_2532a = t_edcc5 + t_bd5a4;
+    let t_09a3d = T::fma(s3, t_2532a, c3 * T::fma(s4, t_bd8c1, c4 * t_36c61));
+    // C51: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.98) · value #613a20b7
     let c51 = T::fma(
-        s4 * t269,
-        t90,
+        s4 * t_23cd7,
+        t_7a959,
         T::fma(
             qd6,
-            t223,
+            t_09a3d,
             T::fma(
                 qd4,
-                t222,
+                t_63199,
                 T::fma(
                     qd3,
-                    t243,
+                    t_2ff05,
                     qd1
                         * T::fma(
-                            t341,
-                            t81,
+                            t_fde31,
+                            t_99e30,
                             T::fma(
                                 c3,
                                 T::fma(
@@ -1141,112 +1213,172 @@ pub fn coriolis_matrix<T: crate::Real>(
                                         c4,
                                         T::fma(
                                             c5,
-                                            p25 + t115,
+                                            p25 + t_239d3,
                                             s5
                                                 * T::fma(
                                                     c5,
-                                                    T::fma(-k4, p40, T::fma(k4, t27, (-k4) * t30)),
-                                                    t228 + t112 - t229,
+                                                    T::fma(-k4, p40, T::fma(k4, t_f1dcd, (-k4) * t_50f88)),
+                                                    t_d0cb3 + t_ff606 - t_7abf1,
                                                 ),
                                         ),
-                                        t31 + t161 + t208,
+                                        t_a507a + t_0792f + t_5063f,
                                     ),
-                                    T::fma(c3, t216 + t237 + t57, t258 + t338),
+                                    T::fma(c3, t_8308e + t_1e0ef + t_d17c7, t_46274 + t_390a3),
                                 ),
-                                t125 + t47 + t178 + t279,
+                                t_050ea + t_675f9 + t_3f79b + t_5be24,
                             ),
                         ),
                 ),
             ),
         ),
     );
-    // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99)
+    let t_20003 = T::fma(t_beee6, t_b7fa6, t_dff3d * t_73341);
+    // C52: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.99) · value #d24ac30c
     let c52 = T::fma(
-        t269,
-        t151,
-        T::fma(qd4, t87, qd2 * T::fma(c2, T::fma(s3, t272, t269 * t29), t279)),
+        t_23cd7,
+        t_290c1,
+        T::fma(
+            qd4,
+            t_20003,
+            qd2 * T::fma(c2, T::fma(s3, t_e8c7b, t_23cd7 * t_a1755), t_5be24),
+        ),
     );
-    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100)
+    let t_aba17 = t_1d506 + t_c3cdf;
+    let t_55d10 = T::fma(c4, t_bd8c1, s4 * t_aba17);
+    // C53: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.100) · value #dab1d3bf
     let c53 = T::fma(
         qd6,
-        t224,
-        T::fma(qd4, t213, T::fma(qd3, t210 + t237 + t57, qd1 * t243)),
+        t_55d10,
+        T::fma(qd4, t_275b1, T::fma(qd3, t_2a0cf + t_1e0ef + t_d17c7, qd1 * t_2ff05)),
     );
-    // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101)
+    let t_a4da7 = t_cdf82 + t_ef2c2;
+    // C54: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.101) · value #94d98057
     let c54 = T::fma(
         qd2,
-        t87,
-        T::fma(qd6, t195, T::fma(qd4, t126, T::fma(qd3, t213, qd1 * t222))),
+        t_20003,
+        T::fma(qd6, t_a4da7, T::fma(qd4, t_46932, T::fma(qd3, t_275b1, qd1 * t_63199))),
     );
-    // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102)
-    let c55 = qd6 * t139;
-    // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103)
+    // C55: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.102) · value #987ae0e4
+    let c55 = qd6 * t_bd8c1;
+    // C56: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.103) · value #e44f88ef
     let c56 = T::fma(
         qd6,
-        t36,
-        T::fma(qd5, t139, T::fma(qd4, t195, T::fma(qd3, t224, qd1 * t223))),
+        t_0b725,
+        T::fma(qd5, t_bd8c1, T::fma(qd4, t_a4da7, T::fma(qd3, t_55d10, qd1 * t_09a3d))),
     );
-    // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104)
+    let t_1d684 = s2 * T::fma(t_528d6, t_28376, s3 * t_26c96);
+    let t_0a08e = s5 * (-t_0aef7 - t_ff444);
+    let t_4b472 = s6 * (t_d6858 + t_b6a43);
+    let t_61530 = -k2 * t_10fb2;
+    let t_02e66 = T::fma(
+        s3,
+        t_2ebfa,
+        c3
+            * T::fma(
+                t_c5e30,
+                t_0d988,
+                T::fma(
+                    c4,
+                    T::fma(c4, t_b43c2, T::fma(s4, t_6d469, t_2d98c - t_aa86d)),
+                    c5 * t_fae86,
+                ),
+            ),
+    );
+    let t_b8a88 = T::fma(
+        s3,
+        t_aeb53,
+        c3
+            * T::fma(
+                t_abc9a,
+                t_36191,
+                c4 * T::fma(k1 - t_3200f, t_f9f2b, s5 * (t_f14a5 + t_fd0dc)),
+            ),
+    );
+    let t_1c42d = T::fma(s3, t_a4da7, c3 * T::fma(s4, t_d7d5a, c4 * t_aba17));
+    // C61: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.104) · value #3e3b5fb5
     let c61 = T::fma(
-        t283,
-        t90,
+        t_31625,
+        t_7a959,
         T::fma(
             qd5,
-            t226,
+            t_1c42d,
             T::fma(
                 qd4,
-                t225,
+                t_b8a88,
                 T::fma(
                     qd3,
-                    t321,
+                    t_02e66,
                     qd1
                         * T::fma(
                             s3,
-                            t339 + t329,
+                            t_2d28d + t_e2bca,
                             T::fma(
                                 c3,
                                 T::fma(
                                     s5,
-                                    t327,
+                                    t_eab3e,
                                     T::fma(
                                         s3,
                                         T::fma(
                                             s5,
-                                            t109,
+                                            t_c5e30,
                                             T::fma(
                                                 s4,
-                                                T::fma(s5, t179, t228 + t40 - t229),
+                                                T::fma(s5, t_3d103, t_d0cb3 + t_cdf82 - t_7abf1),
                                                 c4
                                                     * T::fma(
                                                         c5,
-                                                        T::fma(c5, t59 + t67, T::fma(s5, t122 + t80, -t301 - t302)),
-                                                        -t60 - t69,
+                                                        T::fma(
+                                                            c5,
+                                                            t_b2123 + t_4f546,
+                                                            T::fma(s5, t_4b472 + t_61530, -t_0aef7 - t_ff444),
+                                                        ),
+                                                        -t_f9f2b - t_d4aba,
                                                     ),
                                             ),
                                         ),
-                                        c3 * (t160 + t141 + t218 + t305 + t122 + t80),
+                                        c3
+                                            * (t_2ba40 + t_90132 + t_f66ec + t_0a08e + t_4b472
+                                                + t_61530),
                                     ),
                                 ),
-                                t61 + t137 + t173 + t118 + t146 + t290,
+                                t_10fb2 + t_c8ae7 + t_9f865 + t_dfd82 + t_9db50 + t_1d684,
                             ),
                         ),
                 ),
             ),
         ),
     );
-    // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105)
-    let c62 = T::fma(t283, t28, qd2 * T::fma(c2, T::fma(t249, t91, c3 * t284), t290));
-    // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106)
+    // C62: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.105) · value #30c5f103
+    let c62 = T::fma(
+        t_31625,
+        t_0fff8,
+        qd2 * T::fma(c2, T::fma(t_ca804, t_801f8, c3 * t_26c96), t_1d684),
+    );
+    let t_8ed36 = T::fma(c4, t_d7d5a, s4 * t_36c61);
+    // C63: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.106) · value #eca6b5ad
     let c63 = T::fma(
         qd5,
-        t227,
-        T::fma(qd4, t351, T::fma(qd3, t211 + t173 + t141 + t305, qd1 * t321)),
+        t_8ed36,
+        T::fma(
+            qd4,
+            t_628cb,
+            T::fma(qd3, t_b40f9 + t_9f865 + t_90132 + t_0a08e, qd1 * t_02e66),
+        ),
     );
-    // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107)
-    let c64 = T::fma(qd5, t194, T::fma(qd4, t147, T::fma(qd3, t351, qd1 * t225)));
-    // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108)
-    let c65 = T::fma(qd5, t135, T::fma(qd4, t194, T::fma(qd3, t227, qd1 * t226)));
-    // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109)
+    // C64: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.107) · value #fc59a376
+    let c64 = T::fma(
+        qd5,
+        t_2532a,
+        T::fma(qd4, t_7cd43, T::fma(qd3, t_628cb, qd1 * t_b8a88)),
+    );
+    // C65: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.108) · value #07727c83
+    let c65 = T::fma(
+        qd5,
+        t_d7d5a,
+        T::fma(qd4, t_2532a, T::fma(qd3, t_8ed36, qd1 * t_1c42d)),
+    );
+    // C66: Christoffel symbols of M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs; printed (B.109) · value #88201fb9
     let c66 = k0;
     CoriolisMatrix {
         c11,

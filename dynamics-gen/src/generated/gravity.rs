@@ -39,26 +39,31 @@ pub fn gravity_torques<T: crate::Real>(
     let pg7 = T::splat(pg.pg7);
     let g0 = T::splat(g0);
     let k0 = T::splat(0.0);
-    let t0 = T::fma(-pg7, s6, pg6 * c6);
-    let t1 = T::fma(pg5, s5, c5 * t0);
-    let t2 = pg6 * s6;
-    let t3 = s5 * t0;
-    let t4 = -pg5 * c5;
-    let t5 = c6 * pg7;
-    let t6 = -t2 - t5;
-    let t7 = c4 * (t2 + t5);
-    // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35
+    // G1: (D.8) dynamics-spec/spec/derived_gravity.eqs:35 · value #88201fb9
     let g1 = k0;
-    // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36
+    // G2: (D.9) dynamics-spec/spec/derived_gravity.eqs:36 · value #b8961950
     let g2 = g0 * T::fma(-pg2, c2, (-pg1) * s2);
-    // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37
-    let g3 = g0 * T::fma(c3, t3 - pg4 + t4, s3 * T::fma(s4, t6, T::fma(c4, t1, -pg3)));
-    // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40
-    let g4 = g0 * c3 * T::fma(s4, t1, t7);
-    // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41
-    let g5 = g0 * T::fma(c3 * c4, t3 + t4, s3 * t1);
-    // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42
-    let g6 = g0 * T::fma(s3 * s5, t6, c3 * T::fma(c5, t7, s4 * t0));
+    let t_c61d7 = T::fma(-pg7, s6, pg6 * c6);
+    let t_3fe92 = T::fma(pg5, s5, c5 * t_c61d7);
+    let t_163a5 = pg6 * s6;
+    let t_691f7 = c6 * pg7;
+    let t_28069 = -t_163a5 - t_691f7;
+    let t_afcca = s5 * t_c61d7;
+    let t_a73a0 = -pg5 * c5;
+    // G3: (D.10) dynamics-spec/spec/derived_gravity.eqs:37 · value #0c456986
+    let g3 = g0
+        * T::fma(
+            c3,
+            t_afcca - pg4 + t_a73a0,
+            s3 * T::fma(s4, t_28069, T::fma(c4, t_3fe92, -pg3)),
+        );
+    let t_1d10f = c4 * (t_163a5 + t_691f7);
+    // G4: (D.11) dynamics-spec/spec/derived_gravity.eqs:40 · value #0798075d
+    let g4 = g0 * c3 * T::fma(s4, t_3fe92, t_1d10f);
+    // G5: (D.12) dynamics-spec/spec/derived_gravity.eqs:41 · value #4bb7c65a
+    let g5 = g0 * T::fma(c3 * c4, t_afcca + t_a73a0, s3 * t_3fe92);
+    // G6: (D.13) dynamics-spec/spec/derived_gravity.eqs:42 · value #898bdee3
+    let g6 = g0 * T::fma(s3 * s5, t_28069, c3 * T::fma(c5, t_1d10f, s4 * t_c61d7));
     GravityTorques {
         g1,
         g2,

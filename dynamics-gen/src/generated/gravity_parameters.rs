@@ -28,20 +28,20 @@ pub struct GravityParams {
 #[must_use]
 pub fn gravity_parameters(g: &Geometry, ip: &InertialParams) -> GravityParams {
     use crate::fma;
-    let t0 = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
-    // pg1: (D.1) dynamics-spec/spec/derived_gravity.eqs:26
+    // pg1: (D.1) dynamics-spec/spec/derived_gravity.eqs:26 · value #fca6148c
     let pg1 = fma(ip.m2, g.x_s2, g.a2 * (ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t));
-    // pg2: (D.2) dynamics-spec/spec/derived_gravity.eqs:27
+    // pg2: (D.2) dynamics-spec/spec/derived_gravity.eqs:27 · value #db2eee17
     let pg2 = ip.m2 * g.y_s2;
-    // pg3: (D.3) dynamics-spec/spec/derived_gravity.eqs:28
-    let pg3 = fma(ip.m3, g.x_s3, g.a3 * t0);
-    // pg4: (D.4) dynamics-spec/spec/derived_gravity.eqs:29
-    let pg4 = fma(ip.m4, g.z_s4, fma(ip.m3, g.y_s3, g.d4 * t0));
-    // pg5: (D.5) dynamics-spec/spec/derived_gravity.eqs:30
+    let t_1dede = ip.m4 + ip.m5 + ip.m6 + ip.m_t;
+    // pg3: (D.3) dynamics-spec/spec/derived_gravity.eqs:28 · value #2d13d15f
+    let pg3 = fma(ip.m3, g.x_s3, g.a3 * t_1dede);
+    // pg4: (D.4) dynamics-spec/spec/derived_gravity.eqs:29 · value #569c93ce
+    let pg4 = fma(ip.m4, g.z_s4, fma(ip.m3, g.y_s3, g.d4 * t_1dede));
+    // pg5: (D.5) dynamics-spec/spec/derived_gravity.eqs:30 · value #3f399536
     let pg5 = fma(ip.m_t, g.d7 + g.z_ct, ip.m6 * g.z_s6);
-    // pg6: (D.6) dynamics-spec/spec/derived_gravity.eqs:31
+    // pg6: (D.6) dynamics-spec/spec/derived_gravity.eqs:31 · value #732c47af
     let pg6 = ip.m_t * g.x_ct;
-    // pg7: (D.7) dynamics-spec/spec/derived_gravity.eqs:32
+    // pg7: (D.7) dynamics-spec/spec/derived_gravity.eqs:32 · value #6c573d5f
     let pg7 = ip.m_t * g.y_ct;
     GravityParams {
         pg1,

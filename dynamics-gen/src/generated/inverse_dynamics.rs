@@ -84,601 +84,549 @@ pub fn inverse_dynamics<T: crate::Real>(
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = c4 * c5;
-    let t1 = c4 * s5;
-    let t2 = c5 * c5;
-    let t3 = c6 * c6;
-    let t4 = s5 * s5;
-    let t5 = s2 * c3;
-    let t6 = k2 * p25;
-    let t7 = k2 * p48;
-    let t8 = k2 * p40;
-    let t9 = s4 * c5;
-    let t10 = c2 * c3;
-    let t11 = s2 * s3;
-    let t12 = c2 * s3;
-    let t13 = p12 * t3;
-    let t14 = -k2 * p40;
-    let t15 = p5 * c6;
-    let t16 = -k2 * p25;
-    let t17 = -k2 * p48;
-    let t18 = p5 * s6;
-    let t19 = p1 * s2;
-    let t20 = qd2 * qd2;
-    let t21 = k4 * p40;
-    let t22 = -k4 * p40;
-    let t23 = qd6 * qd6;
-    let t24 = p18 + p38;
-    let t25 = p18 - p38;
-    let t26 = g0 * T::fma(-pg7, s6, pg6 * c6);
-    let t27 = p38 - p18;
-    let t28 = c6 * p15;
-    let t29 = c4 * s3;
-    let t30 = s6 * p11;
-    let t31 = s5 * c3;
-    let t32 = t3 * p14;
-    let t33 = c2 * qd2;
-    let t34 = t2 * p13;
-    let t35 = k2 * t32;
-    let t36 = s5 * t28;
-    let t37 = -k2 * t30;
-    let t38 = k2 * t30;
-    let t39 = t28 - t30;
-    let t40 = s5 * t39;
-    let t41 = t30 - t28;
-    let t42 = s5 * t41;
-    let t43 = c5 * t39;
-    let t44 = -k2 * t28;
-    let t45 = t38 + t44;
-    let t46 = s5 * t45;
-    let t47 = k2 * t28;
-    let t48 = t37 + t47;
-    let t49 = s5 * t48;
-    let t50 = k4 * t30;
-    let t51 = T::fma(-k4, t28, t50 + t21);
-    let t52 = s5 * t51;
-    let t53 = -k4 * t30;
-    let t54 = t8 + t38 + t44;
-    let t55 = s5 * t54;
-    let t56 = t37 + t14 + t47;
-    let t57 = c5 * t56;
-    let t58 = t2 * t56;
-    let t59 = s5 * (t16 + t55);
-    let t60 = s5 * t56;
-    let t61 = t2 * t54;
-    let t62 = -k2 * t32;
-    let t63 = k4 * t32;
-    let t64 = c5 * t45;
-    let t65 = T::fma(k4, t28, t53 + t22);
-    let t66 = c5 * t65;
-    let t67 = c5 * t48;
-    let t68 = c5 * t51;
-    let t69 = s5 * t26;
-    let t70 = t28 - t30 - p40;
-    let t71 = s5 * t70;
-    let t72 = p40 + t30 - t28;
-    let t73 = s5 * (p25 + t71);
-    let t74 = t2 * t70;
-    let t75 = s6 * p15;
-    let t76 = c6 * p11;
-    let t77 = s4 * s5;
-    let t78 = t9 * t25;
-    let t79 = g0 * pg5;
-    let t80 = t76 + t75;
-    let t81 = -k2 * t75;
-    let t82 = -k2 * t76;
-    let t83 = T::fma(k2, p41, t81 + t82);
-    let t84 = s5 * t83;
-    let t85 = t76 + t75 - p41;
-    let t86 = k2 * t75;
-    let t87 = k2 * t76;
-    let t88 = T::fma(-k2, p41, t86 + t87);
-    let t89 = s5 * t88;
-    let t90 = c5 * t83;
-    let t91 = c5 * t88;
-    let t92 = -t75 - t76;
-    let t93 = s5 * t92;
-    let t94 = t81 + t82;
-    let t95 = -k4 * t76;
-    let t96 = t86 + t87;
-    let t97 = p41 - t75 - t76;
-    let t98 = s5 * t97;
-    let t99 = c5 * t97;
-    let t100 = c5 * t96;
-    let t101 = c5 * t85;
-    let t102 = s5 * t85;
-    let t103 = c5 * t94;
-    let t104 = T::fma(s5, t79, c5 * t26);
-    let t105 = s6 * p14;
-    let t106 = c5 * p7;
-    let t107 = c4 * p34;
-    let t108 = t4 * t75;
-    let t109 = t9 * t27;
-    let t110 = t11 * t77;
-    let t111 = -k2 * t105;
-    let t112 = k2 * t15;
-    let t113 = -k2 * t15;
-    let t114 = k2 * t106;
-    let t115 = k2 * t105;
-    let t116 = -k2 * t106;
-    let t117 = -k4 * t105;
-    let t118 = c4 * c3;
-    let t119 = s6 * p12;
-    let t120 = c6 * p14;
-    let t121 = s5 * p7;
-    let t122 = c5 * p18;
-    let t123 = c2 * s4;
-    let t124 = s2 * p49;
-    let t125 = -k2 * t119;
-    let t126 = -k4 * t120;
-    let t127 = T::fma(-k2, p33, c6 * (t125 + t126));
-    let t128 = k2 * t121;
-    let t129 = k2 * t119;
-    let t130 = k4 * t120;
-    let t131 = k2 * t122;
-    let t132 = T::fma(c6, t129 + t130, k2 * p33);
-    let t133 = -k2 * t121;
-    let t134 = -k2 * t122;
-    let t135 = k8 * t120;
-    let t136 = s5 * t132;
-    let t137 = s5 * t127;
-    let t138 = c5 * t132;
-    let t139 = -k8 * t120;
-    let t140 = c5 * t127;
-    let t141 = T::fma(c6, T::fma(-k2, t120, -t119), -p33);
-    let t142 = c5 * t141;
-    let t143 = T::fma(c6, T::fma(k2, t120, t119), p33);
-    let t144 = s5 * t143;
-    let t145 = s6 * (t126 - t119);
-    let t146 = t13 + t145 - p37;
-    let t147 = c5 * t146;
-    let t148 = p37 + t13 + t145;
-    let t149 = s5 * t141;
-    let t150 = s6 * (t119 + t130);
-    let t151 = c5 * t143;
-    let t152 = s5 * t146;
-    let t153 = t49 + t147;
-    let t154 = t64 + t152;
-    let t155 = T::fma(
+    let t_cd4e8 = s6 * p17;
+    let t_54149 = c6 * p16;
+    let t_17793 = t_cd4e8 - t_54149;
+    let t_704b6 = c5 * t_17793;
+    let t_dba09 = s5 * p18;
+    let t_e8c7b = t_704b6 - t_dba09;
+    let t_291ed = s4 * t_e8c7b;
+    let t_845f1 = s6 * p16;
+    let t_f3f3c = c6 * p17;
+    let t_528d6 = -t_845f1 - t_f3f3c;
+    let t_2f6e8 = c4 * t_528d6;
+    let t_96b45 = T::fma(c2, p45 + t_291ed + t_2f6e8, (-p46) * s2);
+    let t_9eb3a = T::fma(k2, t_f3f3c, k2 * t_845f1);
+    let t_fad4f = s4 * t_9eb3a;
+    let t_500a6 = T::fma(-k2, t_54149, k2 * t_cd4e8);
+    let t_070ce = T::fma(-k2, t_dba09, c5 * t_500a6);
+    let t_b5527 = c4 * t_070ce;
+    let t_b24da = T::fma(k2, p19, t_fad4f + t_b5527);
+    let t_a9321 = T::fma(-k2, t_cd4e8, k2 * t_54149);
+    let t_ba153 = s5 * t_a9321;
+    let t_72922 = c5 * p18;
+    let t_e24d9 = -k2 * t_72922;
+    let t_3f988 = s6 * p23;
+    let t_2503e = c6 * p24;
+    let t_d2bcc = T::fma(k2, t_2503e, k2 * t_3f988);
+    let t_822dc = s4 * t_d2bcc;
+    let t_8c61b = s6 * p14;
+    let t_49370 = c6 * p12;
+    let t_d6858 = -k2 * t_49370;
+    let t_37412 = c6 * T::fma(k4, t_8c61b, t_d6858);
+    let t_50f88 = s6 * p11;
+    let t_936a5 = k4 * t_50f88;
+    let t_f1dcd = c6 * p15;
+    let t_7acb2 = k4 * p40;
+    let t_50f6d = T::fma(-k4, t_f1dcd, t_936a5 + t_7acb2);
+    let t_932d3 = s5 * t_50f6d;
+    let t_40cdf = T::fma(-k2, p13, t_37412);
+    let t_e3622 = c5 * t_40cdf;
+    let t_5986e = c5 * (t_932d3 + t_e3622);
+    let t_64c09 = c4 * T::fma(k2, p34, t_37412 + t_5986e);
+    let t_b2123 = s6 * p15;
+    let t_f9f2b = c6 * p11;
+    let t_054eb = s6 * p12;
+    let t_94e8c = c6 * p14;
+    let t_dfcc1 = k8 * t_94e8c;
+    let t_1276a = T::fma(
         k4,
         p42,
         T::fma(
             c5,
-            T::fma(k4, p33, c6 * T::fma(k4, t119, t135)),
-            s5 * T::fma(-k4, p41, T::fma(k4, t76, k4 * t75)),
+            T::fma(k4, p33, c6 * T::fma(k4, t_054eb, t_dfcc1)),
+            s5 * T::fma(-k4, p41, T::fma(k4, t_f9f2b, k4 * t_b2123)),
         ),
     );
-    let t156 = t90 + t136;
-    let t157 = t89 + t138;
-    let t158 = s4 * t157;
-    let t159 = T::fma(k2, t13, s6 * (t125 + t139));
-    let t160 = T::fma(k2, p42, t89 + t138);
-    let t161 = s4 * t160;
-    let t162 = T::fma(-k2, p42, t84 + t140);
-    let t163 = c4 * t162;
-    let t164 = c4 * t160;
-    let t165 = c4 * t155;
-    let t166 = p37 - t13 + t150;
-    let t167 = s5 * t166;
-    let t168 = s4 * t162;
-    let t169 = t144 + t99;
-    let t170 = -t13 - p37 + t150;
-    let t171 = t98 + t142;
-    let t172 = t91 + t137;
-    let t173 = t149 + t101;
-    let t174 = s4 * t173;
-    let t175 = t98 + t142 - p42;
-    let t176 = p42 + t102 + t151;
-    let t177 = t84 + t140;
-    let t178 = -t13 + t150;
-    let t179 = T::fma(c5, T::fma(-k2, t13, s6 * (t129 + t135)), t46);
-    let t180 = c4 * t179;
-    let t181 = T::fma(c5, t159, t49);
-    let t182 = T::fma(c5, t166, t46);
-    let t183 = t167 + t67;
-    let t184 = c6 * p6;
-    let t185 = s5 * s3;
-    let t186 = c5 * p32;
-    let t187 = c2 * p49;
-    let t188 = t31 * t123;
-    let t189 = k2 * t186;
-    let t190 = -t18 - t184;
-    let t191 = k2 * t18;
-    let t192 = k2 * t184;
-    let t193 = t191 + t192;
-    let t194 = s4 * t193;
-    let t195 = t184 + t18;
-    let t196 = -k2 * t187;
-    let t197 = -k2 * t18;
-    let t198 = -k2 * t184;
-    let t199 = -k2 * t186;
-    let t200 = t197 + t198;
-    let t201 = c5 * t193;
-    let t202 = c4 * t190;
-    let t203 = s6 * p6;
-    let t204 = c6 * p12;
-    let t205 = s5 * p18;
-    let t206 = c5 * p13;
-    let t207 = -k2 * t203;
-    let t208 = -k2 * t204;
-    let t209 = k2 * t203;
-    let t210 = k2 * t204;
-    let t211 = t15 - t203;
-    let t212 = s5 * t211;
-    let t213 = k4 * t204;
-    let t214 = c5 * t211;
-    let t215 = t112 + t207;
-    let t216 = c6 * (t204 + t111);
-    let t217 = t113 + t209;
-    let t218 = s5 * t217;
-    let t219 = c6 * (t115 - t204);
-    let t220 = c5 * t217;
-    let t221 = c6 * T::fma(k4, t105, t208);
-    let t222 = c6 * (t210 + t117);
-    let t223 = s4 * t215;
-    let t224 = T::fma(-k2, p13, t221);
-    let t225 = c5 * t224;
-    let t226 = s5 * t224;
-    let t227 = T::fma(k2, p13, t222);
-    let t228 = s5 * t227;
-    let t229 = s5 * t215;
-    let t230 = t218 + t114;
-    let t231 = t116 + t229;
-    let t232 = c5 * t227;
-    let t233 = s6 * (t208 + t115);
-    let t234 = s4 * t217;
-    let t235 = s6 * (t117 + t213);
-    let t236 = s6 * (t111 + t210);
-    let t237 = c5 * t215;
-    let t238 = p13 + t216;
-    let t239 = c5 * t238;
-    let t240 = s5 * t238;
-    let t241 = s5 * (t221 - p13);
-    let t242 = t219 - p13;
-    let t243 = s5 * t242;
-    let t244 = t203 - t15;
-    let t245 = c5 * t244;
-    let t246 = c5 * t242;
-    let t247 = s5 * t244;
-    let t248 = t106 + t247;
-    let t249 = s5 * (p13 + t222);
-    let t250 = s6 * (t204 - t105);
-    let t251 = s4 * t244;
-    let t252 = s6 * (t105 - t204);
-    let t253 = c5 * (t52 + t225);
-    let t254 = c4 * T::fma(k2, p34, t221 + t253);
-    let t255 = s5 * (t225 + t55);
-    let t256 = t255 + t58;
-    let t257 = s5 * (t60 + t232);
-    let t258 = t257 + t61;
-    let t259 = t233 + t62;
-    let t260 = c5 * t259;
-    let t261 = t35 + t236;
-    let t262 = c5 * t261;
-    let t263 = c5 * (t60 + t239);
-    let t264 = t216 - p34 + t263;
-    let t265 = T::fma(s5, t241 + t66, t34 + t222 - p36);
-    let t266 = s5 * t259;
-    let t267 = c5 * T::fma(s5, t65, t232);
-    let t268 = s4 * (-p34 + t222 + t267);
-    let t269 = c4 * t264;
-    let t270 = c5 * (t6 + t60 + t239);
-    let t271 = c5 * (t55 + t246);
-    let t272 = p34 + t219 + t271;
-    let t273 = s5 * t261;
-    let t274 = c4 * t272;
-    let t275 = T::fma(s5, t249 + t68, p36 - t34 + t221);
-    let t276 = s5 * T::fma(s5, t72, t246);
-    let t277 = t276 + t74;
-    let t278 = t252 - t32;
-    let t279 = c5 * T::fma(s5, t94, t260);
-    let t280 = t233 + t62 + t279;
-    let t281 = c5 * T::fma(s5, t96, t262);
-    let t282 = t233 + t62 + t281;
-    let t283 = t35 + t236 + t281;
-    let t284 = s4 * t283;
-    let t285 = c5 * T::fma(c5, t32 + t250, s5 * t80);
-    let t286 = c5 * T::fma(c5, t278, t93);
-    let t287 = t121 + t214;
-    let t288 = s4 * (-t121 + t245);
-    let t289 = T::fma(c4, t157, s4 * t265);
-    let t290 = T::fma(c4, t156, s4 * t258);
-    let t291 = s6 * p22;
-    let t292 = c6 * p21;
-    let t293 = s5 * p32;
-    let t294 = c5 * p37;
-    let t295 = k2 * t292;
-    let t296 = k2 * t291;
-    let t297 = -k2 * t292;
-    let t298 = s5 * (t296 + t297);
-    let t299 = -k2 * t293;
-    let t300 = -k2 * t291;
-    let t301 = t291 - t292;
-    let t302 = c5 * t301;
-    let t303 = t294 + t42;
-    let t304 = t28 - t30 + t302;
-    let t305 = t296 + t297 + t167 + t67;
-    let t306 = T::fma(s5, t301, T::fma(p25, c5, p36 + t219));
-    let t307 = T::fma(
-        s5,
-        T::fma(k2, t36, t6),
-        T::fma(c5, T::fma(c5, t44 + t50 + t21, t295 + t228 + t300), t7 + t37),
-    );
-    let t308 = c5 * (t296 + t297 + t226 + t57);
-    let t309 = T::fma(
-        s5,
-        -t36 - p25,
-        T::fma(c5, T::fma(c5, t28 + t37 + t14, t291 + t243 - t292), t30 - p48),
-    );
-    let t310 = T::fma(c5, t6 + t206, T::fma(s5, t296 + t297 + t241 + t66, p36));
-    let t311 = c4
-        * T::fma(
-            s5,
-            p25 + t36,
-            T::fma(c5, T::fma(c5, t8 + t38 - t28, t292 + t240 - t291), p48 - t30),
-        );
-    let t312 = c5 * T::fma(c5, t72, t292 + t240 - t291);
-    let t313 = T::fma(c4, t306, T::fma(s4, t102 + t151, -t121 + t245));
-    let t314 = s4 * T::fma(c5, t16 - t206, T::fma(s5, t295 + t300 + t249 + t68, -p36));
-    let t315 = T::fma(
-        s4,
-        t200,
-        T::fma(c4, t128 + t237 + t269 + t168, p30 + t298 + t221 + t270),
-    );
-    let t316 = s6 * p16;
-    let t317 = c6 * p17;
-    let t318 = T::fma(k2, t317, k2 * t316);
-    let t319 = s4 * t318;
-    let t320 = -t316 - t317;
-    let t321 = c4 * t320;
-    let t322 = t316 + t317;
-    let t323 = s4 * t322;
-    let t324 = c4 * t318;
-    let t325 = s4 * t320;
-    let t326 = c4 * t322;
-    let t327 = T::fma(-k2, t317, (-k2) * t316);
-    let t328 = t318 * t31;
-    let t329 = T::fma(t148, t1, s4 * T::fma(c5, t266 + t100, t81 + t82));
-    let t330 = s6 * p17;
-    let t331 = c6 * p16;
-    let t332 = s5 * p25;
-    let t333 = c5 * t318;
-    let t334 = T::fma(-k2, t331, k2 * t330);
-    let t335 = s5 * t334;
-    let t336 = t330 - t331;
-    let t337 = c5 * t336;
-    let t338 = s5 * t336;
-    let t339 = t331 - t330;
-    let t340 = s5 * t339;
-    let t341 = c5 * t339;
-    let t342 = T::fma(-k2, t330, k2 * t331);
-    let t343 = s5 * t342;
-    let t344 = c5 * t342;
-    let t345 = p20 + t122 + t338;
-    let t346 = t340 - t122 - p20;
-    let t347 = t122 + t338;
-    let t348 = t340 - t122;
-    let t349 = c3 * t346;
-    let t350 = t343 + t134;
-    let t351 = c3 * T::fma(k2, p20, t335 + t131);
-    let t352 = t335 + t131;
-    let t353 = t337 - t205;
-    let t354 = s4 * t353;
-    let t355 = T::fma(-k2, t205, c5 * t334);
-    let t356 = t205 + t341;
-    let t357 = c4 * t355;
-    let t358 = T::fma(k2, t205, t344);
-    let t359 = c4 * t356;
-    let t360 = T::fma(s3, t353, t347 * t118);
-    let t361 = T::fma(c2, T::fma(c3, t353, t348 * t29), s2 * t360);
-    let t362 = s2 * T::fma(c3, t355, t350 * t29);
-    let t363 = s2 * T::fma(c3, t356, t347 * t29);
-    let t364 = -t332 + t302;
-    let t365 = T::fma(c5, t291 + t57 + t243 - t292, t30 - t28 - t332 - p48);
-    let t366 = T::fma(s4, T::fma(s5, t24, t344), t324);
-    let t367 = T::fma(c4, t334, t318 * t9);
-    let t368 = T::fma(c4, t342, t327 * t9);
-    let t369 = T::fma(t320, t0, s4 * t336);
-    let t370 = T::fma(t318, t0, s4 * t342);
-    let t371 = s2 * T::fma(s3, t370, t328);
-    let t372 = s2 * T::fma(t320, t31, s3 * t369);
-    let t373 = T::fma(t322, t185, c3 * t369);
-    let t374 = T::fma(
-        c2,
-        T::fma(t322, t31, s3 * T::fma(t322, t0, s4 * t339)),
-        s2 * t373,
-    );
-    let t375 = T::fma(c2, p45 + t354 + t321, (-p46) * s2);
-    let t376 = T::fma(c4, t353, p19 + t323);
-    let t377 = T::fma(k2, p19, t319 + t357);
-    let t378 = s3 * t377;
-    let t379 = t354 + t321;
-    let t380 = t325 + t359 - p19;
-    let t381 = s3 * t380;
-    let t382 = T::fma(c3, t345, s3 * t376);
-    let t383 = T::fma(s3, t346, c3 * t376);
-    let t384 = T::fma(c2, t383, s2 * t382);
-    let t385 = s2 * T::fma(c3, t380, s3 * t345);
-    let t386 = s6 * p21;
-    let t387 = c6 * p22;
-    let t388 = s5 * p37;
-    let t389 = k2 * t387;
-    let t390 = k2 * t386;
-    let t391 = s5 * (t389 + t390);
-    let t392 = -k2 * t386;
-    let t393 = -k2 * t387;
-    let t394 = -t386 - t387;
-    let t395 = s5 * t394;
-    let t396 = T::fma(c5, t394, t76 + t75);
-    let t397 = T::fma(k2, p43, t90 + t389 + t390 + t136);
-    let t398 = s4 * t397;
-    let t399 = s4 * T::fma(-k2, p43, t91 + t137 + t392 + t393);
-    let t400 = p43 + t387 + t386 + t144 + t99;
-    let t401 = -p43 + t149 + t101 - t386 - t387;
-    let t402 = c4 * t401;
-    let t403 = s4 * t401;
-    let t404 = s4 * t400;
-    let t405 = t35 + t391 + t236;
-    let t406 = T::fma(c4, t396, T::fma(s4, t291 + t388 + t43 - t292, s5 * t195));
-    let t407 = T::fma(
+    let t_2d98c = p5 * c6;
+    let t_aa86d = s6 * p6;
+    let t_a507a = s5 * p7;
+    let t_f1d77 = p5 * s6;
+    let t_d5cea = c6 * p6;
+    let t_d0cb3 = s6 * p22;
+    let t_7abf1 = c6 * p21;
+    let t_13376 = k4 * t_49370;
+    let t_fdfd6 = -k2 * t_2d98c;
+    let t_90756 = k2 * t_aa86d;
+    let t_c7eaa = t_fdfd6 + t_90756;
+    let t_5fa78 = s5 * t_c7eaa;
+    let t_7c2e8 = c5 * p7;
+    let t_507e3 = k2 * t_7c2e8;
+    let t_4c721 = s5 * t_f1dcd;
+    let t_db1d7 = -k2 * p25;
+    let t_2665a = k2 * t_50f88;
+    let t_d5346 = -k2 * p48;
+    let t_62195 = k2 * t_d0cb3;
+    let t_8ea86 = -k2 * t_7abf1;
+    let t_d5dba = s5 * t_40cdf;
+    let t_8043a = k2 * t_f1dcd;
+    let t_61520 = -k4 * t_50f88;
+    let t_5008f = -k4 * p40;
+    let t_e7e37 = -k2 * t_b2123;
+    let t_cf800 = -k2 * t_f9f2b;
+    let t_a8d43 = T::fma(k2, p41, t_e7e37 + t_cf800);
+    let t_f2627 = c5 * t_a8d43;
+    let t_ff444 = c6 * p22;
+    let t_07cab = k2 * t_ff444;
+    let t_0aef7 = s6 * p21;
+    let t_f68bf = k2 * t_0aef7;
+    let t_e1f3e = k2 * t_054eb;
+    let t_1283c = k4 * t_94e8c;
+    let t_a21d7 = T::fma(c6, t_e1f3e + t_1283c, k2 * p33);
+    let t_c060f = s5 * t_a21d7;
+    let t_c72e8 = T::fma(k2, p43, t_f2627 + t_07cab + t_f68bf + t_c060f);
+    let t_c7996 = s4 * t_c72e8;
+    let t_55826 = T::fma(
         c4,
         T::fma(
             c5,
-            T::fma(c5, t47 + t53 + t22, t296 + t297 + t226),
-            T::fma(s5, T::fma(-k2, t36, t16), t38 + t17),
+            T::fma(c5, t_8043a + t_61520 + t_5008f, t_62195 + t_8ea86 + t_d5dba),
+            T::fma(s5, T::fma(-k2, t_4c721, t_db1d7), t_2665a + t_d5346),
         ),
-        T::fma(k2, p27, t218 + t114 + t398),
+        T::fma(k2, p27, t_5fa78 + t_507e3 + t_c7996),
     );
-    let t408 = T::fma(s4, t309, t402);
-    let t409 = T::fma(t389 + t390 + t273 + t103, t9, c4 * t305);
-    let t410 = T::fma(
+    let t_bed85 = s6 * p24;
+    let t_ffce1 = c6 * p23;
+    let t_22d74 = T::fma(-k2, t_ffce1, k2 * t_bed85);
+    let t_8e767 = c5 * t_22d74;
+    let t_46274 = s5 * p32;
+    let t_c9a8e = -k2 * t_46274;
+    let t_7f486 = c4 * (t_8e767 + t_c9a8e);
+    let t_c6c15 = -k2 * t_7c2e8;
+    let t_cdf54 = k2 * p48;
+    let t_9a8b4 = -k2 * t_50f88;
+    let t_7cdd3 = k2 * t_7abf1;
+    let t_c2b30 = k2 * t_49370;
+    let t_ef039 = -k4 * t_8c61b;
+    let t_9535b = c6 * (t_c2b30 + t_ef039);
+    let t_6c286 = T::fma(k2, p13, t_9535b);
+    let t_2cd6c = s5 * t_6c286;
+    let t_3b8ad = -k2 * t_f1dcd;
+    let t_61fe4 = -k2 * t_d0cb3;
+    let t_d9174 = k2 * p25;
+    let t_1d386 = T::fma(
+        s5,
+        T::fma(k2, t_4c721, t_d9174),
+        T::fma(
+            c5,
+            T::fma(c5, t_3b8ad + t_936a5 + t_7acb2, t_7cdd3 + t_2cd6c + t_61fe4),
+            t_cdf54 + t_9a8b4,
+        ),
+    );
+    let t_7c427 = k2 * t_b2123;
+    let t_4f546 = k2 * t_f9f2b;
+    let t_b36ec = T::fma(-k2, p41, t_7c427 + t_4f546);
+    let t_489c3 = c5 * t_b36ec;
+    let t_ab2d0 = -k2 * t_054eb;
+    let t_d2bf7 = -k4 * t_94e8c;
+    let t_9740d = T::fma(-k2, p33, c6 * (t_ab2d0 + t_d2bf7));
+    let t_0d1fd = s5 * t_9740d;
+    let t_02605 = -k2 * t_0aef7;
+    let t_031f3 = -k2 * t_ff444;
+    let t_03172 = s4 * T::fma(-k2, p43, t_489c3 + t_0d1fd + t_02605 + t_031f3);
+    let t_7ed06 = k2 * t_2d98c;
+    let t_59c24 = -k2 * t_aa86d;
+    let t_91608 = t_7ed06 + t_59c24;
+    let t_96f6e = s5 * t_91608;
+    let t_89fd1 = T::fma(-k2, t_bed85, k2 * t_ffce1);
+    let t_93a95 = s5 * t_89fd1;
+    let t_40fed = c5 * p32;
+    let t_36d34 = -k2 * t_40fed;
+    let t_fd936 = t_ba153 + t_e24d9;
+    let t_99e30 = c4 * s3;
+    let t_86493 = s2 * T::fma(c3, t_070ce, t_fd936 * t_99e30);
+    let t_8fc2e = k2 * p40;
+    let t_670e5 = t_8fc2e + t_2665a + t_3b8ad;
+    let t_e4bdb = s5 * t_670e5;
+    let t_62271 = s5 * (t_e3622 + t_e4bdb);
+    let t_3200f = c5 * c5;
+    let t_6500b = -k2 * p40;
+    let t_f7109 = t_9a8b4 + t_6500b + t_8043a;
+    let t_dd5c7 = t_3200f * t_f7109;
+    let t_ecef3 = t_62271 + t_dd5c7;
+    let t_ba120 = t_f2627 + t_c060f;
+    let t_3657b = c5 * t_f7109;
+    let t_893dc = c5 * (t_62195 + t_8ea86 + t_d5dba + t_3657b);
+    let t_339e4 = s5 * (t_db1d7 + t_e4bdb);
+    let t_08517 = -k2 * t_a507a;
+    let t_c8102 = c5 * t_c7eaa;
+    let t_eeb29 = s5 * t_b36ec;
+    let t_01df3 = c5 * t_a21d7;
+    let t_f49e8 = t_eeb29 + t_01df3;
+    let t_b0f4c = s4 * t_f49e8;
+    let t_53d72 = t_c6c15 + t_96f6e;
+    let t_b5c1c = s5 * t_f7109;
+    let t_a24a4 = c5 * t_6c286;
+    let t_a9548 = s5 * (t_b5c1c + t_a24a4);
+    let t_3df41 = t_3200f * t_670e5;
+    let t_c4de2 = s4 * t_91608;
+    let t_0442c = c4 * c5;
+    let t_2b868 = T::fma(t_9eb3a, t_0442c, s4 * t_a9321);
+    let t_28376 = s5 * c3;
+    let t_5eb3f = t_9eb3a * t_28376;
+    let t_12b01 = s2 * T::fma(s3, t_2b868, t_5eb3f);
+    let t_b6a43 = k2 * t_8c61b;
+    let t_4b472 = s6 * (t_d6858 + t_b6a43);
+    let t_89240 = c6 * c6;
+    let t_10fb2 = t_89240 * p14;
+    let t_61530 = -k2 * t_10fb2;
+    let t_15871 = s5 * (t_07cab + t_f68bf);
+    let t_34331 = t_4b472 + t_61530;
+    let t_d0243 = c5 * t_34331;
+    let t_ab279 = t_e7e37 + t_cf800;
+    let t_007bd = c5 * T::fma(s5, t_ab279, t_d0243);
+    let t_03092 = t_4b472 + t_61530 + t_007bd;
+    let t_cdf2d = t_2665a + t_3b8ad;
+    let t_2ad65 = s5 * t_cdf2d;
+    let t_90814 = p12 * t_89240;
+    let t_261f2 = T::fma(c5, T::fma(-k2, t_90814, s6 * (t_e1f3e + t_dfcc1)), t_2ad65);
+    let t_a96d3 = -k2 * t_f1d77;
+    let t_31999 = -k2 * t_d5cea;
+    let t_4f82f = t_a96d3 + t_31999;
+    let t_fd9e6 = s4 * t_c7eaa;
+    let t_f26ef = s6 * (t_ef039 + t_13376);
+    let t_416b1 = k4 * t_10fb2;
+    let t_862f1 = k2 * t_f1d77;
+    let t_58e29 = k2 * t_d5cea;
+    let t_642af = t_862f1 + t_58e29;
+    let t_10481 = s5 * s5;
+    let t_d4aba = t_10481 * t_b2123;
+    let t_aec31 = -k4 * t_f9f2b;
+    let t_1f926 = -k8 * t_94e8c;
+    let t_e4c84 = T::fma(k2, t_90814, s6 * (t_ab2d0 + t_1f926));
+    let t_2d2eb = c5 * t_cdf2d;
+    let t_8a424 = k2 * t_10fb2;
+    let t_22160 = -k2 * t_8c61b;
+    let t_8283b = s6 * (t_22160 + t_c2b30);
+    let t_f6cf6 = t_8a424 + t_8283b;
+    let t_445fb = c5 * t_f6cf6;
+    let t_027bb = t_7c427 + t_4f546;
+    let t_68b18 = c5 * T::fma(s5, t_027bb, t_445fb);
+    let t_28625 = c4 * t_9eb3a;
+    let t_4747a = c5 * t_a9321;
+    let t_838e5 = T::fma(k2, t_dba09, t_4747a);
+    let t_0861b = s2 * s3;
+    let t_8b4d5 = T::fma(k2, p42, t_eeb29 + t_01df3);
+    let t_48376 = s4 * t_8b4d5;
+    let t_cdb2d = s5 * t_a8d43;
+    let t_77058 = c5 * t_9740d;
+    let t_7b3b7 = T::fma(-k2, p42, t_cdb2d + t_77058);
+    let t_1bdd7 = c4 * t_7b3b7;
+    let t_8cbb6 = k2 * t_a507a;
+    let t_7fa3a = c5 * t_91608;
+    let t_56e40 = c2 * p49;
+    let t_5589e = -k2 * t_56e40;
+    let t_cac7b = s3 * t_b24da;
+    let t_a72a1 = s5 * t_500a6;
+    let t_ad422 = k2 * t_72922;
+    let t_c50c3 = c3 * T::fma(k2, p20, t_a72a1 + t_ad422);
+    let t_c62f5 = p1 * s2;
+    let t_a4a17 = s2 * p49;
+    let t_fe2c1 = c6 * (t_49370 + t_22160);
+    let t_591dc = p13 + t_fe2c1;
+    let t_239d3 = c5 * t_591dc;
+    let t_98639 = c5 * (t_b5c1c + t_239d3);
+    let t_067f7 = t_fe2c1 - p34 + t_98639;
+    let t_5399c = c4 * t_8b4d5;
+    let t_5956f = t_2d98c - t_aa86d;
+    let t_0792f = c5 * t_5956f;
+    let t_ba728 = t_a507a + t_0792f;
+    let t_e5308 = p41 - t_b2123 - t_f9f2b;
+    let t_a9b18 = s5 * t_e5308;
+    let t_4e579 = T::fma(c6, T::fma(-k2, t_94e8c, -t_054eb), -p33);
+    let t_dd6f7 = c5 * t_4e579;
+    let t_5aa96 = s5 * p25;
+    let t_d4826 = s5 * t_591dc;
+    let t_ceaf0 = T::fma(c6, T::fma(k2, t_94e8c, t_054eb), p33);
+    let t_fa542 = s5 * t_ceaf0;
+    let t_454e2 = c5 * t_e5308;
+    let t_b3374 = p43 + t_ff444 + t_0aef7 + t_fa542 + t_454e2;
+    let t_5a099 = T::fma(
         c4,
-        t400,
+        t_b3374,
         T::fma(
             s4,
-            T::fma(c5, T::fma(c5, t54, t292 + t240 - t291), p48 + t28 - t30 + t332),
+            T::fma(
+                c5,
+                T::fma(c5, t_670e5, t_7abf1 + t_d4826 - t_d0cb3),
+                p48 + t_f1dcd - t_50f88 + t_5aa96,
+            ),
             -p44,
         ),
     );
-    let t411 = T::fma(s4, t365, t402);
-    let t412 = T::fma(
-        s3,
-        t410,
-        c3 * T::fma(c4, T::fma(s4, t272, -t18 - t184 + t163), p50 + t288 + t102 + t151),
+    let t_6f948 = t_3200f * p13;
+    let t_a6c05 = s5 * (t_37412 - p13);
+    let t_f375e = T::fma(k4, t_f1dcd, t_61520 + t_5008f);
+    let t_319e8 = c5 * t_f375e;
+    let t_2927b = T::fma(s5, t_a6c05 + t_319e8, t_6f948 + t_9535b - p36);
+    let t_004b7 = T::fma(c4, t_f49e8, s4 * t_2927b);
+    let t_0eaf7 = t_a9548 + t_3df41;
+    let t_e883a = T::fma(c4, t_ba120, s4 * t_0eaf7);
+    let t_a1755 = c4 * c3;
+    let t_4573d = t_9a8b4 + t_8043a;
+    let t_059d2 = s5 * t_4573d;
+    let t_1e0a6 = t_8a424 + t_8283b + t_68b18;
+    let t_79431 = s4 * t_1e0a6;
+    let t_3026f = c4 * t_261f2;
+    let t_6c831 = s6 * (t_d2bf7 - t_054eb);
+    let t_52b9d = t_90814 + t_6c831 - p37;
+    let t_57a06 = c5 * t_52b9d;
+    let t_8c983 = s5 * t_34331;
+    let t_f3193 = c5 * t_027bb;
+    let t_590be = p37 + t_90814 + t_6c831;
+    let t_92475 = c4 * s5;
+    let t_3c724 = T::fma(
+        t_590be,
+        t_92475,
+        s4 * T::fma(c5, t_8c983 + t_f3193, t_e7e37 + t_cf800),
     );
-    let t413 = s6 * p24;
-    let t414 = c6 * p23;
-    let t415 = s5 * p38;
-    let t416 = T::fma(-k2, t414, k2 * t413);
-    let t417 = s5 * t416;
-    let t418 = c5 * t416;
-    let t419 = T::fma(-k2, t413, k2 * t414);
-    let t420 = s5 * t419;
-    let t421 = t413 - t414;
-    let t422 = t414 - t413;
-    let t423 = c5 * t422;
-    let t424 = s5 * t421;
-    let t425 = t186 + t424;
-    let t426 = c4 * (t418 + t299);
-    let t427 = s4 * T::fma(c5, t421, -t293);
-    let t428 = c4 * (t293 + t423);
-    let t429 = t337 - t415;
-    let t430 = t341 + t415;
-    let t431 = T::fma(
-        s4,
-        t425,
+    let t_d2084 = c5 * T::fma(s5, t_f375e, t_a24a4);
+    let t_8210c = s4 * (-p34 + t_9535b + t_d2084);
+    let t_22173 = c4 * t_1276a;
+    let t_12b31 = t_291ed + t_2f6e8;
+    let t_e4aab = c6 * (t_b6a43 - t_49370);
+    let t_9b988 = t_e4aab - p13;
+    let t_ff606 = s5 * t_9b988;
+    let t_8db7e = T::fma(
+        s5,
+        -t_4c721 - p25,
         T::fma(
-            s3,
-            T::fma(s4, t248, t144 + t99),
-            T::fma(c3, T::fma(c4, t171, s4 * t306), s2 * s4 * t347),
+            c5,
+            T::fma(c5, t_f1dcd + t_9a8b4 + t_6500b, t_d0cb3 + t_ff606 - t_7abf1),
+            t_50f88 - p48,
         ),
     );
-    let t432 = T::fma(s4, t429, t321);
-    let t433 = T::fma(T::fma(s4, t430, t326), t12, t432 * t5);
-    let t434 = s6 * p23;
-    let t435 = c6 * p24;
-    let t436 = s5 * qd6;
-    let t437 = T::fma(k2, t435, k2 * t434);
-    let t438 = s4 * t437;
-    let t439 = -t434 - t435;
-    let t440 = c4 * t439;
-    let t441 = s4 * t439;
-    let t442 = T::fma(
-        c4,
-        t422,
+    let t_5cb42 = s5 * t_4e579;
+    let t_8b4b0 = t_f9f2b + t_b2123 - p41;
+    let t_36c82 = c5 * t_8b4b0;
+    let t_af033 = -p43 + t_5cb42 + t_36c82 - t_0aef7 - t_ff444;
+    let t_945ec = c4 * t_af033;
+    let t_d1a1c = T::fma(s4, t_8db7e, t_945ec);
+    let t_74dbb = t_aa86d - t_2d98c;
+    let t_8410a = c5 * t_74dbb;
+    let t_8fd4b = s4 * (-t_a507a + t_8410a);
+    let t_c5e30 = -t_f1d77 - t_d5cea;
+    let t_e1054 = c4 * t_c5e30;
+    let t_8aefc = t_bed85 - t_ffce1;
+    let t_de229 = s4 * T::fma(c5, t_8aefc, -t_46274);
+    let t_eab3e = -t_3f988 - t_2503e;
+    let t_085f8 = c4 * t_eab3e;
+    let t_42859 = T::fma(-k2, t_f3f3c, (-k2) * t_845f1);
+    let t_f97c6 = s6 * (t_054eb + t_1283c);
+    let t_db377 = p37 - t_90814 + t_f97c6;
+    let t_eb028 = s5 * t_db377;
+    let t_e4c4c = c5 * t_4573d;
+    let t_ee732 = t_62195 + t_8ea86 + t_eb028 + t_e4c4c;
+    let t_4b776 = t_a72a1 + t_ad422;
+    let t_6b97d = t_5fa78 + t_507e3;
+    let t_17c8f = c5 * p13;
+    let t_27011 = T::fma(
+        c5,
+        t_d9174 + t_17c8f,
+        T::fma(s5, t_62195 + t_8ea86 + t_a6c05 + t_319e8, p36),
+    );
+    let t_eac75 = s5 * t_22d74;
+    let t_21bc7 = k2 * t_40fed;
+    let t_a5ee9 = s4 * t_642af;
+    let t_9dcfe = s5 * (t_62195 + t_8ea86);
+    let t_132d5 = c4 * t_067f7;
+    let t_2fbfc = s4 * t_7b3b7;
+    let t_b3d70 = c5 * (t_d9174 + t_b5c1c + t_239d3);
+    let t_4e069 = T::fma(
+        s4,
+        t_4f82f,
         T::fma(
-            t439,
-            t9,
+            c4,
+            t_8cbb6 + t_7fa3a + t_132d5 + t_2fbfc,
+            p30 + t_9dcfe + t_37412 + t_b3d70,
+        ),
+    );
+    let t_b04d0 = c5 * t_9b988;
+    let t_7d2ec = c5 * (t_e4bdb + t_b04d0);
+    let t_0092b = p34 + t_e4aab + t_7d2ec;
+    let t_3e1ca = s5 * t_8b4b0;
+    let t_595b2 = c5 * t_ceaf0;
+    let t_a2c73 = T::fma(
+        s3,
+        t_5a099,
+        c3
+            * T::fma(
+                c4,
+                T::fma(s4, t_0092b, -t_f1d77 - t_d5cea + t_1bdd7),
+                p50 + t_8fd4b + t_3e1ca + t_595b2,
+            ),
+    );
+    let t_6cef1 = s4 * t_528d6;
+    let t_8644f = t_54149 - t_cd4e8;
+    let t_f2c82 = c5 * t_8644f;
+    let t_f4209 = t_dba09 + t_f2c82;
+    let t_97795 = c4 * t_f4209;
+    let t_fba6e = c4
+        * T::fma(
+            s5,
+            p25 + t_4c721,
+            T::fma(
+                c5,
+                T::fma(c5, t_8fc2e + t_2665a - t_f1dcd, t_7abf1 + t_d4826 - t_d0cb3),
+                p48 - t_50f88,
+            ),
+        );
+    let t_19d12 = s4 * t_af033;
+    let t_e4640 = t_ffce1 - t_bed85;
+    let t_390a3 = c5 * t_e4640;
+    let t_6fa26 = c4 * (t_46274 + t_390a3);
+    let t_414ef = s4 * t_eab3e;
+    let t_e4e81 = T::fma(
+        s3,
+        T::fma(s4, t_c5e30, T::fma(c4, t_ba728, t_e4aab - p35 + t_98639)),
+        T::fma(c3, t_fba6e + t_19d12, T::fma(s2, t_6cef1 + t_97795, t_6fa26 + t_414ef)),
+    );
+    let t_1f184 = t_fa542 + t_454e2;
+    let t_773dd = t_d0cb3 - t_7abf1;
+    let t_bac96 = c5 * t_773dd;
+    let t_ef4ce = -t_5aa96 + t_bac96;
+    let t_36191 = s4 * s5;
+    let t_824c7 = t_8a424 + t_15871 + t_8283b;
+    let t_a45fb = -t_90814 - p37 + t_f97c6;
+    let t_18d0f = s5 * t_17793;
+    let t_23cd7 = t_72922 + t_18d0f;
+    let t_3be66 = T::fma(s5, t_773dd, T::fma(p25, c5, p36 + t_e4aab));
+    let t_b8378 = t_a9b18 + t_dd6f7;
+    let t_428e7 = s5 * t_74dbb;
+    let t_7df0c = t_7c2e8 + t_428e7;
+    let t_46923 = s5 * t_8aefc;
+    let t_fde31 = t_40fed + t_46923;
+    let t_213f5 = T::fma(
+        s4,
+        t_fde31,
+        T::fma(
+            s3,
+            T::fma(s4, t_7df0c, t_fa542 + t_454e2),
+            T::fma(c3, T::fma(c4, t_b8378, s4 * t_3be66), s2 * s4 * t_23cd7),
+        ),
+    );
+    let t_0d988 = s4 * c5;
+    let t_494f1 = s5 * p37;
+    let t_d6830 = t_50f88 - t_f1dcd;
+    let t_bac01 = -t_0aef7 - t_ff444;
+    let t_13584 = T::fma(c5, t_bac01, t_f9f2b + t_b2123);
+    let t_0b725 = t_f1dcd - t_50f88;
+    let t_1d506 = s5 * t_0b725;
+    let t_741ef = c5 * p37;
+    let t_29bde = T::fma(
+        c4,
+        t_e4640,
+        T::fma(
+            t_eab3e,
+            t_0d988,
             T::fma(
                 s3,
-                T::fma(c4, t211, T::fma(t190, t9, t40 - t294)),
+                T::fma(c4, t_5956f, T::fma(t_c5e30, t_0d988, t_1d506 - t_741ef)),
                 T::fma(
                     c3,
-                    T::fma(s4, t396, c4 * T::fma(c5, t41, t292 - t388 - t291)),
-                    s2 * T::fma(c4, t339, t320 * t9),
+                    T::fma(
+                        s4,
+                        t_13584,
+                        c4 * T::fma(c5, t_d6830, t_7abf1 - t_494f1 - t_d0cb3),
+                    ),
+                    s2 * T::fma(c4, t_8644f, t_528d6 * t_0d988),
                 ),
             ),
         ),
     );
-    let t443 = T::fma(
-        s3,
-        T::fma(s4, t190, T::fma(c4, t287, t219 - p35 + t263)),
-        T::fma(c3, t311 + t403, T::fma(s2, t325 + t359, t428 + t441)),
-    );
-    let t444 = s6 * pg6;
-    let t445 = c6 * pg7;
-    let t446 = s5 * t75;
-    let t447 = g0 * (-t444 - t445);
-    let t448 = g0 * (t444 + t445);
-    // τ, joint 1
+    let t_53f88 = qd6 * qd6;
+    let t_ef5bb = t_f1dcd - t_50f88 + t_bac96;
+    let t_4d4b8 = t_f9f2b + t_b2123;
+    let t_4bb95 = -t_b2123 - t_f9f2b;
+    let t_3d319 = s5 * t_4bb95;
+    let t_e579a = qd2 * qd2;
+    let t_ca804 = t_845f1 + t_f3f3c;
+    let t_f6893 = c4 * t_ca804;
+    // τ, joint 1 · value #ecf04459
     let tau_1 = T::fma(
-        t20,
-        T::fma(s2, T::fma(s4, t356, t326 - p45), (-p46) * c2),
+        t_e579a,
+        T::fma(s2, T::fma(s4, t_f4209, t_f6893 - p45), (-p46) * c2),
         T::fma(
-            t23,
+            t_53f88,
             T::fma(
-                t421,
-                t9,
+                t_8aefc,
+                t_0d988,
                 T::fma(
                     s3,
-                    T::fma(t244, t9, t93 + t202),
+                    T::fma(t_74dbb, t_0d988, t_3d319 + t_e1054),
                     T::fma(
                         c3,
-                        T::fma(c4, T::fma(c5, t80, -t386 - t387), s4 * t304),
-                        T::fma(s2, T::fma(t336, t9, t321), t440),
+                        T::fma(
+                            c4,
+                            T::fma(c5, t_4d4b8, -t_0aef7 - t_ff444),
+                            s4 * t_ef5bb,
+                        ),
+                        T::fma(s2, T::fma(t_17793, t_0d988, t_2f6e8), t_085f8),
                     ),
                 ),
             ),
             T::fma(
                 qdd6,
-                t442,
+                t_29bde,
                 T::fma(
                     qdd5,
-                    t431,
+                    t_213f5,
                     T::fma(
                         qd5,
                         T::fma(
                             qd6,
                             T::fma(
-                                t437,
-                                t77,
+                                t_d2bcc,
+                                t_36191,
                                 T::fma(
                                     s3,
-                                    T::fma(t193, t77, s5 * t148),
-                                    T::fma(c3, T::fma(t170, t0, s4 * t405), s2 * t318 * t77),
+                                    T::fma(t_642af, t_36191, s5 * t_590be),
+                                    T::fma(
+                                        c3,
+                                        T::fma(t_a45fb, t_0442c, s4 * t_824c7),
+                                        s2 * t_9eb3a * t_36191,
+                                    ),
                                 ),
                             ),
                             qd5
                                 * T::fma(
                                     c3,
-                                    T::fma(s4, t364, c4 * t169),
-                                    T::fma(s3, t288 + t102 + t151, T::fma(s2, t354, t427)),
+                                    T::fma(s4, t_ef4ce, c4 * t_1f184),
+                                    T::fma(
+                                        s3,
+                                        t_8fd4b + t_3e1ca + t_595b2,
+                                        T::fma(s2, t_291ed, t_de229),
+                                    ),
                                 ),
                         ),
                         T::fma(
                             qdd4,
-                            t443,
+                            t_e4e81,
                             T::fma(
                                 qdd3,
-                                t412,
+                                t_a2c73,
                                 T::fma(
                                     qdd1,
                                     T::fma(
                                         c4,
-                                        t133 + t220,
+                                        t_08517 + t_c8102,
                                         T::fma(
                                             s3,
-                                            p31 + t438 + t426,
+                                            p31 + t_822dc + t_7f486,
                                             T::fma(
                                                 c3,
-                                                T::fma(s3, t407, T::fma(c3, t315, p29 + t417 + t189)),
+                                                T::fma(
+                                                    s3,
+                                                    t_55826,
+                                                    T::fma(c3, t_4e069, p29 + t_eac75 + t_21bc7),
+                                                ),
                                                 T::fma(
                                                     c2,
                                                     T::fma(p1, c2, p3),
                                                     T::fma(
                                                         s2,
-                                                        p28 + t196 + t378 + t351,
-                                                        p4 + t216 + t194 + t271,
+                                                        p28 + t_5589e + t_cac7b + t_c50c3,
+                                                        p4 + t_fe2c1 + t_a5ee9 + t_7d2ec,
                                                     ),
                                                 ),
                                             ),
@@ -690,37 +638,49 @@ pub fn inverse_dynamics<T: crate::Real>(
                                             qd5,
                                             T::fma(
                                                 c4,
-                                                t417 + t189,
+                                                t_eac75 + t_21bc7,
                                                 T::fma(
-                                                    t310,
-                                                    t118,
-                                                    T::fma(s3, T::fma(c4, t230, t255 + t58), s2 * c4 * t352),
+                                                    t_27011,
+                                                    t_a1755,
+                                                    T::fma(
+                                                        s3,
+                                                        T::fma(c4, t_6b97d, t_62271 + t_dd5c7),
+                                                        s2 * c4 * t_4b776,
+                                                    ),
                                                 ),
                                             ),
                                             T::fma(
                                                 qd6,
                                                 T::fma(
-                                                    T::fma(-k2, t435, (-k2) * t434),
-                                                    t0,
+                                                    T::fma(-k2, t_2503e, (-k2) * t_3f988),
+                                                    t_0442c,
                                                     T::fma(
                                                         s4,
-                                                        t416,
+                                                        t_22d74,
                                                         T::fma(
                                                             s3,
-                                                            T::fma(t200, t0, t35 + t279 + t234 + t236),
+                                                            T::fma(
+                                                                t_4f82f,
+                                                                t_0442c,
+                                                                t_8a424 + t_007bd + t_fd9e6 + t_8283b,
+                                                            ),
                                                             T::fma(
                                                                 c3,
                                                                 T::fma(
                                                                     c4,
                                                                     T::fma(
-                                                                        T::fma(-k2, t4, k2),
-                                                                        t75,
+                                                                        T::fma(-k2, t_10481, k2),
+                                                                        t_b2123,
                                                                         c5
-                                                                            * T::fma(c6, T::fma(-k2, p22, k2 * p11 * c5), t392 + t266),
+                                                                            * T::fma(
+                                                                                c6,
+                                                                                T::fma(-k2, p22, k2 * p11 * c5),
+                                                                                t_02605 + t_8c983,
+                                                                            ),
                                                                     ),
-                                                                    s4 * t305,
+                                                                    s4 * t_ee732,
                                                                 ),
-                                                                s2 * T::fma(t327, t0, s4 * t334),
+                                                                s2 * T::fma(t_42859, t_0442c, s4 * t_500a6),
                                                             ),
                                                         ),
                                                     ),
@@ -728,8 +688,8 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                 qd4
                                                     * T::fma(
                                                         s3,
-                                                        t288 + t202,
-                                                        T::fma(c3, t408, T::fma(s2, t379, t427 + t440)),
+                                                        t_8fd4b + t_e1054,
+                                                        T::fma(c3, t_d1a1c, T::fma(s2, t_12b31, t_de229 + t_085f8)),
                                                     ),
                                             ),
                                         ),
@@ -737,25 +697,33 @@ pub fn inverse_dynamics<T: crate::Real>(
                                             qd3,
                                             T::fma(
                                                 qd4 * c3,
-                                                T::fma(s4, t268 + t165, T::fma(p34, c4 * c4, -p35 + t221)),
+                                                T::fma(
+                                                    s4,
+                                                    t_8210c + t_22173,
+                                                    T::fma(p34, c4 * c4, -p35 + t_37412),
+                                                ),
                                                 T::fma(
                                                     qd6,
-                                                    T::fma(s3, t329, c3 * T::fma(c4, t284 + t180, t49 + t147)),
+                                                    T::fma(
+                                                        s3,
+                                                        t_3c724,
+                                                        c3 * T::fma(c4, t_79431 + t_3026f, t_059d2 + t_57a06),
+                                                    ),
                                                     T::fma(
                                                         qd5,
-                                                        T::fma(t290, t118, s3 * t289),
+                                                        T::fma(t_e883a, t_a1755, s3 * t_004b7),
                                                         qd3
                                                             * T::fma(
                                                                 c3,
-                                                                t410,
+                                                                t_5a099,
                                                                 s3
                                                                     * T::fma(
                                                                         s4,
-                                                                        t287,
+                                                                        t_ba728,
                                                                         T::fma(
                                                                             c4,
-                                                                            T::fma(s4, t264, t184 + t18 + t164),
-                                                                            t98 + t142 - p50,
+                                                                            T::fma(s4, t_067f7, t_d5cea + t_f1d77 + t_5399c),
+                                                                            t_a9b18 + t_dd6f7 - p50,
                                                                         ),
                                                                     ),
                                                             ),
@@ -768,69 +736,73 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                     qd2,
                                                     T::fma(
                                                         s2,
-                                                        T::fma(k2, t124, -p3),
-                                                        c2 * T::fma(-k2, t19, p28 + t196 + t378 + t351),
+                                                        T::fma(k2, t_a4a17, -p3),
+                                                        c2 * T::fma(-k2, t_c62f5, p28 + t_5589e + t_cac7b + t_c50c3),
                                                     ),
                                                     T::fma(
                                                         qd4,
                                                         T::fma(
                                                             s4,
-                                                            t128 + t237,
+                                                            t_8cbb6 + t_7fa3a,
                                                             T::fma(
                                                                 s3,
-                                                                T::fma(s4, T::fma(k2, t293, c5 * t419), c4 * t437),
+                                                                T::fma(s4, T::fma(k2, t_46274, c5 * t_89fd1), c4 * t_d2bcc),
                                                                 T::fma(
                                                                     c3,
                                                                     T::fma(
                                                                         s3,
-                                                                        T::fma(c4, t397, s4 * t307),
+                                                                        T::fma(c4, t_c72e8, s4 * t_1d386),
                                                                         c3
                                                                             * T::fma(
                                                                                 c4,
-                                                                                t197 + t198 + t163,
-                                                                                s4 * (t133 + t220 + t254 + t161),
+                                                                                t_a96d3 + t_31999 + t_1bdd7,
+                                                                                s4 * (t_08517 + t_c8102 + t_64c09 + t_48376),
                                                                             ),
                                                                     ),
-                                                                    T::fma(T::fma(s4, t358, t324), t11, c4 * t193),
+                                                                    T::fma(T::fma(s4, t_838e5, t_28625), t_0861b, c4 * t_642af),
                                                                 ),
                                                             ),
                                                         ),
                                                         T::fma(
                                                             qd6,
                                                             T::fma(
-                                                                t193,
-                                                                t0,
+                                                                t_642af,
+                                                                t_0442c,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(t437, t0, s4 * t419),
+                                                                    T::fma(t_d2bcc, t_0442c, s4 * t_89fd1),
                                                                     T::fma(
                                                                         c3,
                                                                         T::fma(
                                                                             s3,
                                                                             T::fma(
                                                                                 s4,
-                                                                                T::fma(s5, t159, t295 + t300 + t64),
+                                                                                T::fma(s5, t_e4c84, t_7cdd3 + t_61fe4 + t_2d2eb),
                                                                                 T::fma(
                                                                                     c4,
                                                                                     T::fma(
                                                                                         c5,
-                                                                                        T::fma(c5, t81 + t95, T::fma(s5, t235 + t63, t389 + t390)),
-                                                                                        T::fma(k2, t108, t87),
+                                                                                        T::fma(
+                                                                                            c5,
+                                                                                            t_e7e37 + t_aec31,
+                                                                                            T::fma(s5, t_f26ef + t_416b1, t_07cab + t_f68bf),
+                                                                                        ),
+                                                                                        T::fma(k2, t_d4aba, t_4f546),
                                                                                     ),
-                                                                                    s5 * t193,
+                                                                                    s5 * t_642af,
                                                                                 ),
                                                                             ),
                                                                             T::fma(
                                                                                 c3,
                                                                                 T::fma(
                                                                                     c4,
-                                                                                    T::fma(c5, t200, T::fma(s4, t179, c4 * t280)),
-                                                                                    t391 + t279 + t234 + t235 + t63,
+                                                                                    T::fma(c5, t_4f82f, T::fma(s4, t_261f2, c4 * t_03092)),
+                                                                                    t_15871 + t_007bd + t_fd9e6 + t_f26ef + t_416b1,
                                                                                 ),
-                                                                                s5 * t437,
+                                                                                s5 * t_d2bcc,
                                                                             ),
                                                                         ),
-                                                                        t223 + t371 + t233 + t62 + t281,
+                                                                        t_c4de2 + t_12b01 + t_4b472 + t_61530 + t_68b18,
                                                                     ),
                                                                 ),
                                                             ),
@@ -838,10 +810,10 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                 qd5,
                                                                 T::fma(
                                                                     c4,
-                                                                    t231,
+                                                                    t_53d72,
                                                                     T::fma(
-                                                                        t420 + t199,
-                                                                        t29,
+                                                                        t_93a95 + t_36d34,
+                                                                        t_99e30,
                                                                         T::fma(
                                                                             c3,
                                                                             T::fma(
@@ -850,27 +822,27 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                     c4,
                                                                                     T::fma(
                                                                                         c5,
-                                                                                        t16 + t225,
+                                                                                        t_db1d7 + t_e3622,
                                                                                         s5
                                                                                             * T::fma(
                                                                                                 c5,
-                                                                                                T::fma(k8, p40, T::fma(-k8, t28, k8 * t30)),
-                                                                                                t295 + t228 + t300,
+                                                                                                T::fma(k8, p40, T::fma(-k8, t_f1dcd, k8 * t_50f88)),
+                                                                                                t_7cdd3 + t_2cd6c + t_61fe4,
                                                                                             ),
                                                                                     ),
-                                                                                    t133 + t220 + t158,
+                                                                                    t_08517 + t_c8102 + t_b0f4c,
                                                                                 ),
                                                                                 T::fma(
                                                                                     c3,
                                                                                     T::fma(
                                                                                         c4,
-                                                                                        T::fma(s4, t156, T::fma(c4, t256, t218 + t114)),
-                                                                                        t308 + t59,
+                                                                                        T::fma(s4, t_ba120, T::fma(c4, t_ecef3, t_5fa78 + t_507e3)),
+                                                                                        t_893dc + t_339e4,
                                                                                     ),
-                                                                                    t418 + t299,
+                                                                                    t_8e767 + t_c9a8e,
                                                                                 ),
                                                                             ),
-                                                                            t362 + t257 + t61,
+                                                                            t_86493 + t_a9548 + t_3df41,
                                                                         ),
                                                                     ),
                                                                 ),
@@ -879,14 +851,18 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                         s3,
                                                                         T::fma(
                                                                             s3,
-                                                                            T::fma(-k2, p27, T::fma(c4, t307, t116 + t399 + t229)),
-                                                                            t420 + t199 - p29,
+                                                                            T::fma(
+                                                                                -k2,
+                                                                                p27,
+                                                                                T::fma(c4, t_1d386, t_c6c15 + t_03172 + t_96f6e),
+                                                                            ),
+                                                                            t_93a95 + t_36d34 - p29,
                                                                         ),
                                                                         T::fma(
                                                                             c3,
                                                                             T::fma(
                                                                                 c3,
-                                                                                t407,
+                                                                                t_55826,
                                                                                 T::fma(
                                                                                     s3,
                                                                                     T::fma(
@@ -894,24 +870,24 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                         p30,
                                                                                         T::fma(
                                                                                             c6,
-                                                                                            T::fma(-k8, t105, t213),
+                                                                                            T::fma(-k8, t_8c61b, t_13376),
                                                                                             T::fma(
                                                                                                 s5,
-                                                                                                T::fma(k4, t292, (-k4) * t291),
+                                                                                                T::fma(k4, t_7abf1, (-k4) * t_d0cb3),
                                                                                                 T::fma(
                                                                                                     c5,
-                                                                                                    T::fma(-k4, p25, t52 + t225),
+                                                                                                    T::fma(-k4, p25, t_932d3 + t_e3622),
                                                                                                     T::fma(
                                                                                                         s4,
-                                                                                                        T::fma(k4, t184, k4 * t18),
+                                                                                                        T::fma(k4, t_d5cea, k4 * t_f1d77),
                                                                                                         c4
                                                                                                             * T::fma(
                                                                                                                 -k4,
-                                                                                                                t121,
+                                                                                                                t_a507a,
                                                                                                                 T::fma(
                                                                                                                     c5,
-                                                                                                                    T::fma(k4, t203, (-k4) * t15),
-                                                                                                                    T::fma(s4, t155, t254),
+                                                                                                                    T::fma(k4, t_aa86d, (-k4) * t_2d98c),
+                                                                                                                    T::fma(s4, t_1276a, t_64c09),
                                                                                                                 ),
                                                                                                             ),
                                                                                                     ),
@@ -919,17 +895,22 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                             ),
                                                                                         ),
                                                                                     ),
-                                                                                    p31 + t438 + t426,
+                                                                                    p31 + t_822dc + t_7f486,
                                                                                 ),
                                                                             ),
-                                                                            s2 * T::fma(s3, T::fma(-k2, p20, t343 + t134), c3 * t377),
+                                                                            s2
+                                                                                * T::fma(
+                                                                                    s3,
+                                                                                    T::fma(-k2, p20, t_ba153 + t_e24d9),
+                                                                                    c3 * t_b24da,
+                                                                                ),
                                                                         ),
                                                                     ),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                                qdd2 * t375,
+                                                qdd2 * t_96b45,
                                             ),
                                         ),
                                     ),
@@ -941,45 +922,86 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    // τ, joint 2
+    let t_5babd = s4 * t_ca804;
+    let t_f2706 = T::fma(c4, t_e8c7b, p19 + t_5babd);
+    let t_6a319 = p20 + t_72922 + t_18d0f;
+    let t_4d2c7 = T::fma(c3, t_6a319, s3 * t_f2706);
+    let t_d8a01 = s5 * t_8644f;
+    let t_37bb2 = t_d8a01 - t_72922 - p20;
+    let t_b3d04 = T::fma(s3, t_37bb2, c3 * t_f2706);
+    let t_83593 = T::fma(c2, t_b3d04, s2 * t_4d2c7);
+    let t_4de0b = T::fma(s3, t_e8c7b, t_23cd7 * t_a1755);
+    let t_cffbc = t_d8a01 - t_72922;
+    let t_2f029 = T::fma(c2, T::fma(c3, t_e8c7b, t_cffbc * t_99e30), s2 * t_4de0b);
+    let t_26c96 = T::fma(t_528d6, t_0442c, s4 * t_17793);
+    let t_801f8 = s5 * s3;
+    let t_27bda = T::fma(t_ca804, t_801f8, c3 * t_26c96);
+    let t_e7bb2 = T::fma(
+        c2,
+        T::fma(t_ca804, t_28376, s3 * T::fma(t_ca804, t_0442c, s4 * t_8644f)),
+        s2 * t_27bda,
+    );
+    let t_6d99a = c3 * t_37bb2;
+    let t_5b799 = t_6cef1 + t_97795 - p19;
+    let t_93975 = s3 * t_5b799;
+    let t_ae082 = p18 + p38;
+    let t_0bd7c = T::fma(s4, T::fma(s5, t_ae082, t_4747a), t_28625);
+    let t_4858f = c2 * c3;
+    let t_fab20 = T::fma(c4, t_500a6, t_9eb3a * t_0d988);
+    let t_dff3d = s2 * c3;
+    let t_b9564 = T::fma(c4, t_a9321, t_42859 * t_0d988);
+    let t_beee6 = c2 * s3;
+    let t_f6f52 = c5 * t_9eb3a;
+    let t_ebca7 = c2 * s4;
+    let t_0670e = s5 * p38;
+    let t_d51b0 = t_704b6 - t_0670e;
+    let t_b5e12 = t_f2c82 + t_0670e;
+    let t_516fb = T::fma(s4, t_d51b0, t_2f6e8);
+    let t_5728d = T::fma(T::fma(s4, t_b5e12, t_f6893), t_beee6, t_516fb * t_dff3d);
+    // τ, joint 2 · value #cb9d831e
     let tau_2 = T::fma(
         g0,
         T::fma(-pg2, c2, (-pg1) * s2),
         T::fma(
             qdd4,
-            t433,
+            t_5728d,
             T::fma(
                 qd4 * qd4,
-                T::fma(T::fma(c4, t430, t325), t12, T::fma(c4, t429, t323) * t5),
+                T::fma(
+                    T::fma(c4, t_b5e12, t_6cef1),
+                    t_beee6,
+                    T::fma(c4, t_d51b0, t_5babd) * t_dff3d,
+                ),
                 T::fma(
                     qd5,
                     T::fma(
                         qd4,
                         T::fma(
-                            s4 * T::fma(c5, t24, t335),
-                            t12,
-                            s4 * T::fma(c5, -p18 - p38, t343) * t5,
+                            s4 * T::fma(c5, t_ae082, t_a72a1),
+                            t_beee6,
+                            s4 * T::fma(c5, -p18 - p38, t_ba153) * t_dff3d,
                         ),
                         qd5
                             * T::fma(
                                 c2,
-                                T::fma(c3, t348, t356 * t29),
-                                s2 * T::fma(t353, t118, s3 * t348),
+                                T::fma(c3, t_cffbc, t_f4209 * t_99e30),
+                                s2 * T::fma(t_e8c7b, t_a1755, s3 * t_cffbc),
                             ),
                     ),
                     T::fma(
                         qd1,
                         T::fma(
-                            qd5 * t350,
-                            t123,
+                            qd5 * t_fd936,
+                            t_ebca7,
                             T::fma(
                                 qd4 * c2,
-                                t319 + t357,
+                                t_fad4f + t_b5527,
                                 qd1
                                     * T::fma(
                                         s2,
-                                        T::fma(k0_5, p3, -t124),
-                                        c2 * T::fma(-k0_5, p28, t19 + t187 + t349 + t381),
+                                        T::fma(k0_5, p3, -t_a4a17),
+                                        c2
+                                            * T::fma(-k0_5, p28, t_c62f5 + t_56e40 + t_6d99a + t_93975),
                                     ),
                             ),
                         ),
@@ -987,22 +1009,31 @@ pub fn inverse_dynamics<T: crate::Real>(
                             qd6,
                             T::fma(
                                 qd1 * c2,
-                                t367,
+                                t_fab20,
                                 T::fma(
                                     qd5,
                                     T::fma(
                                         c2,
-                                        T::fma(c3, t333, s5 * t327 * t29),
-                                        s2 * T::fma(c4, t328, s3 * t333),
+                                        T::fma(c3, t_f6f52, s5 * t_42859 * t_99e30),
+                                        s2 * T::fma(c4, t_5eb3f, s3 * t_f6f52),
                                     ),
                                     T::fma(
                                         qd4,
-                                        T::fma(t368, t12, t367 * t5),
+                                        T::fma(t_b9564, t_beee6, t_fab20 * t_dff3d),
                                         qd6
                                             * T::fma(
                                                 c2,
-                                                T::fma(t339, t31, s3 * T::fma(t339, t0, t325)),
-                                                s2 * T::fma(t339, t185, c3 * T::fma(t336, t0, t323)),
+                                                T::fma(
+                                                    t_8644f,
+                                                    t_28376,
+                                                    s3 * T::fma(t_8644f, t_0442c, t_6cef1),
+                                                ),
+                                                s2
+                                                    * T::fma(
+                                                        t_8644f,
+                                                        t_801f8,
+                                                        c3 * T::fma(t_17793, t_0442c, t_5babd),
+                                                    ),
                                             ),
                                     ),
                                 ),
@@ -1011,24 +1042,24 @@ pub fn inverse_dynamics<T: crate::Real>(
                                 qd3,
                                 T::fma(
                                     qd6,
-                                    T::fma(c2, T::fma(t327, t185, c3 * t370), t371),
+                                    T::fma(c2, T::fma(t_42859, t_801f8, c3 * t_2b868), t_12b01),
                                     T::fma(
                                         qd5,
-                                        T::fma(c2, T::fma(t350, t118, s3 * t358), t362),
+                                        T::fma(c2, T::fma(t_fd936, t_a1755, s3 * t_838e5), t_86493),
                                         T::fma(
                                             qd4,
-                                            T::fma(t366, t10, t366 * t11),
-                                            qd3 * T::fma(c2, t349 + t381, s2 * t383),
+                                            T::fma(t_0bd7c, t_4858f, t_0bd7c * t_0861b),
+                                            qd3 * T::fma(c2, t_6d99a + t_93975, s2 * t_b3d04),
                                         ),
                                     ),
                                 ),
                                 T::fma(
                                     qdd6,
-                                    t374,
+                                    t_e7bb2,
                                     T::fma(
                                         qdd5,
-                                        t361,
-                                        T::fma(qdd3, t384, T::fma(p51, qdd2, qdd1 * t375)),
+                                        t_2f029,
+                                        T::fma(qdd3, t_83593, T::fma(p51, qdd2, qdd1 * t_96b45)),
                                     ),
                                 ),
                             ),
@@ -1038,54 +1069,104 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    // τ, joint 3
+    let t_80a0e = s2 * T::fma(c3, t_5b799, s3 * t_6a319);
+    let t_87e15 = s5 * t_5956f;
+    let t_6e7d9 = s4 * t_b3374;
+    let t_33dce = c4 * p34;
+    let t_4608b = s5 * t_52b9d;
+    let t_b419d = t_489c3 + t_0d1fd;
+    let t_640d7 = c5 * t_642af;
+    let t_a14a0 = T::fma(c5, t_e4c84, t_059d2);
+    let t_ed90e = T::fma(
+        c5,
+        t_d0cb3 + t_3657b + t_ff606 - t_7abf1,
+        t_50f88 - t_f1dcd - t_5aa96 - p48,
+    );
+    let t_4b0d8 = s5 * t_f6cf6;
+    let t_008b7 = c5 * t_ab279;
+    let t_5ef16 = T::fma(t_07cab + t_f68bf + t_4b0d8 + t_008b7, t_0d988, c4 * t_ee732);
+    let t_120fd = s5 * (p13 + t_9535b);
+    let t_47688 = c5 * t_50f6d;
+    let t_062a5 = s4
+        * T::fma(
+            c5,
+            t_db1d7 - t_17c8f,
+            T::fma(s5, t_7cdd3 + t_61fe4 + t_120fd + t_47688, -p36),
+        );
+    let t_bd69b = p18 - p38;
+    let t_dcf3d = t_0861b * t_36191;
+    let t_c8eb1 = t_28376 * t_ebca7;
+    let t_d4b79 = c4 * t_0092b;
+    let t_f3fd1 = t_5cb42 + t_36c82;
+    let t_32c70 = s4 * t_f3fd1;
+    let t_72013 = T::fma(s4, t_ed90e, t_945ec);
+    let t_81185 = T::fma(c4, t_3be66, T::fma(s4, t_3e1ca + t_595b2, -t_a507a + t_8410a));
+    let t_e5617 = t_d5cea + t_f1d77;
+    let t_cdf82 = c5 * t_0b725;
+    let t_35bb3 = T::fma(
+        c4,
+        t_13584,
+        T::fma(s4, t_d0cb3 + t_494f1 + t_cdf82 - t_7abf1, s5 * t_e5617),
+    );
+    let t_a31c3 = g0 * T::fma(-pg7, s6, pg6 * c6);
+    let t_db842 = g0 * pg5;
+    let t_b7924 = T::fma(s5, t_db842, c5 * t_a31c3);
+    let t_1920e = s6 * pg6;
+    let t_691f7 = c6 * pg7;
+    let t_11224 = g0 * (-t_1920e - t_691f7);
+    let t_5d488 = s5 * t_a31c3;
+    // τ, joint 3 · value #1adb4ce7
     let tau_3 = T::fma(
         c3,
-        T::fma(g0, T::fma(-pg5, c5, -pg4), t69),
+        T::fma(g0, T::fma(-pg5, c5, -pg4), t_5d488),
         T::fma(
             s3,
-            T::fma(-g0, pg3, T::fma(s4, t447, c4 * t104)),
+            T::fma(-g0, pg3, T::fma(s4, t_11224, c4 * t_b7924)),
             T::fma(
-                t23,
-                T::fma(c4, t304, T::fma(s4, T::fma(c5, t92, t387 + t386), t212)),
+                t_53f88,
+                T::fma(
+                    c4,
+                    t_ef5bb,
+                    T::fma(s4, T::fma(c5, t_4bb95, t_ff444 + t_0aef7), t_87e15),
+                ),
                 T::fma(
                     qdd6,
-                    t406,
+                    t_35bb3,
                     T::fma(
                         qdd5,
-                        t313,
+                        t_81185,
                         T::fma(
-                            t20,
-                            T::fma(c2, t382, t385),
+                            t_e579a,
+                            T::fma(c2, t_4d2c7, t_80a0e),
                             T::fma(
                                 qdd4,
-                                t411,
+                                t_72013,
                                 T::fma(
                                     qd5,
                                     T::fma(
                                         qd6,
-                                        T::fma(t148, t9, T::fma(c4, t405, t201)),
-                                        qd5 * T::fma(c4, t364, t212 - t106 + t174),
+                                        T::fma(t_590be, t_0d988, T::fma(c4, t_824c7, t_640d7)),
+                                        qd5 * T::fma(c4, t_ef4ce, t_87e15 - t_7c2e8 + t_32c70),
                                     ),
                                     T::fma(
                                         qdd3,
                                         T::fma(
                                             c4,
-                                            t133 + t220 + t161 + t274,
-                                            p47 + t194 + t298 + t270,
+                                            t_08517 + t_c8102 + t_48376 + t_d4b79,
+                                            p47 + t_a5ee9 + t_9dcfe + t_b3d70,
                                         ),
                                         T::fma(
                                             qdd1,
-                                            t412,
+                                            t_a2c73,
                                             T::fma(
                                                 qd4,
                                                 T::fma(
                                                     qd2,
-                                                    T::fma(t25, t188, t25 * t110),
+                                                    T::fma(t_bd69b, t_c8eb1, t_bd69b * t_dcf3d),
                                                     T::fma(
                                                         qd5,
-                                                        t314,
-                                                        T::fma(qd6, t409, qd4 * T::fma(c4, t365, t404)),
+                                                        t_062a5,
+                                                        T::fma(qd6, t_5ef16, qd4 * T::fma(c4, t_ed90e, t_6e7d9)),
                                                     ),
                                                 ),
                                                 T::fma(
@@ -1094,26 +1175,26 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                         qd6,
                                                         T::fma(
                                                             c4,
-                                                            T::fma(s4, t181, T::fma(c4, t283, t201)),
-                                                            t223 + t391 + t279,
+                                                            T::fma(s4, t_a14a0, T::fma(c4, t_1e0a6, t_640d7)),
+                                                            t_c4de2 + t_15871 + t_007bd,
                                                         ),
                                                         T::fma(
                                                             qd4,
                                                             T::fma(
                                                                 c4,
-                                                                t191 + t192 + t164,
+                                                                t_862f1 + t_58e29 + t_5399c,
                                                                 s4
                                                                     * T::fma(
                                                                         c4,
-                                                                        T::fma(-k2, p34, t222 + t267),
-                                                                        t128 + t237 + t168,
+                                                                        T::fma(-k2, p34, t_9535b + t_d2084),
+                                                                        t_8cbb6 + t_7fa3a + t_2fbfc,
                                                                     ),
                                                             ),
                                                             qd5
                                                                 * T::fma(
                                                                     c4,
-                                                                    T::fma(s4, t172, T::fma(c4, t258, t116 + t229)),
-                                                                    t308 + t59,
+                                                                    T::fma(s4, t_b419d, T::fma(c4, t_0eaf7, t_c6c15 + t_96f6e)),
+                                                                    t_893dc + t_339e4,
                                                                 ),
                                                         ),
                                                     ),
@@ -1123,23 +1204,32 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                             qd5,
                                                             T::fma(
                                                                 s3 * s4,
-                                                                t310,
-                                                                c3 * T::fma(s4, t231, T::fma(c4, t290, t91 + t137)),
+                                                                t_27011,
+                                                                c3
+                                                                    * T::fma(
+                                                                        s4,
+                                                                        t_53d72,
+                                                                        T::fma(c4, t_e883a, t_489c3 + t_0d1fd),
+                                                                    ),
                                                             ),
                                                             T::fma(
                                                                 qd6,
                                                                 T::fma(
                                                                     s3,
                                                                     T::fma(
-                                                                        t392 + t393 + t266 + t100,
-                                                                        t9,
-                                                                        c4 * (t295 + t300 + t64 + t152),
+                                                                        t_02605 + t_031f3 + t_8c983 + t_f3193,
+                                                                        t_0d988,
+                                                                        c4 * (t_7cdd3 + t_61fe4 + t_2d2eb + t_4608b),
                                                                     ),
                                                                     c3
                                                                         * T::fma(
                                                                             c5,
-                                                                            t148,
-                                                                            T::fma(t193, t9, c4 * (t113 + t209 + t284 + t180)),
+                                                                            t_590be,
+                                                                            T::fma(
+                                                                                t_642af,
+                                                                                t_0d988,
+                                                                                c4 * (t_fdfd6 + t_90756 + t_79431 + t_3026f),
+                                                                            ),
                                                                         ),
                                                                 ),
                                                                 T::fma(
@@ -1150,20 +1240,24 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                             c4,
                                                                             T::fma(
                                                                                 s5,
-                                                                                T::fma(k4, t36, t6),
+                                                                                T::fma(k4, t_4c721, t_d9174),
                                                                                 T::fma(
                                                                                     c5,
-                                                                                    T::fma(c5, t50 + t21, t295 + t228 + t300),
-                                                                                    t7 + t37 + t44,
+                                                                                    T::fma(c5, t_936a5 + t_7acb2, t_7cdd3 + t_2cd6c + t_61fe4),
+                                                                                    t_cdf54 + t_9a8b4 + t_3b8ad,
                                                                                 ),
                                                                             ),
-                                                                            t399,
+                                                                            t_03172,
                                                                         ),
                                                                         c3
                                                                             * T::fma(
                                                                                 c4,
-                                                                                t107 + t133 + t220,
-                                                                                T::fma(s4, t191 + t192 + t268 + t165, p35 + t253),
+                                                                                t_33dce + t_08517 + t_c8102,
+                                                                                T::fma(
+                                                                                    s4,
+                                                                                    t_862f1 + t_58e29 + t_8210c + t_22173,
+                                                                                    p35 + t_5986e,
+                                                                                ),
                                                                             ),
                                                                     ),
                                                                     qd1
@@ -1174,8 +1268,8 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                 p29,
                                                                                 T::fma(
                                                                                     s3,
-                                                                                    T::fma(c4, t309, p27 + t106 + t247 + t404),
-                                                                                    t186 + t424,
+                                                                                    T::fma(c4, t_8db7e, p27 + t_7c2e8 + t_428e7 + t_6e7d9),
+                                                                                    t_40fed + t_46923,
                                                                                 ),
                                                                             ),
                                                                             T::fma(
@@ -1185,17 +1279,17 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                     p31,
                                                                                     T::fma(
                                                                                         c3,
-                                                                                        t212 + t311 + t403 - t106 - p27,
-                                                                                        T::fma(s3, t315, t428 + t441),
+                                                                                        t_87e15 + t_fba6e + t_19d12 - t_7c2e8 - p27,
+                                                                                        T::fma(s3, t_4e069, t_6fa26 + t_414ef),
                                                                                     ),
                                                                                 ),
-                                                                                t385,
+                                                                                t_80a0e,
                                                                             ),
                                                                         ),
                                                                 ),
                                                             ),
                                                         ),
-                                                        qdd2 * t384,
+                                                        qdd2 * t_83593,
                                                     ),
                                                 ),
                                             ),
@@ -1209,58 +1303,76 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    // τ, joint 4
+    let t_d1ac5 = s5 * t_d6830;
+    let t_8a8ad = t_741ef + t_d1ac5;
+    let t_125a3 = t_a9b18 + t_dd6f7 - p42;
+    let t_01502 = p42 + t_3e1ca + t_595b2;
+    let t_b1f88 = t_cdb2d + t_77058;
+    let t_f14a5 = s5 * t_b2123;
+    let t_7a959 = c2 * qd2;
+    let t_46ec1 = T::fma(s5, t_120fd + t_47688, p36 - t_6f948 + t_37412);
+    let t_13df3 = p38 - p18;
+    let t_18513 = t_0d988 * t_bd69b;
+    let t_0de31 = t_0d988 * t_13df3;
+    let t_8b3bd = s5 * qd6;
+    let t_9f0c4 = t_4b472 + t_61530 + t_68b18;
+    let t_7c54c = g0 * (t_1920e + t_691f7);
+    // τ, joint 4 · value #c24bebbc
     let tau_4 = T::fma(
         c3,
-        T::fma(c4, t448, s4 * t104),
+        T::fma(c4, t_7c54c, s4 * t_b7924),
         T::fma(
             qdd5,
-            t173,
+            t_f3fd1,
             T::fma(
                 qdd4,
-                p35 + t216 + t271,
+                p35 + t_fe2c1 + t_7d2ec,
                 T::fma(
                     qdd2,
-                    t433,
+                    t_5728d,
                     T::fma(
                         qd6,
-                        T::fma(qd4, t282, t80 * t436),
+                        T::fma(qd4, t_9f0c4, t_4d4b8 * t_8b3bd),
                         T::fma(
-                            t20,
-                            T::fma(t432, t10, t432 * t11),
+                            t_e579a,
+                            T::fma(t_516fb, t_4858f, t_516fb * t_0861b),
                             T::fma(
                                 qdd3,
-                                t411,
+                                t_72013,
                                 T::fma(
                                     qd5,
                                     T::fma(
-                                        t170,
-                                        t436,
+                                        t_a45fb,
+                                        t_8b3bd,
                                         T::fma(
                                             qd2,
-                                            T::fma(t12, t109, t78 * t5),
-                                            T::fma(qd5, t171, qd4 * t258),
+                                            T::fma(t_beee6, t_0de31, t_18513 * t_dff3d),
+                                            T::fma(qd5, t_b8378, qd4 * t_0eaf7),
                                         ),
                                     ),
                                     T::fma(
                                         qdd1,
-                                        t443,
+                                        t_e4e81,
                                         T::fma(
                                             qd3,
                                             T::fma(
                                                 qd2,
-                                                T::fma(t27, t188, t27 * t110),
+                                                T::fma(t_13df3, t_c8eb1, t_13df3 * t_dcf3d),
                                                 T::fma(
                                                     qd6,
-                                                    T::fma(t170, t1, s4 * T::fma(c5, t273 + t103, t86 + t87)),
+                                                    T::fma(
+                                                        t_a45fb,
+                                                        t_92475,
+                                                        s4 * T::fma(c5, t_4b0d8 + t_008b7, t_7c427 + t_4f546),
+                                                    ),
                                                     T::fma(
                                                         qd5,
-                                                        T::fma(c4, t177, s4 * t275),
+                                                        T::fma(c4, t_b1f88, s4 * t_46ec1),
                                                         qd3
                                                             * T::fma(
                                                                 c4,
-                                                                T::fma(c4, t175, -t18 - t184),
-                                                                s4 * T::fma(s4, t176, -t121 + t245 + t274),
+                                                                T::fma(c4, t_125a3, -t_f1d77 - t_d5cea),
+                                                                s4 * T::fma(s4, t_01502, -t_a507a + t_8410a + t_d4b79),
                                                             ),
                                                     ),
                                                 ),
@@ -1268,28 +1380,28 @@ pub fn inverse_dynamics<T: crate::Real>(
                                             T::fma(
                                                 qd1,
                                                 T::fma(
-                                                    T::fma(s4, t327, c4 * t358),
-                                                    t33,
+                                                    T::fma(s4, t_42859, c4 * t_838e5),
+                                                    t_7a959,
                                                     T::fma(
                                                         qd6,
                                                         T::fma(
                                                             s3,
-                                                            t35 + t279 + t236,
+                                                            t_8a424 + t_007bd + t_8283b,
                                                             c3
                                                                 * T::fma(
-                                                                    t170,
-                                                                    t77,
+                                                                    t_a45fb,
+                                                                    t_36191,
                                                                     c4
                                                                         * T::fma(
-                                                                            T::fma(k2, t2, -k2),
-                                                                            t76,
-                                                                            s5 * T::fma(-k2, t446, t260),
+                                                                            T::fma(k2, t_3200f, -k2),
+                                                                            t_f9f2b,
+                                                                            s5 * T::fma(-k2, t_f14a5, t_d0243),
                                                                         ),
                                                                 ),
                                                         ),
                                                         T::fma(
                                                             qd5,
-                                                            T::fma(s3, t256, c3 * T::fma(s4, t177, c4 * t265)),
+                                                            T::fma(s3, t_ecef3, c3 * T::fma(s4, t_b1f88, c4 * t_2927b)),
                                                             T::fma(
                                                                 qd3,
                                                                 T::fma(
@@ -1298,19 +1410,19 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                         c4,
                                                                         T::fma(
                                                                             s5,
-                                                                            T::fma(-k4, t36, t16),
+                                                                            T::fma(-k4, t_4c721, t_db1d7),
                                                                             T::fma(
                                                                                 c5,
-                                                                                T::fma(c5, t53 + t22, t296 + t297 + t226),
-                                                                                t38 + t17 + t47,
+                                                                                T::fma(c5, t_61520 + t_5008f, t_62195 + t_8ea86 + t_d5dba),
+                                                                                t_2665a + t_d5346 + t_8043a,
                                                                             ),
                                                                         ),
-                                                                        t398,
+                                                                        t_c7996,
                                                                     ),
                                                                     c3
                                                                         * T::fma(
                                                                             c4,
-                                                                            t128 + t237 - t107,
+                                                                            t_8cbb6 + t_7fa3a - t_33dce,
                                                                             T::fma(
                                                                                 s4,
                                                                                 T::fma(
@@ -1320,40 +1432,40 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                         p42,
                                                                                         T::fma(
                                                                                             c5,
-                                                                                            T::fma(-k4, p33, c6 * T::fma(-k4, t119, t139)),
-                                                                                            s5 * T::fma(k4, p41, T::fma(-k4, t75, t95)),
+                                                                                            T::fma(-k4, p33, c6 * T::fma(-k4, t_054eb, t_1f926)),
+                                                                                            s5 * T::fma(k4, p41, T::fma(-k4, t_b2123, t_aec31)),
                                                                                         ),
                                                                                     ),
-                                                                                    T::fma(s4, p34 + t221 + t253, t197 + t198),
+                                                                                    T::fma(s4, p34 + t_37412 + t_5986e, t_a96d3 + t_31999),
                                                                                 ),
-                                                                                -p35 + t267,
+                                                                                -p35 + t_d2084,
                                                                             ),
                                                                         ),
                                                                 ),
                                                                 qd1
                                                                     * T::fma(
                                                                         s3,
-                                                                        t427 + t440,
+                                                                        t_de229 + t_085f8,
                                                                         T::fma(
                                                                             c3,
                                                                             T::fma(
                                                                                 s3,
-                                                                                t408,
+                                                                                t_d1a1c,
                                                                                 c3
                                                                                     * T::fma(
                                                                                         c4,
-                                                                                        T::fma(c4, t176, t184 + t18),
-                                                                                        s4 * T::fma(s4, t175, t121 + t214 + t269),
+                                                                                        T::fma(c4, t_01502, t_d5cea + t_f1d77),
+                                                                                        s4 * T::fma(s4, t_125a3, t_a507a + t_0792f + t_132d5),
                                                                                     ),
                                                                             ),
-                                                                            T::fma(t379, t11, t288 + t202),
+                                                                            T::fma(t_12b31, t_0861b, t_8fd4b + t_e1054),
                                                                         ),
                                                                     ),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
-                                                qdd6 * t303,
+                                                qdd6 * t_8a8ad,
                                             ),
                                         ),
                                     ),
@@ -1365,92 +1477,113 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    // τ, joint 5
+    let t_5be24 = s2 * T::fma(c3, t_f4209, t_23cd7 * t_99e30);
+    let t_a7e81 = t_f1dcd - t_50f88 - p40;
+    let t_c5e96 = s5 * t_a7e81;
+    let t_ce200 = p40 + t_50f88 - t_f1dcd;
+    let t_1e0ef = c5 * T::fma(c5, t_ce200, t_7abf1 + t_d4826 - t_d0cb3);
+    let t_d17c7 = s5 * (p25 + t_c5e96);
+    let t_050ea = s5 * T::fma(s5, t_ce200, t_b04d0);
+    let t_675f9 = t_3200f * t_a7e81;
+    let t_b42aa = T::fma(c5, t_db377, t_2ad65);
+    let t_71866 = t_2d2eb + t_4608b;
+    let t_46932 = t_050ea + t_675f9;
+    let t_3cd02 = t_059d2 + t_57a06;
+    let t_0ad96 = t_eb028 + t_e4c4c;
+    // τ, joint 5 · value #16b8e828
     let tau_5 = T::fma(
-        T::fma(-c5, t79, t69),
-        t118,
+        T::fma(-c5, t_db842, t_5d488),
+        t_a1755,
         T::fma(
             s3,
-            t104,
+            t_b7924,
             T::fma(
                 qd6,
-                T::fma(qd5, t261, qd6 * t39),
+                T::fma(qd5, t_f6cf6, qd6 * t_0b725),
                 T::fma(
                     qdd4,
-                    t173,
+                    t_f3fd1,
                     T::fma(
-                        t20,
-                        T::fma(c2, t360, t363),
+                        t_e579a,
+                        T::fma(c2, t_4de0b, t_5be24),
                         T::fma(
                             qdd3,
-                            t313,
+                            t_81185,
                             T::fma(
                                 qd4,
                                 T::fma(
                                     qd2,
-                                    T::fma(t78, t12, t5 * t109),
-                                    T::fma(qd6, t183, qd4 * t277),
+                                    T::fma(t_18513, t_beee6, t_dff3d * t_0de31),
+                                    T::fma(qd6, t_0ad96, qd4 * t_46932),
                                 ),
                                 T::fma(
                                     qdd1,
-                                    t431,
+                                    t_213f5,
                                     T::fma(
                                         qd3,
                                         T::fma(
                                             qd6,
-                                            T::fma(c4, t261, s4 * t153),
+                                            T::fma(c4, t_f6cf6, s4 * t_3cd02),
                                             T::fma(
                                                 qd4,
-                                                t289,
+                                                t_004b7,
                                                 qd3
                                                     * T::fma(
                                                         c4,
-                                                        T::fma(s4, t169, T::fma(c4, t277, t106 + t247)),
-                                                        t312 + t73,
+                                                        T::fma(s4, t_1f184, T::fma(c4, t_46932, t_7c2e8 + t_428e7)),
+                                                        t_1e0ef + t_d17c7,
                                                     ),
                                             ),
                                         ),
                                         T::fma(
                                             qd1,
                                             T::fma(
-                                                s4 * t352,
-                                                t33,
+                                                s4 * t_4b776,
+                                                t_7a959,
                                                 T::fma(
                                                     qd6,
-                                                    T::fma(s3, t154, c3 * T::fma(s4, t261, c4 * t182)),
+                                                    T::fma(s3, t_71866, c3 * T::fma(s4, t_f6cf6, c4 * t_b42aa)),
                                                     T::fma(
                                                         qd4,
-                                                        T::fma(s3, t258, c3 * T::fma(c4, t275, t158)),
+                                                        T::fma(s3, t_0eaf7, c3 * T::fma(c4, t_46ec1, t_b0f4c)),
                                                         T::fma(
                                                             qd3,
                                                             T::fma(
                                                                 s3,
-                                                                t314,
+                                                                t_062a5,
                                                                 c3
                                                                     * T::fma(
                                                                         s4,
-                                                                        t230,
-                                                                        T::fma(c4, T::fma(c4, t172, s4 * t256), t90 + t136),
+                                                                        t_6b97d,
+                                                                        T::fma(
+                                                                            c4,
+                                                                            T::fma(c4, t_b419d, s4 * t_ecef3),
+                                                                            t_f2627 + t_c060f,
+                                                                        ),
                                                                     ),
                                                             ),
                                                             qd1
                                                                 * T::fma(
                                                                     c4,
-                                                                    t248,
+                                                                    t_7df0c,
                                                                     T::fma(
-                                                                        t425,
-                                                                        t29,
+                                                                        t_fde31,
+                                                                        t_99e30,
                                                                         T::fma(
                                                                             c3,
                                                                             T::fma(
                                                                                 s3,
                                                                                 T::fma(
                                                                                     s4,
-                                                                                    t171,
+                                                                                    t_b8378,
                                                                                     T::fma(
                                                                                         c4,
-                                                                                        T::fma(c5, p25 + t239, s5 * (t291 + t66 + t243 - t292)),
-                                                                                        t121 + t214,
+                                                                                        T::fma(
+                                                                                            c5,
+                                                                                            p25 + t_239d3,
+                                                                                            s5 * (t_d0cb3 + t_319e8 + t_ff606 - t_7abf1),
+                                                                                        ),
+                                                                                        t_a507a + t_0792f,
                                                                                     ),
                                                                                 ),
                                                                                 T::fma(
@@ -1459,15 +1592,15 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                                                         c4,
                                                                                         T::fma(
                                                                                             c4,
-                                                                                            T::fma(t2, t72, s5 * (t239 + t71)),
-                                                                                            t212 - t106 + t174,
+                                                                                            T::fma(t_3200f, t_ce200, s5 * (t_239d3 + t_c5e96)),
+                                                                                            t_87e15 - t_7c2e8 + t_32c70,
                                                                                         ),
-                                                                                        t312 + t73,
+                                                                                        t_1e0ef + t_d17c7,
                                                                                     ),
-                                                                                    t293 + t423,
+                                                                                    t_46274 + t_390a3,
                                                                                 ),
                                                                             ),
-                                                                            t363 + t276 + t74,
+                                                                            t_5be24 + t_050ea + t_675f9,
                                                                         ),
                                                                     ),
                                                                 ),
@@ -1475,7 +1608,11 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                     ),
                                                 ),
                                             ),
-                                            T::fma(qdd6, t80, T::fma(qdd5, p36 + t219, qdd2 * t361)),
+                                            T::fma(
+                                                qdd6,
+                                                t_4d4b8,
+                                                T::fma(qdd5, p36 + t_e4aab, qdd2 * t_2f029),
+                                            ),
                                         ),
                                     ),
                                 ),
@@ -1486,70 +1623,79 @@ pub fn inverse_dynamics<T: crate::Real>(
             ),
         ),
     );
-    // τ, joint 6
+    let t_1d684 = s2 * T::fma(t_528d6, t_28376, s3 * t_26c96);
+    let t_dfd82 = s6 * (t_49370 - t_8c61b);
+    let t_90132 = c5 * T::fma(c5, t_10fb2 + t_dfd82, s5 * t_4d4b8);
+    let t_0a08e = s5 * t_bac01;
+    let t_3d103 = -t_90814 + t_f97c6;
+    let t_9f865 = s4 * t_74dbb;
+    let t_73a50 = s6 * (t_8c61b - t_49370);
+    let t_d7d5a = t_73a50 - t_10fb2;
+    let t_c8ae7 = c5 * T::fma(c5, t_d7d5a, t_3d319);
+    // τ, joint 6 · value #2402286d
     let tau_6 = T::fma(
-        t447,
-        t185,
+        t_11224,
+        t_801f8,
         T::fma(
             c3,
-            T::fma(t0, t448, s4 * t26),
+            T::fma(t_0442c, t_7c54c, s4 * t_a31c3),
             T::fma(
                 qd5 * qd5,
-                t278,
+                t_d7d5a,
                 T::fma(
                     qdd3,
-                    t406,
+                    t_35bb3,
                     T::fma(
-                        t20,
-                        T::fma(c2, t373, t372),
+                        t_e579a,
+                        T::fma(c2, t_27bda, t_1d684),
                         T::fma(
                             qd4,
-                            T::fma(qd5, t154, qd4 * (t32 + t250 + t286)),
+                            T::fma(qd5, t_71866, qd4 * (t_10fb2 + t_dfd82 + t_c8ae7)),
                             T::fma(
                                 qdd1,
-                                t442,
+                                t_29bde,
                                 T::fma(
                                     qd3,
                                     T::fma(
                                         qd5,
-                                        T::fma(c4, t259, s4 * t182),
+                                        T::fma(c4, t_34331, s4 * t_b42aa),
                                         T::fma(
                                             qd4,
-                                            t329,
+                                            t_3c724,
                                             qd3
                                                 * T::fma(
                                                     c4,
                                                     T::fma(
                                                         s4,
-                                                        T::fma(c5, t178, t42),
-                                                        T::fma(c4, t252 - t32 + t286, c5 * t190),
+                                                        T::fma(c5, t_3d103, t_d1ac5),
+                                                        T::fma(c4, t_73a50 - t_10fb2 + t_c8ae7, c5 * t_c5e30),
                                                     ),
-                                                    t285 + t395 + t251,
+                                                    t_90132 + t_0a08e + t_9f865,
                                                 ),
                                         ),
                                     ),
                                     T::fma(
                                         qd1,
                                         T::fma(
-                                            t368,
-                                            t33,
+                                            t_b9564,
+                                            t_7a959,
                                             T::fma(
                                                 qd5,
-                                                T::fma(s3, t183, c3 * T::fma(s4, t259, c4 * t153)),
+                                                T::fma(s3, t_0ad96, c3 * T::fma(s4, t_34331, c4 * t_3cd02)),
                                                 T::fma(
                                                     qd4,
                                                     T::fma(
                                                         s3,
-                                                        t282,
+                                                        t_9f0c4,
                                                         c3
                                                             * T::fma(
-                                                                t148,
-                                                                t77,
+                                                                t_590be,
+                                                                t_36191,
                                                                 c4
                                                                     * T::fma(
-                                                                        T::fma(-k2, t2, k2),
-                                                                        t76,
-                                                                        s5 * T::fma(k2, t446, t262),
+                                                                        T::fma(-k2, t_3200f, k2),
+                                                                        t_f9f2b,
+                                                                        s5 * T::fma(k2, t_f14a5, t_445fb),
                                                                     ),
                                                             ),
                                                     ),
@@ -1557,63 +1703,63 @@ pub fn inverse_dynamics<T: crate::Real>(
                                                         qd3,
                                                         T::fma(
                                                             s3,
-                                                            t409,
+                                                            t_5ef16,
                                                             c3
                                                                 * T::fma(
-                                                                    t200,
-                                                                    t9,
+                                                                    t_4f82f,
+                                                                    t_0d988,
                                                                     T::fma(
                                                                         c4,
-                                                                        T::fma(c4, t181, T::fma(s4, t280, t112 + t207)),
-                                                                        c5 * t170,
+                                                                        T::fma(c4, t_a14a0, T::fma(s4, t_03092, t_7ed06 + t_59c24)),
+                                                                        c5 * t_a45fb,
                                                                     ),
                                                                 ),
                                                         ),
                                                         qd1
                                                             * T::fma(
-                                                                t190,
-                                                                t0,
+                                                                t_c5e30,
+                                                                t_0442c,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(t439, t0, s4 * t421),
+                                                                    T::fma(t_eab3e, t_0442c, s4 * t_8aefc),
                                                                     T::fma(
                                                                         c3,
                                                                         T::fma(
                                                                             s5,
-                                                                            t439,
+                                                                            t_eab3e,
                                                                             T::fma(
                                                                                 s3,
                                                                                 T::fma(
                                                                                     s5,
-                                                                                    t190,
+                                                                                    t_c5e30,
                                                                                     T::fma(
                                                                                         s4,
-                                                                                        T::fma(s5, t178, t291 + t43 - t292),
+                                                                                        T::fma(s5, t_3d103, t_d0cb3 + t_cdf82 - t_7abf1),
                                                                                         c4
                                                                                             * T::fma(
                                                                                                 c5,
-                                                                                                T::fma(c5, t75 + t87, t266 - t386 - t387),
-                                                                                                -t76 - t108,
+                                                                                                T::fma(c5, t_b2123 + t_4f546, t_8c983 - t_0aef7 - t_ff444),
+                                                                                                -t_f9f2b - t_d4aba,
                                                                                             ),
                                                                                     ),
                                                                                 ),
                                                                                 c3
                                                                                     * T::fma(
                                                                                         s4,
-                                                                                        t211,
+                                                                                        t_5956f,
                                                                                         T::fma(
                                                                                             c4,
                                                                                             T::fma(
                                                                                                 s4,
-                                                                                                T::fma(c5, t13 + t145, t40),
-                                                                                                T::fma(c4, t32 + t250 + t285, c5 * t195),
+                                                                                                T::fma(c5, t_90814 + t_6c831, t_1d506),
+                                                                                                T::fma(c4, t_10fb2 + t_dfd82 + t_90132, c5 * t_e5617),
                                                                                             ),
-                                                                                            t233 + t62 + t285 + t395,
+                                                                                            t_4b472 + t_61530 + t_90132 + t_0a08e,
                                                                                         ),
                                                                                     ),
                                                                             ),
                                                                         ),
-                                                                        t32 + t372 + t250 + t251 + t286,
+                                                                        t_10fb2 + t_1d684 + t_dfd82 + t_9f865 + t_c8ae7,
                                                                     ),
                                                                 ),
                                                             ),
@@ -1624,7 +1770,7 @@ pub fn inverse_dynamics<T: crate::Real>(
                                         T::fma(
                                             p37,
                                             qdd6,
-                                            T::fma(qdd5, t80, T::fma(qdd4, t303, qdd2 * t374)),
+                                            T::fma(qdd5, t_4d4b8, T::fma(qdd4, t_8a8ad, qdd2 * t_e7bb2)),
                                         ),
                                     ),
                                 ),

@@ -77,611 +77,709 @@ pub fn link_kinematics<T: crate::Real>(
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = qd1 * c3;
-    let t1 = qd3 * s4;
-    let t2 = qd3 * c4;
-    let t3 = qd1 * s3;
-    let t4 = qd1 * qd2;
-    let t5 = qd1 * qd3;
-    let t6 = qd3 * qd4;
-    let t7 = c3 * c4;
-    let t8 = qd1 * qd1;
-    let t9 = qd2 * qd2;
-    let t10 = c3 * c3;
-    let t11 = qd3 * qd3;
-    let t12 = z_s4 + d4;
-    let t13 = qd4 * qd4;
-    let t14 = qd5 * qd5;
-    let t15 = d7 + z_ct;
-    let t16 = t3 - qd4;
-    let t17 = -y_s2 * c2;
-    let t18 = -x_s3 * s3;
-    let t19 = -t8 - t11;
-    let t20 = -d4 - z_s4;
-    let t21 = a1 * t8;
-    let t22 = a3 * t19;
-    let t23 = a3 * (t8 + t11);
-    let t24 = t8 * t10;
-    let t25 = -t11 + t24;
-    let t26 = k2 * qd4;
-    let t27 = -k2 * qd4;
-    let t28 = -k2 * qd5;
-    let t29 = k2 * qd5;
-    let t30 = -d7 - z_ct;
-    let t31 = T::fma(-k2, z_ct, (-k2) * d7);
-    let t32 = T::fma(k2, z_ct, k2 * d7);
-    let t33 = qd4 * t32;
-    let t34 = t11 - t8 - t13;
-    let t35 = qd4 * t31;
-    let t36 = qd5 * t31;
-    let t37 = qdd3 * t30;
-    let t38 = t8 + t13 - t11;
-    let t39 = -t8 - t13 - t14;
-    let t40 = s3 * t8;
-    let t41 = c4 * x_ct;
-    let t42 = qd6 * y_ct;
-    let t43 = s2 * a2;
-    let t44 = c2 * qd2;
-    let t45 = qdd1 * a3;
-    let t46 = qdd3 * d4;
-    let t47 = (-t9 - t8) * t43;
-    let t48 = qdd1 * (a1 + t43);
-    let t49 = qdd1 * (-a1 - t43);
-    let t50 = (t8 + t9) * t43;
-    let t51 = c3 * t40;
-    let t52 = t25 * t41;
-    let t53 = qd1 * t33;
-    let t54 = qd3 * t33;
-    let t55 = t30 * t40;
-    let t56 = t0 * y_ct;
-    let t57 = qd6 * x_ct;
-    let t58 = t1 * qd5;
-    let t59 = c3 * qdd1;
-    let t60 = s4 * z_s6;
-    let t61 = s2 * qdd2;
-    let t62 = c2 * t9;
-    let t63 = qdd3 * a3;
-    let t64 = t11 * d4;
-    let t65 = -t3 + qd4;
-    let t66 = T::fma(qd3, -t3 - qd4, t59);
-    let t67 = c4 * t66;
-    let t68 = T::fma(qd3, qd4 + t3, -t59);
-    let t69 = s4 * t66;
-    let t70 = a2 * (-t61 - t62);
-    let t71 = a2 * (t61 + t62);
-    let t72 = T::fma(-k2, t3, t26);
-    let t73 = z_s6 * t72;
-    let t74 = T::fma(k2, t3, t27);
-    let t75 = -t3 + t26;
-    let t76 = t11 - t24;
-    let t77 = T::fma(k2, t11, (-k2) * t24);
-    let t78 = T::fma(-k4, t2, t28);
-    let t79 = t15 * t24;
-    let t80 = c4 * T::fma(t11, t30, t79);
-    let t81 = qd1 * t35;
-    let t82 = t15 * t59;
-    let t83 = qd3 * t35;
-    let t84 = t30 * t24;
-    let t85 = T::fma(t11, t15, t84);
-    let t86 = -k2 * qd4 * t57;
-    let t87 = t65 * s5;
-    let t88 = t33 * t3;
-    let t89 = t76 * t41;
-    let t90 = t0 * x_ct;
-    let t91 = c3 * t8;
-    let t92 = s4 * y_ct;
-    let t93 = c4 * z_s6;
-    let t94 = s3 * qdd1;
-    let t95 = t1 * t74;
-    let t96 = qd4 * t42;
-    let t97 = t56 * t72;
-    let t98 = a2 * c2 * qdd2;
-    let t99 = t20 * t91;
-    let t100 = a3 * t91;
-    let t101 = t25 * t93;
-    let t102 = c3 * (t70 + t100);
-    let t103 = c5 * T::fma(t74 * t0, t93, t1 * t73);
-    let t104 = s5
-        * T::fma(
-            qdd4,
-            t15,
-            T::fma(
-                t30,
-                t94,
-                T::fma(t32, t58, c4 * T::fma(t0, t36, T::fma(t31 * t0, t2, s4 * t85))),
+    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #88201fb9
+    let omega1_x = k0;
+    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #88201fb9
+    let omega1_y = k0;
+    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #a98a476d
+    let omega1_z = qd1;
+    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #fe54dde9
+    let omega2_x = qd1 * c2;
+    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #307efe13
+    let omega2_y = -qd1 * s2;
+    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #e1acff23
+    let omega2_z = qd2;
+    let t_483cf = qd1 * c3;
+    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #43f0c8d0
+    let omega3_x = t_483cf;
+    let t_3c70a = qd1 * s3;
+    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #df7e698a
+    let omega3_y = -t_3c70a;
+    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #76086d47
+    let omega3_z = qd3;
+    let t_02eae = qd3 * s4;
+    let t_a5e63 = t_483cf * c4;
+    let t_69420 = -t_02eae + t_a5e63;
+    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #fa962c3b
+    let omega4_x = t_69420;
+    let t_e8c41 = qd3 * c4;
+    let t_0d631 = t_483cf * s4;
+    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #ff7fa0bf
+    let omega4_y = -t_e8c41 - t_0d631;
+    let t_6d560 = -t_3c70a + qd4;
+    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #8d3112b3
+    let omega4_z = t_6d560;
+    let t_2d1f4 = t_02eae - t_a5e63;
+    let t_ece6b = t_3c70a - qd4;
+    let t_78dbd = T::fma(s5, t_ece6b, c5 * t_2d1f4);
+    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #6e1edde1
+    let omega5_x = t_78dbd;
+    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #d0a6c7cc
+    let omega5_y = T::fma(c5, t_ece6b, s5 * t_69420);
+    let t_d4bf6 = t_0d631 + t_e8c41 + qd5;
+    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #343f65ae
+    let omega5_z = t_d4bf6;
+    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #45f569b6
+    let omega6_x = T::fma(c6, t_78dbd, s6 * t_d4bf6);
+    let t_49be9 = t_6d560 * s5;
+    let t_965d8 = c5 * t_69420;
+    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #98e226fa
+    let omega6_y = T::fma(s6, t_49be9 + t_965d8, c6 * t_d4bf6);
+    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #565aec4b
+    let omega6_z = T::fma(s5, t_2d1f4, T::fma(c5, t_6d560, qd6));
+    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #88201fb9
+    let eps1_x = k0;
+    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #88201fb9
+    let eps1_y = k0;
+    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #1503eb45
+    let eps1_z = qdd1;
+    let t_7acd3 = qd1 * qd2;
+    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #7f5b54f4
+    let eps2_x = T::fma(-s2, t_7acd3, qdd1 * c2);
+    let t_7a959 = c2 * qd2;
+    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #ba8f9f51
+    let eps2_y = T::fma(-qd1, t_7a959, (-qdd1) * s2);
+    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #12ce840e
+    let eps2_z = qdd2;
+    let t_6322c = c3 * qdd1;
+    let t_b0a53 = qd3 * t_3c70a;
+    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #aa594bf7
+    let eps3_x = t_6322c - t_b0a53;
+    let t_c993a = s3 * qdd1;
+    let t_6c349 = t_483cf * qd3;
+    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #830c2594
+    let eps3_y = -t_c993a - t_6c349;
+    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #3b7894d0
+    let eps3_z = qdd3;
+    let t_252ba = T::fma(qd3, -t_3c70a - qd4, t_6322c);
+    let t_8d0ec = c4 * t_252ba;
+    let t_cfd3b = t_483cf * qd4;
+    let t_326b5 = -t_cfd3b - qdd3;
+    let t_f5b03 = s4 * t_326b5;
+    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #7236ba3d
+    let eps4_x = t_8d0ec + t_f5b03;
+    let t_dd5ae = T::fma(qd3, qd4 + t_3c70a, -t_6322c);
+    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #abcd304c
+    let eps4_y = T::fma(c4, t_326b5, s4 * t_dd5ae);
+    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #d9f8b326
+    let eps4_z = -t_c993a - t_6c349 + qdd4;
+    let t_6de0b = qdd3 + t_cfd3b;
+    let t_859ba = T::fma(qd5, t_ece6b, T::fma(s4, t_6de0b, c4 * t_dd5ae));
+    let t_f5bb3 = c5 * t_859ba;
+    let t_d4af5 = c4 * qd5;
+    let t_4b933 = t_02eae * qd5;
+    let t_c4bd7 = T::fma(qd3 + t_d4af5, t_483cf, t_c993a - t_4b933 - qdd4);
+    let t_776dc = s5 * t_c4bd7;
+    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #145c7129
+    let eps5_x = t_f5bb3 + t_776dc;
+    let t_ae9dc = T::fma(qd5, t_6d560, t_8d0ec + t_f5b03);
+    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #966b7bd7
+    let eps5_y = T::fma(c5, t_c4bd7, s5 * t_ae9dc);
+    let t_96fdb = s4 * t_252ba;
+    let t_62fd5 = c4 * t_6de0b;
+    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #06ac5aeb
+    let eps5_z = qdd5 + t_96fdb + t_62fd5;
+    let t_175dd = T::fma(qd6, t_965d8, T::fma(qd6, t_49be9, qdd5 + t_96fdb + t_62fd5));
+    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #c5b0a69f
+    let eps6_x = T::fma(s6, t_175dd, c6 * T::fma(qd6, t_d4bf6, t_f5bb3 + t_776dc));
+    let t_6b1d5 = T::fma(-qd3 - t_d4af5, t_483cf, -t_c993a + qdd4 + t_4b933);
+    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #d6a07f17
+    let eps6_y = T::fma(
+        c6,
+        t_175dd,
+        s6 * T::fma(qd6, -t_e8c41 - t_0d631 - qd5, T::fma(s5, t_6b1d5, c5 * t_ae9dc)),
+    );
+    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #58430e6b
+    let eps6_z = T::fma(c5, t_6b1d5, T::fma(s5, t_859ba, qdd6));
+    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    let a_s1_x = k0;
+    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    let a_s1_y = k0;
+    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    let a_s1_z = k0;
+    let t_b7ded = qd1 * qd1;
+    let t_aef6a = -y_s2 * c2;
+    let t_e579a = qd2 * qd2;
+    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #23dd9107
+    let a_s2_x = T::fma(
+        x_s2,
+        T::fma(t_b7ded, -k1 + c2 * c2, -t_e579a),
+        T::fma(t_b7ded * s2, t_aef6a - a1, (-y_s2) * qdd2),
+    );
+    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #e6ce65cc
+    let a_s2_y = T::fma(
+        t_b7ded * c2,
+        T::fma(-x_s2, s2, t_aef6a - a1),
+        T::fma(x_s2, qdd2, (-y_s2) * t_e579a),
+    );
+    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #f290c7a9
+    let a_s2_z = T::fma(
+        a1,
+        qdd1,
+        T::fma(
+            c2,
+            T::fma(y_s2, qdd1, k2 * x_s2 * t_7acd3),
+            s2 * T::fma(x_s2, qdd1, (-k2 * y_s2) * t_7acd3),
+        ),
+    );
+    let t_1fea2 = qd3 * qd3;
+    let t_73393 = s2 * a2;
+    let t_9c2b5 = (-t_e579a - t_b7ded) * t_73393;
+    let t_6cf8e = -x_s3 * s3;
+    let t_d2c43 = a2 * c2 * qdd2;
+    let t_88c08 = s2 * qdd2;
+    let t_38c7a = c2 * t_e579a;
+    let t_dd657 = a2 * (-t_88c08 - t_38c7a);
+    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #9272d58f
+    let a_s3_x = T::fma(
+        c3,
+        t_dd657,
+        T::fma(
+            s3,
+            T::fma(t_b7ded, T::fma(-y_s3, c3, -a1 + t_6cf8e), t_9c2b5 + t_d2c43),
+            T::fma(-y_s3, qdd3, (-x_s3) * t_1fea2),
+        ),
+    );
+    let t_c2f50 = a2 * (t_88c08 + t_38c7a);
+    let t_0f321 = s3 * t_b7ded;
+    let t_8f81b = -t_b7ded - t_1fea2;
+    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #829a296b
+    let a_s3_y = T::fma(
+        y_s3,
+        t_8f81b,
+        T::fma(
+            s3,
+            T::fma(y_s3, t_0f321, t_c2f50),
+            T::fma(c3, T::fma(t_b7ded, -a1 + t_6cf8e, t_9c2b5 + t_d2c43), x_s3 * qdd3),
+        ),
+    );
+    let t_aa75d = qd1 * a2 * t_7a959;
+    let t_9d44b = k2 * t_aa75d;
+    let t_2bff7 = qd1 * qd3;
+    let t_a92ef = qdd1 * (a1 + t_73393);
+    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #14b78cca
+    let a_s3_z = T::fma(
+        c3,
+        T::fma(y_s3, qdd1, k2 * x_s3 * t_2bff7),
+        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t_2bff7), t_9d44b + t_a92ef),
+    );
+    let t_6b065 = -d4 - z_s4;
+    let t_37677 = c3 * t_b7ded;
+    let t_1e707 = t_6b065 * t_37677;
+    let t_19ca6 = a1 * t_b7ded;
+    let t_e42b5 = a3 * t_37677;
+    let t_b4101 = c3 * (t_dd657 + t_e42b5);
+    let t_300d4 = a3 * t_8f81b;
+    let t_c3590 = qdd1 * a3;
+    let t_0a602 = t_2bff7 * a3;
+    let t_5887e = -k2 * t_0a602;
+    let t_900ec = qdd1 * (-a1 - t_73393);
+    let t_65201 = -k2 * t_aa75d;
+    let t_0c2fb = T::fma(
+        c3,
+        T::fma(qdd1, t_6b065, t_5887e),
+        T::fma(
+            s3,
+            T::fma(T::fma(k2, z_s4, k2 * d4), t_2bff7, -t_c3590),
+            t_900ec + t_65201,
+        ),
+    );
+    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #2a750c96
+    let a_s4_x = T::fma(
+        s4,
+        t_0c2fb,
+        c4
+            * T::fma(
+                qdd3,
+                t_6b065,
+                T::fma(s3, t_9c2b5 + t_d2c43 + t_1e707 - t_19ca6, t_b4101 + t_300d4),
             ),
-        );
-    let t105 = T::fma(c4, t97, y_ct * t95);
-    let t106 = qd3 * t3;
-    let t107 = t0 * s4;
-    let t108 = c4 * qd5;
-    let t109 = y_ct * t72;
-    let t110 = s3 * qd4;
-    let t111 = c3 * d4;
-    let t112 = qdd1 * x_ct;
-    let t113 = t5 * a3;
-    let t114 = t41 * t74;
-    let t115 = k2 * t110;
-    let t116 = qd1 * T::fma(qd1, -k1 + t10, t115);
-    let t117 = t11 + t116 - t13;
-    let t118 = -k2 * t110;
-    let t119 = T::fma(qd1, T::fma(qd1, k1 - t10, t118), t13 - t11);
-    let t120 = T::fma(qd1, -qd1 + t115, t14 - t13);
-    let t121 = t107 + t2 + qd5;
-    let t122 = T::fma(-k2, t107, t28);
-    let t123 = T::fma(k2, t107, t29);
-    let t124 = t31 * t106;
-    let t125 = qd5 * t109;
-    let t126 = c5
+    );
+    let t_8c891 = z_s4 + d4;
+    let t_d4d9b = (t_b7ded + t_e579a) * t_73393;
+    let t_bd08e = c3 * (t_c2f50 - t_e42b5);
+    let t_ef28d = a3 * (t_b7ded + t_1fea2);
+    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #2e1fe1e7
+    let a_s4_y = T::fma(
+        c4,
+        t_0c2fb,
+        s4
+            * T::fma(
+                qdd3,
+                t_8c891,
+                T::fma(
+                    s3,
+                    T::fma(t_8c891, t_37677, t_19ca6 + t_d4d9b - t_d2c43),
+                    t_bd08e + t_ef28d,
+                ),
+            ),
+    );
+    let t_227a5 = qdd3 * a3;
+    let t_063b4 = s3 * a3;
+    let t_2b09a = s3 * t_c2f50;
+    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #be1f428c
+    let a_s4_z = T::fma(
+        t_1fea2,
+        t_6b065,
+        T::fma(
+            c3,
+            T::fma(t_b7ded, -a1 - t_063b4, t_9c2b5 + t_d2c43 + t_1e707),
+            t_227a5 + t_2b09a,
+        ),
+    );
+    let t_28dd6 = c3 * d4;
+    let t_af9ad = qdd3 * d4;
+    let t_3c583 = c4
         * T::fma(
-            qd5,
-            t33,
-            T::fma(t36, t3, T::fma(c4, t124 + t82, s4 * T::fma(c3, t55, t37))),
+            s3,
+            T::fma(t_b7ded, a1 + t_28dd6, t_d4d9b - t_d2c43),
+            t_bd08e + t_ef28d + t_af9ad,
         );
-    let t127 = T::fma(t0, t114, x_ct * t72 * t1);
-    let t128 = -k2 * t113;
-    let t129 = T::fma(qd3 + t108, t0, t94 - t58 - qdd4);
-    let t130 = s5 * t129;
-    let t131 = T::fma(-qd3 - t108, t0, -t94 + qdd4 + t58);
-    let t132 = T::fma(s3, T::fma(t8, -a1 - t111, t47 + t98), t102 + t22 - t46);
-    let t133 = c4 * t132;
-    let t134 = s4 * t132;
-    let t135 = t0 * qd3;
-    let t136 = s4 * qd5;
-    let t137 = qd1 * t42;
-    let t138 = s3 * a3;
-    let t139 = t1 * t56;
-    let t140 = qdd1 * d4;
-    let t141 = qdd3 * z_s6;
-    let t142 = y_ct * t74;
-    let t143 = -k2 * t136;
-    let t144 = T::fma(k2, t136, k2 * t0);
-    let t145 = T::fma(-k2, t0, t143);
-    let t146 = T::fma(k2, t135, -qdd4);
-    let t147 = s3 * t71;
-    let t148 = T::fma(k2, t137, -t112);
-    let t149 = c3 * t148;
-    let t150 = T::fma(T::fma(t32, t40, t81), t7, s4 * (t124 + t54));
-    let t151 = c3 * T::fma(t8, -a1 - t138 - t111, t47 + t98);
-    let t152 = s5 * (t63 + t147 + t151 - t64);
-    let t153 = t0 * c4;
-    let t154 = s4 * x_ct;
-    let t155 = qd1 * t57;
-    let t156 = t1 * t90;
-    let t157 = qdd1 * y_ct;
-    let t158 = t5 * d4;
-    let t159 = qdd5 * z_s6;
-    let t160 = t41 * t135;
-    let t161 = t56 * t74;
-    let t162 = -t1 + t153;
-    let t163 = t1 - t153;
-    let t164 = T::fma(s5, t16, c5 * t163);
-    let t165 = c5 * t162;
-    let t166 = -qdd3 - t51;
-    let t167 = T::fma(k2, t155, t157);
-    let t168 = s3 * t167;
-    let t169 = c3 * (t71 - t100);
-    let t170 = c4 * T::fma(k2, t156, t89);
-    let t171 = T::fma(-k2 * y_ct, t106, c3 * t167);
-    let t172 = T::fma(x_ct, t117, c4 * T::fma(-k2, t156, t52));
-    let t173 = c4 * T::fma(s3, T::fma(t8, a1 + t111, t50 - t98), t169 + t23 + t46);
-    let t174 = c4 * T::fma(k2 * x_ct, t6, t149);
-    let t175 = T::fma(
+    let t_60035 = t_2bff7 * d4;
+    let t_9d2ce = qdd1 * d4;
+    let t_7e3af = T::fma(
+        c3,
+        T::fma(k2, t_0a602, t_9d2ce),
+        T::fma(s3, T::fma(-k2, t_60035, t_c3590), t_9d44b + t_a92ef),
+    );
+    let t_1c797 = s4 * t_7e3af;
+    let t_137a5 = t_3c583 + t_1c797;
+    let t_dab13 = t_1fea2 * d4;
+    let t_3aa2f = T::fma(
         s3,
-        t70,
-        T::fma(c3, T::fma(t8, a1 + t111 + t138, t50 - t98), t64 - t63),
+        t_dd657,
+        T::fma(
+            c3,
+            T::fma(t_b7ded, a1 + t_28dd6 + t_063b4, t_d4d9b - t_d2c43),
+            t_dab13 - t_227a5,
+        ),
     );
-    let t176 = s5 * t175;
-    let t177 = t0 * z_s6;
-    let t178 = qd3 * x_ct;
-    let t179 = qd1 * a2 * t44;
-    let t180 = c4 * y_ct;
-    let t181 = t76 * t180;
-    let t182 = k2 * t179;
-    let t183 = -k2 * t179;
-    let t184 = T::fma(
-        c3,
-        T::fma(qdd1, t20, t128),
-        T::fma(s3, T::fma(T::fma(k2, z_s4, k2 * d4), t5, -t45), t49 + t183),
+    let t_aaa53 = s5 * t_3aa2f;
+    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #3caf539c
+    let a_s5_x = T::fma(c5, t_137a5, t_aaa53);
+    let t_a9b6f = T::fma(
+        s3,
+        T::fma(t_b7ded, -a1 - t_28dd6, t_9c2b5 + t_d2c43),
+        t_b4101 + t_300d4 - t_af9ad,
     );
-    let t185 = T::fma(y_ct, t119, c4 * T::fma(k2, t139, t181));
-    let t186 = T::fma(
-        c3,
-        T::fma(k2, t113, t140),
-        T::fma(s3, T::fma(-k2, t158, t45), t182 + t48),
-    );
-    let t187 = s4 * t186;
-    let t188 = s4
-        * T::fma(c3, t128 - t140, T::fma(s3, T::fma(k2, t158, -t45), t49 + t183));
-    let t189 = c4 * t186;
-    let t190 = t173 + t187;
-    let t191 = T::fma(
+    let t_25e24 = c4 * t_a9b6f;
+    let t_18426 = s4
+        * T::fma(
+            c3,
+            t_5887e - t_9d2ce,
+            T::fma(s3, T::fma(k2, t_60035, -t_c3590), t_900ec + t_65201),
+        );
+    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #19aca77e
+    let a_s5_y = T::fma(c5, t_3aa2f, s5 * (t_25e24 + t_18426));
+    let t_def57 = s4 * t_a9b6f;
+    let t_0cd6f = c4 * t_7e3af;
+    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #fc7d2afb
+    let a_s5_z = t_def57 + t_0cd6f;
+    let t_040bf = c3 * c3;
+    let t_4d99c = t_b7ded * t_040bf;
+    let t_61224 = -t_1fea2 + t_4d99c;
+    let t_8b70c = c4 * z_s6;
+    let t_7f10b = t_61224 * t_8b70c;
+    let t_8001f = t_483cf * t_02eae * z_s6;
+    let t_f1bd9 = s3 * qd4;
+    let t_da987 = k2 * t_f1bd9;
+    let t_c5528 = qd1 * T::fma(qd1, -k1 + t_040bf, t_da987);
+    let t_849b8 = qd4 * qd4;
+    let t_f0d4e = t_1fea2 + t_c5528 - t_849b8;
+    let t_22336 = k2 * qd4;
+    let t_0b05b = T::fma(-k2, t_3c70a, t_22336);
+    let t_bfbae = z_s6 * t_0b05b;
+    let t_89cbf = -k2 * qd4;
+    let t_53a99 = T::fma(k2, t_3c70a, t_89cbf);
+    let t_d38f7 = c5 * T::fma(t_53a99 * t_483cf, t_8b70c, t_02eae * t_bfbae);
+    let t_15cea = -t_3c70a + t_22336;
+    let t_f3704 = t_483cf * z_s6;
+    let t_fb9e4 = qdd3 * z_s6;
+    let t_8ce55 = qd3 * qd4;
+    let t_1c4c3 = s4 * z_s6;
+    let t_3cede = qdd5 * z_s6;
+    let t_56c0e = t_1fea2 - t_4d99c;
+    let t_eaac3 = -k2 * qd5;
+    let t_f4b9d = c3 * t_0f321;
+    let t_fc6a9 = -qdd3 - t_f4b9d;
+    let t_f9b11 = T::fma(
         c5,
-        T::fma(qd5, t73, T::fma(T::fma(-k2, t106, t59), t93, t166 * t60)),
+        T::fma(
+            qd5,
+            t_bfbae,
+            T::fma(T::fma(-k2, t_b0a53, t_6322c), t_8b70c, t_fc6a9 * t_1c4c3),
+        ),
         T::fma(
             s5,
             T::fma(
                 z_s6,
-                T::fma(k2, t58, -t94 + qdd4),
-                c4 * T::fma(T::fma(-k2, t2, t28), t177, t76 * t60),
+                T::fma(k2, t_4b933, -t_c993a + qdd4),
+                c4 * T::fma(T::fma(-k2, t_e8c41, t_eaac3), t_f3704, t_56c0e * t_1c4c3),
             ),
-            t134 + t189,
+            t_def57 + t_0cd6f,
         ),
     );
-    let t192 = qd3 * y_ct;
-    let t193 = t0 * t1;
-    let t194 = t31 * t193;
-    let t195 = T::fma(
-        z_ct,
-        t38,
-        T::fma(d7, t38, T::fma(t3, t35, T::fma(c4, T::fma(t32, t193, c4 * t85), t84))),
+    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #be9cf258
+    let a_s6_x = T::fma(
+        s6,
+        t_f9b11,
+        c6
+            * T::fma(
+                T::fma(-k2, t_8ce55, t_6322c),
+                t_1c4c3,
+                T::fma(
+                    c4,
+                    T::fma(t_15cea, t_f3704, t_fb9e4),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            s5,
+                            T::fma(z_s6, t_f0d4e, c4 * T::fma(-k2, t_8001f, t_7f10b)),
+                            t_3c583 + t_1c797 + t_d38f7,
+                        ),
+                        t_aaa53 + t_3cede,
+                    ),
+                ),
+            ),
     );
-    let t196 = T::fma(
-        y_ct,
-        t120,
+    let t_97deb = -k2 * t_f1bd9;
+    let t_b45a8 = T::fma(qd1, T::fma(qd1, k1 - t_040bf, t_97deb), t_849b8 - t_1fea2);
+    let t_b0ac6 = T::fma(z_s6, t_b45a8, c4 * T::fma(k2, t_8001f, t_56c0e * t_8b70c));
+    let t_fa6b3 = t_02eae * t_53a99;
+    let t_88581 = c3 * T::fma(t_b7ded, -a1 - t_063b4 - t_28dd6, t_9c2b5 + t_d2c43);
+    let t_fb163 = s5 * (t_227a5 + t_2b09a + t_88581 - t_dab13);
+    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #7dfb99a6
+    let a_s6_y = T::fma(
+        c6,
+        t_f9b11,
+        s6
+            * T::fma(
+                T::fma(k2, t_8ce55, -t_6322c),
+                t_1c4c3,
+                T::fma(
+                    c4,
+                    T::fma(t_3c70a + t_89cbf, t_f3704, -t_fb9e4),
+                    T::fma(
+                        c5,
+                        T::fma(
+                            c5,
+                            T::fma(t_bfbae, t_a5e63, z_s6 * t_fa6b3),
+                            T::fma(s5, t_b0ac6, t_25e24 + t_18426),
+                        ),
+                        t_fb163 - t_3cede,
+                    ),
+                ),
+            ),
+    );
+    let t_25c13 = T::fma(-k2, t_0d631, t_eaac3);
+    let t_0c75f = s4 * qd5;
+    let t_db0bf = qd5 * qd5;
+    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #9618b1e5
+    let a_s6_z = T::fma(
+        z_s6,
+        T::fma(qd1, T::fma(-k2 * c3, t_0c75f, -qd1 + t_da987), -t_849b8 - t_db0bf),
         T::fma(
-            t144,
-            t56,
+            c4,
+            T::fma(z_s6 * qd3, t_25c13, t_7f10b),
+            T::fma(
+                c5,
+                T::fma(c5, t_b0ac6, t_227a5 + t_2b09a + t_88581 - t_dab13),
+                s5 * (t_3c583 + t_1c797 + t_d38f7),
+            ),
+        ),
+    );
+    let t_2fa62 = c4 * y_ct;
+    let t_9e125 = t_56c0e * t_2fa62;
+    let t_60278 = t_483cf * y_ct;
+    let t_a48c5 = t_02eae * t_60278;
+    let t_d4941 = T::fma(y_ct, t_b45a8, c4 * T::fma(k2, t_a48c5, t_9e125));
+    let t_4df3a = y_ct * t_0b05b;
+    let t_3a7d6 = t_60278 * t_53a99;
+    let t_242fe = T::fma(k2, t_1fea2, (-k2) * t_4d99c);
+    let t_34e41 = s4 * x_ct;
+    let t_d8ac5 = T::fma(-k4, t_e8c41, t_eaac3);
+    let t_39181 = t_483cf * x_ct;
+    let t_e069e = T::fma(k2, t_0c75f, k2 * t_483cf);
+    let t_72b75 = qd3 * x_ct;
+    let t_85a6a = c4 * x_ct;
+    let t_c90b4 = t_85a6a * t_53a99;
+    let t_22d1d = k2 * qd5;
+    let t_8cb99 = T::fma(k2, t_0d631, t_22d1d);
+    let t_49711 = qd3 * y_ct;
+    let t_9f219 = T::fma(qd1, -qd1 + t_da987, t_db0bf - t_849b8);
+    let t_a8bcf = T::fma(
+        y_ct,
+        t_9f219,
+        T::fma(
+            t_e069e,
+            t_60278,
             T::fma(
                 c4,
-                T::fma(t123, t192, t181),
+                T::fma(t_8cb99, t_49711, t_9e125),
                 T::fma(
                     s5,
-                    T::fma(x_ct * qd5, t74, T::fma(qd3, t114, s4 * t74 * t90)),
+                    T::fma(
+                        x_ct * qd5,
+                        t_53a99,
+                        T::fma(qd3, t_c90b4, s4 * t_53a99 * t_39181),
+                    ),
                     c5
                         * T::fma(
-                            t144,
-                            t178,
+                            t_e069e,
+                            t_72b75,
                             T::fma(
                                 c4,
-                                T::fma(t78, t90, t77 * t154),
-                                T::fma(s5, T::fma(c4, t161, t1 * t109), c5 * t185),
+                                T::fma(t_d8ac5, t_39181, t_242fe * t_34e41),
+                                T::fma(
+                                    s5,
+                                    T::fma(c4, t_3a7d6, t_02eae * t_4df3a),
+                                    c5 * t_d4941,
+                                ),
                             ),
                         ),
                 ),
             ),
         ),
     );
-    let t197 = t0 * qd4;
-    let t198 = qd3 * t42;
-    let t199 = -t197 - qdd3;
-    let t200 = s4 * t199;
-    let t201 = qdd3 + t197;
-    let t202 = c4 * t201;
-    let t203 = T::fma(qd5, t16, T::fma(s4, t201, c4 * t68));
-    let t204 = c5 * t203;
-    let t205 = T::fma(qd5, t65, t67 + t200);
-    let t206 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t198, t75 * t90));
-    let t207 = T::fma(qd6, t165, T::fma(qd6, t87, qdd5 + t69 + t202));
-    let t208 = t0 * t1 * z_s6;
-    let t209 = qd3 * t57;
-    let t210 = k2 * t209;
-    let t211 = T::fma(z_s6, t119, c4 * T::fma(k2, t208, t76 * t93));
-    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
-    let omega1_x = k0;
-    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
-    let omega1_y = k0;
-    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
-    let omega1_z = qd1;
-    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_x = qd1 * c2;
-    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_y = -qd1 * s2;
-    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_z = qd2;
-    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_x = t0;
-    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_y = -t3;
-    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_z = qd3;
-    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t162;
-    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -t2 - t107;
-    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t65;
-    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t164;
-    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = T::fma(c5, t16, s5 * t162);
-    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t121;
-    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = T::fma(c6, t164, s6 * t121);
-    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = T::fma(s6, t87 + t165, c6 * t121);
-    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = T::fma(s5, t163, T::fma(c5, t65, qd6));
-    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
-    let eps1_x = k0;
-    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
-    let eps1_y = k0;
-    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
-    let eps1_z = qdd1;
-    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_x = T::fma(-s2, t4, qdd1 * c2);
-    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = T::fma(-qd1, t44, (-qdd1) * s2);
-    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_z = qdd2;
-    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t59 - t106;
-    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = -t94 - t135;
-    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_z = qdd3;
-    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = t67 + t200;
-    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = T::fma(c4, t199, s4 * t68);
-    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = -t94 - t135 + qdd4;
-    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t204 + t130;
-    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = T::fma(c5, t129, s5 * t205);
-    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = qdd5 + t69 + t202;
-    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = T::fma(s6, t207, c6 * T::fma(qd6, t121, t204 + t130));
-    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = T::fma(
-        c6,
-        t207,
-        s6 * T::fma(qd6, -t2 - t107 - qd5, T::fma(s5, t131, c5 * t205)),
+    let t_8cd21 = t_61224 * t_85a6a;
+    let t_68c12 = t_02eae * t_39181;
+    let t_2a7a4 = T::fma(x_ct, t_f0d4e, c4 * T::fma(-k2, t_68c12, t_8cd21));
+    let t_6939b = s4 * y_ct;
+    let t_11b31 = y_ct * t_53a99;
+    let t_7609d = -k2 * t_0c75f;
+    let t_7c97d = T::fma(-k2, t_483cf, t_7609d);
+    let t_c95d4 = d7 + z_ct;
+    let t_6cca3 = t_c95d4 * t_4d99c;
+    let t_5c27a = -d7 - z_ct;
+    let t_9e5e5 = c4 * T::fma(t_1fea2, t_5c27a, t_6cca3);
+    let t_a5349 = T::fma(-k2, z_ct, (-k2) * d7);
+    let t_19b1a = t_483cf * t_02eae;
+    let t_9f730 = t_a5349 * t_19b1a;
+    let t_be3e4 = T::fma(k2, z_ct, k2 * d7);
+    let t_9b845 = qd4 * t_be3e4;
+    let t_f3342 = t_9b845 * t_3c70a;
+    let t_23617 = t_1fea2 - t_b7ded - t_849b8;
+    let t_f2ae9 = t_a5349 * t_b0a53;
+    let t_f3003 = qd3 * t_9b845;
+    let t_a9fbe = qd4 * t_a5349;
+    let t_dbe03 = qd1 * t_a9fbe;
+    let t_e2cc9 = c3 * c4;
+    let t_56873 = T::fma(
+        T::fma(t_be3e4, t_0f321, t_dbe03),
+        t_e2cc9,
+        s4 * (t_f2ae9 + t_f3003),
     );
-    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = T::fma(c5, t131, T::fma(s5, t203, qdd6));
-    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_x = k0;
-    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_y = k0;
-    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
-    let a_s1_z = k0;
-    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = T::fma(
-        x_s2,
-        T::fma(t8, -k1 + c2 * c2, -t9),
-        T::fma(t8 * s2, t17 - a1, (-y_s2) * qdd2),
-    );
-    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = T::fma(
-        t8 * c2,
-        T::fma(-x_s2, s2, t17 - a1),
-        T::fma(x_s2, qdd2, (-y_s2) * t9),
-    );
-    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_z = T::fma(
-        a1,
-        qdd1,
-        T::fma(
-            c2,
-            T::fma(y_s2, qdd1, k2 * x_s2 * t4),
-            s2 * T::fma(x_s2, qdd1, (-k2 * y_s2) * t4),
-        ),
-    );
-    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = T::fma(
-        c3,
-        t70,
-        T::fma(
-            s3,
-            T::fma(t8, T::fma(-y_s3, c3, -a1 + t18), t47 + t98),
-            T::fma(-y_s3, qdd3, (-x_s3) * t11),
-        ),
-    );
-    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = T::fma(
-        y_s3,
-        t19,
-        T::fma(
-            s3,
-            T::fma(y_s3, t40, t71),
-            T::fma(c3, T::fma(t8, -a1 + t18, t47 + t98), x_s3 * qdd3),
-        ),
-    );
-    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_z = T::fma(
-        c3,
-        T::fma(y_s3, qdd1, k2 * x_s3 * t5),
-        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t5), t182 + t48),
-    );
-    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = T::fma(
-        s4,
-        t184,
-        c4 * T::fma(qdd3, t20, T::fma(s3, t47 + t98 + t99 - t21, t102 + t22)),
-    );
-    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = T::fma(
-        c4,
-        t184,
-        s4 * T::fma(qdd3, t12, T::fma(s3, T::fma(t12, t91, t21 + t50 - t98), t169 + t23)),
-    );
-    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = T::fma(
-        t11,
-        t20,
-        T::fma(c3, T::fma(t8, -a1 - t138, t47 + t98 + t99), t63 + t147),
-    );
-    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = T::fma(c5, t190, t176);
-    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = T::fma(c5, t175, s5 * (t133 + t188));
-    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = t134 + t189;
-    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = T::fma(
-        s6,
-        t191,
-        c6
-            * T::fma(
-                T::fma(-k2, t6, t59),
-                t60,
-                T::fma(
-                    c4,
-                    T::fma(t75, t177, t141),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            s5,
-                            T::fma(z_s6, t117, c4 * T::fma(-k2, t208, t101)),
-                            t173 + t187 + t103,
-                        ),
-                        t176 + t159,
-                    ),
-                ),
-            ),
-    );
-    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = T::fma(
-        c6,
-        t191,
-        s6
-            * T::fma(
-                T::fma(k2, t6, -t59),
-                t60,
-                T::fma(
-                    c4,
-                    T::fma(t3 + t27, t177, -t141),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            c5,
-                            T::fma(t73, t153, z_s6 * t95),
-                            T::fma(s5, t211, t133 + t188),
-                        ),
-                        t152 - t159,
-                    ),
-                ),
-            ),
-    );
-    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = T::fma(
-        z_s6,
-        T::fma(qd1, T::fma(-k2 * c3, t136, -qd1 + t115), -t13 - t14),
-        T::fma(
-            c4,
-            T::fma(z_s6 * qd3, t122, t101),
+    let t_ab836 = qd1 * t_9b845;
+    let t_bb521 = t_5c27a * t_0f321;
+    let t_12b03 = t_c95d4 * t_6322c;
+    let t_5f586 = qd3 * t_a9fbe;
+    let t_bd3c8 = t_5c27a * t_4d99c;
+    let t_d71bc = T::fma(t_1fea2, t_c95d4, t_bd3c8);
+    let t_cd6bf = qd5 * t_a5349;
+    let t_039bf = s5
+        * T::fma(
+            qdd4,
+            t_c95d4,
             T::fma(
-                c5,
-                T::fma(c5, t211, t63 + t147 + t151 - t64),
-                s5 * (t173 + t187 + t103),
+                t_5c27a,
+                t_c993a,
+                T::fma(
+                    t_be3e4,
+                    t_4b933,
+                    c4
+                        * T::fma(
+                            t_483cf,
+                            t_cd6bf,
+                            T::fma(t_a5349 * t_483cf, t_e8c41, s4 * t_d71bc),
+                        ),
+                ),
             ),
-        ),
-    );
-    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
+        );
+    let t_63aa1 = qdd3 * t_5c27a;
+    let t_654de = c5
+        * T::fma(
+            qd5,
+            t_9b845,
+            T::fma(
+                t_cd6bf,
+                t_3c70a,
+                T::fma(c4, t_f2ae9 + t_12b03, s4 * T::fma(c3, t_bb521, t_63aa1)),
+            ),
+        );
+    let t_3ef33 = qd6 * x_ct;
+    let t_9fd01 = qd1 * t_3ef33;
+    let t_b6a26 = qdd1 * y_ct;
+    let t_bea01 = T::fma(k2, t_9fd01, t_b6a26);
+    let t_bd5d6 = s3 * t_bea01;
+    let t_77249 = -k2 * qd4 * t_3ef33;
+    let t_2a4f4 = qd3 * t_3ef33;
+    let t_a10f9 = T::fma(-k2 * y_ct, t_b0a53, c3 * t_bea01);
+    let t_c654e = qd5 * t_4df3a;
+    let t_554e0 = t_56c0e * t_85a6a;
+    let t_1c7d2 = c4 * T::fma(k2, t_68c12, t_554e0);
+    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #4cb57e57
     let a_st_x = T::fma(
         x_ct,
-        -t11 + t116 - t13 - qd6 * qd6,
+        -t_1fea2 + t_c5528 - t_849b8 - qd6 * qd6,
         T::fma(
             s5,
-            T::fma(c4, t171, T::fma(s4, T::fma(-k2, t209, y_ct * t166), t125)),
+            T::fma(
+                c4,
+                t_a10f9,
+                T::fma(s4, T::fma(-k2, t_2a4f4, y_ct * t_fc6a9), t_c654e),
+            ),
             T::fma(
                 c5,
                 T::fma(
                     y_ct,
-                    T::fma(-k2, t58, -qdd4),
-                    T::fma(c4, T::fma(T::fma(k2, t2, t29), t56, t25 * t92), t168 + t86),
+                    T::fma(-k2, t_4b933, -qdd4),
+                    T::fma(
+                        c4,
+                        T::fma(T::fma(k2, t_e8c41, t_22d1d), t_60278, t_61224 * t_6939b),
+                        t_bd5d6 + t_77249,
+                    ),
                 ),
                 T::fma(
                     s6,
-                    t134 + t189 + t104 + t126,
+                    t_def57 + t_0cd6f + t_039bf + t_654de,
                     T::fma(
                         c6,
                         T::fma(
                             qdd5,
-                            t15,
+                            t_c95d4,
                             T::fma(
                                 s4,
-                                t82 + t83,
+                                t_12b03 + t_5f586,
                                 T::fma(
                                     c4,
-                                    T::fma(qdd3, t15, c3 * (t53 + t55)),
+                                    T::fma(qdd3, t_c95d4, c3 * (t_ab836 + t_bb521)),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             c5,
-                                            t150,
+                                            t_56873,
                                             T::fma(
                                                 s5,
                                                 T::fma(
                                                     z_ct,
-                                                    t34,
-                                                    T::fma(d7, t34, T::fma(c4, t80 + t194, t79 + t88)),
+                                                    t_23617,
+                                                    T::fma(
+                                                        d7,
+                                                        t_23617,
+                                                        T::fma(c4, t_9e5e5 + t_9f730, t_6cca3 + t_f3342),
+                                                    ),
                                                 ),
-                                                t173 + t187,
+                                                t_3c583 + t_1c797,
                                             ),
                                         ),
                                         T::fma(
                                             c6,
                                             T::fma(
                                                 x_ct,
-                                                T::fma(qd1, qd1 + t118, t13 - t14),
+                                                T::fma(qd1, qd1 + t_97deb, t_849b8 - t_db0bf),
                                                 T::fma(
-                                                    t145,
-                                                    t90,
+                                                    t_7c97d,
+                                                    t_39181,
                                                     T::fma(
                                                         c4,
-                                                        T::fma(t122, t178, t52),
+                                                        T::fma(t_25c13, t_72b75, t_8cd21),
                                                         T::fma(
                                                             s5,
-                                                            T::fma(qd5, t142, T::fma(t2, t142, s4 * t161)),
+                                                            T::fma(
+                                                                qd5,
+                                                                t_11b31,
+                                                                T::fma(t_e8c41, t_11b31, s4 * t_3a7d6),
+                                                            ),
                                                             c5
                                                                 * T::fma(
-                                                                    t144,
-                                                                    t192,
+                                                                    t_e069e,
+                                                                    t_49711,
                                                                     T::fma(
                                                                         c4,
-                                                                        T::fma(t78, t56, t77 * t92),
-                                                                        T::fma(s5, T::fma(t72 * t0, t41, x_ct * t95), c5 * t172),
+                                                                        T::fma(t_d8ac5, t_60278, t_242fe * t_6939b),
+                                                                        T::fma(
+                                                                            s5,
+                                                                            T::fma(t_0b05b * t_483cf, t_85a6a, x_ct * t_fa6b3),
+                                                                            c5 * t_2a7a4,
+                                                                        ),
                                                                     ),
                                                                 ),
                                                         ),
                                                     ),
                                                 ),
                                             ),
-                                            T::fma(s6, t196, t176),
+                                            T::fma(s6, t_a8bcf, t_aaa53),
                                         ),
                                     ),
                                 ),
                             ),
                         ),
-                        T::fma(-y_ct, qdd6, t170),
+                        T::fma(-y_ct, qdd6, t_1c7d2),
                     ),
                 ),
             ),
         ),
     );
-    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let t_12af8 = T::fma(t_483cf, t_c90b4, x_ct * t_0b05b * t_02eae);
+    let t_1688e = t_60278 * t_0b05b;
+    let t_361d2 = t_b7ded + t_849b8 - t_1fea2;
+    let t_ee907 = T::fma(
+        z_ct,
+        t_361d2,
+        T::fma(
+            d7,
+            t_361d2,
+            T::fma(
+                t_3c70a,
+                t_a9fbe,
+                T::fma(c4, T::fma(t_be3e4, t_19b1a, c4 * t_d71bc), t_bd3c8),
+            ),
+        ),
+    );
+    let t_85790 = T::fma(c4, t_1688e, y_ct * t_fa6b3);
+    let t_c31f9 = t_85a6a * t_6c349;
+    let t_b00b6 = qd6 * y_ct;
+    let t_053ad = qd1 * t_b00b6;
+    let t_1526e = qdd1 * x_ct;
+    let t_24ca9 = T::fma(k2, t_053ad, -t_1526e);
+    let t_c06a9 = qd4 * t_b00b6;
+    let t_03184 = qd3 * t_b00b6;
+    let t_eb165 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t_03184, t_15cea * t_39181));
+    let t_82bf3 = c3 * t_24ca9;
+    let t_89cf3 = c4 * T::fma(k2 * x_ct, t_8ce55, t_82bf3);
+    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #e5da0750
     let a_st_y = T::fma(
         y_ct,
-        T::fma(qd3, T::fma(-k2, t108, -qd3), -t14 - qd6 * qd6),
+        T::fma(qd3, T::fma(-k2, t_d4af5, -qd3), -t_db0bf - qd6 * qd6),
         T::fma(
-            t143 - t0,
-            t56,
+            t_7609d - t_483cf,
+            t_60278,
             T::fma(
                 s5,
-                t206 + t174,
+                t_eb165 + t_89cf3,
                 T::fma(
                     c5,
                     T::fma(
                         -k2,
-                        t96,
+                        t_c06a9,
                         T::fma(
                             x_ct,
-                            T::fma(-k2, t135, qdd4),
+                            T::fma(-k2, t_6c349, qdd4),
                             T::fma(
                                 s3,
-                                t148,
+                                t_24ca9,
                                 T::fma(
                                     c4,
-                                    T::fma(k2, t160, t25 * t154),
+                                    T::fma(k2, t_c31f9, t_61224 * t_34e41),
                                     T::fma(
                                         s5,
-                                        t105,
-                                        c5 * T::fma(y_ct, t117, c4 * T::fma(-k2, t139, t25 * t180)),
+                                        t_85790,
+                                        c5
+                                            * T::fma(
+                                                y_ct,
+                                                t_f0d4e,
+                                                c4 * T::fma(-k2, t_a48c5, t_61224 * t_2fa62),
+                                            ),
                                     ),
                                 ),
                             ),
@@ -691,25 +789,25 @@ pub fn link_kinematics<T: crate::Real>(
                         s6,
                         T::fma(
                             qdd5,
-                            t30,
+                            t_5c27a,
                             T::fma(
                                 s4,
-                                T::fma(t30, t59, t54),
+                                T::fma(t_5c27a, t_6322c, t_f3003),
                                 T::fma(
                                     c4,
-                                    T::fma(c3, T::fma(t15, t40, t81), t37),
+                                    T::fma(c3, T::fma(t_c95d4, t_0f321, t_dbe03), t_63aa1),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             c5,
                                             T::fma(
-                                                T::fma(t31, t40, t53),
-                                                t7,
-                                                s4 * T::fma(t32, t106, t83),
+                                                T::fma(t_a5349, t_0f321, t_ab836),
+                                                t_e2cc9,
+                                                s4 * T::fma(t_be3e4, t_b0a53, t_5f586),
                                             ),
-                                            T::fma(s5, t195, t133 + t188),
+                                            T::fma(s5, t_ee907, t_25e24 + t_18426),
                                         ),
-                                        t152,
+                                        t_fb163,
                                     ),
                                 ),
                             ),
@@ -718,40 +816,40 @@ pub fn link_kinematics<T: crate::Real>(
                             c6,
                             T::fma(
                                 c6,
-                                t196,
+                                t_a8bcf,
                                 T::fma(
                                     s6,
                                     T::fma(
                                         x_ct,
-                                        t120,
+                                        t_9f219,
                                         T::fma(
-                                            t144,
-                                            t90,
+                                            t_e069e,
+                                            t_39181,
                                             T::fma(
                                                 c4,
-                                                T::fma(t123, t178, t89),
+                                                T::fma(t_8cb99, t_72b75, t_554e0),
                                                 T::fma(
                                                     s5,
-                                                    T::fma(t2, t109, T::fma(s4, t97, t125)),
+                                                    T::fma(t_e8c41, t_4df3a, T::fma(s4, t_1688e, t_c654e)),
                                                     c5
                                                         * T::fma(
-                                                            t145,
-                                                            t192,
+                                                            t_7c97d,
+                                                            t_49711,
                                                             T::fma(
                                                                 c4,
                                                                 T::fma(
-                                                                    T::fma(k4, t2, t29),
-                                                                    t56,
-                                                                    T::fma(-k2, t11, k2 * t24) * t92,
+                                                                    T::fma(k4, t_e8c41, t_22d1d),
+                                                                    t_60278,
+                                                                    T::fma(-k2, t_1fea2, k2 * t_4d99c) * t_6939b,
                                                                 ),
-                                                                T::fma(s5, t127, c5 * T::fma(x_ct, t119, t170)),
+                                                                T::fma(s5, t_12af8, c5 * T::fma(x_ct, t_b45a8, t_1c7d2)),
                                                             ),
                                                         ),
                                                 ),
                                             ),
                                         ),
                                     ),
-                                    t134 + t189 + t104 + t126,
+                                    t_def57 + t_0cd6f + t_039bf + t_654de,
                                 ),
                             ),
                             x_ct * qdd6,
@@ -761,25 +859,32 @@ pub fn link_kinematics<T: crate::Real>(
             ),
         ),
     );
-    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
+    let t_85453 = T::fma(k2, t_6c349, -qdd4);
+    let t_ba3cf = k2 * t_2a4f4;
+    let t_0901f = -t_b7ded - t_849b8 - t_db0bf;
+    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #cd22ece5
     let a_st_z = T::fma(
         z_ct,
-        t39,
+        t_0901f,
         T::fma(
             d7,
-            t39,
+            t_0901f,
             T::fma(
-                t36,
-                t107,
+                t_cd6bf,
+                t_0d631,
                 T::fma(
                     c4,
-                    T::fma(qd3, t36, t80 + t194),
+                    T::fma(qd3, t_cd6bf, t_9e5e5 + t_9f730),
                     T::fma(
                         s5,
-                        t190,
+                        t_137a5,
                         T::fma(
                             c5,
-                            T::fma(s5, t150, T::fma(c5, t195, t63 + t147 + t151 - t64)),
+                            T::fma(
+                                s5,
+                                t_56873,
+                                T::fma(c5, t_ee907, t_227a5 + t_2b09a + t_88581 - t_dab13),
+                            ),
                             T::fma(
                                 c6,
                                 T::fma(
@@ -787,28 +892,36 @@ pub fn link_kinematics<T: crate::Real>(
                                     qdd5,
                                     T::fma(
                                         k2 * qd5,
-                                        t42,
+                                        t_b00b6,
                                         T::fma(
                                             c4,
-                                            T::fma(k2, t198, x_ct * t166),
+                                            T::fma(k2, t_03184, x_ct * t_fc6a9),
                                             T::fma(
                                                 s4,
-                                                T::fma(k2 * x_ct, t106, t149),
+                                                T::fma(k2 * x_ct, t_b0a53, t_82bf3),
                                                 T::fma(
                                                     s5,
                                                     T::fma(
                                                         y_ct,
-                                                        t146,
-                                                        T::fma(c4, T::fma(-k2 * t56, t2, t76 * t92), t168 + t86),
+                                                        t_85453,
+                                                        T::fma(
+                                                            c4,
+                                                            T::fma(-k2 * t_60278, t_e8c41, t_56c0e * t_6939b),
+                                                            t_bd5d6 + t_77249,
+                                                        ),
                                                     ),
                                                     c5
                                                         * T::fma(
                                                             c4,
-                                                            T::fma(k2 * y_ct, t6, c3 * T::fma(-k2, t155, -t157)),
+                                                            T::fma(
+                                                                k2 * y_ct,
+                                                                t_8ce55,
+                                                                c3 * T::fma(-k2, t_9fd01, -t_b6a26),
+                                                            ),
                                                             T::fma(
                                                                 s4,
-                                                                T::fma(y_ct, qdd3, T::fma(t75, t56, t210)),
-                                                                T::fma(c5, t127, s5 * t172),
+                                                                T::fma(y_ct, qdd3, T::fma(t_15cea, t_60278, t_ba3cf)),
+                                                                T::fma(c5, t_12af8, s5 * t_2a7a4),
                                                             ),
                                                         ),
                                                 ),
@@ -823,35 +936,40 @@ pub fn link_kinematics<T: crate::Real>(
                                         qdd5,
                                         T::fma(
                                             k2 * qd5,
-                                            t57,
+                                            t_3ef33,
                                             T::fma(
                                                 c4,
-                                                T::fma(y_ct, qdd3 + t51, t210),
+                                                T::fma(y_ct, qdd3 + t_f4b9d, t_ba3cf),
                                                 T::fma(
                                                     s4,
-                                                    t171,
+                                                    t_a10f9,
                                                     T::fma(
                                                         s5,
                                                         T::fma(
                                                             k2,
-                                                            t96,
+                                                            t_c06a9,
                                                             T::fma(
                                                                 x_ct,
-                                                                t146,
+                                                                t_85453,
                                                                 T::fma(
                                                                     s3,
-                                                                    T::fma(-k2, t137, t112),
-                                                                    c4 * T::fma(-k2, t160, t76 * t154),
+                                                                    T::fma(-k2, t_053ad, t_1526e),
+                                                                    c4 * T::fma(-k2, t_c31f9, t_56c0e * t_34e41),
                                                                 ),
                                                             ),
                                                         ),
-                                                        c5 * T::fma(c5, t105, T::fma(s5, t185, t206 + t174)),
+                                                        c5
+                                                            * T::fma(
+                                                                c5,
+                                                                t_85790,
+                                                                T::fma(s5, t_d4941, t_eb165 + t_89cf3),
+                                                            ),
                                                     ),
                                                 ),
                                             ),
                                         ),
                                     ),
-                                    t88,
+                                    t_f3342,
                                 ),
                             ),
                         ),

@@ -106,129 +106,91 @@ pub fn mass_matrix_upper<T: crate::Real>(
     let p51 = T::splat(p.p51);
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
-    let t0 = k2 * p40;
-    let t1 = s4 * c5;
-    let t2 = p5 * c6;
-    let t3 = p5 * s6;
-    let t4 = c6 * p15;
-    let t5 = s6 * p11;
-    let t6 = s5 * p7;
-    let t7 = s5 * t4;
-    let t8 = k2 * t4;
-    let t9 = T::fma(-k2, p40, T::fma(-k2, t5, t8));
-    let t10 = s5 * t9;
-    let t11 = k2 * t5;
-    let t12 = -k2 * t6;
-    let t13 = T::fma(-k2, t4, t0 + t11);
-    let t14 = t5 - t4;
-    let t15 = t4 - t5;
-    let t16 = c6 * p6;
-    let t17 = s5 * p18;
-    let t18 = c5 * p7;
-    let t19 = s4 * T::fma(k2, t16, k2 * t3);
-    let t20 = -t3 - t16;
-    let t21 = s6 * p6;
-    let t22 = c5 * p18;
-    let t23 = s5 * p25;
-    let t24 = T::fma(k2, t21, (-k2) * t2);
-    let t25 = c5 * t24;
-    let t26 = t21 - t2;
-    let t27 = c5 * t26;
-    let t28 = t2 - t21;
-    let t29 = s6 * p12;
-    let t30 = c6 * p11;
-    let t31 = s5 * p32;
-    let t32 = c5 * p37;
-    let t33 = s6 * p15;
-    let t34 = c6 * p14;
-    let t35 = s5 * p37;
-    let t36 = c5 * p32;
-    let t37 = T::fma(-k2, t30, T::fma(-k2, t33, k2 * p41));
-    let t38 = T::fma(
+    let t_cd4e8 = s6 * p17;
+    let t_54149 = c6 * p16;
+    let t_500a6 = T::fma(-k2, t_54149, k2 * t_cd4e8);
+    let t_dba09 = s5 * p18;
+    let t_845f1 = s6 * p16;
+    let t_f3f3c = c6 * p17;
+    let t_72922 = c5 * p18;
+    let t_49370 = c6 * p12;
+    let t_8c61b = s6 * p14;
+    let t_fe2c1 = c6 * T::fma(-k2, t_8c61b, t_49370);
+    let t_50f88 = s6 * p11;
+    let t_f1dcd = c6 * p15;
+    let t_8043a = k2 * t_f1dcd;
+    let t_b515e = T::fma(-k2, p40, T::fma(-k2, t_50f88, t_8043a));
+    let t_02a40 = s5 * t_b515e;
+    let t_591dc = p13 + t_fe2c1;
+    let t_239d3 = c5 * t_591dc;
+    let t_bb465 = c5 * (t_02a40 + t_239d3);
+    let t_b2123 = s6 * p15;
+    let t_f9f2b = c6 * p11;
+    let t_a8d43 = T::fma(-k2, t_f9f2b, T::fma(-k2, t_b2123, k2 * p41));
+    let t_054eb = s6 * p12;
+    let t_94e8c = c6 * p14;
+    let t_bc6a1 = T::fma(
         -k2,
         p42,
-        T::fma(c5, T::fma(-k2, p33, c6 * T::fma(-k4, t34, (-k2) * t29)), s5 * t37),
+        T::fma(
+            c5,
+            T::fma(-k2, p33, c6 * T::fma(-k4, t_94e8c, (-k2) * t_054eb)),
+            s5 * t_a8d43,
+        ),
     );
-    let t39 = T::fma(c6, T::fma(k4, t34, k2 * t29), k2 * p33);
-    let t40 = t30 + t33 - p41;
-    let t41 = s5 * t40;
-    let t42 = T::fma(c6, T::fma(k2, t34, t29), p33);
-    let t43 = c5 * t42;
-    let t44 = s5 * t42;
-    let t45 = p41 - t33 - t30;
-    let t46 = c5 * t45;
-    let t47 = T::fma(c6, T::fma(-k2, t34, -t29), -p33);
-    let t48 = s5 * t47;
-    let t49 = c5 * t40;
-    let t50 = s6 * p14;
-    let t51 = c6 * p12;
-    let t52 = s5 * p38;
-    let t53 = c6 * T::fma(-k2, t50, t51);
-    let t54 = p13 + t53;
-    let t55 = c5 * t54;
-    let t56 = c6 * T::fma(-k2, t51, k4 * t50);
-    let t57 = c6 * T::fma(k2, t50, -t51);
-    let t58 = t57 - p13;
-    let t59 = s5 * t54;
-    let t60 = c5 * (t10 + t55);
-    let t61 = c5 * T::fma(k2, p25, t10 + t55);
-    let t62 = c5 * T::fma(c5, t58, s5 * t13);
-    let t63 = p34 + t57 + t62;
-    let t64 = s6 * p16;
-    let t65 = c6 * p17;
-    let t66 = -t64 - t65;
-    let t67 = c4 * t66;
-    let t68 = t64 + t65;
-    let t69 = c4 * t68;
-    let t70 = s6 * p17;
-    let t71 = c6 * p16;
-    let t72 = T::fma(-k2, t71, k2 * t70);
-    let t73 = t70 - t71;
-    let t74 = c5 * t73;
-    let t75 = t71 - t70;
-    let t76 = c5 * t75;
-    let t77 = s5 * t73;
-    let t78 = s5 * t75;
-    let t79 = t74 - t17;
-    let t80 = t22 + t77;
-    let t81 = T::fma(s4, t68, T::fma(c4, t79, p19));
-    let t82 = s6 * p21;
-    let t83 = c6 * p22;
-    let t84 = s5 * t68;
-    let t85 = t48 + t49 - t82 - t83 - p43;
-    let t86 = T::fma(c5, -t82 - t83, t30 + t33);
-    let t87 = s6 * p22;
-    let t88 = c6 * p21;
-    let t89 = k2 * t87;
-    let t90 = -k2 * t88;
-    let t91 = s5 * (t89 + t90);
-    let t92 = T::fma(s5, t87 - t88, T::fma(p25, c5, p36 + t57));
-    let t93 = s6 * p24;
-    let t94 = c6 * p23;
-    let t95 = T::fma(-k2, t94, k2 * t93);
-    let t96 = t94 - t93;
-    let t97 = s6 * p23;
-    let t98 = c6 * p24;
-    let t99 = -t97 - t98;
-    // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17
+    let t_2d98c = p5 * c6;
+    let t_aa86d = s6 * p6;
+    let t_a507a = s5 * p7;
+    let t_f1d77 = p5 * s6;
+    let t_d5cea = c6 * p6;
+    let t_31676 = c5 * T::fma(k2, p25, t_02a40 + t_239d3);
+    let t_d0cb3 = s6 * p22;
+    let t_62195 = k2 * t_d0cb3;
+    let t_7abf1 = c6 * p21;
+    let t_8ea86 = -k2 * t_7abf1;
+    let t_9dcfe = s5 * (t_62195 + t_8ea86);
+    let t_37412 = c6 * T::fma(-k2, t_49370, k4 * t_8c61b);
+    let t_4c721 = s5 * t_f1dcd;
+    let t_2665a = k2 * t_50f88;
+    let t_a21d7 = T::fma(c6, T::fma(k4, t_94e8c, k2 * t_054eb), k2 * p33);
+    let t_0aef7 = s6 * p21;
+    let t_ff444 = c6 * p22;
+    let t_c7eaa = T::fma(k2, t_aa86d, (-k2) * t_2d98c);
+    let t_7c2e8 = c5 * p7;
+    let t_bed85 = s6 * p24;
+    let t_ffce1 = c6 * p23;
+    let t_22d74 = T::fma(-k2, t_ffce1, k2 * t_bed85);
+    let t_40fed = c5 * p32;
+    let t_46274 = s5 * p32;
+    let t_3f988 = s6 * p23;
+    let t_2503e = c6 * p24;
+    let t_c8102 = c5 * t_c7eaa;
+    let t_08517 = -k2 * t_a507a;
+    let t_a5ee9 = s4 * T::fma(k2, t_d5cea, k2 * t_f1d77);
+    let t_8fc2e = k2 * p40;
+    let t_670e5 = T::fma(-k2, t_f1dcd, t_8fc2e + t_2665a);
+    let t_e4aab = c6 * T::fma(k2, t_8c61b, -t_49370);
+    let t_9b988 = t_e4aab - p13;
+    let t_7d2ec = c5 * T::fma(c5, t_9b988, s5 * t_670e5);
+    // M11: (B.2) dynamics-spec/spec/part_b_mass.eqs:17 · value #7e7056f4
     let m11 = T::fma(
         c4,
-        t25 + t12,
+        t_c8102 + t_08517,
         T::fma(
             s3,
             T::fma(
                 s4,
-                T::fma(k2, t98, k2 * t97),
-                T::fma(c4, T::fma(-k2, t31, c5 * t95), p31),
+                T::fma(k2, t_2503e, k2 * t_3f988),
+                T::fma(c4, T::fma(-k2, t_46274, c5 * t_22d74), p31),
             ),
             T::fma(
                 c3,
                 T::fma(
                     k2,
-                    t36,
+                    t_40fed,
                     T::fma(
                         s5,
-                        t95,
+                        t_22d74,
                         T::fma(
                             s3,
                             T::fma(
@@ -236,16 +198,20 @@ pub fn mass_matrix_upper<T: crate::Real>(
                                 p27,
                                 T::fma(
                                     k2,
-                                    t18,
+                                    t_7c2e8,
                                     T::fma(
                                         s5,
-                                        t24,
+                                        t_c7eaa,
                                         T::fma(
                                             s4,
                                             T::fma(
                                                 k2,
-                                                t83,
-                                                T::fma(k2, t82, T::fma(c5, t37, T::fma(s5, t39, k2 * p43))),
+                                                t_ff444,
+                                                T::fma(
+                                                    k2,
+                                                    t_0aef7,
+                                                    T::fma(c5, t_a8d43, T::fma(s5, t_a21d7, k2 * p43)),
+                                                ),
                                             ),
                                             c4
                                                 * T::fma(
@@ -253,15 +219,15 @@ pub fn mass_matrix_upper<T: crate::Real>(
                                                     p48,
                                                     T::fma(
                                                         s5,
-                                                        T::fma(-k2, p25, (-k2) * t7),
+                                                        T::fma(-k2, p25, (-k2) * t_4c721),
                                                         T::fma(
                                                             c5,
                                                             T::fma(
                                                                 c5,
-                                                                T::fma(-k4, p40, T::fma(-k4, t5, t8)),
-                                                                T::fma(s5, T::fma(-k2, p13, t56), t89 + t90),
+                                                                T::fma(-k4, p40, T::fma(-k4, t_50f88, t_8043a)),
+                                                                T::fma(s5, T::fma(-k2, p13, t_37412), t_62195 + t_8ea86),
                                                             ),
-                                                            t11,
+                                                            t_2665a,
                                                         ),
                                                     ),
                                                 ),
@@ -273,19 +239,19 @@ pub fn mass_matrix_upper<T: crate::Real>(
                                 c3,
                                 T::fma(
                                     s4,
-                                    T::fma(-k2, t16, (-k2) * t3),
+                                    T::fma(-k2, t_d5cea, (-k2) * t_f1d77),
                                     T::fma(
                                         c4,
                                         T::fma(
                                             k2,
-                                            t6,
+                                            t_a507a,
                                             T::fma(
                                                 c5,
-                                                T::fma(-k2, t21, k2 * t2),
-                                                T::fma(s4, t38, c4 * (t53 + t60 - p34)),
+                                                T::fma(-k2, t_aa86d, k2 * t_2d98c),
+                                                T::fma(s4, t_bc6a1, c4 * (t_fe2c1 + t_bb465 - p34)),
                                             ),
                                         ),
-                                        p30 + t61 + t91 + t56,
+                                        p30 + t_31676 + t_9dcfe + t_37412,
                                     ),
                                 ),
                                 p29,
@@ -303,169 +269,244 @@ pub fn mass_matrix_upper<T: crate::Real>(
                             c2,
                             T::fma(
                                 c3,
-                                T::fma(k2, t22, T::fma(s5, t72, k2 * p20)),
+                                T::fma(k2, t_72922, T::fma(s5, t_500a6, k2 * p20)),
                                 T::fma(
                                     s3,
                                     T::fma(
                                         s4,
-                                        T::fma(k2, t65, k2 * t64),
-                                        T::fma(c4, T::fma(-k2, t17, c5 * t72), k2 * p19),
+                                        T::fma(k2, t_f3f3c, k2 * t_845f1),
+                                        T::fma(c4, T::fma(-k2, t_dba09, c5 * t_500a6), k2 * p19),
                                     ),
                                     p28,
                                 ),
                             ),
                         ),
-                        p4 + t53 + t19 + t62,
+                        p4 + t_fe2c1 + t_a5ee9 + t_7d2ec,
                     ),
                 ),
             ),
         ),
     );
-    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67
-    let m12 = T::fma(c2, T::fma(s4, t79, p45 + t67), (-p46) * s2);
-    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75
+    let t_17793 = t_cd4e8 - t_54149;
+    let t_704b6 = c5 * t_17793;
+    let t_e8c7b = t_704b6 - t_dba09;
+    let t_528d6 = -t_845f1 - t_f3f3c;
+    let t_2f6e8 = c4 * t_528d6;
+    // M12: (B.3) dynamics-spec/spec/part_b_mass.eqs:67 · value #9e1ab13f
+    let m12 = T::fma(c2, T::fma(s4, t_e8c7b, p45 + t_2f6e8), (-p46) * s2);
+    let t_0092b = p34 + t_e4aab + t_7d2ec;
+    let t_74dbb = t_aa86d - t_2d98c;
+    let t_8410a = c5 * t_74dbb;
+    let t_8b4b0 = t_f9f2b + t_b2123 - p41;
+    let t_3e1ca = s5 * t_8b4b0;
+    let t_ceaf0 = T::fma(c6, T::fma(k2, t_94e8c, t_054eb), p33);
+    let t_595b2 = c5 * t_ceaf0;
+    let t_d4826 = s5 * t_591dc;
+    let t_5aa96 = s5 * p25;
+    let t_fa542 = s5 * t_ceaf0;
+    let t_e5308 = p41 - t_b2123 - t_f9f2b;
+    let t_454e2 = c5 * t_e5308;
+    // M13: (B.4) dynamics-spec/spec/part_b_mass.eqs:75 · value #16992b3c
     let m13 = T::fma(
         s3,
         T::fma(
             c4,
-            p43 + t82 + t83 + t44 + t46,
+            p43 + t_0aef7 + t_ff444 + t_fa542 + t_454e2,
             T::fma(
                 s4,
-                T::fma(c5, T::fma(c5, t13, t88 + t59 - t87), p48 + t4 - t5 + t23),
+                T::fma(
+                    c5,
+                    T::fma(c5, t_670e5, t_7abf1 + t_d4826 - t_d0cb3),
+                    p48 + t_f1dcd - t_50f88 + t_5aa96,
+                ),
                 -p44,
             ),
         ),
         c3
             * T::fma(
                 s4,
-                -t6 + t27,
-                T::fma(c4, T::fma(c4, t38, T::fma(s4, t63, -t3 - t16)), p50 + t41 + t43),
+                -t_a507a + t_8410a,
+                T::fma(
+                    c4,
+                    T::fma(c4, t_bc6a1, T::fma(s4, t_0092b, -t_f1d77 - t_d5cea)),
+                    p50 + t_3e1ca + t_595b2,
+                ),
             ),
     );
-    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104
+    let t_8644f = t_54149 - t_cd4e8;
+    let t_f2c82 = c5 * t_8644f;
+    let t_4e579 = T::fma(c6, T::fma(-k2, t_94e8c, -t_054eb), -p33);
+    let t_5cb42 = s5 * t_4e579;
+    let t_36c82 = c5 * t_8b4b0;
+    let t_d8440 = t_5cb42 + t_36c82 - t_0aef7 - t_ff444 - p43;
+    let t_5956f = t_2d98c - t_aa86d;
+    let t_c5e30 = -t_f1d77 - t_d5cea;
+    let t_e4640 = t_ffce1 - t_bed85;
+    let t_eab3e = -t_3f988 - t_2503e;
+    // M14: (B.5) dynamics-spec/spec/part_b_mass.eqs:104 · value #473b5baf
     let m14 = T::fma(
         s4,
-        t99,
+        t_eab3e,
         T::fma(
             c4,
-            T::fma(c5, t96, t31),
+            T::fma(c5, t_e4640, t_46274),
             T::fma(
                 s3,
-                T::fma(s4, t20, T::fma(c4, T::fma(c5, t28, t6), t60 + t57 - p35)),
+                T::fma(
+                    s4,
+                    t_c5e30,
+                    T::fma(c4, T::fma(c5, t_5956f, t_a507a), t_bb465 + t_e4aab - p35),
+                ),
                 T::fma(
                     c3,
                     T::fma(
                         s4,
-                        t85,
+                        t_d8440,
                         c4
                             * T::fma(
                                 s5,
-                                p25 + t7,
+                                p25 + t_4c721,
                                 T::fma(
                                     c5,
-                                    T::fma(c5, t0 + t11 - t4, t88 + t59 - t87),
-                                    p48 - t5,
+                                    T::fma(
+                                        c5,
+                                        t_8fc2e + t_2665a - t_f1dcd,
+                                        t_7abf1 + t_d4826 - t_d0cb3,
+                                    ),
+                                    p48 - t_50f88,
                                 ),
                             ),
                     ),
-                    s2 * T::fma(s4, t66, c4 * (t17 + t76)),
+                    s2 * T::fma(s4, t_528d6, c4 * (t_dba09 + t_f2c82)),
                 ),
             ),
         ),
     );
-    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131
+    let t_18d0f = s5 * t_17793;
+    let t_23cd7 = t_72922 + t_18d0f;
+    let t_3be66 = T::fma(s5, t_d0cb3 - t_7abf1, T::fma(p25, c5, p36 + t_e4aab));
+    // M15: (B.6) dynamics-spec/spec/part_b_mass.eqs:131 · value #cc9a19f2
     let m15 = T::fma(
         s4,
-        T::fma(s5, t93 - t94, t36),
+        T::fma(s5, t_bed85 - t_ffce1, t_40fed),
         T::fma(
             s3,
-            T::fma(s4, T::fma(s5, t26, t18), t44 + t46),
-            T::fma(c3, T::fma(c4, T::fma(c5, t47, s5 * t45), s4 * t92), s2 * s4 * t80),
+            T::fma(s4, T::fma(s5, t_74dbb, t_7c2e8), t_fa542 + t_454e2),
+            T::fma(
+                c3,
+                T::fma(c4, T::fma(c5, t_4e579, s5 * t_e5308), s4 * t_3be66),
+                s2 * s4 * t_23cd7,
+            ),
         ),
     );
-    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153
+    let t_0d988 = s4 * c5;
+    let t_d6830 = t_50f88 - t_f1dcd;
+    let t_494f1 = s5 * p37;
+    let t_13584 = T::fma(c5, -t_0aef7 - t_ff444, t_f9f2b + t_b2123);
+    let t_0b725 = t_f1dcd - t_50f88;
+    let t_741ef = c5 * p37;
+    // M16: (B.7) dynamics-spec/spec/part_b_mass.eqs:153 · value #f6635b99
     let m16 = T::fma(
         c4,
-        t96,
+        t_e4640,
         T::fma(
-            t99,
-            t1,
+            t_eab3e,
+            t_0d988,
             T::fma(
                 s3,
-                T::fma(s5, t15, T::fma(c4, t28, T::fma(t20, t1, -t32))),
+                T::fma(
+                    s5,
+                    t_0b725,
+                    T::fma(c4, t_5956f, T::fma(t_c5e30, t_0d988, -t_741ef)),
+                ),
                 T::fma(
                     c3,
-                    T::fma(s4, t86, c4 * T::fma(c5, t14, t88 - t87 - t35)),
-                    s2 * T::fma(c4, t75, t66 * t1),
+                    T::fma(
+                        s4,
+                        t_13584,
+                        c4 * T::fma(c5, t_d6830, t_7abf1 - t_d0cb3 - t_494f1),
+                    ),
+                    s2 * T::fma(c4, t_8644f, t_528d6 * t_0d988),
                 ),
             ),
         ),
     );
-    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169
+    // M22: (B.8) dynamics-spec/spec/part_b_mass.eqs:169 · value #b66b888d
     let m22 = p51;
-    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171
+    let t_ca804 = t_845f1 + t_f3f3c;
+    let t_f2706 = T::fma(s4, t_ca804, T::fma(c4, t_e8c7b, p19));
+    let t_d8a01 = s5 * t_8644f;
+    // M23: (B.9) dynamics-spec/spec/part_b_mass.eqs:171 · value #3f7c3859
     let m23 = T::fma(
         c2,
-        T::fma(s3, t78 - t22 - p20, c3 * t81),
-        s2 * T::fma(c3, p20 + t22 + t77, s3 * t81),
+        T::fma(s3, t_d8a01 - t_72922 - p20, c3 * t_f2706),
+        s2 * T::fma(c3, p20 + t_72922 + t_18d0f, s3 * t_f2706),
     );
-    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187
+    let t_0670e = s5 * p38;
+    let t_f6893 = c4 * t_ca804;
+    // M24: (B.10) dynamics-spec/spec/part_b_mass.eqs:187 · value #1b6dd7eb
     let m24 = T::fma(
         c2 * s3,
-        T::fma(s4, t76 + t52, t69),
-        s2 * c3 * T::fma(s4, t74 - t52, t67),
+        T::fma(s4, t_f2c82 + t_0670e, t_f6893),
+        s2 * c3 * T::fma(s4, t_704b6 - t_0670e, t_2f6e8),
     );
-    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191
+    // M25: (B.11) dynamics-spec/spec/part_b_mass.eqs:191 · value #b889498f
     let m25 = T::fma(
         c2,
-        T::fma(c3, t79, s3 * c4 * (t78 - t22)),
-        s2 * T::fma(c3 * c4, t80, s3 * t79),
+        T::fma(c3, t_e8c7b, s3 * c4 * (t_d8a01 - t_72922)),
+        s2 * T::fma(c3 * c4, t_23cd7, s3 * t_e8c7b),
     );
-    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196
+    let t_bae56 = s5 * t_ca804;
+    // M26: (B.12) dynamics-spec/spec/part_b_mass.eqs:196 · value #2473046e
     let m26 = T::fma(
         c2,
-        T::fma(c3, t84, s3 * T::fma(c5, t69, s4 * t75)),
-        s2 * T::fma(s3, t84, c3 * T::fma(c5, t67, s4 * t73)),
+        T::fma(c3, t_bae56, s3 * T::fma(c5, t_f6893, s4 * t_8644f)),
+        s2 * T::fma(s3, t_bae56, c3 * T::fma(c5, t_2f6e8, s4 * t_17793)),
     );
-    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207
+    // M33: (B.13) dynamics-spec/spec/part_b_mass.eqs:207 · value #682a5ba1
     let m33 = T::fma(
         c4,
         T::fma(
             s4,
             T::fma(
                 c5,
-                t39,
-                T::fma(s5, T::fma(-k2, p41, T::fma(k2, t30, k2 * t33)), k2 * p42),
+                t_a21d7,
+                T::fma(s5, T::fma(-k2, p41, T::fma(k2, t_f9f2b, k2 * t_b2123)), k2 * p42),
             ),
-            T::fma(c4, t63, t25 + t12),
+            T::fma(c4, t_0092b, t_c8102 + t_08517),
         ),
-        p47 + t61 + t91 + t19,
+        p47 + t_31676 + t_9dcfe + t_a5ee9,
     );
-    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226
+    // M34: (B.14) dynamics-spec/spec/part_b_mass.eqs:226 · value #3c1a174c
     let m34 = T::fma(
         c4,
-        t85,
-        s4 * T::fma(c5, T::fma(c5, t9, T::fma(s5, t58, t87 - t88)), t5 - t4 - t23 - p48),
+        t_d8440,
+        s4
+            * T::fma(
+                c5,
+                T::fma(c5, t_b515e, T::fma(s5, t_9b988, t_d0cb3 - t_7abf1)),
+                t_50f88 - t_f1dcd - t_5aa96 - p48,
+            ),
     );
-    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240
-    let m35 = T::fma(c4, t92, T::fma(s4, t41 + t43, -t6 + t27));
-    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250
+    // M35: (B.15) dynamics-spec/spec/part_b_mass.eqs:240 · value #60a1e5c4
+    let m35 = T::fma(c4, t_3be66, T::fma(s4, t_3e1ca + t_595b2, -t_a507a + t_8410a));
+    // M36: (B.16) dynamics-spec/spec/part_b_mass.eqs:250 · value #100021aa
     let m36 = T::fma(
         s5,
-        t16 + t3,
-        T::fma(c4, t86, s4 * T::fma(c5, t15, t87 - t88 + t35)),
+        t_d5cea + t_f1d77,
+        T::fma(c4, t_13584, s4 * T::fma(c5, t_0b725, t_d0cb3 - t_7abf1 + t_494f1)),
     );
-    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258
-    let m44 = p35 + t53 + t62;
-    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266
-    let m45 = t48 + t49;
-    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270
-    let m46 = T::fma(s5, t14, t32);
-    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274
-    let m55 = p36 + t57;
-    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276
-    let m56 = t30 + t33;
-    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278
+    // M44: (B.17) dynamics-spec/spec/part_b_mass.eqs:258 · value #53e09f5d
+    let m44 = p35 + t_fe2c1 + t_7d2ec;
+    // M45: (B.18) dynamics-spec/spec/part_b_mass.eqs:266 · value #f40ade54
+    let m45 = t_5cb42 + t_36c82;
+    // M46: (B.19) dynamics-spec/spec/part_b_mass.eqs:270 · value #8d88624c
+    let m46 = T::fma(s5, t_d6830, t_741ef);
+    // M55: (B.20) dynamics-spec/spec/part_b_mass.eqs:274 · value #daca2d1e
+    let m55 = p36 + t_e4aab;
+    // M56: (B.21) dynamics-spec/spec/part_b_mass.eqs:276 · value #6fd5f4b9
+    let m56 = t_f9f2b + t_b2123;
+    // M66: (B.22) dynamics-spec/spec/part_b_mass.eqs:278 · value #8ae8ad3c
     let m66 = p37;
     MassMatrixUpper {
         m11,

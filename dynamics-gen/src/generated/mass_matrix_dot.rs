@@ -62,326 +62,182 @@ pub fn mass_matrix_dot<T: crate::Real>(
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = c4 * c5;
-    let t1 = c5 * c5;
-    let t2 = c6 * c6;
-    let t3 = s2 * s4;
-    let t4 = s2 * c3;
-    let t5 = s4 * c5;
-    let t6 = c2 * c3;
-    let t7 = s2 * s3;
-    let t8 = c2 * s3;
-    let t9 = p12 * t2;
-    let t10 = -k2 * p40;
-    let t11 = p5 * c6;
-    let t12 = -k2 * p25;
-    let t13 = p5 * s6;
-    let t14 = k4 * p40;
-    let t15 = -k4 * p40;
-    let t16 = c6 * p15;
-    let t17 = s6 * p11;
-    let t18 = s5 * c3;
-    let t19 = -k2 * t17;
-    let t20 = k2 * t17;
-    let t21 = t16 - t17;
-    let t22 = s5 * t21;
-    let t23 = t17 - t16;
-    let t24 = s5 * t23;
-    let t25 = c5 * t21;
-    let t26 = c5 * t23;
-    let t27 = -k2 * t16;
-    let t28 = t20 + t27;
-    let t29 = k2 * t16;
-    let t30 = k4 * t17;
-    let t31 = T::fma(-k4, t16, t30 + t14);
-    let t32 = s5 * t31;
-    let t33 = -k4 * t17;
-    let t34 = T::fma(k2, p40, t20 + t27);
-    let t35 = s5 * t34;
-    let t36 = t19 + t10 + t29;
-    let t37 = c5 * t36;
-    let t38 = t1 * t36;
-    let t39 = s5 * (t12 + t35);
-    let t40 = s5 * t36;
-    let t41 = t1 * t34;
-    let t42 = T::fma(k4, t16, t33 + t15);
-    let t43 = c4 * s3;
-    let t44 = s6 * p15;
-    let t45 = c6 * p11;
-    let t46 = s5 * p7;
-    let t47 = t2 * p14;
-    let t48 = k2 * t47;
-    let t49 = t45 + t44;
-    let t50 = -k2 * t44;
-    let t51 = -k2 * t45;
-    let t52 = T::fma(k2, p41, t50 + t51);
-    let t53 = k2 * t46;
-    let t54 = t45 + t44 - p41;
-    let t55 = k2 * t44;
-    let t56 = k2 * t45;
-    let t57 = T::fma(-k2, p41, t55 + t56);
-    let t58 = s5 * t57;
-    let t59 = -k2 * t46;
-    let t60 = c5 * t52;
-    let t61 = c5 * t57;
-    let t62 = -t44 - t45;
-    let t63 = -k2 * t47;
-    let t64 = t50 + t51;
-    let t65 = k4 * t47;
-    let t66 = t55 + t56;
-    let t67 = c5 * t54;
-    let t68 = p41 - t44 - t45;
-    let t69 = s5 * t68;
-    let t70 = c5 * t68;
-    let t71 = s5 * t54;
-    let t72 = c6 * p14;
-    let t73 = s5 * p18;
-    let t74 = c5 * p7;
-    let t75 = c2 * qd2;
-    let t76 = c4 * c3;
-    let t77 = s4 * t8;
-    let t78 = s5 * s5 * t44;
-    let t79 = -k4 * t72;
-    let t80 = k4 * t72;
-    let t81 = k2 * t74;
-    let t82 = k2 * t13;
-    let t83 = -k2 * t74;
-    let t84 = -k2 * t13;
-    let t85 = k8 * t72;
-    let t86 = s6 * p6;
-    let t87 = c5 * p18;
-    let t88 = s4 * s5;
-    let t89 = T::fma(-k2, t86, k2 * t11);
-    let t90 = T::fma(k2, t86, (-k2) * t11);
-    let t91 = s5 * t90;
-    let t92 = c5 * t90;
-    let t93 = s4 * t89;
-    let t94 = t11 - t86;
-    let t95 = s5 * t94;
-    let t96 = -k2 * t87;
-    let t97 = s5 * t89;
-    let t98 = c5 * t89;
-    let t99 = t86 - t11;
-    let t100 = c5 * t99;
-    let t101 = s4 * t99;
-    let t102 = T::fma(c5, t94, t46);
-    let t103 = s4 * (-t46 + t100);
-    let t104 = T::fma(s5, t99, t74);
-    let t105 = s6 * p12;
-    let t106 = c6 * p6;
-    let t107 = s5 * p32;
-    let t108 = c5 * p25;
-    let t109 = c3 * t3;
-    let t110 = -k2 * t105;
-    let t111 = k2 * t105;
-    let t112 = k2 * t106;
-    let t113 = t106 + t13;
-    let t114 = -k2 * t107;
-    let t115 = c5 * t113;
-    let t116 = -k2 * t106;
-    let t117 = T::fma(-k2, p33, c6 * (t110 + t79));
-    let t118 = -t13 - t106;
-    let t119 = T::fma(c6, t111 + t80, k2 * p33);
-    let t120 = t82 + t112;
-    let t121 = s5 * t119;
-    let t122 = s5 * t117;
-    let t123 = c5 * t119;
-    let t124 = T::fma(c6, T::fma(-k2, t72, -t105), -p33);
-    let t125 = s5 * t124;
-    let t126 = c5 * t124;
-    let t127 = T::fma(c6, T::fma(k2, t72, t105), p33);
-    let t128 = s5 * t127;
-    let t129 = c5 * t127;
-    let t130 = T::fma(s6, t79 - t105, t9);
-    let t131 = c5 * t130;
-    let t132 = s5 * t130;
-    let t133 = c4 * t118;
-    let t134 = T::fma(c5, T::fma(-k2, t9, s6 * (t111 + t85)), s5 * t28);
-    let t135 = T::fma(k2, t9, s6 * T::fma(-k8, t72, t110));
-    let t136 = T::fma(s6, t105 + t80, -t9);
-    let t137 = s5 * t136;
-    let t138 = t118 * t0;
-    let t139 = s4
+    let t_845f1 = s6 * p16;
+    let t_f3f3c = c6 * p17;
+    let t_9eb3a = T::fma(k2, t_f3f3c, k2 * t_845f1);
+    let t_cd4e8 = s6 * p17;
+    let t_54149 = c6 * p16;
+    let t_500a6 = T::fma(-k2, t_54149, k2 * t_cd4e8);
+    let t_dba09 = s5 * p18;
+    let t_070ce = T::fma(-k2, t_dba09, c5 * t_500a6);
+    let t_b24da = T::fma(c4, t_070ce, T::fma(s4, t_9eb3a, k2 * p19));
+    let t_a9321 = T::fma(-k2, t_cd4e8, k2 * t_54149);
+    let t_ba153 = s5 * t_a9321;
+    let t_72922 = c5 * p18;
+    let t_e24d9 = -k2 * t_72922;
+    let t_3f988 = s6 * p23;
+    let t_2503e = c6 * p24;
+    let t_d2bcc = T::fma(k2, t_2503e, k2 * t_3f988);
+    let t_8c61b = s6 * p14;
+    let t_49370 = c6 * p12;
+    let t_d6858 = -k2 * t_49370;
+    let t_37412 = c6 * T::fma(k4, t_8c61b, t_d6858);
+    let t_50f88 = s6 * p11;
+    let t_936a5 = k4 * t_50f88;
+    let t_f1dcd = c6 * p15;
+    let t_7acb2 = k4 * p40;
+    let t_50f6d = T::fma(-k4, t_f1dcd, t_936a5 + t_7acb2);
+    let t_932d3 = s5 * t_50f6d;
+    let t_40cdf = T::fma(-k2, p13, t_37412);
+    let t_e3622 = c5 * t_40cdf;
+    let t_64c09 = c4 * T::fma(k2, p34, T::fma(c5, t_932d3 + t_e3622, t_37412));
+    let t_b2123 = s6 * p15;
+    let t_f9f2b = c6 * p11;
+    let t_054eb = s6 * p12;
+    let t_94e8c = c6 * p14;
+    let t_dfcc1 = k8 * t_94e8c;
+    let t_14b15 = s4
         * T::fma(
             k4,
             p42,
             T::fma(
                 c5,
-                T::fma(k4, p33, c6 * T::fma(k4, t105, t85)),
-                s5 * T::fma(-k4, p41, T::fma(k4, t45, k4 * t44)),
+                T::fma(k4, p33, c6 * T::fma(k4, t_054eb, t_dfcc1)),
+                s5 * T::fma(-k4, p41, T::fma(k4, t_f9f2b, k4 * t_b2123)),
             ),
         );
-    let t140 = t60 + t121;
-    let t141 = T::fma(k2, p42, t58 + t123);
-    let t142 = T::fma(c5, t117, T::fma(-k2, p42, s5 * t52));
-    let t143 = c4 * t141;
-    let t144 = t71 + t129;
-    let t145 = c4 * t144;
-    let t146 = t69 + t126;
-    let t147 = t113 * t88;
-    let t148 = s6 * p14;
-    let t149 = c6 * p12;
-    let t150 = s5 * t16;
-    let t151 = c5 * p32;
-    let t152 = -k2 * t148;
-    let t153 = c6 * (t149 + t152);
-    let t154 = -k2 * t149;
-    let t155 = k2 * t148;
-    let t156 = c6 * (t155 - t149);
-    let t157 = c6 * T::fma(k4, t148, t154);
-    let t158 = k2 * t149;
-    let t159 = -k4 * t148;
-    let t160 = c6 * (t158 + t159);
-    let t161 = T::fma(-k2, p13, t157);
-    let t162 = c5 * t161;
-    let t163 = k4 * t149;
-    let t164 = s5 * t161;
-    let t165 = T::fma(k2, p13, t160);
-    let t166 = s5 * t165;
-    let t167 = -k2 * t151;
-    let t168 = c5 * t165;
-    let t169 = s6 * (t154 + t155);
-    let t170 = s6 * (t159 + t163);
-    let t171 = s6 * (t152 + t158);
-    let t172 = t156 - p13;
-    let t173 = c5 * t172;
-    let t174 = p13 + t153;
-    let t175 = c5 * t174;
-    let t176 = s5 * t174;
-    let t177 = s5 * t172;
-    let t178 = c4 * T::fma(k2, p34, T::fma(c5, t32 + t162, t157));
-    let t179 = s5 * (t162 + t35);
-    let t180 = s5 * (t40 + t168);
-    let t181 = t180 + t41;
-    let t182 = c5 * (t40 + t175);
-    let t183 = s4 * (t153 - p34 + t182);
-    let t184 = t169 + t63;
-    let t185 = c5 * T::fma(s5, t64, c5 * t184);
-    let t186 = t48 + t171;
-    let t187 = c5 * T::fma(s5, t66, c5 * t186);
-    let t188 = t48 + t171 + t187;
-    let t189 = s5 * t184;
-    let t190 = s6 * p22;
-    let t191 = c6 * p21;
-    let t192 = s5 * s3;
-    let t193 = c5 * p37;
-    let t194 = k2 * t191;
-    let t195 = k2 * t190;
-    let t196 = -k2 * t191;
-    let t197 = -k2 * t190;
-    let t198 = t190 - t191;
-    let t199 = c5 * t198;
-    let t200 = t16 - t17 + t199;
-    let t201 = t190 + t25 - t191 + t137;
-    let t202 = T::fma(
+    let t_2d98c = p5 * c6;
+    let t_aa86d = s6 * p6;
+    let t_a507a = s5 * p7;
+    let t_f1d77 = p5 * s6;
+    let t_d5cea = c6 * p6;
+    let t_d0cb3 = s6 * p22;
+    let t_7abf1 = c6 * p21;
+    let t_13376 = k4 * t_49370;
+    let t_c7eaa = T::fma(k2, t_aa86d, (-k2) * t_2d98c);
+    let t_5fa78 = s5 * t_c7eaa;
+    let t_7c2e8 = c5 * p7;
+    let t_507e3 = k2 * t_7c2e8;
+    let t_4c721 = s5 * t_f1dcd;
+    let t_db1d7 = -k2 * p25;
+    let t_2665a = k2 * t_50f88;
+    let t_62195 = k2 * t_d0cb3;
+    let t_8ea86 = -k2 * t_7abf1;
+    let t_d5dba = s5 * t_40cdf;
+    let t_8043a = k2 * t_f1dcd;
+    let t_61520 = -k4 * t_50f88;
+    let t_5008f = -k4 * p40;
+    let t_e7e37 = -k2 * t_b2123;
+    let t_cf800 = -k2 * t_f9f2b;
+    let t_a8d43 = T::fma(k2, p41, t_e7e37 + t_cf800);
+    let t_f2627 = c5 * t_a8d43;
+    let t_ff444 = c6 * p22;
+    let t_07cab = k2 * t_ff444;
+    let t_0aef7 = s6 * p21;
+    let t_f68bf = k2 * t_0aef7;
+    let t_e1f3e = k2 * t_054eb;
+    let t_1283c = k4 * t_94e8c;
+    let t_a21d7 = T::fma(c6, t_e1f3e + t_1283c, k2 * p33);
+    let t_c060f = s5 * t_a21d7;
+    let t_c72e8 = T::fma(k2, p43, t_f2627 + t_07cab + t_f68bf + t_c060f);
+    let t_bed85 = s6 * p24;
+    let t_ffce1 = c6 * p23;
+    let t_8e767 = c5 * T::fma(-k2, t_ffce1, k2 * t_bed85);
+    let t_46274 = s5 * p32;
+    let t_c9a8e = -k2 * t_46274;
+    let t_c6c15 = -k2 * t_7c2e8;
+    let t_9a8b4 = -k2 * t_50f88;
+    let t_7cdd3 = k2 * t_7abf1;
+    let t_c2b30 = k2 * t_49370;
+    let t_ef039 = -k4 * t_8c61b;
+    let t_9535b = c6 * (t_c2b30 + t_ef039);
+    let t_6c286 = T::fma(k2, p13, t_9535b);
+    let t_2cd6c = s5 * t_6c286;
+    let t_3b8ad = -k2 * t_f1dcd;
+    let t_61fe4 = -k2 * t_d0cb3;
+    let t_1d386 = T::fma(
         s5,
-        T::fma(k2, t150, k2 * p25),
-        T::fma(c5, T::fma(c5, t27 + t30 + t14, t194 + t166 + t197), T::fma(k2, p48, t19)),
+        T::fma(k2, t_4c721, k2 * p25),
+        T::fma(
+            c5,
+            T::fma(c5, t_3b8ad + t_936a5 + t_7acb2, t_7cdd3 + t_2cd6c + t_61fe4),
+            T::fma(k2, p48, t_9a8b4),
+        ),
     );
-    let t203 = c5 * (t195 + t196 + t164 + t37);
-    let t204 = T::fma(c5, p25 + t175, s5 * T::fma(c5, t42, t190 + t177 - t191));
-    let t205 = T::fma(
-        s5,
-        -t150 - p25,
-        T::fma(c5, T::fma(c5, t16 + t19 + t10, t190 + t177 - t191), t17 - p48),
+    let t_7c427 = k2 * t_b2123;
+    let t_4f546 = k2 * t_f9f2b;
+    let t_b36ec = T::fma(-k2, p41, t_7c427 + t_4f546);
+    let t_489c3 = c5 * t_b36ec;
+    let t_ab2d0 = -k2 * t_054eb;
+    let t_d2bf7 = -k4 * t_94e8c;
+    let t_9740d = T::fma(-k2, p33, c6 * (t_ab2d0 + t_d2bf7));
+    let t_0d1fd = s5 * t_9740d;
+    let t_91608 = T::fma(-k2, t_aa86d, k2 * t_2d98c);
+    let t_96f6e = s5 * t_91608;
+    let t_89fd1 = T::fma(-k2, t_bed85, k2 * t_ffce1);
+    let t_93a95 = s5 * t_89fd1;
+    let t_40fed = c5 * p32;
+    let t_36d34 = -k2 * t_40fed;
+    let t_99e30 = c4 * s3;
+    let t_670e5 = T::fma(k2, p40, t_2665a + t_3b8ad);
+    let t_e4bdb = s5 * t_670e5;
+    let t_62271 = s5 * (t_e3622 + t_e4bdb);
+    let t_3200f = c5 * c5;
+    let t_6500b = -k2 * p40;
+    let t_f7109 = t_9a8b4 + t_6500b + t_8043a;
+    let t_dd5c7 = t_3200f * t_f7109;
+    let t_ba120 = t_f2627 + t_c060f;
+    let t_3657b = c5 * t_f7109;
+    let t_893dc = c5 * (t_62195 + t_8ea86 + t_d5dba + t_3657b);
+    let t_339e4 = s5 * (t_db1d7 + t_e4bdb);
+    let t_08517 = -k2 * t_a507a;
+    let t_c8102 = c5 * t_c7eaa;
+    let t_eeb29 = s5 * t_b36ec;
+    let t_01df3 = c5 * t_a21d7;
+    let t_b5c1c = s5 * t_f7109;
+    let t_a24a4 = c5 * t_6c286;
+    let t_a9548 = s5 * (t_b5c1c + t_a24a4);
+    let t_3df41 = t_3200f * t_670e5;
+    let t_c4de2 = s4 * t_91608;
+    let t_0442c = c4 * c5;
+    let t_28376 = s5 * c3;
+    let t_b6a43 = k2 * t_8c61b;
+    let t_4b472 = s6 * (t_d6858 + t_b6a43);
+    let t_89240 = c6 * c6;
+    let t_10fb2 = t_89240 * p14;
+    let t_61530 = -k2 * t_10fb2;
+    let t_15871 = s5 * (t_07cab + t_f68bf);
+    let t_34331 = t_4b472 + t_61530;
+    let t_ab279 = t_e7e37 + t_cf800;
+    let t_007bd = c5 * T::fma(s5, t_ab279, c5 * t_34331);
+    let t_cdf2d = t_2665a + t_3b8ad;
+    let t_90814 = p12 * t_89240;
+    let t_261f2 = T::fma(
+        c5,
+        T::fma(-k2, t_90814, s6 * (t_e1f3e + t_dfcc1)),
+        s5 * t_cdf2d,
     );
-    let t206 = T::fma(s4, T::fma(s5, t191 - t190, t153 - t108 - p36), t145);
-    let t207 = s6 * p17;
-    let t208 = c6 * p16;
-    let t209 = s5 * p25;
-    let t210 = c5 * p38;
-    let t211 = T::fma(-k2, t208, k2 * t207);
-    let t212 = t207 - t208;
-    let t213 = c5 * t212;
-    let t214 = s5 * t212;
-    let t215 = t208 - t207;
-    let t216 = s5 * t215;
-    let t217 = c5 * t215;
-    let t218 = T::fma(-k2, t207, k2 * t208);
-    let t219 = s5 * t218;
-    let t220 = t213 - t73;
-    let t221 = c4 * t220;
-    let t222 = T::fma(-k2, t73, c5 * t211);
-    let t223 = t73 + t217;
-    let t224 = s4 * t223;
-    let t225 = c4 * t223;
-    let t226 = p20 + t87 + t214;
-    let t227 = t216 - t87 - p20;
-    let t228 = t87 + t214;
-    let t229 = t216 - t87;
-    let t230 = s2 * c4 * t228;
-    let t231 = T::fma(
-        c2,
-        T::fma(s3, t223, t229 * t76),
-        s2 * T::fma(c3, t220, t229 * t43),
-    );
-    let t232 = -t209 + t199;
-    let t233 = T::fma(c5, T::fma(c5, t34, t191 + t176 - t190), p48 + t16 - t17 + t209);
-    let t234 = s6 * p21;
-    let t235 = c6 * p22;
-    let t236 = s5 * p37;
-    let t237 = k2 * t235;
-    let t238 = k2 * t234;
-    let t239 = s5 * (t237 + t238);
-    let t240 = t235 + t234;
-    let t241 = s5 * t240;
-    let t242 = T::fma(k2, p43, t60 + t237 + t238 + t121);
-    let t243 = -p43 + t125 + t67 - t234 - t235;
-    let t244 = p43 + t235 + t234 + t128 + t70;
-    let t245 = s4 * t244;
-    let t246 = t48 + t171 + t241;
-    let t247 = t190 + t236 + t25 - t191;
-    let t248 = T::fma(s4, T::fma(c5, t240, -t44 - t45), c4 * t247);
-    let t249 = s6 * p16;
-    let t250 = c6 * p17;
-    let t251 = s5 * p38;
-    let t252 = T::fma(k2, t250, k2 * t249);
-    let t253 = -t249 - t250;
-    let t254 = c4 * t253;
-    let t255 = t249 + t250;
-    let t256 = s4 * t255;
-    let t257 = s3 * t255;
-    let t258 = s4 * t253;
-    let t259 = c4 * t255;
-    let t260 = t255 * t18;
-    let t261 = s5 * t255 * t3;
-    let t262 = T::fma(
-        c2,
-        T::fma(s5 * t253, t43, c3 * c5 * t255),
-        s2 * T::fma(c4, t260, c5 * t257),
-    );
-    let t263 = t213 - t251;
-    let t264 = T::fma(s4, t263, t254);
-    let t265 = t217 + t251;
-    let t266 = T::fma(s4, t265, t259);
-    let t267 = T::fma(t253, t0, s4 * t212);
-    let t268 = T::fma(t255, t0, s4 * t215);
-    let t269 = s2 * t267;
-    let t270 = T::fma(t255, t5, c4 * t212);
-    let t271 = T::fma(c4, t215, t253 * t5);
-    let t272 = p19 + t221 + t256;
-    let t273 = T::fma(c4, t222, T::fma(s4, t252, k2 * p19));
-    let t274 = t258 + t225 - p19;
-    let t275 = t259 + t224;
-    let t276 = T::fma(t271, t8, t270 * t4);
-    let t277 = T::fma(c2, T::fma(t253, t192, c3 * t268), s2 * T::fma(s3, t268, t260));
-    let t278 = s6 * p23;
-    let t279 = c6 * p24;
-    let t280 = T::fma(k2, t279, k2 * t278);
-    let t281 = -t278 - t279;
-    let t282 = c4 * t281;
-    let t283 = t281 * t0;
-    let t284 = (t278 + t279) * t88;
-    let t285 = s6 * p24;
-    let t286 = c6 * p23;
-    let t287 = c5 * T::fma(-k2, t286, k2 * t285);
-    let t288 = T::fma(-k2, t285, k2 * t286);
-    let t289 = s5 * t288;
-    let t290 = t285 - t286;
-    let t291 = s4 * t290;
-    let t292 = s4 * T::fma(c5, t290, -t107);
-    let t293 = c4 * T::fma(s5, t290, t151);
-    // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_a96d3 = -k2 * t_f1d77;
+    let t_31999 = -k2 * t_d5cea;
+    let t_f26ef = s6 * (t_ef039 + t_13376);
+    let t_416b1 = k4 * t_10fb2;
+    let t_862f1 = k2 * t_f1d77;
+    let t_58e29 = k2 * t_d5cea;
+    let t_642af = t_862f1 + t_58e29;
+    let t_d4aba = s5 * s5 * t_b2123;
+    let t_e4c84 = T::fma(k2, t_90814, s6 * T::fma(-k8, t_94e8c, t_ab2d0));
+    let t_8a424 = k2 * t_10fb2;
+    let t_22160 = -k2 * t_8c61b;
+    let t_8283b = s6 * (t_22160 + t_c2b30);
+    let t_f6cf6 = t_8a424 + t_8283b;
+    let t_027bb = t_7c427 + t_4f546;
+    let t_68b18 = c5 * T::fma(s5, t_027bb, c5 * t_f6cf6);
+    let t_0861b = s2 * s3;
+    let t_8b4d5 = T::fma(k2, p42, t_eeb29 + t_01df3);
+    let t_7b3b7 = T::fma(c5, t_9740d, T::fma(-k2, p42, s5 * t_a8d43));
+    let t_8cbb6 = k2 * t_a507a;
+    let t_7fa3a = c5 * t_91608;
+    // d/dt M11: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #0388ecca
     let m11 = T::fma(
         qd2,
         T::fma(
@@ -393,8 +249,8 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     s2,
                     T::fma(
                         c3,
-                        T::fma(k2, t87, T::fma(s5, t211, k2 * p20)),
-                        T::fma(s3, t273, T::fma(-k2 * p49, c2, p28)),
+                        T::fma(k2, t_72922, T::fma(s5, t_500a6, k2 * p20)),
+                        T::fma(s3, t_b24da, T::fma(-k2 * p49, c2, p28)),
                     ),
                 ),
         ),
@@ -402,26 +258,26 @@ pub fn mass_matrix_dot<T: crate::Real>(
             qd4,
             T::fma(
                 s4,
-                t53 + t98,
+                t_8cbb6 + t_7fa3a,
                 T::fma(
                     s3,
-                    T::fma(s4, T::fma(k2, t107, c5 * t288), c4 * t280),
+                    T::fma(s4, T::fma(k2, t_46274, c5 * t_89fd1), c4 * t_d2bcc),
                     T::fma(
                         c3,
                         T::fma(
                             s3,
-                            T::fma(c4, t242, s4 * t202),
+                            T::fma(c4, t_c72e8, s4 * t_1d386),
                             c3
                                 * T::fma(
                                     c4,
-                                    T::fma(c4, t142, t84 + t116),
-                                    s4 * T::fma(s4, t141, t59 + t92 + t178),
+                                    T::fma(c4, t_7b3b7, t_a96d3 + t_31999),
+                                    s4 * T::fma(s4, t_8b4d5, t_08517 + t_c8102 + t_64c09),
                                 ),
                         ),
                         T::fma(
-                            T::fma(s4, T::fma(k2, t73, c5 * t218), c4 * t252),
-                            t7,
-                            c4 * t120,
+                            T::fma(s4, T::fma(k2, t_dba09, c5 * t_a9321), c4 * t_9eb3a),
+                            t_0861b,
+                            c4 * t_642af,
                         ),
                     ),
                 ),
@@ -429,54 +285,58 @@ pub fn mass_matrix_dot<T: crate::Real>(
             T::fma(
                 qd6,
                 T::fma(
-                    t120,
-                    t0,
+                    t_642af,
+                    t_0442c,
                     T::fma(
                         s3,
-                        T::fma(t280, t0, s4 * t288),
+                        T::fma(t_d2bcc, t_0442c, s4 * t_89fd1),
                         T::fma(
                             c3,
                             T::fma(
                                 s3,
                                 T::fma(
                                     s4,
-                                    T::fma(c5, t28, T::fma(s5, t135, t194 + t197)),
+                                    T::fma(c5, t_cdf2d, T::fma(s5, t_e4c84, t_7cdd3 + t_61fe4)),
                                     T::fma(
                                         c4,
                                         T::fma(
                                             c5,
                                             T::fma(
                                                 c5,
-                                                T::fma(-k4, t45, t50),
-                                                T::fma(s5, t170 + t65, t237 + t238),
+                                                T::fma(-k4, t_f9f2b, t_e7e37),
+                                                T::fma(s5, t_f26ef + t_416b1, t_07cab + t_f68bf),
                                             ),
-                                            T::fma(k2, t78, t56),
+                                            T::fma(k2, t_d4aba, t_4f546),
                                         ),
-                                        s5 * t120,
+                                        s5 * t_642af,
                                     ),
                                 ),
                                 T::fma(
                                     c3,
                                     T::fma(
                                         s4,
-                                        t90,
+                                        t_c7eaa,
                                         T::fma(
                                             c4,
                                             T::fma(
                                                 c5,
-                                                t84 + t116,
-                                                T::fma(s4, t134, c4 * (t169 + t63 + t185)),
+                                                t_a96d3 + t_31999,
+                                                T::fma(s4, t_261f2, c4 * (t_4b472 + t_61530 + t_007bd)),
                                             ),
-                                            t239 + t185 + t170 + t65,
+                                            t_15871 + t_007bd + t_f26ef + t_416b1,
                                         ),
                                     ),
-                                    s5 * t280,
+                                    s5 * t_d2bcc,
                                 ),
                             ),
                             T::fma(
                                 s2,
-                                T::fma(t252, t18, s3 * T::fma(t252, t0, s4 * t218)),
-                                t93 + t169 + t63 + t187,
+                                T::fma(
+                                    t_9eb3a,
+                                    t_28376,
+                                    s3 * T::fma(t_9eb3a, t_0442c, s4 * t_a9321),
+                                ),
+                                t_c4de2 + t_4b472 + t_61530 + t_68b18,
                             ),
                         ),
                     ),
@@ -485,43 +345,51 @@ pub fn mass_matrix_dot<T: crate::Real>(
                     qd5,
                     T::fma(
                         c4,
-                        t83 + t97,
+                        t_c6c15 + t_96f6e,
                         T::fma(
-                            t289 + t167,
-                            t43,
+                            t_93a95 + t_36d34,
+                            t_99e30,
                             T::fma(
                                 c3,
                                 T::fma(
                                     s3,
                                     T::fma(
                                         s4,
-                                        t58 + t123,
+                                        t_eeb29 + t_01df3,
                                         T::fma(
                                             c4,
                                             T::fma(
                                                 c5,
-                                                t12 + t162,
+                                                t_db1d7 + t_e3622,
                                                 s5
                                                     * T::fma(
                                                         c5,
-                                                        T::fma(k8, p40, T::fma(-k8, t16, k8 * t17)),
-                                                        t194 + t166 + t197,
+                                                        T::fma(k8, p40, T::fma(-k8, t_f1dcd, k8 * t_50f88)),
+                                                        t_7cdd3 + t_2cd6c + t_61fe4,
                                                     ),
                                             ),
-                                            t59 + t92,
+                                            t_08517 + t_c8102,
                                         ),
                                     ),
                                     T::fma(
                                         c3,
                                         T::fma(
                                             c4,
-                                            T::fma(s4, t140, T::fma(c4, t179 + t38, t91 + t81)),
-                                            t203 + t39,
+                                            T::fma(
+                                                s4,
+                                                t_ba120,
+                                                T::fma(c4, t_62271 + t_dd5c7, t_5fa78 + t_507e3),
+                                            ),
+                                            t_893dc + t_339e4,
                                         ),
-                                        t287 + t114,
+                                        t_8e767 + t_c9a8e,
                                     ),
                                 ),
-                                T::fma(s2, T::fma(c3, t222, (t219 + t96) * t43), t180 + t41),
+                                T::fma(
+                                    s2,
+                                    T::fma(c3, t_070ce, (t_ba153 + t_e24d9) * t_99e30),
+                                    t_a9548 + t_3df41,
+                                ),
                             ),
                         ),
                     ),
@@ -538,31 +406,43 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                         T::fma(
                                             -k2,
                                             p43,
-                                            T::fma(-k2, t235, T::fma(-k2, t234, t61 + t122)),
+                                            T::fma(
+                                                -k2,
+                                                t_ff444,
+                                                T::fma(-k2, t_0aef7, t_489c3 + t_0d1fd),
+                                            ),
                                         ),
-                                        T::fma(c4, t202, t83 + t97),
+                                        T::fma(c4, t_1d386, t_c6c15 + t_96f6e),
                                     ),
                                 ),
-                                t289 + t167 - p29,
+                                t_93a95 + t_36d34 - p29,
                             ),
                             T::fma(
                                 c3,
                                 T::fma(
                                     c4,
-                                    t287 + t114,
+                                    t_8e767 + t_c9a8e,
                                     T::fma(
                                         c3,
                                         T::fma(
                                             s4,
-                                            t242,
+                                            t_c72e8,
                                             T::fma(
                                                 c4,
                                                 T::fma(
                                                     c5,
-                                                    T::fma(c5, t29 + t33 + t15, t195 + t196 + t164),
-                                                    T::fma(-k2, p48, T::fma(s5, T::fma(-k2, t150, t12), t20)),
+                                                    T::fma(
+                                                        c5,
+                                                        t_8043a + t_61520 + t_5008f,
+                                                        t_62195 + t_8ea86 + t_d5dba,
+                                                    ),
+                                                    T::fma(
+                                                        -k2,
+                                                        p48,
+                                                        T::fma(s5, T::fma(-k2, t_4c721, t_db1d7), t_2665a),
+                                                    ),
                                                 ),
-                                                T::fma(k2, p27, t91 + t81),
+                                                T::fma(k2, p27, t_5fa78 + t_507e3),
                                             ),
                                         ),
                                         T::fma(
@@ -572,231 +452,415 @@ pub fn mass_matrix_dot<T: crate::Real>(
                                                 p30,
                                                 T::fma(
                                                     c6,
-                                                    T::fma(-k8, t148, t163),
+                                                    T::fma(-k8, t_8c61b, t_13376),
                                                     T::fma(
                                                         s5,
-                                                        T::fma(k4, t191, (-k4) * t190),
+                                                        T::fma(k4, t_7abf1, (-k4) * t_d0cb3),
                                                         T::fma(
                                                             c5,
-                                                            T::fma(-k4, p25, t32 + t162),
+                                                            T::fma(-k4, p25, t_932d3 + t_e3622),
                                                             T::fma(
                                                                 s4,
-                                                                T::fma(k4, t106, k4 * t13),
+                                                                T::fma(k4, t_d5cea, k4 * t_f1d77),
                                                                 c4
                                                                     * T::fma(
                                                                         -k4,
-                                                                        t46,
-                                                                        T::fma(c5, T::fma(k4, t86, (-k4) * t11), t178 + t139),
+                                                                        t_a507a,
+                                                                        T::fma(
+                                                                            c5,
+                                                                            T::fma(k4, t_aa86d, (-k4) * t_2d98c),
+                                                                            t_64c09 + t_14b15,
+                                                                        ),
                                                                     ),
                                                             ),
                                                         ),
                                                     ),
                                                 ),
                                             ),
-                                            T::fma(s4, t280, p31),
+                                            T::fma(s4, t_d2bcc, p31),
                                         ),
                                     ),
                                 ),
-                                s2 * T::fma(s3, T::fma(-k2, p20, t219 + t96), c3 * t273),
+                                s2
+                                    * T::fma(
+                                        s3,
+                                        T::fma(-k2, p20, t_ba153 + t_e24d9),
+                                        c3 * t_b24da,
+                                    ),
                             ),
                         ),
                 ),
             ),
         ),
     );
-    // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_17793 = t_cd4e8 - t_54149;
+    let t_ca804 = t_845f1 + t_f3f3c;
+    let t_0d988 = s4 * c5;
+    let t_a1092 = T::fma(t_ca804, t_0d988, c4 * t_17793);
+    let t_f6893 = c4 * t_ca804;
+    let t_8644f = t_54149 - t_cd4e8;
+    let t_f2c82 = c5 * t_8644f;
+    let t_f4209 = t_dba09 + t_f2c82;
+    let t_9349f = s4 * t_f4209;
+    let t_704b6 = c5 * t_17793;
+    let t_e8c7b = t_704b6 - t_dba09;
+    let t_090d7 = c4 * t_e8c7b;
+    let t_5babd = s4 * t_ca804;
+    let t_d8a01 = s5 * t_8644f;
+    let t_cffbc = t_d8a01 - t_72922;
+    // d/dt M12: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #3d15b416
     let m12 = T::fma(
         qd5 * c2 * s4,
-        t229,
+        t_cffbc,
         T::fma(
             qd4 * c2,
-            t221 + t256,
-            T::fma(qd2, T::fma(s2, t259 + t224 - p45, (-p46) * c2), qd6 * c2 * t270),
+            t_090d7 + t_5babd,
+            T::fma(
+                qd2,
+                T::fma(s2, t_f6893 + t_9349f - p45, (-p46) * c2),
+                qd6 * c2 * t_a1092,
+            ),
         ),
     );
-    // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_e4aab = c6 * (t_b6a43 - t_49370);
+    let t_9b988 = t_e4aab - p13;
+    let t_b04d0 = c5 * t_9b988;
+    let t_74dbb = t_aa86d - t_2d98c;
+    let t_8410a = c5 * t_74dbb;
+    let t_fe2c1 = c6 * (t_49370 + t_22160);
+    let t_591dc = p13 + t_fe2c1;
+    let t_239d3 = c5 * t_591dc;
+    let t_98639 = c5 * (t_b5c1c + t_239d3);
+    let t_6da2f = s4 * (t_fe2c1 - p34 + t_98639);
+    let t_5aa96 = s5 * p25;
+    let t_d4826 = s5 * t_591dc;
+    let t_27f39 = T::fma(
+        c5,
+        T::fma(c5, t_670e5, t_7abf1 + t_d4826 - t_d0cb3),
+        p48 + t_f1dcd - t_50f88 + t_5aa96,
+    );
+    let t_4e579 = T::fma(c6, T::fma(-k2, t_94e8c, -t_054eb), -p33);
+    let t_5cb42 = s5 * t_4e579;
+    let t_8b4b0 = t_f9f2b + t_b2123 - p41;
+    let t_36c82 = c5 * t_8b4b0;
+    let t_af033 = -p43 + t_5cb42 + t_36c82 - t_0aef7 - t_ff444;
+    let t_5399c = c4 * t_8b4d5;
+    let t_5956f = t_2d98c - t_aa86d;
+    let t_ba728 = T::fma(c5, t_5956f, t_a507a);
+    let t_e5308 = p41 - t_b2123 - t_f9f2b;
+    let t_a9b18 = s5 * t_e5308;
+    let t_dd6f7 = c5 * t_4e579;
+    let t_ceaf0 = T::fma(c6, T::fma(k2, t_94e8c, t_054eb), p33);
+    let t_fa542 = s5 * t_ceaf0;
+    let t_454e2 = c5 * t_e5308;
+    let t_b3374 = p43 + t_ff444 + t_0aef7 + t_fa542 + t_454e2;
+    let t_0eaf7 = t_a9548 + t_3df41;
+    let t_87e15 = s5 * t_5956f;
+    let t_ff606 = s5 * t_9b988;
+    let t_f375e = T::fma(k4, t_f1dcd, t_61520 + t_5008f);
+    let t_763a6 = T::fma(
+        c5,
+        p25 + t_239d3,
+        s5 * T::fma(c5, t_f375e, t_d0cb3 + t_ff606 - t_7abf1),
+    );
+    let t_3e1ca = s5 * t_8b4b0;
+    let t_595b2 = c5 * t_ceaf0;
+    let t_4c866 = t_3e1ca + t_595b2;
+    let t_de2db = c4 * t_4c866;
+    let t_0b725 = t_f1dcd - t_50f88;
+    let t_1d506 = s5 * t_0b725;
+    let t_1e0a6 = t_8a424 + t_8283b + t_68b18;
+    let t_e5617 = t_d5cea + t_f1d77;
+    let t_d5ee2 = T::fma(s6, t_d2bf7 - t_054eb, t_90814);
+    let t_cc282 = c5 * t_d5ee2;
+    let t_8c983 = s5 * t_34331;
+    let t_d6830 = t_50f88 - t_f1dcd;
+    let t_edcc5 = c5 * t_d6830;
+    let t_8a8fd = s5 * t_d5ee2;
+    // d/dt M13: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #15528e10
     let m13 = T::fma(
         qd6,
         T::fma(
             s3,
             T::fma(
                 c4,
-                t191 + t26 - t190 + t132,
-                s4 * T::fma(c5, T::fma(c5, t66, -t234 - t235 + t189), -t44 - t45),
+                t_7abf1 + t_edcc5 - t_d0cb3 + t_8a8fd,
+                s4
+                    * T::fma(
+                        c5,
+                        T::fma(c5, t_027bb, -t_0aef7 - t_ff444 + t_8c983),
+                        -t_b2123 - t_f9f2b,
+                    ),
             ),
             c3
                 * T::fma(
-                    t113,
-                    t5,
-                    T::fma(c4, T::fma(c4, t134, T::fma(s4, t188, t86 - t11)), t22 + t131),
+                    t_e5617,
+                    t_0d988,
+                    T::fma(
+                        c4,
+                        T::fma(c4, t_261f2, T::fma(s4, t_1e0a6, t_aa86d - t_2d98c)),
+                        t_1d506 + t_cc282,
+                    ),
                 ),
         ),
         T::fma(
             qd5,
             T::fma(
                 s3,
-                T::fma(s4, t204, t145),
+                T::fma(s4, t_763a6, t_de2db),
                 c3
                     * T::fma(
                         s4,
-                        t95 - t74,
-                        T::fma(c4, T::fma(c4, t140, s4 * t181), t125 + t67),
+                        t_87e15 - t_7c2e8,
+                        T::fma(c4, T::fma(c4, t_ba120, s4 * t_0eaf7), t_5cb42 + t_36c82),
                     ),
             ),
             T::fma(
                 qd3,
                 T::fma(
                     c3,
-                    T::fma(c4, t244, T::fma(s4, t233, -p44)),
+                    T::fma(c4, t_b3374, T::fma(s4, t_27f39, -p44)),
                     s3
                         * T::fma(
                             s4,
-                            t102,
-                            T::fma(c4, t106 + t13 + t183 + t143, t69 + t126 - p50),
+                            t_ba728,
+                            T::fma(
+                                c4,
+                                t_d5cea + t_f1d77 + t_6da2f + t_5399c,
+                                t_a9b18 + t_dd6f7 - p50,
+                            ),
                         ),
                 ),
                 qd4
                     * T::fma(
                         s3,
-                        T::fma(s4, t243, c4 * t233),
+                        T::fma(s4, t_af033, c4 * t_27f39),
                         c3
                             * T::fma(
                                 s4,
-                                t106 + t13 + t183,
+                                t_d5cea + t_f1d77 + t_6da2f,
                                 c4
                                     * T::fma(
                                         c4,
-                                        T::fma(c5, t35 + t173, p34 + t156),
-                                        -t46 + t139 + t100,
+                                        T::fma(c5, t_e4bdb + t_b04d0, p34 + t_e4aab),
+                                        -t_a507a + t_14b15 + t_8410a,
                                     ),
                             ),
                     ),
             ),
         ),
     );
-    // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_528d6 = -t_845f1 - t_f3f3c;
+    let t_2f6e8 = c4 * t_528d6;
+    let t_eaaf4 = T::fma(
+        s5,
+        -t_4c721 - p25,
+        T::fma(
+            c5,
+            T::fma(c5, t_f1dcd + t_9a8b4 + t_6500b, t_d0cb3 + t_ff606 - t_7abf1),
+            t_50f88 - p48,
+        ),
+    );
+    let t_8fd4b = s4 * (-t_a507a + t_8410a);
+    let t_c5e30 = -t_f1d77 - t_d5cea;
+    let t_e1054 = c4 * t_c5e30;
+    let t_8aefc = t_bed85 - t_ffce1;
+    let t_de229 = s4 * T::fma(c5, t_8aefc, -t_46274);
+    let t_eab3e = -t_3f988 - t_2503e;
+    let t_085f8 = c4 * t_eab3e;
+    let t_18d0f = s5 * t_17793;
+    let t_23cd7 = t_72922 + t_18d0f;
+    let t_08a80 = s2 * c4 * t_23cd7;
+    let t_b8378 = t_a9b18 + t_dd6f7;
+    let t_7df0c = T::fma(s5, t_74dbb, t_7c2e8);
+    let t_b24d9 = c4 * T::fma(s5, t_8aefc, t_40fed);
+    let t_26c96 = T::fma(t_528d6, t_0442c, s4 * t_17793);
+    let t_68656 = s2 * t_26c96;
+    let t_cdf82 = c5 * t_0b725;
+    let t_3d103 = T::fma(s6, t_054eb + t_1283c, -t_90814);
+    let t_4a038 = s5 * t_3d103;
+    let t_493e3 = t_d0cb3 + t_cdf82 - t_7abf1 + t_4a038;
+    let t_9f865 = s4 * t_74dbb;
+    let t_9db50 = t_c5e30 * t_0442c;
+    let t_2d28d = s4 * t_8aefc;
+    let t_e2bca = t_eab3e * t_0442c;
+    let t_6e7d9 = s4 * t_b3374;
+    let t_6cef1 = s4 * t_528d6;
+    let t_97795 = c4 * t_f4209;
+    let t_7a959 = c2 * qd2;
+    // d/dt M14: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #e2ce442d
     let m14 = T::fma(
-        t258 + t225,
-        t75,
+        t_6cef1 + t_97795,
+        t_7a959,
         T::fma(
             qd3,
             T::fma(
                 c3,
-                T::fma(s4, t118, T::fma(c4, t102, t156 - p35 + t182)),
-                s3 * T::fma(c4, t205, t245),
+                T::fma(s4, t_c5e30, T::fma(c4, t_ba728, t_e4aab - p35 + t_98639)),
+                s3 * T::fma(c4, t_eaaf4, t_6e7d9),
             ),
             T::fma(
                 qd6,
                 T::fma(
                     s3,
-                    t48 + t185 + t171 + t101 + t138,
+                    t_8a424 + t_007bd + t_8283b + t_9f865 + t_9db50,
                     T::fma(
                         c3,
                         T::fma(
                             s4,
-                            t201,
+                            t_493e3,
                             c4
                                 * T::fma(
                                     c5,
-                                    T::fma(c5, t44 + t56, -t234 - t235 + t189),
-                                    -t45 - t78,
+                                    T::fma(c5, t_b2123 + t_4f546, -t_0aef7 - t_ff444 + t_8c983),
+                                    -t_f9f2b - t_d4aba,
                                 ),
                         ),
-                        t269 + t291 + t283,
+                        t_68656 + t_2d28d + t_e2bca,
                     ),
                 ),
                 T::fma(
                     qd5,
                     T::fma(
                         s3,
-                        T::fma(c4, t104, t179 + t38),
-                        T::fma(c3, T::fma(s4, t146, c4 * t204), t230 + t293),
+                        T::fma(c4, t_7df0c, t_62271 + t_dd5c7),
+                        T::fma(c3, T::fma(s4, t_b8378, c4 * t_763a6), t_08a80 + t_b24d9),
                     ),
                     qd4
                         * T::fma(
                             s3,
-                            t103 + t133,
+                            t_8fd4b + t_e1054,
                             T::fma(
                                 c3,
-                                T::fma(c4, t243, s4 * t205),
-                                T::fma(s2, T::fma(s4, t220, t254), t292 + t282),
+                                T::fma(c4, t_af033, s4 * t_eaaf4),
+                                T::fma(s2, T::fma(s4, t_e8c7b, t_2f6e8), t_de229 + t_085f8),
                             ),
                         ),
                 ),
             ),
         ),
     );
-    // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_4dccc = s2 * s4;
+    let t_773dd = t_d0cb3 - t_7abf1;
+    let t_bac96 = c5 * t_773dd;
+    let t_ef4ce = -t_5aa96 + t_bac96;
+    let t_054fb = c5 * p25;
+    let t_df444 = T::fma(
+        s4,
+        T::fma(s5, t_7abf1 - t_d0cb3, t_fe2c1 - t_054fb - p36),
+        t_de2db,
+    );
+    let t_39c43 = s5 * t_ca804 * t_4dccc;
+    let t_88e4d = t_ff444 + t_0aef7;
+    let t_2df2e = s5 * t_88e4d;
+    let t_793da = t_8a424 + t_8283b + t_2df2e;
+    let t_d1ac5 = s5 * t_d6830;
+    let t_36191 = s4 * s5;
+    let t_375bc = t_e5617 * t_36191;
+    let t_ecea9 = (t_3f988 + t_2503e) * t_36191;
+    // d/dt M15: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #586f693e
     let m15 = T::fma(
-        s4 * t228,
-        t75,
+        s4 * t_23cd7,
+        t_7a959,
         T::fma(
             qd6,
             T::fma(
                 s3,
-                t26 + t132 + t147,
-                T::fma(c3, T::fma(c4, T::fma(c5, t136, t24), s4 * t246), t261 + t284),
+                t_edcc5 + t_8a8fd + t_375bc,
+                T::fma(
+                    c3,
+                    T::fma(c4, T::fma(c5, t_3d103, t_d1ac5), s4 * t_793da),
+                    t_39c43 + t_ecea9,
+                ),
             ),
             T::fma(
                 qd4,
                 T::fma(
-                    t104,
-                    t43,
+                    t_7df0c,
+                    t_99e30,
                     T::fma(
                         c3,
-                        T::fma(c4, T::fma(s5, t198, p36 + t108 + t156), s4 * t144),
-                        t230 + t293,
+                        T::fma(
+                            c4,
+                            T::fma(s5, t_773dd, p36 + t_054fb + t_e4aab),
+                            s4 * t_4c866,
+                        ),
+                        t_08a80 + t_b24d9,
                     ),
                 ),
                 T::fma(
                     qd3,
-                    T::fma(c3, T::fma(s4, t104, t128 + t70), s3 * t206),
+                    T::fma(c3, T::fma(s4, t_7df0c, t_fa542 + t_454e2), s3 * t_df444),
                     qd5
                         * T::fma(
                             c3,
-                            T::fma(s4, t232, c4 * (t128 + t70)),
-                            T::fma(s3, t71 + t129 + t103, T::fma(t220, t3, t292)),
+                            T::fma(s4, t_ef4ce, c4 * (t_fa542 + t_454e2)),
+                            T::fma(
+                                s3,
+                                t_3e1ca + t_595b2 + t_8fd4b,
+                                T::fma(t_e8c7b, t_4dccc, t_de229),
+                            ),
                         ),
                 ),
             ),
         ),
     );
-    // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_ef5bb = t_f1dcd - t_50f88 + t_bac96;
+    let t_4d4b8 = t_f9f2b + t_b2123;
+    let t_4bb95 = -t_b2123 - t_f9f2b;
+    let t_494f1 = s5 * p37;
+    let t_75065 = t_d0cb3 + t_494f1 + t_cdf82 - t_7abf1;
+    let t_d6fb3 = T::fma(s4, T::fma(c5, t_88e4d, -t_b2123 - t_f9f2b), c4 * t_75065);
+    let t_741ef = c5 * p37;
+    let t_31625 = T::fma(c4, t_8644f, t_528d6 * t_0d988);
+    // d/dt M16: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #88ca2aad
     let m16 = T::fma(
-        t271,
-        t75,
+        t_31625,
+        t_7a959,
         T::fma(
             qd5,
             T::fma(
                 c3,
-                T::fma(t240, t88, c4 * (t22 - t193)),
-                T::fma(s3, t236 + t25 + t147, t261 + t284),
+                T::fma(t_88e4d, t_36191, c4 * (t_1d506 - t_741ef)),
+                T::fma(s3, t_494f1 + t_cdf82 + t_375bc, t_39c43 + t_ecea9),
             ),
             T::fma(
                 qd3,
-                T::fma(c3, T::fma(c4, t94, T::fma(t118, t5, t22 - t193)), s3 * t248),
+                T::fma(
+                    c3,
+                    T::fma(c4, t_5956f, T::fma(t_c5e30, t_0d988, t_1d506 - t_741ef)),
+                    s3 * t_d6fb3,
+                ),
                 T::fma(
                     qd4,
                     T::fma(
                         s3,
-                        t101 + t138,
+                        t_9f865 + t_9db50,
                         T::fma(
                             c3,
-                            T::fma(c4, T::fma(c5, -t234 - t235, t45 + t44), s4 * t247),
-                            t269 + t291 + t283,
+                            T::fma(
+                                c4,
+                                T::fma(c5, -t_0aef7 - t_ff444, t_f9f2b + t_b2123),
+                                s4 * t_75065,
+                            ),
+                            t_68656 + t_2d28d + t_e2bca,
                         ),
                     ),
                     qd6
                         * T::fma(
-                            t290,
-                            t5,
+                            t_8aefc,
+                            t_0d988,
                             T::fma(
                                 s3,
-                                T::fma(t99, t5, T::fma(s5, t62, t133)),
+                                T::fma(t_74dbb, t_0d988, T::fma(s5, t_4bb95, t_e1054)),
                                 T::fma(
                                     c3,
-                                    T::fma(c4, T::fma(c5, t49, -t234 - t235), s4 * t200),
-                                    T::fma(s2, T::fma(t212, t5, t254), t282),
+                                    T::fma(
+                                        c4,
+                                        T::fma(c5, t_4d4b8, -t_0aef7 - t_ff444),
+                                        s4 * t_ef5bb,
+                                    ),
+                                    T::fma(s2, T::fma(t_17793, t_0d988, t_2f6e8), t_085f8),
                                 ),
                             ),
                         ),
@@ -804,183 +868,273 @@ pub fn mass_matrix_dot<T: crate::Real>(
             ),
         ),
     );
-    // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    // d/dt M22: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #88201fb9
     let m22 = k0;
-    // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_b191f = T::fma(t_ca804, t_0442c, s4 * t_8644f);
+    let t_cb893 = t_ca804 * t_28376;
+    let t_801f8 = s5 * s3;
+    let t_d1ddd = T::fma(
+        c2,
+        T::fma(t_528d6, t_801f8, c3 * t_b191f),
+        s2 * T::fma(s3, t_b191f, t_cb893),
+    );
+    let t_f2706 = p19 + t_090d7 + t_5babd;
+    let t_6a319 = p20 + t_72922 + t_18d0f;
+    let t_5b799 = t_6cef1 + t_97795 - p19;
+    let t_37bb2 = t_d8a01 - t_72922 - p20;
+    let t_a1755 = c4 * c3;
+    let t_ab00d = T::fma(
+        c2,
+        T::fma(s3, t_f4209, t_cffbc * t_a1755),
+        s2 * T::fma(c3, t_e8c7b, t_cffbc * t_99e30),
+    );
+    let t_19b08 = t_f6893 + t_9349f;
+    let t_4858f = c2 * c3;
+    // d/dt M23: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #6703918a
     let m23 = T::fma(
         qd4,
-        T::fma(t275, t6, t275 * t7),
+        T::fma(t_19b08, t_4858f, t_19b08 * t_0861b),
         T::fma(
             qd5,
-            t231,
+            t_ab00d,
             T::fma(
                 qd3,
                 T::fma(
                     c2,
-                    T::fma(s3, t274, c3 * t227),
-                    s2 * T::fma(s3, t227, c3 * t272),
+                    T::fma(s3, t_5b799, c3 * t_37bb2),
+                    s2 * T::fma(s3, t_37bb2, c3 * t_f2706),
                 ),
                 T::fma(
                     qd2,
                     T::fma(
                         s2,
-                        T::fma(c3, t274, s3 * t226),
-                        c2 * T::fma(c3, t226, s3 * t272),
+                        T::fma(c3, t_5b799, s3 * t_6a319),
+                        c2 * T::fma(c3, t_6a319, s3 * t_f2706),
                     ),
-                    qd6 * t277,
+                    qd6 * t_d1ddd,
                 ),
             ),
         ),
     );
-    // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_0670e = s5 * p38;
+    let t_d51b0 = t_704b6 - t_0670e;
+    let t_516fb = T::fma(s4, t_d51b0, t_2f6e8);
+    let t_b5e12 = t_f2c82 + t_0670e;
+    let t_ebbf8 = T::fma(s4, t_b5e12, t_f6893);
+    let t_dff3d = s2 * c3;
+    let t_beee6 = c2 * s3;
+    let t_f13a9 = T::fma(t_31625, t_beee6, t_a1092 * t_dff3d);
+    let t_969f6 = c5 * p38;
+    let t_275b8 = c3 * t_4dccc;
+    let t_f4c12 = s4 * t_beee6;
+    // d/dt M24: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #f2ed12ea
     let m24 = T::fma(
         qd5,
-        T::fma(t214 + t210, t77, (t216 - t210) * t109),
+        T::fma(t_18d0f + t_969f6, t_f4c12, (t_d8a01 - t_969f6) * t_275b8),
         T::fma(
             qd6,
-            t276,
+            t_f13a9,
             T::fma(
                 qd4,
-                T::fma(T::fma(c4, t265, t258), t8, T::fma(c4, t263, t256) * t4),
+                T::fma(
+                    T::fma(c4, t_b5e12, t_6cef1),
+                    t_beee6,
+                    T::fma(c4, t_d51b0, t_5babd) * t_dff3d,
+                ),
                 T::fma(
                     qd3,
-                    T::fma(t266, t6, t266 * t7),
-                    qd2 * T::fma(t264, t6, t264 * t7),
+                    T::fma(t_ebbf8, t_4858f, t_ebbf8 * t_0861b),
+                    qd2 * T::fma(t_516fb, t_4858f, t_516fb * t_0861b),
                 ),
             ),
         ),
     );
-    // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_721a7 = s3 * t_ca804;
+    let t_d4b5b = T::fma(
+        c2,
+        T::fma(s5 * t_528d6, t_99e30, c3 * c5 * t_ca804),
+        s2 * T::fma(c4, t_cb893, c5 * t_721a7),
+    );
+    // d/dt M25: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #06204f1b
     let m25 = T::fma(
         qd4,
-        T::fma(t228, t77, t229 * t109),
+        T::fma(t_23cd7, t_f4c12, t_cffbc * t_275b8),
         T::fma(
             qd5,
-            T::fma(c2, T::fma(c3, t229, t223 * t43), s2 * T::fma(t220, t76, s3 * t229)),
+            T::fma(
+                c2,
+                T::fma(c3, t_cffbc, t_f4209 * t_99e30),
+                s2 * T::fma(t_e8c7b, t_a1755, s3 * t_cffbc),
+            ),
             T::fma(
                 qd3,
-                t231,
+                t_ab00d,
                 T::fma(
                     qd2,
                     T::fma(
                         s2,
-                        T::fma(c3, t223, t228 * t43),
-                        c2 * T::fma(s3, t220, t228 * t76),
+                        T::fma(c3, t_f4209, t_23cd7 * t_99e30),
+                        c2 * T::fma(s3, t_e8c7b, t_23cd7 * t_a1755),
                     ),
-                    qd6 * t262,
+                    qd6 * t_d4b5b,
                 ),
             ),
         ),
     );
-    // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    // d/dt M26: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #b935bfa8
     let m26 = T::fma(
         qd5,
-        t262,
+        t_d4b5b,
         T::fma(
             qd4,
-            t276,
+            t_f13a9,
             T::fma(
                 qd3,
-                t277,
+                t_d1ddd,
                 T::fma(
                     qd2,
                     T::fma(
                         s2,
-                        T::fma(t253, t18, s3 * t267),
-                        c2 * T::fma(s5, t257, c3 * t267),
+                        T::fma(t_528d6, t_28376, s3 * t_26c96),
+                        c2 * T::fma(s5, t_721a7, c3 * t_26c96),
                     ),
                     qd6
                         * T::fma(
                             c2,
-                            T::fma(t215, t18, s3 * T::fma(t215, t0, t258)),
-                            s2 * T::fma(t215, t192, c3 * T::fma(t212, t0, t256)),
+                            T::fma(
+                                t_8644f,
+                                t_28376,
+                                s3 * T::fma(t_8644f, t_0442c, t_6cef1),
+                            ),
+                            s2
+                                * T::fma(
+                                    t_8644f,
+                                    t_801f8,
+                                    c3 * T::fma(t_17793, t_0442c, t_5babd),
+                                ),
                         ),
                 ),
             ),
         ),
     );
-    // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    // d/dt M33: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #8f68bb5c
     let m33 = T::fma(
         qd6,
         T::fma(
             c4,
-            T::fma(s4, T::fma(c5, t135, s5 * (t19 + t29)), T::fma(c4, t188, c5 * t120)),
-            t93 + t239 + t185,
+            T::fma(
+                s4,
+                T::fma(c5, t_e4c84, s5 * (t_9a8b4 + t_8043a)),
+                T::fma(c4, t_1e0a6, c5 * t_642af),
+            ),
+            t_c4de2 + t_15871 + t_007bd,
         ),
         T::fma(
             qd4,
             T::fma(
                 c4,
-                t82 + t112 + t143,
+                t_862f1 + t_58e29 + t_5399c,
                 s4
                     * T::fma(
                         s4,
-                        t142,
+                        t_7b3b7,
                         T::fma(
                             c4,
-                            T::fma(-k2, p34, T::fma(c5, T::fma(s5, t42, t168), t160)),
-                            t53 + t98,
+                            T::fma(
+                                -k2,
+                                p34,
+                                T::fma(c5, T::fma(s5, t_f375e, t_a24a4), t_9535b),
+                            ),
+                            t_8cbb6 + t_7fa3a,
                         ),
                     ),
             ),
             qd5
                 * T::fma(
                     c4,
-                    T::fma(s4, t61 + t122, T::fma(c4, t181, t83 + t97)),
-                    t203 + t39,
+                    T::fma(
+                        s4,
+                        t_489c3 + t_0d1fd,
+                        T::fma(c4, t_0eaf7, t_c6c15 + t_96f6e),
+                    ),
+                    t_893dc + t_339e4,
                 ),
         ),
     );
-    // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    // d/dt M34: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #4afdd58f
     let m34 = T::fma(
         qd6,
         T::fma(
             c4,
-            t201,
-            s4 * T::fma(c5, T::fma(c5, t64, T::fma(s5, t186, t235 + t234)), t45 + t44),
+            t_493e3,
+            s4
+                * T::fma(
+                    c5,
+                    T::fma(c5, t_ab279, T::fma(s5, t_f6cf6, t_ff444 + t_0aef7)),
+                    t_f9f2b + t_b2123,
+                ),
         ),
         T::fma(
             qd5,
             T::fma(
                 c4,
-                t146,
-                s4 * T::fma(c5, t173 - p25, s5 * T::fma(c5, t31, t191 + t176 - t190)),
+                t_b8378,
+                s4
+                    * T::fma(
+                        c5,
+                        t_b04d0 - p25,
+                        s5 * T::fma(c5, t_50f6d, t_7abf1 + t_d4826 - t_d0cb3),
+                    ),
             ),
             qd4
                 * T::fma(
                     c4,
-                    T::fma(c5, t190 + t37 + t177 - t191, t17 - t16 - t209 - p48),
-                    t245,
+                    T::fma(
+                        c5,
+                        t_d0cb3 + t_3657b + t_ff606 - t_7abf1,
+                        t_50f88 - t_f1dcd - t_5aa96 - p48,
+                    ),
+                    t_6e7d9,
                 ),
         ),
     );
-    // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    let t_deb95 = c5 * t_e5617;
+    // d/dt M35: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #c0f77c19
     let m35 = T::fma(
         qd6,
-        T::fma(c4, t246, T::fma(s4, t22 + t131, t115)),
-        T::fma(qd5, T::fma(c4, t232, T::fma(s4, t125 + t67, t95 - t74)), qd4 * t206),
-    );
-    // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m36 = T::fma(
-        qd5,
-        T::fma(c4, t241, T::fma(s4, t193 + t24, t115)),
+        T::fma(c4, t_793da, T::fma(s4, t_1d506 + t_cc282, t_deb95)),
         T::fma(
-            qd4,
-            t248,
-            qd6 * T::fma(c4, t200, T::fma(s4, T::fma(c5, t62, t235 + t234), t95)),
+            qd5,
+            T::fma(c4, t_ef4ce, T::fma(s4, t_5cb42 + t_36c82, t_87e15 - t_7c2e8)),
+            qd4 * t_df444,
         ),
     );
-    // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m44 = T::fma(qd6, t169 + t63 + t187, qd5 * t181);
-    // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m45 = T::fma(qd6, t25 + t137, qd5 * t146);
-    // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m46 = T::fma(qd6 * s5, t49, qd5 * (-t236 + t26));
-    // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m55 = qd6 * t186;
-    // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
-    let m56 = qd6 * t21;
-    // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs
+    // d/dt M36: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #5f403035
+    let m36 = T::fma(
+        qd5,
+        T::fma(c4, t_2df2e, T::fma(s4, t_741ef + t_d1ac5, t_deb95)),
+        T::fma(
+            qd4,
+            t_d6fb3,
+            qd6
+                * T::fma(
+                    c4,
+                    t_ef5bb,
+                    T::fma(s4, T::fma(c5, t_4bb95, t_ff444 + t_0aef7), t_87e15),
+                ),
+        ),
+    );
+    // d/dt M44: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #15297b43
+    let m44 = T::fma(qd6, t_4b472 + t_61530 + t_68b18, qd5 * t_0eaf7);
+    // d/dt M45: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #071289c5
+    let m45 = T::fma(qd6, t_cdf82 + t_4a038, qd5 * t_b8378);
+    // d/dt M46: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #02812b6d
+    let m46 = T::fma(qd6 * s5, t_4d4b8, qd5 * (-t_494f1 + t_edcc5));
+    // d/dt M55: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #4ff82f9f
+    let m55 = qd6 * t_f6cf6;
+    // d/dt M56: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #f0af8b5f
+    let m56 = qd6 * t_0b725;
+    // d/dt M66: from M (B.2)–(B.22) dynamics-spec/spec/part_b_mass.eqs · value #88201fb9
     let m66 = k0;
     MassMatrixUpper {
         m11,

@@ -39,818 +39,425 @@ pub fn regressor<T: crate::Real>(
     let k2 = T::splat(2.0);
     let k4 = T::splat(4.0);
     let k8 = T::splat(8.0);
-    let t0 = c2 * c2;
-    let t1 = c3 * c3;
-    let t2 = c4 * c5;
-    let t3 = c4 * c4;
-    let t4 = c5 * c5;
-    let t5 = c6 * c6;
-    let t6 = s6 * s6;
-    let t7 = k2 * t3;
-    let t8 = s5 * s5;
-    let t9 = s2 * c3;
-    let t10 = s3 * s3;
-    let t11 = c2 * c3;
-    let t12 = s2 * s3;
-    let t13 = c2 * s3;
-    let t14 = s4 * s4;
-    let t15 = qd2 * qd2;
-    let t16 = s4 * s5;
-    let t17 = c3 * t3;
-    let t18 = -k2 * t3;
-    let t19 = qd3 * qd3;
-    let t20 = qd1 * qd1;
-    let t21 = qd4 * qd4;
-    let t22 = qd5 * qd5;
-    let t23 = qd6 * qd6;
-    let t24 = qd1 * qd4;
-    let t25 = T::fma(k2, t1, -k2);
-    let t26 = qdd1 * t25;
-    let t27 = T::fma(-k2, t1, k2);
-    let t28 = qd1 * t27;
-    let t29 = qdd1 * t27;
-    let t30 = k2 * qdd3;
-    let t31 = -k4 * qd4;
-    let t32 = -k2 * qdd4;
-    let t33 = -k4 * qd3;
-    let t34 = k2 * qdd4;
-    let t35 = -k2 * qd4;
-    let t36 = k2 * t19;
-    let t37 = k2 * qd4;
-    let t38 = k4 * qd4;
-    let t39 = -k2 * qdd3;
-    let t40 = s3 * (t22 - t23 - t19);
-    let t41 = s3 * (t22 - t19);
-    let t42 = k2 * qd5;
-    let t43 = -k2 * qd1;
-    let t44 = -k1 + t1;
-    let t45 = -k2 * t19;
-    let t46 = k4 * qd5;
-    let t47 = -k4 * qd5;
-    let t48 = k2 * qdd5;
-    let t49 = k8 * qd4;
-    let t50 = -k2 * qd5;
-    let t51 = k2 * qd1;
-    let t52 = k2 * qd3;
-    let t53 = qd3 * qd4;
-    let t54 = qd4 * qd5;
-    let t55 = qd3 * qd5;
-    let t56 = qd3 * qd6;
-    let t57 = k2 * t21;
-    let t58 = T::fma(t20, t44, -t19);
-    let t59 = k1 - t1;
-    let t60 = T::fma(t20, t59, t19);
-    let t61 = qd3 - qd2;
-    let t62 = c3 * qd1;
-    let t63 = s4 * qd3;
-    let t64 = c4 * qd6;
-    let t65 = s3 * qd5;
-    let t66 = s2 * qd4;
-    let t67 = c2 * qd2;
-    let t68 = s6 * c5;
-    let t69 = c6 * g0;
-    let t70 = t1 * t20;
-    let t71 = qd1 * t67;
-    let t72 = qd3 * t62;
-    let t73 = qd4 * t62;
-    let t74 = c4 * t62;
-    let t75 = s4 * t62;
-    let t76 = t62 * t63;
-    let t77 = qd5 * t63;
-    let t78 = qd3 * t66;
-    let t79 = -k2 * t62;
-    let t80 = -k2 * t70;
-    let t81 = t36 + t80;
-    let t82 = c4 * t81;
-    let t83 = t19 - t70;
-    let t84 = s4 * t83;
-    let t85 = -t19 + t70;
-    let t86 = c4 * t85;
-    let t87 = -k4 * t63;
-    let t88 = s4 * t81;
-    let t89 = c4 * T::fma(k2, t70, t45);
-    let t90 = qd6 * t63;
-    let t91 = c4 * t83;
-    let t92 = s4 * t85;
-    let t93 = t19 + t70;
-    let t94 = -t19 - t70;
-    let t95 = qdd3 + t73;
-    let t96 = c4 * qd5;
-    let t97 = s3 * qd1;
-    let t98 = s4 * c3;
-    let t99 = s5 * qd6;
-    let t100 = s2 * qdd6;
-    let t101 = s6 * g0;
-    let t102 = c6 * c5;
-    let t103 = c2 * qdd1;
-    let t104 = t10 * t20;
-    let t105 = c3 * t53;
-    let t106 = qd4 * t98;
-    let t107 = k8 * t97;
-    let t108 = -k2 * t96;
-    let t109 = k4 * t97;
-    let t110 = t109 + t35;
-    let t111 = qd4 * t110;
-    let t112 = k2 * t97;
-    let t113 = t35 + t112;
-    let t114 = qd6 * t113;
-    let t115 = -k2 * t97;
-    let t116 = qd4 + t115;
-    let t117 = qd4 * t116;
-    let t118 = -k4 * t97;
-    let t119 = t118 + t37;
-    let t120 = t112 - qd4;
-    let t121 = qd4 * t120;
-    let t122 = qd5 * t113;
-    let t123 = t118 + t38;
-    let t124 = T::fma(-k8, t97, t38);
-    let t125 = T::fma(k2, t96, t52);
-    let t126 = t115 + t37;
-    let t127 = qd6 * t126;
-    let t128 = c4 * t100;
-    let t129 = qd5 * t126;
-    let t130 = -t96 - qd3;
-    let t131 = c2 * t53;
-    let t132 = k2 * t53;
-    let t133 = -k2 * t53;
-    let t134 = t115 + t38;
-    let t135 = t97 + t35;
-    let t136 = t135 * t97;
-    let t137 = -t97 + t37;
-    let t138 = t137 * t97;
-    let t139 = t97 - qd4;
-    let t140 = qd4 - t97;
-    let t141 = t31 + t112;
-    let t142 = t141 * t97;
-    let t143 = t31 + t109;
-    let t144 = qd5 * t143;
-    let t145 = k4 * t53;
-    let t146 = qd5 * t139;
-    let t147 = c5 * t97;
-    let t148 = T::fma(k4, t96, k4 * qd3) * t62;
-    let t149 = T::fma(t126, t62, t30);
-    let t150 = t134 * t62;
-    let t151 = t30 + t150;
-    let t152 = t135 * t62;
-    let t153 = t141 * t62;
-    let t154 = t126 * t64;
-    let t155 = s4 * t151;
-    let t156 = T::fma(-k2, t76, t86);
-    let t157 = T::fma(k4, t76, t82);
-    let t158 = T::fma(t137, t62, qdd3);
-    let t159 = t113 * t63;
-    let t160 = t123 * t63;
-    let t161 = t126 * t63;
-    let t162 = s4 * qd5;
-    let t163 = c3 * t64;
-    let t164 = s3 * t20;
-    let t165 = t1 * qd1;
-    let t166 = s2 * qd2;
-    let t167 = t63 * t65;
-    let t168 = t96 * t113;
-    let t169 = c3 * t164;
-    let t170 = k2 * t162;
-    let t171 = c3 * t56;
-    let t172 = s3 * t56;
-    let t173 = -k2 * t162;
-    let t174 = t169 - qdd3;
-    let t175 = c4 * t174;
-    let t176 = qdd3 + t169;
-    let t177 = s4 * t176;
-    let t178 = c4 * t176;
-    let t179 = c4 * t164;
-    let t180 = s4 * t164;
-    let t181 = t63 - t74;
-    let t182 = T::fma(k2, t62, t170);
-    let t183 = T::fma(k2, t74, (-k2) * t63);
-    let t184 = T::fma(-k2, t74, k2 * t63);
-    let t185 = qd6 * t184;
-    let t186 = qd6 * t183;
-    let t187 = (t62 + t170) * t62;
-    let t188 = (-t62 + t173) * t62;
-    let t189 = t182 * t62;
-    let t190 = t62 + t162;
-    let t191 = k2 * t106;
-    let t192 = c3 * t168;
-    let t193 = T::fma(-k4, t106, (-k4) * t65);
-    let t194 = t65 + t191;
-    let t195 = T::fma(k4, t106, k4 * t65);
-    let t196 = t184 * t99;
-    let t197 = c5 * T::fma(t123, t74, t143 * t63);
-    let t198 = T::fma(t113, t74, t161);
-    let t199 = c4 * c3;
-    let t200 = c5 * qd6;
-    let t201 = s3 * qdd1;
-    let t202 = t14 * qd4;
-    let t203 = t99 * t182;
-    let t204 = t96 * t126;
-    let t205 = s2 * qdd2;
-    let t206 = c2 * qdd3;
-    let t207 = s6 * t20;
-    let t208 = s5 * t113;
-    let t209 = t64 * t140;
-    let t210 = t74 * t137;
-    let t211 = c5 * t199;
-    let t212 = s5 * t199;
-    let t213 = qdd6 * t199;
-    let t214 = k2 * t201;
-    let t215 = -k2 * t201;
-    let t216 = k4 * t201;
-    let t217 = T::fma(s2, -t22 - t19, -t206);
-    let t218 = -k2 * t55;
-    let t219 = k2 * t55;
-    let t220 = s4 * (qdd4 - t201);
-    let t221 = t201 - qdd4;
-    let t222 = s4 * t221;
-    let t223 = s4 * (t34 + t215);
-    let t224 = c4 * t221;
-    let t225 = k2 * t75;
-    let t226 = -k2 * t75;
-    let t227 = k4 * t75;
-    let t228 = s4 * T::fma(qd3, t46 + t227, t82);
-    let t229 = c4 * (t218 + t86);
-    let t230 = T::fma(qd3, t226 + t50, t86);
-    let t231 = T::fma(k2, t202, t115);
-    let t232 = T::fma(-k4, t202, t109);
-    let t233 = t126 * t200;
-    let t234 = t113 * t200;
-    let t235 = T::fma(t74 - t63, t200, t140 * t99);
-    let t236 = T::fma(k2, t65, t191) * t75;
-    let t237 = c4 * qd3;
-    let t238 = s4 * qd6;
-    let t239 = c3 * qd5;
-    let t240 = s3 * qd4;
-    let t241 = s2 * qdd1;
-    let t242 = t62 * t96;
-    let t243 = c2 * qdd2;
-    let t244 = c6 * t20;
-    let t245 = s5 * t162;
-    let t246 = t14 * t53;
-    let t247 = t64 * t113;
-    let t248 = -k2 * t240;
-    let t249 = t28 + t248;
-    let t250 = qd5 * t249;
-    let t251 = k2 * t240;
-    let t252 = T::fma(qd1, t25, t251);
-    let t253 = qd5 * t252;
-    let t254 = k2 * t237;
-    let t255 = -k2 * t237;
-    let t256 = t254 + t42;
-    let t257 = t251 + t43;
-    let t258 = qd6 * t257;
-    let t259 = -k4 * t237;
-    let t260 = k4 * t237;
-    let t261 = t255 + t50;
-    let t262 = t248 + t51;
-    let t263 = qd5 + t254;
-    let t264 = qd5 * t263;
-    let t265 = -qd5 + t255;
-    let t266 = qd5 * t265;
-    let t267 = T::fma(-k8, t237, t47);
-    let t268 = t259 + t50;
-    let t269 = T::fma(s2, -t15 - t20, t243);
-    let t270 = T::fma(s2, t15 + t20, -t243);
-    let t271 = -k2 * t71;
-    let t272 = T::fma(-k2, t241, t271);
-    let t273 = k2 * t71;
-    let t274 = T::fma(k2, t241, t273);
-    let t275 = s3 * t274;
-    let t276 = c3 * t274;
-    let t277 = s4 * T::fma(t268, t62, t84);
-    let t278 = t267 * t62;
-    let t279 = -t241 + t271;
-    let t280 = t241 + t273;
-    let t281 = c4 * t280;
-    let t282 = t113 * t238;
-    let t283 = t126 * t238;
-    let t284 = k2 * t242;
-    let t285 = T::fma(
-        qd1,
-        T::fma(qd1, t59, t248),
-        T::fma(c4, T::fma(k2, t76, t91), t21 - t19),
-    );
-    let t286 = s5 * t285;
-    let t287 = T::fma(qd1, T::fma(qd1, t44, t251), T::fma(c4, t156, t19 - t21));
-    let t288 = c5 * t287;
-    let t289 = s5 * t287;
-    let t290 = c5 * t285;
-    let t291 = T::fma(t184, t163, qd6 * t249);
-    let t292 = c5 * t291;
-    let t293 = t225 + t254;
-    let t294 = t226 - qd5 + t255;
-    let t295 = qd5 + t225 + t254;
-    let t296 = t226 + t255;
-    let t297 = t225 + t254 + t42;
-    let t298 = qd6 * t297;
-    let t299 = t297 * t64;
-    let t300 = t226 + t255 + t50;
-    let t301 = -t75 - t237 - qd5;
-    let t302 = T::fma(t296, t96, t219);
-    let t303 = T::fma(-k2, t56, t293 * t64);
-    let t304 = c5 * t303;
-    let t305 = T::fma(
-        qd1,
-        qd1 + t248,
-        T::fma(
-            t173 + t79,
-            t62,
-            T::fma(
-                c4,
-                t230,
-                T::fma(c5, T::fma(s5, T::fma(t126, t74, t159), t288), t21 - t22),
-            ),
-        ),
-    );
-    let t306 = qd6 * t98;
-    let t307 = c3 * qdd1;
-    let t308 = c4 * s3;
-    let t309 = s4 * qdd6;
-    let t310 = t66 * t239;
-    let t311 = s2 * qdd3;
-    let t312 = c2 * qdd4;
-    let t313 = c5 * t308;
-    let t314 = k2 * t24;
-    let t315 = -k2 * t307;
-    let t316 = qdd6 * t308;
-    let t317 = k2 * t307;
-    let t318 = -k4 * t307;
-    let t319 = T::fma(c2, -t19 - t20, t311);
-    let t320 = c3 * s5 * t20;
-    let t321 = -k4 * t72;
-    let t322 = c4 * T::fma(s3, qdd4 + t321, t26);
-    let t323 = k4 * t72;
-    let t324 = T::fma(s3, t323 - qdd4, t29);
-    let t325 = k2 * t77;
-    let t326 = k2 * t72;
-    let t327 = -k2 * t72;
-    let t328 = qdd4 + t327;
-    let t329 = -k2 * t77;
-    let t330 = t113 * t306;
-    let t331 = T::fma(qd3, t109 + t38, t315) * t98;
-    let t332 = t126 * t306;
-    let t333 = -t307 + t132;
-    let t334 = s4 * t333;
-    let t335 = c4 * t333;
-    let t336 = t307 + t133;
-    let t337 = s4 * t336;
-    let t338 = T::fma(-k4, t53, t317);
-    let t339 = t315 + t132;
-    let t340 = t3 * t339;
-    let t341 = s4 * t338;
-    let t342 = c4 * (t315 + t145);
-    let t343 = T::fma(c4, T::fma(t113, t62, t39), -qdd5 + t334);
-    let t344 = T::fma(s4, t158, t335);
-    let t345 = c5 * t344;
-    let t346 = -qdd4 + t214 + t326;
-    let t347 = qdd4 + t215 + t327;
-    let t348 = c4 * t347;
-    let t349 = -t201 + t327;
-    let t350 = T::fma(s4, t349, c4 * t58);
-    let t351 = t201 + t326;
-    let t352 = T::fma(c4, t351, s4 * t58);
-    let t353 = T::fma(c4, t349, s4 * t60);
-    let t354 = T::fma(s4, t351, c4 * t60);
-    let t355 = c4 * T::fma(s2, t328, s3 * t272);
-    let t356 = T::fma(s2, -qdd4 + t326, t275);
-    let t357 = t256 * t306;
-    let t358 = T::fma(qdd6, s5, T::fma(s4, t149, T::fma(t297, t200, t335)));
-    let t359 = T::fma(
-        s4,
-        t356,
-        T::fma(
-            c4,
-            T::fma(s2, t15 - t23 + t121, -t243),
-            T::fma(s2, t203, c5 * T::fma(-s4, t100, s2 * t247)),
-        ),
-    );
-    let t360 = T::fma(c4, -t23 + t121, T::fma(s4, t346, T::fma(c5, t247 - t309, t203)));
-    let t361 = qd3 * t97;
-    let t362 = s3 * qd6;
-    let t363 = c2 * qd5;
-    let t364 = qd1 * t166;
-    let t365 = s2 * qdd4;
-    let t366 = -k2 * t73;
-    let t367 = -qdd3 + t366;
-    let t368 = c3 * t367;
-    let t369 = k2 * t73;
-    let t370 = c3 * (qdd3 + t369);
-    let t371 = T::fma(k4, t73, t30);
-    let t372 = -k4 * t73;
-    let t373 = k2 * t361;
-    let t374 = -k2 * t361;
-    let t375 = k4 * t361;
-    let t376 = -k4 * t361;
-    let t377 = t315 + t375;
-    let t378 = t307 + t374;
-    let t379 = t317 + t376;
-    let t380 = t373 - t307;
-    let t381 = c4 * t380;
-    let t382 = s4 * t378;
-    let t383 = c4 * t378;
-    let t384 = s4 * t380;
-    let t385 = t177 + t381;
-    let t386 = t382 + t178;
-    let t387 = t377 * t199;
-    let t388 = t378 * t199;
-    let t389 = T::fma(
-        s4,
-        t324,
-        T::fma(
-            c4,
-            T::fma(s3, t19 - t21 - t23, t368 + t314),
-            T::fma(s3, t203, c5 * T::fma(-s3, t309, t249 * t64)),
-        ),
-    );
-    let t390 = s3 * t19;
-    let t391 = qd3 * t65;
-    let t392 = qd5 * t62;
-    let t393 = c3 * t96;
-    let t394 = qd2 * qd4;
-    let t395 = s2 * qdd5;
-    let t396 = c2 * qdd6;
-    let t397 = s4 * qdd1;
-    let t398 = -k2 * t390;
-    let t399 = k2 * t390;
-    let t400 = c3 * c5 * t20;
-    let t401 = k2 * t391;
-    let t402 = -k2 * t392;
-    let t403 = k2 * t392;
-    let t404 = t397 + t179;
-    let t405 = T::fma(t183, t393, t253);
-    let t406 = T::fma(c4, t201 - qdd4 + t284, T::fma(s4, t21 + t266 + t136 - t70, t402));
-    let t407 = s5 * t406;
-    let t408 = T::fma(c3, t371, t398);
-    let t409 = s4 * t408;
-    let t410 = c4 * T::fma(c3, t366 + t39, t399);
-    let t411 = t390 + t368;
-    let t412 = s4 * t411;
-    let t413 = s5
-        * T::fma(
-            s3,
-            t323 + t32,
-            T::fma(t193, t63, T::fma(c4, T::fma(t107 + t31, t239, t409 + t387), t29)),
-        );
-    let t414 = qd6 * t62;
-    let t415 = c2 * qdd5;
-    let t416 = s4 * t99;
-    let t417 = c4 * qdd1;
-    let t418 = t63 * t362;
-    let t419 = t126 * t416;
-    let t420 = -k2 * t169;
-    let t421 = t30 + t420;
-    let t422 = c4 * t421;
-    let t423 = k2 * t169;
-    let t424 = t39 + t420;
-    let t425 = -qdd3 - t169;
-    let t426 = s4 * t425;
-    let t427 = c4 * t425;
-    let t428 = t180 - t417;
-    let t429 = qdd3 - t169;
-    let t430 = s5
-        * T::fma(
-            t3,
-            t421,
-            T::fma(s4, T::fma(k4, t54, T::fma(qd1, t193, c4 * t338)), t39 + t150),
-        );
-    let t431 = T::fma(s5, t429, c5 * t350);
-    let t432 = T::fma(k2, t418, t119 * t163);
-    let t433 = s5 * T::fma(-k2, t418, t110 * t163);
-    let t434 = t129 + t426 + t383;
-    let t435 = s5 * t434;
-    let t436 = -qdd5 + t384 + t427;
-    let t437 = s5 * t436;
-    let t438 = t384 + t427;
-    let t439 = t426 + t383;
-    let t440 = T::fma(
-        c3,
-        T::fma(k2, t131, -t365),
-        T::fma(s3, T::fma(k2, t78, t312), -t103),
-    );
-    let t441 = T::fma(s5, t94, c5 * t438);
-    let t442 = c5
-        * T::fma(
-            c5,
-            T::fma(c4, t379, T::fma(s4, t424, t129)),
-            s5 * T::fma(T::fma(-k4, t96, t33), t62, t34 + t215 + t228),
-        );
-    let t443 = s3 * qdd3;
-    let t444 = qd3 * t10 * qd1;
-    let t445 = qd4 * t63;
-    let t446 = t62 * t65;
-    let t447 = c2 * qd6;
-    let t448 = s4 * qdd5;
-    let t449 = c4 * qdd6;
-    let t450 = s5 * qd5;
-    let t451 = t13 - t9;
-    let t452 = k2 * t443;
-    let t453 = -k2 * t443;
-    let t454 = -k2 * t446;
-    let t455 = k2 * t445;
-    let t456 = -k4 * t445;
-    let t457 = T::fma(c3, t19 + t121, t443);
-    let t458 = s4 * t457;
-    let t459 = s4 * T::fma(-k2, t445, T::fma(c4, t151, qdd5));
-    let t460 = c5 * t451 * t162;
-    let t461 = -k2 * t444;
-    let t462 = k2 * t444;
-    let t463 = -k4 * t444;
-    let t464 = c4 * T::fma(c3, T::fma(qd5, t294, t23 - t19 + t117), -t443);
-    let t465 = T::fma(
-        s4,
-        t21 + t23 + t136 - t70,
-        T::fma(t125, t99, T::fma(c5, t283 - t449, t224)),
-    );
-    let t466 = t307 + t459 + t340;
-    let t467 = T::fma(c3, t346, t461);
-    let t468 = c4 * t467;
-    let t469 = T::fma(c3, t347, t462);
-    let t470 = s4 * t469;
-    let t471 = s4 * t467;
-    let t472 = c4 * t469;
-    let t473 = c4
-        * T::fma(c3, T::fma(T::fma(-k2, qd3, t108), t62, qdd4 + t325 + t215), t462);
-    let t474 = T::fma(
-        c4,
-        T::fma(c3, t19 - t23 + t121, t443),
-        T::fma(c3, t203, T::fma(c5, T::fma(-qdd6, t98, t113 * t163), t471)),
-    );
-    let t475 = c5
-        * T::fma(
-            s4,
-            T::fma(c3, t111 + t36, t452),
-            T::fma(
-                c4,
-                T::fma(
-                    k4,
-                    t444,
-                    c3 * T::fma(-k4, t201, T::fma(t33 + t108, t62, t325 + t34)),
-                ),
-                t250,
-            ),
-        );
-    let t476 = s5 * (t250 + t473 + t458);
-    let t477 = T::fma(s2, t448 + t374, T::fma(s2, t204, t276));
-    let t478 = T::fma(c3, t448 + t317 + t376, c3 * t204);
-    let t479 = t448 + t317 + t374 + t204;
-    let t480 = T::fma(
-        s5,
-        t466,
-        T::fma(
-            c5,
-            T::fma(
-                c4,
-                T::fma(-k2, t242, qdd4 - t201),
-                T::fma(
-                    s4,
-                    -t21 - t23 + t264 + t70 + t138,
-                    T::fma(s4, t234, T::fma(s5, t303, t403)),
-                ),
-            ),
-            t449,
-        ),
-    );
-    let t481 = s3 * qdd4;
-    let t482 = qd3 * t74;
-    let t483 = s2 * t19;
-    let t484 = c4 * qdd5;
-    let t485 = t8 * qd5;
-    let t486 = -k4 * t482;
-    let t487 = T::fma(c4, T::fma(-k2, t482, t84), t201 - qdd4 + t326);
-    let t488 = s5 * t487;
-    let t489 = T::fma(
-        s5,
-        t344,
-        T::fma(c5, T::fma(c4, T::fma(k2, t482, t92), qdd4 - t201 + t327), qdd6),
-    );
-    let t490 = -t180 + t417;
-    let t491 = T::fma(t113, t162, t484 + t30 + t423);
-    let t492 = c3 * g0;
-    let t493 = qd3 * t96;
-    let t494 = s2 * t20;
-    let t495 = qd5 * t165;
-    let t496 = k2 * t493;
-    let t497 = -k2 * t495;
-    let t498 = c5
-        * T::fma(
-            s4,
-            t32 + t214,
-            T::fma(c4, T::fma(-k2, t21, T::fma(t134, t97, t189 + t496)), t218),
-        );
-    let t499 = s5 * T::fma(c4, -t21 + t187 + t496 + t138, t218 + t222);
-    let t500 = c5 * (t9 - t13) * qd2;
-    let t501 = -t397 - t179;
-    let t502 = s3 * qdd5;
-    let t503 = c3 * qdd3;
-    let t504 = s2 * t55;
-    let t505 = c2 * t15;
-    let t506 = qd3 * t165;
-    let t507 = k2 * t506;
-    let t508 = -t205 - t505;
-    let t509 = t205 + t505;
-    let t510 = T::fma(c3, t508, s3 * t269);
-    let t511 = T::fma(s3, t508, c3 * t270);
-    let t512 = T::fma(s3, t509, c3 * t269);
-    let t513 = T::fma(c3, t509, s3 * t270);
-    let t514 = c4 * t513;
-    let t515 = T::fma(s4, t279, c4 * t510);
-    let t516 = T::fma(s4, t510, t281);
-    let t517 = T::fma(c4, t279, s4 * t513);
-    let t518 = T::fma(s5, t512, c5 * t515);
-    let t519 = T::fma(-k2, t504, -t415);
-    let t520 = c3 * t519;
-    let t521 = T::fma(k2, t504, t415);
-    let t522 = T::fma(c4, T::fma(c3, T::fma(qd5, t295, t19 + t121), t443), t502 + t471);
-    let t523 = s5 * t522;
-    let t524 = T::fma(s3, t448 + t317 + t374, T::fma(t252, t96, t507));
-    let t525 = s4 * t512;
-    let t526 = c3 * qdd5;
-    let t527 = s2 * t56;
-    let t528 = c2 * t24;
-    let t529 = s4 * s3;
-    let t530 = qd6 * t165;
-    let t531 = (k4 + t18) * t530;
-    let t532 = -k2 * t528;
-    let t533 = k2 * t528;
-    let t534 = T::fma(k2, t527, t396);
-    let t535 = c4 * (t331 + t410 + t401 - t526);
-    let t536 = s2 * t392;
-    let t537 = c2 * t55;
-    let t538 = s5 * s3;
-    let t539 = t211 - t538;
-    let t540 = -k2 * t536;
-    let t541 = T::fma(k2, t537, -t395);
-    let t542 = s3 * t541;
-    let t543 = T::fma(-k2, t537, t395);
-    let t544 = t538 - t211;
-    let t545 = c4 * T::fma(c3, t543, s3 * t519);
-    let t546 = c2 * t56;
-    let t547 = s5 * c3;
-    let t548 = c5 * s3;
-    let t549 = T::fma(-k2, t546, t100);
-    let t550 = t548 + t212;
-    let t551 = T::fma(c3, T::fma(k2, t546, -t100), s3 * t534);
-    let t552 = s3 * qdd6;
-    let t553 = c3 * qdd6;
-    let t554 = s4 * T::fma(-k2, t172, t553);
-    let t555 = T::fma(c5, t501, -t320);
-    let t556 = c3 * qd6 * t66;
-    let t557 = T::fma(k2, t556, t262 * t447);
-    let t558 = T::fma(
-        c4,
-        t440,
-        T::fma(
-            s4,
-            T::fma(
-                c3,
-                T::fma(s2, t19 + t21 + t23, t206),
-                T::fma(s3, T::fma(c2, -t21 - t23 - t19 - t20, t311), t533),
-            ),
-            T::fma(
-                s5,
-                T::fma(
-                    c3,
-                    t534,
-                    T::fma(s3, t549, qd5 * T::fma(-k2, t13, k2 * t9) * t64),
-                ),
-                c5
-                    * T::fma(
-                        qd5 * qd6,
-                        T::fma(k2, t11, k2 * t12),
-                        T::fma(s4, t557, c4 * t551),
-                    ),
-            ),
-        ),
-    );
-    let y1_1 = c2 * T::fma(-k2, t364, t103);
+    let t_6edcb = c2 * qdd1;
+    let t_9e0b5 = s2 * qd2;
+    let t_8adc8 = qd1 * t_9e0b5;
+    // ∂τ1/∂p1 · value #bf95b1f2
+    let y1_1 = c2 * T::fma(-k2, t_8adc8, t_6edcb);
+    // ∂τ1/∂p2 · value #88201fb9
     let y1_2 = k0;
-    let y1_3 = t103 - t364;
+    // ∂τ1/∂p3 · value #7f5b54f4
+    let y1_3 = t_6edcb - t_8adc8;
+    // ∂τ1/∂p4 · value #1503eb45
     let y1_4 = qdd1;
+    let t_1fea2 = qd3 * qd3;
+    let t_849b8 = qd4 * qd4;
+    let t_db0bf = qd5 * qd5;
+    let t_53f88 = qd6 * qd6;
+    let t_5bbfe = c3 * qd1;
+    let t_11d6d = qd4 * t_5bbfe;
+    let t_f6791 = -k2 * t_11d6d;
+    let t_4e48f = -qdd3 + t_f6791;
+    let t_752bc = c3 * t_4e48f;
+    let t_b70e9 = qd1 * qd4;
+    let t_221a9 = k2 * t_b70e9;
+    let t_0c428 = qd3 * t_5bbfe;
+    let t_4dfa6 = -k4 * t_0c428;
+    let t_040bf = c3 * c3;
+    let t_cfdda = T::fma(k2, t_040bf, -k2);
+    let t_d4eeb = qdd1 * t_cfdda;
+    let t_16f52 = c4 * T::fma(s3, qdd4 + t_4dfa6, t_d4eeb);
+    let t_2be30 = s3 * qd5;
+    let t_5ff6c = t_5bbfe * t_2be30;
+    let t_d09a7 = -k2 * t_5ff6c;
+    let t_81a3c = T::fma(-k2, t_040bf, k2);
+    let t_5f87b = qd1 * t_81a3c;
+    let t_f1bd9 = s3 * qd4;
+    let t_97deb = -k2 * t_f1bd9;
+    let t_1def7 = t_5f87b + t_97deb;
+    let t_d4af5 = c4 * qd5;
+    let t_4f042 = s4 * qdd5;
+    let t_6322c = c3 * qdd1;
+    let t_11fc5 = -k2 * t_6322c;
+    let t_ddbbb = s3 * qd1;
+    let t_7747d = qd3 * t_ddbbb;
+    let t_3e730 = k2 * t_7747d;
+    let t_ecab5 = t_040bf * qd1;
+    let t_9b1c9 = qd3 * t_ecab5;
+    let t_fe227 = s4 * qd6;
+    let t_99e30 = c4 * s3;
+    let t_f547f = qdd6 * t_99e30;
+    let t_07004 = c4 * qd6;
+    let t_b0f12 = s4 * qdd6;
+    let t_8b3bd = s5 * qd6;
+    let t_0c75f = s4 * qd5;
+    let t_5bb3d = k2 * t_0c75f;
+    let t_9630c = T::fma(k2, t_5bbfe, t_5bb3d);
+    let t_cb216 = t_8b3bd * t_9630c;
+    let t_fa48b = k4 * t_0c428;
+    let t_8fa96 = qdd1 * t_81a3c;
+    let t_830df = T::fma(s3, t_fa48b - qdd4, t_8fa96);
+    let t_f5643 = T::fma(
+        s4,
+        t_830df,
+        T::fma(
+            c4,
+            T::fma(s3, t_1fea2 - t_849b8 - t_53f88, t_752bc + t_221a9),
+            T::fma(s3, t_cb216, c5 * T::fma(-s3, t_b0f12, t_1def7 * t_07004)),
+        ),
+    );
+    // ∂τ1/∂p5 · value #12e427e6
     let y1_5 = T::fma(
         s6,
-        t389,
+        t_f5643,
         c6
             * T::fma(
-                t249,
-                t238,
+                t_1def7,
+                t_fe227,
                 T::fma(
                     s5,
-                    T::fma(-k2, t506, T::fma(s3, -t448 + t315 + t373, t249 * t96)),
+                    T::fma(
+                        -k2,
+                        t_9b1c9,
+                        T::fma(s3, -t_4f042 + t_11fc5 + t_3e730, t_1def7 * t_d4af5),
+                    ),
                     T::fma(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s3, t19 - t21 - t22 - t23, t368 + t314),
-                            t322 + t454,
+                            T::fma(
+                                s3,
+                                t_1fea2 - t_849b8 - t_db0bf - t_53f88,
+                                t_752bc + t_221a9,
+                            ),
+                            t_16f52 + t_d09a7,
                         ),
-                        t316,
+                        t_f547f,
                     ),
                 ),
             ),
     );
+    let t_186d1 = k2 * t_11d6d;
+    let t_beadb = c3 * (qdd3 + t_186d1);
+    let t_da987 = k2 * t_f1bd9;
+    let t_1018c = T::fma(qd1, t_cfdda, t_da987);
+    let t_ecec4 = k2 * t_6322c;
+    let t_58c8f = -k2 * t_7747d;
+    let t_51f5e = k2 * t_9b1c9;
+    let t_f6de2 = T::fma(
+        s3,
+        t_4f042 + t_ecec4 + t_58c8f,
+        T::fma(t_1018c, t_d4af5, t_51f5e),
+    );
+    // ∂τ1/∂p6 · value #40fcfe76
     let y1_6 = T::fma(
         c6,
-        t389,
+        t_f5643,
         s6
             * T::fma(
-                t252,
-                t238,
+                t_1018c,
+                t_fe227,
                 T::fma(
                     s5,
-                    t524,
+                    t_f6de2,
                     T::fma(
                         c5,
                         T::fma(
                             k2,
-                            t446,
+                            t_5ff6c,
                             T::fma(
                                 c4,
-                                t324,
+                                t_830df,
                                 s4
-                                    * T::fma(-k2, t24, T::fma(s3, t21 + t22 + t23 - t19, t370)),
+                                    * T::fma(
+                                        -k2,
+                                        t_b70e9,
+                                        T::fma(s3, t_849b8 + t_db0bf + t_53f88 - t_1fea2, t_beadb),
+                                    ),
                             ),
                         ),
-                        -t316,
+                        -t_f547f,
                     ),
                 ),
             ),
     );
+    // ∂τ1/∂p7 · value #b3aa4a2e
     let y1_7 = T::fma(
         c5,
-        t524,
-        s5 * T::fma(s4, T::fma(s3, t19 - t21 - t22, t368 + t314), t322 + t454),
+        t_f6de2,
+        s5
+            * T::fma(
+                s4,
+                T::fma(s3, t_1fea2 - t_849b8 - t_db0bf, t_752bc + t_221a9),
+                t_16f52 + t_d09a7,
+            ),
     );
+    // ∂τ1/∂p9 · value #88201fb9
     let y1_8 = k0;
+    // ∂τ1/∂p10 · value #88201fb9
     let y1_9 = k0;
+    let t_c57f8 = k2 * qdd3;
+    let t_096a9 = T::fma(k4, t_11d6d, t_c57f8);
+    let t_59338 = s3 * t_1fea2;
+    let t_0ae6b = -k2 * t_59338;
+    let t_a5a53 = T::fma(c3, t_096a9, t_0ae6b);
+    let t_0b7a7 = s4 * t_a5a53;
+    let t_c2531 = k4 * t_7747d;
+    let t_a3f60 = t_11fc5 + t_c2531;
+    let t_a1755 = c4 * c3;
+    let t_5d0c8 = t_a3f60 * t_a1755;
+    let t_3973b = k8 * t_ddbbb;
+    let t_10797 = -k4 * qd4;
+    let t_4e6ca = c3 * qd5;
+    let t_db7a6 = s4 * c3;
+    let t_001df = qd4 * t_db7a6;
+    let t_bc7af = T::fma(-k4, t_001df, (-k4) * t_2be30);
+    let t_a0b97 = s4 * qd3;
+    let t_1341c = -k2 * qdd4;
+    let t_35a02 = s5
+        * T::fma(
+            s3,
+            t_fa48b + t_1341c,
+            T::fma(
+                t_bc7af,
+                t_a0b97,
+                T::fma(
+                    c4,
+                    T::fma(t_3973b + t_10797, t_4e6ca, t_0b7a7 + t_5d0c8),
+                    t_8fa96,
+                ),
+            ),
+        );
+    let t_ff3ad = qd5 * t_1def7;
+    let t_7fc28 = -k4 * qd3;
+    let t_543ca = -k2 * t_d4af5;
+    let t_ddbf9 = qd5 * t_a0b97;
+    let t_5a959 = k2 * t_ddbf9;
+    let t_c993a = s3 * qdd1;
+    let t_ef8e6 = k2 * qdd4;
+    let t_b6aa0 = s3 * s3;
+    let t_a20b1 = qd3 * t_b6aa0 * qd1;
+    let t_ffcdd = k4 * t_ddbbb;
+    let t_89cbf = -k2 * qd4;
+    let t_b860f = t_ffcdd + t_89cbf;
+    let t_5f305 = qd4 * t_b860f;
+    let t_fdfad = k2 * t_1fea2;
+    let t_2275d = s3 * qdd3;
+    let t_ff5c5 = k2 * t_2275d;
+    let t_336de = c5
+        * T::fma(
+            s4,
+            T::fma(c3, t_5f305 + t_fdfad, t_ff5c5),
+            T::fma(
+                c4,
+                T::fma(
+                    k4,
+                    t_a20b1,
+                    c3
+                        * T::fma(
+                            -k4,
+                            t_c993a,
+                            T::fma(t_7fc28 + t_543ca, t_5bbfe, t_5a959 + t_ef8e6),
+                        ),
+                ),
+                t_ff3ad,
+            ),
+        );
+    let t_30b0b = k2 * t_ddbbb;
+    let t_6cafa = t_89cbf + t_30b0b;
+    let t_0c742 = qd6 * t_db7a6;
+    let t_0aba8 = t_6cafa * t_0c742;
+    let t_822a7 = qdd6 * t_a1755;
+    let t_c19bf = qd5 * t_1018c;
+    let t_82208 = c4 * t_5bbfe;
+    let t_f8079 = T::fma(k2, t_82208, (-k2) * t_a0b97);
+    let t_46f60 = c3 * t_d4af5;
+    let t_ee49a = T::fma(t_f8079, t_46f60, t_c19bf);
+    let t_11c7c = s4 * t_5bbfe;
+    let t_69603 = k2 * t_11c7c;
+    let t_cf1a0 = c4 * qd3;
+    let t_58592 = k2 * t_cf1a0;
+    let t_74f5d = t_69603 + t_58592;
+    let t_73beb = c3 * t_07004;
+    let t_14b23 = s3 * qdd6;
+    let t_758f2 = qd3 * qd6;
+    let t_4b079 = c3 * t_758f2;
+    let t_2f22b = -k2 * t_ddbbb;
+    let t_b69fc = qd4 + t_2f22b;
+    let t_2bffd = qd4 * t_b69fc;
+    let t_59955 = k2 * t_c993a;
+    let t_e0192 = k2 * t_0c428;
+    let t_e2d74 = -qdd4 + t_59955 + t_e0192;
+    let t_2d04b = -k2 * t_a20b1;
+    let t_4636c = T::fma(c3, t_e2d74, t_2d04b);
+    let t_8e792 = c4 * t_4636c;
+    let t_c4c0d = T::fma(-k2, t_82208, k2 * t_a0b97);
+    let t_25597 = T::fma(t_c4c0d, t_73beb, qd6 * t_1def7);
+    let t_a7a1e = -k4 * t_ddbbb;
+    let t_22336 = k2 * qd4;
+    let t_f06f8 = t_a7a1e + t_22336;
+    let t_ad2a1 = s3 * qd6;
+    let t_7e43a = t_a0b97 * t_ad2a1;
+    let t_06e58 = T::fma(k2, t_7e43a, t_f06f8 * t_73beb);
+    let t_0ac8b = -k2 * t_11c7c;
+    let t_64ed4 = -k2 * t_cf1a0;
+    let t_1c2b2 = t_0ac8b - qd5 + t_64ed4;
+    let t_98314 = c4
+        * T::fma(c3, T::fma(qd5, t_1c2b2, t_53f88 - t_1fea2 + t_2bffd), -t_2275d);
+    let t_54100 = -k2 * t_c993a;
+    let t_85cbe = -k2 * t_0c428;
+    let t_7872e = qdd4 + t_54100 + t_85cbe;
+    let t_af977 = k2 * t_a20b1;
+    let t_012ac = T::fma(c3, t_7872e, t_af977);
+    let t_edb01 = s4 * t_012ac;
+    let t_60b76 = s3 * qdd5;
+    let t_28b65 = c3 * qdd3;
+    let t_fbd6e = k4 * qd4;
+    let t_4ab16 = T::fma(qd3, t_ffcdd + t_fbd6e, t_11fc5) * t_db7a6;
+    let t_83820 = -k2 * qdd3;
+    let t_319f7 = k2 * t_59338;
+    let t_ac6f7 = c4 * T::fma(c3, t_f6791 + t_83820, t_319f7);
+    let t_393d6 = qd3 * t_2be30;
+    let t_22112 = k2 * t_393d6;
+    let t_34e9c = c3 * qdd5;
+    let t_28d34 = c4 * (t_4ab16 + t_ac6f7 + t_22112 - t_34e9c);
+    let t_577e7 = k2 * t_001df;
+    let t_3bcf5 = T::fma(k2, t_2be30, t_577e7) * t_11c7c;
+    let t_209b1 = s3 * (t_db0bf - t_53f88 - t_1fea2);
+    let t_7b6f2 = s3 * t_758f2;
+    let t_81e12 = c3 * qdd6;
+    let t_74768 = s4 * T::fma(-k2, t_7b6f2, t_81e12);
+    // ∂τ1/∂p11 · value #e3fef3e7
     let y1_10 = T::fma(
         c6,
         T::fma(
-            k2 * s3 * t62,
-            t64,
+            k2 * s3 * t_5bbfe,
+            t_07004,
             T::fma(
                 s5,
-                t503 + t535 + t236 + t40,
-                T::fma(c5, T::fma(c5, t432, T::fma(s5, t291, t464 + t470 - t502)), t554),
+                t_28b65 + t_28d34 + t_3bcf5 + t_209b1,
+                T::fma(
+                    c5,
+                    T::fma(
+                        c5,
+                        t_06e58,
+                        T::fma(s5, t_25597, t_98314 + t_edb01 - t_60b76),
+                    ),
+                    t_74768,
+                ),
             ),
         ),
         s6
             * T::fma(
                 s4,
-                T::fma(c3, -t23 - t19 + t117, -t443),
+                T::fma(c3, -t_53f88 - t_1fea2 + t_2bffd, -t_2275d),
                 T::fma(
                     s5,
-                    T::fma(-k2, t171, T::fma(t293, t163, T::fma(s5, t405, -t552))),
-                    T::fma(c5, t413 + t475 + t330 + t213, t468),
+                    T::fma(
+                        -k2,
+                        t_4b079,
+                        T::fma(t_74f5d, t_73beb, T::fma(s5, t_ee49a, -t_14b23)),
+                    ),
+                    T::fma(c5, t_35a02 + t_336de + t_0aba8 + t_822a7, t_8e792),
                 ),
             ),
     );
+    let t_3522e = s3 * qdd4;
+    let t_c7882 = c4
+        * T::fma(
+            c3,
+            T::fma(T::fma(-k2, qd3, t_543ca), t_5bbfe, qdd4 + t_5a959 + t_54100),
+            t_af977,
+        );
+    let t_ee6db = t_30b0b - qd4;
+    let t_31d87 = qd4 * t_ee6db;
+    let t_8851e = T::fma(c3, t_1fea2 + t_31d87, t_2275d);
+    let t_56f57 = s4 * t_8851e;
+    let t_02665 = s5 * (t_ff3ad + t_c7882 + t_56f57);
+    let t_c48f3 = t_59338 + t_752bc;
+    let t_c2ca1 = s4 * t_c48f3;
+    let t_13a13 = t_6322c + t_58c8f;
+    let t_18617 = t_13a13 * t_a1755;
+    let t_b16d7 = s4 * s4;
+    let t_acaff = t_b16d7 * qd4;
+    let t_7e990 = T::fma(k2, t_acaff, t_2f22b);
+    let t_e8cc4 = t_d4af5 * t_6cafa;
+    let t_93a71 = c3 * t_e8cc4;
+    let t_9c0be = t_a0b97 * t_2be30;
+    let t_8ccf8 = qd4 * t_a0b97;
+    let t_cb3c6 = k2 * t_8ccf8;
+    let t_8d216 = c4 * c4;
+    let t_bffbc = c3 * t_8d216;
+    let t_91562 = c5 * t_25597;
+    let t_2741c = s5 * T::fma(-k2, t_7e43a, t_b860f * t_73beb);
+    let t_e6347 = s3 * (t_db0bf - t_1fea2);
+    let t_c673a = qd5 + t_69603 + t_58592;
+    let t_d63d9 = s4 * t_4636c;
+    let t_1b53f = T::fma(
+        c4,
+        T::fma(c3, T::fma(qd5, t_c673a, t_1fea2 + t_31d87), t_2275d),
+        t_60b76 + t_d63d9,
+    );
+    let t_c6ac8 = s5 * t_1b53f;
+    let t_22d1d = k2 * qd5;
+    let t_2ad66 = t_58592 + t_22d1d;
+    let t_bc78e = t_2ad66 * t_0c742;
+    let t_42093 = -k2 * t_8d216;
+    let t_7b255 = qd6 * t_ecab5;
+    let t_6d9ff = (k4 + t_42093) * t_7b255;
+    let t_1f722 = -k2 * qd1;
+    let t_77eaa = t_da987 + t_1f722;
+    let t_f21cb = qd6 * t_77eaa;
+    let t_2b738 = s6 * s6;
+    // ∂τ1/∂p12 · value #468b3d50
     let y1_11 = T::fma(
-        t6,
+        t_2b738,
         T::fma(
             c5,
-            T::fma(t295, t163, -t171),
-            s5 * T::fma(-t237 - qd5, t362, t116 * t306),
+            T::fma(t_c673a, t_73beb, -t_4b079),
+            s5 * T::fma(-t_cf1a0 - qd5, t_ad2a1, t_b69fc * t_0c742),
         ),
         c6
             * T::fma(
                 s6,
                 T::fma(
                     c5,
-                    t503 + t535 + t236 + t292 + t433 + t41,
-                    t523 + t357 + t531 + t258,
+                    t_28b65 + t_28d34 + t_3bcf5 + t_91562 + t_2741c + t_e6347,
+                    t_c6ac8 + t_bc78e + t_6d9ff + t_f21cb,
                 ),
                 c6
                     * T::fma(
                         c3,
-                        T::fma(qd3, t110, t315),
+                        T::fma(qd3, t_b860f, t_11fc5),
                         T::fma(
-                            t378,
-                            t17,
+                            t_13a13,
+                            t_bffbc,
                             T::fma(
                                 s4,
-                                T::fma(c3, -qdd5 + t455, T::fma(c4, t411, t401)),
+                                T::fma(c3, -qdd5 + t_cb3c6, T::fma(c4, t_c48f3, t_22112)),
                                 T::fma(
                                     s5,
                                     T::fma(
-                                        qd5 + t237,
-                                        t362,
-                                        T::fma(t120, t306, s5 * T::fma(-k2, t167, t192)),
+                                        qd5 + t_cf1a0,
+                                        t_ad2a1,
+                                        T::fma(t_ee6db, t_0c742, s5 * T::fma(-k2, t_9c0be, t_93a71)),
                                     ),
                                     T::fma(
                                         c5,
                                         T::fma(
-                                            t294,
-                                            t163,
+                                            t_1c2b2,
+                                            t_73beb,
                                             T::fma(
                                                 c5,
                                                 T::fma(
                                                     c3,
-                                                    T::fma(qd3, t231, t307),
-                                                    T::fma(c4, t454 + t412 + t388, t481 - qdd1),
+                                                    T::fma(qd3, t_7e990, t_6322c),
+                                                    T::fma(c4, t_d09a7 + t_c2ca1 + t_18617, t_3522e - qdd1),
                                                 ),
-                                                t171 + t476,
+                                                t_4b079 + t_02665,
                                             ),
                                         ),
-                                        qdd1 - t481,
+                                        qdd1 - t_3522e,
                                     ),
                                 ),
                             ),
@@ -858,36 +465,75 @@ pub fn regressor<T: crate::Real>(
                     ),
             ),
     );
+    let t_3738d = t_2be30 + t_577e7;
+    let t_290cf = qdd4 + t_85cbe;
+    let t_93c2c = -k1 + t_040bf;
+    let t_10481 = s5 * s5;
+    // ∂τ1/∂p13 · value #8b9cc9b8
     let y1_12 = T::fma(
-        t8,
-        T::fma(t120, t393, -t167),
+        t_10481,
+        T::fma(t_ee6db, t_46f60, -t_9c0be),
         c5
             * T::fma(
                 c5,
                 T::fma(
                     qdd1,
-                    t44,
+                    t_93c2c,
                     T::fma(
                         s3,
-                        t328,
-                        T::fma(t194, t63, c4 * T::fma(t116, t239, t412 + t388)),
+                        t_290cf,
+                        T::fma(
+                            t_3738d,
+                            t_a0b97,
+                            c4 * T::fma(t_b69fc, t_4e6ca, t_c2ca1 + t_18617),
+                        ),
                     ),
                 ),
-                t476,
+                t_02665,
             ),
     );
+    let t_5508a = T::fma(k4, t_d4af5, k4 * qd3) * t_5bbfe;
+    let t_62846 = k4 * t_c993a;
+    let t_8282d = -k4 * t_a20b1;
+    let t_d69e9 = -k2 * t_1fea2;
+    let t_82d3a = -k2 * t_2275d;
+    let t_29dbf = T::fma(-k4, t_acaff, t_ffcdd);
+    let t_8de3f = k4 * qd5;
+    let t_9847c = t_a7a1e + t_fbd6e;
+    let t_7df68 = T::fma(-k8, t_ddbbb, t_fbd6e);
+    let t_6f959 = -k4 * t_cf1a0;
+    let t_4b4c6 = -k4 * qd5;
+    let t_6446f = k2 * qdd5;
+    let t_86549 = -k4 * t_8ccf8;
+    let t_c83fa = k8 * qd4;
+    let t_cbbe4 = -k4 * t_6322c;
+    let t_a936f = -k4 * t_11d6d;
+    let t_7aefd = T::fma(k4, t_001df, k4 * t_2be30);
+    let t_2b332 = k4 * t_11c7c;
+    let t_a4e3b = k4 * t_cf1a0;
+    let t_eaac3 = -k2 * qd5;
+    let t_29b45 = t_64ed4 + t_eaac3;
+    let t_cbdb5 = k2 * t_8d216;
+    let t_5797c = k2 * qd1;
+    let t_6b902 = t_97deb + t_5797c;
+    // ∂τ1/∂p14 · value #6bc75974
     let y1_13 = T::fma(
-        t6,
+        t_2b738,
         T::fma(
             qd6,
-            t262,
+            t_6b902,
             T::fma(
-                t7 - k4,
-                t530,
+                t_cbdb5 - k4,
+                t_7b255,
                 T::fma(
-                    t261,
-                    t306,
-                    c5 * T::fma(s5, t432, c5 * T::fma(t183, t163, qd6 * t252)),
+                    t_29b45,
+                    t_0c742,
+                    c5
+                        * T::fma(
+                            s5,
+                            t_06e58,
+                            c5 * T::fma(t_f8079, t_73beb, qd6 * t_1018c),
+                        ),
                 ),
             ),
         ),
@@ -898,15 +544,15 @@ pub fn regressor<T: crate::Real>(
                     s5,
                     T::fma(
                         k2,
-                        t502,
+                        t_60b76,
                         T::fma(
                             s4,
-                            T::fma(c3, t323 + t32 + t216, t463),
+                            T::fma(c3, t_fa48b + t_1341c + t_62846, t_8282d),
                             c4
                                 * T::fma(
                                     c3,
-                                    T::fma(qd5, t42 + t227 + t260, t111 + t36),
-                                    t452,
+                                    T::fma(qd5, t_22d1d + t_2b332 + t_a4e3b, t_5f305 + t_fdfad),
+                                    t_ff5c5,
                                 ),
                         ),
                     ),
@@ -914,34 +560,34 @@ pub fn regressor<T: crate::Real>(
                         c5,
                         T::fma(
                             k2,
-                            t503,
+                            t_28b65,
                             T::fma(
                                 s3,
-                                T::fma(k2, t22, t45),
+                                T::fma(k2, t_db0bf, t_d69e9),
                                 T::fma(
-                                    t195,
-                                    t75,
+                                    t_7aefd,
+                                    t_11c7c,
                                     T::fma(
                                         c4,
                                         T::fma(
                                             -k2,
-                                            t526,
+                                            t_34e9c,
                                             T::fma(
                                                 k4,
-                                                t391,
+                                                t_393d6,
                                                 T::fma(
                                                     c4,
-                                                    T::fma(k4, t390, c3 * T::fma(-k4, qdd3, t372)),
-                                                    T::fma(qd3, t107 + t49, t318) * t98,
+                                                    T::fma(k4, t_59338, c3 * T::fma(-k4, qdd3, t_a936f)),
+                                                    T::fma(qd3, t_3973b + t_c83fa, t_cbbe4) * t_db7a6,
                                                 ),
                                             ),
                                         ),
-                                        t292 + t433,
+                                        t_91562 + t_2741c,
                                     ),
                                 ),
                             ),
                         ),
-                        t357 + t531 + t258,
+                        t_bc78e + t_6d9ff + t_f21cb,
                     ),
                 ),
                 s6
@@ -950,30 +596,38 @@ pub fn regressor<T: crate::Real>(
                         qdd1,
                         T::fma(
                             k2,
-                            t481,
+                            t_3522e,
                             T::fma(
                                 c3,
-                                T::fma(k4, t307, qd3 * t124),
+                                T::fma(k4, t_6322c, qd3 * t_7df68),
                                 T::fma(
-                                    t377,
-                                    t17,
+                                    t_a3f60,
+                                    t_bffbc,
                                     T::fma(
                                         s4,
-                                        T::fma(-k4, t391, T::fma(c3, t48 + t456, c4 * t408)),
+                                        T::fma(
+                                            -k4,
+                                            t_393d6,
+                                            T::fma(c3, t_6446f + t_86549, c4 * t_a5a53),
+                                        ),
                                         T::fma(
                                             s5,
                                             T::fma(
-                                                t259 + t47,
-                                                t362,
-                                                T::fma(t124, t306, s5 * T::fma(k4, t167, t123 * t393)),
+                                                t_6f959 + t_4b4c6,
+                                                t_ad2a1,
+                                                T::fma(
+                                                    t_7df68,
+                                                    t_0c742,
+                                                    s5 * T::fma(k4, t_9c0be, t_9847c * t_46f60),
+                                                ),
                                             ),
                                             c5
                                                 * T::fma(
                                                     -k4,
-                                                    t171,
+                                                    t_4b079,
                                                     T::fma(
-                                                        T::fma(k8, t237, T::fma(k8, t75, t46)),
-                                                        t163,
+                                                        T::fma(k8, t_cf1a0, T::fma(k8, t_11c7c, t_8de3f)),
+                                                        t_73beb,
                                                         T::fma(
                                                             c5,
                                                             T::fma(
@@ -981,22 +635,27 @@ pub fn regressor<T: crate::Real>(
                                                                 qdd1,
                                                                 T::fma(
                                                                     -k2,
-                                                                    t481,
+                                                                    t_3522e,
                                                                     T::fma(
                                                                         c3,
-                                                                        T::fma(qd3, t232, t315),
-                                                                        c4 * T::fma(k4, t446, t409 + t387),
+                                                                        T::fma(qd3, t_29dbf, t_11fc5),
+                                                                        c4 * T::fma(k4, t_5ff6c, t_0b7a7 + t_5d0c8),
                                                                     ),
                                                                 ),
                                                             ),
                                                             s5
                                                                 * T::fma(
                                                                     qd5,
-                                                                    T::fma(k4, t240, qd1 * T::fma(k4, t1, -k4)),
+                                                                    T::fma(k4, t_f1bd9, qd1 * T::fma(k4, t_040bf, -k4)),
                                                                     T::fma(
                                                                         s4,
-                                                                        T::fma(c3, T::fma(qd4, t119, t45), t453),
-                                                                        c4 * T::fma(c3, T::fma(-k4, t77, t32 + t148 + t216), t463),
+                                                                        T::fma(c3, T::fma(qd4, t_f06f8, t_d69e9), t_82d3a),
+                                                                        c4
+                                                                            * T::fma(
+                                                                                c3,
+                                                                                T::fma(-k4, t_ddbf9, t_1341c + t_5508a + t_62846),
+                                                                                t_8282d,
+                                                                            ),
                                                                     ),
                                                                 ),
                                                         ),
@@ -1010,30 +669,53 @@ pub fn regressor<T: crate::Real>(
                     ),
             ),
     );
+    let t_7f411 = -k4 * t_7747d;
+    let t_88dd3 = t_ecec4 + t_7f411;
+    let t_30d5e = k2 * qd3;
+    let t_8059c = T::fma(k2, t_d4af5, t_30d5e);
+    let t_26b93 = -k2 * t_ddbf9;
+    let t_1ec77 = t_2f22b + t_22336;
+    let t_d7f04 = t_1ec77 * t_0c742;
+    let t_848a0 = t_0ac8b + t_64ed4;
+    let t_5c65e = s5 * t_6cafa;
+    let t_cf1ba = c5 * qd6;
+    // ∂τ1/∂p15 · value #0131d5f8
     let y1_14 = T::fma(
         s6,
         T::fma(
             k2 * qd4,
-            t163,
+            t_73beb,
             T::fma(
                 c5,
-                T::fma(s3 * t184, t200, t464 + t470 - t502),
-                T::fma(s5, T::fma(t163, t208, t503 + t535 + t236 + t40 + t292), t554),
+                T::fma(s3 * t_c4c0d, t_cf1ba, t_98314 + t_edb01 - t_60b76),
+                T::fma(
+                    s5,
+                    T::fma(
+                        t_73beb,
+                        t_5c65e,
+                        t_28b65 + t_28d34 + t_3bcf5 + t_209b1 + t_91562,
+                    ),
+                    t_74768,
+                ),
             ),
         ),
         c6
             * T::fma(
                 s4,
-                T::fma(c3, t19 + t23, t443),
+                T::fma(c3, t_1fea2 + t_53f88, t_2275d),
                 T::fma(
                     s5,
                     T::fma(
                         k2,
-                        t171,
+                        t_4b079,
                         T::fma(
-                            t296,
-                            t163,
-                            T::fma(s5, T::fma(t120, t106, t250 + t473), t552),
+                            t_848a0,
+                            t_73beb,
+                            T::fma(
+                                s5,
+                                T::fma(t_ee6db, t_001df, t_ff3ad + t_c7882),
+                                t_14b23,
+                            ),
                         ),
                     ),
                     c5
@@ -1041,324 +723,588 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 s4,
-                                T::fma(c3, t117 + t45, t453),
+                                T::fma(c3, t_2bffd + t_d69e9, t_82d3a),
                                 T::fma(
                                     c4,
-                                    T::fma(c3, T::fma(t125, t62, -qdd4 + t214 + t329), t461),
-                                    t253,
+                                    T::fma(
+                                        c3,
+                                        T::fma(t_8059c, t_5bbfe, -qdd4 + t_59955 + t_26b93),
+                                        t_2d04b,
+                                    ),
+                                    t_c19bf,
                                 ),
                             ),
                             T::fma(
                                 s5,
                                 T::fma(
                                     s3,
-                                    t321 + t34,
+                                    t_4dfa6 + t_ef8e6,
                                     T::fma(
-                                        t195,
-                                        t63,
+                                        t_7aefd,
+                                        t_a0b97,
                                         T::fma(
                                             c4,
                                             T::fma(
-                                                t124,
-                                                t239,
-                                                T::fma(t379, t199, s4 * T::fma(c3, t39 + t372, t399)),
+                                                t_7df68,
+                                                t_4e6ca,
+                                                T::fma(
+                                                    t_88dd3,
+                                                    t_a1755,
+                                                    s4 * T::fma(c3, t_83820 + t_a936f, t_319f7),
+                                                ),
                                             ),
-                                            t26,
+                                            t_d4eeb,
                                         ),
                                     ),
                                 ),
-                                t332 - t213,
+                                t_d7f04 - t_822a7,
                             ),
                         ),
                 ),
             ),
     );
+    let t_e579a = qd2 * qd2;
+    let t_742a1 = c2 * qdd2;
+    let t_01c4e = s2 * qdd1;
+    let t_7a959 = c2 * qd2;
+    let t_261eb = qd1 * t_7a959;
+    let t_b170d = -k2 * t_261eb;
+    let t_136d1 = T::fma(-k2, t_01c4e, t_b170d);
+    let t_824fa = c4 * T::fma(s2, t_290cf, s3 * t_136d1);
+    let t_75454 = qd5 * t_5bbfe;
+    let t_03d61 = s2 * t_75454;
+    let t_3bbbc = -k2 * t_03d61;
+    let t_5b711 = t_6cafa * t_fe227;
+    let t_359a2 = s2 * qdd6;
+    let t_4490a = c4 * t_359a2;
+    let t_517f9 = t_07004 * t_6cafa;
+    let t_ef49d = k2 * t_261eb;
+    let t_2309c = T::fma(k2, t_01c4e, t_ef49d);
+    let t_e1dd1 = s3 * t_2309c;
+    let t_9dc35 = T::fma(s2, -qdd4 + t_e0192, t_e1dd1);
+    let t_c2a5f = T::fma(
+        s4,
+        t_9dc35,
+        T::fma(
+            c4,
+            T::fma(s2, t_e579a - t_53f88 + t_31d87, -t_742a1),
+            T::fma(s2, t_cb216, c5 * T::fma(-s4, t_359a2, s2 * t_517f9)),
+        ),
+    );
+    // ∂τ1/∂p16 · value #54972e36
     let y1_15 = T::fma(
         s6,
-        t359,
+        t_c2a5f,
         c6
             * T::fma(
                 s2,
-                t282,
+                t_5b711,
                 T::fma(
                     s5,
-                    T::fma(s2, -t448 + t373, T::fma(c3, t272, s2 * t168)),
+                    T::fma(s2, -t_4f042 + t_3e730, T::fma(c3, t_136d1, s2 * t_e8cc4)),
                     T::fma(
                         c5,
                         T::fma(
                             s4,
-                            T::fma(s2, t15 - t22 - t23 + t121, -t243),
-                            t355 + t540,
+                            T::fma(s2, t_e579a - t_db0bf - t_53f88 + t_31d87, -t_742a1),
+                            t_824fa + t_3bbbc,
                         ),
-                        t128,
+                        t_4490a,
                     ),
                 ),
             ),
     );
+    let t_7bfb9 = t_d4af5 * t_1ec77;
+    let t_ee2ec = c3 * t_2309c;
+    let t_7c94f = T::fma(s2, t_4f042 + t_58c8f, T::fma(s2, t_7bfb9, t_ee2ec));
+    let t_192d8 = t_1ec77 * t_fe227;
+    // ∂τ1/∂p17 · value #cecd43de
     let y1_16 = T::fma(
         c6,
-        t359,
+        t_c2a5f,
         s6
             * T::fma(
                 s2,
-                t283,
+                t_192d8,
                 T::fma(
                     s5,
-                    t477,
+                    t_7c94f,
                     T::fma(
                         c5,
                         T::fma(
                             k2,
-                            t536,
+                            t_03d61,
                             T::fma(
                                 c4,
-                                t356,
-                                s4 * T::fma(s2, t22 + t23 + t117 - t15, t243),
+                                t_9dc35,
+                                s4
+                                    * T::fma(s2, t_db0bf + t_53f88 + t_2bffd - t_e579a, t_742a1),
                             ),
                         ),
-                        -t128,
+                        -t_4490a,
                     ),
                 ),
             ),
     );
+    // ∂τ1/∂p18 · value #4d453776
     let y1_17 = T::fma(
         c5,
-        t477,
-        s5 * T::fma(s4, T::fma(s2, t15 - t22 + t121, -t243), t355 + t540),
+        t_7c94f,
+        s5
+            * T::fma(
+                s4,
+                T::fma(s2, t_e579a - t_db0bf + t_31d87, -t_742a1),
+                t_824fa + t_3bbbc,
+            ),
     );
-    let y1_18 = T::fma(k2 * s2, t72, t275);
-    let y1_19 = T::fma(-k2 * s2, t361, t276);
+    // ∂τ1/∂p19 · value #9790ca16
+    let y1_18 = T::fma(k2 * s2, t_0c428, t_e1dd1);
+    // ∂τ1/∂p20 · value #7ecf3aa7
+    let y1_19 = T::fma(-k2 * s2, t_7747d, t_ee2ec);
+    let t_3dfce = c4 * t_012ac;
+    let t_88b11 = qd5 * t_ecab5;
+    let t_ed2e0 = -k2 * t_88b11;
+    let t_bcea6 = T::fma(
+        c4,
+        T::fma(c3, t_1fea2 - t_53f88 + t_31d87, t_2275d),
+        T::fma(
+            c3,
+            t_cb216,
+            T::fma(c5, T::fma(-qdd6, t_db7a6, t_6cafa * t_73beb), t_d63d9),
+        ),
+    );
+    // ∂τ1/∂p21 · value #1aa0ed9c
     let y1_20 = T::fma(
         s6,
-        t474,
+        t_bcea6,
         c6
             * T::fma(
                 s5,
-                T::fma(c3, -t448 + t315 + t375, t192),
+                T::fma(c3, -t_4f042 + t_11fc5 + t_c2531, t_93a71),
                 T::fma(
                     c5,
-                    T::fma(s4, T::fma(c3, t19 - t22 - t23 + t121, t443), t472 + t497),
-                    t330 + t213,
+                    T::fma(
+                        s4,
+                        T::fma(c3, t_1fea2 - t_db0bf - t_53f88 + t_31d87, t_2275d),
+                        t_3dfce + t_ed2e0,
+                    ),
+                    t_0aba8 + t_822a7,
                 ),
             ),
     );
+    let t_de78c = T::fma(c3, t_4f042 + t_ecec4 + t_7f411, c3 * t_7bfb9);
+    // ∂τ1/∂p22 · value #688bd858
     let y1_21 = T::fma(
         c6,
-        t474,
+        t_bcea6,
         s6
             * T::fma(
                 s5,
-                t478,
+                t_de78c,
                 T::fma(
                     c5,
                     T::fma(
                         k2,
-                        t495,
-                        T::fma(s4, T::fma(c3, t22 + t23 - t19 + t117, -t443), t468),
+                        t_88b11,
+                        T::fma(
+                            s4,
+                            T::fma(c3, t_db0bf + t_53f88 - t_1fea2 + t_2bffd, -t_2275d),
+                            t_8e792,
+                        ),
                     ),
-                    t332 - t213,
+                    t_d7f04 - t_822a7,
                 ),
             ),
     );
+    let t_807c8 = c4 * t_7872e;
+    let t_cbf01 = -k2 * t_75454;
+    let t_cfe3c = c4 * qdd6;
+    let t_52067 = T::fma(
+        c4,
+        -t_53f88 + t_31d87,
+        T::fma(s4, t_e2d74, T::fma(c5, t_517f9 - t_b0f12, t_cb216)),
+    );
+    // ∂τ1/∂p23 · value #dcdb9abb
     let y1_22 = T::fma(
         s6,
-        t360,
+        t_52067,
         c6
             * T::fma(
                 s5,
-                -t448 + t315 + t373 + t168,
-                T::fma(c5, T::fma(s4, -t22 - t23 + t121, t348 + t402), t282 + t449),
-            ),
-    );
-    let y1_23 = T::fma(
-        c6,
-        t360,
-        s6
-            * T::fma(
-                s5,
-                t479,
+                -t_4f042 + t_11fc5 + t_3e730 + t_e8cc4,
                 T::fma(
                     c5,
-                    T::fma(c4, t346, T::fma(s4, t22 + t23 + t117, t403)),
-                    t283 - t449,
+                    T::fma(s4, -t_db0bf - t_53f88 + t_31d87, t_807c8 + t_cbf01),
+                    t_5b711 + t_cfe3c,
                 ),
             ),
     );
+    let t_492dd = k2 * t_75454;
+    let t_e53f1 = t_4f042 + t_ecec4 + t_58c8f + t_7bfb9;
+    // ∂τ1/∂p24 · value #ea221ca9
+    let y1_23 = T::fma(
+        c6,
+        t_52067,
+        s6
+            * T::fma(
+                s5,
+                t_e53f1,
+                T::fma(
+                    c5,
+                    T::fma(
+                        c4,
+                        t_e2d74,
+                        T::fma(s4, t_db0bf + t_53f88 + t_2bffd, t_492dd),
+                    ),
+                    t_192d8 - t_cfe3c,
+                ),
+            ),
+    );
+    // ∂τ1/∂p25 · value #8ed9c4d8
     let y1_24 = T::fma(
         c5,
-        t478,
-        s5 * T::fma(s4, T::fma(c3, t19 - t22 + t121, t443), t472 + t497),
+        t_de78c,
+        s5
+            * T::fma(
+                s4,
+                T::fma(c3, t_1fea2 - t_db0bf + t_31d87, t_2275d),
+                t_3dfce + t_ed2e0,
+            ),
     );
+    // ∂τ1/∂p26 · value #88201fb9
     let y1_25 = k0;
-    let y1_26 = T::fma(s3, t317 + t374, t507);
-    let y1_27 = t241 + t71;
-    let y1_28 = t307 - t361;
-    let y1_29 = c3 * t378;
-    let y1_30 = t201 + t72;
-    let y1_31 = T::fma(c5, t479, s5 * T::fma(s4, -t22 + t121, t348 + t402));
-    let y1_32 = T::fma(c5, t503 + t535 + t236 + t41, t523);
+    // ∂τ1/∂p27 · value #89b75f0a
+    let y1_26 = T::fma(s3, t_ecec4 + t_58c8f, t_51f5e);
+    // ∂τ1/∂p28 · value #3bca30d4
+    let y1_27 = t_01c4e + t_261eb;
+    // ∂τ1/∂p29 · value #aa594bf7
+    let y1_28 = t_6322c - t_7747d;
+    // ∂τ1/∂p30 · value #3182a8ff
+    let y1_29 = c3 * t_13a13;
+    // ∂τ1/∂p31 · value #71b343e3
+    let y1_30 = t_c993a + t_0c428;
+    // ∂τ1/∂p32 · value #868d1a29
+    let y1_31 = T::fma(
+        c5,
+        t_e53f1,
+        s5 * T::fma(s4, -t_db0bf + t_31d87, t_807c8 + t_cbf01),
+    );
+    // ∂τ1/∂p33 · value #655b33a1
+    let y1_32 = T::fma(c5, t_28b65 + t_28d34 + t_3bcf5 + t_e6347, t_c6ac8);
+    let t_8ce55 = qd3 * qd4;
+    let t_16b79 = t_b16d7 * t_8ce55;
+    // ∂τ1/∂p34 · value #98a202e3
     let y1_33 = T::fma(
         -c3,
-        t246,
-        c4 * T::fma(T::fma(qd3, qd4 + t112, -t307), t199, s4 * (-t390 + t370)),
+        t_16b79,
+        c4
+            * T::fma(
+                T::fma(qd3, qd4 + t_30b0b, -t_6322c),
+                t_a1755,
+                s4 * (-t_59338 + t_beadb),
+            ),
     );
-    let y1_34 = -t105 - t481;
-    let y1_35 = T::fma(s4, t526 - t391, qd4 * t393);
+    let t_3438d = c3 * t_8ce55;
+    // ∂τ1/∂p35 · value #ab99e224
+    let y1_34 = -t_3438d - t_3522e;
+    // ∂τ1/∂p36 · value #86f71370
+    let y1_35 = T::fma(s4, t_34e9c - t_393d6, qd4 * t_46f60);
+    let t_5d74b = -t_d4af5 - qd3;
+    // ∂τ1/∂p37 · value #6cce7f09
     let y1_36 = T::fma(
         c5,
-        T::fma(qd6 * c3, t130, -t552),
-        s5 * T::fma(qd6, t106 + t65, c4 * (t172 - t553)),
+        T::fma(qd6 * c3, t_5d74b, -t_14b23),
+        s5 * T::fma(qd6, t_001df + t_2be30, c4 * (t_7b6f2 - t_81e12)),
     );
+    // ∂τ1/∂p38 · value #88201fb9
     let y1_37 = k0;
+    // ∂τ1/∂p39 · value #88201fb9
     let y1_38 = k0;
-    let y1_39 = T::fma(t8, t405, c5 * (t413 + t475));
+    // ∂τ1/∂p40 · value #91f39447
+    let y1_39 = T::fma(t_10481, t_ee49a, c5 * (t_35a02 + t_336de));
+    // ∂τ1/∂p41 · value #d16f0c1c
     let y1_40 = T::fma(
         c5,
-        t522,
+        t_1b53f,
         s5
             * T::fma(
                 s3,
-                t19 - t22,
+                t_1fea2 - t_db0bf,
                 T::fma(
-                    T::fma(-k2, t106, (-k2) * t65),
-                    t75,
+                    T::fma(-k2, t_001df, (-k2) * t_2be30),
+                    t_11c7c,
                     T::fma(
                         c4,
                         T::fma(
                             -k2,
-                            t391,
+                            t_393d6,
                             T::fma(
                                 c4,
-                                T::fma(c3, t369 + t30, t398),
-                                T::fma(T::fma(qd3, t31 + t118, t317), t98, t526),
+                                T::fma(c3, t_186d1 + t_c57f8, t_0ae6b),
+                                T::fma(
+                                    T::fma(qd3, t_10797 + t_a7a1e, t_ecec4),
+                                    t_db7a6,
+                                    t_34e9c,
+                                ),
                             ),
                         ),
-                        -t503,
+                        -t_28b65,
                     ),
                 ),
             ),
     );
-    let y1_41 = T::fma(k2 * t165, t202, c4 * (t331 + t410));
-    let y1_42 = T::fma(c4, t457, t471);
-    let y1_43 = T::fma(-t19, c3, -t443);
-    let y1_44 = T::fma(-t15, s2, t243);
-    let y1_45 = t508;
+    // ∂τ1/∂p42 · value #7dca3e20
+    let y1_41 = T::fma(k2 * t_ecab5, t_acaff, c4 * (t_4ab16 + t_ac6f7));
+    // ∂τ1/∂p43 · value #5eb8d0df
+    let y1_42 = T::fma(c4, t_8851e, t_d63d9);
+    // ∂τ1/∂p44 · value #e29f0041
+    let y1_43 = T::fma(-t_1fea2, c3, -t_2275d);
+    // ∂τ1/∂p45 · value #bc24c80f
+    let y1_44 = T::fma(-t_e579a, s2, t_742a1);
+    let t_88c08 = s2 * qdd2;
+    let t_38c7a = c2 * t_e579a;
+    let t_72be4 = -t_88c08 - t_38c7a;
+    // ∂τ1/∂p46 · value #f7198a1d
+    let y1_45 = t_72be4;
+    // ∂τ1/∂p47 · value #88201fb9
     let y1_46 = k0;
-    let y1_47 = t458 + t472;
-    let y1_48 = T::fma(-k2 * qd1 * qd2, t0, s2 * T::fma(k2, t364, (-k2) * t103));
-    let y1_49 = t503 - t390;
+    // ∂τ1/∂p48 · value #66167b8a
+    let y1_47 = t_56f57 + t_3dfce;
+    let t_1e6ca = c2 * c2;
+    // ∂τ1/∂p49 · value #19f73234
+    let y1_48 = T::fma(
+        -k2 * qd1 * qd2,
+        t_1e6ca,
+        s2 * T::fma(k2, t_8adc8, (-k2) * t_6edcb),
+    );
+    // ∂τ1/∂p50 · value #40ff2dd0
+    let y1_49 = t_28b65 - t_59338;
+    // ∂τ1/∂p51 · value #88201fb9
     let y1_50 = k0;
+    // ∂τ1/∂pg1 · value #88201fb9
     let y1_51 = k0;
+    // ∂τ1/∂pg2 · value #88201fb9
     let y1_52 = k0;
+    // ∂τ1/∂pg3 · value #88201fb9
     let y1_53 = k0;
+    // ∂τ1/∂pg4 · value #88201fb9
     let y1_54 = k0;
+    // ∂τ1/∂pg5 · value #88201fb9
     let y1_55 = k0;
+    // ∂τ1/∂pg6 · value #88201fb9
     let y1_56 = k0;
+    // ∂τ1/∂pg7 · value #88201fb9
     let y1_57 = k0;
-    let y2_1 = c2 * t494;
+    let t_b7ded = qd1 * qd1;
+    let t_51339 = s2 * t_b7ded;
+    // ∂τ2/∂p1 · value #207ef3d5
+    let y2_1 = c2 * t_51339;
+    // ∂τ2/∂p2 · value #88201fb9
     let y2_2 = k0;
-    let y2_3 = k0_5 * t494;
+    // ∂τ2/∂p3 · value #7fb5294f
+    let y2_3 = k0_5 * t_51339;
+    // ∂τ2/∂p4 · value #88201fb9
     let y2_4 = k0;
+    // ∂τ2/∂p5 · value #88201fb9
     let y2_5 = k0;
+    // ∂τ2/∂p6 · value #88201fb9
     let y2_6 = k0;
+    // ∂τ2/∂p7 · value #88201fb9
     let y2_7 = k0;
+    // ∂τ2/∂p9 · value #88201fb9
     let y2_8 = k0;
+    // ∂τ2/∂p10 · value #88201fb9
     let y2_9 = k0;
+    // ∂τ2/∂p11 · value #88201fb9
     let y2_10 = k0;
+    // ∂τ2/∂p12 · value #88201fb9
     let y2_11 = k0;
+    // ∂τ2/∂p13 · value #88201fb9
     let y2_12 = k0;
+    // ∂τ2/∂p14 · value #88201fb9
     let y2_13 = k0;
+    // ∂τ2/∂p15 · value #88201fb9
     let y2_14 = k0;
+    let t_0c706 = s2 * qdd3;
+    let t_15a57 = c2 * qdd3;
+    let t_f9d69 = c2 * t_b70e9;
+    let t_84440 = -k2 * t_f9d69;
+    let t_9bd27 = s2 * qd4;
+    let t_bc547 = qd3 * t_9bd27;
+    let t_89253 = c2 * qdd4;
+    let t_ed959 = s2 * qdd4;
+    let t_e7dbd = c2 * t_8ce55;
+    let t_9be59 = T::fma(
+        c3,
+        T::fma(k2, t_e7dbd, -t_ed959),
+        T::fma(s3, T::fma(k2, t_bc547, t_89253), -t_6edcb),
+    );
+    let t_8d16b = s2 * qdd5;
+    let t_ade86 = qd3 * qd5;
+    let t_376ff = c2 * t_ade86;
+    let t_5278a = T::fma(k2, t_376ff, -t_8d16b);
+    let t_59298 = s3 * t_5278a;
+    let t_ecc92 = s2 * t_ade86;
+    let t_e79a1 = c2 * qdd5;
+    let t_c3117 = T::fma(-k2, t_ecc92, -t_e79a1);
+    let t_e305c = c3 * t_c3117;
+    let t_6f67a = T::fma(k2, t_ecc92, t_e79a1);
+    let t_80baa = c2 * qd5;
+    let t_f6ddb = t_9bd27 * t_4e6ca;
+    let t_bd16b = s2 * t_758f2;
+    let t_8fe90 = c2 * qdd6;
+    let t_65b2f = T::fma(k2, t_bd16b, t_8fe90);
+    let t_20c2b = c2 * t_758f2;
+    let t_7a796 = T::fma(c3, T::fma(k2, t_20c2b, -t_359a2), s3 * t_65b2f);
+    let t_0cafe = c2 * qd6;
+    let t_fffe3 = c3 * qd6 * t_9bd27;
+    let t_a5abf = T::fma(k2, t_fffe3, t_6b902 * t_0cafe);
+    let t_0861b = s2 * s3;
+    let t_4858f = c2 * c3;
+    let t_dff3d = s2 * c3;
+    let t_beee6 = c2 * s3;
+    let t_95f55 = T::fma(-k2, t_20c2b, t_359a2);
+    let t_e2dc8 = k2 * t_f9d69;
+    let t_358e4 = T::fma(
+        c4,
+        t_9be59,
+        T::fma(
+            s4,
+            T::fma(
+                c3,
+                T::fma(s2, t_1fea2 + t_849b8 + t_53f88, t_15a57),
+                T::fma(
+                    s3,
+                    T::fma(c2, -t_849b8 - t_53f88 - t_1fea2 - t_b7ded, t_0c706),
+                    t_e2dc8,
+                ),
+            ),
+            T::fma(
+                s5,
+                T::fma(
+                    c3,
+                    t_65b2f,
+                    T::fma(
+                        s3,
+                        t_95f55,
+                        qd5 * T::fma(-k2, t_beee6, k2 * t_dff3d) * t_07004,
+                    ),
+                ),
+                c5
+                    * T::fma(
+                        qd5 * qd6,
+                        T::fma(k2, t_4858f, k2 * t_0861b),
+                        T::fma(s4, t_a5abf, c4 * t_7a796),
+                    ),
+            ),
+        ),
+    );
+    // ∂τ2/∂p16 · value #619e97af
     let y2_15 = T::fma(
         s6,
-        t558,
+        t_358e4,
         c6
             * T::fma(
                 c4,
-                T::fma(-k2, t556, t257 * t447),
+                T::fma(-k2, t_fffe3, t_77eaa * t_0cafe),
                 T::fma(
                     s4,
-                    t551,
+                    t_7a796,
                     T::fma(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, t19 + t22 + t23, t206),
+                            T::fma(s2, t_1fea2 + t_db0bf + t_53f88, t_15a57),
                             T::fma(
                                 c3,
-                                T::fma(c2, t19 + t20 + t22 + t23, -t311),
+                                T::fma(c2, t_1fea2 + t_b7ded + t_db0bf + t_53f88, -t_0c706),
                                 T::fma(
                                     s4,
-                                    T::fma(k2, t310, t262 * t363),
-                                    c4 * T::fma(c3, t541, s3 * t521),
+                                    T::fma(k2, t_f6ddb, t_6b902 * t_80baa),
+                                    c4 * T::fma(c3, t_5278a, s3 * t_6f67a),
                                 ),
                             ),
                         ),
                         c5
                             * T::fma(
                                 s4,
-                                t440,
+                                t_9be59,
                                 T::fma(
                                     c4,
                                     T::fma(
                                         c3,
-                                        T::fma(s2, -t21 - t22 - t23 - t19, -t206),
+                                        T::fma(
+                                            s2,
+                                            -t_849b8 - t_db0bf - t_53f88 - t_1fea2,
+                                            -t_15a57,
+                                        ),
                                         T::fma(
                                             s3,
-                                            T::fma(c2, t19 + t20 + t21 + t22 + t23, -t311),
-                                            t532,
+                                            T::fma(
+                                                c2,
+                                                t_1fea2 + t_b7ded + t_849b8 + t_db0bf + t_53f88,
+                                                -t_0c706,
+                                            ),
+                                            t_84440,
                                         ),
                                     ),
-                                    t542 + t520,
+                                    t_59298 + t_e305c,
                                 ),
                             ),
                     ),
                 ),
             ),
     );
+    let t_67aa3 = T::fma(-k2, t_376ff, t_8d16b);
+    let t_4239d = c4 * T::fma(c3, t_67aa3, s3 * t_c3117);
+    // ∂τ2/∂p17 · value #ae8a11d9
     let y2_16 = T::fma(
         c6,
-        t558,
+        t_358e4,
         s6
             * T::fma(
                 c4,
-                t557,
+                t_a5abf,
                 T::fma(
                     s4,
-                    T::fma(c3, t549, s3 * T::fma(-k2, t527, -t396)),
+                    T::fma(c3, t_95f55, s3 * T::fma(-k2, t_bd16b, -t_8fe90)),
                     T::fma(
                         s5,
                         T::fma(
                             s3,
-                            T::fma(s2, -t22 - t23 - t19, -t206),
+                            T::fma(s2, -t_db0bf - t_53f88 - t_1fea2, -t_15a57),
                             T::fma(
                                 c3,
-                                T::fma(c2, -t22 - t23 - t19 - t20, t311),
-                                T::fma(s4, T::fma(-k2, t310, t257 * t363), t545),
+                                T::fma(c2, -t_db0bf - t_53f88 - t_1fea2 - t_b7ded, t_0c706),
+                                T::fma(s4, T::fma(-k2, t_f6ddb, t_77eaa * t_80baa), t_4239d),
                             ),
                         ),
                         c5
                             * T::fma(
                                 c3,
-                                t521,
+                                t_6f67a,
                                 T::fma(
                                     s3,
-                                    t543,
+                                    t_67aa3,
                                     T::fma(
                                         s4,
                                         T::fma(
                                             c3,
-                                            T::fma(-k2, t131, t365),
-                                            T::fma(s3, T::fma(-k2, t78, -t312), t103),
+                                            T::fma(-k2, t_e7dbd, t_ed959),
+                                            T::fma(s3, T::fma(-k2, t_bc547, -t_89253), t_6edcb),
                                         ),
                                         c4
                                             * T::fma(
                                                 c3,
-                                                T::fma(s2, t19 + t21 + t22 + t23, t206),
+                                                T::fma(s2, t_1fea2 + t_849b8 + t_db0bf + t_53f88, t_15a57),
                                                 T::fma(
                                                     s3,
-                                                    T::fma(c2, -t21 - t22 - t23 - t19 - t20, t311),
-                                                    t533,
+                                                    T::fma(
+                                                        c2,
+                                                        -t_849b8 - t_db0bf - t_53f88 - t_1fea2 - t_b7ded,
+                                                        t_0c706,
+                                                    ),
+                                                    t_e2dc8,
                                                 ),
                                             ),
                                     ),
@@ -1368,144 +1314,330 @@ pub fn regressor<T: crate::Real>(
                 ),
             ),
     );
+    let t_3c6c7 = T::fma(s2, -t_db0bf - t_1fea2, -t_15a57);
+    // ∂τ2/∂p18 · value #f436ffc8
     let y2_17 = T::fma(
         c5,
         T::fma(
             s3,
-            t217,
+            t_3c6c7,
             T::fma(
                 c3,
-                T::fma(c2, -t22 - t19 - t20, t311),
-                T::fma(s4, T::fma(t240 + t43, t363, -t310), t545),
+                T::fma(c2, -t_db0bf - t_1fea2 - t_b7ded, t_0c706),
+                T::fma(s4, T::fma(t_f1bd9 + t_1f722, t_80baa, -t_f6ddb), t_4239d),
             ),
         ),
         s5
             * T::fma(
                 s4,
-                T::fma(s3, t78, c2 * (t105 - qdd1)),
+                T::fma(s3, t_bc547, c2 * (t_3438d - qdd1)),
                 T::fma(
                     c4,
                     T::fma(
                         c3,
-                        t217,
-                        T::fma(s3, T::fma(c2, t19 + t20 + t22, -t311), t532),
+                        t_3c6c7,
+                        T::fma(
+                            s3,
+                            T::fma(c2, t_1fea2 + t_b7ded + t_db0bf, -t_0c706),
+                            t_84440,
+                        ),
                     ),
-                    t542 + t520,
+                    t_59298 + t_e305c,
                 ),
             ),
     );
-    let y2_18 = T::fma(c3, t206 + t483, s3 * t319);
-    let y2_19 = T::fma(s3, -t206 - t483, c3 * t319);
+    let t_37481 = T::fma(c2, -t_1fea2 - t_b7ded, t_0c706);
+    let t_f5515 = s2 * t_1fea2;
+    // ∂τ2/∂p19 · value #24fc196f
+    let y2_18 = T::fma(c3, t_15a57 + t_f5515, s3 * t_37481);
+    // ∂τ2/∂p20 · value #434e1e80
+    let y2_19 = T::fma(s3, -t_15a57 - t_f5515, c3 * t_37481);
+    // ∂τ2/∂p21 · value #88201fb9
     let y2_20 = k0;
+    // ∂τ2/∂p22 · value #88201fb9
     let y2_21 = k0;
+    // ∂τ2/∂p23 · value #88201fb9
     let y2_22 = k0;
+    // ∂τ2/∂p24 · value #88201fb9
     let y2_23 = k0;
+    // ∂τ2/∂p25 · value #88201fb9
     let y2_24 = k0;
+    // ∂τ2/∂p26 · value #88201fb9
     let y2_25 = k0;
+    // ∂τ2/∂p27 · value #88201fb9
     let y2_26 = k0;
-    let y2_27 = -k0_5 * t20 * c2;
+    // ∂τ2/∂p28 · value #06bce0eb
+    let y2_27 = -k0_5 * t_b7ded * c2;
+    // ∂τ2/∂p29 · value #88201fb9
     let y2_28 = k0;
+    // ∂τ2/∂p30 · value #88201fb9
     let y2_29 = k0;
+    // ∂τ2/∂p31 · value #88201fb9
     let y2_30 = k0;
+    // ∂τ2/∂p32 · value #88201fb9
     let y2_31 = k0;
+    // ∂τ2/∂p33 · value #88201fb9
     let y2_32 = k0;
+    // ∂τ2/∂p34 · value #88201fb9
     let y2_33 = k0;
+    // ∂τ2/∂p35 · value #88201fb9
     let y2_34 = k0;
+    // ∂τ2/∂p36 · value #88201fb9
     let y2_35 = k0;
+    // ∂τ2/∂p37 · value #88201fb9
     let y2_36 = k0;
+    let t_adcd3 = t_beee6 - t_dff3d;
+    let t_f470c = c5 * t_adcd3 * t_0c75f;
+    // ∂τ2/∂p38 · value #7b87dc00
     let y2_37 = T::fma(
         s5,
-        T::fma(t21 * c4, t451, s4 * T::fma(c3, -t365 + t131, s3 * (t312 + t78))),
-        qd4 * t460,
+        T::fma(
+            t_849b8 * c4,
+            t_adcd3,
+            s4 * T::fma(c3, -t_ed959 + t_e7dbd, s3 * (t_89253 + t_bc547)),
+        ),
+        qd4 * t_f470c,
     );
+    // ∂τ2/∂p39 · value #88201fb9
     let y2_38 = k0;
+    // ∂τ2/∂p40 · value #88201fb9
     let y2_39 = k0;
+    // ∂τ2/∂p41 · value #88201fb9
     let y2_40 = k0;
+    // ∂τ2/∂p42 · value #88201fb9
     let y2_41 = k0;
+    // ∂τ2/∂p43 · value #88201fb9
     let y2_42 = k0;
+    // ∂τ2/∂p44 · value #88201fb9
     let y2_43 = k0;
-    let y2_44 = t103;
-    let y2_45 = -t241;
+    // ∂τ2/∂p45 · value #34a74252
+    let y2_44 = t_6edcb;
+    // ∂τ2/∂p46 · value #6dfa08a5
+    let y2_45 = -t_01c4e;
+    // ∂τ2/∂p47 · value #88201fb9
     let y2_46 = k0;
+    // ∂τ2/∂p48 · value #88201fb9
     let y2_47 = k0;
-    let y2_48 = t20 * (t0 - s2 * s2);
+    // ∂τ2/∂p49 · value #eeb13fe3
+    let y2_48 = t_b7ded * (t_1e6ca - s2 * s2);
+    // ∂τ2/∂p50 · value #88201fb9
     let y2_49 = k0;
+    // ∂τ2/∂p51 · value #12ce840e
     let y2_50 = qdd2;
+    // ∂τ2/∂pg1 · value #727f2a84
     let y2_51 = -g0 * s2;
+    // ∂τ2/∂pg2 · value #a8462d90
     let y2_52 = -g0 * c2;
+    // ∂τ2/∂pg3 · value #88201fb9
     let y2_53 = k0;
+    // ∂τ2/∂pg4 · value #88201fb9
     let y2_54 = k0;
+    // ∂τ2/∂pg5 · value #88201fb9
     let y2_55 = k0;
+    // ∂τ2/∂pg6 · value #88201fb9
     let y2_56 = k0;
+    // ∂τ2/∂pg7 · value #88201fb9
     let y2_57 = k0;
+    // ∂τ3/∂p1 · value #88201fb9
     let y3_1 = k0;
+    // ∂τ3/∂p2 · value #88201fb9
     let y3_2 = k0;
+    // ∂τ3/∂p3 · value #88201fb9
     let y3_3 = k0;
+    // ∂τ3/∂p4 · value #88201fb9
     let y3_4 = k0;
+    let t_0ed6f = qd6 * t_c4c0d;
+    let t_a9332 = (t_5bbfe + t_5bb3d) * t_5bbfe;
+    let t_2d145 = qd5 + t_58592;
+    let t_c1dd0 = qd5 * t_2d145;
+    let t_df8b3 = t_b6aa0 * t_b7ded;
+    let t_e5b8d = k2 * t_8ce55;
+    let t_e01d7 = -t_6322c + t_e5b8d;
+    let t_e189f = s4 * t_e01d7;
+    let t_ecebf = T::fma(c4, T::fma(t_6cafa, t_5bbfe, t_83820), -qdd5 + t_e189f);
+    let t_50de9 = t_69603 + t_58592 + t_22d1d;
+    let t_f0472 = T::fma(t_1ec77, t_5bbfe, t_c57f8);
+    let t_04373 = c4 * t_e01d7;
+    let t_56f2f = T::fma(
+        qdd6,
+        s5,
+        T::fma(s4, t_f0472, T::fma(t_50de9, t_cf1ba, t_04373)),
+    );
+    // ∂τ3/∂p5 · value #d0d00863
     let y3_5 = T::fma(
         s6,
-        t358,
-        c6 * T::fma(c5, t343, T::fma(s5, t23 + t187 + t264 - t104, t185)),
+        t_56f2f,
+        c6
+            * T::fma(
+                c5,
+                t_ecebf,
+                T::fma(s5, t_53f88 + t_a9332 + t_c1dd0 - t_df8b3, t_0ed6f),
+            ),
     );
+    let t_3c313 = qd6 * t_f8079;
+    let t_7609d = -k2 * t_0c75f;
+    let t_481c9 = (-t_5bbfe + t_7609d) * t_5bbfe;
+    let t_c015e = -qd5 + t_64ed4;
+    let t_1e825 = qd5 * t_c015e;
+    let t_aafc4 = -k2 * t_8ce55;
+    let t_e6eba = t_6322c + t_aafc4;
+    let t_7d21d = s4 * t_e6eba;
+    // ∂τ3/∂p6 · value #4ca3b47f
     let y3_6 = T::fma(
         c6,
-        t358,
+        t_56f2f,
         s6
             * T::fma(
                 c5,
-                T::fma(c4, t149, qdd5 + t337),
-                T::fma(s5, -t23 + t104 + t188 + t266, t186),
+                T::fma(c4, t_f0472, qdd5 + t_7d21d),
+                T::fma(s5, -t_53f88 + t_df8b3 + t_481c9 + t_1e825, t_3c313),
             ),
     );
-    let y3_7 = T::fma(c5, t104 + t188 + t266, s5 * t343);
+    // ∂τ3/∂p7 · value #85d22550
+    let y3_7 = T::fma(c5, t_df8b3 + t_481c9 + t_1e825, s5 * t_ecebf);
+    // ∂τ3/∂p9 · value #88201fb9
     let y3_8 = k0;
+    // ∂τ3/∂p10 · value #88201fb9
     let y3_9 = k0;
+    let t_ae8fb = T::fma(-k4, t_8ce55, t_ecec4);
+    let t_e8a1f = qd4 * qd5;
+    let t_0f321 = s3 * t_b7ded;
+    let t_f4b9d = c3 * t_0f321;
+    let t_df268 = -k2 * t_f4b9d;
+    let t_b46d4 = t_c57f8 + t_df268;
+    let t_4d87f = t_2f22b + t_fbd6e;
+    let t_7ebda = t_4d87f * t_5bbfe;
+    let t_e96b2 = s5
+        * T::fma(
+            t_8d216,
+            t_b46d4,
+            T::fma(
+                s4,
+                T::fma(k4, t_e8a1f, T::fma(qd1, t_bc7af, c4 * t_ae8fb)),
+                t_83820 + t_7ebda,
+            ),
+        );
+    let t_cceae = t_9630c * t_5bbfe;
+    let t_da3e1 = qd3 * t_d4af5;
+    let t_adfe8 = k2 * t_da3e1;
+    let t_2470d = -k2 * t_ade86;
+    let t_4076d = c5
+        * T::fma(
+            s4,
+            t_1341c + t_59955,
+            T::fma(
+                c4,
+                T::fma(-k2, t_849b8, T::fma(t_4d87f, t_ddbbb, t_cceae + t_adfe8)),
+                t_2470d,
+            ),
+        );
+    let t_b030e = k2 * t_ade86;
+    let t_03b3c = T::fma(t_848a0, t_d4af5, t_b030e);
+    let t_115e5 = t_ddbbb + t_89cbf;
+    let t_52261 = t_115e5 * t_ddbbb;
+    let t_6a27d = t_040bf * t_b7ded;
+    let t_d446c = s4 * (qdd4 - t_c993a);
+    let t_60d2b = T::fma(-k2, t_758f2, t_74f5d * t_07004);
+    let t_0a974 = t_6cafa * t_cf1ba;
+    let t_669c2 = -t_ddbbb + t_22336;
+    let t_05942 = t_669c2 * t_ddbbb;
+    let t_ca5ca = t_5bbfe * t_d4af5;
+    let t_8b0c7 = t_c57f8 + t_7ebda;
+    let t_6c99e = s4 * T::fma(-k2, t_8ccf8, T::fma(c4, t_8b0c7, qdd5));
+    let t_06a80 = t_11fc5 + t_e5b8d;
+    let t_e8721 = t_8d216 * t_06a80;
+    let t_947d8 = t_6322c + t_6c99e + t_e8721;
+    let t_c2523 = T::fma(
+        s5,
+        t_947d8,
+        T::fma(
+            c5,
+            T::fma(
+                c4,
+                T::fma(-k2, t_ca5ca, qdd4 - t_c993a),
+                T::fma(
+                    s4,
+                    -t_849b8 - t_53f88 + t_c1dd0 + t_6a27d + t_05942,
+                    T::fma(s4, t_0a974, T::fma(s5, t_60d2b, t_492dd)),
+                ),
+            ),
+            t_cfe3c,
+        ),
+    );
+    // ∂τ3/∂p11 · value #40b05ade
     let y3_10 = T::fma(
         c6,
-        t480,
+        t_c2523,
         s6
             * T::fma(
                 c4,
-                t21 - t23 + t136 - t70,
+                t_849b8 - t_53f88 + t_52261 - t_6a27d,
                 T::fma(
                     s5,
-                    T::fma(t183, t64, s5 * t302),
-                    T::fma(c5, t247 - t309 + t430 + t498, t220),
+                    T::fma(t_f8079, t_07004, s5 * t_03b3c),
+                    T::fma(c5, t_517f9 - t_b0f12 + t_e96b2 + t_4076d, t_d446c),
                 ),
             ),
     );
+    let t_93612 = t_c993a - qdd4;
+    let t_4e503 = s4 * t_93612;
+    let t_f3649 = s5
+        * T::fma(c4, -t_849b8 + t_a9332 + t_adfe8 + t_05942, t_2470d + t_4e503);
+    let t_e7f4c = t_f4b9d - qdd3;
+    let t_9e7e9 = c4 * t_e7f4c;
+    let t_4071f = qd6 * t_5bbfe;
+    let t_aa964 = s5 * t_0c75f;
+    let t_e1a4f = t_ddbbb - qd4;
+    let t_72980 = c5 * t_60d2b;
+    let t_fa6f0 = s4 * t_8b3bd;
+    let t_f6f6b = t_1ec77 * t_fa6f0;
+    let t_0581f = k2 * t_ca5ca;
+    let t_91ee0 = T::fma(
+        c4,
+        t_c993a - qdd4 + t_0581f,
+        T::fma(s4, t_849b8 + t_1e825 + t_52261 - t_6a27d, t_cbf01),
+    );
+    let t_f4a72 = s5 * t_91ee0;
+    let t_87cbe = t_50de9 * t_07004;
+    let t_db0ed = qd4 - t_ddbbb;
+    let t_3b873 = t_07004 * t_db0ed;
+    // ∂τ3/∂p12 · value #416c86ea
     let y3_11 = T::fma(
-        t6,
-        T::fma(s5, t209, c5 * T::fma(-k1 + t7, t414, t265 * t238)),
+        t_2b738,
+        T::fma(s5, t_3b873, c5 * T::fma(-k1 + t_cbdb5, t_4071f, t_c015e * t_fe227)),
         c6
             * T::fma(
                 s6,
-                T::fma(c5, t307 + t459 + t340 + t304 + t419, t407 + t299),
+                T::fma(
+                    c5,
+                    t_6322c + t_6c99e + t_e8721 + t_72980 + t_f6f6b,
+                    t_f4a72 + t_87cbe,
+                ),
                 c6
                     * T::fma(
-                        t231,
-                        t62,
+                        t_7e990,
+                        t_5bbfe,
                         T::fma(
                             c4,
-                            -qdd5 + t334 + t175,
+                            -qdd5 + t_e189f + t_9e7e9,
                             T::fma(
                                 s5,
-                                T::fma(t139, t64, t126 * t245),
+                                T::fma(t_e1a4f, t_07004, t_1ec77 * t_aa964),
                                 c5
                                     * T::fma(
-                                        k1 + t18,
-                                        t414,
+                                        k1 + t_42093,
+                                        t_4071f,
                                         T::fma(
-                                            t263,
-                                            t238,
+                                            t_2d145,
+                                            t_fe227,
                                             T::fma(
                                                 c5,
                                                 T::fma(
-                                                    T::fma(qd4, T::fma(k2, t14, -k2), t97),
-                                                    t62,
-                                                    T::fma(c4, t334 + t175, qdd3),
+                                                    T::fma(qd4, T::fma(k2, t_b16d7, -k2), t_ddbbb),
+                                                    t_5bbfe,
+                                                    T::fma(c4, t_e189f + t_9e7e9, qdd3),
                                                 ),
-                                                t499,
+                                                t_f3649,
                                             ),
                                         ),
                                     ),
@@ -1514,19 +1646,43 @@ pub fn regressor<T: crate::Real>(
                     ),
             ),
     );
+    let t_ce13c = t_115e5 * t_5bbfe;
+    // ∂τ3/∂p13 · value #82bbaf13
     let y3_12 = T::fma(
-        t8 * t140,
-        t162,
+        t_10481 * t_db0ed,
+        t_0c75f,
         c5
             * T::fma(
                 c5,
-                T::fma(t3, t174, T::fma(s4, T::fma(qd1, t194, t335 - t54), qdd3 + t152)),
-                t499,
+                T::fma(
+                    t_8d216,
+                    t_e7f4c,
+                    T::fma(s4, T::fma(qd1, t_3738d, t_04373 - t_e8a1f), qdd3 + t_ce13c),
+                ),
+                t_f3649,
             ),
     );
+    let t_ba83e = t_10797 + t_30b0b;
+    let t_0e7b4 = t_ba83e * t_ddbbb;
+    let t_6d17d = -k2 * t_5bbfe;
+    let t_419fb = k2 * t_849b8;
+    let t_ee265 = s4 * (t_ef8e6 + t_54100);
+    let t_0fb3a = c4 * t_b46d4;
+    let t_309ab = s4 * t_ae8fb;
+    let t_a924c = T::fma(-k8, t_cf1a0, t_4b4c6);
+    let t_a83dd = t_10797 + t_ffcdd;
+    let t_1e363 = k4 * t_8ce55;
+    let t_6f55d = t_6f959 + t_eaac3;
+    let t_9d44a = -k2 * t_6a27d;
+    let t_e2eb8 = t_0ac8b + t_64ed4 + t_eaac3;
+    // ∂τ3/∂p14 · value #945a5979
     let y3_13 = T::fma(
-        t6,
-        T::fma(t300, t64, c5 * T::fma(t113, t416, c5 * T::fma(k2, t56, t296 * t64))),
+        t_2b738,
+        T::fma(
+            t_e2eb8,
+            t_07004,
+            c5 * T::fma(t_6cafa, t_fa6f0, c5 * T::fma(k2, t_758f2, t_848a0 * t_07004)),
+        ),
         c6
             * T::fma(
                 c6,
@@ -1534,67 +1690,71 @@ pub fn regressor<T: crate::Real>(
                     s5,
                     T::fma(
                         -k4,
-                        t392,
+                        t_75454,
                         T::fma(
                             c4,
-                            T::fma(k4, t242, t32 + t214),
-                            s4 * T::fma(qd5, t268, t142 + t57 + t80),
+                            T::fma(k4, t_ca5ca, t_1341c + t_59955),
+                            s4 * T::fma(qd5, t_6f55d, t_0e7b4 + t_419fb + t_9d44a),
                         ),
                     ),
                     T::fma(
                         c5,
                         T::fma(
-                            t3,
-                            t318 + t145,
+                            t_8d216,
+                            t_cbbe4 + t_1e363,
                             T::fma(
                                 s4,
                                 T::fma(
                                     c4,
-                                    T::fma(k4, qdd3, (t118 + t49) * t62),
-                                    t48 + t456,
+                                    T::fma(k4, qdd3, (t_a7a1e + t_c83fa) * t_5bbfe),
+                                    t_6446f + t_86549,
                                 ),
-                                t317 + t304 + t419,
+                                t_ecec4 + t_72980 + t_f6f6b,
                             ),
                         ),
-                        t299,
+                        t_87cbe,
                     ),
                 ),
                 s6
                     * T::fma(
-                        t232,
-                        t62,
+                        t_29dbf,
+                        t_5bbfe,
                         T::fma(
                             c4,
-                            t48 + t422 + t341,
+                            t_6446f + t_0fb3a + t_309ab,
                             T::fma(
                                 s5,
-                                T::fma(t123, t64, t143 * t245),
+                                T::fma(t_9847c, t_07004, t_a83dd * t_aa964),
                                 c5
                                     * T::fma(
-                                        T::fma(k8, t3, -k4),
-                                        t414,
+                                        T::fma(k8, t_8d216, -k4),
+                                        t_4071f,
                                         T::fma(
-                                            t267,
-                                            t238,
+                                            t_a924c,
+                                            t_fe227,
                                             T::fma(
                                                 c5,
                                                 T::fma(
-                                                    T::fma(qd4, T::fma(-k4, t14, k4), t115),
-                                                    t62,
-                                                    T::fma(c4, t422 + t341, t39),
+                                                    T::fma(qd4, T::fma(-k4, t_b16d7, k4), t_2f22b),
+                                                    t_5bbfe,
+                                                    T::fma(c4, t_0fb3a + t_309ab, t_83820),
                                                 ),
                                                 s5
                                                     * T::fma(
                                                         k4,
-                                                        t55,
+                                                        t_ade86,
                                                         T::fma(
                                                             c4,
                                                             T::fma(
                                                                 -k4,
-                                                                t493,
-                                                                T::fma(T::fma(-k4, t162, t79), t62, t142 + t57),
+                                                                t_da3e1,
+                                                                T::fma(
+                                                                    T::fma(-k4, t_0c75f, t_6d17d),
+                                                                    t_5bbfe,
+                                                                    t_0e7b4 + t_419fb,
+                                                                ),
                                                             ),
-                                                            t223,
+                                                            t_ee265,
                                                         ),
                                                     ),
                                             ),
@@ -1605,19 +1765,29 @@ pub fn regressor<T: crate::Real>(
                     ),
             ),
     );
+    let t_eea7b = c4 * (t_11fc5 + t_1e363);
+    let t_6072f = k2 * t_f4b9d;
+    let t_3e3a1 = t_ba83e * t_5bbfe;
+    let t_1e4ec = t_1ec77 * t_07004;
+    // ∂τ3/∂p15 · value #c20f2933
     let y3_14 = T::fma(
         s6,
-        t480,
+        t_c2523,
         c6
             * T::fma(
                 c4,
-                T::fma(qd4, t115 - qd4, t23),
+                T::fma(qd4, t_2f22b - qd4, t_53f88),
                 T::fma(
                     s5,
                     T::fma(
-                        t184,
-                        t64,
-                        s5 * T::fma(c4, T::fma(-t97 + t38, t97, t187 + t496), t218),
+                        t_c4c0d,
+                        t_07004,
+                        s5
+                            * T::fma(
+                                c4,
+                                T::fma(-t_ddbbb + t_fbd6e, t_ddbbb, t_a9332 + t_adfe8),
+                                t_2470d,
+                            ),
                     ),
                     T::fma(
                         c5,
@@ -1625,237 +1795,454 @@ pub fn regressor<T: crate::Real>(
                             c5,
                             T::fma(
                                 c4,
-                                T::fma(-k2, t493, t104 + t188 + t57),
-                                t219 + t223,
+                                T::fma(-k2, t_da3e1, t_df8b3 + t_481c9 + t_419fb),
+                                t_b030e + t_ee265,
                             ),
                             T::fma(
                                 s5,
                                 T::fma(
-                                    t3,
-                                    t39 + t423,
+                                    t_8d216,
+                                    t_83820 + t_6072f,
                                     T::fma(
                                         s4,
-                                        T::fma(-k4, t54, T::fma(qd1, t195, t342)),
-                                        t30 + t153,
+                                        T::fma(-k4, t_e8a1f, T::fma(qd1, t_7aefd, t_eea7b)),
+                                        t_c57f8 + t_3e3a1,
                                     ),
                                 ),
-                                t309 + t154,
+                                t_b0f12 + t_1e4ec,
                             ),
                         ),
-                        t222,
+                        t_4e503,
                     ),
                 ),
             ),
     );
-    let y3_15 = T::fma(s6, t525, c6 * T::fma(t511, t2, s5 * t510));
-    let y3_16 = T::fma(c6, t525, s6 * T::fma(t512, t2, s5 * t513));
-    let y3_17 = T::fma(c5, t513, s5 * T::fma(s4 * (t11 + t12), t394, c4 * t511));
-    let y3_18 = t512;
-    let y3_19 = t513;
+    let t_0438e = T::fma(s2, -t_e579a - t_b7ded, t_742a1);
+    let t_d6d88 = T::fma(c3, t_72be4, s3 * t_0438e);
+    let t_b65e5 = T::fma(s2, t_e579a + t_b7ded, -t_742a1);
+    let t_15226 = T::fma(s3, t_72be4, c3 * t_b65e5);
+    let t_0442c = c4 * c5;
+    let t_33c94 = t_88c08 + t_38c7a;
+    let t_19105 = T::fma(s3, t_33c94, c3 * t_0438e);
+    let t_ec5f8 = s4 * t_19105;
+    // ∂τ3/∂p16 · value #d890fa4d
+    let y3_15 = T::fma(s6, t_ec5f8, c6 * T::fma(t_15226, t_0442c, s5 * t_d6d88));
+    let t_9d350 = T::fma(c3, t_33c94, s3 * t_b65e5);
+    // ∂τ3/∂p17 · value #ff12f7b9
+    let y3_16 = T::fma(c6, t_ec5f8, s6 * T::fma(t_19105, t_0442c, s5 * t_9d350));
+    let t_de1f4 = qd2 * qd4;
+    // ∂τ3/∂p18 · value #e2759728
+    let y3_17 = T::fma(
+        c5,
+        t_9d350,
+        s5 * T::fma(s4 * (t_4858f + t_0861b), t_de1f4, c4 * t_15226),
+    );
+    // ∂τ3/∂p19 · value #8338fe6a
+    let y3_18 = t_19105;
+    // ∂τ3/∂p20 · value #f8c728cb
+    let y3_19 = t_9d350;
+    let t_c6a37 = c4 * qdd5;
+    let t_2a92f = c4 * t_93612;
+    let t_58d4c = T::fma(
+        s4,
+        t_849b8 + t_53f88 + t_52261 - t_6a27d,
+        T::fma(t_8059c, t_8b3bd, T::fma(c5, t_192d8 - t_cfe3c, t_2a92f)),
+    );
+    // ∂τ3/∂p21 · value #62a1926e
     let y3_20 = T::fma(
         s6,
-        t465,
+        t_58d4c,
         c6
             * T::fma(
                 s5,
-                T::fma(t126, t162, t39 + t420 - t484),
+                T::fma(t_1ec77, t_0c75f, t_83820 + t_df268 - t_c6a37),
                 T::fma(
                     c5,
-                    T::fma(c4, -t21 - t22 - t23 + t70 + t138, t218 + t222),
-                    t247 - t309,
+                    T::fma(
+                        c4,
+                        -t_849b8 - t_db0bf - t_53f88 + t_6a27d + t_05942,
+                        t_2470d + t_4e503,
+                    ),
+                    t_517f9 - t_b0f12,
                 ),
             ),
     );
+    let t_a217a = T::fma(t_6cafa, t_0c75f, t_c6a37 + t_c57f8 + t_6072f);
+    // ∂τ3/∂p22 · value #83e6b31d
     let y3_21 = T::fma(
         c6,
-        t465,
+        t_58d4c,
         s6
             * T::fma(
                 s5,
-                t491,
+                t_a217a,
                 T::fma(
                     c5,
-                    T::fma(c4, t21 + t22 + t23 + t136 - t70, t219 + t220),
-                    t309 + t154,
+                    T::fma(
+                        c4,
+                        t_849b8 + t_db0bf + t_53f88 + t_52261 - t_6a27d,
+                        t_b030e + t_d446c,
+                    ),
+                    t_b0f12 + t_1e4ec,
                 ),
             ),
     );
-    let y3_22 = T::fma(-t98, t207, t539 * t244);
-    let y3_23 = T::fma(-t98, t244, t544 * t207);
-    let y3_24 = T::fma(c5, t491, s5 * T::fma(c4, -t21 - t22 + t70 + t138, t218 + t222));
+    let t_1a8a8 = c5 * t_a1755;
+    let t_801f8 = s5 * s3;
+    let t_375f1 = t_1a8a8 - t_801f8;
+    let t_96383 = c6 * t_b7ded;
+    let t_09a29 = s6 * t_b7ded;
+    // ∂τ3/∂p23 · value #c0ec6dbb
+    let y3_22 = T::fma(-t_db7a6, t_09a29, t_375f1 * t_96383);
+    let t_b1ee9 = t_801f8 - t_1a8a8;
+    // ∂τ3/∂p24 · value #6d0107c4
+    let y3_23 = T::fma(-t_db7a6, t_96383, t_b1ee9 * t_09a29);
+    // ∂τ3/∂p25 · value #25b806ff
+    let y3_24 = T::fma(
+        c5,
+        t_a217a,
+        s5 * T::fma(c4, -t_849b8 - t_db0bf + t_6a27d + t_05942, t_2470d + t_4e503),
+    );
+    // ∂τ3/∂p26 · value #88201fb9
     let y3_25 = k0;
-    let y3_26 = t20 * (-t1 + t10);
+    // ∂τ3/∂p27 · value #640b0819
+    let y3_26 = t_b7ded * (-t_040bf + t_b6aa0);
+    // ∂τ3/∂p28 · value #88201fb9
     let y3_27 = k0;
-    let y3_28 = k0_5 * t164;
-    let y3_29 = t169;
-    let y3_30 = -k0_5 * t20 * c3;
-    let y3_31 = t20 * t550;
-    let y3_32 = T::fma(c5, t466, t407);
-    let y3_33 = T::fma(-t62, t202, c4 * T::fma(c4, T::fma(t140, t62, qdd3), t337));
-    let y3_34 = t73;
-    let y3_35 = T::fma(t139, t162, t484);
-    let y3_36 = T::fma(t190, t200, s5 * (t309 + t209));
-    let y3_37 = (-t12 - t11) * t16 * t394;
+    // ∂τ3/∂p29 · value #81f8d4a8
+    let y3_28 = k0_5 * t_0f321;
+    // ∂τ3/∂p30 · value #d9d938c4
+    let y3_29 = t_f4b9d;
+    // ∂τ3/∂p31 · value #c9831ce5
+    let y3_30 = -k0_5 * t_b7ded * c3;
+    let t_3d779 = c5 * s3;
+    let t_9c70d = s5 * t_a1755;
+    let t_18dfa = t_3d779 + t_9c70d;
+    // ∂τ3/∂p32 · value #2865dc30
+    let y3_31 = t_b7ded * t_18dfa;
+    // ∂τ3/∂p33 · value #a52d8d12
+    let y3_32 = T::fma(c5, t_947d8, t_f4a72);
+    // ∂τ3/∂p34 · value #c9f8de99
+    let y3_33 = T::fma(
+        -t_5bbfe,
+        t_acaff,
+        c4 * T::fma(c4, T::fma(t_db0ed, t_5bbfe, qdd3), t_7d21d),
+    );
+    // ∂τ3/∂p35 · value #3be617cb
+    let y3_34 = t_11d6d;
+    // ∂τ3/∂p36 · value #57c35ef0
+    let y3_35 = T::fma(t_e1a4f, t_0c75f, t_c6a37);
+    let t_b69df = t_5bbfe + t_0c75f;
+    // ∂τ3/∂p37 · value #7bbf862b
+    let y3_36 = T::fma(t_b69df, t_cf1ba, s5 * (t_b0f12 + t_3b873));
+    let t_36191 = s4 * s5;
+    // ∂τ3/∂p38 · value #a6d78972
+    let y3_37 = (-t_0861b - t_4858f) * t_36191 * t_de1f4;
+    // ∂τ3/∂p39 · value #88201fb9
     let y3_38 = k0;
-    let y3_39 = T::fma(t8, t302, c5 * (t430 + t498));
+    // ∂τ3/∂p40 · value #5414ab4b
+    let y3_39 = T::fma(t_10481, t_03b3c, c5 * (t_e96b2 + t_4076d));
+    // ∂τ3/∂p41 · value #6ed28a25
     let y3_40 = T::fma(
         s5,
-        T::fma(t3, t317 + t133, T::fma(s4, T::fma(c4, t39 + t153, -qdd5 + t455), -t307)),
-        c5 * t406,
+        T::fma(
+            t_8d216,
+            t_ecec4 + t_aafc4,
+            T::fma(s4, T::fma(c4, t_83820 + t_3e3a1, -qdd5 + t_cb3c6), -t_6322c),
+        ),
+        c5 * t_91ee0,
     );
-    let y3_41 = T::fma(-k2, t246, c4 * T::fma(c4, t339, t155));
-    let y3_42 = T::fma(s4, t21 + t136 - t70, t224);
-    let y3_43 = -t201;
+    let t_0c070 = s4 * t_8b0c7;
+    // ∂τ3/∂p42 · value #9913e003
+    let y3_41 = T::fma(-k2, t_16b79, c4 * T::fma(c4, t_06a80, t_0c070));
+    // ∂τ3/∂p43 · value #9cf993c5
+    let y3_42 = T::fma(s4, t_849b8 + t_52261 - t_6a27d, t_2a92f);
+    // ∂τ3/∂p44 · value #c27a02e3
+    let y3_43 = -t_c993a;
+    // ∂τ3/∂p45 · value #88201fb9
     let y3_44 = k0;
+    // ∂τ3/∂p46 · value #88201fb9
     let y3_45 = k0;
+    // ∂τ3/∂p47 · value #3b7894d0
     let y3_46 = qdd3;
-    let y3_47 = T::fma(c4, -t21 + t70 + t138, t222);
+    // ∂τ3/∂p48 · value #3fd7c244
+    let y3_47 = T::fma(c4, -t_849b8 + t_6a27d + t_05942, t_4e503);
+    // ∂τ3/∂p49 · value #88201fb9
     let y3_48 = k0;
-    let y3_49 = t307;
+    // ∂τ3/∂p50 · value #f7b1e797
+    let y3_49 = t_6322c;
+    // ∂τ3/∂p51 · value #88201fb9
     let y3_50 = k0;
+    // ∂τ3/∂pg1 · value #88201fb9
     let y3_51 = k0;
+    // ∂τ3/∂pg2 · value #88201fb9
     let y3_52 = k0;
+    // ∂τ3/∂pg3 · value #916e592b
     let y3_53 = -g0 * s3;
-    let y3_54 = -t492;
-    let y3_55 = g0 * T::fma(-c3, c5, s5 * t308);
-    let y3_56 = T::fma(-t101, t529, (t547 + t313) * t69);
-    let y3_57 = T::fma(-t69, t529, (-t547 - t313) * t101);
+    let t_903c3 = c3 * g0;
+    // ∂τ3/∂pg4 · value #030b7eca
+    let y3_54 = -t_903c3;
+    // ∂τ3/∂pg5 · value #4c192740
+    let y3_55 = g0 * T::fma(-c3, c5, s5 * t_99e30);
+    let t_28376 = s5 * c3;
+    let t_71fea = c5 * t_99e30;
+    let t_339d9 = c6 * g0;
+    let t_7b3cf = s6 * g0;
+    let t_813bb = s4 * s3;
+    // ∂τ3/∂pg6 · value #886f99ea
+    let y3_56 = T::fma(-t_7b3cf, t_813bb, (t_28376 + t_71fea) * t_339d9);
+    // ∂τ3/∂pg7 · value #f47e04c4
+    let y3_57 = T::fma(-t_339d9, t_813bb, (-t_28376 - t_71fea) * t_7b3cf);
+    // ∂τ4/∂p1 · value #88201fb9
     let y4_1 = k0;
+    // ∂τ4/∂p2 · value #88201fb9
     let y4_2 = k0;
+    // ∂τ4/∂p3 · value #88201fb9
     let y4_3 = k0;
+    // ∂τ4/∂p4 · value #88201fb9
     let y4_4 = k0;
-    let y4_5 = T::fma(t352, t102, s6 * t350);
-    let y4_6 = T::fma(c6, t350, t353 * t68);
-    let y4_7 = s5 * t352;
+    let t_fd236 = T::fma(t_b7ded, t_93c2c, -t_1fea2);
+    let t_a7654 = -t_c993a + t_85cbe;
+    let t_ee547 = T::fma(s4, t_a7654, c4 * t_fd236);
+    let t_6ac35 = t_c993a + t_e0192;
+    let t_e2cc7 = T::fma(c4, t_6ac35, s4 * t_fd236);
+    let t_9964c = c6 * c5;
+    // ∂τ4/∂p5 · value #46d5e5dd
+    let y4_5 = T::fma(t_e2cc7, t_9964c, s6 * t_ee547);
+    let t_70a9e = k1 - t_040bf;
+    let t_41e11 = T::fma(t_b7ded, t_70a9e, t_1fea2);
+    let t_06e41 = T::fma(c4, t_a7654, s4 * t_41e11);
+    let t_21f85 = s6 * c5;
+    // ∂τ4/∂p6 · value #0b317c97
+    let y4_6 = T::fma(c6, t_ee547, t_06e41 * t_21f85);
+    // ∂τ4/∂p7 · value #f200930d
+    let y4_7 = s5 * t_e2cc7;
+    // ∂τ4/∂p9 · value #88201fb9
     let y4_8 = k0;
+    // ∂τ4/∂p10 · value #88201fb9
     let y4_9 = k0;
+    let t_f92a6 = t_fdfad + t_9d44a;
+    let t_fa5b8 = c4 * t_f92a6;
+    let t_bb2e8 = s4 * T::fma(qd3, t_8de3f + t_2b332, t_fa5b8);
+    let t_27c1e = qd5 * t_1ec77;
+    let t_4578a = t_83820 + t_df268;
+    let t_e9d9c = c5
+        * T::fma(
+            c5,
+            T::fma(c4, t_88dd3, T::fma(s4, t_4578a, t_27c1e)),
+            s5
+                * T::fma(
+                    T::fma(-k4, t_d4af5, t_7fc28),
+                    t_5bbfe,
+                    t_ef8e6 + t_54100 + t_bb2e8,
+                ),
+        );
+    let t_10cb3 = qdd3 + t_f4b9d;
+    let t_93fc1 = s4 * t_10cb3;
+    let t_39622 = t_3e730 - t_6322c;
+    let t_b0989 = c4 * t_39622;
+    let t_d6dfc = t_1ec77 * t_cf1ba;
+    let t_03809 = t_1fea2 - t_6a27d;
+    let t_bea98 = s4 * t_03809;
+    let t_e7250 = s4 * T::fma(t_6f55d, t_5bbfe, t_bea98);
+    let t_89b70 = -t_1fea2 + t_6a27d;
+    let t_62a02 = c4 * t_89b70;
+    let t_81836 = c4 * (t_2470d + t_62a02);
+    let t_b8309 = s4 * t_13a13;
+    let t_b9563 = c4 * t_10cb3;
+    // ∂τ4/∂p11 · value #f362f0ae
     let y4_10 = T::fma(
         c6,
         T::fma(
             c5,
-            T::fma(t183, t200, qdd5 + t382 + t178),
-            T::fma(s5, -t22 + t23 + t233 + t277 + t229, t185),
+            T::fma(t_f8079, t_cf1ba, qdd5 + t_b8309 + t_b9563),
+            T::fma(s5, -t_db0bf + t_53f88 + t_d6dfc + t_e7250 + t_81836, t_0ed6f),
         ),
-        s6 * T::fma(s5, T::fma(qd5, t208, qdd6), t442 + t177 + t381),
+        s6 * T::fma(s5, T::fma(qd5, t_5c65e, qdd6), t_e9d9c + t_93fc1 + t_b0989),
     );
+    let t_fc6a9 = -qdd3 - t_f4b9d;
+    let t_40179 = s4 * t_fc6a9;
+    let t_315ff = c4 * t_13a13;
+    let t_47f26 = t_27c1e + t_40179 + t_315ff;
+    let t_9c966 = s5 * t_47f26;
+    let t_8b82a = t_5bbfe * t_a0b97;
+    let t_45793 = T::fma(-k2, t_8b82a, t_62a02);
+    let t_cb5f3 = s5 * qd5;
+    let t_4ac62 = -t_11c7c - t_cf1a0 - qd5;
+    let t_7a4b0 = T::fma(qd3, t_0ac8b + t_eaac3, t_62a02);
+    let t_2a098 = qd6 * t_6cafa;
+    let t_8b37e = t_c4c0d * t_8b3bd;
+    let t_68293 = s4 * t_39622;
+    let t_6a086 = c4 * t_fc6a9;
+    let t_cfc62 = -qdd5 + t_68293 + t_6a086;
+    let t_0d5af = s5 * t_cfc62;
+    // ∂τ4/∂p12 · value #c74a3a45
     let y4_11 = T::fma(
-        t6 * (qd5 + t75 + t237),
-        t99,
+        t_2b738 * (qd5 + t_11c7c + t_cf1a0),
+        t_8b3bd,
         c6
             * T::fma(
                 s6,
-                T::fma(c5, -t22 + t233 + t277 + t229 + t196, t114 + t437),
+                T::fma(
+                    c5,
+                    -t_db0bf + t_d6dfc + t_e7250 + t_81836 + t_8b37e,
+                    t_2a098 + t_0d5af,
+                ),
                 c6
                     * T::fma(
                         s4,
-                        t230,
+                        t_7a4b0,
                         T::fma(
                             s5,
-                            T::fma(qd6, t301, t184 * t450),
+                            T::fma(qd6, t_4ac62, t_c4c0d * t_cb5f3),
                             T::fma(
                                 c5,
-                                T::fma(c5, T::fma(s4, t156, t201 - qdd4 + t326), t435),
-                                qdd4 - t201 + t284,
+                                T::fma(
+                                    c5,
+                                    T::fma(s4, t_45793, t_c993a - qdd4 + t_e0192),
+                                    t_9c966,
+                                ),
+                                qdd4 - t_c993a + t_0581f,
                             ),
                         ),
                     ),
             ),
     );
+    let t_c3939 = t_a0b97 - t_82208;
+    let t_4a3b3 = t_10481 * qd5;
+    // ∂τ4/∂p13 · value #d652520e
     let y4_12 = T::fma(
-        t181,
-        t485,
+        t_c3939,
+        t_4a3b3,
         c5
             * T::fma(
                 c5,
                 T::fma(
-                    t96 + t52,
-                    t62,
-                    T::fma(s4, T::fma(qd3, t226 - qd5, t86), t201 - qdd4),
+                    t_d4af5 + t_30d5e,
+                    t_5bbfe,
+                    T::fma(s4, T::fma(qd3, t_0ac8b - qd5, t_62a02), t_c993a - qdd4),
                 ),
-                t435,
+                t_9c966,
             ),
     );
+    let t_1896b = qd5 * t_a83dd;
+    let t_a0438 = T::fma(k4, t_8b82a, t_fa5b8);
+    let t_66eda = -k4 * t_a0b97;
+    let t_a95ca = s4 * t_f92a6;
+    let t_a7c2e = t_a924c * t_5bbfe;
+    let t_7dd50 = c4 * T::fma(k2, t_6a27d, t_d69e9);
+    let t_d4559 = qd6 * t_1ec77;
+    // ∂τ4/∂p14 · value #2e81fd31
     let y4_13 = T::fma(
-        t6,
-        T::fma(c5, T::fma(t183, t99, t234), t127),
+        t_2b738,
+        T::fma(c5, T::fma(t_f8079, t_8b3bd, t_0a974), t_d4559),
         c6
             * T::fma(
                 c6,
                 T::fma(
                     s5,
-                    T::fma(-k2, qdd5, T::fma(c4, t424, s4 * t377)),
+                    T::fma(-k2, qdd5, T::fma(c4, t_4578a, s4 * t_a3f60)),
                     T::fma(
                         c5,
                         T::fma(
                             -k2,
-                            t22,
+                            t_db0bf,
                             T::fma(
                                 c4,
-                                T::fma(-k4, t55, t89),
-                                T::fma(s4, t88 + t278, t233 + t196),
+                                T::fma(-k4, t_ade86, t_7dd50),
+                                T::fma(s4, t_a95ca + t_a7c2e, t_d6dfc + t_8b37e),
                             ),
                         ),
-                        t114,
+                        t_2a098,
                     ),
                 ),
                 s6
                     * T::fma(
                         -k4,
-                        t242,
+                        t_ca5ca,
                         T::fma(
                             s5,
-                            T::fma(qd6, t46 + t227 + t260, T::fma(k4, t74, t87) * t450),
+                            T::fma(
+                                qd6,
+                                t_8de3f + t_2b332 + t_a4e3b,
+                                T::fma(k4, t_82208, t_66eda) * t_cb5f3,
+                            ),
                             T::fma(
                                 c5,
                                 T::fma(
                                     c5,
-                                    T::fma(s4, t157, t321 + t34 + t215),
-                                    s5 * T::fma(c4, t377, T::fma(s4, t30 + t423, t144)),
+                                    T::fma(s4, t_a0438, t_4dfa6 + t_ef8e6 + t_54100),
+                                    s5
+                                        * T::fma(
+                                            c4,
+                                            t_a3f60,
+                                            T::fma(s4, t_c57f8 + t_6072f, t_1896b),
+                                        ),
                                 ),
-                                t32 + t214 + t228,
+                                t_1341c + t_59955 + t_bb2e8,
                             ),
                         ),
                     ),
             ),
     );
+    let t_3200f = c5 * c5;
+    let t_e5302 = qd5 * t_6cafa;
+    let t_ff7ae = qd6 * t_a0b97;
+    // ∂τ4/∂p15 · value #02a31490
     let y4_14 = T::fma(
         s6,
         T::fma(
             k2,
-            t90,
+            t_ff7ae,
             T::fma(
                 c5,
-                T::fma(s4, T::fma(qd3, T::fma(-k2, t200, t115), t307), qdd5 + t178),
+                T::fma(
+                    s4,
+                    T::fma(qd3, T::fma(-k2, t_cf1ba, t_2f22b), t_6322c),
+                    qdd5 + t_b9563,
+                ),
                 s5
                     * T::fma(
                         s4,
-                        t402 + t84,
+                        t_cbf01 + t_bea98,
                         T::fma(
                             c4,
-                            T::fma(T::fma(-k2, t99, t87), t62, t218 + t86),
-                            -t22 + t23 + t233,
+                            T::fma(
+                                T::fma(-k2, t_8b3bd, t_66eda),
+                                t_5bbfe,
+                                t_2470d + t_62a02,
+                            ),
+                            -t_db0bf + t_53f88 + t_d6dfc,
                         ),
                     ),
             ),
         ),
         c6
             * T::fma(
-                k2 * t97,
-                t237,
+                k2 * t_ddbbb,
+                t_cf1a0,
                 T::fma(
-                    t4,
-                    T::fma(-qdd1, t199, T::fma(s4, t169 + t30, t122)),
+                    t_3200f,
+                    T::fma(-qdd1, t_a1755, T::fma(s4, t_f4b9d + t_c57f8, t_e5302)),
                     T::fma(
                         s5,
                         T::fma(
                             s5,
-                            T::fma(k2, t54, T::fma(-t75 + t50, t97, c4 * (t307 + t376))),
+                            T::fma(
+                                k2,
+                                t_e8a1f,
+                                T::fma(
+                                    -t_11c7c + t_eaac3,
+                                    t_ddbbb,
+                                    c4 * (t_6322c + t_7f411),
+                                ),
+                            ),
                             T::fma(
                                 c5,
                                 T::fma(
                                     s4,
-                                    T::fma(qd3, T::fma(-k4, t75, t47), t89),
-                                    t32 + t214 + t148,
+                                    T::fma(qd3, T::fma(-k4, t_11c7c, t_4b4c6), t_7dd50),
+                                    t_1341c + t_59955 + t_5508a,
                                 ),
                                 -qdd6,
                             ),
@@ -1865,235 +2252,490 @@ pub fn regressor<T: crate::Real>(
                 ),
             ),
     );
-    let y4_15 = T::fma(t516, t102, s6 * t515);
-    let y4_16 = T::fma(c6, t515, t517 * t68);
+    let t_4b0c1 = -t_01c4e + t_b170d;
+    let t_912cb = T::fma(s4, t_4b0c1, c4 * t_d6d88);
+    let t_4f1ae = t_01c4e + t_ef49d;
+    let t_72072 = c4 * t_4f1ae;
+    let t_bd7fc = T::fma(s4, t_d6d88, t_72072);
+    // ∂τ4/∂p16 · value #a9244892
+    let y4_15 = T::fma(t_bd7fc, t_9964c, s6 * t_912cb);
+    let t_40979 = T::fma(c4, t_4b0c1, s4 * t_9d350);
+    // ∂τ4/∂p17 · value #3b638216
+    let y4_16 = T::fma(c6, t_912cb, t_40979 * t_21f85);
+    let t_a2052 = c5 * (t_dff3d - t_beee6) * qd2;
+    // ∂τ4/∂p18 · value #20aa8e73
     let y4_17 = T::fma(
-        t162,
-        t500,
-        s5 * T::fma(s4, T::fma(-qd3 * c3, t67, T::fma(-qd2, qd3, -t20) * t12), t281),
+        t_0c75f,
+        t_a2052,
+        s5
+            * T::fma(
+                s4,
+                T::fma(-qd3 * c3, t_7a959, T::fma(-qd2, qd3, -t_b7ded) * t_0861b),
+                t_72072,
+            ),
     );
+    // ∂τ4/∂p19 · value #88201fb9
     let y4_18 = k0;
+    // ∂τ4/∂p20 · value #88201fb9
     let y4_19 = k0;
-    let y4_20 = T::fma(t439, t102, s6 * t438);
-    let y4_21 = T::fma(c6, t438, t385 * t68);
-    let y4_22 = T::fma(t490, t102, s6 * t501);
-    let y4_23 = T::fma(c6, t501, t428 * t68);
-    let y4_24 = s5 * t439;
+    let t_85617 = t_68293 + t_6a086;
+    let t_fc0b4 = t_40179 + t_315ff;
+    // ∂τ4/∂p21 · value #56efb2b2
+    let y4_20 = T::fma(t_fc0b4, t_9964c, s6 * t_85617);
+    let t_05f9b = t_93fc1 + t_b0989;
+    // ∂τ4/∂p22 · value #a70d5054
+    let y4_21 = T::fma(c6, t_85617, t_05f9b * t_21f85);
+    let t_6190b = s4 * qdd1;
+    let t_2daa0 = c4 * t_0f321;
+    let t_3d1bc = -t_6190b - t_2daa0;
+    let t_64dca = s4 * t_0f321;
+    let t_8aa32 = c4 * qdd1;
+    let t_f4eae = -t_64dca + t_8aa32;
+    // ∂τ4/∂p23 · value #dcf36746
+    let y4_22 = T::fma(t_f4eae, t_9964c, s6 * t_3d1bc);
+    let t_f9532 = t_64dca - t_8aa32;
+    // ∂τ4/∂p24 · value #7af91c2a
+    let y4_23 = T::fma(c6, t_3d1bc, t_f9532 * t_21f85);
+    // ∂τ4/∂p25 · value #a82e7d27
+    let y4_24 = s5 * t_fc0b4;
+    // ∂τ4/∂p26 · value #88201fb9
     let y4_25 = k0;
+    // ∂τ4/∂p27 · value #88201fb9
     let y4_26 = k0;
+    // ∂τ4/∂p28 · value #88201fb9
     let y4_27 = k0;
+    // ∂τ4/∂p29 · value #88201fb9
     let y4_28 = k0;
+    // ∂τ4/∂p30 · value #88201fb9
     let y4_29 = k0;
+    // ∂τ4/∂p31 · value #88201fb9
     let y4_30 = k0;
-    let y4_31 = s5 * t490;
-    let y4_32 = T::fma(c5, -t22 + t277 + t229, t437);
-    let y4_33 = T::fma(-t3, t72, s4 * (t76 + t91));
-    let y4_34 = qdd4 - t201 - t72;
-    let y4_35 = qd5 * t181;
-    let y4_36 = T::fma(t301, t99, qdd6 * c5);
+    // ∂τ4/∂p32 · value #3ffefeef
+    let y4_31 = s5 * t_f4eae;
+    // ∂τ4/∂p33 · value #5d557ffe
+    let y4_32 = T::fma(c5, -t_db0bf + t_e7250 + t_81836, t_0d5af);
+    let t_2f0da = c4 * t_03809;
+    // ∂τ4/∂p34 · value #da883b40
+    let y4_33 = T::fma(-t_8d216, t_0c428, s4 * (t_8b82a + t_2f0da));
+    // ∂τ4/∂p35 · value #d9f8b326
+    let y4_34 = qdd4 - t_c993a - t_0c428;
+    // ∂τ4/∂p36 · value #5e34a2a3
+    let y4_35 = qd5 * t_c3939;
+    // ∂τ4/∂p37 · value #8228d484
+    let y4_36 = T::fma(t_4ac62, t_8b3bd, qdd6 * c5);
+    let t_83e54 = qd3 - qd2;
+    // ∂τ4/∂p38 · value #2cfaa954
     let y4_37 = T::fma(
-        T::fma(c3, T::fma(t61, t67, -t205), s3 * T::fma(t61, t166, t243)),
-        t16,
-        qd2 * t460,
+        T::fma(
+            c3,
+            T::fma(t_83e54, t_7a959, -t_88c08),
+            s3 * T::fma(t_83e54, t_9e0b5, t_742a1),
+        ),
+        t_36191,
+        qd2 * t_f470c,
     );
+    // ∂τ4/∂p39 · value #88201fb9
     let y4_38 = k0;
-    let y4_39 = T::fma(t113, t485, t442);
+    // ∂τ4/∂p40 · value #8035a165
+    let y4_39 = T::fma(t_6cafa, t_4a3b3, t_e9d9c);
+    let t_9a547 = s4 * t_89b70;
+    // ∂τ4/∂p41 · value #d01eb02d
     let y4_40 = T::fma(
         c5,
-        t436,
-        s5 * T::fma(c4, t219 + t91, T::fma(s4, T::fma(t42 + t260, t62, t92), t22)),
+        t_cfc62,
+        s5
+            * T::fma(
+                c4,
+                t_b030e + t_2f0da,
+                T::fma(s4, T::fma(t_22d1d + t_a4e3b, t_5bbfe, t_9a547), t_db0bf),
+            ),
     );
-    let y4_41 = T::fma(t3, t85, s4 * (t84 + t486));
-    let y4_42 = t438;
+    let t_d9a25 = qd3 * t_82208;
+    let t_64b27 = -k4 * t_d9a25;
+    // ∂τ4/∂p42 · value #f4c0122f
+    let y4_41 = T::fma(t_8d216, t_89b70, s4 * (t_bea98 + t_64b27));
+    // ∂τ4/∂p43 · value #7df71384
+    let y4_42 = t_85617;
+    // ∂τ4/∂p44 · value #88201fb9
     let y4_43 = k0;
+    // ∂τ4/∂p45 · value #88201fb9
     let y4_44 = k0;
+    // ∂τ4/∂p46 · value #88201fb9
     let y4_45 = k0;
+    // ∂τ4/∂p47 · value #88201fb9
     let y4_46 = k0;
-    let y4_47 = t439;
+    // ∂τ4/∂p48 · value #7a3d16fd
+    let y4_47 = t_fc0b4;
+    // ∂τ4/∂p49 · value #88201fb9
     let y4_48 = k0;
+    // ∂τ4/∂p50 · value #88201fb9
     let y4_49 = k0;
+    // ∂τ4/∂p51 · value #88201fb9
     let y4_50 = k0;
+    // ∂τ4/∂pg1 · value #88201fb9
     let y4_51 = k0;
+    // ∂τ4/∂pg2 · value #88201fb9
     let y4_52 = k0;
+    // ∂τ4/∂pg3 · value #88201fb9
     let y4_53 = k0;
+    // ∂τ4/∂pg4 · value #88201fb9
     let y4_54 = k0;
-    let y4_55 = g0 * s5 * t98;
-    let y4_56 = T::fma(c4, s6, s4 * t102) * t492;
-    let y4_57 = T::fma(-s4, t68, c4 * c6) * t492;
+    // ∂τ4/∂pg5 · value #67de6085
+    let y4_55 = g0 * s5 * t_db7a6;
+    // ∂τ4/∂pg6 · value #b11cbc3b
+    let y4_56 = T::fma(c4, s6, s4 * t_9964c) * t_903c3;
+    // ∂τ4/∂pg7 · value #a0a58e4e
+    let y4_57 = T::fma(-s4, t_21f85, c4 * c6) * t_903c3;
+    // ∂τ5/∂p1 · value #88201fb9
     let y5_1 = k0;
+    // ∂τ5/∂p2 · value #88201fb9
     let y5_2 = k0;
+    // ∂τ5/∂p3 · value #88201fb9
     let y5_3 = k0;
+    // ∂τ5/∂p4 · value #88201fb9
     let y5_4 = k0;
-    let y5_5 = c6 * T::fma(c5, t174, s5 * t350);
-    let y5_6 = s6 * T::fma(c5, t429, s5 * t354);
-    let y5_7 = T::fma(s5, t174, c5 * t354);
+    // ∂τ5/∂p5 · value #25f0c194
+    let y5_5 = c6 * T::fma(c5, t_e7f4c, s5 * t_ee547);
+    let t_03a87 = T::fma(s4, t_6ac35, c4 * t_41e11);
+    let t_6bd33 = qdd3 - t_f4b9d;
+    // ∂τ5/∂p6 · value #bf45bb18
+    let y5_6 = s6 * T::fma(c5, t_6bd33, s5 * t_03a87);
+    // ∂τ5/∂p7 · value #cd4df6fa
+    let y5_7 = T::fma(s5, t_e7f4c, c5 * t_03a87);
+    // ∂τ5/∂p9 · value #88201fb9
     let y5_8 = k0;
+    // ∂τ5/∂p10 · value #88201fb9
     let y5_9 = k0;
+    let t_43b43 = T::fma(
+        qd1,
+        T::fma(qd1, t_70a9e, t_97deb),
+        T::fma(c4, T::fma(k2, t_8b82a, t_2f0da), t_849b8 - t_1fea2),
+    );
+    let t_30d22 = s5 * t_43b43;
+    let t_e6fd4 = c5 * T::fma(t_9847c, t_82208, t_a83dd * t_a0b97);
+    let t_dbbb8 = T::fma(
+        qd1,
+        T::fma(qd1, t_93c2c, t_da987),
+        T::fma(c4, t_45793, t_1fea2 - t_849b8),
+    );
+    let t_fbc13 = c5 * t_dbbb8;
+    let t_4f70a = T::fma(t_669c2, t_5bbfe, qdd3);
+    let t_826dd = T::fma(s4, t_4f70a, t_04373);
+    let t_072b1 = T::fma(
+        s5,
+        t_826dd,
+        T::fma(
+            c5,
+            T::fma(c4, T::fma(k2, t_d9a25, t_9a547), qdd4 - t_c993a + t_85cbe),
+            qdd6,
+        ),
+    );
+    // ∂τ5/∂p11 · value #d5c113a0
     let y5_10 = T::fma(
         c6,
-        t489,
-        s6 * T::fma(c5, t114 + t288, T::fma(s5, t186 + t286 + t197, -t23)),
+        t_072b1,
+        s6
+            * T::fma(
+                c5,
+                t_2a098 + t_fbc13,
+                T::fma(s5, t_3c313 + t_30d22 + t_e6fd4, -t_53f88),
+            ),
     );
+    let t_94750 = t_6cafa * t_a0b97;
+    let t_2891e = t_82208 * t_669c2;
+    let t_e0293 = c5 * t_ddbbb;
+    let t_13950 = qd6 * t_50de9;
+    let t_941e9 = T::fma(c4, T::fma(-k2, t_d9a25, t_bea98), t_c993a - qdd4 + t_e0192);
+    let t_b2470 = s5 * t_941e9;
+    let t_75dd2 = c5 * t_826dd;
+    let t_451de = T::fma(t_82208 - t_a0b97, t_cf1ba, t_db0ed * t_8b3bd);
+    // ∂τ5/∂p12 · value #0545f960
     let y5_11 = T::fma(
-        t6,
-        t235,
+        t_2b738,
+        t_451de,
         c6
             * T::fma(
                 s6,
-                t298 + t488 + t345,
+                t_13950 + t_b2470 + t_75dd2,
                 c6
                     * T::fma(
                         c4,
-                        t367,
+                        t_4e48f,
                         T::fma(
                             c5,
-                            T::fma(-qd6 + t147, t74, t90),
+                            T::fma(-qd6 + t_e0293, t_82208, t_ff7ae),
                             T::fma(
                                 s5,
-                                T::fma(s5, t159 + t210, T::fma(qd6, t139, t288)),
-                                -qdd5 + t334,
+                                T::fma(
+                                    s5,
+                                    t_94750 + t_2891e,
+                                    T::fma(qd6, t_e1a4f, t_fbc13),
+                                ),
+                                -qdd5 + t_e189f,
                             ),
                         ),
                     ),
             ),
     );
+    // ∂τ5/∂p13 · value #77ab5f24
     let y5_12 = T::fma(
-        t4,
-        T::fma(t139, t74, t140 * t63),
-        s5 * T::fma(s5, T::fma(t140, t74, t139 * t63), t288),
+        t_3200f,
+        T::fma(t_e1a4f, t_82208, t_db0ed * t_a0b97),
+        s5 * T::fma(s5, T::fma(t_db0ed, t_82208, t_e1a4f * t_a0b97), t_fbc13),
     );
+    let t_51a74 = t_9847c * t_a0b97;
+    // ∂τ5/∂p14 · value #996512d9
     let y5_13 = T::fma(
-        qd6 * t6,
-        t300,
+        qd6 * t_2b738,
+        t_e2eb8,
         c6
             * T::fma(
                 c6,
                 T::fma(
                     c5,
-                    t342 + t155,
-                    T::fma(s5, T::fma(c4, t88 + t486, t323 + t32 + t214), t298),
+                    t_eea7b + t_0c070,
+                    T::fma(
+                        s5,
+                        T::fma(c4, t_a95ca + t_64b27, t_fa48b + t_1341c + t_59955),
+                        t_13950,
+                    ),
                 ),
                 s6
                     * T::fma(
                         c4,
-                        t371,
+                        t_096a9,
                         T::fma(
                             c5,
-                            T::fma(-k4, t90, T::fma(-k2, t147, k4 * qd6) * t74),
+                            T::fma(
+                                -k4,
+                                t_ff7ae,
+                                T::fma(-k2, t_e0293, k4 * qd6) * t_82208,
+                            ),
                             T::fma(
                                 s5,
                                 T::fma(
                                     s5,
-                                    T::fma(t141, t74, t160),
+                                    T::fma(t_ba83e, t_82208, t_51a74),
                                     T::fma(
                                         c5,
                                         T::fma(
                                             qd1,
-                                            T::fma(-k4, t240, t28),
-                                            T::fma(c4, t157, t45 + t57),
+                                            T::fma(-k4, t_f1bd9, t_5f87b),
+                                            T::fma(c4, t_a0438, t_d69e9 + t_419fb),
                                         ),
-                                        qd6 * t123,
+                                        qd6 * t_9847c,
                                     ),
                                 ),
-                                t48 + t341,
+                                t_6446f + t_309ab,
                             ),
                         ),
                     ),
             ),
     );
+    let t_76f40 = s5 * t_dbbb8;
+    let t_c677d = c5 * t_43b43;
+    // ∂τ5/∂p15 · value #2433c914
     let y5_14 = T::fma(
         s6,
-        t489,
+        t_072b1,
         c6
             * T::fma(
                 c5,
-                t127 + t290,
-                T::fma(s5, T::fma(c5, T::fma(t143, t74, t160), t185 + t289), t23),
+                t_d4559 + t_c677d,
+                T::fma(
+                    s5,
+                    T::fma(c5, T::fma(t_a83dd, t_82208, t_51a74), t_0ed6f + t_76f40),
+                    t_53f88,
+                ),
             ),
     );
-    let y5_15 = c6 * T::fma(c5, t511, s5 * t515);
-    let y5_16 = s6 * T::fma(c5, t512, s5 * T::fma(s4, t280, t514));
+    // ∂τ5/∂p16 · value #4639a30e
+    let y5_15 = c6 * T::fma(c5, t_15226, s5 * t_912cb);
+    let t_5962d = c4 * t_9d350;
+    // ∂τ5/∂p17 · value #4aa4d4e6
+    let y5_16 = s6 * T::fma(c5, t_19105, s5 * T::fma(s4, t_4f1ae, t_5962d));
+    // ∂τ5/∂p18 · value #e75fd86b
     let y5_17 = T::fma(
         s5,
-        t511,
-        c5 * T::fma(s4, T::fma(t240 + t51, t67, s2 * T::fma(-c3, t394, qdd1)), t514),
+        t_15226,
+        c5
+            * T::fma(
+                s4,
+                T::fma(t_f1bd9 + t_5797c, t_7a959, s2 * T::fma(-c3, t_de1f4, qdd1)),
+                t_5962d,
+            ),
     );
+    // ∂τ5/∂p19 · value #88201fb9
     let y5_18 = k0;
+    // ∂τ5/∂p20 · value #88201fb9
     let y5_19 = k0;
-    let y5_20 = c6 * T::fma(c5, t93, s5 * t438);
-    let y5_21 = s6 * T::fma(c5, t94, s5 * t386);
-    let y5_22 = c6 * T::fma(s5, t501, t400);
-    let y5_23 = s6 * T::fma(s5, t404, -t400);
-    let y5_24 = T::fma(s5, t93, c5 * t386);
+    let t_f366c = t_1fea2 + t_6a27d;
+    // ∂τ5/∂p21 · value #8b38445a
+    let y5_20 = c6 * T::fma(c5, t_f366c, s5 * t_85617);
+    let t_1b22f = t_b8309 + t_b9563;
+    let t_78b92 = -t_1fea2 - t_6a27d;
+    // ∂τ5/∂p22 · value #b3a0214a
+    let y5_21 = s6 * T::fma(c5, t_78b92, s5 * t_1b22f);
+    let t_73f24 = c3 * c5 * t_b7ded;
+    // ∂τ5/∂p23 · value #f4b00e12
+    let y5_22 = c6 * T::fma(s5, t_3d1bc, t_73f24);
+    let t_87652 = t_6190b + t_2daa0;
+    // ∂τ5/∂p24 · value #814447cf
+    let y5_23 = s6 * T::fma(s5, t_87652, -t_73f24);
+    // ∂τ5/∂p25 · value #67a7f14d
+    let y5_24 = T::fma(s5, t_f366c, c5 * t_1b22f);
+    // ∂τ5/∂p26 · value #88201fb9
     let y5_25 = k0;
+    // ∂τ5/∂p27 · value #88201fb9
     let y5_26 = k0;
+    // ∂τ5/∂p28 · value #88201fb9
     let y5_27 = k0;
+    // ∂τ5/∂p29 · value #88201fb9
     let y5_28 = k0;
+    // ∂τ5/∂p30 · value #88201fb9
     let y5_29 = k0;
+    // ∂τ5/∂p31 · value #88201fb9
     let y5_30 = k0;
-    let y5_31 = T::fma(c5, t404, t320);
-    let y5_32 = t488 + t345;
+    let t_c4d0b = c3 * s5 * t_b7ded;
+    // ∂τ5/∂p32 · value #9264dcfe
+    let y5_31 = T::fma(c5, t_87652, t_c4d0b);
+    // ∂τ5/∂p33 · value #07101001
+    let y5_32 = t_b2470 + t_75dd2;
+    // ∂τ5/∂p34 · value #88201fb9
     let y5_33 = k0;
+    // ∂τ5/∂p35 · value #88201fb9
     let y5_34 = k0;
-    let y5_35 = T::fma(c4, t95, T::fma(s4, T::fma(qd3, -t97 - qd4, t307), qdd5));
-    let y5_36 = t235;
-    let y5_37 = qd4 * s4 * t500;
+    let t_ff5c1 = qdd3 + t_11d6d;
+    // ∂τ5/∂p36 · value #06ac5aeb
+    let y5_35 = T::fma(
+        c4,
+        t_ff5c1,
+        T::fma(s4, T::fma(qd3, -t_ddbbb - qd4, t_6322c), qdd5),
+    );
+    // ∂τ5/∂p37 · value #7ad4ead7
+    let y5_36 = t_451de;
+    // ∂τ5/∂p38 · value #e48244d3
+    let y5_37 = qd4 * s4 * t_a2052;
+    // ∂τ5/∂p39 · value #88201fb9
     let y5_38 = k0;
-    let y5_39 = T::fma(t4, t287, s5 * (t286 + t197));
-    let y5_40 = T::fma(s5, T::fma(c4, t336, s4 * (-qdd3 + t152)), c5 * t487);
+    // ∂τ5/∂p40 · value #def536a8
+    let y5_39 = T::fma(t_3200f, t_dbbb8, s5 * (t_30d22 + t_e6fd4));
+    // ∂τ5/∂p41 · value #22da2e3b
+    let y5_40 = T::fma(s5, T::fma(c4, t_e6eba, s4 * (-qdd3 + t_ce13c)), c5 * t_941e9);
+    // ∂τ5/∂p42 · value #88201fb9
     let y5_41 = k0;
+    // ∂τ5/∂p43 · value #88201fb9
     let y5_42 = k0;
+    // ∂τ5/∂p44 · value #88201fb9
     let y5_43 = k0;
+    // ∂τ5/∂p45 · value #88201fb9
     let y5_44 = k0;
+    // ∂τ5/∂p46 · value #88201fb9
     let y5_45 = k0;
+    // ∂τ5/∂p47 · value #88201fb9
     let y5_46 = k0;
+    // ∂τ5/∂p48 · value #88201fb9
     let y5_47 = k0;
+    // ∂τ5/∂p49 · value #88201fb9
     let y5_48 = k0;
+    // ∂τ5/∂p50 · value #88201fb9
     let y5_49 = k0;
+    // ∂τ5/∂p51 · value #88201fb9
     let y5_50 = k0;
+    // ∂τ5/∂pg1 · value #88201fb9
     let y5_51 = k0;
+    // ∂τ5/∂pg2 · value #88201fb9
     let y5_52 = k0;
+    // ∂τ5/∂pg3 · value #88201fb9
     let y5_53 = k0;
+    // ∂τ5/∂pg4 · value #88201fb9
     let y5_54 = k0;
-    let y5_55 = g0 * t544;
-    let y5_56 = t550 * t69;
-    let y5_57 = (-t212 - t548) * t101;
+    // ∂τ5/∂pg5 · value #2791ccf7
+    let y5_55 = g0 * t_b1ee9;
+    // ∂τ5/∂pg6 · value #c1ac1003
+    let y5_56 = t_18dfa * t_339d9;
+    // ∂τ5/∂pg7 · value #34441908
+    let y5_57 = (-t_9c70d - t_3d779) * t_7b3cf;
+    // ∂τ6/∂p1 · value #88201fb9
     let y6_1 = k0;
+    // ∂τ6/∂p2 · value #88201fb9
     let y6_2 = k0;
+    // ∂τ6/∂p3 · value #88201fb9
     let y6_3 = k0;
+    // ∂τ6/∂p4 · value #88201fb9
     let y6_4 = k0;
-    let y6_5 = T::fma(c6, t352, s6 * t431);
-    let y6_6 = T::fma(s6, t353, c6 * t431);
+    let t_a35dc = T::fma(s5, t_6bd33, c5 * t_ee547);
+    // ∂τ6/∂p5 · value #851738db
+    let y6_5 = T::fma(c6, t_e2cc7, s6 * t_a35dc);
+    // ∂τ6/∂p6 · value #280df16f
+    let y6_6 = T::fma(s6, t_06e41, c6 * t_a35dc);
+    // ∂τ6/∂p7 · value #88201fb9
     let y6_7 = k0;
+    // ∂τ6/∂p9 · value #88201fb9
     let y6_8 = k0;
+    // ∂τ6/∂p10 · value #88201fb9
     let y6_9 = k0;
+    let t_7cc51 = t_1ec77 * t_a0b97;
+    let t_acb84 = T::fma(t_6cafa, t_82208, t_7cc51);
+    // ∂τ6/∂p11 · value #cf6d5b14
     let y6_10 = T::fma(
         s6,
-        T::fma(c5, t434, s5 * T::fma(c4, T::fma(t261, t62, t84), qdd4 - t201 + t325)),
-        c6 * T::fma(c4, t158, T::fma(c5, T::fma(c5, t198, t289), qdd5 + t337)),
-    );
-    let y6_11 = T::fma(
-        t5,
         T::fma(
             c5,
-            T::fma(qd3, -t62 - t162, c4 * T::fma(t263, t62, t92)),
-            s5 * T::fma(t140, t237, T::fma(t140, t75, qd5 * t140)),
+            t_47f26,
+            s5 * T::fma(c4, T::fma(t_29b45, t_5bbfe, t_bea98), qdd4 - t_c993a + t_5a959),
+        ),
+        c6
+            * T::fma(
+                c4,
+                t_4f70a,
+                T::fma(c5, T::fma(c5, t_acb84, t_76f40), qdd5 + t_7d21d),
+            ),
+    );
+    let t_a9c9e = T::fma(
+        qd1,
+        qd1 + t_97deb,
+        T::fma(
+            t_7609d + t_6d17d,
+            t_5bbfe,
+            T::fma(
+                c4,
+                t_7a4b0,
+                T::fma(
+                    c5,
+                    T::fma(s5, T::fma(t_1ec77, t_82208, t_94750), t_fbc13),
+                    t_849b8 - t_db0bf,
+                ),
+            ),
+        ),
+    );
+    let t_643e7 = qd5 * t_e1a4f;
+    let t_89240 = c6 * c6;
+    // ∂τ6/∂p12 · value #08ae15fc
+    let y6_11 = T::fma(
+        t_89240,
+        T::fma(
+            c5,
+            T::fma(qd3, -t_5bbfe - t_0c75f, c4 * T::fma(t_2d145, t_5bbfe, t_9a547)),
+            s5 * T::fma(t_db0ed, t_cf1a0, T::fma(t_db0ed, t_11c7c, qd5 * t_db0ed)),
         ),
         s6
             * T::fma(
                 s6,
                 T::fma(
                     c5,
-                    T::fma(qd3, t190, c4 * T::fma(t265, t62, t84)),
-                    s5 * T::fma(t139, t237, T::fma(t139, t75, t146)),
+                    T::fma(qd3, t_b69df, c4 * T::fma(t_c015e, t_5bbfe, t_bea98)),
+                    s5 * T::fma(t_e1a4f, t_cf1a0, T::fma(t_e1a4f, t_11c7c, t_643e7)),
                 ),
-                c6 * t305,
+                c6 * t_a9c9e,
             ),
     );
+    // ∂τ6/∂p13 · value #88201fb9
     let y6_12 = k0;
+    // ∂τ6/∂p14 · value #c33905de
     let y6_13 = T::fma(
-        t5,
-        t305,
+        t_89240,
+        t_a9c9e,
         s6
             * T::fma(
                 c6,
@@ -2101,92 +2743,147 @@ pub fn regressor<T: crate::Real>(
                     c5,
                     T::fma(
                         qd3,
-                        T::fma(k4, t62, k4 * t162),
-                        c4 * T::fma(s4, T::fma(k4, t19, (-k4) * t70), t278),
+                        T::fma(k4, t_5bbfe, k4 * t_0c75f),
+                        c4 * T::fma(s4, T::fma(k4, t_1fea2, (-k4) * t_6a27d), t_a7c2e),
                     ),
-                    s5 * T::fma(t143, t237, T::fma(t143, t75, t144)),
+                    s5 * T::fma(t_a83dd, t_cf1a0, T::fma(t_a83dd, t_11c7c, t_1896b)),
                 ),
                 s6
                     * T::fma(
                         qd1,
-                        t251 - qd1,
+                        t_da987 - qd1,
                         T::fma(
                             c4,
-                            T::fma(qd3, t225 + t42, t91),
-                            T::fma(c5, T::fma(s5, t198, t290), -t21 + t22 + t189),
+                            T::fma(qd3, t_69603 + t_22d1d, t_2f0da),
+                            T::fma(
+                                c5,
+                                T::fma(s5, t_acb84, t_c677d),
+                                -t_849b8 + t_db0bf + t_cceae,
+                            ),
                         ),
                     ),
             ),
     );
+    // ∂τ6/∂p15 · value #5f239f3b
     let y6_14 = T::fma(
         c6,
         T::fma(
             c5,
-            t122 + t177 + t381,
-            s5 * T::fma(c4, T::fma(t256, t62, t92), t201 - qdd4 + t329),
+            t_e5302 + t_93fc1 + t_b0989,
+            s5 * T::fma(c4, T::fma(t_2ad66, t_5bbfe, t_9a547), t_c993a - qdd4 + t_26b93),
         ),
         s6
             * T::fma(
-                t8,
-                t210,
+                t_10481,
+                t_2891e,
                 T::fma(
                     c5,
-                    T::fma(c5, T::fma(t164, t199, t161), t289),
-                    T::fma(qdd3, c4, qdd5 + t337),
+                    T::fma(c5, T::fma(t_0f321, t_a1755, t_7cc51), t_76f40),
+                    T::fma(qdd3, c4, qdd5 + t_7d21d),
                 ),
             ),
     );
-    let y6_15 = T::fma(c6, t516, s6 * t518);
-    let y6_16 = T::fma(s6, t517, c6 * t518);
+    let t_258a2 = T::fma(s5, t_19105, c5 * t_912cb);
+    // ∂τ6/∂p16 · value #c1cf9f68
+    let y6_15 = T::fma(c6, t_bd7fc, s6 * t_258a2);
+    // ∂τ6/∂p17 · value #122001c2
+    let y6_16 = T::fma(s6, t_40979, c6 * t_258a2);
+    // ∂τ6/∂p18 · value #88201fb9
     let y6_17 = k0;
+    // ∂τ6/∂p19 · value #88201fb9
     let y6_18 = k0;
+    // ∂τ6/∂p20 · value #88201fb9
     let y6_19 = k0;
-    let y6_20 = T::fma(c6, t439, s6 * t441);
-    let y6_21 = T::fma(s6, t385, c6 * t441);
-    let y6_22 = T::fma(c6, t490, s6 * t555);
-    let y6_23 = T::fma(s6, t428, c6 * t555);
+    let t_1dc43 = T::fma(s5, t_78b92, c5 * t_85617);
+    // ∂τ6/∂p21 · value #a029bdb5
+    let y6_20 = T::fma(c6, t_fc0b4, s6 * t_1dc43);
+    // ∂τ6/∂p22 · value #6cdd3433
+    let y6_21 = T::fma(s6, t_05f9b, c6 * t_1dc43);
+    let t_72754 = T::fma(c5, t_3d1bc, -t_c4d0b);
+    // ∂τ6/∂p23 · value #765344f4
+    let y6_22 = T::fma(c6, t_f4eae, s6 * t_72754);
+    // ∂τ6/∂p24 · value #ba21cd4d
+    let y6_23 = T::fma(s6, t_f9532, c6 * t_72754);
+    // ∂τ6/∂p25 · value #88201fb9
     let y6_24 = k0;
+    // ∂τ6/∂p26 · value #88201fb9
     let y6_25 = k0;
+    // ∂τ6/∂p27 · value #88201fb9
     let y6_26 = k0;
+    // ∂τ6/∂p28 · value #88201fb9
     let y6_27 = k0;
+    // ∂τ6/∂p29 · value #88201fb9
     let y6_28 = k0;
+    // ∂τ6/∂p30 · value #88201fb9
     let y6_29 = k0;
+    // ∂τ6/∂p31 · value #88201fb9
     let y6_30 = k0;
+    // ∂τ6/∂p32 · value #88201fb9
     let y6_31 = k0;
+    // ∂τ6/∂p33 · value #88201fb9
     let y6_32 = k0;
+    // ∂τ6/∂p34 · value #88201fb9
     let y6_33 = k0;
+    // ∂τ6/∂p35 · value #88201fb9
     let y6_34 = k0;
+    // ∂τ6/∂p36 · value #88201fb9
     let y6_35 = k0;
+    // ∂τ6/∂p37 · value #58430e6b
     let y6_36 = T::fma(
         c5,
-        T::fma(t130, t62, qdd4 - t201 + t77),
+        T::fma(t_5d74b, t_5bbfe, qdd4 - t_c993a + t_ddbf9),
         T::fma(
             s5,
-            T::fma(s4, t95, T::fma(c4, T::fma(qd3, qd4 + t97, -t307), t146)),
+            T::fma(
+                s4,
+                t_ff5c1,
+                T::fma(c4, T::fma(qd3, qd4 + t_ddbbb, -t_6322c), t_643e7),
+            ),
             qdd6,
         ),
     );
+    // ∂τ6/∂p38 · value #88201fb9
     let y6_37 = k0;
+    // ∂τ6/∂p39 · value #88201fb9
     let y6_38 = k0;
+    // ∂τ6/∂p40 · value #88201fb9
     let y6_39 = k0;
+    // ∂τ6/∂p41 · value #88201fb9
     let y6_40 = k0;
+    // ∂τ6/∂p42 · value #88201fb9
     let y6_41 = k0;
+    // ∂τ6/∂p43 · value #88201fb9
     let y6_42 = k0;
+    // ∂τ6/∂p44 · value #88201fb9
     let y6_43 = k0;
+    // ∂τ6/∂p45 · value #88201fb9
     let y6_44 = k0;
+    // ∂τ6/∂p46 · value #88201fb9
     let y6_45 = k0;
+    // ∂τ6/∂p47 · value #88201fb9
     let y6_46 = k0;
+    // ∂τ6/∂p48 · value #88201fb9
     let y6_47 = k0;
+    // ∂τ6/∂p49 · value #88201fb9
     let y6_48 = k0;
+    // ∂τ6/∂p50 · value #88201fb9
     let y6_49 = k0;
+    // ∂τ6/∂p51 · value #88201fb9
     let y6_50 = k0;
+    // ∂τ6/∂pg1 · value #88201fb9
     let y6_51 = k0;
+    // ∂τ6/∂pg2 · value #88201fb9
     let y6_52 = k0;
+    // ∂τ6/∂pg3 · value #88201fb9
     let y6_53 = k0;
+    // ∂τ6/∂pg4 · value #88201fb9
     let y6_54 = k0;
+    // ∂τ6/∂pg5 · value #88201fb9
     let y6_55 = k0;
-    let y6_56 = T::fma(t69, t98, t539 * t101);
-    let y6_57 = T::fma(-t98, t101, t539 * t69);
+    // ∂τ6/∂pg6 · value #514b25be
+    let y6_56 = T::fma(t_339d9, t_db7a6, t_375f1 * t_7b3cf);
+    // ∂τ6/∂pg7 · value #c286def4
+    let y6_57 = T::fma(-t_db7a6, t_7b3cf, t_375f1 * t_339d9);
     Regressor {
         y1: [
             y1_1,

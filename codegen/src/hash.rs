@@ -1,0 +1,240 @@
+//! Deterministic hashes of DAG nodes: a structural hash that names temporaries after what
+//! they compute, and a value fingerprint that changes exactly when an output's value does.
+//!
+//! Both are our own code (FNV-1a, SplitMix64, arithmetic modulo a prime) rather than std's
+//! `DefaultHasher`, whose algorithm is not specified and may change between releases: the
+//! hashes reach the generated files, which must be byte-identical on every machine.
+
+use crate::dag::{Dag, Node, NodeId};
+
+/// FNV-1a, 64 bits, fed with bytes and little-endian words.
+#[derive(Clone, Copy)]
+pub struct Fnv(u64);
+
+impl Fnv {
+    /// The FNV-1a offset basis.
+    pub fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Feeds bytes.
+    pub fn bytes(mut self, bytes: &[u8]) -> Self {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        self
+    }
+
+    /// Feeds a word.
+    pub fn word(self, w: u64) -> Self {
+        self.bytes(&w.to_le_bytes())
+    }
+
+    /// The hash.
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The structural hash of every node of `dag`, indexed by id: node kind, the children's
+/// hashes in order, inputs by name, constants by their bits, sin/cos q_i by joint. It
+/// depends on the subexpression alone, never on node ids, so a temporary keeps its name
+/// when an edit elsewhere renumbers the DAG.
+pub fn structural(dag: &Dag) -> Vec<u64> {
+    let mut h: Vec<u64> = Vec::with_capacity(dag.len());
+    // Children have smaller ids than their parents, so one pass in id order suffices.
+    for i in 0..dag.len() {
+        let node = dag.node(NodeId(i as u32));
+        let kids = |f: Fnv, v: &[NodeId], h: &[u64]| {
+            v.iter()
+                .fold(f.word(v.len() as u64), |f, c| f.word(h[c.0 as usize]))
+        };
+        let f = Fnv::new();
+        let v = match node {
+            Node::Const(b) => f.bytes(b"const").word(*b),
+            Node::Input(id) => f.bytes(b"input").bytes(id.name().as_bytes()),
+            Node::SinQ(q) => f.bytes(b"sinq").word(u64::from(*q)),
+            Node::CosQ(q) => f.bytes(b"cosq").word(u64::from(*q)),
+            Node::Sin(a) => f.bytes(b"sin").word(h[a.0 as usize]),
+            Node::Cos(a) => f.bytes(b"cos").word(h[a.0 as usize]),
+            Node::Add(ts) => kids(f.bytes(b"add"), ts, &h),
+            Node::Mul(c, fs) => kids(f.bytes(b"mul").word(*c), fs, &h),
+            Node::Pow(b, n) => f
+                .bytes(b"pow")
+                .word(h[b.0 as usize])
+                .word(u64::from(*n)),
+            Node::Div(a, b) => f
+                .bytes(b"div")
+                .word(h[a.0 as usize])
+                .word(h[b.0 as usize]),
+        };
+        h.push(v.finish());
+    }
+    h
+}
+
+/// The Mersenne prime 2⁶¹ − 1: the field of the value fingerprints.
+const P: u64 = (1 << 61) - 1;
+
+fn add(a: u64, b: u64) -> u64 {
+    let s = a + b;
+    if s >= P { s - P } else { s }
+}
+
+fn sub(a: u64, b: u64) -> u64 {
+    if a >= b { a - b } else { a + P - b }
+}
+
+fn mul(a: u64, b: u64) -> u64 {
+    let x = u128::from(a) * u128::from(b);
+    let lo = (x as u64) & P;
+    let hi = (x >> 61) as u64;
+    add(lo, hi)
+}
+
+fn pow(mut a: u64, mut n: u64) -> u64 {
+    let mut r = 1;
+    while n > 0 {
+        if n & 1 == 1 {
+            r = mul(r, a);
+        }
+        a = mul(a, a);
+        n >>= 1;
+    }
+    r
+}
+
+/// The inverse modulo P (Fermat); zero has none and maps to zero, see [`fingerprints`].
+fn inv(a: u64) -> u64 {
+    pow(a, P - 2)
+}
+
+/// A finite f64 is the dyadic rational m·2^e exactly; this is its residue.
+fn residue_of_f64(x: f64) -> u64 {
+    if x == 0.0 || !x.is_finite() {
+        // Constants in the DAG are finite (a NaN stands for a missing input and then
+        // gets a residue of its own, the same in every run).
+        return if x == 0.0 { 0 } else { P - 1 };
+    }
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let frac = bits & ((1 << 52) - 1);
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), exp - 1075)
+    };
+    let m = m % P;
+    let two_e = if e >= 0 {
+        pow(2, e as u64)
+    } else {
+        inv(pow(2, (-e) as u64))
+    };
+    let r = mul(m, two_e);
+    if x < 0.0 { sub(0, r) } else { r }
+}
+
+/// SplitMix64: a seeded stream of residues.
+fn splitmix(seed: u64) -> u64 {
+    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn random_residue(point: u64, what: &[u8]) -> u64 {
+    let key = Fnv::new().word(point).bytes(what).finish();
+    splitmix(key) % P
+}
+
+/// The seed of sin or cos of an argument with residue `v`.
+fn seed_of(tag: &[u8; 3], v: u64) -> [u8; 11] {
+    let mut k = [0u8; 11];
+    k[..3].copy_from_slice(tag);
+    k[3..].copy_from_slice(&v.to_le_bytes());
+    k
+}
+
+/// Number of evaluation points; each one alone separates two different values except with
+/// probability about (degree)/2⁶¹.
+const POINTS: u64 = 2;
+
+/// The value fingerprint of each root: the roots' values at [`POINTS`] fixed pseudo-random
+/// points, computed exactly in the integers modulo P = 2⁶¹ − 1, hashed, as 8 hex digits.
+///
+/// Every input gets a residue seeded by its name; sin q_i and cos q_i get a point of the
+/// unit circle modulo P, (2t/(1+t²), (1−t²)/(1+t²)) for a residue t seeded by the joint, so
+/// that s² + c² = 1 holds exactly (the one identity beyond field arithmetic the optimiser
+/// uses); constants are the residues of their exact dyadic values; a division multiplies
+/// by the inverse; sin and cos of other arguments are seeded by the argument's residue (a
+/// function of its value). Arithmetic is exact, so two forms of one value get one
+/// fingerprint on every machine, without rounding or libm; two different values (rational
+/// functions of the inputs and the circle points) differ at a random point except with
+/// probability about degree/P (Schwartz–Zippel). A zero denominator (probability about
+/// 1/P) yields zero rather than a panic.
+pub fn fingerprints(dag: &Dag, roots: &[NodeId]) -> Vec<String> {
+    let reachable = dag.reachable(roots);
+    let mut per_root = vec![Fnv::new(); roots.len()];
+    let mut val = vec![0u64; dag.len()];
+    for point in 0..POINTS {
+        let circle = |q: u8| {
+            let t = random_residue(point, &[b'q', q]);
+            let t2 = mul(t, t);
+            let d = inv(add(1, t2));
+            (mul(mul(2, t), d), mul(sub(1, t2), d))
+        };
+        for &id in &reachable {
+            let v = match dag.node(id) {
+                Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
+                Node::Input(i) => random_residue(point, i.name().as_bytes()),
+                Node::SinQ(q) => circle(*q).0,
+                Node::CosQ(q) => circle(*q).1,
+                Node::Sin(a) => random_residue(point, &seed_of(b"sin", val[a.0 as usize])),
+                Node::Cos(a) => random_residue(point, &seed_of(b"cos", val[a.0 as usize])),
+                Node::Add(ts) => ts.iter().fold(0, |s, t| add(s, val[t.0 as usize])),
+                Node::Mul(c, fs) => fs.iter().fold(residue_of_f64(f64::from_bits(*c)), |s, f| {
+                    mul(s, val[f.0 as usize])
+                }),
+                Node::Pow(b, n) => pow(val[b.0 as usize], u64::from(*n)),
+                Node::Div(a, b) => mul(val[a.0 as usize], inv(val[b.0 as usize])),
+            };
+            val[id.0 as usize] = v;
+        }
+        for (f, r) in per_root.iter_mut().zip(roots) {
+            *f = f.word(val[r.0 as usize]);
+        }
+    }
+    per_root
+        .into_iter()
+        .map(|f| format!("{:08x}", f.finish() >> 32))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dyadic_constants_are_exact_residues() {
+        assert_eq!(residue_of_f64(3.0), 3);
+        assert_eq!(mul(residue_of_f64(0.5), 2), 1);
+        assert_eq!(add(residue_of_f64(-0.75), residue_of_f64(0.75)), 0);
+        assert_eq!(mul(residue_of_f64(1.5), residue_of_f64(4.0)), 6);
+    }
+
+    #[test]
+    fn circle_points_satisfy_the_pythagorean_identity() {
+        let t = random_residue(0, b"q3");
+        let t2 = mul(t, t);
+        let d = inv(add(1, t2));
+        let (s, c) = (mul(mul(2, t), d), mul(sub(1, t2), d));
+        assert_eq!(add(mul(s, s), mul(c, c)), 1);
+    }
+}
