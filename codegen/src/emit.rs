@@ -100,7 +100,11 @@ fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
         let digits = (before.max(after) + 1).clamp(NAME_DIGITS, h.len());
         let mut name = format!("t_{}", &h[..digits]);
         // Only a full 64-bit tie is left; number the tied nodes in id order.
-        let ties: Vec<NodeId> = hex.iter().filter(|(g, _)| g == h).map(|&(_, n)| n).collect();
+        let ties: Vec<NodeId> = hex
+            .iter()
+            .filter(|(g, _)| g == h)
+            .map(|&(_, n)| n)
+            .collect();
         if ties.len() > 1 {
             let rank = ties.iter().filter(|&&n| n < *id).count();
             name.push_str(&format!("_{rank}"));
@@ -109,7 +113,6 @@ fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
     }
     out
 }
-
 
 /// The Rust field name of a geometric constant of the spec (`xS2` → `x_s2`, `xcT` → `x_ct`).
 pub fn geometry_field(spec_name: &str) -> String {
@@ -676,12 +679,17 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             temps_before(&mut e, node, &mut body);
             let value = e.operand(node, Ctx::Top);
             body.extend(quote!(let #var_ident = #value;));
-            let value_mark = fingerprint.next().map_or(String::new(), |f| format!("{VALUE_MARK}{f}"));
+            let value_mark = fingerprint
+                .next()
+                .map_or(String::new(), |f| format!("{VALUE_MARK}{f}"));
             let comment = match out.comments.get(k).filter(|c| !c.is_empty()) {
                 Some(c) => format!("{c}{value_mark}"),
                 None => format!("{var}{value_mark}"),
             };
-            values.push((var.clone(), value_mark.trim_start_matches(VALUE_MARK).to_string()));
+            values.push((
+                var.clone(),
+                value_mark.trim_start_matches(VALUE_MARK).to_string(),
+            ));
             comments.push((var, comment));
             vars.push(var_ident);
         }

@@ -66,14 +66,8 @@ pub fn structural(dag: &Dag) -> Vec<u64> {
             Node::Cos(a) => f.bytes(b"cos").word(h[a.0 as usize]),
             Node::Add(ts) => kids(f.bytes(b"add"), ts, &h),
             Node::Mul(c, fs) => kids(f.bytes(b"mul").word(*c), fs, &h),
-            Node::Pow(b, n) => f
-                .bytes(b"pow")
-                .word(h[b.0 as usize])
-                .word(u64::from(*n)),
-            Node::Div(a, b) => f
-                .bytes(b"div")
-                .word(h[a.0 as usize])
-                .word(h[b.0 as usize]),
+            Node::Pow(b, n) => f.bytes(b"pow").word(h[b.0 as usize]).word(u64::from(*n)),
+            Node::Div(a, b) => f.bytes(b"div").word(h[a.0 as usize]).word(h[b.0 as usize]),
         };
         h.push(v.finish());
     }

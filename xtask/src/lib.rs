@@ -150,7 +150,11 @@ impl std::fmt::Display for ChangeSummary {
         if parts.is_empty() {
             write!(f, "no output changed value")?;
         } else {
-            write!(f, "changed value (+ added, - removed): {}", parts.join(" · "))?;
+            write!(
+                f,
+                "changed value (+ added, - removed): {}",
+                parts.join(" · ")
+            )?;
         }
         if !form_only.is_empty() {
             write!(f, "\nchanged form only: {}", form_only.join(" "))?;
@@ -167,9 +171,7 @@ pub fn fingerprints_in(contents: &str) -> Vec<(String, String)> {
     for line in contents.lines() {
         let t = line.trim_start();
         if t.starts_with("//") {
-            pending = t
-                .rsplit_once(codegen::VALUE_MARK)
-                .map(|(_, fp)| fp.trim());
+            pending = t.rsplit_once(codegen::VALUE_MARK).map(|(_, fp)| fp.trim());
             continue;
         }
         if let (Some(fp), Some(rest)) = (pending.take(), t.strip_prefix("let ")) {
@@ -182,7 +184,10 @@ pub fn fingerprints_in(contents: &str) -> Vec<(String, String)> {
 
 /// Compares the generated files with what was on disk (`None`: no file), by the value
 /// fingerprints of their outputs. `old` lists the differing files only.
-pub fn change_summary(old: &[(String, Option<String>)], new: &[codegen::GeneratedFile]) -> ChangeSummary {
+pub fn change_summary(
+    old: &[(String, Option<String>)],
+    new: &[codegen::GeneratedFile],
+) -> ChangeSummary {
     let mut files = Vec::new();
     for (path, before) in old {
         let module = path
@@ -201,8 +206,10 @@ pub fn change_summary(old: &[(String, Option<String>)], new: &[codegen::Generate
             ..FileChange::default()
         };
         if !change.new_file {
-            let old_map: std::collections::BTreeMap<&str, &str> =
-                before.iter().map(|(v, f)| (v.as_str(), f.as_str())).collect();
+            let old_map: std::collections::BTreeMap<&str, &str> = before
+                .iter()
+                .map(|(v, f)| (v.as_str(), f.as_str()))
+                .collect();
             for (var, fp) in &now.values {
                 match old_map.get(var.as_str()) {
                     Some(old_fp) if old_fp == fp => {}
