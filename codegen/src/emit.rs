@@ -789,3 +789,33 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         ops: e.ops,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_names_lengthen_only_where_hash_prefixes_clash() {
+        let hashes = [
+            0x3fa9_1c00_0000_0001,
+            0x3fa9_1c00_0000_0002,
+            0x1234_5678_9abc_def0,
+            0x3fa9_1d00_0000_0000,
+        ];
+        let shared: Vec<NodeId> = (0..4).map(NodeId).collect();
+        let mut names: Vec<(u32, String)> = temp_names(&hashes, &shared)
+            .into_iter()
+            .map(|(id, n)| (id.0, n.to_string()))
+            .collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                (0, "t_3fa91c0000000001".to_string()),
+                (1, "t_3fa91c0000000002".to_string()),
+                (2, "t_12345".to_string()),
+                (3, "t_3fa91d".to_string()),
+            ]
+        );
+    }
+}

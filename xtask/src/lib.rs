@@ -128,36 +128,39 @@ impl ChangeSummary {
 }
 
 impl std::fmt::Display for ChangeSummary {
+    /// `changed value: mass_matrix: m56 · coriolis: c65` (added outputs with `+`, removed
+    /// ones with `-`), or `no output changed value`; then the files whose form changed
+    /// only, and those that had nothing to compare with.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut parts = Vec::new();
         let mut form_only = Vec::new();
+        let mut new_files = Vec::new();
         for c in &self.files {
-            if c.new_file {
-                parts.push(format!("{}: new (no fingerprints to compare)", c.module));
-                continue;
-            }
             let mut words: Vec<String> = c.changed.clone();
             words.extend(c.added.iter().map(|v| format!("+{v}")));
             words.extend(c.removed.iter().map(|v| format!("-{v}")));
-            if words.is_empty() {
-                if c.module != "mod" {
-                    form_only.push(c.module.as_str());
-                }
-            } else {
+            if c.new_file {
+                new_files.push(c.module.as_str());
+            } else if !words.is_empty() {
                 parts.push(format!("{}: {}", c.module, words.join(" ")));
+            } else if c.module != "mod" {
+                form_only.push(c.module.as_str());
             }
         }
         if parts.is_empty() {
             write!(f, "no output changed value")?;
         } else {
-            write!(
-                f,
-                "changed value (+ added, - removed): {}",
-                parts.join(" · ")
-            )?;
+            write!(f, "changed value: {}", parts.join(" · "))?;
         }
         if !form_only.is_empty() {
             write!(f, "\nchanged form only: {}", form_only.join(" "))?;
+        }
+        if !new_files.is_empty() {
+            write!(
+                f,
+                "\nno value fingerprints on disk to compare with: {}",
+                new_files.join(" ")
+            )?;
         }
         Ok(())
     }
@@ -322,4 +325,68 @@ pub fn bench(no_pinocchio: bool) -> ExitCode {
         ),
     ];
     run_bin("bench", &args, &env)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(values: &[(&str, &str)]) -> codegen::GeneratedFile {
+        codegen::GeneratedFile {
+            path: "dynamics-gen/src/generated/mass_matrix.rs".into(),
+            contents: String::new(),
+            values: values
+                .iter()
+                .map(|&(v, f)| (v.to_string(), f.to_string()))
+                .collect(),
+        }
+    }
+
+    const ON_DISK: &str = "    // M11: (B.2) x.eqs:1 · value #00000001\n    let m11 = a;\n    // M12: (B.3) x.eqs:2 · value #00000002\n    let m12 = T::fma(\n        b,\n        c,\n    );\n    // M22: (B.8) x.eqs:3 · value #00000003\n    let m22 = d;\n    let t_12345 = e;\n";
+
+    #[test]
+    fn fingerprints_are_read_from_the_comment_above_each_output() {
+        let got = fingerprints_in(ON_DISK);
+        let want: Vec<(String, String)> = [
+            ("m11", "00000001"),
+            ("m12", "00000002"),
+            ("m22", "00000003"),
+        ]
+        .iter()
+        .map(|&(v, f)| (v.to_string(), f.to_string()))
+        .collect();
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn the_summary_names_changed_added_and_removed_outputs() {
+        let old = [(
+            "dynamics-gen/src/generated/mass_matrix.rs".to_string(),
+            Some(ON_DISK.to_string()),
+        )];
+        let new = [file(&[
+            ("m11", "00000001"),
+            ("m12", "0000000f"),
+            ("m13", "00000004"),
+        ])];
+        let s = change_summary(&old, &new);
+        assert_eq!(s.to_string(), "changed value: mass_matrix: m12 +m13 -m22");
+        let same = [file(&[
+            ("m11", "00000001"),
+            ("m12", "00000002"),
+            ("m22", "00000003"),
+        ])];
+        assert_eq!(
+            change_summary(&old, &same).to_string(),
+            "no output changed value\nchanged form only: mass_matrix"
+        );
+        let missing = [(
+            "dynamics-gen/src/generated/mass_matrix.rs".to_string(),
+            None,
+        )];
+        assert_eq!(
+            change_summary(&missing, &same).to_string(),
+            "no output changed value\nno value fingerprints on disk to compare with: mass_matrix"
+        );
+    }
 }
