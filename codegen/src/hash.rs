@@ -148,6 +148,16 @@ fn random_residue(point: u64, what: &[u8]) -> u64 {
     splitmix(key) % P
 }
 
+/// (sin q_i, cos q_i) at a point: (2t/(1+t²), (1−t²)/(1+t²)) for a residue t seeded by the
+/// joint, a point of the unit circle modulo P. 1 + t² is zero for no t when −1 is not a
+/// square, which holds for P ≡ 3 (mod 4).
+fn circle_point(point: u64, q: u8) -> (u64, u64) {
+    let t = random_residue(point, &[b'q', q]);
+    let t2 = mul(t, t);
+    let d = inv(add(1, t2));
+    (mul(mul(2, t), d), mul(sub(1, t2), d))
+}
+
 /// The seed of sin or cos of an argument with residue `v`.
 fn seed_of(tag: &[u8; 3], v: u64) -> [u8; 11] {
     let mut k = [0u8; 11];
@@ -178,12 +188,7 @@ pub fn fingerprints(dag: &Dag, roots: &[NodeId]) -> Vec<String> {
     let mut per_root = vec![Fnv::new(); roots.len()];
     let mut val = vec![0u64; dag.len()];
     for point in 0..POINTS {
-        let circle = |q: u8| {
-            let t = random_residue(point, &[b'q', q]);
-            let t2 = mul(t, t);
-            let d = inv(add(1, t2));
-            (mul(mul(2, t), d), mul(sub(1, t2), d))
-        };
+        let circle = |q: u8| circle_point(point, q);
         for &id in &reachable {
             let v = match dag.node(id) {
                 Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
@@ -215,6 +220,58 @@ pub fn fingerprints(dag: &Dag, roots: &[NodeId]) -> Vec<String> {
 mod tests {
     use super::*;
 
+    use dynamics_spec::InputId;
+
+    #[test]
+    fn fingerprints_follow_values_not_forms() {
+        let mut d = Dag::default();
+        let (a, b) = (d.input(InputId(40)), d.input(InputId(41)));
+        let (s3, c3) = (d.trig_q(3, true), d.trig_q(3, false));
+        // (a + b)² against a² + 2ab + b², built without the canonicaliser's help.
+        let sum = d.add(&[a, b]);
+        let square = d.intern_raw(Node::Pow(sum, 2));
+        let a2 = d.pow(a, 2);
+        let b2 = d.pow(b, 2);
+        let two = d.constant(2.0);
+        let ab2 = d.mul(&[two, a, b]);
+        let expanded = d.add(&[a2, ab2, b2]);
+        // a·s3² + a·c3² against a.
+        let s2 = d.pow(s3, 2);
+        let c2 = d.pow(c3, 2);
+        let as2 = d.mul(&[a, s2]);
+        let ac2 = d.mul(&[a, c2]);
+        let pythagoras = d.add(&[as2, ac2]);
+        // a / 4 against 0.25·a, and a − b, a·b·s3 against the equal forms' neighbours.
+        let four = d.intern_raw(Node::Const(4.0f64.to_bits()));
+        let quarter_div = d.intern_raw(Node::Div(a, four));
+        let quarter = d.constant(0.25);
+        let quarter_mul = d.mul(&[quarter, a]);
+        let diff = d.sub(a, b);
+        let roots = [
+            square,
+            expanded,
+            pythagoras,
+            a,
+            quarter_div,
+            quarter_mul,
+            diff,
+            s3,
+            c3,
+        ];
+        let f = fingerprints(&d, &roots);
+        assert_eq!(f[0], f[1], "(a + b)² and its expansion");
+        assert_eq!(f[2], f[3], "a·s² + a·c² and a");
+        assert_eq!(f[4], f[5], "a / 4 and 0.25·a");
+        assert_ne!(f[0], f[3]);
+        assert_ne!(sum_fp(&mut d, a, b), f[6], "a + b and a − b");
+        assert_ne!(f[7], f[8], "sin and cos of one joint");
+    }
+
+    fn sum_fp(d: &mut Dag, a: NodeId, b: NodeId) -> String {
+        let s = d.add(&[a, b]);
+        fingerprints(d, &[s]).remove(0)
+    }
+
     #[test]
     fn dyadic_constants_are_exact_residues() {
         assert_eq!(residue_of_f64(3.0), 3);
@@ -225,10 +282,13 @@ mod tests {
 
     #[test]
     fn circle_points_satisfy_the_pythagorean_identity() {
-        let t = random_residue(0, b"q3");
-        let t2 = mul(t, t);
-        let d = inv(add(1, t2));
-        let (s, c) = (mul(mul(2, t), d), mul(sub(1, t2), d));
-        assert_eq!(add(mul(s, s), mul(c, c)), 1);
+        for point in 0..POINTS {
+            for q in 1..=6 {
+                let (s, c) = circle_point(point, q);
+                assert_eq!(add(mul(s, s), mul(c, c)), 1);
+                // Not a trivial point (s = 0 or c = 0) that would hide terms.
+                assert!(s != 0 && c != 0 && s != c);
+            }
+        }
     }
 }

@@ -422,7 +422,7 @@ pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>),
     for f in functions {
         if !f.value_changed.is_empty() {
             return Err(format!(
-                "codegen bug: optimising {} changed the value of {}",
+                "codegen bug: optimising {} changed the value of {} (or folded a constant that is not a short dyadic rational, such as 0.1, in another order; see ARCHITECTURE.md)",
                 f.module,
                 f.value_changed.join(" ")
             ));
