@@ -100,13 +100,8 @@ fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
         let digits = (before.max(after) + 1).clamp(NAME_DIGITS, h.len());
         let mut name = format!("t_{}", &h[..digits]);
         // Only a full 64-bit tie is left; number the tied nodes in id order.
-        let ties: Vec<NodeId> = hex
-            .iter()
-            .filter(|(g, _)| g == h)
-            .map(|&(_, n)| n)
-            .collect();
-        if ties.len() > 1 {
-            let rank = ties.iter().filter(|&&n| n < *id).count();
+        if before.max(after) == h.len() {
+            let rank = hex.iter().filter(|(g, n)| g == h && n < id).count();
             name.push_str(&format!("_{rank}"));
         }
         out.push((*id, ident(&name)));
@@ -679,17 +674,12 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
             temps_before(&mut e, node, &mut body);
             let value = e.operand(node, Ctx::Top);
             body.extend(quote!(let #var_ident = #value;));
-            let value_mark = fingerprint
-                .next()
-                .map_or(String::new(), |f| format!("{VALUE_MARK}{f}"));
+            let fp = fingerprint.next().cloned().unwrap_or_default();
             let comment = match out.comments.get(k).filter(|c| !c.is_empty()) {
-                Some(c) => format!("{c}{value_mark}"),
-                None => format!("{var}{value_mark}"),
+                Some(c) => format!("{c}{VALUE_MARK}{fp}"),
+                None => format!("{var}{VALUE_MARK}{fp}"),
             };
-            values.push((
-                var.clone(),
-                value_mark.trim_start_matches(VALUE_MARK).to_string(),
-            ));
+            values.push((var.clone(), fp));
             comments.push((var, comment));
             vars.push(var_ident);
         }
@@ -815,6 +805,20 @@ mod tests {
                 (1, "t_3fa91c0000000002".to_string()),
                 (2, "t_12345".to_string()),
                 (3, "t_3fa91d".to_string()),
+            ]
+        );
+        // A full 64-bit tie is told apart by rank in id order.
+        let tied = temp_names(&[7, 7], &[NodeId(1), NodeId(0)]);
+        let mut tied: Vec<(u32, String)> = tied
+            .into_iter()
+            .map(|(id, n)| (id.0, n.to_string()))
+            .collect();
+        tied.sort();
+        assert_eq!(
+            tied,
+            [
+                (0, "t_0000000000000007_0".to_string()),
+                (1, "t_0000000000000007_1".to_string()),
             ]
         );
     }
