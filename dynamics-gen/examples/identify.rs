@@ -4,11 +4,8 @@
 //!
 //! Run: `cargo run --release -p dynamics-gen --example identify`
 
-use dynamics_gen::{
-    DynamicParams, Geometry, InertiaTensor, InertialParams, REGRESSOR_LEN, REGRESSOR_PARAMS,
-    inverse_dynamics, regressor,
-};
-use nalgebra::{DMatrix, DVector, Vector6};
+use dynamics_gen::nalgebra::{DMatrix, DVector, Vector6};
+use dynamics_gen::{DynamicParams, REGRESSOR_LEN, REGRESSOR_PARAMS, inverse_dynamics, regressor};
 
 /// A small deterministic generator for the noise (xorshift64*, Box–Muller).
 struct Noise(u64);
@@ -25,52 +22,9 @@ impl Noise {
     }
 }
 
-fn tensor(xx: f64, yy: f64, zz: f64) -> InertiaTensor {
-    InertiaTensor {
-        xx,
-        yy,
-        zz,
-        xy: 0.01 * xx,
-        xz: -0.02 * yy,
-        yz: 0.015 * zz,
-    }
-}
-
 fn main() {
-    // An industrial arm of about 1.5 m reach with a 5 kg tool.
-    let g = Geometry {
-        a1: 0.26,
-        a2: 0.68,
-        a3: 0.035,
-        d4: 0.67,
-        d7: 0.158,
-        x_s2: -0.35,
-        y_s2: 0.02,
-        x_s3: 0.03,
-        y_s3: -0.12,
-        z_s4: -0.25,
-        z_s6: 0.02,
-        x_ct: 0.01,
-        y_ct: -0.02,
-        z_ct: 0.08,
-    };
-    let ip = InertialParams {
-        m1: 60.0,
-        m2: 40.0,
-        m3: 25.0,
-        m4: 12.0,
-        m5: 4.0,
-        m6: 1.0,
-        m_t: 5.0,
-        i1: tensor(2.0, 2.0, 3.5),
-        i2: tensor(0.8, 6.0, 6.2),
-        i3: tensor(1.2, 1.0, 1.5),
-        i4: tensor(0.5, 0.45, 0.2),
-        i5: tensor(0.03, 0.03, 0.02),
-        i6: tensor(0.002, 0.002, 0.003),
-        i_t: tensor(0.04, 0.05, 0.03),
-    };
-    let truth = DynamicParams::from_physical(&g, &ip);
+    // The crate's illustrative arm of about 1.5 m reach with a 5 kg tool.
+    let truth = DynamicParams::example();
     let pi_true = truth.to_vector();
 
     // Exciting trajectory: a 3-harmonic Fourier series per joint, 0.1 Hz base frequency.

@@ -7,7 +7,11 @@ use crate::{BaseParams, Geometry, InertialParams, raw};
 use nalgebra::{Cholesky, SMatrix, SVector, Vector6};
 
 /// The parameters of the dynamics: base parameters (B.23–B.72), gravity parameters and
-/// the magnitude of gravity.
+/// the magnitude of gravity. Every dynamics function takes them as `&DynamicParams`.
+///
+/// There is no `Default` (a robot without mass has M = 0): build them with
+/// [`DynamicParams::from_physical`], from an identified vector with
+/// [`DynamicParams::from_vector`], or take [`DynamicParams::example`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DynamicParams {
     /// Base parameters p1…p51 of M and C.
@@ -31,6 +35,13 @@ impl DynamicParams {
             gravity: raw::gravity_parameters(g, ip),
             g0: Self::STANDARD_GRAVITY,
         }
+    }
+
+    /// The parameters of the illustrative example robot ([`Geometry::example`],
+    /// [`InertialParams::example`]) under standard gravity; not any real robot's values.
+    #[must_use]
+    pub fn example() -> Self {
+        Self::from_physical(&Geometry::example(), &InertialParams::example())
     }
 
     /// The same parameters under gravity `g0` (0 turns gravity off).
@@ -60,25 +71,117 @@ impl DynamicParams {
     }
 }
 
-/// Why forward dynamics has no answer.
+/// A joint-space input of [`forward_dynamics`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointInput {
+    /// The joint positions `q`.
+    Q,
+    /// The joint velocities `qd` (q̇).
+    Qd,
+    /// The joint torques `tau` (τ).
+    Tau,
+}
+
+impl JointInput {
+    /// The argument's name, as in the function signatures and the JSON interface.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            JointInput::Q => "q",
+            JointInput::Qd => "qd",
+            JointInput::Tau => "tau",
+        }
+    }
+}
+
+/// Why forward dynamics has no answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum DynamicsError {
-    /// M(q) is not positive definite (or not finite): the parameters are not physically
-    /// valid (a negative mass, an inertia tensor violating the triangle inequality, …).
+    /// An input is NaN or infinite.
+    NonFiniteInput {
+        /// Which input.
+        input: JointInput,
+        /// The joint, 1…6 (as in q1…q6).
+        joint: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A parameter is NaN or infinite.
+    NonFiniteParameter {
+        /// Its name: `p1`…`p51` ([`BaseParams::NAMES`]), `pg1`…`pg7`
+        /// ([`GravityParams::NAMES`]) or `g0`.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// M(q) is not positive definite: the parameters are not physically valid (a
+    /// negative mass, an inertia tensor violating the triangle inequality, …).
     MassMatrixNotPositiveDefinite,
+    /// The inputs and parameters are finite, but M(q), the torques or the acceleration
+    /// overflow `f64` (inputs or parameters of absurd magnitude).
+    Overflow,
 }
 
 impl std::fmt::Display for DynamicsError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            DynamicsError::NonFiniteInput {
+                input,
+                joint,
+                value,
+            } => write!(
+                f,
+                "input `{}` of joint {joint} is {value}: forward dynamics needs finite inputs",
+                input.name()
+            ),
+            DynamicsError::NonFiniteParameter { name, value } => write!(
+                f,
+                "parameter `{name}` is {value}: forward dynamics needs finite parameters"
+            ),
             DynamicsError::MassMatrixNotPositiveDefinite => f.write_str(
                 "the mass matrix is not positive definite: the dynamic parameters are not physically valid",
+            ),
+            DynamicsError::Overflow => f.write_str(
+                "the mass matrix, the torques or the acceleration overflow f64 although inputs and parameters are finite",
             ),
         }
     }
 }
 
 impl std::error::Error for DynamicsError {}
+
+impl DynamicParams {
+    /// The first parameter that is NaN or infinite, as [`DynamicsError::NonFiniteParameter`].
+    ///
+    /// # Errors
+    /// The first of p1…p51, pg1…pg7, g0 (in that order) that is not finite.
+    pub fn check_finite(&self) -> Result<(), DynamicsError> {
+        let named = BaseParams::NAMES
+            .iter()
+            .zip(self.base.to_array())
+            .chain(GravityParams::NAMES.iter().zip(self.gravity.to_array()))
+            .chain(std::iter::once((&"g0", self.g0)));
+        for (name, value) in named {
+            if !value.is_finite() {
+                return Err(DynamicsError::NonFiniteParameter { name, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The first non-finite entry of `v`, as [`DynamicsError::NonFiniteInput`].
+fn check_input(input: JointInput, v: &Vector6<f64>) -> Result<(), DynamicsError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(DynamicsError::NonFiniteInput {
+            input,
+            joint: i + 1,
+            value: v[i],
+        }),
+        None => Ok(()),
+    }
+}
 
 /// Gravity torques G(q) = ∂V/∂q for gravity `params.g0` along base −z.
 #[must_use]
@@ -122,23 +225,32 @@ pub fn bias_forces(q: &Vector6<f64>, qd: &Vector6<f64>, params: &DynamicParams) 
 /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − G), by a Cholesky factorisation of M.
 ///
 /// # Errors
-/// [`DynamicsError::MassMatrixNotPositiveDefinite`] when M is not positive definite or not
-/// finite (physically invalid parameters, or NaN/infinite inputs): there is then no
-/// meaningful acceleration, and none is returned.
+/// In this order: [`DynamicsError::NonFiniteInput`] naming the first NaN or infinite
+/// entry of `q`, `qd`, `tau`; [`DynamicsError::NonFiniteParameter`] naming the first
+/// non-finite parameter; [`DynamicsError::MassMatrixNotPositiveDefinite`] when M(q) is
+/// not positive definite (physically invalid parameters); [`DynamicsError::Overflow`]
+/// when everything is finite but the result is not. A non-finite acceleration is never
+/// returned.
 pub fn forward_dynamics(
     q: &Vector6<f64>,
     qd: &Vector6<f64>,
     tau: &Vector6<f64>,
     params: &DynamicParams,
 ) -> Result<Vector6<f64>, DynamicsError> {
-    let m = crate::mass_matrix(q, &params.base);
-    let rhs = tau - bias_forces(q, qd, params);
+    check_input(JointInput::Q, q)?;
+    check_input(JointInput::Qd, qd)?;
+    check_input(JointInput::Tau, tau)?;
+    params.check_finite()?;
+    let m = crate::mass_matrix(q, params);
+    if !m.iter().all(|x| x.is_finite()) {
+        return Err(DynamicsError::Overflow);
+    }
     let chol = Cholesky::new(m).ok_or(DynamicsError::MassMatrixNotPositiveDefinite)?;
-    let qdd = chol.solve(&rhs);
-    if qdd.iter().all(|x| x.is_finite()) || !rhs.iter().all(|x| x.is_finite()) {
+    let qdd = chol.solve(&(tau - bias_forces(q, qd, params)));
+    if qdd.iter().all(|x| x.is_finite()) {
         Ok(qdd)
     } else {
-        Err(DynamicsError::MassMatrixNotPositiveDefinite)
+        Err(DynamicsError::Overflow)
     }
 }
 
@@ -153,4 +265,19 @@ pub fn regressor(
     let y = raw::regressor(&(*q).into(), &(*qd).into(), &(*qdd).into(), g0);
     let rows = [y.y1, y.y2, y.y3, y.y4, y.y5, y.y6];
     SMatrix::from_fn(|r, c| rows[r][c])
+}
+
+/// M, C and Ṁ depend on the base parameters alone: they take a [`DynamicParams`] or, for
+/// base parameters without gravity parameters (an identification of M alone), a
+/// [`BaseParams`].
+impl AsRef<BaseParams> for DynamicParams {
+    fn as_ref(&self) -> &BaseParams {
+        &self.base
+    }
+}
+
+impl AsRef<BaseParams> for BaseParams {
+    fn as_ref(&self) -> &BaseParams {
+        self
+    }
 }

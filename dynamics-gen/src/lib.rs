@@ -1,35 +1,18 @@
-//! Dynamics of a 6-DOF industrial arm with a parallelogram-driven joint 3, generated from
-//! the equations of a published appendix (the joint-space inertia matrix M(q) as a
-//! linear combination of base parameters p1…p51, and the body-frame kinematics of the
-//! links) and checked against an independent physics reference.
+#![doc = include_str!("../README.md")]
 //!
-//! The functions here speak nalgebra types; [`raw`] has the generated functions on plain
-//! arrays. Joint coordinates are q1…q6 of the paper: q3 is the absolute angle of the
-//! forearm (the parallelogram), not the angle relative to link 2.
+//! ## Where things are
 //!
-//! Numbers: every function is branch-free. A NaN or infinite input propagates to the
-//! outputs that depend on it (and only to those); no function panics.
-//!
-//! ```
-//! use dynamics_gen::*;
-//! use nalgebra::Vector6;
-//!
-//! let g = Geometry { a1: 0.26, a2: 0.68, a3: 0.035, d4: 0.67, d7: 0.158, ..Default::default() };
-//! let unit = InertiaTensor { xx: 0.1, yy: 0.1, zz: 0.1, ..Default::default() };
-//! let ip = InertialParams {
-//!     m1: 10.0, m2: 8.0, m3: 6.0, m4: 3.0, m5: 2.0, m6: 1.0, m_t: 1.0,
-//!     i1: unit, i2: unit, i3: unit, i4: unit, i5: unit, i6: unit, i_t: unit,
-//! };
-//! let params = DynamicParams::from_physical(&g, &ip);
-//! let (q, qd, qdd) = (Vector6::repeat(0.3), Vector6::repeat(0.1), Vector6::repeat(-0.2));
-//! let m = mass_matrix(&q, &params.base);
-//! assert_eq!(m, m.transpose());
-//! let tau = inverse_dynamics(&q, &qd, &qdd, &params);
-//! let back = forward_dynamics(&q, &qd, &tau, &params).expect("physical parameters");
-//! assert!((back - qdd).amax() < 1e-9);
-//! let y = regressor(&q, &qd, &qdd, params.g0);
-//! assert!((y * params.to_vector() - tau).amax() < 1e-9 * tau.amax());
-//! ```
+//! - Parameters: [`Geometry`] and [`InertialParams`] (with [`InertiaTensor`]) describe a
+//!   robot; [`DynamicParams::from_physical`] turns them into the [`DynamicParams`] every
+//!   dynamics function takes (base parameters [`BaseParams`] from [`base_parameters`],
+//!   gravity parameters [`GravityParams`] from [`gravity_parameters`], gravity `g0`).
+//! - Dynamics: [`mass_matrix`], [`mass_matrix_dot`], [`coriolis_matrix`],
+//!   [`gravity_torques`], [`inverse_dynamics`], [`bias_forces`], [`forward_dynamics`]
+//!   (errors: [`DynamicsError`]), and [`regressor`] for identification.
+//! - Kinematics: [`link_kinematics`] (takes the [`Geometry`]).
+//! - [`raw`]: the generated functions on plain arrays, generic over the scalar [`Real`]
+//!   (`f64`, or [`F64x4`] for four states at once).
+//! - [`nalgebra`]: the version this crate is built against, re-exported.
 
 mod dynamics;
 #[rustfmt::skip]
@@ -42,13 +25,17 @@ pub use real::{F64x4, Real};
 pub(crate) use trig::sin_cos6;
 
 pub use dynamics::{
-    DynamicParams, DynamicsError, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics,
-    regressor,
+    DynamicParams, DynamicsError, JointInput, bias_forces, forward_dynamics, gravity_torques,
+    inverse_dynamics, regressor,
 };
 pub use generated::base_parameters::{BaseParams, base_parameters};
 pub use generated::gravity_parameters::{GravityParams, gravity_parameters};
 pub use generated::regressor::{REGRESSOR_LEN, REGRESSOR_PARAMS};
 pub use types::{Geometry, InertiaTensor, InertialParams};
+
+/// The nalgebra this crate's types come from, so that a user needs no separate (and
+/// possibly mismatched) dependency on it.
+pub use nalgebra;
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
@@ -83,20 +70,26 @@ pub mod raw {
 
 /// The joint-space inertia matrix M(q), symmetric (appendix B.1–B.22).
 ///
-/// `q` are the joint positions q1…q6 in radians; `p` the base parameters, from
-/// [`base_parameters`] or from an identification.
+/// `q` are the joint positions q1…q6 in radians; `params` the [`DynamicParams`] (or,
+/// since M depends on the base parameters alone, a [`BaseParams`], e.g. from an
+/// identification).
 #[must_use]
-pub fn mass_matrix(q: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
-    symmetric(&raw::mass_matrix_upper(&(*q).into(), p))
+pub fn mass_matrix(q: &Vector6<f64>, params: &impl AsRef<BaseParams>) -> Matrix6<f64> {
+    symmetric(&raw::mass_matrix_upper(&(*q).into(), params.as_ref()))
 }
 
 /// The Coriolis matrix C(q, q̇), with C q̇ the Coriolis and centrifugal forces.
 ///
 /// Derived from the (corrected) M by Christoffel symbols, so Ṁ − 2C is skew-symmetric;
-/// the printed B.74–B.109 are compared with it in ERRATA.md.
+/// the printed B.74–B.109 are compared with it in ERRATA.md. `params` as for
+/// [`mass_matrix`].
 #[must_use]
-pub fn coriolis_matrix(q: &Vector6<f64>, qd: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
-    let c = raw::coriolis_matrix(&(*q).into(), &(*qd).into(), p);
+pub fn coriolis_matrix(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    params: &impl AsRef<BaseParams>,
+) -> Matrix6<f64> {
+    let c = raw::coriolis_matrix(&(*q).into(), &(*qd).into(), params.as_ref());
     Matrix6::new(
         c.c11, c.c12, c.c13, c.c14, c.c15, c.c16, //
         c.c21, c.c22, c.c23, c.c24, c.c25, c.c26, //
@@ -108,9 +101,18 @@ pub fn coriolis_matrix(q: &Vector6<f64>, qd: &Vector6<f64>, p: &BaseParams) -> M
 }
 
 /// The time derivative Ṁ(q, q̇) = Σ_i ∂M/∂q_i q̇_i of the mass matrix, symmetric.
+/// `params` as for [`mass_matrix`].
 #[must_use]
-pub fn mass_matrix_dot(q: &Vector6<f64>, qd: &Vector6<f64>, p: &BaseParams) -> Matrix6<f64> {
-    symmetric(&raw::mass_matrix_dot(&(*q).into(), &(*qd).into(), p))
+pub fn mass_matrix_dot(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    params: &impl AsRef<BaseParams>,
+) -> Matrix6<f64> {
+    symmetric(&raw::mass_matrix_dot(
+        &(*q).into(),
+        &(*qd).into(),
+        params.as_ref(),
+    ))
 }
 
 fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
@@ -141,6 +143,8 @@ pub struct LinkKinematics {
 }
 
 /// Body-frame kinematics of all links for joint positions, velocities and accelerations.
+///
+/// Kinematics depends on the [`Geometry`] alone (`params` are not needed).
 #[must_use]
 pub fn link_kinematics(
     q: &Vector6<f64>,

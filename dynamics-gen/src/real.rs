@@ -68,7 +68,7 @@ impl F64x4 {
     #[must_use]
     pub fn from_states(states: &[[f64; 6]; 4]) -> [Self; 6] {
         std::array::from_fn(|j| {
-            F64x4(wide::f64x4::new([
+            F64x4(wide::f64x4::from([
                 states[0][j],
                 states[1][j],
                 states[2][j],
@@ -125,10 +125,10 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sin(x: Self) -> Self {
-        F64x4(wide::f64x4::new(x.0.to_array().map(f64::sin)))
+        F64x4(wide::f64x4::from(x.0.to_array().map(f64::sin)))
     }
     #[inline(always)]
     fn cos(x: Self) -> Self {
-        F64x4(wide::f64x4::new(x.0.to_array().map(f64::cos)))
+        F64x4(wide::f64x4::from(x.0.to_array().map(f64::cos)))
     }
 }

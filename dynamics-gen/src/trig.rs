@@ -86,8 +86,8 @@ pub(crate) fn sin_cos6_x4(q: &[wide::f64x4; 6]) -> ([wide::f64x4; 6], [wide::f64
     if !arrays.iter().flatten().all(|&x| fast_ok(x)) {
         let lanes: [([f64; 6], [f64; 6]); 4] =
             std::array::from_fn(|i| sin_cos6(&std::array::from_fn(|j| arrays[j][i])));
-        s = std::array::from_fn(|j| wide::f64x4::new(std::array::from_fn(|i| lanes[i].0[j])));
-        c = std::array::from_fn(|j| wide::f64x4::new(std::array::from_fn(|i| lanes[i].1[j])));
+        s = std::array::from_fn(|j| wide::f64x4::from(std::array::from_fn(|i| lanes[i].0[j])));
+        c = std::array::from_fn(|j| wide::f64x4::from(std::array::from_fn(|i| lanes[i].1[j])));
     }
     (s, c)
 }
@@ -97,8 +97,8 @@ pub(crate) fn sin_cos6_x4(q: &[wide::f64x4; 6]) -> ([wide::f64x4; 6], [wide::f64
 pub(crate) fn sin_cos6(q: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
     // Two vectors of four lanes (the last two lanes of the second are padding; eight-lane
     // vectors measured slower here).
-    let (sa, ca) = fast_x4(wide::f64x4::new([q[0], q[1], q[2], q[3]]));
-    let (sb, cb) = fast_x4(wide::f64x4::new([q[4], q[5], 0.0, 0.0]));
+    let (sa, ca) = fast_x4(wide::f64x4::from([q[0], q[1], q[2], q[3]]));
+    let (sb, cb) = fast_x4(wide::f64x4::from([q[4], q[5], 0.0, 0.0]));
     let (sa, ca, sb, cb) = (sa.to_array(), ca.to_array(), sb.to_array(), cb.to_array());
     let mut s = [sa[0], sa[1], sa[2], sa[3], sb[0], sb[1]];
     let mut c = [ca[0], ca[1], ca[2], ca[3], cb[0], cb[1]];
@@ -156,7 +156,7 @@ mod tests {
                 k as f64 * 0.9 - 4.5e4,
                 (k % 17) as f64 * std::f64::consts::FRAC_PI_4,
             ];
-            let (s, c) = fast_x4(wide::f64x4::new(x));
+            let (s, c) = fast_x4(wide::f64x4::from(x));
             for (i, xi) in x.iter().enumerate() {
                 let (s0, c0) = xi.sin_cos();
                 worst = worst
@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn four_states_with_huge_and_non_finite_angles_take_libm() {
         let q: [wide::f64x4; 6] = std::array::from_fn(|j| {
-            wide::f64x4::new([0.3 * j as f64, 1e300, f64::NAN, 2e5 + j as f64])
+            wide::f64x4::from([0.3 * j as f64, 1e300, f64::NAN, 2e5 + j as f64])
         });
         let (s, c) = sin_cos6_x4(&q);
         for j in 0..6 {

@@ -1,4 +1,5 @@
-//! Input types of the model, named as in `shared/robot-model.md` and the appendix.
+//! Input types of the model (geometry, masses and inertia tensors), named as in the
+//! kinematic model and the appendix, and an illustrative example robot.
 
 use nalgebra::Matrix3;
 
@@ -9,7 +10,11 @@ use nalgebra::Matrix3;
 /// flange to tool frame along z6. Centres of mass are given in the link's own frame:
 /// S2 = (x_s2, y_s2, 0), S3 = (x_s3, y_s3, 0), S4 = (0, 0, z_s4), S5 at the wrist centre,
 /// S6 = (0, 0, z_s6), and the tool's COM = (x_ct, y_ct, z_ct) in frame T.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+///
+/// There is no `Default`: an all-zero arm is not a robot, and a forgotten field must not
+/// silently become 0. Start from [`Geometry::example`] and change fields with
+/// `Geometry { a2: 0.7, ..Geometry::example() }`, or give every field.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry {
     /// Offset of axis 2 from axis 1 (a1).
     pub a1: f64,
@@ -45,6 +50,9 @@ pub struct Geometry {
 ///
 /// The off-diagonal fields are the tensor entries themselves (`xy = −∫ x y dm`), as the
 /// printed base parameters assume.
+///
+/// `Default` is the zero tensor (a point mass); it is meant for the off-diagonal entries,
+/// as in `InertiaTensor { xx: 0.1, yy: 0.1, zz: 0.1, ..Default::default() }`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct InertiaTensor {
     /// I_xx.
@@ -76,7 +84,10 @@ impl InertiaTensor {
 ///
 /// Link 1 enters the model only through `i1.zz`; `m1` is kept so that a parameter set
 /// reads as the robot's data sheet does.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+///
+/// There is no `Default`: a robot without mass has M = 0, and forward dynamics has no
+/// answer for it. Start from [`InertialParams::example`] or give every field.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InertialParams {
     /// Mass of link 1.
     pub m1: f64,
@@ -106,4 +117,72 @@ pub struct InertialParams {
     pub i6: InertiaTensor,
     /// Inertia tensor of the tool about its COM, in frame T.
     pub i_t: InertiaTensor,
+}
+
+impl Geometry {
+    /// An illustrative geometry of a mid-size industrial arm of about 1.5 m reach.
+    ///
+    /// The values are plausible for a robot of this size, chosen for examples and tests;
+    /// they are not the identified or published values of any real robot.
+    #[must_use]
+    pub const fn example() -> Self {
+        Geometry {
+            a1: 0.26,
+            a2: 0.68,
+            a3: 0.035,
+            d4: 0.67,
+            d7: 0.158,
+            x_s2: -0.35,
+            y_s2: 0.02,
+            x_s3: 0.03,
+            y_s3: -0.12,
+            z_s4: -0.25,
+            z_s6: 0.02,
+            x_ct: 0.01,
+            y_ct: -0.02,
+            z_ct: 0.08,
+        }
+    }
+}
+
+impl InertialParams {
+    /// Illustrative masses and inertia tensors of a mid-size industrial arm (about 150 kg
+    /// in the moving links) with a 5 kg tool, to go with [`Geometry::example`].
+    ///
+    /// Every tensor is positive definite and satisfies the triangle inequality; small
+    /// products of inertia are included so that they take part. The values are
+    /// chosen for examples and tests; they are not the identified or published values of
+    /// any real robot.
+    #[must_use]
+    pub const fn example() -> Self {
+        InertialParams {
+            m1: 60.0,
+            m2: 40.0,
+            m3: 25.0,
+            m4: 12.0,
+            m5: 4.0,
+            m6: 1.0,
+            m_t: 5.0,
+            i1: example_tensor(2.0, 2.0, 3.5),
+            i2: example_tensor(0.8, 6.0, 6.2),
+            i3: example_tensor(1.2, 1.0, 1.5),
+            i4: example_tensor(0.5, 0.45, 0.2),
+            i5: example_tensor(0.03, 0.03, 0.02),
+            i6: example_tensor(0.002, 0.002, 0.003),
+            i_t: example_tensor(0.04, 0.05, 0.03),
+        }
+    }
+}
+
+/// A tensor with the given diagonal and off-diagonal entries of 1–2 % of it, so that the example exercises the products of inertia without leaving the
+/// physical range.
+const fn example_tensor(xx: f64, yy: f64, zz: f64) -> InertiaTensor {
+    InertiaTensor {
+        xx,
+        yy,
+        zz,
+        xy: 0.01 * xx,
+        xz: -0.02 * yy,
+        yz: 0.015 * zz,
+    }
 }

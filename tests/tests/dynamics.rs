@@ -2,8 +2,8 @@
 //! reference and against each other.
 
 use dynamics_gen::{
-    DynamicParams, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix,
-    regressor,
+    DynamicParams, DynamicsError, JointInput, bias_forces, forward_dynamics, gravity_torques,
+    inverse_dynamics, mass_matrix, regressor,
 };
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
@@ -63,7 +63,7 @@ fn forward_dynamics_inverts_inverse_dynamics() {
         let back = forward_dynamics(&q, &qd, &tau, &params).expect("physical parameters");
         let scale = qdd.amax().max(1.0);
         let cond = {
-            let m = mass_matrix(&q, &params.base);
+            let m = mass_matrix(&q, &params);
             let e = m.symmetric_eigenvalues();
             e.max() / e.min()
         };
@@ -84,19 +84,101 @@ fn forward_dynamics_rejects_non_physical_parameters() {
     let params = DynamicParams::from_physical(&g, &ip);
     let q = Vector6::from(rng.angles());
     let err = forward_dynamics(&q, &Vector6::zeros(), &Vector6::zeros(), &params);
+    assert_eq!(err, Err(DynamicsError::MassMatrixNotPositiveDefinite));
+}
+
+/// A state of the example robot at which forward dynamics has an answer.
+fn finite_state() -> [Vector6<f64>; 3] {
+    [
+        Vector6::new(0.1, -0.4, 0.3, 0.5, 0.7, -0.2),
+        Vector6::new(0.2, -0.1, 0.3, -0.4, 0.5, 0.6),
+        Vector6::new(5.0, -3.0, 2.0, 1.0, -1.0, 0.5),
+    ]
+}
+
+#[test]
+fn forward_dynamics_names_the_non_finite_input() {
+    let params = DynamicParams::example();
+    let state = finite_state();
+    let [q, qd, tau] = state;
+    assert!(forward_dynamics(&q, &qd, &tau, &params).is_ok());
+    let inputs = [JointInput::Q, JointInput::Qd, JointInput::Tau];
+    for (k, input) in inputs.into_iter().enumerate() {
+        for joint in 1..=6 {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut s = state;
+                s[k][joint - 1] = bad;
+                let err = forward_dynamics(&s[0], &s[1], &s[2], &params)
+                    .expect_err("a non-finite input has no acceleration");
+                match err {
+                    DynamicsError::NonFiniteInput {
+                        input: i,
+                        joint: j,
+                        value,
+                    } => {
+                        assert_eq!((i, j), (input, joint), "{err}");
+                        assert_eq!(value.to_bits(), bad.to_bits(), "{err}");
+                    }
+                    other => panic!("{input:?} of joint {joint} = {bad}: got {other:?}"),
+                }
+            }
+        }
+    }
+    // The message names the argument and the joint; the first bad input is the one named.
+    let err = forward_dynamics(
+        &q,
+        &Vector6::new(0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0),
+        &Vector6::repeat(f64::INFINITY),
+        &params,
+    )
+    .expect_err("NaN q̇");
     assert_eq!(
-        err,
-        Err(dynamics_gen::DynamicsError::MassMatrixNotPositiveDefinite)
+        err.to_string(),
+        "input `qd` of joint 2 is NaN: forward dynamics needs finite inputs"
     );
-    let nan = forward_dynamics(
-        &Vector6::from_element(f64::NAN),
-        &Vector6::zeros(),
-        &Vector6::zeros(),
-        &DynamicParams::from_physical(&g, &random_inertials(&mut rng)),
+}
+
+#[test]
+fn forward_dynamics_names_the_non_finite_parameter() {
+    let [q, qd, tau] = finite_state();
+    let good = DynamicParams::example();
+    // π = p1…p51 without p8, then pg1…pg7; g0 comes last.
+    let names: Vec<String> = (1..=51)
+        .filter(|&k| k != 8)
+        .map(|k| format!("p{k}"))
+        .chain((1..=7).map(|k| format!("pg{k}")))
+        .collect();
+    assert_eq!(names.len(), dynamics_gen::REGRESSOR_LEN);
+    for (i, expected) in names.iter().enumerate() {
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut pi = good.to_vector();
+            pi[i] = bad;
+            let params = DynamicParams::from_vector(&pi, good.g0);
+            match forward_dynamics(&q, &qd, &tau, &params) {
+                Err(DynamicsError::NonFiniteParameter { name, value }) => {
+                    assert_eq!(name, expected);
+                    assert_eq!(value.to_bits(), bad.to_bits());
+                }
+                other => panic!("{expected} = {bad}: got {other:?}"),
+            }
+        }
+    }
+    let err = forward_dynamics(&q, &qd, &tau, &good.with_gravity(f64::NAN)).expect_err("NaN g0");
+    assert_eq!(
+        err.to_string(),
+        "parameter `g0` is NaN: forward dynamics needs finite parameters"
     );
-    assert!(
-        nan.is_err(),
-        "NaN joint positions give no acceleration, not a finite wrong one"
+}
+
+#[test]
+fn forward_dynamics_reports_overflow_of_finite_inputs() {
+    let params = DynamicParams::example();
+    let [q, _, tau] = finite_state();
+    // Finite, but C q̇ (quadratic in q̇) overflows f64.
+    let qd = Vector6::repeat(1e200);
+    assert_eq!(
+        forward_dynamics(&q, &qd, &tau, &params),
+        Err(DynamicsError::Overflow)
     );
 }
 
@@ -108,7 +190,7 @@ fn free_swing_conserves_energy() {
         let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
         let params = DynamicParams::from_physical(&g, &ip);
         let energy = |q: &Vector6<f64>, qd: &Vector6<f64>| {
-            let m = mass_matrix(q, &params.base);
+            let m = mass_matrix(q, &params);
             0.5 * qd.dot(&(m * qd)) + reference::potential_energy(&(*q).into(), &g, &ip, params.g0)
         };
         let accel = |q: &Vector6<f64>, qd: &Vector6<f64>| {
@@ -121,7 +203,7 @@ fn free_swing_conserves_energy() {
         let e0 = energy(&q, &qd);
         let scale = e0
             .abs()
-            .max(0.5 * (qd.dot(&(mass_matrix(&q, &params.base) * qd))).abs())
+            .max(0.5 * (qd.dot(&(mass_matrix(&q, &params) * qd))).abs())
             .max(1.0);
         let h = 1e-4;
         let mut worst = 0.0f64;

@@ -138,13 +138,12 @@ fn pinocchio(
                 let s = &states[k];
                 let ours: Vec<f64> = match tag {
                     "M" => {
-                        let m = dynamics_gen::mass_matrix(&s.q.into(), &params.base);
+                        let m = dynamics_gen::mass_matrix(&s.q.into(), &params);
                         m.transpose().iter().copied().collect()
                     }
                     "c" => {
-                        let c =
-                            dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &params.base)
-                                * nalgebra::Vector6::from(s.qd);
+                        let c = dynamics_gen::coriolis_matrix(&s.q.into(), &s.qd.into(), &params)
+                            * nalgebra::Vector6::from(s.qd);
                         c.iter().copied().collect()
                     }
                     _ => dynamics_gen::inverse_dynamics(
