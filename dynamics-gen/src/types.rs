@@ -186,3 +186,33 @@ const fn example_tensor(xx: f64, yy: f64, zz: f64) -> InertiaTensor {
         yz: 0.015 * zz,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The example is physically possible: positive masses, and inertia tensors whose
+    /// principal moments are positive and satisfy the triangle inequality.
+    #[test]
+    fn example_inertial_params_are_physical() {
+        let ip = InertialParams::example();
+        for (body, m) in [ip.m1, ip.m2, ip.m3, ip.m4, ip.m5, ip.m6, ip.m_t]
+            .into_iter()
+            .enumerate()
+        {
+            assert!(m > 0.0, "mass of body {body} is {m}");
+        }
+        let tensors = [ip.i1, ip.i2, ip.i3, ip.i4, ip.i5, ip.i6, ip.i_t];
+        for (body, t) in tensors.iter().enumerate() {
+            let e = t.to_matrix().symmetric_eigenvalues();
+            let sum = e.sum();
+            for k in 0..3 {
+                assert!(e[k] > 0.0, "body {body}: principal moment {} ≤ 0", e[k]);
+                assert!(
+                    e[k] <= sum - e[k],
+                    "body {body}: principal moments {e:?} violate the triangle inequality"
+                );
+            }
+        }
+    }
+}

@@ -87,6 +87,22 @@ fn forward_dynamics_rejects_non_physical_parameters() {
     assert_eq!(err, Err(DynamicsError::MassMatrixNotPositiveDefinite));
 }
 
+/// The example robot is a robot: its M is positive definite and well conditioned at
+/// every joint position, so forward dynamics always has an answer for it.
+#[test]
+fn example_robot_has_a_positive_definite_mass_matrix() {
+    let mut rng = Rng::new(46);
+    let params = DynamicParams::example();
+    for _ in 0..STATES {
+        let q = Vector6::from(rng.angles());
+        let e = mass_matrix(&q, &params).symmetric_eigenvalues();
+        assert!(
+            e.min() > 1e-6 * e.max(),
+            "M at {q} has eigenvalues {e} (not positive definite or badly conditioned)"
+        );
+    }
+}
+
 /// A state of the example robot at which forward dynamics has an answer.
 fn finite_state() -> [Vector6<f64>; 3] {
     [
