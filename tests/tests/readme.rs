@@ -22,13 +22,14 @@ fn rust_blocks(markdown: &str, heading: Option<&str>) -> Vec<String> {
             continue;
         }
         let hashes = line.chars().take_while(|&c| c == '#').count();
-        if hashes > 0 && line[hashes..].starts_with(' ') {
-            if let Some(h) = heading {
-                if line[hashes..].trim() == h {
-                    (in_section, level) = (true, hashes);
-                } else if in_section && hashes <= level {
-                    in_section = false;
-                }
+        if hashes > 0
+            && line[hashes..].starts_with(' ')
+            && let Some(h) = heading
+        {
+            if line[hashes..].trim() == h {
+                (in_section, level) = (true, hashes);
+            } else if in_section && hashes <= level {
+                in_section = false;
             }
         }
         if in_section && line.trim_end() == "```rust" {
