@@ -77,7 +77,9 @@ pub fn generate(check: bool) -> Result<(), String> {
     }
     let summary = change_summary(&on_disk, &files);
     if stale.is_empty() {
-        if !on_disk.is_empty() {
+        if on_disk.is_empty() {
+            eprintln!("all {} generated files are up to date", files.len());
+        } else {
             eprintln!("{summary}");
         }
         Ok(())
