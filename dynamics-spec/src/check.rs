@@ -249,6 +249,8 @@ pub struct Spec {
     pub defs: Vec<Definition>,
     /// All matrix declarations.
     pub matrices: Vec<MatrixDecl>,
+    /// The robot's model (the `body` items), if the spec has one.
+    pub model: Option<crate::model::Model>,
 }
 
 impl Spec {
@@ -365,9 +367,11 @@ pub(crate) fn check_items(
     let mut names: BTreeMap<String, (usize, Span)> = BTreeMap::new();
     let mut spec = Spec::default();
     let mut pending = Vec::new();
+    let mut bodies = Vec::new();
     for items in files {
         for item in items {
             match item {
+                Item::Body { name, entries } => bodies.push((name, entries.as_slice())),
                 Item::Matrix {
                     name,
                     label,
@@ -578,10 +582,11 @@ pub(crate) fn check_items(
                 spec.defs[idx].locals = resolved_locals;
                 spec.defs[idx].outputs = outputs;
             }
-            Item::Matrix { .. } => {}
+            Item::Matrix { .. } | Item::Body { .. } => {}
         }
     }
     check_cycles(&spec, &names, diags);
+    spec.model = crate::model::check_bodies(&bodies, file_names, texts, diags);
     spec
 }
 
@@ -636,6 +641,13 @@ impl Checker<'_> {
             |this: &mut Self, x: &PExpr| Box::new(this.resolve(x, group, locals, used, def_index));
         match &e.kind {
             PExprKind::Num(n) => Expr::Num(*n),
+            PExprKind::Deg(_) => {
+                self.push(
+                    e.span,
+                    "an angle in degrees belongs to the model's joint angles; equations use radians".to_string(),
+                );
+                Expr::Num(0.0)
+            }
             PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
             PExprKind::Bin(op, a, b) => {
                 let (a, b) = (rec(self, a), rec(self, b));

@@ -7,6 +7,8 @@ use crate::diagnostic::{Diagnostic, Span};
 pub(crate) enum Tok {
     Ident(String),
     Num(f64),
+    /// An angle in degrees, written `90deg` (joint offsets and rotations of the model).
+    Deg(f64),
     /// A label inside parentheses after a name, such as `A.4` or `B.13` (lexed as one
     /// token when it has the shape letter-dot-digits).
     Label(String),
@@ -32,6 +34,7 @@ impl Tok {
         match self {
             Tok::Ident(s) => format!("`{s}`"),
             Tok::Num(n) => format!("number `{n}`"),
+            Tok::Deg(n) => format!("angle `{n}deg`"),
             Tok::Label(l) => format!("label `{l}`"),
             Tok::Plus => "`+`".into(),
             Tok::Minus => "`-`".into(),
@@ -126,12 +129,17 @@ pub(crate) fn lex(file: usize, text: &str) -> (Vec<Token>, Vec<Diagnostic>) {
                     i += 1;
                 }
                 let word = &text[start..i];
-                match parse_number(word) {
-                    Some(n) => tokens.push(Token {
+                let degrees = word.strip_suffix("deg").and_then(parse_number);
+                match (parse_number(word), degrees) {
+                    (Some(n), _) => tokens.push(Token {
                         tok: Tok::Num(n),
                         span: span(start, i),
                     }),
-                    None => {
+                    (None, Some(d)) => tokens.push(Token {
+                        tok: Tok::Deg(d),
+                        span: span(start, i),
+                    }),
+                    (None, None) => {
                         let hint = match word.find(|ch: char| ch.is_ascii_alphabetic()) {
                             Some(k) if k > 0 && word[..k].bytes().all(|b| b.is_ascii_digit()) => {
                                 format!(

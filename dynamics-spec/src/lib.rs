@@ -10,6 +10,7 @@ mod diagnostic;
 mod eval;
 mod inputs;
 mod lexer;
+mod model;
 mod parser;
 mod syntax;
 
@@ -20,6 +21,7 @@ pub use inputs::{
     GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_GRAVITY_PARAMS, TENSOR_ENTRIES,
     input_by_name,
 };
+pub use model::{Axis, Body, Inertia, Joint, JointAngle, Model, Rotation};
 
 use std::path::Path;
 

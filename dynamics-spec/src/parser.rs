@@ -2,7 +2,9 @@
 
 use crate::diagnostic::{Diagnostic, Span};
 use crate::lexer::{Tok, Token};
-use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock};
+use crate::syntax::{
+    BinOp, BodyEntry, BodyValue, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock,
+};
 
 /// Parses the tokens of one file.
 pub(crate) fn parse(tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
@@ -112,6 +114,9 @@ impl Parser<'_> {
     fn item(&mut self) -> PResult<Item> {
         self.context.clear();
         let name = self.ident("a definition such as `M11 (B.2) = ...;`")?;
+        if name.text == "body" {
+            return self.body();
+        }
         if name.text == "matrix" {
             let mname = self.ident("the matrix name")?;
             let label = self.label()?;
@@ -168,6 +173,82 @@ impl Parser<'_> {
             locals,
             comps,
         })
+    }
+
+    /// `body NAME { key = value; … }`, after the keyword `body`.
+    fn body(&mut self) -> PResult<Item> {
+        let name = self.ident("the body's name, like `body link2 { … }`")?;
+        self.context = format!("body {}", name.text);
+        self.expect(Tok::LBrace, "`{` to open the body")?;
+        let mut entries = Vec::new();
+        loop {
+            match &self.peek().tok {
+                Tok::RBrace => {
+                    self.bump();
+                    break;
+                }
+                Tok::Eof => {
+                    let span = name.span;
+                    return Err(self.error(span, "unclosed `{`: this body has no closing `}`"));
+                }
+                _ => {}
+            }
+            let before = self.pos;
+            match self.body_entry() {
+                Ok(e) => entries.push(e),
+                Err(Stop) => self.recover_in_block(),
+            }
+            if self.pos == before {
+                self.bump();
+            }
+        }
+        Ok(Item::Body { name, entries })
+    }
+
+    /// `key = expr;` or `key = (a, b, c);` inside a body.
+    fn body_entry(&mut self) -> PResult<BodyEntry> {
+        let key = self.ident("a key such as `parent`, `rotation`, `origin`, `joint` or `mass`")?;
+        self.expect(Tok::Eq, "`=` after the key")?;
+        if !(self.at(&Tok::LParen) && self.tuple_ahead()) {
+            let e = self.statement_expr()?;
+            return Ok(BodyEntry {
+                key,
+                value: BodyValue::Expr(e),
+            });
+        }
+        let open = self.bump().span;
+        let mut items = vec![self.expr()?];
+        while self.at(&Tok::Comma) {
+            let comma = self.bump();
+            items.push(self.operand(&comma, Self::expr)?);
+        }
+        let close = self.expect(Tok::RParen, "`,` or `)` in the tuple")?;
+        self.expect(Tok::Semi, "`;` to end the entry")?;
+        let span = Span {
+            end: close.span.end,
+            ..open
+        };
+        Ok(BodyEntry {
+            key,
+            value: BodyValue::Tuple(items, span),
+        })
+    }
+
+    /// Whether the `(` at the current position opens a tuple: a `,` at its own depth
+    /// before its `)`.
+    fn tuple_ahead(&self) -> bool {
+        let mut depth = 0usize;
+        for t in &self.tokens[self.pos..] {
+            match t.tok {
+                Tok::LParen => depth += 1,
+                Tok::RParen if depth <= 1 => return false,
+                Tok::RParen => depth -= 1,
+                Tok::Comma if depth == 1 => return true,
+                Tok::Semi | Tok::LBrace | Tok::RBrace | Tok::Eof => return false,
+                _ => {}
+            }
+        }
+        false
     }
 
     fn vector_statement(
@@ -461,6 +542,13 @@ impl Parser<'_> {
                 self.bump();
                 Ok(PExpr {
                     kind: PExprKind::Num(n),
+                    span: t.span,
+                })
+            }
+            Tok::Deg(n) => {
+                self.bump();
+                Ok(PExpr {
+                    kind: PExprKind::Deg(n),
                     span: t.span,
                 })
             }

@@ -31,6 +31,22 @@ pub(crate) enum Item {
         locals: Option<WhereBlock>,
         comps: Vec<Component>,
     },
+    /// `body link2 { parent = link1; rotation = Rx(-90); … }` (the model section).
+    Body { name: Name, entries: Vec<BodyEntry> },
+}
+
+/// One `key = value;` line of a body.
+#[derive(Clone, Debug)]
+pub(crate) struct BodyEntry {
+    pub key: Name,
+    pub value: BodyValue,
+}
+
+/// The value of a body entry: one expression, or a tuple `(a, b, c)`.
+#[derive(Clone, Debug)]
+pub(crate) enum BodyValue {
+    Expr(PExpr),
+    Tuple(Vec<PExpr>, Span),
 }
 
 /// The local definitions (σ's) of an equation.
@@ -79,6 +95,8 @@ pub(crate) struct PExpr {
 #[derive(Clone, Debug)]
 pub(crate) enum PExprKind {
     Num(f64),
+    /// An angle in degrees (`90deg`).
+    Deg(f64),
     Ident(String),
     Neg(Box<PExpr>),
     Bin(BinOp, Box<PExpr>, Box<PExpr>),

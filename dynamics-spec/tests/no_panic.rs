@@ -1,5 +1,6 @@
 //! The spec loader never panics: mutated copies of the real transcription (characters
-//! deleted, duplicated, swapped in; lines cut) give either a spec or diagnostics.
+//! deleted, duplicated, swapped in; lines cut) give either a spec or diagnostics. The model
+//! section (`model.eqs`, the `body` items) is mutated too.
 
 use dynamics_spec::{SourceFile, load_sources};
 
@@ -26,16 +27,17 @@ fn mutated_specs_give_diagnostics_not_panics() {
         "part_b_mass.eqs",
         "part_b_params.eqs",
         "derived_gravity.eqs",
+        "model.eqs",
     ] {
         texts.push(std::fs::read_to_string(dir.join(name)).expect("spec file"));
     }
     let alphabet: Vec<char> =
-        "()+-*/^;{}=., #\"abcxyzpqdsS0123456789printedcorrectedbecausewhereωé\n"
+        "()+-*/^;{}=., #\"abcxyzpqdsS0123456789printedcorrectedbecausewhereωé\nbodyparentnonefixedRxdeg"
             .chars()
             .collect();
     let mut rng = Rng(0x5eed);
     let mut rejected = 0;
-    for round in 0..300 {
+    for round in 0..400 {
         let base = &texts[round % texts.len()];
         let mut chars: Vec<char> = base.chars().collect();
         for _ in 0..1 + rng.below(8) {
