@@ -7,6 +7,8 @@
 //! The output depends only on the spec: no hash-map order, clock or path reaches it.
 
 pub mod dag;
+mod dag_eval;
+pub mod derive;
 mod derived;
 pub mod emit;
 pub mod factor;

@@ -1,0 +1,220 @@
+//! The kinematics derived symbolically from the model section (`spec/model.eqs`, the
+//! Newton–Euler recursion of `codegen::derive`) against the independent physics reference
+//! and against the spec's corrected Part A through the interpreter; and the printed forms
+//! the spec corrects must disagree with the derived ones.
+
+use codegen::dag::{Dag, NodeId};
+use codegen::derive::kinematics::{Kinematics, link_kinematics};
+use codegen::lower::Lowerer;
+use dynamics_gen::Geometry;
+use dynamics_spec::{Evaluator, GEOMETRY, InputId, InputKind, Printed, Spec, load_appendix};
+use dynamics_tests::oracle::{close, geometry_by_name, set_geometry, set_joints};
+use dynamics_tests::reference::{self, random_geometry};
+use dynamics_tests::rng::Rng;
+use nalgebra::Vector3;
+
+const STATES: usize = 1000;
+const TOL: f64 = 1e-12;
+
+struct State {
+    q: [f64; 6],
+    qd: [f64; 6],
+    qdd: [f64; 6],
+    g: Geometry,
+}
+
+fn states(seed: u64) -> Vec<State> {
+    let mut rng = Rng::new(seed);
+    (0..STATES)
+        .map(|_| State {
+            q: rng.angles(),
+            qd: rng.vec6(-2.0, 2.0),
+            qdd: rng.vec6(-5.0, 5.0),
+            g: random_geometry(&mut rng),
+        })
+        .collect()
+}
+
+/// The value of a kinematic input symbol in a state.
+fn value(s: &State, id: InputId) -> f64 {
+    let geometry = geometry_by_name(&s.g);
+    match id.kind() {
+        InputKind::Q(i) => s.q[usize::from(i) - 1],
+        InputKind::Qd(i) => s.qd[usize::from(i) - 1],
+        InputKind::Qdd(i) => s.qdd[usize::from(i) - 1],
+        InputKind::Geometry(k) => {
+            let name = GEOMETRY[usize::from(k)];
+            geometry
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(f64::NAN, |(_, v)| *v)
+        }
+        _ => f64::NAN,
+    }
+}
+
+/// The derived DAG and, per body of the model, the nodes of ω, ε and a_S (9 roots).
+fn derived(spec: &Spec) -> (Dag, Vec<NodeId>) {
+    let model = spec.model.as_ref().expect("the appendix has a model");
+    let mut lowerer = Lowerer::new(spec);
+    let k: Kinematics = link_kinematics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let roots = k
+        .bodies
+        .iter()
+        .flat_map(|b| [b.omega, b.epsilon, b.a_com])
+        .flat_map(|v| v.0)
+        .collect();
+    (lowerer.dag, roots)
+}
+
+fn vec3(v: &[f64]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+#[test]
+fn derived_kinematics_match_the_reference() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let (dag, roots) = derived(&spec);
+    assert_eq!(roots.len(), 7 * 9, "six links and the tool");
+    let mut worst = 0.0f64;
+    for s in states(11) {
+        let got = dag.eval(&roots, &|id| value(&s, id));
+        let r = reference::kinematics(&s.q, &s.qd, &s.qdd, &s.g);
+        for (kind, want) in [
+            (0usize, {
+                let mut w = r.omega.to_vec();
+                w.push(r.omega[5]);
+                w
+            }),
+            (1, {
+                let mut e = r.epsilon.to_vec();
+                e.push(r.epsilon[5]);
+                e
+            }),
+            (2, {
+                let mut a = r.a_com.to_vec();
+                a.push(r.a_tool);
+                a
+            }),
+        ] {
+            // The magnitude of this quantity over all bodies, so that a component that
+            // cancels to nearly zero is compared at the scale of its terms.
+            let scale = want.iter().map(|v| v.amax()).fold(1e-300, f64::max);
+            for (b, w) in want.iter().enumerate() {
+                let at = b * 9 + kind * 3;
+                let g = vec3(&got[at..at + 3]);
+                let err = (g - w).amax() / scale;
+                worst = worst.max(err);
+                assert!(
+                    err <= TOL,
+                    "body {b}, quantity {kind} (ω, ε, a_S): derived {g:?}, reference {w:?}, \
+                     relative error {err:e} at q = {:?}",
+                    s.q
+                );
+            }
+        }
+    }
+    eprintln!(
+        "derived kinematics vs reference: worst relative error {worst:e} over {STATES} states"
+    );
+}
+
+/// The Part A definitions in the model's body order: ω, ε, a_S of links 1–6, then a_ST.
+fn part_a(spec: &Spec) -> Vec<(usize, usize)> {
+    let mut v = Vec::new();
+    for b in 1..=7 {
+        for (kind, prefix) in ["omega", "eps", "aS"].iter().enumerate() {
+            let name = match (b, kind) {
+                (7, 2) => "aST".to_string(),
+                (7, _) => format!("{prefix}6"),
+                _ => format!("{prefix}{b}"),
+            };
+            let index = spec
+                .index_of(&name)
+                .unwrap_or_else(|| panic!("{name} in the spec"));
+            v.push((index, (b - 1) * 9 + kind * 3));
+        }
+    }
+    v
+}
+
+#[test]
+fn derived_kinematics_match_the_corrected_part_a() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let (dag, roots) = derived(&spec);
+    let defs = part_a(&spec);
+    let mut ev = Evaluator::new(&spec);
+    let mut worst = 0.0f64;
+    for s in states(12) {
+        let got = dag.eval(&roots, &|id| value(&s, id));
+        set_joints(&mut ev, &s.q, &s.qd, &s.qdd);
+        set_geometry(&mut ev, &s.g);
+        for &(def, at) in &defs {
+            let want = ev.eval_def(def);
+            let scale = ev.scale_def(def);
+            for c in 0..3 {
+                let err = (got[at + c] - want[c]).abs() / scale[c].max(1e-300);
+                worst = worst.max(err);
+                assert!(
+                    close(got[at + c], want[c], scale[c], TOL),
+                    "{}[{c}]: derived {}, interpreter {} at q = {:?}",
+                    spec.defs[def].name,
+                    got[at + c],
+                    want[c],
+                    s.q
+                );
+            }
+        }
+    }
+    eprintln!("derived kinematics vs corrected Part A: worst relative error {worst:e}");
+}
+
+#[test]
+fn printed_part_a_errata_disagree_with_the_derivation() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let (dag, roots) = derived(&spec);
+    let defs = part_a(&spec);
+    let states = states(13);
+    let mut errata = 0;
+    for &(def, at) in &defs {
+        let d = &spec.defs[def];
+        // Each printed form the spec corrects, alone: an output's or a local's (σ).
+        let printed = d
+            .outputs
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.erratum.is_some())
+            .map(|(o, _)| (Printed::Output(def, o), format!("{}[{o}]", d.name)))
+            .chain(
+                d.locals
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, l)| l.erratum.is_some())
+                    .map(|(l, local)| {
+                        (Printed::Local(def, l), format!("{} {}", d.name, local.name))
+                    }),
+            );
+        for (which, what) in printed {
+            errata += 1;
+            let mut ev = Evaluator::new(&spec);
+            ev.use_printed(which);
+            let differs = states.iter().take(20).any(|s| {
+                let got = dag.eval(&roots, &|id| value(s, id));
+                set_joints(&mut ev, &s.q, &s.qd, &s.qdd);
+                set_geometry(&mut ev, &s.g);
+                let want = ev.eval_def(def);
+                let scale = ev.scale_def(def);
+                (0..3).any(|c| !close(got[at + c], want[c], scale[c], 1e-6))
+            });
+            assert!(
+                differs,
+                "the printed {what} is corrected in the spec but agrees with the derivation"
+            );
+        }
+    }
+    eprintln!("{errata} printed forms of Part A disagree with the derivation");
+    assert!(
+        errata >= 3,
+        "Part A has errata of ω2, ω5, a_S6 …; found {errata}"
+    );
+}
