@@ -1,15 +1,19 @@
-//! The kinematics derived symbolically from the model section (`spec/model.eqs`, the
-//! Newton–Euler recursion of `codegen::derive`) against the independent physics reference
-//! and against the spec's corrected Part A through the interpreter; and the printed forms
-//! the spec corrects must disagree with the derived ones.
+//! What `codegen::derive` builds from the model section (`spec/model.eqs`) by the
+//! Newton–Euler recursions, evaluated from its DAG: the kinematics against the independent
+//! physics reference and against the spec's corrected Part A through the interpreter (and
+//! the printed forms the spec corrects must disagree with them); τ and M against the
+//! reference's RNEA and Jacobian mass matrix, in physical parameters.
 
 use codegen::dag::{Dag, NodeId};
+use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::{Kinematics, link_kinematics};
 use codegen::lower::Lowerer;
-use dynamics_gen::Geometry;
-use dynamics_spec::{Evaluator, GEOMETRY, InputId, InputKind, Printed, Spec, load_appendix};
-use dynamics_tests::oracle::{close, geometry_by_name, set_geometry, set_joints};
-use dynamics_tests::reference::{self, random_geometry};
+use dynamics_gen::{Geometry, InertialParams};
+use dynamics_spec::{
+    Evaluator, GEOMETRY, InputId, InputKind, Printed, Spec, TENSOR_ENTRIES, load_appendix,
+};
+use dynamics_tests::oracle::{bodies, close, geometry_by_name, set_geometry, set_joints};
+use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 use nalgebra::Vector3;
 
@@ -21,6 +25,8 @@ struct State {
     qd: [f64; 6],
     qdd: [f64; 6],
     g: Geometry,
+    ip: InertialParams,
+    g0: f64,
 }
 
 fn states(seed: u64) -> Vec<State> {
@@ -31,11 +37,13 @@ fn states(seed: u64) -> Vec<State> {
             qd: rng.vec6(-2.0, 2.0),
             qdd: rng.vec6(-5.0, 5.0),
             g: random_geometry(&mut rng),
+            ip: random_inertials(&mut rng),
+            g0: rng.uniform(0.0, 20.0),
         })
         .collect()
 }
 
-/// The value of a kinematic input symbol in a state.
+/// The value of an input symbol in a state (by the spec's names, not the generator's).
 fn value(s: &State, id: InputId) -> f64 {
     let geometry = geometry_by_name(&s.g);
     match id.kind() {
@@ -49,6 +57,19 @@ fn value(s: &State, id: InputId) -> f64 {
                 .find(|(n, _)| *n == name)
                 .map_or(f64::NAN, |(_, v)| *v)
         }
+        InputKind::Mass(b) => bodies(&s.ip)[usize::from(b) - 1].1,
+        InputKind::Inertia(b, e) => {
+            let t = bodies(&s.ip)[usize::from(b) - 1].2;
+            match TENSOR_ENTRIES[usize::from(e)] {
+                "xx" => t.xx,
+                "yy" => t.yy,
+                "zz" => t.zz,
+                "xy" => t.xy,
+                "xz" => t.xz,
+                _ => t.yz,
+            }
+        }
+        InputKind::GravityMagnitude => s.g0,
         _ => f64::NAN,
     }
 }
@@ -216,5 +237,53 @@ fn printed_part_a_errata_disagree_with_the_derivation() {
     assert!(
         errata >= 3,
         "Part A has errata of ω2, ω5, a_S6 …; found {errata}"
+    );
+}
+
+/// max |a − b| / max(‖b‖∞, floor).
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+#[test]
+fn derived_inverse_dynamics_and_mass_matrix_match_the_reference() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let model = spec.model.as_ref().expect("the appendix has a model");
+    let mut lowerer = Lowerer::new(&spec);
+    let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let joints: Vec<u8> = torques.tau.iter().map(|&(j, _)| j).collect();
+    assert_eq!(joints, [1, 2, 3, 4, 5, 6], "one force per joint coordinate");
+    let mut dag = lowerer.dag;
+    let m = mass_matrix(&mut dag, &torques).unwrap_or_else(|e| panic!("{e}"));
+    let tau_roots: Vec<NodeId> = torques.tau.iter().map(|&(_, t)| t).collect();
+    let m_roots: Vec<NodeId> = m.iter().flatten().copied().collect();
+    let (mut worst_tau, mut worst_m) = (0.0f64, 0.0f64);
+    for s in states(14) {
+        let tau = dag.eval(&tau_roots, &|id| value(&s, id));
+        let want = reference::rnea(&s.q, &s.qd, &s.qdd, &s.g, &s.ip, s.g0);
+        let e = rel_err(&tau, want.as_slice());
+        worst_tau = worst_tau.max(e);
+        assert!(
+            e <= TOL,
+            "τ derived {tau:?}, reference {want:?}: relative error {e:e} at q = {:?}",
+            s.q
+        );
+        let mm = dag.eval(&m_roots, &|id| value(&s, id));
+        let want = reference::mass_matrix(&s.q, &s.g, &s.ip);
+        let want: Vec<f64> = (0..36).map(|k| want[(k / 6, k % 6)]).collect();
+        let e = rel_err(&mm, &want);
+        worst_m = worst_m.max(e);
+        assert!(
+            e <= TOL,
+            "M derived vs reference: relative error {e:e} at q = {:?}",
+            s.q
+        );
+    }
+    eprintln!(
+        "derived τ vs reference RNEA: worst {worst_tau:e}; derived M vs reference: worst {worst_m:e} ({STATES} states)"
     );
 }
