@@ -15,6 +15,7 @@ pub mod factor;
 pub mod lower;
 pub mod poly;
 pub mod products;
+pub mod prove;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Spec};

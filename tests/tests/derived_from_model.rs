@@ -2,12 +2,16 @@
 //! Newton–Euler recursions, evaluated from its DAG: the kinematics against the independent
 //! physics reference and against the spec's corrected Part A through the interpreter (and
 //! the printed forms the spec corrects must disagree with them); τ and M against the
-//! reference's RNEA and Jacobian mass matrix, in physical parameters.
+//! reference's RNEA and Jacobian mass matrix, in physical parameters; and exactly, in the
+//! normal form of `codegen::prove`: every corrected Part A component proven equal to the
+//! derived one, every printed erratum proven wrong with its exact difference.
 
 use codegen::dag::{Dag, NodeId};
 use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::{Kinematics, link_kinematics};
 use codegen::lower::Lowerer;
+use codegen::prove::normal_form::{Poly, Var};
+use codegen::prove::{Verdict, compare, definition_forms, node_forms};
 use dynamics_gen::{Geometry, InertialParams};
 use dynamics_spec::{
     Evaluator, GEOMETRY, InputId, InputKind, Printed, Spec, TENSOR_ENTRIES, load_appendix,
@@ -286,4 +290,83 @@ fn derived_inverse_dynamics_and_mass_matrix_match_the_reference() {
     eprintln!(
         "derived τ vs reference RNEA: worst {worst_tau:e}; derived M vs reference: worst {worst_m:e} ({STATES} states)"
     );
+}
+
+/// Normal forms of every derived Part A quantity, in the order of `derived`'s roots.
+fn derived_forms(spec: &Spec) -> Vec<Poly> {
+    let (dag, roots) = derived(spec);
+    node_forms(&dag, &roots).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn corrected_part_a_is_proven_equal_to_the_derivation() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let derived = derived_forms(&spec);
+    let mut proven = 0;
+    for (def, at) in part_a(&spec) {
+        let d = &spec.defs[def];
+        let forms = definition_forms(d, false).unwrap_or_else(|e| panic!("{e}"));
+        for (c, form) in forms.iter().enumerate() {
+            match compare(form, &derived[at + c]).unwrap_or_else(|e| panic!("{e}")) {
+                Verdict::Equal => proven += 1,
+                Verdict::Different(diff) => panic!(
+                    "{}[{c}] ({}) as corrected is not the derived one: corrected − derived = {diff}",
+                    d.name, d.outputs[c].label
+                ),
+            }
+        }
+    }
+    // Six links and the tool, ω, ε and a_S each (the tool's ω and ε are ω6 and ε6 again).
+    assert_eq!(
+        proven,
+        7 * 3 * 3,
+        "every component of ω, ε, a_S of six links and a_ST"
+    );
+}
+
+#[test]
+fn printed_part_a_errata_are_proven_wrong_with_their_exact_difference() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let derived = derived_forms(&spec);
+    let mut wrong = Vec::new();
+    let mut seen = Vec::new();
+    for (def, at) in part_a(&spec) {
+        // The tool's ω and ε are link 6's definitions again.
+        if seen.contains(&def) {
+            continue;
+        }
+        seen.push(def);
+        let d = &spec.defs[def];
+        let has_erratum = d.outputs.iter().any(|o| o.erratum.is_some())
+            || d.locals.iter().any(|l| l.erratum.is_some());
+        let forms = definition_forms(d, true).unwrap_or_else(|e| panic!("{e}"));
+        let mut differs = false;
+        for (c, form) in forms.iter().enumerate() {
+            if let Verdict::Different(diff) =
+                compare(form, &derived[at + c]).unwrap_or_else(|e| panic!("{e}"))
+            {
+                differs = true;
+                wrong.push(format!("{}[{c}]: printed − derived = {diff}", d.name));
+            }
+        }
+        assert_eq!(
+            differs, has_erratum,
+            "{}: the spec corrects it exactly when its printed form is proven wrong",
+            d.name
+        );
+    }
+    eprintln!("{}", wrong.join("\n"));
+    // The known case: ω2 x is printed with c3 instead of c2.
+    let omega2 = spec.get("omega2").expect("omega2");
+    let printed = definition_forms(omega2, true).unwrap_or_else(|e| panic!("{e}"));
+    let Verdict::Different(diff) =
+        compare(&printed[0], &derived[9]).unwrap_or_else(|e| panic!("{e}"))
+    else {
+        panic!("the printed ω2 x must be proven wrong")
+    };
+    let qd1 = Poly::var(Var::Input(InputId::of(InputKind::Qd(1)).expect("qd1")));
+    let c3_minus_c2 = Poly::var(Var::Cos(3))
+        .sub(&Poly::var(Var::Cos(2)))
+        .expect("c3 − c2");
+    assert_eq!(diff, qd1.mul(&c3_minus_c2).expect("product"), "got {diff}");
 }
