@@ -36,6 +36,16 @@ pub enum Expr {
 }
 
 impl Expr {
+    /// `a op b` for a binary operator of the syntax.
+    pub(crate) fn binary(op: BinOp, a: Box<Expr>, b: Box<Expr>) -> Expr {
+        match op {
+            BinOp::Add => Expr::Add(a, b),
+            BinOp::Sub => Expr::Sub(a, b),
+            BinOp::Mul => Expr::Mul(a, b),
+            BinOp::Div => Expr::Div(a, b),
+        }
+    }
+
     /// Calls `f` on this expression and every subexpression, parents first.
     pub fn visit(&self, f: &mut impl FnMut(&Expr)) {
         f(self);
@@ -651,12 +661,7 @@ impl Checker<'_> {
             PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
             PExprKind::Bin(op, a, b) => {
                 let (a, b) = (rec(self, a), rec(self, b));
-                match op {
-                    BinOp::Add => Expr::Add(a, b),
-                    BinOp::Sub => Expr::Sub(a, b),
-                    BinOp::Mul => Expr::Mul(a, b),
-                    BinOp::Div => Expr::Div(a, b),
-                }
+                Expr::binary(*op, a, b)
             }
             PExprKind::Pow(a, n) => Expr::Pow(rec(self, a), *n),
             PExprKind::Call(f, a) => {

@@ -169,12 +169,7 @@ impl ModelChecker<'_> {
             PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
             PExprKind::Bin(op, a, b) => {
                 let (a, b) = (rec(self, a), rec(self, b));
-                match op {
-                    BinOp::Add => Expr::Add(a, b),
-                    BinOp::Sub => Expr::Sub(a, b),
-                    BinOp::Mul => Expr::Mul(a, b),
-                    BinOp::Div => Expr::Div(a, b),
-                }
+                Expr::binary(*op, a, b)
             }
             PExprKind::Pow(a, n) => Expr::Pow(rec(self, a), *n),
             PExprKind::Ident(name) => match input_by_name(name) {

@@ -180,29 +180,50 @@ impl Parser<'_> {
         let name = self.ident("the body's name, like `body link2 { … }`")?;
         self.context = format!("body {}", name.text);
         self.expect(Tok::LBrace, "`{` to open the body")?;
-        let mut entries = Vec::new();
+        let entries = self.block(name.span, "body", Self::body_entry)?;
+        Ok(Item::Body { name, entries })
+    }
+
+    /// The statements of a `{ … }` block whose `{` was just read, through its `}`; a
+    /// statement that fails is skipped to its `;` so that the rest is still read.
+    fn block<T>(
+        &mut self,
+        owner: Span,
+        what: &str,
+        statement: fn(&mut Self) -> PResult<T>,
+    ) -> PResult<Vec<T>> {
+        let mut out = Vec::new();
         loop {
             match &self.peek().tok {
                 Tok::RBrace => {
                     self.bump();
-                    break;
+                    return Ok(out);
                 }
                 Tok::Eof => {
-                    let span = name.span;
-                    return Err(self.error(span, "unclosed `{`: this body has no closing `}`"));
+                    return Err(self.error(
+                        owner,
+                        format!("unclosed `{{`: this {what} has no closing `}}`"),
+                    ));
                 }
                 _ => {}
             }
             let before = self.pos;
-            match self.body_entry() {
-                Ok(e) => entries.push(e),
+            match statement(self) {
+                Ok(x) => out.push(x),
                 Err(Stop) => self.recover_in_block(),
             }
             if self.pos == before {
                 self.bump();
             }
         }
-        Ok(Item::Body { name, entries })
+    }
+
+    /// `sigma1 = expr;` inside a `where` block.
+    fn local_definition(&mut self) -> PResult<(Name, Value)> {
+        let n = self.ident("a local name like `sigma1`")?;
+        self.expect(Tok::Eq, "`=` after the local name")?;
+        let e = self.statement_value()?;
+        Ok((n, e))
     }
 
     /// `key = expr;` or `key = (a, b, c);` inside a body.
@@ -260,36 +281,7 @@ impl Parser<'_> {
         if head.text == "where" {
             let label = self.label()?;
             self.expect(Tok::LBrace, "`{` to open the `where` block")?;
-            let mut defs = Vec::new();
-            loop {
-                match &self.peek().tok {
-                    Tok::RBrace => {
-                        self.bump();
-                        break;
-                    }
-                    Tok::Eof => {
-                        let span = head.span;
-                        return Err(
-                            self.error(span, "unclosed `{`: this `where` block has no closing `}`")
-                        );
-                    }
-                    _ => {}
-                }
-                let before = self.pos;
-                let r = (|| {
-                    let n = self.ident("a local name like `sigma1`")?;
-                    self.expect(Tok::Eq, "`=` after the local name")?;
-                    let e = self.statement_value()?;
-                    Ok((n, e))
-                })();
-                match r {
-                    Ok(d) => defs.push(d),
-                    Err(Stop) => self.recover_in_block(),
-                }
-                if self.pos == before {
-                    self.bump();
-                }
-            }
+            let defs = self.block(head.span, "`where` block", Self::local_definition)?;
             if locals.is_some() {
                 return Err(self.error(head.span, "a definition has at most one `where` block"));
             }
