@@ -10,11 +10,11 @@ use codegen::dag::{Dag, NodeId};
 use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::{Kinematics, link_kinematics};
 use codegen::lower::Lowerer;
-use codegen::prove::normal_form::{Poly, Var};
-use codegen::prove::{Verdict, compare, definition_forms, node_forms};
+use codegen::prove::normal_form::{Poly, Substitution, Var};
+use codegen::prove::{Verdict, compare, definition_forms, node_forms, parameter_substitution};
 use dynamics_gen::{Geometry, InertialParams};
 use dynamics_spec::{
-    Evaluator, GEOMETRY, InputId, InputKind, Printed, Spec, TENSOR_ENTRIES, load_appendix,
+    Evaluator, GEOMETRY, Group, InputId, InputKind, Printed, Spec, TENSOR_ENTRIES, load_appendix,
 };
 use dynamics_tests::oracle::{bodies, close, geometry_by_name, set_geometry, set_joints};
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
@@ -305,7 +305,8 @@ fn corrected_part_a_is_proven_equal_to_the_derivation() {
     let mut proven = 0;
     for (def, at) in part_a(&spec) {
         let d = &spec.defs[def];
-        let forms = definition_forms(d, false).unwrap_or_else(|e| panic!("{e}"));
+        let forms =
+            definition_forms(d, false, &Substitution::default()).unwrap_or_else(|e| panic!("{e}"));
         for (c, form) in forms.iter().enumerate() {
             match compare(form, &derived[at + c]).unwrap_or_else(|e| panic!("{e}")) {
                 Verdict::Equal => proven += 1,
@@ -339,7 +340,8 @@ fn printed_part_a_errata_are_proven_wrong_with_their_exact_difference() {
         let d = &spec.defs[def];
         let has_erratum = d.outputs.iter().any(|o| o.erratum.is_some())
             || d.locals.iter().any(|l| l.erratum.is_some());
-        let forms = definition_forms(d, true).unwrap_or_else(|e| panic!("{e}"));
+        let forms =
+            definition_forms(d, true, &Substitution::default()).unwrap_or_else(|e| panic!("{e}"));
         let mut differs = false;
         for (c, form) in forms.iter().enumerate() {
             if let Verdict::Different(diff) =
@@ -358,7 +360,8 @@ fn printed_part_a_errata_are_proven_wrong_with_their_exact_difference() {
     eprintln!("{}", wrong.join("\n"));
     // The known case: ω2 x is printed with c3 instead of c2.
     let omega2 = spec.get("omega2").expect("omega2");
-    let printed = definition_forms(omega2, true).unwrap_or_else(|e| panic!("{e}"));
+    let printed =
+        definition_forms(omega2, true, &Substitution::default()).unwrap_or_else(|e| panic!("{e}"));
     let Verdict::Different(diff) =
         compare(&printed[0], &derived[9]).unwrap_or_else(|e| panic!("{e}"))
     else {
@@ -369,4 +372,90 @@ fn printed_part_a_errata_are_proven_wrong_with_their_exact_difference() {
         .sub(&Poly::var(Var::Cos(2)))
         .expect("c3 − c2");
     assert_eq!(diff, qd1.mul(&c3_minus_c2).expect("product"), "got {diff}");
+}
+
+/// Every entry M_ij of the spec (upper triangle), with its place in the derived M.
+fn mass_matrix_entries(spec: &Spec) -> Vec<(usize, usize, usize)> {
+    let mut v = Vec::new();
+    for i in 1..=6 {
+        for j in i..=6 {
+            let name = format!("M{i}{j}");
+            let def = spec
+                .index_of(&name)
+                .unwrap_or_else(|| panic!("{name} in the spec"));
+            v.push((def, i - 1, j - 1));
+        }
+    }
+    v
+}
+
+#[test]
+fn mass_matrix_is_proven_equal_as_corrected_and_wrong_as_printed() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let model = spec.model.as_ref().expect("the appendix has a model");
+    let mut lowerer = Lowerer::new(&spec);
+    let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let mut dag = lowerer.dag;
+    let m = mass_matrix(&mut dag, &torques).unwrap_or_else(|e| panic!("{e}"));
+    let entries = mass_matrix_entries(&spec);
+    let roots: Vec<NodeId> = entries.iter().map(|&(_, i, j)| m[i][j]).collect();
+    let derived = node_forms(&dag, &roots).unwrap_or_else(|e| panic!("{e}"));
+    // M in physical parameters: the corrected base parameters substituted.
+    let params =
+        parameter_substitution(&spec, Group::BaseParams, false).unwrap_or_else(|e| panic!("{e}"));
+    let mut proven = 0;
+    let mut wrong = Vec::new();
+    for (&(def, _, _), derived) in entries.iter().zip(&derived) {
+        let d = &spec.defs[def];
+        let corrected = definition_forms(d, false, &params).unwrap_or_else(|e| panic!("{e}"));
+        match compare(&corrected[0], derived).unwrap_or_else(|e| panic!("{e}")) {
+            Verdict::Equal => proven += 1,
+            Verdict::Different(diff) => {
+                panic!(
+                    "{} as corrected is not the derived one: corrected − derived = {diff}",
+                    d.name
+                )
+            }
+        }
+        let printed = definition_forms(d, true, &params).unwrap_or_else(|e| panic!("{e}"));
+        let verdict = compare(&printed[0], derived).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            matches!(verdict, Verdict::Different(_)),
+            d.outputs[0].erratum.is_some(),
+            "{}: the spec corrects it exactly when its printed form is proven wrong",
+            d.name
+        );
+        if let Verdict::Different(diff) = verdict {
+            wrong.push(format!("{}: {} terms wrong", d.name, diff.len()));
+        }
+    }
+    assert_eq!(proven, 21, "the upper triangle of M");
+    eprintln!(
+        "M: 21 entries proven equal as corrected; printed wrong: {}",
+        wrong.join(", ")
+    );
+    // The printed p4 alone (with the corrected M11) is proven wrong in M11 by exactly −p32,
+    // that is −a1·(d7·mT + m6·zS6 + mT·zcT).
+    let printed_p =
+        parameter_substitution(&spec, Group::BaseParams, true).unwrap_or_else(|e| panic!("{e}"));
+    let m11 = spec.get("M11").expect("M11");
+    let with_printed_p4 =
+        definition_forms(m11, false, &printed_p).unwrap_or_else(|e| panic!("{e}"));
+    let Verdict::Different(diff) =
+        compare(&with_printed_p4[0], &derived[0]).unwrap_or_else(|e| panic!("{e}"))
+    else {
+        panic!("M11 with the printed p4 must be proven wrong")
+    };
+    let sym = |n: &str| {
+        Poly::var(Var::Input(
+            dynamics_spec::input_by_name(n).unwrap_or_else(|| panic!("{n}")),
+        ))
+    };
+    let p32 = sym("d7")
+        .mul(&sym("mT"))
+        .and_then(|a| a.add(&sym("m6").mul(&sym("zS6"))?))
+        .and_then(|a| a.add(&sym("mT").mul(&sym("zcT"))?))
+        .and_then(|a| a.mul(&sym("a1")))
+        .expect("p32");
+    assert_eq!(diff, Poly::default().sub(&p32).expect("−p32"), "got {diff}");
 }

@@ -6,8 +6,8 @@ pub mod normal_form;
 pub mod rational;
 
 use crate::dag::{Dag, NodeId};
-use dynamics_spec::Definition;
-use normal_form::Poly;
+use dynamics_spec::{Definition, Group, Spec, input_by_name};
+use normal_form::{Poly, Substitution};
 use std::collections::HashMap;
 use std::fmt;
 
@@ -43,16 +43,20 @@ pub fn compare(spec: &Poly, derived: &Poly) -> Result<Verdict, ProofError> {
 }
 
 /// Normal forms of a definition's outputs (one for a scalar; x, y, z for a vector), with
-/// its locals (σ's) substituted: as in force (`printed` false) or with every printed form
-/// of the definition in place of its correction (`printed` true).
-pub fn definition_forms(def: &Definition, printed: bool) -> Result<Vec<Poly>, ProofError> {
+/// its locals (σ's) and `subst` substituted: as in force (`printed` false) or with every
+/// printed form of the definition in place of its correction (`printed` true).
+pub fn definition_forms(
+    def: &Definition,
+    printed: bool,
+    subst: &Substitution,
+) -> Result<Vec<Poly>, ProofError> {
     let mut locals = Vec::with_capacity(def.locals.len());
     for l in &def.locals {
         let e = match (&l.erratum, printed) {
             (Some(err), true) => &err.printed,
             _ => &l.expr,
         };
-        let p = Poly::from_expr(e, &locals)
+        let p = Poly::from_expr(e, &locals, subst)
             .map_err(|e| ProofError(format!("{} {}: {e}", def.name, l.name)))?;
         locals.push(p);
     }
@@ -63,9 +67,58 @@ pub fn definition_forms(def: &Definition, printed: bool) -> Result<Vec<Poly>, Pr
                 (Some(err), true) => &err.printed,
                 _ => &o.expr,
             };
-            Poly::from_expr(e, &locals).map_err(|e| ProofError(format!("{}: {e}", def.name)))
+            Poly::from_expr(e, &locals, subst).map_err(|e| ProofError(format!("{}: {e}", def.name)))
         })
         .collect()
+}
+
+/// The base parameters (the definitions of `group`, which may use each other) as normal
+/// forms of the symbols they are defined in, keyed by the input symbol each one is where
+/// it is used (p_k in M): the substitution that expands M into physical parameters.
+pub fn parameter_substitution(
+    spec: &Spec,
+    group: Group,
+    printed: bool,
+) -> Result<Substitution, ProofError> {
+    let mut subst = Substitution::default();
+    let defs: Vec<usize> = spec.group(group).map(|(i, _)| i).collect();
+    let mut pending = defs.clone();
+    // A parameter may use parameters defined after it: resolve in passes (the checker has
+    // ruled out cycles, so every pass resolves at least one).
+    while !pending.is_empty() {
+        let before = pending.len();
+        let mut last_error = None;
+        pending.retain(
+            |&i| match definition_forms(&spec.defs[i], printed, &subst) {
+                Ok(mut forms) if forms.len() == 1 => {
+                    subst.defs.insert(i, forms.remove(0));
+                    false
+                }
+                Ok(_) => {
+                    last_error = Some(ProofError(format!("{} is not a scalar", spec.defs[i].name)));
+                    true
+                }
+                Err(e) => {
+                    last_error = Some(e);
+                    true
+                }
+            },
+        );
+        if pending.len() == before {
+            return Err(
+                last_error.unwrap_or_else(|| ProofError("the parameters do not resolve".into()))
+            );
+        }
+    }
+    for i in defs {
+        let name = &spec.defs[i].name;
+        let id = input_by_name(name)
+            .ok_or_else(|| ProofError(format!("no input symbol is named `{name}`")))?;
+        if let Some(p) = subst.defs.get(&i) {
+            subst.inputs.insert(id, p.clone());
+        }
+    }
+    Ok(subst)
 }
 
 /// Normal forms of derived DAG nodes (one memo for all, so shared subterms expand once).

@@ -12,6 +12,17 @@ use dynamics_spec::{Expr, InputId, InputKind};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 
+/// What input symbols and referenced definitions stand for, where an expression is to be
+/// expanded in terms of others (a base parameter p_k by its definition in physical
+/// parameters). Symbols without an entry stay variables.
+#[derive(Clone, Debug, Default)]
+pub struct Substitution {
+    /// The normal form an input symbol stands for.
+    pub inputs: BTreeMap<InputId, Poly>,
+    /// The normal form of a definition referenced by index (`Expr::Def`).
+    pub defs: BTreeMap<usize, Poly>,
+}
+
 /// A variable of the normal form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Var {
@@ -212,22 +223,25 @@ impl Poly {
     }
 
     /// The normal form of a checked spec expression; `locals` are the normal forms of the
-    /// definition's locals. Definitions referenced by name are not expanded (an error).
-    pub fn from_expr(e: &Expr, locals: &[Poly]) -> Result<Poly, ProofError> {
-        let rec = |x: &Expr| Poly::from_expr(x, locals);
+    /// definition's locals, `subst` expands inputs and referenced definitions.
+    pub fn from_expr(e: &Expr, locals: &[Poly], subst: &Substitution) -> Result<Poly, ProofError> {
+        let rec = |x: &Expr| Poly::from_expr(x, locals, subst);
         Ok(match e {
             Expr::Num(n) => Poly::constant(Rational::from_f64(*n).ok_or_else(|| {
                 ProofError(format!("the constant {n} has no exact rational form here"))
             })?),
-            Expr::Input(id) => Poly::var(Var::Input(*id)),
+            Expr::Input(id) => match subst.inputs.get(id) {
+                Some(p) => p.clone(),
+                None => Poly::var(Var::Input(*id)),
+            },
             Expr::Local(i) => locals
                 .get(*i)
                 .cloned()
                 .ok_or_else(|| ProofError(format!("local {i} is not defined")))?,
             Expr::Def(i) => {
-                return Err(ProofError(format!(
-                    "definition {i} is referenced; its normal form is not expanded here"
-                )));
+                subst.defs.get(i).cloned().ok_or_else(|| {
+                    ProofError(format!("definition {i} is referenced but not given"))
+                })?
             }
             Expr::Neg(a) => rec(a)?.scale(Rational::int(-1))?,
             Expr::Add(a, b) => rec(a)?.add(&rec(b)?)?,
