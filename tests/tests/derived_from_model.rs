@@ -11,7 +11,9 @@ use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::{Kinematics, link_kinematics};
 use codegen::lower::Lowerer;
 use codegen::prove::normal_form::{Poly, Substitution, Var};
-use codegen::prove::{Verdict, compare, definition_forms, node_forms, parameter_substitution};
+use codegen::prove::{
+    Verdict, christoffel, compare, definition_forms, node_forms, parameter_substitution,
+};
 use dynamics_gen::{Geometry, InertialParams};
 use dynamics_spec::{
     Evaluator, GEOMETRY, Group, InputId, InputKind, Printed, Spec, TENSOR_ENTRIES, load_appendix,
@@ -389,17 +391,24 @@ fn mass_matrix_entries(spec: &Spec) -> Vec<(usize, usize, usize)> {
     v
 }
 
-#[test]
-fn mass_matrix_is_proven_equal_as_corrected_and_wrong_as_printed() {
-    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+/// The derived M (from τ = RNEA, M = ∂τ/∂q̈) in normal form, 6 × 6.
+fn derived_mass_matrix(spec: &Spec) -> Vec<Vec<Poly>> {
     let model = spec.model.as_ref().expect("the appendix has a model");
-    let mut lowerer = Lowerer::new(&spec);
+    let mut lowerer = Lowerer::new(spec);
     let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
     let mut dag = lowerer.dag;
     let m = mass_matrix(&mut dag, &torques).unwrap_or_else(|e| panic!("{e}"));
+    m.iter()
+        .map(|row| node_forms(&dag, row).unwrap_or_else(|e| panic!("{e}")))
+        .collect()
+}
+
+#[test]
+fn mass_matrix_is_proven_equal_as_corrected_and_wrong_as_printed() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let m = derived_mass_matrix(&spec);
     let entries = mass_matrix_entries(&spec);
-    let roots: Vec<NodeId> = entries.iter().map(|&(_, i, j)| m[i][j]).collect();
-    let derived = node_forms(&dag, &roots).unwrap_or_else(|e| panic!("{e}"));
+    let derived: Vec<Poly> = entries.iter().map(|&(_, i, j)| m[i][j].clone()).collect();
     // M in physical parameters: the corrected base parameters substituted.
     let params =
         parameter_substitution(&spec, Group::BaseParams, false).unwrap_or_else(|e| panic!("{e}"));
@@ -458,4 +467,75 @@ fn mass_matrix_is_proven_equal_as_corrected_and_wrong_as_printed() {
         .and_then(|a| a.mul(&sym("a1")))
         .expect("p32");
     assert_eq!(diff, Poly::default().sub(&p32).expect("−p32"), "got {diff}");
+}
+
+/// M of the spec (upper triangle mirrored) in normal form, in physical parameters.
+fn spec_mass_matrix(spec: &Spec, printed: bool, params: &Substitution) -> Vec<Vec<Poly>> {
+    let mut m = vec![vec![Poly::default(); 6]; 6];
+    for (def, i, j) in mass_matrix_entries(spec) {
+        let form = definition_forms(&spec.defs[def], printed, params)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .remove(0);
+        m[j][i] = form.clone();
+        m[i][j] = form;
+    }
+    m
+}
+
+#[test]
+fn printed_coriolis_entries_are_compared_with_the_christoffel_symbols_of_both_ms() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let joints = [1, 2, 3, 4, 5, 6];
+    let params =
+        parameter_substitution(&spec, Group::BaseParams, false).unwrap_or_else(|e| panic!("{e}"));
+    let true_c =
+        christoffel(&derived_mass_matrix(&spec), &joints).unwrap_or_else(|e| panic!("{e}"));
+    let printed_m = spec_mass_matrix(&spec, true, &params);
+    let inherited_c = christoffel(&printed_m, &joints).unwrap_or_else(|e| panic!("{e}"));
+    let (mut equal, mut inherited, mut own) = (Vec::new(), Vec::new(), Vec::new());
+    // A Coriolis matrix is not unique: a printed row that differs from Christoffel's may
+    // still give the true C q̇. Rows whose C q̇ is proven right:
+    let mut right_rows = Vec::new();
+    for i in 0..6 {
+        let (mut cqd, mut true_cqd) = (Poly::default(), Poly::default());
+        for j in 0..6 {
+            let name = format!("C{}{}", i + 1, j + 1);
+            let d = spec
+                .get(&name)
+                .unwrap_or_else(|| panic!("{name} in the spec"));
+            let c = definition_forms(d, false, &params)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .remove(0);
+            let qd = Poly::var(Var::Input(
+                InputId::of(InputKind::Qd(j as u8 + 1)).expect("qd"),
+            ));
+            cqd = cqd.add(&c.mul(&qd).expect("C q̇")).expect("C q̇");
+            true_cqd = true_cqd
+                .add(&true_c[i][j].mul(&qd).expect("C q̇"))
+                .expect("C q̇");
+            match compare(&c, &true_c[i][j]).unwrap_or_else(|e| panic!("{e}")) {
+                Verdict::Equal => equal.push(name),
+                Verdict::Different(diff) => {
+                    match compare(&c, &inherited_c[i][j]).unwrap_or_else(|e| panic!("{e}")) {
+                        Verdict::Equal => inherited.push(name),
+                        Verdict::Different(own_diff) => own.push(format!(
+                            "{name} ({} terms from the true C, {} from the printed M's)",
+                            diff.len(),
+                            own_diff.len()
+                        )),
+                    }
+                }
+            }
+        }
+        if compare(&cqd, &true_cqd).unwrap_or_else(|e| panic!("{e}")) == Verdict::Equal {
+            right_rows.push(i + 1);
+        }
+    }
+    eprintln!("rows of the printed C whose C q̇ is proven right: {right_rows:?}");
+    eprintln!(
+        "printed C: proven equal to Christoffel(true M): {equal:?}; equal to Christoffel(printed M), errors inherited from M: {inherited:?}; the paper's own errors: {own:?}"
+    );
+    // The sampled verification (ERRATA.md) finds exactly these three agreeing.
+    assert_eq!(equal, ["C22", "C55", "C66"]);
+    assert_eq!(equal.len() + inherited.len() + own.len(), 36);
 }

@@ -6,7 +6,7 @@ pub mod normal_form;
 pub mod rational;
 
 use crate::dag::{Dag, NodeId};
-use dynamics_spec::{Definition, Group, Spec, input_by_name};
+use dynamics_spec::{Definition, Group, InputId, InputKind, Spec, input_by_name};
 use normal_form::{Poly, Substitution};
 use std::collections::HashMap;
 use std::fmt;
@@ -119,6 +119,41 @@ pub fn parameter_substitution(
         }
     }
     Ok(subst)
+}
+
+/// The Christoffel-symbol Coriolis matrix of a mass matrix in normal form:
+/// C_rs = Σ_k ½ (∂M_rs/∂q_k + ∂M_rk/∂q_s − ∂M_sk/∂q_r) q̇_k, where row and column r
+/// belong to joint coordinate `joints[r]`.
+pub fn christoffel(m: &[Vec<Poly>], joints: &[u8]) -> Result<Vec<Vec<Poly>>, ProofError> {
+    let n = joints.len();
+    if m.len() != n || m.iter().any(|row| row.len() != n) {
+        return Err(ProofError(format!("M is not {n} × {n}")));
+    }
+    // dm[k][r][s] = ∂M_rs/∂q_k
+    let mut dm = Vec::with_capacity(n);
+    for &j in joints {
+        let d: Result<Vec<Vec<Poly>>, ProofError> = m
+            .iter()
+            .map(|row| row.iter().map(|e| e.diff_q(j)).collect())
+            .collect();
+        dm.push(d?);
+    }
+    let half = rational::Rational::new(1, 2).ok_or_else(|| ProofError("½".into()))?;
+    let mut c = vec![vec![Poly::default(); n]; n];
+    for r in 0..n {
+        for s in 0..n {
+            for (k, &j) in joints.iter().enumerate() {
+                let qd = InputId::of(InputKind::Qd(j))
+                    .ok_or_else(|| ProofError(format!("no velocity input for joint {j}")))?;
+                let sym = dm[k][r][s].add(&dm[s][r][k])?.sub(&dm[r][s][k])?;
+                let term = sym
+                    .mul(&Poly::var(normal_form::Var::Input(qd)))?
+                    .scale(half)?;
+                c[r][s] = c[r][s].add(&term)?;
+            }
+        }
+    }
+    Ok(c)
 }
 
 /// Normal forms of derived DAG nodes (one memo for all, so shared subterms expand once).

@@ -179,6 +179,39 @@ impl Poly {
         Ok(p)
     }
 
+    /// ∂/∂q_j, reduced again (d s_j = c_j, d c_j = −s_j).
+    pub fn diff_q(&self, j: u8) -> Result<Poly, ProofError> {
+        let mut p = Poly::default();
+        let mut reduced = Vec::new();
+        for (m, c) in &self.terms {
+            for (k, &(v, e)) in m.iter().enumerate() {
+                let (dv, sign) = match v {
+                    Var::Sin(i) if i == j => (Some(Var::Cos(j)), 1),
+                    Var::Cos(i) if i == j => (Some(Var::Sin(j)), -1),
+                    Var::Input(id) if id.kind() == InputKind::Q(j) => (None, 1),
+                    _ => continue,
+                };
+                let mut rest = m.clone();
+                if e == 1 {
+                    rest.remove(k);
+                } else {
+                    rest[k].1 = e - 1;
+                }
+                let rest = match dv {
+                    Some(dv) => mul_monomials(&rest, &[(dv, 1)]),
+                    None => rest,
+                };
+                let k = Rational::int(sign * i128::from(e));
+                reduced.clear();
+                reduce(rest, c.checked_mul(k).ok_or_else(overflow)?, &mut reduced)?;
+                for (m, c) in reduced.drain(..) {
+                    p.add_term(m, c)?;
+                }
+            }
+        }
+        Ok(p)
+    }
+
     /// The value of a constant polynomial.
     fn as_constant(&self) -> Option<Rational> {
         match self.terms.len() {
@@ -382,6 +415,16 @@ mod tests {
         // c² is written 1 − s²: no monomial of c-degree two remains.
         let c2 = c.pow(2).expect("c²");
         assert_eq!(c2.to_string(), "1 - s2^2");
+    }
+
+    #[test]
+    fn derivatives_of_sines_and_cosines_are_reduced() {
+        // d/dq2 (s2 c2) = c2² − s2² = 1 − 2 s2²
+        let s2c2 = Poly::var(Var::Sin(2))
+            .mul(&Poly::var(Var::Cos(2)))
+            .expect("s2 c2");
+        assert_eq!(s2c2.diff_q(2).expect("d").to_string(), "1 - 2*s2^2");
+        assert!(s2c2.diff_q(3).expect("d").is_zero());
     }
 
     #[test]
