@@ -539,3 +539,36 @@ fn printed_coriolis_entries_are_compared_with_the_christoffel_symbols_of_both_ms
     assert_eq!(equal, ["C22", "C55", "C66"]);
     assert_eq!(equal.len() + inherited.len() + own.len(), 36);
 }
+
+#[test]
+fn derived_gravity_section_is_proven_equal_to_the_torques_at_rest() {
+    let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let model = spec.model.as_ref().expect("the appendix has a model");
+    let mut lowerer = Lowerer::new(&spec);
+    let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let roots: Vec<NodeId> = torques.tau.iter().map(|&(_, t)| t).collect();
+    let tau = node_forms(&lowerer.dag, &roots).unwrap_or_else(|e| panic!("{e}"));
+    // G = τ(q, 0, 0): the model's gravity is in τ; velocities and accelerations set to zero.
+    let moving = |v: Var| matches!(v, Var::Input(id) if matches!(id.kind(), InputKind::Qd(_) | InputKind::Qdd(_)));
+    let pg = parameter_substitution(&spec, Group::GravityParams, false)
+        .unwrap_or_else(|e| panic!("{e}"));
+    for (i, tau_i) in tau.iter().enumerate() {
+        let name = format!("G{}", i + 1);
+        let d = spec
+            .get(&name)
+            .unwrap_or_else(|| panic!("{name} in the spec"));
+        let g = definition_forms(d, false, &pg)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .remove(0);
+        let at_rest = tau_i.with_zero(moving);
+        assert!(
+            !at_rest.is_zero() || i == 0,
+            "gravity acts on joint {}",
+            i + 1
+        );
+        match compare(&g, &at_rest).unwrap_or_else(|e| panic!("{e}")) {
+            Verdict::Equal => {}
+            Verdict::Different(diff) => panic!("{name}: spec − derived = {diff}"),
+        }
+    }
+}

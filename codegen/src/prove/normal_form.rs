@@ -179,6 +179,19 @@ impl Poly {
         Ok(p)
     }
 
+    /// The polynomial with every variable for which `zero` holds set to zero (the
+    /// monomials that contain one dropped): τ at rest is G.
+    pub fn with_zero(&self, zero: impl Fn(Var) -> bool) -> Poly {
+        Poly {
+            terms: self
+                .terms
+                .iter()
+                .filter(|(m, _)| !m.iter().any(|&(v, _)| zero(v)))
+                .map(|(m, c)| (m.clone(), *c))
+                .collect(),
+        }
+    }
+
     /// ∂/∂q_j, reduced again (d s_j = c_j, d c_j = −s_j).
     pub fn diff_q(&self, j: u8) -> Result<Poly, ProofError> {
         let mut p = Poly::default();
