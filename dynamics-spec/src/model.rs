@@ -81,7 +81,7 @@ pub enum Joint {
 pub struct JointAngle {
     /// (j, k) for each q_j with a non-zero coefficient k, ascending in j.
     pub terms: Vec<(u8, i64)>,
-    /// The constant offset in degrees.
+    /// The constant offset in degrees, a multiple of 90 (so that sin and cos stay exact).
     pub offset_deg: f64,
 }
 
@@ -411,6 +411,13 @@ impl ModelChecker<'_> {
         let mut terms = BTreeMap::new();
         let mut offset = 0.0;
         if !self.angle_terms(e, 1, &mut terms, &mut offset) {
+            return Joint::Fixed;
+        }
+        if offset % 90.0 != 0.0 {
+            self.push(
+                e.span,
+                format!("a joint offset is a multiple of 90 degrees, so that the derivation stays exact; {offset} is not"),
+            );
             return Joint::Fixed;
         }
         let terms: Vec<(u8, i64)> = terms.into_iter().filter(|&(_, k)| k != 0).collect();

@@ -104,38 +104,26 @@ fn combination(
 }
 
 /// (sin θ, cos θ) of θ = Σ k q_j + offset: the q part expands into sin q_j, cos q_j leaves,
-/// and an offset that is a multiple of 90° is applied exactly (a quarter turn swaps sine
-/// and cosine); other offsets go through their f64 sine and cosine.
+/// and the offset, a multiple of 90° (the model checks it), is applied exactly: a quarter
+/// turn swaps sine and cosine.
 pub fn sin_cos(dag: &mut Dag, angle: &JointAngle) -> Result<(NodeId, NodeId), DeriveError> {
     let arg = combination(dag, angle, InputKind::Q)?;
     let s = dag.trig(arg, true, &joint_of);
     let c = dag.trig(arg, false, &joint_of);
     let off = angle.offset_deg;
-    if !off.is_finite() {
-        return Err(DeriveError(format!("joint offset {off} is not finite")));
+    if !(off.is_finite() && off % 90.0 == 0.0) {
+        return Err(DeriveError(format!(
+            "joint offset {off}° is not a multiple of 90°: its sine and cosine would not be exact"
+        )));
     }
-    if off % 90.0 == 0.0 {
-        let (ns, nc) = (dag.neg(s), dag.neg(c));
-        return Ok(match (off / 90.0).rem_euclid(4.0) as u8 {
-            0 => (s, c),
-            1 => (c, ns),
-            2 => (ns, nc),
-            _ => (nc, s),
-        });
-    }
-    let (so, co) = (off.to_radians().sin(), off.to_radians().cos());
-    let (so, co) = (dag.constant(so), dag.constant(co));
-    let sin = {
-        let a = dag.mul(&[s, co]);
-        let b = dag.mul(&[c, so]);
-        dag.add(&[a, b])
-    };
-    let cos = {
-        let a = dag.mul(&[c, co]);
-        let b = dag.mul(&[s, so]);
-        dag.sub(a, b)
-    };
-    Ok((sin, cos))
+    let (ns, nc) = (dag.neg(s), dag.neg(c));
+    // The check above makes the quarter-turn count exact.
+    Ok(match (off / 90.0).rem_euclid(4.0) as u8 {
+        0 => (s, c),
+        1 => (c, ns),
+        2 => (ns, nc),
+        _ => (nc, s),
+    })
 }
 
 fn vector(lowerer: &mut Lowerer<'_>, e: &[Expr; 3]) -> Vec3 {
