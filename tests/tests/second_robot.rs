@@ -1,6 +1,7 @@
-//! A second robot from its table alone: a planar two-link arm written as a model section,
-//! derived by the same `codegen::derive` code as the appendix's arm, against the textbook
-//! closed form of its dynamics (nothing of the derivation knows either robot).
+//! Other robots from their tables alone, derived by the same `codegen::derive` code as the
+//! appendix's arm (nothing of the derivation knows any of them): a planar two-link arm
+//! against the textbook closed form of its dynamics, and a branching tree with joints about
+//! x, y and z against its own kinetic energy (power balance, M = ∂²T/∂q̇²).
 
 use codegen::dag::NodeId;
 use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
@@ -93,4 +94,141 @@ fn a_planar_two_link_arm_matches_its_closed_form() {
         }
     }
     eprintln!("planar arm: worst relative error {worst:e}");
+}
+
+/// A branching tree with joints about x, y and z, offsets, a coupled joint angle and a
+/// fixed body: no textbook formula, so the derivation is checked against its own energy.
+const TREE: &str = "
+body ground { parent = none; gravity = (0, 0, -g0); }
+body a {
+    parent = ground; rotation = Rx(90); origin = (a1, 0, 0); axis = y; joint = q1 + 90deg;
+    mass = m1; com = (xS2, yS2, a2); inertia = (I1xx, I1yy, I1zz, I1xy, I1xz, I1yz);
+}
+body b {
+    parent = a; rotation = Rz(90) * Rx(-90); origin = (a2, d4, a3); axis = x; joint = 2*q2 - q1;
+    mass = m2; com = (xS3, yS3, zS4); inertia = (I2xx, I2yy, I2zz, I2xy, I2xz, I2yz);
+}
+body c {
+    parent = a; rotation = Ry(180); origin = (0, a3, d7); axis = z; joint = q3 - 180deg;
+    mass = m3; com = (zS6, xcT, ycT); inertia = (I3xx, I3yy, I3zz, I3xy, I3xz, I3yz);
+}
+body d {
+    parent = c; rotation = Ry(90); origin = (d7, 0, a1); joint = fixed;
+    mass = m4; com = (zcT, 0, xS2); inertia = (I4xx, I4yy, I4zz, I4xy, I4xz, I4yz);
+}
+body e {
+    parent = b; rotation = identity; origin = (0, 0, a1); axis = z; joint = q4;
+    mass = m5; com = (a2, 0, 0); inertia = (I5xx, I5yy, I5zz, I5xy, I5xz, I5yz);
+}
+";
+
+#[test]
+fn a_branching_tree_satisfies_the_power_balance_and_m_is_the_hessian_of_the_kinetic_energy() {
+    use codegen::derive::Vec3;
+    use codegen::derive::kinematics::derive;
+    use std::collections::HashMap;
+    let spec = load_sources(&[SourceFile {
+        name: "tree.eqs".into(),
+        text: TREE.into(),
+    }])
+    .unwrap_or_else(|d| panic!("{d}"));
+    let model = spec.model.as_ref().expect("a model");
+    let mut lowerer = Lowerer::new(&spec);
+    // Without gravity the joints' power τ·q̇ is the rate of the kinetic energy T.
+    let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let zero = Vec3::zero(&mut lowerer.dag);
+    let k = derive(&mut lowerer, model, zero).unwrap_or_else(|e| panic!("{e}"));
+    let mut halves = Vec::new();
+    for (b, body) in k.bodies.iter().zip(&model.bodies) {
+        let m = lowerer.expr(&body.mass, &[]);
+        let rows = body.inertia.matrix();
+        let tensor: Vec<Vec<NodeId>> = rows
+            .iter()
+            .map(|r| r.iter().map(|e| lowerer.expr(e, &[])).collect())
+            .collect();
+        let dag = &mut lowerer.dag;
+        let iw = Vec3(std::array::from_fn(|r| {
+            let t: Vec<NodeId> = (0..3)
+                .map(|c| dag.mul(&[tensor[r][c], b.omega.0[c]]))
+                .collect();
+            dag.add(&t)
+        }));
+        let v2 = b.v_com.dot(dag, b.v_com);
+        let mv2 = dag.mul(&[m, v2]);
+        let wiw = b.omega.dot(dag, iw);
+        halves.push(dag.add(&[mv2, wiw]));
+    }
+    let mut dag = lowerer.dag;
+    let twice_t = dag.add(&halves);
+    let half = dag.constant(0.5);
+    let t = dag.mul(&[half, twice_t]);
+    let joints: Vec<u8> = torques.tau.iter().map(|&(j, _)| j).collect();
+    assert_eq!(joints, [1, 2, 3, 4]);
+    let input = |kind| InputId::of(kind).expect("joint input");
+    // dT/dt = Σ ∂T/∂q_j q̇_j + ∂T/∂q̇_j q̈_j, and M_rs = ∂²T/∂q̇_r ∂q̇_s.
+    let mut rate = Vec::new();
+    let mut dt_dqd = Vec::new();
+    for &j in &joints {
+        let (q, qd, qdd) = (
+            input(InputKind::Q(j)),
+            input(InputKind::Qd(j)),
+            input(InputKind::Qdd(j)),
+        );
+        let dq = dag.diff(t, j, &|id| id == q, &mut HashMap::new());
+        let dqd = dag.diff(t, 0, &|id| id == qd, &mut HashMap::new());
+        let (qd_n, qdd_n) = (dag.input(qd), dag.input(qdd));
+        rate.push(dag.mul(&[dq, qd_n]));
+        rate.push(dag.mul(&[dqd, qdd_n]));
+        dt_dqd.push(dqd);
+    }
+    let power_from_energy = dag.add(&rate);
+    let power_terms: Vec<NodeId> = torques
+        .tau
+        .iter()
+        .map(|&(j, tau)| {
+            let qd = dag.input(input(InputKind::Qd(j)));
+            dag.mul(&[tau, qd])
+        })
+        .collect();
+    let power = dag.add(&power_terms);
+    let m = mass_matrix(&mut dag, &torques).unwrap_or_else(|e| panic!("{e}"));
+    let mut hessian = Vec::new();
+    for &d in &dt_dqd {
+        for &s in &joints {
+            let qd = input(InputKind::Qd(s));
+            hessian.push(dag.diff(d, 0, &|id| id == qd, &mut HashMap::new()));
+        }
+    }
+    let mut roots = vec![power, power_from_energy];
+    roots.extend(m.iter().flatten());
+    roots.extend(&hessian);
+    let mut rng = Rng::new(22);
+    for _ in 0..1000 {
+        let mut value = std::collections::BTreeMap::new();
+        for def in dynamics_spec::INPUTS.iter() {
+            let id = input_by_name(&def.name).expect("symbol");
+            let v = match def.kind {
+                InputKind::GravityMagnitude => 0.0,
+                InputKind::Q(_) => rng.uniform(-3.0, 3.0),
+                _ => rng.uniform(-1.0, 1.0),
+            };
+            value.insert(id, v);
+        }
+        let got = dag.eval(&roots, &|id| value.get(&id).copied().unwrap_or(f64::NAN));
+        let n = joints.len() * joints.len();
+        let scale = got.iter().fold(1e-300f64, |a, x| a.max(x.abs()));
+        assert!(
+            (got[0] - got[1]).abs() <= 1e-12 * scale,
+            "τ·q̇ = {} but dT/dt = {}",
+            got[0],
+            got[1]
+        );
+        for k in 0..n {
+            let (a, b) = (got[2 + k], got[2 + n + k]);
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "M entry {k}: ∂τ/∂q̈ = {a}, ∂²T/∂q̇² = {b}"
+            );
+        }
+    }
 }
