@@ -7,7 +7,7 @@
 //! derived one, every printed erratum proven wrong with its exact difference.
 
 use codegen::dag::{Dag, NodeId};
-use codegen::derive::dynamics::{inverse_dynamics, mass_matrix};
+use codegen::derive::dynamics::{gravity_from_potential, inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::{Kinematics, link_kinematics};
 use codegen::lower::Lowerer;
 use codegen::prove::normal_form::{Poly, Substitution, Var};
@@ -541,13 +541,17 @@ fn printed_coriolis_entries_are_compared_with_the_christoffel_symbols_of_both_ms
 }
 
 #[test]
-fn derived_gravity_section_is_proven_equal_to_the_torques_at_rest() {
+fn derived_gravity_section_is_proven_equal_to_the_torques_at_rest_and_to_the_potential() {
     let spec = load_appendix().unwrap_or_else(|d| panic!("{d}"));
     let model = spec.model.as_ref().expect("the appendix has a model");
     let mut lowerer = Lowerer::new(&spec);
     let torques = inverse_dynamics(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
+    let potential = gravity_from_potential(&mut lowerer, model).unwrap_or_else(|e| panic!("{e}"));
     let roots: Vec<NodeId> = torques.tau.iter().map(|&(_, t)| t).collect();
     let tau = node_forms(&lowerer.dag, &roots).unwrap_or_else(|e| panic!("{e}"));
+    let roots: Vec<NodeId> = potential.tau.iter().map(|&(_, t)| t).collect();
+    let from_potential = node_forms(&lowerer.dag, &roots).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(from_potential.len(), 6);
     // G = τ(q, 0, 0): the model's gravity is in τ; velocities and accelerations set to zero.
     let moving = |v: Var| matches!(v, Var::Input(id) if matches!(id.kind(), InputKind::Qd(_) | InputKind::Qdd(_)));
     let pg = parameter_substitution(&spec, Group::GravityParams, false)
@@ -568,7 +572,11 @@ fn derived_gravity_section_is_proven_equal_to_the_torques_at_rest() {
         );
         match compare(&g, &at_rest).unwrap_or_else(|e| panic!("{e}")) {
             Verdict::Equal => {}
-            Verdict::Different(diff) => panic!("{name}: spec − derived = {diff}"),
+            Verdict::Different(diff) => panic!("{name}: spec − τ at rest = {diff}"),
+        }
+        match compare(&g, &from_potential[i]).unwrap_or_else(|e| panic!("{e}")) {
+            Verdict::Equal => {}
+            Verdict::Different(diff) => panic!("{name}: spec − ∂V/∂q = {diff}"),
         }
     }
 }

@@ -96,6 +96,46 @@ pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torq
     Ok(Torques { tau })
 }
 
+/// G = ∂V/∂q from the potential V = −Σ m g·p_S of the model's gravity, with the centres
+/// of mass p_S from the forward kinematics (independent of the Newton–Euler recursions).
+pub fn gravity_from_potential(
+    lowerer: &mut Lowerer<'_>,
+    model: &Model,
+) -> Result<Torques, DeriveError> {
+    let gravity: Vec<NodeId> = model.gravity.iter().map(|e| lowerer.expr(e, &[])).collect();
+    let gravity = Vec3([gravity[0], gravity[1], gravity[2]]);
+    let poses = kinematics::poses(lowerer, model)?;
+    let mut terms = Vec::new();
+    for (body, com) in model.bodies.iter().zip(&poses.com) {
+        let m = lowerer.expr(&body.mass, &[]);
+        let dag = &mut lowerer.dag;
+        let g_p = gravity.dot(dag, *com);
+        terms.push(dag.mul(&[m, g_p]));
+    }
+    let dag = &mut lowerer.dag;
+    let minus_v = dag.add(&terms);
+    let v = dag.neg(minus_v);
+    let mut joints: Vec<u8> = model
+        .bodies
+        .iter()
+        .filter_map(|b| match &b.joint {
+            Joint::Revolute { angle, .. } => Some(angle.terms.iter().map(|&(j, _)| j)),
+            Joint::Fixed => None,
+        })
+        .flatten()
+        .collect();
+    joints.sort_unstable();
+    joints.dedup();
+    let mut tau = Vec::with_capacity(joints.len());
+    for j in joints {
+        let q = InputId::of(InputKind::Q(j))
+            .ok_or_else(|| DeriveError(format!("no position input for joint {j}")))?;
+        let is_var = move |id: InputId| id == q;
+        tau.push((j, dag.diff(v, j, &is_var, &mut HashMap::new())));
+    }
+    Ok(Torques { tau })
+}
+
 /// M(q): entry (r, s) is ∂τ_r/∂q̈_s, as τ is linear in q̈. Rows and columns follow
 /// `torques.tau`.
 pub fn mass_matrix(dag: &mut Dag, torques: &Torques) -> Result<Vec<Vec<NodeId>>, DeriveError> {

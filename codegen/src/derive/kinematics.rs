@@ -1,6 +1,6 @@
 //! The Newton–Euler forward recursion over the model's frame table, in DAG nodes: ω, ε,
 //! the velocity and acceleration of every frame's origin and of every body's centre of
-//! mass, each in the body's own frame.
+//! mass, each in the body's own frame; and the poses of the frames in base coordinates.
 
 use super::{DeriveError, Vec3, axis_index};
 use crate::dag::{Dag, NodeId};
@@ -219,4 +219,81 @@ pub fn link_kinematics(
 ) -> Result<Kinematics, DeriveError> {
     let zero = Vec3::zero(&mut lowerer.dag);
     derive(lowerer, model, zero)
+}
+
+/// Where each body's frame and centre of mass are in base coordinates at q.
+#[derive(Clone, Debug)]
+pub struct Poses {
+    /// Per body: the frame's axes in base coordinates (column k is axis k).
+    pub rotation: Vec<[Vec3; 3]>,
+    /// Per body: the frame's origin in base coordinates.
+    pub origin: Vec<Vec3>,
+    /// Per body: the centre of mass in base coordinates.
+    pub com: Vec<Vec3>,
+}
+
+/// Forward kinematics over the frame table: the pose of every frame in base coordinates.
+pub fn poses(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Poses, DeriveError> {
+    let mut out = Poses {
+        rotation: Vec::new(),
+        origin: Vec::new(),
+        com: Vec::new(),
+    };
+    for (index, body) in model.bodies.iter().enumerate() {
+        let origin = vector(lowerer, &body.origin);
+        let com = vector(lowerer, &body.com);
+        let dag = &mut lowerer.dag;
+        let joint = match &body.joint {
+            Joint::Fixed => None,
+            Joint::Revolute { axis, angle } => {
+                let (s, c) = sin_cos(dag, angle)?;
+                Some((*axis, s, c))
+            }
+        };
+        let link = FrameLink {
+            rotation: body.rotation,
+            joint,
+            origin,
+        };
+        let (parent_axes, parent_origin) = match body.parent {
+            None => {
+                let (zero, one) = (dag.constant(0.0), dag.constant(1.0));
+                let e = |k: usize| {
+                    let mut v = [zero; 3];
+                    v[k] = one;
+                    Vec3(v)
+                };
+                ([e(0), e(1), e(2)], Vec3([zero; 3]))
+            }
+            Some(p) if p < index => (out.rotation[p], out.origin[p]),
+            Some(p) => {
+                return Err(DeriveError(format!(
+                    "body `{}` comes before its parent (index {p})",
+                    body.name
+                )));
+            }
+        };
+        // A vector of the parent frame in base coordinates: Σ v_k · axis_k.
+        let to_base = |dag: &mut Dag, v: Vec3| {
+            let parts: Vec<Vec3> = (0..3).map(|k| parent_axes[k].scale(dag, v.0[k])).collect();
+            Vec3::sum(dag, &parts)
+        };
+        let o = to_base(dag, origin);
+        let o = parent_origin.add(dag, o);
+        let axes: [Vec3; 3] = std::array::from_fn(|k| {
+            let mut e = [dag.constant(0.0); 3];
+            e[k] = dag.constant(1.0);
+            let in_parent = link.to_parent(dag, Vec3(e));
+            to_base(dag, in_parent)
+        });
+        let c = {
+            let parts: Vec<Vec3> = (0..3).map(|k| axes[k].scale(dag, com.0[k])).collect();
+            let r = Vec3::sum(dag, &parts);
+            o.add(dag, r)
+        };
+        out.rotation.push(axes);
+        out.origin.push(o);
+        out.com.push(c);
+    }
+    Ok(out)
 }
