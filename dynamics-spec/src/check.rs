@@ -36,6 +36,16 @@ pub enum Expr {
 }
 
 impl Expr {
+    /// `a op b` for a binary operator of the syntax.
+    pub(crate) fn binary(op: BinOp, a: Box<Expr>, b: Box<Expr>) -> Expr {
+        match op {
+            BinOp::Add => Expr::Add(a, b),
+            BinOp::Sub => Expr::Sub(a, b),
+            BinOp::Mul => Expr::Mul(a, b),
+            BinOp::Div => Expr::Div(a, b),
+        }
+    }
+
     /// Calls `f` on this expression and every subexpression, parents first.
     pub fn visit(&self, f: &mut impl FnMut(&Expr)) {
         f(self);
@@ -249,6 +259,8 @@ pub struct Spec {
     pub defs: Vec<Definition>,
     /// All matrix declarations.
     pub matrices: Vec<MatrixDecl>,
+    /// The robot's model (the `body` items), if the spec has one.
+    pub model: Option<crate::model::Model>,
 }
 
 impl Spec {
@@ -365,9 +377,11 @@ pub(crate) fn check_items(
     let mut names: BTreeMap<String, (usize, Span)> = BTreeMap::new();
     let mut spec = Spec::default();
     let mut pending = Vec::new();
+    let mut bodies = Vec::new();
     for items in files {
         for item in items {
             match item {
+                Item::Body { name, entries } => bodies.push((name, entries.as_slice())),
                 Item::Matrix {
                     name,
                     label,
@@ -578,10 +592,11 @@ pub(crate) fn check_items(
                 spec.defs[idx].locals = resolved_locals;
                 spec.defs[idx].outputs = outputs;
             }
-            Item::Matrix { .. } => {}
+            Item::Matrix { .. } | Item::Body { .. } => {}
         }
     }
     check_cycles(&spec, &names, diags);
+    spec.model = crate::model::check_bodies(&bodies, file_names, texts, diags);
     spec
 }
 
@@ -636,15 +651,17 @@ impl Checker<'_> {
             |this: &mut Self, x: &PExpr| Box::new(this.resolve(x, group, locals, used, def_index));
         match &e.kind {
             PExprKind::Num(n) => Expr::Num(*n),
+            PExprKind::Deg(_) => {
+                self.push(
+                    e.span,
+                    "an angle in degrees belongs to the model's joint angles; equations use radians".to_string(),
+                );
+                Expr::Num(0.0)
+            }
             PExprKind::Neg(a) => Expr::Neg(rec(self, a)),
             PExprKind::Bin(op, a, b) => {
                 let (a, b) = (rec(self, a), rec(self, b));
-                match op {
-                    BinOp::Add => Expr::Add(a, b),
-                    BinOp::Sub => Expr::Sub(a, b),
-                    BinOp::Mul => Expr::Mul(a, b),
-                    BinOp::Div => Expr::Div(a, b),
-                }
+                Expr::binary(*op, a, b)
             }
             PExprKind::Pow(a, n) => Expr::Pow(rec(self, a), *n),
             PExprKind::Call(f, a) => {

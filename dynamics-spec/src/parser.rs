@@ -2,7 +2,9 @@
 
 use crate::diagnostic::{Diagnostic, Span};
 use crate::lexer::{Tok, Token};
-use crate::syntax::{BinOp, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock};
+use crate::syntax::{
+    BinOp, BodyEntry, BodyValue, Component, Item, Name, PExpr, PExprKind, Value, WhereBlock,
+};
 
 /// Parses the tokens of one file.
 pub(crate) fn parse(tokens: &[Token]) -> (Vec<Item>, Vec<Diagnostic>) {
@@ -112,6 +114,9 @@ impl Parser<'_> {
     fn item(&mut self) -> PResult<Item> {
         self.context.clear();
         let name = self.ident("a definition such as `M11 (B.2) = ...;`")?;
+        if name.text == "body" {
+            return self.body();
+        }
         if name.text == "matrix" {
             let mname = self.ident("the matrix name")?;
             let label = self.label()?;
@@ -170,6 +175,103 @@ impl Parser<'_> {
         })
     }
 
+    /// `body NAME { key = value; … }`, after the keyword `body`.
+    fn body(&mut self) -> PResult<Item> {
+        let name = self.ident("the body's name, like `body link2 { … }`")?;
+        self.context = format!("body {}", name.text);
+        self.expect(Tok::LBrace, "`{` to open the body")?;
+        let entries = self.block(name.span, "body", Self::body_entry)?;
+        Ok(Item::Body { name, entries })
+    }
+
+    /// The statements of a `{ … }` block whose `{` was just read, through its `}`; a
+    /// statement that fails is skipped to its `;` so that the rest is still read.
+    fn block<T>(
+        &mut self,
+        owner: Span,
+        what: &str,
+        statement: fn(&mut Self) -> PResult<T>,
+    ) -> PResult<Vec<T>> {
+        let mut out = Vec::new();
+        loop {
+            match &self.peek().tok {
+                Tok::RBrace => {
+                    self.bump();
+                    return Ok(out);
+                }
+                Tok::Eof => {
+                    return Err(self.error(
+                        owner,
+                        format!("unclosed `{{`: this {what} has no closing `}}`"),
+                    ));
+                }
+                _ => {}
+            }
+            let before = self.pos;
+            match statement(self) {
+                Ok(x) => out.push(x),
+                Err(Stop) => self.recover_in_block(),
+            }
+            if self.pos == before {
+                self.bump();
+            }
+        }
+    }
+
+    /// `sigma1 = expr;` inside a `where` block.
+    fn local_definition(&mut self) -> PResult<(Name, Value)> {
+        let n = self.ident("a local name like `sigma1`")?;
+        self.expect(Tok::Eq, "`=` after the local name")?;
+        let e = self.statement_value()?;
+        Ok((n, e))
+    }
+
+    /// `key = expr;` or `key = (a, b, c);` inside a body.
+    fn body_entry(&mut self) -> PResult<BodyEntry> {
+        let key = self.ident("a key such as `parent`, `rotation`, `origin`, `joint` or `mass`")?;
+        self.expect(Tok::Eq, "`=` after the key")?;
+        if !(self.at(&Tok::LParen) && self.tuple_ahead()) {
+            let e = self.statement_expr()?;
+            return Ok(BodyEntry {
+                key,
+                value: BodyValue::Expr(e),
+            });
+        }
+        let open = self.bump().span;
+        let mut items = vec![self.expr()?];
+        while self.at(&Tok::Comma) {
+            let comma = self.bump();
+            items.push(self.operand(&comma, Self::expr)?);
+        }
+        let close = self.expect(Tok::RParen, "`,` or `)` in the tuple")?;
+        self.expect(Tok::Semi, "`;` to end the entry")?;
+        let span = Span {
+            end: close.span.end,
+            ..open
+        };
+        Ok(BodyEntry {
+            key,
+            value: BodyValue::Tuple(items, span),
+        })
+    }
+
+    /// Whether the `(` at the current position opens a tuple: a `,` at its own depth
+    /// before its `)`.
+    fn tuple_ahead(&self) -> bool {
+        let mut depth = 0usize;
+        for t in &self.tokens[self.pos..] {
+            match t.tok {
+                Tok::LParen => depth += 1,
+                Tok::RParen if depth <= 1 => return false,
+                Tok::RParen => depth -= 1,
+                Tok::Comma if depth == 1 => return true,
+                Tok::Semi | Tok::LBrace | Tok::RBrace | Tok::Eof => return false,
+                _ => {}
+            }
+        }
+        false
+    }
+
     fn vector_statement(
         &mut self,
         locals: &mut Option<WhereBlock>,
@@ -179,36 +281,7 @@ impl Parser<'_> {
         if head.text == "where" {
             let label = self.label()?;
             self.expect(Tok::LBrace, "`{` to open the `where` block")?;
-            let mut defs = Vec::new();
-            loop {
-                match &self.peek().tok {
-                    Tok::RBrace => {
-                        self.bump();
-                        break;
-                    }
-                    Tok::Eof => {
-                        let span = head.span;
-                        return Err(
-                            self.error(span, "unclosed `{`: this `where` block has no closing `}`")
-                        );
-                    }
-                    _ => {}
-                }
-                let before = self.pos;
-                let r = (|| {
-                    let n = self.ident("a local name like `sigma1`")?;
-                    self.expect(Tok::Eq, "`=` after the local name")?;
-                    let e = self.statement_value()?;
-                    Ok((n, e))
-                })();
-                match r {
-                    Ok(d) => defs.push(d),
-                    Err(Stop) => self.recover_in_block(),
-                }
-                if self.pos == before {
-                    self.bump();
-                }
-            }
+            let defs = self.block(head.span, "`where` block", Self::local_definition)?;
             if locals.is_some() {
                 return Err(self.error(head.span, "a definition has at most one `where` block"));
             }
@@ -461,6 +534,13 @@ impl Parser<'_> {
                 self.bump();
                 Ok(PExpr {
                     kind: PExprKind::Num(n),
+                    span: t.span,
+                })
+            }
+            Tok::Deg(n) => {
+                self.bump();
+                Ok(PExpr {
+                    kind: PExprKind::Deg(n),
                     span: t.span,
                 })
             }
