@@ -1,6 +1,41 @@
-//! Evaluates the spec directly in f64: the oracle against which generated code is tested.
+//! Evaluates the spec directly, in f64 (the oracle against which generated code is tested)
+//! or in any other [`Number`] type (higher precision, dual numbers for derivatives).
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::check::{Erratum, Expr, Spec};
+
+/// What the interpreter needs of a number: the four operations, negation, sin, cos and
+/// constants. `f64` is the default; the test crate evaluates the spec in double-double
+/// arithmetic and in dual numbers through the same interpreter, so that every number type
+/// sees the same choice of printed or corrected forms and the same memoisation.
+pub trait Number:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The constant `x`.
+    fn from_f64(x: f64) -> Self;
+    /// sin x.
+    fn sin(self) -> Self;
+    /// cos x.
+    fn cos(self) -> Self;
+}
+
+impl Number for f64 {
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    fn sin(self) -> Self {
+        f64::sin(self)
+    }
+    fn cos(self) -> Self {
+        f64::cos(self)
+    }
+}
 
 /// Which printed forms an evaluation uses in place of the corrected ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -42,21 +77,30 @@ use crate::inputs::{INPUTS, InputId};
 /// Evaluates definitions of a [`Spec`] for one set of input values.
 ///
 /// Values of other definitions (a base parameter used by another) are computed once and
-/// remembered for the lifetime of the evaluator.
-pub struct Evaluator<'a> {
+/// remembered for the lifetime of the evaluator. The number type `T` is `f64` unless
+/// chosen with [`Evaluator::with_number`]; the magnitude scale ([`Evaluator::scale_def`])
+/// is an f64 notion and exists for `f64` only.
+pub struct Evaluator<'a, T = f64> {
     spec: &'a Spec,
-    inputs: Vec<f64>,
-    memo: Vec<Option<Vec<f64>>>,
+    inputs: Vec<T>,
+    memo: Vec<Option<Vec<T>>>,
     memo_scale: Vec<Option<Vec<f64>>>,
     printed: Printed,
 }
 
 impl<'a> Evaluator<'a> {
-    /// An evaluator with every input set to NaN, so that a forgotten input shows.
+    /// An f64 evaluator with every input set to NaN, so that a forgotten input shows.
     pub fn new(spec: &'a Spec) -> Self {
+        Self::with_number(spec)
+    }
+}
+
+impl<'a, T: Number> Evaluator<'a, T> {
+    /// An evaluator in the number type `T`, every input set to NaN.
+    pub fn with_number(spec: &'a Spec) -> Self {
         Evaluator {
             spec,
-            inputs: vec![f64::NAN; INPUTS.len()],
+            inputs: vec![T::from_f64(f64::NAN); INPUTS.len()],
             memo: vec![None; spec.defs.len()],
             memo_scale: vec![None; spec.defs.len()],
             printed: Printed::None,
@@ -71,14 +115,14 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Sets an input and forgets remembered values.
-    pub fn set(&mut self, input: InputId, value: f64) {
+    pub fn set(&mut self, input: InputId, value: T) {
         self.inputs[usize::from(input.0)] = value;
         self.memo.iter_mut().for_each(|m| *m = None);
         self.memo_scale.iter_mut().for_each(|m| *m = None);
     }
 
     /// Sets an input by its spec name; returns false if there is no such input.
-    pub fn set_named(&mut self, name: &str, value: f64) -> bool {
+    pub fn set_named(&mut self, name: &str, value: T) -> bool {
         match crate::inputs::input_by_name(name) {
             Some(id) => {
                 self.set(id, value);
@@ -89,7 +133,7 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The values of a definition: one for a scalar, x, y, z for a vector.
-    pub fn eval_def(&mut self, index: usize) -> Vec<f64> {
+    pub fn eval_def(&mut self, index: usize) -> Vec<T> {
         if let Some(v) = &self.memo[index] {
             return v.clone();
         }
@@ -102,7 +146,7 @@ impl<'a> Evaluator<'a> {
             let v = self.eval(e, &locals);
             locals.push(v);
         }
-        let values: Vec<f64> = def
+        let values: Vec<T> = def
             .outputs
             .iter()
             .enumerate()
@@ -116,15 +160,18 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Evaluates one expression with the given local values.
-    pub fn eval(&mut self, e: &Expr, locals: &[f64]) -> f64 {
+    pub fn eval(&mut self, e: &Expr, locals: &[T]) -> T {
         match e {
-            Expr::Num(n) => *n,
+            Expr::Num(n) => T::from_f64(*n),
             Expr::Input(id) => self.inputs[usize::from(id.0)],
             Expr::Local(i) => locals[*i],
             Expr::Def(i) => {
                 // A definition used as a value is a scalar (the checker allows only the
                 // same group, and only base parameters refer to each other).
-                self.eval_def(*i).first().copied().unwrap_or(f64::NAN)
+                self.eval_def(*i)
+                    .first()
+                    .copied()
+                    .unwrap_or(T::from_f64(f64::NAN))
             }
             Expr::Neg(a) => -self.eval(a, locals),
             Expr::Add(a, b) => self.eval(a, locals) + self.eval(b, locals),
@@ -133,13 +180,15 @@ impl<'a> Evaluator<'a> {
             Expr::Div(a, b) => self.eval(a, locals) / self.eval(b, locals),
             Expr::Pow(a, n) => {
                 let x = self.eval(a, locals);
-                (0..*n).fold(1.0, |acc, _| acc * x)
+                (0..*n).fold(T::from_f64(1.0), |acc, _| acc * x)
             }
             Expr::Sin(a) => self.eval(a, locals).sin(),
             Expr::Cos(a) => self.eval(a, locals).cos(),
         }
     }
+}
 
+impl Evaluator<'_> {
     /// A magnitude that bounds the rounding error of a definition's values: each value
     /// evaluated with every term made non-negative (|a| + |b| for a ± b, |a|·|b| for a·b,
     /// 1 for sin and cos). A computed value is accurate to a few ulps of this scale even

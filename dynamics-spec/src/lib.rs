@@ -16,7 +16,7 @@ mod syntax;
 
 pub use check::{Definition, Erratum, Expr, Group, Local, MatrixDecl, Output, Spec};
 pub use diagnostic::{Diagnostic, Diagnostics};
-pub use eval::{Evaluator, Printed};
+pub use eval::{Evaluator, Number, Printed};
 pub use inputs::{
     GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_GRAVITY_PARAMS, TENSOR_ENTRIES,
     input_by_name,
