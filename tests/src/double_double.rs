@@ -77,6 +77,25 @@ impl DoubleDouble {
             let nan = Self::from_f64(f64::NAN);
             return (nan, nan);
         }
+        // The interpreter asks for sin and cos of the same few angles (q_i, 2q_i, q2 ± q3)
+        // hundreds of times per evaluation, and a series costs some sixty double-double
+        // operations; a small per-thread cache of this pure function makes the truth of
+        // 10,000 states affordable. A hit returns exactly what a miss computes.
+        let key = (self.hi.to_bits(), self.lo.to_bits());
+        let slot = ((key.0 ^ key.0 >> 29 ^ key.1.rotate_left(17)) % SIN_COS_CACHE as u64) as usize;
+        if let Some(hit) = SIN_COS.with(|c| c.get()[slot]).filter(|e| e.0 == key) {
+            return hit.1;
+        }
+        let result = self.sin_cos_uncached();
+        SIN_COS.with(|c| {
+            let mut entries = c.get();
+            entries[slot] = Some((key, result));
+            c.set(entries);
+        });
+        result
+    }
+
+    fn sin_cos_uncached(self) -> (Self, Self) {
         let k = (self.hi / PI_2[0]).round();
         let kd = Self::from_f64(k);
         let mut r = self;
@@ -92,6 +111,15 @@ impl DoubleDouble {
             _ => (-c, s),
         }
     }
+}
+
+const SIN_COS_CACHE: usize = 64;
+
+type SinCosEntry = Option<((u64, u64), (DoubleDouble, DoubleDouble))>;
+
+thread_local! {
+    static SIN_COS: std::cell::Cell<[SinCosEntry; SIN_COS_CACHE]> =
+        const { std::cell::Cell::new([None; SIN_COS_CACHE]) };
 }
 
 /// sin r and cos r by their Taylor series, for |r| ≤ π/4 (about 30 terms in all).

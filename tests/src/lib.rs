@@ -2,6 +2,7 @@
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
 pub mod double_double;
+pub mod high_precision;
 pub mod oracle;
 pub mod reference;
 pub mod rng;

@@ -107,3 +107,109 @@ fn the_shape_check_catches_each_forbidden_construct() {
 fn generated_files_are_up_to_date() {
     xtask::generate(true).unwrap_or_else(|e| panic!("{e}"));
 }
+
+/// State the generated code could keep or share: statics, thread-locals, cells and atomics
+/// (interior mutability), `unsafe`, and `&mut` (writing through a reference).
+#[derive(Default)]
+struct Stateful {
+    found: Vec<String>,
+}
+
+impl<'ast> Visit<'ast> for Stateful {
+    fn visit_item_static(&mut self, i: &'ast syn::ItemStatic) {
+        self.found.push(format!("static {}", i.ident));
+        syn::visit::visit_item_static(self, i);
+    }
+    fn visit_expr_unsafe(&mut self, i: &'ast syn::ExprUnsafe) {
+        self.found.push("unsafe block".into());
+        syn::visit::visit_expr_unsafe(self, i);
+    }
+    fn visit_signature(&mut self, i: &'ast syn::Signature) {
+        if matches!(i.safety, syn::Safety::Unsafe(_)) {
+            self.found.push(format!("unsafe fn {}", i.ident));
+        }
+        syn::visit::visit_signature(self, i);
+    }
+    fn visit_item_impl(&mut self, i: &'ast syn::ItemImpl) {
+        if i.unsafety.is_some() {
+            self.found.push("unsafe impl".into());
+        }
+        syn::visit::visit_item_impl(self, i);
+    }
+    fn visit_type_reference(&mut self, i: &'ast syn::TypeReference) {
+        if i.mutability.is_some() {
+            self.found.push("&mut type".into());
+        }
+        syn::visit::visit_type_reference(self, i);
+    }
+    fn visit_expr_reference(&mut self, i: &'ast syn::ExprReference) {
+        if i.mutability.is_some() {
+            self.found.push("&mut expression".into());
+        }
+        syn::visit::visit_expr_reference(self, i);
+    }
+    fn visit_macro(&mut self, i: &'ast syn::Macro) {
+        if i.path
+            .segments
+            .last()
+            .is_some_and(|s| s.ident == "thread_local")
+        {
+            self.found.push("thread_local!".into());
+        }
+        syn::visit::visit_macro(self, i);
+    }
+    fn visit_ident(&mut self, i: &'ast syn::Ident) {
+        let name = i.to_string();
+        if name.ends_with("Cell") || name.starts_with("Atomic") || name == "thread_local" {
+            self.found.push(name);
+        }
+    }
+}
+
+fn stateful_in(source: &str) -> Vec<String> {
+    let file = syn::parse_file(source).expect("parses");
+    let mut v = Stateful::default();
+    v.visit_file(&file);
+    v.found
+}
+
+/// The generated code keeps no state, so calls from many threads at once cannot interfere
+/// (`tests/tests/under_load.rs` shows it by running them): no construct that could hold or
+/// share mutable state appears in a generated file; and the check catches each one.
+#[test]
+fn generated_files_keep_no_state() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dynamics-gen/src/generated");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("generated dir") {
+        let path = entry.expect("entry").path();
+        let found = stateful_in(&std::fs::read_to_string(&path).expect("readable"));
+        assert!(found.is_empty(), "{}: {found:?}", path.display());
+        n += 1;
+    }
+    assert!(
+        n >= 4,
+        "expected the generated modules in {}",
+        dir.display()
+    );
+    for (src, what) in [
+        ("static N: u32 = 0;", "static N"),
+        ("fn f() -> f64 { unsafe { 0.0 } }", "unsafe block"),
+        ("unsafe fn g() {}", "unsafe fn g"),
+        ("unsafe impl Send for X {}", "unsafe impl"),
+        ("fn f(x: &mut f64) {}", "&mut type"),
+        (
+            "fn f() { let mut a = 1.0; let b = &mut a; }",
+            "&mut expression",
+        ),
+        ("fn f(c: &std::cell::Cell<f64>) {}", "Cell"),
+        ("fn f(c: &RefCell<f64>) {}", "RefCell"),
+        ("fn f(c: &std::sync::atomic::AtomicU64) {}", "AtomicU64"),
+        ("thread_local! { static X: u8 = 0; }", "thread_local!"),
+    ] {
+        assert!(
+            stateful_in(src).contains(&what.to_string()),
+            "{what} not caught in {src}: {:?}",
+            stateful_in(src)
+        );
+    }
+}
