@@ -42,7 +42,7 @@ fn two_prod(a: f64, b: f64) -> (f64, f64) {
 
 /// π/2 as the sum of three f64 (the first 160 bits), for the argument reduction of sin and cos.
 const PI_2: [f64; 3] = [
-    1.570_796_326_794_896_6,
+    std::f64::consts::FRAC_PI_2,
     6.123_233_995_736_766e-17,
     -1.497_384_904_859_169_8e-33,
 ];

@@ -89,6 +89,8 @@ impl Neg for Dual {
         }
     }
 }
+// The product and quotient rules mix the operations on purpose.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl Mul for Dual {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
@@ -98,6 +100,8 @@ impl Mul for Dual {
         }
     }
 }
+// The product and quotient rules mix the operations on purpose.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl Div for Dual {
     type Output = Self;
     fn div(self, o: Self) -> Self {
@@ -168,6 +172,8 @@ impl Neg for Magnitude {
         Magnitude { v: -self.v, ..self }
     }
 }
+// The product and quotient rules mix the operations on purpose.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl Mul for Magnitude {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
@@ -178,6 +184,8 @@ impl Mul for Magnitude {
         }
     }
 }
+// The product and quotient rules mix the operations on purpose.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl Div for Magnitude {
     type Output = Self;
     fn div(self, o: Self) -> Self {
@@ -596,5 +604,82 @@ fn from_m_and_g(
         g: ex(&g),
         bias: ex(&bias),
         tau: ex(&tau),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::{random_geometry, random_inertials};
+    use crate::rng::Rng;
+
+    fn spec() -> Spec {
+        dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"))
+    }
+
+    /// The magnitude carried by [`Magnitude`] is, for M itself, exactly `scale_def`.
+    #[test]
+    fn the_magnitude_of_m_is_the_interpreters_scale() {
+        let spec = spec();
+        let mut hp = HighPrecision::new(&spec);
+        let mut rng = Rng::new(3);
+        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+        let (p, pg) = (
+            raw::base_parameters(&g, &ip),
+            raw::gravity_parameters(&g, &ip),
+        );
+        let (q, qd, qdd) = (rng.angles(), rng.vec6(-3.0, 3.0), rng.vec6(-3.0, 3.0));
+        let d = hp.derived((&q, &qd, &qdd), &p, &pg, 9.81);
+        for (k, (index, _)) in hp.m_entries.clone().iter().enumerate() {
+            assert_eq!(d.m[k].magnitude, hp.f64.scale_def(*index)[0]);
+        }
+    }
+
+    /// The exact derivatives against central differences in double-double (h = 1e-9: the
+    /// truncation error h² M‴/6 ≈ 1e-19, the cancellation 1e-32/h ≈ 1e-23), and
+    /// Ṁ − 2C skew-symmetric to double-double rounding.
+    #[test]
+    fn the_derivatives_are_exact() {
+        let spec = spec();
+        let mut hp = HighPrecision::new(&spec);
+        let mut rng = Rng::new(4);
+        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+        let (p, pg) = (
+            raw::base_parameters(&g, &ip),
+            raw::gravity_parameters(&g, &ip),
+        );
+        let (q, qd, qdd) = (rng.angles(), rng.vec6(-3.0, 3.0), rng.vec6(-3.0, 3.0));
+        hp.set_joints(&q, &qd, &qdd);
+        hp.set_params(&p.to_array(), &pg.to_array(), 9.81);
+        let (index, _) = hp.m_entries[3].clone();
+        let at = hp.exact.eval_def(index)[0];
+        let h = 1e-9;
+        for (k, &qk) in q.iter().enumerate() {
+            let id = input(&format!("q{}", k + 1));
+            let mut value = |x: f64| {
+                hp.plain.set(id, Dd::from_f64(qk) + Dd::from_f64(x));
+                hp.plain.eval_def(index)[0]
+            };
+            let fd = (value(h) - value(-h)) / Dd::from_f64(2.0 * h);
+            let err = (fd - at.d[k]).abs().to_f64();
+            assert!(
+                err < 1e-17 * (1.0 + at.d[k].abs().to_f64()),
+                "∂M14/∂q{}: {err:e}",
+                k + 1
+            );
+            hp.plain.set(id, Dd::from_f64(qk));
+        }
+        let d = hp.derived((&q, &qd, &qdd), &p, &pg, 9.81);
+        let upper = |i: usize, j: usize| {
+            let (i, j) = (i.min(j), i.max(j));
+            d.m_dot[i * 6 - i * (i + 1) / 2 + j].value
+        };
+        for i in 0..6 {
+            for j in 0..6 {
+                let n = |i: usize, j: usize| upper(i, j) - Dd::from_f64(2.0) * d.c[i * 6 + j].value;
+                let skew = (n(i, j) + n(j, i)).abs().to_f64();
+                assert!(skew < 1e-26, "(Ṁ − 2C) not skew at {i}{j}: {skew:e}");
+            }
+        }
     }
 }

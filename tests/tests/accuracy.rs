@@ -11,6 +11,7 @@
 use dynamics_gen::raw::{self, CoriolisMatrix, MassMatrixUpper};
 use dynamics_gen::{Geometry, InertialParams};
 use dynamics_spec::{Spec, load_appendix};
+use dynamics_tests::double_double::DoubleDouble as Dd;
 use dynamics_tests::high_precision::{Exact, HighPrecision, KINEMATICS};
 use dynamics_tests::reference::{random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
@@ -18,7 +19,8 @@ use std::f64::consts::FRAC_PI_2;
 
 const STATES: usize = 10_000;
 /// The documented bound: every output within 2e-15 of the magnitude of its terms (about
-/// nine ulps). Measured over these 10,000 states: at most 4.5e-16 for every function.
+/// nine ulps). Measured over these 10,000 states: at most 6.1e-16 (base parameters; the
+/// other functions 4.1e-16).
 const BOUND: f64 = 2e-15;
 const G0: f64 = 9.80665;
 
@@ -111,8 +113,18 @@ struct Worst {
     state: usize,
 }
 
-/// Per function (in the order of [`FUNCTIONS`]), per class.
-struct Table(Vec<[Worst; 5]>);
+/// Whether error `new` is worse than `old`: a NaN (from a NaN output) is the worst of all.
+fn is_worse(new: f64, old: f64) -> bool {
+    new.is_nan() || new > old
+}
+
+/// Per function (in the order of [`FUNCTIONS`]), per class; and the largest inconsistency
+/// of the truth itself (see [`Table::check_truth`]).
+struct Table(Vec<[Worst; 5]>, f64);
+
+/// How far two exact paths to τ may differ, relative to τ's magnitude: double-double
+/// rounding (~1e-31) with a wide margin, and far below the ~1e-16 of an f64 truth.
+const TRUTH_CONSISTENCY: f64 = 1e-24;
 
 const FUNCTIONS: [&str; 10] = [
     "base_parameters",
@@ -151,13 +163,31 @@ impl Table {
         let worst = &mut self.0[function][s.1];
         for ((g, w), name) in got.iter().zip(want).zip(names) {
             let e = w.relative_error(*g);
-            // A NaN error (a NaN output) must count as the worst.
-            if !(e <= worst.error) {
+            if is_worse(e, worst.error) {
                 *worst = Worst {
                     error: e,
                     output: name.clone(),
                     state: s.0,
                 };
+            }
+        }
+    }
+
+    /// The truth must be more precise than what it measures: the regressor's exact columns
+    /// times the parameters give the exact τ (τ is linear in π), to double-double rounding.
+    /// A truth that lost its low parts would agree only to ~1e-16 and fail here, where the
+    /// bound on the generated code could not tell.
+    fn check_truth(&mut self, y: &[Exact], pi: &[f64], tau: &[Exact]) {
+        for (i, t) in tau.iter().enumerate() {
+            let sum = y[i * pi.len()..(i + 1) * pi.len()]
+                .iter()
+                .zip(pi)
+                .fold(Dd::from_f64(0.0), |acc, (e, p)| {
+                    acc + e.value * Dd::from_f64(*p)
+                });
+            let off = (sum - t.value).abs().to_f64() / t.magnitude.max(f64::MIN_POSITIVE);
+            if is_worse(off, self.1) {
+                self.1 = off;
             }
         }
     }
@@ -183,6 +213,7 @@ impl Table {
             let m = self.max(f);
             out += &format!("   {} (#{})\n", m.output, m.state);
         }
+        out += &format!("truth: Y·π − τ within {:.2e} of τ's magnitude\n", self.1);
         out
     }
 }
@@ -199,17 +230,20 @@ fn measure(spec: &Spec, states: &[State]) -> Table {
     let mut table = ta;
     for (row, other) in table.0.iter_mut().zip(tb.0) {
         for (w, o) in row.iter_mut().zip(other) {
-            if o.error > w.error {
+            if is_worse(o.error, w.error) {
                 *w = o;
             }
         }
+    }
+    if is_worse(tb.1, table.1) {
+        table.1 = tb.1;
     }
     table
 }
 
 fn measure_serial(spec: &Spec, states: &[State], first: usize) -> Table {
     let mut hp = HighPrecision::new(spec);
-    let mut table = Table(vec![Default::default(); FUNCTIONS.len()]);
+    let mut table = Table(vec![Default::default(); FUNCTIONS.len()], 0.0);
     let p_names: Vec<String> = raw::BaseParams::NAMES
         .iter()
         .map(|s| s.to_string())
@@ -288,7 +322,24 @@ fn measure_serial(spec: &Spec, states: &[State], first: usize) -> Table {
         table.record(8, s, &k_names, &got, &hp.link_kinematics(q, qd, qdd, &st.g));
         let y = raw::regressor(q, qd, qdd, G0);
         let got = [y.y1, y.y2, y.y3, y.y4, y.y5, y.y6].concat();
-        table.record(9, s, &y_names, &got, &hp.regressor(q, qd, qdd, G0));
+        let exact_y = hp.regressor(q, qd, qdd, G0);
+        table.record(9, s, &y_names, &got, &exact_y);
+        let (pa, pga) = (p.to_array(), pg.to_array());
+        let pi: Vec<f64> = raw::REGRESSOR_PARAMS
+            .iter()
+            .map(|n| {
+                let base = raw::BaseParams::NAMES
+                    .iter()
+                    .position(|m| m == n)
+                    .map(|k| pa[k]);
+                let grav = raw::GravityParams::NAMES
+                    .iter()
+                    .position(|m| m == n)
+                    .map(|k| pga[k]);
+                base.or(grav).expect("a parameter of the regressor")
+            })
+            .collect();
+        table.check_truth(&exact_y, &pi, &d.tau);
     }
     table
 }
@@ -303,6 +354,11 @@ fn every_generated_function_is_within_the_bound_of_the_exact_value() {
     let table = measure(&spec, &states());
     let text = table.render();
     println!("{text}");
+    assert!(
+        table.1 <= TRUTH_CONSISTENCY,
+        "the exact truth is inconsistent by {:e}: it has lost precision\n{text}",
+        table.1
+    );
     for (f, name) in FUNCTIONS.iter().enumerate() {
         let w = table.max(f);
         assert!(

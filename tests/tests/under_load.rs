@@ -4,10 +4,8 @@
 //! States are a pure function of their index (a generator seeded by it), so every thread
 //! makes its own without sharing, and nothing is stored: each range of states is reduced to
 //! an order-sensitive hash (FNV-1a) of the bits of every output of every state. The serial
-//! and the threaded runs must give the same hash for every range. The normal suite runs a
-//! slice of 10^5 states through every joint-state function; the full 10^7 states of
-//! inverse dynamics per path run with
-//! `cargo test --release -p dynamics-tests --test under_load -- --ignored`.
+//! and the threaded runs must give the same hash for every range: 10^7 states of inverse
+//! dynamics per path, and 10^5 states through every joint-state function.
 
 use dynamics_gen::{DynamicParams, F64x4, Geometry, raw};
 use dynamics_tests::reference::{random_geometry, random_inertials};
@@ -191,14 +189,9 @@ fn every_function_from_six_threads_equals_a_serial_run() {
     check(Outputs::All, 100_000).unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// 10^7 states per path, threaded and serially: about 27 s at the test profile on two
+/// busy cores (a tenth of that in release).
 #[test]
-fn inverse_dynamics_of_a_slice_from_six_threads_equals_a_serial_run() {
-    check(Outputs::InverseDynamics, 100_000).unwrap_or_else(|e| panic!("{e}"));
-}
-
-/// The full run: 10^7 states per path (some 30 s in release on two cores).
-#[test]
-#[ignore = "10^7 states per path; run with --release -- --ignored"]
 fn inverse_dynamics_of_ten_million_states_from_six_threads_equals_a_serial_run() {
     check(Outputs::InverseDynamics, 10_000_000).unwrap_or_else(|e| panic!("{e}"));
 }
