@@ -31,7 +31,7 @@ use dynamics_spec::{Evaluator, Expr, Group, InputId, InputKind, Number, Spec};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::double_double::DoubleDouble as Dd;
-use crate::oracle::{bodies, geometry_by_name};
+use crate::oracle::{geometry_by_name, inertials_by_name};
 
 /// A value with its six partial derivatives with respect to q1…q6, in double-double.
 #[derive(Clone, Copy, Debug, Default)]
@@ -308,18 +308,8 @@ impl<'a> HighPrecision<'a> {
         for (name, v) in geometry_by_name(g) {
             self.set_named(name, v);
         }
-        for (suffix, m, t) in bodies(ip) {
-            self.set_named(&format!("m{suffix}"), m);
-            for (e, v) in [
-                ("xx", t.xx),
-                ("yy", t.yy),
-                ("zz", t.zz),
-                ("xy", t.xy),
-                ("xz", t.xz),
-                ("yz", t.yz),
-            ] {
-                self.set_named(&format!("I{suffix}{e}"), v);
-            }
+        for (name, v) in inertials_by_name(ip) {
+            self.set_named(&name, v);
         }
     }
 

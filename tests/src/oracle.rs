@@ -49,11 +49,12 @@ pub fn set_geometry(ev: &mut Evaluator<'_>, g: &Geometry) {
     }
 }
 
-/// Sets masses and inertia-tensor entries.
-pub fn set_inertials(ev: &mut Evaluator<'_>, ip: &InertialParams) {
+/// The masses and inertia-tensor entries under their spec names (`m3`, `I3xy`).
+pub fn inertials_by_name(ip: &InertialParams) -> Vec<(String, f64)> {
+    let mut v = Vec::new();
     for (suffix, m, t) in bodies(ip) {
-        set(ev, &format!("m{suffix}"), m);
-        for (e, v) in [
+        v.push((format!("m{suffix}"), m));
+        for (e, x) in [
             ("xx", t.xx),
             ("yy", t.yy),
             ("zz", t.zz),
@@ -61,8 +62,16 @@ pub fn set_inertials(ev: &mut Evaluator<'_>, ip: &InertialParams) {
             ("xz", t.xz),
             ("yz", t.yz),
         ] {
-            set(ev, &format!("I{suffix}{e}"), v);
+            v.push((format!("I{suffix}{e}"), x));
         }
+    }
+    v
+}
+
+/// Sets masses and inertia-tensor entries.
+pub fn set_inertials(ev: &mut Evaluator<'_>, ip: &InertialParams) {
+    for (name, v) in inertials_by_name(ip) {
+        set(ev, &name, v);
     }
 }
 
