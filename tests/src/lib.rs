@@ -1,6 +1,8 @@
 //! Verification support: the independent physics reference, the bridge to the spec
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
+pub mod double_double;
+pub mod high_precision;
 pub mod oracle;
 pub mod reference;
 pub mod rng;
