@@ -6,6 +6,7 @@
 //! `quote`, format with `prettyplease`, and put a header and traceability comments on it.
 //! The output depends only on the spec: no hash-map order, clock or path reaches it.
 
+pub mod candidates;
 pub mod dag;
 mod dag_eval;
 pub mod derive;
@@ -44,6 +45,8 @@ pub struct FunctionStats {
     pub tree: OpCount,
     /// As emitted, with common subexpressions shared (after CSE).
     pub emitted: OpCount,
+    /// The candidate forms the function was chosen from, when there was a choice.
+    pub candidates: Vec<candidates::Candidate>,
 }
 
 /// A generated function: its source (one module file) and its counts.
@@ -165,10 +168,10 @@ fn describe(def: &Definition) -> String {
 }
 
 /// Lowers, optimises and emits the function of one group, if the spec has definitions of it.
-fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
+fn generate_group(spec: &Spec, info: &GroupInfo) -> Result<Option<GeneratedFunction>, String> {
     let defs: Vec<(usize, &Definition)> = spec.group(info.group).collect();
     if defs.is_empty() {
-        return None;
+        return Ok(None);
     }
     let mut lowerer = lower::Lowerer::new(spec);
     let mut outputs = Vec::new();
@@ -191,7 +194,6 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
             comments,
         });
     }
-    let dag = lowerer.dag;
     let first = defs
         .first()
         .map(|(_, d)| d.label.clone())
@@ -227,18 +229,56 @@ fn generate_group(spec: &Spec, info: &GroupInfo) -> Option<GeneratedFunction> {
     } else {
         proc_macro2::TokenStream::new()
     };
-    Some(finish(
+    // Link kinematics has a second form: the forward recursion over the model, in the
+    // same DAG; the cheaper of the two is emitted.
+    let derived = if info.group == Group::Kinematics {
+        candidates::derived_kinematics(spec, &mut lowerer, &plan)?
+    } else {
+        None
+    };
+    let dag = lowerer.dag;
+    let Some(derived) = derived else {
+        return Ok(Some(finish(
+            info.module,
+            info.summary,
+            info.uses,
+            &dag,
+            &plan,
+            written,
+            extra,
+        )));
+    };
+    let forms = vec![
+        candidates::Form {
+            name: "transcribed",
+            plan,
+            expand: true,
+        },
+        candidates::Form {
+            name: "Newton–Euler",
+            plan: derived,
+            expand: false,
+        },
+    ];
+    let Some((plan, emitted, candidates)) = candidates::cheapest(&dag, forms) else {
+        return Ok(None);
+    };
+    let mut f = finish_emitted(
         info.module,
         info.summary,
         info.uses,
         &dag,
         &plan,
         written,
+        emitted,
         extra,
-    ))
+    );
+    f.stats.candidates = candidates;
+    Ok(Some(f))
 }
 
-/// Counts, emits and formats one function.
+/// Counts, emits and formats one function, from the cheapest of the optimised forms of
+/// its DAG (see [`optimise`]).
 pub(crate) fn finish(
     module: &'static str,
     summary: &str,
@@ -248,15 +288,22 @@ pub(crate) fn finish(
     written: OpCount,
     extra: proc_macro2::TokenStream,
 ) -> GeneratedFunction {
+    let emitted = optimise(dag, plan, true);
+    finish_emitted(module, summary, uses, dag, plan, written, emitted, extra)
+}
+
+/// The optimised emission of `plan` with the fewest operations. Six factorisation
+/// strategies are tried on the sums as they are and, with `expand`, also on everything
+/// expanded to the polynomial normal form and refactorised. Expansion suits closed forms;
+/// it destroys the sharing of a recursion unrolled into the DAG, whose candidates are
+/// optimised without it.
+pub(crate) fn optimise(dag: &dag::Dag, plan: &FunctionPlan, expand: bool) -> emit::Emitted {
     let roots: Vec<_> = plan
         .outputs
         .iter()
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
-    let tree = stats::tree(dag, &roots);
-    // Two optimised forms, on copies so that the caller's DAG stays canonical: the sums
-    // factorised as they are, and everything expanded to the polynomial normal form and
-    // refactorised. The one that emits fewer operations is kept.
+    // The forms are built on copies, so that the caller's DAG stays canonical.
     let with_roots = |dag: &dag::Dag, new_roots: Vec<dag::NodeId>| {
         let mut plan = plan.clone();
         let mut it = new_roots.into_iter();
@@ -265,16 +312,21 @@ pub(crate) fn finish(
                 *n = it.next().unwrap_or(*n);
             }
         }
-        let emitted = emit::emit(dag, &plan);
-        (emitted, plan)
+        emit::emit(dag, &plan)
     };
-    let mut expander = poly::Expander::new();
-    let expanded: Vec<poly::Poly> = roots.iter().map(|&r| expander.expand(dag, r)).collect();
-    let mut best: Option<emit::Emitted> = None;
+    let expanded: Vec<poly::Poly> = if expand {
+        let mut expander = poly::Expander::new();
+        roots.iter().map(|&r| expander.expand(dag, r)).collect()
+    } else {
+        Vec::new()
+    };
+    let forms: &[bool] = if expand { &[false, true] } else { &[false] };
+    // Without expansion, the DAG as it is (the recursion's own sharing) is a form too.
+    let mut best: Option<emit::Emitted> = (!expand).then(|| emit::emit(dag, plan));
     for strategy in factor::STRATEGIES {
-        for expand in [false, true] {
+        for &expanded_form in forms {
             let mut d = dag.clone();
-            let new_roots: Vec<_> = if expand {
+            let new_roots: Vec<_> = if expanded_form {
                 expanded
                     .iter()
                     .map(|p| poly::rebuild(&mut d, p, strategy))
@@ -283,14 +335,34 @@ pub(crate) fn finish(
                 factor::factorise(&mut d, &roots, strategy)
             };
             let new_roots = products::share_pairs(&mut d, &new_roots);
-            let (e, _) = with_roots(&d, new_roots);
+            let e = with_roots(&d, new_roots);
             if best.as_ref().is_none_or(|b| e.ops.total() < b.ops.total()) {
                 best = Some(e);
             }
         }
     }
     // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.
-    let emitted = best.unwrap_or_else(|| emit::emit(dag, plan));
+    best.unwrap_or_else(|| emit::emit(dag, plan))
+}
+
+/// Formats an emitted function as its module and counts it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish_emitted(
+    module: &'static str,
+    summary: &str,
+    uses: &str,
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    written: OpCount,
+    emitted: emit::Emitted,
+    extra: proc_macro2::TokenStream,
+) -> GeneratedFunction {
+    let roots: Vec<_> = plan
+        .outputs
+        .iter()
+        .flat_map(|o| o.nodes.iter().copied())
+        .collect();
+    let tree = stats::tree(dag, &roots);
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let body = emitted.tokens;
     let tokens = quote::quote! {
@@ -309,6 +381,7 @@ pub(crate) fn finish(
             written,
             tree,
             emitted: emitted.ops,
+            candidates: Vec::new(),
         },
     }
 }
@@ -346,7 +419,7 @@ fn base_params_arrays(plan: &FunctionPlan) -> proc_macro2::TokenStream {
 
 /// Formats tokens as a module file with the header, and puts each traceability comment
 /// above the `let` it belongs to.
-fn format_module(
+pub(crate) fn format_module(
     tokens: proc_macro2::TokenStream,
     module_doc: &str,
     comments: &[(String, String)],
@@ -395,19 +468,28 @@ pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>),
     let mut all_stats = Vec::new();
     let mut modules = Vec::new();
     let derived = derived::all(spec)?;
-    let functions = GROUPS
-        .iter()
-        .filter_map(|info| generate_group(spec, info))
-        .chain(derived);
+    let mut functions = Vec::new();
+    for info in &GROUPS {
+        functions.extend(generate_group(spec, info)?);
+    }
+    functions.extend(derived);
     for f in functions {
-        {
-            files.push(GeneratedFile {
-                path: format!("{GENERATED_DIR}/{}.rs", f.module),
-                contents: f.source,
-            });
-            modules.push(f.module);
-            all_stats.push(f.stats);
-        }
+        files.push(GeneratedFile {
+            path: format!("{GENERATED_DIR}/{}.rs", f.module),
+            contents: f.source,
+        });
+        modules.push(f.module);
+        all_stats.push(f.stats);
+    }
+    // τ in physical parameters is chosen against the closed form and the parameter maps,
+    // so it comes after them.
+    if let Some(f) = candidates::inverse_dynamics_physical(spec, &all_stats)? {
+        files.push(GeneratedFile {
+            path: format!("{GENERATED_DIR}/{}.rs", f.module),
+            contents: f.source,
+        });
+        modules.push(f.module);
+        all_stats.push(f.stats);
     }
     let mut mod_rs = String::from(HEADER);
     mod_rs.push_str("//! The generated modules; the crate root wraps them in nalgebra types.\n");
@@ -427,9 +509,17 @@ pub fn generate(spec: &Spec) -> Result<(Vec<GeneratedFile>, Vec<FunctionStats>),
 }
 
 /// The source of one group's module alone (for focused tests and snapshots).
-pub fn generate_module(spec: &Spec, group: Group) -> Option<(String, FunctionStats)> {
-    let info = GROUPS.iter().find(|g| g.group == group)?;
-    generate_group(spec, info).map(|f| (f.source, f.stats))
+///
+/// # Errors
+/// As [`generate`].
+pub fn generate_module(
+    spec: &Spec,
+    group: Group,
+) -> Result<Option<(String, FunctionStats)>, String> {
+    let Some(info) = GROUPS.iter().find(|g| g.group == group) else {
+        return Ok(None);
+    };
+    Ok(generate_group(spec, info)?.map(|f| (f.source, f.stats)))
 }
 
 /// The operation-count table printed by `cargo xtask stats`.
@@ -438,7 +528,7 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
     out.push_str("Operations per call: as written in the spec / as a tree after canonicalisation (before CSE) / as emitted (after CSE).\n");
     out.push_str("trig = sin or cos evaluations (sin_cos counts 2).\n\n");
     out.push_str(&format!(
-        "{:<20} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
+        "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
         "function", "outputs", "stage", "add", "mul", "div", "trig", "total"
     ));
     for s in stats {
@@ -453,7 +543,7 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
                 ("", String::new())
             };
             out.push_str(&format!(
-                "{:<20} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
+                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
                 name,
                 outputs,
                 stage,
@@ -462,6 +552,21 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
                 c.div,
                 c.trig,
                 c.total()
+            ));
+        }
+        for c in &s.candidates {
+            let mark = if c.emitted { "emitted" } else { "" };
+            out.push_str(&format!(
+                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  candidate: {}\n",
+                "",
+                "",
+                mark,
+                c.ops.add,
+                c.ops.mul,
+                c.ops.div,
+                c.ops.trig,
+                c.ops.total(),
+                c.form
             ));
         }
     }

@@ -10,6 +10,7 @@ fn module(group: Group, src: &str) -> String {
     }])
     .unwrap_or_else(|d| panic!("{d}"));
     codegen::generate_module(&spec, group)
+        .unwrap_or_else(|e| panic!("{e}"))
         .expect("the group has definitions")
         .0
 }

@@ -106,6 +106,26 @@ pub fn inverse_dynamics(
     Vector6::from(t.tau)
 }
 
+/// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) from the physical parameters, for
+/// gravity `g0` along base −z: the Newton–Euler recursion of the model, unrolled (about
+/// a third of the operations of [`inverse_dynamics`], which takes base parameters).
+///
+/// The same τ as [`inverse_dynamics`] with `DynamicParams::from_physical(g, ip)` (and
+/// `g0`); identified parameters (`DynamicParams::from_vector`) have no physical
+/// counterpart to give here and use [`inverse_dynamics`].
+#[must_use]
+pub fn inverse_dynamics_physical(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    qdd: &Vector6<f64>,
+    g: &Geometry,
+    ip: &InertialParams,
+    g0: f64,
+) -> Vector6<f64> {
+    let t = raw::inverse_dynamics_physical(&(*q).into(), &(*qd).into(), &(*qdd).into(), g, ip, g0);
+    Vector6::from(t.tau)
+}
+
 /// The bias forces C(q, q̇) q̇ + G(q): the torques that hold the arm at zero acceleration.
 #[must_use]
 pub fn bias_forces(q: &Vector6<f64>, qd: &Vector6<f64>, params: &DynamicParams) -> Vector6<f64> {

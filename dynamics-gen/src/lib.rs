@@ -43,7 +43,7 @@ pub(crate) use trig::sin_cos6;
 
 pub use dynamics::{
     DynamicParams, DynamicsError, bias_forces, forward_dynamics, gravity_torques, inverse_dynamics,
-    regressor,
+    inverse_dynamics_physical, regressor,
 };
 pub use generated::base_parameters::{BaseParams, base_parameters};
 pub use generated::gravity_parameters::{GravityParams, gravity_parameters};
@@ -75,6 +75,7 @@ pub mod raw {
     pub use crate::generated::gravity::{GravityTorques, gravity_torques};
     pub use crate::generated::gravity_parameters::{GravityParams, gravity_parameters};
     pub use crate::generated::inverse_dynamics::{InverseDynamics, inverse_dynamics};
+    pub use crate::generated::inverse_dynamics_physical::inverse_dynamics_physical;
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};
     pub use crate::generated::mass_matrix::{MassMatrixUpper, mass_matrix_upper};
     pub use crate::generated::mass_matrix_dot::mass_matrix_dot;

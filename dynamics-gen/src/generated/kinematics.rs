@@ -6,48 +6,48 @@ use crate::Geometry;
 /// Outputs of [`link_kinematics`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KinematicsValues<T = f64> {
-    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`.
+    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`; emitted from the model's recursion.
     pub omega1: [T; 3],
-    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`.
+    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`; emitted from the model's recursion.
     pub omega2: [T; 3],
-    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`.
+    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`; emitted from the model's recursion.
     pub omega3: [T; 3],
-    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`.
+    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`; emitted from the model's recursion.
     pub omega4: [T; 3],
-    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`.
+    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`; emitted from the model's recursion.
     pub omega5: [T; 3],
-    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`.
+    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`; emitted from the model's recursion.
     pub omega6: [T; 3],
-    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`.
+    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`; emitted from the model's recursion.
     pub eps1: [T; 3],
-    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`.
+    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`; emitted from the model's recursion.
     pub eps2: [T; 3],
-    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`.
+    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`; emitted from the model's recursion.
     pub eps3: [T; 3],
-    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`.
+    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`; emitted from the model's recursion.
     pub eps4: [T; 3],
-    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`.
+    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`; emitted from the model's recursion.
     pub eps5: [T; 3],
-    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`.
+    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`; emitted from the model's recursion.
     pub eps6: [T; 3],
-    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`.
+    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`; emitted from the model's recursion.
     pub a_s1: [T; 3],
-    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`.
+    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`; emitted from the model's recursion.
     pub a_s2: [T; 3],
-    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`.
+    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`; emitted from the model's recursion.
     pub a_s3: [T; 3],
-    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`.
+    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`; emitted from the model's recursion.
     pub a_s4: [T; 3],
-    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`.
+    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`; emitted from the model's recursion.
     pub a_s5: [T; 3],
-    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`.
+    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`; emitted from the model's recursion.
     pub a_s6: [T; 3],
-    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`.
+    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`; emitted from the model's recursion.
     pub a_st: [T; 3],
 }
 /// Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's.
 ///
-/// Equations (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
+/// Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn link_kinematics<T: crate::Real>(
@@ -74,790 +74,260 @@ pub fn link_kinematics<T: crate::Real>(
     let y_ct = T::splat(g.y_ct);
     let z_ct = T::splat(g.z_ct);
     let k0 = T::splat(0.0);
-    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let k4 = T::splat(4.0);
-    let t0 = qd1 * c3;
-    let t1 = qd3 * s4;
-    let t2 = qd3 * c4;
-    let t3 = qd1 * s3;
-    let t4 = qd1 * qd2;
-    let t5 = qd1 * qd3;
-    let t6 = qd3 * qd4;
-    let t7 = c3 * c4;
-    let t8 = qd1 * qd1;
-    let t9 = qd2 * qd2;
-    let t10 = c3 * c3;
-    let t11 = qd3 * qd3;
-    let t12 = z_s4 + d4;
-    let t13 = qd4 * qd4;
-    let t14 = qd5 * qd5;
-    let t15 = d7 + z_ct;
-    let t16 = t3 - qd4;
-    let t17 = -y_s2 * c2;
-    let t18 = -x_s3 * s3;
-    let t19 = -t8 - t11;
-    let t20 = -d4 - z_s4;
-    let t21 = a1 * t8;
-    let t22 = a3 * t19;
-    let t23 = a3 * (t8 + t11);
-    let t24 = t8 * t10;
-    let t25 = -t11 + t24;
-    let t26 = k2 * qd4;
-    let t27 = -k2 * qd4;
-    let t28 = -k2 * qd5;
-    let t29 = k2 * qd5;
-    let t30 = -d7 - z_ct;
-    let t31 = T::fma(-k2, z_ct, (-k2) * d7);
-    let t32 = T::fma(k2, z_ct, k2 * d7);
-    let t33 = qd4 * t32;
-    let t34 = t11 - t8 - t13;
-    let t35 = qd4 * t31;
-    let t36 = qd5 * t31;
-    let t37 = qdd3 * t30;
-    let t38 = t8 + t13 - t11;
-    let t39 = -t8 - t13 - t14;
-    let t40 = s3 * t8;
-    let t41 = c4 * x_ct;
-    let t42 = qd6 * y_ct;
-    let t43 = s2 * a2;
-    let t44 = c2 * qd2;
-    let t45 = qdd1 * a3;
-    let t46 = qdd3 * d4;
-    let t47 = (-t9 - t8) * t43;
-    let t48 = qdd1 * (a1 + t43);
-    let t49 = qdd1 * (-a1 - t43);
-    let t50 = (t8 + t9) * t43;
-    let t51 = c3 * t40;
-    let t52 = t25 * t41;
-    let t53 = qd1 * t33;
-    let t54 = qd3 * t33;
-    let t55 = t30 * t40;
-    let t56 = t0 * y_ct;
-    let t57 = qd6 * x_ct;
-    let t58 = t1 * qd5;
-    let t59 = c3 * qdd1;
-    let t60 = s4 * z_s6;
-    let t61 = s2 * qdd2;
-    let t62 = c2 * t9;
-    let t63 = qdd3 * a3;
-    let t64 = t11 * d4;
-    let t65 = -t3 + qd4;
-    let t66 = T::fma(qd3, -t3 - qd4, t59);
-    let t67 = c4 * t66;
-    let t68 = T::fma(qd3, qd4 + t3, -t59);
-    let t69 = s4 * t66;
-    let t70 = a2 * (-t61 - t62);
-    let t71 = a2 * (t61 + t62);
-    let t72 = T::fma(-k2, t3, t26);
-    let t73 = z_s6 * t72;
-    let t74 = T::fma(k2, t3, t27);
-    let t75 = -t3 + t26;
-    let t76 = t11 - t24;
-    let t77 = T::fma(k2, t11, (-k2) * t24);
-    let t78 = T::fma(-k4, t2, t28);
-    let t79 = t15 * t24;
-    let t80 = c4 * T::fma(t11, t30, t79);
-    let t81 = qd1 * t35;
-    let t82 = t15 * t59;
-    let t83 = qd3 * t35;
-    let t84 = t30 * t24;
-    let t85 = T::fma(t11, t15, t84);
-    let t86 = -k2 * qd4 * t57;
-    let t87 = t65 * s5;
-    let t88 = t33 * t3;
-    let t89 = t76 * t41;
-    let t90 = t0 * x_ct;
-    let t91 = c3 * t8;
-    let t92 = s4 * y_ct;
-    let t93 = c4 * z_s6;
-    let t94 = s3 * qdd1;
-    let t95 = t1 * t74;
-    let t96 = qd4 * t42;
-    let t97 = t56 * t72;
-    let t98 = a2 * c2 * qdd2;
-    let t99 = t20 * t91;
-    let t100 = a3 * t91;
-    let t101 = t25 * t93;
-    let t102 = c3 * (t70 + t100);
-    let t103 = c5 * T::fma(t74 * t0, t93, t1 * t73);
-    let t104 = s5
-        * T::fma(
-            qdd4,
-            t15,
-            T::fma(
-                t30,
-                t94,
-                T::fma(t32, t58, c4 * T::fma(t0, t36, T::fma(t31 * t0, t2, s4 * t85))),
-            ),
-        );
-    let t105 = T::fma(c4, t97, y_ct * t95);
-    let t106 = qd3 * t3;
-    let t107 = t0 * s4;
-    let t108 = c4 * qd5;
-    let t109 = y_ct * t72;
-    let t110 = s3 * qd4;
-    let t111 = c3 * d4;
-    let t112 = qdd1 * x_ct;
-    let t113 = t5 * a3;
-    let t114 = t41 * t74;
-    let t115 = k2 * t110;
-    let t116 = qd1 * T::fma(qd1, -k1 + t10, t115);
-    let t117 = t11 + t116 - t13;
-    let t118 = -k2 * t110;
-    let t119 = T::fma(qd1, T::fma(qd1, k1 - t10, t118), t13 - t11);
-    let t120 = T::fma(qd1, -qd1 + t115, t14 - t13);
-    let t121 = t107 + t2 + qd5;
-    let t122 = T::fma(-k2, t107, t28);
-    let t123 = T::fma(k2, t107, t29);
-    let t124 = t31 * t106;
-    let t125 = qd5 * t109;
-    let t126 = c5
-        * T::fma(
-            qd5,
-            t33,
-            T::fma(t36, t3, T::fma(c4, t124 + t82, s4 * T::fma(c3, t55, t37))),
-        );
-    let t127 = T::fma(t0, t114, x_ct * t72 * t1);
-    let t128 = -k2 * t113;
-    let t129 = T::fma(qd3 + t108, t0, t94 - t58 - qdd4);
-    let t130 = s5 * t129;
-    let t131 = T::fma(-qd3 - t108, t0, -t94 + qdd4 + t58);
-    let t132 = T::fma(s3, T::fma(t8, -a1 - t111, t47 + t98), t102 + t22 - t46);
-    let t133 = c4 * t132;
-    let t134 = s4 * t132;
-    let t135 = t0 * qd3;
-    let t136 = s4 * qd5;
-    let t137 = qd1 * t42;
-    let t138 = s3 * a3;
-    let t139 = t1 * t56;
-    let t140 = qdd1 * d4;
-    let t141 = qdd3 * z_s6;
-    let t142 = y_ct * t74;
-    let t143 = -k2 * t136;
-    let t144 = T::fma(k2, t136, k2 * t0);
-    let t145 = T::fma(-k2, t0, t143);
-    let t146 = T::fma(k2, t135, -qdd4);
-    let t147 = s3 * t71;
-    let t148 = T::fma(k2, t137, -t112);
-    let t149 = c3 * t148;
-    let t150 = T::fma(T::fma(t32, t40, t81), t7, s4 * (t124 + t54));
-    let t151 = c3 * T::fma(t8, -a1 - t138 - t111, t47 + t98);
-    let t152 = s5 * (t63 + t147 + t151 - t64);
-    let t153 = t0 * c4;
-    let t154 = s4 * x_ct;
-    let t155 = qd1 * t57;
-    let t156 = t1 * t90;
-    let t157 = qdd1 * y_ct;
-    let t158 = t5 * d4;
-    let t159 = qdd5 * z_s6;
-    let t160 = t41 * t135;
-    let t161 = t56 * t74;
-    let t162 = -t1 + t153;
-    let t163 = t1 - t153;
-    let t164 = T::fma(s5, t16, c5 * t163);
-    let t165 = c5 * t162;
-    let t166 = -qdd3 - t51;
-    let t167 = T::fma(k2, t155, t157);
-    let t168 = s3 * t167;
-    let t169 = c3 * (t71 - t100);
-    let t170 = c4 * T::fma(k2, t156, t89);
-    let t171 = T::fma(-k2 * y_ct, t106, c3 * t167);
-    let t172 = T::fma(x_ct, t117, c4 * T::fma(-k2, t156, t52));
-    let t173 = c4 * T::fma(s3, T::fma(t8, a1 + t111, t50 - t98), t169 + t23 + t46);
-    let t174 = c4 * T::fma(k2 * x_ct, t6, t149);
-    let t175 = T::fma(
-        s3,
-        t70,
-        T::fma(c3, T::fma(t8, a1 + t111 + t138, t50 - t98), t64 - t63),
-    );
-    let t176 = s5 * t175;
-    let t177 = t0 * z_s6;
-    let t178 = qd3 * x_ct;
-    let t179 = qd1 * a2 * t44;
-    let t180 = c4 * y_ct;
-    let t181 = t76 * t180;
-    let t182 = k2 * t179;
-    let t183 = -k2 * t179;
-    let t184 = T::fma(
-        c3,
-        T::fma(qdd1, t20, t128),
-        T::fma(s3, T::fma(T::fma(k2, z_s4, k2 * d4), t5, -t45), t49 + t183),
-    );
-    let t185 = T::fma(y_ct, t119, c4 * T::fma(k2, t139, t181));
-    let t186 = T::fma(
-        c3,
-        T::fma(k2, t113, t140),
-        T::fma(s3, T::fma(-k2, t158, t45), t182 + t48),
-    );
-    let t187 = s4 * t186;
-    let t188 = s4
-        * T::fma(c3, t128 - t140, T::fma(s3, T::fma(k2, t158, -t45), t49 + t183));
-    let t189 = c4 * t186;
-    let t190 = t173 + t187;
-    let t191 = T::fma(
-        c5,
-        T::fma(qd5, t73, T::fma(T::fma(-k2, t106, t59), t93, t166 * t60)),
+    let t0 = qd1 * c2;
+    let t1 = qd3 * c4;
+    let t2 = qd2 * qd2;
+    let t3 = T::fma(s2, s3, c2 * c3);
+    let t4 = qd3 * qd3;
+    let t5 = T::fma(-s2, c3, c2 * s3);
+    let t6 = a3 * qdd3;
+    let t7 = qd1 * s2;
+    let t8 = qd3 - qd2;
+    let t9 = -d4 * t4;
+    let t10 = qd1 * T::fma(-s2, t5, c2 * t3);
+    let t11 = qd1 * T::fma(-c2, t5, (-s2) * t3);
+    let t12 = qd4 + t11;
+    let t13 = c5 * t12;
+    let t14 = T::fma(-qd1, T::fma(x_s2, s2, y_s2 * c2), (-a1) * qd1);
+    let t15 = s2 * qdd1;
+    let t16 = s4 * qdd3;
+    let t17 = qd1 * qd1 * T::fma(-a2, s2, -a1);
+    let t18 = T::fma(c4, t10, (-qd3) * s4);
+    let t19 = s4 * t10;
+    let t20 = T::fma(-s5, t12, (-c5) * t18);
+    let t21 = s5 * t18;
+    let t22 = -t13 + t21;
+    let t23 = t1 + qd5 + t19;
+    let t24 = T::fma(s6, t23, c6 * t20);
+    let t25 = T::fma(-s6, t20, c6 * t23);
+    let t26 = -t8 * t10;
+    let t27 = qd4 * t18;
+    let t28 = qd5 * t20;
+    let t29 = qd6 * t25;
+    let t30 = -qd6 * t24;
+    let t31 = T::fma(s2, t17, (-a2) * t2);
+    let t32 = T::fma(c2, t17, a2 * qdd2);
+    let t33 = t3 * t31;
+    let t34 = t5 * t32;
+    let t35 = t3 * t32;
+    let t36 = -t5 * t31;
+    let t37 = -t24 * t24 - t25 * t25;
+    let t38 = T::fma(-x_ct, t25, y_ct * t24);
+    let t39 = c4 * qdd3;
+    let t40 = qdd1 * a1;
+    let t41 = -t1 - t19;
+    let t42 = qd4 * t41;
+    let t43 = T::fma(-x_s3, t11, y_s3 * t10);
+    let t44 = T::fma(-a3, t11, d4 * t10);
+    let t45 = T::fma(t44, t11, T::fma(-a3, t4, T::fma(-d4, qdd3, t33 + t34)));
+    let t46 = c4 * t45;
+    let t47 = s4 * t45;
+    let t48 = -t44 * t10;
+    let t49 = t6 + t9 + t35 + t36 + t48;
+    let t50 = c5 * t49;
+    let t51 = T::fma(-qd2, t7, qdd1 * c2);
+    let t52 = -t51 * t5;
+    let t53 = qd6 + t13 - t21;
+    let t54 = T::fma(-z_ct, t24, x_ct * t53);
+    let t55 = T::fma(-y_ct, t53, z_ct * t25);
+    let t56 = qd1 * c2 * qd2;
+    let t57 = -t15 - t56;
+    let t58 = t57 * t3;
+    let t59 = t58 + t52 + t26;
+    let t60 = qdd4 + t58 + t52 + t26;
+    let t61 = c5 * t60;
+    let t62 = T::fma(t8, t11, T::fma(t57, t5, t51 * t3));
+    let t63 = c4 * t62;
+    let t64 = -t16 + t63 + t42;
+    let t65 = s4 * t62;
+    let t66 = T::fma(qd5, t22, T::fma(-s5, t60, (-c5) * t64));
+    let t67 = s5 * t64;
+    let t68 = t39 + qdd5 + t65 + t27;
+    let t69 = c6 * t66;
+    let t70 = s6 * t68;
+    let t71 = t69 + t70 + t29;
+    let t72 = c6 * t68;
+    let t73 = -s6 * t66;
+    let t74 = t72 + t73 + t30;
+    let t75 = T::fma(
+        -d4,
+        t62,
         T::fma(
-            s5,
+            a3,
+            t59,
             T::fma(
-                z_s6,
-                T::fma(k2, t58, -t94 + qdd4),
-                c4 * T::fma(T::fma(-k2, t2, t28), t177, t76 * t60),
-            ),
-            t134 + t189,
-        ),
-    );
-    let t192 = qd3 * y_ct;
-    let t193 = t0 * t1;
-    let t194 = t31 * t193;
-    let t195 = T::fma(
-        z_ct,
-        t38,
-        T::fma(d7, t38, T::fma(t3, t35, T::fma(c4, T::fma(t32, t193, c4 * t85), t84))),
-    );
-    let t196 = T::fma(
-        y_ct,
-        t120,
-        T::fma(
-            t144,
-            t56,
-            T::fma(
-                c4,
-                T::fma(t123, t192, t181),
-                T::fma(
-                    s5,
-                    T::fma(x_ct * qd5, t74, T::fma(qd3, t114, s4 * t74 * t90)),
-                    c5
-                        * T::fma(
-                            t144,
-                            t178,
-                            T::fma(
-                                c4,
-                                T::fma(t78, t90, t77 * t154),
-                                T::fma(s5, T::fma(c4, t161, t1 * t109), c5 * t185),
-                            ),
-                        ),
-                ),
+                a2,
+                T::fma(-k2, t56, -t15),
+                T::fma(qd3, T::fma(-a3, t10, (-d4) * t11), -t40),
             ),
         ),
     );
-    let t197 = t0 * qd4;
-    let t198 = qd3 * t42;
-    let t199 = -t197 - qdd3;
-    let t200 = s4 * t199;
-    let t201 = qdd3 + t197;
-    let t202 = c4 * t201;
-    let t203 = T::fma(qd5, t16, T::fma(s4, t201, c4 * t68));
-    let t204 = c5 * t203;
-    let t205 = T::fma(qd5, t65, t67 + t200);
-    let t206 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t198, t75 * t90));
-    let t207 = T::fma(qd6, t165, T::fma(qd6, t87, qdd5 + t69 + t202));
-    let t208 = t0 * t1 * z_s6;
-    let t209 = qd3 * t57;
-    let t210 = k2 * t209;
-    let t211 = T::fma(z_s6, t119, c4 * T::fma(k2, t208, t76 * t93));
-    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
+    let t76 = s4 * t75;
+    let t77 = t46 + t76;
+    let t78 = c4 * t75;
+    let t79 = T::fma(-s5, t49, (-c5) * t77);
+    let t80 = s5 * t77;
+    let t81 = T::fma(t24, t53, t72 + t73 + t30);
+    let t82 = c6 * t79;
+    let t83 = -s6 * t79;
+    let t84 = qdd6 + t61 + t28 - t67;
+    let t85 = t47 - t78;
+    let t86 = s6 * t85;
+    let t87 = T::fma(t25, t53, -t29 - t70 - t69);
+    let t88 = c6 * t85;
+    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion
     let omega1_x = k0;
-    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
+    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion
     let omega1_y = k0;
-    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14
+    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion
     let omega1_z = qd1;
-    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_x = qd1 * c2;
-    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
-    let omega2_y = -qd1 * s2;
-    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20
+    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion
+    let omega2_x = t0;
+    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion
+    let omega2_y = -t7;
+    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion
     let omega2_z = qd2;
-    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_x = t0;
-    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
-    let omega3_y = -t3;
-    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30
+    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion
+    let omega3_x = t10;
+    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion
+    let omega3_y = t11;
+    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion
     let omega3_z = qd3;
-    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_x = t162;
-    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_y = -t2 - t107;
-    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36
-    let omega4_z = t65;
-    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_x = t164;
-    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_y = T::fma(c5, t16, s5 * t162);
-    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42
-    let omega5_z = t121;
-    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_x = T::fma(c6, t164, s6 * t121);
-    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_y = T::fma(s6, t87 + t165, c6 * t121);
-    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50
-    let omega6_z = T::fma(s5, t163, T::fma(c5, t65, qd6));
-    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
+    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion
+    let omega4_x = t18;
+    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion
+    let omega4_y = t41;
+    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion
+    let omega4_z = t12;
+    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion
+    let omega5_x = t20;
+    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion
+    let omega5_y = t22;
+    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion
+    let omega5_z = t23;
+    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion
+    let omega6_x = t24;
+    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion
+    let omega6_y = t25;
+    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion
+    let omega6_z = t53;
+    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion
     let eps1_x = k0;
-    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
+    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion
     let eps1_y = k0;
-    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56
+    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion
     let eps1_z = qdd1;
-    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_x = T::fma(-s2, t4, qdd1 * c2);
-    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
-    let eps2_y = T::fma(-qd1, t44, (-qdd1) * s2);
-    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62
+    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion
+    let eps2_x = t51;
+    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion
+    let eps2_y = t57;
+    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion
     let eps2_z = qdd2;
-    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_x = t59 - t106;
-    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
-    let eps3_y = -t94 - t135;
-    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68
+    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion
+    let eps3_x = t62;
+    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion
+    let eps3_y = t59;
+    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion
     let eps3_z = qdd3;
-    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_x = t67 + t200;
-    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_y = T::fma(c4, t199, s4 * t68);
-    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74
-    let eps4_z = -t94 - t135 + qdd4;
-    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_x = t204 + t130;
-    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_y = T::fma(c5, t129, s5 * t205);
-    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86
-    let eps5_z = qdd5 + t69 + t202;
-    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_x = T::fma(s6, t207, c6 * T::fma(qd6, t121, t204 + t130));
-    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_y = T::fma(
-        c6,
-        t207,
-        s6 * T::fma(qd6, -t2 - t107 - qd5, T::fma(s5, t131, c5 * t205)),
-    );
-    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92
-    let eps6_z = T::fma(c5, t131, T::fma(s5, t203, qdd6));
-    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
+    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion
+    let eps4_x = t64;
+    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion
+    let eps4_y = -t39 - t65 - t27;
+    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion
+    let eps4_z = t60;
+    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion
+    let eps5_x = t66;
+    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion
+    let eps5_y = -t61 + t67 - t28;
+    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion
+    let eps5_z = t68;
+    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion
+    let eps6_x = t71;
+    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion
+    let eps6_y = t74;
+    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion
+    let eps6_z = t84;
+    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion
     let a_s1_x = k0;
-    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
+    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion
     let a_s1_y = k0;
-    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111
+    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion
     let a_s1_z = k0;
-    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_x = T::fma(
-        x_s2,
-        T::fma(t8, -k1 + c2 * c2, -t9),
-        T::fma(t8 * s2, t17 - a1, (-y_s2) * qdd2),
-    );
-    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
-    let a_s2_y = T::fma(
-        t8 * c2,
-        T::fma(-x_s2, s2, t17 - a1),
-        T::fma(x_s2, qdd2, (-y_s2) * t9),
-    );
-    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117
+    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion
+    let a_s2_x = T::fma(t14, t7, T::fma(-y_s2, qdd2, (-x_s2) * t2));
+    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion
+    let a_s2_y = T::fma(t14, t0, T::fma(x_s2, qdd2, (-y_s2) * t2));
+    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion
     let a_s2_z = T::fma(
-        a1,
-        qdd1,
-        T::fma(
-            c2,
-            T::fma(y_s2, qdd1, k2 * x_s2 * t4),
-            s2 * T::fma(x_s2, qdd1, (-k2 * y_s2) * t4),
-        ),
+        qd1 * qd2,
+        T::fma(-y_s2, s2, x_s2 * c2),
+        T::fma(-x_s2, t57, T::fma(y_s2, t51, t40)),
     );
-    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_x = T::fma(
-        c3,
-        t70,
-        T::fma(
-            s3,
-            T::fma(t8, T::fma(-y_s3, c3, -a1 + t18), t47 + t98),
-            T::fma(-y_s3, qdd3, (-x_s3) * t11),
-        ),
-    );
-    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
-    let a_s3_y = T::fma(
-        y_s3,
-        t19,
-        T::fma(
-            s3,
-            T::fma(y_s3, t40, t71),
-            T::fma(c3, T::fma(t8, -a1 + t18, t47 + t98), x_s3 * qdd3),
-        ),
-    );
-    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124
+    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion
+    let a_s3_x = T::fma(t43, t11, T::fma(-y_s3, qdd3, T::fma(-x_s3, t4, t33 + t34)));
+    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion
+    let a_s3_y = T::fma(-t43, t10, T::fma(x_s3, qdd3, T::fma(-y_s3, t4, t35 + t36)));
+    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion
     let a_s3_z = T::fma(
-        c3,
-        T::fma(y_s3, qdd1, k2 * x_s3 * t5),
-        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t5), t182 + t48),
-    );
-    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_x = T::fma(
-        s4,
-        t184,
-        c4 * T::fma(qdd3, t20, T::fma(s3, t47 + t98 + t99 - t21, t102 + t22)),
-    );
-    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_y = T::fma(
-        c4,
-        t184,
-        s4 * T::fma(qdd3, t12, T::fma(s3, T::fma(t12, t91, t21 + t50 - t98), t169 + t23)),
-    );
-    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145
-    let a_s4_z = T::fma(
-        t11,
-        t20,
-        T::fma(c3, T::fma(t8, -a1 - t138, t47 + t98 + t99), t63 + t147),
-    );
-    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_x = T::fma(c5, t190, t176);
-    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_y = T::fma(c5, t175, s5 * (t133 + t188));
-    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178
-    let a_s5_z = t134 + t189;
-    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_x = T::fma(
-        s6,
-        t191,
-        c6
-            * T::fma(
-                T::fma(-k2, t6, t59),
-                t60,
-                T::fma(
-                    c4,
-                    T::fma(t75, t177, t141),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            s5,
-                            T::fma(z_s6, t117, c4 * T::fma(-k2, t208, t101)),
-                            t173 + t187 + t103,
-                        ),
-                        t176 + t159,
-                    ),
-                ),
-            ),
-    );
-    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_y = T::fma(
-        c6,
-        t191,
-        s6
-            * T::fma(
-                T::fma(k2, t6, -t59),
-                t60,
-                T::fma(
-                    c4,
-                    T::fma(t3 + t27, t177, -t141),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            c5,
-                            T::fma(t73, t153, z_s6 * t95),
-                            T::fma(s5, t211, t133 + t188),
-                        ),
-                        t152 - t159,
-                    ),
-                ),
-            ),
-    );
-    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220
-    let a_s6_z = T::fma(
-        z_s6,
-        T::fma(qd1, T::fma(-k2 * c3, t136, -qd1 + t115), -t13 - t14),
+        -x_s3,
+        t59,
         T::fma(
-            c4,
-            T::fma(z_s6 * qd3, t122, t101),
+            y_s3,
+            t62,
             T::fma(
-                c5,
-                T::fma(c5, t211, t63 + t147 + t151 - t64),
-                s5 * (t173 + t187 + t103),
+                a2,
+                T::fma(k2, t56, t15),
+                T::fma(qd3, T::fma(y_s3, t11, x_s3 * t10), t40),
             ),
         ),
     );
-    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302
+    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion
+    let a_s4_x = T::fma(z_s4, T::fma(t18, t12, -t39 - t65 - t27), t46 + t76);
+    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion
+    let a_s4_y = T::fma(z_s4, T::fma(t41, t12, t16 - t42 - t63), t78 - t47);
+    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion
+    let a_s4_z = T::fma(z_s4, -t18 * t18 - t41 * t41, t6 + t9 + t35 + t36 + t48);
+    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion
+    let a_s5_x = t79;
+    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion
+    let a_s5_y = -t50 + t80;
+    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion
+    let a_s5_z = t85;
+    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion
+    let a_s6_x = T::fma(z_s6, t81, t82 + t86);
+    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion
+    let a_s6_y = T::fma(z_s6, t87, t88 + t83);
+    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion
+    let a_s6_z = T::fma(z_s6, t37, t50 - t80);
+    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion
     let a_st_x = T::fma(
-        x_ct,
-        -t11 + t116 - t13 - qd6 * qd6,
+        -t53,
+        t54,
         T::fma(
-            s5,
-            T::fma(c4, t171, T::fma(s4, T::fma(-k2, t209, y_ct * t166), t125)),
-            T::fma(
-                c5,
-                T::fma(
-                    y_ct,
-                    T::fma(-k2, t58, -qdd4),
-                    T::fma(c4, T::fma(T::fma(k2, t2, t29), t56, t25 * t92), t168 + t86),
-                ),
-                T::fma(
-                    s6,
-                    t134 + t189 + t104 + t126,
-                    T::fma(
-                        c6,
-                        T::fma(
-                            qdd5,
-                            t15,
-                            T::fma(
-                                s4,
-                                t82 + t83,
-                                T::fma(
-                                    c4,
-                                    T::fma(qdd3, t15, c3 * (t53 + t55)),
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            c5,
-                                            t150,
-                                            T::fma(
-                                                s5,
-                                                T::fma(
-                                                    z_ct,
-                                                    t34,
-                                                    T::fma(d7, t34, T::fma(c4, t80 + t194, t79 + t88)),
-                                                ),
-                                                t173 + t187,
-                                            ),
-                                        ),
-                                        T::fma(
-                                            c6,
-                                            T::fma(
-                                                x_ct,
-                                                T::fma(qd1, qd1 + t118, t13 - t14),
-                                                T::fma(
-                                                    t145,
-                                                    t90,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(t122, t178, t52),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(qd5, t142, T::fma(t2, t142, s4 * t161)),
-                                                            c5
-                                                                * T::fma(
-                                                                    t144,
-                                                                    t192,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        T::fma(t78, t56, t77 * t92),
-                                                                        T::fma(s5, T::fma(t72 * t0, t41, x_ct * t95), c5 * t172),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                            T::fma(s6, t196, t176),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                        T::fma(-y_ct, qdd6, t170),
-                    ),
-                ),
-            ),
+            t25,
+            t38,
+            T::fma(-y_ct, t84, T::fma(z_ct, t74, T::fma(d7, t81, t82 + t86))),
         ),
     );
-    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302
+    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion
     let a_st_y = T::fma(
-        y_ct,
-        T::fma(qd3, T::fma(-k2, t108, -qd3), -t14 - qd6 * qd6),
+        -t24,
+        t38,
         T::fma(
-            t143 - t0,
-            t56,
-            T::fma(
-                s5,
-                t206 + t174,
-                T::fma(
-                    c5,
-                    T::fma(
-                        -k2,
-                        t96,
-                        T::fma(
-                            x_ct,
-                            T::fma(-k2, t135, qdd4),
-                            T::fma(
-                                s3,
-                                t148,
-                                T::fma(
-                                    c4,
-                                    T::fma(k2, t160, t25 * t154),
-                                    T::fma(
-                                        s5,
-                                        t105,
-                                        c5 * T::fma(y_ct, t117, c4 * T::fma(-k2, t139, t25 * t180)),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        s6,
-                        T::fma(
-                            qdd5,
-                            t30,
-                            T::fma(
-                                s4,
-                                T::fma(t30, t59, t54),
-                                T::fma(
-                                    c4,
-                                    T::fma(c3, T::fma(t15, t40, t81), t37),
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                T::fma(t31, t40, t53),
-                                                t7,
-                                                s4 * T::fma(t32, t106, t83),
-                                            ),
-                                            T::fma(s5, t195, t133 + t188),
-                                        ),
-                                        t152,
-                                    ),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            c6,
-                            T::fma(
-                                c6,
-                                t196,
-                                T::fma(
-                                    s6,
-                                    T::fma(
-                                        x_ct,
-                                        t120,
-                                        T::fma(
-                                            t144,
-                                            t90,
-                                            T::fma(
-                                                c4,
-                                                T::fma(t123, t178, t89),
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(t2, t109, T::fma(s4, t97, t125)),
-                                                    c5
-                                                        * T::fma(
-                                                            t145,
-                                                            t192,
-                                                            T::fma(
-                                                                c4,
-                                                                T::fma(
-                                                                    T::fma(k4, t2, t29),
-                                                                    t56,
-                                                                    T::fma(-k2, t11, k2 * t24) * t92,
-                                                                ),
-                                                                T::fma(s5, t127, c5 * T::fma(x_ct, t119, t170)),
-                                                            ),
-                                                        ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                    t134 + t189 + t104 + t126,
-                                ),
-                            ),
-                            x_ct * qdd6,
-                        ),
-                    ),
-                ),
-            ),
+            t53,
+            t55,
+            T::fma(-z_ct, t71, T::fma(x_ct, t84, T::fma(d7, t87, t88 + t83))),
         ),
     );
-    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302
+    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion
     let a_st_z = T::fma(
-        z_ct,
-        t39,
+        -t25,
+        t55,
         T::fma(
-            d7,
-            t39,
-            T::fma(
-                t36,
-                t107,
-                T::fma(
-                    c4,
-                    T::fma(qd3, t36, t80 + t194),
-                    T::fma(
-                        s5,
-                        t190,
-                        T::fma(
-                            c5,
-                            T::fma(s5, t150, T::fma(c5, t195, t63 + t147 + t151 - t64)),
-                            T::fma(
-                                c6,
-                                T::fma(
-                                    -x_ct,
-                                    qdd5,
-                                    T::fma(
-                                        k2 * qd5,
-                                        t42,
-                                        T::fma(
-                                            c4,
-                                            T::fma(k2, t198, x_ct * t166),
-                                            T::fma(
-                                                s4,
-                                                T::fma(k2 * x_ct, t106, t149),
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(
-                                                        y_ct,
-                                                        t146,
-                                                        T::fma(c4, T::fma(-k2 * t56, t2, t76 * t92), t168 + t86),
-                                                    ),
-                                                    c5
-                                                        * T::fma(
-                                                            c4,
-                                                            T::fma(k2 * y_ct, t6, c3 * T::fma(-k2, t155, -t157)),
-                                                            T::fma(
-                                                                s4,
-                                                                T::fma(y_ct, qdd3, T::fma(t75, t56, t210)),
-                                                                T::fma(c5, t127, s5 * t172),
-                                                            ),
-                                                        ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                                T::fma(
-                                    s6,
-                                    T::fma(
-                                        y_ct,
-                                        qdd5,
-                                        T::fma(
-                                            k2 * qd5,
-                                            t57,
-                                            T::fma(
-                                                c4,
-                                                T::fma(y_ct, qdd3 + t51, t210),
-                                                T::fma(
-                                                    s4,
-                                                    t171,
-                                                    T::fma(
-                                                        s5,
-                                                        T::fma(
-                                                            k2,
-                                                            t96,
-                                                            T::fma(
-                                                                x_ct,
-                                                                t146,
-                                                                T::fma(
-                                                                    s3,
-                                                                    T::fma(-k2, t137, t112),
-                                                                    c4 * T::fma(-k2, t160, t76 * t154),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        c5 * T::fma(c5, t105, T::fma(s5, t185, t206 + t174)),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                    t88,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
+            t24,
+            t54,
+            T::fma(-x_ct, t74, T::fma(y_ct, t71, T::fma(d7, t37, t50 - t80))),
         ),
     );
     KinematicsValues {

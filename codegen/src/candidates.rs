@@ -1,0 +1,249 @@
+//! Candidate forms of a generated function and the choice between them: the transcribed
+//! closed form, or a form derived from the model (a Newton–Euler recursion unrolled into
+//! the DAG). Each is optimised and costed by its operation count as emitted (after CSE),
+//! and the cheapest is emitted; the stats table lists them all.
+
+use crate::dag::{Dag, NodeId};
+use crate::emit::{Emitted, FunctionPlan, OutputValue, Param};
+use crate::stats::OpCount;
+use crate::{FunctionStats, GeneratedFunction, derive, finish_emitted, lower, optimise};
+use dynamics_spec::Spec;
+
+/// One candidate form of a generated function and its cost.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Candidate {
+    /// What the form is (`closed form`, `Newton–Euler`, …).
+    pub form: String,
+    /// Its operations as emitted, after CSE.
+    pub ops: OpCount,
+    /// Whether this form was emitted.
+    pub emitted: bool,
+}
+
+/// A form to choose from: a plan over a shared DAG, and whether the optimiser may expand
+/// it to the polynomial normal form (never for a recursion: expansion destroys its
+/// sharing).
+pub(crate) struct Form {
+    /// Name shown in the stats table.
+    pub name: &'static str,
+    /// The plan, with its outputs' nodes in the shared DAG.
+    pub plan: FunctionPlan,
+    /// Whether the polynomial expansion is among the forms tried.
+    pub expand: bool,
+}
+
+/// Optimises every form and returns the cheapest one's plan and emission (the first on a
+/// tie, so that the order of `forms` is the order of preference) with the list of
+/// candidates. `None` when `forms` is empty.
+pub(crate) fn cheapest(dag: &Dag, forms: Vec<Form>) -> Option<(FunctionPlan, Emitted, Vec<Candidate>)> {
+    let mut emitted: Vec<(Form, Emitted)> = forms
+        .into_iter()
+        .map(|f| {
+            let e = optimise(dag, &f.plan, f.expand);
+            (f, e)
+        })
+        .collect();
+    let best = (0..emitted.len()).min_by_key(|&i| (emitted[i].1.ops.total(), i))?;
+    let candidates = emitted
+        .iter()
+        .enumerate()
+        .map(|(i, (f, e))| Candidate {
+            form: f.name.to_string(),
+            ops: e.ops,
+            emitted: i == best,
+        })
+        .collect();
+    let (form, e) = emitted.swap_remove(best);
+    Some((form.plan, e, candidates))
+}
+
+/// The derived link kinematics as a second form of the transcribed plan: the same outputs
+/// (ω, ε and a_S of each link by the names of the kinematics group, a_ST of the tool) from
+/// the forward recursion over the model, lowered into the same DAG. `None` if the spec has
+/// no model or an output has no derived counterpart.
+pub(crate) fn derived_kinematics(
+    spec: &Spec,
+    lowerer: &mut lower::Lowerer<'_>,
+    transcribed: &FunctionPlan,
+) -> Result<Option<FunctionPlan>, String> {
+    let Some(model) = spec.model.as_ref() else {
+        return Ok(None);
+    };
+    let k = derive::kinematics::link_kinematics(lowerer, model).map_err(|e| e.to_string())?;
+    let mut plan = transcribed.clone();
+    for out in &mut plan.outputs {
+        let (quantity, body) = match out.field.as_str() {
+            "a_st" => ("a_s", k.bodies.len()),
+            f => {
+                let split = f.find(|c: char| c.is_ascii_digit()).unwrap_or(f.len());
+                match f[split..].parse::<usize>() {
+                    Ok(b) => (&f[..split], b),
+                    Err(_) => return Ok(None),
+                }
+            }
+        };
+        let Some(motion) = body.checked_sub(1).and_then(|b| k.bodies.get(b)) else {
+            return Ok(None);
+        };
+        let v = match quantity {
+            "omega" => motion.omega,
+            "eps" => motion.epsilon,
+            "a_s" => motion.a_com,
+            _ => return Ok(None),
+        };
+        if out.nodes.len() != 3 {
+            return Ok(None);
+        }
+        out.nodes = v.0.to_vec();
+        out.doc = format!("{}; emitted from the model's recursion.", out.doc.trim_end_matches('.'));
+        for c in &mut out.comments {
+            *c = format!("{c}, emitted from the model's recursion");
+        }
+    }
+    plan.doc[2] = format!(
+        " Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to{}",
+        plan.doc[2].trim_start().trim_start_matches("Equations")
+    );
+    Ok(Some(plan))
+}
+
+/// Inverse dynamics with the physical parameters at run time (geometry, masses, inertia
+/// tensors, g0): the Newton–Euler recursion of the model unrolled into the DAG, against
+/// the closed form in base parameters after the maps from physical to base and gravity
+/// parameters (the sum of those three functions' emitted operations). The cheaper is
+/// emitted: the recursion itself, or a call of the three.
+pub(crate) fn inverse_dynamics_physical(
+    spec: &Spec,
+    others: &[FunctionStats],
+) -> Result<Option<GeneratedFunction>, String> {
+    let Some(model) = spec.model.as_ref() else {
+        return Ok(None);
+    };
+    let closed: Option<OpCount> = ["inverse_dynamics", "base_parameters", "gravity_parameters"]
+        .iter()
+        .map(|name| others.iter().find(|s| s.name == *name).map(|s| s.emitted))
+        .try_fold(OpCount::default(), |mut acc, c| {
+            acc += c?;
+            Some(acc)
+        });
+    let Some(closed) = closed else {
+        return Ok(None);
+    };
+    let mut lowerer = lower::Lowerer::new(spec);
+    let torques =
+        derive::dynamics::inverse_dynamics(&mut lowerer, model).map_err(|e| e.to_string())?;
+    let joints: Vec<u8> = torques.tau.iter().map(|&(j, _)| j).collect();
+    if joints != [1, 2, 3, 4, 5, 6] {
+        return Err(format!(
+            "the model's inverse dynamics has torques for joints {joints:?}, not for joints 1–6"
+        ));
+    }
+    let tau: Vec<NodeId> = torques.tau.iter().map(|&(_, t)| t).collect();
+    let dag = lowerer.dag;
+    let name = "inverse_dynamics_physical";
+    let summary = "Inverse dynamics τ with the physical parameters (geometry, masses, inertia tensors) at run time";
+    let plan = FunctionPlan {
+        name: name.into(),
+        doc: vec![
+            " Inverse dynamics τ(q, q̇, q̈) from the geometry, the masses and the inertia tensors about the".into(),
+            " centres of mass, for gravity g0 along base −z.".into(),
+            String::new(),
+            " The Newton–Euler recursion over the model's frame table (`dynamics-spec/spec/model.eqs`),".into(),
+            " unrolled: ω, ε and the accelerations outwards, forces and moments inwards, shared by CSE.".into(),
+            " Equal to [`inverse_dynamics`](super::inverse_dynamics::inverse_dynamics) with the base and".into(),
+            " gravity parameters of the same physical parameters. Branch-free and allocation-free.".into(),
+        ],
+        params: vec![
+            Param::Q,
+            Param::Qd,
+            Param::Qdd,
+            Param::Geometry,
+            Param::Inertials,
+            Param::GravityMagnitude,
+        ],
+        output_struct: "InverseDynamics".into(),
+        struct_doc: Vec::new(),
+        define_struct: false,
+        outputs: vec![OutputValue {
+            field: "tau".into(),
+            nodes: tau,
+            doc: String::new(),
+            comments: (1..=6)
+                .map(|k| format!("τ, joint {k}: Newton–Euler recursion of the model"))
+                .collect(),
+        }],
+    };
+    let ne = optimise(&dag, &plan, false);
+    let ne_wins = ne.ops.total() <= closed.total();
+    let candidates = vec![
+        Candidate {
+            form: "Newton–Euler".into(),
+            ops: ne.ops,
+            emitted: ne_wins,
+        },
+        Candidate {
+            form: "closed form + p, pg".into(),
+            ops: closed,
+            emitted: !ne_wins,
+        },
+    ];
+    let uses = "use crate::{Geometry, InertialParams}; use super::inverse_dynamics::InverseDynamics;";
+    let mut f = if ne_wins {
+        finish_emitted(
+            name,
+            summary,
+            uses,
+            &dag,
+            &plan,
+            OpCount::default(),
+            ne,
+            proc_macro2::TokenStream::new(),
+        )
+    } else {
+        composed_inverse_dynamics(name, summary, uses, &plan, closed)
+    };
+    f.stats.candidates = candidates;
+    Ok(Some(f))
+}
+
+/// `inverse_dynamics_physical` as a call of the closed form on the base and gravity
+/// parameters of the physical ones, for when that is cheaper than the recursion.
+fn composed_inverse_dynamics(
+    module: &'static str,
+    summary: &str,
+    uses: &str,
+    plan: &FunctionPlan,
+    ops: OpCount,
+) -> GeneratedFunction {
+    let doc = plan.doc.iter().map(|d| quote::quote!(#[doc = #d]));
+    let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
+    let tokens = quote::quote! {
+        #uses
+        #(#doc)*
+        #[must_use]
+        pub fn inverse_dynamics_physical<T: crate::Real>(
+            q: &[T; 6],
+            qd: &[T; 6],
+            qdd: &[T; 6],
+            g: &Geometry,
+            ip: &InertialParams,
+            g0: f64,
+        ) -> InverseDynamics<T> {
+            let p = super::base_parameters::base_parameters(g, ip);
+            let pg = super::gravity_parameters::gravity_parameters(g, ip);
+            super::inverse_dynamics::inverse_dynamics(q, qd, qdd, &p, &pg, g0)
+        }
+    };
+    GeneratedFunction {
+        module,
+        source: crate::format_module(tokens, &format!("{summary}."), &[]),
+        stats: FunctionStats {
+            name: plan.name.clone(),
+            outputs: 6,
+            written: OpCount::default(),
+            tree: OpCount::default(),
+            emitted: ops,
+            candidates: Vec::new(),
+        },
+    }
+}
