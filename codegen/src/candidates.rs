@@ -35,7 +35,10 @@ pub(crate) struct Form {
 /// Optimises every form and returns the cheapest one's plan and emission (the first on a
 /// tie, so that the order of `forms` is the order of preference) with the list of
 /// candidates. `None` when `forms` is empty.
-pub(crate) fn cheapest(dag: &Dag, forms: Vec<Form>) -> Option<(FunctionPlan, Emitted, Vec<Candidate>)> {
+pub(crate) fn cheapest(
+    dag: &Dag,
+    forms: Vec<Form>,
+) -> Option<(FunctionPlan, Emitted, Vec<Candidate>)> {
     let mut emitted: Vec<(Form, Emitted)> = forms
         .into_iter()
         .map(|f| {
@@ -95,13 +98,16 @@ pub(crate) fn derived_kinematics(
             return Ok(None);
         }
         out.nodes = v.0.to_vec();
-        out.doc = format!("{}; emitted from the model's recursion.", out.doc.trim_end_matches('.'));
+        out.doc = format!(
+            "{}; emitted from the model's recursion.",
+            out.doc.trim_end_matches('.')
+        );
         for c in &mut out.comments {
             *c = format!("{c}, emitted from the model's recursion");
         }
     }
     plan.doc[2] = format!(
-        " Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to{}",
+        " Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to the corrected equations{}",
         plan.doc[2].trim_start().trim_start_matches("Equations")
     );
     Ok(Some(plan))
@@ -187,7 +193,8 @@ pub(crate) fn inverse_dynamics_physical(
             emitted: !ne_wins,
         },
     ];
-    let uses = "use crate::{Geometry, InertialParams}; use super::inverse_dynamics::InverseDynamics;";
+    let uses =
+        "use crate::{Geometry, InertialParams}; use super::inverse_dynamics::InverseDynamics;";
     let mut f = if ne_wins {
         finish_emitted(
             name,
@@ -245,5 +252,65 @@ fn composed_inverse_dynamics(
             emitted: ops,
             candidates: Vec::new(),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dynamics_spec::{InputId, InputKind};
+
+    fn plan(node: NodeId) -> FunctionPlan {
+        FunctionPlan {
+            name: "f".into(),
+            doc: Vec::new(),
+            params: vec![Param::Q],
+            output_struct: "F".into(),
+            struct_doc: Vec::new(),
+            define_struct: true,
+            outputs: vec![OutputValue {
+                field: "x".into(),
+                nodes: vec![node],
+                doc: String::new(),
+                comments: Vec::new(),
+            }],
+        }
+    }
+
+    /// Of two forms the one with fewer emitted operations is emitted and marked, whatever
+    /// the order; on a tie the first is kept.
+    #[test]
+    fn the_cheapest_form_is_emitted_and_a_tie_keeps_the_first() {
+        let mut dag = Dag::default();
+        let s2 = dag.trig_q(2, true);
+        let c2 = dag.trig_q(2, false);
+        let qd = InputId::of(InputKind::Qd(1)).map(|i| dag.input(i));
+        let qd = qd.unwrap_or_else(|| dag.constant(1.0));
+        // The choice is by cost alone: s2·(qd·c2 + 1) needs three operations more than qd·s2.
+        let a = dag.mul(&[qd, s2, c2]);
+        let long = dag.add(&[a, s2]);
+        let short = dag.mul(&[qd, s2]);
+        let forms = |first: NodeId, second: NodeId| {
+            vec![
+                Form {
+                    name: "first",
+                    plan: plan(first),
+                    expand: false,
+                },
+                Form {
+                    name: "second",
+                    plan: plan(second),
+                    expand: false,
+                },
+            ]
+        };
+        let (_, e, c) = cheapest(&dag, forms(long, short)).expect("two forms");
+        let (_, e2, c2) = cheapest(&dag, forms(short, long)).expect("two forms");
+        assert_eq!(e.ops, e2.ops);
+        assert!(c[1].emitted && !c[0].emitted, "{c:?}");
+        assert!(c2[0].emitted && !c2[1].emitted, "{c2:?}");
+        assert!(c[1].ops.total() < c[0].ops.total(), "{c:?}");
+        let (_, _, tie) = cheapest(&dag, forms(short, short)).expect("two forms");
+        assert!(tie[0].emitted && !tie[1].emitted, "{tie:?}");
     }
 }

@@ -47,7 +47,7 @@ pub struct KinematicsValues<T = f64> {
 }
 /// Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's.
 ///
-/// Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
+/// Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to the corrected equations (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn link_kinematics<T: crate::Real>(

@@ -243,6 +243,11 @@ fn main() {
         &states,
         calls,
     );
+    let gen_tau_ne = time(
+        |s| raw::inverse_dynamics_physical(&s.q, &s.qd, &s.qdd, &g, &ip, g0),
+        &states,
+        calls,
+    );
     let gen_bias = time(
         |s| raw::bias_forces(&s.q, &s.qd, &p, gv, g0),
         &states,
@@ -281,6 +286,11 @@ fn main() {
     );
     let x4_tau = time4(
         |s| raw::inverse_dynamics(&s.q, &s.qd, &s.qdd, &p, gv, g0),
+        &groups,
+        calls / 4,
+    );
+    let x4_tau_ne = time4(
+        |s| raw::inverse_dynamics_physical(&s.q, &s.qd, &s.qdd, &g, &ip, g0),
         &groups,
         calls / 4,
     );
@@ -357,7 +367,7 @@ fn main() {
         "ns per call, median of {SAMPLES} samples over {STATES} varying states (this machine, this run)\n"
     );
     println!(
-        "{:<30} {:>10} {:>12} {:>10} {:>10} {:>16}",
+        "{:<36} {:>10} {:>12} {:>10} {:>10} {:>16}",
         "function", "generated", "interpreter", "reference", "Pinocchio", "Pinocchio/gen."
     );
     let rows: Vec<(&str, f64, f64, f64, Option<f64>)> = vec![
@@ -389,6 +399,13 @@ fn main() {
             ref_tau,
             pin.as_ref().map(|p| p.rnea),
         ),
+        (
+            "inverse_dynamics_physical (NE)",
+            gen_tau_ne,
+            f64::NAN,
+            ref_tau,
+            pin.as_ref().map(|p| p.rnea),
+        ),
         ("bias_forces", gen_bias, f64::NAN, ref_bias, None),
         ("link_kinematics", gen_k, int_k, ref_k, None),
         ("base_parameters", gen_p, int_p, ref_p, None),
@@ -411,12 +428,17 @@ fn main() {
             x4_tau,
             pin.as_ref().map(|p| p.rnea),
         ),
+        (
+            "inverse_dynamics_physical, 4 lanes",
+            x4_tau_ne,
+            pin.as_ref().map(|p| p.rnea),
+        ),
         ("link_kinematics, 4 lanes", x4_k, None),
     ];
     for (name, gen_ns, int_ns, ref_ns, pin_ns) in rows {
         let ratio = pin_ns.map_or("—".to_string(), |p| format!("{:.1}×", p / gen_ns));
         println!(
-            "{:<30} {:>10.1} {:>12} {:>10} {:>10} {:>16}",
+            "{:<36} {:>10.1} {:>12} {:>10} {:>10} {:>16}",
             name,
             gen_ns,
             na(int_ns),
@@ -430,7 +452,7 @@ fn main() {
         let ratio = pin_ns.map_or("—".to_string(), |p| format!("{:.1}×", p / ns));
         let pin = pin_ns.map_or("—".to_string(), |p| format!("{p:.0}"));
         println!(
-            "{name:<30} {ns:>10.1} {:>12} {:>10} {pin:>10} {ratio:>16}",
+            "{name:<36} {ns:>10.1} {:>12} {:>10} {pin:>10} {ratio:>16}",
             "—", "—"
         );
     }
