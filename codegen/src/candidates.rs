@@ -222,7 +222,13 @@ fn composed_inverse_dynamics(
     plan: &FunctionPlan,
     ops: OpCount,
 ) -> GeneratedFunction {
-    let doc = plan.doc.iter().map(|d| quote::quote!(#[doc = #d]));
+    let doc = [
+        " Inverse dynamics τ(q, q̇, q̈) from the geometry, the masses and the inertia tensors about the",
+        " centres of mass, for gravity g0 along base −z: the closed form in base parameters after the",
+        " maps to the base and gravity parameters, which emit fewer operations than the Newton–Euler",
+        " recursion of the model.",
+    ]
+    .map(|d| quote::quote!(#[doc = #d]));
     let uses: proc_macro2::TokenStream = uses.parse().unwrap_or_default();
     let tokens = quote::quote! {
         #uses
@@ -312,5 +318,62 @@ mod tests {
         assert!(c[1].ops.total() < c[0].ops.total(), "{c:?}");
         let (_, _, tie) = cheapest(&dag, forms(short, short)).expect("two forms");
         assert!(tie[0].emitted && !tie[1].emitted, "{tie:?}");
+    }
+
+    fn stats(name: &str, total: u64) -> FunctionStats {
+        FunctionStats {
+            name: name.into(),
+            outputs: 1,
+            written: OpCount::default(),
+            tree: OpCount::default(),
+            emitted: OpCount {
+                add: total,
+                ..OpCount::default()
+            },
+            candidates: Vec::new(),
+        }
+    }
+
+    /// τ from physical parameters is the recursion when that is cheaper than the closed
+    /// form after the parameter maps, and a call of those three functions otherwise.
+    #[test]
+    fn torques_from_physical_parameters_take_the_cheaper_of_recursion_and_closed_form() {
+        let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        let choose = |closed: u64| {
+            let others = [
+                stats("inverse_dynamics", closed),
+                stats("base_parameters", 0),
+                stats("gravity_parameters", 0),
+            ];
+            inverse_dynamics_physical(&spec, &others)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .expect("the appendix has a model")
+        };
+        let expensive = choose(1_000_000);
+        assert!(
+            expensive.stats.candidates[0].emitted,
+            "{:?}",
+            expensive.stats.candidates
+        );
+        assert!(!expensive.source.contains("base_parameters(g, ip)"));
+        let cheap = choose(1);
+        assert!(
+            cheap.stats.candidates[1].emitted,
+            "{:?}",
+            cheap.stats.candidates
+        );
+        assert_eq!(cheap.stats.emitted.total(), 1);
+        assert!(
+            cheap
+                .source
+                .contains("super::base_parameters::base_parameters(g, ip)")
+        );
+        assert!(syn::parse_file(&cheap.source).is_ok(), "{}", cheap.source);
+        // Without the closed form's counts there is nothing to compare with.
+        assert!(
+            inverse_dynamics_physical(&spec, &[])
+                .unwrap_or_else(|e| panic!("{e}"))
+                .is_none()
+        );
     }
 }

@@ -527,7 +527,9 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
     let mut out = String::new();
     out.push_str("Operations per call: as written in the spec / as a tree after canonicalisation (before CSE) / as emitted (after CSE).\n");
     out.push_str("trig = sin or cos evaluations (sin_cos counts 2).\n");
-    out.push_str("form = a candidate form of the function, as emitted; the cheapest is emitted.\n\n");
+    out.push_str(
+        "form = a candidate form of the function, as emitted; the cheapest is emitted.\n\n",
+    );
     out.push_str(&format!(
         "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}\n",
         "function", "outputs", "stage", "add", "mul", "div", "trig", "total"
