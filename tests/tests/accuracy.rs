@@ -22,6 +22,20 @@ const STATES: usize = 10_000;
 /// nine ulps). Measured over these 10,000 states: at most 6.1e-16 (base parameters; the
 /// other functions 4.1e-16).
 const BOUND: f64 = 2e-15;
+/// The bound of `link_kinematics`, which is emitted from the model's forward recursion, not
+/// from the transcribed formulas whose terms define the magnitude: the recursion rounds
+/// its own intermediate sums (ω, ε and the accelerations of each origin), so it is judged
+/// against a magnitude it does not compute. Measured: at most 3.0e-15 (folded arm).
+const RECURSION_BOUND: f64 = 1e-14;
+
+/// The tested bound of one generated function.
+fn bound(name: &str) -> f64 {
+    if name == "link_kinematics" {
+        RECURSION_BOUND
+    } else {
+        BOUND
+    }
+}
 const G0: f64 = 9.80665;
 
 const CLASSES: [&str; 5] = ["random", "wrist", "stretched", "folded", "fast"];
@@ -361,9 +375,10 @@ fn every_generated_function_is_within_the_bound_of_the_exact_value() {
     );
     for (f, name) in FUNCTIONS.iter().enumerate() {
         let w = table.max(f);
+        let bound = bound(name);
         assert!(
-            w.error <= BOUND,
-            "{name}: {} is off by {:e} of its magnitude at state #{} (bound {BOUND:e})\n{text}",
+            w.error <= bound,
+            "{name}: {} is off by {:e} of its magnitude at state #{} (bound {bound:e})\n{text}",
             w.output,
             w.error,
             w.state

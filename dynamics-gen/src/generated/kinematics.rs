@@ -6,48 +6,48 @@ use crate::Geometry;
 /// Outputs of [`link_kinematics`], named after the appendix.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KinematicsValues<T = f64> {
-    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`.
+    /// Angular velocity ω1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:14`; emitted from the model's recursion.
     pub omega1: [T; 3],
-    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`.
+    /// Angular velocity ω2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:20`; emitted from the model's recursion.
     pub omega2: [T; 3],
-    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`.
+    /// Angular velocity ω3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:30`; emitted from the model's recursion.
     pub omega3: [T; 3],
-    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`.
+    /// Angular velocity ω4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:36`; emitted from the model's recursion.
     pub omega4: [T; 3],
-    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`.
+    /// Angular velocity ω5 of link 5, in frame 5: appendix (A.5), `dynamics-spec/spec/part_a_kinematics.eqs:42`; emitted from the model's recursion.
     pub omega5: [T; 3],
-    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`.
+    /// Angular velocity ω6 of link 6, in frame 6: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:50`; emitted from the model's recursion.
     pub omega6: [T; 3],
-    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`.
+    /// Angular acceleration ε1 of link 1, in frame 1: appendix (A.1), `dynamics-spec/spec/part_a_kinematics.eqs:56`; emitted from the model's recursion.
     pub eps1: [T; 3],
-    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`.
+    /// Angular acceleration ε2 of link 2, in frame 2: appendix (A.2), `dynamics-spec/spec/part_a_kinematics.eqs:62`; emitted from the model's recursion.
     pub eps2: [T; 3],
-    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`.
+    /// Angular acceleration ε3 of link 3, in frame 3: appendix (A.3), `dynamics-spec/spec/part_a_kinematics.eqs:68`; emitted from the model's recursion.
     pub eps3: [T; 3],
-    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`.
+    /// Angular acceleration ε4 of link 4, in frame 4: appendix (A.4), `dynamics-spec/spec/part_a_kinematics.eqs:74`; emitted from the model's recursion.
     pub eps4: [T; 3],
-    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`.
+    /// Angular acceleration ε5 of link 5, in frame 5: appendix (A.6), `dynamics-spec/spec/part_a_kinematics.eqs:86`; emitted from the model's recursion.
     pub eps5: [T; 3],
-    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`.
+    /// Angular acceleration ε6 of link 6, in frame 6: appendix (A.7), `dynamics-spec/spec/part_a_kinematics.eqs:92`; emitted from the model's recursion.
     pub eps6: [T; 3],
-    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`.
+    /// Linear acceleration a_S1 of the centre of mass of link 1, in frame 1: appendix (A.9), `dynamics-spec/spec/part_a_kinematics.eqs:111`; emitted from the model's recursion.
     pub a_s1: [T; 3],
-    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`.
+    /// Linear acceleration a_S2 of the centre of mass of link 2, in frame 2: appendix (A.10), `dynamics-spec/spec/part_a_kinematics.eqs:117`; emitted from the model's recursion.
     pub a_s2: [T; 3],
-    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`.
+    /// Linear acceleration a_S3 of the centre of mass of link 3, in frame 3: appendix (A.11), `dynamics-spec/spec/part_a_kinematics.eqs:124`; emitted from the model's recursion.
     pub a_s3: [T; 3],
-    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`.
+    /// Linear acceleration a_S4 of the centre of mass of link 4, in frame 4: appendix (A.13), `dynamics-spec/spec/part_a_kinematics.eqs:145`; emitted from the model's recursion.
     pub a_s4: [T; 3],
-    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`.
+    /// Linear acceleration a_S5 of the centre of mass of link 5, in frame 5: appendix (A.15), `dynamics-spec/spec/part_a_kinematics.eqs:178`; emitted from the model's recursion.
     pub a_s5: [T; 3],
-    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`.
+    /// Linear acceleration a_S6 of the centre of mass of link 6, in frame 6: appendix (A.17), `dynamics-spec/spec/part_a_kinematics.eqs:220`; emitted from the model's recursion.
     pub a_s6: [T; 3],
-    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`.
+    /// Linear acceleration a_ST of the tool's centre of mass, in frame T: appendix (A.22), `dynamics-spec/spec/part_a_kinematics.eqs:302`; emitted from the model's recursion.
     pub a_st: [T; 3],
 }
 /// Body-frame angular velocity and acceleration of links 1–6 and the linear accelerations of their centres of mass and of the tool's.
 ///
-/// Equations (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
+/// Derived from the model's frame table (`dynamics-spec/spec/model.eqs`) by the Newton–Euler forward recursion, proven equal to the corrected equations (A.1)–(A.22) of the appendix, from `dynamics-spec/spec/part_a_kinematics.eqs`.
 /// Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.
 #[must_use]
 pub fn link_kinematics<T: crate::Real>(
@@ -74,907 +74,295 @@ pub fn link_kinematics<T: crate::Real>(
     let y_ct = T::splat(g.y_ct);
     let z_ct = T::splat(g.z_ct);
     let k0 = T::splat(0.0);
-    let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let k4 = T::splat(4.0);
-    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #88201fb9
+    // omega1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion · value #88201fb9
     let omega1_x = k0;
-    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #88201fb9
+    // omega1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion · value #88201fb9
     let omega1_y = k0;
-    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14 · value #a98a476d
+    // omega1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:14, emitted from the model's recursion · value #a98a476d
     let omega1_z = qd1;
-    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #fe54dde9
-    let omega2_x = qd1 * c2;
-    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #307efe13
-    let omega2_y = -qd1 * s2;
-    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20 · value #e1acff23
+    let t_01dce = qd1 * c2;
+    // omega2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion · value #fe54dde9
+    let omega2_x = t_01dce;
+    let t_81827 = qd1 * s2;
+    // omega2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion · value #307efe13
+    let omega2_y = -t_81827;
+    // omega2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:20, emitted from the model's recursion · value #e1acff23
     let omega2_z = qd2;
-    let t_483cf = qd1 * c3;
-    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #43f0c8d0
-    let omega3_x = t_483cf;
-    let t_3c70a = qd1 * s3;
-    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #df7e698a
-    let omega3_y = -t_3c70a;
-    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30 · value #76086d47
+    let t_e003f = T::fma(s2, s3, c2 * c3);
+    let t_b3360 = T::fma(-s2, c3, c2 * s3);
+    let t_364d6 = qd1 * T::fma(-s2, t_b3360, c2 * t_e003f);
+    // omega3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion · value #43f0c8d0
+    let omega3_x = t_364d6;
+    let t_a3a1c = qd1 * T::fma(-c2, t_b3360, (-s2) * t_e003f);
+    // omega3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion · value #df7e698a
+    let omega3_y = t_a3a1c;
+    // omega3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:30, emitted from the model's recursion · value #76086d47
     let omega3_z = qd3;
-    let t_02eae = qd3 * s4;
-    let t_a5e63 = t_483cf * c4;
-    let t_69420 = -t_02eae + t_a5e63;
-    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #fa962c3b
-    let omega4_x = t_69420;
+    let t_4a5da = T::fma(c4, t_364d6, (-qd3) * s4);
+    // omega4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion · value #fa962c3b
+    let omega4_x = t_4a5da;
     let t_e8c41 = qd3 * c4;
-    let t_0d631 = t_483cf * s4;
-    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #ff7fa0bf
-    let omega4_y = -t_e8c41 - t_0d631;
-    let t_6d560 = -t_3c70a + qd4;
-    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36 · value #8d3112b3
-    let omega4_z = t_6d560;
-    let t_2d1f4 = t_02eae - t_a5e63;
-    let t_ece6b = t_3c70a - qd4;
-    let t_78dbd = T::fma(s5, t_ece6b, c5 * t_2d1f4);
-    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #6e1edde1
-    let omega5_x = t_78dbd;
-    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #d0a6c7cc
-    let omega5_y = T::fma(c5, t_ece6b, s5 * t_69420);
-    let t_d4bf6 = t_0d631 + t_e8c41 + qd5;
-    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42 · value #343f65ae
-    let omega5_z = t_d4bf6;
-    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #45f569b6
-    let omega6_x = T::fma(c6, t_78dbd, s6 * t_d4bf6);
-    let t_49be9 = t_6d560 * s5;
-    let t_965d8 = c5 * t_69420;
-    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #98e226fa
-    let omega6_y = T::fma(s6, t_49be9 + t_965d8, c6 * t_d4bf6);
-    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50 · value #565aec4b
-    let omega6_z = T::fma(s5, t_2d1f4, T::fma(c5, t_6d560, qd6));
-    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #88201fb9
+    let t_26667 = s4 * t_364d6;
+    let t_55496 = -t_e8c41 - t_26667;
+    // omega4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion · value #ff7fa0bf
+    let omega4_y = t_55496;
+    let t_77a9c = qd4 + t_a3a1c;
+    // omega4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:36, emitted from the model's recursion · value #8d3112b3
+    let omega4_z = t_77a9c;
+    let t_db1b1 = T::fma(-s5, t_77a9c, (-c5) * t_4a5da);
+    // omega5.x: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion · value #6e1edde1
+    let omega5_x = t_db1b1;
+    let t_8d48f = c5 * t_77a9c;
+    let t_c5db7 = s5 * t_4a5da;
+    let t_9c426 = -t_8d48f + t_c5db7;
+    // omega5.y: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion · value #d0a6c7cc
+    let omega5_y = t_9c426;
+    let t_4ebfe = t_e8c41 + qd5 + t_26667;
+    // omega5.z: (A.5) dynamics-spec/spec/part_a_kinematics.eqs:42, emitted from the model's recursion · value #343f65ae
+    let omega5_z = t_4ebfe;
+    let t_d128d = T::fma(s6, t_4ebfe, c6 * t_db1b1);
+    // omega6.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion · value #45f569b6
+    let omega6_x = t_d128d;
+    let t_3c0c1 = T::fma(-s6, t_db1b1, c6 * t_4ebfe);
+    // omega6.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion · value #98e226fa
+    let omega6_y = t_3c0c1;
+    let t_de5ec = qd6 + t_8d48f - t_c5db7;
+    // omega6.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:50, emitted from the model's recursion · value #565aec4b
+    let omega6_z = t_de5ec;
+    // eps1.x: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion · value #88201fb9
     let eps1_x = k0;
-    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #88201fb9
+    // eps1.y: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion · value #88201fb9
     let eps1_y = k0;
-    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56 · value #1503eb45
+    // eps1.z: (A.1) dynamics-spec/spec/part_a_kinematics.eqs:56, emitted from the model's recursion · value #1503eb45
     let eps1_z = qdd1;
-    let t_7acd3 = qd1 * qd2;
-    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #7f5b54f4
-    let eps2_x = T::fma(-s2, t_7acd3, qdd1 * c2);
-    let t_7a959 = c2 * qd2;
-    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #ba8f9f51
-    let eps2_y = T::fma(-qd1, t_7a959, (-qdd1) * s2);
-    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62 · value #12ce840e
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    // eps2.x: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion · value #7f5b54f4
+    let eps2_x = t_4ea92;
+    let t_01c4e = s2 * qdd1;
+    let t_261eb = qd1 * c2 * qd2;
+    let t_682e5 = -t_01c4e - t_261eb;
+    // eps2.y: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion · value #ba8f9f51
+    let eps2_y = t_682e5;
+    // eps2.z: (A.2) dynamics-spec/spec/part_a_kinematics.eqs:62, emitted from the model's recursion · value #12ce840e
     let eps2_z = qdd2;
-    let t_6322c = c3 * qdd1;
-    let t_b0a53 = qd3 * t_3c70a;
-    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #aa594bf7
-    let eps3_x = t_6322c - t_b0a53;
-    let t_c993a = s3 * qdd1;
-    let t_6c349 = t_483cf * qd3;
-    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #830c2594
-    let eps3_y = -t_c993a - t_6c349;
-    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68 · value #3b7894d0
+    let t_83e54 = qd3 - qd2;
+    let t_c65c0 = T::fma(t_83e54, t_a3a1c, T::fma(t_682e5, t_b3360, t_4ea92 * t_e003f));
+    // eps3.x: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion · value #aa594bf7
+    let eps3_x = t_c65c0;
+    let t_1bbe7 = t_682e5 * t_e003f;
+    let t_13e1c = -t_4ea92 * t_b3360;
+    let t_58002 = -t_83e54 * t_364d6;
+    let t_2e128 = t_1bbe7 + t_13e1c + t_58002;
+    // eps3.y: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion · value #830c2594
+    let eps3_y = t_2e128;
+    // eps3.z: (A.3) dynamics-spec/spec/part_a_kinematics.eqs:68, emitted from the model's recursion · value #3b7894d0
     let eps3_z = qdd3;
-    let t_252ba = T::fma(qd3, -t_3c70a - qd4, t_6322c);
-    let t_8d0ec = c4 * t_252ba;
-    let t_cfd3b = t_483cf * qd4;
-    let t_326b5 = -t_cfd3b - qdd3;
-    let t_f5b03 = s4 * t_326b5;
-    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #7236ba3d
-    let eps4_x = t_8d0ec + t_f5b03;
-    let t_dd5ae = T::fma(qd3, qd4 + t_3c70a, -t_6322c);
-    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #abcd304c
-    let eps4_y = T::fma(c4, t_326b5, s4 * t_dd5ae);
-    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74 · value #d9f8b326
-    let eps4_z = -t_c993a - t_6c349 + qdd4;
-    let t_6de0b = qdd3 + t_cfd3b;
-    let t_859ba = T::fma(qd5, t_ece6b, T::fma(s4, t_6de0b, c4 * t_dd5ae));
-    let t_f5bb3 = c5 * t_859ba;
-    let t_d4af5 = c4 * qd5;
-    let t_4b933 = t_02eae * qd5;
-    let t_c4bd7 = T::fma(qd3 + t_d4af5, t_483cf, t_c993a - t_4b933 - qdd4);
-    let t_776dc = s5 * t_c4bd7;
-    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #145c7129
-    let eps5_x = t_f5bb3 + t_776dc;
-    let t_ae9dc = T::fma(qd5, t_6d560, t_8d0ec + t_f5b03);
-    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #966b7bd7
-    let eps5_y = T::fma(c5, t_c4bd7, s5 * t_ae9dc);
-    let t_96fdb = s4 * t_252ba;
-    let t_62fd5 = c4 * t_6de0b;
-    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86 · value #06ac5aeb
-    let eps5_z = qdd5 + t_96fdb + t_62fd5;
-    let t_175dd = T::fma(qd6, t_965d8, T::fma(qd6, t_49be9, qdd5 + t_96fdb + t_62fd5));
-    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #c5b0a69f
-    let eps6_x = T::fma(s6, t_175dd, c6 * T::fma(qd6, t_d4bf6, t_f5bb3 + t_776dc));
-    let t_6b1d5 = T::fma(-qd3 - t_d4af5, t_483cf, -t_c993a + qdd4 + t_4b933);
-    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #d6a07f17
-    let eps6_y = T::fma(
-        c6,
-        t_175dd,
-        s6 * T::fma(qd6, -t_e8c41 - t_0d631 - qd5, T::fma(s5, t_6b1d5, c5 * t_ae9dc)),
-    );
-    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92 · value #58430e6b
-    let eps6_z = T::fma(c5, t_6b1d5, T::fma(s5, t_859ba, qdd6));
-    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    let t_22d3d = s4 * qdd3;
+    let t_656da = c4 * t_c65c0;
+    let t_1ab4c = qd4 * t_55496;
+    let t_04793 = -t_22d3d + t_656da + t_1ab4c;
+    // eps4.x: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion · value #7236ba3d
+    let eps4_x = t_04793;
+    let t_1eaad = c4 * qdd3;
+    let t_b83ab = s4 * t_c65c0;
+    let t_684fb = qd4 * t_4a5da;
+    // eps4.y: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion · value #abcd304c
+    let eps4_y = -t_1eaad - t_b83ab - t_684fb;
+    let t_9c9f9 = qdd4 + t_1bbe7 + t_13e1c + t_58002;
+    // eps4.z: (A.4) dynamics-spec/spec/part_a_kinematics.eqs:74, emitted from the model's recursion · value #d9f8b326
+    let eps4_z = t_9c9f9;
+    let t_f437a = T::fma(qd5, t_9c426, T::fma(-s5, t_9c9f9, (-c5) * t_04793));
+    // eps5.x: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion · value #145c7129
+    let eps5_x = t_f437a;
+    let t_847a2 = c5 * t_9c9f9;
+    let t_29d15 = s5 * t_04793;
+    let t_6746a = qd5 * t_db1b1;
+    // eps5.y: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion · value #966b7bd7
+    let eps5_y = -t_847a2 + t_29d15 - t_6746a;
+    let t_5aa3a = t_1eaad + qdd5 + t_b83ab + t_684fb;
+    // eps5.z: (A.6) dynamics-spec/spec/part_a_kinematics.eqs:86, emitted from the model's recursion · value #06ac5aeb
+    let eps5_z = t_5aa3a;
+    let t_7bd28 = c6 * t_f437a;
+    let t_7359f = s6 * t_5aa3a;
+    let t_bbdc1 = qd6 * t_3c0c1;
+    let t_2e778 = t_7bd28 + t_7359f + t_bbdc1;
+    // eps6.x: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion · value #c5b0a69f
+    let eps6_x = t_2e778;
+    let t_50d8c = c6 * t_5aa3a;
+    let t_bd599 = -s6 * t_f437a;
+    let t_70043 = -qd6 * t_d128d;
+    let t_25718 = t_50d8c + t_bd599 + t_70043;
+    // eps6.y: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion · value #d6a07f17
+    let eps6_y = t_25718;
+    let t_cd417 = qdd6 + t_847a2 + t_6746a - t_29d15;
+    // eps6.z: (A.7) dynamics-spec/spec/part_a_kinematics.eqs:92, emitted from the model's recursion · value #58430e6b
+    let eps6_z = t_cd417;
+    // aS1.x: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion · value #88201fb9
     let a_s1_x = k0;
-    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    // aS1.y: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion · value #88201fb9
     let a_s1_y = k0;
-    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111 · value #88201fb9
+    // aS1.z: (A.9) dynamics-spec/spec/part_a_kinematics.eqs:111, emitted from the model's recursion · value #88201fb9
     let a_s1_z = k0;
-    let t_b7ded = qd1 * qd1;
-    let t_aef6a = -y_s2 * c2;
     let t_e579a = qd2 * qd2;
-    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #23dd9107
-    let a_s2_x = T::fma(
-        x_s2,
-        T::fma(t_b7ded, -k1 + c2 * c2, -t_e579a),
-        T::fma(t_b7ded * s2, t_aef6a - a1, (-y_s2) * qdd2),
-    );
-    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #e6ce65cc
-    let a_s2_y = T::fma(
-        t_b7ded * c2,
-        T::fma(-x_s2, s2, t_aef6a - a1),
-        T::fma(x_s2, qdd2, (-y_s2) * t_e579a),
-    );
-    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117 · value #f290c7a9
+    let t_9df58 = T::fma(-qd1, T::fma(x_s2, s2, y_s2 * c2), (-a1) * qd1);
+    // aS2.x: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion · value #23dd9107
+    let a_s2_x = T::fma(t_9df58, t_81827, T::fma(-y_s2, qdd2, (-x_s2) * t_e579a));
+    // aS2.y: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion · value #e6ce65cc
+    let a_s2_y = T::fma(t_9df58, t_01dce, T::fma(x_s2, qdd2, (-y_s2) * t_e579a));
+    let t_5079c = qdd1 * a1;
+    // aS2.z: (A.10) dynamics-spec/spec/part_a_kinematics.eqs:117, emitted from the model's recursion · value #f290c7a9
     let a_s2_z = T::fma(
-        a1,
-        qdd1,
-        T::fma(
-            c2,
-            T::fma(y_s2, qdd1, k2 * x_s2 * t_7acd3),
-            s2 * T::fma(x_s2, qdd1, (-k2 * y_s2) * t_7acd3),
-        ),
+        qd1 * qd2,
+        T::fma(-y_s2, s2, x_s2 * c2),
+        T::fma(-x_s2, t_682e5, T::fma(y_s2, t_4ea92, t_5079c)),
     );
     let t_1fea2 = qd3 * qd3;
-    let t_73393 = s2 * a2;
-    let t_9c2b5 = (-t_e579a - t_b7ded) * t_73393;
-    let t_6cf8e = -x_s3 * s3;
-    let t_d2c43 = a2 * c2 * qdd2;
-    let t_88c08 = s2 * qdd2;
-    let t_38c7a = c2 * t_e579a;
-    let t_dd657 = a2 * (-t_88c08 - t_38c7a);
-    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #9272d58f
+    let t_86555 = qd1 * qd1 * T::fma(-a2, s2, -a1);
+    let t_f2aeb = T::fma(s2, t_86555, (-a2) * t_e579a);
+    let t_5a444 = t_e003f * t_f2aeb;
+    let t_a4682 = T::fma(c2, t_86555, a2 * qdd2);
+    let t_c60a3 = t_b3360 * t_a4682;
+    let t_959c4 = T::fma(-x_s3, t_a3a1c, y_s3 * t_364d6);
+    // aS3.x: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion · value #9272d58f
     let a_s3_x = T::fma(
-        c3,
-        t_dd657,
-        T::fma(
-            s3,
-            T::fma(t_b7ded, T::fma(-y_s3, c3, -a1 + t_6cf8e), t_9c2b5 + t_d2c43),
-            T::fma(-y_s3, qdd3, (-x_s3) * t_1fea2),
-        ),
+        t_959c4,
+        t_a3a1c,
+        T::fma(-y_s3, qdd3, T::fma(-x_s3, t_1fea2, t_5a444 + t_c60a3)),
     );
-    let t_c2f50 = a2 * (t_88c08 + t_38c7a);
-    let t_0f321 = s3 * t_b7ded;
-    let t_8f81b = -t_b7ded - t_1fea2;
-    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #829a296b
+    let t_8ec34 = t_e003f * t_a4682;
+    let t_04e1f = -t_b3360 * t_f2aeb;
+    // aS3.y: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion · value #829a296b
     let a_s3_y = T::fma(
-        y_s3,
-        t_8f81b,
-        T::fma(
-            s3,
-            T::fma(y_s3, t_0f321, t_c2f50),
-            T::fma(c3, T::fma(t_b7ded, -a1 + t_6cf8e, t_9c2b5 + t_d2c43), x_s3 * qdd3),
-        ),
+        -t_959c4,
+        t_364d6,
+        T::fma(x_s3, qdd3, T::fma(-y_s3, t_1fea2, t_8ec34 + t_04e1f)),
     );
-    let t_aa75d = qd1 * a2 * t_7a959;
-    let t_9d44b = k2 * t_aa75d;
-    let t_2bff7 = qd1 * qd3;
-    let t_a92ef = qdd1 * (a1 + t_73393);
-    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124 · value #14b78cca
+    // aS3.z: (A.11) dynamics-spec/spec/part_a_kinematics.eqs:124, emitted from the model's recursion · value #14b78cca
     let a_s3_z = T::fma(
-        c3,
-        T::fma(y_s3, qdd1, k2 * x_s3 * t_2bff7),
-        T::fma(s3, T::fma(x_s3, qdd1, (-k2 * y_s3) * t_2bff7), t_9d44b + t_a92ef),
-    );
-    let t_6b065 = -d4 - z_s4;
-    let t_37677 = c3 * t_b7ded;
-    let t_1e707 = t_6b065 * t_37677;
-    let t_19ca6 = a1 * t_b7ded;
-    let t_e42b5 = a3 * t_37677;
-    let t_b4101 = c3 * (t_dd657 + t_e42b5);
-    let t_300d4 = a3 * t_8f81b;
-    let t_c3590 = qdd1 * a3;
-    let t_0a602 = t_2bff7 * a3;
-    let t_5887e = -k2 * t_0a602;
-    let t_900ec = qdd1 * (-a1 - t_73393);
-    let t_65201 = -k2 * t_aa75d;
-    let t_0c2fb = T::fma(
-        c3,
-        T::fma(qdd1, t_6b065, t_5887e),
+        -x_s3,
+        t_2e128,
         T::fma(
-            s3,
-            T::fma(T::fma(k2, z_s4, k2 * d4), t_2bff7, -t_c3590),
-            t_900ec + t_65201,
+            y_s3,
+            t_c65c0,
+            T::fma(
+                a2,
+                T::fma(k2, t_261eb, t_01c4e),
+                T::fma(qd3, T::fma(y_s3, t_a3a1c, x_s3 * t_364d6), t_5079c),
+            ),
         ),
     );
-    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #2a750c96
+    let t_31566 = T::fma(-a3, t_a3a1c, d4 * t_364d6);
+    let t_5b62d = T::fma(
+        t_31566,
+        t_a3a1c,
+        T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_5a444 + t_c60a3)),
+    );
+    let t_29cfb = c4 * t_5b62d;
+    let t_37256 = T::fma(
+        -d4,
+        t_c65c0,
+        T::fma(
+            a3,
+            t_2e128,
+            T::fma(
+                a2,
+                T::fma(-k2, t_261eb, -t_01c4e),
+                T::fma(qd3, T::fma(-a3, t_364d6, (-d4) * t_a3a1c), -t_5079c),
+            ),
+        ),
+    );
+    let t_cd3a0 = s4 * t_37256;
+    // aS4.x: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion · value #2a750c96
     let a_s4_x = T::fma(
-        s4,
-        t_0c2fb,
-        c4
-            * T::fma(
-                qdd3,
-                t_6b065,
-                T::fma(s3, t_9c2b5 + t_d2c43 + t_1e707 - t_19ca6, t_b4101 + t_300d4),
-            ),
+        z_s4,
+        T::fma(t_4a5da, t_77a9c, -t_1eaad - t_b83ab - t_684fb),
+        t_29cfb + t_cd3a0,
     );
-    let t_8c891 = z_s4 + d4;
-    let t_d4d9b = (t_b7ded + t_e579a) * t_73393;
-    let t_bd08e = c3 * (t_c2f50 - t_e42b5);
-    let t_ef28d = a3 * (t_b7ded + t_1fea2);
-    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #2e1fe1e7
+    let t_eed2f = c4 * t_37256;
+    let t_64e8b = s4 * t_5b62d;
+    // aS4.y: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion · value #2e1fe1e7
     let a_s4_y = T::fma(
-        c4,
-        t_0c2fb,
-        s4
-            * T::fma(
-                qdd3,
-                t_8c891,
-                T::fma(
-                    s3,
-                    T::fma(t_8c891, t_37677, t_19ca6 + t_d4d9b - t_d2c43),
-                    t_bd08e + t_ef28d,
-                ),
-            ),
+        z_s4,
+        T::fma(t_55496, t_77a9c, t_22d3d - t_1ab4c - t_656da),
+        t_eed2f - t_64e8b,
     );
-    let t_227a5 = qdd3 * a3;
-    let t_063b4 = s3 * a3;
-    let t_2b09a = s3 * t_c2f50;
-    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145 · value #be1f428c
+    let t_cc863 = a3 * qdd3;
+    let t_d9355 = -d4 * t_1fea2;
+    let t_79051 = -t_31566 * t_364d6;
+    // aS4.z: (A.13) dynamics-spec/spec/part_a_kinematics.eqs:145, emitted from the model's recursion · value #be1f428c
     let a_s4_z = T::fma(
-        t_1fea2,
-        t_6b065,
-        T::fma(
-            c3,
-            T::fma(t_b7ded, -a1 - t_063b4, t_9c2b5 + t_d2c43 + t_1e707),
-            t_227a5 + t_2b09a,
-        ),
+        z_s4,
+        -t_4a5da * t_4a5da - t_55496 * t_55496,
+        t_cc863 + t_d9355 + t_8ec34 + t_04e1f + t_79051,
     );
-    let t_28dd6 = c3 * d4;
-    let t_af9ad = qdd3 * d4;
-    let t_3c583 = c4
-        * T::fma(
-            s3,
-            T::fma(t_b7ded, a1 + t_28dd6, t_d4d9b - t_d2c43),
-            t_bd08e + t_ef28d + t_af9ad,
-        );
-    let t_60035 = t_2bff7 * d4;
-    let t_9d2ce = qdd1 * d4;
-    let t_7e3af = T::fma(
-        c3,
-        T::fma(k2, t_0a602, t_9d2ce),
-        T::fma(s3, T::fma(-k2, t_60035, t_c3590), t_9d44b + t_a92ef),
-    );
-    let t_1c797 = s4 * t_7e3af;
-    let t_137a5 = t_3c583 + t_1c797;
-    let t_dab13 = t_1fea2 * d4;
-    let t_3aa2f = T::fma(
-        s3,
-        t_dd657,
-        T::fma(
-            c3,
-            T::fma(t_b7ded, a1 + t_28dd6 + t_063b4, t_d4d9b - t_d2c43),
-            t_dab13 - t_227a5,
-        ),
-    );
-    let t_aaa53 = s5 * t_3aa2f;
-    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #3caf539c
-    let a_s5_x = T::fma(c5, t_137a5, t_aaa53);
-    let t_a9b6f = T::fma(
-        s3,
-        T::fma(t_b7ded, -a1 - t_28dd6, t_9c2b5 + t_d2c43),
-        t_b4101 + t_300d4 - t_af9ad,
-    );
-    let t_25e24 = c4 * t_a9b6f;
-    let t_18426 = s4
-        * T::fma(
-            c3,
-            t_5887e - t_9d2ce,
-            T::fma(s3, T::fma(k2, t_60035, -t_c3590), t_900ec + t_65201),
-        );
-    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #19aca77e
-    let a_s5_y = T::fma(c5, t_3aa2f, s5 * (t_25e24 + t_18426));
-    let t_def57 = s4 * t_a9b6f;
-    let t_0cd6f = c4 * t_7e3af;
-    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178 · value #fc7d2afb
-    let a_s5_z = t_def57 + t_0cd6f;
-    let t_040bf = c3 * c3;
-    let t_4d99c = t_b7ded * t_040bf;
-    let t_61224 = -t_1fea2 + t_4d99c;
-    let t_8b70c = c4 * z_s6;
-    let t_7f10b = t_61224 * t_8b70c;
-    let t_8001f = t_483cf * t_02eae * z_s6;
-    let t_f1bd9 = s3 * qd4;
-    let t_da987 = k2 * t_f1bd9;
-    let t_c5528 = qd1 * T::fma(qd1, -k1 + t_040bf, t_da987);
-    let t_849b8 = qd4 * qd4;
-    let t_f0d4e = t_1fea2 + t_c5528 - t_849b8;
-    let t_22336 = k2 * qd4;
-    let t_0b05b = T::fma(-k2, t_3c70a, t_22336);
-    let t_bfbae = z_s6 * t_0b05b;
-    let t_89cbf = -k2 * qd4;
-    let t_53a99 = T::fma(k2, t_3c70a, t_89cbf);
-    let t_d38f7 = c5 * T::fma(t_53a99 * t_483cf, t_8b70c, t_02eae * t_bfbae);
-    let t_15cea = -t_3c70a + t_22336;
-    let t_f3704 = t_483cf * z_s6;
-    let t_fb9e4 = qdd3 * z_s6;
-    let t_8ce55 = qd3 * qd4;
-    let t_1c4c3 = s4 * z_s6;
-    let t_3cede = qdd5 * z_s6;
-    let t_56c0e = t_1fea2 - t_4d99c;
-    let t_eaac3 = -k2 * qd5;
-    let t_f4b9d = c3 * t_0f321;
-    let t_fc6a9 = -qdd3 - t_f4b9d;
-    let t_f9b11 = T::fma(
-        c5,
-        T::fma(
-            qd5,
-            t_bfbae,
-            T::fma(T::fma(-k2, t_b0a53, t_6322c), t_8b70c, t_fc6a9 * t_1c4c3),
-        ),
-        T::fma(
-            s5,
-            T::fma(
-                z_s6,
-                T::fma(k2, t_4b933, -t_c993a + qdd4),
-                c4 * T::fma(T::fma(-k2, t_e8c41, t_eaac3), t_f3704, t_56c0e * t_1c4c3),
-            ),
-            t_def57 + t_0cd6f,
-        ),
-    );
-    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #be9cf258
-    let a_s6_x = T::fma(
-        s6,
-        t_f9b11,
-        c6
-            * T::fma(
-                T::fma(-k2, t_8ce55, t_6322c),
-                t_1c4c3,
-                T::fma(
-                    c4,
-                    T::fma(t_15cea, t_f3704, t_fb9e4),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            s5,
-                            T::fma(z_s6, t_f0d4e, c4 * T::fma(-k2, t_8001f, t_7f10b)),
-                            t_3c583 + t_1c797 + t_d38f7,
-                        ),
-                        t_aaa53 + t_3cede,
-                    ),
-                ),
-            ),
-    );
-    let t_97deb = -k2 * t_f1bd9;
-    let t_b45a8 = T::fma(qd1, T::fma(qd1, k1 - t_040bf, t_97deb), t_849b8 - t_1fea2);
-    let t_b0ac6 = T::fma(z_s6, t_b45a8, c4 * T::fma(k2, t_8001f, t_56c0e * t_8b70c));
-    let t_fa6b3 = t_02eae * t_53a99;
-    let t_88581 = c3 * T::fma(t_b7ded, -a1 - t_063b4 - t_28dd6, t_9c2b5 + t_d2c43);
-    let t_fb163 = s5 * (t_227a5 + t_2b09a + t_88581 - t_dab13);
-    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #7dfb99a6
-    let a_s6_y = T::fma(
-        c6,
-        t_f9b11,
-        s6
-            * T::fma(
-                T::fma(k2, t_8ce55, -t_6322c),
-                t_1c4c3,
-                T::fma(
-                    c4,
-                    T::fma(t_3c70a + t_89cbf, t_f3704, -t_fb9e4),
-                    T::fma(
-                        c5,
-                        T::fma(
-                            c5,
-                            T::fma(t_bfbae, t_a5e63, z_s6 * t_fa6b3),
-                            T::fma(s5, t_b0ac6, t_25e24 + t_18426),
-                        ),
-                        t_fb163 - t_3cede,
-                    ),
-                ),
-            ),
-    );
-    let t_25c13 = T::fma(-k2, t_0d631, t_eaac3);
-    let t_0c75f = s4 * qd5;
-    let t_db0bf = qd5 * qd5;
-    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220 · value #9618b1e5
-    let a_s6_z = T::fma(
-        z_s6,
-        T::fma(qd1, T::fma(-k2 * c3, t_0c75f, -qd1 + t_da987), -t_849b8 - t_db0bf),
-        T::fma(
-            c4,
-            T::fma(z_s6 * qd3, t_25c13, t_7f10b),
-            T::fma(
-                c5,
-                T::fma(c5, t_b0ac6, t_227a5 + t_2b09a + t_88581 - t_dab13),
-                s5 * (t_3c583 + t_1c797 + t_d38f7),
-            ),
-        ),
-    );
-    let t_2fa62 = c4 * y_ct;
-    let t_9e125 = t_56c0e * t_2fa62;
-    let t_60278 = t_483cf * y_ct;
-    let t_a48c5 = t_02eae * t_60278;
-    let t_d4941 = T::fma(y_ct, t_b45a8, c4 * T::fma(k2, t_a48c5, t_9e125));
-    let t_4df3a = y_ct * t_0b05b;
-    let t_3a7d6 = t_60278 * t_53a99;
-    let t_242fe = T::fma(k2, t_1fea2, (-k2) * t_4d99c);
-    let t_34e41 = s4 * x_ct;
-    let t_d8ac5 = T::fma(-k4, t_e8c41, t_eaac3);
-    let t_39181 = t_483cf * x_ct;
-    let t_e069e = T::fma(k2, t_0c75f, k2 * t_483cf);
-    let t_72b75 = qd3 * x_ct;
-    let t_85a6a = c4 * x_ct;
-    let t_c90b4 = t_85a6a * t_53a99;
-    let t_22d1d = k2 * qd5;
-    let t_8cb99 = T::fma(k2, t_0d631, t_22d1d);
-    let t_49711 = qd3 * y_ct;
-    let t_9f219 = T::fma(qd1, -qd1 + t_da987, t_db0bf - t_849b8);
-    let t_a8bcf = T::fma(
-        y_ct,
-        t_9f219,
-        T::fma(
-            t_e069e,
-            t_60278,
-            T::fma(
-                c4,
-                T::fma(t_8cb99, t_49711, t_9e125),
-                T::fma(
-                    s5,
-                    T::fma(
-                        x_ct * qd5,
-                        t_53a99,
-                        T::fma(qd3, t_c90b4, s4 * t_53a99 * t_39181),
-                    ),
-                    c5
-                        * T::fma(
-                            t_e069e,
-                            t_72b75,
-                            T::fma(
-                                c4,
-                                T::fma(t_d8ac5, t_39181, t_242fe * t_34e41),
-                                T::fma(
-                                    s5,
-                                    T::fma(c4, t_3a7d6, t_02eae * t_4df3a),
-                                    c5 * t_d4941,
-                                ),
-                            ),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t_8cd21 = t_61224 * t_85a6a;
-    let t_68c12 = t_02eae * t_39181;
-    let t_2a7a4 = T::fma(x_ct, t_f0d4e, c4 * T::fma(-k2, t_68c12, t_8cd21));
-    let t_6939b = s4 * y_ct;
-    let t_11b31 = y_ct * t_53a99;
-    let t_7609d = -k2 * t_0c75f;
-    let t_7c97d = T::fma(-k2, t_483cf, t_7609d);
-    let t_c95d4 = d7 + z_ct;
-    let t_6cca3 = t_c95d4 * t_4d99c;
-    let t_5c27a = -d7 - z_ct;
-    let t_9e5e5 = c4 * T::fma(t_1fea2, t_5c27a, t_6cca3);
-    let t_a5349 = T::fma(-k2, z_ct, (-k2) * d7);
-    let t_19b1a = t_483cf * t_02eae;
-    let t_9f730 = t_a5349 * t_19b1a;
-    let t_be3e4 = T::fma(k2, z_ct, k2 * d7);
-    let t_9b845 = qd4 * t_be3e4;
-    let t_f3342 = t_9b845 * t_3c70a;
-    let t_23617 = t_1fea2 - t_b7ded - t_849b8;
-    let t_f2ae9 = t_a5349 * t_b0a53;
-    let t_f3003 = qd3 * t_9b845;
-    let t_a9fbe = qd4 * t_a5349;
-    let t_dbe03 = qd1 * t_a9fbe;
-    let t_e2cc9 = c3 * c4;
-    let t_56873 = T::fma(
-        T::fma(t_be3e4, t_0f321, t_dbe03),
-        t_e2cc9,
-        s4 * (t_f2ae9 + t_f3003),
-    );
-    let t_ab836 = qd1 * t_9b845;
-    let t_bb521 = t_5c27a * t_0f321;
-    let t_12b03 = t_c95d4 * t_6322c;
-    let t_5f586 = qd3 * t_a9fbe;
-    let t_bd3c8 = t_5c27a * t_4d99c;
-    let t_d71bc = T::fma(t_1fea2, t_c95d4, t_bd3c8);
-    let t_cd6bf = qd5 * t_a5349;
-    let t_039bf = s5
-        * T::fma(
-            qdd4,
-            t_c95d4,
-            T::fma(
-                t_5c27a,
-                t_c993a,
-                T::fma(
-                    t_be3e4,
-                    t_4b933,
-                    c4
-                        * T::fma(
-                            t_483cf,
-                            t_cd6bf,
-                            T::fma(t_a5349 * t_483cf, t_e8c41, s4 * t_d71bc),
-                        ),
-                ),
-            ),
-        );
-    let t_63aa1 = qdd3 * t_5c27a;
-    let t_654de = c5
-        * T::fma(
-            qd5,
-            t_9b845,
-            T::fma(
-                t_cd6bf,
-                t_3c70a,
-                T::fma(c4, t_f2ae9 + t_12b03, s4 * T::fma(c3, t_bb521, t_63aa1)),
-            ),
-        );
-    let t_3ef33 = qd6 * x_ct;
-    let t_9fd01 = qd1 * t_3ef33;
-    let t_b6a26 = qdd1 * y_ct;
-    let t_bea01 = T::fma(k2, t_9fd01, t_b6a26);
-    let t_bd5d6 = s3 * t_bea01;
-    let t_77249 = -k2 * qd4 * t_3ef33;
-    let t_2a4f4 = qd3 * t_3ef33;
-    let t_a10f9 = T::fma(-k2 * y_ct, t_b0a53, c3 * t_bea01);
-    let t_c654e = qd5 * t_4df3a;
-    let t_554e0 = t_56c0e * t_85a6a;
-    let t_1c7d2 = c4 * T::fma(k2, t_68c12, t_554e0);
-    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #4cb57e57
+    let t_5f93c = t_29cfb + t_cd3a0;
+    let t_9960d = t_cc863 + t_d9355 + t_8ec34 + t_04e1f + t_79051;
+    let t_ae480 = T::fma(-s5, t_9960d, (-c5) * t_5f93c);
+    // aS5.x: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion · value #3caf539c
+    let a_s5_x = t_ae480;
+    let t_81b94 = c5 * t_9960d;
+    let t_1941e = s5 * t_5f93c;
+    // aS5.y: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion · value #19aca77e
+    let a_s5_y = -t_81b94 + t_1941e;
+    let t_40bf3 = t_64e8b - t_eed2f;
+    // aS5.z: (A.15) dynamics-spec/spec/part_a_kinematics.eqs:178, emitted from the model's recursion · value #fc7d2afb
+    let a_s5_z = t_40bf3;
+    let t_d0b72 = T::fma(t_d128d, t_de5ec, t_50d8c + t_bd599 + t_70043);
+    let t_068c1 = c6 * t_ae480;
+    let t_13492 = s6 * t_40bf3;
+    // aS6.x: (A.18) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion · value #be9cf258
+    let a_s6_x = T::fma(z_s6, t_d0b72, t_068c1 + t_13492);
+    let t_44a8d = T::fma(t_3c0c1, t_de5ec, -t_bbdc1 - t_7359f - t_7bd28);
+    let t_36736 = c6 * t_40bf3;
+    let t_56720 = -s6 * t_ae480;
+    // aS6.y: (A.19) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion · value #7dfb99a6
+    let a_s6_y = T::fma(z_s6, t_44a8d, t_36736 + t_56720);
+    let t_42c08 = -t_d128d * t_d128d - t_3c0c1 * t_3c0c1;
+    // aS6.z: (A.20) dynamics-spec/spec/part_a_kinematics.eqs:220, emitted from the model's recursion · value #9618b1e5
+    let a_s6_z = T::fma(z_s6, t_42c08, t_81b94 - t_1941e);
+    let t_0d200 = T::fma(-x_ct, t_3c0c1, y_ct * t_d128d);
+    let t_84f29 = T::fma(-z_ct, t_d128d, x_ct * t_de5ec);
+    // aST.x: (A.23) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion · value #4cb57e57
     let a_st_x = T::fma(
-        x_ct,
-        -t_1fea2 + t_c5528 - t_849b8 - qd6 * qd6,
+        -t_de5ec,
+        t_84f29,
         T::fma(
-            s5,
+            t_3c0c1,
+            t_0d200,
             T::fma(
-                c4,
-                t_a10f9,
-                T::fma(s4, T::fma(-k2, t_2a4f4, y_ct * t_fc6a9), t_c654e),
-            ),
-            T::fma(
-                c5,
-                T::fma(
-                    y_ct,
-                    T::fma(-k2, t_4b933, -qdd4),
-                    T::fma(
-                        c4,
-                        T::fma(T::fma(k2, t_e8c41, t_22d1d), t_60278, t_61224 * t_6939b),
-                        t_bd5d6 + t_77249,
-                    ),
-                ),
-                T::fma(
-                    s6,
-                    t_def57 + t_0cd6f + t_039bf + t_654de,
-                    T::fma(
-                        c6,
-                        T::fma(
-                            qdd5,
-                            t_c95d4,
-                            T::fma(
-                                s4,
-                                t_12b03 + t_5f586,
-                                T::fma(
-                                    c4,
-                                    T::fma(qdd3, t_c95d4, c3 * (t_ab836 + t_bb521)),
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            c5,
-                                            t_56873,
-                                            T::fma(
-                                                s5,
-                                                T::fma(
-                                                    z_ct,
-                                                    t_23617,
-                                                    T::fma(
-                                                        d7,
-                                                        t_23617,
-                                                        T::fma(c4, t_9e5e5 + t_9f730, t_6cca3 + t_f3342),
-                                                    ),
-                                                ),
-                                                t_3c583 + t_1c797,
-                                            ),
-                                        ),
-                                        T::fma(
-                                            c6,
-                                            T::fma(
-                                                x_ct,
-                                                T::fma(qd1, qd1 + t_97deb, t_849b8 - t_db0bf),
-                                                T::fma(
-                                                    t_7c97d,
-                                                    t_39181,
-                                                    T::fma(
-                                                        c4,
-                                                        T::fma(t_25c13, t_72b75, t_8cd21),
-                                                        T::fma(
-                                                            s5,
-                                                            T::fma(
-                                                                qd5,
-                                                                t_11b31,
-                                                                T::fma(t_e8c41, t_11b31, s4 * t_3a7d6),
-                                                            ),
-                                                            c5
-                                                                * T::fma(
-                                                                    t_e069e,
-                                                                    t_49711,
-                                                                    T::fma(
-                                                                        c4,
-                                                                        T::fma(t_d8ac5, t_60278, t_242fe * t_6939b),
-                                                                        T::fma(
-                                                                            s5,
-                                                                            T::fma(t_0b05b * t_483cf, t_85a6a, x_ct * t_fa6b3),
-                                                                            c5 * t_2a7a4,
-                                                                        ),
-                                                                    ),
-                                                                ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                            T::fma(s6, t_a8bcf, t_aaa53),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                        T::fma(-y_ct, qdd6, t_1c7d2),
-                    ),
-                ),
+                -y_ct,
+                t_cd417,
+                T::fma(z_ct, t_25718, T::fma(d7, t_d0b72, t_068c1 + t_13492)),
             ),
         ),
     );
-    let t_12af8 = T::fma(t_483cf, t_c90b4, x_ct * t_0b05b * t_02eae);
-    let t_1688e = t_60278 * t_0b05b;
-    let t_361d2 = t_b7ded + t_849b8 - t_1fea2;
-    let t_ee907 = T::fma(
-        z_ct,
-        t_361d2,
-        T::fma(
-            d7,
-            t_361d2,
-            T::fma(
-                t_3c70a,
-                t_a9fbe,
-                T::fma(c4, T::fma(t_be3e4, t_19b1a, c4 * t_d71bc), t_bd3c8),
-            ),
-        ),
-    );
-    let t_85790 = T::fma(c4, t_1688e, y_ct * t_fa6b3);
-    let t_c31f9 = t_85a6a * t_6c349;
-    let t_b00b6 = qd6 * y_ct;
-    let t_053ad = qd1 * t_b00b6;
-    let t_1526e = qdd1 * x_ct;
-    let t_24ca9 = T::fma(k2, t_053ad, -t_1526e);
-    let t_c06a9 = qd4 * t_b00b6;
-    let t_03184 = qd3 * t_b00b6;
-    let t_eb165 = s4 * T::fma(x_ct, qdd3, T::fma(-k2, t_03184, t_15cea * t_39181));
-    let t_82bf3 = c3 * t_24ca9;
-    let t_89cf3 = c4 * T::fma(k2 * x_ct, t_8ce55, t_82bf3);
-    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #e5da0750
+    let t_94acd = T::fma(-y_ct, t_de5ec, z_ct * t_3c0c1);
+    // aST.y: (A.24) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion · value #e5da0750
     let a_st_y = T::fma(
-        y_ct,
-        T::fma(qd3, T::fma(-k2, t_d4af5, -qd3), -t_db0bf - qd6 * qd6),
+        -t_d128d,
+        t_0d200,
         T::fma(
-            t_7609d - t_483cf,
-            t_60278,
+            t_de5ec,
+            t_94acd,
             T::fma(
-                s5,
-                t_eb165 + t_89cf3,
-                T::fma(
-                    c5,
-                    T::fma(
-                        -k2,
-                        t_c06a9,
-                        T::fma(
-                            x_ct,
-                            T::fma(-k2, t_6c349, qdd4),
-                            T::fma(
-                                s3,
-                                t_24ca9,
-                                T::fma(
-                                    c4,
-                                    T::fma(k2, t_c31f9, t_61224 * t_34e41),
-                                    T::fma(
-                                        s5,
-                                        t_85790,
-                                        c5
-                                            * T::fma(
-                                                y_ct,
-                                                t_f0d4e,
-                                                c4 * T::fma(-k2, t_a48c5, t_61224 * t_2fa62),
-                                            ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                    T::fma(
-                        s6,
-                        T::fma(
-                            qdd5,
-                            t_5c27a,
-                            T::fma(
-                                s4,
-                                T::fma(t_5c27a, t_6322c, t_f3003),
-                                T::fma(
-                                    c4,
-                                    T::fma(c3, T::fma(t_c95d4, t_0f321, t_dbe03), t_63aa1),
-                                    T::fma(
-                                        c5,
-                                        T::fma(
-                                            c5,
-                                            T::fma(
-                                                T::fma(t_a5349, t_0f321, t_ab836),
-                                                t_e2cc9,
-                                                s4 * T::fma(t_be3e4, t_b0a53, t_5f586),
-                                            ),
-                                            T::fma(s5, t_ee907, t_25e24 + t_18426),
-                                        ),
-                                        t_fb163,
-                                    ),
-                                ),
-                            ),
-                        ),
-                        T::fma(
-                            c6,
-                            T::fma(
-                                c6,
-                                t_a8bcf,
-                                T::fma(
-                                    s6,
-                                    T::fma(
-                                        x_ct,
-                                        t_9f219,
-                                        T::fma(
-                                            t_e069e,
-                                            t_39181,
-                                            T::fma(
-                                                c4,
-                                                T::fma(t_8cb99, t_72b75, t_554e0),
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(t_e8c41, t_4df3a, T::fma(s4, t_1688e, t_c654e)),
-                                                    c5
-                                                        * T::fma(
-                                                            t_7c97d,
-                                                            t_49711,
-                                                            T::fma(
-                                                                c4,
-                                                                T::fma(
-                                                                    T::fma(k4, t_e8c41, t_22d1d),
-                                                                    t_60278,
-                                                                    T::fma(-k2, t_1fea2, k2 * t_4d99c) * t_6939b,
-                                                                ),
-                                                                T::fma(s5, t_12af8, c5 * T::fma(x_ct, t_b45a8, t_1c7d2)),
-                                                            ),
-                                                        ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                    t_def57 + t_0cd6f + t_039bf + t_654de,
-                                ),
-                            ),
-                            x_ct * qdd6,
-                        ),
-                    ),
-                ),
+                -z_ct,
+                t_2e778,
+                T::fma(x_ct, t_cd417, T::fma(d7, t_44a8d, t_36736 + t_56720)),
             ),
         ),
     );
-    let t_85453 = T::fma(k2, t_6c349, -qdd4);
-    let t_ba3cf = k2 * t_2a4f4;
-    let t_0901f = -t_b7ded - t_849b8 - t_db0bf;
-    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302 · value #cd22ece5
+    // aST.z: (A.25) dynamics-spec/spec/part_a_kinematics.eqs:302, emitted from the model's recursion · value #cd22ece5
     let a_st_z = T::fma(
-        z_ct,
-        t_0901f,
+        -t_3c0c1,
+        t_94acd,
         T::fma(
-            d7,
-            t_0901f,
+            t_d128d,
+            t_84f29,
             T::fma(
-                t_cd6bf,
-                t_0d631,
-                T::fma(
-                    c4,
-                    T::fma(qd3, t_cd6bf, t_9e5e5 + t_9f730),
-                    T::fma(
-                        s5,
-                        t_137a5,
-                        T::fma(
-                            c5,
-                            T::fma(
-                                s5,
-                                t_56873,
-                                T::fma(c5, t_ee907, t_227a5 + t_2b09a + t_88581 - t_dab13),
-                            ),
-                            T::fma(
-                                c6,
-                                T::fma(
-                                    -x_ct,
-                                    qdd5,
-                                    T::fma(
-                                        k2 * qd5,
-                                        t_b00b6,
-                                        T::fma(
-                                            c4,
-                                            T::fma(k2, t_03184, x_ct * t_fc6a9),
-                                            T::fma(
-                                                s4,
-                                                T::fma(k2 * x_ct, t_b0a53, t_82bf3),
-                                                T::fma(
-                                                    s5,
-                                                    T::fma(
-                                                        y_ct,
-                                                        t_85453,
-                                                        T::fma(
-                                                            c4,
-                                                            T::fma(-k2 * t_60278, t_e8c41, t_56c0e * t_6939b),
-                                                            t_bd5d6 + t_77249,
-                                                        ),
-                                                    ),
-                                                    c5
-                                                        * T::fma(
-                                                            c4,
-                                                            T::fma(
-                                                                k2 * y_ct,
-                                                                t_8ce55,
-                                                                c3 * T::fma(-k2, t_9fd01, -t_b6a26),
-                                                            ),
-                                                            T::fma(
-                                                                s4,
-                                                                T::fma(y_ct, qdd3, T::fma(t_15cea, t_60278, t_ba3cf)),
-                                                                T::fma(c5, t_12af8, s5 * t_2a7a4),
-                                                            ),
-                                                        ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                                T::fma(
-                                    s6,
-                                    T::fma(
-                                        y_ct,
-                                        qdd5,
-                                        T::fma(
-                                            k2 * qd5,
-                                            t_3ef33,
-                                            T::fma(
-                                                c4,
-                                                T::fma(y_ct, qdd3 + t_f4b9d, t_ba3cf),
-                                                T::fma(
-                                                    s4,
-                                                    t_a10f9,
-                                                    T::fma(
-                                                        s5,
-                                                        T::fma(
-                                                            k2,
-                                                            t_c06a9,
-                                                            T::fma(
-                                                                x_ct,
-                                                                t_85453,
-                                                                T::fma(
-                                                                    s3,
-                                                                    T::fma(-k2, t_053ad, t_1526e),
-                                                                    c4 * T::fma(-k2, t_c31f9, t_56c0e * t_34e41),
-                                                                ),
-                                                            ),
-                                                        ),
-                                                        c5
-                                                            * T::fma(
-                                                                c5,
-                                                                t_85790,
-                                                                T::fma(s5, t_d4941, t_eb165 + t_89cf3),
-                                                            ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                    t_f3342,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
+                -x_ct,
+                t_25718,
+                T::fma(y_ct, t_2e778, T::fma(d7, t_42c08, t_81b94 - t_1941e)),
             ),
         ),
     );
