@@ -8,6 +8,7 @@ use dynamics_gen::{
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 use nalgebra::{DMatrix, Vector6};
+use std::collections::BTreeSet;
 
 const STATES: usize = 10_000;
 const TOL: f64 = 1e-10;
@@ -168,8 +169,12 @@ fn regressor_times_parameters_is_inverse_dynamics() {
     }
 }
 
-/// Stacked over many states, Y has the rank of the identifiable parameter combinations;
-/// the parameters that cannot be identified separately are named.
+/// Stacked over many states, Y has rank 52: the columns of p2, p9, p26 (which act only
+/// inside p4) and of p10, p39 (used by no entry of M) are exactly zero, every other
+/// column is nonzero, and those 52 columns are linearly independent (full column rank), so
+/// each of their parameters is identifiable. Each of the three facts is asserted on its
+/// own: a column that became zero, or a sixth parameter folded into another's column,
+/// fails here.
 #[test]
 fn regressor_rank_and_unidentifiable_parameters() {
     let mut rng = Rng::new(46);
@@ -177,45 +182,42 @@ fn regressor_rank_and_unidentifiable_parameters() {
     let rows = 6 * 200;
     let mut stacked = DMatrix::zeros(rows, n);
     for s in 0..200 {
-        let (q, qd, qdd) = (
-            Vector6::from(rng.angles()),
-            Vector6::from(rng.vec6(-2.0, 2.0)),
-            Vector6::from(rng.vec6(-5.0, 5.0)),
-        );
-        let y = regressor(&q, &qd, &qdd, 9.80665);
-        stacked.view_mut((6 * s, 0), (6, n)).copy_from(&y);
-    }
-    // Columns scaled to unit norm so the rank test does not depend on units.
-    let zero: Vec<&str> = (0..n)
-        .filter(|&c| stacked.column(c).amax() == 0.0)
-        .map(|c| dynamics_gen::REGRESSOR_PARAMS[c])
-        .collect();
-    for c in 0..n {
-        let norm = stacked.column(c).norm();
-        if norm > 0.0 {
-            stacked.column_mut(c).scale_mut(1.0 / norm);
-        }
-    }
-    let sv = stacked.clone().svd(false, false).singular_values;
-    let rank = sv.iter().filter(|&&s| s > 1e-9 * sv[0]).count();
-    // Identical columns: parameters that only ever appear together.
-    let mut same = Vec::new();
-    for a in 0..n {
-        for b in a + 1..n {
-            if stacked.column(a).norm() > 0.0
-                && (stacked.column(a) - stacked.column(b)).amax() < 1e-12
-            {
-                same.push((
-                    dynamics_gen::REGRESSOR_PARAMS[a],
-                    dynamics_gen::REGRESSOR_PARAMS[b],
-                ));
+        let (q, qd, qdd) = (rng.angles(), rng.vec6(-2.0, 2.0), rng.vec6(-5.0, 5.0));
+        // The generated function itself (the nalgebra wrapper only copies its rows).
+        let y = dynamics_gen::raw::regressor(&q, &qd, &qdd, 9.80665);
+        for (r, row) in [y.y1, y.y2, y.y3, y.y4, y.y5, y.y6].iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                stacked[(6 * s + r, c)] = *v;
             }
         }
     }
-    eprintln!("rank {rank} of {n}; zero columns {zero:?}; equal columns {same:?}");
+    let names = dynamics_gen::REGRESSOR_PARAMS;
+    let zero: BTreeSet<&str> = (0..n)
+        .filter(|&c| stacked.column(c).amax() == 0.0)
+        .map(|c| names[c])
+        .collect();
+    let expected_zero: BTreeSet<&str> = ["p2", "p9", "p26", "p10", "p39"].into();
+    assert_eq!(zero, expected_zero, "the zero columns of Y");
+    let nonzero: Vec<usize> = (0..n).filter(|&c| !zero.contains(names[c])).collect();
+    assert_eq!(nonzero.len(), 52);
+    // Columns scaled to unit norm so that the rank does not depend on units.
+    let mut kept = DMatrix::zeros(rows, nonzero.len());
+    for (k, &c) in nonzero.iter().enumerate() {
+        let col = stacked.column(c);
+        let norm = col.norm();
+        assert!(
+            norm > 0.0 && norm.is_finite(),
+            "column {} has norm {norm:e}",
+            names[c]
+        );
+        kept.column_mut(k).copy_from(&(col / norm));
+    }
+    let sv = kept.svd(false, false).singular_values;
+    let (max, min) = (sv.max(), sv.min());
+    let rank = sv.iter().filter(|&&s| s > 1e-9 * max).count();
     assert_eq!(
-        rank + zero.len() + same.len(),
-        n,
-        "rank deficiency beyond zero and equal columns: zero {zero:?}, equal {same:?}"
+        rank, 52,
+        "the 52 nonzero columns of Y are not independent: rank {rank}, smallest singular \
+         value {min:e} of {max:e}"
     );
 }

@@ -2,7 +2,7 @@
 //! each: the generated code computes exactly what the spec says (relative error ≤ 1e-12
 //! of the scale of the terms, so cancellation cannot hide or fake an error).
 
-use dynamics_gen::{BaseParams, raw};
+use dynamics_gen::{BaseParams, GravityParams, raw};
 use dynamics_spec::{Evaluator, Group, Spec, load_appendix};
 use dynamics_tests::oracle::{close, set_base_params, set_geometry, set_inertials, set_joints};
 use dynamics_tests::reference::{random_geometry, random_inertials};
@@ -107,6 +107,50 @@ fn link_kinematics_match_the_interpreter() {
         ];
         for (name, v) in outputs {
             compare(&mut ev, &spec, name, &v).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
+
+#[test]
+fn gravity_parameters_match_the_interpreter() {
+    let spec = spec();
+    let mut rng = Rng::new(0xD1);
+    for _ in 0..SAMPLES {
+        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
+        let pg = raw::gravity_parameters(&g, &ip);
+        let mut ev = Evaluator::new(&spec);
+        set_geometry(&mut ev, &g);
+        set_inertials(&mut ev, &ip);
+        for (name, v) in GravityParams::NAMES.iter().zip(pg.to_array()) {
+            compare(&mut ev, &spec, name, &[v]).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
+
+#[test]
+fn gravity_torques_match_the_interpreter() {
+    let spec = spec();
+    let mut rng = Rng::new(0xD8);
+    let names: Vec<String> = spec
+        .group(Group::Gravity)
+        .map(|(_, d)| d.name.clone())
+        .collect();
+    assert_eq!(names, ["G1", "G2", "G3", "G4", "G5", "G6"]);
+    for _ in 0..SAMPLES {
+        let q = rng.angles();
+        // Arbitrary gravity parameters (any sign) and magnitudes exercise every coefficient.
+        let pg = GravityParams::from_array(std::array::from_fn(|_| rng.uniform(-2.0, 2.0)));
+        let g0 = rng.uniform(-12.0, 12.0);
+        let gr = raw::gravity_torques(&q, &pg, g0);
+        let mut ev = Evaluator::new(&spec);
+        for (name, v) in GravityParams::NAMES.iter().zip(pg.to_array()) {
+            assert!(ev.set_named(name, v), "the spec has no input {name}");
+        }
+        assert!(ev.set_named("g0", g0), "the spec has no input g0");
+        set_joints(&mut ev, &q, &[0.0; 6], &[0.0; 6]);
+        let got = [gr.g1, gr.g2, gr.g3, gr.g4, gr.g5, gr.g6];
+        for (name, v) in names.iter().zip(got) {
+            compare(&mut ev, &spec, name, &[v]).unwrap_or_else(|e| panic!("{e}"));
         }
     }
 }

@@ -1,61 +1,276 @@
-//! The generated functions on four states at once (`F64x4`) give, lane by lane, what they
-//! give on each state alone.
+//! Every output of every generic generated function, evaluated on four states at once
+//! (`F64x4`), is bit-identical lane by lane to the same function on each state alone.
+//!
+//! Bit-identical, not merely close: the lanes run the same operations in the same order as
+//! the scalar path. `Real::fma` is fused on both paths where the target has FMA (`f64`
+//! through `mul_add`, `F64x4` through `wide`'s `_mm256_fmadd_pd`, both behind the same
+//! `cfg(target_feature = "fma")`) and unfused on both where it has none, and the scalar
+//! sin/cos go through the same four-lane kernel as the vector ones. So there is no FMA
+//! difference to allow for, with or without `-C target-cpu=native`; a tolerance here would
+//! hide a lane mix-up whose error is below it.
+//!
+//! Each output struct is destructured without `..`, so an output added to a generated
+//! function that this test does not compare is a compile error here.
 
 use dynamics_gen::{DynamicParams, F64x4, raw};
 use dynamics_tests::reference::{random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 
-fn close(a: f64, b: f64, scale: f64) -> bool {
-    (a - b).abs() <= 1e-13 * scale.max(1e-300)
+/// The scalars of an output field, in order: one for a scalar, all for an array.
+trait Flat {
+    type S;
+    fn flat(&self, out: &mut Vec<Self::S>);
+}
+
+impl Flat for f64 {
+    type S = f64;
+    fn flat(&self, out: &mut Vec<f64>) {
+        out.push(*self);
+    }
+}
+
+impl Flat for F64x4 {
+    type S = F64x4;
+    fn flat(&self, out: &mut Vec<F64x4>) {
+        out.push(*self);
+    }
+}
+
+impl<X: Flat, const N: usize> Flat for [X; N] {
+    type S = X::S;
+    fn flat(&self, out: &mut Vec<X::S>) {
+        for x in self {
+            x.flat(out);
+        }
+    }
+}
+
+/// All outputs of a generated struct, by an exhaustive destructuring pattern.
+macro_rules! outputs {
+    ($v:expr, $S:ident { $($f:ident),* $(,)? }) => {{
+        let raw::$S { $($f),* } = $v;
+        let mut out = Vec::new();
+        $( $f.flat(&mut out); )*
+        out
+    }};
+}
+
+/// Every output of every generic generated function at one state (of either scalar type).
+fn all_outputs<T: dynamics_gen::Real + Flat<S = T>>(
+    q: &[T; 6],
+    qd: &[T; 6],
+    qdd: &[T; 6],
+    params: &DynamicParams,
+    g: &dynamics_gen::Geometry,
+) -> Vec<(&'static str, Vec<T>)> {
+    let (p, pg, g0) = (&params.base, &params.gravity, params.g0);
+    vec![
+        (
+            "mass_matrix_upper",
+            outputs!(
+                raw::mass_matrix_upper(q, p),
+                MassMatrixUpper {
+                    m11,
+                    m12,
+                    m13,
+                    m14,
+                    m15,
+                    m16,
+                    m22,
+                    m23,
+                    m24,
+                    m25,
+                    m26,
+                    m33,
+                    m34,
+                    m35,
+                    m36,
+                    m44,
+                    m45,
+                    m46,
+                    m55,
+                    m56,
+                    m66
+                }
+            ),
+        ),
+        (
+            "mass_matrix_dot",
+            outputs!(
+                raw::mass_matrix_dot(q, qd, p),
+                MassMatrixUpper {
+                    m11,
+                    m12,
+                    m13,
+                    m14,
+                    m15,
+                    m16,
+                    m22,
+                    m23,
+                    m24,
+                    m25,
+                    m26,
+                    m33,
+                    m34,
+                    m35,
+                    m36,
+                    m44,
+                    m45,
+                    m46,
+                    m55,
+                    m56,
+                    m66
+                }
+            ),
+        ),
+        (
+            "coriolis_matrix",
+            outputs!(
+                raw::coriolis_matrix(q, qd, p),
+                CoriolisMatrix {
+                    c11,
+                    c12,
+                    c13,
+                    c14,
+                    c15,
+                    c16,
+                    c21,
+                    c22,
+                    c23,
+                    c24,
+                    c25,
+                    c26,
+                    c31,
+                    c32,
+                    c33,
+                    c34,
+                    c35,
+                    c36,
+                    c41,
+                    c42,
+                    c43,
+                    c44,
+                    c45,
+                    c46,
+                    c51,
+                    c52,
+                    c53,
+                    c54,
+                    c55,
+                    c56,
+                    c61,
+                    c62,
+                    c63,
+                    c64,
+                    c65,
+                    c66
+                }
+            ),
+        ),
+        (
+            "gravity_torques",
+            outputs!(
+                raw::gravity_torques(q, pg, g0),
+                GravityTorques {
+                    g1,
+                    g2,
+                    g3,
+                    g4,
+                    g5,
+                    g6
+                }
+            ),
+        ),
+        (
+            "bias_forces",
+            outputs!(raw::bias_forces(q, qd, p, pg, g0), BiasForces { bias }),
+        ),
+        (
+            "inverse_dynamics",
+            outputs!(
+                raw::inverse_dynamics(q, qd, qdd, p, pg, g0),
+                InverseDynamics { tau }
+            ),
+        ),
+        (
+            "link_kinematics",
+            outputs!(
+                raw::link_kinematics(q, qd, qdd, g),
+                KinematicsValues {
+                    omega1,
+                    omega2,
+                    omega3,
+                    omega4,
+                    omega5,
+                    omega6,
+                    eps1,
+                    eps2,
+                    eps3,
+                    eps4,
+                    eps5,
+                    eps6,
+                    a_s1,
+                    a_s2,
+                    a_s3,
+                    a_s4,
+                    a_s5,
+                    a_s6,
+                    a_st
+                }
+            ),
+        ),
+        (
+            "regressor",
+            outputs!(
+                raw::regressor(q, qd, qdd, g0),
+                Regressor {
+                    y1,
+                    y2,
+                    y3,
+                    y4,
+                    y5,
+                    y6
+                }
+            ),
+        ),
+    ]
 }
 
 #[test]
-fn four_lanes_equal_four_scalar_calls() {
+fn every_output_of_four_lanes_is_bit_identical_to_four_scalar_calls() {
     let mut rng = Rng::new(77);
-    for _ in 0..500 {
+    let mut compared = 0usize;
+    for batch in 0..300 {
         let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
-        let params = DynamicParams::from_physical(&g, &ip);
-        let states: [([f64; 6], [f64; 6], [f64; 6]); 4] =
+        let params = DynamicParams::from_physical(&g, &ip).with_gravity(rng.uniform(0.0, 12.0));
+        let mut states: [([f64; 6], [f64; 6], [f64; 6]); 4] =
             std::array::from_fn(|_| (rng.angles(), rng.vec6(-2.0, 2.0), rng.vec6(-5.0, 5.0)));
+        // Now and then one lane beyond the fast trigonometry's range: the four-lane path
+        // then takes the scalar one for the sines and cosines, which must not disturb the
+        // other lanes.
+        if batch % 25 == 0 {
+            states[batch / 25 % 4].0[batch / 100 % 6] = 2.5e5;
+        }
         let q = F64x4::from_states(&states.map(|s| s.0));
         let qd = F64x4::from_states(&states.map(|s| s.1));
         let qdd = F64x4::from_states(&states.map(|s| s.2));
-        let tau4 = raw::inverse_dynamics(&q, &qd, &qdd, &params.base, &params.gravity, params.g0);
-        let m4 = raw::mass_matrix_upper(&q, &params.base);
-        let c4 = raw::coriolis_matrix(&q, &qd, &params.base);
-        let k4 = raw::link_kinematics(&q, &qd, &qdd, &g);
+        let four = all_outputs(&q, &qd, &qdd, &params, &g);
         for (lane, (sq, sqd, sqdd)) in states.iter().enumerate() {
-            let tau =
-                raw::inverse_dynamics(sq, sqd, sqdd, &params.base, &params.gravity, params.g0);
-            let scale = tau.tau.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for k in 0..6 {
-                assert!(
-                    close(tau4.tau[k].to_array()[lane], tau.tau[k], scale),
-                    "τ{k} lane {lane}"
-                );
-            }
-            let m = raw::mass_matrix_upper(sq, &params.base);
-            assert!(
-                close(m4.m13.to_array()[lane], m.m13, m.m11.abs().max(m.m22.abs())),
-                "M13 lane {lane}"
-            );
-            let c = raw::coriolis_matrix(sq, sqd, &params.base);
-            assert!(
-                close(
-                    c4.c26.to_array()[lane],
-                    c.c26,
-                    c.c26.abs().max(c.c11.abs()).max(1.0)
-                ),
-                "C26 lane {lane}"
-            );
-            let k = raw::link_kinematics(sq, sqd, sqdd, &g);
-            for a in 0..3 {
-                let s = k.a_st.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                assert!(
-                    close(k4.a_st[a].to_array()[lane], k.a_st[a], s),
-                    "a_ST lane {lane}"
-                );
+            let one = all_outputs(sq, sqd, sqdd, &params, &g);
+            assert_eq!(one.len(), four.len());
+            for ((name, v4), (_, v1)) in four.iter().zip(&one) {
+                assert_eq!(v4.len(), v1.len(), "{name}: number of outputs");
+                for (i, (a, b)) in v4.iter().zip(v1).enumerate() {
+                    let a = a.to_array()[lane];
+                    assert!(
+                        a.to_bits() == b.to_bits(),
+                        "{name} output {i}, lane {lane}: four lanes give {a:e}, one state {b:e}"
+                    );
+                    compared += 1;
+                }
             }
         }
     }
+    // 21 + 21 + 36 + 6 + 6 + 6 + 57 + 342 outputs per state, four states per batch.
+    assert_eq!(compared, 300 * 4 * (21 + 21 + 36 + 6 + 6 + 6 + 57 + 6 * 57));
 }
