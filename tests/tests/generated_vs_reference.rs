@@ -131,6 +131,80 @@ fn symbolic_mdot_matches_finite_differences_of_m() {
     }
 }
 
+/// Step of the finite differences of the reference's M, in radians.
+///
+/// Chosen by a sweep over 300 seeded states (worst relative error of the entries of C
+/// against the generated C): the central difference (M(q + h) − M(q − h)) / 2h is best at
+/// h = 1e-5 with 2.3e-10 (truncation ~h², rounding ~ε/h balance there), too coarse a
+/// check; the fourth-order difference (M(q − 2h) − M(q + 2h) + 8 (M(q + h) − M(q − h))) / 12h
+/// gives 2.5e-12 at h = 1e-3, 2.1e-11 at 3e-4, 4.0e-11 at 1e-4, 3.3e-10 at 1e-5 (rounding
+/// dominates below 1e-3), so it is used with h = 1e-3.
+const FD_STEP: f64 = 1e-3;
+/// The tolerance of the entries of C relative to ‖C‖∞: eight times the worst error over
+/// this test's 1000 states (1.2e-11), and far below any error of a term of C.
+const FD_TOL: f64 = 1e-10;
+
+/// ∂M/∂q_k of the reference's M (from the kinematic model) by fourth-order central
+/// differences, k = 1…6.
+fn reference_dm(s: &State) -> [Matrix6<f64>; 6] {
+    std::array::from_fn(|k| {
+        let at = |d: f64| {
+            let mut q = s.q;
+            q[k] += d;
+            reference::mass_matrix(&q, &s.g, &s.ip)
+        };
+        let h = FD_STEP;
+        (at(-2.0 * h) - at(2.0 * h) + (at(h) - at(-h)) * 8.0) / (12.0 * h)
+    })
+}
+
+/// C entry by entry: each of the 36 entries of the generated C (from the generated base
+/// parameters) equals the Christoffel C of the reference's M,
+/// C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k, with ∂M/∂q from finite
+/// differences of the reference (see [`FD_STEP`]). C q̇ and the skew symmetry of Ṁ − 2C
+/// leave room for a wrong C: adding any skew N with N q̇ = 0 (for example the cross-product
+/// matrix of (q̇1, q̇2, q̇3) in the top left corner) changes neither; this test sees it.
+#[test]
+fn coriolis_entries_are_the_christoffel_symbols_of_the_reference_m() {
+    let mut worst = 0.0f64;
+    for s in states(7).take(1000) {
+        let p = dynamics_gen::raw::base_parameters(&s.g, &s.ip);
+        let c = dynamics_gen::raw::coriolis_matrix(&s.q, &s.qd, &p);
+        let got = [
+            [c.c11, c.c12, c.c13, c.c14, c.c15, c.c16],
+            [c.c21, c.c22, c.c23, c.c24, c.c25, c.c26],
+            [c.c31, c.c32, c.c33, c.c34, c.c35, c.c36],
+            [c.c41, c.c42, c.c43, c.c44, c.c45, c.c46],
+            [c.c51, c.c52, c.c53, c.c54, c.c55, c.c56],
+            [c.c61, c.c62, c.c63, c.c64, c.c65, c.c66],
+        ];
+        let dm = reference_dm(&s);
+        let want = Matrix6::from_fn(|i, j| {
+            (0..6)
+                .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * s.qd[k])
+                .sum::<f64>()
+        });
+        let scale = want.amax().max(1e-300);
+        for (i, row) in got.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let e = (v - want[(i, j)]).abs() / scale;
+                worst = worst.max(e);
+                assert!(
+                    e <= FD_TOL,
+                    "C{}{} = {v:e}, the Christoffel symbol of the reference's M gives {:e} \
+                     (relative error {e:e}) at q = {:?}, qd = {:?}",
+                    i + 1,
+                    j + 1,
+                    want[(i, j)],
+                    s.q,
+                    s.qd
+                );
+            }
+        }
+    }
+    eprintln!("C entry by entry: worst relative error {worst:e}");
+}
+
 /// The tolerance is tight enough to see an error: a perturbed inertia changes M by more.
 #[test]
 fn the_comparison_can_fail() {
