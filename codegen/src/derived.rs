@@ -339,6 +339,40 @@ fn qd_node(dag: &mut dag::Dag, i: usize) -> dag::NodeId {
     }
 }
 
+/// The nodes of C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i, from
+/// `d[i][a][b]` = ∂M_ab/∂q_{i+1}.
+fn coriolis_nodes(dag: &mut dag::Dag, d: &[[[dag::NodeId; 6]; 6]; 6]) -> [[dag::NodeId; 6]; 6] {
+    let half = dag.constant(0.5);
+    std::array::from_fn(|k| {
+        std::array::from_fn(|j| {
+            let mut terms = Vec::new();
+            for (i, di) in d.iter().enumerate() {
+                let inner = dag.add(&[di[k][j], d[j][k][i]]);
+                let c = dag.sub(inner, d[k][i][j]);
+                let qd = qd_node(dag, i);
+                terms.push(dag.mul(&[half, c, qd]));
+            }
+            dag.add(&terms)
+        })
+    })
+}
+
+/// The nodes of Ṁ_ab = Σ_i ∂M_ab/∂q_i q̇_i for a ≤ b, row by row.
+fn mass_matrix_dot_nodes(dag: &mut dag::Dag, d: &[[[dag::NodeId; 6]; 6]; 6]) -> Vec<dag::NodeId> {
+    let mut nodes = Vec::new();
+    for a in 0..6 {
+        for b in a..6 {
+            let mut terms = Vec::new();
+            for (i, di) in d.iter().enumerate() {
+                let qd = qd_node(dag, i);
+                terms.push(dag.mul(&[di[a][b], qd]));
+            }
+            nodes.push(dag.add(&terms));
+        }
+    }
+    nodes
+}
+
 /// C(q, q̇) by the Christoffel symbols of the spec's M:
 /// C_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i.
 fn generate_coriolis(md: MassDerivatives) -> Option<GeneratedFunction> {
@@ -348,18 +382,10 @@ fn generate_coriolis(md: MassDerivatives) -> Option<GeneratedFunction> {
         source: (first, last, file),
         ..
     } = md;
-    let half = dag.constant(0.5);
+    let c = coriolis_nodes(&mut dag, &d);
     let mut outputs = Vec::new();
-    for k in 0..6 {
-        for j in 0..6 {
-            let mut terms = Vec::new();
-            for (i, di) in d.iter().enumerate() {
-                let inner = dag.add(&[di[k][j], d[j][k][i]]);
-                let c = dag.sub(inner, d[k][i][j]);
-                let qd = qd_node(&mut dag, i);
-                terms.push(dag.mul(&[half, c, qd]));
-            }
-            let node = dag.add(&terms);
+    for (k, row) in c.iter().enumerate() {
+        for (j, &node) in row.iter().enumerate() {
             let name = format!("C{}{}", k + 1, j + 1);
             let printed = 74 + 6 * k + j;
             outputs.push(OutputValue {
@@ -409,23 +435,17 @@ fn generate_mass_matrix_dot(md: MassDerivatives) -> Option<GeneratedFunction> {
         source: (first, last, file),
         ..
     } = md;
+    let nodes = mass_matrix_dot_nodes(&mut dag, &d);
+    let upper = (0..6).flat_map(|a| (a..6).map(move |b| (a, b)));
     let mut outputs = Vec::new();
-    for a in 0..6 {
-        for b in a..6 {
-            let mut terms = Vec::new();
-            for (i, di) in d.iter().enumerate() {
-                let qd = qd_node(&mut dag, i);
-                terms.push(dag.mul(&[di[a][b], qd]));
-            }
-            let node = dag.add(&terms);
-            let name = format!("M{}{}", a + 1, b + 1);
-            outputs.push(OutputValue {
-                field: name.to_ascii_lowercase(),
-                nodes: vec![node],
-                doc: String::new(),
-                comments: vec![format!("d/dt {name}: from M ({first})–({last}) {file}")],
-            });
-        }
+    for ((a, b), node) in upper.zip(nodes) {
+        let name = format!("M{}{}", a + 1, b + 1);
+        outputs.push(OutputValue {
+            field: name.to_ascii_lowercase(),
+            nodes: vec![node],
+            doc: String::new(),
+            comments: vec![format!("d/dt {name}: from M ({first})–({last}) {file}")],
+        });
     }
     let summary = "The time derivative Ṁ(q, q̇) of the mass matrix, upper triangle";
     let plan = FunctionPlan {
@@ -451,4 +471,340 @@ fn generate_mass_matrix_dot(md: MassDerivatives) -> Option<GeneratedFunction> {
         OpCount::default(),
         proc_macro2::TokenStream::new(),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dynamics_spec::{SourceFile, load_sources};
+
+    /// Values of the inputs at one point: q, q̇, q̈, p_k, pg_k, g0.
+    struct Point {
+        q: [f64; 6],
+        qd: [f64; 6],
+        qdd: [f64; 6],
+        p: [f64; 52],
+        pg: [f64; 17],
+        g0: f64,
+    }
+
+    impl Point {
+        /// A seeded point (SplitMix64), every value in [−1.5, 1.5).
+        fn new(seed: u64) -> Self {
+            let mut state = seed;
+            let mut next = move || {
+                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                3.0 * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 1.5
+            };
+            Point {
+                q: std::array::from_fn(|_| 2.0 * next()),
+                qd: std::array::from_fn(|_| next()),
+                qdd: std::array::from_fn(|_| next()),
+                p: std::array::from_fn(|_| next()),
+                pg: std::array::from_fn(|_| next()),
+                g0: 6.0 + next(),
+            }
+        }
+
+        fn input(&self, id: InputId) -> f64 {
+            let i = |k: u8| usize::from(k);
+            match id.kind() {
+                InputKind::Q(k) => self.q[i(k) - 1],
+                InputKind::Qd(k) => self.qd[i(k) - 1],
+                InputKind::Qdd(k) => self.qdd[i(k) - 1],
+                InputKind::BaseParam(k) => self.p[i(k)],
+                InputKind::GravityParam(k) => self.pg[i(k)],
+                InputKind::GravityMagnitude => self.g0,
+                other => panic!("no value for {other:?} in these tests"),
+            }
+        }
+
+        /// Every node of `dag` at this point, in id order (children come before parents).
+        fn eval(&self, dag: &dag::Dag) -> Vec<f64> {
+            let mut v: Vec<f64> = Vec::with_capacity(dag.len());
+            for n in 0..dag.len() {
+                let at = |c: &dag::NodeId| v[c.0 as usize];
+                let x = match dag.node(dag::NodeId(n as u32)) {
+                    dag::Node::Const(bits) => f64::from_bits(*bits),
+                    dag::Node::Input(id) => self.input(*id),
+                    dag::Node::SinQ(k) => self.q[usize::from(*k) - 1].sin(),
+                    dag::Node::CosQ(k) => self.q[usize::from(*k) - 1].cos(),
+                    dag::Node::Sin(a) => at(a).sin(),
+                    dag::Node::Cos(a) => at(a).cos(),
+                    dag::Node::Add(items) => items.iter().map(at).sum(),
+                    dag::Node::Mul(c, items) => {
+                        items.iter().map(at).product::<f64>() * f64::from_bits(*c)
+                    }
+                    dag::Node::Pow(a, e) => at(a).powi(*e as i32),
+                    dag::Node::Div(a, b) => at(a) / at(b),
+                };
+                v.push(x);
+            }
+            v
+        }
+    }
+
+    /// A small M with known derivatives (the other entries zero), a G, and one gravity
+    /// parameter; `m11` replaces the right-hand side of M11.
+    fn toy(m11: &str) -> Spec {
+        let mut text = String::from("matrix M (T.1) symmetric;\n");
+        let given = [
+            ("M11", m11.to_string()),
+            ("M12", "p5*c2*s3".into()),
+            ("M13", "p6*s2".into()),
+            ("M22", "p51 + p7*c3".into()),
+            ("M23", "p9*s3*s4".into()),
+            ("M33", "p12".into()),
+            ("M44", "p13 + p14*c5^2".into()),
+        ];
+        let mut label = 2;
+        for a in 1..=6 {
+            for b in a..=6 {
+                let name = format!("M{a}{b}");
+                let rhs = given
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map_or("0".to_string(), |(_, r)| r.clone());
+                text.push_str(&format!("{name} (T.{label}) = {rhs};\n"));
+                label += 1;
+            }
+        }
+        text.push_str("pg1 (T.30) = m2*xS2;\n");
+        for (k, rhs) in ["0", "pg1*g0*c2", "pg1*g0*s3", "0", "pg1*g0*s5*c4", "0"]
+            .iter()
+            .enumerate()
+        {
+            text.push_str(&format!("G{} (T.{}) = {rhs};\n", k + 1, 31 + k));
+        }
+        load_sources(&[SourceFile {
+            name: "toy.eqs".into(),
+            text,
+        }])
+        .unwrap_or_else(|d| panic!("{d}"))
+    }
+
+    const TOY_M11: &str = "p4 + p3*c2 + p1*s2^2";
+
+    /// ∂M_ab/∂q_i of the toy M, derived by hand: `hand_dm(x)[i][a][b]`.
+    fn hand_dm(x: &Point) -> [[[f64; 6]; 6]; 6] {
+        let (s, c) = (x.q.map(f64::sin), x.q.map(f64::cos));
+        let p = &x.p;
+        let mut d = [[[0.0; 6]; 6]; 6];
+        let mut set = |i: usize, a: usize, b: usize, v: f64| {
+            d[i - 1][a - 1][b - 1] = v;
+            d[i - 1][b - 1][a - 1] = v;
+        };
+        // M11 = p4 + p3 c2 + p1 s2²
+        set(2, 1, 1, -p[3] * s[1] + 2.0 * p[1] * s[1] * c[1]);
+        // M12 = p5 c2 s3
+        set(2, 1, 2, -p[5] * s[1] * s[2]);
+        set(3, 1, 2, p[5] * c[1] * c[2]);
+        // M13 = p6 s2
+        set(2, 1, 3, p[6] * c[1]);
+        // M22 = p51 + p7 c3
+        set(3, 2, 2, -p[7] * s[2]);
+        // M23 = p9 s3 s4
+        set(3, 2, 3, p[9] * c[2] * s[3]);
+        set(4, 2, 3, p[9] * s[2] * c[3]);
+        // M44 = p13 + p14 c5²
+        set(5, 4, 4, -2.0 * p[14] * c[4] * s[4]);
+        d
+    }
+
+    /// The toy M itself, by hand.
+    fn hand_m(x: &Point) -> [[f64; 6]; 6] {
+        let (s, c) = (x.q.map(f64::sin), x.q.map(f64::cos));
+        let p = &x.p;
+        let mut m = [[0.0; 6]; 6];
+        let mut set = |a: usize, b: usize, v: f64| {
+            m[a - 1][b - 1] = v;
+            m[b - 1][a - 1] = v;
+        };
+        set(1, 1, p[4] + p[3] * c[1] + p[1] * s[1] * s[1]);
+        set(1, 2, p[5] * c[1] * s[2]);
+        set(1, 3, p[6] * s[1]);
+        set(2, 2, p[51] + p[7] * c[2]);
+        set(2, 3, p[9] * s[2] * s[3]);
+        set(3, 3, p[12]);
+        set(4, 4, p[13] + p[14] * c[4] * c[4]);
+        m
+    }
+
+    /// The Christoffel C of the hand-derived ∂M, written out independently of
+    /// `coriolis_nodes`: C_kj = Σ_i ½ (∂_i M_kj + ∂_j M_ki − ∂_k M_ij) q̇_i.
+    fn hand_c(x: &Point) -> [[f64; 6]; 6] {
+        let d = hand_dm(x);
+        std::array::from_fn(|k| {
+            std::array::from_fn(|j| {
+                (0..6)
+                    .map(|i| 0.5 * (d[i][k][j] + d[j][k][i] - d[k][i][j]) * x.qd[i])
+                    .sum()
+            })
+        })
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-13 * (1.0 + b.abs())
+    }
+
+    const POINTS: u64 = 200;
+
+    #[test]
+    fn derivatives_of_m_are_the_hand_derived_ones() {
+        let md = mass_derivatives(&toy(TOY_M11)).expect("21 entries");
+        for seed in 0..POINTS {
+            let x = Point::new(seed);
+            let v = x.eval(&md.dag);
+            let (m, dm) = (hand_m(&x), hand_dm(&x));
+            for a in 0..6 {
+                for b in 0..6 {
+                    let got = v[md.m[a][b].0 as usize];
+                    assert!(
+                        close(got, m[a][b]),
+                        "M{}{}: {got} vs {}",
+                        a + 1,
+                        b + 1,
+                        m[a][b]
+                    );
+                    for i in 0..6 {
+                        let got = v[md.d[i][a][b].0 as usize];
+                        let want = dm[i][a][b];
+                        assert!(
+                            close(got, want),
+                            "∂M{}{}/∂q{}: {got} vs {want}",
+                            a + 1,
+                            b + 1,
+                            i + 1
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn coriolis_and_mass_matrix_dot_are_the_hand_derived_ones() {
+        let mut md = mass_derivatives(&toy(TOY_M11)).expect("21 entries");
+        let c = coriolis_nodes(&mut md.dag, &md.d);
+        let mdot = mass_matrix_dot_nodes(&mut md.dag, &md.d);
+        for seed in 0..POINTS {
+            let x = Point::new(seed);
+            let v = x.eval(&md.dag);
+            let (want_c, dm) = (hand_c(&x), hand_dm(&x));
+            let upper = (0..6).flat_map(|a| (a..6).map(move |b| (a, b)));
+            for ((a, b), node) in upper.zip(&mdot) {
+                let want: f64 = (0..6).map(|i| dm[i][a][b] * x.qd[i]).sum();
+                let got = v[node.0 as usize];
+                assert!(close(got, want), "Ṁ{}{}: {got} vs {want}", a + 1, b + 1);
+            }
+            for k in 0..6 {
+                for j in 0..6 {
+                    let got = v[c[k][j].0 as usize];
+                    assert!(
+                        close(got, want_c[k][j]),
+                        "C{}{}: {got} vs {}",
+                        k + 1,
+                        j + 1,
+                        want_c[k][j]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn torques_are_m_qdd_plus_c_qd_plus_g() {
+        let spec = toy(TOY_M11);
+        let mut md = mass_derivatives(&spec).expect("21 entries");
+        let g = gravity_nodes(&spec, &mut md).expect("six G");
+        let tau = torque_nodes(&mut md, &g, true);
+        let bias = torque_nodes(&mut md, &g, false);
+        for seed in 0..POINTS {
+            let x = Point::new(seed);
+            let v = x.eval(&md.dag);
+            let (m, c) = (hand_m(&x), hand_c(&x));
+            let (s, co) = (x.q.map(f64::sin), x.q.map(f64::cos));
+            let pg1 = x.pg[1];
+            let gr = [
+                0.0,
+                pg1 * x.g0 * co[1],
+                pg1 * x.g0 * s[2],
+                0.0,
+                pg1 * x.g0 * s[4] * co[3],
+                0.0,
+            ];
+            for k in 0..6 {
+                let cqd: f64 = (0..6).map(|j| c[k][j] * x.qd[j]).sum();
+                let mqdd: f64 = (0..6).map(|j| m[k][j] * x.qdd[j]).sum();
+                let got = v[bias[k].0 as usize];
+                assert!(
+                    close(got, cqd + gr[k]),
+                    "bias {}: {got} vs {}",
+                    k + 1,
+                    cqd + gr[k]
+                );
+                let got = v[tau[k].0 as usize];
+                let want = mqdd + cqd + gr[k];
+                assert!(close(got, want), "τ{}: {got} vs {want}", k + 1);
+            }
+        }
+    }
+
+    /// On the appendix's own M: each symbolic ∂M_ab/∂q_i equals the fourth-order central
+    /// difference of the DAG's M (step 1e-3: its truncation error, ~h⁴, is below 1e-11
+    /// for these trigonometric polynomials of degree ≤ 4 per joint).
+    #[test]
+    fn derivatives_of_the_appendix_m_match_finite_differences() {
+        let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+        let md = mass_derivatives(&spec).expect("the appendix has M");
+        let h = 1e-3;
+        for seed in 0..20 {
+            let x = Point::new(1000 + seed);
+            let v = x.eval(&md.dag);
+            let m_at = |i: usize, dq: f64| {
+                let mut y = Point::new(1000 + seed);
+                y.q[i] += dq;
+                y.eval(&md.dag)
+            };
+            let scale = (0..6)
+                .flat_map(|a| (0..6).map(move |b| (a, b)))
+                .map(|(a, b)| v[md.m[a][b].0 as usize].abs())
+                .fold(0.0, f64::max);
+            for i in 0..6 {
+                let (m2, m1, p1, p2) =
+                    (m_at(i, -2.0 * h), m_at(i, -h), m_at(i, h), m_at(i, 2.0 * h));
+                for a in 0..6 {
+                    for b in a..6 {
+                        let n = md.m[a][b].0 as usize;
+                        let fd = (m2[n] - p2[n] + 8.0 * (p1[n] - m1[n])) / (12.0 * h);
+                        let got = v[md.d[i][a][b].0 as usize];
+                        assert!(
+                            (got - fd).abs() <= 1e-9 * scale,
+                            "∂M{}{}/∂q{}: symbolic {got:e}, finite difference {fd:e}",
+                            a + 1,
+                            b + 1,
+                            i + 1
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_product_of_parameters_in_m_is_reported_not_emitted() {
+        let spec = toy("p4 + p3*p1*c2");
+        let md = mass_derivatives(&spec).expect("21 entries");
+        let Some(Err(e)) = generate_regressor(&spec, md) else {
+            panic!("a τ with p3*p1 got a regressor");
+        };
+        assert!(e.contains("τ1 is not linear in the parameters"), "{e}");
+        // The toy itself is linear, and gets one.
+        let spec = toy(TOY_M11);
+        let md = mass_derivatives(&spec).expect("21 entries");
+        assert!(matches!(generate_regressor(&spec, md), Some(Ok(_))));
+    }
 }
