@@ -5,9 +5,11 @@
 use dynamics_gen::{
     base_parameters, coriolis_matrix, link_kinematics, mass_matrix, mass_matrix_dot,
 };
+use dynamics_tests::base_fit::BaseFit;
 use dynamics_tests::reference::{self, random_geometry, random_inertials};
 use dynamics_tests::rng::Rng;
 use nalgebra::{Matrix6, Vector6};
+use std::f64::consts::{FRAC_PI_2, PI};
 
 const STATES: usize = 10_000;
 const TOL: f64 = 1e-10;
@@ -129,6 +131,124 @@ fn symbolic_mdot_matches_finite_differences_of_m() {
             "Ṁ differs from the finite difference of M by {e:e}"
         );
     }
+}
+
+/// Every base parameter of the generated `base_parameters` against the physics (its
+/// agreement with the spec's corrected definitions is `generated_vs_interpreter`'s
+/// `base_parameters_match_the_interpreter`).
+///
+/// - The 45 that some entry of M isolates: every value that an entry of the reference's M
+///   implies ([`BaseFit`]: a least-squares fit of each entry over the functions of q that
+///   multiply each p_k in the corrected M) equals the generated one.
+/// - p2, p9, p26 act only inside p4, and p10, p39 nowhere in M, so M cannot isolate them;
+///   each is a moment of inertia of the model, computed here from the reference's poses
+///   and velocities and the inertia tensors, never from a definition in the spec:
+///   p26 = a1² Σ_{2…T} m, p2 = a2² Σ_{3…T} m are the masses beyond joint 2 (or 3) at the
+///   distance of frame 2's origin from frame 1's (frame 3's from frame 2's); p9 = a3² Σ_{4…T} m
+///   and p39 = d4² Σ_{4…T} m are those beyond joint 4 at the wrist centre's offset along
+///   x3 and along y3 from frame 3's origin; p10 = I5xx + I4zz + I6yy + ITyy is the COM
+///   moment of inertia of links 4–6 and the tool about axis 4, Σ ωᵀ I ω for q̇ = e4, at a
+///   configuration where axis 4 is x5 and y6 (found here from the reference's angular
+///   velocities). There p35 = p10 + (the parallel-axis terms of link 6 and the tool), so
+///   p10 is the rotational part of M44's constant.
+#[test]
+fn base_parameters_match_the_physics() {
+    let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let fit = BaseFit::new(&spec);
+    let index = |name: &str| {
+        dynamics_gen::BaseParams::NAMES
+            .iter()
+            .position(|n| *n == name)
+            .expect("a base parameter")
+    };
+    let inside = ["p2", "p9", "p26", "p10", "p39"].map(index);
+    for k in 0..dynamics_gen::BaseParams::LEN {
+        assert_eq!(
+            fit.isolated(k),
+            !inside.contains(&k),
+            "{} isolated by M",
+            dynamics_gen::BaseParams::NAMES[k]
+        );
+    }
+    let axis4 = axis4_configuration();
+    for s in states(8).take(200) {
+        let p = dynamics_gen::raw::base_parameters(&s.g, &s.ip).to_array();
+        let (estimates, scale) = fit.estimates(&s.g, &s.ip);
+        for (k, values) in estimates.iter().enumerate() {
+            for e in values {
+                let err = (p[k] - e.value).abs() / scale;
+                assert!(
+                    err <= TOL,
+                    "{} = {:e}, the reference's M{}{} implies {:e} (relative to ‖M‖ {err:e})",
+                    dynamics_gen::BaseParams::NAMES[k],
+                    p[k],
+                    e.entry.0 + 1,
+                    e.entry.1 + 1,
+                    e.value
+                );
+            }
+        }
+        for (name, want) in unisolated_by_physics(&s, &axis4) {
+            let got = p[index(name)];
+            let err = (got - want).abs() / scale;
+            assert!(
+                err <= TOL,
+                "{name} = {got:e}, the physics gives {want:e} (relative to ‖M‖ {err:e})"
+            );
+        }
+    }
+}
+
+/// A configuration where the direction of axis 4 is ±x5 in frame 5 and ±y6 in frame 6,
+/// searched among quarter turns of q5 and q6 with the reference's angular velocities.
+fn axis4_configuration() -> [f64; 6] {
+    let g = random_geometry(&mut dynamics_tests::rng::Rng::new(9));
+    let quarter = [0.0, FRAC_PI_2, PI, -FRAC_PI_2];
+    let mut e4 = [0.0; 6];
+    e4[3] = 1.0;
+    for q5 in quarter {
+        for q6 in quarter {
+            let q = [0.3, -0.4, 0.7, 1.1, q5, q6];
+            let k = reference::kinematics(&q, &e4, &[0.0; 6], &g);
+            let along =
+                |w: &nalgebra::Vector3<f64>, axis: usize| (w[axis].abs() - 1.0).abs() < 1e-12;
+            if along(&k.omega[4], 0) && along(&k.omega[5], 1) {
+                return q;
+            }
+        }
+    }
+    panic!("no quarter-turn configuration has axis 4 along x5 and y6");
+}
+
+/// p2, p9, p26, p39 and p10 from the reference's poses, velocities and the inertia tensors.
+fn unisolated_by_physics(s: &State, axis4: &[f64; 6]) -> [(&'static str, f64); 5] {
+    let ip = &s.ip;
+    let poses = reference::poses(&s.q, &s.g);
+    let (o, rot) = (poses.origin, poses.rot);
+    let beyond = |from: usize| -> f64 {
+        [ip.m1, ip.m2, ip.m3, ip.m4, ip.m5, ip.m6, ip.m_t][from - 1..]
+            .iter()
+            .sum()
+    };
+    // The wrist centre (frame 4's origin) in frame 3, relative to frame 3's origin.
+    let wrist = rot[2].transpose() * (o[3] - o[2]);
+    let mut e4 = [0.0; 6];
+    e4[3] = 1.0;
+    let k = reference::kinematics(axis4, &e4, &[0.0; 6], &s.g);
+    let tensors = [ip.i4, ip.i5, ip.i6, ip.i_t];
+    let omegas = [k.omega[3], k.omega[4], k.omega[5], k.omega[5]];
+    let rotational: f64 = tensors
+        .iter()
+        .zip(omegas)
+        .map(|(t, w)| w.dot(&(t.to_matrix() * w)))
+        .sum();
+    [
+        ("p26", beyond(2) * (o[1] - o[0]).norm_squared()),
+        ("p2", beyond(3) * (o[2] - o[1]).norm_squared()),
+        ("p9", beyond(4) * wrist.x * wrist.x),
+        ("p39", beyond(4) * wrist.y * wrist.y),
+        ("p10", rotational),
+    ]
 }
 
 /// Step of the finite differences of the reference's M, in radians.
