@@ -36,6 +36,8 @@ struct EntryFit {
     pinv: DMatrix<f64>,
     /// Whether the entry isolates each of `params`.
     isolates: Vec<bool>,
+    /// The entry with every parameter zero, at each configuration.
+    offset: Vec<f64>,
 }
 
 /// Per-entry least-squares fits of the reference's M, built once from the spec's
@@ -77,17 +79,22 @@ impl BaseFit {
                 .filter(|(_, n)| used.contains(**n))
                 .map(|(i, _)| i)
                 .collect();
-            // Column c: the entry with p = e_{params[c]}, at every configuration.
+            // Column c: the entry with p = e_{params[c]} less the entry with p = 0 (a term
+            // without a parameter is no parameter's function), at every configuration.
+            let entry_at = |p: &[f64; BaseParams::LEN], qn: &[f64; 6]| {
+                let mut ev = Evaluator::new(spec);
+                crate::oracle::set_base_params(&mut ev, &BaseParams::from_array(*p));
+                set_joints(&mut ev, qn, &[0.0; 6], &[0.0; 6]);
+                ev.eval_def(d).first().copied().unwrap_or(f64::NAN)
+            };
+            let zero = [0.0; BaseParams::LEN];
+            let offset: Vec<f64> = q.iter().map(|qn| entry_at(&zero, qn)).collect();
             let mut design = DMatrix::zeros(Q_POINTS, params.len());
             for (c, &k) in params.iter().enumerate() {
-                let mut unit = [0.0; BaseParams::LEN];
+                let mut unit = zero;
                 unit[k] = 1.0;
-                let p = BaseParams::from_array(unit);
                 for (n, qn) in q.iter().enumerate() {
-                    let mut ev = Evaluator::new(spec);
-                    crate::oracle::set_base_params(&mut ev, &p);
-                    set_joints(&mut ev, qn, &[0.0; 6], &[0.0; 6]);
-                    design[(n, c)] = ev.eval_def(d).first().copied().unwrap_or(f64::NAN);
+                    design[(n, c)] = entry_at(&unit, qn) - offset[n];
                 }
             }
             let svd = design.clone().svd(true, true);
@@ -106,6 +113,7 @@ impl BaseFit {
                 params,
                 pinv,
                 isolates,
+                offset,
             });
         }
         BaseFit { q, entries }
@@ -113,9 +121,26 @@ impl BaseFit {
 
     /// Whether some entry of M isolates the parameter `BaseParams::NAMES[k]`.
     pub fn isolated(&self, k: usize) -> bool {
+        !self.isolating(k).is_empty()
+    }
+
+    /// The entries of M (zero-based row and column) that isolate `BaseParams::NAMES[k]`.
+    pub fn isolating(&self, k: usize) -> Vec<(usize, usize)> {
         self.entries
             .iter()
-            .any(|e| e.params.iter().zip(&e.isolates).any(|(&p, &i)| p == k && i))
+            .filter(|e| e.params.iter().zip(&e.isolates).any(|(&p, &i)| p == k && i))
+            .map(|e| e.at)
+            .collect()
+    }
+
+    /// The base parameters (indices into [`BaseParams::NAMES`]) that the entry `at` of M
+    /// uses.
+    pub fn params_of(&self, at: (usize, usize)) -> Vec<usize> {
+        self.entries
+            .iter()
+            .filter(|e| e.at == at)
+            .flat_map(|e| e.params.clone())
+            .collect()
     }
 
     /// For a physical parameter set: every value of each base parameter (indexed as
@@ -130,7 +155,8 @@ impl BaseFit {
         let scale = m.iter().map(|m| m.amax()).fold(0.0, f64::max);
         let mut out = vec![Vec::new(); BaseParams::LEN];
         for e in &self.entries {
-            let rhs = DVector::from_iterator(Q_POINTS, m.iter().map(|m| m[e.at]));
+            let rhs =
+                DVector::from_iterator(Q_POINTS, m.iter().zip(&e.offset).map(|(m, o)| m[e.at] - o));
             let x = &e.pinv * rhs;
             for (c, &k) in e.params.iter().enumerate() {
                 if e.isolates[c] {

@@ -10,8 +10,12 @@
 //! the vector G for the derived gravity), so a small entry of a large matrix is not judged
 //! on its own scale.
 //!
-//! A base parameter is checked through the entries of M that use it: the printed
-//! definition of p_k replaces the corrected one, and M is compared with the reference.
+//! A base parameter is checked on its own, independently of the entries of M and of the
+//! other parameters' definitions: its printed and its corrected definition against the
+//! values of p_k that single entries of the reference's M imply (`base_fit`: each entry of
+//! M fitted over the functions of q that multiply each parameter in the corrected M); the
+//! entry that agrees best counts, so one wrong entry of M cannot flip a parameter's
+//! verdict that another entry also isolates (see [`param_checks`]).
 //! A printed entry of C is compared with the Christoffel C of the corrected M and with
 //! that of the printed M, which tells an error of the paper's C apart from one it
 //! inherited from the paper's M.
@@ -19,13 +23,14 @@
 //! [`run`] is the `verify` command: the binary is a thin wrapper, so that its exit status
 //! and messages are tested as a library function.
 
+use crate::base_fit::BaseFit;
 use crate::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
 use crate::reference::{self, random_geometry, random_inertials};
 use crate::rng::Rng;
 use dynamics_gen::{BaseParams, Geometry, InertialParams};
 use dynamics_spec::{Definition, Evaluator, Expr, Group, INPUTS, InputKind, Printed, Spec};
 use nalgebra::{Matrix6, Vector3, Vector6};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -445,6 +450,141 @@ fn matrix_entries(spec: &Spec, group: Group) -> Vec<(usize, usize, usize)> {
         .collect()
 }
 
+/// (parameter checked, parameter whose value checks it, entry of M giving that value),
+/// the first two as indices into the verifier's parameter list and `BaseParams::NAMES`.
+type WitnessKey = (usize, usize, (usize, usize));
+
+/// The residuals of one base parameter's definition against the values the reference's M
+/// implies for it, and how it was checked.
+struct ParamCheck {
+    printed: f64,
+    corrected: f64,
+    how: String,
+}
+
+/// Each base parameter's definition against the physics, independently of every other
+/// definition: p_k's value, from its printed or its corrected definition, against the
+/// values of p_k that single entries of the reference's M imply ([`BaseFit`]: each entry
+/// of M fitted over the functions of q that multiply each parameter in the corrected M).
+/// The residual is that of the entry that agrees best (max over the samples, relative to
+/// ‖M‖∞ as everywhere), so an error in one entry of M, which that entry's own row reports,
+/// changes no parameter's verdict that another entry isolates. A parameter that no entry
+/// isolates but that acts inside one that is (p2, p9, p26 inside p4) is checked through that
+/// one's values, with its own definition printed and the other's corrected. `None` for a
+/// parameter neither way reaches.
+fn param_checks(spec: &Spec, params: &[(usize, u8)], data: &[Sample]) -> Vec<Option<ParamCheck>> {
+    let fit = BaseFit::new(spec);
+    let index = |k: u8| BaseParams::NAMES.iter().position(|n| *n == format!("p{k}"));
+    // For each parameter: the parameters whose values check it (itself, or those whose
+    // definitions use it), as indices into `BaseParams::NAMES`.
+    let through: Vec<Vec<usize>> = params
+        .iter()
+        .map(|&(_, k)| {
+            let Some(i) = index(k) else {
+                return Vec::new();
+            };
+            if fit.isolated(i) {
+                return vec![i];
+            }
+            params
+                .iter()
+                .filter(|&&(d, j)| {
+                    let mut used = BTreeSet::new();
+                    for o in &spec.defs[d].outputs {
+                        param_inputs(spec, &o.expr, base_param, &mut used);
+                    }
+                    j != k && used.contains(&k)
+                })
+                .filter_map(|&(_, j)| index(j))
+                .filter(|&j| fit.isolated(j))
+                .collect()
+        })
+        .collect();
+    // worst[(parameter, via, entry)] = (printed, corrected): max over the samples.
+    let mut worst: BTreeMap<WitnessKey, (f64, f64)> = BTreeMap::new();
+    for s in data {
+        let (estimates, scale) = fit.estimates(&s.g, &s.ip);
+        let mut ev = Evaluator::new(spec);
+        set_geometry(&mut ev, &s.g);
+        set_inertials(&mut ev, &s.ip);
+        let corrected = spec_params(&mut ev, spec, Printed::None).to_array();
+        for (n, &(d, _)) in params.iter().enumerate() {
+            let printed = if spec.defs[d].outputs[0].erratum.is_some() {
+                spec_params(&mut ev, spec, Printed::Output(d, 0)).to_array()
+            } else {
+                corrected
+            };
+            for &j in &through[n] {
+                for e in &estimates[j] {
+                    let w = worst.entry((n, j, e.entry)).or_insert((0.0, 0.0));
+                    // NaN never agrees: f64::max would drop it.
+                    let r = |v: f64| {
+                        let r = rel(v - e.value, scale);
+                        if r.is_nan() { f64::INFINITY } else { r }
+                    };
+                    w.0 = w.0.max(r(printed[j]));
+                    w.1 = w.1.max(r(corrected[j]));
+                }
+            }
+        }
+    }
+    (0..params.len())
+        .map(|n| {
+            let of_n: Vec<(&WitnessKey, &(f64, f64))> =
+                worst.range((n, 0, (0, 0))..(n + 1, 0, (0, 0))).collect();
+            let best = |pick: fn(&(f64, f64)) -> f64| {
+                of_n.iter()
+                    .map(|(_, w)| pick(w))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let (printed, corrected) = (best(|w| w.0), best(|w| w.1));
+            let (key, _) = of_n.iter().min_by(|a, b| a.1.1.total_cmp(&b.1.1))?;
+            let (_, j, _) = **key;
+            let entries: BTreeSet<String> = of_n
+                .iter()
+                .map(|((_, _, (a, b)), _)| format!("M{}{}", a + 1, b + 1))
+                .collect();
+            let list = entries.into_iter().collect::<Vec<_>>().join(", ");
+            // A parameter isolated by M needs no word (the method is ERRATA.md's preamble).
+            let how = if index(params[n].1) == Some(j) {
+                String::new()
+            } else {
+                format!(
+                    "acts only inside {}, checked through its values in {list}",
+                    BaseParams::NAMES[j]
+                )
+            };
+            Some(ParamCheck {
+                printed,
+                corrected,
+                how,
+            })
+        })
+        .collect()
+}
+
+/// The base parameters' verdicts alone, from the first `samples` of the verifier's states:
+/// `None` for a parameter that no entry of M reaches (unused). For tests that the verdicts
+/// do not depend on the entries of M, without the cost of a whole [`verify`].
+pub fn base_parameter_verdicts(spec: &Spec, samples: usize) -> Vec<(String, Option<Verdict>)> {
+    let params: Vec<(usize, u8)> = spec
+        .group(Group::BaseParams)
+        .filter_map(|(d, def)| def.name[1..].parse().ok().map(|k| (d, k)))
+        .collect();
+    let mut data = self::samples(0xB0);
+    data.truncate(samples);
+    params
+        .iter()
+        .zip(param_checks(spec, &params, &data))
+        .map(|((d, _), c)| {
+            (
+                spec.defs[*d].name.clone(),
+                c.map(|c| verdict(c.printed, c.corrected)),
+            )
+        })
+        .collect()
+}
+
 fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
     let data = samples(0xB0);
     let entries = matrix_entries(spec, Group::MassMatrix);
@@ -494,8 +634,6 @@ fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
         .collect();
     let mut m_printed = vec![0.0f64; entries.len()];
     let mut m_corrected = vec![0.0f64; entries.len()];
-    let mut p_printed = vec![0.0f64; params.len()];
-    let mut p_corrected = vec![0.0f64; params.len()];
     let mut equal_pairs: Option<Vec<(usize, usize)>> = None;
     for s in &data {
         let m_ref = reference::mass_matrix(&s.q, &s.g, &s.ip);
@@ -529,35 +667,6 @@ fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
             };
             m_printed[n] = m_printed[n].max(rp);
         }
-        ev_m.use_printed(Printed::None);
-        for (n, (d, k)) in params.iter().enumerate() {
-            let users: Vec<usize> = (0..entries.len())
-                .filter(|&e| uses[e].contains(k))
-                .collect();
-            let worst = |m: &Matrix6<f64>| {
-                users
-                    .iter()
-                    .map(|&e| {
-                        rel(
-                            m[(entries[e].1, entries[e].2)] - m_ref[(entries[e].1, entries[e].2)],
-                            scale,
-                        )
-                    })
-                    .fold(0.0f64, f64::max)
-            };
-            let rc = worst(&m);
-            p_corrected[n] = p_corrected[n].max(rc);
-            let rp = if spec.defs[*d].outputs[0].erratum.is_some() {
-                let pp = spec_params(&mut ev_p, spec, Printed::Output(*d, 0));
-                let mut ev = Evaluator::new(spec);
-                set_joints(&mut ev, &s.q, &[0.0; 6], &[0.0; 6]);
-                set_base_params(&mut ev, &pp);
-                worst(&eval_m(&mut ev, Printed::None))
-            } else {
-                rc
-            };
-            p_printed[n] = p_printed[n].max(rp);
-        }
         // Pairs of parameters equal in every sample.
         let a = p.to_array();
         let same =
@@ -583,7 +692,8 @@ fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
             why,
         });
     }
-    for (n, (d, k)) in params.iter().enumerate() {
+    let checks = param_checks(spec, &params, &data);
+    for ((d, k), check) in params.iter().zip(checks) {
         let def = &spec.defs[*d];
         let used = uses.iter().any(|u| u.contains(k));
         if !used {
@@ -591,19 +701,40 @@ fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
         }
         let (erratum, mut why) =
             erratum_texts(def, &def.name, def.outputs[0].erratum.as_ref(), errors);
-        if !used && why.is_empty() {
-            why = "used by no entry of M, so M cannot check it".to_string();
-        }
+        let (verdict, printed, corrected) = match (&check, used) {
+            (Some(c), true) => {
+                if why.is_empty() {
+                    why = c.how.clone();
+                }
+                (verdict(c.printed, c.corrected), c.printed, c.corrected)
+            }
+            (None, false) => {
+                if why.is_empty() {
+                    why = "used by no entry of M, so M cannot check it".to_string();
+                }
+                (Verdict::Unused, 0.0, 0.0)
+            }
+            (Some(_), false) | (None, true) => {
+                errors.push(format!(
+                    "{} ({}) at {}: {}",
+                    def.name,
+                    def.label,
+                    def.location,
+                    if used {
+                        "used by M, but isolated by no entry of M, directly or through a parameter that uses it"
+                    } else {
+                        "used by no entry of M, yet an entry isolates it"
+                    }
+                ));
+                (Verdict::Wrong, f64::NAN, f64::NAN)
+            }
+        };
         report.rows.push(Row {
             label: def.label.clone(),
             what: def.name.clone(),
-            verdict: if used {
-                verdict(p_printed[n], p_corrected[n])
-            } else {
-                Verdict::Unused
-            },
-            printed: p_printed[n],
-            corrected: p_corrected[n],
+            verdict,
+            printed,
+            corrected,
             erratum,
             derived: false,
             why,
@@ -1148,9 +1279,11 @@ pub fn markdown(report: &Report) -> String {
          reference (`tests/src/reference.rs`, built from the model of MODEL.md alone) at {SAMPLES} seeded random \
          states and physical parameter sets. Each equation is checked on its own: printed, with everything else \
          corrected. One residual throughout: max |spec − reference| / ‖reference‖∞, the reference being the whole \
-         quantity (the vector for Part A; the matrix M for its entries and for the base parameters, which are \
-         checked through the entries of M that use them; the matrix C for its entries). A residual ≤ {AGREE:.0e} \
-         agrees.\n"
+         quantity (the vector for Part A; the matrix M for its entries and for the base parameters; the matrix C \
+         for its entries). Each base parameter is checked on its own too: its definition against the values \
+         that single entries of the reference's M imply for it (each entry fitted by least squares over the \
+         functions of q that multiply each parameter in the corrected M; the entry that agrees best counts), so \
+         an error in one entry of M changes no parameter's verdict. A residual ≤ {AGREE:.0e} agrees.\n"
     );
     let _ = writeln!(
         s,

@@ -2,7 +2,7 @@
 //! each: the generated code computes exactly what the spec says (relative error ≤ 1e-12
 //! of the scale of the terms, so cancellation cannot hide or fake an error).
 
-use dynamics_gen::{BaseParams, GravityParams, raw};
+use dynamics_gen::{BaseParams, Geometry, GravityParams, InertialParams, raw};
 use dynamics_spec::{Evaluator, Group, Spec, load_appendix};
 use dynamics_tests::oracle::{close, set_base_params, set_geometry, set_inertials, set_joints};
 use dynamics_tests::reference::{random_geometry, random_inertials};
@@ -31,20 +31,33 @@ fn compare(ev: &mut Evaluator<'_>, spec: &Spec, name: &str, got: &[f64]) -> Resu
     Ok(())
 }
 
-#[test]
-fn base_parameters_match_the_interpreter() {
+/// Parameters computed from geometry and inertials (`compute` gives them with their
+/// names) against their definitions, at seeded random bodies.
+fn physical_parameters_match(
+    seed: u64,
+    compute: impl Fn(&Geometry, &InertialParams) -> Vec<(&'static str, f64)>,
+) {
     let spec = spec();
-    let mut rng = Rng::new(0xB23);
+    let mut rng = Rng::new(seed);
     for _ in 0..SAMPLES {
         let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
-        let p = raw::base_parameters(&g, &ip);
         let mut ev = Evaluator::new(&spec);
         set_geometry(&mut ev, &g);
         set_inertials(&mut ev, &ip);
-        for (name, v) in BaseParams::NAMES.iter().zip(p.to_array()) {
+        for (name, v) in compute(&g, &ip) {
             compare(&mut ev, &spec, name, &[v]).unwrap_or_else(|e| panic!("{e}"));
         }
     }
+}
+
+#[test]
+fn base_parameters_match_the_interpreter() {
+    physical_parameters_match(0xB23, |g, ip| {
+        BaseParams::NAMES
+            .into_iter()
+            .zip(raw::base_parameters(g, ip).to_array())
+            .collect()
+    });
 }
 
 #[test]
@@ -113,18 +126,12 @@ fn link_kinematics_match_the_interpreter() {
 
 #[test]
 fn gravity_parameters_match_the_interpreter() {
-    let spec = spec();
-    let mut rng = Rng::new(0xD1);
-    for _ in 0..SAMPLES {
-        let (g, ip) = (random_geometry(&mut rng), random_inertials(&mut rng));
-        let pg = raw::gravity_parameters(&g, &ip);
-        let mut ev = Evaluator::new(&spec);
-        set_geometry(&mut ev, &g);
-        set_inertials(&mut ev, &ip);
-        for (name, v) in GravityParams::NAMES.iter().zip(pg.to_array()) {
-            compare(&mut ev, &spec, name, &[v]).unwrap_or_else(|e| panic!("{e}"));
-        }
-    }
+    physical_parameters_match(0xD1, |g, ip| {
+        GravityParams::NAMES
+            .into_iter()
+            .zip(raw::gravity_parameters(g, ip).to_array())
+            .collect()
+    });
 }
 
 #[test]

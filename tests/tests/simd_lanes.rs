@@ -55,6 +55,36 @@ macro_rules! outputs {
     }};
 }
 
+/// The 21 entries of an upper triangle (M and Ṁ).
+fn upper<T: Flat<S = T>>(m: raw::MassMatrixUpper<T>) -> Vec<T> {
+    outputs!(
+        m,
+        MassMatrixUpper {
+            m11,
+            m12,
+            m13,
+            m14,
+            m15,
+            m16,
+            m22,
+            m23,
+            m24,
+            m25,
+            m26,
+            m33,
+            m34,
+            m35,
+            m36,
+            m44,
+            m45,
+            m46,
+            m55,
+            m56,
+            m66
+        }
+    )
+}
+
 /// Every output of every generic generated function at one state (of either scalar type).
 fn all_outputs<T: dynamics_gen::Real + Flat<S = T>>(
     q: &[T; 6],
@@ -65,64 +95,8 @@ fn all_outputs<T: dynamics_gen::Real + Flat<S = T>>(
 ) -> Vec<(&'static str, Vec<T>)> {
     let (p, pg, g0) = (&params.base, &params.gravity, params.g0);
     vec![
-        (
-            "mass_matrix_upper",
-            outputs!(
-                raw::mass_matrix_upper(q, p),
-                MassMatrixUpper {
-                    m11,
-                    m12,
-                    m13,
-                    m14,
-                    m15,
-                    m16,
-                    m22,
-                    m23,
-                    m24,
-                    m25,
-                    m26,
-                    m33,
-                    m34,
-                    m35,
-                    m36,
-                    m44,
-                    m45,
-                    m46,
-                    m55,
-                    m56,
-                    m66
-                }
-            ),
-        ),
-        (
-            "mass_matrix_dot",
-            outputs!(
-                raw::mass_matrix_dot(q, qd, p),
-                MassMatrixUpper {
-                    m11,
-                    m12,
-                    m13,
-                    m14,
-                    m15,
-                    m16,
-                    m22,
-                    m23,
-                    m24,
-                    m25,
-                    m26,
-                    m33,
-                    m34,
-                    m35,
-                    m36,
-                    m44,
-                    m45,
-                    m46,
-                    m55,
-                    m56,
-                    m66
-                }
-            ),
-        ),
+        ("mass_matrix_upper", upper(raw::mass_matrix_upper(q, p))),
+        ("mass_matrix_dot", upper(raw::mass_matrix_dot(q, qd, p))),
         (
             "coriolis_matrix",
             outputs!(

@@ -72,11 +72,12 @@ fn check_fails_on_a_stale_errata_md_and_writes_nothing() {
 
 #[test]
 fn an_equation_in_force_that_disagrees_fails_and_is_named() {
-    // M22 = p51 in the appendix and in the model; one more term makes it wrong.
+    // M66 = p37 in the appendix and in the model; one more term makes it wrong (a
+    // constant, so that C, derived from M's derivatives, stays that of the generated code).
     let edit = |file: &str, text: String| {
         if file == "part_b_mass.eqs" {
-            assert!(text.contains("M22 (B.8) = p51;"));
-            text.replace("M22 (B.8) = p51;", "M22 (B.8) = p51 + p13;")
+            assert!(text.contains("M66 (B.22) = p37;"));
+            text.replace("M66 (B.22) = p37;", "M66 (B.22) = p37 + p13;")
         } else {
             text
         }
@@ -84,20 +85,69 @@ fn an_equation_in_force_that_disagrees_fails_and_is_named() {
     let root = workspace("verify_disagrees", edit, "");
     let (status, err) = run_in(&root, &[]);
     assert_eq!(status, 1, "{err}");
-    // M22 itself, and the base parameters checked through it (p13, p51).
-    assert!(err.contains("3 equations in force disagree"), "{err}");
-    for what in [
-        "(B.8) M22: residual",
-        "(B.34) p13: residual",
-        "(B.72) p51: residual",
-    ] {
-        assert!(err.contains(what), "{what} not named in: {err}");
-    }
+    // M66 alone: the base parameters it uses (p37, p13) are checked on their own, against
+    // what the reference's M implies for them, so the wrong entry flips neither.
+    assert!(err.contains("1 equation in force disagrees"), "{err}");
+    assert!(err.contains("(B.22) M66: residual"), "{err}");
     // The report is still written, and says so too.
     let written = std::fs::read_to_string(root.join("ERRATA.md")).expect("ERRATA.md");
-    assert!(
-        written.contains("| B.8 | `M22` | **DISAGREES** |"),
-        "{written}"
+    for row in [
+        "| B.22 | `M66` | **DISAGREES** |",
+        "| B.34 | `p13` | agrees |",
+        "| B.58 | `p37` | agrees |",
+    ] {
+        assert!(written.contains(row), "{row} not in:\n{written}");
+    }
+}
+
+/// A wrong entry of M changes the verdict of no base parameter that another entry also
+/// isolates. The entry of M with the most parameters that other entries isolate too is
+/// scaled by 1.01, wrong in every term; the verifier's old method (each parameter checked
+/// through every entry of M that uses it) marked every parameter of that entry as
+/// disagreeing. (A parameter that one entry alone isolates, p4 in M11, follows that entry:
+/// nothing else in M can tell its value.)
+#[test]
+fn a_wrong_entry_of_m_flips_no_base_parameter_verdict() {
+    use dynamics_gen::BaseParams;
+    use dynamics_tests::base_fit::BaseFit;
+    use dynamics_tests::verify::{Verdict, base_parameter_verdicts};
+    let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
+    let fit = BaseFit::new(&spec);
+    let entries = (0..6).flat_map(|i| (i..6).map(move |j| (i, j)));
+    let elsewhere = |at: (usize, usize)| {
+        fit.params_of(at)
+            .iter()
+            .all(|&k| fit.isolating(k).iter().any(|&e| e != at))
+    };
+    let at = entries
+        .filter(|&at| elsewhere(at))
+        .max_by_key(|&at| fit.params_of(at).len())
+        .expect("an entry");
+    let name = format!("M{}{}", at.0 + 1, at.1 + 1);
+    let used: Vec<&str> = fit
+        .params_of(at)
+        .iter()
+        .map(|&k| BaseParams::NAMES[k])
+        .collect();
+    assert!(used.len() >= 10, "{name} uses only {used:?}");
+    let samples = 50;
+    let base = base_parameter_verdicts(&spec, samples);
+    let agree = base
+        .iter()
+        .filter(|(_, v)| matches!(v, Some(Verdict::Agrees | Verdict::Corrected)))
+        .count();
+    assert_eq!(agree, 48, "{base:?}");
+    let mut wrong = spec.clone();
+    let d = wrong.index_of(&name).expect("the entry");
+    let e = &mut wrong.defs[d].outputs[0].expr;
+    *e = dynamics_spec::Expr::Mul(
+        Box::new(dynamics_spec::Expr::Num(1.01)),
+        Box::new(e.clone()),
+    );
+    assert_eq!(
+        base_parameter_verdicts(&wrong, samples),
+        base,
+        "{name} × 1.01 changed verdicts of its parameters {used:?}"
     );
 }
 
