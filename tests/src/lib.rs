@@ -1,6 +1,7 @@
 //! Verification support: the independent physics reference, the bridge to the spec
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
+pub mod base_fit;
 pub mod double_double;
 pub mod high_precision;
 pub mod oracle;
