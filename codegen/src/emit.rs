@@ -28,6 +28,8 @@ pub enum Param {
     GravityParams,
     /// `g0: f64`
     GravityMagnitude,
+    /// `prm: &Parameters`: the parameters a model declares itself, one field each.
+    Declared,
 }
 
 /// One field of the output struct.
@@ -122,8 +124,22 @@ pub fn geometry_field(spec_name: &str) -> String {
     }
 }
 
-fn input_tokens(id: InputId) -> TokenStream {
+/// The field and local of the model's k-th declared parameter: its own name (the model
+/// checks that it is a lower-case identifier no generated local uses).
+fn declared_name(declared: &[String], k: u8) -> Ident {
+    match declared.get(usize::from(k)) {
+        Some(name) => ident(name),
+        // Not reached for a checked model; the compiler then names the missing field.
+        None => format_ident!("undeclared_parameter_{}", k),
+    }
+}
+
+fn input_tokens(id: InputId, declared: &[String]) -> TokenStream {
     match id.kind() {
+        InputKind::Declared(k) => {
+            let f = declared_name(declared, k);
+            quote!(prm.#f)
+        }
         InputKind::Q(i) => ident(&format!("q{i}")).into_token_stream(),
         InputKind::Qd(i) => ident(&format!("qd{i}")).into_token_stream(),
         InputKind::Qdd(i) => ident(&format!("qdd{i}")).into_token_stream(),
@@ -165,8 +181,9 @@ fn ident(s: &str) -> Ident {
 }
 
 /// The local of a non-joint input in a generic function (`p13`, `a1`, `x_s2`, `pg3`, `g0`).
-fn splat_name(id: InputId) -> Ident {
+fn splat_name(id: InputId, declared: &[String]) -> Ident {
     match id.kind() {
+        InputKind::Declared(k) => declared_name(declared, k),
         InputKind::Geometry(k) => ident(&geometry_field(GEOMETRY[usize::from(k)])),
         InputKind::BaseParam(k) => format_ident!("p{}", k),
         InputKind::GravityParam(k) => format_ident!("pg{}", k),
@@ -206,6 +223,8 @@ struct Emitter<'a> {
     /// Constants, named and converted to `T` once at the top (generic only).
     consts: std::collections::BTreeMap<u64, Ident>,
     dag: &'a Dag,
+    /// The names of the model's declared parameters ([`InputKind::Declared`]).
+    declared: &'a [String],
     uses: Vec<u32>,
     temp_name: Vec<Option<Ident>>,
     ops: OpCount,
@@ -229,10 +248,10 @@ impl Emitter<'_> {
             InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_)
         );
         if !self.generic || joint {
-            return input_tokens(id);
+            return input_tokens(id, self.declared);
         }
         self.splats.insert(id);
-        splat_name(id).into_token_stream()
+        splat_name(id, self.declared).into_token_stream()
     }
 
     /// A constant as an operand; negative constants as `-k`.
@@ -546,6 +565,12 @@ fn count_uses(dag: &Dag, roots: &[NodeId]) -> Vec<u32> {
 
 /// Emits one function.
 pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
+    emit_with(dag, plan, &[])
+}
+
+/// Emits one function whose inputs may include the parameters a model declares itself,
+/// named by `declared` (`Model::parameters`).
+pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted {
     let roots: Vec<NodeId> = plan
         .outputs
         .iter()
@@ -559,6 +584,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         consts: std::collections::BTreeMap::new(),
         used_fma: false,
         dag,
+        declared,
         uses,
         temp_name: vec![None; dag.len()],
         ops: OpCount::default(),
@@ -704,8 +730,8 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
     // Generic functions convert their per-robot inputs and constants to `T` once.
     if generic {
         for &id in &e.splats {
-            let name = splat_name(id);
-            let value = input_tokens(id);
+            let name = splat_name(id, declared);
+            let value = input_tokens(id, declared);
             head.extend(quote!(let #name = T::splat(#value);));
         }
         for (&bits, name) in &e.consts {
@@ -724,6 +750,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
         Param::BaseParams => quote!(p: &BaseParams),
         Param::GravityParams => quote!(pg: &GravityParams),
         Param::GravityMagnitude => quote!(g0: f64),
+        Param::Declared => quote!(prm: &Parameters),
     });
     let fname = ident(&plan.name);
     let sname = ident(&plan.output_struct);

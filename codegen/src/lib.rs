@@ -17,6 +17,7 @@ pub mod lower;
 pub mod poly;
 pub mod products;
 pub mod prove;
+pub mod robot;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Spec};
@@ -258,6 +259,21 @@ pub(crate) fn finish(
     written: OpCount,
     extra: proc_macro2::TokenStream,
 ) -> GeneratedFunction {
+    finish_with(module, summary, uses, dag, plan, written, extra, &[])
+}
+
+/// [`finish`] for a function whose inputs include a model's declared parameters.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish_with(
+    module: &'static str,
+    summary: &str,
+    uses: &str,
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    written: OpCount,
+    extra: proc_macro2::TokenStream,
+    declared: &[String],
+) -> GeneratedFunction {
     let roots: Vec<_> = plan
         .outputs
         .iter()
@@ -275,7 +291,7 @@ pub(crate) fn finish(
                 *n = it.next().unwrap_or(*n);
             }
         }
-        let emitted = emit::emit(dag, &plan);
+        let emitted = emit::emit_with(dag, &plan, declared);
         (emitted, plan)
     };
     let mut expander = poly::Expander::new();
@@ -300,7 +316,7 @@ pub(crate) fn finish(
         }
     }
     // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.
-    let emitted = best.unwrap_or_else(|| emit::emit(dag, plan));
+    let emitted = best.unwrap_or_else(|| emit::emit_with(dag, plan, declared));
     // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
     // must be those of the emitted one. A difference is a bug of an optimisation pass,
     // reported by `generate` rather than emitted as a wrong result.

@@ -17,6 +17,11 @@
 mod dynamics;
 #[rustfmt::skip]
 mod generated;
+/// The PUMA 560, generated from its model table alone (`dynamics-spec/robots/puma560.eqs`):
+/// [`puma560::inverse_dynamics::inverse_dynamics`], [`puma560::mass_matrix::mass_matrix`]
+/// and [`puma560::gravity::gravity_torques`], on its own [`puma560::Parameters`].
+#[rustfmt::skip]
+pub mod puma560;
 mod real;
 mod trig;
 mod types;

@@ -22,7 +22,13 @@ pub enum InputKind {
     GravityParam(u8),
     /// The magnitude g0 of gravity, along base −z.
     GravityMagnitude,
+    /// The k-th parameter (0-based) a model declares itself (`parameters = (…)` in its
+    /// base body): the model's own symbols, named by the model rather than by this table.
+    Declared(u8),
 }
+
+/// How many parameters a model may declare itself.
+pub const MAX_DECLARED: u8 = 128;
 
 /// How many gravity parameters `pg1`, `pg2`, … the language knows.
 pub const MAX_GRAVITY_PARAMS: u8 = 16;
@@ -92,6 +98,12 @@ fn build_inputs() -> Vec<InputDef> {
         push(format!("pg{k}"), InputKind::GravityParam(k));
     }
     push("g0".to_string(), InputKind::GravityMagnitude);
+    // A declared parameter's name belongs to its model (`Model::parameters`); the slot's
+    // own name starts with `$`, which no identifier of the language does, so that no spec
+    // can name a slot except by declaring it.
+    for k in 0..MAX_DECLARED {
+        push(format!("${k}"), InputKind::Declared(k));
+    }
     v
 }
 

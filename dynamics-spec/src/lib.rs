@@ -19,8 +19,8 @@ pub use check::{Definition, Erratum, Expr, Group, Local, MatrixDecl, Output, Spe
 pub use diagnostic::{Diagnostic, Diagnostics};
 pub use eval::{Evaluator, Printed};
 pub use inputs::{
-    GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_GRAVITY_PARAMS, TENSOR_ENTRIES,
-    input_by_name,
+    GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_DECLARED, MAX_GRAVITY_PARAMS,
+    TENSOR_ENTRIES, input_by_name,
 };
 pub use model::{Axis, Body, Inertia, Joint, JointAngle, Model, Rotation};
 
@@ -110,4 +110,18 @@ pub fn spec_dir() -> std::path::PathBuf {
 /// Loads the checked-in transcription of the appendix.
 pub fn load_appendix() -> Result<Spec, Diagnostics> {
     load_dir(&spec_dir(), "dynamics-spec/spec/")
+}
+
+/// Loads the model file of another robot, `robots/<name>.eqs` of this crate: a spec of
+/// `body` items alone (no equation), shown in diagnostics as `dynamics-spec/robots/…`.
+pub fn load_robot(name: &str) -> Result<Spec, Diagnostics> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(format!("{name}.eqs"));
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| Diagnostics::io(format!("cannot read {}: {e}", path.display())))?;
+    load_sources(&[SourceFile {
+        name: format!("dynamics-spec/robots/{name}.eqs"),
+        text: text.replace("\r\n", "\n"),
+    }])
 }

@@ -7,7 +7,7 @@
 
 use crate::check::Expr;
 use crate::diagnostic::{Diagnostic, Span};
-use crate::inputs::{InputKind, input_by_name};
+use crate::inputs::{InputId, InputKind, MAX_DECLARED, input_by_name};
 use crate::syntax::{BinOp, BodyEntry, BodyValue, Name, PExpr, PExprKind};
 use std::collections::BTreeMap;
 
@@ -20,6 +20,10 @@ pub struct Model {
     pub gravity: [Expr; 3],
     /// The moving bodies, parents before children (file order where the tree allows).
     pub bodies: Vec<Body>,
+    /// The names of the parameters the model declares itself (`parameters = (…)` in the
+    /// base body), in declaration order: entry k is the input [`InputKind::Declared`]`(k)`.
+    /// Empty for a model that uses the language's fixed symbols (the appendix's arm).
+    pub parameters: Vec<String>,
 }
 
 /// One rigid body and the frame attached to it.
@@ -142,7 +146,7 @@ impl Rotation {
 }
 
 const BODY_KEYS: &str = "parent, rotation, origin, axis, joint, mass, com, inertia";
-const BASE_KEYS: &str = "parent = none and gravity";
+const BASE_KEYS: &str = "parent = none, gravity and parameters";
 
 /// A body's entries by key, each kept with its span.
 struct Entries<'a> {
@@ -153,6 +157,54 @@ struct Entries<'a> {
 struct ModelChecker<'a> {
     diags: &'a mut Vec<Diagnostic>,
     context: String,
+    /// The model's own parameters by name (empty: the language's fixed symbols).
+    declared: &'a BTreeMap<String, u8>,
+}
+
+/// Names a declared parameter may not have: the joint inputs and g0, and the locals and
+/// arguments of the generated functions (`q`, `s1`, `c1`, `k1`, `t_…`, `prm`), so that a
+/// parameter's name can be its field and local in the generated code unchanged.
+fn parameter_name_problem(name: &str) -> Option<String> {
+    let generated_local = |prefix: char| {
+        name.strip_prefix(prefix)
+            .is_some_and(|rest| !rest.is_empty() && rest.chars().all(|c| c.is_ascii_digit()))
+    };
+    const KEYWORDS: [&str; 12] = [
+        "as", "fn", "if", "in", "let", "loop", "mod", "mut", "ref", "self", "type", "use",
+    ];
+    if !name.starts_with(|c: char| c.is_ascii_lowercase())
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+    {
+        Some(
+            "a parameter's name is lower case letters, digits and `_`, starting with a letter"
+                .to_string(),
+        )
+    } else if let Some(kind) = input_by_name(name).map(InputId::kind).filter(|k| {
+        matches!(
+            k,
+            InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_) | InputKind::GravityMagnitude
+        )
+    }) {
+        Some(format!(
+            "`{name}` is the language's own {}, not a parameter",
+            match kind {
+                InputKind::GravityMagnitude => "magnitude of gravity",
+                _ => "joint input",
+            }
+        ))
+    } else if ['s', 'c', 'k'].into_iter().any(generated_local)
+        || name.starts_with("t_")
+        || matches!(name, "q" | "qd" | "qdd" | "prm" | "fma")
+        || KEYWORDS.contains(&name)
+    {
+        Some(format!(
+            "`{name}` is a name of the generated code (sines s1, cosines c1, constants k1, temporaries t_…, the arguments q, qd, qdd, prm, Rust keywords): choose another"
+        ))
+    } else {
+        None
+    }
 }
 
 impl ModelChecker<'_> {
@@ -172,7 +224,37 @@ impl ModelChecker<'_> {
                 Expr::binary(*op, a, b)
             }
             PExprKind::Pow(a, n) => Expr::Pow(rec(self, a), *n),
+            PExprKind::Ident(name) if self.declared.contains_key(name) => {
+                let k = self.declared[name];
+                match InputId::of(InputKind::Declared(k)) {
+                    Some(id) if allow(id.kind()) => Expr::Input(id),
+                    _ => {
+                        self.push(
+                            e.span,
+                            format!("the parameter `{name}` is not allowed here: {what}"),
+                        );
+                        Expr::Num(0.0)
+                    }
+                }
+            }
             PExprKind::Ident(name) => match input_by_name(name) {
+                Some(id)
+                    if !self.declared.is_empty()
+                        && matches!(
+                            id.kind(),
+                            InputKind::Geometry(_)
+                                | InputKind::Mass(_)
+                                | InputKind::Inertia(..)
+                                | InputKind::BaseParam(_)
+                                | InputKind::GravityParam(_)
+                        ) =>
+                {
+                    self.push(
+                        e.span,
+                        format!("`{name}` is not one of this model's parameters: a model that declares `parameters = (…)` in its base body uses only those"),
+                    );
+                    Expr::Num(0.0)
+                }
                 Some(id) if allow(id.kind()) => Expr::Input(id),
                 Some(_) => {
                     self.push(
@@ -321,6 +403,13 @@ impl ModelChecker<'_> {
     ) -> bool {
         const SHAPE: &str = "a joint angle is an integer combination of q1…q6 plus an offset in degrees, like `q3 - q2` or `q5 + 180deg`";
         match &e.kind {
+            PExprKind::Ident(name) if self.declared.contains_key(name) => {
+                self.push(
+                    e.span,
+                    format!("the parameter `{name}` is not allowed here: {SHAPE}"),
+                );
+                false
+            }
             PExprKind::Ident(name) => match input_by_name(name).map(|id| id.kind()) {
                 Some(InputKind::Q(j)) => {
                     *terms.entry(j).or_default() += sign;
@@ -389,6 +478,40 @@ impl ModelChecker<'_> {
                 false
             }
         }
+    }
+
+    /// The base body's `parameters = (a2, d4, m1, …);`: the model's own symbols, in order.
+    fn parameters(&mut self, entry: &BodyEntry) -> (Vec<String>, BTreeMap<String, u8>) {
+        let items: Vec<&PExpr> = match &entry.value {
+            BodyValue::Tuple(items, _) => items.iter().collect(),
+            BodyValue::Expr(e) => vec![e],
+        };
+        let mut names = Vec::new();
+        let mut map = BTreeMap::new();
+        for e in items {
+            let PExprKind::Ident(name) = &e.kind else {
+                self.push(
+                    e.span,
+                    "a parameter is declared by its name alone, like `parameters = (a2, d4, m1);`",
+                );
+                continue;
+            };
+            if let Some(problem) = parameter_name_problem(name) {
+                self.push(e.span, problem);
+            } else if map.contains_key(name) {
+                self.push(e.span, format!("the parameter `{name}` is declared twice"));
+            } else if names.len() >= usize::from(MAX_DECLARED) {
+                self.push(
+                    e.span,
+                    format!("a model declares at most {MAX_DECLARED} parameters"),
+                );
+            } else {
+                // The length check above keeps the index below MAX_DECLARED.
+                map.insert(name.clone(), names.len() as u8);
+                names.push(name.clone());
+            }
+        }
+        (names, map)
     }
 
     fn joint(&mut self, entries: &Entries<'_>) -> Joint {
@@ -462,14 +585,16 @@ impl ModelChecker<'_> {
     }
 }
 
+// A model's declared parameters have no kind of their own: any of them may be a length,
+// a mass or an inertia.
 fn geometry(kind: InputKind) -> bool {
-    matches!(kind, InputKind::Geometry(_))
+    matches!(kind, InputKind::Geometry(_) | InputKind::Declared(_))
 }
 fn mass(kind: InputKind) -> bool {
-    matches!(kind, InputKind::Mass(_))
+    matches!(kind, InputKind::Mass(_) | InputKind::Declared(_))
 }
 fn inertia(kind: InputKind) -> bool {
-    matches!(kind, InputKind::Inertia(..))
+    matches!(kind, InputKind::Inertia(..) | InputKind::Declared(_))
 }
 fn gravity(kind: InputKind) -> bool {
     matches!(kind, InputKind::GravityMagnitude)
@@ -490,12 +615,14 @@ pub(crate) fn check_bodies(
         let (line, col, _) = crate::diagnostic::line_col(&texts[span.file], span.start);
         (file_names[span.file].as_str(), line, col)
     };
+    let no_parameters = BTreeMap::new();
     // Names first, so that a parent may be defined after its child.
     let mut bodies: Vec<Entries<'_>> = Vec::new();
     for (name, entries) in items {
         let mut c = ModelChecker {
             diags: &mut *diags,
             context: format!("body {}", name.text),
+            declared: &no_parameters,
         };
         if let Some(first) = bodies.iter().find(|b| b.name.text == name.text) {
             let (file, line, col) = place(first.name.span);
@@ -527,6 +654,7 @@ pub(crate) fn check_bodies(
         let mut c = ModelChecker {
             diags: &mut *diags,
             context: format!("body {}", b.name.text),
+            declared: &no_parameters,
         };
         let Some(entry) = b.map.get("parent") else {
             c.push(
@@ -628,9 +756,14 @@ pub(crate) fn check_bodies(
     let mut c = ModelChecker {
         diags: &mut *diags,
         context: format!("body {}", base.name.text),
+        declared: &no_parameters,
+    };
+    let (parameters, declared) = match base.map.get("parameters") {
+        Some(entry) => c.parameters(entry),
+        None => (Vec::new(), BTreeMap::new()),
     };
     for (key, entry) in &base.map {
-        if !matches!(*key, "parent" | "gravity") {
+        if !matches!(*key, "parent" | "gravity" | "parameters") {
             c.push(
                 entry.key.span,
                 format!("the fixed base has no `{key}`: its keys are {BASE_KEYS}"),
@@ -660,11 +793,12 @@ pub(crate) fn check_bodies(
         let mut c = ModelChecker {
             diags: &mut *diags,
             context: format!("body {}", b.name.text),
+            declared: &declared,
         };
         for (key, entry) in &b.map {
             if !BODY_KEYS.split(", ").any(|k| k == *key) {
-                let hint = if *key == "gravity" {
-                    "gravity belongs to the fixed base".to_string()
+                let hint = if matches!(*key, "gravity" | "parameters") {
+                    format!("`{key}` belongs to the fixed base")
                 } else {
                     format!("a body's keys are {BODY_KEYS}")
                 };
@@ -761,6 +895,7 @@ pub(crate) fn check_bodies(
         base: base.name.text.clone(),
         gravity,
         bodies: out,
+        parameters,
     })
 }
 

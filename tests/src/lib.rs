@@ -1,6 +1,7 @@
 //! Verification support: the independent physics reference, the bridge to the spec
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
+pub mod dh_reference;
 pub mod oracle;
 pub mod reference;
 pub mod rng;

@@ -23,7 +23,10 @@ fn load_spec() -> Result<dynamics_spec::Spec, String> {
 /// disk, so that a reviewer knows what to look for before reading the diff.
 pub fn generate(check: bool) -> Result<(), String> {
     let spec = load_spec()?;
-    let (files, _) = codegen::generate(&spec)?;
+    let (mut files, _) = codegen::generate(&spec)?;
+    // Other robots, each from its model file alone, into a folder of its own.
+    let puma = dynamics_spec::load_robot("puma560").map_err(|d| d.to_string())?;
+    files.extend(codegen::robot::generate(&puma, &codegen::robot::PUMA560)?);
     let root = workspace_root();
     let mut stale = Vec::new();
     let mut on_disk = Vec::new();
@@ -49,29 +52,31 @@ pub fn generate(check: bool) -> Result<(), String> {
         }
     }
     // A generated file that the spec no longer produces is stale too.
-    let dir = root.join(codegen::GENERATED_DIR);
-    if let Ok(entries) = std::fs::read_dir(&dir) {
-        let mut extra: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                let rel = format!(
-                    "{}/{}",
-                    codegen::GENERATED_DIR,
-                    p.file_name()
-                        .map(|n| n.to_string_lossy())
-                        .unwrap_or_default()
-                );
-                !files.iter().any(|f| f.path == rel)
-            })
-            .collect();
-        extra.sort();
-        for p in extra {
-            if check {
-                stale.push(format!("{} (no longer generated)", p.display()));
-            } else {
-                std::fs::remove_file(&p)
-                    .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
-                eprintln!("removed {}", p.display());
+    for generated_dir in [codegen::GENERATED_DIR, codegen::robot::PUMA560.dir] {
+        let dir = root.join(generated_dir);
+        if let Ok(entries) = std::fs::read_dir(&dir) {
+            let mut extra: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    let rel = format!(
+                        "{}/{}",
+                        generated_dir,
+                        p.file_name()
+                            .map(|n| n.to_string_lossy())
+                            .unwrap_or_default()
+                    );
+                    !files.iter().any(|f| f.path == rel)
+                })
+                .collect();
+            extra.sort();
+            for p in extra {
+                if check {
+                    stale.push(format!("{} (no longer generated)", p.display()));
+                } else {
+                    std::fs::remove_file(&p)
+                        .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
+                    eprintln!("removed {}", p.display());
+                }
             }
         }
     }
