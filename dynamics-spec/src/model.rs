@@ -762,6 +762,11 @@ pub(crate) fn check_bodies(
         Some(entry) => c.parameters(entry),
         None => (Vec::new(), BTreeMap::new()),
     };
+    let mut c = ModelChecker {
+        diags: &mut *diags,
+        context: format!("body {}", base.name.text),
+        declared: &declared,
+    };
     for (key, entry) in &base.map {
         if !matches!(*key, "parent" | "gravity" | "parameters") {
             c.push(
