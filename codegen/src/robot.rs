@@ -54,8 +54,23 @@ pub fn generate(spec: &Spec, info: &RobotInfo) -> Result<Vec<GeneratedFile>, Str
     );
     let mut files = Vec::new();
     let mut modules = Vec::new();
-    for function in [Function::Inverse, Function::Mass, Function::Gravity] {
-        let f = derive_function(spec, model, info, function)?;
+    // The functions are independent: derive and optimise them on all cores, in order.
+    let derived: Vec<Result<GeneratedFunction, String>> = std::thread::scope(|s| {
+        let handles: Vec<_> = [Function::Inverse, Function::Mass, Function::Gravity]
+            .into_iter()
+            .map(|function| s.spawn(move || derive_function(spec, model, info, function)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                // A generator thread only panics on a bug in codegen; surface it as an error.
+                h.join()
+                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
+            })
+            .collect()
+    });
+    for f in derived {
+        let f = f?;
         if !f.value_changed.is_empty() {
             return Err(format!(
                 "codegen bug: optimising {}/{} changed the value of {}",
