@@ -66,20 +66,25 @@ fn forbidden_in(source: &str) -> Vec<String> {
 
 #[test]
 fn generated_files_have_no_branches_loops_or_panics() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dynamics-gen/src/generated");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("generated dir") {
-        let path = entry.expect("entry").path();
-        let source = std::fs::read_to_string(&path).expect("readable");
-        let found = forbidden_in(&source);
-        assert!(found.is_empty(), "{}: {found:?}", path.display());
-        n += 1;
+    // The appendix's arm, and the PUMA 560 generated from its table alone.
+    for (folder, expected) in [("generated", 4), ("puma560", 4)] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../dynamics-gen/src")
+            .join(folder);
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).expect("generated dir") {
+            let path = entry.expect("entry").path();
+            let source = std::fs::read_to_string(&path).expect("readable");
+            let found = forbidden_in(&source);
+            assert!(found.is_empty(), "{}: {found:?}", path.display());
+            n += 1;
+        }
+        assert!(
+            n >= expected,
+            "expected the generated modules in {}",
+            dir.display()
+        );
     }
-    assert!(
-        n >= 4,
-        "expected the generated modules in {}",
-        dir.display()
-    );
 }
 
 /// The checker itself can fail.
