@@ -42,7 +42,7 @@ pub(crate) fn cheapest(
     let mut emitted: Vec<(Form, Emitted)> = forms
         .into_iter()
         .map(|f| {
-            let e = optimise(dag, &f.plan, f.expand);
+            let e = optimise(dag, &f.plan, f.expand, &[]);
             (f, e)
         })
         .collect();
@@ -179,7 +179,7 @@ pub(crate) fn inverse_dynamics_physical(
                 .collect(),
         }],
     };
-    let ne = optimise(&dag, &plan, false);
+    let ne = optimise(&dag, &plan, false, &[]);
     let ne_wins = ne.ops.total() <= closed.total();
     let candidates = vec![
         Candidate {

@@ -295,10 +295,13 @@ fn one_term_edits_change_few_lines_and_the_summary_names_what_changed() {
     eprintln!("eps6.x edit: {total_eps} changed lines: {per_file_eps:?}");
     let s_eps = summary(&base, &eps);
     eprintln!("{s_eps}");
-    // The target for this edit; both edits change fewer lines than that.
+    // The target for this edit.
     assert!(total < 120, "M56 edit: {total} changed lines: {per_file:?}");
-    assert!(
-        total_eps < 120,
+    // Link kinematics is emitted from the model's forward recursion, the cheaper of its
+    // proven forms, so an edit of the transcribed Part A changes no generated line: Part A
+    // is evidence, and `cargo xtask verify` proves the edited component wrong.
+    assert_eq!(
+        total_eps, 0,
         "eps6.x edit: {total_eps} changed lines: {per_file_eps:?}"
     );
     let got: BTreeSet<(String, String)> = s.changed_outputs().into_iter().collect();
@@ -306,9 +309,8 @@ fn one_term_edits_change_few_lines_and_the_summary_names_what_changed() {
     eprintln!("M56 edit, really changed: {want:?}");
     assert_eq!(got, want, "M56 edit: summary {s}");
     assert!(want.contains(&("mass_matrix".to_string(), "m56".to_string())));
-    let got: BTreeSet<(String, String)> = s_eps.changed_outputs().into_iter().collect();
-    let want = value_changes(&base_spec, &eps_spec);
-    eprintln!("eps6.x edit, really changed: {want:?}");
-    assert_eq!(got, want, "eps6.x edit: summary {s_eps}");
-    assert!(want.contains(&("kinematics".to_string(), "eps6_x".to_string())));
+    assert!(
+        s_eps.changed_outputs().is_empty(),
+        "eps6.x edit: summary {s_eps}"
+    );
 }
