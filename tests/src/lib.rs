@@ -2,6 +2,7 @@
 //! interpreter, and a small seeded random generator. The tests themselves are in `tests/`.
 
 pub mod oracle;
+pub mod proofs;
 pub mod reference;
 pub mod rng;
 pub mod verify;

@@ -16,10 +16,15 @@
 //! that of the printed M, which tells an error of the paper's C apart from one it
 //! inherited from the paper's M.
 //!
+//! Every row is also proven exactly against the dynamics derived from the model section
+//! ([`crate::proofs`]); a proof and the sampled residual must agree on every row, or
+//! verify fails.
+//!
 //! [`run`] is the `verify` command: the binary is a thin wrapper, so that its exit status
 //! and messages are tested as a library function.
 
 use crate::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
+use crate::proofs::{LONG_TERMS, Proof, Proofs, RowProof, SHORT_TERMS};
 use crate::reference::{self, random_geometry, random_inertials};
 use crate::rng::Rng;
 use dynamics_gen::{BaseParams, Geometry, InertialParams};
@@ -54,19 +59,6 @@ pub enum Verdict {
     /// A printed entry of C that agrees with neither the C of the corrected M nor that of
     /// the printed M: an error of the printed C itself.
     WrongInC,
-}
-
-impl Verdict {
-    fn text(self) -> &'static str {
-        match self {
-            Verdict::Agrees => "agrees",
-            Verdict::Corrected => "**erratum**, corrected",
-            Verdict::Wrong => "**DISAGREES**",
-            Verdict::Unused => "unused",
-            Verdict::InheritedFromM => "**wrong**, from M (C is derived)",
-            Verdict::WrongInC => "**wrong** in C itself (C is derived)",
-        }
-    }
 }
 
 /// One checked equation and its verdict.
@@ -114,6 +106,8 @@ pub struct Report {
     /// Off-diagonal printed entries of C that would agree under the transposed convention
     /// (C_ji of the corrected or the printed M), and how many there are.
     pub c_transposed: (Vec<String>, usize),
+    /// The exact proofs of every row, by its `what` (see [`crate::proofs`]).
+    pub proofs: Proofs,
 }
 
 impl Report {
@@ -131,6 +125,7 @@ impl Report {
                     fmt_res(r.corrected)
                 )
             })
+            .chain(self.proven_wrong_in_force())
             .collect()
     }
 }
@@ -188,7 +183,7 @@ fn rel(diff: f64, scale: f64) -> f64 {
 
 /// Which reference vector a kinematic definition is checked against.
 #[derive(Clone, Copy, Debug)]
-enum KinematicQuantity {
+pub(crate) enum KinematicQuantity {
     Omega(usize),
     Epsilon(usize),
     ComAcceleration(usize),
@@ -196,7 +191,7 @@ enum KinematicQuantity {
 }
 
 impl KinematicQuantity {
-    fn of(name: &str) -> Option<Self> {
+    pub(crate) fn of(name: &str) -> Option<Self> {
         let idx = |p: &str| {
             name.strip_prefix(p)
                 .and_then(|i| i.parse::<usize>().ok())
@@ -225,7 +220,7 @@ impl KinematicQuantity {
 }
 
 /// The row and column of `Mij` or `Cij`, zero-based.
-fn entry_of(name: &str) -> Option<(usize, usize)> {
+pub(crate) fn entry_of(name: &str) -> Option<(usize, usize)> {
     let b = name.as_bytes();
     let digit = |c: u8| (b'1'..=b'6').contains(&c).then(|| usize::from(c - b'1'));
     match b {
@@ -234,7 +229,7 @@ fn entry_of(name: &str) -> Option<(usize, usize)> {
     }
 }
 
-fn gravity_index(name: &str) -> Option<usize> {
+pub(crate) fn gravity_index(name: &str) -> Option<usize> {
     name.strip_prefix('G')
         .and_then(|i| i.parse::<usize>().ok())
         .filter(|i| (1..=6).contains(i))
@@ -1105,6 +1100,7 @@ pub fn verify(spec: &Spec, root: &Path) -> Result<Report, VerifyError> {
     mass_rows(spec, &mut report, &mut errors);
     coriolis_rows(spec, &mut report, &mut errors);
     gravity_rows(spec, &mut report);
+    attach_proofs(spec, &mut report, &mut errors);
     if errors.is_empty() {
         Ok(report)
     } else {
@@ -1154,6 +1150,13 @@ pub fn markdown(report: &Report) -> String {
     );
     let _ = writeln!(
         s,
+        "Each printed equation is also proven, exactly, printed and corrected, against the dynamics derived from \
+         the model section (`codegen::derive`, Newton–Euler): the difference of the two is brought into a \
+         canonical normal form and is zero (\"proven equal\") or is printed (\"proven wrong\", the wrong terms \
+         themselves). Proof and sampling are independent, and verify fails if they disagree on any row.\n"
+    );
+    let _ = writeln!(
+        s,
         "Summary: {} printed equations; {} agree as printed; {} are errata of the paper, corrected in the spec; \
          {} printed entries of C are wrong ({} only because M was wrong, {} on their own); {} base parameters are \
          unused by M; {} equations in force disagree with the reference; {} OCR repairs (not errors of the paper).\n",
@@ -1167,6 +1170,7 @@ pub fn markdown(report: &Report) -> String {
         disagreeing.len(),
         report.ocr.len()
     );
+    let _ = writeln!(s, "Proofs: {}.\n", proof_counts(report));
     if !disagreeing.is_empty() {
         let _ = writeln!(
             s,
@@ -1177,7 +1181,14 @@ pub fn markdown(report: &Report) -> String {
 
     let _ = writeln!(s, "## The errata\n");
     for r in report.rows.iter().filter(|r| r.erratum.is_some()) {
-        let _ = writeln!(s, "- ({}) `{}`: {}.", r.label, r.what, r.why);
+        let _ = writeln!(
+            s,
+            "- ({}) `{}`: {}.{}",
+            r.label,
+            r.what,
+            r.why,
+            short_difference(report, r)
+        );
     }
 
     let _ = writeln!(
@@ -1292,23 +1303,24 @@ pub fn markdown(report: &Report) -> String {
     );
     let _ = writeln!(
         s,
-        "| label | equation | verdict | residual as printed | residual corrected | what is wrong, or why |"
+        "| label | equation | verdict (exact proof) | residual as printed | residual corrected | what is wrong, or why | proven |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for r in &report.rows {
         let _ = writeln!(
             s,
-            "| {} | `{}` | {} | {} | {} | {} |",
+            "| {} | `{}` | {} | {} | {} | {} | {} |",
             r.label,
             r.what,
-            r.verdict.text(),
+            proof_verdict(report, r),
             fmt_res(r.printed),
             if r.derived {
                 format!("{} (printed M)", fmt_res(r.corrected))
             } else {
                 fmt_res(r.corrected)
             },
-            cell(&r.why)
+            cell(&r.why),
+            cell(report.proofs.get(&r.what).map_or("", |p| p.how.as_str()))
         );
     }
 
@@ -1318,17 +1330,21 @@ pub fn markdown(report: &Report) -> String {
             s,
             "The appendix has no gravity; `dynamics-spec/spec/derived_gravity.eqs` derives it (gravity along base −z, g0 = 9.80665). Residual: max |spec − reference| / ‖G_reference‖∞.\n"
         );
-        let _ = writeln!(s, "| label | definition | verdict | residual | checked |");
-        let _ = writeln!(s, "|---|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| label | definition | verdict (exact proof) | residual | checked | proven |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
         for r in &report.derived_rows {
             let _ = writeln!(
                 s,
-                "| {} | `{}` | {} | {} | {} |",
+                "| {} | `{}` | {} | {} | {} | {} |",
                 r.label,
                 r.what,
-                r.verdict.text(),
+                proof_verdict(report, r),
                 fmt_res(r.corrected),
-                cell(&r.why)
+                cell(&r.why),
+                cell(report.proofs.get(&r.what).map_or("", |p| p.how.as_str()))
             );
         }
     }
@@ -1350,7 +1366,8 @@ pub fn markdown(report: &Report) -> String {
             );
         }
     }
-    let _ = writeln!(s, "## OCR repairs (not errors of the paper)\n");
+    proof_section(&mut s, report);
+    let _ = writeln!(s, "\n## OCR repairs (not errors of the paper)\n");
     let _ = writeln!(
         s,
         "Brackets lost or misplaced by OCR, and 6-row matrices joined, placed as the printed structure requires.\n"
@@ -1361,6 +1378,218 @@ pub fn markdown(report: &Report) -> String {
         let _ = writeln!(s, "| {label} | `{what}` | {} |", cell(repair));
     }
     s
+}
+
+/// The rows of the equations in force (not C, which is derived) whose corrected form is
+/// proven wrong: `(label) what: proven wrong as corrected by …`.
+impl Report {
+    fn proven_wrong_in_force(&self) -> Vec<String> {
+        self.rows
+            .iter()
+            .chain(&self.derived_rows)
+            .filter(|r| !r.derived)
+            .filter_map(|r| match self.proofs.get(&r.what).map(|p| &p.corrected) {
+                Some(Proof::Different(d)) => Some(format!(
+                    "({}) {}: proven wrong as corrected, corrected − derived = {}",
+                    r.label,
+                    r.what,
+                    d.text(SHORT_TERMS)
+                )),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// Proves every row exactly (`crate::proofs`) and requires each proof to agree with the
+/// sampled residual: equal exactly when the residual agrees. A row without a proof, a
+/// proof that cannot be made, or a disagreement between the two is an error.
+fn attach_proofs(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
+    match crate::proofs::prove_all(spec) {
+        Ok(p) => report.proofs = p,
+        Err(e) => {
+            errors.extend(e);
+            return;
+        }
+    }
+    for r in report.rows.iter().chain(&report.derived_rows) {
+        let Some(proof) = report.proofs.get(&r.what) else {
+            errors.push(format!(
+                "({}) {} has no proof: the verifier cannot give it a proven verdict",
+                r.label, r.what
+            ));
+            continue;
+        };
+        if r.verdict == Verdict::Unused {
+            if !matches!(
+                (&proof.printed, &proof.corrected),
+                (Proof::NotProvable(_), Proof::NotProvable(_))
+            ) {
+                errors.push(format!(
+                    "({}) {}: sampling finds it unused, the proof does not",
+                    r.label, r.what
+                ));
+            }
+            continue;
+        }
+        for (form, sampled, proven) in [
+            ("printed", r.printed, &proof.printed),
+            ("corrected", r.corrected, &proof.corrected),
+        ] {
+            if (sampled <= AGREE) != proven.is_equal() {
+                errors.push(format!(
+                    "({}) {}: the {form} form is {} but its sampled residual is {}: proof and sampling disagree",
+                    r.label,
+                    r.what,
+                    proven.word(),
+                    fmt_res(sampled)
+                ));
+            }
+        }
+    }
+}
+
+/// The verdict column of a row: what the proofs say.
+fn proof_verdict(report: &Report, r: &Row) -> String {
+    let Some(p) = report.proofs.get(&r.what) else {
+        return "**no proof**".into();
+    };
+    let bold = |p: &Proof| match p {
+        Proof::Equal => p.word().to_string(),
+        _ => format!("**{}**", p.word()),
+    };
+    if r.derived {
+        return match (p.printed.is_equal(), p.corrected.is_equal()) {
+            (true, _) => "proven equal to C(derived M)".into(),
+            (false, true) => "**proven wrong**, from M (proven = C(printed M))".into(),
+            (false, false) => "**proven wrong** in C itself".into(),
+        };
+    }
+    if r.verdict == Verdict::Unused {
+        return "not provable (no entry of M uses it)".into();
+    }
+    if r.erratum.is_some() {
+        format!(
+            "**erratum**: printed {}, corrected {}",
+            bold(&p.printed),
+            bold(&p.corrected)
+        )
+    } else if p.printed == p.corrected {
+        bold(&p.corrected)
+    } else {
+        format!(
+            "printed {}, corrected {}",
+            bold(&p.printed),
+            bold(&p.corrected)
+        )
+    }
+}
+
+/// The short difference on an erratum's line: ` Exact difference, printed − derived: `…`.`
+fn short_difference(report: &Report, r: &Row) -> String {
+    match report.proofs.get(&r.what).map(|p| &p.printed) {
+        Some(Proof::Different(d)) => {
+            let more = if d.terms() > SHORT_TERMS * d.parts.len() {
+                format!(" ({} terms in {})", d.terms(), d.written_in)
+            } else {
+                format!(" (in {})", d.written_in)
+            };
+            format!(" Printed − derived: `{}`{more}.", d.text(SHORT_TERMS))
+        }
+        _ => String::new(),
+    }
+}
+
+/// Counts of the proofs per section, for the summary: `Part A: 60 equal, 8 wrong as printed; …`.
+fn proof_counts(report: &Report) -> String {
+    let mut sections: Vec<(&str, [usize; 4])> = Vec::new();
+    for r in report.rows.iter().chain(&report.derived_rows) {
+        let Some(p) = report.proofs.get(&r.what) else {
+            continue;
+        };
+        let at = match sections.iter().position(|(s, _)| *s == p.section) {
+            Some(at) => at,
+            None => {
+                sections.push((p.section, [0; 4]));
+                sections.len() - 1
+            }
+        };
+        let c = &mut sections[at].1;
+        match (&p.printed, r.derived) {
+            (Proof::Equal, _) => c[0] += 1,
+            (Proof::Different(_), _) => c[1] += 1,
+            (Proof::NotProvable(_), _) => c[3] += 1,
+        }
+        if !r.derived && p.corrected.is_equal() {
+            c[2] += 1;
+        }
+    }
+    sections
+        .iter()
+        .map(|(s, [eq, wrong, corr, np])| {
+            let mut t = if *s == "C" {
+                format!("C: {eq} proven equal to C(derived M), {wrong} proven wrong")
+            } else {
+                format!(
+                    "{s}: as printed {eq} proven equal, {wrong} proven wrong; as corrected {corr} proven equal"
+                )
+            };
+            if *np > 0 {
+                t.push_str(&format!(", {np} not provable (unused)"));
+            }
+            t
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The appendix of ERRATA.md: every nonzero exact difference, and how it was proven.
+fn proof_section(s: &mut String, report: &Report) {
+    let _ = writeln!(s, "\n## Exact differences\n");
+    let _ = writeln!(
+        s,
+        "Every difference a proof found, in the normal form (polynomials in s_i = sin q_i, c_i = cos q_i and the \
+         other symbols, exact rational coefficients, c_i² written 1 − s_i²), at most {LONG_TERMS} terms of each \
+         written out. For M and C they are written in base parameters (printed − corrected, or printed C − the \
+         Christoffel C of the corrected or printed M in p's) where the corrected M is proven equal to the derived \
+         one, so that they read as the paper's terms; the verdicts themselves are decided in physical parameters.\n"
+    );
+    for r in report.rows.iter().chain(&report.derived_rows) {
+        let Some(p) = report.proofs.get(&r.what) else {
+            continue;
+        };
+        let pairs: [(&str, &Proof); 2] = if r.derived {
+            [
+                ("printed − C(derived M)", &p.printed),
+                ("printed − C(printed M)", &p.corrected),
+            ]
+        } else {
+            [
+                ("printed − derived", &p.printed),
+                ("corrected − derived", &p.corrected),
+            ]
+        };
+        for (what, proof) in pairs {
+            if let Proof::Different(d) = proof {
+                let _ = writeln!(
+                    s,
+                    "- ({}) `{}`, {what} ({} term{}, in {}; {}): `{}`",
+                    r.label,
+                    r.what,
+                    d.terms(),
+                    if d.terms() == 1 { "" } else { "s" },
+                    d.written_in,
+                    p.how,
+                    d.text(LONG_TERMS)
+                );
+            }
+        }
+    }
+}
+
+/// A row's proofs (for tests): `None` when the row has none.
+pub fn proof_of<'r>(report: &'r Report, what: &str) -> Option<&'r RowProof> {
+    report.proofs.get(what)
 }
 
 /// The workspace root (the spec's locations and ERRATA.md are relative to it).

@@ -6,7 +6,7 @@ pub mod normal_form;
 pub mod rational;
 
 use crate::dag::{Dag, NodeId};
-use dynamics_spec::{Definition, Group, InputId, InputKind, Spec, input_by_name};
+use dynamics_spec::{Definition, Group, InputId, InputKind, Printed, Spec, input_by_name};
 use normal_form::{Poly, Substitution};
 use std::collections::HashMap;
 use std::fmt;
@@ -50,10 +50,32 @@ pub fn definition_forms(
     printed: bool,
     subst: &Substitution,
 ) -> Result<Vec<Poly>, ProofError> {
+    let pick = if printed { Printed::All } else { Printed::None };
+    definition_forms_with(def, usize::MAX, pick, subst)
+}
+
+/// As [`definition_forms`], for definition number `index` with the printed forms `pick`
+/// selects (one local's or one output's alone, all of them, or none).
+pub fn definition_forms_with(
+    def: &Definition,
+    index: usize,
+    pick: Printed,
+    subst: &Substitution,
+) -> Result<Vec<Poly>, ProofError> {
+    let local_printed = |i: usize| match pick {
+        Printed::All => true,
+        Printed::Local(d, l) => d == index && l == i,
+        _ => false,
+    };
+    let output_printed = |o: usize| match pick {
+        Printed::All => true,
+        Printed::Output(d, k) => d == index && k == o,
+        _ => false,
+    };
     let mut locals = Vec::with_capacity(def.locals.len());
-    for l in &def.locals {
-        let e = match (&l.erratum, printed) {
-            (Some(err), true) => &err.printed,
+    for (i, l) in def.locals.iter().enumerate() {
+        let e = match &l.erratum {
+            Some(err) if local_printed(i) => &err.printed,
             _ => &l.expr,
         };
         let p = Poly::from_expr(e, &locals, subst)
@@ -62,10 +84,11 @@ pub fn definition_forms(
     }
     def.outputs
         .iter()
-        .map(|o| {
-            let e = match (&o.erratum, printed) {
-                (Some(err), true) => &err.printed,
-                _ => &o.expr,
+        .enumerate()
+        .map(|(o, out)| {
+            let e = match &out.erratum {
+                Some(err) if output_printed(o) => &err.printed,
+                _ => &out.expr,
             };
             Poly::from_expr(e, &locals, subst).map_err(|e| ProofError(format!("{}: {e}", def.name)))
         })
@@ -80,6 +103,18 @@ pub fn parameter_substitution(
     group: Group,
     printed: bool,
 ) -> Result<Substitution, ProofError> {
+    let pick = if printed { Printed::All } else { Printed::None };
+    parameter_substitution_with(spec, group, pick)
+}
+
+/// As [`parameter_substitution`], with the printed forms `pick` selects (one parameter's
+/// printed definition alone, with the others corrected, is `Printed::Output(k, 0)`): a
+/// parameter that uses the selected one sees its printed form too.
+pub fn parameter_substitution_with(
+    spec: &Spec,
+    group: Group,
+    pick: Printed,
+) -> Result<Substitution, ProofError> {
     let mut subst = Substitution::default();
     let defs: Vec<usize> = spec.group(group).map(|(i, _)| i).collect();
     let mut pending = defs.clone();
@@ -89,7 +124,7 @@ pub fn parameter_substitution(
         let before = pending.len();
         let mut last_error = None;
         pending.retain(
-            |&i| match definition_forms(&spec.defs[i], printed, &subst) {
+            |&i| match definition_forms_with(&spec.defs[i], i, pick, &subst) {
                 Ok(mut forms) if forms.len() == 1 => {
                     subst.defs.insert(i, forms.remove(0));
                     false

@@ -372,26 +372,41 @@ impl fmt::Display for Var {
     }
 }
 
-impl fmt::Display for Poly {
-    /// In the spec's own syntax (`qd1*c3 - qd1*c2`), so that a difference can be read
-    /// like an equation.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl Poly {
+    /// The variables the polynomial contains.
+    pub fn vars(&self) -> std::collections::BTreeSet<Var> {
+        self.terms.keys().flatten().map(|&(v, _)| v).collect()
+    }
+
+    /// The polynomial in the spec's syntax, with at most `max_terms` monomials written out
+    /// and the rest counted (`… and 12 more terms`): a difference of hundreds of terms
+    /// stays a line that can be read.
+    pub fn text(&self, max_terms: usize) -> String {
+        let mut s = String::new();
         if self.terms.is_empty() {
-            return f.write_str("0");
+            return "0".into();
         }
         for (n, (m, c)) in self.terms.iter().enumerate() {
+            if n == max_terms {
+                let rest = self.terms.len() - n;
+                s.push_str(&format!(
+                    " … and {rest} more term{}",
+                    if rest == 1 { "" } else { "s" }
+                ));
+                break;
+            }
             let negative = c.is_negative();
             let magnitude = if negative {
                 c.checked_neg().unwrap_or(*c)
             } else {
                 *c
             };
-            match (n, negative) {
-                (0, true) => f.write_str("-")?,
-                (0, false) => {}
-                (_, true) => f.write_str(" - ")?,
-                (_, false) => f.write_str(" + ")?,
-            }
+            s.push_str(match (n, negative) {
+                (0, true) => "-",
+                (0, false) => "",
+                (_, true) => " - ",
+                (_, false) => " + ",
+            });
             let mut factors: Vec<String> = Vec::new();
             if magnitude != Rational::ONE || m.is_empty() {
                 factors.push(magnitude.to_string());
@@ -403,9 +418,17 @@ impl fmt::Display for Poly {
                     format!("{v}^{e}")
                 });
             }
-            f.write_str(&factors.join("*"))?;
+            s.push_str(&factors.join("*"));
         }
-        Ok(())
+        s
+    }
+}
+
+impl fmt::Display for Poly {
+    /// In the spec's own syntax (`qd1*c3 - qd1*c2`), so that a difference can be read
+    /// like an equation.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text(usize::MAX))
     }
 }
 
