@@ -308,11 +308,9 @@ fn local_users(def: &dynamics_spec::Definition, i: usize) -> Vec<usize> {
 fn params_used(spec: &Spec, e: &Expr, out: &mut BTreeSet<usize>) {
     let mut found = Vec::new();
     e.visit(&mut |x| match x {
-        Expr::Input(id) => {
-            if let InputKind::BaseParam(_) = id.kind() {
-                if let Some(d) = spec.index_of(id.name()) {
-                    found.push(d);
-                }
+        Expr::Input(id) if matches!(id.kind(), InputKind::BaseParam(_)) => {
+            if let Some(d) = spec.index_of(id.name()) {
+                found.push(d);
             }
         }
         Expr::Def(d) => found.push(*d),

@@ -116,16 +116,16 @@ impl Report {
         self.rows
             .iter()
             .chain(&self.derived_rows)
-            .filter(|r| r.verdict == Verdict::Wrong)
-            .map(|r| {
-                format!(
-                    "({}) {}: residual {}",
-                    r.label,
-                    r.what,
-                    fmt_res(r.corrected)
-                )
+            .filter_map(|r| {
+                let sampled = (r.verdict == Verdict::Wrong)
+                    .then(|| format!("residual {}", fmt_res(r.corrected)));
+                let found: Vec<String> = sampled
+                    .into_iter()
+                    .chain(self.proven_wrong_in_force(r))
+                    .collect();
+                (!found.is_empty())
+                    .then(|| format!("({}) {}: {}", r.label, r.what, found.join("; ")))
             })
-            .chain(self.proven_wrong_in_force())
             .collect()
     }
 }
@@ -1380,24 +1380,17 @@ pub fn markdown(report: &Report) -> String {
     s
 }
 
-/// The rows of the equations in force (not C, which is derived) whose corrected form is
-/// proven wrong: `(label) what: proven wrong as corrected by …`.
 impl Report {
-    fn proven_wrong_in_force(&self) -> Vec<String> {
-        self.rows
-            .iter()
-            .chain(&self.derived_rows)
-            .filter(|r| !r.derived)
-            .filter_map(|r| match self.proofs.get(&r.what).map(|p| &p.corrected) {
-                Some(Proof::Different(d)) => Some(format!(
-                    "({}) {}: proven wrong as corrected, corrected − derived = {}",
-                    r.label,
-                    r.what,
-                    d.text(SHORT_TERMS)
-                )),
-                _ => None,
-            })
-            .collect()
+    /// For an equation in force (not C, which is derived) whose corrected form is proven
+    /// wrong: `proven wrong, corrected − derived = …`.
+    fn proven_wrong_in_force(&self, r: &Row) -> Option<String> {
+        match self.proofs.get(&r.what).map(|p| &p.corrected) {
+            Some(Proof::Different(d)) if !r.derived => Some(format!(
+                "proven wrong, corrected − derived = {}",
+                d.text(SHORT_TERMS)
+            )),
+            _ => None,
+        }
     }
 }
 
@@ -1467,6 +1460,9 @@ fn proof_verdict(report: &Report, r: &Row) -> String {
     }
     if r.verdict == Verdict::Unused {
         return "not provable (no entry of M uses it)".into();
+    }
+    if r.verdict == Verdict::Wrong {
+        return format!("**DISAGREES**: corrected {}", bold(&p.corrected));
     }
     if r.erratum.is_some() {
         format!(

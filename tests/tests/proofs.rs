@@ -123,9 +123,8 @@ fn a_sign_flip_in_a_corrected_equation_is_proven_wrong_and_fails_verify() {
     let report = verify(&spec, &workspace_root()).unwrap_or_else(|e| panic!("{e}"));
     let wrong = report.disagreeing();
     assert!(
-        wrong
-            .iter()
-            .any(|w| w.contains("M22") && w.contains("proven wrong as corrected")),
+        wrong.iter().any(|w| w.starts_with("(B.8) M22: residual")
+            && w.contains("proven wrong, corrected − derived")),
         "verify must fail on the proven-wrong M22: {wrong:?}"
     );
     let text = markdown(&report);

@@ -96,7 +96,7 @@ fn an_equation_in_force_that_disagrees_fails_and_is_named() {
     // The report is still written, and says so too.
     let written = std::fs::read_to_string(root.join("ERRATA.md")).expect("ERRATA.md");
     assert!(
-        written.contains("| B.8 | `M22` | **DISAGREES** |"),
+        written.contains("| B.8 | `M22` | **DISAGREES**: corrected **proven wrong** |"),
         "{written}"
     );
 }
