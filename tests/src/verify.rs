@@ -1516,7 +1516,8 @@ fn proof_counts(report: &Report) -> String {
             (Proof::Different(_), _) => c[1] += 1,
             (Proof::NotProvable(_), _) => c[3] += 1,
         }
-        if !r.derived && p.corrected.is_equal() {
+        // For C, the count of wrong entries that are the Christoffel C of the printed M.
+        if p.corrected.is_equal() && !(r.derived && p.printed.is_equal()) {
             c[2] += 1;
         }
     }
@@ -1524,7 +1525,9 @@ fn proof_counts(report: &Report) -> String {
         .iter()
         .map(|(s, [eq, wrong, corr, np])| {
             let mut t = if *s == "C" {
-                format!("C: {eq} proven equal to C(derived M), {wrong} proven wrong")
+                format!(
+                    "C: {eq} proven equal to C(derived M), {wrong} proven wrong ({corr} of them proven equal to C(printed M): inherited from M)"
+                )
             } else {
                 format!(
                     "{s}: as printed {eq} proven equal, {wrong} proven wrong; as corrected {corr} proven equal"
