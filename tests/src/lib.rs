@@ -6,6 +6,7 @@ pub mod dh_reference;
 pub mod double_double;
 pub mod high_precision;
 pub mod oracle;
+pub mod proofs;
 pub mod reference;
 pub mod rng;
 pub mod verify;

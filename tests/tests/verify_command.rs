@@ -92,9 +92,9 @@ fn an_equation_in_force_that_disagrees_fails_and_is_named() {
     // The report is still written, and says so too.
     let written = std::fs::read_to_string(root.join("ERRATA.md")).expect("ERRATA.md");
     for row in [
-        "| B.22 | `M66` | **DISAGREES** |",
-        "| B.34 | `p13` | agrees |",
-        "| B.58 | `p37` | agrees |",
+        "| B.22 | `M66` | **DISAGREES**: corrected **proven wrong** |",
+        "| B.34 | `p13` | proven equal |",
+        "| B.58 | `p37` | proven equal |",
     ] {
         assert!(written.contains(row), "{row} not in:\n{written}");
     }
