@@ -10,6 +10,7 @@ mod diagnostic;
 mod eval;
 mod inputs;
 mod lexer;
+mod limits;
 mod parser;
 pub mod suggest;
 mod syntax;
@@ -42,6 +43,12 @@ pub fn load_sources(files: &[SourceFile]) -> Result<Spec, Diagnostics> {
     for (file_idx, file) in files.iter().enumerate() {
         let (tokens, lex_errors) = lexer::lex(file_idx, &file.text);
         diags.extend(lex_errors);
+        if let Some(too_big) = limits::check(&tokens) {
+            // Parsing it could overflow the stack: report it and read nothing of the file.
+            diags.push(too_big);
+            parsed.push(Vec::new());
+            continue;
+        }
         let (items, parse_errors) = parser::parse(&tokens);
         diags.extend(parse_errors);
         parsed.push(items);

@@ -1,7 +1,7 @@
 //! The command line of `cargo xtask`: one table of commands and flags, a parser that
 //! turns arguments into a [`Command`] or a [`UsageError`], and the help texts.
 //!
-//! Hand-written rather than clap: six commands with at most one flag each do not justify a
+//! Hand-written rather than clap: seven commands with at most two flags each do not justify a
 //! dependency, and a parser on plain slices can be tested without spawning anything.
 
 use std::fmt;
@@ -26,6 +26,13 @@ pub enum Command {
     Bench {
         /// `--no-pinocchio`: time the Rust side alone.
         no_pinocchio: bool,
+    },
+    /// Fuzz the spec loader.
+    Fuzz {
+        /// `--count N`: how many inputs.
+        count: u64,
+        /// `--seed S`: which inputs (input `i` of seed `S` is always the same).
+        seed: u64,
     },
     /// Print this text on stdout and exit 0 (`--help`, `-h`, `help`, `<command> --help`).
     Help(String),
@@ -52,9 +59,32 @@ struct Spec {
     summary: &'static str,
     /// More about the command, shown by `<command> --help`.
     details: &'static str,
+    /// Each flag with its help; a flag that takes a value names it after a space
+    /// (`--count N`).
     flags: &'static [(&'static str, &'static str)],
-    /// The command, from the flags given (each one of `flags`).
-    make: fn(&[&str]) -> Command,
+    /// The command, from the flags given (each one of `flags`, with its value if it takes
+    /// one), or what is wrong with a value.
+    make: fn(&Given) -> Result<Command, String>,
+}
+
+/// The flags given on a command line, each with its value when it takes one.
+type Given<'a> = [(&'a str, Option<&'a str>)];
+
+fn has(given: &Given, flag: &str) -> bool {
+    given.iter().any(|(f, _)| *f == flag)
+}
+
+/// The value of a numeric flag, or `default` when it is not given.
+fn number(given: &Given, flag: &str, default: u64) -> Result<u64, String> {
+    match given.iter().rev().find(|(f, _)| *f == flag) {
+        None => Ok(default),
+        Some((_, value)) => {
+            let v = value.unwrap_or_default();
+            v.replace('_', "")
+                .parse()
+                .map_err(|_| format!("`{flag}` takes a whole number, not `{v}`"))
+        }
+    }
 }
 
 const COMMANDS: &[Spec] = &[
@@ -63,36 +93,38 @@ const COMMANDS: &[Spec] = &[
         summary: "regenerate dynamics-gen/src/generated from dynamics-spec/spec",
         details: "Writes only the files whose contents change and removes generated files the\nspec no longer produces.",
         flags: &[],
-        make: |_| Command::Regen,
+        make: |_| Ok(Command::Regen),
     },
     Spec {
         name: "check",
         summary: "fail if the generated files are stale (writes nothing)",
         details: "Exits 1 listing the stale files; `cargo xtask regen` updates them.",
         flags: &[],
-        make: |_| Command::Check,
+        make: |_| Ok(Command::Check),
     },
     Spec {
         name: "stats",
         summary: "print operation counts per generated function",
         details: "Counts before and after common-subexpression elimination.",
         flags: &[],
-        make: |_| Command::Stats,
+        make: |_| Ok(Command::Stats),
     },
     Spec {
         name: "eval",
         summary: "read a state as JSON on stdin, print the model's values as JSON",
         details: "The input keys are described in the README (`cargo xtask eval`); an example is\ntests/data/state.json. Progress of the first (release) build goes to stderr;\nstdout carries the JSON answer only.",
         flags: &[],
-        make: |_| Command::Eval,
+        make: |_| Ok(Command::Eval),
     },
     Spec {
         name: "verify",
         summary: "check every printed equation against the physics reference, write ERRATA.md",
         details: "Writes ERRATA.md unless it is up to date.",
         flags: &[("--check", "fail, writing nothing, if ERRATA.md is stale")],
-        make: |f| Command::Verify {
-            check: f.contains(&"--check"),
+        make: |f| {
+            Ok(Command::Verify {
+                check: has(f, "--check"),
+            })
         },
     },
     Spec {
@@ -100,8 +132,25 @@ const COMMANDS: &[Spec] = &[
         summary: "ns per call of the generated code, the interpreter, the reference and Pinocchio",
         details: "Builds the Pinocchio comparison on first use (tests/pinocchio/build.sh).",
         flags: &[("--no-pinocchio", "time the Rust side alone")],
-        make: |f| Command::Bench {
-            no_pinocchio: f.contains(&"--no-pinocchio"),
+        make: |f| {
+            Ok(Command::Bench {
+                no_pinocchio: has(f, "--no-pinocchio"),
+            })
+        },
+    },
+    Spec {
+        name: "fuzz",
+        summary: "feed mutated spec files and random token streams to the spec loader",
+        details: "Grammar-aware mutations of every file of dynamics-spec/spec/ and random token\nstreams; fails if the loader panics or rejects an input without a spanned error\n(file:line:col inside the input, the line and a caret), saving such inputs under\ntarget/fuzz/. Input i of seed S is always the same input. The default 10^6 inputs\ntake about 12 minutes of CPU time: 6 minutes on two idle cores, more on a busy machine.",
+        flags: &[
+            ("--count N", "how many inputs (default 1000000)"),
+            ("--seed S", "which inputs (default 1)"),
+        ],
+        make: |f| {
+            Ok(Command::Fuzz {
+                count: number(f, "--count", crate::fuzz::DEFAULT_COUNT)?,
+                seed: number(f, "--seed", crate::fuzz::DEFAULT_SEED)?,
+            })
         },
     },
 ];
@@ -176,14 +225,29 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
     if rest.iter().any(|a| is_help(a)) {
         return Ok(Command::Help(command_usage(spec)));
     }
-    let mut given: Vec<&str> = Vec::new();
-    for arg in rest {
-        if spec.flags.iter().any(|(f, _)| f == arg) {
-            given.push(arg);
+    let mut given: Vec<(&str, Option<&str>)> = Vec::new();
+    let mut args = rest.iter();
+    while let Some(arg) = args.next() {
+        if let Some((flag, _)) = spec
+            .flags
+            .iter()
+            .find(|(f, _)| f.split(' ').next() == Some(arg))
+        {
+            let value = match flag.split_once(' ') {
+                None => None,
+                Some((name, what)) => {
+                    Some(args.next().map(String::as_str).ok_or_else(|| UsageError {
+                        message: format!("`{name}` needs a value: `{name} {what}`"),
+                        usage: command_usage(spec),
+                    })?)
+                }
+            };
+            given.push((arg, value));
             continue;
         }
         let message = if arg.starts_with('-') {
-            let hint = dynamics_spec::suggest::closest(arg, spec.flags.iter().map(|(f, _)| *f))
+            let names = spec.flags.iter().filter_map(|(f, _)| f.split(' ').next());
+            let hint = dynamics_spec::suggest::closest(arg, names)
                 .map(|f| format!(" (did you mean `{f}`?)"))
                 .unwrap_or_default();
             format!("unknown flag `{arg}` for `cargo xtask {}`{hint}", spec.name)
@@ -198,5 +262,8 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
             usage: command_usage(spec),
         });
     }
-    Ok((spec.make)(&given))
+    (spec.make)(&given).map_err(|message| UsageError {
+        message,
+        usage: command_usage(spec),
+    })
 }

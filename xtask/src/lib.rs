@@ -1,6 +1,7 @@
 //! The commands behind `cargo xtask`, as a library so that tests can call them.
 
 pub mod cli;
+pub mod fuzz;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

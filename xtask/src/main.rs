@@ -9,6 +9,8 @@
 //!   Pinocchio (built on first use by `tests/pinocchio/build.sh`; `--no-pinocchio` skips it).
 //! - `verify`: check every printed equation against the physics reference, write ERRATA.md
 //!   (`--check`: fail if it is stale).
+//! - `fuzz`: feed mutated spec files and random token streams to the spec loader
+//!   (`--count N`, `--seed S`).
 
 use std::io::Write as _;
 use std::process::ExitCode;
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
             return xtask::run_test_binary("verify", &flags);
         }
         Command::Bench { no_pinocchio } => return xtask::bench(no_pinocchio),
+        Command::Fuzz { count, seed } => xtask::fuzz::fuzz(count, seed),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

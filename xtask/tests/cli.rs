@@ -41,6 +41,27 @@ fn commands_and_their_flags() {
             "bench --no-pinocchio",
             Command::Bench { no_pinocchio: true },
         ),
+        (
+            "fuzz",
+            Command::Fuzz {
+                count: 1_000_000,
+                seed: 1,
+            },
+        ),
+        (
+            "fuzz --count 10000 --seed 42",
+            Command::Fuzz {
+                count: 10_000,
+                seed: 42,
+            },
+        ),
+        (
+            "fuzz --seed 7 --count 1_000",
+            Command::Fuzz {
+                count: 1_000,
+                seed: 7,
+            },
+        ),
     ];
     for (line, want) in cases {
         assert_eq!(parse(&args(line)), Ok(want), "{line}");
@@ -82,6 +103,31 @@ fn unknown_commands_flags_and_arguments_are_named() {
         error("eval state.json").message,
         "unexpected argument `state.json`: `cargo xtask eval` takes no arguments"
     );
+    // A flag that takes a value: missing, malformed, misspelt, or a value where a flag goes.
+    let e = error("fuzz --count");
+    assert_eq!(e.message, "`--count` needs a value: `--count N`");
+    assert!(
+        e.usage
+            .starts_with("usage: cargo xtask fuzz [--count N] [--seed S]"),
+        "{}",
+        e.usage
+    );
+    assert_eq!(
+        error("fuzz --count 1e6").message,
+        "`--count` takes a whole number, not `1e6`"
+    );
+    assert_eq!(
+        error("fuzz --seed -1").message,
+        "`--seed` takes a whole number, not `-1`"
+    );
+    assert_eq!(
+        error("fuzz --cont 5").message,
+        "unknown flag `--cont` for `cargo xtask fuzz` (did you mean `--count`?)"
+    );
+    assert_eq!(
+        error("fuzz 5").message,
+        "unexpected argument `5`: `cargo xtask fuzz` takes no arguments"
+    );
     assert_eq!(error("").message, "no command given");
     assert_eq!(error("help nope").message, "unknown command `nope`");
     // The printed form is the message, then the usage.
@@ -96,7 +142,7 @@ fn unknown_commands_flags_and_arguments_are_named() {
 #[test]
 fn help_in_every_spelling() {
     let all = help("--help");
-    for name in ["regen", "check", "stats", "eval", "verify", "bench"] {
+    for name in ["regen", "check", "stats", "eval", "verify", "bench", "fuzz"] {
         assert!(
             all.contains(&format!("\n  {name} ")),
             "{name} missing from\n{all}"
@@ -119,6 +165,16 @@ fn help_in_every_spelling() {
     assert_eq!(help("verify --chek --help"), verify);
     assert!(help("bench --help").contains("--no-pinocchio"));
     assert!(help("regen --help").starts_with("usage: cargo xtask regen\n"));
+    let fuzz = help("fuzz --help");
+    for part in [
+        "--count N",
+        "--seed S",
+        "default 1000000",
+        "target/fuzz/",
+        "minutes",
+    ] {
+        assert!(fuzz.contains(part), "{part} missing from\n{fuzz}");
+    }
 }
 
 /// The xtask binary itself (not through cargo): a usage error exits 2 with the message on
