@@ -141,7 +141,7 @@ const COMMANDS: &[Spec] = &[
     Spec {
         name: "fuzz",
         summary: "feed mutated spec files and random token streams to the spec loader",
-        details: "Grammar-aware mutations of every file of dynamics-spec/spec/ and random token\nstreams; fails if the loader panics or rejects an input without a spanned error\n(file:line:col inside the input, the line and a caret), saving such inputs under\ntarget/fuzz/. Input i of seed S is always the same input. 10^4 inputs take about 8 s\nof CPU time; the default 10^6 took over 20 CPU-minutes and over an hour on this\nshared two-core machine: `--count 100000` for a quick run.",
+        details: "Grammar-aware mutations of every file of dynamics-spec/spec/ and random token\nstreams; fails if the loader panics or rejects an input without a spanned error\n(file:line:col inside the input, the line and a caret), saving such inputs under\ntarget/fuzz/. Input i of seed S is always the same input. 10^4 inputs take 8-18 s\nof CPU time; the default 10^6 took 30 CPU-minutes and 71 minutes on this shared,\nloaded two-core machine: `--count 100000` for a quick run.",
         flags: &[
             ("--count N", "how many inputs (default 1000000)"),
             ("--seed S", "which inputs (default 1)"),
