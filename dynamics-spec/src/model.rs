@@ -686,9 +686,24 @@ pub(crate) fn check_bodies(
         }
     }
     let Some(root) = root else {
-        diags.push(Diagnostic::global(
-            "the model has no fixed base: one body needs `parent = none;`",
-        ));
+        // Pointed at the first body (there is one: a model without bodies is not checked
+        // here), so that the error has a place like every other one.
+        match bodies.first() {
+            Some(first) => {
+                let mut c = ModelChecker {
+                    diags: &mut *diags,
+                    context: format!("body {}", first.name.text),
+                    declared: &no_parameters,
+                };
+                c.push(
+                    first.name.span,
+                    "the model has no fixed base: one body needs `parent = none;`",
+                );
+            }
+            None => diags.push(Diagnostic::global(
+                "the model has no fixed base: one body needs `parent = none;`",
+            )),
+        }
         return None;
     };
     // Topological order from the base; what it never reaches hangs off a cycle.
