@@ -28,12 +28,16 @@
 //! and messages are tested as a library function.
 
 use crate::base_fit::BaseFit;
+use crate::double_double::DoubleDouble as Dd;
+use crate::high_precision::Dual;
 use crate::oracle::{set_base_params, set_geometry, set_inertials, set_joints};
 use crate::proofs::{LONG_TERMS, Proof, Proofs, RowProof, SHORT_TERMS};
 use crate::reference::{self, random_geometry, random_inertials};
 use crate::rng::Rng;
 use dynamics_gen::{BaseParams, Geometry, InertialParams};
-use dynamics_spec::{Definition, Evaluator, Expr, Group, INPUTS, InputKind, Printed, Spec};
+use dynamics_spec::{
+    Definition, Evaluator, Expr, Group, INPUTS, InputId, InputKind, Number, Printed, Spec,
+};
 use nalgebra::{Matrix6, Vector3, Vector6};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -743,131 +747,32 @@ fn mass_rows(spec: &Spec, report: &mut Report, errors: &mut Vec<String>) {
     }
 }
 
-/// A value and its partial derivatives with respect to q1…q6 (forward-mode
-/// differentiation): derivatives of the interpreter's M that are exact up to rounding, so
-/// its Christoffel symbols need no step size and no looser tolerance.
-#[derive(Clone, Copy, Debug)]
-struct Dual {
-    v: f64,
-    d: [f64; 6],
-}
-
-impl Dual {
-    fn constant(v: f64) -> Self {
-        Dual { v, d: [0.0; 6] }
-    }
-    fn map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> [f64; 6] {
-        std::array::from_fn(|k| f(self.d[k], other.d[k]))
-    }
-    fn add(self, o: Self) -> Self {
-        Dual {
-            v: self.v + o.v,
-            d: self.map(o, |a, b| a + b),
-        }
-    }
-    fn sub(self, o: Self) -> Self {
-        Dual {
-            v: self.v - o.v,
-            d: self.map(o, |a, b| a - b),
-        }
-    }
-    fn mul(self, o: Self) -> Self {
-        Dual {
-            v: self.v * o.v,
-            d: self.map(o, |a, b| a * o.v + self.v * b),
-        }
-    }
-    fn div(self, o: Self) -> Self {
-        Dual {
-            v: self.v / o.v,
-            d: self.map(o, |a, b| (a * o.v - self.v * b) / (o.v * o.v)),
-        }
-    }
-    /// f(self) by the chain rule, given f(x) and f'(x).
-    fn chain(self, f: f64, df: f64) -> Self {
-        Dual {
-            v: f,
-            d: self.d.map(|a| a * df),
-        }
-    }
-}
-
-/// The values and q-derivatives of a definition's outputs, in the printed forms (all of
-/// them) or the corrected ones.
-fn dual_def(spec: &Spec, inputs: &[f64], d: usize, printed: bool) -> Vec<Dual> {
-    fn pick<'e>(expr: &'e Expr, e: Option<&'e dynamics_spec::Erratum>, printed: bool) -> &'e Expr {
-        match e {
-            Some(e) if printed => &e.printed,
-            _ => expr,
-        }
-    }
-    let def = &spec.defs[d];
-    let mut locals = Vec::with_capacity(def.locals.len());
-    for l in &def.locals {
-        let e = pick(&l.expr, l.erratum.as_ref(), printed);
-        let v = dual_eval(spec, inputs, e, &locals, printed);
-        locals.push(v);
-    }
-    def.outputs
-        .iter()
-        .map(|o| {
-            let e = pick(&o.expr, o.erratum.as_ref(), printed);
-            dual_eval(spec, inputs, e, &locals, printed)
-        })
-        .collect()
-}
-
-fn dual_eval(spec: &Spec, inputs: &[f64], e: &Expr, locals: &[Dual], printed: bool) -> Dual {
-    let ev = |a: &Expr| dual_eval(spec, inputs, a, locals, printed);
-    match e {
-        Expr::Num(n) => Dual::constant(*n),
-        Expr::Input(id) => {
-            let mut x = Dual::constant(inputs[usize::from(id.0)]);
-            if let InputKind::Q(i) = id.kind() {
-                x.d[usize::from(i) - 1] = 1.0;
-            }
-            x
-        }
-        Expr::Local(i) => locals[*i],
-        Expr::Def(i) => dual_def(spec, inputs, *i, printed)
-            .first()
-            .copied()
-            .unwrap_or(Dual::constant(f64::NAN)),
-        Expr::Neg(a) => Dual::constant(0.0).sub(ev(a)),
-        Expr::Add(a, b) => ev(a).add(ev(b)),
-        Expr::Sub(a, b) => ev(a).sub(ev(b)),
-        Expr::Mul(a, b) => ev(a).mul(ev(b)),
-        Expr::Div(a, b) => ev(a).div(ev(b)),
-        Expr::Pow(a, n) => {
-            let x = ev(a);
-            (0..*n).fold(Dual::constant(1.0), |acc, _| acc.mul(x))
-        }
-        Expr::Sin(a) => {
-            let x = ev(a);
-            x.chain(x.v.sin(), x.v.cos())
-        }
-        Expr::Cos(a) => {
-            let x = ev(a);
-            x.chain(x.v.cos(), -x.v.sin())
-        }
-    }
-}
-
-/// M and ∂M/∂q_k from the spec's entries, in printed or corrected form.
+/// M and ∂M/∂q_k from the spec's entries, in printed or corrected form: the interpreter
+/// run on dual numbers (forward-mode differentiation, `high_precision::Dual`), so the
+/// derivatives are exact up to rounding and the Christoffel symbols need no step size and
+/// no looser tolerance.
 fn dual_mass(
     spec: &Spec,
     entries: &[(usize, usize, usize)],
     inputs: &[f64],
     printed: bool,
 ) -> [[Dual; 6]; 6] {
-    let mut m = [[Dual::constant(f64::NAN); 6]; 6];
-    for (d, i, j) in entries {
-        let v = dual_def(spec, inputs, *d, printed)
-            .first()
-            .copied()
-            .unwrap_or(Dual::constant(f64::NAN));
-        m[*i][*j] = v;
-        m[*j][*i] = v;
+    let mut ev: Evaluator<'_, Dual> = Evaluator::with_number(spec);
+    for (i, &x) in inputs.iter().enumerate() {
+        let id = InputId(i as u16);
+        let mut v = Dual::from_f64(x);
+        if let InputKind::Q(k) = id.kind() {
+            v.d[usize::from(k) - 1] = Dd::from_f64(1.0);
+        }
+        ev.set(id, v);
+    }
+    ev.use_printed(if printed { Printed::All } else { Printed::None });
+    let nan = Dual::from_f64(f64::NAN);
+    let mut m = [[nan; 6]; 6];
+    for &(d, i, j) in entries {
+        let v = ev.eval_def(d).first().copied().unwrap_or(nan);
+        m[i][j] = v;
+        m[j][i] = v;
     }
     m
 }
@@ -877,7 +782,10 @@ fn dual_mass(
 fn christoffel(m: &[[Dual; 6]; 6], qd: &[f64; 6]) -> Matrix6<f64> {
     Matrix6::from_fn(|i, j| {
         (0..6)
-            .map(|k| 0.5 * (m[i][j].d[k] + m[i][k].d[j] - m[j][k].d[i]) * qd[k])
+            .map(|k| {
+                let d = m[i][j].d[k] + m[i][k].d[j] - m[j][k].d[i];
+                0.5 * d.to_f64() * qd[k]
+            })
             .sum()
     })
 }
