@@ -16,7 +16,7 @@
 //! - G and the pg's: the derived τ at rest and ∂V/∂q; a pg through the entries of G that
 //!   use it.
 
-use crate::verify::{KinematicQuantity, entry_of, gravity_index};
+use crate::verify::{KinematicQuantity, gravity_index, matrix_entries};
 use codegen::dag::NodeId;
 use codegen::derive::dynamics::{gravity_from_potential, inverse_dynamics, mass_matrix};
 use codegen::derive::kinematics::link_kinematics;
@@ -345,12 +345,6 @@ fn derived_mass_matrix(spec: &Spec) -> Result<Vec<Vec<Poly>>, String> {
     let m = mass_matrix(&mut dag, &torques).map_err(|e| format!("derivation: {e}"))?;
     m.iter()
         .map(|row| node_forms(&dag, row).map_err(err("the derived M")))
-        .collect()
-}
-
-fn matrix_entries(spec: &Spec, group: Group) -> Vec<(usize, usize, usize)> {
-    spec.group(group)
-        .filter_map(|(d, def)| entry_of(&def.name).map(|(i, j)| (d, i, j)))
         .collect()
 }
 

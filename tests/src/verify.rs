@@ -443,7 +443,7 @@ fn spec_params(ev: &mut Evaluator<'_>, spec: &Spec, sel: Printed) -> BaseParams 
 }
 
 /// Entries `(definition, row, column)` of a matrix group.
-fn matrix_entries(spec: &Spec, group: Group) -> Vec<(usize, usize, usize)> {
+pub(crate) fn matrix_entries(spec: &Spec, group: Group) -> Vec<(usize, usize, usize)> {
     spec.group(group)
         .filter_map(|(d, def)| entry_of(&def.name).map(|(i, j)| (d, i, j)))
         .collect()
