@@ -42,21 +42,63 @@ pub enum Node {
 
 impl Node {
     /// The operands of the node, in order (a power's base once).
-    pub fn children(&self) -> Vec<NodeId> {
-        match self {
-            Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => Vec::new(),
-            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => vec![*a],
-            Node::Div(a, b) => vec![*a, *b],
-            Node::Add(v) | Node::Mul(_, v) => v.clone(),
-        }
+    pub fn children(&self) -> impl DoubleEndedIterator<Item = NodeId> + '_ {
+        let (first, second, rest): (Option<NodeId>, Option<NodeId>, &[NodeId]) = match self {
+            Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => (None, None, &[]),
+            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => (Some(*a), None, &[]),
+            Node::Div(a, b) => (Some(*a), Some(*b), &[]),
+            Node::Add(v) | Node::Mul(_, v) => (None, None, v),
+        };
+        first.into_iter().chain(second).chain(rest.iter().copied())
     }
 }
+
+/// The hasher of codegen's own maps keyed by nodes and ids: FxHash (rustc's: per word, a
+/// rotate, an xor and a multiply), several times faster than std's SipHash on these short
+/// keys, which are ours and need no protection against collision attacks. Maps with it are
+/// only looked up, or iterated into something sorted: their order never reaches the output.
+#[derive(Clone, Copy, Default)]
+pub struct FxHasher(u64);
+
+impl FxHasher {
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.add(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u8(&mut self, i: u8) {
+        self.add(u64::from(i));
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.add(u64::from(i));
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.add(i);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// A hash map with [`FxHasher`].
+pub type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
 
 /// The arena.
 #[derive(Clone, Default)]
 pub struct Dag {
     nodes: Vec<Node>,
-    index: HashMap<Node, NodeId>,
+    index: FastMap<Node, NodeId>,
 }
 
 fn bits(x: f64) -> u64 {

@@ -389,22 +389,41 @@ pub(crate) fn optimised_form(
             roots.clone(),
         )
     });
-    for strategy in factor::STRATEGIES {
-        for &expanded_form in forms {
-            let mut d = dag.clone();
-            let new_roots: Vec<_> = if expanded_form {
-                expanded
-                    .iter()
-                    .map(|p| poly::rebuild(&mut d, p, strategy))
-                    .collect()
-            } else {
-                factor::factorise(&mut d, &roots, strategy)
-            };
-            let new_roots = products::share_pairs(&mut d, &new_roots);
-            let cost = stats::emitted(&d, &new_roots).total();
-            if best.as_ref().is_none_or(|(b, _, _)| cost < *b) {
-                best = Some((cost, d, new_roots));
-            }
+    // Every strategy on every form, each on its own copy and thread; the first of the
+    // cheapest wins, in this order, so the choice does not depend on the threads.
+    let runs: Vec<(factor::Strategy, bool)> = factor::STRATEGIES
+        .iter()
+        .flat_map(|&strategy| forms.iter().map(move |&e| (strategy, e)))
+        .collect();
+    let results: Vec<(u64, dag::Dag, Vec<dag::NodeId>)> = std::thread::scope(|s| {
+        let handles: Vec<_> = runs
+            .iter()
+            .map(|&(strategy, expanded_form)| {
+                let (expanded, roots) = (&expanded, &roots);
+                s.spawn(move || {
+                    let mut d = dag.clone();
+                    let new_roots: Vec<_> = if expanded_form {
+                        expanded
+                            .iter()
+                            .map(|p| poly::rebuild(&mut d, p, strategy))
+                            .collect()
+                    } else {
+                        factor::factorise(&mut d, roots, strategy)
+                    };
+                    let new_roots = products::share_pairs(&mut d, &new_roots);
+                    (stats::emitted(&d, &new_roots).total(), d, new_roots)
+                })
+            })
+            .collect();
+        // A run only panics on a bug in codegen; the panic goes on to the caller's thread.
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    for (cost, d, new_roots) in results {
+        if best.as_ref().is_none_or(|(b, _, _)| cost < *b) {
+            best = Some((cost, d, new_roots));
         }
     }
     // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.

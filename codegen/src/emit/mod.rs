@@ -318,7 +318,7 @@ impl Emitter<'_> {
                 continue;
             }
             stack.push((id, true));
-            for c in self.dag.node(id).children().into_iter().rev() {
+            for c in self.dag.node(id).children().rev() {
                 if !visited[c.0 as usize] {
                     stack.push((c, false));
                 }

@@ -8,8 +8,7 @@
 //! deterministic. The new product nodes are built without flattening (a product may now
 //! contain a product), which the emitter handles like any factor.
 
-use crate::dag::{Dag, Node, NodeId};
-use std::collections::{BTreeMap, HashMap};
+use crate::dag::{Dag, FastMap, Node, NodeId};
 
 /// Upper bound on rounds of extraction, to bound the running time on huge functions.
 const MAX_ROUNDS: usize = 400;
@@ -20,7 +19,7 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     for _ in 0..MAX_ROUNDS {
         let reachable = dag.reachable(&roots);
         // Count pairs of distinct factors over the reachable products.
-        let mut count: HashMap<(NodeId, NodeId), usize> = HashMap::new();
+        let mut count: FastMap<(NodeId, NodeId), usize> = FastMap::default();
         for &id in &reachable {
             if let Node::Mul(_, fs) = dag.node(id) {
                 for i in 0..fs.len() {
@@ -46,59 +45,83 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             break;
         }
         ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        let mut used = std::collections::HashSet::new();
-        let mut chosen: Vec<(NodeId, NodeId, NodeId)> = Vec::new();
+        // Each factor is in at most one chosen pair: its partner, the pair's node and the
+        // pair's rank among the chosen.
+        let mut partner: FastMap<NodeId, (NodeId, NodeId, usize)> = FastMap::default();
+        let mut chosen = 0usize;
         for ((a, b), _) in ranked {
-            if used.contains(&a) || used.contains(&b) {
+            if partner.contains_key(&a) || partner.contains_key(&b) {
                 continue;
             }
-            used.insert(a);
-            used.insert(b);
             let pair = dag.intern_raw(Node::Mul(1.0f64.to_bits(), vec![a, b]));
-            chosen.push((a, b, pair));
+            partner.insert(a, (b, pair, chosen));
+            partner.insert(b, (a, pair, chosen));
+            chosen += 1;
         }
+        // The chosen pairs whose both factors are in `fs` (a product other than the pair's
+        // own node `id`), by rank, each once.
+        let pairs_in = |id: NodeId, fs: &[NodeId]| -> Vec<(usize, NodeId, NodeId, NodeId)> {
+            let mut found: Vec<(usize, NodeId, NodeId, NodeId)> = fs
+                .iter()
+                .filter_map(|&a| {
+                    let &(b, pair, rank) = partner.get(&a)?;
+                    (a < b && id != pair && fs.contains(&b)).then_some((rank, a, b, pair))
+                })
+                .collect();
+            found.sort_unstable();
+            found.dedup();
+            found
+        };
         // Rebuild bottom-up (ids grow from children to parents) with the pairs substituted.
-        let mut map: BTreeMap<NodeId, NodeId> = BTreeMap::new();
+        // A node none of whose children changed and that holds no chosen pair is kept as
+        // it is: interning it again would give back its own id.
+        let mut map: Vec<Option<NodeId>> = vec![None; dag.len()];
+        let mapped = |x: NodeId, map: &[Option<NodeId>]| map[x.0 as usize].unwrap_or(x);
         for &id in &reachable {
-            let node = dag.node(id).clone();
-            let m = |x: NodeId, map: &BTreeMap<NodeId, NodeId>| *map.get(&x).unwrap_or(&x);
-            let new = match node {
+            let changed_child = dag.node(id).children().any(|c| map[c.0 as usize].is_some());
+            let new = match dag.node(id) {
                 Node::Mul(c, fs) => {
-                    let mut fs: Vec<NodeId> = fs.iter().map(|&f| m(f, &map)).collect();
-                    for &(a, b, pair) in &chosen {
-                        if id != pair
-                            && let (Some(i), Some(j)) = (
+                    let c = *c;
+                    // A lone factor with coefficient 1 is replaced by the factor.
+                    let lone = fs.len() == 1 && f64::from_bits(c) == 1.0;
+                    if !(changed_child || lone || !pairs_in(id, fs).is_empty()) {
+                        id
+                    } else {
+                        let mut fs: Vec<NodeId> = fs.iter().map(|&f| mapped(f, &map)).collect();
+                        for (_, a, b, pair) in pairs_in(id, &fs) {
+                            if let (Some(i), Some(j)) = (
                                 fs.iter().position(|&f| f == a),
                                 fs.iter().position(|&f| f == b),
-                            )
-                        {
-                            let (hi, lo) = if i > j { (i, j) } else { (j, i) };
-                            fs.remove(hi);
-                            fs.remove(lo);
-                            fs.push(pair);
+                            ) {
+                                let (hi, lo) = if i > j { (i, j) } else { (j, i) };
+                                fs.remove(hi);
+                                fs.remove(lo);
+                                fs.push(pair);
+                            }
+                        }
+                        if fs.len() == 1 && f64::from_bits(c) == 1.0 {
+                            fs[0]
+                        } else {
+                            dag.intern_raw(Node::Mul(c, fs))
                         }
                     }
-                    if fs.len() == 1 && f64::from_bits(c) == 1.0 {
-                        fs[0]
-                    } else {
-                        dag.intern_raw(Node::Mul(c, fs))
-                    }
                 }
+                _ if !changed_child => id,
                 Node::Add(ts) => {
-                    let ts: Vec<NodeId> = ts.iter().map(|&t| m(t, &map)).collect();
+                    let ts: Vec<NodeId> = ts.iter().map(|&t| mapped(t, &map)).collect();
                     dag.intern_raw(Node::Add(ts))
                 }
-                Node::Pow(x, n) => dag.intern_raw(Node::Pow(m(x, &map), n)),
-                Node::Div(x, y) => dag.intern_raw(Node::Div(m(x, &map), m(y, &map))),
-                Node::Sin(x) => dag.intern_raw(Node::Sin(m(x, &map))),
-                Node::Cos(x) => dag.intern_raw(Node::Cos(m(x, &map))),
+                &Node::Pow(x, n) => dag.intern_raw(Node::Pow(mapped(x, &map), n)),
+                &Node::Div(x, y) => dag.intern_raw(Node::Div(mapped(x, &map), mapped(y, &map))),
+                &Node::Sin(x) => dag.intern_raw(Node::Sin(mapped(x, &map))),
+                &Node::Cos(x) => dag.intern_raw(Node::Cos(mapped(x, &map))),
                 Node::Const(_) | Node::Input(_) | Node::SinQ(_) | Node::CosQ(_) => id,
             };
             if new != id {
-                map.insert(id, new);
+                map[id.0 as usize] = Some(new);
             }
         }
-        roots = roots.iter().map(|r| *map.get(r).unwrap_or(r)).collect();
+        roots = roots.iter().map(|&r| mapped(r, &map)).collect();
     }
     roots
 }
