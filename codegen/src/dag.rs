@@ -98,7 +98,16 @@ pub type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
 #[derive(Clone, Default)]
 pub struct Dag {
     nodes: Vec<Node>,
-    index: FastMap<Node, NodeId>,
+    /// The id of every node, found by the node's hash ([`hash_node`]) and compared with the
+    /// arena's node: each node is stored once, in `nodes`.
+    index: hashbrown::HashTable<NodeId>,
+}
+
+fn hash_node(node: &Node) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = FxHasher::default();
+    node.hash(&mut h);
+    h.finish()
 }
 
 fn bits(x: f64) -> u64 {
@@ -116,15 +125,15 @@ impl Dag {
     pub fn reachable(&self, roots: &[NodeId]) -> Vec<NodeId> {
         let mut seen = vec![false; self.len()];
         let mut stack = roots.to_vec();
+        let mut found = Vec::new();
         while let Some(id) = stack.pop() {
             if !std::mem::replace(&mut seen[id.0 as usize], true) {
+                found.push(id);
                 stack.extend(self.node(id).children());
             }
         }
-        (0..self.len())
-            .filter(|&i| seen[i])
-            .map(|i| NodeId(i as u32))
-            .collect()
+        found.sort_unstable();
+        found
     }
 
     /// The first constant or coefficient below `roots` that is not finite (an overflow or
@@ -156,12 +165,16 @@ impl Dag {
     }
 
     fn intern(&mut self, node: Node) -> NodeId {
-        if let Some(&id) = self.index.get(&node) {
+        let hash = hash_node(&node);
+        let nodes = &self.nodes;
+        if let Some(&id) = self.index.find(hash, |&id| nodes[id.0 as usize] == node) {
             return id;
         }
         let id = NodeId(self.nodes.len() as u32);
-        self.nodes.push(node.clone());
-        self.index.insert(node, id);
+        self.nodes.push(node);
+        let nodes = &self.nodes;
+        self.index
+            .insert_unique(hash, id, |&id| hash_node(&nodes[id.0 as usize]));
         id
     }
 

@@ -16,31 +16,22 @@ const MAX_ROUNDS: usize = 400;
 /// Rewrites the nodes reachable from `roots`; returns the new roots.
 pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
     let mut roots = roots.to_vec();
+    // The reachable nodes and the counts of pairs of distinct factors over the reachable
+    // products, kept from round to round: a round changes only the products it rebuilds.
+    let mut reachable = dag.reachable(&roots);
+    let mut count: FastMap<(NodeId, NodeId), usize> = FastMap::default();
+    for &id in &reachable {
+        count_pairs(dag, id, &mut count, true);
+    }
     for _ in 0..MAX_ROUNDS {
-        let reachable = dag.reachable(&roots);
-        // Count pairs of distinct factors over the reachable products.
-        let mut count: FastMap<(NodeId, NodeId), usize> = FastMap::default();
-        for &id in &reachable {
-            if let Node::Mul(_, fs) = dag.node(id) {
-                for i in 0..fs.len() {
-                    for j in i + 1..fs.len() {
-                        if fs[i] != fs[j] {
-                            let key = if fs[i] < fs[j] {
-                                (fs[i], fs[j])
-                            } else {
-                                (fs[j], fs[i])
-                            };
-                            *count.entry(key).or_insert(0) += 1;
-                        }
-                    }
-                }
-            }
-        }
         // The most frequent pairs, taken greedily as long as they share no factor, are
         // extracted together in one rebuild (each is what the one-at-a-time greedy would
         // take next, as pairs with disjoint factors do not change each other's counts).
-        let mut ranked: Vec<((NodeId, NodeId), usize)> =
-            count.into_iter().filter(|&(_, n)| n >= 2).collect();
+        let mut ranked: Vec<((NodeId, NodeId), usize)> = count
+            .iter()
+            .filter(|&(_, &n)| n >= 2)
+            .map(|(&k, &n)| (k, n))
+            .collect();
         if ranked.is_empty() {
             break;
         }
@@ -122,6 +113,48 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             }
         }
         roots = roots.iter().map(|&r| mapped(r, &map)).collect();
+        // Both lists are ascending: what left and what joined the reachable set.
+        let next = dag.reachable(&roots);
+        let (mut i, mut j) = (0, 0);
+        loop {
+            match (reachable.get(i), next.get(j)) {
+                (None, None) => break,
+                (Some(a), Some(b)) if a == b => {
+                    i += 1;
+                    j += 1;
+                }
+                (Some(&a), Some(&b)) if a < b => {
+                    count_pairs(dag, a, &mut count, false);
+                    i += 1;
+                }
+                (Some(&a), None) => {
+                    count_pairs(dag, a, &mut count, false);
+                    i += 1;
+                }
+                (_, Some(&b)) => {
+                    count_pairs(dag, b, &mut count, true);
+                    j += 1;
+                }
+            }
+        }
+        count.retain(|_, n| *n > 0);
+        reachable = next;
     }
     roots
+}
+
+/// Adds (or with `add` false, takes back) the pairs of distinct factors of `id`, if it is a
+/// product, to `count`: each pair of positions once, the smaller id first.
+fn count_pairs(dag: &Dag, id: NodeId, count: &mut FastMap<(NodeId, NodeId), usize>, add: bool) {
+    if let Node::Mul(_, fs) = dag.node(id) {
+        for i in 0..fs.len() {
+            for j in i + 1..fs.len() {
+                if fs[i] != fs[j] {
+                    let key = (fs[i].min(fs[j]), fs[i].max(fs[j]));
+                    let n = count.entry(key).or_insert(0);
+                    *n = if add { *n + 1 } else { *n - 1 };
+                }
+            }
+        }
+    }
 }
