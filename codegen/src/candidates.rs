@@ -32,15 +32,15 @@ pub(crate) struct Form {
     pub expand: bool,
 }
 
+/// The cheapest form's plan and emitted code, and every form as a candidate of the stats
+/// table.
+pub(crate) type Best = (FunctionPlan, Emitted, Vec<Candidate>);
+
 /// Optimises every form and returns the cheapest one's plan and emission (the first on a
 /// tie, so that the order of `forms` is the order of preference) with the list of
 /// candidates. `None` when `forms` is empty. `declared` names the parameters of a model
 /// that declares its own (see [`crate::finish_with`]), empty for the appendix.
-pub(crate) fn cheapest(
-    dag: &Dag,
-    forms: Vec<Form>,
-    declared: &[String],
-) -> Option<(FunctionPlan, Emitted, Vec<Candidate>)> {
+pub(crate) fn cheapest(dag: &Dag, forms: Vec<Form>, declared: &[String]) -> Option<Best> {
     let mut emitted: Vec<(Form, Emitted)> = forms
         .into_iter()
         .map(|f| {
@@ -207,13 +207,88 @@ pub(crate) fn cheapest_or_composed(
     others: &[FunctionStats],
     specialisable: bool,
 ) -> Result<Option<GeneratedFunction>, String> {
+    if composition_cost(others, form.composed_of).is_none() {
+        return Ok(None);
+    }
+    let best = cheapest(dag, forms, &[]);
+    let derived = finish_derived(
+        form.module,
+        form.summary,
+        form.uses,
+        dag,
+        best,
+        specialisable,
+    )?;
+    derived_or_composed(form, derived, others)
+}
+
+/// A derived form, finished as a function, before it is compared with a composition
+/// (possibly in another thread than the functions of the composition).
+pub(crate) struct DerivedForm {
+    function: GeneratedFunction,
+    ops: OpCount,
+    outputs: usize,
+    candidates: Vec<Candidate>,
+}
+
+/// The cheapest derived form `best` (as [`cheapest`] returns it) as the function `module`;
+/// with `specialisable` it keeps its canonical DAG for specialisation.
+pub(crate) fn finish_derived(
+    module: &'static str,
+    summary: &str,
+    uses: &str,
+    dag: &Dag,
+    best: Option<Best>,
+    specialisable: bool,
+) -> Result<Option<DerivedForm>, String> {
+    let Some((plan, derived, candidates)) = best else {
+        return Ok(None);
+    };
+    let ops = derived.ops;
+    let mut function = finish_emitted(
+        module,
+        summary,
+        uses,
+        dag,
+        &plan,
+        OpCount::default(),
+        derived,
+        proc_macro2::TokenStream::new(),
+    )?;
+    if specialisable {
+        function.canonical = Some(crate::specialise::Canonical::boxed(
+            dag, &plan, uses, summary, false,
+        ));
+    }
+    Ok(Some(DerivedForm {
+        function,
+        ops,
+        outputs: plan.outputs.iter().map(|o| o.nodes.len()).sum(),
+        candidates,
+    }))
+}
+
+/// The derived form against the composition of `form`: the cheaper is emitted (the derived
+/// one on a tie), both listed as candidates. `None` when a function of the composition was
+/// not generated or there is no derived form.
+pub(crate) fn derived_or_composed(
+    form: PhysicalForm<'_>,
+    derived: Option<DerivedForm>,
+    others: &[FunctionStats],
+) -> Result<Option<GeneratedFunction>, String> {
     let Some(closed) = composition_cost(others, form.composed_of) else {
         return Ok(None);
     };
-    let Some((plan, derived, mut candidates)) = cheapest(dag, forms, &[]) else {
+    let Some(DerivedForm {
+        function,
+        ops,
+        outputs,
+        mut candidates,
+    }) = derived
+    else {
         return Ok(None);
     };
-    let derived_wins = derived.ops.total() <= closed.total();
+    let derived_wins = ops.total() <= closed.total();
     if !derived_wins {
         candidates.iter_mut().for_each(|c| c.emitted = false);
     }
@@ -223,28 +298,8 @@ pub(crate) fn cheapest_or_composed(
         emitted: !derived_wins,
     });
     let mut f = if derived_wins {
-        let mut f = finish_emitted(
-            form.module,
-            form.summary,
-            form.uses,
-            dag,
-            &plan,
-            OpCount::default(),
-            derived,
-            proc_macro2::TokenStream::new(),
-        )?;
-        if specialisable {
-            f.canonical = Some(crate::specialise::Canonical::boxed(
-                dag,
-                &plan,
-                form.uses,
-                form.summary,
-                false,
-            ));
-        }
-        f
+        function
     } else {
-        let outputs = plan.outputs.iter().map(|o| o.nodes.len()).sum();
         composed(&form, outputs, closed)?
     };
     f.stats.candidates = candidates;

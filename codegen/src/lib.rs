@@ -627,12 +627,25 @@ pub fn generate_with(
     let mut files = Vec::new();
     let mut all_stats = Vec::new();
     let mut modules = Vec::new();
-    let derived = derived::all(spec)?;
-    let mut functions = Vec::new();
-    for info in &GROUPS {
-        functions.extend(generate_group(spec, info)?);
-    }
-    functions.extend(derived);
+    // The transcribed groups, the derived functions and the part of the derivatives with
+    // physical parameters that needs no other function are independent: they run at once.
+    let (groups, derived, prepared) = std::thread::scope(|s| {
+        let derived = s.spawn(|| derived::all(spec));
+        let prepared = s.spawn(|| physical_derivatives::prepare(spec));
+        let groups: Result<Vec<GeneratedFunction>, String> = GROUPS
+            .iter()
+            .filter_map(|info| generate_group(spec, info).transpose())
+            .collect();
+        // A generator thread only panics on a bug in codegen; surface it as an error.
+        let panicked = || "a code generation thread panicked".to_string();
+        (
+            groups,
+            derived.join().unwrap_or_else(|_| Err(panicked())),
+            prepared.join().unwrap_or_else(|_| Err(panicked())),
+        )
+    });
+    let mut functions = groups?;
+    functions.extend(derived?);
     // τ in physical parameters is chosen against the closed form and the parameter maps,
     // so it comes after them.
     for f in functions {
@@ -648,7 +661,11 @@ pub fn generate_with(
         }
     }
     // The derivatives with physical parameters are chosen against the base-parameter ones.
-    for f in physical_derivatives::generate(spec, &all_stats)? {
+    let physical = match prepared? {
+        Some(p) => physical_derivatives::finish(p, &all_stats)?,
+        None => Vec::new(),
+    };
+    for f in physical {
         push_function(&mut files, &mut modules, &mut all_stats, &mut canonical, f)?;
     }
     let mut mod_rs = String::from(HEADER);

@@ -86,15 +86,19 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     }))
 }
 
-/// Both functions, from one derivation, generated in two threads: ∂τ (chosen against the
-/// composition of the base-parameter `inverse_dynamics_derivatives` and the parameter maps
-/// of `others`) and the forward-dynamics derivatives. Empty when the spec has no model.
-pub(crate) fn generate(
-    spec: &Spec,
-    others: &[FunctionStats],
-) -> Result<Vec<GeneratedFunction>, String> {
+/// The work of [`finish`] that does not depend on the other functions, so that it can run
+/// beside them: both forms of ∂τ optimised, and the forward-dynamics derivatives generated.
+pub(crate) struct Prepared {
+    /// ∂τ in its cheapest derived form.
+    inverse: Result<Option<candidates::DerivedForm>, String>,
+    forward: Result<Option<GeneratedFunction>, String>,
+}
+
+/// Both functions' derivation and optimisation, in two threads; `None` when the spec has no
+/// model.
+pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
     let Some(p) = physical(spec)? else {
-        return Ok(Vec::new());
+        return Ok(None);
     };
     let (inverse, forward) = std::thread::scope(|s| {
         let copy = Physical {
@@ -105,36 +109,56 @@ pub(crate) fn generate(
             forms: p.forms.clone(),
         };
         let f = s.spawn(move || forward_dynamics_derivatives(copy));
-        let i = inverse_dynamics_derivatives(&p, others);
+        let forms = p
+            .forms
+            .iter()
+            .map(|(form, jac)| Form {
+                name: form,
+                plan: inverse_plan(derived::jacobian_outputs(jac.clone(), form)),
+                expand: false,
+            })
+            .collect();
+        let best = candidates::cheapest(&p.dag, forms, &[]);
+        let i = candidates::finish_derived(
+            INVERSE_NAME,
+            INVERSE_SUMMARY,
+            INVERSE_USES,
+            &p.dag,
+            best,
+            false,
+        );
         // A generator thread only panics on a bug in codegen; surface it as an error.
         let f = f
             .join()
             .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()));
         (i, f)
     });
-    Ok([inverse?, forward?].into_iter().flatten().collect())
+    Ok(Some(Prepared { inverse, forward }))
+}
+
+/// Both functions: ∂τ (chosen against the composition of the base-parameter
+/// `inverse_dynamics_derivatives` and the parameter maps of `others`) and the
+/// forward-dynamics derivatives.
+pub(crate) fn finish(
+    prepared: Prepared,
+    others: &[FunctionStats],
+) -> Result<Vec<GeneratedFunction>, String> {
+    let inverse = inverse_dynamics_derivatives(prepared.inverse?, others)?;
+    Ok([inverse, prepared.forward?].into_iter().flatten().collect())
 }
 
 const PHYSICAL_PARAMS: [Param; 3] = [Param::Geometry, Param::Inertials, Param::GravityMagnitude];
 
 const USES: &str = "use crate::{Geometry, InertialParams};";
 
-/// ∂τ/∂q and ∂τ/∂q̇ with the physical parameters at run time: the cheaper of the two
-/// forms of [`Physical`], listed beside the composition of the base-parameter function
-/// with the parameter maps (emitted instead if that were cheaper).
-fn inverse_dynamics_derivatives(
-    p: &Physical,
-    others: &[FunctionStats],
-) -> Result<Option<GeneratedFunction>, String> {
-    let composed_of = [
-        "inverse_dynamics_derivatives",
-        "base_parameters",
-        "gravity_parameters",
-    ];
-    let name = "inverse_dynamics_derivatives_physical";
-    let summary = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time";
-    let plan = |outputs| {
-        FunctionPlan {
+const INVERSE_NAME: &str = "inverse_dynamics_derivatives_physical";
+const INVERSE_USES: &str = "use crate::{Geometry, InertialParams}; use super::inverse_dynamics_derivatives::InverseDynamicsDerivatives;";
+const INVERSE_SUMMARY: &str = "The derivatives ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics with the physical parameters (geometry, masses, inertia tensors) at run time";
+
+/// The plan of ∂τ with the physical parameters, for either form's outputs.
+fn inverse_plan(outputs: Vec<OutputValue>) -> FunctionPlan {
+    let name = INVERSE_NAME;
+    FunctionPlan {
         name: name.into(),
         doc: vec![
             " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ(q, q̇, q̈) from the geometry, the masses and the".into(),
@@ -152,20 +176,26 @@ fn inverse_dynamics_derivatives(
         define_struct: false,
         outputs,
     }
-    };
-    let forms = p
-        .forms
-        .iter()
-        .map(|(form, jac)| Form {
-            name: form,
-            plan: plan(derived::jacobian_outputs(jac.clone(), form)),
-            expand: false,
-        })
-        .collect();
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ with the physical parameters at run time: the cheaper of the two
+/// forms of [`Physical`] (`best`, from [`prepare`]), listed beside the composition of the
+/// base-parameter function with the parameter maps (emitted instead if that were cheaper).
+fn inverse_dynamics_derivatives(
+    derived: Option<candidates::DerivedForm>,
+    others: &[FunctionStats],
+) -> Result<Option<GeneratedFunction>, String> {
+    let composed_of = [
+        "inverse_dynamics_derivatives",
+        "base_parameters",
+        "gravity_parameters",
+    ];
+    let name = INVERSE_NAME;
+    let summary = INVERSE_SUMMARY;
     let form = candidates::PhysicalForm {
         module: name,
         summary,
-        uses: "use crate::{Geometry, InertialParams}; use super::inverse_dynamics_derivatives::InverseDynamicsDerivatives;",
+        uses: INVERSE_USES,
         composed_form: "closed form in p's + p, pg",
         composed_of: &composed_of,
         composed_doc: &[
@@ -182,7 +212,7 @@ fn inverse_dynamics_derivatives(
             true,
         ),
     };
-    candidates::cheapest_or_composed(form, &p.dag, forms, others, false)
+    candidates::derived_or_composed(form, derived, others)
 }
 
 /// q̈ and its derivatives, and M⁻¹, with the physical parameters at run time, in one DAG:
