@@ -576,6 +576,8 @@ pub(crate) struct ModelDynamics {
     pub tau: [NodeId; 6],
     pub m: [[NodeId; 6]; 6],
     pub bias: [NodeId; 6],
+    /// The Newton–Euler recursion behind τ, its nodes in `dag`.
+    pub recursion: derive::dynamics::Recursion,
 }
 
 /// [`ModelDynamics`] of the model, for joints 1–6.
@@ -584,8 +586,9 @@ pub(crate) fn model_dynamics(
     model: &dynamics_spec::Model,
 ) -> Result<ModelDynamics, String> {
     let mut lowerer = lower::Lowerer::new(spec);
-    let torques =
-        derive::dynamics::inverse_dynamics(&mut lowerer, model).map_err(|e| e.to_string())?;
+    let recursion =
+        derive::dynamics::newton_euler(&mut lowerer, model).map_err(|e| e.to_string())?;
+    let torques = derive::dynamics::joint_forces(&mut lowerer.dag, model, &recursion.moment);
     let joints: Vec<u8> = torques.tau.iter().map(|&(j, _)| j).collect();
     if joints != [1, 2, 3, 4, 5, 6] {
         return Err(format!(
@@ -609,7 +612,13 @@ pub(crate) fn model_dynamics(
         })
     })?;
     let bias = std::array::from_fn(|k| bias[k]);
-    Ok(ModelDynamics { dag, tau, m, bias })
+    Ok(ModelDynamics {
+        dag,
+        tau,
+        m,
+        bias,
+        recursion,
+    })
 }
 
 /// A function of the physical parameters as a call of the closed form on the parameter

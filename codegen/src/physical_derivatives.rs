@@ -8,18 +8,20 @@
 //!   factorisation's solves, and ∂q̈/∂τ = M⁻¹ from it, in one function.
 //!
 //! Each has two forms, costed and chosen by [`crate::candidates::cheapest`] like the other
-//! derived functions: ∂ of the Newton–Euler τ as a whole, and ∂(M q̈)/∂q from the
-//! composite-body M plus ∂ of the bias (the Newton–Euler τ at q̈ = 0), with ∂τ/∂q̇ the
-//! bias's. The derivatives are taken by `Dag::diff` with q̈ an input; forward dynamics
-//! then substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
+//! derived functions: ∂ of the Newton–Euler τ node by node (`Dag::diff`), and the tangents
+//! of the recursion itself ([`crate::derive::derivatives`]: forward mode along each q_j and
+//! q̇_j, the joint rotations differentiated as cross products with their axes, which cost
+//! no multiplication). A third form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the
+//! bias, was always the most expensive (6263 and 7396 operations against 4924 and 6717
+//! for ∂ of τ) and is no longer built. q̈ is an input of both forms; forward dynamics then
+//! substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
 
 use crate::candidates::{self, Form};
 use crate::dag::{Dag, NodeId};
 use crate::emit::{FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
-use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt, lower};
+use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
 use dynamics_spec::{InputId, InputKind, Spec};
-use std::collections::HashMap;
 
 /// The model's τ and M in one DAG, with the bias and both forms of ∂τ.
 struct Physical {
@@ -50,32 +52,14 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
         tau,
         m,
         bias,
+        recursion,
     } = candidates::model_dynamics(spec, model)?;
+    let tangents = crate::derive::derivatives::torque_derivatives(&mut dag, model, &recursion)
+        .map_err(|e| e.to_string())?;
     let whole = derived::torque_jacobians(&mut dag, &tau);
-    let [dbias_dq, dbias_dqd] = derived::torque_jacobians(&mut dag, &bias);
-    let qdd: Vec<NodeId> = (1..=6)
-        .map(|j| input(&mut dag, InputKind::Qdd(j)))
-        .collect::<Result<_, _>>()?;
-    let mut by_q = dbias_dq;
-    for i in 0..6u8 {
-        let joint = i + 1;
-        let is_q = move |id: InputId| lower::joint_of(id) == Some(joint);
-        let mut memo = HashMap::new();
-        for k in 0..6 {
-            let mut terms = vec![by_q[6 * k + usize::from(i)]];
-            for (j, &a) in qdd.iter().enumerate() {
-                let dm = dag.diff(m[k][j], joint, &is_q, &mut memo);
-                terms.push(dag.mul(&[dm, a]));
-            }
-            by_q[6 * k + usize::from(i)] = dag.add(&terms);
-        }
-    }
     let forms = vec![
         ("∂ of the Newton–Euler τ", whole),
-        (
-            "∂(M q̈) of the composite-body M + ∂ of the bias",
-            [by_q, dbias_dqd],
-        ),
+        ("tangents of the Newton–Euler recursion", tangents),
     ];
     Ok(Some(Physical {
         dag,
@@ -360,9 +344,8 @@ mod tests {
         let p = physical(&spec)
             .unwrap_or_else(|e| panic!("{e}"))
             .expect("the appendix has a model");
-        let [(_, a), (_, b)] = &p.forms[..] else {
-            panic!("two forms");
-        };
+        assert_eq!(p.forms.len(), 2, "two forms");
+        let (a, b) = (&p.forms[0].1, &p.forms[1].1);
         for seed in 0..20u64 {
             let value = |id: InputId| {
                 let h = (u64::from(id.0) + 1)

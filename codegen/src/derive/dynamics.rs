@@ -24,14 +24,30 @@ pub struct Torques {
     pub tau: Vec<(u8, NodeId)>,
 }
 
-/// τ = the forces the joints exert for the motion (q, q̇, q̈) under the model's gravity.
+/// The Newton–Euler recursion of the model, every quantity a node: the forward recursion,
+/// the bodies' inertial parameters and the loads each body receives from its parent.
+#[derive(Clone, Debug)]
+pub struct Recursion {
+    /// ω, ε and the accelerations of every body, with gravity as a base acceleration.
+    pub kinematics: Kinematics,
+    /// Per body: its mass.
+    pub masses: Vec<NodeId>,
+    /// Per body: its centre of mass in its own frame.
+    pub coms: Vec<Vec3>,
+    /// Per body: its inertia tensor about the centre of mass (symmetric).
+    pub tensors: Vec<[[NodeId; 3]; 3]>,
+    /// Per body: the force its parent exerts on it, in its own frame.
+    pub force: Vec<Vec3>,
+    /// Per body: the moment its parent exerts on it, about its own origin, in its own frame.
+    pub moment: Vec<Vec3>,
+}
+
+/// The recursion for the motion (q, q̇, q̈) under the model's gravity.
 ///
 /// Forward recursion with the base accelerated against gravity, then force and moment
 /// balance of each body from the leaves in: f = m a_S + Σ children, n (about the frame's
-/// origin) = I ε + ω × I ω + c × m a_S + Σ children (moved to this origin). The moment
-/// about a joint's axis is the force conjugate to its joint angle θ; as θ = Σ k q_j,
-/// virtual work gives τ_q_j = Σ k · τ_θ.
-pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torques, DeriveError> {
+/// origin) = I ε + ω × I ω + c × m a_S + Σ children (moved to this origin).
+pub fn newton_euler(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Recursion, DeriveError> {
     let gravity: Vec<NodeId> = model.gravity.iter().map(|e| lowerer.expr(e, &[])).collect();
     let dag = &mut lowerer.dag;
     let base_acceleration = Vec3([
@@ -77,6 +93,20 @@ pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torq
             moment[p] = Vec3::sum(dag, &[moment[p], m, r_f]);
         }
     }
+    Ok(Recursion {
+        kinematics: k,
+        masses,
+        coms,
+        tensors,
+        force,
+        moment,
+    })
+}
+
+/// The generalised forces of the moments `moment` (per body, about its own origin, in its
+/// own frame) that the joints transmit: the moment about a joint's axis is the force
+/// conjugate to its joint angle θ; as θ = Σ k q_j, virtual work gives τ_q_j = Σ k · τ_θ.
+pub fn joint_forces(dag: &mut Dag, model: &Model, moment: &[Vec3]) -> Torques {
     let mut tau: BTreeMap<u8, Vec<NodeId>> = BTreeMap::new();
     for (i, body) in model.bodies.iter().enumerate() {
         if let Joint::Revolute { axis, angle } = &body.joint {
@@ -93,7 +123,14 @@ pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torq
         .into_iter()
         .map(|(j, terms)| (j, dag.add(&terms)))
         .collect();
-    Ok(Torques { tau })
+    Torques { tau }
+}
+
+/// τ = the forces the joints exert for the motion (q, q̇, q̈) under the model's gravity:
+/// the joint forces of [`newton_euler`]'s moments.
+pub fn inverse_dynamics(lowerer: &mut Lowerer<'_>, model: &Model) -> Result<Torques, DeriveError> {
+    let r = newton_euler(lowerer, model)?;
+    Ok(joint_forces(&mut lowerer.dag, model, &r.moment))
 }
 
 /// G = ∂V/∂q from the potential V = −Σ m g·p_S of the model's gravity, with the centres

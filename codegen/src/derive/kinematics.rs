@@ -47,14 +47,19 @@ impl FrameLink {
 
     /// A vector of this frame in parent coordinates: rotation · R_axis(θ) · v.
     pub fn to_parent(&self, dag: &mut Dag, v: Vec3) -> Vec3 {
-        let u = match self.joint {
+        let u = self.turned(dag, v);
+        u.rotate(dag, self.rotation)
+    }
+
+    /// R_axis(θ) · v, the first step of [`FrameLink::to_parent`] (v itself for a fixed body).
+    pub fn turned(&self, dag: &mut Dag, v: Vec3) -> Vec3 {
+        match self.joint {
             None => v,
             Some((axis, s, c)) => {
                 let ns = dag.neg(s);
                 rotate_about_back(dag, axis, ns, c, v)
             }
-        };
-        u.rotate(dag, self.rotation)
+        }
     }
 }
 
@@ -88,7 +93,7 @@ fn input(dag: &mut Dag, kind: InputKind) -> Result<NodeId, DeriveError> {
 }
 
 /// Σ k · x_j over the joint angle's terms, with x_j the input of `kind(j)`.
-fn combination(
+pub fn combination(
     dag: &mut Dag,
     angle: &JointAngle,
     kind: fn(u8) -> InputKind,

@@ -5,6 +5,7 @@
 //! the model's joint-angle expressions, parameters are whatever symbols the table uses.
 
 pub mod crba;
+pub mod derivatives;
 pub mod dynamics;
 pub mod kinematics;
 

@@ -99,474 +99,464 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let t_3cf95 = s2 * i2_xy;
-    let t_faeb7 = -i2_yy * c2;
-    let t_16cf6 = -t_3cf95 + t_faeb7;
-    let t_15400 = qd2 * i2_zz;
+    let t_9e0b5 = s2 * qd2;
+    let t_3824a = -i2_yy * qd2;
     let t_cf317 = -i2_yz * s2;
     let t_1e043 = qd1 * T::fma(i2_xz, c2, t_cf317);
-    let t_f81f7 = t_15400 + t_1e043;
-    let t_d1663 = -c2 * t_f81f7;
+    let t_15400 = qd2 * i2_zz;
     let t_a443e = qd2 * i2_xz;
     let t_b03de = i2_xx * c2;
+    let t_3cf95 = s2 * i2_xy;
     let t_fb631 = t_b03de - t_3cf95;
     let t_0fb64 = qd1 * t_fb631;
-    let t_cd611 = t_a443e + t_0fb64;
-    let t_71d7d = qd2 * t_cd611;
-    let t_4858f = c2 * c3;
-    let t_0861b = s2 * s3;
-    let t_e003f = t_4858f + t_0861b;
-    let t_dff3d = s2 * c3;
-    let t_beee6 = c2 * s3;
-    let t_1f990 = -t_dff3d + t_beee6;
-    let t_bd2a7 = s2 * t_1f990;
+    let t_71d7d = qd2 * (t_a443e + t_0fb64);
+    let t_e003f = T::fma(s2, s3, c2 * c3);
+    let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
+    let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_bbc4b = t_bd2a7 - t_f27a0;
-    let t_db3a6 = qd1 * t_bbc4b;
+    let t_72743 = t_bea54 - t_f27a0;
+    let t_af9f3 = qd1 * t_72743;
+    let t_3e4c0 = qd2 * t_af9f3;
     let t_df17e = -qd2 + qd3;
-    let t_c0799 = t_f27a0 - t_bd2a7;
-    let t_3699c = qd1 * t_c0799;
-    let t_382ee = -t_df17e * t_3699c;
-    let t_37e2d = T::fma(qd2, t_db3a6, t_382ee);
+    let t_5c386 = t_f27a0 - t_bea54;
+    let t_85bd6 = qd1 * t_5c386;
+    let t_d9802 = t_df17e * t_85bd6;
+    let t_8e18d = t_3e4c0 - t_d9802;
     let t_0bbc3 = i3_yy + i4_zz;
     let t_02eae = qd3 * s4;
-    let t_d0537 = c4 * t_3699c;
-    let t_54cdb = -t_02eae + t_d0537;
-    let t_4d365 = i4_xy * t_54cdb;
+    let t_602b1 = c4 * t_85bd6;
+    let t_25616 = -t_02eae + t_602b1;
+    let t_6fcf3 = i4_xy * t_25616;
     let t_e8c41 = qd3 * c4;
-    let t_8670d = s4 * t_3699c;
-    let t_af5e2 = -t_e8c41 - t_8670d;
-    let t_edc5e = i4_yy * t_af5e2;
-    let t_97028 = -s2 * t_e003f;
-    let t_1dbf3 = T::fma(-c2, t_1f990, t_97028);
-    let t_fa57a = qd1 * t_1dbf3;
-    let t_229a7 = qd4 + t_fa57a;
-    let t_c0a3b = i4_yz * t_229a7;
-    let t_d5ac6 = t_4d365 + t_edc5e + t_c0a3b;
-    let t_0c667 = t_54cdb * t_d5ac6;
-    let t_1f9b9 = i4_xy * t_af5e2;
-    let t_95442 = i4_xz * t_229a7;
-    let t_fbc0a = T::fma(i4_xx, t_54cdb, t_1f9b9 + t_95442);
-    let t_ba765 = t_af5e2 * t_fbc0a;
-    let t_f5b8b = qd3 * i3_xz;
-    let t_f8153 = i3_xy * t_fa57a;
-    let t_4ea1c = T::fma(i3_xx, t_3699c, t_f5b8b + t_f8153);
-    let t_358d1 = qd3 * t_4ea1c;
+    let t_1d27f = s4 * t_5c386;
+    let t_b6534 = qd1 * t_1d27f;
+    let t_a078e = -t_e8c41 - t_b6534;
+    let t_709d2 = i4_yy * t_a078e;
+    let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_6765f = qd1 * t_0128c;
+    let t_5ac7d = qd4 + t_6765f;
+    let t_cb5a4 = i4_yz * t_5ac7d;
+    let t_1123f = t_6fcf3 + t_709d2 + t_cb5a4;
+    let t_a9079 = t_25616 * t_1123f;
+    let t_1379b = i4_xx * t_25616;
+    let t_4fd99 = i4_xy * t_a078e;
+    let t_5cbf2 = i4_xz * t_5ac7d;
+    let t_8953e = t_1379b + t_4fd99 + t_5cbf2;
+    let t_23642 = t_a078e * t_8953e;
+    let t_f5b8b4 = qd3 * i3_xz;
+    let t_f5b8b7 = i3_xx * t_85bd6;
+    let t_056a3 = i3_xy * t_6765f;
+    let t_f938a = t_f5b8b4 + t_f5b8b7 + t_056a3;
+    let t_95421 = qd3 * t_f938a;
     let t_db813 = qd3 * i3_zz;
-    let t_08424 = i3_xz * t_3699c;
-    let t_0f986 = i3_yz * t_fa57a;
-    let t_79ec5 = t_db813 + t_08424 + t_0f986;
-    let t_7b5b4 = t_3699c * t_79ec5;
-    let t_3116b = c5 * t_54cdb;
-    let t_5c063 = s5 * t_229a7;
-    let t_c02e7 = -t_3116b - t_5c063;
-    let t_00e04 = c6 * t_c02e7;
-    let t_f5907 = t_e8c41 + qd5 + t_8670d;
-    let t_85b1a = s6 * t_f5907;
-    let t_b9d26 = t_00e04 + t_85b1a;
-    let t_282d9 = -qd6 * t_b9d26;
-    let t_dac24 = qd4 * t_54cdb;
-    let t_7375e = t_df17e * t_fa57a;
-    let t_5bc1a = T::fma(qd2, t_fa57a, t_7375e);
-    let t_e4835 = s4 * t_5bc1a;
-    let t_e12aa = t_dac24 + t_e4835;
-    let t_10926 = c6 * t_e12aa;
-    let t_98cb7 = s5 * t_54cdb;
-    let t_ca5b0 = c5 * t_229a7;
-    let t_f952d = t_98cb7 - t_ca5b0;
-    let t_5ed27 = qd5 * t_f952d;
-    let t_2d6b0 = qd4 * t_af5e2;
-    let t_74382 = c4 * t_5bc1a;
-    let t_06689 = t_2d6b0 + t_74382;
-    let t_1a1ad = T::fma(-s5, t_37e2d, T::fma(-c5, t_06689, t_5ed27));
-    let t_bb078 = -s6 * t_1a1ad;
-    let t_2459e = qd6 - t_98cb7 + t_ca5b0;
-    let t_2132e = t_b9d26 * t_2459e;
-    let t_03a9e = t_282d9 + t_10926 + t_bb078 + t_2132e;
-    let t_02972 = T::fma(-s6, t_c02e7, c6 * t_f5907);
-    let t_e7af7 = T::fma(-x_ct, t_02972, y_ct * t_b9d26);
-    let t_cfbdf = t_02972 * t_e7af7;
-    let t_a5350 = x_ct * t_2459e;
-    let t_607d4 = z_ct * t_b9d26;
-    let t_8d2bd = t_a5350 - t_607d4;
-    let t_95691 = -t_2459e * t_8d2bd;
+    let t_b46eb = i3_xz * t_85bd6;
+    let t_22949 = i3_yz * t_6765f;
+    let t_7fe71 = t_db813 + t_b46eb + t_22949;
+    let t_02a9a = -t_7fe71 * t_85bd6;
+    let t_b1240 = c5 * t_25616;
+    let t_16605 = s5 * t_5ac7d;
+    let t_3def5 = -t_b1240 - t_16605;
+    let t_d6fe1 = c6 * t_3def5;
+    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
+    let t_1c6c1 = s6 * t_a5b74;
+    let t_0bf09 = t_d6fe1 + t_1c6c1;
+    let t_26b8e = qd6 * t_0bf09;
+    let t_f66c4 = qd4 * t_25616;
+    let t_543ca = qd2 * t_6765f;
+    let t_22637 = t_df17e * t_6765f;
+    let t_65c37 = t_543ca + t_22637;
+    let t_b8d06 = s4 * t_65c37;
+    let t_d3aae = t_f66c4 + t_b8d06;
+    let t_101ea = c6 * t_d3aae;
+    let t_1b83c = s5 * t_25616;
+    let t_fa366 = c5 * t_5ac7d;
+    let t_20fb2 = t_1b83c - t_fa366;
+    let t_8da62 = qd5 * t_20fb2;
+    let t_55942 = qd4 * t_a078e;
+    let t_e4256 = c4 * t_65c37;
+    let t_81ad4 = t_55942 + t_e4256;
+    let t_8ac8b = T::fma(-s5, t_8e18d, T::fma(-c5, t_81ad4, t_8da62));
+    let t_31977 = -s6 * t_8ac8b;
+    let t_c8649 = qd6 - t_1b83c + t_fa366;
+    let t_fe75a = t_c8649 * t_0bf09;
+    let t_3b91d = -t_26b8e + t_101ea + t_31977 + t_fe75a;
+    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
+    let t_0bb2c = T::fma(-x_ct, t_bbe9a, y_ct * t_0bf09);
+    let t_4c044 = t_bbe9a * t_0bb2c;
+    let t_92bc3 = x_ct * t_c8649;
+    let t_829e1 = T::fma(-z_ct, t_0bf09, t_92bc3);
+    let t_ad3ec = -t_c8649 * t_829e1;
     let t_1fea2 = qd3 * qd3;
     let t_f941f = -a3 * t_1fea2;
-    let t_2cb8c = g0 * c2;
-    let t_e579a = qd2 * qd2;
-    let t_10446 = -a2 * t_e579a;
     let t_b7ded = qd1 * qd1;
+    let t_2cb8c = g0 * c2;
+    let t_6d34d = s2 * s2;
+    let t_e579a = qd2 * qd2;
+    let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -t_e579a);
+    let t_12266 = T::fma(-a1 * t_b7ded, s2, t_2cb8c + t_2d88a);
+    let t_94fbb = t_e003f * t_12266;
+    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
+    let t_d099c = t_6765f * t_e1d48;
+    let t_2d9bf = -g0 * s2;
     let t_73393 = s2 * a2;
-    let t_e6bbf = -a1 - t_73393;
-    let t_a4f49 = t_b7ded * s2 * t_e6bbf;
-    let t_3556a = t_2cb8c + t_10446 + t_a4f49;
-    let t_ae47b = t_e003f * t_3556a;
-    let t_8b499 = d4 * t_3699c;
-    let t_034ec = a3 * t_fa57a;
-    let t_cfb14 = t_8b499 - t_034ec;
-    let t_306fa = t_cfb14 * t_fa57a;
-    let t_2d9bf3 = -g0 * s2;
     let t_e78cf = c2 * t_b7ded;
-    let t_7df6d = t_e6bbf * t_e78cf;
-    let t_9c1fe = t_2d9bf3 + t_7df6d;
-    let t_115d5 = t_1f990 * t_9c1fe;
-    let t_26936 = t_f941f + t_ae47b + t_306fa + t_115d5;
-    let t_21756 = c4 * t_26936;
+    let t_08414 = T::fma(-t_73393 - a1, t_e78cf, t_2d9bf);
+    let t_b2c6e = t_2aa3b * t_08414;
+    let t_20ffe = t_f941f + t_94fbb + t_d099c + t_b2c6e;
+    let t_1bffc = c4 * t_20ffe;
+    let t_01dce = qd1 * c2;
     let t_2f458 = qd2 * a2;
-    let t_fa917 = c2 * t_2f458;
-    let t_bcba8 = qd1 * t_fa917;
-    let t_95f46 = d4 * t_1dbf3;
-    let t_05e1d = qd1 * t_95f46;
-    let t_34ddc = qd3 * T::fma(-a3, t_3699c, -t_05e1d);
-    let t_7e8c2 = T::fma(
-        -d4,
-        t_5bc1a,
-        T::fma(a3, t_37e2d, T::fma(-k2, t_bcba8, t_34ddc)),
+    let t_12d04 = t_01dce * t_2f458;
+    let t_04b3b = qd3 * t_85bd6;
+    let t_3f305 = qd3 * t_6765f;
+    let t_3cf4c = T::fma(
+        d4,
+        -t_3f305 - t_22637 - t_543ca,
+        T::fma(a3, t_3e4c0 - t_d9802 - t_04b3b, (-k2) * t_12d04),
     );
-    let t_90b08 = s4 * t_7e8c2;
-    let t_1a52e = t_21756 + t_90b08;
+    let t_d7cbf = s4 * t_3cf4c;
+    let t_8178b = t_1bffc + t_d7cbf;
     let t_d9355 = -d4 * t_1fea2;
-    let t_75ba0 = -t_1f990 * t_3556a;
-    let t_cab1a = -t_cfb14 * t_3699c;
-    let t_af343 = t_e003f * t_9c1fe;
-    let t_ae33d = t_d9355 + t_75ba0 + t_cab1a + t_af343;
-    let t_69b01 = T::fma(-s5, t_ae33d, (-c5) * t_1a52e);
-    let t_5c9cd = c6 * t_69b01;
-    let t_3831a = s4 * t_26936;
-    let t_dd93c = c4 * t_7e8c2;
-    let t_a052e = t_3831a - t_dd93c;
-    let t_f1f87 = s6 * t_a052e;
-    let t_4d67e = t_282d9 + t_10926 + t_bb078;
-    let t_55a2c = qd5 * t_c02e7;
-    let t_f338d = s5 * t_06689;
-    let t_0d546 = c5 * t_37e2d;
-    let t_f0037 = t_55a2c - t_f338d + t_0d546;
-    let t_4398b = T::fma(
+    let t_f5034 = -t_2aa3b * t_12266;
+    let t_55677 = -t_e1d48 * t_85bd6;
+    let t_2327e = t_e003f * t_08414;
+    let t_3a3fe = t_d9355 + t_f5034 + t_55677 + t_2327e;
+    let t_4ee71 = T::fma(-s5, t_3a3fe, (-c5) * t_8178b);
+    let t_be48a = c6 * t_4ee71;
+    let t_3fb30 = s4 * t_20ffe;
+    let t_1e118 = c4 * t_3cf4c;
+    let t_e9e50 = t_3fb30 - t_1e118;
+    let t_0f535 = s6 * t_e9e50;
+    let t_de53b = -t_26b8e + t_101ea + t_31977;
+    let t_06206 = qd5 * t_3def5;
+    let t_a9fa1 = s5 * t_81ad4;
+    let t_e09d4 = c5 * t_8e18d;
+    let t_37633 = t_06206 - t_a9fa1 + t_e09d4;
+    let t_8bbfe = T::fma(
         -y_ct,
-        t_f0037,
-        T::fma(z_ct, t_4d67e, T::fma(d7, t_03a9e, t_cfbdf + t_95691 + t_5c9cd + t_f1f87)),
+        t_37633,
+        T::fma(z_ct, t_de53b, T::fma(d7, t_3b91d, t_4c044 + t_ad3ec + t_be48a + t_0f535)),
     );
-    let t_a0937 = t_02972 * t_2459e;
-    let t_02506 = s6 * t_e12aa;
-    let t_87f8c = c6 * t_1a1ad;
-    let t_ad035 = qd6 * t_02972;
-    let t_68fce = t_a0937 - t_02506 - t_87f8c - t_ad035;
-    let t_f3918 = z_ct * t_02972;
-    let t_6fe6f = y_ct * t_2459e;
-    let t_0c394 = t_f3918 - t_6fe6f;
-    let t_1ae2e = t_2459e * t_0c394;
-    let t_aec1a = -t_b9d26 * t_e7af7;
-    let t_bc55a = c6 * t_a052e;
-    let t_1bbda = -s6 * t_69b01;
-    let t_5f40e = t_ad035 + t_87f8c + t_02506;
-    let t_2bd46 = T::fma(
+    let t_431ea = t_bbe9a * t_c8649;
+    let t_7e8d6 = s6 * t_d3aae;
+    let t_809cc = c6 * t_8ac8b;
+    let t_8ec2a = qd6 * t_bbe9a;
+    let t_5b515 = t_431ea - t_7e8d6 - t_809cc - t_8ec2a;
+    let t_91931 = T::fma(-y_ct, t_c8649, z_ct * t_bbe9a);
+    let t_1f324 = t_c8649 * t_91931;
+    let t_63436 = -t_0bf09 * t_0bb2c;
+    let t_e4be9 = c6 * t_e9e50;
+    let t_c8a83 = -s6 * t_4ee71;
+    let t_d17d0 = t_8ec2a + t_809cc + t_7e8d6;
+    let t_04bf3 = T::fma(
         -z_ct,
-        t_5f40e,
-        T::fma(x_ct, t_f0037, T::fma(d7, t_68fce, t_1ae2e + t_aec1a + t_bc55a + t_1bbda)),
+        t_d17d0,
+        T::fma(x_ct, t_37633, T::fma(d7, t_5b515, t_1f324 + t_63436 + t_e4be9 + t_c8a83)),
     );
-    let t_84265 = m_t * T::fma(-x_ct, t_2bd46, y_ct * t_4398b);
-    let t_a7bc4 = i_t_xx * t_b9d26;
-    let t_9539b = i_t_xy * t_02972;
-    let t_0dddd = i_t_xz * t_2459e;
-    let t_51811 = i6_xx * t_b9d26;
-    let t_7f9eb = i6_xy * t_02972;
-    let t_ab970 = i6_xz * t_2459e;
-    let t_5f33d = t_a7bc4 + t_9539b + t_0dddd + t_51811 + t_7f9eb + t_ab970;
-    let t_5ae75 = t_02972 * t_5f33d;
-    let t_02887 = i6_yz * t_2459e;
-    let t_32aa1 = i6_yy * t_02972;
-    let t_c3db7 = i6_xy * t_b9d26;
-    let t_9ea29 = i_t_yz * t_2459e;
-    let t_f7277 = i_t_yy * t_02972;
-    let t_86812 = i_t_xy * t_b9d26;
-    let t_e1570 = -t_02887 - t_32aa1 - t_c3db7 - t_9ea29 - t_f7277 - t_86812;
-    let t_c1ce6 = t_b9d26 * t_e1570;
+    let t_dde08 = m_t * T::fma(-x_ct, t_04bf3, y_ct * t_8bbfe);
+    let t_0082f = i_t_xx * t_0bf09;
+    let t_1bcf1 = i_t_xy * t_bbe9a;
+    let t_0ca32 = i_t_xz * t_c8649;
+    let t_78d2d = i6_xx * t_0bf09;
+    let t_5934e = i6_xy * t_bbe9a;
+    let t_6bc41 = i6_xz * t_c8649;
+    let t_4390e = t_0082f + t_1bcf1 + t_0ca32 + t_78d2d + t_5934e + t_6bc41;
+    let t_91aa5 = t_bbe9a * t_4390e;
+    let t_8705d = i6_yz * t_c8649;
+    let t_9a6dd = i6_yy * t_bbe9a;
+    let t_17ba5 = i6_xy * t_0bf09;
+    let t_cacaa = i_t_yz * t_c8649;
+    let t_86e95 = i_t_yy * t_bbe9a;
+    let t_e59ed = i_t_xy * t_0bf09;
+    let t_88088 = -t_8705d - t_9a6dd - t_17ba5 - t_cacaa - t_86e95 - t_e59ed;
+    let t_789fd = t_0bf09 * t_88088;
     let t_da661 = -i6_yz - i_t_yz;
-    let t_e79fc = t_4d67e * t_da661;
+    let t_6a2d4 = t_de53b * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
-    let t_8d385 = t_f0037 * t_6b412;
+    let t_33ae5 = t_37633 * t_6b412;
     let t_3d01b = -i6_xz - i_t_xz;
-    let t_188ff = t_5f40e * t_3d01b;
-    let t_9c1ab = i5_xy * t_f952d;
-    let t_bac74 = i5_xz * t_f5907;
-    let t_4e7be = T::fma(i5_xx, t_c02e7, t_9c1ab + t_bac74);
-    let t_4e2c5 = t_f5907 * t_4e7be;
-    let t_25c9d = i5_xz * t_c02e7;
-    let t_d8d1d = i5_yz * t_f952d;
-    let t_9d371 = i5_zz * t_f5907;
-    let t_566b8 = t_25c9d + t_d8d1d + t_9d371;
-    let t_9079a = t_c02e7 * t_566b8;
-    let t_35af2 = t_f338d - t_55a2c - t_0d546;
-    let t_31035 = T::fma(
+    let t_6fa46 = t_d17d0 * t_3d01b;
+    let t_24f8d = i5_xx * t_3def5;
+    let t_70ddf = i5_xy * t_20fb2;
+    let t_c7e6b = i5_xz * t_a5b74;
+    let t_df3a9 = t_24f8d + t_70ddf + t_c7e6b;
+    let t_bdf61 = t_a5b74 * t_df3a9;
+    let t_88c30 = i5_xz * t_3def5;
+    let t_a1aa6 = i5_yz * t_20fb2;
+    let t_d4365 = i5_zz * t_a5b74;
+    let t_27abe = t_88c30 + t_a1aa6 + t_d4365;
+    let t_2dbb6 = -t_3def5 * t_27abe;
+    let t_e2cd3 = t_a9fa1 - t_06206 - t_e09d4;
+    let t_37734 = T::fma(
         i5_yz,
-        t_e12aa,
+        t_d3aae,
         T::fma(
             i5_yy,
-            t_35af2,
+            t_e2cd3,
             T::fma(
                 i5_xy,
-                t_1a1ad,
-                t_84265 + t_5ae75 + t_c1ce6 + t_e79fc + t_8d385 + t_188ff + t_4e2c5
-                    - t_9079a,
+                t_8ac8b,
+                t_dde08 + t_91aa5 + t_789fd + t_6a2d4 + t_33ae5 + t_6fa46 + t_bdf61
+                    + t_2dbb6,
             ),
         ),
     );
-    let t_8f872 = c5 * t_31035;
-    let t_17698 = t_f952d * t_566b8;
-    let t_e8f62 = i5_xy * t_c02e7;
-    let t_5ab48 = i5_yy * t_f952d;
-    let t_499d1 = i5_yz * t_f5907;
-    let t_ef09f = t_e8f62 + t_5ab48 + t_499d1;
-    let t_54b5e = t_f5907 * t_ef09f;
+    let t_f6069 = c5 * t_37734;
+    let t_3a331 = t_20fb2 * t_27abe;
+    let t_d22e7 = i5_xy * t_3def5;
+    let t_86dcb = i5_yy * t_20fb2;
+    let t_8864a = i5_yz * t_a5b74;
+    let t_0503f = t_d22e7 + t_86dcb + t_8864a;
+    let t_bb3b0 = t_a5b74 * t_0503f;
     let t_c6546 = -z_ct - d7;
-    let t_55d3f = -t_b9d26 * t_b9d26 - t_02972 * t_02972;
-    let t_0fd25 = d7 * t_55d3f;
-    let t_a06f5 = t_b9d26 * t_8d2bd;
-    let t_dc0f8 = -t_02972 * t_0c394;
-    let t_3635f = s5 * t_1a52e;
-    let t_31981 = c5 * t_ae33d;
-    let t_bf517 = T::fma(
+    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
+    let t_37869 = d7 * t_cb56b;
+    let t_67d43 = t_0bf09 * t_829e1;
+    let t_f21ac = -t_bbe9a * t_91931;
+    let t_d5fbe = s5 * t_8178b;
+    let t_31bdf = c5 * t_3a3fe;
+    let t_1a023 = T::fma(
         -x_ct,
-        t_4d67e,
-        T::fma(y_ct, t_5f40e, t_0fd25 + t_a06f5 + t_dc0f8 - t_3635f + t_31981),
+        t_de53b,
+        T::fma(y_ct, t_d17d0, t_37869 + t_67d43 + t_f21ac - t_d5fbe + t_31bdf),
     );
-    let t_79819 = i_t_xz * t_b9d26;
-    let t_46c54 = i_t_yz * t_02972;
-    let t_d2afd = i_t_zz * t_2459e;
-    let t_b0b3b = i6_xz * t_b9d26;
-    let t_6d04c = i6_yz * t_02972;
-    let t_3ac11 = i6_zz * t_2459e;
-    let t_d3193 = t_79819 + t_46c54 + t_d2afd + t_b0b3b + t_6d04c + t_3ac11;
-    let t_b993d = t_02972 * t_d3193;
-    let t_44603 = t_2459e * t_e1570;
+    let t_65be8 = i_t_xz * t_0bf09;
+    let t_1449e = i_t_yz * t_bbe9a;
+    let t_30f22 = i_t_zz * t_c8649;
+    let t_73e93 = i6_xz * t_0bf09;
+    let t_165ad = i6_yz * t_bbe9a;
+    let t_f79e0 = i6_zz * t_c8649;
+    let t_4244e = t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0;
+    let t_05c0a = t_bbe9a * t_4244e;
+    let t_8cd30 = t_c8649 * t_88088;
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_d902c = i6_xx + i_t_xx;
-    let t_89706 = T::fma(z_s6, t_68fce, t_bc55a + t_1bbda);
+    let t_8d54d = T::fma(z_s6, t_5b515, t_e4be9 + t_c8a83);
     let t_335d7 = z_s6 * m6;
-    let t_56144 = T::fma(
-        -t_89706,
+    let t_90be9 = T::fma(
+        -t_8d54d,
         t_335d7,
         T::fma(
-            t_5f40e,
+            t_d17d0,
             t_d902c,
             T::fma(
-                t_f0037,
+                t_37633,
                 t_adf24,
                 T::fma(
-                    t_4d67e,
+                    t_de53b,
                     t_51ddb,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_bf517, t_2bd46 * t_c6546),
-                        t_b993d + t_44603,
+                        T::fma(y_ct, t_1a023, t_04bf3 * t_c6546),
+                        t_05c0a + t_8cd30,
                     ),
                 ),
             ),
         ),
     );
     let t_c95d4 = d7 + z_ct;
-    let t_b3c9b = -t_d2afd - t_46c54 - t_79819 - t_3ac11 - t_6d04c - t_b0b3b;
-    let t_a8ba4 = t_b9d26 * t_b3c9b;
-    let t_2ba3d = t_2459e * t_5f33d;
+    let t_51591 = -t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93;
+    let t_302e7 = t_0bf09 * t_51591;
+    let t_6c40f = t_c8649 * t_4390e;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_7d5f1 = T::fma(z_s6, t_03a9e, t_5c9cd + t_f1f87);
-    let t_d0bc8 = T::fma(
-        t_7d5f1,
+    let t_c12bc = T::fma(z_s6, t_3b91d, t_be48a + t_0f535);
+    let t_1d53a = T::fma(
+        t_c12bc,
         t_335d7,
         T::fma(
-            t_5f40e,
+            t_d17d0,
             t_51ddb,
             T::fma(
-                t_f0037,
+                t_37633,
                 t_f3d40,
                 T::fma(
-                    t_4d67e,
+                    t_de53b,
                     t_e32c6,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_bf517, t_4398b * t_c95d4),
-                        t_a8ba4 + t_2ba3d,
+                        T::fma(-x_ct, t_1a023, t_8bbfe * t_c95d4),
+                        t_302e7 + t_6c40f,
                     ),
                 ),
             ),
         ),
     );
-    let t_64c05 = T::fma(
+    let t_3811a = T::fma(
         i5_xz,
-        t_e12aa,
+        t_d3aae,
         T::fma(
             i5_xy,
-            t_35af2,
+            t_e2cd3,
             T::fma(
                 i5_xx,
-                t_1a1ad,
-                T::fma(-s6, t_d0bc8, T::fma(c6, t_56144, t_17698 - t_54b5e)),
+                t_8ac8b,
+                T::fma(-s6, t_1d53a, T::fma(c6, t_90be9, t_3a331 - t_bb3b0)),
             ),
         ),
     );
-    let t_aaa5f = s5 * t_64c05;
-    let t_ac684 = i4_xz * t_06689;
-    let t_9a0d2 = -t_dac24 - t_e4835;
-    let t_5ca88 = i4_yz * t_9a0d2;
-    let t_f0dfb = T::fma(m6, t_7d5f1, m_t * t_4398b);
-    let t_09e6a = T::fma(m6, t_89706, m_t * t_2bd46);
-    let t_9cff6 = T::fma(m5, t_69b01, T::fma(-s6, t_09e6a, c6 * t_f0dfb));
-    let t_0393c = z_s6 * t_55d3f;
-    let t_16dd3 = T::fma(
+    let t_84dc8 = s5 * t_3811a;
+    let t_9894b = i4_xz * t_81ad4;
+    let t_886b4 = -t_f66c4 - t_b8d06;
+    let t_0d619 = i4_yz * t_886b4;
+    let t_da6bf = T::fma(m6, t_c12bc, m_t * t_8bbfe);
+    let t_51094 = T::fma(m6, t_8d54d, m_t * t_04bf3);
+    let t_30988 = T::fma(m5, t_4ee71, T::fma(-s6, t_51094, c6 * t_da6bf));
+    let t_b0e63 = z_s6 * t_cb56b;
+    let t_9abbc = T::fma(
         m5,
-        t_3635f - t_31981,
-        T::fma(-m_t, t_bf517, (-m6) * (-t_3635f + t_31981 + t_0393c)),
+        t_d5fbe - t_31bdf,
+        T::fma(-m_t, t_1a023, (-m6) * (-t_d5fbe + t_31bdf + t_b0e63)),
     );
-    let t_38d0f = t_54cdb * t_229a7;
-    let t_9833a = T::fma(z_s4, -t_dac24 - t_e4835 + t_38d0f, t_21756 + t_90b08);
-    let t_b5cad = T::fma(m4, t_9833a, T::fma(s5, t_16dd3, (-c5) * t_9cff6));
-    let t_634f3 = -s4 * t_b5cad;
-    let t_20a3e = t_af5e2 * t_229a7;
-    let t_55cdd = T::fma(z_s4, t_20a3e - t_74382 - t_2d6b0, t_dd93c - t_3831a);
-    let t_bd188 = T::fma(
+    let t_3e51c = t_5ac7d * t_25616;
+    let t_c2351 = T::fma(z_s4, -t_f66c4 - t_b8d06 + t_3e51c, t_1bffc + t_d7cbf);
+    let t_3c15b = T::fma(m4, t_c2351, T::fma(s5, t_9abbc, (-c5) * t_30988));
+    let t_33460 = -s4 * t_3c15b;
+    let t_5f01f = t_a078e * t_5ac7d;
+    let t_bd691 = T::fma(z_s4, t_5f01f - t_e4256 - t_55942, t_1e118 - t_3fb30);
+    let t_5c685 = T::fma(
         m4,
-        t_55cdd,
-        T::fma(-c6, t_09e6a, T::fma(-m5, t_a052e, (-s6) * t_f0dfb)),
+        t_bd691,
+        T::fma(-c6, t_51094, T::fma(-m5, t_e9e50, (-s6) * t_da6bf)),
     );
-    let t_ff73b = -c4 * t_bd188;
-    let t_92dc3 = t_634f3 + t_ff73b;
-    let t_a8bda = y_s3 * t_1dbf3;
-    let t_8e8a5 = qd1 * t_a8bda;
-    let t_1ee3c = qd3 * T::fma(x_s3, t_3699c, t_8e8a5);
-    let t_6320f = T::fma(
-        -x_s3,
-        t_37e2d,
-        T::fma(y_s3, t_5bc1a, T::fma(k2, t_bcba8, t_1ee3c)),
+    let t_3186f = -c4 * t_5c685;
+    let t_3376b = t_33460 + t_3186f;
+    let t_cbcee = T::fma(
+        y_s3,
+        t_543ca + t_22637 + t_3f305,
+        T::fma(x_s3, t_d9802 + t_04b3b - t_3e4c0, k2 * t_12d04),
     );
     let t_fc24e = x_s3 * m3;
-    let t_17c2d = T::fma(
-        -t_6320f,
+    let t_4efcf = T::fma(
+        -t_cbcee,
         t_fc24e,
         T::fma(
             i3_xy,
-            t_5bc1a,
+            t_65c37,
             T::fma(
                 -a3,
-                t_92dc3,
+                t_3376b,
                 T::fma(
-                    t_37e2d,
+                    t_8e18d,
                     t_0bbc3,
-                    t_0c667 - t_ba765 + t_358d1 - t_7b5b4 - t_8f872 - t_aaa5f + t_ac684
-                        + t_5ca88,
+                    t_a9079 - t_23642 + t_95421 + t_02a9a - t_f6069 - t_84dc8 + t_9894b
+                        + t_0d619,
                 ),
             ),
         ),
     );
-    let t_1460e = t_79ec5 * t_fa57a;
+    let t_ed19a = t_6765f * t_7fe71;
     let t_4f791 = qd3 * i3_yz;
-    let t_18e1c = T::fma(i3_yy, t_fa57a, T::fma(i3_xy, t_3699c, t_4f791));
-    let t_aecfd = -qd3 * t_18e1c;
-    let t_00227 = i4_xz * t_54cdb;
-    let t_70b5e = i4_yz * t_af5e2;
-    let t_5944a = i4_zz * t_229a7;
-    let t_b08c1 = t_00227 + t_70b5e + t_5944a;
-    let t_8fa48 = t_af5e2 * t_b08c1;
-    let t_f58cf = t_229a7 * t_d5ac6;
+    let t_1746b = i3_xy * t_85bd6;
+    let t_912af = i3_yy * t_6765f;
+    let t_e0af0 = t_4f791 + t_1746b + t_912af;
+    let t_7d986 = qd3 * t_e0af0;
+    let t_ff842 = i4_xz * t_25616;
+    let t_675ba = i4_yz * t_a078e;
+    let t_935f0 = i4_zz * t_5ac7d;
+    let t_bb061 = t_ff842 + t_675ba + t_935f0;
+    let t_c2548 = t_a078e * t_bb061;
+    let t_a4d93 = t_5ac7d * t_1123f;
     let t_379a8 = z_s4 * m4;
-    let t_ba68c = T::fma(
-        -t_55cdd,
+    let t_f42cd = T::fma(
+        -t_bd691,
         t_379a8,
         T::fma(
             i4_xz,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 i4_xy,
-                t_9a0d2,
+                t_886b4,
                 T::fma(
                     i4_xx,
-                    t_06689,
-                    T::fma(s5, t_31035, T::fma(-c5, t_64c05, t_8fa48 - t_f58cf)),
+                    t_81ad4,
+                    T::fma(s5, t_37734, T::fma(-c5, t_3811a, t_c2548 - t_a4d93)),
                 ),
             ),
         ),
     );
-    let t_7f7a4 = t_f952d * t_4e7be;
-    let t_5a1f7 = t_c02e7 * t_ef09f;
-    let t_1517a = t_229a7 * t_fbc0a;
-    let t_2c881 = t_54cdb * t_b08c1;
-    let t_0ca8d = -s6 * t_56144;
-    let t_025e8 = -i5_zz * t_e12aa;
-    let t_8f978 = -i5_yz * t_35af2;
-    let t_fcdaf = -i5_xz * t_1a1ad;
-    let t_51ceb = -c6 * t_d0bc8;
-    let t_c67e2 = T::fma(
-        t_9833a,
+    let t_bb3f1 = t_20fb2 * t_df3a9;
+    let t_31398 = t_3def5 * t_0503f;
+    let t_d7b65 = t_5ac7d * t_8953e;
+    let t_6ba29 = -t_25616 * t_bb061;
+    let t_43a07 = -s6 * t_90be9;
+    let t_4bbf9 = -i5_zz * t_d3aae;
+    let t_d2993 = -i5_yz * t_e2cd3;
+    let t_9cec5 = -i5_xz * t_8ac8b;
+    let t_a87be = -c6 * t_1d53a;
+    let t_346ba = T::fma(
+        t_c2351,
         t_379a8,
         T::fma(
             i4_yz,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 i4_yy,
-                t_9a0d2,
+                t_886b4,
                 T::fma(
                     i4_xy,
-                    t_06689,
-                    t_7f7a4 - t_5a1f7 + t_1517a - t_2c881 + t_0ca8d + t_025e8 + t_8f978
-                        + t_fcdaf + t_51ceb,
+                    t_81ad4,
+                    t_bb3f1 - t_31398 + t_d7b65 + t_6ba29 + t_43a07 + t_4bbf9 + t_d2993
+                        + t_9cec5 + t_a87be,
                 ),
             ),
         ),
     );
     let t_ced8d = y_s3 * m3;
-    let t_a4ef0 = T::fma(
-        t_6320f,
+    let t_4f584 = T::fma(
+        t_cbcee,
         t_ced8d,
         T::fma(
             i3_xy,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 i3_xx,
-                t_5bc1a,
+                t_65c37,
                 T::fma(
                     d4,
-                    t_92dc3,
-                    T::fma(-s4, t_c67e2, T::fma(c4, t_ba68c, t_1460e + t_aecfd)),
+                    t_3376b,
+                    T::fma(-s4, t_346ba, T::fma(c4, t_f42cd, t_ed19a - t_7d986)),
                 ),
             ),
         ),
     );
-    let t_628c3 = m3 * t_6320f;
+    let t_e2a94 = m3 * t_cbcee;
     let t_5bf99 = x_s2 * c2;
     let t_5c68e = y_s2 * s2;
     let t_8e557 = m2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
     let t_334c1 = qd2 * t_8e557;
     let t_a1e3e = x_s2 * t_334c1;
-    let t_239a3 = -i2_xx * s2;
     let t_c0e9a = c2 * i2_xy;
-    let t_ec73b = t_239a3 - t_c0e9a;
-    let t_bd263 = s2 * t_f81f7;
+    let t_ca51a = -i2_xx * qd2;
     let t_5bd0e9 = qd2 * i2_yz;
     let t_0fabd = s2 * i2_yy;
     let t_6e363 = t_c0e9a - t_0fabd;
     let t_bc946 = qd1 * t_6e363;
-    let t_823ac = t_5bd0e9 + t_bc946;
-    let t_ffcdc = -qd2 * t_823ac;
+    let t_ffcdc = -qd2 * (t_5bd0e9 + t_bc946);
     let t_d2ffb = y_s2 * t_334c1;
-    let t_1df2f = T::fma(
+    let t_da305 = T::fma(
         -c2,
         T::fma(
             qd1,
             t_d2ffb,
             T::fma(
-                -t_1f990,
-                t_17c2d,
+                -t_2aa3b,
+                t_4efcf,
                 T::fma(
                     t_e003f,
-                    t_a4ef0,
-                    T::fma(qd1, T::fma(qd2, t_ec73b, -t_bd263), t_ffcdc),
+                    t_4f584,
+                    T::fma(
+                        qd1,
+                        T::fma(s2, -t_1e043 - t_15400 + t_ca51a, (-qd2) * t_c0e9a),
+                        t_ffcdc,
+                    ),
                 ),
             ),
         ),
         T::fma(
             -a1,
-            T::fma(qd1, t_334c1, t_634f3 + t_ff73b + t_628c3),
+            T::fma(qd1, t_334c1, t_33460 + t_3186f + t_e2a94),
             T::fma(
                 s2,
                 T::fma(
@@ -574,14 +564,18 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_a1e3e,
                     T::fma(
                         -a2,
-                        t_634f3 + t_ff73b + t_628c3,
+                        t_33460 + t_3186f + t_e2a94,
                         T::fma(
-                            t_1f990,
-                            t_a4ef0,
+                            t_2aa3b,
+                            t_4f584,
                             T::fma(
                                 t_e003f,
-                                t_17c2d,
-                                T::fma(qd1, T::fma(qd2, t_16cf6, t_d1663), t_71d7d),
+                                t_4efcf,
+                                T::fma(
+                                    qd1,
+                                    T::fma(c2, t_3824a - t_1e043 - t_15400, (-i2_xy) * t_9e0b5),
+                                    t_71d7d,
+                                ),
                             ),
                         ),
                     ),
@@ -649,24 +643,26 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_fa87b = d4 * t_1dede;
     let t_acd51 = c6 * x_ct;
     let t_5567d = s6 * y_ct;
-    let t_509e8 = m_t * (t_acd51 - t_5567d);
-    let t_7d780 = s5 * t_509e8;
+    let t_1e2cd = t_acd51 - t_5567d;
+    let t_dfa74 = s5 * m_t;
+    let t_e2984 = t_1e2cd * t_dfa74;
     let t_b3097 = T::fma(m_t, t_c6546, -t_335d7);
     let t_c950f = c5 * t_b3097;
-    let t_e7841 = d4
-        * T::fma(-k2, t_c950f, T::fma(-k2, t_7d780, T::fma(k2, t_379a8, t_fa87b)));
+    let t_07374 = d4
+        * T::fma(-k2, t_c950f, T::fma(-k2, t_e2984, T::fma(k2, t_379a8, t_fa87b)));
     let t_52393 = a3 * t_1dede;
-    let t_5a357 = -c5 * t_509e8;
-    let t_e8ea5 = T::fma(s5, t_b3097, t_5a357);
-    let t_a5862 = c4 * t_e8ea5;
+    let t_dbf09 = c5 * m_t;
+    let t_deb8e = -t_1e2cd * t_dbf09;
+    let t_90974 = T::fma(s5, t_b3097, t_deb8e);
+    let t_53bb9 = c4 * t_90974;
     let t_73ff0 = s6 * x_ct;
     let t_4cdea = c6 * y_ct;
     let t_5e207 = -t_73ff0 - t_4cdea;
     let t_846e7 = m_t * t_5e207;
     let t_b119b = s4 * t_846e7;
-    let t_4b5d8 = s5 * t_2a11b;
     let t_e84e7 = y_s3 * y_s3;
     let t_61ac9 = x_s3 * x_s3;
+    let t_4b5d8 = s5 * t_2a11b;
     let t_56845 = t_3200f * t_dda0d;
     let t_fe027 = t_e003f * t_e003f;
     let t_13481 = d7 * (t_52df2 + t_d2e32 - t_36aa7);
@@ -684,40 +680,40 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_44efa = c5 * t_64efc;
     let t_1e44f = i4_yz + t_fa807 + t_44efa;
     let t_99072 = -s4 * t_1e44f;
-    let t_cf768 = T::fma(
+    let t_c68a7 = T::fma(
         -d4,
-        t_a5862 - t_b119b,
+        t_53bb9 - t_b119b,
         T::fma(
             -a3,
-            t_379a8 + t_fa87b - t_c950f - t_7d780,
+            t_379a8 + t_fa87b - t_c950f - t_e2984,
             T::fma(-y_s3, t_fc24e, i3_xy + t_cd239 + t_99072),
         ),
     );
-    let t_61074 = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_7d780;
-    let t_b53d7 = t_e003f * t_61074;
-    let t_f7094 = t_fc24e + t_52393 + t_a5862 - t_b119b;
-    let t_92cfe = t_1f990 * t_f7094;
+    let t_dd89b = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_e2984;
+    let t_fd0c2 = t_e003f * t_dd89b;
+    let t_80fe2 = t_fc24e + t_52393 + t_53bb9 - t_b119b;
+    let t_7d1ec = t_2aa3b * t_80fe2;
     let t_55a23 = x_s2 * x_s2;
-    let t_b92de = T::fma(m3, t_e84e7, i3_xx + t_bec43 + t_426e9 + t_e7841);
-    let t_899a2 = t_e003f * t_cf768;
+    let t_512c8 = T::fma(m3, t_e84e7, i3_xx + t_bec43 + t_426e9 + t_07374);
+    let t_9ea04 = t_e003f * t_c68a7;
     let t_61e0d = s5 * T::fma(k2, t_7b8cd, t_4b5d8);
-    let t_67048 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_a5862, t_52393));
-    let t_2aab2 = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_61e0d + t_56845 + t_67048);
+    let t_bb067 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_53bb9, t_52393));
+    let t_d70c0 = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_61e0d + t_56845 + t_bb067);
     let t_30985 = a2 * (m3 + m4 + m5 + m6 + m_t);
-    let t_ba9e7 = t_e003f * t_f7094;
-    let t_9713e = t_1f990 * t_61074;
-    let t_bbce2 = -k2 * t_9713e;
+    let t_1aaf3 = t_e003f * t_80fe2;
+    let t_462b8 = t_2aa3b * t_dd89b;
+    let t_e03ca = -k2 * t_462b8;
     let t_1e6ca = c2 * c2;
     let t_ef651 = y_s2 * y_s2;
     let t_1b491 = y_s2 * m2;
-    let t_3f2f3 = T::fma(
+    let t_ab3d9 = T::fma(
         a1,
         T::fma(
             k2 * c2,
-            t_1b491 + t_b53d7 + t_92cfe,
+            t_1b491 + t_fd0c2 + t_7d1ec,
             T::fma(
                 k2 * s2,
-                t_eb2c8 + t_30985 + t_ba9e7 - t_9713e,
+                t_eb2c8 + t_30985 + t_1aaf3 - t_462b8,
                 a1 * (m2 + m3 + m4 + m5 + m6 + m_t),
             ),
         ),
@@ -725,10 +721,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_1e6ca,
             T::fma(
                 t_fe027,
-                t_b92de,
+                t_512c8,
                 T::fma(
-                    t_1f990,
-                    T::fma(t_1f990, t_2aab2, (-k2) * t_899a2),
+                    t_2aa3b,
+                    T::fma(t_2aa3b, t_d70c0, (-k2) * t_9ea04),
                     T::fma(m2, t_ef651, i2_xx),
                 ),
             ),
@@ -738,13 +734,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     s2,
                     T::fma(
                         a2,
-                        T::fma(k2, t_ba9e7, t_30985 + t_bbce2),
+                        T::fma(k2, t_1aaf3, t_30985 + t_e03ca),
                         T::fma(
                             t_fe027,
-                            t_2aab2,
+                            t_d70c0,
                             T::fma(
-                                t_1f990,
-                                T::fma(k2, t_899a2, t_1f990 * t_b92de),
+                                t_2aa3b,
+                                T::fma(k2, t_9ea04, t_2aa3b * t_512c8),
                                 T::fma(m2, t_55a23, i2_yy),
                             ),
                         ),
@@ -752,22 +748,22 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     (-k2 * c2)
                         * T::fma(
                             -a2,
-                            t_b53d7 + t_92cfe,
+                            t_fd0c2 + t_7d1ec,
                             T::fma(
-                                t_fe027 - t_1f990 * t_1f990,
-                                t_cf768,
+                                t_fe027 - t_2aa3b * t_2aa3b,
+                                t_c68a7,
                                 T::fma(
-                                    t_1f990 * t_e003f,
+                                    t_2aa3b * t_e003f,
                                     T::fma(
-                                        m3,
-                                        t_e84e7 - t_61ac9,
+                                        s5,
+                                        t_367ea - t_4b5d8,
                                         T::fma(
-                                            s5,
-                                            t_367ea - t_4b5d8,
+                                            m3,
+                                            t_e84e7 - t_61ac9,
                                             T::fma(
                                                 a3,
-                                                T::fma(k2, t_b119b, T::fma(-k2, t_a5862, -t_52393)),
-                                                i3_xx - i4_zz - i3_yy + t_bec43 + t_426e9 + t_e7841
+                                                T::fma(k2, t_b119b, T::fma(-k2, t_53bb9, -t_52393)),
+                                                i3_xx - i4_zz - i3_yy + t_bec43 + t_426e9 + t_07374
                                                     - t_56845,
                                             ),
                                         ),
@@ -781,75 +777,74 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3a67a = k1 / t_3f2f3;
-    let t_f735a = t_1f990 * (-t_fa87b - t_379a8 - t_ced8d + t_7d780 + t_c950f);
-    let t_c7ed2 = -s4 * t_e8ea5;
-    let t_f0d57 = c4 * t_846e7;
-    let t_042bc = t_c7ed2 - t_f0d57;
-    let t_99de8 = T::fma(c2, T::fma(-a2, t_042bc, i2_xz), t_cf317);
-    let t_195c4 = t_99de8 * t_99de8;
-    let t_a6f26 = T::fma(
-        -t_3a67a,
-        t_195c4,
+    let t_3773b = k1 / t_ab3d9;
+    let t_722c4 = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_e2984 + t_c950f);
+    let t_384d2 = -s4 * t_90974;
+    let t_d092a = T::fma(-c4, t_846e7, t_384d2);
+    let t_145ef = T::fma(c2, T::fma(-a2, t_d092a, i2_xz), t_cf317);
+    let t_fc630 = t_145ef * t_145ef;
+    let t_3d4fa = T::fma(
+        -t_3773b,
+        t_fc630,
         T::fma(
             a2,
-            T::fma(-k2, t_f735a, t_30985 + t_bbce2),
+            T::fma(-k2, t_722c4, t_30985 + t_e03ca),
             T::fma(m2, t_ef651 + t_55a23, i2_zz),
         ),
     );
-    let t_5b8bc = k1 / t_a6f26;
-    let t_8e720 = s2 * i2_xz;
-    let t_8c454 = c2 * i2_yz;
-    let t_7502c = qd2 * (t_8e720 + t_8c454);
-    let t_2e973 = -s2 * t_cd611;
-    let t_0021a = -c2 * t_823ac;
+    let t_42f2b = k1 / t_3d4fa;
     let t_37534 = qd1 * a1;
     let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
-    let t_40ce5 = t_081d5 + t_b1cb2;
-    let t_cb6bd = qd1 * t_40ce5;
+    let t_cb6bd = qd1 * (t_081d5 + t_b1cb2);
     let t_480e1 = -t_37534 - t_cb6bd;
     let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_610c3 = -c5 * t_16dd3;
-    let t_d35fe = -s5 * t_9cff6;
-    let t_9bf4d = z_s4 * (-t_54cdb * t_54cdb - t_af5e2 * t_af5e2);
-    let t_d4eeb = m4 * (t_d9355 + t_75ba0 + t_cab1a + t_af343 + t_9bf4d);
+    let t_4cc43 = t_81827 * t_fb631;
+    let t_2525f = t_01dce * t_6e363;
+    let t_4c1cb = -c5 * t_9abbc;
+    let t_e75da = -s5 * t_30988;
+    let t_6d822 = z_s4 * (-t_25616 * t_25616 - t_a078e * t_a078e);
+    let t_aabce = m4 * (t_d9355 + t_f5034 + t_55677 + t_2327e + t_6d822);
     let t_d0350 = -y_s3 * t_1fea2;
-    let t_9f0dc = T::fma(-x_s3, t_fa57a, y_s3 * t_3699c);
-    let t_38484 = -t_9f0dc * t_3699c;
-    let t_3a0e5 = t_d0350 + t_75ba0 + t_af343 + t_38484;
-    let t_3e0d2 = c4 * t_b5cad;
-    let t_0f75c = -s4 * t_bd188;
+    let t_84a61 = T::fma(-x_s3, t_6765f, y_s3 * t_85bd6);
+    let t_f8581 = -t_84a61 * t_85bd6;
+    let t_1a5db = t_d0350 + t_f5034 + t_2327e + t_f8581;
+    let t_d6a27 = c4 * t_3c15b;
+    let t_83304 = -s4 * t_5c685;
     let t_fac46 = -x_s3 * t_1fea2;
-    let t_68cc6 = t_9f0dc * t_fa57a;
-    let t_73a56 = t_fac46 + t_ae47b + t_115d5 + t_68cc6;
-    let t_a380f = t_99de8 * t_3a67a;
-    let t_c183a = T::fma(
-        -t_1df2f,
-        t_a380f,
+    let t_b20cf = t_6765f * t_84a61;
+    let t_d6563 = t_fac46 + t_94fbb + t_b2c6e + t_b20cf;
+    let t_f348f = t_145ef * t_3773b;
+    let t_20031 = T::fma(
+        -t_da305,
+        t_f348f,
         T::fma(
             -a2,
             T::fma(
-                t_1f990,
-                T::fma(m3, t_73a56, t_3e0d2 + t_0f75c),
-                t_e003f * T::fma(m3, t_3a0e5, t_610c3 + t_d35fe + t_d4eeb),
+                t_2aa3b,
+                T::fma(m3, t_d6563, t_d6a27 + t_83304),
+                t_e003f * T::fma(m3, t_1a5db, t_4c1cb + t_e75da + t_aabce),
             ),
             T::fma(
-                m2,
+                qd1,
+                -t_4cc43 - t_2525f,
                 T::fma(
-                    -x_s2,
-                    T::fma(t_480e1, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf3)),
-                    y_s2 * T::fma(t_480e1, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                    m2,
+                    T::fma(
+                        -x_s2,
+                        T::fma(t_480e1, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
+                        y_s2 * T::fma(t_480e1, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                    ),
+                    tau2,
                 ),
-                T::fma(qd1, t_7502c + t_2e973 + t_0021a, tau2),
             ),
         ),
     );
+    let t_e0f37 = t_42f2b * t_20031;
     let t_f38c6 = s6 * (t_08ef1 - t_0c6bc);
-    let t_e0fe8 = T::fma(
+    let t_bc26e = T::fma(
         -a3,
-        t_042bc,
+        t_d092a,
         T::fma(
             -c4 * s4,
             i4_xx - i5_zz - i4_yy + t_37eb8 + t_74a35 + t_f38c6 - t_08fa5,
@@ -858,65 +853,65 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_dc18a = -c4 * t_1e44f;
     let t_68747 = -s4 * t_eb42b;
-    let t_52785 = T::fma(-d4, t_042bc, i3_yz + t_dc18a + t_68747);
-    let t_366b5 = T::fma(
+    let t_bc266 = T::fma(-d4, t_d092a, i3_yz + t_dc18a + t_68747);
+    let t_f5ddd = T::fma(
         -s2,
-        T::fma(t_e003f, t_52785, t_1f990 * t_e0fe8),
-        c2 * T::fma(-t_1f990, t_52785, t_e003f * t_e0fe8),
+        T::fma(t_e003f, t_bc266, t_2aa3b * t_bc26e),
+        c2 * T::fma(-t_2aa3b, t_bc266, t_e003f * t_bc26e),
     );
-    let t_1db41 = T::fma(-t_366b5, t_a380f, a2 * (t_ba9e7 + t_f735a));
-    let t_b9d9c = t_1db41 * t_1db41;
-    let t_f07f9 = T::fma(
-        -t_5b8bc,
-        t_b9d9c,
+    let t_f8100 = T::fma(-t_f5ddd, t_f348f, a2 * (t_1aaf3 + t_722c4));
+    let t_464fc = t_f8100 * t_f8100;
+    let t_dcf52 = T::fma(
+        -t_42f2b,
+        t_464fc,
         T::fma(
-            -t_3a67a,
-            t_366b5 * t_366b5,
+            -t_3773b,
+            t_f5ddd * t_f5ddd,
             T::fma(
                 t_8d216,
                 t_94548,
                 T::fma(
                     s4,
                     T::fma(k2, t_308b7, s4 * t_850c3),
-                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_e7841 + t_67048),
+                    T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_07374 + t_bb067),
                 ),
             ),
         ),
     );
-    let t_49d6a = k1 / t_f07f9;
-    let t_a369c = t_366b5 * t_3a67a;
-    let t_6f5bb = t_5b8bc * t_1db41;
-    let t_858d8 = T::fma(
-        -t_c183a,
-        t_6f5bb,
+    let t_6bd3c = k1 / t_dcf52;
+    let t_e1975 = t_f5ddd * t_3773b;
+    let t_d72f0 = t_42f2b * t_f8100;
+    let t_19057 = T::fma(
+        -t_20031,
+        t_d72f0,
         T::fma(
-            -t_1df2f,
-            t_a369c,
+            -t_da305,
+            t_e1975,
             T::fma(
                 -a3,
-                t_610c3 + t_d35fe + t_d4eeb,
+                t_4c1cb + t_e75da + t_aabce,
                 T::fma(
                     -i3_xz,
-                    t_5bc1a,
+                    t_65c37,
                     T::fma(
                         -i3_yz,
-                        t_37e2d,
+                        t_8e18d,
                         T::fma(
                             d4,
-                            t_3e0d2 + t_0f75c,
+                            t_d6a27 + t_83304,
                             T::fma(
                                 c4,
-                                t_c67e2,
+                                t_346ba,
                                 T::fma(
                                     s4,
-                                    t_ba68c,
+                                    t_f42cd,
                                     T::fma(
-                                        -t_18e1c,
-                                        t_3699c,
+                                        -t_e0af0,
+                                        t_85bd6,
                                         T::fma(
-                                            t_4ea1c,
-                                            t_fa57a,
-                                            T::fma(m3, T::fma(-x_s3, t_3a0e5, y_s3 * t_73a56), tau3),
+                                            t_f938a,
+                                            t_6765f,
+                                            T::fma(m3, T::fma(-x_s3, t_1a5db, y_s3 * t_d6563), tau3),
                                         ),
                                     ),
                                 ),
@@ -929,671 +924,607 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_78466 = t_73ff0 + t_4cdea;
     let t_c3e2b = s4 * m_t;
-    let t_97f50 = T::fma(-t_78466, t_c3e2b, -t_a5862);
-    let t_a72fc = T::fma(d4, t_97f50, t_cd239 + t_99072);
-    let t_236ae = T::fma(-a3, t_97f50, i4_zz + t_61e0d + t_56845);
-    let t_54bc4 = T::fma(
+    let t_6ab2c = T::fma(-t_78466, t_c3e2b, -t_53bb9);
+    let t_fc3af = T::fma(d4, t_6ab2c, t_cd239 + t_99072);
+    let t_f5994 = T::fma(-a3, t_6ab2c, i4_zz + t_61e0d + t_56845);
+    let t_36caf = T::fma(
         a1,
-        t_97f50,
+        t_6ab2c,
         T::fma(
             -s2,
-            T::fma(-a2, t_97f50, T::fma(t_1f990, t_a72fc, t_e003f * t_236ae)),
-            c2 * T::fma(-t_1f990, t_236ae, t_e003f * t_a72fc),
+            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_fc3af, t_e003f * t_f5994)),
+            c2 * T::fma(-t_2aa3b, t_f5994, t_e003f * t_fc3af),
         ),
     );
     let t_aa37e = c4 * m_t;
-    let t_ed2c4 = T::fma(t_78466, t_aa37e, t_c7ed2);
-    let t_edc17 = T::fma(-t_54bc4, t_a380f, a2 * t_1f990 * t_ed2c4);
-    let t_38aa1 = T::fma(
-        -t_edc17,
-        t_6f5bb,
-        T::fma(-t_54bc4, t_a369c, T::fma(-d4, t_ed2c4, t_dc18a + t_68747)),
+    let t_b3d3f = T::fma(t_78466, t_aa37e, t_384d2);
+    let t_dd7ac = T::fma(-t_36caf, t_f348f, a2 * t_2aa3b * t_b3d3f);
+    let t_f9cfc = T::fma(
+        -t_dd7ac,
+        t_d72f0,
+        T::fma(-t_36caf, t_e1975, T::fma(-d4, t_b3d3f, t_dc18a + t_68747)),
     );
-    let t_89603 = t_38aa1 * t_38aa1;
-    let t_e8aec = T::fma(
-        -t_49d6a,
-        t_89603,
+    let t_7d892 = t_f9cfc * t_f9cfc;
+    let t_abae6 = T::fma(
+        -t_6bd3c,
+        t_7d892,
         T::fma(
-            -t_5b8bc,
-            t_edc17 * t_edc17,
-            T::fma(-t_3a67a, t_54bc4 * t_54bc4, i4_zz + t_61e0d + t_56845),
+            -t_42f2b,
+            t_dd7ac * t_dd7ac,
+            T::fma(-t_3773b, t_36caf * t_36caf, i4_zz + t_61e0d + t_56845),
         ),
     );
-    let t_52a7b = k1 / t_e8aec;
-    let t_03ce8 = t_3a67a * t_54bc4;
-    let t_0ed5e = t_5b8bc * t_edc17;
-    let t_f6d20 = t_49d6a * t_38aa1;
-    let t_90b77 = T::fma(
-        -t_858d8,
-        t_f6d20,
+    let t_9704a = k1 / t_abae6;
+    let t_f31e1 = t_36caf * t_3773b;
+    let t_2b9ce = t_42f2b * t_dd7ac;
+    let t_18a9d = t_6bd3c * t_f9cfc;
+    let t_281d3 = T::fma(
+        -t_19057,
+        t_18a9d,
         T::fma(
-            -t_c183a,
-            t_0ed5e,
+            -t_20031,
+            t_2b9ce,
             T::fma(
-                -t_1df2f,
-                t_03ce8,
+                -t_da305,
+                t_f31e1,
                 T::fma(
                     -i4_zz,
-                    t_37e2d,
-                    tau4 + t_ba765 + t_8f872 + t_aaa5f - t_5ca88 - t_ac684 - t_0c667,
+                    t_8e18d,
+                    tau4 + t_23642 + t_f6069 + t_84dc8 - t_0d619 - t_9894b - t_a9079,
                 ),
             ),
         ),
     );
-    let t_a6ec7 = t_52a7b * t_90b77;
+    let t_f8ea9 = t_9704a * t_281d3;
     let t_21f74 = t_335d7 + t_d2e32;
-    let t_6cdbb = T::fma(-c5, t_21f74, t_7d780);
-    let t_13fde = T::fma(-d4, t_6cdbb, i5_zz + t_08fa5 - t_f38c6);
+    let t_1d61a = T::fma(-c5, t_21f74, t_e2984);
+    let t_c240c = T::fma(-d4, t_1d61a, i5_zz + t_08fa5 - t_f38c6);
     let t_054d9 = t_6b390 - t_c1d01;
-    let t_9cb66 = T::fma(c4, t_054d9, s4 * t_13fde);
-    let t_1d652 = s4 * t_6cdbb;
-    let t_d7810 = T::fma(a3, t_1d652, -t_fa807 - t_44efa);
-    let t_83392 = T::fma(
+    let t_93a8e = T::fma(c4, t_054d9, s4 * t_c240c);
+    let t_de3c4 = s4 * t_1d61a;
+    let t_64098 = T::fma(a3, t_de3c4, -t_fa807 - t_44efa);
+    let t_a3af5 = T::fma(
         -a1,
-        t_1d652,
+        t_de3c4,
         T::fma(
             -s2,
-            T::fma(a2, t_1d652, T::fma(t_1f990, t_9cb66, t_e003f * t_d7810)),
-            c2 * T::fma(-t_1f990, t_d7810, t_e003f * t_9cb66),
+            T::fma(a2, t_de3c4, T::fma(t_2aa3b, t_93a8e, t_e003f * t_64098)),
+            c2 * T::fma(-t_2aa3b, t_64098, t_e003f * t_93a8e),
         ),
     );
-    let t_7e7cf = T::fma(-s5, t_21f74, t_5a357);
-    let t_8b59f = T::fma(
-        -t_83392,
-        t_a380f,
-        a2 * T::fma(c4 * t_1f990, t_6cdbb, t_e003f * t_7e7cf),
+    let t_2fea5 = T::fma(-s5, t_21f74, t_deb8e);
+    let t_571e1 = T::fma(
+        -t_a3af5,
+        t_f348f,
+        a2 * T::fma(c4 * t_2aa3b, t_1d61a, t_e003f * t_2fea5),
     );
-    let t_f99dd = t_83392 * t_3a67a;
-    let t_af10e = T::fma(
-        -t_8b59f,
-        t_6f5bb,
+    let t_65fd8 = T::fma(
+        -t_571e1,
+        t_d72f0,
         T::fma(
-            -t_366b5,
-            t_f99dd,
-            T::fma(a3, t_7e7cf, T::fma(-s4, t_054d9, c4 * t_13fde)),
+            -t_a3af5,
+            t_e1975,
+            T::fma(a3, t_2fea5, T::fma(-s4, t_054d9, c4 * t_c240c)),
         ),
     );
-    let t_341d7 = T::fma(
-        -t_af10e,
-        t_f6d20,
-        T::fma(-t_8b59f, t_0ed5e, T::fma(-t_54bc4, t_f99dd, -t_fa807 - t_44efa)),
+    let t_9633d = T::fma(
+        -t_65fd8,
+        t_18a9d,
+        T::fma(-t_571e1, t_2b9ce, T::fma(-t_a3af5, t_f31e1, -t_fa807 - t_44efa)),
     );
-    let t_81980 = t_341d7 * t_341d7;
-    let t_7598a = T::fma(
-        -t_52a7b,
-        t_81980,
+    let t_c4ba8 = t_9633d * t_9633d;
+    let t_92640 = T::fma(
+        -t_9704a,
+        t_c4ba8,
         T::fma(
-            -t_49d6a,
-            t_af10e * t_af10e,
+            -t_6bd3c,
+            t_65fd8 * t_65fd8,
             T::fma(
-                -t_5b8bc,
-                t_8b59f * t_8b59f,
-                T::fma(-t_3a67a, t_83392 * t_83392, i5_zz + t_81bbd + t_08fa5),
+                -t_42f2b,
+                t_571e1 * t_571e1,
+                T::fma(-t_3773b, t_a3af5 * t_a3af5, i5_zz + t_81bbd + t_08fa5),
             ),
         ),
     );
-    let t_5d799 = k1 / t_7598a;
-    let t_049b4 = t_5b8bc * t_8b59f;
-    let t_b9919 = t_49d6a * t_af10e;
-    let t_8a4f1 = t_52a7b * t_341d7;
-    let t_4e9bb = T::fma(
-        -t_90b77,
-        t_8a4f1,
+    let t_bbca4 = k1 / t_92640;
+    let t_9f885 = t_a3af5 * t_3773b;
+    let t_df46e = t_42f2b * t_571e1;
+    let t_49b6a = t_6bd3c * t_65fd8;
+    let t_19d36 = t_9704a * t_9633d;
+    let t_8023a = T::fma(
+        -t_281d3,
+        t_19d36,
         T::fma(
-            -t_858d8,
-            t_b9919,
+            -t_19057,
+            t_49b6a,
             T::fma(
-                -t_c183a,
-                t_049b4,
+                -t_20031,
+                t_df46e,
                 T::fma(
-                    -t_1df2f,
-                    t_f99dd,
-                    tau5 + t_7f7a4 - t_5a1f7 + t_0ca8d + t_025e8 + t_8f978 + t_fcdaf
-                        + t_51ceb,
+                    -t_da305,
+                    t_9f885,
+                    tau5 + t_bb3f1 - t_31398 + t_43a07 + t_4bbf9 + t_d2993 + t_9cec5
+                        + t_a87be,
                 ),
             ),
         ),
     );
-    let t_8d1ea = t_5d799 * t_4e9bb;
+    let t_293ac = t_bbca4 * t_8023a;
     let t_8e58c = t_fdd4e - t_a4d3f;
     let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
     let t_fc2ed = T::fma(s5, t_a7636, (-c5) * t_8e58c);
     let t_54d51 = -t_df152 - t_6fa3b;
-    let t_0d988 = s4 * c5;
+    let t_f94f0 = t_5e207 * t_dbf09;
     let t_80bb6 = t_5567d - t_acd51;
-    let t_38e33 = T::fma(-t_80bb6, t_aa37e, t_846e7 * t_0d988);
-    let t_b03ba = T::fma(d4, t_38e33, T::fma(-s4, t_54d51, c4 * t_fc2ed));
+    let t_c5317 = T::fma(-t_80bb6, t_aa37e, s4 * t_f94f0);
+    let t_d79fa = T::fma(d4, t_c5317, T::fma(-s4, t_54d51, c4 * t_fc2ed));
     let t_82853 = -c5 * t_a7636;
     let t_f1fe0 = -s5 * t_8e58c;
-    let t_4f7e4 = T::fma(-a3, t_38e33, t_82853 + t_f1fe0);
-    let t_aa916 = T::fma(
+    let t_f2957 = T::fma(-a3, t_c5317, t_82853 + t_f1fe0);
+    let t_87b42 = T::fma(
         a1,
-        t_38e33,
+        t_c5317,
         T::fma(
             -s2,
-            T::fma(-a2, t_38e33, T::fma(t_1f990, t_b03ba, t_e003f * t_4f7e4)),
-            c2 * T::fma(-t_1f990, t_4f7e4, t_e003f * t_b03ba),
+            T::fma(-a2, t_c5317, T::fma(t_2aa3b, t_d79fa, t_e003f * t_f2957)),
+            c2 * T::fma(-t_2aa3b, t_f2957, t_e003f * t_d79fa),
         ),
     );
-    let t_4919a = t_aa916 * t_3a67a;
+    let t_f6629 = t_87b42 * t_3773b;
     let t_649b4 = s5 * t_846e7;
-    let t_329e9 = T::fma(-t_80bb6, t_c3e2b, (-c5) * t_f0d57);
-    let t_b0398 = T::fma(
-        -t_aa916,
-        t_a380f,
-        a2 * T::fma(t_1f990, t_329e9, (-t_e003f) * t_649b4),
+    let t_b0203 = T::fma(-t_80bb6, t_c3e2b, (-c4) * t_f94f0);
+    let t_c5bd1 = T::fma(
+        -t_87b42,
+        t_f348f,
+        a2 * T::fma(t_2aa3b, t_b0203, (-t_e003f) * t_649b4),
     );
-    let t_0a501 = t_5b8bc * t_b0398;
-    let t_fc317 = T::fma(
-        -t_b0398,
-        t_6f5bb,
+    let t_c836f = t_42f2b * t_c5bd1;
+    let t_666ac = T::fma(
+        -t_c5bd1,
+        t_d72f0,
         T::fma(
-            -t_366b5,
-            t_4919a,
+            -t_f5ddd,
+            t_f6629,
             T::fma(
                 -d4,
-                t_329e9,
+                t_b0203,
                 T::fma(-a3, t_649b4, T::fma(-c4, t_54d51, (-s4) * t_fc2ed)),
             ),
         ),
     );
-    let t_8cfac = t_49d6a * t_fc317;
-    let t_1d636 = T::fma(
-        -t_fc317,
-        t_f6d20,
-        T::fma(-t_b0398, t_0ed5e, T::fma(-t_54bc4, t_4919a, t_82853 + t_f1fe0)),
+    let t_05704 = t_6bd3c * t_666ac;
+    let t_4a66d = T::fma(
+        -t_666ac,
+        t_18a9d,
+        T::fma(-t_c5bd1, t_2b9ce, T::fma(-t_36caf, t_f6629, t_82853 + t_f1fe0)),
     );
-    let t_e2fa0 = t_52a7b * t_1d636;
-    let t_33cab = T::fma(
-        -t_1d636,
-        t_8a4f1,
+    let t_aceb9 = t_9704a * t_4a66d;
+    let t_78bb8 = T::fma(
+        -t_4a66d,
+        t_19d36,
         T::fma(
-            -t_fc317,
-            t_b9919,
-            T::fma(-t_b0398, t_049b4, T::fma(-t_aa916, t_f99dd, t_df152 + t_6fa3b)),
+            -t_65fd8,
+            t_05704,
+            T::fma(-t_571e1, t_c836f, T::fma(-t_a3af5, t_f6629, t_df152 + t_6fa3b)),
         ),
     );
-    let t_09603 = t_5d799 * t_33cab;
-    let t_827ba = T::fma(
-        -t_4e9bb,
-        t_09603,
+    let t_f965c = t_bbca4 * t_78bb8;
+    let t_b4a02 = T::fma(
+        -t_8023a,
+        t_f965c,
         T::fma(
-            -t_90b77,
-            t_e2fa0,
+            -t_281d3,
+            t_aceb9,
             T::fma(
-                -t_858d8,
-                t_8cfac,
+                -t_19057,
+                t_05704,
                 T::fma(
-                    -t_c183a,
-                    t_0a501,
+                    -t_20031,
+                    t_c836f,
                     T::fma(
-                        -t_1df2f,
-                        t_4919a,
-                        tau6 + t_84265 + t_5ae75 + t_c1ce6 + t_e79fc + t_8d385 + t_188ff,
+                        -t_da305,
+                        t_f6629,
+                        tau6 + t_dde08 + t_91aa5 + t_789fd + t_6a2d4 + t_33ae5 + t_6fa46,
                     ),
                 ),
             ),
         ),
     );
-    let t_e4344 = t_33cab * t_33cab;
-    let t_a6b3d = T::fma(
-        -t_5d799,
-        t_e4344,
+    let t_33dda = t_78bb8 * t_78bb8;
+    let t_a8023 = T::fma(
+        -t_bbca4,
+        t_33dda,
         T::fma(
-            -t_52a7b,
-            t_1d636 * t_1d636,
+            -t_9704a,
+            t_4a66d * t_4a66d,
             T::fma(
-                -t_49d6a,
-                t_fc317 * t_fc317,
+                -t_6bd3c,
+                t_666ac * t_666ac,
                 T::fma(
-                    -t_5b8bc,
-                    t_b0398 * t_b0398,
+                    -t_42f2b,
+                    t_c5bd1 * t_c5bd1,
                     T::fma(
-                        -t_3a67a,
-                        t_aa916 * t_aa916,
+                        -t_3773b,
+                        t_87b42 * t_87b42,
                         i6_zz + i_t_zz + t_ee901 + t_86640,
                     ),
                 ),
             ),
         ),
     );
-    let t_f29c2 = k1 / t_a6b3d;
-    let t_78f97 = t_f29c2 * t_09603;
-    let t_594dc = -t_827ba * t_78f97;
-    let t_63d51 = t_8d1ea + t_594dc;
-    let t_8a53f = -t_63d51 * t_8a4f1;
-    let t_1695e = t_f29c2 * t_e2fa0;
-    let t_027e9 = -t_827ba * t_1695e;
-    let t_4c9be = t_a6ec7 + t_8a53f + t_027e9;
-    let t_3e709 = t_8cfac * t_f29c2;
-    let t_f1b84 = T::fma(
-        -t_827ba,
-        t_3e709,
-        T::fma(-t_63d51, t_b9919, T::fma(-t_4c9be, t_f6d20, t_49d6a * t_858d8)),
+    let t_57dde = k1 / t_a8023;
+    let t_81969c = t_57dde * t_f965c;
+    let t_e077e = -t_b4a02 * t_81969c;
+    let t_90a20 = t_293ac + t_e077e;
+    let t_bf567 = -t_90a20 * t_19d36;
+    let t_e9630 = t_aceb9 * t_57dde;
+    let t_69485 = -t_b4a02 * t_e9630;
+    let t_4ad48 = t_f8ea9 + t_bf567 + t_69485;
+    let t_fa742 = t_05704 * t_57dde;
+    let t_ded14 = T::fma(
+        -t_b4a02,
+        t_fa742,
+        T::fma(-t_90a20, t_49b6a, T::fma(-t_4ad48, t_18a9d, t_6bd3c * t_19057)),
     );
-    let t_cdbd3 = t_0a501 * t_f29c2;
-    let t_063ed = T::fma(
-        -t_827ba,
-        t_cdbd3,
+    let t_8415d = -t_ded14 * t_d72f0;
+    let t_2734d = -t_4ad48 * t_2b9ce;
+    let t_1f3fb = -t_90a20 * t_df46e;
+    let t_4863d = t_c836f * t_57dde;
+    let t_d00cb = -t_b4a02 * t_4863d;
+    let t_4105f = t_e0f37 + t_8415d + t_2734d + t_1f3fb + t_d00cb;
+    let t_355d3 = t_f6629 * t_57dde;
+    let t_e3433 = T::fma(
+        -t_b4a02,
+        t_355d3,
         T::fma(
-            -t_63d51,
-            t_049b4,
-            T::fma(-t_4c9be, t_0ed5e, T::fma(-t_f1b84, t_6f5bb, t_5b8bc * t_c183a)),
-        ),
-    );
-    let t_3ab0f = t_4919a * t_f29c2;
-    let t_2fde3 = T::fma(
-        -t_827ba,
-        t_3ab0f,
-        T::fma(
-            -t_63d51,
-            t_f99dd,
+            -t_90a20,
+            t_9f885,
             T::fma(
-                -t_4c9be,
-                t_03ce8,
-                T::fma(-t_f1b84, t_a369c, T::fma(-t_063ed, t_a380f, t_1df2f * t_3a67a)),
+                -t_4ad48,
+                t_f31e1,
+                T::fma(-t_ded14, t_e1975, T::fma(-t_4105f, t_f348f, t_da305 * t_3773b)),
             ),
         ),
     );
     // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_2fde3;
+    let qdd_1 = t_e3433;
     // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_063ed;
+    let qdd_2 = t_4105f;
     // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_f1b84;
+    let qdd_3 = t_ded14;
     // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_4c9be;
+    let qdd_4 = t_4ad48;
     // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_63d51;
-    let t_73199 = t_f29c2 * t_827ba;
+    let qdd_5 = t_90a20;
+    let t_53d85 = t_57dde * t_b4a02;
     // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_73199;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    let qdd_6 = t_53d85;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_bb36e = c2 * t_2fde3;
-    let t_b21ba = -t_8adc8 + t_bb36e;
-    let t_e0e38 = t_e003f * t_b21ba;
-    let t_261eb = qd1 * c2 * qd2;
-    let t_8712a = s2 * t_2fde3;
-    let t_328ba = -t_261eb - t_8712a;
-    let t_3ac4f = T::fma(t_1f990, t_328ba, t_7375e + t_e0e38);
-    let t_c2b06 = s4 * t_3ac4f;
-    let t_4a41c = c4 * t_f1b84;
-    let t_5e9cb = t_dac24 + t_8d1ea + t_594dc + t_c2b06 + t_4a41c;
-    let t_336dc = s6 * t_5e9cb;
-    let t_0f698 = c4 * t_3ac4f;
-    let t_78951 = s4 * t_f1b84;
-    let t_58f31 = t_2d6b0 + t_0f698 - t_78951;
-    let t_db789 = c5 * t_58f31;
-    let t_5f1c8 = t_e003f * t_328ba;
-    let t_673e5 = -t_1f990 * t_b21ba;
-    let t_f39a6 = t_382ee + t_a6ec7 + t_8a53f + t_027e9 + t_5f1c8 + t_673e5;
-    let t_16a89 = s5 * t_f39a6;
-    let t_d312e = t_5ed27 - t_db789 - t_16a89;
-    let t_9209f = c6 * t_d312e;
-    let t_cd32a = t_a0937 - t_ad035 - t_336dc - t_9209f;
-    let t_8ff31 = a2 * t_063ed;
-    let t_3abf3 = t_2d9bf3 + t_7df6d + t_8ff31;
-    let t_d2bb5 = t_1f990 * t_3abf3;
-    let t_fc699 = T::fma(-d4, t_f1b84, t_f941f + t_ae47b + t_306fa + t_d2bb5);
-    let t_b225c = s4 * t_fc699;
-    let t_29539 = t_382ee + t_5f1c8 + t_673e5;
-    let t_583d3 = a1 * t_2fde3;
-    let t_a5f36 = T::fma(
-        -d4,
-        t_3ac4f,
-        T::fma(
-            a3,
-            t_29539,
-            T::fma(a2, T::fma(-k2, t_261eb, -t_8712a), t_34ddc - t_583d3),
-        ),
+    let t_f81f7 = t_15400 + t_1e043;
+    let t_8adc8 = qd1 * t_9e0b5;
+    let t_bbe25 = c2 * t_e3433;
+    let t_be70e = -t_8adc8 + t_bbe25;
+    let t_e5a11 = t_e003f * t_be70e;
+    let t_29d67 = qd2 * t_01dce;
+    let t_102ca = s2 * t_e3433;
+    let t_82c51 = -t_29d67 - t_102ca;
+    let t_27078 = t_2aa3b * t_82c51;
+    let t_b275d = t_22637 + t_e5a11 + t_27078;
+    let t_4fa32 = s4 * t_b275d;
+    let t_ec347 = c4 * t_ded14;
+    let t_f6a2c = t_f66c4 + t_293ac + t_e077e + t_4fa32 + t_ec347;
+    let t_7bf49 = s6 * t_f6a2c;
+    let t_d6128 = c4 * t_b275d;
+    let t_b7e11 = s4 * t_ded14;
+    let t_b3453 = t_55942 + t_d6128 - t_b7e11;
+    let t_cfc8f = c5 * t_b3453;
+    let t_a1046 = t_e003f * t_82c51;
+    let t_acf47 = t_2aa3b * t_be70e;
+    let t_c1140 = -t_d9802 + t_f8ea9 + t_bf567 + t_69485 + t_a1046 - t_acf47;
+    let t_84073 = s5 * t_c1140;
+    let t_74b06 = t_8da62 - t_cfc8f - t_84073;
+    let t_2f898 = c6 * t_74b06;
+    let t_6396d = t_431ea - t_8ec2a - t_7bf49 - t_2f898;
+    let t_b6a5c = d7 * t_6396d;
+    let t_69348 = a1 * t_e78cf;
+    let t_19f56 = a2
+        * T::fma(-s2, t_e78cf, t_e0f37 + t_8415d + t_2734d + t_1f3fb + t_d00cb);
+    let t_1ec54 = t_2d9bf - t_69348 + t_19f56;
+    let t_7080a = t_2aa3b * t_1ec54;
+    let t_a1825 = T::fma(-d4, t_ded14, t_f941f + t_94fbb + t_d099c + t_7080a);
+    let t_d2ad6 = s4 * t_a1825;
+    let t_a815a = T::fma(-k2, t_29d67, -t_102ca);
+    let t_f140d = -t_d9802 - t_04b3b + t_a1046 - t_acf47;
+    let t_402fd = -t_3f305 - t_22637 - t_27078 - t_e5a11;
+    let t_152af = a1 * t_e3433;
+    let t_18c8d = T::fma(
+        d4,
+        t_402fd,
+        T::fma(a3, t_f140d, T::fma(a2, t_a815a, -t_152af)),
     );
-    let t_840b2 = c4 * t_a5f36;
-    let t_184d5 = t_b225c - t_840b2;
-    let t_995c3 = c6 * t_184d5;
-    let t_74aaa = c4 * t_fc699;
-    let t_c12dc = s4 * t_a5f36;
-    let t_bb09c = t_74aaa + t_c12dc;
-    let t_3c827 = c5 * t_bb09c;
-    let t_f452e = t_e003f * t_3abf3;
-    let t_c6160 = a3 * t_f1b84;
-    let t_004c7 = t_d9355 + t_75ba0 + t_cab1a + t_f452e + t_c6160;
-    let t_e0bd6 = s5 * t_004c7;
-    let t_ababb = -t_3c827 - t_e0bd6;
-    let t_cc1eb = -s6 * t_ababb;
-    let t_d4621 = s5 * t_58f31;
-    let t_c704c = c5 * t_f39a6;
-    let t_65ee8 = t_55a2c + t_73199 - t_d4621 + t_c704c;
-    let t_0c449 = t_ad035 + t_9209f + t_336dc;
-    let t_4d0ba = T::fma(
+    let t_6e17d = c4 * t_18c8d;
+    let t_aaae0 = t_d2ad6 - t_6e17d;
+    let t_2c505 = c6 * t_aaae0;
+    let t_65616 = c4 * t_a1825;
+    let t_ccba5 = s4 * t_18c8d;
+    let t_7ba65 = t_65616 + t_ccba5;
+    let t_5a13e = c5 * t_7ba65;
+    let t_686dd = t_e003f * t_1ec54;
+    let t_2616a = a3 * t_ded14;
+    let t_32be3 = t_d9355 + t_f5034 + t_55677 + t_686dd + t_2616a;
+    let t_4823a = s5 * t_32be3;
+    let t_306ad = -t_5a13e - t_4823a;
+    let t_47de6 = -s6 * t_306ad;
+    let t_e06c8 = s5 * t_b3453;
+    let t_edeb9 = c5 * t_c1140;
+    let t_598f2 = t_06206 + t_53d85 - t_e06c8 + t_edeb9;
+    let t_75dec = t_8ec2a + t_2f898 + t_7bf49;
+    let t_75d25 = T::fma(
         -z_ct,
-        t_0c449,
-        T::fma(x_ct, t_65ee8, T::fma(d7, t_cd32a, t_1ae2e + t_aec1a + t_995c3 + t_cc1eb)),
+        t_75dec,
+        T::fma(x_ct, t_598f2, t_1f324 + t_63436 + t_b6a5c + t_2c505 + t_47de6),
     );
-    let t_c6193 = s5 * t_bb09c;
-    let t_cbbec = c5 * t_004c7;
-    let t_ed4a0 = c6 * t_5e9cb;
-    let t_d4752 = s6 * t_d312e;
-    let t_7daa2 = t_282d9 + t_ed4a0 - t_d4752;
-    let t_06d57 = T::fma(
+    let t_fd1f7 = s5 * t_7ba65;
+    let t_74450 = c5 * t_32be3;
+    let t_faffb = c6 * t_f6a2c;
+    let t_fd26a = s6 * t_74b06;
+    let t_a8771 = -t_26b8e + t_faffb - t_fd26a;
+    let t_75c74 = T::fma(
         -x_ct,
-        t_7daa2,
-        T::fma(y_ct, t_0c449, t_0fd25 + t_a06f5 + t_dc0f8 - t_c6193 + t_cbbec),
+        t_a8771,
+        T::fma(y_ct, t_75dec, t_37869 + t_67d43 + t_f21ac - t_fd1f7 + t_74450),
     );
-    let t_08823 = m_t * T::fma(y_ct, t_06d57, t_c6546 * t_4d0ba);
-    let t_5d4fd = t_d902c * t_0c449;
-    let t_5004c = t_51ddb * t_7daa2;
-    let t_e238a = t_adf24 * t_65ee8;
-    let t_fddbc = T::fma(z_s6, t_cd32a, t_995c3 + t_cc1eb);
-    let t_0b041 = T::fma(
-        -t_fddbc,
+    let t_b0d55 = m_t * T::fma(y_ct, t_75c74, t_c6546 * t_75d25);
+    let t_07aa4 = t_51ddb * t_a8771;
+    let t_f7378 = t_adf24 * t_598f2;
+    let t_70398 = t_d902c * t_75dec;
+    let t_4125e = T::fma(z_s6, t_6396d, t_2c505 + t_47de6);
+    let t_0d50f = T::fma(
+        -t_4125e,
         t_335d7,
-        t_b993d + t_44603 + t_08823 + t_5d4fd + t_5004c + t_e238a,
+        t_05c0a + t_8cd30 + t_b0d55 + t_07aa4 + t_f7378 + t_70398,
     );
-    let t_6c69d = c6 * t_0b041;
-    let t_acc5f = t_282d9 + t_2132e + t_ed4a0 - t_d4752;
-    let t_3017e = c6 * t_ababb;
-    let t_d9503 = s6 * t_184d5;
-    let t_bbc19 = T::fma(
+    let t_3d4d0 = c6 * t_0d50f;
+    let t_676ea = -t_26b8e + t_fe75a + t_faffb - t_fd26a;
+    let t_6a669 = c6 * t_306ad;
+    let t_9806c = s6 * t_aaae0;
+    let t_8158c = T::fma(
         -y_ct,
-        t_65ee8,
-        T::fma(z_ct, t_7daa2, T::fma(d7, t_acc5f, t_cfbdf + t_95691 + t_3017e + t_d9503)),
+        t_598f2,
+        T::fma(z_ct, t_a8771, T::fma(d7, t_676ea, t_4c044 + t_ad3ec + t_6a669 + t_9806c)),
     );
-    let t_ef7b1 = m_t * T::fma(-x_ct, t_06d57, t_c95d4 * t_bbc19);
-    let t_0f156 = t_51ddb * t_0c449;
-    let t_e66ea = t_e32c6 * t_7daa2;
-    let t_ea5d6 = t_f3d40 * t_65ee8;
-    let t_ddac8 = T::fma(z_s6, t_acc5f, t_3017e + t_d9503);
-    let t_f158a = t_335d7 * t_ddac8;
-    let t_76b51 = t_a8ba4 + t_2ba3d + t_ef7b1 + t_0f156 + t_e66ea + t_ea5d6 + t_f158a;
-    let t_efabd = s6 * t_76b51;
-    let t_0152c = i5_xx * t_d312e;
-    let t_6c78f = -t_55a2c + t_d4621 - t_c704c;
-    let t_10cab = i5_xy * t_6c78f;
-    let t_5e91a = i5_xz * t_5e9cb;
-    let t_2c6f8 = t_17698 - t_54b5e + t_6c69d - t_efabd + t_0152c + t_10cab + t_5e91a;
-    let t_1b252 = c5 * t_2c6f8;
-    let t_21663 = m_t * T::fma(-x_ct, t_4d0ba, y_ct * t_bbc19);
-    let t_edebe = t_3d01b * t_0c449;
-    let t_f66b2 = t_da661 * t_7daa2;
-    let t_49fff = t_6b412 * t_65ee8;
-    let t_86c38 = i5_xy * t_d312e;
-    let t_c2adb = i5_yy * t_6c78f;
-    let t_f8801 = i5_yz * t_5e9cb;
-    let t_a0bf3 = t_5ae75 + t_c1ce6 + t_4e2c5 - t_9079a + t_21663 + t_edebe + t_f66b2
-        + t_49fff + t_86c38 + t_c2adb + t_f8801;
-    let t_d34a6 = s5 * t_a0bf3;
-    let t_fae2c = i4_xx * t_58f31;
-    let t_c8ced = -t_dac24 - t_4a41c - t_c2b06;
-    let t_effcc = i4_xy * t_c8ced;
-    let t_f8ae5c = i4_xz * t_f39a6;
-    let t_ccda4 = T::fma(z_s4, t_20a3e - t_2d6b0 + t_78951 - t_0f698, t_840b2 - t_b225c);
-    let t_ca0b6 = c4
+    let t_90dfa = m_t * T::fma(-x_ct, t_75c74, t_c95d4 * t_8158c);
+    let t_d9288 = t_e32c6 * t_a8771;
+    let t_42049 = t_f3d40 * t_598f2;
+    let t_1f474 = t_51ddb * t_75dec;
+    let t_58dc3 = T::fma(z_s6, t_676ea, t_6a669 + t_9806c);
+    let t_40880 = t_335d7 * t_58dc3;
+    let t_3d197 = t_302e7 + t_6c40f + t_90dfa + t_d9288 + t_42049 + t_1f474 + t_40880;
+    let t_5bdad = s6 * t_3d197;
+    let t_e1348 = i5_xx * t_74b06;
+    let t_a0423 = -t_06206 + t_e06c8 - t_edeb9;
+    let t_d0cdc = i5_xy * t_a0423;
+    let t_41912 = i5_xz * t_f6a2c;
+    let t_f37e1 = t_3a331 - t_bb3b0 + t_3d4d0 - t_5bdad + t_e1348 + t_d0cdc + t_41912;
+    let t_c621b = c5 * t_f37e1;
+    let t_bd514 = m_t * T::fma(-x_ct, t_75d25, y_ct * t_8158c);
+    let t_a489e = t_da661 * t_a8771;
+    let t_a705e = t_6b412 * t_598f2;
+    let t_c5d50 = t_3d01b * t_75dec;
+    let t_c52af = i5_xy * t_74b06;
+    let t_c1080 = i5_yy * t_a0423;
+    let t_ad7b8 = i5_yz * t_f6a2c;
+    let t_0e025 = t_91aa5 + t_789fd + t_bdf61 + t_2dbb6 + t_bd514 + t_a489e + t_a705e
+        + t_c5d50 + t_c52af + t_c1080 + t_ad7b8;
+    let t_c528d = s5 * t_0e025;
+    let t_8c0d4 = i4_xx * t_b3453;
+    let t_26076 = -t_f66c4 - t_ec347 - t_4fa32;
+    let t_5d7e7 = i4_xy * t_26076;
+    let t_f5a0e = i4_xz * t_c1140;
+    let t_1b403 = T::fma(z_s4, t_5f01f - t_55942 + t_b7e11 - t_d6128, t_6e17d - t_d2ad6);
+    let t_37c6c = c4
         * T::fma(
-            -t_ccda4,
+            -t_1b403,
             t_379a8,
-            t_8fa48 - t_f58cf - t_1b252 + t_d34a6 + t_fae2c + t_effcc + t_f8ae5c,
+            t_c2548 - t_a4d93 - t_c621b + t_c528d + t_8c0d4 + t_5d7e7 + t_f5a0e,
         );
-    let t_f0943 = s6 * t_0b041;
-    let t_6f152 = i5_zz * t_5e9cb;
-    let t_cae69 = i5_yz * t_6c78f;
-    let t_58cca = i5_xz * t_d312e;
-    let t_521a2 = c6 * t_76b51;
-    let t_c11cb = i4_xy * t_58f31;
-    let t_d900f = i4_yy * t_c8ced;
-    let t_d8ed5 = i4_yz * t_f39a6;
-    let t_892ed = T::fma(
+    let t_43350 = s6 * t_0d50f;
+    let t_2be88 = i5_zz * t_f6a2c;
+    let t_45b67 = i5_yz * t_a0423;
+    let t_68b7e = i5_xz * t_74b06;
+    let t_1666e = c6 * t_3d197;
+    let t_3487e = i4_xy * t_b3453;
+    let t_c8e55 = i4_yy * t_26076;
+    let t_35f62 = i4_yz * t_c1140;
+    let t_e5702 = T::fma(
         z_s4,
-        -t_dac24 + t_38d0f - t_4a41c - t_c2b06,
-        t_74aaa + t_c12dc,
+        -t_f66c4 + t_3e51c - t_ec347 - t_4fa32,
+        t_65616 + t_ccba5,
     );
-    let t_e6f2a = t_379a8 * t_892ed;
-    let t_2728e = -s4
-        * (t_7f7a4 - t_5a1f7 + t_1517a - t_2c881 - t_f0943 - t_6f152 - t_cae69 - t_58cca
-            - t_521a2 + t_c11cb + t_d900f + t_d8ed5 + t_e6f2a);
-    let t_f8437 = m_t * t_bbc19;
-    let t_e105b = m6 * t_ddac8;
-    let t_c656a = t_f8437 + t_e105b;
-    let t_91232 = c6 * t_c656a;
-    let t_e19f5 = m_t * t_4d0ba;
-    let t_127df = T::fma(m6, t_fddbc, t_e19f5);
-    let t_b010d = s6 * t_127df;
-    let t_dab01 = m5 * t_ababb;
-    let t_a67d7 = t_91232 - t_b010d + t_dab01;
-    let t_3ea0f = c5 * t_a67d7;
-    let t_f1e9e = -m6 * (t_0393c - t_c6193 + t_cbbec);
-    let t_ddf0b = -m_t * t_06d57;
-    let t_a5844 = t_c6193 - t_cbbec;
-    let t_d9fb4 = T::fma(m5, t_a5844, t_f1e9e + t_ddf0b);
-    let t_4c3bc = s5 * t_d9fb4;
-    let t_856c3 = m4 * t_892ed;
-    let t_9caaa = -t_3ea0f + t_4c3bc + t_856c3;
-    let t_7b2e7 = -s4 * t_9caaa;
-    let t_6be21 = s6 * t_c656a;
-    let t_b8e93 = m5 * t_184d5;
-    let t_c47d7 = c6 * t_127df;
-    let t_c2f7f = T::fma(m4, t_ccda4, -t_6be21 - t_b8e93 - t_c47d7);
-    let t_01500 = -c4 * t_c2f7f;
-    let t_c44ad = t_7b2e7 + t_01500;
-    let t_275ab = d4 * t_c44ad;
-    let t_e27c9 = i3_xx * t_3ac4f;
-    let t_0e514 = i3_xy * t_29539;
-    let t_765e8 = i3_xz * t_f1b84;
-    let t_d2849 = T::fma(
-        -x_s3,
-        t_29539,
-        T::fma(
-            y_s3,
-            t_3ac4f,
-            T::fma(a2, T::fma(k2, t_261eb, t_8712a), t_1ee3c + t_583d3),
-        ),
+    let t_9f4dc = t_379a8 * t_e5702;
+    let t_16e01 = s4
+        * (t_bb3f1 - t_31398 + t_d7b65 + t_6ba29 - t_43350 - t_2be88 - t_45b67 - t_68b7e
+            - t_1666e + t_3487e + t_c8e55 + t_35f62 + t_9f4dc);
+    let t_9a38f = m_t * t_8158c;
+    let t_0ebb7 = m6 * t_58dc3;
+    let t_77d52 = t_9a38f + t_0ebb7;
+    let t_414d6 = c6 * t_77d52;
+    let t_7707f = m_t * t_75d25;
+    let t_7cd5a = T::fma(m6, t_4125e, t_7707f);
+    let t_ba6e2 = s6 * t_7cd5a;
+    let t_b740c = m5 * t_306ad;
+    let t_9187d = t_414d6 - t_ba6e2 + t_b740c;
+    let t_377db = c5 * t_9187d;
+    let t_8470d = -m6 * (t_b0e63 - t_fd1f7 + t_74450);
+    let t_f50f4 = -m_t * t_75c74;
+    let t_be278 = t_fd1f7 - t_74450;
+    let t_ea324 = T::fma(m5, t_be278, t_8470d + t_f50f4);
+    let t_c3c2d = s5 * t_ea324;
+    let t_c7401 = m4 * t_e5702;
+    let t_eac3c = -t_377db + t_c3c2d + t_c7401;
+    let t_a3dfc = -s4 * t_eac3c;
+    let t_c0f21 = s6 * t_77d52;
+    let t_7b838 = m5 * t_aaae0;
+    let t_5d46f = c6 * t_7cd5a;
+    let t_7feb5 = T::fma(m4, t_1b403, -t_c0f21 - t_7b838 - t_5d46f);
+    let t_c04cd = -c4 * t_7feb5;
+    let t_f75ee = t_a3dfc + t_c04cd;
+    let t_bfd47 = d4 * t_f75ee;
+    let t_17a84 = i3_xx * t_b275d;
+    let t_a58e2 = -t_d9802 + t_a1046 - t_acf47;
+    let t_f07cc = i3_xy * t_a58e2;
+    let t_52f2e = i3_xz * t_ded14;
+    let t_fd3ce = T::fma(k2, t_29d67, t_102ca);
+    let t_cc811 = t_d9802 + t_04b3b + t_acf47 - t_a1046;
+    let t_c28c5 = t_22637 + t_3f305 + t_e5a11 + t_27078;
+    let t_a9301 = T::fma(
+        y_s3,
+        t_c28c5,
+        T::fma(x_s3, t_cc811, T::fma(a2, t_fd3ce, t_152af)),
     );
-    let t_3effb = t_d2849 * t_ced8d;
-    let t_a6a4d = t_1460e + t_aecfd + t_ca0b6 + t_2728e + t_275ab + t_e27c9 + t_0e514
-        + t_765e8 + t_3effb;
-    let t_67827 = c5 * t_a0bf3;
-    let t_24de6 = s5 * t_2c6f8;
-    let t_2f252 = i4_xz * t_58f31;
-    let t_9516e = i4_yz * t_c8ced;
-    let t_6d6b2 = i4_zz * t_f39a6;
-    let t_19ded = a3 * t_c44ad;
-    let t_c6f9a = i3_xy * t_3ac4f;
-    let t_7fdb1 = i3_yy * t_29539;
-    let t_238d6 = i3_yz * t_f1b84;
-    let t_678c0 = t_fc24e * t_d2849;
-    let t_1b8b5 = t_0c667 - t_ba765 + t_358d1 - t_7b5b4 - t_67827 - t_24de6 + t_2f252
-        + t_9516e + t_6d6b2 - t_19ded + t_c6f9a + t_7fdb1 + t_238d6 - t_678c0;
-    let t_3be34 = t_5bf99 - t_5c68e;
-    let t_7acd3 = qd1 * qd2;
-    let t_d7ed7 = T::fma(
-        -x_s2,
-        t_328ba,
-        T::fma(y_s2, t_b21ba, T::fma(t_3be34, t_7acd3, t_583d3)),
-    );
-    let t_f8354 = -t_8e720 - t_8c454;
-    let t_cbc4c = t_8adc8 - t_bb36e;
-    let t_c21e3 = -t_0861b - t_4858f;
-    let t_37104 = T::fma(-t_c21e3, t_b21ba, t_e003f * t_cbc4c);
-    let t_cf8ea = s5 * t_37104;
-    let t_06380 = c6 * t_cf8ea;
-    let t_398ac = t_b7ded * T::fma(-a2, t_1e6ca, s2 * (a1 + t_73393));
+    let t_358d9 = t_ced8d * t_a9301;
+    let t_604c1 = t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84 + t_f07cc
+        + t_52f2e + t_358d9;
+    let t_dcf28 = c5 * t_0e025;
+    let t_e7565 = s5 * t_f37e1;
+    let t_ed8fb = i4_xz * t_b3453;
+    let t_80bf8 = i4_yz * t_26076;
+    let t_e9e17 = i4_zz * t_c1140;
+    let t_d10d3 = a3 * t_f75ee;
+    let t_23bcd = i3_xy * t_b275d;
+    let t_fd5fe = i3_yy * t_a58e2;
+    let t_a3939 = i3_yz * t_ded14;
+    let t_7c205 = t_fc24e * t_a9301;
+    let t_ac799 = t_a9079 - t_23642 + t_95421 + t_02a9a - t_dcf28 - t_e7565 + t_ed8fb
+        + t_80bf8 + t_e9e17 - t_d10d3 + t_23bcd + t_fd5fe + t_a3939 - t_7c205;
+    let t_20f5a = T::fma(-k2, t_8adc8, t_bbe25);
+    let t_32009 = T::fma(y_s2, t_20f5a, T::fma(x_s2, t_fd3ce, t_152af));
+    let t_761e8 = T::fma(-i2_yz, c2, (-i2_xz) * s2);
+    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_1e8b1 = -k2 * t_73393;
     let t_9e87c = (-a1 + t_1e8b1) * t_e78cf;
-    let t_8281c = T::fma(
-        t_c21e3,
-        t_3abf3,
-        T::fma(t_e003f, t_2d9bf3 + t_9e87c, t_1f990 * (t_10446 + t_a4f49 + t_398ac)),
-    );
-    let t_24884 = s4 * t_8281c;
-    let t_96bbd = T::fma(a3, t_37104, a2 * T::fma(k2, t_8adc8, -t_bb36e));
-    let t_35c88 = c4 * t_96bbd;
-    let t_f4cc8 = t_24884 - t_35c88;
-    let t_a775d = c6 * t_f4cc8;
-    let t_7f525 = T::fma(s4, t_96bbd, c4 * t_8281c);
-    let t_7877d = T::fma(
-        -t_c21e3,
-        t_3556a,
-        T::fma(t_e003f, -t_2cb8c + t_398ac, t_1f990 * (t_7df6d + t_8ff31 - t_9e87c)),
-    );
-    let t_d7b59 = T::fma(-s5, t_7877d, (-c5) * t_7f525);
-    let t_a83d8 = -s6 * t_d7b59;
-    let t_8f60c = c5 * t_37104;
-    let t_8cdef = T::fma(x_ct, t_8f60c, T::fma(-t_c6546, t_06380, t_a775d + t_a83d8));
-    let t_69ad3 = s5 * t_7f525;
-    let t_aa831 = c5 * t_7877d;
-    let t_7beae = T::fma(
-        -t_73ff0,
-        t_cf8ea,
-        T::fma(-t_4cdea, t_cf8ea, -t_69ad3 + t_aa831),
-    );
-    let t_7661d = s6 * t_cf8ea;
-    let t_2d9bf5 = T::fma(z_s6, t_06380, t_a775d + t_a83d8);
-    let t_45765 = T::fma(
-        -t_2d9bf5,
+    let t_fe809 = T::fma(t_e003f, t_69348 + t_9e87c - t_19f56, t_2aa3b * t_ba2b6);
+    let t_1dfd1 = s4 * t_fe809;
+    let t_6ea91 = a2 * T::fma(k2, t_8adc8, -t_bbe25);
+    let t_a44ad = c4 * t_6ea91;
+    let t_d975c = t_1dfd1 - t_a44ad;
+    let t_b61c9 = T::fma(s4, t_6ea91, c4 * t_fe809);
+    let t_e7c43 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_19f56 - t_9e87c));
+    let t_098ec = T::fma(-s5, t_e7c43, (-c5) * t_b61c9);
+    let t_0e5a4 = T::fma(-s6, t_098ec, c6 * t_d975c);
+    let t_bedf3 = s5 * t_b61c9;
+    let t_3d124 = c5 * t_e7c43;
+    let t_ff148 = -t_bedf3 + t_3d124;
+    let t_0e98f = T::fma(
+        -t_0e5a4,
         t_335d7,
-        T::fma(
-            -t_d902c,
-            t_06380,
-            T::fma(
-                t_adf24,
-                t_8f60c,
-                T::fma(t_51ddb, t_7661d, m_t * T::fma(y_ct, t_7beae, t_c6546 * t_8cdef)),
-            ),
-        ),
+        m_t * T::fma(y_ct, t_ff148, t_c6546 * t_0e5a4),
     );
-    let t_f2cb4 = c6 * t_d7b59;
-    let t_0c19d = s6 * t_f4cc8;
-    let t_8f6e7 = T::fma(-y_ct, t_8f60c, T::fma(t_c95d4, t_7661d, t_f2cb4 + t_0c19d));
-    let t_4d86f = T::fma(z_s6, t_7661d, t_f2cb4 + t_0c19d);
-    let t_71af0 = T::fma(
-        t_4d86f,
+    let t_8826d = T::fma(s6, t_d975c, c6 * t_098ec);
+    let t_6c4e1 = T::fma(
+        t_8826d,
         t_335d7,
-        T::fma(
-            -t_51ddb,
-            t_06380,
-            T::fma(
-                t_f3d40,
-                t_8f60c,
-                T::fma(t_e32c6, t_7661d, m_t * T::fma(-x_ct, t_7beae, t_c95d4 * t_8f6e7)),
-            ),
-        ),
+        m_t * T::fma(-x_ct, t_ff148, t_c95d4 * t_8826d),
     );
-    let t_b0b03 = c5 * i5_xy;
-    let t_6568f = T::fma(
-        -t_37104,
-        t_b0b03,
-        T::fma(-i5_xx, t_cf8ea, T::fma(-s6, t_71af0, c6 * t_45765)),
-    );
-    let t_3a8c7 = m_t * T::fma(-x_ct, t_8cdef, y_ct * t_8f6e7);
-    let t_c22b7 = t_da661 * t_7661d;
-    let t_2dde5 = t_6b412 * t_8f60c;
-    let t_6d86b = -t_3d01b * t_06380;
-    let t_798c0 = T::fma(
-        -i5_yy,
-        t_8f60c,
-        T::fma(-i5_xy, t_cf8ea, t_3a8c7 + t_c22b7 + t_2dde5 + t_6d86b),
-    );
-    let t_d6497 = t_35c88 - t_24884;
-    let t_24c11 = T::fma(
-        -t_d6497,
-        t_379a8,
-        T::fma(i4_xz, t_37104, T::fma(s5, t_798c0, (-c5) * t_6568f)),
-    );
-    let t_20497 = c4 * t_24c11;
-    let t_5b562 = -s6 * t_45765;
-    let t_551c6 = i5_yz * t_8f60c;
-    let t_aa7db = i5_xz * t_cf8ea;
-    let t_04947 = -c6 * t_71af0;
-    let t_bcdd5 = T::fma(
-        t_7f525,
-        t_379a8,
-        T::fma(i4_yz, t_37104, t_5b562 + t_551c6 + t_aa7db + t_04947),
-    );
-    let t_2d8c3 = -s4 * t_bcdd5;
-    let t_2a580 = T::fma(m6, t_4d86f, m_t * t_8f6e7);
-    let t_adaec = T::fma(m6, t_2d9bf5, m_t * t_8cdef);
-    let t_bd8ea = T::fma(m5, t_d7b59, T::fma(-s6, t_adaec, c6 * t_2a580));
-    let t_c447f = T::fma(
-        m5,
-        t_69ad3 - t_aa831,
-        T::fma(-m_t, t_7beae, (-m6) * (-t_69ad3 + t_aa831)),
-    );
-    let t_80b17 = T::fma(m4, t_7f525, T::fma(s5, t_c447f, (-c5) * t_bd8ea));
-    let t_2175f = -s4 * t_80b17;
-    let t_a8443 = T::fma(
+    let t_75d24 = T::fma(-s6, t_6c4e1, c6 * t_0e98f);
+    let t_b9a33 = T::fma(-x_ct, t_0e5a4, y_ct * t_8826d);
+    let t_a89da = t_a44ad - t_1dfd1;
+    let t_bfe30 = T::fma(-t_a89da, t_379a8, T::fma(t_b9a33, t_dfa74, (-c5) * t_75d24));
+    let t_bcca9 = -s6 * t_0e98f;
+    let t_5b6a4 = -c6 * t_6c4e1;
+    let t_47d26 = T::fma(t_b61c9, t_379a8, t_bcca9 + t_5b6a4);
+    let t_0bc09 = m6 + m_t;
+    let t_75acd = c6 * t_0bc09;
+    let t_4a86e = s6 * t_0bc09;
+    let t_db142 = T::fma(m5, t_098ec, T::fma(-t_0e5a4, t_4a86e, t_8826d * t_75acd));
+    let t_f8826 = -m6 - m_t;
+    let t_516c8 = T::fma(m5, t_bedf3 - t_3d124, t_ff148 * t_f8826);
+    let t_b819e = T::fma(m4, t_b61c9, T::fma(s5, t_516c8, (-c5) * t_db142));
+    let t_2b764 = -s4 * t_b819e;
+    let t_ff20e = T::fma(
         m4,
-        t_d6497,
-        T::fma(-c6, t_adaec, T::fma(-m5, t_f4cc8, (-s6) * t_2a580)),
+        t_a89da,
+        T::fma(-t_0e5a4, t_75acd, T::fma(-m5, t_d975c, (-t_8826d) * t_4a86e)),
     );
-    let t_a0eb5 = -c4 * t_a8443;
-    let t_dc17e = t_2175f + t_a0eb5;
-    let t_ddf5b = d4 * t_dc17e;
-    let t_cb26c = i3_xy * t_37104;
-    let t_59cf8 = T::fma(-x_s3, t_37104, a2 * T::fma(-k2, t_8adc8, t_bb36e));
-    let t_ec4ac = t_59cf8 * t_ced8d;
-    let t_e499f = t_0bbc3 * t_37104;
-    let t_10541 = c5 * t_798c0;
-    let t_83428 = s5 * t_6568f;
-    let t_6e716 = a3 * t_dc17e;
-    let t_fe03c = t_fc24e * t_59cf8;
-    let t_4d00d = m3 * t_59cf8;
-    let t_78a44 = T::fma(
-        -x_s2,
-        t_cbc4c,
-        T::fma(y_s2, t_328ba, (-t_b1cb2 - t_081d5) * t_7acd3),
+    let t_c576b = -c4 * t_ff20e;
+    let t_59a2c = t_2b764 + t_c576b;
+    let t_2533a = a2 * t_20f5a;
+    let t_48be5 = T::fma(
+        t_ced8d,
+        t_2533a,
+        T::fma(
+            d4,
+            t_59a2c,
+            T::fma(
+                -s4,
+                t_47d26,
+                T::fma(
+                    c4,
+                    t_bfe30,
+                    t_a9079 - t_23642 + t_95421 + t_02a9a - t_dcf28 - t_e7565 + t_ed8fb
+                        + t_80bf8 + t_e9e17 - t_d10d3 + t_23bcd + t_fd5fe + t_a3939
+                        - t_7c205,
+                ),
+            ),
+        ),
     );
-    let t_6f2e5 = T::fma(
+    let t_e3169 = t_dbf09 * t_b9a33;
+    let t_f1882 = s5 * t_75d24;
+    let t_ba2f0 = a3 * t_59a2c;
+    let t_61bcf = t_fc24e * t_2533a;
+    let t_ec73b = T::fma(-i2_xx, s2, -t_c0e9a);
+    let t_7acd3 = qd1 * qd2;
+    let t_ff652 = t_8adc8 - t_bbe25;
+    let t_59451 = T::fma(y_s2, t_a815a, x_s2 * t_20f5a);
+    let t_c4722 = m3 * t_2533a;
+    let t_16cf6 = T::fma(-i2_yy, c2, -t_3cf95);
+    let t_8242d = T::fma(
         -a1,
-        T::fma(m2, t_78a44, t_2175f + t_a0eb5 + t_4d00d),
+        T::fma(m2, t_59451, t_2b764 + t_c576b + t_c4722),
         T::fma(
             c2,
             T::fma(
                 -qd1,
-                T::fma(-t_f8354, t_81827, t_d1663),
+                T::fma(-t_761e8, t_81827, (-c2) * t_f81f7),
                 T::fma(
-                    -t_1f990,
-                    t_1460e + t_aecfd + t_ca0b6 + t_2728e + t_275ab + t_e27c9 + t_0e514
-                        + t_765e8 + t_3effb + t_10541 + t_83428 + t_6e716 + t_fe03c
-                        - t_e499f,
+                    -t_2aa3b,
+                    t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84 + t_f07cc
+                        + t_52f2e + t_358d9 + t_e3169 + t_f1882 + t_ba2f0 + t_61bcf,
                     T::fma(
                         -t_e003f,
-                        t_20497 + t_2d8c3 + t_ddf5b + t_cb26c + t_ec4ac,
+                        t_48be5,
                         T::fma(
                             -i2_xx,
-                            t_328ba,
+                            t_82c51,
                             T::fma(
                                 -i2_xy,
-                                t_cbc4c,
+                                t_ff652,
                                 T::fma(
-                                    -t_78a44,
+                                    -t_59451,
                                     t_1b491,
                                     T::fma(
-                                        t_c21e3,
-                                        t_1b8b5,
+                                        t_16cf6,
+                                        t_7acd3,
                                         T::fma(
-                                            t_16cf6,
-                                            t_7acd3,
+                                            -t_32009,
+                                            t_eb2c8,
                                             T::fma(
-                                                -t_d7ed7,
-                                                t_eb2c8,
+                                                i2_yz,
+                                                t_4105f,
                                                 T::fma(
-                                                    i2_yz,
-                                                    t_063ed,
+                                                    i2_yy,
+                                                    t_82c51,
                                                     T::fma(
-                                                        i2_yy,
-                                                        t_328ba,
+                                                        i2_xy,
+                                                        t_be70e,
                                                         T::fma(
-                                                            i2_xy,
-                                                            t_b21ba,
+                                                            -a2,
+                                                            T::fma(m3, t_a9301, t_a3dfc + t_c04cd),
                                                             T::fma(
-                                                                -a2,
-                                                                T::fma(m3, t_d2849, t_7b2e7 + t_01500),
-                                                                T::fma(
-                                                                    t_1f990,
-                                                                    t_a6a4d,
-                                                                    T::fma(t_e003f, t_1b8b5, T::fma(-t_f81f7, t_01dce, t_71d7d)),
-                                                                ),
+                                                                t_2aa3b,
+                                                                t_604c1,
+                                                                T::fma(t_e003f, t_ac799, T::fma(-t_f81f7, t_01dce, t_71d7d)),
                                                             ),
                                                         ),
                                                     ),
@@ -1610,48 +1541,43 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             s2
                 * T::fma(
                     k2 * i2_xy,
-                    t_328ba,
+                    t_82c51,
                     T::fma(
-                        -t_78a44,
-                        t_eb2c8,
+                        -a2,
+                        t_2b764 + t_c576b + t_c4722,
                         T::fma(
-                            i2_yy,
-                            t_cbc4c,
+                            -t_59451,
+                            t_eb2c8,
                             T::fma(
-                                -a2,
-                                t_2175f + t_a0eb5 + t_4d00d,
+                                i2_yy,
+                                t_ff652,
                                 T::fma(
-                                    t_c21e3,
-                                    t_a6a4d,
+                                    t_ec73b,
+                                    t_7acd3,
                                     T::fma(
                                         t_e003f,
-                                        t_e499f - t_10541 - t_83428 - t_6e716 - t_fe03c,
+                                        t_7d986 + t_16e01 - t_e3169 - t_f1882 - t_ba2f0 - t_61bcf
+                                            - t_358d9 - t_52f2e - t_f07cc - t_17a84 - t_bfd47 - t_37c6c
+                                            - t_ed19a,
                                         T::fma(
-                                            t_ec73b,
-                                            t_7acd3,
+                                            t_2aa3b,
+                                            t_48be5,
                                             T::fma(
-                                                t_1f990,
-                                                t_0c667 - t_ba765 + t_358d1 - t_7b5b4 - t_67827 - t_24de6
-                                                    + t_2f252 + t_9516e + t_6d6b2 - t_19ded + t_c6f9a + t_7fdb1
-                                                    + t_238d6 - t_678c0 + t_20497 + t_2d8c3 + t_ddf5b + t_cb26c
-                                                    + t_ec4ac,
+                                                qd1,
+                                                T::fma(-t_761e8, t_01dce, s2 * t_f81f7),
                                                 T::fma(
-                                                    qd1,
-                                                    T::fma(-t_f8354, t_01dce, t_bd263),
+                                                    t_32009,
+                                                    t_1b491,
                                                     T::fma(
-                                                        t_d7ed7,
-                                                        t_1b491,
+                                                        i2_xz,
+                                                        t_4105f,
                                                         T::fma(
-                                                            i2_xz,
-                                                            t_063ed,
+                                                            i2_xx,
+                                                            t_be70e,
                                                             T::fma(
-                                                                i2_xx,
-                                                                t_b21ba,
-                                                                T::fma(
-                                                                    -t_1f990,
-                                                                    t_1b8b5,
-                                                                    T::fma(t_e003f, t_a6a4d, T::fma(-qd1, t_bd263, t_ffcdc)),
-                                                                ),
+                                                                -t_2aa3b,
+                                                                t_ac799,
+                                                                T::fma(t_e003f, t_604c1, T::fma(-t_f81f7, t_81827, t_ffcdc)),
                                                             ),
                                                         ),
                                                     ),
@@ -1666,424 +1592,302 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_51bed = -c5 * t_d9fb4;
-    let t_8aea0 = -s5 * t_a67d7;
-    let t_6e4b1 = m4 * (t_d9355 + t_75ba0 + t_cab1a + t_9bf4d + t_f452e + t_c6160);
-    let t_e085a = m3 * T::fma(x_s3, t_f1b84, t_d0350 + t_75ba0 + t_38484 + t_f452e);
-    let t_02686 = c4 * t_80b17;
-    let t_d86df = -s4 * t_a8443;
-    let t_5bd78 = -c5 * t_c447f;
-    let t_046fb = -s5 * t_bd8ea;
-    let t_a817e = c4 * t_9caaa;
-    let t_cc229 = -s4 * t_c2f7f;
-    let t_4e9b7 = m3 * T::fma(-y_s3, t_f1b84, t_fac46 + t_ae47b + t_68cc6 + t_d2bb5);
-    let t_668b7 = T::fma(
+    let t_3be34 = t_5bf99 - t_5c68e;
+    let t_95f7c = c5 * t_ea324;
+    let t_5073c = s5 * t_9187d;
+    let t_fb554 = m4 * (t_d9355 + t_f5034 + t_55677 + t_6d822 + t_686dd + t_2616a);
+    let t_720df = m3 * T::fma(x_s3, t_ded14, t_d0350 + t_f5034 + t_f8581 + t_686dd);
+    let t_cfc68 = c4 * t_b819e;
+    let t_49329 = -s4 * t_ff20e;
+    let t_51b26 = -c5 * t_516c8;
+    let t_c77a9 = -s5 * t_db142;
+    let t_edb5b = s4 * t_7feb5;
+    let t_f1d0d = m3 * T::fma(-y_s3, t_ded14, t_fac46 + t_94fbb + t_b20cf + t_7080a);
+    let t_68515 = c4 * t_eac3c;
+    let t_eda02 = T::fma(
         -a2,
         T::fma(
-            t_c21e3,
-            t_a817e + t_cc229 + t_4e9b7,
-            T::fma(
-                t_e003f,
-                T::fma(t_7877d, m3 + m4, t_5bd78 + t_046fb),
-                t_1f990
-                    * T::fma(
-                        m3,
-                        t_8281c,
-                        t_51bed + t_8aea0 + t_6e4b1 + t_e085a + t_02686 + t_d86df,
-                    ),
-            ),
+            t_e003f,
+            T::fma(t_e7c43, m3 + m4, t_51b26 + t_c77a9 + t_edb5b - t_f1d0d - t_68515),
+            t_2aa3b
+                * T::fma(
+                    m3,
+                    t_fe809,
+                    -t_95f7c - t_5073c + t_fb554 + t_720df + t_cfc68 + t_49329,
+                ),
         ),
         T::fma(
-            -i2_xz,
-            t_328ba,
+            -t_8242d,
+            t_f348f,
             T::fma(
-                -i2_yz,
-                t_cbc4c,
+                -i2_xz,
+                t_82c51,
                 T::fma(
-                    -t_6f2e5,
-                    t_a380f,
+                    -i2_yz,
+                    t_ff652,
                     T::fma(
-                        m2,
+                        qd1,
                         T::fma(
-                            -x_s2,
-                            T::fma(
-                                qd1,
-                                T::fma(-t_3be34, t_01dce, s2 * (t_37534 + t_cb6bd)),
-                                -t_2cb8c,
-                            ),
-                            y_s2
-                                * T::fma(
-                                    qd1,
-                                    T::fma(-t_3be34, t_81827, c2 * t_480e1),
-                                    t_2d9bf3,
-                                ),
+                            c2,
+                            T::fma(-qd1, t_16cf6, -t_0fb64 - t_a443e),
+                            s2 * T::fma(-qd1, t_ec73b, t_5bd0e9 + t_bc946),
                         ),
-                        qd1
+                        m2
                             * T::fma(
-                                c2,
-                                T::fma(-qd1, t_16cf6, -t_0fb64 - t_a443e),
-                                s2 * T::fma(-qd1, t_ec73b, t_5bd0e9 + t_bc946),
+                                -x_s2,
+                                T::fma(
+                                    qd1,
+                                    T::fma(-t_3be34, t_01dce, s2 * (t_37534 + t_cb6bd)),
+                                    -t_2cb8c,
+                                ),
+                                y_s2
+                                    * T::fma(
+                                        qd1,
+                                        T::fma(-t_3be34, t_81827, c2 * t_480e1),
+                                        t_2d9bf,
+                                    ),
                             ),
                     ),
                 ),
             ),
         ),
     );
-    let t_43ee6 = T::fma(
+    let t_6eaf9 = T::fma(
         -a3,
-        T::fma(m4, t_7877d, t_5bd78 + t_046fb),
+        T::fma(m4, t_e7c43, t_51b26 + t_c77a9),
         T::fma(
-            -i3_yz,
-            t_37104,
+            -t_eda02,
+            t_d72f0,
             T::fma(
-                -t_668b7,
-                t_6f5bb,
+                -t_8242d,
+                t_e1975,
                 T::fma(
-                    -t_6f2e5,
-                    t_a369c,
+                    d4,
+                    t_cfc68 + t_49329,
                     T::fma(
-                        d4,
-                        t_02686 + t_d86df,
-                        T::fma(
-                            c4,
-                            t_bcdd5,
-                            T::fma(
-                                s4,
-                                t_24c11,
-                                m3 * T::fma(-x_s3, t_7877d, y_s3 * t_8281c),
-                            ),
-                        ),
+                        c4,
+                        t_47d26,
+                        T::fma(s4, t_bfe30, m3 * T::fma(-x_s3, t_e7c43, y_s3 * t_fe809)),
                     ),
                 ),
             ),
         ),
     );
-    let t_d03fb = T::fma(
-        -i4_zz,
-        t_37104,
+    let t_4986f = T::fma(
+        -t_6eaf9,
+        t_18a9d,
+        T::fma(-t_eda02, t_2b9ce, T::fma(-t_8242d, t_f31e1, t_e3169 + t_f1882)),
+    );
+    let t_aea8f = T::fma(
+        -t_4986f,
+        t_19d36,
         T::fma(
-            -t_43ee6,
-            t_f6d20,
-            T::fma(-t_668b7, t_0ed5e, T::fma(-t_6f2e5, t_03ce8, t_10541 + t_83428)),
+            -t_6eaf9,
+            t_49b6a,
+            T::fma(-t_eda02, t_df46e, T::fma(-t_8242d, t_9f885, t_bcca9 + t_5b6a4)),
         ),
     );
-    let t_ea191 = T::fma(
-        -t_d03fb,
-        t_8a4f1,
+    let t_7d1df = T::fma(
+        -t_aea8f,
+        t_f965c,
         T::fma(
-            -t_43ee6,
-            t_b9919,
+            -t_4986f,
+            t_aceb9,
             T::fma(
-                -t_668b7,
-                t_049b4,
-                T::fma(-t_6f2e5, t_f99dd, t_5b562 + t_551c6 + t_aa7db + t_04947),
+                -t_6eaf9,
+                t_05704,
+                T::fma(-t_eda02, t_c836f, T::fma(-t_8242d, t_f6629, m_t * t_b9a33)),
             ),
         ),
     );
-    let t_16dca = T::fma(
-        -t_ea191,
-        t_09603,
+    let t_c501e = T::fma(-t_7d1df, t_81969c, t_bbca4 * t_aea8f);
+    let t_a20ee = T::fma(
+        -t_7d1df,
+        t_e9630,
+        T::fma(-t_c501e, t_19d36, t_9704a * t_4986f),
+    );
+    let t_081fd = T::fma(
+        -t_7d1df,
+        t_fa742,
+        T::fma(-t_c501e, t_49b6a, T::fma(-t_a20ee, t_18a9d, t_6bd3c * t_6eaf9)),
+    );
+    let t_2aa2d = T::fma(
+        -t_7d1df,
+        t_4863d,
         T::fma(
-            -t_d03fb,
-            t_e2fa0,
-            T::fma(
-                -t_43ee6,
-                t_8cfac,
-                T::fma(
-                    -t_668b7,
-                    t_0a501,
-                    T::fma(-t_6f2e5, t_4919a, t_3a8c7 + t_c22b7 + t_2dde5 + t_6d86b),
-                ),
-            ),
+            -t_c501e,
+            t_df46e,
+            T::fma(-t_a20ee, t_2b9ce, T::fma(-t_081fd, t_d72f0, t_42f2b * t_eda02)),
         ),
     );
-    let t_3aa93 = T::fma(-t_16dca, t_78f97, t_5d799 * t_ea191);
-    let t_14521 = T::fma(
-        -t_16dca,
-        t_1695e,
-        T::fma(-t_3aa93, t_8a4f1, t_52a7b * t_d03fb),
-    );
-    let t_8389e = T::fma(
-        -t_16dca,
-        t_3e709,
-        T::fma(-t_3aa93, t_b9919, T::fma(-t_14521, t_f6d20, t_49d6a * t_43ee6)),
-    );
-    let t_29d4f = T::fma(
-        -t_16dca,
-        t_cdbd3,
-        T::fma(
-            -t_3aa93,
-            t_049b4,
-            T::fma(-t_14521, t_0ed5e, T::fma(-t_8389e, t_6f5bb, t_5b8bc * t_668b7)),
-        ),
-    );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #9ea970cd
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_16dca,
-        t_3ab0f,
+        -t_7d1df,
+        t_355d3,
         T::fma(
-            -t_3aa93,
-            t_f99dd,
+            -t_c501e,
+            t_9f885,
             T::fma(
-                -t_14521,
-                t_03ce8,
-                T::fma(-t_8389e, t_a369c, T::fma(-t_29d4f, t_a380f, t_3a67a * t_6f2e5)),
+                -t_a20ee,
+                t_f31e1,
+                T::fma(-t_081fd, t_e1975, T::fma(-t_2aa2d, t_f348f, t_3773b * t_8242d)),
             ),
         ),
     );
-    let t_8543a = c4 * t_d5ac6;
-    let t_15c54 = s4 * t_fbc0a;
-    let t_660b5 = t_8543a + t_15c54 - t_0f986 - t_08424 - t_db813;
-    let t_662ac = t_dff3d - t_beee6;
-    let t_ec003 = qd1 * T::fma(c2, t_662ac, t_97028);
-    let t_21b8f = t_660b5 * t_ec003;
-    let t_d52a1 = T::fma(t_662ac, t_328ba, T::fma(-t_df17e, t_ec003, -t_e0e38));
-    let t_4ef2a = t_0bbc3 * t_d52a1;
+    let t_a96a1 = T::fma(-i3_yz, t_85bd6, i3_xz * t_6765f);
+    let t_a66c3 = i3_yy * t_85bd6;
+    let t_f1260 = s4 * t_6765f;
+    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
+    let t_7687c = qd1 * i4_zz * t_72743;
+    let t_7e7e2 = T::fma(t_23fff, t_6765f, t_7687c);
     let t_db0b0 = c4 * i4_xy;
     let t_83e05 = T::fma(-i4_yy, s4, t_db0b0);
-    let t_9d598 = qd1 * T::fma(-s2, t_662ac, -t_f27a0);
-    let t_75cfc = T::fma(i4_yz, t_9d598, t_83e05 * t_ec003);
-    let t_e7f00 = t_54cdb * t_75cfc;
-    let t_c140a = -i4_xy * s4;
-    let t_b331c = T::fma(i4_xx, c4, t_c140a);
-    let t_e9c96 = T::fma(i4_xz, t_9d598, t_b331c * t_ec003);
-    let t_a3c14 = t_e9c96 * t_af5e2;
-    let t_ca8d4 = T::fma(i3_xy, t_9d598, i3_xx * t_ec003);
-    let t_5aa43 = qd3 * t_ca8d4;
-    let t_8834e = T::fma(i3_yz, t_9d598, i3_xz * t_ec003);
-    let t_ea672 = -t_8834e * t_3699c;
-    let t_aa5e9 = c4 * t_ec003;
-    let t_48f5e = T::fma(-s5, t_9d598, (-c5) * t_aa5e9);
-    let t_ec80a = s4 * t_ec003;
-    let t_f0e82 = T::fma(s6, t_ec80a, c6 * t_48f5e);
-    let t_2ab82 = -qd6 * t_f0e82;
+    let t_62a01 = i4_yz * t_af9f3;
+    let t_ff99c = T::fma(t_83e05, t_6765f, t_62a01);
+    let t_b4a2d = c4 * t_6765f;
+    let t_9efde = s5 * t_b4a2d;
+    let t_e7c85 = c5 * t_af9f3;
+    let t_9812f = t_9efde - t_e7c85;
+    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
+    let t_dc901 = T::fma(i5_zz, t_f1260, T::fma(i5_yz, t_9812f, i5_xz * t_c5e96));
+    let t_8940a = T::fma(i5_yz, t_f1260, T::fma(i5_yy, t_9812f, i5_xy * t_c5e96));
+    let t_0f054 = -t_9efde + t_e7c85;
+    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
     let t_791a0 = c4 * qd4;
-    let t_a52a1 = t_ec003 * t_791a0;
-    let t_e6ca2 = T::fma(t_662ac, t_b21ba, T::fma(t_df17e, t_9d598, t_5f1c8));
-    let t_84f3b = s4 * t_e6ca2;
-    let t_9e104 = t_a52a1 + t_84f3b;
-    let t_3b6c2 = c6 * t_9e104;
-    let t_9b8eb = s5 * t_aa5e9;
-    let t_495b2 = c5 * t_9d598;
-    let t_bc09a = t_9b8eb - t_495b2;
-    let t_aca27 = qd4 * t_ec80a;
-    let t_200c4 = c4 * t_e6ca2;
-    let t_76746 = -t_aca27 + t_200c4;
-    let t_058ac = T::fma(-s5, t_d52a1, T::fma(-c5, t_76746, qd5 * t_bc09a));
-    let t_2d0ab = -s6 * t_058ac;
-    let t_98c7c = t_495b2 - t_9b8eb;
-    let t_2ebe7 = T::fma(
-        t_b9d26,
-        t_98c7c,
-        T::fma(t_2459e, t_f0e82, t_2ab82 + t_3b6c2 + t_2d0ab),
+    let t_afd22 = t_6765f * t_791a0;
+    let t_a87e9 = s4 * t_a58e2;
+    let t_66f60 = t_afd22 + t_a87e9;
+    let t_aaec9 = s6 * t_66f60;
+    let t_bc6c8 = qd4 * t_f1260;
+    let t_092bb = c4 * t_a58e2;
+    let t_49e61 = -t_bc6c8 + t_092bb;
+    let t_5de87 = -t_22637 - t_27078 - t_e5a11;
+    let t_496a2 = T::fma(-s5, t_5de87, T::fma(-c5, t_49e61, qd5 * t_9812f));
+    let t_0e9e2 = c6 * t_496a2;
+    let t_c6dde = qd6 * t_d8362;
+    let t_df8af = T::fma(
+        t_c8649,
+        t_d8362,
+        T::fma(t_bbe9a, t_0f054, -t_aaec9 - t_0e9e2 - t_c6dde),
     );
-    let t_edb4e = T::fma(-s6, t_48f5e, c6 * t_ec80a);
-    let t_334f6 = T::fma(-x_ct, t_edb4e, y_ct * t_f0e82);
-    let t_7ef19 = T::fma(-z_ct, t_f0e82, x_ct * t_98c7c);
-    let t_b8b5f = t_662ac * t_3556a;
-    let t_0a5ea = T::fma(-a3, t_9d598, d4 * t_ec003);
-    let t_f7377 = T::fma(t_0a5ea, t_fa57a, T::fma(t_cfb14, t_9d598, t_f452e + t_b8b5f));
-    let t_77631 = c4 * t_f7377;
-    let t_15aeb = T::fma(
-        -d4,
-        t_e6ca2,
-        T::fma(a3, t_d52a1, qd3 * T::fma(-a3, t_ec003, (-d4) * t_9d598)),
-    );
-    let t_78c71 = s4 * t_15aeb;
-    let t_5ede2 = t_77631 + t_78c71;
-    let t_831c6 = -t_0a5ea * t_3699c;
-    let t_aa591 = t_662ac * t_3abf3;
-    let t_266e9 = T::fma(-t_cfb14, t_ec003, -t_ae47b + t_831c6 + t_aa591);
-    let t_7ca41 = T::fma(-s5, t_266e9, (-c5) * t_5ede2);
-    let t_f017f = c6 * t_7ca41;
-    let t_40877 = s4 * t_f7377;
-    let t_8159b = c4 * t_15aeb;
-    let t_df4cc = t_40877 - t_8159b;
-    let t_a70c3 = s6 * t_df4cc;
-    let t_a337c = t_2ab82 + t_3b6c2 + t_2d0ab;
-    let t_6019d = qd5 * t_48f5e;
-    let t_93cec = s5 * t_76746;
-    let t_90b75 = c5 * t_d52a1;
-    let t_c5ab5 = t_6019d - t_93cec + t_90b75;
-    let t_3a272 = T::fma(
-        -y_ct,
-        t_c5ab5,
-        T::fma(
-            z_ct,
-            t_a337c,
-            T::fma(
-                -t_2459e,
-                t_7ef19,
-                T::fma(
-                    -t_8d2bd,
-                    t_98c7c,
-                    T::fma(
-                        t_02972,
-                        t_334f6,
-                        T::fma(t_e7af7, t_edb4e, T::fma(d7, t_2ebe7, t_f017f + t_a70c3)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ff2e9 = s6 * t_9e104;
-    let t_d6011 = c6 * t_058ac;
-    let t_e3bfd = qd6 * t_edb4e;
-    let t_46142 = T::fma(
-        t_02972,
-        t_98c7c,
-        T::fma(t_2459e, t_edb4e, -t_ff2e9 - t_d6011 - t_e3bfd),
-    );
-    let t_0e285 = T::fma(-y_ct, t_98c7c, z_ct * t_edb4e);
-    let t_9a696 = c6 * t_df4cc;
-    let t_d4301 = -s6 * t_7ca41;
-    let t_0c3d0 = t_e3bfd + t_d6011 + t_ff2e9;
-    let t_156c4 = T::fma(
+    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
+    let t_9d536 = T::fma(-y_ct, t_0f054, z_ct * t_d8362);
+    let t_613ac = T::fma(-x_ct, t_d8362, y_ct * t_b5ae4);
+    let t_2cda1 = d4 * t_6765f;
+    let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
+    let t_b524a = T::fma(t_3996b, t_6765f, t_f5034 + t_55677 + t_686dd);
+    let t_36296 = s4 * t_b524a;
+    let t_480f4 = T::fma(d4, t_cc811, a3 * t_402fd);
+    let t_ebcf8 = c4 * t_480f4;
+    let t_ddd07 = t_36296 - t_ebcf8;
+    let t_55aec = c6 * t_ddd07;
+    let t_779d4 = c4 * t_b524a;
+    let t_b4f8b = s4 * t_480f4;
+    let t_9f0f2 = t_779d4 + t_b4f8b;
+    let t_eba68 = -t_3996b * t_85bd6;
+    let t_f5261 = -t_94fbb - t_d099c + t_eba68 - t_7080a;
+    let t_c2698 = T::fma(-s5, t_f5261, (-c5) * t_9f0f2);
+    let t_81d37 = -s6 * t_c2698;
+    let t_764f6 = qd5 * t_c5e96;
+    let t_15bd9 = s5 * t_49e61;
+    let t_6c8fc = c5 * t_5de87;
+    let t_0b814 = t_764f6 - t_15bd9 + t_6c8fc;
+    let t_ec9d1 = t_c6dde + t_0e9e2 + t_aaec9;
+    let t_90b56 = T::fma(
         -z_ct,
-        t_0c3d0,
+        t_ec9d1,
         T::fma(
             x_ct,
-            t_c5ab5,
+            t_0b814,
             T::fma(
-                -t_b9d26,
-                t_334f6,
+                -t_0bf09,
+                t_613ac,
                 T::fma(
-                    -t_e7af7,
-                    t_f0e82,
+                    t_c8649,
+                    t_9d536,
                     T::fma(
-                        t_2459e,
-                        t_0e285,
-                        T::fma(t_0c394, t_98c7c, T::fma(d7, t_46142, t_9a696 + t_d4301)),
+                        -t_0bb2c,
+                        t_b5ae4,
+                        T::fma(t_91931, t_0f054, T::fma(d7, t_df8af, t_55aec + t_81d37)),
                     ),
                 ),
             ),
         ),
     );
-    let t_78df9 = m_t * T::fma(-x_ct, t_156c4, y_ct * t_3a272);
-    let t_2cd71 = T::fma(
-        i6_xz,
-        t_98c7c,
-        T::fma(
-            i6_xy,
-            t_edb4e,
-            T::fma(
-                i6_xx,
-                t_f0e82,
-                T::fma(i_t_xz, t_98c7c, T::fma(i_t_xy, t_edb4e, i_t_xx * t_f0e82)),
-            ),
-        ),
-    );
-    let t_fd7d9 = t_02972 * t_2cd71;
-    let t_b7abd = T::fma(
-        -i_t_xy,
-        t_f0e82,
-        T::fma(
-            -i_t_yy,
-            t_edb4e,
-            T::fma(
-                -i_t_yz,
-                t_98c7c,
-                T::fma(-i6_xy, t_f0e82, T::fma(-i6_yy, t_edb4e, (-i6_yz) * t_98c7c)),
-            ),
-        ),
-    );
-    let t_e9f7a = t_b9d26 * t_b7abd;
-    let t_32a7d = t_5f33d * t_edb4e;
-    let t_14ff6 = t_e1570 * t_f0e82;
-    let t_b6a51 = t_da661 * t_a337c;
-    let t_46805 = t_6b412 * t_c5ab5;
-    let t_87211 = t_3d01b * t_0c3d0;
-    let t_9272c = T::fma(i5_xz, t_ec80a, T::fma(i5_xy, t_bc09a, i5_xx * t_48f5e));
-    let t_0e99d = T::fma(i5_zz, t_ec80a, T::fma(i5_yz, t_bc09a, i5_xz * t_48f5e));
-    let t_44685 = t_93cec - t_6019d - t_90b75;
-    let t_e092b = T::fma(
-        i5_yz,
-        t_9e104,
-        T::fma(
-            i5_yy,
-            t_44685,
-            T::fma(
-                i5_xy,
-                t_058ac,
-                T::fma(
-                    -t_c02e7,
-                    t_0e99d,
-                    T::fma(
-                        -t_566b8,
-                        t_48f5e,
-                        T::fma(
-                            t_f5907,
-                            t_9272c,
-                            T::fma(
-                                t_4e7be,
-                                t_ec80a,
-                                t_78df9 + t_fd7d9 + t_e9f7a + t_32a7d + t_14ff6 + t_b6a51
-                                    + t_46805 + t_87211,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5afa9 = c5 * t_e092b;
-    let t_ad012 = T::fma(i5_yz, t_ec80a, T::fma(i5_yy, t_bc09a, i5_xy * t_48f5e));
-    let t_bd669 = T::fma(-k2 * t_02972, t_edb4e, (-k2 * t_b9d26) * t_f0e82);
-    let t_38946 = s5 * t_5ede2;
-    let t_76e16 = c5 * t_266e9;
-    let t_893cb = T::fma(
+    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
+    let t_9c1c7 = T::fma(-z_ct, t_b5ae4, x_ct * t_0f054);
+    let t_37a41 = s5 * t_9f0f2;
+    let t_ef2eb = c5 * t_f5261;
+    let t_8438f = -qd6 * t_b5ae4;
+    let t_3ad59 = c6 * t_66f60;
+    let t_18646 = -s6 * t_496a2;
+    let t_7fb2f = t_8438f + t_3ad59 + t_18646;
+    let t_c9b3b = T::fma(
         -x_ct,
-        t_a337c,
+        t_7fb2f,
         T::fma(
             y_ct,
-            t_0c3d0,
+            t_ec9d1,
             T::fma(
-                -t_02972,
-                t_0e285,
+                -t_bbe9a,
+                t_9d536,
                 T::fma(
-                    -t_0c394,
-                    t_edb4e,
+                    t_0bf09,
+                    t_9c1c7,
                     T::fma(
-                        t_b9d26,
-                        t_7ef19,
-                        T::fma(t_8d2bd, t_f0e82, T::fma(d7, t_bd669, -t_38946 + t_76e16)),
+                        -t_91931,
+                        t_d8362,
+                        T::fma(t_829e1, t_b5ae4, T::fma(d7, t_91b7d, -t_37a41 + t_ef2eb)),
                     ),
                 ),
             ),
         ),
     );
-    let t_03051 = i_t_xz * t_f0e82;
-    let t_7f554 = i_t_yz * t_edb4e;
-    let t_2defa = i_t_zz * t_98c7c;
-    let t_e6dbb = i6_xz * t_f0e82;
-    let t_99627 = i6_yz * t_edb4e;
-    let t_f2a9c = i6_zz * t_98c7c;
-    let t_4b087 = T::fma(z_s6, t_46142, t_9a696 + t_d4301);
-    let t_d577a = T::fma(
-        -t_4b087,
+    let t_32c89 = i_t_xz * t_b5ae4;
+    let t_1fc1f = i_t_yz * t_d8362;
+    let t_42030 = i_t_zz * t_0f054;
+    let t_44337 = i6_xz * t_b5ae4;
+    let t_27289 = i6_yz * t_d8362;
+    let t_f8b9b = i6_zz * t_0f054;
+    let t_cb4e4 = T::fma(
+        -i_t_xy,
+        t_b5ae4,
+        T::fma(
+            -i_t_yy,
+            t_d8362,
+            T::fma(
+                -i_t_yz,
+                t_0f054,
+                T::fma(-i6_xy, t_b5ae4, T::fma(-i6_yy, t_d8362, (-i6_yz) * t_0f054)),
+            ),
+        ),
+    );
+    let t_7aefd = T::fma(z_s6, t_df8af, t_55aec + t_81d37);
+    let t_cd9b2 = T::fma(
+        -t_7aefd,
         t_335d7,
         T::fma(
             t_d902c,
-            t_0c3d0,
+            t_ec9d1,
             T::fma(
                 t_adf24,
-                t_c5ab5,
+                t_0b814,
                 T::fma(
                     t_51ddb,
-                    t_a337c,
+                    t_7fb2f,
                     T::fma(
-                        t_e1570,
-                        t_98c7c,
+                        t_88088,
+                        t_0f054,
                         T::fma(
-                            t_d3193,
-                            t_edb4e,
+                            t_4244e,
+                            t_d8362,
                             T::fma(
-                                t_2459e,
-                                t_b7abd,
+                                t_c8649,
+                                t_cb4e4,
                                 T::fma(
-                                    t_02972,
-                                    t_03051 + t_7f554 + t_2defa + t_e6dbb + t_99627 + t_f2a9c,
-                                    m_t * T::fma(y_ct, t_893cb, t_c6546 * t_156c4),
+                                    t_bbe9a,
+                                    t_32c89 + t_1fc1f + t_42030 + t_44337 + t_27289 + t_f8b9b,
+                                    m_t * T::fma(y_ct, t_c9b3b, t_c6546 * t_90b56),
                                 ),
                             ),
                         ),
@@ -2092,32 +1896,73 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_2ba77 = T::fma(z_s6, t_2ebe7, t_f017f + t_a70c3);
-    let t_e110f = T::fma(
-        t_2ba77,
+    let t_219ab = T::fma(
+        t_c8649,
+        t_b5ae4,
+        T::fma(t_0bf09, t_0f054, t_8438f + t_3ad59 + t_18646),
+    );
+    let t_9bed1 = c6 * t_c2698;
+    let t_e601c = s6 * t_ddd07;
+    let t_d16dc = T::fma(
+        -y_ct,
+        t_0b814,
+        T::fma(
+            z_ct,
+            t_7fb2f,
+            T::fma(
+                -t_c8649,
+                t_9c1c7,
+                T::fma(
+                    t_bbe9a,
+                    t_613ac,
+                    T::fma(
+                        -t_829e1,
+                        t_0f054,
+                        T::fma(t_0bb2c, t_d8362, T::fma(d7, t_219ab, t_9bed1 + t_e601c)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5c497 = T::fma(
+        i6_xz,
+        t_0f054,
+        T::fma(
+            i6_xy,
+            t_d8362,
+            T::fma(
+                i6_xx,
+                t_b5ae4,
+                T::fma(i_t_xz, t_0f054, T::fma(i_t_xy, t_d8362, i_t_xx * t_b5ae4)),
+            ),
+        ),
+    );
+    let t_e6232 = T::fma(z_s6, t_219ab, t_9bed1 + t_e601c);
+    let t_fad8a = T::fma(
+        t_e6232,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_0c3d0,
+            t_ec9d1,
             T::fma(
                 t_f3d40,
-                t_c5ab5,
+                t_0b814,
                 T::fma(
                     t_e32c6,
-                    t_a337c,
+                    t_7fb2f,
                     T::fma(
-                        t_5f33d,
-                        t_98c7c,
+                        t_4390e,
+                        t_0f054,
                         T::fma(
-                            t_b3c9b,
-                            t_f0e82,
+                            t_51591,
+                            t_b5ae4,
                             T::fma(
-                                t_2459e,
-                                t_2cd71,
+                                t_c8649,
+                                t_5c497,
                                 T::fma(
-                                    t_b9d26,
-                                    -t_2defa - t_7f554 - t_03051 - t_f2a9c - t_99627 - t_e6dbb,
-                                    m_t * T::fma(-x_ct, t_893cb, t_c95d4 * t_3a272),
+                                    t_0bf09,
+                                    -t_42030 - t_1fc1f - t_32c89 - t_f8b9b - t_27289 - t_44337,
+                                    m_t * T::fma(-x_ct, t_c9b3b, t_c95d4 * t_d16dc),
                                 ),
                             ),
                         ),
@@ -2126,28 +1971,29 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_841e9 = T::fma(
+    let t_1de0f = t_15bd9 - t_764f6 - t_6c8fc;
+    let t_df49e = T::fma(
         i5_xz,
-        t_9e104,
+        t_66f60,
         T::fma(
             i5_xy,
-            t_44685,
+            t_1de0f,
             T::fma(
                 i5_xx,
-                t_058ac,
+                t_496a2,
                 T::fma(
                     -s6,
-                    t_e110f,
+                    t_fad8a,
                     T::fma(
                         c6,
-                        t_d577a,
+                        t_cd9b2,
                         T::fma(
-                            -t_f5907,
-                            t_ad012,
+                            -t_a5b74,
+                            t_8940a,
                             T::fma(
-                                -t_ef09f,
-                                t_ec80a,
-                                T::fma(t_f952d, t_0e99d, t_566b8 * t_bc09a),
+                                t_20fb2,
+                                t_dc901,
+                                T::fma(-t_0503f, t_f1260, t_27abe * t_9812f),
                             ),
                         ),
                     ),
@@ -2155,76 +2001,76 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_2b9d3 = s5 * t_841e9;
-    let t_2aaa5 = i4_xz * t_76746;
-    let t_ceb55 = -t_a52a1 - t_84f3b;
-    let t_3544d = i4_yz * t_ceb55;
-    let t_c0b78 = T::fma(m6, t_2ba77, m_t * t_3a272);
-    let t_9d585 = T::fma(m6, t_4b087, m_t * t_156c4);
-    let t_08370 = T::fma(m5, t_7ca41, T::fma(-s6, t_9d585, c6 * t_c0b78));
-    let t_e1d20 = T::fma(
-        m5,
-        t_38946 - t_76e16,
-        T::fma(-m_t, t_893cb, (-m6) * T::fma(z_s6, t_bd669, -t_38946 + t_76e16)),
+    let t_6314e = m_t * T::fma(-x_ct, t_90b56, y_ct * t_d16dc);
+    let t_473a5 = t_bbe9a * t_5c497;
+    let t_d00b9 = t_0bf09 * t_cb4e4;
+    let t_dccdb = t_4390e * t_d8362;
+    let t_4d17e = t_88088 * t_b5ae4;
+    let t_c273f = t_da661 * t_7fb2f;
+    let t_f53cb = t_6b412 * t_0b814;
+    let t_20ead = t_3d01b * t_ec9d1;
+    let t_7ac90 = T::fma(i5_xz, t_f1260, T::fma(i5_xy, t_9812f, i5_xx * t_c5e96));
+    let t_c3908 = T::fma(
+        i5_yz,
+        t_66f60,
+        T::fma(
+            i5_yy,
+            t_1de0f,
+            T::fma(
+                i5_xy,
+                t_496a2,
+                T::fma(
+                    -t_3def5,
+                    t_dc901,
+                    T::fma(
+                        t_a5b74,
+                        t_7ac90,
+                        T::fma(
+                            -t_27abe,
+                            t_c5e96,
+                            T::fma(
+                                t_df3a9,
+                                t_f1260,
+                                t_6314e + t_473a5 + t_d00b9 + t_dccdb + t_4d17e + t_c273f
+                                    + t_f53cb + t_20ead,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
     );
-    let t_8bf2b = T::fma(
+    let t_85928 = -t_afd22 - t_a87e9;
+    let t_7822b = T::fma(
         z_s4,
-        T::fma(t_54cdb, t_9d598, T::fma(t_229a7, t_aa5e9, -t_a52a1 - t_84f3b)),
-        t_77631 + t_78c71,
+        T::fma(-t_5ac7d, t_f1260, T::fma(t_a078e, t_af9f3, t_bc6c8 - t_092bb)),
+        t_ebcf8 - t_36296,
     );
-    let t_1530b = T::fma(m4, t_8bf2b, T::fma(s5, t_e1d20, (-c5) * t_08370));
-    let t_87c82 = -s4 * t_1530b;
-    let t_a98aa = T::fma(
-        z_s4,
-        T::fma(t_af5e2, t_9d598, T::fma(-t_229a7, t_ec80a, t_aca27 - t_200c4)),
-        t_8159b - t_40877,
-    );
-    let t_f7012 = T::fma(
-        m4,
-        t_a98aa,
-        T::fma(-c6, t_9d585, T::fma(-m5, t_df4cc, (-s6) * t_c0b78)),
-    );
-    let t_7a8c8 = -c4 * t_f7012;
-    let t_6dbcd = t_87c82 + t_7a8c8;
-    let t_6ef02 = -a3 * t_6dbcd;
-    let t_741dc = i3_xy * t_e6ca2;
-    let t_9940e = T::fma(
-        -x_s3,
-        t_d52a1,
-        T::fma(y_s3, t_e6ca2, qd3 * T::fma(y_s3, t_9d598, x_s3 * t_ec003)),
-    );
-    let t_226c6 = -t_9940e * t_fc24e;
-    let t_c331d = t_79ec5 * t_9d598;
-    let t_1fd19 = t_8834e * t_fa57a;
-    let t_ffd4e = T::fma(i3_yy, t_9d598, i3_xy * t_ec003);
-    let t_ee5ed = -qd3 * t_ffd4e;
-    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
-    let t_6c6b8 = T::fma(i4_zz, t_9d598, t_23fff * t_ec003);
-    let t_cd204 = T::fma(
-        -t_a98aa,
+    let t_fcc7f = T::fma(
+        -t_7822b,
         t_379a8,
         T::fma(
             i4_xz,
-            t_d52a1,
+            t_5de87,
             T::fma(
                 i4_xy,
-                t_ceb55,
+                t_85928,
                 T::fma(
                     i4_xx,
-                    t_76746,
+                    t_49e61,
                     T::fma(
                         s5,
-                        t_e092b,
+                        t_c3908,
                         T::fma(
                             -c5,
-                            t_841e9,
+                            t_df49e,
                             T::fma(
-                                -t_229a7,
-                                t_75cfc,
+                                -t_5ac7d,
+                                t_ff99c,
                                 T::fma(
-                                    -t_d5ac6,
-                                    t_9d598,
-                                    T::fma(t_af5e2, t_6c6b8, (-t_b08c1) * t_ec80a),
+                                    t_a078e,
+                                    t_7e7e2,
+                                    T::fma(-t_1123f, t_af9f3, (-t_bb061) * t_f1260),
                                 ),
                             ),
                         ),
@@ -2233,42 +2079,50 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_d7fe1 = c4 * t_cd204;
-    let t_d24d9 = t_4e7be * t_bc09a;
-    let t_97c9d = t_f952d * t_9272c;
-    let t_aa4a1 = -t_ef09f * t_48f5e;
-    let t_44a17 = -t_c02e7 * t_ad012;
-    let t_27484 = -s6 * t_d577a;
-    let t_c3f55 = -i5_zz * t_9e104;
-    let t_35183 = -i5_yz * t_44685;
-    let t_5e410 = -i5_xz * t_058ac;
-    let t_cf35a = -c6 * t_e110f;
-    let t_586b9 = T::fma(
-        t_8bf2b,
+    let t_8b4df = t_df3a9 * t_9812f;
+    let t_83fbe = t_20fb2 * t_7ac90;
+    let t_9126c = -t_3def5 * t_8940a;
+    let t_f453a = -t_0503f * t_c5e96;
+    let t_c140a = -i4_xy * s4;
+    let t_b331c = T::fma(i4_xx, c4, t_c140a);
+    let t_0d991 = i4_xz * t_af9f3;
+    let t_b93e9 = T::fma(t_b331c, t_6765f, t_0d991);
+    let t_beec1 = -s6 * t_cd9b2;
+    let t_ca91b = -i5_zz * t_66f60;
+    let t_ec25e = -i5_yz * t_1de0f;
+    let t_3b5e0 = -i5_xz * t_496a2;
+    let t_1fbae = -c6 * t_fad8a;
+    let t_2807b = T::fma(
+        z_s4,
+        T::fma(t_5ac7d, t_b4a2d, T::fma(t_25616, t_af9f3, -t_afd22 - t_a87e9)),
+        t_779d4 + t_b4f8b,
+    );
+    let t_d2402 = T::fma(
+        t_2807b,
         t_379a8,
         T::fma(
             i4_yz,
-            t_d52a1,
+            t_5de87,
             T::fma(
                 i4_yy,
-                t_ceb55,
+                t_85928,
                 T::fma(
                     i4_xy,
-                    t_76746,
+                    t_49e61,
                     T::fma(
-                        -t_54cdb,
-                        t_6c6b8,
+                        -t_25616,
+                        t_7e7e2,
                         T::fma(
-                            -t_b08c1,
-                            t_aa5e9,
+                            t_5ac7d,
+                            t_b93e9,
                             T::fma(
-                                t_229a7,
-                                t_e9c96,
+                                -t_bb061,
+                                t_b4a2d,
                                 T::fma(
-                                    t_fbc0a,
-                                    t_9d598,
-                                    t_d24d9 + t_97c9d + t_aa4a1 + t_44a17 + t_27484 + t_c3f55
-                                        + t_35183 + t_5e410 + t_cf35a,
+                                    t_8953e,
+                                    t_af9f3,
+                                    t_8b4df + t_83fbe + t_9126c + t_f453a + t_beec1 + t_ca91b
+                                        + t_ec25e + t_3b5e0 + t_1fbae,
                                 ),
                             ),
                         ),
@@ -2277,127 +2131,173 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_80932 = -s4 * t_586b9;
-    let t_68fe1 = d4 * t_6dbcd;
-    let t_ba588 = i3_xx * t_e6ca2;
-    let t_87485 = i3_xy * t_d52a1;
-    let t_0f3e4 = t_9940e * t_ced8d;
-    let t_db637 = T::fma(m3, t_9940e, t_87c82 + t_7a8c8);
-    let t_f7524 = T::fma(
+    let t_a07a8 = T::fma(m6, t_e6232, m_t * t_d16dc);
+    let t_b169c = T::fma(m6, t_7aefd, m_t * t_90b56);
+    let t_3c5a9 = T::fma(m5, t_c2698, T::fma(-s6, t_b169c, c6 * t_a07a8));
+    let t_8a471 = T::fma(
+        m5,
+        t_37a41 - t_ef2eb,
+        T::fma(-m_t, t_c9b3b, (-m6) * T::fma(z_s6, t_91b7d, -t_37a41 + t_ef2eb)),
+    );
+    let t_b7cca = T::fma(m4, t_2807b, T::fma(s5, t_8a471, (-c5) * t_3c5a9));
+    let t_8e44a = -s4 * t_b7cca;
+    let t_1ab55 = T::fma(
+        m4,
+        t_7822b,
+        T::fma(-c6, t_b169c, T::fma(-m5, t_ddd07, (-s6) * t_a07a8)),
+    );
+    let t_15a47 = -c4 * t_1ab55;
+    let t_7dfbd = t_8e44a + t_15a47;
+    let t_9a9bc = T::fma(y_s3, t_f140d, x_s3 * t_c28c5);
+    let t_fa74e = T::fma(
+        t_9a9bc,
+        t_ced8d,
+        T::fma(
+            i3_xy,
+            t_5de87,
+            T::fma(
+                i3_xx,
+                t_a58e2,
+                T::fma(
+                    d4,
+                    t_7dfbd,
+                    T::fma(
+                        -s4,
+                        t_d2402,
+                        T::fma(
+                            c4,
+                            t_fcc7f,
+                            T::fma(
+                                -qd3,
+                                t_056a3 - t_a66c3,
+                                T::fma(
+                                    t_a96a1,
+                                    t_6765f,
+                                    t_23642 - t_a9079 + t_dcf28 + t_e7565 + t_d10d3 + t_7c205
+                                        - t_a3939 - t_fd5fe - t_23bcd - t_e9e17 - t_80bf8 - t_ed8fb
+                                        - t_95421,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f8a36 = c4 * t_1123f;
+    let t_2109e = s4 * t_8953e;
+    let t_6366d = t_f8a36 + t_2109e - t_22949 - t_b46eb - t_db813;
+    let t_5dbcf = t_6765f * t_6366d;
+    let t_7d72a = t_0bbc3 * t_5de87;
+    let t_be47b = t_25616 * t_ff99c;
+    let t_80e8a = t_b93e9 * t_a078e;
+    let t_5284c = i3_xx * t_6765f;
+    let t_f716d = qd3 * (t_5284c - t_1746b);
+    let t_d3df9 = t_85bd6 * t_a96a1;
+    let t_819b4 = c5 * t_c3908;
+    let t_917b2 = s5 * t_df49e;
+    let t_b28ce = i4_xz * t_49e61;
+    let t_5f325 = i4_yz * t_85928;
+    let t_be652 = a3 * t_7dfbd;
+    let t_500fd = t_fc24e * t_9a9bc;
+    let t_91702 = T::fma(m3, t_9a9bc, t_8e44a + t_15a47);
+    let t_fada3 = T::fma(
         -c2,
         T::fma(
-            -t_1f990,
-            t_21b8f + t_4ef2a + t_e7f00 - t_a3c14 + t_5aa43 + t_ea672 - t_5afa9 - t_2b9d3
-                + t_2aaa5 + t_3544d + t_6ef02 + t_741dc + t_226c6,
-            T::fma(
-                t_662ac,
-                t_a6a4d,
-                t_e003f
-                    * (t_ba765 + t_7b5b4 - t_0c667 + t_67827 + t_24de6 + t_19ded
-                        + t_678c0 + t_c331d + t_1fd19 + t_ee5ed + t_d7fe1 + t_80932
-                        + t_68fe1 + t_ba588 + t_87485 + t_0f3e4 - t_238d6 - t_7fdb1
-                        - t_c6f9a - t_6d6b2 - t_9516e - t_2f252 - t_358d1),
-            ),
+            t_e003f,
+            t_fa74e,
+            t_2aa3b
+                * T::fma(
+                    -k2,
+                    t_f07cc,
+                    t_7d986 + t_16e01 - t_358d9 - t_52f2e - t_17a84 - t_bfd47 - t_37c6c
+                        - t_ed19a + t_80e8a + t_d3df9 + t_819b4 + t_917b2 + t_be652
+                        + t_500fd - t_5f325 - t_b28ce - t_f716d - t_be47b - t_7d72a
+                        - t_5dbcf,
+                ),
         ),
         T::fma(
             -a1,
-            t_db637,
+            t_91702,
             s2
                 * T::fma(
                     -a2,
-                    t_db637,
+                    t_91702,
                     T::fma(
-                        t_1f990,
-                        t_c331d + t_1fd19 + t_ee5ed + t_d7fe1 + t_80932 + t_68fe1
-                            + t_ba588 + t_87485 + t_0f3e4,
+                        t_e003f,
                         T::fma(
-                            t_662ac,
-                            t_1b8b5,
-                            t_e003f
-                                * (t_1460e + t_aecfd + t_ca0b6 + t_2728e + t_275ab + t_e27c9
-                                    + t_0e514 + t_765e8 + t_3effb + t_21b8f + t_4ef2a + t_e7f00
-                                    - t_a3c14 + t_5aa43 + t_ea672 - t_5afa9 - t_2b9d3 + t_2aaa5
-                                    + t_3544d + t_6ef02 + t_741dc + t_226c6),
+                            k2,
+                            t_f07cc,
+                            t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84
+                                + t_52f2e + t_358d9 + t_5dbcf + t_7d72a + t_be47b - t_80e8a
+                                + t_f716d - t_d3df9 - t_819b4 - t_917b2 + t_b28ce + t_5f325
+                                - t_be652 - t_500fd,
                         ),
+                        t_2aa3b * t_fa74e,
                     ),
                 ),
         ),
     );
-    let t_26e63 = -c5 * t_e1d20;
-    let t_a15f8 = -s5 * t_08370;
-    let t_a26f3 = T::fma(
-        z_s4,
-        T::fma(k2 * s4, t_af5e2, (-k2 * c4) * t_54cdb),
-        t_034ec - t_8b499,
-    );
-    let t_55c31 = m4 * T::fma(t_a26f3, t_ec003, -t_ae47b + t_831c6 + t_aa591);
-    let t_db476 = T::fma(-x_s3, t_9d598, y_s3 * t_ec003);
-    let t_9779c = T::fma(
-        -t_db476,
-        t_3699c,
-        T::fma(-t_9f0dc, t_ec003, -t_ae47b + t_aa591),
-    );
-    let t_7b5fb = c4 * t_1530b;
-    let t_81534 = -s4 * t_f7012;
-    let t_caea8 = T::fma(t_db476, t_fa57a, T::fma(t_9f0dc, t_9d598, t_f452e + t_b8b5f));
-    let t_6e56f = T::fma(
-        -t_f7524,
-        t_a380f,
+    let t_eca20 = c4 * t_b7cca;
+    let t_8d70b = -s4 * t_1ab55;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_650d2 = T::fma(x_s3, t_85bd6, t_ca2b1);
+    let t_2fd53 = T::fma(t_650d2, t_6765f, t_f5034 + t_f8581 + t_686dd);
+    let t_4f6f5 = -c5 * t_8a471;
+    let t_03875 = -s5 * t_3c5a9;
+    let t_66891 = z_s4 * T::fma(-k2 * c4, t_25616, k2 * s4 * t_a078e);
+    let t_857c8 = m4 * T::fma(t_6765f, t_66891, -t_94fbb - t_d099c + t_eba68 - t_7080a);
+    let t_6e0c6 = T::fma(-t_650d2, t_85bd6, -t_94fbb - t_7080a - t_b20cf);
+    let t_e63c3 = T::fma(
+        -t_fada3,
+        t_f348f,
         (-a2)
             * T::fma(
-                t_1f990,
-                T::fma(m3, t_caea8, t_7b5fb + t_81534),
+                t_e003f,
                 T::fma(
-                    t_662ac,
-                    t_51bed + t_8aea0 + t_6e4b1 + t_e085a,
-                    t_e003f
-                        * T::fma(
-                            m3,
-                            t_9779c,
-                            t_a817e + t_cc229 + t_4e9b7 + t_26e63 + t_a15f8 + t_55c31,
-                        ),
+                    m3,
+                    t_6e0c6,
+                    t_68515 - t_edb5b + t_f1d0d + t_4f6f5 + t_03875 + t_857c8,
                 ),
+                t_2aa3b
+                    * T::fma(
+                        m3,
+                        t_2fd53,
+                        t_95f7c + t_5073c + t_eca20 + t_8d70b - t_720df - t_fb554,
+                    ),
             ),
     );
-    let t_0fd19 = T::fma(
-        -t_18e1c,
-        t_ec003,
+    let t_334ce = T::fma(
+        -a3,
+        t_4f6f5 + t_03875 + t_857c8,
         T::fma(
-            -t_ffd4e,
-            t_3699c,
+            -i3_xz,
+            t_a58e2,
             T::fma(
-                -a3,
-                t_26e63 + t_a15f8 + t_55c31,
+                -i3_yz,
+                t_5de87,
                 T::fma(
-                    -i3_xz,
-                    t_e6ca2,
+                    -t_e63c3,
+                    t_d72f0,
                     T::fma(
-                        -i3_yz,
-                        t_d52a1,
+                        -t_fada3,
+                        t_e1975,
                         T::fma(
-                            -t_6e56f,
-                            t_6f5bb,
+                            d4,
+                            t_eca20 + t_8d70b,
                             T::fma(
-                                -t_f7524,
-                                t_a369c,
+                                c4,
+                                t_d2402,
                                 T::fma(
-                                    d4,
-                                    t_7b5fb + t_81534,
+                                    s4,
+                                    t_fcc7f,
                                     T::fma(
-                                        c4,
-                                        t_586b9,
+                                        T::fma(-k2, t_1746b, -t_4f791 + t_5284c - t_912af),
+                                        t_6765f,
                                         T::fma(
-                                            s4,
-                                            t_cd204,
-                                            T::fma(
-                                                t_ca8d4,
-                                                t_fa57a,
-                                                T::fma(
-                                                    t_4ea1c,
-                                                    t_9d598,
-                                                    m3 * T::fma(-x_s3, t_9779c, y_s3 * t_caea8),
-                                                ),
-                                            ),
+                                            T::fma(-k2, t_056a3, t_a66c3 - t_f5b8b7 - t_f5b8b4),
+                                            t_85bd6,
+                                            m3 * T::fma(-x_s3, t_6e0c6, y_s3 * t_2fd53),
                                         ),
                                     ),
                                 ),
@@ -2408,254 +2308,250 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3788e = -t_15c54 - t_8543a;
-    let t_cda2c = T::fma(
+    let t_6c27a = -t_2109e - t_f8a36;
+    let t_91d93 = T::fma(
         -i4_zz,
-        t_d52a1,
+        t_5de87,
         T::fma(
-            -t_0fd19,
-            t_f6d20,
+            -t_334ce,
+            t_18a9d,
             T::fma(
-                -t_6e56f,
-                t_0ed5e,
+                -t_e63c3,
+                t_2b9ce,
                 T::fma(
-                    -t_f7524,
-                    t_03ce8,
+                    -t_fada3,
+                    t_f31e1,
                     T::fma(
-                        t_3788e,
-                        t_ec003,
-                        t_a3c14 + t_5afa9 + t_2b9d3 - t_3544d - t_2aaa5 - t_e7f00,
+                        t_6c27a,
+                        t_6765f,
+                        t_80e8a + t_819b4 + t_917b2 - t_5f325 - t_b28ce - t_be47b,
                     ),
                 ),
             ),
         ),
     );
-    let t_6af1f = T::fma(
-        -t_cda2c,
-        t_8a4f1,
+    let t_43649 = T::fma(
+        -t_91d93,
+        t_19d36,
         T::fma(
-            -t_0fd19,
-            t_b9919,
+            -t_334ce,
+            t_49b6a,
             T::fma(
-                -t_6e56f,
-                t_049b4,
+                -t_e63c3,
+                t_df46e,
                 T::fma(
-                    -t_f7524,
-                    t_f99dd,
-                    t_d24d9 + t_97c9d + t_aa4a1 + t_44a17 + t_27484 + t_c3f55 + t_35183
-                        + t_5e410 + t_cf35a,
+                    -t_fada3,
+                    t_9f885,
+                    t_8b4df + t_83fbe + t_9126c + t_f453a + t_beec1 + t_ca91b + t_ec25e
+                        + t_3b5e0 + t_1fbae,
                 ),
             ),
         ),
     );
-    let t_17548 = T::fma(
-        -t_6af1f,
-        t_09603,
+    let t_b5c1a = T::fma(
+        -t_43649,
+        t_f965c,
         T::fma(
-            -t_cda2c,
-            t_e2fa0,
+            -t_91d93,
+            t_aceb9,
             T::fma(
-                -t_0fd19,
-                t_8cfac,
+                -t_334ce,
+                t_05704,
                 T::fma(
-                    -t_6e56f,
-                    t_0a501,
+                    -t_e63c3,
+                    t_c836f,
                     T::fma(
-                        -t_f7524,
-                        t_4919a,
-                        t_78df9 + t_fd7d9 + t_e9f7a + t_32a7d + t_14ff6 + t_b6a51
-                            + t_46805 + t_87211,
+                        -t_fada3,
+                        t_f6629,
+                        t_6314e + t_473a5 + t_d00b9 + t_dccdb + t_4d17e + t_c273f
+                            + t_f53cb + t_20ead,
                     ),
                 ),
             ),
         ),
     );
-    let t_8b29f = T::fma(-t_17548, t_78f97, t_5d799 * t_6af1f);
-    let t_ae2e0 = T::fma(
-        -t_17548,
-        t_1695e,
-        T::fma(-t_8b29f, t_8a4f1, t_52a7b * t_cda2c),
+    let t_9c004 = T::fma(-t_b5c1a, t_81969c, t_bbca4 * t_43649);
+    let t_47e44 = T::fma(
+        -t_b5c1a,
+        t_e9630,
+        T::fma(-t_9c004, t_19d36, t_9704a * t_91d93),
     );
-    let t_edc6f = T::fma(
-        -t_17548,
-        t_3e709,
-        T::fma(-t_8b29f, t_b9919, T::fma(-t_ae2e0, t_f6d20, t_49d6a * t_0fd19)),
+    let t_64fb5 = T::fma(
+        -t_b5c1a,
+        t_fa742,
+        T::fma(-t_9c004, t_49b6a, T::fma(-t_47e44, t_18a9d, t_6bd3c * t_334ce)),
     );
-    let t_30c26 = T::fma(
-        -t_17548,
-        t_cdbd3,
+    let t_2c38a = T::fma(
+        -t_b5c1a,
+        t_4863d,
         T::fma(
-            -t_8b29f,
-            t_049b4,
-            T::fma(-t_ae2e0, t_0ed5e, T::fma(-t_edc6f, t_6f5bb, t_5b8bc * t_6e56f)),
+            -t_9c004,
+            t_df46e,
+            T::fma(-t_47e44, t_2b9ce, T::fma(-t_64fb5, t_d72f0, t_42f2b * t_e63c3)),
         ),
     );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e9e0a7b6
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e9e0a7b6
     let dqdd_dq_3 = T::fma(
-        -t_17548,
-        t_3ab0f,
+        -t_b5c1a,
+        t_355d3,
         T::fma(
-            -t_8b29f,
-            t_f99dd,
+            -t_9c004,
+            t_9f885,
             T::fma(
-                -t_ae2e0,
-                t_03ce8,
-                T::fma(-t_edc6f, t_a369c, T::fma(-t_30c26, t_a380f, t_3a67a * t_f7524)),
+                -t_47e44,
+                t_f31e1,
+                T::fma(-t_64fb5, t_e1975, T::fma(-t_2c38a, t_f348f, t_3773b * t_fada3)),
             ),
         ),
     );
-    let t_6f029 = t_02eae - t_d0537;
-    let t_886be = i4_xy * t_6f029;
-    let t_e5ee1 = i4_xx * t_af5e2;
-    let t_85acc = i4_yy * t_6f029;
-    let t_7d09f = t_1f9b9 + t_85acc;
-    let t_27110 = t_54cdb * t_7d09f;
-    let t_683fe = t_fbc0a * t_6f029;
-    let t_15267 = c5 * t_af5e2;
-    let t_d1827 = T::fma(s6, t_54cdb, (-c6) * t_15267);
-    let t_26d37 = -qd6 * t_d1827;
-    let t_7a123 = c6 * t_58f31;
-    let t_11559 = s5 * t_af5e2;
-    let t_a8ab2 = qd4 * t_6f029;
-    let t_d12c6 = -t_4a41c - t_c2b06 + t_a8ab2;
-    let t_26757 = T::fma(-c5, t_d12c6, qd5 * t_11559);
-    let t_28c42 = -s6 * t_26757;
-    let t_6b4d5 = T::fma(
-        -t_b9d26,
-        t_11559,
-        T::fma(t_2459e, t_d1827, t_26d37 + t_7a123 + t_28c42),
+    let t_37190 = i4_yy * t_25616;
+    let t_87b35 = k2 * t_4fd99;
+    let t_d01c9 = i4_xx * t_a078e;
+    let t_c8499 = -t_55942 + t_b7e11 - t_d6128;
+    let t_2cc3c = i4_yz * t_c8499;
+    let t_a021c = c5 * t_a078e;
+    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
+    let t_9a969 = -qd6 * t_9120d;
+    let t_46d8d = c6 * t_b3453;
+    let t_86aea = s5 * t_a078e;
+    let t_60814 = T::fma(-c5, t_26076, qd5 * t_86aea);
+    let t_17a7d = -s6 * t_60814;
+    let t_43e5f = T::fma(
+        t_c8649,
+        t_9120d,
+        T::fma(-t_0bf09, t_86aea, t_9a969 + t_46d8d + t_17a7d),
     );
-    let t_67a45 = T::fma(s6, t_15267, c6 * t_54cdb);
-    let t_b3212 = T::fma(-x_ct, t_67a45, y_ct * t_d1827);
-    let t_9dfac = T::fma(-z_ct, t_d1827, (-x_ct) * t_11559);
-    let t_f8ae5e = t_840b2 - t_b225c;
-    let t_daee1 = c5 * t_f8ae5e;
-    let t_38e51 = -c6 * t_daee1;
-    let t_88886 = s6 * t_bb09c;
-    let t_bedfa = t_26d37 + t_7a123 + t_28c42;
-    let t_0afdd = c5 * qd5 * t_af5e2;
-    let t_66911 = s5 * t_d12c6;
-    let t_93d18 = -t_0afdd - t_66911;
-    let t_af87a = T::fma(
+    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
+    let t_6930e = T::fma(-x_ct, t_192e5, y_ct * t_9120d);
+    let t_b0eb1 = T::fma(-z_ct, t_9120d, (-x_ct) * t_86aea);
+    let t_c3f61 = t_6e17d - t_d2ad6;
+    let t_8e30d = c5 * t_c3f61;
+    let t_510ac = -c6 * t_8e30d;
+    let t_cb45a = s6 * t_7ba65;
+    let t_3fad3 = t_9a969 + t_46d8d + t_17a7d;
+    let t_9dc1e = qd5 * t_a021c;
+    let t_9a46b = s5 * t_26076;
+    let t_a9c3f = -t_9dc1e - t_9a46b;
+    let t_8e38f = T::fma(
         -y_ct,
-        t_93d18,
+        t_a9c3f,
         T::fma(
             z_ct,
-            t_bedfa,
+            t_3fad3,
             T::fma(
-                -t_2459e,
-                t_9dfac,
+                -t_c8649,
+                t_b0eb1,
                 T::fma(
-                    t_8d2bd,
-                    t_11559,
+                    t_bbe9a,
+                    t_6930e,
                     T::fma(
-                        t_02972,
-                        t_b3212,
-                        T::fma(t_e7af7, t_67a45, T::fma(d7, t_6b4d5, t_38e51 + t_88886)),
+                        t_829e1,
+                        t_86aea,
+                        T::fma(t_0bb2c, t_192e5, T::fma(d7, t_43e5f, t_510ac + t_cb45a)),
                     ),
                 ),
             ),
         ),
     );
-    let t_cfd02 = s6 * t_58f31;
-    let t_ef1ec = c6 * t_26757;
-    let t_b489b = qd6 * t_67a45;
-    let t_5b0a3 = T::fma(
-        -t_02972,
-        t_11559,
-        T::fma(t_2459e, t_67a45, -t_cfd02 - t_ef1ec - t_b489b),
+    let t_31724 = c6 * t_60814;
+    let t_ec3d0 = s6 * t_b3453;
+    let t_5e144 = qd6 * t_192e5;
+    let t_86bcd = T::fma(
+        t_c8649,
+        t_192e5,
+        T::fma(-t_bbe9a, t_86aea, -t_31724 - t_ec3d0 - t_5e144),
     );
-    let t_598c0 = T::fma(y_ct, t_11559, z_ct * t_67a45);
-    let t_3fe2e = c6 * t_bb09c;
-    let t_31ab2 = s6 * t_daee1;
-    let t_39cfc = t_b489b + t_ef1ec + t_cfd02;
-    let t_57c4d = T::fma(
+    let t_04ff5 = T::fma(y_ct, t_86aea, z_ct * t_192e5);
+    let t_06157 = c6 * t_7ba65;
+    let t_ac989 = s6 * t_8e30d;
+    let t_d1c10 = t_5e144 + t_ec3d0 + t_31724;
+    let t_fcd1e = T::fma(
         -z_ct,
-        t_39cfc,
+        t_d1c10,
         T::fma(
             x_ct,
-            t_93d18,
+            t_a9c3f,
             T::fma(
-                -t_b9d26,
-                t_b3212,
+                -t_0bf09,
+                t_6930e,
                 T::fma(
-                    -t_e7af7,
-                    t_d1827,
+                    t_c8649,
+                    t_04ff5,
                     T::fma(
-                        t_2459e,
-                        t_598c0,
-                        T::fma(-t_0c394, t_11559, T::fma(d7, t_5b0a3, t_3fe2e + t_31ab2)),
+                        -t_0bb2c,
+                        t_9120d,
+                        T::fma(-t_91931, t_86aea, T::fma(d7, t_86bcd, t_06157 + t_ac989)),
                     ),
                 ),
             ),
         ),
     );
-    let t_c08ac = m_t * T::fma(-x_ct, t_57c4d, y_ct * t_af87a);
-    let t_e0114 = T::fma(
+    let t_56498 = m_t * T::fma(-x_ct, t_fcd1e, y_ct * t_8e38f);
+    let t_4738a = T::fma(
         -i6_xz,
-        t_11559,
+        t_86aea,
         T::fma(
             i6_xy,
-            t_67a45,
+            t_192e5,
             T::fma(
                 i6_xx,
-                t_d1827,
-                T::fma(-i_t_xz, t_11559, T::fma(i_t_xy, t_67a45, i_t_xx * t_d1827)),
+                t_9120d,
+                T::fma(-i_t_xz, t_86aea, T::fma(i_t_xy, t_192e5, i_t_xx * t_9120d)),
             ),
         ),
     );
-    let t_fcc73 = t_02972 * t_e0114;
-    let t_00ea3 = T::fma(
+    let t_d899f = t_bbe9a * t_4738a;
+    let t_d7302 = T::fma(
         -i_t_xy,
-        t_d1827,
+        t_9120d,
         T::fma(
             -i_t_yy,
-            t_67a45,
+            t_192e5,
             T::fma(
                 -i6_xy,
-                t_d1827,
-                T::fma(-i6_yy, t_67a45, T::fma(i_t_yz, t_11559, i6_yz * t_11559)),
+                t_9120d,
+                T::fma(-i6_yy, t_192e5, T::fma(i_t_yz, t_86aea, i6_yz * t_86aea)),
             ),
         ),
     );
-    let t_da248 = t_b9d26 * t_00ea3;
-    let t_37ab7 = t_5f33d * t_67a45;
-    let t_95e5b = t_e1570 * t_d1827;
-    let t_bb76e = t_da661 * t_bedfa;
-    let t_d1d36 = t_6b412 * t_93d18;
-    let t_d6a76 = t_3d01b * t_39cfc;
+    let t_20f09 = t_0bf09 * t_d7302;
+    let t_9bec6 = t_4390e * t_192e5;
+    let t_530d9 = t_88088 * t_9120d;
+    let t_f30ab = t_da661 * t_3fad3;
+    let t_e8b3b = t_6b412 * t_a9c3f;
+    let t_516bd = t_3d01b * t_d1c10;
     let t_53d11 = s5 * i5_xy;
     let t_f360d = c5 * i5_xx;
-    let t_53ff7 = i5_xz * t_54cdb;
-    let t_25451 = T::fma(t_af5e2, t_53d11 - t_f360d, t_53ff7);
+    let t_6e2c8 = i5_xz * t_25616;
+    let t_b2651 = T::fma(t_a078e, t_53d11 - t_f360d, t_6e2c8);
     let t_1b038 = c5 * i5_xz;
     let t_289b0 = s5 * i5_yz;
-    let t_2c0d5 = i5_zz * t_54cdb;
-    let t_d697b = T::fma(t_af5e2, -t_1b038 + t_289b0, t_2c0d5);
-    let t_06857 = t_0afdd + t_66911;
-    let t_747e0 = T::fma(
-        i5_yz,
-        t_58f31,
+    let t_2df4e = i5_zz * t_25616;
+    let t_153b0 = T::fma(t_a078e, -t_1b038 + t_289b0, t_2df4e);
+    let t_c6aba = t_9dc1e + t_9a46b;
+    let t_dc0bf = T::fma(
+        i5_yy,
+        t_c6aba,
         T::fma(
-            i5_yy,
-            t_06857,
+            i5_xy,
+            t_60814,
             T::fma(
-                i5_xy,
-                t_26757,
+                i5_yz,
+                t_b3453,
                 T::fma(
-                    -t_c02e7,
-                    t_d697b,
+                    -t_3def5,
+                    t_153b0,
                     T::fma(
-                        t_566b8,
-                        t_15267,
+                        t_a5b74,
+                        t_b2651,
                         T::fma(
-                            t_f5907,
-                            t_25451,
+                            t_27abe,
+                            t_a021c,
                             T::fma(
-                                t_54cdb,
-                                t_4e7be,
-                                t_c08ac + t_fcc73 + t_da248 + t_37ab7 + t_95e5b + t_bb76e
-                                    + t_d1d36 + t_d6a76,
+                                t_25616,
+                                t_df3a9,
+                                t_56498 + t_d899f + t_20f09 + t_9bec6 + t_530d9 + t_f30ab
+                                    + t_e8b3b + t_516bd,
                             ),
                         ),
                     ),
@@ -2663,66 +2559,67 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_18ac9 = c5 * t_747e0;
+    let t_73401 = c5 * t_dc0bf;
+    let t_b0b03 = c5 * i5_xy;
     let t_a97f7 = s5 * i5_yy;
-    let t_621c8 = i5_yz * t_54cdb;
-    let t_2f6e6 = T::fma(t_af5e2, -t_b0b03 + t_a97f7, t_621c8);
-    let t_f80e2 = T::fma(-k2 * t_02972, t_67a45, (-k2 * t_b9d26) * t_d1827);
-    let t_9b779 = s5 * t_f8ae5e;
-    let t_e1ee4 = T::fma(
+    let t_b9384 = i5_yz * t_25616;
+    let t_847f3 = T::fma(t_a078e, -t_b0b03 + t_a97f7, t_b9384);
+    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
+    let t_92195 = s5 * t_c3f61;
+    let t_604ae = T::fma(
         -x_ct,
-        t_bedfa,
+        t_3fad3,
         T::fma(
             y_ct,
-            t_39cfc,
+            t_d1c10,
             T::fma(
-                -t_02972,
-                t_598c0,
+                -t_bbe9a,
+                t_04ff5,
                 T::fma(
-                    -t_0c394,
-                    t_67a45,
+                    t_0bf09,
+                    t_b0eb1,
                     T::fma(
-                        t_b9d26,
-                        t_9dfac,
-                        T::fma(t_8d2bd, t_d1827, T::fma(d7, t_f80e2, -t_9b779)),
+                        -t_91931,
+                        t_192e5,
+                        T::fma(t_829e1, t_9120d, T::fma(d7, t_c7839, -t_92195)),
                     ),
                 ),
             ),
         ),
     );
-    let t_518f3 = t_c3db7 + t_32aa1 + t_02887 + t_86812 + t_f7277 + t_9ea29;
-    let t_3da5f = i_t_xz * t_d1827;
-    let t_4f10e = i_t_yz * t_67a45;
-    let t_ba369 = i_t_zz * t_11559;
-    let t_d2716 = i6_xz * t_d1827;
-    let t_1b17e = i6_yz * t_67a45;
-    let t_5faed = i6_zz * t_11559;
-    let t_174be = T::fma(z_s6, t_5b0a3, t_3fe2e + t_31ab2);
-    let t_f234a = T::fma(
-        -t_174be,
+    let t_6974b = t_17ba5 + t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa;
+    let t_c471a = i_t_xz * t_9120d;
+    let t_ee30f = i_t_yz * t_192e5;
+    let t_957b2 = i_t_zz * t_86aea;
+    let t_14e37 = i6_xz * t_9120d;
+    let t_7ff5a = i6_yz * t_192e5;
+    let t_8d777 = i6_zz * t_86aea;
+    let t_e4407 = T::fma(z_s6, t_86bcd, t_06157 + t_ac989);
+    let t_5dd4a = T::fma(
+        -t_e4407,
         t_335d7,
         T::fma(
             t_d902c,
-            t_39cfc,
+            t_d1c10,
             T::fma(
                 t_adf24,
-                t_93d18,
+                t_a9c3f,
                 T::fma(
                     t_51ddb,
-                    t_bedfa,
+                    t_3fad3,
                     T::fma(
-                        t_d3193,
-                        t_67a45,
+                        t_4244e,
+                        t_192e5,
                         T::fma(
-                            t_2459e,
-                            t_00ea3,
+                            t_c8649,
+                            t_d7302,
                             T::fma(
-                                t_02972,
-                                t_3da5f + t_4f10e - t_ba369 + t_d2716 + t_1b17e - t_5faed,
+                                t_bbe9a,
+                                t_c471a + t_ee30f - t_957b2 + t_14e37 + t_7ff5a - t_8d777,
                                 T::fma(
-                                    t_518f3,
-                                    t_11559,
-                                    m_t * T::fma(y_ct, t_e1ee4, t_c6546 * t_57c4d),
+                                    t_6974b,
+                                    t_86aea,
+                                    m_t * T::fma(y_ct, t_604ae, t_c6546 * t_fcd1e),
                                 ),
                             ),
                         ),
@@ -2731,33 +2628,33 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f6f63 = -t_0dddd - t_9539b - t_a7bc4 - t_ab970 - t_7f9eb - t_51811;
-    let t_af81a = T::fma(z_s6, t_6b4d5, t_38e51 + t_88886);
-    let t_688fc = T::fma(
-        t_af81a,
+    let t_d5a95 = -t_0ca32 - t_1bcf1 - t_0082f - t_6bc41 - t_5934e - t_78d2d;
+    let t_27676 = T::fma(z_s6, t_43e5f, t_510ac + t_cb45a);
+    let t_a60c6 = T::fma(
+        t_27676,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_39cfc,
+            t_d1c10,
             T::fma(
                 t_f3d40,
-                t_93d18,
+                t_a9c3f,
                 T::fma(
                     t_e32c6,
-                    t_bedfa,
+                    t_3fad3,
                     T::fma(
-                        t_b3c9b,
-                        t_d1827,
+                        t_51591,
+                        t_9120d,
                         T::fma(
-                            t_2459e,
-                            t_e0114,
+                            t_c8649,
+                            t_4738a,
                             T::fma(
-                                t_b9d26,
-                                t_ba369 + t_5faed - t_4f10e - t_3da5f - t_1b17e - t_d2716,
+                                t_0bf09,
+                                t_957b2 + t_8d777 - t_ee30f - t_c471a - t_7ff5a - t_14e37,
                                 T::fma(
-                                    t_f6f63,
-                                    t_11559,
-                                    m_t * T::fma(-x_ct, t_e1ee4, t_c95d4 * t_af87a),
+                                    t_d5a95,
+                                    t_86aea,
+                                    m_t * T::fma(-x_ct, t_604ae, t_c95d4 * t_8e38f),
                                 ),
                             ),
                         ),
@@ -2766,28 +2663,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_eebf3 = T::fma(
-        i5_xz,
-        t_58f31,
+    let t_f65b7 = T::fma(
+        i5_xy,
+        t_c6aba,
         T::fma(
-            i5_xy,
-            t_06857,
+            i5_xx,
+            t_60814,
             T::fma(
-                i5_xx,
-                t_26757,
+                -s6,
+                t_a60c6,
                 T::fma(
-                    -s6,
-                    t_688fc,
+                    c6,
+                    t_5dd4a,
                     T::fma(
-                        c6,
-                        t_f234a,
+                        i5_xz,
+                        t_b3453,
                         T::fma(
-                            -t_f5907,
-                            t_2f6e6,
+                            -t_a5b74,
+                            t_847f3,
                             T::fma(
-                                -t_54cdb,
-                                t_ef09f,
-                                T::fma(t_f952d, t_d697b, t_566b8 * t_11559),
+                                t_20fb2,
+                                t_153b0,
+                                T::fma(-t_25616, t_0503f, t_27abe * t_86aea),
                             ),
                         ),
                     ),
@@ -2795,91 +2692,87 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_9fe64 = s5 * t_eebf3;
-    let t_64d8d = i4_xz * t_d12c6;
-    let t_8b7ad = -t_2d6b0 + t_78951 - t_0f698;
-    let t_0d72b = i4_yz * t_8b7ad;
-    let t_3978e = T::fma(m6, t_af81a, m_t * t_af87a);
-    let t_e7fe7 = T::fma(m6, t_174be, m_t * t_57c4d);
-    let t_6a45a = T::fma(-m5, t_daee1, T::fma(-s6, t_e7fe7, c6 * t_3978e));
-    let t_008ae = c5 * t_6a45a;
-    let t_c6e2b = T::fma(
-        m5,
-        t_9b779,
-        T::fma(-m_t, t_e1ee4, (-m6) * T::fma(z_s6, t_f80e2, -t_9b779)),
+    let t_c4065 = s5 * t_f65b7;
+    let t_25dc0 = i4_xz * t_26076;
+    let t_a5d95 = T::fma(m6, t_27676, m_t * t_8e38f);
+    let t_8f8f5 = T::fma(m6, t_e4407, m_t * t_fcd1e);
+    let t_148df = T::fma(-s6, t_8f8f5, T::fma(c6, t_a5d95, (-m5) * t_8e30d));
+    let t_6f9d2 = c5 * t_148df;
+    let t_d4e2f = T::fma(
+        -m_t,
+        t_604ae,
+        T::fma(m5, t_92195, (-m6) * T::fma(z_s6, t_c7839, -t_92195)),
     );
-    let t_835ad = s5 * t_c6e2b;
-    let t_fd7b5 = T::fma(
+    let t_08927 = s5 * t_d4e2f;
+    let t_52731 = T::fma(
         z_s4,
-        T::fma(t_229a7, t_6f029, t_c2b06 + t_4a41c - t_a8ab2),
-        -t_c12dc - t_74aaa,
+        t_f66c4 + t_4fa32 + t_ec347 - t_3e51c,
+        -t_ccba5 - t_65616,
     );
-    let t_7c8e5 = T::fma(
+    let t_edbd8 = T::fma(
         -m4,
-        t_fd7b5,
+        t_52731,
         T::fma(
             c6,
-            t_e7fe7,
-            T::fma(m5, t_bb09c, T::fma(s6, t_3978e, t_3ea0f - t_856c3 - t_4c3bc)),
+            t_8f8f5,
+            T::fma(s6, t_a5d95, T::fma(m5, t_7ba65, t_377db - t_c7401 - t_c3c2d)),
         ),
     );
-    let t_7a4d0 = T::fma(
+    let t_7290a = T::fma(
         c4,
-        t_7c8e5,
-        s4 * (-t_6be21 - t_b8e93 - t_c47d7 + t_008ae - t_835ad),
+        t_edbd8,
+        s4 * (-t_c0f21 - t_7b838 - t_5d46f + t_6f9d2 - t_08927),
     );
-    let t_d31b5 = T::fma(
+    let t_754b4 = T::fma(
         -a3,
-        t_7a4d0,
+        t_7290a,
         T::fma(
-            t_af5e2,
-            t_4d365 + t_edc5e + t_c0a3b - t_886be - t_e5ee1,
-            t_27110 - t_683fe - t_18ac9 - t_9fe64 + t_64d8d + t_0d72b,
+            t_a078e,
+            T::fma(k2, t_6fcf3, t_709d2 + t_cb5a4 - t_d01c9),
+            T::fma(
+                t_25616,
+                t_1379b + t_5cbf2 - t_37190 + t_87b35,
+                t_2cc3c - t_73401 - t_c4065 + t_25dc0,
+            ),
         ),
     );
-    let t_2816d = t_2f6e6 * t_c02e7;
-    let t_f2e44 = T::fma(i4_yz, t_6f029, i4_xz * t_af5e2);
-    let t_6c3e2 = t_54cdb * t_f2e44;
-    let t_63736 = s6 * t_f234a;
-    let t_70378 = i5_zz * t_58f31;
-    let t_2402e = i5_yz * t_06857;
-    let t_72b4d = i5_xz * t_26757;
-    let t_28215 = c6 * t_688fc;
-    let t_38876 = i4_yy * t_8b7ad;
-    let t_ea328 = i4_xy * t_d12c6;
-    let t_2b3d8 = t_229a7 * (t_e5ee1 + t_886be);
-    let t_e7ed5 = t_f952d * t_25451;
-    let t_90bc1 = s5 * t_4e7be;
-    let t_b4dd6 = c5 * t_ef09f;
-    let t_3ace0 = t_af5e2 * (t_90bc1 + t_b4dd6 - t_5944a - t_70b5e - t_00227);
-    let t_7a7c8 = T::fma(
-        -t_fd7b5,
+    let t_f9617 = t_3def5 * t_847f3;
+    let t_dc4e1 = T::fma(-i4_yz, t_25616, i4_xz * t_a078e);
+    let t_b61df = t_25616 * t_dc4e1;
+    let t_ffb74 = i5_zz * t_b3453;
+    let t_683ac = s6 * t_5dd4a;
+    let t_106b1 = i5_yz * t_c6aba;
+    let t_d51ea = i5_xz * t_60814;
+    let t_cc040 = c6 * t_a60c6;
+    let t_843b9 = i4_yy * t_c8499;
+    let t_b9439 = t_5ac7d * (t_d01c9 - t_6fcf3);
+    let t_4779e = t_20fb2 * t_b2651;
+    let t_0d744 = s5 * t_df3a9;
+    let t_316e6 = c5 * t_0503f;
+    let t_cee78 = t_a078e * (t_0d744 + t_316e6 - t_935f0 - t_675ba - t_ff842);
+    let t_6fb8e = T::fma(
+        -t_52731,
         t_379a8,
         T::fma(
-            i4_xy,
-            t_8b7ad,
+            i4_xx,
+            t_26076,
             T::fma(
-                i4_xx,
-                t_d12c6,
+                s5,
+                t_dc0bf,
                 T::fma(
-                    s5,
-                    t_747e0,
+                    -c5,
+                    t_f65b7,
                     T::fma(
-                        -c5,
-                        t_eebf3,
+                        i4_xy,
+                        t_c8499,
                         T::fma(
-                            -t_229a7,
-                            t_7d09f,
+                            -t_5ac7d,
+                            t_4fd99 - t_37190,
                             T::fma(
-                                t_af5e2,
-                                t_f2e44,
-                                T::fma(
-                                    t_b08c1,
-                                    t_6f029,
-                                    t_5a1f7 + t_2c881 + t_f0943 + t_6f152 + t_cae69 + t_58cca
-                                        + t_521a2 - t_e6f2a - t_d8ed5 - t_d900f - t_c11cb - t_1517a
-                                        - t_7f7a4,
-                                ),
+                                t_a078e,
+                                t_dc4e1,
+                                t_31398 + t_43350 + t_2be88 + t_45b67 + t_68b7e + t_1666e
+                                    - t_9f4dc - t_35f62 - t_c8e55 - t_3487e - t_d7b65 - t_bb3f1,
                             ),
                         ),
                     ),
@@ -2887,275 +2780,280 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f8320 = T::fma(
+    let t_b03fa = T::fma(
         d4,
-        t_7a4d0,
+        t_7290a,
         T::fma(
             c4,
-            t_7a7c8,
+            t_6fb8e,
             s4
-                * (t_f58cf + t_1b252 + t_2816d + t_6c3e2 + t_63736 + t_70378 + t_2402e
-                    + t_72b4d + t_28215 - t_f8ae5c - t_effcc - t_fae2c - t_d34a6
-                    - t_8fa48 - t_38876 - t_ea328 - t_2b3d8 - t_e7ed5 - t_3ace0),
+                * T::fma(
+                    -k2,
+                    t_5d7e7,
+                    t_a4d93 + t_c621b + t_f9617 + t_b61df + t_ffb74 + t_683ac + t_106b1
+                        + t_d51ea + t_cc040 - t_f5a0e - t_8c0d4 - t_c528d - t_c2548
+                        - t_843b9 - t_b9439 - t_4779e - t_cee78,
+                ),
         ),
     );
-    let t_ea044 = T::fma(
+    let t_54053 = T::fma(
         -c2,
-        T::fma(-t_1f990, t_d31b5, t_e003f * t_f8320),
+        T::fma(-t_2aa3b, t_754b4, t_e003f * t_b03fa),
         T::fma(
             -a1,
-            t_7a4d0,
-            s2 * T::fma(-a2, t_7a4d0, T::fma(t_1f990, t_f8320, t_e003f * t_d31b5)),
+            t_7290a,
+            s2 * T::fma(-a2, t_7290a, T::fma(t_2aa3b, t_b03fa, t_e003f * t_754b4)),
         ),
     );
-    let t_6fdc9 = T::fma(-s5, t_6a45a, (-c5) * t_c6e2b);
-    let t_ac2fe = T::fma(
+    let t_83449 = T::fma(-s5, t_148df, (-c5) * t_d4e2f);
+    let t_70d01 = T::fma(
         c4,
-        t_6be21 + t_b8e93 + t_c47d7 - t_008ae + t_835ad,
-        s4 * t_7c8e5,
+        t_c0f21 + t_7b838 + t_5d46f - t_6f9d2 + t_08927,
+        s4 * t_edbd8,
     );
-    let t_d4796 = T::fma(
-        -t_ea044,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_ac2fe, t_e003f * t_6fdc9),
+    let t_aa99a = T::fma(
+        -t_54053,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_70d01, t_e003f * t_83449),
     );
-    let t_a82c7 = T::fma(
+    let t_d22be = T::fma(
         -a3,
-        t_6fdc9,
+        t_83449,
         T::fma(
-            -t_d4796,
-            t_6f5bb,
+            -t_aa99a,
+            t_d72f0,
             T::fma(
-                -t_ea044,
-                t_a369c,
+                -t_54053,
+                t_e1975,
                 T::fma(
                     d4,
-                    t_ac2fe,
+                    t_70d01,
                     T::fma(
                         c4,
-                        t_8fa48 - t_f58cf - t_1b252 + t_d34a6 + t_fae2c + t_effcc
-                            + t_f8ae5c + t_3ace0 + t_e7ed5 - t_2816d + t_2b3d8 - t_6c3e2
-                            - t_63736 - t_70378 - t_2402e - t_72b4d - t_28215 + t_ea328
-                            + t_38876,
-                        s4 * t_7a7c8,
+                        T::fma(
+                            k2,
+                            t_5d7e7,
+                            t_c2548 - t_a4d93 - t_c621b + t_c528d + t_8c0d4 + t_f5a0e
+                                + t_cee78 + t_4779e - t_f9617 + t_b9439 - t_b61df - t_ffb74
+                                + t_843b9 - t_683ac - t_106b1 - t_d51ea - t_cc040,
+                        ),
+                        s4 * t_6fb8e,
                     ),
                 ),
             ),
         ),
     );
-    let t_5be8f = T::fma(
-        -t_a82c7,
-        t_f6d20,
+    let t_fa2d1 = T::fma(
+        -t_d22be,
+        t_18a9d,
         T::fma(
-            -t_d4796,
-            t_0ed5e,
+            -t_aa99a,
+            t_2b9ce,
             T::fma(
-                -t_ea044,
-                t_03ce8,
+                -t_54053,
+                t_f31e1,
                 T::fma(
-                    t_af5e2,
-                    -t_c0a3b - t_edc5e - t_4d365 + t_e5ee1 + t_886be,
-                    t_683fe + t_18ac9 + t_9fe64 - t_0d72b - t_64d8d - t_27110,
-                ),
-            ),
-        ),
-    );
-    let t_76e89 = T::fma(
-        -t_5be8f,
-        t_8a4f1,
-        T::fma(
-            -t_a82c7,
-            t_b9919,
-            T::fma(
-                -t_d4796,
-                t_049b4,
-                T::fma(
-                    -t_ea044,
-                    t_f99dd,
+                    t_a078e,
+                    T::fma(-k2, t_6fcf3, t_d01c9 - t_cb5a4 - t_709d2),
                     T::fma(
-                        t_af5e2,
-                        t_90bc1 + t_b4dd6,
-                        t_e7ed5 - t_2816d - t_63736 - t_70378 - t_2402e - t_72b4d
-                            - t_28215,
+                        t_25616,
+                        T::fma(-k2, t_4fd99, t_37190 - t_5cbf2 - t_1379b),
+                        t_73401 + t_c4065 - t_2cc3c - t_25dc0,
                     ),
                 ),
             ),
         ),
     );
-    let t_ead8e = T::fma(
-        -t_76e89,
-        t_09603,
+    let t_42593 = T::fma(
+        -t_fa2d1,
+        t_19d36,
         T::fma(
-            -t_5be8f,
-            t_e2fa0,
+            -t_d22be,
+            t_49b6a,
             T::fma(
-                -t_a82c7,
-                t_8cfac,
+                -t_aa99a,
+                t_df46e,
                 T::fma(
-                    -t_d4796,
-                    t_0a501,
+                    -t_54053,
+                    t_9f885,
                     T::fma(
-                        -t_ea044,
-                        t_4919a,
-                        t_c08ac + t_fcc73 + t_da248 + t_37ab7 + t_95e5b + t_bb76e
-                            + t_d1d36 + t_d6a76,
+                        t_a078e,
+                        t_0d744 + t_316e6,
+                        t_4779e - t_f9617 - t_ffb74 - t_683ac - t_106b1 - t_d51ea
+                            - t_cc040,
                     ),
                 ),
             ),
         ),
     );
-    let t_2131a = T::fma(-t_ead8e, t_78f97, t_5d799 * t_76e89);
-    let t_478e0 = T::fma(
-        -t_ead8e,
-        t_1695e,
-        T::fma(-t_2131a, t_8a4f1, t_52a7b * t_5be8f),
-    );
-    let t_70689 = T::fma(
-        -t_ead8e,
-        t_3e709,
-        T::fma(-t_2131a, t_b9919, T::fma(-t_478e0, t_f6d20, t_49d6a * t_a82c7)),
-    );
-    let t_376c5 = T::fma(
-        -t_ead8e,
-        t_cdbd3,
+    let t_5d4b1 = T::fma(
+        -t_42593,
+        t_f965c,
         T::fma(
-            -t_2131a,
-            t_049b4,
-            T::fma(-t_478e0, t_0ed5e, T::fma(-t_70689, t_6f5bb, t_5b8bc * t_d4796)),
+            -t_fa2d1,
+            t_aceb9,
+            T::fma(
+                -t_d22be,
+                t_05704,
+                T::fma(
+                    -t_aa99a,
+                    t_c836f,
+                    T::fma(
+                        -t_54053,
+                        t_f6629,
+                        t_56498 + t_d899f + t_20f09 + t_9bec6 + t_530d9 + t_f30ab
+                            + t_e8b3b + t_516bd,
+                    ),
+                ),
+            ),
         ),
     );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #14de9945
+    let t_d49fc = T::fma(-t_5d4b1, t_81969c, t_bbca4 * t_42593);
+    let t_51d76 = T::fma(
+        -t_5d4b1,
+        t_e9630,
+        T::fma(-t_d49fc, t_19d36, t_9704a * t_fa2d1),
+    );
+    let t_10ec2 = T::fma(
+        -t_5d4b1,
+        t_fa742,
+        T::fma(-t_d49fc, t_49b6a, T::fma(-t_51d76, t_18a9d, t_6bd3c * t_d22be)),
+    );
+    let t_76a1d = T::fma(
+        -t_5d4b1,
+        t_4863d,
+        T::fma(
+            -t_d49fc,
+            t_df46e,
+            T::fma(-t_51d76, t_2b9ce, T::fma(-t_10ec2, t_d72f0, t_42f2b * t_aa99a)),
+        ),
+    );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_ead8e,
-        t_3ab0f,
+        -t_5d4b1,
+        t_355d3,
         T::fma(
-            -t_2131a,
-            t_f99dd,
+            -t_d49fc,
+            t_9f885,
             T::fma(
-                -t_478e0,
-                t_03ce8,
-                T::fma(-t_70689, t_a369c, T::fma(-t_376c5, t_a380f, t_3a67a * t_ea044)),
+                -t_51d76,
+                t_f31e1,
+                T::fma(-t_10ec2, t_e1975, T::fma(-t_76a1d, t_f348f, t_3773b * t_54053)),
             ),
         ),
     );
-    let t_c9f1f = t_3116b + t_5c063;
-    let t_4504b = i5_yy * t_c9f1f;
-    let t_7534e = t_9c1ab + t_4504b;
-    let t_ffea0 = t_f5907 * t_7534e;
-    let t_de51a = qd6 * t_f952d;
-    let t_d5712 = -c6 * t_de51a;
-    let t_00632 = T::fma(qd5, t_c9f1f, t_d4621 - t_c704c);
-    let t_418cf = -s6 * t_00632;
-    let t_6887f = c6 * t_2459e;
-    let t_5aee4 = T::fma(t_c02e7, t_b9d26, T::fma(t_f952d, t_6887f, t_d5712 + t_418cf));
-    let t_d12cf = s6 * t_e7af7;
-    let t_a0103 = t_78466 * t_f952d;
-    let t_35774 = x_ct * t_c02e7;
-    let t_1d705 = z_ct * t_f952d;
-    let t_8f6fc = T::fma(-c6, t_1d705, t_35774);
-    let t_f6700 = c6 * t_a5844;
-    let t_2490a = t_d5712 + t_418cf;
-    let t_7d279 = T::fma(
-        -y_ct,
-        t_d312e,
+    let t_324ea = i5_yy * t_3def5;
+    let t_8239a = t_a5b74 * (t_70ddf - t_324ea);
+    let t_e9a62 = c6 * t_20fb2;
+    let t_ad927 = -qd6 * t_e9a62;
+    let t_2df1b = -s6 * t_a0423;
+    let t_1d1f1 = c6 * t_c8649;
+    let t_67e7e = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_ad927 + t_2df1b));
+    let t_377a8 = s6 * t_20fb2;
+    let t_f3f2b = t_20fb2 * t_78466;
+    let t_dc6d3 = x_ct * t_3def5;
+    let t_e90d5 = T::fma(-z_ct, t_e9a62, t_dc6d3);
+    let t_a3311 = c6 * t_be278;
+    let t_80b4a = t_ad927 + t_2df1b;
+    let t_44f47 = T::fma(
+        z_ct,
+        t_80b4a,
         T::fma(
-            z_ct,
-            t_2490a,
+            -y_ct,
+            t_74b06,
             T::fma(
-                -t_2459e,
-                t_8f6fc,
+                -t_c8649,
+                t_e90d5,
                 T::fma(
-                    -t_c02e7,
-                    t_8d2bd,
+                    t_bbe9a,
+                    t_f3f2b,
                     T::fma(
-                        t_02972,
-                        t_a0103,
-                        T::fma(-t_f952d, t_d12cf, T::fma(d7, t_5aee4, t_f6700)),
+                        -t_3def5,
+                        t_829e1,
+                        T::fma(-t_0bb2c, t_377a8, T::fma(d7, t_67e7e, t_a3311)),
                     ),
                 ),
             ),
         ),
     );
-    let t_20ff7 = d7 * t_02972;
-    let t_324e6 = d7 * t_b9d26;
-    let t_e3438 = -y_ct * t_c02e7;
-    let t_57963 = T::fma(-s6, t_1d705, t_e3438);
-    let t_c5eb2 = s6 * t_de51a;
-    let t_313f9 = c6 * t_00632;
-    let t_0f2fa = -t_c5eb2 + t_313f9;
-    let t_188c9 = T::fma(
+    let t_b1006 = s6 * t_bbe9a;
+    let t_bd16e = c6 * t_0bf09;
+    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
+    let t_fdba6 = c6 * t_829e1;
+    let t_cd716 = s6 * t_91931;
+    let t_99f86 = -y_ct * t_3def5;
+    let t_be09d = T::fma(-z_ct, t_377a8, t_99f86);
+    let t_7367f = qd6 * t_377a8;
+    let t_f6930 = c6 * t_a0423;
+    let t_3f5d2 = -t_7367f + t_f6930;
+    let t_25c45 = T::fma(
         -x_ct,
-        t_2490a,
+        t_80b4a,
         T::fma(
             y_ct,
-            t_0f2fa,
+            t_3f5d2,
             T::fma(
-                -t_02972,
-                t_57963,
+                -t_bbe9a,
+                t_be09d,
                 T::fma(
-                    t_b9d26,
-                    t_8f6fc,
+                    t_0bf09,
+                    t_e90d5,
                     T::fma(
-                        t_f952d,
-                        T::fma(
-                            c6,
-                            T::fma(-k2, t_324e6, t_a5350 - t_607d4),
-                            s6 * T::fma(k2, t_20ff7, t_f3918 - t_6fe6f),
-                        ),
-                        -t_3c827 - t_e0bd6,
+                        t_20fb2,
+                        t_fdba6 + t_cd716,
+                        T::fma(d7, t_437e5, -t_5a13e - t_4823a),
                     ),
                 ),
             ),
         ),
     );
-    let t_508d8 = t_f952d * t_b3c9b;
-    let t_6b385 = i_t_zz * t_c02e7;
+    let t_95d80 = i_t_zz * t_3def5;
     let t_76c18 = c6 * i_t_xz;
     let t_c9092 = s6 * i_t_yz;
-    let t_f11f0 = (t_76c18 - t_c9092) * t_f952d;
-    let t_23940 = i6_zz * t_c02e7;
+    let t_0d4a2 = (t_76c18 - t_c9092) * t_20fb2;
+    let t_0e341 = i6_zz * t_3def5;
     let t_f9935 = c6 * i6_xz;
     let t_ee9cf = s6 * i6_yz;
-    let t_5c5bc = (t_f9935 - t_ee9cf) * t_f952d;
+    let t_4a2eb = (t_f9935 - t_ee9cf) * t_20fb2;
     let t_8685c = c6 * i_t_xx;
     let t_d41af = s6 * i_t_xy;
     let t_1243c = c6 * i6_xx;
     let t_40873 = s6 * i6_xy;
-    let t_c895e = T::fma(
+    let t_c33ac = T::fma(
         i6_xz,
-        t_c02e7,
+        t_3def5,
         T::fma(
-            t_f952d,
+            t_20fb2,
             t_1243c - t_40873,
-            T::fma(i_t_xz, t_c02e7, t_f952d * (t_8685c - t_d41af)),
+            T::fma(i_t_xz, t_3def5, t_20fb2 * (t_8685c - t_d41af)),
         ),
     );
-    let t_46e36 = T::fma(z_s6, t_5aee4, t_f6700);
-    let t_f1679 = T::fma(
-        t_46e36,
+    let t_7c4b0 = T::fma(z_s6, t_67e7e, t_a3311);
+    let t_d6a41 = T::fma(
+        t_7c4b0,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_0f2fa,
+            t_3f5d2,
             T::fma(
                 t_e32c6,
-                t_2490a,
+                t_80b4a,
                 T::fma(
                     t_f3d40,
-                    t_d312e,
+                    t_74b06,
                     T::fma(
-                        t_2459e,
-                        t_c895e,
+                        t_c8649,
+                        t_c33ac,
                         T::fma(
-                            t_b9d26,
-                            -t_6b385 - t_f11f0 - t_23940 - t_5c5bc,
+                            t_0bf09,
+                            -t_95d80 - t_0d4a2 - t_0e341 - t_4a2eb,
                             T::fma(
-                                t_c02e7,
-                                t_5f33d,
+                                t_3def5,
+                                t_4390e,
                                 T::fma(
-                                    c6,
-                                    t_508d8,
-                                    m_t * T::fma(-x_ct, t_188c9, t_c95d4 * t_7d279),
+                                    t_51591,
+                                    t_e9a62,
+                                    m_t * T::fma(-x_ct, t_25c45, t_c95d4 * t_44f47),
                                 ),
                             ),
                         ),
@@ -3164,30 +3062,26 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c598a = s6 * t_f1679;
-    let t_b17ad = t_db789 + t_16a89 - t_5ed27;
-    let t_3e9cf = i5_xy * t_b17ad;
-    let t_f25b4 = i5_xx * t_00632;
-    let t_2fdf7 = s6 * t_2459e;
-    let t_15c9b = T::fma(t_c02e7, t_02972, T::fma(-t_f952d, t_2fdf7, t_c5eb2 - t_313f9));
-    let t_73343 = c6 * t_e7af7;
-    let t_09d76 = -s6 * t_a5844;
-    let t_70c38 = T::fma(
+    let t_33f39 = s6 * t_d6a41;
+    let t_90b9b = i5_xx * t_a0423;
+    let t_568a0 = T::fma(-t_c8649, t_377a8, T::fma(t_3def5, t_bbe9a, t_7367f - t_f6930));
+    let t_c4b05 = -s6 * t_be278;
+    let t_badc1 = T::fma(
         -z_ct,
-        t_0f2fa,
+        t_3f5d2,
         T::fma(
             x_ct,
-            t_d312e,
+            t_74b06,
             T::fma(
-                -t_b9d26,
-                t_a0103,
+                -t_0bf09,
+                t_f3f2b,
                 T::fma(
-                    -t_f952d,
-                    t_73343,
+                    t_c8649,
+                    t_be09d,
                     T::fma(
-                        t_2459e,
-                        t_57963,
-                        T::fma(t_c02e7, t_0c394, T::fma(d7, t_15c9b, t_09d76)),
+                        -t_0bb2c,
+                        t_e9a62,
+                        T::fma(t_3def5, t_91931, T::fma(d7, t_568a0, t_c4b05)),
                     ),
                 ),
             ),
@@ -3197,37 +3091,37 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_8f1c7 = s6 * i6_yy;
     let t_5d2d3 = c6 * i_t_xy;
     let t_02950 = s6 * i_t_yy;
-    let t_25e25 = T::fma(
-        -t_f952d,
+    let t_3d45d = T::fma(
+        -t_20fb2,
         t_5d2d3 - t_02950,
-        T::fma(-i_t_yz, t_c02e7, T::fma(-t_f952d, t_b324e - t_8f1c7, (-i6_yz) * t_c02e7)),
+        T::fma(-i_t_yz, t_3def5, T::fma(-t_20fb2, t_b324e - t_8f1c7, (-i6_yz) * t_3def5)),
     );
-    let t_c7592 = T::fma(z_s6, t_15c9b, t_09d76);
-    let t_c5453 = T::fma(
-        -t_c7592,
+    let t_6d374 = T::fma(z_s6, t_568a0, t_c4b05);
+    let t_c8e8f = T::fma(
+        -t_6d374,
         t_335d7,
         T::fma(
             t_d902c,
-            t_0f2fa,
+            t_3f5d2,
             T::fma(
                 t_51ddb,
-                t_2490a,
+                t_80b4a,
                 T::fma(
                     t_adf24,
-                    t_d312e,
+                    t_74b06,
                     T::fma(
-                        t_2459e,
-                        t_25e25,
+                        t_c8649,
+                        t_3d45d,
                         T::fma(
-                            t_02972,
-                            t_f11f0 + t_6b385 + t_5c5bc + t_23940,
+                            t_bbe9a,
+                            t_0d4a2 + t_95d80 + t_4a2eb + t_0e341,
                             T::fma(
-                                t_c02e7,
-                                t_e1570,
+                                t_3def5,
+                                t_88088,
                                 T::fma(
-                                    s6,
-                                    t_508d8,
-                                    m_t * T::fma(y_ct, t_188c9, t_c6546 * t_70c38),
+                                    t_51591,
+                                    t_377a8,
+                                    m_t * T::fma(y_ct, t_25c45, t_c6546 * t_badc1),
                                 ),
                             ),
                         ),
@@ -3236,638 +3130,643 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_cde39 = c6 * t_c5453;
-    let t_71b14 = T::fma(i5_yz, t_c9f1f, i5_xz * t_f952d);
-    let t_6c2ec = t_f952d * t_71b14;
-    let t_90cfd = t_566b8 * t_c9f1f;
-    let t_fb342 = t_5ae75 + t_c1ce6 + t_4e2c5 - t_9079a + t_21663 + t_edebe + t_f66b2
-        + t_49fff + t_86c38 + t_c2adb + t_f8801 + t_ffea0 + t_c598a - t_3e9cf - t_f25b4
-        - t_cde39 - t_6c2ec - t_90cfd;
-    let t_f9889 = t_71b14 * t_c02e7;
-    let t_69c1f = i5_yy * t_b17ad;
-    let t_043d12 = i5_xy * t_00632;
-    let t_213dc = i5_xx * t_f952d;
-    let t_70c1d = i5_xy * t_c9f1f;
-    let t_e31a6 = t_f5907 * (t_213dc + t_70c1d);
-    let t_5ed0a = t_3d01b * t_0f2fa;
-    let t_7f7e2 = t_da661 * t_2490a;
-    let t_4dc7d = t_6b412 * t_d312e;
-    let t_aa681 = t_b9d26 * t_25e25;
-    let t_aeed8 = t_02972 * t_c895e;
-    let t_034a1 = m_t * T::fma(-x_ct, t_70c38, y_ct * t_7d279);
-    let t_9d1d8 = s6 * t_f6f63;
-    let t_f3596 = c6 * t_e1570;
-    let t_b3519 = t_f952d * (-t_9d371 - t_d8d1d - t_25c9d + t_9d1d8 + t_f3596);
-    let t_8f18a = c6 * t_b9d26;
-    let t_b022b = s6 * t_02972;
-    let t_c040c = m6
-        * T::fma(
-            z_s6 * t_f952d,
-            T::fma(k2, t_b022b, (-k2) * t_8f18a),
-            -t_3c827 - t_e0bd6,
-        );
-    let t_9baed = m_t * t_188c9;
-    let t_8fd73 = m5 * (t_3c827 + t_e0bd6);
-    let t_9be56 = T::fma(m6, t_c7592, m_t * t_70c38);
-    let t_3ea46 = T::fma(m6, t_46e36, m_t * t_7d279);
-    let t_ccb69 = T::fma(-c6, t_3ea46, T::fma(s6, t_9be56, t_f1e9e + t_ddf0b));
-    let t_8aa72 = T::fma(
+    let t_d9847 = c6 * t_c8e8f;
+    let t_ed444 = t_cfc8f + t_84073 - t_8da62;
+    let t_7b19a = i5_xy * t_ed444;
+    let t_d96c4 = T::fma(-i5_yz, t_3def5, i5_xz * t_20fb2);
+    let t_0ff7b = t_20fb2 * t_d96c4;
+    let t_76187 = t_91aa5 + t_789fd + t_bdf61 + t_bd514 + t_a489e + t_a705e + t_c5d50
+        + t_c52af + t_c1080 + t_ad7b8 + t_8239a + t_33f39 - t_90b9b - t_d9847 - t_7b19a
+        - t_0ff7b;
+    let t_65bf0 = t_3def5 * t_d96c4;
+    let t_ecc30 = i5_yy * t_ed444;
+    let t_a0871 = i5_xx * t_20fb2;
+    let t_27211 = t_a5b74 * (t_a0871 - t_d22e7);
+    let t_4a7c2 = t_3d01b * t_3f5d2;
+    let t_b224a = t_da661 * t_80b4a;
+    let t_91b82 = t_6b412 * t_74b06;
+    let t_c1761 = t_0bf09 * t_3d45d;
+    let t_10e7f = t_bbe9a * t_c33ac;
+    let t_68b3a = s6 * t_d5a95;
+    let t_65a33 = c6 * t_88088;
+    let t_94781 = t_20fb2 * (t_68b3a + t_65a33 - t_d4365 - t_a1aa6 - t_88c30);
+    let t_7ad6f = m_t * T::fma(-x_ct, t_badc1, y_ct * t_44f47);
+    let t_a0b7b = m6 * T::fma(z_s6, t_437e5, -t_5a13e - t_4823a);
+    let t_5bef2 = m5 * (t_5a13e + t_4823a);
+    let t_b6f26 = m_t * t_25c45;
+    let t_4488a = T::fma(m6, t_6d374, m_t * t_badc1);
+    let t_a0add = T::fma(m6, t_7c4b0, m_t * t_44f47);
+    let t_f40e8 = T::fma(-c6, t_a0add, T::fma(s6, t_4488a, t_8470d + t_f50f4));
+    let t_ccd2f = T::fma(
         c5,
-        t_ccb69,
-        s5 * (t_91232 - t_b010d + t_dab01 - t_c040c - t_9baed + t_8fd73),
+        t_f40e8,
+        s5 * (t_414d6 - t_ba6e2 + t_b740c - t_a0b7b + t_5bef2 - t_b6f26),
     );
-    let t_f516d = T::fma(-c6, t_9be56, (-s6) * t_3ea46);
-    let t_7219f = T::fma(-c4, t_f516d, (-s4) * t_8aa72);
-    let t_7c9da = T::fma(
+    let t_4177c = T::fma(-c6, t_4488a, (-s6) * t_a0add);
+    let t_f8254 = T::fma(-c4, t_4177c, (-s4) * t_ccd2f);
+    let t_a7760 = T::fma(
         -a3,
-        t_7219f,
+        t_f8254,
         T::fma(
             c5,
-            t_54b5e + t_efabd + t_f9889 - t_5e91a - t_10cab - t_0152c - t_6c69d - t_17698
-                - t_69c1f - t_043d12 - t_e31a6 - t_5ed0a - t_7f7e2 - t_4dc7d - t_aa681
-                - t_aeed8 - t_034a1 - t_b3519,
-            s5 * t_fb342,
+            T::fma(
+                -k2,
+                t_d0cdc,
+                t_bb3b0 + t_5bdad + t_65bf0 - t_41912 - t_e1348 - t_3d4d0 - t_3a331
+                    - t_ecc30 - t_27211 - t_4a7c2 - t_b224a - t_91b82 - t_c1761 - t_10e7f
+                    - t_94781 - t_7ad6f,
+            ),
+            s5 * t_76187,
         ),
     );
-    let t_58a49 = t_17698 - t_54b5e + t_6c69d - t_efabd + t_0152c + t_10cab + t_5e91a
-        + t_b3519 + t_034a1 + t_aeed8 + t_aa681 + t_4dc7d + t_7f7e2 + t_5ed0a + t_e31a6
-        - t_f9889 + t_043d12 + t_69c1f;
-    let t_57924 = T::fma(c5, t_fb342, s5 * t_58a49);
-    let t_f41b4 = t_f952d * (-t_499d1 - t_5ab48 - t_e8f62 + t_213dc + t_70c1d);
-    let t_9d3bd = t_4e7be * t_c9f1f;
-    let t_58761 = -t_c02e7 * t_7534e;
-    let t_78b18 = -s6 * t_c5453;
-    let t_0545d = -i5_yz * t_b17ad;
-    let t_a478e = -i5_xz * t_00632;
-    let t_84493 = -c6 * t_f1679;
-    let t_ac1fb = t_f41b4 + t_9d3bd + t_58761 + t_78b18 + t_0545d + t_a478e + t_84493;
-    let t_d301a = T::fma(d4, t_7219f, T::fma(-s4, t_ac1fb, c4 * t_57924));
-    let t_eaba4 = T::fma(
+    let t_b2a0c = T::fma(
+        k2,
+        t_d0cdc,
+        t_3a331 - t_bb3b0 + t_3d4d0 - t_5bdad + t_e1348 + t_41912 + t_7ad6f + t_94781
+            + t_10e7f + t_c1761 + t_91b82 + t_b224a + t_4a7c2 + t_27211 - t_65bf0
+            + t_ecc30,
+    );
+    let t_6667c = T::fma(c5, t_76187, s5 * t_b2a0c);
+    let t_9a694 = t_3def5 * T::fma(-k2, t_70ddf, t_324ea - t_c7e6b - t_24f8d);
+    let t_e66b2 = t_20fb2 * T::fma(-k2, t_d22e7, t_a0871 - t_8864a - t_86dcb);
+    let t_c6c1c = -i5_yz * t_ed444;
+    let t_a726d = -s6 * t_c8e8f;
+    let t_b55d5 = -i5_xz * t_a0423;
+    let t_6544f = -c6 * t_d6a41;
+    let t_9fbb7 = t_9a694 + t_e66b2 + t_c6c1c + t_a726d + t_b55d5 + t_6544f;
+    let t_33e9a = T::fma(d4, t_f8254, T::fma(-s4, t_9fbb7, c4 * t_6667c));
+    let t_be300 = T::fma(
         -c2,
-        T::fma(-t_1f990, t_7c9da, t_e003f * t_d301a),
+        T::fma(-t_2aa3b, t_a7760, t_e003f * t_33e9a),
         T::fma(
             -a1,
-            t_7219f,
-            s2 * T::fma(-a2, t_7219f, T::fma(t_1f990, t_d301a, t_e003f * t_7c9da)),
+            t_f8254,
+            s2 * T::fma(-a2, t_f8254, T::fma(t_2aa3b, t_33e9a, t_e003f * t_a7760)),
         ),
     );
-    let t_e3933 = T::fma(
+    let t_35af9 = T::fma(
         c5,
-        t_b010d + t_c040c + t_9baed - t_dab01 - t_91232 - t_8fd73,
-        s5 * t_ccb69,
+        t_ba6e2 + t_a0b7b + t_b6f26 - t_b740c - t_414d6 - t_5bef2,
+        s5 * t_f40e8,
     );
-    let t_02b4a = T::fma(-s4, t_f516d, c4 * t_8aa72);
-    let t_ddcda = T::fma(
-        -t_eaba4,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_02b4a, t_e003f * t_e3933),
+    let t_2707f = T::fma(-s4, t_4177c, c4 * t_ccd2f);
+    let t_871cf = T::fma(
+        -t_be300,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_2707f, t_e003f * t_35af9),
     );
-    let t_04969 = T::fma(
+    let t_97a78 = T::fma(
         -a3,
-        t_e3933,
+        t_35af9,
         T::fma(
-            -t_ddcda,
-            t_6f5bb,
+            -t_871cf,
+            t_d72f0,
             T::fma(
-                -t_eaba4,
-                t_a369c,
-                T::fma(d4, t_02b4a, T::fma(c4, t_ac1fb, s4 * t_57924)),
+                -t_be300,
+                t_e1975,
+                T::fma(d4, t_2707f, T::fma(c4, t_9fbb7, s4 * t_6667c)),
             ),
         ),
     );
-    let t_c14fa = T::fma(
-        -t_04969,
-        t_f6d20,
+    let t_39bc0 = T::fma(
+        -t_97a78,
+        t_18a9d,
         T::fma(
-            -t_ddcda,
-            t_0ed5e,
+            -t_871cf,
+            t_2b9ce,
             T::fma(
-                -t_eaba4,
-                t_03ce8,
+                -t_be300,
+                t_f31e1,
                 T::fma(
                     c5,
-                    t_58a49,
+                    t_b2a0c,
                     s5
-                        * (t_9079a + t_90cfd + t_6c2ec - t_ffea0 + t_cde39 - t_c598a
-                            + t_f25b4 + t_3e9cf - t_f8801 - t_c2adb - t_86c38 - t_49fff
-                            - t_f66b2 - t_edebe - t_21663 - t_4e2c5 - t_c1ce6 - t_5ae75),
+                        * (t_0ff7b - t_8239a + t_7b19a + t_d9847 - t_33f39 + t_90b9b
+                            - t_ad7b8 - t_c1080 - t_c52af - t_c5d50 - t_a705e - t_a489e
+                            - t_bd514 - t_bdf61 - t_789fd - t_91aa5),
                 ),
             ),
         ),
     );
-    let t_7be98 = T::fma(
-        -t_c14fa,
-        t_8a4f1,
+    let t_c5c35 = T::fma(
+        -t_39bc0,
+        t_19d36,
         T::fma(
-            -t_04969,
-            t_b9919,
+            -t_97a78,
+            t_49b6a,
             T::fma(
-                -t_ddcda,
-                t_049b4,
+                -t_871cf,
+                t_df46e,
                 T::fma(
-                    -t_eaba4,
-                    t_f99dd,
-                    t_f41b4 + t_9d3bd + t_58761 + t_78b18 + t_0545d + t_a478e + t_84493,
+                    -t_be300,
+                    t_9f885,
+                    t_9a694 + t_e66b2 + t_c6c1c + t_a726d + t_b55d5 + t_6544f,
                 ),
             ),
         ),
     );
-    let t_9d91d = T::fma(
-        -t_7be98,
-        t_09603,
+    let t_ad790 = T::fma(
+        -t_c5c35,
+        t_f965c,
         T::fma(
-            -t_c14fa,
-            t_e2fa0,
+            -t_39bc0,
+            t_aceb9,
             T::fma(
-                -t_04969,
-                t_8cfac,
+                -t_97a78,
+                t_05704,
                 T::fma(
-                    -t_ddcda,
-                    t_0a501,
+                    -t_871cf,
+                    t_c836f,
                     T::fma(
-                        -t_eaba4,
-                        t_4919a,
+                        -t_be300,
+                        t_f6629,
                         T::fma(
-                            t_f952d,
-                            t_9d1d8 + t_f3596,
-                            t_034a1 + t_aeed8 + t_aa681 + t_4dc7d + t_7f7e2 + t_5ed0a,
+                            t_20fb2,
+                            t_68b3a + t_65a33,
+                            t_7ad6f + t_10e7f + t_c1761 + t_91b82 + t_b224a + t_4a7c2,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_53393 = T::fma(-t_9d91d, t_78f97, t_5d799 * t_7be98);
-    let t_49da4 = T::fma(
-        -t_9d91d,
-        t_1695e,
-        T::fma(-t_53393, t_8a4f1, t_52a7b * t_c14fa),
+    let t_55376 = T::fma(-t_ad790, t_81969c, t_bbca4 * t_c5c35);
+    let t_a5ba9 = T::fma(
+        -t_ad790,
+        t_e9630,
+        T::fma(-t_55376, t_19d36, t_9704a * t_39bc0),
     );
-    let t_fbba8 = T::fma(
-        -t_9d91d,
-        t_3e709,
-        T::fma(-t_53393, t_b9919, T::fma(-t_49da4, t_f6d20, t_49d6a * t_04969)),
+    let t_b9ab0 = T::fma(
+        -t_ad790,
+        t_fa742,
+        T::fma(-t_55376, t_49b6a, T::fma(-t_a5ba9, t_18a9d, t_6bd3c * t_97a78)),
     );
-    let t_cd53c = T::fma(
-        -t_9d91d,
-        t_cdbd3,
+    let t_eec90 = T::fma(
+        -t_ad790,
+        t_4863d,
         T::fma(
-            -t_53393,
-            t_049b4,
-            T::fma(-t_49da4, t_0ed5e, T::fma(-t_fbba8, t_6f5bb, t_5b8bc * t_ddcda)),
+            -t_55376,
+            t_df46e,
+            T::fma(-t_a5ba9, t_2b9ce, T::fma(-t_b9ab0, t_d72f0, t_42f2b * t_871cf)),
         ),
     );
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #439b80ef
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_9d91d,
-        t_3ab0f,
+        -t_ad790,
+        t_355d3,
         T::fma(
-            -t_53393,
-            t_f99dd,
+            -t_55376,
+            t_9f885,
             T::fma(
-                -t_49da4,
-                t_03ce8,
-                T::fma(-t_fbba8, t_a369c, T::fma(-t_cd53c, t_a380f, t_3a67a * t_eaba4)),
+                -t_a5ba9,
+                t_f31e1,
+                T::fma(-t_b9ab0, t_e1975, T::fma(-t_eec90, t_f348f, t_3773b * t_be300)),
             ),
         ),
     );
-    let t_a09af = i_t_xx * t_02972;
-    let t_85c06 = -t_85b1a - t_00e04;
-    let t_a8b63 = i_t_xy * t_85c06;
-    let t_18982 = i6_xx * t_02972;
-    let t_1710b = i6_xy * t_85c06;
-    let t_4f749 = t_02972
-        * (-t_02887 - t_32aa1 - t_c3db7 - t_9ea29 - t_f7277 - t_86812 + t_a09af + t_a8b63
-            + t_18982 + t_1710b);
-    let t_e97b2 = y_ct * t_02972;
-    let t_ea6d0 = -x_ct * t_85c06;
-    let t_c0a8c = -t_ad035 - t_336dc - t_9209f;
-    let t_7b9a4 = T::fma(
-        t_e7af7,
-        t_85c06,
+    let t_c8a3c = -t_1c6c1 - t_d6fe1;
+    let t_97db3 = y_ct * t_bbe9a;
+    let t_8bded = T::fma(-x_ct, t_c8a3c, t_97db3);
+    let t_7eafd = T::fma(
+        t_bbe9a,
+        t_8bded,
+        T::fma(t_0bb2c, t_c8a3c, T::fma(z_ct, t_6396d, t_b6a5c + t_2c505 + t_47de6)),
+    );
+    let t_9b6aa = t_26b8e + t_fd26a - t_fe75a - t_faffb;
+    let t_c405b = T::fma(
+        -t_0bf09,
+        t_8bded,
         T::fma(
-            t_c95d4,
-            t_c0a8c,
-            T::fma(
-                t_02972,
-                T::fma(t_2459e, t_c95d4, t_e97b2 + t_ea6d0),
-                t_995c3 + t_cc1eb,
-            ),
+            z_ct,
+            T::fma(t_c8649, t_c8a3c, t_26b8e + t_fd26a - t_faffb),
+            T::fma(d7, t_9b6aa, -t_4c044 - t_9806c - t_6a669),
         ),
     );
-    let t_dd282 = qd6 * t_85c06;
-    let t_a3625 = T::fma(t_2459e, t_85c06, t_d4752 - t_dd282 - t_ed4a0);
-    let t_6dac2 = T::fma(
-        -t_b9d26,
-        t_e97b2 + t_ea6d0,
-        T::fma(z_ct, t_a3625, T::fma(d7, t_a3625, -t_cfbdf - t_d9503 - t_3017e)),
+    let t_e914f = m_t * T::fma(-x_ct, t_c405b, y_ct * t_7eafd);
+    let t_8e369 = i_t_xx * t_bbe9a;
+    let t_ecb61 = i_t_xy * t_c8a3c;
+    let t_00213 = i6_xx * t_bbe9a;
+    let t_517f5 = t_bbe9a
+        * T::fma(
+            -k2,
+            t_17ba5,
+            -t_8705d - t_9a6dd - t_cacaa - t_86e95 - t_e59ed + t_8e369 + t_ecb61
+                + t_00213,
+        );
+    let t_522ab = i6_yy * t_0bf09;
+    let t_c8f5f = -i_t_yy * t_c8a3c;
+    let t_ac39b = t_0bf09
+        * T::fma(-k2, t_5934e, -t_1bcf1 - t_6bc41 - t_78d2d + t_522ab + t_c8f5f);
+    let t_39693 = t_3d01b * t_a8771;
+    let t_974a5 = -t_8ec2a - t_7bf49 - t_2f898;
+    let t_28552 = t_da661 * t_974a5;
+    let t_a6315 = (t_0082f + t_1bcf1 + t_0ca32) * t_c8a3c;
+    let t_d937a = t_e914f + t_517f5 + t_ac39b + t_39693 + t_28552 + t_a6315;
+    let t_54877 = c5 * t_d937a;
+    let t_3edeb = i6_yz * t_0bf09;
+    let t_02d49 = i_t_yz * t_c8a3c;
+    let t_dc596 = i_t_xz * t_bbe9a;
+    let t_4e288 = i6_xz * t_bbe9a;
+    let t_12e6b = T::fma(
+        y_ct,
+        t_a8771,
+        T::fma(-x_ct, t_974a5, T::fma(-t_91931, t_c8a3c, t_bbe9a * t_829e1)),
     );
-    let t_a9a8b = m_t * T::fma(-x_ct, t_6dac2, y_ct * t_7b9a4);
-    let t_dfe9a = T::fma(-i_t_yy, t_85c06, T::fma(-i6_yy, t_85c06, -t_9539b - t_7f9eb));
-    let t_01787 = t_b9d26 * t_dfe9a;
-    let t_a0b27 = t_5f33d * t_85c06;
-    let t_11d72 = t_da661 * t_c0a8c;
-    let t_79120 = t_ed4a0 - t_d4752 + t_dd282;
-    let t_60aef = t_3d01b * t_79120;
-    let t_4ed93 = t_4f749 + t_a9a8b + t_01787 + t_a0b27 + t_11d72 + t_60aef;
-    let t_45ac2 = c5 * t_4ed93;
-    let t_cc240 = i_t_yz * t_85c06;
-    let t_d4d55 = i_t_xz * t_02972;
-    let t_b4c2d = i6_yz * t_85c06;
-    let t_36485 = i6_xz * t_02972;
-    let t_2a5e0 = T::fma(
-        -x_ct,
-        t_c0a8c,
-        T::fma(y_ct, t_79120, T::fma(-t_0c394, t_85c06, t_02972 * t_8d2bd)),
-    );
-    let t_3ad67 = T::fma(
-        -m_t,
-        T::fma(-x_ct, t_2a5e0, t_c95d4 * t_7b9a4),
+    let t_56bfc = T::fma(
+        -k2,
+        t_07aa4,
         T::fma(
-            -t_02972,
-            t_b3c9b,
+            -m_t,
+            T::fma(-x_ct, t_12e6b, t_c95d4 * t_7eafd),
             T::fma(
-                -t_b9d26,
-                -t_cc240 - t_d4d55 - t_b4c2d - t_36485,
+                -t_bbe9a,
+                t_51591,
                 T::fma(
-                    -t_2459e,
-                    t_a09af + t_a8b63 + t_18982 + t_1710b,
+                    -t_0bf09,
+                    t_3edeb - t_02d49 - t_dc596 - t_4e288,
                     T::fma(
-                        -t_e32c6,
-                        t_c0a8c,
+                        -t_c8649,
+                        -t_17ba5 + t_8e369 + t_ecb61 + t_00213,
                         T::fma(
-                            -t_51ddb,
-                            t_79120,
-                            -t_e238a - t_5004c - t_5d4fd - t_08823 - t_44603 - t_b993d,
+                            -t_e32c6,
+                            t_974a5,
+                            -t_70398 - t_f7378 - t_b0d55 - t_8cd30 - t_05c0a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a95c9 = m_t * T::fma(y_ct, t_2a5e0, t_c6546 * t_6dac2);
-    let t_fa633 = t_02972 * (t_d4d55 + t_cc240 + t_36485 + t_b4c2d);
-    let t_9d9a2 = t_2459e * t_dfe9a;
-    let t_72ae9 = t_d3193 * t_85c06;
-    let t_ef250 = t_51ddb * t_c0a8c;
-    let t_8beaa = t_d902c * t_79120;
-    let t_b182a = T::fma(z_s6, t_a3625, -t_d9503 - t_3017e);
-    let t_5986e = t_335d7 * t_b182a;
-    let t_3313b = T::fma(
+    let t_5e4c8 = m_t * T::fma(y_ct, t_12e6b, t_c6546 * t_c405b);
+    let t_8ff80 = t_bbe9a * (t_dc596 + t_02d49 + t_4e288 - t_3edeb);
+    let t_db0b9 = t_c8649 * (-t_1bcf1 - t_5934e + t_522ab + t_c8f5f);
+    let t_9b05b = t_d902c * t_a8771;
+    let t_6d10c = t_51ddb * t_974a5;
+    let t_92a37 = t_0bf09 * (t_73e93 + t_165ad + t_f79e0);
+    let t_fad85 = (t_65be8 + t_1449e + t_30f22) * t_c8a3c;
+    let t_888d8 = T::fma(z_s6, t_9b6aa, -t_9806c - t_6a669);
+    let t_60982 = t_335d7 * t_888d8;
+    let t_b2fb1 = T::fma(
         c6,
-        t_a95c9 + t_fa633 + t_9d9a2 + t_72ae9 + t_ef250 + t_8beaa - t_5986e - t_f158a
-            - t_ea5d6 - t_e66ea - t_0f156 - t_ef7b1 - t_2ba3d - t_a8ba4,
-        s6 * t_3ad67,
+        t_5e4c8 + t_8ff80 + t_db0b9 + t_9b05b + t_6d10c - t_92a37 + t_fad85 - t_60982
+            - t_40880 - t_1f474 - t_42049 - t_d9288 - t_90dfa - t_6c40f - t_302e7,
+        s6 * t_56bfc,
     );
-    let t_9a594 = s5 * t_3313b;
-    let t_7d1c4 = T::fma(-m_t, t_6dac2, T::fma(-m6, t_b182a, -t_e105b - t_f8437));
-    let t_9606e = m_t * t_7b9a4;
-    let t_4082c = T::fma(c6, t_9606e - t_e19f5, s6 * t_7d1c4);
-    let t_8feee = m_t * t_2a5e0;
-    let t_7b731 = T::fma(-s5, t_8feee, (-c5) * t_4082c);
-    let t_b9089 = T::fma(c6, t_7d1c4, s6 * (t_e19f5 - t_9606e));
-    let t_3cd79 = T::fma(-c4, t_b9089, (-s4) * t_7b731);
-    let t_a2f4d = T::fma(-a3, t_3cd79, -t_45ac2 - t_9a594);
-    let t_65026 = T::fma(s5, t_4ed93, (-c5) * t_3313b);
-    let t_446d1 = s6
-        * (t_a8ba4 + t_2ba3d + t_ef7b1 + t_0f156 + t_e66ea + t_ea5d6 + t_f158a + t_5986e
-            - t_8beaa - t_ef250 - t_72ae9 - t_9d9a2 - t_fa633 - t_a95c9);
-    let t_0f66e = c6 * t_3ad67;
-    let t_98094 = t_446d1 + t_0f66e;
-    let t_72494 = T::fma(d4, t_3cd79, T::fma(-s4, t_98094, c4 * t_65026));
-    let t_2ce66 = T::fma(
+    let t_33203 = s5 * t_b2fb1;
+    let t_1deed = T::fma(-m_t, t_c405b, T::fma(-m6, t_888d8, -t_0ebb7 - t_9a38f));
+    let t_99a8e = m_t * t_7eafd;
+    let t_ac412 = T::fma(c6, t_99a8e - t_7707f, s6 * t_1deed);
+    let t_88c15 = T::fma(-t_12e6b, t_dfa74, (-c5) * t_ac412);
+    let t_a9eca = T::fma(c6, t_1deed, s6 * (t_7707f - t_99a8e));
+    let t_74467 = T::fma(-c4, t_a9eca, (-s4) * t_88c15);
+    let t_09347 = T::fma(-a3, t_74467, -t_54877 - t_33203);
+    let t_5fb0d = T::fma(s5, t_d937a, (-c5) * t_b2fb1);
+    let t_33eac = s6
+        * (t_302e7 + t_6c40f + t_90dfa + t_d9288 + t_42049 + t_1f474 + t_40880 + t_92a37
+            + t_60982 - t_fad85 - t_6d10c - t_9b05b - t_db0b9 - t_8ff80 - t_5e4c8);
+    let t_c532f = c6 * t_56bfc;
+    let t_7d7ba = t_33eac + t_c532f;
+    let t_38286 = T::fma(d4, t_74467, T::fma(-s4, t_7d7ba, c4 * t_5fb0d));
+    let t_4b93a = T::fma(
         -c2,
-        T::fma(-t_1f990, t_a2f4d, t_e003f * t_72494),
+        T::fma(-t_2aa3b, t_09347, t_e003f * t_38286),
         T::fma(
             -a1,
-            t_3cd79,
-            s2 * T::fma(-a2, t_3cd79, T::fma(t_1f990, t_72494, t_e003f * t_a2f4d)),
+            t_74467,
+            s2 * T::fma(-a2, t_74467, T::fma(t_2aa3b, t_38286, t_e003f * t_09347)),
         ),
     );
-    let t_06470 = T::fma(-s5, t_4082c, c5 * t_8feee);
-    let t_d1c09 = T::fma(-s4, t_b9089, c4 * t_7b731);
-    let t_c3f3e = T::fma(
-        -t_2ce66,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_d1c09, t_e003f * t_06470),
+    let t_fd16b = T::fma(-s5, t_ac412, t_12e6b * t_dbf09);
+    let t_d8a04 = T::fma(-s4, t_a9eca, c4 * t_88c15);
+    let t_35a37 = T::fma(
+        -t_4b93a,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_d8a04, t_e003f * t_fd16b),
     );
-    let t_8ca5c = T::fma(
+    let t_43952 = T::fma(
         -a3,
-        t_06470,
+        t_fd16b,
         T::fma(
-            -t_c3f3e,
-            t_6f5bb,
+            -t_35a37,
+            t_d72f0,
             T::fma(
-                -t_2ce66,
-                t_a369c,
-                T::fma(d4, t_d1c09, T::fma(c4, t_98094, s4 * t_65026)),
+                -t_4b93a,
+                t_e1975,
+                T::fma(d4, t_d8a04, T::fma(c4, t_7d7ba, s4 * t_5fb0d)),
             ),
         ),
     );
-    let t_887bb = T::fma(
-        -t_8ca5c,
-        t_f6d20,
-        T::fma(-t_c3f3e, t_0ed5e, T::fma(-t_2ce66, t_03ce8, t_45ac2 + t_9a594)),
+    let t_b208e = T::fma(
+        -t_43952,
+        t_18a9d,
+        T::fma(-t_35a37, t_2b9ce, T::fma(-t_4b93a, t_f31e1, t_54877 + t_33203)),
     );
-    let t_de0a2 = T::fma(
-        -t_887bb,
-        t_8a4f1,
+    let t_ac64d = T::fma(
+        -t_b208e,
+        t_19d36,
         T::fma(
-            -t_8ca5c,
-            t_b9919,
-            T::fma(-t_c3f3e, t_049b4, T::fma(-t_2ce66, t_f99dd, t_446d1 + t_0f66e)),
+            -t_43952,
+            t_49b6a,
+            T::fma(-t_35a37, t_df46e, T::fma(-t_4b93a, t_9f885, t_33eac + t_c532f)),
         ),
     );
-    let t_60015 = T::fma(
-        -t_de0a2,
-        t_09603,
+    let t_9fa65 = T::fma(
+        -t_ac64d,
+        t_f965c,
         T::fma(
-            -t_887bb,
-            t_e2fa0,
+            -t_b208e,
+            t_aceb9,
             T::fma(
-                -t_8ca5c,
-                t_8cfac,
+                -t_43952,
+                t_05704,
                 T::fma(
-                    -t_c3f3e,
-                    t_0a501,
+                    -t_35a37,
+                    t_c836f,
                     T::fma(
-                        -t_2ce66,
-                        t_4919a,
-                        t_4f749 + t_a9a8b + t_01787 + t_a0b27 + t_11d72 + t_60aef,
+                        -t_4b93a,
+                        t_f6629,
+                        t_e914f + t_517f5 + t_ac39b + t_39693 + t_28552 + t_a6315,
                     ),
                 ),
             ),
         ),
     );
-    let t_d5255 = T::fma(-t_60015, t_78f97, t_5d799 * t_de0a2);
-    let t_87e04 = T::fma(
-        -t_60015,
-        t_1695e,
-        T::fma(-t_d5255, t_8a4f1, t_52a7b * t_887bb),
+    let t_38078 = T::fma(-t_9fa65, t_81969c, t_bbca4 * t_ac64d);
+    let t_8bb50 = T::fma(
+        -t_9fa65,
+        t_e9630,
+        T::fma(-t_38078, t_19d36, t_9704a * t_b208e),
     );
-    let t_ab001 = T::fma(
-        -t_60015,
-        t_3e709,
-        T::fma(-t_d5255, t_b9919, T::fma(-t_87e04, t_f6d20, t_49d6a * t_8ca5c)),
+    let t_8d6de = T::fma(
+        -t_9fa65,
+        t_fa742,
+        T::fma(-t_38078, t_49b6a, T::fma(-t_8bb50, t_18a9d, t_6bd3c * t_43952)),
     );
-    let t_6279a = T::fma(
-        -t_60015,
-        t_cdbd3,
+    let t_9fe3f = T::fma(
+        -t_9fa65,
+        t_4863d,
         T::fma(
-            -t_d5255,
-            t_049b4,
-            T::fma(-t_87e04, t_0ed5e, T::fma(-t_ab001, t_6f5bb, t_5b8bc * t_c3f3e)),
+            -t_38078,
+            t_df46e,
+            T::fma(-t_8bb50, t_2b9ce, T::fma(-t_8d6de, t_d72f0, t_42f2b * t_35a37)),
         ),
     );
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #ad46b4db
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_60015,
-        t_3ab0f,
+        -t_9fa65,
+        t_355d3,
         T::fma(
-            -t_d5255,
-            t_f99dd,
+            -t_38078,
+            t_9f885,
             T::fma(
-                -t_87e04,
-                t_03ce8,
-                T::fma(-t_ab001, t_a369c, T::fma(-t_6279a, t_a380f, t_3a67a * t_2ce66)),
+                -t_8bb50,
+                t_f31e1,
+                T::fma(-t_8d6de, t_e1975, T::fma(-t_9fe3f, t_f348f, t_3773b * t_4b93a)),
             ),
         ),
     );
-    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #52145452
-    let dqdd_dq_8 = t_29d4f;
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e05e9fb0
-    let dqdd_dq_9 = t_30c26;
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #3ec4b524
-    let dqdd_dq_10 = t_376c5;
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #d5dd3670
-    let dqdd_dq_11 = t_cd53c;
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #df3a4cad
-    let dqdd_dq_12 = t_6279a;
-    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #52145452
+    let dqdd_dq_8 = t_2aa2d;
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e05e9fb0
+    let dqdd_dq_9 = t_2c38a;
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3ec4b524
+    let dqdd_dq_10 = t_76a1d;
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d5dd3670
+    let dqdd_dq_11 = t_eec90;
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #df3a4cad
+    let dqdd_dq_12 = t_9fe3f;
+    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #17662853
-    let dqdd_dq_14 = t_8389e;
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #4aa19009
-    let dqdd_dq_15 = t_edc6f;
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #2dd2b8c5
-    let dqdd_dq_16 = t_70689;
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #0b7dd258
-    let dqdd_dq_17 = t_fbba8;
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #8e08c78e
-    let dqdd_dq_18 = t_ab001;
-    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #17662853
+    let dqdd_dq_14 = t_081fd;
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4aa19009
+    let dqdd_dq_15 = t_64fb5;
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #2dd2b8c5
+    let dqdd_dq_16 = t_10ec2;
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0b7dd258
+    let dqdd_dq_17 = t_b9ab0;
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8e08c78e
+    let dqdd_dq_18 = t_8d6de;
+    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #d452ef06
-    let dqdd_dq_20 = t_14521;
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #fd313e02
-    let dqdd_dq_21 = t_ae2e0;
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #8b43980f
-    let dqdd_dq_22 = t_478e0;
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #93faf36e
-    let dqdd_dq_23 = t_49da4;
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #9c523fd4
-    let dqdd_dq_24 = t_87e04;
-    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d452ef06
+    let dqdd_dq_20 = t_a20ee;
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fd313e02
+    let dqdd_dq_21 = t_47e44;
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8b43980f
+    let dqdd_dq_22 = t_51d76;
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #93faf36e
+    let dqdd_dq_23 = t_a5ba9;
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9c523fd4
+    let dqdd_dq_24 = t_8bb50;
+    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #c9db2ac8
-    let dqdd_dq_26 = t_3aa93;
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #730ca731
-    let dqdd_dq_27 = t_8b29f;
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e5a15346
-    let dqdd_dq_28 = t_2131a;
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #d392e474
-    let dqdd_dq_29 = t_53393;
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #d8495609
-    let dqdd_dq_30 = t_d5255;
-    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c9db2ac8
+    let dqdd_dq_26 = t_c501e;
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #730ca731
+    let dqdd_dq_27 = t_9c004;
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5a15346
+    let dqdd_dq_28 = t_d49fc;
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d392e474
+    let dqdd_dq_29 = t_55376;
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d8495609
+    let dqdd_dq_30 = t_38078;
+    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #f57b8f7b
-    let dqdd_dq_32 = t_f29c2 * t_16dca;
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #b59ea1ef
-    let dqdd_dq_33 = t_f29c2 * t_17548;
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #12654773
-    let dqdd_dq_34 = t_f29c2 * t_ead8e;
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #077fd8d6
-    let dqdd_dq_35 = t_f29c2 * t_9d91d;
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e4f09e2b
-    let dqdd_dq_36 = t_f29c2 * t_60015;
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f57b8f7b
+    let dqdd_dq_32 = t_57dde * t_7d1df;
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b59ea1ef
+    let dqdd_dq_33 = t_57dde * t_b5c1a;
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #12654773
+    let dqdd_dq_34 = t_57dde * t_5d4b1;
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #077fd8d6
+    let dqdd_dq_35 = t_57dde * t_ad790;
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e4f09e2b
+    let dqdd_dq_36 = t_57dde * t_9fa65;
+    let t_80752 = -k2 * t_1e043;
     let t_7737d = -k2 * t_3cf95;
-    let t_6d65d = T::fma(-k2, t_1e043, -t_15400);
-    let t_ea53f = T::fma(i3_xy, t_1dbf3, i3_xx * t_c0799);
-    let t_abe35 = T::fma(qd2, t_bbc4b, (-t_df17e) * t_c0799);
-    let t_850d7 = c4 * t_c0799;
-    let t_4d10e = T::fma(-s5, t_1dbf3, (-c5) * t_850d7);
-    let t_b232b = s4 * t_c0799;
-    let t_a786d = T::fma(s6, t_b232b, c6 * t_4d10e);
-    let t_1421b = -qd6 * t_a786d;
-    let t_6aa5e = t_c0799 * t_791a0;
-    let t_ffe57 = T::fma(qd2, t_1dbf3, t_df17e * t_1dbf3);
-    let t_86b5c = s4 * t_ffe57;
-    let t_52a29 = t_6aa5e + t_86b5c;
-    let t_a40fe = c6 * t_52a29;
-    let t_a3f63 = c5 * t_1dbf3;
-    let t_fb7fb = s5 * t_850d7;
-    let t_79b96 = -t_a3f63 + t_fb7fb;
-    let t_2d156 = qd4 * t_b232b;
-    let t_cd1da = c4 * t_ffe57;
-    let t_c3583 = -t_2d156 + t_cd1da;
-    let t_cfff6 = T::fma(-s5, t_abe35, T::fma(-c5, t_c3583, qd5 * t_79b96));
-    let t_08105 = -s6 * t_cfff6;
-    let t_b53ea = t_a3f63 - t_fb7fb;
-    let t_d8243 = T::fma(
-        t_b53ea,
-        t_b9d26,
-        T::fma(t_a786d, t_2459e, t_1421b + t_a40fe + t_08105),
+    let t_33dd8 = T::fma(i3_xy, t_0128c, i3_xx * t_5c386);
+    let t_08834 = t_df17e * t_5c386;
+    let t_0d7da = qd2 * t_72743;
+    let t_6e495 = -t_08834 + t_0d7da;
+    let t_65e78 = c4 * t_5c386;
+    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
+    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
+    let t_a1842 = -qd6 * t_3a40f;
+    let t_b5303 = t_791a0 * t_5c386;
+    let t_0d09c = t_df17e * t_0128c;
+    let t_3af93 = qd2 * t_0128c;
+    let t_e4383 = t_0d09c + t_3af93;
+    let t_71dc0 = s4 * t_e4383;
+    let t_ba9f0 = t_b5303 + t_71dc0;
+    let t_8b7f5 = c6 * t_ba9f0;
+    let t_73cc4 = c5 * t_0128c;
+    let t_eb268 = s5 * t_65e78;
+    let t_97e2b = -t_73cc4 + t_eb268;
+    let t_74916 = qd4 * t_1d27f;
+    let t_9cd0e = c4 * t_e4383;
+    let t_57602 = -t_74916 + t_9cd0e;
+    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
+    let t_d9d1c = -s6 * t_44ab7;
+    let t_6e282 = -t_eb268 + t_73cc4;
+    let t_57721 = T::fma(
+        t_3a40f,
+        t_c8649,
+        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
     );
     let t_d2aa9 = -k2 * a1;
     let t_689c2 = t_1e8b1 + t_d2aa9;
-    let t_b7311 = t_e003f * t_689c2 * t_81827;
-    let t_2e1ff = t_1f990 * t_689c2 * t_01dce;
-    let t_2ede7 = T::fma(-a3, t_1dbf3, d4 * t_c0799);
-    let t_8f138 = T::fma(t_2ede7, t_fa57a, T::fma(t_1dbf3, t_cfb14, t_b7311 + t_2e1ff));
-    let t_82157 = c4 * t_8f138;
-    let t_4e330 = T::fma(
-        -d4,
-        t_ffe57,
-        T::fma(a3, t_abe35, T::fma(qd3, T::fma(-a3, t_c0799, -t_95f46), (-k2) * t_fa917)),
+    let t_12f66 = t_e003f * t_689c2;
+    let t_d2a24 = t_12f66 * t_81827;
+    let t_09653 = t_2aa3b * t_689c2 * t_01dce;
+    let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
+    let t_e4ef4 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_d2a24 + t_09653));
+    let t_d0a73 = c4 * t_e4ef4;
+    let t_fa917 = c2 * t_2f458;
+    let t_0608b = qd3 * t_5c386;
+    let t_eef22 = qd3 * t_0128c;
+    let t_edac6 = T::fma(
+        d4,
+        -t_eef22 - t_3af93 - t_0d09c,
+        T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
     );
-    let t_460c8 = s4 * t_4e330;
-    let t_66b35 = t_82157 + t_460c8;
-    let t_4a5a8 = qd1 * t_689c2;
-    let t_f26b0 = t_f27a0 * t_4a5a8;
-    let t_229b5 = -t_bd2a7 * t_4a5a8;
-    let t_7a4c0 = -t_2ede7 * t_3699c;
-    let t_6030d = T::fma(-t_c0799, t_cfb14, t_f26b0 + t_229b5 + t_7a4c0);
-    let t_95cd7 = T::fma(-s5, t_6030d, (-c5) * t_66b35);
-    let t_30d84 = c6 * t_95cd7;
-    let t_a6adf = s4 * t_8f138;
-    let t_118ff = c4 * t_4e330;
-    let t_bf208 = t_a6adf - t_118ff;
-    let t_8dbbd = s6 * t_bf208;
-    let t_d75e5 = t_1421b + t_a40fe + t_08105;
-    let t_e5f02 = qd5 * t_4d10e;
-    let t_f98e3 = s5 * t_c3583;
-    let t_cd23f = c5 * t_abe35;
-    let t_7eaa4 = t_e5f02 - t_f98e3 + t_cd23f;
-    let t_6ef66 = T::fma(-s6, t_4d10e, c6 * t_b232b);
-    let t_64a96 = T::fma(-x_ct, t_6ef66, y_ct * t_a786d);
-    let t_b6f55 = T::fma(-z_ct, t_a786d, x_ct * t_b53ea);
-    let t_c8e8e = T::fma(
-        -t_b6f55,
-        t_2459e,
+    let t_26b2e = s4 * t_edac6;
+    let t_049fa = t_d0a73 + t_26b2e;
+    let t_1d92a = t_12f66 * t_01dce;
+    let t_88c8a = -qd1 * t_689c2 * t_bea54;
+    let t_8bfa4 = -t_5c386 * t_e1d48;
+    let t_ceb43 = -t_24fd2 * t_85bd6;
+    let t_1630e = t_1d92a + t_88c8a + t_8bfa4 + t_ceb43;
+    let t_8c908 = T::fma(-s5, t_1630e, (-c5) * t_049fa);
+    let t_3f1a8 = c6 * t_8c908;
+    let t_3031b = s4 * t_e4ef4;
+    let t_39c4a = c4 * t_edac6;
+    let t_b1e79 = t_3031b - t_39c4a;
+    let t_f853e = s6 * t_b1e79;
+    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
+    let t_f30b6 = qd5 * t_14dcb;
+    let t_81801 = s5 * t_57602;
+    let t_68424 = c5 * t_6e495;
+    let t_25c34 = t_f30b6 - t_81801 + t_68424;
+    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
+    let t_5ace5 = T::fma(-x_ct, t_b4f89, y_ct * t_3a40f);
+    let t_a6300 = T::fma(-z_ct, t_3a40f, x_ct * t_6e282);
+    let t_01c43 = T::fma(
+        -t_a6300,
+        t_c8649,
         T::fma(
-            -t_b53ea,
-            t_8d2bd,
+            t_5ace5,
+            t_bbe9a,
             T::fma(
-                t_64a96,
-                t_02972,
+                -t_6e282,
+                t_829e1,
                 T::fma(
-                    t_6ef66,
-                    t_e7af7,
+                    t_b4f89,
+                    t_0bb2c,
                     T::fma(
                         -y_ct,
-                        t_7eaa4,
-                        T::fma(z_ct, t_d75e5, T::fma(d7, t_d8243, t_30d84 + t_8dbbd)),
+                        t_25c34,
+                        T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_3f1a8 + t_f853e)),
                     ),
                 ),
             ),
         ),
     );
-    let t_8fb0a = s6 * t_52a29;
-    let t_6ac00 = c6 * t_cfff6;
-    let t_391c0 = qd6 * t_6ef66;
-    let t_b11b3 = T::fma(
-        t_b53ea,
-        t_02972,
-        T::fma(t_6ef66, t_2459e, -t_8fb0a - t_6ac00 - t_391c0),
+    let t_96c46 = s6 * t_ba9f0;
+    let t_00dc6 = c6 * t_44ab7;
+    let t_7b67a = qd6 * t_b4f89;
+    let t_9aa87 = T::fma(
+        t_b4f89,
+        t_c8649,
+        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
     );
-    let t_060e7 = c6 * t_bf208;
-    let t_20bcb = -s6 * t_95cd7;
-    let t_af928 = t_391c0 + t_6ac00 + t_8fb0a;
-    let t_c141f = T::fma(-y_ct, t_b53ea, z_ct * t_6ef66);
-    let t_5428f = T::fma(
-        -t_64a96,
-        t_b9d26,
+    let t_65c67 = c6 * t_b1e79;
+    let t_18cc0 = -s6 * t_8c908;
+    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
+    let t_8e75e = T::fma(-y_ct, t_6e282, z_ct * t_b4f89);
+    let t_590b6 = T::fma(
+        -t_5ace5,
+        t_0bf09,
         T::fma(
-            -t_a786d,
-            t_e7af7,
+            t_8e75e,
+            t_c8649,
             T::fma(
-                t_c141f,
-                t_2459e,
+                -t_3a40f,
+                t_0bb2c,
                 T::fma(
-                    t_b53ea,
-                    t_0c394,
+                    t_6e282,
+                    t_91931,
                     T::fma(
                         -z_ct,
-                        t_af928,
-                        T::fma(x_ct, t_7eaa4, T::fma(d7, t_b11b3, t_060e7 + t_20bcb)),
+                        t_d77a7,
+                        T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_65c67 + t_18cc0)),
                     ),
                 ),
             ),
         ),
     );
-    let t_819d2 = m_t * T::fma(-x_ct, t_5428f, y_ct * t_c8e8e);
-    let t_01f3e = t_6ef66 * t_5f33d;
-    let t_669db = t_a786d * t_e1570;
-    let t_bf507 = T::fma(
+    let t_b9c4d = m_t * T::fma(-x_ct, t_590b6, y_ct * t_01c43);
+    let t_3b5df = t_3a40f * t_88088;
+    let t_4b606 = t_b4f89 * t_4390e;
+    let t_a3ac8 = T::fma(
         i6_xz,
-        t_b53ea,
+        t_6e282,
         T::fma(
             i6_xy,
-            t_6ef66,
+            t_b4f89,
             T::fma(
                 i6_xx,
-                t_a786d,
-                T::fma(i_t_xz, t_b53ea, T::fma(i_t_xy, t_6ef66, i_t_xx * t_a786d)),
+                t_3a40f,
+                T::fma(i_t_xz, t_6e282, T::fma(i_t_xy, t_b4f89, i_t_xx * t_3a40f)),
             ),
         ),
     );
-    let t_672dc = t_02972 * t_bf507;
-    let t_dafd9 = T::fma(
+    let t_d0b4c = t_bbe9a * t_a3ac8;
+    let t_87e50 = T::fma(
         -i_t_xy,
-        t_a786d,
+        t_3a40f,
         T::fma(
             -i_t_yy,
-            t_6ef66,
+            t_b4f89,
             T::fma(
                 -i_t_yz,
-                t_b53ea,
-                T::fma(-i6_xy, t_a786d, T::fma(-i6_yy, t_6ef66, (-i6_yz) * t_b53ea)),
+                t_6e282,
+                T::fma(-i6_xy, t_3a40f, T::fma(-i6_yy, t_b4f89, (-i6_yz) * t_6e282)),
             ),
         ),
     );
-    let t_4a538 = t_b9d26 * t_dafd9;
-    let t_3ef66 = t_da661 * t_d75e5;
-    let t_70e81 = t_6b412 * t_7eaa4;
-    let t_976c3 = t_3d01b * t_af928;
-    let t_d2213 = -t_e5f02 + t_f98e3 - t_cd23f;
-    let t_72ad1 = T::fma(i5_xz, t_b232b, T::fma(i5_xy, t_79b96, i5_xx * t_4d10e));
-    let t_debdf = T::fma(i5_zz, t_b232b, T::fma(i5_yz, t_79b96, i5_xz * t_4d10e));
-    let t_74fe4 = T::fma(
-        -t_debdf,
-        t_c02e7,
+    let t_270f6 = t_0bf09 * t_87e50;
+    let t_de5d9 = t_da661 * t_e562e;
+    let t_dc5cb = t_6b412 * t_25c34;
+    let t_f776f = t_3d01b * t_d77a7;
+    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
+    let t_b4eb3 = T::fma(i5_xz, t_1d27f, T::fma(i5_xy, t_97e2b, i5_xx * t_14dcb));
+    let t_3eebc = T::fma(i5_zz, t_1d27f, T::fma(i5_yz, t_97e2b, i5_xz * t_14dcb));
+    let t_672dc = T::fma(
+        -t_3eebc,
+        t_3def5,
         T::fma(
-            -t_4d10e,
-            t_566b8,
+            t_b4eb3,
+            t_a5b74,
             T::fma(
-                t_72ad1,
-                t_f5907,
+                -t_14dcb,
+                t_27abe,
                 T::fma(
-                    t_4e7be,
-                    t_b232b,
+                    t_df3a9,
+                    t_1d27f,
                     T::fma(
                         i5_yz,
-                        t_52a29,
+                        t_ba9f0,
                         T::fma(
                             i5_yy,
-                            t_d2213,
+                            t_ea0f2,
                             T::fma(
                                 i5_xy,
-                                t_cfff6,
-                                t_819d2 + t_01f3e + t_669db + t_672dc + t_4a538 + t_3ef66
-                                    + t_70e81 + t_976c3,
+                                t_44ab7,
+                                t_b9c4d + t_3b5df + t_4b606 + t_d0b4c + t_270f6 + t_de5d9
+                                    + t_dc5cb + t_f776f,
                             ),
                         ),
                     ),
@@ -3875,63 +3774,63 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_fa9f5 = c5 * t_74fe4;
-    let t_e24cd = T::fma(-k2 * t_6ef66, t_02972, (-k2 * t_a786d) * t_b9d26);
-    let t_053fd = s5 * t_66b35;
-    let t_16248 = c5 * t_6030d;
-    let t_1e514 = T::fma(
-        -t_c141f,
-        t_02972,
+    let t_0a127 = c5 * t_672dc;
+    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
+    let t_141ab = s5 * t_049fa;
+    let t_9ff2a = c5 * t_1630e;
+    let t_3633f = T::fma(
+        -t_8e75e,
+        t_bbe9a,
         T::fma(
-            -t_6ef66,
-            t_0c394,
+            t_a6300,
+            t_0bf09,
             T::fma(
-                t_b6f55,
-                t_b9d26,
+                -t_b4f89,
+                t_91931,
                 T::fma(
-                    t_a786d,
-                    t_8d2bd,
+                    t_3a40f,
+                    t_829e1,
                     T::fma(
                         -x_ct,
-                        t_d75e5,
-                        T::fma(y_ct, t_af928, T::fma(d7, t_e24cd, -t_053fd + t_16248)),
+                        t_e562e,
+                        T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_141ab + t_9ff2a)),
                     ),
                 ),
             ),
         ),
     );
-    let t_aec2c = i_t_xz * t_a786d;
-    let t_4a1ff = i_t_yz * t_6ef66;
-    let t_0d799 = i_t_zz * t_b53ea;
-    let t_f808f = i6_xz * t_a786d;
-    let t_d5d2d = i6_yz * t_6ef66;
-    let t_74a5d = i6_zz * t_b53ea;
-    let t_4b704 = T::fma(z_s6, t_b11b3, t_060e7 + t_20bcb);
-    let t_c79aa = T::fma(
-        -t_4b704,
+    let t_0ff3c = i_t_xz * t_3a40f;
+    let t_0b45f = i_t_yz * t_b4f89;
+    let t_c0b95 = i_t_zz * t_6e282;
+    let t_f9b53 = i6_xz * t_3a40f;
+    let t_63ea2 = i6_yz * t_b4f89;
+    let t_7cbce = i6_zz * t_6e282;
+    let t_da27e = T::fma(z_s6, t_9aa87, t_65c67 + t_18cc0);
+    let t_897ca = T::fma(
+        -t_da27e,
         t_335d7,
         T::fma(
             t_d902c,
-            t_af928,
+            t_d77a7,
             T::fma(
                 t_adf24,
-                t_7eaa4,
+                t_25c34,
                 T::fma(
                     t_51ddb,
-                    t_d75e5,
+                    t_e562e,
                     T::fma(
-                        t_2459e,
-                        t_dafd9,
+                        t_c8649,
+                        t_87e50,
                         T::fma(
-                            t_02972,
-                            t_aec2c + t_4a1ff + t_0d799 + t_f808f + t_d5d2d + t_74a5d,
+                            t_bbe9a,
+                            t_0ff3c + t_0b45f + t_c0b95 + t_f9b53 + t_63ea2 + t_7cbce,
                             T::fma(
-                                t_b53ea,
-                                t_e1570,
+                                t_b4f89,
+                                t_4244e,
                                 T::fma(
-                                    t_6ef66,
-                                    t_d3193,
-                                    m_t * T::fma(y_ct, t_1e514, t_c6546 * t_5428f),
+                                    t_6e282,
+                                    t_88088,
+                                    m_t * T::fma(y_ct, t_3633f, t_c6546 * t_590b6),
                                 ),
                             ),
                         ),
@@ -3940,32 +3839,32 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_4d172 = T::fma(z_s6, t_d8243, t_30d84 + t_8dbbd);
-    let t_83ae0 = T::fma(
-        t_4d172,
+    let t_48fa1 = T::fma(z_s6, t_57721, t_3f1a8 + t_f853e);
+    let t_ebf28 = T::fma(
+        t_48fa1,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_af928,
+            t_d77a7,
             T::fma(
                 t_f3d40,
-                t_7eaa4,
+                t_25c34,
                 T::fma(
                     t_e32c6,
-                    t_d75e5,
+                    t_e562e,
                     T::fma(
-                        t_2459e,
-                        t_bf507,
+                        t_c8649,
+                        t_a3ac8,
                         T::fma(
-                            t_b9d26,
-                            -t_0d799 - t_4a1ff - t_aec2c - t_74a5d - t_d5d2d - t_f808f,
+                            t_0bf09,
+                            -t_c0b95 - t_0b45f - t_0ff3c - t_7cbce - t_63ea2 - t_f9b53,
                             T::fma(
-                                t_b53ea,
-                                t_5f33d,
+                                t_3a40f,
+                                t_51591,
                                 T::fma(
-                                    t_a786d,
-                                    t_b3c9b,
-                                    m_t * T::fma(-x_ct, t_1e514, t_c95d4 * t_c8e8e),
+                                    t_6e282,
+                                    t_4390e,
+                                    m_t * T::fma(-x_ct, t_3633f, t_c95d4 * t_01c43),
                                 ),
                             ),
                         ),
@@ -3974,95 +3873,95 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_515e9 = T::fma(i5_yz, t_b232b, T::fma(i5_yy, t_79b96, i5_xy * t_4d10e));
-    let t_77b18 = T::fma(
-        -t_515e9,
-        t_f5907,
+    let t_1eb8f = T::fma(i5_yz, t_1d27f, T::fma(i5_yy, t_97e2b, i5_xy * t_14dcb));
+    let t_bb2b2 = T::fma(
+        -t_1eb8f,
+        t_a5b74,
         T::fma(
-            -t_ef09f,
-            t_b232b,
+            t_3eebc,
+            t_20fb2,
             T::fma(
-                t_debdf,
-                t_f952d,
+                -t_0503f,
+                t_1d27f,
                 T::fma(
-                    t_79b96,
-                    t_566b8,
+                    t_97e2b,
+                    t_27abe,
                     T::fma(
                         i5_xz,
-                        t_52a29,
+                        t_ba9f0,
                         T::fma(
                             i5_xy,
-                            t_d2213,
-                            T::fma(i5_xx, t_cfff6, T::fma(-s6, t_83ae0, c6 * t_c79aa)),
+                            t_ea0f2,
+                            T::fma(i5_xx, t_44ab7, T::fma(-s6, t_ebf28, c6 * t_897ca)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_61c77 = s5 * t_77b18;
-    let t_8f1c9 = i4_xz * t_c3583;
-    let t_ea7d8 = -t_6aa5e - t_86b5c;
-    let t_de8f5 = i4_yz * t_ea7d8;
-    let t_e1a48 = T::fma(t_c0799, t_83e05, i4_yz * t_1dbf3);
-    let t_7dae9 = t_e1a48 * t_54cdb;
-    let t_2481b = T::fma(t_c0799, t_b331c, i4_xz * t_1dbf3);
-    let t_b15ee = t_2481b * t_af5e2;
-    let t_382f9 = T::fma(m6, t_4d172, m_t * t_c8e8e);
-    let t_697b3 = T::fma(m6, t_4b704, m_t * t_5428f);
-    let t_a3905 = T::fma(m5, t_95cd7, T::fma(-s6, t_697b3, c6 * t_382f9));
-    let t_bc106 = T::fma(
+    let t_9fa03 = s5 * t_bb2b2;
+    let t_e86f3 = i4_xz * t_57602;
+    let t_0b663 = -t_b5303 - t_71dc0;
+    let t_dfaf0 = i4_yz * t_0b663;
+    let t_4eda1 = T::fma(t_5c386, t_83e05, i4_yz * t_0128c);
+    let t_9793b = t_4eda1 * t_25616;
+    let t_c74f3 = T::fma(t_5c386, t_b331c, i4_xz * t_0128c);
+    let t_29692 = t_c74f3 * t_a078e;
+    let t_19dbf = T::fma(m6, t_48fa1, m_t * t_01c43);
+    let t_a2797 = T::fma(m6, t_da27e, m_t * t_590b6);
+    let t_0f8c5 = T::fma(m5, t_8c908, T::fma(-s6, t_a2797, c6 * t_19dbf));
+    let t_44e8d = T::fma(
         m5,
-        t_053fd - t_16248,
-        T::fma(-m_t, t_1e514, (-m6) * T::fma(z_s6, t_e24cd, -t_053fd + t_16248)),
+        t_141ab - t_9ff2a,
+        T::fma(-m_t, t_3633f, (-m6) * T::fma(z_s6, t_7e0bf, -t_141ab + t_9ff2a)),
     );
-    let t_eb5a0 = T::fma(
+    let t_0e6e6 = T::fma(
         z_s4,
-        T::fma(t_1dbf3, t_54cdb, T::fma(t_229a7, t_850d7, -t_6aa5e - t_86b5c)),
-        t_82157 + t_460c8,
+        T::fma(t_5ac7d, t_65e78, T::fma(t_0128c, t_25616, -t_b5303 - t_71dc0)),
+        t_d0a73 + t_26b2e,
     );
-    let t_43eec = T::fma(m4, t_eb5a0, T::fma(s5, t_bc106, (-c5) * t_a3905));
-    let t_01a6e = -s4 * t_43eec;
-    let t_e5bc1 = T::fma(
+    let t_793fe = T::fma(m4, t_0e6e6, T::fma(s5, t_44e8d, (-c5) * t_0f8c5));
+    let t_b65b7 = -s4 * t_793fe;
+    let t_d8f18 = T::fma(
         z_s4,
-        T::fma(t_1dbf3, t_af5e2, T::fma(-t_229a7, t_b232b, t_2d156 - t_cd1da)),
-        t_118ff - t_a6adf,
+        T::fma(-t_5ac7d, t_1d27f, T::fma(t_0128c, t_a078e, t_74916 - t_9cd0e)),
+        t_39c4a - t_3031b,
     );
-    let t_3e957 = T::fma(
+    let t_3420f = T::fma(
         m4,
-        t_e5bc1,
-        T::fma(-c6, t_697b3, T::fma(-m5, t_bf208, (-s6) * t_382f9)),
+        t_d8f18,
+        T::fma(-c6, t_a2797, T::fma(-m5, t_b1e79, (-s6) * t_19dbf)),
     );
-    let t_d09a5 = -c4 * t_3e957;
-    let t_6c9b0 = t_01a6e + t_d09a5;
-    let t_a0fce = T::fma(i3_yz, t_1dbf3, i3_xz * t_c0799);
-    let t_2c073 = T::fma(
-        -x_s3,
-        t_abe35,
-        T::fma(y_s3, t_ffe57, T::fma(qd3, T::fma(x_s3, t_c0799, t_a8bda), k2 * t_fa917)),
+    let t_a5d8e = -c4 * t_3420f;
+    let t_649a6 = t_b65b7 + t_a5d8e;
+    let t_cff54 = T::fma(i3_yz, t_0128c, i3_xz * t_5c386);
+    let t_0fa0c = T::fma(
+        y_s3,
+        t_0d09c + t_3af93 + t_eef22,
+        T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
     );
-    let t_8778a = T::fma(
-        -t_2c073,
+    let t_1d0ac = T::fma(
+        -t_0fa0c,
         t_fc24e,
         T::fma(
-            -t_a0fce,
-            t_3699c,
+            -t_cff54,
+            t_85bd6,
             T::fma(
                 i3_xy,
-                t_ffe57,
+                t_e4383,
                 T::fma(
                     -a3,
-                    t_6c9b0,
+                    t_649a6,
                     T::fma(
                         t_0bbc3,
-                        t_abe35,
+                        t_6e495,
                         T::fma(
-                            t_c0799,
-                            t_660b5,
+                            t_5c386,
+                            t_6366d,
                             T::fma(
                                 qd3,
-                                t_ea53f,
-                                -t_fa9f5 - t_61c77 + t_8f1c9 + t_de8f5 + t_7dae9 - t_b15ee,
+                                t_33dd8,
+                                -t_0a127 - t_9fa03 + t_e86f3 + t_dfaf0 + t_9793b - t_29692,
                             ),
                         ),
                     ),
@@ -4070,30 +3969,30 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_929c9 = T::fma(i3_yy, t_1dbf3, i3_xy * t_c0799);
-    let t_c8c99 = T::fma(t_c0799, t_23fff, i4_zz * t_1dbf3);
-    let t_5bf1a = T::fma(
-        -t_e5bc1,
+    let t_214b4 = T::fma(i3_yy, t_0128c, i3_xy * t_5c386);
+    let t_65345 = T::fma(t_5c386, t_23fff, i4_zz * t_0128c);
+    let t_a0b69 = T::fma(
+        -t_d8f18,
         t_379a8,
         T::fma(
-            -t_229a7,
-            t_e1a48,
+            -t_5ac7d,
+            t_4eda1,
             T::fma(
-                -t_1dbf3,
-                t_d5ac6,
+                t_a078e,
+                t_65345,
                 T::fma(
-                    t_af5e2,
-                    t_c8c99,
+                    -t_0128c,
+                    t_1123f,
                     T::fma(
-                        -t_b08c1,
-                        t_b232b,
+                        -t_bb061,
+                        t_1d27f,
                         T::fma(
                             i4_xz,
-                            t_abe35,
+                            t_6e495,
                             T::fma(
                                 i4_xy,
-                                t_ea7d8,
-                                T::fma(i4_xx, t_c3583, T::fma(s5, t_74fe4, (-c5) * t_77b18)),
+                                t_0b663,
+                                T::fma(i4_xx, t_57602, T::fma(s5, t_672dc, (-c5) * t_bb2b2)),
                             ),
                         ),
                     ),
@@ -4101,41 +4000,41 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_80bc8 = -s6 * t_c79aa;
-    let t_9627d = t_79b96 * t_4e7be;
-    let t_74038 = t_72ad1 * t_f952d;
-    let t_626f1 = -t_4d10e * t_ef09f;
-    let t_68a9a = -t_515e9 * t_c02e7;
-    let t_19e5d = -i5_zz * t_52a29;
-    let t_62739 = -i5_yz * t_d2213;
-    let t_88023 = -i5_xz * t_cfff6;
-    let t_b3f52 = -c6 * t_83ae0;
-    let t_d9cf1 = T::fma(
-        t_eb5a0,
+    let t_f99d2 = -s6 * t_897ca;
+    let t_5f5df = t_97e2b * t_df3a9;
+    let t_4ed62 = t_b4eb3 * t_20fb2;
+    let t_81ea1 = -t_1eb8f * t_3def5;
+    let t_3bbd1 = -t_14dcb * t_0503f;
+    let t_80d61 = -i5_zz * t_ba9f0;
+    let t_b51f4 = -i5_yz * t_ea0f2;
+    let t_07c36 = -i5_xz * t_44ab7;
+    let t_6b914 = -c6 * t_ebf28;
+    let t_b21d3 = T::fma(
+        t_0e6e6,
         t_379a8,
         T::fma(
-            -t_54cdb,
-            t_c8c99,
+            -t_25616,
+            t_65345,
             T::fma(
-                -t_b08c1,
-                t_850d7,
+                t_5ac7d,
+                t_c74f3,
                 T::fma(
-                    t_229a7,
-                    t_2481b,
+                    -t_bb061,
+                    t_65e78,
                     T::fma(
-                        t_1dbf3,
-                        t_fbc0a,
+                        t_0128c,
+                        t_8953e,
                         T::fma(
                             i4_yz,
-                            t_abe35,
+                            t_6e495,
                             T::fma(
                                 i4_yy,
-                                t_ea7d8,
+                                t_0b663,
                                 T::fma(
                                     i4_xy,
-                                    t_c3583,
-                                    t_80bc8 + t_9627d + t_74038 + t_626f1 + t_68a9a + t_19e5d
-                                        + t_62739 + t_88023 + t_b3f52,
+                                    t_57602,
+                                    t_f99d2 + t_5f5df + t_4ed62 + t_81ea1 + t_3bbd1 + t_80d61
+                                        + t_b51f4 + t_07c36 + t_6b914,
                                 ),
                             ),
                         ),
@@ -4144,142 +4043,138 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5a6c5 = T::fma(
-        t_2c073,
+    let t_b697b = T::fma(
+        t_0fa0c,
         t_ced8d,
         T::fma(
-            t_a0fce,
-            t_fa57a,
+            t_cff54,
+            t_6765f,
             T::fma(
-                t_1dbf3,
-                t_79ec5,
+                t_0128c,
+                t_7fe71,
                 T::fma(
                     i3_xy,
-                    t_abe35,
+                    t_6e495,
                     T::fma(
                         i3_xx,
-                        t_ffe57,
+                        t_e4383,
                         T::fma(
                             d4,
-                            t_6c9b0,
-                            T::fma(-s4, t_d9cf1, T::fma(c4, t_5bf1a, (-qd3) * t_929c9)),
+                            t_649a6,
+                            T::fma(-s4, t_b21d3, T::fma(c4, t_a0b69, (-qd3) * t_214b4)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_08ee8 = m3 * t_2c073;
+    let t_c9300 = m3 * t_0fa0c;
     let t_7c73c = -k2 * t_c0e9a;
-    let t_dfa73 = T::fma(
-        -c2,
+    let t_276b2 = T::fma(
+        -a1,
+        t_b65b7 + t_a5d8e + t_c9300 + t_334c1,
         T::fma(
-            -t_1f990,
-            t_8778a,
+            -c2,
             T::fma(
-                t_e003f,
-                t_5a6c5,
-                T::fma(s2, t_6d65d, T::fma(qd2, t_0fabd + t_239a3 + t_7c73c, t_d2ffb)),
+                -t_2aa3b,
+                t_1d0ac,
+                T::fma(
+                    t_e003f,
+                    t_b697b,
+                    T::fma(
+                        qd2,
+                        t_0fabd + t_7c73c,
+                        T::fma(s2, -t_15400 + t_ca51a + t_80752, t_d2ffb),
+                    ),
+                ),
             ),
-        ),
-        T::fma(
-            -a1,
-            t_01a6e + t_d09a5 + t_08ee8 + t_334c1,
             s2
                 * T::fma(
                     -a2,
-                    t_01a6e + t_d09a5 + t_08ee8,
+                    t_b65b7 + t_a5d8e + t_c9300,
                     T::fma(
-                        t_1f990,
-                        t_5a6c5,
+                        t_2aa3b,
+                        t_b697b,
                         T::fma(
                             t_e003f,
-                            t_8778a,
+                            t_1d0ac,
                             T::fma(
-                                c2,
-                                t_6d65d,
-                                T::fma(qd2, t_b03de + t_faeb7 + t_7737d, -t_a1e3e),
+                                qd2,
+                                t_b03de + t_7737d,
+                                T::fma(c2, t_3824a - t_15400 + t_80752, -t_a1e3e),
                             ),
                         ),
                     ),
                 ),
         ),
     );
-    let t_eb67d = -t_b1cb2 - t_081d5 + t_d2aa9;
-    let t_a3db1 = -c5 * t_bc106;
-    let t_3296d = -s5 * t_a3905;
-    let t_d8b53 = m4 * T::fma(t_c0799, t_a26f3, t_f26b0 + t_229b5 + t_7a4c0);
-    let t_a13ab = T::fma(-x_s3, t_1dbf3, y_s3 * t_c0799);
-    let t_a566a = T::fma(
-        -t_a13ab,
-        t_3699c,
-        T::fma(-t_c0799, t_9f0dc, t_f26b0 + t_229b5),
+    let t_0abf5 = T::fma(qd1, -t_b1cb2 + t_d2aa9 - t_081d5, -t_cb6bd);
+    let t_da52d = -c5 * t_44e8d;
+    let t_5fd38 = -s5 * t_0f8c5;
+    let t_3e4c1 = m4 * T::fma(t_5c386, t_66891, t_1d92a + t_88c8a + t_8bfa4 + t_ceb43);
+    let t_daddb = T::fma(-x_s3, t_0128c, y_s3 * t_5c386);
+    let t_1d5ba = T::fma(
+        -t_daddb,
+        t_85bd6,
+        T::fma(-t_5c386, t_84a61, t_1d92a + t_88c8a),
     );
-    let t_d389f = c4 * t_43eec;
-    let t_b9011 = -s4 * t_3e957;
-    let t_6b47d = T::fma(t_a13ab, t_fa57a, T::fma(t_1dbf3, t_9f0dc, t_b7311 + t_2e1ff));
-    let t_b87e8 = T::fma(
+    let t_cb2ff = c4 * t_793fe;
+    let t_80a69 = -s4 * t_3420f;
+    let t_bf732 = T::fma(t_daddb, t_6765f, T::fma(t_0128c, t_84a61, t_d2a24 + t_09653));
+    let t_80bf2 = T::fma(
         -a2,
         T::fma(
-            t_1f990,
-            T::fma(m3, t_6b47d, t_d389f + t_b9011),
-            t_e003f * T::fma(m3, t_a566a, t_a3db1 + t_3296d + t_d8b53),
+            t_2aa3b,
+            T::fma(m3, t_bf732, t_cb2ff + t_80a69),
+            t_e003f * T::fma(m3, t_1d5ba, t_da52d + t_5fd38 + t_3e4c1),
         ),
         T::fma(
-            -t_dfa73,
-            t_a380f,
+            -t_276b2,
+            t_f348f,
             T::fma(
-                m2,
-                T::fma(
-                    -x_s2,
-                    T::fma(t_eb67d, t_01dce, (-t_40ce5) * t_01dce),
-                    y_s2 * T::fma(t_eb67d, t_81827, (-t_40ce5) * t_81827),
-                ),
-                T::fma(
-                    qd1,
-                    T::fma(-c2, t_6e363, (-s2) * t_fb631),
-                    t_7502c + t_2e973 + t_0021a,
-                ),
+                -k2,
+                t_2525f,
+                T::fma(-k2, t_4cc43, m2 * T::fma(-t_0abf5, t_5bf99, t_0abf5 * t_5c68e)),
             ),
         ),
     );
-    let t_9b776 = T::fma(
-        -a3,
-        t_a3db1 + t_3296d + t_d8b53,
+    let t_a94f2 = T::fma(
+        -t_80bf2,
+        t_d72f0,
         T::fma(
-            -i3_xz,
-            t_ffe57,
+            -t_276b2,
+            t_e1975,
             T::fma(
-                -i3_yz,
-                t_abe35,
+                -a3,
+                t_da52d + t_5fd38 + t_3e4c1,
                 T::fma(
-                    -t_c0799,
-                    t_18e1c,
+                    -i3_xz,
+                    t_e4383,
                     T::fma(
-                        -t_929c9,
-                        t_3699c,
+                        -i3_yz,
+                        t_6e495,
                         T::fma(
-                            -t_b87e8,
-                            t_6f5bb,
+                            -t_5c386,
+                            t_e0af0,
                             T::fma(
-                                -t_dfa73,
-                                t_a369c,
+                                -t_214b4,
+                                t_85bd6,
                                 T::fma(
-                                    t_ea53f,
-                                    t_fa57a,
+                                    t_33dd8,
+                                    t_6765f,
                                     T::fma(
-                                        t_1dbf3,
-                                        t_4ea1c,
+                                        t_0128c,
+                                        t_f938a,
                                         T::fma(
                                             d4,
-                                            t_d389f + t_b9011,
+                                            t_cb2ff + t_80a69,
                                             T::fma(
-                                                c4,
-                                                t_d9cf1,
+                                                s4,
+                                                t_a0b69,
                                                 T::fma(
-                                                    s4,
-                                                    t_5bf1a,
-                                                    m3 * T::fma(-x_s3, t_a566a, y_s3 * t_6b47d),
+                                                    c4,
+                                                    t_b21d3,
+                                                    m3 * T::fma(-x_s3, t_1d5ba, y_s3 * t_bf732),
                                                 ),
                                             ),
                                         ),
@@ -4292,194 +4187,191 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_33482 = T::fma(
+    let t_a0a5b = T::fma(
         -i4_zz,
-        t_abe35,
+        t_6e495,
         T::fma(
-            -t_9b776,
-            t_f6d20,
+            -t_a94f2,
+            t_18a9d,
             T::fma(
-                -t_b87e8,
-                t_0ed5e,
+                -t_80bf2,
+                t_2b9ce,
                 T::fma(
-                    -t_dfa73,
-                    t_03ce8,
+                    -t_276b2,
+                    t_f31e1,
                     T::fma(
-                        t_c0799,
-                        t_3788e,
-                        t_fa9f5 + t_61c77 + t_b15ee - t_7dae9 - t_de8f5 - t_8f1c9,
+                        t_5c386,
+                        t_6c27a,
+                        t_0a127 + t_9fa03 + t_29692 - t_9793b - t_dfaf0 - t_e86f3,
                     ),
                 ),
             ),
         ),
     );
-    let t_21554 = T::fma(
-        -t_33482,
-        t_8a4f1,
+    let t_53145 = T::fma(
+        -t_a0a5b,
+        t_19d36,
         T::fma(
-            -t_9b776,
-            t_b9919,
+            -t_a94f2,
+            t_49b6a,
             T::fma(
-                -t_b87e8,
-                t_049b4,
+                -t_80bf2,
+                t_df46e,
                 T::fma(
-                    -t_dfa73,
-                    t_f99dd,
-                    t_80bc8 + t_9627d + t_74038 + t_626f1 + t_68a9a + t_19e5d + t_62739
-                        + t_88023 + t_b3f52,
+                    -t_276b2,
+                    t_9f885,
+                    t_f99d2 + t_5f5df + t_4ed62 + t_81ea1 + t_3bbd1 + t_80d61 + t_b51f4
+                        + t_07c36 + t_6b914,
                 ),
             ),
         ),
     );
-    let t_73a43 = T::fma(
-        -t_21554,
-        t_09603,
+    let t_8cdd1 = T::fma(
+        -t_53145,
+        t_f965c,
         T::fma(
-            -t_33482,
-            t_e2fa0,
+            -t_a0a5b,
+            t_aceb9,
             T::fma(
-                -t_9b776,
-                t_8cfac,
+                -t_a94f2,
+                t_05704,
                 T::fma(
-                    -t_b87e8,
-                    t_0a501,
+                    -t_80bf2,
+                    t_c836f,
                     T::fma(
-                        -t_dfa73,
-                        t_4919a,
-                        t_819d2 + t_01f3e + t_669db + t_672dc + t_4a538 + t_3ef66
-                            + t_70e81 + t_976c3,
+                        -t_276b2,
+                        t_f6629,
+                        t_b9c4d + t_3b5df + t_4b606 + t_d0b4c + t_270f6 + t_de5d9
+                            + t_dc5cb + t_f776f,
                     ),
                 ),
             ),
         ),
     );
-    let t_ee972 = T::fma(-t_73a43, t_78f97, t_5d799 * t_21554);
-    let t_3e4ab = T::fma(
-        -t_73a43,
-        t_1695e,
-        T::fma(-t_ee972, t_8a4f1, t_52a7b * t_33482),
+    let t_36f63 = T::fma(-t_8cdd1, t_81969c, t_bbca4 * t_53145);
+    let t_69923 = T::fma(
+        -t_8cdd1,
+        t_e9630,
+        T::fma(-t_36f63, t_19d36, t_9704a * t_a0a5b),
     );
-    let t_30579 = T::fma(
-        -t_73a43,
-        t_3e709,
-        T::fma(-t_ee972, t_b9919, T::fma(-t_3e4ab, t_f6d20, t_49d6a * t_9b776)),
+    let t_21f96 = T::fma(
+        -t_8cdd1,
+        t_fa742,
+        T::fma(-t_36f63, t_49b6a, T::fma(-t_69923, t_18a9d, t_6bd3c * t_a94f2)),
     );
-    let t_4a2d8 = T::fma(
-        -t_73a43,
-        t_cdbd3,
+    let t_b6239 = T::fma(
+        -t_8cdd1,
+        t_4863d,
         T::fma(
-            -t_ee972,
-            t_049b4,
-            T::fma(-t_3e4ab, t_0ed5e, T::fma(-t_30579, t_6f5bb, t_5b8bc * t_b87e8)),
+            -t_36f63,
+            t_df46e,
+            T::fma(-t_69923, t_2b9ce, T::fma(-t_21f96, t_d72f0, t_42f2b * t_80bf2)),
         ),
     );
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #35582623
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #35582623
     let dqdd_dqd_1 = T::fma(
-        -t_73a43,
-        t_3ab0f,
+        -t_8cdd1,
+        t_355d3,
         T::fma(
-            -t_ee972,
-            t_f99dd,
+            -t_36f63,
+            t_9f885,
             T::fma(
-                -t_3e4ab,
-                t_03ce8,
-                T::fma(-t_30579, t_a369c, T::fma(-t_4a2d8, t_a380f, t_3a67a * t_dfa73)),
+                -t_69923,
+                t_f31e1,
+                T::fma(-t_21f96, t_e1975, T::fma(-t_b6239, t_f348f, t_3773b * t_276b2)),
             ),
         ),
     );
     let t_5e331 = t_01dce * a2;
-    let t_88e26 = t_1f990 * t_2f458;
+    let t_8bddd = t_2aa3b * t_2f458;
     let t_b814e = qd2 * t_e003f;
     let t_3a719 = a2 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_5938a = T::fma(-c5, t_3a719, (-k2 * s5) * t_88e26);
+    let t_2a0ff = T::fma(-c5, t_3a719, (-k2 * s5) * t_8bddd);
     let t_8cbe9 = s4 * t_b814e;
     let t_5bd0e5 = t_01dce * c4;
     let t_bc420 = a2 * T::fma(k2, t_5bd0e5, (-k2) * t_8cbe9);
-    let t_b8d85 = T::fma(s6, t_bc420, c6 * t_5938a);
-    let t_c3caf = T::fma(-s6, t_5938a, c6 * t_bc420);
-    let t_59a1d = m_t * T::fma(-x_ct, t_c3caf, y_ct * t_b8d85);
-    let t_3f459 = c5 * t_59a1d;
-    let t_e554e = c5 * t_88e26;
+    let t_a9f39 = T::fma(s6, t_bc420, c6 * t_2a0ff);
+    let t_e323c = T::fma(-s6, t_2a0ff, c6 * t_bc420);
+    let t_3def3 = T::fma(-x_ct, t_e323c, y_ct * t_a9f39);
+    let t_5c8ee = t_dbf09 * t_3def3;
+    let t_71007 = c5 * t_8bddd;
     let t_44a7e = s5 * t_3a719;
-    let t_d08cf = T::fma(k2, t_e554e, -t_44a7e);
-    let t_6be07 = T::fma(
-        -t_c3caf,
+    let t_c6a50 = T::fma(k2, t_71007, -t_44a7e);
+    let t_79898 = T::fma(
+        -t_e323c,
         t_335d7,
-        m_t * T::fma(y_ct, t_d08cf, t_c6546 * t_c3caf),
+        m_t * T::fma(y_ct, t_c6a50, t_c6546 * t_e323c),
     );
-    let t_5c048 = T::fma(
-        t_b8d85,
+    let t_42fd5 = T::fma(
+        t_a9f39,
         t_335d7,
-        m_t * T::fma(-x_ct, t_d08cf, t_c95d4 * t_b8d85),
+        m_t * T::fma(-x_ct, t_c6a50, t_c95d4 * t_a9f39),
     );
-    let t_1c4e1 = T::fma(-s6, t_5c048, c6 * t_6be07);
-    let t_34632 = s5 * t_1c4e1;
-    let t_0bc09 = m6 + m_t;
-    let t_d0ead = t_0bc09 * t_b8d85;
-    let t_fe815 = t_0bc09 * t_c3caf;
-    let t_a4d4d = T::fma(m5, t_5938a, T::fma(-s6, t_fe815, c6 * t_d0ead));
-    let t_19f02 = T::fma(m5, T::fma(-k2, t_e554e, t_44a7e), t_d08cf * (-m6 - m_t));
-    let t_9c558 = T::fma(m4, t_3a719, T::fma(s5, t_19f02, (-c5) * t_a4d4d));
-    let t_230a3 = -s4 * t_9c558;
+    let t_b3933 = T::fma(-s6, t_42fd5, c6 * t_79898);
+    let t_d7aa4 = s5 * t_b3933;
+    let t_b06d0 = T::fma(m5, t_2a0ff, T::fma(-t_e323c, t_4a86e, t_a9f39 * t_75acd));
+    let t_4920d = T::fma(m5, T::fma(-k2, t_71007, t_44a7e), t_f8826 * t_c6a50);
+    let t_7367e = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_b06d0));
+    let t_df026 = -s4 * t_7367e;
     let t_7990d = a2 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e5);
-    let t_60c5c = T::fma(
+    let t_4acbf = T::fma(
         m4,
         t_7990d,
-        T::fma(-c6, t_fe815, T::fma(-m5, t_bc420, (-s6) * t_d0ead)),
+        T::fma(-t_e323c, t_75acd, T::fma(-m5, t_bc420, (-t_a9f39) * t_4a86e)),
     );
-    let t_1fbd3 = -c4 * t_60c5c;
-    let t_57f7a = t_230a3 + t_1fbd3;
-    let t_81c1d = T::fma(
+    let t_4a889 = -c4 * t_4acbf;
+    let t_2fa62 = t_df026 + t_4a889;
+    let t_a5209 = T::fma(
         -a3,
-        t_57f7a,
-        T::fma(-k2 * t_fc24e, t_5e331, -t_3f459 - t_34632),
+        t_2fa62,
+        T::fma(-k2 * t_fc24e, t_5e331, -t_5c8ee - t_d7aa4),
     );
-    let t_38405 = T::fma(-t_379a8, t_7990d, T::fma(s5, t_59a1d, (-c5) * t_1c4e1));
-    let t_b7c0a = -s6 * t_6be07;
-    let t_16bc2 = -c6 * t_5c048;
-    let t_2df38 = T::fma(t_379a8, t_3a719, t_b7c0a + t_16bc2);
-    let t_57520 = T::fma(
+    let t_bd31b = T::fma(-t_379a8, t_7990d, T::fma(t_3def3, t_dfa74, (-c5) * t_b3933));
+    let t_38306 = -s6 * t_79898;
+    let t_c34cd = -c6 * t_42fd5;
+    let t_f861d = T::fma(t_379a8, t_3a719, t_38306 + t_c34cd);
+    let t_edfc1 = T::fma(
         d4,
-        t_57f7a,
-        T::fma(-s4, t_2df38, T::fma(c4, t_38405, k2 * t_ced8d * t_5e331)),
+        t_2fa62,
+        T::fma(-s4, t_f861d, T::fma(c4, t_bd31b, k2 * t_ced8d * t_5e331)),
     );
     let t_fd7ab = k2 * m3 * t_5e331;
     let t_19961 = qd1 * t_8e557;
-    let t_4cafa = T::fma(
-        -c2,
+    let t_219fc = T::fma(
+        -a1,
+        t_fd7ab + t_df026 + t_4a889 + t_19961,
         T::fma(
-            y_s2,
-            t_19961,
+            -c2,
             T::fma(
-                -t_1f990,
-                t_81c1d,
+                y_s2,
+                t_19961,
                 T::fma(
-                    t_e003f,
-                    t_57520,
+                    -t_2aa3b,
+                    t_a5209,
                     T::fma(
-                        qd1,
-                        T::fma(s2, i2_yy - i2_zz - i2_xx, t_7c73c),
-                        (-k2) * t_5bd0e9,
+                        t_e003f,
+                        t_edfc1,
+                        T::fma(
+                            qd1,
+                            T::fma(s2, i2_yy - i2_zz - i2_xx, t_7c73c),
+                            (-k2) * t_5bd0e9,
+                        ),
                     ),
                 ),
             ),
-        ),
-        T::fma(
-            -a1,
-            t_fd7ab + t_230a3 + t_1fbd3 + t_19961,
             s2
                 * T::fma(
                     -x_s2,
                     t_19961,
                     T::fma(
                         -a2,
-                        t_fd7ab + t_230a3 + t_1fbd3,
+                        t_fd7ab + t_df026 + t_4a889,
                         T::fma(
-                            t_1f990,
-                            t_57520,
+                            t_2aa3b,
+                            t_edfc1,
                             T::fma(
                                 t_e003f,
-                                t_81c1d,
+                                t_a5209,
                                 T::fma(
                                     qd1,
                                     T::fma(c2, i2_xx - i2_yy - i2_zz, t_7737d),
@@ -4491,199 +4383,200 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_e3f0d = -c5 * t_19f02;
-    let t_156ea = -s5 * t_a4d4d;
+    let t_cc781 = -c5 * t_4920d;
+    let t_6a147 = -s5 * t_b06d0;
     let t_bbe62 = m3 * t_2f458;
-    let t_7c64f = c4 * t_9c558;
-    let t_a6990 = -s4 * t_60c5c;
-    let t_719e0 = T::fma(
-        -t_4cafa,
-        t_a380f,
+    let t_56ac3 = c4 * t_7367e;
+    let t_ab2a0 = -s4 * t_4acbf;
+    let t_845ef = T::fma(
+        -t_219fc,
+        t_f348f,
         (-a2)
             * T::fma(
-                t_1f990,
-                T::fma(-k2 * t_e003f, t_bbe62, t_7c64f + t_a6990),
-                t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_88e26, t_e3f0d + t_156ea),
+                t_2aa3b,
+                T::fma(-k2 * t_e003f, t_bbe62, t_56ac3 + t_ab2a0),
+                t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_6a147),
             ),
     );
-    let t_d8c46 = T::fma(
-        -a3,
-        T::fma(k2 * m4, t_88e26, t_e3f0d + t_156ea),
+    let t_8be5e = T::fma(
+        -t_845ef,
+        t_d72f0,
         T::fma(
-            -t_719e0,
-            t_6f5bb,
+            -t_219fc,
+            t_e1975,
             T::fma(
-                -t_4cafa,
-                t_a369c,
+                -a3,
+                T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
                 T::fma(
                     d4,
-                    t_7c64f + t_a6990,
+                    t_56ac3 + t_ab2a0,
                     T::fma(
-                        c4,
-                        t_2df38,
+                        s4,
+                        t_bd31b,
                         T::fma(
-                            s4,
-                            t_38405,
-                            T::fma(-k2 * x_s3, t_1f990, (-k2 * y_s3) * t_e003f) * t_bbe62,
+                            c4,
+                            t_f861d,
+                            T::fma(-k2 * x_s3, t_2aa3b, (-k2 * y_s3) * t_e003f) * t_bbe62,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_3e0fa = T::fma(
-        -t_d8c46,
-        t_f6d20,
-        T::fma(-t_719e0, t_0ed5e, T::fma(-t_4cafa, t_03ce8, t_3f459 + t_34632)),
+    let t_eab92 = T::fma(
+        -t_8be5e,
+        t_18a9d,
+        T::fma(-t_845ef, t_2b9ce, T::fma(-t_219fc, t_f31e1, t_5c8ee + t_d7aa4)),
     );
-    let t_decd9 = T::fma(
-        -t_3e0fa,
-        t_8a4f1,
+    let t_affe7 = T::fma(
+        -t_eab92,
+        t_19d36,
         T::fma(
-            -t_d8c46,
-            t_b9919,
-            T::fma(-t_719e0, t_049b4, T::fma(-t_4cafa, t_f99dd, t_b7c0a + t_16bc2)),
+            -t_8be5e,
+            t_49b6a,
+            T::fma(-t_845ef, t_df46e, T::fma(-t_219fc, t_9f885, t_38306 + t_c34cd)),
         ),
     );
-    let t_dc362 = T::fma(
-        -t_decd9,
-        t_09603,
+    let t_0ec9a = T::fma(
+        -t_affe7,
+        t_f965c,
         T::fma(
-            -t_3e0fa,
-            t_e2fa0,
+            -t_eab92,
+            t_aceb9,
             T::fma(
-                -t_d8c46,
-                t_8cfac,
-                T::fma(-t_719e0, t_0a501, T::fma(-t_4cafa, t_4919a, t_59a1d)),
+                -t_8be5e,
+                t_05704,
+                T::fma(-t_845ef, t_c836f, T::fma(-t_219fc, t_f6629, m_t * t_3def3)),
             ),
         ),
     );
-    let t_1fb9b = T::fma(-t_dc362, t_78f97, t_5d799 * t_decd9);
-    let t_f197c = T::fma(
-        -t_dc362,
-        t_1695e,
-        T::fma(-t_1fb9b, t_8a4f1, t_52a7b * t_3e0fa),
+    let t_56f3d = T::fma(-t_0ec9a, t_81969c, t_bbca4 * t_affe7);
+    let t_24886 = T::fma(
+        -t_0ec9a,
+        t_e9630,
+        T::fma(-t_56f3d, t_19d36, t_9704a * t_eab92),
     );
-    let t_4ae4e = T::fma(
-        -t_dc362,
-        t_3e709,
-        T::fma(-t_1fb9b, t_b9919, T::fma(-t_f197c, t_f6d20, t_49d6a * t_d8c46)),
+    let t_19986 = T::fma(
+        -t_0ec9a,
+        t_fa742,
+        T::fma(-t_56f3d, t_49b6a, T::fma(-t_24886, t_18a9d, t_6bd3c * t_8be5e)),
     );
-    let t_59f80 = T::fma(
-        -t_dc362,
-        t_cdbd3,
+    let t_a9249 = T::fma(
+        -t_0ec9a,
+        t_4863d,
         T::fma(
-            -t_1fb9b,
-            t_049b4,
-            T::fma(-t_f197c, t_0ed5e, T::fma(-t_4ae4e, t_6f5bb, t_5b8bc * t_719e0)),
+            -t_56f3d,
+            t_df46e,
+            T::fma(-t_24886, t_2b9ce, T::fma(-t_19986, t_d72f0, t_42f2b * t_845ef)),
         ),
     );
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #b8062f35
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8062f35
     let dqdd_dqd_2 = T::fma(
-        -t_dc362,
-        t_3ab0f,
+        -t_0ec9a,
+        t_355d3,
         T::fma(
-            -t_1fb9b,
-            t_f99dd,
+            -t_56f3d,
+            t_9f885,
             T::fma(
-                -t_f197c,
-                t_03ce8,
-                T::fma(-t_4ae4e, t_a369c, T::fma(-t_59f80, t_a380f, t_3a67a * t_4cafa)),
+                -t_24886,
+                t_f31e1,
+                T::fma(-t_19986, t_e1975, T::fma(-t_a9249, t_f348f, t_3773b * t_219fc)),
             ),
         ),
     );
+    let t_0d988 = s4 * c5;
     let t_16816 = T::fma(c4, s6, c6 * t_0d988);
     let t_28c11 = -qd6 * t_16816;
-    let t_5b2e6 = t_fa57a - qd4;
-    let t_473a0 = s4 * t_5b2e6;
-    let t_bc258 = c6 * t_473a0;
+    let t_12e9b = t_6765f - qd4;
+    let t_aff73 = s4 * t_12e9b;
+    let t_5223e = c6 * t_aff73;
     let t_0c75f = s4 * qd5;
-    let t_68baf = -t_db3a6 - t_0c75f;
-    let t_0a7a9 = c4 * t_5b2e6;
-    let t_20d27 = T::fma(-c5, t_0a7a9, s5 * t_68baf);
-    let t_e66cc = -s6 * t_20d27;
+    let t_6a0e4 = -t_af9f3 - t_0c75f;
+    let t_61290 = c4 * t_12e9b;
+    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
+    let t_ed570 = -s6 * t_35b9f;
     let t_36191 = s4 * s5;
-    let t_cc1cd = T::fma(
-        t_b9d26,
-        t_36191,
-        T::fma(t_16816, t_2459e, t_28c11 + t_bc258 + t_e66cc),
+    let t_64d4c = T::fma(
+        t_16816,
+        t_c8649,
+        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
     );
     let t_12ee6 = qd3 * d4;
     let t_11130 = qd3 * a3;
     let t_2e6c1 = -k2 * c4 * t_11130;
-    let t_8c249 = -t_3699c + t_db3a6;
-    let t_eedf5 = T::fma(-k2, t_05e1d, a3 * t_8c249);
-    let t_10bf6 = s4 * t_eedf5;
-    let t_bf9fe = t_2e6c1 + t_10bf6;
-    let t_3b893 = T::fma(-c5, t_bf9fe, k2 * s5 * t_12ee6);
-    let t_66139 = c6 * t_3b893;
+    let t_4f8af = t_af9f3 - t_85bd6;
+    let t_c0601 = T::fma(-k2, t_2cda1, a3 * t_4f8af);
+    let t_85252 = s4 * t_c0601;
+    let t_bc3a8 = t_2e6c1 + t_85252;
+    let t_1f580 = T::fma(-c5, t_bc3a8, k2 * s5 * t_12ee6);
+    let t_74af4 = c6 * t_1f580;
     let t_c241d = s4 * t_11130;
-    let t_4ed60 = c4 * t_eedf5;
-    let t_9f3ec = T::fma(-k2, t_c241d, -t_4ed60);
-    let t_001eb = s6 * t_9f3ec;
-    let t_2836c = t_28c11 + t_bc258 + t_e66cc;
-    let t_c1de5 = s5 * t_0a7a9;
-    let t_7ff29 = T::fma(c5, t_db3a6 + t_0c75f, -t_c1de5);
+    let t_00c3c = c4 * t_c0601;
+    let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
+    let t_f644a = s6 * t_94911;
+    let t_12414 = t_28c11 + t_5223e + t_ed570;
+    let t_b4299 = s5 * t_61290;
+    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
     let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
     let t_5adba = T::fma(-x_ct, t_edd3c, y_ct * t_16816);
     let t_7c33e = T::fma(-z_ct, t_16816, x_ct * t_36191);
-    let t_529d9 = T::fma(
+    let t_0e5e2 = T::fma(
         -t_7c33e,
-        t_2459e,
+        t_c8649,
         T::fma(
-            -t_8d2bd,
-            t_36191,
+            t_5adba,
+            t_bbe9a,
             T::fma(
-                t_5adba,
-                t_02972,
+                -t_829e1,
+                t_36191,
                 T::fma(
                     t_edd3c,
-                    t_e7af7,
+                    t_0bb2c,
                     T::fma(
                         -y_ct,
-                        t_7ff29,
-                        T::fma(z_ct, t_2836c, T::fma(d7, t_cc1cd, t_66139 + t_001eb)),
+                        t_3d09d,
+                        T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_74af4 + t_f644a)),
                     ),
                 ),
             ),
         ),
     );
-    let t_de55d = s6 * t_473a0;
-    let t_8d095 = c6 * t_20d27;
+    let t_c35a8 = s6 * t_aff73;
+    let t_cc486 = c6 * t_35b9f;
     let t_7d2e0 = qd6 * t_edd3c;
-    let t_36a08 = T::fma(
-        t_02972,
-        t_36191,
-        T::fma(t_edd3c, t_2459e, -t_de55d - t_8d095 - t_7d2e0),
+    let t_76051 = T::fma(
+        t_edd3c,
+        t_c8649,
+        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
     );
-    let t_d6c5e = c6 * t_9f3ec;
-    let t_b11c5 = -s6 * t_3b893;
-    let t_211cf = t_7d2e0 + t_8d095 + t_de55d;
+    let t_b3795 = c6 * t_94911;
+    let t_e4d77 = -s6 * t_1f580;
+    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
     let t_8c079 = T::fma(-y_ct, t_36191, z_ct * t_edd3c);
-    let t_543c1 = T::fma(
+    let t_95d84 = T::fma(
         -t_5adba,
-        t_b9d26,
+        t_0bf09,
         T::fma(
-            -t_16816,
-            t_e7af7,
+            t_8c079,
+            t_c8649,
             T::fma(
-                t_8c079,
-                t_2459e,
+                -t_16816,
+                t_0bb2c,
                 T::fma(
-                    t_0c394,
+                    t_91931,
                     t_36191,
                     T::fma(
                         -z_ct,
-                        t_211cf,
-                        T::fma(x_ct, t_7ff29, T::fma(d7, t_36a08, t_d6c5e + t_b11c5)),
+                        t_34b9b,
+                        T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_e4d77)),
                     ),
                 ),
             ),
         ),
     );
-    let t_76428 = m_t * T::fma(-x_ct, t_543c1, y_ct * t_529d9);
-    let t_f661a = t_edd3c * t_5f33d;
-    let t_3b8a8 = t_16816 * t_e1570;
+    let t_059f4 = m_t * T::fma(-x_ct, t_95d84, y_ct * t_0e5e2);
+    let t_04dd7 = t_16816 * t_88088;
+    let t_15b84 = t_edd3c * t_4390e;
     let t_e623d = T::fma(
         i6_xz,
         t_36191,
@@ -4697,7 +4590,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_8a1f5 = t_02972 * t_e623d;
+    let t_addd9 = t_bbe9a * t_e623d;
     let t_b769a = T::fma(
         -i_t_xy,
         t_16816,
@@ -4711,36 +4604,36 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_87dc5 = t_b9d26 * t_b769a;
-    let t_ce6b6 = t_da661 * t_2836c;
-    let t_8fe9b = t_6b412 * t_7ff29;
-    let t_e6e20 = t_3d01b * t_211cf;
-    let t_065dc = T::fma(c5, t_68baf, t_c1de5);
+    let t_2229c = t_0bf09 * t_b769a;
+    let t_bbcf8 = t_da661 * t_12414;
+    let t_3e4fc = t_6b412 * t_3d09d;
+    let t_e09e4 = t_3d01b * t_34b9b;
+    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
     let t_95ced = T::fma(s4, -t_53d11 + t_f360d, i5_xz * c4);
     let t_d31fa = T::fma(s4, t_1b038 - t_289b0, i5_zz * c4);
-    let t_8b2eb = T::fma(
-        -t_c02e7,
+    let t_c43b7 = T::fma(
+        -t_3def5,
         t_d31fa,
         T::fma(
-            -t_566b8,
-            t_0d988,
+            t_a5b74,
+            t_95ced,
             T::fma(
-                t_f5907,
-                t_95ced,
+                -t_27abe,
+                t_0d988,
                 T::fma(
                     c4,
-                    t_4e7be,
+                    t_df3a9,
                     T::fma(
                         i5_yz,
-                        t_473a0,
+                        t_aff73,
                         T::fma(
                             i5_yy,
-                            t_065dc,
+                            t_50e52,
                             T::fma(
                                 i5_xy,
-                                t_20d27,
-                                t_76428 + t_f661a + t_3b8a8 + t_8a1f5 + t_87dc5 + t_ce6b6
-                                    + t_8fe9b + t_e6e20,
+                                t_35b9f,
+                                t_059f4 + t_04dd7 + t_15b84 + t_addd9 + t_2229c + t_bbcf8
+                                    + t_3e4fc + t_e09e4,
                             ),
                         ),
                     ),
@@ -4748,27 +4641,27 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_5fccb = c5 * t_8b2eb;
+    let t_b20f0 = c5 * t_c43b7;
     let t_0d9dd = c5 * t_12ee6;
     let t_cf7f7 = -k2 * t_0d9dd;
-    let t_b2845 = T::fma(-k2 * t_edd3c, t_02972, (-k2 * t_16816) * t_b9d26);
-    let t_5f75c = s5 * t_bf9fe;
-    let t_828df = T::fma(
+    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
+    let t_2d286 = s5 * t_bc3a8;
+    let t_c84f4 = T::fma(
         -t_8c079,
-        t_02972,
+        t_bbe9a,
         T::fma(
-            -t_edd3c,
-            t_0c394,
+            t_7c33e,
+            t_0bf09,
             T::fma(
-                t_7c33e,
-                t_b9d26,
+                -t_edd3c,
+                t_91931,
                 T::fma(
                     t_16816,
-                    t_8d2bd,
+                    t_829e1,
                     T::fma(
                         -x_ct,
-                        t_2836c,
-                        T::fma(y_ct, t_211cf, T::fma(d7, t_b2845, t_cf7f7 - t_5f75c)),
+                        t_12414,
+                        T::fma(y_ct, t_34b9b, T::fma(d7, t_831be, t_cf7f7 - t_2d286)),
                     ),
                 ),
             ),
@@ -4780,32 +4673,32 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_29cc9 = i6_xz * t_16816;
     let t_1141e = i6_yz * t_edd3c;
     let t_e7e5f = i6_zz * t_36191;
-    let t_70820 = T::fma(z_s6, t_36a08, t_d6c5e + t_b11c5);
-    let t_4365b = T::fma(
-        -t_70820,
+    let t_f4452 = T::fma(z_s6, t_76051, t_b3795 + t_e4d77);
+    let t_a852a = T::fma(
+        -t_f4452,
         t_335d7,
         T::fma(
             t_d902c,
-            t_211cf,
+            t_34b9b,
             T::fma(
                 t_adf24,
-                t_7ff29,
+                t_3d09d,
                 T::fma(
                     t_51ddb,
-                    t_2836c,
+                    t_12414,
                     T::fma(
-                        t_2459e,
+                        t_c8649,
                         t_b769a,
                         T::fma(
-                            t_02972,
+                            t_bbe9a,
                             t_158c7 + t_1ceb3 + t_ff2fa + t_29cc9 + t_1141e + t_e7e5f,
                             T::fma(
                                 t_edd3c,
-                                t_d3193,
+                                t_4244e,
                                 T::fma(
-                                    t_e1570,
+                                    t_88088,
                                     t_36191,
-                                    m_t * T::fma(y_ct, t_828df, t_c6546 * t_543c1),
+                                    m_t * T::fma(y_ct, t_c84f4, t_c6546 * t_95d84),
                                 ),
                             ),
                         ),
@@ -4814,32 +4707,32 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e6866 = T::fma(z_s6, t_cc1cd, t_66139 + t_001eb);
-    let t_c1e3b = T::fma(
-        t_e6866,
+    let t_c8e8b = T::fma(z_s6, t_64d4c, t_74af4 + t_f644a);
+    let t_0d49e = T::fma(
+        t_c8e8b,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_211cf,
+            t_34b9b,
             T::fma(
                 t_f3d40,
-                t_7ff29,
+                t_3d09d,
                 T::fma(
                     t_e32c6,
-                    t_2836c,
+                    t_12414,
                     T::fma(
-                        t_2459e,
+                        t_c8649,
                         t_e623d,
                         T::fma(
-                            t_b9d26,
+                            t_0bf09,
                             -t_ff2fa - t_1ceb3 - t_158c7 - t_e7e5f - t_1141e - t_29cc9,
                             T::fma(
                                 t_16816,
-                                t_b3c9b,
+                                t_51591,
                                 T::fma(
-                                    t_5f33d,
+                                    t_4390e,
                                     t_36191,
-                                    m_t * T::fma(-x_ct, t_828df, t_c95d4 * t_529d9),
+                                    m_t * T::fma(-x_ct, t_c84f4, t_c95d4 * t_0e5e2),
                                 ),
                             ),
                         ),
@@ -4849,86 +4742,86 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_7b443 = T::fma(s4, t_b0b03 - t_a97f7, i5_yz * c4);
-    let t_5bc0a = T::fma(
-        -t_f5907,
+    let t_d5db3 = T::fma(
+        -t_a5b74,
         t_7b443,
         T::fma(
-            -c4,
-            t_ef09f,
+            t_20fb2,
+            t_d31fa,
             T::fma(
-                t_f952d,
-                t_d31fa,
+                -c4,
+                t_0503f,
                 T::fma(
-                    -t_566b8,
+                    -t_27abe,
                     t_36191,
                     T::fma(
                         i5_xz,
-                        t_473a0,
+                        t_aff73,
                         T::fma(
                             i5_xy,
-                            t_065dc,
-                            T::fma(i5_xx, t_20d27, T::fma(-s6, t_c1e3b, c6 * t_4365b)),
+                            t_50e52,
+                            T::fma(i5_xx, t_35b9f, T::fma(-s6, t_0d49e, c6 * t_a852a)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_59c68 = s5 * t_5bc0a;
-    let t_4d577 = i4_xz * t_0a7a9;
-    let t_df10e = qd4 - t_fa57a;
-    let t_35d6b = s4 * i4_yz * t_df10e;
-    let t_9f339 = s4 * t_d5ac6;
+    let t_a707f = s5 * t_d5db3;
+    let t_ccb22 = i4_xz * t_61290;
+    let t_d326c = qd4 - t_6765f;
+    let t_f7c1f = s4 * i4_yz * t_d326c;
+    let t_8e8cd = s4 * t_1123f;
+    let t_eaf12 = c4 * t_8953e;
     let t_c2bad = T::fma(-i4_yy, c4, t_c140a);
-    let t_f8ec7 = t_c2bad * t_54cdb;
-    let t_85a88 = c4 * t_fbc0a;
+    let t_1d949 = t_c2bad * t_25616;
     let t_4ed69 = T::fma(-i4_xx, s4, -t_db0b0);
-    let t_f5c4e = t_4ed69 * t_af5e2;
-    let t_1dad7 = T::fma(m6, t_e6866, m_t * t_529d9);
-    let t_45ff3 = T::fma(m6, t_70820, m_t * t_543c1);
-    let t_0fa35 = T::fma(m5, t_3b893, T::fma(-s6, t_45ff3, c6 * t_1dad7));
-    let t_03be0 = T::fma(
+    let t_fd389 = t_4ed69 * t_a078e;
+    let t_3e53f = T::fma(m6, t_c8e8b, m_t * t_0e5e2);
+    let t_add7c = T::fma(m6, t_f4452, m_t * t_95d84);
+    let t_10a87 = T::fma(m5, t_1f580, T::fma(-s6, t_add7c, c6 * t_3e53f));
+    let t_41f16 = T::fma(
         m5,
-        T::fma(k2, t_0d9dd, t_5f75c),
-        T::fma(-m_t, t_828df, (-m6) * T::fma(z_s6, t_b2845, t_cf7f7 - t_5f75c)),
+        T::fma(k2, t_0d9dd, t_2d286),
+        T::fma(-m_t, t_c84f4, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_2d286)),
     );
-    let t_30697 = s4 * t_df10e;
-    let t_b3f92 = T::fma(z_s4, T::fma(-s4, t_229a7, t_30697), t_2e6c1 + t_10bf6);
-    let t_03f44 = T::fma(m4, t_b3f92, T::fma(s5, t_03be0, (-c5) * t_0fa35));
-    let t_7e1bd = -s4 * t_03f44;
-    let t_1c238 = T::fma(
+    let t_c8dae = s4 * t_d326c;
+    let t_f3886 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_2e6c1 + t_85252);
+    let t_50a19 = T::fma(m4, t_f3886, T::fma(s5, t_41f16, (-c5) * t_10a87));
+    let t_86796 = -s4 * t_50a19;
+    let t_92db5 = T::fma(
         z_s4,
-        T::fma(-c4, t_229a7, -t_0a7a9),
-        T::fma(k2, t_c241d, t_4ed60),
+        T::fma(-c4, t_5ac7d, -t_61290),
+        T::fma(k2, t_c241d, t_00c3c),
     );
-    let t_7557b = T::fma(
+    let t_5cd48 = T::fma(
         m4,
-        t_1c238,
-        T::fma(-c6, t_45ff3, T::fma(-m5, t_9f3ec, (-s6) * t_1dad7)),
+        t_92db5,
+        T::fma(-c6, t_add7c, T::fma(-m5, t_94911, (-s6) * t_3e53f)),
     );
-    let t_73971 = -c4 * t_7557b;
-    let t_29a1b = t_7e1bd + t_73971;
-    let t_3d735 = T::fma(k2, t_8e8a5, x_s3 * (t_3699c - t_db3a6));
-    let t_3727b = T::fma(
+    let t_8b66b = -c4 * t_5cd48;
+    let t_1c87d = t_86796 + t_8b66b;
+    let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
+    let t_b5c50 = T::fma(
         k2,
-        t_f8153,
+        t_056a3,
         T::fma(
-            -t_3d735,
+            -t_8533c,
             t_fc24e,
             T::fma(
                 -a3,
-                t_29a1b,
+                t_1c87d,
                 T::fma(
                     t_0bbc3,
-                    t_db3a6,
+                    t_af9f3,
                     T::fma(
                         i3_xx - i3_zz,
-                        t_3699c,
+                        t_85bd6,
                         T::fma(
                             k2,
-                            t_f5b8b,
-                            -t_5fccb - t_59c68 + t_4d577 + t_35d6b - t_9f339 + t_f8ec7
-                                + t_85a88 - t_f5c4e,
+                            t_f5b8b4,
+                            -t_b20f0 - t_a707f + t_ccb22 + t_f7c1f - t_8e8cd + t_eaf12
+                                + t_1d949 - t_fd389,
                         ),
                     ),
                 ),
@@ -4936,345 +4829,330 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_cf7aa = T::fma(-i4_yz, c4, (-i4_xz) * s4);
-    let t_4d95e = T::fma(
-        -t_1c238,
+    let t_c6269 = T::fma(
+        -t_92db5,
         t_379a8,
         T::fma(
             -t_c2bad,
-            t_229a7,
+            t_5ac7d,
             T::fma(
                 t_cf7aa,
-                t_af5e2,
+                t_a078e,
                 T::fma(
-                    i4_xz,
-                    t_db3a6,
+                    -c4,
+                    t_bb061,
                     T::fma(
                         i4_xy,
-                        t_30697,
+                        t_c8dae,
                         T::fma(
                             i4_xx,
-                            t_0a7a9,
-                            T::fma(s5, t_8b2eb, T::fma(-c5, t_5bc0a, (-c4) * t_b08c1)),
+                            t_61290,
+                            T::fma(s5, t_c43b7, T::fma(-c5, t_d5db3, t_0d991)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_58285 = -s6 * t_4365b;
-    let t_18194 = t_f952d * t_95ced;
-    let t_6315f = -t_c02e7 * t_7b443;
-    let t_e69cc = -i5_zz * t_473a0;
-    let t_e4909 = -i5_yz * t_065dc;
-    let t_dc0f5 = -i5_xz * t_20d27;
-    let t_77b2a = -c6 * t_c1e3b;
-    let t_d78d0 = T::fma(
-        t_b3f92,
+    let t_230bf = -s6 * t_a852a;
+    let t_bb6dd = t_20fb2 * t_95ced;
+    let t_bc1a0 = -t_3def5 * t_7b443;
+    let t_3819e = -i5_zz * t_aff73;
+    let t_956a1 = -i5_yz * t_50e52;
+    let t_76ae5 = -i5_xz * t_35b9f;
+    let t_67103 = -c6 * t_0d49e;
+    let t_80f62 = T::fma(
+        t_f3886,
         t_379a8,
         T::fma(
             -t_cf7aa,
-            t_54cdb,
+            t_25616,
             T::fma(
                 t_4ed69,
-                t_229a7,
+                t_5ac7d,
                 T::fma(
-                    i4_yz,
-                    t_db3a6,
+                    i4_yy,
+                    t_c8dae,
                     T::fma(
-                        i4_yy,
-                        t_30697,
+                        i4_xy,
+                        t_61290,
                         T::fma(
-                            i4_xy,
-                            t_0a7a9,
-                            T::fma(
-                                s4,
-                                t_00227 + t_70b5e + t_5944a - t_90bc1 - t_b4dd6,
-                                t_58285 + t_18194 + t_6315f + t_e69cc + t_e4909 + t_dc0f5
-                                    + t_77b2a,
-                            ),
+                            s4,
+                            t_ff842 + t_675ba + t_935f0 - t_0d744 - t_316e6,
+                            t_62a01 + t_230bf + t_bb6dd + t_bc1a0 + t_3819e + t_956a1
+                                + t_76ae5 + t_67103,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d0c25 = T::fma(
-        t_3d735,
+    let t_e9a18 = T::fma(
+        t_8533c,
         t_ced8d,
         T::fma(
             d4,
-            t_29a1b,
+            t_1c87d,
             T::fma(
                 -s4,
-                t_d78d0,
+                t_80f62,
                 T::fma(
                     c4,
-                    t_4d95e,
+                    t_c6269,
                     T::fma(
-                        i3_xy,
-                        t_8c249,
-                        T::fma(i3_xx + i3_zz - i3_yy, t_fa57a, (-k2) * t_4f791),
+                        i3_xx + i3_zz - i3_yy,
+                        t_6765f,
+                        T::fma(i3_xy, t_4f8af, (-k2) * t_4f791),
                     ),
                 ),
             ),
         ),
     );
-    let t_4dd97 = T::fma(m3, t_3d735, t_7e1bd + t_73971);
-    let t_acb33 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_3727b, t_e003f * t_d0c25),
+    let t_e0b94 = T::fma(m3, t_8533c, t_86796 + t_8b66b);
+    let t_2cacb = T::fma(
+        -a1,
+        t_e0b94,
         T::fma(
-            -a1,
-            t_4dd97,
-            s2 * T::fma(-a2, t_4dd97, T::fma(t_1f990, t_d0c25, t_e003f * t_3727b)),
+            -c2,
+            T::fma(-t_2aa3b, t_b5c50, t_e003f * t_e9a18),
+            s2 * T::fma(-a2, t_e0b94, T::fma(t_2aa3b, t_e9a18, t_e003f * t_b5c50)),
         ),
     );
-    let t_c8279 = -c5 * t_03be0;
-    let t_7e831 = -s5 * t_0fa35;
-    let t_bfe1c = m4
-        * T::fma(z_s4, T::fma(k2 * c4, t_af5e2, k2 * s4 * t_54cdb), (-k2) * t_12ee6);
-    let t_1d6fd = c4 * t_03f44;
-    let t_64b99 = -s4 * t_7557b;
-    let t_d2ff1 = T::fma(
-        -t_acb33,
-        t_a380f,
+    let t_1d754 = -c5 * t_41f16;
+    let t_6662e = -s5 * t_10a87;
+    let t_f4bfb = m4
+        * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
+    let t_56bf0 = c4 * t_50a19;
+    let t_cf399 = -s4 * t_5cd48;
+    let t_aa4af = T::fma(
+        -t_2cacb,
+        t_f348f,
         (-a2)
             * T::fma(
-                t_1f990,
-                T::fma(-k2 * qd3, t_fc24e, t_1d6fd + t_64b99),
-                t_e003f * T::fma(-k2 * qd3, t_ced8d, t_c8279 + t_7e831 + t_bfe1c),
+                t_2aa3b,
+                T::fma(-k2 * qd3, t_fc24e, t_56bf0 + t_cf399),
+                t_e003f * T::fma(-k2 * qd3, t_ced8d, t_1d754 + t_6662e + t_f4bfb),
             ),
     );
-    let t_e8362 = T::fma(
-        -a3,
-        t_c8279 + t_7e831 + t_bfe1c,
+    let t_5e54f = T::fma(
+        -t_aa4af,
+        t_d72f0,
         T::fma(
-            -t_d2ff1,
-            t_6f5bb,
+            -t_2cacb,
+            t_e1975,
             T::fma(
-                -t_acb33,
-                t_a369c,
+                -a3,
+                t_1d754 + t_6662e + t_f4bfb,
                 T::fma(
                     d4,
-                    t_1d6fd + t_64b99,
-                    T::fma(
-                        c4,
-                        t_d78d0,
-                        T::fma(s4, t_4d95e, i3_yz * (-t_3699c - t_db3a6)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2bf96 = T::fma(
-        -i4_zz,
-        t_db3a6,
-        T::fma(
-            -t_e8362,
-            t_f6d20,
-            T::fma(
-                -t_d2ff1,
-                t_0ed5e,
-                T::fma(
-                    -t_acb33,
-                    t_03ce8,
-                    t_5fccb + t_59c68 + t_9f339 + t_f5c4e - t_85a88 - t_f8ec7 - t_35d6b
-                        - t_4d577,
-                ),
-            ),
-        ),
-    );
-    let t_a8b99 = T::fma(
-        -t_2bf96,
-        t_8a4f1,
-        T::fma(
-            -t_e8362,
-            t_b9919,
-            T::fma(
-                -t_d2ff1,
-                t_049b4,
-                T::fma(
-                    -t_acb33,
-                    t_f99dd,
+                    t_56bf0 + t_cf399,
                     T::fma(
                         s4,
-                        -t_90bc1 - t_b4dd6,
-                        t_58285 + t_18194 + t_6315f + t_e69cc + t_e4909 + t_dc0f5
-                            + t_77b2a,
+                        t_c6269,
+                        T::fma(c4, t_80f62, i3_yz * (-t_85bd6 - t_af9f3)),
                     ),
                 ),
             ),
         ),
     );
-    let t_6b281 = T::fma(
-        -t_a8b99,
-        t_09603,
+    let t_29cfe = T::fma(
+        -t_5e54f,
+        t_18a9d,
         T::fma(
-            -t_2bf96,
-            t_e2fa0,
+            -t_aa4af,
+            t_2b9ce,
             T::fma(
-                -t_e8362,
-                t_8cfac,
+                -t_2cacb,
+                t_f31e1,
+                t_b20f0 + t_a707f + t_8e8cd + t_fd389 - t_eaf12 - t_1d949 - t_f7c1f
+                    - t_ccb22 - t_7687c,
+            ),
+        ),
+    );
+    let t_5ed8d = T::fma(
+        -t_29cfe,
+        t_19d36,
+        T::fma(
+            -t_5e54f,
+            t_49b6a,
+            T::fma(
+                -t_aa4af,
+                t_df46e,
                 T::fma(
-                    -t_d2ff1,
-                    t_0a501,
+                    -t_2cacb,
+                    t_9f885,
                     T::fma(
-                        -t_acb33,
-                        t_4919a,
-                        t_76428 + t_f661a + t_3b8a8 + t_8a1f5 + t_87dc5 + t_ce6b6
-                            + t_8fe9b + t_e6e20,
+                        s4,
+                        -t_0d744 - t_316e6,
+                        t_230bf + t_bb6dd + t_bc1a0 + t_3819e + t_956a1 + t_76ae5
+                            + t_67103,
                     ),
                 ),
             ),
         ),
     );
-    let t_1c63a = T::fma(-t_6b281, t_78f97, t_5d799 * t_a8b99);
-    let t_3f918 = T::fma(
-        -t_6b281,
-        t_1695e,
-        T::fma(-t_1c63a, t_8a4f1, t_52a7b * t_2bf96),
-    );
-    let t_fc8c6 = T::fma(
-        -t_6b281,
-        t_3e709,
-        T::fma(-t_1c63a, t_b9919, T::fma(-t_3f918, t_f6d20, t_49d6a * t_e8362)),
-    );
-    let t_e1f40 = T::fma(
-        -t_6b281,
-        t_cdbd3,
+    let t_156e4 = T::fma(
+        -t_5ed8d,
+        t_f965c,
         T::fma(
-            -t_1c63a,
-            t_049b4,
-            T::fma(-t_3f918, t_0ed5e, T::fma(-t_fc8c6, t_6f5bb, t_5b8bc * t_d2ff1)),
-        ),
-    );
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #23b85f96
-    let dqdd_dqd_3 = T::fma(
-        -t_6b281,
-        t_3ab0f,
-        T::fma(
-            -t_1c63a,
-            t_f99dd,
+            -t_29cfe,
+            t_aceb9,
             T::fma(
-                -t_3f918,
-                t_03ce8,
-                T::fma(-t_fc8c6, t_a369c, T::fma(-t_e1f40, t_a380f, t_3a67a * t_acb33)),
-            ),
-        ),
-    );
-    let t_61b86 = s6 * t_5f33d;
-    let t_e31ed = c6 * t_518f3;
-    let t_1d1e1 = T::fma(qd6, s5, -t_02eae + t_d0537);
-    let t_53d14 = c6 * t_1d1e1;
-    let t_d87ba = t_e8c41 + t_8670d - qd5;
-    let t_db6a7 = c5 * t_d87ba;
-    let t_6a38b = -s6 * t_db6a7;
-    let t_d7d25 = T::fma(c5, t_b9d26, T::fma(-s5, t_6887f, t_53d14 + t_6a38b));
-    let t_9cc65 = t_53d14 + t_6a38b;
-    let t_ae88d = s5 * t_d87ba;
-    let t_6172d = s5 * t_5e207;
-    let t_a87a9 = T::fma(z_ct * s5, c6, x_ct * c5);
-    let t_71dfa = T::fma(
-        -t_a87a9,
-        t_2459e,
-        T::fma(
-            -c5,
-            t_8d2bd,
-            T::fma(
-                t_02972,
-                t_6172d,
+                -t_5e54f,
+                t_05704,
                 T::fma(
-                    s5,
-                    t_d12cf,
-                    T::fma(-y_ct, t_ae88d, T::fma(z_ct, t_9cc65, d7 * t_d7d25)),
+                    -t_aa4af,
+                    t_c836f,
+                    T::fma(
+                        -t_2cacb,
+                        t_f6629,
+                        t_059f4 + t_04dd7 + t_15b84 + t_addd9 + t_2229c + t_bbcf8
+                            + t_3e4fc + t_e09e4,
+                    ),
                 ),
             ),
         ),
     );
-    let t_e3a60 = c6 * t_db6a7;
-    let t_139dd = s6 * t_1d1e1;
-    let t_eb6f6 = T::fma(c5, t_02972, T::fma(s5, t_2fdf7, -t_e3a60 - t_139dd));
-    let t_764fb = t_139dd + t_e3a60;
+    let t_25090 = T::fma(-t_156e4, t_81969c, t_bbca4 * t_5ed8d);
+    let t_8de4a = T::fma(
+        -t_156e4,
+        t_e9630,
+        T::fma(-t_25090, t_19d36, t_9704a * t_29cfe),
+    );
+    let t_d4f89 = T::fma(
+        -t_156e4,
+        t_fa742,
+        T::fma(-t_25090, t_49b6a, T::fma(-t_8de4a, t_18a9d, t_6bd3c * t_5e54f)),
+    );
+    let t_4d453 = T::fma(
+        -t_156e4,
+        t_4863d,
+        T::fma(
+            -t_25090,
+            t_df46e,
+            T::fma(-t_8de4a, t_2b9ce, T::fma(-t_d4f89, t_d72f0, t_42f2b * t_aa4af)),
+        ),
+    );
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #23b85f96
+    let dqdd_dqd_3 = T::fma(
+        -t_156e4,
+        t_355d3,
+        T::fma(
+            -t_25090,
+            t_9f885,
+            T::fma(
+                -t_8de4a,
+                t_f31e1,
+                T::fma(-t_d4f89, t_e1975, T::fma(-t_4d453, t_f348f, t_3773b * t_2cacb)),
+            ),
+        ),
+    );
+    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
+    let t_3172e = c6 * t_34f94;
+    let t_f210c = t_e8c41 + t_b6534 - qd5;
+    let t_95290 = c5 * t_f210c;
+    let t_c89db = -s6 * t_95290;
+    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
+    let t_ab3bc = t_3172e + t_c89db;
+    let t_7f47a = s5 * t_f210c;
     let t_70f00 = s5 * s6;
+    let t_6172d = s5 * t_5e207;
+    let t_bf167 = s5 * c6;
+    let t_2b30c = T::fma(z_ct, t_bf167, x_ct * c5);
+    let t_345f7 = T::fma(
+        -t_2b30c,
+        t_c8649,
+        T::fma(
+            t_bbe9a,
+            t_6172d,
+            T::fma(
+                -c5,
+                t_829e1,
+                T::fma(
+                    t_0bb2c,
+                    t_70f00,
+                    T::fma(-y_ct, t_7f47a, T::fma(z_ct, t_ab3bc, d7 * t_e03ed)),
+                ),
+            ),
+        ),
+    );
+    let t_2883b = c6 * t_95290;
+    let t_552fc = s6 * t_34f94;
+    let t_5401d = T::fma(t_c8649, t_70f00, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_ac404 = t_552fc + t_2883b;
     let t_b3dc3 = T::fma(-y_ct, c5, z_ct * t_70f00);
-    let t_1cc50 = T::fma(
-        -t_b9d26,
+    let t_8d499 = T::fma(
+        -t_0bf09,
         t_6172d,
         T::fma(
-            s5,
-            t_73343,
+            t_b3dc3,
+            t_c8649,
             T::fma(
-                t_b3dc3,
-                t_2459e,
+                t_0bb2c,
+                t_bf167,
                 T::fma(
                     c5,
-                    t_0c394,
-                    T::fma(-z_ct, t_764fb, T::fma(x_ct, t_ae88d, d7 * t_eb6f6)),
+                    t_91931,
+                    T::fma(-z_ct, t_ac404, T::fma(x_ct, t_7f47a, d7 * t_5401d)),
                 ),
             ),
         ),
     );
-    let t_7ae04 = m_t * T::fma(-x_ct, t_1cc50, y_ct * t_71dfa);
+    let t_4c813 = m_t * T::fma(-x_ct, t_8d499, y_ct * t_345f7);
+    let t_d2445 = s6 * t_4390e;
+    let t_109b4 = c6 * t_6974b;
     let t_2a687 = T::fma(
         s5,
         t_40873 - t_1243c,
         T::fma(s5, t_d41af - t_8685c, T::fma(i6_xz, c5, i_t_xz * c5)),
     );
-    let t_cf9ba = t_02972 * t_2a687;
+    let t_3705a = t_bbe9a * t_2a687;
     let t_c5145 = T::fma(
         -i_t_yz,
         c5,
         T::fma(-s5, t_02950 - t_5d2d3, T::fma(-i6_yz, c5, (-s5) * (t_8f1c7 - t_b324e))),
     );
-    let t_c0511 = t_b9d26 * t_c5145;
-    let t_5014b = t_da661 * t_9cc65;
-    let t_24d25 = t_6b412 * t_ae88d;
-    let t_7e0ce = t_3d01b * t_764fb;
-    let t_490cc = -t_e8c41 + qd5 - t_8670d;
+    let t_5d333 = t_0bf09 * t_c5145;
+    let t_32674 = t_da661 * t_ab3bc;
+    let t_45c2c = t_6b412 * t_7f47a;
+    let t_4e788 = t_3d01b * t_ac404;
+    let t_650d0 = -t_e8c41 + qd5 - t_b6534;
     let t_47b2a = T::fma(-i5_xx, s5, -t_b0b03);
     let t_0d87c = T::fma(-i5_yz, c5, (-i5_xz) * s5);
-    let t_15395 = T::fma(
+    let t_dc0b3 = T::fma(
         -t_0d87c,
-        t_c02e7,
+        t_3def5,
         T::fma(
             t_47b2a,
-            t_f5907,
+            t_a5b74,
             T::fma(
-                t_490cc,
+                t_650d0,
                 t_a97f7,
                 T::fma(
                     i5_xy,
-                    t_db6a7,
+                    t_95290,
                     T::fma(
                         s5,
-                        t_25c9d + t_d8d1d + t_9d371 + t_61b86 + t_e31ed,
-                        t_621c8 + t_7ae04 + t_cf9ba + t_c0511 + t_5014b + t_24d25
-                            + t_7e0ce,
+                        t_88c30 + t_a1aa6 + t_d4365 + t_d2445 + t_109b4,
+                        t_b9384 + t_4c813 + t_3705a + t_5d333 + t_32674 + t_45c2c
+                            + t_4e788,
                     ),
                 ),
             ),
         ),
     );
-    let t_33918 = c5 * t_15395;
-    let t_6cb07 = T::fma(
+    let t_a329d = c5 * t_dc0b3;
+    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
+    let t_0acaf = T::fma(
         -t_b3dc3,
-        t_02972,
+        t_bbe9a,
         T::fma(
-            t_a87a9,
-            t_b9d26,
+            t_2b30c,
+            t_0bf09,
             T::fma(
                 -x_ct,
-                t_9cc65,
-                T::fma(
-                    y_ct,
-                    t_764fb,
-                    s5
-                        * T::fma(
-                            c6,
-                            T::fma(k2, t_324e6, t_607d4 - t_a5350),
-                            s6 * T::fma(-k2, t_20ff7, t_6fe6f - t_f3918),
-                        ),
-                ),
+                t_ab3bc,
+                T::fma(y_ct, t_ac404, T::fma(s5, -t_fdba6 - t_cd716, d7 * t_801a0)),
             ),
         ),
     );
@@ -5282,31 +5160,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_60bc2 = c5 * i6_zz;
     let t_3d168 = s5 * (t_c9092 - t_76c18);
     let t_980ce = s5 * (t_ee9cf - t_f9935);
-    let t_20f7e = T::fma(
-        -t_eb6f6,
+    let t_cceaf = T::fma(
+        -t_5401d,
         t_92551,
         T::fma(
             t_d902c,
-            t_764fb,
+            t_ac404,
             T::fma(
                 t_adf24,
-                t_ae88d,
+                t_7f47a,
                 T::fma(
                     t_51ddb,
-                    t_9cc65,
+                    t_ab3bc,
                     T::fma(
-                        t_2459e,
+                        t_c8649,
                         t_c5145,
                         T::fma(
-                            t_02972,
+                            t_bbe9a,
                             t_e60aa + t_60bc2 + t_3d168 + t_980ce,
                             T::fma(
                                 c5,
-                                t_e1570,
+                                t_88088,
                                 T::fma(
-                                    t_d3193,
+                                    t_4244e,
                                     t_70f00,
-                                    m_t * T::fma(y_ct, t_6cb07, t_c6546 * t_1cc50),
+                                    m_t * T::fma(y_ct, t_0acaf, t_c6546 * t_8d499),
                                 ),
                             ),
                         ),
@@ -5315,32 +5193,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b27ea = c6 * t_d3193;
-    let t_8e336 = T::fma(
-        t_d7d25,
+    let t_e6ae4 = T::fma(
+        t_e03ed,
         t_92551,
         T::fma(
             t_51ddb,
-            t_764fb,
+            t_ac404,
             T::fma(
                 t_f3d40,
-                t_ae88d,
+                t_7f47a,
                 T::fma(
                     t_e32c6,
-                    t_9cc65,
+                    t_ab3bc,
                     T::fma(
-                        t_2459e,
+                        t_c8649,
                         t_2a687,
                         T::fma(
-                            t_b9d26,
+                            t_0bf09,
                             -t_3d168 - t_e60aa - t_980ce - t_60bc2,
                             T::fma(
                                 c5,
-                                t_5f33d,
+                                t_4390e,
                                 T::fma(
-                                    s5,
-                                    t_b27ea,
-                                    m_t * T::fma(-x_ct, t_6cb07, t_c95d4 * t_71dfa),
+                                    t_4244e,
+                                    t_bf167,
+                                    m_t * T::fma(-x_ct, t_0acaf, t_c95d4 * t_345f7),
                                 ),
                             ),
                         ),
@@ -5350,238 +5227,238 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_407bb = T::fma(-i5_yy, c5, -t_53d11);
-    let t_67cff = T::fma(
+    let t_dda57 = T::fma(
         -t_407bb,
-        t_f5907,
+        t_a5b74,
         T::fma(
             t_0d87c,
-            t_f952d,
+            t_20fb2,
             T::fma(
                 -c5,
-                t_566b8,
+                t_27abe,
                 T::fma(
-                    t_490cc,
+                    t_650d0,
                     t_53d11,
                     T::fma(
                         i5_xx,
-                        t_db6a7,
-                        T::fma(-s6, t_8e336, T::fma(c6, t_20f7e, t_53ff7)),
+                        t_95290,
+                        T::fma(-s6, t_e6ae4, T::fma(c6, t_cceaf, t_6e2c8)),
                     ),
                 ),
             ),
         ),
     );
-    let t_0c59b = s5 * t_67cff;
-    let t_30d79 = T::fma(t_d7d25, t_335d7, m_t * t_71dfa);
-    let t_b91c2 = T::fma(t_eb6f6, t_335d7, m_t * t_1cc50);
-    let t_76595 = T::fma(-s6, t_b91c2, c6 * t_30d79);
-    let t_0df17 = T::fma(
-        -m_t,
-        t_6cb07,
-        (-s5 * T::fma(-k2, t_b022b, k2 * t_8f18a)) * t_335d7,
-    );
-    let t_83489 = T::fma(s5, t_0df17, (-c5) * t_76595);
-    let t_e803f = T::fma(-c6, t_b91c2, (-s6) * t_30d79);
-    let t_1b66f = T::fma(-c4, t_e803f, (-s4) * t_83489);
-    let t_4486e = T::fma(-a3, t_1b66f, -t_33918 - t_0c59b);
-    let t_fd5be = T::fma(
+    let t_92e71 = s5 * t_dda57;
+    let t_dd30b = T::fma(t_e03ed, t_335d7, m_t * t_345f7);
+    let t_802a7 = T::fma(t_5401d, t_335d7, m_t * t_8d499);
+    let t_77c69 = T::fma(-s6, t_802a7, c6 * t_dd30b);
+    let t_71bc6 = T::fma(-m_t, t_0acaf, (-t_335d7) * t_801a0);
+    let t_a1c93 = T::fma(s5, t_71bc6, (-c5) * t_77c69);
+    let t_c9ae5 = T::fma(-c6, t_802a7, (-s6) * t_dd30b);
+    let t_575ef = T::fma(-c4, t_c9ae5, (-s4) * t_a1c93);
+    let t_588ac = T::fma(-a3, t_575ef, -t_a329d - t_92e71);
+    let t_ad013 = T::fma(
         -k2,
-        t_c0a3b,
+        t_cb5a4,
         T::fma(
             s5,
-            t_15395,
+            t_dc0b3,
             T::fma(
                 -c5,
-                t_67cff,
+                t_dda57,
                 T::fma(
-                    i4_xy,
-                    T::fma(k2, t_02eae, (-k2) * t_d0537),
-                    t_af5e2 * (i4_xx + i4_zz - i4_yy),
+                    t_a078e,
+                    i4_xx + i4_zz - i4_yy,
+                    i4_xy * T::fma(-k2, t_602b1, k2 * t_02eae),
                 ),
             ),
         ),
     );
-    let t_b565a = -s6 * t_20f7e;
-    let t_70f16 = -c5 * t_4e7be;
-    let t_ce737 = t_47b2a * t_f952d;
-    let t_043d18 = s5 * t_ef09f;
-    let t_451d5 = -t_407bb * t_c02e7;
-    let t_eec7f = -t_490cc * t_289b0;
-    let t_a1c85 = -i5_xz * t_db6a7;
-    let t_76f8c = -c6 * t_8e336;
-    let t_4b2f7 = T::fma(
+    let t_299b1 = -s6 * t_cceaf;
+    let t_8e70d = -c5 * t_df3a9;
+    let t_7723b = s5 * t_0503f;
+    let t_62912 = t_47b2a * t_20fb2;
+    let t_6c75d = -t_407bb * t_3def5;
+    let t_fc610 = -t_650d0 * t_289b0;
+    let t_e5fcf = -i5_xz * t_95290;
+    let t_dcaa1 = -c6 * t_e6ae4;
+    let t_12b3c = T::fma(
         k2,
-        t_1f9b9,
+        t_5cbf2,
         T::fma(
-            k2,
-            t_95442,
+            i4_yy,
+            t_02eae - t_602b1,
             T::fma(
-                t_54cdb,
+                t_25616,
                 i4_xx - i5_zz - i4_zz,
-                t_85acc + t_b565a + t_70f16 + t_ce737 + t_043d18 + t_451d5 + t_eec7f
-                    + t_a1c85 + t_76f8c,
+                t_87b35 + t_299b1 + t_8e70d + t_7723b + t_62912 + t_6c75d + t_fc610
+                    + t_e5fcf + t_dcaa1,
             ),
         ),
     );
-    let t_c3cb7 = T::fma(d4, t_1b66f, T::fma(-s4, t_4b2f7, c4 * t_fd5be));
-    let t_b6295 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_4486e, t_e003f * t_c3cb7),
+    let t_f3637 = T::fma(d4, t_575ef, T::fma(-s4, t_12b3c, c4 * t_ad013));
+    let t_ef619 = T::fma(
+        -a1,
+        t_575ef,
         T::fma(
-            -a1,
-            t_1b66f,
-            s2 * T::fma(-a2, t_1b66f, T::fma(t_1f990, t_c3cb7, t_e003f * t_4486e)),
+            -c2,
+            T::fma(-t_2aa3b, t_588ac, t_e003f * t_f3637),
+            s2 * T::fma(-a2, t_575ef, T::fma(t_2aa3b, t_f3637, t_e003f * t_588ac)),
         ),
     );
-    let t_5e501 = T::fma(-s5, t_76595, (-c5) * t_0df17);
-    let t_28dee = T::fma(-s4, t_e803f, c4 * t_83489);
-    let t_2ac47 = T::fma(
-        -t_b6295,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_28dee, t_e003f * t_5e501),
+    let t_5a4e1 = T::fma(-s5, t_77c69, (-c5) * t_71bc6);
+    let t_91a85 = T::fma(-s4, t_c9ae5, c4 * t_a1c93);
+    let t_074cf = T::fma(
+        -t_ef619,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_91a85, t_e003f * t_5a4e1),
     );
-    let t_74d44 = T::fma(
-        -a3,
-        t_5e501,
+    let t_3c4cb = T::fma(
+        -t_074cf,
+        t_d72f0,
         T::fma(
-            -t_2ac47,
-            t_6f5bb,
-            T::fma(
-                -t_b6295,
-                t_a369c,
-                T::fma(d4, t_28dee, T::fma(c4, t_4b2f7, s4 * t_fd5be)),
-            ),
+            -t_ef619,
+            t_e1975,
+            T::fma(-a3, t_5a4e1, T::fma(d4, t_91a85, T::fma(s4, t_ad013, c4 * t_12b3c))),
         ),
     );
-    let t_b42ef = T::fma(
-        -t_74d44,
-        t_f6d20,
-        T::fma(-t_2ac47, t_0ed5e, T::fma(-t_b6295, t_03ce8, t_33918 + t_0c59b)),
+    let t_ff3d7 = T::fma(
+        -t_3c4cb,
+        t_18a9d,
+        T::fma(-t_074cf, t_2b9ce, T::fma(-t_ef619, t_f31e1, t_a329d + t_92e71)),
     );
-    let t_d638e = T::fma(
-        -t_b42ef,
-        t_8a4f1,
+    let t_5b817 = T::fma(
+        -t_ff3d7,
+        t_19d36,
         T::fma(
-            -t_74d44,
-            t_b9919,
+            -t_3c4cb,
+            t_49b6a,
             T::fma(
-                -t_2ac47,
-                t_049b4,
+                -t_074cf,
+                t_df46e,
                 T::fma(
-                    -t_b6295,
-                    t_f99dd,
-                    t_b565a + t_70f16 + t_ce737 + t_043d18 + t_451d5 + t_eec7f + t_a1c85
-                        + t_76f8c - t_2c0d5,
+                    -t_ef619,
+                    t_9f885,
+                    t_299b1 + t_8e70d + t_7723b + t_62912 + t_6c75d + t_fc610 + t_e5fcf
+                        + t_dcaa1 - t_2df4e,
                 ),
             ),
         ),
     );
-    let t_dc71d = T::fma(
-        -t_d638e,
-        t_09603,
+    let t_cc79e = T::fma(
+        -t_5b817,
+        t_f965c,
         T::fma(
-            -t_b42ef,
-            t_e2fa0,
+            -t_ff3d7,
+            t_aceb9,
             T::fma(
-                -t_74d44,
-                t_8cfac,
+                -t_3c4cb,
+                t_05704,
                 T::fma(
-                    -t_2ac47,
-                    t_0a501,
+                    -t_074cf,
+                    t_c836f,
                     T::fma(
-                        -t_b6295,
-                        t_4919a,
+                        -t_ef619,
+                        t_f6629,
                         T::fma(
                             s5,
-                            t_61b86 + t_e31ed,
-                            t_7ae04 + t_cf9ba + t_c0511 + t_5014b + t_24d25 + t_7e0ce,
+                            t_d2445 + t_109b4,
+                            t_4c813 + t_3705a + t_5d333 + t_32674 + t_45c2c + t_4e788,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_6ba23 = T::fma(-t_dc71d, t_78f97, t_5d799 * t_d638e);
-    let t_6ffdf = T::fma(
-        -t_dc71d,
-        t_1695e,
-        T::fma(-t_6ba23, t_8a4f1, t_52a7b * t_b42ef),
+    let t_6fb15 = T::fma(-t_cc79e, t_81969c, t_bbca4 * t_5b817);
+    let t_a9f80 = T::fma(
+        -t_cc79e,
+        t_e9630,
+        T::fma(-t_6fb15, t_19d36, t_9704a * t_ff3d7),
     );
-    let t_0c808 = T::fma(
-        -t_dc71d,
-        t_3e709,
-        T::fma(-t_6ba23, t_b9919, T::fma(-t_6ffdf, t_f6d20, t_49d6a * t_74d44)),
+    let t_37248 = T::fma(
+        -t_cc79e,
+        t_fa742,
+        T::fma(-t_6fb15, t_49b6a, T::fma(-t_a9f80, t_18a9d, t_6bd3c * t_3c4cb)),
     );
-    let t_1908c = T::fma(
-        -t_dc71d,
-        t_cdbd3,
+    let t_ca42c = T::fma(
+        -t_cc79e,
+        t_4863d,
         T::fma(
-            -t_6ba23,
-            t_049b4,
-            T::fma(-t_6ffdf, t_0ed5e, T::fma(-t_0c808, t_6f5bb, t_5b8bc * t_2ac47)),
+            -t_6fb15,
+            t_df46e,
+            T::fma(-t_a9f80, t_2b9ce, T::fma(-t_37248, t_d72f0, t_42f2b * t_074cf)),
         ),
     );
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #b43d69bf
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b43d69bf
     let dqdd_dqd_4 = T::fma(
-        -t_dc71d,
-        t_3ab0f,
+        -t_cc79e,
+        t_355d3,
         T::fma(
-            -t_6ba23,
-            t_f99dd,
+            -t_6fb15,
+            t_9f885,
             T::fma(
-                -t_6ffdf,
-                t_03ce8,
-                T::fma(-t_0c808, t_a369c, T::fma(-t_1908c, t_a380f, t_3a67a * t_b6295)),
+                -t_a9f80,
+                t_f31e1,
+                T::fma(-t_37248, t_e1975, T::fma(-t_ca42c, t_f348f, t_3773b * t_ef619)),
             ),
         ),
     );
-    let t_3e1bb = s6 * t_e1570;
-    let t_d4397 = c6 * t_5f33d;
-    let t_87691 = s6 * (-t_98cb7 + t_ca5b0 - qd6);
-    let t_784b8 = T::fma(
+    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
+    let t_b69f4 = s6 * t_c8649;
+    let t_57803 = t_79bea + t_b69f4;
+    let t_09499 = T::fma(
         t_80bb6,
-        t_02972,
-        T::fma(t_c95d4, t_87691, T::fma(t_c95d4, t_2fdf7, t_e3438 + t_73343)),
+        t_bbe9a,
+        T::fma(c6, t_0bb2c, T::fma(z_ct, t_57803, T::fma(d7, t_57803, t_99f86))),
     );
-    let t_a46ee = c6 * (qd6 + t_98cb7 - t_ca5b0);
-    let t_c995d = T::fma(
+    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
+    let t_8d22e = -t_1f4ac + t_1d1f1;
+    let t_18580 = T::fma(
         -t_80bb6,
-        t_b9d26,
-        T::fma(t_c6546, t_a46ee, T::fma(t_c95d4, t_6887f, t_35774 - t_d12cf)),
+        t_0bf09,
+        T::fma(-s6, t_0bb2c, T::fma(z_ct, t_8d22e, T::fma(d7, t_8d22e, t_dc6d3))),
     );
-    let t_23882 = m_t * T::fma(-x_ct, t_c995d, y_ct * t_784b8);
+    let t_5693f = m_t * T::fma(-x_ct, t_18580, y_ct * t_09499);
+    let t_18e46 = s6 * t_88088;
+    let t_2d2b5 = c6 * t_4390e;
     let t_c81ea = T::fma(i6_xx, s6, T::fma(i_t_xx, s6, t_5d2d3 + t_b324e));
-    let t_8ac25 = t_02972 * t_c81ea;
+    let t_a7a5f = t_bbe9a * t_c81ea;
     let t_987cf = T::fma(-i_t_yy, c6, T::fma(-i6_yy, c6, -t_d41af - t_40873));
-    let t_b6f13 = t_b9d26 * t_987cf;
-    let t_3cfd4 = t_da661 * t_87691;
-    let t_af906 = t_3d01b * t_a46ee;
-    let t_b60de = T::fma(
+    let t_7a3fc = t_0bf09 * t_987cf;
+    let t_37a5b = t_da661 * t_79bea;
+    let t_c2885 = t_3d01b * t_1f4ac;
+    let t_ecebb = T::fma(
         k2,
-        t_9c1ab,
+        t_70ddf,
         T::fma(
             k2,
-            t_bac74,
+            t_c7e6b,
             T::fma(
-                t_c02e7,
-                i5_xx - i_t_zz - i6_zz - i5_zz,
-                t_4504b + t_3e1bb + t_d4397 + t_23882 + t_8ac25 + t_b6f13 + t_3cfd4
-                    + t_af906,
+                i5_yy,
+                t_b1240 + t_16605,
+                T::fma(
+                    t_3def5,
+                    i5_xx - i_t_zz - i6_zz - i5_zz,
+                    t_5693f + t_18e46 + t_2d2b5 + t_a7a5f + t_7a3fc + t_37a5b + t_c2885,
+                ),
             ),
         ),
     );
-    let t_4b2b6 = c5 * t_b60de;
-    let t_c6718 = T::fma(-k2, d7, -z_ct);
-    let t_958cb = T::fma(
-        -x_ct,
-        t_87691,
+    let t_63f02 = c5 * t_ecebb;
+    let t_074ea = c6 * t_bbe9a;
+    let t_23643 = s6 * t_0bf09;
+    let t_12474 = T::fma(-k2, t_23643, (-k2) * t_074ea);
+    let t_5bdc0 = T::fma(
+        -c6,
+        t_91931,
         T::fma(
-            y_ct,
-            t_a46ee,
+            s6,
+            t_829e1,
             T::fma(
-                c6,
-                T::fma(t_02972, t_c6718, t_6fe6f - t_f3918),
-                s6 * T::fma(t_b9d26, t_c6718, t_a5350 - t_607d4),
+                -x_ct,
+                t_79bea,
+                T::fma(y_ct, t_1f4ac, T::fma(z_ct, -t_23643 - t_074ea, d7 * t_12474)),
             ),
         ),
     );
@@ -5589,29 +5466,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_0fc4a = c6 * i_t_yz;
     let t_bacf7 = s6 * i6_xz;
     let t_ea6d6 = c6 * i6_yz;
-    let t_9cfae = -t_a46ee + t_6887f;
-    let t_e2ac7 = T::fma(
-        -t_9cfae,
+    let t_0e768 = T::fma(
+        -t_8d22e,
         t_92551,
         T::fma(
             t_d902c,
-            t_a46ee,
+            t_1f4ac,
             T::fma(
                 t_51ddb,
-                t_87691,
+                t_79bea,
                 T::fma(
-                    t_2459e,
+                    t_c8649,
                     t_987cf,
                     T::fma(
-                        t_02972,
+                        t_bbe9a,
                         t_c5d83 + t_0fc4a + t_bacf7 + t_ea6d6,
                         T::fma(
-                            t_c02e7,
+                            t_3def5,
                             t_adf24,
                             T::fma(
                                 m_t,
-                                T::fma(y_ct, t_958cb, t_c6546 * t_c995d),
-                                t_b27ea,
+                                T::fma(y_ct, t_5bdc0, t_c6546 * t_18580),
+                                c6 * t_4244e,
                             ),
                         ),
                     ),
@@ -5619,29 +5495,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b369d = t_87691 + t_2fdf7;
-    let t_ec587 = T::fma(
-        t_b369d,
+    let t_e9cee = T::fma(
+        t_57803,
         t_92551,
         T::fma(
             t_51ddb,
-            t_a46ee,
+            t_1f4ac,
             T::fma(
                 t_e32c6,
-                t_87691,
+                t_79bea,
                 T::fma(
-                    t_2459e,
+                    t_c8649,
                     t_c81ea,
                     T::fma(
-                        t_b9d26,
+                        t_0bf09,
                         -t_0fc4a - t_c5d83 - t_ea6d6 - t_bacf7,
                         T::fma(
-                            t_c02e7,
+                            t_3def5,
                             t_f3d40,
                             T::fma(
                                 s6,
-                                t_b3c9b,
-                                m_t * T::fma(-x_ct, t_958cb, t_c95d4 * t_784b8),
+                                t_51591,
+                                m_t * T::fma(-x_ct, t_5bdc0, t_c95d4 * t_09499),
                             ),
                         ),
                     ),
@@ -5649,487 +5524,476 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_4a554 = T::fma(
+    let t_6519e = T::fma(
         -k2,
-        t_499d1,
+        t_8864a,
         T::fma(
             -s6,
-            t_ec587,
+            t_e9cee,
             T::fma(
                 c6,
-                t_e2ac7,
+                t_0e768,
                 T::fma(
-                    i5_xy,
-                    T::fma(k2, t_5c063, k2 * t_3116b),
-                    t_f952d * (i5_xx + i5_zz - i5_yy),
+                    t_20fb2,
+                    i5_xx + i5_zz - i5_yy,
+                    i5_xy * T::fma(k2, t_16605, k2 * t_b1240),
                 ),
             ),
         ),
     );
-    let t_e5a54 = s5 * t_4a554;
-    let t_1e7a7 = T::fma(t_b369d, t_335d7, m_t * t_784b8);
-    let t_ecce1 = T::fma(t_9cfae, t_335d7, m_t * t_c995d);
-    let t_36959 = T::fma(-s6, t_ecce1, c6 * t_1e7a7);
-    let t_61418 = T::fma(
-        -m_t,
-        t_958cb,
-        (-T::fma(-k2 * c6, t_02972, (-k2 * s6) * t_b9d26)) * t_335d7,
-    );
-    let t_d2a7f = T::fma(s5, t_61418, (-c5) * t_36959);
-    let t_b56d8 = T::fma(-c6, t_ecce1, (-s6) * t_1e7a7);
-    let t_df97a = T::fma(-c4, t_b56d8, (-s4) * t_d2a7f);
-    let t_53e36 = T::fma(-a3, t_df97a, -t_4b2b6 - t_e5a54);
-    let t_a3e4b = T::fma(s5, t_b60de, (-c5) * t_4a554);
-    let t_bf5ac = -s6 * t_e2ac7;
-    let t_cbd1d = -c6 * t_ec587;
-    let t_5f0c3 = t_bf5ac + t_cbd1d;
-    let t_cafb3 = T::fma(d4, t_df97a, T::fma(-s4, t_5f0c3, c4 * t_a3e4b));
-    let t_07698 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_53e36, t_e003f * t_cafb3),
+    let t_011cd = s5 * t_6519e;
+    let t_77e0c = T::fma(t_57803, t_335d7, m_t * t_09499);
+    let t_25c70 = T::fma(t_8d22e, t_335d7, m_t * t_18580);
+    let t_37b56 = T::fma(-s6, t_25c70, c6 * t_77e0c);
+    let t_0cf00 = T::fma(-m_t, t_5bdc0, (-t_12474) * t_335d7);
+    let t_2bd91 = T::fma(s5, t_0cf00, (-c5) * t_37b56);
+    let t_9ab66 = T::fma(-c6, t_25c70, (-s6) * t_77e0c);
+    let t_c7d1d = T::fma(-c4, t_9ab66, (-s4) * t_2bd91);
+    let t_6f5b3 = T::fma(-a3, t_c7d1d, -t_63f02 - t_011cd);
+    let t_2adb6 = T::fma(s5, t_ecebb, (-c5) * t_6519e);
+    let t_9660c = -s6 * t_0e768;
+    let t_36a09 = -c6 * t_e9cee;
+    let t_36e62 = t_9660c + t_36a09;
+    let t_9d1dc = T::fma(d4, t_c7d1d, T::fma(-s4, t_36e62, c4 * t_2adb6));
+    let t_7e5aa = T::fma(
+        -a1,
+        t_c7d1d,
         T::fma(
-            -a1,
-            t_df97a,
-            s2 * T::fma(-a2, t_df97a, T::fma(t_1f990, t_cafb3, t_e003f * t_53e36)),
+            -c2,
+            T::fma(-t_2aa3b, t_6f5b3, t_e003f * t_9d1dc),
+            s2 * T::fma(-a2, t_c7d1d, T::fma(t_2aa3b, t_9d1dc, t_e003f * t_6f5b3)),
         ),
     );
-    let t_41e93 = T::fma(-s5, t_36959, (-c5) * t_61418);
-    let t_2a3ff = T::fma(-s4, t_b56d8, c4 * t_d2a7f);
-    let t_b2666 = T::fma(
-        -t_07698,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_2a3ff, t_e003f * t_41e93),
+    let t_30261 = T::fma(-s5, t_37b56, (-c5) * t_0cf00);
+    let t_2cd34 = T::fma(-s4, t_9ab66, c4 * t_2bd91);
+    let t_e63b4 = T::fma(
+        -t_7e5aa,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_2cd34, t_e003f * t_30261),
     );
-    let t_019ab = T::fma(
-        -a3,
-        t_41e93,
+    let t_84f69 = T::fma(
+        -t_e63b4,
+        t_d72f0,
         T::fma(
-            -t_b2666,
-            t_6f5bb,
+            -t_7e5aa,
+            t_e1975,
+            T::fma(-a3, t_30261, T::fma(d4, t_2cd34, T::fma(s4, t_2adb6, c4 * t_36e62))),
+        ),
+    );
+    let t_84e91 = T::fma(
+        -t_84f69,
+        t_18a9d,
+        T::fma(-t_e63b4, t_2b9ce, T::fma(-t_7e5aa, t_f31e1, t_63f02 + t_011cd)),
+    );
+    let t_f499e = T::fma(
+        -t_84e91,
+        t_19d36,
+        T::fma(
+            -t_84f69,
+            t_49b6a,
+            T::fma(-t_e63b4, t_df46e, T::fma(-t_7e5aa, t_9f885, t_9660c + t_36a09)),
+        ),
+    );
+    let t_06ea3 = T::fma(
+        -t_f499e,
+        t_f965c,
+        T::fma(
+            -t_84e91,
+            t_aceb9,
             T::fma(
-                -t_07698,
-                t_a369c,
-                T::fma(d4, t_2a3ff, T::fma(c4, t_5f0c3, s4 * t_a3e4b)),
-            ),
-        ),
-    );
-    let t_ef980 = T::fma(
-        -t_019ab,
-        t_f6d20,
-        T::fma(-t_b2666, t_0ed5e, T::fma(-t_07698, t_03ce8, t_4b2b6 + t_e5a54)),
-    );
-    let t_05ba6 = T::fma(
-        -t_ef980,
-        t_8a4f1,
-        T::fma(
-            -t_019ab,
-            t_b9919,
-            T::fma(-t_b2666, t_049b4, T::fma(-t_07698, t_f99dd, t_bf5ac + t_cbd1d)),
-        ),
-    );
-    let t_6afaf = T::fma(
-        -t_05ba6,
-        t_09603,
-        T::fma(
-            -t_ef980,
-            t_e2fa0,
-            T::fma(
-                -t_019ab,
-                t_8cfac,
+                -t_84f69,
+                t_05704,
                 T::fma(
-                    -t_b2666,
-                    t_0a501,
+                    -t_e63b4,
+                    t_c836f,
                     T::fma(
-                        -t_07698,
-                        t_4919a,
+                        -t_7e5aa,
+                        t_f6629,
                         T::fma(
-                            t_c02e7,
+                            t_3def5,
                             t_6b412,
-                            t_3e1bb + t_d4397 + t_23882 + t_8ac25 + t_b6f13 + t_3cfd4
-                                + t_af906,
+                            t_5693f + t_18e46 + t_2d2b5 + t_a7a5f + t_7a3fc + t_37a5b
+                                + t_c2885,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_25885 = T::fma(-t_6afaf, t_78f97, t_5d799 * t_05ba6);
-    let t_4fbb5 = T::fma(
-        -t_6afaf,
-        t_1695e,
-        T::fma(-t_25885, t_8a4f1, t_52a7b * t_ef980),
+    let t_c7edb = T::fma(-t_06ea3, t_81969c, t_bbca4 * t_f499e);
+    let t_cf5c1 = T::fma(
+        -t_06ea3,
+        t_e9630,
+        T::fma(-t_c7edb, t_19d36, t_9704a * t_84e91),
     );
-    let t_ea2b1 = T::fma(
-        -t_6afaf,
-        t_3e709,
-        T::fma(-t_25885, t_b9919, T::fma(-t_4fbb5, t_f6d20, t_49d6a * t_019ab)),
+    let t_aded0 = T::fma(
+        -t_06ea3,
+        t_fa742,
+        T::fma(-t_c7edb, t_49b6a, T::fma(-t_cf5c1, t_18a9d, t_6bd3c * t_84f69)),
     );
-    let t_144b4 = T::fma(
-        -t_6afaf,
-        t_cdbd3,
+    let t_1a1ab = T::fma(
+        -t_06ea3,
+        t_4863d,
         T::fma(
-            -t_25885,
-            t_049b4,
-            T::fma(-t_4fbb5, t_0ed5e, T::fma(-t_ea2b1, t_6f5bb, t_5b8bc * t_b2666)),
+            -t_c7edb,
+            t_df46e,
+            T::fma(-t_cf5c1, t_2b9ce, T::fma(-t_aded0, t_d72f0, t_42f2b * t_e63b4)),
         ),
     );
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #df8431c7
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #df8431c7
     let dqdd_dqd_5 = T::fma(
-        -t_6afaf,
-        t_3ab0f,
+        -t_06ea3,
+        t_355d3,
         T::fma(
-            -t_25885,
-            t_f99dd,
+            -t_c7edb,
+            t_9f885,
             T::fma(
-                -t_4fbb5,
-                t_03ce8,
-                T::fma(-t_ea2b1, t_a369c, T::fma(-t_144b4, t_a380f, t_3a67a * t_07698)),
+                -t_cf5c1,
+                t_f31e1,
+                T::fma(-t_aded0, t_e1975, T::fma(-t_1a1ab, t_f348f, t_3773b * t_7e5aa)),
             ),
         ),
     );
-    let t_f28b8 = T::fma(-k2, t_00e04, (-k2) * t_85b1a);
-    let t_86eef = T::fma(k2, t_e97b2, x_ct * T::fma(k2, t_85b1a, k2 * t_00e04));
-    let t_cb5d2 = T::fma(
-        t_86eef,
-        t_37ac9,
+    let t_b49db = x_ct * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
+    let t_80a6f = k2 * t_97db3;
+    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
+    let t_f9852 = T::fma(
+        t_c8649,
+        T::fma(-k2, i6_yz, (-k2) * i_t_yz),
         T::fma(
-            i_t_xy,
-            t_f28b8,
+            t_bbe9a,
+            i6_xx + i6_zz + i_t_xx + i_t_zz - i_t_yy - i6_yy,
             T::fma(
-                i6_xy,
-                t_f28b8,
+                i_t_xy,
+                t_6cf28,
                 T::fma(
-                    t_2459e,
-                    T::fma(
-                        -k2,
-                        i6_yz,
-                        T::fma(-k2, i_t_yz, T::fma(k2, d7, t_d7a3a) * t_37ac9),
-                    ),
-                    t_02972 * (i6_xx + i6_zz + i_t_xx + i_t_zz - i_t_yy - i6_yy),
+                    i6_xy,
+                    t_6cf28,
+                    T::fma(t_c8649, T::fma(k2, d7, t_d7a3a), t_b49db + t_80a6f) * t_37ac9,
                 ),
             ),
         ),
     );
-    let t_1ac61 = T::fma(
+    let t_9e7ba = t_b49db + t_80a6f;
+    let t_68488 = T::fma(
         t_e32c6,
-        t_85c06,
+        t_c8a3c,
         T::fma(
-            t_2459e,
+            t_c8649,
             T::fma(k2, i6_xz, k2 * i_t_xz),
             T::fma(
-                t_02972,
+                t_bbe9a,
                 T::fma(k2, i6_xy, k2 * i_t_xy),
                 T::fma(
-                    m_t,
-                    T::fma(-x_ct, t_86eef, (-k2 * t_c95d4) * t_a5350),
-                    t_b9d26 * (i6_xx + i_t_xx - i_t_zz - i6_zz),
+                    t_0bf09,
+                    i6_xx + i_t_xx - i_t_zz - i6_zz,
+                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * t_c95d4) * t_92bc3),
                 ),
             ),
         ),
     );
-    let t_8807e = T::fma(-s6, t_1ac61, c6 * t_cb5d2);
-    let t_76569 = s5 * t_8807e;
-    let t_d9cd8 = T::fma(k2 * t_37ac9, t_2fdf7, (-k2 * t_6887f) * t_23cf8);
-    let t_d45d9 = m_t * t_86eef;
-    let t_32aca = T::fma(-s5, t_d45d9, (-c5) * t_d9cd8);
-    let t_b1499 = T::fma(k2 * t_37ac9, t_6887f, k2 * t_2fdf7 * t_23cf8);
-    let t_55df1 = T::fma(-c4, t_b1499, (-s4) * t_32aca);
-    let t_af75f = T::fma(-a3, t_55df1, -t_76569);
-    let t_0d203 = -s6 * t_cb5d2;
-    let t_3d6ea = -c6 * t_1ac61;
-    let t_b4da5 = t_0d203 + t_3d6ea;
-    let t_184e1 = T::fma(d4, t_55df1, T::fma(-s4, t_b4da5, (-c4 * c5) * t_8807e));
-    let t_d4ba3 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_af75f, t_e003f * t_184e1),
+    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
+    let t_16ae1 = s5 * t_cef1b;
+    let t_f2c0a = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * t_1d1f1) * t_23cf8);
+    let t_02154 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_f2c0a);
+    let t_704db = T::fma(k2 * t_1d1f1, t_37ac9, k2 * m_t * s6 * t_92bc3);
+    let t_73006 = T::fma(-c4, t_704db, (-s4) * t_02154);
+    let t_fdf65 = T::fma(-a3, t_73006, -t_16ae1);
+    let t_b5845 = -s6 * t_f9852;
+    let t_74f00 = -c6 * t_68488;
+    let t_e62c2 = t_b5845 + t_74f00;
+    let t_bda72 = T::fma(d4, t_73006, T::fma(-s4, t_e62c2, (-c4 * c5) * t_cef1b));
+    let t_8ffd7 = T::fma(
+        -a1,
+        t_73006,
         T::fma(
-            -a1,
-            t_55df1,
-            s2 * T::fma(-a2, t_55df1, T::fma(t_1f990, t_184e1, t_e003f * t_af75f)),
+            -c2,
+            T::fma(-t_2aa3b, t_fdf65, t_e003f * t_bda72),
+            s2 * T::fma(-a2, t_73006, T::fma(t_2aa3b, t_bda72, t_e003f * t_fdf65)),
         ),
     );
-    let t_5069f = T::fma(-s5, t_d9cd8, c5 * t_d45d9);
-    let t_21861 = T::fma(-s4, t_b1499, c4 * t_32aca);
-    let t_16f19 = T::fma(
-        -t_d4ba3,
-        t_a380f,
-        (-a2) * T::fma(t_1f990, t_21861, t_e003f * t_5069f),
+    let t_4cefc = T::fma(-s5, t_f2c0a, t_9e7ba * t_dbf09);
+    let t_51ed0 = T::fma(-s4, t_704db, c4 * t_02154);
+    let t_64ebe = T::fma(
+        -t_8ffd7,
+        t_f348f,
+        (-a2) * T::fma(t_2aa3b, t_51ed0, t_e003f * t_4cefc),
     );
-    let t_10d3a = T::fma(
-        -a3,
-        t_5069f,
+    let t_9b226 = T::fma(
+        -t_64ebe,
+        t_d72f0,
         T::fma(
-            -t_16f19,
-            t_6f5bb,
+            -t_8ffd7,
+            t_e1975,
             T::fma(
-                -t_d4ba3,
-                t_a369c,
-                T::fma(d4, t_21861, T::fma(c4, t_b4da5, (-t_8807e) * t_0d988)),
+                -a3,
+                t_4cefc,
+                T::fma(d4, t_51ed0, T::fma(-t_cef1b, t_0d988, c4 * t_e62c2)),
             ),
         ),
     );
-    let t_abcaf = T::fma(
-        -t_10d3a,
-        t_f6d20,
-        T::fma(-t_16f19, t_0ed5e, T::fma(-t_d4ba3, t_03ce8, t_76569)),
+    let t_32075 = T::fma(
+        -t_9b226,
+        t_18a9d,
+        T::fma(-t_64ebe, t_2b9ce, T::fma(-t_8ffd7, t_f31e1, t_16ae1)),
     );
-    let t_3dfb5 = T::fma(
-        -t_abcaf,
-        t_8a4f1,
+    let t_ee3ab = T::fma(
+        -t_32075,
+        t_19d36,
         T::fma(
-            -t_10d3a,
-            t_b9919,
-            T::fma(-t_16f19, t_049b4, T::fma(-t_d4ba3, t_f99dd, t_0d203 + t_3d6ea)),
+            -t_9b226,
+            t_49b6a,
+            T::fma(-t_64ebe, t_df46e, T::fma(-t_8ffd7, t_9f885, t_b5845 + t_74f00)),
         ),
     );
-    let t_5f309 = T::fma(
-        -t_3dfb5,
-        t_09603,
+    let t_65635 = T::fma(
+        -t_ee3ab,
+        t_f965c,
         T::fma(
-            -t_abcaf,
-            t_e2fa0,
-            T::fma(-t_10d3a, t_8cfac, T::fma(-t_16f19, t_0a501, (-t_d4ba3) * t_4919a)),
+            -t_32075,
+            t_aceb9,
+            T::fma(-t_9b226, t_05704, T::fma(-t_64ebe, t_c836f, (-t_8ffd7) * t_f6629)),
         ),
     );
-    let t_16468 = T::fma(-t_5f309, t_78f97, t_5d799 * t_3dfb5);
-    let t_39ac7 = T::fma(
-        -t_5f309,
-        t_1695e,
-        T::fma(-t_16468, t_8a4f1, t_52a7b * t_abcaf),
+    let t_819696 = T::fma(-t_65635, t_81969c, t_bbca4 * t_ee3ab);
+    let t_d7c3a = T::fma(
+        -t_65635,
+        t_e9630,
+        T::fma(-t_819696, t_19d36, t_9704a * t_32075),
     );
-    let t_7483c = T::fma(
-        -t_5f309,
-        t_3e709,
-        T::fma(-t_16468, t_b9919, T::fma(-t_39ac7, t_f6d20, t_49d6a * t_10d3a)),
+    let t_c6041 = T::fma(
+        -t_65635,
+        t_fa742,
+        T::fma(-t_819696, t_49b6a, T::fma(-t_d7c3a, t_18a9d, t_6bd3c * t_9b226)),
     );
-    let t_bb7e4 = T::fma(
-        -t_5f309,
-        t_cdbd3,
+    let t_605a4 = T::fma(
+        -t_65635,
+        t_4863d,
         T::fma(
-            -t_16468,
-            t_049b4,
-            T::fma(-t_39ac7, t_0ed5e, T::fma(-t_7483c, t_6f5bb, t_5b8bc * t_16f19)),
+            -t_819696,
+            t_df46e,
+            T::fma(-t_d7c3a, t_2b9ce, T::fma(-t_c6041, t_d72f0, t_42f2b * t_64ebe)),
         ),
     );
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #0d7f8de5
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0d7f8de5
     let dqdd_dqd_6 = T::fma(
-        -t_5f309,
-        t_3ab0f,
+        -t_65635,
+        t_355d3,
         T::fma(
-            -t_16468,
-            t_f99dd,
+            -t_819696,
+            t_9f885,
             T::fma(
-                -t_39ac7,
-                t_03ce8,
-                T::fma(-t_7483c, t_a369c, T::fma(-t_bb7e4, t_a380f, t_3a67a * t_d4ba3)),
+                -t_d7c3a,
+                t_f31e1,
+                T::fma(-t_c6041, t_e1975, T::fma(-t_605a4, t_f348f, t_3773b * t_8ffd7)),
             ),
         ),
     );
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #c5ebb9e1
-    let dqdd_dqd_7 = t_4a2d8;
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #62fef29c
-    let dqdd_dqd_8 = t_59f80;
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #aaa35b60
-    let dqdd_dqd_9 = t_e1f40;
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #e8f78e54
-    let dqdd_dqd_10 = t_1908c;
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #54a3650d
-    let dqdd_dqd_11 = t_144b4;
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #6ec3d94e
-    let dqdd_dqd_12 = t_bb7e4;
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #bd499a00
-    let dqdd_dqd_13 = t_30579;
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #cc0f0d90
-    let dqdd_dqd_14 = t_4ae4e;
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #d96b9f08
-    let dqdd_dqd_15 = t_fc8c6;
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #ee99a597
-    let dqdd_dqd_16 = t_0c808;
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #65cebf95
-    let dqdd_dqd_17 = t_ea2b1;
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #4528b487
-    let dqdd_dqd_18 = t_7483c;
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #007624b5
-    let dqdd_dqd_19 = t_3e4ab;
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #9bd5b239
-    let dqdd_dqd_20 = t_f197c;
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #bb740e95
-    let dqdd_dqd_21 = t_3f918;
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #84dd6803
-    let dqdd_dqd_22 = t_6ffdf;
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #d01fc7f9
-    let dqdd_dqd_23 = t_4fbb5;
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #50eb74fb
-    let dqdd_dqd_24 = t_39ac7;
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #af788bcb
-    let dqdd_dqd_25 = t_ee972;
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #1de56dc9
-    let dqdd_dqd_26 = t_1fb9b;
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #abe711b6
-    let dqdd_dqd_27 = t_1c63a;
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #1b8b0f07
-    let dqdd_dqd_28 = t_6ba23;
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #0bfd39a8
-    let dqdd_dqd_29 = t_25885;
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #f3fd673f
-    let dqdd_dqd_30 = t_16468;
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #e11b6938
-    let dqdd_dqd_31 = t_f29c2 * t_73a43;
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #a58d0e3f
-    let dqdd_dqd_32 = t_f29c2 * t_dc362;
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #876811ab
-    let dqdd_dqd_33 = t_f29c2 * t_6b281;
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #6f8943b7
-    let dqdd_dqd_34 = t_f29c2 * t_dc71d;
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #fa32ed22
-    let dqdd_dqd_35 = t_f29c2 * t_6afaf;
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #8aed986b
-    let dqdd_dqd_36 = t_f29c2 * t_5f309;
-    let t_62848 = T::fma(t_a380f, t_6f5bb, -t_a369c);
-    let t_3f7b3 = T::fma(-t_62848, t_f6d20, T::fma(t_a380f, t_0ed5e, -t_03ce8));
-    let t_14d9e = T::fma(
-        -t_3f7b3,
-        t_8a4f1,
-        T::fma(-t_62848, t_b9919, T::fma(t_a380f, t_049b4, -t_f99dd)),
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c5ebb9e1
+    let dqdd_dqd_7 = t_b6239;
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #62fef29c
+    let dqdd_dqd_8 = t_a9249;
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #aaa35b60
+    let dqdd_dqd_9 = t_4d453;
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e8f78e54
+    let dqdd_dqd_10 = t_ca42c;
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #54a3650d
+    let dqdd_dqd_11 = t_1a1ab;
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6ec3d94e
+    let dqdd_dqd_12 = t_605a4;
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bd499a00
+    let dqdd_dqd_13 = t_21f96;
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cc0f0d90
+    let dqdd_dqd_14 = t_19986;
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d96b9f08
+    let dqdd_dqd_15 = t_d4f89;
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee99a597
+    let dqdd_dqd_16 = t_37248;
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #65cebf95
+    let dqdd_dqd_17 = t_aded0;
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #4528b487
+    let dqdd_dqd_18 = t_c6041;
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #007624b5
+    let dqdd_dqd_19 = t_69923;
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9bd5b239
+    let dqdd_dqd_20 = t_24886;
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb740e95
+    let dqdd_dqd_21 = t_8de4a;
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #84dd6803
+    let dqdd_dqd_22 = t_a9f80;
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d01fc7f9
+    let dqdd_dqd_23 = t_cf5c1;
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #50eb74fb
+    let dqdd_dqd_24 = t_d7c3a;
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #af788bcb
+    let dqdd_dqd_25 = t_36f63;
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1de56dc9
+    let dqdd_dqd_26 = t_56f3d;
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #abe711b6
+    let dqdd_dqd_27 = t_25090;
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b8b0f07
+    let dqdd_dqd_28 = t_6fb15;
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0bfd39a8
+    let dqdd_dqd_29 = t_c7edb;
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3fd673f
+    let dqdd_dqd_30 = t_819696;
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e11b6938
+    let dqdd_dqd_31 = t_57dde * t_8cdd1;
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #a58d0e3f
+    let dqdd_dqd_32 = t_57dde * t_0ec9a;
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #876811ab
+    let dqdd_dqd_33 = t_57dde * t_156e4;
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f8943b7
+    let dqdd_dqd_34 = t_57dde * t_cc79e;
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa32ed22
+    let dqdd_dqd_35 = t_57dde * t_06ea3;
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8aed986b
+    let dqdd_dqd_36 = t_57dde * t_65635;
+    let t_769a5 = T::fma(t_f348f, t_d72f0, -t_e1975);
+    let t_6b6f6 = T::fma(-t_769a5, t_18a9d, T::fma(t_f348f, t_2b9ce, -t_f31e1));
+    let t_3145e = T::fma(
+        -t_6b6f6,
+        t_19d36,
+        T::fma(-t_769a5, t_49b6a, T::fma(t_f348f, t_df46e, -t_9f885)),
     );
-    let t_1d520 = T::fma(
-        -t_14d9e,
-        t_09603,
+    let t_2ae30 = T::fma(
+        -t_3145e,
+        t_f965c,
         T::fma(
-            -t_3f7b3,
-            t_e2fa0,
-            T::fma(-t_62848, t_8cfac, T::fma(t_a380f, t_0a501, -t_4919a)),
+            -t_6b6f6,
+            t_aceb9,
+            T::fma(-t_769a5, t_05704, T::fma(t_f348f, t_c836f, -t_f6629)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
     let minv_1 = T::fma(
-        t_f29c2,
-        t_1d520 * t_1d520,
+        t_57dde,
+        t_2ae30 * t_2ae30,
         T::fma(
-            t_5d799,
-            t_14d9e * t_14d9e,
+            t_bbca4,
+            t_3145e * t_3145e,
             T::fma(
-                t_52a7b,
-                t_3f7b3 * t_3f7b3,
+                t_9704a,
+                t_6b6f6 * t_6b6f6,
                 T::fma(
-                    t_49d6a,
-                    t_62848 * t_62848,
-                    T::fma(t_195c4 * t_5b8bc, t_3a67a * t_3a67a, t_3a67a),
+                    t_6bd3c,
+                    t_769a5 * t_769a5,
+                    T::fma(t_fc630 * t_42f2b, t_3773b * t_3773b, t_3773b),
                 ),
             ),
         ),
     );
-    let t_533f3 = t_49d6a * t_6f5bb;
-    let t_fe9a5 = T::fma(t_6f5bb, t_f6d20, -t_0ed5e);
-    let t_a1a10 = t_52a7b * t_fe9a5;
-    let t_b7a8d = T::fma(-t_fe9a5, t_8a4f1, T::fma(t_6f5bb, t_b9919, -t_049b4));
-    let t_54e7b = t_5d799 * t_14d9e;
-    let t_b5939 = T::fma(
-        -t_b7a8d,
-        t_09603,
-        T::fma(-t_fe9a5, t_e2fa0, T::fma(t_6f5bb, t_8cfac, -t_0a501)),
+    let t_07fe7 = t_6bd3c * t_d72f0;
+    let t_26fc0 = T::fma(t_d72f0, t_18a9d, -t_2b9ce);
+    let t_d494a = t_9704a * t_26fc0;
+    let t_9eee5 = T::fma(-t_26fc0, t_19d36, T::fma(t_d72f0, t_49b6a, -t_df46e));
+    let t_2d6f8 = t_bbca4 * t_3145e;
+    let t_538ad = T::fma(
+        -t_9eee5,
+        t_f965c,
+        T::fma(-t_26fc0, t_aceb9, T::fma(t_d72f0, t_05704, -t_c836f)),
     );
-    let t_ee2fd = t_f29c2 * t_1d520;
+    let t_68ae8 = t_57dde * t_2ae30;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
     let minv_2 = T::fma(
-        t_b5939,
-        t_ee2fd,
+        t_538ad,
+        t_68ae8,
         T::fma(
-            t_b7a8d,
-            t_54e7b,
-            T::fma(t_3f7b3, t_a1a10, T::fma(-t_62848, t_533f3, (-t_5b8bc) * t_a380f)),
+            t_9eee5,
+            t_2d6f8,
+            T::fma(t_6b6f6, t_d494a, T::fma(-t_769a5, t_07fe7, (-t_42f2b) * t_f348f)),
         ),
     );
-    let t_24e36 = t_52a7b * t_f6d20;
-    let t_8e85a = T::fma(t_f6d20, t_8a4f1, -t_b9919);
-    let t_f59a5 = T::fma(-t_8e85a, t_09603, T::fma(t_f6d20, t_e2fa0, -t_8cfac));
+    let t_5c2fa = t_9704a * t_18a9d;
+    let t_01a30 = T::fma(t_18a9d, t_19d36, -t_49b6a);
+    let t_bbb0c = T::fma(-t_01a30, t_f965c, T::fma(t_18a9d, t_aceb9, -t_05704));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
     let minv_3 = T::fma(
-        t_f59a5,
-        t_ee2fd,
-        T::fma(t_8e85a, t_54e7b, T::fma(-t_3f7b3, t_24e36, t_49d6a * t_62848)),
+        t_bbb0c,
+        t_68ae8,
+        T::fma(t_01a30, t_2d6f8, T::fma(-t_6b6f6, t_5c2fa, t_6bd3c * t_769a5)),
     );
-    let t_30cc1 = t_5d799 * t_8a4f1;
-    let t_a8324 = T::fma(t_8a4f1, t_09603, -t_e2fa0);
+    let t_98058 = t_bbca4 * t_19d36;
+    let t_787ba = T::fma(t_19d36, t_f965c, -t_aceb9);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = T::fma(t_a8324, t_ee2fd, T::fma(-t_14d9e, t_30cc1, t_52a7b * t_3f7b3));
+    let minv_4 = T::fma(t_787ba, t_68ae8, T::fma(-t_3145e, t_98058, t_9704a * t_6b6f6));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = T::fma(-t_1d520, t_78f97, t_54e7b);
+    let minv_5 = T::fma(-t_2ae30, t_81969c, t_2d6f8);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_ee2fd;
+    let minv_6 = t_68ae8;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
     let minv_7 = T::fma(
-        t_f29c2,
-        t_b5939 * t_b5939,
+        t_57dde,
+        t_538ad * t_538ad,
         T::fma(
-            t_5d799,
-            t_b7a8d * t_b7a8d,
+            t_bbca4,
+            t_9eee5 * t_9eee5,
             T::fma(
-                t_52a7b,
-                t_fe9a5 * t_fe9a5,
-                T::fma(t_b9d9c * t_49d6a, t_5b8bc * t_5b8bc, t_5b8bc),
+                t_9704a,
+                t_26fc0 * t_26fc0,
+                T::fma(t_464fc * t_6bd3c, t_42f2b * t_42f2b, t_42f2b),
             ),
         ),
     );
-    let t_097c0 = t_5d799 * t_b7a8d;
-    let t_0ccd7 = t_f29c2 * t_b5939;
+    let t_3b566 = t_bbca4 * t_9eee5;
+    let t_a0b8a = t_57dde * t_538ad;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
     let minv_8 = T::fma(
-        t_f59a5,
-        t_0ccd7,
-        T::fma(t_8e85a, t_097c0, T::fma(-t_fe9a5, t_24e36, -t_533f3)),
+        t_bbb0c,
+        t_a0b8a,
+        T::fma(t_01a30, t_3b566, T::fma(-t_26fc0, t_5c2fa, -t_07fe7)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = T::fma(t_a8324, t_0ccd7, T::fma(-t_b7a8d, t_30cc1, t_a1a10));
+    let minv_9 = T::fma(t_787ba, t_a0b8a, T::fma(-t_9eee5, t_98058, t_d494a));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = T::fma(-t_b5939, t_78f97, t_097c0);
+    let minv_10 = T::fma(-t_538ad, t_81969c, t_3b566);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_0ccd7;
+    let minv_11 = t_a0b8a;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
     let minv_12 = T::fma(
-        t_f29c2,
-        t_f59a5 * t_f59a5,
+        t_57dde,
+        t_bbb0c * t_bbb0c,
         T::fma(
-            t_5d799,
-            t_8e85a * t_8e85a,
-            T::fma(t_89603 * t_52a7b, t_49d6a * t_49d6a, t_49d6a),
+            t_bbca4,
+            t_01a30 * t_01a30,
+            T::fma(t_7d892 * t_9704a, t_6bd3c * t_6bd3c, t_6bd3c),
         ),
     );
-    let t_c3524 = t_f29c2 * t_f59a5;
+    let t_274a1 = t_57dde * t_bbb0c;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = T::fma(t_a8324, t_c3524, T::fma(-t_8e85a, t_30cc1, -t_24e36));
+    let minv_13 = T::fma(t_787ba, t_274a1, T::fma(-t_01a30, t_98058, -t_5c2fa));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = T::fma(-t_f59a5, t_78f97, t_5d799 * t_8e85a);
+    let minv_14 = T::fma(-t_bbb0c, t_81969c, t_bbca4 * t_01a30);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_c3524;
+    let minv_15 = t_274a1;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
     let minv_16 = T::fma(
-        t_f29c2,
-        t_a8324 * t_a8324,
-        T::fma(t_81980 * t_5d799, t_52a7b * t_52a7b, t_52a7b),
+        t_57dde,
+        t_787ba * t_787ba,
+        T::fma(t_c4ba8 * t_bbca4, t_9704a * t_9704a, t_9704a),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = T::fma(-t_a8324, t_78f97, -t_30cc1);
+    let minv_17 = T::fma(-t_787ba, t_81969c, -t_98058);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_f29c2 * t_a8324;
+    let minv_18 = t_57dde * t_787ba;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = T::fma(t_e4344 * t_f29c2, t_5d799 * t_5d799, t_5d799);
+    let minv_19 = T::fma(t_33dda * t_57dde, t_bbca4 * t_bbca4, t_bbca4);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = -t_78f97;
+    let minv_20 = -t_81969c;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_f29c2;
+    let minv_21 = t_57dde;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_3f2f3;
+    let d_1 = t_ab3d9;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_a6f26;
+    let d_2 = t_3d4fa;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_f07f9;
+    let d_3 = t_dcf52;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_e8aec;
+    let d_4 = t_abae6;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_7598a;
+    let d_5 = t_92640;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_a6b3d;
+    let d_6 = t_a8023;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

@@ -83,332 +83,369 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let g0 = T::splat(g0);
     let k0 = T::splat(0.0);
     let k2 = T::splat(2.0);
-    // ∂τ1/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ1/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_1 = k0;
-    let t_dff3d = s2 * c3;
-    let t_beee6 = c2 * s3;
-    let t_1f990 = -t_dff3d + t_beee6;
-    let t_97574 = qdd3 * i3_yz;
-    let t_169bd = qdd3 * c4;
-    let t_4858f = c2 * c3;
-    let t_0861b = s2 * s3;
-    let t_e003f = t_4858f + t_0861b;
-    let t_685a6 = qdd1 * c2;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_f00e6 = t_685a6 - t_8adc8;
-    let t_3b0fb = t_e003f * t_f00e6;
-    let t_6916c = qdd1 * s2;
-    let t_261eb = qd1 * c2 * qd2;
-    let t_aa6c3 = -t_6916c - t_261eb;
-    let t_67609 = t_1f990 * t_aa6c3;
-    let t_df17e = -qd2 + qd3;
-    let t_97028 = -s2 * t_e003f;
-    let t_1dbf3 = T::fma(-c2, t_1f990, t_97028);
-    let t_f8943 = t_df17e * t_1dbf3;
-    let t_f968c = qd1 * t_f8943;
-    let t_2add2 = t_3b0fb + t_67609 + t_f968c;
-    let t_6bbc5 = s4 * t_2add2;
-    let t_02eae = qd3 * s4;
-    let t_f27a0 = c2 * t_e003f;
-    let t_bd2a7 = s2 * t_1f990;
-    let t_c0799 = t_f27a0 - t_bd2a7;
-    let t_3699c = qd1 * t_c0799;
-    let t_d0537 = c4 * t_3699c;
-    let t_54cdb = -t_02eae + t_d0537;
-    let t_dac24 = qd4 * t_54cdb;
-    let t_c702c = t_169bd + qdd5 + t_6bbc5 + t_dac24;
-    let t_60004 = c6 * t_c702c;
-    let t_483c3 = qdd3 * s4;
-    let t_6ad9b = c4 * t_2add2;
-    let t_e8c41 = qd3 * c4;
-    let t_b232b = s4 * t_c0799;
-    let t_239e2 = qd1 * t_b232b;
-    let t_46fb7 = -t_e8c41 - t_239e2;
-    let t_b7885 = qd4 * t_46fb7;
-    let t_d464a = -t_483c3 + t_6ad9b + t_b7885;
-    let t_e20cd = c5 * t_d464a;
-    let t_cc457 = t_aa6c3 * t_e003f;
-    let t_e6f65 = t_f00e6 * t_1f990;
-    let t_befa5 = t_df17e * t_3699c;
-    let t_cd9cc = t_cc457 - t_e6f65 + qdd4 - t_befa5;
-    let t_78706 = s5 * t_cd9cc;
-    let t_fa57a = qd1 * t_1dbf3;
-    let t_229a7 = qd4 + t_fa57a;
-    let t_ca5b0 = c5 * t_229a7;
-    let t_98cb7 = s5 * t_54cdb;
-    let t_1c0f1 = -t_ca5b0 + t_98cb7;
-    let t_9ca3a = qd5 * t_1c0f1;
-    let t_fda1d = -t_e20cd - t_78706 + t_9ca3a;
-    let t_cf229 = s6 * t_fda1d;
-    let t_3116b = c5 * t_54cdb;
-    let t_5c063 = s5 * t_229a7;
-    let t_c02e7 = -t_3116b - t_5c063;
-    let t_00e04 = c6 * t_c02e7;
-    let t_000db = t_e8c41 + qd5 + t_239e2;
-    let t_44763 = s6 * t_000db;
-    let t_d29cb = t_00e04 + t_44763;
-    let t_9580d = -qd6 * t_d29cb;
-    let t_cdf89 = qd6 + t_ca5b0 - t_98cb7;
-    let t_d4f11 = T::fma(t_d29cb, t_cdf89, t_60004 - t_cf229 + t_9580d);
-    let t_1fea2 = qd3 * qd3;
+    let t_0bc09 = m6 + m_t;
+    let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_b7ded = qd1 * qd1;
-    let t_dd9e6 = s2 * a1 * t_b7ded;
-    let t_2cb8c = g0 * c2;
     let t_6d34d = s2 * s2;
     let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -qd2 * qd2);
-    let t_e2fbb = -t_dd9e6 + t_2cb8c + t_2d88a;
-    let t_2adf6 = t_e003f * t_e2fbb;
-    let t_2d9bf = -g0 * s2;
+    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - c2 * c2, t_2d88a);
+    let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_e78cf = c2 * t_b7ded;
-    let t_6883d = -a1 * t_e78cf;
+    let t_69348 = a1 * t_e78cf;
+    let t_6c658 = -k2 * a2 * s2;
+    let t_30b64 = (-a1 + t_6c658) * t_e78cf;
     let t_400f8 = a2 * T::fma(-s2, t_e78cf, qdd2);
-    let t_9d76e = t_2d9bf + t_6883d + t_400f8;
-    let t_7bcde = t_1f990 * t_9d76e;
-    let t_8ac54 = T::fma(-a3, t_fa57a, d4 * t_3699c);
-    let t_a9a96 = T::fma(
-        t_8ac54,
-        t_fa57a,
-        T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_2adf6 + t_7bcde)),
+    let t_ea562 = T::fma(t_e003f, t_69348 + t_30b64 - t_400f8, t_2aa3b * t_ba2b6);
+    let t_685a6 = qdd1 * c2;
+    let t_8adc8 = qd1 * s2 * qd2;
+    let t_333c5 = a2 * T::fma(k2, t_8adc8, -t_685a6);
+    let t_8d520 = T::fma(s4, t_333c5, c4 * t_ea562);
+    let t_307d9 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_400f8 - t_30b64));
+    let t_2483f = T::fma(-s5, t_307d9, (-c5) * t_8d520);
+    let t_1194b = s4 * t_ea562;
+    let t_f3c02 = c4 * t_333c5;
+    let t_e26b3 = t_1194b - t_f3c02;
+    let t_ec9a0 = T::fma(s6, t_e26b3, c6 * t_2483f);
+    let t_768d5 = t_0bc09 * t_ec9a0;
+    let t_7cf1d = T::fma(-s6, t_2483f, c6 * t_e26b3);
+    let t_7df40 = t_0bc09 * t_7cf1d;
+    let t_18de2 = T::fma(m5, t_2483f, T::fma(-s6, t_7df40, c6 * t_768d5));
+    let t_5356e = s5 * t_8d520;
+    let t_92088 = c5 * t_307d9;
+    let t_7a3d9 = -t_5356e + t_92088;
+    let t_f8826 = -m6 - m_t;
+    let t_fb79c = T::fma(m5, t_5356e - t_92088, t_7a3d9 * t_f8826);
+    let t_3e157 = T::fma(m4, t_8d520, T::fma(s5, t_fb79c, (-c5) * t_18de2));
+    let t_b2e7a = -s4 * t_3e157;
+    let t_4396f = t_f3c02 - t_1194b;
+    let t_001ef = T::fma(
+        m4,
+        t_4396f,
+        T::fma(-c6, t_7df40, T::fma(-m5, t_e26b3, (-s6) * t_768d5)),
     );
-    let t_c3796 = c4 * t_a9a96;
+    let t_0dbf9 = -c4 * t_001ef;
+    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
+    let t_0d61f = a2 * t_77b87;
+    let t_aa297 = m3 * t_0d61f;
+    let t_6916c = qdd1 * s2;
+    let t_01dce = qd1 * c2;
+    let t_29d67 = qd2 * t_01dce;
+    let t_8beb5 = T::fma(-k2, t_29d67, -t_6916c);
+    let t_abe01 = m2 * T::fma(y_s2, t_8beb5, x_s2 * t_77b87);
+    let t_97574 = qdd3 * i3_yz;
+    let t_169bd = qdd3 * c4;
+    let t_f00e6 = t_685a6 - t_8adc8;
+    let t_3b0fb = t_e003f * t_f00e6;
+    let t_6a699 = -t_6916c - t_29d67;
+    let t_eb7b6 = t_2aa3b * t_6a699;
+    let t_df17e = -qd2 + qd3;
+    let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_6765f = qd1 * t_0128c;
+    let t_22637 = t_df17e * t_6765f;
+    let t_56f1d = t_3b0fb + t_eb7b6 + t_22637;
+    let t_eebd0 = s4 * t_56f1d;
+    let t_02eae = qd3 * s4;
+    let t_f27a0 = c2 * t_e003f;
+    let t_bea54 = s2 * t_2aa3b;
+    let t_5c386 = t_f27a0 - t_bea54;
+    let t_85bd6 = qd1 * t_5c386;
+    let t_602b1 = c4 * t_85bd6;
+    let t_25616 = -t_02eae + t_602b1;
+    let t_f66c4 = qd4 * t_25616;
+    let t_1ff6d = t_169bd + qdd5 + t_eebd0 + t_f66c4;
+    let t_3701a = c6 * t_1ff6d;
+    let t_483c3 = qdd3 * s4;
+    let t_4dc64 = c4 * t_56f1d;
+    let t_e8c41 = qd3 * c4;
+    let t_1d27f = s4 * t_5c386;
+    let t_b6534 = qd1 * t_1d27f;
+    let t_a078e = -t_e8c41 - t_b6534;
+    let t_55942 = qd4 * t_a078e;
+    let t_de8e2 = -t_483c3 + t_4dc64 + t_55942;
+    let t_4a2ca = c5 * t_de8e2;
+    let t_c9960 = t_6a699 * t_e003f;
+    let t_0a76c = t_f00e6 * t_2aa3b;
+    let t_d9802 = t_df17e * t_85bd6;
+    let t_01eb2 = t_c9960 - t_0a76c + qdd4 - t_d9802;
+    let t_9c22b = s5 * t_01eb2;
+    let t_1b83c = s5 * t_25616;
+    let t_5ac7d = qd4 + t_6765f;
+    let t_fa366 = c5 * t_5ac7d;
+    let t_20fb2 = t_1b83c - t_fa366;
+    let t_8da62 = qd5 * t_20fb2;
+    let t_82f47 = -t_4a2ca - t_9c22b + t_8da62;
+    let t_efcb2 = s6 * t_82f47;
+    let t_b1240 = c5 * t_25616;
+    let t_16605 = s5 * t_5ac7d;
+    let t_3def5 = -t_b1240 - t_16605;
+    let t_d6fe1 = c6 * t_3def5;
+    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
+    let t_1c6c1 = s6 * t_a5b74;
+    let t_0bf09 = t_d6fe1 + t_1c6c1;
+    let t_26b8e = qd6 * t_0bf09;
+    let t_c8649 = qd6 - t_1b83c + t_fa366;
+    let t_fe75a = t_c8649 * t_0bf09;
+    let t_02802 = t_3701a - t_efcb2 - t_26b8e + t_fe75a;
+    let t_1fea2 = qd3 * qd3;
+    let t_2cb8c = g0 * c2;
+    let t_12266 = T::fma(-a1 * t_b7ded, s2, t_2cb8c + t_2d88a);
+    let t_94fbb = t_e003f * t_12266;
+    let t_2d9bf = -g0 * s2;
+    let t_52610 = t_2d9bf - t_69348 + t_400f8;
+    let t_44c45 = t_2aa3b * t_52610;
+    let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
+    let t_d099c = t_6765f * t_e1d48;
+    let t_51076 = T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_94fbb + t_44c45 + t_d099c));
+    let t_fd17c = c4 * t_51076;
     let t_5079c = qdd1 * a1;
-    let t_557b2 = T::fma(-k2, t_261eb, -t_6916c);
-    let t_0c1da = qd3 * t_3699c;
-    let t_1c98a = qd3 * t_1dbf3;
-    let t_83574 = qd1 * t_1c98a;
-    let t_63f94 = T::fma(
+    let t_04b3b = qd3 * t_85bd6;
+    let t_2ea6d = t_c9960 - t_0a76c - t_d9802 - t_04b3b;
+    let t_3f305 = qd3 * t_6765f;
+    let t_ddc0d = -t_eb7b6 - t_3b0fb - t_3f305 - t_22637;
+    let t_6670c = T::fma(
         d4,
-        -t_67609 - t_3b0fb - t_83574 - t_f968c,
-        T::fma(a3, t_cc457 - t_e6f65 - t_befa5 - t_0c1da, T::fma(a2, t_557b2, -t_5079c)),
+        t_ddc0d,
+        T::fma(a3, t_2ea6d, T::fma(a2, t_8beb5, -t_5079c)),
     );
-    let t_72a0e = s4 * t_63f94;
-    let t_fa5c9 = t_c3796 + t_72a0e;
-    let t_3e179 = c5 * t_fa5c9;
+    let t_f6464 = s4 * t_6670c;
+    let t_72ebd = t_fd17c + t_f6464;
+    let t_fbc71 = c5 * t_72ebd;
     let t_cc863 = a3 * qdd3;
     let t_d9355 = -d4 * t_1fea2;
-    let t_b3830 = t_e003f * t_9d76e;
-    let t_a5390 = -t_1f990 * t_e2fbb;
-    let t_49c3e = -t_8ac54 * t_3699c;
-    let t_a2a2d = t_cc863 + t_d9355 + t_b3830 + t_a5390 + t_49c3e;
-    let t_f305e = s5 * t_a2a2d;
-    let t_5c1e9 = -t_3e179 - t_f305e;
-    let t_67487 = c6 * t_5c1e9;
-    let t_68a52 = s4 * t_a9a96;
-    let t_d4059 = c4 * t_63f94;
-    let t_d3920 = t_68a52 - t_d4059;
-    let t_d19f8 = s6 * t_d3920;
-    let t_b3538 = t_60004 - t_cf229 + t_9580d;
-    let t_9f9a8 = s5 * t_d464a;
-    let t_658ae = c5 * t_cd9cc;
-    let t_55a2c = qd5 * t_c02e7;
-    let t_74c4f = qdd6 - t_9f9a8 + t_658ae + t_55a2c;
-    let t_0c6af = T::fma(-s6, t_c02e7, c6 * t_000db);
-    let t_c83ec = T::fma(-x_ct, t_0c6af, y_ct * t_d29cb);
-    let t_77929 = t_0c6af * t_c83ec;
-    let t_706de = x_ct * t_cdf89;
-    let t_d0ad9 = T::fma(-z_ct, t_d29cb, t_706de);
-    let t_66d67 = T::fma(
-        -t_cdf89,
-        t_d0ad9,
+    let t_7f5a9 = t_e003f * t_52610;
+    let t_f5034 = -t_2aa3b * t_12266;
+    let t_55677 = -t_e1d48 * t_85bd6;
+    let t_e55fe = t_cc863 + t_d9355 + t_7f5a9 + t_f5034 + t_55677;
+    let t_3f5aa = s5 * t_e55fe;
+    let t_316df = -t_fbc71 - t_3f5aa;
+    let t_d9b8c = c6 * t_316df;
+    let t_020a3 = s4 * t_51076;
+    let t_77ffa = c4 * t_6670c;
+    let t_79be7 = t_020a3 - t_77ffa;
+    let t_62d61 = s6 * t_79be7;
+    let t_773bc = t_3701a - t_efcb2 - t_26b8e;
+    let t_f058b = s5 * t_de8e2;
+    let t_63e80 = c5 * t_01eb2;
+    let t_06206 = qd5 * t_3def5;
+    let t_1ee61 = qdd6 - t_f058b + t_63e80 + t_06206;
+    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
+    let t_0bb2c = T::fma(-x_ct, t_bbe9a, y_ct * t_0bf09);
+    let t_4c044 = t_bbe9a * t_0bb2c;
+    let t_92bc3 = x_ct * t_c8649;
+    let t_829e1 = T::fma(-z_ct, t_0bf09, t_92bc3);
+    let t_5ad7c = T::fma(
+        -t_c8649,
+        t_829e1,
         T::fma(
             -y_ct,
-            t_74c4f,
-            T::fma(z_ct, t_b3538, T::fma(d7, t_d4f11, t_67487 + t_d19f8 + t_77929)),
+            t_1ee61,
+            T::fma(z_ct, t_773bc, T::fma(d7, t_02802, t_d9b8c + t_62d61 + t_4c044)),
         ),
     );
-    let t_d008e = qd6 * t_0c6af;
-    let t_66678 = s6 * t_c702c;
-    let t_58378 = c6 * t_fda1d;
-    let t_15b5a = T::fma(t_0c6af, t_cdf89, -t_d008e - t_66678 - t_58378);
-    let t_4c496 = d7 * t_15b5a;
-    let t_71ee7 = c6 * t_d3920;
-    let t_23a6b = -s6 * t_5c1e9;
-    let t_dc2a5 = t_58378 + t_66678 + t_d008e;
-    let t_ff9b6 = T::fma(-y_ct, t_cdf89, z_ct * t_0c6af);
-    let t_700d5 = T::fma(
-        -t_d29cb,
-        t_c83ec,
+    let t_8ec2a = qd6 * t_bbe9a;
+    let t_8caaf = s6 * t_1ff6d;
+    let t_4e8c9 = c6 * t_82f47;
+    let t_b803c = T::fma(t_bbe9a, t_c8649, -t_8ec2a - t_8caaf - t_4e8c9);
+    let t_cb25b = d7 * t_b803c;
+    let t_97af4 = c6 * t_79be7;
+    let t_fdda5 = -s6 * t_316df;
+    let t_b542c = t_4e8c9 + t_8caaf + t_8ec2a;
+    let t_91931 = T::fma(-y_ct, t_c8649, z_ct * t_bbe9a);
+    let t_652b2 = T::fma(
+        -t_0bf09,
+        t_0bb2c,
         T::fma(
-            t_cdf89,
-            t_ff9b6,
-            T::fma(-z_ct, t_dc2a5, T::fma(x_ct, t_74c4f, t_4c496 + t_71ee7 + t_23a6b)),
+            t_c8649,
+            t_91931,
+            T::fma(-z_ct, t_b542c, T::fma(x_ct, t_1ee61, t_cb25b + t_97af4 + t_fdda5)),
         ),
     );
-    let t_ef9d2 = m_t * T::fma(-x_ct, t_700d5, y_ct * t_66d67);
-    let t_69f66 = i_t_xx * t_d29cb;
-    let t_81069 = i_t_xy * t_0c6af;
-    let t_c5158 = i_t_xz * t_cdf89;
-    let t_c5ba6 = i6_xx * t_d29cb;
-    let t_36d1c = i6_xy * t_0c6af;
-    let t_26f9a = i6_xz * t_cdf89;
-    let t_a18b9 = t_69f66 + t_81069 + t_c5158 + t_c5ba6 + t_36d1c + t_26f9a;
-    let t_c5674 = t_0c6af * t_a18b9;
-    let t_3d01b = -i6_xz - i_t_xz;
-    let t_faf60 = t_dc2a5 * t_3d01b;
-    let t_52874 = i_t_yz * t_cdf89;
-    let t_5cc56 = i_t_yy * t_0c6af;
-    let t_30938 = i_t_xy * t_d29cb;
-    let t_d36f9 = i6_yz * t_cdf89;
-    let t_e64ed = i6_yy * t_0c6af;
-    let t_d3cb8 = i6_xy * t_d29cb;
-    let t_b23fd = -t_52874 - t_5cc56 - t_30938 - t_d36f9 - t_e64ed - t_d3cb8;
-    let t_a443c = t_d29cb * t_b23fd;
+    let t_2d442 = m_t * T::fma(-x_ct, t_652b2, y_ct * t_5ad7c);
+    let t_0082f = i_t_xx * t_0bf09;
+    let t_1bcf1 = i_t_xy * t_bbe9a;
+    let t_0ca32 = i_t_xz * t_c8649;
+    let t_78d2d = i6_xx * t_0bf09;
+    let t_5934e = i6_xy * t_bbe9a;
+    let t_6bc41 = i6_xz * t_c8649;
+    let t_4390e = t_0082f + t_1bcf1 + t_0ca32 + t_78d2d + t_5934e + t_6bc41;
+    let t_91aa5 = t_bbe9a * t_4390e;
+    let t_8705d = i6_yz * t_c8649;
+    let t_9a6dd = i6_yy * t_bbe9a;
+    let t_17ba5 = i6_xy * t_0bf09;
+    let t_cacaa = i_t_yz * t_c8649;
+    let t_86e95 = i_t_yy * t_bbe9a;
+    let t_e59ed = i_t_xy * t_0bf09;
+    let t_88088 = -t_8705d - t_9a6dd - t_17ba5 - t_cacaa - t_86e95 - t_e59ed;
+    let t_789fd = t_0bf09 * t_88088;
     let t_da661 = -i6_yz - i_t_yz;
-    let t_624ec = t_b3538 * t_da661;
+    let t_544c0 = t_773bc * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
-    let t_9c282 = t_74c4f * t_6b412;
-    let t_1814c = i5_xy * t_fda1d;
-    let t_87b13 = t_9f9a8 - t_658ae - t_55a2c;
-    let t_479f2 = i5_yy * t_87b13;
-    let t_dcca4 = i5_yz * t_c702c;
-    let t_46964 = i5_xy * t_1c0f1;
-    let t_20732 = i5_xz * t_000db;
-    let t_c9d25 = T::fma(i5_xx, t_c02e7, t_46964 + t_20732);
-    let t_59afa = t_000db * t_c9d25;
-    let t_25c9d = i5_xz * t_c02e7;
-    let t_ba912 = i5_yz * t_1c0f1;
-    let t_270d9 = i5_zz * t_000db;
-    let t_8718c = t_25c9d + t_ba912 + t_270d9;
-    let t_62523 = -t_c02e7 * t_8718c;
-    let t_c4d9b = t_ef9d2 + t_c5674 + t_faf60 + t_a443c + t_624ec + t_9c282 + t_1814c
-        + t_479f2 + t_dcca4 + t_59afa + t_62523;
-    let t_824ae = c5 * t_c4d9b;
+    let t_a48d1 = t_1ee61 * t_6b412;
+    let t_3d01b = -i6_xz - i_t_xz;
+    let t_02d36 = t_b542c * t_3d01b;
+    let t_d159d = i5_xy * t_82f47;
+    let t_f9a30 = t_f058b - t_63e80 - t_06206;
+    let t_c206f = i5_yy * t_f9a30;
+    let t_0cbcd = i5_yz * t_1ff6d;
+    let t_24f8d = i5_xx * t_3def5;
+    let t_70ddf = i5_xy * t_20fb2;
+    let t_c7e6b = i5_xz * t_a5b74;
+    let t_df3a9 = t_24f8d + t_70ddf + t_c7e6b;
+    let t_bdf61 = t_a5b74 * t_df3a9;
+    let t_88c30 = i5_xz * t_3def5;
+    let t_a1aa6 = i5_yz * t_20fb2;
+    let t_d4365 = i5_zz * t_a5b74;
+    let t_27abe = t_88c30 + t_a1aa6 + t_d4365;
+    let t_348f1 = T::fma(
+        -t_3def5,
+        t_27abe,
+        t_2d442 + t_91aa5 + t_789fd + t_544c0 + t_a48d1 + t_02d36 + t_d159d + t_c206f
+            + t_0cbcd + t_bdf61,
+    );
+    let t_cd1d8 = c5 * t_348f1;
     let t_c6546 = -z_ct - d7;
-    let t_0d092 = -t_d29cb * t_d29cb - t_0c6af * t_0c6af;
-    let t_53682 = s5 * t_fa5c9;
-    let t_ccf1c = c5 * t_a2a2d;
-    let t_f1548 = T::fma(
-        -t_0c6af,
-        t_ff9b6,
+    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
+    let t_1dbc0 = s5 * t_72ebd;
+    let t_60036 = c5 * t_e55fe;
+    let t_4b3e2 = T::fma(
+        -t_bbe9a,
+        t_91931,
         T::fma(
-            t_d29cb,
-            t_d0ad9,
+            t_0bf09,
+            t_829e1,
             T::fma(
                 -x_ct,
-                t_b3538,
-                T::fma(y_ct, t_dc2a5, T::fma(d7, t_0d092, -t_53682 + t_ccf1c)),
+                t_773bc,
+                T::fma(y_ct, t_b542c, T::fma(d7, t_cb56b, -t_1dbc0 + t_60036)),
             ),
         ),
     );
-    let t_b0bd1 = m_t * T::fma(y_ct, t_f1548, t_700d5 * t_c6546);
-    let t_b742d = i_t_xz * t_d29cb;
-    let t_732a6 = i_t_yz * t_0c6af;
-    let t_10760 = i_t_zz * t_cdf89;
-    let t_b2b28 = i6_xz * t_d29cb;
-    let t_20315 = i6_yz * t_0c6af;
-    let t_197be = i6_zz * t_cdf89;
-    let t_5c814 = t_b742d + t_732a6 + t_10760 + t_b2b28 + t_20315 + t_197be;
-    let t_92ec2 = t_0c6af * t_5c814;
-    let t_d902c = i6_xx + i_t_xx;
-    let t_16323 = t_d902c * t_dc2a5;
+    let t_b483e = m_t * T::fma(y_ct, t_4b3e2, t_652b2 * t_c6546);
+    let t_65be8 = i_t_xz * t_0bf09;
+    let t_1449e = i_t_yz * t_bbe9a;
+    let t_30f22 = i_t_zz * t_c8649;
+    let t_73e93 = i6_xz * t_0bf09;
+    let t_165ad = i6_yz * t_bbe9a;
+    let t_f79e0 = i6_zz * t_c8649;
+    let t_4244e = t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0;
+    let t_05c0a = t_bbe9a * t_4244e;
+    let t_8cd30 = t_c8649 * t_88088;
     let t_51ddb = i6_xy + i_t_xy;
-    let t_ac23d = t_51ddb * t_b3538;
+    let t_c4330 = t_51ddb * t_773bc;
     let t_adf24 = i6_xz + i_t_xz;
-    let t_bfcf3 = t_adf24 * t_74c4f;
-    let t_0946c = t_cdf89 * t_b23fd;
-    let t_710a3 = T::fma(z_s6, t_15b5a, t_71ee7 + t_23a6b);
+    let t_55f42 = t_adf24 * t_1ee61;
+    let t_d902c = i6_xx + i_t_xx;
+    let t_36fc4 = t_d902c * t_b542c;
+    let t_90eb9 = T::fma(z_s6, t_b803c, t_97af4 + t_fdda5);
     let t_335d7 = z_s6 * m6;
-    let t_7732e = T::fma(
-        -t_710a3,
+    let t_e9e7d = T::fma(
+        -t_90eb9,
         t_335d7,
-        t_b0bd1 + t_92ec2 + t_16323 + t_ac23d + t_bfcf3 + t_0946c,
+        t_b483e + t_05c0a + t_8cd30 + t_c4330 + t_55f42 + t_36fc4,
     );
-    let t_4cf1a = c6 * t_7732e;
+    let t_b6737 = c6 * t_e9e7d;
     let t_c95d4 = d7 + z_ct;
-    let t_e71f7 = m_t * T::fma(-x_ct, t_f1548, t_66d67 * t_c95d4);
-    let t_7ac1e = t_51ddb * t_dc2a5;
-    let t_960bd = -t_10760 - t_732a6 - t_b742d - t_197be - t_20315 - t_b2b28;
-    let t_8401c = t_d29cb * t_960bd;
+    let t_7d64a = m_t * T::fma(-x_ct, t_4b3e2, t_5ad7c * t_c95d4);
+    let t_51591 = -t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93;
+    let t_302e7 = t_0bf09 * t_51591;
+    let t_6c40f = t_c8649 * t_4390e;
     let t_e32c6 = i6_yy + i_t_yy;
-    let t_f3f9c = t_e32c6 * t_b3538;
+    let t_51428 = t_e32c6 * t_773bc;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_f48c5 = t_f3d40 * t_74c4f;
-    let t_ec87c = t_cdf89 * t_a18b9;
-    let t_79256 = T::fma(z_s6, t_d4f11, t_67487 + t_d19f8);
-    let t_943cb = t_335d7 * t_79256;
-    let t_4f167 = t_e71f7 + t_7ac1e + t_8401c + t_f3f9c + t_f48c5 + t_ec87c + t_943cb;
-    let t_ad2db = s6 * t_4f167;
-    let t_4a648 = i5_xx * t_fda1d;
-    let t_450d1 = i5_xy * t_87b13;
-    let t_d6003 = i5_xz * t_c702c;
-    let t_8685cc = t_1c0f1 * t_8718c;
-    let t_e8f62 = i5_xy * t_c02e7;
-    let t_00b71 = i5_yy * t_1c0f1;
-    let t_7e78c = i5_yz * t_000db;
-    let t_94ff1 = t_e8f62 + t_00b71 + t_7e78c;
-    let t_1ac31 = t_000db * t_94ff1;
-    let t_3c582 = t_4cf1a - t_ad2db + t_4a648 + t_450d1 + t_d6003 + t_8685cc - t_1ac31;
-    let t_48180 = s5 * t_3c582;
-    let t_29341 = i4_xz * t_d464a;
-    let t_505f3 = -t_169bd - t_6bbc5 - t_dac24;
-    let t_4089f = i4_yz * t_505f3;
-    let t_f9f83 = i4_zz * t_cd9cc;
-    let t_4d365 = i4_xy * t_54cdb;
-    let t_9b08e = i4_yy * t_46fb7;
-    let t_c0a3b = i4_yz * t_229a7;
-    let t_6f6c6 = t_4d365 + t_9b08e + t_c0a3b;
-    let t_b07be = t_54cdb * t_6f6c6;
-    let t_8573e = i4_xy * t_46fb7;
-    let t_95442 = i4_xz * t_229a7;
-    let t_cc7f5 = T::fma(i4_xx, t_54cdb, t_8573e + t_95442);
-    let t_0bd73 = t_46fb7 * t_cc7f5;
-    let t_74907 = m_t * t_66d67;
-    let t_2d073 = m6 * t_79256;
-    let t_2802b = t_74907 + t_2d073;
-    let t_c681f = c6 * t_2802b;
-    let t_ec284 = m_t * t_700d5;
-    let t_beeea = T::fma(m6, t_710a3, t_ec284);
-    let t_57952 = s6 * t_beeea;
-    let t_f552a = m5 * t_5c1e9;
-    let t_a0bb3 = t_c681f - t_57952 + t_f552a;
-    let t_24dc1 = c5 * t_a0bb3;
-    let t_8c76c = -m6 * T::fma(z_s6, t_0d092, -t_53682 + t_ccf1c);
-    let t_fe12c = -m_t * t_f1548;
-    let t_e63c9 = t_53682 - t_ccf1c;
-    let t_dfa43 = T::fma(m5, t_e63c9, t_8c76c + t_fe12c);
-    let t_deeba = s5 * t_dfa43;
-    let t_b6c46 = T::fma(
+    let t_81a33 = t_f3d40 * t_1ee61;
+    let t_bb9de = t_51ddb * t_b542c;
+    let t_13e7e = T::fma(z_s6, t_02802, t_d9b8c + t_62d61);
+    let t_74c86 = t_335d7 * t_13e7e;
+    let t_486fd = t_7d64a + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_74c86;
+    let t_999b3 = s6 * t_486fd;
+    let t_98d23 = i5_xx * t_82f47;
+    let t_b6cf7 = i5_xy * t_f9a30;
+    let t_adc13 = i5_xz * t_1ff6d;
+    let t_3a331 = t_20fb2 * t_27abe;
+    let t_d22e7 = i5_xy * t_3def5;
+    let t_86dcb = i5_yy * t_20fb2;
+    let t_8864a = i5_yz * t_a5b74;
+    let t_0503f = t_d22e7 + t_86dcb + t_8864a;
+    let t_bb3b0 = t_a5b74 * t_0503f;
+    let t_d31a4 = t_b6737 - t_999b3 + t_98d23 + t_b6cf7 + t_adc13 + t_3a331 - t_bb3b0;
+    let t_40b73 = s5 * t_d31a4;
+    let t_0b657 = i4_xz * t_de8e2;
+    let t_dba9c = -t_169bd - t_eebd0 - t_f66c4;
+    let t_a55e2 = i4_yz * t_dba9c;
+    let t_e4533 = i4_zz * t_01eb2;
+    let t_6fcf3 = i4_xy * t_25616;
+    let t_709d2 = i4_yy * t_a078e;
+    let t_cb5a4 = i4_yz * t_5ac7d;
+    let t_1123f = t_6fcf3 + t_709d2 + t_cb5a4;
+    let t_a9079 = t_25616 * t_1123f;
+    let t_1379b = i4_xx * t_25616;
+    let t_4fd99 = i4_xy * t_a078e;
+    let t_5cbf2 = i4_xz * t_5ac7d;
+    let t_8953e = t_1379b + t_4fd99 + t_5cbf2;
+    let t_23642 = t_a078e * t_8953e;
+    let t_1f17b = m_t * t_5ad7c;
+    let t_6a2e9 = m6 * t_13e7e;
+    let t_d0123 = t_1f17b + t_6a2e9;
+    let t_a06ce = c6 * t_d0123;
+    let t_a20c8 = m_t * t_652b2;
+    let t_2066d = T::fma(m6, t_90eb9, t_a20c8);
+    let t_79334 = s6 * t_2066d;
+    let t_fea5b = m5 * t_316df;
+    let t_bff7d = t_a06ce - t_79334 + t_fea5b;
+    let t_3bf65 = c5 * t_bff7d;
+    let t_4942e = -m6 * T::fma(z_s6, t_cb56b, -t_1dbc0 + t_60036);
+    let t_2161d = -m_t * t_4b3e2;
+    let t_ca772 = t_1dbc0 - t_60036;
+    let t_ae548 = T::fma(m5, t_ca772, t_4942e + t_2161d);
+    let t_8bcfa = s5 * t_ae548;
+    let t_3e51c = t_5ac7d * t_25616;
+    let t_b8d5e = T::fma(
         z_s4,
-        T::fma(t_229a7, t_54cdb, -t_169bd - t_6bbc5 - t_dac24),
-        t_c3796 + t_72a0e,
+        -t_169bd - t_eebd0 - t_f66c4 + t_3e51c,
+        t_fd17c + t_f6464,
     );
-    let t_a3ebc = m4 * t_b6c46;
-    let t_69f17 = -t_24dc1 + t_deeba + t_a3ebc;
-    let t_70305 = -s4 * t_69f17;
-    let t_51602 = s6 * t_2802b;
-    let t_556f9 = m5 * t_d3920;
-    let t_d9aa1 = c6 * t_beeea;
-    let t_0a388 = T::fma(
+    let t_9ac08 = m4 * t_b8d5e;
+    let t_437aa = -t_3bf65 + t_8bcfa + t_9ac08;
+    let t_a2501 = -s4 * t_437aa;
+    let t_8dcdf = s6 * t_d0123;
+    let t_b6f42 = m5 * t_79be7;
+    let t_78415 = c6 * t_2066d;
+    let t_5f7b1 = T::fma(
         z_s4,
-        T::fma(t_46fb7, t_229a7, t_483c3 - t_b7885 - t_6ad9b),
-        t_d4059 - t_68a52,
+        T::fma(t_5ac7d, t_a078e, t_483c3 - t_55942 - t_4dc64),
+        t_77ffa - t_020a3,
     );
-    let t_56b9b = T::fma(m4, t_0a388, -t_51602 - t_556f9 - t_d9aa1);
-    let t_ba922 = -c4 * t_56b9b;
-    let t_171fc = t_70305 + t_ba922;
-    let t_e4e38 = a3 * t_171fc;
-    let t_e6cbc = i3_xy * t_2add2;
-    let t_e5207 = t_cc457 - t_e6f65 - t_befa5;
-    let t_4b290 = i3_yy * t_e5207;
-    let t_f5b8b = qd3 * i3_xz;
-    let t_f8153 = i3_xy * t_fa57a;
-    let t_4ea1c = T::fma(i3_xx, t_3699c, t_f5b8b + t_f8153);
-    let t_358d1 = qd3 * t_4ea1c;
+    let t_67a76 = T::fma(m4, t_5f7b1, -t_8dcdf - t_b6f42 - t_78415);
+    let t_d93f0 = -c4 * t_67a76;
+    let t_820c2 = t_a2501 + t_d93f0;
+    let t_9e9b2 = a3 * t_820c2;
+    let t_8b72e = i3_xy * t_56f1d;
+    let t_030a3 = t_c9960 - t_0a76c - t_d9802;
+    let t_a5d7b = i3_yy * t_030a3;
+    let t_f5b8b4 = qd3 * i3_xz;
+    let t_f5b8b7 = i3_xx * t_85bd6;
+    let t_056a3 = i3_xy * t_6765f;
+    let t_f938a = t_f5b8b4 + t_f5b8b7 + t_056a3;
+    let t_95421 = qd3 * t_f938a;
     let t_db813 = qd3 * i3_zz;
-    let t_08424 = i3_xz * t_3699c;
-    let t_0f986 = i3_yz * t_fa57a;
-    let t_79ec5 = t_db813 + t_08424 + t_0f986;
-    let t_7b5b4 = t_3699c * t_79ec5;
+    let t_b46eb = i3_xz * t_85bd6;
+    let t_22949 = i3_yz * t_6765f;
+    let t_7fe71 = t_db813 + t_b46eb + t_22949;
+    let t_02a9a = -t_7fe71 * t_85bd6;
     let t_fc24e = x_s3 * m3;
-    let t_b98f9 = T::fma(k2, t_261eb, t_6916c);
-    let t_71ffa = T::fma(
+    let t_a94bb = T::fma(k2, t_29d67, t_6916c);
+    let t_879b6 = t_0a76c - t_c9960 + t_d9802 + t_04b3b;
+    let t_ad617 = t_3b0fb + t_eb7b6 + t_22637 + t_3f305;
+    let t_26291 = T::fma(
         y_s3,
-        t_3b0fb + t_67609 + t_f968c + t_83574,
-        T::fma(x_s3, t_e6f65 + t_befa5 + t_0c1da - t_cc457, T::fma(a2, t_b98f9, t_5079c)),
+        t_ad617,
+        T::fma(x_s3, t_879b6, T::fma(a2, t_a94bb, t_5079c)),
     );
-    let t_c19d8 = t_fc24e * t_71ffa;
-    let t_4c23a = t_97574 - t_824ae - t_48180 + t_29341 + t_4089f + t_f9f83 + t_b07be
-        - t_0bd73 - t_e4e38 + t_e6cbc + t_4b290 + t_358d1 - t_7b5b4 - t_c19d8;
+    let t_43b60 = t_fc24e * t_26291;
+    let t_6c82e = t_97574 - t_cd1d8 - t_40b73 + t_0b657 + t_a55e2 + t_e4533 + t_a9079
+        - t_23642 - t_9e9b2 + t_8b72e + t_a5d7b + t_95421 + t_02a9a - t_43b60;
     let t_15400 = qd2 * i2_zz;
     let t_1e043 = qd1 * T::fma(-i2_yz, s2, i2_xz * c2);
     let t_f81f7 = t_15400 + t_1e043;
@@ -418,219 +455,116 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_0fabd = s2 * i2_yy;
     let t_6e363 = t_c0e9a - t_0fabd;
     let t_bc946 = qd1 * t_6e363;
-    let t_9427d = t_8adc8 - t_685a6;
-    let t_dbd1d = t_e003f * t_9427d;
-    let t_c21e3 = -t_0861b - t_4858f;
-    let t_bba8f = t_c21e3 * t_f00e6;
-    let t_23baf = t_dbd1d - t_bba8f;
-    let t_ce6a3 = s5 * t_23baf;
-    let t_8895f = s6 * t_ce6a3;
-    let t_ebf26 = a2 * t_b7ded * (t_6d34d - c2 * c2);
-    let t_6c658 = -k2 * a2 * s2;
-    let t_30b64 = (-a1 + t_6c658) * t_e78cf;
-    let t_078bd = T::fma(
-        t_c21e3,
-        t_9d76e,
-        T::fma(t_e003f, t_2d9bf + t_30b64, t_1f990 * (t_2d88a + t_ebf26)),
-    );
-    let t_ebaeb = T::fma(a3, t_23baf, a2 * T::fma(k2, t_8adc8, -t_685a6));
-    let t_b9652 = T::fma(s4, t_ebaeb, c4 * t_078bd);
-    let t_e4eec = T::fma(
-        -t_c21e3,
-        t_e2fbb,
-        T::fma(
-            t_e003f,
-            t_dd9e6 - t_2cb8c + t_ebf26,
-            t_1f990 * (t_6883d + t_400f8 - t_30b64),
-        ),
-    );
-    let t_a2fb4 = T::fma(-s5, t_e4eec, (-c5) * t_b9652);
-    let t_16424 = c6 * t_a2fb4;
-    let t_37ef2 = s4 * t_078bd;
-    let t_48839 = c4 * t_ebaeb;
-    let t_245dd = t_37ef2 - t_48839;
-    let t_3a7f6 = s6 * t_245dd;
-    let t_cbb0e = c5 * t_23baf;
-    let t_76c39 = T::fma(
-        -y_ct,
-        t_cbb0e,
-        T::fma(z_ct, t_8895f, T::fma(d7, t_8895f, t_16424 + t_3a7f6)),
-    );
-    let t_9fefa = T::fma(z_s6, t_8895f, t_16424 + t_3a7f6);
-    let t_048b0 = T::fma(m6, t_9fefa, m_t * t_76c39);
-    let t_6de71 = c6 * t_ce6a3;
-    let t_f8d1f = c6 * t_245dd;
-    let t_892c4 = -s6 * t_a2fb4;
-    let t_31da5 = T::fma(
-        z_ct,
-        t_6de71,
-        T::fma(x_ct, t_cbb0e, T::fma(d7, t_6de71, t_f8d1f + t_892c4)),
-    );
-    let t_4373a = T::fma(z_s6, t_6de71, t_f8d1f + t_892c4);
-    let t_b9663 = T::fma(m6, t_4373a, m_t * t_31da5);
-    let t_f1cf2 = T::fma(m5, t_a2fb4, T::fma(-s6, t_b9663, c6 * t_048b0));
-    let t_fa148 = s5 * t_b9652;
-    let t_c670d = c5 * t_e4eec;
-    let t_01a51 = T::fma(-x_ct, t_8895f, T::fma(-y_ct, t_6de71, -t_fa148 + t_c670d));
-    let t_0c43b = T::fma(
-        m5,
-        t_fa148 - t_c670d,
-        T::fma(-m_t, t_01a51, (-m6) * (-t_fa148 + t_c670d)),
-    );
-    let t_080fe = T::fma(m4, t_b9652, T::fma(s5, t_0c43b, (-c5) * t_f1cf2));
-    let t_bc643 = -s4 * t_080fe;
-    let t_5dfd0 = t_48839 - t_37ef2;
-    let t_cfc56 = T::fma(
-        m4,
-        t_5dfd0,
-        T::fma(-c6, t_b9663, T::fma(-m5, t_245dd, (-s6) * t_048b0)),
-    );
-    let t_e4b64 = -c4 * t_cfc56;
-    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
-    let t_56610 = T::fma(x_s3, t_bba8f - t_dbd1d, a2 * t_77b87);
-    let t_70665 = m3 * t_56610;
-    let t_d3b9d = m2 * T::fma(y_s2, t_557b2, x_s2 * t_77b87);
-    let t_c631a = m2 * T::fma(y_s2, t_77b87, T::fma(x_s2, t_b98f9, t_5079c));
-    let t_d7e8c = i3_xz * qdd3;
-    let t_2ad95 = c5 * t_3c582;
-    let t_efaa6 = s5 * t_c4d9b;
-    let t_97fa1 = i4_xx * t_d464a;
-    let t_a9eaf = i4_xy * t_505f3;
-    let t_360da = i4_xz * t_cd9cc;
-    let t_00227 = i4_xz * t_54cdb;
-    let t_48b28 = i4_yz * t_46fb7;
-    let t_5944a = i4_zz * t_229a7;
-    let t_c5c63 = t_00227 + t_48b28 + t_5944a;
-    let t_06b65 = t_46fb7 * t_c5c63;
-    let t_99cfd = t_229a7 * t_6f6c6;
-    let t_379a8 = z_s4 * m4;
-    let t_c2d08 = c4
-        * T::fma(
-            -t_0a388,
-            t_379a8,
-            -t_2ad95 + t_efaa6 + t_97fa1 + t_a9eaf + t_360da + t_06b65 - t_99cfd,
-        );
-    let t_27e99 = s6 * t_7732e;
-    let t_378a4 = t_1c0f1 * t_c9d25;
-    let t_274a9 = t_c02e7 * t_94ff1;
-    let t_5012a = i5_zz * t_c702c;
-    let t_6091a = i5_yz * t_87b13;
-    let t_534f2 = i5_xz * t_fda1d;
-    let t_01306 = c6 * t_4f167;
-    let t_55c64 = i4_xy * t_d464a;
-    let t_a8a7b = i4_yy * t_505f3;
-    let t_57cd0 = i4_yz * t_cd9cc;
-    let t_4b505 = t_229a7 * t_cc7f5;
-    let t_fb8cf = t_54cdb * t_c5c63;
-    let t_000b9 = t_379a8 * t_b6c46;
-    let t_a2585 = -s4
-        * (-t_27e99 + t_378a4 - t_274a9 - t_5012a - t_6091a - t_534f2 - t_01306 + t_55c64
-            + t_a8a7b + t_57cd0 + t_4b505 - t_fb8cf + t_000b9);
-    let t_defc0 = d4 * t_171fc;
-    let t_e59fa = i3_xx * t_2add2;
-    let t_b9d16 = i3_xy * t_e5207;
-    let t_1460e = t_79ec5 * t_fa57a;
-    let t_4f791 = qd3 * i3_yz;
-    let t_18e1c = T::fma(i3_yy, t_fa57a, T::fma(i3_xy, t_3699c, t_4f791));
-    let t_aecfd = -qd3 * t_18e1c;
-    let t_ced8d = y_s3 * m3;
-    let t_5e89a = t_71ffa * t_ced8d;
-    let t_22d3c = t_d7e8c + t_c2d08 + t_a2585 + t_defc0 + t_e59fa + t_b9d16 + t_1460e
-        + t_aecfd + t_5e89a;
     let t_ec73b = T::fma(-i2_xx, s2, -t_c0e9a);
     let t_7acd3 = qd1 * qd2;
-    let t_0bbc3 = i3_yy + i4_zz;
-    let t_b3b0d = t_0bbc3 * t_23baf;
-    let t_eba9c = y_ct * t_76c39;
-    let t_228f4 = x_ct * t_31da5;
-    let t_4a3d5 = T::fma(
-        -i5_yy,
-        t_cbb0e,
+    let t_86959 = s6 * t_e9e7d;
+    let t_bb3f1 = t_20fb2 * t_df3a9;
+    let t_31398 = t_3def5 * t_0503f;
+    let t_61a31 = i5_zz * t_1ff6d;
+    let t_2138b = i5_yz * t_f9a30;
+    let t_fd5a3 = i5_xz * t_82f47;
+    let t_97c9b = c6 * t_486fd;
+    let t_3def9 = i4_xy * t_de8e2;
+    let t_00d04 = i4_yy * t_dba9c;
+    let t_e258c = i4_yz * t_01eb2;
+    let t_d7b65 = t_5ac7d * t_8953e;
+    let t_ff842 = i4_xz * t_25616;
+    let t_675ba = i4_yz * t_a078e;
+    let t_935f0 = i4_zz * t_5ac7d;
+    let t_bb061 = t_ff842 + t_675ba + t_935f0;
+    let t_379a8 = z_s4 * m4;
+    let t_537a8 = t_379a8 * t_b8d5e;
+    let t_9d1f1 = s4
+        * T::fma(
+            -t_25616,
+            t_bb061,
+            -t_86959 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3 - t_97c9b
+                + t_3def9 + t_00d04 + t_e258c + t_d7b65 + t_537a8,
+        );
+    let t_4f791 = qd3 * i3_yz;
+    let t_1746b = i3_xy * t_85bd6;
+    let t_912af = i3_yy * t_6765f;
+    let t_e0af0 = t_4f791 + t_1746b + t_912af;
+    let t_7d986 = qd3 * t_e0af0;
+    let t_dbf09 = c5 * m_t;
+    let t_10b0b = y_ct * t_ec9a0;
+    let t_f56cb = x_ct * t_7cf1d;
+    let t_e2f44 = t_10b0b - t_f56cb;
+    let t_70794 = t_dbf09 * t_e2f44;
+    let t_d708d = T::fma(
+        -t_7cf1d,
+        t_335d7,
+        m_t * T::fma(y_ct, t_7a3d9, t_c6546 * t_7cf1d),
+    );
+    let t_9bc27 = T::fma(
+        t_ec9a0,
+        t_335d7,
+        m_t * T::fma(-x_ct, t_7a3d9, t_c95d4 * t_ec9a0),
+    );
+    let t_e32fe = T::fma(-s6, t_9bc27, c6 * t_d708d);
+    let t_7882f = s5 * t_e32fe;
+    let t_fee80 = t_b2e7a + t_0dbf9;
+    let t_db0a8 = a3 * t_fee80;
+    let t_a6513 = t_fc24e * t_0d61f;
+    let t_ced8d = y_s3 * m3;
+    let t_80a13 = t_ced8d * t_26291;
+    let t_ed19a = t_6765f * t_7fe71;
+    let t_78d40 = i3_xy * t_030a3;
+    let t_b9ef4 = i3_xx * t_56f1d;
+    let t_9e736 = d4 * t_820c2;
+    let t_4dd86 = c5 * t_d31a4;
+    let t_0eedd = s5 * t_348f1;
+    let t_08a1f = i4_xx * t_de8e2;
+    let t_5daa5 = i4_xy * t_dba9c;
+    let t_6b60d = i4_xz * t_01eb2;
+    let t_c2548 = t_a078e * t_bb061;
+    let t_a4d93 = t_5ac7d * t_1123f;
+    let t_2f5a2 = c4
+        * T::fma(
+            -t_5f7b1,
+            t_379a8,
+            -t_4dd86 + t_0eedd + t_08a1f + t_5daa5 + t_6b60d + t_c2548 - t_a4d93,
+        );
+    let t_1391c = qdd3 * i3_xz;
+    let t_dfa74 = s5 * m_t;
+    let t_3d83a = T::fma(-t_4396f, t_379a8, T::fma(t_e2f44, t_dfa74, (-c5) * t_e32fe));
+    let t_60553 = s6 * t_d708d;
+    let t_01727 = c6 * t_9bc27;
+    let t_113c8 = T::fma(t_8d520, t_379a8, -t_60553 - t_01727);
+    let t_eb114 = T::fma(
+        t_ced8d,
+        t_0d61f,
         T::fma(
-            -i5_xy,
-            t_ce6a3,
+            d4,
+            t_fee80,
             T::fma(
-                t_6b412,
-                t_cbb0e,
+                -s4,
+                t_113c8,
                 T::fma(
-                    t_da661,
-                    t_8895f,
-                    T::fma(-t_3d01b, t_6de71, m_t * (t_eba9c - t_228f4)),
+                    c4,
+                    t_3d83a,
+                    t_97574 - t_cd1d8 - t_40b73 + t_0b657 + t_a55e2 + t_e4533 + t_a9079
+                        - t_23642 - t_9e9b2 + t_8b72e + t_a5d7b + t_95421 + t_02a9a
+                        - t_43b60,
                 ),
             ),
         ),
     );
-    let t_8933b = c5 * t_4a3d5;
-    let t_2e61a = T::fma(
-        -t_4373a,
-        t_335d7,
-        T::fma(
-            t_adf24,
-            t_cbb0e,
-            T::fma(
-                t_51ddb,
-                t_8895f,
-                T::fma(-t_d902c, t_6de71, m_t * T::fma(y_ct, t_01a51, t_c6546 * t_31da5)),
-            ),
-        ),
-    );
-    let t_8e86a = T::fma(
-        t_9fefa,
-        t_335d7,
-        T::fma(
-            t_f3d40,
-            t_cbb0e,
-            T::fma(
-                t_e32c6,
-                t_8895f,
-                T::fma(
-                    -t_51ddb,
-                    t_6de71,
-                    m_t * T::fma(-x_ct, t_01a51, t_c95d4 * t_76c39),
-                ),
-            ),
-        ),
-    );
-    let t_42c4a = T::fma(
-        -i5_xy,
-        t_cbb0e,
-        T::fma(-i5_xx, t_ce6a3, T::fma(-s6, t_8e86a, c6 * t_2e61a)),
-    );
-    let t_eff02 = s5 * t_42c4a;
-    let t_a5be0 = t_bc643 + t_e4b64;
-    let t_2b261 = a3 * t_a5be0;
-    let t_786b6 = t_fc24e * t_56610;
-    let t_6152f = T::fma(
-        -t_5dfd0,
-        t_379a8,
-        T::fma(i4_xz, t_23baf, T::fma(s5, t_4a3d5, (-c5) * t_42c4a)),
-    );
-    let t_9dda4 = c4 * t_6152f;
-    let t_920d0 = s6 * t_2e61a;
-    let t_66769 = i5_yz * t_cbb0e;
-    let t_0c3b7 = i5_xz * t_ce6a3;
-    let t_dd151 = c6 * t_8e86a;
-    let t_ac839 = T::fma(
-        t_b9652,
-        t_379a8,
-        T::fma(i4_yz, t_23baf, -t_920d0 + t_66769 + t_0c3b7 - t_dd151),
-    );
-    let t_649d6 = -s4 * t_ac839;
-    let t_a45a5 = d4 * t_a5be0;
-    let t_0d9cb = i3_xy * t_23baf;
-    let t_d030a = t_56610 * t_ced8d;
     let t_761e8 = T::fma(-i2_yz, c2, (-i2_xz) * s2);
-    let t_01dce = qd1 * c2;
+    let t_9427d = t_8adc8 - t_685a6;
+    let t_32e0e = m2 * T::fma(y_s2, t_77b87, T::fma(x_s2, t_a94bb, t_5079c));
+    let t_2e564 = t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_78d40 + t_ed19a
+        - t_7d986 + t_80a13;
     let t_3cf95 = s2 * i2_xy;
     let t_16cf6 = T::fma(-i2_yy, c2, -t_3cf95);
     let t_a443e = qd2 * i2_xz;
     let t_b03de = i2_xx * c2;
     let t_fb631 = t_b03de - t_3cf95;
     let t_0fb64 = qd1 * t_fb631;
-    // ∂τ1/∂q2: ∂ of the Newton–Euler τ · value #affc6b3d
+    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #affc6b3d
     let dtau_dq_2 = T::fma(
         a1,
-        t_bc643 + t_e4b64 + t_70665 + t_d3b9d,
+        t_b2e7a + t_0dbf9 + t_aa297 + t_abe01,
         T::fma(
             c2,
             T::fma(
@@ -638,50 +572,46 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_f00e6,
                 T::fma(
                     -i2_yy,
-                    t_aa6c3,
+                    t_6a699,
                     T::fma(
                         -i2_yz,
                         qdd2,
                         T::fma(
                             -t_e003f,
-                            t_4c23a,
+                            t_6c82e,
                             T::fma(
-                                -t_1f990,
-                                t_22d3c,
+                                -t_2aa3b,
+                                t_2e564,
                                 T::fma(
                                     -qd2,
                                     t_a443e + t_0fb64,
                                     T::fma(
                                         x_s2,
-                                        t_c631a,
+                                        t_32e0e,
                                         T::fma(
                                             t_f81f7,
                                             t_01dce,
                                             T::fma(
                                                 a2,
-                                                T::fma(m3, t_71ffa, t_70305 + t_ba922),
+                                                T::fma(m3, t_26291, t_a2501 + t_d93f0),
                                                 T::fma(
                                                     y_s2,
-                                                    t_d3b9d,
+                                                    t_abe01,
                                                     T::fma(
                                                         -t_16cf6,
                                                         t_7acd3,
                                                         T::fma(
-                                                            -t_c21e3,
-                                                            t_4c23a,
+                                                            t_e003f,
+                                                            t_eb114,
                                                             T::fma(
-                                                                t_e003f,
-                                                                t_9dda4 + t_649d6 + t_a45a5 + t_0d9cb + t_d030a,
+                                                                t_2aa3b,
+                                                                t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_78d40
+                                                                    + t_ed19a - t_7d986 + t_80a13 + t_70794 + t_7882f + t_db0a8
+                                                                    + t_a6513,
                                                                 T::fma(
-                                                                    t_1f990,
-                                                                    t_d7e8c + t_c2d08 + t_a2585 + t_defc0 + t_e59fa + t_b9d16
-                                                                        + t_1460e + t_aecfd + t_5e89a + t_8933b + t_eff02 + t_2b261
-                                                                        + t_786b6 - t_b3b0d,
-                                                                    T::fma(
-                                                                        qd1,
-                                                                        T::fma(-t_761e8, t_81827, (-c2) * t_f81f7),
-                                                                        T::fma(i2_xy, t_9427d, i2_xx * t_aa6c3),
-                                                                    ),
+                                                                    qd1,
+                                                                    T::fma(-t_761e8, t_81827, (-c2) * t_f81f7),
+                                                                    T::fma(i2_xy, t_9427d, i2_xx * t_6a699),
                                                                 ),
                                                             ),
                                                         ),
@@ -699,51 +629,46 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             s2
                 * T::fma(
                     -k2 * i2_xy,
-                    t_aa6c3,
+                    t_6a699,
                     T::fma(
-                        -i2_yy,
-                        t_9427d,
+                        -i2_xx,
+                        t_f00e6,
                         T::fma(
-                            -qd1,
-                            T::fma(-t_761e8, t_01dce, s2 * t_f81f7),
+                            -i2_xz,
+                            qdd2,
                             T::fma(
-                                -t_1f990,
-                                t_97574 - t_824ae - t_48180 + t_29341 + t_4089f + t_f9f83
-                                    + t_b07be - t_0bd73 - t_e4e38 + t_e6cbc + t_4b290 + t_358d1
-                                    - t_7b5b4 - t_c19d8 + t_9dda4 + t_649d6 + t_a45a5 + t_0d9cb
-                                    + t_d030a,
+                                -t_e003f,
+                                t_2e564,
                                 T::fma(
-                                    -t_e003f,
-                                    t_b3b0d - t_8933b - t_eff02 - t_2b261 - t_786b6,
+                                    -y_s2,
+                                    t_32e0e,
                                     T::fma(
-                                        -t_c21e3,
-                                        t_22d3c,
+                                        -i2_yy,
+                                        t_9427d,
                                         T::fma(
-                                            -t_ec73b,
-                                            t_7acd3,
+                                            -qd1,
+                                            T::fma(-t_761e8, t_01dce, s2 * t_f81f7),
                                             T::fma(
-                                                -i2_xx,
-                                                t_f00e6,
+                                                -t_2aa3b,
+                                                t_eb114,
                                                 T::fma(
-                                                    -i2_xz,
-                                                    qdd2,
+                                                    -t_e003f,
+                                                    t_9d1f1 + t_7d986 - t_70794 - t_7882f - t_db0a8 - t_a6513
+                                                        - t_80a13 - t_ed19a - t_78d40 - t_b9ef4 - t_9e736 - t_2f5a2
+                                                        - t_1391c,
                                                     T::fma(
-                                                        -t_e003f,
-                                                        t_22d3c,
+                                                        -t_ec73b,
+                                                        t_7acd3,
                                                         T::fma(
-                                                            -y_s2,
-                                                            t_c631a,
+                                                            qd2,
+                                                            t_5bd0e9 + t_bc946,
                                                             T::fma(
-                                                                x_s2,
-                                                                t_d3b9d,
+                                                                t_f81f7,
+                                                                t_81827,
                                                                 T::fma(
-                                                                    a2,
-                                                                    t_bc643 + t_e4b64 + t_70665,
-                                                                    T::fma(
-                                                                        qd2,
-                                                                        t_5bd0e9 + t_bc946,
-                                                                        T::fma(t_f81f7, t_81827, t_1f990 * t_4c23a),
-                                                                    ),
+                                                                    t_2aa3b,
+                                                                    t_6c82e,
+                                                                    T::fma(x_s2, t_abe01, a2 * (t_b2e7a + t_0dbf9 + t_aa297)),
                                                                 ),
                                                             ),
                                                         ),
@@ -759,308 +684,169 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_662ac = t_dff3d - t_beee6;
-    let t_ec003 = qd1 * T::fma(c2, t_662ac, t_97028);
-    let t_ec80a = s4 * t_ec003;
-    let t_aa5e9 = c4 * t_ec003;
-    let t_9cf01 = T::fma(-s2, t_662ac, -t_f27a0);
-    let t_9d598 = qd1 * t_9cf01;
-    let t_48f5e = T::fma(-s5, t_9d598, (-c5) * t_aa5e9);
-    let t_edb4e = T::fma(-s6, t_48f5e, c6 * t_ec80a);
-    let t_495b2 = c5 * t_9d598;
-    let t_9b8eb = s5 * t_aa5e9;
-    let t_98c7c = t_495b2 - t_9b8eb;
-    let t_e3bfd = qd6 * t_edb4e;
-    let t_f9304 = t_662ac * t_f00e6;
-    let t_59eeb = qd1 * t_df17e * t_9cf01;
-    let t_02725 = t_cc457 + t_f9304 + t_59eeb;
-    let t_5c733 = s4 * t_02725;
+    let t_175d4 = s4 * t_030a3;
     let t_791a0 = c4 * qd4;
-    let t_a52a1 = t_ec003 * t_791a0;
-    let t_7c47d = t_5c733 + t_a52a1;
-    let t_667df = s6 * t_7c47d;
-    let t_551a1 = c4 * t_02725;
-    let t_aca27 = qd4 * t_ec80a;
-    let t_025e1 = t_551a1 - t_aca27;
-    let t_3ec4e = t_aa6c3 * t_662ac;
-    let t_107b1 = t_df17e * t_ec003;
-    let t_dd7d4 = t_3ec4e - t_3b0fb - t_107b1;
-    let t_ef13e = -t_495b2 + t_9b8eb;
-    let t_ed738 = T::fma(qd5, t_ef13e, T::fma(-s5, t_dd7d4, (-c5) * t_025e1));
-    let t_58210 = c6 * t_ed738;
-    let t_5824b = T::fma(
-        t_0c6af,
-        t_98c7c,
-        T::fma(t_cdf89, t_edb4e, -t_e3bfd - t_667df - t_58210),
+    let t_afd22 = t_6765f * t_791a0;
+    let t_c6118 = t_175d4 + t_afd22;
+    let t_36cf0 = c6 * t_c6118;
+    let t_e6519 = c4 * t_030a3;
+    let t_f1260 = s4 * t_6765f;
+    let t_bc6c8 = qd4 * t_f1260;
+    let t_d04c0 = t_e6519 - t_bc6c8;
+    let t_77541 = -t_eb7b6 - t_3b0fb - t_22637;
+    let t_72743 = t_bea54 - t_f27a0;
+    let t_af9f3 = qd1 * t_72743;
+    let t_e7c85 = c5 * t_af9f3;
+    let t_b4a2d = c4 * t_6765f;
+    let t_9efde = s5 * t_b4a2d;
+    let t_fe329 = -t_e7c85 + t_9efde;
+    let t_5aeaf = T::fma(qd5, t_fe329, T::fma(-s5, t_77541, (-c5) * t_d04c0));
+    let t_0d824 = -s6 * t_5aeaf;
+    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
+    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
+    let t_8438f = -qd6 * t_b5ae4;
+    let t_0d6ea = t_e7c85 - t_9efde;
+    let t_8c42d = T::fma(
+        t_c8649,
+        t_b5ae4,
+        T::fma(t_0bf09, t_0d6ea, t_36cf0 + t_0d824 + t_8438f),
     );
-    let t_e4889 = t_662ac * t_e2fbb;
-    let t_0a5ea = T::fma(-a3, t_9d598, d4 * t_ec003);
-    let t_6e555 = T::fma(t_0a5ea, t_fa57a, T::fma(t_8ac54, t_9d598, t_b3830 + t_e4889));
-    let t_93aae = s4 * t_6e555;
-    let t_58597 = qd3 * t_ec003;
-    let t_38ab7 = qd3 * t_9d598;
-    let t_551a0 = T::fma(
-        d4,
-        -t_cc457 - t_38ab7 - t_59eeb - t_f9304,
-        a3 * (t_3ec4e - t_3b0fb - t_107b1 - t_58597),
-    );
-    let t_82c6a = c4 * t_551a0;
-    let t_da8b2 = t_93aae - t_82c6a;
-    let t_b0725 = c6 * t_da8b2;
-    let t_29a8f = c4 * t_6e555;
-    let t_22ecb = s4 * t_551a0;
-    let t_a8823 = t_29a8f + t_22ecb;
-    let t_ad003 = t_662ac * t_9d76e;
-    let t_5e4c1 = -t_8ac54 * t_ec003;
-    let t_831c6 = -t_0a5ea * t_3699c;
-    let t_fc6e0 = t_ad003 - t_2adf6 + t_5e4c1 + t_831c6;
-    let t_a9ac1 = T::fma(-s5, t_fc6e0, (-c5) * t_a8823);
-    let t_5784c = -s6 * t_a9ac1;
-    let t_862cf = s5 * t_025e1;
-    let t_7ec49 = c5 * t_dd7d4;
-    let t_6019d = qd5 * t_48f5e;
-    let t_8acf4 = -t_862cf + t_7ec49 + t_6019d;
-    let t_05ae3 = t_58210 + t_667df + t_e3bfd;
-    let t_0e285 = T::fma(-y_ct, t_98c7c, z_ct * t_edb4e);
-    let t_f0e82 = T::fma(s6, t_ec80a, c6 * t_48f5e);
-    let t_334f6 = T::fma(-x_ct, t_edb4e, y_ct * t_f0e82);
-    let t_c384d = T::fma(
-        -t_d29cb,
-        t_334f6,
+    let t_2cda1 = d4 * t_6765f;
+    let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
+    let t_c8890 = T::fma(t_3996b, t_6765f, t_7f5a9 + t_f5034 + t_55677);
+    let t_01d88 = c4 * t_c8890;
+    let t_8f895 = T::fma(d4, t_879b6, a3 * t_ddc0d);
+    let t_6d9d0 = s4 * t_8f895;
+    let t_958ed = t_01d88 + t_6d9d0;
+    let t_eba68 = -t_3996b * t_85bd6;
+    let t_6a7d9 = -t_44c45 - t_94fbb - t_d099c + t_eba68;
+    let t_19b5a = T::fma(-s5, t_6a7d9, (-c5) * t_958ed);
+    let t_0e848 = c6 * t_19b5a;
+    let t_20db2 = s4 * t_c8890;
+    let t_55b8b = c4 * t_8f895;
+    let t_9c641 = t_20db2 - t_55b8b;
+    let t_209c9 = s6 * t_9c641;
+    let t_5a193 = t_36cf0 + t_0d824 + t_8438f;
+    let t_822e5 = s5 * t_d04c0;
+    let t_b940c = c5 * t_77541;
+    let t_764f6 = qd5 * t_c5e96;
+    let t_48b50 = -t_822e5 + t_b940c + t_764f6;
+    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
+    let t_613ac = T::fma(-x_ct, t_d8362, y_ct * t_b5ae4);
+    let t_bbe37 = T::fma(-z_ct, t_b5ae4, x_ct * t_0d6ea);
+    let t_ed5a4 = T::fma(
+        -t_c8649,
+        t_bbe37,
         T::fma(
-            -t_c83ec,
-            t_f0e82,
+            t_bbe9a,
+            t_613ac,
             T::fma(
-                t_cdf89,
-                t_0e285,
+                -t_829e1,
+                t_0d6ea,
                 T::fma(
-                    t_ff9b6,
-                    t_98c7c,
-                    T::fma(
-                        -z_ct,
-                        t_05ae3,
-                        T::fma(x_ct, t_8acf4, T::fma(d7, t_5824b, t_b0725 + t_5784c)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2aa2b = T::fma(-k2 * t_0c6af, t_edb4e, (-k2 * t_d29cb) * t_f0e82);
-    let t_b3d1b = s5 * t_a8823;
-    let t_57598 = c5 * t_fc6e0;
-    let t_c1edc = c6 * t_7c47d;
-    let t_f7936 = -s6 * t_ed738;
-    let t_2ab82 = -qd6 * t_f0e82;
-    let t_8bb84 = t_c1edc + t_f7936 + t_2ab82;
-    let t_7ef19 = T::fma(-z_ct, t_f0e82, x_ct * t_98c7c);
-    let t_3f5b6 = T::fma(
-        -t_0c6af,
-        t_0e285,
-        T::fma(
-            -t_ff9b6,
-            t_edb4e,
-            T::fma(
-                t_d29cb,
-                t_7ef19,
-                T::fma(
-                    t_d0ad9,
-                    t_f0e82,
-                    T::fma(
-                        -x_ct,
-                        t_8bb84,
-                        T::fma(y_ct, t_05ae3, T::fma(d7, t_2aa2b, -t_b3d1b + t_57598)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_03051 = i_t_xz * t_f0e82;
-    let t_7f554 = i_t_yz * t_edb4e;
-    let t_2defa = i_t_zz * t_98c7c;
-    let t_e6dbb = i6_xz * t_f0e82;
-    let t_99627 = i6_yz * t_edb4e;
-    let t_f2a9c = i6_zz * t_98c7c;
-    let t_d4445 = i_t_yz * t_98c7c;
-    let t_41fac = i_t_yy * t_edb4e;
-    let t_2ea17 = i_t_xy * t_f0e82;
-    let t_b17f8 = i6_yz * t_98c7c;
-    let t_1745e = i6_yy * t_edb4e;
-    let t_7ff26 = i6_xy * t_f0e82;
-    let t_46212 = -t_d4445 - t_41fac - t_2ea17 - t_b17f8 - t_1745e - t_7ff26;
-    let t_eb1f0 = T::fma(z_s6, t_5824b, t_b0725 + t_5784c);
-    let t_89f29 = T::fma(
-        -t_eb1f0,
-        t_335d7,
-        T::fma(
-            t_b23fd,
-            t_98c7c,
-            T::fma(
-                t_adf24,
-                t_8acf4,
-                T::fma(
-                    t_51ddb,
-                    t_8bb84,
-                    T::fma(
-                        t_d902c,
-                        t_05ae3,
-                        T::fma(
-                            t_5c814,
-                            t_edb4e,
-                            T::fma(
-                                t_cdf89,
-                                t_46212,
-                                T::fma(
-                                    t_0c6af,
-                                    t_03051 + t_7f554 + t_2defa + t_e6dbb + t_99627 + t_f2a9c,
-                                    m_t * T::fma(y_ct, t_3f5b6, t_c6546 * t_c384d),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7a667 = T::fma(
-        t_d29cb,
-        t_98c7c,
-        T::fma(t_cdf89, t_f0e82, t_c1edc + t_f7936 + t_2ab82),
-    );
-    let t_ecca0 = c6 * t_a9ac1;
-    let t_efd25 = s6 * t_da8b2;
-    let t_83421 = T::fma(
-        -t_cdf89,
-        t_7ef19,
-        T::fma(
-            -t_d0ad9,
-            t_98c7c,
-            T::fma(
-                t_0c6af,
-                t_334f6,
-                T::fma(
-                    t_c83ec,
-                    t_edb4e,
+                    t_0bb2c,
+                    t_d8362,
                     T::fma(
                         -y_ct,
-                        t_8acf4,
-                        T::fma(z_ct, t_8bb84, T::fma(d7, t_7a667, t_ecca0 + t_efd25)),
+                        t_48b50,
+                        T::fma(z_ct, t_5a193, T::fma(d7, t_8c42d, t_0e848 + t_209c9)),
                     ),
                 ),
             ),
         ),
     );
-    let t_0b1f9 = i_t_xx * t_f0e82;
-    let t_bf29a = i_t_xy * t_edb4e;
-    let t_e6944 = i_t_xz * t_98c7c;
-    let t_200be = i6_xx * t_f0e82;
-    let t_9e4c8 = i6_xy * t_edb4e;
-    let t_1e9c9 = i6_xz * t_98c7c;
-    let t_2cd71 = t_0b1f9 + t_bf29a + t_e6944 + t_200be + t_9e4c8 + t_1e9c9;
-    let t_19ce7 = T::fma(z_s6, t_7a667, t_ecca0 + t_efd25);
-    let t_6869e = T::fma(
-        t_19ce7,
-        t_335d7,
+    let t_9d271 = y_ct * t_ed5a4;
+    let t_c6dde = qd6 * t_d8362;
+    let t_29f01 = s6 * t_c6118;
+    let t_720d5 = c6 * t_5aeaf;
+    let t_6b8b6 = T::fma(
+        t_c8649,
+        t_d8362,
+        T::fma(t_bbe9a, t_0d6ea, -t_c6dde - t_29f01 - t_720d5),
+    );
+    let t_7bd33 = c6 * t_9c641;
+    let t_331dc = -s6 * t_19b5a;
+    let t_ee71b = t_720d5 + t_29f01 + t_c6dde;
+    let t_73937 = T::fma(-y_ct, t_0d6ea, z_ct * t_d8362);
+    let t_27165 = T::fma(
+        -t_0bf09,
+        t_613ac,
         T::fma(
-            t_a18b9,
-            t_98c7c,
+            t_c8649,
+            t_73937,
             T::fma(
-                t_f3d40,
-                t_8acf4,
+                -t_0bb2c,
+                t_b5ae4,
                 T::fma(
-                    t_e32c6,
-                    t_8bb84,
+                    t_91931,
+                    t_0d6ea,
                     T::fma(
-                        t_960bd,
-                        t_f0e82,
-                        T::fma(
-                            t_51ddb,
-                            t_05ae3,
-                            T::fma(
-                                t_cdf89,
-                                t_2cd71,
-                                T::fma(
-                                    t_d29cb,
-                                    -t_2defa - t_7f554 - t_03051 - t_f2a9c - t_99627 - t_e6dbb,
-                                    m_t * T::fma(-x_ct, t_3f5b6, t_c95d4 * t_83421),
-                                ),
-                            ),
-                        ),
+                        -z_ct,
+                        t_ee71b,
+                        T::fma(x_ct, t_48b50, T::fma(d7, t_6b8b6, t_7bd33 + t_331dc)),
                     ),
                 ),
             ),
         ),
     );
-    let t_25e29 = t_862cf - t_7ec49 - t_6019d;
-    let t_70a3d = T::fma(i5_zz, t_ec80a, T::fma(i5_yz, t_ef13e, i5_xz * t_48f5e));
-    let t_fe805 = T::fma(i5_yz, t_ec80a, T::fma(i5_yy, t_ef13e, i5_xy * t_48f5e));
-    let t_d95b2 = T::fma(
-        -t_000db,
-        t_fe805,
+    let t_3c4ea = x_ct * t_27165;
+    let t_2070e = i_t_xx * t_b5ae4;
+    let t_b4fdc = i_t_xy * t_d8362;
+    let t_093e9 = i_t_xz * t_0d6ea;
+    let t_fd903 = i6_xx * t_b5ae4;
+    let t_e5eaf = i6_xy * t_d8362;
+    let t_787ea = i6_xz * t_0d6ea;
+    let t_b372c = t_2070e + t_b4fdc + t_093e9 + t_fd903 + t_e5eaf + t_787ea;
+    let t_42ba4 = i_t_yz * t_0d6ea;
+    let t_abde8 = i_t_yy * t_d8362;
+    let t_730cc = i_t_xy * t_b5ae4;
+    let t_a2d85 = i6_yz * t_0d6ea;
+    let t_de32f = i6_yy * t_d8362;
+    let t_74dc0 = i6_xy * t_b5ae4;
+    let t_abe3b = -t_42ba4 - t_abde8 - t_730cc - t_a2d85 - t_de32f - t_74dc0;
+    let t_7a22b = t_822e5 - t_b940c - t_764f6;
+    let t_da9a1 = T::fma(i5_xz, t_f1260, T::fma(i5_xy, t_fe329, i5_xx * t_c5e96));
+    let t_6b298 = T::fma(i5_zz, t_f1260, T::fma(i5_yz, t_fe329, i5_xz * t_c5e96));
+    let t_fb156 = T::fma(
+        -t_3def5,
+        t_6b298,
         T::fma(
-            -t_94ff1,
-            t_ec80a,
+            t_a5b74,
+            t_da9a1,
             T::fma(
-                t_1c0f1,
-                t_70a3d,
+                -t_27abe,
+                t_c5e96,
                 T::fma(
-                    t_8718c,
-                    t_ef13e,
-                    T::fma(
-                        i5_xz,
-                        t_7c47d,
-                        T::fma(
-                            i5_xy,
-                            t_25e29,
-                            T::fma(i5_xx, t_ed738, T::fma(-s6, t_6869e, c6 * t_89f29)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fb1c0 = y_ct * t_83421;
-    let t_ba3df = x_ct * t_c384d;
-    let t_675e4 = T::fma(i5_xz, t_ec80a, T::fma(i5_xy, t_ef13e, i5_xx * t_48f5e));
-    let t_b0d2e = T::fma(
-        -t_c02e7,
-        t_70a3d,
-        T::fma(
-            -t_8718c,
-            t_48f5e,
-            T::fma(
-                t_000db,
-                t_675e4,
-                T::fma(
-                    t_c9d25,
-                    t_ec80a,
+                    t_df3a9,
+                    t_f1260,
                     T::fma(
                         i5_yz,
-                        t_7c47d,
+                        t_c6118,
                         T::fma(
                             i5_yy,
-                            t_25e29,
+                            t_7a22b,
                             T::fma(
                                 i5_xy,
-                                t_ed738,
+                                t_5aeaf,
                                 T::fma(
                                     t_6b412,
-                                    t_8acf4,
+                                    t_48b50,
                                     T::fma(
                                         t_da661,
-                                        t_8bb84,
+                                        t_5a193,
                                         T::fma(
-                                            t_b23fd,
-                                            t_f0e82,
+                                            t_88088,
+                                            t_b5ae4,
                                             T::fma(
                                                 t_3d01b,
-                                                t_05ae3,
+                                                t_ee71b,
                                                 T::fma(
-                                                    t_a18b9,
-                                                    t_edb4e,
+                                                    t_4390e,
+                                                    t_d8362,
                                                     T::fma(
-                                                        t_d29cb,
-                                                        t_46212,
-                                                        T::fma(t_0c6af, t_2cd71, m_t * (t_fb1c0 - t_ba3df)),
+                                                        t_0bf09,
+                                                        t_abe3b,
+                                                        T::fma(t_bbe9a, t_b372c, m_t * (t_9d271 - t_3c4ea)),
                                                     ),
                                                 ),
                                             ),
@@ -1074,90 +860,63 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7bf7c = -t_5c733 - t_a52a1;
-    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
-    let t_6c6b8 = T::fma(i4_zz, t_9d598, t_23fff * t_ec003);
-    let t_db0b0 = c4 * i4_xy;
-    let t_83e05 = T::fma(-i4_yy, s4, t_db0b0);
-    let t_75cfc = T::fma(i4_yz, t_9d598, t_83e05 * t_ec003);
-    let t_8dce5 = T::fma(
-        z_s4,
-        T::fma(t_46fb7, t_9d598, T::fma(-t_229a7, t_ec80a, t_aca27 - t_551a1)),
-        t_82c6a - t_93aae,
-    );
-    let t_eeebd = T::fma(
-        -t_8dce5,
-        t_379a8,
+    let t_47510 = c5 * t_fb156;
+    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
+    let t_b0462 = s5 * t_958ed;
+    let t_97cb5 = c5 * t_6a7d9;
+    let t_706ec = T::fma(
+        -t_bbe9a,
+        t_73937,
         T::fma(
-            -t_229a7,
-            t_75cfc,
+            t_0bf09,
+            t_bbe37,
             T::fma(
-                -t_6f6c6,
-                t_9d598,
+                -t_91931,
+                t_d8362,
                 T::fma(
-                    t_46fb7,
-                    t_6c6b8,
+                    t_829e1,
+                    t_b5ae4,
                     T::fma(
-                        -t_c5c63,
-                        t_ec80a,
-                        T::fma(
-                            i4_xz,
-                            t_dd7d4,
-                            T::fma(
-                                i4_xy,
-                                t_7bf7c,
-                                T::fma(i4_xx, t_025e1, T::fma(s5, t_b0d2e, (-c5) * t_d95b2)),
-                            ),
-                        ),
+                        -x_ct,
+                        t_5a193,
+                        T::fma(y_ct, t_ee71b, T::fma(d7, t_91b7d, -t_b0462 + t_97cb5)),
                     ),
                 ),
             ),
         ),
     );
-    let t_90c08 = c4 * t_eeebd;
-    let t_67855 = s6 * t_89f29;
-    let t_16c0c = t_c9d25 * t_ef13e;
-    let t_9964c = t_675e4 * t_1c0f1;
-    let t_22b82 = t_94ff1 * t_48f5e;
-    let t_61a7a = t_c02e7 * t_fe805;
-    let t_b9009 = i5_zz * t_7c47d;
-    let t_b2a62 = i5_yz * t_25e29;
-    let t_2b0f1 = i5_xz * t_ed738;
-    let t_39cc3 = c6 * t_6869e;
-    let t_c140a = -i4_xy * s4;
-    let t_b331c = T::fma(i4_xx, c4, t_c140a);
-    let t_e9c96 = T::fma(i4_xz, t_9d598, t_b331c * t_ec003);
-    let t_2d285 = T::fma(
-        z_s4,
-        T::fma(t_54cdb, t_9d598, T::fma(t_229a7, t_aa5e9, -t_5c733 - t_a52a1)),
-        t_29a8f + t_22ecb,
-    );
-    let t_560b7 = T::fma(
-        t_2d285,
-        t_379a8,
+    let t_32c89 = i_t_xz * t_b5ae4;
+    let t_1fc1f = i_t_yz * t_d8362;
+    let t_f05ed = i_t_zz * t_0d6ea;
+    let t_44337 = i6_xz * t_b5ae4;
+    let t_27289 = i6_yz * t_d8362;
+    let t_d4331 = i6_zz * t_0d6ea;
+    let t_bf8ab = T::fma(z_s6, t_6b8b6, t_7bd33 + t_331dc);
+    let t_6c948 = T::fma(
+        -t_bf8ab,
+        t_335d7,
         T::fma(
-            -t_54cdb,
-            t_6c6b8,
+            t_88088,
+            t_0d6ea,
             T::fma(
-                -t_c5c63,
-                t_aa5e9,
+                t_adf24,
+                t_48b50,
                 T::fma(
-                    t_229a7,
-                    t_e9c96,
+                    t_51ddb,
+                    t_5a193,
                     T::fma(
-                        t_cc7f5,
-                        t_9d598,
+                        t_d902c,
+                        t_ee71b,
                         T::fma(
-                            i4_yz,
-                            t_dd7d4,
+                            t_4244e,
+                            t_d8362,
                             T::fma(
-                                i4_yy,
-                                t_7bf7c,
+                                t_c8649,
+                                t_abe3b,
                                 T::fma(
-                                    i4_xy,
-                                    t_025e1,
-                                    -t_67855 + t_16c0c + t_9964c - t_22b82 - t_61a7a - t_b9009
-                                        - t_b2a62 - t_2b0f1 - t_39cc3,
+                                    t_bbe9a,
+                                    t_32c89 + t_1fc1f + t_f05ed + t_44337 + t_27289 + t_d4331,
+                                    m_t * T::fma(y_ct, t_706ec, t_c6546 * t_27165),
                                 ),
                             ),
                         ),
@@ -1166,212 +925,382 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a6635 = -s4 * t_560b7;
-    let t_7896e = T::fma(m6, t_19ce7, m_t * t_83421);
-    let t_5afd8 = T::fma(m6, t_eb1f0, m_t * t_c384d);
-    let t_f78726 = T::fma(m5, t_a9ac1, T::fma(-s6, t_5afd8, c6 * t_7896e));
-    let t_22121 = T::fma(
+    let t_43bf4 = T::fma(z_s6, t_8c42d, t_0e848 + t_209c9);
+    let t_77bb5 = T::fma(
+        t_43bf4,
+        t_335d7,
+        T::fma(
+            t_4390e,
+            t_0d6ea,
+            T::fma(
+                t_f3d40,
+                t_48b50,
+                T::fma(
+                    t_e32c6,
+                    t_5a193,
+                    T::fma(
+                        t_51591,
+                        t_b5ae4,
+                        T::fma(
+                            t_51ddb,
+                            t_ee71b,
+                            T::fma(
+                                t_c8649,
+                                t_b372c,
+                                T::fma(
+                                    t_0bf09,
+                                    -t_f05ed - t_1fc1f - t_32c89 - t_d4331 - t_27289 - t_44337,
+                                    m_t * T::fma(-x_ct, t_706ec, t_c95d4 * t_ed5a4),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_22fb3 = T::fma(i5_yz, t_f1260, T::fma(i5_yy, t_fe329, i5_xy * t_c5e96));
+    let t_8255e = T::fma(
+        -t_a5b74,
+        t_22fb3,
+        T::fma(
+            t_20fb2,
+            t_6b298,
+            T::fma(
+                -t_0503f,
+                t_f1260,
+                T::fma(
+                    t_27abe,
+                    t_fe329,
+                    T::fma(
+                        i5_xz,
+                        t_c6118,
+                        T::fma(
+                            i5_xy,
+                            t_7a22b,
+                            T::fma(i5_xx, t_5aeaf, T::fma(-s6, t_77bb5, c6 * t_6c948)),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_086e9 = s5 * t_8255e;
+    let t_c140a = -i4_xy * s4;
+    let t_b331c = T::fma(i4_xx, c4, t_c140a);
+    let t_0d991 = i4_xz * t_af9f3;
+    let t_b93e9 = T::fma(t_b331c, t_6765f, t_0d991);
+    let t_ac9a5 = t_a078e * t_b93e9;
+    let t_2350c = T::fma(m6, t_43bf4, m_t * t_ed5a4);
+    let t_61c88 = T::fma(m6, t_bf8ab, m_t * t_27165);
+    let t_170bd = T::fma(m5, t_19b5a, T::fma(-s6, t_61c88, c6 * t_2350c));
+    let t_0a066 = T::fma(
         m5,
-        t_b3d1b - t_57598,
-        T::fma(-m_t, t_3f5b6, (-m6) * T::fma(z_s6, t_2aa2b, -t_b3d1b + t_57598)),
+        t_b0462 - t_97cb5,
+        T::fma(-m_t, t_706ec, (-m6) * T::fma(z_s6, t_91b7d, -t_b0462 + t_97cb5)),
     );
-    let t_067fd = T::fma(m4, t_2d285, T::fma(s5, t_22121, (-c5) * t_f78726));
-    let t_fe565 = -s4 * t_067fd;
-    let t_b7c3e = T::fma(
+    let t_78497 = T::fma(
+        z_s4,
+        T::fma(t_5ac7d, t_b4a2d, T::fma(t_25616, t_af9f3, -t_175d4 - t_afd22)),
+        t_01d88 + t_6d9d0,
+    );
+    let t_48bc0 = T::fma(m4, t_78497, T::fma(s5, t_0a066, (-c5) * t_170bd));
+    let t_908a3 = -s4 * t_48bc0;
+    let t_a0443 = T::fma(
+        z_s4,
+        T::fma(-t_5ac7d, t_f1260, T::fma(t_a078e, t_af9f3, t_bc6c8 - t_e6519)),
+        t_55b8b - t_20db2,
+    );
+    let t_2d077 = T::fma(
         m4,
-        t_8dce5,
-        T::fma(-c6, t_5afd8, T::fma(-m5, t_da8b2, (-s6) * t_7896e)),
+        t_a0443,
+        T::fma(-c6, t_61c88, T::fma(-m5, t_9c641, (-s6) * t_2350c)),
     );
-    let t_47df8 = -c4 * t_b7c3e;
-    let t_95f71 = t_fe565 + t_47df8;
-    let t_84a54 = d4 * t_95f71;
-    let t_1822e = i3_xx * t_02725;
-    let t_6b9cf = i3_xy * t_dd7d4;
-    let t_c331d = t_79ec5 * t_9d598;
-    let t_8834e = T::fma(i3_yz, t_9d598, i3_xz * t_ec003);
-    let t_1fd19 = t_8834e * t_fa57a;
-    let t_ffd4e = T::fma(i3_yy, t_9d598, i3_xy * t_ec003);
-    let t_ee5ed = -qd3 * t_ffd4e;
-    let t_4efcc = T::fma(
-        y_s3,
-        t_cc457 + t_f9304 + t_59eeb + t_38ab7,
-        x_s3 * (t_3b0fb + t_107b1 + t_58597 - t_3ec4e),
+    let t_3db6c = -c4 * t_2d077;
+    let t_46afe = t_908a3 + t_3db6c;
+    let t_c0169 = a3 * t_46afe;
+    let t_a96a1 = T::fma(-i3_yz, t_85bd6, i3_xz * t_6765f);
+    let t_d3df9 = t_85bd6 * t_a96a1;
+    let t_6b46e = T::fma(y_s3, t_2ea6d, x_s3 * t_ad617);
+    let t_a8c68 = t_fc24e * t_6b46e;
+    let t_5284c = i3_xx * t_6765f;
+    let t_f716d = qd3 * (t_5284c - t_1746b);
+    let t_db0b0 = c4 * i4_xy;
+    let t_83e05 = T::fma(-i4_yy, s4, t_db0b0);
+    let t_62a01 = i4_yz * t_af9f3;
+    let t_ff99c = T::fma(t_83e05, t_6765f, t_62a01);
+    let t_be47b = t_25616 * t_ff99c;
+    let t_1307e = -t_175d4 - t_afd22;
+    let t_0f239 = i4_yz * t_1307e;
+    let t_17744 = i4_xz * t_d04c0;
+    let t_0bbc3 = i3_yy + i4_zz;
+    let t_70f7c = t_0bbc3 * t_77541;
+    let t_f8a36 = c4 * t_1123f;
+    let t_2109e = s4 * t_8953e;
+    let t_6366d = t_f8a36 + t_2109e - t_22949 - t_b46eb - t_db813;
+    let t_5dbcf = t_6765f * t_6366d;
+    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
+    let t_694be = i4_zz * t_af9f3;
+    let t_b2919 = T::fma(t_23fff, t_6765f, t_694be);
+    let t_fa503 = T::fma(
+        -t_a0443,
+        t_379a8,
+        T::fma(
+            -t_5ac7d,
+            t_ff99c,
+            T::fma(
+                t_a078e,
+                t_b2919,
+                T::fma(
+                    -t_1123f,
+                    t_af9f3,
+                    T::fma(
+                        -t_bb061,
+                        t_f1260,
+                        T::fma(
+                            i4_xz,
+                            t_77541,
+                            T::fma(
+                                i4_xy,
+                                t_1307e,
+                                T::fma(i4_xx, t_d04c0, T::fma(s5, t_fb156, (-c5) * t_8255e)),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
     );
-    let t_86516 = t_4efcc * t_ced8d;
-    let t_c3cbc = c4 * t_6f6c6;
-    let t_bc959 = s4 * t_cc7f5;
-    let t_5839d = t_c3cbc + t_bc959 - t_0f986 - t_08424 - t_db813;
-    let t_aa4f0 = t_5839d * t_ec003;
-    let t_c19c8 = t_0bbc3 * t_dd7d4;
-    let t_44cdf = -c5 * t_b0d2e;
-    let t_4d6e5 = -s5 * t_d95b2;
-    let t_d1f15 = i4_xz * t_025e1;
-    let t_a4419 = i4_yz * t_7bf7c;
-    let t_e7f00 = t_54cdb * t_75cfc;
-    let t_eec11 = -t_46fb7 * t_e9c96;
-    let t_f6807 = -a3 * t_95f71;
-    let t_14c40 = i3_xy * t_02725;
-    let t_ca8d4 = T::fma(i3_xy, t_9d598, i3_xx * t_ec003);
-    let t_5aa43 = qd3 * t_ca8d4;
-    let t_ea672 = -t_8834e * t_3699c;
-    let t_fdbbf = -t_4efcc * t_fc24e;
-    let t_87ab2 = T::fma(m3, t_4efcc, t_fe565 + t_47df8);
-    // ∂τ1/∂q3: ∂ of the Newton–Euler τ · value #c7406fde
+    let t_1df87 = s6 * t_6c948;
+    let t_7a1b8 = t_fe329 * t_df3a9;
+    let t_941d4 = t_20fb2 * t_da9a1;
+    let t_28b69 = t_22fb3 * t_3def5;
+    let t_f25d1 = t_0503f * t_c5e96;
+    let t_91e72 = i5_zz * t_c6118;
+    let t_ea7fc = i5_yz * t_7a22b;
+    let t_69df1 = i5_xz * t_5aeaf;
+    let t_f0c44 = c6 * t_77bb5;
+    let t_81c26 = T::fma(
+        t_78497,
+        t_379a8,
+        T::fma(
+            -t_25616,
+            t_b2919,
+            T::fma(
+                t_5ac7d,
+                t_b93e9,
+                T::fma(
+                    -t_bb061,
+                    t_b4a2d,
+                    T::fma(
+                        t_8953e,
+                        t_af9f3,
+                        T::fma(
+                            i4_yz,
+                            t_77541,
+                            T::fma(
+                                i4_yy,
+                                t_1307e,
+                                T::fma(
+                                    i4_xy,
+                                    t_d04c0,
+                                    -t_1df87 + t_7a1b8 + t_941d4 - t_28b69 - t_f25d1 - t_91e72
+                                        - t_ea7fc - t_69df1 - t_f0c44,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c6c9e = -i3_yy * t_85bd6;
+    let t_a30b6 = T::fma(
+        t_6b46e,
+        t_ced8d,
+        T::fma(
+            -qd3,
+            t_056a3 + t_c6c9e,
+            T::fma(
+                t_a96a1,
+                t_6765f,
+                T::fma(
+                    i3_xy,
+                    t_77541,
+                    T::fma(
+                        i3_xx,
+                        t_030a3,
+                        T::fma(
+                            d4,
+                            t_46afe,
+                            T::fma(
+                                -s4,
+                                t_81c26,
+                                T::fma(
+                                    c4,
+                                    t_fa503,
+                                    t_cd1d8 + t_40b73 + t_23642 + t_9e9b2 + t_43b60 - t_95421
+                                        - t_a5d7b - t_8b72e - t_a9079 - t_e4533 - t_a55e2 - t_0b657
+                                        - t_97574,
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7cfec = T::fma(m3, t_6b46e, t_908a3 + t_3db6c);
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #c7406fde
     let dtau_dq_3 = T::fma(
         a1,
-        t_87ab2,
+        t_7cfec,
         T::fma(
             -s2,
             T::fma(
                 -a2,
-                t_87ab2,
+                t_7cfec,
                 T::fma(
-                    t_1f990,
-                    t_90c08 + t_a6635 + t_84a54 + t_1822e + t_6b9cf + t_c331d + t_1fd19
-                        + t_ee5ed + t_86516,
+                    t_e003f,
                     T::fma(
-                        t_662ac,
-                        t_4c23a,
-                        t_e003f
-                            * (t_d7e8c + t_c2d08 + t_a2585 + t_defc0 + t_e59fa + t_b9d16
-                                + t_1460e + t_aecfd + t_5e89a + t_aa4f0 + t_c19c8 + t_44cdf
-                                + t_4d6e5 + t_d1f15 + t_a4419 + t_e7f00 + t_eec11 + t_f6807
-                                + t_14c40 + t_5aa43 + t_ea672 + t_fdbbf),
+                        k2,
+                        t_78d40,
+                        t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_ed19a
+                            - t_7d986 + t_80a13 + t_5dbcf + t_70f7c - t_47510 - t_086e9
+                            + t_17744 + t_0f239 + t_be47b - t_ac9a5 - t_c0169 + t_f716d
+                            - t_d3df9 - t_a8c68,
                     ),
+                    t_2aa3b * t_a30b6,
                 ),
             ),
             c2
                 * T::fma(
-                    -t_1f990,
-                    t_aa4f0 + t_c19c8 + t_44cdf + t_4d6e5 + t_d1f15 + t_a4419 + t_e7f00
-                        + t_eec11 + t_f6807 + t_14c40 + t_5aa43 + t_ea672 + t_fdbbf,
-                    T::fma(
-                        t_662ac,
-                        t_22d3c,
-                        t_e003f
-                            * (t_824ae + t_48180 + t_0bd73 + t_e4e38 + t_7b5b4 + t_c19d8
-                                + t_90c08 + t_a6635 + t_84a54 + t_1822e + t_6b9cf + t_c331d
-                                + t_1fd19 + t_ee5ed + t_86516 - t_358d1 - t_4b290 - t_e6cbc
-                                - t_b07be - t_f9f83 - t_4089f - t_29341 - t_97574),
-                    ),
+                    t_e003f,
+                    t_a30b6,
+                    t_2aa3b
+                        * T::fma(
+                            -k2,
+                            t_78d40,
+                            t_9d1f1 + t_7d986 - t_80a13 - t_ed19a - t_b9ef4 - t_9e736
+                                - t_2f5a2 - t_1391c + t_47510 + t_086e9 + t_ac9a5 + t_c0169
+                                + t_d3df9 + t_a8c68 - t_f716d - t_be47b - t_0f239 - t_17744
+                                - t_70f7c - t_5dbcf,
+                        ),
                 ),
         ),
     );
-    let t_df887 = c5 * t_46fb7;
-    let t_ff1cd = T::fma(s6, t_df887, c6 * t_54cdb);
-    let t_c136e = s5 * t_46fb7;
-    let t_9f1c3 = qd6 * t_ff1cd;
-    let t_e0b68 = s6 * t_d464a;
-    let t_6f029 = t_02eae - t_d0537;
-    let t_a8ab2 = qd4 * t_6f029;
-    let t_0a772 = -t_169bd - t_6bbc5 + t_a8ab2;
-    let t_be38a = T::fma(qd5, t_c136e, (-c5) * t_0a772);
-    let t_69053 = c6 * t_be38a;
-    let t_a93f4 = T::fma(
-        -t_0c6af,
-        t_c136e,
-        T::fma(t_cdf89, t_ff1cd, -t_9f1c3 - t_e0b68 - t_69053),
+    let t_86aea = s5 * t_a078e;
+    let t_a021c = c5 * t_a078e;
+    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
+    let t_5e144 = qd6 * t_192e5;
+    let t_bb9fe = s6 * t_de8e2;
+    let t_b3b6e = T::fma(qd5, t_86aea, (-c5) * t_dba9c);
+    let t_ea9a2 = c6 * t_b3b6e;
+    let t_1b778 = T::fma(
+        t_c8649,
+        t_192e5,
+        T::fma(-t_bbe9a, t_86aea, -t_5e144 - t_bb9fe - t_ea9a2),
     );
-    let t_7fc28 = c6 * t_fa5c9;
-    let t_885ea = t_d4059 - t_68a52;
-    let t_3f66c = c5 * t_885ea;
-    let t_d6823 = s6 * t_3f66c;
-    let t_ab559 = s5 * t_0a772;
-    let t_ad681 = qd5 * t_df887;
-    let t_97fd6 = -t_ab559 - t_ad681;
-    let t_5a07d = t_69053 + t_e0b68 + t_9f1c3;
-    let t_c49c5 = T::fma(y_ct, t_c136e, z_ct * t_ff1cd);
-    let t_11ecd = T::fma(s6, t_54cdb, (-c6) * t_df887);
-    let t_0a697 = T::fma(-x_ct, t_ff1cd, y_ct * t_11ecd);
-    let t_1b555 = T::fma(
-        -t_d29cb,
-        t_0a697,
+    let t_07637 = c6 * t_72ebd;
+    let t_aaa4d = t_77ffa - t_020a3;
+    let t_7d84f = c5 * t_aaa4d;
+    let t_ab710 = s6 * t_7d84f;
+    let t_a2cd6 = s5 * t_dba9c;
+    let t_9dc1e = qd5 * t_a021c;
+    let t_4a81d = -t_a2cd6 - t_9dc1e;
+    let t_99889 = t_ea9a2 + t_bb9fe + t_5e144;
+    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
+    let t_04ff5 = T::fma(y_ct, t_86aea, z_ct * t_192e5);
+    let t_6930e = T::fma(-x_ct, t_192e5, y_ct * t_9120d);
+    let t_adf36 = T::fma(
+        -t_0bf09,
+        t_6930e,
         T::fma(
-            -t_c83ec,
-            t_11ecd,
+            t_c8649,
+            t_04ff5,
             T::fma(
-                t_cdf89,
-                t_c49c5,
+                -t_0bb2c,
+                t_9120d,
                 T::fma(
-                    -t_ff9b6,
-                    t_c136e,
+                    -t_91931,
+                    t_86aea,
                     T::fma(
                         -z_ct,
-                        t_5a07d,
-                        T::fma(x_ct, t_97fd6, T::fma(d7, t_a93f4, t_7fc28 + t_d6823)),
+                        t_99889,
+                        T::fma(x_ct, t_4a81d, T::fma(d7, t_1b778, t_07637 + t_ab710)),
                     ),
                 ),
             ),
         ),
     );
-    let t_cec36 = T::fma(-k2 * t_0c6af, t_ff1cd, (-k2 * t_d29cb) * t_11ecd);
-    let t_ef822 = s5 * t_885ea;
-    let t_02cbf = c6 * t_d464a;
-    let t_7f9a7 = -s6 * t_be38a;
-    let t_6e0b2 = -qd6 * t_11ecd;
-    let t_b5488 = t_02cbf + t_7f9a7 + t_6e0b2;
-    let t_60099 = T::fma(-z_ct, t_11ecd, (-x_ct) * t_c136e);
-    let t_95cc8 = T::fma(
-        -t_0c6af,
-        t_c49c5,
+    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
+    let t_3d115 = s5 * t_aaa4d;
+    let t_c4a94 = c6 * t_de8e2;
+    let t_8c032 = -s6 * t_b3b6e;
+    let t_9a969 = -qd6 * t_9120d;
+    let t_58f4a = t_c4a94 + t_8c032 + t_9a969;
+    let t_b0eb1 = T::fma(-z_ct, t_9120d, (-x_ct) * t_86aea);
+    let t_d5bc9 = T::fma(
+        -t_bbe9a,
+        t_04ff5,
         T::fma(
-            -t_ff9b6,
-            t_ff1cd,
+            t_0bf09,
+            t_b0eb1,
             T::fma(
-                t_d29cb,
-                t_60099,
+                -t_91931,
+                t_192e5,
                 T::fma(
-                    t_d0ad9,
-                    t_11ecd,
+                    t_829e1,
+                    t_9120d,
                     T::fma(
                         -x_ct,
-                        t_b5488,
-                        T::fma(y_ct, t_5a07d, T::fma(d7, t_cec36, -t_ef822)),
+                        t_58f4a,
+                        T::fma(y_ct, t_99889, T::fma(d7, t_c7839, -t_3d115)),
                     ),
                 ),
             ),
         ),
     );
-    let t_1a440 = t_30938 + t_5cc56 + t_52874 + t_d3cb8 + t_e64ed + t_d36f9;
-    let t_2ceab = i_t_xz * t_11ecd;
-    let t_6e361 = i_t_yz * t_ff1cd;
-    let t_49713 = i_t_zz * t_c136e;
-    let t_72fff = i6_xz * t_11ecd;
-    let t_6b20c = i6_yz * t_ff1cd;
-    let t_f3db0 = i6_zz * t_c136e;
-    let t_4f47b = i_t_yz * t_c136e;
-    let t_582f8 = i6_yz * t_c136e;
-    let t_d123c = i_t_yy * t_ff1cd;
-    let t_5a08a = i_t_xy * t_11ecd;
-    let t_3b158 = i6_yy * t_ff1cd;
-    let t_71d92 = i6_xy * t_11ecd;
-    let t_32bb9 = t_4f47b + t_582f8 - t_d123c - t_5a08a - t_3b158 - t_71d92;
-    let t_cb562 = T::fma(z_s6, t_a93f4, t_7fc28 + t_d6823);
-    let t_2be61 = T::fma(
-        -t_cb562,
+    let t_6974b = t_17ba5 + t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa;
+    let t_c471a = i_t_xz * t_9120d;
+    let t_ee30f = i_t_yz * t_192e5;
+    let t_957b2 = i_t_zz * t_86aea;
+    let t_14e37 = i6_xz * t_9120d;
+    let t_7ff5a = i6_yz * t_192e5;
+    let t_8d777 = i6_zz * t_86aea;
+    let t_e9cd3 = i_t_yz * t_86aea;
+    let t_f3e7f = i6_yz * t_86aea;
+    let t_c620e = i_t_yy * t_192e5;
+    let t_4ea41 = i_t_xy * t_9120d;
+    let t_a3014 = i6_yy * t_192e5;
+    let t_ac77f = i6_xy * t_9120d;
+    let t_40ae5 = t_e9cd3 + t_f3e7f - t_c620e - t_4ea41 - t_a3014 - t_ac77f;
+    let t_8b80e = T::fma(z_s6, t_1b778, t_07637 + t_ab710);
+    let t_93dbd = T::fma(
+        -t_8b80e,
         t_335d7,
         T::fma(
             t_adf24,
-            t_97fd6,
+            t_4a81d,
             T::fma(
                 t_51ddb,
-                t_b5488,
+                t_58f4a,
                 T::fma(
                     t_d902c,
-                    t_5a07d,
+                    t_99889,
                     T::fma(
-                        t_5c814,
-                        t_ff1cd,
+                        t_4244e,
+                        t_192e5,
                         T::fma(
-                            t_cdf89,
-                            t_32bb9,
+                            t_c8649,
+                            t_40ae5,
                             T::fma(
-                                t_0c6af,
-                                t_2ceab + t_6e361 - t_49713 + t_72fff + t_6b20c - t_f3db0,
+                                t_bbe9a,
+                                t_c471a + t_ee30f - t_957b2 + t_14e37 + t_7ff5a - t_8d777,
                                 T::fma(
-                                    t_1a440,
-                                    t_c136e,
-                                    m_t * T::fma(y_ct, t_95cc8, t_c6546 * t_1b555),
+                                    t_6974b,
+                                    t_86aea,
+                                    m_t * T::fma(y_ct, t_d5bc9, t_c6546 * t_adf36),
                                 ),
                             ),
                         ),
@@ -1380,78 +1309,78 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_121c5 = s6 * t_2be61;
+    let t_2dbb2 = s6 * t_93dbd;
     let t_b0b03 = c5 * i5_xy;
     let t_a97f7 = s5 * i5_yy;
-    let t_621c8 = i5_yz * t_54cdb;
-    let t_25ff8 = T::fma(t_46fb7, -t_b0b03 + t_a97f7, t_621c8);
-    let t_e7c93 = t_c02e7 * t_25ff8;
-    let t_91744 = i5_zz * t_d464a;
-    let t_cefe2 = t_ab559 + t_ad681;
-    let t_29d25 = i5_yz * t_cefe2;
-    let t_4b667 = i5_xz * t_be38a;
-    let t_fa3ff = T::fma(
-        -t_d29cb,
-        t_c136e,
-        T::fma(t_cdf89, t_11ecd, t_02cbf + t_7f9a7 + t_6e0b2),
+    let t_b9384 = i5_yz * t_25616;
+    let t_847f3 = T::fma(t_a078e, -t_b0b03 + t_a97f7, t_b9384);
+    let t_f9617 = t_3def5 * t_847f3;
+    let t_1c2b6 = i5_zz * t_de8e2;
+    let t_7b20e = t_a2cd6 + t_9dc1e;
+    let t_91b42 = i5_yz * t_7b20e;
+    let t_4027e = i5_xz * t_b3b6e;
+    let t_de0a8 = T::fma(
+        t_c8649,
+        t_9120d,
+        T::fma(-t_0bf09, t_86aea, t_c4a94 + t_8c032 + t_9a969),
     );
-    let t_64ffa = -c6 * t_3f66c;
-    let t_c6caa = s6 * t_fa5c9;
-    let t_9a2ff = T::fma(
-        -t_cdf89,
-        t_60099,
+    let t_7723e = -c6 * t_7d84f;
+    let t_f3ab8 = s6 * t_72ebd;
+    let t_20370 = T::fma(
+        -t_c8649,
+        t_b0eb1,
         T::fma(
-            t_d0ad9,
-            t_c136e,
+            t_bbe9a,
+            t_6930e,
             T::fma(
-                t_0c6af,
-                t_0a697,
+                t_829e1,
+                t_86aea,
                 T::fma(
-                    t_c83ec,
-                    t_ff1cd,
+                    t_0bb2c,
+                    t_192e5,
                     T::fma(
                         -y_ct,
-                        t_97fd6,
-                        T::fma(z_ct, t_b5488, T::fma(d7, t_fa3ff, t_64ffa + t_c6caa)),
+                        t_4a81d,
+                        T::fma(z_ct, t_58f4a, T::fma(d7, t_de0a8, t_7723e + t_f3ab8)),
                     ),
                 ),
             ),
         ),
     );
-    let t_ce7e3 = -t_c5158 - t_81069 - t_69f66 - t_26f9a - t_36d1c - t_c5ba6;
-    let t_0cc90 = i_t_xx * t_11ecd;
-    let t_210f6 = i_t_xy * t_ff1cd;
-    let t_0494f = i_t_xz * t_c136e;
-    let t_e2b6d = i6_xx * t_11ecd;
-    let t_c91be = i6_xy * t_ff1cd;
-    let t_100e6 = i6_xz * t_c136e;
-    let t_0bd08 = t_0cc90 + t_210f6 - t_0494f + t_e2b6d + t_c91be - t_100e6;
-    let t_77fb0 = T::fma(z_s6, t_fa3ff, t_64ffa + t_c6caa);
-    let t_fdc2b = T::fma(
-        t_77fb0,
+    let t_d5a95 = -t_0ca32 - t_1bcf1 - t_0082f - t_6bc41 - t_5934e - t_78d2d;
+    let t_77f50 = i_t_xx * t_9120d;
+    let t_34af3 = i_t_xy * t_192e5;
+    let t_791ad = i_t_xz * t_86aea;
+    let t_78861 = i6_xx * t_9120d;
+    let t_d0fbb = i6_xy * t_192e5;
+    let t_00dc8 = i6_xz * t_86aea;
+    let t_bae8b = t_77f50 + t_34af3 - t_791ad + t_78861 + t_d0fbb - t_00dc8;
+    let t_81089 = T::fma(z_s6, t_de0a8, t_7723e + t_f3ab8);
+    let t_eedb4 = T::fma(
+        t_81089,
         t_335d7,
         T::fma(
             t_f3d40,
-            t_97fd6,
+            t_4a81d,
             T::fma(
                 t_e32c6,
-                t_b5488,
+                t_58f4a,
                 T::fma(
-                    t_960bd,
-                    t_11ecd,
+                    t_51591,
+                    t_9120d,
                     T::fma(
                         t_51ddb,
-                        t_5a07d,
+                        t_99889,
                         T::fma(
-                            t_cdf89,
-                            t_0bd08,
+                            t_c8649,
+                            t_bae8b,
                             T::fma(
-                                t_d29cb,
-                                t_49713 + t_f3db0 - t_6e361 - t_2ceab - t_6b20c - t_72fff,
+                                t_0bf09,
+                                t_957b2 + t_8d777 - t_ee30f - t_c471a - t_7ff5a - t_14e37,
                                 T::fma(
-                                    t_ce7e3,
-                                    t_c136e,
-                                    m_t * T::fma(-x_ct, t_95cc8, t_c95d4 * t_9a2ff),
+                                    t_d5a95,
+                                    t_86aea,
+                                    m_t * T::fma(-x_ct, t_d5bc9, t_c95d4 * t_20370),
                                 ),
                             ),
                         ),
@@ -1460,36 +1389,35 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_455a2 = c6 * t_fdc2b;
-    let t_5e2cb = T::fma(i4_yz, t_6f029, i4_xz * t_46fb7);
-    let t_037c6 = i4_xx * t_46fb7;
-    let t_886be = i4_xy * t_6f029;
-    let t_2a573 = t_483c3 - t_b7885 - t_6ad9b;
+    let t_aa6d8 = c6 * t_eedb4;
+    let t_dc4e1 = T::fma(-i4_yz, t_25616, i4_xz * t_a078e);
+    let t_d01c9 = i4_xx * t_a078e;
+    let t_16bd2 = t_483c3 - t_55942 - t_4dc64;
     let t_53d11 = s5 * i5_xy;
     let t_f360d = c5 * i5_xx;
-    let t_53ff7 = i5_xz * t_54cdb;
-    let t_4a6b8 = T::fma(t_46fb7, t_53d11 - t_f360d, t_53ff7);
-    let t_83781 = -t_1c0f1 * t_4a6b8;
-    let t_0b5de = s5 * t_c9d25;
-    let t_1bbc4 = c5 * t_94ff1;
-    let t_d6ac1 = T::fma(
-        -t_46fb7,
-        t_0b5de + t_1bbc4 - t_5944a - t_48b28 - t_00227,
+    let t_6e2c8 = i5_xz * t_25616;
+    let t_b2651 = T::fma(t_a078e, t_53d11 - t_f360d, t_6e2c8);
+    let t_63505 = -t_20fb2 * t_b2651;
+    let t_0d744 = s5 * t_df3a9;
+    let t_316e6 = c5 * t_0503f;
+    let t_cc6c0 = T::fma(
+        -k2,
+        t_5daa5,
         T::fma(
-            -i4_xy,
-            t_0a772,
+            -t_a078e,
+            t_0d744 + t_316e6 - t_935f0 - t_675ba - t_ff842,
             T::fma(
                 -i4_yy,
-                t_2a573,
+                t_16bd2,
                 T::fma(
-                    -t_229a7,
-                    t_037c6 + t_886be,
+                    -t_5ac7d,
+                    t_d01c9 - t_6fcf3,
                     T::fma(
-                        t_54cdb,
-                        t_5e2cb,
-                        t_2ad95 + t_99cfd + t_121c5 + t_e7c93 + t_91744 + t_29d25
-                            + t_4b667 + t_455a2 - t_06b65 - t_360da - t_a9eaf - t_97fa1
-                            - t_efaa6 + t_83781,
+                        t_25616,
+                        t_dc4e1,
+                        t_4dd86 + t_a4d93 + t_2dbb2 + t_f9617 + t_1c2b6 + t_91b42
+                            + t_4027e + t_aa6d8 - t_c2548 - t_6b60d - t_08a1f - t_0eedd
+                            + t_63505,
                     ),
                 ),
             ),
@@ -1497,76 +1425,76 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_1b038 = c5 * i5_xz;
     let t_289b0 = s5 * i5_yz;
-    let t_2c0d5 = i5_zz * t_54cdb;
-    let t_ac083 = T::fma(t_46fb7, -t_1b038 + t_289b0, t_2c0d5);
-    let t_ef43f = T::fma(
-        -t_000db,
-        t_25ff8,
+    let t_2df4e = i5_zz * t_25616;
+    let t_153b0 = T::fma(t_a078e, -t_1b038 + t_289b0, t_2df4e);
+    let t_9ae64 = T::fma(
+        -t_a5b74,
+        t_847f3,
         T::fma(
-            -t_54cdb,
-            t_94ff1,
+            t_20fb2,
+            t_153b0,
             T::fma(
-                t_1c0f1,
-                t_ac083,
+                -t_25616,
+                t_0503f,
                 T::fma(
-                    t_8718c,
-                    t_c136e,
+                    t_27abe,
+                    t_86aea,
                     T::fma(
                         i5_xz,
-                        t_d464a,
+                        t_de8e2,
                         T::fma(
                             i5_xy,
-                            t_cefe2,
-                            T::fma(i5_xx, t_be38a, T::fma(-s6, t_fdc2b, c6 * t_2be61)),
+                            t_7b20e,
+                            T::fma(i5_xx, t_b3b6e, T::fma(-s6, t_eedb4, c6 * t_93dbd)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_23e1d = c5 * t_ef43f;
-    let t_3bf72 = y_ct * t_9a2ff;
-    let t_16e86 = x_ct * t_1b555;
-    let t_fd469 = T::fma(
-        -t_c02e7,
-        t_ac083,
+    let t_16623 = c5 * t_9ae64;
+    let t_a65c4 = y_ct * t_20370;
+    let t_e675f = x_ct * t_adf36;
+    let t_91488 = T::fma(
+        -t_3def5,
+        t_153b0,
         T::fma(
-            t_8718c,
-            t_df887,
+            t_a5b74,
+            t_b2651,
             T::fma(
-                t_000db,
-                t_4a6b8,
+                t_27abe,
+                t_a021c,
                 T::fma(
-                    t_54cdb,
-                    t_c9d25,
+                    t_25616,
+                    t_df3a9,
                     T::fma(
                         i5_yz,
-                        t_d464a,
+                        t_de8e2,
                         T::fma(
                             i5_yy,
-                            t_cefe2,
+                            t_7b20e,
                             T::fma(
                                 i5_xy,
-                                t_be38a,
+                                t_b3b6e,
                                 T::fma(
                                     t_6b412,
-                                    t_97fd6,
+                                    t_4a81d,
                                     T::fma(
                                         t_da661,
-                                        t_b5488,
+                                        t_58f4a,
                                         T::fma(
-                                            t_b23fd,
-                                            t_11ecd,
+                                            t_88088,
+                                            t_9120d,
                                             T::fma(
                                                 t_3d01b,
-                                                t_5a07d,
+                                                t_99889,
                                                 T::fma(
-                                                    t_a18b9,
-                                                    t_ff1cd,
+                                                    t_4390e,
+                                                    t_192e5,
                                                     T::fma(
-                                                        t_d29cb,
-                                                        t_32bb9,
-                                                        T::fma(t_0c6af, t_0bd08, m_t * (t_3bf72 - t_16e86)),
+                                                        t_0bf09,
+                                                        t_40ae5,
+                                                        T::fma(t_bbe9a, t_bae8b, m_t * (t_a65c4 - t_e675f)),
                                                     ),
                                                 ),
                                             ),
@@ -1580,237 +1508,231 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_61182 = s5 * t_fd469;
-    let t_9d772 = i4_xx * t_0a772;
-    let t_24d94 = i4_xy * t_2a573;
-    let t_ab963 = t_6f029 * t_c5c63;
-    let t_6c39b = t_46fb7 * t_5e2cb;
-    let t_85acc = i4_yy * t_6f029;
-    let t_ab680 = t_8573e + t_85acc;
-    let t_f18e0 = t_229a7 * t_ab680;
-    let t_457fc = T::fma(
+    let t_1e8e7 = s5 * t_91488;
+    let t_bb8ac = i4_xx * t_dba9c;
+    let t_91c95 = i4_xy * t_16bd2;
+    let t_9b54c = t_a078e * t_dc4e1;
+    let t_72f2b = -i4_yy * t_25616;
+    let t_a8998 = t_5ac7d * (t_4fd99 + t_72f2b);
+    let t_fd6d8 = T::fma(
         z_s4,
-        T::fma(t_229a7, t_6f029, t_169bd + t_6bbc5 - t_a8ab2),
-        -t_72a0e - t_c3796,
+        t_169bd + t_eebd0 + t_f66c4 - t_3e51c,
+        -t_f6464 - t_fd17c,
     );
-    let t_368a5 = t_379a8 * t_457fc;
-    let t_18890 = T::fma(m6, t_77fb0, m_t * t_9a2ff);
-    let t_5a759 = T::fma(m6, t_cb562, m_t * t_1b555);
-    let t_cf03d = T::fma(-m5, t_3f66c, T::fma(-s6, t_5a759, c6 * t_18890));
-    let t_50110 = c5 * t_cf03d;
-    let t_91f02 = T::fma(
+    let t_f9f72 = t_379a8 * t_fd6d8;
+    let t_bfcf6 = T::fma(m6, t_81089, m_t * t_20370);
+    let t_46b2c = T::fma(m6, t_8b80e, m_t * t_adf36);
+    let t_09f68 = T::fma(-m5, t_7d84f, T::fma(-s6, t_46b2c, c6 * t_bfcf6));
+    let t_da86a = c5 * t_09f68;
+    let t_93a8a = T::fma(
         m5,
-        t_ef822,
-        T::fma(-m_t, t_95cc8, (-m6) * T::fma(z_s6, t_cec36, -t_ef822)),
+        t_3d115,
+        T::fma(-m_t, t_d5bc9, (-m6) * T::fma(z_s6, t_c7839, -t_3d115)),
     );
-    let t_26189 = s5 * t_91f02;
-    let t_76e9d = T::fma(
+    let t_139a6 = s5 * t_93a8a;
+    let t_37218 = T::fma(
         -m4,
-        t_457fc,
+        t_fd6d8,
         T::fma(
             c6,
-            t_5a759,
-            T::fma(m5, t_fa5c9, T::fma(s6, t_18890, t_24dc1 - t_a3ebc - t_deeba)),
+            t_46b2c,
+            T::fma(m5, t_72ebd, T::fma(s6, t_bfcf6, t_3bf65 - t_9ac08 - t_8bcfa)),
         ),
     );
-    let t_197f6 = T::fma(
+    let t_4ce8f = T::fma(
         c4,
-        t_76e9d,
-        s4 * (-t_51602 - t_556f9 - t_d9aa1 + t_50110 - t_26189),
+        t_37218,
+        s4 * (-t_8dcdf - t_b6f42 - t_78415 + t_da86a - t_139a6),
     );
-    let t_abf89 = T::fma(
+    let t_89d21 = T::fma(
         d4,
-        t_197f6,
+        t_4ce8f,
         T::fma(
             c4,
-            t_27e99 + t_274a9 + t_5012a + t_6091a + t_534f2 + t_01306 + t_fb8cf - t_23e1d
-                + t_61182 + t_9d772 + t_24d94 + t_ab963 + t_6c39b - t_f18e0 - t_368a5
-                - t_000b9 - t_4b505 - t_57cd0 - t_a8a7b - t_55c64 - t_378a4,
-            s4 * t_d6ac1,
+            t_86959 + t_31398 + t_61a31 + t_2138b + t_fd5a3 + t_97c9b - t_16623 + t_1e8e7
+                + t_bb8ac + t_91c95 + t_9b54c - t_a8998 - t_f9f72 - t_537a8 - t_d7b65
+                - t_e258c - t_00d04 - t_3def9 - t_bb3f1,
+            s4 * t_cc6c0,
         ),
     );
-    let t_62de9 = t_46fb7 * (t_4d365 + t_9b08e + t_c0a3b - t_886be - t_037c6);
-    let t_699d0 = -c5 * t_fd469;
-    let t_857f3 = -s5 * t_ef43f;
-    let t_428f6 = i4_xz * t_0a772;
-    let t_d6f34 = i4_yz * t_2a573;
-    let t_f12ef = t_54cdb * t_ab680;
-    let t_d76cf = -t_cc7f5 * t_6f029;
-    let t_ad956 = T::fma(
+    let t_87b35 = k2 * t_4fd99;
+    let t_1bba0 = t_25616 * (t_1379b + t_5cbf2 + t_72f2b + t_87b35);
+    let t_a95e1 = t_a078e * T::fma(k2, t_6fcf3, t_709d2 + t_cb5a4 - t_d01c9);
+    let t_32e5a = -c5 * t_91488;
+    let t_c4728 = -s5 * t_9ae64;
+    let t_6f3af = i4_xz * t_dba9c;
+    let t_9322e = i4_yz * t_16bd2;
+    let t_48105 = T::fma(
         -a3,
-        t_197f6,
-        t_62de9 + t_699d0 + t_857f3 + t_428f6 + t_d6f34 + t_f12ef + t_d76cf,
+        t_4ce8f,
+        t_1bba0 + t_a95e1 + t_32e5a + t_c4728 + t_6f3af + t_9322e,
     );
-    // ∂τ1/∂q4: ∂ of the Newton–Euler τ · value #0a1a0ed5
+    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #0a1a0ed5
     let dtau_dq_4 = T::fma(
         a1,
-        t_197f6,
+        t_4ce8f,
         T::fma(
             -s2,
-            T::fma(-a2, t_197f6, T::fma(t_1f990, t_abf89, t_e003f * t_ad956)),
-            c2 * T::fma(-t_1f990, t_ad956, t_e003f * t_abf89),
+            T::fma(-a2, t_4ce8f, T::fma(t_2aa3b, t_89d21, t_e003f * t_48105)),
+            c2 * T::fma(-t_2aa3b, t_48105, t_e003f * t_89d21),
         ),
     );
-    let t_c9f1f = t_3116b + t_5c063;
-    let t_0bcb6 = T::fma(qd5, t_c9f1f, t_9f9a8 - t_658ae);
-    let t_5d917 = -s6 * t_0bcb6;
-    let t_ebc94 = c6 * t_1c0f1;
-    let t_c4682 = -qd6 * t_ebc94;
-    let t_cc3a4 = T::fma(t_c02e7, t_d29cb, T::fma(t_cdf89, t_ebc94, t_5d917 + t_c4682));
-    let t_f94d5 = c6 * t_e63c9;
-    let t_5e7e8 = t_5d917 + t_c4682;
-    let t_80909 = s6 * t_1c0f1;
+    let t_dda27 = -s6 * t_f9a30;
+    let t_e9a62 = c6 * t_20fb2;
+    let t_ad927 = -qd6 * t_e9a62;
+    let t_22955 = T::fma(t_c8649, t_e9a62, T::fma(t_3def5, t_0bf09, t_dda27 + t_ad927));
+    let t_3a209 = c6 * t_ca772;
+    let t_73245 = t_dda27 + t_ad927;
+    let t_377a8 = s6 * t_20fb2;
     let t_4cdea = c6 * y_ct;
     let t_73ff0 = s6 * x_ct;
-    let t_f0cc7 = (t_4cdea + t_73ff0) * t_1c0f1;
-    let t_35774 = x_ct * t_c02e7;
-    let t_c9b6b = T::fma(-z_ct, t_ebc94, t_35774);
-    let t_1f589 = T::fma(
-        -t_cdf89,
-        t_c9b6b,
+    let t_2e91b = (t_4cdea + t_73ff0) * t_20fb2;
+    let t_dc6d3 = x_ct * t_3def5;
+    let t_e90d5 = T::fma(-z_ct, t_e9a62, t_dc6d3);
+    let t_8ec86 = T::fma(
+        -t_c8649,
+        t_e90d5,
         T::fma(
-            -t_c02e7,
-            t_d0ad9,
+            t_bbe9a,
+            t_2e91b,
             T::fma(
-                t_0c6af,
-                t_f0cc7,
+                -t_3def5,
+                t_829e1,
                 T::fma(
-                    -t_c83ec,
-                    t_80909,
+                    -t_0bb2c,
+                    t_377a8,
                     T::fma(
                         -y_ct,
-                        t_fda1d,
-                        T::fma(z_ct, t_5e7e8, T::fma(d7, t_cc3a4, t_f94d5)),
+                        t_82f47,
+                        T::fma(z_ct, t_73245, T::fma(d7, t_22955, t_3a209)),
                     ),
                 ),
             ),
         ),
     );
-    let t_70f16 = y_ct * t_1f589;
-    let t_828f1 = qd6 * t_80909;
-    let t_d7dda = c6 * t_0bcb6;
-    let t_8c0d9 = T::fma(t_c02e7, t_0c6af, T::fma(-t_cdf89, t_80909, t_828f1 - t_d7dda));
-    let t_d31b7 = -s6 * t_e63c9;
-    let t_dbf61 = t_d7dda - t_828f1;
-    let t_e3438 = -y_ct * t_c02e7;
-    let t_77ef5 = T::fma(-z_ct, t_80909, t_e3438);
-    let t_580bf = T::fma(
-        -t_d29cb,
-        t_f0cc7,
+    let t_2ea3c = y_ct * t_8ec86;
+    let t_7367f = qd6 * t_377a8;
+    let t_82fbe = c6 * t_f9a30;
+    let t_39aec = T::fma(-t_c8649, t_377a8, T::fma(t_3def5, t_bbe9a, t_7367f - t_82fbe));
+    let t_79556 = -s6 * t_ca772;
+    let t_c29e8 = t_82fbe - t_7367f;
+    let t_99f86 = -y_ct * t_3def5;
+    let t_be09d = T::fma(-z_ct, t_377a8, t_99f86);
+    let t_c812c = T::fma(
+        -t_0bf09,
+        t_2e91b,
         T::fma(
-            -t_c83ec,
-            t_ebc94,
+            t_c8649,
+            t_be09d,
             T::fma(
-                t_cdf89,
-                t_77ef5,
+                -t_0bb2c,
+                t_e9a62,
                 T::fma(
-                    t_c02e7,
-                    t_ff9b6,
+                    t_3def5,
+                    t_91931,
                     T::fma(
                         -z_ct,
-                        t_dbf61,
-                        T::fma(x_ct, t_fda1d, T::fma(d7, t_8c0d9, t_d31b7)),
+                        t_c29e8,
+                        T::fma(x_ct, t_82f47, T::fma(d7, t_39aec, t_79556)),
                     ),
                 ),
             ),
         ),
     );
-    let t_d9843 = x_ct * t_580bf;
-    let t_1711e = m_t * (t_70f16 - t_d9843);
-    let t_fb35a = s6 * t_ce7e3;
-    let t_ab6d6 = c6 * t_b23fd;
-    let t_ea19c = t_1c0f1 * (-t_270d9 - t_ba912 - t_25c9d + t_fb35a + t_ab6d6);
-    let t_c7c8f = t_6b412 * t_fda1d;
-    let t_8685c4 = c6 * i_t_xx;
+    let t_66b0e = x_ct * t_c812c;
+    let t_2e57e = m_t * (t_2ea3c - t_66b0e);
+    let t_68b3a = s6 * t_d5a95;
+    let t_65a33 = c6 * t_88088;
+    let t_94781 = t_20fb2 * (t_68b3a + t_65a33 - t_d4365 - t_a1aa6 - t_88c30);
+    let t_8685c = c6 * i_t_xx;
     let t_d41af = s6 * i_t_xy;
-    let t_f6d26 = (t_8685c4 - t_d41af) * t_1c0f1;
-    let t_eef1d = i_t_xz * t_c02e7;
+    let t_f44b1 = (t_8685c - t_d41af) * t_20fb2;
+    let t_37a06 = i_t_xz * t_3def5;
     let t_1243c = c6 * i6_xx;
     let t_40873 = s6 * i6_xy;
-    let t_c7fa2 = t_1c0f1 * (t_1243c - t_40873);
-    let t_63e8a = i6_xz * t_c02e7;
-    let t_fdce2 = t_f6d26 + t_eef1d + t_c7fa2 + t_63e8a;
-    let t_ba51d = t_0c6af * t_fdce2;
-    let t_8a5f5 = i_t_yz * t_c02e7;
+    let t_849f4 = t_20fb2 * (t_1243c - t_40873);
+    let t_c0445 = i6_xz * t_3def5;
+    let t_e9bda = t_f44b1 + t_37a06 + t_849f4 + t_c0445;
+    let t_45d87 = t_bbe9a * t_e9bda;
+    let t_099aa = i_t_yz * t_3def5;
     let t_5d2d3 = c6 * i_t_xy;
     let t_02950 = s6 * i_t_yy;
-    let t_16620 = (t_5d2d3 - t_02950) * t_1c0f1;
-    let t_5f66f = i6_yz * t_c02e7;
+    let t_71971 = (t_5d2d3 - t_02950) * t_20fb2;
+    let t_8c277 = i6_yz * t_3def5;
     let t_b324e = c6 * i6_xy;
     let t_8f1c7 = s6 * i6_yy;
-    let t_2b8b4 = (t_b324e - t_8f1c7) * t_1c0f1;
-    let t_cbe8c = -t_8a5f5 - t_16620 - t_5f66f - t_2b8b4;
-    let t_3d8c1 = t_cbe8c * t_d29cb;
-    let t_2caca = t_3d01b * t_dbf61;
-    let t_65b8f = t_da661 * t_5e7e8;
-    let t_8daa6 = i5_xy * t_0bcb6;
-    let t_0473f = t_e20cd + t_78706 - t_9ca3a;
-    let t_3ddc1 = i5_yy * t_0473f;
-    let t_eb1ed = i5_xx * t_1c0f1;
-    let t_70c1d = i5_xy * t_c9f1f;
-    let t_7f848 = t_000db * (t_eb1ed + t_70c1d);
-    let t_f192d = T::fma(i5_yz, t_c9f1f, i5_xz * t_1c0f1);
-    let t_33f04 = t_f192d * t_c02e7;
-    let t_b7a0b = c6 * t_d29cb;
-    let t_2bcf5 = s6 * t_0c6af;
-    let t_2adf5 = t_1c0f1 * T::fma(k2, t_2bcf5, (-k2) * t_b7a0b);
-    let t_49be3 = c6 * t_d0ad9;
-    let t_e6a9f = s6 * t_ff9b6;
-    let t_354e4 = T::fma(
-        -t_0c6af,
-        t_77ef5,
+    let t_62e70 = (t_b324e - t_8f1c7) * t_20fb2;
+    let t_cb89f = -t_099aa - t_71971 - t_8c277 - t_62e70;
+    let t_c7925 = t_0bf09 * t_cb89f;
+    let t_48a6e = t_6b412 * t_82f47;
+    let t_59699 = t_3d01b * t_c29e8;
+    let t_85b92 = t_da661 * t_73245;
+    let t_22892 = t_4a2ca + t_9c22b - t_8da62;
+    let t_4fe3a = i5_yy * t_22892;
+    let t_a0871 = i5_xx * t_20fb2;
+    let t_27211 = t_a5b74 * (t_a0871 - t_d22e7);
+    let t_d96c4 = T::fma(-i5_yz, t_3def5, i5_xz * t_20fb2);
+    let t_65bf0 = t_3def5 * t_d96c4;
+    let t_b1006 = s6 * t_bbe9a;
+    let t_bd16e = c6 * t_0bf09;
+    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
+    let t_fdba6 = c6 * t_829e1;
+    let t_cd716 = s6 * t_91931;
+    let t_e30f0 = T::fma(
+        -t_bbe9a,
+        t_be09d,
         T::fma(
-            t_d29cb,
-            t_c9b6b,
+            t_0bf09,
+            t_e90d5,
             T::fma(
                 -x_ct,
-                t_5e7e8,
+                t_73245,
                 T::fma(
                     y_ct,
-                    t_dbf61,
+                    t_c29e8,
                     T::fma(
-                        t_1c0f1,
-                        t_49be3 + t_e6a9f,
-                        T::fma(d7, t_2adf5, -t_3e179 - t_f305e),
+                        t_20fb2,
+                        t_fdba6 + t_cd716,
+                        T::fma(d7, t_437e5, -t_fbc71 - t_3f5aa),
                     ),
                 ),
             ),
         ),
     );
-    let t_6b385 = i_t_zz * t_c02e7;
+    let t_95d80 = i_t_zz * t_3def5;
     let t_76c18 = c6 * i_t_xz;
     let t_c9092 = s6 * i_t_yz;
-    let t_fab12 = (t_76c18 - t_c9092) * t_1c0f1;
-    let t_23940 = i6_zz * t_c02e7;
+    let t_0d4a2 = (t_76c18 - t_c9092) * t_20fb2;
+    let t_0e341 = i6_zz * t_3def5;
     let t_f9935 = c6 * i6_xz;
     let t_ee9cf = s6 * i6_yz;
-    let t_70ace = (t_f9935 - t_ee9cf) * t_1c0f1;
-    let t_46eb8 = T::fma(z_s6, t_cc3a4, t_f94d5);
-    let t_5b8bb = T::fma(
-        t_46eb8,
+    let t_4a2eb = (t_f9935 - t_ee9cf) * t_20fb2;
+    let t_8c04f = T::fma(z_s6, t_22955, t_3a209);
+    let t_13909 = T::fma(
+        t_8c04f,
         t_335d7,
         T::fma(
             t_e32c6,
-            t_5e7e8,
+            t_73245,
             T::fma(
                 t_51ddb,
-                t_dbf61,
+                t_c29e8,
                 T::fma(
-                    t_cdf89,
-                    t_fdce2,
+                    t_82f47,
+                    t_f3d40,
                     T::fma(
-                        t_d29cb,
-                        -t_6b385 - t_fab12 - t_23940 - t_70ace,
+                        t_c8649,
+                        t_e9bda,
                         T::fma(
-                            t_c02e7,
-                            t_a18b9,
+                            t_0bf09,
+                            -t_95d80 - t_0d4a2 - t_0e341 - t_4a2eb,
                             T::fma(
-                                t_fda1d,
-                                t_f3d40,
+                                t_3def5,
+                                t_4390e,
                                 T::fma(
-                                    t_960bd,
-                                    t_ebc94,
-                                    m_t * T::fma(-x_ct, t_354e4, t_c95d4 * t_1f589),
+                                    t_51591,
+                                    t_e9a62,
+                                    m_t * T::fma(-x_ct, t_e30f0, t_c95d4 * t_8ec86),
                                 ),
                             ),
                         ),
@@ -1819,34 +1741,33 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_4504b = i5_yy * t_c9f1f;
-    let t_99495 = t_46964 + t_4504b;
-    let t_d9edc = T::fma(z_s6, t_8c0d9, t_d31b7);
-    let t_c73c4 = T::fma(
-        -t_d9edc,
+    let t_324ea = i5_yy * t_3def5;
+    let t_3e9cc = T::fma(z_s6, t_39aec, t_79556);
+    let t_82509 = T::fma(
+        -t_3e9cc,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_5e7e8,
+            t_73245,
             T::fma(
                 t_d902c,
-                t_dbf61,
+                t_c29e8,
                 T::fma(
-                    t_cdf89,
-                    t_cbe8c,
+                    t_82f47,
+                    t_adf24,
                     T::fma(
-                        t_0c6af,
-                        t_fab12 + t_6b385 + t_70ace + t_23940,
+                        t_c8649,
+                        t_cb89f,
                         T::fma(
-                            t_c02e7,
-                            t_b23fd,
+                            t_bbe9a,
+                            t_0d4a2 + t_95d80 + t_4a2eb + t_0e341,
                             T::fma(
-                                t_fda1d,
-                                t_adf24,
+                                t_3def5,
+                                t_88088,
                                 T::fma(
-                                    t_960bd,
-                                    t_80909,
-                                    m_t * T::fma(y_ct, t_354e4, t_c6546 * t_580bf),
+                                    t_51591,
+                                    t_377a8,
+                                    m_t * T::fma(y_ct, t_e30f0, t_c6546 * t_c812c),
                                 ),
                             ),
                         ),
@@ -1855,191 +1776,202 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b9e8a = T::fma(
+    let t_edcda = T::fma(
         -c6,
-        t_c73c4,
+        t_82509,
         T::fma(
             -i5_xx,
-            t_0bcb6,
+            t_f9a30,
             T::fma(
                 -i5_xy,
-                t_0473f,
+                t_22892,
                 T::fma(
-                    -t_8718c,
-                    t_c9f1f,
+                    -t_20fb2,
+                    t_d96c4,
                     T::fma(
-                        -t_1c0f1,
-                        t_f192d,
+                        t_a5b74,
+                        t_70ddf - t_324ea,
                         T::fma(
-                            t_000db,
-                            t_99495,
-                            T::fma(
-                                s6,
-                                t_5b8bb,
-                                t_ef9d2 + t_c5674 + t_faf60 + t_a443c + t_624ec + t_9c282
-                                    + t_1814c + t_479f2 + t_dcca4 + t_59afa + t_62523,
-                            ),
+                            s6,
+                            t_13909,
+                            t_2d442 + t_91aa5 + t_789fd + t_544c0 + t_a48d1 + t_02d36
+                                + t_d159d + t_c206f + t_0cbcd + t_bdf61,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7da22 = T::fma(
+    let t_02739 = T::fma(
         c5,
-        t_b9e8a,
+        t_edcda,
         s5
-            * (t_4cf1a - t_ad2db + t_4a648 + t_450d1 + t_d6003 + t_8685cc - t_1ac31
-                + t_1711e + t_ea19c + t_c7c8f + t_ba51d + t_3d8c1 + t_2caca + t_65b8f
-                + t_8daa6 + t_3ddc1 + t_7f848 - t_33f04),
+            * T::fma(
+                k2,
+                t_b6cf7,
+                t_b6737 - t_999b3 + t_98d23 + t_adc13 + t_3a331 - t_bb3b0 + t_2e57e
+                    + t_94781 + t_45d87 + t_c7925 + t_48a6e + t_59699 + t_85b92 + t_4fe3a
+                    + t_27211 - t_65bf0,
+            ),
     );
-    let t_4db08 = s6 * t_c73c4;
-    let t_6862a = t_c9f1f * t_c9d25;
-    let t_97a50 = t_99495 * t_c02e7;
-    let t_25fbd = i5_yz * t_0473f;
-    let t_1ac54 = i5_xz * t_0bcb6;
-    let t_428e4 = c6 * t_5b8bb;
-    let t_7557f = T::fma(
-        t_1c0f1,
-        -t_7e78c - t_00b71 - t_e8f62 + t_eb1ed + t_70c1d,
-        -t_4db08 + t_6862a - t_97a50 - t_25fbd - t_1ac54 - t_428e4,
-    );
-    let t_c6ab6 = m6 * T::fma(z_s6, t_2adf5, -t_3e179 - t_f305e);
-    let t_ffd63 = m_t * t_354e4;
-    let t_022b5 = m5 * (t_3e179 + t_f305e);
-    let t_05f9d = T::fma(m6, t_d9edc, m_t * t_580bf);
-    let t_83d2c = T::fma(m6, t_46eb8, m_t * t_1f589);
-    let t_ce9b3 = T::fma(-c6, t_83d2c, T::fma(s6, t_05f9d, t_8c76c + t_fe12c));
-    let t_92855 = T::fma(
-        c5,
-        t_ce9b3,
-        s5 * (t_c681f - t_57952 + t_f552a - t_c6ab6 - t_ffd63 + t_022b5),
-    );
-    let t_8d51b = T::fma(-c6, t_05f9d, (-s6) * t_83d2c);
-    let t_426a5 = T::fma(-c4, t_8d51b, (-s4) * t_92855);
-    let t_f0f8b = T::fma(d4, t_426a5, T::fma(-s4, t_7557f, c4 * t_7da22));
-    let t_2f15b = s5 * t_b9e8a;
-    let t_afc1a = c5
-        * (t_ad2db + t_1ac31 + t_33f04 - t_8685cc - t_d6003 - t_450d1 - t_4a648 - t_4cf1a
-            - t_7f848 - t_3ddc1 - t_8daa6 - t_65b8f - t_2caca - t_3d8c1 - t_ba51d
-            - t_c7c8f - t_ea19c - t_1711e);
-    let t_bfb35 = T::fma(-a3, t_426a5, t_2f15b + t_afc1a);
-    // ∂τ1/∂q5: ∂ of the Newton–Euler τ · value #9e751516
-    let dtau_dq_5 = T::fma(
-        a1,
-        t_426a5,
+    let t_a6e4a = s6 * t_82509;
+    let t_4a899 = i5_yz * t_22892;
+    let t_98df9 = i5_xz * t_f9a30;
+    let t_a8f397 = c6 * t_13909;
+    let t_a7a41 = T::fma(
+        t_20fb2,
+        T::fma(-k2, t_d22e7, t_a0871 - t_8864a - t_86dcb),
         T::fma(
-            -s2,
-            T::fma(-a2, t_426a5, T::fma(t_1f990, t_f0f8b, t_e003f * t_bfb35)),
-            c2 * T::fma(-t_1f990, t_bfb35, t_e003f * t_f0f8b),
+            t_3def5,
+            T::fma(-k2, t_70ddf, t_324ea - t_c7e6b - t_24f8d),
+            -t_a6e4a - t_4a899 - t_98df9 - t_a8f397,
         ),
     );
-    let t_bfe28 = -t_d008e - t_66678 - t_58378;
-    let t_377c1 = t_e32c6 * t_bfe28;
-    let t_d9c6d = -t_44763 - t_00e04;
-    let t_e8175 = qd6 * t_d9c6d;
-    let t_7531a = t_60004 - t_cf229 + t_e8175;
-    let t_ee776 = t_51ddb * t_7531a;
-    let t_85569 = i_t_xx * t_0c6af;
-    let t_37a60 = i_t_xy * t_d9c6d;
-    let t_4f51f = i6_xx * t_0c6af;
-    let t_bcd47 = i6_xy * t_d9c6d;
-    let t_02df5 = t_cdf89 * (t_85569 + t_37a60 + t_4f51f + t_bcd47);
-    let t_3b953 = i_t_yz * t_d9c6d;
-    let t_25181 = i_t_xz * t_0c6af;
-    let t_5d802 = i6_yz * t_d9c6d;
-    let t_66e16 = i6_xz * t_0c6af;
-    let t_d2cde = t_d29cb * (-t_3b953 - t_25181 - t_5d802 - t_66e16);
-    let t_8c54d = t_0c6af * t_960bd;
-    let t_46fc2 = y_ct * t_0c6af;
-    let t_1d15a = T::fma(-x_ct, t_d9c6d, t_46fc2);
-    let t_53afe = T::fma(
-        t_0c6af,
-        t_1d15a,
-        T::fma(t_c83ec, t_d9c6d, T::fma(z_ct, t_15b5a, t_4c496 + t_71ee7 + t_23a6b)),
+    let t_b71fb = m6 * T::fma(z_s6, t_437e5, -t_fbc71 - t_3f5aa);
+    let t_a82fa = m_t * t_e30f0;
+    let t_c3ef1 = m5 * (t_fbc71 + t_3f5aa);
+    let t_8b4b1 = T::fma(m6, t_3e9cc, m_t * t_c812c);
+    let t_2cb8d = T::fma(m6, t_8c04f, m_t * t_8ec86);
+    let t_183fa = T::fma(-c6, t_2cb8d, T::fma(s6, t_8b4b1, t_4942e + t_2161d));
+    let t_8a869 = T::fma(
+        c5,
+        t_183fa,
+        s5 * (t_a06ce - t_79334 + t_fea5b - t_b71fb - t_a82fa + t_c3ef1),
     );
-    let t_88085 = T::fma(
-        -t_ff9b6,
-        t_d9c6d,
-        T::fma(t_0c6af, t_d0ad9, T::fma(-x_ct, t_bfe28, y_ct * t_7531a)),
-    );
-    let t_fa4f0 = m_t * T::fma(-x_ct, t_88085, t_c95d4 * t_53afe);
-    let t_db41f = -t_0946c - t_bfcf3 - t_ac23d - t_16323 - t_92ec2 - t_b0bd1 - t_377c1
-        - t_ee776 - t_02df5 - t_d2cde - t_8c54d - t_fa4f0;
-    let t_520b5 = T::fma(t_cdf89, t_d9c6d, t_cf229 - t_e8175 - t_60004);
-    let t_ec1af = T::fma(
-        -t_d29cb,
-        t_1d15a,
-        T::fma(z_ct, t_520b5, T::fma(d7, t_520b5, -t_d19f8 - t_67487 - t_77929)),
-    );
-    let t_743e6 = m_t * T::fma(y_ct, t_88085, t_c6546 * t_ec1af);
-    let t_08eec = t_0c6af * (t_25181 + t_3b953 + t_66e16 + t_5d802);
-    let t_4b291 = i_t_yy * t_d9c6d;
-    let t_219dd = i6_yy * t_d9c6d;
-    let t_1985c = -t_81069 - t_36d1c - t_4b291 - t_219dd;
-    let t_facf6 = t_cdf89 * t_1985c;
-    let t_d5c17 = t_5c814 * t_d9c6d;
-    let t_6d06b = t_d902c * t_7531a;
-    let t_a4abd = t_51ddb * t_bfe28;
-    let t_98a64 = T::fma(z_s6, t_520b5, -t_d19f8 - t_67487);
-    let t_da44a = t_335d7 * t_98a64;
-    let t_07e3c = t_743e6 + t_08eec + t_facf6 + t_d5c17 + t_6d06b + t_a4abd - t_da44a
-        - t_943cb - t_ec87c - t_f48c5 - t_f3f9c - t_8401c - t_7ac1e - t_e71f7;
-    let t_bd13b = T::fma(c6, t_07e3c, s6 * t_db41f);
-    let t_89cc1 = y_ct * t_53afe;
-    let t_52f11 = x_ct * t_ec1af;
-    let t_c6332 = T::fma(
-        t_da661,
-        t_bfe28,
+    let t_4a233 = T::fma(-c6, t_8b4b1, (-s6) * t_2cb8d);
+    let t_b7283 = T::fma(-c4, t_4a233, (-s4) * t_8a869);
+    let t_df439 = T::fma(d4, t_b7283, T::fma(-s4, t_a7a41, c4 * t_02739));
+    let t_f1549 = s5 * t_edcda;
+    let t_55723 = c5
+        * T::fma(
+            -k2,
+            t_b6cf7,
+            t_999b3 + t_bb3b0 + t_65bf0 - t_3a331 - t_adc13 - t_98d23 - t_b6737 - t_27211
+                - t_4fe3a - t_85b92 - t_59699 - t_48a6e - t_c7925 - t_45d87 - t_94781
+                - t_2e57e,
+        );
+    let t_457eb = T::fma(-a3, t_b7283, t_f1549 + t_55723);
+    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #9e751516
+    let dtau_dq_5 = T::fma(
+        a1,
+        t_b7283,
         T::fma(
+            -s2,
+            T::fma(-a2, t_b7283, T::fma(t_2aa3b, t_df439, t_e003f * t_457eb)),
+            c2 * T::fma(-t_2aa3b, t_457eb, t_e003f * t_df439),
+        ),
+    );
+    let t_4e286 = -t_8ec2a - t_8caaf - t_4e8c9;
+    let t_9416b = t_e32c6 * t_4e286;
+    let t_8e369 = i_t_xx * t_bbe9a;
+    let t_c8a3c = -t_1c6c1 - t_d6fe1;
+    let t_ecb61 = i_t_xy * t_c8a3c;
+    let t_00213 = i6_xx * t_bbe9a;
+    let t_76ff7 = t_c8649 * (-t_17ba5 + t_8e369 + t_ecb61 + t_00213);
+    let t_3edeb = i6_yz * t_0bf09;
+    let t_02d49 = i_t_yz * t_c8a3c;
+    let t_dc596 = i_t_xz * t_bbe9a;
+    let t_4e288 = i6_xz * t_bbe9a;
+    let t_d8714 = t_0bf09 * (t_3edeb - t_02d49 - t_dc596 - t_4e288);
+    let t_08a23 = t_bbe9a * t_51591;
+    let t_97db3 = y_ct * t_bbe9a;
+    let t_8bded = T::fma(-x_ct, t_c8a3c, t_97db3);
+    let t_abee8 = T::fma(
+        t_bbe9a,
+        t_8bded,
+        T::fma(t_0bb2c, t_c8a3c, T::fma(z_ct, t_b803c, t_cb25b + t_97af4 + t_fdda5)),
+    );
+    let t_68814 = T::fma(
+        -t_91931,
+        t_c8a3c,
+        T::fma(t_bbe9a, t_829e1, T::fma(-x_ct, t_4e286, y_ct * t_773bc)),
+    );
+    let t_b2e82 = m_t * T::fma(-x_ct, t_68814, t_c95d4 * t_abee8);
+    let t_ccc6c = T::fma(
+        -k2,
+        t_c4330,
+        -t_36fc4 - t_55f42 - t_8cd30 - t_05c0a - t_b483e - t_9416b - t_76ff7 - t_d8714
+            - t_08a23 - t_b2e82,
+    );
+    let t_0be7a = t_efcb2 + t_26b8e - t_fe75a - t_3701a;
+    let t_83f91 = T::fma(
+        -t_0bf09,
+        t_8bded,
+        T::fma(
+            z_ct,
+            T::fma(t_c8649, t_c8a3c, t_efcb2 + t_26b8e - t_3701a),
+            T::fma(d7, t_0be7a, -t_62d61 - t_d9b8c - t_4c044),
+        ),
+    );
+    let t_8facf = m_t * T::fma(y_ct, t_68814, t_c6546 * t_83f91);
+    let t_8ff80 = t_bbe9a * (t_dc596 + t_02d49 + t_4e288 - t_3edeb);
+    let t_522ab = i6_yy * t_0bf09;
+    let t_f090a = i_t_yy * t_c8a3c;
+    let t_54714 = t_c8649 * (-t_1bcf1 - t_5934e + t_522ab - t_f090a);
+    let t_85ba2 = t_d902c * t_773bc;
+    let t_a0973 = t_51ddb * t_4e286;
+    let t_92a37 = t_0bf09 * (t_73e93 + t_165ad + t_f79e0);
+    let t_fad85 = (t_65be8 + t_1449e + t_30f22) * t_c8a3c;
+    let t_f8169 = T::fma(z_s6, t_0be7a, -t_62d61 - t_d9b8c);
+    let t_80152 = t_335d7 * t_f8169;
+    let t_bcc4e = t_8facf + t_8ff80 + t_54714 + t_85ba2 + t_a0973 - t_92a37 + t_fad85
+        - t_80152 - t_74c86 - t_bb9de - t_81a33 - t_51428 - t_6c40f - t_302e7 - t_7d64a;
+    let t_472c9 = T::fma(c6, t_bcc4e, s6 * t_ccc6c);
+    let t_8a4b3 = y_ct * t_abee8;
+    let t_fcf56 = x_ct * t_83f91;
+    let t_a6315 = (t_0082f + t_1bcf1 + t_0ca32) * t_c8a3c;
+    let t_facc4 = T::fma(
+        t_da661,
+        t_4e286,
+        T::fma(
+            t_773bc,
             t_3d01b,
-            t_7531a,
             T::fma(
-                t_a18b9,
-                t_d9c6d,
+                t_0bf09,
+                T::fma(-k2, t_5934e, -t_1bcf1 - t_6bc41 - t_78d2d + t_522ab - t_f090a),
                 T::fma(
-                    t_d29cb,
-                    t_1985c,
+                    t_bbe9a,
                     T::fma(
-                        t_0c6af,
-                        -t_52874 - t_5cc56 - t_30938 - t_d36f9 - t_e64ed - t_d3cb8
-                            + t_85569 + t_37a60 + t_4f51f + t_bcd47,
-                        m_t * (t_89cc1 - t_52f11),
+                        -k2,
+                        t_17ba5,
+                        -t_8705d - t_9a6dd - t_cacaa - t_86e95 - t_e59ed + t_8e369
+                            + t_ecb61 + t_00213,
                     ),
+                    T::fma(m_t, t_8a4b3 - t_fcf56, t_a6315),
                 ),
             ),
         ),
     );
-    let t_fe680 = T::fma(s5, t_c6332, (-c5) * t_bd13b);
-    let t_5c903 = T::fma(
+    let t_810b7 = T::fma(s5, t_facc4, (-c5) * t_472c9);
+    let t_a29c0 = T::fma(
         c6,
-        t_db41f,
+        t_ccc6c,
         s6
-            * (t_e71f7 + t_7ac1e + t_8401c + t_f3f9c + t_f48c5 + t_ec87c + t_943cb
-                + t_da44a - t_a4abd - t_6d06b - t_d5c17 - t_facf6 - t_08eec - t_743e6),
+            * (t_7d64a + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_74c86
+                + t_92a37 + t_80152 - t_fad85 - t_a0973 - t_85ba2 - t_54714 - t_8ff80
+                - t_8facf),
     );
-    let t_50296 = T::fma(-m_t, t_ec1af, T::fma(-m6, t_98a64, -t_2d073 - t_74907));
-    let t_4f947 = m_t * t_53afe;
-    let t_6ae8b = T::fma(c6, t_4f947 - t_ec284, s6 * t_50296);
-    let t_dfa74 = s5 * m_t;
-    let t_c023f = T::fma(-t_88085, t_dfa74, (-c5) * t_6ae8b);
-    let t_0dace = T::fma(c6, t_50296, s6 * (t_ec284 - t_4f947));
-    let t_510b4 = T::fma(-c4, t_0dace, (-s4) * t_c023f);
-    let t_c53ef = T::fma(d4, t_510b4, T::fma(-s4, t_5c903, c4 * t_fe680));
-    let t_5eb2e = -c5 * t_c6332;
-    let t_8709b = -s5 * t_bd13b;
-    let t_12aad = T::fma(-a3, t_510b4, t_5eb2e + t_8709b);
-    // ∂τ1/∂q6: ∂ of the Newton–Euler τ · value #b2bef70d
+    let t_581de = T::fma(-m_t, t_83f91, T::fma(-m6, t_f8169, -t_6a2e9 - t_1f17b));
+    let t_2a33a = m_t * t_abee8;
+    let t_68192 = T::fma(c6, t_2a33a - t_a20c8, s6 * t_581de);
+    let t_4e547 = T::fma(-t_68814, t_dfa74, (-c5) * t_68192);
+    let t_d843c = T::fma(c6, t_581de, s6 * (t_a20c8 - t_2a33a));
+    let t_a43b5 = T::fma(-c4, t_d843c, (-s4) * t_4e547);
+    let t_159d2 = T::fma(d4, t_a43b5, T::fma(-s4, t_a29c0, c4 * t_810b7));
+    let t_2c0d0 = -c5 * t_facc4;
+    let t_67996 = -s5 * t_472c9;
+    let t_8ae94 = T::fma(-a3, t_a43b5, t_2c0d0 + t_67996);
+    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #b2bef70d
     let dtau_dq_6 = T::fma(
         a1,
-        t_510b4,
+        t_a43b5,
         T::fma(
             -s2,
-            T::fma(-a2, t_510b4, T::fma(t_1f990, t_c53ef, t_e003f * t_12aad)),
-            c2 * T::fma(-t_1f990, t_12aad, t_e003f * t_c53ef),
+            T::fma(-a2, t_a43b5, T::fma(t_2aa3b, t_159d2, t_e003f * t_8ae94)),
+            c2 * T::fma(-t_2aa3b, t_8ae94, t_e003f * t_159d2),
         ),
     );
-    // ∂τ2/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ2/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_7 = k0;
     let t_37534 = qd1 * a1;
     let t_081d5 = y_s2 * c2;
@@ -2048,49 +1980,39 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_5c68e = y_s2 * s2;
     let t_5bf99 = x_s2 * c2;
     let t_16445 = -t_5c68e + t_5bf99;
-    let t_6a792 = -c5 * t_dfa43;
-    let t_e6ddd = -s5 * t_a0bb3;
-    let t_fc05b = m4
+    let t_abc9f = c5 * t_ae548;
+    let t_fc268 = s5 * t_bff7d;
+    let t_ce111 = m4
         * T::fma(
             z_s4,
-            -t_54cdb * t_54cdb - t_46fb7 * t_46fb7,
-            t_cc863 + t_d9355 + t_b3830 + t_a5390 + t_49c3e,
+            -t_25616 * t_25616 - t_a078e * t_a078e,
+            t_cc863 + t_d9355 + t_7f5a9 + t_f5034 + t_55677,
         );
-    let t_9f0dc = T::fma(-x_s3, t_fa57a, y_s3 * t_3699c);
-    let t_9cd8e = m3
-        * T::fma(
-            -t_9f0dc,
-            t_3699c,
-            T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_b3830 + t_a5390)),
-        );
-    let t_22bab = c4 * t_080fe;
-    let t_c9cd1 = -s4 * t_cfc56;
-    let t_fd760 = -c5 * t_0c43b;
-    let t_ae6f5 = -s5 * t_f1cf2;
-    let t_b84cd = c4 * t_69f17;
-    let t_9ea97 = -s4 * t_56b9b;
-    let t_3e976 = m3
-        * T::fma(
-            t_9f0dc,
-            t_fa57a,
-            T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_2adf6 + t_7bcde)),
-        );
-    // ∂τ2/∂q2: ∂ of the Newton–Euler τ · value #f1706dc4
+    let t_84a61 = T::fma(-x_s3, t_6765f, y_s3 * t_85bd6);
+    let t_f8581 = -t_84a61 * t_85bd6;
+    let t_e28cd = m3
+        * T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_7f5a9 + t_f5034 + t_f8581));
+    let t_81d1f = c4 * t_3e157;
+    let t_c1bce = -s4 * t_001ef;
+    let t_f9a49 = -c5 * t_fb79c;
+    let t_1ea4c = -s5 * t_18de2;
+    let t_b165c = s4 * t_67a76;
+    let t_b20cf = t_6765f * t_84a61;
+    let t_6c9ce = m3
+        * T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_94fbb + t_44c45 + t_b20cf));
+    let t_6d5a5 = c4 * t_437aa;
+    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #f1706dc4
     let dtau_dq_8 = T::fma(
         a2,
         T::fma(
-            t_c21e3,
-            t_b84cd + t_9ea97 + t_3e976,
-            T::fma(
-                t_e003f,
-                T::fma(t_e4eec, m3 + m4, t_fd760 + t_ae6f5),
-                t_1f990
-                    * T::fma(
-                        m3,
-                        t_078bd,
-                        t_6a792 + t_e6ddd + t_fc05b + t_9cd8e + t_22bab + t_c9cd1,
-                    ),
-            ),
+            t_e003f,
+            T::fma(t_307d9, m3 + m4, t_f9a49 + t_1ea4c + t_b165c - t_6c9ce - t_6d5a5),
+            t_2aa3b
+                * T::fma(
+                    m3,
+                    t_ea562,
+                    -t_abc9f - t_fc268 + t_ce111 + t_e28cd + t_81d1f + t_c1bce,
+                ),
         ),
         T::fma(
             qd1,
@@ -2115,114 +2037,99 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                             -t_2cb8c,
                         ),
                 ),
-                T::fma(i2_yz, t_9427d, i2_xz * t_aa6c3),
+                T::fma(i2_yz, t_9427d, i2_xz * t_6a699),
             ),
         ),
     );
-    let t_552be = -c5 * t_22121;
-    let t_8e4a1 = -s5 * t_f78726;
-    let t_093f5 = z_s4 * T::fma(k2 * s4, t_46fb7, (-k2 * c4) * t_54cdb);
-    let t_d7095 = m4 * T::fma(t_ec003, t_093f5, t_ad003 - t_2adf6 + t_5e4c1 + t_831c6);
-    let t_db476 = T::fma(-x_s3, t_9d598, y_s3 * t_ec003);
-    let t_55872 = T::fma(
-        -t_db476,
-        t_3699c,
-        T::fma(-t_9f0dc, t_ec003, t_ad003 - t_2adf6),
-    );
-    let t_25e8f = c4 * t_067fd;
-    let t_cee92 = -s4 * t_b7c3e;
-    let t_4ea7c = T::fma(t_db476, t_fa57a, T::fma(t_9f0dc, t_9d598, t_b3830 + t_e4889));
-    // ∂τ2/∂q3: ∂ of the Newton–Euler τ · value #82825e7d
+    let t_dd60f = c4 * t_48bc0;
+    let t_87b3e = -s4 * t_2d077;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_650d2 = T::fma(x_s3, t_85bd6, t_ca2b1);
+    let t_189e7 = T::fma(t_650d2, t_6765f, t_7f5a9 + t_f5034 + t_f8581);
+    let t_61641 = -c5 * t_0a066;
+    let t_14dbc = -s5 * t_170bd;
+    let t_66891 = z_s4 * T::fma(-k2 * c4, t_25616, k2 * s4 * t_a078e);
+    let t_81d89 = m4 * T::fma(t_6765f, t_66891, -t_44c45 - t_94fbb - t_d099c + t_eba68);
+    let t_3a0bf = T::fma(-t_650d2, t_85bd6, -t_44c45 - t_94fbb - t_b20cf);
+    // ∂τ2/∂q3: tangents of the Newton–Euler recursion · value #82825e7d
     let dtau_dq_9 = a2
         * T::fma(
-            t_1f990,
-            T::fma(m3, t_4ea7c, t_25e8f + t_cee92),
+            t_e003f,
             T::fma(
-                t_662ac,
-                t_6a792 + t_e6ddd + t_fc05b + t_9cd8e,
-                t_e003f
-                    * T::fma(
-                        m3,
-                        t_55872,
-                        t_b84cd + t_9ea97 + t_3e976 + t_552be + t_8e4a1 + t_d7095,
-                    ),
+                m3,
+                t_3a0bf,
+                t_6d5a5 - t_b165c + t_6c9ce + t_61641 + t_14dbc + t_81d89,
             ),
-        );
-    let t_05452 = T::fma(-s5, t_cf03d, (-c5) * t_91f02);
-    let t_114b5 = T::fma(
-        c4,
-        t_51602 + t_556f9 + t_d9aa1 - t_50110 + t_26189,
-        s4 * t_76e9d,
-    );
-    // ∂τ2/∂q4: ∂ of the Newton–Euler τ · value #2a557594
-    let dtau_dq_10 = a2 * T::fma(t_1f990, t_114b5, t_e003f * t_05452);
-    let t_98f89 = T::fma(
-        c5,
-        t_57952 + t_c6ab6 + t_ffd63 - t_f552a - t_c681f - t_022b5,
-        s5 * t_ce9b3,
-    );
-    let t_cd3fc = T::fma(-s4, t_8d51b, c4 * t_92855);
-    // ∂τ2/∂q5: ∂ of the Newton–Euler τ · value #ca44417d
-    let dtau_dq_11 = a2 * T::fma(t_1f990, t_cd3fc, t_e003f * t_98f89);
-    let t_dbf09 = c5 * m_t;
-    let t_12583 = T::fma(-s5, t_6ae8b, t_88085 * t_dbf09);
-    let t_58a7e = T::fma(-s4, t_0dace, c4 * t_c023f);
-    // ∂τ2/∂q6: ∂ of the Newton–Euler τ · value #9c01b5a3
-    let dtau_dq_12 = a2 * T::fma(t_1f990, t_58a7e, t_e003f * t_12583);
-    // ∂τ3/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
-    let dtau_dq_13 = k0;
-    // ∂τ3/∂q2: ∂ of the Newton–Euler τ · value #e44f0870
-    let dtau_dq_14 = T::fma(
-        i3_yz,
-        t_23baf,
-        T::fma(
-            -d4,
-            t_22bab + t_c9cd1,
-            T::fma(
-                a3,
-                T::fma(m4, t_e4eec, t_fd760 + t_ae6f5),
-                T::fma(
-                    -c4,
-                    t_ac839,
-                    T::fma(-s4, t_6152f, m3 * T::fma(-y_s3, t_078bd, x_s3 * t_e4eec)),
+            t_2aa3b
+                * T::fma(
+                    m3,
+                    t_189e7,
+                    t_abc9f + t_fc268 + t_dd60f + t_87b3e - t_e28cd - t_ce111,
                 ),
+        );
+    let t_74ec6 = T::fma(-s5, t_09f68, (-c5) * t_93a8a);
+    let t_e8608 = T::fma(
+        c4,
+        t_8dcdf + t_b6f42 + t_78415 - t_da86a + t_139a6,
+        s4 * t_37218,
+    );
+    // ∂τ2/∂q4: tangents of the Newton–Euler recursion · value #2a557594
+    let dtau_dq_10 = a2 * T::fma(t_2aa3b, t_e8608, t_e003f * t_74ec6);
+    let t_0191e = T::fma(
+        c5,
+        t_79334 + t_b71fb + t_a82fa - t_fea5b - t_a06ce - t_c3ef1,
+        s5 * t_183fa,
+    );
+    let t_07190 = T::fma(-s4, t_4a233, c4 * t_8a869);
+    // ∂τ2/∂q5: tangents of the Newton–Euler recursion · value #ca44417d
+    let dtau_dq_11 = a2 * T::fma(t_2aa3b, t_07190, t_e003f * t_0191e);
+    let t_9a879 = T::fma(-s5, t_68192, t_68814 * t_dbf09);
+    let t_30e32 = T::fma(-s4, t_d843c, c4 * t_4e547);
+    // ∂τ2/∂q6: tangents of the Newton–Euler recursion · value #9c01b5a3
+    let dtau_dq_12 = a2 * T::fma(t_2aa3b, t_30e32, t_e003f * t_9a879);
+    // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_13 = k0;
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e44f0870
+    let dtau_dq_14 = T::fma(
+        -d4,
+        t_81d1f + t_c1bce,
+        T::fma(
+            a3,
+            T::fma(m4, t_307d9, t_f9a49 + t_1ea4c),
+            T::fma(
+                -c4,
+                t_113c8,
+                T::fma(-s4, t_3d83a, m3 * T::fma(-y_s3, t_ea562, x_s3 * t_307d9)),
             ),
         ),
     );
-    // ∂τ3/∂q3: ∂ of the Newton–Euler τ · value #61f582d8
+    let t_79e7a = k2 * t_056a3;
+    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #61f582d8
     let dtau_dq_15 = T::fma(
-        -t_ca8d4,
-        t_fa57a,
+        i3_yz,
+        t_77541,
         T::fma(
-            -t_4ea1c,
-            t_9d598,
+            i3_xz,
+            t_030a3,
             T::fma(
-                t_ffd4e,
-                t_3699c,
+                -d4,
+                t_dd60f + t_87b3e,
                 T::fma(
-                    t_18e1c,
-                    t_ec003,
+                    a3,
+                    t_61641 + t_14dbc + t_81d89,
                     T::fma(
-                        i3_yz,
-                        t_dd7d4,
+                        -c4,
+                        t_81c26,
                         T::fma(
-                            i3_xz,
-                            t_02725,
+                            -s4,
+                            t_fa503,
                             T::fma(
-                                -d4,
-                                t_25e8f + t_cee92,
+                                T::fma(k2, t_1746b, t_4f791 + t_912af - t_5284c),
+                                t_6765f,
                                 T::fma(
-                                    a3,
-                                    t_552be + t_8e4a1 + t_d7095,
-                                    T::fma(
-                                        -c4,
-                                        t_560b7,
-                                        T::fma(
-                                            -s4,
-                                            t_eeebd,
-                                            m3 * T::fma(-y_s3, t_4ea7c, x_s3 * t_55872),
-                                        ),
-                                    ),
+                                    t_f5b8b4 + t_f5b8b7 + t_c6c9e + t_79e7a,
+                                    t_85bd6,
+                                    m3 * T::fma(-y_s3, t_189e7, x_s3 * t_3a0bf),
                                 ),
                             ),
                         ),
@@ -2231,115 +2138,120 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q4: ∂ of the Newton–Euler τ · value #f9d6e5a0
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #f9d6e5a0
     let dtau_dq_16 = T::fma(
         -d4,
-        t_114b5,
+        t_e8608,
         T::fma(
             a3,
-            t_05452,
+            t_74ec6,
             T::fma(
                 c4,
-                t_d6ac1,
+                t_cc6c0,
                 s4
-                    * (-t_27e99 + t_378a4 - t_274a9 - t_5012a - t_6091a - t_534f2
-                        - t_01306 + t_55c64 + t_a8a7b + t_57cd0 + t_4b505 - t_fb8cf
-                        + t_000b9 + t_23e1d + t_f18e0 + t_368a5 - t_6c39b - t_ab963
-                        - t_24d94 - t_9d772 - t_61182),
+                    * (-t_86959 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3
+                        - t_97c9b + t_3def9 + t_00d04 + t_e258c + t_d7b65 + t_537a8
+                        + t_16623 + t_a8998 + t_f9f72 - t_9b54c - t_91c95 - t_bb8ac
+                        - t_1e8e7),
             ),
         ),
     );
-    // ∂τ3/∂q5: ∂ of the Newton–Euler τ · value #1c3d1f6c
+    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #1c3d1f6c
     let dtau_dq_17 = T::fma(
         -d4,
-        t_cd3fc,
-        T::fma(a3, t_98f89, T::fma(-c4, t_7557f, (-s4) * t_7da22)),
+        t_07190,
+        T::fma(a3, t_0191e, T::fma(-c4, t_a7a41, (-s4) * t_02739)),
     );
-    // ∂τ3/∂q6: ∂ of the Newton–Euler τ · value #fc852c27
+    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #fc852c27
     let dtau_dq_18 = T::fma(
         -d4,
-        t_58a7e,
-        T::fma(a3, t_12583, T::fma(-c4, t_5c903, (-s4) * t_fe680)),
+        t_30e32,
+        T::fma(a3, t_9a879, T::fma(-c4, t_a29c0, (-s4) * t_810b7)),
     );
-    // ∂τ4/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_19 = k0;
-    // ∂τ4/∂q2: ∂ of the Newton–Euler τ · value #a6afd8a3
-    let dtau_dq_20 = T::fma(i4_zz, t_23baf, -t_8933b - t_eff02);
-    let t_b24e1 = t_c3cbc + t_bc959;
-    // ∂τ4/∂q3: ∂ of the Newton–Euler τ · value #69375ec2
+    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #a6afd8a3
+    let dtau_dq_20 = -t_70794 - t_7882f;
+    let t_7fbc1 = t_f8a36 + t_2109e;
+    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #69375ec2
     let dtau_dq_21 = T::fma(
         i4_zz,
-        t_dd7d4,
+        t_77541,
         T::fma(
-            t_b24e1,
-            t_ec003,
-            t_44cdf + t_4d6e5 + t_d1f15 + t_a4419 + t_e7f00 + t_eec11,
+            t_7fbc1,
+            t_6765f,
+            -t_47510 - t_086e9 + t_17744 + t_0f239 + t_be47b - t_ac9a5,
         ),
     );
-    // ∂τ4/∂q4: ∂ of the Newton–Euler τ · value #1277648d
-    let dtau_dq_22 = t_62de9 + t_699d0 + t_857f3 + t_428f6 + t_d6f34 + t_f12ef + t_d76cf;
-    // ∂τ4/∂q5: ∂ of the Newton–Euler τ · value #ab901536
-    let dtau_dq_23 = t_2f15b + t_afc1a;
-    // ∂τ4/∂q6: ∂ of the Newton–Euler τ · value #cdb8cf53
-    let dtau_dq_24 = t_5eb2e + t_8709b;
-    // ∂τ5/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #1277648d
+    let dtau_dq_22 = t_1bba0 + t_a95e1 + t_32e5a + t_c4728 + t_6f3af + t_9322e;
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #ab901536
+    let dtau_dq_23 = t_f1549 + t_55723;
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #cdb8cf53
+    let dtau_dq_24 = t_2c0d0 + t_67996;
+    // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_25 = k0;
-    // ∂τ5/∂q2: ∂ of the Newton–Euler τ · value #cfdae84b
-    let dtau_dq_26 = t_920d0 + t_dd151 - t_66769 - t_0c3b7;
-    // ∂τ5/∂q3: ∂ of the Newton–Euler τ · value #074d996d
-    let dtau_dq_27 = t_67855 + t_22b82 + t_61a7a + t_b9009 + t_b2a62 + t_2b0f1 + t_39cc3
-        - t_16c0c - t_9964c;
-    // ∂τ5/∂q4: ∂ of the Newton–Euler τ · value #d20f247a
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #cfdae84b
+    let dtau_dq_26 = t_60553 + t_01727;
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #074d996d
+    let dtau_dq_27 = t_1df87 + t_28b69 + t_f25d1 + t_91e72 + t_ea7fc + t_69df1 + t_f0c44
+        - t_7a1b8 - t_941d4;
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #d20f247a
     let dtau_dq_28 = T::fma(
-        t_46fb7,
-        -t_1bbc4 - t_0b5de,
-        t_121c5 + t_e7c93 + t_91744 + t_29d25 + t_4b667 + t_455a2 + t_83781,
+        t_a078e,
+        -t_316e6 - t_0d744,
+        t_2dbb2 + t_f9617 + t_1c2b6 + t_91b42 + t_4027e + t_aa6d8 + t_63505,
     );
-    // ∂τ5/∂q5: ∂ of the Newton–Euler τ · value #2672c473
+    let t_392a4 = k2 * t_70ddf;
+    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #2672c473
     let dtau_dq_29 = T::fma(
-        t_1c0f1,
-        t_e8f62 + t_00b71 + t_7e78c - t_70c1d - t_eb1ed,
-        t_4db08 + t_97a50 + t_25fbd + t_1ac54 + t_428e4 - t_6862a,
+        t_20fb2,
+        T::fma(k2, t_d22e7, t_86dcb + t_8864a - t_a0871),
+        T::fma(
+            t_3def5,
+            t_24f8d + t_c7e6b - t_324ea + t_392a4,
+            t_a6e4a + t_4a899 + t_98df9 + t_a8f397,
+        ),
     );
-    // ∂τ5/∂q6: ∂ of the Newton–Euler τ · value #68e2dda5
+    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #68e2dda5
     let dtau_dq_30 = T::fma(
         c6,
-        t_b0bd1 + t_92ec2 + t_16323 + t_ac23d + t_bfcf3 + t_0946c + t_fa4f0 + t_8c54d
-            + t_d2cde + t_02df5 + t_ee776 + t_377c1,
-        s6 * t_07e3c,
+        T::fma(
+            k2,
+            t_c4330,
+            t_b483e + t_05c0a + t_8cd30 + t_55f42 + t_36fc4 + t_b2e82 + t_08a23 + t_d8714
+                + t_76ff7 + t_9416b,
+        ),
+        s6 * t_bcc4e,
     );
-    // ∂τ6/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_31 = k0;
+    // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #fdb1328c
+    let dtau_dq_32 = m_t * (t_f56cb - t_10b0b);
     let t_28046 = i6_zz + i_t_zz;
-    // ∂τ6/∂q2: ∂ of the Newton–Euler τ · value #fdb1328c
-    let dtau_dq_32 = T::fma(
-        t_28046,
-        t_cbb0e,
-        T::fma(t_f3d40, t_8895f, T::fma(-t_adf24, t_6de71, m_t * (t_228f4 - t_eba9c))),
-    );
-    // ∂τ6/∂q3: ∂ of the Newton–Euler τ · value #412f355a
+    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #412f355a
     let dtau_dq_33 = T::fma(
-        t_8acf4,
+        t_48b50,
         t_28046,
         T::fma(
             t_f3d40,
-            t_8bb84,
+            t_5a193,
             T::fma(
-                t_f0e82,
-                t_1a440,
+                t_b5ae4,
+                t_6974b,
                 T::fma(
                     t_adf24,
-                    t_05ae3,
+                    t_ee71b,
                     T::fma(
-                        t_edb4e,
-                        t_ce7e3,
+                        t_d8362,
+                        t_d5a95,
                         T::fma(
-                            t_d29cb,
-                            t_2ea17 + t_41fac + t_d4445 + t_7ff26 + t_1745e + t_b17f8,
+                            t_0bf09,
+                            t_730cc + t_abde8 + t_42ba4 + t_74dc0 + t_de32f + t_a2d85,
                             T::fma(
-                                t_0c6af,
-                                -t_e6944 - t_bf29a - t_0b1f9 - t_1e9c9 - t_9e4c8 - t_200be,
-                                m_t * (t_ba3df - t_fb1c0),
+                                t_bbe9a,
+                                -t_093e9 - t_b4fdc - t_2070e - t_787ea - t_e5eaf - t_fd903,
+                                m_t * (t_3c4ea - t_9d271),
                             ),
                         ),
                     ),
@@ -2347,29 +2259,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    // ∂τ6/∂q4: ∂ of the Newton–Euler τ · value #39f42779
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #39f42779
     let dtau_dq_34 = T::fma(
-        t_97fd6,
+        t_4a81d,
         t_28046,
         T::fma(
             t_f3d40,
-            t_b5488,
+            t_58f4a,
             T::fma(
-                t_11ecd,
-                t_1a440,
+                t_9120d,
+                t_6974b,
                 T::fma(
                     t_adf24,
-                    t_5a07d,
+                    t_99889,
                     T::fma(
-                        t_ff1cd,
-                        t_ce7e3,
+                        t_192e5,
+                        t_d5a95,
                         T::fma(
-                            t_d29cb,
-                            t_5a08a + t_d123c - t_4f47b + t_71d92 + t_3b158 - t_582f8,
+                            t_0bf09,
+                            t_4ea41 + t_c620e - t_e9cd3 + t_ac77f + t_a3014 - t_f3e7f,
                             T::fma(
-                                t_0c6af,
-                                t_0494f + t_100e6 - t_210f6 - t_0cc90 - t_c91be - t_e2b6d,
-                                m_t * (t_16e86 - t_3bf72),
+                                t_bbe9a,
+                                t_791ad + t_00dc8 - t_34af3 - t_77f50 - t_d0fbb - t_78861,
+                                m_t * (t_e675f - t_a65c4),
                             ),
                         ),
                     ),
@@ -2377,210 +2289,211 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_bf7fd = s6 * t_a18b9;
-    let t_419e5 = c6 * t_1a440;
-    // ∂τ6/∂q5: ∂ of the Newton–Euler τ · value #30b0f347
+    let t_d2445 = s6 * t_4390e;
+    let t_109b4 = c6 * t_6974b;
+    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #30b0f347
     let dtau_dq_35 = T::fma(
         t_f3d40,
-        t_5e7e8,
+        t_73245,
         T::fma(
             t_adf24,
-            t_dbf61,
+            t_c29e8,
             T::fma(
-                t_d29cb,
-                t_16620 + t_8a5f5 + t_2b8b4 + t_5f66f,
+                t_82f47,
+                t_28046,
                 T::fma(
-                    t_0c6af,
-                    -t_eef1d - t_f6d26 - t_63e8a - t_c7fa2,
+                    t_0bf09,
+                    t_71971 + t_099aa + t_62e70 + t_8c277,
                     T::fma(
-                        t_fda1d,
-                        t_28046,
-                        T::fma(t_1c0f1, t_bf7fd + t_419e5, m_t * (t_d9843 - t_70f16)),
+                        t_bbe9a,
+                        -t_37a06 - t_f44b1 - t_c0445 - t_849f4,
+                        T::fma(t_20fb2, t_d2445 + t_109b4, m_t * (t_66b0e - t_2ea3c)),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q6: ∂ of the Newton–Euler τ · value #03a719f6
+    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #03a719f6
     let dtau_dq_36 = T::fma(
         t_f3d40,
-        t_bfe28,
+        t_4e286,
         T::fma(
+            t_773bc,
             t_adf24,
-            t_7531a,
             T::fma(
-                t_ce7e3,
-                t_d9c6d,
+                t_0bf09,
+                T::fma(k2, t_5934e, t_1bcf1 + t_78d2d + t_6bc41 + t_f090a - t_522ab),
                 T::fma(
-                    t_d29cb,
-                    t_81069 + t_36d1c + t_4b291 + t_219dd,
+                    t_bbe9a,
                     T::fma(
-                        t_0c6af,
-                        t_30938 + t_5cc56 + t_52874 + t_d3cb8 + t_e64ed + t_d36f9
-                            - t_37a60 - t_85569 - t_bcd47 - t_4f51f,
-                        m_t * (t_52f11 - t_89cc1),
+                        k2,
+                        t_17ba5,
+                        t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa - t_ecb61
+                            - t_8e369 - t_00213,
                     ),
+                    T::fma(m_t, t_fcf56 - t_8a4b3, -t_a6315),
                 ),
             ),
         ),
     );
     let t_80752 = -k2 * t_1e043;
     let t_7c73c = -k2 * t_c0e9a;
-    let t_929c9 = T::fma(i3_yy, t_1dbf3, i3_xy * t_c0799);
-    let t_850d7 = c4 * t_c0799;
-    let t_4d10e = T::fma(-s5, t_1dbf3, (-c5) * t_850d7);
-    let t_6ef66 = T::fma(-s6, t_4d10e, c6 * t_b232b);
-    let t_a3f63 = c5 * t_1dbf3;
-    let t_fb7fb = s5 * t_850d7;
-    let t_b53ea = t_a3f63 - t_fb7fb;
-    let t_44226 = t_791a0 * t_c0799;
-    let t_b0c84 = qd2 * t_1dbf3;
-    let t_ffe57 = t_f8943 + t_b0c84;
-    let t_86b5c = s4 * t_ffe57;
-    let t_34085 = t_44226 + t_86b5c;
-    let t_d05c3 = s6 * t_34085;
-    let t_79b96 = -t_a3f63 + t_fb7fb;
-    let t_2d156 = qd4 * t_b232b;
-    let t_cd1da = c4 * t_ffe57;
-    let t_c3583 = -t_2d156 + t_cd1da;
-    let t_f7872b = t_df17e * t_c0799;
-    let t_bbc4b = t_bd2a7 - t_f27a0;
-    let t_858cf = qd2 * t_bbc4b;
-    let t_66d15 = -t_f7872b + t_858cf;
-    let t_99de4 = T::fma(-s5, t_66d15, T::fma(-c5, t_c3583, qd5 * t_79b96));
-    let t_fc371 = c6 * t_99de4;
-    let t_391c0 = qd6 * t_6ef66;
-    let t_1d6c2 = T::fma(
-        t_b53ea,
-        t_0c6af,
-        T::fma(t_6ef66, t_cdf89, -t_d05c3 - t_fc371 - t_391c0),
+    let t_214b4 = T::fma(i3_yy, t_0128c, i3_xy * t_5c386);
+    let t_65e78 = c4 * t_5c386;
+    let t_eb268 = s5 * t_65e78;
+    let t_73cc4 = c5 * t_0128c;
+    let t_6e282 = -t_eb268 + t_73cc4;
+    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
+    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
+    let t_b5303 = t_791a0 * t_5c386;
+    let t_0d09c = t_df17e * t_0128c;
+    let t_3af93 = qd2 * t_0128c;
+    let t_e4383 = t_0d09c + t_3af93;
+    let t_71dc0 = s4 * t_e4383;
+    let t_ba9f0 = t_b5303 + t_71dc0;
+    let t_96c46 = s6 * t_ba9f0;
+    let t_97e2b = -t_73cc4 + t_eb268;
+    let t_74916 = qd4 * t_1d27f;
+    let t_9cd0e = c4 * t_e4383;
+    let t_57602 = -t_74916 + t_9cd0e;
+    let t_08834 = t_df17e * t_5c386;
+    let t_0d7da = qd2 * t_72743;
+    let t_6e495 = -t_08834 + t_0d7da;
+    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
+    let t_00dc6 = c6 * t_44ab7;
+    let t_7b67a = qd6 * t_b4f89;
+    let t_9aa87 = T::fma(
+        t_b4f89,
+        t_c8649,
+        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
     );
     let t_d2aa9 = -k2 * a1;
     let t_5f2ca = t_6c658 + t_d2aa9;
     let t_37628 = t_e003f * t_5f2ca;
-    let t_d009a = t_37628 * t_81827;
-    let t_843bd = t_1f990 * t_5f2ca * t_01dce;
-    let t_2ede7 = T::fma(-a3, t_1dbf3, d4 * t_c0799);
-    let t_b25d6 = T::fma(t_2ede7, t_fa57a, T::fma(t_1dbf3, t_8ac54, t_d009a + t_843bd));
-    let t_a7a2f = s4 * t_b25d6;
+    let t_f5183 = t_81827 * t_37628;
+    let t_41fdb = t_2aa3b * t_5f2ca * t_01dce;
+    let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
+    let t_00403 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_f5183 + t_41fdb));
+    let t_2276e = s4 * t_00403;
     let t_2f458 = qd2 * a2;
     let t_fa917 = c2 * t_2f458;
-    let t_7d593 = qd3 * t_c0799;
-    let t_95e3f = T::fma(
+    let t_0608b = qd3 * t_5c386;
+    let t_eef22 = qd3 * t_0128c;
+    let t_edac6 = T::fma(
         d4,
-        -t_1c98a - t_b0c84 - t_f8943,
-        T::fma(a3, -t_f7872b + t_858cf - t_7d593, (-k2) * t_fa917),
+        -t_eef22 - t_3af93 - t_0d09c,
+        T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
     );
-    let t_d4a1c = c4 * t_95e3f;
-    let t_eaea3 = t_a7a2f - t_d4a1c;
-    let t_f5792 = c6 * t_eaea3;
-    let t_08d3b = c4 * t_b25d6;
-    let t_ee5b4 = s4 * t_95e3f;
-    let t_b925d = t_08d3b + t_ee5b4;
-    let t_9974a = t_37628 * t_01dce;
-    let t_5f8da = -qd1 * t_5f2ca * t_bd2a7;
-    let t_a318e = -t_c0799 * t_8ac54;
-    let t_7a4c0 = -t_2ede7 * t_3699c;
-    let t_e1af6 = t_9974a + t_5f8da + t_a318e + t_7a4c0;
-    let t_2429e = T::fma(-s5, t_e1af6, (-c5) * t_b925d);
-    let t_feefc = -s6 * t_2429e;
-    let t_e5f02 = qd5 * t_4d10e;
-    let t_f98e3 = s5 * t_c3583;
-    let t_9ea56 = c5 * t_66d15;
-    let t_79c56 = t_e5f02 - t_f98e3 + t_9ea56;
-    let t_6423b = t_391c0 + t_fc371 + t_d05c3;
-    let t_c141f = T::fma(-y_ct, t_b53ea, z_ct * t_6ef66);
-    let t_a786d = T::fma(s6, t_b232b, c6 * t_4d10e);
-    let t_64a96 = T::fma(-x_ct, t_6ef66, y_ct * t_a786d);
-    let t_b13f9 = T::fma(
-        -t_64a96,
-        t_d29cb,
+    let t_39c4a = c4 * t_edac6;
+    let t_749c8 = t_2276e - t_39c4a;
+    let t_1c08b = c6 * t_749c8;
+    let t_d867f = c4 * t_00403;
+    let t_26b2e = s4 * t_edac6;
+    let t_abf93 = t_d867f + t_26b2e;
+    let t_2e171 = t_01dce * t_37628;
+    let t_59f68 = -qd1 * t_5f2ca * t_bea54;
+    let t_8bfa4 = -t_5c386 * t_e1d48;
+    let t_ceb43 = -t_24fd2 * t_85bd6;
+    let t_4eb27 = t_2e171 + t_59f68 + t_8bfa4 + t_ceb43;
+    let t_95f15 = T::fma(-s5, t_4eb27, (-c5) * t_abf93);
+    let t_bc397 = -s6 * t_95f15;
+    let t_f30b6 = qd5 * t_14dcb;
+    let t_81801 = s5 * t_57602;
+    let t_68424 = c5 * t_6e495;
+    let t_25c34 = t_f30b6 - t_81801 + t_68424;
+    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
+    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
+    let t_8e75e = T::fma(-y_ct, t_6e282, z_ct * t_b4f89);
+    let t_5ace5 = T::fma(-x_ct, t_b4f89, y_ct * t_3a40f);
+    let t_dc14a = T::fma(
+        -t_5ace5,
+        t_0bf09,
         T::fma(
-            -t_a786d,
-            t_c83ec,
+            t_8e75e,
+            t_c8649,
             T::fma(
-                t_c141f,
-                t_cdf89,
+                -t_3a40f,
+                t_0bb2c,
                 T::fma(
-                    t_b53ea,
-                    t_ff9b6,
+                    t_6e282,
+                    t_91931,
                     T::fma(
                         -z_ct,
-                        t_6423b,
-                        T::fma(x_ct, t_79c56, T::fma(d7, t_1d6c2, t_f5792 + t_feefc)),
+                        t_d77a7,
+                        T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_1c08b + t_bc397)),
                     ),
                 ),
             ),
         ),
     );
-    let t_86633 = T::fma(-k2 * t_6ef66, t_0c6af, (-k2 * t_a786d) * t_d29cb);
-    let t_22b6d = s5 * t_b925d;
-    let t_70ea7 = c5 * t_e1af6;
-    let t_1421b = -qd6 * t_a786d;
-    let t_2680a = c6 * t_34085;
-    let t_e7c5c = -s6 * t_99de4;
-    let t_4e540 = t_1421b + t_2680a + t_e7c5c;
-    let t_b6f55 = T::fma(-z_ct, t_a786d, x_ct * t_b53ea);
-    let t_03110 = T::fma(
-        -t_c141f,
-        t_0c6af,
+    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
+    let t_9963a = s5 * t_abf93;
+    let t_f7699 = c5 * t_4eb27;
+    let t_a1842 = -qd6 * t_3a40f;
+    let t_8b7f5 = c6 * t_ba9f0;
+    let t_d9d1c = -s6 * t_44ab7;
+    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
+    let t_a6300 = T::fma(-z_ct, t_3a40f, x_ct * t_6e282);
+    let t_70c7e = T::fma(
+        -t_8e75e,
+        t_bbe9a,
         T::fma(
-            -t_6ef66,
-            t_ff9b6,
+            t_a6300,
+            t_0bf09,
             T::fma(
-                t_b6f55,
-                t_d29cb,
+                -t_b4f89,
+                t_91931,
                 T::fma(
-                    t_a786d,
-                    t_d0ad9,
+                    t_3a40f,
+                    t_829e1,
                     T::fma(
                         -x_ct,
-                        t_4e540,
-                        T::fma(y_ct, t_6423b, T::fma(d7, t_86633, -t_22b6d + t_70ea7)),
+                        t_e562e,
+                        T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_9963a + t_f7699)),
                     ),
                 ),
             ),
         ),
     );
-    let t_aec2c = i_t_xz * t_a786d;
-    let t_4a1ff = i_t_yz * t_6ef66;
-    let t_0d799 = i_t_zz * t_b53ea;
-    let t_f808f = i6_xz * t_a786d;
-    let t_d5d2d = i6_yz * t_6ef66;
-    let t_74a5d = i6_zz * t_b53ea;
-    let t_3d29f = i_t_yz * t_b53ea;
-    let t_32429 = i_t_yy * t_6ef66;
-    let t_01435 = i_t_xy * t_a786d;
-    let t_17854 = i6_yz * t_b53ea;
-    let t_4dcf5 = i6_yy * t_6ef66;
-    let t_f5558 = i6_xy * t_a786d;
-    let t_68c1b = -t_3d29f - t_32429 - t_01435 - t_17854 - t_4dcf5 - t_f5558;
-    let t_dd5de = T::fma(z_s6, t_1d6c2, t_f5792 + t_feefc);
-    let t_b7738 = T::fma(
-        -t_dd5de,
+    let t_0ff3c = i_t_xz * t_3a40f;
+    let t_0b45f = i_t_yz * t_b4f89;
+    let t_c0b95 = i_t_zz * t_6e282;
+    let t_f9b53 = i6_xz * t_3a40f;
+    let t_63ea2 = i6_yz * t_b4f89;
+    let t_7cbce = i6_zz * t_6e282;
+    let t_a82e4 = i_t_yz * t_6e282;
+    let t_69221 = i_t_yy * t_b4f89;
+    let t_000c4 = i_t_xy * t_3a40f;
+    let t_451a1 = i6_yz * t_6e282;
+    let t_38d34 = i6_yy * t_b4f89;
+    let t_a5104 = i6_xy * t_3a40f;
+    let t_7c9c9 = -t_a82e4 - t_69221 - t_000c4 - t_451a1 - t_38d34 - t_a5104;
+    let t_69ae8 = T::fma(z_s6, t_9aa87, t_1c08b + t_bc397);
+    let t_6e2ab = T::fma(
+        -t_69ae8,
         t_335d7,
         T::fma(
             t_adf24,
-            t_79c56,
+            t_25c34,
             T::fma(
                 t_51ddb,
-                t_4e540,
+                t_e562e,
                 T::fma(
                     t_d902c,
-                    t_6423b,
+                    t_d77a7,
                     T::fma(
-                        t_cdf89,
-                        t_68c1b,
+                        t_c8649,
+                        t_7c9c9,
                         T::fma(
-                            t_0c6af,
-                            t_aec2c + t_4a1ff + t_0d799 + t_f808f + t_d5d2d + t_74a5d,
+                            t_bbe9a,
+                            t_0ff3c + t_0b45f + t_c0b95 + t_f9b53 + t_63ea2 + t_7cbce,
                             T::fma(
-                                t_b53ea,
-                                t_b23fd,
+                                t_b4f89,
+                                t_4244e,
                                 T::fma(
-                                    t_6ef66,
-                                    t_5c814,
-                                    m_t * T::fma(y_ct, t_03110, t_c6546 * t_b13f9),
+                                    t_6e282,
+                                    t_88088,
+                                    m_t * T::fma(y_ct, t_70c7e, t_c6546 * t_dc14a),
                                 ),
                             ),
                         ),
@@ -2589,67 +2502,67 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_4bba7 = T::fma(
-        t_b53ea,
-        t_d29cb,
-        T::fma(t_a786d, t_cdf89, t_1421b + t_2680a + t_e7c5c),
+    let t_57721 = T::fma(
+        t_3a40f,
+        t_c8649,
+        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
     );
-    let t_cfdd8 = c6 * t_2429e;
-    let t_2783d = s6 * t_eaea3;
-    let t_e419e = T::fma(
-        -t_b6f55,
-        t_cdf89,
+    let t_e5c99 = c6 * t_95f15;
+    let t_a0d8c = s6 * t_749c8;
+    let t_597fc = T::fma(
+        -t_a6300,
+        t_c8649,
         T::fma(
-            -t_b53ea,
-            t_d0ad9,
+            t_5ace5,
+            t_bbe9a,
             T::fma(
-                t_64a96,
-                t_0c6af,
+                -t_6e282,
+                t_829e1,
                 T::fma(
-                    t_6ef66,
-                    t_c83ec,
+                    t_b4f89,
+                    t_0bb2c,
                     T::fma(
                         -y_ct,
-                        t_79c56,
-                        T::fma(z_ct, t_4e540, T::fma(d7, t_4bba7, t_cfdd8 + t_2783d)),
+                        t_25c34,
+                        T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_e5c99 + t_a0d8c)),
                     ),
                 ),
             ),
         ),
     );
-    let t_ed23a = i_t_xx * t_a786d;
-    let t_3330f = i_t_xy * t_6ef66;
-    let t_aa372 = i_t_xz * t_b53ea;
-    let t_58809 = i6_xx * t_a786d;
-    let t_85ec3 = i6_xy * t_6ef66;
-    let t_f53ea = i6_xz * t_b53ea;
-    let t_bf507 = t_ed23a + t_3330f + t_aa372 + t_58809 + t_85ec3 + t_f53ea;
-    let t_b9f2c = T::fma(z_s6, t_4bba7, t_cfdd8 + t_2783d);
-    let t_8de66 = T::fma(
-        t_b9f2c,
+    let t_35b8b = i_t_xx * t_3a40f;
+    let t_dc14e = i_t_xy * t_b4f89;
+    let t_72502 = i_t_xz * t_6e282;
+    let t_93957 = i6_xx * t_3a40f;
+    let t_792e8 = i6_xy * t_b4f89;
+    let t_32f52 = i6_xz * t_6e282;
+    let t_a3ac8 = t_35b8b + t_dc14e + t_72502 + t_93957 + t_792e8 + t_32f52;
+    let t_86207 = T::fma(z_s6, t_57721, t_e5c99 + t_a0d8c);
+    let t_4a035 = T::fma(
+        t_86207,
         t_335d7,
         T::fma(
             t_f3d40,
-            t_79c56,
+            t_25c34,
             T::fma(
                 t_e32c6,
-                t_4e540,
+                t_e562e,
                 T::fma(
                     t_51ddb,
-                    t_6423b,
+                    t_d77a7,
                     T::fma(
-                        t_cdf89,
-                        t_bf507,
+                        t_c8649,
+                        t_a3ac8,
                         T::fma(
-                            t_d29cb,
-                            -t_0d799 - t_4a1ff - t_aec2c - t_74a5d - t_d5d2d - t_f808f,
+                            t_0bf09,
+                            -t_c0b95 - t_0b45f - t_0ff3c - t_7cbce - t_63ea2 - t_f9b53,
                             T::fma(
-                                t_b53ea,
-                                t_a18b9,
+                                t_3a40f,
+                                t_51591,
                                 T::fma(
-                                    t_a786d,
-                                    t_960bd,
-                                    m_t * T::fma(-x_ct, t_03110, t_c95d4 * t_e419e),
+                                    t_6e282,
+                                    t_4390e,
+                                    m_t * T::fma(-x_ct, t_70c7e, t_c95d4 * t_597fc),
                                 ),
                             ),
                         ),
@@ -2658,77 +2571,77 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_8f82d = -t_e5f02 + t_f98e3 - t_9ea56;
-    let t_debdf = T::fma(i5_zz, t_b232b, T::fma(i5_yz, t_79b96, i5_xz * t_4d10e));
-    let t_515e9 = T::fma(i5_yz, t_b232b, T::fma(i5_yy, t_79b96, i5_xy * t_4d10e));
-    let t_30eab = T::fma(
-        -t_515e9,
-        t_000db,
+    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
+    let t_3eebc = T::fma(i5_zz, t_1d27f, T::fma(i5_yz, t_97e2b, i5_xz * t_14dcb));
+    let t_1eb8f = T::fma(i5_yz, t_1d27f, T::fma(i5_yy, t_97e2b, i5_xy * t_14dcb));
+    let t_fb075 = T::fma(
+        -t_1eb8f,
+        t_a5b74,
         T::fma(
-            -t_94ff1,
-            t_b232b,
+            t_3eebc,
+            t_20fb2,
             T::fma(
-                t_debdf,
-                t_1c0f1,
+                -t_0503f,
+                t_1d27f,
                 T::fma(
-                    t_79b96,
-                    t_8718c,
+                    t_97e2b,
+                    t_27abe,
                     T::fma(
                         i5_xz,
-                        t_34085,
+                        t_ba9f0,
                         T::fma(
                             i5_xy,
-                            t_8f82d,
-                            T::fma(i5_xx, t_99de4, T::fma(-s6, t_8de66, c6 * t_b7738)),
+                            t_ea0f2,
+                            T::fma(i5_xx, t_44ab7, T::fma(-s6, t_4a035, c6 * t_6e2ab)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_dbd13 = y_ct * t_e419e;
-    let t_0b932 = x_ct * t_b13f9;
-    let t_72ad1 = T::fma(i5_xz, t_b232b, T::fma(i5_xy, t_79b96, i5_xx * t_4d10e));
-    let t_7c371 = T::fma(
-        -t_debdf,
-        t_c02e7,
+    let t_bd082 = y_ct * t_597fc;
+    let t_10917 = x_ct * t_dc14a;
+    let t_b4eb3 = T::fma(i5_xz, t_1d27f, T::fma(i5_xy, t_97e2b, i5_xx * t_14dcb));
+    let t_dae83 = T::fma(
+        -t_3eebc,
+        t_3def5,
         T::fma(
-            -t_4d10e,
-            t_8718c,
+            t_b4eb3,
+            t_a5b74,
             T::fma(
-                t_72ad1,
-                t_000db,
+                -t_14dcb,
+                t_27abe,
                 T::fma(
-                    t_c9d25,
-                    t_b232b,
+                    t_df3a9,
+                    t_1d27f,
                     T::fma(
                         i5_yz,
-                        t_34085,
+                        t_ba9f0,
                         T::fma(
                             i5_yy,
-                            t_8f82d,
+                            t_ea0f2,
                             T::fma(
                                 i5_xy,
-                                t_99de4,
+                                t_44ab7,
                                 T::fma(
                                     t_6b412,
-                                    t_79c56,
+                                    t_25c34,
                                     T::fma(
                                         t_da661,
-                                        t_4e540,
+                                        t_e562e,
                                         T::fma(
                                             t_3d01b,
-                                            t_6423b,
+                                            t_d77a7,
                                             T::fma(
-                                                t_d29cb,
-                                                t_68c1b,
+                                                t_0bf09,
+                                                t_7c9c9,
                                                 T::fma(
-                                                    t_0c6af,
-                                                    t_bf507,
+                                                    t_bbe9a,
+                                                    t_a3ac8,
                                                     T::fma(
-                                                        t_a786d,
-                                                        t_b23fd,
-                                                        T::fma(t_6ef66, t_a18b9, m_t * (t_dbd13 - t_0b932)),
+                                                        t_b4f89,
+                                                        t_4390e,
+                                                        T::fma(t_3a40f, t_88088, m_t * (t_bd082 - t_10917)),
                                                     ),
                                                 ),
                                             ),
@@ -2742,36 +2655,36 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_50d46 = -t_44226 - t_86b5c;
-    let t_c8c99 = T::fma(t_c0799, t_23fff, i4_zz * t_1dbf3);
-    let t_e1a48 = T::fma(t_c0799, t_83e05, i4_yz * t_1dbf3);
-    let t_caf70 = T::fma(
+    let t_0b663 = -t_b5303 - t_71dc0;
+    let t_65345 = T::fma(t_5c386, t_23fff, i4_zz * t_0128c);
+    let t_4eda1 = T::fma(t_5c386, t_83e05, i4_yz * t_0128c);
+    let t_fa986 = T::fma(
         z_s4,
-        T::fma(t_1dbf3, t_46fb7, T::fma(-t_229a7, t_b232b, t_2d156 - t_cd1da)),
-        t_d4a1c - t_a7a2f,
+        T::fma(-t_5ac7d, t_1d27f, T::fma(t_0128c, t_a078e, t_74916 - t_9cd0e)),
+        t_39c4a - t_2276e,
     );
-    let t_11a55 = T::fma(
-        -t_caf70,
+    let t_14cdf = T::fma(
+        -t_fa986,
         t_379a8,
         T::fma(
-            -t_229a7,
-            t_e1a48,
+            -t_5ac7d,
+            t_4eda1,
             T::fma(
-                -t_1dbf3,
-                t_6f6c6,
+                t_a078e,
+                t_65345,
                 T::fma(
-                    t_46fb7,
-                    t_c8c99,
+                    -t_0128c,
+                    t_1123f,
                     T::fma(
-                        -t_c5c63,
-                        t_b232b,
+                        -t_bb061,
+                        t_1d27f,
                         T::fma(
                             i4_xz,
-                            t_66d15,
+                            t_6e495,
                             T::fma(
                                 i4_xy,
-                                t_50d46,
-                                T::fma(i4_xx, t_c3583, T::fma(s5, t_7c371, (-c5) * t_30eab)),
+                                t_0b663,
+                                T::fma(i4_xx, t_57602, T::fma(s5, t_dae83, (-c5) * t_fb075)),
                             ),
                         ),
                     ),
@@ -2779,47 +2692,47 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7651a = s6 * t_b7738;
-    let t_8ca77 = t_79b96 * t_c9d25;
-    let t_8c6d4 = t_72ad1 * t_1c0f1;
-    let t_83dc7 = t_4d10e * t_94ff1;
-    let t_44b82 = t_515e9 * t_c02e7;
-    let t_ffa1b = i5_zz * t_34085;
-    let t_320d3 = i5_yz * t_8f82d;
-    let t_260d4 = i5_xz * t_99de4;
-    let t_7c90d = c6 * t_8de66;
-    let t_2481b = T::fma(t_c0799, t_b331c, i4_xz * t_1dbf3);
-    let t_292e0 = T::fma(
+    let t_fce4d = s6 * t_6e2ab;
+    let t_5f5df = t_97e2b * t_df3a9;
+    let t_4ed62 = t_b4eb3 * t_20fb2;
+    let t_4581b = t_1eb8f * t_3def5;
+    let t_1f282 = t_14dcb * t_0503f;
+    let t_78a26 = i5_zz * t_ba9f0;
+    let t_1aba9 = i5_yz * t_ea0f2;
+    let t_5de9e = i5_xz * t_44ab7;
+    let t_f66fd = c6 * t_4a035;
+    let t_c74f3 = T::fma(t_5c386, t_b331c, i4_xz * t_0128c);
+    let t_ddf04 = T::fma(
         z_s4,
-        T::fma(t_1dbf3, t_54cdb, T::fma(t_229a7, t_850d7, -t_44226 - t_86b5c)),
-        t_08d3b + t_ee5b4,
+        T::fma(t_5ac7d, t_65e78, T::fma(t_0128c, t_25616, -t_b5303 - t_71dc0)),
+        t_d867f + t_26b2e,
     );
-    let t_433d4 = T::fma(
-        t_292e0,
+    let t_52608 = T::fma(
+        t_ddf04,
         t_379a8,
         T::fma(
-            -t_54cdb,
-            t_c8c99,
+            -t_25616,
+            t_65345,
             T::fma(
-                -t_c5c63,
-                t_850d7,
+                t_5ac7d,
+                t_c74f3,
                 T::fma(
-                    t_229a7,
-                    t_2481b,
+                    -t_bb061,
+                    t_65e78,
                     T::fma(
-                        t_1dbf3,
-                        t_cc7f5,
+                        t_0128c,
+                        t_8953e,
                         T::fma(
                             i4_yz,
-                            t_66d15,
+                            t_6e495,
                             T::fma(
                                 i4_yy,
-                                t_50d46,
+                                t_0b663,
                                 T::fma(
                                     i4_xy,
-                                    t_c3583,
-                                    -t_7651a + t_8ca77 + t_8c6d4 - t_83dc7 - t_44b82 - t_ffa1b
-                                        - t_320d3 - t_260d4 - t_7c90d,
+                                    t_57602,
+                                    -t_fce4d + t_5f5df + t_4ed62 - t_4581b - t_1f282 - t_78a26
+                                        - t_1aba9 - t_5de9e - t_f66fd,
                                 ),
                             ),
                         ),
@@ -2828,83 +2741,83 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3619d = T::fma(m6, t_b9f2c, m_t * t_e419e);
-    let t_39b3e = T::fma(m6, t_dd5de, m_t * t_b13f9);
-    let t_af865 = T::fma(m5, t_2429e, T::fma(-s6, t_39b3e, c6 * t_3619d));
-    let t_b02c1 = T::fma(
+    let t_ae73e = T::fma(m6, t_86207, m_t * t_597fc);
+    let t_830d6 = T::fma(m6, t_69ae8, m_t * t_dc14a);
+    let t_39d41 = T::fma(m5, t_95f15, T::fma(-s6, t_830d6, c6 * t_ae73e));
+    let t_38f8c = T::fma(
         m5,
-        t_22b6d - t_70ea7,
-        T::fma(-m_t, t_03110, (-m6) * T::fma(z_s6, t_86633, -t_22b6d + t_70ea7)),
+        t_9963a - t_f7699,
+        T::fma(-m_t, t_70c7e, (-m6) * T::fma(z_s6, t_7e0bf, -t_9963a + t_f7699)),
     );
-    let t_defa3 = T::fma(m4, t_292e0, T::fma(s5, t_b02c1, (-c5) * t_af865));
-    let t_31a80 = -s4 * t_defa3;
-    let t_514f3 = T::fma(
+    let t_bac8f = T::fma(m4, t_ddf04, T::fma(s5, t_38f8c, (-c5) * t_39d41));
+    let t_51599 = -s4 * t_bac8f;
+    let t_be987 = T::fma(
         m4,
-        t_caf70,
-        T::fma(-c6, t_39b3e, T::fma(-m5, t_eaea3, (-s6) * t_3619d)),
+        t_fa986,
+        T::fma(-c6, t_830d6, T::fma(-m5, t_749c8, (-s6) * t_ae73e)),
     );
-    let t_ec19e = -c4 * t_514f3;
-    let t_81840 = t_31a80 + t_ec19e;
-    let t_a0fce = T::fma(i3_yz, t_1dbf3, i3_xz * t_c0799);
-    let t_9990c = T::fma(
+    let t_161e1 = -c4 * t_be987;
+    let t_b0ce1 = t_51599 + t_161e1;
+    let t_cff54 = T::fma(i3_yz, t_0128c, i3_xz * t_5c386);
+    let t_0fa0c = T::fma(
         y_s3,
-        t_f8943 + t_b0c84 + t_1c98a,
-        T::fma(x_s3, t_f7872b + t_7d593 - t_858cf, k2 * t_fa917),
+        t_0d09c + t_3af93 + t_eef22,
+        T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
     );
-    let t_70662 = T::fma(
-        t_9990c,
+    let t_abe4b = T::fma(
+        t_0fa0c,
         t_ced8d,
         T::fma(
-            t_a0fce,
-            t_fa57a,
+            t_cff54,
+            t_6765f,
             T::fma(
-                t_1dbf3,
-                t_79ec5,
+                t_0128c,
+                t_7fe71,
                 T::fma(
                     i3_xy,
-                    t_66d15,
+                    t_6e495,
                     T::fma(
                         i3_xx,
-                        t_ffe57,
+                        t_e4383,
                         T::fma(
                             d4,
-                            t_81840,
-                            T::fma(-s4, t_433d4, T::fma(c4, t_11a55, (-qd3) * t_929c9)),
+                            t_b0ce1,
+                            T::fma(-s4, t_52608, T::fma(c4, t_14cdf, (-qd3) * t_214b4)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ea53f = T::fma(i3_xy, t_1dbf3, i3_xx * t_c0799);
-    let t_de118 = -c5 * t_7c371;
-    let t_513df = -s5 * t_30eab;
-    let t_8f1c9 = i4_xz * t_c3583;
-    let t_cf5bf = i4_yz * t_50d46;
-    let t_3ae6c = t_54cdb * t_e1a48;
-    let t_1f42c = -t_46fb7 * t_2481b;
-    let t_b028a = T::fma(
-        -t_9990c,
+    let t_33dd8 = T::fma(i3_xy, t_0128c, i3_xx * t_5c386);
+    let t_46c11 = -c5 * t_dae83;
+    let t_1773c = -s5 * t_fb075;
+    let t_e86f3 = i4_xz * t_57602;
+    let t_dfaf0 = i4_yz * t_0b663;
+    let t_9fde1 = t_25616 * t_4eda1;
+    let t_e7d6c = -t_a078e * t_c74f3;
+    let t_928ee = T::fma(
+        -t_0fa0c,
         t_fc24e,
         T::fma(
-            -t_a0fce,
-            t_3699c,
+            -t_cff54,
+            t_85bd6,
             T::fma(
                 i3_xy,
-                t_ffe57,
+                t_e4383,
                 T::fma(
                     -a3,
-                    t_81840,
+                    t_b0ce1,
                     T::fma(
                         t_0bbc3,
-                        t_66d15,
+                        t_6e495,
                         T::fma(
-                            t_c0799,
-                            t_5839d,
+                            t_5c386,
+                            t_6366d,
                             T::fma(
                                 qd3,
-                                t_ea53f,
-                                t_de118 + t_513df + t_8f1c9 + t_cf5bf + t_3ae6c + t_1f42c,
+                                t_33dd8,
+                                t_46c11 + t_1773c + t_e86f3 + t_dfaf0 + t_9fde1 + t_e7d6c,
                             ),
                         ),
                     ),
@@ -2912,29 +2825,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3349f = m2 * T::fma(k2, t_5bf99, (-k2) * t_5c68e);
-    let t_f588a = y_s2 * t_3349f;
+    let t_8e557 = m2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
+    let t_30e76 = y_s2 * t_8e557;
     let t_7737d = -k2 * t_3cf95;
-    let t_ac0c0 = m3 * t_9990c;
-    let t_ad7f5 = x_s2 * t_3349f;
-    // ∂τ1/∂q̇1: ∂ of the Newton–Euler τ · value #c706c93e
+    let t_c9300 = m3 * t_0fa0c;
+    let t_936c0 = x_s2 * t_8e557;
+    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #c706c93e
     let dtau_dqd_1 = T::fma(
         a1,
-        T::fma(qd2, t_3349f, t_31a80 + t_ec19e + t_ac0c0),
+        T::fma(qd2, t_8e557, t_51599 + t_161e1 + t_c9300),
         T::fma(
             -s2,
             T::fma(
                 -qd2,
-                t_ad7f5,
+                t_936c0,
                 T::fma(
                     -a2,
-                    t_31a80 + t_ec19e + t_ac0c0,
+                    t_51599 + t_161e1 + t_c9300,
                     T::fma(
-                        t_1f990,
-                        t_70662,
+                        t_2aa3b,
+                        t_abe4b,
                         T::fma(
                             t_e003f,
-                            t_b028a,
+                            t_928ee,
                             T::fma(
                                 qd2,
                                 t_b03de + t_7737d,
@@ -2947,13 +2860,13 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             c2
                 * T::fma(
                     qd2,
-                    t_f588a,
+                    t_30e76,
                     T::fma(
-                        -t_1f990,
-                        t_b028a,
+                        -t_2aa3b,
+                        t_928ee,
                         T::fma(
                             t_e003f,
-                            t_70662,
+                            t_abe4b,
                             T::fma(
                                 qd2,
                                 t_0fabd + t_7c73c,
@@ -2964,83 +2877,82 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_2007f = qd1 * c2 * a2;
+    let t_5e331 = t_01dce * a2;
     let t_b814e = qd2 * t_e003f;
     let t_8cbe9 = s4 * t_b814e;
     let t_5bd0e5 = t_01dce * c4;
     let t_bc420 = a2 * T::fma(k2, t_5bd0e5, (-k2) * t_8cbe9);
-    let t_88e26 = t_1f990 * t_2f458;
+    let t_8bddd = t_2aa3b * t_2f458;
     let t_3a719 = a2 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_5938a = T::fma(-c5, t_3a719, (-k2 * s5) * t_88e26);
-    let t_c3caf = T::fma(-s6, t_5938a, c6 * t_bc420);
-    let t_e554e = c5 * t_88e26;
+    let t_2a0ff = T::fma(-c5, t_3a719, (-k2 * s5) * t_8bddd);
+    let t_e323c = T::fma(-s6, t_2a0ff, c6 * t_bc420);
+    let t_71007 = c5 * t_8bddd;
     let t_44a7e = s5 * t_3a719;
-    let t_d08cf = T::fma(k2, t_e554e, -t_44a7e);
-    let t_6be07 = T::fma(
-        -t_c3caf,
+    let t_c6a50 = T::fma(k2, t_71007, -t_44a7e);
+    let t_79898 = T::fma(
+        -t_e323c,
         t_335d7,
-        m_t * T::fma(y_ct, t_d08cf, t_c6546 * t_c3caf),
+        m_t * T::fma(y_ct, t_c6a50, t_c6546 * t_e323c),
     );
-    let t_b8d85 = T::fma(s6, t_bc420, c6 * t_5938a);
-    let t_5c048 = T::fma(
-        t_b8d85,
+    let t_a9f39 = T::fma(s6, t_bc420, c6 * t_2a0ff);
+    let t_42fd5 = T::fma(
+        t_a9f39,
         t_335d7,
-        m_t * T::fma(-x_ct, t_d08cf, t_c95d4 * t_b8d85),
+        m_t * T::fma(-x_ct, t_c6a50, t_c95d4 * t_a9f39),
     );
-    let t_1c4e1 = T::fma(-s6, t_5c048, c6 * t_6be07);
-    let t_42000 = y_ct * t_b8d85;
-    let t_b038b = x_ct * t_c3caf;
-    let t_21f7a = t_42000 - t_b038b;
+    let t_b3933 = T::fma(-s6, t_42fd5, c6 * t_79898);
+    let t_54567 = y_ct * t_a9f39;
+    let t_33512 = x_ct * t_e323c;
+    let t_23a28 = t_54567 - t_33512;
     let t_7990d = a2 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e5);
-    let t_ae802 = T::fma(-t_379a8, t_7990d, T::fma(t_21f7a, t_dfa74, (-c5) * t_1c4e1));
-    let t_579d9 = s6 * t_6be07;
-    let t_adf8d = c6 * t_5c048;
-    let t_45295 = T::fma(t_379a8, t_3a719, -t_579d9 - t_adf8d);
-    let t_0bc09 = m6 + m_t;
-    let t_d0ead = t_0bc09 * t_b8d85;
-    let t_fe815 = t_0bc09 * t_c3caf;
-    let t_a4d4d = T::fma(m5, t_5938a, T::fma(-s6, t_fe815, c6 * t_d0ead));
-    let t_19f02 = T::fma(m5, T::fma(-k2, t_e554e, t_44a7e), t_d08cf * (-m6 - m_t));
-    let t_9c558 = T::fma(m4, t_3a719, T::fma(s5, t_19f02, (-c5) * t_a4d4d));
-    let t_230a3 = -s4 * t_9c558;
-    let t_60c5c = T::fma(
+    let t_a3b9c = T::fma(-t_379a8, t_7990d, T::fma(t_23a28, t_dfa74, (-c5) * t_b3933));
+    let t_54daf = s6 * t_79898;
+    let t_25242 = c6 * t_42fd5;
+    let t_537c4 = T::fma(t_379a8, t_3a719, -t_54daf - t_25242);
+    let t_9d75b = t_0bc09 * t_a9f39;
+    let t_25ba9 = t_0bc09 * t_e323c;
+    let t_52638 = T::fma(m5, t_2a0ff, T::fma(-s6, t_25ba9, c6 * t_9d75b));
+    let t_4920d = T::fma(m5, T::fma(-k2, t_71007, t_44a7e), t_f8826 * t_c6a50);
+    let t_329f5 = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_52638));
+    let t_18d1a = -s4 * t_329f5;
+    let t_9cd50 = T::fma(
         m4,
         t_7990d,
-        T::fma(-c6, t_fe815, T::fma(-m5, t_bc420, (-s6) * t_d0ead)),
+        T::fma(-c6, t_25ba9, T::fma(-m5, t_bc420, (-s6) * t_9d75b)),
     );
-    let t_1fbd3 = -c4 * t_60c5c;
-    let t_57f7a = t_230a3 + t_1fbd3;
-    let t_da479 = T::fma(
+    let t_de16d = -c4 * t_9cd50;
+    let t_c2a7e = t_18d1a + t_de16d;
+    let t_efeb2 = T::fma(
         d4,
-        t_57f7a,
-        T::fma(-s4, t_45295, T::fma(c4, t_ae802, k2 * t_ced8d * t_2007f)),
+        t_c2a7e,
+        T::fma(-s4, t_537c4, T::fma(c4, t_a3b9c, k2 * t_ced8d * t_5e331)),
     );
-    let t_4fb95 = -t_21f7a * t_dbf09;
-    let t_b8480 = -s5 * t_1c4e1;
-    let t_64349 = T::fma(
+    let t_6c1c7 = -t_23a28 * t_dbf09;
+    let t_d3ab4 = -s5 * t_b3933;
+    let t_aa65e = T::fma(
         -a3,
-        t_57f7a,
-        T::fma(-k2 * t_fc24e, t_2007f, t_4fb95 + t_b8480),
+        t_c2a7e,
+        T::fma(-k2 * t_fc24e, t_5e331, t_6c1c7 + t_d3ab4),
     );
-    let t_48cee = k2 * m3 * t_2007f;
-    // ∂τ1/∂q̇2: ∂ of the Newton–Euler τ · value #f87e36b8
+    let t_fd7ab = k2 * m3 * t_5e331;
+    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f87e36b8
     let dtau_dqd_2 = T::fma(
         a1,
-        T::fma(qd1, t_3349f, t_48cee + t_230a3 + t_1fbd3),
+        T::fma(qd1, t_8e557, t_fd7ab + t_18d1a + t_de16d),
         T::fma(
             -s2,
             T::fma(
                 -qd1,
-                t_ad7f5,
+                t_936c0,
                 T::fma(
                     -a2,
-                    t_48cee + t_230a3 + t_1fbd3,
+                    t_fd7ab + t_18d1a + t_de16d,
                     T::fma(
-                        t_1f990,
-                        t_da479,
+                        t_2aa3b,
+                        t_efeb2,
                         T::fma(
                             t_e003f,
-                            t_64349,
+                            t_aa65e,
                             T::fma(
                                 qd1,
                                 T::fma(c2, i2_xx - i2_yy - i2_zz, t_7737d),
@@ -3053,13 +2965,13 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             c2
                 * T::fma(
                     qd1,
-                    t_f588a,
+                    t_30e76,
                     T::fma(
-                        -t_1f990,
-                        t_64349,
+                        -t_2aa3b,
+                        t_aa65e,
                         T::fma(
                             t_e003f,
-                            t_da479,
+                            t_efeb2,
                             T::fma(
                                 qd1,
                                 T::fma(s2, i2_yy - i2_xx - i2_zz, t_7c73c),
@@ -3070,59 +2982,58 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_db3a6 = qd1 * t_bbc4b;
-    let t_8c249 = -t_3699c + t_db3a6;
+    let t_4f8af = t_af9f3 - t_85bd6;
+    let t_36191 = s4 * s5;
     let t_0d988 = s4 * c5;
     let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_36191 = s4 * s5;
-    let t_5b2e6 = t_fa57a - qd4;
-    let t_473a0 = s4 * t_5b2e6;
-    let t_de55d = s6 * t_473a0;
+    let t_12e9b = t_6765f - qd4;
+    let t_aff73 = s4 * t_12e9b;
+    let t_c35a8 = s6 * t_aff73;
     let t_0c75f = s4 * qd5;
-    let t_68baf = -t_db3a6 - t_0c75f;
-    let t_0a7a9 = c4 * t_5b2e6;
-    let t_20d27 = T::fma(-c5, t_0a7a9, s5 * t_68baf);
-    let t_8d095 = c6 * t_20d27;
+    let t_6a0e4 = -t_af9f3 - t_0c75f;
+    let t_61290 = c4 * t_12e9b;
+    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
+    let t_cc486 = c6 * t_35b9f;
     let t_7d2e0 = qd6 * t_edd3c;
-    let t_2bebb = T::fma(
-        t_0c6af,
-        t_36191,
-        T::fma(t_edd3c, t_cdf89, -t_de55d - t_8d095 - t_7d2e0),
+    let t_76051 = T::fma(
+        t_edd3c,
+        t_c8649,
+        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
     );
     let t_11130 = qd3 * a3;
     let t_c241d = s4 * t_11130;
-    let t_e2ff0 = T::fma(-k2 * d4, t_fa57a, a3 * t_8c249);
-    let t_d3dff = c4 * t_e2ff0;
-    let t_327a1 = T::fma(-k2, t_c241d, -t_d3dff);
-    let t_9f9c1 = c6 * t_327a1;
+    let t_c0601 = T::fma(-k2, t_2cda1, a3 * t_4f8af);
+    let t_00c3c = c4 * t_c0601;
+    let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
+    let t_b3795 = c6 * t_94911;
     let t_12ee6 = qd3 * d4;
     let t_2e6c1 = -k2 * c4 * t_11130;
-    let t_e3883 = s4 * t_e2ff0;
-    let t_f76c1 = t_2e6c1 + t_e3883;
-    let t_b9c97 = T::fma(-c5, t_f76c1, k2 * s5 * t_12ee6);
-    let t_8963d = -s6 * t_b9c97;
-    let t_c1de5 = s5 * t_0a7a9;
-    let t_7ff29 = T::fma(c5, t_db3a6 + t_0c75f, -t_c1de5);
-    let t_211cf = t_7d2e0 + t_8d095 + t_de55d;
-    let t_8c079 = T::fma(-y_ct, t_36191, z_ct * t_edd3c);
+    let t_85252 = s4 * t_c0601;
+    let t_bc3a8 = t_2e6c1 + t_85252;
+    let t_1f580 = T::fma(-c5, t_bc3a8, k2 * s5 * t_12ee6);
+    let t_e4d77 = -s6 * t_1f580;
+    let t_b4299 = s5 * t_61290;
+    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
+    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
     let t_16816 = T::fma(c4, s6, c6 * t_0d988);
+    let t_8c079 = T::fma(-y_ct, t_36191, z_ct * t_edd3c);
     let t_5adba = T::fma(-x_ct, t_edd3c, y_ct * t_16816);
-    let t_a9f86 = T::fma(
+    let t_95d84 = T::fma(
         -t_5adba,
-        t_d29cb,
+        t_0bf09,
         T::fma(
-            -t_16816,
-            t_c83ec,
+            t_8c079,
+            t_c8649,
             T::fma(
-                t_8c079,
-                t_cdf89,
+                -t_16816,
+                t_0bb2c,
                 T::fma(
-                    t_ff9b6,
+                    t_91931,
                     t_36191,
                     T::fma(
                         -z_ct,
-                        t_211cf,
-                        T::fma(x_ct, t_7ff29, T::fma(d7, t_2bebb, t_9f9c1 + t_8963d)),
+                        t_34b9b,
+                        T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_e4d77)),
                     ),
                 ),
             ),
@@ -3130,29 +3041,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_0d9dd = c5 * t_12ee6;
     let t_cf7f7 = -k2 * t_0d9dd;
-    let t_8bbe5 = T::fma(-k2 * t_edd3c, t_0c6af, (-k2 * t_16816) * t_d29cb);
-    let t_7f3e2 = s5 * t_f76c1;
+    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
+    let t_2d286 = s5 * t_bc3a8;
     let t_28c11 = -qd6 * t_16816;
-    let t_bc258 = c6 * t_473a0;
-    let t_e66cc = -s6 * t_20d27;
-    let t_2836c = t_28c11 + t_bc258 + t_e66cc;
+    let t_5223e = c6 * t_aff73;
+    let t_ed570 = -s6 * t_35b9f;
+    let t_12414 = t_28c11 + t_5223e + t_ed570;
     let t_7c33e = T::fma(-z_ct, t_16816, x_ct * t_36191);
-    let t_c137c = T::fma(
+    let t_c84f4 = T::fma(
         -t_8c079,
-        t_0c6af,
+        t_bbe9a,
         T::fma(
-            -t_edd3c,
-            t_ff9b6,
+            t_7c33e,
+            t_0bf09,
             T::fma(
-                t_7c33e,
-                t_d29cb,
+                -t_edd3c,
+                t_91931,
                 T::fma(
                     t_16816,
-                    t_d0ad9,
+                    t_829e1,
                     T::fma(
                         -x_ct,
-                        t_2836c,
-                        T::fma(y_ct, t_211cf, T::fma(d7, t_8bbe5, t_cf7f7 - t_7f3e2)),
+                        t_12414,
+                        T::fma(y_ct, t_34b9b, T::fma(d7, t_831be, t_cf7f7 - t_2d286)),
                     ),
                 ),
             ),
@@ -3165,38 +3076,38 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_1141e = i6_yz * t_edd3c;
     let t_e7e5f = i6_zz * t_36191;
     let t_2d52f = i_t_yz * t_36191;
-    let t_a8f39 = i_t_yy * t_edd3c;
+    let t_a8f39a = i_t_yy * t_edd3c;
     let t_17005 = i_t_xy * t_16816;
     let t_ba5e9 = i6_yz * t_36191;
     let t_4158d = i6_yy * t_edd3c;
     let t_bf78f = i6_xy * t_16816;
-    let t_e1dba = -t_2d52f - t_a8f39 - t_17005 - t_ba5e9 - t_4158d - t_bf78f;
-    let t_1e4ac = T::fma(z_s6, t_2bebb, t_9f9c1 + t_8963d);
-    let t_e4c7e = T::fma(
-        -t_1e4ac,
+    let t_e1dba = -t_2d52f - t_a8f39a - t_17005 - t_ba5e9 - t_4158d - t_bf78f;
+    let t_f4452 = T::fma(z_s6, t_76051, t_b3795 + t_e4d77);
+    let t_e5f70 = T::fma(
+        -t_f4452,
         t_335d7,
         T::fma(
             t_adf24,
-            t_7ff29,
+            t_3d09d,
             T::fma(
                 t_51ddb,
-                t_2836c,
+                t_12414,
                 T::fma(
                     t_d902c,
-                    t_211cf,
+                    t_34b9b,
                     T::fma(
-                        t_cdf89,
+                        t_c8649,
                         t_e1dba,
                         T::fma(
-                            t_0c6af,
+                            t_bbe9a,
                             t_158c7 + t_1ceb3 + t_ff2fa + t_29cc9 + t_1141e + t_e7e5f,
                             T::fma(
                                 t_edd3c,
-                                t_5c814,
+                                t_4244e,
                                 T::fma(
-                                    t_b23fd,
+                                    t_88088,
                                     t_36191,
-                                    m_t * T::fma(y_ct, t_c137c, t_c6546 * t_a9f86),
+                                    m_t * T::fma(y_ct, t_c84f4, t_c6546 * t_95d84),
                                 ),
                             ),
                         ),
@@ -3205,29 +3116,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_ad48f = T::fma(
-        t_d29cb,
-        t_36191,
-        T::fma(t_16816, t_cdf89, t_28c11 + t_bc258 + t_e66cc),
+    let t_64d4c = T::fma(
+        t_16816,
+        t_c8649,
+        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
     );
-    let t_b36b1 = c6 * t_b9c97;
-    let t_dfed1 = s6 * t_327a1;
-    let t_7f14b = T::fma(
+    let t_74af4 = c6 * t_1f580;
+    let t_f644a = s6 * t_94911;
+    let t_0e5e2 = T::fma(
         -t_7c33e,
-        t_cdf89,
+        t_c8649,
         T::fma(
-            -t_d0ad9,
-            t_36191,
+            t_5adba,
+            t_bbe9a,
             T::fma(
-                t_5adba,
-                t_0c6af,
+                -t_829e1,
+                t_36191,
                 T::fma(
                     t_edd3c,
-                    t_c83ec,
+                    t_0bb2c,
                     T::fma(
                         -y_ct,
-                        t_7ff29,
-                        T::fma(z_ct, t_2836c, T::fma(d7, t_ad48f, t_b36b1 + t_dfed1)),
+                        t_3d09d,
+                        T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_74af4 + t_f644a)),
                     ),
                 ),
             ),
@@ -3240,32 +3151,32 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_daebf = i6_xy * t_edd3c;
     let t_1d9e5 = i6_xz * t_36191;
     let t_e623d = t_e3887 + t_e2301 + t_1b87d + t_04c5e + t_daebf + t_1d9e5;
-    let t_7dfcb = T::fma(z_s6, t_ad48f, t_b36b1 + t_dfed1);
-    let t_2789c = T::fma(
-        t_7dfcb,
+    let t_c8e8b = T::fma(z_s6, t_64d4c, t_74af4 + t_f644a);
+    let t_8d073 = T::fma(
+        t_c8e8b,
         t_335d7,
         T::fma(
             t_f3d40,
-            t_7ff29,
+            t_3d09d,
             T::fma(
                 t_e32c6,
-                t_2836c,
+                t_12414,
                 T::fma(
                     t_51ddb,
-                    t_211cf,
+                    t_34b9b,
                     T::fma(
-                        t_cdf89,
+                        t_c8649,
                         t_e623d,
                         T::fma(
-                            t_d29cb,
+                            t_0bf09,
                             -t_ff2fa - t_1ceb3 - t_158c7 - t_e7e5f - t_1141e - t_29cc9,
                             T::fma(
                                 t_16816,
-                                t_960bd,
+                                t_51591,
                                 T::fma(
-                                    t_a18b9,
+                                    t_4390e,
                                     t_36191,
-                                    m_t * T::fma(-x_ct, t_c137c, t_c95d4 * t_7f14b),
+                                    m_t * T::fma(-x_ct, t_c84f4, t_c95d4 * t_0e5e2),
                                 ),
                             ),
                         ),
@@ -3274,77 +3185,77 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_065dc = T::fma(c5, t_68baf, t_c1de5);
+    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
     let t_d31fa = T::fma(s4, t_1b038 - t_289b0, i5_zz * c4);
     let t_7b443 = T::fma(s4, t_b0b03 - t_a97f7, i5_yz * c4);
-    let t_b0c7d = T::fma(
-        -t_000db,
+    let t_2a168 = T::fma(
+        -t_a5b74,
         t_7b443,
         T::fma(
-            -c4,
-            t_94ff1,
+            t_20fb2,
+            t_d31fa,
             T::fma(
-                t_1c0f1,
-                t_d31fa,
+                -c4,
+                t_0503f,
                 T::fma(
-                    -t_8718c,
+                    -t_27abe,
                     t_36191,
                     T::fma(
                         i5_xz,
-                        t_473a0,
+                        t_aff73,
                         T::fma(
                             i5_xy,
-                            t_065dc,
-                            T::fma(i5_xx, t_20d27, T::fma(-s6, t_2789c, c6 * t_e4c7e)),
+                            t_50e52,
+                            T::fma(i5_xx, t_35b9f, T::fma(-s6, t_8d073, c6 * t_e5f70)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_1fddd = y_ct * t_7f14b;
-    let t_13cdd = x_ct * t_a9f86;
+    let t_0eaec = y_ct * t_0e5e2;
+    let t_62924 = x_ct * t_95d84;
     let t_95ced = T::fma(s4, -t_53d11 + t_f360d, i5_xz * c4);
-    let t_9dcda = T::fma(
-        -t_c02e7,
+    let t_175e6 = T::fma(
+        -t_3def5,
         t_d31fa,
         T::fma(
-            -t_8718c,
-            t_0d988,
+            t_a5b74,
+            t_95ced,
             T::fma(
-                t_000db,
-                t_95ced,
+                -t_27abe,
+                t_0d988,
                 T::fma(
                     c4,
-                    t_c9d25,
+                    t_df3a9,
                     T::fma(
                         i5_yz,
-                        t_473a0,
+                        t_aff73,
                         T::fma(
                             i5_yy,
-                            t_065dc,
+                            t_50e52,
                             T::fma(
                                 i5_xy,
-                                t_20d27,
+                                t_35b9f,
                                 T::fma(
                                     t_6b412,
-                                    t_7ff29,
+                                    t_3d09d,
                                     T::fma(
                                         t_da661,
-                                        t_2836c,
+                                        t_12414,
                                         T::fma(
                                             t_3d01b,
-                                            t_211cf,
+                                            t_34b9b,
                                             T::fma(
-                                                t_d29cb,
+                                                t_0bf09,
                                                 t_e1dba,
                                                 T::fma(
-                                                    t_0c6af,
+                                                    t_bbe9a,
                                                     t_e623d,
                                                     T::fma(
-                                                        t_16816,
-                                                        t_b23fd,
-                                                        T::fma(t_edd3c, t_a18b9, m_t * (t_1fddd - t_13cdd)),
+                                                        t_edd3c,
+                                                        t_4390e,
+                                                        T::fma(t_16816, t_88088, m_t * (t_0eaec - t_62924)),
                                                     ),
                                                 ),
                                             ),
@@ -3358,206 +3269,198 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_30697 = s4 * (qd4 - t_fa57a);
+    let t_c8dae = s4 * (qd4 - t_6765f);
     let t_cf7aa = T::fma(-i4_yz, c4, (-i4_xz) * s4);
     let t_c2bad = T::fma(-i4_yy, c4, t_c140a);
-    let t_ae574 = T::fma(
+    let t_92db5 = T::fma(
         z_s4,
-        T::fma(-c4, t_229a7, -t_0a7a9),
-        T::fma(k2, t_c241d, t_d3dff),
+        T::fma(-c4, t_5ac7d, -t_61290),
+        T::fma(k2, t_c241d, t_00c3c),
     );
-    let t_4332a = T::fma(
-        -t_ae574,
+    let t_bc39b = T::fma(
+        -t_92db5,
         t_379a8,
         T::fma(
             -t_c2bad,
-            t_229a7,
+            t_5ac7d,
             T::fma(
                 t_cf7aa,
-                t_46fb7,
+                t_a078e,
                 T::fma(
-                    i4_xz,
-                    t_db3a6,
+                    -c4,
+                    t_bb061,
                     T::fma(
                         i4_xy,
-                        t_30697,
+                        t_c8dae,
                         T::fma(
                             i4_xx,
-                            t_0a7a9,
-                            T::fma(s5, t_9dcda, T::fma(-c5, t_b0c7d, (-c4) * t_c5c63)),
+                            t_61290,
+                            T::fma(s5, t_175e6, T::fma(-c5, t_2a168, t_0d991)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7e972 = s6 * t_e4c7e;
-    let t_ccd03 = t_1c0f1 * t_95ced;
-    let t_9dc2e = t_c02e7 * t_7b443;
-    let t_58231 = s4 * i5_zz * t_5b2e6;
-    let t_07c16 = i5_yz * t_065dc;
-    let t_aefc9 = i5_xz * t_20d27;
-    let t_20bac = c6 * t_2789c;
+    let t_a47eb = s6 * t_e5f70;
+    let t_dfed8 = t_95ced * t_20fb2;
+    let t_d0155 = t_3def5 * t_7b443;
+    let t_93c9d = s4 * i5_zz * t_12e9b;
+    let t_ad1b3 = i5_yz * t_50e52;
+    let t_233ec = i5_xz * t_35b9f;
+    let t_fc856 = c6 * t_8d073;
     let t_4ed69 = T::fma(-i4_xx, s4, -t_db0b0);
-    let t_8d73c = T::fma(z_s4, T::fma(-s4, t_229a7, t_30697), t_2e6c1 + t_e3883);
-    let t_40ab7 = T::fma(
-        t_8d73c,
+    let t_f3886 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_2e6c1 + t_85252);
+    let t_1306f = T::fma(
+        t_f3886,
         t_379a8,
         T::fma(
             -t_cf7aa,
-            t_54cdb,
+            t_25616,
             T::fma(
                 t_4ed69,
-                t_229a7,
+                t_5ac7d,
                 T::fma(
-                    i4_yz,
-                    t_db3a6,
+                    i4_yy,
+                    t_c8dae,
                     T::fma(
-                        i4_yy,
-                        t_30697,
+                        i4_xy,
+                        t_61290,
                         T::fma(
-                            i4_xy,
-                            t_0a7a9,
-                            T::fma(
-                                s4,
-                                t_00227 + t_48b28 + t_5944a - t_1bbc4 - t_0b5de,
-                                -t_7e972 + t_ccd03 - t_9dc2e - t_58231 - t_07c16 - t_aefc9
-                                    - t_20bac,
-                            ),
+                            s4,
+                            t_ff842 + t_675ba + t_935f0 - t_316e6 - t_0d744,
+                            t_62a01 - t_a47eb + t_dfed8 - t_d0155 - t_93c9d - t_ad1b3
+                                - t_233ec - t_fc856,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_16d5f = T::fma(m6, t_7dfcb, m_t * t_7f14b);
-    let t_df5d0 = T::fma(m6, t_1e4ac, m_t * t_a9f86);
-    let t_bacf4 = T::fma(m5, t_b9c97, T::fma(-s6, t_df5d0, c6 * t_16d5f));
-    let t_fe6aa = T::fma(
+    let t_3e53f = T::fma(m6, t_c8e8b, m_t * t_0e5e2);
+    let t_add7c = T::fma(m6, t_f4452, m_t * t_95d84);
+    let t_10a87 = T::fma(m5, t_1f580, T::fma(-s6, t_add7c, c6 * t_3e53f));
+    let t_41f16 = T::fma(
         m5,
-        T::fma(k2, t_0d9dd, t_7f3e2),
-        T::fma(-m_t, t_c137c, (-m6) * T::fma(z_s6, t_8bbe5, t_cf7f7 - t_7f3e2)),
+        T::fma(k2, t_0d9dd, t_2d286),
+        T::fma(-m_t, t_c84f4, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_2d286)),
     );
-    let t_8c2c6 = T::fma(m4, t_8d73c, T::fma(s5, t_fe6aa, (-c5) * t_bacf4));
-    let t_b1bdd = -s4 * t_8c2c6;
-    let t_8b1d0 = T::fma(
+    let t_50a19 = T::fma(m4, t_f3886, T::fma(s5, t_41f16, (-c5) * t_10a87));
+    let t_86796 = -s4 * t_50a19;
+    let t_5cd48 = T::fma(
         m4,
-        t_ae574,
-        T::fma(-c6, t_df5d0, T::fma(-m5, t_327a1, (-s6) * t_16d5f)),
+        t_92db5,
+        T::fma(-c6, t_add7c, T::fma(-m5, t_94911, (-s6) * t_3e53f)),
     );
-    let t_8a645 = -c4 * t_8b1d0;
-    let t_ad592 = t_b1bdd + t_8a645;
-    let t_12f76 = T::fma(k2 * y_s3, t_fa57a, x_s3 * (t_3699c - t_db3a6));
-    let t_56c21 = T::fma(
-        t_12f76,
+    let t_8b66b = -c4 * t_5cd48;
+    let t_1c87d = t_86796 + t_8b66b;
+    let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
+    let t_079d0 = T::fma(
+        t_8533c,
         t_ced8d,
         T::fma(
             d4,
-            t_ad592,
+            t_1c87d,
             T::fma(
                 -s4,
-                t_40ab7,
+                t_1306f,
                 T::fma(
                     c4,
-                    t_4332a,
+                    t_bc39b,
                     T::fma(
                         i3_xx + i3_zz - i3_yy,
-                        t_fa57a,
-                        T::fma(i3_xy, t_8c249, (-k2) * t_4f791),
+                        t_6765f,
+                        T::fma(i3_xy, t_4f8af, (-k2) * t_4f791),
                     ),
                 ),
             ),
         ),
     );
-    let t_249a8 = -c5 * t_9dcda;
-    let t_91bb6 = -s5 * t_b0c7d;
-    let t_4d577 = i4_xz * t_0a7a9;
-    let t_370bb = i4_yz * t_30697;
-    let t_4f3af = -s4 * t_6f6c6;
-    let t_f8ec7 = t_c2bad * t_54cdb;
-    let t_2f327 = c4 * t_cc7f5;
-    let t_98df9 = -t_4ed69 * t_46fb7;
-    let t_7b167 = T::fma(
-        k2,
-        t_f8153,
+    let t_cae2f = -c5 * t_175e6;
+    let t_d1e5b = -s5 * t_2a168;
+    let t_ccb22 = i4_xz * t_61290;
+    let t_fb11f = i4_yz * t_c8dae;
+    let t_214af = -s4 * t_1123f;
+    let t_eaf12 = c4 * t_8953e;
+    let t_1d949 = t_c2bad * t_25616;
+    let t_b8b47 = -t_4ed69 * t_a078e;
+    let t_9847d = T::fma(
+        -t_8533c,
+        t_fc24e,
         T::fma(
-            -t_12f76,
-            t_fc24e,
+            -a3,
+            t_1c87d,
             T::fma(
-                -a3,
-                t_ad592,
+                t_0bbc3,
+                t_af9f3,
                 T::fma(
-                    t_0bbc3,
-                    t_db3a6,
+                    i3_xx - i3_zz,
+                    t_85bd6,
                     T::fma(
-                        i3_xx - i3_zz,
-                        t_3699c,
-                        T::fma(
-                            k2,
-                            t_f5b8b,
-                            t_249a8 + t_91bb6 + t_4d577 + t_370bb + t_4f3af + t_f8ec7
-                                + t_2f327 + t_98df9,
-                        ),
+                        k2,
+                        t_f5b8b4,
+                        t_79e7a + t_cae2f + t_d1e5b + t_ccb22 + t_fb11f + t_214af
+                            + t_eaf12 + t_1d949 + t_b8b47,
                     ),
                 ),
             ),
         ),
     );
-    let t_f2041 = T::fma(m3, t_12f76, t_b1bdd + t_8a645);
-    // ∂τ1/∂q̇3: ∂ of the Newton–Euler τ · value #aab77cf5
+    let t_e0b94 = T::fma(m3, t_8533c, t_86796 + t_8b66b);
+    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #aab77cf5
     let dtau_dqd_3 = T::fma(
         a1,
-        t_f2041,
+        t_e0b94,
         T::fma(
             -s2,
-            T::fma(-a2, t_f2041, T::fma(t_1f990, t_56c21, t_e003f * t_7b167)),
-            c2 * T::fma(-t_1f990, t_7b167, t_e003f * t_56c21),
+            T::fma(-a2, t_e0b94, T::fma(t_2aa3b, t_079d0, t_e003f * t_9847d)),
+            c2 * T::fma(-t_2aa3b, t_9847d, t_e003f * t_079d0),
         ),
     );
     let t_70f00 = s5 * s6;
-    let t_34a7b = t_e8c41 + t_239e2 - qd5;
-    let t_3e954 = c5 * t_34a7b;
-    let t_cb016 = c6 * t_3e954;
-    let t_1d1e1 = T::fma(qd6, s5, -t_02eae + t_d0537);
-    let t_139dd = s6 * t_1d1e1;
-    let t_1151a = T::fma(c5, t_0c6af, T::fma(t_cdf89, t_70f00, -t_cb016 - t_139dd));
-    let t_1ede4 = s5 * t_34a7b;
-    let t_0d096 = t_139dd + t_cb016;
-    let t_b3dc3 = T::fma(-y_ct, c5, z_ct * t_70f00);
+    let t_f210c = t_e8c41 + t_b6534 - qd5;
+    let t_95290 = c5 * t_f210c;
+    let t_2883b = c6 * t_95290;
+    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
+    let t_552fc = s6 * t_34f94;
+    let t_5401d = T::fma(t_c8649, t_70f00, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_7f47a = s5 * t_f210c;
+    let t_ac404 = t_552fc + t_2883b;
     let t_bf167 = s5 * c6;
+    let t_b3dc3 = T::fma(-y_ct, c5, z_ct * t_70f00);
     let t_f60ce = s5 * (-t_4cdea - t_73ff0);
-    let t_c2692 = T::fma(
-        -t_d29cb,
+    let t_2bd64 = T::fma(
+        -t_0bf09,
         t_f60ce,
         T::fma(
-            t_c83ec,
-            t_bf167,
+            t_b3dc3,
+            t_c8649,
             T::fma(
-                t_b3dc3,
-                t_cdf89,
+                t_0bb2c,
+                t_bf167,
                 T::fma(
                     c5,
-                    t_ff9b6,
-                    T::fma(-z_ct, t_0d096, T::fma(x_ct, t_1ede4, d7 * t_1151a)),
+                    t_91931,
+                    T::fma(-z_ct, t_ac404, T::fma(x_ct, t_7f47a, d7 * t_5401d)),
                 ),
             ),
         ),
     );
-    let t_0140c = s5 * T::fma(-k2, t_2bcf5, k2 * t_b7a0b);
-    let t_53d14 = c6 * t_1d1e1;
-    let t_d9fb1 = -s6 * t_3e954;
-    let t_4c56b = t_53d14 + t_d9fb1;
+    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
+    let t_3172e = c6 * t_34f94;
+    let t_c89db = -s6 * t_95290;
+    let t_ab3bc = t_3172e + t_c89db;
     let t_2b30c = T::fma(z_ct, t_bf167, x_ct * c5);
-    let t_db8bb = T::fma(
+    let t_0acaf = T::fma(
         -t_b3dc3,
-        t_0c6af,
+        t_bbe9a,
         T::fma(
             t_2b30c,
-            t_d29cb,
+            t_0bf09,
             T::fma(
                 -x_ct,
-                t_4c56b,
-                T::fma(y_ct, t_0d096, T::fma(s5, -t_49be3 - t_e6a9f, d7 * t_0140c)),
+                t_ab3bc,
+                T::fma(y_ct, t_ac404, T::fma(s5, -t_fdba6 - t_cd716, d7 * t_801a0)),
             ),
         ),
     );
@@ -3571,31 +3474,31 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_3f9c9 = c5 * i6_yz;
     let t_76fb4 = -t_307fa - t_112d4 - t_7ae14 - t_3f9c9;
     let t_92551 = m6 * z_s6 * z_s6;
-    let t_4758a = T::fma(
-        -t_1151a,
+    let t_fb868 = T::fma(
+        -t_5401d,
         t_92551,
         T::fma(
             t_adf24,
-            t_1ede4,
+            t_7f47a,
             T::fma(
                 t_51ddb,
-                t_4c56b,
+                t_ab3bc,
                 T::fma(
                     t_d902c,
-                    t_0d096,
+                    t_ac404,
                     T::fma(
-                        t_cdf89,
+                        t_c8649,
                         t_76fb4,
                         T::fma(
-                            t_0c6af,
+                            t_bbe9a,
                             t_e60aa + t_60bc2 + t_3d168 + t_980ce,
                             T::fma(
                                 c5,
-                                t_b23fd,
+                                t_88088,
                                 T::fma(
-                                    t_5c814,
+                                    t_4244e,
                                     t_70f00,
-                                    m_t * T::fma(y_ct, t_db8bb, t_c6546 * t_c2692),
+                                    m_t * T::fma(y_ct, t_0acaf, t_c6546 * t_2bd64),
                                 ),
                             ),
                         ),
@@ -3604,54 +3507,54 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_98320 = T::fma(c5, t_d29cb, T::fma(-t_cdf89, t_bf167, t_53d14 + t_d9fb1));
-    let t_7c77b = T::fma(
+    let t_e3497 = T::fma(-t_c8649, t_bf167, T::fma(c5, t_0bf09, t_3172e + t_c89db));
+    let t_90100 = T::fma(
         -t_2b30c,
-        t_cdf89,
+        t_c8649,
         T::fma(
-            -c5,
-            t_d0ad9,
+            t_bbe9a,
+            t_f60ce,
             T::fma(
-                t_0c6af,
-                t_f60ce,
+                -c5,
+                t_829e1,
                 T::fma(
-                    t_c83ec,
+                    t_0bb2c,
                     t_70f00,
-                    T::fma(-y_ct, t_1ede4, T::fma(z_ct, t_4c56b, d7 * t_98320)),
+                    T::fma(-y_ct, t_7f47a, T::fma(z_ct, t_ab3bc, d7 * t_e3497)),
                 ),
             ),
         ),
     );
     let t_e476b = c5 * i_t_xz;
     let t_80fc7 = c5 * i6_xz;
-    let t_55a50 = s5 * (t_d41af - t_8685c4);
+    let t_55a50 = s5 * (t_d41af - t_8685c);
     let t_86300 = s5 * (t_40873 - t_1243c);
     let t_e2cbd = t_e476b + t_80fc7 + t_55a50 + t_86300;
-    let t_64c21 = T::fma(
-        t_98320,
+    let t_a4605 = T::fma(
+        t_e3497,
         t_92551,
         T::fma(
             t_f3d40,
-            t_1ede4,
+            t_7f47a,
             T::fma(
                 t_e32c6,
-                t_4c56b,
+                t_ab3bc,
                 T::fma(
                     t_51ddb,
-                    t_0d096,
+                    t_ac404,
                     T::fma(
-                        t_cdf89,
+                        t_c8649,
                         t_e2cbd,
                         T::fma(
-                            t_d29cb,
+                            t_0bf09,
                             -t_3d168 - t_e60aa - t_980ce - t_60bc2,
                             T::fma(
                                 c5,
-                                t_a18b9,
+                                t_4390e,
                                 T::fma(
-                                    t_5c814,
+                                    t_4244e,
                                     t_bf167,
-                                    m_t * T::fma(-x_ct, t_db8bb, t_c95d4 * t_7c77b),
+                                    m_t * T::fma(-x_ct, t_0acaf, t_c95d4 * t_90100),
                                 ),
                             ),
                         ),
@@ -3660,64 +3563,64 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a188a = -t_e8c41 + qd5 - t_239e2;
+    let t_650d0 = -t_e8c41 + qd5 - t_b6534;
     let t_0d87c = T::fma(-i5_yz, c5, (-i5_xz) * s5);
     let t_407bb = T::fma(-i5_yy, c5, -t_53d11);
-    let t_ce4dd = T::fma(
+    let t_4029a = T::fma(
         -t_407bb,
-        t_000db,
+        t_a5b74,
         T::fma(
             t_0d87c,
-            t_1c0f1,
+            t_20fb2,
             T::fma(
                 -c5,
-                t_8718c,
+                t_27abe,
                 T::fma(
-                    t_a188a,
+                    t_650d0,
                     t_53d11,
                     T::fma(
                         i5_xx,
-                        t_3e954,
-                        T::fma(-s6, t_64c21, T::fma(c6, t_4758a, t_53ff7)),
+                        t_95290,
+                        T::fma(-s6, t_a4605, T::fma(c6, t_fb868, t_6e2c8)),
                     ),
                 ),
             ),
         ),
     );
-    let t_2b754 = y_ct * t_7c77b;
-    let t_3594f = x_ct * t_c2692;
+    let t_1c82d = y_ct * t_90100;
+    let t_96314 = x_ct * t_2bd64;
     let t_47b2a = T::fma(-i5_xx, s5, -t_b0b03);
-    let t_096d8 = T::fma(
+    let t_f8f55 = T::fma(
         -t_0d87c,
-        t_c02e7,
+        t_3def5,
         T::fma(
             t_47b2a,
-            t_000db,
+            t_a5b74,
             T::fma(
-                t_a188a,
+                t_650d0,
                 t_a97f7,
                 T::fma(
                     i5_xy,
-                    t_3e954,
+                    t_95290,
                     T::fma(
                         t_6b412,
-                        t_1ede4,
+                        t_7f47a,
                         T::fma(
                             t_da661,
-                            t_4c56b,
+                            t_ab3bc,
                             T::fma(
                                 t_3d01b,
-                                t_0d096,
+                                t_ac404,
                                 T::fma(
-                                    t_d29cb,
+                                    t_0bf09,
                                     t_76fb4,
                                     T::fma(
-                                        t_0c6af,
+                                        t_bbe9a,
                                         t_e2cbd,
                                         T::fma(
                                             s5,
-                                            t_25c9d + t_ba912 + t_270d9 + t_bf7fd + t_419e5,
-                                            T::fma(m_t, t_2b754 - t_3594f, t_621c8),
+                                            t_88c30 + t_a1aa6 + t_d4365 + t_d2445 + t_109b4,
+                                            T::fma(m_t, t_1c82d - t_96314, t_b9384),
                                         ),
                                     ),
                                 ),
@@ -3728,88 +3631,88 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1ca7e = T::fma(
+    let t_58783 = T::fma(
         -k2,
-        t_c0a3b,
+        t_cb5a4,
         T::fma(
             s5,
-            t_096d8,
+            t_f8f55,
             T::fma(
                 -c5,
-                t_ce4dd,
+                t_4029a,
                 T::fma(
-                    t_46fb7,
+                    t_a078e,
                     i4_xx + i4_zz - i4_yy,
-                    i4_xy * T::fma(k2, t_02eae, (-k2) * t_d0537),
+                    i4_xy * T::fma(-k2, t_602b1, k2 * t_02eae),
                 ),
             ),
         ),
     );
-    let t_cea15 = s6 * t_4758a;
-    let t_a1f2c = c5 * t_c9d25;
-    let t_4fb83 = t_47b2a * t_1c0f1;
-    let t_fe7a8 = s5 * t_94ff1;
-    let t_22d84 = t_407bb * t_c02e7;
-    let t_3340f = s5 * i5_yz * t_a188a;
-    let t_78ba3 = i5_xz * t_3e954;
-    let t_a8726 = c6 * t_64c21;
-    let t_99121 = T::fma(
+    let t_77d47 = s6 * t_fb868;
+    let t_d0b06 = c5 * t_df3a9;
+    let t_7723b = s5 * t_0503f;
+    let t_62912 = t_47b2a * t_20fb2;
+    let t_f5aee = t_407bb * t_3def5;
+    let t_e7786 = s5 * i5_yz * t_650d0;
+    let t_06a01 = i5_xz * t_95290;
+    let t_b7fec = c6 * t_a4605;
+    let t_a8fb6 = T::fma(
         k2,
-        t_8573e,
+        t_5cbf2,
         T::fma(
-            k2,
-            t_95442,
+            i4_yy,
+            t_02eae - t_602b1,
             T::fma(
-                t_54cdb,
+                t_25616,
                 i4_xx - i5_zz - i4_zz,
-                t_85acc - t_cea15 - t_a1f2c + t_4fb83 + t_fe7a8 - t_22d84 - t_3340f
-                    - t_78ba3 - t_a8726,
+                t_87b35 - t_77d47 - t_d0b06 + t_7723b + t_62912 - t_f5aee - t_e7786
+                    - t_06a01 - t_b7fec,
             ),
         ),
     );
-    let t_41b56 = T::fma(t_98320, t_335d7, m_t * t_7c77b);
-    let t_a4c1c = T::fma(t_1151a, t_335d7, m_t * t_c2692);
-    let t_e6c4a = T::fma(-s6, t_a4c1c, c6 * t_41b56);
-    let t_74392 = T::fma(-m_t, t_db8bb, (-t_335d7) * t_0140c);
-    let t_68f0a = T::fma(s5, t_74392, (-c5) * t_e6c4a);
-    let t_0a820 = T::fma(-c6, t_a4c1c, (-s6) * t_41b56);
-    let t_77fb4 = T::fma(-c4, t_0a820, (-s4) * t_68f0a);
-    let t_b2238 = T::fma(d4, t_77fb4, T::fma(-s4, t_99121, c4 * t_1ca7e));
-    let t_77958 = -c5 * t_096d8;
-    let t_b41b8 = -s5 * t_ce4dd;
-    let t_559e8 = T::fma(-a3, t_77fb4, t_77958 + t_b41b8);
-    // ∂τ1/∂q̇4: ∂ of the Newton–Euler τ · value #0c819aa6
+    let t_f4baf = T::fma(t_e3497, t_335d7, m_t * t_90100);
+    let t_87a6f = T::fma(t_5401d, t_335d7, m_t * t_2bd64);
+    let t_4c2cb = T::fma(-s6, t_87a6f, c6 * t_f4baf);
+    let t_71bc6 = T::fma(-m_t, t_0acaf, (-t_335d7) * t_801a0);
+    let t_e049d = T::fma(s5, t_71bc6, (-c5) * t_4c2cb);
+    let t_4ae10 = T::fma(-c6, t_87a6f, (-s6) * t_f4baf);
+    let t_2db25 = T::fma(-c4, t_4ae10, (-s4) * t_e049d);
+    let t_9b869 = T::fma(d4, t_2db25, T::fma(-s4, t_a8fb6, c4 * t_58783));
+    let t_06181 = -c5 * t_f8f55;
+    let t_9b8ff = -s5 * t_4029a;
+    let t_1d206 = T::fma(-a3, t_2db25, t_06181 + t_9b8ff);
+    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #0c819aa6
     let dtau_dqd_4 = T::fma(
         a1,
-        t_77fb4,
+        t_2db25,
         T::fma(
             -s2,
-            T::fma(-a2, t_77fb4, T::fma(t_1f990, t_b2238, t_e003f * t_559e8)),
-            c2 * T::fma(-t_1f990, t_559e8, t_e003f * t_b2238),
+            T::fma(-a2, t_2db25, T::fma(t_2aa3b, t_9b869, t_e003f * t_1d206)),
+            c2 * T::fma(-t_2aa3b, t_1d206, t_e003f * t_9b869),
         ),
     );
-    let t_ade7b = c6 * (qd6 - t_ca5b0 + t_98cb7);
-    let t_8fe4c = T::fma(c6, t_cdf89, -t_ade7b);
+    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
+    let t_8d22e = T::fma(c6, t_c8649, -t_1f4ac);
     let t_c59ba = T::fma(-x_ct, c6, y_ct * s6);
-    let t_c5040 = T::fma(
+    let t_d29be = T::fma(
         -t_c59ba,
-        t_d29cb,
-        T::fma(-s6, t_c83ec, T::fma(z_ct, t_8fe4c, T::fma(d7, t_8fe4c, t_35774))),
+        t_0bf09,
+        T::fma(-s6, t_0bb2c, T::fma(z_ct, t_8d22e, T::fma(d7, t_8d22e, t_dc6d3))),
     );
-    let t_1f032 = s6 * t_d29cb;
-    let t_1c0c7 = c6 * t_0c6af;
-    let t_7a524 = T::fma(-k2, t_1c0c7, (-k2) * t_1f032);
-    let t_38838 = s6 * (t_ca5b0 - t_98cb7 - qd6);
-    let t_e6c33 = T::fma(
+    let t_074ea = c6 * t_bbe9a;
+    let t_23643 = s6 * t_0bf09;
+    let t_12474 = T::fma(-k2, t_23643, (-k2) * t_074ea);
+    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
+    let t_5bdc0 = T::fma(
         -c6,
-        t_ff9b6,
+        t_91931,
         T::fma(
             s6,
-            t_d0ad9,
+            t_829e1,
             T::fma(
                 -x_ct,
-                t_38838,
-                T::fma(y_ct, t_ade7b, T::fma(z_ct, -t_1f032 - t_1c0c7, d7 * t_7a524)),
+                t_79bea,
+                T::fma(y_ct, t_1f4ac, T::fma(z_ct, -t_23643 - t_074ea, d7 * t_12474)),
             ),
         ),
     );
@@ -3820,28 +3723,28 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_30f64 = c6 * i_t_yy;
     let t_8cc3e = c6 * i6_yy;
     let t_7c9e5 = -t_d41af - t_40873 - t_30f64 - t_8cc3e;
-    let t_0223f = T::fma(
-        -t_8fe4c,
+    let t_2b036 = T::fma(
+        -t_8d22e,
         t_92551,
         T::fma(
             t_51ddb,
-            t_38838,
+            t_79bea,
             T::fma(
                 t_d902c,
-                t_ade7b,
+                t_1f4ac,
                 T::fma(
-                    t_cdf89,
+                    t_c8649,
                     t_7c9e5,
                     T::fma(
-                        t_0c6af,
+                        t_bbe9a,
                         t_c5d83 + t_0fc4a + t_bacf7 + t_ea6d6,
                         T::fma(
-                            t_c02e7,
+                            t_3def5,
                             t_adf24,
                             T::fma(
                                 m_t,
-                                T::fma(y_ct, t_e6c33, t_c6546 * t_c5040),
-                                c6 * t_5c814,
+                                T::fma(y_ct, t_5bdc0, t_c6546 * t_d29be),
+                                c6 * t_4244e,
                             ),
                         ),
                     ),
@@ -3849,37 +3752,37 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c15e3 = T::fma(s6, t_cdf89, t_38838);
-    let t_e12d6 = T::fma(
+    let t_57803 = T::fma(s6, t_c8649, t_79bea);
+    let t_5e004 = T::fma(
         t_c59ba,
-        t_0c6af,
-        T::fma(c6, t_c83ec, T::fma(z_ct, t_c15e3, T::fma(d7, t_c15e3, t_e3438))),
+        t_bbe9a,
+        T::fma(c6, t_0bb2c, T::fma(z_ct, t_57803, T::fma(d7, t_57803, t_99f86))),
     );
     let t_25493 = s6 * i_t_xx;
     let t_cf093 = s6 * i6_xx;
     let t_f1ba9 = t_25493 + t_5d2d3 + t_cf093 + t_b324e;
-    let t_a3a1a = T::fma(
-        t_c15e3,
+    let t_30977 = T::fma(
+        t_57803,
         t_92551,
         T::fma(
             t_e32c6,
-            t_38838,
+            t_79bea,
             T::fma(
                 t_51ddb,
-                t_ade7b,
+                t_1f4ac,
                 T::fma(
-                    t_cdf89,
+                    t_c8649,
                     t_f1ba9,
                     T::fma(
-                        t_d29cb,
+                        t_0bf09,
                         -t_0fc4a - t_c5d83 - t_ea6d6 - t_bacf7,
                         T::fma(
-                            t_c02e7,
+                            t_3def5,
                             t_f3d40,
                             T::fma(
                                 s6,
-                                t_960bd,
-                                m_t * T::fma(-x_ct, t_e6c33, t_c95d4 * t_e12d6),
+                                t_51591,
+                                m_t * T::fma(-x_ct, t_5bdc0, t_c95d4 * t_5e004),
                             ),
                         ),
                     ),
@@ -3887,53 +3790,53 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b6c7b = T::fma(
+    let t_ff252 = T::fma(
         -k2,
-        t_7e78c,
+        t_8864a,
         T::fma(
             -s6,
-            t_a3a1a,
+            t_30977,
             T::fma(
                 c6,
-                t_0223f,
+                t_2b036,
                 T::fma(
-                    t_1c0f1,
+                    t_20fb2,
                     i5_xx + i5_zz - i5_yy,
-                    i5_xy * T::fma(k2, t_5c063, k2 * t_3116b),
+                    i5_xy * T::fma(k2, t_16605, k2 * t_b1240),
                 ),
             ),
         ),
     );
-    let t_3869b = y_ct * t_e12d6;
-    let t_3a84a = x_ct * t_c5040;
-    let t_1bd8e = T::fma(
+    let t_da9e6 = y_ct * t_5e004;
+    let t_7ff3d = x_ct * t_d29be;
+    let t_0a6e2 = T::fma(
         k2,
-        t_46964,
+        t_c7e6b,
         T::fma(
-            k2,
-            t_20732,
+            i5_yy,
+            t_b1240 + t_16605,
             T::fma(
                 t_da661,
-                t_38838,
+                t_79bea,
                 T::fma(
                     t_3d01b,
-                    t_ade7b,
+                    t_1f4ac,
                     T::fma(
-                        t_d29cb,
+                        t_0bf09,
                         t_7c9e5,
                         T::fma(
-                            t_0c6af,
+                            t_bbe9a,
                             t_f1ba9,
                             T::fma(
                                 c6,
-                                t_a18b9,
+                                t_4390e,
                                 T::fma(
                                     s6,
-                                    t_b23fd,
+                                    t_88088,
                                     T::fma(
-                                        t_c02e7,
+                                        t_3def5,
                                         i5_xx - i_t_zz - i6_zz - i5_zz,
-                                        T::fma(m_t, t_3869b - t_3a84a, t_4504b),
+                                        T::fma(m_t, t_da9e6 - t_7ff3d, t_392a4),
                                     ),
                                 ),
                             ),
@@ -3943,114 +3846,114 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_03e65 = T::fma(s5, t_1bd8e, (-c5) * t_b6c7b);
-    let t_47f47 = s6 * t_0223f;
-    let t_8bcee = c6 * t_a3a1a;
-    let t_52d51 = -t_47f47 - t_8bcee;
-    let t_4baf9 = T::fma(t_c15e3, t_335d7, m_t * t_e12d6);
-    let t_817e7 = T::fma(t_8fe4c, t_335d7, m_t * t_c5040);
-    let t_6cefa = T::fma(-s6, t_817e7, c6 * t_4baf9);
-    let t_98d68 = T::fma(-m_t, t_e6c33, (-t_7a524) * t_335d7);
-    let t_e4e2a = T::fma(s5, t_98d68, (-c5) * t_6cefa);
-    let t_fca1f = T::fma(-c6, t_817e7, (-s6) * t_4baf9);
-    let t_6d150 = T::fma(-c4, t_fca1f, (-s4) * t_e4e2a);
-    let t_49a0c = T::fma(d4, t_6d150, T::fma(-s4, t_52d51, c4 * t_03e65));
-    let t_423ee = -c5 * t_1bd8e;
-    let t_f19ac = -s5 * t_b6c7b;
-    let t_e371f = T::fma(-a3, t_6d150, t_423ee + t_f19ac);
-    // ∂τ1/∂q̇5: ∂ of the Newton–Euler τ · value #bf978ad6
+    let t_a06f3 = T::fma(s5, t_0a6e2, (-c5) * t_ff252);
+    let t_5d210 = s6 * t_2b036;
+    let t_c39c1 = c6 * t_30977;
+    let t_198cf = -t_5d210 - t_c39c1;
+    let t_ee88f = T::fma(t_57803, t_335d7, m_t * t_5e004);
+    let t_0100f = T::fma(t_8d22e, t_335d7, m_t * t_d29be);
+    let t_e8f18 = T::fma(-s6, t_0100f, c6 * t_ee88f);
+    let t_0cf00 = T::fma(-m_t, t_5bdc0, (-t_12474) * t_335d7);
+    let t_c04fc = T::fma(s5, t_0cf00, (-c5) * t_e8f18);
+    let t_b5166 = T::fma(-c6, t_0100f, (-s6) * t_ee88f);
+    let t_426b5 = T::fma(-c4, t_b5166, (-s4) * t_c04fc);
+    let t_cc04c = T::fma(d4, t_426b5, T::fma(-s4, t_198cf, c4 * t_a06f3));
+    let t_0f9f7 = -c5 * t_0a6e2;
+    let t_cb460 = -s5 * t_ff252;
+    let t_35152 = T::fma(-a3, t_426b5, t_0f9f7 + t_cb460);
+    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #bf978ad6
     let dtau_dqd_5 = T::fma(
         a1,
-        t_6d150,
+        t_426b5,
         T::fma(
             -s2,
-            T::fma(-a2, t_6d150, T::fma(t_1f990, t_49a0c, t_e003f * t_e371f)),
-            c2 * T::fma(-t_1f990, t_e371f, t_e003f * t_49a0c),
+            T::fma(-a2, t_426b5, T::fma(t_2aa3b, t_cc04c, t_e003f * t_35152)),
+            c2 * T::fma(-t_2aa3b, t_35152, t_e003f * t_cc04c),
         ),
     );
-    let t_c22fc = x_ct * T::fma(k2, t_44763, k2 * t_00e04);
-    let t_18f68 = k2 * t_46fc2;
+    let t_b49db = x_ct * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
+    let t_80a6f = k2 * t_97db3;
     let t_37ac9 = y_ct * m_t;
-    let t_8e93b = T::fma(-k2, t_00e04, (-k2) * t_44763);
-    let t_41e8b = T::fma(
-        t_cdf89,
+    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
+    let t_f9852 = T::fma(
+        t_c8649,
         T::fma(-k2, i6_yz, (-k2) * i_t_yz),
         T::fma(
-            t_0c6af,
+            t_bbe9a,
             i6_xx + i6_zz + i_t_xx + i_t_zz - i_t_yy - i6_yy,
             T::fma(
                 i_t_xy,
-                t_8e93b,
+                t_6cf28,
                 T::fma(
                     i6_xy,
-                    t_8e93b,
-                    T::fma(t_cdf89, T::fma(k2, d7, k2 * z_ct), t_c22fc + t_18f68)
+                    t_6cf28,
+                    T::fma(t_c8649, T::fma(k2, d7, k2 * z_ct), t_b49db + t_80a6f)
                         * t_37ac9,
                 ),
             ),
         ),
     );
-    let t_7a287 = t_c22fc + t_18f68;
-    let t_fd7d4 = T::fma(
+    let t_9e7ba = t_b49db + t_80a6f;
+    let t_68488 = T::fma(
         t_e32c6,
-        t_d9c6d,
+        t_c8a3c,
         T::fma(
-            t_cdf89,
+            t_c8649,
             T::fma(k2, i6_xz, k2 * i_t_xz),
             T::fma(
-                t_0c6af,
+                t_bbe9a,
                 T::fma(k2, i6_xy, k2 * i_t_xy),
                 T::fma(
-                    t_d29cb,
+                    t_0bf09,
                     i6_xx + i_t_xx - i_t_zz - i6_zz,
-                    m_t * T::fma(-x_ct, t_7a287, (-k2 * t_c95d4) * t_706de),
+                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * t_c95d4) * t_92bc3),
                 ),
             ),
         ),
     );
-    let t_c1fa1 = T::fma(-s6, t_fd7d4, c6 * t_41e8b);
-    let t_71924 = s6 * t_41e8b;
-    let t_c97c4 = c6 * t_fd7d4;
-    let t_e4049 = -t_71924 - t_c97c4;
-    let t_09203 = m_t * t_706de;
-    let t_0b2c5 = t_37ac9 * t_cdf89;
-    let t_d82e5 = T::fma(k2 * s6, t_0b2c5, (-k2 * c6) * t_09203);
-    let t_86113 = T::fma(-t_7a287, t_dfa74, (-c5) * t_d82e5);
-    let t_44697 = T::fma(k2 * c6, t_0b2c5, k2 * s6 * t_09203);
-    let t_31d93 = T::fma(-c4, t_44697, (-s4) * t_86113);
-    let t_02c06 = T::fma(d4, t_31d93, T::fma(-s4, t_e4049, (-c4 * c5) * t_c1fa1));
-    let t_448b4 = -s5 * t_c1fa1;
-    let t_75987 = T::fma(-a3, t_31d93, t_448b4);
-    // ∂τ1/∂q̇6: ∂ of the Newton–Euler τ · value #a90ae53e
+    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
+    let t_19eba = s6 * t_f9852;
+    let t_5826c = c6 * t_68488;
+    let t_f21bf = -t_19eba - t_5826c;
+    let t_b7566 = m_t * t_92bc3;
+    let t_0263b = t_37ac9 * t_c8649;
+    let t_56c68 = T::fma(k2 * s6, t_0263b, (-k2 * c6) * t_b7566);
+    let t_fc493 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_56c68);
+    let t_a190f = T::fma(k2 * c6, t_0263b, k2 * s6 * t_b7566);
+    let t_d5eab = T::fma(-c4, t_a190f, (-s4) * t_fc493);
+    let t_9bcf9 = T::fma(d4, t_d5eab, T::fma(-s4, t_f21bf, (-c4 * c5) * t_cef1b));
+    let t_595a4 = -s5 * t_cef1b;
+    let t_2aa4e = T::fma(-a3, t_d5eab, t_595a4);
+    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #a90ae53e
     let dtau_dqd_6 = T::fma(
         a1,
-        t_31d93,
+        t_d5eab,
         T::fma(
             -s2,
-            T::fma(-a2, t_31d93, T::fma(t_1f990, t_02c06, t_e003f * t_75987)),
-            c2 * T::fma(-t_1f990, t_75987, t_e003f * t_02c06),
+            T::fma(-a2, t_d5eab, T::fma(t_2aa3b, t_9bcf9, t_e003f * t_2aa4e)),
+            c2 * T::fma(-t_2aa3b, t_2aa4e, t_e003f * t_9bcf9),
         ),
     );
-    let t_e5ba2 = T::fma(qd1, t_d2aa9 - t_b1cb2 - t_081d5, -t_cb6bd);
-    let t_5e16a = -c5 * t_b02c1;
-    let t_14e7f = -s5 * t_af865;
-    let t_2c88a = m4 * T::fma(t_c0799, t_093f5, t_9974a + t_5f8da + t_a318e + t_7a4c0);
-    let t_a13ab = T::fma(-x_s3, t_1dbf3, y_s3 * t_c0799);
-    let t_370c3 = T::fma(
-        -t_a13ab,
-        t_3699c,
-        T::fma(-t_c0799, t_9f0dc, t_9974a + t_5f8da),
+    let t_0abf5 = T::fma(qd1, -t_b1cb2 + t_d2aa9 - t_081d5, -t_cb6bd);
+    let t_4f04d = -c5 * t_38f8c;
+    let t_3455c = -s5 * t_39d41;
+    let t_928cc = m4 * T::fma(t_5c386, t_66891, t_2e171 + t_59f68 + t_8bfa4 + t_ceb43);
+    let t_daddb = T::fma(-x_s3, t_0128c, y_s3 * t_5c386);
+    let t_508f3 = T::fma(
+        -t_daddb,
+        t_85bd6,
+        T::fma(-t_5c386, t_84a61, t_2e171 + t_59f68),
     );
-    let t_08a5c = c4 * t_defa3;
-    let t_11526 = -s4 * t_514f3;
-    let t_fd3a1 = T::fma(t_a13ab, t_fa57a, T::fma(t_1dbf3, t_9f0dc, t_d009a + t_843bd));
-    // ∂τ2/∂q̇1: ∂ of the Newton–Euler τ · value #bbfa1cba
+    let t_73879 = c4 * t_bac8f;
+    let t_cd6f8 = -s4 * t_be987;
+    let t_5cd8a = T::fma(t_daddb, t_6765f, T::fma(t_0128c, t_84a61, t_f5183 + t_41fdb));
+    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #bbfa1cba
     let dtau_dqd_7 = T::fma(
         a2,
         T::fma(
-            t_1f990,
-            T::fma(m3, t_fd3a1, t_08a5c + t_11526),
-            t_e003f * T::fma(m3, t_370c3, t_5e16a + t_14e7f + t_2c88a),
+            t_2aa3b,
+            T::fma(m3, t_5cd8a, t_73879 + t_cd6f8),
+            t_e003f * T::fma(m3, t_508f3, t_4f04d + t_3455c + t_928cc),
         ),
         T::fma(
             k2 * t_6e363,
@@ -4058,79 +3961,79 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 k2 * t_fb631,
                 t_81827,
-                m2 * T::fma(-t_e5ba2, t_5c68e, t_e5ba2 * t_5bf99),
+                m2 * T::fma(-t_0abf5, t_5c68e, t_0abf5 * t_5bf99),
             ),
         ),
     );
-    let t_e3f0d = -c5 * t_19f02;
-    let t_156ea = -s5 * t_a4d4d;
+    let t_cc781 = -c5 * t_4920d;
+    let t_45aed = -s5 * t_52638;
     let t_bbe62 = m3 * t_2f458;
-    let t_7c64f = c4 * t_9c558;
-    let t_a6990 = -s4 * t_60c5c;
-    // ∂τ2/∂q̇2: ∂ of the Newton–Euler τ · value #88201fb9
+    let t_45b10 = c4 * t_329f5;
+    let t_70113 = -s4 * t_9cd50;
+    // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dqd_8 = a2
         * T::fma(
-            t_1f990,
-            T::fma(-k2 * t_e003f, t_bbe62, t_7c64f + t_a6990),
-            t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_88e26, t_e3f0d + t_156ea),
+            t_2aa3b,
+            T::fma(-k2 * t_e003f, t_bbe62, t_45b10 + t_70113),
+            t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_45aed),
         );
-    let t_069ac = -c5 * t_fe6aa;
-    let t_f4526 = -s5 * t_bacf4;
-    let t_b787a = m4
-        * T::fma(z_s4, T::fma(k2 * c4, t_46fb7, k2 * s4 * t_54cdb), (-k2) * t_12ee6);
-    let t_328e3 = c4 * t_8c2c6;
-    let t_31130 = -s4 * t_8b1d0;
-    // ∂τ2/∂q̇3: ∂ of the Newton–Euler τ · value #caa5059a
+    let t_1d754 = -c5 * t_41f16;
+    let t_6662e = -s5 * t_10a87;
+    let t_f4bfb = m4
+        * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
+    let t_56bf0 = c4 * t_50a19;
+    let t_cf399 = -s4 * t_5cd48;
+    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #caa5059a
     let dtau_dqd_9 = a2
         * T::fma(
-            t_1f990,
-            T::fma(-k2 * qd3, t_fc24e, t_328e3 + t_31130),
-            t_e003f * T::fma(-k2 * qd3, t_ced8d, t_069ac + t_f4526 + t_b787a),
+            t_2aa3b,
+            T::fma(-k2 * qd3, t_fc24e, t_56bf0 + t_cf399),
+            t_e003f * T::fma(-k2 * qd3, t_ced8d, t_1d754 + t_6662e + t_f4bfb),
         );
-    let t_c80e1 = T::fma(-s5, t_e6c4a, (-c5) * t_74392);
-    let t_745f4 = T::fma(-s4, t_0a820, c4 * t_68f0a);
-    // ∂τ2/∂q̇4: ∂ of the Newton–Euler τ · value #2687fedd
-    let dtau_dqd_10 = a2 * T::fma(t_1f990, t_745f4, t_e003f * t_c80e1);
-    let t_c4b9c = T::fma(-s5, t_6cefa, (-c5) * t_98d68);
-    let t_6b5f7 = T::fma(-s4, t_fca1f, c4 * t_e4e2a);
-    // ∂τ2/∂q̇5: ∂ of the Newton–Euler τ · value #9639bb61
-    let dtau_dqd_11 = a2 * T::fma(t_1f990, t_6b5f7, t_e003f * t_c4b9c);
-    let t_ea79c = T::fma(-s5, t_d82e5, t_7a287 * t_dbf09);
-    let t_528e6 = T::fma(-s4, t_44697, c4 * t_86113);
-    // ∂τ2/∂q̇6: ∂ of the Newton–Euler τ · value #d4b6c2a9
-    let dtau_dqd_12 = a2 * T::fma(t_1f990, t_528e6, t_e003f * t_ea79c);
-    // ∂τ3/∂q̇1: ∂ of the Newton–Euler τ · value #9cc1420c
+    let t_9abc3 = T::fma(-s5, t_4c2cb, (-c5) * t_71bc6);
+    let t_93035 = T::fma(-s4, t_4ae10, c4 * t_e049d);
+    // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion · value #2687fedd
+    let dtau_dqd_10 = a2 * T::fma(t_2aa3b, t_93035, t_e003f * t_9abc3);
+    let t_f0897 = T::fma(-s5, t_e8f18, (-c5) * t_0cf00);
+    let t_ad152 = T::fma(-s4, t_b5166, c4 * t_c04fc);
+    // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #9639bb61
+    let dtau_dqd_11 = a2 * T::fma(t_2aa3b, t_ad152, t_e003f * t_f0897);
+    let t_968a5 = T::fma(-s5, t_56c68, t_9e7ba * t_dbf09);
+    let t_1a910 = T::fma(-s4, t_a190f, c4 * t_fc493);
+    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #d4b6c2a9
+    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_1a910, t_e003f * t_968a5);
+    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #9cc1420c
     let dtau_dqd_13 = T::fma(
-        -t_ea53f,
-        t_fa57a,
+        -t_33dd8,
+        t_6765f,
         T::fma(
-            -t_1dbf3,
-            t_4ea1c,
+            t_214b4,
+            t_85bd6,
             T::fma(
-                t_929c9,
-                t_3699c,
+                -t_0128c,
+                t_f938a,
                 T::fma(
-                    t_c0799,
-                    t_18e1c,
+                    t_5c386,
+                    t_e0af0,
                     T::fma(
                         i3_yz,
-                        t_66d15,
+                        t_6e495,
                         T::fma(
                             i3_xz,
-                            t_ffe57,
+                            t_e4383,
                             T::fma(
                                 -d4,
-                                t_08a5c + t_11526,
+                                t_73879 + t_cd6f8,
                                 T::fma(
                                     a3,
-                                    t_5e16a + t_14e7f + t_2c88a,
+                                    t_4f04d + t_3455c + t_928cc,
                                     T::fma(
                                         -c4,
-                                        t_433d4,
+                                        t_52608,
                                         T::fma(
                                             -s4,
-                                            t_11a55,
-                                            m3 * T::fma(-y_s3, t_fd3a1, x_s3 * t_370c3),
+                                            t_14cdf,
+                                            m3 * T::fma(-y_s3, t_5cd8a, x_s3 * t_508f3),
                                         ),
                                     ),
                                 ),
@@ -4141,197 +4044,194 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q̇2: ∂ of the Newton–Euler τ · value #e4f2d533
+    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #e4f2d533
     let dtau_dqd_14 = T::fma(
         -d4,
-        t_7c64f + t_a6990,
+        t_45b10 + t_70113,
         T::fma(
             a3,
-            T::fma(k2 * m4, t_88e26, t_e3f0d + t_156ea),
+            T::fma(k2 * m4, t_8bddd, t_cc781 + t_45aed),
             T::fma(
                 -c4,
-                t_45295,
+                t_537c4,
                 T::fma(
                     -s4,
-                    t_ae802,
-                    T::fma(k2 * y_s3, t_e003f, k2 * x_s3 * t_1f990) * t_bbe62,
+                    t_a3b9c,
+                    T::fma(k2 * y_s3, t_e003f, k2 * x_s3 * t_2aa3b) * t_bbe62,
                 ),
             ),
         ),
     );
-    // ∂τ3/∂q̇3: ∂ of the Newton–Euler τ · value #4b8cf58d
+    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #4b8cf58d
     let dtau_dqd_15 = T::fma(
         -d4,
-        t_328e3 + t_31130,
+        t_56bf0 + t_cf399,
         T::fma(
             a3,
-            t_069ac + t_f4526 + t_b787a,
-            T::fma(-c4, t_40ab7, T::fma(-s4, t_4332a, i3_yz * (t_3699c + t_db3a6))),
+            t_1d754 + t_6662e + t_f4bfb,
+            T::fma(-c4, t_1306f, T::fma(-s4, t_bc39b, i3_yz * (t_85bd6 + t_af9f3))),
         ),
     );
-    // ∂τ3/∂q̇4: ∂ of the Newton–Euler τ · value #5a01c4fe
+    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #5a01c4fe
     let dtau_dqd_16 = T::fma(
         -d4,
-        t_745f4,
-        T::fma(a3, t_c80e1, T::fma(-c4, t_99121, (-s4) * t_1ca7e)),
+        t_93035,
+        T::fma(a3, t_9abc3, T::fma(-c4, t_a8fb6, (-s4) * t_58783)),
     );
-    // ∂τ3/∂q̇5: ∂ of the Newton–Euler τ · value #1b3eeb4d
+    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #1b3eeb4d
     let dtau_dqd_17 = T::fma(
         -d4,
-        t_6b5f7,
-        T::fma(a3, t_c4b9c, T::fma(-c4, t_52d51, (-s4) * t_03e65)),
+        t_ad152,
+        T::fma(a3, t_f0897, T::fma(-c4, t_198cf, (-s4) * t_a06f3)),
     );
-    // ∂τ3/∂q̇6: ∂ of the Newton–Euler τ · value #0f2041d2
+    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #0f2041d2
     let dtau_dqd_18 = T::fma(
         -d4,
-        t_528e6,
-        T::fma(a3, t_ea79c, T::fma(-c4, t_e4049, t_c1fa1 * t_0d988)),
+        t_1a910,
+        T::fma(a3, t_968a5, T::fma(-c4, t_f21bf, t_cef1b * t_0d988)),
     );
-    // ∂τ4/∂q̇1: ∂ of the Newton–Euler τ · value #2e323ad7
+    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #2e323ad7
     let dtau_dqd_19 = T::fma(
         i4_zz,
-        t_66d15,
+        t_6e495,
         T::fma(
-            t_c0799,
-            t_b24e1,
-            t_de118 + t_513df + t_8f1c9 + t_cf5bf + t_3ae6c + t_1f42c,
+            t_5c386,
+            t_7fbc1,
+            t_46c11 + t_1773c + t_e86f3 + t_dfaf0 + t_9fde1 + t_e7d6c,
         ),
     );
-    // ∂τ4/∂q̇2: ∂ of the Newton–Euler τ · value #8c6d3a3a
-    let dtau_dqd_20 = t_4fb95 + t_b8480;
-    // ∂τ4/∂q̇3: ∂ of the Newton–Euler τ · value #14c79683
-    let dtau_dqd_21 = T::fma(
-        i4_zz,
-        t_db3a6,
-        t_249a8 + t_91bb6 + t_4d577 + t_370bb + t_4f3af + t_f8ec7 + t_2f327 + t_98df9,
-    );
-    // ∂τ4/∂q̇4: ∂ of the Newton–Euler τ · value #31299578
-    let dtau_dqd_22 = t_77958 + t_b41b8;
-    // ∂τ4/∂q̇5: ∂ of the Newton–Euler τ · value #d0c4ee07
-    let dtau_dqd_23 = t_423ee + t_f19ac;
-    // ∂τ4/∂q̇6: ∂ of the Newton–Euler τ · value #4225946f
-    let dtau_dqd_24 = t_448b4;
-    // ∂τ5/∂q̇1: ∂ of the Newton–Euler τ · value #910d7ae1
-    let dtau_dqd_25 = t_7651a + t_83dc7 + t_44b82 + t_ffa1b + t_320d3 + t_260d4 + t_7c90d
-        - t_8ca77 - t_8c6d4;
-    // ∂τ5/∂q̇2: ∂ of the Newton–Euler τ · value #c517de81
-    let dtau_dqd_26 = t_579d9 + t_adf8d;
-    // ∂τ5/∂q̇3: ∂ of the Newton–Euler τ · value #2f7050ff
+    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #8c6d3a3a
+    let dtau_dqd_20 = t_6c1c7 + t_d3ab4;
+    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #14c79683
+    let dtau_dqd_21 = t_694be + t_cae2f + t_d1e5b + t_ccb22 + t_fb11f + t_214af + t_eaf12
+        + t_1d949 + t_b8b47;
+    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #31299578
+    let dtau_dqd_22 = t_06181 + t_9b8ff;
+    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #d0c4ee07
+    let dtau_dqd_23 = t_0f9f7 + t_cb460;
+    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #4225946f
+    let dtau_dqd_24 = t_595a4;
+    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #910d7ae1
+    let dtau_dqd_25 = t_fce4d + t_4581b + t_1f282 + t_78a26 + t_1aba9 + t_5de9e + t_f66fd
+        - t_5f5df - t_4ed62;
+    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #c517de81
+    let dtau_dqd_26 = t_54daf + t_25242;
+    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #2f7050ff
     let dtau_dqd_27 = T::fma(
         s4,
-        t_0b5de + t_1bbc4,
-        t_7e972 + t_9dc2e + t_58231 + t_07c16 + t_aefc9 + t_20bac - t_ccd03,
+        t_0d744 + t_316e6,
+        t_a47eb + t_d0155 + t_93c9d + t_ad1b3 + t_233ec + t_fc856 - t_dfed8,
     );
-    // ∂τ5/∂q̇4: ∂ of the Newton–Euler τ · value #028b1d91
-    let dtau_dqd_28 = t_2c0d5 + t_cea15 + t_a1f2c + t_22d84 + t_3340f + t_78ba3 + t_a8726
-        - t_fe7a8 - t_4fb83;
-    // ∂τ5/∂q̇5: ∂ of the Newton–Euler τ · value #9995791c
-    let dtau_dqd_29 = t_47f47 + t_8bcee;
-    // ∂τ5/∂q̇6: ∂ of the Newton–Euler τ · value #a34c2d72
-    let dtau_dqd_30 = t_71924 + t_c97c4;
-    // ∂τ6/∂q̇1: ∂ of the Newton–Euler τ · value #dd50e492
+    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #028b1d91
+    let dtau_dqd_28 = t_2df4e + t_77d47 + t_d0b06 + t_f5aee + t_e7786 + t_06a01 + t_b7fec
+        - t_7723b - t_62912;
+    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #9995791c
+    let dtau_dqd_29 = t_5d210 + t_c39c1;
+    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #a34c2d72
+    let dtau_dqd_30 = t_19eba + t_5826c;
+    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #dd50e492
     let dtau_dqd_31 = T::fma(
         t_28046,
-        t_79c56,
+        t_25c34,
         T::fma(
             t_f3d40,
-            t_4e540,
+            t_e562e,
             T::fma(
                 t_adf24,
-                t_6423b,
+                t_d77a7,
                 T::fma(
-                    t_d29cb,
-                    t_01435 + t_32429 + t_3d29f + t_f5558 + t_4dcf5 + t_17854,
+                    t_0bf09,
+                    t_000c4 + t_69221 + t_a82e4 + t_a5104 + t_38d34 + t_451a1,
                     T::fma(
-                        t_0c6af,
-                        -t_aa372 - t_3330f - t_ed23a - t_f53ea - t_85ec3 - t_58809,
+                        t_bbe9a,
+                        -t_72502 - t_dc14e - t_35b8b - t_32f52 - t_792e8 - t_93957,
                         T::fma(
-                            t_a786d,
-                            t_1a440,
-                            T::fma(t_6ef66, t_ce7e3, m_t * (t_0b932 - t_dbd13)),
+                            t_b4f89,
+                            t_d5a95,
+                            T::fma(t_3a40f, t_6974b, m_t * (t_10917 - t_bd082)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇2: ∂ of the Newton–Euler τ · value #7fd1729b
-    let dtau_dqd_32 = m_t * (t_b038b - t_42000);
-    // ∂τ6/∂q̇3: ∂ of the Newton–Euler τ · value #b127ea37
+    // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion · value #7fd1729b
+    let dtau_dqd_32 = m_t * (t_33512 - t_54567);
+    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #b127ea37
     let dtau_dqd_33 = T::fma(
         t_28046,
-        t_7ff29,
+        t_3d09d,
         T::fma(
             t_f3d40,
-            t_2836c,
+            t_12414,
             T::fma(
                 t_adf24,
-                t_211cf,
+                t_34b9b,
                 T::fma(
-                    t_d29cb,
-                    t_17005 + t_a8f39 + t_2d52f + t_bf78f + t_4158d + t_ba5e9,
+                    t_0bf09,
+                    t_17005 + t_a8f39a + t_2d52f + t_bf78f + t_4158d + t_ba5e9,
                     T::fma(
-                        t_0c6af,
+                        t_bbe9a,
                         -t_1b87d - t_e2301 - t_e3887 - t_1d9e5 - t_daebf - t_04c5e,
                         T::fma(
-                            t_16816,
-                            t_1a440,
-                            T::fma(t_edd3c, t_ce7e3, m_t * (t_13cdd - t_1fddd)),
+                            t_edd3c,
+                            t_d5a95,
+                            T::fma(t_16816, t_6974b, m_t * (t_62924 - t_0eaec)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇4: ∂ of the Newton–Euler τ · value #8d7b4804
+    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #8d7b4804
     let dtau_dqd_34 = T::fma(
         t_28046,
-        t_1ede4,
+        t_7f47a,
         T::fma(
             t_f3d40,
-            t_4c56b,
+            t_ab3bc,
             T::fma(
                 t_adf24,
-                t_0d096,
+                t_ac404,
                 T::fma(
-                    t_d29cb,
+                    t_0bf09,
                     t_112d4 + t_3f9c9 + t_307fa + t_7ae14,
                     T::fma(
-                        t_0c6af,
+                        t_bbe9a,
                         -t_55a50 - t_e476b - t_86300 - t_80fc7,
-                        T::fma(s5, t_fb35a + t_ab6d6, m_t * (t_3594f - t_2b754)),
+                        T::fma(s5, t_68b3a + t_65a33, m_t * (t_96314 - t_1c82d)),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇5: ∂ of the Newton–Euler τ · value #2d2f80b7
+    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #2d2f80b7
     let dtau_dqd_35 = T::fma(
         t_f3d40,
-        t_38838,
+        t_79bea,
         T::fma(
             t_adf24,
-            t_ade7b,
+            t_1f4ac,
             T::fma(
-                t_d29cb,
+                t_0bf09,
                 t_d41af + t_30f64 + t_40873 + t_8cc3e,
                 T::fma(
-                    t_0c6af,
+                    t_bbe9a,
                     -t_5d2d3 - t_b324e - t_25493 - t_cf093,
                     T::fma(
-                        t_c02e7,
+                        t_3def5,
                         t_28046,
                         T::fma(
                             c6,
-                            t_ce7e3,
-                            T::fma(s6, t_1a440, m_t * (t_3a84a - t_3869b)),
+                            t_d5a95,
+                            T::fma(s6, t_6974b, m_t * (t_7ff3d - t_da9e6)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇6: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dqd_36 = k0;
     InverseDynamicsDerivatives {
         dtau_dq: [

@@ -1,0 +1,246 @@
+//! ∂τ/∂q and ∂τ/∂q̇ of the Newton–Euler recursion, differentiated at the level of the
+//! recursion: forward mode, one direction (a q_j or a q̇_j) at a time, a tangent beside
+//! every vector of [`super::dynamics::newton_euler`], by the product rule.
+//!
+//! What makes this cheaper than differentiating the unrolled DAG node by node is the rule
+//! for the joint rotations. A vector carried into a child frame, u = R_axis(θ)ᵀ w, has
+//! ∂u/∂θ = u × e (e the joint's unit axis), and one carried into the parent,
+//! rotation · R_axis(θ) · v, has rotation · (e × R_axis(θ) v): a cross product with a unit
+//! axis of a vector the recursion has already computed, so a permutation and a sign, no
+//! multiplication. Node-wise differentiation sees only c·x + s·y and makes −s·x + c·y of it,
+//! new products that common-subexpression elimination cannot recognise as a component it
+//! already has. The joint angle's coefficients (θ = Σ k q_j) give ∂θ/∂q_j = k, so the
+//! parallelogram's θ3 = q3 − q2 needs nothing of its own.
+//!
+//! Tangents that are zero are `None` and cost nothing: a direction q_j moves only the
+//! bodies whose joint angles use q_j and those after them, and its forces reach the base.
+
+use super::dynamics::Recursion;
+use super::kinematics::{FrameLink, combination};
+use super::{DeriveError, Vec3, axis_index};
+use crate::dag::{Dag, NodeId};
+use dynamics_spec::{Axis, InputKind, Joint, Model};
+
+/// A tangent: `None` is zero.
+type Tangent = Option<Vec3>;
+
+/// The variable a tangent is taken along.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Direction {
+    /// q_j.
+    Position(u8),
+    /// q̇_j.
+    Velocity(u8),
+}
+
+fn sum(dag: &mut Dag, ts: &[Tangent]) -> Tangent {
+    let present: Vec<Vec3> = ts.iter().flatten().copied().collect();
+    match present.len() {
+        0 => None,
+        1 => Some(present[0]),
+        _ => Some(Vec3::sum(dag, &present)),
+    }
+}
+
+/// The tangent of a × b.
+fn cross(dag: &mut Dag, a: Vec3, da: Tangent, b: Vec3, db: Tangent) -> Tangent {
+    let left = da.map(|da| da.cross(dag, b));
+    let right = db.map(|db| a.cross(dag, db));
+    sum(dag, &[left, right])
+}
+
+/// e × u for the unit vector e along `axis`, scaled by the whole number `k`: no
+/// multiplication for k = ±1.
+fn axis_cross(dag: &mut Dag, axis: Axis, u: Vec3, k: i64) -> Vec3 {
+    let a = axis_index(axis);
+    let (i, j) = ((a + 1) % 3, (a + 2) % 3);
+    let zero = dag.constant(0.0);
+    // Coefficients are whole numbers of at most 16 (checked with the model).
+    let kk = dag.constant(k as f64);
+    let mut out = [zero; 3];
+    let ni = dag.neg(u.0[j]);
+    out[i] = dag.mul(&[kk, ni]);
+    out[j] = dag.mul(&[kk, u.0[i]]);
+    Vec3(out)
+}
+
+/// The tangent of u = `link.to_child(w)` (`u` the recursion's node), with `dtheta` =
+/// ∂θ/∂(direction): to_child(∂w) + u × e ∂θ.
+fn to_child(dag: &mut Dag, link: &FrameLink, u: Vec3, dw: Tangent, dtheta: i64) -> Tangent {
+    let carried = dw.map(|dw| link.to_child(dag, dw));
+    let turned = match link.joint {
+        // u × e = −(e × u).
+        Some((axis, _, _)) if dtheta != 0 => Some(axis_cross(dag, axis, u, -dtheta)),
+        _ => None,
+    };
+    sum(dag, &[carried, turned])
+}
+
+/// The tangent of `link.to_parent(v)`.
+fn to_parent(dag: &mut Dag, link: &FrameLink, v: Vec3, dv: Tangent, dtheta: i64) -> Tangent {
+    let carried = dv.map(|dv| link.to_parent(dag, dv));
+    let turned = match link.joint {
+        Some((axis, _, _)) if dtheta != 0 => {
+            let u = link.turned(dag, v);
+            let e_u = axis_cross(dag, axis, u, dtheta);
+            Some(e_u.rotate(dag, link.rotation))
+        }
+        _ => None,
+    };
+    sum(dag, &[carried, turned])
+}
+
+fn inertia_times(dag: &mut Dag, inertia: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
+    Vec3(std::array::from_fn(|r| {
+        let terms: Vec<NodeId> = (0..3).map(|k| dag.mul(&[inertia[r][k], v.0[k]])).collect();
+        dag.add(&terms)
+    }))
+}
+
+/// ∂θ_i/∂q_j (for `Position(j)`) and ∂θ̇_i/∂q̇_j (for `Velocity(j)`) of body i's joint.
+fn coefficients(model: &Model, i: usize, d: Direction) -> (i64, i64) {
+    let Joint::Revolute { angle, .. } = &model.bodies[i].joint else {
+        return (0, 0);
+    };
+    let of = |j: u8| {
+        angle
+            .terms
+            .iter()
+            .find(|&&(t, _)| t == j)
+            .map_or(0, |&(_, k)| k)
+    };
+    match d {
+        Direction::Position(j) => (of(j), 0),
+        Direction::Velocity(j) => (0, of(j)),
+    }
+}
+
+/// The tangent of every joint force along `d`, joints ascending as in
+/// [`super::dynamics::joint_forces`].
+fn joint_force_tangents(
+    dag: &mut Dag,
+    model: &Model,
+    r: &Recursion,
+    d: Direction,
+) -> Result<Vec<(u8, NodeId)>, DeriveError> {
+    let n = model.bodies.len();
+    let k = &r.kinematics;
+    // Forward: the tangents of ω, ε and the origin's acceleration of every body.
+    let mut d_omega: Vec<Tangent> = vec![None; n];
+    let mut d_epsilon: Vec<Tangent> = vec![None; n];
+    let mut d_a_origin: Vec<Tangent> = vec![None; n];
+    let mut d_a_com: Vec<Tangent> = vec![None; n];
+    for (i, body) in model.bodies.iter().enumerate() {
+        let (dtheta, dtheta_rate) = coefficients(model, i, d);
+        let link = k.frames[i];
+        let origin = link.origin;
+        let com = r.coms[i];
+        // The parent's motion and its tangents (the base's are constant: no rotation, and
+        // the acceleration against gravity).
+        let (w, e, dw, de, da) = match body.parent {
+            None => {
+                let zero = Vec3::zero(dag);
+                (zero, zero, None, None, None)
+            }
+            Some(p) => (
+                k.bodies[p].omega,
+                k.bodies[p].epsilon,
+                d_omega[p],
+                d_epsilon[p],
+                d_a_origin[p],
+            ),
+        };
+        // a_o = to_child(a + ε × r + ω × (ω × r)).
+        let w_r = w.cross(dag, origin);
+        let dw_r = dw.map(|dw| dw.cross(dag, origin));
+        let de_r = de.map(|de| de.cross(dag, origin));
+        let dw_w_r = cross(dag, w, dw, w_r, dw_r);
+        let d_sum = sum(dag, &[da, de_r, dw_w_r]);
+        let d_a_o = to_child(dag, &link, k.bodies[i].a_origin, d_sum, dtheta);
+        // ω = to_child(ω_p) + e θ̇, ε = to_child(ε_p) + to_child(ω_p) × e θ̇ + e θ̈.
+        let w_par = link.to_child(dag, w);
+        let dw_par = to_child(dag, &link, w_par, dw, dtheta);
+        let (spin, dspin) = match &body.joint {
+            Joint::Fixed => (Vec3::zero(dag), None),
+            Joint::Revolute { axis, angle } => {
+                let rate = combination(dag, angle, InputKind::Qd)?;
+                let spin = Vec3::along(dag, *axis, rate);
+                let dspin = (dtheta_rate != 0).then(|| {
+                    // Coefficients are whole numbers of at most 16 (checked with the model).
+                    let kk = dag.constant(dtheta_rate as f64);
+                    Vec3::along(dag, *axis, kk)
+                });
+                (spin, dspin)
+            }
+        };
+        let e_par = link.to_child(dag, e);
+        let de_par = to_child(dag, &link, e_par, de, dtheta);
+        d_omega[i] = sum(dag, &[dw_par, dspin]);
+        let d_coriolis = cross(dag, w_par, dw_par, spin, dspin);
+        d_epsilon[i] = sum(dag, &[de_par, d_coriolis]);
+        d_a_origin[i] = d_a_o;
+        // a_S = a_o + ε × c + ω × (ω × c).
+        let omega = k.bodies[i].omega;
+        let w_c = omega.cross(dag, com);
+        let dw_c = d_omega[i].map(|dw| dw.cross(dag, com));
+        let de_c = d_epsilon[i].map(|de| de.cross(dag, com));
+        let dw_w_c = cross(dag, omega, d_omega[i], w_c, dw_c);
+        d_a_com[i] = sum(dag, &[d_a_o, de_c, dw_w_c]);
+    }
+    // Backward: the tangents of the loads, from the leaves in.
+    let mut d_force: Vec<Tangent> = vec![None; n];
+    let mut d_moment: Vec<Tangent> = vec![None; n];
+    for i in (0..n).rev() {
+        let b = &k.bodies[i];
+        let df_in = d_a_com[i].map(|da| da.scale(dag, r.masses[i]));
+        let iw = inertia_times(dag, &r.tensors[i], b.omega);
+        let diw = d_omega[i].map(|dw| inertia_times(dag, &r.tensors[i], dw));
+        let die = d_epsilon[i].map(|de| inertia_times(dag, &r.tensors[i], de));
+        let dgyro = cross(dag, b.omega, d_omega[i], iw, diw);
+        let dlever = df_in.map(|df| r.coms[i].cross(dag, df));
+        d_force[i] = sum(dag, &[d_force[i], df_in]);
+        d_moment[i] = sum(dag, &[d_moment[i], die, dgyro, dlever]);
+        if let Some(p) = model.bodies[i].parent {
+            let (dtheta, _) = coefficients(model, i, d);
+            let link = k.frames[i];
+            let df = to_parent(dag, &link, r.force[i], d_force[i], dtheta);
+            let dm = to_parent(dag, &link, r.moment[i], d_moment[i], dtheta);
+            let dr_f = df.map(|df| link.origin.cross(dag, df));
+            d_force[p] = sum(dag, &[d_force[p], df]);
+            d_moment[p] = sum(dag, &[d_moment[p], dm, dr_f]);
+        }
+    }
+    let zero = Vec3::zero(dag);
+    let moments: Vec<Vec3> = d_moment.iter().map(|t| t.unwrap_or(zero)).collect();
+    Ok(super::dynamics::joint_forces(dag, model, &moments).tau)
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ of the recursion `r`, each 6 × 6 row-major (entry 6k + i is
+/// ∂τ_(k+1)/∂x_(i+1)), for a model whose joint forces are those of q1…q6.
+pub fn torque_derivatives(
+    dag: &mut Dag,
+    model: &Model,
+    r: &Recursion,
+) -> Result<[Vec<NodeId>; 2], DeriveError> {
+    let mut out = [vec![NodeId(0); 36], vec![NodeId(0); 36]];
+    for (which, make) in [
+        Direction::Position as fn(u8) -> Direction,
+        Direction::Velocity,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for i in 0..6u8 {
+            let column = joint_force_tangents(dag, model, r, make(i + 1))?;
+            if column.iter().map(|&(j, _)| j).ne(1..=6) {
+                return Err(DeriveError(
+                    "the model's joint forces are not those of q1…q6".into(),
+                ));
+            }
+            for (k, &(_, t)) in column.iter().enumerate() {
+                out[which][6 * k + usize::from(i)] = t;
+            }
+        }
+    }
+    Ok(out)
+}
