@@ -15,7 +15,7 @@
 //! Tangents that are zero are `None` and cost nothing: a direction q_j moves only the
 //! bodies whose joint angles use q_j and those after them, and its forces reach the base.
 
-use super::dynamics::Recursion;
+use super::dynamics::{Recursion, inertia_times};
 use super::kinematics::{FrameLink, combination};
 use super::{DeriveError, Vec3, axis_index};
 use crate::dag::{Dag, NodeId};
@@ -88,13 +88,6 @@ fn to_parent(dag: &mut Dag, link: &FrameLink, v: Vec3, dv: Tangent, dtheta: i64)
         _ => None,
     };
     sum(dag, &[carried, turned])
-}
-
-fn inertia_times(dag: &mut Dag, inertia: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
-    Vec3(std::array::from_fn(|r| {
-        let terms: Vec<NodeId> = (0..3).map(|k| dag.mul(&[inertia[r][k], v.0[k]])).collect();
-        dag.add(&terms)
-    }))
 }
 
 /// ∂θ_i/∂q_j (for `Position(j)`) and ∂θ̇_i/∂q̇_j (for `Velocity(j)`) of body i's joint.

@@ -9,7 +9,7 @@ use dynamics_spec::{InputId, InputKind, Joint, Model};
 use std::collections::{BTreeMap, HashMap};
 
 /// I · v for a symmetric inertia matrix of nodes.
-fn inertia_times(dag: &mut Dag, inertia: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
+pub(super) fn inertia_times(dag: &mut Dag, inertia: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
     Vec3(std::array::from_fn(|r| {
         let terms: Vec<NodeId> = (0..3).map(|k| dag.mul(&[inertia[r][k], v.0[k]])).collect();
         dag.add(&terms)
