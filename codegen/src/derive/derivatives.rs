@@ -90,6 +90,48 @@ fn to_parent(dag: &mut Dag, link: &FrameLink, v: Vec3, dv: Tangent, dtheta: i64)
     sum(dag, &[carried, turned])
 }
 
+/// [a]×, the matrix of a × ·.
+fn skew(dag: &mut Dag, a: Vec3) -> [[NodeId; 3]; 3] {
+    let a = a.0;
+    let zero = dag.constant(0.0);
+    [
+        [zero, dag.neg(a[2]), a[1]],
+        [a[2], zero, dag.neg(a[0])],
+        [dag.neg(a[1]), a[0], zero],
+    ]
+}
+
+/// B = −([ω × c]× + [ω]× [c]×), whose product with ∂ω is the tangent of ω × (ω × c) for a
+/// constant c: ∂ω × (ω × c) + ω × (∂ω × c).
+fn centripetal(dag: &mut Dag, omega: Vec3, c: Vec3) -> [[NodeId; 3]; 3] {
+    let w_c = omega.cross(dag, c);
+    let a = skew(dag, w_c);
+    // Column k of [ω]× [c]× is ω × (c × e_k).
+    let c_skew = skew(dag, c);
+    let columns: [Vec3; 3] = std::array::from_fn(|k| {
+        let col = Vec3(std::array::from_fn(|r| c_skew[r][k]));
+        omega.cross(dag, col)
+    });
+    std::array::from_fn(|r| {
+        std::array::from_fn(|k| {
+            let s = dag.add(&[a[r][k], columns[k].0[r]]);
+            dag.neg(s)
+        })
+    })
+}
+
+/// [ω]× I − [Iω]×, whose product with ∂ω is the tangent of ω × Iω.
+fn gyroscopic(dag: &mut Dag, omega: Vec3, inertia: &[[NodeId; 3]; 3]) -> [[NodeId; 3]; 3] {
+    let iw = inertia_times(dag, inertia, omega);
+    // Column c of [ω]× I is ω × (column c of I).
+    let columns: [Vec3; 3] = std::array::from_fn(|c| {
+        let col = Vec3(std::array::from_fn(|r| inertia[r][c]));
+        omega.cross(dag, col)
+    });
+    let iw_skew = skew(dag, iw);
+    std::array::from_fn(|r| std::array::from_fn(|c| dag.sub(columns[c].0[r], iw_skew[r][c])))
+}
+
 /// ∂θ_i/∂q_j (for `Position(j)`) and ∂θ̇_i/∂q̇_j (for `Velocity(j)`) of body i's joint.
 fn coefficients(model: &Model, i: usize, d: Direction) -> (i64, i64) {
     let Joint::Revolute { angle, .. } = &model.bodies[i].joint else {
@@ -174,10 +216,12 @@ fn joint_force_tangents(
         d_a_origin[i] = d_a_o;
         // a_S = a_o + ε × c + ω × (ω × c).
         let omega = k.bodies[i].omega;
-        let w_c = omega.cross(dag, com);
-        let dw_c = d_omega[i].map(|dw| dw.cross(dag, com));
         let de_c = d_epsilon[i].map(|de| de.cross(dag, com));
-        let dw_w_c = cross(dag, omega, d_omega[i], w_c, dw_c);
+        // ∂(ω × (ω × c)) = B ∂ω with one matrix B per body (see `centripetal`).
+        let dw_w_c = d_omega[i].map(|dw| {
+            let b = centripetal(dag, omega, com);
+            inertia_times(dag, &b, dw)
+        });
         d_a_com[i] = sum(dag, &[d_a_o, de_c, dw_w_c]);
     }
     // Backward: the tangents of the loads, from the leaves in.
@@ -186,10 +230,13 @@ fn joint_force_tangents(
     for i in (0..n).rev() {
         let b = &k.bodies[i];
         let df_in = d_a_com[i].map(|da| da.scale(dag, r.masses[i]));
-        let iw = inertia_times(dag, &r.tensors[i], b.omega);
-        let diw = d_omega[i].map(|dw| inertia_times(dag, &r.tensors[i], dw));
         let die = d_epsilon[i].map(|de| inertia_times(dag, &r.tensors[i], de));
-        let dgyro = cross(dag, b.omega, d_omega[i], iw, diw);
+        // ∂(ω × Iω) = ∂ω × Iω + ω × I ∂ω = ([ω]× I − [Iω]×) ∂ω: one matrix per body (the
+        // same nodes in every direction), then 9 products per direction instead of 21.
+        let dgyro = d_omega[i].map(|dw| {
+            let g = gyroscopic(dag, b.omega, &r.tensors[i]);
+            inertia_times(dag, &g, dw)
+        });
         let dlever = df_in.map(|df| r.coms[i].cross(dag, df));
         d_force[i] = sum(dag, &[d_force[i], df_in]);
         d_moment[i] = sum(dag, &[d_moment[i], die, dgyro, dlever]);

@@ -99,17 +99,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let k0 = T::splat(0.0);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
-    let t_9e0b5 = s2 * qd2;
-    let t_3824a = -i2_yy * qd2;
-    let t_cf317 = -i2_yz * s2;
-    let t_1e043 = qd1 * T::fma(i2_xz, c2, t_cf317);
-    let t_15400 = qd2 * i2_zz;
-    let t_a443e = qd2 * i2_xz;
-    let t_b03de = i2_xx * c2;
     let t_3cf95 = s2 * i2_xy;
-    let t_fb631 = t_b03de - t_3cf95;
-    let t_0fb64 = qd1 * t_fb631;
-    let t_71d7d = qd2 * (t_a443e + t_0fb64);
+    let t_3824a = -i2_yy * qd2;
+    let t_15400 = qd2 * i2_zz;
+    let t_72dc1 = c2 * i2_xz;
+    let t_73274 = s2 * i2_yz;
+    let t_ada35 = qd1 * (t_72dc1 - t_73274);
+    let t_a443e = qd2 * i2_xz;
+    let t_fb631 = T::fma(i2_xx, c2, -t_3cf95);
+    let t_71d7d = qd2 * T::fma(qd1, t_fb631, t_a443e);
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_bea54 = s2 * t_2aa3b;
@@ -131,28 +129,24 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_1d27f = s4 * t_5c386;
     let t_b6534 = qd1 * t_1d27f;
     let t_a078e = -t_e8c41 - t_b6534;
-    let t_709d2 = i4_yy * t_a078e;
     let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
     let t_6765f = qd1 * t_0128c;
     let t_5ac7d = qd4 + t_6765f;
     let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_1123f = t_6fcf3 + t_709d2 + t_cb5a4;
+    let t_1123f = T::fma(i4_yy, t_a078e, t_6fcf3 + t_cb5a4);
     let t_a9079 = t_25616 * t_1123f;
-    let t_1379b = i4_xx * t_25616;
     let t_4fd99 = i4_xy * t_a078e;
-    let t_5cbf2 = i4_xz * t_5ac7d;
-    let t_8953e = t_1379b + t_4fd99 + t_5cbf2;
+    let t_5cbf27 = i4_xz * t_5ac7d;
+    let t_8953e = T::fma(i4_xx, t_25616, t_4fd99 + t_5cbf27);
     let t_23642 = t_a078e * t_8953e;
-    let t_f5b8b4 = qd3 * i3_xz;
-    let t_f5b8b7 = i3_xx * t_85bd6;
+    let t_f5b8b = qd3 * i3_xz;
     let t_056a3 = i3_xy * t_6765f;
-    let t_f938a = t_f5b8b4 + t_f5b8b7 + t_056a3;
+    let t_f938a = T::fma(i3_xx, t_85bd6, t_f5b8b + t_056a3);
     let t_95421 = qd3 * t_f938a;
-    let t_db813 = qd3 * i3_zz;
     let t_b46eb = i3_xz * t_85bd6;
     let t_22949 = i3_yz * t_6765f;
-    let t_7fe71 = t_db813 + t_b46eb + t_22949;
-    let t_02a9a = -t_7fe71 * t_85bd6;
+    let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
+    let t_7b82f = t_85bd6 * t_da234;
     let t_b1240 = c5 * t_25616;
     let t_16605 = s5 * t_5ac7d;
     let t_3def5 = -t_b1240 - t_16605;
@@ -178,23 +172,27 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_8ac8b = T::fma(-s5, t_8e18d, T::fma(-c5, t_81ad4, t_8da62));
     let t_31977 = -s6 * t_8ac8b;
     let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_fe75a = t_c8649 * t_0bf09;
-    let t_3b91d = -t_26b8e + t_101ea + t_31977 + t_fe75a;
+    let t_098bc = t_0bf09 * t_c8649;
+    let t_ead58 = -t_26b8e + t_101ea + t_31977 + t_098bc;
     let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_0bb2c = T::fma(-x_ct, t_bbe9a, y_ct * t_0bf09);
-    let t_4c044 = t_bbe9a * t_0bb2c;
+    let t_dd128 = y_ct * t_0bf09;
+    let t_a84f5 = x_ct * t_bbe9a;
+    let t_3d554 = t_dd128 - t_a84f5;
+    let t_5cbf25 = t_bbe9a * t_3d554;
     let t_92bc3 = x_ct * t_c8649;
-    let t_829e1 = T::fma(-z_ct, t_0bf09, t_92bc3);
-    let t_ad3ec = -t_c8649 * t_829e1;
+    let t_9826a = z_ct * t_0bf09;
+    let t_bfe24 = t_92bc3 - t_9826a;
+    let t_41030 = -t_c8649 * t_bfe24;
     let t_1fea2 = qd3 * qd3;
     let t_f941f = -a3 * t_1fea2;
     let t_b7ded = qd1 * qd1;
+    let t_c2144 = a1 * s2;
     let t_2cb8c = g0 * c2;
     let t_6d34d = s2 * s2;
     let t_e579a = qd2 * qd2;
     let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -t_e579a);
-    let t_12266 = T::fma(-a1 * t_b7ded, s2, t_2cb8c + t_2d88a);
-    let t_94fbb = t_e003f * t_12266;
+    let t_4ca77 = T::fma(-t_b7ded, t_c2144, t_2cb8c + t_2d88a);
+    let t_0604f = t_e003f * t_4ca77;
     let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
     let t_d099c = t_6765f * t_e1d48;
     let t_2d9bf = -g0 * s2;
@@ -202,8 +200,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_e78cf = c2 * t_b7ded;
     let t_08414 = T::fma(-t_73393 - a1, t_e78cf, t_2d9bf);
     let t_b2c6e = t_2aa3b * t_08414;
-    let t_20ffe = t_f941f + t_94fbb + t_d099c + t_b2c6e;
-    let t_1bffc = c4 * t_20ffe;
+    let t_72a0a = t_f941f + t_0604f + t_d099c + t_b2c6e;
+    let t_2cab8 = c4 * t_72a0a;
     let t_01dce = qd1 * c2;
     let t_2f458 = qd2 * a2;
     let t_12d04 = t_01dce * t_2f458;
@@ -215,79 +213,87 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(a3, t_3e4c0 - t_d9802 - t_04b3b, (-k2) * t_12d04),
     );
     let t_d7cbf = s4 * t_3cf4c;
-    let t_8178b = t_1bffc + t_d7cbf;
+    let t_d851d = t_2cab8 + t_d7cbf;
     let t_d9355 = -d4 * t_1fea2;
-    let t_f5034 = -t_2aa3b * t_12266;
+    let t_a8d3e = -t_2aa3b * t_4ca77;
     let t_55677 = -t_e1d48 * t_85bd6;
     let t_2327e = t_e003f * t_08414;
-    let t_3a3fe = t_d9355 + t_f5034 + t_55677 + t_2327e;
-    let t_4ee71 = T::fma(-s5, t_3a3fe, (-c5) * t_8178b);
-    let t_be48a = c6 * t_4ee71;
-    let t_3fb30 = s4 * t_20ffe;
+    let t_a940d = t_d9355 + t_a8d3e + t_55677 + t_2327e;
+    let t_0ecbb = T::fma(-s5, t_a940d, (-c5) * t_d851d);
+    let t_e2114 = c6 * t_0ecbb;
+    let t_71bef = s4 * t_72a0a;
     let t_1e118 = c4 * t_3cf4c;
-    let t_e9e50 = t_3fb30 - t_1e118;
-    let t_0f535 = s6 * t_e9e50;
+    let t_43788 = t_71bef - t_1e118;
+    let t_34446 = s6 * t_43788;
     let t_de53b = -t_26b8e + t_101ea + t_31977;
     let t_06206 = qd5 * t_3def5;
     let t_a9fa1 = s5 * t_81ad4;
     let t_e09d4 = c5 * t_8e18d;
     let t_37633 = t_06206 - t_a9fa1 + t_e09d4;
-    let t_8bbfe = T::fma(
+    let t_df318 = T::fma(
         -y_ct,
         t_37633,
-        T::fma(z_ct, t_de53b, T::fma(d7, t_3b91d, t_4c044 + t_ad3ec + t_be48a + t_0f535)),
+        T::fma(
+            z_ct,
+            t_de53b,
+            T::fma(d7, t_ead58, t_5cbf25 + t_41030 + t_e2114 + t_34446),
+        ),
     );
     let t_431ea = t_bbe9a * t_c8649;
     let t_7e8d6 = s6 * t_d3aae;
     let t_809cc = c6 * t_8ac8b;
     let t_8ec2a = qd6 * t_bbe9a;
     let t_5b515 = t_431ea - t_7e8d6 - t_809cc - t_8ec2a;
-    let t_91931 = T::fma(-y_ct, t_c8649, z_ct * t_bbe9a);
-    let t_1f324 = t_c8649 * t_91931;
-    let t_63436 = -t_0bf09 * t_0bb2c;
-    let t_e4be9 = c6 * t_e9e50;
-    let t_c8a83 = -s6 * t_4ee71;
+    let t_c0070 = z_ct * t_bbe9a;
+    let t_4596d = y_ct * t_c8649;
+    let t_b2091 = t_c0070 - t_4596d;
+    let t_6a3c0 = t_c8649 * t_b2091;
+    let t_a36be = -t_0bf09 * t_3d554;
+    let t_576cf = c6 * t_43788;
+    let t_d07d1 = -s6 * t_0ecbb;
     let t_d17d0 = t_8ec2a + t_809cc + t_7e8d6;
-    let t_04bf3 = T::fma(
+    let t_ed194 = T::fma(
         -z_ct,
         t_d17d0,
-        T::fma(x_ct, t_37633, T::fma(d7, t_5b515, t_1f324 + t_63436 + t_e4be9 + t_c8a83)),
+        T::fma(x_ct, t_37633, T::fma(d7, t_5b515, t_6a3c0 + t_a36be + t_576cf + t_d07d1)),
     );
-    let t_dde08 = m_t * T::fma(-x_ct, t_04bf3, y_ct * t_8bbfe);
-    let t_0082f = i_t_xx * t_0bf09;
+    let t_8525f = m_t * T::fma(-x_ct, t_ed194, y_ct * t_df318);
     let t_1bcf1 = i_t_xy * t_bbe9a;
     let t_0ca32 = i_t_xz * t_c8649;
-    let t_78d2d = i6_xx * t_0bf09;
     let t_5934e = i6_xy * t_bbe9a;
     let t_6bc41 = i6_xz * t_c8649;
-    let t_4390e = t_0082f + t_1bcf1 + t_0ca32 + t_78d2d + t_5934e + t_6bc41;
+    let t_4390e = T::fma(
+        i6_xx,
+        t_0bf09,
+        T::fma(i_t_xx, t_0bf09, t_1bcf1 + t_0ca32 + t_5934e + t_6bc41),
+    );
     let t_91aa5 = t_bbe9a * t_4390e;
     let t_8705d = i6_yz * t_c8649;
-    let t_9a6dd = i6_yy * t_bbe9a;
     let t_17ba5 = i6_xy * t_0bf09;
     let t_cacaa = i_t_yz * t_c8649;
-    let t_86e95 = i_t_yy * t_bbe9a;
     let t_e59ed = i_t_xy * t_0bf09;
-    let t_88088 = -t_8705d - t_9a6dd - t_17ba5 - t_cacaa - t_86e95 - t_e59ed;
-    let t_789fd = t_0bf09 * t_88088;
+    let t_c7d47 = T::fma(
+        -i_t_yy,
+        t_bbe9a,
+        T::fma(-i6_yy, t_bbe9a, -t_8705d - t_17ba5 - t_cacaa - t_e59ed),
+    );
+    let t_2442b = t_0bf09 * t_c7d47;
     let t_da661 = -i6_yz - i_t_yz;
     let t_6a2d4 = t_de53b * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
     let t_33ae5 = t_37633 * t_6b412;
     let t_3d01b = -i6_xz - i_t_xz;
     let t_6fa46 = t_d17d0 * t_3d01b;
-    let t_24f8d = i5_xx * t_3def5;
     let t_70ddf = i5_xy * t_20fb2;
     let t_c7e6b = i5_xz * t_a5b74;
-    let t_df3a9 = t_24f8d + t_70ddf + t_c7e6b;
+    let t_df3a9 = T::fma(i5_xx, t_3def5, t_70ddf + t_c7e6b);
     let t_bdf61 = t_a5b74 * t_df3a9;
     let t_88c30 = i5_xz * t_3def5;
     let t_a1aa6 = i5_yz * t_20fb2;
-    let t_d4365 = i5_zz * t_a5b74;
-    let t_27abe = t_88c30 + t_a1aa6 + t_d4365;
-    let t_2dbb6 = -t_3def5 * t_27abe;
+    let t_27abe = T::fma(i5_zz, t_a5b74, t_88c30 + t_a1aa6);
+    let t_aea44 = t_3def5 * t_27abe;
     let t_e2cd3 = t_a9fa1 - t_06206 - t_e09d4;
-    let t_37734 = T::fma(
+    let t_5ff2a = T::fma(
         i5_yz,
         t_d3aae,
         T::fma(
@@ -296,29 +302,28 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 i5_xy,
                 t_8ac8b,
-                t_dde08 + t_91aa5 + t_789fd + t_6a2d4 + t_33ae5 + t_6fa46 + t_bdf61
-                    + t_2dbb6,
+                t_8525f + t_91aa5 + t_2442b + t_6a2d4 + t_33ae5 + t_6fa46 + t_bdf61
+                    - t_aea44,
             ),
         ),
     );
-    let t_f6069 = c5 * t_37734;
+    let t_da77b = c5 * t_5ff2a;
     let t_3a331 = t_20fb2 * t_27abe;
     let t_d22e7 = i5_xy * t_3def5;
-    let t_86dcb = i5_yy * t_20fb2;
     let t_8864a = i5_yz * t_a5b74;
-    let t_0503f = t_d22e7 + t_86dcb + t_8864a;
+    let t_0503f = T::fma(i5_yy, t_20fb2, t_d22e7 + t_8864a);
     let t_bb3b0 = t_a5b74 * t_0503f;
     let t_c6546 = -z_ct - d7;
     let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
     let t_37869 = d7 * t_cb56b;
-    let t_67d43 = t_0bf09 * t_829e1;
-    let t_f21ac = -t_bbe9a * t_91931;
-    let t_d5fbe = s5 * t_8178b;
-    let t_31bdf = c5 * t_3a3fe;
-    let t_1a023 = T::fma(
+    let t_0978d = t_0bf09 * t_bfe24;
+    let t_b7506 = -t_bbe9a * t_b2091;
+    let t_9933f = s5 * t_d851d;
+    let t_186c6 = c5 * t_a940d;
+    let t_0665d = T::fma(
         -x_ct,
         t_de53b,
-        T::fma(y_ct, t_d17d0, t_37869 + t_67d43 + t_f21ac - t_d5fbe + t_31bdf),
+        T::fma(y_ct, t_d17d0, t_37869 + t_0978d + t_b7506 - t_9933f + t_186c6),
     );
     let t_65be8 = i_t_xz * t_0bf09;
     let t_1449e = i_t_yz * t_bbe9a;
@@ -326,16 +331,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_73e93 = i6_xz * t_0bf09;
     let t_165ad = i6_yz * t_bbe9a;
     let t_f79e0 = i6_zz * t_c8649;
-    let t_4244e = t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0;
-    let t_05c0a = t_bbe9a * t_4244e;
-    let t_8cd30 = t_c8649 * t_88088;
+    let t_05c0a = t_bbe9a * (t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0);
+    let t_ca928 = t_c8649 * t_c7d47;
     let t_51ddb = i6_xy + i_t_xy;
     let t_adf24 = i6_xz + i_t_xz;
     let t_d902c = i6_xx + i_t_xx;
-    let t_8d54d = T::fma(z_s6, t_5b515, t_e4be9 + t_c8a83);
+    let t_5907f = T::fma(z_s6, t_5b515, t_576cf + t_d07d1);
     let t_335d7 = z_s6 * m6;
-    let t_90be9 = T::fma(
-        -t_8d54d,
+    let t_79596 = T::fma(
+        -t_5907f,
         t_335d7,
         T::fma(
             t_d17d0,
@@ -348,22 +352,21 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     T::fma(
                         m_t,
-                        T::fma(y_ct, t_1a023, t_04bf3 * t_c6546),
-                        t_05c0a + t_8cd30,
+                        T::fma(y_ct, t_0665d, t_ed194 * t_c6546),
+                        t_05c0a + t_ca928,
                     ),
                 ),
             ),
         ),
     );
     let t_c95d4 = d7 + z_ct;
-    let t_51591 = -t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93;
-    let t_302e7 = t_0bf09 * t_51591;
+    let t_302e7 = t_0bf09 * (-t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93);
     let t_6c40f = t_c8649 * t_4390e;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_f3d40 = i6_yz + i_t_yz;
-    let t_c12bc = T::fma(z_s6, t_3b91d, t_be48a + t_0f535);
-    let t_1d53a = T::fma(
-        t_c12bc,
+    let t_9a048 = T::fma(z_s6, t_ead58, t_e2114 + t_34446);
+    let t_d7c25 = T::fma(
+        t_9a048,
         t_335d7,
         T::fma(
             t_d17d0,
@@ -376,14 +379,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_e32c6,
                     T::fma(
                         m_t,
-                        T::fma(-x_ct, t_1a023, t_8bbfe * t_c95d4),
+                        T::fma(-x_ct, t_0665d, t_df318 * t_c95d4),
                         t_302e7 + t_6c40f,
                     ),
                 ),
             ),
         ),
     );
-    let t_3811a = T::fma(
+    let t_de808 = T::fma(
         i5_xz,
         t_d3aae,
         T::fma(
@@ -392,43 +395,43 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             T::fma(
                 i5_xx,
                 t_8ac8b,
-                T::fma(-s6, t_1d53a, T::fma(c6, t_90be9, t_3a331 - t_bb3b0)),
+                T::fma(-s6, t_d7c25, T::fma(c6, t_79596, t_3a331 - t_bb3b0)),
             ),
         ),
     );
-    let t_84dc8 = s5 * t_3811a;
+    let t_b501c = s5 * t_de808;
     let t_9894b = i4_xz * t_81ad4;
     let t_886b4 = -t_f66c4 - t_b8d06;
     let t_0d619 = i4_yz * t_886b4;
-    let t_da6bf = T::fma(m6, t_c12bc, m_t * t_8bbfe);
-    let t_51094 = T::fma(m6, t_8d54d, m_t * t_04bf3);
-    let t_30988 = T::fma(m5, t_4ee71, T::fma(-s6, t_51094, c6 * t_da6bf));
+    let t_3ce44 = T::fma(m6, t_9a048, m_t * t_df318);
+    let t_f555b = T::fma(m6, t_5907f, m_t * t_ed194);
+    let t_bf9b6 = T::fma(m5, t_0ecbb, T::fma(-s6, t_f555b, c6 * t_3ce44));
     let t_b0e63 = z_s6 * t_cb56b;
-    let t_9abbc = T::fma(
+    let t_5abe6 = T::fma(
         m5,
-        t_d5fbe - t_31bdf,
-        T::fma(-m_t, t_1a023, (-m6) * (-t_d5fbe + t_31bdf + t_b0e63)),
+        t_9933f - t_186c6,
+        T::fma(-m_t, t_0665d, (-m6) * (-t_9933f + t_186c6 + t_b0e63)),
     );
     let t_3e51c = t_5ac7d * t_25616;
-    let t_c2351 = T::fma(z_s4, -t_f66c4 - t_b8d06 + t_3e51c, t_1bffc + t_d7cbf);
-    let t_3c15b = T::fma(m4, t_c2351, T::fma(s5, t_9abbc, (-c5) * t_30988));
-    let t_33460 = -s4 * t_3c15b;
+    let t_2da5e = T::fma(z_s4, -t_f66c4 - t_b8d06 + t_3e51c, t_2cab8 + t_d7cbf);
+    let t_5ecb5 = T::fma(m4, t_2da5e, T::fma(s5, t_5abe6, (-c5) * t_bf9b6));
+    let t_b431c = -s4 * t_5ecb5;
     let t_5f01f = t_a078e * t_5ac7d;
-    let t_bd691 = T::fma(z_s4, t_5f01f - t_e4256 - t_55942, t_1e118 - t_3fb30);
-    let t_5c685 = T::fma(
+    let t_08c38 = T::fma(z_s4, t_5f01f - t_e4256 - t_55942, t_1e118 - t_71bef);
+    let t_3da2a = T::fma(
         m4,
-        t_bd691,
-        T::fma(-c6, t_51094, T::fma(-m5, t_e9e50, (-s6) * t_da6bf)),
+        t_08c38,
+        T::fma(-c6, t_f555b, T::fma(-m5, t_43788, (-s6) * t_3ce44)),
     );
-    let t_3186f = -c4 * t_5c685;
-    let t_3376b = t_33460 + t_3186f;
+    let t_a84b0 = -c4 * t_3da2a;
+    let t_2b99b = t_b431c + t_a84b0;
     let t_cbcee = T::fma(
         y_s3,
         t_543ca + t_22637 + t_3f305,
         T::fma(x_s3, t_d9802 + t_04b3b - t_3e4c0, k2 * t_12d04),
     );
     let t_fc24e = x_s3 * m3;
-    let t_4efcf = T::fma(
+    let t_10619 = T::fma(
         -t_cbcee,
         t_fc24e,
         T::fma(
@@ -436,31 +439,29 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_65c37,
             T::fma(
                 -a3,
-                t_3376b,
+                t_2b99b,
                 T::fma(
                     t_8e18d,
                     t_0bbc3,
-                    t_a9079 - t_23642 + t_95421 + t_02a9a - t_f6069 - t_84dc8 + t_9894b
+                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_da77b - t_b501c + t_9894b
                         + t_0d619,
                 ),
             ),
         ),
     );
-    let t_ed19a = t_6765f * t_7fe71;
+    let t_fe615 = t_6765f * t_da234;
     let t_4f791 = qd3 * i3_yz;
     let t_1746b = i3_xy * t_85bd6;
-    let t_912af = i3_yy * t_6765f;
-    let t_e0af0 = t_4f791 + t_1746b + t_912af;
+    let t_e0af0 = T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
     let t_7d986 = qd3 * t_e0af0;
     let t_ff842 = i4_xz * t_25616;
     let t_675ba = i4_yz * t_a078e;
-    let t_935f0 = i4_zz * t_5ac7d;
-    let t_bb061 = t_ff842 + t_675ba + t_935f0;
+    let t_bb061 = T::fma(i4_zz, t_5ac7d, t_ff842 + t_675ba);
     let t_c2548 = t_a078e * t_bb061;
     let t_a4d93 = t_5ac7d * t_1123f;
     let t_379a8 = z_s4 * m4;
-    let t_f42cd = T::fma(
-        -t_bd691,
+    let t_77422 = T::fma(
+        -t_08c38,
         t_379a8,
         T::fma(
             i4_xz,
@@ -471,7 +472,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     i4_xx,
                     t_81ad4,
-                    T::fma(s5, t_37734, T::fma(-c5, t_3811a, t_c2548 - t_a4d93)),
+                    T::fma(s5, t_5ff2a, T::fma(-c5, t_de808, t_c2548 - t_a4d93)),
                 ),
             ),
         ),
@@ -479,14 +480,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_bb3f1 = t_20fb2 * t_df3a9;
     let t_31398 = t_3def5 * t_0503f;
     let t_d7b65 = t_5ac7d * t_8953e;
-    let t_6ba29 = -t_25616 * t_bb061;
-    let t_43a07 = -s6 * t_90be9;
+    let t_fd4ac = t_25616 * t_bb061;
+    let t_88b75 = -s6 * t_79596;
     let t_4bbf9 = -i5_zz * t_d3aae;
     let t_d2993 = -i5_yz * t_e2cd3;
     let t_9cec5 = -i5_xz * t_8ac8b;
-    let t_a87be = -c6 * t_1d53a;
-    let t_346ba = T::fma(
-        t_c2351,
+    let t_b72f8 = -c6 * t_d7c25;
+    let t_e77e9 = T::fma(
+        t_2da5e,
         t_379a8,
         T::fma(
             i4_yz,
@@ -497,14 +498,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 T::fma(
                     i4_xy,
                     t_81ad4,
-                    t_bb3f1 - t_31398 + t_d7b65 + t_6ba29 + t_43a07 + t_4bbf9 + t_d2993
-                        + t_9cec5 + t_a87be,
+                    t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac + t_88b75 + t_4bbf9 + t_d2993
+                        + t_9cec5 + t_b72f8,
                 ),
             ),
         ),
     );
     let t_ced8d = y_s3 * m3;
-    let t_4f584 = T::fma(
+    let t_6d2ed = T::fma(
         t_cbcee,
         t_ced8d,
         T::fma(
@@ -515,8 +516,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_65c37,
                 T::fma(
                     d4,
-                    t_3376b,
-                    T::fma(-s4, t_346ba, T::fma(c4, t_f42cd, t_ed19a - t_7d986)),
+                    t_2b99b,
+                    T::fma(-s4, t_e77e9, T::fma(c4, t_77422, t_fe615 - t_7d986)),
                 ),
             ),
         ),
@@ -530,33 +531,31 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_c0e9a = c2 * i2_xy;
     let t_ca51a = -i2_xx * qd2;
     let t_5bd0e9 = qd2 * i2_yz;
-    let t_0fabd = s2 * i2_yy;
-    let t_6e363 = t_c0e9a - t_0fabd;
-    let t_bc946 = qd1 * t_6e363;
-    let t_ffcdc = -qd2 * (t_5bd0e9 + t_bc946);
+    let t_4f0d0 = T::fma(-i2_yy, s2, t_c0e9a);
+    let t_61b0c = -qd2 * T::fma(qd1, t_4f0d0, t_5bd0e9);
     let t_d2ffb = y_s2 * t_334c1;
-    let t_da305 = T::fma(
+    let t_7420f = T::fma(
         -c2,
         T::fma(
             qd1,
             t_d2ffb,
             T::fma(
                 -t_2aa3b,
-                t_4efcf,
+                t_10619,
                 T::fma(
                     t_e003f,
-                    t_4f584,
+                    t_6d2ed,
                     T::fma(
                         qd1,
-                        T::fma(s2, -t_1e043 - t_15400 + t_ca51a, (-qd2) * t_c0e9a),
-                        t_ffcdc,
+                        T::fma(s2, -t_15400 - t_ada35 + t_ca51a, (-qd2) * t_c0e9a),
+                        t_61b0c,
                     ),
                 ),
             ),
         ),
         T::fma(
             -a1,
-            T::fma(qd1, t_334c1, t_33460 + t_3186f + t_e2a94),
+            T::fma(qd1, t_334c1, t_b431c + t_a84b0 + t_e2a94),
             T::fma(
                 s2,
                 T::fma(
@@ -564,16 +563,16 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_a1e3e,
                     T::fma(
                         -a2,
-                        t_33460 + t_3186f + t_e2a94,
+                        t_b431c + t_a84b0 + t_e2a94,
                         T::fma(
                             t_2aa3b,
-                            t_4f584,
+                            t_6d2ed,
                             T::fma(
                                 t_e003f,
-                                t_4efcf,
+                                t_10619,
                                 T::fma(
                                     qd1,
-                                    T::fma(c2, t_3824a - t_1e043 - t_15400, (-i2_xy) * t_9e0b5),
+                                    T::fma(c2, t_3824a - t_15400 - t_ada35, (-qd2) * t_3cf95),
                                     t_71d7d,
                                 ),
                             ),
@@ -588,11 +587,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_37ac9 = y_ct * m_t;
     let t_b50b2 = T::fma(t_c6546, t_37ac9, i6_yz + i_t_yz);
     let t_df152 = c6 * t_b50b2;
-    let t_23cf8 = x_ct * m_t;
-    let t_43b09 = T::fma(t_c6546, t_23cf8, i6_xz + i_t_xz);
-    let t_6fa3b = s6 * t_43b09;
-    let t_64efc = i5_yz - t_df152 - t_6fa3b;
-    let t_6b390 = s5 * t_64efc;
+    let t_e0636 = m_t * t_c6546;
+    let t_b2464 = T::fma(x_ct, t_e0636, i6_xz + i_t_xz);
+    let t_0e7ae = s6 * t_b2464;
+    let t_cbb3c = i5_yz - t_df152 - t_0e7ae;
+    let t_38048 = s5 * t_cbb3c;
     let t_1c582 = T::fma(-x_ct, t_37ac9, i6_xy + i_t_xy);
     let t_89240 = c6 * c6;
     let t_9e3e1 = y_ct * y_ct;
@@ -603,8 +602,8 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(t_1c582, t_89240 - s6 * s6, i5_xz),
     );
     let t_c1d01 = c5 * t_62430;
-    let t_86006 = i4_xy - t_6b390 + t_c1d01;
-    let t_308b7 = c4 * t_86006;
+    let t_f2dc4 = i4_xy - t_38048 + t_c1d01;
+    let t_b6865 = c4 * t_f2dc4;
     let t_35c14 = m4 * z_s4 * z_s4;
     let t_92551 = m6 * z_s6 * z_s6;
     let t_a6c47 = z_ct * z_ct;
@@ -618,27 +617,27 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_de133 = T::fma(m_t, t_a6c47 + t_21d8e, i6_yy + i_t_yy + t_92551 + t_baea7);
     let t_08fa5 = t_89240 * t_de133;
     let t_94548 = i4_yy + i5_zz + t_35c14 + t_81bbd + t_08fa5;
-    let t_bec43 = s4 * T::fma(s4, t_94548, (-k2) * t_308b7);
+    let t_22a91 = s4 * T::fma(s4, t_94548, (-k2) * t_b6865);
     let t_8d216 = c4 * c4;
     let t_a4d3f = s6 * t_b50b2;
-    let t_fdd4e = c6 * t_43b09;
-    let t_65e70 = i5_xy + t_a4d3f - t_fdd4e;
-    let t_7b8cd = c5 * t_65e70;
-    let t_367ea = -k2 * t_7b8cd;
+    let t_d9025 = c6 * t_b2464;
+    let t_b919a = i5_xy + t_a4d3f - t_d9025;
+    let t_e2ba7 = c5 * t_b919a;
+    let t_63d5f = -k2 * t_e2ba7;
     let t_ee901 = m_t * (t_9e3e1 + t_21d8e);
     let t_52df2 = z_ct * m_t;
     let t_d2e32 = m_t * t_c95d4;
     let t_86640 = d7 * (-t_52df2 + t_36aa7 - t_d2e32);
     let t_dda0d = i5_yy + i6_zz + i_t_zz + t_ee901 + t_86640;
-    let t_37eb8 = s5 * T::fma(s5, t_dda0d, t_367ea);
+    let t_d99e9 = s5 * T::fma(s5, t_dda0d, t_63d5f);
     let t_3200f = c5 * c5;
     let t_08ef1 = -k2 * t_480d2;
     let t_44b64 = s6 * T::fma(s6, t_de133, t_08ef1);
     let t_422c3 = t_89240 * t_f7836;
     let t_2a11b = i5_xx + t_44b64 + t_422c3;
     let t_74a35 = t_3200f * t_2a11b;
-    let t_850c3 = i4_xx + t_35c14 + t_37eb8 + t_74a35;
-    let t_426e9 = t_8d216 * t_850c3;
+    let t_da407 = i4_xx + t_35c14 + t_d99e9 + t_74a35;
+    let t_02c76 = t_8d216 * t_da407;
     let t_1dede = m4 + m5 + m6 + m_t;
     let t_fa87b = d4 * t_1dede;
     let t_acd51 = c6 * x_ct;
@@ -646,7 +645,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_1e2cd = t_acd51 - t_5567d;
     let t_dfa74 = s5 * m_t;
     let t_e2984 = t_1e2cd * t_dfa74;
-    let t_b3097 = T::fma(m_t, t_c6546, -t_335d7);
+    let t_b3097 = -t_335d7 + t_e0636;
     let t_c950f = c5 * t_b3097;
     let t_07374 = d4
         * T::fma(-k2, t_c950f, T::fma(-k2, t_e2984, T::fma(k2, t_379a8, t_fa87b)));
@@ -666,27 +665,27 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_56845 = t_3200f * t_dda0d;
     let t_fe027 = t_e003f * t_e003f;
     let t_13481 = d7 * (t_52df2 + t_d2e32 - t_36aa7);
-    let t_eb42b = T::fma(
+    let t_9812f3 = T::fma(
         t_3200f - s5 * s5,
-        t_65e70,
+        t_b919a,
         T::fma(
             c5 * s5,
             i5_xx - t_ee901 - i_t_zz - i6_zz - i5_yy + t_44b64 + t_422c3 + t_13481,
             i4_xz,
         ),
     );
-    let t_cd239 = c4 * t_eb42b;
+    let t_00112 = c4 * t_9812f3;
     let t_fa807 = s5 * t_62430;
-    let t_44efa = c5 * t_64efc;
-    let t_1e44f = i4_yz + t_fa807 + t_44efa;
-    let t_99072 = -s4 * t_1e44f;
-    let t_c68a7 = T::fma(
+    let t_12ab1 = c5 * t_cbb3c;
+    let t_19ac2 = i4_yz + t_fa807 + t_12ab1;
+    let t_02c1e = -s4 * t_19ac2;
+    let t_a96cb = T::fma(
         -d4,
         t_53bb9 - t_b119b,
         T::fma(
             -a3,
             t_379a8 + t_fa87b - t_c950f - t_e2984,
-            T::fma(-y_s3, t_fc24e, i3_xy + t_cd239 + t_99072),
+            T::fma(-y_s3, t_fc24e, i3_xy + t_00112 + t_02c1e),
         ),
     );
     let t_dd89b = t_ced8d + t_379a8 + t_fa87b - t_c950f - t_e2984;
@@ -694,11 +693,11 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_80fe2 = t_fc24e + t_52393 + t_53bb9 - t_b119b;
     let t_7d1ec = t_2aa3b * t_80fe2;
     let t_55a23 = x_s2 * x_s2;
-    let t_512c8 = T::fma(m3, t_e84e7, i3_xx + t_bec43 + t_426e9 + t_07374);
-    let t_9ea04 = t_e003f * t_c68a7;
-    let t_61e0d = s5 * T::fma(k2, t_7b8cd, t_4b5d8);
+    let t_a1914 = T::fma(m3, t_e84e7, i3_xx + t_22a91 + t_02c76 + t_07374);
+    let t_54925 = t_e003f * t_a96cb;
+    let t_1c42c = s5 * T::fma(k2, t_e2ba7, t_4b5d8);
     let t_bb067 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_53bb9, t_52393));
-    let t_d70c0 = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_61e0d + t_56845 + t_bb067);
+    let t_d86ce = T::fma(m3, t_61ac9, i3_yy + i4_zz + t_1c42c + t_56845 + t_bb067);
     let t_30985 = a2 * (m3 + m4 + m5 + m6 + m_t);
     let t_1aaf3 = t_e003f * t_80fe2;
     let t_462b8 = t_2aa3b * t_dd89b;
@@ -706,7 +705,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_1e6ca = c2 * c2;
     let t_ef651 = y_s2 * y_s2;
     let t_1b491 = y_s2 * m2;
-    let t_ab3d9 = T::fma(
+    let t_804e2 = T::fma(
         a1,
         T::fma(
             k2 * c2,
@@ -721,10 +720,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_1e6ca,
             T::fma(
                 t_fe027,
-                t_512c8,
+                t_a1914,
                 T::fma(
                     t_2aa3b,
-                    T::fma(t_2aa3b, t_d70c0, (-k2) * t_9ea04),
+                    T::fma(t_2aa3b, t_d86ce, (-k2) * t_54925),
                     T::fma(m2, t_ef651, i2_xx),
                 ),
             ),
@@ -737,10 +736,10 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         T::fma(k2, t_1aaf3, t_30985 + t_e03ca),
                         T::fma(
                             t_fe027,
-                            t_d70c0,
+                            t_d86ce,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_9ea04, t_2aa3b * t_512c8),
+                                T::fma(k2, t_54925, t_2aa3b * t_a1914),
                                 T::fma(m2, t_55a23, i2_yy),
                             ),
                         ),
@@ -751,19 +750,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                             t_fd0c2 + t_7d1ec,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_c68a7,
+                                t_a96cb,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
                                         s5,
-                                        t_367ea - t_4b5d8,
+                                        t_63d5f - t_4b5d8,
                                         T::fma(
                                             m3,
                                             t_e84e7 - t_61ac9,
                                             T::fma(
                                                 a3,
                                                 T::fma(k2, t_b119b, T::fma(-k2, t_53bb9, -t_52393)),
-                                                i3_xx - i4_zz - i3_yy + t_bec43 + t_426e9 + t_07374
+                                                i3_xx - i4_zz - i3_yy + t_22a91 + t_02c76 + t_07374
                                                     - t_56845,
                                             ),
                                         ),
@@ -777,119 +776,117 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_3773b = k1 / t_ab3d9;
+    let t_aeb7c = k1 / t_804e2;
     let t_722c4 = t_2aa3b * (-t_fa87b - t_379a8 - t_ced8d + t_e2984 + t_c950f);
     let t_384d2 = -s4 * t_90974;
     let t_d092a = T::fma(-c4, t_846e7, t_384d2);
-    let t_145ef = T::fma(c2, T::fma(-a2, t_d092a, i2_xz), t_cf317);
-    let t_fc630 = t_145ef * t_145ef;
-    let t_3d4fa = T::fma(
-        -t_3773b,
-        t_fc630,
+    let t_1dfc6 = T::fma(c2, T::fma(-a2, t_d092a, i2_xz), -t_73274);
+    let t_144bd = t_1dfc6 * t_1dfc6;
+    let t_74d54 = T::fma(
+        -t_aeb7c,
+        t_144bd,
         T::fma(
             a2,
             T::fma(-k2, t_722c4, t_30985 + t_e03ca),
             T::fma(m2, t_ef651 + t_55a23, i2_zz),
         ),
     );
-    let t_42f2b = k1 / t_3d4fa;
-    let t_37534 = qd1 * a1;
+    let t_16691 = k1 / t_74d54;
     let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
-    let t_cb6bd = qd1 * (t_081d5 + t_b1cb2);
-    let t_480e1 = -t_37534 - t_cb6bd;
+    let t_9df58 = T::fma(-qd1, t_081d5 + t_b1cb2, (-a1) * qd1);
     let t_81827 = qd1 * s2;
-    let t_4cc43 = t_81827 * t_fb631;
-    let t_2525f = t_01dce * t_6e363;
-    let t_4c1cb = -c5 * t_9abbc;
-    let t_e75da = -s5 * t_30988;
+    let t_9cf8c = -c5 * t_5abe6;
+    let t_c1004 = -s5 * t_bf9b6;
     let t_6d822 = z_s4 * (-t_25616 * t_25616 - t_a078e * t_a078e);
-    let t_aabce = m4 * (t_d9355 + t_f5034 + t_55677 + t_2327e + t_6d822);
+    let t_e07b8 = m4 * (t_d9355 + t_a8d3e + t_55677 + t_2327e + t_6d822);
     let t_d0350 = -y_s3 * t_1fea2;
-    let t_84a61 = T::fma(-x_s3, t_6765f, y_s3 * t_85bd6);
-    let t_f8581 = -t_84a61 * t_85bd6;
-    let t_1a5db = t_d0350 + t_f5034 + t_2327e + t_f8581;
-    let t_d6a27 = c4 * t_3c15b;
-    let t_83304 = -s4 * t_5c685;
+    let t_51388 = y_s3 * t_85bd6;
+    let t_884db = x_s3 * t_6765f;
+    let t_406fe = t_51388 - t_884db;
+    let t_ba7c0 = -t_406fe * t_85bd6;
+    let t_25beb = t_d0350 + t_a8d3e + t_2327e + t_ba7c0;
+    let t_8570d = c4 * t_5ecb5;
+    let t_dcd78 = -s4 * t_3da2a;
     let t_fac46 = -x_s3 * t_1fea2;
-    let t_b20cf = t_6765f * t_84a61;
-    let t_d6563 = t_fac46 + t_94fbb + t_b2c6e + t_b20cf;
-    let t_f348f = t_145ef * t_3773b;
-    let t_20031 = T::fma(
-        -t_da305,
-        t_f348f,
+    let t_6648a = t_406fe * t_6765f;
+    let t_7b9c0 = t_fac46 + t_0604f + t_b2c6e + t_6648a;
+    let t_464d1 = t_1dfc6 * t_aeb7c;
+    let t_6e06c = T::fma(
+        -t_7420f,
+        t_464d1,
         T::fma(
             -a2,
             T::fma(
                 t_2aa3b,
-                T::fma(m3, t_d6563, t_d6a27 + t_83304),
-                t_e003f * T::fma(m3, t_1a5db, t_4c1cb + t_e75da + t_aabce),
+                T::fma(m3, t_7b9c0, t_8570d + t_dcd78),
+                t_e003f * T::fma(m3, t_25beb, t_9cf8c + t_c1004 + t_e07b8),
             ),
             T::fma(
                 qd1,
-                -t_4cc43 - t_2525f,
+                T::fma(-t_4f0d0, t_01dce, (-t_fb631) * t_81827),
                 T::fma(
                     m2,
                     T::fma(
                         -x_s2,
-                        T::fma(t_480e1, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
-                        y_s2 * T::fma(t_480e1, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
+                        T::fma(t_9df58, t_01dce, T::fma(-y_s2, t_e579a, t_2d9bf)),
+                        y_s2 * T::fma(t_9df58, t_81827, T::fma(-x_s2, t_e579a, t_2cb8c)),
                     ),
                     tau2,
                 ),
             ),
         ),
     );
-    let t_e0f37 = t_42f2b * t_20031;
+    let t_a8cfd = t_16691 * t_6e06c;
     let t_f38c6 = s6 * (t_08ef1 - t_0c6bc);
-    let t_bc26e = T::fma(
+    let t_a51a8 = T::fma(
         -a3,
         t_d092a,
         T::fma(
             -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_37eb8 + t_74a35 + t_f38c6 - t_08fa5,
-            T::fma(-(t_8d216 - s4 * s4), t_86006, i3_xz),
+            i4_xx - i5_zz - i4_yy + t_d99e9 + t_74a35 + t_f38c6 - t_08fa5,
+            T::fma(-(t_8d216 - s4 * s4), t_f2dc4, i3_xz),
         ),
     );
-    let t_dc18a = -c4 * t_1e44f;
-    let t_68747 = -s4 * t_eb42b;
-    let t_bc266 = T::fma(-d4, t_d092a, i3_yz + t_dc18a + t_68747);
-    let t_f5ddd = T::fma(
+    let t_1fe77 = -c4 * t_19ac2;
+    let t_a9e78 = -s4 * t_9812f3;
+    let t_3b9fc = T::fma(-d4, t_d092a, i3_yz + t_1fe77 + t_a9e78);
+    let t_a515e = T::fma(
         -s2,
-        T::fma(t_e003f, t_bc266, t_2aa3b * t_bc26e),
-        c2 * T::fma(-t_2aa3b, t_bc266, t_e003f * t_bc26e),
+        T::fma(t_e003f, t_3b9fc, t_2aa3b * t_a51a8),
+        c2 * T::fma(-t_2aa3b, t_3b9fc, t_e003f * t_a51a8),
     );
-    let t_f8100 = T::fma(-t_f5ddd, t_f348f, a2 * (t_1aaf3 + t_722c4));
-    let t_464fc = t_f8100 * t_f8100;
-    let t_dcf52 = T::fma(
-        -t_42f2b,
-        t_464fc,
+    let t_99727 = T::fma(-t_a515e, t_464d1, a2 * (t_1aaf3 + t_722c4));
+    let t_d2e19 = t_99727 * t_99727;
+    let t_a5bf9 = T::fma(
+        -t_16691,
+        t_d2e19,
         T::fma(
-            -t_3773b,
-            t_f5ddd * t_f5ddd,
+            -t_aeb7c,
+            t_a515e * t_a515e,
             T::fma(
                 t_8d216,
                 t_94548,
                 T::fma(
                     s4,
-                    T::fma(k2, t_308b7, s4 * t_850c3),
+                    T::fma(k2, t_b6865, s4 * t_da407),
                     T::fma(m3, t_e84e7 + t_61ac9, i3_zz + t_07374 + t_bb067),
                 ),
             ),
         ),
     );
-    let t_6bd3c = k1 / t_dcf52;
-    let t_e1975 = t_f5ddd * t_3773b;
-    let t_d72f0 = t_42f2b * t_f8100;
-    let t_19057 = T::fma(
-        -t_20031,
-        t_d72f0,
+    let t_af91d = k1 / t_a5bf9;
+    let t_a25f8 = t_a515e * t_aeb7c;
+    let t_01ba8 = t_16691 * t_99727;
+    let t_acdf9 = T::fma(
+        -t_6e06c,
+        t_01ba8,
         T::fma(
-            -t_da305,
-            t_e1975,
+            -t_7420f,
+            t_a25f8,
             T::fma(
                 -a3,
-                t_4c1cb + t_e75da + t_aabce,
+                t_9cf8c + t_c1004 + t_e07b8,
                 T::fma(
                     -i3_xz,
                     t_65c37,
@@ -898,20 +895,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         t_8e18d,
                         T::fma(
                             d4,
-                            t_d6a27 + t_83304,
+                            t_8570d + t_dcd78,
                             T::fma(
                                 c4,
-                                t_346ba,
+                                t_e77e9,
                                 T::fma(
                                     s4,
-                                    t_f42cd,
+                                    t_77422,
                                     T::fma(
                                         -t_e0af0,
                                         t_85bd6,
                                         T::fma(
                                             t_f938a,
                                             t_6765f,
-                                            T::fma(m3, T::fma(-x_s3, t_1a5db, y_s3 * t_d6563), tau3),
+                                            T::fma(m3, T::fma(-x_s3, t_25beb, y_s3 * t_7b9c0), tau3),
                                         ),
                                     ),
                                 ),
@@ -925,607 +922,607 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_78466 = t_73ff0 + t_4cdea;
     let t_c3e2b = s4 * m_t;
     let t_6ab2c = T::fma(-t_78466, t_c3e2b, -t_53bb9);
-    let t_fc3af = T::fma(d4, t_6ab2c, t_cd239 + t_99072);
-    let t_f5994 = T::fma(-a3, t_6ab2c, i4_zz + t_61e0d + t_56845);
-    let t_36caf = T::fma(
+    let t_4019c = T::fma(d4, t_6ab2c, t_00112 + t_02c1e);
+    let t_9ce86 = T::fma(-a3, t_6ab2c, i4_zz + t_1c42c + t_56845);
+    let t_71313 = T::fma(
         a1,
         t_6ab2c,
         T::fma(
             -s2,
-            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_fc3af, t_e003f * t_f5994)),
-            c2 * T::fma(-t_2aa3b, t_f5994, t_e003f * t_fc3af),
+            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_4019c, t_e003f * t_9ce86)),
+            c2 * T::fma(-t_2aa3b, t_9ce86, t_e003f * t_4019c),
         ),
     );
     let t_aa37e = c4 * m_t;
     let t_b3d3f = T::fma(t_78466, t_aa37e, t_384d2);
-    let t_dd7ac = T::fma(-t_36caf, t_f348f, a2 * t_2aa3b * t_b3d3f);
-    let t_f9cfc = T::fma(
-        -t_dd7ac,
-        t_d72f0,
-        T::fma(-t_36caf, t_e1975, T::fma(-d4, t_b3d3f, t_dc18a + t_68747)),
+    let t_969d8 = T::fma(-t_71313, t_464d1, a2 * t_2aa3b * t_b3d3f);
+    let t_f0b49 = t_71313 * t_aeb7c;
+    let t_b8544 = T::fma(
+        -t_969d8,
+        t_01ba8,
+        T::fma(-t_a515e, t_f0b49, T::fma(-d4, t_b3d3f, t_1fe77 + t_a9e78)),
     );
-    let t_7d892 = t_f9cfc * t_f9cfc;
-    let t_abae6 = T::fma(
-        -t_6bd3c,
-        t_7d892,
+    let t_2744c = t_b8544 * t_b8544;
+    let t_56d49 = T::fma(
+        -t_af91d,
+        t_2744c,
         T::fma(
-            -t_42f2b,
-            t_dd7ac * t_dd7ac,
-            T::fma(-t_3773b, t_36caf * t_36caf, i4_zz + t_61e0d + t_56845),
+            -t_16691,
+            t_969d8 * t_969d8,
+            T::fma(-t_aeb7c, t_71313 * t_71313, i4_zz + t_1c42c + t_56845),
         ),
     );
-    let t_9704a = k1 / t_abae6;
-    let t_f31e1 = t_36caf * t_3773b;
-    let t_2b9ce = t_42f2b * t_dd7ac;
-    let t_18a9d = t_6bd3c * t_f9cfc;
-    let t_281d3 = T::fma(
-        -t_19057,
-        t_18a9d,
+    let t_d361e = k1 / t_56d49;
+    let t_ef03e = t_16691 * t_969d8;
+    let t_55859 = t_af91d * t_b8544;
+    let t_7a11e = T::fma(
+        -t_acdf9,
+        t_55859,
         T::fma(
-            -t_20031,
-            t_2b9ce,
+            -t_6e06c,
+            t_ef03e,
             T::fma(
-                -t_da305,
-                t_f31e1,
+                -t_7420f,
+                t_f0b49,
                 T::fma(
                     -i4_zz,
                     t_8e18d,
-                    tau4 + t_23642 + t_f6069 + t_84dc8 - t_0d619 - t_9894b - t_a9079,
+                    tau4 + t_23642 + t_da77b + t_b501c - t_0d619 - t_9894b - t_a9079,
                 ),
             ),
         ),
     );
-    let t_f8ea9 = t_9704a * t_281d3;
+    let t_1ca2c = t_d361e * t_7a11e;
     let t_21f74 = t_335d7 + t_d2e32;
     let t_1d61a = T::fma(-c5, t_21f74, t_e2984);
     let t_c240c = T::fma(-d4, t_1d61a, i5_zz + t_08fa5 - t_f38c6);
-    let t_054d9 = t_6b390 - t_c1d01;
-    let t_93a8e = T::fma(c4, t_054d9, s4 * t_c240c);
+    let t_a200f = t_38048 - t_c1d01;
+    let t_1b9d9 = T::fma(c4, t_a200f, s4 * t_c240c);
     let t_de3c4 = s4 * t_1d61a;
-    let t_64098 = T::fma(a3, t_de3c4, -t_fa807 - t_44efa);
-    let t_a3af5 = T::fma(
+    let t_a4347 = T::fma(a3, t_de3c4, -t_fa807 - t_12ab1);
+    let t_e6a44 = T::fma(
         -a1,
         t_de3c4,
         T::fma(
             -s2,
-            T::fma(a2, t_de3c4, T::fma(t_2aa3b, t_93a8e, t_e003f * t_64098)),
-            c2 * T::fma(-t_2aa3b, t_64098, t_e003f * t_93a8e),
+            T::fma(a2, t_de3c4, T::fma(t_2aa3b, t_1b9d9, t_e003f * t_a4347)),
+            c2 * T::fma(-t_2aa3b, t_a4347, t_e003f * t_1b9d9),
         ),
     );
     let t_2fea5 = T::fma(-s5, t_21f74, t_deb8e);
-    let t_571e1 = T::fma(
-        -t_a3af5,
-        t_f348f,
+    let t_aeaf7 = T::fma(
+        -t_e6a44,
+        t_464d1,
         a2 * T::fma(c4 * t_2aa3b, t_1d61a, t_e003f * t_2fea5),
     );
-    let t_65fd8 = T::fma(
-        -t_571e1,
-        t_d72f0,
+    let t_5d914 = t_e6a44 * t_aeb7c;
+    let t_ec24d = T::fma(
+        -t_aeaf7,
+        t_01ba8,
         T::fma(
-            -t_a3af5,
-            t_e1975,
-            T::fma(a3, t_2fea5, T::fma(-s4, t_054d9, c4 * t_c240c)),
+            -t_a515e,
+            t_5d914,
+            T::fma(a3, t_2fea5, T::fma(-s4, t_a200f, c4 * t_c240c)),
         ),
     );
-    let t_9633d = T::fma(
-        -t_65fd8,
-        t_18a9d,
-        T::fma(-t_571e1, t_2b9ce, T::fma(-t_a3af5, t_f31e1, -t_fa807 - t_44efa)),
+    let t_6d82e = T::fma(
+        -t_ec24d,
+        t_55859,
+        T::fma(-t_aeaf7, t_ef03e, T::fma(-t_71313, t_5d914, -t_fa807 - t_12ab1)),
     );
-    let t_c4ba8 = t_9633d * t_9633d;
-    let t_92640 = T::fma(
-        -t_9704a,
-        t_c4ba8,
+    let t_31244 = t_6d82e * t_6d82e;
+    let t_0a0ba = T::fma(
+        -t_d361e,
+        t_31244,
         T::fma(
-            -t_6bd3c,
-            t_65fd8 * t_65fd8,
+            -t_af91d,
+            t_ec24d * t_ec24d,
             T::fma(
-                -t_42f2b,
-                t_571e1 * t_571e1,
-                T::fma(-t_3773b, t_a3af5 * t_a3af5, i5_zz + t_81bbd + t_08fa5),
+                -t_16691,
+                t_aeaf7 * t_aeaf7,
+                T::fma(-t_aeb7c, t_e6a44 * t_e6a44, i5_zz + t_81bbd + t_08fa5),
             ),
         ),
     );
-    let t_bbca4 = k1 / t_92640;
-    let t_9f885 = t_a3af5 * t_3773b;
-    let t_df46e = t_42f2b * t_571e1;
-    let t_49b6a = t_6bd3c * t_65fd8;
-    let t_19d36 = t_9704a * t_9633d;
-    let t_8023a = T::fma(
-        -t_281d3,
-        t_19d36,
+    let t_2189b = k1 / t_0a0ba;
+    let t_804be = t_16691 * t_aeaf7;
+    let t_abd9e = t_af91d * t_ec24d;
+    let t_ae525 = t_d361e * t_6d82e;
+    let t_a9cbe = T::fma(
+        -t_7a11e,
+        t_ae525,
         T::fma(
-            -t_19057,
-            t_49b6a,
+            -t_acdf9,
+            t_abd9e,
             T::fma(
-                -t_20031,
-                t_df46e,
+                -t_6e06c,
+                t_804be,
                 T::fma(
-                    -t_da305,
-                    t_9f885,
-                    tau5 + t_bb3f1 - t_31398 + t_43a07 + t_4bbf9 + t_d2993 + t_9cec5
-                        + t_a87be,
+                    -t_7420f,
+                    t_5d914,
+                    tau5 + t_bb3f1 - t_31398 + t_88b75 + t_4bbf9 + t_d2993 + t_9cec5
+                        + t_b72f8,
                 ),
             ),
         ),
     );
-    let t_293ac = t_bbca4 * t_8023a;
-    let t_8e58c = t_fdd4e - t_a4d3f;
+    let t_68cdc = t_2189b * t_a9cbe;
+    let t_7af9c = t_d9025 - t_a4d3f;
     let t_a7636 = -t_ee901 - i_t_zz - i6_zz + t_13481;
-    let t_fc2ed = T::fma(s5, t_a7636, (-c5) * t_8e58c);
-    let t_54d51 = -t_df152 - t_6fa3b;
-    let t_f94f0 = t_5e207 * t_dbf09;
+    let t_60e78 = T::fma(s5, t_a7636, (-c5) * t_7af9c);
+    let t_4a072 = -t_df152 - t_0e7ae;
+    let t_b00d4 = t_dbf09 * t_5e207;
     let t_80bb6 = t_5567d - t_acd51;
-    let t_c5317 = T::fma(-t_80bb6, t_aa37e, s4 * t_f94f0);
-    let t_d79fa = T::fma(d4, t_c5317, T::fma(-s4, t_54d51, c4 * t_fc2ed));
+    let t_a0889 = T::fma(-t_80bb6, t_aa37e, s4 * t_b00d4);
+    let t_8b0d5 = T::fma(d4, t_a0889, T::fma(-s4, t_4a072, c4 * t_60e78));
     let t_82853 = -c5 * t_a7636;
-    let t_f1fe0 = -s5 * t_8e58c;
-    let t_f2957 = T::fma(-a3, t_c5317, t_82853 + t_f1fe0);
-    let t_87b42 = T::fma(
+    let t_489c6 = -s5 * t_7af9c;
+    let t_9a4ac = T::fma(-a3, t_a0889, t_82853 + t_489c6);
+    let t_bb98b = T::fma(
         a1,
-        t_c5317,
+        t_a0889,
         T::fma(
             -s2,
-            T::fma(-a2, t_c5317, T::fma(t_2aa3b, t_d79fa, t_e003f * t_f2957)),
-            c2 * T::fma(-t_2aa3b, t_f2957, t_e003f * t_d79fa),
+            T::fma(-a2, t_a0889, T::fma(t_2aa3b, t_8b0d5, t_e003f * t_9a4ac)),
+            c2 * T::fma(-t_2aa3b, t_9a4ac, t_e003f * t_8b0d5),
         ),
     );
-    let t_f6629 = t_87b42 * t_3773b;
-    let t_649b4 = s5 * t_846e7;
-    let t_b0203 = T::fma(-t_80bb6, t_c3e2b, (-c4) * t_f94f0);
-    let t_c5bd1 = T::fma(
-        -t_87b42,
-        t_f348f,
-        a2 * T::fma(t_2aa3b, t_b0203, (-t_e003f) * t_649b4),
+    let t_65872 = t_bb98b * t_aeb7c;
+    let t_09481 = t_5e207 * t_dfa74;
+    let t_dc4d8 = T::fma(-t_80bb6, t_c3e2b, (-c4) * t_b00d4);
+    let t_4b27b = T::fma(
+        -t_bb98b,
+        t_464d1,
+        a2 * T::fma(t_2aa3b, t_dc4d8, (-t_e003f) * t_09481),
     );
-    let t_c836f = t_42f2b * t_c5bd1;
-    let t_666ac = T::fma(
-        -t_c5bd1,
-        t_d72f0,
+    let t_3c1f8 = t_16691 * t_4b27b;
+    let t_61014 = T::fma(
+        -t_4b27b,
+        t_01ba8,
         T::fma(
-            -t_f5ddd,
-            t_f6629,
+            -t_a515e,
+            t_65872,
             T::fma(
                 -d4,
-                t_b0203,
-                T::fma(-a3, t_649b4, T::fma(-c4, t_54d51, (-s4) * t_fc2ed)),
+                t_dc4d8,
+                T::fma(-a3, t_09481, T::fma(-c4, t_4a072, (-s4) * t_60e78)),
             ),
         ),
     );
-    let t_05704 = t_6bd3c * t_666ac;
-    let t_4a66d = T::fma(
-        -t_666ac,
-        t_18a9d,
-        T::fma(-t_c5bd1, t_2b9ce, T::fma(-t_36caf, t_f6629, t_82853 + t_f1fe0)),
+    let t_d487c = t_af91d * t_61014;
+    let t_97060 = T::fma(
+        -t_61014,
+        t_55859,
+        T::fma(-t_4b27b, t_ef03e, T::fma(-t_71313, t_65872, t_82853 + t_489c6)),
     );
-    let t_aceb9 = t_9704a * t_4a66d;
-    let t_78bb8 = T::fma(
-        -t_4a66d,
-        t_19d36,
+    let t_f3a90 = t_d361e * t_97060;
+    let t_c3995 = T::fma(
+        -t_97060,
+        t_ae525,
         T::fma(
-            -t_65fd8,
-            t_05704,
-            T::fma(-t_571e1, t_c836f, T::fma(-t_a3af5, t_f6629, t_df152 + t_6fa3b)),
+            -t_61014,
+            t_abd9e,
+            T::fma(-t_aeaf7, t_3c1f8, T::fma(-t_bb98b, t_5d914, t_df152 + t_0e7ae)),
         ),
     );
-    let t_f965c = t_bbca4 * t_78bb8;
-    let t_b4a02 = T::fma(
-        -t_8023a,
-        t_f965c,
+    let t_7008e = t_2189b * t_c3995;
+    let t_feed1 = T::fma(
+        -t_a9cbe,
+        t_7008e,
         T::fma(
-            -t_281d3,
-            t_aceb9,
+            -t_7a11e,
+            t_f3a90,
             T::fma(
-                -t_19057,
-                t_05704,
+                -t_acdf9,
+                t_d487c,
                 T::fma(
-                    -t_20031,
-                    t_c836f,
+                    -t_6e06c,
+                    t_3c1f8,
                     T::fma(
-                        -t_da305,
-                        t_f6629,
-                        tau6 + t_dde08 + t_91aa5 + t_789fd + t_6a2d4 + t_33ae5 + t_6fa46,
+                        -t_7420f,
+                        t_65872,
+                        tau6 + t_8525f + t_91aa5 + t_2442b + t_6a2d4 + t_33ae5 + t_6fa46,
                     ),
                 ),
             ),
         ),
     );
-    let t_33dda = t_78bb8 * t_78bb8;
-    let t_a8023 = T::fma(
-        -t_bbca4,
-        t_33dda,
+    let t_fc34b = t_c3995 * t_c3995;
+    let t_f576d = T::fma(
+        -t_2189b,
+        t_fc34b,
         T::fma(
-            -t_9704a,
-            t_4a66d * t_4a66d,
+            -t_d361e,
+            t_97060 * t_97060,
             T::fma(
-                -t_6bd3c,
-                t_666ac * t_666ac,
+                -t_af91d,
+                t_61014 * t_61014,
                 T::fma(
-                    -t_42f2b,
-                    t_c5bd1 * t_c5bd1,
+                    -t_16691,
+                    t_4b27b * t_4b27b,
                     T::fma(
-                        -t_3773b,
-                        t_87b42 * t_87b42,
+                        -t_aeb7c,
+                        t_bb98b * t_bb98b,
                         i6_zz + i_t_zz + t_ee901 + t_86640,
                     ),
                 ),
             ),
         ),
     );
-    let t_57dde = k1 / t_a8023;
-    let t_81969c = t_57dde * t_f965c;
-    let t_e077e = -t_b4a02 * t_81969c;
-    let t_90a20 = t_293ac + t_e077e;
-    let t_bf567 = -t_90a20 * t_19d36;
-    let t_e9630 = t_aceb9 * t_57dde;
-    let t_69485 = -t_b4a02 * t_e9630;
-    let t_4ad48 = t_f8ea9 + t_bf567 + t_69485;
-    let t_fa742 = t_05704 * t_57dde;
-    let t_ded14 = T::fma(
-        -t_b4a02,
-        t_fa742,
-        T::fma(-t_90a20, t_49b6a, T::fma(-t_4ad48, t_18a9d, t_6bd3c * t_19057)),
+    let t_2b802 = k1 / t_f576d;
+    let t_1a4cb = t_2b802 * t_7008e;
+    let t_16c63 = -t_feed1 * t_1a4cb;
+    let t_b2232 = t_68cdc + t_16c63;
+    let t_649f1 = -t_b2232 * t_ae525;
+    let t_defd1 = t_2b802 * t_f3a90;
+    let t_6228b = -t_feed1 * t_defd1;
+    let t_73d15 = t_1ca2c + t_649f1 + t_6228b;
+    let t_05a5f = t_d487c * t_2b802;
+    let t_fb7e7 = T::fma(
+        -t_feed1,
+        t_05a5f,
+        T::fma(-t_b2232, t_abd9e, T::fma(-t_73d15, t_55859, t_af91d * t_acdf9)),
     );
-    let t_8415d = -t_ded14 * t_d72f0;
-    let t_2734d = -t_4ad48 * t_2b9ce;
-    let t_1f3fb = -t_90a20 * t_df46e;
-    let t_4863d = t_c836f * t_57dde;
-    let t_d00cb = -t_b4a02 * t_4863d;
-    let t_4105f = t_e0f37 + t_8415d + t_2734d + t_1f3fb + t_d00cb;
-    let t_355d3 = t_f6629 * t_57dde;
-    let t_e3433 = T::fma(
-        -t_b4a02,
-        t_355d3,
+    let t_40ec0 = -t_fb7e7 * t_01ba8;
+    let t_b7370 = -t_73d15 * t_ef03e;
+    let t_740fb = -t_b2232 * t_804be;
+    let t_87609 = t_3c1f8 * t_2b802;
+    let t_5b76f = -t_feed1 * t_87609;
+    let t_58194 = t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f;
+    let t_9b429 = t_65872 * t_2b802;
+    let t_29d6d = T::fma(
+        -t_feed1,
+        t_9b429,
         T::fma(
-            -t_90a20,
-            t_9f885,
+            -t_b2232,
+            t_5d914,
             T::fma(
-                -t_4ad48,
-                t_f31e1,
-                T::fma(-t_ded14, t_e1975, T::fma(-t_4105f, t_f348f, t_da305 * t_3773b)),
+                -t_73d15,
+                t_f0b49,
+                T::fma(-t_fb7e7, t_a25f8, T::fma(-t_58194, t_464d1, t_7420f * t_aeb7c)),
             ),
         ),
     );
     // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_e3433;
+    let qdd_1 = t_29d6d;
     // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_4105f;
+    let qdd_2 = t_58194;
     // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_ded14;
+    let qdd_3 = t_fb7e7;
     // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_4ad48;
+    let qdd_4 = t_73d15;
     // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_90a20;
-    let t_53d85 = t_57dde * t_b4a02;
+    let qdd_5 = t_b2232;
+    let t_f33c9 = t_2b802 * t_feed1;
     // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_53d85;
+    let qdd_6 = t_f33c9;
     // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
-    let t_f81f7 = t_15400 + t_1e043;
-    let t_8adc8 = qd1 * t_9e0b5;
-    let t_bbe25 = c2 * t_e3433;
-    let t_be70e = -t_8adc8 + t_bbe25;
-    let t_e5a11 = t_e003f * t_be70e;
+    let t_f1ff2 = t_15400 + t_ada35;
+    let t_8adc8 = qd1 * s2 * qd2;
+    let t_74123 = c2 * t_29d6d;
+    let t_6693b = -t_8adc8 + t_74123;
+    let t_0f62c = t_e003f * t_6693b;
     let t_29d67 = qd2 * t_01dce;
-    let t_102ca = s2 * t_e3433;
-    let t_82c51 = -t_29d67 - t_102ca;
-    let t_27078 = t_2aa3b * t_82c51;
-    let t_b275d = t_22637 + t_e5a11 + t_27078;
-    let t_4fa32 = s4 * t_b275d;
-    let t_ec347 = c4 * t_ded14;
-    let t_f6a2c = t_f66c4 + t_293ac + t_e077e + t_4fa32 + t_ec347;
-    let t_7bf49 = s6 * t_f6a2c;
-    let t_d6128 = c4 * t_b275d;
-    let t_b7e11 = s4 * t_ded14;
-    let t_b3453 = t_55942 + t_d6128 - t_b7e11;
-    let t_cfc8f = c5 * t_b3453;
-    let t_a1046 = t_e003f * t_82c51;
-    let t_acf47 = t_2aa3b * t_be70e;
-    let t_c1140 = -t_d9802 + t_f8ea9 + t_bf567 + t_69485 + t_a1046 - t_acf47;
-    let t_84073 = s5 * t_c1140;
-    let t_74b06 = t_8da62 - t_cfc8f - t_84073;
-    let t_2f898 = c6 * t_74b06;
-    let t_6396d = t_431ea - t_8ec2a - t_7bf49 - t_2f898;
-    let t_b6a5c = d7 * t_6396d;
+    let t_d1eda = s2 * t_29d6d;
+    let t_4ebc9 = -t_29d67 - t_d1eda;
+    let t_bbe64 = t_2aa3b * t_4ebc9;
+    let t_4c3b2 = t_22637 + t_0f62c + t_bbe64;
+    let t_031b2 = s4 * t_4c3b2;
+    let t_e2888 = c4 * t_fb7e7;
+    let t_0d52b = t_f66c4 + t_68cdc + t_16c63 + t_031b2 + t_e2888;
+    let t_124a8 = s6 * t_0d52b;
+    let t_c0894 = c4 * t_4c3b2;
+    let t_b6ff6 = s4 * t_fb7e7;
+    let t_c0925 = t_55942 + t_c0894 - t_b6ff6;
+    let t_186ee = c5 * t_c0925;
+    let t_2630f = t_e003f * t_4ebc9;
+    let t_78e63 = t_2aa3b * t_6693b;
+    let t_5c33e = -t_d9802 + t_1ca2c + t_649f1 + t_6228b + t_2630f - t_78e63;
+    let t_51ee8 = s5 * t_5c33e;
+    let t_d435e = t_8da62 - t_186ee - t_51ee8;
+    let t_f856f = c6 * t_d435e;
+    let t_b3c2f = t_431ea - t_8ec2a - t_124a8 - t_f856f;
+    let t_e36e1 = d7 * t_b3c2f;
     let t_69348 = a1 * t_e78cf;
-    let t_19f56 = a2
-        * T::fma(-s2, t_e78cf, t_e0f37 + t_8415d + t_2734d + t_1f3fb + t_d00cb);
-    let t_1ec54 = t_2d9bf - t_69348 + t_19f56;
-    let t_7080a = t_2aa3b * t_1ec54;
-    let t_a1825 = T::fma(-d4, t_ded14, t_f941f + t_94fbb + t_d099c + t_7080a);
-    let t_d2ad6 = s4 * t_a1825;
-    let t_a815a = T::fma(-k2, t_29d67, -t_102ca);
-    let t_f140d = -t_d9802 - t_04b3b + t_a1046 - t_acf47;
-    let t_402fd = -t_3f305 - t_22637 - t_27078 - t_e5a11;
-    let t_152af = a1 * t_e3433;
-    let t_18c8d = T::fma(
+    let t_193d4 = a2
+        * T::fma(-s2, t_e78cf, t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f);
+    let t_4ae0c = t_2d9bf - t_69348 + t_193d4;
+    let t_e4290 = t_2aa3b * t_4ae0c;
+    let t_3b36e = T::fma(-d4, t_fb7e7, t_f941f + t_0604f + t_d099c + t_e4290);
+    let t_8b303 = s4 * t_3b36e;
+    let t_f7193 = T::fma(-k2, t_29d67, -t_d1eda);
+    let t_f81db = -t_d9802 - t_04b3b + t_2630f - t_78e63;
+    let t_b0d04 = -t_3f305 - t_22637 - t_bbe64 - t_0f62c;
+    let t_56510 = a1 * t_29d6d;
+    let t_e54a0 = T::fma(
         d4,
-        t_402fd,
-        T::fma(a3, t_f140d, T::fma(a2, t_a815a, -t_152af)),
+        t_b0d04,
+        T::fma(a3, t_f81db, T::fma(a2, t_f7193, -t_56510)),
     );
-    let t_6e17d = c4 * t_18c8d;
-    let t_aaae0 = t_d2ad6 - t_6e17d;
-    let t_2c505 = c6 * t_aaae0;
-    let t_65616 = c4 * t_a1825;
-    let t_ccba5 = s4 * t_18c8d;
-    let t_7ba65 = t_65616 + t_ccba5;
-    let t_5a13e = c5 * t_7ba65;
-    let t_686dd = t_e003f * t_1ec54;
-    let t_2616a = a3 * t_ded14;
-    let t_32be3 = t_d9355 + t_f5034 + t_55677 + t_686dd + t_2616a;
-    let t_4823a = s5 * t_32be3;
-    let t_306ad = -t_5a13e - t_4823a;
-    let t_47de6 = -s6 * t_306ad;
-    let t_e06c8 = s5 * t_b3453;
-    let t_edeb9 = c5 * t_c1140;
-    let t_598f2 = t_06206 + t_53d85 - t_e06c8 + t_edeb9;
-    let t_75dec = t_8ec2a + t_2f898 + t_7bf49;
-    let t_75d25 = T::fma(
+    let t_511f8 = c4 * t_e54a0;
+    let t_e9b07 = t_8b303 - t_511f8;
+    let t_a3275 = c6 * t_e9b07;
+    let t_a0569 = c4 * t_3b36e;
+    let t_4af39 = s4 * t_e54a0;
+    let t_b78ea = t_a0569 + t_4af39;
+    let t_96844 = c5 * t_b78ea;
+    let t_cf8ce = t_e003f * t_4ae0c;
+    let t_fe5dd = a3 * t_fb7e7;
+    let t_fd2d6 = t_d9355 + t_a8d3e + t_55677 + t_cf8ce + t_fe5dd;
+    let t_e739a = s5 * t_fd2d6;
+    let t_1a954 = -t_96844 - t_e739a;
+    let t_3c884 = -s6 * t_1a954;
+    let t_a8d26 = s5 * t_c0925;
+    let t_19470 = c5 * t_5c33e;
+    let t_7f32b = t_06206 + t_f33c9 - t_a8d26 + t_19470;
+    let t_59292 = t_8ec2a + t_f856f + t_124a8;
+    let t_7e241 = T::fma(
         -z_ct,
-        t_75dec,
-        T::fma(x_ct, t_598f2, t_1f324 + t_63436 + t_b6a5c + t_2c505 + t_47de6),
+        t_59292,
+        T::fma(x_ct, t_7f32b, t_6a3c0 + t_a36be + t_e36e1 + t_a3275 + t_3c884),
     );
-    let t_fd1f7 = s5 * t_7ba65;
-    let t_74450 = c5 * t_32be3;
-    let t_faffb = c6 * t_f6a2c;
-    let t_fd26a = s6 * t_74b06;
-    let t_a8771 = -t_26b8e + t_faffb - t_fd26a;
-    let t_75c74 = T::fma(
+    let t_9413e = s5 * t_b78ea;
+    let t_26be0 = c5 * t_fd2d6;
+    let t_18483 = c6 * t_0d52b;
+    let t_5f670 = s6 * t_d435e;
+    let t_39299 = -t_26b8e + t_18483 - t_5f670;
+    let t_5fe9e = T::fma(
         -x_ct,
-        t_a8771,
-        T::fma(y_ct, t_75dec, t_37869 + t_67d43 + t_f21ac - t_fd1f7 + t_74450),
+        t_39299,
+        T::fma(y_ct, t_59292, t_37869 + t_0978d + t_b7506 - t_9413e + t_26be0),
     );
-    let t_b0d55 = m_t * T::fma(y_ct, t_75c74, t_c6546 * t_75d25);
-    let t_07aa4 = t_51ddb * t_a8771;
-    let t_f7378 = t_adf24 * t_598f2;
-    let t_70398 = t_d902c * t_75dec;
-    let t_4125e = T::fma(z_s6, t_6396d, t_2c505 + t_47de6);
-    let t_0d50f = T::fma(
-        -t_4125e,
+    let t_30f15 = m_t * T::fma(y_ct, t_5fe9e, t_c6546 * t_7e241);
+    let t_76e6c = t_51ddb * t_39299;
+    let t_2c0ac = t_adf24 * t_7f32b;
+    let t_f3fc3 = t_d902c * t_59292;
+    let t_8d4a2 = T::fma(z_s6, t_b3c2f, t_a3275 + t_3c884);
+    let t_369d3 = T::fma(
+        -t_8d4a2,
         t_335d7,
-        t_05c0a + t_8cd30 + t_b0d55 + t_07aa4 + t_f7378 + t_70398,
+        t_05c0a + t_ca928 + t_30f15 + t_76e6c + t_2c0ac + t_f3fc3,
     );
-    let t_3d4d0 = c6 * t_0d50f;
-    let t_676ea = -t_26b8e + t_fe75a + t_faffb - t_fd26a;
-    let t_6a669 = c6 * t_306ad;
-    let t_9806c = s6 * t_aaae0;
-    let t_8158c = T::fma(
+    let t_eb313 = c6 * t_369d3;
+    let t_650ac = -t_26b8e + t_098bc + t_18483 - t_5f670;
+    let t_5d709 = c6 * t_1a954;
+    let t_13066 = s6 * t_e9b07;
+    let t_6d334 = z_ct * t_39299;
+    let t_73709 = T::fma(
         -y_ct,
-        t_598f2,
-        T::fma(z_ct, t_a8771, T::fma(d7, t_676ea, t_4c044 + t_ad3ec + t_6a669 + t_9806c)),
+        t_7f32b,
+        T::fma(d7, t_650ac, t_5cbf25 + t_41030 + t_5d709 + t_13066 + t_6d334),
     );
-    let t_90dfa = m_t * T::fma(-x_ct, t_75c74, t_c95d4 * t_8158c);
-    let t_d9288 = t_e32c6 * t_a8771;
-    let t_42049 = t_f3d40 * t_598f2;
-    let t_1f474 = t_51ddb * t_75dec;
-    let t_58dc3 = T::fma(z_s6, t_676ea, t_6a669 + t_9806c);
-    let t_40880 = t_335d7 * t_58dc3;
-    let t_3d197 = t_302e7 + t_6c40f + t_90dfa + t_d9288 + t_42049 + t_1f474 + t_40880;
-    let t_5bdad = s6 * t_3d197;
-    let t_e1348 = i5_xx * t_74b06;
-    let t_a0423 = -t_06206 + t_e06c8 - t_edeb9;
-    let t_d0cdc = i5_xy * t_a0423;
-    let t_41912 = i5_xz * t_f6a2c;
-    let t_f37e1 = t_3a331 - t_bb3b0 + t_3d4d0 - t_5bdad + t_e1348 + t_d0cdc + t_41912;
-    let t_c621b = c5 * t_f37e1;
-    let t_bd514 = m_t * T::fma(-x_ct, t_75d25, y_ct * t_8158c);
-    let t_a489e = t_da661 * t_a8771;
-    let t_a705e = t_6b412 * t_598f2;
-    let t_c5d50 = t_3d01b * t_75dec;
-    let t_c52af = i5_xy * t_74b06;
-    let t_c1080 = i5_yy * t_a0423;
-    let t_ad7b8 = i5_yz * t_f6a2c;
-    let t_0e025 = t_91aa5 + t_789fd + t_bdf61 + t_2dbb6 + t_bd514 + t_a489e + t_a705e
-        + t_c5d50 + t_c52af + t_c1080 + t_ad7b8;
-    let t_c528d = s5 * t_0e025;
-    let t_8c0d4 = i4_xx * t_b3453;
-    let t_26076 = -t_f66c4 - t_ec347 - t_4fa32;
-    let t_5d7e7 = i4_xy * t_26076;
-    let t_f5a0e = i4_xz * t_c1140;
-    let t_1b403 = T::fma(z_s4, t_5f01f - t_55942 + t_b7e11 - t_d6128, t_6e17d - t_d2ad6);
-    let t_37c6c = c4
+    let t_41c32 = m_t * T::fma(-x_ct, t_5fe9e, t_c95d4 * t_73709);
+    let t_96294 = t_e32c6 * t_39299;
+    let t_32d9c = t_f3d40 * t_7f32b;
+    let t_afc8f = t_51ddb * t_59292;
+    let t_a2555 = T::fma(z_s6, t_650ac, t_5d709 + t_13066);
+    let t_04a8e = t_335d7 * t_a2555;
+    let t_a466b = t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e;
+    let t_8650d = s6 * t_a466b;
+    let t_ec34b = i5_xx * t_d435e;
+    let t_3a3a0 = -t_06206 + t_a8d26 - t_19470;
+    let t_e2792 = i5_xy * t_3a3a0;
+    let t_cf153 = i5_xz * t_0d52b;
+    let t_a047b = t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_e2792 + t_cf153;
+    let t_6a22a = c5 * t_a047b;
+    let t_0e2f6 = m_t * T::fma(-x_ct, t_7e241, y_ct * t_73709);
+    let t_6de65 = t_da661 * t_39299;
+    let t_b0c12 = t_6b412 * t_7f32b;
+    let t_e1707 = t_3d01b * t_59292;
+    let t_1d326 = i5_xy * t_d435e;
+    let t_89520 = i5_yy * t_3a3a0;
+    let t_0b102 = i5_yz * t_0d52b;
+    let t_689cf = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
+        + t_e1707 + t_1d326 + t_89520 + t_0b102;
+    let t_5779c = s5 * t_689cf;
+    let t_3e616 = i4_xx * t_c0925;
+    let t_d5eb7 = -t_f66c4 - t_e2888 - t_031b2;
+    let t_0b41f = i4_xy * t_d5eb7;
+    let t_23326 = i4_xz * t_5c33e;
+    let t_7e7cf = T::fma(z_s4, t_5f01f - t_55942 + t_b6ff6 - t_c0894, t_511f8 - t_8b303);
+    let t_45748 = c4
         * T::fma(
-            -t_1b403,
+            -t_7e7cf,
             t_379a8,
-            t_c2548 - t_a4d93 - t_c621b + t_c528d + t_8c0d4 + t_5d7e7 + t_f5a0e,
+            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_0b41f + t_23326,
         );
-    let t_43350 = s6 * t_0d50f;
-    let t_2be88 = i5_zz * t_f6a2c;
-    let t_45b67 = i5_yz * t_a0423;
-    let t_68b7e = i5_xz * t_74b06;
-    let t_1666e = c6 * t_3d197;
-    let t_3487e = i4_xy * t_b3453;
-    let t_c8e55 = i4_yy * t_26076;
-    let t_35f62 = i4_yz * t_c1140;
-    let t_e5702 = T::fma(
+    let t_c80dd = s6 * t_369d3;
+    let t_b32fe = i5_zz * t_0d52b;
+    let t_8367b = i5_yz * t_3a3a0;
+    let t_c83ea = i5_xz * t_d435e;
+    let t_e4b59 = c6 * t_a466b;
+    let t_d7724 = i4_xy * t_c0925;
+    let t_658c9 = i4_yy * t_d5eb7;
+    let t_9292e = i4_yz * t_5c33e;
+    let t_c8114 = T::fma(
         z_s4,
-        -t_f66c4 + t_3e51c - t_ec347 - t_4fa32,
-        t_65616 + t_ccba5,
+        -t_f66c4 + t_3e51c - t_e2888 - t_031b2,
+        t_a0569 + t_4af39,
     );
-    let t_9f4dc = t_379a8 * t_e5702;
-    let t_16e01 = s4
-        * (t_bb3f1 - t_31398 + t_d7b65 + t_6ba29 - t_43350 - t_2be88 - t_45b67 - t_68b7e
-            - t_1666e + t_3487e + t_c8e55 + t_35f62 + t_9f4dc);
-    let t_9a38f = m_t * t_8158c;
-    let t_0ebb7 = m6 * t_58dc3;
-    let t_77d52 = t_9a38f + t_0ebb7;
-    let t_414d6 = c6 * t_77d52;
-    let t_7707f = m_t * t_75d25;
-    let t_7cd5a = T::fma(m6, t_4125e, t_7707f);
-    let t_ba6e2 = s6 * t_7cd5a;
-    let t_b740c = m5 * t_306ad;
-    let t_9187d = t_414d6 - t_ba6e2 + t_b740c;
-    let t_377db = c5 * t_9187d;
-    let t_8470d = -m6 * (t_b0e63 - t_fd1f7 + t_74450);
-    let t_f50f4 = -m_t * t_75c74;
-    let t_be278 = t_fd1f7 - t_74450;
-    let t_ea324 = T::fma(m5, t_be278, t_8470d + t_f50f4);
-    let t_c3c2d = s5 * t_ea324;
-    let t_c7401 = m4 * t_e5702;
-    let t_eac3c = -t_377db + t_c3c2d + t_c7401;
-    let t_a3dfc = -s4 * t_eac3c;
-    let t_c0f21 = s6 * t_77d52;
-    let t_7b838 = m5 * t_aaae0;
-    let t_5d46f = c6 * t_7cd5a;
-    let t_7feb5 = T::fma(m4, t_1b403, -t_c0f21 - t_7b838 - t_5d46f);
-    let t_c04cd = -c4 * t_7feb5;
-    let t_f75ee = t_a3dfc + t_c04cd;
-    let t_bfd47 = d4 * t_f75ee;
-    let t_17a84 = i3_xx * t_b275d;
-    let t_a58e2 = -t_d9802 + t_a1046 - t_acf47;
-    let t_f07cc = i3_xy * t_a58e2;
-    let t_52f2e = i3_xz * t_ded14;
-    let t_fd3ce = T::fma(k2, t_29d67, t_102ca);
-    let t_cc811 = t_d9802 + t_04b3b + t_acf47 - t_a1046;
-    let t_c28c5 = t_22637 + t_3f305 + t_e5a11 + t_27078;
-    let t_a9301 = T::fma(
+    let t_6bf7d = t_379a8 * t_c8114;
+    let t_5f8fc = s4
+        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_c80dd - t_b32fe - t_8367b - t_c83ea
+            - t_e4b59 + t_d7724 + t_658c9 + t_9292e + t_6bf7d);
+    let t_1666b = m_t * t_73709;
+    let t_38196 = m6 * t_a2555;
+    let t_c5c75 = t_1666b + t_38196;
+    let t_bd9e0 = c6 * t_c5c75;
+    let t_4a171 = m_t * t_7e241;
+    let t_2ee5b = T::fma(m6, t_8d4a2, t_4a171);
+    let t_47844 = s6 * t_2ee5b;
+    let t_22e0b = m5 * t_1a954;
+    let t_63f5e = t_bd9e0 - t_47844 + t_22e0b;
+    let t_26fed = c5 * t_63f5e;
+    let t_f8155 = -m6 * (t_b0e63 - t_9413e + t_26be0);
+    let t_5506f = -m_t * t_5fe9e;
+    let t_ae99c = t_9413e - t_26be0;
+    let t_218b7 = T::fma(m5, t_ae99c, t_f8155 + t_5506f);
+    let t_4baa0 = s5 * t_218b7;
+    let t_ced09 = m4 * t_c8114;
+    let t_453c7 = -t_26fed + t_4baa0 + t_ced09;
+    let t_8c254 = -s4 * t_453c7;
+    let t_4422d = s6 * t_c5c75;
+    let t_9aa81 = m5 * t_e9b07;
+    let t_ffabf = c6 * t_2ee5b;
+    let t_9df24 = T::fma(m4, t_7e7cf, -t_4422d - t_9aa81 - t_ffabf);
+    let t_2f761 = -c4 * t_9df24;
+    let t_f7791 = t_8c254 + t_2f761;
+    let t_ad712 = d4 * t_f7791;
+    let t_b55db = i3_xx * t_4c3b2;
+    let t_b7b52 = -t_d9802 + t_2630f - t_78e63;
+    let t_e8904 = i3_xy * t_b7b52;
+    let t_3f6ca = i3_xz * t_fb7e7;
+    let t_ee045 = T::fma(k2, t_29d67, t_d1eda);
+    let t_03fe0 = t_d9802 + t_04b3b + t_78e63 - t_2630f;
+    let t_f7d87 = t_22637 + t_3f305 + t_0f62c + t_bbe64;
+    let t_fba7e = T::fma(
         y_s3,
-        t_c28c5,
-        T::fma(x_s3, t_cc811, T::fma(a2, t_fd3ce, t_152af)),
+        t_f7d87,
+        T::fma(x_s3, t_03fe0, T::fma(a2, t_ee045, t_56510)),
     );
-    let t_358d9 = t_ced8d * t_a9301;
-    let t_604c1 = t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84 + t_f07cc
-        + t_52f2e + t_358d9;
-    let t_dcf28 = c5 * t_0e025;
-    let t_e7565 = s5 * t_f37e1;
-    let t_ed8fb = i4_xz * t_b3453;
-    let t_80bf8 = i4_yz * t_26076;
-    let t_e9e17 = i4_zz * t_c1140;
-    let t_d10d3 = a3 * t_f75ee;
-    let t_23bcd = i3_xy * t_b275d;
-    let t_fd5fe = i3_yy * t_a58e2;
-    let t_a3939 = i3_yz * t_ded14;
-    let t_7c205 = t_fc24e * t_a9301;
-    let t_ac799 = t_a9079 - t_23642 + t_95421 + t_02a9a - t_dcf28 - t_e7565 + t_ed8fb
-        + t_80bf8 + t_e9e17 - t_d10d3 + t_23bcd + t_fd5fe + t_a3939 - t_7c205;
-    let t_20f5a = T::fma(-k2, t_8adc8, t_bbe25);
-    let t_32009 = T::fma(y_s2, t_20f5a, T::fma(x_s2, t_fd3ce, t_152af));
-    let t_761e8 = T::fma(-i2_yz, c2, (-i2_xz) * s2);
+    let t_288a2 = t_ced8d * t_fba7e;
+    let t_87b8b = t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
+        + t_3f6ca + t_288a2;
+    let t_44ddd = c5 * t_689cf;
+    let t_004cd = s5 * t_a047b;
+    let t_d3438 = i4_xz * t_c0925;
+    let t_6bb39 = i4_yz * t_d5eb7;
+    let t_8670b = i4_zz * t_5c33e;
+    let t_019b7 = a3 * t_f7791;
+    let t_a7a1a = i3_xy * t_4c3b2;
+    let t_85d72 = i3_yy * t_b7b52;
+    let t_58bee = i3_yz * t_fb7e7;
+    let t_450b2 = t_fc24e * t_fba7e;
+    let t_33e7a = t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
+        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee - t_450b2;
+    let t_03ca5 = T::fma(-k2, t_8adc8, t_74123);
+    let t_d1122 = T::fma(y_s2, t_03ca5, T::fma(x_s2, t_ee045, t_56510));
+    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
+    let t_7dc64 = qd2 * (i2_xx - i2_zz);
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_37f27 = t_01dce * i2_yz;
     let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_1e8b1 = -k2 * t_73393;
     let t_9e87c = (-a1 + t_1e8b1) * t_e78cf;
-    let t_fe809 = T::fma(t_e003f, t_69348 + t_9e87c - t_19f56, t_2aa3b * t_ba2b6);
-    let t_1dfd1 = s4 * t_fe809;
-    let t_6ea91 = a2 * T::fma(k2, t_8adc8, -t_bbe25);
-    let t_a44ad = c4 * t_6ea91;
-    let t_d975c = t_1dfd1 - t_a44ad;
-    let t_b61c9 = T::fma(s4, t_6ea91, c4 * t_fe809);
-    let t_e7c43 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_19f56 - t_9e87c));
-    let t_098ec = T::fma(-s5, t_e7c43, (-c5) * t_b61c9);
-    let t_0e5a4 = T::fma(-s6, t_098ec, c6 * t_d975c);
-    let t_bedf3 = s5 * t_b61c9;
-    let t_3d124 = c5 * t_e7c43;
-    let t_ff148 = -t_bedf3 + t_3d124;
-    let t_0e98f = T::fma(
-        -t_0e5a4,
+    let t_28cbe = T::fma(t_e003f, t_69348 + t_9e87c - t_193d4, t_2aa3b * t_ba2b6);
+    let t_852cb = s4 * t_28cbe;
+    let t_e72b3 = a2 * T::fma(k2, t_8adc8, -t_74123);
+    let t_d5065 = c4 * t_e72b3;
+    let t_f0373 = t_852cb - t_d5065;
+    let t_f08e3 = T::fma(s4, t_e72b3, c4 * t_28cbe);
+    let t_55717 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_193d4 - t_9e87c));
+    let t_1fe76 = T::fma(-s5, t_55717, (-c5) * t_f08e3);
+    let t_f4604 = T::fma(-s6, t_1fe76, c6 * t_f0373);
+    let t_05a4e = s5 * t_f08e3;
+    let t_332f7 = c5 * t_55717;
+    let t_8555b = -t_05a4e + t_332f7;
+    let t_fb6b7 = T::fma(
+        -t_f4604,
         t_335d7,
-        m_t * T::fma(y_ct, t_ff148, t_c6546 * t_0e5a4),
+        m_t * T::fma(y_ct, t_8555b, t_c6546 * t_f4604),
     );
-    let t_8826d = T::fma(s6, t_d975c, c6 * t_098ec);
-    let t_6c4e1 = T::fma(
-        t_8826d,
+    let t_dd800 = T::fma(s6, t_f0373, c6 * t_1fe76);
+    let t_43cae = T::fma(
+        t_dd800,
         t_335d7,
-        m_t * T::fma(-x_ct, t_ff148, t_c95d4 * t_8826d),
+        m_t * T::fma(-x_ct, t_8555b, t_c95d4 * t_dd800),
     );
-    let t_75d24 = T::fma(-s6, t_6c4e1, c6 * t_0e98f);
-    let t_b9a33 = T::fma(-x_ct, t_0e5a4, y_ct * t_8826d);
-    let t_a89da = t_a44ad - t_1dfd1;
-    let t_bfe30 = T::fma(-t_a89da, t_379a8, T::fma(t_b9a33, t_dfa74, (-c5) * t_75d24));
-    let t_bcca9 = -s6 * t_0e98f;
-    let t_5b6a4 = -c6 * t_6c4e1;
-    let t_47d26 = T::fma(t_b61c9, t_379a8, t_bcca9 + t_5b6a4);
+    let t_a2e2a = T::fma(-s6, t_43cae, c6 * t_fb6b7);
+    let t_176d9 = T::fma(-x_ct, t_f4604, y_ct * t_dd800);
+    let t_b384d = t_d5065 - t_852cb;
+    let t_50db2 = T::fma(-t_b384d, t_379a8, T::fma(t_176d9, t_dfa74, (-c5) * t_a2e2a));
+    let t_f53c0 = -s6 * t_fb6b7;
+    let t_892ac = -c6 * t_43cae;
+    let t_7b43d = T::fma(t_f08e3, t_379a8, t_f53c0 + t_892ac);
     let t_0bc09 = m6 + m_t;
     let t_75acd = c6 * t_0bc09;
     let t_4a86e = s6 * t_0bc09;
-    let t_db142 = T::fma(m5, t_098ec, T::fma(-t_0e5a4, t_4a86e, t_8826d * t_75acd));
+    let t_c1b41 = T::fma(m5, t_1fe76, T::fma(-t_f4604, t_4a86e, t_dd800 * t_75acd));
     let t_f8826 = -m6 - m_t;
-    let t_516c8 = T::fma(m5, t_bedf3 - t_3d124, t_ff148 * t_f8826);
-    let t_b819e = T::fma(m4, t_b61c9, T::fma(s5, t_516c8, (-c5) * t_db142));
-    let t_2b764 = -s4 * t_b819e;
-    let t_ff20e = T::fma(
+    let t_d5bd6 = T::fma(m5, t_05a4e - t_332f7, t_8555b * t_f8826);
+    let t_ac225 = T::fma(m4, t_f08e3, T::fma(s5, t_d5bd6, (-c5) * t_c1b41));
+    let t_1fecd = -s4 * t_ac225;
+    let t_d1b59 = T::fma(
         m4,
-        t_a89da,
-        T::fma(-t_0e5a4, t_75acd, T::fma(-m5, t_d975c, (-t_8826d) * t_4a86e)),
+        t_b384d,
+        T::fma(-t_f4604, t_75acd, T::fma(-m5, t_f0373, (-t_dd800) * t_4a86e)),
     );
-    let t_c576b = -c4 * t_ff20e;
-    let t_59a2c = t_2b764 + t_c576b;
-    let t_2533a = a2 * t_20f5a;
-    let t_48be5 = T::fma(
+    let t_51f49 = -c4 * t_d1b59;
+    let t_82760 = t_1fecd + t_51f49;
+    let t_d9d50 = a2 * t_03ca5;
+    let t_8a988 = T::fma(
         t_ced8d,
-        t_2533a,
+        t_d9d50,
         T::fma(
             d4,
-            t_59a2c,
+            t_82760,
             T::fma(
                 -s4,
-                t_47d26,
+                t_7b43d,
                 T::fma(
                     c4,
-                    t_bfe30,
-                    t_a9079 - t_23642 + t_95421 + t_02a9a - t_dcf28 - t_e7565 + t_ed8fb
-                        + t_80bf8 + t_e9e17 - t_d10d3 + t_23bcd + t_fd5fe + t_a3939
-                        - t_7c205,
+                    t_50db2,
+                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
+                        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee
+                        - t_450b2,
                 ),
             ),
         ),
     );
-    let t_e3169 = t_dbf09 * t_b9a33;
-    let t_f1882 = s5 * t_75d24;
-    let t_ba2f0 = a3 * t_59a2c;
-    let t_61bcf = t_fc24e * t_2533a;
-    let t_ec73b = T::fma(-i2_xx, s2, -t_c0e9a);
-    let t_7acd3 = qd1 * qd2;
-    let t_ff652 = t_8adc8 - t_bbe25;
-    let t_59451 = T::fma(y_s2, t_a815a, x_s2 * t_20f5a);
-    let t_c4722 = m3 * t_2533a;
-    let t_16cf6 = T::fma(-i2_yy, c2, -t_3cf95);
-    let t_8242d = T::fma(
+    let t_81142 = t_dbf09 * t_176d9;
+    let t_4a39b = s5 * t_a2e2a;
+    let t_0a935 = a3 * t_82760;
+    let t_b50fa = t_fc24e * t_d9d50;
+    let t_50671 = t_8adc8 - t_74123;
+    let t_d7733 = T::fma(y_s2, t_f7193, x_s2 * t_03ca5);
+    let t_1d24e = m3 * t_d9d50;
+    let t_8af90 = -i2_xz * t_81827;
+    let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
+    let t_278b0 = qd2 * (i2_zz - i2_yy);
+    let t_dfbbb = T::fma(
         -a1,
-        T::fma(m2, t_59451, t_2b764 + t_c576b + t_c4722),
+        T::fma(m2, t_d7733, t_1fecd + t_51f49 + t_1d24e),
         T::fma(
             c2,
             T::fma(
                 -qd1,
-                T::fma(-t_761e8, t_81827, (-c2) * t_f81f7),
+                T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
                 T::fma(
                     -t_2aa3b,
-                    t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84 + t_f07cc
-                        + t_52f2e + t_358d9 + t_e3169 + t_f1882 + t_ba2f0 + t_61bcf,
+                    t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
+                        + t_3f6ca + t_288a2 + t_81142 + t_4a39b + t_0a935 + t_b50fa,
                     T::fma(
                         -t_e003f,
-                        t_48be5,
+                        t_8a988,
                         T::fma(
                             -i2_xx,
-                            t_82c51,
+                            t_4ebc9,
                             T::fma(
                                 -i2_xy,
-                                t_ff652,
+                                t_50671,
                                 T::fma(
-                                    -t_59451,
+                                    -t_d7733,
                                     t_1b491,
                                     T::fma(
-                                        t_16cf6,
-                                        t_7acd3,
+                                        -t_d1122,
+                                        t_eb2c8,
                                         T::fma(
-                                            -t_32009,
-                                            t_eb2c8,
+                                            i2_yz,
+                                            t_58194,
                                             T::fma(
-                                                i2_yz,
-                                                t_4105f,
+                                                i2_yy,
+                                                t_4ebc9,
                                                 T::fma(
-                                                    i2_yy,
-                                                    t_82c51,
+                                                    i2_xy,
+                                                    t_6693b,
                                                     T::fma(
-                                                        i2_xy,
-                                                        t_be70e,
+                                                        -a2,
+                                                        T::fma(m3, t_fba7e, t_8c254 + t_2f761),
                                                         T::fma(
-                                                            -a2,
-                                                            T::fma(m3, t_a9301, t_a3dfc + t_c04cd),
-                                                            T::fma(
-                                                                t_2aa3b,
-                                                                t_604c1,
-                                                                T::fma(t_e003f, t_ac799, T::fma(-t_f81f7, t_01dce, t_71d7d)),
-                                                            ),
+                                                            t_2aa3b,
+                                                            t_87b8b,
+                                                            T::fma(t_e003f, t_33e7a, T::fma(-t_f1ff2, t_01dce, t_71d7d)),
                                                         ),
                                                     ),
                                                 ),
@@ -1541,44 +1538,40 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             s2
                 * T::fma(
                     k2 * i2_xy,
-                    t_82c51,
+                    t_4ebc9,
                     T::fma(
                         -a2,
-                        t_2b764 + t_c576b + t_c4722,
+                        t_1fecd + t_51f49 + t_1d24e,
                         T::fma(
-                            -t_59451,
+                            -t_d7733,
                             t_eb2c8,
                             T::fma(
                                 i2_yy,
-                                t_ff652,
+                                t_50671,
                                 T::fma(
-                                    t_ec73b,
-                                    t_7acd3,
+                                    t_e003f,
+                                    t_7d986 + t_5f8fc - t_81142 - t_4a39b - t_0a935 - t_b50fa
+                                        - t_288a2 - t_3f6ca - t_e8904 - t_b55db - t_ad712 - t_45748
+                                        - t_fe615,
                                     T::fma(
-                                        t_e003f,
-                                        t_7d986 + t_16e01 - t_e3169 - t_f1882 - t_ba2f0 - t_61bcf
-                                            - t_358d9 - t_52f2e - t_f07cc - t_17a84 - t_bfd47 - t_37c6c
-                                            - t_ed19a,
+                                        t_2aa3b,
+                                        t_8a988,
                                         T::fma(
-                                            t_2aa3b,
-                                            t_48be5,
+                                            qd1,
+                                            T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
                                             T::fma(
-                                                qd1,
-                                                T::fma(-t_761e8, t_01dce, s2 * t_f81f7),
+                                                t_d1122,
+                                                t_1b491,
                                                 T::fma(
-                                                    t_32009,
-                                                    t_1b491,
+                                                    i2_xz,
+                                                    t_58194,
                                                     T::fma(
-                                                        i2_xz,
-                                                        t_4105f,
+                                                        i2_xx,
+                                                        t_6693b,
                                                         T::fma(
-                                                            i2_xx,
-                                                            t_be70e,
-                                                            T::fma(
-                                                                -t_2aa3b,
-                                                                t_ac799,
-                                                                T::fma(t_e003f, t_604c1, T::fma(-t_f81f7, t_81827, t_ffcdc)),
-                                                            ),
+                                                            -t_2aa3b,
+                                                            t_33e7a,
+                                                            T::fma(t_e003f, t_87b8b, T::fma(-t_f1ff2, t_81827, t_61b0c)),
                                                         ),
                                                     ),
                                                 ),
@@ -1592,58 +1585,69 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 ),
         ),
     );
-    let t_3be34 = t_5bf99 - t_5c68e;
-    let t_95f7c = c5 * t_ea324;
-    let t_5073c = s5 * t_9187d;
-    let t_fb554 = m4 * (t_d9355 + t_f5034 + t_55677 + t_6d822 + t_686dd + t_2616a);
-    let t_720df = m3 * T::fma(x_s3, t_ded14, t_d0350 + t_f5034 + t_f8581 + t_686dd);
-    let t_cfc68 = c4 * t_b819e;
-    let t_49329 = -s4 * t_ff20e;
-    let t_51b26 = -c5 * t_516c8;
-    let t_c77a9 = -s5 * t_db142;
-    let t_edb5b = s4 * t_7feb5;
-    let t_f1d0d = m3 * T::fma(-y_s3, t_ded14, t_fac46 + t_94fbb + t_b20cf + t_7080a);
-    let t_68515 = c4 * t_eac3c;
-    let t_eda02 = T::fma(
+    let t_adde5 = T::fma(-k2, t_b1cb2, -t_081d5);
+    let t_d7332 = T::fma(k2, t_081d5, t_b1cb2);
+    let t_231d2 = T::fma(k2, t_c0e9a, s2 * (i2_xx - i2_yy));
+    let t_b6189 = T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx));
+    let t_1260c = c5 * t_218b7;
+    let t_9b3af = s5 * t_63f5e;
+    let t_45cea = m4 * (t_d9355 + t_a8d3e + t_55677 + t_6d822 + t_cf8ce + t_fe5dd);
+    let t_be6b9 = m3 * T::fma(x_s3, t_fb7e7, t_d0350 + t_a8d3e + t_ba7c0 + t_cf8ce);
+    let t_b508f = c4 * t_ac225;
+    let t_67ce2 = -s4 * t_d1b59;
+    let t_04c5a = -c5 * t_d5bd6;
+    let t_290f6 = -s5 * t_c1b41;
+    let t_6569b = s4 * t_9df24;
+    let t_cf7c1 = m3 * T::fma(-y_s3, t_fb7e7, t_fac46 + t_0604f + t_6648a + t_e4290);
+    let t_4bf07 = c4 * t_453c7;
+    let t_e2f25 = T::fma(
         -a2,
         T::fma(
             t_e003f,
-            T::fma(t_e7c43, m3 + m4, t_51b26 + t_c77a9 + t_edb5b - t_f1d0d - t_68515),
+            T::fma(t_55717, m3 + m4, t_04c5a + t_290f6 + t_6569b - t_cf7c1 - t_4bf07),
             t_2aa3b
                 * T::fma(
                     m3,
-                    t_fe809,
-                    -t_95f7c - t_5073c + t_fb554 + t_720df + t_cfc68 + t_49329,
+                    t_28cbe,
+                    -t_1260c - t_9b3af + t_45cea + t_be6b9 + t_b508f + t_67ce2,
                 ),
         ),
         T::fma(
-            -t_8242d,
-            t_f348f,
+            -t_dfbbb,
+            t_464d1,
             T::fma(
                 -i2_xz,
-                t_82c51,
+                t_4ebc9,
                 T::fma(
                     -i2_yz,
-                    t_ff652,
+                    t_50671,
                     T::fma(
                         qd1,
                         T::fma(
                             c2,
-                            T::fma(-qd1, t_16cf6, -t_0fb64 - t_a443e),
-                            s2 * T::fma(-qd1, t_ec73b, t_5bd0e9 + t_bc946),
+                            T::fma(qd1, t_b6189, -t_a443e),
+                            s2 * T::fma(qd1, t_231d2, t_5bd0e9),
                         ),
                         m2
                             * T::fma(
                                 -x_s2,
                                 T::fma(
                                     qd1,
-                                    T::fma(-t_3be34, t_01dce, s2 * (t_37534 + t_cb6bd)),
+                                    T::fma(
+                                        t_d7332,
+                                        t_81827,
+                                        qd1 * T::fma(-x_s2, t_1e6ca, t_c2144),
+                                    ),
                                     -t_2cb8c,
                                 ),
                                 y_s2
                                     * T::fma(
                                         qd1,
-                                        T::fma(-t_3be34, t_81827, c2 * t_480e1),
+                                        T::fma(
+                                            t_adde5,
+                                            t_01dce,
+                                            qd1 * T::fma(y_s2, t_6d34d, (-a1) * c2),
+                                        ),
                                         t_2d9bf,
                                     ),
                             ),
@@ -1652,243 +1656,244 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_6eaf9 = T::fma(
+    let t_505ad = T::fma(
         -a3,
-        T::fma(m4, t_e7c43, t_51b26 + t_c77a9),
+        T::fma(m4, t_55717, t_04c5a + t_290f6),
         T::fma(
-            -t_eda02,
-            t_d72f0,
+            -t_e2f25,
+            t_01ba8,
             T::fma(
-                -t_8242d,
-                t_e1975,
+                -t_dfbbb,
+                t_a25f8,
                 T::fma(
                     d4,
-                    t_cfc68 + t_49329,
+                    t_b508f + t_67ce2,
                     T::fma(
                         c4,
-                        t_47d26,
-                        T::fma(s4, t_bfe30, m3 * T::fma(-x_s3, t_e7c43, y_s3 * t_fe809)),
+                        t_7b43d,
+                        T::fma(s4, t_50db2, m3 * T::fma(-x_s3, t_55717, y_s3 * t_28cbe)),
                     ),
                 ),
             ),
         ),
     );
-    let t_4986f = T::fma(
-        -t_6eaf9,
-        t_18a9d,
-        T::fma(-t_eda02, t_2b9ce, T::fma(-t_8242d, t_f31e1, t_e3169 + t_f1882)),
+    let t_37855 = T::fma(
+        -t_505ad,
+        t_55859,
+        T::fma(-t_e2f25, t_ef03e, T::fma(-t_dfbbb, t_f0b49, t_81142 + t_4a39b)),
     );
-    let t_aea8f = T::fma(
-        -t_4986f,
-        t_19d36,
+    let t_aab37 = T::fma(
+        -t_37855,
+        t_ae525,
         T::fma(
-            -t_6eaf9,
-            t_49b6a,
-            T::fma(-t_eda02, t_df46e, T::fma(-t_8242d, t_9f885, t_bcca9 + t_5b6a4)),
+            -t_505ad,
+            t_abd9e,
+            T::fma(-t_e2f25, t_804be, T::fma(-t_dfbbb, t_5d914, t_f53c0 + t_892ac)),
         ),
     );
-    let t_7d1df = T::fma(
-        -t_aea8f,
-        t_f965c,
+    let t_35b34 = T::fma(
+        -t_aab37,
+        t_7008e,
         T::fma(
-            -t_4986f,
-            t_aceb9,
+            -t_37855,
+            t_f3a90,
             T::fma(
-                -t_6eaf9,
-                t_05704,
-                T::fma(-t_eda02, t_c836f, T::fma(-t_8242d, t_f6629, m_t * t_b9a33)),
+                -t_505ad,
+                t_d487c,
+                T::fma(-t_e2f25, t_3c1f8, T::fma(-t_dfbbb, t_65872, m_t * t_176d9)),
             ),
         ),
     );
-    let t_c501e = T::fma(-t_7d1df, t_81969c, t_bbca4 * t_aea8f);
-    let t_a20ee = T::fma(
-        -t_7d1df,
-        t_e9630,
-        T::fma(-t_c501e, t_19d36, t_9704a * t_4986f),
+    let t_fde9f = T::fma(-t_35b34, t_1a4cb, t_2189b * t_aab37);
+    let t_5a5c4 = T::fma(
+        -t_35b34,
+        t_defd1,
+        T::fma(-t_fde9f, t_ae525, t_d361e * t_37855),
     );
-    let t_081fd = T::fma(
-        -t_7d1df,
-        t_fa742,
-        T::fma(-t_c501e, t_49b6a, T::fma(-t_a20ee, t_18a9d, t_6bd3c * t_6eaf9)),
+    let t_3532b = T::fma(
+        -t_35b34,
+        t_05a5f,
+        T::fma(-t_fde9f, t_abd9e, T::fma(-t_5a5c4, t_55859, t_af91d * t_505ad)),
     );
-    let t_2aa2d = T::fma(
-        -t_7d1df,
-        t_4863d,
+    let t_4f44e = T::fma(
+        -t_35b34,
+        t_87609,
         T::fma(
-            -t_c501e,
-            t_df46e,
-            T::fma(-t_a20ee, t_2b9ce, T::fma(-t_081fd, t_d72f0, t_42f2b * t_eda02)),
+            -t_fde9f,
+            t_804be,
+            T::fma(-t_5a5c4, t_ef03e, T::fma(-t_3532b, t_01ba8, t_16691 * t_e2f25)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_7d1df,
-        t_355d3,
+        -t_35b34,
+        t_9b429,
         T::fma(
-            -t_c501e,
-            t_9f885,
+            -t_fde9f,
+            t_5d914,
             T::fma(
-                -t_a20ee,
-                t_f31e1,
-                T::fma(-t_081fd, t_e1975, T::fma(-t_2aa2d, t_f348f, t_3773b * t_8242d)),
+                -t_5a5c4,
+                t_f0b49,
+                T::fma(-t_3532b, t_a25f8, T::fma(-t_4f44e, t_464d1, t_aeb7c * t_dfbbb)),
             ),
         ),
     );
-    let t_a96a1 = T::fma(-i3_yz, t_85bd6, i3_xz * t_6765f);
-    let t_a66c3 = i3_yy * t_85bd6;
-    let t_f1260 = s4 * t_6765f;
-    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
-    let t_7687c = qd1 * i4_zz * t_72743;
-    let t_7e7e2 = T::fma(t_23fff, t_6765f, t_7687c);
-    let t_db0b0 = c4 * i4_xy;
-    let t_83e05 = T::fma(-i4_yy, s4, t_db0b0);
-    let t_62a01 = i4_yz * t_af9f3;
-    let t_ff99c = T::fma(t_83e05, t_6765f, t_62a01);
+    let t_a03e1 = qd3 * i3_xy;
+    let t_28dcf = T::fma(i3_xz, t_6765f, -t_a03e1);
+    let t_fbe90 = T::fma(k2, t_22949, T::fma(qd3, i3_zz - i3_yy, t_b46eb));
+    let t_b4d08 = i4_xz * t_a078e;
+    let t_1f6dd = -i4_xy * t_5ac7d;
+    let t_d8dca = t_b4d08 + t_1f6dd;
+    let t_a3b72 = i4_zz - i4_yy;
+    let t_ecca0 = T::fma(k2, t_675ba, T::fma(t_5ac7d, t_a3b72, t_ff842));
+    let t_9a215 = T::fma(-s4, t_ecca0, c4 * t_d8dca);
+    let t_742c9 = -k2 * t_cb5a4;
+    let t_50cbc = T::fma(t_a078e, t_a3b72, -t_6fcf3 + t_742c9);
     let t_b4a2d = c4 * t_6765f;
+    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
+    let t_2f4c1 = i5_xz * t_20fb2;
+    let t_12f84 = i5_xy * t_a5b74;
+    let t_f9c58 = t_2f4c1 - t_12f84;
     let t_9efde = s5 * t_b4a2d;
     let t_e7c85 = c5 * t_af9f3;
-    let t_9812f = t_9efde - t_e7c85;
-    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
-    let t_dc901 = T::fma(i5_zz, t_f1260, T::fma(i5_yz, t_9812f, i5_xz * t_c5e96));
-    let t_8940a = T::fma(i5_yz, t_f1260, T::fma(i5_yy, t_9812f, i5_xy * t_c5e96));
+    let t_9812fa = t_9efde - t_e7c85;
+    let t_01e1f = i5_zz - i5_yy;
+    let t_1c177 = T::fma(k2, t_a1aa6, T::fma(t_a5b74, t_01e1f, t_88c30));
+    let t_ae239 = -k2 * t_8864a;
+    let t_69a78 = T::fma(t_20fb2, t_01e1f, -t_d22e7 + t_ae239);
+    let t_f1260 = s4 * t_6765f;
     let t_0f054 = -t_9efde + t_e7c85;
     let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
     let t_791a0 = c4 * qd4;
     let t_afd22 = t_6765f * t_791a0;
-    let t_a87e9 = s4 * t_a58e2;
-    let t_66f60 = t_afd22 + t_a87e9;
-    let t_aaec9 = s6 * t_66f60;
+    let t_ad856 = s4 * t_b7b52;
+    let t_3ce2c = t_afd22 + t_ad856;
+    let t_aff98 = s6 * t_3ce2c;
     let t_bc6c8 = qd4 * t_f1260;
-    let t_092bb = c4 * t_a58e2;
-    let t_49e61 = -t_bc6c8 + t_092bb;
-    let t_5de87 = -t_22637 - t_27078 - t_e5a11;
-    let t_496a2 = T::fma(-s5, t_5de87, T::fma(-c5, t_49e61, qd5 * t_9812f));
-    let t_0e9e2 = c6 * t_496a2;
+    let t_fdead = c4 * t_b7b52;
+    let t_c2a87 = -t_bc6c8 + t_fdead;
+    let t_79f55 = -t_22637 - t_bbe64 - t_0f62c;
+    let t_e5447 = T::fma(-s5, t_79f55, T::fma(-c5, t_c2a87, qd5 * t_9812fa));
+    let t_dabc7 = c6 * t_e5447;
     let t_c6dde = qd6 * t_d8362;
-    let t_df8af = T::fma(
+    let t_0b1ab = T::fma(
         t_c8649,
         t_d8362,
-        T::fma(t_bbe9a, t_0f054, -t_aaec9 - t_0e9e2 - t_c6dde),
+        T::fma(t_bbe9a, t_0f054, -t_aff98 - t_dabc7 - t_c6dde),
     );
     let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
-    let t_9d536 = T::fma(-y_ct, t_0f054, z_ct * t_d8362);
-    let t_613ac = T::fma(-x_ct, t_d8362, y_ct * t_b5ae4);
+    let t_69774 = T::fma(k2, t_dd128, -t_a84f5);
+    let t_526d6 = -z_ct * t_c8649;
+    let t_d7b2c = -x_ct * t_0bf09;
+    let t_5d382 = t_526d6 + t_d7b2c;
+    let t_436b1 = T::fma(k2, t_4596d, -t_c0070);
     let t_2cda1 = d4 * t_6765f;
     let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
-    let t_b524a = T::fma(t_3996b, t_6765f, t_f5034 + t_55677 + t_686dd);
-    let t_36296 = s4 * t_b524a;
-    let t_480f4 = T::fma(d4, t_cc811, a3 * t_402fd);
-    let t_ebcf8 = c4 * t_480f4;
-    let t_ddd07 = t_36296 - t_ebcf8;
-    let t_55aec = c6 * t_ddd07;
-    let t_779d4 = c4 * t_b524a;
-    let t_b4f8b = s4 * t_480f4;
-    let t_9f0f2 = t_779d4 + t_b4f8b;
+    let t_d0c86 = T::fma(t_3996b, t_6765f, t_a8d3e + t_55677 + t_cf8ce);
+    let t_914a2 = s4 * t_d0c86;
+    let t_395a4 = T::fma(d4, t_03fe0, a3 * t_b0d04);
+    let t_64208 = c4 * t_395a4;
+    let t_931e7 = t_914a2 - t_64208;
+    let t_a5afb = c6 * t_931e7;
+    let t_998fc = c4 * t_d0c86;
+    let t_bd5ee = s4 * t_395a4;
+    let t_66526 = t_998fc + t_bd5ee;
     let t_eba68 = -t_3996b * t_85bd6;
-    let t_f5261 = -t_94fbb - t_d099c + t_eba68 - t_7080a;
-    let t_c2698 = T::fma(-s5, t_f5261, (-c5) * t_9f0f2);
-    let t_81d37 = -s6 * t_c2698;
+    let t_9e472 = -t_0604f - t_d099c + t_eba68 - t_e4290;
+    let t_a2faa = T::fma(-s5, t_9e472, (-c5) * t_66526);
+    let t_8ef74 = -s6 * t_a2faa;
     let t_764f6 = qd5 * t_c5e96;
-    let t_15bd9 = s5 * t_49e61;
-    let t_6c8fc = c5 * t_5de87;
-    let t_0b814 = t_764f6 - t_15bd9 + t_6c8fc;
-    let t_ec9d1 = t_c6dde + t_0e9e2 + t_aaec9;
-    let t_90b56 = T::fma(
+    let t_d4caf = s5 * t_c2a87;
+    let t_b607e = c5 * t_79f55;
+    let t_3f0e8 = t_764f6 - t_d4caf + t_b607e;
+    let t_12eee = t_c6dde + t_dabc7 + t_aff98;
+    let t_da666 = T::fma(
         -z_ct,
-        t_ec9d1,
+        t_12eee,
         T::fma(
             x_ct,
-            t_0b814,
+            t_3f0e8,
             T::fma(
-                -t_0bf09,
-                t_613ac,
+                -t_0f054,
+                t_436b1,
                 T::fma(
-                    t_c8649,
-                    t_9d536,
-                    T::fma(
-                        -t_0bb2c,
-                        t_b5ae4,
-                        T::fma(t_91931, t_0f054, T::fma(d7, t_df8af, t_55aec + t_81d37)),
-                    ),
+                    -t_d8362,
+                    t_5d382,
+                    T::fma(-t_b5ae4, t_69774, T::fma(d7, t_0b1ab, t_a5afb + t_8ef74)),
                 ),
             ),
         ),
     );
     let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_9c1c7 = T::fma(-z_ct, t_b5ae4, x_ct * t_0f054);
-    let t_37a41 = s5 * t_9f0f2;
-    let t_ef2eb = c5 * t_f5261;
+    let t_96052 = T::fma(k2, t_9826a, -t_92bc3);
+    let t_6b5dc = T::fma(k2, t_c0070, -t_4596d);
+    let t_97db3 = y_ct * t_bbe9a;
+    let t_27b08 = -t_97db3 + t_d7b2c;
+    let t_e3e17 = s5 * t_66526;
+    let t_c82d1 = c5 * t_9e472;
     let t_8438f = -qd6 * t_b5ae4;
-    let t_3ad59 = c6 * t_66f60;
-    let t_18646 = -s6 * t_496a2;
-    let t_7fb2f = t_8438f + t_3ad59 + t_18646;
-    let t_c9b3b = T::fma(
+    let t_1cbe2 = c6 * t_3ce2c;
+    let t_d11fa = -s6 * t_e5447;
+    let t_6f973 = t_8438f + t_1cbe2 + t_d11fa;
+    let t_375f4 = T::fma(
         -x_ct,
-        t_7fb2f,
+        t_6f973,
         T::fma(
             y_ct,
-            t_ec9d1,
+            t_12eee,
             T::fma(
-                -t_bbe9a,
-                t_9d536,
+                -t_0f054,
+                t_27b08,
                 T::fma(
-                    t_0bf09,
-                    t_9c1c7,
-                    T::fma(
-                        -t_91931,
-                        t_d8362,
-                        T::fma(t_829e1, t_b5ae4, T::fma(d7, t_91b7d, -t_37a41 + t_ef2eb)),
-                    ),
+                    -t_d8362,
+                    t_6b5dc,
+                    T::fma(-t_b5ae4, t_96052, T::fma(d7, t_91b7d, -t_e3e17 + t_c82d1)),
                 ),
             ),
         ),
     );
-    let t_32c89 = i_t_xz * t_b5ae4;
-    let t_1fc1f = i_t_yz * t_d8362;
-    let t_42030 = i_t_zz * t_0f054;
-    let t_44337 = i6_xz * t_b5ae4;
-    let t_27289 = i6_yz * t_d8362;
-    let t_f8b9b = i6_zz * t_0f054;
-    let t_cb4e4 = T::fma(
-        -i_t_xy,
-        t_b5ae4,
-        T::fma(
-            -i_t_yy,
-            t_d8362,
-            T::fma(
-                -i_t_yz,
-                t_0f054,
-                T::fma(-i6_xy, t_b5ae4, T::fma(-i6_yy, t_d8362, (-i6_yz) * t_0f054)),
-            ),
-        ),
+    let t_19852 = i_t_zz - i_t_yy;
+    let t_7880b = t_19852 * t_bbe9a;
+    let t_75553 = i6_zz - i6_yy;
+    let t_78278 = t_75553 * t_bbe9a;
+    let t_20886 = T::fma(
+        -k2,
+        t_8705d,
+        T::fma(-k2, t_cacaa, -t_17ba5 - t_e59ed + t_7880b + t_78278),
     );
-    let t_7aefd = T::fma(z_s6, t_df8af, t_55aec + t_81d37);
-    let t_cd9b2 = T::fma(
-        -t_7aefd,
+    let t_9f247 = t_19852 * t_c8649;
+    let t_5a2ae = k2 * t_1449e;
+    let t_e1457 = t_75553 * t_c8649;
+    let t_e1fb0 = k2 * t_165ad;
+    let t_d3b41 = t_65be8 + t_73e93 + t_9f247 + t_5a2ae + t_e1457 + t_e1fb0;
+    let t_4e288 = i6_xz * t_bbe9a;
+    let t_dc596 = i_t_xz * t_bbe9a;
+    let t_456fe = i_t_xy * t_c8649;
+    let t_39de7 = i6_xy * t_c8649;
+    let t_60724 = t_4e288 + t_dc596 - t_456fe - t_39de7;
+    let t_3bba0 = T::fma(z_s6, t_0b1ab, t_a5afb + t_8ef74);
+    let t_808ff = T::fma(
+        -t_3bba0,
         t_335d7,
         T::fma(
             t_d902c,
-            t_ec9d1,
+            t_12eee,
             T::fma(
                 t_adf24,
-                t_0b814,
+                t_3f0e8,
                 T::fma(
                     t_51ddb,
-                    t_7fb2f,
+                    t_6f973,
                     T::fma(
-                        t_88088,
-                        t_0f054,
+                        t_b5ae4,
+                        t_60724,
                         T::fma(
-                            t_4244e,
                             t_d8362,
+                            t_d3b41,
                             T::fma(
-                                t_c8649,
-                                t_cb4e4,
-                                T::fma(
-                                    t_bbe9a,
-                                    t_32c89 + t_1fc1f + t_42030 + t_44337 + t_27289 + t_f8b9b,
-                                    m_t * T::fma(y_ct, t_c9b3b, t_c6546 * t_90b56),
-                                ),
+                                t_0f054,
+                                t_20886,
+                                m_t * T::fma(y_ct, t_375f4, t_c6546 * t_da666),
                             ),
                         ),
                     ),
@@ -1896,74 +1901,75 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_219ab = T::fma(
+    let t_81bb9 = T::fma(
         t_c8649,
         t_b5ae4,
-        T::fma(t_0bf09, t_0f054, t_8438f + t_3ad59 + t_18646),
+        T::fma(t_0bf09, t_0f054, t_8438f + t_1cbe2 + t_d11fa),
     );
-    let t_9bed1 = c6 * t_c2698;
-    let t_e601c = s6 * t_ddd07;
-    let t_d16dc = T::fma(
+    let t_fde8c = -t_97db3 + t_526d6;
+    let t_5ed85 = T::fma(k2, t_a84f5, -t_dd128);
+    let t_72223 = T::fma(k2, t_92bc3, -t_9826a);
+    let t_c565b = c6 * t_a2faa;
+    let t_5b963 = s6 * t_931e7;
+    let t_90aec = T::fma(
         -y_ct,
-        t_0b814,
+        t_3f0e8,
         T::fma(
             z_ct,
-            t_7fb2f,
+            t_6f973,
             T::fma(
-                -t_c8649,
-                t_9c1c7,
+                -t_0f054,
+                t_72223,
                 T::fma(
-                    t_bbe9a,
-                    t_613ac,
-                    T::fma(
-                        -t_829e1,
-                        t_0f054,
-                        T::fma(t_0bb2c, t_d8362, T::fma(d7, t_219ab, t_9bed1 + t_e601c)),
-                    ),
+                    -t_d8362,
+                    t_5ed85,
+                    T::fma(-t_b5ae4, t_fde8c, T::fma(d7, t_81bb9, t_c565b + t_5b963)),
                 ),
             ),
         ),
     );
-    let t_5c497 = T::fma(
-        i6_xz,
-        t_0f054,
-        T::fma(
-            i6_xy,
-            t_d8362,
-            T::fma(
-                i6_xx,
-                t_b5ae4,
-                T::fma(i_t_xz, t_0f054, T::fma(i_t_xy, t_d8362, i_t_xx * t_b5ae4)),
-            ),
-        ),
+    let t_b9a0e = i_t_xx - i_t_zz;
+    let t_d4e3b = t_b9a0e * t_0bf09;
+    let t_4baa2 = i6_xx - i6_zz;
+    let t_7dd5a = t_4baa2 * t_0bf09;
+    let t_51af1 = T::fma(
+        k2,
+        t_6bc41,
+        T::fma(k2, t_0ca32, t_1bcf1 + t_5934e + t_d4e3b + t_7dd5a),
     );
-    let t_e6232 = T::fma(z_s6, t_219ab, t_9bed1 + t_e601c);
-    let t_fad8a = T::fma(
-        t_e6232,
+    let t_3edeb = i6_yz * t_0bf09;
+    let t_8d8e3 = i_t_yz * t_0bf09;
+    let t_cbcc3 = -t_3edeb - t_8d8e3 + t_456fe + t_39de7;
+    let t_331cd = t_b9a0e * t_c8649;
+    let t_eac7d = t_4baa2 * t_c8649;
+    let t_58f6f = T::fma(
+        -k2,
+        t_73e93,
+        T::fma(-k2, t_65be8, -t_1449e - t_165ad + t_331cd + t_eac7d),
+    );
+    let t_eeb40 = T::fma(z_s6, t_81bb9, t_c565b + t_5b963);
+    let t_53054 = T::fma(
+        t_eeb40,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_ec9d1,
+            t_12eee,
             T::fma(
                 t_f3d40,
-                t_0b814,
+                t_3f0e8,
                 T::fma(
                     t_e32c6,
-                    t_7fb2f,
+                    t_6f973,
                     T::fma(
-                        t_4390e,
-                        t_0f054,
+                        t_b5ae4,
+                        t_58f6f,
                         T::fma(
-                            t_51591,
-                            t_b5ae4,
+                            t_d8362,
+                            t_cbcc3,
                             T::fma(
-                                t_c8649,
-                                t_5c497,
-                                T::fma(
-                                    t_0bf09,
-                                    -t_42030 - t_1fc1f - t_32c89 - t_f8b9b - t_27289 - t_44337,
-                                    m_t * T::fma(-x_ct, t_c9b3b, t_c95d4 * t_d16dc),
-                                ),
+                                t_0f054,
+                                t_51af1,
+                                m_t * T::fma(-x_ct, t_375f4, t_c95d4 * t_90aec),
                             ),
                         ),
                     ),
@@ -1971,211 +1977,211 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1de0f = t_15bd9 - t_764f6 - t_6c8fc;
-    let t_df49e = T::fma(
+    let t_9faf4 = t_d4caf - t_764f6 - t_b607e;
+    let t_25aea = T::fma(
         i5_xz,
-        t_66f60,
+        t_3ce2c,
         T::fma(
             i5_xy,
-            t_1de0f,
+            t_9faf4,
             T::fma(
                 i5_xx,
-                t_496a2,
+                t_e5447,
                 T::fma(
                     -s6,
-                    t_fad8a,
+                    t_53054,
                     T::fma(
                         c6,
-                        t_cd9b2,
+                        t_808ff,
                         T::fma(
-                            -t_a5b74,
-                            t_8940a,
-                            T::fma(
-                                t_20fb2,
-                                t_dc901,
-                                T::fma(-t_0503f, t_f1260, t_27abe * t_9812f),
-                            ),
+                            t_69a78,
+                            t_f1260,
+                            T::fma(t_9812fa, t_1c177, t_c5e96 * t_f9c58),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_6314e = m_t * T::fma(-x_ct, t_90b56, y_ct * t_d16dc);
-    let t_473a5 = t_bbe9a * t_5c497;
-    let t_d00b9 = t_0bf09 * t_cb4e4;
-    let t_dccdb = t_4390e * t_d8362;
-    let t_4d17e = t_88088 * t_b5ae4;
-    let t_c273f = t_da661 * t_7fb2f;
-    let t_f53cb = t_6b412 * t_0b814;
-    let t_20ead = t_3d01b * t_ec9d1;
-    let t_7ac90 = T::fma(i5_xz, t_f1260, T::fma(i5_xy, t_9812f, i5_xx * t_c5e96));
-    let t_c3908 = T::fma(
+    let t_c5824 = m_t * T::fma(-x_ct, t_da666, y_ct * t_90aec);
+    let t_85fe3 = t_4e288 + t_dc596 - t_3edeb - t_8d8e3;
+    let t_4ae85 = t_0f054 * t_85fe3;
+    let t_60be2 = i6_yy - i6_xx;
+    let t_2543f = t_60be2 * t_0bf09;
+    let t_21be0 = i_t_yy - i_t_xx;
+    let t_2dd99 = t_21be0 * t_0bf09;
+    let t_f10a9 = T::fma(
+        k2,
+        t_1bcf1,
+        T::fma(k2, t_5934e, t_0ca32 + t_6bc41 - t_2543f - t_2dd99),
+    );
+    let t_d8c25 = t_d8362 * t_f10a9;
+    let t_1ab38 = t_60be2 * t_bbe9a;
+    let t_b80eb = t_21be0 * t_bbe9a;
+    let t_8e84c = T::fma(
+        -k2,
+        t_e59ed,
+        T::fma(-k2, t_17ba5, -t_8705d - t_cacaa - t_1ab38 - t_b80eb),
+    );
+    let t_0b873 = t_b5ae4 * t_8e84c;
+    let t_356ee = t_da661 * t_6f973;
+    let t_d4466 = t_6b412 * t_3f0e8;
+    let t_6861e = t_3d01b * t_12eee;
+    let t_49366 = i5_xx - i5_zz;
+    let t_8a96b = t_49366 * t_a5b74;
+    let t_dbbfe = -k2 * t_88c30;
+    let t_21e71 = t_8a96b - t_a1aa6 + t_dbbfe;
+    let t_5f7d7 = i5_yz * t_3def5;
+    let t_6e441 = t_12f84 - t_5f7d7;
+    let t_95e97 = k2 * t_c7e6b;
+    let t_a89c5 = T::fma(t_3def5, t_49366, t_70ddf + t_95e97);
+    let t_be711 = T::fma(
         i5_yz,
-        t_66f60,
+        t_3ce2c,
         T::fma(
             i5_yy,
-            t_1de0f,
+            t_9faf4,
             T::fma(
                 i5_xy,
-                t_496a2,
+                t_e5447,
                 T::fma(
-                    -t_3def5,
-                    t_dc901,
+                    t_a89c5,
+                    t_f1260,
                     T::fma(
-                        t_a5b74,
-                        t_7ac90,
+                        t_6e441,
+                        t_9812fa,
                         T::fma(
-                            -t_27abe,
                             t_c5e96,
-                            T::fma(
-                                t_df3a9,
-                                t_f1260,
-                                t_6314e + t_473a5 + t_d00b9 + t_dccdb + t_4d17e + t_c273f
-                                    + t_f53cb + t_20ead,
-                            ),
+                            t_21e71,
+                            t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
+                                + t_6861e,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_85928 = -t_afd22 - t_a87e9;
-    let t_7822b = T::fma(
+    let t_9ff4e = -t_afd22 - t_ad856;
+    let t_73189 = T::fma(
         z_s4,
-        T::fma(-t_5ac7d, t_f1260, T::fma(t_a078e, t_af9f3, t_bc6c8 - t_092bb)),
-        t_ebcf8 - t_36296,
+        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_fdead)),
+        t_64208 - t_914a2,
     );
-    let t_fcc7f = T::fma(
-        -t_7822b,
+    let t_cb480 = T::fma(
+        -t_73189,
         t_379a8,
         T::fma(
             i4_xz,
-            t_5de87,
+            t_79f55,
             T::fma(
                 i4_xy,
-                t_85928,
+                t_9ff4e,
                 T::fma(
                     i4_xx,
-                    t_49e61,
+                    t_c2a87,
                     T::fma(
                         s5,
-                        t_c3908,
-                        T::fma(
-                            -c5,
-                            t_df49e,
-                            T::fma(
-                                -t_5ac7d,
-                                t_ff99c,
-                                T::fma(
-                                    t_a078e,
-                                    t_7e7e2,
-                                    T::fma(-t_1123f, t_af9f3, (-t_bb061) * t_f1260),
-                                ),
-                            ),
-                        ),
+                        t_be711,
+                        T::fma(-c5, t_25aea, T::fma(t_50cbc, t_af9f3, t_9a215 * t_6765f)),
                     ),
                 ),
             ),
         ),
     );
-    let t_8b4df = t_df3a9 * t_9812f;
-    let t_83fbe = t_20fb2 * t_7ac90;
-    let t_9126c = -t_3def5 * t_8940a;
-    let t_f453a = -t_0503f * t_c5e96;
-    let t_c140a = -i4_xy * s4;
-    let t_b331c = T::fma(i4_xx, c4, t_c140a);
-    let t_0d991 = i4_xz * t_af9f3;
-    let t_b93e9 = T::fma(t_b331c, t_6765f, t_0d991);
-    let t_beec1 = -s6 * t_cd9b2;
-    let t_ca91b = -i5_zz * t_66f60;
-    let t_ec25e = -i5_yz * t_1de0f;
-    let t_3b5e0 = -i5_xz * t_496a2;
-    let t_1fbae = -c6 * t_fad8a;
-    let t_2807b = T::fma(
+    let t_18675 = i4_yz * t_25616;
+    let t_a1fec = t_18675 - t_5f7d7 + t_2f4c1 + t_1f6dd;
+    let t_eb9b3 = i4_xx - i4_zz;
+    let t_6a2a5 = t_5ac7d * t_eb9b3;
+    let t_7da61 = -k2 * t_ff842;
+    let t_fe278 = T::fma(c4, t_6a2a5 - t_675ba + t_7da61, s4 * t_a1fec);
+    let t_f3ca8 = i5_yy - i5_xx;
+    let t_cb8b2 = T::fma(-k2, t_70ddf, T::fma(t_3def5, t_f3ca8, -t_c7e6b));
+    let t_c00f7 = -t_9812fa * t_cb8b2;
+    let t_88742 = T::fma(k2, t_d22e7, T::fma(t_20fb2, t_f3ca8, t_8864a));
+    let t_24257 = -t_c5e96 * t_88742;
+    let t_cd25f = k2 * t_5cbf27;
+    let t_85be0 = T::fma(t_25616, t_eb9b3, t_4fd99 + t_cd25f);
+    let t_feb61 = -s6 * t_808ff;
+    let t_cd2a6 = -i5_zz * t_3ce2c;
+    let t_ab017 = -i5_yz * t_9faf4;
+    let t_24c5a = -i5_xz * t_e5447;
+    let t_e9097 = -c6 * t_53054;
+    let t_d700e = T::fma(
         z_s4,
-        T::fma(t_5ac7d, t_b4a2d, T::fma(t_25616, t_af9f3, -t_afd22 - t_a87e9)),
-        t_779d4 + t_b4f8b,
+        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_ad856)),
+        t_998fc + t_bd5ee,
     );
-    let t_d2402 = T::fma(
-        t_2807b,
+    let t_8257a = T::fma(
+        t_d700e,
         t_379a8,
         T::fma(
             i4_yz,
-            t_5de87,
+            t_79f55,
             T::fma(
                 i4_yy,
-                t_85928,
+                t_9ff4e,
                 T::fma(
                     i4_xy,
-                    t_49e61,
+                    t_c2a87,
                     T::fma(
-                        -t_25616,
-                        t_7e7e2,
+                        t_85be0,
+                        t_af9f3,
                         T::fma(
-                            t_5ac7d,
-                            t_b93e9,
-                            T::fma(
-                                -t_bb061,
-                                t_b4a2d,
-                                T::fma(
-                                    t_8953e,
-                                    t_af9f3,
-                                    t_8b4df + t_83fbe + t_9126c + t_f453a + t_beec1 + t_ca91b
-                                        + t_ec25e + t_3b5e0 + t_1fbae,
-                                ),
-                            ),
+                            t_fe278,
+                            t_6765f,
+                            t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
+                                + t_e9097,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a07a8 = T::fma(m6, t_e6232, m_t * t_d16dc);
-    let t_b169c = T::fma(m6, t_7aefd, m_t * t_90b56);
-    let t_3c5a9 = T::fma(m5, t_c2698, T::fma(-s6, t_b169c, c6 * t_a07a8));
-    let t_8a471 = T::fma(
+    let t_41018 = T::fma(m6, t_eeb40, m_t * t_90aec);
+    let t_6bef3 = T::fma(m6, t_3bba0, m_t * t_da666);
+    let t_8d7b0 = T::fma(m5, t_a2faa, T::fma(-s6, t_6bef3, c6 * t_41018));
+    let t_6d82c = T::fma(
         m5,
-        t_37a41 - t_ef2eb,
-        T::fma(-m_t, t_c9b3b, (-m6) * T::fma(z_s6, t_91b7d, -t_37a41 + t_ef2eb)),
+        t_e3e17 - t_c82d1,
+        T::fma(-m_t, t_375f4, (-m6) * T::fma(z_s6, t_91b7d, -t_e3e17 + t_c82d1)),
     );
-    let t_b7cca = T::fma(m4, t_2807b, T::fma(s5, t_8a471, (-c5) * t_3c5a9));
-    let t_8e44a = -s4 * t_b7cca;
-    let t_1ab55 = T::fma(
+    let t_a8346 = T::fma(m4, t_d700e, T::fma(s5, t_6d82c, (-c5) * t_8d7b0));
+    let t_0d2c8 = -s4 * t_a8346;
+    let t_54919 = T::fma(
         m4,
-        t_7822b,
-        T::fma(-c6, t_b169c, T::fma(-m5, t_ddd07, (-s6) * t_a07a8)),
+        t_73189,
+        T::fma(-c6, t_6bef3, T::fma(-m5, t_931e7, (-s6) * t_41018)),
     );
-    let t_15a47 = -c4 * t_1ab55;
-    let t_7dfbd = t_8e44a + t_15a47;
-    let t_9a9bc = T::fma(y_s3, t_f140d, x_s3 * t_c28c5);
-    let t_fa74e = T::fma(
-        t_9a9bc,
+    let t_4a910 = -c4 * t_54919;
+    let t_764ee = t_0d2c8 + t_4a910;
+    let t_ca413 = T::fma(y_s3, t_f81db, x_s3 * t_f7d87);
+    let t_1c453 = T::fma(
+        t_ca413,
         t_ced8d,
         T::fma(
             i3_xy,
-            t_5de87,
+            t_79f55,
             T::fma(
                 i3_xx,
-                t_a58e2,
+                t_b7b52,
                 T::fma(
                     d4,
-                    t_7dfbd,
+                    t_764ee,
                     T::fma(
                         -s4,
-                        t_d2402,
+                        t_8257a,
                         T::fma(
                             c4,
-                            t_fcc7f,
+                            t_cb480,
                             T::fma(
-                                -qd3,
-                                t_056a3 - t_a66c3,
+                                -t_fbe90,
+                                t_85bd6,
                                 T::fma(
-                                    t_a96a1,
+                                    t_28dcf,
                                     t_6765f,
-                                    t_23642 - t_a9079 + t_dcf28 + t_e7565 + t_d10d3 + t_7c205
-                                        - t_a3939 - t_fd5fe - t_23bcd - t_e9e17 - t_80bf8 - t_ed8fb
-                                        - t_95421,
+                                    t_23642 + t_7b82f - t_a9079 + t_44ddd + t_004cd + t_019b7
+                                        + t_450b2 - t_58bee - t_85d72 - t_a7a1a - t_8670b - t_6bb39
+                                        - t_d3438 - t_95421,
                                 ),
                             ),
                         ),
@@ -2184,120 +2190,136 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f8a36 = c4 * t_1123f;
-    let t_2109e = s4 * t_8953e;
-    let t_6366d = t_f8a36 + t_2109e - t_22949 - t_b46eb - t_db813;
-    let t_5dbcf = t_6765f * t_6366d;
-    let t_7d72a = t_0bbc3 * t_5de87;
-    let t_be47b = t_25616 * t_ff99c;
-    let t_80e8a = t_b93e9 * t_a078e;
-    let t_5284c = i3_xx * t_6765f;
-    let t_f716d = qd3 * (t_5284c - t_1746b);
-    let t_d3df9 = t_85bd6 * t_a96a1;
-    let t_819b4 = c5 * t_c3908;
-    let t_917b2 = s5 * t_df49e;
-    let t_b28ce = i4_xz * t_49e61;
-    let t_5f325 = i4_yz * t_85928;
-    let t_be652 = a3 * t_7dfbd;
-    let t_500fd = t_fc24e * t_9a9bc;
-    let t_91702 = T::fma(m3, t_9a9bc, t_8e44a + t_15a47);
-    let t_fada3 = T::fma(
+    let t_aeb58 = i3_xx - i3_zz;
+    let t_d381f = i4_yy - i4_xx;
+    let t_5cf5a = T::fma(k2, t_6fcf3, T::fma(t_a078e, t_d381f, t_cb5a4));
+    let t_9509f = c4 * t_5cf5a;
+    let t_27652 = T::fma(-k2, t_4fd99, T::fma(t_25616, t_d381f, -t_5cbf27));
+    let t_daa09 = s4 * t_27652;
+    let t_e65a1 = T::fma(
+        -k2,
+        t_b46eb,
+        T::fma(qd3, t_aeb58, -t_22949 + t_9509f - t_daa09),
+    );
+    let t_6b0df = t_6765f * t_e65a1;
+    let t_797c5 = t_0bbc3 * t_79f55;
+    let t_a7ef3 = t_18675 - t_b4d08;
+    let t_9a8b0 = qd1 * t_72743 * t_a7ef3;
+    let t_7f7dd = -i3_yz * t_85bd6;
+    let t_1cbd0 = t_85bd6 * (t_a03e1 + t_7f7dd);
+    let t_6078e = c5 * t_be711;
+    let t_d01ca = s5 * t_25aea;
+    let t_e7f50 = i4_xz * t_c2a87;
+    let t_91ffd = i4_yz * t_9ff4e;
+    let t_cd66a = a3 * t_764ee;
+    let t_4816e = t_fc24e * t_ca413;
+    let t_77107 = T::fma(m3, t_ca413, t_0d2c8 + t_4a910);
+    let t_9de13 = T::fma(
         -c2,
         T::fma(
             t_e003f,
-            t_fa74e,
+            t_1c453,
             t_2aa3b
                 * T::fma(
                     -k2,
-                    t_f07cc,
-                    t_7d986 + t_16e01 - t_358d9 - t_52f2e - t_17a84 - t_bfd47 - t_37c6c
-                        - t_ed19a + t_80e8a + t_d3df9 + t_819b4 + t_917b2 + t_be652
-                        + t_500fd - t_5f325 - t_b28ce - t_f716d - t_be47b - t_7d72a
-                        - t_5dbcf,
+                    t_e8904,
+                    t_7d986 + t_5f8fc - t_288a2 - t_3f6ca - t_b55db - t_ad712 - t_45748
+                        - t_fe615 + t_1cbd0 + t_6078e + t_d01ca + t_cd66a + t_4816e
+                        - t_91ffd - t_e7f50 - t_9a8b0 - t_797c5 - t_6b0df,
                 ),
         ),
         T::fma(
             -a1,
-            t_91702,
+            t_77107,
             s2
                 * T::fma(
                     -a2,
-                    t_91702,
+                    t_77107,
                     T::fma(
                         t_e003f,
                         T::fma(
                             k2,
-                            t_f07cc,
-                            t_ed19a - t_7d986 + t_37c6c - t_16e01 + t_bfd47 + t_17a84
-                                + t_52f2e + t_358d9 + t_5dbcf + t_7d72a + t_be47b - t_80e8a
-                                + t_f716d - t_d3df9 - t_819b4 - t_917b2 + t_b28ce + t_5f325
-                                - t_be652 - t_500fd,
+                            t_e8904,
+                            t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db
+                                + t_3f6ca + t_288a2 + t_6b0df + t_797c5 + t_9a8b0 - t_1cbd0
+                                - t_6078e - t_d01ca + t_e7f50 + t_91ffd - t_cd66a - t_4816e,
                         ),
-                        t_2aa3b * t_fa74e,
+                        t_2aa3b * t_1c453,
                     ),
                 ),
         ),
     );
-    let t_eca20 = c4 * t_b7cca;
-    let t_8d70b = -s4 * t_1ab55;
-    let t_ca2b1 = y_s3 * t_6765f;
-    let t_650d2 = T::fma(x_s3, t_85bd6, t_ca2b1);
-    let t_2fd53 = T::fma(t_650d2, t_6765f, t_f5034 + t_f8581 + t_686dd);
-    let t_4f6f5 = -c5 * t_8a471;
-    let t_03875 = -s5 * t_3c5a9;
-    let t_66891 = z_s4 * T::fma(-k2 * c4, t_25616, k2 * s4 * t_a078e);
-    let t_857c8 = m4 * T::fma(t_6765f, t_66891, -t_94fbb - t_d099c + t_eba68 - t_7080a);
-    let t_6e0c6 = T::fma(-t_650d2, t_85bd6, -t_94fbb - t_7080a - t_b20cf);
-    let t_e63c3 = T::fma(
-        -t_fada3,
-        t_f348f,
+    let t_2af2d = c4 * t_a8346;
+    let t_34b42 = -s4 * t_54919;
+    let t_2da89 = T::fma(k2, t_884db, -t_51388);
+    let t_8fb08 = T::fma(
+        t_2da89,
+        t_85bd6,
+        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_a8d3e + t_cf8ce),
+    );
+    let t_febc7 = -c5 * t_6d82c;
+    let t_68d1c = -s5 * t_8d7b0;
+    let t_aa511 = z_s4 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
+    let t_7ffb3 = m4 * T::fma(t_6765f, t_aa511, -t_0604f - t_d099c + t_eba68 - t_e4290);
+    let t_781ce = T::fma(k2, t_51388, -t_884db);
+    let t_ddf54 = T::fma(
+        -x_s3 * t_b7ded,
+        t_5c386 * t_5c386,
+        T::fma(-t_781ce, t_6765f, -t_0604f - t_e4290),
+    );
+    let t_c9ad5 = T::fma(
+        -t_9de13,
+        t_464d1,
         (-a2)
             * T::fma(
                 t_e003f,
                 T::fma(
                     m3,
-                    t_6e0c6,
-                    t_68515 - t_edb5b + t_f1d0d + t_4f6f5 + t_03875 + t_857c8,
+                    t_ddf54,
+                    t_4bf07 - t_6569b + t_cf7c1 + t_febc7 + t_68d1c + t_7ffb3,
                 ),
                 t_2aa3b
                     * T::fma(
                         m3,
-                        t_2fd53,
-                        t_95f7c + t_5073c + t_eca20 + t_8d70b - t_720df - t_fb554,
+                        t_8fb08,
+                        t_1260c + t_9b3af + t_2af2d + t_34b42 - t_be6b9 - t_45cea,
                     ),
             ),
     );
-    let t_334ce = T::fma(
+    let t_8611a = i3_yy - i3_xx;
+    let t_c107e = T::fma(-k2, t_056a3, T::fma(t_8611a, t_85bd6, -t_f5b8b));
+    let t_54fcd = T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791));
+    let t_3d82a = T::fma(
         -a3,
-        t_4f6f5 + t_03875 + t_857c8,
+        t_febc7 + t_68d1c + t_7ffb3,
         T::fma(
             -i3_xz,
-            t_a58e2,
+            t_b7b52,
             T::fma(
                 -i3_yz,
-                t_5de87,
+                t_79f55,
                 T::fma(
-                    -t_e63c3,
-                    t_d72f0,
+                    -t_c9ad5,
+                    t_01ba8,
                     T::fma(
-                        -t_fada3,
-                        t_e1975,
+                        -t_9de13,
+                        t_a25f8,
                         T::fma(
                             d4,
-                            t_eca20 + t_8d70b,
+                            t_2af2d + t_34b42,
                             T::fma(
                                 c4,
-                                t_d2402,
+                                t_8257a,
                                 T::fma(
                                     s4,
-                                    t_fcc7f,
+                                    t_cb480,
                                     T::fma(
-                                        T::fma(-k2, t_1746b, -t_4f791 + t_5284c - t_912af),
+                                        -t_54fcd,
                                         t_6765f,
                                         T::fma(
-                                            T::fma(-k2, t_056a3, t_a66c3 - t_f5b8b7 - t_f5b8b4),
+                                            t_c107e,
                                             t_85bd6,
-                                            m3 * T::fma(-x_s3, t_6e0c6, y_s3 * t_2fd53),
+                                            m3 * T::fma(-x_s3, t_ddf54, y_s3 * t_8fb08),
                                         ),
                                     ),
                                 ),
@@ -2308,319 +2330,258 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_6c27a = -t_2109e - t_f8a36;
-    let t_91d93 = T::fma(
+    let t_3c852 = t_daa09 - t_9509f;
+    let t_d6ad0 = T::fma(
         -i4_zz,
-        t_5de87,
+        t_79f55,
         T::fma(
-            -t_334ce,
-            t_18a9d,
+            -t_3d82a,
+            t_55859,
             T::fma(
-                -t_e63c3,
-                t_2b9ce,
+                -t_c9ad5,
+                t_ef03e,
                 T::fma(
-                    -t_fada3,
-                    t_f31e1,
+                    -t_9de13,
+                    t_f0b49,
                     T::fma(
-                        t_6c27a,
+                        t_3c852,
                         t_6765f,
-                        t_80e8a + t_819b4 + t_917b2 - t_5f325 - t_b28ce - t_be47b,
+                        t_6078e + t_d01ca - t_91ffd - t_e7f50 - t_9a8b0,
                     ),
                 ),
             ),
         ),
     );
-    let t_43649 = T::fma(
-        -t_91d93,
-        t_19d36,
+    let t_03574 = t_5f7d7 - t_2f4c1;
+    let t_1f9c6 = T::fma(
+        -t_d6ad0,
+        t_ae525,
         T::fma(
-            -t_334ce,
-            t_49b6a,
+            -t_3d82a,
+            t_abd9e,
             T::fma(
-                -t_e63c3,
-                t_df46e,
+                -t_c9ad5,
+                t_804be,
                 T::fma(
-                    -t_fada3,
-                    t_9f885,
-                    t_8b4df + t_83fbe + t_9126c + t_f453a + t_beec1 + t_ca91b + t_ec25e
-                        + t_3b5e0 + t_1fbae,
-                ),
-            ),
-        ),
-    );
-    let t_b5c1a = T::fma(
-        -t_43649,
-        t_f965c,
-        T::fma(
-            -t_91d93,
-            t_aceb9,
-            T::fma(
-                -t_334ce,
-                t_05704,
-                T::fma(
-                    -t_e63c3,
-                    t_c836f,
+                    -t_9de13,
+                    t_5d914,
                     T::fma(
-                        -t_fada3,
-                        t_f6629,
-                        t_6314e + t_473a5 + t_d00b9 + t_dccdb + t_4d17e + t_c273f
-                            + t_f53cb + t_20ead,
+                        -t_03574,
+                        t_f1260,
+                        t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
+                            + t_e9097,
                     ),
                 ),
             ),
         ),
     );
-    let t_9c004 = T::fma(-t_b5c1a, t_81969c, t_bbca4 * t_43649);
-    let t_47e44 = T::fma(
-        -t_b5c1a,
-        t_e9630,
-        T::fma(-t_9c004, t_19d36, t_9704a * t_91d93),
-    );
-    let t_64fb5 = T::fma(
-        -t_b5c1a,
-        t_fa742,
-        T::fma(-t_9c004, t_49b6a, T::fma(-t_47e44, t_18a9d, t_6bd3c * t_334ce)),
-    );
-    let t_2c38a = T::fma(
-        -t_b5c1a,
-        t_4863d,
+    let t_76ba4 = T::fma(
+        -t_1f9c6,
+        t_7008e,
         T::fma(
-            -t_9c004,
-            t_df46e,
-            T::fma(-t_47e44, t_2b9ce, T::fma(-t_64fb5, t_d72f0, t_42f2b * t_e63c3)),
+            -t_d6ad0,
+            t_f3a90,
+            T::fma(
+                -t_3d82a,
+                t_d487c,
+                T::fma(
+                    -t_c9ad5,
+                    t_3c1f8,
+                    T::fma(
+                        -t_9de13,
+                        t_65872,
+                        t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
+                            + t_6861e,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_28b99 = T::fma(-t_76ba4, t_1a4cb, t_2189b * t_1f9c6);
+    let t_f135c = T::fma(
+        -t_76ba4,
+        t_defd1,
+        T::fma(-t_28b99, t_ae525, t_d361e * t_d6ad0),
+    );
+    let t_17ebc = T::fma(
+        -t_76ba4,
+        t_05a5f,
+        T::fma(-t_28b99, t_abd9e, T::fma(-t_f135c, t_55859, t_af91d * t_3d82a)),
+    );
+    let t_b1a6e = T::fma(
+        -t_76ba4,
+        t_87609,
+        T::fma(
+            -t_28b99,
+            t_804be,
+            T::fma(-t_f135c, t_ef03e, T::fma(-t_17ebc, t_01ba8, t_16691 * t_c9ad5)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e9e0a7b6
     let dqdd_dq_3 = T::fma(
-        -t_b5c1a,
-        t_355d3,
+        -t_76ba4,
+        t_9b429,
         T::fma(
-            -t_9c004,
-            t_9f885,
+            -t_28b99,
+            t_5d914,
             T::fma(
-                -t_47e44,
-                t_f31e1,
-                T::fma(-t_64fb5, t_e1975, T::fma(-t_2c38a, t_f348f, t_3773b * t_fada3)),
+                -t_f135c,
+                t_f0b49,
+                T::fma(-t_17ebc, t_a25f8, T::fma(-t_b1a6e, t_464d1, t_aeb7c * t_9de13)),
             ),
         ),
     );
-    let t_37190 = i4_yy * t_25616;
-    let t_87b35 = k2 * t_4fd99;
-    let t_d01c9 = i4_xx * t_a078e;
-    let t_c8499 = -t_55942 + t_b7e11 - t_d6128;
-    let t_2cc3c = i4_yz * t_c8499;
+    let t_f9be4 = t_a078e * t_5cf5a;
+    let t_78ff0 = t_25616 * t_27652;
+    let t_44137 = -t_55942 + t_b6ff6 - t_c0894;
+    let t_1b0f5 = i4_yz * t_44137;
     let t_a021c = c5 * t_a078e;
     let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
     let t_9a969 = -qd6 * t_9120d;
-    let t_46d8d = c6 * t_b3453;
+    let t_a6b6f = c6 * t_c0925;
     let t_86aea = s5 * t_a078e;
-    let t_60814 = T::fma(-c5, t_26076, qd5 * t_86aea);
-    let t_17a7d = -s6 * t_60814;
-    let t_43e5f = T::fma(
+    let t_d242a = T::fma(-c5, t_d5eb7, qd5 * t_86aea);
+    let t_b29b7 = -s6 * t_d242a;
+    let t_5c952 = T::fma(
         t_c8649,
         t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_9a969 + t_46d8d + t_17a7d),
+        T::fma(-t_0bf09, t_86aea, t_9a969 + t_a6b6f + t_b29b7),
     );
     let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_6930e = T::fma(-x_ct, t_192e5, y_ct * t_9120d);
-    let t_b0eb1 = T::fma(-z_ct, t_9120d, (-x_ct) * t_86aea);
-    let t_c3f61 = t_6e17d - t_d2ad6;
-    let t_8e30d = c5 * t_c3f61;
-    let t_510ac = -c6 * t_8e30d;
-    let t_cb45a = s6 * t_7ba65;
-    let t_3fad3 = t_9a969 + t_46d8d + t_17a7d;
+    let t_23ba7 = t_511f8 - t_8b303;
+    let t_d7570 = c5 * t_23ba7;
+    let t_05920 = -c6 * t_d7570;
+    let t_ff972 = s6 * t_b78ea;
+    let t_affce = t_9a969 + t_a6b6f + t_b29b7;
     let t_9dc1e = qd5 * t_a021c;
-    let t_9a46b = s5 * t_26076;
-    let t_a9c3f = -t_9dc1e - t_9a46b;
-    let t_8e38f = T::fma(
+    let t_1a16c = s5 * t_d5eb7;
+    let t_635bb = -t_9dc1e - t_1a16c;
+    let t_eb468 = T::fma(
         -y_ct,
-        t_a9c3f,
+        t_635bb,
         T::fma(
             z_ct,
-            t_3fad3,
+            t_affce,
             T::fma(
-                -t_c8649,
-                t_b0eb1,
+                t_72223,
+                t_86aea,
                 T::fma(
-                    t_bbe9a,
-                    t_6930e,
-                    T::fma(
-                        t_829e1,
-                        t_86aea,
-                        T::fma(t_0bb2c, t_192e5, T::fma(d7, t_43e5f, t_510ac + t_cb45a)),
-                    ),
+                    -t_5ed85,
+                    t_192e5,
+                    T::fma(-t_fde8c, t_9120d, T::fma(d7, t_5c952, t_05920 + t_ff972)),
                 ),
             ),
         ),
     );
-    let t_31724 = c6 * t_60814;
-    let t_ec3d0 = s6 * t_b3453;
+    let t_88ded = c6 * t_d242a;
+    let t_8677c = s6 * t_c0925;
     let t_5e144 = qd6 * t_192e5;
-    let t_86bcd = T::fma(
+    let t_6eef3 = T::fma(
         t_c8649,
         t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_31724 - t_ec3d0 - t_5e144),
+        T::fma(-t_bbe9a, t_86aea, -t_88ded - t_8677c - t_5e144),
     );
-    let t_04ff5 = T::fma(y_ct, t_86aea, z_ct * t_192e5);
-    let t_06157 = c6 * t_7ba65;
-    let t_ac989 = s6 * t_8e30d;
-    let t_d1c10 = t_5e144 + t_ec3d0 + t_31724;
-    let t_fcd1e = T::fma(
+    let t_2204f = c6 * t_b78ea;
+    let t_0148b = s6 * t_d7570;
+    let t_05137 = t_5e144 + t_8677c + t_88ded;
+    let t_8e0f2 = T::fma(
         -z_ct,
-        t_d1c10,
+        t_05137,
         T::fma(
             x_ct,
-            t_a9c3f,
+            t_635bb,
             T::fma(
-                -t_0bf09,
-                t_6930e,
+                t_436b1,
+                t_86aea,
                 T::fma(
-                    t_c8649,
-                    t_04ff5,
-                    T::fma(
-                        -t_0bb2c,
-                        t_9120d,
-                        T::fma(-t_91931, t_86aea, T::fma(d7, t_86bcd, t_06157 + t_ac989)),
-                    ),
+                    -t_5d382,
+                    t_192e5,
+                    T::fma(-t_69774, t_9120d, T::fma(d7, t_6eef3, t_2204f + t_0148b)),
                 ),
             ),
         ),
     );
-    let t_56498 = m_t * T::fma(-x_ct, t_fcd1e, y_ct * t_8e38f);
-    let t_4738a = T::fma(
-        -i6_xz,
-        t_86aea,
-        T::fma(
-            i6_xy,
-            t_192e5,
-            T::fma(
-                i6_xx,
-                t_9120d,
-                T::fma(-i_t_xz, t_86aea, T::fma(i_t_xy, t_192e5, i_t_xx * t_9120d)),
-            ),
-        ),
-    );
-    let t_d899f = t_bbe9a * t_4738a;
-    let t_d7302 = T::fma(
-        -i_t_xy,
-        t_9120d,
-        T::fma(
-            -i_t_yy,
-            t_192e5,
-            T::fma(
-                -i6_xy,
-                t_9120d,
-                T::fma(-i6_yy, t_192e5, T::fma(i_t_yz, t_86aea, i6_yz * t_86aea)),
-            ),
-        ),
-    );
-    let t_20f09 = t_0bf09 * t_d7302;
-    let t_9bec6 = t_4390e * t_192e5;
-    let t_530d9 = t_88088 * t_9120d;
-    let t_f30ab = t_da661 * t_3fad3;
-    let t_e8b3b = t_6b412 * t_a9c3f;
-    let t_516bd = t_3d01b * t_d1c10;
-    let t_53d11 = s5 * i5_xy;
-    let t_f360d = c5 * i5_xx;
-    let t_6e2c8 = i5_xz * t_25616;
-    let t_b2651 = T::fma(t_a078e, t_53d11 - t_f360d, t_6e2c8);
-    let t_1b038 = c5 * i5_xz;
-    let t_289b0 = s5 * i5_yz;
-    let t_2df4e = i5_zz * t_25616;
-    let t_153b0 = T::fma(t_a078e, -t_1b038 + t_289b0, t_2df4e);
-    let t_c6aba = t_9dc1e + t_9a46b;
-    let t_dc0bf = T::fma(
+    let t_9f1d2 = m_t * T::fma(-x_ct, t_8e0f2, y_ct * t_eb468);
+    let t_bca78 = c5 * t_21e71;
+    let t_54fa4 = t_f10a9 * t_192e5;
+    let t_48233 = t_8e84c * t_9120d;
+    let t_4ab06 = t_da661 * t_affce;
+    let t_dd6da = t_6b412 * t_635bb;
+    let t_9e12c = t_3d01b * t_05137;
+    let t_26483 = t_9dc1e + t_1a16c;
+    let t_ee30c = T::fma(
         i5_yy,
-        t_c6aba,
+        t_26483,
         T::fma(
             i5_xy,
-            t_60814,
+            t_d242a,
             T::fma(
                 i5_yz,
-                t_b3453,
+                t_c0925,
                 T::fma(
-                    -t_3def5,
-                    t_153b0,
+                    t_25616,
+                    t_a89c5,
                     T::fma(
-                        t_a5b74,
-                        t_b2651,
+                        t_a078e,
                         T::fma(
-                            t_27abe,
-                            t_a021c,
-                            T::fma(
-                                t_25616,
-                                t_df3a9,
-                                t_56498 + t_d899f + t_20f09 + t_9bec6 + t_530d9 + t_f30ab
-                                    + t_e8b3b + t_516bd,
-                            ),
+                            s5,
+                            t_3edeb - t_4e288 + t_8d8e3 - t_dc596 + t_12f84 - t_5f7d7,
+                            -t_bca78,
                         ),
+                        t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
                     ),
                 ),
             ),
         ),
     );
-    let t_73401 = c5 * t_dc0bf;
-    let t_b0b03 = c5 * i5_xy;
-    let t_a97f7 = s5 * i5_yy;
-    let t_b9384 = i5_yz * t_25616;
-    let t_847f3 = T::fma(t_a078e, -t_b0b03 + t_a97f7, t_b9384);
+    let t_01a4d = c5 * t_ee30c;
+    let t_4f06b = c5 * t_f9c58;
+    let t_a2bc7 = s5 * t_1c177;
     let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_92195 = s5 * t_c3f61;
-    let t_604ae = T::fma(
+    let t_02a9b = T::fma(
         -x_ct,
-        t_3fad3,
+        t_affce,
         T::fma(
             y_ct,
-            t_d1c10,
+            t_05137,
             T::fma(
-                -t_bbe9a,
-                t_04ff5,
+                -t_6b5dc,
+                t_192e5,
                 T::fma(
-                    t_0bf09,
-                    t_b0eb1,
-                    T::fma(
-                        -t_91931,
-                        t_192e5,
-                        T::fma(t_829e1, t_9120d, T::fma(d7, t_c7839, -t_92195)),
-                    ),
+                    -t_96052,
+                    t_9120d,
+                    T::fma(s5, T::fma(t_a078e, t_27b08, t_8b303 - t_511f8), d7 * t_c7839),
                 ),
             ),
         ),
     );
-    let t_6974b = t_17ba5 + t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa;
-    let t_c471a = i_t_xz * t_9120d;
-    let t_ee30f = i_t_yz * t_192e5;
-    let t_957b2 = i_t_zz * t_86aea;
-    let t_14e37 = i6_xz * t_9120d;
-    let t_7ff5a = i6_yz * t_192e5;
-    let t_8d777 = i6_zz * t_86aea;
-    let t_e4407 = T::fma(z_s6, t_86bcd, t_06157 + t_ac989);
-    let t_5dd4a = T::fma(
-        -t_e4407,
+    let t_1cb98 = T::fma(z_s6, t_6eef3, t_2204f + t_0148b);
+    let t_7e98a = T::fma(
+        -t_1cb98,
         t_335d7,
         T::fma(
             t_d902c,
-            t_d1c10,
+            t_05137,
             T::fma(
                 t_adf24,
-                t_a9c3f,
+                t_635bb,
                 T::fma(
                     t_51ddb,
-                    t_3fad3,
+                    t_affce,
                     T::fma(
-                        t_4244e,
-                        t_192e5,
+                        t_60724,
+                        t_9120d,
                         T::fma(
-                            t_c8649,
-                            t_d7302,
+                            t_d3b41,
+                            t_192e5,
                             T::fma(
-                                t_bbe9a,
-                                t_c471a + t_ee30f - t_957b2 + t_14e37 + t_7ff5a - t_8d777,
                                 T::fma(
-                                    t_6974b,
-                                    t_86aea,
-                                    m_t * T::fma(y_ct, t_604ae, t_c6546 * t_fcd1e),
+                                    k2,
+                                    t_8705d,
+                                    T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
                                 ),
+                                t_86aea,
+                                m_t * T::fma(y_ct, t_02a9b, t_c6546 * t_8e0f2),
                             ),
                         ),
                     ),
@@ -2628,34 +2589,33 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_d5a95 = -t_0ca32 - t_1bcf1 - t_0082f - t_6bc41 - t_5934e - t_78d2d;
-    let t_27676 = T::fma(z_s6, t_43e5f, t_510ac + t_cb45a);
-    let t_a60c6 = T::fma(
-        t_27676,
+    let t_021a1 = T::fma(z_s6, t_5c952, t_05920 + t_ff972);
+    let t_94383 = T::fma(
+        t_021a1,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_d1c10,
+            t_05137,
             T::fma(
                 t_f3d40,
-                t_a9c3f,
+                t_635bb,
                 T::fma(
                     t_e32c6,
-                    t_3fad3,
+                    t_affce,
                     T::fma(
-                        t_51591,
+                        t_58f6f,
                         t_9120d,
                         T::fma(
-                            t_c8649,
-                            t_4738a,
+                            t_cbcc3,
+                            t_192e5,
                             T::fma(
-                                t_0bf09,
-                                t_957b2 + t_8d777 - t_ee30f - t_c471a - t_7ff5a - t_14e37,
                                 T::fma(
-                                    t_d5a95,
-                                    t_86aea,
-                                    m_t * T::fma(-x_ct, t_604ae, t_c95d4 * t_8e38f),
+                                    -k2,
+                                    t_6bc41,
+                                    T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
                                 ),
+                                t_86aea,
+                                m_t * T::fma(-x_ct, t_02a9b, t_c95d4 * t_eb468),
                             ),
                         ),
                     ),
@@ -2663,116 +2623,98 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_f65b7 = T::fma(
+    let t_50fe5 = T::fma(
         i5_xy,
-        t_c6aba,
+        t_26483,
         T::fma(
             i5_xx,
-            t_60814,
+            t_d242a,
             T::fma(
                 -s6,
-                t_a60c6,
+                t_94383,
                 T::fma(
                     c6,
-                    t_5dd4a,
+                    t_7e98a,
                     T::fma(
                         i5_xz,
-                        t_b3453,
-                        T::fma(
-                            -t_a5b74,
-                            t_847f3,
-                            T::fma(
-                                t_20fb2,
-                                t_153b0,
-                                T::fma(-t_25616, t_0503f, t_27abe * t_86aea),
-                            ),
-                        ),
+                        t_c0925,
+                        T::fma(t_25616, t_69a78, t_a078e * (-t_4f06b + t_a2bc7)),
                     ),
                 ),
             ),
         ),
     );
-    let t_c4065 = s5 * t_f65b7;
-    let t_25dc0 = i4_xz * t_26076;
-    let t_a5d95 = T::fma(m6, t_27676, m_t * t_8e38f);
-    let t_8f8f5 = T::fma(m6, t_e4407, m_t * t_fcd1e);
-    let t_148df = T::fma(-s6, t_8f8f5, T::fma(c6, t_a5d95, (-m5) * t_8e30d));
-    let t_6f9d2 = c5 * t_148df;
-    let t_d4e2f = T::fma(
+    let t_0a37c = s5 * t_50fe5;
+    let t_2cca1 = i4_xz * t_d5eb7;
+    let t_93b9c = T::fma(m6, t_021a1, m_t * t_eb468);
+    let t_9f812 = T::fma(m6, t_1cb98, m_t * t_8e0f2);
+    let t_6e794 = T::fma(-s6, t_9f812, T::fma(c6, t_93b9c, (-m5) * t_d7570));
+    let t_82118 = c5 * t_6e794;
+    let t_2676a = s5 * t_23ba7;
+    let t_5c82b = T::fma(
         -m_t,
-        t_604ae,
-        T::fma(m5, t_92195, (-m6) * T::fma(z_s6, t_c7839, -t_92195)),
+        t_02a9b,
+        T::fma(m5, t_2676a, (-m6) * T::fma(z_s6, t_c7839, -t_2676a)),
     );
-    let t_08927 = s5 * t_d4e2f;
-    let t_52731 = T::fma(
+    let t_c89cb = s5 * t_5c82b;
+    let t_8521d = T::fma(
         z_s4,
-        t_f66c4 + t_4fa32 + t_ec347 - t_3e51c,
-        -t_ccba5 - t_65616,
+        t_f66c4 + t_031b2 + t_e2888 - t_3e51c,
+        -t_4af39 - t_a0569,
     );
-    let t_edbd8 = T::fma(
+    let t_6a2e7 = T::fma(
         -m4,
-        t_52731,
+        t_8521d,
         T::fma(
             c6,
-            t_8f8f5,
-            T::fma(s6, t_a5d95, T::fma(m5, t_7ba65, t_377db - t_c7401 - t_c3c2d)),
+            t_9f812,
+            T::fma(s6, t_93b9c, T::fma(m5, t_b78ea, t_26fed - t_ced09 - t_4baa0)),
         ),
     );
-    let t_7290a = T::fma(
+    let t_9298e = T::fma(
         c4,
-        t_edbd8,
-        s4 * (-t_c0f21 - t_7b838 - t_5d46f + t_6f9d2 - t_08927),
+        t_6a2e7,
+        s4 * (-t_4422d - t_9aa81 - t_ffabf + t_82118 - t_c89cb),
     );
-    let t_754b4 = T::fma(
+    let t_029fc = T::fma(
         -a3,
-        t_7290a,
-        T::fma(
-            t_a078e,
-            T::fma(k2, t_6fcf3, t_709d2 + t_cb5a4 - t_d01c9),
-            T::fma(
-                t_25616,
-                t_1379b + t_5cbf2 - t_37190 + t_87b35,
-                t_2cc3c - t_73401 - t_c4065 + t_25dc0,
-            ),
-        ),
+        t_9298e,
+        t_f9be4 - t_78ff0 + t_1b0f5 - t_01a4d - t_0a37c + t_2cca1,
     );
-    let t_f9617 = t_3def5 * t_847f3;
-    let t_dc4e1 = T::fma(-i4_yz, t_25616, i4_xz * t_a078e);
-    let t_b61df = t_25616 * t_dc4e1;
-    let t_ffb74 = i5_zz * t_b3453;
-    let t_683ac = s6 * t_5dd4a;
-    let t_106b1 = i5_yz * t_c6aba;
-    let t_d51ea = i5_xz * t_60814;
-    let t_cc040 = c6 * t_a60c6;
-    let t_843b9 = i4_yy * t_c8499;
-    let t_b9439 = t_5ac7d * (t_d01c9 - t_6fcf3);
-    let t_4779e = t_20fb2 * t_b2651;
-    let t_0d744 = s5 * t_df3a9;
-    let t_316e6 = c5 * t_0503f;
-    let t_cee78 = t_a078e * (t_0d744 + t_316e6 - t_935f0 - t_675ba - t_ff842);
-    let t_6fb8e = T::fma(
-        -t_52731,
+    let t_d5db0 = i5_zz * t_c0925;
+    let t_603a3 = s6 * t_7e98a;
+    let t_7153b = i5_yz * t_26483;
+    let t_64f3e = i5_xz * t_d242a;
+    let t_11ea9 = c6 * t_94383;
+    let t_464b8 = i4_yy * t_44137;
+    let t_e307b = t_25616 * t_a1fec;
+    let t_9796c = c5 * t_88742;
+    let t_381d4 = s5 * t_cb8b2;
+    let t_f0963 = t_a078e * (t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4);
+    let t_12366 = T::fma(
+        -t_8521d,
         t_379a8,
         T::fma(
             i4_xx,
-            t_26076,
+            t_d5eb7,
             T::fma(
                 s5,
-                t_dc0bf,
+                t_ee30c,
                 T::fma(
                     -c5,
-                    t_f65b7,
+                    t_50fe5,
                     T::fma(
                         i4_xy,
-                        t_c8499,
+                        t_44137,
                         T::fma(
-                            -t_5ac7d,
-                            t_4fd99 - t_37190,
+                            -t_25616,
+                            t_ecca0,
                             T::fma(
                                 t_a078e,
-                                t_dc4e1,
-                                t_31398 + t_43350 + t_2be88 + t_45b67 + t_68b7e + t_1666e
-                                    - t_9f4dc - t_35f62 - t_c8e55 - t_3487e - t_d7b65 - t_bb3f1,
+                                t_d8dca,
+                                t_31398 + t_fd4ac + t_c80dd + t_b32fe + t_8367b + t_c83ea
+                                    + t_e4b59 - t_6bf7d - t_9292e - t_658c9 - t_d7724 - t_d7b65
+                                    - t_bb3f1,
                             ),
                         ),
                     ),
@@ -2780,197 +2722,190 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_b03fa = T::fma(
+    let t_9c357 = T::fma(
         d4,
-        t_7290a,
+        t_9298e,
         T::fma(
             c4,
-            t_6fb8e,
+            t_12366,
             s4
                 * T::fma(
                     -k2,
-                    t_5d7e7,
-                    t_a4d93 + t_c621b + t_f9617 + t_b61df + t_ffb74 + t_683ac + t_106b1
-                        + t_d51ea + t_cc040 - t_f5a0e - t_8c0d4 - t_c528d - t_c2548
-                        - t_843b9 - t_b9439 - t_4779e - t_cee78,
+                    t_0b41f,
+                    t_a4d93 + t_6a22a + t_d5db0 + t_603a3 + t_7153b + t_64f3e + t_11ea9
+                        - t_23326 - t_3e616 - t_5779c - t_c2548 - t_464b8 - t_e307b
+                        - t_f0963,
                 ),
         ),
     );
-    let t_54053 = T::fma(
+    let t_8044e = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_754b4, t_e003f * t_b03fa),
+        T::fma(-t_2aa3b, t_029fc, t_e003f * t_9c357),
         T::fma(
             -a1,
-            t_7290a,
-            s2 * T::fma(-a2, t_7290a, T::fma(t_2aa3b, t_b03fa, t_e003f * t_754b4)),
+            t_9298e,
+            s2 * T::fma(-a2, t_9298e, T::fma(t_2aa3b, t_9c357, t_e003f * t_029fc)),
         ),
     );
-    let t_83449 = T::fma(-s5, t_148df, (-c5) * t_d4e2f);
-    let t_70d01 = T::fma(
+    let t_34bd7 = T::fma(-s5, t_6e794, (-c5) * t_5c82b);
+    let t_d8372 = T::fma(
         c4,
-        t_c0f21 + t_7b838 + t_5d46f - t_6f9d2 + t_08927,
-        s4 * t_edbd8,
+        t_4422d + t_9aa81 + t_ffabf - t_82118 + t_c89cb,
+        s4 * t_6a2e7,
     );
-    let t_aa99a = T::fma(
-        -t_54053,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_70d01, t_e003f * t_83449),
+    let t_c8795 = T::fma(
+        -t_8044e,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_d8372, t_e003f * t_34bd7),
     );
-    let t_d22be = T::fma(
+    let t_7b195 = T::fma(
         -a3,
-        t_83449,
+        t_34bd7,
         T::fma(
-            -t_aa99a,
-            t_d72f0,
+            -t_c8795,
+            t_01ba8,
             T::fma(
-                -t_54053,
-                t_e1975,
+                -t_8044e,
+                t_a25f8,
                 T::fma(
                     d4,
-                    t_70d01,
+                    t_d8372,
                     T::fma(
                         c4,
                         T::fma(
                             k2,
-                            t_5d7e7,
-                            t_c2548 - t_a4d93 - t_c621b + t_c528d + t_8c0d4 + t_f5a0e
-                                + t_cee78 + t_4779e - t_f9617 + t_b9439 - t_b61df - t_ffb74
-                                + t_843b9 - t_683ac - t_106b1 - t_d51ea - t_cc040,
+                            t_0b41f,
+                            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_23326
+                                + t_f0963 + t_e307b - t_d5db0 + t_464b8 - t_603a3 - t_7153b
+                                - t_64f3e - t_11ea9,
                         ),
-                        s4 * t_6fb8e,
+                        s4 * t_12366,
                     ),
                 ),
             ),
         ),
     );
-    let t_fa2d1 = T::fma(
-        -t_d22be,
-        t_18a9d,
+    let t_dbb01 = T::fma(
+        -t_7b195,
+        t_55859,
         T::fma(
-            -t_aa99a,
-            t_2b9ce,
+            -t_c8795,
+            t_ef03e,
             T::fma(
-                -t_54053,
-                t_f31e1,
-                T::fma(
-                    t_a078e,
-                    T::fma(-k2, t_6fcf3, t_d01c9 - t_cb5a4 - t_709d2),
-                    T::fma(
-                        t_25616,
-                        T::fma(-k2, t_4fd99, t_37190 - t_5cbf2 - t_1379b),
-                        t_73401 + t_c4065 - t_2cc3c - t_25dc0,
-                    ),
-                ),
+                -t_8044e,
+                t_f0b49,
+                t_78ff0 + t_01a4d + t_0a37c - t_1b0f5 - t_2cca1 - t_f9be4,
             ),
         ),
     );
-    let t_42593 = T::fma(
-        -t_fa2d1,
-        t_19d36,
+    let t_1a758 = T::fma(
+        -t_dbb01,
+        t_ae525,
         T::fma(
-            -t_d22be,
-            t_49b6a,
+            -t_7b195,
+            t_abd9e,
             T::fma(
-                -t_aa99a,
-                t_df46e,
+                -t_c8795,
+                t_804be,
                 T::fma(
-                    -t_54053,
-                    t_9f885,
+                    -t_8044e,
+                    t_5d914,
                     T::fma(
-                        t_a078e,
-                        t_0d744 + t_316e6,
-                        t_4779e - t_f9617 - t_ffb74 - t_683ac - t_106b1 - t_d51ea
-                            - t_cc040,
+                        -t_25616,
+                        t_03574,
+                        T::fma(
+                            t_a078e,
+                            t_9796c - t_381d4,
+                            -t_d5db0 - t_603a3 - t_7153b - t_64f3e - t_11ea9,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5d4b1 = T::fma(
-        -t_42593,
-        t_f965c,
+    let t_d730b = T::fma(
+        -t_1a758,
+        t_7008e,
         T::fma(
-            -t_fa2d1,
-            t_aceb9,
+            -t_dbb01,
+            t_f3a90,
             T::fma(
-                -t_d22be,
-                t_05704,
+                -t_7b195,
+                t_d487c,
                 T::fma(
-                    -t_aa99a,
-                    t_c836f,
+                    -t_c8795,
+                    t_3c1f8,
                     T::fma(
-                        -t_54053,
-                        t_f6629,
-                        t_56498 + t_d899f + t_20f09 + t_9bec6 + t_530d9 + t_f30ab
-                            + t_e8b3b + t_516bd,
+                        -t_8044e,
+                        t_65872,
+                        T::fma(
+                            t_3edeb - t_4e288 + t_8d8e3 - t_dc596,
+                            t_86aea,
+                            t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d49fc = T::fma(-t_5d4b1, t_81969c, t_bbca4 * t_42593);
-    let t_51d76 = T::fma(
-        -t_5d4b1,
-        t_e9630,
-        T::fma(-t_d49fc, t_19d36, t_9704a * t_fa2d1),
+    let t_46d9c = T::fma(-t_d730b, t_1a4cb, t_2189b * t_1a758);
+    let t_29f05 = T::fma(
+        -t_d730b,
+        t_defd1,
+        T::fma(-t_46d9c, t_ae525, t_d361e * t_dbb01),
     );
-    let t_10ec2 = T::fma(
-        -t_5d4b1,
-        t_fa742,
-        T::fma(-t_d49fc, t_49b6a, T::fma(-t_51d76, t_18a9d, t_6bd3c * t_d22be)),
+    let t_50989 = T::fma(
+        -t_d730b,
+        t_05a5f,
+        T::fma(-t_46d9c, t_abd9e, T::fma(-t_29f05, t_55859, t_af91d * t_7b195)),
     );
-    let t_76a1d = T::fma(
-        -t_5d4b1,
-        t_4863d,
+    let t_57cf7 = T::fma(
+        -t_d730b,
+        t_87609,
         T::fma(
-            -t_d49fc,
-            t_df46e,
-            T::fma(-t_51d76, t_2b9ce, T::fma(-t_10ec2, t_d72f0, t_42f2b * t_aa99a)),
+            -t_46d9c,
+            t_804be,
+            T::fma(-t_29f05, t_ef03e, T::fma(-t_50989, t_01ba8, t_16691 * t_c8795)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_5d4b1,
-        t_355d3,
+        -t_d730b,
+        t_9b429,
         T::fma(
-            -t_d49fc,
-            t_9f885,
+            -t_46d9c,
+            t_5d914,
             T::fma(
-                -t_51d76,
-                t_f31e1,
-                T::fma(-t_10ec2, t_e1975, T::fma(-t_76a1d, t_f348f, t_3773b * t_54053)),
+                -t_29f05,
+                t_f0b49,
+                T::fma(-t_50989, t_a25f8, T::fma(-t_57cf7, t_464d1, t_aeb7c * t_8044e)),
             ),
         ),
     );
-    let t_324ea = i5_yy * t_3def5;
-    let t_8239a = t_a5b74 * (t_70ddf - t_324ea);
-    let t_e9a62 = c6 * t_20fb2;
-    let t_ad927 = -qd6 * t_e9a62;
-    let t_2df1b = -s6 * t_a0423;
+    let t_5b244 = t_3def5 * t_1c177;
+    let t_fd336 = qd6 * t_20fb2;
+    let t_15167 = -c6 * t_fd336;
+    let t_2c467 = -s6 * t_3a3a0;
     let t_1d1f1 = c6 * t_c8649;
-    let t_67e7e = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_ad927 + t_2df1b));
-    let t_377a8 = s6 * t_20fb2;
-    let t_f3f2b = t_20fb2 * t_78466;
-    let t_dc6d3 = x_ct * t_3def5;
-    let t_e90d5 = T::fma(-z_ct, t_e9a62, t_dc6d3);
-    let t_a3311 = c6 * t_be278;
-    let t_80b4a = t_ad927 + t_2df1b;
-    let t_44f47 = T::fma(
+    let t_9b43d = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_2c467));
+    let t_3defb = s6 * t_5ed85;
+    let t_75550 = t_15167 + t_2c467;
+    let t_5b850 = T::fma(
         z_ct,
-        t_80b4a,
+        t_75550,
         T::fma(
             -y_ct,
-            t_74b06,
+            t_d435e,
             T::fma(
-                -t_c8649,
-                t_e90d5,
+                -t_3def5,
+                t_72223,
                 T::fma(
-                    t_bbe9a,
-                    t_f3f2b,
+                    t_20fb2,
+                    t_3defb,
                     T::fma(
-                        -t_3def5,
-                        t_829e1,
-                        T::fma(-t_0bb2c, t_377a8, T::fma(d7, t_67e7e, t_a3311)),
+                        c6,
+                        T::fma(-t_20fb2, t_fde8c, t_9413e - t_26be0),
+                        d7 * t_9b43d,
                     ),
                 ),
             ),
@@ -2979,615 +2914,552 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_b1006 = s6 * t_bbe9a;
     let t_bd16e = c6 * t_0bf09;
     let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_fdba6 = c6 * t_829e1;
-    let t_cd716 = s6 * t_91931;
-    let t_99f86 = -y_ct * t_3def5;
-    let t_be09d = T::fma(-z_ct, t_377a8, t_99f86);
-    let t_7367f = qd6 * t_377a8;
-    let t_f6930 = c6 * t_a0423;
-    let t_3f5d2 = -t_7367f + t_f6930;
-    let t_25c45 = T::fma(
+    let t_3dc45 = c6 * t_96052;
+    let t_22ca7 = s6 * t_6b5dc;
+    let t_c7bcf = s6 * t_fd336;
+    let t_05d54 = c6 * t_3a3a0;
+    let t_82d63 = -t_c7bcf + t_05d54;
+    let t_43dcd = T::fma(
         -x_ct,
-        t_80b4a,
+        t_75550,
         T::fma(
             y_ct,
-            t_3f5d2,
+            t_82d63,
             T::fma(
-                -t_bbe9a,
-                t_be09d,
+                -t_3def5,
+                t_27b08,
                 T::fma(
-                    t_0bf09,
-                    t_e90d5,
-                    T::fma(
-                        t_20fb2,
-                        t_fdba6 + t_cd716,
-                        T::fma(d7, t_437e5, -t_5a13e - t_4823a),
-                    ),
+                    t_20fb2,
+                    -t_3dc45 + t_22ca7,
+                    T::fma(d7, t_437e5, -t_96844 - t_e739a),
                 ),
             ),
         ),
     );
-    let t_95d80 = i_t_zz * t_3def5;
-    let t_76c18 = c6 * i_t_xz;
-    let t_c9092 = s6 * i_t_yz;
-    let t_0d4a2 = (t_76c18 - t_c9092) * t_20fb2;
-    let t_0e341 = i6_zz * t_3def5;
-    let t_f9935 = c6 * i6_xz;
-    let t_ee9cf = s6 * i6_yz;
-    let t_4a2eb = (t_f9935 - t_ee9cf) * t_20fb2;
-    let t_8685c = c6 * i_t_xx;
-    let t_d41af = s6 * i_t_xy;
-    let t_1243c = c6 * i6_xx;
-    let t_40873 = s6 * i6_xy;
-    let t_c33ac = T::fma(
-        i6_xz,
-        t_3def5,
-        T::fma(
-            t_20fb2,
-            t_1243c - t_40873,
-            T::fma(i_t_xz, t_3def5, t_20fb2 * (t_8685c - t_d41af)),
-        ),
-    );
-    let t_7c4b0 = T::fma(z_s6, t_67e7e, t_a3311);
-    let t_d6a41 = T::fma(
-        t_7c4b0,
+    let t_48b8f = T::fma(c6, t_ae99c, z_s6 * t_9b43d);
+    let t_1eea6 = T::fma(
+        t_48b8f,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_3f5d2,
+            t_82d63,
             T::fma(
                 t_e32c6,
-                t_80b4a,
+                t_75550,
                 T::fma(
                     t_f3d40,
-                    t_74b06,
+                    t_d435e,
                     T::fma(
-                        t_c8649,
-                        t_c33ac,
+                        t_3def5,
+                        t_51af1,
                         T::fma(
-                            t_0bf09,
-                            -t_95d80 - t_0d4a2 - t_0e341 - t_4a2eb,
+                            t_20fb2,
                             T::fma(
-                                t_3def5,
-                                t_4390e,
-                                T::fma(
-                                    t_51591,
-                                    t_e9a62,
-                                    m_t * T::fma(-x_ct, t_25c45, t_c95d4 * t_44f47),
-                                ),
+                                c6,
+                                t_58f6f,
+                                s6 * (t_3edeb + t_8d8e3 - t_456fe - t_39de7),
                             ),
+                            m_t * T::fma(-x_ct, t_43dcd, t_c95d4 * t_5b850),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_33f39 = s6 * t_d6a41;
-    let t_90b9b = i5_xx * t_a0423;
-    let t_568a0 = T::fma(-t_c8649, t_377a8, T::fma(t_3def5, t_bbe9a, t_7367f - t_f6930));
-    let t_c4b05 = -s6 * t_be278;
-    let t_badc1 = T::fma(
+    let t_ebfb2 = s6 * t_1eea6;
+    let t_ad131 = i5_xx * t_3a3a0;
+    let t_b69f4 = s6 * t_c8649;
+    let t_11274 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_05d54));
+    let t_8de2e = c6 * t_69774;
+    let t_b5084 = T::fma(
         -z_ct,
-        t_3f5d2,
+        t_82d63,
         T::fma(
             x_ct,
-            t_74b06,
+            t_d435e,
             T::fma(
-                -t_0bf09,
-                t_f3f2b,
+                -t_3def5,
+                t_436b1,
                 T::fma(
-                    t_c8649,
-                    t_be09d,
+                    -t_20fb2,
+                    t_8de2e,
                     T::fma(
-                        -t_0bb2c,
-                        t_e9a62,
-                        T::fma(t_3def5, t_91931, T::fma(d7, t_568a0, t_c4b05)),
+                        s6,
+                        T::fma(t_20fb2, t_5d382, -t_9413e + t_26be0),
+                        d7 * t_11274,
                     ),
                 ),
             ),
         ),
     );
-    let t_b324e = c6 * i6_xy;
-    let t_8f1c7 = s6 * i6_yy;
-    let t_5d2d3 = c6 * i_t_xy;
-    let t_02950 = s6 * i_t_yy;
-    let t_3d45d = T::fma(
-        -t_20fb2,
-        t_5d2d3 - t_02950,
-        T::fma(-i_t_yz, t_3def5, T::fma(-t_20fb2, t_b324e - t_8f1c7, (-i6_yz) * t_3def5)),
-    );
-    let t_6d374 = T::fma(z_s6, t_568a0, t_c4b05);
-    let t_c8e8f = T::fma(
-        -t_6d374,
+    let t_ad306 = T::fma(-s6, t_ae99c, z_s6 * t_11274);
+    let t_8f4d9 = T::fma(
+        -t_ad306,
         t_335d7,
         T::fma(
             t_d902c,
-            t_3f5d2,
+            t_82d63,
             T::fma(
                 t_51ddb,
-                t_80b4a,
+                t_75550,
                 T::fma(
                     t_adf24,
-                    t_74b06,
+                    t_d435e,
                     T::fma(
-                        t_c8649,
-                        t_3d45d,
+                        t_3def5,
+                        t_20886,
                         T::fma(
-                            t_bbe9a,
-                            t_0d4a2 + t_95d80 + t_4a2eb + t_0e341,
+                            t_20fb2,
                             T::fma(
-                                t_3def5,
-                                t_88088,
-                                T::fma(
-                                    t_51591,
-                                    t_377a8,
-                                    m_t * T::fma(y_ct, t_25c45, t_c6546 * t_badc1),
-                                ),
+                                c6,
+                                t_60724,
+                                s6
+                                    * T::fma(
+                                        -k2,
+                                        t_165ad,
+                                        T::fma(-k2, t_1449e, -t_65be8 - t_73e93 - t_9f247 - t_e1457),
+                                    ),
                             ),
+                            m_t * T::fma(y_ct, t_43dcd, t_c6546 * t_b5084),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d9847 = c6 * t_c8e8f;
-    let t_ed444 = t_cfc8f + t_84073 - t_8da62;
-    let t_7b19a = i5_xy * t_ed444;
-    let t_d96c4 = T::fma(-i5_yz, t_3def5, i5_xz * t_20fb2);
-    let t_0ff7b = t_20fb2 * t_d96c4;
-    let t_76187 = t_91aa5 + t_789fd + t_bdf61 + t_bd514 + t_a489e + t_a705e + t_c5d50
-        + t_c52af + t_c1080 + t_ad7b8 + t_8239a + t_33f39 - t_90b9b - t_d9847 - t_7b19a
-        - t_0ff7b;
-    let t_65bf0 = t_3def5 * t_d96c4;
-    let t_ecc30 = i5_yy * t_ed444;
-    let t_a0871 = i5_xx * t_20fb2;
-    let t_27211 = t_a5b74 * (t_a0871 - t_d22e7);
-    let t_4a7c2 = t_3d01b * t_3f5d2;
-    let t_b224a = t_da661 * t_80b4a;
-    let t_91b82 = t_6b412 * t_74b06;
-    let t_c1761 = t_0bf09 * t_3d45d;
-    let t_10e7f = t_bbe9a * t_c33ac;
-    let t_68b3a = s6 * t_d5a95;
-    let t_65a33 = c6 * t_88088;
-    let t_94781 = t_20fb2 * (t_68b3a + t_65a33 - t_d4365 - t_a1aa6 - t_88c30);
-    let t_7ad6f = m_t * T::fma(-x_ct, t_badc1, y_ct * t_44f47);
-    let t_a0b7b = m6 * T::fma(z_s6, t_437e5, -t_5a13e - t_4823a);
-    let t_5bef2 = m5 * (t_5a13e + t_4823a);
-    let t_b6f26 = m_t * t_25c45;
-    let t_4488a = T::fma(m6, t_6d374, m_t * t_badc1);
-    let t_a0add = T::fma(m6, t_7c4b0, m_t * t_44f47);
-    let t_f40e8 = T::fma(-c6, t_a0add, T::fma(s6, t_4488a, t_8470d + t_f50f4));
-    let t_ccd2f = T::fma(
+    let t_2fe47 = c6 * t_8f4d9;
+    let t_1aab6 = t_186ee + t_51ee8 - t_8da62;
+    let t_eb691 = i5_xy * t_1aab6;
+    let t_9fb99 = t_20fb2 * t_f9c58;
+    let t_9847c = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
+        + t_e1707 + t_1d326 + t_89520 + t_0b102 + t_5b244 + t_ebfb2 - t_ad131 - t_2fe47
+        - t_eb691 - t_9fb99;
+    let t_46080 = i5_yy * t_1aab6;
+    let t_e3016 = t_3d01b * t_82d63;
+    let t_92650 = t_da661 * t_75550;
+    let t_1aa79 = t_6b412 * t_d435e;
+    let t_e92ac = t_4e288 + t_dc596 + t_5f7d7 - t_3edeb - t_8d8e3 - t_12f84;
+    let t_00bf1 = t_3def5 * t_e92ac;
+    let t_f0ca3 = -k2 * t_5934e;
+    let t_4f043 = -k2 * t_1bcf1;
+    let t_3a15a = s6 * (t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043);
+    let t_b75f0 = c6 * t_8e84c;
+    let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
+    let t_cdc0d = m_t * T::fma(-x_ct, t_b5084, y_ct * t_5b850);
+    let t_54b74 = m6 * T::fma(z_s6, t_437e5, -t_96844 - t_e739a);
+    let t_aa662 = m5 * (t_96844 + t_e739a);
+    let t_ad230 = m_t * t_43dcd;
+    let t_f7feb = T::fma(m6, t_ad306, m_t * t_b5084);
+    let t_b3647 = T::fma(m6, t_48b8f, m_t * t_5b850);
+    let t_1f00a = T::fma(-c6, t_b3647, T::fma(s6, t_f7feb, t_f8155 + t_5506f));
+    let t_5ddb8 = T::fma(
         c5,
-        t_f40e8,
-        s5 * (t_414d6 - t_ba6e2 + t_b740c - t_a0b7b + t_5bef2 - t_b6f26),
+        t_1f00a,
+        s5 * (t_bd9e0 - t_47844 + t_22e0b - t_54b74 + t_aa662 - t_ad230),
     );
-    let t_4177c = T::fma(-c6, t_4488a, (-s6) * t_a0add);
-    let t_f8254 = T::fma(-c4, t_4177c, (-s4) * t_ccd2f);
-    let t_a7760 = T::fma(
+    let t_906ef = T::fma(-c6, t_f7feb, (-s6) * t_b3647);
+    let t_27199 = T::fma(-c4, t_906ef, (-s4) * t_5ddb8);
+    let t_5bb9c = T::fma(
         -a3,
-        t_f8254,
+        t_27199,
         T::fma(
             c5,
             T::fma(
                 -k2,
-                t_d0cdc,
-                t_bb3b0 + t_5bdad + t_65bf0 - t_41912 - t_e1348 - t_3d4d0 - t_3a331
-                    - t_ecc30 - t_27211 - t_4a7c2 - t_b224a - t_91b82 - t_c1761 - t_10e7f
-                    - t_94781 - t_7ad6f,
+                t_e2792,
+                t_bb3b0 + t_8650d - t_cf153 - t_ec34b - t_eb313 - t_3a331 - t_46080
+                    - t_e3016 - t_92650 - t_1aa79 - t_00bf1 - t_0c870 - t_cdc0d,
             ),
-            s5 * t_76187,
+            s5 * t_9847c,
         ),
     );
-    let t_b2a0c = T::fma(
+    let t_beb7f = T::fma(
         k2,
-        t_d0cdc,
-        t_3a331 - t_bb3b0 + t_3d4d0 - t_5bdad + t_e1348 + t_41912 + t_7ad6f + t_94781
-            + t_10e7f + t_c1761 + t_91b82 + t_b224a + t_4a7c2 + t_27211 - t_65bf0
-            + t_ecc30,
+        t_e2792,
+        t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_cf153 + t_cdc0d + t_0c870
+            + t_00bf1 + t_1aa79 + t_92650 + t_e3016 + t_46080,
     );
-    let t_6667c = T::fma(c5, t_76187, s5 * t_b2a0c);
-    let t_9a694 = t_3def5 * T::fma(-k2, t_70ddf, t_324ea - t_c7e6b - t_24f8d);
-    let t_e66b2 = t_20fb2 * T::fma(-k2, t_d22e7, t_a0871 - t_8864a - t_86dcb);
-    let t_c6c1c = -i5_yz * t_ed444;
-    let t_a726d = -s6 * t_c8e8f;
-    let t_b55d5 = -i5_xz * t_a0423;
-    let t_6544f = -c6 * t_d6a41;
-    let t_9fbb7 = t_9a694 + t_e66b2 + t_c6c1c + t_a726d + t_b55d5 + t_6544f;
-    let t_33e9a = T::fma(d4, t_f8254, T::fma(-s4, t_9fbb7, c4 * t_6667c));
-    let t_be300 = T::fma(
+    let t_52eaa = T::fma(c5, t_9847c, s5 * t_beb7f);
+    let t_4780b = t_3def5 * t_cb8b2;
+    let t_b70f4 = -t_20fb2 * t_88742;
+    let t_5a698 = -i5_yz * t_1aab6;
+    let t_87279 = -s6 * t_8f4d9;
+    let t_cb065 = -i5_xz * t_3a3a0;
+    let t_1a64a = -c6 * t_1eea6;
+    let t_eb091 = t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a;
+    let t_d60d3 = T::fma(d4, t_27199, T::fma(-s4, t_eb091, c4 * t_52eaa));
+    let t_854fd = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_a7760, t_e003f * t_33e9a),
+        T::fma(-t_2aa3b, t_5bb9c, t_e003f * t_d60d3),
         T::fma(
             -a1,
-            t_f8254,
-            s2 * T::fma(-a2, t_f8254, T::fma(t_2aa3b, t_33e9a, t_e003f * t_a7760)),
+            t_27199,
+            s2 * T::fma(-a2, t_27199, T::fma(t_2aa3b, t_d60d3, t_e003f * t_5bb9c)),
         ),
     );
-    let t_35af9 = T::fma(
+    let t_6b6d0 = T::fma(
         c5,
-        t_ba6e2 + t_a0b7b + t_b6f26 - t_b740c - t_414d6 - t_5bef2,
-        s5 * t_f40e8,
+        t_47844 + t_54b74 + t_ad230 - t_22e0b - t_bd9e0 - t_aa662,
+        s5 * t_1f00a,
     );
-    let t_2707f = T::fma(-s4, t_4177c, c4 * t_ccd2f);
-    let t_871cf = T::fma(
-        -t_be300,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_2707f, t_e003f * t_35af9),
+    let t_a121b = T::fma(-s4, t_906ef, c4 * t_5ddb8);
+    let t_ef35a = T::fma(
+        -t_854fd,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_a121b, t_e003f * t_6b6d0),
     );
-    let t_97a78 = T::fma(
+    let t_3bf85 = T::fma(
         -a3,
-        t_35af9,
+        t_6b6d0,
         T::fma(
-            -t_871cf,
-            t_d72f0,
+            -t_ef35a,
+            t_01ba8,
             T::fma(
-                -t_be300,
-                t_e1975,
-                T::fma(d4, t_2707f, T::fma(c4, t_9fbb7, s4 * t_6667c)),
+                -t_854fd,
+                t_a25f8,
+                T::fma(d4, t_a121b, T::fma(c4, t_eb091, s4 * t_52eaa)),
             ),
         ),
     );
-    let t_39bc0 = T::fma(
-        -t_97a78,
-        t_18a9d,
+    let t_7d834 = T::fma(
+        -t_3bf85,
+        t_55859,
         T::fma(
-            -t_871cf,
-            t_2b9ce,
+            -t_ef35a,
+            t_ef03e,
             T::fma(
-                -t_be300,
-                t_f31e1,
+                -t_854fd,
+                t_f0b49,
                 T::fma(
                     c5,
-                    t_b2a0c,
+                    t_beb7f,
                     s5
-                        * (t_0ff7b - t_8239a + t_7b19a + t_d9847 - t_33f39 + t_90b9b
-                            - t_ad7b8 - t_c1080 - t_c52af - t_c5d50 - t_a705e - t_a489e
-                            - t_bd514 - t_bdf61 - t_789fd - t_91aa5),
+                        * (t_aea44 + t_9fb99 - t_5b244 + t_eb691 + t_2fe47 - t_ebfb2
+                            + t_ad131 - t_0b102 - t_89520 - t_1d326 - t_e1707 - t_b0c12
+                            - t_6de65 - t_0e2f6 - t_bdf61 - t_2442b - t_91aa5),
                 ),
             ),
         ),
     );
-    let t_c5c35 = T::fma(
-        -t_39bc0,
-        t_19d36,
+    let t_09463 = T::fma(
+        -t_7d834,
+        t_ae525,
         T::fma(
-            -t_97a78,
-            t_49b6a,
+            -t_3bf85,
+            t_abd9e,
             T::fma(
-                -t_871cf,
-                t_df46e,
+                -t_ef35a,
+                t_804be,
                 T::fma(
-                    -t_be300,
-                    t_9f885,
-                    t_9a694 + t_e66b2 + t_c6c1c + t_a726d + t_b55d5 + t_6544f,
+                    -t_854fd,
+                    t_5d914,
+                    t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a,
                 ),
             ),
         ),
     );
-    let t_ad790 = T::fma(
-        -t_c5c35,
-        t_f965c,
+    let t_7f0a8 = T::fma(
+        -t_09463,
+        t_7008e,
         T::fma(
-            -t_39bc0,
-            t_aceb9,
+            -t_7d834,
+            t_f3a90,
             T::fma(
-                -t_97a78,
-                t_05704,
+                -t_3bf85,
+                t_d487c,
                 T::fma(
-                    -t_871cf,
-                    t_c836f,
+                    -t_ef35a,
+                    t_3c1f8,
                     T::fma(
-                        -t_be300,
-                        t_f6629,
+                        -t_854fd,
+                        t_65872,
                         T::fma(
-                            t_20fb2,
-                            t_68b3a + t_65a33,
-                            t_7ad6f + t_10e7f + t_c1761 + t_91b82 + t_b224a + t_4a7c2,
+                            t_3def5,
+                            t_85fe3,
+                            T::fma(
+                                t_20fb2,
+                                t_3a15a + t_b75f0,
+                                t_cdc0d + t_1aa79 + t_92650 + t_e3016,
+                            ),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_55376 = T::fma(-t_ad790, t_81969c, t_bbca4 * t_c5c35);
-    let t_a5ba9 = T::fma(
-        -t_ad790,
-        t_e9630,
-        T::fma(-t_55376, t_19d36, t_9704a * t_39bc0),
+    let t_5f370 = T::fma(-t_7f0a8, t_1a4cb, t_2189b * t_09463);
+    let t_b97b0 = T::fma(
+        -t_7f0a8,
+        t_defd1,
+        T::fma(-t_5f370, t_ae525, t_d361e * t_7d834),
     );
-    let t_b9ab0 = T::fma(
-        -t_ad790,
-        t_fa742,
-        T::fma(-t_55376, t_49b6a, T::fma(-t_a5ba9, t_18a9d, t_6bd3c * t_97a78)),
+    let t_de6a4 = T::fma(
+        -t_7f0a8,
+        t_05a5f,
+        T::fma(-t_5f370, t_abd9e, T::fma(-t_b97b0, t_55859, t_af91d * t_3bf85)),
     );
-    let t_eec90 = T::fma(
-        -t_ad790,
-        t_4863d,
+    let t_da80b = T::fma(
+        -t_7f0a8,
+        t_87609,
         T::fma(
-            -t_55376,
-            t_df46e,
-            T::fma(-t_a5ba9, t_2b9ce, T::fma(-t_b9ab0, t_d72f0, t_42f2b * t_871cf)),
+            -t_5f370,
+            t_804be,
+            T::fma(-t_b97b0, t_ef03e, T::fma(-t_de6a4, t_01ba8, t_16691 * t_ef35a)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_ad790,
-        t_355d3,
+        -t_7f0a8,
+        t_9b429,
         T::fma(
-            -t_55376,
-            t_9f885,
+            -t_5f370,
+            t_5d914,
             T::fma(
-                -t_a5ba9,
-                t_f31e1,
-                T::fma(-t_b9ab0, t_e1975, T::fma(-t_eec90, t_f348f, t_3773b * t_be300)),
+                -t_b97b0,
+                t_f0b49,
+                T::fma(-t_de6a4, t_a25f8, T::fma(-t_da80b, t_464d1, t_aeb7c * t_854fd)),
             ),
         ),
     );
     let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_97db3 = y_ct * t_bbe9a;
-    let t_8bded = T::fma(-x_ct, t_c8a3c, t_97db3);
-    let t_7eafd = T::fma(
-        t_bbe9a,
-        t_8bded,
-        T::fma(t_0bb2c, t_c8a3c, T::fma(z_ct, t_6396d, t_b6a5c + t_2c505 + t_47de6)),
+    let t_3fab6 = -t_8ec2a - t_124a8 - t_f856f;
+    let t_4cf7b = T::fma(
+        z_ct,
+        t_3fab6,
+        T::fma(-t_5ed85, t_c8a3c, T::fma(-t_bbe9a, t_fde8c, t_e36e1 + t_a3275 + t_3c884)),
     );
-    let t_9b6aa = t_26b8e + t_fd26a - t_fe75a - t_faffb;
-    let t_c405b = T::fma(
-        -t_0bf09,
-        t_8bded,
-        T::fma(
-            z_ct,
-            T::fma(t_c8649, t_c8a3c, t_26b8e + t_fd26a - t_faffb),
-            T::fma(d7, t_9b6aa, -t_4c044 - t_9806c - t_6a669),
-        ),
+    let t_6e234 = t_26b8e + t_5f670 - t_098bc - t_18483;
+    let t_8f151 = T::fma(
+        -t_5d382,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_6e234, -t_13066 - t_5d709 - t_6d334)),
     );
-    let t_e914f = m_t * T::fma(-x_ct, t_c405b, y_ct * t_7eafd);
-    let t_8e369 = i_t_xx * t_bbe9a;
-    let t_ecb61 = i_t_xy * t_c8a3c;
-    let t_00213 = i6_xx * t_bbe9a;
-    let t_517f5 = t_bbe9a
-        * T::fma(
-            -k2,
-            t_17ba5,
-            -t_8705d - t_9a6dd - t_cacaa - t_86e95 - t_e59ed + t_8e369 + t_ecb61
-                + t_00213,
-        );
-    let t_522ab = i6_yy * t_0bf09;
-    let t_c8f5f = -i_t_yy * t_c8a3c;
-    let t_ac39b = t_0bf09
-        * T::fma(-k2, t_5934e, -t_1bcf1 - t_6bc41 - t_78d2d + t_522ab + t_c8f5f);
-    let t_39693 = t_3d01b * t_a8771;
-    let t_974a5 = -t_8ec2a - t_7bf49 - t_2f898;
-    let t_28552 = t_da661 * t_974a5;
-    let t_a6315 = (t_0082f + t_1bcf1 + t_0ca32) * t_c8a3c;
-    let t_d937a = t_e914f + t_517f5 + t_ac39b + t_39693 + t_28552 + t_a6315;
-    let t_54877 = c5 * t_d937a;
-    let t_3edeb = i6_yz * t_0bf09;
-    let t_02d49 = i_t_yz * t_c8a3c;
-    let t_dc596 = i_t_xz * t_bbe9a;
-    let t_4e288 = i6_xz * t_bbe9a;
-    let t_12e6b = T::fma(
+    let t_670f0 = m_t * T::fma(-x_ct, t_8f151, y_ct * t_4cf7b);
+    let t_e143a = t_bbe9a * t_8e84c;
+    let t_e7a7f = t_3d01b * t_39299;
+    let t_1831d = t_da661 * t_3fab6;
+    let t_92a9e = t_0bf09 * (t_2543f - t_6bc41 + t_f0ca3);
+    let t_1fd3d = -(t_2dd99 - t_0ca32 + t_4f043) * t_c8a3c;
+    let t_81085 = t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d;
+    let t_a7639 = c5 * t_81085;
+    let t_06742 = T::fma(
         y_ct,
-        t_a8771,
-        T::fma(-x_ct, t_974a5, T::fma(-t_91931, t_c8a3c, t_bbe9a * t_829e1)),
+        t_39299,
+        T::fma(-x_ct, t_3fab6, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
     );
-    let t_56bfc = T::fma(
+    let t_aca3e = T::fma(
         -k2,
-        t_07aa4,
+        t_76e6c,
         T::fma(
             -m_t,
-            T::fma(-x_ct, t_12e6b, t_c95d4 * t_7eafd),
+            T::fma(-x_ct, t_06742, t_c95d4 * t_4cf7b),
             T::fma(
                 -t_bbe9a,
-                t_51591,
+                t_58f6f,
                 T::fma(
-                    -t_0bf09,
-                    t_3edeb - t_02d49 - t_dc596 - t_4e288,
+                    -t_e32c6,
+                    t_3fab6,
                     T::fma(
-                        -t_c8649,
-                        -t_17ba5 + t_8e369 + t_ecb61 + t_00213,
+                        -(-t_8d8e3 + t_456fe),
+                        t_c8a3c,
                         T::fma(
-                            -t_e32c6,
-                            t_974a5,
-                            -t_70398 - t_f7378 - t_b0d55 - t_8cd30 - t_05c0a,
+                            t_0bf09,
+                            -t_3edeb + t_39de7,
+                            -t_f3fc3 - t_2c0ac - t_30f15 - t_ca928 - t_05c0a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5e4c8 = m_t * T::fma(y_ct, t_12e6b, t_c6546 * t_c405b);
-    let t_8ff80 = t_bbe9a * (t_dc596 + t_02d49 + t_4e288 - t_3edeb);
-    let t_db0b9 = t_c8649 * (-t_1bcf1 - t_5934e + t_522ab + t_c8f5f);
-    let t_9b05b = t_d902c * t_a8771;
-    let t_6d10c = t_51ddb * t_974a5;
-    let t_92a37 = t_0bf09 * (t_73e93 + t_165ad + t_f79e0);
-    let t_fad85 = (t_65be8 + t_1449e + t_30f22) * t_c8a3c;
-    let t_888d8 = T::fma(z_s6, t_9b6aa, -t_9806c - t_6a669);
-    let t_60982 = t_335d7 * t_888d8;
-    let t_b2fb1 = T::fma(
+    let t_9ce98 = m_t * T::fma(y_ct, t_06742, t_c6546 * t_8f151);
+    let t_156d1 = t_bbe9a * t_60724;
+    let t_8fdc2 = t_d902c * t_39299;
+    let t_83527 = t_51ddb * t_3fab6;
+    let t_84b90 = (t_65be8 + t_9f247 + t_5a2ae) * t_c8a3c;
+    let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
+    let t_67ee2 = T::fma(z_s6, t_6e234, -t_13066 - t_5d709);
+    let t_5bce9 = t_335d7 * t_67ee2;
+    let t_4430c = T::fma(
         c6,
-        t_5e4c8 + t_8ff80 + t_db0b9 + t_9b05b + t_6d10c - t_92a37 + t_fad85 - t_60982
-            - t_40880 - t_1f474 - t_42049 - t_d9288 - t_90dfa - t_6c40f - t_302e7,
-        s6 * t_56bfc,
+        t_9ce98 + t_156d1 + t_8fdc2 + t_83527 + t_84b90 - t_f4c0e - t_5bce9 - t_04a8e
+            - t_afc8f - t_32d9c - t_96294 - t_41c32 - t_6c40f - t_302e7,
+        s6 * t_aca3e,
     );
-    let t_33203 = s5 * t_b2fb1;
-    let t_1deed = T::fma(-m_t, t_c405b, T::fma(-m6, t_888d8, -t_0ebb7 - t_9a38f));
-    let t_99a8e = m_t * t_7eafd;
-    let t_ac412 = T::fma(c6, t_99a8e - t_7707f, s6 * t_1deed);
-    let t_88c15 = T::fma(-t_12e6b, t_dfa74, (-c5) * t_ac412);
-    let t_a9eca = T::fma(c6, t_1deed, s6 * (t_7707f - t_99a8e));
-    let t_74467 = T::fma(-c4, t_a9eca, (-s4) * t_88c15);
-    let t_09347 = T::fma(-a3, t_74467, -t_54877 - t_33203);
-    let t_5fb0d = T::fma(s5, t_d937a, (-c5) * t_b2fb1);
-    let t_33eac = s6
-        * (t_302e7 + t_6c40f + t_90dfa + t_d9288 + t_42049 + t_1f474 + t_40880 + t_92a37
-            + t_60982 - t_fad85 - t_6d10c - t_9b05b - t_db0b9 - t_8ff80 - t_5e4c8);
-    let t_c532f = c6 * t_56bfc;
-    let t_7d7ba = t_33eac + t_c532f;
-    let t_38286 = T::fma(d4, t_74467, T::fma(-s4, t_7d7ba, c4 * t_5fb0d));
-    let t_4b93a = T::fma(
+    let t_27e90 = s5 * t_4430c;
+    let t_1de14 = T::fma(-m_t, t_8f151, T::fma(-m6, t_67ee2, -t_38196 - t_1666b));
+    let t_6c7f3 = m_t * t_4cf7b;
+    let t_a0735 = T::fma(c6, t_6c7f3 - t_4a171, s6 * t_1de14);
+    let t_ed454 = T::fma(-t_06742, t_dfa74, (-c5) * t_a0735);
+    let t_0e63f = T::fma(c6, t_1de14, s6 * (t_4a171 - t_6c7f3));
+    let t_2ce66 = T::fma(-c4, t_0e63f, (-s4) * t_ed454);
+    let t_56fa4 = T::fma(-a3, t_2ce66, -t_a7639 - t_27e90);
+    let t_21507 = T::fma(s5, t_81085, (-c5) * t_4430c);
+    let t_34cf2 = s6
+        * (t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e + t_f4c0e
+            + t_5bce9 - t_84b90 - t_83527 - t_8fdc2 - t_156d1 - t_9ce98);
+    let t_1db99 = c6 * t_aca3e;
+    let t_aed15 = t_34cf2 + t_1db99;
+    let t_837d0 = T::fma(d4, t_2ce66, T::fma(-s4, t_aed15, c4 * t_21507));
+    let t_3c0c4 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_09347, t_e003f * t_38286),
+        T::fma(-t_2aa3b, t_56fa4, t_e003f * t_837d0),
         T::fma(
             -a1,
-            t_74467,
-            s2 * T::fma(-a2, t_74467, T::fma(t_2aa3b, t_38286, t_e003f * t_09347)),
+            t_2ce66,
+            s2 * T::fma(-a2, t_2ce66, T::fma(t_2aa3b, t_837d0, t_e003f * t_56fa4)),
         ),
     );
-    let t_fd16b = T::fma(-s5, t_ac412, t_12e6b * t_dbf09);
-    let t_d8a04 = T::fma(-s4, t_a9eca, c4 * t_88c15);
-    let t_35a37 = T::fma(
-        -t_4b93a,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_d8a04, t_e003f * t_fd16b),
+    let t_16fab = T::fma(-s5, t_a0735, t_06742 * t_dbf09);
+    let t_06267 = T::fma(-s4, t_0e63f, c4 * t_ed454);
+    let t_b57ee = T::fma(
+        -t_3c0c4,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_06267, t_e003f * t_16fab),
     );
-    let t_43952 = T::fma(
+    let t_0c8aa = T::fma(
         -a3,
-        t_fd16b,
+        t_16fab,
         T::fma(
-            -t_35a37,
-            t_d72f0,
+            -t_b57ee,
+            t_01ba8,
             T::fma(
-                -t_4b93a,
-                t_e1975,
-                T::fma(d4, t_d8a04, T::fma(c4, t_7d7ba, s4 * t_5fb0d)),
+                -t_3c0c4,
+                t_a25f8,
+                T::fma(d4, t_06267, T::fma(c4, t_aed15, s4 * t_21507)),
             ),
         ),
     );
-    let t_b208e = T::fma(
-        -t_43952,
-        t_18a9d,
-        T::fma(-t_35a37, t_2b9ce, T::fma(-t_4b93a, t_f31e1, t_54877 + t_33203)),
+    let t_27ee4 = T::fma(
+        -t_0c8aa,
+        t_55859,
+        T::fma(-t_b57ee, t_ef03e, T::fma(-t_3c0c4, t_f0b49, t_a7639 + t_27e90)),
     );
-    let t_ac64d = T::fma(
-        -t_b208e,
-        t_19d36,
+    let t_06e88 = T::fma(
+        -t_27ee4,
+        t_ae525,
         T::fma(
-            -t_43952,
-            t_49b6a,
-            T::fma(-t_35a37, t_df46e, T::fma(-t_4b93a, t_9f885, t_33eac + t_c532f)),
+            -t_0c8aa,
+            t_abd9e,
+            T::fma(-t_b57ee, t_804be, T::fma(-t_3c0c4, t_5d914, t_34cf2 + t_1db99)),
         ),
     );
-    let t_9fa65 = T::fma(
-        -t_ac64d,
-        t_f965c,
+    let t_7678b = T::fma(
+        -t_06e88,
+        t_7008e,
         T::fma(
-            -t_b208e,
-            t_aceb9,
+            -t_27ee4,
+            t_f3a90,
             T::fma(
-                -t_43952,
-                t_05704,
+                -t_0c8aa,
+                t_d487c,
                 T::fma(
-                    -t_35a37,
-                    t_c836f,
+                    -t_b57ee,
+                    t_3c1f8,
                     T::fma(
-                        -t_4b93a,
-                        t_f6629,
-                        t_e914f + t_517f5 + t_ac39b + t_39693 + t_28552 + t_a6315,
+                        -t_3c0c4,
+                        t_65872,
+                        t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d,
                     ),
                 ),
             ),
         ),
     );
-    let t_38078 = T::fma(-t_9fa65, t_81969c, t_bbca4 * t_ac64d);
-    let t_8bb50 = T::fma(
-        -t_9fa65,
-        t_e9630,
-        T::fma(-t_38078, t_19d36, t_9704a * t_b208e),
+    let t_725c3 = T::fma(-t_7678b, t_1a4cb, t_2189b * t_06e88);
+    let t_4f602 = T::fma(
+        -t_7678b,
+        t_defd1,
+        T::fma(-t_725c3, t_ae525, t_d361e * t_27ee4),
     );
-    let t_8d6de = T::fma(
-        -t_9fa65,
-        t_fa742,
-        T::fma(-t_38078, t_49b6a, T::fma(-t_8bb50, t_18a9d, t_6bd3c * t_43952)),
+    let t_71c7f = T::fma(
+        -t_7678b,
+        t_05a5f,
+        T::fma(-t_725c3, t_abd9e, T::fma(-t_4f602, t_55859, t_af91d * t_0c8aa)),
     );
-    let t_9fe3f = T::fma(
-        -t_9fa65,
-        t_4863d,
+    let t_fd9c9 = T::fma(
+        -t_7678b,
+        t_87609,
         T::fma(
-            -t_38078,
-            t_df46e,
-            T::fma(-t_8bb50, t_2b9ce, T::fma(-t_8d6de, t_d72f0, t_42f2b * t_35a37)),
+            -t_725c3,
+            t_804be,
+            T::fma(-t_4f602, t_ef03e, T::fma(-t_71c7f, t_01ba8, t_16691 * t_b57ee)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_9fa65,
-        t_355d3,
+        -t_7678b,
+        t_9b429,
         T::fma(
-            -t_38078,
-            t_9f885,
+            -t_725c3,
+            t_5d914,
             T::fma(
-                -t_8bb50,
-                t_f31e1,
-                T::fma(-t_8d6de, t_e1975, T::fma(-t_9fe3f, t_f348f, t_3773b * t_4b93a)),
+                -t_4f602,
+                t_f0b49,
+                T::fma(-t_71c7f, t_a25f8, T::fma(-t_fd9c9, t_464d1, t_aeb7c * t_3c0c4)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_2aa2d;
+    let dqdd_dq_8 = t_4f44e;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e05e9fb0
-    let dqdd_dq_9 = t_2c38a;
+    let dqdd_dq_9 = t_b1a6e;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_76a1d;
+    let dqdd_dq_10 = t_57cf7;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_eec90;
+    let dqdd_dq_11 = t_da80b;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_9fe3f;
+    let dqdd_dq_12 = t_fd9c9;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_081fd;
+    let dqdd_dq_14 = t_3532b;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4aa19009
-    let dqdd_dq_15 = t_64fb5;
+    let dqdd_dq_15 = t_17ebc;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_10ec2;
+    let dqdd_dq_16 = t_50989;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_b9ab0;
+    let dqdd_dq_17 = t_de6a4;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_8d6de;
+    let dqdd_dq_18 = t_71c7f;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_a20ee;
+    let dqdd_dq_20 = t_5a5c4;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fd313e02
-    let dqdd_dq_21 = t_47e44;
+    let dqdd_dq_21 = t_f135c;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_51d76;
+    let dqdd_dq_22 = t_29f05;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_a5ba9;
+    let dqdd_dq_23 = t_b97b0;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_8bb50;
+    let dqdd_dq_24 = t_4f602;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_c501e;
+    let dqdd_dq_26 = t_fde9f;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #730ca731
-    let dqdd_dq_27 = t_9c004;
+    let dqdd_dq_27 = t_28b99;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_d49fc;
+    let dqdd_dq_28 = t_46d9c;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_55376;
+    let dqdd_dq_29 = t_5f370;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_38078;
+    let dqdd_dq_30 = t_725c3;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_57dde * t_7d1df;
+    let dqdd_dq_32 = t_2b802 * t_35b34;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b59ea1ef
-    let dqdd_dq_33 = t_57dde * t_b5c1a;
+    let dqdd_dq_33 = t_2b802 * t_76ba4;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_57dde * t_5d4b1;
+    let dqdd_dq_34 = t_2b802 * t_d730b;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_57dde * t_ad790;
+    let dqdd_dq_35 = t_2b802 * t_7f0a8;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_57dde * t_9fa65;
-    let t_80752 = -k2 * t_1e043;
-    let t_7737d = -k2 * t_3cf95;
-    let t_33dd8 = T::fma(i3_xy, t_0128c, i3_xx * t_5c386);
+    let dqdd_dq_36 = t_2b802 * t_7678b;
+    let t_546a4 = -k2 * t_cb6e7;
     let t_08834 = t_df17e * t_5c386;
     let t_0d7da = qd2 * t_72743;
     let t_6e495 = -t_08834 + t_0d7da;
@@ -3595,13 +3467,13 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
     let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
     let t_a1842 = -qd6 * t_3a40f;
-    let t_b5303 = t_791a0 * t_5c386;
+    let t_4272a = t_5c386 * t_791a0;
     let t_0d09c = t_df17e * t_0128c;
     let t_3af93 = qd2 * t_0128c;
     let t_e4383 = t_0d09c + t_3af93;
     let t_71dc0 = s4 * t_e4383;
-    let t_ba9f0 = t_b5303 + t_71dc0;
-    let t_8b7f5 = c6 * t_ba9f0;
+    let t_df681 = t_4272a + t_71dc0;
+    let t_d804a = c6 * t_df681;
     let t_73cc4 = c5 * t_0128c;
     let t_eb268 = s5 * t_65e78;
     let t_97e2b = -t_73cc4 + t_eb268;
@@ -3611,19 +3483,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
     let t_d9d1c = -s6 * t_44ab7;
     let t_6e282 = -t_eb268 + t_73cc4;
-    let t_57721 = T::fma(
+    let t_d3aee = T::fma(
         t_3a40f,
         t_c8649,
-        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
+        T::fma(t_6e282, t_0bf09, t_a1842 + t_d804a + t_d9d1c),
     );
     let t_d2aa9 = -k2 * a1;
     let t_689c2 = t_1e8b1 + t_d2aa9;
     let t_12f66 = t_e003f * t_689c2;
     let t_d2a24 = t_12f66 * t_81827;
-    let t_09653 = t_2aa3b * t_689c2 * t_01dce;
+    let t_6c7d5 = t_2aa3b * t_689c2;
+    let t_7e872 = t_01dce * t_6c7d5;
     let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
-    let t_e4ef4 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_d2a24 + t_09653));
-    let t_d0a73 = c4 * t_e4ef4;
+    let t_32ee8 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_d2a24 + t_7e872));
+    let t_31af3 = c4 * t_32ee8;
     let t_fa917 = c2 * t_2f458;
     let t_0608b = qd3 * t_5c386;
     let t_eef22 = qd3 * t_0128c;
@@ -3633,205 +3506,147 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
     );
     let t_26b2e = s4 * t_edac6;
-    let t_049fa = t_d0a73 + t_26b2e;
+    let t_dfd0a = t_31af3 + t_26b2e;
     let t_1d92a = t_12f66 * t_01dce;
-    let t_88c8a = -qd1 * t_689c2 * t_bea54;
+    let t_350fd = -t_6c7d5 * t_81827;
     let t_8bfa4 = -t_5c386 * t_e1d48;
     let t_ceb43 = -t_24fd2 * t_85bd6;
-    let t_1630e = t_1d92a + t_88c8a + t_8bfa4 + t_ceb43;
-    let t_8c908 = T::fma(-s5, t_1630e, (-c5) * t_049fa);
-    let t_3f1a8 = c6 * t_8c908;
-    let t_3031b = s4 * t_e4ef4;
+    let t_c304d = t_1d92a + t_350fd + t_8bfa4 + t_ceb43;
+    let t_e3bb3 = T::fma(-s5, t_c304d, (-c5) * t_dfd0a);
+    let t_9360a = c6 * t_e3bb3;
+    let t_30d25 = s4 * t_32ee8;
     let t_39c4a = c4 * t_edac6;
-    let t_b1e79 = t_3031b - t_39c4a;
-    let t_f853e = s6 * t_b1e79;
-    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
+    let t_514db = t_30d25 - t_39c4a;
+    let t_309c8 = s6 * t_514db;
+    let t_a306f = t_a1842 + t_d804a + t_d9d1c;
     let t_f30b6 = qd5 * t_14dcb;
     let t_81801 = s5 * t_57602;
     let t_68424 = c5 * t_6e495;
     let t_25c34 = t_f30b6 - t_81801 + t_68424;
     let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
-    let t_5ace5 = T::fma(-x_ct, t_b4f89, y_ct * t_3a40f);
-    let t_a6300 = T::fma(-z_ct, t_3a40f, x_ct * t_6e282);
-    let t_01c43 = T::fma(
-        -t_a6300,
-        t_c8649,
+    let t_7fe10 = T::fma(
+        -t_6e282,
+        t_72223,
         T::fma(
-            t_5ace5,
-            t_bbe9a,
-            T::fma(
-                -t_6e282,
-                t_829e1,
-                T::fma(
-                    t_b4f89,
-                    t_0bb2c,
-                    T::fma(
-                        -y_ct,
-                        t_25c34,
-                        T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_3f1a8 + t_f853e)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_96c46 = s6 * t_ba9f0;
-    let t_00dc6 = c6 * t_44ab7;
-    let t_7b67a = qd6 * t_b4f89;
-    let t_9aa87 = T::fma(
-        t_b4f89,
-        t_c8649,
-        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
-    );
-    let t_65c67 = c6 * t_b1e79;
-    let t_18cc0 = -s6 * t_8c908;
-    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
-    let t_8e75e = T::fma(-y_ct, t_6e282, z_ct * t_b4f89);
-    let t_590b6 = T::fma(
-        -t_5ace5,
-        t_0bf09,
-        T::fma(
-            t_8e75e,
-            t_c8649,
+            -t_b4f89,
+            t_5ed85,
             T::fma(
                 -t_3a40f,
-                t_0bb2c,
+                t_fde8c,
                 T::fma(
-                    t_6e282,
-                    t_91931,
-                    T::fma(
-                        -z_ct,
-                        t_d77a7,
-                        T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_65c67 + t_18cc0)),
-                    ),
+                    -y_ct,
+                    t_25c34,
+                    T::fma(z_ct, t_a306f, T::fma(d7, t_d3aee, t_9360a + t_309c8)),
                 ),
             ),
         ),
     );
-    let t_b9c4d = m_t * T::fma(-x_ct, t_590b6, y_ct * t_01c43);
-    let t_3b5df = t_3a40f * t_88088;
-    let t_4b606 = t_b4f89 * t_4390e;
-    let t_a3ac8 = T::fma(
-        i6_xz,
-        t_6e282,
-        T::fma(
-            i6_xy,
-            t_b4f89,
-            T::fma(
-                i6_xx,
-                t_3a40f,
-                T::fma(i_t_xz, t_6e282, T::fma(i_t_xy, t_b4f89, i_t_xx * t_3a40f)),
-            ),
-        ),
+    let t_9b48f = s6 * t_df681;
+    let t_00dc6 = c6 * t_44ab7;
+    let t_7b67a = qd6 * t_b4f89;
+    let t_f4013 = T::fma(
+        t_b4f89,
+        t_c8649,
+        T::fma(t_6e282, t_bbe9a, -t_9b48f - t_00dc6 - t_7b67a),
     );
-    let t_d0b4c = t_bbe9a * t_a3ac8;
-    let t_87e50 = T::fma(
-        -i_t_xy,
-        t_3a40f,
+    let t_cbf79 = c6 * t_514db;
+    let t_a6104 = -s6 * t_e3bb3;
+    let t_12446 = t_7b67a + t_00dc6 + t_9b48f;
+    let t_db04a = T::fma(
+        -t_6e282,
+        t_436b1,
         T::fma(
-            -i_t_yy,
-            t_b4f89,
+            -t_b4f89,
+            t_5d382,
             T::fma(
-                -i_t_yz,
-                t_6e282,
-                T::fma(-i6_xy, t_3a40f, T::fma(-i6_yy, t_b4f89, (-i6_yz) * t_6e282)),
-            ),
-        ),
-    );
-    let t_270f6 = t_0bf09 * t_87e50;
-    let t_de5d9 = t_da661 * t_e562e;
-    let t_dc5cb = t_6b412 * t_25c34;
-    let t_f776f = t_3d01b * t_d77a7;
-    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_b4eb3 = T::fma(i5_xz, t_1d27f, T::fma(i5_xy, t_97e2b, i5_xx * t_14dcb));
-    let t_3eebc = T::fma(i5_zz, t_1d27f, T::fma(i5_yz, t_97e2b, i5_xz * t_14dcb));
-    let t_672dc = T::fma(
-        -t_3eebc,
-        t_3def5,
-        T::fma(
-            t_b4eb3,
-            t_a5b74,
-            T::fma(
-                -t_14dcb,
-                t_27abe,
+                -t_3a40f,
+                t_69774,
                 T::fma(
-                    t_df3a9,
-                    t_1d27f,
+                    -z_ct,
+                    t_12446,
+                    T::fma(x_ct, t_25c34, T::fma(d7, t_f4013, t_cbf79 + t_a6104)),
+                ),
+            ),
+        ),
+    );
+    let t_d77cf = m_t * T::fma(-x_ct, t_db04a, y_ct * t_7fe10);
+    let t_b9871 = t_6e282 * t_85fe3;
+    let t_b008c = t_3a40f * t_8e84c;
+    let t_fcdd2 = t_b4f89 * t_f10a9;
+    let t_c8b07 = t_da661 * t_a306f;
+    let t_dc5cb = t_6b412 * t_25c34;
+    let t_5dcc9 = t_3d01b * t_12446;
+    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
+    let t_aadf6 = T::fma(
+        t_a89c5,
+        t_1d27f,
+        T::fma(
+            t_97e2b,
+            t_6e441,
+            T::fma(
+                t_14dcb,
+                t_21e71,
+                T::fma(
+                    i5_yz,
+                    t_df681,
                     T::fma(
-                        i5_yz,
-                        t_ba9f0,
+                        i5_yy,
+                        t_ea0f2,
                         T::fma(
-                            i5_yy,
-                            t_ea0f2,
-                            T::fma(
-                                i5_xy,
-                                t_44ab7,
-                                t_b9c4d + t_3b5df + t_4b606 + t_d0b4c + t_270f6 + t_de5d9
-                                    + t_dc5cb + t_f776f,
-                            ),
+                            i5_xy,
+                            t_44ab7,
+                            t_d77cf + t_b9871 + t_b008c + t_fcdd2 + t_c8b07 + t_dc5cb
+                                + t_5dcc9,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_0a127 = c5 * t_672dc;
+    let t_8e209 = c5 * t_aadf6;
     let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_141ab = s5 * t_049fa;
-    let t_9ff2a = c5 * t_1630e;
-    let t_3633f = T::fma(
-        -t_8e75e,
-        t_bbe9a,
+    let t_e135a = s5 * t_dfd0a;
+    let t_473b2 = c5 * t_c304d;
+    let t_a4a1a = T::fma(
+        -t_6e282,
+        t_27b08,
         T::fma(
-            t_a6300,
-            t_0bf09,
+            -t_b4f89,
+            t_6b5dc,
             T::fma(
-                -t_b4f89,
-                t_91931,
+                -t_3a40f,
+                t_96052,
                 T::fma(
-                    t_3a40f,
-                    t_829e1,
-                    T::fma(
-                        -x_ct,
-                        t_e562e,
-                        T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_141ab + t_9ff2a)),
-                    ),
+                    -x_ct,
+                    t_a306f,
+                    T::fma(y_ct, t_12446, T::fma(d7, t_7e0bf, -t_e135a + t_473b2)),
                 ),
             ),
         ),
     );
-    let t_0ff3c = i_t_xz * t_3a40f;
-    let t_0b45f = i_t_yz * t_b4f89;
-    let t_c0b95 = i_t_zz * t_6e282;
-    let t_f9b53 = i6_xz * t_3a40f;
-    let t_63ea2 = i6_yz * t_b4f89;
-    let t_7cbce = i6_zz * t_6e282;
-    let t_da27e = T::fma(z_s6, t_9aa87, t_65c67 + t_18cc0);
-    let t_897ca = T::fma(
-        -t_da27e,
+    let t_2da09 = T::fma(z_s6, t_f4013, t_cbf79 + t_a6104);
+    let t_d8386 = T::fma(
+        -t_2da09,
         t_335d7,
         T::fma(
             t_d902c,
-            t_d77a7,
+            t_12446,
             T::fma(
                 t_adf24,
                 t_25c34,
                 T::fma(
                     t_51ddb,
-                    t_e562e,
+                    t_a306f,
                     T::fma(
-                        t_c8649,
-                        t_87e50,
+                        t_b4f89,
+                        t_d3b41,
                         T::fma(
-                            t_bbe9a,
-                            t_0ff3c + t_0b45f + t_c0b95 + t_f9b53 + t_63ea2 + t_7cbce,
+                            t_3a40f,
+                            t_60724,
                             T::fma(
-                                t_b4f89,
-                                t_4244e,
-                                T::fma(
-                                    t_6e282,
-                                    t_88088,
-                                    m_t * T::fma(y_ct, t_3633f, t_c6546 * t_590b6),
-                                ),
+                                t_6e282,
+                                t_20886,
+                                m_t * T::fma(y_ct, t_a4a1a, t_c6546 * t_db04a),
                             ),
                         ),
                     ),
@@ -3839,33 +3654,29 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_48fa1 = T::fma(z_s6, t_57721, t_3f1a8 + t_f853e);
-    let t_ebf28 = T::fma(
-        t_48fa1,
+    let t_a830c = T::fma(z_s6, t_d3aee, t_9360a + t_309c8);
+    let t_80723 = T::fma(
+        t_a830c,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_d77a7,
+            t_12446,
             T::fma(
                 t_f3d40,
                 t_25c34,
                 T::fma(
                     t_e32c6,
-                    t_e562e,
+                    t_a306f,
                     T::fma(
-                        t_c8649,
-                        t_a3ac8,
+                        t_b4f89,
+                        t_cbcc3,
                         T::fma(
-                            t_0bf09,
-                            -t_c0b95 - t_0b45f - t_0ff3c - t_7cbce - t_63ea2 - t_f9b53,
+                            t_3a40f,
+                            t_58f6f,
                             T::fma(
-                                t_3a40f,
-                                t_51591,
-                                T::fma(
-                                    t_6e282,
-                                    t_4390e,
-                                    m_t * T::fma(-x_ct, t_3633f, t_c95d4 * t_01c43),
-                                ),
+                                t_6e282,
+                                t_51af1,
+                                m_t * T::fma(-x_ct, t_a4a1a, t_c95d4 * t_7fe10),
                             ),
                         ),
                     ),
@@ -3873,280 +3684,241 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1eb8f = T::fma(i5_yz, t_1d27f, T::fma(i5_yy, t_97e2b, i5_xy * t_14dcb));
-    let t_bb2b2 = T::fma(
-        -t_1eb8f,
-        t_a5b74,
+    let t_6f6b7 = T::fma(
+        t_69a78,
+        t_1d27f,
         T::fma(
-            t_3eebc,
-            t_20fb2,
+            t_97e2b,
+            t_1c177,
             T::fma(
-                -t_0503f,
-                t_1d27f,
+                t_14dcb,
+                t_f9c58,
                 T::fma(
-                    t_97e2b,
-                    t_27abe,
+                    i5_xz,
+                    t_df681,
                     T::fma(
-                        i5_xz,
-                        t_ba9f0,
-                        T::fma(
-                            i5_xy,
-                            t_ea0f2,
-                            T::fma(i5_xx, t_44ab7, T::fma(-s6, t_ebf28, c6 * t_897ca)),
-                        ),
+                        i5_xy,
+                        t_ea0f2,
+                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_80723, c6 * t_d8386)),
                     ),
                 ),
             ),
         ),
     );
-    let t_9fa03 = s5 * t_bb2b2;
+    let t_cca8e = s5 * t_6f6b7;
     let t_e86f3 = i4_xz * t_57602;
-    let t_0b663 = -t_b5303 - t_71dc0;
-    let t_dfaf0 = i4_yz * t_0b663;
-    let t_4eda1 = T::fma(t_5c386, t_83e05, i4_yz * t_0128c);
-    let t_9793b = t_4eda1 * t_25616;
-    let t_c74f3 = T::fma(t_5c386, t_b331c, i4_xz * t_0128c);
-    let t_29692 = t_c74f3 * t_a078e;
-    let t_19dbf = T::fma(m6, t_48fa1, m_t * t_01c43);
-    let t_a2797 = T::fma(m6, t_da27e, m_t * t_590b6);
-    let t_0f8c5 = T::fma(m5, t_8c908, T::fma(-s6, t_a2797, c6 * t_19dbf));
-    let t_44e8d = T::fma(
+    let t_08957 = -t_4272a - t_71dc0;
+    let t_add02 = i4_yz * t_08957;
+    let t_4f0bd = T::fma(m6, t_a830c, m_t * t_7fe10);
+    let t_40dce = T::fma(m6, t_2da09, m_t * t_db04a);
+    let t_e68c3 = T::fma(m5, t_e3bb3, T::fma(-s6, t_40dce, c6 * t_4f0bd));
+    let t_2f39d = T::fma(
         m5,
-        t_141ab - t_9ff2a,
-        T::fma(-m_t, t_3633f, (-m6) * T::fma(z_s6, t_7e0bf, -t_141ab + t_9ff2a)),
+        t_e135a - t_473b2,
+        T::fma(-m_t, t_a4a1a, (-m6) * T::fma(z_s6, t_7e0bf, -t_e135a + t_473b2)),
     );
-    let t_0e6e6 = T::fma(
+    let t_73003 = T::fma(
         z_s4,
-        T::fma(t_5ac7d, t_65e78, T::fma(t_0128c, t_25616, -t_b5303 - t_71dc0)),
-        t_d0a73 + t_26b2e,
+        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_4272a - t_71dc0)),
+        t_31af3 + t_26b2e,
     );
-    let t_793fe = T::fma(m4, t_0e6e6, T::fma(s5, t_44e8d, (-c5) * t_0f8c5));
-    let t_b65b7 = -s4 * t_793fe;
-    let t_d8f18 = T::fma(
+    let t_deba5 = T::fma(m4, t_73003, T::fma(s5, t_2f39d, (-c5) * t_e68c3));
+    let t_415bb = -s4 * t_deba5;
+    let t_0c93e = T::fma(
         z_s4,
-        T::fma(-t_5ac7d, t_1d27f, T::fma(t_0128c, t_a078e, t_74916 - t_9cd0e)),
-        t_39c4a - t_3031b,
+        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
+        t_39c4a - t_30d25,
     );
-    let t_3420f = T::fma(
+    let t_984d3 = T::fma(
         m4,
-        t_d8f18,
-        T::fma(-c6, t_a2797, T::fma(-m5, t_b1e79, (-s6) * t_19dbf)),
+        t_0c93e,
+        T::fma(-c6, t_40dce, T::fma(-m5, t_514db, (-s6) * t_4f0bd)),
     );
-    let t_a5d8e = -c4 * t_3420f;
-    let t_649a6 = t_b65b7 + t_a5d8e;
-    let t_cff54 = T::fma(i3_yz, t_0128c, i3_xz * t_5c386);
+    let t_b4a3c = -c4 * t_984d3;
+    let t_fbe89 = t_415bb + t_b4a3c;
     let t_0fa0c = T::fma(
         y_s3,
         t_0d09c + t_3af93 + t_eef22,
         T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
     );
-    let t_1d0ac = T::fma(
+    let t_1aa7a = T::fma(
         -t_0fa0c,
         t_fc24e,
         T::fma(
-            -t_cff54,
-            t_85bd6,
+            i3_xy,
+            t_e4383,
             T::fma(
-                i3_xy,
-                t_e4383,
+                -a3,
+                t_fbe89,
                 T::fma(
-                    -a3,
-                    t_649a6,
-                    T::fma(
-                        t_0bbc3,
-                        t_6e495,
-                        T::fma(
-                            t_5c386,
-                            t_6366d,
-                            T::fma(
-                                qd3,
-                                t_33dd8,
-                                -t_0a127 - t_9fa03 + t_e86f3 + t_dfaf0 + t_9793b - t_29692,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_214b4 = T::fma(i3_yy, t_0128c, i3_xy * t_5c386);
-    let t_65345 = T::fma(t_5c386, t_23fff, i4_zz * t_0128c);
-    let t_a0b69 = T::fma(
-        -t_d8f18,
-        t_379a8,
-        T::fma(
-            -t_5ac7d,
-            t_4eda1,
-            T::fma(
-                t_a078e,
-                t_65345,
-                T::fma(
-                    -t_0128c,
-                    t_1123f,
-                    T::fma(
-                        -t_bb061,
-                        t_1d27f,
-                        T::fma(
-                            i4_xz,
-                            t_6e495,
-                            T::fma(
-                                i4_xy,
-                                t_0b663,
-                                T::fma(i4_xx, t_57602, T::fma(s5, t_672dc, (-c5) * t_bb2b2)),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f99d2 = -s6 * t_897ca;
-    let t_5f5df = t_97e2b * t_df3a9;
-    let t_4ed62 = t_b4eb3 * t_20fb2;
-    let t_81ea1 = -t_1eb8f * t_3def5;
-    let t_3bbd1 = -t_14dcb * t_0503f;
-    let t_80d61 = -i5_zz * t_ba9f0;
-    let t_b51f4 = -i5_yz * t_ea0f2;
-    let t_07c36 = -i5_xz * t_44ab7;
-    let t_6b914 = -c6 * t_ebf28;
-    let t_b21d3 = T::fma(
-        t_0e6e6,
-        t_379a8,
-        T::fma(
-            -t_25616,
-            t_65345,
-            T::fma(
-                t_5ac7d,
-                t_c74f3,
-                T::fma(
-                    -t_bb061,
-                    t_65e78,
+                    t_0bbc3,
+                    t_6e495,
                     T::fma(
                         t_0128c,
-                        t_8953e,
+                        t_a03e1 + t_18675 - t_b4d08 + t_7f7dd,
+                        T::fma(t_5c386, t_e65a1, -t_8e209 - t_cca8e + t_e86f3 + t_add02),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8ac57 = T::fma(
+        -t_0c93e,
+        t_379a8,
+        T::fma(
+            t_0128c,
+            t_50cbc,
+            T::fma(
+                i4_xz,
+                t_6e495,
+                T::fma(
+                    i4_xy,
+                    t_08957,
+                    T::fma(
+                        i4_xx,
+                        t_57602,
+                        T::fma(s5, t_aadf6, T::fma(-c5, t_6f6b7, t_5c386 * t_9a215)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9da8a = -s6 * t_d8386;
+    let t_c3c89 = -t_97e2b * t_cb8b2;
+    let t_90f8e = -t_14dcb * t_88742;
+    let t_c189d = -i5_zz * t_df681;
+    let t_b51f4 = -i5_yz * t_ea0f2;
+    let t_07c36 = -i5_xz * t_44ab7;
+    let t_f6c67 = -c6 * t_80723;
+    let t_82f1c = T::fma(
+        t_73003,
+        t_379a8,
+        T::fma(
+            t_0128c,
+            t_85be0,
+            T::fma(
+                i4_yz,
+                t_6e495,
+                T::fma(
+                    i4_yy,
+                    t_08957,
+                    T::fma(
+                        i4_xy,
+                        t_57602,
                         T::fma(
-                            i4_yz,
-                            t_6e495,
-                            T::fma(
-                                i4_yy,
-                                t_0b663,
-                                T::fma(
-                                    i4_xy,
-                                    t_57602,
-                                    t_f99d2 + t_5f5df + t_4ed62 + t_81ea1 + t_3bbd1 + t_80d61
-                                        + t_b51f4 + t_07c36 + t_6b914,
-                                ),
-                            ),
+                            t_5c386,
+                            t_fe278,
+                            t_9da8a + t_c3c89 + t_90f8e + t_c189d + t_b51f4 + t_07c36
+                                + t_f6c67,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_b697b = T::fma(
+    let t_8c752 = T::fma(
         t_0fa0c,
         t_ced8d,
         T::fma(
-            t_cff54,
-            t_6765f,
+            t_0128c,
+            t_fbe90,
             T::fma(
-                t_0128c,
-                t_7fe71,
+                t_5c386,
+                t_28dcf,
                 T::fma(
                     i3_xy,
                     t_6e495,
                     T::fma(
                         i3_xx,
                         t_e4383,
-                        T::fma(
-                            d4,
-                            t_649a6,
-                            T::fma(-s4, t_b21d3, T::fma(c4, t_a0b69, (-qd3) * t_214b4)),
-                        ),
+                        T::fma(d4, t_fbe89, T::fma(-s4, t_82f1c, c4 * t_8ac57)),
                     ),
                 ),
             ),
         ),
     );
     let t_c9300 = m3 * t_0fa0c;
-    let t_7c73c = -k2 * t_c0e9a;
-    let t_276b2 = T::fma(
+    let t_aea7e = T::fma(
         -a1,
-        t_b65b7 + t_a5d8e + t_c9300 + t_334c1,
+        t_415bb + t_b4a3c + t_c9300 + t_334c1,
         T::fma(
             -c2,
             T::fma(
                 -t_2aa3b,
-                t_1d0ac,
+                t_1aa7a,
                 T::fma(
                     t_e003f,
-                    t_b697b,
+                    t_8c752,
                     T::fma(
-                        qd2,
-                        t_0fabd + t_7c73c,
-                        T::fma(s2, -t_15400 + t_ca51a + t_80752, t_d2ffb),
+                        c2,
+                        t_8af90 + t_546a4,
+                        T::fma(s2, t_ca51a - t_278b0 - t_4d3c1, t_d2ffb),
                     ),
                 ),
             ),
             s2
                 * T::fma(
                     -a2,
-                    t_b65b7 + t_a5d8e + t_c9300,
+                    t_415bb + t_b4a3c + t_c9300,
                     T::fma(
                         t_2aa3b,
-                        t_b697b,
+                        t_8c752,
                         T::fma(
                             t_e003f,
-                            t_1d0ac,
+                            t_1aa7a,
                             T::fma(
-                                qd2,
-                                t_b03de + t_7737d,
-                                T::fma(c2, t_3824a - t_15400 + t_80752, -t_a1e3e),
+                                c2,
+                                t_3824a + t_20289 + t_7dc64,
+                                T::fma(s2, t_37f27 + t_546a4, -t_a1e3e),
                             ),
                         ),
                     ),
                 ),
         ),
     );
-    let t_0abf5 = T::fma(qd1, -t_b1cb2 + t_d2aa9 - t_081d5, -t_cb6bd);
-    let t_da52d = -c5 * t_44e8d;
-    let t_5fd38 = -s5 * t_0f8c5;
-    let t_3e4c1 = m4 * T::fma(t_5c386, t_66891, t_1d92a + t_88c8a + t_8bfa4 + t_ceb43);
-    let t_daddb = T::fma(-x_s3, t_0128c, y_s3 * t_5c386);
-    let t_1d5ba = T::fma(
-        -t_daddb,
-        t_85bd6,
-        T::fma(-t_5c386, t_84a61, t_1d92a + t_88c8a),
-    );
-    let t_cb2ff = c4 * t_793fe;
-    let t_80a69 = -s4 * t_3420f;
-    let t_bf732 = T::fma(t_daddb, t_6765f, T::fma(t_0128c, t_84a61, t_d2a24 + t_09653));
-    let t_80bf2 = T::fma(
+    let t_c74a8 = -c5 * t_2f39d;
+    let t_1b897 = -s5 * t_e68c3;
+    let t_50b3e = m4 * T::fma(t_5c386, t_aa511, t_1d92a + t_350fd + t_8bfa4 + t_ceb43);
+    let t_bb8d8 = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_1d92a + t_350fd));
+    let t_be4a3 = c4 * t_deba5;
+    let t_23547 = -s4 * t_984d3;
+    let t_ca2b1 = y_s3 * t_6765f;
+    let t_79aa3 = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_d2a24 + t_7e872));
+    let t_96722 = T::fma(
         -a2,
         T::fma(
             t_2aa3b,
-            T::fma(m3, t_bf732, t_cb2ff + t_80a69),
-            t_e003f * T::fma(m3, t_1d5ba, t_da52d + t_5fd38 + t_3e4c1),
+            T::fma(m3, t_79aa3, t_be4a3 + t_23547),
+            t_e003f * T::fma(m3, t_bb8d8, t_c74a8 + t_1b897 + t_50b3e),
         ),
         T::fma(
-            -t_276b2,
-            t_f348f,
+            -t_aea7e,
+            t_464d1,
             T::fma(
-                -k2,
-                t_2525f,
-                T::fma(-k2, t_4cc43, m2 * T::fma(-t_0abf5, t_5bf99, t_0abf5 * t_5c68e)),
+                -t_231d2,
+                t_01dce,
+                T::fma(
+                    t_b6189,
+                    t_81827,
+                    m2
+                        * T::fma(
+                            -T::fma(-qd1, t_d7332, qd1 * (t_d2aa9 - t_b1cb2)),
+                            t_5bf99,
+                            T::fma(qd1, -t_081d5 + t_d2aa9, qd1 * t_adde5) * t_5c68e,
+                        ),
+                ),
             ),
         ),
     );
-    let t_a94f2 = T::fma(
-        -t_80bf2,
-        t_d72f0,
+    let t_a566b = T::fma(
+        -t_96722,
+        t_01ba8,
         T::fma(
-            -t_276b2,
-            t_e1975,
+            -t_aea7e,
+            t_a25f8,
             T::fma(
                 -a3,
-                t_da52d + t_5fd38 + t_3e4c1,
+                t_c74a8 + t_1b897 + t_50b3e,
                 T::fma(
                     -i3_xz,
                     t_e4383,
@@ -4155,28 +3927,20 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         t_6e495,
                         T::fma(
                             -t_5c386,
-                            t_e0af0,
+                            t_54fcd,
                             T::fma(
-                                -t_214b4,
-                                t_85bd6,
+                                -t_0128c,
+                                t_c107e,
                                 T::fma(
-                                    t_33dd8,
-                                    t_6765f,
+                                    d4,
+                                    t_be4a3 + t_23547,
                                     T::fma(
-                                        t_0128c,
-                                        t_f938a,
+                                        s4,
+                                        t_8ac57,
                                         T::fma(
-                                            d4,
-                                            t_cb2ff + t_80a69,
-                                            T::fma(
-                                                s4,
-                                                t_a0b69,
-                                                T::fma(
-                                                    c4,
-                                                    t_b21d3,
-                                                    m3 * T::fma(-x_s3, t_1d5ba, y_s3 * t_bf732),
-                                                ),
-                                            ),
+                                            c4,
+                                            t_82f1c,
+                                            m3 * T::fma(-x_s3, t_bb8d8, y_s3 * t_79aa3),
                                         ),
                                     ),
                                 ),
@@ -4187,98 +3951,102 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a0a5b = T::fma(
-        -i4_zz,
-        t_6e495,
+    let t_dc774 = T::fma(
+        -t_0128c,
+        t_a7ef3,
         T::fma(
-            -t_a94f2,
-            t_18a9d,
+            -t_a566b,
+            t_55859,
             T::fma(
-                -t_80bf2,
-                t_2b9ce,
+                -t_96722,
+                t_ef03e,
                 T::fma(
-                    -t_276b2,
-                    t_f31e1,
+                    -t_aea7e,
+                    t_f0b49,
                     T::fma(
-                        t_5c386,
-                        t_6c27a,
-                        t_0a127 + t_9fa03 + t_29692 - t_9793b - t_dfaf0 - t_e86f3,
+                        -i4_zz,
+                        t_6e495,
+                        T::fma(t_5c386, t_3c852, t_8e209 + t_cca8e - t_add02 - t_e86f3),
                     ),
                 ),
             ),
         ),
     );
-    let t_53145 = T::fma(
-        -t_a0a5b,
-        t_19d36,
+    let t_f993c = T::fma(
+        -t_dc774,
+        t_ae525,
         T::fma(
-            -t_a94f2,
-            t_49b6a,
+            -t_a566b,
+            t_abd9e,
             T::fma(
-                -t_80bf2,
-                t_df46e,
+                -t_96722,
+                t_804be,
                 T::fma(
-                    -t_276b2,
-                    t_9f885,
-                    t_f99d2 + t_5f5df + t_4ed62 + t_81ea1 + t_3bbd1 + t_80d61 + t_b51f4
-                        + t_07c36 + t_6b914,
-                ),
-            ),
-        ),
-    );
-    let t_8cdd1 = T::fma(
-        -t_53145,
-        t_f965c,
-        T::fma(
-            -t_a0a5b,
-            t_aceb9,
-            T::fma(
-                -t_a94f2,
-                t_05704,
-                T::fma(
-                    -t_80bf2,
-                    t_c836f,
+                    -t_aea7e,
+                    t_5d914,
                     T::fma(
-                        -t_276b2,
-                        t_f6629,
-                        t_b9c4d + t_3b5df + t_4b606 + t_d0b4c + t_270f6 + t_de5d9
-                            + t_dc5cb + t_f776f,
+                        -t_03574,
+                        t_1d27f,
+                        t_9da8a + t_c3c89 + t_90f8e + t_c189d + t_b51f4 + t_07c36
+                            + t_f6c67,
                     ),
                 ),
             ),
         ),
     );
-    let t_36f63 = T::fma(-t_8cdd1, t_81969c, t_bbca4 * t_53145);
-    let t_69923 = T::fma(
-        -t_8cdd1,
-        t_e9630,
-        T::fma(-t_36f63, t_19d36, t_9704a * t_a0a5b),
-    );
-    let t_21f96 = T::fma(
-        -t_8cdd1,
-        t_fa742,
-        T::fma(-t_36f63, t_49b6a, T::fma(-t_69923, t_18a9d, t_6bd3c * t_a94f2)),
-    );
-    let t_b6239 = T::fma(
-        -t_8cdd1,
-        t_4863d,
+    let t_fe61e = T::fma(
+        -t_f993c,
+        t_7008e,
         T::fma(
-            -t_36f63,
-            t_df46e,
-            T::fma(-t_69923, t_2b9ce, T::fma(-t_21f96, t_d72f0, t_42f2b * t_80bf2)),
+            -t_dc774,
+            t_f3a90,
+            T::fma(
+                -t_a566b,
+                t_d487c,
+                T::fma(
+                    -t_96722,
+                    t_3c1f8,
+                    T::fma(
+                        -t_aea7e,
+                        t_65872,
+                        t_d77cf + t_b9871 + t_b008c + t_fcdd2 + t_c8b07 + t_dc5cb
+                            + t_5dcc9,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_79631 = T::fma(-t_fe61e, t_1a4cb, t_2189b * t_f993c);
+    let t_57425 = T::fma(
+        -t_fe61e,
+        t_defd1,
+        T::fma(-t_79631, t_ae525, t_d361e * t_dc774),
+    );
+    let t_3e183 = T::fma(
+        -t_fe61e,
+        t_05a5f,
+        T::fma(-t_79631, t_abd9e, T::fma(-t_57425, t_55859, t_af91d * t_a566b)),
+    );
+    let t_0930a = T::fma(
+        -t_fe61e,
+        t_87609,
+        T::fma(
+            -t_79631,
+            t_804be,
+            T::fma(-t_57425, t_ef03e, T::fma(-t_3e183, t_01ba8, t_16691 * t_96722)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #35582623
     let dqdd_dqd_1 = T::fma(
-        -t_8cdd1,
-        t_355d3,
+        -t_fe61e,
+        t_9b429,
         T::fma(
-            -t_36f63,
-            t_9f885,
+            -t_79631,
+            t_5d914,
             T::fma(
-                -t_69923,
-                t_f31e1,
-                T::fma(-t_21f96, t_e1975, T::fma(-t_b6239, t_f348f, t_3773b * t_276b2)),
+                -t_57425,
+                t_f0b49,
+                T::fma(-t_3e183, t_a25f8, T::fma(-t_0930a, t_464d1, t_aeb7c * t_aea7e)),
             ),
         ),
     );
@@ -4337,7 +4105,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_fd7ab = k2 * m3 * t_5e331;
     let t_19961 = qd1 * t_8e557;
-    let t_219fc = T::fma(
+    let t_f4e6c = T::fma(
         -a1,
         t_fd7ab + t_df026 + t_4a889 + t_19961,
         T::fma(
@@ -4353,7 +4121,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                         t_edfc1,
                         T::fma(
                             qd1,
-                            T::fma(s2, i2_yy - i2_zz - i2_xx, t_7c73c),
+                            T::fma(-k2, t_c0e9a, s2 * (i2_yy - i2_zz - i2_xx)),
                             (-k2) * t_5bd0e9,
                         ),
                     ),
@@ -4374,7 +4142,7 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                                 t_a5209,
                                 T::fma(
                                     qd1,
-                                    T::fma(c2, i2_xx - i2_yy - i2_zz, t_7737d),
+                                    T::fma(-k2, t_3cf95, c2 * (i2_xx - i2_yy - i2_zz)),
                                     k2 * t_a443e,
                                 ),
                             ),
@@ -4388,9 +4156,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_bbe62 = m3 * t_2f458;
     let t_56ac3 = c4 * t_7367e;
     let t_ab2a0 = -s4 * t_4acbf;
-    let t_845ef = T::fma(
-        -t_219fc,
-        t_f348f,
+    let t_090a7 = T::fma(
+        -t_f4e6c,
+        t_464d1,
         (-a2)
             * T::fma(
                 t_2aa3b,
@@ -4398,12 +4166,12 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_6a147),
             ),
     );
-    let t_8be5e = T::fma(
-        -t_845ef,
-        t_d72f0,
+    let t_bb5ea = T::fma(
+        -t_090a7,
+        t_01ba8,
         T::fma(
-            -t_219fc,
-            t_e1975,
+            -t_f4e6c,
+            t_a25f8,
             T::fma(
                 -a3,
                 T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
@@ -4423,64 +4191,64 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_eab92 = T::fma(
-        -t_8be5e,
-        t_18a9d,
-        T::fma(-t_845ef, t_2b9ce, T::fma(-t_219fc, t_f31e1, t_5c8ee + t_d7aa4)),
+    let t_aa274 = T::fma(
+        -t_bb5ea,
+        t_55859,
+        T::fma(-t_090a7, t_ef03e, T::fma(-t_f4e6c, t_f0b49, t_5c8ee + t_d7aa4)),
     );
-    let t_affe7 = T::fma(
-        -t_eab92,
-        t_19d36,
+    let t_8bca7 = T::fma(
+        -t_aa274,
+        t_ae525,
         T::fma(
-            -t_8be5e,
-            t_49b6a,
-            T::fma(-t_845ef, t_df46e, T::fma(-t_219fc, t_9f885, t_38306 + t_c34cd)),
+            -t_bb5ea,
+            t_abd9e,
+            T::fma(-t_090a7, t_804be, T::fma(-t_f4e6c, t_5d914, t_38306 + t_c34cd)),
         ),
     );
-    let t_0ec9a = T::fma(
-        -t_affe7,
-        t_f965c,
+    let t_131d8 = T::fma(
+        -t_8bca7,
+        t_7008e,
         T::fma(
-            -t_eab92,
-            t_aceb9,
+            -t_aa274,
+            t_f3a90,
             T::fma(
-                -t_8be5e,
-                t_05704,
-                T::fma(-t_845ef, t_c836f, T::fma(-t_219fc, t_f6629, m_t * t_3def3)),
+                -t_bb5ea,
+                t_d487c,
+                T::fma(-t_090a7, t_3c1f8, T::fma(-t_f4e6c, t_65872, m_t * t_3def3)),
             ),
         ),
     );
-    let t_56f3d = T::fma(-t_0ec9a, t_81969c, t_bbca4 * t_affe7);
-    let t_24886 = T::fma(
-        -t_0ec9a,
-        t_e9630,
-        T::fma(-t_56f3d, t_19d36, t_9704a * t_eab92),
+    let t_17363 = T::fma(-t_131d8, t_1a4cb, t_2189b * t_8bca7);
+    let t_7f5fd = T::fma(
+        -t_131d8,
+        t_defd1,
+        T::fma(-t_17363, t_ae525, t_d361e * t_aa274),
     );
-    let t_19986 = T::fma(
-        -t_0ec9a,
-        t_fa742,
-        T::fma(-t_56f3d, t_49b6a, T::fma(-t_24886, t_18a9d, t_6bd3c * t_8be5e)),
+    let t_bc837 = T::fma(
+        -t_131d8,
+        t_05a5f,
+        T::fma(-t_17363, t_abd9e, T::fma(-t_7f5fd, t_55859, t_af91d * t_bb5ea)),
     );
-    let t_a9249 = T::fma(
-        -t_0ec9a,
-        t_4863d,
+    let t_cf540 = T::fma(
+        -t_131d8,
+        t_87609,
         T::fma(
-            -t_56f3d,
-            t_df46e,
-            T::fma(-t_24886, t_2b9ce, T::fma(-t_19986, t_d72f0, t_42f2b * t_845ef)),
+            -t_17363,
+            t_804be,
+            T::fma(-t_7f5fd, t_ef03e, T::fma(-t_bc837, t_01ba8, t_16691 * t_090a7)),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8062f35
     let dqdd_dqd_2 = T::fma(
-        -t_0ec9a,
-        t_355d3,
+        -t_131d8,
+        t_9b429,
         T::fma(
-            -t_56f3d,
-            t_9f885,
+            -t_17363,
+            t_5d914,
             T::fma(
-                -t_24886,
-                t_f31e1,
-                T::fma(-t_19986, t_e1975, T::fma(-t_a9249, t_f348f, t_3773b * t_219fc)),
+                -t_7f5fd,
+                t_f0b49,
+                T::fma(-t_bc837, t_a25f8, T::fma(-t_cf540, t_464d1, t_aeb7c * t_f4e6c)),
             ),
         ),
     );
@@ -4503,13 +4271,14 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_12ee6 = qd3 * d4;
     let t_11130 = qd3 * a3;
-    let t_2e6c1 = -k2 * c4 * t_11130;
+    let t_a9465 = c4 * t_11130;
+    let t_63fdb = -k2 * t_a9465;
     let t_4f8af = t_af9f3 - t_85bd6;
     let t_c0601 = T::fma(-k2, t_2cda1, a3 * t_4f8af);
     let t_85252 = s4 * t_c0601;
-    let t_bc3a8 = t_2e6c1 + t_85252;
-    let t_1f580 = T::fma(-c5, t_bc3a8, k2 * s5 * t_12ee6);
-    let t_74af4 = c6 * t_1f580;
+    let t_4cfdc = t_63fdb + t_85252;
+    let t_302c5 = T::fma(-c5, t_4cfdc, k2 * s5 * t_12ee6);
+    let t_84098 = c6 * t_302c5;
     let t_c241d = s4 * t_11130;
     let t_00c3c = c4 * t_c0601;
     let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
@@ -4518,25 +4287,19 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_b4299 = s5 * t_61290;
     let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
     let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_5adba = T::fma(-x_ct, t_edd3c, y_ct * t_16816);
-    let t_7c33e = T::fma(-z_ct, t_16816, x_ct * t_36191);
-    let t_0e5e2 = T::fma(
-        -t_7c33e,
-        t_c8649,
+    let t_f31e7 = T::fma(
+        -t_72223,
+        t_36191,
         T::fma(
-            t_5adba,
-            t_bbe9a,
+            -t_edd3c,
+            t_5ed85,
             T::fma(
-                -t_829e1,
-                t_36191,
+                -t_16816,
+                t_fde8c,
                 T::fma(
-                    t_edd3c,
-                    t_0bb2c,
-                    T::fma(
-                        -y_ct,
-                        t_3d09d,
-                        T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_74af4 + t_f644a)),
-                    ),
+                    -y_ct,
+                    t_3d09d,
+                    T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_84098 + t_f644a)),
                 ),
             ),
         ),
@@ -4550,132 +4313,81 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
     );
     let t_b3795 = c6 * t_94911;
-    let t_e4d77 = -s6 * t_1f580;
+    let t_9fac5 = -s6 * t_302c5;
     let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
-    let t_8c079 = T::fma(-y_ct, t_36191, z_ct * t_edd3c);
-    let t_95d84 = T::fma(
-        -t_5adba,
-        t_0bf09,
+    let t_a1cb1 = T::fma(
+        -t_436b1,
+        t_36191,
         T::fma(
-            t_8c079,
-            t_c8649,
+            -t_edd3c,
+            t_5d382,
             T::fma(
                 -t_16816,
-                t_0bb2c,
+                t_69774,
                 T::fma(
-                    t_91931,
-                    t_36191,
-                    T::fma(
-                        -z_ct,
-                        t_34b9b,
-                        T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_e4d77)),
-                    ),
+                    -z_ct,
+                    t_34b9b,
+                    T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_9fac5)),
                 ),
             ),
         ),
     );
-    let t_059f4 = m_t * T::fma(-x_ct, t_95d84, y_ct * t_0e5e2);
-    let t_04dd7 = t_16816 * t_88088;
-    let t_15b84 = t_edd3c * t_4390e;
-    let t_e623d = T::fma(
-        i6_xz,
-        t_36191,
-        T::fma(
-            i6_xy,
-            t_edd3c,
-            T::fma(
-                i6_xx,
-                t_16816,
-                T::fma(i_t_xz, t_36191, T::fma(i_t_xy, t_edd3c, i_t_xx * t_16816)),
-            ),
-        ),
-    );
-    let t_addd9 = t_bbe9a * t_e623d;
-    let t_b769a = T::fma(
-        -i_t_xy,
-        t_16816,
-        T::fma(
-            -i_t_yy,
-            t_edd3c,
-            T::fma(
-                -i_t_yz,
-                t_36191,
-                T::fma(-i6_xy, t_16816, T::fma(-i6_yy, t_edd3c, (-i6_yz) * t_36191)),
-            ),
-        ),
-    );
-    let t_2229c = t_0bf09 * t_b769a;
+    let t_a6a5a = m_t * T::fma(-x_ct, t_a1cb1, y_ct * t_f31e7);
+    let t_1d6c0 = t_16816 * t_8e84c;
+    let t_257e1 = t_edd3c * t_f10a9;
     let t_bbcf8 = t_da661 * t_12414;
     let t_3e4fc = t_6b412 * t_3d09d;
     let t_e09e4 = t_3d01b * t_34b9b;
     let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_95ced = T::fma(s4, -t_53d11 + t_f360d, i5_xz * c4);
-    let t_d31fa = T::fma(s4, t_1b038 - t_289b0, i5_zz * c4);
-    let t_c43b7 = T::fma(
-        -t_3def5,
-        t_d31fa,
+    let t_6cb96 = T::fma(
+        c4,
+        t_a89c5,
         T::fma(
-            t_a5b74,
-            t_95ced,
+            i5_yz,
+            t_aff73,
             T::fma(
-                -t_27abe,
-                t_0d988,
+                i5_yy,
+                t_50e52,
                 T::fma(
-                    c4,
-                    t_df3a9,
+                    i5_xy,
+                    t_35b9f,
                     T::fma(
-                        i5_yz,
-                        t_aff73,
-                        T::fma(
-                            i5_yy,
-                            t_50e52,
-                            T::fma(
-                                i5_xy,
-                                t_35b9f,
-                                t_059f4 + t_04dd7 + t_15b84 + t_addd9 + t_2229c + t_bbcf8
-                                    + t_3e4fc + t_e09e4,
-                            ),
-                        ),
+                        s4,
+                        T::fma(s5, t_e92ac, t_bca78),
+                        t_a6a5a + t_1d6c0 + t_257e1 + t_bbcf8 + t_3e4fc + t_e09e4,
                     ),
                 ),
             ),
         ),
     );
-    let t_b20f0 = c5 * t_c43b7;
+    let t_445b6 = c5 * t_6cb96;
     let t_0d9dd = c5 * t_12ee6;
     let t_cf7f7 = -k2 * t_0d9dd;
     let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_2d286 = s5 * t_bc3a8;
-    let t_c84f4 = T::fma(
-        -t_8c079,
-        t_bbe9a,
+    let t_948cc = T::fma(
+        -t_edd3c,
+        t_6b5dc,
         T::fma(
-            t_7c33e,
-            t_0bf09,
+            -t_16816,
+            t_96052,
             T::fma(
-                -t_edd3c,
-                t_91931,
+                -x_ct,
+                t_12414,
                 T::fma(
-                    t_16816,
-                    t_829e1,
+                    y_ct,
+                    t_34b9b,
                     T::fma(
-                        -x_ct,
-                        t_12414,
-                        T::fma(y_ct, t_34b9b, T::fma(d7, t_831be, t_cf7f7 - t_2d286)),
+                        s5,
+                        T::fma(k2, t_a9465, T::fma(-s4, t_27b08, -t_85252)),
+                        T::fma(d7, t_831be, t_cf7f7),
                     ),
                 ),
             ),
         ),
     );
-    let t_158c7 = i_t_xz * t_16816;
-    let t_1ceb3 = i_t_yz * t_edd3c;
-    let t_ff2fa = i_t_zz * t_36191;
-    let t_29cc9 = i6_xz * t_16816;
-    let t_1141e = i6_yz * t_edd3c;
-    let t_e7e5f = i6_zz * t_36191;
-    let t_f4452 = T::fma(z_s6, t_76051, t_b3795 + t_e4d77);
-    let t_a852a = T::fma(
-        -t_f4452,
+    let t_74cf9 = T::fma(z_s6, t_76051, t_b3795 + t_9fac5);
+    let t_b9000 = T::fma(
+        -t_74cf9,
         t_335d7,
         T::fma(
             t_d902c,
@@ -4687,19 +4399,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_12414,
                     T::fma(
-                        t_c8649,
-                        t_b769a,
+                        t_edd3c,
+                        t_d3b41,
                         T::fma(
-                            t_bbe9a,
-                            t_158c7 + t_1ceb3 + t_ff2fa + t_29cc9 + t_1141e + t_e7e5f,
+                            t_16816,
+                            t_60724,
                             T::fma(
-                                t_edd3c,
-                                t_4244e,
-                                T::fma(
-                                    t_88088,
-                                    t_36191,
-                                    m_t * T::fma(y_ct, t_c84f4, t_c6546 * t_95d84),
-                                ),
+                                t_20886,
+                                t_36191,
+                                m_t * T::fma(y_ct, t_948cc, t_c6546 * t_a1cb1),
                             ),
                         ),
                     ),
@@ -4707,9 +4415,9 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_c8e8b = T::fma(z_s6, t_64d4c, t_74af4 + t_f644a);
-    let t_0d49e = T::fma(
-        t_c8e8b,
+    let t_8be06 = T::fma(z_s6, t_64d4c, t_84098 + t_f644a);
+    let t_7a05f = T::fma(
+        t_8be06,
         t_335d7,
         T::fma(
             t_51ddb,
@@ -4721,19 +4429,15 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_e32c6,
                     t_12414,
                     T::fma(
-                        t_c8649,
-                        t_e623d,
+                        t_edd3c,
+                        t_cbcc3,
                         T::fma(
-                            t_0bf09,
-                            -t_ff2fa - t_1ceb3 - t_158c7 - t_e7e5f - t_1141e - t_29cc9,
+                            t_16816,
+                            t_58f6f,
                             T::fma(
-                                t_16816,
-                                t_51591,
-                                T::fma(
-                                    t_4390e,
-                                    t_36191,
-                                    m_t * T::fma(-x_ct, t_c84f4, t_c95d4 * t_0e5e2),
-                                ),
+                                t_51af1,
+                                t_36191,
+                                m_t * T::fma(-x_ct, t_948cc, t_c95d4 * t_f31e7),
                             ),
                         ),
                     ),
@@ -4741,68 +4445,56 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7b443 = T::fma(s4, t_b0b03 - t_a97f7, i5_yz * c4);
-    let t_d5db3 = T::fma(
-        -t_a5b74,
-        t_7b443,
+    let t_bb493 = T::fma(
+        c4,
+        t_69a78,
         T::fma(
-            t_20fb2,
-            t_d31fa,
+            i5_xz,
+            t_aff73,
             T::fma(
-                -c4,
-                t_0503f,
+                i5_xy,
+                t_50e52,
                 T::fma(
-                    -t_27abe,
-                    t_36191,
-                    T::fma(
-                        i5_xz,
-                        t_aff73,
-                        T::fma(
-                            i5_xy,
-                            t_50e52,
-                            T::fma(i5_xx, t_35b9f, T::fma(-s6, t_0d49e, c6 * t_a852a)),
-                        ),
-                    ),
+                    i5_xx,
+                    t_35b9f,
+                    T::fma(-s6, t_7a05f, T::fma(c6, t_b9000, s4 * (t_4f06b - t_a2bc7))),
                 ),
             ),
         ),
     );
-    let t_a707f = s5 * t_d5db3;
+    let t_f7b85 = s5 * t_bb493;
     let t_ccb22 = i4_xz * t_61290;
     let t_d326c = qd4 - t_6765f;
     let t_f7c1f = s4 * i4_yz * t_d326c;
-    let t_8e8cd = s4 * t_1123f;
-    let t_eaf12 = c4 * t_8953e;
-    let t_c2bad = T::fma(-i4_yy, c4, t_c140a);
-    let t_1d949 = t_c2bad * t_25616;
-    let t_4ed69 = T::fma(-i4_xx, s4, -t_db0b0);
-    let t_fd389 = t_4ed69 * t_a078e;
-    let t_3e53f = T::fma(m6, t_c8e8b, m_t * t_0e5e2);
-    let t_add7c = T::fma(m6, t_f4452, m_t * t_95d84);
-    let t_10a87 = T::fma(m5, t_1f580, T::fma(-s6, t_add7c, c6 * t_3e53f));
-    let t_41f16 = T::fma(
+    let t_0e885 = s4 * t_5cf5a;
+    let t_48d6f = c4 * t_27652;
+    let t_e25b0 = T::fma(m6, t_8be06, m_t * t_f31e7);
+    let t_21084 = T::fma(m6, t_74cf9, m_t * t_a1cb1);
+    let t_b2d84 = T::fma(m5, t_302c5, T::fma(-s6, t_21084, c6 * t_e25b0));
+    let t_c3f22 = s5 * t_4cfdc;
+    let t_b94eb = T::fma(
         m5,
-        T::fma(k2, t_0d9dd, t_2d286),
-        T::fma(-m_t, t_c84f4, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_2d286)),
+        T::fma(k2, t_0d9dd, t_c3f22),
+        T::fma(-m_t, t_948cc, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_c3f22)),
     );
     let t_c8dae = s4 * t_d326c;
-    let t_f3886 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_2e6c1 + t_85252);
-    let t_50a19 = T::fma(m4, t_f3886, T::fma(s5, t_41f16, (-c5) * t_10a87));
-    let t_86796 = -s4 * t_50a19;
+    let t_189d9 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_63fdb + t_85252);
+    let t_747ef = T::fma(m4, t_189d9, T::fma(s5, t_b94eb, (-c5) * t_b2d84));
+    let t_2bc04 = -s4 * t_747ef;
     let t_92db5 = T::fma(
         z_s4,
         T::fma(-c4, t_5ac7d, -t_61290),
         T::fma(k2, t_c241d, t_00c3c),
     );
-    let t_5cd48 = T::fma(
+    let t_c78d3 = T::fma(
         m4,
         t_92db5,
-        T::fma(-c6, t_add7c, T::fma(-m5, t_94911, (-s6) * t_3e53f)),
+        T::fma(-c6, t_21084, T::fma(-m5, t_94911, (-s6) * t_e25b0)),
     );
-    let t_8b66b = -c4 * t_5cd48;
-    let t_1c87d = t_86796 + t_8b66b;
+    let t_a1701 = -c4 * t_c78d3;
+    let t_3e067 = t_2bc04 + t_a1701;
     let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
-    let t_b5c50 = T::fma(
+    let t_a6725 = T::fma(
         k2,
         t_056a3,
         T::fma(
@@ -4810,95 +4502,86 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             t_fc24e,
             T::fma(
                 -a3,
-                t_1c87d,
+                t_3e067,
                 T::fma(
                     t_0bbc3,
                     t_af9f3,
                     T::fma(
-                        i3_xx - i3_zz,
+                        t_aeb58,
                         t_85bd6,
                         T::fma(
                             k2,
-                            t_f5b8b4,
-                            -t_b20f0 - t_a707f + t_ccb22 + t_f7c1f - t_8e8cd + t_eaf12
-                                + t_1d949 - t_fd389,
+                            t_f5b8b,
+                            -t_445b6 - t_f7b85 + t_ccb22 + t_f7c1f - t_0e885 - t_48d6f,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_cf7aa = T::fma(-i4_yz, c4, (-i4_xz) * s4);
-    let t_c6269 = T::fma(
+    let t_e3624 = T::fma(
         -t_92db5,
         t_379a8,
         T::fma(
-            -t_c2bad,
-            t_5ac7d,
+            -c4,
+            t_ecca0,
             T::fma(
-                t_cf7aa,
-                t_a078e,
+                -s4,
+                t_d8dca,
                 T::fma(
-                    -c4,
-                    t_bb061,
+                    i4_xz,
+                    t_af9f3,
                     T::fma(
                         i4_xy,
                         t_c8dae,
-                        T::fma(
-                            i4_xx,
-                            t_61290,
-                            T::fma(s5, t_c43b7, T::fma(-c5, t_d5db3, t_0d991)),
-                        ),
+                        T::fma(i4_xx, t_61290, T::fma(s5, t_6cb96, (-c5) * t_bb493)),
                     ),
                 ),
             ),
         ),
     );
-    let t_230bf = -s6 * t_a852a;
-    let t_bb6dd = t_20fb2 * t_95ced;
-    let t_bc1a0 = -t_3def5 * t_7b443;
+    let t_ce5b4 = -s6 * t_b9000;
     let t_3819e = -i5_zz * t_aff73;
     let t_956a1 = -i5_yz * t_50e52;
     let t_76ae5 = -i5_xz * t_35b9f;
-    let t_67103 = -c6 * t_0d49e;
-    let t_80f62 = T::fma(
-        t_f3886,
+    let t_2372a = -c6 * t_7a05f;
+    let t_97893 = T::fma(
+        t_189d9,
         t_379a8,
         T::fma(
-            -t_cf7aa,
-            t_25616,
+            i4_yz,
+            t_af9f3,
             T::fma(
-                t_4ed69,
-                t_5ac7d,
+                i4_yy,
+                t_c8dae,
                 T::fma(
-                    i4_yy,
-                    t_c8dae,
+                    i4_xy,
+                    t_61290,
                     T::fma(
-                        i4_xy,
-                        t_61290,
+                        c4,
+                        t_a1fec,
                         T::fma(
                             s4,
-                            t_ff842 + t_675ba + t_935f0 - t_0d744 - t_316e6,
-                            t_62a01 + t_230bf + t_bb6dd + t_bc1a0 + t_3819e + t_956a1
-                                + t_76ae5 + t_67103,
+                            T::fma(k2, t_ff842, t_675ba + t_381d4 - t_9796c - t_6a2a5),
+                            t_ce5b4 + t_3819e + t_956a1 + t_76ae5 + t_2372a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e9a18 = T::fma(
+    let t_af471 = T::fma(
         t_8533c,
         t_ced8d,
         T::fma(
             d4,
-            t_1c87d,
+            t_3e067,
             T::fma(
                 -s4,
-                t_80f62,
+                t_97893,
                 T::fma(
                     c4,
-                    t_c6269,
+                    t_e3624,
                     T::fma(
                         i3_xx + i3_zz - i3_yy,
                         t_6765f,
@@ -4908,142 +4591,151 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_e0b94 = T::fma(m3, t_8533c, t_86796 + t_8b66b);
-    let t_2cacb = T::fma(
+    let t_71d1b = T::fma(m3, t_8533c, t_2bc04 + t_a1701);
+    let t_fe0f7 = T::fma(
         -a1,
-        t_e0b94,
+        t_71d1b,
         T::fma(
             -c2,
-            T::fma(-t_2aa3b, t_b5c50, t_e003f * t_e9a18),
-            s2 * T::fma(-a2, t_e0b94, T::fma(t_2aa3b, t_e9a18, t_e003f * t_b5c50)),
+            T::fma(-t_2aa3b, t_a6725, t_e003f * t_af471),
+            s2 * T::fma(-a2, t_71d1b, T::fma(t_2aa3b, t_af471, t_e003f * t_a6725)),
         ),
     );
-    let t_1d754 = -c5 * t_41f16;
-    let t_6662e = -s5 * t_10a87;
+    let t_4aba0 = -c5 * t_b94eb;
+    let t_e6006 = -s5 * t_b2d84;
     let t_f4bfb = m4
         * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
-    let t_56bf0 = c4 * t_50a19;
-    let t_cf399 = -s4 * t_5cd48;
-    let t_aa4af = T::fma(
-        -t_2cacb,
-        t_f348f,
+    let t_a8e52 = c4 * t_747ef;
+    let t_4bd1a = -s4 * t_c78d3;
+    let t_9188a = T::fma(
+        -t_fe0f7,
+        t_464d1,
         (-a2)
             * T::fma(
                 t_2aa3b,
-                T::fma(-k2 * qd3, t_fc24e, t_56bf0 + t_cf399),
-                t_e003f * T::fma(-k2 * qd3, t_ced8d, t_1d754 + t_6662e + t_f4bfb),
+                T::fma(-k2 * qd3, t_fc24e, t_a8e52 + t_4bd1a),
+                t_e003f * T::fma(-k2 * qd3, t_ced8d, t_4aba0 + t_e6006 + t_f4bfb),
             ),
     );
-    let t_5e54f = T::fma(
-        -t_aa4af,
-        t_d72f0,
+    let t_badd9 = T::fma(
+        -t_9188a,
+        t_01ba8,
         T::fma(
-            -t_2cacb,
-            t_e1975,
+            -t_fe0f7,
+            t_a25f8,
             T::fma(
                 -a3,
-                t_1d754 + t_6662e + t_f4bfb,
+                t_4aba0 + t_e6006 + t_f4bfb,
                 T::fma(
                     d4,
-                    t_56bf0 + t_cf399,
+                    t_a8e52 + t_4bd1a,
                     T::fma(
                         s4,
-                        t_c6269,
-                        T::fma(c4, t_80f62, i3_yz * (-t_85bd6 - t_af9f3)),
+                        t_e3624,
+                        T::fma(c4, t_97893, i3_yz * (-t_85bd6 - t_af9f3)),
                     ),
                 ),
             ),
         ),
     );
-    let t_29cfe = T::fma(
-        -t_5e54f,
-        t_18a9d,
+    let t_11ab5 = T::fma(
+        -t_badd9,
+        t_55859,
         T::fma(
-            -t_aa4af,
-            t_2b9ce,
+            -t_9188a,
+            t_ef03e,
             T::fma(
-                -t_2cacb,
-                t_f31e1,
-                t_b20f0 + t_a707f + t_8e8cd + t_fd389 - t_eaf12 - t_1d949 - t_f7c1f
-                    - t_ccb22 - t_7687c,
-            ),
-        ),
-    );
-    let t_5ed8d = T::fma(
-        -t_29cfe,
-        t_19d36,
-        T::fma(
-            -t_5e54f,
-            t_49b6a,
-            T::fma(
-                -t_aa4af,
-                t_df46e,
+                -t_fe0f7,
+                t_f0b49,
                 T::fma(
-                    -t_2cacb,
-                    t_9f885,
-                    T::fma(
-                        s4,
-                        -t_0d744 - t_316e6,
-                        t_230bf + t_bb6dd + t_bc1a0 + t_3819e + t_956a1 + t_76ae5
-                            + t_67103,
-                    ),
+                    -i4_zz,
+                    t_af9f3,
+                    t_445b6 + t_f7b85 + t_0e885 + t_48d6f - t_f7c1f - t_ccb22,
                 ),
             ),
         ),
     );
-    let t_156e4 = T::fma(
-        -t_5ed8d,
-        t_f965c,
+    let t_c6565 = T::fma(
+        -t_11ab5,
+        t_ae525,
         T::fma(
-            -t_29cfe,
-            t_aceb9,
+            -t_badd9,
+            t_abd9e,
             T::fma(
-                -t_5e54f,
-                t_05704,
+                -t_9188a,
+                t_804be,
                 T::fma(
-                    -t_aa4af,
-                    t_c836f,
+                    -t_fe0f7,
+                    t_5d914,
                     T::fma(
-                        -t_2cacb,
-                        t_f6629,
-                        t_059f4 + t_04dd7 + t_15b84 + t_addd9 + t_2229c + t_bbcf8
-                            + t_3e4fc + t_e09e4,
+                        -c4,
+                        t_03574,
+                        T::fma(
+                            s4,
+                            t_381d4 - t_9796c,
+                            t_ce5b4 + t_3819e + t_956a1 + t_76ae5 + t_2372a,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_25090 = T::fma(-t_156e4, t_81969c, t_bbca4 * t_5ed8d);
-    let t_8de4a = T::fma(
-        -t_156e4,
-        t_e9630,
-        T::fma(-t_25090, t_19d36, t_9704a * t_29cfe),
-    );
-    let t_d4f89 = T::fma(
-        -t_156e4,
-        t_fa742,
-        T::fma(-t_25090, t_49b6a, T::fma(-t_8de4a, t_18a9d, t_6bd3c * t_5e54f)),
-    );
-    let t_4d453 = T::fma(
-        -t_156e4,
-        t_4863d,
+    let t_6af88 = T::fma(
+        -t_c6565,
+        t_7008e,
         T::fma(
-            -t_25090,
-            t_df46e,
-            T::fma(-t_8de4a, t_2b9ce, T::fma(-t_d4f89, t_d72f0, t_42f2b * t_aa4af)),
+            -t_11ab5,
+            t_f3a90,
+            T::fma(
+                -t_badd9,
+                t_d487c,
+                T::fma(
+                    -t_9188a,
+                    t_3c1f8,
+                    T::fma(
+                        -t_fe0f7,
+                        t_65872,
+                        T::fma(
+                            t_85fe3,
+                            t_36191,
+                            t_a6a5a + t_1d6c0 + t_257e1 + t_bbcf8 + t_3e4fc + t_e09e4,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f0f98 = T::fma(-t_6af88, t_1a4cb, t_2189b * t_c6565);
+    let t_6c7fc = T::fma(
+        -t_6af88,
+        t_defd1,
+        T::fma(-t_f0f98, t_ae525, t_d361e * t_11ab5),
+    );
+    let t_131e8 = T::fma(
+        -t_6af88,
+        t_05a5f,
+        T::fma(-t_f0f98, t_abd9e, T::fma(-t_6c7fc, t_55859, t_af91d * t_badd9)),
+    );
+    let t_9656b = T::fma(
+        -t_6af88,
+        t_87609,
+        T::fma(
+            -t_f0f98,
+            t_804be,
+            T::fma(-t_6c7fc, t_ef03e, T::fma(-t_131e8, t_01ba8, t_16691 * t_9188a)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #23b85f96
     let dqdd_dqd_3 = T::fma(
-        -t_156e4,
-        t_355d3,
+        -t_6af88,
+        t_9b429,
         T::fma(
-            -t_25090,
-            t_9f885,
+            -t_f0f98,
+            t_5d914,
             T::fma(
-                -t_8de4a,
-                t_f31e1,
-                T::fma(-t_d4f89, t_e1975, T::fma(-t_4d453, t_f348f, t_3773b * t_2cacb)),
+                -t_6c7fc,
+                t_f0b49,
+                T::fma(-t_131e8, t_a25f8, T::fma(-t_9656b, t_464d1, t_aeb7c * t_fe0f7)),
             ),
         ),
     );
@@ -5055,113 +4747,82 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
     let t_ab3bc = t_3172e + t_c89db;
     let t_7f47a = s5 * t_f210c;
-    let t_70f00 = s5 * s6;
-    let t_6172d = s5 * t_5e207;
-    let t_bf167 = s5 * c6;
-    let t_2b30c = T::fma(z_ct, t_bf167, x_ct * c5);
-    let t_345f7 = T::fma(
-        -t_2b30c,
-        t_c8649,
+    let t_55ebd = T::fma(
+        -c5,
+        t_72223,
         T::fma(
-            t_bbe9a,
-            t_6172d,
+            -y_ct,
+            t_7f47a,
             T::fma(
-                -c5,
-                t_829e1,
-                T::fma(
-                    t_0bb2c,
-                    t_70f00,
-                    T::fma(-y_ct, t_7f47a, T::fma(z_ct, t_ab3bc, d7 * t_e03ed)),
-                ),
+                z_ct,
+                t_ab3bc,
+                T::fma(s5, T::fma(c6, t_fde8c, -t_3defb), d7 * t_e03ed),
             ),
         ),
     );
     let t_2883b = c6 * t_95290;
     let t_552fc = s6 * t_34f94;
-    let t_5401d = T::fma(t_c8649, t_70f00, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
     let t_ac404 = t_552fc + t_2883b;
-    let t_b3dc3 = T::fma(-y_ct, c5, z_ct * t_70f00);
-    let t_8d499 = T::fma(
-        -t_0bf09,
-        t_6172d,
+    let t_f02f1 = T::fma(
+        -c5,
+        t_436b1,
         T::fma(
-            t_b3dc3,
-            t_c8649,
+            -z_ct,
+            t_ac404,
             T::fma(
-                t_0bb2c,
-                t_bf167,
-                T::fma(
-                    c5,
-                    t_91931,
-                    T::fma(-z_ct, t_ac404, T::fma(x_ct, t_7f47a, d7 * t_5401d)),
-                ),
+                x_ct,
+                t_7f47a,
+                T::fma(s5, T::fma(-s6, t_5d382, t_8de2e), d7 * t_382d5),
             ),
         ),
     );
-    let t_4c813 = m_t * T::fma(-x_ct, t_8d499, y_ct * t_345f7);
-    let t_d2445 = s6 * t_4390e;
-    let t_109b4 = c6 * t_6974b;
-    let t_2a687 = T::fma(
-        s5,
-        t_40873 - t_1243c,
-        T::fma(s5, t_d41af - t_8685c, T::fma(i6_xz, c5, i_t_xz * c5)),
-    );
-    let t_3705a = t_bbe9a * t_2a687;
-    let t_c5145 = T::fma(
-        -i_t_yz,
-        c5,
-        T::fma(-s5, t_02950 - t_5d2d3, T::fma(-i6_yz, c5, (-s5) * (t_8f1c7 - t_b324e))),
-    );
-    let t_5d333 = t_0bf09 * t_c5145;
+    let t_01acd = m_t * T::fma(-x_ct, t_f02f1, y_ct * t_55ebd);
+    let t_f2cd2 = s6 * t_f10a9;
+    let t_fed72 = c6
+        * T::fma(
+            k2,
+            t_e59ed,
+            T::fma(k2, t_17ba5, t_8705d + t_cacaa + t_1ab38 + t_b80eb),
+        );
     let t_32674 = t_da661 * t_ab3bc;
     let t_45c2c = t_6b412 * t_7f47a;
     let t_4e788 = t_3d01b * t_ac404;
-    let t_650d0 = -t_e8c41 + qd5 - t_b6534;
-    let t_47b2a = T::fma(-i5_xx, s5, -t_b0b03);
-    let t_0d87c = T::fma(-i5_yz, c5, (-i5_xz) * s5);
-    let t_dc0b3 = T::fma(
-        -t_0d87c,
-        t_3def5,
+    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
+    let t_2e1d4 = T::fma(
+        i5_yz,
+        t_25616,
         T::fma(
-            t_47b2a,
-            t_a5b74,
+            i5_yy,
+            t_f55cc,
             T::fma(
-                t_650d0,
-                t_a97f7,
+                i5_xy,
+                t_95290,
                 T::fma(
-                    i5_xy,
-                    t_95290,
+                    c5,
+                    t_e92ac,
                     T::fma(
                         s5,
-                        t_88c30 + t_a1aa6 + t_d4365 + t_d2445 + t_109b4,
-                        t_b9384 + t_4c813 + t_3705a + t_5d333 + t_32674 + t_45c2c
-                            + t_4e788,
+                        T::fma(k2, t_88c30, t_a1aa6 + t_f2cd2 + t_fed72 - t_8a96b),
+                        t_01acd + t_32674 + t_45c2c + t_4e788,
                     ),
                 ),
             ),
         ),
     );
-    let t_a329d = c5 * t_dc0b3;
+    let t_bff14 = c5 * t_2e1d4;
     let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
-    let t_0acaf = T::fma(
-        -t_b3dc3,
-        t_bbe9a,
+    let t_39eff = T::fma(
+        -c5,
+        t_27b08,
         T::fma(
-            t_2b30c,
-            t_0bf09,
-            T::fma(
-                -x_ct,
-                t_ab3bc,
-                T::fma(y_ct, t_ac404, T::fma(s5, -t_fdba6 - t_cd716, d7 * t_801a0)),
-            ),
+            -x_ct,
+            t_ab3bc,
+            T::fma(y_ct, t_ac404, T::fma(s5, t_3dc45 - t_22ca7, d7 * t_801a0)),
         ),
     );
-    let t_e60aa = c5 * i_t_zz;
-    let t_60bc2 = c5 * i6_zz;
-    let t_3d168 = s5 * (t_c9092 - t_76c18);
-    let t_980ce = s5 * (t_ee9cf - t_f9935);
-    let t_cceaf = T::fma(
-        -t_5401d,
+    let t_890c3 = T::fma(
+        -t_382d5,
         t_92551,
         T::fma(
             t_d902c,
@@ -5173,27 +4834,23 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_ab3bc,
                     T::fma(
-                        t_c8649,
-                        t_c5145,
+                        c5,
+                        t_20886,
                         T::fma(
-                            t_bbe9a,
-                            t_e60aa + t_60bc2 + t_3d168 + t_980ce,
+                            s5,
                             T::fma(
-                                c5,
-                                t_88088,
-                                T::fma(
-                                    t_4244e,
-                                    t_70f00,
-                                    m_t * T::fma(y_ct, t_0acaf, t_c6546 * t_8d499),
-                                ),
+                                c6,
+                                -t_4e288 - t_dc596 + t_456fe + t_39de7,
+                                s6 * t_d3b41,
                             ),
+                            m_t * T::fma(y_ct, t_39eff, t_c6546 * t_f02f1),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e6ae4 = T::fma(
+    let t_e5892 = T::fma(
         t_e03ed,
         t_92551,
         T::fma(
@@ -5206,19 +4863,158 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                     t_e32c6,
                     t_ab3bc,
                     T::fma(
-                        t_c8649,
-                        t_2a687,
+                        c5,
+                        t_51af1,
                         T::fma(
-                            t_0bf09,
-                            -t_3d168 - t_e60aa - t_980ce - t_60bc2,
+                            s5,
                             T::fma(
-                                c5,
-                                t_4390e,
+                                c6,
                                 T::fma(
-                                    t_4244e,
-                                    t_bf167,
-                                    m_t * T::fma(-x_ct, t_0acaf, t_c95d4 * t_345f7),
+                                    k2,
+                                    t_73e93,
+                                    T::fma(k2, t_65be8, t_1449e + t_165ad - t_331cd - t_eac7d),
                                 ),
+                                s6 * t_cbcc3,
+                            ),
+                            m_t * T::fma(-x_ct, t_39eff, t_c95d4 * t_55ebd),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e071a = T::fma(
+        -c5,
+        t_1c177,
+        T::fma(
+            -s5,
+            t_f9c58,
+            T::fma(
+                i5_xz,
+                t_25616,
+                T::fma(
+                    i5_xy,
+                    t_f55cc,
+                    T::fma(i5_xx, t_95290, T::fma(-s6, t_e5892, c6 * t_890c3)),
+                ),
+            ),
+        ),
+    );
+    let t_0a7c5 = s5 * t_e071a;
+    let t_b3802 = T::fma(t_e03ed, t_335d7, m_t * t_55ebd);
+    let t_06a0c = T::fma(t_382d5, t_335d7, m_t * t_f02f1);
+    let t_97875 = T::fma(-s6, t_06a0c, c6 * t_b3802);
+    let t_2dce3 = T::fma(-m_t, t_39eff, (-t_335d7) * t_801a0);
+    let t_3eafe = T::fma(s5, t_2dce3, (-c5) * t_97875);
+    let t_5a5e9 = T::fma(-c6, t_06a0c, (-s6) * t_b3802);
+    let t_a3695 = T::fma(-c4, t_5a5e9, (-s4) * t_3eafe);
+    let t_c1a16 = T::fma(-a3, t_a3695, -t_bff14 - t_0a7c5);
+    let t_2082b = T::fma(
+        s5,
+        t_2e1d4,
+        T::fma(
+            -c5,
+            t_e071a,
+            T::fma(
+                t_a078e,
+                i4_xx + i4_zz - i4_yy,
+                T::fma(i4_xy, T::fma(-k2, t_602b1, k2 * t_02eae), t_742c9),
+            ),
+        ),
+    );
+    let t_11d29 = -s6 * t_890c3;
+    let t_b4c42 = s5 * t_88742;
+    let t_e27d9 = c5 * t_cb8b2;
+    let t_32511 = -i5_yz * t_f55cc;
+    let t_e5fcf = -i5_xz * t_95290;
+    let t_729fd = -c6 * t_e5892;
+    let t_e7588 = T::fma(
+        k2,
+        t_4fd99,
+        T::fma(
+            i4_yy,
+            t_02eae - t_602b1,
+            T::fma(
+                t_25616,
+                i4_xx - i5_zz - i4_zz,
+                t_cd25f + t_11d29 + t_b4c42 + t_e27d9 + t_32511 + t_e5fcf + t_729fd,
+            ),
+        ),
+    );
+    let t_ef5a9 = T::fma(d4, t_a3695, T::fma(-s4, t_e7588, c4 * t_2082b));
+    let t_13400 = T::fma(
+        -a1,
+        t_a3695,
+        T::fma(
+            -c2,
+            T::fma(-t_2aa3b, t_c1a16, t_e003f * t_ef5a9),
+            s2 * T::fma(-a2, t_a3695, T::fma(t_2aa3b, t_ef5a9, t_e003f * t_c1a16)),
+        ),
+    );
+    let t_ee1b2 = T::fma(-s5, t_97875, (-c5) * t_2dce3);
+    let t_b0ac0 = T::fma(-s4, t_5a5e9, c4 * t_3eafe);
+    let t_1513b = T::fma(
+        -t_13400,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_b0ac0, t_e003f * t_ee1b2),
+    );
+    let t_50206 = T::fma(
+        -t_1513b,
+        t_01ba8,
+        T::fma(
+            -t_13400,
+            t_a25f8,
+            T::fma(-a3, t_ee1b2, T::fma(d4, t_b0ac0, T::fma(s4, t_2082b, c4 * t_e7588))),
+        ),
+    );
+    let t_4e8e6 = T::fma(
+        -t_50206,
+        t_55859,
+        T::fma(-t_1513b, t_ef03e, T::fma(-t_13400, t_f0b49, t_bff14 + t_0a7c5)),
+    );
+    let t_fe7e9 = T::fma(
+        -t_4e8e6,
+        t_ae525,
+        T::fma(
+            -t_50206,
+            t_abd9e,
+            T::fma(
+                -t_1513b,
+                t_804be,
+                T::fma(
+                    -t_13400,
+                    t_5d914,
+                    T::fma(
+                        -i5_zz,
+                        t_25616,
+                        t_11d29 + t_b4c42 + t_e27d9 + t_32511 + t_e5fcf + t_729fd,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_007c9 = T::fma(
+        -t_fe7e9,
+        t_7008e,
+        T::fma(
+            -t_4e8e6,
+            t_f3a90,
+            T::fma(
+                -t_50206,
+                t_d487c,
+                T::fma(
+                    -t_1513b,
+                    t_3c1f8,
+                    T::fma(
+                        -t_13400,
+                        t_65872,
+                        T::fma(
+                            c5,
+                            t_85fe3,
+                            T::fma(
+                                s5,
+                                t_f2cd2 + t_fed72,
+                                t_01acd + t_32674 + t_45c2c + t_4e788,
                             ),
                         ),
                     ),
@@ -5226,247 +5022,80 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_407bb = T::fma(-i5_yy, c5, -t_53d11);
-    let t_dda57 = T::fma(
-        -t_407bb,
-        t_a5b74,
+    let t_baf45 = T::fma(-t_007c9, t_1a4cb, t_2189b * t_fe7e9);
+    let t_edaf2 = T::fma(
+        -t_007c9,
+        t_defd1,
+        T::fma(-t_baf45, t_ae525, t_d361e * t_4e8e6),
+    );
+    let t_69b83 = T::fma(
+        -t_007c9,
+        t_05a5f,
+        T::fma(-t_baf45, t_abd9e, T::fma(-t_edaf2, t_55859, t_af91d * t_50206)),
+    );
+    let t_545f2 = T::fma(
+        -t_007c9,
+        t_87609,
         T::fma(
-            t_0d87c,
-            t_20fb2,
-            T::fma(
-                -c5,
-                t_27abe,
-                T::fma(
-                    t_650d0,
-                    t_53d11,
-                    T::fma(
-                        i5_xx,
-                        t_95290,
-                        T::fma(-s6, t_e6ae4, T::fma(c6, t_cceaf, t_6e2c8)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_92e71 = s5 * t_dda57;
-    let t_dd30b = T::fma(t_e03ed, t_335d7, m_t * t_345f7);
-    let t_802a7 = T::fma(t_5401d, t_335d7, m_t * t_8d499);
-    let t_77c69 = T::fma(-s6, t_802a7, c6 * t_dd30b);
-    let t_71bc6 = T::fma(-m_t, t_0acaf, (-t_335d7) * t_801a0);
-    let t_a1c93 = T::fma(s5, t_71bc6, (-c5) * t_77c69);
-    let t_c9ae5 = T::fma(-c6, t_802a7, (-s6) * t_dd30b);
-    let t_575ef = T::fma(-c4, t_c9ae5, (-s4) * t_a1c93);
-    let t_588ac = T::fma(-a3, t_575ef, -t_a329d - t_92e71);
-    let t_ad013 = T::fma(
-        -k2,
-        t_cb5a4,
-        T::fma(
-            s5,
-            t_dc0b3,
-            T::fma(
-                -c5,
-                t_dda57,
-                T::fma(
-                    t_a078e,
-                    i4_xx + i4_zz - i4_yy,
-                    i4_xy * T::fma(-k2, t_602b1, k2 * t_02eae),
-                ),
-            ),
-        ),
-    );
-    let t_299b1 = -s6 * t_cceaf;
-    let t_8e70d = -c5 * t_df3a9;
-    let t_7723b = s5 * t_0503f;
-    let t_62912 = t_47b2a * t_20fb2;
-    let t_6c75d = -t_407bb * t_3def5;
-    let t_fc610 = -t_650d0 * t_289b0;
-    let t_e5fcf = -i5_xz * t_95290;
-    let t_dcaa1 = -c6 * t_e6ae4;
-    let t_12b3c = T::fma(
-        k2,
-        t_5cbf2,
-        T::fma(
-            i4_yy,
-            t_02eae - t_602b1,
-            T::fma(
-                t_25616,
-                i4_xx - i5_zz - i4_zz,
-                t_87b35 + t_299b1 + t_8e70d + t_7723b + t_62912 + t_6c75d + t_fc610
-                    + t_e5fcf + t_dcaa1,
-            ),
-        ),
-    );
-    let t_f3637 = T::fma(d4, t_575ef, T::fma(-s4, t_12b3c, c4 * t_ad013));
-    let t_ef619 = T::fma(
-        -a1,
-        t_575ef,
-        T::fma(
-            -c2,
-            T::fma(-t_2aa3b, t_588ac, t_e003f * t_f3637),
-            s2 * T::fma(-a2, t_575ef, T::fma(t_2aa3b, t_f3637, t_e003f * t_588ac)),
-        ),
-    );
-    let t_5a4e1 = T::fma(-s5, t_77c69, (-c5) * t_71bc6);
-    let t_91a85 = T::fma(-s4, t_c9ae5, c4 * t_a1c93);
-    let t_074cf = T::fma(
-        -t_ef619,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_91a85, t_e003f * t_5a4e1),
-    );
-    let t_3c4cb = T::fma(
-        -t_074cf,
-        t_d72f0,
-        T::fma(
-            -t_ef619,
-            t_e1975,
-            T::fma(-a3, t_5a4e1, T::fma(d4, t_91a85, T::fma(s4, t_ad013, c4 * t_12b3c))),
-        ),
-    );
-    let t_ff3d7 = T::fma(
-        -t_3c4cb,
-        t_18a9d,
-        T::fma(-t_074cf, t_2b9ce, T::fma(-t_ef619, t_f31e1, t_a329d + t_92e71)),
-    );
-    let t_5b817 = T::fma(
-        -t_ff3d7,
-        t_19d36,
-        T::fma(
-            -t_3c4cb,
-            t_49b6a,
-            T::fma(
-                -t_074cf,
-                t_df46e,
-                T::fma(
-                    -t_ef619,
-                    t_9f885,
-                    t_299b1 + t_8e70d + t_7723b + t_62912 + t_6c75d + t_fc610 + t_e5fcf
-                        + t_dcaa1 - t_2df4e,
-                ),
-            ),
-        ),
-    );
-    let t_cc79e = T::fma(
-        -t_5b817,
-        t_f965c,
-        T::fma(
-            -t_ff3d7,
-            t_aceb9,
-            T::fma(
-                -t_3c4cb,
-                t_05704,
-                T::fma(
-                    -t_074cf,
-                    t_c836f,
-                    T::fma(
-                        -t_ef619,
-                        t_f6629,
-                        T::fma(
-                            s5,
-                            t_d2445 + t_109b4,
-                            t_4c813 + t_3705a + t_5d333 + t_32674 + t_45c2c + t_4e788,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6fb15 = T::fma(-t_cc79e, t_81969c, t_bbca4 * t_5b817);
-    let t_a9f80 = T::fma(
-        -t_cc79e,
-        t_e9630,
-        T::fma(-t_6fb15, t_19d36, t_9704a * t_ff3d7),
-    );
-    let t_37248 = T::fma(
-        -t_cc79e,
-        t_fa742,
-        T::fma(-t_6fb15, t_49b6a, T::fma(-t_a9f80, t_18a9d, t_6bd3c * t_3c4cb)),
-    );
-    let t_ca42c = T::fma(
-        -t_cc79e,
-        t_4863d,
-        T::fma(
-            -t_6fb15,
-            t_df46e,
-            T::fma(-t_a9f80, t_2b9ce, T::fma(-t_37248, t_d72f0, t_42f2b * t_074cf)),
+            -t_baf45,
+            t_804be,
+            T::fma(-t_edaf2, t_ef03e, T::fma(-t_69b83, t_01ba8, t_16691 * t_1513b)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b43d69bf
     let dqdd_dqd_4 = T::fma(
-        -t_cc79e,
-        t_355d3,
+        -t_007c9,
+        t_9b429,
         T::fma(
-            -t_6fb15,
-            t_9f885,
+            -t_baf45,
+            t_5d914,
             T::fma(
-                -t_a9f80,
-                t_f31e1,
-                T::fma(-t_37248, t_e1975, T::fma(-t_ca42c, t_f348f, t_3773b * t_ef619)),
+                -t_edaf2,
+                t_f0b49,
+                T::fma(-t_69b83, t_a25f8, T::fma(-t_545f2, t_464d1, t_aeb7c * t_13400)),
             ),
         ),
     );
     let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_b69f4 = s6 * t_c8649;
     let t_57803 = t_79bea + t_b69f4;
-    let t_09499 = T::fma(
-        t_80bb6,
-        t_bbe9a,
-        T::fma(c6, t_0bb2c, T::fma(z_ct, t_57803, T::fma(d7, t_57803, t_99f86))),
+    let t_2ff69 = T::fma(
+        -c6,
+        t_5ed85,
+        T::fma(-s6, t_fde8c, T::fma(-y_ct, t_3def5, T::fma(z_ct, t_79bea, d7 * t_57803))),
     );
     let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
     let t_8d22e = -t_1f4ac + t_1d1f1;
-    let t_18580 = T::fma(
-        -t_80bb6,
-        t_0bf09,
-        T::fma(-s6, t_0bb2c, T::fma(z_ct, t_8d22e, T::fma(d7, t_8d22e, t_dc6d3))),
+    let t_2632d = T::fma(
+        -c6,
+        t_5d382,
+        T::fma(-s6, t_69774, T::fma(-z_ct, t_1f4ac, T::fma(x_ct, t_3def5, d7 * t_8d22e))),
     );
-    let t_5693f = m_t * T::fma(-x_ct, t_18580, y_ct * t_09499);
-    let t_18e46 = s6 * t_88088;
-    let t_2d2b5 = c6 * t_4390e;
-    let t_c81ea = T::fma(i6_xx, s6, T::fma(i_t_xx, s6, t_5d2d3 + t_b324e));
-    let t_a7a5f = t_bbe9a * t_c81ea;
-    let t_987cf = T::fma(-i_t_yy, c6, T::fma(-i6_yy, c6, -t_d41af - t_40873));
-    let t_7a3fc = t_0bf09 * t_987cf;
+    let t_6ec54 = m_t * T::fma(-x_ct, t_2632d, y_ct * t_2ff69);
+    let t_9dddd = s6 * t_8e84c;
+    let t_d2e11 = c6 * t_f10a9;
     let t_37a5b = t_da661 * t_79bea;
     let t_c2885 = t_3d01b * t_1f4ac;
-    let t_ecebb = T::fma(
+    let t_2c67a = T::fma(
         k2,
         t_70ddf,
         T::fma(
-            k2,
-            t_c7e6b,
+            i5_yy,
+            t_b1240 + t_16605,
             T::fma(
-                i5_yy,
-                t_b1240 + t_16605,
-                T::fma(
-                    t_3def5,
-                    i5_xx - i_t_zz - i6_zz - i5_zz,
-                    t_5693f + t_18e46 + t_2d2b5 + t_a7a5f + t_7a3fc + t_37a5b + t_c2885,
-                ),
+                t_3def5,
+                i5_xx - i_t_zz - i6_zz - i5_zz,
+                t_95e97 + t_6ec54 + t_9dddd + t_d2e11 + t_37a5b + t_c2885,
             ),
         ),
     );
-    let t_63f02 = c5 * t_ecebb;
-    let t_074ea = c6 * t_bbe9a;
-    let t_23643 = s6 * t_0bf09;
-    let t_12474 = T::fma(-k2, t_23643, (-k2) * t_074ea);
-    let t_5bdc0 = T::fma(
+    let t_de0bc = c5 * t_2c67a;
+    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
+    let t_bcfd9 = T::fma(
         -c6,
-        t_91931,
-        T::fma(
-            s6,
-            t_829e1,
-            T::fma(
-                -x_ct,
-                t_79bea,
-                T::fma(y_ct, t_1f4ac, T::fma(z_ct, -t_23643 - t_074ea, d7 * t_12474)),
-            ),
-        ),
+        t_6b5dc,
+        T::fma(-s6, t_96052, T::fma(-x_ct, t_79bea, T::fma(y_ct, t_1f4ac, d7 * t_6ca67))),
     );
-    let t_c5d83 = s6 * i_t_xz;
-    let t_0fc4a = c6 * i_t_yz;
-    let t_bacf7 = s6 * i6_xz;
-    let t_ea6d6 = c6 * i6_yz;
-    let t_0e768 = T::fma(
+    let t_8192a = T::fma(
         -t_8d22e,
         t_92551,
         T::fma(
@@ -5476,26 +5105,22 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_51ddb,
                 t_79bea,
                 T::fma(
-                    t_c8649,
-                    t_987cf,
+                    t_3def5,
+                    t_adf24,
                     T::fma(
-                        t_bbe9a,
-                        t_c5d83 + t_0fc4a + t_bacf7 + t_ea6d6,
+                        c6,
+                        t_d3b41,
                         T::fma(
-                            t_3def5,
-                            t_adf24,
-                            T::fma(
-                                m_t,
-                                T::fma(y_ct, t_5bdc0, t_c6546 * t_18580),
-                                c6 * t_4244e,
-                            ),
+                            s6,
+                            t_60724,
+                            m_t * T::fma(y_ct, t_bcfd9, t_c6546 * t_2632d),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e9cee = T::fma(
+    let t_f0da2 = T::fma(
         t_57803,
         t_92551,
         T::fma(
@@ -5505,152 +5130,143 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
                 t_e32c6,
                 t_79bea,
                 T::fma(
-                    t_c8649,
-                    t_c81ea,
+                    t_3def5,
+                    t_f3d40,
                     T::fma(
-                        t_0bf09,
-                        -t_0fc4a - t_c5d83 - t_ea6d6 - t_bacf7,
+                        c6,
+                        t_cbcc3,
                         T::fma(
-                            t_3def5,
-                            t_f3d40,
-                            T::fma(
-                                s6,
-                                t_51591,
-                                m_t * T::fma(-x_ct, t_5bdc0, t_c95d4 * t_09499),
-                            ),
+                            s6,
+                            t_58f6f,
+                            m_t * T::fma(-x_ct, t_bcfd9, t_c95d4 * t_2ff69),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_6519e = T::fma(
-        -k2,
-        t_8864a,
+    let t_47be7 = T::fma(
+        -s6,
+        t_f0da2,
         T::fma(
-            -s6,
-            t_e9cee,
+            c6,
+            t_8192a,
             T::fma(
-                c6,
-                t_0e768,
-                T::fma(
-                    t_20fb2,
-                    i5_xx + i5_zz - i5_yy,
-                    i5_xy * T::fma(k2, t_16605, k2 * t_b1240),
-                ),
+                t_20fb2,
+                i5_xx + i5_zz - i5_yy,
+                T::fma(i5_xy, T::fma(k2, t_16605, k2 * t_b1240), t_ae239),
             ),
         ),
     );
-    let t_011cd = s5 * t_6519e;
-    let t_77e0c = T::fma(t_57803, t_335d7, m_t * t_09499);
-    let t_25c70 = T::fma(t_8d22e, t_335d7, m_t * t_18580);
-    let t_37b56 = T::fma(-s6, t_25c70, c6 * t_77e0c);
-    let t_0cf00 = T::fma(-m_t, t_5bdc0, (-t_12474) * t_335d7);
-    let t_2bd91 = T::fma(s5, t_0cf00, (-c5) * t_37b56);
-    let t_9ab66 = T::fma(-c6, t_25c70, (-s6) * t_77e0c);
-    let t_c7d1d = T::fma(-c4, t_9ab66, (-s4) * t_2bd91);
-    let t_6f5b3 = T::fma(-a3, t_c7d1d, -t_63f02 - t_011cd);
-    let t_2adb6 = T::fma(s5, t_ecebb, (-c5) * t_6519e);
-    let t_9660c = -s6 * t_0e768;
-    let t_36a09 = -c6 * t_e9cee;
-    let t_36e62 = t_9660c + t_36a09;
-    let t_9d1dc = T::fma(d4, t_c7d1d, T::fma(-s4, t_36e62, c4 * t_2adb6));
-    let t_7e5aa = T::fma(
+    let t_b33ab = s5 * t_47be7;
+    let t_9d5cf = T::fma(t_57803, t_335d7, m_t * t_2ff69);
+    let t_2a56e = T::fma(t_8d22e, t_335d7, m_t * t_2632d);
+    let t_cf3b5 = T::fma(-s6, t_2a56e, c6 * t_9d5cf);
+    let t_b6103 = T::fma(-m_t, t_bcfd9, (-t_6ca67) * t_335d7);
+    let t_f1966 = T::fma(s5, t_b6103, (-c5) * t_cf3b5);
+    let t_65636 = T::fma(-c6, t_2a56e, (-s6) * t_9d5cf);
+    let t_3df59 = T::fma(-c4, t_65636, (-s4) * t_f1966);
+    let t_757ef = T::fma(-a3, t_3df59, -t_de0bc - t_b33ab);
+    let t_5e0c4 = T::fma(s5, t_2c67a, (-c5) * t_47be7);
+    let t_bc7eb = -s6 * t_8192a;
+    let t_8a247 = -c6 * t_f0da2;
+    let t_672c9 = t_bc7eb + t_8a247;
+    let t_187fc = T::fma(d4, t_3df59, T::fma(-s4, t_672c9, c4 * t_5e0c4));
+    let t_32293 = T::fma(
         -a1,
-        t_c7d1d,
+        t_3df59,
         T::fma(
             -c2,
-            T::fma(-t_2aa3b, t_6f5b3, t_e003f * t_9d1dc),
-            s2 * T::fma(-a2, t_c7d1d, T::fma(t_2aa3b, t_9d1dc, t_e003f * t_6f5b3)),
+            T::fma(-t_2aa3b, t_757ef, t_e003f * t_187fc),
+            s2 * T::fma(-a2, t_3df59, T::fma(t_2aa3b, t_187fc, t_e003f * t_757ef)),
         ),
     );
-    let t_30261 = T::fma(-s5, t_37b56, (-c5) * t_0cf00);
-    let t_2cd34 = T::fma(-s4, t_9ab66, c4 * t_2bd91);
-    let t_e63b4 = T::fma(
-        -t_7e5aa,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_2cd34, t_e003f * t_30261),
+    let t_bf78f = T::fma(-s5, t_cf3b5, (-c5) * t_b6103);
+    let t_38c75 = T::fma(-s4, t_65636, c4 * t_f1966);
+    let t_a87d9 = T::fma(
+        -t_32293,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_38c75, t_e003f * t_bf78f),
     );
-    let t_84f69 = T::fma(
-        -t_e63b4,
-        t_d72f0,
+    let t_7893c = T::fma(
+        -t_a87d9,
+        t_01ba8,
         T::fma(
-            -t_7e5aa,
-            t_e1975,
-            T::fma(-a3, t_30261, T::fma(d4, t_2cd34, T::fma(s4, t_2adb6, c4 * t_36e62))),
+            -t_32293,
+            t_a25f8,
+            T::fma(-a3, t_bf78f, T::fma(d4, t_38c75, T::fma(s4, t_5e0c4, c4 * t_672c9))),
         ),
     );
-    let t_84e91 = T::fma(
-        -t_84f69,
-        t_18a9d,
-        T::fma(-t_e63b4, t_2b9ce, T::fma(-t_7e5aa, t_f31e1, t_63f02 + t_011cd)),
+    let t_786c1 = T::fma(
+        -t_7893c,
+        t_55859,
+        T::fma(-t_a87d9, t_ef03e, T::fma(-t_32293, t_f0b49, t_de0bc + t_b33ab)),
     );
-    let t_f499e = T::fma(
-        -t_84e91,
-        t_19d36,
+    let t_99b2e = T::fma(
+        -t_786c1,
+        t_ae525,
         T::fma(
-            -t_84f69,
-            t_49b6a,
-            T::fma(-t_e63b4, t_df46e, T::fma(-t_7e5aa, t_9f885, t_9660c + t_36a09)),
+            -t_7893c,
+            t_abd9e,
+            T::fma(-t_a87d9, t_804be, T::fma(-t_32293, t_5d914, t_bc7eb + t_8a247)),
         ),
     );
-    let t_06ea3 = T::fma(
-        -t_f499e,
-        t_f965c,
+    let t_c5000 = T::fma(
+        -t_99b2e,
+        t_7008e,
         T::fma(
-            -t_84e91,
-            t_aceb9,
+            -t_786c1,
+            t_f3a90,
             T::fma(
-                -t_84f69,
-                t_05704,
+                -t_7893c,
+                t_d487c,
                 T::fma(
-                    -t_e63b4,
-                    t_c836f,
+                    -t_a87d9,
+                    t_3c1f8,
                     T::fma(
-                        -t_7e5aa,
-                        t_f6629,
+                        -t_32293,
+                        t_65872,
                         T::fma(
                             t_3def5,
                             t_6b412,
-                            t_5693f + t_18e46 + t_2d2b5 + t_a7a5f + t_7a3fc + t_37a5b
-                                + t_c2885,
+                            t_6ec54 + t_9dddd + t_d2e11 + t_37a5b + t_c2885,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c7edb = T::fma(-t_06ea3, t_81969c, t_bbca4 * t_f499e);
-    let t_cf5c1 = T::fma(
-        -t_06ea3,
-        t_e9630,
-        T::fma(-t_c7edb, t_19d36, t_9704a * t_84e91),
+    let t_1c4e0 = T::fma(-t_c5000, t_1a4cb, t_2189b * t_99b2e);
+    let t_ee56e = T::fma(
+        -t_c5000,
+        t_defd1,
+        T::fma(-t_1c4e0, t_ae525, t_d361e * t_786c1),
     );
-    let t_aded0 = T::fma(
-        -t_06ea3,
-        t_fa742,
-        T::fma(-t_c7edb, t_49b6a, T::fma(-t_cf5c1, t_18a9d, t_6bd3c * t_84f69)),
+    let t_3e2dc = T::fma(
+        -t_c5000,
+        t_05a5f,
+        T::fma(-t_1c4e0, t_abd9e, T::fma(-t_ee56e, t_55859, t_af91d * t_7893c)),
     );
-    let t_1a1ab = T::fma(
-        -t_06ea3,
-        t_4863d,
+    let t_e53de = T::fma(
+        -t_c5000,
+        t_87609,
         T::fma(
-            -t_c7edb,
-            t_df46e,
-            T::fma(-t_cf5c1, t_2b9ce, T::fma(-t_aded0, t_d72f0, t_42f2b * t_e63b4)),
+            -t_1c4e0,
+            t_804be,
+            T::fma(-t_ee56e, t_ef03e, T::fma(-t_3e2dc, t_01ba8, t_16691 * t_a87d9)),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #df8431c7
     let dqdd_dqd_5 = T::fma(
-        -t_06ea3,
-        t_355d3,
+        -t_c5000,
+        t_9b429,
         T::fma(
-            -t_c7edb,
-            t_9f885,
+            -t_1c4e0,
+            t_5d914,
             T::fma(
-                -t_cf5c1,
-                t_f31e1,
-                T::fma(-t_aded0, t_e1975, T::fma(-t_1a1ab, t_f348f, t_3773b * t_7e5aa)),
+                -t_ee56e,
+                t_f0b49,
+                T::fma(-t_3e2dc, t_a25f8, T::fma(-t_e53de, t_464d1, t_aeb7c * t_32293)),
             ),
         ),
     );
@@ -5694,306 +5310,307 @@ pub fn forward_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
     let t_16ae1 = s5 * t_cef1b;
-    let t_f2c0a = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * t_1d1f1) * t_23cf8);
-    let t_02154 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_f2c0a);
-    let t_704db = T::fma(k2 * t_1d1f1, t_37ac9, k2 * m_t * s6 * t_92bc3);
-    let t_73006 = T::fma(-c4, t_704db, (-s4) * t_02154);
-    let t_fdf65 = T::fma(-a3, t_73006, -t_16ae1);
+    let t_b7566 = m_t * t_92bc3;
+    let t_5a85d = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
+    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
+    let t_e04c6 = T::fma(k2 * t_37ac9, t_1d1f1, k2 * s6 * t_b7566);
+    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
+    let t_9f46b = T::fma(-a3, t_84767, -t_16ae1);
     let t_b5845 = -s6 * t_f9852;
     let t_74f00 = -c6 * t_68488;
     let t_e62c2 = t_b5845 + t_74f00;
-    let t_bda72 = T::fma(d4, t_73006, T::fma(-s4, t_e62c2, (-c4 * c5) * t_cef1b));
-    let t_8ffd7 = T::fma(
+    let t_ae3f6 = T::fma(d4, t_84767, T::fma(-s4, t_e62c2, (-c4 * c5) * t_cef1b));
+    let t_2726b = T::fma(
         -a1,
-        t_73006,
+        t_84767,
         T::fma(
             -c2,
-            T::fma(-t_2aa3b, t_fdf65, t_e003f * t_bda72),
-            s2 * T::fma(-a2, t_73006, T::fma(t_2aa3b, t_bda72, t_e003f * t_fdf65)),
+            T::fma(-t_2aa3b, t_9f46b, t_e003f * t_ae3f6),
+            s2 * T::fma(-a2, t_84767, T::fma(t_2aa3b, t_ae3f6, t_e003f * t_9f46b)),
         ),
     );
-    let t_4cefc = T::fma(-s5, t_f2c0a, t_9e7ba * t_dbf09);
-    let t_51ed0 = T::fma(-s4, t_704db, c4 * t_02154);
-    let t_64ebe = T::fma(
-        -t_8ffd7,
-        t_f348f,
-        (-a2) * T::fma(t_2aa3b, t_51ed0, t_e003f * t_4cefc),
+    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
+    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
+    let t_ea288 = T::fma(
+        -t_2726b,
+        t_464d1,
+        (-a2) * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d),
     );
-    let t_9b226 = T::fma(
-        -t_64ebe,
-        t_d72f0,
+    let t_38408 = T::fma(
+        -t_ea288,
+        t_01ba8,
         T::fma(
-            -t_8ffd7,
-            t_e1975,
+            -t_2726b,
+            t_a25f8,
             T::fma(
                 -a3,
-                t_4cefc,
-                T::fma(d4, t_51ed0, T::fma(-t_cef1b, t_0d988, c4 * t_e62c2)),
+                t_3953d,
+                T::fma(d4, t_467d7, T::fma(-t_cef1b, t_0d988, c4 * t_e62c2)),
             ),
         ),
     );
-    let t_32075 = T::fma(
-        -t_9b226,
-        t_18a9d,
-        T::fma(-t_64ebe, t_2b9ce, T::fma(-t_8ffd7, t_f31e1, t_16ae1)),
+    let t_fc12e = T::fma(
+        -t_38408,
+        t_55859,
+        T::fma(-t_ea288, t_ef03e, T::fma(-t_2726b, t_f0b49, t_16ae1)),
     );
-    let t_ee3ab = T::fma(
-        -t_32075,
-        t_19d36,
+    let t_bf017 = T::fma(
+        -t_fc12e,
+        t_ae525,
         T::fma(
-            -t_9b226,
-            t_49b6a,
-            T::fma(-t_64ebe, t_df46e, T::fma(-t_8ffd7, t_9f885, t_b5845 + t_74f00)),
+            -t_38408,
+            t_abd9e,
+            T::fma(-t_ea288, t_804be, T::fma(-t_2726b, t_5d914, t_b5845 + t_74f00)),
         ),
     );
-    let t_65635 = T::fma(
-        -t_ee3ab,
-        t_f965c,
+    let t_20751 = T::fma(
+        -t_bf017,
+        t_7008e,
         T::fma(
-            -t_32075,
-            t_aceb9,
-            T::fma(-t_9b226, t_05704, T::fma(-t_64ebe, t_c836f, (-t_8ffd7) * t_f6629)),
+            -t_fc12e,
+            t_f3a90,
+            T::fma(-t_38408, t_d487c, T::fma(-t_ea288, t_3c1f8, (-t_2726b) * t_65872)),
         ),
     );
-    let t_819696 = T::fma(-t_65635, t_81969c, t_bbca4 * t_ee3ab);
-    let t_d7c3a = T::fma(
-        -t_65635,
-        t_e9630,
-        T::fma(-t_819696, t_19d36, t_9704a * t_32075),
+    let t_e21a7 = T::fma(-t_20751, t_1a4cb, t_2189b * t_bf017);
+    let t_e2b95 = T::fma(
+        -t_20751,
+        t_defd1,
+        T::fma(-t_e21a7, t_ae525, t_d361e * t_fc12e),
     );
-    let t_c6041 = T::fma(
-        -t_65635,
-        t_fa742,
-        T::fma(-t_819696, t_49b6a, T::fma(-t_d7c3a, t_18a9d, t_6bd3c * t_9b226)),
+    let t_ef383 = T::fma(
+        -t_20751,
+        t_05a5f,
+        T::fma(-t_e21a7, t_abd9e, T::fma(-t_e2b95, t_55859, t_af91d * t_38408)),
     );
-    let t_605a4 = T::fma(
-        -t_65635,
-        t_4863d,
+    let t_47d0f = T::fma(
+        -t_20751,
+        t_87609,
         T::fma(
-            -t_819696,
-            t_df46e,
-            T::fma(-t_d7c3a, t_2b9ce, T::fma(-t_c6041, t_d72f0, t_42f2b * t_64ebe)),
+            -t_e21a7,
+            t_804be,
+            T::fma(-t_e2b95, t_ef03e, T::fma(-t_ef383, t_01ba8, t_16691 * t_ea288)),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0d7f8de5
     let dqdd_dqd_6 = T::fma(
-        -t_65635,
-        t_355d3,
+        -t_20751,
+        t_9b429,
         T::fma(
-            -t_819696,
-            t_9f885,
+            -t_e21a7,
+            t_5d914,
             T::fma(
-                -t_d7c3a,
-                t_f31e1,
-                T::fma(-t_c6041, t_e1975, T::fma(-t_605a4, t_f348f, t_3773b * t_8ffd7)),
+                -t_e2b95,
+                t_f0b49,
+                T::fma(-t_ef383, t_a25f8, T::fma(-t_47d0f, t_464d1, t_aeb7c * t_2726b)),
             ),
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c5ebb9e1
-    let dqdd_dqd_7 = t_b6239;
+    let dqdd_dqd_7 = t_0930a;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #62fef29c
-    let dqdd_dqd_8 = t_a9249;
+    let dqdd_dqd_8 = t_cf540;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #aaa35b60
-    let dqdd_dqd_9 = t_4d453;
+    let dqdd_dqd_9 = t_9656b;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e8f78e54
-    let dqdd_dqd_10 = t_ca42c;
+    let dqdd_dqd_10 = t_545f2;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #54a3650d
-    let dqdd_dqd_11 = t_1a1ab;
+    let dqdd_dqd_11 = t_e53de;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6ec3d94e
-    let dqdd_dqd_12 = t_605a4;
+    let dqdd_dqd_12 = t_47d0f;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bd499a00
-    let dqdd_dqd_13 = t_21f96;
+    let dqdd_dqd_13 = t_3e183;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cc0f0d90
-    let dqdd_dqd_14 = t_19986;
+    let dqdd_dqd_14 = t_bc837;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d96b9f08
-    let dqdd_dqd_15 = t_d4f89;
+    let dqdd_dqd_15 = t_131e8;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee99a597
-    let dqdd_dqd_16 = t_37248;
+    let dqdd_dqd_16 = t_69b83;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #65cebf95
-    let dqdd_dqd_17 = t_aded0;
+    let dqdd_dqd_17 = t_3e2dc;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #4528b487
-    let dqdd_dqd_18 = t_c6041;
+    let dqdd_dqd_18 = t_ef383;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #007624b5
-    let dqdd_dqd_19 = t_69923;
+    let dqdd_dqd_19 = t_57425;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9bd5b239
-    let dqdd_dqd_20 = t_24886;
+    let dqdd_dqd_20 = t_7f5fd;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb740e95
-    let dqdd_dqd_21 = t_8de4a;
+    let dqdd_dqd_21 = t_6c7fc;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #84dd6803
-    let dqdd_dqd_22 = t_a9f80;
+    let dqdd_dqd_22 = t_edaf2;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d01fc7f9
-    let dqdd_dqd_23 = t_cf5c1;
+    let dqdd_dqd_23 = t_ee56e;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #50eb74fb
-    let dqdd_dqd_24 = t_d7c3a;
+    let dqdd_dqd_24 = t_e2b95;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #af788bcb
-    let dqdd_dqd_25 = t_36f63;
+    let dqdd_dqd_25 = t_79631;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1de56dc9
-    let dqdd_dqd_26 = t_56f3d;
+    let dqdd_dqd_26 = t_17363;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #abe711b6
-    let dqdd_dqd_27 = t_25090;
+    let dqdd_dqd_27 = t_f0f98;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b8b0f07
-    let dqdd_dqd_28 = t_6fb15;
+    let dqdd_dqd_28 = t_baf45;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0bfd39a8
-    let dqdd_dqd_29 = t_c7edb;
+    let dqdd_dqd_29 = t_1c4e0;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3fd673f
-    let dqdd_dqd_30 = t_819696;
+    let dqdd_dqd_30 = t_e21a7;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e11b6938
-    let dqdd_dqd_31 = t_57dde * t_8cdd1;
+    let dqdd_dqd_31 = t_2b802 * t_fe61e;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #a58d0e3f
-    let dqdd_dqd_32 = t_57dde * t_0ec9a;
+    let dqdd_dqd_32 = t_2b802 * t_131d8;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #876811ab
-    let dqdd_dqd_33 = t_57dde * t_156e4;
+    let dqdd_dqd_33 = t_2b802 * t_6af88;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f8943b7
-    let dqdd_dqd_34 = t_57dde * t_cc79e;
+    let dqdd_dqd_34 = t_2b802 * t_007c9;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa32ed22
-    let dqdd_dqd_35 = t_57dde * t_06ea3;
+    let dqdd_dqd_35 = t_2b802 * t_c5000;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8aed986b
-    let dqdd_dqd_36 = t_57dde * t_65635;
-    let t_769a5 = T::fma(t_f348f, t_d72f0, -t_e1975);
-    let t_6b6f6 = T::fma(-t_769a5, t_18a9d, T::fma(t_f348f, t_2b9ce, -t_f31e1));
-    let t_3145e = T::fma(
-        -t_6b6f6,
-        t_19d36,
-        T::fma(-t_769a5, t_49b6a, T::fma(t_f348f, t_df46e, -t_9f885)),
+    let dqdd_dqd_36 = t_2b802 * t_20751;
+    let t_05e48 = T::fma(t_464d1, t_01ba8, -t_a25f8);
+    let t_726a2 = T::fma(-t_05e48, t_55859, T::fma(t_464d1, t_ef03e, -t_f0b49));
+    let t_a640f = T::fma(
+        -t_726a2,
+        t_ae525,
+        T::fma(-t_05e48, t_abd9e, T::fma(t_464d1, t_804be, -t_5d914)),
     );
-    let t_2ae30 = T::fma(
-        -t_3145e,
-        t_f965c,
+    let t_0562b = T::fma(
+        -t_a640f,
+        t_7008e,
         T::fma(
-            -t_6b6f6,
-            t_aceb9,
-            T::fma(-t_769a5, t_05704, T::fma(t_f348f, t_c836f, -t_f6629)),
+            -t_726a2,
+            t_f3a90,
+            T::fma(-t_05e48, t_d487c, T::fma(t_464d1, t_3c1f8, -t_65872)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
     let minv_1 = T::fma(
-        t_57dde,
-        t_2ae30 * t_2ae30,
+        t_2b802,
+        t_0562b * t_0562b,
         T::fma(
-            t_bbca4,
-            t_3145e * t_3145e,
+            t_2189b,
+            t_a640f * t_a640f,
             T::fma(
-                t_9704a,
-                t_6b6f6 * t_6b6f6,
+                t_d361e,
+                t_726a2 * t_726a2,
                 T::fma(
-                    t_6bd3c,
-                    t_769a5 * t_769a5,
-                    T::fma(t_fc630 * t_42f2b, t_3773b * t_3773b, t_3773b),
+                    t_af91d,
+                    t_05e48 * t_05e48,
+                    T::fma(t_144bd * t_16691, t_aeb7c * t_aeb7c, t_aeb7c),
                 ),
             ),
         ),
     );
-    let t_07fe7 = t_6bd3c * t_d72f0;
-    let t_26fc0 = T::fma(t_d72f0, t_18a9d, -t_2b9ce);
-    let t_d494a = t_9704a * t_26fc0;
-    let t_9eee5 = T::fma(-t_26fc0, t_19d36, T::fma(t_d72f0, t_49b6a, -t_df46e));
-    let t_2d6f8 = t_bbca4 * t_3145e;
-    let t_538ad = T::fma(
-        -t_9eee5,
-        t_f965c,
-        T::fma(-t_26fc0, t_aceb9, T::fma(t_d72f0, t_05704, -t_c836f)),
+    let t_05875 = t_af91d * t_01ba8;
+    let t_fe73f = T::fma(t_01ba8, t_55859, -t_ef03e);
+    let t_f96dd = t_d361e * t_fe73f;
+    let t_409ab = T::fma(-t_fe73f, t_ae525, T::fma(t_01ba8, t_abd9e, -t_804be));
+    let t_a3c71 = t_2189b * t_a640f;
+    let t_bc6bb = T::fma(
+        -t_409ab,
+        t_7008e,
+        T::fma(-t_fe73f, t_f3a90, T::fma(t_01ba8, t_d487c, -t_3c1f8)),
     );
-    let t_68ae8 = t_57dde * t_2ae30;
+    let t_1b05a = t_2b802 * t_0562b;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
     let minv_2 = T::fma(
-        t_538ad,
-        t_68ae8,
+        t_bc6bb,
+        t_1b05a,
         T::fma(
-            t_9eee5,
-            t_2d6f8,
-            T::fma(t_6b6f6, t_d494a, T::fma(-t_769a5, t_07fe7, (-t_42f2b) * t_f348f)),
+            t_409ab,
+            t_a3c71,
+            T::fma(t_726a2, t_f96dd, T::fma(-t_05e48, t_05875, (-t_16691) * t_464d1)),
         ),
     );
-    let t_5c2fa = t_9704a * t_18a9d;
-    let t_01a30 = T::fma(t_18a9d, t_19d36, -t_49b6a);
-    let t_bbb0c = T::fma(-t_01a30, t_f965c, T::fma(t_18a9d, t_aceb9, -t_05704));
+    let t_18e30 = t_d361e * t_55859;
+    let t_6626e = T::fma(t_55859, t_ae525, -t_abd9e);
+    let t_88228 = T::fma(-t_6626e, t_7008e, T::fma(t_55859, t_f3a90, -t_d487c));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
     let minv_3 = T::fma(
-        t_bbb0c,
-        t_68ae8,
-        T::fma(t_01a30, t_2d6f8, T::fma(-t_6b6f6, t_5c2fa, t_6bd3c * t_769a5)),
+        t_88228,
+        t_1b05a,
+        T::fma(t_6626e, t_a3c71, T::fma(-t_726a2, t_18e30, t_af91d * t_05e48)),
     );
-    let t_98058 = t_bbca4 * t_19d36;
-    let t_787ba = T::fma(t_19d36, t_f965c, -t_aceb9);
+    let t_52f88 = t_2189b * t_ae525;
+    let t_ff6a8 = T::fma(t_ae525, t_7008e, -t_f3a90);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = T::fma(t_787ba, t_68ae8, T::fma(-t_3145e, t_98058, t_9704a * t_6b6f6));
+    let minv_4 = T::fma(t_ff6a8, t_1b05a, T::fma(-t_a640f, t_52f88, t_d361e * t_726a2));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = T::fma(-t_2ae30, t_81969c, t_2d6f8);
+    let minv_5 = T::fma(-t_0562b, t_1a4cb, t_a3c71);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_68ae8;
+    let minv_6 = t_1b05a;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
     let minv_7 = T::fma(
-        t_57dde,
-        t_538ad * t_538ad,
+        t_2b802,
+        t_bc6bb * t_bc6bb,
         T::fma(
-            t_bbca4,
-            t_9eee5 * t_9eee5,
+            t_2189b,
+            t_409ab * t_409ab,
             T::fma(
-                t_9704a,
-                t_26fc0 * t_26fc0,
-                T::fma(t_464fc * t_6bd3c, t_42f2b * t_42f2b, t_42f2b),
+                t_d361e,
+                t_fe73f * t_fe73f,
+                T::fma(t_d2e19 * t_af91d, t_16691 * t_16691, t_16691),
             ),
         ),
     );
-    let t_3b566 = t_bbca4 * t_9eee5;
-    let t_a0b8a = t_57dde * t_538ad;
+    let t_9e7ed = t_2189b * t_409ab;
+    let t_fa0b8 = t_2b802 * t_bc6bb;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
     let minv_8 = T::fma(
-        t_bbb0c,
-        t_a0b8a,
-        T::fma(t_01a30, t_3b566, T::fma(-t_26fc0, t_5c2fa, -t_07fe7)),
+        t_88228,
+        t_fa0b8,
+        T::fma(t_6626e, t_9e7ed, T::fma(-t_fe73f, t_18e30, -t_05875)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = T::fma(t_787ba, t_a0b8a, T::fma(-t_9eee5, t_98058, t_d494a));
+    let minv_9 = T::fma(t_ff6a8, t_fa0b8, T::fma(-t_409ab, t_52f88, t_f96dd));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = T::fma(-t_538ad, t_81969c, t_3b566);
+    let minv_10 = T::fma(-t_bc6bb, t_1a4cb, t_9e7ed);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_a0b8a;
+    let minv_11 = t_fa0b8;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
     let minv_12 = T::fma(
-        t_57dde,
-        t_bbb0c * t_bbb0c,
+        t_2b802,
+        t_88228 * t_88228,
         T::fma(
-            t_bbca4,
-            t_01a30 * t_01a30,
-            T::fma(t_7d892 * t_9704a, t_6bd3c * t_6bd3c, t_6bd3c),
+            t_2189b,
+            t_6626e * t_6626e,
+            T::fma(t_2744c * t_d361e, t_af91d * t_af91d, t_af91d),
         ),
     );
-    let t_274a1 = t_57dde * t_bbb0c;
+    let t_e09da = t_2b802 * t_88228;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = T::fma(t_787ba, t_274a1, T::fma(-t_01a30, t_98058, -t_5c2fa));
+    let minv_13 = T::fma(t_ff6a8, t_e09da, T::fma(-t_6626e, t_52f88, -t_18e30));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = T::fma(-t_bbb0c, t_81969c, t_bbca4 * t_01a30);
+    let minv_14 = T::fma(-t_88228, t_1a4cb, t_2189b * t_6626e);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_274a1;
+    let minv_15 = t_e09da;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
     let minv_16 = T::fma(
-        t_57dde,
-        t_787ba * t_787ba,
-        T::fma(t_c4ba8 * t_bbca4, t_9704a * t_9704a, t_9704a),
+        t_2b802,
+        t_ff6a8 * t_ff6a8,
+        T::fma(t_31244 * t_2189b, t_d361e * t_d361e, t_d361e),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = T::fma(-t_787ba, t_81969c, -t_98058);
+    let minv_17 = T::fma(-t_ff6a8, t_1a4cb, -t_52f88);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_57dde * t_787ba;
+    let minv_18 = t_2b802 * t_ff6a8;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = T::fma(t_33dda * t_57dde, t_bbca4 * t_bbca4, t_bbca4);
+    let minv_19 = T::fma(t_fc34b * t_2b802, t_2189b * t_2189b, t_2189b);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = -t_81969c;
+    let minv_20 = -t_1a4cb;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_57dde;
+    let minv_21 = t_2b802;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_ab3d9;
+    let d_1 = t_804e2;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_3d4fa;
+    let d_2 = t_74d54;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_dcf52;
+    let d_3 = t_a5bf9;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_abae6;
+    let d_4 = t_56d49;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_92640;
+    let d_5 = t_0a0ba;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_a8023;
+    let d_6 = t_f576d;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

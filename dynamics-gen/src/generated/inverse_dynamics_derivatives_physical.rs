@@ -85,12 +85,12 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let k2 = T::splat(2.0);
     // ∂τ1/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_1 = k0;
-    let t_0bc09 = m6 + m_t;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_b7ded = qd1 * qd1;
     let t_6d34d = s2 * s2;
     let t_2d88a = a2 * T::fma(-t_b7ded, t_6d34d, -qd2 * qd2);
-    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - c2 * c2, t_2d88a);
+    let t_1e6ca = c2 * c2;
+    let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_e78cf = c2 * t_b7ded;
     let t_69348 = a1 * t_e78cf;
@@ -108,24 +108,25 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_f3c02 = c4 * t_333c5;
     let t_e26b3 = t_1194b - t_f3c02;
     let t_ec9a0 = T::fma(s6, t_e26b3, c6 * t_2483f);
-    let t_768d5 = t_0bc09 * t_ec9a0;
+    let t_0bc09 = m6 + m_t;
+    let t_75acd = c6 * t_0bc09;
     let t_7cf1d = T::fma(-s6, t_2483f, c6 * t_e26b3);
-    let t_7df40 = t_0bc09 * t_7cf1d;
-    let t_18de2 = T::fma(m5, t_2483f, T::fma(-s6, t_7df40, c6 * t_768d5));
+    let t_4a86e = s6 * t_0bc09;
+    let t_767ae = T::fma(m5, t_2483f, T::fma(-t_7cf1d, t_4a86e, t_ec9a0 * t_75acd));
     let t_5356e = s5 * t_8d520;
     let t_92088 = c5 * t_307d9;
     let t_7a3d9 = -t_5356e + t_92088;
     let t_f8826 = -m6 - m_t;
     let t_fb79c = T::fma(m5, t_5356e - t_92088, t_7a3d9 * t_f8826);
-    let t_3e157 = T::fma(m4, t_8d520, T::fma(s5, t_fb79c, (-c5) * t_18de2));
-    let t_b2e7a = -s4 * t_3e157;
+    let t_b151c = T::fma(m4, t_8d520, T::fma(s5, t_fb79c, (-c5) * t_767ae));
+    let t_940b5 = -s4 * t_b151c;
     let t_4396f = t_f3c02 - t_1194b;
-    let t_001ef = T::fma(
+    let t_7ddba = T::fma(
         m4,
         t_4396f,
-        T::fma(-c6, t_7df40, T::fma(-m5, t_e26b3, (-s6) * t_768d5)),
+        T::fma(-t_7cf1d, t_75acd, T::fma(-m5, t_e26b3, (-t_ec9a0) * t_4a86e)),
     );
-    let t_0dbf9 = -c4 * t_001ef;
+    let t_2d5e5 = -c4 * t_7ddba;
     let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
     let t_0d61f = a2 * t_77b87;
     let t_aa297 = m3 * t_0d61f;
@@ -186,19 +187,20 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_0bf09 = t_d6fe1 + t_1c6c1;
     let t_26b8e = qd6 * t_0bf09;
     let t_c8649 = qd6 - t_1b83c + t_fa366;
-    let t_fe75a = t_c8649 * t_0bf09;
-    let t_02802 = t_3701a - t_efcb2 - t_26b8e + t_fe75a;
+    let t_098bc = t_0bf09 * t_c8649;
+    let t_12e95 = t_3701a - t_efcb2 - t_26b8e + t_098bc;
     let t_1fea2 = qd3 * qd3;
+    let t_c2144 = a1 * s2;
     let t_2cb8c = g0 * c2;
-    let t_12266 = T::fma(-a1 * t_b7ded, s2, t_2cb8c + t_2d88a);
-    let t_94fbb = t_e003f * t_12266;
+    let t_4ca77 = T::fma(-t_b7ded, t_c2144, t_2cb8c + t_2d88a);
+    let t_0604f = t_e003f * t_4ca77;
     let t_2d9bf = -g0 * s2;
     let t_52610 = t_2d9bf - t_69348 + t_400f8;
     let t_44c45 = t_2aa3b * t_52610;
     let t_e1d48 = T::fma(-a3, t_6765f, d4 * t_85bd6);
     let t_d099c = t_6765f * t_e1d48;
-    let t_51076 = T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_94fbb + t_44c45 + t_d099c));
-    let t_fd17c = c4 * t_51076;
+    let t_93e59 = T::fma(-a3, t_1fea2, T::fma(-d4, qdd3, t_0604f + t_44c45 + t_d099c));
+    let t_6fa76 = c4 * t_93e59;
     let t_5079c = qdd1 * a1;
     let t_04b3b = qd3 * t_85bd6;
     let t_2ea6d = t_c9960 - t_0a76c - t_d9802 - t_04b3b;
@@ -210,38 +212,41 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(a3, t_2ea6d, T::fma(a2, t_8beb5, -t_5079c)),
     );
     let t_f6464 = s4 * t_6670c;
-    let t_72ebd = t_fd17c + t_f6464;
-    let t_fbc71 = c5 * t_72ebd;
+    let t_a516b = t_6fa76 + t_f6464;
+    let t_1188c = c5 * t_a516b;
     let t_cc863 = a3 * qdd3;
     let t_d9355 = -d4 * t_1fea2;
     let t_7f5a9 = t_e003f * t_52610;
-    let t_f5034 = -t_2aa3b * t_12266;
+    let t_a8d3e = -t_2aa3b * t_4ca77;
     let t_55677 = -t_e1d48 * t_85bd6;
-    let t_e55fe = t_cc863 + t_d9355 + t_7f5a9 + t_f5034 + t_55677;
-    let t_3f5aa = s5 * t_e55fe;
-    let t_316df = -t_fbc71 - t_3f5aa;
-    let t_d9b8c = c6 * t_316df;
-    let t_020a3 = s4 * t_51076;
+    let t_a93e3 = t_cc863 + t_d9355 + t_7f5a9 + t_a8d3e + t_55677;
+    let t_a1b67 = s5 * t_a93e3;
+    let t_d4034 = -t_1188c - t_a1b67;
+    let t_fed19 = c6 * t_d4034;
+    let t_100d1 = s4 * t_93e59;
     let t_77ffa = c4 * t_6670c;
-    let t_79be7 = t_020a3 - t_77ffa;
-    let t_62d61 = s6 * t_79be7;
+    let t_720d3 = t_100d1 - t_77ffa;
+    let t_6ee19 = s6 * t_720d3;
     let t_773bc = t_3701a - t_efcb2 - t_26b8e;
+    let t_c7084 = z_ct * t_773bc;
     let t_f058b = s5 * t_de8e2;
     let t_63e80 = c5 * t_01eb2;
     let t_06206 = qd5 * t_3def5;
     let t_1ee61 = qdd6 - t_f058b + t_63e80 + t_06206;
     let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
-    let t_0bb2c = T::fma(-x_ct, t_bbe9a, y_ct * t_0bf09);
-    let t_4c044 = t_bbe9a * t_0bb2c;
+    let t_dd128 = y_ct * t_0bf09;
+    let t_a84f5 = x_ct * t_bbe9a;
+    let t_3d554 = t_dd128 - t_a84f5;
     let t_92bc3 = x_ct * t_c8649;
-    let t_829e1 = T::fma(-z_ct, t_0bf09, t_92bc3);
-    let t_5ad7c = T::fma(
+    let t_9826a = z_ct * t_0bf09;
+    let t_bfe24 = t_92bc3 - t_9826a;
+    let t_184e5 = T::fma(
         -t_c8649,
-        t_829e1,
+        t_bfe24,
         T::fma(
-            -y_ct,
-            t_1ee61,
-            T::fma(z_ct, t_773bc, T::fma(d7, t_02802, t_d9b8c + t_62d61 + t_4c044)),
+            t_bbe9a,
+            t_3d554,
+            T::fma(-y_ct, t_1ee61, T::fma(d7, t_12e95, t_fed19 + t_6ee19 + t_c7084)),
         ),
     );
     let t_8ec2a = qd6 * t_bbe9a;
@@ -249,36 +254,42 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_4e8c9 = c6 * t_82f47;
     let t_b803c = T::fma(t_bbe9a, t_c8649, -t_8ec2a - t_8caaf - t_4e8c9);
     let t_cb25b = d7 * t_b803c;
-    let t_97af4 = c6 * t_79be7;
-    let t_fdda5 = -s6 * t_316df;
+    let t_f1021 = c6 * t_720d3;
+    let t_c638d = -s6 * t_d4034;
     let t_b542c = t_4e8c9 + t_8caaf + t_8ec2a;
-    let t_91931 = T::fma(-y_ct, t_c8649, z_ct * t_bbe9a);
-    let t_652b2 = T::fma(
+    let t_c0070 = z_ct * t_bbe9a;
+    let t_4596d = y_ct * t_c8649;
+    let t_b2091 = t_c0070 - t_4596d;
+    let t_aba19 = T::fma(
         -t_0bf09,
-        t_0bb2c,
+        t_3d554,
         T::fma(
             t_c8649,
-            t_91931,
-            T::fma(-z_ct, t_b542c, T::fma(x_ct, t_1ee61, t_cb25b + t_97af4 + t_fdda5)),
+            t_b2091,
+            T::fma(-z_ct, t_b542c, T::fma(x_ct, t_1ee61, t_cb25b + t_f1021 + t_c638d)),
         ),
     );
-    let t_2d442 = m_t * T::fma(-x_ct, t_652b2, y_ct * t_5ad7c);
-    let t_0082f = i_t_xx * t_0bf09;
+    let t_c00b8 = m_t * T::fma(-x_ct, t_aba19, y_ct * t_184e5);
     let t_1bcf1 = i_t_xy * t_bbe9a;
     let t_0ca32 = i_t_xz * t_c8649;
-    let t_78d2d = i6_xx * t_0bf09;
     let t_5934e = i6_xy * t_bbe9a;
     let t_6bc41 = i6_xz * t_c8649;
-    let t_4390e = t_0082f + t_1bcf1 + t_0ca32 + t_78d2d + t_5934e + t_6bc41;
+    let t_4390e = T::fma(
+        i6_xx,
+        t_0bf09,
+        T::fma(i_t_xx, t_0bf09, t_1bcf1 + t_0ca32 + t_5934e + t_6bc41),
+    );
     let t_91aa5 = t_bbe9a * t_4390e;
     let t_8705d = i6_yz * t_c8649;
-    let t_9a6dd = i6_yy * t_bbe9a;
     let t_17ba5 = i6_xy * t_0bf09;
     let t_cacaa = i_t_yz * t_c8649;
-    let t_86e95 = i_t_yy * t_bbe9a;
     let t_e59ed = i_t_xy * t_0bf09;
-    let t_88088 = -t_8705d - t_9a6dd - t_17ba5 - t_cacaa - t_86e95 - t_e59ed;
-    let t_789fd = t_0bf09 * t_88088;
+    let t_c7d47 = T::fma(
+        -i_t_yy,
+        t_bbe9a,
+        T::fma(-i6_yy, t_bbe9a, -t_8705d - t_17ba5 - t_cacaa - t_e59ed),
+    );
+    let t_2442b = t_0bf09 * t_c7d47;
     let t_da661 = -i6_yz - i_t_yz;
     let t_544c0 = t_773bc * t_da661;
     let t_6b412 = -i_t_zz - i6_zz;
@@ -289,151 +300,138 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_f9a30 = t_f058b - t_63e80 - t_06206;
     let t_c206f = i5_yy * t_f9a30;
     let t_0cbcd = i5_yz * t_1ff6d;
-    let t_24f8d = i5_xx * t_3def5;
     let t_70ddf = i5_xy * t_20fb2;
     let t_c7e6b = i5_xz * t_a5b74;
-    let t_df3a9 = t_24f8d + t_70ddf + t_c7e6b;
+    let t_df3a9 = T::fma(i5_xx, t_3def5, t_70ddf + t_c7e6b);
     let t_bdf61 = t_a5b74 * t_df3a9;
     let t_88c30 = i5_xz * t_3def5;
     let t_a1aa6 = i5_yz * t_20fb2;
-    let t_d4365 = i5_zz * t_a5b74;
-    let t_27abe = t_88c30 + t_a1aa6 + t_d4365;
-    let t_348f1 = T::fma(
-        -t_3def5,
-        t_27abe,
-        t_2d442 + t_91aa5 + t_789fd + t_544c0 + t_a48d1 + t_02d36 + t_d159d + t_c206f
-            + t_0cbcd + t_bdf61,
-    );
-    let t_cd1d8 = c5 * t_348f1;
+    let t_27abe = T::fma(i5_zz, t_a5b74, t_88c30 + t_a1aa6);
+    let t_2dbb6 = -t_3def5 * t_27abe;
+    let t_b99e5 = t_c00b8 + t_91aa5 + t_2442b + t_544c0 + t_a48d1 + t_02d36 + t_d159d
+        + t_c206f + t_0cbcd + t_bdf61 + t_2dbb6;
+    let t_e0f59 = c5 * t_b99e5;
     let t_c6546 = -z_ct - d7;
     let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
-    let t_1dbc0 = s5 * t_72ebd;
-    let t_60036 = c5 * t_e55fe;
-    let t_4b3e2 = T::fma(
+    let t_80e23 = s5 * t_a516b;
+    let t_09d3b = c5 * t_a93e3;
+    let t_1f191 = T::fma(
         -t_bbe9a,
-        t_91931,
+        t_b2091,
         T::fma(
             t_0bf09,
-            t_829e1,
+            t_bfe24,
             T::fma(
                 -x_ct,
                 t_773bc,
-                T::fma(y_ct, t_b542c, T::fma(d7, t_cb56b, -t_1dbc0 + t_60036)),
+                T::fma(y_ct, t_b542c, T::fma(d7, t_cb56b, -t_80e23 + t_09d3b)),
             ),
         ),
     );
-    let t_b483e = m_t * T::fma(y_ct, t_4b3e2, t_652b2 * t_c6546);
+    let t_1b45b = m_t * T::fma(y_ct, t_1f191, t_aba19 * t_c6546);
     let t_65be8 = i_t_xz * t_0bf09;
     let t_1449e = i_t_yz * t_bbe9a;
     let t_30f22 = i_t_zz * t_c8649;
     let t_73e93 = i6_xz * t_0bf09;
     let t_165ad = i6_yz * t_bbe9a;
     let t_f79e0 = i6_zz * t_c8649;
-    let t_4244e = t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0;
-    let t_05c0a = t_bbe9a * t_4244e;
-    let t_8cd30 = t_c8649 * t_88088;
+    let t_05c0a = t_bbe9a * (t_65be8 + t_1449e + t_30f22 + t_73e93 + t_165ad + t_f79e0);
+    let t_ca928 = t_c8649 * t_c7d47;
     let t_51ddb = i6_xy + i_t_xy;
     let t_c4330 = t_51ddb * t_773bc;
     let t_adf24 = i6_xz + i_t_xz;
     let t_55f42 = t_adf24 * t_1ee61;
     let t_d902c = i6_xx + i_t_xx;
     let t_36fc4 = t_d902c * t_b542c;
-    let t_90eb9 = T::fma(z_s6, t_b803c, t_97af4 + t_fdda5);
+    let t_62339 = T::fma(z_s6, t_b803c, t_f1021 + t_c638d);
     let t_335d7 = z_s6 * m6;
-    let t_e9e7d = T::fma(
-        -t_90eb9,
+    let t_d0c06 = T::fma(
+        -t_62339,
         t_335d7,
-        t_b483e + t_05c0a + t_8cd30 + t_c4330 + t_55f42 + t_36fc4,
+        t_1b45b + t_05c0a + t_ca928 + t_c4330 + t_55f42 + t_36fc4,
     );
-    let t_b6737 = c6 * t_e9e7d;
+    let t_4333f = c6 * t_d0c06;
     let t_c95d4 = d7 + z_ct;
-    let t_7d64a = m_t * T::fma(-x_ct, t_4b3e2, t_5ad7c * t_c95d4);
-    let t_51591 = -t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93;
-    let t_302e7 = t_0bf09 * t_51591;
+    let t_c473d = m_t * T::fma(-x_ct, t_1f191, t_184e5 * t_c95d4);
+    let t_302e7 = t_0bf09 * (-t_30f22 - t_1449e - t_65be8 - t_f79e0 - t_165ad - t_73e93);
     let t_6c40f = t_c8649 * t_4390e;
     let t_e32c6 = i6_yy + i_t_yy;
     let t_51428 = t_e32c6 * t_773bc;
     let t_f3d40 = i6_yz + i_t_yz;
     let t_81a33 = t_f3d40 * t_1ee61;
     let t_bb9de = t_51ddb * t_b542c;
-    let t_13e7e = T::fma(z_s6, t_02802, t_d9b8c + t_62d61);
-    let t_74c86 = t_335d7 * t_13e7e;
-    let t_486fd = t_7d64a + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_74c86;
-    let t_999b3 = s6 * t_486fd;
+    let t_cc41f = T::fma(z_s6, t_12e95, t_fed19 + t_6ee19);
+    let t_e0fa3 = t_335d7 * t_cc41f;
+    let t_2bb69 = t_c473d + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_e0fa3;
+    let t_cfc6c = s6 * t_2bb69;
     let t_98d23 = i5_xx * t_82f47;
     let t_b6cf7 = i5_xy * t_f9a30;
     let t_adc13 = i5_xz * t_1ff6d;
     let t_3a331 = t_20fb2 * t_27abe;
     let t_d22e7 = i5_xy * t_3def5;
-    let t_86dcb = i5_yy * t_20fb2;
     let t_8864a = i5_yz * t_a5b74;
-    let t_0503f = t_d22e7 + t_86dcb + t_8864a;
+    let t_0503f = T::fma(i5_yy, t_20fb2, t_d22e7 + t_8864a);
     let t_bb3b0 = t_a5b74 * t_0503f;
-    let t_d31a4 = t_b6737 - t_999b3 + t_98d23 + t_b6cf7 + t_adc13 + t_3a331 - t_bb3b0;
-    let t_40b73 = s5 * t_d31a4;
+    let t_484e3 = t_4333f - t_cfc6c + t_98d23 + t_b6cf7 + t_adc13 + t_3a331 - t_bb3b0;
+    let t_6a0de = s5 * t_484e3;
     let t_0b657 = i4_xz * t_de8e2;
     let t_dba9c = -t_169bd - t_eebd0 - t_f66c4;
     let t_a55e2 = i4_yz * t_dba9c;
     let t_e4533 = i4_zz * t_01eb2;
     let t_6fcf3 = i4_xy * t_25616;
-    let t_709d2 = i4_yy * t_a078e;
     let t_cb5a4 = i4_yz * t_5ac7d;
-    let t_1123f = t_6fcf3 + t_709d2 + t_cb5a4;
+    let t_1123f = T::fma(i4_yy, t_a078e, t_6fcf3 + t_cb5a4);
     let t_a9079 = t_25616 * t_1123f;
-    let t_1379b = i4_xx * t_25616;
     let t_4fd99 = i4_xy * t_a078e;
     let t_5cbf2 = i4_xz * t_5ac7d;
-    let t_8953e = t_1379b + t_4fd99 + t_5cbf2;
+    let t_8953e = T::fma(i4_xx, t_25616, t_4fd99 + t_5cbf2);
     let t_23642 = t_a078e * t_8953e;
-    let t_1f17b = m_t * t_5ad7c;
-    let t_6a2e9 = m6 * t_13e7e;
-    let t_d0123 = t_1f17b + t_6a2e9;
-    let t_a06ce = c6 * t_d0123;
-    let t_a20c8 = m_t * t_652b2;
-    let t_2066d = T::fma(m6, t_90eb9, t_a20c8);
-    let t_79334 = s6 * t_2066d;
-    let t_fea5b = m5 * t_316df;
-    let t_bff7d = t_a06ce - t_79334 + t_fea5b;
-    let t_3bf65 = c5 * t_bff7d;
-    let t_4942e = -m6 * T::fma(z_s6, t_cb56b, -t_1dbc0 + t_60036);
-    let t_2161d = -m_t * t_4b3e2;
-    let t_ca772 = t_1dbc0 - t_60036;
-    let t_ae548 = T::fma(m5, t_ca772, t_4942e + t_2161d);
-    let t_8bcfa = s5 * t_ae548;
+    let t_5887f = m_t * t_184e5;
+    let t_0347a = m6 * t_cc41f;
+    let t_1c051 = t_5887f + t_0347a;
+    let t_9b7ab = c6 * t_1c051;
+    let t_9314e = m_t * t_aba19;
+    let t_e2f1b = T::fma(m6, t_62339, t_9314e);
+    let t_758a2 = s6 * t_e2f1b;
+    let t_5c0b0 = m5 * t_d4034;
+    let t_62bcc = t_9b7ab - t_758a2 + t_5c0b0;
+    let t_bc955 = c5 * t_62bcc;
+    let t_c0078 = -m6 * T::fma(z_s6, t_cb56b, -t_80e23 + t_09d3b);
+    let t_c781c = -m_t * t_1f191;
+    let t_bebc2 = t_80e23 - t_09d3b;
+    let t_1f4ac9 = T::fma(m5, t_bebc2, t_c0078 + t_c781c);
+    let t_944dc = s5 * t_1f4ac9;
     let t_3e51c = t_5ac7d * t_25616;
-    let t_b8d5e = T::fma(
+    let t_e2913 = T::fma(
         z_s4,
         -t_169bd - t_eebd0 - t_f66c4 + t_3e51c,
-        t_fd17c + t_f6464,
+        t_6fa76 + t_f6464,
     );
-    let t_9ac08 = m4 * t_b8d5e;
-    let t_437aa = -t_3bf65 + t_8bcfa + t_9ac08;
-    let t_a2501 = -s4 * t_437aa;
-    let t_8dcdf = s6 * t_d0123;
-    let t_b6f42 = m5 * t_79be7;
-    let t_78415 = c6 * t_2066d;
-    let t_5f7b1 = T::fma(
+    let t_e306a = m4 * t_e2913;
+    let t_8f80c = -t_bc955 + t_944dc + t_e306a;
+    let t_b9d7f = -s4 * t_8f80c;
+    let t_3bbee = s6 * t_1c051;
+    let t_193ca = m5 * t_720d3;
+    let t_7bd65 = c6 * t_e2f1b;
+    let t_1049c = T::fma(
         z_s4,
         T::fma(t_5ac7d, t_a078e, t_483c3 - t_55942 - t_4dc64),
-        t_77ffa - t_020a3,
+        t_77ffa - t_100d1,
     );
-    let t_67a76 = T::fma(m4, t_5f7b1, -t_8dcdf - t_b6f42 - t_78415);
-    let t_d93f0 = -c4 * t_67a76;
-    let t_820c2 = t_a2501 + t_d93f0;
-    let t_9e9b2 = a3 * t_820c2;
+    let t_c0365 = T::fma(m4, t_1049c, -t_3bbee - t_193ca - t_7bd65);
+    let t_2f3d2 = -c4 * t_c0365;
+    let t_a44f3 = t_b9d7f + t_2f3d2;
+    let t_f81cb = a3 * t_a44f3;
     let t_8b72e = i3_xy * t_56f1d;
     let t_030a3 = t_c9960 - t_0a76c - t_d9802;
     let t_a5d7b = i3_yy * t_030a3;
-    let t_f5b8b4 = qd3 * i3_xz;
-    let t_f5b8b7 = i3_xx * t_85bd6;
+    let t_f5b8b = qd3 * i3_xz;
     let t_056a3 = i3_xy * t_6765f;
-    let t_f938a = t_f5b8b4 + t_f5b8b7 + t_056a3;
-    let t_95421 = qd3 * t_f938a;
-    let t_db813 = qd3 * i3_zz;
+    let t_95421 = qd3 * T::fma(i3_xx, t_85bd6, t_f5b8b + t_056a3);
     let t_b46eb = i3_xz * t_85bd6;
     let t_22949 = i3_yz * t_6765f;
-    let t_7fe71 = t_db813 + t_b46eb + t_22949;
-    let t_02a9a = -t_7fe71 * t_85bd6;
+    let t_da234 = T::fma(i3_zz, qd3, t_b46eb + t_22949);
+    let t_7b82f = t_85bd6 * t_da234;
     let t_fc24e = x_s3 * m3;
     let t_a94bb = T::fma(k2, t_29d67, t_6916c);
     let t_879b6 = t_0a76c - t_c9960 + t_d9802 + t_04b3b;
@@ -444,48 +442,37 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(x_s3, t_879b6, T::fma(a2, t_a94bb, t_5079c)),
     );
     let t_43b60 = t_fc24e * t_26291;
-    let t_6c82e = t_97574 - t_cd1d8 - t_40b73 + t_0b657 + t_a55e2 + t_e4533 + t_a9079
-        - t_23642 - t_9e9b2 + t_8b72e + t_a5d7b + t_95421 + t_02a9a - t_43b60;
-    let t_15400 = qd2 * i2_zz;
-    let t_1e043 = qd1 * T::fma(-i2_yz, s2, i2_xz * c2);
-    let t_f81f7 = t_15400 + t_1e043;
+    let t_27f70 = t_97574 - t_e0f59 - t_6a0de + t_0b657 + t_a55e2 + t_e4533 + t_a9079
+        - t_23642 - t_f81cb + t_8b72e + t_a5d7b + t_95421 - t_7b82f - t_43b60;
+    let t_72dc1 = c2 * i2_xz;
+    let t_73274 = s2 * i2_yz;
+    let t_acd11 = T::fma(qd1, t_72dc1 - t_73274, i2_zz * qd2);
     let t_81827 = qd1 * s2;
     let t_5bd0e9 = qd2 * i2_yz;
-    let t_c0e9a = c2 * i2_xy;
-    let t_0fabd = s2 * i2_yy;
-    let t_6e363 = t_c0e9a - t_0fabd;
-    let t_bc946 = qd1 * t_6e363;
-    let t_ec73b = T::fma(-i2_xx, s2, -t_c0e9a);
-    let t_7acd3 = qd1 * qd2;
-    let t_86959 = s6 * t_e9e7d;
+    let t_c0e9ac = c2 * i2_xy;
+    let t_f1905 = s6 * t_d0c06;
     let t_bb3f1 = t_20fb2 * t_df3a9;
     let t_31398 = t_3def5 * t_0503f;
     let t_61a31 = i5_zz * t_1ff6d;
     let t_2138b = i5_yz * t_f9a30;
     let t_fd5a3 = i5_xz * t_82f47;
-    let t_97c9b = c6 * t_486fd;
+    let t_0be2b = c6 * t_2bb69;
     let t_3def9 = i4_xy * t_de8e2;
     let t_00d04 = i4_yy * t_dba9c;
     let t_e258c = i4_yz * t_01eb2;
     let t_d7b65 = t_5ac7d * t_8953e;
     let t_ff842 = i4_xz * t_25616;
     let t_675ba = i4_yz * t_a078e;
-    let t_935f0 = i4_zz * t_5ac7d;
-    let t_bb061 = t_ff842 + t_675ba + t_935f0;
+    let t_bb061 = T::fma(i4_zz, t_5ac7d, t_ff842 + t_675ba);
+    let t_fd4ac = t_25616 * t_bb061;
     let t_379a8 = z_s4 * m4;
-    let t_537a8 = t_379a8 * t_b8d5e;
-    let t_9d1f1 = s4
-        * T::fma(
-            -t_25616,
-            t_bb061,
-            -t_86959 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3 - t_97c9b
-                + t_3def9 + t_00d04 + t_e258c + t_d7b65 + t_537a8,
-        );
+    let t_04117 = t_379a8 * t_e2913;
+    let t_c36fb = s4
+        * (-t_f1905 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3 - t_0be2b + t_3def9
+            + t_00d04 + t_e258c + t_d7b65 - t_fd4ac + t_04117);
     let t_4f791 = qd3 * i3_yz;
     let t_1746b = i3_xy * t_85bd6;
-    let t_912af = i3_yy * t_6765f;
-    let t_e0af0 = t_4f791 + t_1746b + t_912af;
-    let t_7d986 = qd3 * t_e0af0;
+    let t_7d986 = qd3 * T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
     let t_dbf09 = c5 * m_t;
     let t_10b0b = y_ct * t_ec9a0;
     let t_f56cb = x_ct * t_7cf1d;
@@ -503,27 +490,27 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_e32fe = T::fma(-s6, t_9bc27, c6 * t_d708d);
     let t_7882f = s5 * t_e32fe;
-    let t_fee80 = t_b2e7a + t_0dbf9;
-    let t_db0a8 = a3 * t_fee80;
+    let t_95498 = t_940b5 + t_2d5e5;
+    let t_9c76f = a3 * t_95498;
     let t_a6513 = t_fc24e * t_0d61f;
     let t_ced8d = y_s3 * m3;
     let t_80a13 = t_ced8d * t_26291;
-    let t_ed19a = t_6765f * t_7fe71;
+    let t_fe615 = t_6765f * t_da234;
     let t_78d40 = i3_xy * t_030a3;
     let t_b9ef4 = i3_xx * t_56f1d;
-    let t_9e736 = d4 * t_820c2;
-    let t_4dd86 = c5 * t_d31a4;
-    let t_0eedd = s5 * t_348f1;
+    let t_15ff8 = d4 * t_a44f3;
+    let t_d2f45 = c5 * t_484e3;
+    let t_77af1 = s5 * t_b99e5;
     let t_08a1f = i4_xx * t_de8e2;
     let t_5daa5 = i4_xy * t_dba9c;
     let t_6b60d = i4_xz * t_01eb2;
     let t_c2548 = t_a078e * t_bb061;
     let t_a4d93 = t_5ac7d * t_1123f;
-    let t_2f5a2 = c4
+    let t_3468d = c4
         * T::fma(
-            -t_5f7b1,
+            -t_1049c,
             t_379a8,
-            -t_4dd86 + t_0eedd + t_08a1f + t_5daa5 + t_6b60d + t_c2548 - t_a4d93,
+            -t_d2f45 + t_77af1 + t_08a1f + t_5daa5 + t_6b60d + t_c2548 - t_a4d93,
         );
     let t_1391c = qdd3 * i3_xz;
     let t_dfa74 = s5 * m_t;
@@ -531,40 +518,42 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_60553 = s6 * t_d708d;
     let t_01727 = c6 * t_9bc27;
     let t_113c8 = T::fma(t_8d520, t_379a8, -t_60553 - t_01727);
-    let t_eb114 = T::fma(
+    let t_864fd = T::fma(
         t_ced8d,
         t_0d61f,
         T::fma(
             d4,
-            t_fee80,
+            t_95498,
             T::fma(
                 -s4,
                 t_113c8,
                 T::fma(
                     c4,
                     t_3d83a,
-                    t_97574 - t_cd1d8 - t_40b73 + t_0b657 + t_a55e2 + t_e4533 + t_a9079
-                        - t_23642 - t_9e9b2 + t_8b72e + t_a5d7b + t_95421 + t_02a9a
+                    t_97574 - t_e0f59 - t_6a0de + t_0b657 + t_a55e2 + t_e4533 + t_a9079
+                        - t_23642 - t_f81cb + t_8b72e + t_a5d7b + t_95421 - t_7b82f
                         - t_43b60,
                 ),
             ),
         ),
     );
-    let t_761e8 = T::fma(-i2_yz, c2, (-i2_xz) * s2);
+    let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
+    let t_7dc64 = qd2 * (i2_xx - i2_zz);
+    let t_cb6e7 = qd2 * i2_xy;
+    let t_37f27 = t_01dce * i2_yz;
     let t_9427d = t_8adc8 - t_685a6;
     let t_32e0e = m2 * T::fma(y_s2, t_77b87, T::fma(x_s2, t_a94bb, t_5079c));
-    let t_2e564 = t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_78d40 + t_ed19a
+    let t_2e028 = t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_78d40 + t_fe615
         - t_7d986 + t_80a13;
-    let t_3cf95 = s2 * i2_xy;
-    let t_16cf6 = T::fma(-i2_yy, c2, -t_3cf95);
+    let t_8af90 = -i2_xz * t_81827;
+    let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
+    let t_278b0 = qd2 * (i2_zz - i2_yy);
     let t_a443e = qd2 * i2_xz;
-    let t_b03de = i2_xx * c2;
-    let t_fb631 = t_b03de - t_3cf95;
-    let t_0fb64 = qd1 * t_fb631;
+    let t_3cf95 = s2 * i2_xy;
     // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #affc6b3d
     let dtau_dq_2 = T::fma(
         a1,
-        t_b2e7a + t_0dbf9 + t_aa297 + t_abe01,
+        t_940b5 + t_2d5e5 + t_aa297 + t_abe01,
         T::fma(
             c2,
             T::fma(
@@ -578,41 +567,37 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                         qdd2,
                         T::fma(
                             -t_e003f,
-                            t_6c82e,
+                            t_27f70,
                             T::fma(
                                 -t_2aa3b,
-                                t_2e564,
+                                t_2e028,
                                 T::fma(
                                     -qd2,
-                                    t_a443e + t_0fb64,
+                                    T::fma(qd1, T::fma(i2_xx, c2, -t_3cf95), t_a443e),
                                     T::fma(
                                         x_s2,
                                         t_32e0e,
                                         T::fma(
-                                            t_f81f7,
+                                            t_acd11,
                                             t_01dce,
                                             T::fma(
                                                 a2,
-                                                T::fma(m3, t_26291, t_a2501 + t_d93f0),
+                                                T::fma(m3, t_26291, t_b9d7f + t_2f3d2),
                                                 T::fma(
                                                     y_s2,
                                                     t_abe01,
                                                     T::fma(
-                                                        -t_16cf6,
-                                                        t_7acd3,
+                                                        t_e003f,
+                                                        t_864fd,
                                                         T::fma(
-                                                            t_e003f,
-                                                            t_eb114,
+                                                            t_2aa3b,
+                                                            t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_78d40
+                                                                + t_fe615 - t_7d986 + t_80a13 + t_70794 + t_7882f + t_9c76f
+                                                                + t_a6513,
                                                             T::fma(
-                                                                t_2aa3b,
-                                                                t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_78d40
-                                                                    + t_ed19a - t_7d986 + t_80a13 + t_70794 + t_7882f + t_db0a8
-                                                                    + t_a6513,
-                                                                T::fma(
-                                                                    qd1,
-                                                                    T::fma(-t_761e8, t_81827, (-c2) * t_f81f7),
-                                                                    T::fma(i2_xy, t_9427d, i2_xx * t_6a699),
-                                                                ),
+                                                                qd1,
+                                                                T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
+                                                                T::fma(i2_xy, t_9427d, i2_xx * t_6a699),
                                                             ),
                                                         ),
                                                     ),
@@ -638,7 +623,7 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                             qdd2,
                             T::fma(
                                 -t_e003f,
-                                t_2e564,
+                                t_2e028,
                                 T::fma(
                                     -y_s2,
                                     t_32e0e,
@@ -647,29 +632,25 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                                         t_9427d,
                                         T::fma(
                                             -qd1,
-                                            T::fma(-t_761e8, t_01dce, s2 * t_f81f7),
+                                            T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_eb114,
+                                                t_864fd,
                                                 T::fma(
                                                     -t_e003f,
-                                                    t_9d1f1 + t_7d986 - t_70794 - t_7882f - t_db0a8 - t_a6513
-                                                        - t_80a13 - t_ed19a - t_78d40 - t_b9ef4 - t_9e736 - t_2f5a2
+                                                    t_c36fb + t_7d986 - t_70794 - t_7882f - t_9c76f - t_a6513
+                                                        - t_80a13 - t_fe615 - t_78d40 - t_b9ef4 - t_15ff8 - t_3468d
                                                         - t_1391c,
                                                     T::fma(
-                                                        -t_ec73b,
-                                                        t_7acd3,
+                                                        qd2,
+                                                        T::fma(qd1, T::fma(-i2_yy, s2, t_c0e9ac), t_5bd0e9),
                                                         T::fma(
-                                                            qd2,
-                                                            t_5bd0e9 + t_bc946,
+                                                            t_acd11,
+                                                            t_81827,
                                                             T::fma(
-                                                                t_f81f7,
-                                                                t_81827,
-                                                                T::fma(
-                                                                    t_2aa3b,
-                                                                    t_6c82e,
-                                                                    T::fma(x_s2, t_abe01, a2 * (t_b2e7a + t_0dbf9 + t_aa297)),
-                                                                ),
+                                                                t_2aa3b,
+                                                                t_27f70,
+                                                                T::fma(x_s2, t_abe01, a2 * (t_940b5 + t_2d5e5 + t_aa297)),
                                                             ),
                                                         ),
                                                     ),
@@ -713,49 +694,48 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_2cda1 = d4 * t_6765f;
     let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
-    let t_c8890 = T::fma(t_3996b, t_6765f, t_7f5a9 + t_f5034 + t_55677);
-    let t_01d88 = c4 * t_c8890;
+    let t_09c25 = T::fma(t_3996b, t_6765f, t_7f5a9 + t_a8d3e + t_55677);
+    let t_e704d = c4 * t_09c25;
     let t_8f895 = T::fma(d4, t_879b6, a3 * t_ddc0d);
     let t_6d9d0 = s4 * t_8f895;
-    let t_958ed = t_01d88 + t_6d9d0;
+    let t_f93d6 = t_e704d + t_6d9d0;
     let t_eba68 = -t_3996b * t_85bd6;
-    let t_6a7d9 = -t_44c45 - t_94fbb - t_d099c + t_eba68;
-    let t_19b5a = T::fma(-s5, t_6a7d9, (-c5) * t_958ed);
-    let t_0e848 = c6 * t_19b5a;
-    let t_20db2 = s4 * t_c8890;
+    let t_b3c75 = -t_44c45 - t_0604f - t_d099c + t_eba68;
+    let t_31b07 = T::fma(-s5, t_b3c75, (-c5) * t_f93d6);
+    let t_1f615 = c6 * t_31b07;
+    let t_37da2 = s4 * t_09c25;
     let t_55b8b = c4 * t_8f895;
-    let t_9c641 = t_20db2 - t_55b8b;
-    let t_209c9 = s6 * t_9c641;
+    let t_8f04a = t_37da2 - t_55b8b;
+    let t_6f689 = s6 * t_8f04a;
     let t_5a193 = t_36cf0 + t_0d824 + t_8438f;
     let t_822e5 = s5 * t_d04c0;
     let t_b940c = c5 * t_77541;
     let t_764f6 = qd5 * t_c5e96;
     let t_48b50 = -t_822e5 + t_b940c + t_764f6;
+    let t_97db3 = y_ct * t_bbe9a;
+    let t_526d6 = -z_ct * t_c8649;
+    let t_fde8c = -t_97db3 + t_526d6;
     let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
-    let t_613ac = T::fma(-x_ct, t_d8362, y_ct * t_b5ae4);
-    let t_bbe37 = T::fma(-z_ct, t_b5ae4, x_ct * t_0d6ea);
-    let t_ed5a4 = T::fma(
-        -t_c8649,
-        t_bbe37,
+    let t_5ed85 = T::fma(k2, t_a84f5, -t_dd128);
+    let t_72223 = T::fma(k2, t_92bc3, -t_9826a);
+    let t_ce3b2 = T::fma(
+        -t_0d6ea,
+        t_72223,
         T::fma(
-            t_bbe9a,
-            t_613ac,
+            -t_d8362,
+            t_5ed85,
             T::fma(
-                -t_829e1,
-                t_0d6ea,
+                -t_b5ae4,
+                t_fde8c,
                 T::fma(
-                    t_0bb2c,
-                    t_d8362,
-                    T::fma(
-                        -y_ct,
-                        t_48b50,
-                        T::fma(z_ct, t_5a193, T::fma(d7, t_8c42d, t_0e848 + t_209c9)),
-                    ),
+                    -y_ct,
+                    t_48b50,
+                    T::fma(z_ct, t_5a193, T::fma(d7, t_8c42d, t_1f615 + t_6f689)),
                 ),
             ),
         ),
     );
-    let t_9d271 = y_ct * t_ed5a4;
+    let t_39061 = y_ct * t_ce3b2;
     let t_c6dde = qd6 * t_d8362;
     let t_29f01 = s6 * t_c6118;
     let t_720d5 = c6 * t_5aeaf;
@@ -764,70 +744,83 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_d8362,
         T::fma(t_bbe9a, t_0d6ea, -t_c6dde - t_29f01 - t_720d5),
     );
-    let t_7bd33 = c6 * t_9c641;
-    let t_331dc = -s6 * t_19b5a;
+    let t_ea60c = c6 * t_8f04a;
+    let t_721fc = -s6 * t_31b07;
     let t_ee71b = t_720d5 + t_29f01 + t_c6dde;
-    let t_73937 = T::fma(-y_ct, t_0d6ea, z_ct * t_d8362);
-    let t_27165 = T::fma(
-        -t_0bf09,
-        t_613ac,
+    let t_69774 = T::fma(k2, t_dd128, -t_a84f5);
+    let t_d7b2c = -x_ct * t_0bf09;
+    let t_0a0f9 = t_d7b2c + t_526d6;
+    let t_436b1 = T::fma(k2, t_4596d, -t_c0070);
+    let t_3e0e9 = T::fma(
+        -t_0d6ea,
+        t_436b1,
         T::fma(
-            t_c8649,
-            t_73937,
+            -t_d8362,
+            t_0a0f9,
             T::fma(
-                -t_0bb2c,
-                t_b5ae4,
+                -t_b5ae4,
+                t_69774,
                 T::fma(
-                    t_91931,
-                    t_0d6ea,
-                    T::fma(
-                        -z_ct,
-                        t_ee71b,
-                        T::fma(x_ct, t_48b50, T::fma(d7, t_6b8b6, t_7bd33 + t_331dc)),
-                    ),
+                    -z_ct,
+                    t_ee71b,
+                    T::fma(x_ct, t_48b50, T::fma(d7, t_6b8b6, t_ea60c + t_721fc)),
                 ),
             ),
         ),
     );
-    let t_3c4ea = x_ct * t_27165;
-    let t_2070e = i_t_xx * t_b5ae4;
-    let t_b4fdc = i_t_xy * t_d8362;
-    let t_093e9 = i_t_xz * t_0d6ea;
-    let t_fd903 = i6_xx * t_b5ae4;
-    let t_e5eaf = i6_xy * t_d8362;
-    let t_787ea = i6_xz * t_0d6ea;
-    let t_b372c = t_2070e + t_b4fdc + t_093e9 + t_fd903 + t_e5eaf + t_787ea;
-    let t_42ba4 = i_t_yz * t_0d6ea;
-    let t_abde8 = i_t_yy * t_d8362;
-    let t_730cc = i_t_xy * t_b5ae4;
-    let t_a2d85 = i6_yz * t_0d6ea;
-    let t_de32f = i6_yy * t_d8362;
-    let t_74dc0 = i6_xy * t_b5ae4;
-    let t_abe3b = -t_42ba4 - t_abde8 - t_730cc - t_a2d85 - t_de32f - t_74dc0;
+    let t_36e51 = x_ct * t_3e0e9;
+    let t_60be2 = i6_yy - i6_xx;
+    let t_2543f = t_60be2 * t_0bf09;
+    let t_21be0 = i_t_yy - i_t_xx;
+    let t_2dd99 = t_21be0 * t_0bf09;
+    let t_f10a9 = T::fma(
+        k2,
+        t_1bcf1,
+        T::fma(k2, t_5934e, t_0ca32 + t_6bc41 - t_2543f - t_2dd99),
+    );
+    let t_1ab38 = t_60be2 * t_bbe9a;
+    let t_b80eb = t_21be0 * t_bbe9a;
+    let t_8e84c = T::fma(
+        -k2,
+        t_e59ed,
+        T::fma(-k2, t_17ba5, -t_8705d - t_cacaa - t_1ab38 - t_b80eb),
+    );
+    let t_dc596 = i_t_xz * t_bbe9a;
+    let t_4e288 = i6_xz * t_bbe9a;
+    let t_8d8e3 = i_t_yz * t_0bf09;
+    let t_3edeb = i6_yz * t_0bf09;
+    let t_b5cb4 = t_dc596 + t_4e288 - t_8d8e3 - t_3edeb;
     let t_7a22b = t_822e5 - t_b940c - t_764f6;
-    let t_da9a1 = T::fma(i5_xz, t_f1260, T::fma(i5_xy, t_fe329, i5_xx * t_c5e96));
-    let t_6b298 = T::fma(i5_zz, t_f1260, T::fma(i5_yz, t_fe329, i5_xz * t_c5e96));
-    let t_fb156 = T::fma(
-        -t_3def5,
-        t_6b298,
+    let t_49366 = i5_xx - i5_zz;
+    let t_8a96b = t_49366 * t_a5b74;
+    let t_dbbfe = -k2 * t_88c30;
+    let t_21e71 = t_8a96b - t_a1aa6 + t_dbbfe;
+    let t_12f84 = i5_xy * t_a5b74;
+    let t_5f7d7 = i5_yz * t_3def5;
+    let t_6e441 = t_12f84 - t_5f7d7;
+    let t_95e97 = k2 * t_c7e6b;
+    let t_a89c5 = T::fma(t_3def5, t_49366, t_70ddf + t_95e97);
+    let t_09b0f = T::fma(
+        t_a89c5,
+        t_f1260,
         T::fma(
-            t_a5b74,
-            t_da9a1,
+            t_fe329,
+            t_6e441,
             T::fma(
-                -t_27abe,
                 t_c5e96,
+                t_21e71,
                 T::fma(
-                    t_df3a9,
-                    t_f1260,
+                    i5_yz,
+                    t_c6118,
                     T::fma(
-                        i5_yz,
-                        t_c6118,
+                        i5_yy,
+                        t_7a22b,
                         T::fma(
-                            i5_yy,
-                            t_7a22b,
+                            i5_xy,
+                            t_5aeaf,
                             T::fma(
-                                i5_xy,
-                                t_5aeaf,
+                                t_0d6ea,
+                                t_b5cb4,
                                 T::fma(
                                     t_6b412,
                                     t_48b50,
@@ -835,20 +828,12 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                                         t_da661,
                                         t_5a193,
                                         T::fma(
-                                            t_88088,
                                             t_b5ae4,
+                                            t_8e84c,
                                             T::fma(
                                                 t_3d01b,
                                                 t_ee71b,
-                                                T::fma(
-                                                    t_4390e,
-                                                    t_d8362,
-                                                    T::fma(
-                                                        t_0bf09,
-                                                        t_abe3b,
-                                                        T::fma(t_bbe9a, t_b372c, m_t * (t_9d271 - t_3c4ea)),
-                                                    ),
-                                                ),
+                                                T::fma(t_d8362, t_f10a9, m_t * (t_39061 - t_36e51)),
                                             ),
                                         ),
                                     ),
@@ -860,44 +845,54 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_47510 = c5 * t_fb156;
+    let t_90d28 = c5 * t_09b0f;
     let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
-    let t_b0462 = s5 * t_958ed;
-    let t_97cb5 = c5 * t_6a7d9;
-    let t_706ec = T::fma(
-        -t_bbe9a,
-        t_73937,
+    let t_8569c = s5 * t_f93d6;
+    let t_f45a5 = c5 * t_b3c75;
+    let t_96052 = T::fma(k2, t_9826a, -t_92bc3);
+    let t_6b5dc = T::fma(k2, t_c0070, -t_4596d);
+    let t_27b08 = -t_97db3 + t_d7b2c;
+    let t_58179 = T::fma(
+        -t_0d6ea,
+        t_27b08,
         T::fma(
-            t_0bf09,
-            t_bbe37,
+            -t_d8362,
+            t_6b5dc,
             T::fma(
-                -t_91931,
-                t_d8362,
+                -t_b5ae4,
+                t_96052,
                 T::fma(
-                    t_829e1,
-                    t_b5ae4,
-                    T::fma(
-                        -x_ct,
-                        t_5a193,
-                        T::fma(y_ct, t_ee71b, T::fma(d7, t_91b7d, -t_b0462 + t_97cb5)),
-                    ),
+                    -x_ct,
+                    t_5a193,
+                    T::fma(y_ct, t_ee71b, T::fma(d7, t_91b7d, -t_8569c + t_f45a5)),
                 ),
             ),
         ),
     );
-    let t_32c89 = i_t_xz * t_b5ae4;
-    let t_1fc1f = i_t_yz * t_d8362;
-    let t_f05ed = i_t_zz * t_0d6ea;
-    let t_44337 = i6_xz * t_b5ae4;
-    let t_27289 = i6_yz * t_d8362;
-    let t_d4331 = i6_zz * t_0d6ea;
-    let t_bf8ab = T::fma(z_s6, t_6b8b6, t_7bd33 + t_331dc);
-    let t_6c948 = T::fma(
-        -t_bf8ab,
+    let t_19852 = i_t_zz - i_t_yy;
+    let t_9f247 = t_19852 * t_c8649;
+    let t_5a2ae = k2 * t_1449e;
+    let t_75553 = i6_zz - i6_yy;
+    let t_e1457 = t_75553 * t_c8649;
+    let t_e1fb0 = k2 * t_165ad;
+    let t_d3b41 = t_65be8 + t_73e93 + t_9f247 + t_5a2ae + t_e1457 + t_e1fb0;
+    let t_456fe = i_t_xy * t_c8649;
+    let t_39de7 = i6_xy * t_c8649;
+    let t_64ae3 = t_dc596 - t_456fe + t_4e288 - t_39de7;
+    let t_7880b = t_19852 * t_bbe9a;
+    let t_78278 = t_75553 * t_bbe9a;
+    let t_20886 = T::fma(
+        -k2,
+        t_8705d,
+        T::fma(-k2, t_cacaa, -t_17ba5 - t_e59ed + t_7880b + t_78278),
+    );
+    let t_d9e65 = T::fma(z_s6, t_6b8b6, t_ea60c + t_721fc);
+    let t_e82c6 = T::fma(
+        -t_d9e65,
         t_335d7,
         T::fma(
-            t_88088,
             t_0d6ea,
+            t_20886,
             T::fma(
                 t_adf24,
                 t_48b50,
@@ -905,19 +900,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_5a193,
                     T::fma(
-                        t_d902c,
-                        t_ee71b,
+                        t_b5ae4,
+                        t_64ae3,
                         T::fma(
-                            t_4244e,
-                            t_d8362,
+                            t_d902c,
+                            t_ee71b,
                             T::fma(
-                                t_c8649,
-                                t_abe3b,
-                                T::fma(
-                                    t_bbe9a,
-                                    t_32c89 + t_1fc1f + t_f05ed + t_44337 + t_27289 + t_d4331,
-                                    m_t * T::fma(y_ct, t_706ec, t_c6546 * t_27165),
-                                ),
+                                t_d8362,
+                                t_d3b41,
+                                m_t * T::fma(y_ct, t_58179, t_c6546 * t_3e0e9),
                             ),
                         ),
                     ),
@@ -925,13 +916,30 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_43bf4 = T::fma(z_s6, t_8c42d, t_0e848 + t_209c9);
-    let t_77bb5 = T::fma(
-        t_43bf4,
+    let t_7e13d = t_456fe + t_39de7 - t_8d8e3 - t_3edeb;
+    let t_b9a0e = i_t_xx - i_t_zz;
+    let t_331cd = t_b9a0e * t_c8649;
+    let t_4baa2 = i6_xx - i6_zz;
+    let t_eac7d = t_4baa2 * t_c8649;
+    let t_58f6f = T::fma(
+        -k2,
+        t_73e93,
+        T::fma(-k2, t_65be8, -t_1449e - t_165ad + t_331cd + t_eac7d),
+    );
+    let t_d4e3b = t_b9a0e * t_0bf09;
+    let t_7dd5a = t_4baa2 * t_0bf09;
+    let t_51af1 = T::fma(
+        k2,
+        t_6bc41,
+        T::fma(k2, t_0ca32, t_1bcf1 + t_5934e + t_d4e3b + t_7dd5a),
+    );
+    let t_2717f = T::fma(z_s6, t_8c42d, t_1f615 + t_6f689);
+    let t_ad470 = T::fma(
+        t_2717f,
         t_335d7,
         T::fma(
-            t_4390e,
             t_0d6ea,
+            t_51af1,
             T::fma(
                 t_f3d40,
                 t_48b50,
@@ -939,19 +947,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_e32c6,
                     t_5a193,
                     T::fma(
-                        t_51591,
                         t_b5ae4,
+                        t_58f6f,
                         T::fma(
                             t_51ddb,
                             t_ee71b,
                             T::fma(
-                                t_c8649,
-                                t_b372c,
-                                T::fma(
-                                    t_0bf09,
-                                    -t_f05ed - t_1fc1f - t_32c89 - t_d4331 - t_27289 - t_44337,
-                                    m_t * T::fma(-x_ct, t_706ec, t_c95d4 * t_ed5a4),
-                                ),
+                                t_d8362,
+                                t_7e13d,
+                                m_t * T::fma(-x_ct, t_58179, t_c95d4 * t_ce3b2),
                             ),
                         ),
                     ),
@@ -959,170 +963,169 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_22fb3 = T::fma(i5_yz, t_f1260, T::fma(i5_yy, t_fe329, i5_xy * t_c5e96));
-    let t_8255e = T::fma(
-        -t_a5b74,
-        t_22fb3,
+    let t_2f4c1 = i5_xz * t_20fb2;
+    let t_f9c58 = t_2f4c1 - t_12f84;
+    let t_01e1f = i5_zz - i5_yy;
+    let t_1c177 = T::fma(k2, t_a1aa6, T::fma(t_a5b74, t_01e1f, t_88c30));
+    let t_ae239 = -k2 * t_8864a;
+    let t_69a78 = T::fma(t_20fb2, t_01e1f, -t_d22e7 + t_ae239);
+    let t_170c4 = T::fma(
+        t_69a78,
+        t_f1260,
         T::fma(
-            t_20fb2,
-            t_6b298,
+            t_fe329,
+            t_1c177,
             T::fma(
-                -t_0503f,
-                t_f1260,
+                t_c5e96,
+                t_f9c58,
                 T::fma(
-                    t_27abe,
-                    t_fe329,
+                    i5_xz,
+                    t_c6118,
                     T::fma(
-                        i5_xz,
-                        t_c6118,
-                        T::fma(
-                            i5_xy,
-                            t_7a22b,
-                            T::fma(i5_xx, t_5aeaf, T::fma(-s6, t_77bb5, c6 * t_6c948)),
-                        ),
+                        i5_xy,
+                        t_7a22b,
+                        T::fma(i5_xx, t_5aeaf, T::fma(-s6, t_ad470, c6 * t_e82c6)),
                     ),
                 ),
             ),
         ),
     );
-    let t_086e9 = s5 * t_8255e;
-    let t_c140a = -i4_xy * s4;
-    let t_b331c = T::fma(i4_xx, c4, t_c140a);
-    let t_0d991 = i4_xz * t_af9f3;
-    let t_b93e9 = T::fma(t_b331c, t_6765f, t_0d991);
-    let t_ac9a5 = t_a078e * t_b93e9;
-    let t_2350c = T::fma(m6, t_43bf4, m_t * t_ed5a4);
-    let t_61c88 = T::fma(m6, t_bf8ab, m_t * t_27165);
-    let t_170bd = T::fma(m5, t_19b5a, T::fma(-s6, t_61c88, c6 * t_2350c));
-    let t_0a066 = T::fma(
+    let t_f1292 = s5 * t_170c4;
+    let t_89e9d = T::fma(m6, t_2717f, m_t * t_ce3b2);
+    let t_04184 = T::fma(m6, t_d9e65, m_t * t_3e0e9);
+    let t_437ef = T::fma(m5, t_31b07, T::fma(-s6, t_04184, c6 * t_89e9d));
+    let t_98542 = T::fma(
         m5,
-        t_b0462 - t_97cb5,
-        T::fma(-m_t, t_706ec, (-m6) * T::fma(z_s6, t_91b7d, -t_b0462 + t_97cb5)),
+        t_8569c - t_f45a5,
+        T::fma(-m_t, t_58179, (-m6) * T::fma(z_s6, t_91b7d, -t_8569c + t_f45a5)),
     );
-    let t_78497 = T::fma(
+    let t_b5db9 = T::fma(
         z_s4,
-        T::fma(t_5ac7d, t_b4a2d, T::fma(t_25616, t_af9f3, -t_175d4 - t_afd22)),
-        t_01d88 + t_6d9d0,
+        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_175d4 - t_afd22)),
+        t_e704d + t_6d9d0,
     );
-    let t_48bc0 = T::fma(m4, t_78497, T::fma(s5, t_0a066, (-c5) * t_170bd));
-    let t_908a3 = -s4 * t_48bc0;
-    let t_a0443 = T::fma(
+    let t_0c5da = T::fma(m4, t_b5db9, T::fma(s5, t_98542, (-c5) * t_437ef));
+    let t_8af79 = -s4 * t_0c5da;
+    let t_94fe2 = T::fma(
         z_s4,
-        T::fma(-t_5ac7d, t_f1260, T::fma(t_a078e, t_af9f3, t_bc6c8 - t_e6519)),
-        t_55b8b - t_20db2,
+        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_e6519)),
+        t_55b8b - t_37da2,
     );
-    let t_2d077 = T::fma(
+    let t_2dd37 = T::fma(
         m4,
-        t_a0443,
-        T::fma(-c6, t_61c88, T::fma(-m5, t_9c641, (-s6) * t_2350c)),
+        t_94fe2,
+        T::fma(-c6, t_04184, T::fma(-m5, t_8f04a, (-s6) * t_89e9d)),
     );
-    let t_3db6c = -c4 * t_2d077;
-    let t_46afe = t_908a3 + t_3db6c;
-    let t_c0169 = a3 * t_46afe;
-    let t_a96a1 = T::fma(-i3_yz, t_85bd6, i3_xz * t_6765f);
-    let t_d3df9 = t_85bd6 * t_a96a1;
+    let t_b9bb9 = -c4 * t_2dd37;
+    let t_86e95 = t_8af79 + t_b9bb9;
+    let t_9c973 = a3 * t_86e95;
+    let t_a03e1 = qd3 * i3_xy;
+    let t_7f7dd = -i3_yz * t_85bd6;
+    let t_1cbd0 = t_85bd6 * (t_a03e1 + t_7f7dd);
     let t_6b46e = T::fma(y_s3, t_2ea6d, x_s3 * t_ad617);
     let t_a8c68 = t_fc24e * t_6b46e;
-    let t_5284c = i3_xx * t_6765f;
-    let t_f716d = qd3 * (t_5284c - t_1746b);
-    let t_db0b0 = c4 * i4_xy;
-    let t_83e05 = T::fma(-i4_yy, s4, t_db0b0);
-    let t_62a01 = i4_yz * t_af9f3;
-    let t_ff99c = T::fma(t_83e05, t_6765f, t_62a01);
-    let t_be47b = t_25616 * t_ff99c;
+    let t_18675 = i4_yz * t_25616;
+    let t_b4d08 = i4_xz * t_a078e;
+    let t_a7ef3 = t_18675 - t_b4d08;
+    let t_51ba9 = t_af9f3 * t_a7ef3;
     let t_1307e = -t_175d4 - t_afd22;
     let t_0f239 = i4_yz * t_1307e;
     let t_17744 = i4_xz * t_d04c0;
     let t_0bbc3 = i3_yy + i4_zz;
     let t_70f7c = t_0bbc3 * t_77541;
-    let t_f8a36 = c4 * t_1123f;
-    let t_2109e = s4 * t_8953e;
-    let t_6366d = t_f8a36 + t_2109e - t_22949 - t_b46eb - t_db813;
-    let t_5dbcf = t_6765f * t_6366d;
-    let t_23fff = T::fma(-i4_yz, s4, i4_xz * c4);
-    let t_694be = i4_zz * t_af9f3;
-    let t_b2919 = T::fma(t_23fff, t_6765f, t_694be);
-    let t_fa503 = T::fma(
-        -t_a0443,
+    let t_aeb58 = i3_xx - i3_zz;
+    let t_d381f = i4_yy - i4_xx;
+    let t_5cf5a = T::fma(k2, t_6fcf3, T::fma(t_a078e, t_d381f, t_cb5a4));
+    let t_9509f = c4 * t_5cf5a;
+    let t_27652 = T::fma(-k2, t_4fd99, T::fma(t_25616, t_d381f, -t_5cbf2));
+    let t_bf0a2 = -s4 * t_27652;
+    let t_9e885 = T::fma(
+        -k2,
+        t_b46eb,
+        T::fma(qd3, t_aeb58, -t_22949 + t_9509f + t_bf0a2),
+    );
+    let t_4bde8 = t_6765f * t_9e885;
+    let t_1f6dd = -i4_xy * t_5ac7d;
+    let t_d8dca = t_b4d08 + t_1f6dd;
+    let t_a3b72 = i4_zz - i4_yy;
+    let t_ecca0 = T::fma(k2, t_675ba, T::fma(t_5ac7d, t_a3b72, t_ff842));
+    let t_9a215 = T::fma(-s4, t_ecca0, c4 * t_d8dca);
+    let t_742c9 = -k2 * t_cb5a4;
+    let t_50cbc = T::fma(t_a078e, t_a3b72, -t_6fcf3 + t_742c9);
+    let t_29968 = T::fma(
+        -t_94fe2,
         t_379a8,
         T::fma(
-            -t_5ac7d,
-            t_ff99c,
+            t_50cbc,
+            t_af9f3,
             T::fma(
-                t_a078e,
-                t_b2919,
+                i4_xz,
+                t_77541,
                 T::fma(
-                    -t_1123f,
-                    t_af9f3,
+                    i4_xy,
+                    t_1307e,
                     T::fma(
-                        -t_bb061,
-                        t_f1260,
-                        T::fma(
-                            i4_xz,
-                            t_77541,
-                            T::fma(
-                                i4_xy,
-                                t_1307e,
-                                T::fma(i4_xx, t_d04c0, T::fma(s5, t_fb156, (-c5) * t_8255e)),
-                            ),
-                        ),
+                        i4_xx,
+                        t_d04c0,
+                        T::fma(s5, t_09b0f, T::fma(-c5, t_170c4, t_9a215 * t_6765f)),
                     ),
                 ),
             ),
         ),
     );
-    let t_1df87 = s6 * t_6c948;
-    let t_7a1b8 = t_fe329 * t_df3a9;
-    let t_941d4 = t_20fb2 * t_da9a1;
-    let t_28b69 = t_22fb3 * t_3def5;
-    let t_f25d1 = t_0503f * t_c5e96;
+    let t_3a084 = t_2f4c1 - t_5f7d7 + t_1f6dd + t_18675;
+    let t_eb9b3 = i4_xx - i4_zz;
+    let t_6a2a5 = t_5ac7d * t_eb9b3;
+    let t_7da61 = -k2 * t_ff842;
+    let t_34b81 = T::fma(c4, t_6a2a5 - t_675ba + t_7da61, s4 * t_3a084);
+    let t_d3bad = s6 * t_e82c6;
+    let t_f3ca8 = i5_yy - i5_xx;
+    let t_cb8b2 = T::fma(-k2, t_70ddf, T::fma(t_3def5, t_f3ca8, -t_c7e6b));
+    let t_d7db3 = t_fe329 * t_cb8b2;
+    let t_88742 = T::fma(k2, t_d22e7, T::fma(t_20fb2, t_f3ca8, t_8864a));
+    let t_fb2a5 = t_c5e96 * t_88742;
     let t_91e72 = i5_zz * t_c6118;
     let t_ea7fc = i5_yz * t_7a22b;
     let t_69df1 = i5_xz * t_5aeaf;
-    let t_f0c44 = c6 * t_77bb5;
-    let t_81c26 = T::fma(
-        t_78497,
+    let t_c5782 = c6 * t_ad470;
+    let t_cd25f = k2 * t_5cbf2;
+    let t_85be0 = T::fma(t_25616, t_eb9b3, t_4fd99 + t_cd25f);
+    let t_bbab5 = T::fma(
+        t_b5db9,
         t_379a8,
         T::fma(
-            -t_25616,
-            t_b2919,
+            t_85be0,
+            t_af9f3,
             T::fma(
-                t_5ac7d,
-                t_b93e9,
+                i4_yz,
+                t_77541,
                 T::fma(
-                    -t_bb061,
-                    t_b4a2d,
+                    i4_yy,
+                    t_1307e,
                     T::fma(
-                        t_8953e,
-                        t_af9f3,
+                        i4_xy,
+                        t_d04c0,
                         T::fma(
-                            i4_yz,
-                            t_77541,
-                            T::fma(
-                                i4_yy,
-                                t_1307e,
-                                T::fma(
-                                    i4_xy,
-                                    t_d04c0,
-                                    -t_1df87 + t_7a1b8 + t_941d4 - t_28b69 - t_f25d1 - t_91e72
-                                        - t_ea7fc - t_69df1 - t_f0c44,
-                                ),
-                            ),
+                            t_34b81,
+                            t_6765f,
+                            -t_d3bad - t_d7db3 - t_fb2a5 - t_91e72 - t_ea7fc - t_69df1
+                                - t_c5782,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c6c9e = -i3_yy * t_85bd6;
-    let t_a30b6 = T::fma(
+    let t_28dcf = T::fma(i3_xz, t_6765f, -t_a03e1);
+    let t_fbe90 = T::fma(k2, t_22949, T::fma(qd3, i3_zz - i3_yy, t_b46eb));
+    let t_b8467 = T::fma(
         t_6b46e,
         t_ced8d,
         T::fma(
-            -qd3,
-            t_056a3 + t_c6c9e,
+            -t_fbe90,
+            t_85bd6,
             T::fma(
-                t_a96a1,
+                t_28dcf,
                 t_6765f,
                 T::fma(
                     i3_xy,
@@ -1132,16 +1135,16 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                         t_030a3,
                         T::fma(
                             d4,
-                            t_46afe,
+                            t_86e95,
                             T::fma(
                                 -s4,
-                                t_81c26,
+                                t_bbab5,
                                 T::fma(
                                     c4,
-                                    t_fa503,
-                                    t_cd1d8 + t_40b73 + t_23642 + t_9e9b2 + t_43b60 - t_95421
-                                        - t_a5d7b - t_8b72e - t_a9079 - t_e4533 - t_a55e2 - t_0b657
-                                        - t_97574,
+                                    t_29968,
+                                    t_e0f59 + t_6a0de + t_23642 + t_f81cb + t_7b82f + t_43b60
+                                        - t_95421 - t_a5d7b - t_8b72e - t_a9079 - t_e4533 - t_a55e2
+                                        - t_0b657 - t_97574,
                                 ),
                             ),
                         ),
@@ -1150,41 +1153,39 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_7cfec = T::fma(m3, t_6b46e, t_908a3 + t_3db6c);
+    let t_634a2 = T::fma(m3, t_6b46e, t_8af79 + t_b9bb9);
     // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #c7406fde
     let dtau_dq_3 = T::fma(
         a1,
-        t_7cfec,
+        t_634a2,
         T::fma(
             -s2,
             T::fma(
                 -a2,
-                t_7cfec,
+                t_634a2,
                 T::fma(
                     t_e003f,
                     T::fma(
                         k2,
                         t_78d40,
-                        t_1391c + t_2f5a2 - t_9d1f1 + t_9e736 + t_b9ef4 + t_ed19a
-                            - t_7d986 + t_80a13 + t_5dbcf + t_70f7c - t_47510 - t_086e9
-                            + t_17744 + t_0f239 + t_be47b - t_ac9a5 - t_c0169 + t_f716d
-                            - t_d3df9 - t_a8c68,
+                        t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_fe615
+                            - t_7d986 + t_80a13 + t_4bde8 + t_70f7c - t_90d28 - t_f1292
+                            + t_17744 + t_0f239 + t_51ba9 - t_9c973 - t_1cbd0 - t_a8c68,
                     ),
-                    t_2aa3b * t_a30b6,
+                    t_2aa3b * t_b8467,
                 ),
             ),
             c2
                 * T::fma(
                     t_e003f,
-                    t_a30b6,
+                    t_b8467,
                     t_2aa3b
                         * T::fma(
                             -k2,
                             t_78d40,
-                            t_9d1f1 + t_7d986 - t_80a13 - t_ed19a - t_b9ef4 - t_9e736
-                                - t_2f5a2 - t_1391c + t_47510 + t_086e9 + t_ac9a5 + t_c0169
-                                + t_d3df9 + t_a8c68 - t_f716d - t_be47b - t_0f239 - t_17744
-                                - t_70f7c - t_5dbcf,
+                            t_c36fb + t_7d986 - t_80a13 - t_fe615 - t_b9ef4 - t_15ff8
+                                - t_3468d - t_1391c + t_90d28 + t_f1292 + t_9c973 + t_1cbd0
+                                + t_a8c68 - t_51ba9 - t_0f239 - t_17744 - t_70f7c - t_4bde8,
                         ),
                 ),
         ),
@@ -1201,83 +1202,57 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_192e5,
         T::fma(-t_bbe9a, t_86aea, -t_5e144 - t_bb9fe - t_ea9a2),
     );
-    let t_07637 = c6 * t_72ebd;
-    let t_aaa4d = t_77ffa - t_020a3;
-    let t_7d84f = c5 * t_aaa4d;
-    let t_ab710 = s6 * t_7d84f;
+    let t_c073e = c6 * t_a516b;
+    let t_a6efc = t_77ffa - t_100d1;
+    let t_b6a4f = c5 * t_a6efc;
+    let t_b95eb = s6 * t_b6a4f;
     let t_a2cd6 = s5 * t_dba9c;
     let t_9dc1e = qd5 * t_a021c;
     let t_4a81d = -t_a2cd6 - t_9dc1e;
     let t_99889 = t_ea9a2 + t_bb9fe + t_5e144;
     let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
-    let t_04ff5 = T::fma(y_ct, t_86aea, z_ct * t_192e5);
-    let t_6930e = T::fma(-x_ct, t_192e5, y_ct * t_9120d);
-    let t_adf36 = T::fma(
-        -t_0bf09,
-        t_6930e,
+    let t_a8d23 = T::fma(
+        t_436b1,
+        t_86aea,
         T::fma(
-            t_c8649,
-            t_04ff5,
+            -t_0a0f9,
+            t_192e5,
             T::fma(
-                -t_0bb2c,
+                -t_69774,
                 t_9120d,
                 T::fma(
-                    -t_91931,
-                    t_86aea,
-                    T::fma(
-                        -z_ct,
-                        t_99889,
-                        T::fma(x_ct, t_4a81d, T::fma(d7, t_1b778, t_07637 + t_ab710)),
-                    ),
+                    -z_ct,
+                    t_99889,
+                    T::fma(x_ct, t_4a81d, T::fma(d7, t_1b778, t_c073e + t_b95eb)),
                 ),
             ),
         ),
     );
     let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_3d115 = s5 * t_aaa4d;
     let t_c4a94 = c6 * t_de8e2;
     let t_8c032 = -s6 * t_b3b6e;
     let t_9a969 = -qd6 * t_9120d;
     let t_58f4a = t_c4a94 + t_8c032 + t_9a969;
-    let t_b0eb1 = T::fma(-z_ct, t_9120d, (-x_ct) * t_86aea);
-    let t_d5bc9 = T::fma(
-        -t_bbe9a,
-        t_04ff5,
+    let t_db48f = T::fma(
+        -t_6b5dc,
+        t_192e5,
         T::fma(
-            t_0bf09,
-            t_b0eb1,
+            -t_96052,
+            t_9120d,
             T::fma(
-                -t_91931,
-                t_192e5,
+                -x_ct,
+                t_58f4a,
                 T::fma(
-                    t_829e1,
-                    t_9120d,
-                    T::fma(
-                        -x_ct,
-                        t_58f4a,
-                        T::fma(y_ct, t_99889, T::fma(d7, t_c7839, -t_3d115)),
-                    ),
+                    y_ct,
+                    t_99889,
+                    T::fma(s5, T::fma(t_a078e, t_27b08, t_100d1 - t_77ffa), d7 * t_c7839),
                 ),
             ),
         ),
     );
-    let t_6974b = t_17ba5 + t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa;
-    let t_c471a = i_t_xz * t_9120d;
-    let t_ee30f = i_t_yz * t_192e5;
-    let t_957b2 = i_t_zz * t_86aea;
-    let t_14e37 = i6_xz * t_9120d;
-    let t_7ff5a = i6_yz * t_192e5;
-    let t_8d777 = i6_zz * t_86aea;
-    let t_e9cd3 = i_t_yz * t_86aea;
-    let t_f3e7f = i6_yz * t_86aea;
-    let t_c620e = i_t_yy * t_192e5;
-    let t_4ea41 = i_t_xy * t_9120d;
-    let t_a3014 = i6_yy * t_192e5;
-    let t_ac77f = i6_xy * t_9120d;
-    let t_40ae5 = t_e9cd3 + t_f3e7f - t_c620e - t_4ea41 - t_a3014 - t_ac77f;
-    let t_8b80e = T::fma(z_s6, t_1b778, t_07637 + t_ab710);
-    let t_93dbd = T::fma(
-        -t_8b80e,
+    let t_4beb8 = T::fma(z_s6, t_1b778, t_c073e + t_b95eb);
+    let t_e5a49 = T::fma(
+        -t_4beb8,
         t_335d7,
         T::fma(
             t_adf24,
@@ -1286,22 +1261,22 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_51ddb,
                 t_58f4a,
                 T::fma(
-                    t_d902c,
-                    t_99889,
+                    t_64ae3,
+                    t_9120d,
                     T::fma(
-                        t_4244e,
-                        t_192e5,
+                        t_d902c,
+                        t_99889,
                         T::fma(
-                            t_c8649,
-                            t_40ae5,
+                            t_d3b41,
+                            t_192e5,
                             T::fma(
-                                t_bbe9a,
-                                t_c471a + t_ee30f - t_957b2 + t_14e37 + t_7ff5a - t_8d777,
                                 T::fma(
-                                    t_6974b,
-                                    t_86aea,
-                                    m_t * T::fma(y_ct, t_d5bc9, t_c6546 * t_adf36),
+                                    k2,
+                                    t_8705d,
+                                    T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
                                 ),
+                                t_86aea,
+                                m_t * T::fma(y_ct, t_db48f, t_c6546 * t_a8d23),
                             ),
                         ),
                     ),
@@ -1309,12 +1284,7 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_2dbb2 = s6 * t_93dbd;
-    let t_b0b03 = c5 * i5_xy;
-    let t_a97f7 = s5 * i5_yy;
-    let t_b9384 = i5_yz * t_25616;
-    let t_847f3 = T::fma(t_a078e, -t_b0b03 + t_a97f7, t_b9384);
-    let t_f9617 = t_3def5 * t_847f3;
+    let t_201c9 = s6 * t_e5a49;
     let t_1c2b6 = i5_zz * t_de8e2;
     let t_7b20e = t_a2cd6 + t_9dc1e;
     let t_91b42 = i5_yz * t_7b20e;
@@ -1324,40 +1294,28 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_9120d,
         T::fma(-t_0bf09, t_86aea, t_c4a94 + t_8c032 + t_9a969),
     );
-    let t_7723e = -c6 * t_7d84f;
-    let t_f3ab8 = s6 * t_72ebd;
-    let t_20370 = T::fma(
-        -t_c8649,
-        t_b0eb1,
+    let t_1e757 = -c6 * t_b6a4f;
+    let t_2ec14 = s6 * t_a516b;
+    let t_2e1f9 = T::fma(
+        t_72223,
+        t_86aea,
         T::fma(
-            t_bbe9a,
-            t_6930e,
+            -t_5ed85,
+            t_192e5,
             T::fma(
-                t_829e1,
-                t_86aea,
+                -t_fde8c,
+                t_9120d,
                 T::fma(
-                    t_0bb2c,
-                    t_192e5,
-                    T::fma(
-                        -y_ct,
-                        t_4a81d,
-                        T::fma(z_ct, t_58f4a, T::fma(d7, t_de0a8, t_7723e + t_f3ab8)),
-                    ),
+                    -y_ct,
+                    t_4a81d,
+                    T::fma(z_ct, t_58f4a, T::fma(d7, t_de0a8, t_1e757 + t_2ec14)),
                 ),
             ),
         ),
     );
-    let t_d5a95 = -t_0ca32 - t_1bcf1 - t_0082f - t_6bc41 - t_5934e - t_78d2d;
-    let t_77f50 = i_t_xx * t_9120d;
-    let t_34af3 = i_t_xy * t_192e5;
-    let t_791ad = i_t_xz * t_86aea;
-    let t_78861 = i6_xx * t_9120d;
-    let t_d0fbb = i6_xy * t_192e5;
-    let t_00dc8 = i6_xz * t_86aea;
-    let t_bae8b = t_77f50 + t_34af3 - t_791ad + t_78861 + t_d0fbb - t_00dc8;
-    let t_81089 = T::fma(z_s6, t_de0a8, t_7723e + t_f3ab8);
-    let t_eedb4 = T::fma(
-        t_81089,
+    let t_5b4c8 = T::fma(z_s6, t_de0a8, t_1e757 + t_2ec14);
+    let t_8b8ce = T::fma(
+        t_5b4c8,
         t_335d7,
         T::fma(
             t_f3d40,
@@ -1366,22 +1324,22 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_e32c6,
                 t_58f4a,
                 T::fma(
-                    t_51591,
+                    t_58f6f,
                     t_9120d,
                     T::fma(
                         t_51ddb,
                         t_99889,
                         T::fma(
-                            t_c8649,
-                            t_bae8b,
+                            t_7e13d,
+                            t_192e5,
                             T::fma(
-                                t_0bf09,
-                                t_957b2 + t_8d777 - t_ee30f - t_c471a - t_7ff5a - t_14e37,
                                 T::fma(
-                                    t_d5a95,
-                                    t_86aea,
-                                    m_t * T::fma(-x_ct, t_d5bc9, t_c95d4 * t_20370),
+                                    -k2,
+                                    t_6bc41,
+                                    T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
                                 ),
+                                t_86aea,
+                                m_t * T::fma(-x_ct, t_db48f, t_c95d4 * t_2e1f9),
                             ),
                         ),
                     ),
@@ -1389,115 +1347,90 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_aa6d8 = c6 * t_eedb4;
-    let t_dc4e1 = T::fma(-i4_yz, t_25616, i4_xz * t_a078e);
-    let t_d01c9 = i4_xx * t_a078e;
+    let t_53e11 = c6 * t_8b8ce;
     let t_16bd2 = t_483c3 - t_55942 - t_4dc64;
-    let t_53d11 = s5 * i5_xy;
-    let t_f360d = c5 * i5_xx;
-    let t_6e2c8 = i5_xz * t_25616;
-    let t_b2651 = T::fma(t_a078e, t_53d11 - t_f360d, t_6e2c8);
-    let t_63505 = -t_20fb2 * t_b2651;
-    let t_0d744 = s5 * t_df3a9;
-    let t_316e6 = c5 * t_0503f;
-    let t_cc6c0 = T::fma(
+    let t_9796c = c5 * t_88742;
+    let t_381d4 = s5 * t_cb8b2;
+    let t_3b3ca = T::fma(
         -k2,
         t_5daa5,
         T::fma(
             -t_a078e,
-            t_0d744 + t_316e6 - t_935f0 - t_675ba - t_ff842,
-            T::fma(
-                -i4_yy,
-                t_16bd2,
-                T::fma(
-                    -t_5ac7d,
-                    t_d01c9 - t_6fcf3,
-                    T::fma(
-                        t_25616,
-                        t_dc4e1,
-                        t_4dd86 + t_a4d93 + t_2dbb2 + t_f9617 + t_1c2b6 + t_91b42
-                            + t_4027e + t_aa6d8 - t_c2548 - t_6b60d - t_08a1f - t_0eedd
-                            + t_63505,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1b038 = c5 * i5_xz;
-    let t_289b0 = s5 * i5_yz;
-    let t_2df4e = i5_zz * t_25616;
-    let t_153b0 = T::fma(t_a078e, -t_1b038 + t_289b0, t_2df4e);
-    let t_9ae64 = T::fma(
-        -t_a5b74,
-        t_847f3,
-        T::fma(
-            t_20fb2,
-            t_153b0,
+            t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4,
             T::fma(
                 -t_25616,
-                t_0503f,
+                t_3a084,
                 T::fma(
-                    t_27abe,
-                    t_86aea,
+                    -i4_yy,
+                    t_16bd2,
+                    t_d2f45 + t_a4d93 + t_201c9 + t_1c2b6 + t_91b42 + t_4027e + t_53e11
+                        - t_c2548 - t_6b60d - t_08a1f - t_77af1,
+                ),
+            ),
+        ),
+    );
+    let t_4f06b = c5 * t_f9c58;
+    let t_a2bc7 = s5 * t_1c177;
+    let t_4a3cd = T::fma(
+        t_25616,
+        t_69a78,
+        T::fma(
+            i5_xz,
+            t_de8e2,
+            T::fma(
+                i5_xy,
+                t_7b20e,
+                T::fma(
+                    i5_xx,
+                    t_b3b6e,
                     T::fma(
-                        i5_xz,
-                        t_de8e2,
-                        T::fma(
-                            i5_xy,
-                            t_7b20e,
-                            T::fma(i5_xx, t_b3b6e, T::fma(-s6, t_eedb4, c6 * t_93dbd)),
-                        ),
+                        -s6,
+                        t_8b8ce,
+                        T::fma(c6, t_e5a49, t_a078e * (-t_4f06b + t_a2bc7)),
                     ),
                 ),
             ),
         ),
     );
-    let t_16623 = c5 * t_9ae64;
-    let t_a65c4 = y_ct * t_20370;
-    let t_e675f = x_ct * t_adf36;
-    let t_91488 = T::fma(
-        -t_3def5,
-        t_153b0,
+    let t_6a2fe = c5 * t_4a3cd;
+    let t_77c8d = y_ct * t_2e1f9;
+    let t_2fd92 = x_ct * t_a8d23;
+    let t_bca78 = c5 * t_21e71;
+    let t_386dd = T::fma(
+        t_25616,
+        t_a89c5,
         T::fma(
-            t_a5b74,
-            t_b2651,
+            i5_yz,
+            t_de8e2,
             T::fma(
-                t_27abe,
-                t_a021c,
+                i5_yy,
+                t_7b20e,
                 T::fma(
-                    t_25616,
-                    t_df3a9,
+                    i5_xy,
+                    t_b3b6e,
                     T::fma(
-                        i5_yz,
-                        t_de8e2,
+                        t_6b412,
+                        t_4a81d,
                         T::fma(
-                            i5_yy,
-                            t_7b20e,
+                            t_da661,
+                            t_58f4a,
                             T::fma(
-                                i5_xy,
-                                t_b3b6e,
+                                t_8e84c,
+                                t_9120d,
                                 T::fma(
-                                    t_6b412,
-                                    t_4a81d,
+                                    t_3d01b,
+                                    t_99889,
                                     T::fma(
-                                        t_da661,
-                                        t_58f4a,
+                                        t_f10a9,
+                                        t_192e5,
                                         T::fma(
-                                            t_88088,
-                                            t_9120d,
+                                            t_a078e,
                                             T::fma(
-                                                t_3d01b,
-                                                t_99889,
-                                                T::fma(
-                                                    t_4390e,
-                                                    t_192e5,
-                                                    T::fma(
-                                                        t_0bf09,
-                                                        t_40ae5,
-                                                        T::fma(t_bbe9a, t_bae8b, m_t * (t_a65c4 - t_e675f)),
-                                                    ),
-                                                ),
+                                                s5,
+                                                t_8d8e3 + t_3edeb + t_12f84 - t_4e288 - t_dc596 - t_5f7d7,
+                                                -t_bca78,
                                             ),
+                                            m_t * (t_77c8d - t_2fd92),
                                         ),
                                     ),
                                 ),
@@ -1508,277 +1441,235 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_1e8e7 = s5 * t_91488;
+    let t_d5e3c = s5 * t_386dd;
     let t_bb8ac = i4_xx * t_dba9c;
     let t_91c95 = i4_xy * t_16bd2;
-    let t_9b54c = t_a078e * t_dc4e1;
-    let t_72f2b = -i4_yy * t_25616;
-    let t_a8998 = t_5ac7d * (t_4fd99 + t_72f2b);
-    let t_fd6d8 = T::fma(
+    let t_6a264 = t_a078e * t_d8dca;
+    let t_a75ac = t_25616 * t_ecca0;
+    let t_66e0e = T::fma(
         z_s4,
         t_169bd + t_eebd0 + t_f66c4 - t_3e51c,
-        -t_f6464 - t_fd17c,
+        -t_f6464 - t_6fa76,
     );
-    let t_f9f72 = t_379a8 * t_fd6d8;
-    let t_bfcf6 = T::fma(m6, t_81089, m_t * t_20370);
-    let t_46b2c = T::fma(m6, t_8b80e, m_t * t_adf36);
-    let t_09f68 = T::fma(-m5, t_7d84f, T::fma(-s6, t_46b2c, c6 * t_bfcf6));
-    let t_da86a = c5 * t_09f68;
-    let t_93a8a = T::fma(
+    let t_8b7c1 = t_379a8 * t_66e0e;
+    let t_b69ef = T::fma(m6, t_5b4c8, m_t * t_2e1f9);
+    let t_f95d5 = T::fma(m6, t_4beb8, m_t * t_a8d23);
+    let t_d6403 = T::fma(-m5, t_b6a4f, T::fma(-s6, t_f95d5, c6 * t_b69ef));
+    let t_f309f = c5 * t_d6403;
+    let t_d51f7 = s5 * t_a6efc;
+    let t_b24d2 = T::fma(
         m5,
-        t_3d115,
-        T::fma(-m_t, t_d5bc9, (-m6) * T::fma(z_s6, t_c7839, -t_3d115)),
+        t_d51f7,
+        T::fma(-m_t, t_db48f, (-m6) * T::fma(z_s6, t_c7839, -t_d51f7)),
     );
-    let t_139a6 = s5 * t_93a8a;
-    let t_37218 = T::fma(
+    let t_0f090 = s5 * t_b24d2;
+    let t_a3c02 = T::fma(
         -m4,
-        t_fd6d8,
+        t_66e0e,
         T::fma(
             c6,
-            t_46b2c,
-            T::fma(m5, t_72ebd, T::fma(s6, t_bfcf6, t_3bf65 - t_9ac08 - t_8bcfa)),
+            t_f95d5,
+            T::fma(m5, t_a516b, T::fma(s6, t_b69ef, t_bc955 - t_e306a - t_944dc)),
         ),
     );
-    let t_4ce8f = T::fma(
+    let t_0a556 = T::fma(
         c4,
-        t_37218,
-        s4 * (-t_8dcdf - t_b6f42 - t_78415 + t_da86a - t_139a6),
+        t_a3c02,
+        s4 * (-t_3bbee - t_193ca - t_7bd65 + t_f309f - t_0f090),
     );
-    let t_89d21 = T::fma(
+    let t_21d1b = T::fma(
         d4,
-        t_4ce8f,
+        t_0a556,
         T::fma(
             c4,
-            t_86959 + t_31398 + t_61a31 + t_2138b + t_fd5a3 + t_97c9b - t_16623 + t_1e8e7
-                + t_bb8ac + t_91c95 + t_9b54c - t_a8998 - t_f9f72 - t_537a8 - t_d7b65
-                - t_e258c - t_00d04 - t_3def9 - t_bb3f1,
-            s4 * t_cc6c0,
+            t_f1905 + t_31398 + t_61a31 + t_2138b + t_fd5a3 + t_0be2b + t_fd4ac - t_6a2fe
+                + t_d5e3c + t_bb8ac + t_91c95 + t_6a264 - t_a75ac - t_8b7c1 - t_04117
+                - t_d7b65 - t_e258c - t_00d04 - t_3def9 - t_bb3f1,
+            s4 * t_3b3ca,
         ),
     );
-    let t_87b35 = k2 * t_4fd99;
-    let t_1bba0 = t_25616 * (t_1379b + t_5cbf2 + t_72f2b + t_87b35);
-    let t_a95e1 = t_a078e * T::fma(k2, t_6fcf3, t_709d2 + t_cb5a4 - t_d01c9);
-    let t_32e5a = -c5 * t_91488;
-    let t_c4728 = -s5 * t_9ae64;
+    let t_29e2a = -c5 * t_386dd;
+    let t_7c64b = -s5 * t_4a3cd;
     let t_6f3af = i4_xz * t_dba9c;
     let t_9322e = i4_yz * t_16bd2;
-    let t_48105 = T::fma(
+    let t_f9be4 = t_a078e * t_5cf5a;
+    let t_4b84b = -t_25616 * t_27652;
+    let t_5e566 = T::fma(
         -a3,
-        t_4ce8f,
-        t_1bba0 + t_a95e1 + t_32e5a + t_c4728 + t_6f3af + t_9322e,
+        t_0a556,
+        t_29e2a + t_7c64b + t_6f3af + t_9322e + t_f9be4 + t_4b84b,
     );
     // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #0a1a0ed5
     let dtau_dq_4 = T::fma(
         a1,
-        t_4ce8f,
+        t_0a556,
         T::fma(
             -s2,
-            T::fma(-a2, t_4ce8f, T::fma(t_2aa3b, t_89d21, t_e003f * t_48105)),
-            c2 * T::fma(-t_2aa3b, t_48105, t_e003f * t_89d21),
+            T::fma(-a2, t_0a556, T::fma(t_2aa3b, t_21d1b, t_e003f * t_5e566)),
+            c2 * T::fma(-t_2aa3b, t_5e566, t_e003f * t_21d1b),
         ),
     );
     let t_dda27 = -s6 * t_f9a30;
-    let t_e9a62 = c6 * t_20fb2;
-    let t_ad927 = -qd6 * t_e9a62;
-    let t_22955 = T::fma(t_c8649, t_e9a62, T::fma(t_3def5, t_0bf09, t_dda27 + t_ad927));
-    let t_3a209 = c6 * t_ca772;
-    let t_73245 = t_dda27 + t_ad927;
-    let t_377a8 = s6 * t_20fb2;
-    let t_4cdea = c6 * y_ct;
-    let t_73ff0 = s6 * x_ct;
-    let t_2e91b = (t_4cdea + t_73ff0) * t_20fb2;
-    let t_dc6d3 = x_ct * t_3def5;
-    let t_e90d5 = T::fma(-z_ct, t_e9a62, t_dc6d3);
-    let t_8ec86 = T::fma(
-        -t_c8649,
-        t_e90d5,
+    let t_fd336 = qd6 * t_20fb2;
+    let t_15167 = -c6 * t_fd336;
+    let t_1d1f1 = c6 * t_c8649;
+    let t_8ace9 = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_dda27 + t_15167));
+    let t_e6b0b = t_dda27 + t_15167;
+    let t_3defb = s6 * t_5ed85;
+    let t_3185f = T::fma(
+        -t_3def5,
+        t_72223,
         T::fma(
-            t_bbe9a,
-            t_2e91b,
+            t_20fb2,
+            t_3defb,
             T::fma(
-                -t_3def5,
-                t_829e1,
+                -y_ct,
+                t_82f47,
                 T::fma(
-                    -t_0bb2c,
-                    t_377a8,
+                    z_ct,
+                    t_e6b0b,
                     T::fma(
-                        -y_ct,
-                        t_82f47,
-                        T::fma(z_ct, t_73245, T::fma(d7, t_22955, t_3a209)),
+                        c6,
+                        T::fma(-t_20fb2, t_fde8c, t_80e23 - t_09d3b),
+                        d7 * t_8ace9,
                     ),
                 ),
             ),
         ),
     );
-    let t_2ea3c = y_ct * t_8ec86;
-    let t_7367f = qd6 * t_377a8;
+    let t_6cab7 = y_ct * t_3185f;
+    let t_c7bcf = s6 * t_fd336;
+    let t_b69f4 = s6 * t_c8649;
     let t_82fbe = c6 * t_f9a30;
-    let t_39aec = T::fma(-t_c8649, t_377a8, T::fma(t_3def5, t_bbe9a, t_7367f - t_82fbe));
-    let t_79556 = -s6 * t_ca772;
-    let t_c29e8 = t_82fbe - t_7367f;
-    let t_99f86 = -y_ct * t_3def5;
-    let t_be09d = T::fma(-z_ct, t_377a8, t_99f86);
-    let t_c812c = T::fma(
-        -t_0bf09,
-        t_2e91b,
+    let t_23c9f = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_82fbe));
+    let t_3c331 = t_82fbe - t_c7bcf;
+    let t_8de2e = c6 * t_69774;
+    let t_1e053 = T::fma(
+        -t_3def5,
+        t_436b1,
         T::fma(
-            t_c8649,
-            t_be09d,
+            -t_20fb2,
+            t_8de2e,
             T::fma(
-                -t_0bb2c,
-                t_e9a62,
+                -z_ct,
+                t_3c331,
                 T::fma(
-                    t_3def5,
-                    t_91931,
+                    x_ct,
+                    t_82f47,
                     T::fma(
-                        -z_ct,
-                        t_c29e8,
-                        T::fma(x_ct, t_82f47, T::fma(d7, t_39aec, t_79556)),
+                        s6,
+                        T::fma(t_20fb2, t_0a0f9, -t_80e23 + t_09d3b),
+                        d7 * t_23c9f,
                     ),
                 ),
             ),
         ),
     );
-    let t_66b0e = x_ct * t_c812c;
-    let t_2e57e = m_t * (t_2ea3c - t_66b0e);
-    let t_68b3a = s6 * t_d5a95;
-    let t_65a33 = c6 * t_88088;
-    let t_94781 = t_20fb2 * (t_68b3a + t_65a33 - t_d4365 - t_a1aa6 - t_88c30);
-    let t_8685c = c6 * i_t_xx;
-    let t_d41af = s6 * i_t_xy;
-    let t_f44b1 = (t_8685c - t_d41af) * t_20fb2;
-    let t_37a06 = i_t_xz * t_3def5;
-    let t_1243c = c6 * i6_xx;
-    let t_40873 = s6 * i6_xy;
-    let t_849f4 = t_20fb2 * (t_1243c - t_40873);
-    let t_c0445 = i6_xz * t_3def5;
-    let t_e9bda = t_f44b1 + t_37a06 + t_849f4 + t_c0445;
-    let t_45d87 = t_bbe9a * t_e9bda;
-    let t_099aa = i_t_yz * t_3def5;
-    let t_5d2d3 = c6 * i_t_xy;
-    let t_02950 = s6 * i_t_yy;
-    let t_71971 = (t_5d2d3 - t_02950) * t_20fb2;
-    let t_8c277 = i6_yz * t_3def5;
-    let t_b324e = c6 * i6_xy;
-    let t_8f1c7 = s6 * i6_yy;
-    let t_62e70 = (t_b324e - t_8f1c7) * t_20fb2;
-    let t_cb89f = -t_099aa - t_71971 - t_8c277 - t_62e70;
-    let t_c7925 = t_0bf09 * t_cb89f;
+    let t_c7f07 = x_ct * t_1e053;
+    let t_70432 = m_t * (t_6cab7 - t_c7f07);
+    let t_f0ca3 = -k2 * t_5934e;
+    let t_4f043 = -k2 * t_1bcf1;
+    let t_807f9 = t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043;
+    let t_3a15a = s6 * t_807f9;
+    let t_b75f0 = c6 * t_8e84c;
+    let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
+    let t_53f1f = t_dc596 + t_4e288 - t_8d8e3 - t_3edeb - t_12f84 + t_5f7d7;
+    let t_595c2 = t_3def5 * t_53f1f;
     let t_48a6e = t_6b412 * t_82f47;
-    let t_59699 = t_3d01b * t_c29e8;
-    let t_85b92 = t_da661 * t_73245;
+    let t_016d1 = t_3d01b * t_3c331;
+    let t_2df67 = t_da661 * t_e6b0b;
     let t_22892 = t_4a2ca + t_9c22b - t_8da62;
     let t_4fe3a = i5_yy * t_22892;
-    let t_a0871 = i5_xx * t_20fb2;
-    let t_27211 = t_a5b74 * (t_a0871 - t_d22e7);
-    let t_d96c4 = T::fma(-i5_yz, t_3def5, i5_xz * t_20fb2);
-    let t_65bf0 = t_3def5 * t_d96c4;
     let t_b1006 = s6 * t_bbe9a;
     let t_bd16e = c6 * t_0bf09;
     let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
-    let t_fdba6 = c6 * t_829e1;
-    let t_cd716 = s6 * t_91931;
-    let t_e30f0 = T::fma(
-        -t_bbe9a,
-        t_be09d,
+    let t_3dc45 = c6 * t_96052;
+    let t_22ca7 = s6 * t_6b5dc;
+    let t_4e975 = T::fma(
+        -t_3def5,
+        t_27b08,
         T::fma(
-            t_0bf09,
-            t_e90d5,
+            -x_ct,
+            t_e6b0b,
             T::fma(
-                -x_ct,
-                t_73245,
+                y_ct,
+                t_3c331,
                 T::fma(
-                    y_ct,
-                    t_c29e8,
-                    T::fma(
-                        t_20fb2,
-                        t_fdba6 + t_cd716,
-                        T::fma(d7, t_437e5, -t_fbc71 - t_3f5aa),
-                    ),
+                    t_20fb2,
+                    -t_3dc45 + t_22ca7,
+                    T::fma(d7, t_437e5, -t_1188c - t_a1b67),
                 ),
             ),
         ),
     );
-    let t_95d80 = i_t_zz * t_3def5;
-    let t_76c18 = c6 * i_t_xz;
-    let t_c9092 = s6 * i_t_yz;
-    let t_0d4a2 = (t_76c18 - t_c9092) * t_20fb2;
-    let t_0e341 = i6_zz * t_3def5;
-    let t_f9935 = c6 * i6_xz;
-    let t_ee9cf = s6 * i6_yz;
-    let t_4a2eb = (t_f9935 - t_ee9cf) * t_20fb2;
-    let t_8c04f = T::fma(z_s6, t_22955, t_3a209);
-    let t_13909 = T::fma(
-        t_8c04f,
+    let t_cd970 = T::fma(c6, t_bebc2, z_s6 * t_8ace9);
+    let t_25480 = T::fma(
+        t_cd970,
         t_335d7,
         T::fma(
             t_e32c6,
-            t_73245,
+            t_e6b0b,
             T::fma(
                 t_51ddb,
-                t_c29e8,
+                t_3c331,
                 T::fma(
                     t_82f47,
                     t_f3d40,
                     T::fma(
-                        t_c8649,
-                        t_e9bda,
+                        t_3def5,
+                        t_51af1,
                         T::fma(
-                            t_0bf09,
-                            -t_95d80 - t_0d4a2 - t_0e341 - t_4a2eb,
+                            t_20fb2,
                             T::fma(
-                                t_3def5,
-                                t_4390e,
-                                T::fma(
-                                    t_51591,
-                                    t_e9a62,
-                                    m_t * T::fma(-x_ct, t_e30f0, t_c95d4 * t_8ec86),
-                                ),
+                                c6,
+                                t_58f6f,
+                                s6 * (-t_456fe - t_39de7 + t_8d8e3 + t_3edeb),
                             ),
+                            m_t * T::fma(-x_ct, t_4e975, t_c95d4 * t_3185f),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_324ea = i5_yy * t_3def5;
-    let t_3e9cc = T::fma(z_s6, t_39aec, t_79556);
-    let t_82509 = T::fma(
-        -t_3e9cc,
+    let t_c1e73 = T::fma(-s6, t_bebc2, z_s6 * t_23c9f);
+    let t_5025f = T::fma(
+        -t_c1e73,
         t_335d7,
         T::fma(
             t_51ddb,
-            t_73245,
+            t_e6b0b,
             T::fma(
                 t_d902c,
-                t_c29e8,
+                t_3c331,
                 T::fma(
                     t_82f47,
                     t_adf24,
                     T::fma(
-                        t_c8649,
-                        t_cb89f,
+                        t_3def5,
+                        t_20886,
                         T::fma(
-                            t_bbe9a,
-                            t_0d4a2 + t_95d80 + t_4a2eb + t_0e341,
+                            t_20fb2,
                             T::fma(
-                                t_3def5,
-                                t_88088,
-                                T::fma(
-                                    t_51591,
-                                    t_377a8,
-                                    m_t * T::fma(y_ct, t_e30f0, t_c6546 * t_c812c),
-                                ),
+                                c6,
+                                t_64ae3,
+                                s6
+                                    * T::fma(
+                                        -k2,
+                                        t_165ad,
+                                        T::fma(-k2, t_1449e, -t_65be8 - t_73e93 - t_9f247 - t_e1457),
+                                    ),
                             ),
+                            m_t * T::fma(y_ct, t_4e975, t_c6546 * t_1e053),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_edcda = T::fma(
+    let t_e9397 = T::fma(
         -c6,
-        t_82509,
+        t_5025f,
         T::fma(
             -i5_xx,
             t_f9a30,
@@ -1787,239 +1678,209 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_22892,
                 T::fma(
                     -t_20fb2,
-                    t_d96c4,
+                    t_f9c58,
                     T::fma(
-                        t_a5b74,
-                        t_70ddf - t_324ea,
+                        t_3def5,
+                        t_1c177,
                         T::fma(
                             s6,
-                            t_13909,
-                            t_2d442 + t_91aa5 + t_789fd + t_544c0 + t_a48d1 + t_02d36
-                                + t_d159d + t_c206f + t_0cbcd + t_bdf61,
+                            t_25480,
+                            t_c00b8 + t_91aa5 + t_2442b + t_544c0 + t_a48d1 + t_02d36
+                                + t_d159d + t_c206f + t_0cbcd + t_bdf61 + t_2dbb6,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_02739 = T::fma(
+    let t_434a8 = T::fma(
         c5,
-        t_edcda,
+        t_e9397,
         s5
             * T::fma(
                 k2,
                 t_b6cf7,
-                t_b6737 - t_999b3 + t_98d23 + t_adc13 + t_3a331 - t_bb3b0 + t_2e57e
-                    + t_94781 + t_45d87 + t_c7925 + t_48a6e + t_59699 + t_85b92 + t_4fe3a
-                    + t_27211 - t_65bf0,
+                t_4333f - t_cfc6c + t_98d23 + t_adc13 + t_3a331 - t_bb3b0 + t_70432
+                    + t_0c870 + t_595c2 + t_48a6e + t_016d1 + t_2df67 + t_4fe3a,
             ),
     );
-    let t_a6e4a = s6 * t_82509;
+    let t_d319e = s6 * t_5025f;
+    let t_4780b = t_3def5 * t_cb8b2;
+    let t_bce61 = t_20fb2 * t_88742;
     let t_4a899 = i5_yz * t_22892;
     let t_98df9 = i5_xz * t_f9a30;
-    let t_a8f397 = c6 * t_13909;
-    let t_a7a41 = T::fma(
-        t_20fb2,
-        T::fma(-k2, t_d22e7, t_a0871 - t_8864a - t_86dcb),
-        T::fma(
-            t_3def5,
-            T::fma(-k2, t_70ddf, t_324ea - t_c7e6b - t_24f8d),
-            -t_a6e4a - t_4a899 - t_98df9 - t_a8f397,
-        ),
-    );
-    let t_b71fb = m6 * T::fma(z_s6, t_437e5, -t_fbc71 - t_3f5aa);
-    let t_a82fa = m_t * t_e30f0;
-    let t_c3ef1 = m5 * (t_fbc71 + t_3f5aa);
-    let t_8b4b1 = T::fma(m6, t_3e9cc, m_t * t_c812c);
-    let t_2cb8d = T::fma(m6, t_8c04f, m_t * t_8ec86);
-    let t_183fa = T::fma(-c6, t_2cb8d, T::fma(s6, t_8b4b1, t_4942e + t_2161d));
-    let t_8a869 = T::fma(
+    let t_9e679 = c6 * t_25480;
+    let t_c972f = -t_d319e + t_4780b - t_bce61 - t_4a899 - t_98df9 - t_9e679;
+    let t_ad017 = m6 * T::fma(z_s6, t_437e5, -t_1188c - t_a1b67);
+    let t_7c538 = m_t * t_4e975;
+    let t_9ebbe = m5 * (t_1188c + t_a1b67);
+    let t_54f54 = T::fma(m6, t_c1e73, m_t * t_1e053);
+    let t_c25e4 = T::fma(m6, t_cd970, m_t * t_3185f);
+    let t_74109 = T::fma(-c6, t_c25e4, T::fma(s6, t_54f54, t_c0078 + t_c781c));
+    let t_fe165 = T::fma(
         c5,
-        t_183fa,
-        s5 * (t_a06ce - t_79334 + t_fea5b - t_b71fb - t_a82fa + t_c3ef1),
+        t_74109,
+        s5 * (t_9b7ab - t_758a2 + t_5c0b0 - t_ad017 - t_7c538 + t_9ebbe),
     );
-    let t_4a233 = T::fma(-c6, t_8b4b1, (-s6) * t_2cb8d);
-    let t_b7283 = T::fma(-c4, t_4a233, (-s4) * t_8a869);
-    let t_df439 = T::fma(d4, t_b7283, T::fma(-s4, t_a7a41, c4 * t_02739));
-    let t_f1549 = s5 * t_edcda;
-    let t_55723 = c5
+    let t_f4b62 = T::fma(-c6, t_54f54, (-s6) * t_c25e4);
+    let t_8059e = T::fma(-c4, t_f4b62, (-s4) * t_fe165);
+    let t_8f7cc = T::fma(d4, t_8059e, T::fma(-s4, t_c972f, c4 * t_434a8));
+    let t_f64de = s5 * t_e9397;
+    let t_b3e47 = c5
         * T::fma(
             -k2,
             t_b6cf7,
-            t_999b3 + t_bb3b0 + t_65bf0 - t_3a331 - t_adc13 - t_98d23 - t_b6737 - t_27211
-                - t_4fe3a - t_85b92 - t_59699 - t_48a6e - t_c7925 - t_45d87 - t_94781
-                - t_2e57e,
+            t_cfc6c + t_bb3b0 - t_3a331 - t_adc13 - t_98d23 - t_4333f - t_4fe3a - t_2df67
+                - t_016d1 - t_48a6e - t_595c2 - t_0c870 - t_70432,
         );
-    let t_457eb = T::fma(-a3, t_b7283, t_f1549 + t_55723);
+    let t_230ba = T::fma(-a3, t_8059e, t_f64de + t_b3e47);
     // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #9e751516
     let dtau_dq_5 = T::fma(
         a1,
-        t_b7283,
+        t_8059e,
         T::fma(
             -s2,
-            T::fma(-a2, t_b7283, T::fma(t_2aa3b, t_df439, t_e003f * t_457eb)),
-            c2 * T::fma(-t_2aa3b, t_457eb, t_e003f * t_df439),
+            T::fma(-a2, t_8059e, T::fma(t_2aa3b, t_8f7cc, t_e003f * t_230ba)),
+            c2 * T::fma(-t_2aa3b, t_230ba, t_e003f * t_8f7cc),
         ),
     );
+    let t_fb527 = t_0bf09 * (t_39de7 - t_3edeb);
+    let t_c8a3c = -t_1c6c1 - t_d6fe1;
+    let t_b058c = (t_456fe - t_8d8e3) * t_c8a3c;
     let t_4e286 = -t_8ec2a - t_8caaf - t_4e8c9;
     let t_9416b = t_e32c6 * t_4e286;
-    let t_8e369 = i_t_xx * t_bbe9a;
-    let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_ecb61 = i_t_xy * t_c8a3c;
-    let t_00213 = i6_xx * t_bbe9a;
-    let t_76ff7 = t_c8649 * (-t_17ba5 + t_8e369 + t_ecb61 + t_00213);
-    let t_3edeb = i6_yz * t_0bf09;
-    let t_02d49 = i_t_yz * t_c8a3c;
-    let t_dc596 = i_t_xz * t_bbe9a;
-    let t_4e288 = i6_xz * t_bbe9a;
-    let t_d8714 = t_0bf09 * (t_3edeb - t_02d49 - t_dc596 - t_4e288);
-    let t_08a23 = t_bbe9a * t_51591;
-    let t_97db3 = y_ct * t_bbe9a;
-    let t_8bded = T::fma(-x_ct, t_c8a3c, t_97db3);
-    let t_abee8 = T::fma(
-        t_bbe9a,
-        t_8bded,
-        T::fma(t_0bb2c, t_c8a3c, T::fma(z_ct, t_b803c, t_cb25b + t_97af4 + t_fdda5)),
-    );
-    let t_68814 = T::fma(
-        -t_91931,
+    let t_0cefd = t_bbe9a * t_58f6f;
+    let t_f9596 = T::fma(
+        -t_5ed85,
         t_c8a3c,
-        T::fma(t_bbe9a, t_829e1, T::fma(-x_ct, t_4e286, y_ct * t_773bc)),
+        T::fma(-t_bbe9a, t_fde8c, T::fma(z_ct, t_4e286, t_cb25b + t_f1021 + t_c638d)),
     );
-    let t_b2e82 = m_t * T::fma(-x_ct, t_68814, t_c95d4 * t_abee8);
-    let t_ccc6c = T::fma(
+    let t_f77c8 = T::fma(
+        -t_6b5dc,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_96052, T::fma(-x_ct, t_4e286, y_ct * t_773bc)),
+    );
+    let t_fe995 = m_t * T::fma(-x_ct, t_f77c8, t_c95d4 * t_f9596);
+    let t_c0e9a7 = T::fma(
         -k2,
         t_c4330,
-        -t_36fc4 - t_55f42 - t_8cd30 - t_05c0a - t_b483e - t_9416b - t_76ff7 - t_d8714
-            - t_08a23 - t_b2e82,
+        t_fb527 - t_36fc4 - t_55f42 - t_ca928 - t_05c0a - t_1b45b - t_b058c - t_9416b
+            - t_0cefd - t_fe995,
     );
-    let t_0be7a = t_efcb2 + t_26b8e - t_fe75a - t_3701a;
-    let t_83f91 = T::fma(
-        -t_0bf09,
-        t_8bded,
-        T::fma(
-            z_ct,
-            T::fma(t_c8649, t_c8a3c, t_efcb2 + t_26b8e - t_3701a),
-            T::fma(d7, t_0be7a, -t_62d61 - t_d9b8c - t_4c044),
-        ),
+    let t_45aa1 = t_efcb2 + t_26b8e - t_098bc - t_3701a;
+    let t_c03c0 = T::fma(
+        -t_0a0f9,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_45aa1, -t_6ee19 - t_fed19 - t_c7084)),
     );
-    let t_8facf = m_t * T::fma(y_ct, t_68814, t_c6546 * t_83f91);
-    let t_8ff80 = t_bbe9a * (t_dc596 + t_02d49 + t_4e288 - t_3edeb);
-    let t_522ab = i6_yy * t_0bf09;
-    let t_f090a = i_t_yy * t_c8a3c;
-    let t_54714 = t_c8649 * (-t_1bcf1 - t_5934e + t_522ab - t_f090a);
+    let t_c95c8 = m_t * T::fma(y_ct, t_f77c8, t_c6546 * t_c03c0);
+    let t_edbed = t_bbe9a * t_64ae3;
     let t_85ba2 = t_d902c * t_773bc;
     let t_a0973 = t_51ddb * t_4e286;
-    let t_92a37 = t_0bf09 * (t_73e93 + t_165ad + t_f79e0);
-    let t_fad85 = (t_65be8 + t_1449e + t_30f22) * t_c8a3c;
-    let t_f8169 = T::fma(z_s6, t_0be7a, -t_62d61 - t_d9b8c);
-    let t_80152 = t_335d7 * t_f8169;
-    let t_bcc4e = t_8facf + t_8ff80 + t_54714 + t_85ba2 + t_a0973 - t_92a37 + t_fad85
-        - t_80152 - t_74c86 - t_bb9de - t_81a33 - t_51428 - t_6c40f - t_302e7 - t_7d64a;
-    let t_472c9 = T::fma(c6, t_bcc4e, s6 * t_ccc6c);
-    let t_8a4b3 = y_ct * t_abee8;
-    let t_fcf56 = x_ct * t_83f91;
-    let t_a6315 = (t_0082f + t_1bcf1 + t_0ca32) * t_c8a3c;
-    let t_facc4 = T::fma(
+    let t_84b90 = (t_65be8 + t_9f247 + t_5a2ae) * t_c8a3c;
+    let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
+    let t_8b827 = T::fma(z_s6, t_45aa1, -t_6ee19 - t_fed19);
+    let t_1ea0b = t_335d7 * t_8b827;
+    let t_0319b = t_c95c8 + t_edbed + t_85ba2 + t_a0973 + t_84b90 - t_f4c0e - t_1ea0b
+        - t_e0fa3 - t_bb9de - t_81a33 - t_51428 - t_6c40f - t_302e7 - t_c473d;
+    let t_00d2e = T::fma(c6, t_0319b, s6 * t_c0e9a7);
+    let t_c98e6 = y_ct * t_f9596;
+    let t_5bdbc = x_ct * t_c03c0;
+    let t_92a9e = t_0bf09 * (t_2543f - t_6bc41 + t_f0ca3);
+    let t_a6e6e = t_c8a3c * (t_2dd99 - t_0ca32 + t_4f043);
+    let t_9a0d4 = T::fma(
         t_da661,
         t_4e286,
         T::fma(
             t_773bc,
             t_3d01b,
-            T::fma(
-                t_0bf09,
-                T::fma(-k2, t_5934e, -t_1bcf1 - t_6bc41 - t_78d2d + t_522ab - t_f090a),
-                T::fma(
-                    t_bbe9a,
-                    T::fma(
-                        -k2,
-                        t_17ba5,
-                        -t_8705d - t_9a6dd - t_cacaa - t_86e95 - t_e59ed + t_8e369
-                            + t_ecb61 + t_00213,
-                    ),
-                    T::fma(m_t, t_8a4b3 - t_fcf56, t_a6315),
-                ),
-            ),
+            T::fma(t_bbe9a, t_8e84c, T::fma(m_t, t_c98e6 - t_5bdbc, t_92a9e - t_a6e6e)),
         ),
     );
-    let t_810b7 = T::fma(s5, t_facc4, (-c5) * t_472c9);
-    let t_a29c0 = T::fma(
+    let t_17872 = T::fma(s5, t_9a0d4, (-c5) * t_00d2e);
+    let t_d385a = T::fma(
         c6,
-        t_ccc6c,
+        t_c0e9a7,
         s6
-            * (t_7d64a + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_74c86
-                + t_92a37 + t_80152 - t_fad85 - t_a0973 - t_85ba2 - t_54714 - t_8ff80
-                - t_8facf),
+            * (t_c473d + t_302e7 + t_6c40f + t_51428 + t_81a33 + t_bb9de + t_e0fa3
+                + t_f4c0e + t_1ea0b - t_84b90 - t_a0973 - t_85ba2 - t_edbed - t_c95c8),
     );
-    let t_581de = T::fma(-m_t, t_83f91, T::fma(-m6, t_f8169, -t_6a2e9 - t_1f17b));
-    let t_2a33a = m_t * t_abee8;
-    let t_68192 = T::fma(c6, t_2a33a - t_a20c8, s6 * t_581de);
-    let t_4e547 = T::fma(-t_68814, t_dfa74, (-c5) * t_68192);
-    let t_d843c = T::fma(c6, t_581de, s6 * (t_a20c8 - t_2a33a));
-    let t_a43b5 = T::fma(-c4, t_d843c, (-s4) * t_4e547);
-    let t_159d2 = T::fma(d4, t_a43b5, T::fma(-s4, t_a29c0, c4 * t_810b7));
-    let t_2c0d0 = -c5 * t_facc4;
-    let t_67996 = -s5 * t_472c9;
-    let t_8ae94 = T::fma(-a3, t_a43b5, t_2c0d0 + t_67996);
+    let t_0b53d = T::fma(-m_t, t_c03c0, T::fma(-m6, t_8b827, -t_0347a - t_5887f));
+    let t_67f06 = m_t * t_f9596;
+    let t_fa2fd = T::fma(c6, t_67f06 - t_9314e, s6 * t_0b53d);
+    let t_ce00e = T::fma(-t_f77c8, t_dfa74, (-c5) * t_fa2fd);
+    let t_fd052 = T::fma(c6, t_0b53d, s6 * (t_9314e - t_67f06));
+    let t_2f4e3 = T::fma(-c4, t_fd052, (-s4) * t_ce00e);
+    let t_fa6e8 = T::fma(d4, t_2f4e3, T::fma(-s4, t_d385a, c4 * t_17872));
+    let t_e46c4 = -c5 * t_9a0d4;
+    let t_4bd54 = -s5 * t_00d2e;
+    let t_43c19 = T::fma(-a3, t_2f4e3, t_e46c4 + t_4bd54);
     // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #b2bef70d
     let dtau_dq_6 = T::fma(
         a1,
-        t_a43b5,
+        t_2f4e3,
         T::fma(
             -s2,
-            T::fma(-a2, t_a43b5, T::fma(t_2aa3b, t_159d2, t_e003f * t_8ae94)),
-            c2 * T::fma(-t_2aa3b, t_8ae94, t_e003f * t_159d2),
+            T::fma(-a2, t_2f4e3, T::fma(t_2aa3b, t_fa6e8, t_e003f * t_43c19)),
+            c2 * T::fma(-t_2aa3b, t_43c19, t_e003f * t_fa6e8),
         ),
     );
     // ∂τ2/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_7 = k0;
-    let t_37534 = qd1 * a1;
-    let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
-    let t_cb6bd = qd1 * (t_081d5 + t_b1cb2);
-    let t_5c68e = y_s2 * s2;
-    let t_5bf99 = x_s2 * c2;
-    let t_16445 = -t_5c68e + t_5bf99;
-    let t_abc9f = c5 * t_ae548;
-    let t_fc268 = s5 * t_bff7d;
-    let t_ce111 = m4
+    let t_081d5 = y_s2 * c2;
+    let t_d7332 = T::fma(k2, t_081d5, t_b1cb2);
+    let t_adde5 = T::fma(-k2, t_b1cb2, -t_081d5);
+    let t_231d2 = T::fma(k2, t_c0e9ac, s2 * (i2_xx - i2_yy));
+    let t_b6189 = T::fma(k2, t_3cf95, c2 * (i2_yy - i2_xx));
+    let t_28cc3 = c5 * t_1f4ac9;
+    let t_3eb6a = s5 * t_62bcc;
+    let t_85a73 = m4
         * T::fma(
             z_s4,
             -t_25616 * t_25616 - t_a078e * t_a078e,
-            t_cc863 + t_d9355 + t_7f5a9 + t_f5034 + t_55677,
+            t_cc863 + t_d9355 + t_7f5a9 + t_a8d3e + t_55677,
         );
-    let t_84a61 = T::fma(-x_s3, t_6765f, y_s3 * t_85bd6);
-    let t_f8581 = -t_84a61 * t_85bd6;
-    let t_e28cd = m3
-        * T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_7f5a9 + t_f5034 + t_f8581));
-    let t_81d1f = c4 * t_3e157;
-    let t_c1bce = -s4 * t_001ef;
+    let t_51388 = y_s3 * t_85bd6;
+    let t_884db = x_s3 * t_6765f;
+    let t_406fe = t_51388 - t_884db;
+    let t_530ca = m3
+        * T::fma(
+            -t_406fe,
+            t_85bd6,
+            T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_7f5a9 + t_a8d3e)),
+        );
+    let t_ca61e = c4 * t_b151c;
+    let t_74e1b = -s4 * t_7ddba;
     let t_f9a49 = -c5 * t_fb79c;
-    let t_1ea4c = -s5 * t_18de2;
-    let t_b165c = s4 * t_67a76;
-    let t_b20cf = t_6765f * t_84a61;
-    let t_6c9ce = m3
-        * T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_94fbb + t_44c45 + t_b20cf));
-    let t_6d5a5 = c4 * t_437aa;
+    let t_7bc2d = -s5 * t_767ae;
+    let t_3babe = s4 * t_c0365;
+    let t_07b9b = m3
+        * T::fma(
+            t_406fe,
+            t_6765f,
+            T::fma(-x_s3, t_1fea2, T::fma(-y_s3, qdd3, t_0604f + t_44c45)),
+        );
+    let t_8ca76 = c4 * t_8f80c;
     // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #f1706dc4
     let dtau_dq_8 = T::fma(
         a2,
         T::fma(
             t_e003f,
-            T::fma(t_307d9, m3 + m4, t_f9a49 + t_1ea4c + t_b165c - t_6c9ce - t_6d5a5),
+            T::fma(t_307d9, m3 + m4, t_f9a49 + t_7bc2d + t_3babe - t_07b9b - t_8ca76),
             t_2aa3b
                 * T::fma(
                     m3,
                     t_ea562,
-                    -t_abc9f - t_fc268 + t_ce111 + t_e28cd + t_81d1f + t_c1bce,
+                    -t_28cc3 - t_3eb6a + t_85a73 + t_530ca + t_ca61e + t_74e1b,
                 ),
         ),
         T::fma(
             qd1,
             T::fma(
-                c2,
-                T::fma(qd1, t_16cf6, t_a443e + t_0fb64),
-                s2 * T::fma(qd1, t_ec73b, -t_5bd0e9 - t_bc946),
+                -c2,
+                T::fma(qd1, t_b6189, -t_a443e),
+                (-s2) * T::fma(qd1, t_231d2, t_5bd0e9),
             ),
             T::fma(
                 m2,
@@ -2027,13 +1888,21 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     -y_s2,
                     T::fma(
                         qd1,
-                        T::fma(-t_16445, t_81827, c2 * (-t_37534 - t_cb6bd)),
+                        T::fma(
+                            t_adde5,
+                            t_01dce,
+                            qd1 * T::fma(y_s2, t_6d34d, (-a1) * c2),
+                        ),
                         t_2d9bf,
                     ),
                     x_s2
                         * T::fma(
                             qd1,
-                            T::fma(-t_16445, t_01dce, s2 * (t_37534 + t_cb6bd)),
+                            T::fma(
+                                t_d7332,
+                                t_81827,
+                                qd1 * T::fma(-x_s2, t_1e6ca, t_c2144),
+                            ),
                             -t_2cb8c,
                         ),
                 ),
@@ -2041,61 +1910,69 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_dd60f = c4 * t_48bc0;
-    let t_87b3e = -s4 * t_2d077;
-    let t_ca2b1 = y_s3 * t_6765f;
-    let t_650d2 = T::fma(x_s3, t_85bd6, t_ca2b1);
-    let t_189e7 = T::fma(t_650d2, t_6765f, t_7f5a9 + t_f5034 + t_f8581);
-    let t_61641 = -c5 * t_0a066;
-    let t_14dbc = -s5 * t_170bd;
-    let t_66891 = z_s4 * T::fma(-k2 * c4, t_25616, k2 * s4 * t_a078e);
-    let t_81d89 = m4 * T::fma(t_6765f, t_66891, -t_44c45 - t_94fbb - t_d099c + t_eba68);
-    let t_3a0bf = T::fma(-t_650d2, t_85bd6, -t_44c45 - t_94fbb - t_b20cf);
+    let t_6e155 = c4 * t_0c5da;
+    let t_090f2 = -s4 * t_2dd37;
+    let t_2da89 = T::fma(k2, t_884db, -t_51388);
+    let t_3bddb = T::fma(
+        t_2da89,
+        t_85bd6,
+        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_7f5a9 + t_a8d3e),
+    );
+    let t_4e0fd = -c5 * t_98542;
+    let t_a1f07 = -s5 * t_437ef;
+    let t_aa511 = z_s4 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
+    let t_e7664 = m4 * T::fma(t_6765f, t_aa511, -t_44c45 - t_0604f - t_d099c + t_eba68);
+    let t_781ce = T::fma(k2, t_51388, -t_884db);
+    let t_6ff14 = T::fma(
+        -x_s3 * t_b7ded,
+        t_5c386 * t_5c386,
+        T::fma(-t_781ce, t_6765f, -t_44c45 - t_0604f),
+    );
     // ∂τ2/∂q3: tangents of the Newton–Euler recursion · value #82825e7d
     let dtau_dq_9 = a2
         * T::fma(
             t_e003f,
             T::fma(
                 m3,
-                t_3a0bf,
-                t_6d5a5 - t_b165c + t_6c9ce + t_61641 + t_14dbc + t_81d89,
+                t_6ff14,
+                t_8ca76 - t_3babe + t_07b9b + t_4e0fd + t_a1f07 + t_e7664,
             ),
             t_2aa3b
                 * T::fma(
                     m3,
-                    t_189e7,
-                    t_abc9f + t_fc268 + t_dd60f + t_87b3e - t_e28cd - t_ce111,
+                    t_3bddb,
+                    t_28cc3 + t_3eb6a + t_6e155 + t_090f2 - t_530ca - t_85a73,
                 ),
         );
-    let t_74ec6 = T::fma(-s5, t_09f68, (-c5) * t_93a8a);
-    let t_e8608 = T::fma(
+    let t_7a402 = T::fma(-s5, t_d6403, (-c5) * t_b24d2);
+    let t_0d694 = T::fma(
         c4,
-        t_8dcdf + t_b6f42 + t_78415 - t_da86a + t_139a6,
-        s4 * t_37218,
+        t_3bbee + t_193ca + t_7bd65 - t_f309f + t_0f090,
+        s4 * t_a3c02,
     );
     // ∂τ2/∂q4: tangents of the Newton–Euler recursion · value #2a557594
-    let dtau_dq_10 = a2 * T::fma(t_2aa3b, t_e8608, t_e003f * t_74ec6);
-    let t_0191e = T::fma(
+    let dtau_dq_10 = a2 * T::fma(t_2aa3b, t_0d694, t_e003f * t_7a402);
+    let t_a7217 = T::fma(
         c5,
-        t_79334 + t_b71fb + t_a82fa - t_fea5b - t_a06ce - t_c3ef1,
-        s5 * t_183fa,
+        t_758a2 + t_ad017 + t_7c538 - t_5c0b0 - t_9b7ab - t_9ebbe,
+        s5 * t_74109,
     );
-    let t_07190 = T::fma(-s4, t_4a233, c4 * t_8a869);
+    let t_fe215 = T::fma(-s4, t_f4b62, c4 * t_fe165);
     // ∂τ2/∂q5: tangents of the Newton–Euler recursion · value #ca44417d
-    let dtau_dq_11 = a2 * T::fma(t_2aa3b, t_07190, t_e003f * t_0191e);
-    let t_9a879 = T::fma(-s5, t_68192, t_68814 * t_dbf09);
-    let t_30e32 = T::fma(-s4, t_d843c, c4 * t_4e547);
+    let dtau_dq_11 = a2 * T::fma(t_2aa3b, t_fe215, t_e003f * t_a7217);
+    let t_e31ed = T::fma(-s5, t_fa2fd, t_f77c8 * t_dbf09);
+    let t_2864b = T::fma(-s4, t_fd052, c4 * t_ce00e);
     // ∂τ2/∂q6: tangents of the Newton–Euler recursion · value #9c01b5a3
-    let dtau_dq_12 = a2 * T::fma(t_2aa3b, t_30e32, t_e003f * t_9a879);
+    let dtau_dq_12 = a2 * T::fma(t_2aa3b, t_2864b, t_e003f * t_e31ed);
     // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_13 = k0;
     // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e44f0870
     let dtau_dq_14 = T::fma(
         -d4,
-        t_81d1f + t_c1bce,
+        t_ca61e + t_74e1b,
         T::fma(
             a3,
-            T::fma(m4, t_307d9, t_f9a49 + t_1ea4c),
+            T::fma(m4, t_307d9, t_f9a49 + t_7bc2d),
             T::fma(
                 -c4,
                 t_113c8,
@@ -2103,33 +1980,35 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_79e7a = k2 * t_056a3;
+    let t_8611a = i3_yy - i3_xx;
+    let t_54fcd = T::fma(k2, t_1746b, T::fma(t_8611a, t_6765f, t_4f791));
+    let t_c107e = T::fma(-k2, t_056a3, T::fma(t_8611a, t_85bd6, -t_f5b8b));
     // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #61f582d8
     let dtau_dq_15 = T::fma(
-        i3_yz,
-        t_77541,
+        -t_c107e,
+        t_85bd6,
         T::fma(
-            i3_xz,
-            t_030a3,
+            t_54fcd,
+            t_6765f,
             T::fma(
-                -d4,
-                t_dd60f + t_87b3e,
+                i3_yz,
+                t_77541,
                 T::fma(
-                    a3,
-                    t_61641 + t_14dbc + t_81d89,
+                    i3_xz,
+                    t_030a3,
                     T::fma(
-                        -c4,
-                        t_81c26,
+                        -d4,
+                        t_6e155 + t_090f2,
                         T::fma(
-                            -s4,
-                            t_fa503,
+                            a3,
+                            t_4e0fd + t_a1f07 + t_e7664,
                             T::fma(
-                                T::fma(k2, t_1746b, t_4f791 + t_912af - t_5284c),
-                                t_6765f,
+                                -c4,
+                                t_bbab5,
                                 T::fma(
-                                    t_f5b8b4 + t_f5b8b7 + t_c6c9e + t_79e7a,
-                                    t_85bd6,
-                                    m3 * T::fma(-y_s3, t_189e7, x_s3 * t_3a0bf),
+                                    -s4,
+                                    t_29968,
+                                    m3 * T::fma(-y_s3, t_3bddb, x_s3 * t_6ff14),
                                 ),
                             ),
                         ),
@@ -2141,119 +2020,112 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #f9d6e5a0
     let dtau_dq_16 = T::fma(
         -d4,
-        t_e8608,
+        t_0d694,
         T::fma(
             a3,
-            t_74ec6,
+            t_7a402,
             T::fma(
                 c4,
-                t_cc6c0,
+                t_3b3ca,
                 s4
-                    * (-t_86959 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3
-                        - t_97c9b + t_3def9 + t_00d04 + t_e258c + t_d7b65 + t_537a8
-                        + t_16623 + t_a8998 + t_f9f72 - t_9b54c - t_91c95 - t_bb8ac
-                        - t_1e8e7),
+                    * (-t_f1905 + t_bb3f1 - t_31398 - t_61a31 - t_2138b - t_fd5a3
+                        - t_0be2b + t_3def9 + t_00d04 + t_e258c + t_d7b65 - t_fd4ac
+                        + t_04117 + t_6a2fe + t_a75ac + t_8b7c1 - t_6a264 - t_91c95
+                        - t_bb8ac - t_d5e3c),
             ),
         ),
     );
     // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #1c3d1f6c
     let dtau_dq_17 = T::fma(
         -d4,
-        t_07190,
-        T::fma(a3, t_0191e, T::fma(-c4, t_a7a41, (-s4) * t_02739)),
+        t_fe215,
+        T::fma(a3, t_a7217, T::fma(-c4, t_c972f, (-s4) * t_434a8)),
     );
     // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #fc852c27
     let dtau_dq_18 = T::fma(
         -d4,
-        t_30e32,
-        T::fma(a3, t_9a879, T::fma(-c4, t_a29c0, (-s4) * t_810b7)),
+        t_2864b,
+        T::fma(a3, t_e31ed, T::fma(-c4, t_d385a, (-s4) * t_17872)),
     );
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_19 = k0;
     // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #a6afd8a3
     let dtau_dq_20 = -t_70794 - t_7882f;
-    let t_7fbc1 = t_f8a36 + t_2109e;
+    let t_2bd28 = t_9509f + t_bf0a2;
     // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #69375ec2
     let dtau_dq_21 = T::fma(
         i4_zz,
         t_77541,
-        T::fma(
-            t_7fbc1,
-            t_6765f,
-            -t_47510 - t_086e9 + t_17744 + t_0f239 + t_be47b - t_ac9a5,
-        ),
+        T::fma(t_2bd28, t_6765f, -t_90d28 - t_f1292 + t_17744 + t_0f239 + t_51ba9),
     );
     // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #1277648d
-    let dtau_dq_22 = t_1bba0 + t_a95e1 + t_32e5a + t_c4728 + t_6f3af + t_9322e;
+    let dtau_dq_22 = t_29e2a + t_7c64b + t_6f3af + t_9322e + t_f9be4 + t_4b84b;
     // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #ab901536
-    let dtau_dq_23 = t_f1549 + t_55723;
+    let dtau_dq_23 = t_f64de + t_b3e47;
     // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #cdb8cf53
-    let dtau_dq_24 = t_2c0d0 + t_67996;
+    let dtau_dq_24 = t_e46c4 + t_4bd54;
     // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_25 = k0;
     // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #cfdae84b
     let dtau_dq_26 = t_60553 + t_01727;
+    let t_03574 = t_5f7d7 - t_2f4c1;
     // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #074d996d
-    let dtau_dq_27 = t_1df87 + t_28b69 + t_f25d1 + t_91e72 + t_ea7fc + t_69df1 + t_f0c44
-        - t_7a1b8 - t_941d4;
+    let dtau_dq_27 = T::fma(
+        t_03574,
+        t_f1260,
+        t_d3bad + t_d7db3 + t_fb2a5 + t_91e72 + t_ea7fc + t_69df1 + t_c5782,
+    );
     // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #d20f247a
     let dtau_dq_28 = T::fma(
-        t_a078e,
-        -t_316e6 - t_0d744,
-        t_2dbb2 + t_f9617 + t_1c2b6 + t_91b42 + t_4027e + t_aa6d8 + t_63505,
-    );
-    let t_392a4 = k2 * t_70ddf;
-    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #2672c473
-    let dtau_dq_29 = T::fma(
-        t_20fb2,
-        T::fma(k2, t_d22e7, t_86dcb + t_8864a - t_a0871),
+        t_25616,
+        t_03574,
         T::fma(
-            t_3def5,
-            t_24f8d + t_c7e6b - t_324ea + t_392a4,
-            t_a6e4a + t_4a899 + t_98df9 + t_a8f397,
+            t_a078e,
+            t_381d4 - t_9796c,
+            t_201c9 + t_1c2b6 + t_91b42 + t_4027e + t_53e11,
         ),
     );
+    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #2672c473
+    let dtau_dq_29 = t_d319e + t_bce61 + t_4a899 + t_98df9 + t_9e679 - t_4780b;
     // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #68e2dda5
     let dtau_dq_30 = T::fma(
         c6,
         T::fma(
             k2,
             t_c4330,
-            t_b483e + t_05c0a + t_8cd30 + t_55f42 + t_36fc4 + t_b2e82 + t_08a23 + t_d8714
-                + t_76ff7 + t_9416b,
+            t_1b45b + t_05c0a + t_ca928 + t_55f42 + t_36fc4 + t_fe995 + t_0cefd + t_9416b
+                + t_b058c - t_fb527,
         ),
-        s6 * t_bcc4e,
+        s6 * t_0319b,
     );
     // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_31 = k0;
     // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #fdb1328c
     let dtau_dq_32 = m_t * (t_f56cb - t_10b0b);
+    let t_fd849 = T::fma(
+        k2,
+        t_e59ed,
+        T::fma(k2, t_17ba5, t_8705d + t_cacaa + t_1ab38 + t_b80eb),
+    );
     let t_28046 = i6_zz + i_t_zz;
+    let t_0487b = t_8d8e3 + t_3edeb - t_4e288 - t_dc596;
     // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #412f355a
     let dtau_dq_33 = T::fma(
-        t_48b50,
-        t_28046,
+        t_0d6ea,
+        t_0487b,
         T::fma(
-            t_f3d40,
-            t_5a193,
+            t_48b50,
+            t_28046,
             T::fma(
-                t_b5ae4,
-                t_6974b,
+                t_f3d40,
+                t_5a193,
                 T::fma(
-                    t_adf24,
-                    t_ee71b,
+                    t_b5ae4,
+                    t_fd849,
                     T::fma(
-                        t_d8362,
-                        t_d5a95,
-                        T::fma(
-                            t_0bf09,
-                            t_730cc + t_abde8 + t_42ba4 + t_74dc0 + t_de32f + t_a2d85,
-                            T::fma(
-                                t_bbe9a,
-                                -t_093e9 - t_b4fdc - t_2070e - t_787ea - t_e5eaf - t_fd903,
-                                m_t * (t_3c4ea - t_9d271),
-                            ),
-                        ),
+                        t_adf24,
+                        t_ee71b,
+                        T::fma(t_d8362, t_807f9, m_t * (t_36e51 - t_39061)),
                     ),
                 ),
             ),
@@ -2268,47 +2140,35 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             t_58f4a,
             T::fma(
                 t_9120d,
-                t_6974b,
+                t_fd849,
                 T::fma(
                     t_adf24,
                     t_99889,
                     T::fma(
                         t_192e5,
-                        t_d5a95,
-                        T::fma(
-                            t_0bf09,
-                            t_4ea41 + t_c620e - t_e9cd3 + t_ac77f + t_a3014 - t_f3e7f,
-                            T::fma(
-                                t_bbe9a,
-                                t_791ad + t_00dc8 - t_34af3 - t_77f50 - t_d0fbb - t_78861,
-                                m_t * (t_e675f - t_a65c4),
-                            ),
-                        ),
+                        t_807f9,
+                        T::fma(t_b5cb4, t_86aea, m_t * (t_2fd92 - t_77c8d)),
                     ),
                 ),
             ),
         ),
     );
-    let t_d2445 = s6 * t_4390e;
-    let t_109b4 = c6 * t_6974b;
+    let t_f2cd2 = s6 * t_f10a9;
+    let t_fed72 = c6 * t_fd849;
     // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #30b0f347
     let dtau_dq_35 = T::fma(
         t_f3d40,
-        t_73245,
+        t_e6b0b,
         T::fma(
             t_adf24,
-            t_c29e8,
+            t_3c331,
             T::fma(
                 t_82f47,
                 t_28046,
                 T::fma(
-                    t_0bf09,
-                    t_71971 + t_099aa + t_62e70 + t_8c277,
-                    T::fma(
-                        t_bbe9a,
-                        -t_37a06 - t_f44b1 - t_c0445 - t_849f4,
-                        T::fma(t_20fb2, t_d2445 + t_109b4, m_t * (t_66b0e - t_2ea3c)),
-                    ),
+                    t_3def5,
+                    t_0487b,
+                    T::fma(t_20fb2, t_f2cd2 + t_fed72, m_t * (t_c7f07 - t_6cab7)),
                 ),
             ),
         ),
@@ -2320,25 +2180,10 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(
             t_773bc,
             t_adf24,
-            T::fma(
-                t_0bf09,
-                T::fma(k2, t_5934e, t_1bcf1 + t_78d2d + t_6bc41 + t_f090a - t_522ab),
-                T::fma(
-                    t_bbe9a,
-                    T::fma(
-                        k2,
-                        t_17ba5,
-                        t_9a6dd + t_8705d + t_e59ed + t_86e95 + t_cacaa - t_ecb61
-                            - t_8e369 - t_00213,
-                    ),
-                    T::fma(m_t, t_fcf56 - t_8a4b3, -t_a6315),
-                ),
-            ),
+            T::fma(t_bbe9a, t_fd849, T::fma(m_t, t_5bdbc - t_c98e6, t_a6e6e - t_92a9e)),
         ),
     );
-    let t_80752 = -k2 * t_1e043;
-    let t_7c73c = -k2 * t_c0e9a;
-    let t_214b4 = T::fma(i3_yy, t_0128c, i3_xy * t_5c386);
+    let t_546a4 = -k2 * t_cb6e7;
     let t_65e78 = c4 * t_5c386;
     let t_eb268 = s5 * t_65e78;
     let t_73cc4 = c5 * t_0128c;
@@ -2369,12 +2214,11 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     );
     let t_d2aa9 = -k2 * a1;
     let t_5f2ca = t_6c658 + t_d2aa9;
-    let t_37628 = t_e003f * t_5f2ca;
-    let t_f5183 = t_81827 * t_37628;
+    let t_b311c = t_e003f * t_5f2ca * t_81827;
     let t_41fdb = t_2aa3b * t_5f2ca * t_01dce;
     let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
-    let t_00403 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_f5183 + t_41fdb));
-    let t_2276e = s4 * t_00403;
+    let t_ee56e = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_b311c + t_41fdb));
+    let t_6168c = s4 * t_ee56e;
     let t_2f458 = qd2 * a2;
     let t_fa917 = c2 * t_2f458;
     let t_0608b = qd3 * t_5c386;
@@ -2385,92 +2229,69 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
     );
     let t_39c4a = c4 * t_edac6;
-    let t_749c8 = t_2276e - t_39c4a;
-    let t_1c08b = c6 * t_749c8;
-    let t_d867f = c4 * t_00403;
+    let t_82a03 = t_6168c - t_39c4a;
+    let t_62338 = c6 * t_82a03;
+    let t_67c45 = c4 * t_ee56e;
     let t_26b2e = s4 * t_edac6;
-    let t_abf93 = t_d867f + t_26b2e;
-    let t_2e171 = t_01dce * t_37628;
-    let t_59f68 = -qd1 * t_5f2ca * t_bea54;
+    let t_f0e28 = t_67c45 + t_26b2e;
+    let t_db9c5 = qd1 * t_5f2ca;
+    let t_8bb49 = t_f27a0 * t_db9c5;
+    let t_9a691 = -t_bea54 * t_db9c5;
     let t_8bfa4 = -t_5c386 * t_e1d48;
     let t_ceb43 = -t_24fd2 * t_85bd6;
-    let t_4eb27 = t_2e171 + t_59f68 + t_8bfa4 + t_ceb43;
-    let t_95f15 = T::fma(-s5, t_4eb27, (-c5) * t_abf93);
-    let t_bc397 = -s6 * t_95f15;
+    let t_ce97f = t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43;
+    let t_f3c8d = T::fma(-s5, t_ce97f, (-c5) * t_f0e28);
+    let t_00b04 = -s6 * t_f3c8d;
     let t_f30b6 = qd5 * t_14dcb;
     let t_81801 = s5 * t_57602;
     let t_68424 = c5 * t_6e495;
     let t_25c34 = t_f30b6 - t_81801 + t_68424;
     let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
     let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_8e75e = T::fma(-y_ct, t_6e282, z_ct * t_b4f89);
-    let t_5ace5 = T::fma(-x_ct, t_b4f89, y_ct * t_3a40f);
-    let t_dc14a = T::fma(
-        -t_5ace5,
-        t_0bf09,
+    let t_14c26 = T::fma(
+        -t_6e282,
+        t_436b1,
         T::fma(
-            t_8e75e,
-            t_c8649,
+            -t_b4f89,
+            t_0a0f9,
             T::fma(
                 -t_3a40f,
-                t_0bb2c,
+                t_69774,
                 T::fma(
-                    t_6e282,
-                    t_91931,
-                    T::fma(
-                        -z_ct,
-                        t_d77a7,
-                        T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_1c08b + t_bc397)),
-                    ),
+                    -z_ct,
+                    t_d77a7,
+                    T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_62338 + t_00b04)),
                 ),
             ),
         ),
     );
     let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_9963a = s5 * t_abf93;
-    let t_f7699 = c5 * t_4eb27;
+    let t_8a6bc = s5 * t_f0e28;
+    let t_a975d = c5 * t_ce97f;
     let t_a1842 = -qd6 * t_3a40f;
     let t_8b7f5 = c6 * t_ba9f0;
     let t_d9d1c = -s6 * t_44ab7;
     let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
-    let t_a6300 = T::fma(-z_ct, t_3a40f, x_ct * t_6e282);
-    let t_70c7e = T::fma(
-        -t_8e75e,
-        t_bbe9a,
+    let t_3b041 = T::fma(
+        -t_6e282,
+        t_27b08,
         T::fma(
-            t_a6300,
-            t_0bf09,
+            -t_b4f89,
+            t_6b5dc,
             T::fma(
-                -t_b4f89,
-                t_91931,
+                -t_3a40f,
+                t_96052,
                 T::fma(
-                    t_3a40f,
-                    t_829e1,
-                    T::fma(
-                        -x_ct,
-                        t_e562e,
-                        T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_9963a + t_f7699)),
-                    ),
+                    -x_ct,
+                    t_e562e,
+                    T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_8a6bc + t_a975d)),
                 ),
             ),
         ),
     );
-    let t_0ff3c = i_t_xz * t_3a40f;
-    let t_0b45f = i_t_yz * t_b4f89;
-    let t_c0b95 = i_t_zz * t_6e282;
-    let t_f9b53 = i6_xz * t_3a40f;
-    let t_63ea2 = i6_yz * t_b4f89;
-    let t_7cbce = i6_zz * t_6e282;
-    let t_a82e4 = i_t_yz * t_6e282;
-    let t_69221 = i_t_yy * t_b4f89;
-    let t_000c4 = i_t_xy * t_3a40f;
-    let t_451a1 = i6_yz * t_6e282;
-    let t_38d34 = i6_yy * t_b4f89;
-    let t_a5104 = i6_xy * t_3a40f;
-    let t_7c9c9 = -t_a82e4 - t_69221 - t_000c4 - t_451a1 - t_38d34 - t_a5104;
-    let t_69ae8 = T::fma(z_s6, t_9aa87, t_1c08b + t_bc397);
-    let t_6e2ab = T::fma(
-        -t_69ae8,
+    let t_d0f2d = T::fma(z_s6, t_9aa87, t_62338 + t_00b04);
+    let t_c3c8d = T::fma(
+        -t_d0f2d,
         t_335d7,
         T::fma(
             t_adf24,
@@ -2482,19 +2303,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_d902c,
                     t_d77a7,
                     T::fma(
-                        t_c8649,
-                        t_7c9c9,
+                        t_b4f89,
+                        t_d3b41,
                         T::fma(
-                            t_bbe9a,
-                            t_0ff3c + t_0b45f + t_c0b95 + t_f9b53 + t_63ea2 + t_7cbce,
+                            t_3a40f,
+                            t_64ae3,
                             T::fma(
-                                t_b4f89,
-                                t_4244e,
-                                T::fma(
-                                    t_6e282,
-                                    t_88088,
-                                    m_t * T::fma(y_ct, t_70c7e, t_c6546 * t_dc14a),
-                                ),
+                                t_6e282,
+                                t_20886,
+                                m_t * T::fma(y_ct, t_3b041, t_c6546 * t_14c26),
                             ),
                         ),
                     ),
@@ -2507,39 +2324,28 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_c8649,
         T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
     );
-    let t_e5c99 = c6 * t_95f15;
-    let t_a0d8c = s6 * t_749c8;
-    let t_597fc = T::fma(
-        -t_a6300,
-        t_c8649,
+    let t_af5e6 = c6 * t_f3c8d;
+    let t_770d6 = s6 * t_82a03;
+    let t_d93eb = T::fma(
+        -t_6e282,
+        t_72223,
         T::fma(
-            t_5ace5,
-            t_bbe9a,
+            -t_b4f89,
+            t_5ed85,
             T::fma(
-                -t_6e282,
-                t_829e1,
+                -t_3a40f,
+                t_fde8c,
                 T::fma(
-                    t_b4f89,
-                    t_0bb2c,
-                    T::fma(
-                        -y_ct,
-                        t_25c34,
-                        T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_e5c99 + t_a0d8c)),
-                    ),
+                    -y_ct,
+                    t_25c34,
+                    T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_af5e6 + t_770d6)),
                 ),
             ),
         ),
     );
-    let t_35b8b = i_t_xx * t_3a40f;
-    let t_dc14e = i_t_xy * t_b4f89;
-    let t_72502 = i_t_xz * t_6e282;
-    let t_93957 = i6_xx * t_3a40f;
-    let t_792e8 = i6_xy * t_b4f89;
-    let t_32f52 = i6_xz * t_6e282;
-    let t_a3ac8 = t_35b8b + t_dc14e + t_72502 + t_93957 + t_792e8 + t_32f52;
-    let t_86207 = T::fma(z_s6, t_57721, t_e5c99 + t_a0d8c);
-    let t_4a035 = T::fma(
-        t_86207,
+    let t_e1171 = T::fma(z_s6, t_57721, t_af5e6 + t_770d6);
+    let t_f7953 = T::fma(
+        t_e1171,
         t_335d7,
         T::fma(
             t_f3d40,
@@ -2551,19 +2357,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_d77a7,
                     T::fma(
-                        t_c8649,
-                        t_a3ac8,
+                        t_b4f89,
+                        t_7e13d,
                         T::fma(
-                            t_0bf09,
-                            -t_c0b95 - t_0b45f - t_0ff3c - t_7cbce - t_63ea2 - t_f9b53,
+                            t_3a40f,
+                            t_58f6f,
                             T::fma(
-                                t_3a40f,
-                                t_51591,
-                                T::fma(
-                                    t_6e282,
-                                    t_4390e,
-                                    m_t * T::fma(-x_ct, t_70c7e, t_c95d4 * t_597fc),
-                                ),
+                                t_6e282,
+                                t_51af1,
+                                m_t * T::fma(-x_ct, t_3b041, t_c95d4 * t_d93eb),
                             ),
                         ),
                     ),
@@ -2572,78 +2374,63 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_3eebc = T::fma(i5_zz, t_1d27f, T::fma(i5_yz, t_97e2b, i5_xz * t_14dcb));
-    let t_1eb8f = T::fma(i5_yz, t_1d27f, T::fma(i5_yy, t_97e2b, i5_xy * t_14dcb));
-    let t_fb075 = T::fma(
-        -t_1eb8f,
-        t_a5b74,
+    let t_68165 = T::fma(
+        t_69a78,
+        t_1d27f,
         T::fma(
-            t_3eebc,
-            t_20fb2,
+            t_97e2b,
+            t_1c177,
             T::fma(
-                -t_0503f,
-                t_1d27f,
+                t_14dcb,
+                t_f9c58,
                 T::fma(
-                    t_97e2b,
-                    t_27abe,
+                    i5_xz,
+                    t_ba9f0,
                     T::fma(
-                        i5_xz,
-                        t_ba9f0,
-                        T::fma(
-                            i5_xy,
-                            t_ea0f2,
-                            T::fma(i5_xx, t_44ab7, T::fma(-s6, t_4a035, c6 * t_6e2ab)),
-                        ),
+                        i5_xy,
+                        t_ea0f2,
+                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_f7953, c6 * t_c3c8d)),
                     ),
                 ),
             ),
         ),
     );
-    let t_bd082 = y_ct * t_597fc;
-    let t_10917 = x_ct * t_dc14a;
-    let t_b4eb3 = T::fma(i5_xz, t_1d27f, T::fma(i5_xy, t_97e2b, i5_xx * t_14dcb));
-    let t_dae83 = T::fma(
-        -t_3eebc,
-        t_3def5,
+    let t_2a698 = y_ct * t_d93eb;
+    let t_ffc73 = x_ct * t_14c26;
+    let t_d3281 = T::fma(
+        t_a89c5,
+        t_1d27f,
         T::fma(
-            t_b4eb3,
-            t_a5b74,
+            t_97e2b,
+            t_6e441,
             T::fma(
-                -t_14dcb,
-                t_27abe,
+                t_14dcb,
+                t_21e71,
                 T::fma(
-                    t_df3a9,
-                    t_1d27f,
+                    i5_yz,
+                    t_ba9f0,
                     T::fma(
-                        i5_yz,
-                        t_ba9f0,
+                        i5_yy,
+                        t_ea0f2,
                         T::fma(
-                            i5_yy,
-                            t_ea0f2,
+                            i5_xy,
+                            t_44ab7,
                             T::fma(
-                                i5_xy,
-                                t_44ab7,
+                                t_6b412,
+                                t_25c34,
                                 T::fma(
-                                    t_6b412,
-                                    t_25c34,
+                                    t_da661,
+                                    t_e562e,
                                     T::fma(
-                                        t_da661,
-                                        t_e562e,
+                                        t_3d01b,
+                                        t_d77a7,
                                         T::fma(
-                                            t_3d01b,
-                                            t_d77a7,
+                                            t_b4f89,
+                                            t_f10a9,
                                             T::fma(
-                                                t_0bf09,
-                                                t_7c9c9,
-                                                T::fma(
-                                                    t_bbe9a,
-                                                    t_a3ac8,
-                                                    T::fma(
-                                                        t_b4f89,
-                                                        t_4390e,
-                                                        T::fma(t_3a40f, t_88088, m_t * (t_bd082 - t_10917)),
-                                                    ),
-                                                ),
+                                                t_3a40f,
+                                                t_8e84c,
+                                                T::fma(t_6e282, t_b5cb4, m_t * (t_2a698 - t_ffc73)),
                                             ),
                                         ),
                                     ),
@@ -2656,184 +2443,148 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_0b663 = -t_b5303 - t_71dc0;
-    let t_65345 = T::fma(t_5c386, t_23fff, i4_zz * t_0128c);
-    let t_4eda1 = T::fma(t_5c386, t_83e05, i4_yz * t_0128c);
-    let t_fa986 = T::fma(
+    let t_13eec = T::fma(
         z_s4,
-        T::fma(-t_5ac7d, t_1d27f, T::fma(t_0128c, t_a078e, t_74916 - t_9cd0e)),
-        t_39c4a - t_2276e,
+        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
+        t_39c4a - t_6168c,
     );
-    let t_14cdf = T::fma(
-        -t_fa986,
+    let t_1d24a = T::fma(
+        -t_13eec,
         t_379a8,
         T::fma(
-            -t_5ac7d,
-            t_4eda1,
+            t_0128c,
+            t_50cbc,
             T::fma(
-                t_a078e,
-                t_65345,
+                i4_xz,
+                t_6e495,
                 T::fma(
-                    -t_0128c,
-                    t_1123f,
+                    i4_xy,
+                    t_0b663,
                     T::fma(
-                        -t_bb061,
-                        t_1d27f,
-                        T::fma(
-                            i4_xz,
-                            t_6e495,
-                            T::fma(
-                                i4_xy,
-                                t_0b663,
-                                T::fma(i4_xx, t_57602, T::fma(s5, t_dae83, (-c5) * t_fb075)),
-                            ),
-                        ),
+                        i4_xx,
+                        t_57602,
+                        T::fma(s5, t_d3281, T::fma(-c5, t_68165, t_5c386 * t_9a215)),
                     ),
                 ),
             ),
         ),
     );
-    let t_fce4d = s6 * t_6e2ab;
-    let t_5f5df = t_97e2b * t_df3a9;
-    let t_4ed62 = t_b4eb3 * t_20fb2;
-    let t_4581b = t_1eb8f * t_3def5;
-    let t_1f282 = t_14dcb * t_0503f;
+    let t_c8dc6 = s6 * t_c3c8d;
+    let t_427c6 = t_97e2b * t_cb8b2;
+    let t_7e3ac = t_14dcb * t_88742;
     let t_78a26 = i5_zz * t_ba9f0;
     let t_1aba9 = i5_yz * t_ea0f2;
     let t_5de9e = i5_xz * t_44ab7;
-    let t_f66fd = c6 * t_4a035;
-    let t_c74f3 = T::fma(t_5c386, t_b331c, i4_xz * t_0128c);
-    let t_ddf04 = T::fma(
+    let t_a9802 = c6 * t_f7953;
+    let t_f1963 = T::fma(
         z_s4,
-        T::fma(t_5ac7d, t_65e78, T::fma(t_0128c, t_25616, -t_b5303 - t_71dc0)),
-        t_d867f + t_26b2e,
+        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_b5303 - t_71dc0)),
+        t_67c45 + t_26b2e,
     );
-    let t_52608 = T::fma(
-        t_ddf04,
+    let t_21a8b = T::fma(
+        t_f1963,
         t_379a8,
         T::fma(
-            -t_25616,
-            t_65345,
+            t_0128c,
+            t_85be0,
             T::fma(
-                t_5ac7d,
-                t_c74f3,
+                i4_yz,
+                t_6e495,
                 T::fma(
-                    -t_bb061,
-                    t_65e78,
+                    i4_yy,
+                    t_0b663,
                     T::fma(
-                        t_0128c,
-                        t_8953e,
+                        i4_xy,
+                        t_57602,
                         T::fma(
-                            i4_yz,
-                            t_6e495,
-                            T::fma(
-                                i4_yy,
-                                t_0b663,
-                                T::fma(
-                                    i4_xy,
-                                    t_57602,
-                                    -t_fce4d + t_5f5df + t_4ed62 - t_4581b - t_1f282 - t_78a26
-                                        - t_1aba9 - t_5de9e - t_f66fd,
-                                ),
-                            ),
+                            t_5c386,
+                            t_34b81,
+                            -t_c8dc6 - t_427c6 - t_7e3ac - t_78a26 - t_1aba9 - t_5de9e
+                                - t_a9802,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ae73e = T::fma(m6, t_86207, m_t * t_597fc);
-    let t_830d6 = T::fma(m6, t_69ae8, m_t * t_dc14a);
-    let t_39d41 = T::fma(m5, t_95f15, T::fma(-s6, t_830d6, c6 * t_ae73e));
-    let t_38f8c = T::fma(
+    let t_5306c = T::fma(m6, t_e1171, m_t * t_d93eb);
+    let t_3a43f = T::fma(m6, t_d0f2d, m_t * t_14c26);
+    let t_6b669 = T::fma(m5, t_f3c8d, T::fma(-s6, t_3a43f, c6 * t_5306c));
+    let t_26ced = T::fma(
         m5,
-        t_9963a - t_f7699,
-        T::fma(-m_t, t_70c7e, (-m6) * T::fma(z_s6, t_7e0bf, -t_9963a + t_f7699)),
+        t_8a6bc - t_a975d,
+        T::fma(-m_t, t_3b041, (-m6) * T::fma(z_s6, t_7e0bf, -t_8a6bc + t_a975d)),
     );
-    let t_bac8f = T::fma(m4, t_ddf04, T::fma(s5, t_38f8c, (-c5) * t_39d41));
-    let t_51599 = -s4 * t_bac8f;
-    let t_be987 = T::fma(
+    let t_78066 = T::fma(m4, t_f1963, T::fma(s5, t_26ced, (-c5) * t_6b669));
+    let t_250e9 = -s4 * t_78066;
+    let t_35fd6 = T::fma(
         m4,
-        t_fa986,
-        T::fma(-c6, t_830d6, T::fma(-m5, t_749c8, (-s6) * t_ae73e)),
+        t_13eec,
+        T::fma(-c6, t_3a43f, T::fma(-m5, t_82a03, (-s6) * t_5306c)),
     );
-    let t_161e1 = -c4 * t_be987;
-    let t_b0ce1 = t_51599 + t_161e1;
-    let t_cff54 = T::fma(i3_yz, t_0128c, i3_xz * t_5c386);
+    let t_0d63a = -c4 * t_35fd6;
+    let t_625b3 = t_250e9 + t_0d63a;
     let t_0fa0c = T::fma(
         y_s3,
         t_0d09c + t_3af93 + t_eef22,
         T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
     );
-    let t_abe4b = T::fma(
+    let t_42393 = T::fma(
         t_0fa0c,
         t_ced8d,
         T::fma(
-            t_cff54,
-            t_6765f,
+            t_0128c,
+            t_fbe90,
             T::fma(
-                t_0128c,
-                t_7fe71,
+                t_5c386,
+                t_28dcf,
                 T::fma(
                     i3_xy,
                     t_6e495,
                     T::fma(
                         i3_xx,
                         t_e4383,
-                        T::fma(
-                            d4,
-                            t_b0ce1,
-                            T::fma(-s4, t_52608, T::fma(c4, t_14cdf, (-qd3) * t_214b4)),
-                        ),
+                        T::fma(d4, t_625b3, T::fma(-s4, t_21a8b, c4 * t_1d24a)),
                     ),
                 ),
             ),
         ),
     );
-    let t_33dd8 = T::fma(i3_xy, t_0128c, i3_xx * t_5c386);
-    let t_46c11 = -c5 * t_dae83;
-    let t_1773c = -s5 * t_fb075;
+    let t_53724 = -c5 * t_d3281;
+    let t_a06cc = -s5 * t_68165;
     let t_e86f3 = i4_xz * t_57602;
     let t_dfaf0 = i4_yz * t_0b663;
-    let t_9fde1 = t_25616 * t_4eda1;
-    let t_e7d6c = -t_a078e * t_c74f3;
-    let t_928ee = T::fma(
+    let t_17d29 = T::fma(
         -t_0fa0c,
         t_fc24e,
         T::fma(
-            -t_cff54,
-            t_85bd6,
+            i3_xy,
+            t_e4383,
             T::fma(
-                i3_xy,
-                t_e4383,
+                -a3,
+                t_625b3,
                 T::fma(
-                    -a3,
-                    t_b0ce1,
+                    t_0bbc3,
+                    t_6e495,
                     T::fma(
-                        t_0bbc3,
-                        t_6e495,
-                        T::fma(
-                            t_5c386,
-                            t_6366d,
-                            T::fma(
-                                qd3,
-                                t_33dd8,
-                                t_46c11 + t_1773c + t_e86f3 + t_dfaf0 + t_9fde1 + t_e7d6c,
-                            ),
-                        ),
+                        t_0128c,
+                        t_a03e1 + t_18675 - t_b4d08 + t_7f7dd,
+                        T::fma(t_5c386, t_9e885, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
                     ),
                 ),
             ),
         ),
     );
+    let t_5bf99 = x_s2 * c2;
+    let t_5c68e = y_s2 * s2;
     let t_8e557 = m2 * T::fma(-k2, t_5c68e, k2 * t_5bf99);
     let t_30e76 = y_s2 * t_8e557;
-    let t_7737d = -k2 * t_3cf95;
     let t_c9300 = m3 * t_0fa0c;
     let t_936c0 = x_s2 * t_8e557;
     // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #c706c93e
     let dtau_dqd_1 = T::fma(
         a1,
-        T::fma(qd2, t_8e557, t_51599 + t_161e1 + t_c9300),
+        T::fma(qd2, t_8e557, t_250e9 + t_0d63a + t_c9300),
         T::fma(
             -s2,
             T::fma(
@@ -2841,17 +2592,17 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_936c0,
                 T::fma(
                     -a2,
-                    t_51599 + t_161e1 + t_c9300,
+                    t_250e9 + t_0d63a + t_c9300,
                     T::fma(
                         t_2aa3b,
-                        t_abe4b,
+                        t_42393,
                         T::fma(
                             t_e003f,
-                            t_928ee,
+                            t_17d29,
                             T::fma(
-                                qd2,
-                                t_b03de + t_7737d,
-                                c2 * T::fma(-i2_yy, qd2, -t_15400 + t_80752),
+                                c2,
+                                T::fma(-i2_yy, qd2, t_20289 + t_7dc64),
+                                s2 * (t_37f27 + t_546a4),
                             ),
                         ),
                     ),
@@ -2863,14 +2614,14 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_30e76,
                     T::fma(
                         -t_2aa3b,
-                        t_928ee,
+                        t_17d29,
                         T::fma(
                             t_e003f,
-                            t_abe4b,
+                            t_42393,
                             T::fma(
-                                qd2,
-                                t_0fabd + t_7c73c,
-                                s2 * T::fma(-i2_xx, qd2, -t_15400 + t_80752),
+                                c2,
+                                t_8af90 + t_546a4,
+                                s2 * T::fma(-i2_xx, qd2, -t_278b0 - t_4d3c1),
                             ),
                         ),
                     ),
@@ -2909,36 +2660,34 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_54daf = s6 * t_79898;
     let t_25242 = c6 * t_42fd5;
     let t_537c4 = T::fma(t_379a8, t_3a719, -t_54daf - t_25242);
-    let t_9d75b = t_0bc09 * t_a9f39;
-    let t_25ba9 = t_0bc09 * t_e323c;
-    let t_52638 = T::fma(m5, t_2a0ff, T::fma(-s6, t_25ba9, c6 * t_9d75b));
+    let t_b06d0 = T::fma(m5, t_2a0ff, T::fma(-t_e323c, t_4a86e, t_a9f39 * t_75acd));
     let t_4920d = T::fma(m5, T::fma(-k2, t_71007, t_44a7e), t_f8826 * t_c6a50);
-    let t_329f5 = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_52638));
-    let t_18d1a = -s4 * t_329f5;
-    let t_9cd50 = T::fma(
+    let t_7367e = T::fma(m4, t_3a719, T::fma(s5, t_4920d, (-c5) * t_b06d0));
+    let t_df026 = -s4 * t_7367e;
+    let t_4acbf = T::fma(
         m4,
         t_7990d,
-        T::fma(-c6, t_25ba9, T::fma(-m5, t_bc420, (-s6) * t_9d75b)),
+        T::fma(-t_e323c, t_75acd, T::fma(-m5, t_bc420, (-t_a9f39) * t_4a86e)),
     );
-    let t_de16d = -c4 * t_9cd50;
-    let t_c2a7e = t_18d1a + t_de16d;
-    let t_efeb2 = T::fma(
+    let t_4a889 = -c4 * t_4acbf;
+    let t_2fa62 = t_df026 + t_4a889;
+    let t_a765e = T::fma(
         d4,
-        t_c2a7e,
+        t_2fa62,
         T::fma(-s4, t_537c4, T::fma(c4, t_a3b9c, k2 * t_ced8d * t_5e331)),
     );
     let t_6c1c7 = -t_23a28 * t_dbf09;
     let t_d3ab4 = -s5 * t_b3933;
-    let t_aa65e = T::fma(
+    let t_17735 = T::fma(
         -a3,
-        t_c2a7e,
+        t_2fa62,
         T::fma(-k2 * t_fc24e, t_5e331, t_6c1c7 + t_d3ab4),
     );
     let t_fd7ab = k2 * m3 * t_5e331;
     // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f87e36b8
     let dtau_dqd_2 = T::fma(
         a1,
-        T::fma(qd1, t_8e557, t_fd7ab + t_18d1a + t_de16d),
+        T::fma(qd1, t_8e557, t_fd7ab + t_df026 + t_4a889),
         T::fma(
             -s2,
             T::fma(
@@ -2946,16 +2695,16 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_936c0,
                 T::fma(
                     -a2,
-                    t_fd7ab + t_18d1a + t_de16d,
+                    t_fd7ab + t_df026 + t_4a889,
                     T::fma(
                         t_2aa3b,
-                        t_efeb2,
+                        t_a765e,
                         T::fma(
                             t_e003f,
-                            t_aa65e,
+                            t_17735,
                             T::fma(
                                 qd1,
-                                T::fma(c2, i2_xx - i2_yy - i2_zz, t_7737d),
+                                T::fma(-k2, t_3cf95, c2 * (i2_xx - i2_yy - i2_zz)),
                                 k2 * t_a443e,
                             ),
                         ),
@@ -2968,13 +2717,13 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_30e76,
                     T::fma(
                         -t_2aa3b,
-                        t_aa65e,
+                        t_17735,
                         T::fma(
                             t_e003f,
-                            t_efeb2,
+                            t_a765e,
                             T::fma(
                                 qd1,
-                                T::fma(s2, i2_yy - i2_xx - i2_zz, t_7c73c),
+                                T::fma(-k2, t_c0e9ac, s2 * (i2_yy - i2_zz - i2_xx)),
                                 (-k2) * t_5bd0e9,
                             ),
                         ),
@@ -3007,34 +2756,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_94911 = T::fma(-k2, t_c241d, -t_00c3c);
     let t_b3795 = c6 * t_94911;
     let t_12ee6 = qd3 * d4;
-    let t_2e6c1 = -k2 * c4 * t_11130;
+    let t_a9465 = c4 * t_11130;
+    let t_63fdb = -k2 * t_a9465;
     let t_85252 = s4 * t_c0601;
-    let t_bc3a8 = t_2e6c1 + t_85252;
-    let t_1f580 = T::fma(-c5, t_bc3a8, k2 * s5 * t_12ee6);
-    let t_e4d77 = -s6 * t_1f580;
+    let t_4cfdc = t_63fdb + t_85252;
+    let t_302c5 = T::fma(-c5, t_4cfdc, k2 * s5 * t_12ee6);
+    let t_9fac5 = -s6 * t_302c5;
     let t_b4299 = s5 * t_61290;
     let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
     let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
     let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_8c079 = T::fma(-y_ct, t_36191, z_ct * t_edd3c);
-    let t_5adba = T::fma(-x_ct, t_edd3c, y_ct * t_16816);
-    let t_95d84 = T::fma(
-        -t_5adba,
-        t_0bf09,
+    let t_ffb13 = T::fma(
+        -t_436b1,
+        t_36191,
         T::fma(
-            t_8c079,
-            t_c8649,
+            -t_edd3c,
+            t_0a0f9,
             T::fma(
                 -t_16816,
-                t_0bb2c,
+                t_69774,
                 T::fma(
-                    t_91931,
-                    t_36191,
-                    T::fma(
-                        -z_ct,
-                        t_34b9b,
-                        T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_e4d77)),
-                    ),
+                    -z_ct,
+                    t_34b9b,
+                    T::fma(x_ct, t_3d09d, T::fma(d7, t_76051, t_b3795 + t_9fac5)),
                 ),
             ),
         ),
@@ -3042,49 +2786,34 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_0d9dd = c5 * t_12ee6;
     let t_cf7f7 = -k2 * t_0d9dd;
     let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
-    let t_2d286 = s5 * t_bc3a8;
     let t_28c11 = -qd6 * t_16816;
     let t_5223e = c6 * t_aff73;
     let t_ed570 = -s6 * t_35b9f;
     let t_12414 = t_28c11 + t_5223e + t_ed570;
-    let t_7c33e = T::fma(-z_ct, t_16816, x_ct * t_36191);
-    let t_c84f4 = T::fma(
-        -t_8c079,
-        t_bbe9a,
+    let t_948cc = T::fma(
+        -t_edd3c,
+        t_6b5dc,
         T::fma(
-            t_7c33e,
-            t_0bf09,
+            -t_16816,
+            t_96052,
             T::fma(
-                -t_edd3c,
-                t_91931,
+                -x_ct,
+                t_12414,
                 T::fma(
-                    t_16816,
-                    t_829e1,
+                    y_ct,
+                    t_34b9b,
                     T::fma(
-                        -x_ct,
-                        t_12414,
-                        T::fma(y_ct, t_34b9b, T::fma(d7, t_831be, t_cf7f7 - t_2d286)),
+                        s5,
+                        T::fma(k2, t_a9465, T::fma(-s4, t_27b08, -t_85252)),
+                        T::fma(d7, t_831be, t_cf7f7),
                     ),
                 ),
             ),
         ),
     );
-    let t_158c7 = i_t_xz * t_16816;
-    let t_1ceb3 = i_t_yz * t_edd3c;
-    let t_ff2fa = i_t_zz * t_36191;
-    let t_29cc9 = i6_xz * t_16816;
-    let t_1141e = i6_yz * t_edd3c;
-    let t_e7e5f = i6_zz * t_36191;
-    let t_2d52f = i_t_yz * t_36191;
-    let t_a8f39a = i_t_yy * t_edd3c;
-    let t_17005 = i_t_xy * t_16816;
-    let t_ba5e9 = i6_yz * t_36191;
-    let t_4158d = i6_yy * t_edd3c;
-    let t_bf78f = i6_xy * t_16816;
-    let t_e1dba = -t_2d52f - t_a8f39a - t_17005 - t_ba5e9 - t_4158d - t_bf78f;
-    let t_f4452 = T::fma(z_s6, t_76051, t_b3795 + t_e4d77);
-    let t_e5f70 = T::fma(
-        -t_f4452,
+    let t_74cf9 = T::fma(z_s6, t_76051, t_b3795 + t_9fac5);
+    let t_dd6dc = T::fma(
+        -t_74cf9,
         t_335d7,
         T::fma(
             t_adf24,
@@ -3096,19 +2825,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_d902c,
                     t_34b9b,
                     T::fma(
-                        t_c8649,
-                        t_e1dba,
+                        t_edd3c,
+                        t_d3b41,
                         T::fma(
-                            t_bbe9a,
-                            t_158c7 + t_1ceb3 + t_ff2fa + t_29cc9 + t_1141e + t_e7e5f,
+                            t_16816,
+                            t_64ae3,
                             T::fma(
-                                t_edd3c,
-                                t_4244e,
-                                T::fma(
-                                    t_88088,
-                                    t_36191,
-                                    m_t * T::fma(y_ct, t_c84f4, t_c6546 * t_95d84),
-                                ),
+                                t_20886,
+                                t_36191,
+                                m_t * T::fma(y_ct, t_948cc, t_c6546 * t_ffb13),
                             ),
                         ),
                     ),
@@ -3121,39 +2846,28 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_c8649,
         T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
     );
-    let t_74af4 = c6 * t_1f580;
+    let t_84098 = c6 * t_302c5;
     let t_f644a = s6 * t_94911;
-    let t_0e5e2 = T::fma(
-        -t_7c33e,
-        t_c8649,
+    let t_f31e7 = T::fma(
+        -t_72223,
+        t_36191,
         T::fma(
-            t_5adba,
-            t_bbe9a,
+            -t_edd3c,
+            t_5ed85,
             T::fma(
-                -t_829e1,
-                t_36191,
+                -t_16816,
+                t_fde8c,
                 T::fma(
-                    t_edd3c,
-                    t_0bb2c,
-                    T::fma(
-                        -y_ct,
-                        t_3d09d,
-                        T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_74af4 + t_f644a)),
-                    ),
+                    -y_ct,
+                    t_3d09d,
+                    T::fma(z_ct, t_12414, T::fma(d7, t_64d4c, t_84098 + t_f644a)),
                 ),
             ),
         ),
     );
-    let t_e3887 = i_t_xx * t_16816;
-    let t_e2301 = i_t_xy * t_edd3c;
-    let t_1b87d = i_t_xz * t_36191;
-    let t_04c5e = i6_xx * t_16816;
-    let t_daebf = i6_xy * t_edd3c;
-    let t_1d9e5 = i6_xz * t_36191;
-    let t_e623d = t_e3887 + t_e2301 + t_1b87d + t_04c5e + t_daebf + t_1d9e5;
-    let t_c8e8b = T::fma(z_s6, t_64d4c, t_74af4 + t_f644a);
-    let t_8d073 = T::fma(
-        t_c8e8b,
+    let t_8be06 = T::fma(z_s6, t_64d4c, t_84098 + t_f644a);
+    let t_e893a = T::fma(
+        t_8be06,
         t_335d7,
         T::fma(
             t_f3d40,
@@ -3165,19 +2879,15 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_34b9b,
                     T::fma(
-                        t_c8649,
-                        t_e623d,
+                        t_edd3c,
+                        t_7e13d,
                         T::fma(
-                            t_0bf09,
-                            -t_ff2fa - t_1ceb3 - t_158c7 - t_e7e5f - t_1141e - t_29cc9,
+                            t_16816,
+                            t_58f6f,
                             T::fma(
-                                t_16816,
-                                t_51591,
-                                T::fma(
-                                    t_4390e,
-                                    t_36191,
-                                    m_t * T::fma(-x_ct, t_c84f4, t_c95d4 * t_0e5e2),
-                                ),
+                                t_51af1,
+                                t_36191,
+                                m_t * T::fma(-x_ct, t_948cc, t_c95d4 * t_f31e7),
                             ),
                         ),
                     ),
@@ -3186,79 +2896,56 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
-    let t_d31fa = T::fma(s4, t_1b038 - t_289b0, i5_zz * c4);
-    let t_7b443 = T::fma(s4, t_b0b03 - t_a97f7, i5_yz * c4);
-    let t_2a168 = T::fma(
-        -t_a5b74,
-        t_7b443,
+    let t_b5b27 = T::fma(
+        c4,
+        t_69a78,
         T::fma(
-            t_20fb2,
-            t_d31fa,
+            i5_xz,
+            t_aff73,
             T::fma(
-                -c4,
-                t_0503f,
+                i5_xy,
+                t_50e52,
                 T::fma(
-                    -t_27abe,
-                    t_36191,
-                    T::fma(
-                        i5_xz,
-                        t_aff73,
-                        T::fma(
-                            i5_xy,
-                            t_50e52,
-                            T::fma(i5_xx, t_35b9f, T::fma(-s6, t_8d073, c6 * t_e5f70)),
-                        ),
-                    ),
+                    i5_xx,
+                    t_35b9f,
+                    T::fma(-s6, t_e893a, T::fma(c6, t_dd6dc, s4 * (t_4f06b - t_a2bc7))),
                 ),
             ),
         ),
     );
-    let t_0eaec = y_ct * t_0e5e2;
-    let t_62924 = x_ct * t_95d84;
-    let t_95ced = T::fma(s4, -t_53d11 + t_f360d, i5_xz * c4);
-    let t_175e6 = T::fma(
-        -t_3def5,
-        t_d31fa,
+    let t_89a1b = y_ct * t_f31e7;
+    let t_6ad18 = x_ct * t_ffb13;
+    let t_ca18c = T::fma(
+        c4,
+        t_a89c5,
         T::fma(
-            t_a5b74,
-            t_95ced,
+            i5_yz,
+            t_aff73,
             T::fma(
-                -t_27abe,
-                t_0d988,
+                i5_yy,
+                t_50e52,
                 T::fma(
-                    c4,
-                    t_df3a9,
+                    i5_xy,
+                    t_35b9f,
                     T::fma(
-                        i5_yz,
-                        t_aff73,
+                        t_6b412,
+                        t_3d09d,
                         T::fma(
-                            i5_yy,
-                            t_50e52,
+                            t_da661,
+                            t_12414,
                             T::fma(
-                                i5_xy,
-                                t_35b9f,
+                                t_3d01b,
+                                t_34b9b,
                                 T::fma(
-                                    t_6b412,
-                                    t_3d09d,
+                                    t_edd3c,
+                                    t_f10a9,
                                     T::fma(
-                                        t_da661,
-                                        t_12414,
+                                        t_16816,
+                                        t_8e84c,
                                         T::fma(
-                                            t_3d01b,
-                                            t_34b9b,
-                                            T::fma(
-                                                t_0bf09,
-                                                t_e1dba,
-                                                T::fma(
-                                                    t_bbe9a,
-                                                    t_e623d,
-                                                    T::fma(
-                                                        t_edd3c,
-                                                        t_4390e,
-                                                        T::fma(t_16816, t_88088, m_t * (t_0eaec - t_62924)),
-                                                    ),
-                                                ),
-                                            ),
+                                            s4,
+                                            T::fma(s5, t_53f1f, t_bca78),
+                                            m_t * (t_89a1b - t_6ad18),
                                         ),
                                     ),
                                 ),
@@ -3270,103 +2957,95 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         ),
     );
     let t_c8dae = s4 * (qd4 - t_6765f);
-    let t_cf7aa = T::fma(-i4_yz, c4, (-i4_xz) * s4);
-    let t_c2bad = T::fma(-i4_yy, c4, t_c140a);
     let t_92db5 = T::fma(
         z_s4,
         T::fma(-c4, t_5ac7d, -t_61290),
         T::fma(k2, t_c241d, t_00c3c),
     );
-    let t_bc39b = T::fma(
+    let t_93157 = T::fma(
         -t_92db5,
         t_379a8,
         T::fma(
-            -t_c2bad,
-            t_5ac7d,
+            -c4,
+            t_ecca0,
             T::fma(
-                t_cf7aa,
-                t_a078e,
+                -s4,
+                t_d8dca,
                 T::fma(
-                    -c4,
-                    t_bb061,
+                    i4_xz,
+                    t_af9f3,
                     T::fma(
                         i4_xy,
                         t_c8dae,
-                        T::fma(
-                            i4_xx,
-                            t_61290,
-                            T::fma(s5, t_175e6, T::fma(-c5, t_2a168, t_0d991)),
-                        ),
+                        T::fma(i4_xx, t_61290, T::fma(s5, t_ca18c, (-c5) * t_b5b27)),
                     ),
                 ),
             ),
         ),
     );
-    let t_a47eb = s6 * t_e5f70;
-    let t_dfed8 = t_95ced * t_20fb2;
-    let t_d0155 = t_3def5 * t_7b443;
+    let t_275a1 = s6 * t_dd6dc;
     let t_93c9d = s4 * i5_zz * t_12e9b;
     let t_ad1b3 = i5_yz * t_50e52;
     let t_233ec = i5_xz * t_35b9f;
-    let t_fc856 = c6 * t_8d073;
-    let t_4ed69 = T::fma(-i4_xx, s4, -t_db0b0);
-    let t_f3886 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_2e6c1 + t_85252);
-    let t_1306f = T::fma(
-        t_f3886,
+    let t_1a853 = c6 * t_e893a;
+    let t_189d9 = T::fma(z_s4, T::fma(-s4, t_5ac7d, t_c8dae), t_63fdb + t_85252);
+    let t_d4745 = T::fma(
+        t_189d9,
         t_379a8,
         T::fma(
-            -t_cf7aa,
-            t_25616,
+            i4_yz,
+            t_af9f3,
             T::fma(
-                t_4ed69,
-                t_5ac7d,
+                i4_yy,
+                t_c8dae,
                 T::fma(
-                    i4_yy,
-                    t_c8dae,
+                    i4_xy,
+                    t_61290,
                     T::fma(
-                        i4_xy,
-                        t_61290,
+                        c4,
+                        t_3a084,
                         T::fma(
                             s4,
-                            t_ff842 + t_675ba + t_935f0 - t_316e6 - t_0d744,
-                            t_62a01 - t_a47eb + t_dfed8 - t_d0155 - t_93c9d - t_ad1b3
-                                - t_233ec - t_fc856,
+                            T::fma(k2, t_ff842, t_675ba + t_381d4 - t_9796c - t_6a2a5),
+                            -t_275a1 - t_93c9d - t_ad1b3 - t_233ec - t_1a853,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_3e53f = T::fma(m6, t_c8e8b, m_t * t_0e5e2);
-    let t_add7c = T::fma(m6, t_f4452, m_t * t_95d84);
-    let t_10a87 = T::fma(m5, t_1f580, T::fma(-s6, t_add7c, c6 * t_3e53f));
-    let t_41f16 = T::fma(
+    let t_e25b0 = T::fma(m6, t_8be06, m_t * t_f31e7);
+    let t_bdbb7 = T::fma(m6, t_74cf9, m_t * t_ffb13);
+    let t_4515f = T::fma(m5, t_302c5, T::fma(-s6, t_bdbb7, c6 * t_e25b0));
+    let t_c3f22 = s5 * t_4cfdc;
+    let t_b94eb = T::fma(
         m5,
-        T::fma(k2, t_0d9dd, t_2d286),
-        T::fma(-m_t, t_c84f4, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_2d286)),
+        T::fma(k2, t_0d9dd, t_c3f22),
+        T::fma(-m_t, t_948cc, (-m6) * T::fma(z_s6, t_831be, t_cf7f7 - t_c3f22)),
     );
-    let t_50a19 = T::fma(m4, t_f3886, T::fma(s5, t_41f16, (-c5) * t_10a87));
-    let t_86796 = -s4 * t_50a19;
-    let t_5cd48 = T::fma(
+    let t_c818c = T::fma(m4, t_189d9, T::fma(s5, t_b94eb, (-c5) * t_4515f));
+    let t_04f47 = -s4 * t_c818c;
+    let t_d3511 = T::fma(
         m4,
         t_92db5,
-        T::fma(-c6, t_add7c, T::fma(-m5, t_94911, (-s6) * t_3e53f)),
+        T::fma(-c6, t_bdbb7, T::fma(-m5, t_94911, (-s6) * t_e25b0)),
     );
-    let t_8b66b = -c4 * t_5cd48;
-    let t_1c87d = t_86796 + t_8b66b;
+    let t_af54b = -c4 * t_d3511;
+    let t_9bb7e = t_04f47 + t_af54b;
+    let t_ca2b1 = y_s3 * t_6765f;
     let t_8533c = T::fma(k2, t_ca2b1, x_s3 * (t_85bd6 - t_af9f3));
-    let t_079d0 = T::fma(
+    let t_5bdf5 = T::fma(
         t_8533c,
         t_ced8d,
         T::fma(
             d4,
-            t_1c87d,
+            t_9bb7e,
             T::fma(
                 -s4,
-                t_1306f,
+                t_d4745,
                 T::fma(
                     c4,
-                    t_bc39b,
+                    t_93157,
                     T::fma(
                         i3_xx + i3_zz - i3_yy,
                         t_6765f,
@@ -3376,73 +3055,66 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_cae2f = -c5 * t_175e6;
-    let t_d1e5b = -s5 * t_2a168;
+    let t_5993d = -c5 * t_ca18c;
+    let t_62fb6 = -s5 * t_b5b27;
     let t_ccb22 = i4_xz * t_61290;
     let t_fb11f = i4_yz * t_c8dae;
-    let t_214af = -s4 * t_1123f;
-    let t_eaf12 = c4 * t_8953e;
-    let t_1d949 = t_c2bad * t_25616;
-    let t_b8b47 = -t_4ed69 * t_a078e;
-    let t_9847d = T::fma(
-        -t_8533c,
-        t_fc24e,
+    let t_ac8ca = -s4 * t_5cf5a;
+    let t_3feb0 = -c4 * t_27652;
+    let t_8c565 = T::fma(
+        k2,
+        t_056a3,
         T::fma(
-            -a3,
-            t_1c87d,
+            -t_8533c,
+            t_fc24e,
             T::fma(
-                t_0bbc3,
-                t_af9f3,
+                -a3,
+                t_9bb7e,
                 T::fma(
-                    i3_xx - i3_zz,
-                    t_85bd6,
+                    t_0bbc3,
+                    t_af9f3,
                     T::fma(
-                        k2,
-                        t_f5b8b4,
-                        t_79e7a + t_cae2f + t_d1e5b + t_ccb22 + t_fb11f + t_214af
-                            + t_eaf12 + t_1d949 + t_b8b47,
+                        t_aeb58,
+                        t_85bd6,
+                        T::fma(
+                            k2,
+                            t_f5b8b,
+                            t_5993d + t_62fb6 + t_ccb22 + t_fb11f + t_ac8ca + t_3feb0,
+                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e0b94 = T::fma(m3, t_8533c, t_86796 + t_8b66b);
+    let t_f70f6 = T::fma(m3, t_8533c, t_04f47 + t_af54b);
     // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #aab77cf5
     let dtau_dqd_3 = T::fma(
         a1,
-        t_e0b94,
+        t_f70f6,
         T::fma(
             -s2,
-            T::fma(-a2, t_e0b94, T::fma(t_2aa3b, t_079d0, t_e003f * t_9847d)),
-            c2 * T::fma(-t_2aa3b, t_9847d, t_e003f * t_079d0),
+            T::fma(-a2, t_f70f6, T::fma(t_2aa3b, t_5bdf5, t_e003f * t_8c565)),
+            c2 * T::fma(-t_2aa3b, t_8c565, t_e003f * t_5bdf5),
         ),
     );
-    let t_70f00 = s5 * s6;
     let t_f210c = t_e8c41 + t_b6534 - qd5;
     let t_95290 = c5 * t_f210c;
     let t_2883b = c6 * t_95290;
     let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
     let t_552fc = s6 * t_34f94;
-    let t_5401d = T::fma(t_c8649, t_70f00, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
     let t_7f47a = s5 * t_f210c;
     let t_ac404 = t_552fc + t_2883b;
-    let t_bf167 = s5 * c6;
-    let t_b3dc3 = T::fma(-y_ct, c5, z_ct * t_70f00);
-    let t_f60ce = s5 * (-t_4cdea - t_73ff0);
-    let t_2bd64 = T::fma(
-        -t_0bf09,
-        t_f60ce,
+    let t_298d1 = T::fma(
+        -c5,
+        t_436b1,
         T::fma(
-            t_b3dc3,
-            t_c8649,
+            -z_ct,
+            t_ac404,
             T::fma(
-                t_0bb2c,
-                t_bf167,
-                T::fma(
-                    c5,
-                    t_91931,
-                    T::fma(-z_ct, t_ac404, T::fma(x_ct, t_7f47a, d7 * t_5401d)),
-                ),
+                x_ct,
+                t_7f47a,
+                T::fma(s5, T::fma(-s6, t_0a0f9, t_8de2e), d7 * t_382d5),
             ),
         ),
     );
@@ -3450,32 +3122,18 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_3172e = c6 * t_34f94;
     let t_c89db = -s6 * t_95290;
     let t_ab3bc = t_3172e + t_c89db;
-    let t_2b30c = T::fma(z_ct, t_bf167, x_ct * c5);
-    let t_0acaf = T::fma(
-        -t_b3dc3,
-        t_bbe9a,
+    let t_39eff = T::fma(
+        -c5,
+        t_27b08,
         T::fma(
-            t_2b30c,
-            t_0bf09,
-            T::fma(
-                -x_ct,
-                t_ab3bc,
-                T::fma(y_ct, t_ac404, T::fma(s5, -t_fdba6 - t_cd716, d7 * t_801a0)),
-            ),
+            -x_ct,
+            t_ab3bc,
+            T::fma(y_ct, t_ac404, T::fma(s5, t_3dc45 - t_22ca7, d7 * t_801a0)),
         ),
     );
-    let t_e60aa = c5 * i_t_zz;
-    let t_60bc2 = c5 * i6_zz;
-    let t_3d168 = s5 * (t_c9092 - t_76c18);
-    let t_980ce = s5 * (t_ee9cf - t_f9935);
-    let t_307fa = s5 * (t_02950 - t_5d2d3);
-    let t_112d4 = c5 * i_t_yz;
-    let t_7ae14 = s5 * (t_8f1c7 - t_b324e);
-    let t_3f9c9 = c5 * i6_yz;
-    let t_76fb4 = -t_307fa - t_112d4 - t_7ae14 - t_3f9c9;
     let t_92551 = m6 * z_s6 * z_s6;
-    let t_fb868 = T::fma(
-        -t_5401d,
+    let t_97564 = T::fma(
+        -t_382d5,
         t_92551,
         T::fma(
             t_adf24,
@@ -3487,51 +3145,38 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_d902c,
                     t_ac404,
                     T::fma(
-                        t_c8649,
-                        t_76fb4,
+                        c5,
+                        t_20886,
                         T::fma(
-                            t_bbe9a,
-                            t_e60aa + t_60bc2 + t_3d168 + t_980ce,
+                            s5,
                             T::fma(
-                                c5,
-                                t_88088,
-                                T::fma(
-                                    t_4244e,
-                                    t_70f00,
-                                    m_t * T::fma(y_ct, t_0acaf, t_c6546 * t_2bd64),
-                                ),
+                                c6,
+                                t_456fe + t_39de7 - t_4e288 - t_dc596,
+                                s6 * t_d3b41,
                             ),
+                            m_t * T::fma(y_ct, t_39eff, t_c6546 * t_298d1),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_e3497 = T::fma(-t_c8649, t_bf167, T::fma(c5, t_0bf09, t_3172e + t_c89db));
-    let t_90100 = T::fma(
-        -t_2b30c,
-        t_c8649,
+    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
+    let t_55ebd = T::fma(
+        -c5,
+        t_72223,
         T::fma(
-            t_bbe9a,
-            t_f60ce,
+            -y_ct,
+            t_7f47a,
             T::fma(
-                -c5,
-                t_829e1,
-                T::fma(
-                    t_0bb2c,
-                    t_70f00,
-                    T::fma(-y_ct, t_7f47a, T::fma(z_ct, t_ab3bc, d7 * t_e3497)),
-                ),
+                z_ct,
+                t_ab3bc,
+                T::fma(s5, T::fma(c6, t_fde8c, -t_3defb), d7 * t_e03ed),
             ),
         ),
     );
-    let t_e476b = c5 * i_t_xz;
-    let t_80fc7 = c5 * i6_xz;
-    let t_55a50 = s5 * (t_d41af - t_8685c);
-    let t_86300 = s5 * (t_40873 - t_1243c);
-    let t_e2cbd = t_e476b + t_80fc7 + t_55a50 + t_86300;
-    let t_a4605 = T::fma(
-        t_e3497,
+    let t_b56d6 = T::fma(
+        t_e03ed,
         t_92551,
         T::fma(
             t_f3d40,
@@ -3543,86 +3188,71 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                     t_51ddb,
                     t_ac404,
                     T::fma(
-                        t_c8649,
-                        t_e2cbd,
+                        c5,
+                        t_51af1,
                         T::fma(
-                            t_0bf09,
-                            -t_3d168 - t_e60aa - t_980ce - t_60bc2,
+                            s5,
                             T::fma(
-                                c5,
-                                t_4390e,
+                                c6,
                                 T::fma(
-                                    t_4244e,
-                                    t_bf167,
-                                    m_t * T::fma(-x_ct, t_0acaf, t_c95d4 * t_90100),
+                                    k2,
+                                    t_73e93,
+                                    T::fma(k2, t_65be8, t_1449e + t_165ad - t_331cd - t_eac7d),
                                 ),
+                                s6 * t_7e13d,
                             ),
+                            m_t * T::fma(-x_ct, t_39eff, t_c95d4 * t_55ebd),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_650d0 = -t_e8c41 + qd5 - t_b6534;
-    let t_0d87c = T::fma(-i5_yz, c5, (-i5_xz) * s5);
-    let t_407bb = T::fma(-i5_yy, c5, -t_53d11);
-    let t_4029a = T::fma(
-        -t_407bb,
-        t_a5b74,
+    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
+    let t_7b0ea = T::fma(
+        -c5,
+        t_1c177,
         T::fma(
-            t_0d87c,
-            t_20fb2,
+            -s5,
+            t_f9c58,
             T::fma(
-                -c5,
-                t_27abe,
-                T::fma(
-                    t_650d0,
-                    t_53d11,
-                    T::fma(
-                        i5_xx,
-                        t_95290,
-                        T::fma(-s6, t_a4605, T::fma(c6, t_fb868, t_6e2c8)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1c82d = y_ct * t_90100;
-    let t_96314 = x_ct * t_2bd64;
-    let t_47b2a = T::fma(-i5_xx, s5, -t_b0b03);
-    let t_f8f55 = T::fma(
-        -t_0d87c,
-        t_3def5,
-        T::fma(
-            t_47b2a,
-            t_a5b74,
-            T::fma(
-                t_650d0,
-                t_a97f7,
+                i5_xz,
+                t_25616,
                 T::fma(
                     i5_xy,
-                    t_95290,
+                    t_f55cc,
+                    T::fma(i5_xx, t_95290, T::fma(-s6, t_b56d6, c6 * t_97564)),
+                ),
+            ),
+        ),
+    );
+    let t_1d68b = y_ct * t_55ebd;
+    let t_898e1 = x_ct * t_298d1;
+    let t_a53fc = T::fma(
+        i5_yz,
+        t_25616,
+        T::fma(
+            i5_yy,
+            t_f55cc,
+            T::fma(
+                i5_xy,
+                t_95290,
+                T::fma(
+                    t_6b412,
+                    t_7f47a,
                     T::fma(
-                        t_6b412,
-                        t_7f47a,
+                        t_da661,
+                        t_ab3bc,
                         T::fma(
-                            t_da661,
-                            t_ab3bc,
+                            t_3d01b,
+                            t_ac404,
                             T::fma(
-                                t_3d01b,
-                                t_ac404,
+                                c5,
+                                t_53f1f,
                                 T::fma(
-                                    t_0bf09,
-                                    t_76fb4,
-                                    T::fma(
-                                        t_bbe9a,
-                                        t_e2cbd,
-                                        T::fma(
-                                            s5,
-                                            t_88c30 + t_a1aa6 + t_d4365 + t_d2445 + t_109b4,
-                                            T::fma(m_t, t_1c82d - t_96314, t_b9384),
-                                        ),
-                                    ),
+                                    s5,
+                                    T::fma(k2, t_88c30, t_a1aa6 + t_f2cd2 + t_fed72 - t_8a96b),
+                                    m_t * (t_1d68b - t_898e1),
                                 ),
                             ),
                         ),
@@ -3631,99 +3261,82 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_58783 = T::fma(
-        -k2,
-        t_cb5a4,
+    let t_3805e = T::fma(
+        s5,
+        t_a53fc,
         T::fma(
-            s5,
-            t_f8f55,
+            -c5,
+            t_7b0ea,
             T::fma(
-                -c5,
-                t_4029a,
-                T::fma(
-                    t_a078e,
-                    i4_xx + i4_zz - i4_yy,
-                    i4_xy * T::fma(-k2, t_602b1, k2 * t_02eae),
-                ),
+                t_a078e,
+                i4_xx + i4_zz - i4_yy,
+                T::fma(i4_xy, T::fma(-k2, t_602b1, k2 * t_02eae), t_742c9),
             ),
         ),
     );
-    let t_77d47 = s6 * t_fb868;
-    let t_d0b06 = c5 * t_df3a9;
-    let t_7723b = s5 * t_0503f;
-    let t_62912 = t_47b2a * t_20fb2;
-    let t_f5aee = t_407bb * t_3def5;
-    let t_e7786 = s5 * i5_yz * t_650d0;
+    let t_e4346 = s6 * t_97564;
+    let t_b4c42 = s5 * t_88742;
+    let t_e27d9 = c5 * t_cb8b2;
+    let t_9158b = i5_yz * t_f55cc;
     let t_06a01 = i5_xz * t_95290;
-    let t_b7fec = c6 * t_a4605;
-    let t_a8fb6 = T::fma(
+    let t_61bd5 = c6 * t_b56d6;
+    let t_067b0 = T::fma(
         k2,
-        t_5cbf2,
+        t_4fd99,
         T::fma(
             i4_yy,
             t_02eae - t_602b1,
             T::fma(
                 t_25616,
                 i4_xx - i5_zz - i4_zz,
-                t_87b35 - t_77d47 - t_d0b06 + t_7723b + t_62912 - t_f5aee - t_e7786
-                    - t_06a01 - t_b7fec,
+                t_cd25f - t_e4346 + t_b4c42 + t_e27d9 - t_9158b - t_06a01 - t_61bd5,
             ),
         ),
     );
-    let t_f4baf = T::fma(t_e3497, t_335d7, m_t * t_90100);
-    let t_87a6f = T::fma(t_5401d, t_335d7, m_t * t_2bd64);
-    let t_4c2cb = T::fma(-s6, t_87a6f, c6 * t_f4baf);
-    let t_71bc6 = T::fma(-m_t, t_0acaf, (-t_335d7) * t_801a0);
-    let t_e049d = T::fma(s5, t_71bc6, (-c5) * t_4c2cb);
-    let t_4ae10 = T::fma(-c6, t_87a6f, (-s6) * t_f4baf);
-    let t_2db25 = T::fma(-c4, t_4ae10, (-s4) * t_e049d);
-    let t_9b869 = T::fma(d4, t_2db25, T::fma(-s4, t_a8fb6, c4 * t_58783));
-    let t_06181 = -c5 * t_f8f55;
-    let t_9b8ff = -s5 * t_4029a;
-    let t_1d206 = T::fma(-a3, t_2db25, t_06181 + t_9b8ff);
+    let t_b3802 = T::fma(t_e03ed, t_335d7, m_t * t_55ebd);
+    let t_05401 = T::fma(t_382d5, t_335d7, m_t * t_298d1);
+    let t_840fc = T::fma(-s6, t_05401, c6 * t_b3802);
+    let t_2dce3 = T::fma(-m_t, t_39eff, (-t_335d7) * t_801a0);
+    let t_aae49 = T::fma(s5, t_2dce3, (-c5) * t_840fc);
+    let t_fcfe6 = T::fma(-c6, t_05401, (-s6) * t_b3802);
+    let t_4016a = T::fma(-c4, t_fcfe6, (-s4) * t_aae49);
+    let t_8a21e = T::fma(d4, t_4016a, T::fma(-s4, t_067b0, c4 * t_3805e));
+    let t_c5e1e = -c5 * t_a53fc;
+    let t_e59cd = -s5 * t_7b0ea;
+    let t_c2b09 = T::fma(-a3, t_4016a, t_c5e1e + t_e59cd);
     // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #0c819aa6
     let dtau_dqd_4 = T::fma(
         a1,
-        t_2db25,
+        t_4016a,
         T::fma(
             -s2,
-            T::fma(-a2, t_2db25, T::fma(t_2aa3b, t_9b869, t_e003f * t_1d206)),
-            c2 * T::fma(-t_2aa3b, t_1d206, t_e003f * t_9b869),
+            T::fma(-a2, t_4016a, T::fma(t_2aa3b, t_8a21e, t_e003f * t_c2b09)),
+            c2 * T::fma(-t_2aa3b, t_c2b09, t_e003f * t_8a21e),
         ),
     );
-    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
-    let t_8d22e = T::fma(c6, t_c8649, -t_1f4ac);
-    let t_c59ba = T::fma(-x_ct, c6, y_ct * s6);
-    let t_d29be = T::fma(
-        -t_c59ba,
-        t_0bf09,
-        T::fma(-s6, t_0bb2c, T::fma(z_ct, t_8d22e, T::fma(d7, t_8d22e, t_dc6d3))),
-    );
-    let t_074ea = c6 * t_bbe9a;
-    let t_23643 = s6 * t_0bf09;
-    let t_12474 = T::fma(-k2, t_23643, (-k2) * t_074ea);
-    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
-    let t_5bdc0 = T::fma(
+    let t_1f4ac7 = c6 * (qd6 + t_1b83c - t_fa366);
+    let t_8d22e = -t_1f4ac7 + t_1d1f1;
+    let t_6db60 = T::fma(
         -c6,
-        t_91931,
+        t_0a0f9,
         T::fma(
-            s6,
-            t_829e1,
-            T::fma(
-                -x_ct,
-                t_79bea,
-                T::fma(y_ct, t_1f4ac, T::fma(z_ct, -t_23643 - t_074ea, d7 * t_12474)),
-            ),
+            -s6,
+            t_69774,
+            T::fma(-z_ct, t_1f4ac7, T::fma(x_ct, t_3def5, d7 * t_8d22e)),
         ),
     );
-    let t_c5d83 = s6 * i_t_xz;
-    let t_0fc4a = c6 * i_t_yz;
-    let t_bacf7 = s6 * i6_xz;
-    let t_ea6d6 = c6 * i6_yz;
-    let t_30f64 = c6 * i_t_yy;
-    let t_8cc3e = c6 * i6_yy;
-    let t_7c9e5 = -t_d41af - t_40873 - t_30f64 - t_8cc3e;
-    let t_2b036 = T::fma(
+    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
+    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
+    let t_bcfd9 = T::fma(
+        -c6,
+        t_6b5dc,
+        T::fma(
+            -s6,
+            t_96052,
+            T::fma(-x_ct, t_79bea, T::fma(y_ct, t_1f4ac7, d7 * t_6ca67)),
+        ),
+    );
+    let t_81519 = T::fma(
         -t_8d22e,
         t_92551,
         T::fma(
@@ -3731,37 +3344,30 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             t_79bea,
             T::fma(
                 t_d902c,
-                t_1f4ac,
+                t_1f4ac7,
                 T::fma(
-                    t_c8649,
-                    t_7c9e5,
+                    t_3def5,
+                    t_adf24,
                     T::fma(
-                        t_bbe9a,
-                        t_c5d83 + t_0fc4a + t_bacf7 + t_ea6d6,
+                        c6,
+                        t_d3b41,
                         T::fma(
-                            t_3def5,
-                            t_adf24,
-                            T::fma(
-                                m_t,
-                                T::fma(y_ct, t_5bdc0, t_c6546 * t_d29be),
-                                c6 * t_4244e,
-                            ),
+                            s6,
+                            t_64ae3,
+                            m_t * T::fma(y_ct, t_bcfd9, t_c6546 * t_6db60),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_57803 = T::fma(s6, t_c8649, t_79bea);
-    let t_5e004 = T::fma(
-        t_c59ba,
-        t_bbe9a,
-        T::fma(c6, t_0bb2c, T::fma(z_ct, t_57803, T::fma(d7, t_57803, t_99f86))),
+    let t_57803 = t_79bea + t_b69f4;
+    let t_2ff69 = T::fma(
+        -c6,
+        t_5ed85,
+        T::fma(-s6, t_fde8c, T::fma(-y_ct, t_3def5, T::fma(z_ct, t_79bea, d7 * t_57803))),
     );
-    let t_25493 = s6 * i_t_xx;
-    let t_cf093 = s6 * i6_xx;
-    let t_f1ba9 = t_25493 + t_5d2d3 + t_cf093 + t_b324e;
-    let t_30977 = T::fma(
+    let t_5dc54 = T::fma(
         t_57803,
         t_92551,
         T::fma(
@@ -3769,49 +3375,41 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             t_79bea,
             T::fma(
                 t_51ddb,
-                t_1f4ac,
+                t_1f4ac7,
                 T::fma(
-                    t_c8649,
-                    t_f1ba9,
+                    t_3def5,
+                    t_f3d40,
                     T::fma(
-                        t_0bf09,
-                        -t_0fc4a - t_c5d83 - t_ea6d6 - t_bacf7,
+                        c6,
+                        t_7e13d,
                         T::fma(
-                            t_3def5,
-                            t_f3d40,
-                            T::fma(
-                                s6,
-                                t_51591,
-                                m_t * T::fma(-x_ct, t_5bdc0, t_c95d4 * t_5e004),
-                            ),
+                            s6,
+                            t_58f6f,
+                            m_t * T::fma(-x_ct, t_bcfd9, t_c95d4 * t_2ff69),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ff252 = T::fma(
-        -k2,
-        t_8864a,
+    let t_0b9c8 = T::fma(
+        -s6,
+        t_5dc54,
         T::fma(
-            -s6,
-            t_30977,
+            c6,
+            t_81519,
             T::fma(
-                c6,
-                t_2b036,
-                T::fma(
-                    t_20fb2,
-                    i5_xx + i5_zz - i5_yy,
-                    i5_xy * T::fma(k2, t_16605, k2 * t_b1240),
-                ),
+                t_20fb2,
+                i5_xx + i5_zz - i5_yy,
+                T::fma(i5_xy, T::fma(k2, t_16605, k2 * t_b1240), t_ae239),
             ),
         ),
     );
-    let t_da9e6 = y_ct * t_5e004;
-    let t_7ff3d = x_ct * t_d29be;
-    let t_0a6e2 = T::fma(
+    let t_2be96 = y_ct * t_2ff69;
+    let t_a9bfa = x_ct * t_6db60;
+    let t_e4d93 = T::fma(
         k2,
-        t_c7e6b,
+        t_70ddf,
         T::fma(
             i5_yy,
             t_b1240 + t_16605,
@@ -3820,25 +3418,17 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_79bea,
                 T::fma(
                     t_3d01b,
-                    t_1f4ac,
+                    t_1f4ac7,
                     T::fma(
-                        t_0bf09,
-                        t_7c9e5,
+                        c6,
+                        t_f10a9,
                         T::fma(
-                            t_bbe9a,
-                            t_f1ba9,
+                            s6,
+                            t_8e84c,
                             T::fma(
-                                c6,
-                                t_4390e,
-                                T::fma(
-                                    s6,
-                                    t_88088,
-                                    T::fma(
-                                        t_3def5,
-                                        i5_xx - i_t_zz - i6_zz - i5_zz,
-                                        T::fma(m_t, t_da9e6 - t_7ff3d, t_392a4),
-                                    ),
-                                ),
+                                t_3def5,
+                                i5_xx - i_t_zz - i6_zz - i5_zz,
+                                T::fma(m_t, t_2be96 - t_a9bfa, t_95e97),
                             ),
                         ),
                     ),
@@ -3846,29 +3436,29 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
             ),
         ),
     );
-    let t_a06f3 = T::fma(s5, t_0a6e2, (-c5) * t_ff252);
-    let t_5d210 = s6 * t_2b036;
-    let t_c39c1 = c6 * t_30977;
-    let t_198cf = -t_5d210 - t_c39c1;
-    let t_ee88f = T::fma(t_57803, t_335d7, m_t * t_5e004);
-    let t_0100f = T::fma(t_8d22e, t_335d7, m_t * t_d29be);
-    let t_e8f18 = T::fma(-s6, t_0100f, c6 * t_ee88f);
-    let t_0cf00 = T::fma(-m_t, t_5bdc0, (-t_12474) * t_335d7);
-    let t_c04fc = T::fma(s5, t_0cf00, (-c5) * t_e8f18);
-    let t_b5166 = T::fma(-c6, t_0100f, (-s6) * t_ee88f);
-    let t_426b5 = T::fma(-c4, t_b5166, (-s4) * t_c04fc);
-    let t_cc04c = T::fma(d4, t_426b5, T::fma(-s4, t_198cf, c4 * t_a06f3));
-    let t_0f9f7 = -c5 * t_0a6e2;
-    let t_cb460 = -s5 * t_ff252;
-    let t_35152 = T::fma(-a3, t_426b5, t_0f9f7 + t_cb460);
+    let t_2726a = T::fma(s5, t_e4d93, (-c5) * t_0b9c8);
+    let t_4fbc1 = s6 * t_81519;
+    let t_9dd58 = c6 * t_5dc54;
+    let t_378bd = -t_4fbc1 - t_9dd58;
+    let t_9d5cf = T::fma(t_57803, t_335d7, m_t * t_2ff69);
+    let t_0b447 = T::fma(t_8d22e, t_335d7, m_t * t_6db60);
+    let t_430b6 = T::fma(-s6, t_0b447, c6 * t_9d5cf);
+    let t_b6103 = T::fma(-m_t, t_bcfd9, (-t_6ca67) * t_335d7);
+    let t_d535c = T::fma(s5, t_b6103, (-c5) * t_430b6);
+    let t_36ff9 = T::fma(-c6, t_0b447, (-s6) * t_9d5cf);
+    let t_a0113 = T::fma(-c4, t_36ff9, (-s4) * t_d535c);
+    let t_7f363 = T::fma(d4, t_a0113, T::fma(-s4, t_378bd, c4 * t_2726a));
+    let t_a470d = -c5 * t_e4d93;
+    let t_b85c9 = -s5 * t_0b9c8;
+    let t_016bb = T::fma(-a3, t_a0113, t_a470d + t_b85c9);
     // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #bf978ad6
     let dtau_dqd_5 = T::fma(
         a1,
-        t_426b5,
+        t_a0113,
         T::fma(
             -s2,
-            T::fma(-a2, t_426b5, T::fma(t_2aa3b, t_cc04c, t_e003f * t_35152)),
-            c2 * T::fma(-t_2aa3b, t_35152, t_e003f * t_cc04c),
+            T::fma(-a2, t_a0113, T::fma(t_2aa3b, t_7f363, t_e003f * t_016bb)),
+            c2 * T::fma(-t_2aa3b, t_016bb, t_e003f * t_7f363),
         ),
     );
     let t_b49db = x_ct * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
@@ -3916,126 +3506,116 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     let t_5826c = c6 * t_68488;
     let t_f21bf = -t_19eba - t_5826c;
     let t_b7566 = m_t * t_92bc3;
-    let t_0263b = t_37ac9 * t_c8649;
-    let t_56c68 = T::fma(k2 * s6, t_0263b, (-k2 * c6) * t_b7566);
-    let t_fc493 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_56c68);
-    let t_a190f = T::fma(k2 * c6, t_0263b, k2 * s6 * t_b7566);
-    let t_d5eab = T::fma(-c4, t_a190f, (-s4) * t_fc493);
-    let t_9bcf9 = T::fma(d4, t_d5eab, T::fma(-s4, t_f21bf, (-c4 * c5) * t_cef1b));
+    let t_5a85d = T::fma(k2 * t_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
+    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
+    let t_e04c6 = T::fma(k2 * t_37ac9, t_1d1f1, k2 * s6 * t_b7566);
+    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
+    let t_90fa2 = T::fma(d4, t_84767, T::fma(-s4, t_f21bf, (-c4 * c5) * t_cef1b));
     let t_595a4 = -s5 * t_cef1b;
-    let t_2aa4e = T::fma(-a3, t_d5eab, t_595a4);
+    let t_a74a9 = T::fma(-a3, t_84767, t_595a4);
     // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #a90ae53e
     let dtau_dqd_6 = T::fma(
         a1,
-        t_d5eab,
+        t_84767,
         T::fma(
             -s2,
-            T::fma(-a2, t_d5eab, T::fma(t_2aa3b, t_9bcf9, t_e003f * t_2aa4e)),
-            c2 * T::fma(-t_2aa3b, t_2aa4e, t_e003f * t_9bcf9),
+            T::fma(-a2, t_84767, T::fma(t_2aa3b, t_90fa2, t_e003f * t_a74a9)),
+            c2 * T::fma(-t_2aa3b, t_a74a9, t_e003f * t_90fa2),
         ),
     );
-    let t_0abf5 = T::fma(qd1, -t_b1cb2 + t_d2aa9 - t_081d5, -t_cb6bd);
-    let t_4f04d = -c5 * t_38f8c;
-    let t_3455c = -s5 * t_39d41;
-    let t_928cc = m4 * T::fma(t_5c386, t_66891, t_2e171 + t_59f68 + t_8bfa4 + t_ceb43);
-    let t_daddb = T::fma(-x_s3, t_0128c, y_s3 * t_5c386);
-    let t_508f3 = T::fma(
-        -t_daddb,
-        t_85bd6,
-        T::fma(-t_5c386, t_84a61, t_2e171 + t_59f68),
-    );
-    let t_73879 = c4 * t_bac8f;
-    let t_cd6f8 = -s4 * t_be987;
-    let t_5cd8a = T::fma(t_daddb, t_6765f, T::fma(t_0128c, t_84a61, t_f5183 + t_41fdb));
+    let t_e05ab = -c5 * t_26ced;
+    let t_c56b3 = -s5 * t_6b669;
+    let t_52a66 = m4 * T::fma(t_5c386, t_aa511, t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43);
+    let t_f251f = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_8bb49 + t_9a691));
+    let t_94d45 = c4 * t_78066;
+    let t_95d0a = -s4 * t_35fd6;
+    let t_3539d = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_b311c + t_41fdb));
     // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #bbfa1cba
     let dtau_dqd_7 = T::fma(
         a2,
         T::fma(
             t_2aa3b,
-            T::fma(m3, t_5cd8a, t_73879 + t_cd6f8),
-            t_e003f * T::fma(m3, t_508f3, t_4f04d + t_3455c + t_928cc),
+            T::fma(m3, t_3539d, t_94d45 + t_95d0a),
+            t_e003f * T::fma(m3, t_f251f, t_e05ab + t_c56b3 + t_52a66),
         ),
         T::fma(
-            k2 * t_6e363,
+            t_231d2,
             t_01dce,
             T::fma(
-                k2 * t_fb631,
+                -t_b6189,
                 t_81827,
-                m2 * T::fma(-t_0abf5, t_5c68e, t_0abf5 * t_5bf99),
+                m2
+                    * T::fma(
+                        -T::fma(qd1, -t_081d5 + t_d2aa9, qd1 * t_adde5),
+                        t_5c68e,
+                        T::fma(-qd1, t_d7332, qd1 * (t_d2aa9 - t_b1cb2)) * t_5bf99,
+                    ),
             ),
         ),
     );
     let t_cc781 = -c5 * t_4920d;
-    let t_45aed = -s5 * t_52638;
+    let t_6a147 = -s5 * t_b06d0;
     let t_bbe62 = m3 * t_2f458;
-    let t_45b10 = c4 * t_329f5;
-    let t_70113 = -s4 * t_9cd50;
+    let t_56ac3 = c4 * t_7367e;
+    let t_ab2a0 = -s4 * t_4acbf;
     // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dqd_8 = a2
         * T::fma(
             t_2aa3b,
-            T::fma(-k2 * t_e003f, t_bbe62, t_45b10 + t_70113),
-            t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_45aed),
+            T::fma(-k2 * t_e003f, t_bbe62, t_56ac3 + t_ab2a0),
+            t_e003f * T::fma(T::fma(k2, m3, k2 * m4), t_8bddd, t_cc781 + t_6a147),
         );
-    let t_1d754 = -c5 * t_41f16;
-    let t_6662e = -s5 * t_10a87;
+    let t_4aba0 = -c5 * t_b94eb;
+    let t_ed359 = -s5 * t_4515f;
     let t_f4bfb = m4
         * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
-    let t_56bf0 = c4 * t_50a19;
-    let t_cf399 = -s4 * t_5cd48;
+    let t_978c8 = c4 * t_c818c;
+    let t_0f2e6 = -s4 * t_d3511;
     // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #caa5059a
     let dtau_dqd_9 = a2
         * T::fma(
             t_2aa3b,
-            T::fma(-k2 * qd3, t_fc24e, t_56bf0 + t_cf399),
-            t_e003f * T::fma(-k2 * qd3, t_ced8d, t_1d754 + t_6662e + t_f4bfb),
+            T::fma(-k2 * qd3, t_fc24e, t_978c8 + t_0f2e6),
+            t_e003f * T::fma(-k2 * qd3, t_ced8d, t_4aba0 + t_ed359 + t_f4bfb),
         );
-    let t_9abc3 = T::fma(-s5, t_4c2cb, (-c5) * t_71bc6);
-    let t_93035 = T::fma(-s4, t_4ae10, c4 * t_e049d);
+    let t_3cde7 = T::fma(-s5, t_840fc, (-c5) * t_2dce3);
+    let t_dbd13 = T::fma(-s4, t_fcfe6, c4 * t_aae49);
     // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion · value #2687fedd
-    let dtau_dqd_10 = a2 * T::fma(t_2aa3b, t_93035, t_e003f * t_9abc3);
-    let t_f0897 = T::fma(-s5, t_e8f18, (-c5) * t_0cf00);
-    let t_ad152 = T::fma(-s4, t_b5166, c4 * t_c04fc);
+    let dtau_dqd_10 = a2 * T::fma(t_2aa3b, t_dbd13, t_e003f * t_3cde7);
+    let t_1b63d = T::fma(-s5, t_430b6, (-c5) * t_b6103);
+    let t_fad09 = T::fma(-s4, t_36ff9, c4 * t_d535c);
     // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #9639bb61
-    let dtau_dqd_11 = a2 * T::fma(t_2aa3b, t_ad152, t_e003f * t_f0897);
-    let t_968a5 = T::fma(-s5, t_56c68, t_9e7ba * t_dbf09);
-    let t_1a910 = T::fma(-s4, t_a190f, c4 * t_fc493);
+    let dtau_dqd_11 = a2 * T::fma(t_2aa3b, t_fad09, t_e003f * t_1b63d);
+    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
+    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
     // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #d4b6c2a9
-    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_1a910, t_e003f * t_968a5);
+    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d);
     // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #9cc1420c
     let dtau_dqd_13 = T::fma(
-        -t_33dd8,
-        t_6765f,
+        t_0128c,
+        t_c107e,
         T::fma(
-            t_214b4,
-            t_85bd6,
+            t_5c386,
+            t_54fcd,
             T::fma(
-                -t_0128c,
-                t_f938a,
+                i3_yz,
+                t_6e495,
                 T::fma(
-                    t_5c386,
-                    t_e0af0,
+                    i3_xz,
+                    t_e4383,
                     T::fma(
-                        i3_yz,
-                        t_6e495,
+                        -d4,
+                        t_94d45 + t_95d0a,
                         T::fma(
-                            i3_xz,
-                            t_e4383,
+                            a3,
+                            t_e05ab + t_c56b3 + t_52a66,
                             T::fma(
-                                -d4,
-                                t_73879 + t_cd6f8,
+                                -c4,
+                                t_21a8b,
                                 T::fma(
-                                    a3,
-                                    t_4f04d + t_3455c + t_928cc,
-                                    T::fma(
-                                        -c4,
-                                        t_52608,
-                                        T::fma(
-                                            -s4,
-                                            t_14cdf,
-                                            m3 * T::fma(-y_s3, t_5cd8a, x_s3 * t_508f3),
-                                        ),
-                                    ),
+                                    -s4,
+                                    t_1d24a,
+                                    m3 * T::fma(-y_s3, t_3539d, x_s3 * t_f251f),
                                 ),
                             ),
                         ),
@@ -4047,10 +3627,10 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #e4f2d533
     let dtau_dqd_14 = T::fma(
         -d4,
-        t_45b10 + t_70113,
+        t_56ac3 + t_ab2a0,
         T::fma(
             a3,
-            T::fma(k2 * m4, t_8bddd, t_cc781 + t_45aed),
+            T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
             T::fma(
                 -c4,
                 t_537c4,
@@ -4065,68 +3645,77 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
     // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #4b8cf58d
     let dtau_dqd_15 = T::fma(
         -d4,
-        t_56bf0 + t_cf399,
+        t_978c8 + t_0f2e6,
         T::fma(
             a3,
-            t_1d754 + t_6662e + t_f4bfb,
-            T::fma(-c4, t_1306f, T::fma(-s4, t_bc39b, i3_yz * (t_85bd6 + t_af9f3))),
+            t_4aba0 + t_ed359 + t_f4bfb,
+            T::fma(-c4, t_d4745, T::fma(-s4, t_93157, i3_yz * (t_85bd6 + t_af9f3))),
         ),
     );
     // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #5a01c4fe
     let dtau_dqd_16 = T::fma(
         -d4,
-        t_93035,
-        T::fma(a3, t_9abc3, T::fma(-c4, t_a8fb6, (-s4) * t_58783)),
+        t_dbd13,
+        T::fma(a3, t_3cde7, T::fma(-c4, t_067b0, (-s4) * t_3805e)),
     );
     // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #1b3eeb4d
     let dtau_dqd_17 = T::fma(
         -d4,
-        t_ad152,
-        T::fma(a3, t_f0897, T::fma(-c4, t_198cf, (-s4) * t_a06f3)),
+        t_fad09,
+        T::fma(a3, t_1b63d, T::fma(-c4, t_378bd, (-s4) * t_2726a)),
     );
     // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #0f2041d2
     let dtau_dqd_18 = T::fma(
         -d4,
-        t_1a910,
-        T::fma(a3, t_968a5, T::fma(-c4, t_f21bf, t_cef1b * t_0d988)),
+        t_467d7,
+        T::fma(a3, t_3953d, T::fma(-c4, t_f21bf, t_cef1b * t_0d988)),
     );
     // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #2e323ad7
     let dtau_dqd_19 = T::fma(
-        i4_zz,
-        t_6e495,
+        t_0128c,
+        t_a7ef3,
         T::fma(
-            t_5c386,
-            t_7fbc1,
-            t_46c11 + t_1773c + t_e86f3 + t_dfaf0 + t_9fde1 + t_e7d6c,
+            i4_zz,
+            t_6e495,
+            T::fma(t_5c386, t_2bd28, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
         ),
     );
     // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #8c6d3a3a
     let dtau_dqd_20 = t_6c1c7 + t_d3ab4;
     // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #14c79683
-    let dtau_dqd_21 = t_694be + t_cae2f + t_d1e5b + t_ccb22 + t_fb11f + t_214af + t_eaf12
-        + t_1d949 + t_b8b47;
+    let dtau_dqd_21 = T::fma(
+        i4_zz,
+        t_af9f3,
+        t_5993d + t_62fb6 + t_ccb22 + t_fb11f + t_ac8ca + t_3feb0,
+    );
     // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #31299578
-    let dtau_dqd_22 = t_06181 + t_9b8ff;
+    let dtau_dqd_22 = t_c5e1e + t_e59cd;
     // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #d0c4ee07
-    let dtau_dqd_23 = t_0f9f7 + t_cb460;
+    let dtau_dqd_23 = t_a470d + t_b85c9;
     // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #4225946f
     let dtau_dqd_24 = t_595a4;
     // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #910d7ae1
-    let dtau_dqd_25 = t_fce4d + t_4581b + t_1f282 + t_78a26 + t_1aba9 + t_5de9e + t_f66fd
-        - t_5f5df - t_4ed62;
+    let dtau_dqd_25 = T::fma(
+        t_03574,
+        t_1d27f,
+        t_c8dc6 + t_427c6 + t_7e3ac + t_78a26 + t_1aba9 + t_5de9e + t_a9802,
+    );
     // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #c517de81
     let dtau_dqd_26 = t_54daf + t_25242;
     // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #2f7050ff
     let dtau_dqd_27 = T::fma(
-        s4,
-        t_0d744 + t_316e6,
-        t_a47eb + t_d0155 + t_93c9d + t_ad1b3 + t_233ec + t_fc856 - t_dfed8,
+        c4,
+        t_03574,
+        T::fma(s4, t_9796c - t_381d4, t_275a1 + t_93c9d + t_ad1b3 + t_233ec + t_1a853),
     );
     // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #028b1d91
-    let dtau_dqd_28 = t_2df4e + t_77d47 + t_d0b06 + t_f5aee + t_e7786 + t_06a01 + t_b7fec
-        - t_7723b - t_62912;
+    let dtau_dqd_28 = T::fma(
+        i5_zz,
+        t_25616,
+        t_e4346 + t_9158b + t_06a01 + t_61bd5 - t_b4c42 - t_e27d9,
+    );
     // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #9995791c
-    let dtau_dqd_29 = t_5d210 + t_c39c1;
+    let dtau_dqd_29 = t_4fbc1 + t_9dd58;
     // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #a34c2d72
     let dtau_dqd_30 = t_19eba + t_5826c;
     // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #dd50e492
@@ -4140,16 +3729,12 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_adf24,
                 t_d77a7,
                 T::fma(
-                    t_0bf09,
-                    t_000c4 + t_69221 + t_a82e4 + t_a5104 + t_38d34 + t_451a1,
+                    t_b4f89,
+                    t_807f9,
                     T::fma(
-                        t_bbe9a,
-                        -t_72502 - t_dc14e - t_35b8b - t_32f52 - t_792e8 - t_93957,
-                        T::fma(
-                            t_b4f89,
-                            t_d5a95,
-                            T::fma(t_3a40f, t_6974b, m_t * (t_10917 - t_bd082)),
-                        ),
+                        t_3a40f,
+                        t_fd849,
+                        T::fma(t_6e282, t_0487b, m_t * (t_ffc73 - t_2a698)),
                     ),
                 ),
             ),
@@ -4168,16 +3753,12 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_adf24,
                 t_34b9b,
                 T::fma(
-                    t_0bf09,
-                    t_17005 + t_a8f39a + t_2d52f + t_bf78f + t_4158d + t_ba5e9,
+                    t_edd3c,
+                    t_807f9,
                     T::fma(
-                        t_bbe9a,
-                        -t_1b87d - t_e2301 - t_e3887 - t_1d9e5 - t_daebf - t_04c5e,
-                        T::fma(
-                            t_edd3c,
-                            t_d5a95,
-                            T::fma(t_16816, t_6974b, m_t * (t_62924 - t_0eaec)),
-                        ),
+                        t_16816,
+                        t_fd849,
+                        T::fma(t_0487b, t_36191, m_t * (t_6ad18 - t_89a1b)),
                     ),
                 ),
             ),
@@ -4194,13 +3775,9 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
                 t_adf24,
                 t_ac404,
                 T::fma(
-                    t_0bf09,
-                    t_112d4 + t_3f9c9 + t_307fa + t_7ae14,
-                    T::fma(
-                        t_bbe9a,
-                        -t_55a50 - t_e476b - t_86300 - t_80fc7,
-                        T::fma(s5, t_68b3a + t_65a33, m_t * (t_96314 - t_1c82d)),
-                    ),
+                    c5,
+                    t_0487b,
+                    T::fma(s5, t_3a15a + t_b75f0, m_t * (t_898e1 - t_1d68b)),
                 ),
             ),
         ),
@@ -4211,23 +3788,11 @@ pub fn inverse_dynamics_derivatives_physical<T: crate::Real>(
         t_79bea,
         T::fma(
             t_adf24,
-            t_1f4ac,
+            t_1f4ac7,
             T::fma(
-                t_0bf09,
-                t_d41af + t_30f64 + t_40873 + t_8cc3e,
-                T::fma(
-                    t_bbe9a,
-                    -t_5d2d3 - t_b324e - t_25493 - t_cf093,
-                    T::fma(
-                        t_3def5,
-                        t_28046,
-                        T::fma(
-                            c6,
-                            t_d5a95,
-                            T::fma(s6, t_6974b, m_t * (t_7ff3d - t_da9e6)),
-                        ),
-                    ),
-                ),
+                t_3def5,
+                t_28046,
+                T::fma(c6, t_807f9, T::fma(s6, t_fd849, m_t * (t_a9bfa - t_2be96))),
             ),
         ),
     );
