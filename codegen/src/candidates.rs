@@ -7,7 +7,7 @@ use crate::dag::{Dag, NodeId};
 use crate::emit::{Emitted, FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derive, finish_emitted, ldlt, lower, optimise};
-use dynamics_spec::{Group, InputId, InputKind, Key, Spec};
+use dynamics_spec::{Group, InputKind, Key, Spec};
 
 /// One candidate form of a generated function and its cost.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -487,15 +487,7 @@ pub(crate) fn forward_dynamics_physical(
     let ModelDynamics {
         mut dag, m, bias, ..
     } = model_dynamics(spec, model)?;
-    let mut rhs = bias;
-    for (i, r) in rhs.iter_mut().enumerate() {
-        let tau = InputId::of(InputKind::Tau(i as u8 + 1))
-            .ok_or_else(|| format!("no torque input for joint {}", i + 1))?;
-        let tau = dag.input(tau);
-        *r = dag.sub(tau, bias[i]);
-    }
-    let f = ldlt::factor(&mut dag, &m);
-    let qdd = ldlt::solve(&mut dag, &f, &rhs);
+    let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
     let plan = FunctionPlan {
         name: "forward_dynamics_physical".into(),
         doc: vec![
@@ -660,6 +652,7 @@ fn composed(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dynamics_spec::InputId;
 
     /// The composition is the call it should be, with and without gravity: the tokens of
     /// the hand-written functions it replaced.

@@ -748,14 +748,10 @@ fn generate_forward_dynamics(spec: &Spec, mut md: MassDerivatives) -> Generated 
     let bias = torque_nodes(&mut md, &g, false);
     let (first, last, file) = md.source.clone();
     let dag = &mut md.dag;
-    let mut rhs = [bias[0]; 6];
-    for (i, r) in rhs.iter_mut().enumerate() {
-        let tau = InputId::of(InputKind::Tau(i as u8 + 1))?;
-        let tau = dag.input(tau);
-        *r = dag.sub(tau, bias[i]);
-    }
-    let f = ldlt::factor(dag, &md.m);
-    let qdd = ldlt::solve(dag, &f, &rhs);
+    let (f, qdd) = match ldlt::forward_dynamics(dag, &md.m, &bias) {
+        Ok(v) => v,
+        Err(e) => return Some(Err(e)),
+    };
     let summary = "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by an unrolled LDLᵀ factorisation of M";
     let plan = FunctionPlan {
         name: "forward_dynamics".into(),

@@ -96,6 +96,29 @@ pub(crate) fn solve(dag: &mut Dag, f: &Ldlt, b: &[NodeId; 6]) -> [NodeId; 6] {
     x
 }
 
+/// Forward dynamics in the DAG: M = L D Lᵀ and q̈ = M⁻¹(τ − bias), with τ the torque
+/// inputs τ1…τ6. The factorisation is returned too, for more solves with it.
+///
+/// # Errors
+/// A torque input the spec's symbols do not have.
+pub(crate) fn forward_dynamics(
+    dag: &mut Dag,
+    m: &[[NodeId; 6]; 6],
+    bias: &[NodeId; 6],
+) -> Result<(Ldlt, [NodeId; 6]), String> {
+    let mut rhs = *bias;
+    for (k, r) in rhs.iter_mut().enumerate() {
+        let kind = dynamics_spec::InputKind::Tau(k as u8 + 1);
+        let tau = dynamics_spec::InputId::of(kind)
+            .ok_or_else(|| format!("no torque input for joint {}", k + 1))?;
+        let tau = dag.input(tau);
+        *r = dag.sub(tau, bias[k]);
+    }
+    let f = factor(dag, m);
+    let qdd = solve(dag, &f, &rhs);
+    Ok((f, qdd))
+}
+
 /// The upper triangle of M⁻¹ = L⁻ᵀ D⁻¹ L⁻¹, row by row (`(i, j)` with i ≤ j): with
 /// X = L⁻¹ (unit lower triangular, X_ij = −Σ_{j≤k<i} L_ik X_kj) and W = D⁻¹ X,
 /// (M⁻¹)_ij = Σ_{k ≥ j} X_ki W_kj.

@@ -21,7 +21,7 @@ use crate::dag::{Dag, NodeId};
 use crate::emit::{FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
-use dynamics_spec::{InputId, InputKind, Spec};
+use dynamics_spec::{InputKind, Spec};
 
 /// The model's τ and M in one DAG, with the bias and both forms of ∂τ.
 struct Physical {
@@ -34,12 +34,6 @@ struct Physical {
     m: [[NodeId; 6]; 6],
     /// The two forms of (∂τ/∂q, ∂τ/∂q̇), row-major, with their names.
     forms: Vec<(&'static str, [Vec<NodeId>; 2])>,
-}
-
-fn input(dag: &mut Dag, kind: InputKind) -> Result<NodeId, String> {
-    InputId::of(kind)
-        .map(|id| dag.input(id))
-        .ok_or_else(|| format!("no input symbol for {kind:?}"))
 }
 
 /// `None` when the spec has no model.
@@ -211,13 +205,7 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
         forms,
         ..
     } = p;
-    let mut rhs = bias;
-    for (k, r) in rhs.iter_mut().enumerate() {
-        let t = input(&mut dag, InputKind::Tau(k as u8 + 1))?;
-        *r = dag.sub(t, bias[k]);
-    }
-    let f = ldlt::factor(&mut dag, &m);
-    let qdd = ldlt::solve(&mut dag, &f, &rhs);
+    let (f, qdd) = ldlt::forward_dynamics(&mut dag, &m, &bias)?;
     let minv = ldlt::inverse(&mut dag, &f);
     let mut plans = Vec::new();
     for (form, [by_q, by_qd]) in forms {
@@ -335,6 +323,7 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dynamics_spec::InputId;
 
     /// The two forms of ∂τ are one function: at seeded points of the appendix's model they
     /// agree, and the bias is τ at q̈ = 0 (τ − bias = M q̈ with the composite-body M).
