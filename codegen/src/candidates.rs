@@ -241,9 +241,10 @@ pub(crate) fn finish_derived(
     best: Option<Best>,
     specialisable: bool,
 ) -> Result<Option<DerivedForm>, String> {
-    let Some((plan, derived, candidates)) = best else {
+    let Some((plan, mut derived, candidates)) = best else {
         return Ok(None);
     };
+    let optimised = derived.form.take();
     let ops = derived.ops;
     let mut function = finish_emitted(
         module,
@@ -256,9 +257,10 @@ pub(crate) fn finish_derived(
         proc_macro2::TokenStream::new(),
     )?;
     if specialisable {
-        function.canonical = Some(crate::specialise::Canonical::boxed(
-            dag, &plan, uses, summary, false,
-        ));
+        function.canonical = Some(
+            crate::specialise::Canonical::boxed(dag, &plan, uses, summary, false)
+                .with_optimised(optimised),
+        );
     }
     Ok(Some(DerivedForm {
         function,

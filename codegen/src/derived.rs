@@ -720,21 +720,29 @@ fn generate_mass_matrix_inverse(spec: &Spec) -> Generated {
         outputs,
     };
     // A factorisation unrolled into the DAG is optimised like a recursion, without the
-    // polynomial expansion, which would destroy its sharing.
-    let f = finish_with(
+    // polynomial expansion, which would destroy its sharing (`finish_with`, here with the
+    // optimised form kept for the specialisation).
+    let uses = "use super::base_parameters::BaseParams;";
+    let mut emitted = crate::optimise(&opt, &plan, false, &[]);
+    let optimised = emitted.form.take();
+    let f = crate::finish_emitted(
         "mass_matrix_inverse",
         summary,
-        "use super::base_parameters::BaseParams;",
+        uses,
         &opt,
         &plan,
         OpCount::default(),
+        emitted,
         proc_macro2::TokenStream::new(),
-        &[],
     );
     Some(f.map(|mut f| {
         if m_changed {
             f.value_changed.push("M".into());
         }
+        f.canonical = Some(
+            crate::specialise::Canonical::boxed(&opt, &plan, uses, summary, false)
+                .with_optimised(optimised),
+        );
         f
     }))
 }

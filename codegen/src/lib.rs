@@ -345,7 +345,12 @@ pub(crate) fn optimise(
     expand: bool,
     declared: &[String],
 ) -> emit::Emitted {
-    optimised_form(dag, plan, expand, declared).0
+    let (mut emitted, d, roots) = optimised_form(dag, plan, expand, declared);
+    // A recursion's optimised form is what its specialisation folds the parameters into.
+    if !expand {
+        emitted.form = Some(Box::new((d, roots)));
+    }
+    emitted
 }
 
 /// [`optimise`], with the DAG and the roots (the outputs' nodes in order) of the form
@@ -362,17 +367,35 @@ pub(crate) fn optimised_form(
         .iter()
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
-    // The forms are built on copies, so that the caller's DAG stays canonical.
-    let with_roots = |dag: &dag::Dag, new_roots: &[dag::NodeId]| {
-        let mut plan = plan.clone();
-        let mut it = new_roots.iter();
-        for o in &mut plan.outputs {
-            for n in &mut o.nodes {
-                *n = it.next().copied().unwrap_or(*n);
-            }
+    let (d, new_roots) = best_form(dag, &roots, expand);
+    (emit_at(&d, plan, &new_roots, declared), d, new_roots)
+}
+
+/// `plan` emitted from `dag` with its outputs' nodes replaced, in order, by `roots`.
+pub(crate) fn emit_at(
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    roots: &[dag::NodeId],
+    declared: &[String],
+) -> emit::Emitted {
+    let mut plan = plan.clone();
+    let mut it = roots.iter();
+    for o in &mut plan.outputs {
+        for n in &mut o.nodes {
+            *n = it.next().copied().unwrap_or(*n);
         }
-        emit::emit_with(dag, &plan, declared)
-    };
+    }
+    emit::emit_with(dag, &plan, declared)
+}
+
+/// The optimised form of [`optimised_form`] before emission: its DAG and the roots in it
+/// (a copy; `dag` stays as it is).
+pub(crate) fn best_form(
+    dag: &dag::Dag,
+    roots: &[dag::NodeId],
+    expand: bool,
+) -> (dag::Dag, Vec<dag::NodeId>) {
+    let roots = roots.to_vec();
     let expanded: Vec<poly::Poly> = if expand {
         let mut expander = poly::Expander::new();
         roots.iter().map(|&r| expander.expand(dag, r)).collect()
@@ -426,11 +449,11 @@ pub(crate) fn optimised_form(
             best = Some((cost, d, new_roots));
         }
     }
-    // STRATEGIES is not empty, so there is a best form; emit the plain one otherwise.
-    let Some((_, d, new_roots)) = best else {
-        return (emit::emit_with(dag, plan, declared), dag.clone(), roots);
-    };
-    (with_roots(&d, &new_roots), d, new_roots)
+    // STRATEGIES is not empty, so there is a best form; the plain one otherwise.
+    match best {
+        Some((_, d, new_roots)) => (d, new_roots),
+        None => (dag.clone(), roots),
+    }
 }
 
 /// Formats an emitted function as its module and counts it.

@@ -125,7 +125,7 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
             INVERSE_USES,
             &p.dag,
             best,
-            false,
+            true,
         );
         // A generator thread only panics on a bug in codegen; surface it as an error.
         let f = f
@@ -331,9 +331,10 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
             expand: false,
         })
         .collect();
-    let Some((plan, emitted, listed)) = candidates::cheapest(&dag, forms, &[]) else {
+    let Some((plan, mut emitted, listed)) = candidates::cheapest(&dag, forms, &[]) else {
         return Ok(None);
     };
+    let optimised = emitted.form.take();
     let mut f = finish_emitted(
         name,
         summary,
@@ -345,6 +346,10 @@ fn forward_dynamics_derivatives(p: Physical) -> Result<Option<GeneratedFunction>
         proc_macro2::TokenStream::new(),
     )?;
     f.stats.candidates = listed;
+    f.canonical = Some(
+        crate::specialise::Canonical::boxed(&dag, &plan, USES, summary, false)
+            .with_optimised(optimised),
+    );
     Ok(Some(f))
 }
 

@@ -50,6 +50,10 @@ pub(crate) struct Canonical {
     /// Whether the optimiser may expand it to the polynomial normal form (a closed form),
     /// or must keep its sharing (a recursion unrolled into the DAG; see [`crate::optimise`]).
     pub expand: bool,
+    /// For a recursion, the optimised form of the run-time function (its DAG and the
+    /// outputs' nodes), which the specialisation folds the parameters into (see
+    /// [`folded_after_optimisation`]).
+    pub optimised: Option<Box<(Dag, Vec<NodeId>)>>,
 }
 
 impl Canonical {
@@ -67,7 +71,17 @@ impl Canonical {
             uses: uses.to_string(),
             summary: summary.to_string(),
             expand,
+            optimised: None,
         })
+    }
+
+    /// The canonical form with the optimised form of the run-time function (`Emitted::form`).
+    pub(crate) fn with_optimised(
+        mut self: Box<Self>,
+        optimised: Option<Box<(Dag, Vec<NodeId>)>>,
+    ) -> Box<Self> {
+        self.optimised = optimised;
+        self
     }
 }
 
@@ -247,6 +261,48 @@ pub(crate) fn rebuild(
         .collect())
 }
 
+/// A recursion (or a factorisation) specialised the other way round: optimised with its
+/// parameters as inputs, as at run time, and every parameter folded in after, keeping the
+/// optimised form's sums and products (`keep_structure`). Folding first would make each
+/// parameter a coefficient of its term, which the factorisation cannot take out of a sum
+/// as it takes out a parameter, and the optimiser's canonical sums would then distribute
+/// a folded coefficient over an inner sum, k·(a + b) = k·a + k·b ([`Dag::add`]): ∂τ with
+/// the physical parameters had 6187 operations so, against 4924 at run time. Folded last,
+/// the result costs at most what the run-time function does, less what folds.
+///
+/// The run-time function's optimised form is reused when it was kept
+/// ([`Canonical::optimised`]) and no parameter it uses is zero; otherwise the canonical
+/// DAG, with its zero parameters replaced (their terms vanish), is optimised again.
+///
+/// # Errors
+/// A parameter the function uses that `values` lacks.
+fn folded_after_optimisation(
+    c: &Canonical,
+    roots: &[NodeId],
+    values: &BTreeMap<InputId, f64>,
+) -> Result<(Dag, Vec<NodeId>), String> {
+    let zeros: BTreeMap<InputId, f64> = c
+        .dag
+        .reachable(roots)
+        .into_iter()
+        .filter_map(|id| match c.dag.node(id) {
+            Node::Input(i) if is_parameter(i.kind()) => match values.get(i) {
+                Some(&x) => (x == 0.0).then_some(Ok((*i, x))),
+                None => Some(Err(format!("no value for the parameter `{}`", i.name()))),
+            },
+            _ => None,
+        })
+        .collect::<Result<_, _>>()?;
+    let (best, best_roots) = match &c.optimised {
+        Some(form) if zeros.is_empty() => (form.0.clone(), form.1.clone()),
+        _ => {
+            let (dag, roots) = substitute_inputs(&c.dag, roots, &zeros, true);
+            crate::best_form(&dag, &roots, false)
+        }
+    };
+    Ok(substitute_inputs(&best, &best_roots, values, true))
+}
+
 /// Seeded joint states at which the specialised form is compared with the canonical one.
 const CHECK_POINTS: u64 = 8;
 
@@ -314,6 +370,35 @@ fn specialised_uses(uses: &str, specialised: &[&str], real_crate: &str) -> Strin
         .join(" ")
 }
 
+/// The documentation's links to a sibling module that is not specialised
+/// (`[…](super::inverse_dynamics_derivatives::inverse_dynamics_derivatives)`) made links to the
+/// run-time function in `{real_crate}::raw`, where every function is exported.
+fn sibling_links(source: &str, specialised: &[&str], real_crate: &str) -> String {
+    const LINK: &str = "](super::";
+    let mut out = String::with_capacity(source.len());
+    let mut rest = source;
+    while let Some(at) = rest.find(LINK) {
+        let after = &rest[at + LINK.len()..];
+        let module = after.split("::").next().unwrap_or("");
+        match after
+            .strip_prefix(module)
+            .and_then(|a| a.strip_prefix("::"))
+        {
+            Some(item) if !specialised.contains(&module) => {
+                out.push_str(&rest[..at]);
+                out.push_str(&format!("]({real_crate}::raw::"));
+                rest = item;
+            }
+            _ => {
+                out.push_str(&rest[..at + LINK.len()]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// The header of every file of a specialised module.
 fn header(s: &Specialisation) -> String {
     format!(
@@ -344,7 +429,12 @@ pub(crate) fn module(
             .iter()
             .flat_map(|o| o.nodes.iter().copied())
             .collect();
-        let (dag, new_roots) = substitute(&c.dag, &roots, &s.values, !c.expand)?;
+        let (best, best_roots) = if c.expand {
+            let (dag, new_roots) = substitute(&c.dag, &roots, &s.values, false)?;
+            crate::best_form(&dag, &new_roots, true)
+        } else {
+            folded_after_optimisation(c, &roots, &s.values)?
+        };
         let mut plan = c.plan.clone();
         plan.params.retain(|p| {
             !matches!(
@@ -356,13 +446,7 @@ pub(crate) fn module(
                     | Param::Inertials
             )
         });
-        let mut it = new_roots.iter();
-        for o in &mut plan.outputs {
-            for n in &mut o.nodes {
-                *n = it.next().copied().unwrap_or(*n);
-            }
-        }
-        let (emitted, best, best_roots) = crate::optimised_form(&dag, &plan, c.expand, &[]);
+        let emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
         check_numerically(module, &c.dag, &roots, &s.values, &best, &best_roots)?;
         let uses = crate::use_tokens(
             module,
@@ -378,6 +462,7 @@ pub(crate) fn module(
         );
         let source = crate::format_module_with(&header, module, tokens, &doc, &emitted.comments)?
             .replace("T: crate::Real", "T: super::Real");
+        let source = sibling_links(&source, &specialised, s.real_crate);
         Ok(GeneratedFile {
             path: format!("{}/{module}.rs", s.dir),
             contents: source,

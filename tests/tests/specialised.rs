@@ -1,8 +1,8 @@
 //! The functions specialised to the example robot's parameters (`dynamics_gen::example_robot`,
 //! generated from `dynamics-spec/params/example_robot.json` by `cargo xtask regen`): the
 //! parameter file is `DynamicParams::example()` exactly, each specialised function equals
-//! the run-time one with those parameters to 1e-12 of its largest output over 10,000
-//! seeded states, and a changed parameter file makes `cargo xtask check` fail.
+//! the run-time one with those parameters to 1e-12 of its largest output (of each output
+//! array, for the derivatives) over 10,000 seeded states, and a changed parameter file makes `cargo xtask check` fail.
 
 use dynamics_gen::{DynamicParams, Geometry, InertialParams, example_robot as ex, raw};
 use dynamics_tests::rng::Rng;
@@ -123,13 +123,26 @@ fn gravity_ex(t: &ex::gravity::GravityTorques) -> Vec<f64> {
     vec![t.g1, t.g2, t.g3, t.g4, t.g5, t.g6]
 }
 
+/// The upper triangle of M⁻¹ of either `MassMatrixInverse` (the run-time one or the
+/// specialised one, two types with the same fields).
+macro_rules! minv {
+    ($m:expr) => {{
+        let m = $m;
+        vec![
+            m.minv11, m.minv12, m.minv13, m.minv14, m.minv15, m.minv16, m.minv22, m.minv23,
+            m.minv24, m.minv25, m.minv26, m.minv33, m.minv34, m.minv35, m.minv36, m.minv44,
+            m.minv45, m.minv46, m.minv55, m.minv56, m.minv66,
+        ]
+    }};
+}
+
 #[test]
 fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
     let p = DynamicParams::example();
     let (b, g, g0) = (&p.base, &p.gravity, p.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
     let mut rng = Rng::new(0x5eed_0009);
-    let mut worst = [0.0f64; 9];
+    let mut worst = [0.0f64; 18];
     for _ in 0..STATES {
         let q = rng.angles();
         let qd = rng.vec6(-3.0, 3.0);
@@ -172,6 +185,34 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
                 &raw::forward_dynamics_physical(&q, &qd, &qdd, &geo, &ip, g0).qdd,
             ),
         ];
+        let (minv_ex, minv_rt) = (
+            ex::mass_matrix_inverse::mass_matrix_inverse(&q),
+            raw::mass_matrix_inverse(&q, b),
+        );
+        let (dtau_ex, dtau_rt) = (
+            ex::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical(
+                &q, &qd, &qdd,
+            ),
+            raw::inverse_dynamics_derivatives_physical(&q, &qd, &qdd, &geo, &ip, g0),
+        );
+        // The state's q̈ as torques, as for forward_dynamics_physical.
+        let (fdd_ex, fdd_rt) = (
+            ex::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical(
+                &q, &qd, &qdd,
+            ),
+            raw::forward_dynamics_derivatives_physical(&q, &qd, &qdd, &geo, &ip, g0),
+        );
+        let errs = errs.into_iter().chain([
+            rel(&minv!(&minv_ex), &minv!(&minv_rt)),
+            rel(&minv_ex.d, &minv_rt.d),
+            rel(&dtau_ex.dtau_dq, &dtau_rt.dtau_dq),
+            rel(&dtau_ex.dtau_dqd, &dtau_rt.dtau_dqd),
+            rel(&fdd_ex.qdd, &fdd_rt.qdd),
+            rel(&fdd_ex.dqdd_dq, &fdd_rt.dqdd_dq),
+            rel(&fdd_ex.dqdd_dqd, &fdd_rt.dqdd_dqd),
+            rel(&fdd_ex.minv, &fdd_rt.minv),
+            rel(&fdd_ex.d, &fdd_rt.d),
+        ]);
         for (w, e) in worst.iter_mut().zip(errs) {
             *w = w.max(e);
         }
@@ -186,6 +227,15 @@ fn specialised_functions_equal_the_run_time_ones_with_the_same_parameters() {
         "τ physical",
         "M physical",
         "q̈ physical (τ = the state's q̈ as torques)",
+        "M⁻¹",
+        "M⁻¹'s pivots",
+        "∂τ/∂q physical",
+        "∂τ/∂q̇ physical",
+        "∂q̈ physical: q̈",
+        "∂q̈ physical: ∂q̈/∂q",
+        "∂q̈ physical: ∂q̈/∂q̇",
+        "∂q̈ physical: M⁻¹",
+        "∂q̈ physical: pivots",
     ];
     println!(
         "worst relative difference ({}): {worst:?}",
@@ -209,10 +259,14 @@ fn a_changed_parameter_file_makes_the_check_fail() {
     let err = xtask::sync(&files, true).expect_err("stale files after a parameter change");
     assert!(err.contains("generated files are stale"), "{err}");
     assert!(err.contains("example_robot/mass_matrix.rs"), "{err}");
-    assert!(
-        err.contains("example_robot/mass_matrix_physical.rs"),
-        "{err}"
-    );
+    for file in [
+        "mass_matrix_physical",
+        "mass_matrix_inverse",
+        "inverse_dynamics_derivatives_physical",
+        "forward_dynamics_derivatives_physical",
+    ] {
+        assert!(err.contains(&format!("example_robot/{file}.rs")), "{err}");
+    }
     // The run-time functions do not depend on the parameter file.
     assert!(!err.contains("src/generated/"), "{err}");
     // The unchanged file is up to date.

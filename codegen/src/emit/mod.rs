@@ -85,6 +85,11 @@ pub struct Emitted {
     /// overflow or a division by zero of constant folding. Such a function is not
     /// written: `finish_emitted` turns a non-empty list into an error.
     pub non_finite: Vec<String>,
+    /// The optimised DAG this was emitted from and the outputs' nodes in it, in order, for a
+    /// form optimised without the polynomial expansion (a recursion or a factorisation):
+    /// its specialisation folds the parameters into this form instead of optimising again
+    /// (see `crate::specialise`). `None` otherwise.
+    pub form: Option<Box<(Dag, Vec<NodeId>)>>,
 }
 
 /// What precedes an output's value fingerprint in its comment (`// M56: (B.21) … · value
@@ -840,6 +845,7 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
         ops: e.ops,
         dag_ops: crate::stats::emitted(dag, &roots),
         non_finite: e.non_finite,
+        form: None,
     }
 }
 

@@ -9,7 +9,7 @@ use crate::raw::ForwardDynamics;
 /// M by the composite-body recursion and the bias τ(q, q̇, 0) by the Newton–Euler recursion over
 /// the model's frame table (`dynamics-spec/spec/model.eqs`), in one DAG so that they share their
 /// subexpressions; M = L D Lᵀ without pivoting, one division per pivot, then L y = τ − bias,
-/// Lᵀ q̈ = D⁻¹ y. Equal to [`forward_dynamics`](super::forward_dynamics::forward_dynamics) with the
+/// Lᵀ q̈ = D⁻¹ y. Equal to [`forward_dynamics`](crate::raw::forward_dynamics) with the
 /// base and gravity parameters of the same physical parameters. The result is q̈ only if every
 /// pivot `d` is positive; the caller checks that. Branch-free and allocation-free.
 #[must_use]
@@ -26,47 +26,51 @@ pub fn forward_dynamics_physical<T: super::Real>(
     let k0_000044999999999999996 = T::splat(0.000044999999999999996);
     let k0_0003 = T::splat(0.0003);
     let k0_0004 = T::splat(0.0004);
+    let k0_00042 = T::splat(0.00042);
     let k0_00045 = T::splat(0.00045);
+    let k0_000495 = T::splat(0.000495);
     let k0_0006 = T::splat(0.0006);
     let k0_001 = T::splat(0.001);
+    let k0_0010400000000000001 = T::splat(0.0010400000000000001);
     let k0_00142 = T::splat(0.00142);
     let k0_002 = T::splat(0.002);
-    let k0_00284 = T::splat(0.00284);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
     let k0_008 = T::splat(0.008);
-    let k0_008499999999999992 = T::splat(0.008499999999999992);
+    let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
     let k0_01 = T::splat(0.01);
     let k0_012 = T::splat(0.012);
     let k0_01294 = T::splat(0.01294);
     let k0_02 = T::splat(0.02);
     let k0_0225 = T::splat(0.0225);
-    let k0_024295000000000004 = T::splat(0.024295000000000004);
+    let k0_024294999999999997 = T::splat(0.024294999999999997);
     let k0_02999999999999997 = T::splat(0.02999999999999997);
     let k0_03 = T::splat(0.03);
+    let k0_033 = T::splat(0.033);
     let k0_035 = T::splat(0.035);
-    let k0_03549999999999997 = T::splat(0.03549999999999997);
-    let k0_035499999999999976 = T::splat(0.035499999999999976);
     let k0_035500000000000004 = T::splat(0.035500000000000004);
+    let k0_03550000000000003 = T::splat(0.03550000000000003);
+    let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_04 = T::splat(0.04);
+    let k0_042 = T::splat(0.042);
     let k0_05 = T::splat(0.05);
+    let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_0655 = T::splat(0.0655);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_1 = T::splat(0.1);
     let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
     let k0_2 = T::splat(0.2);
+    let k0_238 = T::splat(0.238);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
-    let k0_288 = T::splat(0.288);
+    let k0_28800000000000003 = T::splat(0.28800000000000003);
     let k0_32762 = T::splat(0.32762);
     let k0_33612 = T::splat(0.33612);
-    let k0_33750000000000013 = T::splat(0.33750000000000013);
+    let k0_3375 = T::splat(0.3375);
     let k0_35 = T::splat(0.35);
-    let k0_4 = T::splat(0.4);
     let k0_45 = T::splat(0.45);
     let k0_5 = T::splat(0.5);
     let k0_67 = T::splat(0.67);
@@ -74,7 +78,6 @@ pub fn forward_dynamics_physical<T: super::Real>(
     let k0_7 = T::splat(0.7);
     let k0_75 = T::splat(0.75);
     let k0_77 = T::splat(0.77);
-    let k0_79 = T::splat(0.79);
     let k0_8 = T::splat(0.8);
     let k0_8160000000000001 = T::splat(0.8160000000000001);
     let k1 = T::splat(1.0);
@@ -83,13 +86,11 @@ pub fn forward_dynamics_physical<T: super::Real>(
     let k1_22 = T::splat(1.22);
     let k1_2225 = T::splat(1.2225);
     let k1_25 = T::splat(1.25);
-    let k1_36 = T::splat(1.36);
     let k1_5 = T::splat(1.5);
     let k1_52 = T::splat(1.52);
     let k1_56 = T::splat(1.56);
     let k1_8825 = T::splat(1.8825);
     let k2 = T::splat(2.0);
-    let k2_42 = T::splat(2.42);
     let k3 = T::splat(3.0);
     let k3_5 = T::splat(3.5);
     let k4 = T::splat(4.0);
@@ -108,556 +109,488 @@ pub fn forward_dynamics_physical<T: super::Real>(
     let k25 = T::splat(25.0);
     let k31_96 = T::splat(31.96);
     let k40 = T::splat(40.0);
-    let t_a0a41 = T::fma(-k0_12, qd2, T::fma(-k0_008 * qd1, s2, k0_8 * qd1 * c2));
-    let t_c0701 = T::fma(k6_2, qd2, T::fma(-k0_093 * qd1, s2, (-k0_12 * qd1) * c2));
+    let t_0409f = -k0_093 * s2;
+    let t_c88df = -qd1 * T::fma(-k0_12, c2, t_0409f);
+    let t_97365 = -k6_2 * qd2;
+    let t_c8115 = k0_008 * s2;
+    let t_b4992 = T::fma(k0_8, c2, -t_c8115);
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
-    let t_da82d = T::fma(-qd1 * s2, t_2aa3b, qd1 * c2 * t_e003f);
-    let t_b1ccb = T::fma(-qd3, s4, c4 * t_da82d);
-    let t_793fc = T::fma(-s4, t_da82d, (-qd3) * c4);
-    let t_e82d1 = -qd1 * s2 * t_e003f;
-    let t_66518 = -qd1 * c2 * t_2aa3b;
-    let t_66587 = t_e82d1 + t_66518 + qd4;
-    let t_8ca3b = T::fma(k0_003, t_66587, T::fma(k0_45, t_793fc, k0_005 * t_b1ccb));
-    let t_63d80 = T::fma(
-        -k0_009000000000000001,
-        t_66587,
-        T::fma(k0_005, t_793fc, k0_5 * t_b1ccb),
-    );
-    let t_4e495 = t_e82d1 + t_66518;
-    let t_61d92 = T::fma(-k0_02, qd3, T::fma(k0_012, t_4e495, k1_2 * t_da82d));
-    let t_a221c = T::fma(k1_5, qd3, T::fma(k0_0225, t_4e495, (-k0_02) * t_da82d));
-    let t_6a2c7 = T::fma(qd3, c4, T::fma(s4, t_da82d, qd5));
-    let t_6a79e = T::fma(-s5, t_66587, (-c5) * t_b1ccb);
-    let t_b1534 = T::fma(-s6, t_6a79e, c6 * t_6a2c7);
-    let t_6279d = T::fma(s6, t_6a2c7, c6 * t_6a79e);
-    let t_82638 = T::fma(c5, t_66587, T::fma(-s5, t_b1ccb, qd6));
-    let t_817c7 = T::fma(-k0_001, t_82638, T::fma(k0_0004, t_b1534, k0_04 * t_6279d));
-    let t_dc51e = t_b1534 * t_817c7;
-    let t_c7ca1 = T::fma(
-        -k0_00004,
-        t_82638,
-        T::fma(k0_00002, t_b1534, k0_002 * t_6279d),
-    );
-    let t_970d5 = t_b1534 * t_c7ca1;
-    let t_3d788 = T::fma(
-        k0_000044999999999999996,
-        t_82638,
-        T::fma(k0_002, t_b1534, k0_00002 * t_6279d),
-    );
-    let t_05697 = -t_6279d * t_3d788;
-    let t_d2a58 = T::fma(k0_00045, t_82638, T::fma(k0_05, t_b1534, k0_0004 * t_6279d));
-    let t_a8146 = -t_6279d * t_d2a58;
-    let t_6b19e = T::fma(s5, t_b1ccb, (-c5) * t_66587);
-    let t_695ca = k0_0003 * t_6b19e;
-    let t_f5ae1 = T::fma(-k0_0006, t_6a2c7, T::fma(k0_03, t_6a79e, t_695ca));
-    let t_6dd36 = T::fma(k0_02, t_6a2c7, T::fma(-k0_0006, t_6a79e, t_695ca));
-    let t_b4cd8 = T::fma(-k0_01, t_b1534, (-k0_02) * t_6279d);
-    let t_8fa3d = T::fma(-k0_08, t_6279d, k0_01 * t_82638);
-    let t_b7ded = qd1 * qd1;
-    let t_0c3c4 = -k0_26 * t_b7ded * s2;
-    let t_c26cb = k9_80665 * c2;
-    let t_6d34d = s2 * s2;
-    let t_e579a = qd2 * qd2;
-    let t_38cab = T::fma(
-        -k0_68,
-        t_e579a,
-        T::fma(-k0_68 * t_b7ded, t_6d34d, t_0c3c4 + t_c26cb),
-    );
-    let t_abd8b = t_e003f * t_38cab;
-    let t_c157f = T::fma(-k0_035, t_4e495, k0_67 * t_da82d);
-    let t_1fea2 = qd3 * qd3;
-    let t_b371f = -k9_80665 * s2;
-    let t_1853f = -k0_26 * t_b7ded * c2;
-    let t_33f2c = T::fma(-k0_68 * t_b7ded * c2, s2, t_b371f + t_1853f);
-    let t_436fc = t_2aa3b * t_33f2c;
-    let t_081da = T::fma(-k0_035, t_1fea2, T::fma(t_4e495, t_c157f, t_abd8b + t_436fc));
-    let t_96561 = c4 * t_081da;
+    let t_bea54 = s2 * t_2aa3b;
+    let t_f27a0 = c2 * t_e003f;
+    let t_5edf6 = qd1 * qd2 * (t_bea54 - t_f27a0);
     let t_df17e = -qd2 + qd3;
-    let t_f38f2 = T::fma(
-        qd1 * qd2 * s2,
-        t_2aa3b,
-        T::fma(-qd1 * qd2 * c2, t_e003f, (-t_df17e) * t_da82d),
+    let t_85bd6 = qd1 * (t_f27a0 - t_bea54);
+    let t_d9802 = t_df17e * t_85bd6;
+    let t_358b1 = t_5edf6 - t_d9802;
+    let t_1585f = T::fma(c4, t_85bd6, (-qd3) * s4);
+    let t_e8c41 = qd3 * c4;
+    let t_08ef6 = s4 * t_85bd6;
+    let t_539a7 = -t_e8c41 - t_08ef6;
+    let t_6765f = qd1 * T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_5ac7d = qd4 + t_6765f;
+    let t_64601 = T::fma(k0_003, t_5ac7d, T::fma(k0_45, t_539a7, k0_005 * t_1585f));
+    let t_03628 = t_1585f * t_64601;
+    let t_198e9 = T::fma(
+        -k0_009000000000000001,
+        t_5ac7d,
+        T::fma(k0_005, t_539a7, k0_5 * t_1585f),
     );
-    let t_f6689 = T::fma(
-        -qd1 * qd2 * c2,
-        t_2aa3b,
-        T::fma(-qd1 * qd2 * s2, t_e003f, t_df17e * t_4e495),
-    );
-    let t_9aa0c = T::fma(
-        -k1_36 * qd1 * qd2,
-        c2,
+    let t_e2d35 = t_539a7 * t_198e9;
+    let t_ce8b1 = T::fma(k0_012, t_6765f, T::fma(k1_2, t_85bd6, (-k0_02) * qd3));
+    let t_0b3b6 = T::fma(k0_0225, t_6765f, T::fma(-k0_02, t_85bd6, k1_5 * qd3));
+    let t_600f7 = T::fma(-s5, t_5ac7d, (-c5) * t_1585f);
+    let t_bdbb2 = t_e8c41 + qd5 + t_08ef6;
+    let t_d0682 = T::fma(s6, t_bdbb2, c6 * t_600f7);
+    let t_b16da = -qd6 * t_d0682;
+    let t_9e0cc = qd4 * t_1585f;
+    let t_543ca = qd2 * t_6765f;
+    let t_22637 = t_df17e * t_6765f;
+    let t_65c37 = t_543ca + t_22637;
+    let t_b8d06 = s4 * t_65c37;
+    let t_a37ab = t_9e0cc + t_b8d06;
+    let t_90e34 = c6 * t_a37ab;
+    let t_9e0ae = s5 * t_1585f;
+    let t_fa366 = c5 * t_5ac7d;
+    let t_65c97 = t_9e0ae - t_fa366;
+    let t_b5776 = qd4 * t_539a7;
+    let t_e4256 = c4 * t_65c37;
+    let t_196b3 = t_b5776 + t_e4256;
+    let t_ea897 = T::fma(-s5, t_358b1, T::fma(-c5, t_196b3, qd5 * t_65c97));
+    let t_9a40f = -s6 * t_ea897;
+    let t_c4edd = qd6 - t_9e0ae + t_fa366;
+    let t_98267 = T::fma(t_d0682, t_c4edd, t_b16da + t_90e34 + t_9a40f);
+    let t_11a32 = T::fma(-s6, t_600f7, c6 * t_bdbb2);
+    let t_d9cf1 = T::fma(-k0_01, t_11a32, (-k0_02) * t_d0682);
+    let t_5cd03 = T::fma(-k0_08, t_d0682, k0_01 * t_c4edd);
+    let t_1fea2 = qd3 * qd3;
+    let t_c26cb = k9_80665 * c2;
+    let t_e579a = qd2 * qd2;
+    let t_bc1de = qd1 * qd1 * T::fma(-k0_68, s2, -k0_26);
+    let t_df333 = T::fma(s2, t_bc1de, T::fma(-k0_68, t_e579a, t_c26cb));
+    let t_7942c = t_e003f * t_df333;
+    let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
+    let t_b371f = -k9_80665 * s2;
+    let t_6470c = T::fma(c2, t_bc1de, t_b371f);
+    let t_88c63 = t_2aa3b * t_6470c;
+    let t_e7b1c = T::fma(t_e3aa1, t_6765f, T::fma(-k0_035, t_1fea2, t_7942c + t_88c63));
+    let t_d624f = c4 * t_e7b1c;
+    let t_7a959 = c2 * qd2;
+    let t_51834 = qd1 * k0_68 * t_7a959;
+    let t_40ce0 = T::fma(
+        -k0_67,
+        t_65c37,
         T::fma(
-            -k0_67,
-            t_f6689,
-            T::fma(
-                k0_035,
-                t_f38f2,
-                T::fma(-k0_035 * qd3, t_da82d, (-k0_67 * qd3) * t_4e495),
-            ),
+            k0_035,
+            t_358b1,
+            T::fma(qd3, T::fma(-k0_035, t_85bd6, (-k0_67) * t_6765f), (-k2) * t_51834),
         ),
     );
-    let t_67ea4 = s4 * t_9aa0c;
-    let t_cc3c0 = t_96561 + t_67ea4;
-    let t_963a9 = -t_2aa3b * t_38cab;
+    let t_f6ff4 = s4 * t_40ce0;
+    let t_06723 = t_d624f + t_f6ff4;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_4e7c0 = -t_da82d * t_c157f;
-    let t_fd1a9 = t_e003f * t_33f2c;
-    let t_aa3fd = t_963a9 + t_535b3 + t_4e7c0 + t_fd1a9;
-    let t_0975e = T::fma(-s5, t_aa3fd, (-c5) * t_cc3c0);
-    let t_53f66 = c6 * t_0975e;
-    let t_38b9c = T::fma(-c4, t_9aa0c, s4 * t_081da);
-    let t_8d5e2 = s6 * t_38b9c;
-    let t_dca87 = T::fma(s4, t_f6689, qd4 * t_b1ccb);
-    let t_5534f = T::fma(c4, t_f6689, qd4 * t_793fc);
-    let t_da701 = T::fma(-s5, t_f38f2, T::fma(-c5, t_5534f, qd5 * t_6b19e));
-    let t_61665 = T::fma(-s6, t_da701, T::fma(c6, t_dca87, (-qd6) * t_6279d));
-    let t_60def = T::fma(c5, t_f38f2, T::fma(-s5, t_5534f, qd5 * t_6a79e));
-    let t_cdbe6 = T::fma(
+    let t_d48d8 = -t_2aa3b * t_df333;
+    let t_88273 = -t_e3aa1 * t_85bd6;
+    let t_de6f0 = t_e003f * t_6470c;
+    let t_46b00 = t_535b3 + t_d48d8 + t_88273 + t_de6f0;
+    let t_7ce4a = T::fma(-s5, t_46b00, (-c5) * t_06723);
+    let t_d6b7e = c6 * t_7ce4a;
+    let t_87518 = s4 * t_e7b1c;
+    let t_37d62 = c4 * t_40ce0;
+    let t_5016a = t_87518 - t_37d62;
+    let t_a31f4 = s6 * t_5016a;
+    let t_aef00 = t_b16da + t_90e34 + t_9a40f;
+    let t_9cce7 = qd5 * t_600f7;
+    let t_b88a6 = s5 * t_196b3;
+    let t_4a721 = c5 * t_358b1;
+    let t_2b5d5 = t_9cce7 - t_b88a6 + t_4a721;
+    let t_c7c96 = T::fma(
         k0_02,
-        t_60def,
+        t_2b5d5,
         T::fma(
             k0_08,
-            t_61665,
+            t_aef00,
             T::fma(
-                k0_158,
-                t_61665,
-                T::fma(
-                    -t_82638,
-                    t_8fa3d,
-                    T::fma(
-                        t_b1534,
-                        t_b4cd8,
-                        T::fma(k0_158 * t_6279d, t_82638, t_53f66 + t_8d5e2),
-                    ),
-                ),
+                -t_c4edd,
+                t_5cd03,
+                T::fma(t_11a32, t_d9cf1, T::fma(k0_158, t_98267, t_d6b7e + t_a31f4)),
             ),
         ),
     );
-    let t_3d880 = -k0_1 * t_cdbe6;
-    let t_dc9fd = -k0_003 * t_60def;
-    let t_aab7f = -k0_000044999999999999996 * t_61665;
-    let t_4745b = T::fma(s6, t_dca87, T::fma(c6, t_da701, qd6 * t_b1534));
-    let t_0594c = k0_00004 * t_4745b;
-    let t_56f88 = T::fma(k0_02, t_82638, k0_08 * t_b1534);
-    let t_1a64c = c6 * t_38b9c;
-    let t_f4af4 = -s6 * t_0975e;
-    let t_d3307 = T::fma(
+    let t_e1240 = s6 * t_a37ab;
+    let t_77cdc = c6 * t_ea897;
+    let t_b7ee6 = qd6 * t_11a32;
+    let t_8ce89 = T::fma(t_11a32, t_c4edd, -t_e1240 - t_77cdc - t_b7ee6);
+    let t_e449d = T::fma(k0_02, t_c4edd, k0_08 * t_11a32);
+    let t_35a85 = c6 * t_5016a;
+    let t_fe959 = -s6 * t_7ce4a;
+    let t_70ea7 = t_b7ee6 + t_77cdc + t_e1240;
+    let t_699c8 = T::fma(
         -k0_08,
-        t_4745b,
+        t_70ea7,
         T::fma(
             k0_01,
-            t_60def,
+            t_2b5d5,
             T::fma(
-                -k0_158,
-                t_4745b,
-                T::fma(
-                    -t_6279d,
-                    t_b4cd8,
-                    T::fma(
-                        t_82638,
-                        t_56f88,
-                        T::fma(k0_158 * t_b1534, t_82638, t_1a64c + t_f4af4),
-                    ),
-                ),
+                -t_d0682,
+                t_d9cf1,
+                T::fma(t_c4edd, t_e449d, T::fma(k0_158, t_8ce89, t_35a85 + t_fe959)),
             ),
         ),
     );
-    let t_b8836 = -k0_05 * t_d3307;
-    let t_d04f8 = -k0_03 * t_60def;
-    let t_2d64e = -k0_00045 * t_61665;
-    let t_b35f9 = k0_001 * t_4745b;
-    let t_bdbd0 = T::fma(s5, t_5534f, T::fma(-c5, t_f38f2, (-qd5) * t_6a79e));
-    let t_66057 = T::fma(
-        k0_0003,
-        t_dca87,
+    let t_65f6e = k5 * T::fma(-k0_01, t_699c8, (-k0_02) * t_c7c96);
+    let t_03546 = T::fma(
+        -k0_00004,
+        t_c4edd,
         T::fma(
-            k0_03,
-            t_bdbd0,
-            T::fma(
-                k0_0003,
-                t_da701,
-                T::fma(
-                    -t_6a79e,
-                    t_6dd36,
-                    T::fma(
-                        t_6a2c7,
-                        t_f5ae1,
-                        t_dc51e + t_970d5 + t_05697 + t_a8146 + t_3d880 + t_dc9fd
-                            + t_aab7f + t_0594c + t_b8836 + t_d04f8 + t_2d64e + t_b35f9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_18412 = T::fma(k0_0003, t_6a2c7, T::fma(k0_03, t_6b19e, k0_0003 * t_6a79e));
-    let t_32e70 = T::fma(k0_03, t_82638, T::fma(k0_00045, t_b1534, (-k0_001) * t_6279d));
-    let t_6789f = T::fma(
-        k0_003,
-        t_82638,
-        T::fma(k0_000044999999999999996, t_b1534, (-k0_00004) * t_6279d),
-    );
-    let t_12679 = t_6279d * t_6279d;
-    let t_6c3ce = t_b1534 * t_b1534;
-    let t_059a6 = -s5 * t_cc3c0;
-    let t_7bdb3 = c5 * t_aa3fd;
-    let t_0b082 = -k0_02 * t_4745b;
-    let t_c331b = T::fma(
-        -k0_01,
-        t_61665,
-        T::fma(
-            -t_b1534,
-            t_56f88,
-            T::fma(
-                t_6279d,
-                t_8fa3d,
-                T::fma(
-                    -k0_158,
-                    t_6c3ce,
-                    T::fma(-k0_158, t_12679, t_059a6 + t_7bdb3 + t_0b082),
-                ),
-            ),
-        ),
-    );
-    let t_9ab40 = T::fma(k0_02 * t_b1534, t_82638, t_1a64c + t_f4af4 + t_0b082);
-    let t_a4d80 = T::fma(
-        -k0_02,
-        t_9ab40,
-        T::fma(
-            -k0_00004,
-            t_60def,
-            T::fma(
-                k0_00002,
-                t_61665,
-                T::fma(
-                    k0_002,
-                    t_4745b,
-                    T::fma(
-                        -k0_79,
-                        t_d3307,
-                        T::fma(
-                            -k0_4,
-                            t_d3307,
-                            T::fma(
-                                -k0_1,
-                                t_c331b,
-                                T::fma(
-                                    -k0_001,
-                                    t_60def,
-                                    T::fma(
-                                        k0_0004,
-                                        t_61665,
-                                        T::fma(
-                                            k0_04,
-                                            t_4745b,
-                                            T::fma(
-                                                -t_82638,
-                                                t_3d788,
-                                                T::fma(
-                                                    t_b1534,
-                                                    t_6789f,
-                                                    T::fma(-t_82638, t_d2a58, t_b1534 * t_32e70),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ef81f = T::fma(
-        k0_02,
-        t_61665,
-        T::fma(k0_02 * t_6279d, t_82638, t_53f66 + t_8d5e2),
-    );
-    let t_91975 = T::fma(
-        k0_02,
-        t_ef81f,
-        T::fma(
-            k0_000044999999999999996,
-            t_60def,
+            k0_00002,
+            t_11a32,
             T::fma(
                 k0_002,
-                t_61665,
+                t_d0682,
+                T::fma(-k0_001, t_c4edd, T::fma(k0_0004, t_11a32, k0_04 * t_d0682)),
+            ),
+        ),
+    );
+    let t_2d105 = t_11a32 * t_03546;
+    let t_8eb75 = T::fma(
+        -k0_0004,
+        t_d0682,
+        T::fma(
+            -k0_05,
+            t_11a32,
+            T::fma(
+                -k0_00045,
+                t_c4edd,
                 T::fma(
-                    k0_00002,
-                    t_4745b,
+                    -k0_00002,
+                    t_d0682,
+                    T::fma(-k0_002, t_11a32, (-k0_000044999999999999996) * t_c4edd),
+                ),
+            ),
+        ),
+    );
+    let t_72353 = t_d0682 * t_8eb75;
+    let t_a7ccd = -k0_000495 * t_aef00;
+    let t_d4546 = -k0_033 * t_2b5d5;
+    let t_ec293 = k0_0010400000000000001 * t_70ea7;
+    let t_97913 = k0_0003 * t_65c97;
+    let t_919c5 = T::fma(-k0_0006, t_bdbb2, T::fma(k0_03, t_600f7, t_97913));
+    let t_20344 = T::fma(k0_02, t_bdbb2, T::fma(-k0_0006, t_600f7, t_97913));
+    let t_b8a65 = t_b88a6 - t_9cce7 - t_4a721;
+    let t_f69e9 = T::fma(
+        k0_0003,
+        t_a37ab,
+        T::fma(
+            k0_03,
+            t_b8a65,
+            T::fma(
+                k0_0003,
+                t_ea897,
+                T::fma(
+                    -t_600f7,
+                    t_20344,
                     T::fma(
-                        k0_79,
-                        t_cdbe6,
+                        t_bdbb2,
+                        t_919c5,
+                        t_65f6e + t_2d105 + t_72353 + t_a7ccd + t_d4546 + t_ec293,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_83784 = c5 * t_f69e9;
+    let t_04ea0 = T::fma(k0_0003, t_bdbb2, T::fma(k0_03, t_65c97, k0_0003 * t_600f7));
+    let t_3933d = -t_d0682 * t_d0682 - t_11a32 * t_11a32;
+    let t_9c010 = s5 * t_06723;
+    let t_c0220 = c5 * t_46b00;
+    let t_5a8cd = T::fma(
+        -k0_01,
+        t_aef00,
+        T::fma(
+            -k0_02,
+            t_70ea7,
+            T::fma(
+                -t_11a32,
+                t_e449d,
+                T::fma(t_d0682, t_5cd03, T::fma(k0_158, t_3933d, -t_9c010 + t_c0220)),
+            ),
+        ),
+    );
+    let t_c0128 = -k0_001 * t_d0682;
+    let t_ad711 = k0_00045 * t_11a32;
+    let t_4610d = k0_03 * t_c4edd;
+    let t_6b471 = -k0_00004 * t_d0682;
+    let t_e91d0 = k0_000044999999999999996 * t_11a32;
+    let t_867b7 = k0_003 * t_c4edd;
+    let t_46c4c = T::fma(k0_02, t_8ce89, t_35a85 + t_fe959);
+    let t_d1012 = T::fma(
+        -k0_02,
+        t_46c4c,
+        T::fma(
+            k0_042,
+            t_70ea7,
+            T::fma(
+                -k0_0010400000000000001,
+                t_2b5d5,
+                T::fma(
+                    k0_00042,
+                    t_aef00,
+                    T::fma(
+                        t_c4edd,
+                        t_8eb75,
                         T::fma(
-                            -k0_05,
-                            t_c331b,
-                            T::fma(
-                                k0_4,
-                                t_cdbe6,
-                                T::fma(
-                                    k0_00045,
-                                    t_60def,
-                                    T::fma(
-                                        k0_05,
-                                        t_61665,
-                                        T::fma(
-                                            k0_0004,
-                                            t_4745b,
-                                            T::fma(
-                                                -t_6279d,
-                                                t_6789f,
-                                                T::fma(
-                                                    t_82638,
-                                                    t_c7ca1,
-                                                    T::fma(-t_6279d, t_32e70, t_82638 * t_817c7),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                            t_11a32,
+                            t_c0128 + t_ad711 + t_4610d + t_6b471 + t_e91d0 + t_867b7,
+                            k5 * T::fma(-k0_02, t_5a8cd, (-k0_238) * t_699c8),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5c96b = T::fma(
+    let t_d2329 = T::fma(k0_02, t_98267, t_d6b7e + t_a31f4);
+    let t_aa9ac = T::fma(
+        k0_02,
+        t_d2329,
+        T::fma(
+            k0_00042,
+            t_70ea7,
+            T::fma(
+                k0_000495,
+                t_2b5d5,
+                T::fma(
+                    k0_052000000000000005,
+                    t_aef00,
+                    T::fma(
+                        t_c4edd,
+                        t_03546,
+                        T::fma(
+                            t_d0682,
+                            -t_4610d - t_ad711 - t_c0128 - t_867b7 - t_e91d0 - t_6b471,
+                            k5 * T::fma(-k0_01, t_5a8cd, k0_238 * t_c7c96),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_12a57 = T::fma(
         -k0_0006,
-        t_dca87,
+        t_a37ab,
         T::fma(
             k0_0003,
-            t_bdbd0,
+            t_b8a65,
             T::fma(
                 k0_03,
-                t_da701,
+                t_ea897,
                 T::fma(
                     -s6,
-                    t_91975,
-                    T::fma(c6, t_a4d80, T::fma(-t_6a2c7, t_18412, t_6b19e * t_6dd36)),
+                    t_aa9ac,
+                    T::fma(c6, t_d1012, T::fma(-t_bdbb2, t_04ea0, t_65c97 * t_20344)),
                 ),
             ),
         ),
     );
-    let t_4655b = T::fma(-s4, t_f6689, (-qd4) * t_b1ccb);
-    let t_0cbc3 = T::fma(k5, t_cdbe6, t_ef81f);
-    let t_b6db3 = T::fma(k5, t_d3307, t_9ab40);
-    let t_8d76a = T::fma(k4, t_0975e, T::fma(-s6, t_b6db3, c6 * t_0cbc3));
-    let t_9a0ca = T::fma(
+    let t_3c1a2 = s5 * t_12a57;
+    let t_08c67 = -k0_009000000000000001 * t_196b3;
+    let t_63bce = -t_9e0cc - t_b8d06;
+    let t_61289 = k0_003 * t_63bce;
+    let t_d4d9d = T::fma(k5, t_c7c96, t_d2329);
+    let t_975a5 = T::fma(k5, t_699c8, t_46c4c);
+    let t_20bb7 = T::fma(k4, t_7ce4a, T::fma(-s6, t_975a5, c6 * t_d4d9d));
+    let t_b625a = T::fma(
         k4,
-        T::fma(s5, t_cc3c0, (-c5) * t_aa3fd),
-        T::fma(
-            -k5,
-            t_c331b,
-            -T::fma(-k0_02, t_6c3ce, T::fma(-k0_02, t_12679, t_059a6 + t_7bdb3)),
-        ),
+        t_9c010 - t_c0220,
+        T::fma(-k5, t_5a8cd, -T::fma(k0_02, t_3933d, -t_9c010 + t_c0220)),
     );
-    let t_8129d = T::fma(
+    let t_7ba01 = T::fma(
         -k0_25,
-        t_4655b,
-        T::fma(-k0_25 * t_b1ccb, t_66587, t_96561 + t_67ea4),
+        T::fma(t_1585f, t_5ac7d, -t_9e0cc - t_b8d06),
+        t_d624f + t_f6ff4,
     );
-    let t_a011a = T::fma(k12, t_8129d, T::fma(s5, t_9a0ca, (-c5) * t_8d76a));
-    let t_f35c2 = -s4 * t_a011a;
-    let t_49855 = T::fma(
-        k0_25,
-        t_5534f,
-        T::fma(-s4, t_081da, T::fma(c4, t_9aa0c, (-k0_25 * t_793fc) * t_66587)),
+    let t_1391e = T::fma(k12, t_7ba01, T::fma(s5, t_b625a, (-c5) * t_20bb7));
+    let t_b54a8 = -s4 * t_1391e;
+    let t_ad38e = T::fma(
+        -k0_25,
+        T::fma(t_539a7, t_5ac7d, -t_e4256 - t_b5776),
+        t_37d62 - t_87518,
     );
-    let t_066c6 = T::fma(
+    let t_cb23c = T::fma(
         k12,
-        t_49855,
-        T::fma(-c6, t_b6db3, T::fma(-k4, t_38b9c, (-s6) * t_0cbc3)),
+        t_ad38e,
+        T::fma(-c6, t_975a5, T::fma(-k4, t_5016a, (-s6) * t_d4d9d)),
     );
-    let t_30dd1 = -c4 * t_066c6;
-    let t_9682b = t_f35c2 + t_30dd1;
-    let t_19d41 = T::fma(
-        k1_36 * qd1 * qd2,
-        c2,
-        T::fma(
-            -k0_03,
-            t_f38f2,
-            T::fma(-k0_12, t_f6689, T::fma(-k0_12 * qd3, t_4e495, k0_03 * qd3 * t_da82d)),
-        ),
+    let t_f996d = -c4 * t_cb23c;
+    let t_08c3e = t_b54a8 + t_f996d;
+    let t_55283 = T::fma(
+        -k0_12,
+        T::fma(qd3, t_6765f, t_543ca + t_22637),
+        T::fma(k0_03, T::fma(qd3, t_85bd6, t_d9802 - t_5edf6), k2 * t_51834),
     );
-    let t_621d5 = T::fma(
+    let t_37441 = T::fma(
         -k0_75,
-        t_19d41,
+        t_55283,
         T::fma(
             k0_012,
-            t_f6689,
+            t_65c37,
             T::fma(
                 -k0_035,
-                t_9682b,
+                t_08c3e,
                 T::fma(
-                    k0_2,
-                    t_f38f2,
+                    -t_0b3b6,
+                    t_85bd6,
                     T::fma(
-                        k0_003,
-                        t_4655b,
+                        qd3,
+                        t_ce8b1,
                         T::fma(
-                            -k0_009000000000000001,
-                            t_5534f,
-                            T::fma(
-                                -s5,
-                                t_5c96b,
-                                T::fma(
-                                    -c5,
-                                    t_66057,
-                                    T::fma(
-                                        -t_da82d,
-                                        t_a221c,
-                                        T::fma(
-                                            qd3,
-                                            t_61d92,
-                                            T::fma(-t_793fc, t_63d80, T::fma(t_b1ccb, t_8ca3b, t_f38f2)),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                            k1_2,
+                            t_358b1,
+                            t_03628 - t_e2d35 - t_83784 - t_3c1a2 + t_08c67 + t_61289,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d4ad4 = T::fma(k0_0225, qd3, T::fma(k0_012, t_da82d, t_4e495));
-    let t_e1c4b = T::fma(
+    let t_a9c79 = T::fma(k0_012, t_85bd6, T::fma(k0_0225, qd3, t_6765f));
+    let t_c1ffd = T::fma(
         k0_2,
-        t_66587,
-        T::fma(k0_003, t_793fc, (-k0_009000000000000001) * t_b1ccb),
+        t_5ac7d,
+        T::fma(k0_003, t_539a7, (-k0_009000000000000001) * t_1585f),
     );
-    let t_f138b = T::fma(
+    let t_b30f6 = T::fma(
         k3,
-        t_49855,
+        t_ad38e,
         T::fma(
             -k0_009000000000000001,
-            t_f38f2,
+            t_358b1,
             T::fma(
                 k0_005,
-                t_4655b,
+                t_63bce,
                 T::fma(
                     k0_5,
-                    t_5534f,
+                    t_196b3,
                     T::fma(
                         s5,
-                        t_66057,
+                        t_f69e9,
                         T::fma(
                             -c5,
-                            t_5c96b,
-                            T::fma(-t_66587, t_8ca3b, t_793fc * t_e1c4b),
+                            t_12a57,
+                            T::fma(-t_5ac7d, t_64601, t_539a7 * t_c1ffd),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8a0fe = t_6b19e * t_f5ae1;
-    let t_cb5fa = -t_6a79e * t_18412;
-    let t_c4682 = -s6 * t_a4d80;
-    let t_7c712 = -k0_02 * t_dca87;
-    let t_a431b = -k0_0003 * t_bdbd0;
-    let t_e171b = k0_0006 * t_da701;
-    let t_7d4a8 = -c6 * t_91975;
-    let t_0b0f7 = T::fma(
+    let t_82d43 = t_65c97 * t_919c5;
+    let t_5c807 = -t_600f7 * t_04ea0;
+    let t_a1ecc = -s6 * t_d1012;
+    let t_92d14 = -k0_02 * t_a37ab;
+    let t_5d192 = -k0_0003 * t_b8a65;
+    let t_f826c = k0_0006 * t_ea897;
+    let t_faaf8 = -c6 * t_aa9ac;
+    let t_21a35 = T::fma(
         -k3,
-        t_8129d,
+        t_7ba01,
         T::fma(
             k0_003,
-            t_f38f2,
+            t_358b1,
             T::fma(
                 k0_45,
-                t_4655b,
+                t_63bce,
                 T::fma(
                     k0_005,
-                    t_5534f,
+                    t_196b3,
                     T::fma(
-                        -t_b1ccb,
-                        t_e1c4b,
+                        -t_1585f,
+                        t_c1ffd,
                         T::fma(
-                            t_66587,
-                            t_63d80,
-                            t_8a0fe + t_cb5fa + t_c4682 + t_7c712 + t_a431b + t_e171b
-                                + t_7d4a8,
+                            t_5ac7d,
+                            t_198e9,
+                            t_82d43 + t_5c807 + t_a1ecc + t_92d14 + t_5d192 + t_f826c
+                                + t_faaf8,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7a414 = T::fma(
+    let t_22cd4 = T::fma(
         -k3,
-        t_19d41,
+        t_55283,
         T::fma(
             k0_012,
-            t_f38f2,
+            t_358b1,
             T::fma(
                 k1_2,
-                t_f6689,
+                t_65c37,
                 T::fma(
                     k0_67,
-                    t_9682b,
+                    t_08c3e,
                     T::fma(
                         -s4,
-                        t_0b0f7,
-                        T::fma(c4, t_f138b, T::fma(-qd3, t_d4ad4, t_4e495 * t_a221c)),
+                        t_21a35,
+                        T::fma(c4, t_b30f6, T::fma(-qd3, t_a9c79, t_0b3b6 * t_6765f)),
                     ),
                 ),
             ),
         ),
     );
-    let t_292a5 = k25 * t_19d41;
-    let t_d55ad = T::fma(-k0_04 * qd1 * qd2, s2, (-k0_7 * qd1 * qd2) * c2);
-    let t_8dab3 = T::fma(k0_093, qd2, T::fma(-k6 * qd1, s2, k0_008 * qd1 * c2));
-    let t_c8732 = T::fma(
+    let t_5660c = k25 * t_55283;
+    let t_2fb9c = qd1 * qd2 * T::fma(-k0_04, s2, (-k0_7) * c2);
+    let t_c730f = T::fma(-k6, s2, k0_008 * c2);
+    let t_440ec = T::fma(
         -c2,
         T::fma(
             k0_8,
-            t_d55ad,
+            t_2fb9c,
             T::fma(
-                -k0_008 * qd1 * qd2,
-                c2,
+                -t_2aa3b,
+                t_37441,
                 T::fma(
-                    -k0_8 * qd1 * qd2,
-                    s2,
+                    t_e003f,
+                    t_22cd4,
                     T::fma(
-                        -t_2aa3b,
-                        t_621d5,
-                        T::fma(
-                            t_e003f,
-                            t_7a414,
-                            T::fma(-qd2, t_8dab3, (-qd1 * s2) * t_c0701),
-                        ),
+                        -qd2,
+                        T::fma(qd1, t_c730f, k0_093 * qd2),
+                        qd1
+                            * T::fma(
+                                -k0_008,
+                                t_7a959,
+                                s2 * T::fma(-k0_8, qd2, t_c88df + t_97365),
+                            ),
                     ),
                 ),
             ),
         ),
         T::fma(
             -k0_26,
-            T::fma(k40, t_d55ad, t_f35c2 + t_30dd1 + t_292a5),
+            T::fma(k40, t_2fb9c, t_b54a8 + t_f996d + t_5660c),
             T::fma(
                 s2,
                 T::fma(
                     k14,
-                    t_d55ad,
+                    t_2fb9c,
                     T::fma(
-                        -k6 * qd1 * qd2,
-                        c2,
+                        -k0_68,
+                        t_b54a8 + t_f996d + t_5660c,
                         T::fma(
-                            -k0_008 * qd1 * qd2,
-                            s2,
+                            t_2aa3b,
+                            t_22cd4,
                             T::fma(
-                                -k0_68,
-                                t_f35c2 + t_30dd1 + t_292a5,
+                                t_e003f,
+                                t_37441,
                                 T::fma(
-                                    t_2aa3b,
-                                    t_7a414,
-                                    T::fma(
-                                        t_e003f,
-                                        t_621d5,
-                                        T::fma(-qd1 * c2, t_c0701, qd2 * t_a0a41),
-                                    ),
+                                    qd2,
+                                    T::fma(qd1, t_b4992, (-k0_12) * qd2),
+                                    qd1
+                                        * T::fma(
+                                            -qd2,
+                                            t_c8115,
+                                            c2 * T::fma(-k6, qd2, t_c88df + t_97365),
+                                        ),
                                 ),
                             ),
                         ),
@@ -667,317 +600,268 @@ pub fn forward_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8d216 = c4 * c4;
-    let t_3200f = c5 * c5;
+    let t_11bd2 = k0_024294999999999997 * c6;
+    let t_0e7fd = -k0_01294 * s6;
+    let t_2ead2 = -t_11bd2 - t_0e7fd + k0_0003;
+    let t_2372c = s5 * t_2ead2;
     let t_89240 = c6 * c6;
-    let t_265a6 = k0_32762 * t_89240;
-    let t_2acd5 = -k0_00284 * c6 * s6;
-    let t_2b738 = s6 * s6;
-    let t_49a41 = k0_33612 * t_2b738;
-    let t_8b7f9 = t_265a6 + t_2acd5 + t_49a41 + k0_03;
-    let t_749e3 = t_3200f * t_8b7f9;
-    let t_77841 = T::fma(k0_01294, c6, T::fma(k0_024295000000000004, s6, k0_0003));
-    let t_3ef4b = -k2 * c5 * s5 * t_77841;
-    let t_10481 = s5 * s5;
-    let t_2c541 = k0_0655 * t_10481;
-    let t_d723a = t_749e3 + t_3ef4b + t_2c541 + k1_25;
-    let t_f12fb = t_8d216 * t_d723a;
-    let t_7b655 = -k0_024295000000000004 * c6;
-    let t_4e5b0 = k0_01294 * s6;
-    let t_d3ac6 = t_7b655 + t_4e5b0 + k0_0003;
-    let t_74ccc = T::fma(
-        k0_00142,
-        t_89240 - t_2b738,
-        T::fma(-k0_008499999999999992 * c6, s6, -k0_0006),
+    let t_8f9dd = T::fma(
+        -k0_0085 * c6,
+        s6,
+        T::fma(k0_00142, t_89240 - s6 * s6, -k0_0006),
     );
-    let t_8ca8f = T::fma(c5, t_74ccc, T::fma(-s5, t_d3ac6, k0_005));
-    let t_722c9 = -k2 * c4 * s4 * t_8ca8f;
-    let t_b16d7 = s4 * s4;
-    let t_f40cd = k0_32762 * t_2b738;
-    let t_33580 = k0_00284 * c6 * s6;
+    let t_0f658 = c5 * t_8f9dd;
+    let t_1ccd5 = -t_2372c + t_0f658 + k0_005;
+    let t_35979 = c4 * t_1ccd5;
+    let t_1b188 = k0_32762 * s6;
+    let t_9be96 = k0_00142 * c6;
+    let t_75bed = s6 * T::fma(k2, t_9be96, t_1b188);
     let t_c5011 = k0_33612 * t_89240;
-    let t_dd6c0 = t_f40cd + t_33580 + t_c5011 + k1_22;
-    let t_c0ca3 = t_b16d7 * t_dd6c0;
-    let t_93879 = T::fma(k0_1, s6, k0_05 * c6);
-    let t_2688a = T::fma(-k1_21, s5, (-c5) * t_93879);
-    let t_d6588 = T::fma(k0_1, c6, (-k0_05) * s6);
-    let t_a8019 = k0_035 * T::fma(-k2 * s4, t_d6588, T::fma(k2 * c4, t_2688a, k0_77));
-    let t_f821d = k0_67 * T::fma(k2_42, c5, T::fma(-k2 * s5, t_93879, k8_74));
-    let t_b84ae = c4 * t_2688a;
-    let t_2ded1 = -s4 * t_d6588;
-    let t_086a0 = -k0_035 * (t_b84ae + t_2ded1 + k0_77);
-    let t_d9948 = t_b84ae + t_2ded1;
-    let t_d96c7 = -k0_035 * t_d9948;
-    let t_51c2a = t_f12fb + t_722c9 + t_c0ca3 + t_a8019 + t_f821d + t_086a0 + t_d96c7
-        + k1_56;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_92f4e = T::fma(
-        t_77841,
-        t_3200f - t_10481,
-        T::fma(
-            c5 * s5,
-            t_265a6 + t_2acd5 + t_49a41 - k0_03549999999999997,
-            -k0_009000000000000001,
-        ),
-    );
-    let t_4169f = c4 * t_92f4e;
-    let t_cd3da = T::fma(c5, t_d3ac6, T::fma(s5, t_74ccc, k0_003));
-    let t_ca682 = -s4 * t_cd3da;
-    let t_c370a = k1_21 * c5;
-    let t_f67c2 = -s5 * t_93879;
-    let t_0c08c = t_c370a + t_f67c2 + k11_74;
-    let t_88abc = T::fma(
-        -k0_67,
-        t_d9948,
-        T::fma(-k0_035, t_0c08c, t_4169f + t_ca682 + k0_102),
-    );
-    let t_2ea82 = t_10481 * t_8b7f9;
-    let t_5c58b = k2 * c5 * s5 * t_77841;
+    let t_17968 = t_75bed + t_c5011 + k1_22;
+    let t_820f7 = s4 * T::fma(s4, t_17968, (-k2) * t_35979);
+    let t_8d216 = c4 * c4;
+    let t_ab557 = k0_024294999999999997 * s6;
+    let t_ced38 = -k0_01294 * c6;
+    let t_029ce = t_ab557 - t_ced38 + k0_0003;
+    let t_c62cf = c5 * t_029ce;
+    let t_1f498 = -k2 * t_c62cf;
+    let t_67bd2 = s5 * T::fma(k0_0655, s5, t_1f498);
+    let t_3200f = c5 * c5;
+    let t_157d5 = -k2 * t_9be96;
+    let t_8256b = s6 * T::fma(k0_33612, s6, t_157d5);
+    let t_265a6 = k0_32762 * t_89240;
+    let t_558ad = t_8256b + t_265a6 + k0_03;
+    let t_32065 = t_3200f * t_558ad;
+    let t_ae0cd = t_67bd2 + t_32065 + k1_25;
+    let t_4e840 = t_8d216 * t_ae0cd;
+    let t_704d2 = k0_01 * c6;
+    let t_ddde2 = -k0_02 * s6;
+    let t_c7c19 = t_704d2 - t_ddde2;
+    let t_bf0b0 = k5 * s5 * t_c7c19;
+    let t_71c92 = -k1_21 * c5;
+    let t_6c061 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_bf0b0, k8_74));
+    let t_d88f3 = T::fma(-k1_21, s5, (-k5 * c5) * t_c7c19);
+    let t_44312 = c4 * t_d88f3;
+    let t_cbe70 = k0_01 * s6;
+    let t_31a2b = -k0_02 * c6;
+    let t_9aa68 = k5 * (-t_cbe70 - t_31a2b);
+    let t_cddad = s4 * t_9aa68;
+    let t_24acb = s5 * t_558ad;
     let t_44ea9 = k0_0655 * t_3200f;
-    let t_235fa = t_c370a + t_f67c2 - k3;
-    let t_38ead = T::fma(
-        -k0_67,
-        t_235fa,
-        T::fma(
-            -k0_67,
-            t_0c08c,
-            t_2ea82 + t_5c58b + t_44ea9 + t_a8019 + t_f821d + k1_2225,
-        ),
+    let t_fe027 = t_e003f * t_e003f;
+    let t_affcd = T::fma(
+        t_3200f - s5 * s5,
+        t_029ce,
+        T::fma(c5 * s5, t_8256b + t_265a6 - k0_03550000000000003, -k0_009000000000000001),
     );
-    let t_07234 = t_2aa3b * t_2aa3b;
-    let t_3b13b = t_b84ae + t_2ded1 + k1_52;
-    let t_9420f = t_c370a + t_f67c2 + k8_74;
-    let t_73950 = k0_68
-        * T::fma(-k2 * t_2aa3b, t_9420f, T::fma(k2 * t_e003f, t_3b13b, k31_96));
-    let t_1760a = t_e003f * t_3b13b;
-    let t_eb0ab = -t_2aa3b * t_9420f;
-    let t_2044d = t_e003f * t_9420f;
-    let t_bacbf = t_2aa3b * t_3b13b;
-    let t_1bdc5 = T::fma(
+    let t_d3f31 = c4 * t_affcd;
+    let t_3a3e2 = s5 * t_8f9dd;
+    let t_1d353 = c5 * t_2ead2;
+    let t_dd16f = t_3a3e2 + t_1d353 + k0_003;
+    let t_e210b = -s4 * t_dd16f;
+    let t_26450 = T::fma(
+        -k0_67,
+        t_44312 - t_cddad,
+        T::fma(-k0_035, -t_71c92 - t_bf0b0 + k11_74, t_d3f31 + t_e210b + k0_102),
+    );
+    let t_b9102 = -t_71c92 - t_bf0b0 + k8_74;
+    let t_9f696 = t_e003f * t_b9102;
+    let t_f9308 = t_44312 - t_cddad + k1_52;
+    let t_8b7ec = t_2aa3b * t_f9308;
+    let t_a60c0 = t_820f7 + t_4e840 + t_6c061 + k1_56;
+    let t_ddd88 = t_e003f * t_26450;
+    let t_fdf9e = s5 * T::fma(k2, t_c62cf, t_24acb);
+    let t_476cf = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_44312, k0_77));
+    let t_c7c01 = t_fdf9e + t_44ea9 + t_476cf + k1_2225;
+    let t_fbba2 = t_e003f * t_f9308;
+    let t_d569e = t_2aa3b * t_b9102;
+    let t_ed23b = -k2 * t_d569e;
+    let t_96631 = T::fma(
         k0_26,
         T::fma(
             k2 * c2,
-            t_2044d + t_bacbf + k0_8,
-            T::fma(k2 * s2, t_1760a + t_eb0ab + k17_96, k22_62),
+            t_9f696 + t_8b7ec + k0_8,
+            T::fma(k2 * s2, t_fbba2 - t_d569e + k17_96, k22_62),
         ),
         T::fma(
-            t_6d34d,
+            c2 * c2,
             T::fma(
-                t_38ead,
                 t_fe027,
-                T::fma(
-                    k2 * t_2aa3b * t_e003f,
-                    t_88abc,
-                    T::fma(t_51c2a, t_07234, t_73950 + k10_899999999999999),
-                ),
-            ),
-            T::fma(
-                -k2 * c2 * s2,
-                T::fma(
-                    -k0_68,
-                    t_2044d + t_bacbf,
-                    T::fma(
-                        t_88abc,
-                        t_fe027 - t_07234,
-                        T::fma(
-                            t_2aa3b * t_e003f,
-                            T::fma(
-                                -t_10481,
-                                t_8b7f9,
-                                T::fma(
-                                    -k0_0655,
-                                    t_3200f,
-                                    T::fma(
-                                        k0_67,
-                                        t_235fa,
-                                        T::fma(
-                                            k0_67,
-                                            t_0c08c,
-                                            t_3ef4b + t_f12fb + t_722c9 + t_c0ca3 + t_086a0 + t_d96c7
-                                                + k0_33750000000000013,
-                                        ),
-                                    ),
-                                ),
-                            ),
-                            k0_288,
-                        ),
-                    ),
-                ),
-                T::fma(
-                    c2 * c2,
-                    T::fma(
-                        -k0_68,
-                        t_1760a + t_eb0ab,
-                        T::fma(
-                            -k0_68,
-                            t_1760a + t_eb0ab + k31_96,
-                            T::fma(
-                                t_38ead,
-                                t_07234,
-                                T::fma(
-                                    -k2 * t_2aa3b * t_e003f,
-                                    t_88abc,
-                                    T::fma(t_51c2a, t_fe027, t_73950 + k0_8160000000000001),
-                                ),
-                            ),
-                        ),
-                    ),
-                    k3_5,
-                ),
-            ),
-        ),
-    );
-    let t_6fc05 = k1 / t_1bdc5;
-    let t_9506e = -k0_33612 * t_89240;
-    let t_31e5d = -k0_32762 * t_2b738;
-    let t_83d43 = -s4 * t_2688a;
-    let t_fdde7 = T::fma(-c4, t_d6588, t_83d43);
-    let t_9b30f = T::fma(
-        -k0_035,
-        t_fdde7,
-        T::fma(
-            -c4 * s4,
-            t_2acd5 + t_749e3 + t_3ef4b + t_2c541 + t_9506e + t_31e5d
-                + k0_02999999999999997,
-            T::fma(-t_8ca8f, t_8d216 - t_b16d7, -k0_02),
-        ),
-    );
-    let t_29ff0 = t_e003f * t_9b30f;
-    let t_a1817 = -c4 * t_cd3da;
-    let t_550fa = -s4 * t_92f4e;
-    let t_0a1cf = T::fma(-k0_67, t_fdde7, t_a1817 + t_550fa + k0_0225);
-    let t_29c01 = -t_2aa3b * t_0a1cf;
-    let t_93c5f = t_2aa3b * t_9b30f;
-    let t_cff49 = t_e003f * t_0a1cf;
-    let t_4ba5f = t_93c5f + t_cff49;
-    let t_c9ad5 = t_29ff0 + t_29c01;
-    let t_faab4 = T::fma(
-        -c2,
-        t_c9ad5,
-        T::fma(
-            s2,
-            t_4ba5f,
-            T::fma(
-                -s2,
-                t_93c5f + t_cff49 + k0_093,
-                c2 * T::fma(-k0_68, t_fdde7, t_29ff0 + t_29c01 - k0_12),
-            ),
-        ),
-    );
-    let t_37b46 = t_faab4 * t_6fc05;
-    let t_13f82 = s5 * t_93879;
-    let t_71c92 = -k1_21 * c5;
-    let t_89347 = T::fma(t_2aa3b, t_13f82 + t_71c92 - k8_74, t_1760a);
-    let t_2d8bb = T::fma(-t_faab4, t_37b46, T::fma(-k1_36, t_89347, t_73950 + k11_116));
-    let t_87cf1 = k1 / t_2d8bb;
-    let t_fe93f = T::fma(-k0_35 * qd1, s2, k0_02 * qd1 * c2);
-    let t_918d4 = -c5 * t_9a0ca;
-    let t_41595 = -s5 * t_8d76a;
-    let t_0190f = k12
-        * T::fma(
-            k0_25,
-            t_793fc * t_793fc,
-            T::fma(k0_25, t_b1ccb * t_b1ccb, t_963a9 + t_535b3 + t_4e7c0 + t_fd1a9),
-        );
-    let t_473da = T::fma(-k0_03, t_4e495, (-k0_12) * t_da82d);
-    let t_a3899 = T::fma(-t_da82d, t_473da, T::fma(k0_12, t_1fea2, t_963a9 + t_fd1a9));
-    let t_eccd7 = c4 * t_a011a;
-    let t_bbb1d = -s4 * t_066c6;
-    let t_13f0a = T::fma(-k0_03, t_1fea2, T::fma(t_4e495, t_473da, t_abd8b + t_436fc));
-    let t_413db = T::fma(
-        -t_c8732,
-        t_37b46,
-        T::fma(
-            -qd1 * c2,
-            t_8dab3,
-            T::fma(
-                -k0_68,
+                t_a60c0,
                 T::fma(
                     t_2aa3b,
-                    T::fma(k25, t_13f0a, t_eccd7 + t_bbb1d),
-                    t_e003f * T::fma(k25, t_a3899, t_918d4 + t_41595 + t_0190f),
+                    T::fma(t_2aa3b, t_c7c01, (-k2) * t_ddd88),
+                    k0_8160000000000001,
                 ),
+            ),
+            T::fma(
+                s2,
                 T::fma(
-                    k14,
+                    s2,
                     T::fma(
-                        -qd1 * c2,
-                        t_fe93f,
-                        T::fma(-k0_02, t_e579a, t_b371f + t_1853f),
-                    ),
-                    T::fma(
-                        k0_8,
+                        k0_68,
+                        T::fma(k2, t_fbba2, t_ed23b + k31_96),
                         T::fma(
-                            k0_35,
-                            t_e579a,
-                            T::fma(-qd1 * s2, t_fe93f, t_0c3c4 + t_c26cb),
-                        ),
-                        T::fma(
-                            k0_093 * qd1 * qd2,
-                            c2,
+                            t_fe027,
+                            t_c7c01,
                             T::fma(
-                                -k0_12 * qd1 * qd2,
-                                s2,
-                                T::fma(-qd1 * s2, t_a0a41, tau2),
+                                t_2aa3b,
+                                T::fma(k2, t_ddd88, t_2aa3b * t_a60c0),
+                                k10_899999999999999,
                             ),
                         ),
                     ),
+                    (-k2 * c2)
+                        * T::fma(
+                            -k0_68,
+                            t_9f696 + t_8b7ec,
+                            T::fma(
+                                t_fe027 - t_2aa3b * t_2aa3b,
+                                t_26450,
+                                T::fma(
+                                    t_2aa3b * t_e003f,
+                                    T::fma(
+                                        s5,
+                                        t_1f498 - t_24acb,
+                                        T::fma(
+                                            k0_035,
+                                            T::fma(k2, t_cddad, T::fma(-k2, t_44312, -k0_77)),
+                                            t_820f7 + t_4e840 + t_6c061 - t_44ea9 + k0_3375,
+                                        ),
+                                    ),
+                                    k0_28800000000000003,
+                                ),
+                            ),
+                        ),
                 ),
+                k3_5,
             ),
         ),
     );
-    let t_02f30 = T::fma(-s2, t_4ba5f, c2 * t_c9ad5);
-    let t_4a532 = T::fma(-t_02f30, t_37b46, k0_68 * t_89347);
-    let t_f4dee = t_4a532 * t_87cf1;
-    let t_c05ba = t_02f30 * t_6fc05;
-    let t_913f8 = T::fma(
-        -t_4a532,
-        t_f4dee,
+    let t_a9632 = k1 / t_96631;
+    let t_f7723 = t_2aa3b * (t_bf0b0 + t_71c92 - k8_74);
+    let t_4c6bb = -s4 * t_d88f3;
+    let t_43c50 = c4 * t_9aa68;
+    let t_b2ad2 = t_4c6bb - t_43c50;
+    let t_90fb7 = T::fma(c2, T::fma(-k0_68, t_b2ad2, -k0_12), t_0409f);
+    let t_1bba0 = T::fma(
+        -t_a9632,
+        t_90fb7 * t_90fb7,
+        T::fma(k0_68, T::fma(-k2, t_f7723, t_ed23b + k31_96), k11_116),
+    );
+    let t_31f8a = k1 / t_1bba0;
+    let t_81827 = qd1 * s2;
+    let t_01dce = qd1 * c2;
+    let t_61993 = T::fma(-qd1, T::fma(-k0_35, s2, k0_02 * c2), (-k0_26) * qd1);
+    let t_76c84 = -c5 * t_b625a;
+    let t_790e3 = -s5 * t_20bb7;
+    let t_8e22f = k12
+        * T::fma(
+            -k0_25,
+            -t_1585f * t_1585f - t_539a7 * t_539a7,
+            t_535b3 + t_d48d8 + t_88273 + t_de6f0,
+        );
+    let t_98aa3 = T::fma(-k0_03, t_6765f, (-k0_12) * t_85bd6);
+    let t_fbb59 = T::fma(-t_98aa3, t_85bd6, T::fma(k0_12, t_1fea2, t_d48d8 + t_de6f0));
+    let t_ccdcc = c4 * t_1391e;
+    let t_6fd2f = -s4 * t_cb23c;
+    let t_bbd9e = T::fma(t_98aa3, t_6765f, T::fma(-k0_03, t_1fea2, t_7942c + t_88c63));
+    let t_24f50 = t_90fb7 * t_a9632;
+    let t_7cc83 = T::fma(
+        -t_440ec,
+        t_24f50,
         T::fma(
-            -t_02f30,
-            t_c05ba,
+            -k0_68,
+            T::fma(
+                t_2aa3b,
+                T::fma(k25, t_bbd9e, t_ccdcc + t_6fd2f),
+                t_e003f * T::fma(k25, t_fbb59, t_76c84 + t_790e3 + t_8e22f),
+            ),
+            T::fma(
+                k40,
+                T::fma(
+                    k0_35,
+                    T::fma(t_61993, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
+                    k0_02 * T::fma(t_61993, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                ),
+                T::fma(qd1, T::fma(-t_c730f, t_01dce, (-t_b4992) * t_81827), tau2),
+            ),
+        ),
+    );
+    let t_eaade = s6 * (t_157d5 - t_1b188);
+    let t_28d66 = T::fma(
+        -k0_035,
+        t_b2ad2,
+        T::fma(
+            -c4 * s4,
+            t_67bd2 + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
+            T::fma(-(t_8d216 - s4 * s4), t_1ccd5, -k0_02),
+        ),
+    );
+    let t_2c898 = -c4 * t_dd16f;
+    let t_44ff3 = -s4 * t_affcd;
+    let t_a45dc = T::fma(-k0_67, t_b2ad2, t_2c898 + t_44ff3 + k0_0225);
+    let t_6e074 = T::fma(
+        -s2,
+        T::fma(t_e003f, t_a45dc, t_2aa3b * t_28d66),
+        c2 * T::fma(-t_2aa3b, t_a45dc, t_e003f * t_28d66),
+    );
+    let t_53f79 = T::fma(-t_6e074, t_24f50, k0_68 * (t_fbba2 + t_f7723));
+    let t_75889 = T::fma(
+        -t_31f8a,
+        t_53f79 * t_53f79,
+        T::fma(
+            -t_a9632,
+            t_6e074 * t_6e074,
             T::fma(
                 t_8d216,
-                t_dd6c0,
+                t_17968,
                 T::fma(
-                    k2 * c4 * s4,
-                    t_8ca8f,
-                    T::fma(t_b16d7, t_d723a, t_a8019 + t_f821d + k1_8825),
+                    s4,
+                    T::fma(k2, t_35979, s4 * t_ae0cd),
+                    t_6c061 + t_476cf + k1_8825,
                 ),
             ),
         ),
     );
-    let t_059c8 = k1 / t_913f8;
-    let t_cb3c3 = T::fma(
-        -t_f4dee,
-        t_413db,
+    let t_483f0 = k1 / t_75889;
+    let t_6a406 = t_6e074 * t_a9632;
+    let t_a6487 = t_31f8a * t_53f79;
+    let t_4bd89 = T::fma(
+        -t_7cc83,
+        t_a6487,
         T::fma(
-            -t_c8732,
-            t_c05ba,
+            -t_440ec,
+            t_6a406,
             T::fma(
                 -k0_035,
-                t_918d4 + t_41595 + t_0190f,
+                t_76c84 + t_790e3 + t_8e22f,
                 T::fma(
                     k0_02,
-                    t_f6689,
+                    t_65c37,
                     T::fma(
                         -k0_0225,
-                        t_f38f2,
+                        t_358b1,
                         T::fma(
-                            -k0_75,
-                            t_a3899,
+                            k0_67,
+                            t_ccdcc + t_6fd2f,
                             T::fma(
-                                -k3,
-                                t_13f0a,
+                                c4,
+                                t_21a35,
                                 T::fma(
-                                    k0_67,
-                                    t_eccd7 + t_bbb1d,
+                                    s4,
+                                    t_b30f6,
                                     T::fma(
-                                        c4,
-                                        t_0b0f7,
+                                        -t_a9c79,
+                                        t_85bd6,
                                         T::fma(
-                                            s4,
-                                            t_f138b,
-                                            T::fma(-t_da82d, t_d4ad4, T::fma(t_4e495, t_61d92, tau3)),
+                                            t_ce8b1,
+                                            t_6765f,
+                                            T::fma(
+                                                k25,
+                                                T::fma(-k0_03, t_fbb59, (-k0_12) * t_bbd9e),
+                                                tau3,
+                                            ),
                                         ),
                                     ),
                                 ),
@@ -988,308 +872,281 @@ pub fn forward_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    let t_0f56b = T::fma(k0_05, s6, (-k0_1) * c6);
-    let t_e81ae = T::fma(c4, t_0f56b, t_83d43);
-    let t_8cc83 = T::fma(-c4, t_2688a, (-s4) * t_0f56b);
-    let t_02bdd = T::fma(k0_67, t_8cc83, t_4169f + t_ca682);
-    let t_a104a = T::fma(-k0_035, t_8cc83, t_2ea82 + t_5c58b + t_44ea9 + k0_2);
-    let t_0017d = T::fma(
+    let t_be642 = t_cbe70 + t_31a2b;
+    let t_ab52f = k5 * s4;
+    let t_486cb = T::fma(-t_be642, t_ab52f, -t_44312);
+    let t_73a9e = T::fma(k0_67, t_486cb, t_d3f31 + t_e210b);
+    let t_c0684 = T::fma(-k0_035, t_486cb, t_fdf9e + t_44ea9 + k0_2);
+    let t_5023a = T::fma(
         k0_26,
-        t_8cc83,
+        t_486cb,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_8cc83, T::fma(t_2aa3b, t_02bdd, t_e003f * t_a104a)),
-            c2 * T::fma(-t_2aa3b, t_a104a, t_e003f * t_02bdd),
+            T::fma(-k0_68, t_486cb, T::fma(t_2aa3b, t_73a9e, t_e003f * t_c0684)),
+            c2 * T::fma(-t_2aa3b, t_c0684, t_e003f * t_73a9e),
         ),
     );
-    let t_9bcb2 = T::fma(-t_0017d, t_37b46, k0_68 * t_2aa3b * t_e81ae);
-    let t_f5442 = T::fma(
-        -t_9bcb2,
-        t_f4dee,
-        T::fma(-t_0017d, t_c05ba, T::fma(-k0_67, t_e81ae, t_a1817 + t_550fa)),
+    let t_e148c = k5 * c4;
+    let t_65a18 = T::fma(t_be642, t_e148c, t_4c6bb);
+    let t_2aa18 = T::fma(-t_5023a, t_24f50, k0_68 * t_2aa3b * t_65a18);
+    let t_57d94 = T::fma(
+        -t_2aa18,
+        t_a6487,
+        T::fma(-t_5023a, t_6a406, T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3)),
     );
-    let t_bb0c1 = t_f5442 * t_059c8;
-    let t_064f1 = t_0017d * t_6fc05;
-    let t_8afe1 = t_9bcb2 * t_87cf1;
-    let t_b7754 = T::fma(
-        -t_f5442,
-        t_bb0c1,
+    let t_e25de = T::fma(
+        -t_483f0,
+        t_57d94 * t_57d94,
         T::fma(
-            -t_9bcb2,
-            t_8afe1,
-            T::fma(-t_0017d, t_064f1, t_2ea82 + t_5c58b + t_44ea9 + k0_2),
+            -t_31f8a,
+            t_2aa18 * t_2aa18,
+            T::fma(-t_a9632, t_5023a * t_5023a, t_fdf9e + t_44ea9 + k0_2),
         ),
     );
-    let t_bf56a = k1 / t_b7754;
-    let t_40422 = T::fma(
-        -t_bb0c1,
-        t_cb3c3,
+    let t_32c49 = k1 / t_e25de;
+    let t_beee4 = t_a9632 * t_5023a;
+    let t_601d3 = t_31f8a * t_2aa18;
+    let t_3afda = t_483f0 * t_57d94;
+    let t_679ae = T::fma(
+        -t_4bd89,
+        t_3afda,
         T::fma(
-            -t_8afe1,
-            t_413db,
+            -t_7cc83,
+            t_601d3,
             T::fma(
-                -t_c8732,
-                t_064f1,
+                -t_440ec,
+                t_beee4,
                 T::fma(
-                    -t_b1ccb,
-                    t_8ca3b,
-                    T::fma(
-                        k0_009000000000000001,
-                        t_5534f,
-                        T::fma(
-                            -k0_003,
-                            t_4655b,
-                            T::fma(
-                                -k0_2,
-                                t_f38f2,
-                                T::fma(
-                                    s5,
-                                    t_5c96b,
-                                    T::fma(c5, t_66057, T::fma(t_793fc, t_63d80, tau4)),
-                                ),
-                            ),
-                        ),
-                    ),
+                    -k0_2,
+                    t_358b1,
+                    tau4 + t_e2d35 + t_83784 + t_3c1a2 - t_61289 - t_08c67 - t_03628,
                 ),
             ),
         ),
     );
-    let t_e22ac = -s5 * t_74ccc;
-    let t_a1adc = -c5 * t_d3ac6;
-    let t_98f00 = T::fma(s5, t_d3ac6, (-c5) * t_74ccc);
-    let t_dfe4c = t_2acd5 + t_9506e + t_31e5d - k0_02;
-    let t_ae902 = t_13f82 + t_71c92;
-    let t_41085 = T::fma(-k0_67 * s4, t_ae902, T::fma(-s4, t_dfe4c, c4 * t_98f00));
-    let t_56a47 = T::fma(k0_035 * s4, t_ae902, t_e22ac + t_a1adc);
-    let t_e0b84 = T::fma(
-        -k0_26 * s4,
-        t_ae902,
+    let t_16193 = t_bf0b0 + t_71c92;
+    let t_3d81d = T::fma(-k0_67, t_16193, t_c5011 - t_eaade + k0_02);
+    let t_a7352 = t_2372c - t_0f658;
+    let t_b2d94 = T::fma(c4, t_a7352, s4 * t_3d81d);
+    let t_f3f87 = s4 * t_16193;
+    let t_e5692 = T::fma(k0_035, t_f3f87, -t_3a3e2 - t_1d353);
+    let t_72d96 = T::fma(
+        -k0_26,
+        t_f3f87,
         T::fma(
             -s2,
-            T::fma(k0_68 * s4, t_ae902, T::fma(t_2aa3b, t_41085, t_e003f * t_56a47)),
-            c2 * T::fma(-t_2aa3b, t_56a47, t_e003f * t_41085),
+            T::fma(k0_68, t_f3f87, T::fma(t_2aa3b, t_b2d94, t_e003f * t_e5692)),
+            c2 * T::fma(-t_2aa3b, t_e5692, t_e003f * t_b2d94),
         ),
     );
-    let t_a6f70 = T::fma(
-        -t_e0b84,
-        t_37b46,
-        k0_68 * T::fma(c4 * t_2aa3b, t_ae902, t_e003f * t_2688a),
+    let t_0e099 = T::fma(
+        -t_72d96,
+        t_24f50,
+        k0_68 * T::fma(c4 * t_2aa3b, t_16193, t_e003f * t_d88f3),
     );
-    let t_f02f3 = T::fma(
-        -t_a6f70,
-        t_f4dee,
+    let t_50d18 = t_72d96 * t_a9632;
+    let t_dd70c = T::fma(
+        -t_0e099,
+        t_a6487,
         T::fma(
-            -t_e0b84,
-            t_c05ba,
+            -t_6e074,
+            t_50d18,
+            T::fma(k0_035, t_d88f3, T::fma(-s4, t_a7352, c4 * t_3d81d)),
+        ),
+    );
+    let t_fce17 = t_483f0 * t_dd70c;
+    let t_bbd67 = T::fma(
+        -t_57d94,
+        t_fce17,
+        T::fma(-t_0e099, t_601d3, T::fma(-t_5023a, t_50d18, -t_3a3e2 - t_1d353)),
+    );
+    let t_21633 = T::fma(
+        -t_32c49,
+        t_bbd67 * t_bbd67,
+        T::fma(
+            -t_483f0,
+            t_dd70c * t_dd70c,
             T::fma(
-                -k0_67 * c4,
-                t_ae902,
-                T::fma(k0_035, t_2688a, T::fma(-c4, t_dfe4c, (-s4) * t_98f00)),
+                -t_31f8a,
+                t_0e099 * t_0e099,
+                T::fma(-t_a9632, t_72d96 * t_72d96, t_75bed + t_c5011 + k0_02),
             ),
         ),
     );
-    let t_c3385 = T::fma(
-        -t_f02f3,
-        t_bb0c1,
-        T::fma(-t_a6f70, t_8afe1, T::fma(-t_e0b84, t_064f1, t_e22ac + t_a1adc)),
-    );
-    let t_87404 = t_c3385 * t_bf56a;
-    let t_4aa44 = t_e0b84 * t_6fc05;
-    let t_3f006 = t_a6f70 * t_87cf1;
-    let t_50371 = t_f02f3 * t_059c8;
-    let t_49f25 = T::fma(
-        -t_c3385,
-        t_87404,
+    let t_42043 = k1 / t_21633;
+    let t_2ab11 = t_31f8a * t_0e099;
+    let t_c62ea = t_32c49 * t_bbd67;
+    let t_e6d4a = T::fma(
+        -t_679ae,
+        t_c62ea,
         T::fma(
-            -t_f02f3,
-            t_50371,
+            -t_4bd89,
+            t_fce17,
             T::fma(
-                -t_a6f70,
-                t_3f006,
-                T::fma(-t_e0b84, t_4aa44, t_f40cd + t_33580 + t_c5011 + k0_02),
-            ),
-        ),
-    );
-    let t_44b45 = k1 / t_49f25;
-    let t_72e60 = T::fma(
-        -t_87404,
-        t_40422,
-        T::fma(
-            -t_50371,
-            t_cb3c3,
-            T::fma(
-                -t_3f006,
-                t_413db,
+                -t_7cc83,
+                t_2ab11,
                 T::fma(
-                    -t_c8732,
-                    t_4aa44,
-                    t_8a0fe + t_cb5fa + t_c4682 + t_7c712 + t_a431b + t_e171b + t_7d4a8
-                        + tau5,
+                    -t_440ec,
+                    t_50d18,
+                    tau5 + t_82d43 + t_5c807 + t_a1ecc + t_92d14 + t_5d192 + t_f826c
+                        + t_faaf8,
                 ),
             ),
         ),
     );
-    let t_87461 = T::fma(-k0_024295000000000004, s6, (-k0_01294) * c6);
-    let t_50bc1 = T::fma(-k0_035500000000000004, s5, (-c5) * t_87461);
-    let t_6673c = t_7b655 + t_4e5b0;
-    let t_ba6c1 = T::fma(-k0_05, c6, (-k0_1) * s6);
-    let t_76417 = T::fma(-c4, t_ba6c1, s4 * c5 * t_d6588);
-    let t_83ff5 = T::fma(k0_67, t_76417, T::fma(-s4, t_6673c, c4 * t_50bc1));
-    let t_82bc5 = k0_035500000000000004 * c5;
-    let t_cb813 = -s5 * t_87461;
-    let t_d5b2e = T::fma(-k0_035, t_76417, t_82bc5 + t_cb813);
-    let t_e5178 = T::fma(
+    let t_7dce7 = t_ced38 - t_ab557;
+    let t_1f971 = T::fma(-k0_03550000000000004, s5, (-c5) * t_7dce7);
+    let t_474f7 = -t_11bd2 - t_0e7fd;
+    let t_42777 = t_ddde2 - t_704d2;
+    let t_b8537 = T::fma(-t_42777, t_e148c, c5 * t_cddad);
+    let t_171d5 = T::fma(k0_67, t_b8537, T::fma(-s4, t_474f7, c4 * t_1f971));
+    let t_4ad37 = k0_03550000000000004 * c5;
+    let t_49bb0 = -s5 * t_7dce7;
+    let t_48692 = T::fma(-k0_035, t_b8537, t_4ad37 + t_49bb0);
+    let t_da7cd = T::fma(
         k0_26,
-        t_76417,
+        t_b8537,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_76417, T::fma(t_2aa3b, t_83ff5, t_e003f * t_d5b2e)),
-            c2 * T::fma(-t_2aa3b, t_d5b2e, t_e003f * t_83ff5),
+            T::fma(-k0_68, t_b8537, T::fma(t_2aa3b, t_171d5, t_e003f * t_48692)),
+            c2 * T::fma(-t_2aa3b, t_48692, t_e003f * t_171d5),
         ),
     );
-    let t_f3749 = T::fma(-s4, t_ba6c1, (-c4 * c5) * t_d6588);
-    let t_86daa = T::fma(
-        -t_e5178,
-        t_37b46,
-        k0_68 * T::fma(t_2aa3b, t_f3749, (-s5 * t_e003f) * t_d6588),
+    let t_fa31f = s5 * t_9aa68;
+    let t_88e8d = T::fma(-t_42777, t_ab52f, (-c5) * t_43c50);
+    let t_0b6ed = T::fma(
+        -t_da7cd,
+        t_24f50,
+        k0_68 * T::fma(t_2aa3b, t_88e8d, (-t_e003f) * t_fa31f),
     );
-    let t_a6d1a = T::fma(
-        -t_86daa,
-        t_f4dee,
+    let t_08e7b = t_da7cd * t_a9632;
+    let t_88869 = T::fma(
+        -t_0b6ed,
+        t_a6487,
         T::fma(
-            -t_e5178,
-            t_c05ba,
+            -t_6e074,
+            t_08e7b,
             T::fma(
                 -k0_67,
-                t_f3749,
-                T::fma(-k0_035 * s5, t_d6588, T::fma(-c4, t_6673c, (-s4) * t_50bc1)),
+                t_88e8d,
+                T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
             ),
         ),
     );
-    let t_ad29f = T::fma(
-        -t_a6d1a,
-        t_bb0c1,
-        T::fma(-t_86daa, t_8afe1, T::fma(-t_e5178, t_064f1, t_82bc5 + t_cb813)),
+    let t_a3b0a = t_483f0 * t_88869;
+    let t_9073d = T::fma(
+        -t_57d94,
+        t_a3b0a,
+        T::fma(-t_0b6ed, t_601d3, T::fma(-t_5023a, t_08e7b, t_4ad37 + t_49bb0)),
     );
-    let t_77e75 = T::fma(
-        -t_ad29f,
-        t_87404,
+    let t_d48e4 = t_32c49 * t_9073d;
+    let t_24be8 = T::fma(
+        -t_bbd67,
+        t_d48e4,
         T::fma(
-            -t_a6d1a,
-            t_50371,
+            -t_dd70c,
+            t_a3b0a,
+            T::fma(-t_0b6ed, t_2ab11, T::fma(-t_da7cd, t_50d18, t_11bd2 + t_0e7fd)),
+        ),
+    );
+    let t_ccd48 = t_42043 * t_24be8;
+    let t_d7170 = T::fma(
+        -t_42043,
+        t_24be8 * t_24be8,
+        T::fma(
+            -t_32c49,
+            t_9073d * t_9073d,
             T::fma(
-                -t_86daa,
-                t_3f006,
+                -t_483f0,
+                t_88869 * t_88869,
                 T::fma(
-                    -t_e5178,
-                    t_4aa44,
-                    T::fma(k0_024295000000000004, c6, (-k0_01294) * s6),
+                    -t_31f8a,
+                    t_0b6ed * t_0b6ed,
+                    T::fma(-t_a9632, t_da7cd * t_da7cd, k0_035500000000000004),
                 ),
             ),
         ),
     );
-    let t_a36cb = t_77e75 * t_44b45;
-    let t_3dcd2 = t_e5178 * t_6fc05;
-    let t_e5e48 = t_86daa * t_87cf1;
-    let t_037b0 = t_a6d1a * t_059c8;
-    let t_91577 = t_ad29f * t_bf56a;
-    let t_d4b1a = T::fma(
-        -t_77e75,
-        t_a36cb,
-        T::fma(
-            -t_ad29f,
-            t_91577,
-            T::fma(
-                -t_a6d1a,
-                t_037b0,
-                T::fma(
-                    -t_86daa,
-                    t_e5e48,
-                    T::fma(-t_e5178, t_3dcd2, k0_035499999999999976),
-                ),
-            ),
-        ),
-    );
-    let t_18512 = (k1 / t_d4b1a)
+    let t_fb216 = t_31f8a * t_0b6ed;
+    let t_799af = (k1 / t_d7170)
         * T::fma(
-            -t_a36cb,
-            t_72e60,
+            -t_e6d4a,
+            t_ccd48,
             T::fma(
-                -t_91577,
-                t_40422,
+                -t_679ae,
+                t_d48e4,
                 T::fma(
-                    -t_037b0,
-                    t_cb3c3,
+                    -t_4bd89,
+                    t_a3b0a,
                     T::fma(
-                        -t_e5e48,
-                        t_413db,
+                        -t_7cc83,
+                        t_fb216,
                         T::fma(
-                            -t_c8732,
-                            t_3dcd2,
-                            t_dc51e + t_970d5 + t_05697 + t_a8146 + t_3d880 + t_dc9fd
-                                + t_aab7f + t_0594c + t_b8836 + t_d04f8 + t_2d64e + t_b35f9
-                                + tau6,
+                            -t_440ec,
+                            t_08e7b,
+                            tau6 + t_65f6e + t_2d105 + t_72353 + t_a7ccd + t_d4546
+                                + t_ec293,
                         ),
                     ),
                 ),
             ),
         );
-    let t_8ed91 = T::fma(-t_a36cb, t_18512, t_44b45 * t_72e60);
-    let t_cee97 = T::fma(
-        -t_91577,
-        t_18512,
-        T::fma(-t_87404, t_8ed91, t_bf56a * t_40422),
+    let t_8bbf7 = T::fma(-t_ccd48, t_799af, t_42043 * t_e6d4a);
+    let t_1b185 = T::fma(
+        -t_d48e4,
+        t_799af,
+        T::fma(-t_8bbf7, t_c62ea, t_32c49 * t_679ae),
     );
-    let t_e1eb5 = T::fma(
-        -t_037b0,
-        t_18512,
-        T::fma(-t_50371, t_8ed91, T::fma(-t_bb0c1, t_cee97, t_059c8 * t_cb3c3)),
+    let t_c9b30 = T::fma(
+        -t_a3b0a,
+        t_799af,
+        T::fma(-t_8bbf7, t_fce17, T::fma(-t_1b185, t_3afda, t_483f0 * t_4bd89)),
     );
-    let t_4bc91 = T::fma(
-        -t_e5e48,
-        t_18512,
+    let t_1242b = T::fma(
+        -t_fb216,
+        t_799af,
         T::fma(
-            -t_3f006,
-            t_8ed91,
-            T::fma(-t_8afe1, t_cee97, T::fma(-t_f4dee, t_e1eb5, t_87cf1 * t_413db)),
+            -t_8bbf7,
+            t_2ab11,
+            T::fma(-t_1b185, t_601d3, T::fma(-t_c9b30, t_a6487, t_31f8a * t_7cc83)),
         ),
     );
-    // q̈, joint 1: LDLᵀ solve with the recursions' M and bias · value #9cff5c01
+    // q̈, joint 1: LDLᵀ solve with the recursions' M and bias · value #d97036ef
     let qdd_1 = T::fma(
-        -t_3dcd2,
-        t_18512,
+        -t_08e7b,
+        t_799af,
         T::fma(
-            -t_4aa44,
-            t_8ed91,
+            -t_8bbf7,
+            t_50d18,
             T::fma(
-                -t_064f1,
-                t_cee97,
-                T::fma(-t_c05ba, t_e1eb5, T::fma(-t_37b46, t_4bc91, t_c8732 * t_6fc05)),
+                -t_1b185,
+                t_beee4,
+                T::fma(-t_c9b30, t_6a406, T::fma(-t_1242b, t_24f50, t_440ec * t_a9632)),
             ),
         ),
     );
-    // q̈, joint 2: LDLᵀ solve with the recursions' M and bias · value #f00470bd
-    let qdd_2 = t_4bc91;
-    // q̈, joint 3: LDLᵀ solve with the recursions' M and bias · value #9f83ffc1
-    let qdd_3 = t_e1eb5;
-    // q̈, joint 4: LDLᵀ solve with the recursions' M and bias · value #6ba1ed60
-    let qdd_4 = t_cee97;
-    // q̈, joint 5: LDLᵀ solve with the recursions' M and bias · value #fb64500d
-    let qdd_5 = t_8ed91;
-    // q̈, joint 6: LDLᵀ solve with the recursions' M and bias · value #458a607a
-    let qdd_6 = t_18512;
-    // pivot D_1 of the LDLᵀ of the composite-body M · value #065a6602
-    let d_1 = t_1bdc5;
-    // pivot D_2 of the LDLᵀ of the composite-body M · value #66df0102
-    let d_2 = t_2d8bb;
-    // pivot D_3 of the LDLᵀ of the composite-body M · value #e342aad5
-    let d_3 = t_913f8;
-    // pivot D_4 of the LDLᵀ of the composite-body M · value #df5681d4
-    let d_4 = t_b7754;
-    // pivot D_5 of the LDLᵀ of the composite-body M · value #f39fad07
-    let d_5 = t_49f25;
-    // pivot D_6 of the LDLᵀ of the composite-body M · value #5b962368
-    let d_6 = t_d4b1a;
+    // q̈, joint 2: LDLᵀ solve with the recursions' M and bias · value #27244418
+    let qdd_2 = t_1242b;
+    // q̈, joint 3: LDLᵀ solve with the recursions' M and bias · value #8e45965b
+    let qdd_3 = t_c9b30;
+    // q̈, joint 4: LDLᵀ solve with the recursions' M and bias · value #b86babcd
+    let qdd_4 = t_1b185;
+    // q̈, joint 5: LDLᵀ solve with the recursions' M and bias · value #5d175e4b
+    let qdd_5 = t_8bbf7;
+    // q̈, joint 6: LDLᵀ solve with the recursions' M and bias · value #bf645763
+    let qdd_6 = t_799af;
+    // pivot D_1 of the LDLᵀ of the composite-body M · value #e250306d
+    let d_1 = t_96631;
+    // pivot D_2 of the LDLᵀ of the composite-body M · value #f5c72d01
+    let d_2 = t_1bba0;
+    // pivot D_3 of the LDLᵀ of the composite-body M · value #12babd75
+    let d_3 = t_75889;
+    // pivot D_4 of the LDLᵀ of the composite-body M · value #05cff317
+    let d_4 = t_e25de;
+    // pivot D_5 of the LDLᵀ of the composite-body M · value #ba389d36
+    let d_5 = t_21633;
+    // pivot D_6 of the LDLᵀ of the composite-body M · value #30f4448d
+    let d_6 = t_d7170;
     ForwardDynamics {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         d: [d_1, d_2, d_3, d_4, d_5, d_6],

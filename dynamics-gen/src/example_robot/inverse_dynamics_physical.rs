@@ -24,9 +24,12 @@ pub fn inverse_dynamics_physical<T: super::Real>(
     let k0_000044999999999999996 = T::splat(0.000044999999999999996);
     let k0_0003 = T::splat(0.0003);
     let k0_0004 = T::splat(0.0004);
+    let k0_00042 = T::splat(0.00042);
     let k0_00045 = T::splat(0.00045);
+    let k0_000495 = T::splat(0.000495);
     let k0_0006 = T::splat(0.0006);
     let k0_001 = T::splat(0.001);
+    let k0_0010400000000000001 = T::splat(0.0010400000000000001);
     let k0_002 = T::splat(0.002);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
@@ -37,28 +40,29 @@ pub fn inverse_dynamics_physical<T: super::Real>(
     let k0_02 = T::splat(0.02);
     let k0_0225 = T::splat(0.0225);
     let k0_03 = T::splat(0.03);
+    let k0_033 = T::splat(0.033);
     let k0_035 = T::splat(0.035);
     let k0_04 = T::splat(0.04);
+    let k0_042 = T::splat(0.042);
     let k0_05 = T::splat(0.05);
+    let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_08 = T::splat(0.08);
     let k0_093 = T::splat(0.093);
-    let k0_1 = T::splat(0.1);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
     let k0_2 = T::splat(0.2);
+    let k0_238 = T::splat(0.238);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
     let k0_35 = T::splat(0.35);
-    let k0_4 = T::splat(0.4);
     let k0_45 = T::splat(0.45);
     let k0_5 = T::splat(0.5);
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
-    let k0_75 = T::splat(0.75);
-    let k0_79 = T::splat(0.79);
     let k0_8 = T::splat(0.8);
     let k1_2 = T::splat(1.2);
     let k1_5 = T::splat(1.5);
+    let k2 = T::splat(2.0);
     let k3 = T::splat(3.0);
     let k3_5 = T::splat(3.5);
     let k4 = T::splat(4.0);
@@ -67,364 +71,276 @@ pub fn inverse_dynamics_physical<T: super::Real>(
     let k6_2 = T::splat(6.2);
     let k9_80665 = T::splat(9.80665);
     let k12 = T::splat(12.0);
-    let k14 = T::splat(14.0);
     let k25 = T::splat(25.0);
     let k40 = T::splat(40.0);
+    let t_81827 = qd1 * s2;
+    let t_4ea92 = T::fma(-qd2, t_81827, qdd1 * c2);
+    let t_6916c = qdd1 * s2;
+    let t_261eb = qd1 * c2 * qd2;
+    let t_aa6c3 = -t_6916c - t_261eb;
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_d9bac = T::fma(-qd1 * qd2, s2, qdd1 * c2);
-    let t_ce43b = T::fma(-qd1 * qd2, c2, (-qdd1) * s2);
+    let t_e8c41 = qd3 * c4;
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
+    let t_4cfe0 = qd1 * T::fma(-s2, t_2aa3b, c2 * t_e003f);
+    let t_5087f = s4 * t_4cfe0;
+    let t_1c454 = t_e8c41 + qd5 + t_5087f;
+    let t_b820a = T::fma(c4, t_4cfe0, (-qd3) * s4);
+    let t_6765f = qd1 * T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_5ac7d = qd4 + t_6765f;
+    let t_220d7 = T::fma(-s5, t_5ac7d, (-c5) * t_b820a);
+    let t_410ee = T::fma(-s6, t_220d7, c6 * t_1c454);
+    let t_fa366 = c5 * t_5ac7d;
+    let t_2023c = s5 * t_b820a;
+    let t_603b5 = qd6 + t_fa366 - t_2023c;
+    let t_45079 = qd6 * t_410ee;
+    let t_169bd = qdd3 * c4;
     let t_df17e = -qd2 + qd3;
-    let t_e82d1 = -qd1 * s2 * t_e003f;
-    let t_66518 = -qd1 * c2 * t_2aa3b;
-    let t_4e495 = t_e82d1 + t_66518;
-    let t_428e9 = T::fma(t_df17e, t_4e495, T::fma(t_ce43b, t_2aa3b, t_d9bac * t_e003f));
-    let t_da82d = T::fma(-qd1 * s2, t_2aa3b, qd1 * c2 * t_e003f);
-    let t_793fc = T::fma(-s4, t_da82d, (-qd3) * c4);
-    let t_1a35b = T::fma(qd4, t_793fc, T::fma(-qdd3, s4, c4 * t_428e9));
-    let t_dd881 = t_ce43b * t_e003f;
-    let t_69ca8 = -t_d9bac * t_2aa3b;
-    let t_f24f8 = -t_df17e * t_da82d;
-    let t_fabf6 = t_dd881 + t_69ca8 + t_f24f8 + qdd4;
-    let t_66587 = t_e82d1 + t_66518 + qd4;
-    let t_b1ccb = T::fma(-qd3, s4, c4 * t_da82d);
-    let t_6b19e = T::fma(s5, t_b1ccb, (-c5) * t_66587);
-    let t_226a8 = T::fma(qd5, t_6b19e, T::fma(-s5, t_fabf6, (-c5) * t_1a35b));
-    let t_a9414 = T::fma(qd4, t_b1ccb, T::fma(qdd3, c4, T::fma(s4, t_428e9, qdd5)));
-    let t_6a2c7 = T::fma(qd3, c4, T::fma(s4, t_da82d, qd5));
-    let t_6a79e = T::fma(-s5, t_66587, (-c5) * t_b1ccb);
-    let t_b1534 = T::fma(-s6, t_6a79e, c6 * t_6a2c7);
-    let t_32df5 = T::fma(qd6, t_b1534, T::fma(s6, t_a9414, c6 * t_226a8));
-    let t_6279d = T::fma(s6, t_6a2c7, c6 * t_6a79e);
-    let t_7b8ef = T::fma(-qd6, t_6279d, T::fma(-s6, t_226a8, c6 * t_a9414));
-    let t_3cfe8 = T::fma(qd5, t_6a79e, T::fma(c5, t_fabf6, T::fma(-s5, t_1a35b, qdd6)));
-    let t_82638 = T::fma(c5, t_66587, T::fma(-s5, t_b1ccb, qd6));
-    let t_32e70 = T::fma(k0_03, t_82638, T::fma(k0_00045, t_b1534, (-k0_001) * t_6279d));
-    let t_d2a58 = T::fma(k0_00045, t_82638, T::fma(k0_05, t_b1534, k0_0004 * t_6279d));
-    let t_b7ded = qd1 * qd1;
-    let t_0c3c4 = -k0_26 * t_b7ded * s2;
+    let t_1dfc7 = T::fma(t_df17e, t_6765f, T::fma(t_aa6c3, t_2aa3b, t_4ea92 * t_e003f));
+    let t_8d79e = s4 * t_1dfc7;
+    let t_b1c35 = qd4 * t_b820a;
+    let t_20331 = t_169bd + qdd5 + t_8d79e + t_b1c35;
+    let t_69b37 = s6 * t_20331;
+    let t_483c3 = qdd3 * s4;
+    let t_40978 = c4 * t_1dfc7;
+    let t_eb9ea = -t_e8c41 - t_5087f;
+    let t_46854 = qd4 * t_eb9ea;
+    let t_2df2a = -t_483c3 + t_40978 + t_46854;
+    let t_cc457 = t_aa6c3 * t_e003f;
+    let t_e94b2 = -t_4ea92 * t_2aa3b;
+    let t_49bfe = -t_df17e * t_4cfe0;
+    let t_c5d09 = t_cc457 + t_e94b2 + qdd4 + t_49bfe;
+    let t_1336f = -t_fa366 + t_2023c;
+    let t_8936d = T::fma(qd5, t_1336f, T::fma(-s5, t_c5d09, (-c5) * t_2df2a));
+    let t_5473c = c6 * t_8936d;
+    let t_70e81 = T::fma(t_410ee, t_603b5, -t_45079 - t_69b37 - t_5473c);
+    let t_1fea2 = qd3 * qd3;
     let t_c26cb = k9_80665 * c2;
     let t_e579a = qd2 * qd2;
-    let t_38cab = T::fma(
-        -k0_68,
-        t_e579a,
-        T::fma(-k0_68 * t_b7ded, s2 * s2, t_0c3c4 + t_c26cb),
-    );
-    let t_abd8b = t_e003f * t_38cab;
+    let t_bc1de = qd1 * qd1 * T::fma(-k0_68, s2, -k0_26);
+    let t_df333 = T::fma(s2, t_bc1de, T::fma(-k0_68, t_e579a, t_c26cb));
+    let t_7942c = t_e003f * t_df333;
     let t_b371f = -k9_80665 * s2;
-    let t_1853f = -k0_26 * t_b7ded * c2;
-    let t_00ff8 = T::fma(
-        -k0_68 * t_b7ded * c2,
-        s2,
-        T::fma(k0_68, qdd2, t_b371f + t_1853f),
+    let t_2a2e6 = T::fma(c2, t_bc1de, T::fma(k0_68, qdd2, t_b371f));
+    let t_33c71 = t_2aa3b * t_2a2e6;
+    let t_c42af = T::fma(-k0_035, t_6765f, k0_67 * t_4cfe0);
+    let t_b3a37 = T::fma(
+        t_c42af,
+        t_6765f,
+        T::fma(-k0_035, t_1fea2, T::fma(-k0_67, qdd3, t_7942c + t_33c71)),
     );
-    let t_0e6b9 = t_2aa3b * t_00ff8;
-    let t_c157f = T::fma(-k0_035, t_4e495, k0_67 * t_da82d);
-    let t_1fea2 = qd3 * qd3;
-    let t_5d24d = T::fma(
-        -k0_035,
-        t_1fea2,
-        T::fma(t_4e495, t_c157f, T::fma(-k0_67, qdd3, t_abd8b + t_0e6b9)),
-    );
-    let t_f2a22 = c4 * t_5d24d;
-    let t_91cd1 = t_dd881 + t_69ca8 + t_f24f8;
-    let t_ccdb9 = T::fma(
-        -k0_26,
-        qdd1,
+    let t_3b271 = s4 * t_b3a37;
+    let t_1790c = k0_26 * qdd1;
+    let t_de32d = t_cc457 + t_e94b2 + t_49bfe;
+    let t_62e29 = T::fma(
+        -k0_67,
+        t_1dfc7,
         T::fma(
-            -k0_68 * qd1 * qd2,
-            c2,
+            k0_035,
+            t_de32d,
             T::fma(
-                -k0_67,
-                t_428e9,
-                T::fma(
-                    -k0_035 * qd3,
-                    t_da82d,
-                    T::fma(
-                        -k0_67 * qd3,
-                        t_4e495,
-                        T::fma(k0_035, t_91cd1, k0_68 * t_ce43b),
-                    ),
-                ),
+                k0_68,
+                T::fma(-k2, t_261eb, -t_6916c),
+                T::fma(qd3, T::fma(-k0_035, t_4cfe0, (-k0_67) * t_6765f), -t_1790c),
             ),
         ),
     );
-    let t_7ed04 = s4 * t_ccdb9;
-    let t_080bc = t_f2a22 + t_7ed04;
-    let t_caef6 = -s5 * t_080bc;
-    let t_25d80 = t_e003f * t_00ff8;
-    let t_963a9 = -t_2aa3b * t_38cab;
+    let t_37bcd = c4 * t_62e29;
+    let t_2b8d4 = t_3b271 - t_37bcd;
+    let t_c44c5 = c6 * t_2b8d4;
+    let t_90f8f = c4 * t_b3a37;
+    let t_e5f46 = s4 * t_62e29;
+    let t_88a3c = t_90f8f + t_e5f46;
     let t_36b1f = k0_035 * qdd3;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_4e7c0 = -t_da82d * t_c157f;
-    let t_817d3 = t_25d80 + t_963a9 + t_36b1f + t_535b3 + t_4e7c0;
-    let t_18dbb = c5 * t_817d3;
-    let t_12679 = t_6279d * t_6279d;
-    let t_6c3ce = t_b1534 * t_b1534;
-    let t_b371c = -k0_02 * t_32df5;
-    let t_8fa3d = T::fma(-k0_08, t_6279d, k0_01 * t_82638);
-    let t_56f88 = T::fma(k0_02, t_82638, k0_08 * t_b1534);
-    let t_ce988 = T::fma(
-        -t_b1534,
-        t_56f88,
+    let t_6cf9b = t_e003f * t_2a2e6;
+    let t_d48d8 = -t_2aa3b * t_df333;
+    let t_7b142 = -t_c42af * t_4cfe0;
+    let t_1fe14 = t_36b1f + t_535b3 + t_6cf9b + t_d48d8 + t_7b142;
+    let t_108f7 = T::fma(-s5, t_1fe14, (-c5) * t_88a3c);
+    let t_cb6e6 = -s6 * t_108f7;
+    let t_e72db = s5 * t_2df2a;
+    let t_cec82 = c5 * t_c5d09;
+    let t_5be0d = qd5 * t_220d7;
+    let t_0ff61 = qdd6 - t_e72db + t_cec82 + t_5be0d;
+    let t_6e9e6 = t_5473c + t_69b37 + t_45079;
+    let t_3d3b1 = T::fma(k0_02, t_603b5, k0_08 * t_410ee);
+    let t_aa6de = T::fma(s6, t_1c454, c6 * t_220d7);
+    let t_f7d79 = T::fma(-k0_01, t_410ee, (-k0_02) * t_aa6de);
+    let t_c594f = T::fma(
+        -t_aa6de,
+        t_f7d79,
         T::fma(
-            t_6279d,
-            t_8fa3d,
-            T::fma(
-                -k0_01,
-                t_7b8ef,
-                T::fma(
-                    -k0_158,
-                    t_6c3ce,
-                    T::fma(-k0_158, t_12679, t_caef6 + t_18dbb + t_b371c),
-                ),
-            ),
-        ),
-    );
-    let t_ac09b = T::fma(-c4, t_ccdb9, s4 * t_5d24d);
-    let t_152d7 = c6 * t_ac09b;
-    let t_c1092 = T::fma(-s5, t_817d3, (-c5) * t_080bc);
-    let t_115e3 = -s6 * t_c1092;
-    let t_b4cd8 = T::fma(-k0_01, t_b1534, (-k0_02) * t_6279d);
-    let t_468bb = T::fma(
-        -t_6279d,
-        t_b4cd8,
-        T::fma(
-            t_82638,
-            t_56f88,
+            t_603b5,
+            t_3d3b1,
             T::fma(
                 -k0_08,
-                t_32df5,
-                T::fma(
-                    k0_01,
-                    t_3cfe8,
-                    T::fma(
-                        k0_158 * t_b1534,
-                        t_82638,
-                        T::fma(-k0_158, t_32df5, t_152d7 + t_115e3),
-                    ),
-                ),
+                t_6e9e6,
+                T::fma(k0_01, t_0ff61, T::fma(k0_158, t_70e81, t_c44c5 + t_cb6e6)),
             ),
         ),
     );
-    let t_6789f = T::fma(
-        k0_003,
-        t_82638,
-        T::fma(k0_000044999999999999996, t_b1534, (-k0_00004) * t_6279d),
-    );
-    let t_3d788 = T::fma(
-        k0_000044999999999999996,
-        t_82638,
-        T::fma(k0_002, t_b1534, k0_00002 * t_6279d),
-    );
-    let t_046a5 = T::fma(k0_02 * t_b1534, t_82638, t_152d7 + t_115e3 + t_b371c);
-    let t_3d0cf = T::fma(
-        -k0_02,
-        t_046a5,
+    let t_b00f7 = -t_aa6de * t_aa6de - t_410ee * t_410ee;
+    let t_c8e3f = s5 * t_88a3c;
+    let t_8c91f = c5 * t_1fe14;
+    let t_43bf0 = c6 * t_20331;
+    let t_5389c = -s6 * t_8936d;
+    let t_99d79 = -qd6 * t_aa6de;
+    let t_288a3 = t_43bf0 + t_5389c + t_99d79;
+    let t_71a67 = T::fma(-k0_08, t_aa6de, k0_01 * t_603b5);
+    let t_b8a72 = T::fma(
+        -t_410ee,
+        t_3d3b1,
         T::fma(
-            -t_82638,
-            t_3d788,
+            t_aa6de,
+            t_71a67,
             T::fma(
-                t_b1534,
-                t_6789f,
+                -k0_01,
+                t_288a3,
+                T::fma(-k0_02, t_6e9e6, T::fma(k0_158, t_b00f7, -t_c8e3f + t_8c91f)),
+            ),
+        ),
+    );
+    let t_eea00 = -k0_001 * t_aa6de;
+    let t_d5ba5 = k0_00045 * t_410ee;
+    let t_ae233 = k0_03 * t_603b5;
+    let t_63fca = -k0_00004 * t_aa6de;
+    let t_d16e7 = k0_000044999999999999996 * t_410ee;
+    let t_dbfe9 = k0_003 * t_603b5;
+    let t_5a551 = k0_00045 * t_603b5;
+    let t_ae3e7 = k0_05 * t_410ee;
+    let t_c3880 = k0_0004 * t_aa6de;
+    let t_2d23b = k0_000044999999999999996 * t_603b5;
+    let t_e8dd1 = k0_002 * t_410ee;
+    let t_ffd7c = k0_00002 * t_aa6de;
+    let t_754dd = -t_5a551 - t_ae3e7 - t_c3880 - t_2d23b - t_e8dd1 - t_ffd7c;
+    let t_58475 = T::fma(k0_02, t_70e81, t_c44c5 + t_cb6e6);
+    let t_c0877 = T::fma(
+        -k0_02,
+        t_58475,
+        T::fma(
+            t_603b5,
+            t_754dd,
+            T::fma(
+                -k0_0010400000000000001,
+                t_0ff61,
                 T::fma(
-                    -k0_00004,
-                    t_3cfe8,
+                    k0_00042,
+                    t_288a3,
                     T::fma(
-                        k0_00002,
-                        t_7b8ef,
+                        k0_042,
+                        t_6e9e6,
                         T::fma(
-                            k0_002,
-                            t_32df5,
-                            T::fma(
-                                -k0_79,
-                                t_468bb,
-                                T::fma(
-                                    -k0_4,
-                                    t_468bb,
-                                    T::fma(
-                                        -k0_1,
-                                        t_ce988,
-                                        T::fma(
-                                            -t_82638,
-                                            t_d2a58,
-                                            T::fma(
-                                                t_b1534,
-                                                t_32e70,
-                                                T::fma(
-                                                    -k0_001,
-                                                    t_3cfe8,
-                                                    T::fma(k0_0004, t_7b8ef, k0_04 * t_32df5),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                            t_410ee,
+                            t_eea00 + t_d5ba5 + t_ae233 + t_63fca + t_d16e7 + t_dbfe9,
+                            k5 * T::fma(-k0_02, t_b8a72, (-k0_238) * t_c594f),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_817c7 = T::fma(-k0_001, t_82638, T::fma(k0_0004, t_b1534, k0_04 * t_6279d));
-    let t_b99e3 = c6 * t_c1092;
-    let t_06884 = s6 * t_ac09b;
-    let t_b5088 = T::fma(
-        -t_82638,
-        t_8fa3d,
+    let t_0b982 = T::fma(t_aa6de, t_603b5, t_43bf0 + t_5389c + t_99d79);
+    let t_2b77e = c6 * t_108f7;
+    let t_02934 = s6 * t_2b8d4;
+    let t_23c2a = T::fma(
+        -t_603b5,
+        t_71a67,
         T::fma(
-            t_b1534,
-            t_b4cd8,
+            t_410ee,
+            t_f7d79,
             T::fma(
                 k0_02,
-                t_3cfe8,
-                T::fma(
-                    k0_08,
-                    t_7b8ef,
-                    T::fma(
-                        k0_158 * t_6279d,
-                        t_82638,
-                        T::fma(k0_158, t_7b8ef, t_b99e3 + t_06884),
-                    ),
-                ),
+                t_0ff61,
+                T::fma(k0_08, t_288a3, T::fma(k0_158, t_0b982, t_2b77e + t_02934)),
             ),
         ),
     );
-    let t_c7ca1 = T::fma(
-        -k0_00004,
-        t_82638,
-        T::fma(k0_00002, t_b1534, k0_002 * t_6279d),
-    );
-    let t_4363e = T::fma(
-        k0_02 * t_6279d,
-        t_82638,
-        T::fma(k0_02, t_7b8ef, t_b99e3 + t_06884),
-    );
-    let t_24ae9 = T::fma(
+    let t_03978 = k0_04 * t_aa6de;
+    let t_d3258 = k0_0004 * t_410ee;
+    let t_2a0ce = -k0_001 * t_603b5;
+    let t_42dac = k0_002 * t_aa6de;
+    let t_e9324 = k0_00002 * t_410ee;
+    let t_7baa6 = -k0_00004 * t_603b5;
+    let t_0ea62 = t_03978 + t_d3258 + t_2a0ce + t_42dac + t_e9324 + t_7baa6;
+    let t_53278 = T::fma(k0_02, t_0b982, t_2b77e + t_02934);
+    let t_36d64 = T::fma(
         k0_02,
-        t_4363e,
+        t_53278,
         T::fma(
-            -t_6279d,
-            t_6789f,
+            t_603b5,
+            t_0ea62,
             T::fma(
-                t_82638,
-                t_c7ca1,
+                k0_000495,
+                t_0ff61,
                 T::fma(
-                    k0_000044999999999999996,
-                    t_3cfe8,
+                    k0_052000000000000005,
+                    t_288a3,
                     T::fma(
-                        k0_002,
-                        t_7b8ef,
+                        t_aa6de,
+                        -t_ae233 - t_d5ba5 - t_eea00 - t_dbfe9 - t_d16e7 - t_63fca,
                         T::fma(
-                            k0_00002,
-                            t_32df5,
-                            T::fma(
-                                k0_79,
-                                t_b5088,
-                                T::fma(
-                                    -k0_05,
-                                    t_ce988,
-                                    T::fma(
-                                        k0_4,
-                                        t_b5088,
-                                        T::fma(
-                                            -t_6279d,
-                                            t_32e70,
-                                            T::fma(
-                                                t_82638,
-                                                t_817c7,
-                                                T::fma(
-                                                    k0_00045,
-                                                    t_3cfe8,
-                                                    T::fma(k0_05, t_7b8ef, k0_0004 * t_32df5),
-                                                ),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                            k0_00042,
+                            t_6e9e6,
+                            k5 * T::fma(-k0_01, t_b8a72, k0_238 * t_23c2a),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_cd3cd = T::fma(-qd5, t_6a79e, T::fma(s5, t_1a35b, (-c5) * t_fabf6));
-    let t_a2d69 = k0_0003 * t_cd3cd;
-    let t_695ca = k0_0003 * t_6b19e;
-    let t_6dd36 = T::fma(k0_02, t_6a2c7, T::fma(-k0_0006, t_6a79e, t_695ca));
-    let t_18412 = T::fma(k0_0003, t_6a2c7, T::fma(k0_03, t_6b19e, k0_0003 * t_6a79e));
-    let t_51027 = T::fma(
-        -t_6a2c7,
-        t_18412,
+    let t_6f62a = t_e72db - t_cec82 - t_5be0d;
+    let t_0e171 = k0_0003 * t_6f62a;
+    let t_e6fbb = k0_0003 * t_1336f;
+    let t_7635f = T::fma(k0_02, t_1c454, T::fma(-k0_0006, t_220d7, t_e6fbb));
+    let t_0c493 = T::fma(k0_0003, t_1c454, T::fma(k0_03, t_1336f, k0_0003 * t_220d7));
+    let t_b9dc8 = T::fma(
+        -t_1c454,
+        t_0c493,
         T::fma(
-            t_6b19e,
-            t_6dd36,
+            t_1336f,
+            t_7635f,
             T::fma(
                 -k0_0006,
-                t_a9414,
+                t_20331,
                 T::fma(
                     k0_03,
-                    t_226a8,
-                    T::fma(-s6, t_24ae9, T::fma(c6, t_3d0cf, t_a2d69)),
+                    t_8936d,
+                    T::fma(-s6, t_36d64, T::fma(c6, t_c0877, t_0e171)),
                 ),
             ),
         ),
     );
-    let t_f5ae1 = T::fma(-k0_0006, t_6a2c7, T::fma(k0_03, t_6a79e, t_695ca));
-    let t_42185 = T::fma(
-        -t_6a79e,
-        t_6dd36,
+    let t_577ce = -k0_02 * t_23c2a;
+    let t_bccdf = k0_01 * t_c594f;
+    let t_c671a = T::fma(-k0_0006, t_1c454, T::fma(k0_03, t_220d7, t_e6fbb));
+    let t_0f313 = T::fma(
+        -t_220d7,
+        t_7635f,
         T::fma(
-            t_6a2c7,
-            t_f5ae1,
+            t_1c454,
+            t_c671a,
             T::fma(
                 k0_0003,
-                t_a9414,
+                t_20331,
                 T::fma(
                     k0_03,
-                    t_cd3cd,
+                    t_6f62a,
                     T::fma(
                         k0_0003,
-                        t_226a8,
+                        t_8936d,
                         T::fma(
-                            k0_001,
-                            t_32df5,
+                            -k0_033,
+                            t_0ff61,
                             T::fma(
-                                -k0_00045,
-                                t_7b8ef,
+                                -k0_000495,
+                                t_288a3,
                                 T::fma(
-                                    -k0_03,
-                                    t_3cfe8,
+                                    t_aa6de,
+                                    t_754dd,
                                     T::fma(
-                                        -t_6279d,
-                                        t_d2a58,
-                                        T::fma(
-                                            -k0_05,
-                                            t_468bb,
-                                            T::fma(
-                                                k0_00004,
-                                                t_32df5,
-                                                T::fma(
-                                                    -k0_000044999999999999996,
-                                                    t_7b8ef,
-                                                    T::fma(
-                                                        -k0_003,
-                                                        t_3cfe8,
-                                                        T::fma(
-                                                            -t_6279d,
-                                                            t_3d788,
-                                                            T::fma(
-                                                                t_b1534,
-                                                                t_c7ca1,
-                                                                T::fma(-k0_1, t_b5088, t_b1534 * t_817c7),
-                                                            ),
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                        ),
+                                        k0_0010400000000000001,
+                                        t_6e9e6,
+                                        T::fma(t_410ee, t_0ea62, k5 * (t_577ce - t_bccdf)),
                                     ),
                                 ),
                             ),
@@ -434,372 +350,327 @@ pub fn inverse_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    let t_eac9c = T::fma(-qd4, t_b1ccb, T::fma(-s4, t_428e9, (-qdd3) * c4));
-    let t_e1c4b = T::fma(
+    let t_17edd = -t_169bd - t_8d79e - t_b1c35;
+    let t_10142 = T::fma(
         k0_2,
-        t_66587,
-        T::fma(k0_003, t_793fc, (-k0_009000000000000001) * t_b1ccb),
+        t_5ac7d,
+        T::fma(k0_003, t_eb9ea, (-k0_009000000000000001) * t_b820a),
     );
-    let t_8ca3b = T::fma(k0_003, t_66587, T::fma(k0_45, t_793fc, k0_005 * t_b1ccb));
-    let t_30061 = T::fma(
-        -k0_25 * t_793fc,
-        t_66587,
-        T::fma(k0_25, t_1a35b, T::fma(-s4, t_5d24d, c4 * t_ccdb9)),
+    let t_95fb6 = T::fma(k0_003, t_5ac7d, T::fma(k0_45, t_eb9ea, k0_005 * t_b820a));
+    let t_7d495 = T::fma(
+        -k0_25,
+        T::fma(t_eb9ea, t_5ac7d, t_483c3 - t_46854 - t_40978),
+        t_37bcd - t_3b271,
     );
-    let t_5bc6c = T::fma(
+    let t_734cd = T::fma(
         k3,
-        t_30061,
+        t_7d495,
         T::fma(
-            -t_66587,
-            t_8ca3b,
+            -t_5ac7d,
+            t_95fb6,
             T::fma(
-                t_793fc,
-                t_e1c4b,
+                t_eb9ea,
+                t_10142,
                 T::fma(
                     -k0_009000000000000001,
-                    t_fabf6,
+                    t_c5d09,
                     T::fma(
                         k0_005,
-                        t_eac9c,
-                        T::fma(k0_5, t_1a35b, T::fma(s5, t_42185, (-c5) * t_51027)),
+                        t_17edd,
+                        T::fma(k0_5, t_2df2a, T::fma(s5, t_0f313, (-c5) * t_b9dc8)),
                     ),
                 ),
             ),
         ),
     );
-    let t_63d80 = T::fma(
+    let t_602dc = s6 * t_c0877;
+    let t_2d75f = t_1336f * t_c671a;
+    let t_cc68b = t_220d7 * t_0c493;
+    let t_2d21f = k0_02 * t_20331;
+    let t_67f41 = -k0_0006 * t_8936d;
+    let t_01b59 = c6 * t_36d64;
+    let t_46412 = T::fma(
         -k0_009000000000000001,
-        t_66587,
-        T::fma(k0_005, t_793fc, k0_5 * t_b1ccb),
+        t_5ac7d,
+        T::fma(k0_005, t_eb9ea, k0_5 * t_b820a),
     );
-    let t_e091e = T::fma(
-        -k0_25 * t_b1ccb,
-        t_66587,
-        T::fma(-k0_25, t_eac9c, t_f2a22 + t_7ed04),
+    let t_42f53 = T::fma(
+        -k0_25,
+        T::fma(t_5ac7d, t_b820a, -t_169bd - t_8d79e - t_b1c35),
+        t_90f8f + t_e5f46,
     );
-    let t_9b4de = T::fma(
+    let t_a436c = T::fma(
         -k3,
-        t_e091e,
+        t_42f53,
         T::fma(
-            -t_b1ccb,
-            t_e1c4b,
+            -t_b820a,
+            t_10142,
             T::fma(
-                t_66587,
-                t_63d80,
+                t_5ac7d,
+                t_46412,
                 T::fma(
                     k0_003,
-                    t_fabf6,
+                    t_c5d09,
                     T::fma(
                         k0_45,
-                        t_eac9c,
+                        t_17edd,
                         T::fma(
                             k0_005,
-                            t_1a35b,
-                            T::fma(
-                                -c6,
-                                t_24ae9,
-                                T::fma(
-                                    k0_0006,
-                                    t_226a8,
-                                    T::fma(
-                                        -k0_0003,
-                                        t_cd3cd,
-                                        T::fma(
-                                            -k0_02,
-                                            t_a9414,
-                                            T::fma(
-                                                -t_6a79e,
-                                                t_18412,
-                                                T::fma(t_6b19e, t_f5ae1, (-s6) * t_3d0cf),
-                                            ),
-                                        ),
-                                    ),
-                                ),
-                            ),
+                            t_2df2a,
+                            -t_602dc + t_2d75f - t_cc68b - t_2d21f - t_0e171 - t_67f41
+                                - t_01b59,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_88054 = T::fma(k5, t_b5088, t_4363e);
-    let t_a56bc = T::fma(k5, t_468bb, t_046a5);
-    let t_e3305 = T::fma(k4, t_c1092, T::fma(-s6, t_a56bc, c6 * t_88054));
-    let t_43d70 = T::fma(
+    let t_70a60 = T::fma(k5, t_23c2a, t_53278);
+    let t_2c3c5 = T::fma(k5, t_c594f, t_58475);
+    let t_6d38d = T::fma(k4, t_108f7, T::fma(-s6, t_2c3c5, c6 * t_70a60));
+    let t_d5c53 = T::fma(
         k4,
-        T::fma(s5, t_080bc, (-c5) * t_817d3),
-        T::fma(
-            -k5,
-            t_ce988,
-            -T::fma(-k0_02, t_6c3ce, T::fma(-k0_02, t_12679, t_caef6 + t_18dbb)),
-        ),
+        t_c8e3f - t_8c91f,
+        T::fma(-k5, t_b8a72, -T::fma(k0_02, t_b00f7, -t_c8e3f + t_8c91f)),
     );
-    let t_0af47 = T::fma(k12, t_e091e, T::fma(s5, t_43d70, (-c5) * t_e3305));
-    let t_eb9a4 = -s4 * t_0af47;
-    let t_57cd3 = T::fma(
+    let t_2e6ea = T::fma(k12, t_42f53, T::fma(s5, t_d5c53, (-c5) * t_6d38d));
+    let t_86c86 = -s4 * t_2e6ea;
+    let t_e532b = T::fma(
         k12,
-        t_30061,
-        T::fma(-c6, t_a56bc, T::fma(-k4, t_ac09b, (-s6) * t_88054)),
+        t_7d495,
+        T::fma(-c6, t_2c3c5, T::fma(-k4, t_2b8d4, (-s6) * t_70a60)),
     );
-    let t_9b413 = -c4 * t_57cd3;
-    let t_d9b32 = t_eb9a4 + t_9b413;
-    let t_a221c = T::fma(k1_5, qd3, T::fma(k0_0225, t_4e495, (-k0_02) * t_da82d));
-    let t_d4ad4 = T::fma(k0_0225, qd3, T::fma(k0_012, t_da82d, t_4e495));
-    let t_1790c = k0_26 * qdd1;
-    let t_c68aa = T::fma(
-        -k0_12 * qd3,
-        t_4e495,
-        T::fma(
-            k0_03 * qd3,
-            t_da82d,
-            T::fma(
-                -k0_03,
-                t_91cd1,
-                T::fma(
-                    -k0_12,
-                    t_428e9,
-                    T::fma(k0_68 * qd1 * qd2, c2, T::fma(-k0_68, t_ce43b, t_1790c)),
-                ),
-            ),
-        ),
-    );
-    let t_1ec00 = T::fma(
-        -k3,
-        t_c68aa,
-        T::fma(
-            -qd3,
-            t_d4ad4,
-            T::fma(
-                t_4e495,
-                t_a221c,
-                T::fma(
-                    -k0_02,
-                    qdd3,
-                    T::fma(
-                        k0_012,
-                        t_91cd1,
-                        T::fma(
-                            k1_2,
-                            t_428e9,
-                            T::fma(k0_67, t_d9b32, T::fma(-s4, t_9b4de, c4 * t_5bc6c)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c2ce0 = -c5 * t_42185;
-    let t_67a6d = -s5 * t_51027;
-    let t_d3aa1 = -k0_009000000000000001 * t_1a35b;
-    let t_9d3f7 = k0_003 * t_eac9c;
-    let t_1f584 = k0_2 * t_fabf6;
-    let t_306b0 = t_b1ccb * t_8ca3b;
-    let t_9c8bf = -t_793fc * t_63d80;
-    let t_61d92 = T::fma(-k0_02, qd3, T::fma(k0_012, t_4e495, k1_2 * t_da82d));
-    let t_10d8e = T::fma(
-        -k0_75,
-        t_c68aa,
-        T::fma(
-            -t_da82d,
-            t_a221c,
-            T::fma(
-                qd3,
-                t_61d92,
-                T::fma(
-                    k0_0225,
-                    qdd3,
-                    T::fma(
-                        k0_012,
-                        t_428e9,
-                        T::fma(
-                            -k0_035,
-                            t_d9b32,
-                            t_c2ce0 + t_67a6d + t_d3aa1 + t_9d3f7 + t_1f584 + t_306b0
-                                + t_9c8bf + t_91cd1,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c0701 = T::fma(k6_2, qd2, T::fma(-k0_093 * qd1, s2, (-k0_12 * qd1) * c2));
-    let t_8dab3 = T::fma(k0_093, qd2, T::fma(-k6 * qd1, s2, k0_008 * qd1 * c2));
-    let t_26880 = T::fma(
-        -k0_02 * qd1 * qd2,
-        s2,
-        T::fma(
-            -k0_35 * qd1 * qd2,
-            c2,
-            T::fma(k0_35, t_ce43b, T::fma(k0_02, t_d9bac, t_1790c)),
-        ),
-    );
-    let t_99ff2 = k25 * t_c68aa;
-    let t_a0a41 = T::fma(-k0_12, qd2, T::fma(-k0_008 * qd1, s2, k0_8 * qd1 * c2));
-    // τ, joint 1: Newton–Euler recursion of the model · value #7a27c7ad
-    let tau_1 = T::fma(
-        k3_5,
-        qdd1,
-        T::fma(
-            k0_26,
-            T::fma(k40, t_26880, t_eb9a4 + t_9b413 + t_99ff2),
-            T::fma(
-                -s2,
-                T::fma(
-                    k14,
-                    t_26880,
-                    T::fma(
-                        -qd1 * c2,
-                        t_c0701,
-                        T::fma(
-                            qd2,
-                            t_a0a41,
-                            T::fma(
-                                k0_093,
-                                qdd2,
-                                T::fma(
-                                    k6,
-                                    t_ce43b,
-                                    T::fma(
-                                        k0_008,
-                                        t_d9bac,
-                                        T::fma(
-                                            -k0_68,
-                                            t_eb9a4 + t_9b413 + t_99ff2,
-                                            T::fma(t_2aa3b, t_1ec00, t_e003f * t_10d8e),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-                c2
-                    * T::fma(
-                        k0_8,
-                        t_26880,
-                        T::fma(
-                            -qd2,
-                            t_8dab3,
-                            T::fma(
-                                -qd1 * s2,
-                                t_c0701,
-                                T::fma(
-                                    -k0_12,
-                                    qdd2,
-                                    T::fma(
-                                        k0_008,
-                                        t_ce43b,
-                                        T::fma(
-                                            k0_8,
-                                            t_d9bac,
-                                            T::fma(-t_2aa3b, t_10d8e, t_e003f * t_1ec00),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-            ),
-        ),
-    );
-    let t_41066 = -c5 * t_43d70;
-    let t_93a69 = -s5 * t_e3305;
-    let t_5b374 = k12
+    let t_c7c19 = -c4 * t_e532b;
+    let t_fce94 = t_86c86 + t_c7c19;
+    let t_261e8 = T::fma(k0_0225, t_6765f, T::fma(-k0_02, t_4cfe0, k1_5 * qd3));
+    let t_ce68d = T::fma(k0_012, t_4cfe0, T::fma(k0_0225, qd3, t_6765f));
+    let t_ab0d3 = k25
         * T::fma(
-            k0_25,
-            t_793fc * t_793fc,
+            -k0_03,
+            t_de32d,
             T::fma(
-                k0_25,
-                t_b1ccb * t_b1ccb,
-                t_25d80 + t_963a9 + t_36b1f + t_535b3 + t_4e7c0,
+                -k0_12,
+                t_1dfc7,
+                T::fma(
+                    k0_68,
+                    T::fma(k2, t_261eb, t_6916c),
+                    T::fma(qd3, T::fma(-k0_12, t_6765f, k0_03 * t_4cfe0), t_1790c),
+                ),
             ),
         );
-    let t_473da = T::fma(-k0_03, t_4e495, (-k0_12) * t_da82d);
-    let t_4e1af = T::fma(
-        -t_da82d,
-        t_473da,
-        T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_25d80 + t_963a9)),
-    );
-    let t_10a9d = c4 * t_0af47;
-    let t_59d30 = -s4 * t_57cd3;
-    let t_df6c1 = T::fma(
-        -k0_03,
-        t_1fea2,
-        T::fma(t_4e495, t_473da, T::fma(k0_12, qdd3, t_abd8b + t_0e6b9)),
-    );
-    let t_fe93f = T::fma(-k0_35 * qd1, s2, k0_02 * qd1 * c2);
-    // τ, joint 2: Newton–Euler recursion of the model · value #c34381a7
-    let tau_2 = T::fma(
-        -k0_8,
+    let t_2c323 = T::fma(
+        -k0_12,
+        t_ab0d3,
         T::fma(
-            k0_35,
-            t_e579a,
-            T::fma(-qd1 * s2, t_fe93f, T::fma(-k0_02, qdd2, t_0c3c4 + t_c26cb)),
-        ),
-        T::fma(
-            -k14,
+            -qd3,
+            t_ce68d,
             T::fma(
-                -qd1 * c2,
-                t_fe93f,
-                T::fma(-k0_02, t_e579a, T::fma(-k0_35, qdd2, t_b371f + t_1853f)),
-            ),
-            T::fma(
-                qd1 * s2,
-                t_a0a41,
+                t_261e8,
+                t_6765f,
                 T::fma(
-                    qd1 * c2,
-                    t_8dab3,
+                    k0_012,
+                    t_de32d,
                     T::fma(
-                        k6_2,
-                        qdd2,
+                        k1_2,
+                        t_1dfc7,
                         T::fma(
-                            k0_093,
-                            t_ce43b,
-                            T::fma(
-                                -k0_12,
-                                t_d9bac,
-                                k0_68
-                                    * T::fma(
-                                        t_2aa3b,
-                                        T::fma(k25, t_df6c1, t_10a9d + t_59d30),
-                                        t_e003f * T::fma(k25, t_4e1af, t_41066 + t_93a69 + t_5b374),
-                                    ),
-                            ),
+                            k0_67,
+                            t_fce94,
+                            T::fma(-s4, t_a436c, T::fma(c4, t_734cd, (-k0_02) * qdd3)),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    // τ, joint 3: Newton–Euler recursion of the model · value #289c9bb4
-    let tau_3 = T::fma(
-        k3,
-        t_df6c1,
+    let t_11d38 = -c5 * t_0f313;
+    let t_bbcd3 = -s5 * t_b9dc8;
+    let t_c5efe = -k0_009000000000000001 * t_2df2a;
+    let t_de1b9 = k0_003 * t_17edd;
+    let t_c42fd = k0_2 * t_c5d09;
+    let t_22269 = t_b820a * t_95fb6;
+    let t_e62ee = -t_eb9ea * t_46412;
+    let t_d6e6c = T::fma(k0_012, t_6765f, T::fma(k1_2, t_4cfe0, (-k0_02) * qd3));
+    let t_45eb1 = T::fma(
+        -k0_03,
+        t_ab0d3,
         T::fma(
-            k0_75,
-            t_4e1af,
+            -t_261e8,
+            t_4cfe0,
             T::fma(
-                -t_4e495,
-                t_61d92,
+                qd3,
+                t_d6e6c,
                 T::fma(
-                    t_da82d,
-                    t_d4ad4,
+                    k0_012,
+                    t_1dfc7,
                     T::fma(
-                        k1_5,
-                        qdd3,
+                        -k0_035,
+                        t_fce94,
                         T::fma(
                             k0_0225,
-                            t_91cd1,
+                            qdd3,
+                            t_11d38 + t_bbcd3 + t_c5efe + t_de1b9 + t_c42fd + t_22269
+                                + t_e62ee + t_de32d,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a0a15 = T::fma(qd1, T::fma(-k0_093, s2, (-k0_12) * c2), k6_2 * qd2);
+    let t_a1c47 = T::fma(qd1, T::fma(-k6, s2, k0_008 * c2), k0_093 * qd2);
+    let t_17b27 = k40
+        * T::fma(
+            qd1 * qd2,
+            T::fma(-k0_02, s2, (-k0_35) * c2),
+            T::fma(k0_35, t_aa6c3, T::fma(k0_02, t_4ea92, t_1790c)),
+        );
+    let t_827d2 = T::fma(qd1, T::fma(-k0_008, s2, k0_8 * c2), (-k0_12) * qd2);
+    let t_01dce = qd1 * c2;
+    // τ, joint 1: Newton–Euler recursion of the model · value #307f33eb
+    let tau_1 = T::fma(
+        k0_26,
+        t_86c86 + t_c7c19 + t_ab0d3 + t_17b27,
+        T::fma(
+            -s2,
+            T::fma(
+                k0_35,
+                t_17b27,
+                T::fma(
+                    -t_a0a15,
+                    t_01dce,
+                    T::fma(
+                        qd2,
+                        t_827d2,
+                        T::fma(
+                            -k0_68,
+                            t_86c86 + t_c7c19 + t_ab0d3,
                             T::fma(
-                                -k0_02,
-                                t_428e9,
+                                t_2aa3b,
+                                t_2c323,
                                 T::fma(
-                                    -k0_67,
-                                    t_10a9d + t_59d30,
+                                    t_e003f,
+                                    t_45eb1,
+                                    T::fma(k0_093, qdd2, T::fma(k6, t_aa6c3, k0_008 * t_4ea92)),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+            T::fma(
+                c2,
+                T::fma(
+                    k0_02,
+                    t_17b27,
+                    T::fma(
+                        -qd2,
+                        t_a1c47,
+                        T::fma(
+                            -t_a0a15,
+                            t_81827,
+                            T::fma(
+                                -t_2aa3b,
+                                t_45eb1,
+                                T::fma(
+                                    t_e003f,
+                                    t_2c323,
                                     T::fma(
-                                        k0_035,
-                                        t_41066 + t_93a69 + t_5b374,
-                                        T::fma(-c4, t_9b4de, (-s4) * t_5bc6c),
+                                        -k0_12,
+                                        qdd2,
+                                        T::fma(k0_008, t_aa6c3, k0_8 * t_4ea92),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+                k3_5 * qdd1,
+            ),
+        ),
+    );
+    let t_61993 = T::fma(-qd1, T::fma(-k0_35, s2, k0_02 * c2), (-k0_26) * qd1);
+    let t_b055f = -c5 * t_d5c53;
+    let t_68f9d = -s5 * t_6d38d;
+    let t_9f8a8 = k12
+        * T::fma(
+            -k0_25,
+            -t_b820a * t_b820a - t_eb9ea * t_eb9ea,
+            t_36b1f + t_535b3 + t_6cf9b + t_d48d8 + t_7b142,
+        );
+    let t_7ed71 = T::fma(-k0_03, t_6765f, (-k0_12) * t_4cfe0);
+    let t_92094 = T::fma(
+        -t_7ed71,
+        t_4cfe0,
+        T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_6cf9b + t_d48d8)),
+    );
+    let t_1b79a = c4 * t_2e6ea;
+    let t_46f2a = -s4 * t_e532b;
+    let t_fa228 = T::fma(
+        t_7ed71,
+        t_6765f,
+        T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_7942c + t_33c71)),
+    );
+    // τ, joint 2: Newton–Euler recursion of the model · value #0990725c
+    let tau_2 = T::fma(
+        k0_68,
+        T::fma(
+            t_2aa3b,
+            T::fma(k25, t_fa228, t_1b79a + t_46f2a),
+            t_e003f * T::fma(k25, t_92094, t_b055f + t_68f9d + t_9f8a8),
+        ),
+        T::fma(
+            k40,
+            T::fma(
+                -k0_02,
+                T::fma(
+                    t_61993,
+                    t_81827,
+                    T::fma(k0_35, t_e579a, T::fma(-k0_02, qdd2, t_c26cb)),
+                ),
+                (-k0_35)
+                    * T::fma(
+                        t_61993,
+                        t_01dce,
+                        T::fma(-k0_02, t_e579a, T::fma(-k0_35, qdd2, t_b371f)),
+                    ),
+            ),
+            T::fma(
+                qd1,
+                T::fma(s2, t_827d2, c2 * t_a1c47),
+                T::fma(k6_2, qdd2, T::fma(k0_093, t_aa6c3, (-k0_12) * t_4ea92)),
+            ),
+        ),
+    );
+    // τ, joint 3: Newton–Euler recursion of the model · value #0adb4867
+    let tau_3 = T::fma(
+        -t_d6e6c,
+        t_6765f,
+        T::fma(
+            t_ce68d,
+            t_4cfe0,
+            T::fma(
+                k0_0225,
+                t_de32d,
+                T::fma(
+                    -k0_02,
+                    t_1dfc7,
+                    T::fma(
+                        -k0_67,
+                        t_1b79a + t_46f2a,
+                        T::fma(
+                            k0_035,
+                            t_b055f + t_68f9d + t_9f8a8,
+                            T::fma(
+                                -c4,
+                                t_a436c,
+                                T::fma(
+                                    -s4,
+                                    t_734cd,
+                                    T::fma(
+                                        k25,
+                                        T::fma(k0_12, t_fa228, k0_03 * t_92094),
+                                        k1_5 * qdd3,
                                     ),
                                 ),
                             ),
@@ -809,63 +680,27 @@ pub fn inverse_dynamics_physical<T: super::Real>(
             ),
         ),
     );
-    // τ, joint 4: Newton–Euler recursion of the model · value #7c08a82b
-    let tau_4 = t_c2ce0 + t_67a6d + t_d3aa1 + t_9d3f7 + t_1f584 + t_306b0 + t_9c8bf;
-    // τ, joint 5: Newton–Euler recursion of the model · value #17f90ab1
-    let tau_5 = T::fma(
-        -t_6b19e,
-        t_f5ae1,
-        T::fma(
-            t_6a79e,
-            t_18412,
-            T::fma(
-                k0_02,
-                t_a9414,
-                T::fma(
-                    -k0_0006,
-                    t_226a8,
-                    T::fma(s6, t_3d0cf, T::fma(c6, t_24ae9, t_a2d69)),
-                ),
-            ),
-        ),
-    );
-    // τ, joint 6: Newton–Euler recursion of the model · value #69874db0
+    // τ, joint 4: Newton–Euler recursion of the model · value #a7c23285
+    let tau_4 = t_11d38 + t_bbcd3 + t_c5efe + t_de1b9 + t_c42fd + t_22269 + t_e62ee;
+    // τ, joint 5: Newton–Euler recursion of the model · value #83aa050f
+    let tau_5 = t_602dc + t_cc68b + t_2d21f + t_0e171 + t_67f41 + t_01b59 - t_2d75f;
+    // τ, joint 6: Newton–Euler recursion of the model · value #b995c0ee
     let tau_6 = T::fma(
-        -t_b1534,
-        t_c7ca1,
+        k0_033,
+        t_0ff61,
         T::fma(
-            t_6279d,
-            t_3d788,
+            k0_000495,
+            t_288a3,
             T::fma(
-                k0_003,
-                t_3cfe8,
+                t_aa6de,
+                t_c3880 + t_ae3e7 + t_5a551 + t_ffd7c + t_e8dd1 + t_2d23b,
                 T::fma(
-                    k0_000044999999999999996,
-                    t_7b8ef,
+                    -k0_0010400000000000001,
+                    t_6e9e6,
                     T::fma(
-                        -k0_00004,
-                        t_32df5,
-                        T::fma(
-                            k0_1,
-                            t_b5088,
-                            T::fma(
-                                k0_05,
-                                t_468bb,
-                                T::fma(
-                                    -t_b1534,
-                                    t_817c7,
-                                    T::fma(
-                                        t_6279d,
-                                        t_d2a58,
-                                        T::fma(
-                                            k0_03,
-                                            t_3cfe8,
-                                            T::fma(k0_00045, t_7b8ef, (-k0_001) * t_32df5),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
+                        t_410ee,
+                        -t_2a0ce - t_d3258 - t_03978 - t_7baa6 - t_e9324 - t_42dac,
+                        k5 * (t_bccdf - t_577ce),
                     ),
                 ),
             ),

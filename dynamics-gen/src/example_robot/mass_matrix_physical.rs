@@ -17,371 +17,311 @@ pub fn mass_matrix_physical<T: super::Real>(q: &[T; 6]) -> MassMatrixUpper<T> {
     let k0_0003 = T::splat(0.0003);
     let k0_0006 = T::splat(0.0006);
     let k0_00142 = T::splat(0.00142);
-    let k0_00284 = T::splat(0.00284);
     let k0_003 = T::splat(0.003);
     let k0_005 = T::splat(0.005);
-    let k0_008499999999999992 = T::splat(0.008499999999999992);
+    let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
+    let k0_01 = T::splat(0.01);
     let k0_01294 = T::splat(0.01294);
     let k0_02 = T::splat(0.02);
     let k0_0225 = T::splat(0.0225);
-    let k0_024295000000000004 = T::splat(0.024295000000000004);
+    let k0_024294999999999997 = T::splat(0.024294999999999997);
     let k0_02999999999999997 = T::splat(0.02999999999999997);
     let k0_03 = T::splat(0.03);
     let k0_035 = T::splat(0.035);
-    let k0_03549999999999997 = T::splat(0.03549999999999997);
-    let k0_035499999999999976 = T::splat(0.035499999999999976);
     let k0_035500000000000004 = T::splat(0.035500000000000004);
-    let k0_042350000000000006 = T::splat(0.042350000000000006);
-    let k0_05 = T::splat(0.05);
+    let k0_03550000000000003 = T::splat(0.03550000000000003);
+    let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_0655 = T::splat(0.0655);
-    let k0_07 = T::splat(0.07);
     let k0_093 = T::splat(0.093);
-    let k0_1 = T::splat(0.1);
+    let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_2 = T::splat(0.2);
     let k0_26 = T::splat(0.26);
     let k0_28800000000000003 = T::splat(0.28800000000000003);
-    let k0_30890000000000006 = T::splat(0.30890000000000006);
     let k0_32762 = T::splat(0.32762);
     let k0_33612 = T::splat(0.33612);
-    let k0_52 = T::splat(0.52);
+    let k0_3375 = T::splat(0.3375);
     let k0_67 = T::splat(0.67);
     let k0_68 = T::splat(0.68);
+    let k0_77 = T::splat(0.77);
     let k0_8 = T::splat(0.8);
-    let k0_8107 = T::splat(0.8107);
     let k0_8160000000000001 = T::splat(0.8160000000000001);
     let k1_21 = T::splat(1.21);
     let k1_22 = T::splat(1.22);
-    let k1_2494499999999997 = T::splat(1.2494499999999997);
+    let k1_2225 = T::splat(1.2225);
     let k1_25 = T::splat(1.25);
-    let k1_34 = T::splat(1.34);
-    let k1_36 = T::splat(1.36);
     let k1_52 = T::splat(1.52);
-    let k1_6214 = T::splat(1.6214);
+    let k1_56 = T::splat(1.56);
+    let k1_8825 = T::splat(1.8825);
     let k2 = T::splat(2.0);
-    let k6_166350000000001 = T::splat(6.166350000000001);
-    let k7_415800000000001 = T::splat(7.415800000000001);
-    let k7_765250000000001 = T::splat(7.765250000000001);
+    let k3_5 = T::splat(3.5);
+    let k5 = T::splat(5.0);
     let k8_74 = T::splat(8.74);
-    let k9_3812 = T::splat(9.3812);
+    let k10_899999999999999 = T::splat(10.899999999999999);
+    let k11_116 = T::splat(11.116);
+    let k11_74 = T::splat(11.74);
     let k17_96 = T::splat(17.96);
-    let k32_6328 = T::splat(32.6328);
-    let k32_8488 = T::splat(32.8488);
+    let k22_62 = T::splat(22.62);
+    let k31_96 = T::splat(31.96);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_e003f = T::fma(s2, s3, c2 * c3);
-    let t_3200f = c5 * c5;
-    let t_7b655 = -k0_024295000000000004 * c6;
-    let t_4e5b0 = k0_01294 * s6;
-    let t_54e8f = k0_0003 + t_7b655 + t_4e5b0;
-    let t_81360 = s5 * t_54e8f;
+    let t_11bd2 = k0_024294999999999997 * c6;
+    let t_0e7fd = -k0_01294 * s6;
+    let t_2ead2 = -t_11bd2 - t_0e7fd + k0_0003;
+    let t_2372c = s5 * t_2ead2;
     let t_89240 = c6 * c6;
-    let t_b93d9 = T::fma(
-        k0_00142,
-        t_89240,
-        T::fma(-k0_00142, s6 * s6, T::fma(-k0_008499999999999992 * c6, s6, -k0_0006)),
+    let t_8f9dd = T::fma(
+        -k0_0085 * c6,
+        s6,
+        T::fma(k0_00142, t_89240 - s6 * s6, -k0_0006),
     );
-    let t_75efc = c5 * t_b93d9;
-    let t_a1712 = k0_005 - t_81360 + t_75efc;
-    let t_a7e17 = c4 * t_a1712;
+    let t_0f658 = c5 * t_8f9dd;
+    let t_1ccd5 = -t_2372c + t_0f658 + k0_005;
+    let t_35979 = c4 * t_1ccd5;
+    let t_1b188 = k0_32762 * s6;
+    let t_9be96 = k0_00142 * c6;
+    let t_75bed = s6 * T::fma(k2, t_9be96, t_1b188);
     let t_c5011 = k0_33612 * t_89240;
-    let t_a7e96 = s6 * T::fma(k0_00284, c6, k0_32762 * s6);
-    let t_93661 = t_c5011 + k1_22 + t_a7e96;
-    let t_75e42 = s4 * T::fma(s4, t_93661, (-k2) * t_a7e17);
+    let t_17968 = t_75bed + t_c5011 + k1_22;
+    let t_820f7 = s4 * T::fma(s4, t_17968, (-k2) * t_35979);
     let t_8d216 = c4 * c4;
-    let t_d726c = T::fma(k0_01294, c6, T::fma(k0_024295000000000004, s6, k0_0003));
-    let t_e3d3a = c5 * t_d726c;
-    let t_4848d = -k2 * t_e3d3a;
-    let t_f25e1 = s5 * T::fma(k0_0655, s5, t_4848d);
+    let t_ab557 = k0_024294999999999997 * s6;
+    let t_ced38 = -k0_01294 * c6;
+    let t_029ce = t_ab557 - t_ced38 + k0_0003;
+    let t_c62cf = c5 * t_029ce;
+    let t_1f498 = -k2 * t_c62cf;
+    let t_67bd2 = s5 * T::fma(k0_0655, s5, t_1f498);
+    let t_3200f = c5 * c5;
+    let t_157d5 = -k2 * t_9be96;
+    let t_8256b = s6 * T::fma(k0_33612, s6, t_157d5);
     let t_265a6 = k0_32762 * t_89240;
-    let t_ae039 = -k0_00284 * c6;
-    let t_dca2a = s6 * T::fma(k0_33612, s6, t_ae039);
-    let t_bc1a3 = k0_03 + t_265a6 + t_dca2a;
-    let t_11768 = t_3200f * t_bc1a3;
-    let t_703e1 = k1_25 + t_f25e1 + t_11768;
-    let t_7aeb4 = t_8d216 * t_703e1;
-    let t_cb0e3 = k1_6214 * c5;
-    let t_93879 = T::fma(k0_1, s6, k0_05 * c6);
-    let t_13f82 = s5 * t_93879;
-    let t_22103 = -k1_34 * t_13f82;
-    let t_87a68 = s5 * t_bc1a3;
-    let t_97713 = c5 * t_93879;
-    let t_0af56 = T::fma(-k1_21, s5, -t_97713);
-    let t_b4157 = c4 * t_0af56;
-    let t_d6588 = T::fma(k0_1, c6, (-k0_05) * s6);
-    let t_44da3 = s4 * t_d6588;
-    let t_fe027 = t_e003f * t_e003f;
-    let t_f7420 = T::fma(
-        t_3200f - s5 * s5,
-        t_d726c,
-        T::fma(c5 * s5, t_265a6 - k0_03549999999999997 + t_dca2a, -k0_009000000000000001),
-    );
-    let t_28f1e = c4 * t_f7420;
-    let t_5ec29 = s5 * t_b93d9;
-    let t_e1ef7 = c5 * t_54e8f;
-    let t_929dd = k0_003 + t_5ec29 + t_e1ef7;
-    let t_dea90 = -s4 * t_929dd;
-    let t_52cdc = -k0_67 * t_b4157;
-    let t_7ebb0 = T::fma(
-        k0_67,
-        t_44da3,
-        T::fma(
-            -k0_042350000000000006,
-            c5,
-            T::fma(k0_035, t_13f82, t_28f1e + t_dea90 + t_52cdc - k0_30890000000000006),
-        ),
-    );
-    let t_80c5c = t_b4157 - t_44da3 + k1_52;
-    let t_7788c = t_2aa3b * t_80c5c;
-    let t_cd99f = T::fma(k1_21, c5, -t_13f82 + k8_74);
-    let t_9b16b = t_e003f * t_cd99f;
-    let t_67b46 = t_2aa3b * t_cd99f;
-    let t_ab2cd = -k1_36 * t_67b46;
-    let t_a0293 = t_e003f * t_80c5c;
-    let t_36958 = t_75e42 + t_7aeb4 + t_cb0e3 + t_22103 + k7_415800000000001;
-    let t_17771 = t_e003f * t_7ebb0;
+    let t_558ad = t_8256b + t_265a6 + k0_03;
+    let t_32065 = t_3200f * t_558ad;
+    let t_ae0cd = t_67bd2 + t_32065 + k1_25;
+    let t_4e840 = t_8d216 * t_ae0cd;
+    let t_704d2 = k0_01 * c6;
+    let t_ddde2 = -k0_02 * s6;
+    let t_c7c19 = t_704d2 - t_ddde2;
+    let t_bf0b0 = k5 * s5 * t_c7c19;
+    let t_71c92 = -k1_21 * c5;
+    let t_6c061 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_bf0b0, k8_74));
+    let t_24acb = s5 * t_558ad;
+    let t_d88f3 = T::fma(-k1_21, s5, (-k5 * c5) * t_c7c19);
+    let t_44312 = c4 * t_d88f3;
+    let t_cbe70 = k0_01 * s6;
+    let t_31a2b = -k0_02 * c6;
+    let t_9aa68 = k5 * (-t_cbe70 - t_31a2b);
+    let t_cddad = s4 * t_9aa68;
     let t_44ea9 = k0_0655 * t_3200f;
-    let t_77549 = -k0_07 * t_44da3;
-    let t_213fc = k0_07 * t_b4157;
-    let t_f5c6a = s5 * T::fma(k2, t_e3d3a, t_87a68);
-    let t_d5735 = t_44ea9 + t_77549 + t_213fc + t_f5c6a + k1_2494499999999997;
-    // M11: composite-body recursion of the model · value #1a3f4094
+    let t_fe027 = t_e003f * t_e003f;
+    let t_affcd = T::fma(
+        t_3200f - s5 * s5,
+        t_029ce,
+        T::fma(c5 * s5, t_8256b + t_265a6 - k0_03550000000000003, -k0_009000000000000001),
+    );
+    let t_d3f31 = c4 * t_affcd;
+    let t_3a3e2 = s5 * t_8f9dd;
+    let t_1d353 = c5 * t_2ead2;
+    let t_dd16f = t_3a3e2 + t_1d353 + k0_003;
+    let t_e210b = -s4 * t_dd16f;
+    let t_26450 = T::fma(
+        -k0_67,
+        t_44312 - t_cddad,
+        T::fma(-k0_035, -t_71c92 - t_bf0b0 + k11_74, t_d3f31 + t_e210b + k0_102),
+    );
+    let t_b9102 = -t_71c92 - t_bf0b0 + k8_74;
+    let t_9f696 = t_e003f * t_b9102;
+    let t_f9308 = t_44312 - t_cddad + k1_52;
+    let t_8b7ec = t_2aa3b * t_f9308;
+    let t_a60c0 = t_820f7 + t_4e840 + t_6c061 + k1_56;
+    let t_ddd88 = t_e003f * t_26450;
+    let t_fdf9e = s5 * T::fma(k2, t_c62cf, t_24acb);
+    let t_476cf = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_44312, k0_77));
+    let t_c7c01 = t_fdf9e + t_44ea9 + t_476cf + k1_2225;
+    let t_fbba2 = t_e003f * t_f9308;
+    let t_d569e = t_2aa3b * t_b9102;
+    let t_ed23b = -k2 * t_d569e;
+    // M11: composite-body recursion of the model · value #e250306d
     let m11 = T::fma(
-        k0_52 * s2,
-        t_a0293 - t_67b46 + k17_96,
+        k0_26,
         T::fma(
-            k0_52 * c2,
-            k0_8 + t_9b16b + t_7788c,
+            k2 * c2,
+            t_9f696 + t_8b7ec + k0_8,
+            T::fma(k2 * s2, t_fbba2 - t_d569e + k17_96, k22_62),
+        ),
+        T::fma(
+            c2 * c2,
             T::fma(
-                c2 * c2,
+                t_fe027,
+                t_a60c0,
                 T::fma(
-                    t_fe027,
-                    t_36958,
-                    T::fma(
-                        t_2aa3b,
-                        T::fma(t_2aa3b, t_d5735, (-k2) * t_17771),
-                        k0_8160000000000001,
-                    ),
+                    t_2aa3b,
+                    T::fma(t_2aa3b, t_c7c01, (-k2) * t_ddd88),
+                    k0_8160000000000001,
                 ),
+            ),
+            T::fma(
+                s2,
                 T::fma(
                     s2,
                     T::fma(
-                        s2,
+                        k0_68,
+                        T::fma(k2, t_fbba2, t_ed23b + k31_96),
                         T::fma(
                             t_fe027,
-                            t_d5735,
+                            t_c7c01,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_17771, t_2aa3b * t_36958),
-                                T::fma(k1_36, t_a0293, t_ab2cd + k32_6328),
+                                T::fma(k2, t_ddd88, t_2aa3b * t_a60c0),
+                                k10_899999999999999,
                             ),
                         ),
-                        (-k2 * c2)
-                            * T::fma(
-                                -k0_68,
-                                t_9b16b,
+                    ),
+                    (-k2 * c2)
+                        * T::fma(
+                            -k0_68,
+                            t_9f696 + t_8b7ec,
+                            T::fma(
+                                t_fe027 - t_2aa3b * t_2aa3b,
+                                t_26450,
                                 T::fma(
-                                    -k0_68,
-                                    t_7788c,
+                                    t_2aa3b * t_e003f,
                                     T::fma(
-                                        t_fe027 - t_2aa3b * t_2aa3b,
-                                        t_7ebb0,
+                                        k0_035,
+                                        T::fma(k2, t_cddad, T::fma(-k2, t_44312, -k0_77)),
                                         T::fma(
-                                            t_2aa3b * t_e003f,
-                                            T::fma(
-                                                k0_07,
-                                                t_44da3,
-                                                T::fma(
-                                                    -k0_07,
-                                                    t_b4157,
-                                                    T::fma(
-                                                        s5,
-                                                        t_4848d - t_87a68,
-                                                        T::fma(
-                                                            -k0_0655,
-                                                            t_3200f,
-                                                            t_75e42 + t_7aeb4 + t_cb0e3 + t_22103 + k6_166350000000001,
-                                                        ),
-                                                    ),
-                                                ),
-                                            ),
-                                            k0_28800000000000003,
+                                            s5,
+                                            t_1f498 - t_24acb,
+                                            t_820f7 + t_4e840 + t_6c061 - t_44ea9 + k0_3375,
                                         ),
                                     ),
+                                    k0_28800000000000003,
                                 ),
                             ),
-                    ),
-                    k9_3812,
+                        ),
                 ),
+                k3_5,
             ),
         ),
     );
-    let t_1f083 = c4 * t_d6588;
-    let t_3552b = s4 * t_0af56;
-    // M12: composite-body recursion of the model · value #1dace6d3
-    let m12 = T::fma(
-        c2,
-        T::fma(k0_68, t_3552b, T::fma(k0_68, t_1f083, -k0_12)),
-        (-k0_093) * s2,
-    );
-    let t_c5baa = s6 * T::fma(-k0_32762, s6, t_ae039);
-    let t_12748 = T::fma(
-        k0_035,
-        t_3552b,
+    let t_4c6bb = -s4 * t_d88f3;
+    let t_43c50 = c4 * t_9aa68;
+    let t_b2ad2 = t_4c6bb - t_43c50;
+    // M12: composite-body recursion of the model · value #0ed3b015
+    let m12 = T::fma(c2, T::fma(-k0_68, t_b2ad2, -k0_12), (-k0_093) * s2);
+    let t_eaade = s6 * (t_157d5 - t_1b188);
+    let t_28d66 = T::fma(
+        -k0_035,
+        t_b2ad2,
         T::fma(
-            k0_035,
-            t_1f083,
-            T::fma(
-                -c4 * s4,
-                T::fma(
-                    -k0_33612,
-                    t_89240,
-                    k0_02999999999999997 + t_f25e1 + t_11768 + t_c5baa,
-                ),
-                T::fma(-(t_8d216 - s4 * s4), t_a1712, -k0_02),
-            ),
+            -c4 * s4,
+            t_67bd2 + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
+            T::fma(-(t_8d216 - s4 * s4), t_1ccd5, -k0_02),
         ),
     );
-    let t_1cf6c = -c4 * t_929dd;
-    let t_52da1 = -s4 * t_f7420;
-    let t_f2660 = k0_67 * t_3552b;
-    let t_b3339 = T::fma(k0_67, t_1f083, k0_0225 + t_1cf6c + t_52da1 + t_f2660);
-    // M13: composite-body recursion of the model · value #0b9b50ae
+    let t_2c898 = -c4 * t_dd16f;
+    let t_44ff3 = -s4 * t_affcd;
+    let t_a45dc = T::fma(-k0_67, t_b2ad2, t_2c898 + t_44ff3 + k0_0225);
+    // M13: composite-body recursion of the model · value #17fab3fc
     let m13 = T::fma(
         -s2,
-        T::fma(t_e003f, t_b3339, t_2aa3b * t_12748),
-        c2 * T::fma(-t_2aa3b, t_b3339, t_e003f * t_12748),
+        T::fma(t_e003f, t_a45dc, t_2aa3b * t_28d66),
+        c2 * T::fma(-t_2aa3b, t_a45dc, t_e003f * t_28d66),
     );
-    let t_0f56b = T::fma(k0_05, s6, (-k0_1) * c6);
-    let t_9c6d5 = s4 * t_0f56b;
-    let t_49eed = T::fma(-k0_67, t_9c6d5, t_28f1e + t_dea90 + t_52cdc);
-    let t_ca97e = T::fma(
-        k0_035,
-        t_9c6d5,
-        T::fma(k0_035, t_b4157, k0_2 + t_44ea9 + t_f5c6a),
-    );
-    // M14: composite-body recursion of the model · value #18217b8d
+    let t_be642 = t_cbe70 + t_31a2b;
+    let t_ab52f = k5 * s4;
+    let t_486cb = T::fma(-t_be642, t_ab52f, -t_44312);
+    let t_73a9e = T::fma(k0_67, t_486cb, t_d3f31 + t_e210b);
+    let t_c0684 = T::fma(-k0_035, t_486cb, t_fdf9e + t_44ea9 + k0_2);
+    // M14: composite-body recursion of the model · value #d36102bd
     let m14 = T::fma(
-        -k0_26,
-        t_9c6d5,
+        k0_26,
+        t_486cb,
         T::fma(
-            -k0_26,
-            t_b4157,
-            T::fma(
-                -s2,
-                T::fma(
-                    k0_68,
-                    t_9c6d5,
-                    T::fma(k0_68, t_b4157, T::fma(t_2aa3b, t_49eed, t_e003f * t_ca97e)),
-                ),
-                c2 * T::fma(-t_2aa3b, t_ca97e, t_e003f * t_49eed),
-            ),
+            -s2,
+            T::fma(-k0_68, t_486cb, T::fma(t_2aa3b, t_73a9e, t_e003f * t_c0684)),
+            c2 * T::fma(-t_2aa3b, t_c0684, t_e003f * t_73a9e),
         ),
     );
-    let t_71c92 = -k1_21 * c5;
-    let t_ae902 = t_13f82 + t_71c92;
-    let t_bb592 = s4 * t_ae902;
-    let t_36288 = T::fma(
-        k0_8107,
-        c5,
-        T::fma(-k0_67, t_13f82, k0_02 + t_c5011 - t_c5baa),
-    );
-    let t_99f9e = t_81360 - t_75efc;
-    let t_0aeba = T::fma(c4, t_99f9e, s4 * t_36288);
-    let t_c05e1 = T::fma(k0_035, t_bb592, -t_5ec29 - t_e1ef7);
-    // M15: composite-body recursion of the model · value #0f5f7d30
+    let t_16193 = t_bf0b0 + t_71c92;
+    let t_3d81d = T::fma(-k0_67, t_16193, t_c5011 - t_eaade + k0_02);
+    let t_a7352 = t_2372c - t_0f658;
+    let t_b2d94 = T::fma(c4, t_a7352, s4 * t_3d81d);
+    let t_f3f87 = s4 * t_16193;
+    let t_e5692 = T::fma(k0_035, t_f3f87, -t_3a3e2 - t_1d353);
+    // M15: composite-body recursion of the model · value #d3fd3621
     let m15 = T::fma(
-        -s2,
-        T::fma(t_2aa3b, t_0aeba, T::fma(t_e003f, t_c05e1, k0_68 * t_bb592)),
-        T::fma(c2, T::fma(-t_2aa3b, t_c05e1, t_e003f * t_0aeba), (-k0_26) * t_bb592),
+        -k0_26,
+        t_f3f87,
+        T::fma(
+            -s2,
+            T::fma(k0_68, t_f3f87, T::fma(t_2aa3b, t_b2d94, t_e003f * t_e5692)),
+            c2 * T::fma(-t_2aa3b, t_e5692, t_e003f * t_b2d94),
+        ),
     );
-    let t_87461 = T::fma(-k0_024295000000000004, s6, (-k0_01294) * c6);
-    let t_50bc1 = T::fma(-k0_035500000000000004, s5, (-c5) * t_87461);
-    let t_6673c = t_7b655 + t_4e5b0;
-    let t_ba6c1 = T::fma(-k0_05, c6, (-k0_1) * s6);
-    let t_7d4d9 = c4 * t_ba6c1;
-    let t_a323b = c5 * t_44da3;
-    let t_e8db9 = T::fma(
-        k0_67,
-        t_a323b,
-        T::fma(-k0_67, t_7d4d9, T::fma(-s4, t_6673c, c4 * t_50bc1)),
-    );
-    let t_82bc5 = k0_035500000000000004 * c5;
-    let t_cb813 = -s5 * t_87461;
-    let t_6b5b0 = T::fma(-k0_035, t_a323b, T::fma(k0_035, t_7d4d9, t_82bc5 + t_cb813));
-    // M16: composite-body recursion of the model · value #bba6cde6
+    let t_7dce7 = t_ced38 - t_ab557;
+    let t_1f971 = T::fma(-k0_03550000000000004, s5, (-c5) * t_7dce7);
+    let t_474f7 = -t_11bd2 - t_0e7fd;
+    let t_42777 = t_ddde2 - t_704d2;
+    let t_e148c = k5 * c4;
+    let t_b8537 = T::fma(-t_42777, t_e148c, c5 * t_cddad);
+    let t_171d5 = T::fma(k0_67, t_b8537, T::fma(-s4, t_474f7, c4 * t_1f971));
+    let t_4ad37 = k0_03550000000000004 * c5;
+    let t_49bb0 = -s5 * t_7dce7;
+    let t_48692 = T::fma(-k0_035, t_b8537, t_4ad37 + t_49bb0);
+    // M16: composite-body recursion of the model · value #7c54867a
     let m16 = T::fma(
         k0_26,
-        t_a323b,
+        t_b8537,
         T::fma(
-            -k0_26,
-            t_7d4d9,
-            T::fma(
-                -s2,
-                T::fma(
-                    -k0_68,
-                    t_a323b,
-                    T::fma(k0_68, t_7d4d9, T::fma(t_2aa3b, t_e8db9, t_e003f * t_6b5b0)),
-                ),
-                c2 * T::fma(-t_2aa3b, t_6b5b0, t_e003f * t_e8db9),
-            ),
+            -s2,
+            T::fma(-k0_68, t_b8537, T::fma(t_2aa3b, t_171d5, t_e003f * t_48692)),
+            c2 * T::fma(-t_2aa3b, t_48692, t_e003f * t_171d5),
         ),
     );
-    let t_06234 = t_2aa3b * (t_13f82 + t_71c92 - k8_74);
-    // M22: composite-body recursion of the model · value #4a3e2acd
-    let m22 = T::fma(-k1_36, t_06234, t_ab2cd + k32_8488);
-    // M23: composite-body recursion of the model · value #fa871abd
-    let m23 = k0_68 * (t_a0293 + t_06234);
-    let t_df9db = c4 * t_0f56b;
-    // M24: composite-body recursion of the model · value #69066497
-    let m24 = k0_68 * t_2aa3b * (-t_3552b + t_df9db);
-    // M25: composite-body recursion of the model · value #2859284e
-    let m25 = k0_68 * T::fma(c4 * t_2aa3b, t_ae902, t_e003f * t_0af56);
-    let t_92d7f = s5 * t_d6588;
-    let t_78486 = c5 * t_1f083;
-    let t_5cba0 = s4 * t_ba6c1;
-    // M26: composite-body recursion of the model · value #2ae801e1
-    let m26 = k0_68 * T::fma(t_2aa3b, -t_78486 - t_5cba0, (-t_e003f) * t_92d7f);
-    // M33: composite-body recursion of the model · value #11d088cb
+    let t_f7723 = t_2aa3b * (t_bf0b0 + t_71c92 - k8_74);
+    // M22: composite-body recursion of the model · value #93c270a4
+    let m22 = T::fma(k0_68, T::fma(-k2, t_f7723, t_ed23b + k31_96), k11_116);
+    // M23: composite-body recursion of the model · value #10006b16
+    let m23 = k0_68 * (t_fbba2 + t_f7723);
+    let t_65a18 = T::fma(t_be642, t_e148c, t_4c6bb);
+    // M24: composite-body recursion of the model · value #701296c2
+    let m24 = k0_68 * t_2aa3b * t_65a18;
+    // M25: composite-body recursion of the model · value #35093442
+    let m25 = k0_68 * T::fma(c4 * t_2aa3b, t_16193, t_e003f * t_d88f3);
+    let t_fa31f = s5 * t_9aa68;
+    let t_88e8d = T::fma(-t_42777, t_ab52f, (-c5) * t_43c50);
+    // M26: composite-body recursion of the model · value #f98e751f
+    let m26 = k0_68 * T::fma(t_2aa3b, t_88e8d, (-t_e003f) * t_fa31f);
+    // M33: composite-body recursion of the model · value #d33b9c63
     let m33 = T::fma(
         t_8d216,
-        t_93661,
-        T::fma(
-            s4,
-            T::fma(k2, t_a7e17, s4 * t_703e1),
-            t_77549 + t_213fc + t_cb0e3 + t_22103 + k7_765250000000001,
-        ),
+        t_17968,
+        T::fma(s4, T::fma(k2, t_35979, s4 * t_ae0cd), t_6c061 + t_476cf + k1_8825),
     );
-    // M34: composite-body recursion of the model · value #8eed24a7
-    let m34 = T::fma(-k0_67, t_df9db, t_1cf6c + t_52da1 + t_f2660);
-    // M35: composite-body recursion of the model · value #c8c7c076
-    let m35 = T::fma(
-        -k0_035,
-        t_97713,
-        T::fma(-k0_042350000000000006, s5, T::fma(-s4, t_99f9e, c4 * t_36288)),
-    );
-    // M36: composite-body recursion of the model · value #57547751
+    // M34: composite-body recursion of the model · value #5b4e52c6
+    let m34 = T::fma(-k0_67, t_65a18, t_2c898 + t_44ff3);
+    // M35: composite-body recursion of the model · value #471c8032
+    let m35 = T::fma(k0_035, t_d88f3, T::fma(-s4, t_a7352, c4 * t_3d81d));
+    // M36: composite-body recursion of the model · value #cdf20030
     let m36 = T::fma(
-        k0_67,
-        t_78486,
-        T::fma(
-            k0_67,
-            t_5cba0,
-            T::fma(-k0_035, t_92d7f, T::fma(-c4, t_6673c, (-s4) * t_50bc1)),
-        ),
+        -k0_67,
+        t_88e8d,
+        T::fma(-k0_035, t_fa31f, T::fma(-c4, t_474f7, (-s4) * t_1f971)),
     );
-    // M44: composite-body recursion of the model · value #6d91aa1b
-    let m44 = k0_2 + t_44ea9 + t_f5c6a;
-    // M45: composite-body recursion of the model · value #ba7a3aa9
-    let m45 = -t_5ec29 - t_e1ef7;
-    // M46: composite-body recursion of the model · value #0cdd68f0
-    let m46 = t_82bc5 + t_cb813;
+    // M44: composite-body recursion of the model · value #1978e20e
+    let m44 = t_fdf9e + t_44ea9 + k0_2;
+    // M45: composite-body recursion of the model · value #0568b8dd
+    let m45 = -t_3a3e2 - t_1d353;
+    // M46: composite-body recursion of the model · value #7da794d7
+    let m46 = t_4ad37 + t_49bb0;
     // M55: composite-body recursion of the model · value #3cb90c32
-    let m55 = k0_02 + t_c5011 + t_a7e96;
-    // M56: composite-body recursion of the model · value #817ce0d8
-    let m56 = T::fma(k0_024295000000000004, c6, (-k0_01294) * s6);
-    // M66: composite-body recursion of the model · value #52ac5827
-    let m66 = k0_035499999999999976;
+    let m55 = t_75bed + t_c5011 + k0_02;
+    // M56: composite-body recursion of the model · value #b64030ff
+    let m56 = t_11bd2 + t_0e7fd;
+    // M66: composite-body recursion of the model · value #224d9d1e
+    let m66 = k0_035500000000000004;
     MassMatrixUpper {
         m11,
         m12,

@@ -11,16 +11,22 @@ pub mod bias_forces;
 #[rustfmt::skip]
 pub mod coriolis;
 #[rustfmt::skip]
+pub mod forward_dynamics_derivatives_physical;
+#[rustfmt::skip]
 pub mod forward_dynamics_physical;
 #[rustfmt::skip]
 pub mod gravity;
 #[rustfmt::skip]
 pub mod inverse_dynamics;
 #[rustfmt::skip]
+pub mod inverse_dynamics_derivatives_physical;
+#[rustfmt::skip]
 pub mod inverse_dynamics_physical;
 #[rustfmt::skip]
 pub mod mass_matrix;
 #[rustfmt::skip]
 pub mod mass_matrix_dot;
+#[rustfmt::skip]
+pub mod mass_matrix_inverse;
 #[rustfmt::skip]
 pub mod mass_matrix_physical;
