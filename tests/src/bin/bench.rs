@@ -614,7 +614,7 @@ fn main() {
         }
         println!("{line}");
     }
-    specialised_rows(&states, calls);
+    specialised_rows(&states, calls, &agreed);
     for (label, why) in &args.not_run {
         println!("not run: {label}: {why}");
     }
@@ -637,12 +637,14 @@ fn na_1(x: f64) -> String {
 
 /// The functions specialised to the example robot's parameters (`example_robot`, the
 /// parameters folded in as constants) against the run-time functions with the same
-/// parameters, in this run.
-fn specialised_rows(states: &[State], calls: usize) {
+/// parameters, in this run, and against the peers that fold their parameters in too (the
+/// CasADi builds `…-baked`): like with like, peer / ours with constants.
+fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]) {
     let params = DynamicParams::example();
     let (p, gv, g0) = (&params.base, &params.gravity, params.g0);
     let (geo, ip) = (Geometry::example(), InertialParams::example());
-    let rows = [
+    // (name, run time, constants, the peers' `time KEY` of the counterpart)
+    let rows: [(&str, f64, f64, Option<&str>); 9] = [
         (
             "mass_matrix",
             time(|s| raw::mass_matrix_upper(&s.q, p), states, calls),
@@ -651,6 +653,7 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("crba"),
         ),
         (
             "coriolis_matrix",
@@ -660,6 +663,7 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("coriolis"),
         ),
         (
             "inverse_dynamics",
@@ -673,6 +677,7 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("rnea"),
         ),
         (
             "inverse_dynamics_physical",
@@ -690,6 +695,7 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("rnea"),
         ),
         (
             "forward_dynamics_physical",
@@ -707,6 +713,7 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("aba"),
         ),
         (
             "mass_matrix_physical",
@@ -720,17 +727,84 @@ fn specialised_rows(states: &[State], calls: usize) {
                 states,
                 calls,
             ),
+            Some("crba"),
+        ),
+        (
+            "mass_matrix_inverse",
+            time(|s| raw::mass_matrix_inverse(&s.q, p), states, calls),
+            time(
+                |s| example_robot::mass_matrix_inverse::mass_matrix_inverse(&s.q),
+                states,
+                calls,
+            ),
+            Some("minv"),
+        ),
+        (
+            "inverse_dynamics_derivatives_physical",
+            time(
+                |s| raw::inverse_dynamics_derivatives_physical(&s.q, &s.qd, &s.qdd, &geo, &ip, g0),
+                states,
+                calls / 4,
+            ),
+            time(
+                |s| {
+                    example_robot::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical(
+                        &s.q, &s.qd, &s.qdd,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            Some("rnea_derivatives"),
+        ),
+        (
+            "forward_dynamics_derivatives_physical",
+            time(
+                |s| raw::forward_dynamics_derivatives_physical(&s.q, &s.qd, &s.tau, &geo, &ip, g0),
+                states,
+                calls / 4,
+            ),
+            time(
+                |s| {
+                    example_robot::forward_dynamics_derivatives_physical::forward_dynamics_derivatives_physical(
+                        &s.q, &s.qd, &s.tau,
+                    )
+                },
+                states,
+                calls / 4,
+            ),
+            Some("aba_derivatives"),
         ),
     ];
-    println!("\nparameters as constants (example_robot, DynamicParams::example()), ns per call:\n");
+    // The peers with their parameters folded in, as ours with constants.
+    let baked: Vec<&(String, Checked)> = agreed
+        .iter()
+        .filter(|(label, _)| label.ends_with("-baked"))
+        .collect();
+    println!("\nparameters as constants (example_robot, DynamicParams::example()), ns per call;");
     println!(
-        "{:<36} {:>10} {:>12} {:>16}",
+        "peers with their parameters folded in (the bench's robot): ns (peer / ours with constants)\n"
+    );
+    let mut header = format!(
+        "{:<38} {:>10} {:>12} {:>16}",
         "function", "run time", "constants", "run time/const."
     );
-    for (name, run_time, constants) in rows {
-        println!(
-            "{name:<36} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
+    for (label, _) in &baked {
+        header.push_str(&format!(" {label:>18}"));
+    }
+    println!("{header}");
+    for (name, run_time, constants, key) in rows {
+        let mut line = format!(
+            "{name:<38} {run_time:>10.1} {constants:>12.1} {:>15.2}×",
             run_time / constants
         );
+        for (_, c) in &baked {
+            let cell = match key.and_then(|k| c.timings.get(k)) {
+                Some(&ns) => format!("{ns:.0} ({:.1}×)", ns / constants),
+                None => "—".to_string(),
+            };
+            line.push_str(&format!(" {cell:>18}"));
+        }
+        println!("{line}");
     }
 }
