@@ -29,7 +29,8 @@
 
 mod drives;
 mod dynamics;
-/// The functions that take parameters (M, C, Ṁ, G, τ, the bias forces), specialised to
+/// The functions that take parameters (M, C, Ṁ, G, τ, the bias forces, M⁻¹, and those of
+/// the physical parameters: τ, M, forward dynamics, ∂τ and ∂q̈), specialised to
 /// the example robot's (`DynamicParams::example()`, from
 /// `dynamics-spec/params/example_robot.json`): the parameters are constants folded into
 /// the code. Same names and signatures as in [`raw`], without the parameter arguments.
