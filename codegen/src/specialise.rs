@@ -541,6 +541,81 @@ mod tests {
         ));
     }
 
+    /// A recursion's shape: a parameter times a sum, in several terms, and a sum of
+    /// parameters (as a body's inertia about a joint, I + m·a²).
+    fn recursion() -> (Dag, NodeId) {
+        let mut d = Dag::default();
+        let (p1, p2, p3) = (d.input(id("p1")), d.input(id("p2")), d.input(id("p3")));
+        let (s2, c2, s3) = (d.trig_q(2, true), d.trig_q(2, false), d.trig_q(3, true));
+        let qd1 = d.input(id("qd1"));
+        let inner = d.add(&[s2, c2]);
+        let a = d.mul(&[p1, inner]);
+        let b = d.mul(&[p2, inner, qd1]);
+        let c = d.mul(&[p3, s3, inner]);
+        let c3 = d.trig_q(3, false);
+        let e = d.mul(&[p1, p2, s3]);
+        let f = d.mul(&[p1, p2, c3, qd1]);
+        let p12 = d.add(&[p1, p2]);
+        let g = d.mul(&[p12, c2, c3]);
+        let root = d.add(&[a, b, c, e, f, g]);
+        (d, root)
+    }
+
+    #[test]
+    fn a_recursion_folded_after_optimisation_costs_no_more_than_at_run_time() {
+        let (d, root) = recursion();
+        let (run_time, run_time_roots) = crate::best_form(&d, &[root], false);
+        let run_time_cost = crate::stats::emitted(&run_time, &run_time_roots).total();
+        let c = Canonical {
+            dag: d.clone(),
+            plan: FunctionPlan {
+                name: "f".into(),
+                doc: Vec::new(),
+                params: vec![Param::Q, Param::BaseParams],
+                output_struct: "F".into(),
+                struct_doc: Vec::new(),
+                define_struct: false,
+                outputs: Vec::new(),
+            },
+            uses: String::new(),
+            summary: String::new(),
+            expand: false,
+            optimised: None,
+        };
+        let values: BTreeMap<InputId, f64> =
+            [(id("p1"), 0.3), (id("p2"), 1.7), (id("p3"), -0.25)].into();
+        let (e, r) = folded_after_optimisation(&c, &[root], &values).expect("all given");
+        // The parameters' sum p1 + p2 folds into one coefficient.
+        assert!(crate::stats::emitted(&e, &r).total() < run_time_cost);
+        assert!(check_numerically("f", &d, &[root], &values, &e, &r).is_ok());
+        // The same from the run-time function's optimised form, kept.
+        let kept = Canonical {
+            optimised: Some(Box::new((run_time, run_time_roots))),
+            ..c.clone()
+        };
+        let (k, kr) = folded_after_optimisation(&kept, &[root], &values).expect("all given");
+        assert_eq!(
+            crate::stats::emitted(&k, &kr).total(),
+            crate::stats::emitted(&e, &r).total()
+        );
+        // A zero parameter's terms vanish, whether or not a form was kept.
+        let zero: BTreeMap<InputId, f64> =
+            [(id("p1"), 0.3), (id("p2"), 0.0), (id("p3"), -0.25)].into();
+        for canonical in [&c, &kept] {
+            let (z, zr) = folded_after_optimisation(canonical, &[root], &zero).expect("given");
+            assert!(
+                !z.reachable(&zr)
+                    .iter()
+                    .any(|&n| z.node(n) == &Node::Input(id("qd1")))
+            );
+            assert!(check_numerically("f", &d, &[root], &zero, &z, &zr).is_ok());
+        }
+        assert!(matches!(
+            folded_after_optimisation(&c, &[root], &BTreeMap::new()),
+            Err(e) if e.contains("`p1`")
+        ));
+    }
+
     #[test]
     fn the_numeric_check_catches_a_changed_value() {
         let mut d = Dag::default();
