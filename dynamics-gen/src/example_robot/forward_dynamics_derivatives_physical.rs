@@ -45,6 +45,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_000495 = T::splat(0.000495);
     let k0_0006 = T::splat(0.0006);
     let k0_00084 = T::splat(0.00084);
+    let k0_00099 = T::splat(0.00099);
     let k0_001 = T::splat(0.001);
     let k0_0010400000000000001 = T::splat(0.0010400000000000001);
     let k0_00142 = T::splat(0.00142);
@@ -56,7 +57,9 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_0085 = T::splat(0.0085);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
     let k0_009000000000000005 = T::splat(0.009000000000000005);
+    let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
+    let k0_010000000000000002 = T::splat(0.010000000000000002);
     let k0_012 = T::splat(0.012);
     let k0_01294 = T::splat(0.01294);
     let k0_016 = T::splat(0.016);
@@ -75,7 +78,7 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_03550000000000004 = T::splat(0.03550000000000004);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
-    let k0_04859 = T::splat(0.04859);
+    let k0_04999999999999999 = T::splat(0.04999999999999999);
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_06 = T::splat(0.06);
@@ -86,7 +89,9 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_102 = T::splat(0.102);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
+    let k0_19999999999999996 = T::splat(0.19999999999999996);
     let k0_2 = T::splat(0.2);
+    let k0_20000000000000018 = T::splat(0.20000000000000018);
     let k0_238 = T::splat(0.238);
     let k0_24 = T::splat(0.24);
     let k0_24999999999999994 = T::splat(0.24999999999999994);
@@ -94,12 +99,12 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k0_26 = T::splat(0.26);
     let k0_27999999999999997 = T::splat(0.27999999999999997);
     let k0_28800000000000003 = T::splat(0.28800000000000003);
+    let k0_3 = T::splat(0.3);
     let k0_30000000000000004 = T::splat(0.30000000000000004);
     let k0_32762 = T::splat(0.32762);
     let k0_33612 = T::splat(0.33612);
     let k0_3375 = T::splat(0.3375);
     let k0_35 = T::splat(0.35);
-    let k0_396 = T::splat(0.396);
     let k0_45 = T::splat(0.45);
     let k0_476 = T::splat(0.476);
     let k0_5 = T::splat(0.5);
@@ -127,6 +132,8 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k3_5 = T::splat(3.5);
     let k4 = T::splat(4.0);
     let k5 = T::splat(5.0);
+    let k5_2 = T::splat(5.2);
+    let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
     let k8_74 = T::splat(8.74);
@@ -147,466 +154,450 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let k50 = T::splat(50.0);
     let k74 = T::splat(74.0);
     let t_c8115 = k0_008 * s2;
-    let t_b6df1 = -k6 * c2;
-    let t_7dfaf = -t_c8115 + t_b6df1;
+    let t_4c7b1 = -k6 * qd2;
     let t_d494d = k6_2 * qd2;
-    let t_0409f = -k0_093 * s2;
-    let t_6f8f4 = qd1 * T::fma(-k0_12, c2, t_0409f);
-    let t_a0a15 = t_d494d + t_6f8f4;
-    let t_20f28 = -c2 * t_a0a15;
+    let t_1f617 = -k0_12 * c2;
+    let t_29f05 = k0_093 * s2;
+    let t_d4595 = qd1 * (t_1f617 - t_29f05);
     let t_ad567 = -k0_12 * qd2;
-    let t_ffc2b = k0_8 * c2;
-    let t_b4992 = t_ffc2b - t_c8115;
-    let t_4128b = qd1 * t_b4992;
-    let t_5a748 = t_ad567 + t_4128b;
-    let t_5f5c5 = qd2 * t_5a748;
-    let t_4858f = c2 * c3;
-    let t_0861b = s2 * s3;
-    let t_e003f = t_4858f + t_0861b;
-    let t_dff3d = s2 * c3;
-    let t_beee6 = c2 * s3;
-    let t_1f990 = -t_dff3d + t_beee6;
-    let t_bd2a7 = s2 * t_1f990;
+    let t_b4992 = T::fma(k0_8, c2, -t_c8115);
+    let t_5f5c5 = qd2 * T::fma(qd1, t_b4992, t_ad567);
+    let t_e003f = T::fma(s2, s3, c2 * c3);
+    let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
+    let t_bea54 = s2 * t_2aa3b;
     let t_f27a0 = c2 * t_e003f;
-    let t_bbc4b = t_bd2a7 - t_f27a0;
-    let t_db3a6 = qd1 * t_bbc4b;
+    let t_72743 = t_bea54 - t_f27a0;
+    let t_af9f3 = qd1 * t_72743;
+    let t_3e4c0 = qd2 * t_af9f3;
     let t_df17e = -qd2 + qd3;
-    let t_c0799 = t_f27a0 - t_bd2a7;
-    let t_3699c = qd1 * t_c0799;
-    let t_382ee = -t_df17e * t_3699c;
-    let t_37e2d = T::fma(qd2, t_db3a6, t_382ee);
+    let t_5c386 = t_f27a0 - t_bea54;
+    let t_85bd6 = qd1 * t_5c386;
+    let t_d9802 = t_df17e * t_85bd6;
+    let t_8e18d = t_3e4c0 - t_d9802;
     let t_02eae = qd3 * s4;
-    let t_d0537 = c4 * t_3699c;
-    let t_54cdb = -t_02eae + t_d0537;
-    let t_1a526 = k0_005 * t_54cdb;
+    let t_602b1 = c4 * t_85bd6;
+    let t_25616 = -t_02eae + t_602b1;
+    let t_adbed = k0_005 * t_25616;
     let t_e8c41 = qd3 * c4;
-    let t_8670d = s4 * t_3699c;
-    let t_af5e2 = -t_e8c41 - t_8670d;
-    let t_2e20f = k0_45 * t_af5e2;
-    let t_97028 = -s2 * t_e003f;
-    let t_1dbf3 = T::fma(-c2, t_1f990, t_97028);
-    let t_fa57a = qd1 * t_1dbf3;
-    let t_229a7 = qd4 + t_fa57a;
-    let t_03d02 = k0_003 * t_229a7;
-    let t_0aa66 = t_1a526 + t_2e20f + t_03d02;
-    let t_563a2 = t_54cdb * t_0aa66;
-    let t_ac898 = k0_005 * t_af5e2;
-    let t_8b806 = -k0_009000000000000001 * t_229a7;
-    let t_5e70a = T::fma(k0_5, t_54cdb, t_ac898 + t_8b806);
-    let t_de738 = t_af5e2 * t_5e70a;
+    let t_1d27f = s4 * t_5c386;
+    let t_b6534 = qd1 * t_1d27f;
+    let t_a078e = -t_e8c41 - t_b6534;
+    let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_6765f = qd1 * t_0128c;
+    let t_5ac7d = qd4 + t_6765f;
+    let t_790d1 = k0_003 * t_5ac7d;
+    let t_a5ee5 = T::fma(k0_45, t_a078e, t_adbed + t_790d1);
+    let t_16da7 = t_25616 * t_a5ee5;
+    let t_2a6fb = k0_005 * t_a078e;
+    let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
+    let t_16600 = T::fma(k0_5, t_25616, t_2a6fb + t_2ee7c);
+    let t_83ac0 = t_a078e * t_16600;
     let t_8cd00 = -k0_02 * qd3;
-    let t_ffb0b = k0_012 * t_fa57a;
-    let t_3d106 = T::fma(k1_2, t_3699c, t_8cd00 + t_ffb0b);
-    let t_1c34c = qd3 * t_3d106;
-    let t_bb569 = k1_5 * qd3;
-    let t_d97b3 = -k0_02 * t_3699c;
-    let t_2bb69 = k0_0225 * t_fa57a;
-    let t_efdbf = t_bb569 + t_d97b3 + t_2bb69;
-    let t_dbf59 = t_3699c * t_efdbf;
-    let t_3116b = c5 * t_54cdb;
-    let t_5c063 = s5 * t_229a7;
-    let t_c02e7 = -t_3116b - t_5c063;
-    let t_00e04 = c6 * t_c02e7;
-    let t_f5907 = t_e8c41 + qd5 + t_8670d;
-    let t_85b1a = s6 * t_f5907;
-    let t_b9d26 = t_00e04 + t_85b1a;
-    let t_282d9 = -qd6 * t_b9d26;
-    let t_dac24 = qd4 * t_54cdb;
-    let t_7375e = t_df17e * t_fa57a;
-    let t_5bc1a = T::fma(qd2, t_fa57a, t_7375e);
-    let t_e4835 = s4 * t_5bc1a;
-    let t_e12aa = t_dac24 + t_e4835;
-    let t_10926 = c6 * t_e12aa;
-    let t_98cb7 = s5 * t_54cdb;
-    let t_ca5b0 = c5 * t_229a7;
-    let t_f952d = t_98cb7 - t_ca5b0;
-    let t_5ed27 = qd5 * t_f952d;
-    let t_2d6b0 = qd4 * t_af5e2;
-    let t_74382 = c4 * t_5bc1a;
-    let t_06689 = t_2d6b0 + t_74382;
-    let t_1a1ad = T::fma(-s5, t_37e2d, T::fma(-c5, t_06689, t_5ed27));
-    let t_bb078 = -s6 * t_1a1ad;
-    let t_2459e = qd6 - t_98cb7 + t_ca5b0;
-    let t_2132e = t_b9d26 * t_2459e;
-    let t_03a9e = t_282d9 + t_10926 + t_bb078 + t_2132e;
-    let t_02972 = T::fma(-s6, t_c02e7, c6 * t_f5907);
-    let t_2b67f = T::fma(-k0_01, t_02972, (-k0_02) * t_b9d26);
-    let t_80755 = t_02972 * t_2b67f;
-    let t_13585 = k0_01 * t_2459e;
-    let t_3f732 = k0_08 * t_b9d26;
-    let t_4a21d = t_13585 - t_3f732;
-    let t_9c9e3 = -t_2459e * t_4a21d;
+    let t_e8554 = k0_012 * t_6765f;
+    let t_ce8b1 = T::fma(k1_2, t_85bd6, t_8cd00 + t_e8554);
+    let t_5d7ca = qd3 * t_ce8b1;
+    let t_6750d = -k0_02 * t_85bd6;
+    let t_183fa = k0_0225 * t_6765f;
+    let t_0b3b6 = T::fma(k1_5, qd3, t_6750d + t_183fa);
+    let t_defe8 = t_85bd6 * t_0b3b6;
+    let t_b1240 = c5 * t_25616;
+    let t_16605 = s5 * t_5ac7d;
+    let t_3def5 = -t_b1240 - t_16605;
+    let t_d6fe1 = c6 * t_3def5;
+    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
+    let t_1c6c1 = s6 * t_a5b74;
+    let t_0bf09 = t_d6fe1 + t_1c6c1;
+    let t_26b8e = qd6 * t_0bf09;
+    let t_f66c4 = qd4 * t_25616;
+    let t_543ca = qd2 * t_6765f;
+    let t_22637 = t_df17e * t_6765f;
+    let t_65c37 = t_543ca + t_22637;
+    let t_b8d06 = s4 * t_65c37;
+    let t_d3aae = t_f66c4 + t_b8d06;
+    let t_101ea = c6 * t_d3aae;
+    let t_1b83c = s5 * t_25616;
+    let t_fa366 = c5 * t_5ac7d;
+    let t_20fb2 = t_1b83c - t_fa366;
+    let t_8da62 = qd5 * t_20fb2;
+    let t_55942 = qd4 * t_a078e;
+    let t_e4256 = c4 * t_65c37;
+    let t_81ad4 = t_55942 + t_e4256;
+    let t_8ac8b = T::fma(-s5, t_8e18d, T::fma(-c5, t_81ad4, t_8da62));
+    let t_31977 = -s6 * t_8ac8b;
+    let t_c8649 = qd6 - t_1b83c + t_fa366;
+    let t_098bc = t_0bf09 * t_c8649;
+    let t_ead58 = -t_26b8e + t_101ea + t_31977 + t_098bc;
+    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
+    let t_32c14 = -k0_02 * t_0bf09;
+    let t_72d9e = k0_01 * t_bbe9a;
+    let t_6e0e8 = t_32c14 - t_72d9e;
+    let t_442a6 = t_bbe9a * t_6e0e8;
+    let t_10992 = k0_01 * t_c8649;
+    let t_f9614 = k0_08 * t_0bf09;
+    let t_89463 = t_10992 - t_f9614;
+    let t_a726b = -t_c8649 * t_89463;
     let t_1fea2 = qd3 * qd3;
     let t_6dccc = -k0_035 * t_1fea2;
-    let t_c26cb = k9_80665 * c2;
-    let t_e579a = qd2 * qd2;
-    let t_86e97 = -k0_68 * t_e579a;
     let t_b7ded = qd1 * qd1;
-    let t_43952 = k0_68 * s2;
-    let t_56c86 = -t_43952 - k0_26;
-    let t_2dcae = t_b7ded * s2 * t_56c86;
-    let t_5b3da = t_c26cb + t_86e97 + t_2dcae;
-    let t_bbbb4 = t_e003f * t_5b3da;
-    let t_20239 = k0_67 * t_3699c;
-    let t_e86d5 = k0_035 * t_fa57a;
-    let t_ae5bb = t_20239 - t_e86d5;
-    let t_45ad1 = t_ae5bb * t_fa57a;
+    let t_2bdd3 = k0_26 * s2;
+    let t_c26cb = k9_80665 * c2;
+    let t_6d34d = s2 * s2;
+    let t_e579a = qd2 * qd2;
+    let t_5444b = k0_68 * T::fma(-t_b7ded, t_6d34d, -t_e579a);
+    let t_8d7e6 = T::fma(-t_b7ded, t_2bdd3, t_c26cb + t_5444b);
+    let t_1f367 = t_e003f * t_8d7e6;
+    let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
+    let t_34558 = t_6765f * t_e3aa1;
     let t_b371f = -k9_80665 * s2;
+    let t_43952 = k0_68 * s2;
     let t_e78cf = c2 * t_b7ded;
-    let t_4f2ba = t_56c86 * t_e78cf;
-    let t_892da = t_b371f + t_4f2ba;
-    let t_9a3c2 = t_1f990 * t_892da;
-    let t_76eea = t_6dccc + t_bbbb4 + t_45ad1 + t_9a3c2;
-    let t_9d14a = c4 * t_76eea;
+    let t_892da = T::fma(-t_43952 - k0_26, t_e78cf, t_b371f);
+    let t_1a016 = t_2aa3b * t_892da;
+    let t_6a6a0 = t_6dccc + t_1f367 + t_34558 + t_1a016;
+    let t_3fd14 = c4 * t_6a6a0;
+    let t_01dce = qd1 * c2;
     let t_129a8 = k0_68 * qd2;
-    let t_58b6d = c2 * t_129a8;
-    let t_6595c = qd1 * t_58b6d;
-    let t_63fb4 = k0_67 * t_1dbf3;
-    let t_4eebe = qd1 * t_63fb4;
-    let t_f1f3f = qd3 * T::fma(-k0_035, t_3699c, -t_4eebe);
-    let t_65a4a = T::fma(
-        -k0_67,
-        t_5bc1a,
-        T::fma(k0_035, t_37e2d, T::fma(-k2, t_6595c, t_f1f3f)),
+    let t_001c1 = t_01dce * t_129a8;
+    let t_04b3b = qd3 * t_85bd6;
+    let t_3f305 = qd3 * t_6765f;
+    let t_f3a64 = T::fma(
+        k0_67,
+        -t_3f305 - t_22637 - t_543ca,
+        T::fma(k0_035, t_3e4c0 - t_d9802 - t_04b3b, (-k2) * t_001c1),
     );
-    let t_7d1bb = s4 * t_65a4a;
-    let t_d8204 = t_9d14a + t_7d1bb;
+    let t_fe73a = s4 * t_f3a64;
+    let t_020b9 = t_3fd14 + t_fe73a;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_d691a = -t_1f990 * t_5b3da;
-    let t_99827 = -t_ae5bb * t_3699c;
+    let t_84af8 = -t_2aa3b * t_8d7e6;
+    let t_88273 = -t_e3aa1 * t_85bd6;
     let t_cc6c0 = t_e003f * t_892da;
-    let t_04626 = t_535b3 + t_d691a + t_99827 + t_cc6c0;
-    let t_b6ae9 = T::fma(-s5, t_04626, (-c5) * t_d8204);
-    let t_b4dda = c6 * t_b6ae9;
-    let t_2185c = s4 * t_76eea;
-    let t_1e322 = c4 * t_65a4a;
-    let t_e1eca = t_2185c - t_1e322;
-    let t_a896a = s6 * t_e1eca;
-    let t_4d67e = t_282d9 + t_10926 + t_bb078;
-    let t_55a2c = qd5 * t_c02e7;
-    let t_f338d = s5 * t_06689;
-    let t_0d546 = c5 * t_37e2d;
-    let t_f0037 = t_55a2c - t_f338d + t_0d546;
-    let t_8b9d1 = T::fma(
+    let t_df176 = t_535b3 + t_84af8 + t_88273 + t_cc6c0;
+    let t_6d43c = T::fma(-s5, t_df176, (-c5) * t_020b9);
+    let t_01bb1 = c6 * t_6d43c;
+    let t_7f524 = s4 * t_6a6a0;
+    let t_fe6da = c4 * t_f3a64;
+    let t_03b9e = t_7f524 - t_fe6da;
+    let t_7ddf7 = s6 * t_03b9e;
+    let t_de53b = -t_26b8e + t_101ea + t_31977;
+    let t_06206 = qd5 * t_3def5;
+    let t_a9fa1 = s5 * t_81ad4;
+    let t_e09d4 = c5 * t_8e18d;
+    let t_37633 = t_06206 - t_a9fa1 + t_e09d4;
+    let t_d2956 = T::fma(
         k0_02,
-        t_f0037,
+        t_37633,
         T::fma(
             k0_08,
-            t_4d67e,
-            T::fma(k0_158, t_03a9e, t_80755 + t_9c9e3 + t_b4dda + t_a896a),
+            t_de53b,
+            T::fma(k0_158, t_ead58, t_442a6 + t_a726b + t_01bb1 + t_7ddf7),
         ),
     );
-    let t_a0937 = t_02972 * t_2459e;
-    let t_02506 = s6 * t_e12aa;
-    let t_87f8c = c6 * t_1a1ad;
-    let t_ad035 = qd6 * t_02972;
-    let t_68fce = t_a0937 - t_02506 - t_87f8c - t_ad035;
-    let t_57431 = k0_08 * t_02972;
-    let t_23921 = -k0_02 * t_2459e;
-    let t_79969 = t_57431 - t_23921;
-    let t_3aa0d = t_2459e * t_79969;
-    let t_9fa21 = -t_b9d26 * t_2b67f;
-    let t_faae3 = c6 * t_e1eca;
-    let t_40e6d = -s6 * t_b6ae9;
-    let t_5f40e = t_ad035 + t_87f8c + t_02506;
-    let t_c6a76 = T::fma(
+    let t_431ea = t_bbe9a * t_c8649;
+    let t_7e8d6 = s6 * t_d3aae;
+    let t_809cc = c6 * t_8ac8b;
+    let t_8ec2a = qd6 * t_bbe9a;
+    let t_5b515 = t_431ea - t_7e8d6 - t_809cc - t_8ec2a;
+    let t_2bb0a = k0_08 * t_bbe9a;
+    let t_fe631 = -k0_02 * t_c8649;
+    let t_87fa0 = t_2bb0a - t_fe631;
+    let t_60c29 = t_c8649 * t_87fa0;
+    let t_9d613 = -t_0bf09 * t_6e0e8;
+    let t_c197c = c6 * t_03b9e;
+    let t_b51b7 = -s6 * t_6d43c;
+    let t_d17d0 = t_8ec2a + t_809cc + t_7e8d6;
+    let t_e1652 = T::fma(
         -k0_08,
-        t_5f40e,
+        t_d17d0,
         T::fma(
             k0_01,
-            t_f0037,
-            T::fma(k0_158, t_68fce, t_3aa0d + t_9fa21 + t_faae3 + t_40e6d),
+            t_37633,
+            T::fma(k0_158, t_5b515, t_60c29 + t_9d613 + t_c197c + t_b51b7),
         ),
     );
-    let t_f4290 = k5 * T::fma(-k0_01, t_c6a76, (-k0_02) * t_8b9d1);
-    let t_b2e62 = k0_04 * t_b9d26;
-    let t_88e5a = k0_0004 * t_02972;
-    let t_ee36a = -k0_001 * t_2459e;
-    let t_447ea = k0_002 * t_b9d26;
-    let t_ba5a6 = k0_00002 * t_02972;
-    let t_a76a2 = -k0_00004 * t_2459e;
-    let t_2af9e = t_b2e62 + t_88e5a + t_ee36a + t_447ea + t_ba5a6 + t_a76a2;
-    let t_92a0b = t_02972 * t_2af9e;
-    let t_6284a = k0_000044999999999999996 * t_2459e;
-    let t_cfc2b = k0_002 * t_02972;
-    let t_bc270 = k0_00002 * t_b9d26;
-    let t_514dc = k0_00045 * t_2459e;
-    let t_fb437 = k0_05 * t_02972;
-    let t_31b3e = k0_0004 * t_b9d26;
-    let t_9740f = -t_6284a - t_cfc2b - t_bc270 - t_514dc - t_fb437 - t_31b3e;
-    let t_879d8 = t_b9d26 * t_9740f;
-    let t_c1164 = -k0_000495 * t_4d67e;
-    let t_51ff9 = -k0_033 * t_f0037;
-    let t_114ea = k0_0010400000000000001 * t_5f40e;
-    let t_46ff2 = k0_03 * t_c02e7;
-    let t_6c705 = k0_0003 * t_f952d;
-    let t_bef03 = -k0_0006 * t_f5907;
-    let t_034ca = t_46ff2 + t_6c705 + t_bef03;
-    let t_fffe6 = t_f5907 * t_034ca;
-    let t_82e4b = -k0_0006 * t_c02e7;
-    let t_0a95a = k0_02 * t_f5907;
-    let t_675be = t_82e4b + t_6c705 + t_0a95a;
-    let t_c615b = t_c02e7 * t_675be;
-    let t_35af2 = t_f338d - t_55a2c - t_0d546;
-    let t_63f9c = T::fma(
+    let t_9b7bc = k5 * T::fma(-k0_01, t_e1652, (-k0_02) * t_d2956);
+    let t_7a2c9 = k0_0004 * t_bbe9a;
+    let t_bed27 = -k0_001 * t_c8649;
+    let t_aa2fc = k0_00002 * t_bbe9a;
+    let t_4d176 = -k0_00004 * t_c8649;
+    let t_057ef = T::fma(
+        k0_002,
+        t_0bf09,
+        T::fma(k0_04, t_0bf09, t_7a2c9 + t_bed27 + t_aa2fc + t_4d176),
+    );
+    let t_f5f81 = t_bbe9a * t_057ef;
+    let t_b67c2 = k0_000044999999999999996 * t_c8649;
+    let t_10729 = k0_00002 * t_0bf09;
+    let t_f8a18 = k0_00045 * t_c8649;
+    let t_02999 = k0_0004 * t_0bf09;
+    let t_b91fd = T::fma(
+        -k0_05,
+        t_bbe9a,
+        T::fma(-k0_002, t_bbe9a, -t_b67c2 - t_10729 - t_f8a18 - t_02999),
+    );
+    let t_6136a = t_0bf09 * t_b91fd;
+    let t_c11df = -k0_000495 * t_de53b;
+    let t_d72e1 = -k0_033 * t_37633;
+    let t_1f549 = k0_0010400000000000001 * t_d17d0;
+    let t_5fe64 = k0_0003 * t_20fb2;
+    let t_699a3 = -k0_0006 * t_a5b74;
+    let t_45ce5 = T::fma(k0_03, t_3def5, t_5fe64 + t_699a3);
+    let t_65e5c = t_a5b74 * t_45ce5;
+    let t_838cc = -k0_0006 * t_3def5;
+    let t_84a26 = T::fma(k0_02, t_a5b74, t_838cc + t_5fe64);
+    let t_7cb96 = t_3def5 * t_84a26;
+    let t_e2cd3 = t_a9fa1 - t_06206 - t_e09d4;
+    let t_540c2 = T::fma(
         k0_0003,
-        t_e12aa,
+        t_d3aae,
         T::fma(
             k0_03,
-            t_35af2,
+            t_e2cd3,
             T::fma(
                 k0_0003,
-                t_1a1ad,
-                t_f4290 + t_92a0b + t_879d8 + t_c1164 + t_51ff9 + t_114ea + t_fffe6
-                    - t_c615b,
+                t_8ac8b,
+                t_9b7bc + t_f5f81 + t_6136a + t_c11df + t_d72e1 + t_1f549 + t_65e5c
+                    - t_7cb96,
             ),
         ),
     );
-    let t_f7e8d = c5 * t_63f9c;
-    let t_0d74c = t_f952d * t_675be;
-    let t_2109f = k0_0003 * t_c02e7;
-    let t_430a5 = k0_03 * t_f952d;
-    let t_a5861 = k0_0003 * t_f5907;
-    let t_cfee8 = t_2109f + t_430a5 + t_a5861;
-    let t_b8233 = t_f5907 * t_cfee8;
-    let t_55d3f = -t_b9d26 * t_b9d26 - t_02972 * t_02972;
-    let t_648b8 = k0_158 * t_55d3f;
-    let t_399db = t_b9d26 * t_4a21d;
-    let t_98025 = -t_02972 * t_79969;
-    let t_cfc25 = s5 * t_d8204;
-    let t_f0b13 = c5 * t_04626;
-    let t_5d8c8 = T::fma(
+    let t_f69c0 = c5 * t_540c2;
+    let t_d7d84 = t_20fb2 * t_84a26;
+    let t_722f6 = k0_0003 * t_3def5;
+    let t_37f3a = k0_0003 * t_a5b74;
+    let t_c8379 = T::fma(k0_03, t_20fb2, t_722f6 + t_37f3a);
+    let t_b5833 = t_a5b74 * t_c8379;
+    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
+    let t_b21ac = k0_158 * t_cb56b;
+    let t_7e469 = t_0bf09 * t_89463;
+    let t_5adc9 = -t_bbe9a * t_87fa0;
+    let t_27a96 = s5 * t_020b9;
+    let t_2e3ec = c5 * t_df176;
+    let t_5c65f = T::fma(
         -k0_01,
-        t_4d67e,
-        T::fma(-k0_02, t_5f40e, t_648b8 + t_399db + t_98025 - t_cfc25 + t_f0b13),
+        t_de53b,
+        T::fma(-k0_02, t_d17d0, t_b21ac + t_7e469 + t_5adc9 - t_27a96 + t_2e3ec),
     );
-    let t_5ccbe = -k0_001 * t_b9d26;
-    let t_25430 = k0_00045 * t_02972;
-    let t_5cf00 = k0_03 * t_2459e;
-    let t_22088 = -k0_00004 * t_b9d26;
-    let t_fac06 = k0_000044999999999999996 * t_02972;
-    let t_b9a6a = k0_003 * t_2459e;
-    let t_231bc = t_5ccbe + t_25430 + t_5cf00 + t_22088 + t_fac06 + t_b9a6a;
-    let t_e1c74 = t_02972 * t_231bc;
-    let t_c1d4c = t_2459e * t_9740f;
-    let t_0812b = T::fma(k0_02, t_68fce, t_faae3 + t_40e6d);
-    let t_796bf = T::fma(
+    let t_2db19 = -k0_001 * t_0bf09;
+    let t_71203 = k0_00045 * t_bbe9a;
+    let t_a3761 = k0_03 * t_c8649;
+    let t_9d5db = -k0_00004 * t_0bf09;
+    let t_b5231 = k0_000044999999999999996 * t_bbe9a;
+    let t_131d4 = k0_003 * t_c8649;
+    let t_b12ec = t_bbe9a * (t_2db19 + t_71203 + t_a3761 + t_9d5db + t_b5231 + t_131d4);
+    let t_e2a64 = t_c8649 * t_b91fd;
+    let t_6f193 = T::fma(k0_02, t_5b515, t_c197c + t_b51b7);
+    let t_3704b = T::fma(
         -k0_02,
-        t_0812b,
+        t_6f193,
         T::fma(
             k0_042,
-            t_5f40e,
+            t_d17d0,
             T::fma(
                 -k0_0010400000000000001,
-                t_f0037,
+                t_37633,
                 T::fma(
                     k0_00042,
-                    t_4d67e,
+                    t_de53b,
                     T::fma(
                         k5,
-                        T::fma(-k0_02, t_5d8c8, (-k0_238) * t_c6a76),
-                        t_e1c74 + t_c1d4c,
+                        T::fma(-k0_02, t_5c65f, (-k0_238) * t_e1652),
+                        t_b12ec + t_e2a64,
                     ),
                 ),
             ),
         ),
     );
-    let t_10b4e = -t_5cf00 - t_25430 - t_5ccbe - t_b9a6a - t_fac06 - t_22088;
-    let t_43416 = t_b9d26 * t_10b4e;
-    let t_fa39f = t_2459e * t_2af9e;
-    let t_564ba = T::fma(k0_02, t_03a9e, t_b4dda + t_a896a);
-    let t_16dd4 = T::fma(
+    let t_f75cc = t_0bf09 * (-t_a3761 - t_71203 - t_2db19 - t_131d4 - t_b5231 - t_9d5db);
+    let t_a34c0 = t_c8649 * t_057ef;
+    let t_6f0d1 = T::fma(k0_02, t_ead58, t_01bb1 + t_7ddf7);
+    let t_4e0d5 = T::fma(
         k0_02,
-        t_564ba,
+        t_6f0d1,
         T::fma(
             k0_00042,
-            t_5f40e,
+            t_d17d0,
             T::fma(
                 k0_000495,
-                t_f0037,
+                t_37633,
                 T::fma(
                     k0_052000000000000005,
-                    t_4d67e,
+                    t_de53b,
                     T::fma(
                         k5,
-                        T::fma(-k0_01, t_5d8c8, k0_238 * t_8b9d1),
-                        t_43416 + t_fa39f,
+                        T::fma(-k0_01, t_5c65f, k0_238 * t_d2956),
+                        t_f75cc + t_a34c0,
                     ),
                 ),
             ),
         ),
     );
-    let t_3033d = T::fma(
+    let t_dc279 = T::fma(
         -k0_0006,
-        t_e12aa,
+        t_d3aae,
         T::fma(
             k0_0003,
-            t_35af2,
+            t_e2cd3,
             T::fma(
                 k0_03,
-                t_1a1ad,
-                T::fma(-s6, t_16dd4, T::fma(c6, t_796bf, t_0d74c - t_b8233)),
+                t_8ac8b,
+                T::fma(-s6, t_4e0d5, T::fma(c6, t_3704b, t_d7d84 - t_b5833)),
             ),
         ),
     );
-    let t_a3a5e = s5 * t_3033d;
-    let t_54263 = -k0_009000000000000001 * t_06689;
-    let t_9a0d2 = -t_dac24 - t_e4835;
-    let t_7e185 = k0_003 * t_9a0d2;
-    let t_26dee = T::fma(k5, t_8b9d1, t_564ba);
-    let t_b37fd = T::fma(k5, t_c6a76, t_0812b);
-    let t_6d4b6 = T::fma(k4, t_b6ae9, T::fma(-s6, t_b37fd, c6 * t_26dee));
-    let t_dbf07 = k0_02 * t_55d3f;
-    let t_fec07 = T::fma(
+    let t_88eae = s5 * t_dc279;
+    let t_4bc4b = -k0_009000000000000001 * t_81ad4;
+    let t_886b4 = -t_f66c4 - t_b8d06;
+    let t_77708 = k0_003 * t_886b4;
+    let t_e2499 = T::fma(k5, t_d2956, t_6f0d1);
+    let t_f4496 = T::fma(k5, t_e1652, t_6f193);
+    let t_9ac2e = T::fma(k4, t_6d43c, T::fma(-s6, t_f4496, c6 * t_e2499));
+    let t_1c617 = k0_02 * t_cb56b;
+    let t_b4b5c = T::fma(
         k4,
-        t_cfc25 - t_f0b13,
-        T::fma(-k5, t_5d8c8, -(-t_cfc25 + t_f0b13 + t_dbf07)),
+        t_27a96 - t_2e3ec,
+        T::fma(-k5, t_5c65f, -(-t_27a96 + t_2e3ec + t_1c617)),
     );
-    let t_38d0f = t_54cdb * t_229a7;
-    let t_0fa94 = T::fma(-k0_25, -t_dac24 - t_e4835 + t_38d0f, t_9d14a + t_7d1bb);
-    let t_04308 = T::fma(k12, t_0fa94, T::fma(s5, t_fec07, (-c5) * t_6d4b6));
-    let t_4f07c = -s4 * t_04308;
-    let t_20a3e = t_af5e2 * t_229a7;
-    let t_c6235 = T::fma(-k0_25, t_20a3e - t_74382 - t_2d6b0, t_1e322 - t_2185c);
-    let t_e2417 = T::fma(
+    let t_3e51c = t_5ac7d * t_25616;
+    let t_5bbff = T::fma(-k0_25, -t_f66c4 - t_b8d06 + t_3e51c, t_3fd14 + t_fe73a);
+    let t_dcdd1 = T::fma(k12, t_5bbff, T::fma(s5, t_b4b5c, (-c5) * t_9ac2e));
+    let t_2127c = -s4 * t_dcdd1;
+    let t_5f01f = t_a078e * t_5ac7d;
+    let t_c9721 = T::fma(-k0_25, t_5f01f - t_e4256 - t_55942, t_fe6da - t_7f524);
+    let t_c66c8 = T::fma(
         k12,
-        t_c6235,
-        T::fma(-c6, t_b37fd, T::fma(-k4, t_e1eca, (-s6) * t_26dee)),
+        t_c9721,
+        T::fma(-c6, t_f4496, T::fma(-k4, t_03b9e, (-s6) * t_e2499)),
     );
-    let t_083e2 = -c4 * t_e2417;
-    let t_b2120 = t_4f07c + t_083e2;
-    let t_9a04b = -k0_12 * t_1dbf3;
-    let t_aacbd = qd1 * t_9a04b;
-    let t_481dc = qd3 * T::fma(k0_03, t_3699c, t_aacbd);
-    let t_5354e = T::fma(
-        -k0_03,
-        t_37e2d,
-        T::fma(-k0_12, t_5bc1a, T::fma(k2, t_6595c, t_481dc)),
+    let t_7eab8 = -c4 * t_c66c8;
+    let t_50391 = t_2127c + t_7eab8;
+    let t_5fc64 = T::fma(
+        -k0_12,
+        t_543ca + t_22637 + t_3f305,
+        T::fma(k0_03, t_d9802 + t_04b3b - t_3e4c0, k2 * t_001c1),
     );
-    let t_86d0e = T::fma(
+    let t_1f732 = T::fma(
         -k0_75,
-        t_5354e,
+        t_5fc64,
         T::fma(
             k0_012,
-            t_5bc1a,
+            t_65c37,
             T::fma(
                 -k0_035,
-                t_b2120,
+                t_50391,
                 T::fma(
                     k1_2,
-                    t_37e2d,
-                    t_563a2 - t_de738 + t_1c34c - t_dbf59 - t_f7e8d - t_a3a5e + t_54263
-                        + t_7e185,
+                    t_8e18d,
+                    t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_f69c0 - t_88eae + t_4bc4b
+                        + t_77708,
                 ),
             ),
         ),
     );
-    let t_a66fb = t_efdbf * t_fa57a;
+    let t_5fb73 = t_6765f * t_0b3b6;
     let t_c87e5 = k0_0225 * qd3;
-    let t_76995 = T::fma(k0_012, t_3699c, t_c87e5 + t_fa57a);
-    let t_26544 = -qd3 * t_76995;
-    let t_71f4a = -k0_009000000000000001 * t_54cdb;
-    let t_480b7 = k0_003 * t_af5e2;
-    let t_e051f = k0_2 * t_229a7;
-    let t_0f7f8 = t_71f4a + t_480b7 + t_e051f;
-    let t_4f1ef = t_af5e2 * t_0f7f8;
-    let t_533bf = t_229a7 * t_0aa66;
-    let t_fc229 = T::fma(
+    let t_14fb0 = k0_012 * t_85bd6;
+    let t_a9c79 = t_c87e5 + t_14fb0 + t_6765f;
+    let t_a1a54 = qd3 * t_a9c79;
+    let t_8c21c = -k0_009000000000000001 * t_25616;
+    let t_32eae = k0_003 * t_a078e;
+    let t_3161f = T::fma(k0_2, t_5ac7d, t_8c21c + t_32eae);
+    let t_cdb3d = t_a078e * t_3161f;
+    let t_04f8a = t_5ac7d * t_a5ee5;
+    let t_ada2b = T::fma(
         k3,
-        t_c6235,
+        t_c9721,
         T::fma(
             -k0_009000000000000001,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 k0_005,
-                t_9a0d2,
+                t_886b4,
                 T::fma(
                     k0_5,
-                    t_06689,
-                    T::fma(s5, t_63f9c, T::fma(-c5, t_3033d, t_4f1ef - t_533bf)),
+                    t_81ad4,
+                    T::fma(s5, t_540c2, T::fma(-c5, t_dc279, t_cdb3d - t_04f8a)),
                 ),
             ),
         ),
     );
-    let t_69bbe = t_f952d * t_034ca;
-    let t_51761 = t_c02e7 * t_cfee8;
-    let t_848a1 = t_229a7 * t_5e70a;
-    let t_0cfa6 = t_54cdb * t_0f7f8;
-    let t_c3b03 = -s6 * t_796bf;
-    let t_1e3f2 = -k0_02 * t_e12aa;
-    let t_12a68 = -k0_0003 * t_35af2;
-    let t_a6a7e = k0_0006 * t_1a1ad;
-    let t_24e61 = -c6 * t_16dd4;
-    let t_e5d3f = T::fma(
+    let t_9b4fd = t_20fb2 * t_45ce5;
+    let t_2288c = t_3def5 * t_c8379;
+    let t_0738b = t_5ac7d * t_16600;
+    let t_4e28d = t_25616 * t_3161f;
+    let t_48dc3 = -s6 * t_3704b;
+    let t_e7ea7 = -k0_02 * t_d3aae;
+    let t_267b0 = -k0_0003 * t_e2cd3;
+    let t_2b53f = k0_0006 * t_8ac8b;
+    let t_5b197 = -c6 * t_4e0d5;
+    let t_031d7 = T::fma(
         -k3,
-        t_0fa94,
+        t_5bbff,
         T::fma(
             k0_003,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 k0_45,
-                t_9a0d2,
+                t_886b4,
                 T::fma(
                     k0_005,
-                    t_06689,
-                    t_69bbe - t_51761 + t_848a1 - t_0cfa6 + t_c3b03 + t_1e3f2 + t_12a68
-                        + t_a6a7e + t_24e61,
+                    t_81ad4,
+                    t_9b4fd - t_2288c + t_0738b - t_4e28d + t_48dc3 + t_e7ea7 + t_267b0
+                        + t_2b53f + t_5b197,
                 ),
             ),
         ),
     );
-    let t_a1a2f = T::fma(
+    let t_1af72 = T::fma(
         -k3,
-        t_5354e,
+        t_5fc64,
         T::fma(
             k0_012,
-            t_37e2d,
+            t_8e18d,
             T::fma(
                 k1_2,
-                t_5bc1a,
+                t_65c37,
                 T::fma(
                     k0_67,
-                    t_b2120,
-                    T::fma(-s4, t_e5d3f, T::fma(c4, t_fc229, t_a66fb + t_26544)),
+                    t_50391,
+                    T::fma(-s4, t_031d7, T::fma(c4, t_ada2b, t_5fb73 - t_a1a54)),
                 ),
             ),
         ),
     );
-    let t_25611 = k25 * t_5354e;
+    let t_90438 = k25 * t_5fc64;
     let t_bc5ab = -k0_35 * c2;
     let t_e7509 = k0_02 * s2;
     let t_f5d27 = k40 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
     let t_eb061 = qd2 * t_f5d27;
     let t_bd148 = -k0_35 * t_eb061;
-    let t_7bc77 = -k0_8 * s2;
     let t_6682a = k0_008 * c2;
-    let t_7604f = t_7bc77 - t_6682a;
-    let t_f4476 = s2 * t_a0a15;
+    let t_0dc1a = -k0_8 * qd2;
     let t_9143c = k0_093 * qd2;
-    let t_8a794 = k6 * s2;
-    let t_37148 = t_6682a - t_8a794;
-    let t_7564d = qd1 * t_37148;
-    let t_07d6e = t_9143c + t_7564d;
-    let t_d77b1 = -qd2 * t_07d6e;
+    let t_c730f = T::fma(-k6, s2, t_6682a);
+    let t_292dd = -qd2 * T::fma(qd1, t_c730f, t_9143c);
     let t_cfd3a = k0_02 * t_eb061;
-    let t_89c44 = T::fma(
+    let t_203d1 = T::fma(
         -c2,
         T::fma(
             qd1,
             t_cfd3a,
             T::fma(
-                -t_1f990,
-                t_86d0e,
+                -t_2aa3b,
+                t_1f732,
                 T::fma(
                     t_e003f,
-                    t_a1a2f,
-                    T::fma(qd1, T::fma(qd2, t_7604f, -t_f4476), t_d77b1),
+                    t_1af72,
+                    T::fma(
+                        qd1,
+                        T::fma(s2, -t_d494d - t_d4595 + t_0dc1a, (-qd2) * t_6682a),
+                        t_292dd,
+                    ),
                 ),
             ),
         ),
         T::fma(
             -k0_26,
-            T::fma(qd1, t_eb061, t_4f07c + t_083e2 + t_25611),
+            T::fma(qd1, t_eb061, t_2127c + t_7eab8 + t_90438),
             T::fma(
                 s2,
                 T::fma(
@@ -614,14 +605,18 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     t_bd148,
                     T::fma(
                         -k0_68,
-                        t_4f07c + t_083e2 + t_25611,
+                        t_2127c + t_7eab8 + t_90438,
                         T::fma(
-                            t_1f990,
-                            t_a1a2f,
+                            t_2aa3b,
+                            t_1af72,
                             T::fma(
                                 t_e003f,
-                                t_86d0e,
-                                T::fma(qd1, T::fma(qd2, t_7dfaf, t_20f28), t_5f5c5),
+                                t_1f732,
+                                T::fma(
+                                    qd1,
+                                    T::fma(c2, t_4c7b1 - t_d494d - t_d4595, (-qd2) * t_c8115),
+                                    t_5f5c5,
+                                ),
                             ),
                         ),
                     ),
@@ -666,12 +661,14 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_72840 = t_8d216 * t_7ea1a;
     let t_704d2 = k0_01 * c6;
     let t_ddde2 = -k0_02 * s6;
-    let t_ded65 = k5 * (t_704d2 - t_ddde2);
-    let t_23350 = s5 * t_ded65;
+    let t_c7c19 = t_704d2 - t_ddde2;
+    let t_79ed3f = k5 * s5;
+    let t_1682a = t_c7c19 * t_79ed3f;
     let t_71c92 = -k1_21 * c5;
-    let t_71ef1 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_23350, k8_74));
-    let t_96dca = T::fma(-k1_21, s5, (-c5) * t_ded65);
-    let t_cdc0d = c4 * t_96dca;
+    let t_cb6f4 = k0_67 * T::fma(-k2, t_71c92, T::fma(-k2, t_1682a, k8_74));
+    let t_18270 = k5 * c5;
+    let t_52ccc = T::fma(-k1_21, s5, (-t_c7c19) * t_18270);
+    let t_03282 = c4 * t_52ccc;
     let t_cbe70 = k0_01 * s6;
     let t_31a2b = -k0_02 * c6;
     let t_c488a = -t_cbe70 - t_31a2b;
@@ -690,39 +687,39 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     let t_e3335 = c5 * t_52f13;
     let t_e15ba = t_3a3e2 + t_e3335 + k0_003;
     let t_ff0eb = -s4 * t_e15ba;
-    let t_bcacd = T::fma(
+    let t_b1092 = T::fma(
         -k0_67,
-        t_cdc0d - t_cddad,
-        T::fma(-k0_035, -t_71c92 - t_23350 + k11_74, t_a18e0 + t_ff0eb + k0_102),
+        t_03282 - t_cddad,
+        T::fma(-k0_035, -t_71c92 - t_1682a + k11_74, t_a18e0 + t_ff0eb + k0_102),
     );
-    let t_d8f72 = -t_71c92 - t_23350 + k8_74;
-    let t_38fd1 = t_e003f * t_d8f72;
-    let t_8729a = t_cdc0d - t_cddad + k1_52;
-    let t_c2524 = t_1f990 * t_8729a;
-    let t_b053e = t_ce7a7 + t_72840 + t_71ef1 + k1_56;
-    let t_c61bc = t_e003f * t_bcacd;
+    let t_4ad40 = -t_71c92 - t_1682a + k8_74;
+    let t_da2eb = t_e003f * t_4ad40;
+    let t_69790 = t_03282 - t_cddad + k1_52;
+    let t_f5b29 = t_2aa3b * t_69790;
+    let t_10388 = t_ce7a7 + t_72840 + t_cb6f4 + k1_56;
+    let t_811bd = t_e003f * t_b1092;
     let t_c1eef = s5 * T::fma(k2, t_19437, t_24acb);
-    let t_ccb03 = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_cdc0d, k0_77));
-    let t_cea6b = t_c1eef + t_44ea9 + t_ccb03 + k1_2225;
-    let t_c0685 = t_e003f * t_8729a;
-    let t_f52ed = t_1f990 * t_d8f72;
-    let t_cdb12 = -k2 * t_f52ed;
+    let t_5a6de = k0_035 * T::fma(-k2, t_cddad, T::fma(k2, t_03282, k0_77));
+    let t_ab188 = t_c1eef + t_44ea9 + t_5a6de + k1_2225;
+    let t_a404e = t_e003f * t_69790;
+    let t_2a26e = t_2aa3b * t_4ad40;
+    let t_2543f = -k2 * t_2a26e;
     let t_1e6ca = c2 * c2;
-    let t_a373f = T::fma(
+    let t_1e575 = T::fma(
         k0_26,
         T::fma(
             k2 * c2,
-            t_38fd1 + t_c2524 + k0_8,
-            T::fma(k2 * s2, t_c0685 - t_f52ed + k17_96, k22_62),
+            t_da2eb + t_f5b29 + k0_8,
+            T::fma(k2 * s2, t_a404e - t_2a26e + k17_96, k22_62),
         ),
         T::fma(
             t_1e6ca,
             T::fma(
                 t_fe027,
-                t_b053e,
+                t_10388,
                 T::fma(
-                    t_1f990,
-                    T::fma(t_1f990, t_cea6b, (-k2) * t_c61bc),
+                    t_2aa3b,
+                    T::fma(t_2aa3b, t_ab188, (-k2) * t_811bd),
                     k0_8160000000000001,
                 ),
             ),
@@ -732,13 +729,13 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     s2,
                     T::fma(
                         k0_68,
-                        T::fma(k2, t_c0685, t_cdb12 + k31_96),
+                        T::fma(k2, t_a404e, t_2543f + k31_96),
                         T::fma(
                             t_fe027,
-                            t_cea6b,
+                            t_ab188,
                             T::fma(
-                                t_1f990,
-                                T::fma(k2, t_c61bc, t_1f990 * t_b053e),
+                                t_2aa3b,
+                                T::fma(k2, t_811bd, t_2aa3b * t_10388),
                                 k10_899999999999999,
                             ),
                         ),
@@ -746,19 +743,19 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                     (-k2 * c2)
                         * T::fma(
                             -k0_68,
-                            t_38fd1 + t_c2524,
+                            t_da2eb + t_f5b29,
                             T::fma(
-                                t_fe027 - t_1f990 * t_1f990,
-                                t_bcacd,
+                                t_fe027 - t_2aa3b * t_2aa3b,
+                                t_b1092,
                                 T::fma(
-                                    t_1f990 * t_e003f,
+                                    t_2aa3b * t_e003f,
                                     T::fma(
                                         s5,
                                         t_72653 - t_24acb,
                                         T::fma(
                                             k0_035,
-                                            T::fma(k2, t_cddad, T::fma(-k2, t_cdc0d, -k0_77)),
-                                            t_ce7a7 + t_72840 + t_71ef1 - t_44ea9 + k0_3375,
+                                            T::fma(k2, t_cddad, T::fma(-k2, t_03282, -k0_77)),
+                                            t_ce7a7 + t_72840 + t_cb6f4 - t_44ea9 + k0_3375,
                                         ),
                                     ),
                                     k0_28800000000000003,
@@ -770,71 +767,68 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_41639 = k1 / t_a373f;
-    let t_e6a02 = t_1f990 * (t_23350 + t_71c92 - k8_74);
-    let t_e919c = -s4 * t_96dca;
-    let t_43c50 = c4 * t_9aa68;
-    let t_d45ba = t_e919c - t_43c50;
-    let t_0154c = T::fma(c2, T::fma(-k0_68, t_d45ba, -k0_12), t_0409f);
-    let t_8b207 = t_0154c * t_0154c;
-    let t_9e01c = T::fma(
-        -t_41639,
-        t_8b207,
-        T::fma(k0_68, T::fma(-k2, t_e6a02, t_cdb12 + k31_96), k11_116),
+    let t_9e25f = k1 / t_1e575;
+    let t_c1863 = t_2aa3b * (t_1682a + t_71c92 - k8_74);
+    let t_b6ce2 = -s4 * t_52ccc;
+    let t_39935 = T::fma(-c4, t_9aa68, t_b6ce2);
+    let t_cbd3d = T::fma(c2, T::fma(-k0_68, t_39935, -k0_12), -t_29f05);
+    let t_bc21b = t_cbd3d * t_cbd3d;
+    let t_1a4a7 = T::fma(
+        -t_9e25f,
+        t_bc21b,
+        T::fma(k0_68, T::fma(-k2, t_c1863, t_2543f + k31_96), k11_116),
     );
-    let t_fcd3e = k1 / t_9e01c;
-    let t_714a3 = -k0_12 * s2;
-    let t_074ad = k0_093 * c2;
-    let t_45b12 = qd2 * (t_714a3 + t_074ad);
-    let t_3ee30 = -s2 * t_5a748;
-    let t_adfac = -c2 * t_07d6e;
-    let t_27a92 = k0_26 * qd1;
+    let t_2e1cd = k1 / t_1a4a7;
     let t_139cf = k0_02 * c2;
     let t_dfedd = -k0_35 * s2;
-    let t_7b07a = t_139cf + t_dfedd;
-    let t_8b122 = qd1 * t_7b07a;
-    let t_a85ab = -t_27a92 - t_8b122;
+    let t_61993 = T::fma(-qd1, t_139cf + t_dfedd, (-k0_26) * qd1);
     let t_81827 = qd1 * s2;
-    let t_01dce = qd1 * c2;
-    let t_0a556 = -c5 * t_fec07;
-    let t_71cb5 = -s5 * t_6d4b6;
-    let t_a0cf1 = -k0_25 * (-t_54cdb * t_54cdb - t_af5e2 * t_af5e2);
-    let t_b7f0c = k12 * (t_535b3 + t_d691a + t_99827 + t_cc6c0 + t_a0cf1);
+    let t_77073 = -c5 * t_b4b5c;
+    let t_df19a = -s5 * t_9ac2e;
+    let t_92196 = -k0_25 * (-t_25616 * t_25616 - t_a078e * t_a078e);
+    let t_dfe1b = k12 * (t_535b3 + t_84af8 + t_88273 + t_cc6c0 + t_92196);
     let t_5104c = k0_12 * t_1fea2;
-    let t_74fed = T::fma(-k0_03, t_fa57a, (-k0_12) * t_3699c);
-    let t_abe06 = -t_74fed * t_3699c;
-    let t_cad8a = t_5104c + t_d691a + t_cc6c0 + t_abe06;
-    let t_da034 = c4 * t_04308;
-    let t_c81fc = -s4 * t_e2417;
+    let t_2cfdc = -k0_12 * t_85bd6;
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_7df29 = t_2cfdc - t_2f5bc;
+    let t_d316a = -t_7df29 * t_85bd6;
+    let t_5338b = t_5104c + t_84af8 + t_cc6c0 + t_d316a;
+    let t_42220 = c4 * t_dcdd1;
+    let t_8d41b = -s4 * t_c66c8;
     let t_b42a6 = -k0_03 * t_1fea2;
-    let t_9ed97 = t_74fed * t_fa57a;
-    let t_cbb27 = t_b42a6 + t_bbbb4 + t_9a3c2 + t_9ed97;
-    let t_6ec01 = t_0154c * t_41639;
-    let t_663c3 = T::fma(
-        -t_89c44,
-        t_6ec01,
+    let t_9480a = t_7df29 * t_6765f;
+    let t_fd04d = t_b42a6 + t_1f367 + t_1a016 + t_9480a;
+    let t_74da0 = t_cbd3d * t_9e25f;
+    let t_f4ff4 = T::fma(
+        -t_203d1,
+        t_74da0,
         T::fma(
             -k0_68,
             T::fma(
-                t_1f990,
-                T::fma(k25, t_cbb27, t_da034 + t_c81fc),
-                t_e003f * T::fma(k25, t_cad8a, t_0a556 + t_71cb5 + t_b7f0c),
+                t_2aa3b,
+                T::fma(k25, t_fd04d, t_42220 + t_8d41b),
+                t_e003f * T::fma(k25, t_5338b, t_77073 + t_df19a + t_dfe1b),
             ),
             T::fma(
-                k40,
+                qd1,
+                T::fma(-t_c730f, t_01dce, (-t_b4992) * t_81827),
                 T::fma(
-                    k0_35,
-                    T::fma(t_a85ab, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
-                    k0_02 * T::fma(t_a85ab, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                    k40,
+                    T::fma(
+                        k0_35,
+                        T::fma(t_61993, t_01dce, T::fma(-k0_02, t_e579a, t_b371f)),
+                        k0_02 * T::fma(t_61993, t_81827, T::fma(k0_35, t_e579a, t_c26cb)),
+                    ),
+                    tau2,
                 ),
-                T::fma(qd1, t_45b12 + t_3ee30 + t_adfac, tau2),
             ),
         ),
     );
+    let t_355b9 = t_2e1cd * t_f4ff4;
     let t_eaade = s6 * (t_157d5 - t_1b188);
-    let t_8c3de = T::fma(
+    let t_00d44 = T::fma(
         -k0_035,
-        t_d45ba,
+        t_39935,
         T::fma(
             -c4 * s4,
             t_8bffd + t_32065 + t_eaade - t_c5011 + k0_02999999999999997,
@@ -843,67 +837,67 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_5a165 = -c4 * t_e15ba;
     let t_58566 = -s4 * t_5a805;
-    let t_b92f0 = T::fma(-k0_67, t_d45ba, t_5a165 + t_58566 + k0_0225);
-    let t_8d659 = T::fma(
+    let t_53d69 = T::fma(-k0_67, t_39935, t_5a165 + t_58566 + k0_0225);
+    let t_f71f8 = T::fma(
         -s2,
-        T::fma(t_e003f, t_b92f0, t_1f990 * t_8c3de),
-        c2 * T::fma(-t_1f990, t_b92f0, t_e003f * t_8c3de),
+        T::fma(t_e003f, t_53d69, t_2aa3b * t_00d44),
+        c2 * T::fma(-t_2aa3b, t_53d69, t_e003f * t_00d44),
     );
-    let t_817b3 = T::fma(-t_8d659, t_6ec01, k0_68 * (t_c0685 + t_e6a02));
-    let t_df3a2 = t_817b3 * t_817b3;
-    let t_de0a3 = T::fma(
-        -t_fcd3e,
-        t_df3a2,
+    let t_1d043 = T::fma(-t_f71f8, t_74da0, k0_68 * (t_a404e + t_c1863));
+    let t_ea1e4 = t_1d043 * t_1d043;
+    let t_a2ee2 = T::fma(
+        -t_2e1cd,
+        t_ea1e4,
         T::fma(
-            -t_41639,
-            t_8d659 * t_8d659,
+            -t_9e25f,
+            t_f71f8 * t_f71f8,
             T::fma(
                 t_8d216,
                 t_17968,
                 T::fma(
                     s4,
                     T::fma(k2, t_0e9e1, s4 * t_7ea1a),
-                    t_71ef1 + t_ccb03 + k1_8825,
+                    t_cb6f4 + t_5a6de + k1_8825,
                 ),
             ),
         ),
     );
-    let t_5b73c = k1 / t_de0a3;
-    let t_f5ede = t_8d659 * t_41639;
-    let t_63a0e = t_fcd3e * t_817b3;
-    let t_e1b4a = T::fma(
-        -t_663c3,
-        t_63a0e,
+    let t_23f9d = k1 / t_a2ee2;
+    let t_1bb44 = t_f71f8 * t_9e25f;
+    let t_229a0 = t_2e1cd * t_1d043;
+    let t_5da9e = T::fma(
+        -t_f4ff4,
+        t_229a0,
         T::fma(
-            -t_89c44,
-            t_f5ede,
+            -t_203d1,
+            t_1bb44,
             T::fma(
                 -k0_035,
-                t_0a556 + t_71cb5 + t_b7f0c,
+                t_77073 + t_df19a + t_dfe1b,
                 T::fma(
                     k0_02,
-                    t_5bc1a,
+                    t_65c37,
                     T::fma(
                         -k0_0225,
-                        t_37e2d,
+                        t_8e18d,
                         T::fma(
                             k0_67,
-                            t_da034 + t_c81fc,
+                            t_42220 + t_8d41b,
                             T::fma(
                                 c4,
-                                t_e5d3f,
+                                t_031d7,
                                 T::fma(
                                     s4,
-                                    t_fc229,
+                                    t_ada2b,
                                     T::fma(
-                                        -t_76995,
-                                        t_3699c,
+                                        -t_a9c79,
+                                        t_85bd6,
                                         T::fma(
-                                            t_3d106,
-                                            t_fa57a,
+                                            t_ce8b1,
+                                            t_6765f,
                                             T::fma(
                                                 k25,
-                                                T::fma(-k0_03, t_cad8a, (-k0_12) * t_cbb27),
+                                                T::fma(-k0_03, t_5338b, (-k0_12) * t_fd04d),
                                                 tau3,
                                             ),
                                         ),
@@ -918,681 +912,595 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
     );
     let t_be642 = t_cbe70 + t_31a2b;
     let t_ab52f = k5 * s4;
-    let t_1adec = T::fma(-t_be642, t_ab52f, -t_cdc0d);
-    let t_40538 = T::fma(k0_67, t_1adec, t_a18e0 + t_ff0eb);
-    let t_ec61b = T::fma(-k0_035, t_1adec, t_c1eef + t_44ea9 + k0_2);
-    let t_9f6f6 = T::fma(
+    let t_96384 = T::fma(-t_be642, t_ab52f, -t_03282);
+    let t_39c80 = T::fma(k0_67, t_96384, t_a18e0 + t_ff0eb);
+    let t_bd07d = T::fma(-k0_035, t_96384, t_c1eef + t_44ea9 + k0_2);
+    let t_cc7fe = T::fma(
         k0_26,
-        t_1adec,
+        t_96384,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_1adec, T::fma(t_1f990, t_40538, t_e003f * t_ec61b)),
-            c2 * T::fma(-t_1f990, t_ec61b, t_e003f * t_40538),
+            T::fma(-k0_68, t_96384, T::fma(t_2aa3b, t_39c80, t_e003f * t_bd07d)),
+            c2 * T::fma(-t_2aa3b, t_bd07d, t_e003f * t_39c80),
         ),
     );
     let t_e148c = k5 * c4;
-    let t_84694 = T::fma(t_be642, t_e148c, t_e919c);
-    let t_35da6 = T::fma(-t_9f6f6, t_6ec01, k0_68 * t_1f990 * t_84694);
-    let t_ef677 = T::fma(
-        -t_35da6,
-        t_63a0e,
-        T::fma(-t_9f6f6, t_f5ede, T::fma(-k0_67, t_84694, t_5a165 + t_58566)),
+    let t_12eea = T::fma(t_be642, t_e148c, t_b6ce2);
+    let t_5ec43 = T::fma(-t_cc7fe, t_74da0, k0_68 * t_2aa3b * t_12eea);
+    let t_bdeee = t_cc7fe * t_9e25f;
+    let t_46646 = T::fma(
+        -t_5ec43,
+        t_229a0,
+        T::fma(-t_f71f8, t_bdeee, T::fma(-k0_67, t_12eea, t_5a165 + t_58566)),
     );
-    let t_d61e6 = t_ef677 * t_ef677;
-    let t_0019e = T::fma(
-        -t_5b73c,
-        t_d61e6,
+    let t_28fa6 = t_46646 * t_46646;
+    let t_04fa0 = T::fma(
+        -t_23f9d,
+        t_28fa6,
         T::fma(
-            -t_fcd3e,
-            t_35da6 * t_35da6,
-            T::fma(-t_41639, t_9f6f6 * t_9f6f6, t_c1eef + t_44ea9 + k0_2),
+            -t_2e1cd,
+            t_5ec43 * t_5ec43,
+            T::fma(-t_9e25f, t_cc7fe * t_cc7fe, t_c1eef + t_44ea9 + k0_2),
         ),
     );
-    let t_de223 = k1 / t_0019e;
-    let t_a17d6 = t_41639 * t_9f6f6;
-    let t_f6f8c = t_fcd3e * t_35da6;
-    let t_f0fc3 = t_5b73c * t_ef677;
-    let t_c69e9 = T::fma(
-        -t_e1b4a,
-        t_f0fc3,
+    let t_6a021 = k1 / t_04fa0;
+    let t_8e10d = t_2e1cd * t_5ec43;
+    let t_edda4 = t_23f9d * t_46646;
+    let t_12df2 = T::fma(
+        -t_5da9e,
+        t_edda4,
         T::fma(
-            -t_663c3,
-            t_f6f8c,
+            -t_f4ff4,
+            t_8e10d,
             T::fma(
-                -t_89c44,
-                t_a17d6,
+                -t_203d1,
+                t_bdeee,
                 T::fma(
                     -k0_2,
-                    t_37e2d,
-                    tau4 + t_de738 + t_f7e8d + t_a3a5e - t_7e185 - t_54263 - t_563a2,
+                    t_8e18d,
+                    tau4 + t_83ac0 + t_f69c0 + t_88eae - t_77708 - t_4bc4b - t_16da7,
                 ),
             ),
         ),
     );
-    let t_0ed00 = t_de223 * t_c69e9;
-    let t_580ba = t_23350 + t_71c92;
-    let t_5263f = T::fma(-k0_67, t_580ba, t_c5011 - t_eaade + k0_02);
+    let t_a6e75 = t_6a021 * t_12df2;
+    let t_fc5d1 = t_1682a + t_71c92;
+    let t_9983c = T::fma(-k0_67, t_fc5d1, t_c5011 - t_eaade + k0_02);
     let t_7d814 = t_48796 - t_0f658;
-    let t_aeb1a = T::fma(c4, t_7d814, s4 * t_5263f);
-    let t_ed3fc = s4 * t_580ba;
-    let t_24fa0 = T::fma(k0_035, t_ed3fc, -t_3a3e2 - t_e3335);
-    let t_a54eb = T::fma(
+    let t_b8430 = T::fma(c4, t_7d814, s4 * t_9983c);
+    let t_96ea6 = s4 * t_fc5d1;
+    let t_79dd1 = T::fma(k0_035, t_96ea6, -t_3a3e2 - t_e3335);
+    let t_99613 = T::fma(
         -k0_26,
-        t_ed3fc,
+        t_96ea6,
         T::fma(
             -s2,
-            T::fma(k0_68, t_ed3fc, T::fma(t_1f990, t_aeb1a, t_e003f * t_24fa0)),
-            c2 * T::fma(-t_1f990, t_24fa0, t_e003f * t_aeb1a),
+            T::fma(k0_68, t_96ea6, T::fma(t_2aa3b, t_b8430, t_e003f * t_79dd1)),
+            c2 * T::fma(-t_2aa3b, t_79dd1, t_e003f * t_b8430),
         ),
     );
-    let t_1c167 = T::fma(
-        -t_a54eb,
-        t_6ec01,
-        k0_68 * T::fma(c4 * t_1f990, t_580ba, t_e003f * t_96dca),
+    let t_c42ae = T::fma(
+        -t_99613,
+        t_74da0,
+        k0_68 * T::fma(c4 * t_2aa3b, t_fc5d1, t_e003f * t_52ccc),
     );
-    let t_75b16 = t_a54eb * t_41639;
-    let t_7251b = T::fma(
-        -t_1c167,
-        t_63a0e,
+    let t_65fc8 = t_99613 * t_9e25f;
+    let t_42004 = T::fma(
+        -t_c42ae,
+        t_229a0,
         T::fma(
-            -t_8d659,
-            t_75b16,
-            T::fma(k0_035, t_96dca, T::fma(-s4, t_7d814, c4 * t_5263f)),
+            -t_f71f8,
+            t_65fc8,
+            T::fma(k0_035, t_52ccc, T::fma(-s4, t_7d814, c4 * t_9983c)),
         ),
     );
-    let t_68a87 = T::fma(
-        -t_7251b,
-        t_f0fc3,
-        T::fma(-t_1c167, t_f6f8c, T::fma(-t_9f6f6, t_75b16, -t_3a3e2 - t_e3335)),
+    let t_90c43 = T::fma(
+        -t_42004,
+        t_edda4,
+        T::fma(-t_c42ae, t_8e10d, T::fma(-t_cc7fe, t_65fc8, -t_3a3e2 - t_e3335)),
     );
-    let t_58edd = t_68a87 * t_68a87;
-    let t_b91d9 = T::fma(
-        -t_de223,
-        t_58edd,
+    let t_754ed = t_90c43 * t_90c43;
+    let t_00213 = T::fma(
+        -t_6a021,
+        t_754ed,
         T::fma(
-            -t_5b73c,
-            t_7251b * t_7251b,
+            -t_23f9d,
+            t_42004 * t_42004,
             T::fma(
-                -t_fcd3e,
-                t_1c167 * t_1c167,
-                T::fma(-t_41639, t_a54eb * t_a54eb, t_75bed + t_c5011 + k0_02),
+                -t_2e1cd,
+                t_c42ae * t_c42ae,
+                T::fma(-t_9e25f, t_99613 * t_99613, t_75bed + t_c5011 + k0_02),
             ),
         ),
     );
-    let t_29258 = k1 / t_b91d9;
-    let t_2fabc = t_fcd3e * t_1c167;
-    let t_7066b = t_5b73c * t_7251b;
-    let t_e42ba = t_de223 * t_68a87;
-    let t_d9efe = T::fma(
-        -t_c69e9,
-        t_e42ba,
+    let t_616d8 = k1 / t_00213;
+    let t_9122d = t_2e1cd * t_c42ae;
+    let t_bbeb2 = t_23f9d * t_42004;
+    let t_f75a8 = t_6a021 * t_90c43;
+    let t_cc3a8 = T::fma(
+        -t_12df2,
+        t_f75a8,
         T::fma(
-            -t_e1b4a,
-            t_7066b,
+            -t_5da9e,
+            t_bbeb2,
             T::fma(
-                -t_663c3,
-                t_2fabc,
+                -t_f4ff4,
+                t_9122d,
                 T::fma(
-                    -t_89c44,
-                    t_75b16,
-                    tau5 + t_69bbe - t_51761 + t_c3b03 + t_1e3f2 + t_12a68 + t_a6a7e
-                        + t_24e61,
+                    -t_203d1,
+                    t_65fc8,
+                    tau5 + t_9b4fd - t_2288c + t_48dc3 + t_e7ea7 + t_267b0 + t_2b53f
+                        + t_5b197,
                 ),
             ),
         ),
     );
-    let t_3f106 = t_29258 * t_d9efe;
+    let t_33f37 = t_616d8 * t_cc3a8;
     let t_64bcb = t_ced38 - t_4ca81;
     let t_deedb = T::fma(-k0_03550000000000004, s5, (-c5) * t_64bcb);
     let t_d031b = -t_e9b2a - t_0e7fd;
-    let t_0d988 = s4 * c5;
+    let t_af046 = t_18270 * t_c488a;
     let t_42777 = t_ddde2 - t_704d2;
-    let t_0883d = T::fma(-t_42777, t_e148c, t_9aa68 * t_0d988);
-    let t_64ee9 = T::fma(k0_67, t_0883d, T::fma(-s4, t_d031b, c4 * t_deedb));
+    let t_f8a6a = T::fma(-t_42777, t_e148c, s4 * t_af046);
+    let t_c9215 = T::fma(k0_67, t_f8a6a, T::fma(-s4, t_d031b, c4 * t_deedb));
     let t_4ad37 = k0_03550000000000004 * c5;
     let t_332bc = -s5 * t_64bcb;
-    let t_674aa = T::fma(-k0_035, t_0883d, t_4ad37 + t_332bc);
-    let t_ad2ce = T::fma(
+    let t_527a0 = T::fma(-k0_035, t_f8a6a, t_4ad37 + t_332bc);
+    let t_6ac0e = T::fma(
         k0_26,
-        t_0883d,
+        t_f8a6a,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_0883d, T::fma(t_1f990, t_64ee9, t_e003f * t_674aa)),
-            c2 * T::fma(-t_1f990, t_674aa, t_e003f * t_64ee9),
+            T::fma(-k0_68, t_f8a6a, T::fma(t_2aa3b, t_c9215, t_e003f * t_527a0)),
+            c2 * T::fma(-t_2aa3b, t_527a0, t_e003f * t_c9215),
         ),
     );
-    let t_5d51e = t_ad2ce * t_41639;
-    let t_fa31f = s5 * t_9aa68;
-    let t_88e8d = T::fma(-t_42777, t_ab52f, (-c5) * t_43c50);
-    let t_483a8 = T::fma(
-        -t_ad2ce,
-        t_6ec01,
-        k0_68 * T::fma(t_1f990, t_88e8d, (-t_e003f) * t_fa31f),
+    let t_d00c2 = t_6ac0e * t_9e25f;
+    let t_bd01e = t_c488a * t_79ed3f;
+    let t_b33f6 = T::fma(-t_42777, t_ab52f, (-c4) * t_af046);
+    let t_600c4 = T::fma(
+        -t_6ac0e,
+        t_74da0,
+        k0_68 * T::fma(t_2aa3b, t_b33f6, (-t_e003f) * t_bd01e),
     );
-    let t_7717e = t_fcd3e * t_483a8;
-    let t_f626e = T::fma(
-        -t_483a8,
-        t_63a0e,
+    let t_94e9c = t_2e1cd * t_600c4;
+    let t_cce25 = T::fma(
+        -t_600c4,
+        t_229a0,
         T::fma(
-            -t_8d659,
-            t_5d51e,
+            -t_f71f8,
+            t_d00c2,
             T::fma(
                 -k0_67,
-                t_88e8d,
-                T::fma(-k0_035, t_fa31f, T::fma(-c4, t_d031b, (-s4) * t_deedb)),
+                t_b33f6,
+                T::fma(-k0_035, t_bd01e, T::fma(-c4, t_d031b, (-s4) * t_deedb)),
             ),
         ),
     );
-    let t_acae1 = t_5b73c * t_f626e;
-    let t_b9d06 = T::fma(
-        -t_f626e,
-        t_f0fc3,
-        T::fma(-t_483a8, t_f6f8c, T::fma(-t_9f6f6, t_5d51e, t_4ad37 + t_332bc)),
+    let t_fe69d = t_23f9d * t_cce25;
+    let t_304c6 = T::fma(
+        -t_cce25,
+        t_edda4,
+        T::fma(-t_600c4, t_8e10d, T::fma(-t_cc7fe, t_d00c2, t_4ad37 + t_332bc)),
     );
-    let t_b4e62 = t_de223 * t_b9d06;
-    let t_67f4d = T::fma(
-        -t_b9d06,
-        t_e42ba,
+    let t_3a30b = t_6a021 * t_304c6;
+    let t_8bb3e = T::fma(
+        -t_304c6,
+        t_f75a8,
         T::fma(
-            -t_f626e,
-            t_7066b,
-            T::fma(-t_483a8, t_2fabc, T::fma(-t_ad2ce, t_75b16, t_e9b2a + t_0e7fd)),
+            -t_cce25,
+            t_bbeb2,
+            T::fma(-t_c42ae, t_94e9c, T::fma(-t_6ac0e, t_65fc8, t_e9b2a + t_0e7fd)),
         ),
     );
-    let t_db2a8 = t_29258 * t_67f4d;
-    let t_648f2 = T::fma(
-        -t_d9efe,
-        t_db2a8,
+    let t_5eb4d = t_616d8 * t_8bb3e;
+    let t_310ab = T::fma(
+        -t_cc3a8,
+        t_5eb4d,
         T::fma(
-            -t_c69e9,
-            t_b4e62,
+            -t_12df2,
+            t_3a30b,
             T::fma(
-                -t_e1b4a,
-                t_acae1,
+                -t_5da9e,
+                t_fe69d,
                 T::fma(
-                    -t_663c3,
-                    t_7717e,
+                    -t_f4ff4,
+                    t_94e9c,
                     T::fma(
-                        -t_89c44,
-                        t_5d51e,
-                        tau6 + t_f4290 + t_92a0b + t_879d8 + t_c1164 + t_51ff9 + t_114ea,
+                        -t_203d1,
+                        t_d00c2,
+                        tau6 + t_9b7bc + t_f5f81 + t_6136a + t_c11df + t_d72e1 + t_1f549,
                     ),
                 ),
             ),
         ),
     );
-    let t_74667 = t_67f4d * t_67f4d;
-    let t_a5a05 = T::fma(
-        -t_29258,
-        t_74667,
+    let t_d0386 = t_8bb3e * t_8bb3e;
+    let t_7cf19 = T::fma(
+        -t_616d8,
+        t_d0386,
         T::fma(
-            -t_de223,
-            t_b9d06 * t_b9d06,
+            -t_6a021,
+            t_304c6 * t_304c6,
             T::fma(
-                -t_5b73c,
-                t_f626e * t_f626e,
+                -t_23f9d,
+                t_cce25 * t_cce25,
                 T::fma(
-                    -t_fcd3e,
-                    t_483a8 * t_483a8,
-                    T::fma(-t_41639, t_ad2ce * t_ad2ce, k0_035500000000000004),
+                    -t_2e1cd,
+                    t_600c4 * t_600c4,
+                    T::fma(-t_9e25f, t_6ac0e * t_6ac0e, k0_035500000000000004),
                 ),
             ),
         ),
     );
-    let t_1ca83 = k1 / t_a5a05;
-    let t_fbd2f = t_1ca83 * t_db2a8;
-    let t_90dca = -t_648f2 * t_fbd2f;
-    let t_e5d44 = t_3f106 + t_90dca;
-    let t_9d9f6 = -t_e5d44 * t_e42ba;
-    let t_80b9f = t_1ca83 * t_b4e62;
-    let t_215b4 = -t_648f2 * t_80b9f;
-    let t_dae67 = t_0ed00 + t_9d9f6 + t_215b4;
-    let t_b2dc2 = t_acae1 * t_1ca83;
-    let t_7f868 = T::fma(
-        -t_648f2,
-        t_b2dc2,
-        T::fma(-t_e5d44, t_7066b, T::fma(-t_dae67, t_f0fc3, t_5b73c * t_e1b4a)),
+    let t_4794d = k1 / t_7cf19;
+    let t_7e9eb = t_4794d * t_5eb4d;
+    let t_1ea39 = -t_310ab * t_7e9eb;
+    let t_cc314 = t_33f37 + t_1ea39;
+    let t_b2cdc = -t_cc314 * t_f75a8;
+    let t_57b9f = t_4794d * t_3a30b;
+    let t_dd9e7 = -t_310ab * t_57b9f;
+    let t_d85bc = t_a6e75 + t_b2cdc + t_dd9e7;
+    let t_a418c = t_fe69d * t_4794d;
+    let t_d4448 = T::fma(
+        -t_310ab,
+        t_a418c,
+        T::fma(-t_cc314, t_bbeb2, T::fma(-t_d85bc, t_edda4, t_23f9d * t_5da9e)),
     );
-    let t_71ba9 = t_7717e * t_1ca83;
-    let t_a9059 = T::fma(
-        -t_648f2,
-        t_71ba9,
+    let t_462ad = -t_d4448 * t_229a0;
+    let t_141d2 = -t_d85bc * t_8e10d;
+    let t_42697 = -t_cc314 * t_9122d;
+    let t_16e4d = t_94e9c * t_4794d;
+    let t_1a125 = -t_310ab * t_16e4d;
+    let t_577ba = t_355b9 + t_462ad + t_141d2 + t_42697 + t_1a125;
+    let t_189bd = t_d00c2 * t_4794d;
+    let t_253c7 = T::fma(
+        -t_310ab,
+        t_189bd,
         T::fma(
-            -t_e5d44,
-            t_2fabc,
-            T::fma(-t_dae67, t_f6f8c, T::fma(-t_7f868, t_63a0e, t_fcd3e * t_663c3)),
-        ),
-    );
-    let t_cfbd1 = t_5d51e * t_1ca83;
-    let t_a7169 = T::fma(
-        -t_648f2,
-        t_cfbd1,
-        T::fma(
-            -t_e5d44,
-            t_75b16,
+            -t_cc314,
+            t_65fc8,
             T::fma(
-                -t_dae67,
-                t_a17d6,
-                T::fma(-t_7f868, t_f5ede, T::fma(-t_a9059, t_6ec01, t_89c44 * t_41639)),
+                -t_d85bc,
+                t_bdeee,
+                T::fma(-t_d4448, t_1bb44, T::fma(-t_577ba, t_74da0, t_203d1 * t_9e25f)),
             ),
         ),
     );
     // q̈, joint 1 · value #7b676bff
-    let qdd_1 = t_a7169;
+    let qdd_1 = t_253c7;
     // q̈, joint 2 · value #199348c6
-    let qdd_2 = t_a9059;
+    let qdd_2 = t_577ba;
     // q̈, joint 3 · value #1f24aa67
-    let qdd_3 = t_7f868;
+    let qdd_3 = t_d4448;
     // q̈, joint 4 · value #30716b85
-    let qdd_4 = t_dae67;
+    let qdd_4 = t_d85bc;
     // q̈, joint 5 · value #d40f8556
-    let qdd_5 = t_e5d44;
-    let t_be3b3 = t_1ca83 * t_648f2;
+    let qdd_5 = t_cc314;
+    let t_3ef43 = t_4794d * t_310ab;
     // q̈, joint 6 · value #1d9f0681
-    let qdd_6 = t_be3b3;
-    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
+    let qdd_6 = t_3ef43;
+    // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
+    let t_c1380 = t_d494d + t_d4595;
     let t_8adc8 = qd1 * s2 * qd2;
-    let t_8f0f2 = c2 * t_a7169;
-    let t_fc70e = -t_8adc8 + t_8f0f2;
-    let t_0f64b = t_e003f * t_fc70e;
-    let t_261eb = qd1 * c2 * qd2;
-    let t_e60b3 = s2 * t_a7169;
-    let t_2e8b7 = -t_261eb - t_e60b3;
-    let t_d929d = T::fma(t_1f990, t_2e8b7, t_7375e + t_0f64b);
-    let t_4aa28 = s4 * t_d929d;
-    let t_3efe1 = c4 * t_7f868;
-    let t_93b2e = t_dac24 + t_3f106 + t_90dca + t_4aa28 + t_3efe1;
-    let t_e94bd = s6 * t_93b2e;
-    let t_f2cbf = c4 * t_d929d;
-    let t_22713 = s4 * t_7f868;
-    let t_40e18 = t_2d6b0 + t_f2cbf - t_22713;
-    let t_9844c = c5 * t_40e18;
-    let t_2d048 = t_e003f * t_2e8b7;
-    let t_dda7d = -t_1f990 * t_fc70e;
-    let t_3bbe7 = t_382ee + t_0ed00 + t_9d9f6 + t_215b4 + t_2d048 + t_dda7d;
-    let t_5530e = s5 * t_3bbe7;
-    let t_4790b = t_5ed27 - t_9844c - t_5530e;
-    let t_88c0a = c6 * t_4790b;
-    let t_e7cdb = t_a0937 - t_ad035 - t_e94bd - t_88c0a;
-    let t_1282c = k0_68 * t_a9059;
-    let t_3352d = t_b371f + t_4f2ba + t_1282c;
-    let t_7b609 = t_1f990 * t_3352d;
-    let t_c3c16 = T::fma(-k0_67, t_7f868, t_6dccc + t_bbbb4 + t_45ad1 + t_7b609);
-    let t_c5f79 = s4 * t_c3c16;
-    let t_3d52a = t_382ee + t_2d048 + t_dda7d;
-    let t_1b3e5 = k0_26 * t_a7169;
-    let t_4281f = T::fma(
-        -k0_67,
-        t_d929d,
-        T::fma(
-            k0_035,
-            t_3d52a,
-            T::fma(k0_68, T::fma(-k2, t_261eb, -t_e60b3), t_f1f3f - t_1b3e5),
-        ),
+    let t_8ebb1 = c2 * t_253c7;
+    let t_59d79 = -t_8adc8 + t_8ebb1;
+    let t_4c5ca = t_e003f * t_59d79;
+    let t_29d67 = qd2 * t_01dce;
+    let t_be194 = s2 * t_253c7;
+    let t_3cddf = -t_29d67 - t_be194;
+    let t_96e83 = t_2aa3b * t_3cddf;
+    let t_be66c = t_22637 + t_4c5ca + t_96e83;
+    let t_c2095 = s4 * t_be66c;
+    let t_7faa7 = c4 * t_d4448;
+    let t_9b8ad = t_f66c4 + t_33f37 + t_1ea39 + t_c2095 + t_7faa7;
+    let t_f02a2 = s6 * t_9b8ad;
+    let t_8513d = c4 * t_be66c;
+    let t_e6e55 = s4 * t_d4448;
+    let t_d0768 = t_55942 + t_8513d - t_e6e55;
+    let t_9b308 = c5 * t_d0768;
+    let t_c263d = t_e003f * t_3cddf;
+    let t_13a1d = t_2aa3b * t_59d79;
+    let t_ae66f = -t_d9802 + t_a6e75 + t_b2cdc + t_dd9e7 + t_c263d - t_13a1d;
+    let t_83fae = s5 * t_ae66f;
+    let t_ef0e5 = t_8da62 - t_9b308 - t_83fae;
+    let t_fa447 = c6 * t_ef0e5;
+    let t_c09b9 = t_431ea - t_8ec2a - t_f02a2 - t_fa447;
+    let t_f0d1e = k0_158 * t_c09b9;
+    let t_5662f = k0_26 * t_e78cf;
+    let t_d7dbc = k0_68
+        * T::fma(-s2, t_e78cf, t_355b9 + t_462ad + t_141d2 + t_42697 + t_1a125);
+    let t_270fc = t_b371f - t_5662f + t_d7dbc;
+    let t_46c37 = t_2aa3b * t_270fc;
+    let t_48e77 = T::fma(-k0_67, t_d4448, t_6dccc + t_1f367 + t_34558 + t_46c37);
+    let t_85b08 = s4 * t_48e77;
+    let t_71c43 = T::fma(-k2, t_29d67, -t_be194);
+    let t_77888 = -t_d9802 - t_04b3b + t_c263d - t_13a1d;
+    let t_78960 = -t_3f305 - t_22637 - t_96e83 - t_4c5ca;
+    let t_5ba8e = k0_26 * t_253c7;
+    let t_b7be2 = T::fma(
+        k0_67,
+        t_78960,
+        T::fma(k0_035, t_77888, T::fma(k0_68, t_71c43, -t_5ba8e)),
     );
-    let t_161ad = c4 * t_4281f;
-    let t_5d5fb = t_c5f79 - t_161ad;
-    let t_215e1 = c6 * t_5d5fb;
-    let t_a17b6 = c4 * t_c3c16;
-    let t_d40f8 = s4 * t_4281f;
-    let t_614f9 = t_a17b6 + t_d40f8;
-    let t_0705c = c5 * t_614f9;
-    let t_b3d09 = t_e003f * t_3352d;
-    let t_720d0 = k0_035 * t_7f868;
-    let t_c95e8 = t_535b3 + t_d691a + t_99827 + t_b3d09 + t_720d0;
-    let t_b4461 = s5 * t_c95e8;
-    let t_023dc = -t_0705c - t_b4461;
-    let t_53b53 = -s6 * t_023dc;
-    let t_134d7 = s5 * t_40e18;
-    let t_1ad32 = c5 * t_3bbe7;
-    let t_93a52 = t_55a2c + t_be3b3 - t_134d7 + t_1ad32;
-    let t_14454 = t_ad035 + t_88c0a + t_e94bd;
-    let t_e98cf = T::fma(
+    let t_3ebdc = c4 * t_b7be2;
+    let t_07561 = t_85b08 - t_3ebdc;
+    let t_17eea = c6 * t_07561;
+    let t_93955 = c4 * t_48e77;
+    let t_9632e = s4 * t_b7be2;
+    let t_110c9 = t_93955 + t_9632e;
+    let t_520db = c5 * t_110c9;
+    let t_4d737 = t_e003f * t_270fc;
+    let t_dbab8 = k0_035 * t_d4448;
+    let t_d5aef = t_535b3 + t_84af8 + t_88273 + t_4d737 + t_dbab8;
+    let t_6d6b5 = s5 * t_d5aef;
+    let t_70a15 = -t_520db - t_6d6b5;
+    let t_c8dd5 = -s6 * t_70a15;
+    let t_f7f79 = s5 * t_d0768;
+    let t_e676d = c5 * t_ae66f;
+    let t_6755a = t_06206 + t_3ef43 - t_f7f79 + t_e676d;
+    let t_646a9 = t_8ec2a + t_fa447 + t_f02a2;
+    let t_d55bc = T::fma(
         -k0_08,
-        t_14454,
-        T::fma(
-            k0_01,
-            t_93a52,
-            T::fma(k0_158, t_e7cdb, t_3aa0d + t_9fa21 + t_215e1 + t_53b53),
-        ),
+        t_646a9,
+        T::fma(k0_01, t_6755a, t_60c29 + t_9d613 + t_f0d1e + t_17eea + t_c8dd5),
     );
-    let t_76a75 = s5 * t_614f9;
-    let t_a39fe = c5 * t_c95e8;
-    let t_f3f0e = c6 * t_93b2e;
-    let t_9152f = s6 * t_4790b;
-    let t_d7a27 = t_282d9 + t_f3f0e - t_9152f;
-    let t_5b67f = T::fma(
+    let t_8a57b = s5 * t_110c9;
+    let t_9abfe = c5 * t_d5aef;
+    let t_ee6e6 = c6 * t_9b8ad;
+    let t_e1461 = s6 * t_ef0e5;
+    let t_0ff8e = -t_26b8e + t_ee6e6 - t_e1461;
+    let t_b6078 = T::fma(
         -k0_01,
-        t_d7a27,
-        T::fma(-k0_02, t_14454, t_648b8 + t_399db + t_98025 - t_76a75 + t_a39fe),
+        t_0ff8e,
+        T::fma(-k0_02, t_646a9, t_b21ac + t_7e469 + t_5adc9 - t_8a57b + t_9abfe),
     );
-    let t_9643f = k5 * T::fma(-k0_02, t_5b67f, (-k0_238) * t_e98cf);
-    let t_51b3e = k0_042 * t_14454;
-    let t_c7b7b = k0_00042 * t_d7a27;
-    let t_1ecbe = -k0_0010400000000000001 * t_93a52;
-    let t_731c2 = T::fma(k0_02, t_e7cdb, t_215e1 + t_53b53);
-    let t_87e25 = T::fma(
+    let t_3380b = k5 * T::fma(-k0_02, t_b6078, (-k0_238) * t_d55bc);
+    let t_14573 = k0_00042 * t_0ff8e;
+    let t_60cbe = -k0_0010400000000000001 * t_6755a;
+    let t_12d29 = k0_042 * t_646a9;
+    let t_a1feb = T::fma(k0_02, t_c09b9, t_17eea + t_c8dd5);
+    let t_52089 = T::fma(
         -k0_02,
-        t_731c2,
-        t_e1c74 + t_c1d4c + t_9643f + t_51b3e + t_c7b7b + t_1ecbe,
+        t_a1feb,
+        t_b12ec + t_e2a64 + t_3380b + t_14573 + t_60cbe + t_12d29,
     );
-    let t_15f86 = c6 * t_87e25;
-    let t_e7d57 = t_282d9 + t_2132e + t_f3f0e - t_9152f;
-    let t_9829e = c6 * t_023dc;
-    let t_3f018 = s6 * t_5d5fb;
-    let t_65ca5 = T::fma(
+    let t_263a4 = c6 * t_52089;
+    let t_d9b31 = -t_26b8e + t_098bc + t_ee6e6 - t_e1461;
+    let t_a7a50 = c6 * t_70a15;
+    let t_ea688 = s6 * t_07561;
+    let t_77da9 = k0_08 * t_0ff8e;
+    let t_be929 = T::fma(
         k0_02,
-        t_93a52,
-        T::fma(
-            k0_08,
-            t_d7a27,
-            T::fma(k0_158, t_e7d57, t_80755 + t_9c9e3 + t_9829e + t_3f018),
-        ),
+        t_6755a,
+        T::fma(k0_158, t_d9b31, t_442a6 + t_a726b + t_a7a50 + t_ea688 + t_77da9),
     );
-    let t_3375c = k5 * T::fma(-k0_01, t_5b67f, k0_238 * t_65ca5);
-    let t_1fd77 = k0_00042 * t_14454;
-    let t_86208 = k0_052000000000000005 * t_d7a27;
-    let t_41562 = k0_000495 * t_93a52;
-    let t_002a5 = T::fma(k0_02, t_e7d57, t_9829e + t_3f018);
-    let t_01cdb = k0_02 * t_002a5;
-    let t_0b6a2 = t_43416 + t_fa39f + t_3375c + t_1fd77 + t_86208 + t_41562 + t_01cdb;
-    let t_6a9c1 = s6 * t_0b6a2;
-    let t_1f30e = k0_03 * t_4790b;
-    let t_6f9b5 = -t_55a2c + t_134d7 - t_1ad32;
-    let t_01f82 = k0_0003 * t_6f9b5;
-    let t_26461 = -k0_0006 * t_93b2e;
-    let t_b2091 = t_0d74c - t_b8233 + t_15f86 - t_6a9c1 + t_1f30e + t_01f82 + t_26461;
-    let t_1b094 = c5 * t_b2091;
-    let t_83e1c = k5 * T::fma(-k0_01, t_e98cf, (-k0_02) * t_65ca5);
-    let t_6183d = k0_0010400000000000001 * t_14454;
-    let t_220c4 = -k0_000495 * t_d7a27;
-    let t_d658b = -k0_033 * t_93a52;
-    let t_2423d = k0_0003 * t_4790b;
-    let t_36c5e = k0_03 * t_6f9b5;
-    let t_a6b7a = k0_0003 * t_93b2e;
-    let t_39d59 = t_92a0b + t_879d8 + t_fffe6 - t_c615b + t_83e1c + t_6183d + t_220c4
-        + t_d658b + t_2423d + t_36c5e + t_a6b7a;
-    let t_a44f9 = s5 * t_39d59;
-    let t_85994 = k0_5 * t_40e18;
-    let t_0c2b9 = -t_dac24 - t_3efe1 - t_4aa28;
-    let t_361d5 = k0_005 * t_0c2b9;
-    let t_e589e = -k0_009000000000000001 * t_3bbe7;
-    let t_b5329 = T::fma(
+    let t_7b280 = k5 * T::fma(-k0_01, t_b6078, k0_238 * t_be929);
+    let t_e17fd = k0_052000000000000005 * t_0ff8e;
+    let t_4e612 = k0_000495 * t_6755a;
+    let t_d3512 = k0_00042 * t_646a9;
+    let t_f72d3 = T::fma(k0_02, t_d9b31, t_a7a50 + t_ea688);
+    let t_7aad8 = k0_02 * t_f72d3;
+    let t_eabbd = t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8;
+    let t_310b5 = s6 * t_eabbd;
+    let t_3e8aa = k0_03 * t_ef0e5;
+    let t_b4f97 = -t_06206 + t_f7f79 - t_e676d;
+    let t_d5120 = k0_0003 * t_b4f97;
+    let t_2c17f = -k0_0006 * t_9b8ad;
+    let t_6ac53 = t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_d5120 + t_2c17f;
+    let t_6383c = c5 * t_6ac53;
+    let t_88f1e = k5 * T::fma(-k0_01, t_d55bc, (-k0_02) * t_be929);
+    let t_83aed = -k0_000495 * t_0ff8e;
+    let t_45aeb = -k0_033 * t_6755a;
+    let t_9af12 = k0_0010400000000000001 * t_646a9;
+    let t_1d521 = k0_0003 * t_ef0e5;
+    let t_2dbf6 = k0_03 * t_b4f97;
+    let t_39305 = k0_0003 * t_9b8ad;
+    let t_8653c = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
+        + t_9af12 + t_1d521 + t_2dbf6 + t_39305;
+    let t_4cc74 = s5 * t_8653c;
+    let t_cd0ef = k0_5 * t_d0768;
+    let t_f9aaf = -t_f66c4 - t_7faa7 - t_c2095;
+    let t_f6e5e = k0_005 * t_f9aaf;
+    let t_a9886 = -k0_009000000000000001 * t_ae66f;
+    let t_61fa8 = T::fma(
         -k0_25,
-        t_20a3e - t_2d6b0 + t_22713 - t_f2cbf,
-        t_161ad - t_c5f79,
+        t_5f01f - t_55942 + t_e6e55 - t_8513d,
+        t_3ebdc - t_85b08,
     );
-    let t_72956 = c4
+    let t_02a6b = c4
         * T::fma(
             k3,
-            t_b5329,
-            t_4f1ef - t_533bf - t_1b094 + t_a44f9 + t_85994 + t_361d5 + t_e589e,
+            t_61fa8,
+            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_f6e5e + t_a9886,
         );
-    let t_dfc12 = s6 * t_87e25;
-    let t_64df4 = k0_02 * t_93b2e;
-    let t_0495f = -k0_0006 * t_4790b;
-    let t_f2120 = c6 * t_0b6a2;
-    let t_70c91 = k0_005 * t_40e18;
-    let t_afe3a = k0_45 * t_0c2b9;
-    let t_0db0d = k0_003 * t_3bbe7;
-    let t_063f4 = T::fma(
+    let t_9b0a5 = s6 * t_52089;
+    let t_ba657 = k0_02 * t_9b8ad;
+    let t_6cf41 = -k0_0006 * t_ef0e5;
+    let t_6a6f3 = c6 * t_eabbd;
+    let t_1ac7f = k0_005 * t_d0768;
+    let t_2e062 = k0_45 * t_f9aaf;
+    let t_5db5b = k0_003 * t_ae66f;
+    let t_cd3e2 = T::fma(
         -k0_25,
-        -t_dac24 + t_38d0f - t_3efe1 - t_4aa28,
-        t_a17b6 + t_d40f8,
+        -t_f66c4 + t_3e51c - t_7faa7 - t_c2095,
+        t_93955 + t_9632e,
     );
-    let t_75f3c = -k3 * t_063f4;
-    let t_2ea78 = -s4
-        * (t_69bbe - t_51761 + t_848a1 - t_0cfa6 - t_dfc12 - t_64df4 - t_01f82 - t_0495f
-            - t_f2120 + t_70c91 + t_afe3a + t_0db0d + t_75f3c);
-    let t_bb9d1 = k5 * t_65ca5;
-    let t_c3f14 = t_bb9d1 + t_002a5;
-    let t_9af46 = c6 * t_c3f14;
-    let t_49296 = k5 * t_e98cf;
-    let t_f6652 = t_49296 + t_731c2;
-    let t_7029a = s6 * t_f6652;
-    let t_2304a = k4 * t_023dc;
-    let t_ee60d = t_9af46 - t_7029a + t_2304a;
-    let t_186a5 = c5 * t_ee60d;
-    let t_98fd0 = -k5 * t_5b67f;
-    let t_ecea1 = t_76a75 - t_a39fe;
-    let t_b2a71 = T::fma(k4, t_ecea1, -(t_dbf07 - t_76a75 + t_a39fe) + t_98fd0);
-    let t_279b5 = s5 * t_b2a71;
-    let t_df30a = k12 * t_063f4;
-    let t_a4153 = -t_186a5 + t_279b5 + t_df30a;
-    let t_40fdb = -s4 * t_a4153;
-    let t_1d8d2 = s6 * t_c3f14;
-    let t_4ac78 = k4 * t_5d5fb;
-    let t_d5b84 = c6 * t_f6652;
-    let t_1c7ef = T::fma(k12, t_b5329, -t_1d8d2 - t_4ac78 - t_d5b84);
-    let t_e121a = -c4 * t_1c7ef;
-    let t_bd88a = t_40fdb + t_e121a;
-    let t_6f998 = k0_67 * t_bd88a;
-    let t_4ff06 = k1_2 * t_d929d;
-    let t_3dc23 = k0_012 * t_3d52a;
-    let t_d08d3 = -k0_02 * t_7f868;
-    let t_b2866 = T::fma(
-        -k0_03,
-        t_3d52a,
-        T::fma(
-            -k0_12,
-            t_d929d,
-            T::fma(k0_68, T::fma(k2, t_261eb, t_e60b3), t_481dc + t_1b3e5),
-        ),
+    let t_11e43 = -k3 * t_cd3e2;
+    let t_00592 = s4
+        * (t_9b4fd - t_2288c + t_0738b - t_4e28d - t_9b0a5 - t_ba657 - t_d5120 - t_6cf41
+            - t_6a6f3 + t_1ac7f + t_2e062 + t_5db5b + t_11e43);
+    let t_5b26e = k5 * t_be929;
+    let t_bef79 = t_5b26e + t_f72d3;
+    let t_aff00 = c6 * t_bef79;
+    let t_169f3 = k5 * t_d55bc;
+    let t_628fe = t_169f3 + t_a1feb;
+    let t_5026a = s6 * t_628fe;
+    let t_66e7a = k4 * t_70a15;
+    let t_6fabc = t_aff00 - t_5026a + t_66e7a;
+    let t_005ea = c5 * t_6fabc;
+    let t_b87ae = -k5 * t_b6078;
+    let t_647b0 = t_8a57b - t_9abfe;
+    let t_445d2 = T::fma(k4, t_647b0, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae);
+    let t_3bc02 = s5 * t_445d2;
+    let t_a9e42 = k12 * t_cd3e2;
+    let t_6f0c9 = -t_005ea + t_3bc02 + t_a9e42;
+    let t_fa534 = -s4 * t_6f0c9;
+    let t_0d2e0 = s6 * t_bef79;
+    let t_5f05c = k4 * t_07561;
+    let t_b2466 = c6 * t_628fe;
+    let t_063b5 = T::fma(k12, t_61fa8, -t_0d2e0 - t_5f05c - t_b2466);
+    let t_1a5aa = -c4 * t_063b5;
+    let t_442f3 = t_fa534 + t_1a5aa;
+    let t_8bb5e = k0_67 * t_442f3;
+    let t_68456 = k1_2 * t_be66c;
+    let t_ec24e = -t_d9802 + t_c263d - t_13a1d;
+    let t_93121 = k0_012 * t_ec24e;
+    let t_62889 = -k0_02 * t_d4448;
+    let t_321ac = T::fma(k2, t_29d67, t_be194);
+    let t_b7b43 = t_d9802 + t_04b3b + t_13a1d - t_c263d;
+    let t_6b2cf = t_22637 + t_3f305 + t_4c5ca + t_96e83;
+    let t_724f5 = T::fma(
+        -k0_12,
+        t_6b2cf,
+        T::fma(k0_03, t_b7b43, T::fma(k0_68, t_321ac, t_5ba8e)),
     );
-    let t_4926f = -k3 * t_b2866;
-    let t_20616 = t_a66fb + t_26544 + t_72956 + t_2ea78 + t_6f998 + t_4ff06 + t_3dc23
-        + t_d08d3 + t_4926f;
-    let t_d0ab5 = c5 * t_39d59;
-    let t_8fd1e = s5 * t_b2091;
-    let t_fec36 = -k0_009000000000000001 * t_40e18;
-    let t_fc534 = k0_003 * t_0c2b9;
-    let t_5d817 = k0_2 * t_3bbe7;
-    let t_da127 = k0_035 * t_bd88a;
-    let t_5ca2e = k0_012 * t_d929d;
-    let t_dd779 = k0_0225 * t_7f868;
-    let t_b06f9 = k0_75 * t_b2866;
-    let t_e7ba0 = t_563a2 - t_de738 + t_1c34c - t_dbf59 - t_d0ab5 - t_8fd1e + t_fec36
-        + t_fc534 + t_5d817 - t_da127 + t_5ca2e + t_3d52a + t_dd779 - t_b06f9;
-    let t_507ea = t_bc5ab - t_e7509;
-    let t_7acd3 = qd1 * qd2;
-    let t_cf2f3 = T::fma(
-        k0_35,
-        t_2e8b7,
-        T::fma(k0_02, t_fc70e, T::fma(t_507ea, t_7acd3, t_1b3e5)),
-    );
-    let t_adacb = -t_714a3 - t_074ad;
-    let t_74c44 = t_8adc8 - t_8f0f2;
-    let t_c21e3 = -t_0861b - t_4858f;
-    let t_a2b8f = T::fma(-t_c21e3, t_fc70e, t_e003f * t_74c44);
-    let t_4ec74 = s5 * t_a2b8f;
-    let t_d19ec = c6 * t_4ec74;
-    let t_e4379 = t_b7ded * T::fma(-k0_68, t_1e6ca, s2 * (t_43952 + k0_26));
+    let t_8b5e1 = -k3 * t_724f5;
+    let t_7de0d = t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
+        + t_62889 + t_8b5e1;
+    let t_c239b = c5 * t_8653c;
+    let t_a7dfd = s5 * t_6ac53;
+    let t_0f9b2 = -k0_009000000000000001 * t_d0768;
+    let t_4748b = k0_003 * t_f9aaf;
+    let t_339da = k0_2 * t_ae66f;
+    let t_e5840 = k0_035 * t_442f3;
+    let t_773a9 = k0_012 * t_be66c;
+    let t_8f02e = k0_0225 * t_d4448;
+    let t_ac6ff = k0_75 * t_724f5;
+    let t_bd224 = t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
+        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e - t_ac6ff;
+    let t_d0f36 = T::fma(-k2, t_8adc8, t_8ebb1);
+    let t_0fb37 = T::fma(k0_02, t_d0f36, T::fma(-k0_35, t_321ac, t_5ba8e));
+    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
+    let t_18dae = -k5_4 * qd2;
+    let t_c7a1f = k0_008 * qd2;
+    let t_c9851 = k0_093 * t_01dce;
+    let t_56988 = T::fma(k0_68 * t_b7ded, t_6d34d - t_1e6ca, t_5444b);
     let t_79a94 = -k2 * t_43952;
     let t_19a9f = (t_79a94 - k0_26) * t_e78cf;
-    let t_b24e8 = T::fma(
-        t_c21e3,
-        t_3352d,
-        T::fma(t_e003f, t_b371f + t_19a9f, t_1f990 * (t_86e97 + t_2dcae + t_e4379)),
-    );
-    let t_3a545 = s4 * t_b24e8;
-    let t_59a1c = T::fma(k0_035, t_a2b8f, k0_68 * T::fma(k2, t_8adc8, -t_8f0f2));
-    let t_85e5a = c4 * t_59a1c;
-    let t_8b8bc = t_3a545 - t_85e5a;
-    let t_be7f5 = c6 * t_8b8bc;
-    let t_14906 = T::fma(s4, t_59a1c, c4 * t_b24e8);
-    let t_76fe2 = T::fma(
-        -t_c21e3,
-        t_5b3da,
-        T::fma(t_e003f, -t_c26cb + t_e4379, t_1f990 * (t_4f2ba + t_1282c - t_19a9f)),
-    );
-    let t_f4bf2 = T::fma(-s5, t_76fe2, (-c5) * t_14906);
-    let t_66fc8 = -s6 * t_f4bf2;
-    let t_fe8e0 = c5 * t_a2b8f;
-    let t_dc782 = T::fma(k0_01, t_fe8e0, T::fma(k0_238, t_d19ec, t_be7f5 + t_66fc8));
-    let t_2fad6 = s5 * t_14906;
-    let t_5b3d9 = c5 * t_76fe2;
-    let t_52a7c = T::fma(
-        -t_cbe70,
-        t_4ec74,
-        T::fma(-t_31a2b, t_4ec74, -t_2fad6 + t_5b3d9),
-    );
-    let t_37447 = s6 * t_4ec74;
-    let t_a050b = T::fma(k0_02, t_d19ec, t_be7f5 + t_66fc8);
-    let t_487a4 = T::fma(
+    let t_d9212 = T::fma(t_e003f, t_5662f + t_19a9f - t_d7dbc, t_2aa3b * t_56988);
+    let t_49daf = s4 * t_d9212;
+    let t_d281e = k0_68 * T::fma(k2, t_8adc8, -t_8ebb1);
+    let t_bf1de = c4 * t_d281e;
+    let t_b0e1e = t_49daf - t_bf1de;
+    let t_99aac = T::fma(s4, t_d281e, c4 * t_d9212);
+    let t_510fe = T::fma(t_e003f, t_56988, t_2aa3b * (-t_5662f + t_d7dbc - t_19a9f));
+    let t_82cc5 = T::fma(-s5, t_510fe, (-c5) * t_99aac);
+    let t_12431 = T::fma(-s6, t_82cc5, c6 * t_b0e1e);
+    let t_ebd27 = s5 * t_99aac;
+    let t_89d16 = c5 * t_510fe;
+    let t_0e2b7 = -t_ebd27 + t_89d16;
+    let t_5f41b = T::fma(
         -k0_02,
-        t_a050b,
-        T::fma(
-            -k0_042,
-            t_d19ec,
-            T::fma(
-                -k0_0010400000000000001,
-                t_fe8e0,
-                T::fma(
-                    k0_00042,
-                    t_37447,
-                    k5 * T::fma(-k0_02, t_52a7c, (-k0_238) * t_dc782),
-                ),
-            ),
-        ),
+        t_12431,
+        k5 * T::fma(-k0_02, t_0e2b7, (-k0_238) * t_12431),
     );
-    let t_4a212 = c6 * t_f4bf2;
-    let t_b8e6e = s6 * t_8b8bc;
-    let t_c5de5 = T::fma(k0_02, t_fe8e0, T::fma(k0_238, t_37447, t_4a212 + t_b8e6e));
-    let t_655b6 = T::fma(k0_02, t_37447, t_4a212 + t_b8e6e);
-    let t_640f4 = T::fma(
-        k0_02,
-        t_655b6,
-        T::fma(
-            -k0_00042,
-            t_d19ec,
-            T::fma(
-                k0_000495,
-                t_fe8e0,
-                T::fma(
-                    k0_052000000000000005,
-                    t_37447,
-                    k5 * T::fma(-k0_01, t_52a7c, k0_238 * t_c5de5),
-                ),
-            ),
-        ),
-    );
-    let t_88601 = k0_0003 * c5;
-    let t_98ab4 = T::fma(
-        -t_a2b8f,
-        t_88601,
-        T::fma(-k0_03, t_4ec74, T::fma(-s6, t_640f4, c6 * t_487a4)),
-    );
-    let t_1fd40 = k5 * T::fma(-k0_01, t_dc782, (-k0_02) * t_c5de5);
-    let t_f378e = -k0_000495 * t_37447;
-    let t_6874a = -k0_033 * t_fe8e0;
-    let t_fbcb9 = -k0_0010400000000000001 * t_d19ec;
-    let t_1f818 = T::fma(
-        -k0_03,
-        t_fe8e0,
-        T::fma(-k0_0003, t_4ec74, t_1fd40 + t_f378e + t_6874a + t_fbcb9),
-    );
-    let t_e5530 = t_85e5a - t_3a545;
-    let t_8a918 = T::fma(
-        k3,
-        t_e5530,
-        T::fma(-k0_009000000000000001, t_a2b8f, T::fma(s5, t_1f818, (-c5) * t_98ab4)),
-    );
-    let t_3f348 = c4 * t_8a918;
-    let t_02fe6 = -s6 * t_487a4;
-    let t_fc1cc = k0_0003 * t_fe8e0;
-    let t_3049b = -k0_0006 * t_4ec74;
-    let t_18a95 = -c6 * t_640f4;
-    let t_b592e = T::fma(
-        -k3,
-        t_14906,
-        T::fma(k0_003, t_a2b8f, t_02fe6 + t_fc1cc + t_3049b + t_18a95),
-    );
-    let t_74152 = -s4 * t_b592e;
-    let t_8ed96 = T::fma(k5, t_c5de5, t_655b6);
-    let t_a7624 = T::fma(k5, t_dc782, t_a050b);
-    let t_36941 = T::fma(k4, t_f4bf2, T::fma(-s6, t_a7624, c6 * t_8ed96));
-    let t_f6397 = T::fma(
-        k4,
-        t_2fad6 - t_5b3d9,
-        T::fma(-k5, t_52a7c, -(-t_2fad6 + t_5b3d9)),
-    );
-    let t_40dc1 = T::fma(k12, t_14906, T::fma(s5, t_f6397, (-c5) * t_36941));
-    let t_7357a = -s4 * t_40dc1;
-    let t_71839 = T::fma(
+    let t_b6bd0 = T::fma(s6, t_b0e1e, c6 * t_82cc5);
+    let t_88734 = T::fma(k0_02, t_b6bd0, k5 * T::fma(-k0_01, t_0e2b7, k0_238 * t_b6bd0));
+    let t_3f43d = T::fma(-s6, t_88734, c6 * t_5f41b);
+    let t_e9c9e = T::fma(-k0_01, t_12431, (-k0_02) * t_b6bd0);
+    let t_fe5e2 = t_bf1de - t_49daf;
+    let t_ded7b = T::fma(k3, t_fe5e2, T::fma(t_e9c9e, t_79ed3f, (-c5) * t_3f43d));
+    let t_cd34c = -s6 * t_5f41b;
+    let t_d783a = -c6 * t_88734;
+    let t_6f2f3 = T::fma(-k3, t_99aac, t_cd34c + t_d783a);
+    let t_0efb3 = k6 * c6;
+    let t_fb025 = k6 * s6;
+    let t_c13ef = T::fma(k4, t_82cc5, T::fma(-t_12431, t_fb025, t_b6bd0 * t_0efb3));
+    let t_6b5bd = T::fma(k4, t_ebd27 - t_89d16, (-k6) * t_0e2b7);
+    let t_3c993 = T::fma(k12, t_99aac, T::fma(s5, t_6b5bd, (-c5) * t_c13ef));
+    let t_6c1e7 = -s4 * t_3c993;
+    let t_34f35 = T::fma(
         k12,
-        t_e5530,
-        T::fma(-c6, t_a7624, T::fma(-k4, t_8b8bc, (-s6) * t_8ed96)),
+        t_fe5e2,
+        T::fma(-t_12431, t_0efb3, T::fma(-k4, t_b0e1e, (-t_b6bd0) * t_fb025)),
     );
-    let t_9cba8 = -c4 * t_71839;
-    let t_1d7b8 = t_7357a + t_9cba8;
-    let t_cc06a = k0_67 * t_1d7b8;
-    let t_b2b08 = k0_012 * t_a2b8f;
-    let t_81c11 = T::fma(-k0_03, t_a2b8f, k0_68 * T::fma(-k2, t_8adc8, t_8f0f2));
-    let t_8002f = -k3 * t_81c11;
-    let t_c31e0 = k1_2 * t_a2b8f;
-    let t_4cde3 = c5 * t_1f818;
-    let t_5a6b1 = s5 * t_98ab4;
-    let t_63974 = k0_035 * t_1d7b8;
-    let t_40d27 = k0_75 * t_81c11;
-    let t_a4177 = k25 * t_81c11;
-    let t_d93db = T::fma(
-        k0_35,
-        t_74c44,
-        T::fma(k0_02, t_2e8b7, (-t_dfedd - t_139cf) * t_7acd3),
+    let t_3128b = -c4 * t_34f35;
+    let t_e9e2c = t_6c1e7 + t_3128b;
+    let t_280b1 = k0_68 * t_d0f36;
+    let t_771c6 = T::fma(
+        -k3,
+        t_280b1,
+        T::fma(
+            k0_67,
+            t_e9e2c,
+            T::fma(
+                -s4,
+                t_6f2f3,
+                T::fma(
+                    c4,
+                    t_ded7b,
+                    t_16da7 - t_83ac0 + t_5d7ca - t_defe8 - t_c239b - t_a7dfd + t_0f9b2
+                        + t_4748b + t_339da - t_e5840 + t_773a9 + t_ec24e + t_8f02e
+                        - t_ac6ff,
+                ),
+            ),
+        ),
     );
-    let t_09bfb = T::fma(
+    let t_da4da = t_18270 * t_e9c9e;
+    let t_8b2e1 = s5 * t_3f43d;
+    let t_78b1a = k0_035 * t_e9e2c;
+    let t_635e4 = k0_75 * t_280b1;
+    let t_262db = t_8adc8 - t_8ebb1;
+    let t_ddca0 = T::fma(k0_02, t_71c43, (-k0_35) * t_d0f36);
+    let t_80082 = k25 * t_280b1;
+    let t_13729 = k0_12 * t_81827;
+    let t_c9079 = qd1 * T::fma(-k2, t_29f05, t_1f617);
+    let t_cc6ae = k0_20000000000000018 * qd2;
+    let t_a3321 = T::fma(
         -k0_26,
-        T::fma(k40, t_d93db, t_7357a + t_9cba8 + t_a4177),
+        T::fma(k40, t_ddca0, t_6c1e7 + t_3128b + t_80082),
         T::fma(
             c2,
             T::fma(
                 -qd1,
-                T::fma(-t_adacb, t_81827, t_20f28),
+                T::fma(-c2, t_c9079 + t_cc6ae, (-s2) * (t_13729 - t_c7a1f)),
                 T::fma(
-                    -t_1f990,
-                    t_a66fb + t_26544 + t_72956 + t_2ea78 + t_6f998 + t_4ff06 + t_3dc23
-                        + t_d08d3 + t_4926f + t_4cde3 + t_5a6b1 + t_63974 + t_40d27
-                        - t_c31e0,
+                    -t_2aa3b,
+                    t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456 + t_93121
+                        + t_62889 + t_8b5e1 + t_da4da + t_8b2e1 + t_78b1a + t_635e4,
                     T::fma(
                         -t_e003f,
-                        t_3f348 + t_74152 + t_cc06a + t_b2b08 + t_8002f,
+                        t_771c6,
                         T::fma(
                             -k0_8,
-                            t_2e8b7,
+                            t_3cddf,
                             T::fma(
                                 -k0_008,
-                                t_74c44,
+                                t_262db,
                                 T::fma(
                                     -k0_8,
-                                    t_d93db,
+                                    t_ddca0,
                                     T::fma(
-                                        t_c21e3,
-                                        t_e7ba0,
+                                        k14,
+                                        t_0fb37,
                                         T::fma(
-                                            t_7dfaf,
-                                            t_7acd3,
+                                            k0_093,
+                                            t_577ba,
                                             T::fma(
-                                                k14,
-                                                t_cf2f3,
+                                                k6,
+                                                t_3cddf,
                                                 T::fma(
-                                                    k0_093,
-                                                    t_a9059,
+                                                    k0_008,
+                                                    t_59d79,
                                                     T::fma(
-                                                        k6,
-                                                        t_2e8b7,
+                                                        -k0_68,
+                                                        T::fma(k25, t_724f5, t_fa534 + t_1a5aa),
                                                         T::fma(
-                                                            k0_008,
-                                                            t_fc70e,
-                                                            T::fma(
-                                                                -k0_68,
-                                                                T::fma(k25, t_b2866, t_40fdb + t_e121a),
-                                                                T::fma(
-                                                                    t_1f990,
-                                                                    t_20616,
-                                                                    T::fma(t_e003f, t_e7ba0, T::fma(-t_a0a15, t_01dce, t_5f5c5)),
-                                                                ),
-                                                            ),
+                                                            t_2aa3b,
+                                                            t_7de0d,
+                                                            T::fma(t_e003f, t_bd224, T::fma(-t_c1380, t_01dce, t_5f5c5)),
                                                         ),
                                                     ),
                                                 ),
@@ -1608,49 +1516,40 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             s2
                 * T::fma(
                     k0_016,
-                    t_2e8b7,
+                    t_3cddf,
                     T::fma(
-                        k14,
-                        t_d93db,
+                        -k0_68,
+                        t_6c1e7 + t_3128b + t_80082,
                         T::fma(
-                            k6,
-                            t_74c44,
+                            k14,
+                            t_ddca0,
                             T::fma(
-                                -k0_68,
-                                t_7357a + t_9cba8 + t_a4177,
+                                k6,
+                                t_262db,
                                 T::fma(
-                                    t_c21e3,
-                                    t_20616,
+                                    t_e003f,
+                                    t_a1a54 + t_00592 - t_da4da - t_8b2e1 - t_78b1a - t_635e4
+                                        - t_8b5e1 - t_62889 - t_93121 - t_68456 - t_8bb5e - t_02a6b
+                                        - t_5fb73,
                                     T::fma(
-                                        t_e003f,
-                                        t_c31e0 - t_4cde3 - t_5a6b1 - t_63974 - t_40d27,
+                                        t_2aa3b,
+                                        t_771c6,
                                         T::fma(
-                                            t_7604f,
-                                            t_7acd3,
+                                            qd1,
+                                            T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
                                             T::fma(
-                                                t_1f990,
-                                                t_563a2 - t_de738 + t_1c34c - t_dbf59 - t_d0ab5 - t_8fd1e
-                                                    + t_fec36 + t_fc534 + t_5d817 - t_da127 + t_5ca2e + t_3d52a
-                                                    + t_dd779 - t_b06f9 + t_3f348 + t_74152 + t_cc06a + t_b2b08
-                                                    + t_8002f,
+                                                k0_8,
+                                                t_0fb37,
                                                 T::fma(
-                                                    qd1,
-                                                    T::fma(-t_adacb, t_01dce, t_f4476),
+                                                    -k0_12,
+                                                    t_577ba,
                                                     T::fma(
                                                         k0_8,
-                                                        t_cf2f3,
+                                                        t_59d79,
                                                         T::fma(
-                                                            -k0_12,
-                                                            t_a9059,
-                                                            T::fma(
-                                                                k0_8,
-                                                                t_fc70e,
-                                                                T::fma(
-                                                                    -t_1f990,
-                                                                    t_e7ba0,
-                                                                    T::fma(t_e003f, t_20616, T::fma(-qd1, t_f4476, t_d77b1)),
-                                                                ),
-                                                            ),
+                                                            -t_2aa3b,
+                                                            t_bd224,
+                                                            T::fma(t_e003f, t_7de0d, T::fma(-t_c1380, t_81827, t_292dd)),
                                                         ),
                                                     ),
                                                 ),
@@ -1664,2321 +1563,319 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
                 ),
         ),
     );
-    let t_055ed = -c5 * t_b2a71;
-    let t_ff074 = -s5 * t_ee60d;
-    let t_6f3ad = k12 * (t_535b3 + t_d691a + t_99827 + t_a0cf1 + t_b3d09 + t_720d0);
-    let t_a7a0e = k25 * T::fma(k0_03, t_7f868, t_5104c + t_d691a + t_abe06 + t_b3d09);
-    let t_7990f = c4 * t_40dc1;
-    let t_c7c38 = -s4 * t_71839;
-    let t_4d421 = -c5 * t_f6397;
-    let t_468f8 = -s5 * t_36941;
-    let t_225c4 = c4 * t_a4153;
-    let t_cbf35 = -s4 * t_1c7ef;
-    let t_7c862 = k25 * T::fma(k0_12, t_7f868, t_b42a6 + t_bbbb4 + t_9ed97 + t_7b609);
-    let t_8a7aa = T::fma(
+    let t_f1b9e = T::fma(-k2, t_dfedd, -t_139cf);
+    let t_5a417 = T::fma(k2, t_139cf, t_dfedd);
+    let t_73b04 = T::fma(k2, t_6682a, (-k5_2) * s2);
+    let t_bf282 = T::fma(k2, t_c8115, k5_2 * c2);
+    let t_62105 = c5 * t_445d2;
+    let t_09b1b = s5 * t_6fabc;
+    let t_86611 = k12 * (t_535b3 + t_84af8 + t_88273 + t_92196 + t_4d737 + t_dbab8);
+    let t_27c7c = k25 * T::fma(k0_03, t_d4448, t_5104c + t_84af8 + t_d316a + t_4d737);
+    let t_4c251 = c4 * t_3c993;
+    let t_d6b91 = -s4 * t_34f35;
+    let t_4d582 = -c5 * t_6b5bd;
+    let t_7406d = -s5 * t_c13ef;
+    let t_69da9 = s4 * t_063b5;
+    let t_4b3ce = k25 * T::fma(k0_12, t_d4448, t_b42a6 + t_1f367 + t_9480a + t_46c37);
+    let t_fa7a3 = c4 * t_6f0c9;
+    let t_4d3a9 = T::fma(
         -k0_68,
         T::fma(
-            t_c21e3,
-            t_225c4 + t_cbf35 + t_7c862,
-            T::fma(
-                t_e003f,
-                T::fma(k37, t_76fe2, t_4d421 + t_468f8),
-                t_1f990
-                    * T::fma(
-                        k25,
-                        t_b24e8,
-                        t_055ed + t_ff074 + t_6f3ad + t_a7a0e + t_7990f + t_c7c38,
-                    ),
-            ),
-        ),
-        T::fma(
-            k0_12,
-            t_2e8b7,
-            T::fma(
-                -k0_093,
-                t_74c44,
-                T::fma(
-                    -t_09bfb,
-                    t_6ec01,
-                    T::fma(
-                        k40,
-                        T::fma(
-                            k0_35,
-                            T::fma(
-                                qd1,
-                                T::fma(-t_507ea, t_01dce, s2 * (t_27a92 + t_8b122)),
-                                -t_c26cb,
-                            ),
-                            k0_02
-                                * T::fma(
-                                    qd1,
-                                    T::fma(-t_507ea, t_81827, c2 * t_a85ab),
-                                    t_b371f,
-                                ),
-                        ),
-                        qd1
-                            * T::fma(
-                                c2,
-                                T::fma(-qd1, t_7dfaf, -t_4128b - t_ad567),
-                                s2 * T::fma(-qd1, t_7604f, t_9143c + t_7564d),
-                            ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7c878 = T::fma(
-        -k0_035,
-        T::fma(k12, t_76fe2, t_4d421 + t_468f8),
-        T::fma(
-            -k0_0225,
-            t_a2b8f,
-            T::fma(
-                -t_8a7aa,
-                t_63a0e,
-                T::fma(
-                    -t_09bfb,
-                    t_f5ede,
-                    T::fma(
-                        k0_67,
-                        t_7990f + t_c7c38,
-                        T::fma(
-                            c4,
-                            t_b592e,
-                            T::fma(
-                                s4,
-                                t_8a918,
-                                k25 * T::fma(-k0_03, t_76fe2, (-k0_12) * t_b24e8),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_20d23 = T::fma(
-        -k0_2,
-        t_a2b8f,
-        T::fma(
-            -t_7c878,
-            t_f0fc3,
-            T::fma(-t_8a7aa, t_f6f8c, T::fma(-t_09bfb, t_a17d6, t_4cde3 + t_5a6b1)),
-        ),
-    );
-    let t_2acf2 = T::fma(
-        -t_20d23,
-        t_e42ba,
-        T::fma(
-            -t_7c878,
-            t_7066b,
-            T::fma(
-                -t_8a7aa,
-                t_2fabc,
-                T::fma(-t_09bfb, t_75b16, t_02fe6 + t_fc1cc + t_3049b + t_18a95),
-            ),
-        ),
-    );
-    let t_0b602 = T::fma(
-        -t_2acf2,
-        t_db2a8,
-        T::fma(
-            -t_20d23,
-            t_b4e62,
-            T::fma(
-                -t_7c878,
-                t_acae1,
-                T::fma(
-                    -t_8a7aa,
-                    t_7717e,
-                    T::fma(-t_09bfb, t_5d51e, t_1fd40 + t_f378e + t_6874a + t_fbcb9),
-                ),
-            ),
-        ),
-    );
-    let t_c48d6 = T::fma(-t_0b602, t_fbd2f, t_29258 * t_2acf2);
-    let t_50b57 = T::fma(
-        -t_0b602,
-        t_80b9f,
-        T::fma(-t_c48d6, t_e42ba, t_de223 * t_20d23),
-    );
-    let t_18d29 = T::fma(
-        -t_0b602,
-        t_b2dc2,
-        T::fma(-t_c48d6, t_7066b, T::fma(-t_50b57, t_f0fc3, t_5b73c * t_7c878)),
-    );
-    let t_96e6f = T::fma(
-        -t_0b602,
-        t_71ba9,
-        T::fma(
-            -t_c48d6,
-            t_2fabc,
-            T::fma(-t_50b57, t_f6f8c, T::fma(-t_18d29, t_63a0e, t_fcd3e * t_8a7aa)),
-        ),
-    );
-    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #55d8db3a
-    let dqdd_dq_2 = T::fma(
-        -t_0b602,
-        t_cfbd1,
-        T::fma(
-            -t_c48d6,
-            t_75b16,
-            T::fma(
-                -t_50b57,
-                t_a17d6,
-                T::fma(-t_18d29, t_f5ede, T::fma(-t_96e6f, t_6ec01, t_41639 * t_09bfb)),
-            ),
-        ),
-    );
-    let t_2675a = c4 * t_0aa66;
-    let t_62198 = s4 * t_5e70a;
-    let t_ba14e = t_2675a + t_62198 - t_2bb69 - t_d97b3 - t_bb569;
-    let t_662ac = t_dff3d - t_beee6;
-    let t_ec003 = qd1 * T::fma(c2, t_662ac, t_97028);
-    let t_1400d = t_ba14e * t_ec003;
-    let t_27668 = T::fma(t_662ac, t_2e8b7, T::fma(-t_df17e, t_ec003, -t_0f64b));
-    let t_3a5ae = k1_2 * t_27668;
-    let t_fcaf2 = k0_005 * c4;
-    let t_b578a = T::fma(-k0_45, s4, t_fcaf2);
-    let t_9d598 = qd1 * T::fma(-s2, t_662ac, -t_f27a0);
-    let t_57a10 = T::fma(k0_003, t_9d598, t_b578a * t_ec003);
-    let t_8d565 = t_54cdb * t_57a10;
-    let t_fa510 = -k0_005 * s4;
-    let t_f1303 = T::fma(k0_5, c4, t_fa510);
-    let t_4eeab = T::fma(-k0_009000000000000001, t_9d598, t_f1303 * t_ec003);
-    let t_44bd2 = t_4eeab * t_af5e2;
-    let t_1e0e6 = T::fma(k0_012, t_9d598, k1_2 * t_ec003);
-    let t_b8c1d = qd3 * t_1e0e6;
-    let t_ae662 = T::fma(k0_0225, t_9d598, (-k0_02) * t_ec003);
-    let t_14bd9 = -t_ae662 * t_3699c;
-    let t_aa5e9 = c4 * t_ec003;
-    let t_48f5e = T::fma(-s5, t_9d598, (-c5) * t_aa5e9);
-    let t_ec80a = s4 * t_ec003;
-    let t_f0e82 = T::fma(s6, t_ec80a, c6 * t_48f5e);
-    let t_2ab82 = -qd6 * t_f0e82;
-    let t_791a0 = c4 * qd4;
-    let t_a52a1 = t_ec003 * t_791a0;
-    let t_f6600 = T::fma(t_662ac, t_fc70e, T::fma(t_df17e, t_9d598, t_2d048));
-    let t_1b227 = s4 * t_f6600;
-    let t_151e5 = t_a52a1 + t_1b227;
-    let t_4f4c7 = c6 * t_151e5;
-    let t_9b8eb = s5 * t_aa5e9;
-    let t_495b2 = c5 * t_9d598;
-    let t_bc09a = t_9b8eb - t_495b2;
-    let t_aca27 = qd4 * t_ec80a;
-    let t_1b301 = c4 * t_f6600;
-    let t_62e14 = -t_aca27 + t_1b301;
-    let t_79c55 = T::fma(-s5, t_27668, T::fma(-c5, t_62e14, qd5 * t_bc09a));
-    let t_a2bf3 = -s6 * t_79c55;
-    let t_98c7c = t_495b2 - t_9b8eb;
-    let t_b78fc = T::fma(
-        t_b9d26,
-        t_98c7c,
-        T::fma(t_2459e, t_f0e82, t_2ab82 + t_4f4c7 + t_a2bf3),
-    );
-    let t_edb4e = T::fma(-s6, t_48f5e, c6 * t_ec80a);
-    let t_c4325 = T::fma(-k0_01, t_edb4e, (-k0_02) * t_f0e82);
-    let t_d3a0e = T::fma(-k0_08, t_f0e82, k0_01 * t_98c7c);
-    let t_28dae = t_662ac * t_5b3da;
-    let t_9d6e6 = T::fma(-k0_035, t_9d598, k0_67 * t_ec003);
-    let t_1557b = T::fma(t_9d6e6, t_fa57a, T::fma(t_ae5bb, t_9d598, t_b3d09 + t_28dae));
-    let t_8ffe1 = c4 * t_1557b;
-    let t_41326 = T::fma(
-        -k0_67,
-        t_f6600,
-        T::fma(k0_035, t_27668, qd3 * T::fma(-k0_035, t_ec003, (-k0_67) * t_9d598)),
-    );
-    let t_18317 = s4 * t_41326;
-    let t_93882 = t_8ffe1 + t_18317;
-    let t_dde18 = -t_9d6e6 * t_3699c;
-    let t_6c4b7 = t_662ac * t_3352d;
-    let t_afc2a = T::fma(-t_ae5bb, t_ec003, -t_bbbb4 + t_dde18 + t_6c4b7);
-    let t_fb31e = T::fma(-s5, t_afc2a, (-c5) * t_93882);
-    let t_b9c3f = c6 * t_fb31e;
-    let t_4f81f = s4 * t_1557b;
-    let t_097a7 = c4 * t_41326;
-    let t_84502 = t_4f81f - t_097a7;
-    let t_c4f21 = s6 * t_84502;
-    let t_cc37d = t_2ab82 + t_4f4c7 + t_a2bf3;
-    let t_6019d = qd5 * t_48f5e;
-    let t_dbe47 = s5 * t_62e14;
-    let t_ced67 = c5 * t_27668;
-    let t_81b26 = t_6019d - t_dbe47 + t_ced67;
-    let t_c1a7c = T::fma(
-        k0_02,
-        t_81b26,
-        T::fma(
-            k0_08,
-            t_cc37d,
-            T::fma(
-                -t_2459e,
-                t_d3a0e,
-                T::fma(
-                    -t_4a21d,
-                    t_98c7c,
-                    T::fma(
-                        t_02972,
-                        t_c4325,
-                        T::fma(
-                            t_2b67f,
-                            t_edb4e,
-                            T::fma(k0_158, t_b78fc, t_b9c3f + t_c4f21),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_cc791 = s6 * t_151e5;
-    let t_62fe4 = c6 * t_79c55;
-    let t_e3bfd = qd6 * t_edb4e;
-    let t_86153 = T::fma(
-        t_02972,
-        t_98c7c,
-        T::fma(t_2459e, t_edb4e, -t_cc791 - t_62fe4 - t_e3bfd),
-    );
-    let t_32058 = T::fma(k0_02, t_98c7c, k0_08 * t_edb4e);
-    let t_5a05e = c6 * t_84502;
-    let t_265ce = -s6 * t_fb31e;
-    let t_e4ea9 = t_e3bfd + t_62fe4 + t_cc791;
-    let t_c33a9 = T::fma(
-        -k0_08,
-        t_e4ea9,
-        T::fma(
-            k0_01,
-            t_81b26,
-            T::fma(
-                -t_b9d26,
-                t_c4325,
-                T::fma(
-                    -t_2b67f,
-                    t_f0e82,
-                    T::fma(
-                        t_2459e,
-                        t_32058,
-                        T::fma(
-                            t_79969,
-                            t_98c7c,
-                            T::fma(k0_158, t_86153, t_5a05e + t_265ce),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_540b3 = k5 * T::fma(-k0_01, t_c33a9, (-k0_02) * t_c1a7c);
-    let t_885cb = T::fma(
-        -k0_00004,
-        t_98c7c,
-        T::fma(
-            k0_00002,
-            t_edb4e,
-            T::fma(
-                k0_002,
-                t_f0e82,
-                T::fma(-k0_001, t_98c7c, T::fma(k0_0004, t_edb4e, k0_04 * t_f0e82)),
-            ),
-        ),
-    );
-    let t_7e7a8 = t_02972 * t_885cb;
-    let t_5791d = T::fma(
-        -k0_0004,
-        t_f0e82,
-        T::fma(
-            -k0_05,
-            t_edb4e,
-            T::fma(
-                -k0_00045,
-                t_98c7c,
-                T::fma(
-                    -k0_00002,
-                    t_f0e82,
-                    T::fma(-k0_002, t_edb4e, (-k0_000044999999999999996) * t_98c7c),
-                ),
-            ),
-        ),
-    );
-    let t_50a58 = t_b9d26 * t_5791d;
-    let t_f2883 = t_2af9e * t_edb4e;
-    let t_7d2ef = t_9740f * t_f0e82;
-    let t_4f562 = -k0_000495 * t_cc37d;
-    let t_95afe = -k0_033 * t_81b26;
-    let t_f31f5 = k0_0010400000000000001 * t_e4ea9;
-    let t_b0f67 = k0_0003 * t_bc09a;
-    let t_53fde = T::fma(-k0_0006, t_ec80a, T::fma(k0_03, t_48f5e, t_b0f67));
-    let t_97742 = T::fma(k0_02, t_ec80a, T::fma(-k0_0006, t_48f5e, t_b0f67));
-    let t_607f3 = t_dbe47 - t_6019d - t_ced67;
-    let t_98b8c = T::fma(
-        k0_0003,
-        t_151e5,
-        T::fma(
-            k0_03,
-            t_607f3,
-            T::fma(
-                k0_0003,
-                t_79c55,
-                T::fma(
-                    -t_c02e7,
-                    t_97742,
-                    T::fma(
-                        -t_675be,
-                        t_48f5e,
-                        T::fma(
-                            t_f5907,
-                            t_53fde,
-                            T::fma(
-                                t_034ca,
-                                t_ec80a,
-                                t_540b3 + t_7e7a8 + t_50a58 + t_f2883 + t_7d2ef + t_4f562
-                                    + t_95afe + t_f31f5,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f95ca = c5 * t_98b8c;
-    let t_d7cdb = T::fma(k0_0003, t_ec80a, T::fma(k0_03, t_bc09a, k0_0003 * t_48f5e));
-    let t_bd669 = T::fma(-k2 * t_02972, t_edb4e, (-k2 * t_b9d26) * t_f0e82);
-    let t_b947f = s5 * t_93882;
-    let t_0eb21 = c5 * t_afc2a;
-    let t_2a302 = T::fma(
-        -k0_01,
-        t_cc37d,
-        T::fma(
-            -k0_02,
-            t_e4ea9,
-            T::fma(
-                -t_02972,
-                t_32058,
-                T::fma(
-                    -t_79969,
-                    t_edb4e,
-                    T::fma(
-                        t_b9d26,
-                        t_d3a0e,
-                        T::fma(
-                            t_4a21d,
-                            t_f0e82,
-                            T::fma(k0_158, t_bd669, -t_b947f + t_0eb21),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_942a3 = -k0_001 * t_f0e82;
-    let t_60802 = k0_00045 * t_edb4e;
-    let t_55501 = k0_03 * t_98c7c;
-    let t_54f1f = -k0_00004 * t_f0e82;
-    let t_80f04 = k0_000044999999999999996 * t_edb4e;
-    let t_2b75a = k0_003 * t_98c7c;
-    let t_e9a57 = T::fma(k0_02, t_86153, t_5a05e + t_265ce);
-    let t_d1a6b = T::fma(
-        -k0_02,
-        t_e9a57,
-        T::fma(
-            k0_042,
-            t_e4ea9,
-            T::fma(
-                -k0_0010400000000000001,
-                t_81b26,
-                T::fma(
-                    k0_00042,
-                    t_cc37d,
-                    T::fma(
-                        t_9740f,
-                        t_98c7c,
-                        T::fma(
-                            t_231bc,
-                            t_edb4e,
-                            T::fma(
-                                t_2459e,
-                                t_5791d,
-                                T::fma(
-                                    t_02972,
-                                    t_942a3 + t_60802 + t_55501 + t_54f1f + t_80f04 + t_2b75a,
-                                    k5 * T::fma(-k0_02, t_2a302, (-k0_238) * t_c33a9),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_22537 = T::fma(k0_02, t_b78fc, t_b9c3f + t_c4f21);
-    let t_023d3 = T::fma(
-        k0_02,
-        t_22537,
-        T::fma(
-            k0_00042,
-            t_e4ea9,
-            T::fma(
-                k0_000495,
-                t_81b26,
-                T::fma(
-                    k0_052000000000000005,
-                    t_cc37d,
-                    T::fma(
-                        t_2af9e,
-                        t_98c7c,
-                        T::fma(
-                            t_10b4e,
-                            t_f0e82,
-                            T::fma(
-                                t_2459e,
-                                t_885cb,
-                                T::fma(
-                                    t_b9d26,
-                                    -t_55501 - t_60802 - t_942a3 - t_2b75a - t_80f04 - t_54f1f,
-                                    k5 * T::fma(-k0_01, t_2a302, k0_238 * t_c1a7c),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_28f8e = T::fma(
-        -k0_0006,
-        t_151e5,
-        T::fma(
-            k0_0003,
-            t_607f3,
-            T::fma(
-                k0_03,
-                t_79c55,
-                T::fma(
-                    -s6,
-                    t_023d3,
-                    T::fma(
-                        c6,
-                        t_d1a6b,
-                        T::fma(
-                            -t_f5907,
-                            t_d7cdb,
-                            T::fma(
-                                -t_cfee8,
-                                t_ec80a,
-                                T::fma(t_f952d, t_97742, t_675be * t_bc09a),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9363d = s5 * t_28f8e;
-    let t_24d5c = -k0_009000000000000001 * t_62e14;
-    let t_33543 = -t_a52a1 - t_1b227;
-    let t_6d667 = k0_003 * t_33543;
-    let t_99207 = T::fma(k5, t_c1a7c, t_22537);
-    let t_040eb = T::fma(k5, t_c33a9, t_e9a57);
-    let t_186d8 = T::fma(k4, t_fb31e, T::fma(-s6, t_040eb, c6 * t_99207));
-    let t_84596 = T::fma(
-        k4,
-        t_b947f - t_0eb21,
-        T::fma(-k5, t_2a302, -T::fma(k0_02, t_bd669, -t_b947f + t_0eb21)),
-    );
-    let t_52c2b = T::fma(
-        -k0_25,
-        T::fma(t_54cdb, t_9d598, T::fma(t_229a7, t_aa5e9, -t_a52a1 - t_1b227)),
-        t_8ffe1 + t_18317,
-    );
-    let t_50117 = T::fma(k12, t_52c2b, T::fma(s5, t_84596, (-c5) * t_186d8));
-    let t_84ba9 = -s4 * t_50117;
-    let t_dfbad = T::fma(
-        -k0_25,
-        T::fma(t_af5e2, t_9d598, T::fma(-t_229a7, t_ec80a, t_aca27 - t_1b301)),
-        t_097a7 - t_4f81f,
-    );
-    let t_77fc4 = T::fma(
-        k12,
-        t_dfbad,
-        T::fma(-c6, t_040eb, T::fma(-k4, t_84502, (-s6) * t_99207)),
-    );
-    let t_36034 = -c4 * t_77fc4;
-    let t_ec51f = t_84ba9 + t_36034;
-    let t_e7413 = -k0_035 * t_ec51f;
-    let t_542de = k0_012 * t_f6600;
-    let t_ef7a2 = T::fma(
-        -k0_03,
-        t_27668,
-        T::fma(-k0_12, t_f6600, qd3 * T::fma(-k0_12, t_9d598, k0_03 * t_ec003)),
-    );
-    let t_3154a = -k0_75 * t_ef7a2;
-    let t_e139f = t_efdbf * t_9d598;
-    let t_7c46e = t_ae662 * t_fa57a;
-    let t_5be39 = T::fma(k0_012, t_ec003, t_9d598);
-    let t_af126 = -qd3 * t_5be39;
-    let t_ecb63 = T::fma(-k0_003, s4, (-k0_009000000000000001) * c4);
-    let t_e1cc5 = T::fma(k0_2, t_9d598, t_ecb63 * t_ec003);
-    let t_c51ec = T::fma(
-        k3,
-        t_dfbad,
-        T::fma(
-            -k0_009000000000000001,
-            t_27668,
-            T::fma(
-                k0_005,
-                t_33543,
-                T::fma(
-                    k0_5,
-                    t_62e14,
-                    T::fma(
-                        s5,
-                        t_98b8c,
-                        T::fma(
-                            -c5,
-                            t_28f8e,
-                            T::fma(
-                                -t_229a7,
-                                t_57a10,
-                                T::fma(
-                                    -t_0aa66,
-                                    t_9d598,
-                                    T::fma(t_af5e2, t_e1cc5, (-t_0f7f8) * t_ec80a),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_be46e = c4 * t_c51ec;
-    let t_57a5b = t_034ca * t_bc09a;
-    let t_34891 = t_f952d * t_53fde;
-    let t_248d1 = -t_cfee8 * t_48f5e;
-    let t_c4943 = -t_c02e7 * t_d7cdb;
-    let t_38acd = -s6 * t_d1a6b;
-    let t_be778 = -k0_02 * t_151e5;
-    let t_9ed93 = -k0_0003 * t_607f3;
-    let t_7b05d = k0_0006 * t_79c55;
-    let t_e8642 = -c6 * t_023d3;
-    let t_f5712 = T::fma(
-        -k3,
-        t_52c2b,
-        T::fma(
-            k0_003,
-            t_27668,
-            T::fma(
-                k0_45,
-                t_33543,
-                T::fma(
-                    k0_005,
-                    t_62e14,
-                    T::fma(
-                        -t_54cdb,
-                        t_e1cc5,
-                        T::fma(
-                            -t_0f7f8,
-                            t_aa5e9,
-                            T::fma(
-                                t_229a7,
-                                t_4eeab,
-                                T::fma(
-                                    t_5e70a,
-                                    t_9d598,
-                                    t_57a5b + t_34891 + t_248d1 + t_c4943 + t_38acd + t_be778
-                                        + t_9ed93 + t_7b05d + t_e8642,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5be6f = -s4 * t_f5712;
-    let t_b1791 = k0_67 * t_ec51f;
-    let t_c90df = k1_2 * t_f6600;
-    let t_f4f84 = k0_012 * t_27668;
-    let t_c3e0f = -k3 * t_ef7a2;
-    let t_7ee6a = T::fma(k25, t_ef7a2, t_84ba9 + t_36034);
-    let t_a6293 = T::fma(
-        -c2,
-        T::fma(
-            -t_1f990,
-            t_1400d + t_3a5ae + t_8d565 - t_44bd2 + t_b8c1d + t_14bd9 - t_f95ca - t_9363d
-                + t_24d5c + t_6d667 + t_e7413 + t_542de + t_3154a,
-            T::fma(
-                t_662ac,
-                t_20616,
-                t_e003f
-                    * (t_de738 + t_dbf59 - t_563a2 + t_d0ab5 + t_8fd1e + t_da127
-                        + t_b06f9 + t_e139f + t_7c46e + t_af126 + t_be46e + t_5be6f
-                        + t_b1791 + t_c90df + t_f4f84 + t_c3e0f - t_dd779 - t_3d52a
-                        - t_5ca2e - t_5d817 - t_fc534 - t_fec36 - t_1c34c),
-            ),
-        ),
-        T::fma(
-            -k0_26,
-            t_7ee6a,
-            s2
+            t_e003f,
+            T::fma(k37, t_510fe, t_4d582 + t_7406d + t_69da9 - t_4b3ce - t_fa7a3),
+            t_2aa3b
                 * T::fma(
-                    -k0_68,
-                    t_7ee6a,
-                    T::fma(
-                        t_1f990,
-                        t_e139f + t_7c46e + t_af126 + t_be46e + t_5be6f + t_b1791
-                            + t_c90df + t_f4f84 + t_c3e0f,
-                        T::fma(
-                            t_662ac,
-                            t_e7ba0,
-                            t_e003f
-                                * (t_a66fb + t_26544 + t_72956 + t_2ea78 + t_6f998 + t_4ff06
-                                    + t_3dc23 + t_d08d3 + t_4926f + t_1400d + t_3a5ae + t_8d565
-                                    - t_44bd2 + t_b8c1d + t_14bd9 - t_f95ca - t_9363d + t_24d5c
-                                    + t_6d667 + t_e7413 + t_542de + t_3154a),
-                        ),
-                    ),
+                    k25,
+                    t_d9212,
+                    -t_62105 - t_09b1b + t_86611 + t_27c7c + t_4c251 + t_d6b91,
                 ),
         ),
-    );
-    let t_3d878 = -c5 * t_84596;
-    let t_3f65c = -s5 * t_186d8;
-    let t_419ba = T::fma(
-        -k0_25,
-        T::fma(k2 * s4, t_af5e2, (-k2 * c4) * t_54cdb),
-        t_e86d5 - t_20239,
-    );
-    let t_ef0e1 = k12 * T::fma(t_419ba, t_ec003, -t_bbbb4 + t_dde18 + t_6c4b7);
-    let t_7426a = T::fma(-k0_03, t_9d598, (-k0_12) * t_ec003);
-    let t_1ff2b = T::fma(
-        -t_7426a,
-        t_3699c,
-        T::fma(-t_74fed, t_ec003, -t_bbbb4 + t_6c4b7),
-    );
-    let t_9d3b1 = c4 * t_50117;
-    let t_589b7 = -s4 * t_77fc4;
-    let t_46337 = T::fma(t_7426a, t_fa57a, T::fma(t_74fed, t_9d598, t_b3d09 + t_28dae));
-    let t_5d40c = T::fma(
-        -t_a6293,
-        t_6ec01,
-        (-k0_68)
-            * T::fma(
-                t_1f990,
-                T::fma(k25, t_46337, t_9d3b1 + t_589b7),
-                T::fma(
-                    t_662ac,
-                    t_055ed + t_ff074 + t_6f3ad + t_a7a0e,
-                    t_e003f
-                        * T::fma(
-                            k25,
-                            t_1ff2b,
-                            t_225c4 + t_cbf35 + t_7c862 + t_3d878 + t_3f65c + t_ef0e1,
-                        ),
-                ),
-            ),
-    );
-    let t_c01a0 = T::fma(
-        -t_76995,
-        t_ec003,
         T::fma(
-            -t_5be39,
-            t_3699c,
+            -t_a3321,
+            t_74da0,
             T::fma(
-                -k0_035,
-                t_3d878 + t_3f65c + t_ef0e1,
+                k0_12,
+                t_3cddf,
                 T::fma(
-                    k0_02,
-                    t_f6600,
+                    -k0_093,
+                    t_262db,
                     T::fma(
-                        -k0_0225,
-                        t_27668,
+                        qd1,
                         T::fma(
-                            -t_5d40c,
-                            t_63a0e,
-                            T::fma(
-                                -t_a6293,
-                                t_f5ede,
+                            c2,
+                            T::fma(qd1, t_bf282, -t_ad567),
+                            s2 * T::fma(qd1, t_73b04, t_9143c),
+                        ),
+                        k40
+                            * T::fma(
+                                k0_35,
                                 T::fma(
-                                    k0_67,
-                                    t_9d3b1 + t_589b7,
+                                    qd1,
                                     T::fma(
-                                        c4,
-                                        t_f5712,
-                                        T::fma(
-                                            s4,
-                                            t_c51ec,
-                                            T::fma(
-                                                t_1e0e6,
-                                                t_fa57a,
-                                                T::fma(
-                                                    t_3d106,
-                                                    t_9d598,
-                                                    k25 * T::fma(-k0_03, t_1ff2b, (-k0_12) * t_46337),
-                                                ),
-                                            ),
-                                        ),
+                                        t_5a417,
+                                        t_81827,
+                                        qd1 * T::fma(k0_35, t_1e6ca, t_2bdd3),
                                     ),
+                                    -t_c26cb,
                                 ),
+                                k0_02
+                                    * T::fma(
+                                        qd1,
+                                        T::fma(
+                                            t_f1b9e,
+                                            t_01dce,
+                                            qd1 * T::fma(k0_02, t_6d34d, (-k0_26) * c2),
+                                        ),
+                                        t_b371f,
+                                    ),
                             ),
-                        ),
                     ),
                 ),
             ),
         ),
     );
-    let t_486a1 = -t_62198 - t_2675a;
-    let t_79ba8 = T::fma(
-        -k0_2,
-        t_27668,
-        T::fma(
-            -t_c01a0,
-            t_f0fc3,
-            T::fma(
-                -t_5d40c,
-                t_f6f8c,
-                T::fma(
-                    -t_a6293,
-                    t_a17d6,
-                    T::fma(
-                        t_486a1,
-                        t_ec003,
-                        t_44bd2 + t_f95ca + t_9363d - t_6d667 - t_24d5c - t_8d565,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_66a27 = T::fma(
-        -t_79ba8,
-        t_e42ba,
-        T::fma(
-            -t_c01a0,
-            t_7066b,
-            T::fma(
-                -t_5d40c,
-                t_2fabc,
-                T::fma(
-                    -t_a6293,
-                    t_75b16,
-                    t_57a5b + t_34891 + t_248d1 + t_c4943 + t_38acd + t_be778 + t_9ed93
-                        + t_7b05d + t_e8642,
-                ),
-            ),
-        ),
-    );
-    let t_8e5f4 = T::fma(
-        -t_66a27,
-        t_db2a8,
-        T::fma(
-            -t_79ba8,
-            t_b4e62,
-            T::fma(
-                -t_c01a0,
-                t_acae1,
-                T::fma(
-                    -t_5d40c,
-                    t_7717e,
-                    T::fma(
-                        -t_a6293,
-                        t_5d51e,
-                        t_540b3 + t_7e7a8 + t_50a58 + t_f2883 + t_7d2ef + t_4f562
-                            + t_95afe + t_f31f5,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_cf65d = T::fma(-t_8e5f4, t_fbd2f, t_29258 * t_66a27);
-    let t_72579 = T::fma(
-        -t_8e5f4,
-        t_80b9f,
-        T::fma(-t_cf65d, t_e42ba, t_de223 * t_79ba8),
-    );
-    let t_de7aa = T::fma(
-        -t_8e5f4,
-        t_b2dc2,
-        T::fma(-t_cf65d, t_7066b, T::fma(-t_72579, t_f0fc3, t_5b73c * t_c01a0)),
-    );
-    let t_50b45 = T::fma(
-        -t_8e5f4,
-        t_71ba9,
-        T::fma(
-            -t_cf65d,
-            t_2fabc,
-            T::fma(-t_72579, t_f6f8c, T::fma(-t_de7aa, t_63a0e, t_fcd3e * t_5d40c)),
-        ),
-    );
-    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #3b47f2bc
-    let dqdd_dq_3 = T::fma(
-        -t_8e5f4,
-        t_cfbd1,
-        T::fma(
-            -t_cf65d,
-            t_75b16,
-            T::fma(
-                -t_72579,
-                t_a17d6,
-                T::fma(-t_de7aa, t_f5ede, T::fma(-t_50b45, t_6ec01, t_41639 * t_a6293)),
-            ),
-        ),
-    );
-    let t_6f029 = t_02eae - t_d0537;
-    let t_e2c1d = k0_005 * t_6f029;
-    let t_77326 = k0_5 * t_af5e2;
-    let t_74975 = k0_45 * t_6f029;
-    let t_c0525 = t_ac898 + t_74975;
-    let t_632ea = t_54cdb * t_c0525;
-    let t_b4176 = t_5e70a * t_6f029;
-    let t_15267 = c5 * t_af5e2;
-    let t_d1827 = T::fma(s6, t_54cdb, (-c6) * t_15267);
-    let t_26d37 = -qd6 * t_d1827;
-    let t_fd933 = c6 * t_40e18;
-    let t_11559 = s5 * t_af5e2;
-    let t_a8ab2 = qd4 * t_6f029;
-    let t_890fa = -t_3efe1 - t_4aa28 + t_a8ab2;
-    let t_62890 = T::fma(-c5, t_890fa, qd5 * t_11559);
-    let t_bf009 = -s6 * t_62890;
-    let t_656fe = T::fma(
-        -t_b9d26,
-        t_11559,
-        T::fma(t_2459e, t_d1827, t_26d37 + t_fd933 + t_bf009),
-    );
-    let t_67a45 = T::fma(s6, t_15267, c6 * t_54cdb);
-    let t_f5191 = T::fma(-k0_01, t_67a45, (-k0_02) * t_d1827);
-    let t_67e15 = T::fma(-k0_08, t_d1827, (-k0_01) * t_11559);
-    let t_efb05 = t_161ad - t_c5f79;
-    let t_12619 = c5 * t_efb05;
-    let t_e3d1b = -c6 * t_12619;
-    let t_4edf1 = s6 * t_614f9;
-    let t_a38b7 = t_26d37 + t_fd933 + t_bf009;
-    let t_0afdd = c5 * qd5 * t_af5e2;
-    let t_75f5d = s5 * t_890fa;
-    let t_b7f05 = -t_0afdd - t_75f5d;
-    let t_5b306 = T::fma(
-        k0_02,
-        t_b7f05,
-        T::fma(
-            k0_08,
-            t_a38b7,
-            T::fma(
-                -t_2459e,
-                t_67e15,
-                T::fma(
-                    t_4a21d,
-                    t_11559,
-                    T::fma(
-                        t_02972,
-                        t_f5191,
-                        T::fma(
-                            t_2b67f,
-                            t_67a45,
-                            T::fma(k0_158, t_656fe, t_e3d1b + t_4edf1),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_f4bb1 = s6 * t_40e18;
-    let t_6bba5 = c6 * t_62890;
-    let t_b489b = qd6 * t_67a45;
-    let t_270c4 = T::fma(
-        -t_02972,
-        t_11559,
-        T::fma(t_2459e, t_67a45, -t_f4bb1 - t_6bba5 - t_b489b),
-    );
-    let t_f785d = T::fma(-k0_02, t_11559, k0_08 * t_67a45);
-    let t_e7460 = c6 * t_614f9;
-    let t_a2f90 = s6 * t_12619;
-    let t_4cf71 = t_b489b + t_6bba5 + t_f4bb1;
-    let t_94065 = T::fma(
-        -k0_08,
-        t_4cf71,
-        T::fma(
-            k0_01,
-            t_b7f05,
-            T::fma(
-                -t_b9d26,
-                t_f5191,
-                T::fma(
-                    -t_2b67f,
-                    t_d1827,
-                    T::fma(
-                        t_2459e,
-                        t_f785d,
-                        T::fma(
-                            -t_79969,
-                            t_11559,
-                            T::fma(k0_158, t_270c4, t_e7460 + t_a2f90),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_65499 = k5 * T::fma(-k0_01, t_94065, (-k0_02) * t_5b306);
-    let t_e275a = T::fma(
-        k0_00004,
-        t_11559,
-        T::fma(
-            k0_00002,
-            t_67a45,
-            T::fma(
-                k0_002,
-                t_d1827,
-                T::fma(k0_001, t_11559, T::fma(k0_0004, t_67a45, k0_04 * t_d1827)),
-            ),
-        ),
-    );
-    let t_8781a = t_02972 * t_e275a;
-    let t_f8de4 = T::fma(
-        -k0_0004,
-        t_d1827,
-        T::fma(
-            -k0_05,
-            t_67a45,
-            T::fma(
-                -k0_00002,
-                t_d1827,
-                T::fma(
-                    -k0_002,
-                    t_67a45,
-                    T::fma(k0_00045, t_11559, k0_000044999999999999996 * t_11559),
-                ),
-            ),
-        ),
-    );
-    let t_e967f = t_b9d26 * t_f8de4;
-    let t_bf0a6 = t_2af9e * t_67a45;
-    let t_8eca9 = t_9740f * t_d1827;
-    let t_4799d = -k0_000495 * t_a38b7;
-    let t_0222f = -k0_033 * t_b7f05;
-    let t_30e5c = k0_0010400000000000001 * t_4cf71;
-    let t_5fa3d = k0_0003 * s5;
-    let t_62a7d = k0_03 * c5;
-    let t_9ffbb = -k0_0006 * t_54cdb;
-    let t_37ce4 = T::fma(t_af5e2, t_5fa3d - t_62a7d, t_9ffbb);
-    let t_65c29 = -k0_0006 * c5;
-    let t_45f9e = k0_02 * t_54cdb;
-    let t_ae5fe = T::fma(t_af5e2, -t_65c29 + t_5fa3d, t_45f9e);
-    let t_4b0aa = t_0afdd + t_75f5d;
-    let t_51d5e = T::fma(
-        k0_0003,
-        t_40e18,
-        T::fma(
-            k0_03,
-            t_4b0aa,
-            T::fma(
-                k0_0003,
-                t_62890,
-                T::fma(
-                    -t_c02e7,
-                    t_ae5fe,
-                    T::fma(
-                        t_675be,
-                        t_15267,
-                        T::fma(
-                            t_f5907,
-                            t_37ce4,
-                            T::fma(
-                                t_54cdb,
-                                t_034ca,
-                                t_65499 + t_8781a + t_e967f + t_bf0a6 + t_8eca9 + t_4799d
-                                    + t_0222f + t_30e5c,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b5493 = c5 * t_51d5e;
-    let t_156f3 = k0_03 * s5;
-    let t_c6d7d = k0_0003 * t_54cdb;
-    let t_3b19d = T::fma(t_af5e2, -t_88601 + t_156f3, t_c6d7d);
-    let t_f80e2 = T::fma(-k2 * t_02972, t_67a45, (-k2 * t_b9d26) * t_d1827);
-    let t_73823 = s5 * t_efb05;
-    let t_c7d43 = T::fma(
-        -k0_01,
-        t_a38b7,
-        T::fma(
-            -k0_02,
-            t_4cf71,
-            T::fma(
-                -t_02972,
-                t_f785d,
-                T::fma(
-                    -t_79969,
-                    t_67a45,
-                    T::fma(
-                        t_b9d26,
-                        t_67e15,
-                        T::fma(t_4a21d, t_d1827, T::fma(k0_158, t_f80e2, -t_73823)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a65a2 = t_bc270 + t_cfc2b + t_6284a + t_31b3e + t_fb437 + t_514dc;
-    let t_28f0d = -k0_001 * t_d1827;
-    let t_66a8c = k0_00045 * t_67a45;
-    let t_945e4 = k0_03 * t_11559;
-    let t_4cb1b = -k0_00004 * t_d1827;
-    let t_1f979 = k0_000044999999999999996 * t_67a45;
-    let t_1c36b = k0_003 * t_11559;
-    let t_b99f2 = T::fma(k0_02, t_270c4, t_e7460 + t_a2f90);
-    let t_7bf33 = T::fma(
-        -k0_02,
-        t_b99f2,
-        T::fma(
-            k0_042,
-            t_4cf71,
-            T::fma(
-                -k0_0010400000000000001,
-                t_b7f05,
-                T::fma(
-                    k0_00042,
-                    t_a38b7,
-                    T::fma(
-                        t_231bc,
-                        t_67a45,
-                        T::fma(
-                            t_2459e,
-                            t_f8de4,
-                            T::fma(
-                                t_02972,
-                                t_28f0d + t_66a8c - t_945e4 + t_4cb1b + t_1f979 - t_1c36b,
-                                T::fma(
-                                    t_a65a2,
-                                    t_11559,
-                                    k5 * T::fma(-k0_02, t_c7d43, (-k0_238) * t_94065),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_0644e = -t_ee36a - t_88e5a - t_b2e62 - t_a76a2 - t_ba5a6 - t_447ea;
-    let t_4a86c = T::fma(k0_02, t_656fe, t_e3d1b + t_4edf1);
-    let t_07c4b = T::fma(
-        k0_02,
-        t_4a86c,
-        T::fma(
-            k0_00042,
-            t_4cf71,
-            T::fma(
-                k0_000495,
-                t_b7f05,
-                T::fma(
-                    k0_052000000000000005,
-                    t_a38b7,
-                    T::fma(
-                        t_10b4e,
-                        t_d1827,
-                        T::fma(
-                            t_2459e,
-                            t_e275a,
-                            T::fma(
-                                t_b9d26,
-                                t_945e4 + t_1c36b - t_66a8c - t_28f0d - t_1f979 - t_4cb1b,
-                                T::fma(
-                                    t_0644e,
-                                    t_11559,
-                                    k5 * T::fma(-k0_01, t_c7d43, k0_238 * t_5b306),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b91ed = k0_0003 * t_4b0aa;
-    let t_f9f4a = T::fma(
-        -k0_0006,
-        t_40e18,
-        T::fma(
-            k0_03,
-            t_62890,
-            T::fma(
-                -s6,
-                t_07c4b,
-                T::fma(
-                    c6,
-                    t_7bf33,
-                    T::fma(
-                        -t_f5907,
-                        t_3b19d,
-                        T::fma(
-                            -t_54cdb,
-                            t_cfee8,
-                            T::fma(t_f952d, t_ae5fe, T::fma(t_675be, t_11559, t_b91ed)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1b709 = s5 * t_f9f4a;
-    let t_83a6d = -k0_009000000000000001 * t_890fa;
-    let t_fc627 = -t_2d6b0 + t_22713 - t_f2cbf;
-    let t_f1575 = k0_003 * t_fc627;
-    let t_eff9b = T::fma(k5, t_5b306, t_4a86c);
-    let t_5f40f = T::fma(k5, t_94065, t_b99f2);
-    let t_c9cdf = T::fma(-k4, t_12619, T::fma(-s6, t_5f40f, c6 * t_eff9b));
-    let t_ce600 = c5 * t_c9cdf;
-    let t_30dab = T::fma(
-        k4,
-        t_73823,
-        T::fma(-k5, t_c7d43, -T::fma(k0_02, t_f80e2, -t_73823)),
-    );
-    let t_d7c90 = s5 * t_30dab;
-    let t_2f478 = T::fma(
-        -k0_25,
-        T::fma(t_229a7, t_6f029, t_4aa28 + t_3efe1 - t_a8ab2),
-        -t_d40f8 - t_a17b6,
-    );
-    let t_64482 = T::fma(
-        -k12,
-        t_2f478,
-        T::fma(
-            c6,
-            t_5f40f,
-            T::fma(k4, t_614f9, T::fma(s6, t_eff9b, t_186a5 - t_df30a - t_279b5)),
-        ),
-    );
-    let t_55aa5 = T::fma(
-        c4,
-        t_64482,
-        s4 * (-t_1d8d2 - t_4ac78 - t_d5b84 + t_ce600 - t_d7c90),
-    );
-    let t_a5301 = T::fma(
+    let t_06fa2 = T::fma(
         -k0_035,
-        t_55aa5,
+        T::fma(k12, t_510fe, t_4d582 + t_7406d),
         T::fma(
-            t_af5e2,
-            t_1a526 + t_2e20f + t_03d02 - t_e2c1d - t_77326,
-            t_632ea - t_b4176 - t_b5493 - t_1b709 + t_83a6d + t_f1575,
-        ),
-    );
-    let t_e9b7a = t_3b19d * t_c02e7;
-    let t_d30f3 = T::fma(k0_003, t_6f029, (-k0_009000000000000001) * t_af5e2);
-    let t_6a04d = t_54cdb * t_d30f3;
-    let t_62ca2 = s6 * t_7bf33;
-    let t_20283 = k0_02 * t_40e18;
-    let t_29bd9 = -k0_0006 * t_62890;
-    let t_7b09b = c6 * t_07c4b;
-    let t_09407 = k0_45 * t_fc627;
-    let t_c739e = k0_005 * t_890fa;
-    let t_2d9b9 = t_229a7 * (t_77326 + t_e2c1d);
-    let t_64111 = t_f952d * t_37ce4;
-    let t_a7286 = s5 * t_034ca;
-    let t_8241d = c5 * t_cfee8;
-    let t_e7f3a = t_af5e2 * (t_a7286 + t_8241d - t_e051f - t_480b7 - t_71f4a);
-    let t_65fb0 = T::fma(
-        k3,
-        t_2f478,
-        T::fma(
-            k0_005,
-            t_fc627,
+            -t_4d3a9,
+            t_229a0,
             T::fma(
-                k0_5,
-                t_890fa,
-                T::fma(
-                    s5,
-                    t_51d5e,
-                    T::fma(
-                        -c5,
-                        t_f9f4a,
-                        T::fma(
-                            -t_229a7,
-                            t_c0525,
-                            T::fma(
-                                t_af5e2,
-                                t_d30f3,
-                                T::fma(
-                                    t_0f7f8,
-                                    t_6f029,
-                                    t_51761 + t_0cfa6 + t_dfc12 + t_64df4 + t_01f82 + t_0495f
-                                        + t_f2120 - t_75f3c - t_0db0d - t_afe3a - t_70c91 - t_848a1
-                                        - t_69bbe,
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9f0b4 = T::fma(
-        k0_67,
-        t_55aa5,
-        T::fma(
-            c4,
-            t_65fb0,
-            s4
-                * (t_533bf + t_1b094 + t_e9b7a + t_6a04d + t_62ca2 + t_20283 + t_b91ed
-                    + t_29bd9 + t_7b09b - t_e589e - t_361d5 - t_85994 - t_a44f9 - t_4f1ef
-                    - t_09407 - t_c739e - t_2d9b9 - t_64111 - t_e7f3a),
-        ),
-    );
-    let t_5a449 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_a5301, t_e003f * t_9f0b4),
-        T::fma(
-            -k0_26,
-            t_55aa5,
-            s2 * T::fma(-k0_68, t_55aa5, T::fma(t_1f990, t_9f0b4, t_e003f * t_a5301)),
-        ),
-    );
-    let t_2a751 = T::fma(-s5, t_c9cdf, (-c5) * t_30dab);
-    let t_993a3 = T::fma(
-        c4,
-        t_1d8d2 + t_4ac78 + t_d5b84 - t_ce600 + t_d7c90,
-        s4 * t_64482,
-    );
-    let t_d234e = T::fma(
-        -t_5a449,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_993a3, t_e003f * t_2a751),
-    );
-    let t_28dc2 = T::fma(
-        -k0_035,
-        t_2a751,
-        T::fma(
-            -t_d234e,
-            t_63a0e,
-            T::fma(
-                -t_5a449,
-                t_f5ede,
+                -t_a3321,
+                t_1bb44,
                 T::fma(
                     k0_67,
-                    t_993a3,
+                    t_4c251 + t_d6b91,
                     T::fma(
                         c4,
-                        t_4f1ef - t_533bf - t_1b094 + t_a44f9 + t_85994 + t_361d5
-                            + t_e589e + t_e7f3a + t_64111 - t_e9b7a + t_2d9b9 - t_6a04d
-                            - t_62ca2 - t_20283 - t_b91ed - t_29bd9 - t_7b09b + t_c739e
-                            + t_09407,
-                        s4 * t_65fb0,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_73095 = T::fma(
-        -t_28dc2,
-        t_f0fc3,
-        T::fma(
-            -t_d234e,
-            t_f6f8c,
-            T::fma(
-                -t_5a449,
-                t_a17d6,
-                T::fma(
-                    t_af5e2,
-                    -t_03d02 - t_2e20f - t_1a526 + t_77326 + t_e2c1d,
-                    t_b4176 + t_b5493 + t_1b709 - t_f1575 - t_83a6d - t_632ea,
-                ),
-            ),
-        ),
-    );
-    let t_42f41 = T::fma(
-        -t_73095,
-        t_e42ba,
-        T::fma(
-            -t_28dc2,
-            t_7066b,
-            T::fma(
-                -t_d234e,
-                t_2fabc,
-                T::fma(
-                    -t_5a449,
-                    t_75b16,
-                    T::fma(
-                        t_af5e2,
-                        t_a7286 + t_8241d,
-                        t_64111 - t_e9b7a - t_62ca2 - t_20283 - t_b91ed - t_29bd9
-                            - t_7b09b,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ad3ec = T::fma(
-        -t_42f41,
-        t_db2a8,
-        T::fma(
-            -t_73095,
-            t_b4e62,
-            T::fma(
-                -t_28dc2,
-                t_acae1,
-                T::fma(
-                    -t_d234e,
-                    t_7717e,
-                    T::fma(
-                        -t_5a449,
-                        t_5d51e,
-                        t_65499 + t_8781a + t_e967f + t_bf0a6 + t_8eca9 + t_4799d
-                            + t_0222f + t_30e5c,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d4ae1 = T::fma(-t_ad3ec, t_fbd2f, t_29258 * t_42f41);
-    let t_1f3e2 = T::fma(
-        -t_ad3ec,
-        t_80b9f,
-        T::fma(-t_d4ae1, t_e42ba, t_de223 * t_73095),
-    );
-    let t_129f4 = T::fma(
-        -t_ad3ec,
-        t_b2dc2,
-        T::fma(-t_d4ae1, t_7066b, T::fma(-t_1f3e2, t_f0fc3, t_5b73c * t_28dc2)),
-    );
-    let t_2220a = T::fma(
-        -t_ad3ec,
-        t_71ba9,
-        T::fma(
-            -t_d4ae1,
-            t_2fabc,
-            T::fma(-t_1f3e2, t_f6f8c, T::fma(-t_129f4, t_63a0e, t_fcd3e * t_d234e)),
-        ),
-    );
-    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #fcb44d36
-    let dqdd_dq_4 = T::fma(
-        -t_ad3ec,
-        t_cfbd1,
-        T::fma(
-            -t_d4ae1,
-            t_75b16,
-            T::fma(
-                -t_1f3e2,
-                t_a17d6,
-                T::fma(-t_129f4, t_f5ede, T::fma(-t_2220a, t_6ec01, t_41639 * t_5a449)),
-            ),
-        ),
-    );
-    let t_c9f1f = t_3116b + t_5c063;
-    let t_2d5a9 = k0_03 * t_c9f1f;
-    let t_f1326 = t_6c705 + t_2d5a9;
-    let t_3b070 = t_f5907 * t_f1326;
-    let t_de51a = qd6 * t_f952d;
-    let t_d5712 = -c6 * t_de51a;
-    let t_d0f48 = T::fma(qd5, t_c9f1f, t_134d7 - t_1ad32);
-    let t_fda1c = -s6 * t_d0f48;
-    let t_6887f = c6 * t_2459e;
-    let t_d225e = T::fma(t_c02e7, t_b9d26, T::fma(t_f952d, t_6887f, t_d5712 + t_fda1c));
-    let t_6b66e = s6 * t_2b67f;
-    let t_6160d = t_be642 * t_f952d;
-    let t_196db = k0_01 * t_c02e7;
-    let t_fd8b6 = k0_08 * t_f952d;
-    let t_24332 = T::fma(-c6, t_fd8b6, t_196db);
-    let t_c1eeb = c6 * t_ecea1;
-    let t_774ce = t_d5712 + t_fda1c;
-    let t_dec66 = T::fma(
-        k0_02,
-        t_4790b,
-        T::fma(
-            k0_08,
-            t_774ce,
-            T::fma(
-                -t_2459e,
-                t_24332,
-                T::fma(
-                    -t_c02e7,
-                    t_4a21d,
-                    T::fma(
-                        t_02972,
-                        t_6160d,
-                        T::fma(-t_f952d, t_6b66e, T::fma(k0_158, t_d225e, t_c1eeb)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_d9646 = k0_158 * t_02972;
-    let t_38c0c = k0_158 * t_b9d26;
-    let t_e09a4 = k0_02 * t_c02e7;
-    let t_a1d26 = T::fma(-s6, t_fd8b6, t_e09a4);
-    let t_c5eb2 = s6 * t_de51a;
-    let t_7460b = c6 * t_d0f48;
-    let t_e5cdf = -t_c5eb2 + t_7460b;
-    let t_3e36e = T::fma(
-        -k0_01,
-        t_774ce,
-        T::fma(
-            -k0_02,
-            t_e5cdf,
-            T::fma(
-                -t_02972,
-                t_a1d26,
-                T::fma(
-                    t_b9d26,
-                    t_24332,
-                    T::fma(
-                        t_f952d,
+                        t_6f2f3,
                         T::fma(
-                            c6,
-                            T::fma(-k2, t_38c0c, t_13585 - t_3f732),
-                            s6 * T::fma(k2, t_d9646, t_57431 - t_23921),
-                        ),
-                        -t_0705c - t_b4461,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_17c52 = t_f952d * t_10b4e;
-    let t_a52b0 = -k0_001 * c6;
-    let t_6b2d1 = k0_00045 * s6;
-    let t_1d77c = (t_a52b0 - t_6b2d1) * t_f952d;
-    let t_de7f8 = k0_003 * t_c02e7;
-    let t_e775c = -k0_00004 * c6;
-    let t_115f8 = k0_000044999999999999996 * s6;
-    let t_ad699 = (t_e775c - t_115f8) * t_f952d;
-    let t_f9082 = k0_04 * c6;
-    let t_dd087 = k0_0004 * s6;
-    let t_4740f = k0_002 * c6;
-    let t_a6cf8 = k0_00002 * s6;
-    let t_46ce4 = T::fma(
-        -k0_00004,
-        t_c02e7,
-        T::fma(
-            t_f952d,
-            t_4740f - t_a6cf8,
-            T::fma(-k0_001, t_c02e7, t_f952d * (t_f9082 - t_dd087)),
-        ),
-    );
-    let t_7c20b = T::fma(k0_02, t_d225e, t_c1eeb);
-    let t_8dc4c = T::fma(
-        k0_02,
-        t_7c20b,
-        T::fma(
-            k0_00042,
-            t_e5cdf,
-            T::fma(
-                k0_052000000000000005,
-                t_774ce,
-                T::fma(
-                    k0_000495,
-                    t_4790b,
-                    T::fma(
-                        t_2459e,
-                        t_46ce4,
-                        T::fma(
-                            t_b9d26,
-                            -t_46ff2 - t_1d77c - t_de7f8 - t_ad699,
-                            T::fma(
-                                t_c02e7,
-                                t_2af9e,
-                                T::fma(
-                                    c6,
-                                    t_17c52,
-                                    k5 * T::fma(-k0_01, t_3e36e, k0_238 * t_dec66),
-                                ),
-                            ),
+                            s4,
+                            t_ded7b,
+                            k25 * T::fma(-k0_03, t_510fe, (-k0_12) * t_d9212),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_3fb02 = s6 * t_8dc4c;
-    let t_6c82b = t_9844c + t_5530e - t_5ed27;
-    let t_5c765 = k0_0003 * t_6c82b;
-    let t_539bc = k0_03 * t_d0f48;
-    let t_2fdf7 = s6 * t_2459e;
-    let t_1e6bd = T::fma(t_c02e7, t_02972, T::fma(-t_f952d, t_2fdf7, t_c5eb2 - t_7460b));
-    let t_e3570 = c6 * t_2b67f;
-    let t_b0b55 = -s6 * t_ecea1;
-    let t_30022 = T::fma(
+    let t_f581d = T::fma(
+        -t_06fa2,
+        t_edda4,
+        T::fma(-t_4d3a9, t_8e10d, T::fma(-t_a3321, t_bdeee, t_da4da + t_8b2e1)),
+    );
+    let t_11f2f = T::fma(
+        -t_f581d,
+        t_f75a8,
+        T::fma(
+            -t_06fa2,
+            t_bbeb2,
+            T::fma(-t_4d3a9, t_9122d, T::fma(-t_a3321, t_65fc8, t_cd34c + t_d783a)),
+        ),
+    );
+    let t_7048e = T::fma(
+        -t_11f2f,
+        t_5eb4d,
+        T::fma(
+            -t_f581d,
+            t_3a30b,
+            T::fma(
+                -t_06fa2,
+                t_fe69d,
+                T::fma(-t_4d3a9, t_94e9c, T::fma(-t_a3321, t_d00c2, k5 * t_e9c9e)),
+            ),
+        ),
+    );
+    let t_b6874 = T::fma(-t_7048e, t_7e9eb, t_616d8 * t_11f2f);
+    let t_9b276 = T::fma(
+        -t_7048e,
+        t_57b9f,
+        T::fma(-t_b6874, t_f75a8, t_6a021 * t_f581d),
+    );
+    let t_d398b = T::fma(
+        -t_7048e,
+        t_a418c,
+        T::fma(-t_b6874, t_bbeb2, T::fma(-t_9b276, t_edda4, t_23f9d * t_06fa2)),
+    );
+    let t_5cb78 = T::fma(
+        -t_7048e,
+        t_16e4d,
+        T::fma(
+            -t_b6874,
+            t_9122d,
+            T::fma(-t_9b276, t_8e10d, T::fma(-t_d398b, t_229a0, t_2e1cd * t_4d3a9)),
+        ),
+    );
+    // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #74c83994
+    let dqdd_dq_2 = T::fma(
+        -t_7048e,
+        t_189bd,
+        T::fma(
+            -t_b6874,
+            t_65fc8,
+            T::fma(
+                -t_9b276,
+                t_bdeee,
+                T::fma(-t_d398b, t_1bb44, T::fma(-t_5cb78, t_74da0, t_9e25f * t_a3321)),
+            ),
+        ),
+    );
+    let t_e4da5 = k0_012 * qd3;
+    let t_cea90 = T::fma(-k0_02, t_6765f, -t_e4da5);
+    let t_31478 = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d));
+    let t_dc83f = -k0_009000000000000001 * t_a078e;
+    let t_1a946 = -k0_005 * t_5ac7d;
+    let t_38b91 = t_dc83f + t_1a946;
+    let t_80f86 = T::fma(k2, t_32eae, T::fma(-k0_25, t_5ac7d, t_8c21c));
+    let t_2fc7c = T::fma(-s4, t_80f86, c4 * t_38b91);
+    let t_bae12 = -k2 * t_790d1;
+    let t_23ebc = T::fma(-k0_25, t_a078e, -t_adbed + t_bae12);
+    let t_b4a2d = c4 * t_6765f;
+    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
+    let t_95323 = -k0_0006 * t_20fb2;
+    let t_37af5 = t_95323 - t_37f3a;
+    let t_9efde = s5 * t_b4a2d;
+    let t_e7c85 = c5 * t_af9f3;
+    let t_9812f = t_9efde - t_e7c85;
+    let t_9b3b0 = k2 * t_5fe64;
+    let t_22c60 = T::fma(-k0_009999999999999998, t_a5b74, t_838cc + t_9b3b0);
+    let t_cd10d = -k2 * t_37f3a;
+    let t_492af = T::fma(-k0_009999999999999998, t_20fb2, -t_722f6 + t_cd10d);
+    let t_f1260 = s4 * t_6765f;
+    let t_0f054 = -t_9efde + t_e7c85;
+    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
+    let t_791a0 = c4 * qd4;
+    let t_afd22 = t_6765f * t_791a0;
+    let t_c8c70 = s4 * t_ec24e;
+    let t_5e997 = t_afd22 + t_c8c70;
+    let t_a99f4 = s6 * t_5e997;
+    let t_bc6c8 = qd4 * t_f1260;
+    let t_7b6b1 = c4 * t_ec24e;
+    let t_5ea70 = -t_bc6c8 + t_7b6b1;
+    let t_e2552 = -t_22637 - t_96e83 - t_4c5ca;
+    let t_04920 = T::fma(-s5, t_e2552, T::fma(-c5, t_5ea70, qd5 * t_9812f));
+    let t_481d0 = c6 * t_04920;
+    let t_c6dde = qd6 * t_d8362;
+    let t_31108 = T::fma(
+        t_c8649,
+        t_d8362,
+        T::fma(t_bbe9a, t_0f054, -t_a99f4 - t_481d0 - t_c6dde),
+    );
+    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
+    let t_5e23b = T::fma(k2, t_32c14, -t_72d9e);
+    let t_56489 = -k0_08 * t_c8649;
+    let t_f88ac = -k0_01 * t_0bf09;
+    let t_f646d = t_56489 + t_f88ac;
+    let t_375eb = T::fma(k2, t_fe631, -t_2bb0a);
+    let t_33daf = k0_67 * t_6765f;
+    let t_117a6 = T::fma(k0_035, t_85bd6, t_33daf);
+    let t_9c70b = T::fma(t_117a6, t_6765f, t_84af8 + t_88273 + t_4d737);
+    let t_3d21b = s4 * t_9c70b;
+    let t_287c0 = T::fma(k0_67, t_b7b43, k0_035 * t_78960);
+    let t_18bc2 = c4 * t_287c0;
+    let t_8f726 = t_3d21b - t_18bc2;
+    let t_43d2b = c6 * t_8f726;
+    let t_a4e1e = c4 * t_9c70b;
+    let t_9af86 = s4 * t_287c0;
+    let t_bb14a = t_a4e1e + t_9af86;
+    let t_715a9 = -t_117a6 * t_85bd6;
+    let t_469bd = -t_1f367 - t_34558 + t_715a9 - t_46c37;
+    let t_f696e = T::fma(-s5, t_469bd, (-c5) * t_bb14a);
+    let t_c79d8 = -s6 * t_f696e;
+    let t_764f6 = qd5 * t_c5e96;
+    let t_fcd9e = s5 * t_5ea70;
+    let t_324f4 = c5 * t_e2552;
+    let t_dc3a1 = t_764f6 - t_fcd9e + t_324f4;
+    let t_4300d = t_c6dde + t_481d0 + t_a99f4;
+    let t_61286 = T::fma(
         -k0_08,
-        t_e5cdf,
+        t_4300d,
         T::fma(
             k0_01,
-            t_4790b,
+            t_dc3a1,
             T::fma(
-                -t_b9d26,
-                t_6160d,
+                -t_0f054,
+                t_375eb,
                 T::fma(
-                    -t_f952d,
-                    t_e3570,
-                    T::fma(
-                        t_2459e,
-                        t_a1d26,
-                        T::fma(t_c02e7, t_79969, T::fma(k0_158, t_1e6bd, t_b0b55)),
-                    ),
+                    -t_d8362,
+                    t_f646d,
+                    T::fma(-t_b5ae4, t_5e23b, T::fma(k0_158, t_31108, t_43d2b + t_c79d8)),
                 ),
             ),
         ),
     );
-    let t_1234f = k0_00002 * c6;
-    let t_80743 = k0_002 * s6;
-    let t_7a130 = k0_0004 * c6;
-    let t_79ee3 = k0_05 * s6;
-    let t_5fa03 = T::fma(
-        -t_f952d,
-        t_7a130 - t_79ee3,
-        T::fma(
-            -k0_00045,
-            t_c02e7,
-            T::fma(-t_f952d, t_1234f - t_80743, (-k0_000044999999999999996) * t_c02e7),
-        ),
-    );
-    let t_bc649 = T::fma(k0_02, t_1e6bd, t_b0b55);
-    let t_d9a9cc = T::fma(
-        -k0_02,
-        t_bc649,
-        T::fma(
-            k0_042,
-            t_e5cdf,
-            T::fma(
-                k0_00042,
-                t_774ce,
-                T::fma(
-                    -k0_0010400000000000001,
-                    t_4790b,
-                    T::fma(
-                        t_2459e,
-                        t_5fa03,
-                        T::fma(
-                            t_02972,
-                            t_1d77c + t_46ff2 + t_ad699 + t_de7f8,
-                            T::fma(
-                                t_c02e7,
-                                t_9740f,
-                                T::fma(
-                                    s6,
-                                    t_17c52,
-                                    k5 * T::fma(-k0_02, t_3e36e, (-k0_238) * t_30022),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_35f20 = c6 * t_d9a9cc;
-    let t_0fa52 = k0_0003 * t_c9f1f;
-    let t_8e5a9 = T::fma(-k0_0006, t_f952d, t_0fa52);
-    let t_018df = t_f952d * t_8e5a9;
-    let t_94ee4 = t_675be * t_c9f1f;
-    let t_db283 = t_92a0b + t_879d8 + t_fffe6 - t_c615b + t_83e1c + t_6183d + t_220c4
-        + t_d658b + t_2423d + t_36c5e + t_a6b7a + t_3b070 + t_3fb02 - t_5c765 - t_539bc
-        - t_35f20 - t_018df - t_94ee4;
-    let t_58242 = t_8e5a9 * t_c02e7;
-    let t_351cf = k0_03 * t_6c82b;
-    let t_c8143 = k0_0003 * t_d0f48;
-    let t_a05d7 = t_f5907 * (t_430a5 + t_0fa52);
-    let t_f1b07 = k0_0010400000000000001 * t_e5cdf;
-    let t_9cb84 = -k0_000495 * t_774ce;
-    let t_d5bdb = -k0_033 * t_4790b;
-    let t_3b08b = t_b9d26 * t_5fa03;
-    let t_9a2c6 = t_02972 * t_46ce4;
-    let t_6b678 = k5 * T::fma(-k0_01, t_30022, (-k0_02) * t_dec66);
-    let t_89c9c = s6 * t_0644e;
-    let t_832df = c6 * t_9740f;
-    let t_f1333 = t_f952d * (-t_0a95a - t_6c705 - t_82e4b + t_89c9c + t_832df);
-    let t_8f18a = c6 * t_b9d26;
-    let t_b022b = s6 * t_02972;
-    let t_92b49 = T::fma(
-        k0_02 * t_f952d,
-        T::fma(k2, t_b022b, (-k2) * t_8f18a),
-        -t_0705c - t_b4461,
-    );
-    let t_85446 = k5 * t_3e36e;
-    let t_793f7 = k4 * (t_0705c + t_b4461);
-    let t_c5865 = T::fma(k5, t_30022, t_bc649);
-    let t_71c27 = T::fma(k5, t_dec66, t_7c20b);
-    let t_efde9 = T::fma(
-        -c6,
-        t_71c27,
-        T::fma(s6, t_c5865, -(t_dbf07 - t_76a75 + t_a39fe) + t_98fd0),
-    );
-    let t_66de9 = T::fma(
-        c5,
-        t_efde9,
-        s5 * (t_9af46 - t_7029a + t_2304a - t_92b49 - t_85446 + t_793f7),
-    );
-    let t_1207d = T::fma(-c6, t_c5865, (-s6) * t_71c27);
-    let t_2d9c1 = T::fma(-c4, t_1207d, (-s4) * t_66de9);
-    let t_233e8 = T::fma(
-        -k0_035,
-        t_2d9c1,
-        T::fma(
-            c5,
-            t_b8233 + t_6a9c1 + t_58242 - t_26461 - t_01f82 - t_1f30e - t_15f86 - t_0d74c
-                - t_351cf - t_c8143 - t_a05d7 - t_f1b07 - t_9cb84 - t_d5bdb - t_3b08b
-                - t_9a2c6 - t_6b678 - t_f1333,
-            s5 * t_db283,
-        ),
-    );
-    let t_f696b = t_0d74c - t_b8233 + t_15f86 - t_6a9c1 + t_1f30e + t_01f82 + t_26461
-        + t_f1333 + t_6b678 + t_9a2c6 + t_3b08b + t_d5bdb + t_9cb84 + t_f1b07 + t_a05d7
-        - t_58242 + t_c8143 + t_351cf;
-    let t_4d1e3 = T::fma(c5, t_db283, s5 * t_f696b);
-    let t_0a3b5 = t_f952d * (-t_a5861 - t_430a5 - t_2109f + t_430a5 + t_0fa52);
-    let t_1c244 = t_034ca * t_c9f1f;
-    let t_70b5b = -t_c02e7 * t_f1326;
-    let t_4183a = -s6 * t_d9a9cc;
-    let t_e65c8 = -k0_0003 * t_6c82b;
-    let t_075e7 = k0_0006 * t_d0f48;
-    let t_3a1f7 = -c6 * t_8dc4c;
-    let t_5197d = t_0a3b5 + t_1c244 + t_70b5b + t_4183a + t_e65c8 + t_075e7 + t_3a1f7;
-    let t_2e0b8 = T::fma(k0_67, t_2d9c1, T::fma(-s4, t_5197d, c4 * t_4d1e3));
-    let t_fce76 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_233e8, t_e003f * t_2e0b8),
-        T::fma(
-            -k0_26,
-            t_2d9c1,
-            s2 * T::fma(-k0_68, t_2d9c1, T::fma(t_1f990, t_2e0b8, t_e003f * t_233e8)),
-        ),
-    );
-    let t_a926e = T::fma(
-        c5,
-        t_7029a + t_92b49 + t_85446 - t_2304a - t_9af46 - t_793f7,
-        s5 * t_efde9,
-    );
-    let t_3dc4c = T::fma(-s4, t_1207d, c4 * t_66de9);
-    let t_1ceaf = T::fma(
-        -t_fce76,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_3dc4c, t_e003f * t_a926e),
-    );
-    let t_8c17f = T::fma(
-        -k0_035,
-        t_a926e,
-        T::fma(
-            -t_1ceaf,
-            t_63a0e,
-            T::fma(
-                -t_fce76,
-                t_f5ede,
-                T::fma(k0_67, t_3dc4c, T::fma(c4, t_5197d, s4 * t_4d1e3)),
-            ),
-        ),
-    );
-    let t_7ac7f = T::fma(
-        -t_8c17f,
-        t_f0fc3,
-        T::fma(
-            -t_1ceaf,
-            t_f6f8c,
-            T::fma(
-                -t_fce76,
-                t_a17d6,
-                T::fma(
-                    c5,
-                    t_f696b,
-                    s5
-                        * (t_c615b + t_94ee4 + t_018df - t_3b070 + t_35f20 - t_3fb02
-                            + t_539bc + t_5c765 - t_a6b7a - t_36c5e - t_2423d - t_d658b
-                            - t_220c4 - t_6183d - t_83e1c - t_fffe6 - t_879d8 - t_92a0b),
-                ),
-            ),
-        ),
-    );
-    let t_b6864 = T::fma(
-        -t_7ac7f,
-        t_e42ba,
-        T::fma(
-            -t_8c17f,
-            t_7066b,
-            T::fma(
-                -t_1ceaf,
-                t_2fabc,
-                T::fma(
-                    -t_fce76,
-                    t_75b16,
-                    t_0a3b5 + t_1c244 + t_70b5b + t_4183a + t_e65c8 + t_075e7 + t_3a1f7,
-                ),
-            ),
-        ),
-    );
-    let t_f5644 = T::fma(
-        -t_b6864,
-        t_db2a8,
-        T::fma(
-            -t_7ac7f,
-            t_b4e62,
-            T::fma(
-                -t_8c17f,
-                t_acae1,
-                T::fma(
-                    -t_1ceaf,
-                    t_7717e,
-                    T::fma(
-                        -t_fce76,
-                        t_5d51e,
-                        T::fma(
-                            t_f952d,
-                            t_89c9c + t_832df,
-                            t_6b678 + t_9a2c6 + t_3b08b + t_d5bdb + t_9cb84 + t_f1b07,
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_2e0b5 = T::fma(-t_f5644, t_fbd2f, t_29258 * t_b6864);
-    let t_23020 = T::fma(
-        -t_f5644,
-        t_80b9f,
-        T::fma(-t_2e0b5, t_e42ba, t_de223 * t_7ac7f),
-    );
-    let t_ec891 = T::fma(
-        -t_f5644,
-        t_b2dc2,
-        T::fma(-t_2e0b5, t_7066b, T::fma(-t_23020, t_f0fc3, t_5b73c * t_8c17f)),
-    );
-    let t_850ab = T::fma(
-        -t_f5644,
-        t_71ba9,
-        T::fma(
-            -t_2e0b5,
-            t_2fabc,
-            T::fma(-t_23020, t_f6f8c, T::fma(-t_ec891, t_63a0e, t_fcd3e * t_1ceaf)),
-        ),
-    );
-    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #d106341d
-    let dqdd_dq_5 = T::fma(
-        -t_f5644,
-        t_cfbd1,
-        T::fma(
-            -t_2e0b5,
-            t_75b16,
-            T::fma(
-                -t_23020,
-                t_a17d6,
-                T::fma(-t_ec891, t_f5ede, T::fma(-t_850ab, t_6ec01, t_41639 * t_fce76)),
-            ),
-        ),
-    );
-    let t_7d421 = k0_04 * t_02972;
-    let t_85c06 = -t_85b1a - t_00e04;
-    let t_7cc07 = k0_0004 * t_85c06;
-    let t_d6627 = k0_00002 * t_85c06;
-    let t_b2831 = t_02972
-        * (-t_6284a - t_cfc2b - t_bc270 - t_514dc - t_fb437 - t_31b3e + t_7d421 + t_7cc07
-            + t_cfc2b + t_d6627);
-    let t_d80a1 = -k0_02 * t_02972;
-    let t_12c83 = -k0_01 * t_85c06;
-    let t_2be5c = -t_ad035 - t_e94bd - t_88c0a;
-    let t_9d44f = T::fma(
-        t_2b67f,
-        t_85c06,
-        T::fma(
-            k0_238,
-            t_2be5c,
-            T::fma(
-                t_02972,
-                T::fma(k0_238, t_2459e, t_d80a1 + t_12c83),
-                t_215e1 + t_53b53,
-            ),
-        ),
-    );
-    let t_dd282 = qd6 * t_85c06;
-    let t_3af78 = T::fma(t_2459e, t_85c06, t_9152f - t_dd282 - t_f3f0e);
-    let t_22205 = T::fma(
-        -t_b9d26,
-        t_d80a1 + t_12c83,
-        T::fma(k0_08, t_3af78, T::fma(k0_158, t_3af78, -t_80755 - t_3f018 - t_9829e)),
-    );
-    let t_c3743 = k5 * T::fma(-k0_01, t_22205, (-k0_02) * t_9d44f);
-    let t_d10fc = T::fma(-k0_05, t_85c06, T::fma(-k0_002, t_85c06, -t_88e5a - t_ba5a6));
-    let t_d0288 = t_b9d26 * t_d10fc;
-    let t_b628b = t_2af9e * t_85c06;
-    let t_36f3c = -k0_000495 * t_2be5c;
-    let t_dd034 = t_f3f0e - t_9152f + t_dd282;
-    let t_6e43f = k0_0010400000000000001 * t_dd034;
-    let t_01832 = t_b2831 + t_c3743 + t_d0288 + t_b628b + t_36f3c + t_6e43f;
-    let t_a665d = c5 * t_01832;
-    let t_e5ede = k0_00045 * t_85c06;
-    let t_b3fda = -k0_001 * t_02972;
-    let t_9211f = k0_000044999999999999996 * t_85c06;
-    let t_44d0a = -k0_00004 * t_02972;
-    let t_8c39a = T::fma(
+    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
+    let t_f3084 = T::fma(k2, t_f9614, -t_10992);
+    let t_b8924 = T::fma(k2, t_2bb0a, -t_fe631);
+    let t_0182f = -k0_02 * t_bbe9a;
+    let t_4be6c = -t_0182f + t_f88ac;
+    let t_15c18 = s5 * t_bb14a;
+    let t_67075 = c5 * t_469bd;
+    let t_8438f = -qd6 * t_b5ae4;
+    let t_922e8 = c6 * t_5e997;
+    let t_9ea11 = -s6 * t_04920;
+    let t_cc35b = t_8438f + t_922e8 + t_9ea11;
+    let t_c83eb = T::fma(
         -k0_01,
-        t_2be5c,
-        T::fma(-k0_02, t_dd034, T::fma(-t_79969, t_85c06, t_02972 * t_4a21d)),
-    );
-    let t_533e4 = T::fma(
-        -k5,
-        T::fma(-k0_01, t_8c39a, k0_238 * t_9d44f),
+        t_cc35b,
         T::fma(
-            -t_02972,
-            t_10b4e,
+            -k0_02,
+            t_4300d,
             T::fma(
-                -t_b9d26,
-                -t_e5ede - t_b3fda - t_9211f - t_44d0a,
+                -t_0f054,
+                t_4be6c,
                 T::fma(
-                    -t_2459e,
-                    t_7d421 + t_7cc07 + t_cfc2b + t_d6627,
+                    -t_d8362,
+                    t_b8924,
                     T::fma(
-                        -k0_052000000000000005,
-                        t_2be5c,
-                        T::fma(
-                            -k0_00042,
-                            t_dd034,
-                            -t_1ecbe - t_c7b7b - t_51b3e - t_9643f - t_c1d4c - t_e1c74,
-                        ),
+                        -t_b5ae4,
+                        t_f3084,
+                        T::fma(k0_158, t_91b7d, -t_15c18 + t_67075),
                     ),
                 ),
             ),
         ),
     );
-    let t_a1145 = k5 * T::fma(-k0_02, t_8c39a, (-k0_238) * t_22205);
-    let t_e4f7e = t_02972 * (t_b3fda + t_e5ede + t_44d0a + t_9211f);
-    let t_fcf79 = t_2459e * t_d10fc;
-    let t_d7957 = t_231bc * t_85c06;
-    let t_aea6d = k0_00042 * t_2be5c;
-    let t_9b760 = k0_042 * t_dd034;
-    let t_801e2 = T::fma(k0_02, t_3af78, -t_3f018 - t_9829e);
-    let t_f0caf = k0_02 * t_801e2;
-    let t_b9f47 = T::fma(
-        c6,
-        t_a1145 + t_e4f7e + t_fcf79 + t_d7957 + t_aea6d + t_9b760 - t_f0caf - t_01cdb
-            - t_41562 - t_86208 - t_1fd77 - t_3375c - t_fa39f - t_43416,
-        s6 * t_533e4,
+    let t_82fac = -k0_020000000000000004 * t_bbe9a;
+    let t_8e559 = k0_001 * t_bbe9a;
+    let t_734df = T::fma(
+        -k2,
+        t_b67c2,
+        T::fma(-k2, t_f8a18, -t_10729 - t_02999 + t_82fac + t_8e559),
     );
-    let t_4f7a7 = s5 * t_b9f47;
-    let t_adf39 = T::fma(-k5, t_22205, -t_002a5 - t_bb9d1 - t_801e2);
-    let t_9e14f = k5 * t_9d44f;
-    let t_8e648 = T::fma(c6, t_9e14f - t_49296, s6 * t_adf39);
-    let t_4fca7 = k5 * t_8c39a;
-    let t_56664 = T::fma(-s5, t_4fca7, (-c5) * t_8e648);
-    let t_6fc3a = T::fma(c6, t_adf39, s6 * (t_49296 - t_9e14f));
-    let t_9f490 = T::fma(-c4, t_6fc3a, (-s4) * t_56664);
-    let t_c8bbf = T::fma(-k0_035, t_9f490, -t_a665d - t_4f7a7);
-    let t_af990 = T::fma(s5, t_01832, (-c5) * t_b9f47);
-    let t_0e27e = s6
-        * (t_43416 + t_fa39f + t_3375c + t_1fd77 + t_86208 + t_41562 + t_01cdb + t_f0caf
-            - t_9b760 - t_aea6d - t_d7957 - t_fcf79 - t_e4f7e - t_a1145);
-    let t_67d52 = c6 * t_533e4;
-    let t_166ac = t_0e27e + t_67d52;
-    let t_4843b = T::fma(k0_67, t_9f490, T::fma(-s4, t_166ac, c4 * t_af990));
-    let t_0bbaf = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_c8bbf, t_e003f * t_4843b),
-        T::fma(
-            -k0_26,
-            t_9f490,
-            s2 * T::fma(-k0_68, t_9f490, T::fma(t_1f990, t_4843b, t_e003f * t_c8bbf)),
-        ),
-    );
-    let t_2626a = T::fma(-s5, t_8e648, c5 * t_4fca7);
-    let t_1374e = T::fma(-s4, t_6fc3a, c4 * t_56664);
-    let t_206a6 = T::fma(
-        -t_0bbaf,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_1374e, t_e003f * t_2626a),
-    );
-    let t_3dbff = T::fma(
-        -k0_035,
-        t_2626a,
-        T::fma(
-            -t_206a6,
-            t_63a0e,
-            T::fma(
-                -t_0bbaf,
-                t_f5ede,
-                T::fma(k0_67, t_1374e, T::fma(c4, t_166ac, s4 * t_af990)),
-            ),
-        ),
-    );
-    let t_28d19 = T::fma(
-        -t_3dbff,
-        t_f0fc3,
-        T::fma(-t_206a6, t_f6f8c, T::fma(-t_0bbaf, t_a17d6, t_a665d + t_4f7a7)),
-    );
-    let t_e66ef = T::fma(
-        -t_28d19,
-        t_e42ba,
-        T::fma(
-            -t_3dbff,
-            t_7066b,
-            T::fma(-t_206a6, t_2fabc, T::fma(-t_0bbaf, t_75b16, t_0e27e + t_67d52)),
-        ),
-    );
-    let t_20909 = T::fma(
-        -t_e66ef,
-        t_db2a8,
-        T::fma(
-            -t_28d19,
-            t_b4e62,
-            T::fma(
-                -t_3dbff,
-                t_acae1,
-                T::fma(
-                    -t_206a6,
-                    t_7717e,
-                    T::fma(
-                        -t_0bbaf,
-                        t_5d51e,
-                        t_b2831 + t_c3743 + t_d0288 + t_b628b + t_36f3c + t_6e43f,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fdf08 = T::fma(-t_20909, t_fbd2f, t_29258 * t_e66ef);
-    let t_baf63 = T::fma(
-        -t_20909,
-        t_80b9f,
-        T::fma(-t_fdf08, t_e42ba, t_de223 * t_28d19),
-    );
-    let t_915a0 = T::fma(
-        -t_20909,
-        t_b2dc2,
-        T::fma(-t_fdf08, t_7066b, T::fma(-t_baf63, t_f0fc3, t_5b73c * t_3dbff)),
-    );
-    let t_fe193 = T::fma(
-        -t_20909,
-        t_71ba9,
-        T::fma(
-            -t_fdf08,
-            t_2fabc,
-            T::fma(-t_baf63, t_f6f8c, T::fma(-t_915a0, t_63a0e, t_fcd3e * t_206a6)),
-        ),
-    );
-    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #85b98781
-    let dqdd_dq_6 = T::fma(
-        -t_20909,
-        t_cfbd1,
-        T::fma(
-            -t_fdf08,
-            t_75b16,
-            T::fma(
-                -t_baf63,
-                t_a17d6,
-                T::fma(-t_915a0, t_f5ede, T::fma(-t_fe193, t_6ec01, t_41639 * t_0bbaf)),
-            ),
-        ),
-    );
-    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
-    let dqdd_dq_7 = k0;
-    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #f74ba259
-    let dqdd_dq_8 = t_96e6f;
-    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #6a18261a
-    let dqdd_dq_9 = t_50b45;
-    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #03155eb4
-    let dqdd_dq_10 = t_2220a;
-    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #70362d00
-    let dqdd_dq_11 = t_850ab;
-    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #b62436bf
-    let dqdd_dq_12 = t_fe193;
-    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
-    let dqdd_dq_13 = k0;
-    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #0f439417
-    let dqdd_dq_14 = t_18d29;
-    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #171994e5
-    let dqdd_dq_15 = t_de7aa;
-    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #92c82e04
-    let dqdd_dq_16 = t_129f4;
-    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #1b1fc97b
-    let dqdd_dq_17 = t_ec891;
-    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #6bb2eb03
-    let dqdd_dq_18 = t_915a0;
-    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
-    let dqdd_dq_19 = k0;
-    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #1b5efe49
-    let dqdd_dq_20 = t_50b57;
-    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e5f1e33e
-    let dqdd_dq_21 = t_72579;
-    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #ae7c0ff6
-    let dqdd_dq_22 = t_1f3e2;
-    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #fb95af65
-    let dqdd_dq_23 = t_23020;
-    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #ce1e895e
-    let dqdd_dq_24 = t_baf63;
-    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
-    let dqdd_dq_25 = k0;
-    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #5ea4f4c5
-    let dqdd_dq_26 = t_c48d6;
-    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #c407310f
-    let dqdd_dq_27 = t_cf65d;
-    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #72da363d
-    let dqdd_dq_28 = t_d4ae1;
-    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #7a7d9c20
-    let dqdd_dq_29 = t_2e0b5;
-    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #df047b6f
-    let dqdd_dq_30 = t_fdf08;
-    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #88201fb9
-    let dqdd_dq_31 = k0;
-    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #a6d7a430
-    let dqdd_dq_32 = t_1ca83 * t_0b602;
-    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #e815a37f
-    let dqdd_dq_33 = t_1ca83 * t_8e5f4;
-    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #a8725d8a
-    let dqdd_dq_34 = t_1ca83 * t_ad3ec;
-    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #a6de9a48
-    let dqdd_dq_35 = t_1ca83 * t_f5644;
-    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, ∂ of the Newton–Euler τ · value #f0d449a5
-    let dqdd_dq_36 = t_1ca83 * t_20909;
-    let t_0e2d3 = -k2 * t_c8115;
-    let t_9c36d = T::fma(-k2, t_6f8f4, -t_d494d);
-    let t_84018 = T::fma(k0_012, t_1dbf3, k1_2 * t_c0799);
-    let t_abe35 = T::fma(qd2, t_bbc4b, (-t_df17e) * t_c0799);
-    let t_850d7 = c4 * t_c0799;
-    let t_4d10e = T::fma(-s5, t_1dbf3, (-c5) * t_850d7);
-    let t_b232b = s4 * t_c0799;
-    let t_a786d = T::fma(s6, t_b232b, c6 * t_4d10e);
-    let t_1421b = -qd6 * t_a786d;
-    let t_6aa5e = t_c0799 * t_791a0;
-    let t_ffe57 = T::fma(qd2, t_1dbf3, t_df17e * t_1dbf3);
-    let t_86b5c = s4 * t_ffe57;
-    let t_52a29 = t_6aa5e + t_86b5c;
-    let t_a40fe = c6 * t_52a29;
-    let t_a3f63 = c5 * t_1dbf3;
-    let t_fb7fb = s5 * t_850d7;
-    let t_79b96 = -t_a3f63 + t_fb7fb;
-    let t_2d156 = qd4 * t_b232b;
-    let t_cd1da = c4 * t_ffe57;
-    let t_c3583 = -t_2d156 + t_cd1da;
-    let t_cfff6 = T::fma(-s5, t_abe35, T::fma(-c5, t_c3583, qd5 * t_79b96));
-    let t_08105 = -s6 * t_cfff6;
-    let t_b53ea = t_a3f63 - t_fb7fb;
-    let t_d8243 = T::fma(
-        t_b53ea,
-        t_b9d26,
-        T::fma(t_a786d, t_2459e, t_1421b + t_a40fe + t_08105),
-    );
-    let t_fcabd = t_79a94 - k0_52;
-    let t_33294 = t_e003f * t_fcabd * t_81827;
-    let t_52959 = t_1f990 * t_fcabd * t_01dce;
-    let t_9f916 = T::fma(-k0_035, t_1dbf3, k0_67 * t_c0799);
-    let t_9968b = T::fma(t_9f916, t_fa57a, T::fma(t_1dbf3, t_ae5bb, t_33294 + t_52959));
-    let t_fe3bf = c4 * t_9968b;
-    let t_ce824 = T::fma(
-        -k0_67,
-        t_ffe57,
-        T::fma(
-            k0_035,
-            t_abe35,
-            T::fma(qd3, T::fma(-k0_035, t_c0799, -t_63fb4), (-k2) * t_58b6d),
-        ),
-    );
-    let t_61c62 = s4 * t_ce824;
-    let t_9281c = t_fe3bf + t_61c62;
-    let t_ae368 = qd1 * t_fcabd;
-    let t_b74a5 = t_f27a0 * t_ae368;
-    let t_4827c = -t_bd2a7 * t_ae368;
-    let t_31225 = -t_9f916 * t_3699c;
-    let t_bc748 = T::fma(-t_c0799, t_ae5bb, t_b74a5 + t_4827c + t_31225);
-    let t_f799c = T::fma(-s5, t_bc748, (-c5) * t_9281c);
-    let t_51ec2 = c6 * t_f799c;
-    let t_8b0d0 = s4 * t_9968b;
-    let t_3b281 = c4 * t_ce824;
-    let t_a2a26 = t_8b0d0 - t_3b281;
-    let t_b2c79 = s6 * t_a2a26;
-    let t_d75e5 = t_1421b + t_a40fe + t_08105;
-    let t_e5f02 = qd5 * t_4d10e;
-    let t_f98e3 = s5 * t_c3583;
-    let t_cd23f = c5 * t_abe35;
-    let t_7eaa4 = t_e5f02 - t_f98e3 + t_cd23f;
-    let t_6ef66 = T::fma(-s6, t_4d10e, c6 * t_b232b);
-    let t_29da8 = T::fma(-k0_01, t_6ef66, (-k0_02) * t_a786d);
-    let t_5d08c = T::fma(-k0_08, t_a786d, k0_01 * t_b53ea);
-    let t_f05fb = T::fma(
-        -t_5d08c,
-        t_2459e,
-        T::fma(
-            -t_b53ea,
-            t_4a21d,
-            T::fma(
-                t_29da8,
-                t_02972,
-                T::fma(
-                    t_6ef66,
-                    t_2b67f,
-                    T::fma(
-                        k0_02,
-                        t_7eaa4,
-                        T::fma(
-                            k0_08,
-                            t_d75e5,
-                            T::fma(k0_158, t_d8243, t_51ec2 + t_b2c79),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_8fb0a = s6 * t_52a29;
-    let t_6ac00 = c6 * t_cfff6;
-    let t_391c0 = qd6 * t_6ef66;
-    let t_b11b3 = T::fma(
-        t_b53ea,
-        t_02972,
-        T::fma(t_6ef66, t_2459e, -t_8fb0a - t_6ac00 - t_391c0),
-    );
-    let t_ac5fc = c6 * t_a2a26;
-    let t_b1683 = -s6 * t_f799c;
-    let t_af928 = t_391c0 + t_6ac00 + t_8fb0a;
-    let t_836de = T::fma(k0_02, t_b53ea, k0_08 * t_6ef66);
-    let t_ff1e5 = T::fma(
-        -t_29da8,
-        t_b9d26,
-        T::fma(
-            -t_a786d,
-            t_2b67f,
-            T::fma(
-                t_836de,
-                t_2459e,
-                T::fma(
-                    t_b53ea,
-                    t_79969,
-                    T::fma(
-                        -k0_08,
-                        t_af928,
-                        T::fma(
-                            k0_01,
-                            t_7eaa4,
-                            T::fma(k0_158, t_b11b3, t_ac5fc + t_b1683),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4a3d2 = k5 * T::fma(-k0_01, t_ff1e5, (-k0_02) * t_f05fb);
-    let t_9260b = t_6ef66 * t_2af9e;
-    let t_2c6cd = t_a786d * t_9740f;
-    let t_2cd97 = T::fma(
-        -k0_00004,
-        t_b53ea,
-        T::fma(
-            k0_00002,
-            t_6ef66,
-            T::fma(
-                k0_002,
-                t_a786d,
-                T::fma(-k0_001, t_b53ea, T::fma(k0_0004, t_6ef66, k0_04 * t_a786d)),
-            ),
-        ),
-    );
-    let t_e3c50 = t_02972 * t_2cd97;
-    let t_d3b2f = T::fma(
-        -k0_0004,
-        t_a786d,
-        T::fma(
-            -k0_05,
-            t_6ef66,
-            T::fma(
-                -k0_00045,
-                t_b53ea,
-                T::fma(
-                    -k0_00002,
-                    t_a786d,
-                    T::fma(-k0_002, t_6ef66, (-k0_000044999999999999996) * t_b53ea),
-                ),
-            ),
-        ),
-    );
-    let t_9b574 = t_b9d26 * t_d3b2f;
-    let t_74736 = -k0_000495 * t_d75e5;
-    let t_37254 = -k0_033 * t_7eaa4;
-    let t_7c9d8 = k0_0010400000000000001 * t_af928;
-    let t_d2213 = -t_e5f02 + t_f98e3 - t_cd23f;
-    let t_9f8ce = k0_0003 * t_79b96;
-    let t_b8f3a = T::fma(-k0_0006, t_b232b, T::fma(k0_03, t_4d10e, t_9f8ce));
-    let t_44059 = T::fma(k0_02, t_b232b, T::fma(-k0_0006, t_4d10e, t_9f8ce));
-    let t_2b2c2 = T::fma(
-        -t_44059,
-        t_c02e7,
-        T::fma(
-            -t_4d10e,
-            t_675be,
-            T::fma(
-                t_b8f3a,
-                t_f5907,
-                T::fma(
-                    t_034ca,
-                    t_b232b,
-                    T::fma(
-                        k0_0003,
-                        t_52a29,
-                        T::fma(
-                            k0_03,
-                            t_d2213,
-                            T::fma(
-                                k0_0003,
-                                t_cfff6,
-                                t_4a3d2 + t_9260b + t_2c6cd + t_e3c50 + t_9b574 + t_74736
-                                    + t_37254 + t_7c9d8,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b8f68 = c5 * t_2b2c2;
-    let t_e24cd = T::fma(-k2 * t_6ef66, t_02972, (-k2 * t_a786d) * t_b9d26);
-    let t_b264b = s5 * t_9281c;
-    let t_31bb5 = c5 * t_bc748;
-    let t_f6a5e = T::fma(
-        -t_836de,
-        t_02972,
-        T::fma(
-            -t_6ef66,
-            t_79969,
-            T::fma(
-                t_5d08c,
-                t_b9d26,
-                T::fma(
-                    t_a786d,
-                    t_4a21d,
-                    T::fma(
-                        -k0_01,
-                        t_d75e5,
-                        T::fma(
-                            -k0_02,
-                            t_af928,
-                            T::fma(k0_158, t_e24cd, -t_b264b + t_31bb5),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4fe30 = -k0_001 * t_a786d;
-    let t_f71e5 = k0_00045 * t_6ef66;
-    let t_20263 = k0_03 * t_b53ea;
-    let t_73690 = -k0_00004 * t_a786d;
-    let t_085fe = k0_000044999999999999996 * t_6ef66;
-    let t_d247e = k0_003 * t_b53ea;
-    let t_a6621 = T::fma(k0_02, t_b11b3, t_ac5fc + t_b1683);
-    let t_1f8fe = T::fma(
+    let t_2851d = -k0_020000000000000004 * t_c8649;
+    let t_cf9f3 = k2 * t_71203;
+    let t_f7738 = k0_001 * t_c8649;
+    let t_84e9c = k2 * t_b5231;
+    let t_44595 = t_2db19 + t_9d5db + t_2851d + t_cf9f3 + t_f7738 + t_84e9c;
+    let t_4b2a8 = -k0_00004 * t_bbe9a;
+    let t_a5449 = -k0_001 * t_bbe9a;
+    let t_93ba7 = k0_0004 * t_c8649;
+    let t_ac68a = k0_00002 * t_c8649;
+    let t_4cbad = t_4b2a8 + t_a5449 - t_93ba7 - t_ac68a;
+    let t_bea9d = T::fma(k0_02, t_31108, t_43d2b + t_c79d8);
+    let t_13099 = T::fma(
         -k0_02,
-        t_a6621,
+        t_bea9d,
         T::fma(
             k0_042,
-            t_af928,
+            t_4300d,
             T::fma(
                 -k0_0010400000000000001,
-                t_7eaa4,
+                t_dc3a1,
                 T::fma(
                     k0_00042,
-                    t_d75e5,
+                    t_cc35b,
                     T::fma(
-                        t_2459e,
-                        t_d3b2f,
+                        t_b5ae4,
+                        t_4cbad,
                         T::fma(
-                            t_02972,
-                            t_4fe30 + t_f71e5 + t_20263 + t_73690 + t_085fe + t_d247e,
+                            t_d8362,
+                            t_44595,
                             T::fma(
-                                t_b53ea,
-                                t_9740f,
-                                T::fma(
-                                    t_6ef66,
-                                    t_231bc,
-                                    k5 * T::fma(-k0_02, t_f6a5e, (-k0_238) * t_ff1e5),
-                                ),
+                                t_0f054,
+                                t_734df,
+                                k5 * T::fma(-k0_02, t_c83eb, (-k0_238) * t_61286),
                             ),
                         ),
                     ),
@@ -3986,33 +1883,71 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_42a88 = T::fma(k0_02, t_d8243, t_51ec2 + t_b2c79);
-    let t_ff51a = T::fma(
+    let t_3f590 = T::fma(
+        t_c8649,
+        t_b5ae4,
+        T::fma(t_0bf09, t_0f054, t_8438f + t_922e8 + t_9ea11),
+    );
+    let t_1c052 = -t_0182f + t_56489;
+    let t_b5631 = T::fma(k2, t_72d9e, -t_32c14);
+    let t_76635 = T::fma(k2, t_10992, -t_f9614);
+    let t_798e5 = c6 * t_f696e;
+    let t_4b016 = s6 * t_8f726;
+    let t_5bbbb = T::fma(
         k0_02,
-        t_42a88,
+        t_dc3a1,
+        T::fma(
+            k0_08,
+            t_cc35b,
+            T::fma(
+                -t_0f054,
+                t_76635,
+                T::fma(
+                    -t_d8362,
+                    t_b5631,
+                    T::fma(-t_b5ae4, t_1c052, T::fma(k0_158, t_3f590, t_798e5 + t_4b016)),
+                ),
+            ),
+        ),
+    );
+    let t_e8c27 = k0_010000000000000002 * t_0bf09;
+    let t_4b357 = T::fma(
+        k2,
+        t_4d176,
+        T::fma(k2, t_bed27, t_7a2c9 + t_aa2fc + t_e8c27 + t_2db19),
+    );
+    let t_294b5 = k0_000044999999999999996 * t_0bf09;
+    let t_a9c66 = k0_00045 * t_0bf09;
+    let t_fd32e = -t_294b5 - t_a9c66 + t_93ba7 + t_ac68a;
+    let t_98600 = k0_010000000000000002 * t_c8649;
+    let t_527a3 = T::fma(
+        -k2,
+        t_9d5db,
+        T::fma(-k2, t_2db19, -t_71203 - t_b5231 + t_98600 + t_bed27),
+    );
+    let t_8909a = T::fma(k0_02, t_3f590, t_798e5 + t_4b016);
+    let t_8e711 = T::fma(
+        k0_02,
+        t_8909a,
         T::fma(
             k0_00042,
-            t_af928,
+            t_4300d,
             T::fma(
                 k0_000495,
-                t_7eaa4,
+                t_dc3a1,
                 T::fma(
                     k0_052000000000000005,
-                    t_d75e5,
+                    t_cc35b,
                     T::fma(
-                        t_2459e,
-                        t_2cd97,
+                        t_b5ae4,
+                        t_527a3,
                         T::fma(
-                            t_b9d26,
-                            -t_20263 - t_f71e5 - t_4fe30 - t_d247e - t_085fe - t_73690,
+                            t_d8362,
+                            t_fd32e,
                             T::fma(
-                                t_b53ea,
-                                t_2af9e,
-                                T::fma(
-                                    t_a786d,
-                                    t_10b4e,
-                                    k5 * T::fma(-k0_01, t_f6a5e, k0_238 * t_f05fb),
-                                ),
+                                t_0f054,
+                                t_4b357,
+                                k5 * T::fma(-k0_01, t_c83eb, k0_238 * t_5bbbb),
                             ),
                         ),
                     ),
@@ -4020,172 +1955,198 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_54020 = T::fma(k0_0003, t_b232b, T::fma(k0_03, t_79b96, k0_0003 * t_4d10e));
-    let t_e99a0 = T::fma(
-        -t_54020,
-        t_f5907,
+    let t_d5dd2 = t_fcd9e - t_764f6 - t_324f4;
+    let t_4f753 = T::fma(
+        -k0_0006,
+        t_5e997,
         T::fma(
-            -t_cfee8,
-            t_b232b,
+            k0_0003,
+            t_d5dd2,
             T::fma(
-                t_44059,
-                t_f952d,
+                k0_03,
+                t_04920,
                 T::fma(
-                    t_79b96,
-                    t_675be,
+                    -s6,
+                    t_8e711,
                     T::fma(
-                        -k0_0006,
-                        t_52a29,
+                        c6,
+                        t_13099,
                         T::fma(
-                            k0_0003,
-                            t_d2213,
-                            T::fma(k0_03, t_cfff6, T::fma(-s6, t_ff51a, c6 * t_1f8fe)),
+                            t_492af,
+                            t_f1260,
+                            T::fma(t_9812f, t_22c60, t_c5e96 * t_37af5),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_39539 = s5 * t_e99a0;
-    let t_0d444 = -k0_009000000000000001 * t_c3583;
-    let t_ea7d8 = -t_6aa5e - t_86b5c;
-    let t_406f5 = k0_003 * t_ea7d8;
-    let t_aeb59 = T::fma(t_c0799, t_b578a, k0_003 * t_1dbf3);
-    let t_8a23c = t_aeb59 * t_54cdb;
-    let t_bdae7 = T::fma(t_c0799, t_f1303, (-k0_009000000000000001) * t_1dbf3);
-    let t_77d13 = t_bdae7 * t_af5e2;
-    let t_92bfd = T::fma(k5, t_f05fb, t_42a88);
-    let t_a6dfa = T::fma(k5, t_ff1e5, t_a6621);
-    let t_48f5b = T::fma(k4, t_f799c, T::fma(-s6, t_a6dfa, c6 * t_92bfd));
-    let t_eeafd = T::fma(
-        k4,
-        t_b264b - t_31bb5,
-        T::fma(-k5, t_f6a5e, -T::fma(k0_02, t_e24cd, -t_b264b + t_31bb5)),
+    let t_c9fa9 = k5 * T::fma(-k0_01, t_61286, (-k0_02) * t_5bbbb);
+    let t_4b0d5 = t_4b2a8 + t_a5449 - t_294b5 - t_a9c66;
+    let t_875fa = t_0f054 * t_4b0d5;
+    let t_a706f = T::fma(k2, t_7a2c9, T::fma(k2, t_aa2fc, t_bed27 + t_4d176 - t_e8c27));
+    let t_6180f = t_d8362 * t_a706f;
+    let t_be745 = k0_010000000000000002 * t_bbe9a;
+    let t_8900e = T::fma(
+        -k2,
+        t_02999,
+        T::fma(-k2, t_10729, -t_b67c2 - t_f8a18 - t_be745),
     );
-    let t_ff3e0 = T::fma(
-        -k0_25,
-        T::fma(t_1dbf3, t_54cdb, T::fma(t_229a7, t_850d7, -t_6aa5e - t_86b5c)),
-        t_fe3bf + t_61c62,
-    );
-    let t_12ac7 = T::fma(k12, t_ff3e0, T::fma(s5, t_eeafd, (-c5) * t_48f5b));
-    let t_0e6df = -s4 * t_12ac7;
-    let t_1b237 = T::fma(
-        -k0_25,
-        T::fma(t_1dbf3, t_af5e2, T::fma(-t_229a7, t_b232b, t_2d156 - t_cd1da)),
-        t_3b281 - t_8b0d0,
-    );
-    let t_95100 = T::fma(
-        k12,
-        t_1b237,
-        T::fma(-c6, t_a6dfa, T::fma(-k4, t_a2a26, (-s6) * t_92bfd)),
-    );
-    let t_45517 = -c4 * t_95100;
-    let t_35fa5 = t_0e6df + t_45517;
-    let t_44ada = T::fma(k0_0225, t_1dbf3, (-k0_02) * t_c0799);
-    let t_3bf3b = T::fma(
-        -k0_03,
-        t_abe35,
+    let t_5d1f6 = t_b5ae4 * t_8900e;
+    let t_1d3b4 = -k0_000495 * t_cc35b;
+    let t_4db15 = -k0_033 * t_dc3a1;
+    let t_1feb7 = k0_0010400000000000001 * t_4300d;
+    let t_55e2a = k0_009999999999999998 * t_a5b74;
+    let t_e2e65 = -k2 * t_838cc;
+    let t_1e82d = t_55e2a - t_5fe64 + t_e2e65;
+    let t_0785f = t_37f3a - t_722f6;
+    let t_71fca = k2 * t_699a3;
+    let t_34d90 = T::fma(k0_009999999999999998, t_3def5, t_5fe64 + t_71fca);
+    let t_13272 = T::fma(
+        k0_0003,
+        t_5e997,
         T::fma(
-            -k0_12,
-            t_ffe57,
-            T::fma(qd3, T::fma(k0_03, t_c0799, t_9a04b), k2 * t_58b6d),
-        ),
-    );
-    let t_57e33 = T::fma(
-        -k0_75,
-        t_3bf3b,
-        T::fma(
-            -t_44ada,
-            t_3699c,
+            k0_03,
+            t_d5dd2,
             T::fma(
-                k0_012,
-                t_ffe57,
+                k0_0003,
+                t_04920,
                 T::fma(
-                    -k0_035,
-                    t_35fa5,
+                    t_34d90,
+                    t_f1260,
                     T::fma(
-                        k1_2,
-                        t_abe35,
+                        t_0785f,
+                        t_9812f,
                         T::fma(
-                            t_c0799,
-                            t_ba14e,
-                            T::fma(
-                                qd3,
-                                t_84018,
-                                -t_b8f68 - t_39539 + t_0d444 + t_406f5 + t_8a23c - t_77d13,
-                            ),
+                            t_c5e96,
+                            t_1e82d,
+                            t_c9fa9 + t_875fa + t_6180f + t_5d1f6 + t_1d3b4 + t_4db15
+                                + t_1feb7,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_8d716 = T::fma(k0_012, t_c0799, t_1dbf3);
-    let t_c1ab6 = T::fma(t_c0799, t_ecb63, k0_2 * t_1dbf3);
-    let t_bfbab = T::fma(
+    let t_9e50c = -t_afd22 - t_c8c70;
+    let t_8f04d = T::fma(
+        -k0_25,
+        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_7b6b1)),
+        t_18bc2 - t_3d21b,
+    );
+    let t_a8fa8 = T::fma(
         k3,
-        t_1b237,
+        t_8f04d,
         T::fma(
-            -t_229a7,
-            t_aeb59,
+            -k0_009000000000000001,
+            t_e2552,
             T::fma(
-                -t_1dbf3,
-                t_0aa66,
+                k0_005,
+                t_9e50c,
                 T::fma(
-                    t_af5e2,
-                    t_c1ab6,
+                    k0_5,
+                    t_5ea70,
                     T::fma(
-                        -t_0f7f8,
-                        t_b232b,
+                        s5,
+                        t_13272,
+                        T::fma(-c5, t_4f753, T::fma(t_23ebc, t_af9f3, t_2fc7c * t_6765f)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_37d0c = k0_003 * t_25616;
+    let t_ee1df = t_37d0c - t_722f6 + t_95323 + t_1a946;
+    let t_c6f81 = k0_3 * t_5ac7d;
+    let t_7ef6a = -k2 * t_8c21c;
+    let t_0edf4 = T::fma(c4, t_c6f81 - t_32eae + t_7ef6a, s4 * t_ee1df);
+    let t_95744 = T::fma(-k2, t_5fe64, -t_699a3);
+    let t_e5678 = -t_9812f * t_95744;
+    let t_347e0 = T::fma(k2, t_722f6, t_37f3a);
+    let t_78431 = -t_c5e96 * t_347e0;
+    let t_7d0a1 = k2 * t_2ee7c;
+    let t_8d827 = T::fma(k0_3, t_25616, t_2a6fb + t_7d0a1);
+    let t_bdb7e = -s6 * t_13099;
+    let t_73be9 = -k0_02 * t_5e997;
+    let t_9da4b = -k0_0003 * t_d5dd2;
+    let t_2c0be = k0_0006 * t_04920;
+    let t_b31e9 = -c6 * t_8e711;
+    let t_12069 = T::fma(
+        -k0_25,
+        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_c8c70)),
+        t_a4e1e + t_9af86,
+    );
+    let t_8f2ce = T::fma(
+        -k3,
+        t_12069,
+        T::fma(
+            k0_003,
+            t_e2552,
+            T::fma(
+                k0_45,
+                t_9e50c,
+                T::fma(
+                    k0_005,
+                    t_5ea70,
+                    T::fma(
+                        t_8d827,
+                        t_af9f3,
                         T::fma(
-                            -k0_009000000000000001,
-                            t_abe35,
-                            T::fma(
-                                k0_005,
-                                t_ea7d8,
-                                T::fma(k0_5, t_c3583, T::fma(s5, t_2b2c2, (-c5) * t_e99a0)),
-                            ),
+                            t_0edf4,
+                            t_6765f,
+                            t_e5678 + t_78431 + t_bdb7e + t_73be9 + t_9da4b + t_2c0be
+                                + t_b31e9,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5c722 = -s6 * t_1f8fe;
-    let t_4ac74 = t_79b96 * t_034ca;
-    let t_cf4cf = t_b8f3a * t_f952d;
-    let t_cb16e = -t_4d10e * t_cfee8;
-    let t_27977 = -t_54020 * t_c02e7;
-    let t_ccabe = -k0_02 * t_52a29;
-    let t_ab9c2 = -k0_0003 * t_d2213;
-    let t_e3e7c = k0_0006 * t_cfff6;
-    let t_872d7 = -c6 * t_ff51a;
-    let t_c2f69 = T::fma(
+    let t_b5946 = T::fma(k5, t_5bbbb, t_8909a);
+    let t_88501 = T::fma(k5, t_61286, t_bea9d);
+    let t_04f6d = T::fma(k4, t_f696e, T::fma(-s6, t_88501, c6 * t_b5946));
+    let t_aa2d9 = T::fma(
+        k4,
+        t_15c18 - t_67075,
+        T::fma(-k5, t_c83eb, -T::fma(k0_02, t_91b7d, -t_15c18 + t_67075)),
+    );
+    let t_fe65a = T::fma(k12, t_12069, T::fma(s5, t_aa2d9, (-c5) * t_04f6d));
+    let t_3d08f = -s4 * t_fe65a;
+    let t_b968d = T::fma(
+        k12,
+        t_8f04d,
+        T::fma(-c6, t_88501, T::fma(-k4, t_8f726, (-s6) * t_b5946)),
+    );
+    let t_2dea9 = -c4 * t_b968d;
+    let t_b7572 = t_3d08f + t_2dea9;
+    let t_44667 = T::fma(-k0_12, t_77888, k0_03 * t_6b2cf);
+    let t_405f6 = T::fma(
         -k3,
-        t_ff3e0,
+        t_44667,
         T::fma(
-            -t_54cdb,
-            t_c1ab6,
+            k0_012,
+            t_e2552,
             T::fma(
-                -t_0f7f8,
-                t_850d7,
+                k1_2,
+                t_ec24e,
                 T::fma(
-                    t_229a7,
-                    t_bdae7,
+                    k0_67,
+                    t_b7572,
                     T::fma(
-                        t_1dbf3,
-                        t_5e70a,
+                        -s4,
+                        t_8f2ce,
                         T::fma(
-                            k0_003,
-                            t_abe35,
+                            c4,
+                            t_a8fa8,
                             T::fma(
-                                k0_45,
-                                t_ea7d8,
+                                -t_31478,
+                                t_85bd6,
                                 T::fma(
-                                    k0_005,
-                                    t_c3583,
-                                    t_5c722 + t_4ac74 + t_cf4cf + t_cb16e + t_27977 + t_ccabe
-                                        + t_ab9c2 + t_e3e7c + t_872d7,
+                                    t_cea90,
+                                    t_6765f,
+                                    t_83ac0 + t_defe8 - t_16da7 + t_c239b + t_a7dfd + t_e5840
+                                        + t_ac6ff - t_8f02e - t_ec24e - t_773a9 - t_339da - t_4748b
+                                        - t_0f9b2 - t_5d7ca,
                                 ),
                             ),
                         ),
@@ -4194,144 +2155,133 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_62ef5 = T::fma(
-        -k3,
-        t_3bf3b,
-        T::fma(
-            t_44ada,
-            t_fa57a,
-            T::fma(
-                t_1dbf3,
-                t_efdbf,
-                T::fma(
-                    k0_012,
-                    t_abe35,
-                    T::fma(
-                        k1_2,
-                        t_ffe57,
-                        T::fma(
-                            k0_67,
-                            t_35fa5,
-                            T::fma(-s4, t_c2f69, T::fma(c4, t_bfbab, (-qd3) * t_8d716)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
+    let t_5c7c0 = T::fma(k2, t_adbed, T::fma(-k0_04999999999999999, t_a078e, t_790d1));
+    let t_adce1 = c4 * t_5c7c0;
+    let t_43ec6 = T::fma(-k2, t_2a6fb, T::fma(-k0_04999999999999999, t_25616, -t_2ee7c));
+    let t_40008 = s4 * t_43ec6;
+    let t_47559 = T::fma(
+        -k2,
+        t_6750d,
+        T::fma(-k0_30000000000000004, qd3, -t_183fa + t_adce1 - t_40008),
     );
-    let t_335ec = k25 * t_3bf3b;
-    let t_d3065 = -k2 * t_6682a;
-    let t_c3b50 = T::fma(
+    let t_5a0e1 = t_6765f * t_47559;
+    let t_77f2b = k1_2 * t_e2552;
+    let t_a07b3 = t_37d0c - t_dc83f;
+    let t_46d82 = qd1 * t_72743 * t_a07b3;
+    let t_880f6 = -k0_0225 * t_85bd6;
+    let t_9e478 = t_85bd6 * (t_e4da5 + t_880f6);
+    let t_93abb = c5 * t_13272;
+    let t_5668a = s5 * t_4f753;
+    let t_1b2b4 = -k0_009000000000000001 * t_5ea70;
+    let t_e31e0 = k0_003 * t_9e50c;
+    let t_ed4ee = k0_035 * t_b7572;
+    let t_59857 = k0_75 * t_44667;
+    let t_6537a = T::fma(k25, t_44667, t_3d08f + t_2dea9);
+    let t_252e9 = T::fma(
         -c2,
         T::fma(
-            -t_1f990,
-            t_57e33,
-            T::fma(
-                t_e003f,
-                t_62ef5,
-                T::fma(s2, t_9c36d, T::fma(qd2, t_8a794 + t_7bc77 + t_d3065, t_cfd3a)),
-            ),
+            t_e003f,
+            t_405f6,
+            t_2aa3b
+                * T::fma(
+                    -k2,
+                    t_93121,
+                    t_a1a54 + t_00592 - t_8b5e1 - t_62889 - t_68456 - t_8bb5e - t_02a6b
+                        - t_5fb73 + t_9e478 + t_93abb + t_5668a + t_ed4ee + t_59857
+                        - t_e31e0 - t_1b2b4 - t_46d82 - t_77f2b - t_5a0e1,
+                ),
         ),
         T::fma(
             -k0_26,
-            t_0e6df + t_45517 + t_335ec + t_eb061,
+            t_6537a,
             s2
                 * T::fma(
                     -k0_68,
-                    t_0e6df + t_45517 + t_335ec,
+                    t_6537a,
                     T::fma(
-                        t_1f990,
-                        t_62ef5,
+                        t_e003f,
                         T::fma(
-                            t_e003f,
-                            t_57e33,
-                            T::fma(
-                                c2,
-                                t_9c36d,
-                                T::fma(qd2, t_ffc2b + t_b6df1 + t_0e2d3, -t_bd148),
-                            ),
+                            k2,
+                            t_93121,
+                            t_5fb73 - t_a1a54 + t_02a6b - t_00592 + t_8bb5e + t_68456
+                                + t_62889 + t_8b5e1 + t_5a0e1 + t_77f2b + t_46d82 - t_9e478
+                                - t_93abb - t_5668a + t_1b2b4 + t_e31e0 - t_ed4ee - t_59857,
                         ),
+                        t_2aa3b * t_405f6,
                     ),
                 ),
         ),
     );
-    let t_d3cab = -t_dfedd - t_139cf - k0_52;
-    let t_d92e3 = -c5 * t_eeafd;
-    let t_09dcb = -s5 * t_48f5b;
-    let t_7d822 = k12 * T::fma(t_c0799, t_419ba, t_b74a5 + t_4827c + t_31225);
-    let t_bf5b3 = T::fma(-k0_03, t_1dbf3, (-k0_12) * t_c0799);
-    let t_0a4e1 = T::fma(
-        -t_bf5b3,
-        t_3699c,
-        T::fma(-t_c0799, t_74fed, t_b74a5 + t_4827c),
+    let t_533b2 = c4 * t_fe65a;
+    let t_45d1d = -s4 * t_b968d;
+    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
+    let t_0bb87 = T::fma(
+        t_02870,
+        t_85bd6,
+        T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_84af8 + t_4d737),
     );
-    let t_b26d5 = c4 * t_12ac7;
-    let t_cb5c3 = -s4 * t_95100;
-    let t_7d040 = T::fma(t_bf5b3, t_fa57a, T::fma(t_1dbf3, t_74fed, t_33294 + t_52959));
-    let t_2769f = T::fma(
-        -k0_68,
-        T::fma(
-            t_1f990,
-            T::fma(k25, t_7d040, t_b26d5 + t_cb5c3),
-            t_e003f * T::fma(k25, t_0a4e1, t_d92e3 + t_09dcb + t_7d822),
-        ),
-        T::fma(
-            -t_c3b50,
-            t_6ec01,
-            T::fma(
-                k40,
+    let t_ba884 = -c5 * t_aa2d9;
+    let t_d16af = -s5 * t_04f6d;
+    let t_da4f5 = -k0_25 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
+    let t_eeaea = k12 * T::fma(t_6765f, t_da4f5, -t_1f367 - t_34558 + t_715a9 - t_46c37);
+    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
+    let t_c2234 = T::fma(
+        -k0_03 * t_b7ded,
+        t_5c386 * t_5c386,
+        T::fma(-t_82fc4, t_6765f, -t_1f367 - t_46c37),
+    );
+    let t_e7a47 = T::fma(
+        -t_252e9,
+        t_74da0,
+        (-k0_68)
+            * T::fma(
+                t_e003f,
                 T::fma(
-                    k0_35,
-                    T::fma(t_d3cab, t_01dce, (-t_7b07a) * t_01dce),
-                    k0_02 * T::fma(t_d3cab, t_81827, (-t_7b07a) * t_81827),
+                    k25,
+                    t_c2234,
+                    t_fa7a3 - t_69da9 + t_4b3ce + t_ba884 + t_d16af + t_eeaea,
                 ),
-                T::fma(
-                    qd1,
-                    T::fma(-c2, t_37148, (-s2) * t_b4992),
-                    t_45b12 + t_3ee30 + t_adfac,
-                ),
+                t_2aa3b
+                    * T::fma(
+                        k25,
+                        t_0bb87,
+                        t_62105 + t_09b1b + t_533b2 + t_45d1d - t_27c7c - t_86611,
+                    ),
             ),
-        ),
     );
-    let t_94cca = T::fma(
+    let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
+    let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
+    let t_1dd56 = T::fma(
         -k0_035,
-        t_d92e3 + t_09dcb + t_7d822,
+        t_ba884 + t_d16af + t_eeaea,
         T::fma(
             k0_02,
-            t_ffe57,
+            t_ec24e,
             T::fma(
                 -k0_0225,
-                t_abe35,
+                t_e2552,
                 T::fma(
-                    -t_c0799,
-                    t_76995,
+                    -t_e7a47,
+                    t_229a0,
                     T::fma(
-                        -t_8d716,
-                        t_3699c,
+                        -t_252e9,
+                        t_1bb44,
                         T::fma(
-                            -t_2769f,
-                            t_63a0e,
+                            k0_67,
+                            t_533b2 + t_45d1d,
                             T::fma(
-                                -t_c3b50,
-                                t_f5ede,
+                                c4,
+                                t_8f2ce,
                                 T::fma(
-                                    t_84018,
-                                    t_fa57a,
+                                    s4,
+                                    t_a8fa8,
                                     T::fma(
-                                        t_1dbf3,
-                                        t_3d106,
+                                        -t_739cd,
+                                        t_6765f,
                                         T::fma(
-                                            k0_67,
-                                            t_b26d5 + t_cb5c3,
-                                            T::fma(
-                                                c4,
-                                                t_c2f69,
-                                                T::fma(
-                                                    s4,
-                                                    t_bfbab,
-                                                    k25 * T::fma(-k0_03, t_0a4e1, (-k0_12) * t_7d040),
-                                                ),
-                                            ),
+                                            t_e9f26,
+                                            t_85bd6,
+                                            k25 * T::fma(-k0_03, t_c2234, (-k0_12) * t_0bb87),
                                         ),
                                     ),
                                 ),
@@ -4342,524 +2292,2082 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_da682 = T::fma(
+    let t_9c478 = t_40008 - t_adce1;
+    let t_549d0 = T::fma(
         -k0_2,
-        t_abe35,
+        t_e2552,
         T::fma(
-            -t_94cca,
-            t_f0fc3,
+            -t_1dd56,
+            t_edda4,
             T::fma(
-                -t_2769f,
-                t_f6f8c,
+                -t_e7a47,
+                t_8e10d,
                 T::fma(
-                    -t_c3b50,
-                    t_a17d6,
+                    -t_252e9,
+                    t_bdeee,
                     T::fma(
-                        t_c0799,
-                        t_486a1,
-                        t_b8f68 + t_39539 + t_77d13 - t_8a23c - t_406f5 - t_0d444,
+                        t_9c478,
+                        t_6765f,
+                        t_93abb + t_5668a - t_e31e0 - t_1b2b4 - t_46d82,
                     ),
                 ),
             ),
         ),
     );
-    let t_7fc7c = T::fma(
-        -t_da682,
-        t_e42ba,
+    let t_fa85b = t_722f6 - t_95323;
+    let t_f0d43 = T::fma(
+        -t_549d0,
+        t_f75a8,
         T::fma(
-            -t_94cca,
-            t_7066b,
+            -t_1dd56,
+            t_bbeb2,
             T::fma(
-                -t_2769f,
-                t_2fabc,
+                -t_e7a47,
+                t_9122d,
                 T::fma(
-                    -t_c3b50,
-                    t_75b16,
-                    t_5c722 + t_4ac74 + t_cf4cf + t_cb16e + t_27977 + t_ccabe + t_ab9c2
-                        + t_e3e7c + t_872d7,
-                ),
-            ),
-        ),
-    );
-    let t_395f2 = T::fma(
-        -t_7fc7c,
-        t_db2a8,
-        T::fma(
-            -t_da682,
-            t_b4e62,
-            T::fma(
-                -t_94cca,
-                t_acae1,
-                T::fma(
-                    -t_2769f,
-                    t_7717e,
+                    -t_252e9,
+                    t_65fc8,
                     T::fma(
-                        -t_c3b50,
-                        t_5d51e,
-                        t_4a3d2 + t_9260b + t_2c6cd + t_e3c50 + t_9b574 + t_74736
-                            + t_37254 + t_7c9d8,
+                        -t_fa85b,
+                        t_f1260,
+                        t_e5678 + t_78431 + t_bdb7e + t_73be9 + t_9da4b + t_2c0be
+                            + t_b31e9,
                     ),
                 ),
             ),
         ),
     );
-    let t_3de89 = T::fma(-t_395f2, t_fbd2f, t_29258 * t_7fc7c);
-    let t_639f9 = T::fma(
-        -t_395f2,
-        t_80b9f,
-        T::fma(-t_3de89, t_e42ba, t_de223 * t_da682),
-    );
-    let t_2e84e = T::fma(
-        -t_395f2,
-        t_b2dc2,
-        T::fma(-t_3de89, t_7066b, T::fma(-t_639f9, t_f0fc3, t_5b73c * t_94cca)),
-    );
-    let t_8af32 = T::fma(
-        -t_395f2,
-        t_71ba9,
+    let t_46af5 = T::fma(
+        -t_f0d43,
+        t_5eb4d,
         T::fma(
-            -t_3de89,
-            t_2fabc,
-            T::fma(-t_639f9, t_f6f8c, T::fma(-t_2e84e, t_63a0e, t_fcd3e * t_2769f)),
+            -t_549d0,
+            t_3a30b,
+            T::fma(
+                -t_1dd56,
+                t_fe69d,
+                T::fma(
+                    -t_e7a47,
+                    t_94e9c,
+                    T::fma(
+                        -t_252e9,
+                        t_d00c2,
+                        t_c9fa9 + t_875fa + t_6180f + t_5d1f6 + t_1d3b4 + t_4db15
+                            + t_1feb7,
+                    ),
+                ),
+            ),
         ),
     );
-    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #5b9b9b71
+    let t_13a9a = T::fma(-t_46af5, t_7e9eb, t_616d8 * t_f0d43);
+    let t_13fbe = T::fma(
+        -t_46af5,
+        t_57b9f,
+        T::fma(-t_13a9a, t_f75a8, t_6a021 * t_549d0),
+    );
+    let t_3a965 = T::fma(
+        -t_46af5,
+        t_a418c,
+        T::fma(-t_13a9a, t_bbeb2, T::fma(-t_13fbe, t_edda4, t_23f9d * t_1dd56)),
+    );
+    let t_b8172 = T::fma(
+        -t_46af5,
+        t_16e4d,
+        T::fma(
+            -t_13a9a,
+            t_9122d,
+            T::fma(-t_13fbe, t_8e10d, T::fma(-t_3a965, t_229a0, t_2e1cd * t_e7a47)),
+        ),
+    );
+    // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3b47f2bc
+    let dqdd_dq_3 = T::fma(
+        -t_46af5,
+        t_189bd,
+        T::fma(
+            -t_13a9a,
+            t_65fc8,
+            T::fma(
+                -t_13fbe,
+                t_bdeee,
+                T::fma(-t_3a965, t_1bb44, T::fma(-t_b8172, t_74da0, t_9e25f * t_252e9)),
+            ),
+        ),
+    );
+    let t_7944e = t_a078e * t_5c7c0;
+    let t_3d09c = t_25616 * t_43ec6;
+    let t_e8de2 = -t_55942 + t_e6e55 - t_8513d;
+    let t_8fc43 = k0_003 * t_e8de2;
+    let t_a021c = c5 * t_a078e;
+    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
+    let t_9a969 = -qd6 * t_9120d;
+    let t_f2d6e = c6 * t_d0768;
+    let t_86aea = s5 * t_a078e;
+    let t_a8781 = T::fma(-c5, t_f9aaf, qd5 * t_86aea);
+    let t_7e986 = -s6 * t_a8781;
+    let t_cc11d = T::fma(
+        t_c8649,
+        t_9120d,
+        T::fma(-t_0bf09, t_86aea, t_9a969 + t_f2d6e + t_7e986),
+    );
+    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
+    let t_23676 = t_3ebdc - t_85b08;
+    let t_0503e = c5 * t_23676;
+    let t_407c8 = -c6 * t_0503e;
+    let t_614b2 = s6 * t_110c9;
+    let t_25410 = t_9a969 + t_f2d6e + t_7e986;
+    let t_9dc1e = qd5 * t_a021c;
+    let t_01ed5 = s5 * t_f9aaf;
+    let t_fd43a = -t_9dc1e - t_01ed5;
+    let t_80831 = T::fma(
+        k0_02,
+        t_fd43a,
+        T::fma(
+            k0_08,
+            t_25410,
+            T::fma(
+                t_76635,
+                t_86aea,
+                T::fma(
+                    -t_b5631,
+                    t_192e5,
+                    T::fma(-t_1c052, t_9120d, T::fma(k0_158, t_cc11d, t_407c8 + t_614b2)),
+                ),
+            ),
+        ),
+    );
+    let t_a5899 = c6 * t_a8781;
+    let t_32a69 = s6 * t_d0768;
+    let t_5e144 = qd6 * t_192e5;
+    let t_e02a6 = T::fma(
+        t_c8649,
+        t_192e5,
+        T::fma(-t_bbe9a, t_86aea, -t_a5899 - t_32a69 - t_5e144),
+    );
+    let t_92747 = c6 * t_110c9;
+    let t_f1832 = s6 * t_0503e;
+    let t_22f12 = t_5e144 + t_32a69 + t_a5899;
+    let t_af9a8 = T::fma(
+        -k0_08,
+        t_22f12,
+        T::fma(
+            k0_01,
+            t_fd43a,
+            T::fma(
+                t_375eb,
+                t_86aea,
+                T::fma(
+                    -t_f646d,
+                    t_192e5,
+                    T::fma(-t_5e23b, t_9120d, T::fma(k0_158, t_e02a6, t_92747 + t_f1832)),
+                ),
+            ),
+        ),
+    );
+    let t_15b91 = k5 * T::fma(-k0_01, t_af9a8, (-k0_02) * t_80831);
+    let t_5d247 = c5 * t_1e82d;
+    let t_fc87b = t_a706f * t_192e5;
+    let t_a43a0 = t_8900e * t_9120d;
+    let t_7589f = -k0_000495 * t_25410;
+    let t_5ed63 = -k0_033 * t_fd43a;
+    let t_4c315 = k0_0010400000000000001 * t_22f12;
+    let t_17c41 = t_9dc1e + t_01ed5;
+    let t_fa755 = T::fma(
+        k0_03,
+        t_17c41,
+        T::fma(
+            k0_0003,
+            t_a8781,
+            T::fma(
+                k0_0003,
+                t_d0768,
+                T::fma(
+                    t_25616,
+                    t_34d90,
+                    T::fma(
+                        t_a078e,
+                        T::fma(
+                            s5,
+                            t_294b5 - t_4b2a8 + t_a9c66 - t_a5449 + t_37f3a - t_722f6,
+                            -t_5d247,
+                        ),
+                        t_15b91 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_4c315,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c65f9 = c5 * t_fa755;
+    let t_eb010 = c5 * t_37af5;
+    let t_1ae81 = s5 * t_22c60;
+    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
+    let t_de827 = T::fma(
+        -k0_01,
+        t_25410,
+        T::fma(
+            -k0_02,
+            t_22f12,
+            T::fma(
+                -t_b8924,
+                t_192e5,
+                T::fma(
+                    -t_f3084,
+                    t_9120d,
+                    T::fma(
+                        s5,
+                        T::fma(t_a078e, t_4be6c, t_85b08 - t_3ebdc),
+                        k0_158 * t_c7839,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_d2793 = T::fma(k0_02, t_e02a6, t_92747 + t_f1832);
+    let t_ea35a = T::fma(
+        -k0_02,
+        t_d2793,
+        T::fma(
+            k0_042,
+            t_22f12,
+            T::fma(
+                -k0_0010400000000000001,
+                t_fd43a,
+                T::fma(
+                    k0_00042,
+                    t_25410,
+                    T::fma(
+                        t_4cbad,
+                        t_9120d,
+                        T::fma(
+                            t_44595,
+                            t_192e5,
+                            T::fma(
+                                T::fma(
+                                    k2,
+                                    t_b67c2,
+                                    T::fma(k2, t_f8a18, t_10729 + t_02999 - t_82fac - t_8e559),
+                                ),
+                                t_86aea,
+                                k5 * T::fma(-k0_02, t_de827, (-k0_238) * t_af9a8),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_2d16b = T::fma(k0_02, t_cc11d, t_407c8 + t_614b2);
+    let t_52e6a = T::fma(
+        k0_02,
+        t_2d16b,
+        T::fma(
+            k0_00042,
+            t_22f12,
+            T::fma(
+                k0_000495,
+                t_fd43a,
+                T::fma(
+                    k0_052000000000000005,
+                    t_25410,
+                    T::fma(
+                        t_527a3,
+                        t_9120d,
+                        T::fma(
+                            t_fd32e,
+                            t_192e5,
+                            T::fma(
+                                T::fma(
+                                    -k2,
+                                    t_4d176,
+                                    T::fma(-k2, t_bed27, -t_e8c27 - t_7a2c9 - t_2db19 - t_aa2fc),
+                                ),
+                                t_86aea,
+                                k5 * T::fma(-k0_01, t_de827, k0_238 * t_80831),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_630ad = k0_0003 * t_17c41;
+    let t_194a5 = T::fma(
+        k0_03,
+        t_a8781,
+        T::fma(
+            -s6,
+            t_52e6a,
+            T::fma(
+                c6,
+                t_ea35a,
+                T::fma(
+                    -k0_0006,
+                    t_d0768,
+                    T::fma(
+                        t_25616,
+                        t_492af,
+                        T::fma(t_a078e, -t_eb010 + t_1ae81, t_630ad),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5a897 = s5 * t_194a5;
+    let t_66f63 = -k0_009000000000000001 * t_f9aaf;
+    let t_2f68f = T::fma(k5, t_80831, t_2d16b);
+    let t_78020 = T::fma(k5, t_af9a8, t_d2793);
+    let t_ccf78 = T::fma(-s6, t_78020, T::fma(c6, t_2f68f, (-k4) * t_0503e));
+    let t_ce8a3 = c5 * t_ccf78;
+    let t_4bf95 = s5 * t_23676;
+    let t_b3452 = T::fma(
+        -k5,
+        t_de827,
+        T::fma(k4, t_4bf95, -T::fma(k0_02, t_c7839, -t_4bf95)),
+    );
+    let t_8035b = s5 * t_b3452;
+    let t_fcdd1 = T::fma(
+        -k0_25,
+        t_f66c4 + t_c2095 + t_7faa7 - t_3e51c,
+        -t_9632e - t_93955,
+    );
+    let t_9cefb = T::fma(
+        -k12,
+        t_fcdd1,
+        T::fma(
+            c6,
+            t_78020,
+            T::fma(s6, t_2f68f, T::fma(k4, t_110c9, t_005ea - t_a9e42 - t_3bc02)),
+        ),
+    );
+    let t_5e29a = T::fma(
+        c4,
+        t_9cefb,
+        s4 * (-t_0d2e0 - t_5f05c - t_b2466 + t_ce8a3 - t_8035b),
+    );
+    let t_647cd = T::fma(
+        -k0_035,
+        t_5e29a,
+        t_7944e - t_3d09c + t_8fc43 - t_c65f9 - t_5a897 + t_66f63,
+    );
+    let t_163ad = k0_02 * t_d0768;
+    let t_b3cb3 = s6 * t_ea35a;
+    let t_00355 = -k0_0006 * t_a8781;
+    let t_65660 = c6 * t_52e6a;
+    let t_eccbb = k0_45 * t_e8de2;
+    let t_d5a39 = t_25616 * t_ee1df;
+    let t_abc05 = c5 * t_347e0;
+    let t_fa83b = s5 * t_95744;
+    let t_8f43b = t_a078e * (t_c6f81 - t_32eae + t_7ef6a + t_abc05 - t_fa83b);
+    let t_90145 = T::fma(
+        k3,
+        t_fcdd1,
+        T::fma(
+            k0_5,
+            t_f9aaf,
+            T::fma(
+                s5,
+                t_fa755,
+                T::fma(
+                    -c5,
+                    t_194a5,
+                    T::fma(
+                        k0_005,
+                        t_e8de2,
+                        T::fma(
+                            -t_25616,
+                            t_80f86,
+                            T::fma(
+                                t_a078e,
+                                t_38b91,
+                                t_2288c + t_4e28d + t_9b0a5 + t_ba657 + t_d5120 + t_6cf41
+                                    + t_6a6f3 - t_11e43 - t_5db5b - t_2e062 - t_1ac7f - t_0738b
+                                    - t_9b4fd,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0d9d7 = T::fma(
+        k0_67,
+        t_5e29a,
+        T::fma(
+            c4,
+            t_90145,
+            s4
+                * T::fma(
+                    -k2,
+                    t_f6e5e,
+                    t_04f8a + t_6383c + t_163ad + t_b3cb3 + t_630ad + t_00355 + t_65660
+                        - t_a9886 - t_cd0ef - t_4cc74 - t_cdb3d - t_eccbb - t_d5a39
+                        - t_8f43b,
+                ),
+        ),
+    );
+    let t_079f4 = T::fma(
+        -c2,
+        T::fma(-t_2aa3b, t_647cd, t_e003f * t_0d9d7),
+        T::fma(
+            -k0_26,
+            t_5e29a,
+            s2 * T::fma(-k0_68, t_5e29a, T::fma(t_2aa3b, t_0d9d7, t_e003f * t_647cd)),
+        ),
+    );
+    let t_68e01 = T::fma(-s5, t_ccf78, (-c5) * t_b3452);
+    let t_71460 = T::fma(
+        c4,
+        t_0d2e0 + t_5f05c + t_b2466 - t_ce8a3 + t_8035b,
+        s4 * t_9cefb,
+    );
+    let t_4e686 = T::fma(
+        -t_079f4,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_71460, t_e003f * t_68e01),
+    );
+    let t_73cdb = T::fma(
+        -k0_035,
+        t_68e01,
+        T::fma(
+            -t_4e686,
+            t_229a0,
+            T::fma(
+                -t_079f4,
+                t_1bb44,
+                T::fma(
+                    k0_67,
+                    t_71460,
+                    T::fma(
+                        c4,
+                        T::fma(
+                            k2,
+                            t_f6e5e,
+                            t_cdb3d - t_04f8a - t_6383c + t_4cc74 + t_cd0ef + t_a9886
+                                + t_8f43b + t_d5a39 - t_163ad + t_eccbb - t_b3cb3 - t_630ad
+                                - t_00355 - t_65660,
+                        ),
+                        s4 * t_90145,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_4ba12 = T::fma(
+        -t_73cdb,
+        t_edda4,
+        T::fma(
+            -t_4e686,
+            t_8e10d,
+            T::fma(
+                -t_079f4,
+                t_bdeee,
+                t_3d09c + t_c65f9 + t_5a897 - t_8fc43 - t_66f63 - t_7944e,
+            ),
+        ),
+    );
+    let t_65a43 = T::fma(
+        -t_4ba12,
+        t_f75a8,
+        T::fma(
+            -t_73cdb,
+            t_bbeb2,
+            T::fma(
+                -t_4e686,
+                t_9122d,
+                T::fma(
+                    -t_079f4,
+                    t_65fc8,
+                    T::fma(
+                        -t_25616,
+                        t_fa85b,
+                        T::fma(
+                            t_a078e,
+                            t_abc05 - t_fa83b,
+                            -t_163ad - t_b3cb3 - t_630ad - t_00355 - t_65660,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8436e = T::fma(
+        -t_65a43,
+        t_5eb4d,
+        T::fma(
+            -t_4ba12,
+            t_3a30b,
+            T::fma(
+                -t_73cdb,
+                t_fe69d,
+                T::fma(
+                    -t_4e686,
+                    t_94e9c,
+                    T::fma(
+                        -t_079f4,
+                        t_d00c2,
+                        T::fma(
+                            t_294b5 - t_4b2a8 + t_a9c66 - t_a5449,
+                            t_86aea,
+                            t_15b91 + t_fc87b + t_a43a0 + t_7589f + t_5ed63 + t_4c315,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c5d16 = T::fma(-t_8436e, t_7e9eb, t_616d8 * t_65a43);
+    let t_7d970 = T::fma(
+        -t_8436e,
+        t_57b9f,
+        T::fma(-t_c5d16, t_f75a8, t_6a021 * t_4ba12),
+    );
+    let t_1f7ef = T::fma(
+        -t_8436e,
+        t_a418c,
+        T::fma(-t_c5d16, t_bbeb2, T::fma(-t_7d970, t_edda4, t_23f9d * t_73cdb)),
+    );
+    let t_9ff2f = T::fma(
+        -t_8436e,
+        t_16e4d,
+        T::fma(
+            -t_c5d16,
+            t_9122d,
+            T::fma(-t_7d970, t_8e10d, T::fma(-t_1f7ef, t_229a0, t_2e1cd * t_4e686)),
+        ),
+    );
+    // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fcb44d36
+    let dqdd_dq_4 = T::fma(
+        -t_8436e,
+        t_189bd,
+        T::fma(
+            -t_c5d16,
+            t_65fc8,
+            T::fma(
+                -t_7d970,
+                t_bdeee,
+                T::fma(-t_1f7ef, t_1bb44, T::fma(-t_9ff2f, t_74da0, t_9e25f * t_079f4)),
+            ),
+        ),
+    );
+    let t_83578 = t_3def5 * t_22c60;
+    let t_fd336 = qd6 * t_20fb2;
+    let t_15167 = -c6 * t_fd336;
+    let t_9777b = -s6 * t_b4f97;
+    let t_1d1f1 = c6 * t_c8649;
+    let t_8371c = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_9777b));
+    let t_57ef5 = s6 * t_b5631;
+    let t_b7349 = t_15167 + t_9777b;
+    let t_ceed1 = T::fma(
+        k0_08,
+        t_b7349,
+        T::fma(
+            k0_02,
+            t_ef0e5,
+            T::fma(
+                -t_3def5,
+                t_76635,
+                T::fma(
+                    t_20fb2,
+                    t_57ef5,
+                    T::fma(
+                        c6,
+                        T::fma(-t_20fb2, t_1c052, t_8a57b - t_9abfe),
+                        k0_158 * t_8371c,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b1006 = s6 * t_bbe9a;
+    let t_bd16e = c6 * t_0bf09;
+    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
+    let t_ed5d0 = c6 * t_f3084;
+    let t_75771 = s6 * t_b8924;
+    let t_c7bcf = s6 * t_fd336;
+    let t_e95da = c6 * t_b4f97;
+    let t_1ace6 = -t_c7bcf + t_e95da;
+    let t_1c458 = T::fma(
+        -k0_01,
+        t_b7349,
+        T::fma(
+            -k0_02,
+            t_1ace6,
+            T::fma(
+                -t_3def5,
+                t_4be6c,
+                T::fma(
+                    t_20fb2,
+                    -t_ed5d0 + t_75771,
+                    T::fma(k0_158, t_437e5, -t_520db - t_6d6b5),
+                ),
+            ),
+        ),
+    );
+    let t_bbfd6 = T::fma(c6, t_647b0, k0_02 * t_8371c);
+    let t_988b9 = T::fma(
+        k0_02,
+        t_bbfd6,
+        T::fma(
+            k0_00042,
+            t_1ace6,
+            T::fma(
+                k0_052000000000000005,
+                t_b7349,
+                T::fma(
+                    k0_000495,
+                    t_ef0e5,
+                    T::fma(
+                        t_3def5,
+                        t_4b357,
+                        T::fma(
+                            t_20fb2,
+                            T::fma(
+                                c6,
+                                t_527a3,
+                                s6 * (t_294b5 + t_a9c66 - t_93ba7 - t_ac68a),
+                            ),
+                            k5 * T::fma(-k0_01, t_1c458, k0_238 * t_ceed1),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c2460 = s6 * t_988b9;
+    let t_b69f4 = s6 * t_c8649;
+    let t_12502 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_e95da));
+    let t_35f44 = c6 * t_5e23b;
+    let t_4bc42 = T::fma(
+        -k0_08,
+        t_1ace6,
+        T::fma(
+            k0_01,
+            t_ef0e5,
+            T::fma(
+                -t_3def5,
+                t_375eb,
+                T::fma(
+                    -t_20fb2,
+                    t_35f44,
+                    T::fma(
+                        s6,
+                        T::fma(t_20fb2, t_f646d, -t_8a57b + t_9abfe),
+                        k0_158 * t_12502,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_8246c = T::fma(-s6, t_647b0, k0_02 * t_12502);
+    let t_f33df = T::fma(
+        -k0_02,
+        t_8246c,
+        T::fma(
+            k0_042,
+            t_1ace6,
+            T::fma(
+                k0_00042,
+                t_b7349,
+                T::fma(
+                    -k0_0010400000000000001,
+                    t_ef0e5,
+                    T::fma(
+                        t_3def5,
+                        t_734df,
+                        T::fma(
+                            t_20fb2,
+                            T::fma(
+                                c6,
+                                t_4cbad,
+                                s6
+                                    * T::fma(
+                                        -k2,
+                                        t_b5231,
+                                        T::fma(-k2, t_71203, -t_2db19 - t_9d5db - t_2851d - t_f7738),
+                                    ),
+                            ),
+                            k5 * T::fma(-k0_02, t_1c458, (-k0_238) * t_4bc42),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_7ce79 = c6 * t_f33df;
+    let t_16f9c = t_9b308 + t_83fae - t_8da62;
+    let t_a64e3 = k0_0003 * t_16f9c;
+    let t_d1785 = t_20fb2 * t_37af5;
+    let t_d37bf = t_f5f81 + t_6136a + t_65e5c - t_7cb96 + t_88f1e + t_83aed + t_45aeb
+        + t_9af12 + t_1d521 + t_2dbf6 + t_39305 + t_83578 + t_c2460 - t_2dbf6 - t_7ce79
+        - t_a64e3 - t_d1785;
+    let t_63139 = k0_03 * t_16f9c;
+    let t_a72db = k0_0010400000000000001 * t_1ace6;
+    let t_c66f9 = -k0_000495 * t_b7349;
+    let t_8be7e = -k0_033 * t_ef0e5;
+    let t_e0593 = t_4b2a8 + t_a5449 + t_722f6 - t_294b5 - t_a9c66 - t_37f3a;
+    let t_d96d6 = t_3def5 * t_e0593;
+    let t_ceeef = -k2 * t_aa2fc;
+    let t_39843 = -k2 * t_7a2c9;
+    let t_4f6c6 = s6 * (-t_4d176 + t_ceeef + t_e8c27 - t_bed27 + t_39843);
+    let t_fd713 = c6 * t_8900e;
+    let t_2ad60 = t_20fb2 * (t_55e2a - t_5fe64 + t_e2e65 + t_4f6c6 + t_fd713);
+    let t_93d34 = k5 * T::fma(-k0_01, t_4bc42, (-k0_02) * t_ceed1);
+    let t_8a7d7 = T::fma(k0_02, t_437e5, -t_520db - t_6d6b5);
+    let t_6e8f3 = k4 * (t_520db + t_6d6b5);
+    let t_2b2be = k5 * t_1c458;
+    let t_5facb = T::fma(k5, t_4bc42, t_8246c);
+    let t_42a66 = T::fma(k5, t_ceed1, t_bbfd6);
+    let t_8d6ab = T::fma(
+        -c6,
+        t_42a66,
+        T::fma(s6, t_5facb, -(t_1c617 - t_8a57b + t_9abfe) + t_b87ae),
+    );
+    let t_43e02 = T::fma(
+        c5,
+        t_8d6ab,
+        s5 * (t_aff00 - t_5026a + t_66e7a - t_8a7d7 + t_6e8f3 - t_2b2be),
+    );
+    let t_1d3ad = T::fma(-c6, t_5facb, (-s6) * t_42a66);
+    let t_7caa0 = T::fma(-c4, t_1d3ad, (-s4) * t_43e02);
+    let t_30415 = T::fma(
+        -k0_035,
+        t_7caa0,
+        T::fma(
+            c5,
+            T::fma(
+                -k2,
+                t_d5120,
+                t_b5833 + t_310b5 - t_2c17f - t_3e8aa - t_263a4 - t_d7d84 - t_63139
+                    - t_a72db - t_c66f9 - t_8be7e - t_d96d6 - t_2ad60 - t_93d34,
+            ),
+            s5 * t_d37bf,
+        ),
+    );
+    let t_bcc8c = T::fma(
+        k2,
+        t_d5120,
+        t_d7d84 - t_b5833 + t_263a4 - t_310b5 + t_3e8aa + t_2c17f + t_93d34 + t_2ad60
+            + t_d96d6 + t_8be7e + t_c66f9 + t_a72db + t_63139,
+    );
+    let t_f4248 = T::fma(c5, t_d37bf, s5 * t_bcc8c);
+    let t_30637 = t_3def5 * t_95744;
+    let t_d1b10 = -t_20fb2 * t_347e0;
+    let t_5bb5f = -k0_0003 * t_16f9c;
+    let t_255e2 = -s6 * t_f33df;
+    let t_be6f2 = k0_0006 * t_b4f97;
+    let t_25224 = -c6 * t_988b9;
+    let t_b6d99 = t_30637 + t_d1b10 + t_5bb5f + t_255e2 + t_be6f2 + t_25224;
+    let t_14a51 = T::fma(k0_67, t_7caa0, T::fma(-s4, t_b6d99, c4 * t_f4248));
+    let t_178d0 = T::fma(
+        -c2,
+        T::fma(-t_2aa3b, t_30415, t_e003f * t_14a51),
+        T::fma(
+            -k0_26,
+            t_7caa0,
+            s2 * T::fma(-k0_68, t_7caa0, T::fma(t_2aa3b, t_14a51, t_e003f * t_30415)),
+        ),
+    );
+    let t_3ea87 = T::fma(
+        c5,
+        t_5026a + t_8a7d7 + t_2b2be - t_66e7a - t_aff00 - t_6e8f3,
+        s5 * t_8d6ab,
+    );
+    let t_dd6ce = T::fma(-s4, t_1d3ad, c4 * t_43e02);
+    let t_eb042 = T::fma(
+        -t_178d0,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_dd6ce, t_e003f * t_3ea87),
+    );
+    let t_a803d = T::fma(
+        -k0_035,
+        t_3ea87,
+        T::fma(
+            -t_eb042,
+            t_229a0,
+            T::fma(
+                -t_178d0,
+                t_1bb44,
+                T::fma(k0_67, t_dd6ce, T::fma(c4, t_b6d99, s4 * t_f4248)),
+            ),
+        ),
+    );
+    let t_8e71b = T::fma(
+        -t_a803d,
+        t_edda4,
+        T::fma(
+            -t_eb042,
+            t_8e10d,
+            T::fma(
+                -t_178d0,
+                t_bdeee,
+                T::fma(
+                    c5,
+                    t_bcc8c,
+                    s5
+                        * (t_7cb96 + t_d1785 - t_83578 + t_a64e3 + t_7ce79 - t_c2460
+                            + t_2dbf6 - t_39305 - t_2dbf6 - t_1d521 - t_9af12 - t_45aeb
+                            - t_83aed - t_88f1e - t_65e5c - t_6136a - t_f5f81),
+                ),
+            ),
+        ),
+    );
+    let t_cc6df = T::fma(
+        -t_8e71b,
+        t_f75a8,
+        T::fma(
+            -t_a803d,
+            t_bbeb2,
+            T::fma(
+                -t_eb042,
+                t_9122d,
+                T::fma(
+                    -t_178d0,
+                    t_65fc8,
+                    t_30637 + t_d1b10 + t_5bb5f + t_255e2 + t_be6f2 + t_25224,
+                ),
+            ),
+        ),
+    );
+    let t_71c4f = T::fma(
+        -t_cc6df,
+        t_5eb4d,
+        T::fma(
+            -t_8e71b,
+            t_3a30b,
+            T::fma(
+                -t_a803d,
+                t_fe69d,
+                T::fma(
+                    -t_eb042,
+                    t_94e9c,
+                    T::fma(
+                        -t_178d0,
+                        t_d00c2,
+                        T::fma(
+                            t_3def5,
+                            t_4b0d5,
+                            T::fma(
+                                t_20fb2,
+                                t_4f6c6 + t_fd713,
+                                t_93d34 + t_8be7e + t_c66f9 + t_a72db,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_429df = T::fma(-t_71c4f, t_7e9eb, t_616d8 * t_cc6df);
+    let t_a652d = T::fma(
+        -t_71c4f,
+        t_57b9f,
+        T::fma(-t_429df, t_f75a8, t_6a021 * t_8e71b),
+    );
+    let t_19fa0 = T::fma(
+        -t_71c4f,
+        t_a418c,
+        T::fma(-t_429df, t_bbeb2, T::fma(-t_a652d, t_edda4, t_23f9d * t_a803d)),
+    );
+    let t_29323 = T::fma(
+        -t_71c4f,
+        t_16e4d,
+        T::fma(
+            -t_429df,
+            t_9122d,
+            T::fma(-t_a652d, t_8e10d, T::fma(-t_19fa0, t_229a0, t_2e1cd * t_eb042)),
+        ),
+    );
+    // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d106341d
+    let dqdd_dq_5 = T::fma(
+        -t_71c4f,
+        t_189bd,
+        T::fma(
+            -t_429df,
+            t_65fc8,
+            T::fma(
+                -t_a652d,
+                t_bdeee,
+                T::fma(-t_19fa0, t_1bb44, T::fma(-t_29323, t_74da0, t_9e25f * t_178d0)),
+            ),
+        ),
+    );
+    let t_c8a3c = -t_1c6c1 - t_d6fe1;
+    let t_7bab3 = -t_8ec2a - t_f02a2 - t_fa447;
+    let t_09677 = T::fma(
+        k0_08,
+        t_7bab3,
+        T::fma(-t_b5631, t_c8a3c, T::fma(-t_bbe9a, t_1c052, t_f0d1e + t_17eea + t_c8dd5)),
+    );
+    let t_28084 = t_26b8e + t_e1461 - t_098bc - t_ee6e6;
+    let t_88b82 = T::fma(
+        -t_f646d,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_5e23b, T::fma(k0_158, t_28084, -t_ea688 - t_a7a50 - t_77da9)),
+    );
+    let t_3a650 = k5 * T::fma(-k0_01, t_88b82, (-k0_02) * t_09677);
+    let t_4c085 = t_bbe9a * t_8900e;
+    let t_13251 = k0_0010400000000000001 * t_0ff8e;
+    let t_e15d0 = -k0_000495 * t_7bab3;
+    let t_5be27 = t_0bf09 * (-t_4d176 + t_ceeef);
+    let t_dd103 = -(t_e8c27 - t_bed27 + t_39843) * t_c8a3c;
+    let t_661bf = t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103;
+    let t_5921d = c5 * t_661bf;
+    let t_dc674 = T::fma(
+        -k0_02,
+        t_0ff8e,
+        T::fma(-k0_01, t_7bab3, T::fma(-t_b8924, t_c8a3c, (-t_bbe9a) * t_f3084)),
+    );
+    let t_f05aa = T::fma(
+        -k2,
+        t_14573,
+        T::fma(
+            -k5,
+            T::fma(-k0_01, t_dc674, k0_238 * t_09677),
+            T::fma(
+                -t_bbe9a,
+                t_527a3,
+                T::fma(
+                    -k0_052000000000000005,
+                    t_7bab3,
+                    T::fma(
+                        -(-t_a9c66 + t_93ba7),
+                        t_c8a3c,
+                        T::fma(
+                            t_0bf09,
+                            -t_294b5 + t_ac68a,
+                            -t_12d29 - t_60cbe - t_3380b - t_e2a64 - t_b12ec,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fc2a9 = k5 * T::fma(-k0_02, t_dc674, (-k0_238) * t_88b82);
+    let t_58b1b = t_bbe9a * t_4cbad;
+    let t_a1f26 = k0_042 * t_0ff8e;
+    let t_f1033 = k0_00042 * t_7bab3;
+    let t_7d20c = (t_2db19 + t_2851d + t_cf9f3) * t_c8a3c;
+    let t_5dfc9 = t_0bf09 * (t_9d5db + t_f7738 + t_84e9c);
+    let t_31b2a = T::fma(k0_02, t_28084, -t_ea688 - t_a7a50);
+    let t_5c2f0 = k0_02 * t_31b2a;
+    let t_79f20 = T::fma(
+        c6,
+        t_fc2a9 + t_58b1b + t_a1f26 + t_f1033 + t_7d20c - t_5dfc9 - t_5c2f0 - t_7aad8
+            - t_d3512 - t_4e612 - t_e17fd - t_7b280 - t_a34c0 - t_f75cc,
+        s6 * t_f05aa,
+    );
+    let t_a4827 = s5 * t_79f20;
+    let t_7ba13 = T::fma(-k5, t_88b82, -t_f72d3 - t_5b26e - t_31b2a);
+    let t_3427b = k5 * t_09677;
+    let t_94e8c = T::fma(c6, t_3427b - t_169f3, s6 * t_7ba13);
+    let t_2fc96 = T::fma(-t_dc674, t_79ed3f, (-c5) * t_94e8c);
+    let t_9ebee = T::fma(c6, t_7ba13, s6 * (t_169f3 - t_3427b));
+    let t_4389f = T::fma(-c4, t_9ebee, (-s4) * t_2fc96);
+    let t_649d5 = T::fma(-k0_035, t_4389f, -t_5921d - t_a4827);
+    let t_a0478 = T::fma(s5, t_661bf, (-c5) * t_79f20);
+    let t_94c0c = s6
+        * (t_f75cc + t_a34c0 + t_7b280 + t_e17fd + t_4e612 + t_d3512 + t_7aad8 + t_5dfc9
+            + t_5c2f0 - t_7d20c - t_f1033 - t_a1f26 - t_58b1b - t_fc2a9);
+    let t_9d31d = c6 * t_f05aa;
+    let t_c4fb1 = t_94c0c + t_9d31d;
+    let t_80eaa = T::fma(k0_67, t_4389f, T::fma(-s4, t_c4fb1, c4 * t_a0478));
+    let t_4fe8c = T::fma(
+        -c2,
+        T::fma(-t_2aa3b, t_649d5, t_e003f * t_80eaa),
+        T::fma(
+            -k0_26,
+            t_4389f,
+            s2 * T::fma(-k0_68, t_4389f, T::fma(t_2aa3b, t_80eaa, t_e003f * t_649d5)),
+        ),
+    );
+    let t_b2598 = T::fma(-s5, t_94e8c, t_dc674 * t_18270);
+    let t_6b026 = T::fma(-s4, t_9ebee, c4 * t_2fc96);
+    let t_00c47 = T::fma(
+        -t_4fe8c,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_6b026, t_e003f * t_b2598),
+    );
+    let t_c5313 = T::fma(
+        -k0_035,
+        t_b2598,
+        T::fma(
+            -t_00c47,
+            t_229a0,
+            T::fma(
+                -t_4fe8c,
+                t_1bb44,
+                T::fma(k0_67, t_6b026, T::fma(c4, t_c4fb1, s4 * t_a0478)),
+            ),
+        ),
+    );
+    let t_bba18 = T::fma(
+        -t_c5313,
+        t_edda4,
+        T::fma(-t_00c47, t_8e10d, T::fma(-t_4fe8c, t_bdeee, t_5921d + t_a4827)),
+    );
+    let t_ed0aa = T::fma(
+        -t_bba18,
+        t_f75a8,
+        T::fma(
+            -t_c5313,
+            t_bbeb2,
+            T::fma(-t_00c47, t_9122d, T::fma(-t_4fe8c, t_65fc8, t_94c0c + t_9d31d)),
+        ),
+    );
+    let t_9f76f = T::fma(
+        -t_ed0aa,
+        t_5eb4d,
+        T::fma(
+            -t_bba18,
+            t_3a30b,
+            T::fma(
+                -t_c5313,
+                t_fe69d,
+                T::fma(
+                    -t_00c47,
+                    t_94e9c,
+                    T::fma(
+                        -t_4fe8c,
+                        t_d00c2,
+                        t_3a650 + t_4c085 + t_13251 + t_e15d0 + t_5be27 + t_dd103,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_b2dc9 = T::fma(-t_9f76f, t_7e9eb, t_616d8 * t_ed0aa);
+    let t_eb9d8 = T::fma(
+        -t_9f76f,
+        t_57b9f,
+        T::fma(-t_b2dc9, t_f75a8, t_6a021 * t_bba18),
+    );
+    let t_09f3a = T::fma(
+        -t_9f76f,
+        t_a418c,
+        T::fma(-t_b2dc9, t_bbeb2, T::fma(-t_eb9d8, t_edda4, t_23f9d * t_c5313)),
+    );
+    let t_6bdd6 = T::fma(
+        -t_9f76f,
+        t_16e4d,
+        T::fma(
+            -t_b2dc9,
+            t_9122d,
+            T::fma(-t_eb9d8, t_8e10d, T::fma(-t_09f3a, t_229a0, t_2e1cd * t_00c47)),
+        ),
+    );
+    // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b350ae6f
+    let dqdd_dq_6 = T::fma(
+        -t_9f76f,
+        t_189bd,
+        T::fma(
+            -t_b2dc9,
+            t_65fc8,
+            T::fma(
+                -t_eb9d8,
+                t_bdeee,
+                T::fma(-t_09f3a, t_1bb44, T::fma(-t_6bdd6, t_74da0, t_9e25f * t_4fe8c)),
+            ),
+        ),
+    );
+    // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_7 = k0;
+    // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c68ba089
+    let dqdd_dq_8 = t_5cb78;
+    // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6a18261a
+    let dqdd_dq_9 = t_b8172;
+    // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #03155eb4
+    let dqdd_dq_10 = t_9ff2f;
+    // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #70362d00
+    let dqdd_dq_11 = t_29323;
+    // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72212b81
+    let dqdd_dq_12 = t_6bdd6;
+    // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_13 = k0;
+    // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #50b7354a
+    let dqdd_dq_14 = t_d398b;
+    // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #171994e5
+    let dqdd_dq_15 = t_3a965;
+    // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #92c82e04
+    let dqdd_dq_16 = t_1f7ef;
+    // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #1b1fc97b
+    let dqdd_dq_17 = t_19fa0;
+    // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #31c55630
+    let dqdd_dq_18 = t_09f3a;
+    // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_19 = k0;
+    // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6847927f
+    let dqdd_dq_20 = t_9b276;
+    // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5f1e33e
+    let dqdd_dq_21 = t_13fbe;
+    // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ae7c0ff6
+    let dqdd_dq_22 = t_7d970;
+    // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fb95af65
+    let dqdd_dq_23 = t_a652d;
+    // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c791fad5
+    let dqdd_dq_24 = t_eb9d8;
+    // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_25 = k0;
+    // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3a1ba116
+    let dqdd_dq_26 = t_b6874;
+    // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c407310f
+    let dqdd_dq_27 = t_13a9a;
+    // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #72da363d
+    let dqdd_dq_28 = t_c5d16;
+    // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #7a7d9c20
+    let dqdd_dq_29 = t_429df;
+    // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #6b5778fc
+    let dqdd_dq_30 = t_b2dc9;
+    // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
+    let dqdd_dq_31 = k0;
+    // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ee0b6312
+    let dqdd_dq_32 = t_4794d * t_7048e;
+    // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e815a37f
+    let dqdd_dq_33 = t_4794d * t_46af5;
+    // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a8725d8a
+    let dqdd_dq_34 = t_4794d * t_8436e;
+    // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #a6de9a48
+    let dqdd_dq_35 = t_4794d * t_71c4f;
+    // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #5c6f332b
+    let dqdd_dq_36 = t_4794d * t_9f76f;
+    let t_8d8cd = -k2 * t_c7a1f;
+    let t_08834 = t_df17e * t_5c386;
+    let t_0d7da = qd2 * t_72743;
+    let t_6e495 = -t_08834 + t_0d7da;
+    let t_65e78 = c4 * t_5c386;
+    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
+    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
+    let t_a1842 = -qd6 * t_3a40f;
+    let t_4272a = t_5c386 * t_791a0;
+    let t_0d09c = t_df17e * t_0128c;
+    let t_3af93 = qd2 * t_0128c;
+    let t_e4383 = t_0d09c + t_3af93;
+    let t_71dc0 = s4 * t_e4383;
+    let t_df681 = t_4272a + t_71dc0;
+    let t_d804a = c6 * t_df681;
+    let t_73cc4 = c5 * t_0128c;
+    let t_eb268 = s5 * t_65e78;
+    let t_97e2b = -t_73cc4 + t_eb268;
+    let t_74916 = qd4 * t_1d27f;
+    let t_9cd0e = c4 * t_e4383;
+    let t_57602 = -t_74916 + t_9cd0e;
+    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
+    let t_d9d1c = -s6 * t_44ab7;
+    let t_6e282 = -t_eb268 + t_73cc4;
+    let t_d3aee = T::fma(
+        t_3a40f,
+        t_c8649,
+        T::fma(t_6e282, t_0bf09, t_a1842 + t_d804a + t_d9d1c),
+    );
+    let t_fcabd = t_79a94 - k0_52;
+    let t_10fcf = t_e003f * t_fcabd;
+    let t_51982 = t_10fcf * t_81827;
+    let t_0b7e2 = t_2aa3b * t_fcabd;
+    let t_aeceb = t_01dce * t_0b7e2;
+    let t_03a93 = T::fma(-k0_035, t_0128c, k0_67 * t_5c386);
+    let t_52010 = T::fma(t_03a93, t_6765f, T::fma(t_0128c, t_e3aa1, t_51982 + t_aeceb));
+    let t_531f4 = c4 * t_52010;
+    let t_58b6d = c2 * t_129a8;
+    let t_0608b = qd3 * t_5c386;
+    let t_eef22 = qd3 * t_0128c;
+    let t_8caaa = T::fma(
+        k0_67,
+        -t_eef22 - t_3af93 - t_0d09c,
+        T::fma(k0_035, -t_08834 + t_0d7da - t_0608b, (-k2) * t_58b6d),
+    );
+    let t_f739f = s4 * t_8caaa;
+    let t_a729d = t_531f4 + t_f739f;
+    let t_fc3aa = t_10fcf * t_01dce;
+    let t_333ab = -t_0b7e2 * t_81827;
+    let t_b2684 = -t_5c386 * t_e3aa1;
+    let t_e1189 = -t_03a93 * t_85bd6;
+    let t_78ce9 = t_fc3aa + t_333ab + t_b2684 + t_e1189;
+    let t_2c601 = T::fma(-s5, t_78ce9, (-c5) * t_a729d);
+    let t_15b75 = c6 * t_2c601;
+    let t_5eabe = s4 * t_52010;
+    let t_f4e66 = c4 * t_8caaa;
+    let t_ae7d6 = t_5eabe - t_f4e66;
+    let t_7bdf3 = s6 * t_ae7d6;
+    let t_a306f = t_a1842 + t_d804a + t_d9d1c;
+    let t_f30b6 = qd5 * t_14dcb;
+    let t_81801 = s5 * t_57602;
+    let t_68424 = c5 * t_6e495;
+    let t_25c34 = t_f30b6 - t_81801 + t_68424;
+    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
+    let t_57e1a = T::fma(
+        -t_6e282,
+        t_76635,
+        T::fma(
+            -t_b4f89,
+            t_b5631,
+            T::fma(
+                -t_3a40f,
+                t_1c052,
+                T::fma(
+                    k0_02,
+                    t_25c34,
+                    T::fma(k0_08, t_a306f, T::fma(k0_158, t_d3aee, t_15b75 + t_7bdf3)),
+                ),
+            ),
+        ),
+    );
+    let t_9b48f = s6 * t_df681;
+    let t_00dc6 = c6 * t_44ab7;
+    let t_7b67a = qd6 * t_b4f89;
+    let t_f4013 = T::fma(
+        t_b4f89,
+        t_c8649,
+        T::fma(t_6e282, t_bbe9a, -t_9b48f - t_00dc6 - t_7b67a),
+    );
+    let t_51bb0 = c6 * t_ae7d6;
+    let t_06df2 = -s6 * t_2c601;
+    let t_12446 = t_7b67a + t_00dc6 + t_9b48f;
+    let t_0601d = T::fma(
+        -t_6e282,
+        t_375eb,
+        T::fma(
+            -t_b4f89,
+            t_f646d,
+            T::fma(
+                -t_3a40f,
+                t_5e23b,
+                T::fma(
+                    -k0_08,
+                    t_12446,
+                    T::fma(k0_01, t_25c34, T::fma(k0_158, t_f4013, t_51bb0 + t_06df2)),
+                ),
+            ),
+        ),
+    );
+    let t_aa972 = k5 * T::fma(-k0_01, t_0601d, (-k0_02) * t_57e1a);
+    let t_ba709 = t_6e282 * t_4b0d5;
+    let t_89780 = t_3a40f * t_8900e;
+    let t_5bc23 = t_b4f89 * t_a706f;
+    let t_38c0d = -k0_000495 * t_a306f;
+    let t_a41b1 = -k0_033 * t_25c34;
+    let t_4d6a2 = k0_0010400000000000001 * t_12446;
+    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
+    let t_7a614 = T::fma(
+        t_34d90,
+        t_1d27f,
+        T::fma(
+            t_97e2b,
+            t_0785f,
+            T::fma(
+                t_14dcb,
+                t_1e82d,
+                T::fma(
+                    k0_0003,
+                    t_df681,
+                    T::fma(
+                        k0_03,
+                        t_ea0f2,
+                        T::fma(
+                            k0_0003,
+                            t_44ab7,
+                            t_aa972 + t_ba709 + t_89780 + t_5bc23 + t_38c0d + t_a41b1
+                                + t_4d6a2,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5dda2 = c5 * t_7a614;
+    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
+    let t_29e2d = s5 * t_a729d;
+    let t_fe41c = c5 * t_78ce9;
+    let t_26a3a = T::fma(
+        -t_6e282,
+        t_4be6c,
+        T::fma(
+            -t_b4f89,
+            t_b8924,
+            T::fma(
+                -t_3a40f,
+                t_f3084,
+                T::fma(
+                    -k0_01,
+                    t_a306f,
+                    T::fma(-k0_02, t_12446, T::fma(k0_158, t_7e0bf, -t_29e2d + t_fe41c)),
+                ),
+            ),
+        ),
+    );
+    let t_d51d1 = T::fma(k0_02, t_f4013, t_51bb0 + t_06df2);
+    let t_5747d = T::fma(
+        -k0_02,
+        t_d51d1,
+        T::fma(
+            k0_042,
+            t_12446,
+            T::fma(
+                -k0_0010400000000000001,
+                t_25c34,
+                T::fma(
+                    k0_00042,
+                    t_a306f,
+                    T::fma(
+                        t_b4f89,
+                        t_44595,
+                        T::fma(
+                            t_3a40f,
+                            t_4cbad,
+                            T::fma(
+                                t_6e282,
+                                t_734df,
+                                k5 * T::fma(-k0_02, t_26a3a, (-k0_238) * t_0601d),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e0854 = T::fma(k0_02, t_d3aee, t_15b75 + t_7bdf3);
+    let t_2b103 = T::fma(
+        k0_02,
+        t_e0854,
+        T::fma(
+            k0_00042,
+            t_12446,
+            T::fma(
+                k0_000495,
+                t_25c34,
+                T::fma(
+                    k0_052000000000000005,
+                    t_a306f,
+                    T::fma(
+                        t_b4f89,
+                        t_fd32e,
+                        T::fma(
+                            t_3a40f,
+                            t_527a3,
+                            T::fma(
+                                t_6e282,
+                                t_4b357,
+                                k5 * T::fma(-k0_01, t_26a3a, k0_238 * t_57e1a),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9af80 = T::fma(
+        t_492af,
+        t_1d27f,
+        T::fma(
+            t_97e2b,
+            t_22c60,
+            T::fma(
+                t_14dcb,
+                t_37af5,
+                T::fma(
+                    -k0_0006,
+                    t_df681,
+                    T::fma(
+                        k0_0003,
+                        t_ea0f2,
+                        T::fma(k0_03, t_44ab7, T::fma(-s6, t_2b103, c6 * t_5747d)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_92e21 = s5 * t_9af80;
+    let t_509d3 = -k0_009000000000000001 * t_57602;
+    let t_08957 = -t_4272a - t_71dc0;
+    let t_47e29 = k0_003 * t_08957;
+    let t_12f78 = T::fma(k5, t_57e1a, t_e0854);
+    let t_66b7c = T::fma(k5, t_0601d, t_d51d1);
+    let t_9f736 = T::fma(k4, t_2c601, T::fma(-s6, t_66b7c, c6 * t_12f78));
+    let t_e9a3b = T::fma(
+        k4,
+        t_29e2d - t_fe41c,
+        T::fma(-k5, t_26a3a, -T::fma(k0_02, t_7e0bf, -t_29e2d + t_fe41c)),
+    );
+    let t_2f1c9 = T::fma(
+        -k0_25,
+        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_4272a - t_71dc0)),
+        t_531f4 + t_f739f,
+    );
+    let t_d72f1 = T::fma(k12, t_2f1c9, T::fma(s5, t_e9a3b, (-c5) * t_9f736));
+    let t_736c4 = -s4 * t_d72f1;
+    let t_ae7b8 = T::fma(
+        -k0_25,
+        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
+        t_f4e66 - t_5eabe,
+    );
+    let t_19708 = T::fma(
+        k12,
+        t_ae7b8,
+        T::fma(-c6, t_66b7c, T::fma(-k4, t_ae7d6, (-s6) * t_12f78)),
+    );
+    let t_82ddd = -c4 * t_19708;
+    let t_7f580 = t_736c4 + t_82ddd;
+    let t_2af58 = T::fma(
+        -k0_12,
+        t_0d09c + t_3af93 + t_eef22,
+        T::fma(k0_03, t_08834 + t_0608b - t_0d7da, k2 * t_58b6d),
+    );
+    let t_2fce4 = T::fma(
+        -k0_75,
+        t_2af58,
+        T::fma(
+            k0_012,
+            t_e4383,
+            T::fma(
+                -k0_035,
+                t_7f580,
+                T::fma(
+                    k1_2,
+                    t_6e495,
+                    T::fma(
+                        t_0128c,
+                        t_e4da5 + t_37d0c - t_dc83f + t_880f6,
+                        T::fma(t_5c386, t_47559, -t_5dda2 - t_92e21 + t_509d3 + t_47e29),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f2ce0 = T::fma(
+        k3,
+        t_ae7b8,
+        T::fma(
+            t_0128c,
+            t_23ebc,
+            T::fma(
+                -k0_009000000000000001,
+                t_6e495,
+                T::fma(
+                    k0_005,
+                    t_08957,
+                    T::fma(
+                        k0_5,
+                        t_57602,
+                        T::fma(s5, t_7a614, T::fma(-c5, t_9af80, t_5c386 * t_2fc7c)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_6340a = -s6 * t_5747d;
+    let t_d11df = -t_97e2b * t_95744;
+    let t_525cd = -t_14dcb * t_347e0;
+    let t_39bf1 = -k0_02 * t_df681;
+    let t_d1648 = -k0_0003 * t_ea0f2;
+    let t_8bb20 = k0_0006 * t_44ab7;
+    let t_85bc9 = -c6 * t_2b103;
+    let t_ad5d7 = T::fma(
+        -k3,
+        t_2f1c9,
+        T::fma(
+            t_0128c,
+            t_8d827,
+            T::fma(
+                k0_003,
+                t_6e495,
+                T::fma(
+                    k0_45,
+                    t_08957,
+                    T::fma(
+                        k0_005,
+                        t_57602,
+                        T::fma(
+                            t_5c386,
+                            t_0edf4,
+                            t_6340a + t_d11df + t_525cd + t_39bf1 + t_d1648 + t_8bb20
+                                + t_85bc9,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_9b138 = T::fma(
+        -k3,
+        t_2af58,
+        T::fma(
+            t_0128c,
+            t_31478,
+            T::fma(
+                t_5c386,
+                t_cea90,
+                T::fma(
+                    k0_012,
+                    t_6e495,
+                    T::fma(
+                        k1_2,
+                        t_e4383,
+                        T::fma(k0_67, t_7f580, T::fma(-s4, t_ad5d7, c4 * t_f2ce0)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_5f9bb = k25 * t_2af58;
+    let t_8e77f = T::fma(
+        -k0_26,
+        t_736c4 + t_82ddd + t_5f9bb + t_eb061,
+        T::fma(
+            -c2,
+            T::fma(
+                -t_2aa3b,
+                t_2fce4,
+                T::fma(
+                    t_e003f,
+                    t_9b138,
+                    T::fma(
+                        c2,
+                        t_13729 + t_8d8cd,
+                        T::fma(s2, t_0dc1a - t_cc6ae - t_c9079, t_cfd3a),
+                    ),
+                ),
+            ),
+            s2
+                * T::fma(
+                    -k0_68,
+                    t_736c4 + t_82ddd + t_5f9bb,
+                    T::fma(
+                        t_2aa3b,
+                        t_9b138,
+                        T::fma(
+                            t_e003f,
+                            t_2fce4,
+                            T::fma(
+                                c2,
+                                t_4c7b1 + t_86055 + t_18dae,
+                                T::fma(s2, t_c9851 + t_8d8cd, -t_bd148),
+                            ),
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let t_6eb01 = -c5 * t_e9a3b;
+    let t_c727f = -s5 * t_9f736;
+    let t_5d37c = k12 * T::fma(t_5c386, t_da4f5, t_fc3aa + t_333ab + t_b2684 + t_e1189);
+    let t_01215 = T::fma(t_5c386, t_2f5bc, T::fma(-t_5c386, t_82fc4, t_fc3aa + t_333ab));
+    let t_d9d60 = c4 * t_d72f1;
+    let t_dd85e = -s4 * t_19708;
+    let t_713ae = -k0_12 * t_6765f;
+    let t_b5e2d = T::fma(-t_0128c, t_02870, T::fma(t_5c386, t_713ae, t_51982 + t_aeceb));
+    let t_5a9b2 = T::fma(
+        -k0_68,
+        T::fma(
+            t_2aa3b,
+            T::fma(k25, t_b5e2d, t_d9d60 + t_dd85e),
+            t_e003f * T::fma(k25, t_01215, t_6eb01 + t_c727f + t_5d37c),
+        ),
+        T::fma(
+            -t_8e77f,
+            t_74da0,
+            T::fma(
+                -t_73b04,
+                t_01dce,
+                T::fma(
+                    t_bf282,
+                    t_81827,
+                    k40
+                        * T::fma(
+                            -T::fma(-qd1, t_5a417, qd1 * (-t_dfedd - k0_52)),
+                            t_bc5ab,
+                            T::fma(qd1, -t_139cf - k0_52, qd1 * t_f1b9e) * t_e7509,
+                        ),
+                ),
+            ),
+        ),
+    );
+    let t_cce60 = T::fma(
+        -t_5a9b2,
+        t_229a0,
+        T::fma(
+            -t_8e77f,
+            t_1bb44,
+            T::fma(
+                -k0_035,
+                t_6eb01 + t_c727f + t_5d37c,
+                T::fma(
+                    k0_02,
+                    t_e4383,
+                    T::fma(
+                        -k0_0225,
+                        t_6e495,
+                        T::fma(
+                            -t_5c386,
+                            t_739cd,
+                            T::fma(
+                                -t_0128c,
+                                t_e9f26,
+                                T::fma(
+                                    k0_67,
+                                    t_d9d60 + t_dd85e,
+                                    T::fma(
+                                        s4,
+                                        t_f2ce0,
+                                        T::fma(
+                                            c4,
+                                            t_ad5d7,
+                                            k25 * T::fma(-k0_03, t_01215, (-k0_12) * t_b5e2d),
+                                        ),
+                                    ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_09580 = T::fma(
+        -t_0128c,
+        t_a07b3,
+        T::fma(
+            -t_cce60,
+            t_edda4,
+            T::fma(
+                -t_5a9b2,
+                t_8e10d,
+                T::fma(
+                    -t_8e77f,
+                    t_bdeee,
+                    T::fma(
+                        -k0_2,
+                        t_6e495,
+                        T::fma(t_5c386, t_9c478, t_5dda2 + t_92e21 - t_47e29 - t_509d3),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_0de7a = T::fma(
+        -t_09580,
+        t_f75a8,
+        T::fma(
+            -t_cce60,
+            t_bbeb2,
+            T::fma(
+                -t_5a9b2,
+                t_9122d,
+                T::fma(
+                    -t_8e77f,
+                    t_65fc8,
+                    T::fma(
+                        -t_fa85b,
+                        t_1d27f,
+                        t_6340a + t_d11df + t_525cd + t_39bf1 + t_d1648 + t_8bb20
+                            + t_85bc9,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_fe360 = T::fma(
+        -t_0de7a,
+        t_5eb4d,
+        T::fma(
+            -t_09580,
+            t_3a30b,
+            T::fma(
+                -t_cce60,
+                t_fe69d,
+                T::fma(
+                    -t_5a9b2,
+                    t_94e9c,
+                    T::fma(
+                        -t_8e77f,
+                        t_d00c2,
+                        t_aa972 + t_ba709 + t_89780 + t_5bc23 + t_38c0d + t_a41b1
+                            + t_4d6a2,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_d1c68 = T::fma(-t_fe360, t_7e9eb, t_616d8 * t_0de7a);
+    let t_af23f = T::fma(
+        -t_fe360,
+        t_57b9f,
+        T::fma(-t_d1c68, t_f75a8, t_6a021 * t_09580),
+    );
+    let t_1579e = T::fma(
+        -t_fe360,
+        t_a418c,
+        T::fma(-t_d1c68, t_bbeb2, T::fma(-t_af23f, t_edda4, t_23f9d * t_cce60)),
+    );
+    let t_296fa = T::fma(
+        -t_fe360,
+        t_16e4d,
+        T::fma(
+            -t_d1c68,
+            t_9122d,
+            T::fma(-t_af23f, t_8e10d, T::fma(-t_1579e, t_229a0, t_2e1cd * t_5a9b2)),
+        ),
+    );
+    // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b5935790
     let dqdd_dqd_1 = T::fma(
-        -t_395f2,
-        t_cfbd1,
+        -t_fe360,
+        t_189bd,
         T::fma(
-            -t_3de89,
-            t_75b16,
+            -t_d1c68,
+            t_65fc8,
             T::fma(
-                -t_639f9,
-                t_a17d6,
-                T::fma(-t_2e84e, t_f5ede, T::fma(-t_8af32, t_6ec01, t_41639 * t_c3b50)),
+                -t_af23f,
+                t_bdeee,
+                T::fma(-t_1579e, t_1bb44, T::fma(-t_296fa, t_74da0, t_9e25f * t_8e77f)),
             ),
         ),
     );
     let t_a9bb0 = k0_68 * t_01dce;
-    let t_ed2bf = t_1f990 * t_129a8;
+    let t_804c9 = t_2aa3b * t_129a8;
     let t_b814e = qd2 * t_e003f;
     let t_1347a = k0_68 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_99d41 = T::fma(-c5, t_1347a, (-k2 * s5) * t_ed2bf);
+    let t_518e0 = T::fma(-c5, t_1347a, (-k2 * s5) * t_804c9);
     let t_8cbe9 = s4 * t_b814e;
     let t_5bd0e = t_01dce * c4;
     let t_7e847 = k0_68 * T::fma(k2, t_5bd0e, (-k2) * t_8cbe9);
-    let t_0ae0d = T::fma(s6, t_7e847, c6 * t_99d41);
-    let t_61d75 = T::fma(-s6, t_99d41, c6 * t_7e847);
-    let t_75edc = k5 * T::fma(-k0_01, t_61d75, (-k0_02) * t_0ae0d);
-    let t_28044 = c5 * t_75edc;
-    let t_851ed = c5 * t_ed2bf;
+    let t_2712a = T::fma(s6, t_7e847, c6 * t_518e0);
+    let t_427a3 = T::fma(-s6, t_518e0, c6 * t_7e847);
+    let t_1d095 = T::fma(-k0_01, t_427a3, (-k0_02) * t_2712a);
+    let t_79ed37 = t_18270 * t_1d095;
+    let t_691f4 = c5 * t_804c9;
     let t_21f23 = s5 * t_1347a;
-    let t_972f9 = T::fma(k2, t_851ed, -t_21f23);
-    let t_ed4f9 = T::fma(
+    let t_404c6 = T::fma(k2, t_691f4, -t_21f23);
+    let t_1377f = T::fma(
         -k0_02,
-        t_61d75,
-        k5 * T::fma(-k0_02, t_972f9, (-k0_238) * t_61d75),
+        t_427a3,
+        k5 * T::fma(-k0_02, t_404c6, (-k0_238) * t_427a3),
     );
-    let t_f1a2d = T::fma(k0_02, t_0ae0d, k5 * T::fma(-k0_01, t_972f9, k0_238 * t_0ae0d));
-    let t_98aff = T::fma(-s6, t_f1a2d, c6 * t_ed4f9);
-    let t_85cd3 = s5 * t_98aff;
-    let t_af9ff = k6 * t_0ae0d;
-    let t_500ad = k6 * t_61d75;
-    let t_2d3d8 = T::fma(k4, t_99d41, T::fma(-s6, t_500ad, c6 * t_af9ff));
-    let t_6117b = T::fma(k4, T::fma(-k2, t_851ed, t_21f23), (-k6) * t_972f9);
-    let t_eec8c = T::fma(k12, t_1347a, T::fma(s5, t_6117b, (-c5) * t_2d3d8));
-    let t_fd2df = -s4 * t_eec8c;
+    let t_60472 = T::fma(k0_02, t_2712a, k5 * T::fma(-k0_01, t_404c6, k0_238 * t_2712a));
+    let t_5b0d8 = T::fma(-s6, t_60472, c6 * t_1377f);
+    let t_43a77 = s5 * t_5b0d8;
+    let t_d9741 = T::fma(k4, t_518e0, T::fma(-t_427a3, t_fb025, t_2712a * t_0efb3));
+    let t_0c14d = T::fma(k4, T::fma(-k2, t_691f4, t_21f23), (-k6) * t_404c6);
+    let t_418dd = T::fma(k12, t_1347a, T::fma(s5, t_0c14d, (-c5) * t_d9741));
+    let t_8566f = -s4 * t_418dd;
     let t_8d6c5 = k0_68 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e);
-    let t_8d0ed = T::fma(
+    let t_742b4 = T::fma(
         k12,
         t_8d6c5,
-        T::fma(-c6, t_500ad, T::fma(-k4, t_7e847, (-s6) * t_af9ff)),
+        T::fma(-t_427a3, t_0efb3, T::fma(-k4, t_7e847, (-t_2712a) * t_fb025)),
     );
-    let t_565d5 = -c4 * t_8d0ed;
-    let t_e7fe1 = t_fd2df + t_565d5;
-    let t_65af6 = T::fma(-k0_035, t_e7fe1, T::fma(-k1_5, t_a9bb0, -t_28044 - t_85cd3));
-    let t_53a41 = T::fma(k3, t_8d6c5, T::fma(s5, t_75edc, (-c5) * t_98aff));
-    let t_a3373 = -s6 * t_ed4f9;
-    let t_4de4c = -c6 * t_f1a2d;
-    let t_b4125 = T::fma(-k3, t_1347a, t_a3373 + t_4de4c);
-    let t_f00eb = T::fma(
+    let t_a5f7b = -c4 * t_742b4;
+    let t_3fc32 = t_8566f + t_a5f7b;
+    let t_8969f = T::fma(-k0_035, t_3fc32, T::fma(-k1_5, t_a9bb0, -t_79ed37 - t_43a77));
+    let t_0f960 = T::fma(k3, t_8d6c5, T::fma(t_1d095, t_79ed3f, (-c5) * t_5b0d8));
+    let t_b6619 = -s6 * t_1377f;
+    let t_e27a4 = -c6 * t_60472;
+    let t_abcb5 = T::fma(-k3, t_1347a, t_b6619 + t_e27a4);
+    let t_21d32 = T::fma(
         k0_67,
-        t_e7fe1,
-        T::fma(-s4, t_b4125, T::fma(c4, t_53a41, (-k6) * t_a9bb0)),
+        t_3fc32,
+        T::fma(-s4, t_abcb5, T::fma(c4, t_0f960, (-k6) * t_a9bb0)),
     );
     let t_bb927 = k50 * t_a9bb0;
     let t_17372 = qd1 * t_f5d27;
-    let t_0fe0a = T::fma(
-        -c2,
+    let t_69df5 = T::fma(
+        -k0_26,
+        t_bb927 + t_8566f + t_a5f7b + t_17372,
         T::fma(
-            k0_02,
-            t_17372,
+            -c2,
             T::fma(
-                -t_1f990,
-                t_65af6,
+                k0_02,
+                t_17372,
                 T::fma(
-                    t_e003f,
-                    t_f00eb,
+                    -t_2aa3b,
+                    t_8969f,
                     T::fma(
-                        qd1,
-                        T::fma(-k1_0000000000000002, s2, t_d3065),
-                        (-k2) * t_9143c,
+                        t_e003f,
+                        t_21d32,
+                        T::fma(
+                            qd1,
+                            T::fma(-k2, t_6682a, (-k1_0000000000000002) * s2),
+                            (-k2) * t_9143c,
+                        ),
                     ),
                 ),
             ),
-        ),
-        T::fma(
-            -k0_26,
-            t_bb927 + t_fd2df + t_565d5 + t_17372,
             s2
                 * T::fma(
                     k0_35,
                     t_17372,
                     T::fma(
                         -k0_68,
-                        t_bb927 + t_fd2df + t_565d5,
+                        t_bb927 + t_8566f + t_a5f7b,
                         T::fma(
-                            t_1f990,
-                            t_f00eb,
+                            t_2aa3b,
+                            t_21d32,
                             T::fma(
                                 t_e003f,
-                                t_65af6,
-                                T::fma(qd1, T::fma(-k11_4, c2, t_0e2d3), k2 * t_ad567),
+                                t_8969f,
+                                T::fma(
+                                    qd1,
+                                    T::fma(-k2, t_c8115, (-k11_4) * c2),
+                                    k2 * t_ad567,
+                                ),
                             ),
                         ),
                     ),
                 ),
         ),
     );
-    let t_bd2ee = -c5 * t_6117b;
-    let t_ce4bc = -s5 * t_2d3d8;
+    let t_d2a8e = -c5 * t_0c14d;
+    let t_9d741 = -s5 * t_d9741;
     let t_d5596 = k25 * t_129a8;
-    let t_8e9fc = c4 * t_eec8c;
-    let t_0dff3 = -s4 * t_8d0ed;
-    let t_39219 = T::fma(
-        -t_0fe0a,
-        t_6ec01,
+    let t_f2696 = c4 * t_418dd;
+    let t_f1ff6 = -s4 * t_742b4;
+    let t_19563 = T::fma(
+        -t_69df5,
+        t_74da0,
         (-k0_68)
             * T::fma(
-                t_1f990,
-                T::fma(-k2 * t_e003f, t_d5596, t_8e9fc + t_0dff3),
-                t_e003f * T::fma(k74, t_ed2bf, t_bd2ee + t_ce4bc),
+                t_2aa3b,
+                T::fma(-k2 * t_e003f, t_d5596, t_f2696 + t_f1ff6),
+                t_e003f * T::fma(k74, t_804c9, t_d2a8e + t_9d741),
             ),
     );
-    let t_0d03f = T::fma(
-        -k0_035,
-        T::fma(k24, t_ed2bf, t_bd2ee + t_ce4bc),
+    let t_d04f2 = T::fma(
+        -t_19563,
+        t_229a0,
         T::fma(
-            -t_39219,
-            t_63a0e,
+            -t_69df5,
+            t_1bb44,
             T::fma(
-                -t_0fe0a,
-                t_f5ede,
+                -k0_035,
+                T::fma(k24, t_804c9, t_d2a8e + t_9d741),
                 T::fma(
                     k0_67,
-                    t_8e9fc + t_0dff3,
+                    t_f2696 + t_f1ff6,
                     T::fma(
-                        c4,
-                        t_b4125,
+                        s4,
+                        t_0f960,
                         T::fma(
-                            s4,
-                            t_53a41,
-                            T::fma(-k0_06, t_1f990, k0_24 * t_e003f) * t_d5596,
+                            c4,
+                            t_abcb5,
+                            T::fma(-k0_06, t_2aa3b, k0_24 * t_e003f) * t_d5596,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d0cb0 = T::fma(
-        -t_0d03f,
-        t_f0fc3,
-        T::fma(-t_39219, t_f6f8c, T::fma(-t_0fe0a, t_a17d6, t_28044 + t_85cd3)),
+    let t_4a2bb = T::fma(
+        -t_d04f2,
+        t_edda4,
+        T::fma(-t_19563, t_8e10d, T::fma(-t_69df5, t_bdeee, t_79ed37 + t_43a77)),
     );
-    let t_6b828 = T::fma(
-        -t_d0cb0,
-        t_e42ba,
+    let t_04579 = T::fma(
+        -t_4a2bb,
+        t_f75a8,
         T::fma(
-            -t_0d03f,
-            t_7066b,
-            T::fma(-t_39219, t_2fabc, T::fma(-t_0fe0a, t_75b16, t_a3373 + t_4de4c)),
+            -t_d04f2,
+            t_bbeb2,
+            T::fma(-t_19563, t_9122d, T::fma(-t_69df5, t_65fc8, t_b6619 + t_e27a4)),
         ),
     );
-    let t_30901 = T::fma(
-        -t_6b828,
-        t_db2a8,
+    let t_5f994 = T::fma(
+        -t_04579,
+        t_5eb4d,
         T::fma(
-            -t_d0cb0,
-            t_b4e62,
+            -t_4a2bb,
+            t_3a30b,
             T::fma(
-                -t_0d03f,
-                t_acae1,
-                T::fma(-t_39219, t_7717e, T::fma(-t_0fe0a, t_5d51e, t_75edc)),
+                -t_d04f2,
+                t_fe69d,
+                T::fma(-t_19563, t_94e9c, T::fma(-t_69df5, t_d00c2, k5 * t_1d095)),
             ),
         ),
     );
-    let t_98015 = T::fma(-t_30901, t_fbd2f, t_29258 * t_6b828);
-    let t_5986b = T::fma(
-        -t_30901,
-        t_80b9f,
-        T::fma(-t_98015, t_e42ba, t_de223 * t_d0cb0),
+    let t_93f9b = T::fma(-t_5f994, t_7e9eb, t_616d8 * t_04579);
+    let t_884ee = T::fma(
+        -t_5f994,
+        t_57b9f,
+        T::fma(-t_93f9b, t_f75a8, t_6a021 * t_4a2bb),
     );
-    let t_28785 = T::fma(
-        -t_30901,
-        t_b2dc2,
-        T::fma(-t_98015, t_7066b, T::fma(-t_5986b, t_f0fc3, t_5b73c * t_0d03f)),
+    let t_4dc12 = T::fma(
+        -t_5f994,
+        t_a418c,
+        T::fma(-t_93f9b, t_bbeb2, T::fma(-t_884ee, t_edda4, t_23f9d * t_d04f2)),
     );
-    let t_e4378 = T::fma(
-        -t_30901,
-        t_71ba9,
+    let t_ba9a6 = T::fma(
+        -t_5f994,
+        t_16e4d,
         T::fma(
-            -t_98015,
-            t_2fabc,
-            T::fma(-t_5986b, t_f6f8c, T::fma(-t_28785, t_63a0e, t_fcd3e * t_39219)),
+            -t_93f9b,
+            t_9122d,
+            T::fma(-t_884ee, t_8e10d, T::fma(-t_4dc12, t_229a0, t_2e1cd * t_19563)),
         ),
     );
-    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #648f093f
+    // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #648f093f
     let dqdd_dqd_2 = T::fma(
-        -t_30901,
-        t_cfbd1,
+        -t_5f994,
+        t_189bd,
         T::fma(
-            -t_98015,
-            t_75b16,
+            -t_93f9b,
+            t_65fc8,
             T::fma(
-                -t_5986b,
-                t_a17d6,
-                T::fma(-t_28785, t_f5ede, T::fma(-t_e4378, t_6ec01, t_41639 * t_0fe0a)),
+                -t_884ee,
+                t_bdeee,
+                T::fma(-t_4dc12, t_1bb44, T::fma(-t_ba9a6, t_74da0, t_9e25f * t_69df5)),
             ),
         ),
     );
+    let t_0d988 = s4 * c5;
     let t_16816 = T::fma(c4, s6, c6 * t_0d988);
     let t_28c11 = -qd6 * t_16816;
-    let t_5b2e6 = t_fa57a - qd4;
-    let t_473a0 = s4 * t_5b2e6;
-    let t_bc258 = c6 * t_473a0;
+    let t_12e9b = t_6765f - qd4;
+    let t_aff73 = s4 * t_12e9b;
+    let t_5223e = c6 * t_aff73;
     let t_0c75f = s4 * qd5;
-    let t_68baf = -t_db3a6 - t_0c75f;
-    let t_0a7a9 = c4 * t_5b2e6;
-    let t_20d27 = T::fma(-c5, t_0a7a9, s5 * t_68baf);
-    let t_e66cc = -s6 * t_20d27;
+    let t_6a0e4 = -t_af9f3 - t_0c75f;
+    let t_61290 = c4 * t_12e9b;
+    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
+    let t_ed570 = -s6 * t_35b9f;
     let t_36191 = s4 * s5;
-    let t_cc1cd = T::fma(
-        t_b9d26,
-        t_36191,
-        T::fma(t_16816, t_2459e, t_28c11 + t_bc258 + t_e66cc),
+    let t_64d4c = T::fma(
+        t_16816,
+        t_c8649,
+        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
     );
     let t_f3a88 = k0_67 * qd3;
     let t_c4947 = k0_035 * qd3;
-    let t_66ffc = -k2 * c4 * t_c4947;
-    let t_8c249 = -t_3699c + t_db3a6;
-    let t_94915 = T::fma(-k2, t_4eebe, k0_035 * t_8c249);
-    let t_3dcc1 = s4 * t_94915;
-    let t_772a2 = t_66ffc + t_3dcc1;
-    let t_e4c1a = T::fma(-c5, t_772a2, k2 * s5 * t_f3a88);
-    let t_9c196 = c6 * t_e4c1a;
+    let t_a4856 = c4 * t_c4947;
+    let t_d9b14 = -k2 * t_a4856;
+    let t_4f8af = t_af9f3 - t_85bd6;
+    let t_ab323 = T::fma(-k2, t_33daf, k0_035 * t_4f8af);
+    let t_aab16 = s4 * t_ab323;
+    let t_d5b04 = t_d9b14 + t_aab16;
+    let t_21a18 = T::fma(-c5, t_d5b04, k2 * s5 * t_f3a88);
+    let t_75b1d = c6 * t_21a18;
     let t_1657b = s4 * t_c4947;
-    let t_861e2 = c4 * t_94915;
-    let t_29c0b = T::fma(-k2, t_1657b, -t_861e2);
-    let t_c8acd = s6 * t_29c0b;
-    let t_2836c = t_28c11 + t_bc258 + t_e66cc;
-    let t_c1de5 = s5 * t_0a7a9;
-    let t_7ff29 = T::fma(c5, t_db3a6 + t_0c75f, -t_c1de5);
+    let t_9c0cb = c4 * t_ab323;
+    let t_f6e4b = T::fma(-k2, t_1657b, -t_9c0cb);
+    let t_4ae12 = s6 * t_f6e4b;
+    let t_12414 = t_28c11 + t_5223e + t_ed570;
+    let t_b4299 = s5 * t_61290;
+    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
     let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_2a451 = T::fma(-k0_01, t_edd3c, (-k0_02) * t_16816);
-    let t_c163b = T::fma(-k0_08, t_16816, k0_01 * t_36191);
-    let t_9630c = T::fma(
-        -t_c163b,
-        t_2459e,
-        T::fma(
-            -t_4a21d,
-            t_36191,
-            T::fma(
-                t_2a451,
-                t_02972,
-                T::fma(
-                    t_edd3c,
-                    t_2b67f,
-                    T::fma(
-                        k0_02,
-                        t_7ff29,
-                        T::fma(
-                            k0_08,
-                            t_2836c,
-                            T::fma(k0_158, t_cc1cd, t_9c196 + t_c8acd),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_de55d = s6 * t_473a0;
-    let t_8d095 = c6 * t_20d27;
-    let t_7d2e0 = qd6 * t_edd3c;
-    let t_36a08 = T::fma(
-        t_02972,
+    let t_648bd = T::fma(
+        -t_76635,
         t_36191,
-        T::fma(t_edd3c, t_2459e, -t_de55d - t_8d095 - t_7d2e0),
-    );
-    let t_bd1a6 = c6 * t_29c0b;
-    let t_6ae61 = -s6 * t_e4c1a;
-    let t_211cf = t_7d2e0 + t_8d095 + t_de55d;
-    let t_7313a = T::fma(k0_02, t_36191, k0_08 * t_edd3c);
-    let t_5c4d3 = T::fma(
-        -t_2a451,
-        t_b9d26,
-        T::fma(
-            -t_16816,
-            t_2b67f,
-            T::fma(
-                t_7313a,
-                t_2459e,
-                T::fma(
-                    t_79969,
-                    t_36191,
-                    T::fma(
-                        -k0_08,
-                        t_211cf,
-                        T::fma(
-                            k0_01,
-                            t_7ff29,
-                            T::fma(k0_158, t_36a08, t_bd1a6 + t_6ae61),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_06f9c = k5 * T::fma(-k0_01, t_5c4d3, (-k0_02) * t_9630c);
-    let t_135c7 = t_edd3c * t_2af9e;
-    let t_7b244 = t_16816 * t_9740f;
-    let t_38bd6 = T::fma(
-        -k0_00004,
-        t_36191,
-        T::fma(
-            k0_00002,
-            t_edd3c,
-            T::fma(
-                k0_002,
-                t_16816,
-                T::fma(-k0_001, t_36191, T::fma(k0_0004, t_edd3c, k0_04 * t_16816)),
-            ),
-        ),
-    );
-    let t_646bf = t_02972 * t_38bd6;
-    let t_ce972 = T::fma(
-        -k0_0004,
-        t_16816,
-        T::fma(
-            -k0_05,
-            t_edd3c,
-            T::fma(
-                -k0_00045,
-                t_36191,
-                T::fma(
-                    -k0_00002,
-                    t_16816,
-                    T::fma(-k0_002, t_edd3c, (-k0_000044999999999999996) * t_36191),
-                ),
-            ),
-        ),
-    );
-    let t_d606b = t_b9d26 * t_ce972;
-    let t_c9402 = -k0_000495 * t_2836c;
-    let t_7c10c = -k0_033 * t_7ff29;
-    let t_9aa2f = k0_0010400000000000001 * t_211cf;
-    let t_065dc = T::fma(c5, t_68baf, t_c1de5);
-    let t_27e95 = T::fma(s4, -t_5fa3d + t_62a7d, (-k0_0006) * c4);
-    let t_77744 = T::fma(s4, t_65c29 - t_5fa3d, k0_02 * c4);
-    let t_284c2 = T::fma(
-        -t_c02e7,
-        t_77744,
-        T::fma(
-            -t_675be,
-            t_0d988,
-            T::fma(
-                t_f5907,
-                t_27e95,
-                T::fma(
-                    c4,
-                    t_034ca,
-                    T::fma(
-                        k0_0003,
-                        t_473a0,
-                        T::fma(
-                            k0_03,
-                            t_065dc,
-                            T::fma(
-                                k0_0003,
-                                t_20d27,
-                                t_06f9c + t_135c7 + t_7b244 + t_646bf + t_d606b + t_c9402
-                                    + t_7c10c + t_9aa2f,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_fa488 = c5 * t_284c2;
-    let t_20c15 = c5 * t_f3a88;
-    let t_56909 = -k2 * t_20c15;
-    let t_b2845 = T::fma(-k2 * t_edd3c, t_02972, (-k2 * t_16816) * t_b9d26);
-    let t_68229 = s5 * t_772a2;
-    let t_40293 = T::fma(
-        -t_7313a,
-        t_02972,
         T::fma(
             -t_edd3c,
-            t_79969,
+            t_b5631,
             T::fma(
-                t_c163b,
-                t_b9d26,
+                -t_16816,
+                t_1c052,
                 T::fma(
-                    t_16816,
-                    t_4a21d,
+                    k0_02,
+                    t_3d09d,
+                    T::fma(k0_08, t_12414, T::fma(k0_158, t_64d4c, t_75b1d + t_4ae12)),
+                ),
+            ),
+        ),
+    );
+    let t_c35a8 = s6 * t_aff73;
+    let t_cc486 = c6 * t_35b9f;
+    let t_7d2e0 = qd6 * t_edd3c;
+    let t_76051 = T::fma(
+        t_edd3c,
+        t_c8649,
+        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
+    );
+    let t_d681f = c6 * t_f6e4b;
+    let t_5b6fe = -s6 * t_21a18;
+    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
+    let t_3558e = T::fma(
+        -t_375eb,
+        t_36191,
+        T::fma(
+            -t_edd3c,
+            t_f646d,
+            T::fma(
+                -t_16816,
+                t_5e23b,
+                T::fma(
+                    -k0_08,
+                    t_34b9b,
+                    T::fma(k0_01, t_3d09d, T::fma(k0_158, t_76051, t_d681f + t_5b6fe)),
+                ),
+            ),
+        ),
+    );
+    let t_1c8a6 = k5 * T::fma(-k0_01, t_3558e, (-k0_02) * t_648bd);
+    let t_d4786 = t_16816 * t_8900e;
+    let t_1eec7 = t_edd3c * t_a706f;
+    let t_5a66f = -k0_000495 * t_12414;
+    let t_d6792 = -k0_033 * t_3d09d;
+    let t_b058c = k0_0010400000000000001 * t_34b9b;
+    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
+    let t_bd0f2 = T::fma(
+        c4,
+        t_34d90,
+        T::fma(
+            k0_0003,
+            t_aff73,
+            T::fma(
+                k0_03,
+                t_50e52,
+                T::fma(
+                    k0_0003,
+                    t_35b9f,
                     T::fma(
-                        -k0_01,
-                        t_2836c,
-                        T::fma(
-                            -k0_02,
-                            t_211cf,
-                            T::fma(k0_158, t_b2845, t_56909 - t_68229),
-                        ),
+                        s4,
+                        T::fma(s5, t_e0593, t_5d247),
+                        t_1c8a6 + t_d4786 + t_1eec7 + t_5a66f + t_d6792 + t_b058c,
                     ),
                 ),
             ),
         ),
     );
-    let t_89fc1 = -k0_001 * t_16816;
-    let t_8b74c = k0_00045 * t_edd3c;
-    let t_3245f = k0_03 * t_36191;
-    let t_ae1eb = -k0_00004 * t_16816;
-    let t_6b812 = k0_000044999999999999996 * t_edd3c;
-    let t_f24dc = k0_003 * t_36191;
-    let t_54dae = T::fma(k0_02, t_36a08, t_bd1a6 + t_6ae61);
-    let t_cd198 = T::fma(
+    let t_5076f = c5 * t_bd0f2;
+    let t_20c15 = c5 * t_f3a88;
+    let t_56909 = -k2 * t_20c15;
+    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
+    let t_05422 = T::fma(
+        -t_edd3c,
+        t_b8924,
+        T::fma(
+            -t_16816,
+            t_f3084,
+            T::fma(
+                -k0_01,
+                t_12414,
+                T::fma(
+                    -k0_02,
+                    t_34b9b,
+                    T::fma(
+                        s5,
+                        T::fma(k2, t_a4856, T::fma(-s4, t_4be6c, -t_aab16)),
+                        T::fma(k0_158, t_831be, t_56909),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_c7fa0 = T::fma(k0_02, t_76051, t_d681f + t_5b6fe);
+    let t_479ee = T::fma(
         -k0_02,
-        t_54dae,
+        t_c7fa0,
         T::fma(
             k0_042,
-            t_211cf,
+            t_34b9b,
             T::fma(
                 -k0_0010400000000000001,
-                t_7ff29,
+                t_3d09d,
                 T::fma(
                     k0_00042,
-                    t_2836c,
+                    t_12414,
                     T::fma(
-                        t_2459e,
-                        t_ce972,
+                        t_edd3c,
+                        t_44595,
                         T::fma(
-                            t_02972,
-                            t_89fc1 + t_8b74c + t_3245f + t_ae1eb + t_6b812 + t_f24dc,
+                            t_16816,
+                            t_4cbad,
                             T::fma(
-                                t_edd3c,
-                                t_231bc,
-                                T::fma(
-                                    t_9740f,
-                                    t_36191,
-                                    k5 * T::fma(-k0_02, t_40293, (-k0_238) * t_5c4d3),
-                                ),
+                                t_734df,
+                                t_36191,
+                                k5 * T::fma(-k0_02, t_05422, (-k0_238) * t_3558e),
                             ),
                         ),
                     ),
@@ -4867,33 +4375,29 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_408b0 = T::fma(k0_02, t_cc1cd, t_9c196 + t_c8acd);
-    let t_9e224 = T::fma(
+    let t_1c5a0 = T::fma(k0_02, t_64d4c, t_75b1d + t_4ae12);
+    let t_1544b = T::fma(
         k0_02,
-        t_408b0,
+        t_1c5a0,
         T::fma(
             k0_00042,
-            t_211cf,
+            t_34b9b,
             T::fma(
                 k0_000495,
-                t_7ff29,
+                t_3d09d,
                 T::fma(
                     k0_052000000000000005,
-                    t_2836c,
+                    t_12414,
                     T::fma(
-                        t_2459e,
-                        t_38bd6,
+                        t_edd3c,
+                        t_fd32e,
                         T::fma(
-                            t_b9d26,
-                            -t_3245f - t_8b74c - t_89fc1 - t_f24dc - t_6b812 - t_ae1eb,
+                            t_16816,
+                            t_527a3,
                             T::fma(
-                                t_16816,
-                                t_10b4e,
-                                T::fma(
-                                    t_2af9e,
-                                    t_36191,
-                                    k5 * T::fma(-k0_01, t_40293, k0_238 * t_9630c),
-                                ),
+                                t_4b357,
+                                t_36191,
+                                k5 * T::fma(-k0_01, t_05422, k0_238 * t_648bd),
                             ),
                         ),
                     ),
@@ -4901,802 +4405,576 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_bcd6f = T::fma(s4, t_88601 - t_156f3, k0_0003 * c4);
-    let t_590ee = T::fma(
-        -t_f5907,
-        t_bcd6f,
+    let t_1c97a = T::fma(
+        c4,
+        t_492af,
         T::fma(
-            -c4,
-            t_cfee8,
+            -k0_0006,
+            t_aff73,
             T::fma(
-                t_f952d,
-                t_77744,
+                k0_0003,
+                t_50e52,
                 T::fma(
-                    -t_675be,
-                    t_36191,
-                    T::fma(
-                        -k0_0006,
-                        t_473a0,
-                        T::fma(
-                            k0_0003,
-                            t_065dc,
-                            T::fma(k0_03, t_20d27, T::fma(-s6, t_9e224, c6 * t_cd198)),
-                        ),
-                    ),
+                    k0_03,
+                    t_35b9f,
+                    T::fma(-s6, t_1544b, T::fma(c6, t_479ee, s4 * (t_eb010 - t_1ae81))),
                 ),
             ),
         ),
     );
-    let t_74eff = s5 * t_590ee;
-    let t_62b36 = -k0_009000000000000001 * t_0a7a9;
-    let t_df10e = qd4 - t_fa57a;
-    let t_590e4 = s4 * k0_003 * t_df10e;
-    let t_71009 = s4 * t_0aa66;
-    let t_6ed04 = T::fma(-k0_45, c4, t_fa510);
-    let t_296b7 = t_6ed04 * t_54cdb;
-    let t_b2c5e = c4 * t_5e70a;
-    let t_f8389 = T::fma(-k0_5, s4, -t_fcaf2);
-    let t_bc456 = t_f8389 * t_af5e2;
-    let t_dee6f = T::fma(k5, t_9630c, t_408b0);
-    let t_ecf29 = T::fma(k5, t_5c4d3, t_54dae);
-    let t_cb815 = T::fma(k4, t_e4c1a, T::fma(-s6, t_ecf29, c6 * t_dee6f));
-    let t_3c9cb = T::fma(
+    let t_c325c = s5 * t_1c97a;
+    let t_d571d = -k0_009000000000000001 * t_61290;
+    let t_d326c = qd4 - t_6765f;
+    let t_9cf56 = s4 * k0_003 * t_d326c;
+    let t_e173b = s4 * t_5c7c0;
+    let t_10f7a = c4 * t_43ec6;
+    let t_62e86 = T::fma(k5, t_648bd, t_1c5a0);
+    let t_107a7 = T::fma(k5, t_3558e, t_c7fa0);
+    let t_9db59 = T::fma(k4, t_21a18, T::fma(-s6, t_107a7, c6 * t_62e86));
+    let t_86393 = s5 * t_d5b04;
+    let t_6897c = T::fma(
         k4,
-        T::fma(k2, t_20c15, t_68229),
-        T::fma(-k5, t_40293, -T::fma(k0_02, t_b2845, t_56909 - t_68229)),
+        T::fma(k2, t_20c15, t_86393),
+        T::fma(-k5, t_05422, -T::fma(k0_02, t_831be, t_56909 - t_86393)),
     );
-    let t_30697 = s4 * t_df10e;
-    let t_4b83e = T::fma(-k0_25, T::fma(-s4, t_229a7, t_30697), t_66ffc + t_3dcc1);
-    let t_73616 = T::fma(k12, t_4b83e, T::fma(s5, t_3c9cb, (-c5) * t_cb815));
-    let t_42af3 = -s4 * t_73616;
-    let t_3c80e = T::fma(
+    let t_c8dae = s4 * t_d326c;
+    let t_3d50a = T::fma(-k0_25, T::fma(-s4, t_5ac7d, t_c8dae), t_d9b14 + t_aab16);
+    let t_f0ea3 = T::fma(k12, t_3d50a, T::fma(s5, t_6897c, (-c5) * t_9db59));
+    let t_8c025 = -s4 * t_f0ea3;
+    let t_cac33 = T::fma(
         -k0_25,
-        T::fma(-c4, t_229a7, -t_0a7a9),
-        T::fma(k2, t_1657b, t_861e2),
+        T::fma(-c4, t_5ac7d, -t_61290),
+        T::fma(k2, t_1657b, t_9c0cb),
     );
-    let t_ed783 = T::fma(
+    let t_e39b3 = T::fma(
         k12,
-        t_3c80e,
-        T::fma(-c6, t_ecf29, T::fma(-k4, t_29c0b, (-s6) * t_dee6f)),
+        t_cac33,
+        T::fma(-c6, t_107a7, T::fma(-k4, t_f6e4b, (-s6) * t_62e86)),
     );
-    let t_8382f = -c4 * t_ed783;
-    let t_3b921 = t_42af3 + t_8382f;
-    let t_a2a8b = T::fma(k2, t_aacbd, k0_03 * (t_3699c - t_db3a6));
-    let t_d072a = T::fma(
+    let t_36366 = -c4 * t_e39b3;
+    let t_a6e44 = t_8c025 + t_36366;
+    let t_03fbc = T::fma(k2, t_713ae, k0_03 * (t_85bd6 - t_af9f3));
+    let t_b5659 = T::fma(
         k2,
-        t_ffb0b,
+        t_e8554,
         T::fma(
             -k0_75,
-            t_a2a8b,
+            t_03fbc,
             T::fma(
                 -k0_035,
-                t_3b921,
+                t_a6e44,
                 T::fma(
                     k1_2,
-                    t_db3a6,
+                    t_af9f3,
                     T::fma(
                         -k0_30000000000000004,
-                        t_3699c,
+                        t_85bd6,
                         T::fma(
                             k2,
                             t_8cd00,
-                            -t_fa488 - t_74eff + t_62b36 + t_590e4 - t_71009 + t_296b7
-                                + t_b2c5e - t_bc456,
+                            -t_5076f - t_c325c + t_d571d + t_9cf56 - t_e173b - t_10f7a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_134c6 = T::fma(-k0_003, c4, k0_009000000000000001 * s4);
-    let t_d385d = T::fma(
+    let t_400e6 = T::fma(
         k3,
-        t_3c80e,
+        t_cac33,
         T::fma(
-            -t_6ed04,
-            t_229a7,
-            T::fma(
-                t_134c6,
-                t_af5e2,
-                T::fma(
-                    -k0_009000000000000001,
-                    t_db3a6,
-                    T::fma(
-                        k0_005,
-                        t_30697,
-                        T::fma(
-                            k0_5,
-                            t_0a7a9,
-                            T::fma(s5, t_284c2, T::fma(-c5, t_590ee, (-c4) * t_0f7f8)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_1641e = -s6 * t_cd198;
-    let t_a3567 = t_f952d * t_27e95;
-    let t_e9ca4 = -t_c02e7 * t_bcd6f;
-    let t_6f8f5 = -k0_02 * t_473a0;
-    let t_3563f = -k0_0003 * t_065dc;
-    let t_994ee = k0_0006 * t_20d27;
-    let t_57a66 = -c6 * t_9e224;
-    let t_7d1a9 = T::fma(
-        -k3,
-        t_4b83e,
-        T::fma(
-            -t_134c6,
-            t_54cdb,
-            T::fma(
-                t_f8389,
-                t_229a7,
-                T::fma(
-                    k0_003,
-                    t_db3a6,
-                    T::fma(
-                        k0_45,
-                        t_30697,
-                        T::fma(
-                            k0_005,
-                            t_0a7a9,
-                            T::fma(
-                                s4,
-                                t_71f4a + t_480b7 + t_e051f - t_a7286 - t_8241d,
-                                t_1641e + t_a3567 + t_e9ca4 + t_6f8f5 + t_3563f + t_994ee
-                                    + t_57a66,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5f7b4 = T::fma(
-        -k3,
-        t_a2a8b,
-        T::fma(
-            k0_67,
-            t_3b921,
+            -c4,
+            t_80f86,
             T::fma(
                 -s4,
-                t_7d1a9,
+                t_38b91,
                 T::fma(
-                    c4,
-                    t_d385d,
+                    -k0_009000000000000001,
+                    t_af9f3,
                     T::fma(
-                        k0_012,
-                        t_8c249,
-                        T::fma(k1_7000000000000002, t_fa57a, (-k2) * t_c87e5),
+                        k0_005,
+                        t_c8dae,
+                        T::fma(k0_5, t_61290, T::fma(s5, t_bd0f2, (-c5) * t_1c97a)),
                     ),
                 ),
             ),
         ),
     );
-    let t_69b6c = T::fma(k25, t_a2a8b, t_42af3 + t_8382f);
-    let t_a91a6 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_d072a, t_e003f * t_5f7b4),
+    let t_a3aa3 = -s6 * t_479ee;
+    let t_f365e = -k0_02 * t_aff73;
+    let t_24b1d = -k0_0003 * t_50e52;
+    let t_bcb6e = k0_0006 * t_35b9f;
+    let t_c251a = -c6 * t_1544b;
+    let t_d2621 = T::fma(
+        -k3,
+        t_3d50a,
         T::fma(
-            -k0_26,
-            t_69b6c,
-            s2 * T::fma(-k0_68, t_69b6c, T::fma(t_1f990, t_5f7b4, t_e003f * t_d072a)),
-        ),
-    );
-    let t_9c6f5 = -c5 * t_3c9cb;
-    let t_850c2 = -s5 * t_cb815;
-    let t_4c665 = k12
-        * T::fma(-k0_25, T::fma(k2 * c4, t_af5e2, k2 * s4 * t_54cdb), (-k2) * t_f3a88);
-    let t_b9dbd = c4 * t_73616;
-    let t_01e86 = -s4 * t_ed783;
-    let t_ff6e7 = T::fma(
-        -t_a91a6,
-        t_6ec01,
-        (-k0_68)
-            * T::fma(
-                t_1f990,
-                T::fma(-k1_5, qd3, t_b9dbd + t_01e86),
-                t_e003f * T::fma(k6, qd3, t_9c6f5 + t_850c2 + t_4c665),
-            ),
-    );
-    let t_2f9a9 = T::fma(
-        -k0_035,
-        t_9c6f5 + t_850c2 + t_4c665,
-        T::fma(
-            -t_ff6e7,
-            t_63a0e,
+            k0_003,
+            t_af9f3,
             T::fma(
-                -t_a91a6,
-                t_f5ede,
-                T::fma(
-                    k0_67,
-                    t_b9dbd + t_01e86,
-                    T::fma(
-                        c4,
-                        t_7d1a9,
-                        T::fma(s4, t_d385d, k0_0225 * (-t_3699c - t_db3a6)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c8488 = T::fma(
-        -k0_2,
-        t_db3a6,
-        T::fma(
-            -t_2f9a9,
-            t_f0fc3,
-            T::fma(
-                -t_ff6e7,
-                t_f6f8c,
-                T::fma(
-                    -t_a91a6,
-                    t_a17d6,
-                    t_fa488 + t_74eff + t_71009 + t_bc456 - t_b2c5e - t_296b7 - t_590e4
-                        - t_62b36,
-                ),
-            ),
-        ),
-    );
-    let t_ff051 = T::fma(
-        -t_c8488,
-        t_e42ba,
-        T::fma(
-            -t_2f9a9,
-            t_7066b,
-            T::fma(
-                -t_ff6e7,
-                t_2fabc,
-                T::fma(
-                    -t_a91a6,
-                    t_75b16,
-                    T::fma(
-                        s4,
-                        -t_a7286 - t_8241d,
-                        t_1641e + t_a3567 + t_e9ca4 + t_6f8f5 + t_3563f + t_994ee
-                            + t_57a66,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_4c0b0 = T::fma(
-        -t_ff051,
-        t_db2a8,
-        T::fma(
-            -t_c8488,
-            t_b4e62,
-            T::fma(
-                -t_2f9a9,
-                t_acae1,
-                T::fma(
-                    -t_ff6e7,
-                    t_7717e,
-                    T::fma(
-                        -t_a91a6,
-                        t_5d51e,
-                        t_06f9c + t_135c7 + t_7b244 + t_646bf + t_d606b + t_c9402
-                            + t_7c10c + t_9aa2f,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_9e754 = T::fma(-t_4c0b0, t_fbd2f, t_29258 * t_ff051);
-    let t_8fb1e = T::fma(
-        -t_4c0b0,
-        t_80b9f,
-        T::fma(-t_9e754, t_e42ba, t_de223 * t_c8488),
-    );
-    let t_81f33 = T::fma(
-        -t_4c0b0,
-        t_b2dc2,
-        T::fma(-t_9e754, t_7066b, T::fma(-t_8fb1e, t_f0fc3, t_5b73c * t_2f9a9)),
-    );
-    let t_17261 = T::fma(
-        -t_4c0b0,
-        t_71ba9,
-        T::fma(
-            -t_9e754,
-            t_2fabc,
-            T::fma(-t_8fb1e, t_f6f8c, T::fma(-t_81f33, t_63a0e, t_fcd3e * t_ff6e7)),
-        ),
-    );
-    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #ee5702d1
-    let dqdd_dqd_3 = T::fma(
-        -t_4c0b0,
-        t_cfbd1,
-        T::fma(
-            -t_9e754,
-            t_75b16,
-            T::fma(
-                -t_8fb1e,
-                t_a17d6,
-                T::fma(-t_81f33, t_f5ede, T::fma(-t_17261, t_6ec01, t_41639 * t_a91a6)),
-            ),
-        ),
-    );
-    let t_859df = s6 * t_2af9e;
-    let t_b7520 = c6 * t_a65a2;
-    let t_1d1e1 = T::fma(qd6, s5, -t_02eae + t_d0537);
-    let t_53d14 = c6 * t_1d1e1;
-    let t_d87ba = t_e8c41 + t_8670d - qd5;
-    let t_db6a7 = c5 * t_d87ba;
-    let t_6a38b = -s6 * t_db6a7;
-    let t_d7d25 = T::fma(c5, t_b9d26, T::fma(-s5, t_6887f, t_53d14 + t_6a38b));
-    let t_9cc65 = t_53d14 + t_6a38b;
-    let t_ae88d = s5 * t_d87ba;
-    let t_4ff60 = s5 * t_c488a;
-    let t_fc5dc = T::fma(k0_08 * s5, c6, k0_01 * c5);
-    let t_91a01 = T::fma(
-        -t_fc5dc,
-        t_2459e,
-        T::fma(
-            -c5,
-            t_4a21d,
-            T::fma(
-                t_02972,
-                t_4ff60,
-                T::fma(
-                    s5,
-                    t_6b66e,
-                    T::fma(k0_02, t_ae88d, T::fma(k0_08, t_9cc65, k0_158 * t_d7d25)),
-                ),
-            ),
-        ),
-    );
-    let t_e3a60 = c6 * t_db6a7;
-    let t_139dd = s6 * t_1d1e1;
-    let t_eb6f6 = T::fma(c5, t_02972, T::fma(s5, t_2fdf7, -t_e3a60 - t_139dd));
-    let t_764fb = t_139dd + t_e3a60;
-    let t_70f00 = s5 * s6;
-    let t_c2262 = T::fma(k0_02, c5, k0_08 * t_70f00);
-    let t_974b2 = T::fma(
-        -t_b9d26,
-        t_4ff60,
-        T::fma(
-            s5,
-            t_e3570,
-            T::fma(
-                t_c2262,
-                t_2459e,
-                T::fma(
-                    c5,
-                    t_79969,
-                    T::fma(-k0_08, t_764fb, T::fma(k0_01, t_ae88d, k0_158 * t_eb6f6)),
-                ),
-            ),
-        ),
-    );
-    let t_25353 = k5 * T::fma(-k0_01, t_974b2, (-k0_02) * t_91a01);
-    let t_1bd32 = T::fma(
-        s5,
-        t_a6cf8 - t_4740f,
-        T::fma(s5, t_dd087 - t_f9082, T::fma(-k0_00004, c5, (-k0_001) * c5)),
-    );
-    let t_f7209 = t_02972 * t_1bd32;
-    let t_467a9 = T::fma(
-        -k0_00045,
-        c5,
-        T::fma(
-            -s5,
-            t_79ee3 - t_7a130,
-            T::fma(-k0_000044999999999999996, c5, (-s5) * (t_80743 - t_1234f)),
-        ),
-    );
-    let t_689d2 = t_b9d26 * t_467a9;
-    let t_450d7 = -k0_000495 * t_9cc65;
-    let t_40120 = -k0_033 * t_ae88d;
-    let t_5b3e9 = k0_0010400000000000001 * t_764fb;
-    let t_490cc = -t_e8c41 + qd5 - t_8670d;
-    let t_0797e = T::fma(-k0_03, s5, -t_88601);
-    let t_81af6 = T::fma(-k0_0003, c5, k0_0006 * s5);
-    let t_60dc2 = T::fma(
-        -t_81af6,
-        t_c02e7,
-        T::fma(
-            t_0797e,
-            t_f5907,
-            T::fma(
-                t_490cc,
-                t_156f3,
-                T::fma(
-                    k0_0003,
-                    t_db6a7,
-                    T::fma(
-                        s5,
-                        t_82e4b + t_6c705 + t_0a95a + t_859df + t_b7520,
-                        t_c6d7d + t_25353 + t_f7209 + t_689d2 + t_450d7 + t_40120
-                            + t_5b3e9,
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_b204d = c5 * t_60dc2;
-    let t_17f90 = T::fma(
-        -t_c2262,
-        t_02972,
-        T::fma(
-            t_fc5dc,
-            t_b9d26,
-            T::fma(
-                -k0_01,
-                t_9cc65,
-                T::fma(
-                    -k0_02,
-                    t_764fb,
-                    s5
-                        * T::fma(
-                            c6,
-                            T::fma(k2, t_38c0c, t_3f732 - t_13585),
-                            s6 * T::fma(-k2, t_d9646, t_23921 - t_57431),
-                        ),
-                ),
-            ),
-        ),
-    );
-    let t_9227c = k0_003 * c5;
-    let t_4381f = s5 * (t_6b2d1 - t_a52b0);
-    let t_b2360 = s5 * (t_115f8 - t_e775c);
-    let t_bb0a7 = T::fma(
-        -k0_0004,
-        t_eb6f6,
-        T::fma(
-            k0_042,
-            t_764fb,
-            T::fma(
-                -k0_0010400000000000001,
-                t_ae88d,
-                T::fma(
-                    k0_00042,
-                    t_9cc65,
-                    T::fma(
-                        t_2459e,
-                        t_467a9,
-                        T::fma(
-                            t_02972,
-                            t_62a7d + t_9227c + t_4381f + t_b2360,
-                            T::fma(
-                                c5,
-                                t_9740f,
-                                T::fma(
-                                    t_231bc,
-                                    t_70f00,
-                                    k5 * T::fma(-k0_02, t_17f90, (-k0_238) * t_974b2),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c8652 = c6 * t_231bc;
-    let t_ee757 = T::fma(
-        k0_0004,
-        t_d7d25,
-        T::fma(
-            k0_00042,
-            t_764fb,
-            T::fma(
-                k0_000495,
-                t_ae88d,
-                T::fma(
-                    k0_052000000000000005,
-                    t_9cc65,
-                    T::fma(
-                        t_2459e,
-                        t_1bd32,
-                        T::fma(
-                            t_b9d26,
-                            -t_4381f - t_62a7d - t_b2360 - t_9227c,
-                            T::fma(
-                                c5,
-                                t_2af9e,
-                                T::fma(
-                                    s5,
-                                    t_c8652,
-                                    k5 * T::fma(-k0_01, t_17f90, k0_238 * t_91a01),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ffda2 = T::fma(-k0_03, c5, -t_5fa3d);
-    let t_d304f = T::fma(
-        -t_ffda2,
-        t_f5907,
-        T::fma(
-            t_81af6,
-            t_f952d,
-            T::fma(
-                -c5,
-                t_675be,
-                T::fma(
-                    t_490cc,
-                    t_5fa3d,
-                    T::fma(
-                        k0_03,
-                        t_db6a7,
-                        T::fma(-s6, t_ee757, T::fma(c6, t_bb0a7, t_9ffbb)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e69ea = s5 * t_d304f;
-    let t_64c84 = T::fma(k0_02, t_d7d25, k5 * t_91a01);
-    let t_931da = T::fma(k0_02, t_eb6f6, k5 * t_974b2);
-    let t_305a3 = T::fma(-s6, t_931da, c6 * t_64c84);
-    let t_bea91 = T::fma(
-        -k5,
-        t_17f90,
-        (-k0_02 * s5) * T::fma(-k2, t_b022b, k2 * t_8f18a),
-    );
-    let t_debbf = T::fma(s5, t_bea91, (-c5) * t_305a3);
-    let t_bc7ca = T::fma(-c6, t_931da, (-s6) * t_64c84);
-    let t_721de = T::fma(-c4, t_bc7ca, (-s4) * t_debbf);
-    let t_3fd80 = T::fma(-k0_035, t_721de, -t_b204d - t_e69ea);
-    let t_10fe2 = T::fma(
-        -k2,
-        t_03d02,
-        T::fma(
-            s5,
-            t_60dc2,
-            T::fma(
-                -c5,
-                t_d304f,
+                k0_45,
+                t_c8dae,
                 T::fma(
                     k0_005,
-                    T::fma(k2, t_02eae, (-k2) * t_d0537),
-                    k0_24999999999999994 * t_af5e2,
-                ),
-            ),
-        ),
-    );
-    let t_8b244 = -s6 * t_bb0a7;
-    let t_3cc20 = -c5 * t_034ca;
-    let t_265e9 = t_0797e * t_f952d;
-    let t_15568 = s5 * t_cfee8;
-    let t_19b2f = -t_ffda2 * t_c02e7;
-    let t_2f3af = -t_490cc * t_5fa3d;
-    let t_e9975 = k0_0006 * t_db6a7;
-    let t_10f5a = -c6 * t_ee757;
-    let t_be07f = T::fma(
-        k2,
-        t_ac898,
-        T::fma(
-            k2,
-            t_8b806,
-            T::fma(
-                k0_27999999999999997,
-                t_54cdb,
-                t_74975 + t_8b244 + t_3cc20 + t_265e9 + t_15568 + t_19b2f + t_2f3af
-                    + t_e9975 + t_10f5a,
-            ),
-        ),
-    );
-    let t_14449 = T::fma(k0_67, t_721de, T::fma(-s4, t_be07f, c4 * t_10fe2));
-    let t_76fbe = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_3fd80, t_e003f * t_14449),
-        T::fma(
-            -k0_26,
-            t_721de,
-            s2 * T::fma(-k0_68, t_721de, T::fma(t_1f990, t_14449, t_e003f * t_3fd80)),
-        ),
-    );
-    let t_a2f09 = T::fma(-s5, t_305a3, (-c5) * t_bea91);
-    let t_e9c82 = T::fma(-s4, t_bc7ca, c4 * t_debbf);
-    let t_2958a = T::fma(
-        -t_76fbe,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_e9c82, t_e003f * t_a2f09),
-    );
-    let t_05349 = T::fma(
-        -k0_035,
-        t_a2f09,
-        T::fma(
-            -t_2958a,
-            t_63a0e,
-            T::fma(
-                -t_76fbe,
-                t_f5ede,
-                T::fma(k0_67, t_e9c82, T::fma(c4, t_be07f, s4 * t_10fe2)),
-            ),
-        ),
-    );
-    let t_fe9ad = T::fma(
-        -t_05349,
-        t_f0fc3,
-        T::fma(-t_2958a, t_f6f8c, T::fma(-t_76fbe, t_a17d6, t_b204d + t_e69ea)),
-    );
-    let t_7fd79 = T::fma(
-        -t_fe9ad,
-        t_e42ba,
-        T::fma(
-            -t_05349,
-            t_7066b,
-            T::fma(
-                -t_2958a,
-                t_2fabc,
-                T::fma(
-                    -t_76fbe,
-                    t_75b16,
-                    t_8b244 + t_3cc20 + t_265e9 + t_15568 + t_19b2f + t_2f3af + t_e9975
-                        + t_10f5a - t_45f9e,
-                ),
-            ),
-        ),
-    );
-    let t_d9908 = T::fma(
-        -t_7fd79,
-        t_db2a8,
-        T::fma(
-            -t_fe9ad,
-            t_b4e62,
-            T::fma(
-                -t_05349,
-                t_acae1,
-                T::fma(
-                    -t_2958a,
-                    t_7717e,
+                    t_61290,
                     T::fma(
-                        -t_76fbe,
-                        t_5d51e,
+                        c4,
+                        t_ee1df,
                         T::fma(
-                            s5,
-                            t_859df + t_b7520,
-                            t_25353 + t_f7209 + t_689d2 + t_450d7 + t_40120 + t_5b3e9,
+                            s4,
+                            T::fma(k2, t_8c21c, t_32eae + t_fa83b - t_abc05 - t_c6f81),
+                            t_a3aa3 + t_f365e + t_24b1d + t_bcb6e + t_c251a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_a4cba = T::fma(-t_d9908, t_fbd2f, t_29258 * t_7fd79);
-    let t_68ed6 = T::fma(
-        -t_d9908,
-        t_80b9f,
-        T::fma(-t_a4cba, t_e42ba, t_de223 * t_fe9ad),
-    );
-    let t_7b0db = T::fma(
-        -t_d9908,
-        t_b2dc2,
-        T::fma(-t_a4cba, t_7066b, T::fma(-t_68ed6, t_f0fc3, t_5b73c * t_05349)),
-    );
-    let t_3b9db = T::fma(
-        -t_d9908,
-        t_71ba9,
+    let t_d27c2 = T::fma(
+        -k3,
+        t_03fbc,
         T::fma(
-            -t_a4cba,
-            t_2fabc,
-            T::fma(-t_68ed6, t_f6f8c, T::fma(-t_7b0db, t_63a0e, t_fcd3e * t_2958a)),
-        ),
-    );
-    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #accdbefd
-    let dqdd_dqd_4 = T::fma(
-        -t_d9908,
-        t_cfbd1,
-        T::fma(
-            -t_a4cba,
-            t_75b16,
+            k0_67,
+            t_a6e44,
             T::fma(
-                -t_68ed6,
-                t_a17d6,
-                T::fma(-t_7b0db, t_f5ede, T::fma(-t_3b9db, t_6ec01, t_41639 * t_76fbe)),
+                -s4,
+                t_d2621,
+                T::fma(
+                    c4,
+                    t_400e6,
+                    T::fma(
+                        k1_7000000000000002,
+                        t_6765f,
+                        T::fma(k0_012, t_4f8af, (-k2) * t_c87e5),
+                    ),
+                ),
             ),
         ),
     );
-    let t_4eca4 = s6 * t_9740f;
-    let t_6a1e4 = c6 * t_2af9e;
-    let t_87691 = s6 * (-t_98cb7 + t_ca5b0 - qd6);
-    let t_4ed2b = T::fma(
-        t_42777,
-        t_02972,
-        T::fma(k0_238, t_87691, T::fma(k0_238, t_2fdf7, t_e09a4 + t_e3570)),
-    );
-    let t_a46ee = c6 * (qd6 + t_98cb7 - t_ca5b0);
-    let t_002f3 = T::fma(
-        -t_42777,
-        t_b9d26,
-        T::fma(-k0_238, t_a46ee, T::fma(k0_238, t_6887f, t_196db - t_6b66e)),
-    );
-    let t_0e10a = k5 * T::fma(-k0_01, t_002f3, (-k0_02) * t_4ed2b);
-    let t_d034e = T::fma(k0_04, s6, t_7a130 + t_80743 + t_1234f);
-    let t_06419 = t_02972 * t_d034e;
-    let t_387d8 = T::fma(-k0_05, c6, T::fma(-k0_002, c6, -t_dd087 - t_a6cf8));
-    let t_e3c1a = t_b9d26 * t_387d8;
-    let t_5f61f = -k0_000495 * t_87691;
-    let t_81fc5 = k0_0010400000000000001 * t_a46ee;
-    let t_2bb80 = T::fma(
-        k2,
-        t_6c705,
+    let t_b9609 = T::fma(k25, t_03fbc, t_8c025 + t_36366);
+    let t_17692 = T::fma(
+        -k0_26,
+        t_b9609,
         T::fma(
-            k2,
-            t_bef03,
+            -c2,
+            T::fma(-t_2aa3b, t_b5659, t_e003f * t_d27c2),
+            s2 * T::fma(-k0_68, t_b9609, T::fma(t_2aa3b, t_d27c2, t_e003f * t_b5659)),
+        ),
+    );
+    let t_a6f0d = -c5 * t_6897c;
+    let t_56446 = -s5 * t_9db59;
+    let t_bbb68 = k12
+        * T::fma(-k0_25, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_f3a88);
+    let t_b430d = c4 * t_f0ea3;
+    let t_20464 = -s4 * t_e39b3;
+    let t_988ab = T::fma(
+        -t_17692,
+        t_74da0,
+        (-k0_68)
+            * T::fma(
+                t_2aa3b,
+                T::fma(-k1_5, qd3, t_b430d + t_20464),
+                t_e003f * T::fma(k6, qd3, t_a6f0d + t_56446 + t_bbb68),
+            ),
+    );
+    let t_e6e0b = T::fma(
+        -t_988ab,
+        t_229a0,
+        T::fma(
+            -t_17692,
+            t_1bb44,
             T::fma(
-                -k0_023,
-                t_c02e7,
-                t_2d5a9 + t_4eca4 + t_6a1e4 + t_0e10a + t_06419 + t_e3c1a + t_5f61f
-                    + t_81fc5,
+                -k0_035,
+                t_a6f0d + t_56446 + t_bbb68,
+                T::fma(
+                    k0_67,
+                    t_b430d + t_20464,
+                    T::fma(
+                        s4,
+                        t_400e6,
+                        T::fma(c4, t_d2621, k0_0225 * (-t_85bd6 - t_af9f3)),
+                    ),
+                ),
             ),
         ),
     );
-    let t_2aac0 = c5 * t_2bb80;
-    let t_d156e = T::fma(
-        -k0_01,
-        t_87691,
+    let t_ebe37 = T::fma(
+        -t_e6e0b,
+        t_edda4,
         T::fma(
-            -k0_02,
-            t_a46ee,
+            -t_988ab,
+            t_8e10d,
             T::fma(
-                c6,
-                T::fma(-k0_396, t_02972, t_23921 - t_57431),
-                s6 * T::fma(-k0_396, t_b9d26, t_13585 - t_3f732),
+                -t_17692,
+                t_bdeee,
+                T::fma(
+                    -k0_2,
+                    t_af9f3,
+                    t_5076f + t_c325c + t_e173b + t_10f7a - t_9cf56 - t_d571d,
+                ),
             ),
         ),
     );
-    let t_08207 = -k0_001 * s6;
-    let t_38a22 = k0_00045 * c6;
-    let t_b8fae = -k0_00004 * s6;
-    let t_69a08 = k0_000044999999999999996 * c6;
-    let t_9cfae = -t_a46ee + t_6887f;
-    let t_73779 = T::fma(
+    let t_ab95a = T::fma(
+        -t_ebe37,
+        t_f75a8,
+        T::fma(
+            -t_e6e0b,
+            t_bbeb2,
+            T::fma(
+                -t_988ab,
+                t_9122d,
+                T::fma(
+                    -t_17692,
+                    t_65fc8,
+                    T::fma(
+                        -c4,
+                        t_fa85b,
+                        T::fma(
+                            s4,
+                            t_fa83b - t_abc05,
+                            t_a3aa3 + t_f365e + t_24b1d + t_bcb6e + t_c251a,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_6721b = T::fma(
+        -t_ab95a,
+        t_5eb4d,
+        T::fma(
+            -t_ebe37,
+            t_3a30b,
+            T::fma(
+                -t_e6e0b,
+                t_fe69d,
+                T::fma(
+                    -t_988ab,
+                    t_94e9c,
+                    T::fma(
+                        -t_17692,
+                        t_d00c2,
+                        T::fma(
+                            t_4b0d5,
+                            t_36191,
+                            t_1c8a6 + t_d4786 + t_1eec7 + t_5a66f + t_d6792 + t_b058c,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_944fa = T::fma(-t_6721b, t_7e9eb, t_616d8 * t_ab95a);
+    let t_bab8d = T::fma(
+        -t_6721b,
+        t_57b9f,
+        T::fma(-t_944fa, t_f75a8, t_6a021 * t_ebe37),
+    );
+    let t_87290 = T::fma(
+        -t_6721b,
+        t_a418c,
+        T::fma(-t_944fa, t_bbeb2, T::fma(-t_bab8d, t_edda4, t_23f9d * t_e6e0b)),
+    );
+    let t_54e3f = T::fma(
+        -t_6721b,
+        t_16e4d,
+        T::fma(
+            -t_944fa,
+            t_9122d,
+            T::fma(-t_bab8d, t_8e10d, T::fma(-t_87290, t_229a0, t_2e1cd * t_988ab)),
+        ),
+    );
+    // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee5702d1
+    let dqdd_dqd_3 = T::fma(
+        -t_6721b,
+        t_189bd,
+        T::fma(
+            -t_944fa,
+            t_65fc8,
+            T::fma(
+                -t_bab8d,
+                t_bdeee,
+                T::fma(-t_87290, t_1bb44, T::fma(-t_54e3f, t_74da0, t_9e25f * t_17692)),
+            ),
+        ),
+    );
+    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
+    let t_3172e = c6 * t_34f94;
+    let t_f210c = t_e8c41 + t_b6534 - qd5;
+    let t_95290 = c5 * t_f210c;
+    let t_c89db = -s6 * t_95290;
+    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
+    let t_ab3bc = t_3172e + t_c89db;
+    let t_7f47a = s5 * t_f210c;
+    let t_62060 = T::fma(
+        -c5,
+        t_76635,
+        T::fma(
+            k0_02,
+            t_7f47a,
+            T::fma(
+                k0_08,
+                t_ab3bc,
+                T::fma(s5, T::fma(c6, t_1c052, -t_57ef5), k0_158 * t_e03ed),
+            ),
+        ),
+    );
+    let t_2883b = c6 * t_95290;
+    let t_552fc = s6 * t_34f94;
+    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_ac404 = t_552fc + t_2883b;
+    let t_0604e = T::fma(
+        -c5,
+        t_375eb,
+        T::fma(
+            -k0_08,
+            t_ac404,
+            T::fma(
+                k0_01,
+                t_7f47a,
+                T::fma(s5, T::fma(-s6, t_f646d, t_35f44), k0_158 * t_382d5),
+            ),
+        ),
+    );
+    let t_7ed74 = k5 * T::fma(-k0_01, t_0604e, (-k0_02) * t_62060);
+    let t_ae932 = s6 * t_a706f;
+    let t_3b907 = c6
+        * T::fma(k2, t_02999, T::fma(k2, t_10729, t_b67c2 + t_f8a18 + t_be745));
+    let t_e9e1b = -k0_000495 * t_ab3bc;
+    let t_7a1af = -k0_033 * t_7f47a;
+    let t_37a66 = k0_0010400000000000001 * t_ac404;
+    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
+    let t_58359 = T::fma(
+        k0_0003,
+        t_25616,
+        T::fma(
+            k0_03,
+            t_f55cc,
+            T::fma(
+                k0_0003,
+                t_95290,
+                T::fma(
+                    c5,
+                    t_e0593,
+                    T::fma(
+                        s5,
+                        T::fma(k2, t_838cc, t_5fe64 + t_ae932 + t_3b907 - t_55e2a),
+                        t_7ed74 + t_e9e1b + t_7a1af + t_37a66,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_2c75d = c5 * t_58359;
+    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
+    let t_2f7b0 = T::fma(
+        -c5,
+        t_4be6c,
+        T::fma(
+            -k0_01,
+            t_ab3bc,
+            T::fma(-k0_02, t_ac404, T::fma(s5, t_ed5d0 - t_75771, k0_158 * t_801a0)),
+        ),
+    );
+    let t_1b2c3 = T::fma(
         -k0_0004,
-        t_9cfae,
+        t_382d5,
         T::fma(
             k0_042,
-            t_a46ee,
+            t_ac404,
             T::fma(
-                k0_00042,
-                t_87691,
+                -k0_0010400000000000001,
+                t_7f47a,
                 T::fma(
-                    t_2459e,
-                    t_387d8,
+                    k0_00042,
+                    t_ab3bc,
                     T::fma(
-                        t_02972,
-                        t_08207 + t_38a22 + t_b8fae + t_69a08,
+                        c5,
+                        t_734df,
                         T::fma(
-                            -k0_0010400000000000001,
-                            t_c02e7,
+                            s5,
                             T::fma(
-                                k5,
-                                T::fma(-k0_02, t_d156e, (-k0_238) * t_002f3),
-                                t_c8652,
+                                c6,
+                                -t_4b2a8 - t_a5449 + t_93ba7 + t_ac68a,
+                                s6 * t_44595,
                             ),
+                            k5 * T::fma(-k0_02, t_2f7b0, (-k0_238) * t_0604e),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_b369d = t_87691 + t_2fdf7;
-    let t_2d3dd = T::fma(
+    let t_19784 = T::fma(
         k0_0004,
-        t_b369d,
+        t_e03ed,
         T::fma(
             k0_00042,
-            t_a46ee,
+            t_ac404,
             T::fma(
-                k0_052000000000000005,
-                t_87691,
+                k0_000495,
+                t_7f47a,
                 T::fma(
-                    t_2459e,
-                    t_d034e,
+                    k0_052000000000000005,
+                    t_ab3bc,
                     T::fma(
-                        t_b9d26,
-                        -t_38a22 - t_08207 - t_69a08 - t_b8fae,
+                        c5,
+                        t_4b357,
                         T::fma(
-                            k0_000495,
-                            t_c02e7,
+                            s5,
                             T::fma(
-                                s6,
-                                t_10b4e,
-                                k5 * T::fma(-k0_01, t_d156e, k0_238 * t_4ed2b),
+                                c6,
+                                T::fma(
+                                    k2,
+                                    t_9d5db,
+                                    T::fma(k2, t_2db19, t_71203 + t_b5231 - t_98600 - t_bed27),
+                                ),
+                                s6 * t_fd32e,
+                            ),
+                            k5 * T::fma(-k0_01, t_2f7b0, k0_238 * t_62060),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_a99cb = T::fma(
+        -c5,
+        t_22c60,
+        T::fma(
+            -s5,
+            t_37af5,
+            T::fma(
+                -k0_0006,
+                t_25616,
+                T::fma(
+                    k0_0003,
+                    t_f55cc,
+                    T::fma(k0_03, t_95290, T::fma(-s6, t_19784, c6 * t_1b2c3)),
+                ),
+            ),
+        ),
+    );
+    let t_a64c7 = s5 * t_a99cb;
+    let t_06ef6 = T::fma(k0_02, t_e03ed, k5 * t_62060);
+    let t_6be6f = T::fma(k0_02, t_382d5, k5 * t_0604e);
+    let t_2946e = T::fma(-s6, t_6be6f, c6 * t_06ef6);
+    let t_8a99a = T::fma(-k5, t_2f7b0, (-k0_02) * t_801a0);
+    let t_645de = T::fma(s5, t_8a99a, (-c5) * t_2946e);
+    let t_5e6f7 = T::fma(-c6, t_6be6f, (-s6) * t_06ef6);
+    let t_bc2e4 = T::fma(-c4, t_5e6f7, (-s4) * t_645de);
+    let t_ec466 = T::fma(-k0_035, t_bc2e4, -t_2c75d - t_a64c7);
+    let t_e9577 = T::fma(
+        s5,
+        t_58359,
+        T::fma(
+            -c5,
+            t_a99cb,
+            T::fma(
+                k0_24999999999999994,
+                t_a078e,
+                T::fma(k0_005, T::fma(-k2, t_602b1, k2 * t_02eae), t_bae12),
+            ),
+        ),
+    );
+    let t_8b28a = -s6 * t_1b2c3;
+    let t_73afa = s5 * t_347e0;
+    let t_c59b1 = c5 * t_95744;
+    let t_1148d = -k0_0003 * t_f55cc;
+    let t_5e86a = k0_0006 * t_95290;
+    let t_b77db = -c6 * t_19784;
+    let t_abb43 = T::fma(
+        k2,
+        t_2a6fb,
+        T::fma(
+            k0_45,
+            t_02eae - t_602b1,
+            T::fma(
+                k0_27999999999999997,
+                t_25616,
+                t_7d0a1 + t_8b28a + t_73afa + t_c59b1 + t_1148d + t_5e86a + t_b77db,
+            ),
+        ),
+    );
+    let t_b7e72 = T::fma(k0_67, t_bc2e4, T::fma(-s4, t_abb43, c4 * t_e9577));
+    let t_c1947 = T::fma(
+        -k0_26,
+        t_bc2e4,
+        T::fma(
+            -c2,
+            T::fma(-t_2aa3b, t_ec466, t_e003f * t_b7e72),
+            s2 * T::fma(-k0_68, t_bc2e4, T::fma(t_2aa3b, t_b7e72, t_e003f * t_ec466)),
+        ),
+    );
+    let t_5d226 = T::fma(-s5, t_2946e, (-c5) * t_8a99a);
+    let t_9fc65 = T::fma(-s4, t_5e6f7, c4 * t_645de);
+    let t_3a91b = T::fma(
+        -t_c1947,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_9fc65, t_e003f * t_5d226),
+    );
+    let t_05e43 = T::fma(
+        -t_3a91b,
+        t_229a0,
+        T::fma(
+            -t_c1947,
+            t_1bb44,
+            T::fma(
+                -k0_035,
+                t_5d226,
+                T::fma(k0_67, t_9fc65, T::fma(s4, t_e9577, c4 * t_abb43)),
+            ),
+        ),
+    );
+    let t_1f9c6 = T::fma(
+        -t_05e43,
+        t_edda4,
+        T::fma(-t_3a91b, t_8e10d, T::fma(-t_c1947, t_bdeee, t_2c75d + t_a64c7)),
+    );
+    let t_efa81 = T::fma(
+        -t_1f9c6,
+        t_f75a8,
+        T::fma(
+            -t_05e43,
+            t_bbeb2,
+            T::fma(
+                -t_3a91b,
+                t_9122d,
+                T::fma(
+                    -t_c1947,
+                    t_65fc8,
+                    T::fma(
+                        -k0_02,
+                        t_25616,
+                        t_8b28a + t_73afa + t_c59b1 + t_1148d + t_5e86a + t_b77db,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e54a5 = T::fma(
+        -t_efa81,
+        t_5eb4d,
+        T::fma(
+            -t_1f9c6,
+            t_3a30b,
+            T::fma(
+                -t_05e43,
+                t_fe69d,
+                T::fma(
+                    -t_3a91b,
+                    t_94e9c,
+                    T::fma(
+                        -t_c1947,
+                        t_d00c2,
+                        T::fma(
+                            c5,
+                            t_4b0d5,
+                            T::fma(
+                                s5,
+                                t_ae932 + t_3b907,
+                                t_7ed74 + t_e9e1b + t_7a1af + t_37a66,
                             ),
                         ),
                     ),
@@ -5704,479 +4982,607 @@ pub fn forward_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_48d3c = T::fma(
-        -k2,
-        t_a5861,
+    let t_8b847 = T::fma(-t_e54a5, t_7e9eb, t_616d8 * t_efa81);
+    let t_f434b = T::fma(
+        -t_e54a5,
+        t_57b9f,
+        T::fma(-t_8b847, t_f75a8, t_6a021 * t_1f9c6),
+    );
+    let t_aca23 = T::fma(
+        -t_e54a5,
+        t_a418c,
+        T::fma(-t_8b847, t_bbeb2, T::fma(-t_f434b, t_edda4, t_23f9d * t_05e43)),
+    );
+    let t_34e8f = T::fma(
+        -t_e54a5,
+        t_16e4d,
+        T::fma(
+            -t_8b847,
+            t_9122d,
+            T::fma(-t_f434b, t_8e10d, T::fma(-t_aca23, t_229a0, t_2e1cd * t_3a91b)),
+        ),
+    );
+    // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #accdbefd
+    let dqdd_dqd_4 = T::fma(
+        -t_e54a5,
+        t_189bd,
+        T::fma(
+            -t_8b847,
+            t_65fc8,
+            T::fma(
+                -t_f434b,
+                t_bdeee,
+                T::fma(-t_aca23, t_1bb44, T::fma(-t_34e8f, t_74da0, t_9e25f * t_c1947)),
+            ),
+        ),
+    );
+    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
+    let t_57803 = t_79bea + t_b69f4;
+    let t_6e30f = T::fma(
+        -c6,
+        t_b5631,
         T::fma(
             -s6,
-            t_2d3dd,
+            t_1c052,
+            T::fma(k0_02, t_3def5, T::fma(k0_08, t_79bea, k0_158 * t_57803)),
+        ),
+    );
+    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
+    let t_8d22e = -t_1f4ac + t_1d1f1;
+    let t_b9420 = T::fma(
+        -c6,
+        t_f646d,
+        T::fma(
+            -s6,
+            t_5e23b,
+            T::fma(-k0_08, t_1f4ac, T::fma(k0_01, t_3def5, k0_158 * t_8d22e)),
+        ),
+    );
+    let t_fc383 = k5 * T::fma(-k0_01, t_b9420, (-k0_02) * t_6e30f);
+    let t_107c9 = s6 * t_8900e;
+    let t_e1600 = c6 * t_a706f;
+    let t_81fdb = -k0_000495 * t_79bea;
+    let t_65549 = k0_0010400000000000001 * t_1f4ac;
+    let t_f4939 = T::fma(
+        k0_03,
+        t_b1240 + t_16605,
+        T::fma(
+            -k0_023,
+            t_3def5,
+            t_71fca + t_fc383 + t_107c9 + t_e1600 + t_81fdb + t_65549 + t_9b3b0,
+        ),
+    );
+    let t_aebb0 = c5 * t_f4939;
+    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
+    let t_e6385 = T::fma(
+        -c6,
+        t_b8924,
+        T::fma(
+            -s6,
+            t_f3084,
+            T::fma(-k0_01, t_79bea, T::fma(-k0_02, t_1f4ac, k0_158 * t_6ca67)),
+        ),
+    );
+    let t_c3984 = T::fma(
+        -k0_0004,
+        t_8d22e,
+        T::fma(
+            k0_042,
+            t_1f4ac,
             T::fma(
-                c6,
-                t_73779,
+                k0_00042,
+                t_79bea,
                 T::fma(
-                    k0_0003,
-                    T::fma(k2, t_5c063, k2 * t_3116b),
-                    k0_020000000000000004 * t_f952d,
-                ),
-            ),
-        ),
-    );
-    let t_6f9d3 = s5 * t_48d3c;
-    let t_b8991 = T::fma(k0_02, t_b369d, k5 * t_4ed2b);
-    let t_937a7 = T::fma(k0_02, t_9cfae, k5 * t_002f3);
-    let t_dd3a9 = T::fma(-s6, t_937a7, c6 * t_b8991);
-    let t_3b1d7 = T::fma(
-        -k5,
-        t_d156e,
-        (-k0_02) * T::fma(-k2 * c6, t_02972, (-k2 * s6) * t_b9d26),
-    );
-    let t_213e2 = T::fma(s5, t_3b1d7, (-c5) * t_dd3a9);
-    let t_17f07 = T::fma(-c6, t_937a7, (-s6) * t_b8991);
-    let t_685b6 = T::fma(-c4, t_17f07, (-s4) * t_213e2);
-    let t_cbe4d = T::fma(-k0_035, t_685b6, -t_2aac0 - t_6f9d3);
-    let t_09750 = T::fma(s5, t_2bb80, (-c5) * t_48d3c);
-    let t_db74d = -s6 * t_73779;
-    let t_01678 = -c6 * t_2d3dd;
-    let t_477a5 = t_db74d + t_01678;
-    let t_21e60 = T::fma(k0_67, t_685b6, T::fma(-s4, t_477a5, c4 * t_09750));
-    let t_5c149 = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_cbe4d, t_e003f * t_21e60),
-        T::fma(
-            -k0_26,
-            t_685b6,
-            s2 * T::fma(-k0_68, t_685b6, T::fma(t_1f990, t_21e60, t_e003f * t_cbe4d)),
-        ),
-    );
-    let t_89b88 = T::fma(-s5, t_dd3a9, (-c5) * t_3b1d7);
-    let t_f8901 = T::fma(-s4, t_17f07, c4 * t_213e2);
-    let t_44042 = T::fma(
-        -t_5c149,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_f8901, t_e003f * t_89b88),
-    );
-    let t_54eb8 = T::fma(
-        -k0_035,
-        t_89b88,
-        T::fma(
-            -t_44042,
-            t_63a0e,
-            T::fma(
-                -t_5c149,
-                t_f5ede,
-                T::fma(k0_67, t_f8901, T::fma(c4, t_477a5, s4 * t_09750)),
-            ),
-        ),
-    );
-    let t_779b7 = T::fma(
-        -t_54eb8,
-        t_f0fc3,
-        T::fma(-t_44042, t_f6f8c, T::fma(-t_5c149, t_a17d6, t_2aac0 + t_6f9d3)),
-    );
-    let t_cb1d2 = T::fma(
-        -t_779b7,
-        t_e42ba,
-        T::fma(
-            -t_54eb8,
-            t_7066b,
-            T::fma(-t_44042, t_2fabc, T::fma(-t_5c149, t_75b16, t_db74d + t_01678)),
-        ),
-    );
-    let t_d9a9c2 = T::fma(
-        -t_cb1d2,
-        t_db2a8,
-        T::fma(
-            -t_779b7,
-            t_b4e62,
-            T::fma(
-                -t_54eb8,
-                t_acae1,
-                T::fma(
-                    -t_44042,
-                    t_7717e,
+                    -k0_0010400000000000001,
+                    t_3def5,
                     T::fma(
-                        -t_5c149,
-                        t_5d51e,
+                        c6,
+                        t_44595,
                         T::fma(
-                            -k0_033,
-                            t_c02e7,
-                            t_4eca4 + t_6a1e4 + t_0e10a + t_06419 + t_e3c1a + t_5f61f
-                                + t_81fc5,
+                            s6,
+                            t_4cbad,
+                            k5 * T::fma(-k0_02, t_e6385, (-k0_238) * t_b9420),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_cba70 = T::fma(-t_d9a9c2, t_fbd2f, t_29258 * t_cb1d2);
-    let t_3d819 = T::fma(
-        -t_d9a9c2,
-        t_80b9f,
-        T::fma(-t_cba70, t_e42ba, t_de223 * t_779b7),
-    );
-    let t_d39a4 = T::fma(
-        -t_d9a9c2,
-        t_b2dc2,
-        T::fma(-t_cba70, t_7066b, T::fma(-t_3d819, t_f0fc3, t_5b73c * t_54eb8)),
-    );
-    let t_53903 = T::fma(
-        -t_d9a9c2,
-        t_71ba9,
+    let t_c5d06 = T::fma(
+        k0_0004,
+        t_57803,
         T::fma(
-            -t_cba70,
-            t_2fabc,
-            T::fma(-t_3d819, t_f6f8c, T::fma(-t_d39a4, t_63a0e, t_fcd3e * t_44042)),
-        ),
-    );
-    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #7b8f27c3
-    let dqdd_dqd_5 = T::fma(
-        -t_d9a9c2,
-        t_cfbd1,
-        T::fma(
-            -t_cba70,
-            t_75b16,
+            k0_00042,
+            t_1f4ac,
             T::fma(
-                -t_3d819,
-                t_a17d6,
-                T::fma(-t_d39a4, t_f5ede, T::fma(-t_53903, t_6ec01, t_41639 * t_5c149)),
-            ),
-        ),
-    );
-    let t_f28b8 = T::fma(-k2, t_00e04, (-k2) * t_85b1a);
-    let t_cd241 = T::fma(k2, t_d80a1, k0_01 * T::fma(k2, t_85b1a, k2 * t_00e04));
-    let t_74d10 = T::fma(
-        -k0_1,
-        t_cd241,
-        T::fma(
-            k0_0004,
-            t_f28b8,
-            T::fma(
-                k0_00002,
-                t_f28b8,
-                T::fma(-k0_04859, t_2459e, k0_022999999999999993 * t_02972),
-            ),
-        ),
-    );
-    let t_ad606 = T::fma(
-        k0_052000000000000005,
-        t_85c06,
-        T::fma(
-            -k0_0020800000000000003,
-            t_2459e,
-            T::fma(
-                k0_00084,
-                t_02972,
+                k0_052000000000000005,
+                t_79bea,
                 T::fma(
-                    k5,
-                    T::fma(-k0_01, t_cd241, (-k0_476) * t_13585),
-                    k0_009000000000000005 * t_b9d26,
+                    k0_000495,
+                    t_3def5,
+                    T::fma(
+                        c6,
+                        t_fd32e,
+                        T::fma(
+                            s6,
+                            t_527a3,
+                            k5 * T::fma(-k0_01, t_e6385, k0_238 * t_6e30f),
+                        ),
+                    ),
                 ),
             ),
         ),
     );
-    let t_cfcfb = T::fma(-s6, t_ad606, c6 * t_74d10);
-    let t_f8b14 = s5 * t_cfcfb;
-    let t_c1764 = T::fma(-k0_2, t_2fdf7, (-k0_1) * t_6887f);
-    let t_777af = k5 * t_cd241;
-    let t_b27ae = T::fma(-s5, t_777af, (-c5) * t_c1764);
-    let t_40f0c = T::fma(-k0_2, t_6887f, k0_1 * t_2fdf7);
-    let t_b80dd = T::fma(-c4, t_40f0c, (-s4) * t_b27ae);
-    let t_2d550 = T::fma(-k0_035, t_b80dd, -t_f8b14);
-    let t_d7cbc = -s6 * t_74d10;
-    let t_17fcc = -c6 * t_ad606;
-    let t_35c71 = t_d7cbc + t_17fcc;
-    let t_381c5 = T::fma(k0_67, t_b80dd, T::fma(-s4, t_35c71, (-c4 * c5) * t_cfcfb));
-    let t_370da = T::fma(
-        -c2,
-        T::fma(-t_1f990, t_2d550, t_e003f * t_381c5),
+    let t_68199 = T::fma(
+        -s6,
+        t_c5d06,
         T::fma(
-            -k0_26,
-            t_b80dd,
-            s2 * T::fma(-k0_68, t_b80dd, T::fma(t_1f990, t_381c5, t_e003f * t_2d550)),
-        ),
-    );
-    let t_2f2e5 = T::fma(-s5, t_c1764, c5 * t_777af);
-    let t_9e288 = T::fma(-s4, t_40f0c, c4 * t_b27ae);
-    let t_e0744 = T::fma(
-        -t_370da,
-        t_6ec01,
-        (-k0_68) * T::fma(t_1f990, t_9e288, t_e003f * t_2f2e5),
-    );
-    let t_b8fba = T::fma(
-        -k0_035,
-        t_2f2e5,
-        T::fma(
-            -t_e0744,
-            t_63a0e,
+            c6,
+            t_c3984,
             T::fma(
-                -t_370da,
-                t_f5ede,
-                T::fma(k0_67, t_9e288, T::fma(c4, t_35c71, (-t_cfcfb) * t_0d988)),
+                k0_020000000000000004,
+                t_20fb2,
+                T::fma(k0_0003, T::fma(k2, t_16605, k2 * t_b1240), t_cd10d),
             ),
         ),
     );
-    let t_00c9a = T::fma(
-        -t_b8fba,
-        t_f0fc3,
-        T::fma(-t_e0744, t_f6f8c, T::fma(-t_370da, t_a17d6, t_f8b14)),
-    );
-    let t_fb47b = T::fma(
-        -t_00c9a,
-        t_e42ba,
+    let t_8b1cf = s5 * t_68199;
+    let t_a69e5 = T::fma(k0_02, t_57803, k5 * t_6e30f);
+    let t_22276 = T::fma(k0_02, t_8d22e, k5 * t_b9420);
+    let t_411e9 = T::fma(-s6, t_22276, c6 * t_a69e5);
+    let t_ccb90 = T::fma(-k5, t_e6385, (-k0_02) * t_6ca67);
+    let t_796a1 = T::fma(s5, t_ccb90, (-c5) * t_411e9);
+    let t_a93c9 = T::fma(-c6, t_22276, (-s6) * t_a69e5);
+    let t_e458a = T::fma(-c4, t_a93c9, (-s4) * t_796a1);
+    let t_77de1 = T::fma(-k0_035, t_e458a, -t_aebb0 - t_8b1cf);
+    let t_4ceb5 = T::fma(s5, t_f4939, (-c5) * t_68199);
+    let t_89041 = -s6 * t_c3984;
+    let t_e2835 = -c6 * t_c5d06;
+    let t_393f4 = t_89041 + t_e2835;
+    let t_4bbd0 = T::fma(k0_67, t_e458a, T::fma(-s4, t_393f4, c4 * t_4ceb5));
+    let t_aa7af = T::fma(
+        -k0_26,
+        t_e458a,
         T::fma(
-            -t_b8fba,
-            t_7066b,
-            T::fma(-t_e0744, t_2fabc, T::fma(-t_370da, t_75b16, t_d7cbc + t_17fcc)),
+            -c2,
+            T::fma(-t_2aa3b, t_77de1, t_e003f * t_4bbd0),
+            s2 * T::fma(-k0_68, t_e458a, T::fma(t_2aa3b, t_4bbd0, t_e003f * t_77de1)),
         ),
     );
-    let t_a87c0 = T::fma(
-        -t_fb47b,
-        t_db2a8,
+    let t_cc262 = T::fma(-s5, t_411e9, (-c5) * t_ccb90);
+    let t_412b0 = T::fma(-s4, t_a93c9, c4 * t_796a1);
+    let t_5fe49 = T::fma(
+        -t_aa7af,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_412b0, t_e003f * t_cc262),
+    );
+    let t_7df93 = T::fma(
+        -t_5fe49,
+        t_229a0,
         T::fma(
-            -t_00c9a,
-            t_b4e62,
-            T::fma(-t_b8fba, t_acae1, T::fma(-t_e0744, t_7717e, (-t_370da) * t_5d51e)),
+            -t_aa7af,
+            t_1bb44,
+            T::fma(
+                -k0_035,
+                t_cc262,
+                T::fma(k0_67, t_412b0, T::fma(s4, t_4ceb5, c4 * t_393f4)),
+            ),
         ),
     );
-    let t_57f0e = T::fma(-t_a87c0, t_fbd2f, t_29258 * t_fb47b);
-    let t_0849b = T::fma(
-        -t_a87c0,
-        t_80b9f,
-        T::fma(-t_57f0e, t_e42ba, t_de223 * t_00c9a),
+    let t_d9e79 = T::fma(
+        -t_7df93,
+        t_edda4,
+        T::fma(-t_5fe49, t_8e10d, T::fma(-t_aa7af, t_bdeee, t_aebb0 + t_8b1cf)),
     );
-    let t_965ee = T::fma(
-        -t_a87c0,
-        t_b2dc2,
-        T::fma(-t_57f0e, t_7066b, T::fma(-t_0849b, t_f0fc3, t_5b73c * t_b8fba)),
-    );
-    let t_ad49d = T::fma(
-        -t_a87c0,
-        t_71ba9,
+    let t_23b3f = T::fma(
+        -t_d9e79,
+        t_f75a8,
         T::fma(
-            -t_57f0e,
-            t_2fabc,
-            T::fma(-t_0849b, t_f6f8c, T::fma(-t_965ee, t_63a0e, t_fcd3e * t_e0744)),
+            -t_7df93,
+            t_bbeb2,
+            T::fma(-t_5fe49, t_9122d, T::fma(-t_aa7af, t_65fc8, t_89041 + t_e2835)),
         ),
     );
-    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #573a492c
+    let t_a3e5c = T::fma(
+        -t_23b3f,
+        t_5eb4d,
+        T::fma(
+            -t_d9e79,
+            t_3a30b,
+            T::fma(
+                -t_7df93,
+                t_fe69d,
+                T::fma(
+                    -t_5fe49,
+                    t_94e9c,
+                    T::fma(
+                        -t_aa7af,
+                        t_d00c2,
+                        T::fma(
+                            -k0_033,
+                            t_3def5,
+                            t_fc383 + t_107c9 + t_e1600 + t_81fdb + t_65549,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f2b5e = T::fma(-t_a3e5c, t_7e9eb, t_616d8 * t_23b3f);
+    let t_a8ac6 = T::fma(
+        -t_a3e5c,
+        t_57b9f,
+        T::fma(-t_f2b5e, t_f75a8, t_6a021 * t_d9e79),
+    );
+    let t_fc995 = T::fma(
+        -t_a3e5c,
+        t_a418c,
+        T::fma(-t_f2b5e, t_bbeb2, T::fma(-t_a8ac6, t_edda4, t_23f9d * t_7df93)),
+    );
+    let t_6be92 = T::fma(
+        -t_a3e5c,
+        t_16e4d,
+        T::fma(
+            -t_f2b5e,
+            t_9122d,
+            T::fma(-t_a8ac6, t_8e10d, T::fma(-t_fc995, t_229a0, t_2e1cd * t_5fe49)),
+        ),
+    );
+    // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e8efc11
+    let dqdd_dqd_5 = T::fma(
+        -t_a3e5c,
+        t_189bd,
+        T::fma(
+            -t_f2b5e,
+            t_65fc8,
+            T::fma(
+                -t_a8ac6,
+                t_bdeee,
+                T::fma(-t_fc995, t_1bb44, T::fma(-t_6be92, t_74da0, t_9e25f * t_aa7af)),
+            ),
+        ),
+    );
+    let t_0ad61 = k0_01 * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
+    let t_c4994 = k2 * t_0182f;
+    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
+    let t_697fc = T::fma(
+        -k0_00099,
+        t_c8649,
+        T::fma(
+            k0_022999999999999993,
+            t_bbe9a,
+            T::fma(
+                k0_0004,
+                t_6cf28,
+                T::fma(
+                    k0_00002,
+                    t_6cf28,
+                    (-k0_1) * T::fma(k0_476, t_c8649, t_0ad61 + t_c4994),
+                ),
+            ),
+        ),
+    );
+    let t_e8679 = t_0ad61 + t_c4994;
+    let t_7174f = T::fma(
+        k0_052000000000000005,
+        t_c8a3c,
+        T::fma(
+            -k0_0020800000000000003,
+            t_c8649,
+            T::fma(
+                k0_00084,
+                t_bbe9a,
+                T::fma(
+                    k0_009000000000000005,
+                    t_0bf09,
+                    k5 * T::fma(-k0_01, t_e8679, (-k0_476) * t_10992),
+                ),
+            ),
+        ),
+    );
+    let t_4917f = T::fma(-s6, t_7174f, c6 * t_697fc);
+    let t_bc870 = s5 * t_4917f;
+    let t_4d788 = k5 * t_10992;
+    let t_19457 = T::fma(-k0_2, t_b69f4, (-k2 * c6) * t_4d788);
+    let t_652d7 = T::fma(-t_e8679, t_79ed3f, (-c5) * t_19457);
+    let t_ce275 = T::fma(-k0_2, t_1d1f1, k2 * s6 * t_4d788);
+    let t_e6849 = T::fma(-c4, t_ce275, (-s4) * t_652d7);
+    let t_3c8d5 = T::fma(-k0_035, t_e6849, -t_bc870);
+    let t_b7244 = -s6 * t_697fc;
+    let t_1b57e = -c6 * t_7174f;
+    let t_f970d = t_b7244 + t_1b57e;
+    let t_c5645 = T::fma(k0_67, t_e6849, T::fma(-s4, t_f970d, (-c4 * c5) * t_4917f));
+    let t_95a61 = T::fma(
+        -k0_26,
+        t_e6849,
+        T::fma(
+            -c2,
+            T::fma(-t_2aa3b, t_3c8d5, t_e003f * t_c5645),
+            s2 * T::fma(-k0_68, t_e6849, T::fma(t_2aa3b, t_c5645, t_e003f * t_3c8d5)),
+        ),
+    );
+    let t_e55de = T::fma(-s5, t_19457, t_e8679 * t_18270);
+    let t_4c103 = T::fma(-s4, t_ce275, c4 * t_652d7);
+    let t_341b0 = T::fma(
+        -t_95a61,
+        t_74da0,
+        (-k0_68) * T::fma(t_2aa3b, t_4c103, t_e003f * t_e55de),
+    );
+    let t_a39d7 = T::fma(
+        -t_341b0,
+        t_229a0,
+        T::fma(
+            -t_95a61,
+            t_1bb44,
+            T::fma(
+                -k0_035,
+                t_e55de,
+                T::fma(k0_67, t_4c103, T::fma(-t_4917f, t_0d988, c4 * t_f970d)),
+            ),
+        ),
+    );
+    let t_11e19 = T::fma(
+        -t_a39d7,
+        t_edda4,
+        T::fma(-t_341b0, t_8e10d, T::fma(-t_95a61, t_bdeee, t_bc870)),
+    );
+    let t_441d5 = T::fma(
+        -t_11e19,
+        t_f75a8,
+        T::fma(
+            -t_a39d7,
+            t_bbeb2,
+            T::fma(-t_341b0, t_9122d, T::fma(-t_95a61, t_65fc8, t_b7244 + t_1b57e)),
+        ),
+    );
+    let t_8f3f3 = T::fma(
+        -t_441d5,
+        t_5eb4d,
+        T::fma(
+            -t_11e19,
+            t_3a30b,
+            T::fma(-t_a39d7, t_fe69d, T::fma(-t_341b0, t_94e9c, (-t_95a61) * t_d00c2)),
+        ),
+    );
+    let t_15f04 = T::fma(-t_8f3f3, t_7e9eb, t_616d8 * t_441d5);
+    let t_0a5e0 = T::fma(
+        -t_8f3f3,
+        t_57b9f,
+        T::fma(-t_15f04, t_f75a8, t_6a021 * t_11e19),
+    );
+    let t_1b165 = T::fma(
+        -t_8f3f3,
+        t_a418c,
+        T::fma(-t_15f04, t_bbeb2, T::fma(-t_0a5e0, t_edda4, t_23f9d * t_a39d7)),
+    );
+    let t_7aa9d = T::fma(
+        -t_8f3f3,
+        t_16e4d,
+        T::fma(
+            -t_15f04,
+            t_9122d,
+            T::fma(-t_0a5e0, t_8e10d, T::fma(-t_1b165, t_229a0, t_2e1cd * t_341b0)),
+        ),
+    );
+    // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #686e73b8
     let dqdd_dqd_6 = T::fma(
-        -t_a87c0,
-        t_cfbd1,
+        -t_8f3f3,
+        t_189bd,
         T::fma(
-            -t_57f0e,
-            t_75b16,
+            -t_15f04,
+            t_65fc8,
             T::fma(
-                -t_0849b,
-                t_a17d6,
-                T::fma(-t_965ee, t_f5ede, T::fma(-t_ad49d, t_6ec01, t_41639 * t_370da)),
+                -t_0a5e0,
+                t_bdeee,
+                T::fma(-t_1b165, t_1bb44, T::fma(-t_7aa9d, t_74da0, t_9e25f * t_95a61)),
             ),
         ),
     );
-    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #f16353e9
-    let dqdd_dqd_7 = t_8af32;
-    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #1c2cd64c
-    let dqdd_dqd_8 = t_e4378;
-    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #56a28ee0
-    let dqdd_dqd_9 = t_17261;
-    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #f2872497
-    let dqdd_dqd_10 = t_3b9db;
-    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #47fba51c
-    let dqdd_dqd_11 = t_53903;
-    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #2b8b8a4f
-    let dqdd_dqd_12 = t_ad49d;
-    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #f018eefb
-    let dqdd_dqd_13 = t_2e84e;
-    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #7d223687
-    let dqdd_dqd_14 = t_28785;
-    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #215dcfb3
-    let dqdd_dqd_15 = t_81f33;
-    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #ff0d3fd2
-    let dqdd_dqd_16 = t_7b0db;
-    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #6bf4eb28
-    let dqdd_dqd_17 = t_d39a4;
-    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #8f6ce9e7
-    let dqdd_dqd_18 = t_965ee;
-    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #0ce3fc9d
-    let dqdd_dqd_19 = t_639f9;
-    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #58b5e5d6
-    let dqdd_dqd_20 = t_5986b;
-    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #3dfcf13a
-    let dqdd_dqd_21 = t_8fb1e;
-    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #2e8376fa
-    let dqdd_dqd_22 = t_68ed6;
-    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #2e0627dd
-    let dqdd_dqd_23 = t_3d819;
-    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #defc6e57
-    let dqdd_dqd_24 = t_0849b;
-    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #2ed9f952
-    let dqdd_dqd_25 = t_3de89;
-    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #776cf7d4
-    let dqdd_dqd_26 = t_98015;
-    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #ea5ba3ae
-    let dqdd_dqd_27 = t_9e754;
-    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #37afad1a
-    let dqdd_dqd_28 = t_a4cba;
-    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #a479bd63
-    let dqdd_dqd_29 = t_cba70;
-    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #899f7126
-    let dqdd_dqd_30 = t_57f0e;
-    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #8ade4593
-    let dqdd_dqd_31 = t_1ca83 * t_395f2;
-    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #3b5a849e
-    let dqdd_dqd_32 = t_1ca83 * t_30901;
-    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #947cedf5
-    let dqdd_dqd_33 = t_1ca83 * t_4c0b0;
-    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #3b86b370
-    let dqdd_dqd_34 = t_1ca83 * t_d9908;
-    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #c43c7764
-    let dqdd_dqd_35 = t_1ca83 * t_d9a9c2;
-    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, ∂ of the Newton–Euler τ · value #0bc5d14d
-    let dqdd_dqd_36 = t_1ca83 * t_a87c0;
-    let t_0b6d6 = T::fma(t_6ec01, t_63a0e, -t_f5ede);
-    let t_d684c = T::fma(-t_0b6d6, t_f0fc3, T::fma(t_6ec01, t_f6f8c, -t_a17d6));
-    let t_ed49b = T::fma(
-        -t_d684c,
-        t_e42ba,
-        T::fma(-t_0b6d6, t_7066b, T::fma(t_6ec01, t_2fabc, -t_75b16)),
+    // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9f0fdf09
+    let dqdd_dqd_7 = t_296fa;
+    // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1c2cd64c
+    let dqdd_dqd_8 = t_ba9a6;
+    // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #56a28ee0
+    let dqdd_dqd_9 = t_54e3f;
+    // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f2872497
+    let dqdd_dqd_10 = t_34e8f;
+    // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #256b45ea
+    let dqdd_dqd_11 = t_6be92;
+    // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c33ada08
+    let dqdd_dqd_12 = t_7aa9d;
+    // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9b1c878c
+    let dqdd_dqd_13 = t_1579e;
+    // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #7d223687
+    let dqdd_dqd_14 = t_4dc12;
+    // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #215dcfb3
+    let dqdd_dqd_15 = t_87290;
+    // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ff0d3fd2
+    let dqdd_dqd_16 = t_aca23;
+    // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #764275ba
+    let dqdd_dqd_17 = t_fc995;
+    // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c4d5f971
+    let dqdd_dqd_18 = t_1b165;
+    // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d8a03617
+    let dqdd_dqd_19 = t_af23f;
+    // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #58b5e5d6
+    let dqdd_dqd_20 = t_884ee;
+    // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3dfcf13a
+    let dqdd_dqd_21 = t_bab8d;
+    // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #2e8376fa
+    let dqdd_dqd_22 = t_f434b;
+    // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #92907d4b
+    let dqdd_dqd_23 = t_a8ac6;
+    // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3e608ad
+    let dqdd_dqd_24 = t_0a5e0;
+    // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b06e080d
+    let dqdd_dqd_25 = t_d1c68;
+    // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #776cf7d4
+    let dqdd_dqd_26 = t_93f9b;
+    // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ea5ba3ae
+    let dqdd_dqd_27 = t_944fa;
+    // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #37afad1a
+    let dqdd_dqd_28 = t_8b847;
+    // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9ba004cc
+    let dqdd_dqd_29 = t_f2b5e;
+    // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8b478f6f
+    let dqdd_dqd_30 = t_15f04;
+    // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb10009b
+    let dqdd_dqd_31 = t_4794d * t_fe360;
+    // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b5a849e
+    let dqdd_dqd_32 = t_4794d * t_5f994;
+    // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #947cedf5
+    let dqdd_dqd_33 = t_4794d * t_6721b;
+    // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #3b86b370
+    let dqdd_dqd_34 = t_4794d * t_e54a5;
+    // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #98fe685c
+    let dqdd_dqd_35 = t_4794d * t_a3e5c;
+    // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #73d052bc
+    let dqdd_dqd_36 = t_4794d * t_8f3f3;
+    let t_763df = T::fma(t_74da0, t_229a0, -t_1bb44);
+    let t_75ed5 = T::fma(-t_763df, t_edda4, T::fma(t_74da0, t_8e10d, -t_bdeee));
+    let t_d43b4 = T::fma(
+        -t_75ed5,
+        t_f75a8,
+        T::fma(-t_763df, t_bbeb2, T::fma(t_74da0, t_9122d, -t_65fc8)),
     );
-    let t_f3efa = T::fma(
-        -t_ed49b,
-        t_db2a8,
+    let t_2943f = T::fma(
+        -t_d43b4,
+        t_5eb4d,
         T::fma(
-            -t_d684c,
-            t_b4e62,
-            T::fma(-t_0b6d6, t_acae1, T::fma(t_6ec01, t_7717e, -t_5d51e)),
+            -t_75ed5,
+            t_3a30b,
+            T::fma(-t_763df, t_fe69d, T::fma(t_74da0, t_94e9c, -t_d00c2)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #e12c6a4c
     let minv_1 = T::fma(
-        t_1ca83,
-        t_f3efa * t_f3efa,
+        t_4794d,
+        t_2943f * t_2943f,
         T::fma(
-            t_29258,
-            t_ed49b * t_ed49b,
+            t_616d8,
+            t_d43b4 * t_d43b4,
             T::fma(
-                t_de223,
-                t_d684c * t_d684c,
+                t_6a021,
+                t_75ed5 * t_75ed5,
                 T::fma(
-                    t_5b73c,
-                    t_0b6d6 * t_0b6d6,
-                    T::fma(t_8b207 * t_fcd3e, t_41639 * t_41639, t_41639),
+                    t_23f9d,
+                    t_763df * t_763df,
+                    T::fma(t_bc21b * t_2e1cd, t_9e25f * t_9e25f, t_9e25f),
                 ),
             ),
         ),
     );
-    let t_74b2e = t_5b73c * t_63a0e;
-    let t_03978 = T::fma(t_63a0e, t_f0fc3, -t_f6f8c);
-    let t_532ba = t_de223 * t_03978;
-    let t_e2b02 = T::fma(-t_03978, t_e42ba, T::fma(t_63a0e, t_7066b, -t_2fabc));
-    let t_faaca = t_29258 * t_ed49b;
-    let t_cfe1a = T::fma(
-        -t_e2b02,
-        t_db2a8,
-        T::fma(-t_03978, t_b4e62, T::fma(t_63a0e, t_acae1, -t_7717e)),
+    let t_2e4d0 = t_23f9d * t_229a0;
+    let t_a5262 = T::fma(t_229a0, t_edda4, -t_8e10d);
+    let t_4db02 = t_6a021 * t_a5262;
+    let t_37075 = T::fma(-t_a5262, t_f75a8, T::fma(t_229a0, t_bbeb2, -t_9122d));
+    let t_595dc = t_616d8 * t_d43b4;
+    let t_8c711 = T::fma(
+        -t_37075,
+        t_5eb4d,
+        T::fma(-t_a5262, t_3a30b, T::fma(t_229a0, t_fe69d, -t_94e9c)),
     );
-    let t_90056 = t_1ca83 * t_f3efa;
+    let t_53c72 = t_4794d * t_2943f;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c1b1c27
     let minv_2 = T::fma(
-        t_cfe1a,
-        t_90056,
+        t_8c711,
+        t_53c72,
         T::fma(
-            t_e2b02,
-            t_faaca,
-            T::fma(t_d684c, t_532ba, T::fma(-t_0b6d6, t_74b2e, (-t_fcd3e) * t_6ec01)),
+            t_37075,
+            t_595dc,
+            T::fma(t_75ed5, t_4db02, T::fma(-t_763df, t_2e4d0, (-t_2e1cd) * t_74da0)),
         ),
     );
-    let t_260e9 = t_de223 * t_f0fc3;
-    let t_0649f = T::fma(t_f0fc3, t_e42ba, -t_7066b);
-    let t_6922b = T::fma(-t_0649f, t_db2a8, T::fma(t_f0fc3, t_b4e62, -t_acae1));
+    let t_63e82 = t_6a021 * t_edda4;
+    let t_33b58 = T::fma(t_edda4, t_f75a8, -t_bbeb2);
+    let t_f767e = T::fma(-t_33b58, t_5eb4d, T::fma(t_edda4, t_3a30b, -t_fe69d));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #6c3ac991
     let minv_3 = T::fma(
-        t_6922b,
-        t_90056,
-        T::fma(t_0649f, t_faaca, T::fma(-t_d684c, t_260e9, t_5b73c * t_0b6d6)),
+        t_f767e,
+        t_53c72,
+        T::fma(t_33b58, t_595dc, T::fma(-t_75ed5, t_63e82, t_23f9d * t_763df)),
     );
-    let t_ed0cc = t_29258 * t_e42ba;
-    let t_8d3ee = T::fma(t_e42ba, t_db2a8, -t_b4e62);
+    let t_97895 = t_616d8 * t_f75a8;
+    let t_164e8 = T::fma(t_f75a8, t_5eb4d, -t_3a30b);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #009a1f8c
-    let minv_4 = T::fma(t_8d3ee, t_90056, T::fma(-t_ed49b, t_ed0cc, t_de223 * t_d684c));
+    let minv_4 = T::fma(t_164e8, t_53c72, T::fma(-t_d43b4, t_97895, t_6a021 * t_75ed5));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #38ff7281
-    let minv_5 = T::fma(-t_f3efa, t_fbd2f, t_faaca);
+    let minv_5 = T::fma(-t_2943f, t_7e9eb, t_595dc);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #bd311b80
-    let minv_6 = t_90056;
+    let minv_6 = t_53c72;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #1d08452d
     let minv_7 = T::fma(
-        t_1ca83,
-        t_cfe1a * t_cfe1a,
+        t_4794d,
+        t_8c711 * t_8c711,
         T::fma(
-            t_29258,
-            t_e2b02 * t_e2b02,
+            t_616d8,
+            t_37075 * t_37075,
             T::fma(
-                t_de223,
-                t_03978 * t_03978,
-                T::fma(t_df3a2 * t_5b73c, t_fcd3e * t_fcd3e, t_fcd3e),
+                t_6a021,
+                t_a5262 * t_a5262,
+                T::fma(t_ea1e4 * t_23f9d, t_2e1cd * t_2e1cd, t_2e1cd),
             ),
         ),
     );
-    let t_75a42 = t_29258 * t_e2b02;
-    let t_3c4a9 = t_1ca83 * t_cfe1a;
+    let t_af608 = t_616d8 * t_37075;
+    let t_c0fb1 = t_4794d * t_8c711;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #80e857ef
     let minv_8 = T::fma(
-        t_6922b,
-        t_3c4a9,
-        T::fma(t_0649f, t_75a42, T::fma(-t_03978, t_260e9, -t_74b2e)),
+        t_f767e,
+        t_c0fb1,
+        T::fma(t_33b58, t_af608, T::fma(-t_a5262, t_63e82, -t_2e4d0)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b3e837e0
-    let minv_9 = T::fma(t_8d3ee, t_3c4a9, T::fma(-t_e2b02, t_ed0cc, t_532ba));
+    let minv_9 = T::fma(t_164e8, t_c0fb1, T::fma(-t_37075, t_97895, t_4db02));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4e20f725
-    let minv_10 = T::fma(-t_cfe1a, t_fbd2f, t_75a42);
+    let minv_10 = T::fma(-t_8c711, t_7e9eb, t_af608);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9ee9badf
-    let minv_11 = t_3c4a9;
+    let minv_11 = t_c0fb1;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f2567716
     let minv_12 = T::fma(
-        t_1ca83,
-        t_6922b * t_6922b,
+        t_4794d,
+        t_f767e * t_f767e,
         T::fma(
-            t_29258,
-            t_0649f * t_0649f,
-            T::fma(t_d61e6 * t_de223, t_5b73c * t_5b73c, t_5b73c),
+            t_616d8,
+            t_33b58 * t_33b58,
+            T::fma(t_28fa6 * t_6a021, t_23f9d * t_23f9d, t_23f9d),
         ),
     );
-    let t_48c39 = t_1ca83 * t_6922b;
+    let t_2006e = t_4794d * t_f767e;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #a0ffcde1
-    let minv_13 = T::fma(t_8d3ee, t_48c39, T::fma(-t_0649f, t_ed0cc, -t_260e9));
+    let minv_13 = T::fma(t_164e8, t_2006e, T::fma(-t_33b58, t_97895, -t_63e82));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fd011df2
-    let minv_14 = T::fma(-t_6922b, t_fbd2f, t_29258 * t_0649f);
+    let minv_14 = T::fma(-t_f767e, t_7e9eb, t_616d8 * t_33b58);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #458b9085
-    let minv_15 = t_48c39;
+    let minv_15 = t_2006e;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #b557eac4
     let minv_16 = T::fma(
-        t_1ca83,
-        t_8d3ee * t_8d3ee,
-        T::fma(t_58edd * t_29258, t_de223 * t_de223, t_de223),
+        t_4794d,
+        t_164e8 * t_164e8,
+        T::fma(t_754ed * t_616d8, t_6a021 * t_6a021, t_6a021),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #907225bc
-    let minv_17 = T::fma(-t_8d3ee, t_fbd2f, -t_ed0cc);
+    let minv_17 = T::fma(-t_164e8, t_7e9eb, -t_97895);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #16271afe
-    let minv_18 = t_1ca83 * t_8d3ee;
+    let minv_18 = t_4794d * t_164e8;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #27f426b3
-    let minv_19 = T::fma(t_74667 * t_1ca83, t_29258 * t_29258, t_29258);
+    let minv_19 = T::fma(t_d0386 * t_4794d, t_616d8 * t_616d8, t_616d8);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #154639f9
-    let minv_20 = -t_fbd2f;
+    let minv_20 = -t_7e9eb;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f5ce169f
-    let minv_21 = t_1ca83;
+    let minv_21 = t_4794d;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #8e41da91
-    let d_1 = t_a373f;
+    let d_1 = t_1e575;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #1d0f0667
-    let d_2 = t_9e01c;
+    let d_2 = t_1a4a7;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #04be6c4a
-    let d_3 = t_de0a3;
+    let d_3 = t_a2ee2;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #972867e8
-    let d_4 = t_0019e;
+    let d_4 = t_04fa0;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #91387f19
-    let d_5 = t_b91d9;
+    let d_5 = t_00213;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #da7513cc
-    let d_6 = t_a5a05;
+    let d_6 = t_7cf19;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

@@ -41,7 +41,9 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k0_008 = T::splat(0.008);
     let k0_009000000000000001 = T::splat(0.009000000000000001);
     let k0_009000000000000005 = T::splat(0.009000000000000005);
+    let k0_009999999999999998 = T::splat(0.009999999999999998);
     let k0_01 = T::splat(0.01);
+    let k0_010000000000000002 = T::splat(0.010000000000000002);
     let k0_012 = T::splat(0.012);
     let k0_016 = T::splat(0.016);
     let k0_02 = T::splat(0.02);
@@ -54,6 +56,7 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k0_035 = T::splat(0.035);
     let k0_04 = T::splat(0.04);
     let k0_042 = T::splat(0.042);
+    let k0_04999999999999999 = T::splat(0.04999999999999999);
     let k0_05 = T::splat(0.05);
     let k0_052000000000000005 = T::splat(0.052000000000000005);
     let k0_06 = T::splat(0.06);
@@ -62,13 +65,16 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k0_1 = T::splat(0.1);
     let k0_12 = T::splat(0.12);
     let k0_158 = T::splat(0.158);
+    let k0_19999999999999996 = T::splat(0.19999999999999996);
     let k0_2 = T::splat(0.2);
+    let k0_20000000000000018 = T::splat(0.20000000000000018);
     let k0_238 = T::splat(0.238);
     let k0_24 = T::splat(0.24);
     let k0_24999999999999994 = T::splat(0.24999999999999994);
     let k0_25 = T::splat(0.25);
     let k0_26 = T::splat(0.26);
     let k0_27999999999999997 = T::splat(0.27999999999999997);
+    let k0_3 = T::splat(0.3);
     let k0_30000000000000004 = T::splat(0.30000000000000004);
     let k0_35 = T::splat(0.35);
     let k0_45 = T::splat(0.45);
@@ -79,8 +85,8 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k0_68 = T::splat(0.68);
     let k0_75 = T::splat(0.75);
     let k0_8 = T::splat(0.8);
+    let k1_0000000000000002 = T::splat(1.0000000000000002);
     let k1_2 = T::splat(1.2);
-    let k1_34 = T::splat(1.34);
     let k1_36 = T::splat(1.36);
     let k1_5 = T::splat(1.5);
     let k1_7000000000000002 = T::splat(1.7000000000000002);
@@ -88,6 +94,8 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k3 = T::splat(3.0);
     let k4 = T::splat(4.0);
     let k5 = T::splat(5.0);
+    let k5_2 = T::splat(5.2);
+    let k5_4 = T::splat(5.4);
     let k6 = T::splat(6.0);
     let k6_2 = T::splat(6.2);
     let k9_80665 = T::splat(9.80665);
@@ -99,552 +107,460 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
     let k40 = T::splat(40.0);
     let k50 = T::splat(50.0);
     let k74 = T::splat(74.0);
-    // ∂τ1/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ1/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_1 = k0;
-    let t_dff3d = s2 * c3;
-    let t_beee6 = c2 * s3;
-    let t_1f990 = -t_dff3d + t_beee6;
-    let t_1dcc9 = k0_0225 * qdd3;
-    let t_169bd = qdd3 * c4;
-    let t_4858f = c2 * c3;
-    let t_0861b = s2 * s3;
-    let t_e003f = t_4858f + t_0861b;
-    let t_685a6 = qdd1 * c2;
-    let t_8adc8 = qd1 * s2 * qd2;
-    let t_f00e6 = t_685a6 - t_8adc8;
-    let t_3b0fb = t_e003f * t_f00e6;
-    let t_6916c = qdd1 * s2;
-    let t_261eb = qd1 * c2 * qd2;
-    let t_aa6c3 = -t_6916c - t_261eb;
-    let t_67609 = t_1f990 * t_aa6c3;
-    let t_df17e = -qd2 + qd3;
-    let t_97028 = -s2 * t_e003f;
-    let t_1dbf3 = T::fma(-c2, t_1f990, t_97028);
-    let t_f8943 = t_df17e * t_1dbf3;
-    let t_f968c = qd1 * t_f8943;
-    let t_2add2 = t_3b0fb + t_67609 + t_f968c;
-    let t_6bbc5 = s4 * t_2add2;
-    let t_02eae = qd3 * s4;
-    let t_f27a0 = c2 * t_e003f;
-    let t_bd2a7 = s2 * t_1f990;
-    let t_c0799 = t_f27a0 - t_bd2a7;
-    let t_3699c = qd1 * t_c0799;
-    let t_d0537 = c4 * t_3699c;
-    let t_54cdb = -t_02eae + t_d0537;
-    let t_dac24 = qd4 * t_54cdb;
-    let t_c702c = t_169bd + qdd5 + t_6bbc5 + t_dac24;
-    let t_60004 = c6 * t_c702c;
-    let t_483c3 = qdd3 * s4;
-    let t_6ad9b = c4 * t_2add2;
-    let t_e8c41 = qd3 * c4;
-    let t_b232b = s4 * t_c0799;
-    let t_239e2 = qd1 * t_b232b;
-    let t_46fb7 = -t_e8c41 - t_239e2;
-    let t_b7885 = qd4 * t_46fb7;
-    let t_d464a = -t_483c3 + t_6ad9b + t_b7885;
-    let t_e20cd = c5 * t_d464a;
-    let t_cc457 = t_aa6c3 * t_e003f;
-    let t_e6f65 = t_f00e6 * t_1f990;
-    let t_befa5 = t_df17e * t_3699c;
-    let t_cd9cc = t_cc457 - t_e6f65 + qdd4 - t_befa5;
-    let t_78706 = s5 * t_cd9cc;
-    let t_fa57a = qd1 * t_1dbf3;
-    let t_229a7 = qd4 + t_fa57a;
-    let t_ca5b0 = c5 * t_229a7;
-    let t_98cb7 = s5 * t_54cdb;
-    let t_1c0f1 = -t_ca5b0 + t_98cb7;
-    let t_9ca3a = qd5 * t_1c0f1;
-    let t_fda1d = -t_e20cd - t_78706 + t_9ca3a;
-    let t_cf229 = s6 * t_fda1d;
-    let t_3116b = c5 * t_54cdb;
-    let t_5c063 = s5 * t_229a7;
-    let t_c02e7 = -t_3116b - t_5c063;
-    let t_00e04 = c6 * t_c02e7;
-    let t_000db = t_e8c41 + qd5 + t_239e2;
-    let t_44763 = s6 * t_000db;
-    let t_d29cb = t_00e04 + t_44763;
-    let t_9580d = -qd6 * t_d29cb;
-    let t_cdf89 = qd6 + t_ca5b0 - t_98cb7;
-    let t_d4f11 = T::fma(t_d29cb, t_cdf89, t_60004 - t_cf229 + t_9580d);
-    let t_1fea2 = qd3 * qd3;
+    let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
     let t_b7ded = qd1 * qd1;
-    let t_42572 = s2 * k0_26 * t_b7ded;
-    let t_c26cb = k9_80665 * c2;
     let t_6d34d = s2 * s2;
     let t_5444b = k0_68 * T::fma(-t_b7ded, t_6d34d, -qd2 * qd2);
-    let t_8f364 = -t_42572 + t_c26cb + t_5444b;
-    let t_17db2 = t_e003f * t_8f364;
-    let t_b371f = -k9_80665 * s2;
+    let t_1e6ca = c2 * c2;
+    let t_56988 = T::fma(k0_68 * t_b7ded, t_6d34d - t_1e6ca, t_5444b);
+    let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_e78cf = c2 * t_b7ded;
-    let t_2ef19 = -k0_26 * t_e78cf;
+    let t_5662f = k0_26 * t_e78cf;
+    let t_ced3d = -k1_36 * s2;
+    let t_6fa5c = (t_ced3d - k0_26) * t_e78cf;
     let t_4535b = k0_68 * T::fma(-s2, t_e78cf, qdd2);
-    let t_f3cf8 = t_b371f + t_2ef19 + t_4535b;
-    let t_c132a = t_1f990 * t_f3cf8;
-    let t_eb3bc = T::fma(-k0_035, t_fa57a, k0_67 * t_3699c);
-    let t_9532b = T::fma(
-        t_eb3bc,
-        t_fa57a,
-        T::fma(-k0_035, t_1fea2, T::fma(-k0_67, qdd3, t_17db2 + t_c132a)),
+    let t_c11f8 = T::fma(t_e003f, t_5662f + t_6fa5c - t_4535b, t_2aa3b * t_56988);
+    let t_685a6 = qdd1 * c2;
+    let t_8adc8 = qd1 * s2 * qd2;
+    let t_7d66d = k0_68 * T::fma(k2, t_8adc8, -t_685a6);
+    let t_371f3 = T::fma(s4, t_7d66d, c4 * t_c11f8);
+    let t_f5712 = T::fma(t_e003f, t_56988, t_2aa3b * (-t_5662f + t_4535b - t_6fa5c));
+    let t_40d09 = T::fma(-s5, t_f5712, (-c5) * t_371f3);
+    let t_1f7e8 = s4 * t_c11f8;
+    let t_8050c = c4 * t_7d66d;
+    let t_51d73 = t_1f7e8 - t_8050c;
+    let t_4baa9 = T::fma(s6, t_51d73, c6 * t_40d09);
+    let t_0efb3 = k6 * c6;
+    let t_4e2d1 = T::fma(-s6, t_40d09, c6 * t_51d73);
+    let t_fb025 = k6 * s6;
+    let t_6e6f3 = T::fma(k4, t_40d09, T::fma(-t_4e2d1, t_fb025, t_4baa9 * t_0efb3));
+    let t_6b606 = s5 * t_371f3;
+    let t_45be8 = c5 * t_f5712;
+    let t_30487 = -t_6b606 + t_45be8;
+    let t_6cfc9 = T::fma(k4, t_6b606 - t_45be8, (-k6) * t_30487);
+    let t_5aa9f = T::fma(k12, t_371f3, T::fma(s5, t_6cfc9, (-c5) * t_6e6f3));
+    let t_487e3 = -s4 * t_5aa9f;
+    let t_ae2aa = t_8050c - t_1f7e8;
+    let t_5bb13 = T::fma(
+        k12,
+        t_ae2aa,
+        T::fma(-t_4e2d1, t_0efb3, T::fma(-k4, t_51d73, (-t_4baa9) * t_fb025)),
     );
-    let t_db9c3 = c4 * t_9532b;
+    let t_249db = -c4 * t_5bb13;
+    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
+    let t_78cd3 = k0_68 * t_77b87;
+    let t_236a2 = k25 * t_78cd3;
+    let t_6916c = qdd1 * s2;
+    let t_01dce = qd1 * c2;
+    let t_29d67 = qd2 * t_01dce;
+    let t_8beb5 = T::fma(-k2, t_29d67, -t_6916c);
+    let t_b565e = k40 * T::fma(k0_02, t_8beb5, (-k0_35) * t_77b87);
+    let t_1dcc9 = k0_0225 * qdd3;
+    let t_169bd = qdd3 * c4;
+    let t_f00e6 = t_685a6 - t_8adc8;
+    let t_3b0fb = t_e003f * t_f00e6;
+    let t_6a699 = -t_6916c - t_29d67;
+    let t_eb7b6 = t_2aa3b * t_6a699;
+    let t_df17e = -qd2 + qd3;
+    let t_0128c = T::fma(-c2, t_2aa3b, (-s2) * t_e003f);
+    let t_6765f = qd1 * t_0128c;
+    let t_22637 = t_df17e * t_6765f;
+    let t_56f1d = t_3b0fb + t_eb7b6 + t_22637;
+    let t_eebd0 = s4 * t_56f1d;
+    let t_02eae = qd3 * s4;
+    let t_f27a0 = c2 * t_e003f;
+    let t_bea54 = s2 * t_2aa3b;
+    let t_5c386 = t_f27a0 - t_bea54;
+    let t_85bd6 = qd1 * t_5c386;
+    let t_602b1 = c4 * t_85bd6;
+    let t_25616 = -t_02eae + t_602b1;
+    let t_f66c4 = qd4 * t_25616;
+    let t_1ff6d = t_169bd + qdd5 + t_eebd0 + t_f66c4;
+    let t_3701a = c6 * t_1ff6d;
+    let t_483c3 = qdd3 * s4;
+    let t_4dc64 = c4 * t_56f1d;
+    let t_e8c41 = qd3 * c4;
+    let t_1d27f = s4 * t_5c386;
+    let t_b6534 = qd1 * t_1d27f;
+    let t_a078e = -t_e8c41 - t_b6534;
+    let t_55942 = qd4 * t_a078e;
+    let t_de8e2 = -t_483c3 + t_4dc64 + t_55942;
+    let t_4a2ca = c5 * t_de8e2;
+    let t_c9960 = t_6a699 * t_e003f;
+    let t_0a76c = t_f00e6 * t_2aa3b;
+    let t_d9802 = t_df17e * t_85bd6;
+    let t_01eb2 = t_c9960 - t_0a76c + qdd4 - t_d9802;
+    let t_9c22b = s5 * t_01eb2;
+    let t_1b83c = s5 * t_25616;
+    let t_5ac7d = qd4 + t_6765f;
+    let t_fa366 = c5 * t_5ac7d;
+    let t_20fb2 = t_1b83c - t_fa366;
+    let t_8da62 = qd5 * t_20fb2;
+    let t_82f47 = -t_4a2ca - t_9c22b + t_8da62;
+    let t_efcb2 = s6 * t_82f47;
+    let t_b1240 = c5 * t_25616;
+    let t_16605 = s5 * t_5ac7d;
+    let t_3def5 = -t_b1240 - t_16605;
+    let t_d6fe1 = c6 * t_3def5;
+    let t_a5b74 = t_e8c41 + qd5 + t_b6534;
+    let t_1c6c1 = s6 * t_a5b74;
+    let t_0bf09 = t_d6fe1 + t_1c6c1;
+    let t_26b8e = qd6 * t_0bf09;
+    let t_c8649 = qd6 - t_1b83c + t_fa366;
+    let t_098bc = t_0bf09 * t_c8649;
+    let t_12e95 = t_3701a - t_efcb2 - t_26b8e + t_098bc;
+    let t_1fea2 = qd3 * qd3;
+    let t_2bdd3 = k0_26 * s2;
+    let t_c26cb = k9_80665 * c2;
+    let t_8d7e6 = T::fma(-t_b7ded, t_2bdd3, t_c26cb + t_5444b);
+    let t_1f367 = t_e003f * t_8d7e6;
+    let t_b371f = -k9_80665 * s2;
+    let t_dbdaa = t_b371f - t_5662f + t_4535b;
+    let t_b4aa3 = t_2aa3b * t_dbdaa;
+    let t_e3aa1 = T::fma(-k0_035, t_6765f, k0_67 * t_85bd6);
+    let t_34558 = t_6765f * t_e3aa1;
+    let t_d3af7 = T::fma(
+        -k0_035,
+        t_1fea2,
+        T::fma(-k0_67, qdd3, t_1f367 + t_b4aa3 + t_34558),
+    );
+    let t_a29ce = c4 * t_d3af7;
     let t_1790c = k0_26 * qdd1;
-    let t_557b2 = T::fma(-k2, t_261eb, -t_6916c);
-    let t_0c1da = qd3 * t_3699c;
-    let t_1c98a = qd3 * t_1dbf3;
-    let t_83574 = qd1 * t_1c98a;
-    let t_4e8ef = T::fma(
+    let t_04b3b = qd3 * t_85bd6;
+    let t_2ea6d = t_c9960 - t_0a76c - t_d9802 - t_04b3b;
+    let t_3f305 = qd3 * t_6765f;
+    let t_ddc0d = -t_eb7b6 - t_3b0fb - t_3f305 - t_22637;
+    let t_90256 = T::fma(
         k0_67,
-        -t_67609 - t_3b0fb - t_83574 - t_f968c,
-        T::fma(
-            k0_035,
-            t_cc457 - t_e6f65 - t_befa5 - t_0c1da,
-            T::fma(k0_68, t_557b2, -t_1790c),
-        ),
+        t_ddc0d,
+        T::fma(k0_035, t_2ea6d, T::fma(k0_68, t_8beb5, -t_1790c)),
     );
-    let t_a4c32 = s4 * t_4e8ef;
-    let t_6ed0e = t_db9c3 + t_a4c32;
-    let t_1a465 = c5 * t_6ed0e;
+    let t_2e83f = s4 * t_90256;
+    let t_264cb = t_a29ce + t_2e83f;
+    let t_bed02 = c5 * t_264cb;
     let t_36b1f = k0_035 * qdd3;
     let t_535b3 = -k0_67 * t_1fea2;
-    let t_74302 = t_e003f * t_f3cf8;
-    let t_a1322 = -t_1f990 * t_8f364;
-    let t_bf1b4 = -t_eb3bc * t_3699c;
-    let t_f512c = t_36b1f + t_535b3 + t_74302 + t_a1322 + t_bf1b4;
-    let t_7cc1e = s5 * t_f512c;
-    let t_22398 = -t_1a465 - t_7cc1e;
-    let t_b3d09 = c6 * t_22398;
-    let t_b3221 = s4 * t_9532b;
-    let t_57bb1 = c4 * t_4e8ef;
-    let t_444ed = t_b3221 - t_57bb1;
-    let t_7799f = s6 * t_444ed;
-    let t_b3538 = t_60004 - t_cf229 + t_9580d;
-    let t_9f9a8 = s5 * t_d464a;
-    let t_658ae = c5 * t_cd9cc;
-    let t_55a2c = qd5 * t_c02e7;
-    let t_74c4f = qdd6 - t_9f9a8 + t_658ae + t_55a2c;
-    let t_0c6af = T::fma(-s6, t_c02e7, c6 * t_000db);
-    let t_2bde0 = T::fma(-k0_01, t_0c6af, (-k0_02) * t_d29cb);
-    let t_6b7a6 = t_0c6af * t_2bde0;
-    let t_db09a = k0_01 * t_cdf89;
-    let t_82401 = T::fma(-k0_08, t_d29cb, t_db09a);
-    let t_54e9a = T::fma(
-        -t_cdf89,
-        t_82401,
+    let t_53ad3 = t_e003f * t_dbdaa;
+    let t_84af8 = -t_2aa3b * t_8d7e6;
+    let t_88273 = -t_e3aa1 * t_85bd6;
+    let t_c8155 = t_36b1f + t_535b3 + t_53ad3 + t_84af8 + t_88273;
+    let t_4374b = s5 * t_c8155;
+    let t_3b0f9 = -t_bed02 - t_4374b;
+    let t_42792 = c6 * t_3b0f9;
+    let t_e8e5d = s4 * t_d3af7;
+    let t_51c03 = c4 * t_90256;
+    let t_a9184 = t_e8e5d - t_51c03;
+    let t_b1b60 = s6 * t_a9184;
+    let t_773bc = t_3701a - t_efcb2 - t_26b8e;
+    let t_0a31b = k0_08 * t_773bc;
+    let t_f058b = s5 * t_de8e2;
+    let t_63e80 = c5 * t_01eb2;
+    let t_06206 = qd5 * t_3def5;
+    let t_1ee61 = qdd6 - t_f058b + t_63e80 + t_06206;
+    let t_bbe9a = T::fma(-s6, t_3def5, c6 * t_a5b74);
+    let t_32c14 = -k0_02 * t_0bf09;
+    let t_72d9e = k0_01 * t_bbe9a;
+    let t_6e0e8 = t_32c14 - t_72d9e;
+    let t_10992 = k0_01 * t_c8649;
+    let t_f9614 = k0_08 * t_0bf09;
+    let t_89463 = t_10992 - t_f9614;
+    let t_33897 = T::fma(
+        -t_c8649,
+        t_89463,
         T::fma(
-            k0_02,
-            t_74c4f,
-            T::fma(k0_08, t_b3538, T::fma(k0_158, t_d4f11, t_b3d09 + t_7799f + t_6b7a6)),
+            t_bbe9a,
+            t_6e0e8,
+            T::fma(k0_02, t_1ee61, T::fma(k0_158, t_12e95, t_42792 + t_b1b60 + t_0a31b)),
         ),
     );
-    let t_d008e = qd6 * t_0c6af;
-    let t_66678 = s6 * t_c702c;
-    let t_58378 = c6 * t_fda1d;
-    let t_15b5a = T::fma(t_0c6af, t_cdf89, -t_d008e - t_66678 - t_58378);
-    let t_c07c4 = k0_158 * t_15b5a;
-    let t_84f25 = c6 * t_444ed;
-    let t_cf62e = -s6 * t_22398;
-    let t_dc2a5 = t_58378 + t_66678 + t_d008e;
-    let t_35563 = T::fma(k0_02, t_cdf89, k0_08 * t_0c6af);
-    let t_12384 = T::fma(
-        -t_d29cb,
-        t_2bde0,
+    let t_8ec2a = qd6 * t_bbe9a;
+    let t_8caaf = s6 * t_1ff6d;
+    let t_4e8c9 = c6 * t_82f47;
+    let t_b803c = T::fma(t_bbe9a, t_c8649, -t_8ec2a - t_8caaf - t_4e8c9);
+    let t_224c1 = k0_158 * t_b803c;
+    let t_813c2 = c6 * t_a9184;
+    let t_2e504 = -s6 * t_3b0f9;
+    let t_b542c = t_4e8c9 + t_8caaf + t_8ec2a;
+    let t_2bb0a = k0_08 * t_bbe9a;
+    let t_fe631 = -k0_02 * t_c8649;
+    let t_87fa0 = t_2bb0a - t_fe631;
+    let t_9238a = T::fma(
+        -t_0bf09,
+        t_6e0e8,
         T::fma(
-            t_cdf89,
-            t_35563,
-            T::fma(-k0_08, t_dc2a5, T::fma(k0_01, t_74c4f, t_c07c4 + t_84f25 + t_cf62e)),
+            t_c8649,
+            t_87fa0,
+            T::fma(-k0_08, t_b542c, T::fma(k0_01, t_1ee61, t_224c1 + t_813c2 + t_2e504)),
         ),
     );
-    let t_b9ee3 = k5 * T::fma(-k0_01, t_12384, (-k0_02) * t_54e9a);
-    let t_86490 = k0_04 * t_d29cb;
-    let t_f4de5 = k0_0004 * t_0c6af;
-    let t_00c46 = -k0_001 * t_cdf89;
-    let t_292a9 = k0_002 * t_d29cb;
-    let t_b7667 = k0_00002 * t_0c6af;
-    let t_55e00 = -k0_00004 * t_cdf89;
-    let t_914e1 = t_86490 + t_f4de5 + t_00c46 + t_292a9 + t_b7667 + t_55e00;
-    let t_7d6bf = t_0c6af * t_914e1;
-    let t_8724f = k0_0010400000000000001 * t_dc2a5;
-    let t_495d6 = k0_00045 * t_cdf89;
-    let t_73ee7 = k0_05 * t_0c6af;
-    let t_6d7fb = k0_0004 * t_d29cb;
-    let t_789c5 = k0_000044999999999999996 * t_cdf89;
-    let t_99aff = k0_002 * t_0c6af;
-    let t_12a83 = k0_00002 * t_d29cb;
-    let t_39596 = -t_495d6 - t_73ee7 - t_6d7fb - t_789c5 - t_99aff - t_12a83;
-    let t_08c21 = t_d29cb * t_39596;
-    let t_308d7 = -k0_000495 * t_b3538;
-    let t_e2d2d = -k0_033 * t_74c4f;
-    let t_88cb3 = k0_0003 * t_fda1d;
-    let t_87b13 = t_9f9a8 - t_658ae - t_55a2c;
-    let t_2ff4f = k0_03 * t_87b13;
-    let t_4c289 = k0_0003 * t_c702c;
-    let t_46ff2 = k0_03 * t_c02e7;
-    let t_2c8d6 = k0_0003 * t_1c0f1;
-    let t_71547 = -k0_0006 * t_000db;
-    let t_96692 = t_46ff2 + t_2c8d6 + t_71547;
-    let t_c1b96 = t_000db * t_96692;
-    let t_82e4b = -k0_0006 * t_c02e7;
-    let t_cc088 = k0_02 * t_000db;
-    let t_cfd5b = t_82e4b + t_2c8d6 + t_cc088;
-    let t_ec2e7 = -t_c02e7 * t_cfd5b;
-    let t_05edb = t_b9ee3 + t_7d6bf + t_8724f + t_08c21 + t_308d7 + t_e2d2d + t_88cb3
-        + t_2ff4f + t_4c289 + t_c1b96 + t_ec2e7;
-    let t_a981c = c5 * t_05edb;
-    let t_0d092 = -t_d29cb * t_d29cb - t_0c6af * t_0c6af;
-    let t_23bb3 = s5 * t_6ed0e;
-    let t_3037c = c5 * t_f512c;
-    let t_2757e = T::fma(
-        -t_0c6af,
-        t_35563,
+    let t_40c3c = k5 * T::fma(-k0_01, t_9238a, (-k0_02) * t_33897);
+    let t_7a2c9 = k0_0004 * t_bbe9a;
+    let t_bed27 = -k0_001 * t_c8649;
+    let t_aa2fc = k0_00002 * t_bbe9a;
+    let t_4d176 = -k0_00004 * t_c8649;
+    let t_057ef = T::fma(
+        k0_002,
+        t_0bf09,
+        T::fma(k0_04, t_0bf09, t_7a2c9 + t_bed27 + t_aa2fc + t_4d176),
+    );
+    let t_f5f81 = t_bbe9a * t_057ef;
+    let t_b67c2 = k0_000044999999999999996 * t_c8649;
+    let t_10729 = k0_00002 * t_0bf09;
+    let t_f8a18 = k0_00045 * t_c8649;
+    let t_02999 = k0_0004 * t_0bf09;
+    let t_b91fd = T::fma(
+        -k0_05,
+        t_bbe9a,
+        T::fma(-k0_002, t_bbe9a, -t_b67c2 - t_10729 - t_f8a18 - t_02999),
+    );
+    let t_6136a = t_0bf09 * t_b91fd;
+    let t_1e074 = -k0_000495 * t_773bc;
+    let t_1b527 = -k0_033 * t_1ee61;
+    let t_6d04d = k0_0010400000000000001 * t_b542c;
+    let t_ea7ac = k0_0003 * t_82f47;
+    let t_f9a30 = t_f058b - t_63e80 - t_06206;
+    let t_aa5cc = k0_03 * t_f9a30;
+    let t_db439 = k0_0003 * t_1ff6d;
+    let t_5fe64 = k0_0003 * t_20fb2;
+    let t_699a3 = -k0_0006 * t_a5b74;
+    let t_45ce5 = T::fma(k0_03, t_3def5, t_5fe64 + t_699a3);
+    let t_65e5c = t_a5b74 * t_45ce5;
+    let t_838cc = -k0_0006 * t_3def5;
+    let t_84a26 = T::fma(k0_02, t_a5b74, t_838cc + t_5fe64);
+    let t_cc90b = -t_3def5 * t_84a26;
+    let t_37582 = t_40c3c + t_f5f81 + t_6136a + t_1e074 + t_1b527 + t_6d04d + t_ea7ac
+        + t_aa5cc + t_db439 + t_65e5c + t_cc90b;
+    let t_ea7f7 = c5 * t_37582;
+    let t_cb56b = -t_0bf09 * t_0bf09 - t_bbe9a * t_bbe9a;
+    let t_e3eb1 = s5 * t_264cb;
+    let t_cd314 = c5 * t_c8155;
+    let t_ab8d8 = T::fma(
+        -t_bbe9a,
+        t_87fa0,
         T::fma(
-            t_d29cb,
-            t_82401,
+            t_0bf09,
+            t_89463,
             T::fma(
                 -k0_01,
-                t_b3538,
-                T::fma(-k0_02, t_dc2a5, T::fma(k0_158, t_0d092, -t_23bb3 + t_3037c)),
+                t_773bc,
+                T::fma(-k0_02, t_b542c, T::fma(k0_158, t_cb56b, -t_e3eb1 + t_cd314)),
             ),
         ),
     );
-    let t_b1e9e = k5 * T::fma(-k0_02, t_2757e, (-k0_238) * t_12384);
-    let t_9897b = -k0_001 * t_d29cb;
-    let t_38127 = k0_00045 * t_0c6af;
-    let t_61e76 = k0_03 * t_cdf89;
-    let t_7779c = -k0_00004 * t_d29cb;
-    let t_0a55f = k0_000044999999999999996 * t_0c6af;
-    let t_74d2f = k0_003 * t_cdf89;
-    let t_08649 = t_9897b + t_38127 + t_61e76 + t_7779c + t_0a55f + t_74d2f;
-    let t_fbace = t_0c6af * t_08649;
-    let t_3dd77 = k0_042 * t_dc2a5;
-    let t_d0cca = k0_00042 * t_b3538;
-    let t_a5cf0 = -k0_0010400000000000001 * t_74c4f;
-    let t_a1f9b = t_cdf89 * t_39596;
-    let t_541dc = T::fma(k0_02, t_15b5a, t_84f25 + t_cf62e);
-    let t_bb5be = T::fma(
+    let t_54f75 = k5 * T::fma(-k0_02, t_ab8d8, (-k0_238) * t_9238a);
+    let t_2db19 = -k0_001 * t_0bf09;
+    let t_71203 = k0_00045 * t_bbe9a;
+    let t_a3761 = k0_03 * t_c8649;
+    let t_9d5db = -k0_00004 * t_0bf09;
+    let t_b5231 = k0_000044999999999999996 * t_bbe9a;
+    let t_131d4 = k0_003 * t_c8649;
+    let t_b12ec = t_bbe9a * (t_2db19 + t_71203 + t_a3761 + t_9d5db + t_b5231 + t_131d4);
+    let t_e2a64 = t_c8649 * t_b91fd;
+    let t_9b590 = k0_00042 * t_773bc;
+    let t_2a589 = -k0_0010400000000000001 * t_1ee61;
+    let t_923ec = k0_042 * t_b542c;
+    let t_be341 = T::fma(k0_02, t_b803c, t_813c2 + t_2e504);
+    let t_ae7cf = T::fma(
         -k0_02,
-        t_541dc,
-        t_b1e9e + t_fbace + t_3dd77 + t_d0cca + t_a5cf0 + t_a1f9b,
+        t_be341,
+        t_54f75 + t_b12ec + t_e2a64 + t_9b590 + t_2a589 + t_923ec,
     );
-    let t_a2fda = c6 * t_bb5be;
-    let t_9cd44 = k5 * T::fma(-k0_01, t_2757e, k0_238 * t_54e9a);
-    let t_3d2d6 = k0_00042 * t_dc2a5;
-    let t_8873f = -t_61e76 - t_38127 - t_9897b - t_74d2f - t_0a55f - t_7779c;
-    let t_9ceb2 = t_d29cb * t_8873f;
-    let t_21737 = k0_052000000000000005 * t_b3538;
-    let t_6c737 = k0_000495 * t_74c4f;
-    let t_45bfa = t_cdf89 * t_914e1;
-    let t_8652a = T::fma(k0_02, t_d4f11, t_b3d09 + t_7799f);
-    let t_e789f = k0_02 * t_8652a;
-    let t_dad02 = t_9cd44 + t_3d2d6 + t_9ceb2 + t_21737 + t_6c737 + t_45bfa + t_e789f;
-    let t_d258c = s6 * t_dad02;
-    let t_2c6bc = k0_03 * t_fda1d;
-    let t_b3512 = k0_0003 * t_87b13;
-    let t_2b266 = -k0_0006 * t_c702c;
-    let t_b01e5 = t_1c0f1 * t_cfd5b;
-    let t_2109f = k0_0003 * t_c02e7;
-    let t_e90ce = k0_03 * t_1c0f1;
-    let t_d3a7a = k0_0003 * t_000db;
-    let t_017aa = t_2109f + t_e90ce + t_d3a7a;
-    let t_acfef = t_000db * t_017aa;
-    let t_83e84 = t_a2fda - t_d258c + t_2c6bc + t_b3512 + t_2b266 + t_b01e5 - t_acfef;
-    let t_fa24c = s5 * t_83e84;
-    let t_47898 = -k0_009000000000000001 * t_d464a;
-    let t_505f3 = -t_169bd - t_6bbc5 - t_dac24;
-    let t_6f2af = k0_003 * t_505f3;
-    let t_27500 = k0_2 * t_cd9cc;
-    let t_1a526 = k0_005 * t_54cdb;
-    let t_6df9b = k0_45 * t_46fb7;
-    let t_03d02 = k0_003 * t_229a7;
-    let t_17e96 = t_1a526 + t_6df9b + t_03d02;
-    let t_f59ec = t_54cdb * t_17e96;
-    let t_ecb4a = k0_005 * t_46fb7;
-    let t_8b806 = -k0_009000000000000001 * t_229a7;
-    let t_578d9 = T::fma(k0_5, t_54cdb, t_ecb4a + t_8b806);
-    let t_0bf36 = t_46fb7 * t_578d9;
-    let t_89dd5 = k5 * t_54e9a;
-    let t_0e0a4 = t_89dd5 + t_8652a;
-    let t_98783 = c6 * t_0e0a4;
-    let t_fecb8 = k5 * t_12384;
-    let t_b57d0 = t_fecb8 + t_541dc;
-    let t_4a623 = s6 * t_b57d0;
-    let t_9fb38 = k4 * t_22398;
-    let t_1a3d2 = t_98783 - t_4a623 + t_9fb38;
-    let t_4eedd = c5 * t_1a3d2;
-    let t_e6770 = -k5 * t_2757e;
-    let t_5d5e9 = t_23bb3 - t_3037c;
-    let t_72ad8 = T::fma(
+    let t_3df3f = c6 * t_ae7cf;
+    let t_c0c81 = k5 * T::fma(-k0_01, t_ab8d8, k0_238 * t_33897);
+    let t_f75cc = t_0bf09 * (-t_a3761 - t_71203 - t_2db19 - t_131d4 - t_b5231 - t_9d5db);
+    let t_a34c0 = t_c8649 * t_057ef;
+    let t_c68b3 = k0_052000000000000005 * t_773bc;
+    let t_b71ea = k0_000495 * t_1ee61;
+    let t_bdd41 = k0_00042 * t_b542c;
+    let t_a47b9 = T::fma(k0_02, t_12e95, t_42792 + t_b1b60);
+    let t_f947b = k0_02 * t_a47b9;
+    let t_cca64 = t_c0c81 + t_f75cc + t_a34c0 + t_c68b3 + t_b71ea + t_bdd41 + t_f947b;
+    let t_912b0 = s6 * t_cca64;
+    let t_e6fc8 = k0_03 * t_82f47;
+    let t_48ca5 = k0_0003 * t_f9a30;
+    let t_d0fad = -k0_0006 * t_1ff6d;
+    let t_d7d84 = t_20fb2 * t_84a26;
+    let t_722f6 = k0_0003 * t_3def5;
+    let t_37f3a = k0_0003 * t_a5b74;
+    let t_c8379 = T::fma(k0_03, t_20fb2, t_722f6 + t_37f3a);
+    let t_b5833 = t_a5b74 * t_c8379;
+    let t_5193e = t_3df3f - t_912b0 + t_e6fc8 + t_48ca5 + t_d0fad + t_d7d84 - t_b5833;
+    let t_1649c = s5 * t_5193e;
+    let t_e10f6 = -k0_009000000000000001 * t_de8e2;
+    let t_dba9c = -t_169bd - t_eebd0 - t_f66c4;
+    let t_df072 = k0_003 * t_dba9c;
+    let t_8822d = k0_2 * t_01eb2;
+    let t_adbed = k0_005 * t_25616;
+    let t_790d1 = k0_003 * t_5ac7d;
+    let t_a5ee5 = T::fma(k0_45, t_a078e, t_adbed + t_790d1);
+    let t_16da7 = t_25616 * t_a5ee5;
+    let t_2a6fb = k0_005 * t_a078e;
+    let t_2ee7c = -k0_009000000000000001 * t_5ac7d;
+    let t_16600 = T::fma(k0_5, t_25616, t_2a6fb + t_2ee7c);
+    let t_83ac0 = t_a078e * t_16600;
+    let t_6d3f1 = k5 * t_33897;
+    let t_bfad8 = t_6d3f1 + t_a47b9;
+    let t_9d453 = c6 * t_bfad8;
+    let t_f1407 = k5 * t_9238a;
+    let t_e8d10 = t_f1407 + t_be341;
+    let t_9f0f0 = s6 * t_e8d10;
+    let t_6653d = k4 * t_3b0f9;
+    let t_12e80 = t_9d453 - t_9f0f0 + t_6653d;
+    let t_d635f = c5 * t_12e80;
+    let t_f55c1 = -k5 * t_ab8d8;
+    let t_2ab7d = t_e3eb1 - t_cd314;
+    let t_e509b = T::fma(
         k4,
-        t_5d5e9,
-        -T::fma(k0_02, t_0d092, -t_23bb3 + t_3037c) + t_e6770,
+        t_2ab7d,
+        -T::fma(k0_02, t_cb56b, -t_e3eb1 + t_cd314) + t_f55c1,
     );
-    let t_696bc = s5 * t_72ad8;
-    let t_9370a = T::fma(
+    let t_7730e = s5 * t_e509b;
+    let t_3e51c = t_5ac7d * t_25616;
+    let t_9b5a0 = T::fma(
         -k0_25,
-        T::fma(t_229a7, t_54cdb, -t_169bd - t_6bbc5 - t_dac24),
-        t_db9c3 + t_a4c32,
+        -t_169bd - t_eebd0 - t_f66c4 + t_3e51c,
+        t_a29ce + t_2e83f,
     );
-    let t_6fd6f = k12 * t_9370a;
-    let t_c8828 = -t_4eedd + t_696bc + t_6fd6f;
-    let t_b90c9 = -s4 * t_c8828;
-    let t_e8c85 = s6 * t_0e0a4;
-    let t_b2f83 = k4 * t_444ed;
-    let t_65221 = c6 * t_b57d0;
-    let t_4320e = T::fma(
+    let t_8e65d = k12 * t_9b5a0;
+    let t_f97b8 = -t_d635f + t_7730e + t_8e65d;
+    let t_2c744 = -s4 * t_f97b8;
+    let t_04e6c = s6 * t_bfad8;
+    let t_9bfaa = k4 * t_a9184;
+    let t_1ec39 = c6 * t_e8d10;
+    let t_5d485 = T::fma(
         -k0_25,
-        T::fma(t_46fb7, t_229a7, t_483c3 - t_b7885 - t_6ad9b),
-        t_57bb1 - t_b3221,
+        T::fma(t_5ac7d, t_a078e, t_483c3 - t_55942 - t_4dc64),
+        t_51c03 - t_e8e5d,
     );
-    let t_4ae81 = T::fma(k12, t_4320e, -t_e8c85 - t_b2f83 - t_65221);
-    let t_cffa4 = -c4 * t_4ae81;
-    let t_fb204 = t_b90c9 + t_cffa4;
-    let t_9d29f = k0_035 * t_fb204;
-    let t_77115 = k0_012 * t_2add2;
-    let t_e5207 = t_cc457 - t_e6f65 - t_befa5;
+    let t_19cc2 = T::fma(k12, t_5d485, -t_04e6c - t_9bfaa - t_1ec39);
+    let t_8a3ac = -c4 * t_19cc2;
+    let t_4f073 = t_2c744 + t_8a3ac;
+    let t_f3248 = k0_035 * t_4f073;
+    let t_5ab5a = k0_012 * t_56f1d;
+    let t_030a3 = t_c9960 - t_0a76c - t_d9802;
     let t_8cd00 = -k0_02 * qd3;
-    let t_ffb0b = k0_012 * t_fa57a;
-    let t_3d106 = T::fma(k1_2, t_3699c, t_8cd00 + t_ffb0b);
-    let t_1c34c = qd3 * t_3d106;
-    let t_bb569 = k1_5 * qd3;
-    let t_d97b3 = -k0_02 * t_3699c;
-    let t_2bb69 = k0_0225 * t_fa57a;
-    let t_efdbf = t_bb569 + t_d97b3 + t_2bb69;
-    let t_dbf59 = t_3699c * t_efdbf;
-    let t_b98f9 = T::fma(k2, t_261eb, t_6916c);
-    let t_6d994 = T::fma(
+    let t_e8554 = k0_012 * t_6765f;
+    let t_5d7ca = qd3 * T::fma(k1_2, t_85bd6, t_8cd00 + t_e8554);
+    let t_6750d = -k0_02 * t_85bd6;
+    let t_183fa = k0_0225 * t_6765f;
+    let t_0b3b6 = T::fma(k1_5, qd3, t_6750d + t_183fa);
+    let t_defe8 = t_85bd6 * t_0b3b6;
+    let t_a94bb = T::fma(k2, t_29d67, t_6916c);
+    let t_879b6 = t_0a76c - t_c9960 + t_d9802 + t_04b3b;
+    let t_ad617 = t_3b0fb + t_eb7b6 + t_22637 + t_3f305;
+    let t_2a19e = T::fma(
         -k0_12,
-        t_3b0fb + t_67609 + t_f968c + t_83574,
-        T::fma(
-            k0_03,
-            t_e6f65 + t_befa5 + t_0c1da - t_cc457,
-            T::fma(k0_68, t_b98f9, t_1790c),
-        ),
+        t_ad617,
+        T::fma(k0_03, t_879b6, T::fma(k0_68, t_a94bb, t_1790c)),
     );
-    let t_ce303 = k0_75 * t_6d994;
-    let t_28f60 = t_1dcc9 - t_a981c - t_fa24c + t_47898 + t_6f2af + t_27500 + t_f59ec
-        - t_0bf36 - t_9d29f + t_77115 + t_e5207 + t_1c34c - t_dbf59 - t_ce303;
-    let t_d494d = k6_2 * qd2;
-    let t_6f8f4 = qd1 * T::fma(-k0_093, s2, (-k0_12) * c2);
-    let t_a0a15 = t_d494d + t_6f8f4;
+    let t_2fcbb = k0_75 * t_2a19e;
+    let t_270c9 = t_1dcc9 - t_ea7f7 - t_1649c + t_e10f6 + t_df072 + t_8822d + t_16da7
+        - t_83ac0 - t_f3248 + t_5ab5a + t_030a3 + t_5d7ca - t_defe8 - t_2fcbb;
+    let t_1f617 = -k0_12 * c2;
+    let t_29f05 = k0_093 * s2;
+    let t_c1380 = T::fma(qd1, t_1f617 - t_29f05, k6_2 * qd2);
     let t_81827 = qd1 * s2;
     let t_9143c = k0_093 * qd2;
     let t_6682a = k0_008 * c2;
-    let t_8a794 = k6 * s2;
-    let t_37148 = t_6682a - t_8a794;
-    let t_7564d = qd1 * t_37148;
-    let t_9427d = t_8adc8 - t_685a6;
-    let t_dbd1d = t_e003f * t_9427d;
-    let t_c21e3 = -t_0861b - t_4858f;
-    let t_bba8f = t_c21e3 * t_f00e6;
-    let t_23baf = t_dbd1d - t_bba8f;
-    let t_ce6a3 = s5 * t_23baf;
-    let t_8895f = s6 * t_ce6a3;
-    let t_e08a1 = k0_68 * t_b7ded * (t_6d34d - c2 * c2);
-    let t_ced3d = -k1_36 * s2;
-    let t_6fa5c = (t_ced3d - k0_26) * t_e78cf;
-    let t_a2086 = T::fma(
-        t_c21e3,
-        t_f3cf8,
-        T::fma(t_e003f, t_b371f + t_6fa5c, t_1f990 * (t_5444b + t_e08a1)),
+    let t_7717a = s6 * t_ae7cf;
+    let t_9b4fd = t_20fb2 * t_45ce5;
+    let t_2288c = t_3def5 * t_c8379;
+    let t_d7ab8 = k0_02 * t_1ff6d;
+    let t_b72c4 = -k0_0006 * t_82f47;
+    let t_61d38 = c6 * t_cca64;
+    let t_08953 = k0_005 * t_de8e2;
+    let t_5b439 = k0_45 * t_dba9c;
+    let t_cfb30 = k0_003 * t_01eb2;
+    let t_0738b = t_5ac7d * t_16600;
+    let t_8c21c = -k0_009000000000000001 * t_25616;
+    let t_32eae = k0_003 * t_a078e;
+    let t_3161f = T::fma(k0_2, t_5ac7d, t_8c21c + t_32eae);
+    let t_4e28d = t_25616 * t_3161f;
+    let t_8bef3 = -k3 * t_9b5a0;
+    let t_e0abe = s4
+        * (-t_7717a + t_9b4fd - t_2288c - t_d7ab8 - t_48ca5 - t_b72c4 - t_61d38 + t_08953
+            + t_5b439 + t_cfb30 + t_0738b - t_4e28d + t_8bef3);
+    let t_c87e5 = k0_0225 * qd3;
+    let t_14fb0 = k0_012 * t_85bd6;
+    let t_a1a54 = qd3 * (t_c87e5 + t_14fb0 + t_6765f);
+    let t_18270 = k5 * c5;
+    let t_62405 = -k0_02 * t_4baa9;
+    let t_a49a1 = k0_01 * t_4e2d1;
+    let t_b9540 = t_62405 - t_a49a1;
+    let t_d102f = t_18270 * t_b9540;
+    let t_8caa5 = T::fma(
+        -k0_02,
+        t_4e2d1,
+        k5 * T::fma(-k0_02, t_30487, (-k0_238) * t_4e2d1),
     );
-    let t_a3f3d = T::fma(k0_035, t_23baf, k0_68 * T::fma(k2, t_8adc8, -t_685a6));
-    let t_47ad7 = T::fma(s4, t_a3f3d, c4 * t_a2086);
-    let t_b5a57 = T::fma(
-        -t_c21e3,
-        t_8f364,
-        T::fma(
-            t_e003f,
-            t_42572 - t_c26cb + t_e08a1,
-            t_1f990 * (t_2ef19 + t_4535b - t_6fa5c),
-        ),
-    );
-    let t_5f010 = T::fma(-s5, t_b5a57, (-c5) * t_47ad7);
-    let t_baa08 = c6 * t_5f010;
-    let t_65c5b = s4 * t_a2086;
-    let t_ad513 = c4 * t_a3f3d;
-    let t_55a9c = t_65c5b - t_ad513;
-    let t_747ba = s6 * t_55a9c;
-    let t_cbb0e = c5 * t_23baf;
-    let t_47b6e = T::fma(
-        k0_02,
-        t_cbb0e,
-        T::fma(k0_08, t_8895f, T::fma(k0_158, t_8895f, t_baa08 + t_747ba)),
-    );
-    let t_26a15 = T::fma(k0_02, t_8895f, t_baa08 + t_747ba);
-    let t_c2af0 = T::fma(k5, t_47b6e, t_26a15);
-    let t_6de71 = c6 * t_ce6a3;
-    let t_d3158 = c6 * t_55a9c;
-    let t_31f8e = -s6 * t_5f010;
-    let t_579aa = T::fma(
-        k0_08,
-        t_6de71,
-        T::fma(k0_01, t_cbb0e, T::fma(k0_158, t_6de71, t_d3158 + t_31f8e)),
-    );
-    let t_f9087 = k0_02 * t_6de71;
-    let t_22b7b = t_d3158 + t_31f8e + t_f9087;
-    let t_2e193 = T::fma(k5, t_579aa, t_22b7b);
-    let t_ba6ba = T::fma(k4, t_5f010, T::fma(-s6, t_2e193, c6 * t_c2af0));
-    let t_ac580 = s5 * t_47ad7;
-    let t_5c5ed = c5 * t_b5a57;
-    let t_bd565 = T::fma(-k0_01, t_8895f, -t_ac580 + t_5c5ed + t_f9087);
-    let t_b0920 = T::fma(
-        k4,
-        t_ac580 - t_5c5ed,
-        T::fma(-k5, t_bd565, -(-t_ac580 + t_5c5ed)),
-    );
-    let t_c916e = T::fma(k12, t_47ad7, T::fma(s5, t_b0920, (-c5) * t_ba6ba));
-    let t_5c82b = -s4 * t_c916e;
-    let t_3e3d2 = t_ad513 - t_65c5b;
-    let t_c56dc = T::fma(
-        k12,
-        t_3e3d2,
-        T::fma(-c6, t_2e193, T::fma(-k4, t_55a9c, (-s6) * t_c2af0)),
-    );
-    let t_97a2d = -c4 * t_c56dc;
-    let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
-    let t_e8779 = T::fma(k0_03, t_bba8f - t_dbd1d, k0_68 * t_77b87);
-    let t_45943 = k25 * t_e8779;
-    let t_51759 = k40 * T::fma(k0_02, t_557b2, (-k0_35) * t_77b87);
-    let t_922a2 = k40 * T::fma(k0_02, t_77b87, T::fma(-k0_35, t_b98f9, t_1790c));
-    let t_d684b = -k0_02 * qdd3;
-    let t_a4269 = c5 * t_83e84;
-    let t_b6333 = s5 * t_05edb;
-    let t_68a88 = k0_5 * t_d464a;
-    let t_1ec91 = k0_005 * t_505f3;
-    let t_48b8e = -k0_009000000000000001 * t_cd9cc;
-    let t_71f4a = -k0_009000000000000001 * t_54cdb;
-    let t_273e3 = k0_003 * t_46fb7;
-    let t_e051f = k0_2 * t_229a7;
-    let t_45b43 = t_71f4a + t_273e3 + t_e051f;
-    let t_9a321 = t_46fb7 * t_45b43;
-    let t_f4da0 = t_229a7 * t_17e96;
-    let t_01a20 = c4
+    let t_9ca50 = T::fma(k0_02, t_4baa9, k5 * T::fma(-k0_01, t_30487, k0_238 * t_4baa9));
+    let t_8edbe = T::fma(-s6, t_9ca50, c6 * t_8caa5);
+    let t_a5abd = s5 * t_8edbe;
+    let t_4157d = t_487e3 + t_249db;
+    let t_49b36 = k0_035 * t_4157d;
+    let t_4fe2f = k0_75 * t_78cd3;
+    let t_7377c = -k3 * t_2a19e;
+    let t_5fb73 = t_6765f * t_0b3b6;
+    let t_b35f9 = k0_012 * t_030a3;
+    let t_2b81d = k1_2 * t_56f1d;
+    let t_d16cd = k0_67 * t_4f073;
+    let t_aa98e = c5 * t_5193e;
+    let t_7801c = s5 * t_37582;
+    let t_d67c9 = k0_5 * t_de8e2;
+    let t_14661 = k0_005 * t_dba9c;
+    let t_7bb25 = -k0_009000000000000001 * t_01eb2;
+    let t_cdb3d = t_a078e * t_3161f;
+    let t_04f8a = t_5ac7d * t_a5ee5;
+    let t_2e5b5 = c4
         * T::fma(
             k3,
-            t_4320e,
-            -t_a4269 + t_b6333 + t_68a88 + t_1ec91 + t_48b8e + t_9a321 - t_f4da0,
+            t_5d485,
+            -t_aa98e + t_7801c + t_d67c9 + t_14661 + t_7bb25 + t_cdb3d - t_04f8a,
         );
-    let t_c8071 = s6 * t_bb5be;
-    let t_38feb = t_1c0f1 * t_96692;
-    let t_a6b35 = t_c02e7 * t_017aa;
-    let t_984d2 = k0_02 * t_c702c;
-    let t_c510d = -k0_0006 * t_fda1d;
-    let t_c6d68 = c6 * t_dad02;
-    let t_e0c04 = k0_005 * t_d464a;
-    let t_bd399 = k0_45 * t_505f3;
-    let t_669ae = k0_003 * t_cd9cc;
-    let t_ddb97 = t_229a7 * t_578d9;
-    let t_fe6ac = t_54cdb * t_45b43;
-    let t_d97d7 = -k3 * t_9370a;
-    let t_1eeb7 = -s4
-        * (-t_c8071 + t_38feb - t_a6b35 - t_984d2 - t_b3512 - t_c510d - t_c6d68 + t_e0c04
-            + t_bd399 + t_669ae + t_ddb97 - t_fe6ac + t_d97d7);
-    let t_df242 = k0_67 * t_fb204;
-    let t_0f60c = k1_2 * t_2add2;
-    let t_44e15 = k0_012 * t_e5207;
-    let t_a66fb = t_efdbf * t_fa57a;
-    let t_c87e5 = k0_0225 * qd3;
-    let t_76995 = T::fma(k0_012, t_3699c, t_c87e5 + t_fa57a);
-    let t_26544 = -qd3 * t_76995;
-    let t_1fad5 = -k3 * t_6d994;
-    let t_65752 = t_d684b + t_01a20 + t_1eeb7 + t_df242 + t_0f60c + t_44e15 + t_a66fb
-        + t_26544 + t_1fad5;
-    let t_7604f = T::fma(-k0_8, s2, -t_6682a);
-    let t_7acd3 = qd1 * qd2;
-    let t_95ee7 = k1_2 * t_23baf;
-    let t_c854b = -k0_02 * t_47b6e;
-    let t_9b886 = k0_01 * t_579aa;
-    let t_4a55d = T::fma(
-        -k0_03,
-        t_cbb0e,
-        T::fma(
-            -k0_0003,
-            t_ce6a3,
-            T::fma(
-                -k0_033,
-                t_cbb0e,
-                T::fma(
-                    -k0_000495,
-                    t_8895f,
-                    T::fma(-k0_0010400000000000001, t_6de71, k5 * (t_c854b - t_9b886)),
-                ),
-            ),
-        ),
-    );
-    let t_b3ed4 = c5 * t_4a55d;
-    let t_9b4f8 = T::fma(
-        -k0_02,
-        t_22b7b,
-        T::fma(
-            -k0_0010400000000000001,
-            t_cbb0e,
-            T::fma(
-                k0_00042,
-                t_8895f,
-                T::fma(
-                    -k0_042,
-                    t_6de71,
-                    k5 * T::fma(-k0_02, t_bd565, (-k0_238) * t_579aa),
-                ),
-            ),
-        ),
-    );
-    let t_a5cc4 = T::fma(
-        k0_02,
-        t_26a15,
-        T::fma(
-            k0_000495,
-            t_cbb0e,
-            T::fma(
-                k0_052000000000000005,
-                t_8895f,
-                T::fma(
-                    -k0_00042,
-                    t_6de71,
-                    k5 * T::fma(-k0_01, t_bd565, k0_238 * t_47b6e),
-                ),
-            ),
-        ),
-    );
-    let t_53b20 = T::fma(
-        -k0_0003,
-        t_cbb0e,
-        T::fma(-k0_03, t_ce6a3, T::fma(-s6, t_a5cc4, c6 * t_9b4f8)),
-    );
-    let t_21b5c = s5 * t_53b20;
-    let t_bba02 = t_5c82b + t_97a2d;
-    let t_e22b0 = k0_035 * t_bba02;
-    let t_822eb = k0_75 * t_e8779;
-    let t_42775 = T::fma(
-        k3,
-        t_3e3d2,
-        T::fma(-k0_009000000000000001, t_23baf, T::fma(s5, t_4a55d, (-c5) * t_53b20)),
-    );
-    let t_48f2c = c4 * t_42775;
-    let t_ee8e5 = s6 * t_9b4f8;
-    let t_51aa2 = k0_0003 * t_cbb0e;
-    let t_97feb = -k0_0006 * t_ce6a3;
-    let t_033e2 = c6 * t_a5cc4;
-    let t_f7ce3 = T::fma(
+    let t_d684b = -k0_02 * qdd3;
+    let t_79ed3 = k5 * s5;
+    let t_1e7be = T::fma(k3, t_ae2aa, T::fma(t_b9540, t_79ed3, (-c5) * t_8edbe));
+    let t_50317 = s6 * t_8caa5;
+    let t_ea062 = c6 * t_9ca50;
+    let t_1f85f = T::fma(-k3, t_371f3, -t_50317 - t_ea062);
+    let t_c25ce = T::fma(
         -k3,
-        t_47ad7,
-        T::fma(k0_003, t_23baf, -t_ee8e5 + t_51aa2 + t_97feb - t_033e2),
+        t_78cd3,
+        T::fma(
+            k0_67,
+            t_4157d,
+            T::fma(
+                -s4,
+                t_1f85f,
+                T::fma(
+                    c4,
+                    t_1e7be,
+                    t_1dcc9 - t_ea7f7 - t_1649c + t_e10f6 + t_df072 + t_8822d + t_16da7
+                        - t_83ac0 - t_f3248 + t_5ab5a + t_030a3 + t_5d7ca - t_defe8
+                        - t_2fcbb,
+                ),
+            ),
+        ),
     );
-    let t_f5929 = -s4 * t_f7ce3;
-    let t_eb0c5 = k0_67 * t_bba02;
-    let t_1432a = k0_012 * t_23baf;
-    let t_d717d = -k3 * t_e8779;
-    let t_284c7 = T::fma(-k0_093, c2, k0_12 * s2);
-    let t_01dce = qd1 * c2;
-    let t_c8115 = k0_008 * s2;
-    let t_7dfaf = T::fma(-k6, c2, -t_c8115);
+    let t_86055 = qd1 * T::fma(-k2, t_1f617, t_29f05);
+    let t_18dae = -k5_4 * qd2;
+    let t_c7a1f = k0_008 * qd2;
+    let t_c9851 = k0_093 * t_01dce;
+    let t_9427d = t_8adc8 - t_685a6;
+    let t_e957d = k40 * T::fma(k0_02, t_77b87, T::fma(-k0_35, t_a94bb, t_1790c));
+    let t_f38ca = t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_b35f9 + t_5fb73
+        - t_a1a54 + t_7377c;
+    let t_13729 = k0_12 * t_81827;
+    let t_c9079 = qd1 * T::fma(-k2, t_29f05, t_1f617);
+    let t_cc6ae = k0_20000000000000018 * qd2;
     let t_ad567 = -k0_12 * qd2;
-    let t_ffc2b = k0_8 * c2;
-    let t_b4992 = t_ffc2b - t_c8115;
-    let t_4128b = qd1 * t_b4992;
-    // ∂τ1/∂q2: ∂ of the Newton–Euler τ · value #3775683d
+    let t_c8115 = k0_008 * s2;
+    // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #7ed67d3d
     let dtau_dq_2 = T::fma(
         k0_26,
-        t_5c82b + t_97a2d + t_45943 + t_51759,
+        t_487e3 + t_249db + t_236a2 + t_b565e,
         T::fma(
             c2,
             T::fma(
@@ -652,51 +568,43 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
                 t_f00e6,
                 T::fma(
                     -k6,
-                    t_aa6c3,
+                    t_6a699,
                     T::fma(
                         -k0_093,
                         qdd2,
                         T::fma(
                             -t_e003f,
-                            t_28f60,
+                            t_270c9,
                             T::fma(
-                                -t_1f990,
-                                t_65752,
+                                -t_2aa3b,
+                                t_f38ca,
                                 T::fma(
                                     -qd2,
-                                    t_ad567 + t_4128b,
+                                    T::fma(qd1, T::fma(k0_8, c2, -t_c8115), t_ad567),
                                     T::fma(
                                         -k0_35,
-                                        t_922a2,
+                                        t_e957d,
                                         T::fma(
-                                            t_a0a15,
+                                            t_c1380,
                                             t_01dce,
                                             T::fma(
                                                 k0_68,
-                                                T::fma(k25, t_6d994, t_b90c9 + t_cffa4),
+                                                T::fma(k25, t_2a19e, t_2c744 + t_8a3ac),
                                                 T::fma(
                                                     k0_02,
-                                                    t_51759,
+                                                    t_b565e,
                                                     T::fma(
-                                                        -t_7dfaf,
-                                                        t_7acd3,
+                                                        t_e003f,
+                                                        t_c25ce,
                                                         T::fma(
-                                                            -t_c21e3,
-                                                            t_28f60,
+                                                            t_2aa3b,
+                                                            t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_b35f9
+                                                                + t_5fb73 - t_a1a54 + t_7377c + t_d102f + t_a5abd + t_49b36
+                                                                + t_4fe2f,
                                                             T::fma(
-                                                                t_e003f,
-                                                                t_48f2c + t_f5929 + t_eb0c5 + t_1432a + t_d717d,
-                                                                T::fma(
-                                                                    t_1f990,
-                                                                    t_d684b + t_01a20 + t_1eeb7 + t_df242 + t_0f60c + t_44e15
-                                                                        + t_a66fb + t_26544 + t_1fad5 + t_b3ed4 + t_21b5c + t_e22b0
-                                                                        + t_822eb - t_95ee7,
-                                                                    T::fma(
-                                                                        qd1,
-                                                                        T::fma(-t_284c7, t_81827, (-c2) * t_a0a15),
-                                                                        T::fma(k0_008, t_9427d, k0_8 * t_aa6c3),
-                                                                    ),
-                                                                ),
+                                                                qd1,
+                                                                T::fma(-c2, t_c9079 + t_cc6ae, (-s2) * (t_13729 - t_c7a1f)),
+                                                                T::fma(k0_008, t_9427d, k0_8 * t_6a699),
                                                             ),
                                                         ),
                                                     ),
@@ -713,51 +621,46 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             s2
                 * T::fma(
                     -k0_016,
-                    t_aa6c3,
+                    t_6a699,
                     T::fma(
-                        -k6,
-                        t_9427d,
+                        -k0_8,
+                        t_f00e6,
                         T::fma(
-                            -qd1,
-                            T::fma(-t_284c7, t_01dce, s2 * t_a0a15),
+                            k0_12,
+                            qdd2,
                             T::fma(
-                                -t_1f990,
-                                t_1dcc9 - t_a981c - t_fa24c + t_47898 + t_6f2af + t_27500
-                                    + t_f59ec - t_0bf36 - t_9d29f + t_77115 + t_e5207 + t_1c34c
-                                    - t_dbf59 - t_ce303 + t_48f2c + t_f5929 + t_eb0c5 + t_1432a
-                                    + t_d717d,
+                                -t_e003f,
+                                t_f38ca,
                                 T::fma(
-                                    -t_e003f,
-                                    t_95ee7 - t_b3ed4 - t_21b5c - t_e22b0 - t_822eb,
+                                    -k0_02,
+                                    t_e957d,
                                     T::fma(
-                                        -t_c21e3,
-                                        t_65752,
+                                        -k6,
+                                        t_9427d,
                                         T::fma(
-                                            -t_7604f,
-                                            t_7acd3,
+                                            -qd1,
+                                            T::fma(-c2, t_c7a1f - t_c9851, (-s2) * (t_86055 + t_18dae)),
                                             T::fma(
-                                                -k0_8,
-                                                t_f00e6,
+                                                -t_2aa3b,
+                                                t_c25ce,
                                                 T::fma(
-                                                    k0_12,
-                                                    qdd2,
+                                                    -t_e003f,
+                                                    t_e0abe + t_a1a54 - t_d102f - t_a5abd - t_49b36 - t_4fe2f
+                                                        - t_7377c - t_5fb73 - t_b35f9 - t_2b81d - t_d16cd - t_2e5b5
+                                                        - t_d684b,
                                                     T::fma(
-                                                        -t_e003f,
-                                                        t_65752,
+                                                        qd2,
+                                                        T::fma(qd1, T::fma(-k6, s2, t_6682a), t_9143c),
                                                         T::fma(
-                                                            -k0_02,
-                                                            t_922a2,
+                                                            t_c1380,
+                                                            t_81827,
                                                             T::fma(
-                                                                -k0_35,
-                                                                t_51759,
+                                                                t_2aa3b,
+                                                                t_270c9,
                                                                 T::fma(
-                                                                    k0_68,
-                                                                    t_5c82b + t_97a2d + t_45943,
-                                                                    T::fma(
-                                                                        qd2,
-                                                                        t_9143c + t_7564d,
-                                                                        T::fma(t_a0a15, t_81827, t_1f990 * t_28f60),
-                                                                    ),
+                                                                    -k0_35,
+                                                                    t_b565e,
+                                                                    k0_68 * (t_487e3 + t_249db + t_236a2),
                                                                 ),
                                                             ),
                                                         ),
@@ -773,324 +676,164 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
                 ),
         ),
     );
-    let t_662ac = t_dff3d - t_beee6;
-    let t_ec003 = qd1 * T::fma(c2, t_662ac, t_97028);
-    let t_ec80a = s4 * t_ec003;
-    let t_aa5e9 = c4 * t_ec003;
-    let t_9cf01 = T::fma(-s2, t_662ac, -t_f27a0);
-    let t_9d598 = qd1 * t_9cf01;
-    let t_48f5e = T::fma(-s5, t_9d598, (-c5) * t_aa5e9);
-    let t_edb4e = T::fma(-s6, t_48f5e, c6 * t_ec80a);
-    let t_495b2 = c5 * t_9d598;
-    let t_9b8eb = s5 * t_aa5e9;
-    let t_98c7c = t_495b2 - t_9b8eb;
-    let t_e3bfd = qd6 * t_edb4e;
-    let t_f9304 = t_662ac * t_f00e6;
-    let t_59eeb = qd1 * t_df17e * t_9cf01;
-    let t_02725 = t_cc457 + t_f9304 + t_59eeb;
-    let t_5c733 = s4 * t_02725;
+    let t_175d4 = s4 * t_030a3;
     let t_791a0 = c4 * qd4;
-    let t_a52a1 = t_ec003 * t_791a0;
-    let t_7c47d = t_5c733 + t_a52a1;
-    let t_667df = s6 * t_7c47d;
-    let t_551a1 = c4 * t_02725;
-    let t_aca27 = qd4 * t_ec80a;
-    let t_025e1 = t_551a1 - t_aca27;
-    let t_3ec4e = t_aa6c3 * t_662ac;
-    let t_107b1 = t_df17e * t_ec003;
-    let t_dd7d4 = t_3ec4e - t_3b0fb - t_107b1;
-    let t_ef13e = -t_495b2 + t_9b8eb;
-    let t_ed738 = T::fma(qd5, t_ef13e, T::fma(-s5, t_dd7d4, (-c5) * t_025e1));
-    let t_58210 = c6 * t_ed738;
-    let t_5824b = T::fma(
-        t_0c6af,
-        t_98c7c,
-        T::fma(t_cdf89, t_edb4e, -t_e3bfd - t_667df - t_58210),
+    let t_afd22 = t_6765f * t_791a0;
+    let t_c6118 = t_175d4 + t_afd22;
+    let t_36cf0 = c6 * t_c6118;
+    let t_e6519 = c4 * t_030a3;
+    let t_f1260 = s4 * t_6765f;
+    let t_bc6c8 = qd4 * t_f1260;
+    let t_d04c0 = t_e6519 - t_bc6c8;
+    let t_77541 = -t_eb7b6 - t_3b0fb - t_22637;
+    let t_72743 = t_bea54 - t_f27a0;
+    let t_af9f3 = qd1 * t_72743;
+    let t_e7c85 = c5 * t_af9f3;
+    let t_b4a2d = c4 * t_6765f;
+    let t_9efde = s5 * t_b4a2d;
+    let t_fe329 = -t_e7c85 + t_9efde;
+    let t_5aeaf = T::fma(qd5, t_fe329, T::fma(-s5, t_77541, (-c5) * t_d04c0));
+    let t_0d824 = -s6 * t_5aeaf;
+    let t_c5e96 = T::fma(-s5, t_af9f3, (-c5) * t_b4a2d);
+    let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
+    let t_8438f = -qd6 * t_b5ae4;
+    let t_0d6ea = t_e7c85 - t_9efde;
+    let t_8c42d = T::fma(
+        t_c8649,
+        t_b5ae4,
+        T::fma(t_0bf09, t_0d6ea, t_36cf0 + t_0d824 + t_8438f),
     );
-    let t_f7710 = t_662ac * t_8f364;
-    let t_9d6e6 = T::fma(-k0_035, t_9d598, k0_67 * t_ec003);
-    let t_433cd = T::fma(t_9d6e6, t_fa57a, T::fma(t_eb3bc, t_9d598, t_74302 + t_f7710));
-    let t_4a5e7 = s4 * t_433cd;
-    let t_58597 = qd3 * t_ec003;
-    let t_38ab7 = qd3 * t_9d598;
-    let t_b4276 = T::fma(
-        k0_67,
-        -t_cc457 - t_38ab7 - t_59eeb - t_f9304,
-        k0_035 * (t_3ec4e - t_3b0fb - t_107b1 - t_58597),
-    );
-    let t_40adc = c4 * t_b4276;
-    let t_27db4 = t_4a5e7 - t_40adc;
-    let t_0e711 = c6 * t_27db4;
-    let t_38dc7 = c4 * t_433cd;
-    let t_cf977 = s4 * t_b4276;
-    let t_3b02b = t_38dc7 + t_cf977;
-    let t_88e9d = t_662ac * t_f3cf8;
-    let t_538bc = -t_eb3bc * t_ec003;
-    let t_dde18 = -t_9d6e6 * t_3699c;
-    let t_f3214 = t_88e9d - t_17db2 + t_538bc + t_dde18;
-    let t_2c677 = T::fma(-s5, t_f3214, (-c5) * t_3b02b);
-    let t_290dc = -s6 * t_2c677;
-    let t_862cf = s5 * t_025e1;
-    let t_7ec49 = c5 * t_dd7d4;
-    let t_6019d = qd5 * t_48f5e;
-    let t_8acf4 = -t_862cf + t_7ec49 + t_6019d;
-    let t_05ae3 = t_58210 + t_667df + t_e3bfd;
-    let t_32058 = T::fma(k0_02, t_98c7c, k0_08 * t_edb4e);
-    let t_f0e82 = T::fma(s6, t_ec80a, c6 * t_48f5e);
-    let t_c4325 = T::fma(-k0_01, t_edb4e, (-k0_02) * t_f0e82);
-    let t_2a5c1 = T::fma(
-        -t_d29cb,
-        t_c4325,
+    let t_33daf = k0_67 * t_6765f;
+    let t_117a6 = T::fma(k0_035, t_85bd6, t_33daf);
+    let t_fb445 = T::fma(t_117a6, t_6765f, t_53ad3 + t_84af8 + t_88273);
+    let t_a79f0 = c4 * t_fb445;
+    let t_8ea2d = T::fma(k0_67, t_879b6, k0_035 * t_ddc0d);
+    let t_047c4 = s4 * t_8ea2d;
+    let t_fa5eb = t_a79f0 + t_047c4;
+    let t_715a9 = -t_117a6 * t_85bd6;
+    let t_1221e = -t_b4aa3 - t_1f367 - t_34558 + t_715a9;
+    let t_b9eeb = T::fma(-s5, t_1221e, (-c5) * t_fa5eb);
+    let t_df8a6 = c6 * t_b9eeb;
+    let t_5c388 = s4 * t_fb445;
+    let t_033b9 = c4 * t_8ea2d;
+    let t_4fcd8 = t_5c388 - t_033b9;
+    let t_3249c = s6 * t_4fcd8;
+    let t_5a193 = t_36cf0 + t_0d824 + t_8438f;
+    let t_822e5 = s5 * t_d04c0;
+    let t_b940c = c5 * t_77541;
+    let t_764f6 = qd5 * t_c5e96;
+    let t_48b50 = -t_822e5 + t_b940c + t_764f6;
+    let t_0182f = -k0_02 * t_bbe9a;
+    let t_56489 = -k0_08 * t_c8649;
+    let t_1c052 = -t_0182f + t_56489;
+    let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
+    let t_b5631 = T::fma(k2, t_72d9e, -t_32c14);
+    let t_76635 = T::fma(k2, t_10992, -t_f9614);
+    let t_47056 = T::fma(
+        -t_0d6ea,
+        t_76635,
         T::fma(
-            -t_2bde0,
-            t_f0e82,
+            -t_d8362,
+            t_b5631,
             T::fma(
-                t_cdf89,
-                t_32058,
+                -t_b5ae4,
+                t_1c052,
                 T::fma(
-                    t_35563,
-                    t_98c7c,
-                    T::fma(
-                        -k0_08,
-                        t_05ae3,
-                        T::fma(
-                            k0_01,
-                            t_8acf4,
-                            T::fma(k0_158, t_5824b, t_0e711 + t_290dc),
-                        ),
-                    ),
+                    k0_02,
+                    t_48b50,
+                    T::fma(k0_08, t_5a193, T::fma(k0_158, t_8c42d, t_df8a6 + t_3249c)),
                 ),
             ),
         ),
     );
-    let t_2aa2b = T::fma(-k2 * t_0c6af, t_edb4e, (-k2 * t_d29cb) * t_f0e82);
-    let t_961fe = s5 * t_3b02b;
-    let t_60d72 = c5 * t_f3214;
-    let t_c1edc = c6 * t_7c47d;
-    let t_f7936 = -s6 * t_ed738;
-    let t_2ab82 = -qd6 * t_f0e82;
-    let t_8bb84 = t_c1edc + t_f7936 + t_2ab82;
-    let t_d3a0e = T::fma(-k0_08, t_f0e82, k0_01 * t_98c7c);
-    let t_e1dfa = T::fma(
-        -t_0c6af,
-        t_32058,
+    let t_25f3b = -k0_02 * t_47056;
+    let t_c6dde = qd6 * t_d8362;
+    let t_29f01 = s6 * t_c6118;
+    let t_720d5 = c6 * t_5aeaf;
+    let t_6b8b6 = T::fma(
+        t_c8649,
+        t_d8362,
+        T::fma(t_bbe9a, t_0d6ea, -t_c6dde - t_29f01 - t_720d5),
+    );
+    let t_7ea17 = c6 * t_4fcd8;
+    let t_72538 = -s6 * t_b9eeb;
+    let t_ee71b = t_720d5 + t_29f01 + t_c6dde;
+    let t_5e23b = T::fma(k2, t_32c14, -t_72d9e);
+    let t_f88ac = -k0_01 * t_0bf09;
+    let t_1d50c = t_f88ac + t_56489;
+    let t_375eb = T::fma(k2, t_fe631, -t_2bb0a);
+    let t_f5bdc = T::fma(
+        -t_0d6ea,
+        t_375eb,
         T::fma(
-            -t_35563,
-            t_edb4e,
+            -t_d8362,
+            t_1d50c,
             T::fma(
-                t_d29cb,
-                t_d3a0e,
+                -t_b5ae4,
+                t_5e23b,
                 T::fma(
-                    t_82401,
-                    t_f0e82,
-                    T::fma(
-                        -k0_01,
-                        t_8bb84,
-                        T::fma(
-                            -k0_02,
-                            t_05ae3,
-                            T::fma(k0_158, t_2aa2b, -t_961fe + t_60d72),
-                        ),
-                    ),
+                    -k0_08,
+                    t_ee71b,
+                    T::fma(k0_01, t_48b50, T::fma(k0_158, t_6b8b6, t_7ea17 + t_72538)),
                 ),
             ),
         ),
     );
-    let t_942a3 = -k0_001 * t_f0e82;
-    let t_60802 = k0_00045 * t_edb4e;
-    let t_55501 = k0_03 * t_98c7c;
-    let t_54f1f = -k0_00004 * t_f0e82;
-    let t_80f04 = k0_000044999999999999996 * t_edb4e;
-    let t_2b75a = k0_003 * t_98c7c;
-    let t_d90e2 = k0_00045 * t_98c7c;
-    let t_aa98b = k0_05 * t_edb4e;
-    let t_69123 = k0_0004 * t_f0e82;
-    let t_8610b = k0_000044999999999999996 * t_98c7c;
-    let t_3d7ce = k0_002 * t_edb4e;
-    let t_55945 = k0_00002 * t_f0e82;
-    let t_97eec = -t_d90e2 - t_aa98b - t_69123 - t_8610b - t_3d7ce - t_55945;
-    let t_9556e = T::fma(k0_02, t_5824b, t_0e711 + t_290dc);
-    let t_5b27f = T::fma(
-        -k0_02,
-        t_9556e,
+    let t_95d91 = k0_01 * t_f5bdc;
+    let t_e8c27 = k0_010000000000000002 * t_0bf09;
+    let t_a706f = T::fma(k2, t_7a2c9, T::fma(k2, t_aa2fc, t_bed27 + t_4d176 - t_e8c27));
+    let t_be745 = k0_010000000000000002 * t_bbe9a;
+    let t_8900e = T::fma(
+        -k2,
+        t_02999,
+        T::fma(-k2, t_10729, -t_b67c2 - t_f8a18 - t_be745),
+    );
+    let t_a5449 = -k0_001 * t_bbe9a;
+    let t_4b2a8 = -k0_00004 * t_bbe9a;
+    let t_a9c66 = k0_00045 * t_0bf09;
+    let t_294b5 = k0_000044999999999999996 * t_0bf09;
+    let t_eb053 = t_a5449 + t_4b2a8 - t_a9c66 - t_294b5;
+    let t_7a22b = t_822e5 - t_b940c - t_764f6;
+    let t_55e2a = k0_009999999999999998 * t_a5b74;
+    let t_e2e65 = -k2 * t_838cc;
+    let t_1e82d = t_55e2a - t_5fe64 + t_e2e65;
+    let t_0785f = t_37f3a - t_722f6;
+    let t_71fca = k2 * t_699a3;
+    let t_34d90 = T::fma(k0_009999999999999998, t_3def5, t_5fe64 + t_71fca);
+    let t_1e346 = T::fma(
+        t_34d90,
+        t_f1260,
         T::fma(
-            t_39596,
-            t_98c7c,
+            t_fe329,
+            t_0785f,
             T::fma(
-                -k0_0010400000000000001,
-                t_8acf4,
+                t_c5e96,
+                t_1e82d,
                 T::fma(
-                    k0_00042,
-                    t_8bb84,
+                    k0_0003,
+                    t_c6118,
                     T::fma(
-                        k0_042,
-                        t_05ae3,
+                        k0_03,
+                        t_7a22b,
                         T::fma(
-                            t_08649,
-                            t_edb4e,
+                            k0_0003,
+                            t_5aeaf,
                             T::fma(
-                                t_cdf89,
-                                t_97eec,
-                                T::fma(
-                                    t_0c6af,
-                                    t_942a3 + t_60802 + t_55501 + t_54f1f + t_80f04 + t_2b75a,
-                                    k5 * T::fma(-k0_02, t_e1dfa, (-k0_238) * t_2a5c1),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_7a667 = T::fma(
-        t_d29cb,
-        t_98c7c,
-        T::fma(t_cdf89, t_f0e82, t_c1edc + t_f7936 + t_2ab82),
-    );
-    let t_69624 = c6 * t_2c677;
-    let t_d7d7c = s6 * t_27db4;
-    let t_73946 = T::fma(
-        -t_cdf89,
-        t_d3a0e,
-        T::fma(
-            -t_82401,
-            t_98c7c,
-            T::fma(
-                t_0c6af,
-                t_c4325,
-                T::fma(
-                    t_2bde0,
-                    t_edb4e,
-                    T::fma(
-                        k0_02,
-                        t_8acf4,
-                        T::fma(
-                            k0_08,
-                            t_8bb84,
-                            T::fma(k0_158, t_7a667, t_69624 + t_d7d7c),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_68e49 = k0_04 * t_f0e82;
-    let t_24b19 = k0_0004 * t_edb4e;
-    let t_0aee2 = -k0_001 * t_98c7c;
-    let t_80701 = k0_002 * t_f0e82;
-    let t_0a9f9 = k0_00002 * t_edb4e;
-    let t_88223 = -k0_00004 * t_98c7c;
-    let t_885cb = t_68e49 + t_24b19 + t_0aee2 + t_80701 + t_0a9f9 + t_88223;
-    let t_3f489 = T::fma(k0_02, t_7a667, t_69624 + t_d7d7c);
-    let t_b18c2 = T::fma(
-        k0_02,
-        t_3f489,
-        T::fma(
-            t_914e1,
-            t_98c7c,
-            T::fma(
-                k0_000495,
-                t_8acf4,
-                T::fma(
-                    k0_052000000000000005,
-                    t_8bb84,
-                    T::fma(
-                        t_8873f,
-                        t_f0e82,
-                        T::fma(
-                            k0_00042,
-                            t_05ae3,
-                            T::fma(
-                                t_cdf89,
-                                t_885cb,
-                                T::fma(
-                                    t_d29cb,
-                                    -t_55501 - t_60802 - t_942a3 - t_2b75a - t_80f04 - t_54f1f,
-                                    k5 * T::fma(-k0_01, t_e1dfa, k0_238 * t_73946),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_25e29 = t_862cf - t_7ec49 - t_6019d;
-    let t_72eba = k0_0003 * t_25e29;
-    let t_03d37 = k0_0003 * t_ef13e;
-    let t_d7608 = T::fma(k0_02, t_ec80a, T::fma(-k0_0006, t_48f5e, t_03d37));
-    let t_41e7e = T::fma(k0_0003, t_ec80a, T::fma(k0_03, t_ef13e, k0_0003 * t_48f5e));
-    let t_ba01e = T::fma(
-        -t_000db,
-        t_41e7e,
-        T::fma(
-            -t_017aa,
-            t_ec80a,
-            T::fma(
-                t_1c0f1,
-                t_d7608,
-                T::fma(
-                    t_cfd5b,
-                    t_ef13e,
-                    T::fma(
-                        -k0_0006,
-                        t_7c47d,
-                        T::fma(
-                            k0_03,
-                            t_ed738,
-                            T::fma(-s6, t_b18c2, T::fma(c6, t_5b27f, t_72eba)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_6d8a8 = -k0_02 * t_73946;
-    let t_82311 = k0_01 * t_2a5c1;
-    let t_da4fc = T::fma(-k0_0006, t_ec80a, T::fma(k0_03, t_48f5e, t_03d37));
-    let t_f0db3 = T::fma(
-        -t_c02e7,
-        t_d7608,
-        T::fma(
-            -t_cfd5b,
-            t_48f5e,
-            T::fma(
-                t_000db,
-                t_da4fc,
-                T::fma(
-                    t_96692,
-                    t_ec80a,
-                    T::fma(
-                        k0_0003,
-                        t_7c47d,
-                        T::fma(
-                            k0_03,
-                            t_25e29,
-                            T::fma(
-                                k0_0003,
-                                t_ed738,
+                                t_0d6ea,
+                                t_eb053,
                                 T::fma(
                                     -k0_033,
-                                    t_8acf4,
+                                    t_48b50,
                                     T::fma(
                                         -k0_000495,
-                                        t_8bb84,
+                                        t_5a193,
                                         T::fma(
-                                            t_39596,
-                                            t_f0e82,
+                                            t_b5ae4,
+                                            t_8900e,
                                             T::fma(
                                                 k0_0010400000000000001,
-                                                t_05ae3,
-                                                T::fma(
-                                                    t_914e1,
-                                                    t_edb4e,
-                                                    T::fma(
-                                                        t_d29cb,
-                                                        t_97eec,
-                                                        T::fma(t_0c6af, t_885cb, k5 * (t_6d8a8 - t_82311)),
-                                                    ),
-                                                ),
+                                                t_ee71b,
+                                                T::fma(t_d8362, t_a706f, k5 * (t_25f3b - t_95d91)),
                                             ),
                                         ),
                                     ),
@@ -1102,39 +845,68 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_7bf7c = -t_5c733 - t_a52a1;
-    let t_ecb63 = T::fma(-k0_003, s4, (-k0_009000000000000001) * c4);
-    let t_e1cc5 = T::fma(k0_2, t_9d598, t_ecb63 * t_ec003);
-    let t_fcaf2 = k0_005 * c4;
-    let t_b578a = T::fma(-k0_45, s4, t_fcaf2);
-    let t_57a10 = T::fma(k0_003, t_9d598, t_b578a * t_ec003);
-    let t_c108c = T::fma(
-        -k0_25,
-        T::fma(t_46fb7, t_9d598, T::fma(-t_229a7, t_ec80a, t_aca27 - t_551a1)),
-        t_40adc - t_4a5e7,
-    );
-    let t_d8706 = T::fma(
-        k3,
-        t_c108c,
+    let t_66dba = c5 * t_1e346;
+    let t_91b7d = T::fma(-k2 * t_0bf09, t_b5ae4, (-k2 * t_bbe9a) * t_d8362);
+    let t_2fac9 = s5 * t_fa5eb;
+    let t_99a1e = c5 * t_1221e;
+    let t_f3084 = T::fma(k2, t_f9614, -t_10992);
+    let t_b8924 = T::fma(k2, t_2bb0a, -t_fe631);
+    let t_4be6c = -t_0182f + t_f88ac;
+    let t_f656b = T::fma(
+        -t_0d6ea,
+        t_4be6c,
         T::fma(
-            -t_229a7,
-            t_57a10,
+            -t_d8362,
+            t_b8924,
             T::fma(
-                -t_17e96,
-                t_9d598,
+                -t_b5ae4,
+                t_f3084,
                 T::fma(
-                    t_46fb7,
-                    t_e1cc5,
+                    -k0_01,
+                    t_5a193,
+                    T::fma(-k0_02, t_ee71b, T::fma(k0_158, t_91b7d, -t_2fac9 + t_99a1e)),
+                ),
+            ),
+        ),
+    );
+    let t_2851d = -k0_020000000000000004 * t_c8649;
+    let t_cf9f3 = k2 * t_71203;
+    let t_f7738 = k0_001 * t_c8649;
+    let t_84e9c = k2 * t_b5231;
+    let t_44595 = t_2db19 + t_9d5db + t_2851d + t_cf9f3 + t_f7738 + t_84e9c;
+    let t_93ba7 = k0_0004 * t_c8649;
+    let t_ac68a = k0_00002 * t_c8649;
+    let t_6368f = t_a5449 - t_93ba7 + t_4b2a8 - t_ac68a;
+    let t_82fac = -k0_020000000000000004 * t_bbe9a;
+    let t_8e559 = k0_001 * t_bbe9a;
+    let t_734df = T::fma(
+        -k2,
+        t_b67c2,
+        T::fma(-k2, t_f8a18, -t_10729 - t_02999 + t_82fac + t_8e559),
+    );
+    let t_4ccc7 = T::fma(k0_02, t_6b8b6, t_7ea17 + t_72538);
+    let t_f2cf0 = T::fma(
+        -k0_02,
+        t_4ccc7,
+        T::fma(
+            t_0d6ea,
+            t_734df,
+            T::fma(
+                -k0_0010400000000000001,
+                t_48b50,
+                T::fma(
+                    k0_00042,
+                    t_5a193,
                     T::fma(
-                        -t_45b43,
-                        t_ec80a,
+                        t_b5ae4,
+                        t_6368f,
                         T::fma(
-                            -k0_009000000000000001,
-                            t_dd7d4,
+                            k0_042,
+                            t_ee71b,
                             T::fma(
-                                k0_005,
-                                t_7bf7c,
-                                T::fma(k0_5, t_025e1, T::fma(s5, t_f0db3, (-c5) * t_ba01e)),
+                                t_d8362,
+                                t_44595,
+                                k5 * T::fma(-k0_02, t_f656b, (-k0_238) * t_f5bdc),
                             ),
                         ),
                     ),
@@ -1142,49 +914,224 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_fff42 = c4 * t_d8706;
-    let t_16346 = s6 * t_5b27f;
-    let t_db052 = t_96692 * t_ef13e;
-    let t_4e265 = t_da4fc * t_1c0f1;
-    let t_86acb = t_017aa * t_48f5e;
-    let t_7bc1e = t_c02e7 * t_41e7e;
-    let t_81fb8 = k0_02 * t_7c47d;
-    let t_01b23 = -k0_0006 * t_ed738;
-    let t_929eb = c6 * t_b18c2;
-    let t_fa510 = -k0_005 * s4;
-    let t_f1303 = T::fma(k0_5, c4, t_fa510);
-    let t_4eeab = T::fma(-k0_009000000000000001, t_9d598, t_f1303 * t_ec003);
-    let t_4761f = T::fma(
-        -k0_25,
-        T::fma(t_54cdb, t_9d598, T::fma(t_229a7, t_aa5e9, -t_5c733 - t_a52a1)),
-        t_38dc7 + t_cf977,
+    let t_1233c = t_93ba7 + t_ac68a - t_a9c66 - t_294b5;
+    let t_98600 = k0_010000000000000002 * t_c8649;
+    let t_527a3 = T::fma(
+        -k2,
+        t_9d5db,
+        T::fma(-k2, t_2db19, -t_71203 - t_b5231 + t_98600 + t_bed27),
     );
-    let t_46301 = T::fma(
-        -k3,
-        t_4761f,
+    let t_4b357 = T::fma(
+        k2,
+        t_4d176,
+        T::fma(k2, t_bed27, t_7a2c9 + t_aa2fc + t_e8c27 + t_2db19),
+    );
+    let t_0c502 = T::fma(k0_02, t_8c42d, t_df8a6 + t_3249c);
+    let t_2847b = T::fma(
+        k0_02,
+        t_0c502,
         T::fma(
-            -t_54cdb,
-            t_e1cc5,
+            t_0d6ea,
+            t_4b357,
             T::fma(
-                -t_45b43,
-                t_aa5e9,
+                k0_000495,
+                t_48b50,
                 T::fma(
-                    t_229a7,
-                    t_4eeab,
+                    k0_052000000000000005,
+                    t_5a193,
                     T::fma(
-                        t_578d9,
-                        t_9d598,
+                        t_b5ae4,
+                        t_527a3,
                         T::fma(
-                            k0_003,
-                            t_dd7d4,
+                            k0_00042,
+                            t_ee71b,
                             T::fma(
-                                k0_45,
-                                t_7bf7c,
+                                t_d8362,
+                                t_1233c,
+                                k5 * T::fma(-k0_01, t_f656b, k0_238 * t_47056),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_35628 = k0_0003 * t_7a22b;
+    let t_95323 = -k0_0006 * t_20fb2;
+    let t_37af5 = t_95323 - t_37f3a;
+    let t_9b3b0 = k2 * t_5fe64;
+    let t_22c60 = T::fma(-k0_009999999999999998, t_a5b74, t_838cc + t_9b3b0);
+    let t_cd10d = -k2 * t_37f3a;
+    let t_492af = T::fma(-k0_009999999999999998, t_20fb2, -t_722f6 + t_cd10d);
+    let t_8f6b3 = T::fma(
+        t_492af,
+        t_f1260,
+        T::fma(
+            t_fe329,
+            t_22c60,
+            T::fma(
+                t_c5e96,
+                t_37af5,
+                T::fma(
+                    -k0_0006,
+                    t_c6118,
+                    T::fma(
+                        k0_03,
+                        t_5aeaf,
+                        T::fma(-s6, t_2847b, T::fma(c6, t_f2cf0, t_35628)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_23f46 = s5 * t_8f6b3;
+    let t_77226 = T::fma(k5, t_47056, t_0c502);
+    let t_60397 = T::fma(k5, t_f5bdc, t_4ccc7);
+    let t_aa7bc = T::fma(k4, t_b9eeb, T::fma(-s6, t_60397, c6 * t_77226));
+    let t_8af50 = T::fma(
+        k4,
+        t_2fac9 - t_99a1e,
+        T::fma(-k5, t_f656b, -T::fma(k0_02, t_91b7d, -t_2fac9 + t_99a1e)),
+    );
+    let t_8b579 = T::fma(
+        -k0_25,
+        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_175d4 - t_afd22)),
+        t_a79f0 + t_047c4,
+    );
+    let t_f2fc3 = T::fma(k12, t_8b579, T::fma(s5, t_8af50, (-c5) * t_aa7bc));
+    let t_c1463 = -s4 * t_f2fc3;
+    let t_cefc8 = T::fma(
+        -k0_25,
+        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_e6519)),
+        t_033b9 - t_5c388,
+    );
+    let t_99603 = T::fma(
+        k12,
+        t_cefc8,
+        T::fma(-c6, t_60397, T::fma(-k4, t_4fcd8, (-s6) * t_77226)),
+    );
+    let t_229e2 = -c4 * t_99603;
+    let t_f56d8 = t_c1463 + t_229e2;
+    let t_bc1e8 = k0_035 * t_f56d8;
+    let t_e4da5 = k0_012 * qd3;
+    let t_880f6 = -k0_0225 * t_85bd6;
+    let t_9e478 = t_85bd6 * (t_e4da5 + t_880f6);
+    let t_0bd97 = T::fma(-k0_12, t_2ea6d, k0_03 * t_ad617);
+    let t_564b5 = k0_75 * t_0bd97;
+    let t_37d0c = k0_003 * t_25616;
+    let t_dc83f = -k0_009000000000000001 * t_a078e;
+    let t_a07b3 = t_37d0c - t_dc83f;
+    let t_411ad = t_af9f3 * t_a07b3;
+    let t_1307e = -t_175d4 - t_afd22;
+    let t_bffbb = k0_003 * t_1307e;
+    let t_92cf5 = -k0_009000000000000001 * t_d04c0;
+    let t_cfebd = k1_2 * t_77541;
+    let t_5c7c0 = T::fma(k2, t_adbed, T::fma(-k0_04999999999999999, t_a078e, t_790d1));
+    let t_adce1 = c4 * t_5c7c0;
+    let t_43ec6 = T::fma(-k2, t_2a6fb, T::fma(-k0_04999999999999999, t_25616, -t_2ee7c));
+    let t_e7a85 = -s4 * t_43ec6;
+    let t_29c27 = T::fma(
+        -k2,
+        t_6750d,
+        T::fma(-k0_30000000000000004, qd3, -t_183fa + t_adce1 + t_e7a85),
+    );
+    let t_3459d = t_6765f * t_29c27;
+    let t_1a946 = -k0_005 * t_5ac7d;
+    let t_38b91 = t_dc83f + t_1a946;
+    let t_80f86 = T::fma(k2, t_32eae, T::fma(-k0_25, t_5ac7d, t_8c21c));
+    let t_2fc7c = T::fma(-s4, t_80f86, c4 * t_38b91);
+    let t_bae12 = -k2 * t_790d1;
+    let t_23ebc = T::fma(-k0_25, t_a078e, -t_adbed + t_bae12);
+    let t_430a5 = T::fma(
+        k3,
+        t_cefc8,
+        T::fma(
+            t_23ebc,
+            t_af9f3,
+            T::fma(
+                -k0_009000000000000001,
+                t_77541,
+                T::fma(
+                    k0_005,
+                    t_1307e,
+                    T::fma(
+                        k0_5,
+                        t_d04c0,
+                        T::fma(s5, t_1e346, T::fma(-c5, t_8f6b3, t_2fc7c * t_6765f)),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_61ad3 = t_95323 - t_722f6 + t_1a946 + t_37d0c;
+    let t_c6f81 = k0_3 * t_5ac7d;
+    let t_7ef6a = -k2 * t_8c21c;
+    let t_f4a05 = T::fma(c4, t_c6f81 - t_32eae + t_7ef6a, s4 * t_61ad3);
+    let t_53222 = s6 * t_f2cf0;
+    let t_95744 = T::fma(-k2, t_5fe64, -t_699a3);
+    let t_d2f41 = t_fe329 * t_95744;
+    let t_347e0 = T::fma(k2, t_722f6, t_37f3a);
+    let t_93149 = t_c5e96 * t_347e0;
+    let t_f5992 = k0_02 * t_c6118;
+    let t_986be = -k0_0006 * t_5aeaf;
+    let t_8bfbc = c6 * t_2847b;
+    let t_7d0a1 = k2 * t_2ee7c;
+    let t_8d827 = T::fma(k0_3, t_25616, t_2a6fb + t_7d0a1);
+    let t_60853 = T::fma(
+        -k3,
+        t_8b579,
+        T::fma(
+            t_8d827,
+            t_af9f3,
+            T::fma(
+                k0_003,
+                t_77541,
+                T::fma(
+                    k0_45,
+                    t_1307e,
+                    T::fma(
+                        k0_005,
+                        t_d04c0,
+                        T::fma(
+                            t_f4a05,
+                            t_6765f,
+                            -t_53222 - t_d2f41 - t_93149 - t_f5992 - t_35628 - t_986be
+                                - t_8bfbc,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_cea90 = T::fma(-k0_02, t_6765f, -t_e4da5);
+    let t_31478 = T::fma(k2, t_183fa, T::fma(k0_5, qd3, t_6750d));
+    let t_ce43c = T::fma(
+        -k3,
+        t_0bd97,
+        T::fma(
+            -t_31478,
+            t_85bd6,
+            T::fma(
+                t_cea90,
+                t_6765f,
+                T::fma(
+                    k0_012,
+                    t_77541,
+                    T::fma(
+                        k1_2,
+                        t_030a3,
+                        T::fma(
+                            k0_67,
+                            t_f56d8,
+                            T::fma(
+                                -s4,
+                                t_60853,
                                 T::fma(
-                                    k0_005,
-                                    t_025e1,
-                                    -t_16346 + t_db052 + t_4e265 - t_86acb - t_7bc1e - t_81fb8
-                                        - t_72eba - t_01b23 - t_929eb,
+                                    c4,
+                                    t_430a5,
+                                    t_ea7f7 + t_1649c + t_83ac0 + t_f3248 + t_defe8 + t_2fcbb
+                                        - t_5d7ca - t_030a3 - t_5ab5a - t_16da7 - t_8822d - t_df072
+                                        - t_e10f6 - t_1dcc9,
                                 ),
                             ),
                         ),
@@ -1193,217 +1140,134 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_7c8e1 = -s4 * t_46301;
-    let t_850e0 = T::fma(k5, t_73946, t_3f489);
-    let t_eead1 = T::fma(k5, t_2a5c1, t_9556e);
-    let t_531df = T::fma(k4, t_2c677, T::fma(-s6, t_eead1, c6 * t_850e0));
-    let t_0f8d0 = T::fma(
-        k4,
-        t_961fe - t_60d72,
-        T::fma(-k5, t_e1dfa, -T::fma(k0_02, t_2aa2b, -t_961fe + t_60d72)),
-    );
-    let t_c34aa = T::fma(k12, t_4761f, T::fma(s5, t_0f8d0, (-c5) * t_531df));
-    let t_e2acd = -s4 * t_c34aa;
-    let t_1b7b0 = T::fma(
-        k12,
-        t_c108c,
-        T::fma(-c6, t_eead1, T::fma(-k4, t_27db4, (-s6) * t_850e0)),
-    );
-    let t_034ea = -c4 * t_1b7b0;
-    let t_501b8 = t_e2acd + t_034ea;
-    let t_c545c = k0_67 * t_501b8;
-    let t_9d601 = k1_2 * t_02725;
-    let t_a11cb = k0_012 * t_dd7d4;
-    let t_e139f = t_efdbf * t_9d598;
-    let t_ae662 = T::fma(k0_0225, t_9d598, (-k0_02) * t_ec003);
-    let t_7c46e = t_ae662 * t_fa57a;
-    let t_5be39 = T::fma(k0_012, t_ec003, t_9d598);
-    let t_af126 = -qd3 * t_5be39;
-    let t_022d5 = T::fma(
-        -k0_12,
-        t_cc457 + t_f9304 + t_59eeb + t_38ab7,
-        k0_03 * (t_3b0fb + t_107b1 + t_58597 - t_3ec4e),
-    );
-    let t_2394e = -k3 * t_022d5;
-    let t_3edb5 = c4 * t_17e96;
-    let t_b60ca = s4 * t_578d9;
-    let t_c5034 = t_3edb5 + t_b60ca - t_2bb69 - t_d97b3 - t_bb569;
-    let t_b1b0c = t_c5034 * t_ec003;
-    let t_fc475 = k1_2 * t_dd7d4;
-    let t_c52b7 = -c5 * t_f0db3;
-    let t_9e099 = -s5 * t_ba01e;
-    let t_ff587 = -k0_009000000000000001 * t_025e1;
-    let t_41123 = k0_003 * t_7bf7c;
-    let t_8d565 = t_54cdb * t_57a10;
-    let t_b7527 = -t_46fb7 * t_4eeab;
-    let t_4d03e = -k0_035 * t_501b8;
-    let t_fc8ea = k0_012 * t_02725;
-    let t_1e0e6 = T::fma(k0_012, t_9d598, k1_2 * t_ec003);
-    let t_b8c1d = qd3 * t_1e0e6;
-    let t_14bd9 = -t_ae662 * t_3699c;
-    let t_9daf2 = -k0_75 * t_022d5;
-    let t_4a573 = T::fma(k25, t_022d5, t_e2acd + t_034ea);
-    // ∂τ1/∂q3: ∂ of the Newton–Euler τ · value #21e9538b
+    let t_8d2b8 = T::fma(k25, t_0bd97, t_c1463 + t_229e2);
+    // ∂τ1/∂q3: tangents of the Newton–Euler recursion · value #21e9538b
     let dtau_dq_3 = T::fma(
         k0_26,
-        t_4a573,
+        t_8d2b8,
         T::fma(
             -s2,
             T::fma(
                 -k0_68,
-                t_4a573,
+                t_8d2b8,
                 T::fma(
-                    t_1f990,
-                    t_fff42 + t_7c8e1 + t_c545c + t_9d601 + t_a11cb + t_e139f + t_7c46e
-                        + t_af126 + t_2394e,
+                    t_e003f,
                     T::fma(
-                        t_662ac,
-                        t_28f60,
-                        t_e003f
-                            * (t_d684b + t_01a20 + t_1eeb7 + t_df242 + t_0f60c + t_44e15
-                                + t_a66fb + t_26544 + t_1fad5 + t_b1b0c + t_fc475 + t_c52b7
-                                + t_9e099 + t_ff587 + t_41123 + t_8d565 + t_b7527 + t_4d03e
-                                + t_fc8ea + t_b8c1d + t_14bd9 + t_9daf2),
+                        k2,
+                        t_b35f9,
+                        t_d684b + t_2e5b5 - t_e0abe + t_d16cd + t_2b81d + t_5fb73
+                            - t_a1a54 + t_7377c + t_3459d + t_cfebd - t_66dba - t_23f46
+                            + t_92cf5 + t_bffbb + t_411ad - t_bc1e8 - t_9e478 - t_564b5,
                     ),
+                    t_2aa3b * t_ce43c,
                 ),
             ),
             c2
                 * T::fma(
-                    -t_1f990,
-                    t_b1b0c + t_fc475 + t_c52b7 + t_9e099 + t_ff587 + t_41123 + t_8d565
-                        + t_b7527 + t_4d03e + t_fc8ea + t_b8c1d + t_14bd9 + t_9daf2,
-                    T::fma(
-                        t_662ac,
-                        t_65752,
-                        t_e003f
-                            * (t_a981c + t_fa24c + t_0bf36 + t_9d29f + t_dbf59 + t_ce303
-                                + t_fff42 + t_7c8e1 + t_c545c + t_9d601 + t_a11cb + t_e139f
-                                + t_7c46e + t_af126 + t_2394e - t_1c34c - t_e5207 - t_77115
-                                - t_f59ec - t_27500 - t_6f2af - t_47898 - t_1dcc9),
-                    ),
-                ),
-        ),
-    );
-    let t_df887 = c5 * t_46fb7;
-    let t_ff1cd = T::fma(s6, t_df887, c6 * t_54cdb);
-    let t_c136e = s5 * t_46fb7;
-    let t_9f1c3 = qd6 * t_ff1cd;
-    let t_e0b68 = s6 * t_d464a;
-    let t_6f029 = t_02eae - t_d0537;
-    let t_a8ab2 = qd4 * t_6f029;
-    let t_0a772 = -t_169bd - t_6bbc5 + t_a8ab2;
-    let t_be38a = T::fma(qd5, t_c136e, (-c5) * t_0a772);
-    let t_69053 = c6 * t_be38a;
-    let t_a93f4 = T::fma(
-        -t_0c6af,
-        t_c136e,
-        T::fma(t_cdf89, t_ff1cd, -t_9f1c3 - t_e0b68 - t_69053),
-    );
-    let t_59713 = c6 * t_6ed0e;
-    let t_f8d46 = t_57bb1 - t_b3221;
-    let t_9b355 = c5 * t_f8d46;
-    let t_71acf = s6 * t_9b355;
-    let t_ab559 = s5 * t_0a772;
-    let t_ad681 = qd5 * t_df887;
-    let t_97fd6 = -t_ab559 - t_ad681;
-    let t_5a07d = t_69053 + t_e0b68 + t_9f1c3;
-    let t_d647b = T::fma(-k0_02, t_c136e, k0_08 * t_ff1cd);
-    let t_11ecd = T::fma(s6, t_54cdb, (-c6) * t_df887);
-    let t_a498c = T::fma(-k0_01, t_ff1cd, (-k0_02) * t_11ecd);
-    let t_db87a = T::fma(
-        -t_d29cb,
-        t_a498c,
-        T::fma(
-            -t_2bde0,
-            t_11ecd,
-            T::fma(
-                t_cdf89,
-                t_d647b,
-                T::fma(
-                    -t_35563,
-                    t_c136e,
-                    T::fma(
-                        -k0_08,
-                        t_5a07d,
-                        T::fma(
-                            k0_01,
-                            t_97fd6,
-                            T::fma(k0_158, t_a93f4, t_59713 + t_71acf),
+                    t_e003f,
+                    t_ce43c,
+                    t_2aa3b
+                        * T::fma(
+                            -k2,
+                            t_b35f9,
+                            t_e0abe + t_a1a54 - t_7377c - t_5fb73 - t_2b81d - t_d16cd
+                                - t_2e5b5 - t_d684b + t_66dba + t_23f46 + t_bc1e8 + t_9e478
+                                + t_564b5 - t_411ad - t_bffbb - t_92cf5 - t_cfebd - t_3459d,
                         ),
-                    ),
                 ),
-            ),
         ),
     );
-    let t_cec36 = T::fma(-k2 * t_0c6af, t_ff1cd, (-k2 * t_d29cb) * t_11ecd);
-    let t_8e179 = s5 * t_f8d46;
-    let t_02cbf = c6 * t_d464a;
-    let t_7f9a7 = -s6 * t_be38a;
-    let t_6e0b2 = -qd6 * t_11ecd;
-    let t_b5488 = t_02cbf + t_7f9a7 + t_6e0b2;
-    let t_81afb = T::fma(-k0_08, t_11ecd, (-k0_01) * t_c136e);
-    let t_798b9 = T::fma(
-        -t_0c6af,
-        t_d647b,
+    let t_86aea = s5 * t_a078e;
+    let t_a021c = c5 * t_a078e;
+    let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
+    let t_5e144 = qd6 * t_192e5;
+    let t_bb9fe = s6 * t_de8e2;
+    let t_b3b6e = T::fma(qd5, t_86aea, (-c5) * t_dba9c);
+    let t_ea9a2 = c6 * t_b3b6e;
+    let t_1b778 = T::fma(
+        t_c8649,
+        t_192e5,
+        T::fma(-t_bbe9a, t_86aea, -t_5e144 - t_bb9fe - t_ea9a2),
+    );
+    let t_d91a3 = c6 * t_264cb;
+    let t_f99b1 = t_51c03 - t_e8e5d;
+    let t_070c9 = c5 * t_f99b1;
+    let t_ec4cb = s6 * t_070c9;
+    let t_a2cd6 = s5 * t_dba9c;
+    let t_9dc1e = qd5 * t_a021c;
+    let t_4a81d = -t_a2cd6 - t_9dc1e;
+    let t_99889 = t_ea9a2 + t_bb9fe + t_5e144;
+    let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
+    let t_6684c = T::fma(
+        t_375eb,
+        t_86aea,
         T::fma(
-            -t_35563,
-            t_ff1cd,
+            -t_1d50c,
+            t_192e5,
             T::fma(
-                t_d29cb,
-                t_81afb,
+                -t_5e23b,
+                t_9120d,
                 T::fma(
-                    t_82401,
-                    t_11ecd,
+                    -k0_08,
+                    t_99889,
+                    T::fma(k0_01, t_4a81d, T::fma(k0_158, t_1b778, t_d91a3 + t_ec4cb)),
+                ),
+            ),
+        ),
+    );
+    let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
+    let t_c4a94 = c6 * t_de8e2;
+    let t_8c032 = -s6 * t_b3b6e;
+    let t_9a969 = -qd6 * t_9120d;
+    let t_58f4a = t_c4a94 + t_8c032 + t_9a969;
+    let t_14e08 = T::fma(
+        -t_b8924,
+        t_192e5,
+        T::fma(
+            -t_f3084,
+            t_9120d,
+            T::fma(
+                -k0_01,
+                t_58f4a,
+                T::fma(
+                    -k0_02,
+                    t_99889,
                     T::fma(
-                        -k0_01,
-                        t_b5488,
-                        T::fma(-k0_02, t_5a07d, T::fma(k0_158, t_cec36, -t_8e179)),
+                        s5,
+                        T::fma(t_a078e, t_4be6c, t_e8e5d - t_51c03),
+                        k0_158 * t_c7839,
                     ),
                 ),
             ),
         ),
     );
-    let t_f2ac3 = t_6d7fb + t_73ee7 + t_495d6 + t_12a83 + t_99aff + t_789c5;
-    let t_c70a8 = -k0_001 * t_11ecd;
-    let t_6c4c5 = k0_00045 * t_ff1cd;
-    let t_7a843 = k0_03 * t_c136e;
-    let t_6a8a2 = -k0_00004 * t_11ecd;
-    let t_4efb2 = k0_000044999999999999996 * t_ff1cd;
-    let t_ff6a9 = k0_003 * t_c136e;
-    let t_69061 = k0_00045 * t_c136e;
-    let t_27e54 = k0_000044999999999999996 * t_c136e;
-    let t_01d7a = k0_05 * t_ff1cd;
-    let t_9bf28 = k0_0004 * t_11ecd;
-    let t_a5a74 = k0_002 * t_ff1cd;
-    let t_ccc82 = k0_00002 * t_11ecd;
-    let t_e9166 = t_69061 + t_27e54 - t_01d7a - t_9bf28 - t_a5a74 - t_ccc82;
-    let t_a1f9e = T::fma(k0_02, t_a93f4, t_59713 + t_71acf);
-    let t_f72a8 = T::fma(
+    let t_b7650 = T::fma(k0_02, t_1b778, t_d91a3 + t_ec4cb);
+    let t_87a23 = T::fma(
         -k0_02,
-        t_a1f9e,
+        t_b7650,
         T::fma(
             -k0_0010400000000000001,
-            t_97fd6,
+            t_4a81d,
             T::fma(
                 k0_00042,
-                t_b5488,
+                t_58f4a,
                 T::fma(
-                    k0_042,
-                    t_5a07d,
+                    t_6368f,
+                    t_9120d,
                     T::fma(
-                        t_08649,
-                        t_ff1cd,
+                        k0_042,
+                        t_99889,
                         T::fma(
-                            t_cdf89,
-                            t_e9166,
+                            t_44595,
+                            t_192e5,
                             T::fma(
-                                t_0c6af,
-                                t_c70a8 + t_6c4c5 - t_7a843 + t_6a8a2 + t_4efb2 - t_ff6a9,
                                 T::fma(
-                                    t_f2ac3,
-                                    t_c136e,
-                                    k5 * T::fma(-k0_02, t_798b9, (-k0_238) * t_db87a),
+                                    k2,
+                                    t_b67c2,
+                                    T::fma(k2, t_f8a18, t_10729 + t_02999 - t_82fac - t_8e559),
                                 ),
+                                t_86aea,
+                                k5 * T::fma(-k0_02, t_14e08, (-k0_238) * t_6684c),
                             ),
                         ),
                     ),
@@ -1411,83 +1275,62 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_45079 = s6 * t_f72a8;
-    let t_88601 = k0_0003 * c5;
-    let t_156f3 = k0_03 * s5;
-    let t_c6d7d = k0_0003 * t_54cdb;
-    let t_84e84 = T::fma(t_46fb7, -t_88601 + t_156f3, t_c6d7d);
-    let t_c6367 = t_c02e7 * t_84e84;
-    let t_fa0bc = k0_02 * t_d464a;
-    let t_cefe2 = t_ab559 + t_ad681;
-    let t_64b01 = k0_0003 * t_cefe2;
-    let t_9f801 = -k0_0006 * t_be38a;
-    let t_fa3ff = T::fma(
-        -t_d29cb,
-        t_c136e,
-        T::fma(t_cdf89, t_11ecd, t_02cbf + t_7f9a7 + t_6e0b2),
+    let t_62cc2 = s6 * t_87a23;
+    let t_dab2d = k0_02 * t_de8e2;
+    let t_7b20e = t_a2cd6 + t_9dc1e;
+    let t_8a22e = k0_0003 * t_7b20e;
+    let t_0ba43 = -k0_0006 * t_b3b6e;
+    let t_de0a8 = T::fma(
+        t_c8649,
+        t_9120d,
+        T::fma(-t_0bf09, t_86aea, t_c4a94 + t_8c032 + t_9a969),
     );
-    let t_fbd53 = -c6 * t_9b355;
-    let t_e6d33 = s6 * t_6ed0e;
-    let t_7fd96 = T::fma(
-        -t_cdf89,
-        t_81afb,
+    let t_0c41b = -c6 * t_070c9;
+    let t_413b6 = s6 * t_264cb;
+    let t_90de5 = T::fma(
+        t_76635,
+        t_86aea,
         T::fma(
-            t_82401,
-            t_c136e,
+            -t_b5631,
+            t_192e5,
             T::fma(
-                t_0c6af,
-                t_a498c,
+                -t_1c052,
+                t_9120d,
                 T::fma(
-                    t_2bde0,
-                    t_ff1cd,
-                    T::fma(
-                        k0_02,
-                        t_97fd6,
-                        T::fma(
-                            k0_08,
-                            t_b5488,
-                            T::fma(k0_158, t_fa3ff, t_fbd53 + t_e6d33),
-                        ),
-                    ),
+                    k0_02,
+                    t_4a81d,
+                    T::fma(k0_08, t_58f4a, T::fma(k0_158, t_de0a8, t_0c41b + t_413b6)),
                 ),
             ),
         ),
     );
-    let t_99404 = -t_00c46 - t_f4de5 - t_86490 - t_55e00 - t_b7667 - t_292a9;
-    let t_ae91d = k0_04 * t_11ecd;
-    let t_5919d = k0_0004 * t_ff1cd;
-    let t_62273 = -k0_001 * t_c136e;
-    let t_f78ba = k0_002 * t_11ecd;
-    let t_d1368 = k0_00002 * t_ff1cd;
-    let t_dc014 = -k0_00004 * t_c136e;
-    let t_f8c25 = t_ae91d + t_5919d - t_62273 + t_f78ba + t_d1368 - t_dc014;
-    let t_a5f7e = T::fma(k0_02, t_fa3ff, t_fbd53 + t_e6d33);
-    let t_3311e = T::fma(
+    let t_8a4c2 = T::fma(k0_02, t_de0a8, t_0c41b + t_413b6);
+    let t_c4c1f = T::fma(
         k0_02,
-        t_a5f7e,
+        t_8a4c2,
         T::fma(
             k0_000495,
-            t_97fd6,
+            t_4a81d,
             T::fma(
                 k0_052000000000000005,
-                t_b5488,
+                t_58f4a,
                 T::fma(
-                    t_8873f,
-                    t_11ecd,
+                    t_527a3,
+                    t_9120d,
                     T::fma(
                         k0_00042,
-                        t_5a07d,
+                        t_99889,
                         T::fma(
-                            t_cdf89,
-                            t_f8c25,
+                            t_1233c,
+                            t_192e5,
                             T::fma(
-                                t_d29cb,
-                                t_7a843 + t_ff6a9 - t_6c4c5 - t_c70a8 - t_4efb2 - t_6a8a2,
                                 T::fma(
-                                    t_99404,
-                                    t_c136e,
-                                    k5 * T::fma(-k0_01, t_798b9, k0_238 * t_7fd96),
+                                    -k2,
+                                    t_4d176,
+                                    T::fma(-k2, t_bed27, -t_e8c27 - t_7a2c9 - t_2db19 - t_aa2fc),
                                 ),
+                                t_86aea,
+                                k5 * T::fma(-k0_01, t_14e08, k0_238 * t_90de5),
                             ),
                         ),
                     ),
@@ -1495,115 +1338,86 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_af266 = c6 * t_3311e;
-    let t_04b89 = T::fma(k0_003, t_6f029, (-k0_009000000000000001) * t_46fb7);
-    let t_5df6c = k0_5 * t_46fb7;
-    let t_e2c1d = k0_005 * t_6f029;
-    let t_2a573 = t_483c3 - t_b7885 - t_6ad9b;
-    let t_5fa3d = k0_0003 * s5;
-    let t_62a7d = k0_03 * c5;
-    let t_9ffbb = -k0_0006 * t_54cdb;
-    let t_5e12c = T::fma(t_46fb7, t_5fa3d - t_62a7d, t_9ffbb);
-    let t_6b394 = -t_1c0f1 * t_5e12c;
-    let t_a6505 = s5 * t_96692;
-    let t_ab7da = c5 * t_017aa;
-    let t_eac40 = T::fma(
-        -t_46fb7,
-        t_a6505 + t_ab7da - t_e051f - t_273e3 - t_71f4a,
+    let t_d2732 = c6 * t_c4c1f;
+    let t_16bd2 = t_483c3 - t_55942 - t_4dc64;
+    let t_abc05 = c5 * t_347e0;
+    let t_fa83b = s5 * t_95744;
+    let t_6225e = T::fma(
+        -k2,
+        t_14661,
         T::fma(
-            -k0_005,
-            t_0a772,
+            -t_a078e,
+            t_c6f81 - t_32eae + t_7ef6a + t_abc05 - t_fa83b,
             T::fma(
-                -k0_45,
-                t_2a573,
+                -t_25616,
+                t_61ad3,
                 T::fma(
-                    -t_229a7,
-                    t_5df6c + t_e2c1d,
-                    T::fma(
-                        t_54cdb,
-                        t_04b89,
-                        t_a4269 + t_f4da0 + t_45079 + t_c6367 + t_fa0bc + t_64b01
-                            + t_9f801 + t_af266 - t_9a321 - t_48b8e - t_1ec91 - t_68a88
-                            - t_b6333 + t_6b394,
-                    ),
+                    -k0_45,
+                    t_16bd2,
+                    t_aa98e + t_04f8a + t_62cc2 + t_dab2d + t_8a22e + t_0ba43 + t_d2732
+                        - t_cdb3d - t_7bb25 - t_d67c9 - t_7801c,
                 ),
             ),
         ),
     );
-    let t_65c29 = -k0_0006 * c5;
-    let t_45f9e = k0_02 * t_54cdb;
-    let t_a84d8 = T::fma(t_46fb7, -t_65c29 + t_5fa3d, t_45f9e);
-    let t_b7945 = T::fma(
-        -t_000db,
-        t_84e84,
+    let t_eb010 = c5 * t_37af5;
+    let t_1ae81 = s5 * t_22c60;
+    let t_48701 = T::fma(
+        t_25616,
+        t_492af,
         T::fma(
-            -t_54cdb,
-            t_017aa,
+            -k0_0006,
+            t_de8e2,
             T::fma(
-                t_1c0f1,
-                t_a84d8,
+                k0_03,
+                t_b3b6e,
                 T::fma(
-                    t_cfd5b,
-                    t_c136e,
-                    T::fma(
-                        -k0_0006,
-                        t_d464a,
-                        T::fma(
-                            k0_03,
-                            t_be38a,
-                            T::fma(-s6, t_3311e, T::fma(c6, t_f72a8, t_64b01)),
-                        ),
-                    ),
+                    -s6,
+                    t_c4c1f,
+                    T::fma(c6, t_87a23, T::fma(t_a078e, -t_eb010 + t_1ae81, t_8a22e)),
                 ),
             ),
         ),
     );
-    let t_31883 = c5 * t_b7945;
-    let t_7d26a = -k0_02 * t_7fd96;
-    let t_918a9 = k0_01 * t_db87a;
-    let t_6e847 = T::fma(
-        -t_c02e7,
-        t_a84d8,
+    let t_b45ca = c5 * t_48701;
+    let t_128a0 = -k0_02 * t_90de5;
+    let t_73b20 = k0_01 * t_6684c;
+    let t_5d247 = c5 * t_1e82d;
+    let t_6e1ea = T::fma(
+        t_25616,
+        t_34d90,
         T::fma(
-            t_cfd5b,
-            t_df887,
+            k0_0003,
+            t_de8e2,
             T::fma(
-                t_000db,
-                t_5e12c,
+                k0_03,
+                t_7b20e,
                 T::fma(
-                    t_54cdb,
-                    t_96692,
+                    k0_0003,
+                    t_b3b6e,
                     T::fma(
-                        k0_0003,
-                        t_d464a,
+                        -k0_033,
+                        t_4a81d,
                         T::fma(
-                            k0_03,
-                            t_cefe2,
+                            -k0_000495,
+                            t_58f4a,
                             T::fma(
-                                k0_0003,
-                                t_be38a,
+                                t_8900e,
+                                t_9120d,
                                 T::fma(
-                                    -k0_033,
-                                    t_97fd6,
+                                    k0_0010400000000000001,
+                                    t_99889,
                                     T::fma(
-                                        -k0_000495,
-                                        t_b5488,
+                                        t_a706f,
+                                        t_192e5,
                                         T::fma(
-                                            t_39596,
-                                            t_11ecd,
+                                            t_a078e,
                                             T::fma(
-                                                k0_0010400000000000001,
-                                                t_5a07d,
-                                                T::fma(
-                                                    t_914e1,
-                                                    t_ff1cd,
-                                                    T::fma(
-                                                        t_d29cb,
-                                                        t_e9166,
-                                                        T::fma(t_0c6af, t_f8c25, k5 * (t_7d26a - t_918a9)),
-                                                    ),
-                                                ),
+                                                s5,
+                                                t_a9c66 + t_294b5 + t_37f3a - t_4b2a8 - t_a5449 - t_722f6,
+                                                -t_5d247,
                                             ),
+                                            k5 * (t_128a0 - t_73b20),
                                         ),
                                     ),
                                 ),
@@ -1614,525 +1428,450 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_15f21 = s5 * t_6e847;
-    let t_35e38 = k0_5 * t_0a772;
-    let t_24e98 = k0_005 * t_2a573;
-    let t_2d3b7 = t_6f029 * t_45b43;
-    let t_f31bc = t_46fb7 * t_04b89;
-    let t_74975 = k0_45 * t_6f029;
-    let t_c86fa = t_ecb4a + t_74975;
-    let t_31870 = t_229a7 * t_c86fa;
-    let t_a3a23 = T::fma(
+    let t_a0c58 = s5 * t_6e1ea;
+    let t_327ff = k0_5 * t_dba9c;
+    let t_3b588 = k0_005 * t_16bd2;
+    let t_2bbaa = t_a078e * t_38b91;
+    let t_9c9db = t_25616 * t_80f86;
+    let t_0847f = T::fma(
         -k0_25,
-        T::fma(t_229a7, t_6f029, t_169bd + t_6bbc5 - t_a8ab2),
-        -t_a4c32 - t_db9c3,
+        t_169bd + t_eebd0 + t_f66c4 - t_3e51c,
+        -t_2e83f - t_a29ce,
     );
-    let t_3bd54 = -k3 * t_a3a23;
-    let t_70c8d = T::fma(k5, t_7fd96, t_a5f7e);
-    let t_248fc = T::fma(k5, t_db87a, t_a1f9e);
-    let t_74d6d = T::fma(-k4, t_9b355, T::fma(-s6, t_248fc, c6 * t_70c8d));
-    let t_43175 = c5 * t_74d6d;
-    let t_161eb = T::fma(
+    let t_c3f3a = -k3 * t_0847f;
+    let t_96ab6 = T::fma(k5, t_90de5, t_8a4c2);
+    let t_f9e79 = T::fma(k5, t_6684c, t_b7650);
+    let t_2ebe4 = T::fma(-k4, t_070c9, T::fma(-s6, t_f9e79, c6 * t_96ab6));
+    let t_cebe8 = c5 * t_2ebe4;
+    let t_0f8e3 = s5 * t_f99b1;
+    let t_fcb06 = T::fma(
         k4,
-        t_8e179,
-        T::fma(-k5, t_798b9, -T::fma(k0_02, t_cec36, -t_8e179)),
+        t_0f8e3,
+        T::fma(-k5, t_14e08, -T::fma(k0_02, t_c7839, -t_0f8e3)),
     );
-    let t_75455 = s5 * t_161eb;
-    let t_7d888 = T::fma(
+    let t_a5924 = s5 * t_fcb06;
+    let t_6b116 = T::fma(
         -k12,
-        t_a3a23,
+        t_0847f,
         T::fma(
             c6,
-            t_248fc,
-            T::fma(k4, t_6ed0e, T::fma(s6, t_70c8d, t_4eedd - t_6fd6f - t_696bc)),
+            t_f9e79,
+            T::fma(k4, t_264cb, T::fma(s6, t_96ab6, t_d635f - t_8e65d - t_7730e)),
         ),
     );
-    let t_98030 = T::fma(
+    let t_be3d2 = T::fma(
         c4,
-        t_7d888,
-        s4 * (-t_e8c85 - t_b2f83 - t_65221 + t_43175 - t_75455),
+        t_6b116,
+        s4 * (-t_04e6c - t_9bfaa - t_1ec39 + t_cebe8 - t_a5924),
     );
-    let t_d11c4 = T::fma(
+    let t_26759 = T::fma(
         k0_67,
-        t_98030,
+        t_be3d2,
         T::fma(
             c4,
-            t_c8071 + t_a6b35 + t_984d2 + t_b3512 + t_c510d + t_c6d68 + t_fe6ac - t_31883
-                + t_15f21 + t_35e38 + t_24e98 + t_2d3b7 + t_f31bc - t_31870 - t_3bd54
-                - t_d97d7 - t_ddb97 - t_669ae - t_bd399 - t_e0c04 - t_38feb,
-            s4 * t_eac40,
+            t_7717a + t_2288c + t_d7ab8 + t_48ca5 + t_b72c4 + t_61d38 + t_4e28d - t_b45ca
+                + t_a0c58 + t_327ff + t_3b588 + t_2bbaa - t_9c9db - t_c3f3a - t_8bef3
+                - t_0738b - t_cfb30 - t_5b439 - t_08953 - t_9b4fd,
+            s4 * t_6225e,
         ),
     );
-    let t_fdddf = t_46fb7 * (t_1a526 + t_6df9b + t_03d02 - t_e2c1d - t_5df6c);
-    let t_5901b = -c5 * t_6e847;
-    let t_d84d2 = -s5 * t_b7945;
-    let t_3ebf3 = -k0_009000000000000001 * t_0a772;
-    let t_56492 = k0_003 * t_2a573;
-    let t_dc228 = t_54cdb * t_c86fa;
-    let t_24581 = -t_578d9 * t_6f029;
-    let t_6ef52 = T::fma(
+    let t_579d1 = -c5 * t_6e1ea;
+    let t_a6a58 = -s5 * t_48701;
+    let t_e79c7 = -k0_009000000000000001 * t_dba9c;
+    let t_adf29 = k0_003 * t_16bd2;
+    let t_7944e = t_a078e * t_5c7c0;
+    let t_c85bc = -t_25616 * t_43ec6;
+    let t_25d04 = T::fma(
         -k0_035,
-        t_98030,
-        t_fdddf + t_5901b + t_d84d2 + t_3ebf3 + t_56492 + t_dc228 + t_24581,
+        t_be3d2,
+        t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc,
     );
-    // ∂τ1/∂q4: ∂ of the Newton–Euler τ · value #7dce2cdd
+    // ∂τ1/∂q4: tangents of the Newton–Euler recursion · value #7dce2cdd
     let dtau_dq_4 = T::fma(
         k0_26,
-        t_98030,
+        t_be3d2,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_98030, T::fma(t_1f990, t_d11c4, t_e003f * t_6ef52)),
-            c2 * T::fma(-t_1f990, t_6ef52, t_e003f * t_d11c4),
+            T::fma(-k0_68, t_be3d2, T::fma(t_2aa3b, t_26759, t_e003f * t_25d04)),
+            c2 * T::fma(-t_2aa3b, t_25d04, t_e003f * t_26759),
         ),
     );
-    let t_c9f1f = t_3116b + t_5c063;
-    let t_0bcb6 = T::fma(qd5, t_c9f1f, t_9f9a8 - t_658ae);
-    let t_5d917 = -s6 * t_0bcb6;
-    let t_ebc94 = c6 * t_1c0f1;
-    let t_c4682 = -qd6 * t_ebc94;
-    let t_cc3a4 = T::fma(t_c02e7, t_d29cb, T::fma(t_cdf89, t_ebc94, t_5d917 + t_c4682));
-    let t_675cb = c6 * t_5d5e9;
-    let t_5e7e8 = t_5d917 + t_c4682;
-    let t_80909 = s6 * t_1c0f1;
-    let t_31a2b = -k0_02 * c6;
-    let t_cbe70 = k0_01 * s6;
-    let t_745dd = (t_31a2b + t_cbe70) * t_1c0f1;
-    let t_196db = k0_01 * t_c02e7;
-    let t_e32dc = T::fma(-k0_08, t_ebc94, t_196db);
-    let t_2ae33 = T::fma(
-        -t_cdf89,
-        t_e32dc,
+    let t_dda27 = -s6 * t_f9a30;
+    let t_fd336 = qd6 * t_20fb2;
+    let t_15167 = -c6 * t_fd336;
+    let t_1d1f1 = c6 * t_c8649;
+    let t_8ace9 = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_dda27 + t_15167));
+    let t_e6b0b = t_dda27 + t_15167;
+    let t_57ef5 = s6 * t_b5631;
+    let t_60e5b = T::fma(
+        -t_3def5,
+        t_76635,
         T::fma(
-            -t_c02e7,
-            t_82401,
+            t_20fb2,
+            t_57ef5,
             T::fma(
-                t_0c6af,
-                t_745dd,
+                k0_02,
+                t_82f47,
                 T::fma(
-                    -t_2bde0,
-                    t_80909,
+                    k0_08,
+                    t_e6b0b,
                     T::fma(
-                        k0_02,
-                        t_fda1d,
-                        T::fma(k0_08, t_5e7e8, T::fma(k0_158, t_cc3a4, t_675cb)),
+                        c6,
+                        T::fma(-t_20fb2, t_1c052, t_e3eb1 - t_cd314),
+                        k0_158 * t_8ace9,
                     ),
                 ),
             ),
         ),
     );
-    let t_0e634 = -k0_02 * t_2ae33;
-    let t_828f1 = qd6 * t_80909;
-    let t_d7dda = c6 * t_0bcb6;
-    let t_8c0d9 = T::fma(t_c02e7, t_0c6af, T::fma(-t_cdf89, t_80909, t_828f1 - t_d7dda));
-    let t_8cd9c = -s6 * t_5d5e9;
-    let t_dbf61 = t_d7dda - t_828f1;
-    let t_e09a4 = k0_02 * t_c02e7;
-    let t_0ce43 = T::fma(-k0_08, t_80909, t_e09a4);
-    let t_a516d = T::fma(
-        -t_d29cb,
-        t_745dd,
+    let t_48941 = -k0_02 * t_60e5b;
+    let t_c7bcf = s6 * t_fd336;
+    let t_b69f4 = s6 * t_c8649;
+    let t_82fbe = c6 * t_f9a30;
+    let t_23c9f = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_82fbe));
+    let t_3c331 = t_82fbe - t_c7bcf;
+    let t_35f44 = c6 * t_5e23b;
+    let t_1b00c = T::fma(
+        -t_3def5,
+        t_375eb,
         T::fma(
-            -t_2bde0,
-            t_ebc94,
+            -t_20fb2,
+            t_35f44,
             T::fma(
-                t_cdf89,
-                t_0ce43,
+                -k0_08,
+                t_3c331,
                 T::fma(
-                    t_c02e7,
-                    t_35563,
+                    k0_01,
+                    t_82f47,
                     T::fma(
-                        -k0_08,
-                        t_dbf61,
-                        T::fma(k0_01, t_fda1d, T::fma(k0_158, t_8c0d9, t_8cd9c)),
+                        s6,
+                        T::fma(t_20fb2, t_1d50c, -t_e3eb1 + t_cd314),
+                        k0_158 * t_23c9f,
                     ),
                 ),
             ),
         ),
     );
-    let t_120a4 = k0_01 * t_a516d;
-    let t_3e72c = k5 * (t_0e634 - t_120a4);
-    let t_10fbb = s6 * t_99404;
-    let t_b71f8 = c6 * t_39596;
-    let t_a8f8a = t_1c0f1 * (-t_cc088 - t_2c8d6 - t_82e4b + t_10fbb + t_b71f8);
-    let t_2c236 = -k0_033 * t_fda1d;
-    let t_f9082 = k0_04 * c6;
-    let t_dd087 = k0_0004 * s6;
-    let t_acd93 = (t_f9082 - t_dd087) * t_1c0f1;
-    let t_3a6d2 = -k0_001 * t_c02e7;
-    let t_4740f = k0_002 * c6;
-    let t_a6cf8 = k0_00002 * s6;
-    let t_4b053 = t_1c0f1 * (t_4740f - t_a6cf8);
-    let t_2da7f = -k0_00004 * t_c02e7;
-    let t_43a4b = t_acd93 + t_3a6d2 + t_4b053 + t_2da7f;
-    let t_3bbef = t_0c6af * t_43a4b;
-    let t_7e627 = k0_00045 * t_c02e7;
-    let t_7a130 = k0_0004 * c6;
-    let t_79ee3 = k0_05 * s6;
-    let t_2b84e = (t_7a130 - t_79ee3) * t_1c0f1;
-    let t_5ee3a = k0_000044999999999999996 * t_c02e7;
-    let t_1234f = k0_00002 * c6;
-    let t_80743 = k0_002 * s6;
-    let t_a8ce0 = (t_1234f - t_80743) * t_1c0f1;
-    let t_91fa6 = -t_7e627 - t_2b84e - t_5ee3a - t_a8ce0;
-    let t_f0f0d = t_91fa6 * t_d29cb;
-    let t_e8a6c = k0_0010400000000000001 * t_dbf61;
-    let t_1026a = -k0_000495 * t_5e7e8;
-    let t_b4877 = k0_0003 * t_0bcb6;
-    let t_0473f = t_e20cd + t_78706 - t_9ca3a;
-    let t_2631e = k0_03 * t_0473f;
-    let t_0fa52 = k0_0003 * t_c9f1f;
-    let t_73a0d = t_000db * (t_e90ce + t_0fa52);
-    let t_356ec = T::fma(-k0_0006, t_1c0f1, t_0fa52);
-    let t_ac55e = t_356ec * t_c02e7;
-    let t_b7a0b = c6 * t_d29cb;
-    let t_2bcf5 = s6 * t_0c6af;
-    let t_2adf5 = t_1c0f1 * T::fma(k2, t_2bcf5, (-k2) * t_b7a0b);
-    let t_738b6 = c6 * t_82401;
-    let t_e6a2c = s6 * t_35563;
-    let t_120ee = T::fma(
-        -t_0c6af,
-        t_0ce43,
+    let t_b66c5 = k0_01 * t_1b00c;
+    let t_61e0f = k5 * (t_48941 - t_b66c5);
+    let t_ceeef = -k2 * t_aa2fc;
+    let t_39843 = -k2 * t_7a2c9;
+    let t_b0648 = -t_4d176 + t_ceeef + t_e8c27 - t_bed27 + t_39843;
+    let t_4f6c6 = s6 * t_b0648;
+    let t_fd713 = c6 * t_8900e;
+    let t_2ad60 = t_20fb2 * (t_55e2a - t_5fe64 + t_e2e65 + t_4f6c6 + t_fd713);
+    let t_34af9 = t_a5449 + t_4b2a8 - t_a9c66 - t_294b5 - t_37f3a + t_722f6;
+    let t_0a5e0 = t_3def5 * t_34af9;
+    let t_76527 = -k0_033 * t_82f47;
+    let t_86478 = k0_0010400000000000001 * t_3c331;
+    let t_969b3 = -k0_000495 * t_e6b0b;
+    let t_22892 = t_4a2ca + t_9c22b - t_8da62;
+    let t_38398 = k0_03 * t_22892;
+    let t_b1006 = s6 * t_bbe9a;
+    let t_bd16e = c6 * t_0bf09;
+    let t_437e5 = t_20fb2 * T::fma(-k2, t_bd16e, k2 * t_b1006);
+    let t_ed5d0 = c6 * t_f3084;
+    let t_75771 = s6 * t_b8924;
+    let t_74a69 = T::fma(
+        -t_3def5,
+        t_4be6c,
         T::fma(
-            t_d29cb,
-            t_e32dc,
+            -k0_01,
+            t_e6b0b,
             T::fma(
-                -k0_01,
-                t_5e7e8,
+                -k0_02,
+                t_3c331,
                 T::fma(
-                    -k0_02,
-                    t_dbf61,
-                    T::fma(
-                        t_1c0f1,
-                        t_738b6 + t_e6a2c,
-                        T::fma(k0_158, t_2adf5, -t_1a465 - t_7cc1e),
-                    ),
+                    t_20fb2,
+                    -t_ed5d0 + t_75771,
+                    T::fma(k0_158, t_437e5, -t_bed02 - t_4374b),
                 ),
             ),
         ),
     );
-    let t_a52b0 = -k0_001 * c6;
-    let t_6b2d1 = k0_00045 * s6;
-    let t_d11dc = (t_a52b0 - t_6b2d1) * t_1c0f1;
-    let t_de7f8 = k0_003 * t_c02e7;
-    let t_e775c = -k0_00004 * c6;
-    let t_115f8 = k0_000044999999999999996 * s6;
-    let t_d2685 = (t_e775c - t_115f8) * t_1c0f1;
-    let t_a8a81 = T::fma(k0_02, t_cc3a4, t_675cb);
-    let t_9e394 = T::fma(
+    let t_45e7d = T::fma(c6, t_2ab7d, k0_02 * t_8ace9);
+    let t_0a13d = T::fma(
         k0_02,
-        t_a8a81,
+        t_45e7d,
         T::fma(
             k0_052000000000000005,
-            t_5e7e8,
+            t_e6b0b,
             T::fma(
                 k0_00042,
-                t_dbf61,
+                t_3c331,
                 T::fma(
-                    t_cdf89,
-                    t_43a4b,
+                    k0_000495,
+                    t_82f47,
                     T::fma(
-                        t_d29cb,
-                        -t_46ff2 - t_d11dc - t_de7f8 - t_d2685,
+                        t_3def5,
+                        t_4b357,
                         T::fma(
-                            t_c02e7,
-                            t_914e1,
+                            t_20fb2,
                             T::fma(
-                                k0_000495,
-                                t_fda1d,
-                                T::fma(
-                                    t_8873f,
-                                    t_ebc94,
-                                    k5 * T::fma(-k0_01, t_120ee, k0_238 * t_2ae33),
-                                ),
+                                c6,
+                                t_527a3,
+                                s6 * (-t_93ba7 - t_ac68a + t_a9c66 + t_294b5),
                             ),
+                            k5 * T::fma(-k0_01, t_74a69, k0_238 * t_60e5b),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_2d5a9 = k0_03 * t_c9f1f;
-    let t_f5726 = t_2c8d6 + t_2d5a9;
-    let t_65630 = T::fma(k0_02, t_8c0d9, t_8cd9c);
-    let t_9a21d = T::fma(
+    let t_20069 = T::fma(-s6, t_2ab7d, k0_02 * t_23c9f);
+    let t_bd4f1 = T::fma(
         -k0_02,
-        t_65630,
+        t_20069,
         T::fma(
             k0_00042,
-            t_5e7e8,
+            t_e6b0b,
             T::fma(
                 k0_042,
-                t_dbf61,
+                t_3c331,
                 T::fma(
-                    t_cdf89,
-                    t_91fa6,
+                    -k0_0010400000000000001,
+                    t_82f47,
                     T::fma(
-                        t_0c6af,
-                        t_d11dc + t_46ff2 + t_d2685 + t_de7f8,
+                        t_3def5,
+                        t_734df,
                         T::fma(
-                            t_c02e7,
-                            t_39596,
+                            t_20fb2,
                             T::fma(
-                                -k0_0010400000000000001,
-                                t_fda1d,
-                                T::fma(
-                                    t_8873f,
-                                    t_80909,
-                                    k5 * T::fma(-k0_02, t_120ee, (-k0_238) * t_a516d),
-                                ),
+                                c6,
+                                t_6368f,
+                                s6
+                                    * T::fma(
+                                        -k2,
+                                        t_b5231,
+                                        T::fma(-k2, t_71203, -t_2db19 - t_9d5db - t_2851d - t_f7738),
+                                    ),
                             ),
+                            k5 * T::fma(-k0_02, t_74a69, (-k0_238) * t_1b00c),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_7e184 = T::fma(
+    let t_ed4b9 = T::fma(
         -c6,
-        t_9a21d,
+        t_bd4f1,
         T::fma(
             -k0_03,
-            t_0bcb6,
+            t_f9a30,
             T::fma(
                 -k0_0003,
-                t_0473f,
+                t_22892,
                 T::fma(
-                    -t_cfd5b,
-                    t_c9f1f,
+                    -t_20fb2,
+                    t_37af5,
                     T::fma(
-                        -t_1c0f1,
-                        t_356ec,
+                        t_3def5,
+                        t_22c60,
                         T::fma(
-                            t_000db,
-                            t_f5726,
-                            T::fma(
-                                s6,
-                                t_9e394,
-                                t_b9ee3 + t_7d6bf + t_8724f + t_08c21 + t_308d7 + t_e2d2d
-                                    + t_88cb3 + t_2ff4f + t_4c289 + t_c1b96 + t_ec2e7,
-                            ),
+                            s6,
+                            t_0a13d,
+                            t_40c3c + t_f5f81 + t_6136a + t_1e074 + t_1b527 + t_6d04d
+                                + t_ea7ac + t_aa5cc + t_db439 + t_65e5c + t_cc90b,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_bb4ca = T::fma(
+    let t_bd1a0 = T::fma(
         c5,
-        t_7e184,
+        t_ed4b9,
         s5
-            * (t_a2fda - t_d258c + t_2c6bc + t_b3512 + t_2b266 + t_b01e5 - t_acfef
-                + t_3e72c + t_a8f8a + t_2c236 + t_3bbef + t_f0f0d + t_e8a6c + t_1026a
-                + t_b4877 + t_2631e + t_73a0d - t_ac55e),
+            * T::fma(
+                k2,
+                t_48ca5,
+                t_3df3f - t_912b0 + t_e6fc8 + t_d0fad + t_d7d84 - t_b5833 + t_61e0f
+                    + t_2ad60 + t_0a5e0 + t_76527 + t_86478 + t_969b3 + t_38398,
+            ),
     );
-    let t_2ee2c = s6 * t_9a21d;
-    let t_a005f = t_c9f1f * t_96692;
-    let t_6a901 = t_f5726 * t_c02e7;
-    let t_c882d = k0_0003 * t_0473f;
-    let t_cfd03 = -k0_0006 * t_0bcb6;
-    let t_db6ad = c6 * t_9e394;
-    let t_99e1c = T::fma(
-        t_1c0f1,
-        -t_d3a7a - t_e90ce - t_2109f + t_e90ce + t_0fa52,
-        -t_2ee2c + t_a005f - t_6a901 - t_c882d - t_cfd03 - t_db6ad,
-    );
-    let t_db4b9 = T::fma(k0_02, t_2adf5, -t_1a465 - t_7cc1e);
-    let t_c579c = k5 * t_120ee;
-    let t_dcf98 = k4 * (t_1a465 + t_7cc1e);
-    let t_ab882 = T::fma(k5, t_a516d, t_65630);
-    let t_8af20 = T::fma(k5, t_2ae33, t_a8a81);
-    let t_57880 = T::fma(
+    let t_82cc0 = s6 * t_bd4f1;
+    let t_30637 = t_3def5 * t_95744;
+    let t_89133 = t_20fb2 * t_347e0;
+    let t_eebbd = k0_0003 * t_22892;
+    let t_d18b9 = -k0_0006 * t_f9a30;
+    let t_a6627 = c6 * t_0a13d;
+    let t_a8329 = -t_82cc0 + t_30637 - t_89133 - t_eebbd - t_d18b9 - t_a6627;
+    let t_3589b = T::fma(k0_02, t_437e5, -t_bed02 - t_4374b);
+    let t_95c93 = k5 * t_74a69;
+    let t_facab = k4 * (t_bed02 + t_4374b);
+    let t_35251 = T::fma(k5, t_1b00c, t_20069);
+    let t_0f6c5 = T::fma(k5, t_60e5b, t_45e7d);
+    let t_725d6 = T::fma(
         -c6,
-        t_8af20,
-        T::fma(s6, t_ab882, -T::fma(k0_02, t_0d092, -t_23bb3 + t_3037c) + t_e6770),
+        t_0f6c5,
+        T::fma(s6, t_35251, -T::fma(k0_02, t_cb56b, -t_e3eb1 + t_cd314) + t_f55c1),
     );
-    let t_ad088 = T::fma(
+    let t_6d502 = T::fma(
         c5,
-        t_57880,
-        s5 * (t_98783 - t_4a623 + t_9fb38 - t_db4b9 - t_c579c + t_dcf98),
+        t_725d6,
+        s5 * (t_9d453 - t_9f0f0 + t_6653d - t_3589b - t_95c93 + t_facab),
     );
-    let t_b43a2 = T::fma(-c6, t_ab882, (-s6) * t_8af20);
-    let t_dd5f8 = T::fma(-c4, t_b43a2, (-s4) * t_ad088);
-    let t_fde10 = T::fma(k0_67, t_dd5f8, T::fma(-s4, t_99e1c, c4 * t_bb4ca));
-    let t_c34f7 = s5 * t_7e184;
-    let t_a07d7 = c5
-        * (t_d258c + t_acfef + t_ac55e - t_b01e5 - t_2b266 - t_b3512 - t_2c6bc - t_a2fda
-            - t_73a0d - t_2631e - t_b4877 - t_1026a - t_e8a6c - t_f0f0d - t_3bbef
-            - t_2c236 - t_a8f8a - t_3e72c);
-    let t_4bf98 = T::fma(-k0_035, t_dd5f8, t_c34f7 + t_a07d7);
-    // ∂τ1/∂q5: ∂ of the Newton–Euler τ · value #def1db37
+    let t_925e3 = T::fma(-c6, t_35251, (-s6) * t_0f6c5);
+    let t_34245 = T::fma(-c4, t_925e3, (-s4) * t_6d502);
+    let t_febfa = T::fma(k0_67, t_34245, T::fma(-s4, t_a8329, c4 * t_bd1a0));
+    let t_7f07c = s5 * t_ed4b9;
+    let t_e47ff = c5
+        * T::fma(
+            -k2,
+            t_48ca5,
+            t_912b0 + t_b5833 - t_d7d84 - t_d0fad - t_e6fc8 - t_3df3f - t_38398 - t_969b3
+                - t_86478 - t_76527 - t_0a5e0 - t_2ad60 - t_61e0f,
+        );
+    let t_041df = T::fma(-k0_035, t_34245, t_7f07c + t_e47ff);
+    // ∂τ1/∂q5: tangents of the Newton–Euler recursion · value #def1db37
     let dtau_dq_5 = T::fma(
         k0_26,
-        t_dd5f8,
+        t_34245,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_dd5f8, T::fma(t_1f990, t_fde10, t_e003f * t_4bf98)),
-            c2 * T::fma(-t_1f990, t_4bf98, t_e003f * t_fde10),
+            T::fma(-k0_68, t_34245, T::fma(t_2aa3b, t_febfa, t_e003f * t_041df)),
+            c2 * T::fma(-t_2aa3b, t_041df, t_e003f * t_febfa),
         ),
     );
-    let t_bfe28 = -t_d008e - t_66678 - t_58378;
-    let t_621b5 = k0_052000000000000005 * t_bfe28;
-    let t_d9c6d = -t_44763 - t_00e04;
-    let t_e8175 = qd6 * t_d9c6d;
-    let t_7531a = t_60004 - t_cf229 + t_e8175;
-    let t_e2567 = k0_00042 * t_7531a;
-    let t_36419 = k0_04 * t_0c6af;
-    let t_38174 = k0_0004 * t_d9c6d;
-    let t_f148d = k0_00002 * t_d9c6d;
-    let t_1f3f3 = t_cdf89 * (t_36419 + t_38174 + t_99aff + t_f148d);
-    let t_9f12c = k0_00045 * t_d9c6d;
-    let t_1ff65 = -k0_001 * t_0c6af;
-    let t_17eac = k0_000044999999999999996 * t_d9c6d;
-    let t_b4e3c = -k0_00004 * t_0c6af;
-    let t_8e22d = t_d29cb * (-t_9f12c - t_1ff65 - t_17eac - t_b4e3c);
-    let t_813e2 = t_0c6af * t_8873f;
-    let t_2d76f = -k0_02 * t_0c6af;
-    let t_2a7ac = T::fma(-k0_01, t_d9c6d, t_2d76f);
-    let t_eb03a = T::fma(
-        t_0c6af,
-        t_2a7ac,
-        T::fma(t_2bde0, t_d9c6d, T::fma(k0_08, t_15b5a, t_c07c4 + t_84f25 + t_cf62e)),
+    let t_68e9f = t_0bf09 * (t_ac68a - t_294b5);
+    let t_c8a3c = -t_1c6c1 - t_d6fe1;
+    let t_87102 = (t_93ba7 - t_a9c66) * t_c8a3c;
+    let t_4e286 = -t_8ec2a - t_8caaf - t_4e8c9;
+    let t_7fdea = k0_052000000000000005 * t_4e286;
+    let t_efd37 = t_bbe9a * t_527a3;
+    let t_9c160 = T::fma(
+        -t_b5631,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_1c052, T::fma(k0_08, t_4e286, t_224c1 + t_813c2 + t_2e504)),
     );
-    let t_cb95f = T::fma(
-        -t_35563,
-        t_d9c6d,
-        T::fma(t_0c6af, t_82401, T::fma(-k0_01, t_bfe28, (-k0_02) * t_7531a)),
+    let t_573b4 = T::fma(
+        -t_b8924,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_f3084, T::fma(-k0_01, t_4e286, (-k0_02) * t_773bc)),
     );
-    let t_b0ba8 = k5 * T::fma(-k0_01, t_cb95f, k0_238 * t_eb03a);
-    let t_f6c73 = -t_a1f9b - t_a5cf0 - t_d0cca - t_3dd77 - t_fbace - t_b1e9e - t_621b5
-        - t_e2567 - t_1f3f3 - t_8e22d - t_813e2 - t_b0ba8;
-    let t_520b5 = T::fma(t_cdf89, t_d9c6d, t_cf229 - t_e8175 - t_60004);
-    let t_0324e = T::fma(
-        -t_d29cb,
-        t_2a7ac,
-        T::fma(k0_08, t_520b5, T::fma(k0_158, t_520b5, -t_7799f - t_b3d09 - t_6b7a6)),
+    let t_fd5a6 = k5 * T::fma(-k0_01, t_573b4, k0_238 * t_9c160);
+    let t_64068 = T::fma(
+        -k2,
+        t_9b590,
+        t_68e9f - t_923ec - t_2a589 - t_e2a64 - t_b12ec - t_54f75 - t_87102 - t_7fdea
+            - t_efd37 - t_fd5a6,
     );
-    let t_0e4e2 = k5 * T::fma(-k0_02, t_cb95f, (-k0_238) * t_0324e);
-    let t_1ed59 = t_0c6af * (t_1ff65 + t_9f12c + t_b4e3c + t_17eac);
-    let t_eaf32 = k0_05 * t_d9c6d;
-    let t_4669e = k0_002 * t_d9c6d;
-    let t_a81e8 = -t_f4de5 - t_b7667 - t_eaf32 - t_4669e;
-    let t_e9aac = t_cdf89 * t_a81e8;
-    let t_3a2cb = t_08649 * t_d9c6d;
-    let t_8ee70 = k0_042 * t_7531a;
-    let t_55061 = k0_00042 * t_bfe28;
-    let t_6dbbf = T::fma(k0_02, t_520b5, -t_7799f - t_b3d09);
-    let t_3eceb = k0_02 * t_6dbbf;
-    let t_b2abf = t_0e4e2 + t_1ed59 + t_e9aac + t_3a2cb + t_8ee70 + t_55061 - t_3eceb
-        - t_e789f - t_45bfa - t_6c737 - t_21737 - t_9ceb2 - t_3d2d6 - t_9cd44;
-    let t_8fac8 = T::fma(c6, t_b2abf, s6 * t_f6c73);
-    let t_91571 = -k0_02 * t_eb03a;
-    let t_e760f = k0_01 * t_0324e;
-    let t_2e26f = T::fma(
+    let t_45aa1 = t_efcb2 + t_26b8e - t_098bc - t_3701a;
+    let t_6a9f4 = T::fma(
+        -t_1d50c,
+        t_c8a3c,
+        T::fma(-t_bbe9a, t_5e23b, T::fma(k0_158, t_45aa1, -t_b1b60 - t_42792 - t_0a31b)),
+    );
+    let t_00832 = k5 * T::fma(-k0_02, t_573b4, (-k0_238) * t_6a9f4);
+    let t_935ed = t_bbe9a * t_6368f;
+    let t_e0191 = k0_042 * t_773bc;
+    let t_d5395 = k0_00042 * t_4e286;
+    let t_7d20c = (t_2db19 + t_2851d + t_cf9f3) * t_c8a3c;
+    let t_5dfc9 = t_0bf09 * (t_9d5db + t_f7738 + t_84e9c);
+    let t_1b4eb = T::fma(k0_02, t_45aa1, -t_b1b60 - t_42792);
+    let t_6a72b = k0_02 * t_1b4eb;
+    let t_311be = t_00832 + t_935ed + t_e0191 + t_d5395 + t_7d20c - t_5dfc9 - t_6a72b
+        - t_f947b - t_bdd41 - t_b71ea - t_c68b3 - t_a34c0 - t_f75cc - t_c0c81;
+    let t_226cf = T::fma(c6, t_311be, s6 * t_64068);
+    let t_87c07 = -k0_02 * t_9c160;
+    let t_1e73d = k0_01 * t_6a9f4;
+    let t_5be27 = t_0bf09 * (-t_4d176 + t_ceeef);
+    let t_58313 = t_c8a3c * (t_e8c27 - t_bed27 + t_39843);
+    let t_f191b = T::fma(
         -k0_000495,
-        t_bfe28,
+        t_4e286,
         T::fma(
             k0_0010400000000000001,
-            t_7531a,
-            T::fma(
-                t_914e1,
-                t_d9c6d,
-                T::fma(
-                    t_d29cb,
-                    t_a81e8,
-                    T::fma(
-                        t_0c6af,
-                        -t_495d6 - t_73ee7 - t_6d7fb - t_789c5 - t_99aff - t_12a83
-                            + t_36419 + t_38174 + t_99aff + t_f148d,
-                        k5 * (t_91571 - t_e760f),
-                    ),
-                ),
-            ),
+            t_773bc,
+            T::fma(t_bbe9a, t_8900e, T::fma(k5, t_87c07 - t_1e73d, t_5be27 - t_58313)),
         ),
     );
-    let t_f12a0 = T::fma(s5, t_2e26f, (-c5) * t_8fac8);
-    let t_70423 = T::fma(
+    let t_c9303 = T::fma(s5, t_f191b, (-c5) * t_226cf);
+    let t_9deb0 = T::fma(
         c6,
-        t_f6c73,
+        t_64068,
         s6
-            * (t_9cd44 + t_3d2d6 + t_9ceb2 + t_21737 + t_6c737 + t_45bfa + t_e789f
-                + t_3eceb - t_55061 - t_8ee70 - t_3a2cb - t_e9aac - t_1ed59 - t_0e4e2),
+            * (t_c0c81 + t_f75cc + t_a34c0 + t_c68b3 + t_b71ea + t_bdd41 + t_f947b
+                + t_5dfc9 + t_6a72b - t_7d20c - t_d5395 - t_e0191 - t_935ed - t_00832),
     );
-    let t_00faf = T::fma(-k5, t_0324e, -t_8652a - t_89dd5 - t_6dbbf);
-    let t_b32b3 = k5 * t_eb03a;
-    let t_9da08 = T::fma(c6, t_b32b3 - t_fecb8, s6 * t_00faf);
-    let t_79ed3 = k5 * s5;
-    let t_0b298 = T::fma(-t_cb95f, t_79ed3, (-c5) * t_9da08);
-    let t_9116c = T::fma(c6, t_00faf, s6 * (t_fecb8 - t_b32b3));
-    let t_a2d1c = T::fma(-c4, t_9116c, (-s4) * t_0b298);
-    let t_c9bf8 = T::fma(k0_67, t_a2d1c, T::fma(-s4, t_70423, c4 * t_f12a0));
-    let t_1e706 = -c5 * t_2e26f;
-    let t_57d51 = -s5 * t_8fac8;
-    let t_19937 = T::fma(-k0_035, t_a2d1c, t_1e706 + t_57d51);
-    // ∂τ1/∂q6: ∂ of the Newton–Euler τ · value #65ad0a3b
+    let t_1f63f = T::fma(-k5, t_6a9f4, -t_a47b9 - t_6d3f1 - t_1b4eb);
+    let t_83688 = k5 * t_9c160;
+    let t_3c8df = T::fma(c6, t_83688 - t_f1407, s6 * t_1f63f);
+    let t_e6bbb = T::fma(-t_573b4, t_79ed3, (-c5) * t_3c8df);
+    let t_c858e = T::fma(c6, t_1f63f, s6 * (t_f1407 - t_83688));
+    let t_a1523 = T::fma(-c4, t_c858e, (-s4) * t_e6bbb);
+    let t_4092d = T::fma(k0_67, t_a1523, T::fma(-s4, t_9deb0, c4 * t_c9303));
+    let t_3b679 = -c5 * t_f191b;
+    let t_cdbe1 = -s5 * t_226cf;
+    let t_92518 = T::fma(-k0_035, t_a1523, t_3b679 + t_cdbe1);
+    // ∂τ1/∂q6: tangents of the Newton–Euler recursion · value #65ad0a3b
     let dtau_dq_6 = T::fma(
         k0_26,
-        t_a2d1c,
+        t_a1523,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_a2d1c, T::fma(t_1f990, t_c9bf8, t_e003f * t_19937)),
-            c2 * T::fma(-t_1f990, t_19937, t_e003f * t_c9bf8),
+            T::fma(-k0_68, t_a1523, T::fma(t_2aa3b, t_4092d, t_e003f * t_92518)),
+            c2 * T::fma(-t_2aa3b, t_92518, t_e003f * t_4092d),
         ),
     );
-    // ∂τ2/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ2/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_7 = k0;
-    let t_27a92 = k0_26 * qd1;
-    let t_139cf = k0_02 * c2;
     let t_dfedd = -k0_35 * s2;
-    let t_8b122 = qd1 * (t_139cf + t_dfedd);
-    let t_e7509 = k0_02 * s2;
-    let t_bc5ab = -k0_35 * c2;
-    let t_46cd1 = -t_e7509 + t_bc5ab;
-    let t_e06e8 = -c5 * t_72ad8;
-    let t_a4b07 = -s5 * t_1a3d2;
-    let t_de7ed = k12
+    let t_139cf = k0_02 * c2;
+    let t_5a417 = T::fma(k2, t_139cf, t_dfedd);
+    let t_f1b9e = T::fma(-k2, t_dfedd, -t_139cf);
+    let t_73b04 = T::fma(k2, t_6682a, (-k5_2) * s2);
+    let t_bf282 = T::fma(k2, t_c8115, k5_2 * c2);
+    let t_b3dda = c5 * t_e509b;
+    let t_ac074 = s5 * t_12e80;
+    let t_a9431 = k12
         * T::fma(
             -k0_25,
-            -t_54cdb * t_54cdb - t_46fb7 * t_46fb7,
-            t_36b1f + t_535b3 + t_74302 + t_a1322 + t_bf1b4,
+            -t_25616 * t_25616 - t_a078e * t_a078e,
+            t_36b1f + t_535b3 + t_53ad3 + t_84af8 + t_88273,
         );
-    let t_74fed = T::fma(-k0_03, t_fa57a, (-k0_12) * t_3699c);
-    let t_b3afc = k25
+    let t_2cfdc = -k0_12 * t_85bd6;
+    let t_2f5bc = k0_03 * t_6765f;
+    let t_7df29 = t_2cfdc - t_2f5bc;
+    let t_22b8e = k25
         * T::fma(
-            -t_74fed,
-            t_3699c,
-            T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_74302 + t_a1322)),
+            -t_7df29,
+            t_85bd6,
+            T::fma(k0_12, t_1fea2, T::fma(k0_03, qdd3, t_53ad3 + t_84af8)),
         );
-    let t_2873a = c4 * t_c916e;
-    let t_0391d = -s4 * t_c56dc;
-    let t_1523d = -c5 * t_b0920;
-    let t_9f6a8 = -s5 * t_ba6ba;
-    let t_7bb28 = c4 * t_c8828;
-    let t_d750a = -s4 * t_4ae81;
-    let t_47bd9 = k25
+    let t_a6069 = c4 * t_5aa9f;
+    let t_b33a9 = -s4 * t_5bb13;
+    let t_e3861 = -c5 * t_6cfc9;
+    let t_ffff9 = -s5 * t_6e6f3;
+    let t_6c8f2 = s4 * t_19cc2;
+    let t_8d0f5 = k25
         * T::fma(
-            t_74fed,
-            t_fa57a,
-            T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_17db2 + t_c132a)),
+            t_7df29,
+            t_6765f,
+            T::fma(-k0_03, t_1fea2, T::fma(k0_12, qdd3, t_1f367 + t_b4aa3)),
         );
-    // ∂τ2/∂q2: ∂ of the Newton–Euler τ · value #f037f3de
+    let t_22bfe = c4 * t_f97b8;
+    // ∂τ2/∂q2: tangents of the Newton–Euler recursion · value #24289a32
     let dtau_dq_8 = T::fma(
         k0_68,
         T::fma(
-            t_c21e3,
-            t_7bb28 + t_d750a + t_47bd9,
-            T::fma(
-                t_e003f,
-                T::fma(k37, t_b5a57, t_1523d + t_9f6a8),
-                t_1f990
-                    * T::fma(
-                        k25,
-                        t_a2086,
-                        t_e06e8 + t_a4b07 + t_de7ed + t_b3afc + t_2873a + t_0391d,
-                    ),
-            ),
+            t_e003f,
+            T::fma(k37, t_f5712, t_e3861 + t_ffff9 + t_6c8f2 - t_8d0f5 - t_22bfe),
+            t_2aa3b
+                * T::fma(
+                    k25,
+                    t_c11f8,
+                    -t_b3dda - t_ac074 + t_a9431 + t_22b8e + t_a6069 + t_b33a9,
+                ),
         ),
         T::fma(
             qd1,
             T::fma(
-                c2,
-                T::fma(qd1, t_7dfaf, t_ad567 + t_4128b),
-                s2 * T::fma(qd1, t_7604f, -t_9143c - t_7564d),
+                -c2,
+                T::fma(qd1, t_bf282, -t_ad567),
+                (-s2) * T::fma(qd1, t_73b04, t_9143c),
             ),
             T::fma(
                 k40,
@@ -2140,493 +1879,423 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
                     -k0_02,
                     T::fma(
                         qd1,
-                        T::fma(-t_46cd1, t_81827, c2 * (-t_27a92 - t_8b122)),
+                        T::fma(
+                            t_f1b9e,
+                            t_01dce,
+                            qd1 * T::fma(k0_02, t_6d34d, (-k0_26) * c2),
+                        ),
                         t_b371f,
                     ),
                     (-k0_35)
                         * T::fma(
                             qd1,
-                            T::fma(-t_46cd1, t_01dce, s2 * (t_27a92 + t_8b122)),
+                            T::fma(
+                                t_5a417,
+                                t_81827,
+                                qd1 * T::fma(k0_35, t_1e6ca, t_2bdd3),
+                            ),
                             -t_c26cb,
                         ),
                 ),
-                T::fma(k0_093, t_9427d, (-k0_12) * t_aa6c3),
+                T::fma(k0_093, t_9427d, (-k0_12) * t_6a699),
             ),
         ),
     );
-    let t_f0113 = -c5 * t_0f8d0;
-    let t_a7761 = -s5 * t_531df;
-    let t_2900f = -k0_25 * T::fma(k2 * s4, t_46fb7, (-k2 * c4) * t_54cdb);
-    let t_ed69e = k12 * T::fma(t_ec003, t_2900f, t_88e9d - t_17db2 + t_538bc + t_dde18);
-    let t_7426a = T::fma(-k0_03, t_9d598, (-k0_12) * t_ec003);
-    let t_9a88e = T::fma(
-        -t_7426a,
-        t_3699c,
-        T::fma(-t_74fed, t_ec003, t_88e9d - t_17db2),
+    let t_4bdc2 = c4 * t_f2fc3;
+    let t_380a3 = -s4 * t_99603;
+    let t_02870 = T::fma(k2, t_2f5bc, -t_2cfdc);
+    let t_5802d = T::fma(
+        t_02870,
+        t_85bd6,
+        T::fma(-k0_12 * t_b7ded, t_0128c * t_0128c, t_53ad3 + t_84af8),
     );
-    let t_65d31 = c4 * t_c34aa;
-    let t_b9715 = -s4 * t_1b7b0;
-    let t_15f2d = T::fma(t_7426a, t_fa57a, T::fma(t_74fed, t_9d598, t_74302 + t_f7710));
-    // ∂τ2/∂q3: ∂ of the Newton–Euler τ · value #06b5e764
+    let t_1b552 = -c5 * t_8af50;
+    let t_56fdc = -s5 * t_aa7bc;
+    let t_da4f5 = -k0_25 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
+    let t_f9a96 = k12 * T::fma(t_6765f, t_da4f5, -t_b4aa3 - t_1f367 - t_34558 + t_715a9);
+    let t_82fc4 = T::fma(k2, t_2cfdc, -t_2f5bc);
+    let t_54add = T::fma(
+        -k0_03 * t_b7ded,
+        t_5c386 * t_5c386,
+        T::fma(-t_82fc4, t_6765f, -t_b4aa3 - t_1f367),
+    );
+    // ∂τ2/∂q3: tangents of the Newton–Euler recursion · value #06b5e764
     let dtau_dq_9 = k0_68
         * T::fma(
-            t_1f990,
-            T::fma(k25, t_15f2d, t_65d31 + t_b9715),
+            t_e003f,
             T::fma(
-                t_662ac,
-                t_e06e8 + t_a4b07 + t_de7ed + t_b3afc,
-                t_e003f
-                    * T::fma(
-                        k25,
-                        t_9a88e,
-                        t_7bb28 + t_d750a + t_47bd9 + t_f0113 + t_a7761 + t_ed69e,
-                    ),
+                k25,
+                t_54add,
+                t_22bfe - t_6c8f2 + t_8d0f5 + t_1b552 + t_56fdc + t_f9a96,
             ),
+            t_2aa3b
+                * T::fma(
+                    k25,
+                    t_5802d,
+                    t_b3dda + t_ac074 + t_4bdc2 + t_380a3 - t_22b8e - t_a9431,
+                ),
         );
-    let t_b5cfc = T::fma(-s5, t_74d6d, (-c5) * t_161eb);
-    let t_24c90 = T::fma(
+    let t_bb92e = T::fma(-s5, t_2ebe4, (-c5) * t_fcb06);
+    let t_26bf8 = T::fma(
         c4,
-        t_e8c85 + t_b2f83 + t_65221 - t_43175 + t_75455,
-        s4 * t_7d888,
+        t_04e6c + t_9bfaa + t_1ec39 - t_cebe8 + t_a5924,
+        s4 * t_6b116,
     );
-    // ∂τ2/∂q4: ∂ of the Newton–Euler τ · value #b8a6ecf7
-    let dtau_dq_10 = k0_68 * T::fma(t_1f990, t_24c90, t_e003f * t_b5cfc);
-    let t_33a2b = T::fma(
+    // ∂τ2/∂q4: tangents of the Newton–Euler recursion · value #b8a6ecf7
+    let dtau_dq_10 = k0_68 * T::fma(t_2aa3b, t_26bf8, t_e003f * t_bb92e);
+    let t_a2bc4 = T::fma(
         c5,
-        t_4a623 + t_db4b9 + t_c579c - t_9fb38 - t_98783 - t_dcf98,
-        s5 * t_57880,
+        t_9f0f0 + t_3589b + t_95c93 - t_6653d - t_9d453 - t_facab,
+        s5 * t_725d6,
     );
-    let t_a8423 = T::fma(-s4, t_b43a2, c4 * t_ad088);
-    // ∂τ2/∂q5: ∂ of the Newton–Euler τ · value #f2c11398
-    let dtau_dq_11 = k0_68 * T::fma(t_1f990, t_a8423, t_e003f * t_33a2b);
-    let t_18270 = k5 * c5;
-    let t_6048e = T::fma(-s5, t_9da08, t_cb95f * t_18270);
-    let t_36a1b = T::fma(-s4, t_9116c, c4 * t_0b298);
-    // ∂τ2/∂q6: ∂ of the Newton–Euler τ · value #899d517f
-    let dtau_dq_12 = k0_68 * T::fma(t_1f990, t_36a1b, t_e003f * t_6048e);
-    // ∂τ3/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    let t_a1bb0 = T::fma(-s4, t_925e3, c4 * t_6d502);
+    // ∂τ2/∂q5: tangents of the Newton–Euler recursion · value #f2c11398
+    let dtau_dq_11 = k0_68 * T::fma(t_2aa3b, t_a1bb0, t_e003f * t_a2bc4);
+    let t_86c3b = T::fma(-s5, t_3c8df, t_573b4 * t_18270);
+    let t_69df4 = T::fma(-s4, t_c858e, c4 * t_e6bbb);
+    // ∂τ2/∂q6: tangents of the Newton–Euler recursion · value #899d517f
+    let dtau_dq_12 = k0_68 * T::fma(t_2aa3b, t_69df4, t_e003f * t_86c3b);
+    // ∂τ3/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_13 = k0;
-    // ∂τ3/∂q2: ∂ of the Newton–Euler τ · value #9e5cf1e8
+    // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #9e5cf1e8
     let dtau_dq_14 = T::fma(
-        k0_0225,
-        t_23baf,
-        T::fma(
-            -k0_67,
-            t_2873a + t_0391d,
-            T::fma(
-                k0_035,
-                T::fma(k12, t_b5a57, t_1523d + t_9f6a8),
-                T::fma(
-                    -c4,
-                    t_f7ce3,
-                    T::fma(-s4, t_42775, k25 * T::fma(k0_12, t_a2086, k0_03 * t_b5a57)),
-                ),
-            ),
-        ),
-    );
-    // ∂τ3/∂q3: ∂ of the Newton–Euler τ · value #3fe2880c
-    let dtau_dq_15 = T::fma(
-        -t_1e0e6,
-        t_fa57a,
-        T::fma(
-            -t_3d106,
-            t_9d598,
-            T::fma(
-                t_5be39,
-                t_3699c,
-                T::fma(
-                    t_76995,
-                    t_ec003,
-                    T::fma(
-                        k0_0225,
-                        t_dd7d4,
-                        T::fma(
-                            -k0_02,
-                            t_02725,
-                            T::fma(
-                                -k0_67,
-                                t_65d31 + t_b9715,
-                                T::fma(
-                                    k0_035,
-                                    t_f0113 + t_a7761 + t_ed69e,
-                                    T::fma(
-                                        -c4,
-                                        t_46301,
-                                        T::fma(
-                                            -s4,
-                                            t_d8706,
-                                            k25 * T::fma(k0_12, t_15f2d, k0_03 * t_9a88e),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    // ∂τ3/∂q4: ∂ of the Newton–Euler τ · value #4f787d27
-    let dtau_dq_16 = T::fma(
         -k0_67,
-        t_24c90,
+        t_a6069 + t_b33a9,
         T::fma(
             k0_035,
-            t_b5cfc,
+            T::fma(k12, t_f5712, t_e3861 + t_ffff9),
+            T::fma(
+                -c4,
+                t_1f85f,
+                T::fma(-s4, t_1e7be, k25 * T::fma(k0_12, t_c11f8, k0_03 * t_f5712)),
+            ),
+        ),
+    );
+    let t_739cd = T::fma(k2, t_14fb0, T::fma(-k0_19999999999999996, t_6765f, t_c87e5));
+    let t_e9f26 = T::fma(-k2, t_e8554, T::fma(-k0_19999999999999996, t_85bd6, -t_8cd00));
+    // ∂τ3/∂q3: tangents of the Newton–Euler recursion · value #3fe2880c
+    let dtau_dq_15 = T::fma(
+        -t_e9f26,
+        t_85bd6,
+        T::fma(
+            t_739cd,
+            t_6765f,
+            T::fma(
+                k0_0225,
+                t_77541,
+                T::fma(
+                    -k0_02,
+                    t_030a3,
+                    T::fma(
+                        -k0_67,
+                        t_4bdc2 + t_380a3,
+                        T::fma(
+                            k0_035,
+                            t_1b552 + t_56fdc + t_f9a96,
+                            T::fma(
+                                -c4,
+                                t_60853,
+                                T::fma(
+                                    -s4,
+                                    t_430a5,
+                                    k25 * T::fma(k0_12, t_5802d, k0_03 * t_54add),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    // ∂τ3/∂q4: tangents of the Newton–Euler recursion · value #4f787d27
+    let dtau_dq_16 = T::fma(
+        -k0_67,
+        t_26bf8,
+        T::fma(
+            k0_035,
+            t_bb92e,
             T::fma(
                 c4,
-                t_eac40,
+                t_6225e,
                 s4
-                    * (-t_c8071 + t_38feb - t_a6b35 - t_984d2 - t_b3512 - t_c510d
-                        - t_c6d68 + t_e0c04 + t_bd399 + t_669ae + t_ddb97 - t_fe6ac
-                        + t_d97d7 + t_31883 + t_31870 + t_3bd54 - t_f31bc - t_2d3b7
-                        - t_24e98 - t_35e38 - t_15f21),
+                    * (-t_7717a + t_9b4fd - t_2288c - t_d7ab8 - t_48ca5 - t_b72c4
+                        - t_61d38 + t_08953 + t_5b439 + t_cfb30 + t_0738b - t_4e28d
+                        + t_8bef3 + t_b45ca + t_9c9db + t_c3f3a - t_2bbaa - t_3b588
+                        - t_327ff - t_a0c58),
             ),
         ),
     );
-    // ∂τ3/∂q5: ∂ of the Newton–Euler τ · value #141738c4
+    // ∂τ3/∂q5: tangents of the Newton–Euler recursion · value #141738c4
     let dtau_dq_17 = T::fma(
         -k0_67,
-        t_a8423,
-        T::fma(k0_035, t_33a2b, T::fma(-c4, t_99e1c, (-s4) * t_bb4ca)),
+        t_a1bb0,
+        T::fma(k0_035, t_a2bc4, T::fma(-c4, t_a8329, (-s4) * t_bd1a0)),
     );
-    // ∂τ3/∂q6: ∂ of the Newton–Euler τ · value #2caa21d4
+    // ∂τ3/∂q6: tangents of the Newton–Euler recursion · value #2caa21d4
     let dtau_dq_18 = T::fma(
         -k0_67,
-        t_36a1b,
-        T::fma(k0_035, t_6048e, T::fma(-c4, t_70423, (-s4) * t_f12a0)),
+        t_69df4,
+        T::fma(k0_035, t_86c3b, T::fma(-c4, t_9deb0, (-s4) * t_c9303)),
     );
-    // ∂τ4/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_19 = k0;
-    // ∂τ4/∂q2: ∂ of the Newton–Euler τ · value #e760d92e
-    let dtau_dq_20 = T::fma(k0_2, t_23baf, -t_b3ed4 - t_21b5c);
-    let t_9d778 = t_3edb5 + t_b60ca;
-    // ∂τ4/∂q3: ∂ of the Newton–Euler τ · value #213baaea
+    // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #e760d92e
+    let dtau_dq_20 = -t_d102f - t_a5abd;
+    let t_19d65 = t_adce1 + t_e7a85;
+    // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #213baaea
     let dtau_dq_21 = T::fma(
         k0_2,
-        t_dd7d4,
+        t_77541,
+        T::fma(t_19d65, t_6765f, -t_66dba - t_23f46 + t_92cf5 + t_bffbb + t_411ad),
+    );
+    // ∂τ4/∂q4: tangents of the Newton–Euler recursion · value #ec1897e0
+    let dtau_dq_22 = t_579d1 + t_a6a58 + t_e79c7 + t_adf29 + t_7944e + t_c85bc;
+    // ∂τ4/∂q5: tangents of the Newton–Euler recursion · value #ca445e36
+    let dtau_dq_23 = t_7f07c + t_e47ff;
+    // ∂τ4/∂q6: tangents of the Newton–Euler recursion · value #36ac391f
+    let dtau_dq_24 = t_3b679 + t_cdbe1;
+    // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_25 = k0;
+    // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #516039e0
+    let dtau_dq_26 = t_50317 + t_ea062;
+    let t_fa85b = t_722f6 - t_95323;
+    // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #ac64db1b
+    let dtau_dq_27 = T::fma(
+        t_fa85b,
+        t_f1260,
+        t_53222 + t_d2f41 + t_93149 + t_f5992 + t_35628 + t_986be + t_8bfbc,
+    );
+    // ∂τ5/∂q4: tangents of the Newton–Euler recursion · value #4a252fdd
+    let dtau_dq_28 = T::fma(
+        t_25616,
+        t_fa85b,
         T::fma(
-            t_9d778,
-            t_ec003,
-            t_c52b7 + t_9e099 + t_ff587 + t_41123 + t_8d565 + t_b7527,
+            t_a078e,
+            t_fa83b - t_abc05,
+            t_62cc2 + t_dab2d + t_8a22e + t_0ba43 + t_d2732,
         ),
     );
-    // ∂τ4/∂q4: ∂ of the Newton–Euler τ · value #ec1897e0
-    let dtau_dq_22 = t_fdddf + t_5901b + t_d84d2 + t_3ebf3 + t_56492 + t_dc228 + t_24581;
-    // ∂τ4/∂q5: ∂ of the Newton–Euler τ · value #ca445e36
-    let dtau_dq_23 = t_c34f7 + t_a07d7;
-    // ∂τ4/∂q6: ∂ of the Newton–Euler τ · value #36ac391f
-    let dtau_dq_24 = t_1e706 + t_57d51;
-    // ∂τ5/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
-    let dtau_dq_25 = k0;
-    // ∂τ5/∂q2: ∂ of the Newton–Euler τ · value #516039e0
-    let dtau_dq_26 = t_ee8e5 + t_033e2 - t_51aa2 - t_97feb;
-    // ∂τ5/∂q3: ∂ of the Newton–Euler τ · value #ac64db1b
-    let dtau_dq_27 = t_16346 + t_86acb + t_7bc1e + t_81fb8 + t_72eba + t_01b23 + t_929eb
-        - t_db052 - t_4e265;
-    // ∂τ5/∂q4: ∂ of the Newton–Euler τ · value #4a252fdd
-    let dtau_dq_28 = T::fma(
-        t_46fb7,
-        -t_ab7da - t_a6505,
-        t_45079 + t_c6367 + t_fa0bc + t_64b01 + t_9f801 + t_af266 + t_6b394,
-    );
-    // ∂τ5/∂q5: ∂ of the Newton–Euler τ · value #547fa433
-    let dtau_dq_29 = T::fma(
-        t_1c0f1,
-        t_2109f + t_e90ce + t_d3a7a - t_0fa52 - t_e90ce,
-        t_2ee2c + t_6a901 + t_c882d + t_cfd03 + t_db6ad - t_a005f,
-    );
-    // ∂τ5/∂q6: ∂ of the Newton–Euler τ · value #02cb6202
+    // ∂τ5/∂q5: tangents of the Newton–Euler recursion · value #547fa433
+    let dtau_dq_29 = t_82cc0 + t_89133 + t_eebbd + t_d18b9 + t_a6627 - t_30637;
+    // ∂τ5/∂q6: tangents of the Newton–Euler recursion · value #02cb6202
     let dtau_dq_30 = T::fma(
         c6,
-        t_b1e9e + t_fbace + t_3dd77 + t_d0cca + t_a5cf0 + t_a1f9b + t_b0ba8 + t_813e2
-            + t_8e22d + t_1f3f3 + t_e2567 + t_621b5,
-        s6 * t_b2abf,
-    );
-    // ∂τ6/∂q1: ∂ of the Newton–Euler τ · value #88201fb9
-    let dtau_dq_31 = k0;
-    // ∂τ6/∂q2: ∂ of the Newton–Euler τ · value #eaf56388
-    let dtau_dq_32 = T::fma(
-        k0_033,
-        t_cbb0e,
         T::fma(
-            k0_000495,
-            t_8895f,
-            T::fma(k0_0010400000000000001, t_6de71, k5 * (t_9b886 - t_c854b)),
+            k2,
+            t_9b590,
+            t_54f75 + t_b12ec + t_e2a64 + t_2a589 + t_923ec + t_fd5a6 + t_efd37 + t_7fdea
+                + t_87102 - t_68e9f,
         ),
+        s6 * t_311be,
     );
-    // ∂τ6/∂q3: ∂ of the Newton–Euler τ · value #d3020d36
+    // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
+    let dtau_dq_31 = k0;
+    // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #eaf56388
+    let dtau_dq_32 = k5 * (t_a49a1 - t_62405);
+    let t_3d7cd = T::fma(k2, t_02999, T::fma(k2, t_10729, t_b67c2 + t_f8a18 + t_be745));
+    let t_f75d5 = t_a9c66 + t_294b5 - t_4b2a8 - t_a5449;
+    // ∂τ6/∂q3: tangents of the Newton–Euler recursion · value #d3020d36
     let dtau_dq_33 = T::fma(
-        k0_033,
-        t_8acf4,
+        t_0d6ea,
+        t_f75d5,
         T::fma(
-            k0_000495,
-            t_8bb84,
+            k0_033,
+            t_48b50,
             T::fma(
-                t_f0e82,
-                t_f2ac3,
+                k0_000495,
+                t_5a193,
                 T::fma(
-                    -k0_0010400000000000001,
-                    t_05ae3,
+                    t_b5ae4,
+                    t_3d7cd,
                     T::fma(
-                        t_edb4e,
-                        t_99404,
-                        T::fma(
-                            t_d29cb,
-                            t_69123 + t_aa98b + t_d90e2 + t_55945 + t_3d7ce + t_8610b,
-                            T::fma(
-                                t_0c6af,
-                                -t_0aee2 - t_24b19 - t_68e49 - t_88223 - t_0a9f9 - t_80701,
-                                k5 * (t_82311 - t_6d8a8),
-                            ),
-                        ),
+                        -k0_0010400000000000001,
+                        t_ee71b,
+                        T::fma(t_d8362, t_b0648, k5 * (t_95d91 - t_25f3b)),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q4: ∂ of the Newton–Euler τ · value #0b2ce311
+    // ∂τ6/∂q4: tangents of the Newton–Euler recursion · value #0b2ce311
     let dtau_dq_34 = T::fma(
         k0_033,
-        t_97fd6,
+        t_4a81d,
         T::fma(
             k0_000495,
-            t_b5488,
+            t_58f4a,
             T::fma(
-                t_11ecd,
-                t_f2ac3,
+                t_9120d,
+                t_3d7cd,
                 T::fma(
                     -k0_0010400000000000001,
-                    t_5a07d,
+                    t_99889,
                     T::fma(
-                        t_ff1cd,
-                        t_99404,
-                        T::fma(
-                            t_d29cb,
-                            t_9bf28 + t_01d7a - t_69061 + t_ccc82 + t_a5a74 - t_27e54,
-                            T::fma(
-                                t_0c6af,
-                                t_62273 + t_dc014 - t_5919d - t_ae91d - t_d1368 - t_f78ba,
-                                k5 * (t_918a9 - t_7d26a),
-                            ),
-                        ),
+                        t_192e5,
+                        t_b0648,
+                        T::fma(t_eb053, t_86aea, k5 * (t_73b20 - t_128a0)),
                     ),
                 ),
             ),
         ),
     );
-    let t_3b112 = s6 * t_914e1;
-    let t_45f11 = c6 * t_f2ac3;
-    // ∂τ6/∂q5: ∂ of the Newton–Euler τ · value #f6f101e8
+    let t_ae932 = s6 * t_a706f;
+    let t_3b907 = c6 * t_3d7cd;
+    // ∂τ6/∂q5: tangents of the Newton–Euler recursion · value #f6f101e8
     let dtau_dq_35 = T::fma(
         k0_000495,
-        t_5e7e8,
+        t_e6b0b,
         T::fma(
             -k0_0010400000000000001,
-            t_dbf61,
+            t_3c331,
             T::fma(
-                t_d29cb,
-                t_2b84e + t_7e627 + t_a8ce0 + t_5ee3a,
+                k0_033,
+                t_82f47,
                 T::fma(
-                    t_0c6af,
-                    -t_3a6d2 - t_acd93 - t_2da7f - t_4b053,
-                    T::fma(
-                        k0_033,
-                        t_fda1d,
-                        T::fma(t_1c0f1, t_3b112 + t_45f11, k5 * (t_120a4 - t_0e634)),
-                    ),
+                    t_3def5,
+                    t_f75d5,
+                    T::fma(t_20fb2, t_ae932 + t_3b907, k5 * (t_b66c5 - t_48941)),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q6: ∂ of the Newton–Euler τ · value #866f3222
+    // ∂τ6/∂q6: tangents of the Newton–Euler recursion · value #866f3222
     let dtau_dq_36 = T::fma(
         k0_000495,
-        t_bfe28,
+        t_4e286,
         T::fma(
             -k0_0010400000000000001,
-            t_7531a,
-            T::fma(
-                t_99404,
-                t_d9c6d,
-                T::fma(
-                    t_d29cb,
-                    t_f4de5 + t_b7667 + t_eaf32 + t_4669e,
-                    T::fma(
-                        t_0c6af,
-                        t_6d7fb + t_73ee7 + t_495d6 + t_12a83 + t_99aff + t_789c5
-                            - t_38174 - t_36419 - t_f148d - t_99aff,
-                        k5 * (t_e760f - t_91571),
-                    ),
-                ),
-            ),
+            t_773bc,
+            T::fma(t_bbe9a, t_3d7cd, T::fma(k5, t_1e73d - t_87c07, t_58313 - t_5be27)),
         ),
     );
-    let t_003b9 = -k2 * t_6f8f4;
-    let t_d3065 = -k2 * t_6682a;
-    let t_8d716 = T::fma(k0_012, t_c0799, t_1dbf3);
-    let t_850d7 = c4 * t_c0799;
-    let t_4d10e = T::fma(-s5, t_1dbf3, (-c5) * t_850d7);
-    let t_6ef66 = T::fma(-s6, t_4d10e, c6 * t_b232b);
-    let t_a3f63 = c5 * t_1dbf3;
-    let t_fb7fb = s5 * t_850d7;
-    let t_b53ea = t_a3f63 - t_fb7fb;
-    let t_44226 = t_791a0 * t_c0799;
-    let t_b0c84 = qd2 * t_1dbf3;
-    let t_ffe57 = t_f8943 + t_b0c84;
-    let t_86b5c = s4 * t_ffe57;
-    let t_34085 = t_44226 + t_86b5c;
-    let t_d05c3 = s6 * t_34085;
-    let t_79b96 = -t_a3f63 + t_fb7fb;
-    let t_2d156 = qd4 * t_b232b;
-    let t_cd1da = c4 * t_ffe57;
-    let t_c3583 = -t_2d156 + t_cd1da;
-    let t_f7872 = t_df17e * t_c0799;
-    let t_bbc4b = t_bd2a7 - t_f27a0;
-    let t_858cf = qd2 * t_bbc4b;
-    let t_66d15 = -t_f7872 + t_858cf;
-    let t_99de4 = T::fma(-s5, t_66d15, T::fma(-c5, t_c3583, qd5 * t_79b96));
-    let t_fc371 = c6 * t_99de4;
-    let t_391c0 = qd6 * t_6ef66;
-    let t_1d6c2 = T::fma(
-        t_b53ea,
-        t_0c6af,
-        T::fma(t_6ef66, t_cdf89, -t_d05c3 - t_fc371 - t_391c0),
+    let t_8d8cd = -k2 * t_c7a1f;
+    let t_65e78 = c4 * t_5c386;
+    let t_eb268 = s5 * t_65e78;
+    let t_73cc4 = c5 * t_0128c;
+    let t_6e282 = -t_eb268 + t_73cc4;
+    let t_14dcb = T::fma(-s5, t_0128c, (-c5) * t_65e78);
+    let t_b4f89 = T::fma(-s6, t_14dcb, c6 * t_1d27f);
+    let t_b5303 = t_791a0 * t_5c386;
+    let t_0d09c = t_df17e * t_0128c;
+    let t_3af93 = qd2 * t_0128c;
+    let t_e4383 = t_0d09c + t_3af93;
+    let t_71dc0 = s4 * t_e4383;
+    let t_ba9f0 = t_b5303 + t_71dc0;
+    let t_96c46 = s6 * t_ba9f0;
+    let t_97e2b = -t_73cc4 + t_eb268;
+    let t_74916 = qd4 * t_1d27f;
+    let t_9cd0e = c4 * t_e4383;
+    let t_57602 = -t_74916 + t_9cd0e;
+    let t_08834 = t_df17e * t_5c386;
+    let t_0d7da = qd2 * t_72743;
+    let t_6e495 = -t_08834 + t_0d7da;
+    let t_44ab7 = T::fma(-s5, t_6e495, T::fma(-c5, t_57602, qd5 * t_97e2b));
+    let t_00dc6 = c6 * t_44ab7;
+    let t_7b67a = qd6 * t_b4f89;
+    let t_9aa87 = T::fma(
+        t_b4f89,
+        t_c8649,
+        T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
     );
     let t_6520f = t_ced3d - k0_52;
-    let t_9df93 = t_e003f * t_6520f;
-    let t_7da2b = t_9df93 * t_81827;
-    let t_ab6ea = t_1f990 * t_6520f * t_01dce;
-    let t_9f916 = T::fma(-k0_035, t_1dbf3, k0_67 * t_c0799);
-    let t_f78d6 = T::fma(t_9f916, t_fa57a, T::fma(t_1dbf3, t_eb3bc, t_7da2b + t_ab6ea));
-    let t_ffd3b = s4 * t_f78d6;
+    let t_16056 = t_e003f * t_6520f * t_81827;
+    let t_be237 = t_2aa3b * t_6520f * t_01dce;
+    let t_03a93 = T::fma(-k0_035, t_0128c, k0_67 * t_5c386);
+    let t_bb643 = T::fma(t_03a93, t_6765f, T::fma(t_0128c, t_e3aa1, t_16056 + t_be237));
+    let t_074e1 = s4 * t_bb643;
     let t_129a8 = k0_68 * qd2;
     let t_58b6d = c2 * t_129a8;
-    let t_7d593 = qd3 * t_c0799;
-    let t_f6b09 = T::fma(
+    let t_0608b = qd3 * t_5c386;
+    let t_eef22 = qd3 * t_0128c;
+    let t_8caaa = T::fma(
         k0_67,
-        -t_1c98a - t_b0c84 - t_f8943,
-        T::fma(k0_035, -t_f7872 + t_858cf - t_7d593, (-k2) * t_58b6d),
+        -t_eef22 - t_3af93 - t_0d09c,
+        T::fma(k0_035, -t_08834 + t_0d7da - t_0608b, (-k2) * t_58b6d),
     );
-    let t_982eb = c4 * t_f6b09;
-    let t_902ef = t_ffd3b - t_982eb;
-    let t_745b0 = c6 * t_902ef;
-    let t_2b04c = c4 * t_f78d6;
-    let t_44d5b = s4 * t_f6b09;
-    let t_3dc5e = t_2b04c + t_44d5b;
-    let t_108ab = t_9df93 * t_01dce;
-    let t_3fdc1 = -qd1 * t_6520f * t_bd2a7;
-    let t_19ce9 = -t_c0799 * t_eb3bc;
-    let t_31225 = -t_9f916 * t_3699c;
-    let t_f9830 = t_108ab + t_3fdc1 + t_19ce9 + t_31225;
-    let t_e8e44 = T::fma(-s5, t_f9830, (-c5) * t_3dc5e);
-    let t_16cf8 = -s6 * t_e8e44;
-    let t_e5f02 = qd5 * t_4d10e;
-    let t_f98e3 = s5 * t_c3583;
-    let t_9ea56 = c5 * t_66d15;
-    let t_79c56 = t_e5f02 - t_f98e3 + t_9ea56;
-    let t_6423b = t_391c0 + t_fc371 + t_d05c3;
-    let t_836de = T::fma(k0_02, t_b53ea, k0_08 * t_6ef66);
-    let t_a786d = T::fma(s6, t_b232b, c6 * t_4d10e);
-    let t_29da8 = T::fma(-k0_01, t_6ef66, (-k0_02) * t_a786d);
-    let t_aaa5e = T::fma(
-        -t_29da8,
-        t_d29cb,
+    let t_f4e66 = c4 * t_8caaa;
+    let t_f4b05 = t_074e1 - t_f4e66;
+    let t_68123 = c6 * t_f4b05;
+    let t_52c90 = c4 * t_bb643;
+    let t_f739f = s4 * t_8caaa;
+    let t_aecb0 = t_52c90 + t_f739f;
+    let t_a5d96 = qd1 * t_6520f;
+    let t_4d79d = t_f27a0 * t_a5d96;
+    let t_eb319 = -t_bea54 * t_a5d96;
+    let t_b2684 = -t_5c386 * t_e3aa1;
+    let t_e1189 = -t_03a93 * t_85bd6;
+    let t_3a296 = t_4d79d + t_eb319 + t_b2684 + t_e1189;
+    let t_3f077 = T::fma(-s5, t_3a296, (-c5) * t_aecb0);
+    let t_6b6c6 = -s6 * t_3f077;
+    let t_f30b6 = qd5 * t_14dcb;
+    let t_81801 = s5 * t_57602;
+    let t_68424 = c5 * t_6e495;
+    let t_25c34 = t_f30b6 - t_81801 + t_68424;
+    let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
+    let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
+    let t_06b59 = T::fma(
+        -t_6e282,
+        t_375eb,
         T::fma(
-            -t_a786d,
-            t_2bde0,
+            -t_b4f89,
+            t_1d50c,
             T::fma(
-                t_836de,
-                t_cdf89,
+                -t_3a40f,
+                t_5e23b,
                 T::fma(
-                    t_b53ea,
-                    t_35563,
-                    T::fma(
-                        -k0_08,
-                        t_6423b,
-                        T::fma(
-                            k0_01,
-                            t_79c56,
-                            T::fma(k0_158, t_1d6c2, t_745b0 + t_16cf8),
-                        ),
-                    ),
+                    -k0_08,
+                    t_d77a7,
+                    T::fma(k0_01, t_25c34, T::fma(k0_158, t_9aa87, t_68123 + t_6b6c6)),
                 ),
             ),
         ),
     );
-    let t_86633 = T::fma(-k2 * t_6ef66, t_0c6af, (-k2 * t_a786d) * t_d29cb);
-    let t_dad77 = s5 * t_3dc5e;
-    let t_01a68 = c5 * t_f9830;
-    let t_1421b = -qd6 * t_a786d;
-    let t_2680a = c6 * t_34085;
-    let t_e7c5c = -s6 * t_99de4;
-    let t_4e540 = t_1421b + t_2680a + t_e7c5c;
-    let t_5d08c = T::fma(-k0_08, t_a786d, k0_01 * t_b53ea);
-    let t_7fbbc = T::fma(
-        -t_836de,
-        t_0c6af,
+    let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
+    let t_b9947 = s5 * t_aecb0;
+    let t_f9bb3 = c5 * t_3a296;
+    let t_a1842 = -qd6 * t_3a40f;
+    let t_8b7f5 = c6 * t_ba9f0;
+    let t_d9d1c = -s6 * t_44ab7;
+    let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
+    let t_f65da = T::fma(
+        -t_6e282,
+        t_4be6c,
         T::fma(
-            -t_6ef66,
-            t_35563,
+            -t_b4f89,
+            t_b8924,
             T::fma(
-                t_5d08c,
-                t_d29cb,
+                -t_3a40f,
+                t_f3084,
                 T::fma(
-                    t_a786d,
-                    t_82401,
-                    T::fma(
-                        -k0_01,
-                        t_4e540,
-                        T::fma(
-                            -k0_02,
-                            t_6423b,
-                            T::fma(k0_158, t_86633, -t_dad77 + t_01a68),
-                        ),
-                    ),
+                    -k0_01,
+                    t_e562e,
+                    T::fma(-k0_02, t_d77a7, T::fma(k0_158, t_7e0bf, -t_b9947 + t_f9bb3)),
                 ),
             ),
         ),
     );
-    let t_4fe30 = -k0_001 * t_a786d;
-    let t_f71e5 = k0_00045 * t_6ef66;
-    let t_20263 = k0_03 * t_b53ea;
-    let t_73690 = -k0_00004 * t_a786d;
-    let t_085fe = k0_000044999999999999996 * t_6ef66;
-    let t_d247e = k0_003 * t_b53ea;
-    let t_80fff = k0_00045 * t_b53ea;
-    let t_783f0 = k0_05 * t_6ef66;
-    let t_24cb0 = k0_0004 * t_a786d;
-    let t_f92d6 = k0_000044999999999999996 * t_b53ea;
-    let t_fccad = k0_002 * t_6ef66;
-    let t_49a1b = k0_00002 * t_a786d;
-    let t_9b5b0 = -t_80fff - t_783f0 - t_24cb0 - t_f92d6 - t_fccad - t_49a1b;
-    let t_96a92 = T::fma(k0_02, t_1d6c2, t_745b0 + t_16cf8);
-    let t_58832 = T::fma(
+    let t_5c6fe = T::fma(k0_02, t_9aa87, t_68123 + t_6b6c6);
+    let t_4ac02 = T::fma(
         -k0_02,
-        t_96a92,
+        t_5c6fe,
         T::fma(
             -k0_0010400000000000001,
-            t_79c56,
+            t_25c34,
             T::fma(
                 k0_00042,
-                t_4e540,
+                t_e562e,
                 T::fma(
                     k0_042,
-                    t_6423b,
+                    t_d77a7,
                     T::fma(
-                        t_cdf89,
-                        t_9b5b0,
+                        t_b4f89,
+                        t_44595,
                         T::fma(
-                            t_0c6af,
-                            t_4fe30 + t_f71e5 + t_20263 + t_73690 + t_085fe + t_d247e,
+                            t_3a40f,
+                            t_6368f,
                             T::fma(
-                                t_b53ea,
-                                t_39596,
-                                T::fma(
-                                    t_6ef66,
-                                    t_08649,
-                                    k5 * T::fma(-k0_02, t_7fbbc, (-k0_238) * t_aaa5e),
-                                ),
+                                t_6e282,
+                                t_734df,
+                                k5 * T::fma(-k0_02, t_f65da, (-k0_238) * t_06b59),
                             ),
                         ),
                     ),
@@ -2634,72 +2303,53 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_4bba7 = T::fma(
-        t_b53ea,
-        t_d29cb,
-        T::fma(t_a786d, t_cdf89, t_1421b + t_2680a + t_e7c5c),
+    let t_57721 = T::fma(
+        t_3a40f,
+        t_c8649,
+        T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
     );
-    let t_37b39 = c6 * t_e8e44;
-    let t_02504 = s6 * t_902ef;
-    let t_989ca = T::fma(
-        -t_5d08c,
-        t_cdf89,
+    let t_f7dc9 = c6 * t_3f077;
+    let t_d0401 = s6 * t_f4b05;
+    let t_71848 = T::fma(
+        -t_6e282,
+        t_76635,
         T::fma(
-            -t_b53ea,
-            t_82401,
+            -t_b4f89,
+            t_b5631,
             T::fma(
-                t_29da8,
-                t_0c6af,
+                -t_3a40f,
+                t_1c052,
                 T::fma(
-                    t_6ef66,
-                    t_2bde0,
-                    T::fma(
-                        k0_02,
-                        t_79c56,
-                        T::fma(
-                            k0_08,
-                            t_4e540,
-                            T::fma(k0_158, t_4bba7, t_37b39 + t_02504),
-                        ),
-                    ),
+                    k0_02,
+                    t_25c34,
+                    T::fma(k0_08, t_e562e, T::fma(k0_158, t_57721, t_f7dc9 + t_d0401)),
                 ),
             ),
         ),
     );
-    let t_166d5 = k0_04 * t_a786d;
-    let t_3f150 = k0_0004 * t_6ef66;
-    let t_71012 = -k0_001 * t_b53ea;
-    let t_4002f = k0_002 * t_a786d;
-    let t_26b52 = k0_00002 * t_6ef66;
-    let t_4c52c = -k0_00004 * t_b53ea;
-    let t_2cd97 = t_166d5 + t_3f150 + t_71012 + t_4002f + t_26b52 + t_4c52c;
-    let t_ffecd = T::fma(k0_02, t_4bba7, t_37b39 + t_02504);
-    let t_cb3c0 = T::fma(
+    let t_14ab7 = T::fma(k0_02, t_57721, t_f7dc9 + t_d0401);
+    let t_f17dd = T::fma(
         k0_02,
-        t_ffecd,
+        t_14ab7,
         T::fma(
             k0_000495,
-            t_79c56,
+            t_25c34,
             T::fma(
                 k0_052000000000000005,
-                t_4e540,
+                t_e562e,
                 T::fma(
                     k0_00042,
-                    t_6423b,
+                    t_d77a7,
                     T::fma(
-                        t_cdf89,
-                        t_2cd97,
+                        t_b4f89,
+                        t_1233c,
                         T::fma(
-                            t_d29cb,
-                            -t_20263 - t_f71e5 - t_4fe30 - t_d247e - t_085fe - t_73690,
+                            t_3a40f,
+                            t_527a3,
                             T::fma(
-                                t_b53ea,
-                                t_914e1,
-                                T::fma(
-                                    t_a786d,
-                                    t_8873f,
-                                    k5 * T::fma(-k0_01, t_7fbbc, k0_238 * t_989ca),
-                                ),
+                                t_6e282,
+                                t_4b357,
+                                k5 * T::fma(-k0_01, t_f65da, k0_238 * t_71848),
                             ),
                         ),
                     ),
@@ -2707,81 +2357,65 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_8f82d = -t_e5f02 + t_f98e3 - t_9ea56;
-    let t_c4bc6 = k0_0003 * t_8f82d;
-    let t_9f8ce = k0_0003 * t_79b96;
-    let t_44059 = T::fma(k0_02, t_b232b, T::fma(-k0_0006, t_4d10e, t_9f8ce));
-    let t_54020 = T::fma(k0_0003, t_b232b, T::fma(k0_03, t_79b96, k0_0003 * t_4d10e));
-    let t_bb315 = T::fma(
-        -t_54020,
-        t_000db,
+    let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
+    let t_f13ea = k0_0003 * t_ea0f2;
+    let t_fa0be = T::fma(
+        t_492af,
+        t_1d27f,
         T::fma(
-            -t_017aa,
-            t_b232b,
+            t_97e2b,
+            t_22c60,
             T::fma(
-                t_44059,
-                t_1c0f1,
+                t_14dcb,
+                t_37af5,
                 T::fma(
-                    t_79b96,
-                    t_cfd5b,
+                    -k0_0006,
+                    t_ba9f0,
                     T::fma(
-                        -k0_0006,
-                        t_34085,
-                        T::fma(
-                            k0_03,
-                            t_99de4,
-                            T::fma(-s6, t_cb3c0, T::fma(c6, t_58832, t_c4bc6)),
-                        ),
+                        k0_03,
+                        t_44ab7,
+                        T::fma(-s6, t_f17dd, T::fma(c6, t_4ac02, t_f13ea)),
                     ),
                 ),
             ),
         ),
     );
-    let t_9101f = -k0_02 * t_989ca;
-    let t_67bcf = k0_01 * t_aaa5e;
-    let t_b8f3a = T::fma(-k0_0006, t_b232b, T::fma(k0_03, t_4d10e, t_9f8ce));
-    let t_d372d = T::fma(
-        -t_44059,
-        t_c02e7,
+    let t_4e906 = -k0_02 * t_71848;
+    let t_e679a = k0_01 * t_06b59;
+    let t_ddfb4 = T::fma(
+        t_34d90,
+        t_1d27f,
         T::fma(
-            -t_4d10e,
-            t_cfd5b,
+            t_97e2b,
+            t_0785f,
             T::fma(
-                t_b8f3a,
-                t_000db,
+                t_14dcb,
+                t_1e82d,
                 T::fma(
-                    t_96692,
-                    t_b232b,
+                    k0_0003,
+                    t_ba9f0,
                     T::fma(
-                        k0_0003,
-                        t_34085,
+                        k0_03,
+                        t_ea0f2,
                         T::fma(
-                            k0_03,
-                            t_8f82d,
+                            k0_0003,
+                            t_44ab7,
                             T::fma(
-                                k0_0003,
-                                t_99de4,
+                                -k0_033,
+                                t_25c34,
                                 T::fma(
-                                    -k0_033,
-                                    t_79c56,
+                                    -k0_000495,
+                                    t_e562e,
                                     T::fma(
-                                        -k0_000495,
-                                        t_4e540,
+                                        k0_0010400000000000001,
+                                        t_d77a7,
                                         T::fma(
-                                            k0_0010400000000000001,
-                                            t_6423b,
+                                            t_b4f89,
+                                            t_a706f,
                                             T::fma(
-                                                t_d29cb,
-                                                t_9b5b0,
-                                                T::fma(
-                                                    t_0c6af,
-                                                    t_2cd97,
-                                                    T::fma(
-                                                        t_a786d,
-                                                        t_39596,
-                                                        T::fma(t_6ef66, t_914e1, k5 * (t_9101f - t_67bcf)),
-                                                    ),
-                                                ),
+                                                t_3a40f,
+                                                t_8900e,
+                                                T::fma(t_6e282, t_eb053, k5 * (t_4e906 - t_e679a)),
                                             ),
                                         ),
                                     ),
@@ -2793,202 +2427,166 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_50d46 = -t_44226 - t_86b5c;
-    let t_c1ab6 = T::fma(t_c0799, t_ecb63, k0_2 * t_1dbf3);
-    let t_aeb59 = T::fma(t_c0799, t_b578a, k0_003 * t_1dbf3);
-    let t_9f220 = T::fma(
+    let t_0b663 = -t_b5303 - t_71dc0;
+    let t_38636 = T::fma(
         -k0_25,
-        T::fma(t_1dbf3, t_46fb7, T::fma(-t_229a7, t_b232b, t_2d156 - t_cd1da)),
-        t_982eb - t_ffd3b,
+        T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
+        t_f4e66 - t_074e1,
     );
-    let t_d1e3e = T::fma(
+    let t_9611f = T::fma(
         k3,
-        t_9f220,
+        t_38636,
         T::fma(
-            -t_229a7,
-            t_aeb59,
+            t_0128c,
+            t_23ebc,
             T::fma(
-                -t_1dbf3,
-                t_17e96,
+                -k0_009000000000000001,
+                t_6e495,
                 T::fma(
-                    t_46fb7,
-                    t_c1ab6,
+                    k0_005,
+                    t_0b663,
                     T::fma(
-                        -t_45b43,
-                        t_b232b,
-                        T::fma(
-                            -k0_009000000000000001,
-                            t_66d15,
-                            T::fma(
-                                k0_005,
-                                t_50d46,
-                                T::fma(k0_5, t_c3583, T::fma(s5, t_d372d, (-c5) * t_bb315)),
-                            ),
-                        ),
+                        k0_5,
+                        t_57602,
+                        T::fma(s5, t_ddfb4, T::fma(-c5, t_fa0be, t_5c386 * t_2fc7c)),
                     ),
                 ),
             ),
         ),
     );
-    let t_a4173 = s6 * t_58832;
-    let t_462dd = t_79b96 * t_96692;
-    let t_14bca = t_b8f3a * t_1c0f1;
-    let t_4cbba = t_4d10e * t_017aa;
-    let t_4652a = t_54020 * t_c02e7;
-    let t_c5a5f = k0_02 * t_34085;
-    let t_3d6bf = -k0_0006 * t_99de4;
-    let t_151bd = c6 * t_cb3c0;
-    let t_bdae7 = T::fma(t_c0799, t_f1303, (-k0_009000000000000001) * t_1dbf3);
-    let t_7989a = T::fma(
+    let t_eb70d = s6 * t_4ac02;
+    let t_2d382 = t_97e2b * t_95744;
+    let t_d5462 = t_14dcb * t_347e0;
+    let t_b09e0 = k0_02 * t_ba9f0;
+    let t_b8623 = -k0_0006 * t_44ab7;
+    let t_6f87d = c6 * t_f17dd;
+    let t_2321c = T::fma(
         -k0_25,
-        T::fma(t_1dbf3, t_54cdb, T::fma(t_229a7, t_850d7, -t_44226 - t_86b5c)),
-        t_2b04c + t_44d5b,
+        T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_b5303 - t_71dc0)),
+        t_52c90 + t_f739f,
     );
-    let t_34061 = T::fma(
+    let t_57bdd = T::fma(
         -k3,
-        t_7989a,
+        t_2321c,
         T::fma(
-            -t_54cdb,
-            t_c1ab6,
+            t_0128c,
+            t_8d827,
             T::fma(
-                -t_45b43,
-                t_850d7,
+                k0_003,
+                t_6e495,
                 T::fma(
-                    t_229a7,
-                    t_bdae7,
+                    k0_45,
+                    t_0b663,
                     T::fma(
-                        t_1dbf3,
-                        t_578d9,
+                        k0_005,
+                        t_57602,
                         T::fma(
-                            k0_003,
-                            t_66d15,
-                            T::fma(
-                                k0_45,
-                                t_50d46,
-                                T::fma(
-                                    k0_005,
-                                    t_c3583,
-                                    -t_a4173 + t_462dd + t_14bca - t_4cbba - t_4652a - t_c5a5f
-                                        - t_c4bc6 - t_3d6bf - t_151bd,
-                                ),
-                            ),
+                            t_5c386,
+                            t_f4a05,
+                            -t_eb70d - t_2d382 - t_d5462 - t_b09e0 - t_f13ea - t_b8623
+                                - t_6f87d,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_6c977 = T::fma(k5, t_989ca, t_ffecd);
-    let t_f2475 = T::fma(k5, t_aaa5e, t_96a92);
-    let t_500e6 = T::fma(k4, t_e8e44, T::fma(-s6, t_f2475, c6 * t_6c977));
-    let t_8edb4 = T::fma(
+    let t_825d7 = T::fma(k5, t_71848, t_14ab7);
+    let t_16ff5 = T::fma(k5, t_06b59, t_5c6fe);
+    let t_30198 = T::fma(k4, t_3f077, T::fma(-s6, t_16ff5, c6 * t_825d7));
+    let t_93a1e = T::fma(
         k4,
-        t_dad77 - t_01a68,
-        T::fma(-k5, t_7fbbc, -T::fma(k0_02, t_86633, -t_dad77 + t_01a68)),
+        t_b9947 - t_f9bb3,
+        T::fma(-k5, t_f65da, -T::fma(k0_02, t_7e0bf, -t_b9947 + t_f9bb3)),
     );
-    let t_1446e = T::fma(k12, t_7989a, T::fma(s5, t_8edb4, (-c5) * t_500e6));
-    let t_cacf4 = -s4 * t_1446e;
-    let t_6ace5 = T::fma(
+    let t_68f99 = T::fma(k12, t_2321c, T::fma(s5, t_93a1e, (-c5) * t_30198));
+    let t_fac54 = -s4 * t_68f99;
+    let t_bbc2c = T::fma(
         k12,
-        t_9f220,
-        T::fma(-c6, t_f2475, T::fma(-k4, t_902ef, (-s6) * t_6c977)),
+        t_38636,
+        T::fma(-c6, t_16ff5, T::fma(-k4, t_f4b05, (-s6) * t_825d7)),
     );
-    let t_1cd32 = -c4 * t_6ace5;
-    let t_0d9c4 = t_cacf4 + t_1cd32;
-    let t_44ada = T::fma(k0_0225, t_1dbf3, (-k0_02) * t_c0799);
-    let t_81127 = T::fma(
+    let t_6f51f = -c4 * t_bbc2c;
+    let t_8c68b = t_fac54 + t_6f51f;
+    let t_2af58 = T::fma(
         -k0_12,
-        t_f8943 + t_b0c84 + t_1c98a,
-        T::fma(k0_03, t_f7872 + t_7d593 - t_858cf, k2 * t_58b6d),
+        t_0d09c + t_3af93 + t_eef22,
+        T::fma(k0_03, t_08834 + t_0608b - t_0d7da, k2 * t_58b6d),
     );
-    let t_f5b2b = T::fma(
+    let t_4cd6c = T::fma(
         -k3,
-        t_81127,
+        t_2af58,
         T::fma(
-            t_44ada,
-            t_fa57a,
+            t_0128c,
+            t_31478,
             T::fma(
-                t_1dbf3,
-                t_efdbf,
+                t_5c386,
+                t_cea90,
                 T::fma(
                     k0_012,
-                    t_66d15,
+                    t_6e495,
                     T::fma(
                         k1_2,
-                        t_ffe57,
-                        T::fma(
-                            k0_67,
-                            t_0d9c4,
-                            T::fma(-s4, t_34061, T::fma(c4, t_d1e3e, (-qd3) * t_8d716)),
-                        ),
+                        t_e4383,
+                        T::fma(k0_67, t_8c68b, T::fma(-s4, t_57bdd, c4 * t_9611f)),
                     ),
                 ),
             ),
         ),
     );
-    let t_84018 = T::fma(k0_012, t_1dbf3, k1_2 * t_c0799);
-    let t_2d1fc = -c5 * t_d372d;
-    let t_d382b = -s5 * t_bb315;
-    let t_0d444 = -k0_009000000000000001 * t_c3583;
-    let t_64f9a = k0_003 * t_50d46;
-    let t_565b7 = t_54cdb * t_aeb59;
-    let t_6c144 = -t_46fb7 * t_bdae7;
-    let t_d7455 = T::fma(
+    let t_1db0a = -c5 * t_ddfb4;
+    let t_dbac0 = -s5 * t_fa0be;
+    let t_509d3 = -k0_009000000000000001 * t_57602;
+    let t_5ee27 = k0_003 * t_0b663;
+    let t_56a28 = T::fma(
         -k0_75,
-        t_81127,
+        t_2af58,
         T::fma(
-            -t_44ada,
-            t_3699c,
+            k0_012,
+            t_e4383,
             T::fma(
-                k0_012,
-                t_ffe57,
+                -k0_035,
+                t_8c68b,
                 T::fma(
-                    -k0_035,
-                    t_0d9c4,
+                    k1_2,
+                    t_6e495,
                     T::fma(
-                        k1_2,
-                        t_66d15,
-                        T::fma(
-                            t_c0799,
-                            t_c5034,
-                            T::fma(
-                                qd3,
-                                t_84018,
-                                t_2d1fc + t_d382b + t_0d444 + t_64f9a + t_565b7 + t_6c144,
-                            ),
-                        ),
+                        t_0128c,
+                        t_e4da5 + t_37d0c - t_dc83f + t_880f6,
+                        T::fma(t_5c386, t_29c27, t_1db0a + t_dbac0 + t_509d3 + t_5ee27),
                     ),
                 ),
             ),
         ),
     );
-    let t_da351 = k40 * T::fma(k2, t_bc5ab, (-k2) * t_e7509);
-    let t_0d9b4 = k0_02 * t_da351;
-    let t_0e2d3 = -k2 * t_c8115;
-    let t_a8f67 = k25 * t_81127;
-    let t_6c337 = -k0_35 * t_da351;
-    // ∂τ1/∂q̇1: ∂ of the Newton–Euler τ · value #d7fcf28f
+    let t_bc5ab = -k0_35 * c2;
+    let t_e7509 = k0_02 * s2;
+    let t_f5d27 = k40 * T::fma(-k2, t_e7509, k2 * t_bc5ab);
+    let t_5755c = k0_02 * t_f5d27;
+    let t_5f9bb = k25 * t_2af58;
+    let t_efec5 = -k0_35 * t_f5d27;
+    // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #b385bcb2
     let dtau_dqd_1 = T::fma(
         k0_26,
-        T::fma(qd2, t_da351, t_cacf4 + t_1cd32 + t_a8f67),
+        T::fma(qd2, t_f5d27, t_fac54 + t_6f51f + t_5f9bb),
         T::fma(
             -s2,
             T::fma(
                 -qd2,
-                t_6c337,
+                t_efec5,
                 T::fma(
                     -k0_68,
-                    t_cacf4 + t_1cd32 + t_a8f67,
+                    t_fac54 + t_6f51f + t_5f9bb,
                     T::fma(
-                        t_1f990,
-                        t_f5b2b,
+                        t_2aa3b,
+                        t_4cd6c,
                         T::fma(
                             t_e003f,
-                            t_d7455,
+                            t_56a28,
                             T::fma(
-                                qd2,
-                                t_ffc2b + t_0e2d3,
-                                c2 * T::fma(-k6, qd2, -t_d494d + t_003b9),
+                                c2,
+                                T::fma(-k6, qd2, t_86055 + t_18dae),
+                                s2 * (t_c9851 + t_8d8cd),
                             ),
                         ),
                     ),
@@ -2997,92 +2595,94 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             c2
                 * T::fma(
                     qd2,
-                    t_0d9b4,
+                    t_5755c,
                     T::fma(
-                        -t_1f990,
-                        t_d7455,
+                        -t_2aa3b,
+                        t_56a28,
                         T::fma(
                             t_e003f,
-                            t_f5b2b,
+                            t_4cd6c,
                             T::fma(
-                                qd2,
-                                t_8a794 + t_d3065,
-                                s2 * T::fma(-k0_8, qd2, -t_d494d + t_003b9),
+                                c2,
+                                t_13729 + t_8d8cd,
+                                s2 * T::fma(-k0_8, qd2, -t_cc6ae - t_c9079),
                             ),
                         ),
                     ),
                 ),
         ),
     );
-    let t_e5e94 = qd1 * k0_68 * c2;
+    let t_a9bb0 = k0_68 * t_01dce;
     let t_b814e = qd2 * t_e003f;
     let t_8cbe9 = s4 * t_b814e;
     let t_5bd0e = t_01dce * c4;
     let t_7e847 = k0_68 * T::fma(k2, t_5bd0e, (-k2) * t_8cbe9);
-    let t_ed2bf = t_1f990 * t_129a8;
+    let t_804c9 = t_2aa3b * t_129a8;
     let t_1347a = k0_68 * T::fma(-k2 * s4, t_01dce, (-k2 * c4) * t_b814e);
-    let t_99d41 = T::fma(-c5, t_1347a, (-k2 * s5) * t_ed2bf);
-    let t_61d75 = T::fma(-s6, t_99d41, c6 * t_7e847);
-    let t_851ed = c5 * t_ed2bf;
+    let t_518e0 = T::fma(-c5, t_1347a, (-k2 * s5) * t_804c9);
+    let t_427a3 = T::fma(-s6, t_518e0, c6 * t_7e847);
+    let t_691f4 = c5 * t_804c9;
     let t_21f23 = s5 * t_1347a;
-    let t_972f9 = T::fma(k2, t_851ed, -t_21f23);
-    let t_ed4f9 = T::fma(
+    let t_404c6 = T::fma(k2, t_691f4, -t_21f23);
+    let t_1377f = T::fma(
         -k0_02,
-        t_61d75,
-        k5 * T::fma(-k0_02, t_972f9, (-k0_238) * t_61d75),
+        t_427a3,
+        k5 * T::fma(-k0_02, t_404c6, (-k0_238) * t_427a3),
     );
-    let t_0ae0d = T::fma(s6, t_7e847, c6 * t_99d41);
-    let t_f1a2d = T::fma(k0_02, t_0ae0d, k5 * T::fma(-k0_01, t_972f9, k0_238 * t_0ae0d));
-    let t_98aff = T::fma(-s6, t_f1a2d, c6 * t_ed4f9);
-    let t_4f14a = -k0_02 * t_0ae0d;
-    let t_cb19e = k0_01 * t_61d75;
-    let t_0ba15 = t_4f14a - t_cb19e;
+    let t_2712a = T::fma(s6, t_7e847, c6 * t_518e0);
+    let t_60472 = T::fma(k0_02, t_2712a, k5 * T::fma(-k0_01, t_404c6, k0_238 * t_2712a));
+    let t_5b0d8 = T::fma(-s6, t_60472, c6 * t_1377f);
+    let t_9e660 = -k0_02 * t_2712a;
+    let t_16540 = k0_01 * t_427a3;
+    let t_2602d = t_9e660 - t_16540;
     let t_8d6c5 = k0_68 * T::fma(k2, t_8cbe9, (-k2) * t_5bd0e);
-    let t_50fd4 = T::fma(k3, t_8d6c5, T::fma(t_0ba15, t_79ed3, (-c5) * t_98aff));
-    let t_3e7fa = s6 * t_ed4f9;
-    let t_55752 = c6 * t_f1a2d;
-    let t_3b8ad = T::fma(-k3, t_1347a, -t_3e7fa - t_55752);
-    let t_af9ff = k6 * t_0ae0d;
-    let t_500ad = k6 * t_61d75;
-    let t_2d3d8 = T::fma(k4, t_99d41, T::fma(-s6, t_500ad, c6 * t_af9ff));
-    let t_6117b = T::fma(k4, T::fma(-k2, t_851ed, t_21f23), (-k6) * t_972f9);
-    let t_eec8c = T::fma(k12, t_1347a, T::fma(s5, t_6117b, (-c5) * t_2d3d8));
-    let t_fd2df = -s4 * t_eec8c;
-    let t_8d0ed = T::fma(
+    let t_79ec1 = T::fma(k3, t_8d6c5, T::fma(t_2602d, t_79ed3, (-c5) * t_5b0d8));
+    let t_184d5 = s6 * t_1377f;
+    let t_c1c28 = c6 * t_60472;
+    let t_6e1d7 = T::fma(-k3, t_1347a, -t_184d5 - t_c1c28);
+    let t_d9741 = T::fma(k4, t_518e0, T::fma(-t_427a3, t_fb025, t_2712a * t_0efb3));
+    let t_0c14d = T::fma(k4, T::fma(-k2, t_691f4, t_21f23), (-k6) * t_404c6);
+    let t_418dd = T::fma(k12, t_1347a, T::fma(s5, t_0c14d, (-c5) * t_d9741));
+    let t_8566f = -s4 * t_418dd;
+    let t_742b4 = T::fma(
         k12,
         t_8d6c5,
-        T::fma(-c6, t_500ad, T::fma(-k4, t_7e847, (-s6) * t_af9ff)),
+        T::fma(-t_427a3, t_0efb3, T::fma(-k4, t_7e847, (-t_2712a) * t_fb025)),
     );
-    let t_565d5 = -c4 * t_8d0ed;
-    let t_e7fe1 = t_fd2df + t_565d5;
-    let t_8c075 = T::fma(
+    let t_a5f7b = -c4 * t_742b4;
+    let t_3fc32 = t_8566f + t_a5f7b;
+    let t_b29b2 = T::fma(
         k0_67,
-        t_e7fe1,
-        T::fma(-s4, t_3b8ad, T::fma(c4, t_50fd4, (-k6) * t_e5e94)),
+        t_3fc32,
+        T::fma(-s4, t_6e1d7, T::fma(c4, t_79ec1, (-k6) * t_a9bb0)),
     );
-    let t_4d94d = -t_0ba15 * t_18270;
-    let t_b7d8f = -s5 * t_98aff;
-    let t_7fcdc = T::fma(-k0_035, t_e7fe1, T::fma(-k1_5, t_e5e94, t_4d94d + t_b7d8f));
-    let t_54e92 = k50 * t_e5e94;
-    // ∂τ1/∂q̇2: ∂ of the Newton–Euler τ · value #d55d88d1
+    let t_a7587 = -t_2602d * t_18270;
+    let t_c4fe2 = -s5 * t_5b0d8;
+    let t_014de = T::fma(-k0_035, t_3fc32, T::fma(-k1_5, t_a9bb0, t_a7587 + t_c4fe2));
+    let t_bb927 = k50 * t_a9bb0;
+    // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #64a5df2e
     let dtau_dqd_2 = T::fma(
         k0_26,
-        T::fma(qd1, t_da351, t_54e92 + t_fd2df + t_565d5),
+        T::fma(qd1, t_f5d27, t_bb927 + t_8566f + t_a5f7b),
         T::fma(
             -s2,
             T::fma(
                 -qd1,
-                t_6c337,
+                t_efec5,
                 T::fma(
                     -k0_68,
-                    t_54e92 + t_fd2df + t_565d5,
+                    t_bb927 + t_8566f + t_a5f7b,
                     T::fma(
-                        t_1f990,
-                        t_8c075,
+                        t_2aa3b,
+                        t_b29b2,
                         T::fma(
                             t_e003f,
-                            t_7fcdc,
-                            T::fma(qd1, T::fma(-k11_4, c2, t_0e2d3), k2 * t_ad567),
+                            t_014de,
+                            T::fma(
+                                qd1,
+                                T::fma(-k2, t_c8115, (-k11_4) * c2),
+                                k2 * t_ad567,
+                            ),
                         ),
                     ),
                 ),
@@ -3090,155 +2690,126 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             c2
                 * T::fma(
                     qd1,
-                    t_0d9b4,
+                    t_5755c,
                     T::fma(
-                        -t_1f990,
-                        t_7fcdc,
+                        -t_2aa3b,
+                        t_014de,
                         T::fma(
                             t_e003f,
-                            t_8c075,
-                            T::fma(qd1, t_d3065 - s2, (-k2) * t_9143c),
+                            t_b29b2,
+                            T::fma(
+                                qd1,
+                                T::fma(-k2, t_6682a, (-k1_0000000000000002) * s2),
+                                (-k2) * t_9143c,
+                            ),
                         ),
                     ),
                 ),
         ),
     );
-    let t_db3a6 = qd1 * t_bbc4b;
-    let t_8c249 = -t_3699c + t_db3a6;
+    let t_4f8af = t_af9f3 - t_85bd6;
+    let t_36191 = s4 * s5;
     let t_0d988 = s4 * c5;
     let t_edd3c = T::fma(-s6, t_0d988, c4 * c6);
-    let t_36191 = s4 * s5;
-    let t_5b2e6 = t_fa57a - qd4;
-    let t_473a0 = s4 * t_5b2e6;
-    let t_de55d = s6 * t_473a0;
+    let t_12e9b = t_6765f - qd4;
+    let t_aff73 = s4 * t_12e9b;
+    let t_c35a8 = s6 * t_aff73;
     let t_0c75f = s4 * qd5;
-    let t_68baf = -t_db3a6 - t_0c75f;
-    let t_0a7a9 = c4 * t_5b2e6;
-    let t_20d27 = T::fma(-c5, t_0a7a9, s5 * t_68baf);
-    let t_8d095 = c6 * t_20d27;
+    let t_6a0e4 = -t_af9f3 - t_0c75f;
+    let t_61290 = c4 * t_12e9b;
+    let t_35b9f = T::fma(-c5, t_61290, s5 * t_6a0e4);
+    let t_cc486 = c6 * t_35b9f;
     let t_7d2e0 = qd6 * t_edd3c;
-    let t_2bebb = T::fma(
-        t_0c6af,
-        t_36191,
-        T::fma(t_edd3c, t_cdf89, -t_de55d - t_8d095 - t_7d2e0),
+    let t_76051 = T::fma(
+        t_edd3c,
+        t_c8649,
+        T::fma(t_bbe9a, t_36191, -t_c35a8 - t_cc486 - t_7d2e0),
     );
     let t_c4947 = k0_035 * qd3;
     let t_1657b = s4 * t_c4947;
-    let t_03f1f = T::fma(-k1_34, t_fa57a, k0_035 * t_8c249);
-    let t_5aae5 = c4 * t_03f1f;
-    let t_20d3d = T::fma(-k2, t_1657b, -t_5aae5);
-    let t_4a23e = c6 * t_20d3d;
+    let t_ab323 = T::fma(-k2, t_33daf, k0_035 * t_4f8af);
+    let t_9c0cb = c4 * t_ab323;
+    let t_f6e4b = T::fma(-k2, t_1657b, -t_9c0cb);
+    let t_d681f = c6 * t_f6e4b;
     let t_f3a88 = k0_67 * qd3;
-    let t_66ffc = -k2 * c4 * t_c4947;
-    let t_1daee = s4 * t_03f1f;
-    let t_c568e = t_66ffc + t_1daee;
-    let t_29f63 = T::fma(-c5, t_c568e, k2 * s5 * t_f3a88);
-    let t_bcdc8 = -s6 * t_29f63;
-    let t_c1de5 = s5 * t_0a7a9;
-    let t_7ff29 = T::fma(c5, t_db3a6 + t_0c75f, -t_c1de5);
-    let t_211cf = t_7d2e0 + t_8d095 + t_de55d;
-    let t_7313a = T::fma(k0_02, t_36191, k0_08 * t_edd3c);
+    let t_a4856 = c4 * t_c4947;
+    let t_d9b14 = -k2 * t_a4856;
+    let t_aab16 = s4 * t_ab323;
+    let t_d5b04 = t_d9b14 + t_aab16;
+    let t_21a18 = T::fma(-c5, t_d5b04, k2 * s5 * t_f3a88);
+    let t_5b6fe = -s6 * t_21a18;
+    let t_b4299 = s5 * t_61290;
+    let t_3d09d = T::fma(c5, t_af9f3 + t_0c75f, -t_b4299);
+    let t_34b9b = t_7d2e0 + t_cc486 + t_c35a8;
     let t_16816 = T::fma(c4, s6, c6 * t_0d988);
-    let t_2a451 = T::fma(-k0_01, t_edd3c, (-k0_02) * t_16816);
-    let t_7489b = T::fma(
-        -t_2a451,
-        t_d29cb,
+    let t_22ea9 = T::fma(
+        -t_375eb,
+        t_36191,
         T::fma(
-            -t_16816,
-            t_2bde0,
+            -t_edd3c,
+            t_1d50c,
             T::fma(
-                t_7313a,
-                t_cdf89,
+                -t_16816,
+                t_5e23b,
                 T::fma(
-                    t_35563,
-                    t_36191,
-                    T::fma(
-                        -k0_08,
-                        t_211cf,
-                        T::fma(
-                            k0_01,
-                            t_7ff29,
-                            T::fma(k0_158, t_2bebb, t_4a23e + t_bcdc8),
-                        ),
-                    ),
+                    -k0_08,
+                    t_34b9b,
+                    T::fma(k0_01, t_3d09d, T::fma(k0_158, t_76051, t_d681f + t_5b6fe)),
                 ),
             ),
         ),
     );
     let t_20c15 = c5 * t_f3a88;
     let t_56909 = -k2 * t_20c15;
-    let t_8bbe5 = T::fma(-k2 * t_edd3c, t_0c6af, (-k2 * t_16816) * t_d29cb);
-    let t_b1305 = s5 * t_c568e;
+    let t_831be = T::fma(-k2 * t_16816, t_0bf09, (-k2 * t_edd3c) * t_bbe9a);
     let t_28c11 = -qd6 * t_16816;
-    let t_bc258 = c6 * t_473a0;
-    let t_e66cc = -s6 * t_20d27;
-    let t_2836c = t_28c11 + t_bc258 + t_e66cc;
-    let t_c163b = T::fma(-k0_08, t_16816, k0_01 * t_36191);
-    let t_eedf6 = T::fma(
-        -t_7313a,
-        t_0c6af,
+    let t_5223e = c6 * t_aff73;
+    let t_ed570 = -s6 * t_35b9f;
+    let t_12414 = t_28c11 + t_5223e + t_ed570;
+    let t_05422 = T::fma(
+        -t_edd3c,
+        t_b8924,
         T::fma(
-            -t_edd3c,
-            t_35563,
+            -t_16816,
+            t_f3084,
             T::fma(
-                t_c163b,
-                t_d29cb,
+                -k0_01,
+                t_12414,
                 T::fma(
-                    t_16816,
-                    t_82401,
+                    -k0_02,
+                    t_34b9b,
                     T::fma(
-                        -k0_01,
-                        t_2836c,
-                        T::fma(
-                            -k0_02,
-                            t_211cf,
-                            T::fma(k0_158, t_8bbe5, t_56909 - t_b1305),
-                        ),
+                        s5,
+                        T::fma(k2, t_a4856, T::fma(-s4, t_4be6c, -t_aab16)),
+                        T::fma(k0_158, t_831be, t_56909),
                     ),
                 ),
             ),
         ),
     );
-    let t_89fc1 = -k0_001 * t_16816;
-    let t_8b74c = k0_00045 * t_edd3c;
-    let t_3245f = k0_03 * t_36191;
-    let t_ae1eb = -k0_00004 * t_16816;
-    let t_6b812 = k0_000044999999999999996 * t_edd3c;
-    let t_f24dc = k0_003 * t_36191;
-    let t_33153 = k0_00045 * t_36191;
-    let t_92bf1 = k0_05 * t_edd3c;
-    let t_5ee41 = k0_0004 * t_16816;
-    let t_b714e = k0_000044999999999999996 * t_36191;
-    let t_aaf86 = k0_002 * t_edd3c;
-    let t_5bf75 = k0_00002 * t_16816;
-    let t_f77ab = -t_33153 - t_92bf1 - t_5ee41 - t_b714e - t_aaf86 - t_5bf75;
-    let t_55fa0 = T::fma(k0_02, t_2bebb, t_4a23e + t_bcdc8);
-    let t_a040e = T::fma(
+    let t_c7fa0 = T::fma(k0_02, t_76051, t_d681f + t_5b6fe);
+    let t_ae278 = T::fma(
         -k0_02,
-        t_55fa0,
+        t_c7fa0,
         T::fma(
             -k0_0010400000000000001,
-            t_7ff29,
+            t_3d09d,
             T::fma(
                 k0_00042,
-                t_2836c,
+                t_12414,
                 T::fma(
                     k0_042,
-                    t_211cf,
+                    t_34b9b,
                     T::fma(
-                        t_cdf89,
-                        t_f77ab,
+                        t_edd3c,
+                        t_44595,
                         T::fma(
-                            t_0c6af,
-                            t_89fc1 + t_8b74c + t_3245f + t_ae1eb + t_6b812 + t_f24dc,
+                            t_16816,
+                            t_6368f,
                             T::fma(
-                                t_edd3c,
-                                t_08649,
-                                T::fma(
-                                    t_39596,
-                                    t_36191,
-                                    k5 * T::fma(-k0_02, t_eedf6, (-k0_238) * t_7489b),
-                                ),
+                                t_734df,
+                                t_36191,
+                                k5 * T::fma(-k0_02, t_05422, (-k0_238) * t_22ea9),
                             ),
                         ),
                     ),
@@ -3246,72 +2817,53 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_ad48f = T::fma(
-        t_d29cb,
-        t_36191,
-        T::fma(t_16816, t_cdf89, t_28c11 + t_bc258 + t_e66cc),
+    let t_64d4c = T::fma(
+        t_16816,
+        t_c8649,
+        T::fma(t_0bf09, t_36191, t_28c11 + t_5223e + t_ed570),
     );
-    let t_5cd25 = c6 * t_29f63;
-    let t_b433c = s6 * t_20d3d;
-    let t_00694 = T::fma(
-        -t_c163b,
-        t_cdf89,
+    let t_75b1d = c6 * t_21a18;
+    let t_4ae12 = s6 * t_f6e4b;
+    let t_648bd = T::fma(
+        -t_76635,
+        t_36191,
         T::fma(
-            -t_82401,
-            t_36191,
+            -t_edd3c,
+            t_b5631,
             T::fma(
-                t_2a451,
-                t_0c6af,
+                -t_16816,
+                t_1c052,
                 T::fma(
-                    t_edd3c,
-                    t_2bde0,
-                    T::fma(
-                        k0_02,
-                        t_7ff29,
-                        T::fma(
-                            k0_08,
-                            t_2836c,
-                            T::fma(k0_158, t_ad48f, t_5cd25 + t_b433c),
-                        ),
-                    ),
+                    k0_02,
+                    t_3d09d,
+                    T::fma(k0_08, t_12414, T::fma(k0_158, t_64d4c, t_75b1d + t_4ae12)),
                 ),
             ),
         ),
     );
-    let t_9dd78 = k0_04 * t_16816;
-    let t_0a68e = k0_0004 * t_edd3c;
-    let t_4fa2f = -k0_001 * t_36191;
-    let t_998f2 = k0_002 * t_16816;
-    let t_c1203 = k0_00002 * t_edd3c;
-    let t_8798c = -k0_00004 * t_36191;
-    let t_38bd6 = t_9dd78 + t_0a68e + t_4fa2f + t_998f2 + t_c1203 + t_8798c;
-    let t_23d71 = T::fma(k0_02, t_ad48f, t_5cd25 + t_b433c);
-    let t_34514 = T::fma(
+    let t_1c5a0 = T::fma(k0_02, t_64d4c, t_75b1d + t_4ae12);
+    let t_1e50b = T::fma(
         k0_02,
-        t_23d71,
+        t_1c5a0,
         T::fma(
             k0_000495,
-            t_7ff29,
+            t_3d09d,
             T::fma(
                 k0_052000000000000005,
-                t_2836c,
+                t_12414,
                 T::fma(
                     k0_00042,
-                    t_211cf,
+                    t_34b9b,
                     T::fma(
-                        t_cdf89,
-                        t_38bd6,
+                        t_edd3c,
+                        t_1233c,
                         T::fma(
-                            t_d29cb,
-                            -t_3245f - t_8b74c - t_89fc1 - t_f24dc - t_6b812 - t_ae1eb,
+                            t_16816,
+                            t_527a3,
                             T::fma(
-                                t_16816,
-                                t_8873f,
-                                T::fma(
-                                    t_914e1,
-                                    t_36191,
-                                    k5 * T::fma(-k0_01, t_eedf6, k0_238 * t_00694),
-                                ),
+                                t_4b357,
+                                t_36191,
+                                k5 * T::fma(-k0_01, t_05422, k0_238 * t_648bd),
                             ),
                         ),
                     ),
@@ -3319,81 +2871,58 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_065dc = T::fma(c5, t_68baf, t_c1de5);
-    let t_97a88 = k0_0003 * t_065dc;
-    let t_77744 = T::fma(s4, t_65c29 - t_5fa3d, k0_02 * c4);
-    let t_bcd6f = T::fma(s4, t_88601 - t_156f3, k0_0003 * c4);
-    let t_244a7 = T::fma(
-        -t_000db,
-        t_bcd6f,
+    let t_50e52 = T::fma(c5, t_6a0e4, t_b4299);
+    let t_e5948 = k0_0003 * t_50e52;
+    let t_f5663 = T::fma(
+        c4,
+        t_492af,
         T::fma(
-            -c4,
-            t_017aa,
+            -k0_0006,
+            t_aff73,
             T::fma(
-                t_1c0f1,
-                t_77744,
+                k0_03,
+                t_35b9f,
                 T::fma(
-                    -t_cfd5b,
-                    t_36191,
-                    T::fma(
-                        -k0_0006,
-                        t_473a0,
-                        T::fma(
-                            k0_03,
-                            t_20d27,
-                            T::fma(-s6, t_34514, T::fma(c6, t_a040e, t_97a88)),
-                        ),
-                    ),
+                    -s6,
+                    t_1e50b,
+                    T::fma(c6, t_ae278, T::fma(s4, t_eb010 - t_1ae81, t_e5948)),
                 ),
             ),
         ),
     );
-    let t_d2975 = -k0_02 * t_00694;
-    let t_b8936 = k0_01 * t_7489b;
-    let t_27e95 = T::fma(s4, -t_5fa3d + t_62a7d, (-k0_0006) * c4);
-    let t_945b8 = T::fma(
-        -t_c02e7,
-        t_77744,
+    let t_7f17a = -k0_02 * t_648bd;
+    let t_e8637 = k0_01 * t_22ea9;
+    let t_0856c = T::fma(
+        c4,
+        t_34d90,
         T::fma(
-            -t_cfd5b,
-            t_0d988,
+            k0_0003,
+            t_aff73,
             T::fma(
-                t_000db,
-                t_27e95,
+                k0_03,
+                t_50e52,
                 T::fma(
-                    c4,
-                    t_96692,
+                    k0_0003,
+                    t_35b9f,
                     T::fma(
-                        k0_0003,
-                        t_473a0,
+                        -k0_033,
+                        t_3d09d,
                         T::fma(
-                            k0_03,
-                            t_065dc,
+                            -k0_000495,
+                            t_12414,
                             T::fma(
-                                k0_0003,
-                                t_20d27,
+                                k0_0010400000000000001,
+                                t_34b9b,
                                 T::fma(
-                                    -k0_033,
-                                    t_7ff29,
+                                    t_edd3c,
+                                    t_a706f,
                                     T::fma(
-                                        -k0_000495,
-                                        t_2836c,
+                                        t_16816,
+                                        t_8900e,
                                         T::fma(
-                                            k0_0010400000000000001,
-                                            t_211cf,
-                                            T::fma(
-                                                t_d29cb,
-                                                t_f77ab,
-                                                T::fma(
-                                                    t_0c6af,
-                                                    t_38bd6,
-                                                    T::fma(
-                                                        t_16816,
-                                                        t_39596,
-                                                        T::fma(t_edd3c, t_914e1, k5 * (t_d2975 - t_b8936)),
-                                                    ),
-                                                ),
-                                            ),
+                                            s4,
+                                            T::fma(s5, t_34af9, t_5d247),
+                                            k5 * (t_7f17a - t_e8637),
                                         ),
                                     ),
                                 ),
@@ -3404,582 +2933,302 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_30697 = s4 * (qd4 - t_fa57a);
-    let t_134c6 = T::fma(-k0_003, c4, k0_009000000000000001 * s4);
-    let t_6ed04 = T::fma(-k0_45, c4, t_fa510);
-    let t_10429 = T::fma(
+    let t_c8dae = s4 * (qd4 - t_6765f);
+    let t_cac33 = T::fma(
         -k0_25,
-        T::fma(-c4, t_229a7, -t_0a7a9),
-        T::fma(k2, t_1657b, t_5aae5),
+        T::fma(-c4, t_5ac7d, -t_61290),
+        T::fma(k2, t_1657b, t_9c0cb),
     );
-    let t_26806 = T::fma(
+    let t_1b303 = T::fma(
         k3,
-        t_10429,
+        t_cac33,
         T::fma(
-            -t_6ed04,
-            t_229a7,
-            T::fma(
-                t_134c6,
-                t_46fb7,
-                T::fma(
-                    -k0_009000000000000001,
-                    t_db3a6,
-                    T::fma(
-                        k0_005,
-                        t_30697,
-                        T::fma(
-                            k0_5,
-                            t_0a7a9,
-                            T::fma(s5, t_945b8, T::fma(-c5, t_244a7, (-c4) * t_45b43)),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_5a9dd = s6 * t_a040e;
-    let t_d6d93 = t_1c0f1 * t_27e95;
-    let t_c0ba6 = t_c02e7 * t_bcd6f;
-    let t_43d83 = s4 * k0_02 * t_5b2e6;
-    let t_6f8e4 = -k0_0006 * t_20d27;
-    let t_7474b = c6 * t_34514;
-    let t_f8389 = T::fma(-k0_5, s4, -t_fcaf2);
-    let t_a3a59 = T::fma(-k0_25, T::fma(-s4, t_229a7, t_30697), t_66ffc + t_1daee);
-    let t_6fc4d = T::fma(
-        -k3,
-        t_a3a59,
-        T::fma(
-            -t_134c6,
-            t_54cdb,
-            T::fma(
-                t_f8389,
-                t_229a7,
-                T::fma(
-                    k0_003,
-                    t_db3a6,
-                    T::fma(
-                        k0_45,
-                        t_30697,
-                        T::fma(
-                            k0_005,
-                            t_0a7a9,
-                            T::fma(
-                                s4,
-                                t_71f4a + t_273e3 + t_e051f - t_ab7da - t_a6505,
-                                -t_5a9dd + t_d6d93 - t_c0ba6 - t_43d83 - t_97a88 - t_6f8e4
-                                    - t_7474b,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_ab934 = T::fma(k5, t_00694, t_23d71);
-    let t_122fa = T::fma(k5, t_7489b, t_55fa0);
-    let t_7111d = T::fma(k4, t_29f63, T::fma(-s6, t_122fa, c6 * t_ab934));
-    let t_ec16c = T::fma(
-        k4,
-        T::fma(k2, t_20c15, t_b1305),
-        T::fma(-k5, t_eedf6, -T::fma(k0_02, t_8bbe5, t_56909 - t_b1305)),
-    );
-    let t_a838a = T::fma(k12, t_a3a59, T::fma(s5, t_ec16c, (-c5) * t_7111d));
-    let t_9eff9 = -s4 * t_a838a;
-    let t_a4080 = T::fma(
-        k12,
-        t_10429,
-        T::fma(-c6, t_122fa, T::fma(-k4, t_20d3d, (-s6) * t_ab934)),
-    );
-    let t_5cbb5 = -c4 * t_a4080;
-    let t_12abf = t_9eff9 + t_5cbb5;
-    let t_1df78 = T::fma(-k0_24, t_fa57a, k0_03 * (t_3699c - t_db3a6));
-    let t_e5936 = T::fma(
-        -k3,
-        t_1df78,
-        T::fma(
-            k0_67,
-            t_12abf,
+            -c4,
+            t_80f86,
             T::fma(
                 -s4,
-                t_6fc4d,
+                t_38b91,
                 T::fma(
-                    c4,
-                    t_26806,
+                    -k0_009000000000000001,
+                    t_af9f3,
                     T::fma(
-                        k1_7000000000000002,
-                        t_fa57a,
-                        T::fma(k0_012, t_8c249, (-k2) * t_c87e5),
+                        k0_005,
+                        t_c8dae,
+                        T::fma(k0_5, t_61290, T::fma(s5, t_0856c, (-c5) * t_f5663)),
                     ),
                 ),
             ),
         ),
     );
-    let t_e8125 = -c5 * t_945b8;
-    let t_f5c4c = -s5 * t_244a7;
-    let t_62b36 = -k0_009000000000000001 * t_0a7a9;
-    let t_2e879 = k0_003 * t_30697;
-    let t_2d4d2 = -s4 * t_17e96;
-    let t_296b7 = t_6ed04 * t_54cdb;
-    let t_94832 = c4 * t_578d9;
-    let t_81bd6 = -t_f8389 * t_46fb7;
-    let t_d7a3c = T::fma(
+    let t_c9adf = s6 * t_ae278;
+    let t_e9d7d = s4 * k0_02 * t_12e9b;
+    let t_6ccaa = -k0_0006 * t_35b9f;
+    let t_b5f4c = c6 * t_1e50b;
+    let t_3d50a = T::fma(-k0_25, T::fma(-s4, t_5ac7d, t_c8dae), t_d9b14 + t_aab16);
+    let t_c702c = T::fma(
+        -k3,
+        t_3d50a,
+        T::fma(
+            k0_003,
+            t_af9f3,
+            T::fma(
+                k0_45,
+                t_c8dae,
+                T::fma(
+                    k0_005,
+                    t_61290,
+                    T::fma(
+                        c4,
+                        t_61ad3,
+                        T::fma(
+                            s4,
+                            T::fma(k2, t_8c21c, t_32eae + t_fa83b - t_abc05 - t_c6f81),
+                            -t_c9adf - t_e9d7d - t_e5948 - t_6ccaa - t_b5f4c,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_62e86 = T::fma(k5, t_648bd, t_1c5a0);
+    let t_5cd91 = T::fma(k5, t_22ea9, t_c7fa0);
+    let t_8262e = T::fma(k4, t_21a18, T::fma(-s6, t_5cd91, c6 * t_62e86));
+    let t_86393 = s5 * t_d5b04;
+    let t_6897c = T::fma(
+        k4,
+        T::fma(k2, t_20c15, t_86393),
+        T::fma(-k5, t_05422, -T::fma(k0_02, t_831be, t_56909 - t_86393)),
+    );
+    let t_b9729 = T::fma(k12, t_3d50a, T::fma(s5, t_6897c, (-c5) * t_8262e));
+    let t_d96b1 = -s4 * t_b9729;
+    let t_e2b51 = T::fma(
+        k12,
+        t_cac33,
+        T::fma(-c6, t_5cd91, T::fma(-k4, t_f6e4b, (-s6) * t_62e86)),
+    );
+    let t_2201b = -c4 * t_e2b51;
+    let t_0f573 = t_d96b1 + t_2201b;
+    let t_713ae = -k0_12 * t_6765f;
+    let t_03fbc = T::fma(k2, t_713ae, k0_03 * (t_85bd6 - t_af9f3));
+    let t_b96ee = T::fma(
+        -k3,
+        t_03fbc,
+        T::fma(
+            k0_67,
+            t_0f573,
+            T::fma(
+                -s4,
+                t_c702c,
+                T::fma(
+                    c4,
+                    t_1b303,
+                    T::fma(
+                        k1_7000000000000002,
+                        t_6765f,
+                        T::fma(k0_012, t_4f8af, (-k2) * t_c87e5),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_95076 = -c5 * t_0856c;
+    let t_70e73 = -s5 * t_f5663;
+    let t_d571d = -k0_009000000000000001 * t_61290;
+    let t_0ce19 = k0_003 * t_c8dae;
+    let t_81f49 = -s4 * t_5c7c0;
+    let t_d215f = -c4 * t_43ec6;
+    let t_a4481 = T::fma(
         k2,
-        t_ffb0b,
+        t_e8554,
         T::fma(
             -k0_75,
-            t_1df78,
+            t_03fbc,
             T::fma(
                 -k0_035,
-                t_12abf,
+                t_0f573,
                 T::fma(
                     k1_2,
-                    t_db3a6,
+                    t_af9f3,
                     T::fma(
                         -k0_30000000000000004,
-                        t_3699c,
+                        t_85bd6,
                         T::fma(
                             k2,
                             t_8cd00,
-                            t_e8125 + t_f5c4c + t_62b36 + t_2e879 + t_2d4d2 + t_296b7
-                                + t_94832 + t_81bd6,
+                            t_95076 + t_70e73 + t_d571d + t_0ce19 + t_81f49 + t_d215f,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_262a0 = T::fma(k25, t_1df78, t_9eff9 + t_5cbb5);
-    // ∂τ1/∂q̇3: ∂ of the Newton–Euler τ · value #32787ed2
+    let t_42744 = T::fma(k25, t_03fbc, t_d96b1 + t_2201b);
+    // ∂τ1/∂q̇3: tangents of the Newton–Euler recursion · value #32787ed2
     let dtau_dqd_3 = T::fma(
         k0_26,
-        t_262a0,
+        t_42744,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_262a0, T::fma(t_1f990, t_e5936, t_e003f * t_d7a3c)),
-            c2 * T::fma(-t_1f990, t_d7a3c, t_e003f * t_e5936),
+            T::fma(-k0_68, t_42744, T::fma(t_2aa3b, t_b96ee, t_e003f * t_a4481)),
+            c2 * T::fma(-t_2aa3b, t_a4481, t_e003f * t_b96ee),
         ),
     );
-    let t_70f00 = s5 * s6;
-    let t_34a7b = t_e8c41 + t_239e2 - qd5;
-    let t_3e954 = c5 * t_34a7b;
-    let t_cb016 = c6 * t_3e954;
-    let t_1d1e1 = T::fma(qd6, s5, -t_02eae + t_d0537);
-    let t_139dd = s6 * t_1d1e1;
-    let t_1151a = T::fma(c5, t_0c6af, T::fma(t_cdf89, t_70f00, -t_cb016 - t_139dd));
-    let t_1ede4 = s5 * t_34a7b;
-    let t_0d096 = t_139dd + t_cb016;
-    let t_c2262 = T::fma(k0_02, c5, k0_08 * t_70f00);
-    let t_bf167 = s5 * c6;
-    let t_7de8d = s5 * (-t_31a2b - t_cbe70);
-    let t_7b5b4 = T::fma(
-        -t_d29cb,
-        t_7de8d,
+    let t_f210c = t_e8c41 + t_b6534 - qd5;
+    let t_95290 = c5 * t_f210c;
+    let t_2883b = c6 * t_95290;
+    let t_34f94 = T::fma(qd6, s5, -t_02eae + t_602b1);
+    let t_552fc = s6 * t_34f94;
+    let t_382d5 = T::fma(s5, t_b69f4, T::fma(c5, t_bbe9a, -t_2883b - t_552fc));
+    let t_7f47a = s5 * t_f210c;
+    let t_ac404 = t_552fc + t_2883b;
+    let t_b352e = T::fma(
+        -c5,
+        t_375eb,
         T::fma(
-            t_2bde0,
-            t_bf167,
+            -k0_08,
+            t_ac404,
             T::fma(
-                t_c2262,
-                t_cdf89,
-                T::fma(
-                    c5,
-                    t_35563,
-                    T::fma(-k0_08, t_0d096, T::fma(k0_01, t_1ede4, k0_158 * t_1151a)),
-                ),
+                k0_01,
+                t_7f47a,
+                T::fma(s5, T::fma(-s6, t_1d50c, t_35f44), k0_158 * t_382d5),
             ),
         ),
     );
-    let t_0140c = s5 * T::fma(-k2, t_2bcf5, k2 * t_b7a0b);
-    let t_53d14 = c6 * t_1d1e1;
-    let t_d9fb1 = -s6 * t_3e954;
-    let t_4c56b = t_53d14 + t_d9fb1;
-    let t_32dd9 = T::fma(k0_08, t_bf167, k0_01 * c5);
-    let t_beebe = T::fma(
-        -t_c2262,
-        t_0c6af,
+    let t_801a0 = s5 * T::fma(-k2, t_b1006, k2 * t_bd16e);
+    let t_3172e = c6 * t_34f94;
+    let t_c89db = -s6 * t_95290;
+    let t_ab3bc = t_3172e + t_c89db;
+    let t_2f7b0 = T::fma(
+        -c5,
+        t_4be6c,
         T::fma(
-            t_32dd9,
-            t_d29cb,
-            T::fma(
-                -k0_01,
-                t_4c56b,
-                T::fma(-k0_02, t_0d096, T::fma(s5, -t_738b6 - t_e6a2c, k0_158 * t_0140c)),
-            ),
+            -k0_01,
+            t_ab3bc,
+            T::fma(-k0_02, t_ac404, T::fma(s5, t_ed5d0 - t_75771, k0_158 * t_801a0)),
         ),
     );
-    let t_9227c = k0_003 * c5;
-    let t_4381f = s5 * (t_6b2d1 - t_a52b0);
-    let t_b2360 = s5 * (t_115f8 - t_e775c);
-    let t_37556 = s5 * (t_79ee3 - t_7a130);
-    let t_37ff7 = k0_00045 * c5;
-    let t_21f19 = s5 * (t_80743 - t_1234f);
-    let t_62343 = k0_000044999999999999996 * c5;
-    let t_a8090 = -t_37556 - t_37ff7 - t_21f19 - t_62343;
-    let t_be8a4 = T::fma(
+    let t_84528 = T::fma(
         -k0_0004,
-        t_1151a,
+        t_382d5,
         T::fma(
             -k0_0010400000000000001,
-            t_1ede4,
+            t_7f47a,
             T::fma(
                 k0_00042,
-                t_4c56b,
+                t_ab3bc,
                 T::fma(
                     k0_042,
-                    t_0d096,
+                    t_ac404,
                     T::fma(
-                        t_cdf89,
-                        t_a8090,
+                        c5,
+                        t_734df,
                         T::fma(
-                            t_0c6af,
-                            t_62a7d + t_9227c + t_4381f + t_b2360,
-                            T::fma(
-                                c5,
-                                t_39596,
-                                T::fma(
-                                    t_08649,
-                                    t_70f00,
-                                    k5 * T::fma(-k0_02, t_beebe, (-k0_238) * t_7b5b4),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_98320 = T::fma(c5, t_d29cb, T::fma(-t_cdf89, t_bf167, t_53d14 + t_d9fb1));
-    let t_99c49 = T::fma(
-        -t_32dd9,
-        t_cdf89,
-        T::fma(
-            -c5,
-            t_82401,
-            T::fma(
-                t_0c6af,
-                t_7de8d,
-                T::fma(
-                    t_2bde0,
-                    t_70f00,
-                    T::fma(k0_02, t_1ede4, T::fma(k0_08, t_4c56b, k0_158 * t_98320)),
-                ),
-            ),
-        ),
-    );
-    let t_a72b0 = -k0_001 * c5;
-    let t_92b7d = -k0_00004 * c5;
-    let t_63e27 = s5 * (t_dd087 - t_f9082);
-    let t_c009b = s5 * (t_a6cf8 - t_4740f);
-    let t_1bd32 = t_a72b0 + t_92b7d + t_63e27 + t_c009b;
-    let t_bc9f7 = T::fma(
-        k0_0004,
-        t_98320,
-        T::fma(
-            k0_000495,
-            t_1ede4,
-            T::fma(
-                k0_052000000000000005,
-                t_4c56b,
-                T::fma(
-                    k0_00042,
-                    t_0d096,
-                    T::fma(
-                        t_cdf89,
-                        t_1bd32,
-                        T::fma(
-                            t_d29cb,
-                            -t_4381f - t_62a7d - t_b2360 - t_9227c,
-                            T::fma(
-                                c5,
-                                t_914e1,
-                                T::fma(
-                                    t_08649,
-                                    t_bf167,
-                                    k5 * T::fma(-k0_01, t_beebe, k0_238 * t_99c49),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_a188a = -t_e8c41 + qd5 - t_239e2;
-    let t_81af6 = T::fma(-k0_0003, c5, k0_0006 * s5);
-    let t_ffda2 = T::fma(-k0_03, c5, -t_5fa3d);
-    let t_917e6 = T::fma(
-        -t_ffda2,
-        t_000db,
-        T::fma(
-            t_81af6,
-            t_1c0f1,
-            T::fma(
-                -c5,
-                t_cfd5b,
-                T::fma(
-                    t_a188a,
-                    t_5fa3d,
-                    T::fma(
-                        k0_03,
-                        t_3e954,
-                        T::fma(-s6, t_bc9f7, T::fma(c6, t_be8a4, t_9ffbb)),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_97325 = -k0_02 * t_99c49;
-    let t_81f6c = k0_01 * t_7b5b4;
-    let t_0797e = T::fma(-k0_03, s5, -t_88601);
-    let t_0472d = T::fma(
-        -t_81af6,
-        t_c02e7,
-        T::fma(
-            t_0797e,
-            t_000db,
-            T::fma(
-                t_a188a,
-                t_156f3,
-                T::fma(
-                    k0_0003,
-                    t_3e954,
-                    T::fma(
-                        -k0_033,
-                        t_1ede4,
-                        T::fma(
-                            -k0_000495,
-                            t_4c56b,
-                            T::fma(
-                                k0_0010400000000000001,
-                                t_0d096,
-                                T::fma(
-                                    t_d29cb,
-                                    t_a8090,
-                                    T::fma(
-                                        t_0c6af,
-                                        t_1bd32,
-                                        T::fma(
-                                            s5,
-                                            t_82e4b + t_2c8d6 + t_cc088 + t_3b112 + t_45f11,
-                                            T::fma(k5, t_97325 - t_81f6c, t_c6d7d),
-                                        ),
-                                    ),
-                                ),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_3b50e = T::fma(
-        -k2,
-        t_03d02,
-        T::fma(
-            s5,
-            t_0472d,
-            T::fma(
-                -c5,
-                t_917e6,
-                T::fma(
-                    k0_24999999999999994,
-                    t_46fb7,
-                    k0_005 * T::fma(k2, t_02eae, (-k2) * t_d0537),
-                ),
-            ),
-        ),
-    );
-    let t_8f5e4 = s6 * t_be8a4;
-    let t_8f454 = c5 * t_96692;
-    let t_c5340 = t_0797e * t_1c0f1;
-    let t_9f1ee = s5 * t_017aa;
-    let t_8d545 = t_ffda2 * t_c02e7;
-    let t_7b284 = s5 * k0_0003 * t_a188a;
-    let t_67569 = -k0_0006 * t_3e954;
-    let t_b09d9 = c6 * t_bc9f7;
-    let t_4af07 = T::fma(
-        k2,
-        t_ecb4a,
-        T::fma(
-            k2,
-            t_8b806,
-            T::fma(
-                k0_27999999999999997,
-                t_54cdb,
-                t_74975 - t_8f5e4 - t_8f454 + t_c5340 + t_9f1ee - t_8d545 - t_7b284
-                    - t_67569 - t_b09d9,
-            ),
-        ),
-    );
-    let t_80910 = T::fma(k0_02, t_98320, k5 * t_99c49);
-    let t_3bc7c = T::fma(k0_02, t_1151a, k5 * t_7b5b4);
-    let t_327f5 = T::fma(-s6, t_3bc7c, c6 * t_80910);
-    let t_bd1ee = T::fma(-k5, t_beebe, (-k0_02) * t_0140c);
-    let t_ad0da = T::fma(s5, t_bd1ee, (-c5) * t_327f5);
-    let t_d4d32 = T::fma(-c6, t_3bc7c, (-s6) * t_80910);
-    let t_88afd = T::fma(-c4, t_d4d32, (-s4) * t_ad0da);
-    let t_5804c = T::fma(k0_67, t_88afd, T::fma(-s4, t_4af07, c4 * t_3b50e));
-    let t_7098b = -c5 * t_0472d;
-    let t_67006 = -s5 * t_917e6;
-    let t_63362 = T::fma(-k0_035, t_88afd, t_7098b + t_67006);
-    // ∂τ1/∂q̇4: ∂ of the Newton–Euler τ · value #f0a4b31d
-    let dtau_dqd_4 = T::fma(
-        k0_26,
-        t_88afd,
-        T::fma(
-            -s2,
-            T::fma(-k0_68, t_88afd, T::fma(t_1f990, t_5804c, t_e003f * t_63362)),
-            c2 * T::fma(-t_1f990, t_63362, t_e003f * t_5804c),
-        ),
-    );
-    let t_ade7b = c6 * (qd6 - t_ca5b0 + t_98cb7);
-    let t_8fe4c = T::fma(c6, t_cdf89, -t_ade7b);
-    let t_df233 = T::fma(-k0_01, c6, (-k0_02) * s6);
-    let t_0c73f = T::fma(
-        -t_df233,
-        t_d29cb,
-        T::fma(-s6, t_2bde0, T::fma(k0_08, t_8fe4c, T::fma(k0_158, t_8fe4c, t_196db))),
-    );
-    let t_1f032 = s6 * t_d29cb;
-    let t_1c0c7 = c6 * t_0c6af;
-    let t_7a524 = T::fma(-k2, t_1c0c7, (-k2) * t_1f032);
-    let t_38838 = s6 * (t_ca5b0 - t_98cb7 - qd6);
-    let t_1af60 = T::fma(
-        -c6,
-        t_35563,
-        T::fma(
-            s6,
-            t_82401,
-            T::fma(
-                -k0_01,
-                t_38838,
-                T::fma(
-                    -k0_02,
-                    t_ade7b,
-                    T::fma(k0_08, -t_1f032 - t_1c0c7, k0_158 * t_7a524),
-                ),
-            ),
-        ),
-    );
-    let t_08207 = -k0_001 * s6;
-    let t_38a22 = k0_00045 * c6;
-    let t_b8fae = -k0_00004 * s6;
-    let t_69a08 = k0_000044999999999999996 * c6;
-    let t_61a3e = k0_05 * c6;
-    let t_dee3d = -t_dd087 - t_a6cf8 - t_61a3e - t_4740f;
-    let t_98d04 = T::fma(
-        -k0_0004,
-        t_8fe4c,
-        T::fma(
-            k0_00042,
-            t_38838,
-            T::fma(
-                k0_042,
-                t_ade7b,
-                T::fma(
-                    t_cdf89,
-                    t_dee3d,
-                    T::fma(
-                        t_0c6af,
-                        t_08207 + t_38a22 + t_b8fae + t_69a08,
-                        T::fma(
-                            -k0_0010400000000000001,
-                            t_c02e7,
-                            T::fma(
-                                k5,
-                                T::fma(-k0_02, t_1af60, (-k0_238) * t_0c73f),
-                                c6 * t_08649,
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_c15e3 = T::fma(s6, t_cdf89, t_38838);
-    let t_b09cd = T::fma(
-        t_df233,
-        t_0c6af,
-        T::fma(c6, t_2bde0, T::fma(k0_08, t_c15e3, T::fma(k0_158, t_c15e3, t_e09a4))),
-    );
-    let t_6f25e = k0_04 * s6;
-    let t_d034e = t_6f25e + t_7a130 + t_80743 + t_1234f;
-    let t_46edf = T::fma(
-        k0_0004,
-        t_c15e3,
-        T::fma(
-            k0_052000000000000005,
-            t_38838,
-            T::fma(
-                k0_00042,
-                t_ade7b,
-                T::fma(
-                    t_cdf89,
-                    t_d034e,
-                    T::fma(
-                        t_d29cb,
-                        -t_38a22 - t_08207 - t_69a08 - t_b8fae,
-                        T::fma(
-                            k0_000495,
-                            t_c02e7,
-                            T::fma(
-                                s6,
-                                t_8873f,
-                                k5 * T::fma(-k0_01, t_1af60, k0_238 * t_b09cd),
-                            ),
-                        ),
-                    ),
-                ),
-            ),
-        ),
-    );
-    let t_e7c06 = T::fma(
-        -k2,
-        t_d3a7a,
-        T::fma(
-            -s6,
-            t_46edf,
-            T::fma(
-                c6,
-                t_98d04,
-                T::fma(
-                    k0_020000000000000004,
-                    t_1c0f1,
-                    k0_0003 * T::fma(k2, t_5c063, k2 * t_3116b),
-                ),
-            ),
-        ),
-    );
-    let t_84a33 = -k0_02 * t_b09cd;
-    let t_4b6c4 = k0_01 * t_0c73f;
-    let t_709f8 = T::fma(
-        k2,
-        t_2c8d6,
-        T::fma(
-            k2,
-            t_71547,
-            T::fma(
-                -k0_000495,
-                t_38838,
-                T::fma(
-                    k0_0010400000000000001,
-                    t_ade7b,
-                    T::fma(
-                        t_d29cb,
-                        t_dee3d,
-                        T::fma(
-                            t_0c6af,
-                            t_d034e,
+                            s5,
                             T::fma(
                                 c6,
-                                t_914e1,
+                                t_93ba7 + t_ac68a - t_4b2a8 - t_a5449,
+                                s6 * t_44595,
+                            ),
+                            k5 * T::fma(-k0_02, t_2f7b0, (-k0_238) * t_b352e),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_e03ed = T::fma(-s5, t_1d1f1, T::fma(c5, t_0bf09, t_3172e + t_c89db));
+    let t_62060 = T::fma(
+        -c5,
+        t_76635,
+        T::fma(
+            k0_02,
+            t_7f47a,
+            T::fma(
+                k0_08,
+                t_ab3bc,
+                T::fma(s5, T::fma(c6, t_1c052, -t_57ef5), k0_158 * t_e03ed),
+            ),
+        ),
+    );
+    let t_b74f0 = T::fma(
+        k0_0004,
+        t_e03ed,
+        T::fma(
+            k0_000495,
+            t_7f47a,
+            T::fma(
+                k0_052000000000000005,
+                t_ab3bc,
+                T::fma(
+                    k0_00042,
+                    t_ac404,
+                    T::fma(
+                        c5,
+                        t_4b357,
+                        T::fma(
+                            s5,
+                            T::fma(
+                                c6,
                                 T::fma(
-                                    s6,
-                                    t_39596,
-                                    T::fma(
-                                        -k0_023,
-                                        t_c02e7,
-                                        T::fma(k5, t_84a33 - t_4b6c4, t_2d5a9),
-                                    ),
+                                    k2,
+                                    t_9d5db,
+                                    T::fma(k2, t_2db19, t_71203 + t_b5231 - t_98600 - t_bed27),
+                                ),
+                                s6 * t_1233c,
+                            ),
+                            k5 * T::fma(-k0_01, t_2f7b0, k0_238 * t_62060),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_f55cc = s5 * (-t_e8c41 + qd5 - t_b6534);
+    let t_37b6a = k0_0003 * t_f55cc;
+    let t_e5459 = T::fma(
+        -c5,
+        t_22c60,
+        T::fma(
+            -s5,
+            t_37af5,
+            T::fma(
+                -k0_0006,
+                t_25616,
+                T::fma(
+                    k0_03,
+                    t_95290,
+                    T::fma(-s6, t_b74f0, T::fma(c6, t_84528, t_37b6a)),
+                ),
+            ),
+        ),
+    );
+    let t_1193d = -k0_02 * t_62060;
+    let t_af44f = k0_01 * t_b352e;
+    let t_917d2 = T::fma(
+        k0_0003,
+        t_25616,
+        T::fma(
+            k0_03,
+            t_f55cc,
+            T::fma(
+                k0_0003,
+                t_95290,
+                T::fma(
+                    -k0_033,
+                    t_7f47a,
+                    T::fma(
+                        -k0_000495,
+                        t_ab3bc,
+                        T::fma(
+                            k0_0010400000000000001,
+                            t_ac404,
+                            T::fma(
+                                c5,
+                                t_34af9,
+                                T::fma(
+                                    s5,
+                                    T::fma(k2, t_838cc, t_5fe64 + t_ae932 + t_3b907 - t_55e2a),
+                                    k5 * (t_1193d - t_af44f),
                                 ),
                             ),
                         ),
@@ -3988,194 +3237,358 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    let t_409e6 = T::fma(s5, t_709f8, (-c5) * t_e7c06);
-    let t_4c7a2 = s6 * t_98d04;
-    let t_7ec3b = c6 * t_46edf;
-    let t_7b04d = -t_4c7a2 - t_7ec3b;
-    let t_4d89b = T::fma(k0_02, t_c15e3, k5 * t_b09cd);
-    let t_8b56f = T::fma(k0_02, t_8fe4c, k5 * t_0c73f);
-    let t_53623 = T::fma(-s6, t_8b56f, c6 * t_4d89b);
-    let t_58a66 = T::fma(-k5, t_1af60, (-k0_02) * t_7a524);
-    let t_004e7 = T::fma(s5, t_58a66, (-c5) * t_53623);
-    let t_d818b = T::fma(-c6, t_8b56f, (-s6) * t_4d89b);
-    let t_f8eef = T::fma(-c4, t_d818b, (-s4) * t_004e7);
-    let t_5e9b4 = T::fma(k0_67, t_f8eef, T::fma(-s4, t_7b04d, c4 * t_409e6));
-    let t_85f5f = -c5 * t_709f8;
-    let t_d987d = -s5 * t_e7c06;
-    let t_72fa2 = T::fma(-k0_035, t_f8eef, t_85f5f + t_d987d);
-    // ∂τ1/∂q̇5: ∂ of the Newton–Euler τ · value #7283c641
+    let t_e2867 = T::fma(
+        s5,
+        t_917d2,
+        T::fma(
+            -c5,
+            t_e5459,
+            T::fma(
+                k0_24999999999999994,
+                t_a078e,
+                T::fma(k0_005, T::fma(-k2, t_602b1, k2 * t_02eae), t_bae12),
+            ),
+        ),
+    );
+    let t_9aafa = s6 * t_84528;
+    let t_73afa = s5 * t_347e0;
+    let t_c59b1 = c5 * t_95744;
+    let t_8949d = -k0_0006 * t_95290;
+    let t_bb456 = c6 * t_b74f0;
+    let t_ffd31 = T::fma(
+        k2,
+        t_2a6fb,
+        T::fma(
+            k0_45,
+            t_02eae - t_602b1,
+            T::fma(
+                k0_27999999999999997,
+                t_25616,
+                t_7d0a1 - t_9aafa + t_73afa + t_c59b1 - t_37b6a - t_8949d - t_bb456,
+            ),
+        ),
+    );
+    let t_06ef6 = T::fma(k0_02, t_e03ed, k5 * t_62060);
+    let t_6e7eb = T::fma(k0_02, t_382d5, k5 * t_b352e);
+    let t_ac866 = T::fma(-s6, t_6e7eb, c6 * t_06ef6);
+    let t_8a99a = T::fma(-k5, t_2f7b0, (-k0_02) * t_801a0);
+    let t_63091 = T::fma(s5, t_8a99a, (-c5) * t_ac866);
+    let t_a7022 = T::fma(-c6, t_6e7eb, (-s6) * t_06ef6);
+    let t_3dd19 = T::fma(-c4, t_a7022, (-s4) * t_63091);
+    let t_37aa3 = T::fma(k0_67, t_3dd19, T::fma(-s4, t_ffd31, c4 * t_e2867));
+    let t_9dfd2 = -c5 * t_917d2;
+    let t_27156 = -s5 * t_e5459;
+    let t_750d2 = T::fma(-k0_035, t_3dd19, t_9dfd2 + t_27156);
+    // ∂τ1/∂q̇4: tangents of the Newton–Euler recursion · value #f0a4b31d
+    let dtau_dqd_4 = T::fma(
+        k0_26,
+        t_3dd19,
+        T::fma(
+            -s2,
+            T::fma(-k0_68, t_3dd19, T::fma(t_2aa3b, t_37aa3, t_e003f * t_750d2)),
+            c2 * T::fma(-t_2aa3b, t_750d2, t_e003f * t_37aa3),
+        ),
+    );
+    let t_1f4ac = c6 * (qd6 + t_1b83c - t_fa366);
+    let t_8d22e = -t_1f4ac + t_1d1f1;
+    let t_600e4 = T::fma(
+        -c6,
+        t_1d50c,
+        T::fma(
+            -s6,
+            t_5e23b,
+            T::fma(-k0_08, t_1f4ac, T::fma(k0_01, t_3def5, k0_158 * t_8d22e)),
+        ),
+    );
+    let t_6ca67 = T::fma(-k2 * s6, t_0bf09, (-k2 * c6) * t_bbe9a);
+    let t_79bea = s6 * (-t_1b83c + t_fa366 - qd6);
+    let t_e6385 = T::fma(
+        -c6,
+        t_b8924,
+        T::fma(
+            -s6,
+            t_f3084,
+            T::fma(-k0_01, t_79bea, T::fma(-k0_02, t_1f4ac, k0_158 * t_6ca67)),
+        ),
+    );
+    let t_f0ccb = T::fma(
+        -k0_0004,
+        t_8d22e,
+        T::fma(
+            k0_00042,
+            t_79bea,
+            T::fma(
+                k0_042,
+                t_1f4ac,
+                T::fma(
+                    -k0_0010400000000000001,
+                    t_3def5,
+                    T::fma(
+                        c6,
+                        t_44595,
+                        T::fma(
+                            s6,
+                            t_6368f,
+                            k5 * T::fma(-k0_02, t_e6385, (-k0_238) * t_600e4),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_57803 = t_79bea + t_b69f4;
+    let t_6e30f = T::fma(
+        -c6,
+        t_b5631,
+        T::fma(
+            -s6,
+            t_1c052,
+            T::fma(k0_02, t_3def5, T::fma(k0_08, t_79bea, k0_158 * t_57803)),
+        ),
+    );
+    let t_fef21 = T::fma(
+        k0_0004,
+        t_57803,
+        T::fma(
+            k0_052000000000000005,
+            t_79bea,
+            T::fma(
+                k0_00042,
+                t_1f4ac,
+                T::fma(
+                    k0_000495,
+                    t_3def5,
+                    T::fma(
+                        c6,
+                        t_1233c,
+                        T::fma(
+                            s6,
+                            t_527a3,
+                            k5 * T::fma(-k0_01, t_e6385, k0_238 * t_6e30f),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_3c8c1 = T::fma(
+        -s6,
+        t_fef21,
+        T::fma(
+            c6,
+            t_f0ccb,
+            T::fma(
+                k0_020000000000000004,
+                t_20fb2,
+                T::fma(k0_0003, T::fma(k2, t_16605, k2 * t_b1240), t_cd10d),
+            ),
+        ),
+    );
+    let t_f40b5 = -k0_02 * t_6e30f;
+    let t_6a575 = k0_01 * t_600e4;
+    let t_2bf66 = T::fma(
+        k0_03,
+        t_b1240 + t_16605,
+        T::fma(
+            -k0_000495,
+            t_79bea,
+            T::fma(
+                k0_0010400000000000001,
+                t_1f4ac,
+                T::fma(
+                    c6,
+                    t_a706f,
+                    T::fma(
+                        s6,
+                        t_8900e,
+                        T::fma(
+                            -k0_023,
+                            t_3def5,
+                            T::fma(k5, t_f40b5 - t_6a575, t_71fca + t_9b3b0),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t_063a7 = T::fma(s5, t_2bf66, (-c5) * t_3c8c1);
+    let t_3a5fa = s6 * t_f0ccb;
+    let t_d768d = c6 * t_fef21;
+    let t_b04f6 = -t_3a5fa - t_d768d;
+    let t_a69e5 = T::fma(k0_02, t_57803, k5 * t_6e30f);
+    let t_95381 = T::fma(k0_02, t_8d22e, k5 * t_600e4);
+    let t_a0cb6 = T::fma(-s6, t_95381, c6 * t_a69e5);
+    let t_ccb90 = T::fma(-k5, t_e6385, (-k0_02) * t_6ca67);
+    let t_63b85 = T::fma(s5, t_ccb90, (-c5) * t_a0cb6);
+    let t_98d75 = T::fma(-c6, t_95381, (-s6) * t_a69e5);
+    let t_24368 = T::fma(-c4, t_98d75, (-s4) * t_63b85);
+    let t_2df7c = T::fma(k0_67, t_24368, T::fma(-s4, t_b04f6, c4 * t_063a7));
+    let t_fd2a4 = -c5 * t_2bf66;
+    let t_d3ba4 = -s5 * t_3c8c1;
+    let t_a3f6d = T::fma(-k0_035, t_24368, t_fd2a4 + t_d3ba4);
+    // ∂τ1/∂q̇5: tangents of the Newton–Euler recursion · value #7283c641
     let dtau_dqd_5 = T::fma(
         k0_26,
-        t_f8eef,
+        t_24368,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_f8eef, T::fma(t_1f990, t_5e9b4, t_e003f * t_72fa2)),
-            c2 * T::fma(-t_1f990, t_72fa2, t_e003f * t_5e9b4),
+            T::fma(-k0_68, t_24368, T::fma(t_2aa3b, t_2df7c, t_e003f * t_a3f6d)),
+            c2 * T::fma(-t_2aa3b, t_a3f6d, t_e003f * t_2df7c),
         ),
     );
-    let t_0b8b0 = k0_01 * T::fma(k2, t_44763, k2 * t_00e04);
-    let t_05bc1 = k2 * t_2d76f;
-    let t_8e93b = T::fma(-k2, t_00e04, (-k2) * t_44763);
-    let t_fc9d6 = T::fma(
+    let t_0ad61 = k0_01 * T::fma(k2, t_1c6c1, k2 * t_d6fe1);
+    let t_c4994 = k2 * t_0182f;
+    let t_6cf28 = T::fma(-k2, t_1c6c1, (-k2) * t_d6fe1);
+    let t_697fc = T::fma(
         -k0_00099,
-        t_cdf89,
+        t_c8649,
         T::fma(
             k0_022999999999999993,
-            t_0c6af,
+            t_bbe9a,
             T::fma(
                 k0_0004,
-                t_8e93b,
+                t_6cf28,
                 T::fma(
                     k0_00002,
-                    t_8e93b,
-                    (-k0_1) * T::fma(k0_476, t_cdf89, t_0b8b0 + t_05bc1),
+                    t_6cf28,
+                    (-k0_1) * T::fma(k0_476, t_c8649, t_0ad61 + t_c4994),
                 ),
             ),
         ),
     );
-    let t_cb249 = t_0b8b0 + t_05bc1;
-    let t_91d69 = T::fma(
+    let t_e8679 = t_0ad61 + t_c4994;
+    let t_7174f = T::fma(
         k0_052000000000000005,
-        t_d9c6d,
+        t_c8a3c,
         T::fma(
             -k0_0020800000000000003,
-            t_cdf89,
+            t_c8649,
             T::fma(
                 k0_00084,
-                t_0c6af,
+                t_bbe9a,
                 T::fma(
                     k0_009000000000000005,
-                    t_d29cb,
-                    k5 * T::fma(-k0_01, t_cb249, (-k0_476) * t_db09a),
+                    t_0bf09,
+                    k5 * T::fma(-k0_01, t_e8679, (-k0_476) * t_10992),
                 ),
             ),
         ),
     );
-    let t_681df = T::fma(-s6, t_91d69, c6 * t_fc9d6);
-    let t_b8e04 = s6 * t_fc9d6;
-    let t_ced91 = c6 * t_91d69;
-    let t_c32cd = -t_b8e04 - t_ced91;
-    let t_56a80 = k5 * t_db09a;
-    let t_d07c6 = -k0_1 * t_cdf89;
-    let t_d8c11 = T::fma(k2 * s6, t_d07c6, (-k2 * c6) * t_56a80);
-    let t_7b04b = T::fma(-t_cb249, t_79ed3, (-c5) * t_d8c11);
-    let t_b9bef = T::fma(k2 * c6, t_d07c6, k2 * s6 * t_56a80);
-    let t_baf80 = T::fma(-c4, t_b9bef, (-s4) * t_7b04b);
-    let t_43ba8 = T::fma(k0_67, t_baf80, T::fma(-s4, t_c32cd, (-c4 * c5) * t_681df));
-    let t_1d92c = -s5 * t_681df;
-    let t_76b77 = T::fma(-k0_035, t_baf80, t_1d92c);
-    // ∂τ1/∂q̇6: ∂ of the Newton–Euler τ · value #fbbc5200
+    let t_4917f = T::fma(-s6, t_7174f, c6 * t_697fc);
+    let t_0d245 = s6 * t_697fc;
+    let t_6df8d = c6 * t_7174f;
+    let t_4b954 = -t_0d245 - t_6df8d;
+    let t_4d788 = k5 * t_10992;
+    let t_19457 = T::fma(-k0_2, t_b69f4, (-k2 * c6) * t_4d788);
+    let t_652d7 = T::fma(-t_e8679, t_79ed3, (-c5) * t_19457);
+    let t_ce275 = T::fma(-k0_2, t_1d1f1, k2 * s6 * t_4d788);
+    let t_e6849 = T::fma(-c4, t_ce275, (-s4) * t_652d7);
+    let t_527db = T::fma(k0_67, t_e6849, T::fma(-s4, t_4b954, (-c4 * c5) * t_4917f));
+    let t_51a98 = -s5 * t_4917f;
+    let t_4dff3 = T::fma(-k0_035, t_e6849, t_51a98);
+    // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #fbbc5200
     let dtau_dqd_6 = T::fma(
         k0_26,
-        t_baf80,
+        t_e6849,
         T::fma(
             -s2,
-            T::fma(-k0_68, t_baf80, T::fma(t_1f990, t_43ba8, t_e003f * t_76b77)),
-            c2 * T::fma(-t_1f990, t_76b77, t_e003f * t_43ba8),
+            T::fma(-k0_68, t_e6849, T::fma(t_2aa3b, t_527db, t_e003f * t_4dff3)),
+            c2 * T::fma(-t_2aa3b, t_4dff3, t_e003f * t_527db),
         ),
     );
-    let t_94043 = T::fma(qd1, -t_dfedd - t_139cf - k0_52, -t_8b122);
-    let t_f51a6 = -c5 * t_8edb4;
-    let t_7c40d = -s5 * t_500e6;
-    let t_7510b = k12 * T::fma(t_c0799, t_2900f, t_108ab + t_3fdc1 + t_19ce9 + t_31225);
-    let t_bf5b3 = T::fma(-k0_03, t_1dbf3, (-k0_12) * t_c0799);
-    let t_1ad5e = T::fma(
-        -t_bf5b3,
-        t_3699c,
-        T::fma(-t_c0799, t_74fed, t_108ab + t_3fdc1),
-    );
-    let t_d3584 = c4 * t_1446e;
-    let t_cd869 = -s4 * t_6ace5;
-    let t_adb48 = T::fma(t_bf5b3, t_fa57a, T::fma(t_1dbf3, t_74fed, t_7da2b + t_ab6ea));
-    // ∂τ2/∂q̇1: ∂ of the Newton–Euler τ · value #d4e111da
+    let t_bf05e = -c5 * t_93a1e;
+    let t_0850c = -s5 * t_30198;
+    let t_0b0c2 = k12 * T::fma(t_5c386, t_da4f5, t_4d79d + t_eb319 + t_b2684 + t_e1189);
+    let t_ec830 = T::fma(t_5c386, t_2f5bc, T::fma(-t_5c386, t_82fc4, t_4d79d + t_eb319));
+    let t_af4dc = c4 * t_68f99;
+    let t_1fa55 = -s4 * t_bbc2c;
+    let t_c99cf = T::fma(-t_0128c, t_02870, T::fma(t_5c386, t_713ae, t_16056 + t_be237));
+    // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #091f7220
     let dtau_dqd_7 = T::fma(
         k0_68,
         T::fma(
-            t_1f990,
-            T::fma(k25, t_adb48, t_d3584 + t_cd869),
-            t_e003f * T::fma(k25, t_1ad5e, t_f51a6 + t_7c40d + t_7510b),
+            t_2aa3b,
+            T::fma(k25, t_c99cf, t_af4dc + t_1fa55),
+            t_e003f * T::fma(k25, t_ec830, t_bf05e + t_0850c + t_0b0c2),
         ),
         T::fma(
-            k2 * t_37148,
+            t_73b04,
             t_01dce,
             T::fma(
-                k2 * t_b4992,
+                -t_bf282,
                 t_81827,
-                k40 * T::fma(-t_94043, t_e7509, t_94043 * t_bc5ab),
+                k40
+                    * T::fma(
+                        -T::fma(qd1, -t_139cf - k0_52, qd1 * t_f1b9e),
+                        t_e7509,
+                        T::fma(-qd1, t_5a417, qd1 * (-t_dfedd - k0_52)) * t_bc5ab,
+                    ),
             ),
         ),
     );
-    let t_bd2ee = -c5 * t_6117b;
-    let t_ce4bc = -s5 * t_2d3d8;
+    let t_d2a8e = -c5 * t_0c14d;
+    let t_9d741 = -s5 * t_d9741;
     let t_d5596 = k25 * t_129a8;
-    let t_8e9fc = c4 * t_eec8c;
-    let t_0dff3 = -s4 * t_8d0ed;
-    // ∂τ2/∂q̇2: ∂ of the Newton–Euler τ · value #88201fb9
+    let t_f2696 = c4 * t_418dd;
+    let t_f1ff6 = -s4 * t_742b4;
+    // ∂τ2/∂q̇2: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dqd_8 = k0_68
         * T::fma(
-            t_1f990,
-            T::fma(-k2 * t_e003f, t_d5596, t_8e9fc + t_0dff3),
-            t_e003f * T::fma(k74, t_ed2bf, t_bd2ee + t_ce4bc),
+            t_2aa3b,
+            T::fma(-k2 * t_e003f, t_d5596, t_f2696 + t_f1ff6),
+            t_e003f * T::fma(k74, t_804c9, t_d2a8e + t_9d741),
         );
-    let t_3f142 = -c5 * t_ec16c;
-    let t_c3a45 = -s5 * t_7111d;
-    let t_a132a = k12
-        * T::fma(-k0_25, T::fma(k2 * c4, t_46fb7, k2 * s4 * t_54cdb), (-k2) * t_f3a88);
-    let t_4cd76 = c4 * t_a838a;
-    let t_3ac13 = -s4 * t_a4080;
-    // ∂τ2/∂q̇3: ∂ of the Newton–Euler τ · value #bdb90eb5
+    let t_a6f0d = -c5 * t_6897c;
+    let t_6ee90 = -s5 * t_8262e;
+    let t_bbb68 = k12
+        * T::fma(-k0_25, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_f3a88);
+    let t_6e3cd = c4 * t_b9729;
+    let t_eda2b = -s4 * t_e2b51;
+    // ∂τ2/∂q̇3: tangents of the Newton–Euler recursion · value #bdb90eb5
     let dtau_dqd_9 = k0_68
         * T::fma(
-            t_1f990,
-            T::fma(-k1_5, qd3, t_4cd76 + t_3ac13),
-            t_e003f * T::fma(k6, qd3, t_3f142 + t_c3a45 + t_a132a),
+            t_2aa3b,
+            T::fma(-k1_5, qd3, t_6e3cd + t_eda2b),
+            t_e003f * T::fma(k6, qd3, t_a6f0d + t_6ee90 + t_bbb68),
         );
-    let t_aedd0 = T::fma(-s5, t_327f5, (-c5) * t_bd1ee);
-    let t_d43d4 = T::fma(-s4, t_d4d32, c4 * t_ad0da);
-    // ∂τ2/∂q̇4: ∂ of the Newton–Euler τ · value #79022fad
-    let dtau_dqd_10 = k0_68 * T::fma(t_1f990, t_d43d4, t_e003f * t_aedd0);
-    let t_ce66e = T::fma(-s5, t_53623, (-c5) * t_58a66);
-    let t_4a1c6 = T::fma(-s4, t_d818b, c4 * t_004e7);
-    // ∂τ2/∂q̇5: ∂ of the Newton–Euler τ · value #7d3527e7
-    let dtau_dqd_11 = k0_68 * T::fma(t_1f990, t_4a1c6, t_e003f * t_ce66e);
-    let t_48686 = T::fma(-s5, t_d8c11, t_cb249 * t_18270);
-    let t_da0be = T::fma(-s4, t_b9bef, c4 * t_7b04b);
-    // ∂τ2/∂q̇6: ∂ of the Newton–Euler τ · value #04a3e2c4
-    let dtau_dqd_12 = k0_68 * T::fma(t_1f990, t_da0be, t_e003f * t_48686);
-    // ∂τ3/∂q̇1: ∂ of the Newton–Euler τ · value #95bc892c
+    let t_f1eb3 = T::fma(-s5, t_ac866, (-c5) * t_8a99a);
+    let t_5dcaa = T::fma(-s4, t_a7022, c4 * t_63091);
+    // ∂τ2/∂q̇4: tangents of the Newton–Euler recursion · value #79022fad
+    let dtau_dqd_10 = k0_68 * T::fma(t_2aa3b, t_5dcaa, t_e003f * t_f1eb3);
+    let t_1d932 = T::fma(-s5, t_a0cb6, (-c5) * t_ccb90);
+    let t_d560f = T::fma(-s4, t_98d75, c4 * t_63b85);
+    // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #7d3527e7
+    let dtau_dqd_11 = k0_68 * T::fma(t_2aa3b, t_d560f, t_e003f * t_1d932);
+    let t_e55de = T::fma(-s5, t_19457, t_e8679 * t_18270);
+    let t_4c103 = T::fma(-s4, t_ce275, c4 * t_652d7);
+    // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #04a3e2c4
+    let dtau_dqd_12 = k0_68 * T::fma(t_2aa3b, t_4c103, t_e003f * t_e55de);
+    // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #95bc892c
     let dtau_dqd_13 = T::fma(
-        -t_84018,
-        t_fa57a,
+        t_0128c,
+        t_e9f26,
         T::fma(
-            -t_1dbf3,
-            t_3d106,
+            t_5c386,
+            t_739cd,
             T::fma(
-                t_8d716,
-                t_3699c,
+                k0_0225,
+                t_6e495,
                 T::fma(
-                    t_c0799,
-                    t_76995,
+                    -k0_02,
+                    t_e4383,
                     T::fma(
-                        k0_0225,
-                        t_66d15,
+                        -k0_67,
+                        t_af4dc + t_1fa55,
                         T::fma(
-                            -k0_02,
-                            t_ffe57,
+                            k0_035,
+                            t_bf05e + t_0850c + t_0b0c2,
                             T::fma(
-                                -k0_67,
-                                t_d3584 + t_cd869,
+                                -c4,
+                                t_57bdd,
                                 T::fma(
-                                    k0_035,
-                                    t_f51a6 + t_7c40d + t_7510b,
-                                    T::fma(
-                                        -c4,
-                                        t_34061,
-                                        T::fma(
-                                            -s4,
-                                            t_d1e3e,
-                                            k25 * T::fma(k0_12, t_adb48, k0_03 * t_1ad5e),
-                                        ),
-                                    ),
+                                    -s4,
+                                    t_9611f,
+                                    k25 * T::fma(k0_12, t_c99cf, k0_03 * t_ec830),
                                 ),
                             ),
                         ),
@@ -4184,193 +3597,175 @@ pub fn inverse_dynamics_derivatives_physical<T: super::Real>(
             ),
         ),
     );
-    // ∂τ3/∂q̇2: ∂ of the Newton–Euler τ · value #a37df102
+    // ∂τ3/∂q̇2: tangents of the Newton–Euler recursion · value #a37df102
     let dtau_dqd_14 = T::fma(
         -k0_67,
-        t_8e9fc + t_0dff3,
+        t_f2696 + t_f1ff6,
         T::fma(
             k0_035,
-            T::fma(k24, t_ed2bf, t_bd2ee + t_ce4bc),
+            T::fma(k24, t_804c9, t_d2a8e + t_9d741),
             T::fma(
                 -c4,
-                t_3b8ad,
-                T::fma(-s4, t_50fd4, T::fma(-k0_24, t_e003f, k0_06 * t_1f990) * t_d5596),
+                t_6e1d7,
+                T::fma(-s4, t_79ec1, T::fma(-k0_24, t_e003f, k0_06 * t_2aa3b) * t_d5596),
             ),
         ),
     );
-    // ∂τ3/∂q̇3: ∂ of the Newton–Euler τ · value #1c5a4833
+    // ∂τ3/∂q̇3: tangents of the Newton–Euler recursion · value #1c5a4833
     let dtau_dqd_15 = T::fma(
         -k0_67,
-        t_4cd76 + t_3ac13,
+        t_6e3cd + t_eda2b,
         T::fma(
             k0_035,
-            t_3f142 + t_c3a45 + t_a132a,
-            T::fma(-c4, t_6fc4d, T::fma(-s4, t_26806, k0_0225 * (t_3699c + t_db3a6))),
+            t_a6f0d + t_6ee90 + t_bbb68,
+            T::fma(-c4, t_c702c, T::fma(-s4, t_1b303, k0_0225 * (t_85bd6 + t_af9f3))),
         ),
     );
-    // ∂τ3/∂q̇4: ∂ of the Newton–Euler τ · value #b90c8cbc
+    // ∂τ3/∂q̇4: tangents of the Newton–Euler recursion · value #b90c8cbc
     let dtau_dqd_16 = T::fma(
         -k0_67,
-        t_d43d4,
-        T::fma(k0_035, t_aedd0, T::fma(-c4, t_4af07, (-s4) * t_3b50e)),
+        t_5dcaa,
+        T::fma(k0_035, t_f1eb3, T::fma(-c4, t_ffd31, (-s4) * t_e2867)),
     );
-    // ∂τ3/∂q̇5: ∂ of the Newton–Euler τ · value #4e317aab
+    // ∂τ3/∂q̇5: tangents of the Newton–Euler recursion · value #4e317aab
     let dtau_dqd_17 = T::fma(
         -k0_67,
-        t_4a1c6,
-        T::fma(k0_035, t_ce66e, T::fma(-c4, t_7b04d, (-s4) * t_409e6)),
+        t_d560f,
+        T::fma(k0_035, t_1d932, T::fma(-c4, t_b04f6, (-s4) * t_063a7)),
     );
-    // ∂τ3/∂q̇6: ∂ of the Newton–Euler τ · value #66d11835
+    // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #66d11835
     let dtau_dqd_18 = T::fma(
         -k0_67,
-        t_da0be,
-        T::fma(k0_035, t_48686, T::fma(-c4, t_c32cd, t_681df * t_0d988)),
+        t_4c103,
+        T::fma(k0_035, t_e55de, T::fma(-c4, t_4b954, t_4917f * t_0d988)),
     );
-    // ∂τ4/∂q̇1: ∂ of the Newton–Euler τ · value #6ad5a22f
+    // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #6ad5a22f
     let dtau_dqd_19 = T::fma(
-        k0_2,
-        t_66d15,
+        t_0128c,
+        t_a07b3,
         T::fma(
-            t_c0799,
-            t_9d778,
-            t_2d1fc + t_d382b + t_0d444 + t_64f9a + t_565b7 + t_6c144,
+            k0_2,
+            t_6e495,
+            T::fma(t_5c386, t_19d65, t_1db0a + t_dbac0 + t_509d3 + t_5ee27),
         ),
     );
-    // ∂τ4/∂q̇2: ∂ of the Newton–Euler τ · value #c6bb832a
-    let dtau_dqd_20 = t_4d94d + t_b7d8f;
-    // ∂τ4/∂q̇3: ∂ of the Newton–Euler τ · value #34df3625
+    // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #c6bb832a
+    let dtau_dqd_20 = t_a7587 + t_c4fe2;
+    // ∂τ4/∂q̇3: tangents of the Newton–Euler recursion · value #34df3625
     let dtau_dqd_21 = T::fma(
         k0_2,
-        t_db3a6,
-        t_e8125 + t_f5c4c + t_62b36 + t_2e879 + t_2d4d2 + t_296b7 + t_94832 + t_81bd6,
+        t_af9f3,
+        t_95076 + t_70e73 + t_d571d + t_0ce19 + t_81f49 + t_d215f,
     );
-    // ∂τ4/∂q̇4: ∂ of the Newton–Euler τ · value #eed081da
-    let dtau_dqd_22 = t_7098b + t_67006;
-    // ∂τ4/∂q̇5: ∂ of the Newton–Euler τ · value #b858206b
-    let dtau_dqd_23 = t_85f5f + t_d987d;
-    // ∂τ4/∂q̇6: ∂ of the Newton–Euler τ · value #6a216cf3
-    let dtau_dqd_24 = t_1d92c;
-    // ∂τ5/∂q̇1: ∂ of the Newton–Euler τ · value #f2ea543d
-    let dtau_dqd_25 = t_a4173 + t_4cbba + t_4652a + t_c5a5f + t_c4bc6 + t_3d6bf + t_151bd
-        - t_462dd - t_14bca;
-    // ∂τ5/∂q̇2: ∂ of the Newton–Euler τ · value #96bac145
-    let dtau_dqd_26 = t_3e7fa + t_55752;
-    // ∂τ5/∂q̇3: ∂ of the Newton–Euler τ · value #5e2e92fb
+    // ∂τ4/∂q̇4: tangents of the Newton–Euler recursion · value #eed081da
+    let dtau_dqd_22 = t_9dfd2 + t_27156;
+    // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #b858206b
+    let dtau_dqd_23 = t_fd2a4 + t_d3ba4;
+    // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #6a216cf3
+    let dtau_dqd_24 = t_51a98;
+    // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #f2ea543d
+    let dtau_dqd_25 = T::fma(
+        t_fa85b,
+        t_1d27f,
+        t_eb70d + t_2d382 + t_d5462 + t_b09e0 + t_f13ea + t_b8623 + t_6f87d,
+    );
+    // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #96bac145
+    let dtau_dqd_26 = t_184d5 + t_c1c28;
+    // ∂τ5/∂q̇3: tangents of the Newton–Euler recursion · value #5e2e92fb
     let dtau_dqd_27 = T::fma(
-        s4,
-        t_a6505 + t_ab7da,
-        t_5a9dd + t_c0ba6 + t_43d83 + t_97a88 + t_6f8e4 + t_7474b - t_d6d93,
+        c4,
+        t_fa85b,
+        T::fma(s4, t_abc05 - t_fa83b, t_c9adf + t_e9d7d + t_e5948 + t_6ccaa + t_b5f4c),
     );
-    // ∂τ5/∂q̇4: ∂ of the Newton–Euler τ · value #3dce4a4d
-    let dtau_dqd_28 = t_45f9e + t_8f5e4 + t_8f454 + t_8d545 + t_7b284 + t_67569 + t_b09d9
-        - t_9f1ee - t_c5340;
-    // ∂τ5/∂q̇5: ∂ of the Newton–Euler τ · value #96a5a0bf
-    let dtau_dqd_29 = t_4c7a2 + t_7ec3b;
-    // ∂τ5/∂q̇6: ∂ of the Newton–Euler τ · value #93e4a3c6
-    let dtau_dqd_30 = t_b8e04 + t_ced91;
-    // ∂τ6/∂q̇1: ∂ of the Newton–Euler τ · value #6df4105d
+    // ∂τ5/∂q̇4: tangents of the Newton–Euler recursion · value #3dce4a4d
+    let dtau_dqd_28 = T::fma(
+        k0_02,
+        t_25616,
+        t_9aafa + t_37b6a + t_8949d + t_bb456 - t_73afa - t_c59b1,
+    );
+    // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #96a5a0bf
+    let dtau_dqd_29 = t_3a5fa + t_d768d;
+    // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #93e4a3c6
+    let dtau_dqd_30 = t_0d245 + t_6df8d;
+    // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #6df4105d
     let dtau_dqd_31 = T::fma(
         k0_033,
-        t_79c56,
+        t_25c34,
         T::fma(
             k0_000495,
-            t_4e540,
+            t_e562e,
             T::fma(
                 -k0_0010400000000000001,
-                t_6423b,
+                t_d77a7,
                 T::fma(
-                    t_d29cb,
-                    t_24cb0 + t_783f0 + t_80fff + t_49a1b + t_fccad + t_f92d6,
+                    t_b4f89,
+                    t_b0648,
                     T::fma(
-                        t_0c6af,
-                        -t_71012 - t_3f150 - t_166d5 - t_4c52c - t_26b52 - t_4002f,
-                        T::fma(
-                            t_a786d,
-                            t_f2ac3,
-                            T::fma(t_6ef66, t_99404, k5 * (t_67bcf - t_9101f)),
-                        ),
+                        t_3a40f,
+                        t_3d7cd,
+                        T::fma(t_6e282, t_f75d5, k5 * (t_e679a - t_4e906)),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇2: ∂ of the Newton–Euler τ · value #4a3ce6f6
-    let dtau_dqd_32 = k5 * (t_cb19e - t_4f14a);
-    // ∂τ6/∂q̇3: ∂ of the Newton–Euler τ · value #628fcf5d
+    // ∂τ6/∂q̇2: tangents of the Newton–Euler recursion · value #4a3ce6f6
+    let dtau_dqd_32 = k5 * (t_16540 - t_9e660);
+    // ∂τ6/∂q̇3: tangents of the Newton–Euler recursion · value #628fcf5d
     let dtau_dqd_33 = T::fma(
         k0_033,
-        t_7ff29,
+        t_3d09d,
         T::fma(
             k0_000495,
-            t_2836c,
+            t_12414,
             T::fma(
                 -k0_0010400000000000001,
-                t_211cf,
+                t_34b9b,
                 T::fma(
-                    t_d29cb,
-                    t_5ee41 + t_92bf1 + t_33153 + t_5bf75 + t_aaf86 + t_b714e,
+                    t_edd3c,
+                    t_b0648,
                     T::fma(
-                        t_0c6af,
-                        -t_4fa2f - t_0a68e - t_9dd78 - t_8798c - t_c1203 - t_998f2,
-                        T::fma(
-                            t_16816,
-                            t_f2ac3,
-                            T::fma(t_edd3c, t_99404, k5 * (t_b8936 - t_d2975)),
-                        ),
+                        t_16816,
+                        t_3d7cd,
+                        T::fma(t_f75d5, t_36191, k5 * (t_e8637 - t_7f17a)),
                     ),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇4: ∂ of the Newton–Euler τ · value #0480f32b
+    // ∂τ6/∂q̇4: tangents of the Newton–Euler recursion · value #0480f32b
     let dtau_dqd_34 = T::fma(
         k0_033,
-        t_1ede4,
+        t_7f47a,
         T::fma(
             k0_000495,
-            t_4c56b,
+            t_ab3bc,
             T::fma(
                 -k0_0010400000000000001,
-                t_0d096,
+                t_ac404,
                 T::fma(
-                    t_d29cb,
-                    t_37ff7 + t_62343 + t_37556 + t_21f19,
-                    T::fma(
-                        t_0c6af,
-                        -t_63e27 - t_a72b0 - t_c009b - t_92b7d,
-                        T::fma(s5, t_10fbb + t_b71f8, k5 * (t_81f6c - t_97325)),
-                    ),
+                    c5,
+                    t_f75d5,
+                    T::fma(s5, t_4f6c6 + t_fd713, k5 * (t_af44f - t_1193d)),
                 ),
             ),
         ),
     );
-    // ∂τ6/∂q̇5: ∂ of the Newton–Euler τ · value #204e6882
+    // ∂τ6/∂q̇5: tangents of the Newton–Euler recursion · value #204e6882
     let dtau_dqd_35 = T::fma(
         k0_000495,
-        t_38838,
+        t_79bea,
         T::fma(
             -k0_0010400000000000001,
-            t_ade7b,
+            t_1f4ac,
             T::fma(
-                t_d29cb,
-                t_dd087 + t_61a3e + t_a6cf8 + t_4740f,
-                T::fma(
-                    t_0c6af,
-                    -t_7a130 - t_1234f - t_6f25e - t_80743,
-                    T::fma(
-                        k0_033,
-                        t_c02e7,
-                        T::fma(
-                            c6,
-                            t_99404,
-                            T::fma(s6, t_f2ac3, k5 * (t_4b6c4 - t_84a33)),
-                        ),
-                    ),
-                ),
+                k0_033,
+                t_3def5,
+                T::fma(c6, t_b0648, T::fma(s6, t_3d7cd, k5 * (t_6a575 - t_f40b5))),
             ),
         ),
     );
-    // ∂τ6/∂q̇6: ∂ of the Newton–Euler τ · value #88201fb9
+    // ∂τ6/∂q̇6: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dqd_36 = k0;
     InverseDynamicsDerivatives {
         dtau_dq: [
