@@ -267,7 +267,7 @@ pub(crate) fn rebuild(
 /// parameter a coefficient of its term, which the factorisation cannot take out of a sum
 /// as it takes out a parameter, and the optimiser's canonical sums would then distribute
 /// a folded coefficient over an inner sum, k·(a + b) = k·a + k·b ([`Dag::add`]): ∂τ with
-/// the physical parameters had 6187 operations so, against 4924 at run time. Folded last,
+/// the physical parameters had 6187 operations so, against 4924 at run time then. Folded last,
 /// the result costs at most what the run-time function does, less what folds.
 ///
 /// The run-time function's optimised form is reused when it was kept
