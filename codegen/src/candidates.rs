@@ -189,36 +189,16 @@ fn cheaper_of_derived_and_composed(
     plan: &FunctionPlan,
     others: &[FunctionStats],
 ) -> Result<Option<GeneratedFunction>, String> {
+    if composition_cost(others, form.composed_of).is_none() {
+        return Ok(None);
+    }
     let forms = vec![Form {
         name: derived,
         plan: plan.clone(),
         expand: false,
     }];
-    cheapest_or_composed(form, dag, forms, others, true)
-}
-
-/// [`cheaper_of_derived_and_composed`] with several derived forms of one DAG: the
-/// cheapest of them (see [`cheapest`]) against the composition; with `specialisable` the
-/// derived form emitted keeps its canonical DAG for specialisation.
-pub(crate) fn cheapest_or_composed(
-    form: PhysicalForm<'_>,
-    dag: &Dag,
-    forms: Vec<Form>,
-    others: &[FunctionStats],
-    specialisable: bool,
-) -> Result<Option<GeneratedFunction>, String> {
-    if composition_cost(others, form.composed_of).is_none() {
-        return Ok(None);
-    }
     let best = cheapest(dag, forms, &[]);
-    let derived = finish_derived(
-        form.module,
-        form.summary,
-        form.uses,
-        dag,
-        best,
-        specialisable,
-    )?;
+    let derived = finish_derived(form.module, form.summary, form.uses, dag, best)?;
     derived_or_composed(form, derived, others)
 }
 
@@ -231,15 +211,17 @@ pub(crate) struct DerivedForm {
     candidates: Vec<Candidate>,
 }
 
-/// The cheapest derived form `best` (as [`cheapest`] returns it) as the function `module`;
-/// with `specialisable` it keeps its canonical DAG for specialisation.
+/// The cheapest derived form `best` (as [`cheapest`] returns it) as the function `module`,
+/// keeping its canonical DAG and optimised form for specialisation. It is finished (emitted
+/// and formatted) before the comparison with a composition, so that the comparison can
+/// come after the other functions; a bug that stops its emission stops the generation even
+/// if the composition would have been emitted.
 pub(crate) fn finish_derived(
     module: &'static str,
     summary: &str,
     uses: &str,
     dag: &Dag,
     best: Option<Best>,
-    specialisable: bool,
 ) -> Result<Option<DerivedForm>, String> {
     let Some((plan, mut derived, candidates)) = best else {
         return Ok(None);
@@ -256,12 +238,10 @@ pub(crate) fn finish_derived(
         derived,
         proc_macro2::TokenStream::new(),
     )?;
-    if specialisable {
-        function.canonical = Some(
-            crate::specialise::Canonical::boxed(dag, &plan, uses, summary, false)
-                .with_optimised(optimised),
-        );
-    }
+    function.canonical = Some(
+        crate::specialise::Canonical::boxed(dag, &plan, uses, summary, false)
+            .with_optimised(optimised),
+    );
     Ok(Some(DerivedForm {
         function,
         ops,

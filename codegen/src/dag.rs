@@ -87,7 +87,9 @@ impl std::hash::Hasher for FxHasher {
         self.add(i as u64);
     }
     fn finish(&self) -> u64 {
-        self.0
+        // The last multiplication leaves the low bits weak, and hashbrown picks the bucket
+        // from them: rotate the strong high bits down (as rustc-hash 2 does).
+        self.0.rotate_left(26)
     }
 }
 

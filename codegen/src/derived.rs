@@ -17,13 +17,13 @@ pub(crate) fn all(spec: &Spec) -> Result<Vec<GeneratedFunction>, String> {
     // The functions are independent: generate them on all cores, collect them in order.
     let (coriolis, mdot, inverse, bias, derivatives, regressor, minv, fwd) =
         std::thread::scope(|s| {
-            let c = s.spawn(|| generate_coriolis(md.clone()));
-            let d = s.spawn(|| generate_mass_matrix_dot(md.clone()));
-            let i = s.spawn(|| generate_torques(spec, md.clone(), Torques::Inverse));
-            let b = s.spawn(|| generate_torques(spec, md.clone(), Torques::Bias));
-            let j = s.spawn(|| generate_torque_derivatives(spec, md.clone()));
-            let n = s.spawn(|| generate_mass_matrix_inverse(spec));
-            let f = s.spawn(|| generate_forward_dynamics(spec, md.clone()));
+            let c = crate::spawn(s, || generate_coriolis(md.clone()));
+            let d = crate::spawn(s, || generate_mass_matrix_dot(md.clone()));
+            let i = crate::spawn(s, || generate_torques(spec, md.clone(), Torques::Inverse));
+            let b = crate::spawn(s, || generate_torques(spec, md.clone(), Torques::Bias));
+            let j = crate::spawn(s, || generate_torque_derivatives(spec, md.clone()));
+            let n = crate::spawn(s, || generate_mass_matrix_inverse(spec));
+            let f = crate::spawn(s, || generate_forward_dynamics(spec, md.clone()));
             let r = generate_regressor(spec, md.clone());
             // A generator thread only panics on a bug in codegen; surface it as an error.
             let join = |h: std::thread::ScopedJoinHandle<'_, Generated>| {
@@ -666,8 +666,8 @@ fn generate_mass_matrix_inverse(spec: &Spec) -> Generated {
             .collect(),
     };
     let (_, mut opt, roots) = crate::optimised_form(&dag, &m_plan, true, &[]);
-    // The optimised M must have the values of the lowered one; `finish_with` checks the
-    // rest against this DAG.
+    // The optimised M must have the values of the lowered one; the emission of M⁻¹ below
+    // (`finish_emitted`) checks the rest against this DAG.
     let m_changed = crate::hash::fingerprints(
         &dag,
         &m_plan

@@ -22,6 +22,23 @@ pub mod specialise;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Key, Spec};
+
+/// The stack of a generator thread: the recursive passes (factorisation, expansion,
+/// differentiation) go as deep as the DAG, and std's default of 2 MiB for spawned threads
+/// is a quarter of the main thread's. Only the pages touched are used.
+const STACK: usize = 64 << 20;
+
+/// Spawns a scoped generator thread with [`STACK`]; like `Scope::spawn`, it panics only if
+/// the operating system cannot create a thread.
+pub(crate) fn spawn<'scope, 'env, T: Send + 'scope>(
+    scope: &'scope std::thread::Scope<'scope, 'env>,
+    f: impl FnOnce() -> T + Send + 'scope,
+) -> std::thread::ScopedJoinHandle<'scope, T> {
+    std::thread::Builder::new()
+        .stack_size(STACK)
+        .spawn_scoped(scope, f)
+        .unwrap_or_else(|e| panic!("cannot create a code generation thread: {e}"))
+}
 use emit::{FunctionPlan, OutputValue, Param};
 use stats::OpCount;
 
@@ -355,7 +372,7 @@ pub(crate) fn optimise(
 
 /// [`optimise`], with the DAG and the roots (the outputs' nodes in order) of the form
 /// emitted, so that another function can be built on top of an optimised one (the LDLᵀ
-/// on M) and a specialised function can be checked numerically (see [`specialise`]).
+/// on M).
 pub(crate) fn optimised_form(
     dag: &dag::Dag,
     plan: &FunctionPlan,
@@ -423,7 +440,7 @@ pub(crate) fn best_form(
             .iter()
             .map(|&(strategy, expanded_form)| {
                 let (expanded, roots) = (&expanded, &roots);
-                s.spawn(move || {
+                spawn(s, move || {
                     let mut d = dag.clone();
                     let new_roots: Vec<_> = if expanded_form {
                         expanded
@@ -653,8 +670,8 @@ pub fn generate_with(
     // The transcribed groups, the derived functions and the part of the derivatives with
     // physical parameters that needs no other function are independent: they run at once.
     let (groups, derived, prepared) = std::thread::scope(|s| {
-        let derived = s.spawn(|| derived::all(spec));
-        let prepared = s.spawn(|| physical_derivatives::prepare(spec));
+        let derived = spawn(s, || derived::all(spec));
+        let prepared = spawn(s, || physical_derivatives::prepare(spec));
         let groups: Result<Vec<GeneratedFunction>, String> = GROUPS
             .iter()
             .filter_map(|info| generate_group(spec, info).transpose())

@@ -12,7 +12,7 @@
 //! of the recursion itself ([`crate::derive::derivatives`]: forward mode along each q_j and
 //! q̇_j, the joint rotations differentiated as cross products with their axes, which cost
 //! no multiplication). A third form, ∂(M q̈)/∂q from the composite-body M plus ∂ of the
-//! bias, was always the most expensive (6263 and 7396 operations against 4924 and 6717
+//! bias, was always the most expensive (6261 and 7394 operations against 4924 and 6717
 //! for ∂ of τ) and is no longer built. q̈ is an input of both forms; forward dynamics then
 //! substitutes its own q̈ nodes for that input, so that ∂τ/∂q holds q̈ fixed.
 
@@ -86,7 +86,7 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
             m: p.m,
             forms: p.forms.clone(),
         };
-        let f = s.spawn(move || forward_dynamics_derivatives(copy));
+        let f = crate::spawn(s, move || forward_dynamics_derivatives(copy));
         let forms = p
             .forms
             .iter()
@@ -97,14 +97,8 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
             })
             .collect();
         let best = candidates::cheapest(&p.dag, forms, &[]);
-        let i = candidates::finish_derived(
-            INVERSE_NAME,
-            INVERSE_SUMMARY,
-            INVERSE_USES,
-            &p.dag,
-            best,
-            true,
-        );
+        let i =
+            candidates::finish_derived(INVERSE_NAME, INVERSE_SUMMARY, INVERSE_USES, &p.dag, best);
         // A generator thread only panics on a bug in codegen; surface it as an error.
         let f = f
             .join()

@@ -61,7 +61,7 @@ pub fn generate(spec: &Spec, info: &RobotInfo) -> Result<Vec<GeneratedFile>, Str
     let derived: Vec<Result<GeneratedFunction, String>> = std::thread::scope(|s| {
         let handles: Vec<_> = [Function::Inverse, Function::Mass, Function::Gravity]
             .into_iter()
-            .map(|function| s.spawn(move || derive_function(spec, model, info, function)))
+            .map(|function| crate::spawn(s, move || derive_function(spec, model, info, function)))
             .collect();
         handles
             .into_iter()

@@ -308,12 +308,14 @@ const CHECK_POINTS: u64 = 8;
 
 /// Fails if the optimised specialised DAG differs from the canonical one with the
 /// parameters as inputs by more than rounding: at [`CHECK_POINTS`] seeded states, every
-/// output within 1e-9 of the largest output of the function at that state. An
-/// optimisation bug changes a value by a term, far beyond that.
+/// output within 1e-9 of the largest entry of its output array (`arrays`: their lengths,
+/// in the order of the roots) at that state. An optimisation bug changes a value by a
+/// term, far beyond that.
 pub(crate) fn check_numerically(
     name: &str,
     canonical: &Dag,
     canonical_roots: &[NodeId],
+    arrays: &[usize],
     values: &BTreeMap<InputId, f64>,
     optimised: &Dag,
     optimised_roots: &[NodeId],
@@ -329,13 +331,21 @@ pub(crate) fn check_numerically(
         };
         let want = canonical.eval(canonical_roots, &state);
         let got = optimised.eval(optimised_roots, &state);
-        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        for (k, (w, g)) in want.iter().zip(&got).enumerate() {
-            if (w - g).abs() > 1e-9 * scale || !g.is_finite() {
-                return Err(format!(
-                    "codegen bug: specialising {name} changed output {k}: {g} instead of {w}"
-                ));
+        // Each output array against its own largest entry: a function's arrays differ in
+        // scale (q̈ and M⁻¹ beside ∂q̈/∂q), and a wrong term in a small one must not hide.
+        let mut start = 0;
+        for &len in arrays {
+            let end = (start + len).min(want.len());
+            let scale = want[start..end].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for k in start..end {
+                let (w, g) = (want[k], got[k]);
+                if (w - g).abs() > 1e-9 * scale || !g.is_finite() {
+                    return Err(format!(
+                        "codegen bug: specialising {name} changed output {k}: {g} instead of {w}"
+                    ));
+                }
             }
+            start = end;
         }
     }
     Ok(())
@@ -447,7 +457,16 @@ pub(crate) fn module(
             )
         });
         let emitted = crate::emit_at(&best, &plan, &best_roots, &[]);
-        check_numerically(module, &c.dag, &roots, &s.values, &best, &best_roots)?;
+        let arrays: Vec<usize> = c.plan.outputs.iter().map(|o| o.nodes.len()).collect();
+        check_numerically(
+            module,
+            &c.dag,
+            &roots,
+            &arrays,
+            &s.values,
+            &best,
+            &best_roots,
+        )?;
         let uses = crate::use_tokens(
             module,
             &specialised_uses(&c.uses, &specialised, s.real_crate),
@@ -473,7 +492,7 @@ pub(crate) fn module(
     let results: Vec<Result<GeneratedFile, String>> = std::thread::scope(|scope| {
         let handles: Vec<_> = canonical
             .iter()
-            .map(|c| scope.spawn(move || work(c)))
+            .map(|c| crate::spawn(scope, move || work(c)))
             .collect();
         handles
             .into_iter()
@@ -587,7 +606,7 @@ mod tests {
         let (e, r) = folded_after_optimisation(&c, &[root], &values).expect("all given");
         // The parameters' sum p1 + p2 folds into one coefficient.
         assert!(crate::stats::emitted(&e, &r).total() < run_time_cost);
-        assert!(check_numerically("f", &d, &[root], &values, &e, &r).is_ok());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r).is_ok());
         // The same from the run-time function's optimised form, kept.
         let kept = Canonical {
             optimised: Some(Box::new((run_time, run_time_roots))),
@@ -608,7 +627,7 @@ mod tests {
                     .iter()
                     .any(|&n| z.node(n) == &Node::Input(id("qd1")))
             );
-            assert!(check_numerically("f", &d, &[root], &zero, &z, &zr).is_ok());
+            assert!(check_numerically("f", &d, &[root], &[1], &zero, &z, &zr).is_ok());
         }
         assert!(matches!(
             folded_after_optimisation(&c, &[root], &BTreeMap::new()),
@@ -624,11 +643,36 @@ mod tests {
         let root = d.mul(&[p1, s2]);
         let values: BTreeMap<InputId, f64> = [(id("p1"), 0.3)].into();
         let (e, r) = substitute(&d, &[root], &values, false).expect("p1 given");
-        assert!(check_numerically("f", &d, &[root], &values, &e, &r).is_ok());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &e, &r).is_ok());
         let mut wrong = Dag::default();
         let s2w = wrong.trig_q(2, true);
         let k = wrong.constant(0.3000001);
         let w = wrong.mul(&[k, s2w]);
-        assert!(check_numerically("f", &d, &[root], &values, &wrong, &[w]).is_err());
+        assert!(check_numerically("f", &d, &[root], &[1], &values, &wrong, &[w]).is_err());
+    }
+
+    /// A small output array is judged against its own scale, not the function's largest
+    /// output: a relative change of 1e-6 in it fails beside an array 1e6 times larger
+    /// (against the function's largest output it would pass).
+    #[test]
+    fn the_numeric_check_scales_each_output_array() {
+        let mut d = Dag::default();
+        let p1 = d.input(id("p1"));
+        let s2 = d.trig_q(2, true);
+        let big_k = d.constant(1e6);
+        let big = d.mul(&[big_k, s2]);
+        let small = d.mul(&[p1, s2]);
+        let values: BTreeMap<InputId, f64> = [(id("p1"), 0.3)].into();
+        let mut wrong = Dag::default();
+        let s2w = wrong.trig_q(2, true);
+        let bk = wrong.constant(1e6);
+        let bw = wrong.mul(&[bk, s2w]);
+        let k = wrong.constant(0.3000003);
+        let sw = wrong.mul(&[k, s2w]);
+        let (canonical, changed) = ([big, small], [bw, sw]);
+        assert!(
+            check_numerically("f", &d, &canonical, &[1, 1], &values, &wrong, &changed).is_err()
+        );
+        assert!(check_numerically("f", &d, &canonical, &[2], &values, &wrong, &changed).is_ok());
     }
 }

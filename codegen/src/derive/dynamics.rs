@@ -8,7 +8,8 @@ use crate::lower::Lowerer;
 use dynamics_spec::{InputId, InputKind, Joint, Model};
 use std::collections::{BTreeMap, HashMap};
 
-/// I · v for a symmetric inertia matrix of nodes.
+/// A v for a 3 × 3 matrix of nodes (an inertia tensor, or any matrix of the tangent
+/// recursion).
 pub(super) fn inertia_times(dag: &mut Dag, inertia: &[[NodeId; 3]; 3], v: Vec3) -> Vec3 {
     Vec3(std::array::from_fn(|r| {
         let terms: Vec<NodeId> = (0..3).map(|k| dag.mul(&[inertia[r][k], v.0[k]])).collect();

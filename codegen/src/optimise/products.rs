@@ -50,7 +50,8 @@ pub fn share_pairs(dag: &mut Dag, roots: &[NodeId]) -> Vec<NodeId> {
             chosen += 1;
         }
         // The chosen pairs whose both factors are in `fs` (a product other than the pair's
-        // own node `id`), by rank, each once.
+        // own node `id`), by rank, each once. They are found in the product as it was: a
+        // pair's new node is not paired again in the same round (the next round counts it).
         let pairs_in = |id: NodeId, fs: &[NodeId]| -> Vec<(usize, NodeId, NodeId, NodeId)> {
             let mut found: Vec<(usize, NodeId, NodeId, NodeId)> = fs
                 .iter()
