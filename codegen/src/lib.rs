@@ -22,6 +22,8 @@ pub mod specialise;
 pub mod stats;
 
 use dynamics_spec::{Definition, Group, Key, Spec};
+use emit::{FunctionPlan, OutputValue, Param};
+use stats::OpCount;
 
 /// The stack of a generator thread: the recursive passes (factorisation, expansion,
 /// differentiation) go as deep as the DAG, and std's default of 2 MiB for spawned threads
@@ -39,8 +41,6 @@ pub(crate) fn spawn<'scope, 'env, T: Send + 'scope>(
         .spawn_scoped(scope, f)
         .unwrap_or_else(|e| panic!("cannot create a code generation thread: {e}"))
 }
-use emit::{FunctionPlan, OutputValue, Param};
-use stats::OpCount;
 
 // The passes and the naming keep their paths from before the folders.
 pub use emit::hash;
