@@ -6,7 +6,7 @@
 use crate::dag::{Dag, NodeId};
 use crate::emit::{Emitted, FunctionPlan, OutputValue, Param};
 use crate::stats::OpCount;
-use crate::{FunctionStats, GeneratedFunction, derive, finish_emitted, ldlt, lower, optimise};
+use crate::{FunctionStats, GeneratedFunction, derive, finish_emitted, ldlt, lower};
 use dynamics_spec::{Group, InputKind, Key, Spec};
 
 /// One candidate form of a generated function and its cost.
@@ -41,10 +41,12 @@ pub(crate) type Best = (FunctionPlan, Emitted, Vec<Candidate>);
 /// candidates. `None` when `forms` is empty. `declared` names the parameters of a model
 /// that declares its own (see [`crate::finish_with`]), empty for the appendix.
 pub(crate) fn cheapest(dag: &Dag, forms: Vec<Form>, declared: &[String]) -> Option<Best> {
+    // Forms of one DAG that expand to the same polynomials share their expanded runs.
+    let mut cache = Vec::new();
     let mut emitted: Vec<(Form, Emitted)> = forms
         .into_iter()
         .map(|f| {
-            let e = optimise(dag, &f.plan, f.expand, declared);
+            let e = crate::optimise_cached(dag, &f.plan, f.expand, declared, &mut cache);
             (f, e)
         })
         .collect();

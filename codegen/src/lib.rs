@@ -362,7 +362,26 @@ pub(crate) fn optimise(
     expand: bool,
     declared: &[String],
 ) -> emit::Emitted {
-    let (mut emitted, d, roots) = optimised_form(dag, plan, expand, declared);
+    optimise_cached(dag, plan, expand, declared, &mut Vec::new())
+}
+
+/// [`optimise`] with the expanded runs of earlier forms of the same DAG (see
+/// [`ExpandedRuns`]): a form that expands to the same polynomials as one of them takes its
+/// runs instead of repeating them.
+pub(crate) fn optimise_cached(
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    expand: bool,
+    declared: &[String],
+    cache: &mut Vec<ExpandedRuns>,
+) -> emit::Emitted {
+    let roots: Vec<_> = plan
+        .outputs
+        .iter()
+        .flat_map(|o| o.nodes.iter().copied())
+        .collect();
+    let (d, roots) = best_form_cached(dag, &roots, expand, cache);
+    let mut emitted = emit_at(&d, plan, &roots, declared);
     // A recursion's optimised form is what its specialisation folds the parameters into.
     if !expand {
         emitted.form = Some(Box::new((d, roots)));
@@ -412,6 +431,29 @@ pub(crate) fn best_form(
     roots: &[dag::NodeId],
     expand: bool,
 ) -> (dag::Dag, Vec<dag::NodeId>) {
+    best_form_cached(dag, roots, expand, &mut Vec::new())
+}
+
+/// One optimisation run: its cost on the DAG, the DAG and the roots in it.
+type Run = (u64, dag::Dag, Vec<dag::NodeId>);
+
+/// The runs on the expanded form of one set of roots, one per strategy in the order of
+/// [`factor::STRATEGIES`], with the polynomials they were built from. Two forms of one
+/// function that expand to the same polynomials (∂τ as a whole and assembled from ∂M, C
+/// and G) have the same expanded runs: the second takes them from the first.
+pub(crate) struct ExpandedRuns {
+    polys: Vec<poly::Poly>,
+    runs: Vec<Run>,
+}
+
+/// [`best_form`], taking the expanded runs from `cache` when an entry has the same
+/// polynomials, and adding this call's runs to it otherwise.
+fn best_form_cached(
+    dag: &dag::Dag,
+    roots: &[dag::NodeId],
+    expand: bool,
+    cache: &mut Vec<ExpandedRuns>,
+) -> (dag::Dag, Vec<dag::NodeId>) {
     let roots = roots.to_vec();
     let expanded: Vec<poly::Poly> = if expand {
         let mut expander = poly::Expander::new();
@@ -419,10 +461,11 @@ pub(crate) fn best_form(
     } else {
         Vec::new()
     };
+    let known = cache.iter().position(|c| expand && c.polys == expanded);
     let forms: &[bool] = if expand { &[false, true] } else { &[false] };
     // Without expansion, the DAG as it is (the recursion's own sharing) is a form too. The
     // forms are built on copies, so that the caller's DAG stays canonical.
-    let mut best: Option<(u64, dag::Dag, Vec<dag::NodeId>)> = (!expand).then(|| {
+    let best: Option<(u64, dag::Dag, Vec<dag::NodeId>)> = (!expand).then(|| {
         (
             stats::emitted(dag, &roots).total(),
             dag.clone(),
@@ -434,8 +477,9 @@ pub(crate) fn best_form(
     let runs: Vec<(factor::Strategy, bool)> = factor::STRATEGIES
         .iter()
         .flat_map(|&strategy| forms.iter().map(move |&e| (strategy, e)))
+        .filter(|&(_, e)| !(e && known.is_some()))
         .collect();
-    let results: Vec<(u64, dag::Dag, Vec<dag::NodeId>)> = std::thread::scope(|s| {
+    let results: Vec<Run> = std::thread::scope(|s| {
         let handles: Vec<_> = runs
             .iter()
             .map(|&(strategy, expanded_form)| {
@@ -461,15 +505,64 @@ pub(crate) fn best_form(
             .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             .collect()
     });
-    for (cost, d, new_roots) in results {
-        if best.as_ref().is_none_or(|(b, _, _)| cost < *b) {
-            best = Some((cost, d, new_roots));
+    // The runs in the order of `STRATEGIES` × forms, the expanded ones kept in the cache:
+    // (cost, where) with `where` the run's index in `results` or in the cache's entry.
+    let mut computed = results.into_iter();
+    let mut expanded_runs: Vec<Run> = Vec::new();
+    let mut order: Vec<(u64, Option<usize>, usize)> = Vec::new();
+    let mut plain: Vec<Run> = Vec::new();
+    for k in 0..factor::STRATEGIES.len() {
+        for &e in forms {
+            if e {
+                let cost = match known {
+                    Some(c) => cache[c].runs[k].0,
+                    None => {
+                        let Some(run) = computed.next() else { continue };
+                        let cost = run.0;
+                        expanded_runs.push(run);
+                        cost
+                    }
+                };
+                order.push((cost, Some(k), 0));
+            } else if let Some(run) = computed.next() {
+                order.push((run.0, None, plain.len()));
+                plain.push(run);
+            }
         }
     }
-    // STRATEGIES is not empty, so there is a best form; the plain one otherwise.
-    match best {
-        Some((_, d, new_roots)) => (d, new_roots),
-        None => (dag.clone(), roots),
+    let entry = match known {
+        Some(c) => c,
+        None if expand => {
+            cache.push(ExpandedRuns {
+                polys: expanded,
+                runs: expanded_runs,
+            });
+            cache.len() - 1
+        }
+        None => usize::MAX,
+    };
+    let mut chosen: Option<(u64, Option<usize>, usize)> = None;
+    for &(cost, k, i) in &order {
+        if best.as_ref().is_none_or(|(b, _, _)| cost < *b)
+            && chosen.is_none_or(|(c, _, _)| cost < c)
+        {
+            chosen = Some((cost, k, i));
+        }
+    }
+    match chosen {
+        Some((_, Some(k), _)) => {
+            let (_, d, r) = &cache[entry].runs[k];
+            (d.clone(), r.clone())
+        }
+        Some((_, None, i)) => {
+            let (_, d, r) = plain.swap_remove(i);
+            (d, r)
+        }
+        // The DAG as it is (a recursion) is the cheapest, or there was no run at all.
+        None => match best {
+            Some((_, d, new_roots)) => (d, new_roots),
+            None => (dag.clone(), roots),
+        },
     }
 }
 
@@ -848,6 +941,41 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
 mod tests {
     use super::*;
     use dynamics_spec::{InputId, InputKind};
+
+    /// (s2 + c3)(p1 + p3) as a product of sums and as four products expand to the same
+    /// polynomial: the second form takes the first's expanded runs (one cache entry, not
+    /// two) and ends where it would have without the cache (same cost, same values).
+    #[test]
+    fn forms_with_the_same_expansion_share_their_expanded_runs() {
+        let mut d = dag::Dag::default();
+        let (s2, c3) = (d.trig_q(2, true), d.trig_q(3, false));
+        let p = |d: &mut dag::Dag, k| {
+            let id = InputId::of(InputKind::BaseParam(k)).expect("p1 and p3 are inputs");
+            d.input(id)
+        };
+        let (p1, p3) = (p(&mut d, 1), p(&mut d, 3));
+        let (a, b) = (d.add(&[s2, c3]), d.add(&[p1, p3]));
+        let product = d.mul(&[a, b]);
+        let terms: Vec<dag::NodeId> = [(s2, p1), (s2, p3), (c3, p1), (c3, p3)]
+            .iter()
+            .map(|&(x, y)| d.mul(&[x, y]))
+            .collect();
+        let sum = d.add(&terms);
+        assert_ne!(product, sum, "two forms, not one node");
+        let mut cache = Vec::new();
+        let _ = best_form_cached(&d, &[product], true, &mut cache);
+        let (shared, shared_roots) = best_form_cached(&d, &[sum], true, &mut cache);
+        assert_eq!(cache.len(), 1, "the second form found the first's runs");
+        let (fresh, fresh_roots) = best_form(&d, &[sum], true);
+        assert_eq!(
+            stats::emitted(&shared, &shared_roots).total(),
+            stats::emitted(&fresh, &fresh_roots).total()
+        );
+        assert_eq!(
+            hash::fingerprints(&shared, &shared_roots),
+            hash::fingerprints(&fresh, &fresh_roots)
+        );
+    }
 
     #[test]
     fn tokens_that_do_not_parse_are_an_error_not_a_compile_error_file() {
