@@ -668,14 +668,8 @@ fn generate_mass_matrix_inverse(spec: &Spec) -> Generated {
     let (_, mut opt, roots) = crate::optimised_form(&dag, &m_plan, true, &[]);
     // The optimised M must have the values of the lowered one; the emission of M⁻¹ below
     // (`finish_emitted`) checks the rest against this DAG.
-    let m_changed = crate::hash::fingerprints(
-        &dag,
-        &m_plan
-            .outputs
-            .iter()
-            .map(|o| o.nodes[0])
-            .collect::<Vec<_>>(),
-    ) != crate::hash::fingerprints(&opt, &roots);
+    let m_changed =
+        crate::hash::fingerprints(&dag, &m_plan.roots()) != crate::hash::fingerprints(&opt, &roots);
     let mut mo = m;
     for (&(a, b), &r) in upper.iter().zip(&roots) {
         mo[a][b] = r;

@@ -375,13 +375,7 @@ pub(crate) fn optimise_cached(
     declared: &[String],
     cache: &mut Vec<ExpandedRuns>,
 ) -> emit::Emitted {
-    let roots: Vec<_> = plan
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().copied())
-        .collect();
-    let (d, roots) = best_form_cached(dag, &roots, expand, cache);
-    let mut emitted = emit_at(&d, plan, &roots, declared);
+    let (mut emitted, d, roots) = optimised_form_cached(dag, plan, expand, declared, cache);
     // A recursion's optimised form is what its specialisation folds the parameters into.
     if !expand {
         emitted.form = Some(Box::new((d, roots)));
@@ -398,13 +392,18 @@ pub(crate) fn optimised_form(
     expand: bool,
     declared: &[String],
 ) -> (emit::Emitted, dag::Dag, Vec<dag::NodeId>) {
-    let roots: Vec<_> = plan
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().copied())
-        .collect();
-    let (d, new_roots) = best_form(dag, &roots, expand);
-    (emit_at(&d, plan, &new_roots, declared), d, new_roots)
+    optimised_form_cached(dag, plan, expand, declared, &mut Vec::new())
+}
+
+fn optimised_form_cached(
+    dag: &dag::Dag,
+    plan: &FunctionPlan,
+    expand: bool,
+    declared: &[String],
+    cache: &mut Vec<ExpandedRuns>,
+) -> (emit::Emitted, dag::Dag, Vec<dag::NodeId>) {
+    let (d, roots) = best_form_cached(dag, &plan.roots(), expand, cache);
+    (emit_at(&d, plan, &roots, declared), d, roots)
 }
 
 /// `plan` emitted from `dag` with its outputs' nodes replaced, in order, by `roots`.
@@ -603,11 +602,7 @@ pub(crate) fn finish_emitted(
             which.join(", ")
         ));
     }
-    let roots: Vec<_> = plan
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().copied())
-        .collect();
+    let roots = plan.roots();
     let tree = stats::tree(dag, &roots);
     // The optimiser rewrites forms, never values: the fingerprints of the canonical DAG
     // must be those of the emitted one. A difference is a bug of an optimisation pass,

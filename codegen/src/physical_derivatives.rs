@@ -23,11 +23,10 @@ use crate::stats::OpCount;
 use crate::{FunctionStats, GeneratedFunction, derived, finish_emitted, ldlt};
 use dynamics_spec::{InputKind, Spec};
 
-/// The model's τ and M in one DAG, with the bias and both forms of ∂τ.
+/// The model's bias and M in one DAG, with both forms of ∂τ.
+#[derive(Clone)]
 struct Physical {
     dag: Dag,
-    /// τ_1…τ_6 of the Newton–Euler recursion, q̈ an input.
-    tau: [NodeId; 6],
     /// τ at q̈ = 0.
     bias: [NodeId; 6],
     /// M of the composite-body recursion, symmetric.
@@ -57,7 +56,6 @@ fn physical(spec: &Spec) -> Result<Option<Physical>, String> {
     ];
     Ok(Some(Physical {
         dag,
-        tau,
         bias,
         m,
         forms,
@@ -79,13 +77,7 @@ pub(crate) fn prepare(spec: &Spec) -> Result<Option<Prepared>, String> {
         return Ok(None);
     };
     let (inverse, forward) = std::thread::scope(|s| {
-        let copy = Physical {
-            dag: p.dag.clone(),
-            tau: p.tau,
-            bias: p.bias,
-            m: p.m,
-            forms: p.forms.clone(),
-        };
+        let copy = p.clone();
         let f = crate::spawn(s, move || forward_dynamics_derivatives(copy));
         let forms = p
             .forms
@@ -333,6 +325,8 @@ mod tests {
             .unwrap_or_else(|e| panic!("{e}"))
             .expect("the appendix has a model");
         assert_eq!(p.forms.len(), 2, "two forms");
+        let model = spec.model.as_ref().expect("the appendix has a model");
+        let md = candidates::model_dynamics(&spec, model).unwrap_or_else(|e| panic!("{e}"));
         let (a, b) = (&p.forms[0].1, &p.forms[1].1);
         for seed in 0..20u64 {
             let value = |id: InputId| {
@@ -359,9 +353,9 @@ mod tests {
                     v[72 + e]
                 );
             }
-            let mut roots: Vec<NodeId> = p.tau.iter().chain(&p.bias).copied().collect();
-            roots.extend(p.m.iter().flatten());
-            let v = p.dag.eval(&roots, &value);
+            let mut roots: Vec<NodeId> = md.tau.iter().chain(&md.bias).copied().collect();
+            roots.extend(md.m.iter().flatten());
+            let v = md.dag.eval(&roots, &value);
             let qdd = |j: u8| InputId::of(InputKind::Qdd(j)).map_or(f64::NAN, value);
             for k in 0..6 {
                 let m_qdd: f64 = (0..6).map(|j| v[12 + 6 * k + j] * qdd(j as u8 + 1)).sum();

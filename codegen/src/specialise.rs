@@ -433,12 +433,7 @@ pub(crate) fn module(
         .collect();
     let specialised: Vec<&str> = canonical.iter().map(|(m, _)| *m).collect();
     let work = |&&(module, c): &&(&'static str, &Canonical)| -> Result<GeneratedFile, String> {
-        let roots: Vec<NodeId> = c
-            .plan
-            .outputs
-            .iter()
-            .flat_map(|o| o.nodes.iter().copied())
-            .collect();
+        let roots = c.plan.roots();
         let (best, best_roots) = if c.expand {
             let (dag, new_roots) = substitute(&c.dag, &roots, &s.values, false)?;
             crate::best_form(&dag, &new_roots, true)

@@ -68,6 +68,17 @@ pub struct FunctionPlan {
     pub outputs: Vec<OutputValue>,
 }
 
+impl FunctionPlan {
+    /// The outputs' nodes, in order: the roots of the function's DAG.
+    #[must_use]
+    pub fn roots(&self) -> Vec<NodeId> {
+        self.outputs
+            .iter()
+            .flat_map(|o| o.nodes.iter().copied())
+            .collect()
+    }
+}
+
 /// The emitted function and its operation counts.
 pub struct Emitted {
     /// Tokens of the struct and function.
@@ -605,11 +616,7 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
 /// Emits one function whose inputs may include the parameters a model declares itself,
 /// named by `declared` (`Model::parameters`).
 pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted {
-    let roots: Vec<NodeId> = plan
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().copied())
-        .collect();
+    let roots = plan.roots();
     let uses = count_uses(dag, &roots);
     let generic = plan.params.contains(&Param::Q);
     let mut e = Emitter {
