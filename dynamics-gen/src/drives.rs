@@ -14,8 +14,8 @@
 //! [`crate::mass_matrix`], [`crate::forward_dynamics`]) are unchanged; the `_with_drives`
 //! functions here add the terms.
 
-use crate::dynamics::check_input;
-use crate::{DynamicParams, DynamicsError, JointInput};
+use crate::dynamics::check_forward_state;
+use crate::{DynamicParams, DynamicsError};
 use nalgebra::{Cholesky, Matrix6, SMatrix, SVector, Vector6};
 
 /// The number of drive parameters: viscous, Coulomb, offset and armature of six joints.
@@ -309,9 +309,7 @@ pub fn forward_dynamics_with_drives(
     params: &DynamicParams,
     drives: &Drives,
 ) -> Result<Vector6<f64>, DynamicsError> {
-    check_input(JointInput::Q, q)?;
-    check_input(JointInput::Qd, qd)?;
-    check_input(JointInput::Tau, tau)?;
+    check_forward_state(q, qd, tau)?;
     params.check_finite()?;
     drives.check_finite().map_err(DynamicsError::Drive)?;
     let rhs = tau - drives.friction_torques(qd);

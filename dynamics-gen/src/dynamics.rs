@@ -275,6 +275,18 @@ pub(crate) fn check_pivots(d: &[f64; 6]) -> Result<(), DynamicsError> {
     Ok(())
 }
 
+/// The first non-finite entry of q, then q̇, then τ, as [`DynamicsError::NonFiniteInput`]:
+/// the state of forward dynamics.
+pub(crate) fn check_forward_state(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    tau: &Vector6<f64>,
+) -> Result<(), DynamicsError> {
+    check_input(JointInput::Q, q)?;
+    check_input(JointInput::Qd, qd)?;
+    check_input(JointInput::Tau, tau)
+}
+
 /// The first non-finite entry of `v`, as [`DynamicsError::NonFiniteInput`].
 pub(crate) fn check_input(input: JointInput, v: &Vector6<f64>) -> Result<(), DynamicsError> {
     match v.iter().position(|x| !x.is_finite()) {
@@ -362,9 +374,7 @@ pub fn forward_dynamics(
     tau: &Vector6<f64>,
     params: &DynamicParams,
 ) -> Result<Vector6<f64>, DynamicsError> {
-    check_input(JointInput::Q, q)?;
-    check_input(JointInput::Qd, qd)?;
-    check_input(JointInput::Tau, tau)?;
+    check_forward_state(q, qd, tau)?;
     params.check_finite()?;
     let f = raw::forward_dynamics(
         &(*q).into(),
@@ -407,9 +417,7 @@ pub fn forward_dynamics_physical(
     ip: &InertialParams,
     g0: f64,
 ) -> Result<Vector6<f64>, DynamicsError> {
-    check_input(JointInput::Q, q)?;
-    check_input(JointInput::Qd, qd)?;
-    check_input(JointInput::Tau, tau)?;
+    check_forward_state(q, qd, tau)?;
     check_physical_finite(g, ip, g0)?;
     let f = raw::forward_dynamics_physical(&(*q).into(), &(*qd).into(), &(*tau).into(), g, ip, g0);
     check_pivots(&f.d)?;

@@ -2,9 +2,7 @@
 //! optimisation, on nalgebra types: ∂τ/∂q and ∂τ/∂q̇ from one generated function, and the
 //! derivatives of forward dynamics from them and M⁻¹.
 
-use super::{
-    DynamicParams, DynamicsError, JointInput, check_input, check_pivots, forward_dynamics,
-};
+use super::{DynamicParams, DynamicsError, check_pivots, forward_dynamics};
 use crate::{Geometry, InertialParams, raw};
 use nalgebra::{Matrix6, Vector6};
 
@@ -153,9 +151,7 @@ pub fn forward_dynamics_derivatives_physical(
     ip: &InertialParams,
     g0: f64,
 ) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
-    check_input(JointInput::Q, q)?;
-    check_input(JointInput::Qd, qd)?;
-    check_input(JointInput::Tau, tau)?;
+    super::check_forward_state(q, qd, tau)?;
     super::check_physical_finite(g, ip, g0)?;
     let f = raw::forward_dynamics_derivatives_physical(
         &(*q).into(),
