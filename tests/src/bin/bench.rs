@@ -574,12 +574,7 @@ fn main() {
             format!("{x:.0}")
         }
     };
-    // A peer's cell: its ns per call and how many times ours that is.
-    let cell = |r: &Row, c: &Checked| match r.peer.and_then(|k| c.timings.get(k)) {
-        None => "—".to_string(),
-        Some(&ns) if r.ours.is_nan() => format!("{ns:.0}"),
-        Some(&ns) => format!("{ns:.0} ({:.1}×)", ns / r.ours),
-    };
+    let cell = |r: &Row, c: &Checked| peer_cell(r.peer, c, r.ours);
     println!(
         "ns per call, median of {SAMPLES} samples over {STATES} varying states (this machine, this run);\npeers: ns (peer / ours)\n"
     );
@@ -632,6 +627,16 @@ fn na_1(x: f64) -> String {
         "—".to_string()
     } else {
         format!("{x:.1}")
+    }
+}
+
+/// A peer's cell: its ns per call under `key` and how many times `ours` that is ("—" when
+/// the peer has no such timing, the ns alone when ours is not timed).
+fn peer_cell(key: Option<&str>, c: &Checked, ours: f64) -> String {
+    match key.and_then(|k| c.timings.get(k)) {
+        None => "—".to_string(),
+        Some(&ns) if ours.is_nan() => format!("{ns:.0}"),
+        Some(&ns) => format!("{ns:.0} ({:.1}×)", ns / ours),
     }
 }
 
@@ -799,10 +804,7 @@ fn specialised_rows(states: &[State], calls: usize, agreed: &[(String, Checked)]
             run_time / constants
         );
         for (_, c) in &baked {
-            let cell = match key.and_then(|k| c.timings.get(k)) {
-                Some(&ns) => format!("{ns:.0} ({:.1}×)", ns / constants),
-                None => "—".to_string(),
-            };
+            let cell = peer_cell(key, c, constants);
             line.push_str(&format!(" {cell:>18}"));
         }
         println!("{line}");
