@@ -623,6 +623,7 @@ fn composed(
             tree: OpCount::default(),
             emitted: ops,
             candidates: Vec::new(),
+            prepared: None,
         },
         // A call of other generated functions has no DAG of its own: their outputs carry
         // the fingerprints.
@@ -751,6 +752,7 @@ mod tests {
                 ..OpCount::default()
             },
             candidates: Vec::new(),
+            prepared: None,
         }
     }
 

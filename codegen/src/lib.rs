@@ -12,6 +12,7 @@ mod dag_eval;
 pub mod derive;
 mod derived;
 pub mod emit;
+mod hoist;
 mod ldlt;
 pub mod lower;
 pub mod optimise;
@@ -75,6 +76,9 @@ pub struct FunctionStats {
     pub emitted: OpCount,
     /// The candidate forms the function was chosen from, when there was a choice.
     pub candidates: Vec<candidates::Candidate>,
+    /// As emitted with the parameters prepared once (`<name>_prepared`, see `hoist`), for
+    /// a function with physical parameters.
+    pub prepared: Option<OpCount>,
 }
 
 /// A generated function: its source (one module file) and its counts.
@@ -634,6 +638,7 @@ pub(crate) fn finish_emitted(
             tree,
             emitted: emitted.ops,
             candidates: Vec::new(),
+            prepared: None,
         },
         values: emitted.values,
         value_changed,
@@ -796,6 +801,21 @@ pub fn generate_with(
     for f in physical {
         push_function(&mut files, &mut modules, &mut all_stats, &mut canonical, f)?;
     }
+    let canonical: Vec<(&'static str, &specialise::Canonical)> =
+        canonical.iter().map(|(m, c)| (*m, c.as_ref())).collect();
+    // The functions with physical parameters, with those prepared once.
+    if let Some(prepared) = hoist::module(&canonical)? {
+        for (module, file) in prepared.files {
+            files.push(file);
+            modules.push(module);
+        }
+        for (name, ops) in prepared.counts {
+            if let Some(st) = all_stats.iter_mut().find(|st| st.name == name) {
+                st.prepared = Some(ops);
+            }
+        }
+        all_stats.push(prepared.set);
+    }
     let mut mod_rs = String::from(HEADER);
     mod_rs.push_str("//! The generated modules; the crate root wraps them in nalgebra types.\n");
     mod_rs.push_str(
@@ -811,8 +831,6 @@ pub fn generate_with(
         values: Vec::new(),
     });
     files.sort_by(|a, b| a.path.cmp(&b.path));
-    let canonical: Vec<(&'static str, &specialise::Canonical)> =
-        canonical.iter().map(|(m, c)| (*m, c.as_ref())).collect();
     for s in specialisations {
         files.extend(specialise::module(&canonical, s)?);
     }
@@ -824,7 +842,7 @@ pub fn generate_with(
 /// output.
 fn push_function(
     files: &mut Vec<GeneratedFile>,
-    modules: &mut Vec<&'static str>,
+    modules: &mut Vec<String>,
     all_stats: &mut Vec<FunctionStats>,
     canonical: &mut Vec<(&'static str, Box<specialise::Canonical>)>,
     mut f: GeneratedFunction,
@@ -845,7 +863,7 @@ fn push_function(
         contents: f.source,
         values: f.values,
     });
-    modules.push(f.module);
+    modules.push(f.module.to_string());
     all_stats.push(f.stats);
     Ok(())
 }
@@ -883,6 +901,7 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
     let mut out = String::new();
     out.push_str("Operations per call: as written in the spec / as a tree after canonicalisation (before CSE) / as emitted (after CSE).\n");
     out.push_str("trig = sin or cos evaluations (sin_cos counts 2).\n");
+    out.push_str("prepared = as emitted with the parameters prepared once (`prepare_physical`).\n");
     out.push_str(
         "form = a candidate form of the function, as emitted; the cheapest is emitted.\n\n",
     );
@@ -911,6 +930,20 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
                 c.div,
                 c.trig,
                 c.total()
+            ));
+        }
+        if let Some(c) = s.prepared {
+            out.push_str(&format!(
+                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  {}\n",
+                "",
+                "",
+                "prepared",
+                c.add,
+                c.mul,
+                c.div,
+                c.trig,
+                c.total(),
+                crate::hoist::prepared_name(&s.name)
             ));
         }
         for c in &s.candidates {

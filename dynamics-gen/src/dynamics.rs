@@ -384,6 +384,12 @@ pub fn forward_dynamics(
         &params.gravity,
         params.g0,
     );
+    accelerations(&f)
+}
+
+/// q̈ of a generated forward dynamics, or the error its pivots or an overflow give (see
+/// [`check_pivots`]); the inputs and parameters were checked before.
+pub(crate) fn accelerations(f: &raw::ForwardDynamics) -> Result<Vector6<f64>, DynamicsError> {
     check_pivots(&f.d)?;
     let qdd = Vector6::from(f.qdd);
     if qdd.iter().all(|x| x.is_finite()) {
@@ -420,13 +426,7 @@ pub fn forward_dynamics_physical(
     check_forward_state(q, qd, tau)?;
     check_physical_finite(g, ip, g0)?;
     let f = raw::forward_dynamics_physical(&(*q).into(), &(*qd).into(), &(*tau).into(), g, ip, g0);
-    check_pivots(&f.d)?;
-    let qdd = Vector6::from(f.qdd);
-    if qdd.iter().all(|x| x.is_finite()) {
-        Ok(qdd)
-    } else {
-        Err(DynamicsError::Overflow)
-    }
+    accelerations(&f)
 }
 
 /// The inverse M(q)⁻¹ of the mass matrix, symmetric, from one generated function (an
@@ -501,6 +501,7 @@ pub fn regressor(
 /// base parameters without gravity parameters (an identification of M alone), a
 /// [`BaseParams`].
 pub(crate) mod derivatives;
+pub(crate) mod prepared;
 
 impl AsRef<BaseParams> for DynamicParams {
     fn as_ref(&self) -> &BaseParams {

@@ -66,6 +66,11 @@ pub use dynamics::derivatives::{
     forward_dynamics_derivatives_physical, inverse_dynamics_derivatives,
     inverse_dynamics_derivatives_physical,
 };
+pub use dynamics::prepared::{
+    PreparedModel, forward_dynamics_derivatives_physical_prepared,
+    forward_dynamics_physical_prepared, inverse_dynamics_derivatives_physical_prepared,
+    inverse_dynamics_physical_prepared, mass_matrix_physical_prepared,
+};
 pub use dynamics::{
     DynamicParams, DynamicsError, JointInput, bias_forces, forward_dynamics,
     forward_dynamics_physical, gravity_torques, inverse_dynamics, inverse_dynamics_physical,
@@ -111,7 +116,9 @@ pub mod raw {
     pub use crate::generated::forward_dynamics_derivatives_physical::{
         ForwardDynamicsDerivativesPhysical, forward_dynamics_derivatives_physical,
     };
+    pub use crate::generated::forward_dynamics_derivatives_physical_prepared::forward_dynamics_derivatives_physical_prepared;
     pub use crate::generated::forward_dynamics_physical::forward_dynamics_physical;
+    pub use crate::generated::forward_dynamics_physical_prepared::forward_dynamics_physical_prepared;
     pub use crate::generated::gravity::{GravityTorques, gravity_torques};
     pub use crate::generated::gravity_parameters::{GravityParams, gravity_parameters};
     pub use crate::generated::inverse_dynamics::{InverseDynamics, inverse_dynamics};
@@ -119,12 +126,16 @@ pub mod raw {
         InverseDynamicsDerivatives, inverse_dynamics_derivatives,
     };
     pub use crate::generated::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical;
+    pub use crate::generated::inverse_dynamics_derivatives_physical_prepared::inverse_dynamics_derivatives_physical_prepared;
     pub use crate::generated::inverse_dynamics_physical::inverse_dynamics_physical;
+    pub use crate::generated::inverse_dynamics_physical_prepared::inverse_dynamics_physical_prepared;
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};
     pub use crate::generated::mass_matrix::{MassMatrixUpper, mass_matrix_upper};
     pub use crate::generated::mass_matrix_dot::mass_matrix_dot;
     pub use crate::generated::mass_matrix_inverse::{MassMatrixInverse, mass_matrix_inverse};
     pub use crate::generated::mass_matrix_physical::mass_matrix_physical;
+    pub use crate::generated::mass_matrix_physical_prepared::mass_matrix_physical_prepared;
+    pub use crate::generated::prepared_physical::{PreparedPhysical, prepare_physical};
     pub use crate::generated::regressor::{REGRESSOR_LEN, REGRESSOR_PARAMS, Regressor, regressor};
 }
 
@@ -183,7 +194,7 @@ pub fn mass_matrix_dot(
     ))
 }
 
-fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
+pub(crate) fn symmetric(u: &raw::MassMatrixUpper) -> Matrix6<f64> {
     Matrix6::new(
         u.m11, u.m12, u.m13, u.m14, u.m15, u.m16, //
         u.m12, u.m22, u.m23, u.m24, u.m25, u.m26, //

@@ -28,10 +28,18 @@ pub enum InputKind {
     /// Joint torque τ_i (i = 1…6): an input of the generated forward dynamics only, allowed
     /// in no group of the spec.
     Tau(u8),
+    /// The k-th value (0-based) of a prepared parameter set: a parameter-only
+    /// subexpression of an optimised function, computed once per parameter set instead of
+    /// on every call (codegen's `hoist`). Made by codegen alone, named by no spec: its
+    /// name starts with `@`, which no identifier of the language does.
+    Hoisted(u16),
 }
 
 /// How many parameters a model may declare itself.
 pub const MAX_DECLARED: u8 = 128;
+
+/// How many values a prepared parameter set may hold ([`InputKind::Hoisted`]).
+pub const MAX_HOISTED: u16 = 1024;
 
 /// How many gravity parameters `pg1`, `pg2`, … the language knows.
 pub const MAX_GRAVITY_PARAMS: u8 = 16;
@@ -111,6 +119,9 @@ fn build_inputs() -> Vec<InputDef> {
     for i in 1..=6u8 {
         push(format!("tau{i}"), InputKind::Tau(i));
     }
+    for k in 0..MAX_HOISTED {
+        push(format!("@{k}"), InputKind::Hoisted(k));
+    }
     v
 }
 
@@ -137,6 +148,12 @@ impl InputId {
     /// What the input stands for.
     pub fn kind(self) -> InputKind {
         self.def().kind
+    }
+    /// The id of the k-th hoisted value ([`InputKind::Hoisted`]); `None` from
+    /// [`MAX_HOISTED`] on.
+    pub fn hoisted(k: u16) -> Option<InputId> {
+        // The hoisted values are the table's last entries, in order.
+        (k < MAX_HOISTED).then(|| InputId((INPUTS.len() - usize::from(MAX_HOISTED)) as u16 + k))
     }
     /// The id of the input of the given kind, if there is one (there is no `p8`).
     pub fn of(kind: InputKind) -> Option<InputId> {

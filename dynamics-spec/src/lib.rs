@@ -24,7 +24,7 @@ pub use check::{
 pub use diagnostic::{Diagnostic, Diagnostics};
 pub use eval::{Evaluator, Number, Printed};
 pub use inputs::{
-    GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_DECLARED, MAX_GRAVITY_PARAMS,
+    GEOMETRY, INPUTS, InputDef, InputId, InputKind, MAX_DECLARED, MAX_GRAVITY_PARAMS, MAX_HOISTED,
     TENSOR_ENTRIES, input_by_name,
 };
 pub use key::Key;

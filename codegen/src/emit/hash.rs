@@ -48,6 +48,30 @@ impl Default for Fnv {
 /// depends on the subexpression alone, never on node ids, so a temporary keeps its name
 /// when an edit elsewhere renumbers the DAG.
 pub fn structural(dag: &Dag) -> Vec<u64> {
+    structural_with(dag, &Leaves::default())
+}
+
+/// What a hoisted value ([`dynamics_spec::InputKind::Hoisted`]) stands for in the hashes:
+/// the structural hash and the value residues of the node it replaced, indexed by k. A
+/// function whose parameter-only nodes became hoisted inputs so keeps the temporaries'
+/// names and the outputs' fingerprints of the function it came from.
+#[derive(Clone, Debug, Default)]
+pub struct Leaves {
+    /// `(structural hash, residue at each point)` of the k-th hoisted value.
+    pub hoisted: Vec<(u64, [u64; POINTS as usize])>,
+}
+
+impl Leaves {
+    fn get(&self, id: dynamics_spec::InputId) -> Option<&(u64, [u64; POINTS as usize])> {
+        match id.kind() {
+            dynamics_spec::InputKind::Hoisted(k) => self.hoisted.get(usize::from(k)),
+            _ => None,
+        }
+    }
+}
+
+/// [`structural`], with hoisted inputs hashed as the nodes they replaced.
+pub fn structural_with(dag: &Dag, leaves: &Leaves) -> Vec<u64> {
     let mut h: Vec<u64> = Vec::with_capacity(dag.len());
     // Children have smaller ids than their parents, so one pass in id order suffices.
     for i in 0..dag.len() {
@@ -59,7 +83,13 @@ pub fn structural(dag: &Dag) -> Vec<u64> {
         let f = Fnv::new();
         let v = match node {
             Node::Const(b) => f.bytes(b"const").word(*b),
-            Node::Input(id) => f.bytes(b"input").bytes(id.name().as_bytes()),
+            Node::Input(id) => match leaves.get(*id) {
+                Some(&(hash, _)) => {
+                    h.push(hash);
+                    continue;
+                }
+                None => f.bytes(b"input").bytes(id.name().as_bytes()),
+            },
             Node::SinQ(q) => f.bytes(b"sinq").word(u64::from(*q)),
             Node::CosQ(q) => f.bytes(b"cosq").word(u64::from(*q)),
             Node::Sin(a) => f.bytes(b"sin").word(h[a.0 as usize]),
@@ -168,7 +198,7 @@ fn seed_of(tag: &[u8; 3], v: u64) -> [u8; 11] {
 
 /// Number of evaluation points; each one alone separates two different values except with
 /// probability about (degree)/2⁶¹.
-const POINTS: u64 = 2;
+pub const POINTS: u64 = 2;
 
 /// The value fingerprint of each root: the roots' values at [`POINTS`] fixed pseudo-random
 /// points, computed exactly in the integers modulo P = 2⁶¹ − 1, hashed, as 8 hex digits.
@@ -184,15 +214,39 @@ const POINTS: u64 = 2;
 /// probability about degree/P (Schwartz–Zippel). A zero denominator (probability about
 /// 1/P) yields zero rather than a panic.
 pub fn fingerprints(dag: &Dag, roots: &[NodeId]) -> Vec<String> {
-    let reachable = dag.reachable(roots);
+    fingerprints_with(dag, roots, &Leaves::default())
+}
+
+/// [`fingerprints`], with hoisted inputs valued as the nodes they replaced.
+pub fn fingerprints_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<String> {
+    let residues = residues_with(dag, roots, leaves);
     let mut per_root = vec![Fnv::new(); roots.len()];
+    for point in residues {
+        for (f, v) in per_root.iter_mut().zip(point) {
+            *f = f.word(v);
+        }
+    }
+    per_root
+        .into_iter()
+        .map(|f| format!("{:08x}", f.finish() >> 32))
+        .collect()
+}
+
+/// The residue of each root at each of the [`POINTS`] points of [`fingerprints`]
+/// (`[point][root]`), hoisted inputs valued by `leaves`.
+pub fn residues_with(dag: &Dag, roots: &[NodeId], leaves: &Leaves) -> Vec<Vec<u64>> {
+    let reachable = dag.reachable(roots);
     let mut val = vec![0u64; dag.len()];
+    let mut out = Vec::with_capacity(POINTS as usize);
     for point in 0..POINTS {
         let circle = |q: u8| circle_point(point, q);
         for &id in &reachable {
             let v = match dag.node(id) {
                 Node::Const(b) => residue_of_f64(f64::from_bits(*b)),
-                Node::Input(i) => random_residue(point, i.name().as_bytes()),
+                Node::Input(i) => match leaves.get(*i) {
+                    Some((_, r)) => r[point as usize],
+                    None => random_residue(point, i.name().as_bytes()),
+                },
                 Node::SinQ(q) => circle(*q).0,
                 Node::CosQ(q) => circle(*q).1,
                 Node::Sin(a) => random_residue(point, &seed_of(b"sin", val[a.0 as usize])),
@@ -206,14 +260,9 @@ pub fn fingerprints(dag: &Dag, roots: &[NodeId]) -> Vec<String> {
             };
             val[id.0 as usize] = v;
         }
-        for (f, r) in per_root.iter_mut().zip(roots) {
-            *f = f.word(val[r.0 as usize]);
-        }
+        out.push(roots.iter().map(|r| val[r.0 as usize]).collect());
     }
-    per_root
-        .into_iter()
-        .map(|f| format!("{:08x}", f.finish() >> 32))
-        .collect()
+    out
 }
 
 #[cfg(test)]

@@ -34,6 +34,22 @@ pub enum Param {
     Declared,
     /// `tau: &[f64; 6]`: the joint torques (forward dynamics).
     Tau,
+    /// `pp: &PreparedPhysical`: the geometry and inertial parameters prepared once, with
+    /// the parameter-only values of the functions computed (see [`crate::hoist`]).
+    Prepared,
+}
+
+/// How generated code names the inputs whose names are not the language's: a model's
+/// declared parameters and the hoisted values of a prepared parameter set.
+#[derive(Clone, Copy, Default)]
+pub struct InputNames<'a> {
+    /// The model's declared parameters ([`InputKind::Declared`]), by index.
+    pub declared: &'a [String],
+    /// The fields of the prepared parameter set ([`InputKind::Hoisted`]), by index.
+    pub hoisted: &'a [String],
+    /// The hashes and residues of the hoisted values, so that temporaries and value
+    /// fingerprints are those of the function they were hoisted from.
+    pub leaves: Option<&'a hash::Leaves>,
 }
 
 /// One field of the output struct.
@@ -116,6 +132,12 @@ const NAME_DIGITS: usize = 5;
 /// alike, never on node ids. Equal 64-bit hashes of different nodes (about one function in
 /// 10¹³) are told apart by a suffix in id order.
 fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
+    hash_names("t_", hashes, shared)
+}
+
+/// Names as [`temp_names`] gives them, after `prefix` (`t_` for temporaries, `h_` for the
+/// hoisted values of a prepared parameter set).
+pub(crate) fn hash_names(prefix: &str, hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
     let mut hex: Vec<(String, NodeId)> = shared
         .iter()
         .map(|&id| (format!("{:016x}", hashes[id.0 as usize]), id))
@@ -127,7 +149,7 @@ fn temp_names(hashes: &[u64], shared: &[NodeId]) -> Vec<(NodeId, Ident)> {
         let before = k.checked_sub(1).map_or(0, |j| common(&hex[j].0, h));
         let after = hex.get(k + 1).map_or(0, |n| common(&n.0, h));
         let digits = (before.max(after) + 1).clamp(NAME_DIGITS, h.len());
-        let mut name = format!("t_{}", &h[..digits]);
+        let mut name = format!("{prefix}{}", &h[..digits]);
         // Only a full 64-bit tie is left; number the tied nodes in id order.
         if before.max(after) == h.len() {
             let rank = hex.iter().filter(|(g, n)| g == h && n < id).count();
@@ -153,19 +175,32 @@ pub fn geometry_field(spec_name: &str) -> String {
 
 /// The field and local of the model's k-th declared parameter: its own name (the model
 /// checks that it is a lower-case identifier no generated local uses).
-fn declared_name(declared: &[String], k: u8) -> Ident {
-    match declared.get(usize::from(k)) {
+fn declared_name(names: &InputNames<'_>, k: u8) -> Ident {
+    match names.declared.get(usize::from(k)) {
         Some(name) => ident(name),
         // Not reached for a checked model; the compiler then names the missing field.
         None => format_ident!("undeclared_parameter_{}", k),
     }
 }
 
-fn input_tokens(id: InputId, declared: &[String]) -> TokenStream {
+/// The field and local of the k-th hoisted value of a prepared parameter set.
+fn hoisted_name(names: &InputNames<'_>, k: u16) -> Ident {
+    match names.hoisted.get(usize::from(k)) {
+        Some(name) => ident(name),
+        // Not reached: `hoist` names every value it makes; the compiler names the field.
+        None => format_ident!("unnamed_prepared_value_{}", k),
+    }
+}
+
+fn input_tokens(id: InputId, names: &InputNames<'_>) -> TokenStream {
     match id.kind() {
         InputKind::Declared(k) => {
-            let f = declared_name(declared, k);
+            let f = declared_name(names, k);
             quote!(prm.#f)
+        }
+        InputKind::Hoisted(k) => {
+            let f = hoisted_name(names, k);
+            quote!(pp.#f)
         }
         InputKind::Q(i) => ident(&format!("q{i}")).into_token_stream(),
         InputKind::Qd(i) => ident(&format!("qd{i}")).into_token_stream(),
@@ -209,9 +244,10 @@ fn ident(s: &str) -> Ident {
 }
 
 /// The local of a non-joint input in a generic function (`p13`, `a1`, `x_s2`, `pg3`, `g0`).
-fn splat_name(id: InputId, declared: &[String]) -> Ident {
+pub(crate) fn splat_name(id: InputId, names: &InputNames<'_>) -> Ident {
     match id.kind() {
-        InputKind::Declared(k) => declared_name(declared, k),
+        InputKind::Declared(k) => declared_name(names, k),
+        InputKind::Hoisted(k) => hoisted_name(names, k),
         InputKind::Geometry(k) => ident(&geometry_field(GEOMETRY[usize::from(k)])),
         InputKind::BaseParam(k) => format_ident!("p{}", k),
         InputKind::GravityParam(k) => format_ident!("pg{}", k),
@@ -252,8 +288,8 @@ struct Emitter<'a> {
     /// Constants, named and converted to `T` once at the top (generic only).
     consts: std::collections::BTreeMap<u64, Ident>,
     dag: &'a Dag,
-    /// The names of the model's declared parameters ([`InputKind::Declared`]).
-    declared: &'a [String],
+    /// The names of the inputs that are not the language's.
+    names: InputNames<'a>,
     uses: Vec<u32>,
     temp_name: Vec<Option<Ident>>,
     ops: OpCount,
@@ -281,10 +317,10 @@ impl Emitter<'_> {
             InputKind::Q(_) | InputKind::Qd(_) | InputKind::Qdd(_) | InputKind::Tau(_)
         );
         if !self.generic || joint {
-            return input_tokens(id, self.declared);
+            return input_tokens(id, &self.names);
         }
         self.splats.insert(id);
-        splat_name(id, self.declared).into_token_stream()
+        splat_name(id, &self.names).into_token_stream()
     }
 
     /// A constant as an operand; negative constants as `-k`.
@@ -567,7 +603,7 @@ fn join_mul(parts: &[TokenStream]) -> TokenStream {
 
 /// `−x` (or `+x`): a product of one factor with coefficient ±1. It costs nothing to inline
 /// (a sign flip, or a subtraction in a sum), so it never becomes a temporary.
-fn is_negation(dag: &Dag, id: NodeId) -> bool {
+pub(crate) fn is_negation(dag: &Dag, id: NodeId) -> bool {
     matches!(dag.node(id), Node::Mul(c, fs) if fs.len() == 1 && f64::from_bits(*c).abs() == 1.0)
 }
 
@@ -616,7 +652,22 @@ pub fn emit(dag: &Dag, plan: &FunctionPlan) -> Emitted {
 /// Emits one function whose inputs may include the parameters a model declares itself,
 /// named by `declared` (`Model::parameters`).
 pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted {
+    emit_named(
+        dag,
+        plan,
+        &InputNames {
+            declared,
+            ..InputNames::default()
+        },
+    )
+}
+
+/// Emits one function whose inputs may include declared parameters and hoisted values,
+/// named by `names`.
+pub fn emit_named(dag: &Dag, plan: &FunctionPlan, names: &InputNames<'_>) -> Emitted {
     let roots = plan.roots();
+    let default_leaves = hash::Leaves::default();
+    let leaves = names.leaves.unwrap_or(&default_leaves);
     let uses = count_uses(dag, &roots);
     let generic = plan.params.contains(&Param::Q);
     let mut e = Emitter {
@@ -627,7 +678,7 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
         current: String::new(),
         non_finite: Vec::new(),
         dag,
-        declared,
+        names: *names,
         uses,
         temp_name: vec![None; dag.len()],
         ops: OpCount::default(),
@@ -710,7 +761,7 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
         .map(|i| NodeId(i as u32))
         .filter(|&id| is_temporary(dag, &e.uses, id))
         .collect();
-    for (id, name) in temp_names(&crate::hash::structural(dag), &shared) {
+    for (id, name) in temp_names(&hash::structural_with(dag, leaves), &shared) {
         e.temp_name[id.0 as usize] = Some(name);
     }
     let mut visited = vec![false; dag.len()];
@@ -724,7 +775,7 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
             }
         }
     };
-    let fingerprints = crate::hash::fingerprints(dag, &roots);
+    let fingerprints = hash::fingerprints_with(dag, &roots, leaves);
     let mut fingerprint = fingerprints.iter();
 
     let mut comments = Vec::new();
@@ -775,8 +826,8 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
     // Generic functions convert their per-robot inputs and constants to `T` once.
     if generic {
         for &id in &e.splats {
-            let name = splat_name(id, declared);
-            let value = input_tokens(id, declared);
+            let name = splat_name(id, names);
+            let value = input_tokens(id, names);
             head.extend(quote!(let #name = T::splat(#value);));
         }
         for (&bits, name) in &e.consts {
@@ -797,6 +848,7 @@ pub fn emit_with(dag: &Dag, plan: &FunctionPlan, declared: &[String]) -> Emitted
         Param::GravityParams => quote!(pg: &GravityParams),
         Param::GravityMagnitude => quote!(g0: f64),
         Param::Declared => quote!(prm: &Parameters),
+        Param::Prepared => quote!(pp: &PreparedPhysical),
     });
     let fname = ident(&plan.name);
     let sname = ident(&plan.output_struct);

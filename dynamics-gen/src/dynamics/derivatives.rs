@@ -58,10 +58,7 @@ pub fn inverse_dynamics_derivatives(
         &params.gravity,
         params.g0,
     );
-    TorqueDerivatives {
-        dtau_dq: Matrix6::from_row_slice(&d.dtau_dq),
-        dtau_dqd: Matrix6::from_row_slice(&d.dtau_dqd),
-    }
+    torque_derivatives(&d)
 }
 
 /// q̈ of [`forward_dynamics`] and its derivatives ∂q̈/∂q = −M⁻¹ ∂τ/∂q, ∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇
@@ -123,6 +120,11 @@ pub fn inverse_dynamics_derivatives_physical(
         ip,
         g0,
     );
+    torque_derivatives(&d)
+}
+
+/// The generated ∂τ/∂q and ∂τ/∂q̇ (row-major arrays) as matrices.
+pub(crate) fn torque_derivatives(d: &raw::InverseDynamicsDerivatives) -> TorqueDerivatives {
     TorqueDerivatives {
         dtau_dq: Matrix6::from_row_slice(&d.dtau_dq),
         dtau_dqd: Matrix6::from_row_slice(&d.dtau_dqd),
@@ -161,6 +163,14 @@ pub fn forward_dynamics_derivatives_physical(
         ip,
         g0,
     );
+    physical_derivatives(&f)
+}
+
+/// The derivatives of a generated forward dynamics with physical parameters, or the error
+/// its pivots or an overflow give; the inputs and parameters were checked before.
+pub(crate) fn physical_derivatives(
+    f: &raw::ForwardDynamicsDerivativesPhysical,
+) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
     check_pivots(&f.d)?;
     let m_inv = super::symmetric_from_upper(&f.minv);
     let out = ForwardDynamicsDerivatives {

@@ -14,7 +14,11 @@ pub mod forward_dynamics;
 #[rustfmt::skip]
 pub mod forward_dynamics_derivatives_physical;
 #[rustfmt::skip]
+pub mod forward_dynamics_derivatives_physical_prepared;
+#[rustfmt::skip]
 pub mod forward_dynamics_physical;
+#[rustfmt::skip]
+pub mod forward_dynamics_physical_prepared;
 #[rustfmt::skip]
 pub mod gravity;
 #[rustfmt::skip]
@@ -26,7 +30,11 @@ pub mod inverse_dynamics_derivatives;
 #[rustfmt::skip]
 pub mod inverse_dynamics_derivatives_physical;
 #[rustfmt::skip]
+pub mod inverse_dynamics_derivatives_physical_prepared;
+#[rustfmt::skip]
 pub mod inverse_dynamics_physical;
+#[rustfmt::skip]
+pub mod inverse_dynamics_physical_prepared;
 #[rustfmt::skip]
 pub mod kinematics;
 #[rustfmt::skip]
@@ -37,5 +45,9 @@ pub mod mass_matrix_dot;
 pub mod mass_matrix_inverse;
 #[rustfmt::skip]
 pub mod mass_matrix_physical;
+#[rustfmt::skip]
+pub mod mass_matrix_physical_prepared;
+#[rustfmt::skip]
+pub mod prepared_physical;
 #[rustfmt::skip]
 pub mod regressor;
