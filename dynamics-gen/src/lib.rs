@@ -19,6 +19,9 @@
 //!   squares with σ per parameter).
 //! - Derivatives for optimal control: [`inverse_dynamics_derivatives`] (∂τ/∂q, ∂τ/∂q̇) and
 //!   [`forward_dynamics_derivatives`] (∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ).
+//! - Physical parameters prepared once: [`PreparedModel`], and
+//!   [`mass_matrix_physical_prepared`], [`inverse_dynamics_physical_prepared`],
+//!   [`forward_dynamics_physical_prepared`] and the two derivatives.
 //! - Kinematics: [`link_kinematics`] (takes the [`Geometry`]).
 //! - [`raw`]: the generated functions on plain arrays, generic over the scalar [`Real`]
 //!   (`f64`, `f32` for embedded controllers, or [`F64x4`] for four states at once);

@@ -229,6 +229,49 @@ fn main() {
     let (gv, g0) = (&params.gravity, params.g0);
     let gen_m = time(|s| raw::mass_matrix_upper(&s.q, &p), &states, calls);
     let gen_m_cb = time(|s| raw::mass_matrix_physical(&s.q, &g, &ip), &states, calls);
+    // The physical parameters prepared once (outside the timing), as a controller would.
+    let pp = raw::prepare_physical(&g, &ip);
+    let model = dynamics_gen::PreparedModel::new(&g, &ip).unwrap_or_else(|e| panic!("{e}"));
+    let gen_prepare = time(
+        |_| raw::prepare_physical(black_box(&g), black_box(&ip)),
+        &states,
+        calls,
+    );
+    let gen_m_pp = time(
+        |s| raw::mass_matrix_physical_prepared(&s.q, &pp),
+        &states,
+        calls,
+    );
+    let gen_tau_pp = time(
+        |s| raw::inverse_dynamics_physical_prepared(&s.q, &s.qd, &s.qdd, &pp, params.g0),
+        &states,
+        calls,
+    );
+    let gen_fd_pp = time(
+        |s| raw::forward_dynamics_physical_prepared(&s.q, &s.qd, &s.tau, &pp, params.g0),
+        &states,
+        calls,
+    );
+    let gen_dtau_pp = time(
+        |s| {
+            raw::inverse_dynamics_derivatives_physical_prepared(&s.q, &s.qd, &s.qdd, &pp, params.g0)
+        },
+        &states,
+        calls / 4,
+    );
+    let gen_fwd_d_pp = time(
+        |s| {
+            dynamics_gen::forward_dynamics_derivatives_physical_prepared(
+                &s.q.into(),
+                &s.qd.into(),
+                &s.tau.into(),
+                &model,
+                params.g0,
+            )
+        },
+        &states,
+        calls / 4,
+    );
     let gen_c = time(|s| raw::coriolis_matrix(&s.q, &s.qd, &p), &states, calls);
     let gen_mc = time(
         |s| {
@@ -461,6 +504,11 @@ fn main() {
             gen_m_cb,
             Some("crba"),
         ),
+        row(
+            "  prepared (mass_matrix_physical_prepared)",
+            gen_m_pp,
+            Some("crba"),
+        ),
         row("coriolis_matrix", gen_c, Some("coriolis")),
         row("M + C (crba + coriolis)", gen_mc, Some("crba_coriolis")),
         Row {
@@ -471,6 +519,7 @@ fn main() {
             reference: ref_tau,
             ..row("inverse_dynamics_physical (NE)", gen_tau_ne, Some("rnea"))
         },
+        row("  prepared", gen_tau_pp, Some("rnea")),
         row("gravity_torques", gen_g, Some("gravity")),
         row("forward_dynamics (LDLᵀ; aba)", gen_fd, Some("aba")),
         row(
@@ -478,6 +527,7 @@ fn main() {
             gen_fd_phys,
             Some("aba"),
         ),
+        row("  prepared", gen_fd_pp, Some("aba")),
         row("  M + bias + nalgebra Cholesky", old_fd, Some("aba")),
         row(
             "mass_matrix_inverse (LDLᵀ; computeMinverse)",
@@ -500,11 +550,14 @@ fn main() {
             gen_dtau_ne,
             Some("rnea_derivatives"),
         ),
+        row("  prepared", gen_dtau_pp, Some("rnea_derivatives")),
         row(
             "∂q̈ physical (one LDLᵀ, aba der.)",
             gen_fwd_d_ne,
             Some("aba_derivatives"),
         ),
+        row("  prepared (facade)", gen_fwd_d_pp, Some("aba_derivatives")),
+        row("prepare_physical (once per robot)", gen_prepare, None),
         Row {
             reference: ref_bias,
             ..row("bias_forces", gen_bias, None)
