@@ -80,6 +80,68 @@ fn parameter_only(dag: &Dag) -> Vec<bool> {
     only
 }
 
+/// `roots` of `src` rebuilt with the parameter-only part of every sum and product that
+/// also depends on the state taken out as a node of its own, so that it becomes a field:
+/// a + b + x (a, b of the parameters alone, x of the state) is (a + b) + x, and 2·a·b·x is
+/// (2·a·b)·x (a negative coefficient keeps its sign outside, where it is free). Equal
+/// values, so equal fingerprints; each such sum or product saves all but one of its
+/// parameter-only operations.
+fn split_mixed(src: &Dag, roots: &[NodeId]) -> (Dag, Vec<NodeId>) {
+    let only = parameter_only(src);
+    let mut d = Dag::default();
+    let mut map: Vec<NodeId> = vec![NodeId(0); src.len()];
+    // Whether a mapped node is of the parameters alone: that of its source node.
+    let mut new_only: BTreeMap<NodeId, bool> = BTreeMap::new();
+    for id in src.reachable(roots) {
+        let m = |n: &NodeId| map[n.0 as usize];
+        let parameter = |n: NodeId, d: &Dag, new_only: &BTreeMap<NodeId, bool>| {
+            new_only.get(&n).copied().unwrap_or(false) && d.const_value(n).is_none()
+        };
+        let node = match src.node(id) {
+            Node::Add(ts) if !only[id.0 as usize] => {
+                let ts: Vec<NodeId> = ts.iter().map(m).collect();
+                let (p, rest): (Vec<NodeId>, Vec<NodeId>) =
+                    ts.iter().partition(|&&t| parameter(t, &d, &new_only));
+                if p.len() >= 2 {
+                    let inner = d.intern_raw(Node::Add(p));
+                    new_only.insert(inner, true);
+                    Node::Add([inner].into_iter().chain(rest).collect())
+                } else {
+                    Node::Add(ts)
+                }
+            }
+            Node::Mul(c, fs) if !only[id.0 as usize] => {
+                let fs: Vec<NodeId> = fs.iter().map(m).collect();
+                let k = f64::from_bits(*c);
+                let (p, rest): (Vec<NodeId>, Vec<NodeId>) =
+                    fs.iter().partition(|&&f| parameter(f, &d, &new_only));
+                if p.len() >= 2 || (p.len() == 1 && k.abs() != 1.0) {
+                    let inner = d.intern_raw(Node::Mul(k.abs().to_bits(), p));
+                    new_only.insert(inner, true);
+                    Node::Mul(
+                        1f64.copysign(k).to_bits(),
+                        [inner].into_iter().chain(rest).collect(),
+                    )
+                } else {
+                    Node::Mul(*c, fs)
+                }
+            }
+            Node::Sin(a) => Node::Sin(m(a)),
+            Node::Cos(a) => Node::Cos(m(a)),
+            Node::Add(ts) => Node::Add(ts.iter().map(m).collect()),
+            Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(m).collect()),
+            Node::Pow(b, n) => Node::Pow(m(b), *n),
+            Node::Div(a, b) => Node::Div(m(a), m(b)),
+            leaf => leaf.clone(),
+        };
+        let new = d.intern_raw(node);
+        new_only.entry(new).or_insert(only[id.0 as usize]);
+        map[id.0 as usize] = new;
+    }
+    let roots = roots.iter().map(|r| map[r.0 as usize]).collect();
+    (d, roots)
+}
+
 /// The nodes of a function that become fields: those that depend on the parameters only,
 /// are not constants or negations (free to write), and are reached from the outputs
 /// without passing another such node. In id order.
@@ -156,6 +218,8 @@ struct Function<'a> {
     roots: Vec<NodeId>,
     /// `(node, field name)` of the fields it reads.
     fields: Vec<(NodeId, String)>,
+    /// The value fingerprints of the run-time function's outputs.
+    fingerprints: Vec<String>,
 }
 
 /// The prepared variants of every function of `canonical` that takes the physical
@@ -172,10 +236,12 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
             continue;
         }
         let roots = c.plan.roots();
-        let (dag, roots) = match &c.optimised {
+        let (optimised, optimised_roots) = match &c.optimised {
             Some(form) => (form.0.clone(), form.1.clone()),
             None => crate::best_form(&c.dag, &roots, c.expand),
         };
+        let fingerprints = hash::fingerprints(&optimised, &optimised_roots);
+        let (dag, roots) = split_mixed(&optimised, &optimised_roots);
         let hashes = hash::structural(&dag);
         let nodes = frontier(&dag, &roots);
         // Parameters keep their locals' names; values are named after their hashes below.
@@ -193,6 +259,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
             dag,
             roots,
             fields,
+            fingerprints,
         });
     }
     if functions.is_empty() {
@@ -300,111 +367,31 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
             .collect(),
     };
 
-    let mut files = Vec::new();
-    let mut counts = Vec::new();
-    for f in &functions {
-        let replace: BTreeMap<NodeId, InputId> = f
-            .fields
+    // The functions are independent: emit and format them on all cores, in order.
+    let results: Vec<Result<Emission, String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = functions
             .iter()
-            .map(|(node, key)| {
-                let key = match f.dag.node(*node) {
-                    Node::Input(i) => (false, format!("{:05}", i.0)),
-                    _ => (true, key.clone()),
-                };
-                let k = field_of_key[&key];
-                (*node, InputId::hoisted(k).unwrap_or(InputId(0)))
+            .map(|f| {
+                let (field_of_key, names, leaves) = (&field_of_key, &names, &leaves);
+                crate::spawn(scope, move || {
+                    prepared_function(f, field_of_key, names, leaves)
+                })
             })
             .collect();
-        let (dag, roots) = with_inputs(&f.dag, &f.roots, &replace);
-        let mut plan = f.canonical.plan.clone();
-        let run_time = plan.name.clone();
-        plan.name = prepared_name(&run_time);
-        plan.define_struct = false;
-        let mut params = Vec::new();
-        for p in &plan.params {
-            match p {
-                Param::Geometry => params.push(Param::Prepared),
-                Param::Inertials => {}
-                other => params.push(*other),
-            }
-        }
-        plan.params = params;
-        plan.doc = vec![
-            format!(
-                " [`{run_time}`](super::{}::{run_time}) with the parameters prepared once by",
-                f.module
-            ),
-            " [`prepare_physical`](super::prepared_physical::prepare_physical): the same expressions".into(),
-            " without the operations of the parameters alone (equal up to rounding).".into(),
-            String::new(),
-            " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".into(),
-        ];
-        let mut at = roots.iter();
-        for o in &mut plan.outputs {
-            for n in &mut o.nodes {
-                *n = at.next().copied().unwrap_or(*n);
-            }
-        }
-        let emitted = crate::emit::emit_named(
-            &dag,
-            &plan,
-            &InputNames {
-                declared: &[],
-                hoisted: &names,
-                leaves: Some(&leaves),
-            },
-        );
-        let want = hash::fingerprints(&f.dag, &f.roots);
-        let got: Vec<String> = emitted.values.iter().map(|(_, v)| v.clone()).collect();
-        if want != got {
-            return Err(format!(
-                "codegen bug: preparing the parameters of {} changed the value of an output",
-                f.module
-            ));
-        }
-        if emitted.ops != emitted.dag_ops {
-            return Err(format!(
-                "codegen bug: {} emits {} operations, but its cost on the DAG is {}",
-                plan.name,
-                emitted.ops.total(),
-                emitted.dag_ops.total()
-            ));
-        }
-        let module = prepared_name(f.module);
-        let output_struct = &plan.output_struct;
-        let uses = f
-            .canonical
-            .uses
-            .split(';')
-            .map(str::trim)
-            .filter(|u| !u.is_empty() && !u.contains("Geometry") && !u.contains("InertialParams"))
-            .map(|u| format!("{u};"))
-            .chain([format!("use super::{MODULE}::PreparedPhysical;")])
-            .chain(
-                f.canonical
-                    .plan
-                    .define_struct
-                    .then(|| format!("use super::{}::{output_struct};", f.module)),
-            )
-            .collect::<Vec<_>>()
-            .join(" ");
-        let uses = crate::use_tokens(&module, &uses)?;
-        let body = emitted.tokens;
-        let tokens = quote::quote! { #uses #body };
-        let doc = format!(
-            "{}: the parameters prepared once, see `prepared_physical`.",
-            f.canonical.summary.replace(" at run time", "")
-        );
-        let source = crate::format_module(&module, tokens, &doc, &emitted.comments)?;
-        counts.push((run_time.clone(), emitted.ops));
-        files.push((
-            module.clone(),
-            GeneratedFile {
-                path: format!("{}/{module}.rs", crate::GENERATED_DIR),
-                contents: source,
-                values: emitted.values,
-            },
-        ));
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
+            })
+            .collect()
+    });
+    let mut files = Vec::new();
+    let mut counts = Vec::new();
+    for r in results {
+        let (count, file) = r?;
+        counts.push(count);
+        files.push(file);
     }
 
     // The set itself: one function of the parameters, in f64.
@@ -493,6 +480,122 @@ fn arrays(names: &[String]) -> proc_macro2::TokenStream {
     }
 }
 
+/// A prepared function's counts and file: `((run-time function, operations), (module,
+/// file))`.
+type Emission = ((String, OpCount), (String, GeneratedFile));
+
+/// One prepared function, emitted, checked and formatted.
+fn prepared_function(
+    f: &Function<'_>,
+    field_of_key: &BTreeMap<(bool, String), u16>,
+    names: &[String],
+    leaves: &Leaves,
+) -> Result<Emission, String> {
+    let replace: BTreeMap<NodeId, InputId> = f
+        .fields
+        .iter()
+        .map(|(node, key)| {
+            let key = match f.dag.node(*node) {
+                Node::Input(i) => (false, format!("{:05}", i.0)),
+                _ => (true, key.clone()),
+            };
+            let k = field_of_key[&key];
+            (*node, InputId::hoisted(k).unwrap_or(InputId(0)))
+        })
+        .collect();
+    let (dag, roots) = with_inputs(&f.dag, &f.roots, &replace);
+    let mut plan = f.canonical.plan.clone();
+    let run_time = plan.name.clone();
+    plan.name = prepared_name(&run_time);
+    plan.define_struct = false;
+    let mut params = Vec::new();
+    for p in &plan.params {
+        match p {
+            Param::Geometry => params.push(Param::Prepared),
+            Param::Inertials => {}
+            other => params.push(*other),
+        }
+    }
+    plan.params = params;
+    plan.doc = vec![
+        format!(
+            " [`{run_time}`](super::{}::{run_time}) with the parameters prepared once by",
+            f.module
+        ),
+        " [`prepare_physical`](super::prepared_physical::prepare_physical): the same expressions".into(),
+        " without the operations of the parameters alone (equal up to rounding).".into(),
+        String::new(),
+        " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".into(),
+    ];
+    let mut at = roots.iter();
+    for o in &mut plan.outputs {
+        for n in &mut o.nodes {
+            *n = at.next().copied().unwrap_or(*n);
+        }
+    }
+    let emitted = crate::emit::emit_named(
+        &dag,
+        &plan,
+        &InputNames {
+            declared: &[],
+            hoisted: names,
+            leaves: Some(leaves),
+        },
+    );
+    let got: Vec<String> = emitted.values.iter().map(|(_, v)| v.clone()).collect();
+    if f.fingerprints != got {
+        return Err(format!(
+            "codegen bug: preparing the parameters of {} changed the value of an output",
+            f.module
+        ));
+    }
+    if emitted.ops != emitted.dag_ops {
+        return Err(format!(
+            "codegen bug: {} emits {} operations, but its cost on the DAG is {}",
+            plan.name,
+            emitted.ops.total(),
+            emitted.dag_ops.total()
+        ));
+    }
+    let module = prepared_name(f.module);
+    let output_struct = &plan.output_struct;
+    let uses = f
+        .canonical
+        .uses
+        .split(';')
+        .map(str::trim)
+        .filter(|u| !u.is_empty() && !u.contains("Geometry") && !u.contains("InertialParams"))
+        .map(|u| format!("{u};"))
+        .chain([format!("use super::{MODULE}::PreparedPhysical;")])
+        .chain(
+            f.canonical
+                .plan
+                .define_struct
+                .then(|| format!("use super::{}::{output_struct};", f.module)),
+        )
+        .collect::<Vec<_>>()
+        .join(" ");
+    let uses = crate::use_tokens(&module, &uses)?;
+    let body = emitted.tokens;
+    let tokens = quote::quote! { #uses #body };
+    let doc = format!(
+        "{}: the parameters prepared once, see `prepared_physical`.",
+        f.canonical.summary.replace(" at run time", "")
+    );
+    let source = crate::format_module(&module, tokens, &doc, &emitted.comments)?;
+    Ok((
+        (run_time, emitted.ops),
+        (
+            module.clone(),
+            GeneratedFile {
+                path: format!("{}/{module}.rs", crate::GENERATED_DIR),
+                contents: source,
+                values: emitted.values,
+            },
+        ),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -539,6 +642,38 @@ mod tests {
             .filter(|&i| matches!(e.node(NodeId(i as u32)), Node::Input(i) if !matches!(i.kind(), InputKind::Hoisted(_))))
             .count();
         assert_eq!(inputs, 0);
+    }
+
+    /// a + b + x·s2 and −2·a·b·s2: the parameter-only part of each becomes one node, the
+    /// sign stays outside, and the values (fingerprints) do not change.
+    #[test]
+    fn mixed_sums_and_products_split_off_their_parameter_part() {
+        let mut d = Dag::default();
+        let (a, b, x) = (d.input(id("m2")), d.input(id("a1")), d.input(id("qd1")));
+        let s2 = d.trig_q(2, true);
+        let xs = d.intern_raw(Node::Mul(1f64.to_bits(), vec![x, s2]));
+        let sum = d.intern_raw(Node::Add(vec![a, xs, b]));
+        let product = d.intern_raw(Node::Mul((-2f64).to_bits(), vec![a, s2, b]));
+        let (e, roots) = split_mixed(&d, &[sum, product]);
+        assert_eq!(
+            hash::fingerprints(&e, &roots),
+            hash::fingerprints(&d, &[sum, product])
+        );
+        let Node::Add(ts) = e.node(roots[0]) else {
+            panic!("a sum")
+        };
+        assert_eq!(ts.len(), 2, "(a + b) + x·s2");
+        assert!(matches!(e.node(ts[0]), Node::Add(p) if p.len() == 2));
+        let Node::Mul(c, fs) = e.node(roots[1]) else {
+            panic!("a product")
+        };
+        assert_eq!(f64::from_bits(*c), -1.0, "the sign stays outside");
+        assert!(
+            matches!(e.node(fs[0]), Node::Mul(k, p) if f64::from_bits(*k) == 2.0 && p.len() == 2)
+        );
+        // So the frontier takes the two parameter parts.
+        let found = frontier(&e, &roots);
+        assert_eq!(found.len(), 2);
     }
 
     /// With the leaves of the replaced nodes, the new DAG's roots have the value

@@ -14,8 +14,8 @@ use nalgebra::{Matrix6, Vector6};
 /// m·c, …; `raw::prepare_physical`).
 ///
 /// The prepared functions compute the expressions of their `*_physical` counterparts
-/// (equal up to rounding) in fewer operations (`cargo xtask stats`: M 517 → 414, forward
-/// dynamics 1350 → 1241). Every parameter is checked once, here, instead of at every call.
+/// (equal up to rounding) in fewer operations (`cargo xtask stats`: M 517 → 384, forward
+/// dynamics 1350 → 1206). Every parameter is checked once, here, instead of at every call.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreparedModel {
     prepared: raw::PreparedPhysical,

@@ -79,88 +79,102 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let i_t_xz = T::splat(pp.i_t_xz);
     let i_t_yz = T::splat(pp.i_t_yz);
     let h_01e1f = T::splat(pp.h_01e1f);
+    let h_0724d = T::splat(pp.h_0724d);
+    let h_07a7d = T::splat(pp.h_07a7d);
     let h_0bbc3 = T::splat(pp.h_0bbc3);
     let h_0bc09 = T::splat(pp.h_0bc09);
     let h_0cf76 = T::splat(pp.h_0cf76);
-    let h_13481 = T::splat(pp.h_13481);
     let h_19852 = T::splat(pp.h_19852);
+    let h_1b07b = T::splat(pp.h_1b07b);
     let h_1b491 = T::splat(pp.h_1b491);
     let h_1c11c = T::splat(pp.h_1c11c);
     let h_1c582 = T::splat(pp.h_1c582);
     let h_21be0 = T::splat(pp.h_21be0);
     let h_21f74 = T::splat(pp.h_21f74);
-    let h_2f33e = T::splat(pp.h_2f33e);
+    let h_2482d = T::splat(pp.h_2482d);
+    let h_276f7 = T::splat(pp.h_276f7);
     let h_30985 = T::splat(pp.h_30985);
     let h_335d7 = T::splat(pp.h_335d7);
-    let h_35c14 = T::splat(pp.h_35c14);
     let h_379a8 = T::splat(pp.h_379a8);
     let h_37ac9 = T::splat(pp.h_37ac9);
-    let h_3aa0f = T::splat(pp.h_3aa0f);
     let h_3d01b = T::splat(pp.h_3d01b);
+    let h_3dbcf = T::splat(pp.h_3dbcf);
     let h_425b6 = T::splat(pp.h_425b6);
+    let h_4761c = T::splat(pp.h_4761c);
     let h_49366 = T::splat(pp.h_49366);
     let h_4baa2 = T::splat(pp.h_4baa2);
     let h_51ddb = T::splat(pp.h_51ddb);
     let h_52393 = T::splat(pp.h_52393);
+    let h_524d9 = T::splat(pp.h_524d9);
+    let h_597ad = T::splat(pp.h_597ad);
     let h_60be2 = T::splat(pp.h_60be2);
     let h_68f51 = T::splat(pp.h_68f51);
+    let h_6ad35 = T::splat(pp.h_6ad35);
     let h_6b412 = T::splat(pp.h_6b412);
+    let h_6f758 = T::splat(pp.h_6f758);
     let h_73779 = T::splat(pp.h_73779);
     let h_75553 = T::splat(pp.h_75553);
     let h_75632 = T::splat(pp.h_75632);
     let h_7633b = T::splat(pp.h_7633b);
-    let h_7856f = T::splat(pp.h_7856f);
-    let h_7c05d = T::splat(pp.h_7c05d);
-    let h_84e5c = T::splat(pp.h_84e5c);
+    let h_7fb4f = T::splat(pp.h_7fb4f);
+    let h_81909 = T::splat(pp.h_81909);
+    let h_819e6 = T::splat(pp.h_819e6);
     let h_8611a = T::splat(pp.h_8611a);
-    let h_86640 = T::splat(pp.h_86640);
-    let h_8f71b = T::splat(pp.h_8f71b);
+    let h_86183 = T::splat(pp.h_86183);
     let h_90622 = T::splat(pp.h_90622);
     let h_92551 = T::splat(pp.h_92551);
+    let h_97d60 = T::splat(pp.h_97d60);
+    let h_9eed9 = T::splat(pp.h_9eed9);
     let h_a3b72 = T::splat(pp.h_a3b72);
     let h_a7636 = T::splat(pp.h_a7636);
     let h_a8473 = T::splat(pp.h_a8473);
-    let h_a95cb = T::splat(pp.h_a95cb);
+    let h_a90bc = T::splat(pp.h_a90bc);
     let h_a9ac8 = T::splat(pp.h_a9ac8);
     let h_ace19 = T::splat(pp.h_ace19);
     let h_adf24 = T::splat(pp.h_adf24);
     let h_ae0d7 = T::splat(pp.h_ae0d7);
+    let h_ae0e6 = T::splat(pp.h_ae0e6);
     let h_aeb58 = T::splat(pp.h_aeb58);
+    let h_b1950 = T::splat(pp.h_b1950);
     let h_b2464 = T::splat(pp.h_b2464);
+    let h_b2abe = T::splat(pp.h_b2abe);
     let h_b3097 = T::splat(pp.h_b3097);
     let h_b50b2 = T::splat(pp.h_b50b2);
     let h_b5aa9 = T::splat(pp.h_b5aa9);
     let h_b7757 = T::splat(pp.h_b7757);
     let h_b9a0e = T::splat(pp.h_b9a0e);
+    let h_bc9f2 = T::splat(pp.h_bc9f2);
+    let h_bf643 = T::splat(pp.h_bf643);
     let h_c1ad0 = T::splat(pp.h_c1ad0);
     let h_c6546 = T::splat(pp.h_c6546);
     let h_c87a4 = T::splat(pp.h_c87a4);
     let h_c95d4 = T::splat(pp.h_c95d4);
     let h_ca3c5 = T::splat(pp.h_ca3c5);
+    let h_cc5ae = T::splat(pp.h_cc5ae);
     let h_ced8d = T::splat(pp.h_ced8d);
     let h_d2aa9 = T::splat(pp.h_d2aa9);
     let h_d381f = T::splat(pp.h_d381f);
-    let h_d386f = T::splat(pp.h_d386f);
     let h_d5ee4 = T::splat(pp.h_d5ee4);
     let h_d75a7 = T::splat(pp.h_d75a7);
     let h_d902c = T::splat(pp.h_d902c);
-    let h_d9733 = T::splat(pp.h_d9733);
     let h_da661 = T::splat(pp.h_da661);
     let h_dda0d = T::splat(pp.h_dda0d);
     let h_de133 = T::splat(pp.h_de133);
+    let h_de558 = T::splat(pp.h_de558);
+    let h_dfe1b = T::splat(pp.h_dfe1b);
     let h_e32c6 = T::splat(pp.h_e32c6);
+    let h_e5818 = T::splat(pp.h_e5818);
     let h_e8b35 = T::splat(pp.h_e8b35);
     let h_eb2c8 = T::splat(pp.h_eb2c8);
     let h_eb9b3 = T::splat(pp.h_eb9b3);
     let h_edb77 = T::splat(pp.h_edb77);
-    let h_ee901 = T::splat(pp.h_ee901);
+    let h_eefb0 = T::splat(pp.h_eefb0);
+    let h_f1ac3 = T::splat(pp.h_f1ac3);
     let h_f3ca8 = T::splat(pp.h_f3ca8);
     let h_f3d40 = T::splat(pp.h_f3d40);
     let h_f7836 = T::splat(pp.h_f7836);
     let h_f8826 = T::splat(pp.h_f8826);
     let h_f9a2f = T::splat(pp.h_f9a2f);
-    let h_fa87b = T::splat(pp.h_fa87b);
-    let h_fae1d = T::splat(pp.h_fae1d);
     let h_fc24e = T::splat(pp.h_fc24e);
     let k0 = T::splat(0.0);
     let k1 = T::splat(1.0);
@@ -647,8 +661,8 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_480d2 = c6 * h_1c582;
     let t_81bbd = s6 * T::fma(k2, t_480d2, t_0c6bc);
     let t_08fa5 = t_89240 * h_de133;
-    let t_94548 = i4_yy + i5_zz + h_35c14 + t_81bbd + t_08fa5;
-    let t_22a91 = s4 * T::fma(s4, t_94548, (-k2) * t_b6865);
+    let t_8051a = h_eefb0 + t_81bbd + t_08fa5;
+    let t_6d712 = s4 * T::fma(s4, t_8051a, (-k2) * t_b6865);
     let t_8d216 = c4 * c4;
     let t_a4d3f = s6 * h_b50b2;
     let t_d9025 = c6 * h_b2464;
@@ -662,15 +676,15 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_422c3 = t_89240 * h_f7836;
     let t_2a11b = i5_xx + t_44b64 + t_422c3;
     let t_74a35 = t_3200f * t_2a11b;
-    let t_da407 = i4_xx + h_35c14 + t_d99e9 + t_74a35;
-    let t_02c76 = t_8d216 * t_da407;
+    let t_bd67a = h_ae0e6 + t_d99e9 + t_74a35;
+    let t_8763b = t_8d216 * t_bd67a;
     let t_acd51 = c6 * x_ct;
     let t_5567d = s6 * y_ct;
     let t_1e2cd = t_acd51 - t_5567d;
     let t_dfa74 = s5 * m_t;
     let t_e2984 = t_1e2cd * t_dfa74;
     let t_c950f = c5 * h_b3097;
-    let t_07374 = d4 * T::fma(-k2, t_c950f, T::fma(-k2, t_e2984, h_fa87b + h_2f33e));
+    let t_ef9d1 = d4 * T::fma(-k2, t_c950f, T::fma(-k2, t_e2984, h_819e6));
     let t_dbf09 = c5 * m_t;
     let t_deb8e = -t_1e2cd * t_dbf09;
     let t_90974 = T::fma(s5, h_b3097, t_deb8e);
@@ -683,59 +697,47 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_4b5d8 = s5 * t_2a11b;
     let t_56845 = t_3200f * h_dda0d;
     let t_fe027 = t_e003f * t_e003f;
-    let t_9812f3 = T::fma(
+    let t_e3f6c = T::fma(
         t_3200f - s5 * s5,
         t_b919a,
-        T::fma(
-            c5 * s5,
-            i5_xx - h_ee901 - i_t_zz - i6_zz - i5_yy + t_44b64 + t_422c3 + h_13481,
-            i4_xz,
-        ),
+        T::fma(c5 * s5, h_97d60 + t_44b64 + t_422c3, i4_xz),
     );
-    let t_00112 = c4 * t_9812f3;
+    let t_c33da = c4 * t_e3f6c;
     let t_fa807 = s5 * t_62430;
     let t_12ab1 = c5 * t_cbb3c;
     let t_19ac2 = i4_yz + t_fa807 + t_12ab1;
     let t_02c1e = -s4 * t_19ac2;
-    let t_a96cb = T::fma(
+    let t_b3373 = T::fma(
         -d4,
         t_53bb9 - t_b119b,
-        T::fma(
-            -a3,
-            h_379a8 + h_fa87b - t_c950f - t_e2984,
-            i3_xy + h_7c05d + t_00112 + t_02c1e,
-        ),
+        T::fma(-a3, h_524d9 - t_c950f - t_e2984, h_276f7 + t_c33da + t_02c1e),
     );
-    let t_dd89b = h_ced8d + h_379a8 + h_fa87b - t_c950f - t_e2984;
-    let t_fd0c2 = t_e003f * t_dd89b;
-    let t_80fe2 = h_fc24e + h_52393 + t_53bb9 - t_b119b;
-    let t_7d1ec = t_2aa3b * t_80fe2;
-    let t_a1914 = i3_xx + h_a95cb + t_22a91 + t_02c76 + t_07374;
-    let t_54925 = t_e003f * t_a96cb;
+    let t_151db = h_dfe1b - t_c950f - t_e2984;
+    let t_9016b = t_e003f * t_151db;
+    let t_034ae = h_81909 + t_53bb9 - t_b119b;
+    let t_6ed68 = t_2aa3b * t_034ae;
+    let t_828ee = h_6ad35 + t_6d712 + t_8763b + t_ef9d1;
+    let t_332dc = t_e003f * t_b3373;
     let t_1c42c = s5 * T::fma(k2, t_e2ba7, t_4b5d8);
     let t_bb067 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_53bb9, h_52393));
-    let t_d86ce = i3_yy + i4_zz + h_fae1d + t_1c42c + t_56845 + t_bb067;
-    let t_1aaf3 = t_e003f * t_80fe2;
-    let t_462b8 = t_2aa3b * t_dd89b;
-    let t_e03ca = -k2 * t_462b8;
+    let t_9ddba = h_b1950 + t_1c42c + t_56845 + t_bb067;
+    let t_e8568 = t_e003f * t_034ae;
+    let t_63c59 = t_2aa3b * t_151db;
+    let t_8bfb0 = -k2 * t_63c59;
     let t_1e6ca = c2 * c2;
-    let t_804e2 = T::fma(
+    let t_282cc = T::fma(
         a1,
         T::fma(
             k2 * c2,
-            h_1b491 + t_fd0c2 + t_7d1ec,
-            T::fma(k2 * s2, h_eb2c8 + h_30985 + t_1aaf3 - t_462b8, h_7633b),
+            h_1b491 + t_9016b + t_6ed68,
+            T::fma(k2 * s2, h_9eed9 + t_e8568 - t_63c59, h_7633b),
         ),
         T::fma(
             t_1e6ca,
             T::fma(
                 t_fe027,
-                t_a1914,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_d86ce, (-k2) * t_54925),
-                    i2_xx + h_8f71b,
-                ),
+                t_828ee,
+                T::fma(t_2aa3b, T::fma(t_2aa3b, t_9ddba, (-k2) * t_332dc), h_cc5ae),
             ),
             T::fma(
                 s2,
@@ -743,24 +745,24 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     s2,
                     T::fma(
                         a2,
-                        T::fma(k2, t_1aaf3, h_30985 + t_e03ca),
+                        T::fma(k2, t_e8568, h_30985 + t_8bfb0),
                         T::fma(
                             t_fe027,
-                            t_d86ce,
+                            t_9ddba,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_54925, t_2aa3b * t_a1914),
-                                i2_yy + h_84e5c,
+                                T::fma(k2, t_332dc, t_2aa3b * t_828ee),
+                                h_86183,
                             ),
                         ),
                     ),
                     (-k2 * c2)
                         * T::fma(
                             -a2,
-                            t_fd0c2 + t_7d1ec,
+                            t_9016b + t_6ed68,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_a96cb,
+                                t_b3373,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
@@ -769,11 +771,10 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                         T::fma(
                                             a3,
                                             T::fma(k2, t_b119b, T::fma(-k2, t_53bb9, -h_52393)),
-                                            i3_xx - i4_zz - i3_yy + t_22a91 + t_02c76 + t_07374
-                                                + h_3aa0f - t_56845,
+                                            h_1b07b + t_6d712 + t_8763b + t_ef9d1 - t_56845,
                                         ),
                                     ),
-                                    i2_xy + h_d9733,
+                                    h_bf643,
                                 ),
                             ),
                         ),
@@ -782,18 +783,18 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_aeb7c = k1 / t_804e2;
-    let t_722c4 = t_2aa3b * (-h_fa87b - h_379a8 - h_ced8d + t_e2984 + t_c950f);
+    let t_5d901 = k1 / t_282cc;
+    let t_8069d = t_2aa3b * (h_3dbcf + t_e2984 + t_c950f);
     let t_384d2 = -s4 * t_90974;
     let t_d092a = T::fma(-c4, t_846e7, t_384d2);
     let t_1dfc6 = T::fma(c2, T::fma(-a2, t_d092a, i2_xz), -t_73274);
     let t_144bd = t_1dfc6 * t_1dfc6;
-    let t_74d54 = T::fma(
-        -t_aeb7c,
+    let t_f268e = T::fma(
+        -t_5d901,
         t_144bd,
-        T::fma(a2, T::fma(-k2, t_722c4, h_30985 + t_e03ca), i2_zz + h_d386f),
+        T::fma(a2, T::fma(-k2, t_8069d, h_30985 + t_8bfb0), h_07a7d),
     );
-    let t_16691 = k1 / t_74d54;
+    let t_71e8d = k1 / t_f268e;
     let t_081d5 = y_s2 * c2;
     let t_b1cb2 = x_s2 * s2;
     let t_9df58 = T::fma(-qd1, t_081d5 + t_b1cb2, (-a1) * qd1);
@@ -813,10 +814,10 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_fac46 = -x_s3 * t_1fea2;
     let t_6648a = t_406fe * t_6765f;
     let t_7b9c0 = t_fac46 + t_0604f + t_b2c6e + t_6648a;
-    let t_464d1 = t_1dfc6 * t_aeb7c;
-    let t_6e06c = T::fma(
+    let t_2bb88 = t_1dfc6 * t_5d901;
+    let t_3cb84 = T::fma(
         -t_7420f,
-        t_464d1,
+        t_2bb88,
         T::fma(
             -a2,
             T::fma(
@@ -839,53 +840,53 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_a8cfd = t_16691 * t_6e06c;
+    let t_744cd = t_71e8d * t_3cb84;
     let t_f38c6 = s6 * (t_08ef1 - t_0c6bc);
-    let t_a51a8 = T::fma(
+    let t_bd673 = T::fma(
         -a3,
         t_d092a,
         T::fma(
             -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_d99e9 + t_74a35 + t_f38c6 - t_08fa5,
+            h_bc9f2 + t_d99e9 + t_74a35 + t_f38c6 - t_08fa5,
             T::fma(-(t_8d216 - s4 * s4), t_f2dc4, i3_xz),
         ),
     );
     let t_1fe77 = -c4 * t_19ac2;
-    let t_a9e78 = -s4 * t_9812f3;
-    let t_3b9fc = T::fma(-d4, t_d092a, i3_yz + t_1fe77 + t_a9e78);
-    let t_a515e = T::fma(
+    let t_671b9 = -s4 * t_e3f6c;
+    let t_b2dad = T::fma(-d4, t_d092a, i3_yz + t_1fe77 + t_671b9);
+    let t_16454 = T::fma(
         -s2,
-        T::fma(t_e003f, t_3b9fc, t_2aa3b * t_a51a8),
-        c2 * T::fma(-t_2aa3b, t_3b9fc, t_e003f * t_a51a8),
+        T::fma(t_e003f, t_b2dad, t_2aa3b * t_bd673),
+        c2 * T::fma(-t_2aa3b, t_b2dad, t_e003f * t_bd673),
     );
-    let t_99727 = T::fma(-t_a515e, t_464d1, a2 * (t_1aaf3 + t_722c4));
-    let t_d2e19 = t_99727 * t_99727;
-    let t_a5bf9 = T::fma(
-        -t_16691,
-        t_d2e19,
+    let t_d3051 = T::fma(-t_16454, t_2bb88, a2 * (t_e8568 + t_8069d));
+    let t_0b5ab = t_d3051 * t_d3051;
+    let t_be8d4 = T::fma(
+        -t_71e8d,
+        t_0b5ab,
         T::fma(
-            -t_aeb7c,
-            t_a515e * t_a515e,
+            -t_5d901,
+            t_16454 * t_16454,
             T::fma(
                 t_8d216,
-                t_94548,
+                t_8051a,
                 T::fma(
                     s4,
-                    T::fma(k2, t_b6865, s4 * t_da407),
-                    i3_zz + h_7856f + t_07374 + t_bb067,
+                    T::fma(k2, t_b6865, s4 * t_bd67a),
+                    h_de558 + t_ef9d1 + t_bb067,
                 ),
             ),
         ),
     );
-    let t_af91d = k1 / t_a5bf9;
-    let t_a25f8 = t_a515e * t_aeb7c;
-    let t_01ba8 = t_16691 * t_99727;
-    let t_acdf9 = T::fma(
-        -t_6e06c,
-        t_01ba8,
+    let t_08f7d = k1 / t_be8d4;
+    let t_3e560 = t_16454 * t_5d901;
+    let t_cd361 = t_71e8d * t_d3051;
+    let t_9e849 = T::fma(
+        -t_3cb84,
+        t_cd361,
         T::fma(
             -t_7420f,
-            t_a25f8,
+            t_3e560,
             T::fma(
                 -a3,
                 t_9cf8c + t_c1004 + t_e07b8,
@@ -924,48 +925,48 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_78466 = t_73ff0 + t_4cdea;
     let t_c3e2b = s4 * m_t;
     let t_6ab2c = T::fma(-t_78466, t_c3e2b, -t_53bb9);
-    let t_4019c = T::fma(d4, t_6ab2c, t_00112 + t_02c1e);
+    let t_c77cf = T::fma(d4, t_6ab2c, t_c33da + t_02c1e);
     let t_9ce86 = T::fma(-a3, t_6ab2c, i4_zz + t_1c42c + t_56845);
-    let t_71313 = T::fma(
+    let t_6f2c6 = T::fma(
         a1,
         t_6ab2c,
         T::fma(
             -s2,
-            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_4019c, t_e003f * t_9ce86)),
-            c2 * T::fma(-t_2aa3b, t_9ce86, t_e003f * t_4019c),
+            T::fma(-a2, t_6ab2c, T::fma(t_2aa3b, t_c77cf, t_e003f * t_9ce86)),
+            c2 * T::fma(-t_2aa3b, t_9ce86, t_e003f * t_c77cf),
         ),
     );
     let t_aa37e = c4 * m_t;
     let t_b3d3f = T::fma(t_78466, t_aa37e, t_384d2);
-    let t_969d8 = T::fma(-t_71313, t_464d1, a2 * t_2aa3b * t_b3d3f);
-    let t_f0b49 = t_71313 * t_aeb7c;
-    let t_b8544 = T::fma(
-        -t_969d8,
-        t_01ba8,
-        T::fma(-t_a515e, t_f0b49, T::fma(-d4, t_b3d3f, t_1fe77 + t_a9e78)),
+    let t_8e838 = T::fma(-t_6f2c6, t_2bb88, a2 * t_2aa3b * t_b3d3f);
+    let t_acd07 = t_6f2c6 * t_5d901;
+    let t_961f6 = T::fma(
+        -t_8e838,
+        t_cd361,
+        T::fma(-t_16454, t_acd07, T::fma(-d4, t_b3d3f, t_1fe77 + t_671b9)),
     );
-    let t_2744c = t_b8544 * t_b8544;
-    let t_56d49 = T::fma(
-        -t_af91d,
-        t_2744c,
+    let t_804a1 = t_961f6 * t_961f6;
+    let t_81873 = T::fma(
+        -t_08f7d,
+        t_804a1,
         T::fma(
-            -t_16691,
-            t_969d8 * t_969d8,
-            T::fma(-t_aeb7c, t_71313 * t_71313, i4_zz + t_1c42c + t_56845),
+            -t_71e8d,
+            t_8e838 * t_8e838,
+            T::fma(-t_5d901, t_6f2c6 * t_6f2c6, i4_zz + t_1c42c + t_56845),
         ),
     );
-    let t_d361e = k1 / t_56d49;
-    let t_ef03e = t_16691 * t_969d8;
-    let t_55859 = t_af91d * t_b8544;
-    let t_7a11e = T::fma(
-        -t_acdf9,
-        t_55859,
+    let t_3a50c = k1 / t_81873;
+    let t_d1802 = t_71e8d * t_8e838;
+    let t_9ffdf = t_08f7d * t_961f6;
+    let t_96525 = T::fma(
+        -t_9e849,
+        t_9ffdf,
         T::fma(
-            -t_6e06c,
-            t_ef03e,
+            -t_3cb84,
+            t_d1802,
             T::fma(
                 -t_7420f,
-                t_f0b49,
+                t_acd07,
                 T::fma(
                     -i4_zz,
                     t_8e18d,
@@ -974,7 +975,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_1ca2c = t_d361e * t_7a11e;
+    let t_1b3cb = t_3a50c * t_96525;
     let t_1d61a = T::fma(-c5, h_21f74, t_e2984);
     let t_c240c = T::fma(-d4, t_1d61a, i5_zz + t_08fa5 - t_f38c6);
     let t_a200f = t_38048 - t_c1d01;
@@ -991,63 +992,63 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_2fea5 = T::fma(-s5, h_21f74, t_deb8e);
-    let t_aeaf7 = T::fma(
+    let t_15999 = T::fma(
         -t_e6a44,
-        t_464d1,
+        t_2bb88,
         a2 * T::fma(c4 * t_2aa3b, t_1d61a, t_e003f * t_2fea5),
     );
-    let t_5d914 = t_e6a44 * t_aeb7c;
-    let t_ec24d = T::fma(
-        -t_aeaf7,
-        t_01ba8,
+    let t_b6fc6 = t_e6a44 * t_5d901;
+    let t_1911e = T::fma(
+        -t_15999,
+        t_cd361,
         T::fma(
-            -t_a515e,
-            t_5d914,
+            -t_16454,
+            t_b6fc6,
             T::fma(a3, t_2fea5, T::fma(-s4, t_a200f, c4 * t_c240c)),
         ),
     );
-    let t_6d82e = T::fma(
-        -t_ec24d,
-        t_55859,
-        T::fma(-t_aeaf7, t_ef03e, T::fma(-t_71313, t_5d914, -t_fa807 - t_12ab1)),
+    let t_775cf = T::fma(
+        -t_1911e,
+        t_9ffdf,
+        T::fma(-t_15999, t_d1802, T::fma(-t_6f2c6, t_b6fc6, -t_fa807 - t_12ab1)),
     );
-    let t_31244 = t_6d82e * t_6d82e;
-    let t_0a0ba = T::fma(
-        -t_d361e,
-        t_31244,
+    let t_f9421 = t_775cf * t_775cf;
+    let t_9b893 = T::fma(
+        -t_3a50c,
+        t_f9421,
         T::fma(
-            -t_af91d,
-            t_ec24d * t_ec24d,
+            -t_08f7d,
+            t_1911e * t_1911e,
             T::fma(
-                -t_16691,
-                t_aeaf7 * t_aeaf7,
-                T::fma(-t_aeb7c, t_e6a44 * t_e6a44, i5_zz + t_81bbd + t_08fa5),
+                -t_71e8d,
+                t_15999 * t_15999,
+                T::fma(-t_5d901, t_e6a44 * t_e6a44, i5_zz + t_81bbd + t_08fa5),
             ),
         ),
     );
-    let t_2189b = k1 / t_0a0ba;
-    let t_804be = t_16691 * t_aeaf7;
-    let t_abd9e = t_af91d * t_ec24d;
-    let t_ae525 = t_d361e * t_6d82e;
-    let t_a9cbe = T::fma(
-        -t_7a11e,
-        t_ae525,
+    let t_c400d = k1 / t_9b893;
+    let t_68b22 = t_71e8d * t_15999;
+    let t_5b64a = t_08f7d * t_1911e;
+    let t_3d605 = t_3a50c * t_775cf;
+    let t_802ab = T::fma(
+        -t_96525,
+        t_3d605,
         T::fma(
-            -t_acdf9,
-            t_abd9e,
+            -t_9e849,
+            t_5b64a,
             T::fma(
-                -t_6e06c,
-                t_804be,
+                -t_3cb84,
+                t_68b22,
                 T::fma(
                     -t_7420f,
-                    t_5d914,
+                    t_b6fc6,
                     tau5 + t_bb3f1 - t_31398 + t_88b75 + t_4bbf9 + t_d2993 + t_9cec5
                         + t_b72f8,
                 ),
             ),
         ),
     );
-    let t_68cdc = t_2189b * t_a9cbe;
+    let t_2fe58 = t_c400d * t_802ab;
     let t_7af9c = t_d9025 - t_a4d3f;
     let t_60e78 = T::fma(s5, h_a7636, (-c5) * t_7af9c);
     let t_4a072 = -t_df152 - t_0e7ae;
@@ -1067,21 +1068,21 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             c2 * T::fma(-t_2aa3b, t_9a4ac, t_e003f * t_8b0d5),
         ),
     );
-    let t_65872 = t_bb98b * t_aeb7c;
+    let t_e8094 = t_bb98b * t_5d901;
     let t_09481 = t_5e207 * t_dfa74;
     let t_dc4d8 = T::fma(-t_80bb6, t_c3e2b, (-c4) * t_b00d4);
-    let t_4b27b = T::fma(
+    let t_d6bff = T::fma(
         -t_bb98b,
-        t_464d1,
+        t_2bb88,
         a2 * T::fma(t_2aa3b, t_dc4d8, (-t_e003f) * t_09481),
     );
-    let t_3c1f8 = t_16691 * t_4b27b;
-    let t_61014 = T::fma(
-        -t_4b27b,
-        t_01ba8,
+    let t_9aabb = t_71e8d * t_d6bff;
+    let t_10c9a = T::fma(
+        -t_d6bff,
+        t_cd361,
         T::fma(
-            -t_a515e,
-            t_65872,
+            -t_16454,
+            t_e8094,
             T::fma(
                 -d4,
                 t_dc4d8,
@@ -1089,315 +1090,311 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_d487c = t_af91d * t_61014;
-    let t_97060 = T::fma(
-        -t_61014,
-        t_55859,
-        T::fma(-t_4b27b, t_ef03e, T::fma(-t_71313, t_65872, t_82853 + t_489c6)),
+    let t_dcb32 = t_08f7d * t_10c9a;
+    let t_31f57 = T::fma(
+        -t_10c9a,
+        t_9ffdf,
+        T::fma(-t_d6bff, t_d1802, T::fma(-t_6f2c6, t_e8094, t_82853 + t_489c6)),
     );
-    let t_f3a90 = t_d361e * t_97060;
-    let t_c3995 = T::fma(
-        -t_97060,
-        t_ae525,
+    let t_f90e6 = t_3a50c * t_31f57;
+    let t_ac987 = T::fma(
+        -t_31f57,
+        t_3d605,
         T::fma(
-            -t_61014,
-            t_abd9e,
-            T::fma(-t_aeaf7, t_3c1f8, T::fma(-t_bb98b, t_5d914, t_df152 + t_0e7ae)),
+            -t_10c9a,
+            t_5b64a,
+            T::fma(-t_15999, t_9aabb, T::fma(-t_bb98b, t_b6fc6, t_df152 + t_0e7ae)),
         ),
     );
-    let t_7008e = t_2189b * t_c3995;
-    let t_feed1 = T::fma(
-        -t_a9cbe,
-        t_7008e,
+    let t_aa985 = t_c400d * t_ac987;
+    let t_0fc93 = T::fma(
+        -t_802ab,
+        t_aa985,
         T::fma(
-            -t_7a11e,
-            t_f3a90,
+            -t_96525,
+            t_f90e6,
             T::fma(
-                -t_acdf9,
-                t_d487c,
+                -t_9e849,
+                t_dcb32,
                 T::fma(
-                    -t_6e06c,
-                    t_3c1f8,
+                    -t_3cb84,
+                    t_9aabb,
                     T::fma(
                         -t_7420f,
-                        t_65872,
+                        t_e8094,
                         tau6 + t_8525f + t_91aa5 + t_2442b + t_6a2d4 + t_33ae5 + t_6fa46,
                     ),
                 ),
             ),
         ),
     );
-    let t_fc34b = t_c3995 * t_c3995;
-    let t_f576d = T::fma(
-        -t_2189b,
-        t_fc34b,
+    let t_1c14c = t_ac987 * t_ac987;
+    let t_4808a = T::fma(
+        -t_c400d,
+        t_1c14c,
         T::fma(
-            -t_d361e,
-            t_97060 * t_97060,
+            -t_3a50c,
+            t_31f57 * t_31f57,
             T::fma(
-                -t_af91d,
-                t_61014 * t_61014,
+                -t_08f7d,
+                t_10c9a * t_10c9a,
                 T::fma(
-                    -t_16691,
-                    t_4b27b * t_4b27b,
-                    T::fma(
-                        -t_aeb7c,
-                        t_bb98b * t_bb98b,
-                        i6_zz + i_t_zz + h_ee901 + h_86640,
-                    ),
+                    -t_71e8d,
+                    t_d6bff * t_d6bff,
+                    T::fma(-t_5d901, t_bb98b * t_bb98b, h_6f758),
                 ),
             ),
         ),
     );
-    let t_2b802 = k1 / t_f576d;
-    let t_1a4cb = t_2b802 * t_7008e;
-    let t_16c63 = -t_feed1 * t_1a4cb;
-    let t_b2232 = t_68cdc + t_16c63;
-    let t_649f1 = -t_b2232 * t_ae525;
-    let t_defd1 = t_2b802 * t_f3a90;
-    let t_6228b = -t_feed1 * t_defd1;
-    let t_73d15 = t_1ca2c + t_649f1 + t_6228b;
-    let t_05a5f = t_d487c * t_2b802;
-    let t_fb7e7 = T::fma(
-        -t_feed1,
-        t_05a5f,
-        T::fma(-t_b2232, t_abd9e, T::fma(-t_73d15, t_55859, t_af91d * t_acdf9)),
+    let t_0b329 = k1 / t_4808a;
+    let t_84c39 = t_0b329 * t_aa985;
+    let t_8ed46 = -t_0fc93 * t_84c39;
+    let t_33c10 = t_2fe58 + t_8ed46;
+    let t_e37d9 = -t_33c10 * t_3d605;
+    let t_4ef72 = t_0b329 * t_f90e6;
+    let t_b216e = -t_0fc93 * t_4ef72;
+    let t_3ac53 = t_1b3cb + t_e37d9 + t_b216e;
+    let t_643af = t_dcb32 * t_0b329;
+    let t_9d5e8 = T::fma(
+        -t_0fc93,
+        t_643af,
+        T::fma(-t_33c10, t_5b64a, T::fma(-t_3ac53, t_9ffdf, t_08f7d * t_9e849)),
     );
-    let t_40ec0 = -t_fb7e7 * t_01ba8;
-    let t_b7370 = -t_73d15 * t_ef03e;
-    let t_740fb = -t_b2232 * t_804be;
-    let t_87609 = t_3c1f8 * t_2b802;
-    let t_5b76f = -t_feed1 * t_87609;
-    let t_58194 = t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f;
-    let t_9b429 = t_65872 * t_2b802;
-    let t_29d6d = T::fma(
-        -t_feed1,
-        t_9b429,
+    let t_8bc7e = -t_9d5e8 * t_cd361;
+    let t_d4562 = -t_3ac53 * t_d1802;
+    let t_97096 = -t_33c10 * t_68b22;
+    let t_e2abb = t_9aabb * t_0b329;
+    let t_8df48 = -t_0fc93 * t_e2abb;
+    let t_11732 = t_744cd + t_8bc7e + t_d4562 + t_97096 + t_8df48;
+    let t_f4fd8 = t_e8094 * t_0b329;
+    let t_ccca1 = T::fma(
+        -t_0fc93,
+        t_f4fd8,
         T::fma(
-            -t_b2232,
-            t_5d914,
+            -t_33c10,
+            t_b6fc6,
             T::fma(
-                -t_73d15,
-                t_f0b49,
-                T::fma(-t_fb7e7, t_a25f8, T::fma(-t_58194, t_464d1, t_7420f * t_aeb7c)),
+                -t_3ac53,
+                t_acd07,
+                T::fma(-t_9d5e8, t_3e560, T::fma(-t_11732, t_2bb88, t_7420f * t_5d901)),
             ),
         ),
     );
     // q̈, joint 1 · value #45761dd3
-    let qdd_1 = t_29d6d;
+    let qdd_1 = t_ccca1;
     // q̈, joint 2 · value #ad949f33
-    let qdd_2 = t_58194;
+    let qdd_2 = t_11732;
     // q̈, joint 3 · value #1863ba99
-    let qdd_3 = t_fb7e7;
+    let qdd_3 = t_9d5e8;
     // q̈, joint 4 · value #173f5914
-    let qdd_4 = t_73d15;
+    let qdd_4 = t_3ac53;
     // q̈, joint 5 · value #b8f7eec1
-    let qdd_5 = t_b2232;
-    let t_f33c9 = t_2b802 * t_feed1;
+    let qdd_5 = t_33c10;
+    let t_cc239 = t_0b329 * t_0fc93;
     // q̈, joint 6 · value #6a940dcb
-    let qdd_6 = t_f33c9;
+    let qdd_6 = t_cc239;
     // ∂q̈1/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_1 = k0;
     let t_f1ff2 = t_15400 + t_ada35;
     let t_8adc8 = qd1 * s2 * qd2;
-    let t_74123 = c2 * t_29d6d;
-    let t_6693b = -t_8adc8 + t_74123;
-    let t_0f62c = t_e003f * t_6693b;
+    let t_a8698 = c2 * t_ccca1;
+    let t_fd28f = -t_8adc8 + t_a8698;
+    let t_632e7 = t_e003f * t_fd28f;
     let t_29d67 = qd2 * t_01dce;
-    let t_d1eda = s2 * t_29d6d;
-    let t_4ebc9 = -t_29d67 - t_d1eda;
-    let t_bbe64 = t_2aa3b * t_4ebc9;
-    let t_4c3b2 = t_22637 + t_0f62c + t_bbe64;
-    let t_031b2 = s4 * t_4c3b2;
-    let t_e2888 = c4 * t_fb7e7;
-    let t_0d52b = t_f66c4 + t_68cdc + t_16c63 + t_031b2 + t_e2888;
-    let t_124a8 = s6 * t_0d52b;
-    let t_c0894 = c4 * t_4c3b2;
-    let t_b6ff6 = s4 * t_fb7e7;
-    let t_c0925 = t_55942 + t_c0894 - t_b6ff6;
-    let t_186ee = c5 * t_c0925;
-    let t_2630f = t_e003f * t_4ebc9;
-    let t_78e63 = t_2aa3b * t_6693b;
-    let t_5c33e = -t_d9802 + t_1ca2c + t_649f1 + t_6228b + t_2630f - t_78e63;
-    let t_51ee8 = s5 * t_5c33e;
-    let t_d435e = t_8da62 - t_186ee - t_51ee8;
-    let t_f856f = c6 * t_d435e;
-    let t_b3c2f = t_431ea - t_8ec2a - t_124a8 - t_f856f;
-    let t_e36e1 = d7 * t_b3c2f;
+    let t_a76c8 = s2 * t_ccca1;
+    let t_144f8 = -t_29d67 - t_a76c8;
+    let t_7f1b4 = t_2aa3b * t_144f8;
+    let t_c318f = t_22637 + t_632e7 + t_7f1b4;
+    let t_30cbc = s4 * t_c318f;
+    let t_cf8e4 = c4 * t_9d5e8;
+    let t_bfbc3 = t_f66c4 + t_2fe58 + t_8ed46 + t_30cbc + t_cf8e4;
+    let t_c7a76 = s6 * t_bfbc3;
+    let t_a9997 = c4 * t_c318f;
+    let t_1d8f3 = s4 * t_9d5e8;
+    let t_177e5 = t_55942 + t_a9997 - t_1d8f3;
+    let t_a4c7d = c5 * t_177e5;
+    let t_ff9b5 = t_e003f * t_144f8;
+    let t_4a48c = t_2aa3b * t_fd28f;
+    let t_1ec4a = -t_d9802 + t_1b3cb + t_e37d9 + t_b216e + t_ff9b5 - t_4a48c;
+    let t_c09e1 = s5 * t_1ec4a;
+    let t_5a0c0 = t_8da62 - t_a4c7d - t_c09e1;
+    let t_8766c = c6 * t_5a0c0;
+    let t_59a2e = t_431ea - t_8ec2a - t_c7a76 - t_8766c;
+    let t_39aa2 = d7 * t_59a2e;
     let t_69348 = a1 * t_e78cf;
-    let t_193d4 = a2
-        * T::fma(-s2, t_e78cf, t_a8cfd + t_40ec0 + t_b7370 + t_740fb + t_5b76f);
-    let t_4ae0c = t_2d9bf - t_69348 + t_193d4;
-    let t_e4290 = t_2aa3b * t_4ae0c;
-    let t_3b36e = T::fma(-d4, t_fb7e7, t_f941f + t_0604f + t_d099c + t_e4290);
-    let t_8b303 = s4 * t_3b36e;
-    let t_f7193 = T::fma(-k2, t_29d67, -t_d1eda);
-    let t_f81db = -t_d9802 - t_04b3b + t_2630f - t_78e63;
-    let t_b0d04 = -t_3f305 - t_22637 - t_bbe64 - t_0f62c;
-    let t_56510 = a1 * t_29d6d;
-    let t_e54a0 = T::fma(
+    let t_7a440 = a2
+        * T::fma(-s2, t_e78cf, t_744cd + t_8bc7e + t_d4562 + t_97096 + t_8df48);
+    let t_f2433 = t_2d9bf - t_69348 + t_7a440;
+    let t_323e6 = t_2aa3b * t_f2433;
+    let t_1e26f = T::fma(-d4, t_9d5e8, t_f941f + t_0604f + t_d099c + t_323e6);
+    let t_62e42 = s4 * t_1e26f;
+    let t_214fc = T::fma(-k2, t_29d67, -t_a76c8);
+    let t_5b784 = -t_d9802 - t_04b3b + t_ff9b5 - t_4a48c;
+    let t_b3d8c = -t_3f305 - t_22637 - t_7f1b4 - t_632e7;
+    let t_9fb993 = a1 * t_ccca1;
+    let t_17573 = T::fma(
         d4,
-        t_b0d04,
-        T::fma(a3, t_f81db, T::fma(a2, t_f7193, -t_56510)),
+        t_b3d8c,
+        T::fma(a3, t_5b784, T::fma(a2, t_214fc, -t_9fb993)),
     );
-    let t_511f8 = c4 * t_e54a0;
-    let t_e9b07 = t_8b303 - t_511f8;
-    let t_a3275 = c6 * t_e9b07;
-    let t_a0569 = c4 * t_3b36e;
-    let t_4af39 = s4 * t_e54a0;
-    let t_b78ea = t_a0569 + t_4af39;
-    let t_96844 = c5 * t_b78ea;
-    let t_cf8ce = t_e003f * t_4ae0c;
-    let t_fe5dd = a3 * t_fb7e7;
-    let t_fd2d6 = t_d9355 + t_a8d3e + t_55677 + t_cf8ce + t_fe5dd;
-    let t_e739a = s5 * t_fd2d6;
-    let t_1a954 = -t_96844 - t_e739a;
-    let t_3c884 = -s6 * t_1a954;
-    let t_a8d26 = s5 * t_c0925;
-    let t_19470 = c5 * t_5c33e;
-    let t_7f32b = t_06206 + t_f33c9 - t_a8d26 + t_19470;
-    let t_59292 = t_8ec2a + t_f856f + t_124a8;
-    let t_7e241 = T::fma(
+    let t_b87bc = c4 * t_17573;
+    let t_0b912 = t_62e42 - t_b87bc;
+    let t_35e98 = c6 * t_0b912;
+    let t_0c0b9 = c4 * t_1e26f;
+    let t_f10ea = s4 * t_17573;
+    let t_7dbeb = t_0c0b9 + t_f10ea;
+    let t_13326 = c5 * t_7dbeb;
+    let t_dbea9 = t_e003f * t_f2433;
+    let t_2e80c = a3 * t_9d5e8;
+    let t_05399 = t_d9355 + t_a8d3e + t_55677 + t_dbea9 + t_2e80c;
+    let t_389c1 = s5 * t_05399;
+    let t_9f49a = -t_13326 - t_389c1;
+    let t_3faad = -s6 * t_9f49a;
+    let t_cb2f0 = s5 * t_177e5;
+    let t_7c73b = c5 * t_1ec4a;
+    let t_6589a = t_06206 + t_cc239 - t_cb2f0 + t_7c73b;
+    let t_28c5d = t_8ec2a + t_8766c + t_c7a76;
+    let t_fbaaf = T::fma(
         -z_ct,
-        t_59292,
-        T::fma(x_ct, t_7f32b, t_6a3c0 + t_a36be + t_e36e1 + t_a3275 + t_3c884),
+        t_28c5d,
+        T::fma(x_ct, t_6589a, t_6a3c0 + t_a36be + t_39aa2 + t_35e98 + t_3faad),
     );
-    let t_9413e = s5 * t_b78ea;
-    let t_26be0 = c5 * t_fd2d6;
-    let t_18483 = c6 * t_0d52b;
-    let t_5f670 = s6 * t_d435e;
-    let t_39299 = -t_26b8e + t_18483 - t_5f670;
-    let t_5fe9e = T::fma(
+    let t_f0b77 = s5 * t_7dbeb;
+    let t_10932 = c5 * t_05399;
+    let t_21f5f = c6 * t_bfbc3;
+    let t_2d20f = s6 * t_5a0c0;
+    let t_dd21a = -t_26b8e + t_21f5f - t_2d20f;
+    let t_52160 = T::fma(
         -x_ct,
-        t_39299,
-        T::fma(y_ct, t_59292, t_37869 + t_0978d + t_b7506 - t_9413e + t_26be0),
+        t_dd21a,
+        T::fma(y_ct, t_28c5d, t_37869 + t_0978d + t_b7506 - t_f0b77 + t_10932),
     );
-    let t_30f15 = m_t * T::fma(y_ct, t_5fe9e, h_c6546 * t_7e241);
-    let t_76e6c = h_51ddb * t_39299;
-    let t_2c0ac = h_adf24 * t_7f32b;
-    let t_f3fc3 = h_d902c * t_59292;
-    let t_8d4a2 = T::fma(z_s6, t_b3c2f, t_a3275 + t_3c884);
-    let t_369d3 = T::fma(
-        -t_8d4a2,
+    let t_4f607 = m_t * T::fma(y_ct, t_52160, h_c6546 * t_fbaaf);
+    let t_4c25b = h_51ddb * t_dd21a;
+    let t_49ebf = h_adf24 * t_6589a;
+    let t_ab44e = h_d902c * t_28c5d;
+    let t_3e657 = T::fma(z_s6, t_59a2e, t_35e98 + t_3faad);
+    let t_46d5a = T::fma(
+        -t_3e657,
         h_335d7,
-        t_05c0a + t_ca928 + t_30f15 + t_76e6c + t_2c0ac + t_f3fc3,
+        t_05c0a + t_ca928 + t_4f607 + t_4c25b + t_49ebf + t_ab44e,
     );
-    let t_eb313 = c6 * t_369d3;
-    let t_650ac = -t_26b8e + t_098bc + t_18483 - t_5f670;
-    let t_5d709 = c6 * t_1a954;
-    let t_13066 = s6 * t_e9b07;
-    let t_6d334 = z_ct * t_39299;
-    let t_73709 = T::fma(
+    let t_83ae7 = c6 * t_46d5a;
+    let t_bffae = -t_26b8e + t_098bc + t_21f5f - t_2d20f;
+    let t_9e625 = c6 * t_9f49a;
+    let t_b6ce1 = s6 * t_0b912;
+    let t_712d4 = z_ct * t_dd21a;
+    let t_4ba46 = T::fma(
         -y_ct,
-        t_7f32b,
-        T::fma(d7, t_650ac, t_5cbf25 + t_41030 + t_5d709 + t_13066 + t_6d334),
+        t_6589a,
+        T::fma(d7, t_bffae, t_5cbf25 + t_41030 + t_9e625 + t_b6ce1 + t_712d4),
     );
-    let t_41c32 = m_t * T::fma(-x_ct, t_5fe9e, h_c95d4 * t_73709);
-    let t_96294 = h_e32c6 * t_39299;
-    let t_32d9c = h_f3d40 * t_7f32b;
-    let t_afc8f = h_51ddb * t_59292;
-    let t_a2555 = T::fma(z_s6, t_650ac, t_5d709 + t_13066);
-    let t_04a8e = h_335d7 * t_a2555;
-    let t_a466b = t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e;
-    let t_8650d = s6 * t_a466b;
-    let t_ec34b = i5_xx * t_d435e;
-    let t_3a3a0 = -t_06206 + t_a8d26 - t_19470;
-    let t_e2792 = i5_xy * t_3a3a0;
-    let t_cf153 = i5_xz * t_0d52b;
-    let t_a047b = t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_e2792 + t_cf153;
-    let t_6a22a = c5 * t_a047b;
-    let t_0e2f6 = m_t * T::fma(-x_ct, t_7e241, y_ct * t_73709);
-    let t_6de65 = h_da661 * t_39299;
-    let t_b0c12 = h_6b412 * t_7f32b;
-    let t_e1707 = h_3d01b * t_59292;
-    let t_1d326 = i5_xy * t_d435e;
-    let t_89520 = i5_yy * t_3a3a0;
-    let t_0b102 = i5_yz * t_0d52b;
-    let t_689cf = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102;
-    let t_5779c = s5 * t_689cf;
-    let t_3e616 = i4_xx * t_c0925;
-    let t_d5eb7 = -t_f66c4 - t_e2888 - t_031b2;
-    let t_0b41f = i4_xy * t_d5eb7;
-    let t_23326 = i4_xz * t_5c33e;
-    let t_7e7cf = T::fma(z_s4, t_5f01f - t_55942 + t_b6ff6 - t_c0894, t_511f8 - t_8b303);
-    let t_45748 = c4
+    let t_e55e3 = m_t * T::fma(-x_ct, t_52160, h_c95d4 * t_4ba46);
+    let t_4cd5b = h_e32c6 * t_dd21a;
+    let t_52b48 = h_f3d40 * t_6589a;
+    let t_f2c49 = h_51ddb * t_28c5d;
+    let t_b8939 = T::fma(z_s6, t_bffae, t_9e625 + t_b6ce1);
+    let t_6faf6 = h_335d7 * t_b8939;
+    let t_a2180 = t_302e7 + t_6c40f + t_e55e3 + t_4cd5b + t_52b48 + t_f2c49 + t_6faf6;
+    let t_177b6 = s6 * t_a2180;
+    let t_7608c = i5_xx * t_5a0c0;
+    let t_2c718 = -t_06206 + t_cb2f0 - t_7c73b;
+    let t_c3056 = i5_xy * t_2c718;
+    let t_d7099 = i5_xz * t_bfbc3;
+    let t_67977 = t_3a331 - t_bb3b0 + t_83ae7 - t_177b6 + t_7608c + t_c3056 + t_d7099;
+    let t_547b3 = c5 * t_67977;
+    let t_e7e01 = m_t * T::fma(-x_ct, t_fbaaf, y_ct * t_4ba46);
+    let t_17027 = h_da661 * t_dd21a;
+    let t_b901a = h_6b412 * t_6589a;
+    let t_d6797 = h_3d01b * t_28c5d;
+    let t_e8688 = i5_xy * t_5a0c0;
+    let t_1f35c = i5_yy * t_2c718;
+    let t_85408 = i5_yz * t_bfbc3;
+    let t_25c8e = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_e7e01 + t_17027 + t_b901a
+        + t_d6797 + t_e8688 + t_1f35c + t_85408;
+    let t_c606b = s5 * t_25c8e;
+    let t_e2a08 = i4_xx * t_177e5;
+    let t_e2740 = -t_f66c4 - t_cf8e4 - t_30cbc;
+    let t_52450 = i4_xy * t_e2740;
+    let t_04079 = i4_xz * t_1ec4a;
+    let t_412bc = T::fma(z_s4, t_5f01f - t_55942 + t_1d8f3 - t_a9997, t_b87bc - t_62e42);
+    let t_ae3746 = c4
         * T::fma(
-            -t_7e7cf,
+            -t_412bc,
             h_379a8,
-            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_0b41f + t_23326,
+            t_c2548 - t_a4d93 - t_547b3 + t_c606b + t_e2a08 + t_52450 + t_04079,
         );
-    let t_c80dd = s6 * t_369d3;
-    let t_b32fe = i5_zz * t_0d52b;
-    let t_8367b = i5_yz * t_3a3a0;
-    let t_c83ea = i5_xz * t_d435e;
-    let t_e4b59 = c6 * t_a466b;
-    let t_d7724 = i4_xy * t_c0925;
-    let t_658c9 = i4_yy * t_d5eb7;
-    let t_9292e = i4_yz * t_5c33e;
-    let t_c8114 = T::fma(
+    let t_fe0ff = s6 * t_46d5a;
+    let t_1226b = i5_zz * t_bfbc3;
+    let t_a10fc = i5_yz * t_2c718;
+    let t_c743c = i5_xz * t_5a0c0;
+    let t_f3ed2 = c6 * t_a2180;
+    let t_721cf = i4_xy * t_177e5;
+    let t_25aab = i4_yy * t_e2740;
+    let t_d0962 = i4_yz * t_1ec4a;
+    let t_cd32a = T::fma(
         z_s4,
-        -t_f66c4 + t_3e51c - t_e2888 - t_031b2,
-        t_a0569 + t_4af39,
+        -t_f66c4 + t_3e51c - t_cf8e4 - t_30cbc,
+        t_0c0b9 + t_f10ea,
     );
-    let t_6bf7d = h_379a8 * t_c8114;
-    let t_5f8fc = s4
-        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_c80dd - t_b32fe - t_8367b - t_c83ea
-            - t_e4b59 + t_d7724 + t_658c9 + t_9292e + t_6bf7d);
-    let t_1666b = m_t * t_73709;
-    let t_38196 = m6 * t_a2555;
-    let t_c5c75 = t_1666b + t_38196;
-    let t_bd9e0 = c6 * t_c5c75;
-    let t_4a171 = m_t * t_7e241;
-    let t_2ee5b = T::fma(m6, t_8d4a2, t_4a171);
-    let t_47844 = s6 * t_2ee5b;
-    let t_22e0b = m5 * t_1a954;
-    let t_63f5e = t_bd9e0 - t_47844 + t_22e0b;
-    let t_26fed = c5 * t_63f5e;
-    let t_f8155 = -m6 * (t_b0e63 - t_9413e + t_26be0);
-    let t_5506f = -m_t * t_5fe9e;
-    let t_ae99c = t_9413e - t_26be0;
-    let t_218b7 = T::fma(m5, t_ae99c, t_f8155 + t_5506f);
-    let t_4baa0 = s5 * t_218b7;
-    let t_ced09 = m4 * t_c8114;
-    let t_453c7 = -t_26fed + t_4baa0 + t_ced09;
-    let t_8c254 = -s4 * t_453c7;
-    let t_4422d = s6 * t_c5c75;
-    let t_9aa81 = m5 * t_e9b07;
-    let t_ffabf = c6 * t_2ee5b;
-    let t_9df24 = T::fma(m4, t_7e7cf, -t_4422d - t_9aa81 - t_ffabf);
-    let t_2f761 = -c4 * t_9df24;
-    let t_f7791 = t_8c254 + t_2f761;
-    let t_ad712 = d4 * t_f7791;
-    let t_b55db = i3_xx * t_4c3b2;
-    let t_b7b52 = -t_d9802 + t_2630f - t_78e63;
-    let t_e8904 = i3_xy * t_b7b52;
-    let t_3f6ca = i3_xz * t_fb7e7;
-    let t_ee045 = T::fma(k2, t_29d67, t_d1eda);
-    let t_03fe0 = t_d9802 + t_04b3b + t_78e63 - t_2630f;
-    let t_f7d87 = t_22637 + t_3f305 + t_0f62c + t_bbe64;
-    let t_fba7e = T::fma(
+    let t_e1619 = h_379a8 * t_cd32a;
+    let t_5e70d = s4
+        * (t_bb3f1 - t_31398 + t_d7b65 - t_fd4ac - t_fe0ff - t_1226b - t_a10fc - t_c743c
+            - t_f3ed2 + t_721cf + t_25aab + t_d0962 + t_e1619);
+    let t_7157a = m_t * t_4ba46;
+    let t_d31b9 = m6 * t_b8939;
+    let t_2c5a3 = t_7157a + t_d31b9;
+    let t_2bb59 = c6 * t_2c5a3;
+    let t_09d8a = m_t * t_fbaaf;
+    let t_6b4ca = T::fma(m6, t_3e657, t_09d8a);
+    let t_7ba39 = s6 * t_6b4ca;
+    let t_299ca = m5 * t_9f49a;
+    let t_dd024 = t_2bb59 - t_7ba39 + t_299ca;
+    let t_0180e = c5 * t_dd024;
+    let t_3c6a1 = -m6 * (t_b0e63 - t_f0b77 + t_10932);
+    let t_d2f92 = -m_t * t_52160;
+    let t_1e2d0 = t_f0b77 - t_10932;
+    let t_5b6eb = T::fma(m5, t_1e2d0, t_3c6a1 + t_d2f92);
+    let t_941e2 = s5 * t_5b6eb;
+    let t_3d668 = m4 * t_cd32a;
+    let t_1e962 = -t_0180e + t_941e2 + t_3d668;
+    let t_a885b = -s4 * t_1e962;
+    let t_d834a = s6 * t_2c5a3;
+    let t_62831 = m5 * t_0b912;
+    let t_53abd = c6 * t_6b4ca;
+    let t_d5ae0 = T::fma(m4, t_412bc, -t_d834a - t_62831 - t_53abd);
+    let t_b6e65 = -c4 * t_d5ae0;
+    let t_eae86 = t_a885b + t_b6e65;
+    let t_c8a2d = d4 * t_eae86;
+    let t_7d64a = i3_xx * t_c318f;
+    let t_adc31 = -t_d9802 + t_ff9b5 - t_4a48c;
+    let t_d8543 = i3_xy * t_adc31;
+    let t_be344 = i3_xz * t_9d5e8;
+    let t_50298 = T::fma(k2, t_29d67, t_a76c8);
+    let t_0f845 = t_d9802 + t_04b3b + t_4a48c - t_ff9b5;
+    let t_a7f65 = t_22637 + t_3f305 + t_632e7 + t_7f1b4;
+    let t_a9e54 = T::fma(
         y_s3,
-        t_f7d87,
-        T::fma(x_s3, t_03fe0, T::fma(a2, t_ee045, t_56510)),
+        t_a7f65,
+        T::fma(x_s3, t_0f845, T::fma(a2, t_50298, t_9fb993)),
     );
-    let t_288a2 = h_ced8d * t_fba7e;
-    let t_87b8b = t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
-        + t_3f6ca + t_288a2;
-    let t_44ddd = c5 * t_689cf;
-    let t_004cd = s5 * t_a047b;
-    let t_d3438 = i4_xz * t_c0925;
-    let t_6bb39 = i4_yz * t_d5eb7;
-    let t_8670b = i4_zz * t_5c33e;
-    let t_019b7 = a3 * t_f7791;
-    let t_a7a1a = i3_xy * t_4c3b2;
-    let t_85d72 = i3_yy * t_b7b52;
-    let t_58bee = i3_yz * t_fb7e7;
-    let t_450b2 = h_fc24e * t_fba7e;
-    let t_33e7a = t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
-        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee - t_450b2;
-    let t_03ca5 = T::fma(-k2, t_8adc8, t_74123);
-    let t_d1122 = T::fma(y_s2, t_03ca5, T::fma(x_s2, t_ee045, t_56510));
+    let t_fbfde = h_ced8d * t_a9e54;
+    let t_2005e = t_fe615 - t_7d986 + t_ae3746 - t_5e70d + t_c8a2d + t_7d64a + t_d8543
+        + t_be344 + t_fbfde;
+    let t_24012 = c5 * t_25c8e;
+    let t_f67f3 = s5 * t_67977;
+    let t_66a7e = i4_xz * t_177e5;
+    let t_eb640 = i4_yz * t_e2740;
+    let t_422c5 = i4_zz * t_1ec4a;
+    let t_a6119 = a3 * t_eae86;
+    let t_b81f5 = i3_xy * t_c318f;
+    let t_c9966 = i3_yy * t_adc31;
+    let t_54dbe = i3_yz * t_9d5e8;
+    let t_00a82 = h_fc24e * t_a9e54;
+    let t_a81fc = t_a9079 - t_23642 + t_95421 - t_7b82f - t_24012 - t_f67f3 + t_66a7e
+        + t_eb640 + t_422c5 - t_a6119 + t_b81f5 + t_c9966 + t_54dbe - t_00a82;
+    let t_1f421 = T::fma(-k2, t_8adc8, t_a8698);
+    let t_05214 = T::fma(y_s2, t_1f421, T::fma(x_s2, t_50298, t_9fb993));
     let t_20289 = qd1 * T::fma(-k2, t_72dc1, t_73274);
     let t_7dc64 = qd2 * h_75632;
     let t_cb6e7 = qd2 * i2_xy;
@@ -1405,82 +1402,82 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_ba2b6 = T::fma(a2 * t_b7ded, t_6d34d - t_1e6ca, t_2d88a);
     let t_1e8b1 = -k2 * t_73393;
     let t_9e87c = (-a1 + t_1e8b1) * t_e78cf;
-    let t_28cbe = T::fma(t_e003f, t_69348 + t_9e87c - t_193d4, t_2aa3b * t_ba2b6);
-    let t_852cb = s4 * t_28cbe;
-    let t_e72b3 = a2 * T::fma(k2, t_8adc8, -t_74123);
-    let t_d5065 = c4 * t_e72b3;
-    let t_f0373 = t_852cb - t_d5065;
-    let t_f08e3 = T::fma(s4, t_e72b3, c4 * t_28cbe);
-    let t_55717 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_193d4 - t_9e87c));
-    let t_1fe76 = T::fma(-s5, t_55717, (-c5) * t_f08e3);
-    let t_f4604 = T::fma(-s6, t_1fe76, c6 * t_f0373);
-    let t_05a4e = s5 * t_f08e3;
-    let t_332f7 = c5 * t_55717;
-    let t_8555b = -t_05a4e + t_332f7;
-    let t_fb6b7 = T::fma(
-        -t_f4604,
+    let t_a78cb = T::fma(t_e003f, t_69348 + t_9e87c - t_7a440, t_2aa3b * t_ba2b6);
+    let t_fb453 = s4 * t_a78cb;
+    let t_baecf = a2 * T::fma(k2, t_8adc8, -t_a8698);
+    let t_61b08 = c4 * t_baecf;
+    let t_d4fc1 = t_fb453 - t_61b08;
+    let t_4c293 = T::fma(s4, t_baecf, c4 * t_a78cb);
+    let t_85fd0 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_7a440 - t_9e87c));
+    let t_c3cc9 = T::fma(-s5, t_85fd0, (-c5) * t_4c293);
+    let t_5afdf = T::fma(-s6, t_c3cc9, c6 * t_d4fc1);
+    let t_bda8d = s5 * t_4c293;
+    let t_aafb4 = c5 * t_85fd0;
+    let t_5e553 = -t_bda8d + t_aafb4;
+    let t_9a570 = T::fma(
+        -t_5afdf,
         h_335d7,
-        m_t * T::fma(y_ct, t_8555b, h_c6546 * t_f4604),
+        m_t * T::fma(y_ct, t_5e553, h_c6546 * t_5afdf),
     );
-    let t_dd800 = T::fma(s6, t_f0373, c6 * t_1fe76);
-    let t_43cae = T::fma(
-        t_dd800,
+    let t_3e76d = T::fma(s6, t_d4fc1, c6 * t_c3cc9);
+    let t_4fb87 = T::fma(
+        t_3e76d,
         h_335d7,
-        m_t * T::fma(-x_ct, t_8555b, h_c95d4 * t_dd800),
+        m_t * T::fma(-x_ct, t_5e553, h_c95d4 * t_3e76d),
     );
-    let t_a2e2a = T::fma(-s6, t_43cae, c6 * t_fb6b7);
-    let t_176d9 = T::fma(-x_ct, t_f4604, y_ct * t_dd800);
-    let t_b384d = t_d5065 - t_852cb;
-    let t_50db2 = T::fma(-t_b384d, h_379a8, T::fma(t_176d9, t_dfa74, (-c5) * t_a2e2a));
-    let t_f53c0 = -s6 * t_fb6b7;
-    let t_892ac = -c6 * t_43cae;
-    let t_7b43d = T::fma(t_f08e3, h_379a8, t_f53c0 + t_892ac);
+    let t_23118 = T::fma(-s6, t_4fb87, c6 * t_9a570);
+    let t_40cb1 = T::fma(-x_ct, t_5afdf, y_ct * t_3e76d);
+    let t_8fe52 = t_61b08 - t_fb453;
+    let t_d40bb = T::fma(-t_8fe52, h_379a8, T::fma(t_40cb1, t_dfa74, (-c5) * t_23118));
+    let t_fc891 = -s6 * t_9a570;
+    let t_61faf = -c6 * t_4fb87;
+    let t_30366 = T::fma(t_4c293, h_379a8, t_fc891 + t_61faf);
     let t_75acd = c6 * h_0bc09;
     let t_4a86e = s6 * h_0bc09;
-    let t_c1b41 = T::fma(m5, t_1fe76, T::fma(-t_f4604, t_4a86e, t_dd800 * t_75acd));
-    let t_d5bd6 = T::fma(m5, t_05a4e - t_332f7, t_8555b * h_f8826);
-    let t_ac225 = T::fma(m4, t_f08e3, T::fma(s5, t_d5bd6, (-c5) * t_c1b41));
-    let t_1fecd = -s4 * t_ac225;
-    let t_d1b59 = T::fma(
+    let t_27277 = T::fma(m5, t_c3cc9, T::fma(-t_5afdf, t_4a86e, t_3e76d * t_75acd));
+    let t_35fd9 = T::fma(m5, t_bda8d - t_aafb4, t_5e553 * h_f8826);
+    let t_8cb89 = T::fma(m4, t_4c293, T::fma(s5, t_35fd9, (-c5) * t_27277));
+    let t_b3626 = -s4 * t_8cb89;
+    let t_ee344 = T::fma(
         m4,
-        t_b384d,
-        T::fma(-t_f4604, t_75acd, T::fma(-m5, t_f0373, (-t_dd800) * t_4a86e)),
+        t_8fe52,
+        T::fma(-t_5afdf, t_75acd, T::fma(-m5, t_d4fc1, (-t_3e76d) * t_4a86e)),
     );
-    let t_51f49 = -c4 * t_d1b59;
-    let t_82760 = t_1fecd + t_51f49;
-    let t_d9d50 = a2 * t_03ca5;
-    let t_8a988 = T::fma(
+    let t_ce421 = -c4 * t_ee344;
+    let t_0e20e = t_b3626 + t_ce421;
+    let t_01800 = a2 * t_1f421;
+    let t_ca4be = T::fma(
         h_ced8d,
-        t_d9d50,
+        t_01800,
         T::fma(
             d4,
-            t_82760,
+            t_0e20e,
             T::fma(
                 -s4,
-                t_7b43d,
+                t_30366,
                 T::fma(
                     c4,
-                    t_50db2,
-                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_44ddd - t_004cd + t_d3438
-                        + t_6bb39 + t_8670b - t_019b7 + t_a7a1a + t_85d72 + t_58bee
-                        - t_450b2,
+                    t_d40bb,
+                    t_a9079 - t_23642 + t_95421 - t_7b82f - t_24012 - t_f67f3 + t_66a7e
+                        + t_eb640 + t_422c5 - t_a6119 + t_b81f5 + t_c9966 + t_54dbe
+                        - t_00a82,
                 ),
             ),
         ),
     );
-    let t_81142 = t_dbf09 * t_176d9;
-    let t_4a39b = s5 * t_a2e2a;
-    let t_0a935 = a3 * t_82760;
-    let t_b50fa = h_fc24e * t_d9d50;
-    let t_50671 = t_8adc8 - t_74123;
-    let t_d7733 = T::fma(y_s2, t_f7193, x_s2 * t_03ca5);
-    let t_1d24e = m3 * t_d9d50;
+    let t_bb7ed = t_dbf09 * t_40cb1;
+    let t_5f1ec = s5 * t_23118;
+    let t_a04f2 = a3 * t_0e20e;
+    let t_d8e88 = h_fc24e * t_01800;
+    let t_2c46f = t_8adc8 - t_a8698;
+    let t_b117a = T::fma(y_s2, t_214fc, x_s2 * t_1f421);
+    let t_304e1 = m3 * t_01800;
     let t_8af90 = -i2_xz * t_81827;
     let t_4d3c1 = qd1 * T::fma(-k2, t_73274, t_72dc1);
     let t_278b0 = qd2 * h_ae0d7;
-    let t_dfbbb = T::fma(
+    let t_903ff = T::fma(
         -a1,
-        T::fma(m2, t_d7733, t_1fecd + t_51f49 + t_1d24e),
+        T::fma(m2, t_b117a, t_b3626 + t_ce421 + t_304e1),
         T::fma(
             c2,
             T::fma(
@@ -1488,39 +1485,39 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(-c2, t_4d3c1 + t_278b0, (-s2) * (t_8af90 - t_cb6e7)),
                 T::fma(
                     -t_2aa3b,
-                    t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db + t_e8904
-                        + t_3f6ca + t_288a2 + t_81142 + t_4a39b + t_0a935 + t_b50fa,
+                    t_fe615 - t_7d986 + t_ae3746 - t_5e70d + t_c8a2d + t_7d64a + t_d8543
+                        + t_be344 + t_fbfde + t_bb7ed + t_5f1ec + t_a04f2 + t_d8e88,
                     T::fma(
                         -t_e003f,
-                        t_8a988,
+                        t_ca4be,
                         T::fma(
                             -i2_xx,
-                            t_4ebc9,
+                            t_144f8,
                             T::fma(
                                 -i2_xy,
-                                t_50671,
+                                t_2c46f,
                                 T::fma(
-                                    -t_d7733,
+                                    -t_b117a,
                                     h_1b491,
                                     T::fma(
-                                        -t_d1122,
+                                        -t_05214,
                                         h_eb2c8,
                                         T::fma(
                                             i2_yz,
-                                            t_58194,
+                                            t_11732,
                                             T::fma(
                                                 i2_yy,
-                                                t_4ebc9,
+                                                t_144f8,
                                                 T::fma(
                                                     i2_xy,
-                                                    t_6693b,
+                                                    t_fd28f,
                                                     T::fma(
                                                         -a2,
-                                                        T::fma(m3, t_fba7e, t_8c254 + t_2f761),
+                                                        T::fma(m3, t_a9e54, t_a885b + t_b6e65),
                                                         T::fma(
                                                             t_2aa3b,
-                                                            t_87b8b,
-                                                            T::fma(t_e003f, t_33e7a, T::fma(-t_f1ff2, t_01dce, t_71d7d)),
+                                                            t_2005e,
+                                                            T::fma(t_e003f, t_a81fc, T::fma(-t_f1ff2, t_01dce, t_71d7d)),
                                                         ),
                                                     ),
                                                 ),
@@ -1535,41 +1532,41 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
             s2
                 * T::fma(
-                    k2 * i2_xy,
-                    t_4ebc9,
+                    h_0724d,
+                    t_144f8,
                     T::fma(
                         -a2,
-                        t_1fecd + t_51f49 + t_1d24e,
+                        t_b3626 + t_ce421 + t_304e1,
                         T::fma(
-                            -t_d7733,
+                            -t_b117a,
                             h_eb2c8,
                             T::fma(
                                 i2_yy,
-                                t_50671,
+                                t_2c46f,
                                 T::fma(
                                     t_e003f,
-                                    t_7d986 + t_5f8fc - t_81142 - t_4a39b - t_0a935 - t_b50fa
-                                        - t_288a2 - t_3f6ca - t_e8904 - t_b55db - t_ad712 - t_45748
+                                    t_7d986 + t_5e70d - t_bb7ed - t_5f1ec - t_a04f2 - t_d8e88
+                                        - t_fbfde - t_be344 - t_d8543 - t_7d64a - t_c8a2d - t_ae3746
                                         - t_fe615,
                                     T::fma(
                                         t_2aa3b,
-                                        t_8a988,
+                                        t_ca4be,
                                         T::fma(
                                             qd1,
                                             T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
                                             T::fma(
-                                                t_d1122,
+                                                t_05214,
                                                 h_1b491,
                                                 T::fma(
                                                     i2_xz,
-                                                    t_58194,
+                                                    t_11732,
                                                     T::fma(
                                                         i2_xx,
-                                                        t_6693b,
+                                                        t_fd28f,
                                                         T::fma(
                                                             -t_2aa3b,
-                                                            t_33e7a,
-                                                            T::fma(t_e003f, t_87b8b, T::fma(-t_f1ff2, t_81827, t_61b0c)),
+                                                            t_a81fc,
+                                                            T::fma(t_e003f, t_2005e, T::fma(-t_f1ff2, t_81827, t_61b0c)),
                                                         ),
                                                     ),
                                                 ),
@@ -1587,38 +1584,38 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_d7332 = T::fma(k2, t_081d5, t_b1cb2);
     let t_231d2 = T::fma(k2, t_c0e9a, s2 * h_b7757);
     let t_b6189 = T::fma(k2, t_3cf95, c2 * h_f9a2f);
-    let t_1260c = c5 * t_218b7;
-    let t_9b3af = s5 * t_63f5e;
-    let t_45cea = m4 * (t_d9355 + t_a8d3e + t_55677 + t_6d822 + t_cf8ce + t_fe5dd);
-    let t_be6b9 = m3 * T::fma(x_s3, t_fb7e7, t_d0350 + t_a8d3e + t_ba7c0 + t_cf8ce);
-    let t_b508f = c4 * t_ac225;
-    let t_67ce2 = -s4 * t_d1b59;
-    let t_04c5a = -c5 * t_d5bd6;
-    let t_290f6 = -s5 * t_c1b41;
-    let t_6569b = s4 * t_9df24;
-    let t_cf7c1 = m3 * T::fma(-y_s3, t_fb7e7, t_fac46 + t_0604f + t_6648a + t_e4290);
-    let t_4bf07 = c4 * t_453c7;
-    let t_e2f25 = T::fma(
+    let t_7d891 = c5 * t_5b6eb;
+    let t_cd74c = s5 * t_dd024;
+    let t_4163c = m4 * (t_d9355 + t_a8d3e + t_55677 + t_6d822 + t_dbea9 + t_2e80c);
+    let t_59087 = m3 * T::fma(x_s3, t_9d5e8, t_d0350 + t_a8d3e + t_ba7c0 + t_dbea9);
+    let t_a52d8 = c4 * t_8cb89;
+    let t_b78bf = -s4 * t_ee344;
+    let t_97d19 = -c5 * t_35fd9;
+    let t_eaf8a = -s5 * t_27277;
+    let t_c4ccc = s4 * t_d5ae0;
+    let t_e81e7 = m3 * T::fma(-y_s3, t_9d5e8, t_fac46 + t_0604f + t_6648a + t_323e6);
+    let t_5a8b5 = c4 * t_1e962;
+    let t_71d42 = T::fma(
         -a2,
         T::fma(
             t_e003f,
-            T::fma(t_55717, h_c1ad0, t_04c5a + t_290f6 + t_6569b - t_cf7c1 - t_4bf07),
+            T::fma(t_85fd0, h_c1ad0, t_97d19 + t_eaf8a + t_c4ccc - t_e81e7 - t_5a8b5),
             t_2aa3b
                 * T::fma(
                     m3,
-                    t_28cbe,
-                    -t_1260c - t_9b3af + t_45cea + t_be6b9 + t_b508f + t_67ce2,
+                    t_a78cb,
+                    -t_7d891 - t_cd74c + t_4163c + t_59087 + t_a52d8 + t_b78bf,
                 ),
         ),
         T::fma(
-            -t_dfbbb,
-            t_464d1,
+            -t_903ff,
+            t_2bb88,
             T::fma(
                 -i2_xz,
-                t_4ebc9,
+                t_144f8,
                 T::fma(
                     -i2_yz,
-                    t_50671,
+                    t_2c46f,
                     T::fma(
                         qd1,
                         T::fma(
@@ -1654,85 +1651,85 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_505ad = T::fma(
+    let t_d3fa3 = T::fma(
         -a3,
-        T::fma(m4, t_55717, t_04c5a + t_290f6),
+        T::fma(m4, t_85fd0, t_97d19 + t_eaf8a),
         T::fma(
-            -t_e2f25,
-            t_01ba8,
+            -t_71d42,
+            t_cd361,
             T::fma(
-                -t_dfbbb,
-                t_a25f8,
+                -t_903ff,
+                t_3e560,
                 T::fma(
                     d4,
-                    t_b508f + t_67ce2,
+                    t_a52d8 + t_b78bf,
                     T::fma(
                         c4,
-                        t_7b43d,
-                        T::fma(s4, t_50db2, m3 * T::fma(-x_s3, t_55717, y_s3 * t_28cbe)),
+                        t_30366,
+                        T::fma(s4, t_d40bb, m3 * T::fma(-x_s3, t_85fd0, y_s3 * t_a78cb)),
                     ),
                 ),
             ),
         ),
     );
-    let t_37855 = T::fma(
-        -t_505ad,
-        t_55859,
-        T::fma(-t_e2f25, t_ef03e, T::fma(-t_dfbbb, t_f0b49, t_81142 + t_4a39b)),
+    let t_14007 = T::fma(
+        -t_d3fa3,
+        t_9ffdf,
+        T::fma(-t_71d42, t_d1802, T::fma(-t_903ff, t_acd07, t_bb7ed + t_5f1ec)),
     );
-    let t_aab37 = T::fma(
-        -t_37855,
-        t_ae525,
+    let t_ed53a = T::fma(
+        -t_14007,
+        t_3d605,
         T::fma(
-            -t_505ad,
-            t_abd9e,
-            T::fma(-t_e2f25, t_804be, T::fma(-t_dfbbb, t_5d914, t_f53c0 + t_892ac)),
+            -t_d3fa3,
+            t_5b64a,
+            T::fma(-t_71d42, t_68b22, T::fma(-t_903ff, t_b6fc6, t_fc891 + t_61faf)),
         ),
     );
-    let t_35b34 = T::fma(
-        -t_aab37,
-        t_7008e,
+    let t_ac674 = T::fma(
+        -t_ed53a,
+        t_aa985,
         T::fma(
-            -t_37855,
-            t_f3a90,
+            -t_14007,
+            t_f90e6,
             T::fma(
-                -t_505ad,
-                t_d487c,
-                T::fma(-t_e2f25, t_3c1f8, T::fma(-t_dfbbb, t_65872, m_t * t_176d9)),
+                -t_d3fa3,
+                t_dcb32,
+                T::fma(-t_71d42, t_9aabb, T::fma(-t_903ff, t_e8094, m_t * t_40cb1)),
             ),
         ),
     );
-    let t_fde9f = T::fma(-t_35b34, t_1a4cb, t_2189b * t_aab37);
-    let t_5a5c4 = T::fma(
-        -t_35b34,
-        t_defd1,
-        T::fma(-t_fde9f, t_ae525, t_d361e * t_37855),
+    let t_3ce7f = T::fma(-t_ac674, t_84c39, t_c400d * t_ed53a);
+    let t_ea3ef = T::fma(
+        -t_ac674,
+        t_4ef72,
+        T::fma(-t_3ce7f, t_3d605, t_3a50c * t_14007),
     );
-    let t_3532b = T::fma(
-        -t_35b34,
-        t_05a5f,
-        T::fma(-t_fde9f, t_abd9e, T::fma(-t_5a5c4, t_55859, t_af91d * t_505ad)),
+    let t_b0f0c = T::fma(
+        -t_ac674,
+        t_643af,
+        T::fma(-t_3ce7f, t_5b64a, T::fma(-t_ea3ef, t_9ffdf, t_08f7d * t_d3fa3)),
     );
-    let t_4f44e = T::fma(
-        -t_35b34,
-        t_87609,
+    let t_99a9d = T::fma(
+        -t_ac674,
+        t_e2abb,
         T::fma(
-            -t_fde9f,
-            t_804be,
-            T::fma(-t_5a5c4, t_ef03e, T::fma(-t_3532b, t_01ba8, t_16691 * t_e2f25)),
+            -t_3ce7f,
+            t_68b22,
+            T::fma(-t_ea3ef, t_d1802, T::fma(-t_b0f0c, t_cd361, t_71e8d * t_71d42)),
         ),
     );
     // ∂q̈1/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9ea970cd
     let dqdd_dq_2 = T::fma(
-        -t_35b34,
-        t_9b429,
+        -t_ac674,
+        t_f4fd8,
         T::fma(
-            -t_fde9f,
-            t_5d914,
+            -t_3ce7f,
+            t_b6fc6,
             T::fma(
-                -t_5a5c4,
-                t_f0b49,
-                T::fma(-t_3532b, t_a25f8, T::fma(-t_4f44e, t_464d1, t_aeb7c * t_dfbbb)),
+                -t_ea3ef,
+                t_acd07,
+                T::fma(-t_b0f0c, t_3e560, T::fma(-t_99a9d, t_2bb88, t_5d901 * t_903ff)),
             ),
         ),
     );
@@ -1753,7 +1750,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_f9c58 = t_2f4c1 - t_12f84;
     let t_9efde = s5 * t_b4a2d;
     let t_e7c85 = c5 * t_af9f3;
-    let t_9812fa = t_9efde - t_e7c85;
+    let t_9812f = t_9efde - t_e7c85;
     let t_1c177 = T::fma(k2, t_a1aa6, T::fma(t_a5b74, h_01e1f, t_88c30));
     let t_ae239 = -k2 * t_8864a;
     let t_69a78 = T::fma(t_20fb2, h_01e1f, -t_d22e7 + t_ae239);
@@ -1762,20 +1759,20 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_d8362 = T::fma(-s6, t_c5e96, c6 * t_f1260);
     let t_791a0 = c4 * qd4;
     let t_afd22 = t_6765f * t_791a0;
-    let t_ad856 = s4 * t_b7b52;
-    let t_3ce2c = t_afd22 + t_ad856;
-    let t_aff98 = s6 * t_3ce2c;
+    let t_75df3 = s4 * t_adc31;
+    let t_27527 = t_afd22 + t_75df3;
+    let t_fa072 = s6 * t_27527;
     let t_bc6c8 = qd4 * t_f1260;
-    let t_fdead = c4 * t_b7b52;
-    let t_c2a87 = -t_bc6c8 + t_fdead;
-    let t_79f55 = -t_22637 - t_bbe64 - t_0f62c;
-    let t_e5447 = T::fma(-s5, t_79f55, T::fma(-c5, t_c2a87, qd5 * t_9812fa));
-    let t_dabc7 = c6 * t_e5447;
+    let t_ce89e = c4 * t_adc31;
+    let t_8d29b = -t_bc6c8 + t_ce89e;
+    let t_72eb6 = -t_22637 - t_7f1b4 - t_632e7;
+    let t_31265 = T::fma(-s5, t_72eb6, T::fma(-c5, t_8d29b, qd5 * t_9812f));
+    let t_a111d = c6 * t_31265;
     let t_c6dde = qd6 * t_d8362;
-    let t_0b1ab = T::fma(
+    let t_bc66a = T::fma(
         t_c8649,
         t_d8362,
-        T::fma(t_bbe9a, t_0f054, -t_aff98 - t_dabc7 - t_c6dde),
+        T::fma(t_bbe9a, t_0f054, -t_fa072 - t_a111d - t_c6dde),
     );
     let t_b5ae4 = T::fma(s6, t_f1260, c6 * t_c5e96);
     let t_69774 = T::fma(k2, t_dd128, -t_a84f5);
@@ -1785,37 +1782,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_436b1 = T::fma(k2, t_4596d, -t_c0070);
     let t_2cda1 = d4 * t_6765f;
     let t_3996b = T::fma(a3, t_85bd6, t_2cda1);
-    let t_d0c86 = T::fma(t_3996b, t_6765f, t_a8d3e + t_55677 + t_cf8ce);
-    let t_914a2 = s4 * t_d0c86;
-    let t_395a4 = T::fma(d4, t_03fe0, a3 * t_b0d04);
-    let t_64208 = c4 * t_395a4;
-    let t_931e7 = t_914a2 - t_64208;
-    let t_a5afb = c6 * t_931e7;
-    let t_998fc = c4 * t_d0c86;
-    let t_bd5ee = s4 * t_395a4;
-    let t_66526 = t_998fc + t_bd5ee;
+    let t_439c8 = T::fma(t_3996b, t_6765f, t_a8d3e + t_55677 + t_dbea9);
+    let t_ab0ef = s4 * t_439c8;
+    let t_a5b34 = T::fma(d4, t_0f845, a3 * t_b3d8c);
+    let t_39817 = c4 * t_a5b34;
+    let t_5e444 = t_ab0ef - t_39817;
+    let t_5c6dc = c6 * t_5e444;
+    let t_67d2e = c4 * t_439c8;
+    let t_9cc82 = s4 * t_a5b34;
+    let t_8a6c6 = t_67d2e + t_9cc82;
     let t_eba68 = -t_3996b * t_85bd6;
-    let t_9e472 = -t_0604f - t_d099c + t_eba68 - t_e4290;
-    let t_a2faa = T::fma(-s5, t_9e472, (-c5) * t_66526);
-    let t_8ef74 = -s6 * t_a2faa;
+    let t_0dc20 = -t_0604f - t_d099c + t_eba68 - t_323e6;
+    let t_62b70 = T::fma(-s5, t_0dc20, (-c5) * t_8a6c6);
+    let t_de1ba = -s6 * t_62b70;
     let t_764f6 = qd5 * t_c5e96;
-    let t_d4caf = s5 * t_c2a87;
-    let t_b607e = c5 * t_79f55;
-    let t_3f0e8 = t_764f6 - t_d4caf + t_b607e;
-    let t_12eee = t_c6dde + t_dabc7 + t_aff98;
-    let t_da666 = T::fma(
+    let t_4eb73 = s5 * t_8d29b;
+    let t_ff812 = c5 * t_72eb6;
+    let t_ff90b = t_764f6 - t_4eb73 + t_ff812;
+    let t_e8579 = t_c6dde + t_a111d + t_fa072;
+    let t_908ad = T::fma(
         -z_ct,
-        t_12eee,
+        t_e8579,
         T::fma(
             x_ct,
-            t_3f0e8,
+            t_ff90b,
             T::fma(
                 -t_0f054,
                 t_436b1,
                 T::fma(
                     -t_d8362,
                     t_5d382,
-                    T::fma(-t_b5ae4, t_69774, T::fma(d7, t_0b1ab, t_a5afb + t_8ef74)),
+                    T::fma(-t_b5ae4, t_69774, T::fma(d7, t_bc66a, t_5c6dc + t_de1ba)),
                 ),
             ),
         ),
@@ -1825,25 +1822,25 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_6b5dc = T::fma(k2, t_c0070, -t_4596d);
     let t_97db3 = y_ct * t_bbe9a;
     let t_27b08 = -t_97db3 + t_d7b2c;
-    let t_e3e17 = s5 * t_66526;
-    let t_c82d1 = c5 * t_9e472;
+    let t_f52dd = s5 * t_8a6c6;
+    let t_c753e = c5 * t_0dc20;
     let t_8438f = -qd6 * t_b5ae4;
-    let t_1cbe2 = c6 * t_3ce2c;
-    let t_d11fa = -s6 * t_e5447;
-    let t_6f973 = t_8438f + t_1cbe2 + t_d11fa;
-    let t_375f4 = T::fma(
+    let t_1b085 = c6 * t_27527;
+    let t_a346d = -s6 * t_31265;
+    let t_3eb5e = t_8438f + t_1b085 + t_a346d;
+    let t_f505a = T::fma(
         -x_ct,
-        t_6f973,
+        t_3eb5e,
         T::fma(
             y_ct,
-            t_12eee,
+            t_e8579,
             T::fma(
                 -t_0f054,
                 t_27b08,
                 T::fma(
                     -t_d8362,
                     t_6b5dc,
-                    T::fma(-t_b5ae4, t_96052, T::fma(d7, t_91b7d, -t_e3e17 + t_c82d1)),
+                    T::fma(-t_b5ae4, t_96052, T::fma(d7, t_91b7d, -t_f52dd + t_c753e)),
                 ),
             ),
         ),
@@ -1865,19 +1862,19 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_456fe = i_t_xy * t_c8649;
     let t_39de7 = i6_xy * t_c8649;
     let t_60724 = t_4e288 + t_dc596 - t_456fe - t_39de7;
-    let t_3bba0 = T::fma(z_s6, t_0b1ab, t_a5afb + t_8ef74);
-    let t_808ff = T::fma(
-        -t_3bba0,
+    let t_e66fd = T::fma(z_s6, t_bc66a, t_5c6dc + t_de1ba);
+    let t_518a0 = T::fma(
+        -t_e66fd,
         h_335d7,
         T::fma(
             h_d902c,
-            t_12eee,
+            t_e8579,
             T::fma(
                 h_adf24,
-                t_3f0e8,
+                t_ff90b,
                 T::fma(
                     h_51ddb,
-                    t_6f973,
+                    t_3eb5e,
                     T::fma(
                         t_b5ae4,
                         t_60724,
@@ -1887,7 +1884,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                             T::fma(
                                 t_0f054,
                                 t_20886,
-                                m_t * T::fma(y_ct, t_375f4, h_c6546 * t_da666),
+                                m_t * T::fma(y_ct, t_f505a, h_c6546 * t_908ad),
                             ),
                         ),
                     ),
@@ -1895,29 +1892,29 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_81bb9 = T::fma(
+    let t_a5fea = T::fma(
         t_c8649,
         t_b5ae4,
-        T::fma(t_0bf09, t_0f054, t_8438f + t_1cbe2 + t_d11fa),
+        T::fma(t_0bf09, t_0f054, t_8438f + t_1b085 + t_a346d),
     );
     let t_fde8c = -t_97db3 + t_526d6;
     let t_5ed85 = T::fma(k2, t_a84f5, -t_dd128);
     let t_72223 = T::fma(k2, t_92bc3, -t_9826a);
-    let t_c565b = c6 * t_a2faa;
-    let t_5b963 = s6 * t_931e7;
-    let t_90aec = T::fma(
+    let t_8009e = c6 * t_62b70;
+    let t_3ba62 = s6 * t_5e444;
+    let t_38a03 = T::fma(
         -y_ct,
-        t_3f0e8,
+        t_ff90b,
         T::fma(
             z_ct,
-            t_6f973,
+            t_3eb5e,
             T::fma(
                 -t_0f054,
                 t_72223,
                 T::fma(
                     -t_d8362,
                     t_5ed85,
-                    T::fma(-t_b5ae4, t_fde8c, T::fma(d7, t_81bb9, t_c565b + t_5b963)),
+                    T::fma(-t_b5ae4, t_fde8c, T::fma(d7, t_a5fea, t_8009e + t_3ba62)),
                 ),
             ),
         ),
@@ -1939,19 +1936,19 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         t_73e93,
         T::fma(-k2, t_65be8, -t_1449e - t_165ad + t_331cd + t_eac7d),
     );
-    let t_eeb40 = T::fma(z_s6, t_81bb9, t_c565b + t_5b963);
-    let t_53054 = T::fma(
-        t_eeb40,
+    let t_5a356 = T::fma(z_s6, t_a5fea, t_8009e + t_3ba62);
+    let t_ead7c = T::fma(
+        t_5a356,
         h_335d7,
         T::fma(
             h_51ddb,
-            t_12eee,
+            t_e8579,
             T::fma(
                 h_f3d40,
-                t_3f0e8,
+                t_ff90b,
                 T::fma(
                     h_e32c6,
-                    t_6f973,
+                    t_3eb5e,
                     T::fma(
                         t_b5ae4,
                         t_58f6f,
@@ -1961,7 +1958,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                             T::fma(
                                 t_0f054,
                                 t_51af1,
-                                m_t * T::fma(-x_ct, t_375f4, h_c95d4 * t_90aec),
+                                m_t * T::fma(-x_ct, t_f505a, h_c95d4 * t_38a03),
                             ),
                         ),
                     ),
@@ -1969,33 +1966,33 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_9faf4 = t_d4caf - t_764f6 - t_b607e;
-    let t_25aea = T::fma(
+    let t_c3e35 = t_4eb73 - t_764f6 - t_ff812;
+    let t_20c61 = T::fma(
         i5_xz,
-        t_3ce2c,
+        t_27527,
         T::fma(
             i5_xy,
-            t_9faf4,
+            t_c3e35,
             T::fma(
                 i5_xx,
-                t_e5447,
+                t_31265,
                 T::fma(
                     -s6,
-                    t_53054,
+                    t_ead7c,
                     T::fma(
                         c6,
-                        t_808ff,
+                        t_518a0,
                         T::fma(
                             t_69a78,
                             t_f1260,
-                            T::fma(t_9812fa, t_1c177, t_c5e96 * t_f9c58),
+                            T::fma(t_9812f, t_1c177, t_c5e96 * t_f9c58),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_c5824 = m_t * T::fma(-x_ct, t_da666, y_ct * t_90aec);
+    let t_5be3d = m_t * T::fma(-x_ct, t_908ad, y_ct * t_38a03);
     let t_85fe3 = t_4e288 + t_dc596 - t_3edeb - t_8d8e3;
     let t_4ae85 = t_0f054 * t_85fe3;
     let t_2543f = h_60be2 * t_0bf09;
@@ -2014,9 +2011,9 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         T::fma(-k2, t_17ba5, -t_8705d - t_cacaa - t_1ab38 - t_b80eb),
     );
     let t_0b873 = t_b5ae4 * t_8e84c;
-    let t_356ee = h_da661 * t_6f973;
-    let t_d4466 = h_6b412 * t_3f0e8;
-    let t_6861e = h_3d01b * t_12eee;
+    let t_6e9a6 = h_da661 * t_3eb5e;
+    let t_8a3ed = h_6b412 * t_ff90b;
+    let t_d1a3e = h_3d01b * t_e8579;
     let t_8a96b = h_49366 * t_a5b74;
     let t_dbbfe = -k2 * t_88c30;
     let t_21e71 = t_8a96b - t_a1aa6 + t_dbbfe;
@@ -2024,54 +2021,54 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_6e441 = t_12f84 - t_5f7d7;
     let t_95e97 = k2 * t_c7e6b;
     let t_a89c5 = T::fma(t_3def5, h_49366, t_70ddf + t_95e97);
-    let t_be711 = T::fma(
+    let t_4bc2a = T::fma(
         i5_yz,
-        t_3ce2c,
+        t_27527,
         T::fma(
             i5_yy,
-            t_9faf4,
+            t_c3e35,
             T::fma(
                 i5_xy,
-                t_e5447,
+                t_31265,
                 T::fma(
                     t_a89c5,
                     t_f1260,
                     T::fma(
                         t_6e441,
-                        t_9812fa,
+                        t_9812f,
                         T::fma(
                             t_c5e96,
                             t_21e71,
-                            t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
-                                + t_6861e,
+                            t_5be3d + t_4ae85 + t_d8c25 + t_0b873 + t_6e9a6 + t_8a3ed
+                                + t_d1a3e,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_9ff4e = -t_afd22 - t_ad856;
-    let t_73189 = T::fma(
+    let t_9f721 = -t_afd22 - t_75df3;
+    let t_45a67 = T::fma(
         z_s4,
-        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_fdead)),
-        t_64208 - t_914a2,
+        T::fma(t_a078e, t_af9f3, T::fma(-t_5ac7d, t_f1260, t_bc6c8 - t_ce89e)),
+        t_39817 - t_ab0ef,
     );
-    let t_cb480 = T::fma(
-        -t_73189,
+    let t_04028 = T::fma(
+        -t_45a67,
         h_379a8,
         T::fma(
             i4_xz,
-            t_79f55,
+            t_72eb6,
             T::fma(
                 i4_xy,
-                t_9ff4e,
+                t_9f721,
                 T::fma(
                     i4_xx,
-                    t_c2a87,
+                    t_8d29b,
                     T::fma(
                         s5,
-                        t_be711,
-                        T::fma(-c5, t_25aea, T::fma(t_50cbc, t_af9f3, t_9a215 * t_6765f)),
+                        t_4bc2a,
+                        T::fma(-c5, t_20c61, T::fma(t_50cbc, t_af9f3, t_9a215 * t_6765f)),
                     ),
                 ),
             ),
@@ -2083,92 +2080,92 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_7da61 = -k2 * t_ff842;
     let t_fe278 = T::fma(c4, t_6a2a5 - t_675ba + t_7da61, s4 * t_a1fec);
     let t_cb8b2 = T::fma(-k2, t_70ddf, T::fma(t_3def5, h_f3ca8, -t_c7e6b));
-    let t_c00f7 = -t_9812fa * t_cb8b2;
+    let t_c00f7 = -t_9812f * t_cb8b2;
     let t_88742 = T::fma(k2, t_d22e7, T::fma(t_20fb2, h_f3ca8, t_8864a));
     let t_24257 = -t_c5e96 * t_88742;
     let t_cd25f = k2 * t_5cbf27;
     let t_85be0 = T::fma(t_25616, h_eb9b3, t_4fd99 + t_cd25f);
-    let t_feb61 = -s6 * t_808ff;
-    let t_cd2a6 = -i5_zz * t_3ce2c;
-    let t_ab017 = -i5_yz * t_9faf4;
-    let t_24c5a = -i5_xz * t_e5447;
-    let t_e9097 = -c6 * t_53054;
-    let t_d700e = T::fma(
+    let t_c942d = -s6 * t_518a0;
+    let t_8edc0 = -i5_zz * t_27527;
+    let t_e3b7e = -i5_yz * t_c3e35;
+    let t_51ad6 = -i5_xz * t_31265;
+    let t_33747 = -c6 * t_ead7c;
+    let t_1dd8a = T::fma(
         z_s4,
-        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_ad856)),
-        t_998fc + t_bd5ee,
+        T::fma(t_25616, t_af9f3, T::fma(t_5ac7d, t_b4a2d, -t_afd22 - t_75df3)),
+        t_67d2e + t_9cc82,
     );
-    let t_8257a = T::fma(
-        t_d700e,
+    let t_07b3d = T::fma(
+        t_1dd8a,
         h_379a8,
         T::fma(
             i4_yz,
-            t_79f55,
+            t_72eb6,
             T::fma(
                 i4_yy,
-                t_9ff4e,
+                t_9f721,
                 T::fma(
                     i4_xy,
-                    t_c2a87,
+                    t_8d29b,
                     T::fma(
                         t_85be0,
                         t_af9f3,
                         T::fma(
                             t_fe278,
                             t_6765f,
-                            t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
-                                + t_e9097,
+                            t_c00f7 + t_24257 + t_c942d + t_8edc0 + t_e3b7e + t_51ad6
+                                + t_33747,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_41018 = T::fma(m6, t_eeb40, m_t * t_90aec);
-    let t_6bef3 = T::fma(m6, t_3bba0, m_t * t_da666);
-    let t_8d7b0 = T::fma(m5, t_a2faa, T::fma(-s6, t_6bef3, c6 * t_41018));
-    let t_6d82c = T::fma(
+    let t_4f630 = T::fma(m6, t_5a356, m_t * t_38a03);
+    let t_b74d3 = T::fma(m6, t_e66fd, m_t * t_908ad);
+    let t_d30c8 = T::fma(m5, t_62b70, T::fma(-s6, t_b74d3, c6 * t_4f630));
+    let t_3e93c = T::fma(
         m5,
-        t_e3e17 - t_c82d1,
-        T::fma(-m_t, t_375f4, (-m6) * T::fma(z_s6, t_91b7d, -t_e3e17 + t_c82d1)),
+        t_f52dd - t_c753e,
+        T::fma(-m_t, t_f505a, (-m6) * T::fma(z_s6, t_91b7d, -t_f52dd + t_c753e)),
     );
-    let t_a8346 = T::fma(m4, t_d700e, T::fma(s5, t_6d82c, (-c5) * t_8d7b0));
-    let t_0d2c8 = -s4 * t_a8346;
-    let t_54919 = T::fma(
+    let t_60601 = T::fma(m4, t_1dd8a, T::fma(s5, t_3e93c, (-c5) * t_d30c8));
+    let t_99706 = -s4 * t_60601;
+    let t_c3c2f = T::fma(
         m4,
-        t_73189,
-        T::fma(-c6, t_6bef3, T::fma(-m5, t_931e7, (-s6) * t_41018)),
+        t_45a67,
+        T::fma(-c6, t_b74d3, T::fma(-m5, t_5e444, (-s6) * t_4f630)),
     );
-    let t_4a910 = -c4 * t_54919;
-    let t_764ee = t_0d2c8 + t_4a910;
-    let t_ca413 = T::fma(y_s3, t_f81db, x_s3 * t_f7d87);
-    let t_1c453 = T::fma(
-        t_ca413,
+    let t_bf80e = -c4 * t_c3c2f;
+    let t_789e9 = t_99706 + t_bf80e;
+    let t_1e619 = T::fma(y_s3, t_5b784, x_s3 * t_a7f65);
+    let t_78013 = T::fma(
+        t_1e619,
         h_ced8d,
         T::fma(
             i3_xy,
-            t_79f55,
+            t_72eb6,
             T::fma(
                 i3_xx,
-                t_b7b52,
+                t_adc31,
                 T::fma(
                     d4,
-                    t_764ee,
+                    t_789e9,
                     T::fma(
                         -s4,
-                        t_8257a,
+                        t_07b3d,
                         T::fma(
                             c4,
-                            t_cb480,
+                            t_04028,
                             T::fma(
                                 -t_fbe90,
                                 t_85bd6,
                                 T::fma(
                                     t_28dcf,
                                     t_6765f,
-                                    t_23642 + t_7b82f - t_a9079 + t_44ddd + t_004cd + t_019b7
-                                        + t_450b2 - t_58bee - t_85d72 - t_a7a1a - t_8670b - t_6bb39
-                                        - t_d3438 - t_95421,
+                                    t_23642 + t_7b82f - t_a9079 + t_24012 + t_f67f3 + t_a6119
+                                        + t_00a82 - t_54dbe - t_c9966 - t_b81f5 - t_422c5 - t_eb640
+                                        - t_66a7e - t_95421,
                                 ),
                             ),
                         ),
@@ -2187,123 +2184,123 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         T::fma(qd3, h_aeb58, -t_22949 + t_9509f - t_daa09),
     );
     let t_6b0df = t_6765f * t_e65a1;
-    let t_797c5 = h_0bbc3 * t_79f55;
+    let t_90753 = h_0bbc3 * t_72eb6;
     let t_a7ef3 = t_18675 - t_b4d08;
     let t_9a8b0 = qd1 * t_72743 * t_a7ef3;
     let t_7f7dd = -i3_yz * t_85bd6;
     let t_1cbd0 = t_85bd6 * (t_a03e1 + t_7f7dd);
-    let t_6078e = c5 * t_be711;
-    let t_d01ca = s5 * t_25aea;
-    let t_e7f50 = i4_xz * t_c2a87;
-    let t_91ffd = i4_yz * t_9ff4e;
-    let t_cd66a = a3 * t_764ee;
-    let t_4816e = h_fc24e * t_ca413;
-    let t_77107 = T::fma(m3, t_ca413, t_0d2c8 + t_4a910);
-    let t_9de13 = T::fma(
+    let t_7d1b4 = c5 * t_4bc2a;
+    let t_4a31c = s5 * t_20c61;
+    let t_93cae = i4_xz * t_8d29b;
+    let t_8be36 = i4_yz * t_9f721;
+    let t_9890f = a3 * t_789e9;
+    let t_759ce = h_fc24e * t_1e619;
+    let t_33184 = T::fma(m3, t_1e619, t_99706 + t_bf80e);
+    let t_c2329 = T::fma(
         -c2,
         T::fma(
             t_e003f,
-            t_1c453,
+            t_78013,
             t_2aa3b
                 * T::fma(
                     -k2,
-                    t_e8904,
-                    t_7d986 + t_5f8fc - t_288a2 - t_3f6ca - t_b55db - t_ad712 - t_45748
-                        - t_fe615 + t_1cbd0 + t_6078e + t_d01ca + t_cd66a + t_4816e
-                        - t_91ffd - t_e7f50 - t_9a8b0 - t_797c5 - t_6b0df,
+                    t_d8543,
+                    t_7d986 + t_5e70d - t_fbfde - t_be344 - t_7d64a - t_c8a2d - t_ae3746
+                        - t_fe615 + t_1cbd0 + t_7d1b4 + t_4a31c + t_9890f + t_759ce
+                        - t_8be36 - t_93cae - t_9a8b0 - t_90753 - t_6b0df,
                 ),
         ),
         T::fma(
             -a1,
-            t_77107,
+            t_33184,
             s2
                 * T::fma(
                     -a2,
-                    t_77107,
+                    t_33184,
                     T::fma(
                         t_e003f,
                         T::fma(
                             k2,
-                            t_e8904,
-                            t_fe615 - t_7d986 + t_45748 - t_5f8fc + t_ad712 + t_b55db
-                                + t_3f6ca + t_288a2 + t_6b0df + t_797c5 + t_9a8b0 - t_1cbd0
-                                - t_6078e - t_d01ca + t_e7f50 + t_91ffd - t_cd66a - t_4816e,
+                            t_d8543,
+                            t_fe615 - t_7d986 + t_ae3746 - t_5e70d + t_c8a2d + t_7d64a
+                                + t_be344 + t_fbfde + t_6b0df + t_90753 + t_9a8b0 - t_1cbd0
+                                - t_7d1b4 - t_4a31c + t_93cae + t_8be36 - t_9890f - t_759ce,
                         ),
-                        t_2aa3b * t_1c453,
+                        t_2aa3b * t_78013,
                     ),
                 ),
         ),
     );
-    let t_2af2d = c4 * t_a8346;
-    let t_34b42 = -s4 * t_54919;
+    let t_c4fe8 = c4 * t_60601;
+    let t_094b1 = -s4 * t_c3c2f;
     let t_2da89 = T::fma(k2, t_884db, -t_51388);
-    let t_8fb08 = T::fma(
+    let t_51150 = T::fma(
         t_2da89,
         t_85bd6,
-        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_a8d3e + t_cf8ce),
+        T::fma(y_s3 * t_b7ded, t_0128c * t_0128c, t_a8d3e + t_dbea9),
     );
-    let t_febc7 = -c5 * t_6d82c;
-    let t_68d1c = -s5 * t_8d7b0;
+    let t_5d262 = -c5 * t_3e93c;
+    let t_3431b = -s5 * t_d30c8;
     let t_aa511 = z_s4 * T::fma(k2 * s4, t_a078e, (-k2 * c4) * t_25616);
-    let t_7ffb3 = m4 * T::fma(t_6765f, t_aa511, -t_0604f - t_d099c + t_eba68 - t_e4290);
+    let t_dd4d1 = m4 * T::fma(t_6765f, t_aa511, -t_0604f - t_d099c + t_eba68 - t_323e6);
     let t_781ce = T::fma(k2, t_51388, -t_884db);
-    let t_ddf54 = T::fma(
+    let t_2c3ad = T::fma(
         -x_s3 * t_b7ded,
         t_5c386 * t_5c386,
-        T::fma(-t_781ce, t_6765f, -t_0604f - t_e4290),
+        T::fma(-t_781ce, t_6765f, -t_0604f - t_323e6),
     );
-    let t_c9ad5 = T::fma(
-        -t_9de13,
-        t_464d1,
+    let t_b1622 = T::fma(
+        -t_c2329,
+        t_2bb88,
         (-a2)
             * T::fma(
                 t_e003f,
                 T::fma(
                     m3,
-                    t_ddf54,
-                    t_4bf07 - t_6569b + t_cf7c1 + t_febc7 + t_68d1c + t_7ffb3,
+                    t_2c3ad,
+                    t_5a8b5 - t_c4ccc + t_e81e7 + t_5d262 + t_3431b + t_dd4d1,
                 ),
                 t_2aa3b
                     * T::fma(
                         m3,
-                        t_8fb08,
-                        t_1260c + t_9b3af + t_2af2d + t_34b42 - t_be6b9 - t_45cea,
+                        t_51150,
+                        t_7d891 + t_cd74c + t_c4fe8 + t_094b1 - t_59087 - t_4163c,
                     ),
             ),
     );
     let t_c107e = T::fma(-k2, t_056a3, T::fma(h_8611a, t_85bd6, -t_f5b8b));
     let t_54fcd = T::fma(k2, t_1746b, T::fma(h_8611a, t_6765f, t_4f791));
-    let t_3d82a = T::fma(
+    let t_8425d = T::fma(
         -a3,
-        t_febc7 + t_68d1c + t_7ffb3,
+        t_5d262 + t_3431b + t_dd4d1,
         T::fma(
             -i3_xz,
-            t_b7b52,
+            t_adc31,
             T::fma(
                 -i3_yz,
-                t_79f55,
+                t_72eb6,
                 T::fma(
-                    -t_c9ad5,
-                    t_01ba8,
+                    -t_b1622,
+                    t_cd361,
                     T::fma(
-                        -t_9de13,
-                        t_a25f8,
+                        -t_c2329,
+                        t_3e560,
                         T::fma(
                             d4,
-                            t_2af2d + t_34b42,
+                            t_c4fe8 + t_094b1,
                             T::fma(
                                 c4,
-                                t_8257a,
+                                t_07b3d,
                                 T::fma(
                                     s4,
-                                    t_cb480,
+                                    t_04028,
                                     T::fma(
                                         -t_54fcd,
                                         t_6765f,
                                         T::fma(
                                             t_c107e,
                                             t_85bd6,
-                                            m3 * T::fma(-x_s3, t_ddf54, y_s3 * t_8fb08),
+                                            m3 * T::fma(-x_s3, t_2c3ad, y_s3 * t_51150),
                                         ),
                                     ),
                                 ),
@@ -2315,193 +2312,193 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_3c852 = t_daa09 - t_9509f;
-    let t_d6ad0 = T::fma(
+    let t_cc4f5 = T::fma(
         -i4_zz,
-        t_79f55,
+        t_72eb6,
         T::fma(
-            -t_3d82a,
-            t_55859,
+            -t_8425d,
+            t_9ffdf,
             T::fma(
-                -t_c9ad5,
-                t_ef03e,
+                -t_b1622,
+                t_d1802,
                 T::fma(
-                    -t_9de13,
-                    t_f0b49,
+                    -t_c2329,
+                    t_acd07,
                     T::fma(
                         t_3c852,
                         t_6765f,
-                        t_6078e + t_d01ca - t_91ffd - t_e7f50 - t_9a8b0,
+                        t_7d1b4 + t_4a31c - t_8be36 - t_93cae - t_9a8b0,
                     ),
                 ),
             ),
         ),
     );
     let t_03574 = t_5f7d7 - t_2f4c1;
-    let t_1f9c6 = T::fma(
-        -t_d6ad0,
-        t_ae525,
+    let t_e721b = T::fma(
+        -t_cc4f5,
+        t_3d605,
         T::fma(
-            -t_3d82a,
-            t_abd9e,
+            -t_8425d,
+            t_5b64a,
             T::fma(
-                -t_c9ad5,
-                t_804be,
+                -t_b1622,
+                t_68b22,
                 T::fma(
-                    -t_9de13,
-                    t_5d914,
+                    -t_c2329,
+                    t_b6fc6,
                     T::fma(
                         -t_03574,
                         t_f1260,
-                        t_c00f7 + t_24257 + t_feb61 + t_cd2a6 + t_ab017 + t_24c5a
-                            + t_e9097,
+                        t_c00f7 + t_24257 + t_c942d + t_8edc0 + t_e3b7e + t_51ad6
+                            + t_33747,
                     ),
                 ),
             ),
         ),
     );
-    let t_76ba4 = T::fma(
-        -t_1f9c6,
-        t_7008e,
+    let t_3d49f = T::fma(
+        -t_e721b,
+        t_aa985,
         T::fma(
-            -t_d6ad0,
-            t_f3a90,
+            -t_cc4f5,
+            t_f90e6,
             T::fma(
-                -t_3d82a,
-                t_d487c,
+                -t_8425d,
+                t_dcb32,
                 T::fma(
-                    -t_c9ad5,
-                    t_3c1f8,
+                    -t_b1622,
+                    t_9aabb,
                     T::fma(
-                        -t_9de13,
-                        t_65872,
-                        t_c5824 + t_4ae85 + t_d8c25 + t_0b873 + t_356ee + t_d4466
-                            + t_6861e,
+                        -t_c2329,
+                        t_e8094,
+                        t_5be3d + t_4ae85 + t_d8c25 + t_0b873 + t_6e9a6 + t_8a3ed
+                            + t_d1a3e,
                     ),
                 ),
             ),
         ),
     );
-    let t_28b99 = T::fma(-t_76ba4, t_1a4cb, t_2189b * t_1f9c6);
-    let t_f135c = T::fma(
-        -t_76ba4,
-        t_defd1,
-        T::fma(-t_28b99, t_ae525, t_d361e * t_d6ad0),
+    let t_67a63 = T::fma(-t_3d49f, t_84c39, t_c400d * t_e721b);
+    let t_2273a = T::fma(
+        -t_3d49f,
+        t_4ef72,
+        T::fma(-t_67a63, t_3d605, t_3a50c * t_cc4f5),
     );
-    let t_17ebc = T::fma(
-        -t_76ba4,
-        t_05a5f,
-        T::fma(-t_28b99, t_abd9e, T::fma(-t_f135c, t_55859, t_af91d * t_3d82a)),
+    let t_4fcb1 = T::fma(
+        -t_3d49f,
+        t_643af,
+        T::fma(-t_67a63, t_5b64a, T::fma(-t_2273a, t_9ffdf, t_08f7d * t_8425d)),
     );
-    let t_b1a6e = T::fma(
-        -t_76ba4,
-        t_87609,
+    let t_ee68b = T::fma(
+        -t_3d49f,
+        t_e2abb,
         T::fma(
-            -t_28b99,
-            t_804be,
-            T::fma(-t_f135c, t_ef03e, T::fma(-t_17ebc, t_01ba8, t_16691 * t_c9ad5)),
+            -t_67a63,
+            t_68b22,
+            T::fma(-t_2273a, t_d1802, T::fma(-t_4fcb1, t_cd361, t_71e8d * t_b1622)),
         ),
     );
     // ∂q̈1/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e9e0a7b6
     let dqdd_dq_3 = T::fma(
-        -t_76ba4,
-        t_9b429,
+        -t_3d49f,
+        t_f4fd8,
         T::fma(
-            -t_28b99,
-            t_5d914,
+            -t_67a63,
+            t_b6fc6,
             T::fma(
-                -t_f135c,
-                t_f0b49,
-                T::fma(-t_17ebc, t_a25f8, T::fma(-t_b1a6e, t_464d1, t_aeb7c * t_9de13)),
+                -t_2273a,
+                t_acd07,
+                T::fma(-t_4fcb1, t_3e560, T::fma(-t_ee68b, t_2bb88, t_5d901 * t_c2329)),
             ),
         ),
     );
     let t_f9be4 = t_a078e * t_5cf5a;
     let t_78ff0 = t_25616 * t_27652;
-    let t_44137 = -t_55942 + t_b6ff6 - t_c0894;
-    let t_1b0f5 = i4_yz * t_44137;
+    let t_b9c7a = -t_55942 + t_1d8f3 - t_a9997;
+    let t_6b8db = i4_yz * t_b9c7a;
     let t_a021c = c5 * t_a078e;
     let t_9120d = T::fma(s6, t_25616, (-c6) * t_a021c);
     let t_9a969 = -qd6 * t_9120d;
-    let t_a6b6f = c6 * t_c0925;
+    let t_1b570 = c6 * t_177e5;
     let t_86aea = s5 * t_a078e;
-    let t_d242a = T::fma(-c5, t_d5eb7, qd5 * t_86aea);
-    let t_b29b7 = -s6 * t_d242a;
-    let t_5c952 = T::fma(
+    let t_b8734 = T::fma(-c5, t_e2740, qd5 * t_86aea);
+    let t_18a75 = -s6 * t_b8734;
+    let t_54a65 = T::fma(
         t_c8649,
         t_9120d,
-        T::fma(-t_0bf09, t_86aea, t_9a969 + t_a6b6f + t_b29b7),
+        T::fma(-t_0bf09, t_86aea, t_9a969 + t_1b570 + t_18a75),
     );
     let t_192e5 = T::fma(s6, t_a021c, c6 * t_25616);
-    let t_23ba7 = t_511f8 - t_8b303;
-    let t_d7570 = c5 * t_23ba7;
-    let t_05920 = -c6 * t_d7570;
-    let t_ff972 = s6 * t_b78ea;
-    let t_affce = t_9a969 + t_a6b6f + t_b29b7;
+    let t_4c649 = t_b87bc - t_62e42;
+    let t_5bb36 = c5 * t_4c649;
+    let t_db05f = -c6 * t_5bb36;
+    let t_31827 = s6 * t_7dbeb;
+    let t_49897 = t_9a969 + t_1b570 + t_18a75;
     let t_9dc1e = qd5 * t_a021c;
-    let t_1a16c = s5 * t_d5eb7;
-    let t_635bb = -t_9dc1e - t_1a16c;
-    let t_eb468 = T::fma(
+    let t_3a6e1 = s5 * t_e2740;
+    let t_5a71d = -t_9dc1e - t_3a6e1;
+    let t_b549b = T::fma(
         -y_ct,
-        t_635bb,
+        t_5a71d,
         T::fma(
             z_ct,
-            t_affce,
+            t_49897,
             T::fma(
                 t_72223,
                 t_86aea,
                 T::fma(
                     -t_5ed85,
                     t_192e5,
-                    T::fma(-t_fde8c, t_9120d, T::fma(d7, t_5c952, t_05920 + t_ff972)),
+                    T::fma(-t_fde8c, t_9120d, T::fma(d7, t_54a65, t_db05f + t_31827)),
                 ),
             ),
         ),
     );
-    let t_88ded = c6 * t_d242a;
-    let t_8677c = s6 * t_c0925;
+    let t_e142e = c6 * t_b8734;
+    let t_a5a95 = s6 * t_177e5;
     let t_5e144 = qd6 * t_192e5;
-    let t_6eef3 = T::fma(
+    let t_3606d = T::fma(
         t_c8649,
         t_192e5,
-        T::fma(-t_bbe9a, t_86aea, -t_88ded - t_8677c - t_5e144),
+        T::fma(-t_bbe9a, t_86aea, -t_e142e - t_a5a95 - t_5e144),
     );
-    let t_2204f = c6 * t_b78ea;
-    let t_0148b = s6 * t_d7570;
-    let t_05137 = t_5e144 + t_8677c + t_88ded;
-    let t_8e0f2 = T::fma(
+    let t_2e566 = c6 * t_7dbeb;
+    let t_d8e72 = s6 * t_5bb36;
+    let t_bd1b6 = t_5e144 + t_a5a95 + t_e142e;
+    let t_56f0b = T::fma(
         -z_ct,
-        t_05137,
+        t_bd1b6,
         T::fma(
             x_ct,
-            t_635bb,
+            t_5a71d,
             T::fma(
                 t_436b1,
                 t_86aea,
                 T::fma(
                     -t_5d382,
                     t_192e5,
-                    T::fma(-t_69774, t_9120d, T::fma(d7, t_6eef3, t_2204f + t_0148b)),
+                    T::fma(-t_69774, t_9120d, T::fma(d7, t_3606d, t_2e566 + t_d8e72)),
                 ),
             ),
         ),
     );
-    let t_9f1d2 = m_t * T::fma(-x_ct, t_8e0f2, y_ct * t_eb468);
+    let t_0c7d2 = m_t * T::fma(-x_ct, t_56f0b, y_ct * t_b549b);
     let t_bca78 = c5 * t_21e71;
     let t_54fa4 = t_f10a9 * t_192e5;
     let t_48233 = t_8e84c * t_9120d;
-    let t_4ab06 = h_da661 * t_affce;
-    let t_dd6da = h_6b412 * t_635bb;
-    let t_9e12c = h_3d01b * t_05137;
-    let t_26483 = t_9dc1e + t_1a16c;
-    let t_ee30c = T::fma(
+    let t_9db2f = h_da661 * t_49897;
+    let t_26c59 = h_6b412 * t_5a71d;
+    let t_baec7 = h_3d01b * t_bd1b6;
+    let t_15d55 = t_9dc1e + t_3a6e1;
+    let t_13e0a = T::fma(
         i5_yy,
-        t_26483,
+        t_15d55,
         T::fma(
             i5_xy,
-            t_d242a,
+            t_b8734,
             T::fma(
                 i5_yz,
-                t_c0925,
+                t_177e5,
                 T::fma(
                     t_25616,
                     t_a89c5,
@@ -2512,46 +2509,46 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                             t_3edeb - t_4e288 + t_8d8e3 - t_dc596 + t_12f84 - t_5f7d7,
                             -t_bca78,
                         ),
-                        t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
+                        t_0c7d2 + t_54fa4 + t_48233 + t_9db2f + t_26c59 + t_baec7,
                     ),
                 ),
             ),
         ),
     );
-    let t_01a4d = c5 * t_ee30c;
+    let t_7123c = c5 * t_13e0a;
     let t_4f06b = c5 * t_f9c58;
     let t_a2bc7 = s5 * t_1c177;
     let t_c7839 = T::fma(-k2 * t_0bf09, t_9120d, (-k2 * t_bbe9a) * t_192e5);
-    let t_02a9b = T::fma(
+    let t_78ad2 = T::fma(
         -x_ct,
-        t_affce,
+        t_49897,
         T::fma(
             y_ct,
-            t_05137,
+            t_bd1b6,
             T::fma(
                 -t_6b5dc,
                 t_192e5,
                 T::fma(
                     -t_96052,
                     t_9120d,
-                    T::fma(s5, T::fma(t_a078e, t_27b08, t_8b303 - t_511f8), d7 * t_c7839),
+                    T::fma(s5, T::fma(t_a078e, t_27b08, t_62e42 - t_b87bc), d7 * t_c7839),
                 ),
             ),
         ),
     );
-    let t_1cb98 = T::fma(z_s6, t_6eef3, t_2204f + t_0148b);
-    let t_7e98a = T::fma(
-        -t_1cb98,
+    let t_5da1f = T::fma(z_s6, t_3606d, t_2e566 + t_d8e72);
+    let t_c7920 = T::fma(
+        -t_5da1f,
         h_335d7,
         T::fma(
             h_d902c,
-            t_05137,
+            t_bd1b6,
             T::fma(
                 h_adf24,
-                t_635bb,
+                t_5a71d,
                 T::fma(
                     h_51ddb,
-                    t_affce,
+                    t_49897,
                     T::fma(
                         t_60724,
                         t_9120d,
@@ -2565,7 +2562,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                     T::fma(k2, t_cacaa, t_17ba5 + t_e59ed - t_7880b - t_78278),
                                 ),
                                 t_86aea,
-                                m_t * T::fma(y_ct, t_02a9b, h_c6546 * t_8e0f2),
+                                m_t * T::fma(y_ct, t_78ad2, h_c6546 * t_56f0b),
                             ),
                         ),
                     ),
@@ -2573,19 +2570,19 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_021a1 = T::fma(z_s6, t_5c952, t_05920 + t_ff972);
-    let t_94383 = T::fma(
-        t_021a1,
+    let t_c3c83 = T::fma(z_s6, t_54a65, t_db05f + t_31827);
+    let t_9bd26 = T::fma(
+        t_c3c83,
         h_335d7,
         T::fma(
             h_51ddb,
-            t_05137,
+            t_bd1b6,
             T::fma(
                 h_f3d40,
-                t_635bb,
+                t_5a71d,
                 T::fma(
                     h_e32c6,
-                    t_affce,
+                    t_49897,
                     T::fma(
                         t_58f6f,
                         t_9120d,
@@ -2599,7 +2596,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                     T::fma(-k2, t_0ca32, -t_d4e3b - t_1bcf1 - t_7dd5a - t_5934e),
                                 ),
                                 t_86aea,
-                                m_t * T::fma(-x_ct, t_02a9b, h_c95d4 * t_eb468),
+                                m_t * T::fma(-x_ct, t_78ad2, h_c95d4 * t_b549b),
                             ),
                         ),
                     ),
@@ -2607,97 +2604,97 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_50fe5 = T::fma(
+    let t_6301f = T::fma(
         i5_xy,
-        t_26483,
+        t_15d55,
         T::fma(
             i5_xx,
-            t_d242a,
+            t_b8734,
             T::fma(
                 -s6,
-                t_94383,
+                t_9bd26,
                 T::fma(
                     c6,
-                    t_7e98a,
+                    t_c7920,
                     T::fma(
                         i5_xz,
-                        t_c0925,
+                        t_177e5,
                         T::fma(t_25616, t_69a78, t_a078e * (-t_4f06b + t_a2bc7)),
                     ),
                 ),
             ),
         ),
     );
-    let t_0a37c = s5 * t_50fe5;
-    let t_2cca1 = i4_xz * t_d5eb7;
-    let t_93b9c = T::fma(m6, t_021a1, m_t * t_eb468);
-    let t_9f812 = T::fma(m6, t_1cb98, m_t * t_8e0f2);
-    let t_6e794 = T::fma(-s6, t_9f812, T::fma(c6, t_93b9c, (-m5) * t_d7570));
-    let t_82118 = c5 * t_6e794;
-    let t_2676a = s5 * t_23ba7;
-    let t_5c82b = T::fma(
+    let t_05333 = s5 * t_6301f;
+    let t_93f84 = i4_xz * t_e2740;
+    let t_fc22d = T::fma(m6, t_c3c83, m_t * t_b549b);
+    let t_5ab0a = T::fma(m6, t_5da1f, m_t * t_56f0b);
+    let t_b2201 = T::fma(-s6, t_5ab0a, T::fma(c6, t_fc22d, (-m5) * t_5bb36));
+    let t_0af63 = c5 * t_b2201;
+    let t_eb66d = s5 * t_4c649;
+    let t_c7df0 = T::fma(
         -m_t,
-        t_02a9b,
-        T::fma(m5, t_2676a, (-m6) * T::fma(z_s6, t_c7839, -t_2676a)),
+        t_78ad2,
+        T::fma(m5, t_eb66d, (-m6) * T::fma(z_s6, t_c7839, -t_eb66d)),
     );
-    let t_c89cb = s5 * t_5c82b;
-    let t_8521d = T::fma(
+    let t_72eab = s5 * t_c7df0;
+    let t_69a94 = T::fma(
         z_s4,
-        t_f66c4 + t_031b2 + t_e2888 - t_3e51c,
-        -t_4af39 - t_a0569,
+        t_f66c4 + t_30cbc + t_cf8e4 - t_3e51c,
+        -t_f10ea - t_0c0b9,
     );
-    let t_6a2e7 = T::fma(
+    let t_2e264 = T::fma(
         -m4,
-        t_8521d,
+        t_69a94,
         T::fma(
             c6,
-            t_9f812,
-            T::fma(s6, t_93b9c, T::fma(m5, t_b78ea, t_26fed - t_ced09 - t_4baa0)),
+            t_5ab0a,
+            T::fma(s6, t_fc22d, T::fma(m5, t_7dbeb, t_0180e - t_3d668 - t_941e2)),
         ),
     );
-    let t_9298e = T::fma(
+    let t_f2962 = T::fma(
         c4,
-        t_6a2e7,
-        s4 * (-t_4422d - t_9aa81 - t_ffabf + t_82118 - t_c89cb),
+        t_2e264,
+        s4 * (-t_d834a - t_62831 - t_53abd + t_0af63 - t_72eab),
     );
-    let t_029fc = T::fma(
+    let t_88480 = T::fma(
         -a3,
-        t_9298e,
-        t_f9be4 - t_78ff0 + t_1b0f5 - t_01a4d - t_0a37c + t_2cca1,
+        t_f2962,
+        t_f9be4 - t_78ff0 + t_6b8db - t_7123c - t_05333 + t_93f84,
     );
-    let t_d5db0 = i5_zz * t_c0925;
-    let t_603a3 = s6 * t_7e98a;
-    let t_7153b = i5_yz * t_26483;
-    let t_64f3e = i5_xz * t_d242a;
-    let t_11ea9 = c6 * t_94383;
-    let t_464b8 = i4_yy * t_44137;
+    let t_3f291 = i5_zz * t_177e5;
+    let t_ea730 = s6 * t_c7920;
+    let t_28c4f = i5_yz * t_15d55;
+    let t_7cbea = i5_xz * t_b8734;
+    let t_8e943 = c6 * t_9bd26;
+    let t_2d026 = i4_yy * t_b9c7a;
     let t_e307b = t_25616 * t_a1fec;
     let t_9796c = c5 * t_88742;
     let t_381d4 = s5 * t_cb8b2;
     let t_f0963 = t_a078e * (t_6a2a5 - t_675ba + t_7da61 + t_9796c - t_381d4);
-    let t_12366 = T::fma(
-        -t_8521d,
+    let t_69b54 = T::fma(
+        -t_69a94,
         h_379a8,
         T::fma(
             i4_xx,
-            t_d5eb7,
+            t_e2740,
             T::fma(
                 s5,
-                t_ee30c,
+                t_13e0a,
                 T::fma(
                     -c5,
-                    t_50fe5,
+                    t_6301f,
                     T::fma(
                         i4_xy,
-                        t_44137,
+                        t_b9c7a,
                         T::fma(
                             -t_25616,
                             t_ecca0,
                             T::fma(
                                 t_a078e,
                                 t_d8dca,
-                                t_31398 + t_fd4ac + t_c80dd + t_b32fe + t_8367b + t_c83ea
-                                    + t_e4b59 - t_6bf7d - t_9292e - t_658c9 - t_d7724 - t_d7b65
+                                t_31398 + t_fd4ac + t_fe0ff + t_1226b + t_a10fc + t_c743c
+                                    + t_f3ed2 - t_e1619 - t_d0962 - t_25aab - t_721cf - t_d7b65
                                     - t_bb3f1,
                             ),
                         ),
@@ -2706,180 +2703,180 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_9c357 = T::fma(
+    let t_047c4 = T::fma(
         d4,
-        t_9298e,
+        t_f2962,
         T::fma(
             c4,
-            t_12366,
+            t_69b54,
             s4
                 * T::fma(
                     -k2,
-                    t_0b41f,
-                    t_a4d93 + t_6a22a + t_d5db0 + t_603a3 + t_7153b + t_64f3e + t_11ea9
-                        - t_23326 - t_3e616 - t_5779c - t_c2548 - t_464b8 - t_e307b
+                    t_52450,
+                    t_a4d93 + t_547b3 + t_3f291 + t_ea730 + t_28c4f + t_7cbea + t_8e943
+                        - t_04079 - t_e2a08 - t_c606b - t_c2548 - t_2d026 - t_e307b
                         - t_f0963,
                 ),
         ),
     );
-    let t_8044e = T::fma(
+    let t_2a166 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_029fc, t_e003f * t_9c357),
+        T::fma(-t_2aa3b, t_88480, t_e003f * t_047c4),
         T::fma(
             -a1,
-            t_9298e,
-            s2 * T::fma(-a2, t_9298e, T::fma(t_2aa3b, t_9c357, t_e003f * t_029fc)),
+            t_f2962,
+            s2 * T::fma(-a2, t_f2962, T::fma(t_2aa3b, t_047c4, t_e003f * t_88480)),
         ),
     );
-    let t_34bd7 = T::fma(-s5, t_6e794, (-c5) * t_5c82b);
-    let t_d8372 = T::fma(
+    let t_3fa2c = T::fma(-s5, t_b2201, (-c5) * t_c7df0);
+    let t_c1954 = T::fma(
         c4,
-        t_4422d + t_9aa81 + t_ffabf - t_82118 + t_c89cb,
-        s4 * t_6a2e7,
+        t_d834a + t_62831 + t_53abd - t_0af63 + t_72eab,
+        s4 * t_2e264,
     );
-    let t_c8795 = T::fma(
-        -t_8044e,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_d8372, t_e003f * t_34bd7),
+    let t_7875c = T::fma(
+        -t_2a166,
+        t_2bb88,
+        (-a2) * T::fma(t_2aa3b, t_c1954, t_e003f * t_3fa2c),
     );
-    let t_7b195 = T::fma(
+    let t_74cde = T::fma(
         -a3,
-        t_34bd7,
+        t_3fa2c,
         T::fma(
-            -t_c8795,
-            t_01ba8,
+            -t_7875c,
+            t_cd361,
             T::fma(
-                -t_8044e,
-                t_a25f8,
+                -t_2a166,
+                t_3e560,
                 T::fma(
                     d4,
-                    t_d8372,
+                    t_c1954,
                     T::fma(
                         c4,
                         T::fma(
                             k2,
-                            t_0b41f,
-                            t_c2548 - t_a4d93 - t_6a22a + t_5779c + t_3e616 + t_23326
-                                + t_f0963 + t_e307b - t_d5db0 + t_464b8 - t_603a3 - t_7153b
-                                - t_64f3e - t_11ea9,
+                            t_52450,
+                            t_c2548 - t_a4d93 - t_547b3 + t_c606b + t_e2a08 + t_04079
+                                + t_f0963 + t_e307b - t_3f291 + t_2d026 - t_ea730 - t_28c4f
+                                - t_7cbea - t_8e943,
                         ),
-                        s4 * t_12366,
+                        s4 * t_69b54,
                     ),
                 ),
             ),
         ),
     );
-    let t_dbb01 = T::fma(
-        -t_7b195,
-        t_55859,
+    let t_52bc1 = T::fma(
+        -t_74cde,
+        t_9ffdf,
         T::fma(
-            -t_c8795,
-            t_ef03e,
+            -t_7875c,
+            t_d1802,
             T::fma(
-                -t_8044e,
-                t_f0b49,
-                t_78ff0 + t_01a4d + t_0a37c - t_1b0f5 - t_2cca1 - t_f9be4,
+                -t_2a166,
+                t_acd07,
+                t_78ff0 + t_7123c + t_05333 - t_6b8db - t_93f84 - t_f9be4,
             ),
         ),
     );
-    let t_1a758 = T::fma(
-        -t_dbb01,
-        t_ae525,
+    let t_0d223 = T::fma(
+        -t_52bc1,
+        t_3d605,
         T::fma(
-            -t_7b195,
-            t_abd9e,
+            -t_74cde,
+            t_5b64a,
             T::fma(
-                -t_c8795,
-                t_804be,
+                -t_7875c,
+                t_68b22,
                 T::fma(
-                    -t_8044e,
-                    t_5d914,
+                    -t_2a166,
+                    t_b6fc6,
                     T::fma(
                         -t_25616,
                         t_03574,
                         T::fma(
                             t_a078e,
                             t_9796c - t_381d4,
-                            -t_d5db0 - t_603a3 - t_7153b - t_64f3e - t_11ea9,
+                            -t_3f291 - t_ea730 - t_28c4f - t_7cbea - t_8e943,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_d730b = T::fma(
-        -t_1a758,
-        t_7008e,
+    let t_1e19b = T::fma(
+        -t_0d223,
+        t_aa985,
         T::fma(
-            -t_dbb01,
-            t_f3a90,
+            -t_52bc1,
+            t_f90e6,
             T::fma(
-                -t_7b195,
-                t_d487c,
+                -t_74cde,
+                t_dcb32,
                 T::fma(
-                    -t_c8795,
-                    t_3c1f8,
+                    -t_7875c,
+                    t_9aabb,
                     T::fma(
-                        -t_8044e,
-                        t_65872,
+                        -t_2a166,
+                        t_e8094,
                         T::fma(
                             t_3edeb - t_4e288 + t_8d8e3 - t_dc596,
                             t_86aea,
-                            t_9f1d2 + t_54fa4 + t_48233 + t_4ab06 + t_dd6da + t_9e12c,
+                            t_0c7d2 + t_54fa4 + t_48233 + t_9db2f + t_26c59 + t_baec7,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_46d9c = T::fma(-t_d730b, t_1a4cb, t_2189b * t_1a758);
-    let t_29f05 = T::fma(
-        -t_d730b,
-        t_defd1,
-        T::fma(-t_46d9c, t_ae525, t_d361e * t_dbb01),
+    let t_94365 = T::fma(-t_1e19b, t_84c39, t_c400d * t_0d223);
+    let t_ab634 = T::fma(
+        -t_1e19b,
+        t_4ef72,
+        T::fma(-t_94365, t_3d605, t_3a50c * t_52bc1),
     );
-    let t_50989 = T::fma(
-        -t_d730b,
-        t_05a5f,
-        T::fma(-t_46d9c, t_abd9e, T::fma(-t_29f05, t_55859, t_af91d * t_7b195)),
+    let t_abeea = T::fma(
+        -t_1e19b,
+        t_643af,
+        T::fma(-t_94365, t_5b64a, T::fma(-t_ab634, t_9ffdf, t_08f7d * t_74cde)),
     );
-    let t_57cf7 = T::fma(
-        -t_d730b,
-        t_87609,
+    let t_508ad = T::fma(
+        -t_1e19b,
+        t_e2abb,
         T::fma(
-            -t_46d9c,
-            t_804be,
-            T::fma(-t_29f05, t_ef03e, T::fma(-t_50989, t_01ba8, t_16691 * t_c8795)),
+            -t_94365,
+            t_68b22,
+            T::fma(-t_ab634, t_d1802, T::fma(-t_abeea, t_cd361, t_71e8d * t_7875c)),
         ),
     );
     // ∂q̈1/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #14de9945
     let dqdd_dq_4 = T::fma(
-        -t_d730b,
-        t_9b429,
+        -t_1e19b,
+        t_f4fd8,
         T::fma(
-            -t_46d9c,
-            t_5d914,
+            -t_94365,
+            t_b6fc6,
             T::fma(
-                -t_29f05,
-                t_f0b49,
-                T::fma(-t_50989, t_a25f8, T::fma(-t_57cf7, t_464d1, t_aeb7c * t_8044e)),
+                -t_ab634,
+                t_acd07,
+                T::fma(-t_abeea, t_3e560, T::fma(-t_508ad, t_2bb88, t_5d901 * t_2a166)),
             ),
         ),
     );
     let t_5b244 = t_3def5 * t_1c177;
     let t_fd336 = qd6 * t_20fb2;
     let t_15167 = -c6 * t_fd336;
-    let t_2c467 = -s6 * t_3a3a0;
+    let t_2b346 = -s6 * t_2c718;
     let t_1d1f1 = c6 * t_c8649;
-    let t_9b43d = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_2c467));
+    let t_37e4e = T::fma(t_20fb2, t_1d1f1, T::fma(t_3def5, t_0bf09, t_15167 + t_2b346));
     let t_3defb = s6 * t_5ed85;
-    let t_75550 = t_15167 + t_2c467;
-    let t_5b850 = T::fma(
+    let t_6783e = t_15167 + t_2b346;
+    let t_b716c = T::fma(
         z_ct,
-        t_75550,
+        t_6783e,
         T::fma(
             -y_ct,
-            t_d435e,
+            t_5a0c0,
             T::fma(
                 -t_3def5,
                 t_72223,
@@ -2888,8 +2885,8 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_3defb,
                     T::fma(
                         c6,
-                        T::fma(-t_20fb2, t_fde8c, t_9413e - t_26be0),
-                        d7 * t_9b43d,
+                        T::fma(-t_20fb2, t_fde8c, t_f0b77 - t_10932),
+                        d7 * t_37e4e,
                     ),
                 ),
             ),
@@ -2901,38 +2898,38 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_3dc45 = c6 * t_96052;
     let t_22ca7 = s6 * t_6b5dc;
     let t_c7bcf = s6 * t_fd336;
-    let t_05d54 = c6 * t_3a3a0;
-    let t_82d63 = -t_c7bcf + t_05d54;
-    let t_43dcd = T::fma(
+    let t_47172 = c6 * t_2c718;
+    let t_de94e = -t_c7bcf + t_47172;
+    let t_a23c6 = T::fma(
         -x_ct,
-        t_75550,
+        t_6783e,
         T::fma(
             y_ct,
-            t_82d63,
+            t_de94e,
             T::fma(
                 -t_3def5,
                 t_27b08,
                 T::fma(
                     t_20fb2,
                     -t_3dc45 + t_22ca7,
-                    T::fma(d7, t_437e5, -t_96844 - t_e739a),
+                    T::fma(d7, t_437e5, -t_13326 - t_389c1),
                 ),
             ),
         ),
     );
-    let t_48b8f = T::fma(c6, t_ae99c, z_s6 * t_9b43d);
-    let t_1eea6 = T::fma(
-        t_48b8f,
+    let t_e10f4 = T::fma(c6, t_1e2d0, z_s6 * t_37e4e);
+    let t_9644d = T::fma(
+        t_e10f4,
         h_335d7,
         T::fma(
             h_51ddb,
-            t_82d63,
+            t_de94e,
             T::fma(
                 h_e32c6,
-                t_75550,
+                t_6783e,
                 T::fma(
                     h_f3d40,
-                    t_d435e,
+                    t_5a0c0,
                     T::fma(
                         t_3def5,
                         t_51af1,
@@ -2943,24 +2940,24 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                 t_58f6f,
                                 s6 * (t_3edeb + t_8d8e3 - t_456fe - t_39de7),
                             ),
-                            m_t * T::fma(-x_ct, t_43dcd, h_c95d4 * t_5b850),
+                            m_t * T::fma(-x_ct, t_a23c6, h_c95d4 * t_b716c),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_ebfb2 = s6 * t_1eea6;
-    let t_ad131 = i5_xx * t_3a3a0;
+    let t_9c852 = s6 * t_9644d;
+    let t_d364f = i5_xx * t_2c718;
     let t_b69f4 = s6 * t_c8649;
-    let t_11274 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_05d54));
+    let t_d34e6 = T::fma(-t_20fb2, t_b69f4, T::fma(t_3def5, t_bbe9a, t_c7bcf - t_47172));
     let t_8de2e = c6 * t_69774;
-    let t_b5084 = T::fma(
+    let t_fcb83 = T::fma(
         -z_ct,
-        t_82d63,
+        t_de94e,
         T::fma(
             x_ct,
-            t_d435e,
+            t_5a0c0,
             T::fma(
                 -t_3def5,
                 t_436b1,
@@ -2969,26 +2966,26 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_8de2e,
                     T::fma(
                         s6,
-                        T::fma(t_20fb2, t_5d382, -t_9413e + t_26be0),
-                        d7 * t_11274,
+                        T::fma(t_20fb2, t_5d382, -t_f0b77 + t_10932),
+                        d7 * t_d34e6,
                     ),
                 ),
             ),
         ),
     );
-    let t_ad306 = T::fma(-s6, t_ae99c, z_s6 * t_11274);
-    let t_8f4d9 = T::fma(
-        -t_ad306,
+    let t_3dc36 = T::fma(-s6, t_1e2d0, z_s6 * t_d34e6);
+    let t_cdaa3 = T::fma(
+        -t_3dc36,
         h_335d7,
         T::fma(
             h_d902c,
-            t_82d63,
+            t_de94e,
             T::fma(
                 h_51ddb,
-                t_75550,
+                t_6783e,
                 T::fma(
                     h_adf24,
-                    t_d435e,
+                    t_5a0c0,
                     T::fma(
                         t_3def5,
                         t_20886,
@@ -3004,24 +3001,24 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                         T::fma(-k2, t_1449e, -t_65be8 - t_73e93 - t_9f247 - t_e1457),
                                     ),
                             ),
-                            m_t * T::fma(y_ct, t_43dcd, h_c6546 * t_b5084),
+                            m_t * T::fma(y_ct, t_a23c6, h_c6546 * t_fcb83),
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_2fe47 = c6 * t_8f4d9;
-    let t_1aab6 = t_186ee + t_51ee8 - t_8da62;
-    let t_eb691 = i5_xy * t_1aab6;
-    let t_9fb99 = t_20fb2 * t_f9c58;
-    let t_9847c = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_0e2f6 + t_6de65 + t_b0c12
-        + t_e1707 + t_1d326 + t_89520 + t_0b102 + t_5b244 + t_ebfb2 - t_ad131 - t_2fe47
-        - t_eb691 - t_9fb99;
-    let t_46080 = i5_yy * t_1aab6;
-    let t_e3016 = h_3d01b * t_82d63;
-    let t_92650 = h_da661 * t_75550;
-    let t_1aa79 = h_6b412 * t_d435e;
+    let t_d1950 = c6 * t_cdaa3;
+    let t_b3a27 = t_a4c7d + t_c09e1 - t_8da62;
+    let t_c6e73 = i5_xy * t_b3a27;
+    let t_9fb997 = t_20fb2 * t_f9c58;
+    let t_61db9 = t_91aa5 + t_2442b + t_bdf61 - t_aea44 + t_e7e01 + t_17027 + t_b901a
+        + t_d6797 + t_e8688 + t_1f35c + t_85408 + t_5b244 + t_9c852 - t_d364f - t_d1950
+        - t_c6e73 - t_9fb997;
+    let t_87600 = i5_yy * t_b3a27;
+    let t_a5985 = h_3d01b * t_de94e;
+    let t_527f7 = h_da661 * t_6783e;
+    let t_88b7a = h_6b412 * t_5a0c0;
     let t_e92ac = t_4e288 + t_dc596 + t_5f7d7 - t_3edeb - t_8d8e3 - t_12f84;
     let t_00bf1 = t_3def5 * t_e92ac;
     let t_f0ca3 = -k2 * t_5934e;
@@ -3029,141 +3026,141 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_3a15a = s6 * (t_2543f - t_6bc41 + t_f0ca3 + t_2dd99 - t_0ca32 + t_4f043);
     let t_b75f0 = c6 * t_8e84c;
     let t_0c870 = t_20fb2 * (t_8a96b - t_a1aa6 + t_dbbfe + t_3a15a + t_b75f0);
-    let t_cdc0d = m_t * T::fma(-x_ct, t_b5084, y_ct * t_5b850);
-    let t_54b74 = m6 * T::fma(z_s6, t_437e5, -t_96844 - t_e739a);
-    let t_aa662 = m5 * (t_96844 + t_e739a);
-    let t_ad230 = m_t * t_43dcd;
-    let t_f7feb = T::fma(m6, t_ad306, m_t * t_b5084);
-    let t_b3647 = T::fma(m6, t_48b8f, m_t * t_5b850);
-    let t_1f00a = T::fma(-c6, t_b3647, T::fma(s6, t_f7feb, t_f8155 + t_5506f));
-    let t_5ddb8 = T::fma(
+    let t_95c32 = m_t * T::fma(-x_ct, t_fcb83, y_ct * t_b716c);
+    let t_b08b5 = m6 * T::fma(z_s6, t_437e5, -t_13326 - t_389c1);
+    let t_c3f31 = m5 * (t_13326 + t_389c1);
+    let t_8cf52 = m_t * t_a23c6;
+    let t_587ef = T::fma(m6, t_3dc36, m_t * t_fcb83);
+    let t_2a215 = T::fma(m6, t_e10f4, m_t * t_b716c);
+    let t_c42bd = T::fma(-c6, t_2a215, T::fma(s6, t_587ef, t_3c6a1 + t_d2f92));
+    let t_fd9cc = T::fma(
         c5,
-        t_1f00a,
-        s5 * (t_bd9e0 - t_47844 + t_22e0b - t_54b74 + t_aa662 - t_ad230),
+        t_c42bd,
+        s5 * (t_2bb59 - t_7ba39 + t_299ca - t_b08b5 + t_c3f31 - t_8cf52),
     );
-    let t_906ef = T::fma(-c6, t_f7feb, (-s6) * t_b3647);
-    let t_27199 = T::fma(-c4, t_906ef, (-s4) * t_5ddb8);
-    let t_5bb9c = T::fma(
+    let t_679d0 = T::fma(-c6, t_587ef, (-s6) * t_2a215);
+    let t_a0d30 = T::fma(-c4, t_679d0, (-s4) * t_fd9cc);
+    let t_efb8b = T::fma(
         -a3,
-        t_27199,
+        t_a0d30,
         T::fma(
             c5,
             T::fma(
                 -k2,
-                t_e2792,
-                t_bb3b0 + t_8650d - t_cf153 - t_ec34b - t_eb313 - t_3a331 - t_46080
-                    - t_e3016 - t_92650 - t_1aa79 - t_00bf1 - t_0c870 - t_cdc0d,
+                t_c3056,
+                t_bb3b0 + t_177b6 - t_d7099 - t_7608c - t_83ae7 - t_3a331 - t_87600
+                    - t_a5985 - t_527f7 - t_88b7a - t_00bf1 - t_0c870 - t_95c32,
             ),
-            s5 * t_9847c,
+            s5 * t_61db9,
         ),
     );
-    let t_beb7f = T::fma(
+    let t_cedf8 = T::fma(
         k2,
-        t_e2792,
-        t_3a331 - t_bb3b0 + t_eb313 - t_8650d + t_ec34b + t_cf153 + t_cdc0d + t_0c870
-            + t_00bf1 + t_1aa79 + t_92650 + t_e3016 + t_46080,
+        t_c3056,
+        t_3a331 - t_bb3b0 + t_83ae7 - t_177b6 + t_7608c + t_d7099 + t_95c32 + t_0c870
+            + t_00bf1 + t_88b7a + t_527f7 + t_a5985 + t_87600,
     );
-    let t_52eaa = T::fma(c5, t_9847c, s5 * t_beb7f);
+    let t_2db8d = T::fma(c5, t_61db9, s5 * t_cedf8);
     let t_4780b = t_3def5 * t_cb8b2;
     let t_b70f4 = -t_20fb2 * t_88742;
-    let t_5a698 = -i5_yz * t_1aab6;
-    let t_87279 = -s6 * t_8f4d9;
-    let t_cb065 = -i5_xz * t_3a3a0;
-    let t_1a64a = -c6 * t_1eea6;
-    let t_eb091 = t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a;
-    let t_d60d3 = T::fma(d4, t_27199, T::fma(-s4, t_eb091, c4 * t_52eaa));
-    let t_854fd = T::fma(
+    let t_9c1cf = -i5_yz * t_b3a27;
+    let t_0f085 = -s6 * t_cdaa3;
+    let t_7b084 = -i5_xz * t_2c718;
+    let t_3da16 = -c6 * t_9644d;
+    let t_9eafb = t_4780b + t_b70f4 + t_9c1cf + t_0f085 + t_7b084 + t_3da16;
+    let t_d11f8 = T::fma(d4, t_a0d30, T::fma(-s4, t_9eafb, c4 * t_2db8d));
+    let t_b5a74 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_5bb9c, t_e003f * t_d60d3),
+        T::fma(-t_2aa3b, t_efb8b, t_e003f * t_d11f8),
         T::fma(
             -a1,
-            t_27199,
-            s2 * T::fma(-a2, t_27199, T::fma(t_2aa3b, t_d60d3, t_e003f * t_5bb9c)),
+            t_a0d30,
+            s2 * T::fma(-a2, t_a0d30, T::fma(t_2aa3b, t_d11f8, t_e003f * t_efb8b)),
         ),
     );
-    let t_6b6d0 = T::fma(
+    let t_ef73b = T::fma(
         c5,
-        t_47844 + t_54b74 + t_ad230 - t_22e0b - t_bd9e0 - t_aa662,
-        s5 * t_1f00a,
+        t_7ba39 + t_b08b5 + t_8cf52 - t_299ca - t_2bb59 - t_c3f31,
+        s5 * t_c42bd,
     );
-    let t_a121b = T::fma(-s4, t_906ef, c4 * t_5ddb8);
-    let t_ef35a = T::fma(
-        -t_854fd,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_a121b, t_e003f * t_6b6d0),
+    let t_7a365 = T::fma(-s4, t_679d0, c4 * t_fd9cc);
+    let t_ef2f4 = T::fma(
+        -t_b5a74,
+        t_2bb88,
+        (-a2) * T::fma(t_2aa3b, t_7a365, t_e003f * t_ef73b),
     );
-    let t_3bf85 = T::fma(
+    let t_956b6 = T::fma(
         -a3,
-        t_6b6d0,
+        t_ef73b,
         T::fma(
-            -t_ef35a,
-            t_01ba8,
+            -t_ef2f4,
+            t_cd361,
             T::fma(
-                -t_854fd,
-                t_a25f8,
-                T::fma(d4, t_a121b, T::fma(c4, t_eb091, s4 * t_52eaa)),
+                -t_b5a74,
+                t_3e560,
+                T::fma(d4, t_7a365, T::fma(c4, t_9eafb, s4 * t_2db8d)),
             ),
         ),
     );
-    let t_7d834 = T::fma(
-        -t_3bf85,
-        t_55859,
+    let t_44dae = T::fma(
+        -t_956b6,
+        t_9ffdf,
         T::fma(
-            -t_ef35a,
-            t_ef03e,
+            -t_ef2f4,
+            t_d1802,
             T::fma(
-                -t_854fd,
-                t_f0b49,
+                -t_b5a74,
+                t_acd07,
                 T::fma(
                     c5,
-                    t_beb7f,
+                    t_cedf8,
                     s5
-                        * (t_aea44 + t_9fb99 - t_5b244 + t_eb691 + t_2fe47 - t_ebfb2
-                            + t_ad131 - t_0b102 - t_89520 - t_1d326 - t_e1707 - t_b0c12
-                            - t_6de65 - t_0e2f6 - t_bdf61 - t_2442b - t_91aa5),
+                        * (t_aea44 + t_9fb997 - t_5b244 + t_c6e73 + t_d1950 - t_9c852
+                            + t_d364f - t_85408 - t_1f35c - t_e8688 - t_d6797 - t_b901a
+                            - t_17027 - t_e7e01 - t_bdf61 - t_2442b - t_91aa5),
                 ),
             ),
         ),
     );
-    let t_09463 = T::fma(
-        -t_7d834,
-        t_ae525,
+    let t_786f8 = T::fma(
+        -t_44dae,
+        t_3d605,
         T::fma(
-            -t_3bf85,
-            t_abd9e,
+            -t_956b6,
+            t_5b64a,
             T::fma(
-                -t_ef35a,
-                t_804be,
+                -t_ef2f4,
+                t_68b22,
                 T::fma(
-                    -t_854fd,
-                    t_5d914,
-                    t_4780b + t_b70f4 + t_5a698 + t_87279 + t_cb065 + t_1a64a,
+                    -t_b5a74,
+                    t_b6fc6,
+                    t_4780b + t_b70f4 + t_9c1cf + t_0f085 + t_7b084 + t_3da16,
                 ),
             ),
         ),
     );
-    let t_7f0a8 = T::fma(
-        -t_09463,
-        t_7008e,
+    let t_d67bc = T::fma(
+        -t_786f8,
+        t_aa985,
         T::fma(
-            -t_7d834,
-            t_f3a90,
+            -t_44dae,
+            t_f90e6,
             T::fma(
-                -t_3bf85,
-                t_d487c,
+                -t_956b6,
+                t_dcb32,
                 T::fma(
-                    -t_ef35a,
-                    t_3c1f8,
+                    -t_ef2f4,
+                    t_9aabb,
                     T::fma(
-                        -t_854fd,
-                        t_65872,
+                        -t_b5a74,
+                        t_e8094,
                         T::fma(
                             t_3def5,
                             t_85fe3,
                             T::fma(
                                 t_20fb2,
                                 t_3a15a + t_b75f0,
-                                t_cdc0d + t_1aa79 + t_92650 + t_e3016,
+                                t_95c32 + t_88b7a + t_527f7 + t_a5985,
                             ),
                         ),
                     ),
@@ -3171,278 +3168,278 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_5f370 = T::fma(-t_7f0a8, t_1a4cb, t_2189b * t_09463);
-    let t_b97b0 = T::fma(
-        -t_7f0a8,
-        t_defd1,
-        T::fma(-t_5f370, t_ae525, t_d361e * t_7d834),
+    let t_b73fb = T::fma(-t_d67bc, t_84c39, t_c400d * t_786f8);
+    let t_90dba = T::fma(
+        -t_d67bc,
+        t_4ef72,
+        T::fma(-t_b73fb, t_3d605, t_3a50c * t_44dae),
     );
-    let t_de6a4 = T::fma(
-        -t_7f0a8,
-        t_05a5f,
-        T::fma(-t_5f370, t_abd9e, T::fma(-t_b97b0, t_55859, t_af91d * t_3bf85)),
+    let t_9f11c = T::fma(
+        -t_d67bc,
+        t_643af,
+        T::fma(-t_b73fb, t_5b64a, T::fma(-t_90dba, t_9ffdf, t_08f7d * t_956b6)),
     );
-    let t_da80b = T::fma(
-        -t_7f0a8,
-        t_87609,
+    let t_0f3ae = T::fma(
+        -t_d67bc,
+        t_e2abb,
         T::fma(
-            -t_5f370,
-            t_804be,
-            T::fma(-t_b97b0, t_ef03e, T::fma(-t_de6a4, t_01ba8, t_16691 * t_ef35a)),
+            -t_b73fb,
+            t_68b22,
+            T::fma(-t_90dba, t_d1802, T::fma(-t_9f11c, t_cd361, t_71e8d * t_ef2f4)),
         ),
     );
     // ∂q̈1/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #439b80ef
     let dqdd_dq_5 = T::fma(
-        -t_7f0a8,
-        t_9b429,
+        -t_d67bc,
+        t_f4fd8,
         T::fma(
-            -t_5f370,
-            t_5d914,
+            -t_b73fb,
+            t_b6fc6,
             T::fma(
-                -t_b97b0,
-                t_f0b49,
-                T::fma(-t_de6a4, t_a25f8, T::fma(-t_da80b, t_464d1, t_aeb7c * t_854fd)),
+                -t_90dba,
+                t_acd07,
+                T::fma(-t_9f11c, t_3e560, T::fma(-t_0f3ae, t_2bb88, t_5d901 * t_b5a74)),
             ),
         ),
     );
     let t_c8a3c = -t_1c6c1 - t_d6fe1;
-    let t_3fab6 = -t_8ec2a - t_124a8 - t_f856f;
-    let t_4cf7b = T::fma(
+    let t_79ca7 = -t_8ec2a - t_c7a76 - t_8766c;
+    let t_ef63b = T::fma(
         z_ct,
-        t_3fab6,
-        T::fma(-t_5ed85, t_c8a3c, T::fma(-t_bbe9a, t_fde8c, t_e36e1 + t_a3275 + t_3c884)),
+        t_79ca7,
+        T::fma(-t_5ed85, t_c8a3c, T::fma(-t_bbe9a, t_fde8c, t_39aa2 + t_35e98 + t_3faad)),
     );
-    let t_6e234 = t_26b8e + t_5f670 - t_098bc - t_18483;
-    let t_8f151 = T::fma(
+    let t_dfe5e = t_26b8e + t_2d20f - t_098bc - t_21f5f;
+    let t_db1a1 = T::fma(
         -t_5d382,
         t_c8a3c,
-        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_6e234, -t_13066 - t_5d709 - t_6d334)),
+        T::fma(-t_bbe9a, t_69774, T::fma(d7, t_dfe5e, -t_b6ce1 - t_9e625 - t_712d4)),
     );
-    let t_670f0 = m_t * T::fma(-x_ct, t_8f151, y_ct * t_4cf7b);
+    let t_07211 = m_t * T::fma(-x_ct, t_db1a1, y_ct * t_ef63b);
     let t_e143a = t_bbe9a * t_8e84c;
-    let t_e7a7f = h_3d01b * t_39299;
-    let t_1831d = h_da661 * t_3fab6;
+    let t_3cea9 = h_3d01b * t_dd21a;
+    let t_e1477 = h_da661 * t_79ca7;
     let t_92a9e = t_0bf09 * (t_2543f - t_6bc41 + t_f0ca3);
     let t_1fd3d = -(t_2dd99 - t_0ca32 + t_4f043) * t_c8a3c;
-    let t_81085 = t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d;
-    let t_a7639 = c5 * t_81085;
-    let t_06742 = T::fma(
+    let t_01009 = t_07211 + t_e143a + t_3cea9 + t_e1477 + t_92a9e + t_1fd3d;
+    let t_73fa3 = c5 * t_01009;
+    let t_2c851 = T::fma(
         y_ct,
-        t_39299,
-        T::fma(-x_ct, t_3fab6, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
+        t_dd21a,
+        T::fma(-x_ct, t_79ca7, T::fma(-t_6b5dc, t_c8a3c, (-t_bbe9a) * t_96052)),
     );
-    let t_aca3e = T::fma(
+    let t_5cd61 = T::fma(
         -k2,
-        t_76e6c,
+        t_4c25b,
         T::fma(
             -m_t,
-            T::fma(-x_ct, t_06742, h_c95d4 * t_4cf7b),
+            T::fma(-x_ct, t_2c851, h_c95d4 * t_ef63b),
             T::fma(
                 -t_bbe9a,
                 t_58f6f,
                 T::fma(
                     -h_e32c6,
-                    t_3fab6,
+                    t_79ca7,
                     T::fma(
                         -(-t_8d8e3 + t_456fe),
                         t_c8a3c,
                         T::fma(
                             t_0bf09,
                             -t_3edeb + t_39de7,
-                            -t_f3fc3 - t_2c0ac - t_30f15 - t_ca928 - t_05c0a,
+                            -t_ab44e - t_49ebf - t_4f607 - t_ca928 - t_05c0a,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_9ce98 = m_t * T::fma(y_ct, t_06742, h_c6546 * t_8f151);
+    let t_72ce9 = m_t * T::fma(y_ct, t_2c851, h_c6546 * t_db1a1);
     let t_156d1 = t_bbe9a * t_60724;
-    let t_8fdc2 = h_d902c * t_39299;
-    let t_83527 = h_51ddb * t_3fab6;
+    let t_e75f1 = h_d902c * t_dd21a;
+    let t_60e4b = h_51ddb * t_79ca7;
     let t_84b90 = (t_65be8 + t_9f247 + t_5a2ae) * t_c8a3c;
     let t_f4c0e = t_0bf09 * (t_73e93 + t_e1457 + t_e1fb0);
-    let t_67ee2 = T::fma(z_s6, t_6e234, -t_13066 - t_5d709);
-    let t_5bce9 = h_335d7 * t_67ee2;
-    let t_4430c = T::fma(
+    let t_eb27e = T::fma(z_s6, t_dfe5e, -t_b6ce1 - t_9e625);
+    let t_63214 = h_335d7 * t_eb27e;
+    let t_8d1ee = T::fma(
         c6,
-        t_9ce98 + t_156d1 + t_8fdc2 + t_83527 + t_84b90 - t_f4c0e - t_5bce9 - t_04a8e
-            - t_afc8f - t_32d9c - t_96294 - t_41c32 - t_6c40f - t_302e7,
-        s6 * t_aca3e,
+        t_72ce9 + t_156d1 + t_e75f1 + t_60e4b + t_84b90 - t_f4c0e - t_63214 - t_6faf6
+            - t_f2c49 - t_52b48 - t_4cd5b - t_e55e3 - t_6c40f - t_302e7,
+        s6 * t_5cd61,
     );
-    let t_27e90 = s5 * t_4430c;
-    let t_1de14 = T::fma(-m_t, t_8f151, T::fma(-m6, t_67ee2, -t_38196 - t_1666b));
-    let t_6c7f3 = m_t * t_4cf7b;
-    let t_a0735 = T::fma(c6, t_6c7f3 - t_4a171, s6 * t_1de14);
-    let t_ed454 = T::fma(-t_06742, t_dfa74, (-c5) * t_a0735);
-    let t_0e63f = T::fma(c6, t_1de14, s6 * (t_4a171 - t_6c7f3));
-    let t_2ce66 = T::fma(-c4, t_0e63f, (-s4) * t_ed454);
-    let t_56fa4 = T::fma(-a3, t_2ce66, -t_a7639 - t_27e90);
-    let t_21507 = T::fma(s5, t_81085, (-c5) * t_4430c);
-    let t_34cf2 = s6
-        * (t_302e7 + t_6c40f + t_41c32 + t_96294 + t_32d9c + t_afc8f + t_04a8e + t_f4c0e
-            + t_5bce9 - t_84b90 - t_83527 - t_8fdc2 - t_156d1 - t_9ce98);
-    let t_1db99 = c6 * t_aca3e;
-    let t_aed15 = t_34cf2 + t_1db99;
-    let t_837d0 = T::fma(d4, t_2ce66, T::fma(-s4, t_aed15, c4 * t_21507));
-    let t_3c0c4 = T::fma(
+    let t_8d8bf = s5 * t_8d1ee;
+    let t_96e53 = T::fma(-m_t, t_db1a1, T::fma(-m6, t_eb27e, -t_d31b9 - t_7157a));
+    let t_53e15 = m_t * t_ef63b;
+    let t_0310a = T::fma(c6, t_53e15 - t_09d8a, s6 * t_96e53);
+    let t_78a7a = T::fma(-t_2c851, t_dfa74, (-c5) * t_0310a);
+    let t_ba6a8 = T::fma(c6, t_96e53, s6 * (t_09d8a - t_53e15));
+    let t_def56 = T::fma(-c4, t_ba6a8, (-s4) * t_78a7a);
+    let t_66ae5 = T::fma(-a3, t_def56, -t_73fa3 - t_8d8bf);
+    let t_05058 = T::fma(s5, t_01009, (-c5) * t_8d1ee);
+    let t_f83fa = s6
+        * (t_302e7 + t_6c40f + t_e55e3 + t_4cd5b + t_52b48 + t_f2c49 + t_6faf6 + t_f4c0e
+            + t_63214 - t_84b90 - t_60e4b - t_e75f1 - t_156d1 - t_72ce9);
+    let t_475d2 = c6 * t_5cd61;
+    let t_0e8da = t_f83fa + t_475d2;
+    let t_73440 = T::fma(d4, t_def56, T::fma(-s4, t_0e8da, c4 * t_05058));
+    let t_6c612 = T::fma(
         -c2,
-        T::fma(-t_2aa3b, t_56fa4, t_e003f * t_837d0),
+        T::fma(-t_2aa3b, t_66ae5, t_e003f * t_73440),
         T::fma(
             -a1,
-            t_2ce66,
-            s2 * T::fma(-a2, t_2ce66, T::fma(t_2aa3b, t_837d0, t_e003f * t_56fa4)),
+            t_def56,
+            s2 * T::fma(-a2, t_def56, T::fma(t_2aa3b, t_73440, t_e003f * t_66ae5)),
         ),
     );
-    let t_16fab = T::fma(-s5, t_a0735, t_06742 * t_dbf09);
-    let t_06267 = T::fma(-s4, t_0e63f, c4 * t_ed454);
-    let t_b57ee = T::fma(
-        -t_3c0c4,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_06267, t_e003f * t_16fab),
+    let t_5f2a6 = T::fma(-s5, t_0310a, t_2c851 * t_dbf09);
+    let t_29fd5 = T::fma(-s4, t_ba6a8, c4 * t_78a7a);
+    let t_ae374c = T::fma(
+        -t_6c612,
+        t_2bb88,
+        (-a2) * T::fma(t_2aa3b, t_29fd5, t_e003f * t_5f2a6),
     );
-    let t_0c8aa = T::fma(
+    let t_2f344 = T::fma(
         -a3,
-        t_16fab,
+        t_5f2a6,
         T::fma(
-            -t_b57ee,
-            t_01ba8,
+            -t_ae374c,
+            t_cd361,
             T::fma(
-                -t_3c0c4,
-                t_a25f8,
-                T::fma(d4, t_06267, T::fma(c4, t_aed15, s4 * t_21507)),
+                -t_6c612,
+                t_3e560,
+                T::fma(d4, t_29fd5, T::fma(c4, t_0e8da, s4 * t_05058)),
             ),
         ),
     );
-    let t_27ee4 = T::fma(
-        -t_0c8aa,
-        t_55859,
-        T::fma(-t_b57ee, t_ef03e, T::fma(-t_3c0c4, t_f0b49, t_a7639 + t_27e90)),
+    let t_d6187 = T::fma(
+        -t_2f344,
+        t_9ffdf,
+        T::fma(-t_ae374c, t_d1802, T::fma(-t_6c612, t_acd07, t_73fa3 + t_8d8bf)),
     );
-    let t_06e88 = T::fma(
-        -t_27ee4,
-        t_ae525,
+    let t_02e27 = T::fma(
+        -t_d6187,
+        t_3d605,
         T::fma(
-            -t_0c8aa,
-            t_abd9e,
-            T::fma(-t_b57ee, t_804be, T::fma(-t_3c0c4, t_5d914, t_34cf2 + t_1db99)),
+            -t_2f344,
+            t_5b64a,
+            T::fma(-t_ae374c, t_68b22, T::fma(-t_6c612, t_b6fc6, t_f83fa + t_475d2)),
         ),
     );
-    let t_7678b = T::fma(
-        -t_06e88,
-        t_7008e,
+    let t_bb01c = T::fma(
+        -t_02e27,
+        t_aa985,
         T::fma(
-            -t_27ee4,
-            t_f3a90,
+            -t_d6187,
+            t_f90e6,
             T::fma(
-                -t_0c8aa,
-                t_d487c,
+                -t_2f344,
+                t_dcb32,
                 T::fma(
-                    -t_b57ee,
-                    t_3c1f8,
+                    -t_ae374c,
+                    t_9aabb,
                     T::fma(
-                        -t_3c0c4,
-                        t_65872,
-                        t_670f0 + t_e143a + t_e7a7f + t_1831d + t_92a9e + t_1fd3d,
+                        -t_6c612,
+                        t_e8094,
+                        t_07211 + t_e143a + t_3cea9 + t_e1477 + t_92a9e + t_1fd3d,
                     ),
                 ),
             ),
         ),
     );
-    let t_725c3 = T::fma(-t_7678b, t_1a4cb, t_2189b * t_06e88);
-    let t_4f602 = T::fma(
-        -t_7678b,
-        t_defd1,
-        T::fma(-t_725c3, t_ae525, t_d361e * t_27ee4),
+    let t_8c357 = T::fma(-t_bb01c, t_84c39, t_c400d * t_02e27);
+    let t_b0273 = T::fma(
+        -t_bb01c,
+        t_4ef72,
+        T::fma(-t_8c357, t_3d605, t_3a50c * t_d6187),
     );
-    let t_71c7f = T::fma(
-        -t_7678b,
-        t_05a5f,
-        T::fma(-t_725c3, t_abd9e, T::fma(-t_4f602, t_55859, t_af91d * t_0c8aa)),
+    let t_5643d = T::fma(
+        -t_bb01c,
+        t_643af,
+        T::fma(-t_8c357, t_5b64a, T::fma(-t_b0273, t_9ffdf, t_08f7d * t_2f344)),
     );
-    let t_fd9c9 = T::fma(
-        -t_7678b,
-        t_87609,
+    let t_ce55c = T::fma(
+        -t_bb01c,
+        t_e2abb,
         T::fma(
-            -t_725c3,
-            t_804be,
-            T::fma(-t_4f602, t_ef03e, T::fma(-t_71c7f, t_01ba8, t_16691 * t_b57ee)),
+            -t_8c357,
+            t_68b22,
+            T::fma(-t_b0273, t_d1802, T::fma(-t_5643d, t_cd361, t_71e8d * t_ae374c)),
         ),
     );
     // ∂q̈1/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #ad46b4db
     let dqdd_dq_6 = T::fma(
-        -t_7678b,
-        t_9b429,
+        -t_bb01c,
+        t_f4fd8,
         T::fma(
-            -t_725c3,
-            t_5d914,
+            -t_8c357,
+            t_b6fc6,
             T::fma(
-                -t_4f602,
-                t_f0b49,
-                T::fma(-t_71c7f, t_a25f8, T::fma(-t_fd9c9, t_464d1, t_aeb7c * t_3c0c4)),
+                -t_b0273,
+                t_acd07,
+                T::fma(-t_5643d, t_3e560, T::fma(-t_ce55c, t_2bb88, t_5d901 * t_6c612)),
             ),
         ),
     );
     // ∂q̈2/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_7 = k0;
     // ∂q̈2/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #52145452
-    let dqdd_dq_8 = t_4f44e;
+    let dqdd_dq_8 = t_99a9d;
     // ∂q̈2/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e05e9fb0
-    let dqdd_dq_9 = t_b1a6e;
+    let dqdd_dq_9 = t_ee68b;
     // ∂q̈2/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #3ec4b524
-    let dqdd_dq_10 = t_57cf7;
+    let dqdd_dq_10 = t_508ad;
     // ∂q̈2/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d5dd3670
-    let dqdd_dq_11 = t_da80b;
+    let dqdd_dq_11 = t_0f3ae;
     // ∂q̈2/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #df3a4cad
-    let dqdd_dq_12 = t_fd9c9;
+    let dqdd_dq_12 = t_ce55c;
     // ∂q̈3/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_13 = k0;
     // ∂q̈3/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #17662853
-    let dqdd_dq_14 = t_3532b;
+    let dqdd_dq_14 = t_b0f0c;
     // ∂q̈3/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #4aa19009
-    let dqdd_dq_15 = t_17ebc;
+    let dqdd_dq_15 = t_4fcb1;
     // ∂q̈3/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #2dd2b8c5
-    let dqdd_dq_16 = t_50989;
+    let dqdd_dq_16 = t_abeea;
     // ∂q̈3/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #0b7dd258
-    let dqdd_dq_17 = t_de6a4;
+    let dqdd_dq_17 = t_9f11c;
     // ∂q̈3/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8e08c78e
-    let dqdd_dq_18 = t_71c7f;
+    let dqdd_dq_18 = t_5643d;
     // ∂q̈4/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_19 = k0;
     // ∂q̈4/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d452ef06
-    let dqdd_dq_20 = t_5a5c4;
+    let dqdd_dq_20 = t_ea3ef;
     // ∂q̈4/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #fd313e02
-    let dqdd_dq_21 = t_f135c;
+    let dqdd_dq_21 = t_2273a;
     // ∂q̈4/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #8b43980f
-    let dqdd_dq_22 = t_29f05;
+    let dqdd_dq_22 = t_ab634;
     // ∂q̈4/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #93faf36e
-    let dqdd_dq_23 = t_b97b0;
+    let dqdd_dq_23 = t_90dba;
     // ∂q̈4/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #9c523fd4
-    let dqdd_dq_24 = t_4f602;
+    let dqdd_dq_24 = t_b0273;
     // ∂q̈5/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_25 = k0;
     // ∂q̈5/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #c9db2ac8
-    let dqdd_dq_26 = t_fde9f;
+    let dqdd_dq_26 = t_3ce7f;
     // ∂q̈5/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #730ca731
-    let dqdd_dq_27 = t_28b99;
+    let dqdd_dq_27 = t_67a63;
     // ∂q̈5/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e5a15346
-    let dqdd_dq_28 = t_46d9c;
+    let dqdd_dq_28 = t_94365;
     // ∂q̈5/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d392e474
-    let dqdd_dq_29 = t_5f370;
+    let dqdd_dq_29 = t_b73fb;
     // ∂q̈5/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #d8495609
-    let dqdd_dq_30 = t_725c3;
+    let dqdd_dq_30 = t_8c357;
     // ∂q̈6/∂q1: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #88201fb9
     let dqdd_dq_31 = k0;
     // ∂q̈6/∂q2: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #f57b8f7b
-    let dqdd_dq_32 = t_2b802 * t_35b34;
+    let dqdd_dq_32 = t_0b329 * t_ac674;
     // ∂q̈6/∂q3: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #b59ea1ef
-    let dqdd_dq_33 = t_2b802 * t_76ba4;
+    let dqdd_dq_33 = t_0b329 * t_3d49f;
     // ∂q̈6/∂q4: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #12654773
-    let dqdd_dq_34 = t_2b802 * t_d730b;
+    let dqdd_dq_34 = t_0b329 * t_1e19b;
     // ∂q̈6/∂q5: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #077fd8d6
-    let dqdd_dq_35 = t_2b802 * t_7f0a8;
+    let dqdd_dq_35 = t_0b329 * t_d67bc;
     // ∂q̈6/∂q6: −M⁻¹ ∂τ/∂q, tangents of the Newton–Euler recursion · value #e4f09e2b
-    let dqdd_dq_36 = t_2b802 * t_7678b;
+    let dqdd_dq_36 = t_0b329 * t_bb01c;
     let t_546a4 = -k2 * t_cb6e7;
     let t_08834 = t_df17e * t_5c386;
     let t_0d7da = qd2 * t_72743;
@@ -3867,7 +3864,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_23547 = -s4 * t_984d3;
     let t_ca2b1 = y_s3 * t_6765f;
     let t_79aa3 = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_d2a24 + t_7e872));
-    let t_96722 = T::fma(
+    let t_7d224 = T::fma(
         -a2,
         T::fma(
             t_2aa3b,
@@ -3876,7 +3873,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
         T::fma(
             -t_aea7e,
-            t_464d1,
+            t_2bb88,
             T::fma(
                 -t_231d2,
                 t_01dce,
@@ -3893,12 +3890,12 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_a566b = T::fma(
-        -t_96722,
-        t_01ba8,
+    let t_2eaee = T::fma(
+        -t_7d224,
+        t_cd361,
         T::fma(
             -t_aea7e,
-            t_a25f8,
+            t_3e560,
             T::fma(
                 -a3,
                 t_c74a8 + t_1b897 + t_50b3e,
@@ -3934,18 +3931,18 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_dc774 = T::fma(
+    let t_0b1fc = T::fma(
         -t_0128c,
         t_a7ef3,
         T::fma(
-            -t_a566b,
-            t_55859,
+            -t_2eaee,
+            t_9ffdf,
             T::fma(
-                -t_96722,
-                t_ef03e,
+                -t_7d224,
+                t_d1802,
                 T::fma(
                     -t_aea7e,
-                    t_f0b49,
+                    t_acd07,
                     T::fma(
                         -i4_zz,
                         t_6e495,
@@ -3955,18 +3952,18 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_f993c = T::fma(
-        -t_dc774,
-        t_ae525,
+    let t_6740e = T::fma(
+        -t_0b1fc,
+        t_3d605,
         T::fma(
-            -t_a566b,
-            t_abd9e,
+            -t_2eaee,
+            t_5b64a,
             T::fma(
-                -t_96722,
-                t_804be,
+                -t_7d224,
+                t_68b22,
                 T::fma(
                     -t_aea7e,
-                    t_5d914,
+                    t_b6fc6,
                     T::fma(
                         -t_03574,
                         t_1d27f,
@@ -3977,21 +3974,21 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_fe61e = T::fma(
-        -t_f993c,
-        t_7008e,
+    let t_6a01c = T::fma(
+        -t_6740e,
+        t_aa985,
         T::fma(
-            -t_dc774,
-            t_f3a90,
+            -t_0b1fc,
+            t_f90e6,
             T::fma(
-                -t_a566b,
-                t_d487c,
+                -t_2eaee,
+                t_dcb32,
                 T::fma(
-                    -t_96722,
-                    t_3c1f8,
+                    -t_7d224,
+                    t_9aabb,
                     T::fma(
                         -t_aea7e,
-                        t_65872,
+                        t_e8094,
                         t_d77cf + t_b9871 + t_b008c + t_fcdd2 + t_c8b07 + t_dc5cb
                             + t_5dcc9,
                     ),
@@ -3999,37 +3996,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_79631 = T::fma(-t_fe61e, t_1a4cb, t_2189b * t_f993c);
-    let t_57425 = T::fma(
-        -t_fe61e,
-        t_defd1,
-        T::fma(-t_79631, t_ae525, t_d361e * t_dc774),
+    let t_7220e = T::fma(-t_6a01c, t_84c39, t_c400d * t_6740e);
+    let t_61da4 = T::fma(
+        -t_6a01c,
+        t_4ef72,
+        T::fma(-t_7220e, t_3d605, t_3a50c * t_0b1fc),
     );
-    let t_3e183 = T::fma(
-        -t_fe61e,
-        t_05a5f,
-        T::fma(-t_79631, t_abd9e, T::fma(-t_57425, t_55859, t_af91d * t_a566b)),
+    let t_d3040 = T::fma(
+        -t_6a01c,
+        t_643af,
+        T::fma(-t_7220e, t_5b64a, T::fma(-t_61da4, t_9ffdf, t_08f7d * t_2eaee)),
     );
-    let t_0930a = T::fma(
-        -t_fe61e,
-        t_87609,
+    let t_6f6a0 = T::fma(
+        -t_6a01c,
+        t_e2abb,
         T::fma(
-            -t_79631,
-            t_804be,
-            T::fma(-t_57425, t_ef03e, T::fma(-t_3e183, t_01ba8, t_16691 * t_96722)),
+            -t_7220e,
+            t_68b22,
+            T::fma(-t_61da4, t_d1802, T::fma(-t_d3040, t_cd361, t_71e8d * t_7d224)),
         ),
     );
     // ∂q̈1/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #35582623
     let dqdd_dqd_1 = T::fma(
-        -t_fe61e,
-        t_9b429,
+        -t_6a01c,
+        t_f4fd8,
         T::fma(
-            -t_79631,
-            t_5d914,
+            -t_7220e,
+            t_b6fc6,
             T::fma(
-                -t_57425,
-                t_f0b49,
-                T::fma(-t_3e183, t_a25f8, T::fma(-t_0930a, t_464d1, t_aeb7c * t_aea7e)),
+                -t_61da4,
+                t_acd07,
+                T::fma(-t_d3040, t_3e560, T::fma(-t_6f6a0, t_2bb88, t_5d901 * t_aea7e)),
             ),
         ),
     );
@@ -4072,25 +4069,21 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     );
     let t_4a889 = -c4 * t_4acbf;
     let t_2fa62 = t_df026 + t_4a889;
-    let t_a5209 = T::fma(
-        -a3,
-        t_2fa62,
-        T::fma(-k2 * h_fc24e, t_5e331, -t_5c8ee - t_d7aa4),
-    );
+    let t_68bf1 = T::fma(-a3, t_2fa62, T::fma(-h_e5818, t_5e331, -t_5c8ee - t_d7aa4));
     let t_bd31b = T::fma(-h_379a8, t_7990d, T::fma(t_3def3, t_dfa74, (-c5) * t_b3933));
     let t_38306 = -s6 * t_79898;
     let t_c34cd = -c6 * t_42fd5;
     let t_f861d = T::fma(h_379a8, t_3a719, t_38306 + t_c34cd);
-    let t_edfc1 = T::fma(
+    let t_1f8d2 = T::fma(
         d4,
         t_2fa62,
-        T::fma(-s4, t_f861d, T::fma(c4, t_bd31b, k2 * h_ced8d * t_5e331)),
+        T::fma(-s4, t_f861d, T::fma(c4, t_bd31b, h_b2abe * t_5e331)),
     );
-    let t_fd7ab = k2 * m3 * t_5e331;
+    let t_95ec4 = h_4761c * t_5e331;
     let t_19961 = qd1 * t_8e557;
-    let t_f4e6c = T::fma(
+    let t_682d1 = T::fma(
         -a1,
-        t_fd7ab + t_df026 + t_4a889 + t_19961,
+        t_95ec4 + t_df026 + t_4a889 + t_19961,
         T::fma(
             -c2,
             T::fma(
@@ -4098,10 +4091,10 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 t_19961,
                 T::fma(
                     -t_2aa3b,
-                    t_a5209,
+                    t_68bf1,
                     T::fma(
                         t_e003f,
-                        t_edfc1,
+                        t_1f8d2,
                         T::fma(qd1, T::fma(-k2, t_c0e9a, s2 * h_d5ee4), (-k2) * t_5bd0e9),
                     ),
                 ),
@@ -4112,13 +4105,13 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_19961,
                     T::fma(
                         -a2,
-                        t_fd7ab + t_df026 + t_4a889,
+                        t_95ec4 + t_df026 + t_4a889,
                         T::fma(
                             t_2aa3b,
-                            t_edfc1,
+                            t_1f8d2,
                             T::fma(
                                 t_e003f,
-                                t_a5209,
+                                t_68bf1,
                                 T::fma(
                                     qd1,
                                     T::fma(-k2, t_3cf95, c2 * h_edb77),
@@ -4135,9 +4128,9 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_bbe62 = m3 * t_2f458;
     let t_56ac3 = c4 * t_7367e;
     let t_ab2a0 = -s4 * t_4acbf;
-    let t_090a7 = T::fma(
-        -t_f4e6c,
-        t_464d1,
+    let t_c6f94 = T::fma(
+        -t_682d1,
+        t_2bb88,
         (-a2)
             * T::fma(
                 t_2aa3b,
@@ -4145,15 +4138,15 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 t_e003f * T::fma(h_68f51, t_8bddd, t_cc781 + t_6a147),
             ),
     );
-    let t_bb5ea = T::fma(
-        -t_090a7,
-        t_01ba8,
+    let t_db33d = T::fma(
+        -t_c6f94,
+        t_cd361,
         T::fma(
-            -t_f4e6c,
-            t_a25f8,
+            -t_682d1,
+            t_3e560,
             T::fma(
                 -a3,
-                T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
+                T::fma(h_a90bc, t_8bddd, t_cc781 + t_6a147),
                 T::fma(
                     d4,
                     t_56ac3 + t_ab2a0,
@@ -4163,71 +4156,71 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                         T::fma(
                             c4,
                             t_f861d,
-                            T::fma(-k2 * x_s3, t_2aa3b, (-k2 * y_s3) * t_e003f) * t_bbe62,
+                            T::fma(-h_f1ac3, t_2aa3b, (-h_7fb4f) * t_e003f) * t_bbe62,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_aa274 = T::fma(
-        -t_bb5ea,
-        t_55859,
-        T::fma(-t_090a7, t_ef03e, T::fma(-t_f4e6c, t_f0b49, t_5c8ee + t_d7aa4)),
+    let t_536ed = T::fma(
+        -t_db33d,
+        t_9ffdf,
+        T::fma(-t_c6f94, t_d1802, T::fma(-t_682d1, t_acd07, t_5c8ee + t_d7aa4)),
     );
-    let t_8bca7 = T::fma(
-        -t_aa274,
-        t_ae525,
+    let t_97d22 = T::fma(
+        -t_536ed,
+        t_3d605,
         T::fma(
-            -t_bb5ea,
-            t_abd9e,
-            T::fma(-t_090a7, t_804be, T::fma(-t_f4e6c, t_5d914, t_38306 + t_c34cd)),
+            -t_db33d,
+            t_5b64a,
+            T::fma(-t_c6f94, t_68b22, T::fma(-t_682d1, t_b6fc6, t_38306 + t_c34cd)),
         ),
     );
-    let t_131d8 = T::fma(
-        -t_8bca7,
-        t_7008e,
+    let t_9141e = T::fma(
+        -t_97d22,
+        t_aa985,
         T::fma(
-            -t_aa274,
-            t_f3a90,
+            -t_536ed,
+            t_f90e6,
             T::fma(
-                -t_bb5ea,
-                t_d487c,
-                T::fma(-t_090a7, t_3c1f8, T::fma(-t_f4e6c, t_65872, m_t * t_3def3)),
+                -t_db33d,
+                t_dcb32,
+                T::fma(-t_c6f94, t_9aabb, T::fma(-t_682d1, t_e8094, m_t * t_3def3)),
             ),
         ),
     );
-    let t_17363 = T::fma(-t_131d8, t_1a4cb, t_2189b * t_8bca7);
-    let t_7f5fd = T::fma(
-        -t_131d8,
-        t_defd1,
-        T::fma(-t_17363, t_ae525, t_d361e * t_aa274),
+    let t_30888 = T::fma(-t_9141e, t_84c39, t_c400d * t_97d22);
+    let t_156c4 = T::fma(
+        -t_9141e,
+        t_4ef72,
+        T::fma(-t_30888, t_3d605, t_3a50c * t_536ed),
     );
-    let t_bc837 = T::fma(
-        -t_131d8,
-        t_05a5f,
-        T::fma(-t_17363, t_abd9e, T::fma(-t_7f5fd, t_55859, t_af91d * t_bb5ea)),
+    let t_8d145 = T::fma(
+        -t_9141e,
+        t_643af,
+        T::fma(-t_30888, t_5b64a, T::fma(-t_156c4, t_9ffdf, t_08f7d * t_db33d)),
     );
-    let t_cf540 = T::fma(
-        -t_131d8,
-        t_87609,
+    let t_c87b8 = T::fma(
+        -t_9141e,
+        t_e2abb,
         T::fma(
-            -t_17363,
-            t_804be,
-            T::fma(-t_7f5fd, t_ef03e, T::fma(-t_bc837, t_01ba8, t_16691 * t_090a7)),
+            -t_30888,
+            t_68b22,
+            T::fma(-t_156c4, t_d1802, T::fma(-t_8d145, t_cd361, t_71e8d * t_c6f94)),
         ),
     );
     // ∂q̈1/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b8062f35
     let dqdd_dqd_2 = T::fma(
-        -t_131d8,
-        t_9b429,
+        -t_9141e,
+        t_f4fd8,
         T::fma(
-            -t_17363,
-            t_5d914,
+            -t_30888,
+            t_b6fc6,
             T::fma(
-                -t_7f5fd,
-                t_f0b49,
-                T::fma(-t_bc837, t_a25f8, T::fma(-t_cf540, t_464d1, t_aeb7c * t_f4e6c)),
+                -t_156c4,
+                t_acd07,
+                T::fma(-t_8d145, t_3e560, T::fma(-t_c87b8, t_2bb88, t_5d901 * t_682d1)),
             ),
         ),
     );
@@ -4582,22 +4575,22 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         * T::fma(z_s4, T::fma(k2 * c4, t_a078e, k2 * s4 * t_25616), (-k2) * t_12ee6);
     let t_a8e52 = c4 * t_747ef;
     let t_4bd1a = -s4 * t_c78d3;
-    let t_9188a = T::fma(
+    let t_62f19 = T::fma(
         -t_fe0f7,
-        t_464d1,
+        t_2bb88,
         (-a2)
             * T::fma(
                 t_2aa3b,
-                T::fma(-k2 * qd3, h_fc24e, t_a8e52 + t_4bd1a),
-                t_e003f * T::fma(-k2 * qd3, h_ced8d, t_4aba0 + t_e6006 + t_f4bfb),
+                T::fma(-h_e5818, qd3, t_a8e52 + t_4bd1a),
+                t_e003f * T::fma(-h_b2abe, qd3, t_4aba0 + t_e6006 + t_f4bfb),
             ),
     );
-    let t_badd9 = T::fma(
-        -t_9188a,
-        t_01ba8,
+    let t_faf92 = T::fma(
+        -t_62f19,
+        t_cd361,
         T::fma(
             -t_fe0f7,
-            t_a25f8,
+            t_3e560,
             T::fma(
                 -a3,
                 t_4aba0 + t_e6006 + t_f4bfb,
@@ -4613,15 +4606,15 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_11ab5 = T::fma(
-        -t_badd9,
-        t_55859,
+    let t_33110 = T::fma(
+        -t_faf92,
+        t_9ffdf,
         T::fma(
-            -t_9188a,
-            t_ef03e,
+            -t_62f19,
+            t_d1802,
             T::fma(
                 -t_fe0f7,
-                t_f0b49,
+                t_acd07,
                 T::fma(
                     -i4_zz,
                     t_af9f3,
@@ -4630,18 +4623,18 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_c6565 = T::fma(
-        -t_11ab5,
-        t_ae525,
+    let t_9ca15 = T::fma(
+        -t_33110,
+        t_3d605,
         T::fma(
-            -t_badd9,
-            t_abd9e,
+            -t_faf92,
+            t_5b64a,
             T::fma(
-                -t_9188a,
-                t_804be,
+                -t_62f19,
+                t_68b22,
                 T::fma(
                     -t_fe0f7,
-                    t_5d914,
+                    t_b6fc6,
                     T::fma(
                         -c4,
                         t_03574,
@@ -4655,21 +4648,21 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_6af88 = T::fma(
-        -t_c6565,
-        t_7008e,
+    let t_b858b = T::fma(
+        -t_9ca15,
+        t_aa985,
         T::fma(
-            -t_11ab5,
-            t_f3a90,
+            -t_33110,
+            t_f90e6,
             T::fma(
-                -t_badd9,
-                t_d487c,
+                -t_faf92,
+                t_dcb32,
                 T::fma(
-                    -t_9188a,
-                    t_3c1f8,
+                    -t_62f19,
+                    t_9aabb,
                     T::fma(
                         -t_fe0f7,
-                        t_65872,
+                        t_e8094,
                         T::fma(
                             t_85fe3,
                             t_36191,
@@ -4680,37 +4673,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_f0f98 = T::fma(-t_6af88, t_1a4cb, t_2189b * t_c6565);
-    let t_6c7fc = T::fma(
-        -t_6af88,
-        t_defd1,
-        T::fma(-t_f0f98, t_ae525, t_d361e * t_11ab5),
+    let t_b717a = T::fma(-t_b858b, t_84c39, t_c400d * t_9ca15);
+    let t_ac558 = T::fma(
+        -t_b858b,
+        t_4ef72,
+        T::fma(-t_b717a, t_3d605, t_3a50c * t_33110),
     );
-    let t_131e8 = T::fma(
-        -t_6af88,
-        t_05a5f,
-        T::fma(-t_f0f98, t_abd9e, T::fma(-t_6c7fc, t_55859, t_af91d * t_badd9)),
+    let t_cf244 = T::fma(
+        -t_b858b,
+        t_643af,
+        T::fma(-t_b717a, t_5b64a, T::fma(-t_ac558, t_9ffdf, t_08f7d * t_faf92)),
     );
-    let t_9656b = T::fma(
-        -t_6af88,
-        t_87609,
+    let t_9ff36 = T::fma(
+        -t_b858b,
+        t_e2abb,
         T::fma(
-            -t_f0f98,
-            t_804be,
-            T::fma(-t_6c7fc, t_ef03e, T::fma(-t_131e8, t_01ba8, t_16691 * t_9188a)),
+            -t_b717a,
+            t_68b22,
+            T::fma(-t_ac558, t_d1802, T::fma(-t_cf244, t_cd361, t_71e8d * t_62f19)),
         ),
     );
     // ∂q̈1/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #23b85f96
     let dqdd_dqd_3 = T::fma(
-        -t_6af88,
-        t_9b429,
+        -t_b858b,
+        t_f4fd8,
         T::fma(
-            -t_f0f98,
-            t_5d914,
+            -t_b717a,
+            t_b6fc6,
             T::fma(
-                -t_6c7fc,
-                t_f0b49,
-                T::fma(-t_131e8, t_a25f8, T::fma(-t_9656b, t_464d1, t_aeb7c * t_fe0f7)),
+                -t_ac558,
+                t_acd07,
+                T::fma(-t_cf244, t_3e560, T::fma(-t_9ff36, t_2bb88, t_5d901 * t_fe0f7)),
             ),
         ),
     );
@@ -4928,37 +4921,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     );
     let t_ee1b2 = T::fma(-s5, t_97875, (-c5) * t_2dce3);
     let t_b0ac0 = T::fma(-s4, t_5a5e9, c4 * t_3eafe);
-    let t_1513b = T::fma(
+    let t_90e03 = T::fma(
         -t_13400,
-        t_464d1,
+        t_2bb88,
         (-a2) * T::fma(t_2aa3b, t_b0ac0, t_e003f * t_ee1b2),
     );
-    let t_50206 = T::fma(
-        -t_1513b,
-        t_01ba8,
+    let t_3ddd9 = T::fma(
+        -t_90e03,
+        t_cd361,
         T::fma(
             -t_13400,
-            t_a25f8,
+            t_3e560,
             T::fma(-a3, t_ee1b2, T::fma(d4, t_b0ac0, T::fma(s4, t_2082b, c4 * t_e7588))),
         ),
     );
-    let t_4e8e6 = T::fma(
-        -t_50206,
-        t_55859,
-        T::fma(-t_1513b, t_ef03e, T::fma(-t_13400, t_f0b49, t_bff14 + t_0a7c5)),
+    let t_38bd6 = T::fma(
+        -t_3ddd9,
+        t_9ffdf,
+        T::fma(-t_90e03, t_d1802, T::fma(-t_13400, t_acd07, t_bff14 + t_0a7c5)),
     );
-    let t_fe7e9 = T::fma(
-        -t_4e8e6,
-        t_ae525,
+    let t_b9d5f = T::fma(
+        -t_38bd6,
+        t_3d605,
         T::fma(
-            -t_50206,
-            t_abd9e,
+            -t_3ddd9,
+            t_5b64a,
             T::fma(
-                -t_1513b,
-                t_804be,
+                -t_90e03,
+                t_68b22,
                 T::fma(
                     -t_13400,
-                    t_5d914,
+                    t_b6fc6,
                     T::fma(
                         -i5_zz,
                         t_25616,
@@ -4968,21 +4961,21 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_007c9 = T::fma(
-        -t_fe7e9,
-        t_7008e,
+    let t_f2d96 = T::fma(
+        -t_b9d5f,
+        t_aa985,
         T::fma(
-            -t_4e8e6,
-            t_f3a90,
+            -t_38bd6,
+            t_f90e6,
             T::fma(
-                -t_50206,
-                t_d487c,
+                -t_3ddd9,
+                t_dcb32,
                 T::fma(
-                    -t_1513b,
-                    t_3c1f8,
+                    -t_90e03,
+                    t_9aabb,
                     T::fma(
                         -t_13400,
-                        t_65872,
+                        t_e8094,
                         T::fma(
                             c5,
                             t_85fe3,
@@ -4997,37 +4990,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_baf45 = T::fma(-t_007c9, t_1a4cb, t_2189b * t_fe7e9);
-    let t_edaf2 = T::fma(
-        -t_007c9,
-        t_defd1,
-        T::fma(-t_baf45, t_ae525, t_d361e * t_4e8e6),
+    let t_e5488 = T::fma(-t_f2d96, t_84c39, t_c400d * t_b9d5f);
+    let t_b7c12 = T::fma(
+        -t_f2d96,
+        t_4ef72,
+        T::fma(-t_e5488, t_3d605, t_3a50c * t_38bd6),
     );
-    let t_69b83 = T::fma(
-        -t_007c9,
-        t_05a5f,
-        T::fma(-t_baf45, t_abd9e, T::fma(-t_edaf2, t_55859, t_af91d * t_50206)),
+    let t_9f5ed = T::fma(
+        -t_f2d96,
+        t_643af,
+        T::fma(-t_e5488, t_5b64a, T::fma(-t_b7c12, t_9ffdf, t_08f7d * t_3ddd9)),
     );
-    let t_545f2 = T::fma(
-        -t_007c9,
-        t_87609,
+    let t_84459 = T::fma(
+        -t_f2d96,
+        t_e2abb,
         T::fma(
-            -t_baf45,
-            t_804be,
-            T::fma(-t_edaf2, t_ef03e, T::fma(-t_69b83, t_01ba8, t_16691 * t_1513b)),
+            -t_e5488,
+            t_68b22,
+            T::fma(-t_b7c12, t_d1802, T::fma(-t_9f5ed, t_cd361, t_71e8d * t_90e03)),
         ),
     );
     // ∂q̈1/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #b43d69bf
     let dqdd_dqd_4 = T::fma(
-        -t_007c9,
-        t_9b429,
+        -t_f2d96,
+        t_f4fd8,
         T::fma(
-            -t_baf45,
-            t_5d914,
+            -t_e5488,
+            t_b6fc6,
             T::fma(
-                -t_edaf2,
-                t_f0b49,
-                T::fma(-t_69b83, t_a25f8, T::fma(-t_545f2, t_464d1, t_aeb7c * t_13400)),
+                -t_b7c12,
+                t_acd07,
+                T::fma(-t_9f5ed, t_3e560, T::fma(-t_84459, t_2bb88, t_5d901 * t_13400)),
             ),
         ),
     );
@@ -5158,49 +5151,49 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
     );
     let t_bf78f = T::fma(-s5, t_cf3b5, (-c5) * t_b6103);
     let t_38c75 = T::fma(-s4, t_65636, c4 * t_f1966);
-    let t_a87d9 = T::fma(
+    let t_e850f = T::fma(
         -t_32293,
-        t_464d1,
+        t_2bb88,
         (-a2) * T::fma(t_2aa3b, t_38c75, t_e003f * t_bf78f),
     );
-    let t_7893c = T::fma(
-        -t_a87d9,
-        t_01ba8,
+    let t_357dc = T::fma(
+        -t_e850f,
+        t_cd361,
         T::fma(
             -t_32293,
-            t_a25f8,
+            t_3e560,
             T::fma(-a3, t_bf78f, T::fma(d4, t_38c75, T::fma(s4, t_5e0c4, c4 * t_672c9))),
         ),
     );
-    let t_786c1 = T::fma(
-        -t_7893c,
-        t_55859,
-        T::fma(-t_a87d9, t_ef03e, T::fma(-t_32293, t_f0b49, t_de0bc + t_b33ab)),
+    let t_fb224 = T::fma(
+        -t_357dc,
+        t_9ffdf,
+        T::fma(-t_e850f, t_d1802, T::fma(-t_32293, t_acd07, t_de0bc + t_b33ab)),
     );
-    let t_99b2e = T::fma(
-        -t_786c1,
-        t_ae525,
+    let t_aa7ae = T::fma(
+        -t_fb224,
+        t_3d605,
         T::fma(
-            -t_7893c,
-            t_abd9e,
-            T::fma(-t_a87d9, t_804be, T::fma(-t_32293, t_5d914, t_bc7eb + t_8a247)),
+            -t_357dc,
+            t_5b64a,
+            T::fma(-t_e850f, t_68b22, T::fma(-t_32293, t_b6fc6, t_bc7eb + t_8a247)),
         ),
     );
-    let t_c5000 = T::fma(
-        -t_99b2e,
-        t_7008e,
+    let t_adef0 = T::fma(
+        -t_aa7ae,
+        t_aa985,
         T::fma(
-            -t_786c1,
-            t_f3a90,
+            -t_fb224,
+            t_f90e6,
             T::fma(
-                -t_7893c,
-                t_d487c,
+                -t_357dc,
+                t_dcb32,
                 T::fma(
-                    -t_a87d9,
-                    t_3c1f8,
+                    -t_e850f,
+                    t_9aabb,
                     T::fma(
                         -t_32293,
-                        t_65872,
+                        t_e8094,
                         T::fma(
                             t_3def5,
                             h_6b412,
@@ -5211,37 +5204,37 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_1c4e0 = T::fma(-t_c5000, t_1a4cb, t_2189b * t_99b2e);
-    let t_ee56e = T::fma(
-        -t_c5000,
-        t_defd1,
-        T::fma(-t_1c4e0, t_ae525, t_d361e * t_786c1),
+    let t_db135 = T::fma(-t_adef0, t_84c39, t_c400d * t_aa7ae);
+    let t_2951d = T::fma(
+        -t_adef0,
+        t_4ef72,
+        T::fma(-t_db135, t_3d605, t_3a50c * t_fb224),
     );
-    let t_3e2dc = T::fma(
-        -t_c5000,
-        t_05a5f,
-        T::fma(-t_1c4e0, t_abd9e, T::fma(-t_ee56e, t_55859, t_af91d * t_7893c)),
+    let t_02ed7 = T::fma(
+        -t_adef0,
+        t_643af,
+        T::fma(-t_db135, t_5b64a, T::fma(-t_2951d, t_9ffdf, t_08f7d * t_357dc)),
     );
-    let t_e53de = T::fma(
-        -t_c5000,
-        t_87609,
+    let t_066b3 = T::fma(
+        -t_adef0,
+        t_e2abb,
         T::fma(
-            -t_1c4e0,
-            t_804be,
-            T::fma(-t_ee56e, t_ef03e, T::fma(-t_3e2dc, t_01ba8, t_16691 * t_a87d9)),
+            -t_db135,
+            t_68b22,
+            T::fma(-t_2951d, t_d1802, T::fma(-t_02ed7, t_cd361, t_71e8d * t_e850f)),
         ),
     );
     // ∂q̈1/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #df8431c7
     let dqdd_dqd_5 = T::fma(
-        -t_c5000,
-        t_9b429,
+        -t_adef0,
+        t_f4fd8,
         T::fma(
-            -t_1c4e0,
-            t_5d914,
+            -t_db135,
+            t_b6fc6,
             T::fma(
-                -t_ee56e,
-                t_f0b49,
-                T::fma(-t_3e2dc, t_a25f8, T::fma(-t_e53de, t_464d1, t_aeb7c * t_32293)),
+                -t_2951d,
+                t_acd07,
+                T::fma(-t_02ed7, t_3e560, T::fma(-t_066b3, t_2bb88, t_5d901 * t_32293)),
             ),
         ),
     );
@@ -5266,7 +5259,7 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_9e7ba = t_b49db + t_80a6f;
-    let t_68488 = T::fma(
+    let t_f0054 = T::fma(
         h_e32c6,
         t_c8a3c,
         T::fma(
@@ -5278,314 +5271,314 @@ pub fn forward_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(
                     t_0bf09,
                     h_ace19,
-                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * h_c95d4) * t_92bc3),
+                    m_t * T::fma(-x_ct, t_9e7ba, (-h_597ad) * t_92bc3),
                 ),
             ),
         ),
     );
-    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
-    let t_16ae1 = s5 * t_cef1b;
+    let t_b7669 = T::fma(-s6, t_f0054, c6 * t_f9852);
+    let t_49e06 = s5 * t_b7669;
     let t_b7566 = m_t * t_92bc3;
-    let t_5a85d = T::fma(k2 * h_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
-    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
-    let t_e04c6 = T::fma(k2 * h_37ac9, t_1d1f1, k2 * s6 * t_b7566);
-    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
-    let t_9f46b = T::fma(-a3, t_84767, -t_16ae1);
+    let t_28026 = T::fma(h_2482d, t_b69f4, (-k2 * c6) * t_b7566);
+    let t_771b0 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_28026);
+    let t_0c372 = T::fma(h_2482d, t_1d1f1, k2 * s6 * t_b7566);
+    let t_ad93e = T::fma(-c4, t_0c372, (-s4) * t_771b0);
+    let t_de948 = T::fma(-a3, t_ad93e, -t_49e06);
     let t_b5845 = -s6 * t_f9852;
-    let t_74f00 = -c6 * t_68488;
-    let t_e62c2 = t_b5845 + t_74f00;
-    let t_ae3f6 = T::fma(d4, t_84767, T::fma(-s4, t_e62c2, (-c4 * c5) * t_cef1b));
-    let t_2726b = T::fma(
+    let t_ee1c9 = -c6 * t_f0054;
+    let t_85dcb = t_b5845 + t_ee1c9;
+    let t_7ec57 = T::fma(d4, t_ad93e, T::fma(-s4, t_85dcb, (-c4 * c5) * t_b7669));
+    let t_8ca1b = T::fma(
         -a1,
-        t_84767,
+        t_ad93e,
         T::fma(
             -c2,
-            T::fma(-t_2aa3b, t_9f46b, t_e003f * t_ae3f6),
-            s2 * T::fma(-a2, t_84767, T::fma(t_2aa3b, t_ae3f6, t_e003f * t_9f46b)),
+            T::fma(-t_2aa3b, t_de948, t_e003f * t_7ec57),
+            s2 * T::fma(-a2, t_ad93e, T::fma(t_2aa3b, t_7ec57, t_e003f * t_de948)),
         ),
     );
-    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
-    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
-    let t_ea288 = T::fma(
-        -t_2726b,
-        t_464d1,
-        (-a2) * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d),
+    let t_9ee86 = T::fma(-s5, t_28026, t_9e7ba * t_dbf09);
+    let t_30417 = T::fma(-s4, t_0c372, c4 * t_771b0);
+    let t_94f14 = T::fma(
+        -t_8ca1b,
+        t_2bb88,
+        (-a2) * T::fma(t_2aa3b, t_30417, t_e003f * t_9ee86),
     );
-    let t_38408 = T::fma(
-        -t_ea288,
-        t_01ba8,
+    let t_57bfb = T::fma(
+        -t_94f14,
+        t_cd361,
         T::fma(
-            -t_2726b,
-            t_a25f8,
+            -t_8ca1b,
+            t_3e560,
             T::fma(
                 -a3,
-                t_3953d,
-                T::fma(d4, t_467d7, T::fma(-t_cef1b, t_0d988, c4 * t_e62c2)),
+                t_9ee86,
+                T::fma(d4, t_30417, T::fma(-t_b7669, t_0d988, c4 * t_85dcb)),
             ),
         ),
     );
-    let t_fc12e = T::fma(
-        -t_38408,
-        t_55859,
-        T::fma(-t_ea288, t_ef03e, T::fma(-t_2726b, t_f0b49, t_16ae1)),
+    let t_384b5 = T::fma(
+        -t_57bfb,
+        t_9ffdf,
+        T::fma(-t_94f14, t_d1802, T::fma(-t_8ca1b, t_acd07, t_49e06)),
     );
-    let t_bf017 = T::fma(
-        -t_fc12e,
-        t_ae525,
+    let t_b90b1 = T::fma(
+        -t_384b5,
+        t_3d605,
         T::fma(
-            -t_38408,
-            t_abd9e,
-            T::fma(-t_ea288, t_804be, T::fma(-t_2726b, t_5d914, t_b5845 + t_74f00)),
+            -t_57bfb,
+            t_5b64a,
+            T::fma(-t_94f14, t_68b22, T::fma(-t_8ca1b, t_b6fc6, t_b5845 + t_ee1c9)),
         ),
     );
-    let t_20751 = T::fma(
-        -t_bf017,
-        t_7008e,
+    let t_95431 = T::fma(
+        -t_b90b1,
+        t_aa985,
         T::fma(
-            -t_fc12e,
-            t_f3a90,
-            T::fma(-t_38408, t_d487c, T::fma(-t_ea288, t_3c1f8, (-t_2726b) * t_65872)),
+            -t_384b5,
+            t_f90e6,
+            T::fma(-t_57bfb, t_dcb32, T::fma(-t_94f14, t_9aabb, (-t_8ca1b) * t_e8094)),
         ),
     );
-    let t_e21a7 = T::fma(-t_20751, t_1a4cb, t_2189b * t_bf017);
-    let t_e2b95 = T::fma(
-        -t_20751,
-        t_defd1,
-        T::fma(-t_e21a7, t_ae525, t_d361e * t_fc12e),
+    let t_7c68c = T::fma(-t_95431, t_84c39, t_c400d * t_b90b1);
+    let t_472da = T::fma(
+        -t_95431,
+        t_4ef72,
+        T::fma(-t_7c68c, t_3d605, t_3a50c * t_384b5),
     );
-    let t_ef383 = T::fma(
-        -t_20751,
-        t_05a5f,
-        T::fma(-t_e21a7, t_abd9e, T::fma(-t_e2b95, t_55859, t_af91d * t_38408)),
+    let t_34b21 = T::fma(
+        -t_95431,
+        t_643af,
+        T::fma(-t_7c68c, t_5b64a, T::fma(-t_472da, t_9ffdf, t_08f7d * t_57bfb)),
     );
-    let t_47d0f = T::fma(
-        -t_20751,
-        t_87609,
+    let t_0965b = T::fma(
+        -t_95431,
+        t_e2abb,
         T::fma(
-            -t_e21a7,
-            t_804be,
-            T::fma(-t_e2b95, t_ef03e, T::fma(-t_ef383, t_01ba8, t_16691 * t_ea288)),
+            -t_7c68c,
+            t_68b22,
+            T::fma(-t_472da, t_d1802, T::fma(-t_34b21, t_cd361, t_71e8d * t_94f14)),
         ),
     );
     // ∂q̈1/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0d7f8de5
     let dqdd_dqd_6 = T::fma(
-        -t_20751,
-        t_9b429,
+        -t_95431,
+        t_f4fd8,
         T::fma(
-            -t_e21a7,
-            t_5d914,
+            -t_7c68c,
+            t_b6fc6,
             T::fma(
-                -t_e2b95,
-                t_f0b49,
-                T::fma(-t_ef383, t_a25f8, T::fma(-t_47d0f, t_464d1, t_aeb7c * t_2726b)),
+                -t_472da,
+                t_acd07,
+                T::fma(-t_34b21, t_3e560, T::fma(-t_0965b, t_2bb88, t_5d901 * t_8ca1b)),
             ),
         ),
     );
     // ∂q̈2/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #c5ebb9e1
-    let dqdd_dqd_7 = t_0930a;
+    let dqdd_dqd_7 = t_6f6a0;
     // ∂q̈2/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #62fef29c
-    let dqdd_dqd_8 = t_cf540;
+    let dqdd_dqd_8 = t_c87b8;
     // ∂q̈2/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #aaa35b60
-    let dqdd_dqd_9 = t_9656b;
+    let dqdd_dqd_9 = t_9ff36;
     // ∂q̈2/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e8f78e54
-    let dqdd_dqd_10 = t_545f2;
+    let dqdd_dqd_10 = t_84459;
     // ∂q̈2/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #54a3650d
-    let dqdd_dqd_11 = t_e53de;
+    let dqdd_dqd_11 = t_066b3;
     // ∂q̈2/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6ec3d94e
-    let dqdd_dqd_12 = t_47d0f;
+    let dqdd_dqd_12 = t_0965b;
     // ∂q̈3/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bd499a00
-    let dqdd_dqd_13 = t_3e183;
+    let dqdd_dqd_13 = t_d3040;
     // ∂q̈3/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #cc0f0d90
-    let dqdd_dqd_14 = t_bc837;
+    let dqdd_dqd_14 = t_8d145;
     // ∂q̈3/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d96b9f08
-    let dqdd_dqd_15 = t_131e8;
+    let dqdd_dqd_15 = t_cf244;
     // ∂q̈3/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #ee99a597
-    let dqdd_dqd_16 = t_69b83;
+    let dqdd_dqd_16 = t_9f5ed;
     // ∂q̈3/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #65cebf95
-    let dqdd_dqd_17 = t_3e2dc;
+    let dqdd_dqd_17 = t_02ed7;
     // ∂q̈3/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #4528b487
-    let dqdd_dqd_18 = t_ef383;
+    let dqdd_dqd_18 = t_34b21;
     // ∂q̈4/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #007624b5
-    let dqdd_dqd_19 = t_57425;
+    let dqdd_dqd_19 = t_61da4;
     // ∂q̈4/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #9bd5b239
-    let dqdd_dqd_20 = t_7f5fd;
+    let dqdd_dqd_20 = t_156c4;
     // ∂q̈4/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #bb740e95
-    let dqdd_dqd_21 = t_6c7fc;
+    let dqdd_dqd_21 = t_ac558;
     // ∂q̈4/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #84dd6803
-    let dqdd_dqd_22 = t_edaf2;
+    let dqdd_dqd_22 = t_b7c12;
     // ∂q̈4/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #d01fc7f9
-    let dqdd_dqd_23 = t_ee56e;
+    let dqdd_dqd_23 = t_2951d;
     // ∂q̈4/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #50eb74fb
-    let dqdd_dqd_24 = t_e2b95;
+    let dqdd_dqd_24 = t_472da;
     // ∂q̈5/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #af788bcb
-    let dqdd_dqd_25 = t_79631;
+    let dqdd_dqd_25 = t_7220e;
     // ∂q̈5/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1de56dc9
-    let dqdd_dqd_26 = t_17363;
+    let dqdd_dqd_26 = t_30888;
     // ∂q̈5/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #abe711b6
-    let dqdd_dqd_27 = t_f0f98;
+    let dqdd_dqd_27 = t_b717a;
     // ∂q̈5/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #1b8b0f07
-    let dqdd_dqd_28 = t_baf45;
+    let dqdd_dqd_28 = t_e5488;
     // ∂q̈5/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #0bfd39a8
-    let dqdd_dqd_29 = t_1c4e0;
+    let dqdd_dqd_29 = t_db135;
     // ∂q̈5/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #f3fd673f
-    let dqdd_dqd_30 = t_e21a7;
+    let dqdd_dqd_30 = t_7c68c;
     // ∂q̈6/∂q̇1: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #e11b6938
-    let dqdd_dqd_31 = t_2b802 * t_fe61e;
+    let dqdd_dqd_31 = t_0b329 * t_6a01c;
     // ∂q̈6/∂q̇2: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #a58d0e3f
-    let dqdd_dqd_32 = t_2b802 * t_131d8;
+    let dqdd_dqd_32 = t_0b329 * t_9141e;
     // ∂q̈6/∂q̇3: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #876811ab
-    let dqdd_dqd_33 = t_2b802 * t_6af88;
+    let dqdd_dqd_33 = t_0b329 * t_b858b;
     // ∂q̈6/∂q̇4: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #6f8943b7
-    let dqdd_dqd_34 = t_2b802 * t_007c9;
+    let dqdd_dqd_34 = t_0b329 * t_f2d96;
     // ∂q̈6/∂q̇5: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #fa32ed22
-    let dqdd_dqd_35 = t_2b802 * t_c5000;
+    let dqdd_dqd_35 = t_0b329 * t_adef0;
     // ∂q̈6/∂q̇6: −M⁻¹ ∂τ/∂q̇, tangents of the Newton–Euler recursion · value #8aed986b
-    let dqdd_dqd_36 = t_2b802 * t_20751;
-    let t_05e48 = T::fma(t_464d1, t_01ba8, -t_a25f8);
-    let t_726a2 = T::fma(-t_05e48, t_55859, T::fma(t_464d1, t_ef03e, -t_f0b49));
-    let t_a640f = T::fma(
-        -t_726a2,
-        t_ae525,
-        T::fma(-t_05e48, t_abd9e, T::fma(t_464d1, t_804be, -t_5d914)),
+    let dqdd_dqd_36 = t_0b329 * t_95431;
+    let t_4ea05 = T::fma(t_2bb88, t_cd361, -t_3e560);
+    let t_a4c74 = T::fma(-t_4ea05, t_9ffdf, T::fma(t_2bb88, t_d1802, -t_acd07));
+    let t_fe0d0 = T::fma(
+        -t_a4c74,
+        t_3d605,
+        T::fma(-t_4ea05, t_5b64a, T::fma(t_2bb88, t_68b22, -t_b6fc6)),
     );
-    let t_0562b = T::fma(
-        -t_a640f,
-        t_7008e,
+    let t_2ca87 = T::fma(
+        -t_fe0d0,
+        t_aa985,
         T::fma(
-            -t_726a2,
-            t_f3a90,
-            T::fma(-t_05e48, t_d487c, T::fma(t_464d1, t_3c1f8, -t_65872)),
+            -t_a4c74,
+            t_f90e6,
+            T::fma(-t_4ea05, t_dcb32, T::fma(t_2bb88, t_9aabb, -t_e8094)),
         ),
     );
     // (M⁻¹)11: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #2f32792b
     let minv_1 = T::fma(
-        t_2b802,
-        t_0562b * t_0562b,
+        t_0b329,
+        t_2ca87 * t_2ca87,
         T::fma(
-            t_2189b,
-            t_a640f * t_a640f,
+            t_c400d,
+            t_fe0d0 * t_fe0d0,
             T::fma(
-                t_d361e,
-                t_726a2 * t_726a2,
+                t_3a50c,
+                t_a4c74 * t_a4c74,
                 T::fma(
-                    t_af91d,
-                    t_05e48 * t_05e48,
-                    T::fma(t_144bd * t_16691, t_aeb7c * t_aeb7c, t_aeb7c),
+                    t_08f7d,
+                    t_4ea05 * t_4ea05,
+                    T::fma(t_144bd * t_71e8d, t_5d901 * t_5d901, t_5d901),
                 ),
             ),
         ),
     );
-    let t_05875 = t_af91d * t_01ba8;
-    let t_fe73f = T::fma(t_01ba8, t_55859, -t_ef03e);
-    let t_f96dd = t_d361e * t_fe73f;
-    let t_409ab = T::fma(-t_fe73f, t_ae525, T::fma(t_01ba8, t_abd9e, -t_804be));
-    let t_a3c71 = t_2189b * t_a640f;
-    let t_bc6bb = T::fma(
-        -t_409ab,
-        t_7008e,
-        T::fma(-t_fe73f, t_f3a90, T::fma(t_01ba8, t_d487c, -t_3c1f8)),
+    let t_0a08a = t_08f7d * t_cd361;
+    let t_bada1 = T::fma(t_cd361, t_9ffdf, -t_d1802);
+    let t_d41d7 = t_3a50c * t_bada1;
+    let t_83683 = T::fma(-t_bada1, t_3d605, T::fma(t_cd361, t_5b64a, -t_68b22));
+    let t_028fd = t_c400d * t_fe0d0;
+    let t_feedb = T::fma(
+        -t_83683,
+        t_aa985,
+        T::fma(-t_bada1, t_f90e6, T::fma(t_cd361, t_dcb32, -t_9aabb)),
     );
-    let t_1b05a = t_2b802 * t_0562b;
+    let t_3cb5f = t_0b329 * t_2ca87;
     // (M⁻¹)12: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #526f7d43
     let minv_2 = T::fma(
-        t_bc6bb,
-        t_1b05a,
+        t_feedb,
+        t_3cb5f,
         T::fma(
-            t_409ab,
-            t_a3c71,
-            T::fma(t_726a2, t_f96dd, T::fma(-t_05e48, t_05875, (-t_16691) * t_464d1)),
+            t_83683,
+            t_028fd,
+            T::fma(t_a4c74, t_d41d7, T::fma(-t_4ea05, t_0a08a, (-t_71e8d) * t_2bb88)),
         ),
     );
-    let t_18e30 = t_d361e * t_55859;
-    let t_6626e = T::fma(t_55859, t_ae525, -t_abd9e);
-    let t_88228 = T::fma(-t_6626e, t_7008e, T::fma(t_55859, t_f3a90, -t_d487c));
+    let t_96412 = t_3a50c * t_9ffdf;
+    let t_c7766 = T::fma(t_9ffdf, t_3d605, -t_5b64a);
+    let t_83626 = T::fma(-t_c7766, t_aa985, T::fma(t_9ffdf, t_f90e6, -t_dcb32));
     // (M⁻¹)13: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4308cf1d
     let minv_3 = T::fma(
-        t_88228,
-        t_1b05a,
-        T::fma(t_6626e, t_a3c71, T::fma(-t_726a2, t_18e30, t_af91d * t_05e48)),
+        t_83626,
+        t_3cb5f,
+        T::fma(t_c7766, t_028fd, T::fma(-t_a4c74, t_96412, t_08f7d * t_4ea05)),
     );
-    let t_52f88 = t_2189b * t_ae525;
-    let t_ff6a8 = T::fma(t_ae525, t_7008e, -t_f3a90);
+    let t_16f58 = t_c400d * t_3d605;
+    let t_590fd = T::fma(t_3d605, t_aa985, -t_f90e6);
     // (M⁻¹)14: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #9bdaefe6
-    let minv_4 = T::fma(t_ff6a8, t_1b05a, T::fma(-t_a640f, t_52f88, t_d361e * t_726a2));
+    let minv_4 = T::fma(t_590fd, t_3cb5f, T::fma(-t_fe0d0, t_16f58, t_3a50c * t_a4c74));
     // (M⁻¹)15: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fc9d44b6
-    let minv_5 = T::fma(-t_0562b, t_1a4cb, t_a3c71);
+    let minv_5 = T::fma(-t_2ca87, t_84c39, t_028fd);
     // (M⁻¹)16: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #86efa2a0
-    let minv_6 = t_1b05a;
+    let minv_6 = t_3cb5f;
     // (M⁻¹)22: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8c989b89
     let minv_7 = T::fma(
-        t_2b802,
-        t_bc6bb * t_bc6bb,
+        t_0b329,
+        t_feedb * t_feedb,
         T::fma(
-            t_2189b,
-            t_409ab * t_409ab,
+            t_c400d,
+            t_83683 * t_83683,
             T::fma(
-                t_d361e,
-                t_fe73f * t_fe73f,
-                T::fma(t_d2e19 * t_af91d, t_16691 * t_16691, t_16691),
+                t_3a50c,
+                t_bada1 * t_bada1,
+                T::fma(t_0b5ab * t_08f7d, t_71e8d * t_71e8d, t_71e8d),
             ),
         ),
     );
-    let t_9e7ed = t_2189b * t_409ab;
-    let t_fa0b8 = t_2b802 * t_bc6bb;
+    let t_bfdf8 = t_c400d * t_83683;
+    let t_8a2a3 = t_0b329 * t_feedb;
     // (M⁻¹)23: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #f39f26af
     let minv_8 = T::fma(
-        t_88228,
-        t_fa0b8,
-        T::fma(t_6626e, t_9e7ed, T::fma(-t_fe73f, t_18e30, -t_05875)),
+        t_83626,
+        t_8a2a3,
+        T::fma(t_c7766, t_bfdf8, T::fma(-t_bada1, t_96412, -t_0a08a)),
     );
     // (M⁻¹)24: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #d96709b7
-    let minv_9 = T::fma(t_ff6a8, t_fa0b8, T::fma(-t_409ab, t_52f88, t_f96dd));
+    let minv_9 = T::fma(t_590fd, t_8a2a3, T::fma(-t_83683, t_16f58, t_d41d7));
     // (M⁻¹)25: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #262e312d
-    let minv_10 = T::fma(-t_bc6bb, t_1a4cb, t_9e7ed);
+    let minv_10 = T::fma(-t_feedb, t_84c39, t_bfdf8);
     // (M⁻¹)26: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3700bc20
-    let minv_11 = t_fa0b8;
+    let minv_11 = t_8a2a3;
     // (M⁻¹)33: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3cc7bf07
     let minv_12 = T::fma(
-        t_2b802,
-        t_88228 * t_88228,
+        t_0b329,
+        t_83626 * t_83626,
         T::fma(
-            t_2189b,
-            t_6626e * t_6626e,
-            T::fma(t_2744c * t_d361e, t_af91d * t_af91d, t_af91d),
+            t_c400d,
+            t_c7766 * t_c7766,
+            T::fma(t_804a1 * t_3a50c, t_08f7d * t_08f7d, t_08f7d),
         ),
     );
-    let t_e09da = t_2b802 * t_88228;
+    let t_e2c18 = t_0b329 * t_83626;
     // (M⁻¹)34: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #8e4d0f99
-    let minv_13 = T::fma(t_ff6a8, t_e09da, T::fma(-t_6626e, t_52f88, -t_18e30));
+    let minv_13 = T::fma(t_590fd, t_e2c18, T::fma(-t_c7766, t_16f58, -t_96412));
     // (M⁻¹)35: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #df0cb8bf
-    let minv_14 = T::fma(-t_88228, t_1a4cb, t_2189b * t_6626e);
+    let minv_14 = T::fma(-t_83626, t_84c39, t_c400d * t_c7766);
     // (M⁻¹)36: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #4c2997d9
-    let minv_15 = t_e09da;
+    let minv_15 = t_e2c18;
     // (M⁻¹)44: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #3ca871e1
     let minv_16 = T::fma(
-        t_2b802,
-        t_ff6a8 * t_ff6a8,
-        T::fma(t_31244 * t_2189b, t_d361e * t_d361e, t_d361e),
+        t_0b329,
+        t_590fd * t_590fd,
+        T::fma(t_f9421 * t_c400d, t_3a50c * t_3a50c, t_3a50c),
     );
     // (M⁻¹)45: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #fbabfa15
-    let minv_17 = T::fma(-t_ff6a8, t_1a4cb, -t_52f88);
+    let minv_17 = T::fma(-t_590fd, t_84c39, -t_16f58);
     // (M⁻¹)46: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #facfa06e
-    let minv_18 = t_2b802 * t_ff6a8;
+    let minv_18 = t_0b329 * t_590fd;
     // (M⁻¹)55: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #5e6813e2
-    let minv_19 = T::fma(t_fc34b * t_2b802, t_2189b * t_2189b, t_2189b);
+    let minv_19 = T::fma(t_1c14c * t_0b329, t_c400d * t_c400d, t_c400d);
     // (M⁻¹)56: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #29f42815
-    let minv_20 = -t_1a4cb;
+    let minv_20 = -t_84c39;
     // (M⁻¹)66: L⁻ᵀ D⁻¹ L⁻¹ of the composite-body M · value #7ec43987
-    let minv_21 = t_2b802;
+    let minv_21 = t_0b329;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_804e2;
+    let d_1 = t_282cc;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_74d54;
+    let d_2 = t_f268e;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_a5bf9;
+    let d_3 = t_be8d4;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_56d49;
+    let d_4 = t_81873;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_0a0ba;
+    let d_5 = t_9b893;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_f576d;
+    let d_6 = t_4808a;
     ForwardDynamicsDerivativesPhysical {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         dqdd_dq: [

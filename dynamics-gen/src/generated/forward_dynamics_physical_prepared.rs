@@ -78,50 +78,57 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let i_t_xy = T::splat(pp.i_t_xy);
     let i_t_xz = T::splat(pp.i_t_xz);
     let i_t_yz = T::splat(pp.i_t_yz);
+    let h_07a7d = T::splat(pp.h_07a7d);
     let h_0bbc3 = T::splat(pp.h_0bbc3);
-    let h_13481 = T::splat(pp.h_13481);
+    let h_1b07b = T::splat(pp.h_1b07b);
     let h_1b491 = T::splat(pp.h_1b491);
     let h_21f74 = T::splat(pp.h_21f74);
-    let h_2f33e = T::splat(pp.h_2f33e);
     let h_30985 = T::splat(pp.h_30985);
     let h_335d7 = T::splat(pp.h_335d7);
-    let h_35c14 = T::splat(pp.h_35c14);
     let h_379a8 = T::splat(pp.h_379a8);
-    let h_3aa0f = T::splat(pp.h_3aa0f);
     let h_3d01b = T::splat(pp.h_3d01b);
+    let h_3dbcf = T::splat(pp.h_3dbcf);
+    let h_4366e = T::splat(pp.h_4366e);
     let h_51ddb = T::splat(pp.h_51ddb);
     let h_52393 = T::splat(pp.h_52393);
+    let h_524d9 = T::splat(pp.h_524d9);
     let h_54497 = T::splat(pp.h_54497);
+    let h_6ad35 = T::splat(pp.h_6ad35);
     let h_6b412 = T::splat(pp.h_6b412);
+    let h_6f758 = T::splat(pp.h_6f758);
     let h_7633b = T::splat(pp.h_7633b);
-    let h_7856f = T::splat(pp.h_7856f);
-    let h_84e5c = T::splat(pp.h_84e5c);
-    let h_86640 = T::splat(pp.h_86640);
-    let h_8f71b = T::splat(pp.h_8f71b);
+    let h_81909 = T::splat(pp.h_81909);
+    let h_819e6 = T::splat(pp.h_819e6);
+    let h_84e93 = T::splat(pp.h_84e93);
+    let h_86183 = T::splat(pp.h_86183);
     let h_90622 = T::splat(pp.h_90622);
-    let h_a4606 = T::splat(pp.h_a4606);
+    let h_97d60 = T::splat(pp.h_97d60);
+    let h_9eed9 = T::splat(pp.h_9eed9);
     let h_a7636 = T::splat(pp.h_a7636);
-    let h_a95cb = T::splat(pp.h_a95cb);
     let h_adf24 = T::splat(pp.h_adf24);
+    let h_ae0e6 = T::splat(pp.h_ae0e6);
+    let h_b1950 = T::splat(pp.h_b1950);
     let h_b2464 = T::splat(pp.h_b2464);
     let h_b3097 = T::splat(pp.h_b3097);
+    let h_bc9f2 = T::splat(pp.h_bc9f2);
+    let h_bf643 = T::splat(pp.h_bf643);
+    let h_c647c = T::splat(pp.h_c647c);
     let h_c6546 = T::splat(pp.h_c6546);
     let h_c95d4 = T::splat(pp.h_c95d4);
+    let h_cc5ae = T::splat(pp.h_cc5ae);
     let h_ced8d = T::splat(pp.h_ced8d);
-    let h_d386f = T::splat(pp.h_d386f);
     let h_d902c = T::splat(pp.h_d902c);
-    let h_d9733 = T::splat(pp.h_d9733);
     let h_da661 = T::splat(pp.h_da661);
     let h_dda0d = T::splat(pp.h_dda0d);
     let h_de133 = T::splat(pp.h_de133);
+    let h_de558 = T::splat(pp.h_de558);
+    let h_dfe1b = T::splat(pp.h_dfe1b);
     let h_e32c6 = T::splat(pp.h_e32c6);
     let h_eade4 = T::splat(pp.h_eade4);
     let h_eb2c8 = T::splat(pp.h_eb2c8);
-    let h_ee901 = T::splat(pp.h_ee901);
+    let h_eefb0 = T::splat(pp.h_eefb0);
     let h_f3d40 = T::splat(pp.h_f3d40);
     let h_f7836 = T::splat(pp.h_f7836);
-    let h_fa87b = T::splat(pp.h_fa87b);
-    let h_fae1d = T::splat(pp.h_fae1d);
     let h_fc24e = T::splat(pp.h_fc24e);
     let k1 = T::splat(1.0);
     let k2 = T::splat(2.0);
@@ -542,13 +549,13 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
         ),
     );
     let t_d13f5 = m3 * t_81664;
-    let t_20f52 = qd1 * qd2 * T::fma(-k2 * y_s2, s2, k2 * x_s2 * c2);
+    let t_5d2bf = qd1 * qd2 * T::fma(-h_84e93, s2, h_4366e * c2);
     let t_8c049 = T::fma(-i2_yy, s2, i2_xy * c2);
-    let t_50611 = T::fma(
+    let t_452ae = T::fma(
         -c2,
         T::fma(
             h_1b491,
-            t_20f52,
+            t_5d2bf,
             T::fma(
                 -t_2aa3b,
                 t_18808,
@@ -570,12 +577,12 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
         ),
         T::fma(
             -a1,
-            T::fma(m2, t_20f52, t_c1f57 + t_01709 + t_d13f5),
+            T::fma(m2, t_5d2bf, t_c1f57 + t_01709 + t_d13f5),
             T::fma(
                 s2,
                 T::fma(
                     -h_eb2c8,
-                    t_20f52,
+                    t_5d2bf,
                     T::fma(
                         -a2,
                         t_c1f57 + t_01709 + t_d13f5,
@@ -616,8 +623,8 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let t_3ff17 = c6 * h_eade4;
     let t_bbd6c = s6 * T::fma(k2, t_3ff17, t_0c6bc);
     let t_08fa5 = t_89240 * h_de133;
-    let t_7d6db = i4_yy + i5_zz + h_35c14 + t_bbd6c + t_08fa5;
-    let t_5f4ca = s4 * T::fma(s4, t_7d6db, (-k2) * t_090ce);
+    let t_1455d = h_eefb0 + t_bbd6c + t_08fa5;
+    let t_e1699 = s4 * T::fma(s4, t_1455d, (-k2) * t_090ce);
     let t_8d216 = c4 * c4;
     let t_09f6c = s6 * h_54497;
     let t_d9025 = c6 * h_b2464;
@@ -631,14 +638,14 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let t_422c3 = t_89240 * h_f7836;
     let t_5c311 = i5_xx + t_587c4 + t_422c3;
     let t_d73ac = t_3200f * t_5c311;
-    let t_9fd4d = i4_xx + h_35c14 + t_cdd43 + t_d73ac;
-    let t_14ea6 = t_8d216 * t_9fd4d;
+    let t_23a02 = h_ae0e6 + t_cdd43 + t_d73ac;
+    let t_e1eaa = t_8d216 * t_23a02;
     let t_acd51 = c6 * x_ct;
     let t_5567d = s6 * y_ct;
     let t_1e2cd = t_acd51 - t_5567d;
     let t_ccf7c = m_t * s5 * t_1e2cd;
     let t_c950f = c5 * h_b3097;
-    let t_4523c = d4 * T::fma(-k2, t_c950f, T::fma(-k2, t_ccf7c, h_fa87b + h_2f33e));
+    let t_37002 = d4 * T::fma(-k2, t_c950f, T::fma(-k2, t_ccf7c, h_819e6));
     let t_274db = -m_t * c5 * t_1e2cd;
     let t_df1d2 = T::fma(s5, h_b3097, t_274db);
     let t_71237 = c4 * t_df1d2;
@@ -649,58 +656,46 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let t_ca2d2 = s5 * t_5c311;
     let t_56845 = t_3200f * h_dda0d;
     let t_fe027 = t_e003f * t_e003f;
-    let t_36f8d = T::fma(
+    let t_58cc2 = T::fma(
         t_3200f - s5 * s5,
         t_ba3fa,
-        T::fma(
-            c5 * s5,
-            i5_xx - h_ee901 - i_t_zz - i6_zz - i5_yy + t_587c4 + t_422c3 + h_13481,
-            i4_xz,
-        ),
+        T::fma(c5 * s5, h_97d60 + t_587c4 + t_422c3, i4_xz),
     );
-    let t_c6bf8 = c4 * t_36f8d;
+    let t_88f09 = c4 * t_58cc2;
     let t_ec4b5 = s5 * t_5aa44;
     let t_f0247 = c5 * t_0e658;
     let t_a6853 = i4_yz + t_ec4b5 + t_f0247;
     let t_ce3e3 = -s4 * t_a6853;
-    let t_5c0d1 = T::fma(
+    let t_cc64c = T::fma(
         -d4,
         t_71237 - t_b119b,
-        T::fma(
-            -a3,
-            h_379a8 + h_fa87b - t_c950f - t_ccf7c,
-            i3_xy + h_a4606 + t_c6bf8 + t_ce3e3,
-        ),
+        T::fma(-a3, h_524d9 - t_c950f - t_ccf7c, h_c647c + t_88f09 + t_ce3e3),
     );
-    let t_bb1b9 = h_ced8d + h_379a8 + h_fa87b - t_c950f - t_ccf7c;
-    let t_f6fe6 = t_e003f * t_bb1b9;
-    let t_be9de = h_fc24e + h_52393 + t_71237 - t_b119b;
-    let t_f6df3 = t_2aa3b * t_be9de;
-    let t_59960 = i3_xx + h_a95cb + t_5f4ca + t_14ea6 + t_4523c;
-    let t_c2cad = t_e003f * t_5c0d1;
+    let t_fd5f6 = h_dfe1b - t_c950f - t_ccf7c;
+    let t_f842b = t_e003f * t_fd5f6;
+    let t_f2949 = h_81909 + t_71237 - t_b119b;
+    let t_46610 = t_2aa3b * t_f2949;
+    let t_71ce7 = h_6ad35 + t_e1699 + t_e1eaa + t_37002;
+    let t_66657 = t_e003f * t_cc64c;
     let t_b6aa0 = s5 * T::fma(k2, t_b9a0f, t_ca2d2);
     let t_d82cc = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_71237, h_52393));
-    let t_588b0 = i3_yy + i4_zz + h_fae1d + t_b6aa0 + t_56845 + t_d82cc;
-    let t_7adb1 = t_e003f * t_be9de;
-    let t_50353 = t_2aa3b * t_bb1b9;
-    let t_d80c8 = -k2 * t_50353;
-    let t_f067f = T::fma(
+    let t_09a0b = h_b1950 + t_b6aa0 + t_56845 + t_d82cc;
+    let t_c2d77 = t_e003f * t_f2949;
+    let t_61a5f = t_2aa3b * t_fd5f6;
+    let t_40abd = -k2 * t_61a5f;
+    let t_fe2d7 = T::fma(
         a1,
         T::fma(
             k2 * c2,
-            h_1b491 + t_f6fe6 + t_f6df3,
-            T::fma(k2 * s2, h_eb2c8 + h_30985 + t_7adb1 - t_50353, h_7633b),
+            h_1b491 + t_f842b + t_46610,
+            T::fma(k2 * s2, h_9eed9 + t_c2d77 - t_61a5f, h_7633b),
         ),
         T::fma(
             c2 * c2,
             T::fma(
                 t_fe027,
-                t_59960,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_588b0, (-k2) * t_c2cad),
-                    i2_xx + h_8f71b,
-                ),
+                t_71ce7,
+                T::fma(t_2aa3b, T::fma(t_2aa3b, t_09a0b, (-k2) * t_66657), h_cc5ae),
             ),
             T::fma(
                 s2,
@@ -708,24 +703,24 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
                     s2,
                     T::fma(
                         a2,
-                        T::fma(k2, t_7adb1, h_30985 + t_d80c8),
+                        T::fma(k2, t_c2d77, h_30985 + t_40abd),
                         T::fma(
                             t_fe027,
-                            t_588b0,
+                            t_09a0b,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_c2cad, t_2aa3b * t_59960),
-                                i2_yy + h_84e5c,
+                                T::fma(k2, t_66657, t_2aa3b * t_71ce7),
+                                h_86183,
                             ),
                         ),
                     ),
                     (-k2 * c2)
                         * T::fma(
                             -a2,
-                            t_f6fe6 + t_f6df3,
+                            t_f842b + t_46610,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_5c0d1,
+                                t_cc64c,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
@@ -734,11 +729,10 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
                                         T::fma(
                                             a3,
                                             T::fma(k2, t_b119b, T::fma(-k2, t_71237, -h_52393)),
-                                            i3_xx - i4_zz - i3_yy + t_5f4ca + t_14ea6 + t_4523c
-                                                + h_3aa0f - t_56845,
+                                            h_1b07b + t_e1699 + t_e1eaa + t_37002 - t_56845,
                                         ),
                                     ),
-                                    i2_xy + h_d9733,
+                                    h_bf643,
                                 ),
                             ),
                         ),
@@ -747,18 +741,18 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_b8588 = k1 / t_f067f;
-    let t_fab89 = t_2aa3b * (-h_fa87b - h_379a8 - h_ced8d + t_ccf7c + t_c950f);
+    let t_747e4 = k1 / t_fe2d7;
+    let t_60f7d = t_2aa3b * (h_3dbcf + t_ccf7c + t_c950f);
     let t_769c9 = -s4 * t_df1d2;
     let t_f0d57 = c4 * t_846e7;
     let t_73ef0 = t_769c9 - t_f0d57;
     let t_3ea73 = T::fma(c2, T::fma(-a2, t_73ef0, i2_xz), t_cf317);
-    let t_85ec2 = T::fma(
-        -t_b8588,
+    let t_4ec71 = T::fma(
+        -t_747e4,
         t_3ea73 * t_3ea73,
-        T::fma(a2, T::fma(-k2, t_fab89, h_30985 + t_d80c8), i2_zz + h_d386f),
+        T::fma(a2, T::fma(-k2, t_60f7d, h_30985 + t_40abd), h_07a7d),
     );
-    let t_c36a6 = k1 / t_85ec2;
+    let t_b6816 = k1 / t_4ec71;
     let t_81827 = qd1 * s2;
     let t_01dce = qd1 * c2;
     let t_9df58 = T::fma(-qd1, T::fma(x_s2, s2, y_s2 * c2), (-a1) * qd1);
@@ -775,10 +769,10 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let t_52971 = c4 * t_c4137;
     let t_fdd1a = -s4 * t_e7af5;
     let t_9f784 = T::fma(t_84a61, t_6765f, T::fma(-x_s3, t_1fea2, t_7c4df + t_ba328));
-    let t_466f7 = t_3ea73 * t_b8588;
-    let t_6fcad = T::fma(
-        -t_50611,
-        t_466f7,
+    let t_7fee1 = t_3ea73 * t_747e4;
+    let t_595d9 = T::fma(
+        -t_452ae,
+        t_7fee1,
         T::fma(
             -a2,
             T::fma(
@@ -798,50 +792,50 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
         ),
     );
     let t_ecd66 = s6 * (t_02482 - t_0c6bc);
-    let t_0eaa5 = T::fma(
+    let t_98db7 = T::fma(
         -a3,
         t_73ef0,
         T::fma(
             -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_cdd43 + t_d73ac + t_ecd66 - t_08fa5,
+            h_bc9f2 + t_cdd43 + t_d73ac + t_ecd66 - t_08fa5,
             T::fma(-(t_8d216 - s4 * s4), t_a4100, i3_xz),
         ),
     );
     let t_325b7 = -c4 * t_a6853;
-    let t_14514 = -s4 * t_36f8d;
-    let t_3881b = T::fma(-d4, t_73ef0, i3_yz + t_325b7 + t_14514);
-    let t_c67ed = T::fma(
+    let t_bc517 = -s4 * t_58cc2;
+    let t_d594b = T::fma(-d4, t_73ef0, i3_yz + t_325b7 + t_bc517);
+    let t_28499 = T::fma(
         -s2,
-        T::fma(t_e003f, t_3881b, t_2aa3b * t_0eaa5),
-        c2 * T::fma(-t_2aa3b, t_3881b, t_e003f * t_0eaa5),
+        T::fma(t_e003f, t_d594b, t_2aa3b * t_98db7),
+        c2 * T::fma(-t_2aa3b, t_d594b, t_e003f * t_98db7),
     );
-    let t_b7fd6 = T::fma(-t_c67ed, t_466f7, a2 * (t_7adb1 + t_fab89));
-    let t_908c7 = T::fma(
-        -t_c36a6,
-        t_b7fd6 * t_b7fd6,
+    let t_31fb6 = T::fma(-t_28499, t_7fee1, a2 * (t_c2d77 + t_60f7d));
+    let t_bb8ba = T::fma(
+        -t_b6816,
+        t_31fb6 * t_31fb6,
         T::fma(
-            -t_b8588,
-            t_c67ed * t_c67ed,
+            -t_747e4,
+            t_28499 * t_28499,
             T::fma(
                 t_8d216,
-                t_7d6db,
+                t_1455d,
                 T::fma(
                     s4,
-                    T::fma(k2, t_090ce, s4 * t_9fd4d),
-                    i3_zz + h_7856f + t_4523c + t_d82cc,
+                    T::fma(k2, t_090ce, s4 * t_23a02),
+                    h_de558 + t_37002 + t_d82cc,
                 ),
             ),
         ),
     );
-    let t_bca05 = k1 / t_908c7;
-    let t_7fa35 = t_c67ed * t_b8588;
-    let t_9ba4d = t_c36a6 * t_b7fd6;
-    let t_f8047 = T::fma(
-        -t_6fcad,
-        t_9ba4d,
+    let t_1f897 = k1 / t_bb8ba;
+    let t_a4233 = t_28499 * t_747e4;
+    let t_34299 = t_b6816 * t_31fb6;
+    let t_e04ac = T::fma(
+        -t_595d9,
+        t_34299,
         T::fma(
-            -t_50611,
-            t_7fa35,
+            -t_452ae,
+            t_a4233,
             T::fma(
                 -a3,
                 t_19e54 + t_f1242 + t_392dc,
@@ -880,47 +874,47 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     let t_78466 = t_73ff0 + t_4cdea;
     let t_c3e2b = s4 * m_t;
     let t_c67e3 = T::fma(-t_78466, t_c3e2b, -t_71237);
-    let t_e34ff = T::fma(d4, t_c67e3, t_c6bf8 + t_ce3e3);
+    let t_e40a8 = T::fma(d4, t_c67e3, t_88f09 + t_ce3e3);
     let t_85176 = T::fma(-a3, t_c67e3, i4_zz + t_b6aa0 + t_56845);
-    let t_203eb = T::fma(
+    let t_1f4d7 = T::fma(
         a1,
         t_c67e3,
         T::fma(
             -s2,
-            T::fma(-a2, t_c67e3, T::fma(t_2aa3b, t_e34ff, t_e003f * t_85176)),
-            c2 * T::fma(-t_2aa3b, t_85176, t_e003f * t_e34ff),
+            T::fma(-a2, t_c67e3, T::fma(t_2aa3b, t_e40a8, t_e003f * t_85176)),
+            c2 * T::fma(-t_2aa3b, t_85176, t_e003f * t_e40a8),
         ),
     );
     let t_aa37e = c4 * m_t;
     let t_c2e02 = T::fma(t_78466, t_aa37e, t_769c9);
-    let t_d3227 = T::fma(-t_203eb, t_466f7, a2 * t_2aa3b * t_c2e02);
-    let t_bc3b9 = T::fma(
-        -t_d3227,
-        t_9ba4d,
-        T::fma(-t_203eb, t_7fa35, T::fma(-d4, t_c2e02, t_325b7 + t_14514)),
+    let t_b15fd = T::fma(-t_1f4d7, t_7fee1, a2 * t_2aa3b * t_c2e02);
+    let t_b9093 = T::fma(
+        -t_b15fd,
+        t_34299,
+        T::fma(-t_1f4d7, t_a4233, T::fma(-d4, t_c2e02, t_325b7 + t_bc517)),
     );
-    let t_5bf17 = T::fma(
-        -t_bca05,
-        t_bc3b9 * t_bc3b9,
+    let t_efad2 = T::fma(
+        -t_1f897,
+        t_b9093 * t_b9093,
         T::fma(
-            -t_c36a6,
-            t_d3227 * t_d3227,
-            T::fma(-t_b8588, t_203eb * t_203eb, i4_zz + t_b6aa0 + t_56845),
+            -t_b6816,
+            t_b15fd * t_b15fd,
+            T::fma(-t_747e4, t_1f4d7 * t_1f4d7, i4_zz + t_b6aa0 + t_56845),
         ),
     );
-    let t_60e54 = k1 / t_5bf17;
-    let t_1669d = t_b8588 * t_203eb;
-    let t_03894 = t_c36a6 * t_d3227;
-    let t_a63d1 = t_bca05 * t_bc3b9;
-    let t_1be8d = T::fma(
-        -t_f8047,
-        t_a63d1,
+    let t_51f7a = k1 / t_efad2;
+    let t_e2b29 = t_747e4 * t_1f4d7;
+    let t_141f7 = t_b6816 * t_b15fd;
+    let t_2962c = t_1f897 * t_b9093;
+    let t_aaa86 = T::fma(
+        -t_e04ac,
+        t_2962c,
         T::fma(
-            -t_6fcad,
-            t_03894,
+            -t_595d9,
+            t_141f7,
             T::fma(
-                -t_50611,
-                t_1669d,
+                -t_452ae,
+                t_e2b29,
                 T::fma(
                     -i4_zz,
                     t_358b1,
@@ -945,55 +939,55 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
         ),
     );
     let t_4dcaa = T::fma(-s5, h_21f74, t_274db);
-    let t_44ef2 = T::fma(
+    let t_4d7dd = T::fma(
         -t_9b01a,
-        t_466f7,
+        t_7fee1,
         a2 * T::fma(c4 * t_2aa3b, t_1d507, t_e003f * t_4dcaa),
     );
-    let t_c245f = t_9b01a * t_b8588;
-    let t_92fa9 = T::fma(
-        -t_44ef2,
-        t_9ba4d,
+    let t_20488 = t_9b01a * t_747e4;
+    let t_55ace = T::fma(
+        -t_4d7dd,
+        t_34299,
         T::fma(
-            -t_c67ed,
-            t_c245f,
+            -t_28499,
+            t_20488,
             T::fma(a3, t_4dcaa, T::fma(-s4, t_91b87, c4 * t_40d6b)),
         ),
     );
-    let t_83538 = t_bca05 * t_92fa9;
-    let t_40a75 = T::fma(
-        -t_bc3b9,
-        t_83538,
-        T::fma(-t_44ef2, t_03894, T::fma(-t_203eb, t_c245f, -t_ec4b5 - t_f0247)),
+    let t_2dde7 = t_1f897 * t_55ace;
+    let t_46c89 = T::fma(
+        -t_b9093,
+        t_2dde7,
+        T::fma(-t_4d7dd, t_141f7, T::fma(-t_1f4d7, t_20488, -t_ec4b5 - t_f0247)),
     );
-    let t_ecc82 = T::fma(
-        -t_60e54,
-        t_40a75 * t_40a75,
+    let t_1be3e = T::fma(
+        -t_51f7a,
+        t_46c89 * t_46c89,
         T::fma(
-            -t_bca05,
-            t_92fa9 * t_92fa9,
+            -t_1f897,
+            t_55ace * t_55ace,
             T::fma(
-                -t_c36a6,
-                t_44ef2 * t_44ef2,
-                T::fma(-t_b8588, t_9b01a * t_9b01a, i5_zz + t_bbd6c + t_08fa5),
+                -t_b6816,
+                t_4d7dd * t_4d7dd,
+                T::fma(-t_747e4, t_9b01a * t_9b01a, i5_zz + t_bbd6c + t_08fa5),
             ),
         ),
     );
-    let t_59b02 = k1 / t_ecc82;
-    let t_74c15 = t_c36a6 * t_44ef2;
-    let t_31664 = t_60e54 * t_40a75;
-    let t_2c554 = T::fma(
-        -t_1be8d,
-        t_31664,
+    let t_443a3 = k1 / t_1be3e;
+    let t_09a77 = t_b6816 * t_4d7dd;
+    let t_ae94b = t_51f7a * t_46c89;
+    let t_d191e = T::fma(
+        -t_aaa86,
+        t_ae94b,
         T::fma(
-            -t_f8047,
-            t_83538,
+            -t_e04ac,
+            t_2dde7,
             T::fma(
-                -t_6fcad,
-                t_74c15,
+                -t_595d9,
+                t_09a77,
                 T::fma(
-                    -t_50611,
-                    t_c245f,
+                    -t_452ae,
+                    t_20488,
                     tau5 + t_118fa + t_03e0a + t_5472f + t_8e771 + t_9787f + t_85646
                         + t_12a52,
                 ),
@@ -1020,18 +1014,18 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
     );
     let t_649b4 = s5 * t_846e7;
     let t_329e9 = T::fma(-t_80bb6, t_c3e2b, (-c5) * t_f0d57);
-    let t_a997e = T::fma(
+    let t_12379 = T::fma(
         -t_c07e4,
-        t_466f7,
+        t_7fee1,
         a2 * T::fma(t_2aa3b, t_329e9, (-t_e003f) * t_649b4),
     );
-    let t_258f2 = t_c07e4 * t_b8588;
-    let t_7ac17 = T::fma(
-        -t_a997e,
-        t_9ba4d,
+    let t_04821 = t_c07e4 * t_747e4;
+    let t_0baa4 = T::fma(
+        -t_12379,
+        t_34299,
         T::fma(
-            -t_c67ed,
-            t_258f2,
+            -t_28499,
+            t_04821,
             T::fma(
                 -d4,
                 t_329e9,
@@ -1039,61 +1033,57 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
             ),
         ),
     );
-    let t_4c7fd = t_bca05 * t_7ac17;
-    let t_574df = T::fma(
-        -t_bc3b9,
-        t_4c7fd,
-        T::fma(-t_a997e, t_03894, T::fma(-t_203eb, t_258f2, t_82853 + t_a6379)),
+    let t_27f78 = t_1f897 * t_0baa4;
+    let t_a5df7 = T::fma(
+        -t_b9093,
+        t_27f78,
+        T::fma(-t_12379, t_141f7, T::fma(-t_1f4d7, t_04821, t_82853 + t_a6379)),
     );
-    let t_4fccd = t_60e54 * t_574df;
-    let t_62a40 = T::fma(
-        -t_40a75,
-        t_4fccd,
+    let t_75c9f = t_51f7a * t_a5df7;
+    let t_c68d6 = T::fma(
+        -t_46c89,
+        t_75c9f,
         T::fma(
-            -t_92fa9,
-            t_4c7fd,
-            T::fma(-t_a997e, t_74c15, T::fma(-t_c07e4, t_c245f, t_8349a + t_0e7ae)),
+            -t_55ace,
+            t_27f78,
+            T::fma(-t_12379, t_09a77, T::fma(-t_c07e4, t_20488, t_8349a + t_0e7ae)),
         ),
     );
-    let t_5c127 = t_59b02 * t_62a40;
-    let t_3fd16 = T::fma(
-        -t_59b02,
-        t_62a40 * t_62a40,
+    let t_4c93d = t_443a3 * t_c68d6;
+    let t_21308 = T::fma(
+        -t_443a3,
+        t_c68d6 * t_c68d6,
         T::fma(
-            -t_60e54,
-            t_574df * t_574df,
+            -t_51f7a,
+            t_a5df7 * t_a5df7,
             T::fma(
-                -t_bca05,
-                t_7ac17 * t_7ac17,
+                -t_1f897,
+                t_0baa4 * t_0baa4,
                 T::fma(
-                    -t_c36a6,
-                    t_a997e * t_a997e,
-                    T::fma(
-                        -t_b8588,
-                        t_c07e4 * t_c07e4,
-                        i6_zz + i_t_zz + h_ee901 + h_86640,
-                    ),
+                    -t_b6816,
+                    t_12379 * t_12379,
+                    T::fma(-t_747e4, t_c07e4 * t_c07e4, h_6f758),
                 ),
             ),
         ),
     );
-    let t_035c8 = t_c36a6 * t_a997e;
-    let t_49a94 = (k1 / t_3fd16)
+    let t_e8377 = t_b6816 * t_12379;
+    let t_aad99 = (k1 / t_21308)
         * T::fma(
-            -t_2c554,
-            t_5c127,
+            -t_d191e,
+            t_4c93d,
             T::fma(
-                -t_1be8d,
-                t_4fccd,
+                -t_aaa86,
+                t_75c9f,
                 T::fma(
-                    -t_f8047,
-                    t_4c7fd,
+                    -t_e04ac,
+                    t_27f78,
                     T::fma(
-                        -t_6fcad,
-                        t_035c8,
+                        -t_595d9,
+                        t_e8377,
                         T::fma(
-                            -t_50611,
-                            t_258f2,
+                            -t_452ae,
+                            t_04821,
                             tau6 + t_728ba + t_8fd5e + t_74f09 + t_f2ccb + t_0a26d
                                 + t_492ae,
                         ),
@@ -1101,62 +1091,62 @@ pub fn forward_dynamics_physical_prepared<T: crate::Real>(
                 ),
             ),
         );
-    let t_e8840 = T::fma(-t_5c127, t_49a94, t_59b02 * t_2c554);
-    let t_bc613 = T::fma(
-        -t_4fccd,
-        t_49a94,
-        T::fma(-t_e8840, t_31664, t_60e54 * t_1be8d),
+    let t_aec59 = T::fma(-t_4c93d, t_aad99, t_443a3 * t_d191e);
+    let t_6e626 = T::fma(
+        -t_75c9f,
+        t_aad99,
+        T::fma(-t_aec59, t_ae94b, t_51f7a * t_aaa86),
     );
-    let t_54600 = T::fma(
-        -t_4c7fd,
-        t_49a94,
-        T::fma(-t_e8840, t_83538, T::fma(-t_bc613, t_a63d1, t_bca05 * t_f8047)),
+    let t_737a4 = T::fma(
+        -t_27f78,
+        t_aad99,
+        T::fma(-t_aec59, t_2dde7, T::fma(-t_6e626, t_2962c, t_1f897 * t_e04ac)),
     );
-    let t_d0c03 = T::fma(
-        -t_035c8,
-        t_49a94,
+    let t_11f84 = T::fma(
+        -t_e8377,
+        t_aad99,
         T::fma(
-            -t_e8840,
-            t_74c15,
-            T::fma(-t_bc613, t_03894, T::fma(-t_54600, t_9ba4d, t_c36a6 * t_6fcad)),
+            -t_aec59,
+            t_09a77,
+            T::fma(-t_6e626, t_141f7, T::fma(-t_737a4, t_34299, t_b6816 * t_595d9)),
         ),
     );
     // q̈, joint 1: LDLᵀ solve with the recursions' M and bias · value #45761dd3
     let qdd_1 = T::fma(
-        -t_258f2,
-        t_49a94,
+        -t_04821,
+        t_aad99,
         T::fma(
-            -t_e8840,
-            t_c245f,
+            -t_aec59,
+            t_20488,
             T::fma(
-                -t_bc613,
-                t_1669d,
-                T::fma(-t_54600, t_7fa35, T::fma(-t_d0c03, t_466f7, t_50611 * t_b8588)),
+                -t_6e626,
+                t_e2b29,
+                T::fma(-t_737a4, t_a4233, T::fma(-t_11f84, t_7fee1, t_452ae * t_747e4)),
             ),
         ),
     );
     // q̈, joint 2: LDLᵀ solve with the recursions' M and bias · value #ad949f33
-    let qdd_2 = t_d0c03;
+    let qdd_2 = t_11f84;
     // q̈, joint 3: LDLᵀ solve with the recursions' M and bias · value #1863ba99
-    let qdd_3 = t_54600;
+    let qdd_3 = t_737a4;
     // q̈, joint 4: LDLᵀ solve with the recursions' M and bias · value #173f5914
-    let qdd_4 = t_bc613;
+    let qdd_4 = t_6e626;
     // q̈, joint 5: LDLᵀ solve with the recursions' M and bias · value #b8f7eec1
-    let qdd_5 = t_e8840;
+    let qdd_5 = t_aec59;
     // q̈, joint 6: LDLᵀ solve with the recursions' M and bias · value #6a940dcb
-    let qdd_6 = t_49a94;
+    let qdd_6 = t_aad99;
     // pivot D_1 of the LDLᵀ of the composite-body M · value #cbf7187f
-    let d_1 = t_f067f;
+    let d_1 = t_fe2d7;
     // pivot D_2 of the LDLᵀ of the composite-body M · value #e6af2fd3
-    let d_2 = t_85ec2;
+    let d_2 = t_4ec71;
     // pivot D_3 of the LDLᵀ of the composite-body M · value #58f04f2e
-    let d_3 = t_908c7;
+    let d_3 = t_bb8ba;
     // pivot D_4 of the LDLᵀ of the composite-body M · value #0d8cb6ef
-    let d_4 = t_5bf17;
+    let d_4 = t_efad2;
     // pivot D_5 of the LDLᵀ of the composite-body M · value #2b5ed9c7
-    let d_5 = t_ecc82;
+    let d_5 = t_1be3e;
     // pivot D_6 of the LDLᵀ of the composite-body M · value #85952488
-    let d_6 = t_3fd16;
+    let d_6 = t_21308;
     ForwardDynamics {
         qdd: [qdd_1, qdd_2, qdd_3, qdd_4, qdd_5, qdd_6],
         d: [d_1, d_2, d_3, d_4, d_5, d_6],

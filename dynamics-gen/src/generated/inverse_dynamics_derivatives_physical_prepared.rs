@@ -78,36 +78,44 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let i_t_xz = T::splat(pp.i_t_xz);
     let i_t_yz = T::splat(pp.i_t_yz);
     let h_01e1f = T::splat(pp.h_01e1f);
+    let h_0724d = T::splat(pp.h_0724d);
     let h_0bbc3 = T::splat(pp.h_0bbc3);
     let h_0bc09 = T::splat(pp.h_0bc09);
     let h_0cf76 = T::splat(pp.h_0cf76);
     let h_19852 = T::splat(pp.h_19852);
     let h_1c11c = T::splat(pp.h_1c11c);
     let h_21be0 = T::splat(pp.h_21be0);
+    let h_2482d = T::splat(pp.h_2482d);
     let h_28046 = T::splat(pp.h_28046);
     let h_335d7 = T::splat(pp.h_335d7);
     let h_379a8 = T::splat(pp.h_379a8);
     let h_37ac9 = T::splat(pp.h_37ac9);
     let h_3d01b = T::splat(pp.h_3d01b);
     let h_425b6 = T::splat(pp.h_425b6);
+    let h_4761c = T::splat(pp.h_4761c);
     let h_49366 = T::splat(pp.h_49366);
     let h_4baa2 = T::splat(pp.h_4baa2);
     let h_51ddb = T::splat(pp.h_51ddb);
+    let h_597ad = T::splat(pp.h_597ad);
     let h_60be2 = T::splat(pp.h_60be2);
     let h_68f51 = T::splat(pp.h_68f51);
     let h_6b412 = T::splat(pp.h_6b412);
     let h_73779 = T::splat(pp.h_73779);
     let h_75553 = T::splat(pp.h_75553);
     let h_75632 = T::splat(pp.h_75632);
+    let h_7fb4f = T::splat(pp.h_7fb4f);
     let h_8611a = T::splat(pp.h_8611a);
+    let h_894e0 = T::splat(pp.h_894e0);
     let h_92551 = T::splat(pp.h_92551);
     let h_a3b72 = T::splat(pp.h_a3b72);
     let h_a8473 = T::splat(pp.h_a8473);
+    let h_a90bc = T::splat(pp.h_a90bc);
     let h_a9ac8 = T::splat(pp.h_a9ac8);
     let h_ace19 = T::splat(pp.h_ace19);
     let h_adf24 = T::splat(pp.h_adf24);
     let h_ae0d7 = T::splat(pp.h_ae0d7);
     let h_aeb58 = T::splat(pp.h_aeb58);
+    let h_b2abe = T::splat(pp.h_b2abe);
     let h_b5aa9 = T::splat(pp.h_b5aa9);
     let h_b7757 = T::splat(pp.h_b7757);
     let h_b9a0e = T::splat(pp.h_b9a0e);
@@ -124,9 +132,11 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let h_d902c = T::splat(pp.h_d902c);
     let h_da661 = T::splat(pp.h_da661);
     let h_e32c6 = T::splat(pp.h_e32c6);
+    let h_e5818 = T::splat(pp.h_e5818);
     let h_e8b35 = T::splat(pp.h_e8b35);
     let h_eb9b3 = T::splat(pp.h_eb9b3);
     let h_edb77 = T::splat(pp.h_edb77);
+    let h_f1ac3 = T::splat(pp.h_f1ac3);
     let h_f3ca8 = T::splat(pp.h_f3ca8);
     let h_f3d40 = T::splat(pp.h_f3d40);
     let h_f8826 = T::splat(pp.h_f8826);
@@ -145,37 +155,37 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_e003f = T::fma(s2, s3, c2 * c3);
     let t_e78cf = c2 * t_b7ded;
     let t_69348 = a1 * t_e78cf;
-    let t_6c658 = -k2 * a2 * s2;
-    let t_30b64 = (-a1 + t_6c658) * t_e78cf;
+    let t_ec584 = -h_894e0 * s2;
+    let t_83a6b = (-a1 + t_ec584) * t_e78cf;
     let t_400f8 = a2 * T::fma(-s2, t_e78cf, qdd2);
-    let t_ea562 = T::fma(t_e003f, t_69348 + t_30b64 - t_400f8, t_2aa3b * t_ba2b6);
+    let t_e786c = T::fma(t_e003f, t_69348 + t_83a6b - t_400f8, t_2aa3b * t_ba2b6);
     let t_685a6 = qdd1 * c2;
     let t_8adc8 = qd1 * s2 * qd2;
     let t_333c5 = a2 * T::fma(k2, t_8adc8, -t_685a6);
-    let t_8d520 = T::fma(s4, t_333c5, c4 * t_ea562);
-    let t_307d9 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_400f8 - t_30b64));
-    let t_2483f = T::fma(-s5, t_307d9, (-c5) * t_8d520);
-    let t_1194b = s4 * t_ea562;
+    let t_97e38 = T::fma(s4, t_333c5, c4 * t_e786c);
+    let t_dfc69 = T::fma(t_e003f, t_ba2b6, t_2aa3b * (-t_69348 + t_400f8 - t_83a6b));
+    let t_1eb34 = T::fma(-s5, t_dfc69, (-c5) * t_97e38);
+    let t_01374 = s4 * t_e786c;
     let t_f3c02 = c4 * t_333c5;
-    let t_e26b3 = t_1194b - t_f3c02;
-    let t_ec9a0 = T::fma(s6, t_e26b3, c6 * t_2483f);
+    let t_2eeb2 = t_01374 - t_f3c02;
+    let t_bf7b5 = T::fma(s6, t_2eeb2, c6 * t_1eb34);
     let t_75acd = c6 * h_0bc09;
-    let t_7cf1d = T::fma(-s6, t_2483f, c6 * t_e26b3);
+    let t_bbe90 = T::fma(-s6, t_1eb34, c6 * t_2eeb2);
     let t_4a86e = s6 * h_0bc09;
-    let t_767ae = T::fma(m5, t_2483f, T::fma(-t_7cf1d, t_4a86e, t_ec9a0 * t_75acd));
-    let t_5356e = s5 * t_8d520;
-    let t_92088 = c5 * t_307d9;
-    let t_7a3d9 = -t_5356e + t_92088;
-    let t_fb79c = T::fma(m5, t_5356e - t_92088, t_7a3d9 * h_f8826);
-    let t_b151c = T::fma(m4, t_8d520, T::fma(s5, t_fb79c, (-c5) * t_767ae));
-    let t_940b5 = -s4 * t_b151c;
-    let t_4396f = t_f3c02 - t_1194b;
-    let t_7ddba = T::fma(
+    let t_6d9eb = T::fma(m5, t_1eb34, T::fma(-t_bbe90, t_4a86e, t_bf7b5 * t_75acd));
+    let t_a7c62 = s5 * t_97e38;
+    let t_03125 = c5 * t_dfc69;
+    let t_3f57d = -t_a7c62 + t_03125;
+    let t_351f4 = T::fma(m5, t_a7c62 - t_03125, t_3f57d * h_f8826);
+    let t_19df6 = T::fma(m4, t_97e38, T::fma(s5, t_351f4, (-c5) * t_6d9eb));
+    let t_1955d = -s4 * t_19df6;
+    let t_a70e0 = t_f3c02 - t_01374;
+    let t_d5a39 = T::fma(
         m4,
-        t_4396f,
-        T::fma(-t_7cf1d, t_75acd, T::fma(-m5, t_e26b3, (-t_ec9a0) * t_4a86e)),
+        t_a70e0,
+        T::fma(-t_bbe90, t_75acd, T::fma(-m5, t_2eeb2, (-t_bf7b5) * t_4a86e)),
     );
-    let t_2d5e5 = -c4 * t_7ddba;
+    let t_3587b = -c4 * t_d5a39;
     let t_77b87 = T::fma(-k2, t_8adc8, t_685a6);
     let t_0d61f = a2 * t_77b87;
     let t_aa297 = m3 * t_0d61f;
@@ -510,24 +520,24 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_1746b = i3_xy * t_85bd6;
     let t_7d986 = qd3 * T::fma(i3_yy, t_6765f, t_4f791 + t_1746b);
     let t_dbf09 = c5 * m_t;
-    let t_10b0b = y_ct * t_ec9a0;
-    let t_f56cb = x_ct * t_7cf1d;
-    let t_e2f44 = t_10b0b - t_f56cb;
-    let t_70794 = t_dbf09 * t_e2f44;
-    let t_d708d = T::fma(
-        -t_7cf1d,
+    let t_992b4 = y_ct * t_bf7b5;
+    let t_1b5d2 = x_ct * t_bbe90;
+    let t_9f021 = t_992b4 - t_1b5d2;
+    let t_14b86 = t_dbf09 * t_9f021;
+    let t_e69b9 = T::fma(
+        -t_bbe90,
         h_335d7,
-        m_t * T::fma(y_ct, t_7a3d9, h_c6546 * t_7cf1d),
+        m_t * T::fma(y_ct, t_3f57d, h_c6546 * t_bbe90),
     );
-    let t_9bc27 = T::fma(
-        t_ec9a0,
+    let t_26ca4 = T::fma(
+        t_bf7b5,
         h_335d7,
-        m_t * T::fma(-x_ct, t_7a3d9, h_c95d4 * t_ec9a0),
+        m_t * T::fma(-x_ct, t_3f57d, h_c95d4 * t_bf7b5),
     );
-    let t_e32fe = T::fma(-s6, t_9bc27, c6 * t_d708d);
-    let t_7882f = s5 * t_e32fe;
-    let t_95498 = t_940b5 + t_2d5e5;
-    let t_9c76f = a3 * t_95498;
+    let t_1da3c = T::fma(-s6, t_26ca4, c6 * t_e69b9);
+    let t_394c8 = s5 * t_1da3c;
+    let t_38f64 = t_1955d + t_3587b;
+    let t_c9316 = a3 * t_38f64;
     let t_a6513 = h_fc24e * t_0d61f;
     let t_80a13 = h_ced8d * t_26291;
     let t_fe615 = t_6765f * t_da234;
@@ -549,22 +559,22 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         );
     let t_1391c = qdd3 * i3_xz;
     let t_dfa74 = s5 * m_t;
-    let t_3d83a = T::fma(-t_4396f, h_379a8, T::fma(t_e2f44, t_dfa74, (-c5) * t_e32fe));
-    let t_60553 = s6 * t_d708d;
-    let t_01727 = c6 * t_9bc27;
-    let t_113c8 = T::fma(t_8d520, h_379a8, -t_60553 - t_01727);
-    let t_864fd = T::fma(
+    let t_3b68e = T::fma(-t_a70e0, h_379a8, T::fma(t_9f021, t_dfa74, (-c5) * t_1da3c));
+    let t_e47f5 = s6 * t_e69b9;
+    let t_d419f = c6 * t_26ca4;
+    let t_269d1 = T::fma(t_97e38, h_379a8, -t_e47f5 - t_d419f);
+    let t_aae6c = T::fma(
         h_ced8d,
         t_0d61f,
         T::fma(
             d4,
-            t_95498,
+            t_38f64,
             T::fma(
                 -s4,
-                t_113c8,
+                t_269d1,
                 T::fma(
                     c4,
-                    t_3d83a,
+                    t_3b68e,
                     t_97574 - t_e0f59 - t_6a0de + t_0b657 + t_a55e2 + t_e4533 + t_a9079
                         - t_23642 - t_f81cb + t_8b72e + t_a5d7b + t_95421 - t_7b82f
                         - t_43b60,
@@ -588,7 +598,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ1/∂q2: tangents of the Newton–Euler recursion · value #affc6b3d
     let dtau_dq_2 = T::fma(
         a1,
-        t_940b5 + t_2d5e5 + t_aa297 + t_abe01,
+        t_1955d + t_3587b + t_aa297 + t_abe01,
         T::fma(
             c2,
             T::fma(
@@ -623,11 +633,11 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                                     t_abe01,
                                                     T::fma(
                                                         t_e003f,
-                                                        t_864fd,
+                                                        t_aae6c,
                                                         T::fma(
                                                             t_2aa3b,
                                                             t_1391c + t_3468d - t_c36fb + t_15ff8 + t_b9ef4 + t_78d40
-                                                                + t_fe615 - t_7d986 + t_80a13 + t_70794 + t_7882f + t_9c76f
+                                                                + t_fe615 - t_7d986 + t_80a13 + t_14b86 + t_394c8 + t_c9316
                                                                 + t_a6513,
                                                             T::fma(
                                                                 qd1,
@@ -648,7 +658,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
             ),
             s2
                 * T::fma(
-                    -k2 * i2_xy,
+                    -h_0724d,
                     t_6a699,
                     T::fma(
                         -i2_xx,
@@ -670,10 +680,10 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                             T::fma(-c2, t_cb6e7 - t_37f27, (-s2) * (t_20289 + t_7dc64)),
                                             T::fma(
                                                 -t_2aa3b,
-                                                t_864fd,
+                                                t_aae6c,
                                                 T::fma(
                                                     -t_e003f,
-                                                    t_c36fb + t_7d986 - t_70794 - t_7882f - t_9c76f - t_a6513
+                                                    t_c36fb + t_7d986 - t_14b86 - t_394c8 - t_c9316 - t_a6513
                                                         - t_80a13 - t_fe615 - t_78d40 - t_b9ef4 - t_15ff8 - t_3468d
                                                         - t_1391c,
                                                     T::fma(
@@ -685,7 +695,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                                             T::fma(
                                                                 t_2aa3b,
                                                                 t_27f70,
-                                                                T::fma(x_s2, t_abe01, a2 * (t_940b5 + t_2d5e5 + t_aa297)),
+                                                                T::fma(x_s2, t_abe01, a2 * (t_1955d + t_3587b + t_aa297)),
                                                             ),
                                                         ),
                                                     ),
@@ -1871,10 +1881,10 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
             t_85bd6,
             T::fma(-y_s3, t_1fea2, T::fma(x_s3, qdd3, t_7f5a9 + t_a8d3e)),
         );
-    let t_ca61e = c4 * t_b151c;
-    let t_74e1b = -s4 * t_7ddba;
-    let t_f9a49 = -c5 * t_fb79c;
-    let t_7bc2d = -s5 * t_767ae;
+    let t_77a4f = c4 * t_19df6;
+    let t_a93e9 = -s4 * t_d5a39;
+    let t_d6524 = -c5 * t_351f4;
+    let t_23827 = -s5 * t_6d9eb;
     let t_3babe = s4 * t_c0365;
     let t_07b9b = m3
         * T::fma(
@@ -1888,12 +1898,12 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         a2,
         T::fma(
             t_e003f,
-            T::fma(t_307d9, h_c1ad0, t_f9a49 + t_7bc2d + t_3babe - t_07b9b - t_8ca76),
+            T::fma(t_dfc69, h_c1ad0, t_d6524 + t_23827 + t_3babe - t_07b9b - t_8ca76),
             t_2aa3b
                 * T::fma(
                     m3,
-                    t_ea562,
-                    -t_28cc3 - t_3eb6a + t_85a73 + t_530ca + t_ca61e + t_74e1b,
+                    t_e786c,
+                    -t_28cc3 - t_3eb6a + t_85a73 + t_530ca + t_77a4f + t_a93e9,
                 ),
         ),
         T::fma(
@@ -1990,14 +2000,14 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ3/∂q2: tangents of the Newton–Euler recursion · value #e44f0870
     let dtau_dq_14 = T::fma(
         -d4,
-        t_ca61e + t_74e1b,
+        t_77a4f + t_a93e9,
         T::fma(
             a3,
-            T::fma(m4, t_307d9, t_f9a49 + t_7bc2d),
+            T::fma(m4, t_dfc69, t_d6524 + t_23827),
             T::fma(
                 -c4,
-                t_113c8,
-                T::fma(-s4, t_3d83a, m3 * T::fma(-y_s3, t_ea562, x_s3 * t_307d9)),
+                t_269d1,
+                T::fma(-s4, t_3b68e, m3 * T::fma(-y_s3, t_e786c, x_s3 * t_dfc69)),
             ),
         ),
     );
@@ -2070,7 +2080,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ4/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_19 = k0;
     // ∂τ4/∂q2: tangents of the Newton–Euler recursion · value #a6afd8a3
-    let dtau_dq_20 = -t_70794 - t_7882f;
+    let dtau_dq_20 = -t_14b86 - t_394c8;
     let t_2bd28 = t_9509f + t_bf0a2;
     // ∂τ4/∂q3: tangents of the Newton–Euler recursion · value #69375ec2
     let dtau_dq_21 = T::fma(
@@ -2087,7 +2097,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ5/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_25 = k0;
     // ∂τ5/∂q2: tangents of the Newton–Euler recursion · value #cfdae84b
-    let dtau_dq_26 = t_60553 + t_01727;
+    let dtau_dq_26 = t_e47f5 + t_d419f;
     let t_03574 = t_5f7d7 - t_2f4c1;
     // ∂τ5/∂q3: tangents of the Newton–Euler recursion · value #074d996d
     let dtau_dq_27 = T::fma(
@@ -2121,7 +2131,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ6/∂q1: tangents of the Newton–Euler recursion · value #88201fb9
     let dtau_dq_31 = k0;
     // ∂τ6/∂q2: tangents of the Newton–Euler recursion · value #fdb1328c
-    let dtau_dq_32 = m_t * (t_f56cb - t_10b0b);
+    let dtau_dq_32 = m_t * (t_1b5d2 - t_992b4);
     let t_fd849 = T::fma(
         k2,
         t_e59ed,
@@ -2231,12 +2241,12 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         t_c8649,
         T::fma(t_6e282, t_bbe9a, -t_96c46 - t_00dc6 - t_7b67a),
     );
-    let t_5f2ca = t_6c658 + h_d2aa9;
-    let t_b311c = t_e003f * t_5f2ca * t_81827;
-    let t_41fdb = t_2aa3b * t_5f2ca * t_01dce;
+    let t_5f66a = t_ec584 + h_d2aa9;
+    let t_656bd = t_e003f * t_5f66a * t_81827;
+    let t_4d3cd = t_2aa3b * t_5f66a * t_01dce;
     let t_24fd2 = T::fma(-a3, t_0128c, d4 * t_5c386);
-    let t_ee56e = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_b311c + t_41fdb));
-    let t_6168c = s4 * t_ee56e;
+    let t_6e006 = T::fma(t_24fd2, t_6765f, T::fma(t_0128c, t_e1d48, t_656bd + t_4d3cd));
+    let t_0fc6b = s4 * t_6e006;
     let t_2f458 = qd2 * a2;
     let t_fa917 = c2 * t_2f458;
     let t_0608b = qd3 * t_5c386;
@@ -2247,26 +2257,26 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         T::fma(a3, -t_08834 + t_0d7da - t_0608b, (-k2) * t_fa917),
     );
     let t_39c4a = c4 * t_edac6;
-    let t_82a03 = t_6168c - t_39c4a;
-    let t_62338 = c6 * t_82a03;
-    let t_67c45 = c4 * t_ee56e;
+    let t_8403e = t_0fc6b - t_39c4a;
+    let t_44d0d = c6 * t_8403e;
+    let t_55622 = c4 * t_6e006;
     let t_26b2e = s4 * t_edac6;
-    let t_f0e28 = t_67c45 + t_26b2e;
-    let t_db9c5 = qd1 * t_5f2ca;
-    let t_8bb49 = t_f27a0 * t_db9c5;
-    let t_9a691 = -t_bea54 * t_db9c5;
+    let t_998cc = t_55622 + t_26b2e;
+    let t_73ab0 = qd1 * t_5f66a;
+    let t_64f22 = t_f27a0 * t_73ab0;
+    let t_c4286 = -t_bea54 * t_73ab0;
     let t_8bfa4 = -t_5c386 * t_e1d48;
     let t_ceb43 = -t_24fd2 * t_85bd6;
-    let t_ce97f = t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43;
-    let t_f3c8d = T::fma(-s5, t_ce97f, (-c5) * t_f0e28);
-    let t_00b04 = -s6 * t_f3c8d;
+    let t_330d0 = t_64f22 + t_c4286 + t_8bfa4 + t_ceb43;
+    let t_3ac8b = T::fma(-s5, t_330d0, (-c5) * t_998cc);
+    let t_83c03 = -s6 * t_3ac8b;
     let t_f30b6 = qd5 * t_14dcb;
     let t_81801 = s5 * t_57602;
     let t_68424 = c5 * t_6e495;
     let t_25c34 = t_f30b6 - t_81801 + t_68424;
     let t_d77a7 = t_7b67a + t_00dc6 + t_96c46;
     let t_3a40f = T::fma(s6, t_1d27f, c6 * t_14dcb);
-    let t_14c26 = T::fma(
+    let t_afa1d = T::fma(
         -t_6e282,
         t_436b1,
         T::fma(
@@ -2278,19 +2288,19 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(
                     -z_ct,
                     t_d77a7,
-                    T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_62338 + t_00b04)),
+                    T::fma(x_ct, t_25c34, T::fma(d7, t_9aa87, t_44d0d + t_83c03)),
                 ),
             ),
         ),
     );
     let t_7e0bf = T::fma(-k2 * t_3a40f, t_0bf09, (-k2 * t_b4f89) * t_bbe9a);
-    let t_8a6bc = s5 * t_f0e28;
-    let t_a975d = c5 * t_ce97f;
+    let t_ddfb0 = s5 * t_998cc;
+    let t_46a54 = c5 * t_330d0;
     let t_a1842 = -qd6 * t_3a40f;
     let t_8b7f5 = c6 * t_ba9f0;
     let t_d9d1c = -s6 * t_44ab7;
     let t_e562e = t_a1842 + t_8b7f5 + t_d9d1c;
-    let t_3b041 = T::fma(
+    let t_53775 = T::fma(
         -t_6e282,
         t_27b08,
         T::fma(
@@ -2302,14 +2312,14 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(
                     -x_ct,
                     t_e562e,
-                    T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_8a6bc + t_a975d)),
+                    T::fma(y_ct, t_d77a7, T::fma(d7, t_7e0bf, -t_ddfb0 + t_46a54)),
                 ),
             ),
         ),
     );
-    let t_d0f2d = T::fma(z_s6, t_9aa87, t_62338 + t_00b04);
-    let t_c3c8d = T::fma(
-        -t_d0f2d,
+    let t_72e19 = T::fma(z_s6, t_9aa87, t_44d0d + t_83c03);
+    let t_b3951 = T::fma(
+        -t_72e19,
         h_335d7,
         T::fma(
             h_adf24,
@@ -2329,7 +2339,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                             T::fma(
                                 t_6e282,
                                 t_20886,
-                                m_t * T::fma(y_ct, t_3b041, h_c6546 * t_14c26),
+                                m_t * T::fma(y_ct, t_53775, h_c6546 * t_afa1d),
                             ),
                         ),
                     ),
@@ -2342,9 +2352,9 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         t_c8649,
         T::fma(t_6e282, t_0bf09, t_a1842 + t_8b7f5 + t_d9d1c),
     );
-    let t_af5e6 = c6 * t_f3c8d;
-    let t_770d6 = s6 * t_82a03;
-    let t_d93eb = T::fma(
+    let t_76c9b = c6 * t_3ac8b;
+    let t_27425 = s6 * t_8403e;
+    let t_dca85 = T::fma(
         -t_6e282,
         t_72223,
         T::fma(
@@ -2356,14 +2366,14 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(
                     -y_ct,
                     t_25c34,
-                    T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_af5e6 + t_770d6)),
+                    T::fma(z_ct, t_e562e, T::fma(d7, t_57721, t_76c9b + t_27425)),
                 ),
             ),
         ),
     );
-    let t_e1171 = T::fma(z_s6, t_57721, t_af5e6 + t_770d6);
-    let t_f7953 = T::fma(
-        t_e1171,
+    let t_7d0a9 = T::fma(z_s6, t_57721, t_76c9b + t_27425);
+    let t_1df31 = T::fma(
+        t_7d0a9,
         h_335d7,
         T::fma(
             h_f3d40,
@@ -2383,7 +2393,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                             T::fma(
                                 t_6e282,
                                 t_51af1,
-                                m_t * T::fma(-x_ct, t_3b041, h_c95d4 * t_d93eb),
+                                m_t * T::fma(-x_ct, t_53775, h_c95d4 * t_dca85),
                             ),
                         ),
                     ),
@@ -2392,7 +2402,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_ea0f2 = -t_f30b6 + t_81801 - t_68424;
-    let t_68165 = T::fma(
+    let t_b2c1e = T::fma(
         t_69a78,
         t_1d27f,
         T::fma(
@@ -2407,15 +2417,15 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     T::fma(
                         i5_xy,
                         t_ea0f2,
-                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_f7953, c6 * t_c3c8d)),
+                        T::fma(i5_xx, t_44ab7, T::fma(-s6, t_1df31, c6 * t_b3951)),
                     ),
                 ),
             ),
         ),
     );
-    let t_2a698 = y_ct * t_d93eb;
-    let t_ffc73 = x_ct * t_14c26;
-    let t_d3281 = T::fma(
+    let t_773ca = y_ct * t_dca85;
+    let t_02e54 = x_ct * t_afa1d;
+    let t_b09dd = T::fma(
         t_a89c5,
         t_1d27f,
         T::fma(
@@ -2448,7 +2458,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                                             T::fma(
                                                 t_3a40f,
                                                 t_8e84c,
-                                                T::fma(t_6e282, t_b5cb4, m_t * (t_2a698 - t_ffc73)),
+                                                T::fma(t_6e282, t_b5cb4, m_t * (t_773ca - t_02e54)),
                                             ),
                                         ),
                                     ),
@@ -2461,13 +2471,13 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_0b663 = -t_b5303 - t_71dc0;
-    let t_13eec = T::fma(
+    let t_b895d = T::fma(
         z_s4,
         T::fma(t_0128c, t_a078e, T::fma(-t_5ac7d, t_1d27f, t_74916 - t_9cd0e)),
-        t_39c4a - t_6168c,
+        t_39c4a - t_0fc6b,
     );
-    let t_1d24a = T::fma(
-        -t_13eec,
+    let t_dec75 = T::fma(
+        -t_b895d,
         h_379a8,
         T::fma(
             t_0128c,
@@ -2481,26 +2491,26 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     T::fma(
                         i4_xx,
                         t_57602,
-                        T::fma(s5, t_d3281, T::fma(-c5, t_68165, t_5c386 * t_9a215)),
+                        T::fma(s5, t_b09dd, T::fma(-c5, t_b2c1e, t_5c386 * t_9a215)),
                     ),
                 ),
             ),
         ),
     );
-    let t_c8dc6 = s6 * t_c3c8d;
+    let t_ce345 = s6 * t_b3951;
     let t_427c6 = t_97e2b * t_cb8b2;
     let t_7e3ac = t_14dcb * t_88742;
     let t_78a26 = i5_zz * t_ba9f0;
     let t_1aba9 = i5_yz * t_ea0f2;
     let t_5de9e = i5_xz * t_44ab7;
-    let t_a9802 = c6 * t_f7953;
-    let t_f1963 = T::fma(
+    let t_99450 = c6 * t_1df31;
+    let t_2ffc9 = T::fma(
         z_s4,
         T::fma(t_0128c, t_25616, T::fma(t_5ac7d, t_65e78, -t_b5303 - t_71dc0)),
-        t_67c45 + t_26b2e,
+        t_55622 + t_26b2e,
     );
-    let t_21a8b = T::fma(
-        t_f1963,
+    let t_a219d = T::fma(
+        t_2ffc9,
         h_379a8,
         T::fma(
             t_0128c,
@@ -2517,37 +2527,37 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                         T::fma(
                             t_5c386,
                             t_34b81,
-                            -t_c8dc6 - t_427c6 - t_7e3ac - t_78a26 - t_1aba9 - t_5de9e
-                                - t_a9802,
+                            -t_ce345 - t_427c6 - t_7e3ac - t_78a26 - t_1aba9 - t_5de9e
+                                - t_99450,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t_5306c = T::fma(m6, t_e1171, m_t * t_d93eb);
-    let t_3a43f = T::fma(m6, t_d0f2d, m_t * t_14c26);
-    let t_6b669 = T::fma(m5, t_f3c8d, T::fma(-s6, t_3a43f, c6 * t_5306c));
-    let t_26ced = T::fma(
+    let t_298ee = T::fma(m6, t_7d0a9, m_t * t_dca85);
+    let t_51671 = T::fma(m6, t_72e19, m_t * t_afa1d);
+    let t_b02ba = T::fma(m5, t_3ac8b, T::fma(-s6, t_51671, c6 * t_298ee));
+    let t_b8b23 = T::fma(
         m5,
-        t_8a6bc - t_a975d,
-        T::fma(-m_t, t_3b041, (-m6) * T::fma(z_s6, t_7e0bf, -t_8a6bc + t_a975d)),
+        t_ddfb0 - t_46a54,
+        T::fma(-m_t, t_53775, (-m6) * T::fma(z_s6, t_7e0bf, -t_ddfb0 + t_46a54)),
     );
-    let t_78066 = T::fma(m4, t_f1963, T::fma(s5, t_26ced, (-c5) * t_6b669));
-    let t_250e9 = -s4 * t_78066;
-    let t_35fd6 = T::fma(
+    let t_bf866 = T::fma(m4, t_2ffc9, T::fma(s5, t_b8b23, (-c5) * t_b02ba));
+    let t_38c3e = -s4 * t_bf866;
+    let t_b7339 = T::fma(
         m4,
-        t_13eec,
-        T::fma(-c6, t_3a43f, T::fma(-m5, t_82a03, (-s6) * t_5306c)),
+        t_b895d,
+        T::fma(-c6, t_51671, T::fma(-m5, t_8403e, (-s6) * t_298ee)),
     );
-    let t_0d63a = -c4 * t_35fd6;
-    let t_625b3 = t_250e9 + t_0d63a;
+    let t_a7b3b = -c4 * t_b7339;
+    let t_f79d8 = t_38c3e + t_a7b3b;
     let t_0fa0c = T::fma(
         y_s3,
         t_0d09c + t_3af93 + t_eef22,
         T::fma(x_s3, t_08834 + t_0608b - t_0d7da, k2 * t_fa917),
     );
-    let t_42393 = T::fma(
+    let t_6d5d9 = T::fma(
         t_0fa0c,
         h_ced8d,
         T::fma(
@@ -2562,17 +2572,17 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     T::fma(
                         i3_xx,
                         t_e4383,
-                        T::fma(d4, t_625b3, T::fma(-s4, t_21a8b, c4 * t_1d24a)),
+                        T::fma(d4, t_f79d8, T::fma(-s4, t_a219d, c4 * t_dec75)),
                     ),
                 ),
             ),
         ),
     );
-    let t_53724 = -c5 * t_d3281;
-    let t_a06cc = -s5 * t_68165;
+    let t_f623f = -c5 * t_b09dd;
+    let t_10a92 = -s5 * t_b2c1e;
     let t_e86f3 = i4_xz * t_57602;
     let t_dfaf0 = i4_yz * t_0b663;
-    let t_17d29 = T::fma(
+    let t_07004 = T::fma(
         -t_0fa0c,
         h_fc24e,
         T::fma(
@@ -2580,14 +2590,14 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
             t_e4383,
             T::fma(
                 -a3,
-                t_625b3,
+                t_f79d8,
                 T::fma(
                     h_0bbc3,
                     t_6e495,
                     T::fma(
                         t_0128c,
                         t_a03e1 + t_18675 - t_b4d08 + t_7f7dd,
-                        T::fma(t_5c386, t_9e885, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
+                        T::fma(t_5c386, t_9e885, t_f623f + t_10a92 + t_e86f3 + t_dfaf0),
                     ),
                 ),
             ),
@@ -2602,7 +2612,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ1/∂q̇1: tangents of the Newton–Euler recursion · value #c706c93e
     let dtau_dqd_1 = T::fma(
         a1,
-        T::fma(qd2, t_8e557, t_250e9 + t_0d63a + t_c9300),
+        T::fma(qd2, t_8e557, t_38c3e + t_a7b3b + t_c9300),
         T::fma(
             -s2,
             T::fma(
@@ -2610,13 +2620,13 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 t_936c0,
                 T::fma(
                     -a2,
-                    t_250e9 + t_0d63a + t_c9300,
+                    t_38c3e + t_a7b3b + t_c9300,
                     T::fma(
                         t_2aa3b,
-                        t_42393,
+                        t_6d5d9,
                         T::fma(
                             t_e003f,
-                            t_17d29,
+                            t_07004,
                             T::fma(
                                 c2,
                                 T::fma(-i2_yy, qd2, t_20289 + t_7dc64),
@@ -2632,10 +2642,10 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_30e76,
                     T::fma(
                         -t_2aa3b,
-                        t_17d29,
+                        t_07004,
                         T::fma(
                             t_e003f,
-                            t_42393,
+                            t_6d5d9,
                             T::fma(
                                 c2,
                                 t_8af90 + t_546a4,
@@ -2689,23 +2699,19 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     );
     let t_4a889 = -c4 * t_4acbf;
     let t_2fa62 = t_df026 + t_4a889;
-    let t_a765e = T::fma(
+    let t_d56f7 = T::fma(
         d4,
         t_2fa62,
-        T::fma(-s4, t_537c4, T::fma(c4, t_a3b9c, k2 * h_ced8d * t_5e331)),
+        T::fma(-s4, t_537c4, T::fma(c4, t_a3b9c, h_b2abe * t_5e331)),
     );
     let t_6c1c7 = -t_23a28 * t_dbf09;
     let t_d3ab4 = -s5 * t_b3933;
-    let t_17735 = T::fma(
-        -a3,
-        t_2fa62,
-        T::fma(-k2 * h_fc24e, t_5e331, t_6c1c7 + t_d3ab4),
-    );
-    let t_fd7ab = k2 * m3 * t_5e331;
+    let t_c0e1b = T::fma(-a3, t_2fa62, T::fma(-h_e5818, t_5e331, t_6c1c7 + t_d3ab4));
+    let t_95ec4 = h_4761c * t_5e331;
     // ∂τ1/∂q̇2: tangents of the Newton–Euler recursion · value #f87e36b8
     let dtau_dqd_2 = T::fma(
         a1,
-        T::fma(qd1, t_8e557, t_fd7ab + t_df026 + t_4a889),
+        T::fma(qd1, t_8e557, t_95ec4 + t_df026 + t_4a889),
         T::fma(
             -s2,
             T::fma(
@@ -2713,13 +2719,13 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 t_936c0,
                 T::fma(
                     -a2,
-                    t_fd7ab + t_df026 + t_4a889,
+                    t_95ec4 + t_df026 + t_4a889,
                     T::fma(
                         t_2aa3b,
-                        t_a765e,
+                        t_d56f7,
                         T::fma(
                             t_e003f,
-                            t_17735,
+                            t_c0e1b,
                             T::fma(qd1, T::fma(-k2, t_3cf95, c2 * h_edb77), k2 * t_a443e),
                         ),
                     ),
@@ -2731,10 +2737,10 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_30e76,
                     T::fma(
                         -t_2aa3b,
-                        t_17735,
+                        t_c0e1b,
                         T::fma(
                             t_e003f,
-                            t_a765e,
+                            t_d56f7,
                             T::fma(
                                 qd1,
                                 T::fma(-k2, t_c0e9ac, s2 * h_d5ee4),
@@ -3491,7 +3497,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         ),
     );
     let t_9e7ba = t_b49db + t_80a6f;
-    let t_68488 = T::fma(
+    let t_f0054 = T::fma(
         h_e32c6,
         t_c8a3c,
         T::fma(
@@ -3503,47 +3509,47 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                 T::fma(
                     t_0bf09,
                     h_ace19,
-                    m_t * T::fma(-x_ct, t_9e7ba, (-k2 * h_c95d4) * t_92bc3),
+                    m_t * T::fma(-x_ct, t_9e7ba, (-h_597ad) * t_92bc3),
                 ),
             ),
         ),
     );
-    let t_cef1b = T::fma(-s6, t_68488, c6 * t_f9852);
+    let t_b7669 = T::fma(-s6, t_f0054, c6 * t_f9852);
     let t_19eba = s6 * t_f9852;
-    let t_5826c = c6 * t_68488;
-    let t_f21bf = -t_19eba - t_5826c;
+    let t_cbea2 = c6 * t_f0054;
+    let t_95642 = -t_19eba - t_cbea2;
     let t_b7566 = m_t * t_92bc3;
-    let t_5a85d = T::fma(k2 * h_37ac9, t_b69f4, (-k2 * c6) * t_b7566);
-    let t_d2760 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_5a85d);
-    let t_e04c6 = T::fma(k2 * h_37ac9, t_1d1f1, k2 * s6 * t_b7566);
-    let t_84767 = T::fma(-c4, t_e04c6, (-s4) * t_d2760);
-    let t_90fa2 = T::fma(d4, t_84767, T::fma(-s4, t_f21bf, (-c4 * c5) * t_cef1b));
-    let t_595a4 = -s5 * t_cef1b;
-    let t_a74a9 = T::fma(-a3, t_84767, t_595a4);
+    let t_28026 = T::fma(h_2482d, t_b69f4, (-k2 * c6) * t_b7566);
+    let t_771b0 = T::fma(-t_9e7ba, t_dfa74, (-c5) * t_28026);
+    let t_0c372 = T::fma(h_2482d, t_1d1f1, k2 * s6 * t_b7566);
+    let t_ad93e = T::fma(-c4, t_0c372, (-s4) * t_771b0);
+    let t_2c022 = T::fma(d4, t_ad93e, T::fma(-s4, t_95642, (-c4 * c5) * t_b7669));
+    let t_32b5b = -s5 * t_b7669;
+    let t_8ebfd = T::fma(-a3, t_ad93e, t_32b5b);
     // ∂τ1/∂q̇6: tangents of the Newton–Euler recursion · value #a90ae53e
     let dtau_dqd_6 = T::fma(
         a1,
-        t_84767,
+        t_ad93e,
         T::fma(
             -s2,
-            T::fma(-a2, t_84767, T::fma(t_2aa3b, t_90fa2, t_e003f * t_a74a9)),
-            c2 * T::fma(-t_2aa3b, t_a74a9, t_e003f * t_90fa2),
+            T::fma(-a2, t_ad93e, T::fma(t_2aa3b, t_2c022, t_e003f * t_8ebfd)),
+            c2 * T::fma(-t_2aa3b, t_8ebfd, t_e003f * t_2c022),
         ),
     );
-    let t_e05ab = -c5 * t_26ced;
-    let t_c56b3 = -s5 * t_6b669;
-    let t_52a66 = m4 * T::fma(t_5c386, t_aa511, t_8bb49 + t_9a691 + t_8bfa4 + t_ceb43);
-    let t_f251f = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_8bb49 + t_9a691));
-    let t_94d45 = c4 * t_78066;
-    let t_95d0a = -s4 * t_35fd6;
-    let t_3539d = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_b311c + t_41fdb));
+    let t_b6428 = -c5 * t_b8b23;
+    let t_9b110 = -s5 * t_b02ba;
+    let t_ba1ec = m4 * T::fma(t_5c386, t_aa511, t_64f22 + t_c4286 + t_8bfa4 + t_ceb43);
+    let t_5df50 = T::fma(t_5c386, t_884db, T::fma(-t_5c386, t_781ce, t_64f22 + t_c4286));
+    let t_e93a5 = c4 * t_bf866;
+    let t_9a464 = -s4 * t_b7339;
+    let t_435e4 = T::fma(-t_0128c, t_2da89, T::fma(t_5c386, t_ca2b1, t_656bd + t_4d3cd));
     // ∂τ2/∂q̇1: tangents of the Newton–Euler recursion · value #bbfa1cba
     let dtau_dqd_7 = T::fma(
         a2,
         T::fma(
             t_2aa3b,
-            T::fma(m3, t_3539d, t_94d45 + t_95d0a),
-            t_e003f * T::fma(m3, t_f251f, t_e05ab + t_c56b3 + t_52a66),
+            T::fma(m3, t_435e4, t_e93a5 + t_9a464),
+            t_e003f * T::fma(m3, t_5df50, t_b6428 + t_9b110 + t_ba1ec),
         ),
         T::fma(
             t_231d2,
@@ -3582,8 +3588,8 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let dtau_dqd_9 = a2
         * T::fma(
             t_2aa3b,
-            T::fma(-k2 * qd3, h_fc24e, t_978c8 + t_0f2e6),
-            t_e003f * T::fma(-k2 * qd3, h_ced8d, t_4aba0 + t_ed359 + t_f4bfb),
+            T::fma(-h_e5818, qd3, t_978c8 + t_0f2e6),
+            t_e003f * T::fma(-h_b2abe, qd3, t_4aba0 + t_ed359 + t_f4bfb),
         );
     let t_3cde7 = T::fma(-s5, t_840fc, (-c5) * t_2dce3);
     let t_dbd13 = T::fma(-s4, t_fcfe6, c4 * t_aae49);
@@ -3593,10 +3599,10 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     let t_fad09 = T::fma(-s4, t_36ff9, c4 * t_d535c);
     // ∂τ2/∂q̇5: tangents of the Newton–Euler recursion · value #9639bb61
     let dtau_dqd_11 = a2 * T::fma(t_2aa3b, t_fad09, t_e003f * t_1b63d);
-    let t_3953d = T::fma(-s5, t_5a85d, t_9e7ba * t_dbf09);
-    let t_467d7 = T::fma(-s4, t_e04c6, c4 * t_d2760);
+    let t_9ee86 = T::fma(-s5, t_28026, t_9e7ba * t_dbf09);
+    let t_30417 = T::fma(-s4, t_0c372, c4 * t_771b0);
     // ∂τ2/∂q̇6: tangents of the Newton–Euler recursion · value #d4b6c2a9
-    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_467d7, t_e003f * t_3953d);
+    let dtau_dqd_12 = a2 * T::fma(t_2aa3b, t_30417, t_e003f * t_9ee86);
     // ∂τ3/∂q̇1: tangents of the Newton–Euler recursion · value #9cc1420c
     let dtau_dqd_13 = T::fma(
         t_0128c,
@@ -3612,17 +3618,17 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     t_e4383,
                     T::fma(
                         -d4,
-                        t_94d45 + t_95d0a,
+                        t_e93a5 + t_9a464,
                         T::fma(
                             a3,
-                            t_e05ab + t_c56b3 + t_52a66,
+                            t_b6428 + t_9b110 + t_ba1ec,
                             T::fma(
                                 -c4,
-                                t_21a8b,
+                                t_a219d,
                                 T::fma(
                                     -s4,
-                                    t_1d24a,
-                                    m3 * T::fma(-y_s3, t_3539d, x_s3 * t_f251f),
+                                    t_dec75,
+                                    m3 * T::fma(-y_s3, t_435e4, x_s3 * t_5df50),
                                 ),
                             ),
                         ),
@@ -3637,14 +3643,14 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         t_56ac3 + t_ab2a0,
         T::fma(
             a3,
-            T::fma(k2 * m4, t_8bddd, t_cc781 + t_6a147),
+            T::fma(h_a90bc, t_8bddd, t_cc781 + t_6a147),
             T::fma(
                 -c4,
                 t_537c4,
                 T::fma(
                     -s4,
                     t_a3b9c,
-                    T::fma(k2 * y_s3, t_e003f, k2 * x_s3 * t_2aa3b) * t_bbe62,
+                    T::fma(h_7fb4f, t_e003f, h_f1ac3 * t_2aa3b) * t_bbe62,
                 ),
             ),
         ),
@@ -3674,8 +3680,8 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ3/∂q̇6: tangents of the Newton–Euler recursion · value #0f2041d2
     let dtau_dqd_18 = T::fma(
         -d4,
-        t_467d7,
-        T::fma(a3, t_3953d, T::fma(-c4, t_f21bf, t_cef1b * t_0d988)),
+        t_30417,
+        T::fma(a3, t_9ee86, T::fma(-c4, t_95642, t_b7669 * t_0d988)),
     );
     // ∂τ4/∂q̇1: tangents of the Newton–Euler recursion · value #2e323ad7
     let dtau_dqd_19 = T::fma(
@@ -3684,7 +3690,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
         T::fma(
             i4_zz,
             t_6e495,
-            T::fma(t_5c386, t_2bd28, t_53724 + t_a06cc + t_e86f3 + t_dfaf0),
+            T::fma(t_5c386, t_2bd28, t_f623f + t_10a92 + t_e86f3 + t_dfaf0),
         ),
     );
     // ∂τ4/∂q̇2: tangents of the Newton–Euler recursion · value #8c6d3a3a
@@ -3700,12 +3706,12 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ4/∂q̇5: tangents of the Newton–Euler recursion · value #d0c4ee07
     let dtau_dqd_23 = t_a470d + t_b85c9;
     // ∂τ4/∂q̇6: tangents of the Newton–Euler recursion · value #4225946f
-    let dtau_dqd_24 = t_595a4;
+    let dtau_dqd_24 = t_32b5b;
     // ∂τ5/∂q̇1: tangents of the Newton–Euler recursion · value #910d7ae1
     let dtau_dqd_25 = T::fma(
         t_03574,
         t_1d27f,
-        t_c8dc6 + t_427c6 + t_7e3ac + t_78a26 + t_1aba9 + t_5de9e + t_a9802,
+        t_ce345 + t_427c6 + t_7e3ac + t_78a26 + t_1aba9 + t_5de9e + t_99450,
     );
     // ∂τ5/∂q̇2: tangents of the Newton–Euler recursion · value #c517de81
     let dtau_dqd_26 = t_54daf + t_25242;
@@ -3724,7 +3730,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
     // ∂τ5/∂q̇5: tangents of the Newton–Euler recursion · value #9995791c
     let dtau_dqd_29 = t_4fbc1 + t_9dd58;
     // ∂τ5/∂q̇6: tangents of the Newton–Euler recursion · value #a34c2d72
-    let dtau_dqd_30 = t_19eba + t_5826c;
+    let dtau_dqd_30 = t_19eba + t_cbea2;
     // ∂τ6/∂q̇1: tangents of the Newton–Euler recursion · value #dd50e492
     let dtau_dqd_31 = T::fma(
         h_28046,
@@ -3741,7 +3747,7 @@ pub fn inverse_dynamics_derivatives_physical_prepared<T: crate::Real>(
                     T::fma(
                         t_3a40f,
                         t_fd849,
-                        T::fma(t_6e282, t_0487b, m_t * (t_ffc73 - t_2a698)),
+                        T::fma(t_6e282, t_0487b, m_t * (t_02e54 - t_773ca)),
                     ),
                 ),
             ),

@@ -23,64 +23,52 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     let y_ct = T::splat(pp.y_ct);
     let m_t = T::splat(pp.m_t);
     let i1_zz = T::splat(pp.i1_zz);
-    let i2_xx = T::splat(pp.i2_xx);
-    let i2_yy = T::splat(pp.i2_yy);
-    let i2_zz = T::splat(pp.i2_zz);
-    let i2_xy = T::splat(pp.i2_xy);
     let i2_xz = T::splat(pp.i2_xz);
     let i2_yz = T::splat(pp.i2_yz);
-    let i3_xx = T::splat(pp.i3_xx);
-    let i3_yy = T::splat(pp.i3_yy);
-    let i3_zz = T::splat(pp.i3_zz);
-    let i3_xy = T::splat(pp.i3_xy);
     let i3_xz = T::splat(pp.i3_xz);
     let i3_yz = T::splat(pp.i3_yz);
-    let i4_xx = T::splat(pp.i4_xx);
-    let i4_yy = T::splat(pp.i4_yy);
     let i4_zz = T::splat(pp.i4_zz);
     let i4_xy = T::splat(pp.i4_xy);
     let i4_xz = T::splat(pp.i4_xz);
     let i4_yz = T::splat(pp.i4_yz);
     let i5_xx = T::splat(pp.i5_xx);
-    let i5_yy = T::splat(pp.i5_yy);
     let i5_zz = T::splat(pp.i5_zz);
     let i5_xy = T::splat(pp.i5_xy);
     let i5_xz = T::splat(pp.i5_xz);
     let i5_yz = T::splat(pp.i5_yz);
-    let i6_zz = T::splat(pp.i6_zz);
-    let i_t_zz = T::splat(pp.i_t_zz);
+    let h_00132 = T::splat(pp.h_00132);
+    let h_07a7d = T::splat(pp.h_07a7d);
     let h_0d8aa = T::splat(pp.h_0d8aa);
-    let h_28777 = T::splat(pp.h_28777);
+    let h_12093 = T::splat(pp.h_12093);
+    let h_1b07b = T::splat(pp.h_1b07b);
+    let h_20e50 = T::splat(pp.h_20e50);
+    let h_21c10 = T::splat(pp.h_21c10);
     let h_30985 = T::splat(pp.h_30985);
-    let h_35c14 = T::splat(pp.h_35c14);
-    let h_3aa0f = T::splat(pp.h_3aa0f);
+    let h_34c44 = T::splat(pp.h_34c44);
+    let h_38e94 = T::splat(pp.h_38e94);
     let h_3d4dc = T::splat(pp.h_3d4dc);
-    let h_4410c = T::splat(pp.h_4410c);
-    let h_4b1b6 = T::splat(pp.h_4b1b6);
+    let h_3ec83 = T::splat(pp.h_3ec83);
     let h_4cd14 = T::splat(pp.h_4cd14);
     let h_52393 = T::splat(pp.h_52393);
     let h_54497 = T::splat(pp.h_54497);
-    let h_63bcf = T::splat(pp.h_63bcf);
     let h_63d1d = T::splat(pp.h_63d1d);
     let h_6a196 = T::splat(pp.h_6a196);
-    let h_744e7 = T::splat(pp.h_744e7);
+    let h_6a3e2 = T::splat(pp.h_6a3e2);
+    let h_6ad35 = T::splat(pp.h_6ad35);
     let h_74cdc = T::splat(pp.h_74cdc);
     let h_7633b = T::splat(pp.h_7633b);
-    let h_7856f = T::splat(pp.h_7856f);
-    let h_84e5c = T::splat(pp.h_84e5c);
-    let h_8f71b = T::splat(pp.h_8f71b);
+    let h_7c0bf = T::splat(pp.h_7c0bf);
+    let h_86183 = T::splat(pp.h_86183);
     let h_90622 = T::splat(pp.h_90622);
-    let h_a1441 = T::splat(pp.h_a1441);
-    let h_a95cb = T::splat(pp.h_a95cb);
-    let h_aa938 = T::splat(pp.h_aa938);
-    let h_abb06 = T::splat(pp.h_abb06);
+    let h_90aca = T::splat(pp.h_90aca);
+    let h_9a376 = T::splat(pp.h_9a376);
     let h_ad6c4 = T::splat(pp.h_ad6c4);
+    let h_ae0e6 = T::splat(pp.h_ae0e6);
     let h_b2464 = T::splat(pp.h_b2464);
-    let h_d386f = T::splat(pp.h_d386f);
-    let h_ee901 = T::splat(pp.h_ee901);
+    let h_bc9f2 = T::splat(pp.h_bc9f2);
+    let h_cc5ae = T::splat(pp.h_cc5ae);
+    let h_de558 = T::splat(pp.h_de558);
     let h_f242e = T::splat(pp.h_f242e);
-    let h_fa87b = T::splat(pp.h_fa87b);
-    let h_fae1d = T::splat(pp.h_fae1d);
     let h_fc6d3 = T::splat(pp.h_fc6d3);
     let k2 = T::splat(2.0);
     let t_2aa3b = T::fma(c2, s3, (-s2) * c3);
@@ -98,8 +86,8 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     let t_3790c = c6 * h_63d1d;
     let t_a1a24 = s6 * T::fma(k2, t_3790c, t_4f8e0);
     let t_a7ed2 = t_89240 * h_6a196;
-    let t_84fcd = i4_yy + h_35c14 + i5_zz + t_a1a24 + t_a7ed2;
-    let t_ae0c6 = s4 * T::fma(s4, t_84fcd, (-k2) * t_ceece);
+    let t_f3121 = h_20e50 + t_a1a24 + t_a7ed2;
+    let t_b265b = s4 * T::fma(s4, t_f3121, (-k2) * t_ceece);
     let t_8d216 = c4 * c4;
     let t_09f6c = s6 * h_54497;
     let t_d9025 = c6 * h_b2464;
@@ -113,14 +101,14 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     let t_8ca50 = t_89240 * h_fc6d3;
     let t_b87e2 = i5_xx + t_fc45d + t_8ca50;
     let t_054c0 = t_3200f * t_b87e2;
-    let t_f29b0 = i4_xx + h_35c14 + t_0352e + t_054c0;
-    let t_ef1af = t_8d216 * t_f29b0;
+    let t_bc2a0 = h_ae0e6 + t_0352e + t_054c0;
+    let t_fb401 = t_8d216 * t_bc2a0;
     let t_acd51 = c6 * x_ct;
     let t_5567d = s6 * y_ct;
     let t_1e2cd = t_acd51 - t_5567d;
     let t_ccf7c = m_t * s5 * t_1e2cd;
     let t_ee656 = c5 * h_74cdc;
-    let t_f0587 = d4 * T::fma(-k2, t_ee656, T::fma(-k2, t_ccf7c, h_fa87b + h_abb06));
+    let t_3944a = d4 * T::fma(-k2, t_ee656, T::fma(-k2, t_ccf7c, h_9a376));
     let t_d2413 = s5 * t_b87e2;
     let t_274db = -m_t * c5 * t_1e2cd;
     let t_fe437 = T::fma(s5, h_74cdc, t_274db);
@@ -131,59 +119,47 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     let t_b119b = s4 * t_846e7;
     let t_2db5c = t_3200f * h_0d8aa;
     let t_fe027 = t_e003f * t_e003f;
-    let t_84838 = T::fma(
+    let t_d4dcf = T::fma(
         t_3200f - s5 * s5,
         t_ba3fa,
-        T::fma(
-            c5 * s5,
-            i5_xx - h_ee901 - i_t_zz - i6_zz - i5_yy + t_fc45d + t_8ca50 + h_63bcf,
-            i4_xz,
-        ),
+        T::fma(c5 * s5, h_6a3e2 + t_fc45d + t_8ca50, i4_xz),
     );
-    let t_02dd5 = c4 * t_84838;
+    let t_cfadf = c4 * t_d4dcf;
     let t_d0246 = s5 * t_d4ae3;
     let t_f0247 = c5 * t_0e658;
     let t_b1941 = i4_yz + t_d0246 + t_f0247;
     let t_dc9b2 = -s4 * t_b1941;
-    let t_62519 = T::fma(
+    let t_1bffb = T::fma(
         -d4,
         t_423b7 - t_b119b,
-        T::fma(
-            -a3,
-            h_4b1b6 + h_fa87b - t_ee656 - t_ccf7c,
-            i3_xy + h_28777 + t_02dd5 + t_dc9b2,
-        ),
+        T::fma(-a3, h_90aca - t_ee656 - t_ccf7c, h_12093 + t_cfadf + t_dc9b2),
     );
-    let t_60e39 = h_aa938 + h_4b1b6 + h_fa87b - t_ee656 - t_ccf7c;
-    let t_5e6d2 = t_e003f * t_60e39;
-    let t_1841c = h_744e7 + h_52393 + t_423b7 - t_b119b;
-    let t_d3c28 = t_2aa3b * t_1841c;
-    let t_20f29 = i3_xx + h_a95cb + t_ae0c6 + t_ef1af + t_f0587;
-    let t_77299 = t_e003f * t_62519;
+    let t_8182f = h_00132 - t_ee656 - t_ccf7c;
+    let t_9955e = t_e003f * t_8182f;
+    let t_0ad8a = h_38e94 + t_423b7 - t_b119b;
+    let t_8406d = t_2aa3b * t_0ad8a;
+    let t_43149 = h_6ad35 + t_b265b + t_fb401 + t_3944a;
+    let t_d8dd6 = t_e003f * t_1bffb;
     let t_7882d = s5 * T::fma(k2, t_b9a0f, t_d2413);
     let t_a4e66 = a3 * T::fma(-k2, t_b119b, T::fma(k2, t_423b7, h_52393));
-    let t_a8468 = i3_yy + h_fae1d + i4_zz + t_7882d + t_2db5c + t_a4e66;
-    let t_f1ace = t_e003f * t_1841c;
-    let t_56b99 = t_2aa3b * t_60e39;
-    let t_5ea03 = -k2 * t_56b99;
+    let t_7d947 = h_3ec83 + t_7882d + t_2db5c + t_a4e66;
+    let t_d3dbf = t_e003f * t_0ad8a;
+    let t_74be3 = t_2aa3b * t_8182f;
+    let t_61dd6 = -k2 * t_74be3;
     // M11: composite-body recursion of the model · value #cbf7187f
     let m11 = T::fma(
         a1,
         T::fma(
             k2 * c2,
-            h_3d4dc + t_5e6d2 + t_d3c28,
-            T::fma(k2 * s2, h_4410c + h_30985 + t_f1ace - t_56b99, h_7633b),
+            h_3d4dc + t_9955e + t_8406d,
+            T::fma(k2 * s2, h_21c10 + t_d3dbf - t_74be3, h_7633b),
         ),
         T::fma(
             c2 * c2,
             T::fma(
                 t_fe027,
-                t_20f29,
-                T::fma(
-                    t_2aa3b,
-                    T::fma(t_2aa3b, t_a8468, (-k2) * t_77299),
-                    i2_xx + h_8f71b,
-                ),
+                t_43149,
+                T::fma(t_2aa3b, T::fma(t_2aa3b, t_7d947, (-k2) * t_d8dd6), h_cc5ae),
             ),
             T::fma(
                 s2,
@@ -191,24 +167,24 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
                     s2,
                     T::fma(
                         a2,
-                        T::fma(k2, t_f1ace, h_30985 + t_5ea03),
+                        T::fma(k2, t_d3dbf, h_30985 + t_61dd6),
                         T::fma(
                             t_fe027,
-                            t_a8468,
+                            t_7d947,
                             T::fma(
                                 t_2aa3b,
-                                T::fma(k2, t_77299, t_2aa3b * t_20f29),
-                                i2_yy + h_84e5c,
+                                T::fma(k2, t_d8dd6, t_2aa3b * t_43149),
+                                h_86183,
                             ),
                         ),
                     ),
                     (-k2 * c2)
                         * T::fma(
                             -a2,
-                            t_5e6d2 + t_d3c28,
+                            t_9955e + t_8406d,
                             T::fma(
                                 t_fe027 - t_2aa3b * t_2aa3b,
-                                t_62519,
+                                t_1bffb,
                                 T::fma(
                                     t_2aa3b * t_e003f,
                                     T::fma(
@@ -217,11 +193,10 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
                                         T::fma(
                                             s5,
                                             t_31c1e - t_d2413,
-                                            i3_xx - i4_zz - i3_yy + t_ae0c6 + t_ef1af + t_f0587
-                                                + h_3aa0f - t_2db5c,
+                                            h_1b07b + t_b265b + t_fb401 + t_3944a - t_2db5c,
                                         ),
                                     ),
-                                    i2_xy + h_a1441,
+                                    h_7c0bf,
                                 ),
                             ),
                         ),
@@ -236,28 +211,28 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     // M12: composite-body recursion of the model · value #6d50fe31
     let m12 = T::fma(c2, T::fma(-a2, t_fee9f, i2_xz), (-i2_yz) * s2);
     let t_ea043 = s6 * (t_ec184 - t_4f8e0);
-    let t_4bb2f = T::fma(
+    let t_e4807 = T::fma(
         -a3,
         t_fee9f,
         T::fma(
             -c4 * s4,
-            i4_xx - i5_zz - i4_yy + t_0352e + t_054c0 + t_ea043 - t_a7ed2,
+            h_bc9f2 + t_0352e + t_054c0 + t_ea043 - t_a7ed2,
             T::fma(-(t_8d216 - s4 * s4), t_d0b4e, i3_xz),
         ),
     );
     let t_538ac = -c4 * t_b1941;
-    let t_761b3 = -s4 * t_84838;
-    let t_2130a = T::fma(-d4, t_fee9f, i3_yz + t_538ac + t_761b3);
+    let t_e8dfa = -s4 * t_d4dcf;
+    let t_df2c4 = T::fma(-d4, t_fee9f, i3_yz + t_538ac + t_e8dfa);
     // M13: composite-body recursion of the model · value #6c593623
     let m13 = T::fma(
         -s2,
-        T::fma(t_e003f, t_2130a, t_2aa3b * t_4bb2f),
-        c2 * T::fma(-t_2aa3b, t_2130a, t_e003f * t_4bb2f),
+        T::fma(t_e003f, t_df2c4, t_2aa3b * t_e4807),
+        c2 * T::fma(-t_2aa3b, t_df2c4, t_e003f * t_e4807),
     );
     let t_78466 = t_73ff0 + t_4cdea;
     let t_c3e2b = s4 * m_t;
     let t_27131 = T::fma(-t_78466, t_c3e2b, -t_423b7);
-    let t_e5be5 = T::fma(d4, t_27131, t_02dd5 + t_dc9b2);
+    let t_f8a0d = T::fma(d4, t_27131, t_cfadf + t_dc9b2);
     let t_413d6 = T::fma(-a3, t_27131, i4_zz + t_7882d + t_2db5c);
     // M14: composite-body recursion of the model · value #34271091
     let m14 = T::fma(
@@ -265,8 +240,8 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
         t_27131,
         T::fma(
             -s2,
-            T::fma(-a2, t_27131, T::fma(t_2aa3b, t_e5be5, t_e003f * t_413d6)),
-            c2 * T::fma(-t_2aa3b, t_413d6, t_e003f * t_e5be5),
+            T::fma(-a2, t_27131, T::fma(t_2aa3b, t_f8a0d, t_e003f * t_413d6)),
+            c2 * T::fma(-t_2aa3b, t_413d6, t_e003f * t_f8a0d),
         ),
     );
     let t_98efa = T::fma(-c5, h_4cd14, t_ccf7c);
@@ -305,11 +280,11 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
             c2 * T::fma(-t_2aa3b, t_b750a, t_e003f * t_e5445),
         ),
     );
-    let t_2bc64 = t_2aa3b * (-h_fa87b - h_4b1b6 - h_aa938 + t_ccf7c + t_ee656);
+    let t_92bf4 = t_2aa3b * (h_34c44 + t_ccf7c + t_ee656);
     // M22: composite-body recursion of the model · value #2123afb3
-    let m22 = T::fma(a2, T::fma(-k2, t_2bc64, h_30985 + t_5ea03), i2_zz + h_d386f);
+    let m22 = T::fma(a2, T::fma(-k2, t_92bf4, h_30985 + t_61dd6), h_07a7d);
     // M23: composite-body recursion of the model · value #debf1714
-    let m23 = a2 * (t_f1ace + t_2bc64);
+    let m23 = a2 * (t_d3dbf + t_92bf4);
     let t_6b59c = T::fma(t_78466, t_aa37e, t_6fe42);
     // M24: composite-body recursion of the model · value #e8e42109
     let m24 = a2 * t_2aa3b * t_6b59c;
@@ -323,15 +298,11 @@ pub fn mass_matrix_physical_prepared<T: crate::Real>(
     // M33: composite-body recursion of the model · value #84f95bce
     let m33 = T::fma(
         t_8d216,
-        t_84fcd,
-        T::fma(
-            s4,
-            T::fma(k2, t_ceece, s4 * t_f29b0),
-            i3_zz + h_7856f + t_f0587 + t_a4e66,
-        ),
+        t_f3121,
+        T::fma(s4, T::fma(k2, t_ceece, s4 * t_bc2a0), h_de558 + t_3944a + t_a4e66),
     );
     // M34: composite-body recursion of the model · value #98c2c83d
-    let m34 = T::fma(-d4, t_6b59c, t_538ac + t_761b3);
+    let m34 = T::fma(-d4, t_6b59c, t_538ac + t_e8dfa);
     // M35: composite-body recursion of the model · value #4998125e
     let m35 = T::fma(a3, t_04bfe, T::fma(-s4, t_c9c9d, c4 * t_0393c));
     // M36: composite-body recursion of the model · value #63921162
