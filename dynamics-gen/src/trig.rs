@@ -35,38 +35,56 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// Defines `(sin x, cos x)` on the lanes of a `wide` vector for |x| ≤ FAST_LIMIT. The
-/// quadrant is chosen arithmetically (multiplications by 0, 1 and −1 are exact), so that
-/// every step is a vector instruction; the sign of a zero result is not kept.
-macro_rules! fast_lanes {
-    ($name:ident, $t:ty) => {
-        #[inline(always)]
-        pub(crate) fn $name(x: $t) -> ($t, $t) {
-            let k = |c: f64| <$t>::splat(c);
-            let n = (x * k(TWO_OVER_PI)).round();
-            let r = ((x - n * k(PIO2_1)) - n * k(PIO2_2)) - n * k(PIO2_2T);
-            let z = r * r;
-            let sin_r = r + r
-                * z
-                * (k(S1) + z * (k(S2) + z * (k(S3) + z * (k(S4) + z * (k(S5) + z * k(S6))))));
-            let hz = k(0.5) * z;
-            let w = k(1.0) - hz;
-            let poly =
-                z * z * (k(C1) + z * (k(C2) + z * (k(C3) + z * (k(C4) + z * (k(C5) + z * k(C6))))));
-            let cos_r = w + (((k(1.0) - w) - hz) + poly);
-            // n = 4a + 2h + odd: odd swaps sin and cos, h negates both.
-            let half = (n * k(0.5)).floor();
-            let odd = n - k(2.0) * half;
-            let h = half - k(2.0) * (half * k(0.5)).floor();
-            let sign = k(1.0) - k(2.0) * h;
-            let even = k(1.0) - odd;
-            let s = (sin_r * even + cos_r * odd) * sign;
-            let c = (cos_r * even - sin_r * odd) * sign;
-            (s, c)
-        }
-    };
+/// 1.5·2⁵²: adding it to |y| < 2⁵¹ rounds y to an integer (to nearest) held in the low
+/// bits of the sum's mantissa, two's complement modulo 2⁵¹; subtracting it again gives
+/// that integer as an f64.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+/// `(sin x, cos x)` on four lanes for |x| ≤ FAST_LIMIT, branch-free: n = round(2x/π) by
+/// [`ROUNDER`], the three-part reduction r = x − n·π/2 and fdlibm's polynomials in Horner
+/// form, multiply-adds fused where the target has FMA (`wide`'s `mul_add`, which is a
+/// multiplication and an addition otherwise). The quadrant n mod 4 comes from the
+/// rounder's bits: bit 0 swaps sin and cos (a bit select), bit 1 of n (for sin) and of n + 1
+/// (for cos) flips the sign (an xor); the sign of a zero result is kept.
+#[inline(always)]
+pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
+    use wide::bytemuck::cast;
+    use wide::{f64x4, u64x4};
+    let k = f64x4::splat;
+    let t = x.mul_add(k(TWO_OVER_PI), k(ROUNDER));
+    let n = t - k(ROUNDER);
+    let minus_n = -n;
+    let r = minus_n.mul_add(
+        k(PIO2_2T),
+        minus_n.mul_add(k(PIO2_2), minus_n.mul_add(k(PIO2_1), x)),
+    );
+    let z = r * r;
+    let sin_poly = z
+        .mul_add(k(S6), k(S5))
+        .mul_add(z, k(S4))
+        .mul_add(z, k(S3))
+        .mul_add(z, k(S2))
+        .mul_add(z, k(S1));
+    let sin_r = (r * z).mul_add(sin_poly, r);
+    let hz = k(0.5) * z;
+    let w = k(1.0) - hz;
+    let cos_poly = z
+        .mul_add(k(C6), k(C5))
+        .mul_add(z, k(C4))
+        .mul_add(z, k(C3))
+        .mul_add(z, k(C2))
+        .mul_add(z, k(C1));
+    let cos_r = w + (((k(1.0) - w) - hz) + (z * z) * cos_poly);
+    let bits: u64x4 = cast(t);
+    let (one, two) = (u64x4::splat(1), u64x4::splat(2));
+    let sign = u64x4::splat(1 << 63);
+    let odd: f64x4 = cast((bits & one).simd_eq(one));
+    let flip_s: f64x4 = cast((bits & two).simd_eq(two) & sign);
+    let flip_c: f64x4 = cast(((bits + one) & two).simd_eq(two) & sign);
+    let s = odd.bitselect(cos_r, sin_r) ^ flip_s;
+    let c = odd.bitselect(sin_r, cos_r) ^ flip_c;
+    (s, c)
 }
-fast_lanes!(fast_x4, wide::f64x4);
 
 /// sin x by libm: the platform's with `std`, the `libm` crate's without it.
 #[inline]
@@ -175,7 +193,8 @@ mod tests {
             // the right measure (the reduction's absolute error is what remains).
             worst = worst.max(ulps(s[0], s0)).max(ulps(c[0], c0));
         }
-        assert!(worst <= 4.0, "worst error {worst} ε at {x}");
+        // 0.5 ε with and without FMA.
+        assert!(worst <= 1.0, "worst error {worst} ε at {x}");
     }
 
     #[test]
