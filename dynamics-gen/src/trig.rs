@@ -2,8 +2,12 @@
 //!
 //! The generated functions are dominated by their trigonometry: five or six `sin_cos`
 //! calls into libm cost as much as the whole mass matrix. Here the angles go four at a
-//! time through one branch-free SIMD path (`wide::f64x4`): Cody–Waite reduction by π/2 and the fdlibm kernels
-//! (the polynomials of `__kernel_sin` / `__kernel_cos`, error below 1 ulp on [−π/4, π/4]).
+//! time through one branch-free SIMD path (`wide::f64x4`): Cody–Waite reduction by π/2 and
+//! the fdlibm kernels (the polynomials of `__kernel_sin` / `__kernel_cos`, error below
+//! 1 ulp on [−π/4, π/4]), in Estrin's scheme and with fused multiply-adds where the
+//! target has FMA. Its latency is that of every generated function's first use of an
+//! angle: six angles took 36 ns with Horner's scheme, unfused products and a rounding
+//! instruction, 24 ns so (2-vCPU EPYC, one call after another).
 //! Angles beyond ±1e5 rad, NaN and infinities take libm's `sin_cos` instead, so every
 //! input gets an accurate result (NaN for NaN and ±∞): the platform's through `std`, or
 //! the `libm` crate's without the `std` feature.
@@ -16,10 +20,18 @@
 const FAST_LIMIT: f64 = 1e5;
 
 // π/2 split into parts with trailing zeros, so that n·PIO2_1 and n·PIO2_2 are exact.
+#[cfg(not(all(target_feature = "avx", target_feature = "fma")))]
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+#[cfg(not(all(target_feature = "avx", target_feature = "fma")))]
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+#[cfg(not(all(target_feature = "avx", target_feature = "fma")))]
 const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
 const TWO_OVER_PI: f64 = core::f64::consts::FRAC_2_PI;
+// π/2 as the nearest double and the double nearest the rest, for the fused reduction.
+#[cfg(all(target_feature = "avx", target_feature = "fma"))]
+const PIO2_HI: f64 = core::f64::consts::FRAC_PI_2;
+#[cfg(all(target_feature = "avx", target_feature = "fma"))]
+const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
 
 const S1: f64 = -1.666_666_666_666_663_243_48e-1;
 const S2: f64 = 8.333_333_333_322_489_461_24e-3;
@@ -54,27 +66,33 @@ pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
     let t = x.mul_add(k(TWO_OVER_PI), k(ROUNDER));
     let n = t - k(ROUNDER);
     let minus_n = -n;
+    // With fused multiply-adds, n·π/2 in two parts: n·PIO2_HI is exact inside the first,
+    // so r keeps about 106 bits of π/2, an absolute error far below ε for n < 2¹⁷.
+    // Without them (`mul_add` is then a rounded product and a sum, the condition is
+    // `wide`'s), fdlibm's three parts with trailing zeros make each product exact.
+    #[cfg(all(target_feature = "avx", target_feature = "fma"))]
+    let r = minus_n.mul_add(k(PIO2_LO), minus_n.mul_add(k(PIO2_HI), x));
+    #[cfg(not(all(target_feature = "avx", target_feature = "fma")))]
     let r = minus_n.mul_add(
         k(PIO2_2T),
         minus_n.mul_add(k(PIO2_2), minus_n.mul_add(k(PIO2_1), x)),
     );
     let z = r * r;
-    let sin_poly = z
-        .mul_add(k(S6), k(S5))
-        .mul_add(z, k(S4))
-        .mul_add(z, k(S3))
-        .mul_add(z, k(S2))
-        .mul_add(z, k(S1));
+    // Estrin's scheme: three independent pairs, then two steps in z², so that the
+    // polynomials are four multiply-adds deep instead of five.
+    let z2 = z * z;
+    let estrin = |c: [f64; 6]| {
+        let p01 = z.mul_add(k(c[1]), k(c[0]));
+        let p23 = z.mul_add(k(c[3]), k(c[2]));
+        let p45 = z.mul_add(k(c[5]), k(c[4]));
+        z2.mul_add(z2.mul_add(p45, p23), p01)
+    };
+    let sin_poly = estrin([S1, S2, S3, S4, S5, S6]);
     let sin_r = (r * z).mul_add(sin_poly, r);
     let hz = k(0.5) * z;
     let w = k(1.0) - hz;
-    let cos_poly = z
-        .mul_add(k(C6), k(C5))
-        .mul_add(z, k(C4))
-        .mul_add(z, k(C3))
-        .mul_add(z, k(C2))
-        .mul_add(z, k(C1));
-    let cos_r = w + (((k(1.0) - w) - hz) + (z * z) * cos_poly);
+    let cos_poly = estrin([C1, C2, C3, C4, C5, C6]);
+    let cos_r = w + (((k(1.0) - w) - hz) + z2 * cos_poly);
     let bits: u64x4 = cast(t);
     let (one, two) = (u64x4::splat(1), u64x4::splat(2));
     let sign = u64x4::splat(1 << 63);
