@@ -18,8 +18,9 @@
 //! locals, `a1`, `m_t`, `i2_xx`) and the hoisted values, named `h_` and a prefix of the
 //! structural hash of what they compute, as temporaries are (`t_`). The hoisted inputs
 //! are hashed and fingerprinted as the nodes they replaced ([`crate::hash::Leaves`]), so a
-//! prepared function has the temporaries' names and the outputs' value fingerprints of
-//! its run-time function; that the fingerprints agree is checked here.
+//! prepared function keeps the names of its run-time function's temporaries except where
+//! a split or a field changed what they compute (about 80–90 % are kept), and the
+//! outputs' value fingerprints; that the fingerprints agree is checked here.
 
 use crate::dag::{Dag, Node, NodeId};
 use crate::emit::{FunctionPlan, InputNames, OutputValue, Param};
@@ -48,10 +49,33 @@ pub(crate) struct Prepared {
     pub set: FunctionStats,
 }
 
-/// Whether a function is prepared: it takes the joint state and the masses and inertia
-/// tensors.
+/// Whether a function is prepared: it takes the joint state, the geometry and the masses
+/// and inertia tensors (the two arguments `pp` replaces).
 fn is_prepared(plan: &FunctionPlan) -> bool {
-    plan.params.contains(&Param::Q) && plan.params.contains(&Param::Inertials)
+    [Param::Q, Param::Geometry, Param::Inertials]
+        .iter()
+        .all(|p| plan.params.contains(p))
+}
+
+/// What a field of the prepared set is, in the fields' order: a parameter (by its input's
+/// index) before a value of the parameters alone (by its structural hash).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Key {
+    Parameter(u16),
+    Value(u64),
+}
+
+/// `node` with its children mapped by `m`.
+fn remapped(node: &Node, m: impl Fn(&NodeId) -> NodeId) -> Node {
+    match node {
+        Node::Sin(a) => Node::Sin(m(a)),
+        Node::Cos(a) => Node::Cos(m(a)),
+        Node::Add(ts) => Node::Add(ts.iter().map(&m).collect()),
+        Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(&m).collect()),
+        Node::Pow(b, n) => Node::Pow(m(b), *n),
+        Node::Div(a, b) => Node::Div(m(a), m(b)),
+        leaf => leaf.clone(),
+    }
 }
 
 /// Whether an input is a prepared parameter (the geometry, a mass, an inertia entry).
@@ -126,13 +150,7 @@ fn split_mixed(src: &Dag, roots: &[NodeId]) -> (Dag, Vec<NodeId>) {
                     Node::Mul(*c, fs)
                 }
             }
-            Node::Sin(a) => Node::Sin(m(a)),
-            Node::Cos(a) => Node::Cos(m(a)),
-            Node::Add(ts) => Node::Add(ts.iter().map(m).collect()),
-            Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(m).collect()),
-            Node::Pow(b, n) => Node::Pow(m(b), *n),
-            Node::Div(a, b) => Node::Div(m(a), m(b)),
-            leaf => leaf.clone(),
+            other => remapped(other, m),
         };
         let new = d.intern_raw(node);
         new_only.entry(new).or_insert(only[id.0 as usize]);
@@ -191,16 +209,7 @@ fn with_inputs(
         let new = match replace.get(&id) {
             Some(&input) => d.input(input),
             None => {
-                let m = |n: &NodeId| map[n.0 as usize];
-                let node = match src.node(id) {
-                    Node::Sin(a) => Node::Sin(m(a)),
-                    Node::Cos(a) => Node::Cos(m(a)),
-                    Node::Add(ts) => Node::Add(ts.iter().map(m).collect()),
-                    Node::Mul(c, fs) => Node::Mul(*c, fs.iter().map(m).collect()),
-                    Node::Pow(b, n) => Node::Pow(m(b), *n),
-                    Node::Div(a, b) => Node::Div(m(a), m(b)),
-                    leaf => leaf.clone(),
-                };
+                let node = remapped(src.node(id), |n| map[n.0 as usize]);
                 d.intern_raw(node)
             }
         };
@@ -216,8 +225,8 @@ struct Function<'a> {
     canonical: &'a Canonical,
     dag: Dag,
     roots: Vec<NodeId>,
-    /// `(node, field name)` of the fields it reads.
-    fields: Vec<(NodeId, String)>,
+    /// `(node, what it is, its structural hash)` of the fields it reads.
+    fields: Vec<(NodeId, Key, u64)>,
     /// The value fingerprints of the run-time function's outputs.
     fingerprints: Vec<String>,
 }
@@ -227,8 +236,8 @@ struct Function<'a> {
 ///
 /// # Errors
 /// A prepared function whose value fingerprints differ from its run-time function's, or
-/// whose emitted operations differ from its cost on the DAG (bugs of codegen), or a field
-/// name that is not a Rust identifier.
+/// whose emitted operations differ from its cost on the DAG, or two fields of one name
+/// (bugs of codegen); more fields than [`dynamics_spec::MAX_HOISTED`].
 pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<Prepared>, String> {
     let mut functions: Vec<Function<'_>> = Vec::new();
     for &(module, c) in canonical {
@@ -243,16 +252,17 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
         let fingerprints = hash::fingerprints(&optimised, &optimised_roots);
         let (dag, roots) = split_mixed(&optimised, &optimised_roots);
         let hashes = hash::structural(&dag);
-        let nodes = frontier(&dag, &roots);
-        // Parameters keep their locals' names; values are named after their hashes below.
-        let fields = nodes
-            .iter()
-            .map(|&n| match dag.node(n) {
-                Node::Input(i) => crate::emit::splat_name(*i, &InputNames::default()).to_string(),
-                _ => format!("{:016x}", hashes[n.0 as usize]),
+        let fields = frontier(&dag, &roots)
+            .into_iter()
+            .map(|n| {
+                let h = hashes[n.0 as usize];
+                let key = match dag.node(n) {
+                    Node::Input(i) => Key::Parameter(i.0),
+                    _ => Key::Value(h),
+                };
+                (n, key, h)
             })
-            .collect::<Vec<_>>();
-        let fields = nodes.into_iter().zip(fields).collect();
+            .collect();
         functions.push(Function {
             module,
             canonical: c,
@@ -269,60 +279,48 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
     // The prepared set: every field of every function, once, in one DAG. Parameters
     // first, in the order of the inputs, then the hoisted values by name.
     let mut set = Dag::default();
-    let mut by_key: BTreeMap<(bool, String), (NodeId, u64, Vec<&'static str>)> = BTreeMap::new();
+    let mut by_key: BTreeMap<Key, (NodeId, u64, Vec<&'static str>)> = BTreeMap::new();
     for f in &functions {
-        let hashes = hash::structural(&f.dag);
-        let nodes: Vec<NodeId> = f.fields.iter().map(|(n, _)| *n).collect();
+        let nodes: Vec<NodeId> = f.fields.iter().map(|(n, _, _)| *n).collect();
         let rebuilt =
             crate::specialise::rebuild(&f.dag, &mut set, &nodes, true, &mut |d, i| Ok(d.input(i)))?;
-        for (((node, key), new), _) in f.fields.iter().zip(rebuilt).zip(0..) {
-            let value = !matches!(f.dag.node(*node), Node::Input(_));
-            let key = if value {
-                (true, key.clone())
-            } else {
-                // Parameters sort by their input's index.
-                let Node::Input(i) = f.dag.node(*node) else {
-                    unreachable!()
-                };
-                (false, format!("{:05}", i.0))
-            };
-            let entry = by_key
-                .entry(key)
-                .or_insert_with(|| (new, hashes[node.0 as usize], Vec::new()));
+        for (&(_, key, h), new) in f.fields.iter().zip(rebuilt) {
+            let entry = by_key.entry(key).or_insert_with(|| (new, h, Vec::new()));
             if !entry.2.contains(&f.module) {
                 entry.2.push(f.module);
             }
         }
     }
-    // Names: parameters as their locals, values `h_` and the shortest distinguishing
-    // prefix of their hashes.
-    let values: Vec<(NodeId, u64)> = by_key
-        .iter()
-        .filter(|((value, _), _)| *value)
-        .map(|(_, (n, h, _))| (*n, *h))
+    // Names: parameters as their locals, values `h_` and the shortest prefix of their hash
+    // that no other value's shares (distinct hashes, distinct names).
+    let value_hashes: Vec<u64> = by_key
+        .keys()
+        .filter_map(|k| match k {
+            Key::Value(h) => Some(*h),
+            Key::Parameter(_) => None,
+        })
         .collect();
-    let mut hashes_by_node = vec![0u64; set.len()];
-    for &(n, h) in &values {
-        hashes_by_node[n.0 as usize] = h;
-    }
-    let value_nodes: Vec<NodeId> = values.iter().map(|(n, _)| *n).collect();
-    let value_names: BTreeMap<NodeId, String> =
-        crate::emit::hash_names("h_", &hashes_by_node, &value_nodes)
+    let positions: Vec<NodeId> = (0..value_hashes.len() as u32).map(NodeId).collect();
+    let value_names: BTreeMap<u64, String> =
+        crate::emit::hash_names("h_", &value_hashes, &positions)
             .into_iter()
-            .map(|(n, i)| (n, i.to_string()))
+            .map(|(k, name)| (value_hashes[k.0 as usize], name.to_string()))
             .collect();
     let mut names: Vec<String> = Vec::new();
     let mut outputs: Vec<OutputValue> = Vec::new();
-    let mut field_of_key: BTreeMap<(bool, String), u16> = BTreeMap::new();
+    let mut field_of_key: BTreeMap<Key, u16> = BTreeMap::new();
     for (key, (node, _, users)) in &by_key {
-        let name = if key.0 {
-            value_names[node].clone()
-        } else {
-            let Node::Input(i) = set.node(*node) else {
-                unreachable!()
-            };
-            crate::emit::splat_name(*i, &InputNames::default()).to_string()
+        let name = match key {
+            Key::Value(h) => value_names[h].clone(),
+            Key::Parameter(i) => {
+                crate::emit::splat_name(InputId(*i), &InputNames::default()).to_string()
+            }
         };
+        if names.contains(&name) {
+            return Err(format!(
+                "codegen bug: two fields of the prepared parameter set are named `{name}`"
+            ));
+        }
         let k = u16::try_from(names.len())
             .ok()
             .filter(|&k| InputId::hoisted(k).is_some())
@@ -332,16 +330,15 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
                     dynamics_spec::MAX_HOISTED
                 )
             })?;
-        field_of_key.insert(key.clone(), k);
+        field_of_key.insert(*key, k);
         let users = users
             .iter()
             .map(|m| format!("`{m}`"))
             .collect::<Vec<_>>()
             .join(", ");
-        let doc = if key.0 {
-            format!(" A value of the parameters alone, read by {users}.")
-        } else {
-            format!(" The parameter `{name}`.")
+        let doc = match key {
+            Key::Value(_) => format!(" A value of the parameters alone, read by {users}."),
+            Key::Parameter(_) => format!(" The parameter `{name}`."),
         };
         outputs.push(OutputValue {
             field: name.clone(),
@@ -409,7 +406,9 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
             String::new(),
             " Made by [`prepare_physical`]. A field is a parameter or a value of the parameters alone,".into(),
             " named `h_` and a prefix of the hash of what it computes, as the run-time functions name".into(),
-            " that value's temporary `t_`.".into(),
+            " that value's temporary `t_`. The fields are public and `Default` is all zeros (a robot".into(),
+            " without mass); a set not made by [`prepare_physical`] gives the functions values of no".into(),
+            " robot, which `dynamics_gen::PreparedModel` rules out.".into(),
         ],
         define_struct: true,
         outputs,
@@ -458,7 +457,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
 }
 
 /// `PreparedPhysical::LEN`, `NAMES` and `to_array`, for checks over every field (there is
-/// no `from_array`: a prepared set comes from `prepare_physical` alone).
+/// no `from_array`: a prepared set is meant to come from `prepare_physical`).
 fn arrays(names: &[String]) -> proc_macro2::TokenStream {
     let n = proc_macro2::Literal::usize_unsuffixed(names.len());
     let fields: Vec<proc_macro2::Ident> = names
@@ -487,22 +486,24 @@ type Emission = ((String, OpCount), (String, GeneratedFile));
 /// One prepared function, emitted, checked and formatted.
 fn prepared_function(
     f: &Function<'_>,
-    field_of_key: &BTreeMap<(bool, String), u16>,
+    field_of_key: &BTreeMap<Key, u16>,
     names: &[String],
     leaves: &Leaves,
 ) -> Result<Emission, String> {
+    let missing = || {
+        format!(
+            "codegen bug: a field of {} is not in the prepared set",
+            f.module
+        )
+    };
     let replace: BTreeMap<NodeId, InputId> = f
         .fields
         .iter()
-        .map(|(node, key)| {
-            let key = match f.dag.node(*node) {
-                Node::Input(i) => (false, format!("{:05}", i.0)),
-                _ => (true, key.clone()),
-            };
-            let k = field_of_key[&key];
-            (*node, InputId::hoisted(k).unwrap_or(InputId(0)))
+        .map(|(node, key, _)| {
+            let id = field_of_key.get(key).and_then(|&k| InputId::hoisted(k));
+            id.map(|id| (*node, id)).ok_or_else(missing)
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     let (dag, roots) = with_inputs(&f.dag, &f.roots, &replace);
     let mut plan = f.canonical.plan.clone();
     let run_time = plan.name.clone();
@@ -527,10 +528,18 @@ fn prepared_function(
         String::new(),
         " Branch-free and allocation-free; NaN or infinite inputs propagate to the outputs that depend on them.".into(),
     ];
+    if roots.len() != plan.roots().len() {
+        return Err(format!(
+            "codegen bug: {} lost outputs when prepared",
+            f.module
+        ));
+    }
     let mut at = roots.iter();
     for o in &mut plan.outputs {
         for n in &mut o.nodes {
-            *n = at.next().copied().unwrap_or(*n);
+            if let Some(&r) = at.next() {
+                *n = r;
+            }
         }
     }
     let emitted = crate::emit::emit_named(
@@ -604,10 +613,10 @@ mod tests {
         dynamics_spec::input_by_name(name).expect("a known input")
     }
 
-    /// m2·xS2·s2 + (I3zz + I4zz)·c3 − m_t + 2·m2: the parameter-only product m2·xS2
-    /// and sum I3zz + I4zz become fields, and so do the parameter m_t a state-dependent
-    /// sum reads through a (free) negation and the root's 2·m2; the state and the constant
-    /// stay.
+    /// Roots m2·xS2·s2 + (I3zz + I4zz)·c3 − m_t and 2·m2: the parameter-only product
+    /// m2·xS2 and sum I3zz + I4zz become fields, and so do the parameter m_t that the sum
+    /// reads through a (free) negation and the second root, 2·m2, which depends on the
+    /// parameters alone; the state stays.
     #[test]
     fn the_frontier_is_the_largest_parameter_only_nodes_below_the_state() {
         let mut d = Dag::default();

@@ -804,17 +804,17 @@ pub fn generate_with(
     let canonical: Vec<(&'static str, &specialise::Canonical)> =
         canonical.iter().map(|(m, c)| (*m, c.as_ref())).collect();
     // The functions with physical parameters, with those prepared once.
-    if let Some(prepared) = hoist::module(&canonical)? {
-        for (module, file) in prepared.files {
+    if let Some(hoisted) = hoist::module(&canonical)? {
+        for (module, file) in hoisted.files {
             files.push(file);
             modules.push(module);
         }
-        for (name, ops) in prepared.counts {
+        for (name, ops) in hoisted.counts {
             if let Some(st) = all_stats.iter_mut().find(|st| st.name == name) {
                 st.prepared = Some(ops);
             }
         }
-        all_stats.push(prepared.set);
+        all_stats.push(hoisted.set);
     }
     let mut mod_rs = String::from(HEADER);
     mod_rs.push_str("//! The generated modules; the crate root wraps them in nalgebra types.\n");

@@ -481,6 +481,11 @@ pub(crate) fn check_physical_finite(
 ) -> Result<(), DynamicsError> {
     g.check_finite()?;
     ip.check_finite()?;
+    check_gravity(g0)
+}
+
+/// `g0` as [`DynamicsError::NonFiniteParameter`] if it is NaN or infinite.
+pub(crate) fn check_gravity(g0: f64) -> Result<(), DynamicsError> {
     first_non_finite(core::iter::once((&"g0", g0)))
 }
 

@@ -53,11 +53,11 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 /// `(sin x, cos x)` on four lanes for |x| ≤ FAST_LIMIT, branch-free: n = round(2x/π) by
-/// [`ROUNDER`], the three-part reduction r = x − n·π/2 and fdlibm's polynomials in Horner
-/// form, multiply-adds fused where the target has FMA (`wide`'s `mul_add`, which is a
-/// multiplication and an addition otherwise). The quadrant n mod 4 comes from the
-/// rounder's bits: bit 0 swaps sin and cos (a bit select), bit 1 of n (for sin) and of n + 1
-/// (for cos) flips the sign (an xor); the sign of a zero result is kept.
+/// [`ROUNDER`], the reduction r = x − n·π/2 (two parts with FMA, three without) and
+/// fdlibm's polynomials in Estrin's scheme, through `wide`'s `mul_add`. The quadrant
+/// n mod 4 comes from the rounder's bits: bit 0 swaps sin and cos (a bit select), bit 1 of
+/// n (for sin) and of n + 1 (for cos) flips the sign (an xor). The sign of a zero result
+/// is not kept (sin −0 is +0).
 #[inline(always)]
 pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
     use wide::bytemuck::cast;
@@ -67,9 +67,10 @@ pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
     let n = t - k(ROUNDER);
     let minus_n = -n;
     // With fused multiply-adds, n·π/2 in two parts: n·PIO2_HI is exact inside the first,
-    // so r keeps about 106 bits of π/2, an absolute error far below ε for n < 2¹⁷.
-    // Without them (`mul_add` is then a rounded product and a sum, the condition is
-    // `wide`'s), fdlibm's three parts with trailing zeros make each product exact.
+    // so r keeps about 106 bits of π/2, an absolute error far below ε for n < 2¹⁷. The
+    // condition is `wide`'s for a fused `mul_add` on x86 (`mul_add_is_fused` tests it);
+    // elsewhere (no FMA, or another architecture, where `wide` may fuse too) fdlibm's three
+    // parts with trailing zeros make each product exact whether fused or not.
     #[cfg(all(target_feature = "avx", target_feature = "fma"))]
     let r = minus_n.mul_add(k(PIO2_LO), minus_n.mul_add(k(PIO2_HI), x));
     #[cfg(not(all(target_feature = "avx", target_feature = "fma")))]
@@ -78,8 +79,8 @@ pub(crate) fn fast_x4(x: wide::f64x4) -> (wide::f64x4, wide::f64x4) {
         minus_n.mul_add(k(PIO2_2), minus_n.mul_add(k(PIO2_1), x)),
     );
     let z = r * r;
-    // Estrin's scheme: three independent pairs, then two steps in z², so that the
-    // polynomials are four multiply-adds deep instead of five.
+    // Estrin's scheme: three independent pairs, then two steps in z², so that each
+    // polynomial is three multiply-adds deep instead of Horner's five.
     let z2 = z * z;
     let estrin = |c: [f64; 6]| {
         let p01 = z.mul_add(k(c[1]), k(c[0]));
@@ -233,7 +234,18 @@ mod tests {
                     .max(ulps(c.to_array()[i], c0));
             }
         }
-        assert!(worst <= 4.0, "worst error {worst} ε");
+        assert!(worst <= 1.0, "worst error {worst} ε");
+    }
+
+    /// The two-part reduction needs `mul_add` fused where it is compiled: with one
+    /// rounding (1 + 2⁻³⁰)(1 − 2⁻³⁰) − 1 is −2⁻⁶⁰, with two it is 0.
+    #[cfg(all(target_feature = "avx", target_feature = "fma"))]
+    #[test]
+    fn mul_add_is_fused() {
+        let e = 2f64.powi(-30);
+        let a = wide::f64x4::splat(1.0 + e);
+        let got = a.mul_add(wide::f64x4::splat(1.0 - e), wide::f64x4::splat(-1.0));
+        assert_eq!(got.to_array(), [-2f64.powi(-60); 4]);
     }
 
     #[test]

@@ -18,18 +18,27 @@ use dynamics_tests::rng::Rng;
 
 const TOL: f64 = 1e-13;
 
-/// Each array of `a` within [`TOL`] of its largest entry of the same array of `b`.
-fn close(what: &str, a: &[&[f64]], b: &[&[f64]]) {
-    for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        assert_eq!(x.len(), y.len(), "{what}: array {k}");
+/// The largest difference of an entry of `a` from the same entry of `b`, in units of the
+/// largest entry of that array of `b`.
+fn worst(a: &[&[f64]], b: &[&[f64]]) -> f64 {
+    let mut w: f64 = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x.len(), y.len(), "array lengths");
         let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (i, (u, v)) in x.iter().zip(y.iter()).enumerate() {
-            assert!(
-                (u - v).abs() <= TOL * scale,
-                "{what}, array {k} entry {i}: prepared {u:e} against run time {v:e}"
-            );
+        for (u, v) in x.iter().zip(y.iter()) {
+            w = w.max((u - v).abs() / scale);
         }
     }
+    w
+}
+
+/// Each array of `a` within [`TOL`] of its largest entry of the same array of `b`.
+fn close(what: &str, a: &[&[f64]], b: &[&[f64]]) {
+    let w = worst(a, b);
+    assert!(
+        w <= TOL,
+        "{what}: prepared and run time differ by {w:e} of the scale"
+    );
 }
 
 fn upper(m: &raw::MassMatrixUpper) -> [f64; 21] {
@@ -173,10 +182,25 @@ fn preparing_names_the_first_bad_parameter_and_reports_overflow() {
         PreparedModel::new(&huge, &ip),
         Err(DynamicsError::Overflow)
     ));
-    assert_eq!(
-        raw::PreparedPhysical::NAMES.len(),
-        raw::prepare_physical(&g, &ip).to_array().len()
+}
+
+/// The comparison sees a prepared set that is not its robot's: m_t changed by 1e-6 alone,
+/// its hoisted values left as they were, moves M and τ far beyond [`TOL`].
+#[test]
+fn a_prepared_set_of_another_robot_is_told_apart() {
+    let (g, ip) = (Geometry::example(), InertialParams::example());
+    let mut pp = raw::prepare_physical(&g, &ip);
+    pp.m_t *= 1.0 + 1e-6;
+    let (q, qd, qdd) = ([0.3, -0.7, 1.1, 0.4, -0.9, 0.2], [0.5; 6], [-1.0; 6]);
+    let m = worst(
+        &[&upper(&raw::mass_matrix_physical_prepared(&q, &pp))],
+        &[&upper(&raw::mass_matrix_physical(&q, &g, &ip))],
     );
+    let t = worst(
+        &[&raw::inverse_dynamics_physical_prepared(&q, &qd, &qdd, &pp, 9.81).tau],
+        &[&raw::inverse_dynamics_physical(&q, &qd, &qdd, &g, &ip, 9.81).tau],
+    );
+    assert!(m > 1e3 * TOL && t > 1e3 * TOL, "M {m:e}, τ {t:e}");
 }
 
 #[test]

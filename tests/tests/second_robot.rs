@@ -205,8 +205,8 @@ fn a_branching_tree_satisfies_the_power_balance_and_m_is_the_hessian_of_the_kine
     let mut rng = Rng::new(22);
     for _ in 0..1000 {
         let mut value = std::collections::BTreeMap::new();
-        for def in dynamics_spec::INPUTS.iter() {
-            let id = input_by_name(&def.name).expect("symbol");
+        for (k, def) in dynamics_spec::INPUTS.iter().enumerate() {
+            let id = dynamics_spec::InputId(k as u16);
             let v = match def.kind {
                 InputKind::GravityMagnitude => 0.0,
                 InputKind::Q(_) => rng.uniform(-3.0, 3.0),

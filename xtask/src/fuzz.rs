@@ -172,7 +172,20 @@ impl Corpus {
             .flat_map(|s| s.pieces.iter())
             .filter(|(k, _)| *k == Kind::Ident)
             .map(|(_, t)| t.clone())
-            .chain(dynamics_spec::INPUTS.iter().map(|d| d.name.clone()))
+            // The language's own input names; not the slots of declared parameters (`$k`)
+            // or hoisted values (`@k`), which no spec can write.
+            .chain(
+                dynamics_spec::INPUTS
+                    .iter()
+                    .filter(|d| {
+                        !matches!(
+                            d.kind,
+                            dynamics_spec::InputKind::Declared(_)
+                                | dynamics_spec::InputKind::Hoisted(_)
+                        )
+                    })
+                    .map(|d| d.name.clone()),
+            )
             .collect();
         known.sort();
         known.dedup();
@@ -519,8 +532,8 @@ pub fn check(files: &[SourceFile]) -> Outcome {
         Ok(spec) => {
             // An accepted spec must also evaluate without panicking, whatever its inputs.
             let mut eval = dynamics_spec::Evaluator::new(&spec);
-            for (k, input) in dynamics_spec::INPUTS.iter().enumerate() {
-                eval.set_named(&input.name, 0.25 + k as f64 / 64.0);
+            for k in 0..dynamics_spec::INPUTS.len() {
+                eval.set(dynamics_spec::InputId(k as u16), 0.25 + k as f64 / 64.0);
             }
             for i in 0..spec.defs.len() {
                 eval.eval_def(i);

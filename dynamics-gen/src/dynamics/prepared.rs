@@ -4,7 +4,7 @@
 use super::derivatives::{
     ForwardDynamicsDerivatives, TorqueDerivatives, physical_derivatives, torque_derivatives,
 };
-use super::{DynamicsError, accelerations, check_forward_state, first_non_finite};
+use super::{DynamicsError, accelerations, check_forward_state, check_gravity};
 use crate::{Geometry, InertialParams, raw};
 use nalgebra::{Matrix6, Vector6};
 
@@ -141,9 +141,4 @@ pub fn forward_dynamics_derivatives_physical_prepared(
         &model.prepared,
         g0,
     ))
-}
-
-/// `g0` as [`DynamicsError::NonFiniteParameter`] if it is NaN or infinite.
-fn check_gravity(g0: f64) -> Result<(), DynamicsError> {
-    first_non_finite(core::iter::once((&"g0", g0)))
 }

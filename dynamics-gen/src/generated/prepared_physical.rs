@@ -7,7 +7,9 @@ use crate::{Geometry, InertialParams};
 ///
 /// Made by [`prepare_physical`]. A field is a parameter or a value of the parameters alone,
 /// named `h_` and a prefix of the hash of what it computes, as the run-time functions name
-/// that value's temporary `t_`.
+/// that value's temporary `t_`. The fields are public and `Default` is all zeros (a robot
+/// without mass); a set not made by [`prepare_physical`] gives the functions values of no
+/// robot, which `dynamics_gen::PreparedModel` rules out.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PreparedPhysical {
     /// The parameter `a1`.

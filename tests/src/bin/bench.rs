@@ -504,11 +504,7 @@ fn main() {
             gen_m_cb,
             Some("crba"),
         ),
-        row(
-            "  prepared (mass_matrix_physical_prepared)",
-            gen_m_pp,
-            Some("crba"),
-        ),
+        row("  prepared", gen_m_pp, Some("crba")),
         row("coriolis_matrix", gen_c, Some("coriolis")),
         row("M + C (crba + coriolis)", gen_mc, Some("crba_coriolis")),
         Row {
