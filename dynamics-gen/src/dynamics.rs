@@ -162,6 +162,12 @@ impl DynamicParams {
     /// # Errors
     /// The first of p1…p51, pg1…pg7, g0 (in that order) that is not finite.
     pub fn check_finite(&self) -> Result<(), DynamicsError> {
+        if all_finite(&self.base.to_array())
+            && all_finite(&self.gravity.to_array())
+            && self.g0.is_finite()
+        {
+            return Ok(());
+        }
         self.base.check_finite()?;
         first_non_finite(
             GravityParams::NAMES
@@ -178,7 +184,11 @@ impl BaseParams {
     /// # Errors
     /// The first base parameter, in their order, that is not finite.
     pub fn check_finite(&self) -> Result<(), DynamicsError> {
-        first_non_finite(BaseParams::NAMES.iter().zip(self.to_array()))
+        let values = self.to_array();
+        if all_finite(&values) {
+            return Ok(());
+        }
+        first_non_finite(BaseParams::NAMES.iter().zip(values))
     }
 }
 
@@ -190,6 +200,13 @@ impl Geometry {
     /// The first of the fields, in their order, that is not finite.
     pub fn check_finite(&self) -> Result<(), DynamicsError> {
         let g = self;
+        let values = [
+            g.a1, g.a2, g.a3, g.d4, g.d7, g.x_s2, g.y_s2, g.x_s3, g.y_s3, g.z_s4, g.z_s6, g.x_ct,
+            g.y_ct, g.z_ct,
+        ];
+        if all_finite(&values) {
+            return Ok(());
+        }
         let named = [
             ("a1", g.a1),
             ("a2", g.a2),
@@ -219,6 +236,12 @@ impl InertialParams {
     /// xx, yy, zz, xy, xz, yz), that is not finite.
     pub fn check_finite(&self) -> Result<(), DynamicsError> {
         let ip = self;
+        let tensor = |t: &crate::InertiaTensor| [t.xx, t.yy, t.zz, t.xy, t.xz, t.yz];
+        let masses = [ip.m1, ip.m2, ip.m3, ip.m4, ip.m5, ip.m6, ip.m_t];
+        let tensors = [ip.i1, ip.i2, ip.i3, ip.i4, ip.i5, ip.i6, ip.i_t];
+        if all_finite(&masses) && tensors.iter().all(|t| all_finite(&tensor(t))) {
+            return Ok(());
+        }
         let masses = [
             ("m1", ip.m1),
             ("m2", ip.m2),
@@ -244,6 +267,18 @@ impl InertialParams {
         let tensors = entries!(i1, i2, i3, i4, i5, i6, i_t);
         first_non_finite(tensors.iter().map(|(n, v)| (n, *v)))
     }
+}
+
+/// Whether every value is finite, without a branch per value: a value is NaN or infinite
+/// exactly when its exponent bits are all ones, and an integer or-reduction of that test
+/// vectorises. The checks of the parameters take this first and look for the first bad
+/// one's name only when it fails (the 63 physical parameters: about 100 ns named one by
+/// one, far less so).
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    !values
+        .iter()
+        .fold(false, |bad, v| bad | (v.to_bits() & EXPONENT == EXPONENT))
 }
 
 /// The first named value that is NaN or infinite, as [`DynamicsError::NonFiniteParameter`].
@@ -282,6 +317,9 @@ pub(crate) fn check_forward_state(
     qd: &Vector6<f64>,
     tau: &Vector6<f64>,
 ) -> Result<(), DynamicsError> {
+    if all_finite(q.as_slice()) && all_finite(qd.as_slice()) && all_finite(tau.as_slice()) {
+        return Ok(());
+    }
     check_input(JointInput::Q, q)?;
     check_input(JointInput::Qd, qd)?;
     check_input(JointInput::Tau, tau)
@@ -517,5 +555,24 @@ impl AsRef<BaseParams> for DynamicParams {
 impl AsRef<BaseParams> for BaseParams {
     fn as_ref(&self) -> &BaseParams {
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_is_false_exactly_for_nan_and_infinities() {
+        let finite = [1.0, -0.0, f64::MAX, f64::MIN_POSITIVE / 4.0, -3.5e-300];
+        assert!(all_finite(&finite));
+        assert!(all_finite(&[]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -f64::NAN] {
+            for at in 0..finite.len() {
+                let mut v = finite;
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
     }
 }

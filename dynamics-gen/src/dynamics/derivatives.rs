@@ -2,7 +2,7 @@
 //! optimisation, on nalgebra types: ∂τ/∂q and ∂τ/∂q̇ from one generated function, and the
 //! derivatives of forward dynamics from them and M⁻¹.
 
-use super::{DynamicParams, DynamicsError, check_pivots, forward_dynamics};
+use super::{DynamicParams, DynamicsError, all_finite, check_pivots, forward_dynamics};
 use crate::{Geometry, InertialParams, raw};
 use nalgebra::{Matrix6, Vector6};
 
@@ -87,7 +87,7 @@ pub fn forward_dynamics_derivatives(
     };
     let finite = [out.dqdd_dq, out.dqdd_dqd, out.dqdd_dtau]
         .iter()
-        .all(|m| m.iter().all(|x| x.is_finite()));
+        .all(|m| all_finite(m.as_slice()));
     if finite {
         Ok(out)
     } else {
@@ -179,10 +179,10 @@ pub(crate) fn physical_derivatives(
         dqdd_dqd: Matrix6::from_row_slice(&f.dqdd_dqd),
         dqdd_dtau: m_inv,
     };
-    let finite = out.qdd.iter().all(|x| x.is_finite())
+    let finite = all_finite(out.qdd.as_slice())
         && [out.dqdd_dq, out.dqdd_dqd, out.dqdd_dtau]
             .iter()
-            .all(|m| m.iter().all(|x| x.is_finite()));
+            .all(|m| all_finite(m.as_slice()));
     if finite {
         Ok(out)
     } else {

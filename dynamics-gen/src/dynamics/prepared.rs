@@ -4,7 +4,7 @@
 use super::derivatives::{
     ForwardDynamicsDerivatives, TorqueDerivatives, physical_derivatives, torque_derivatives,
 };
-use super::{DynamicsError, accelerations, check_forward_state, check_gravity};
+use super::{DynamicsError, accelerations, all_finite, check_forward_state, check_gravity};
 use crate::{Geometry, InertialParams, raw};
 use nalgebra::{Matrix6, Vector6};
 
@@ -32,7 +32,7 @@ impl PreparedModel {
         g.check_finite()?;
         ip.check_finite()?;
         let prepared = raw::prepare_physical(g, ip);
-        if prepared.to_array().iter().all(|x| x.is_finite()) {
+        if all_finite(&prepared.to_array()) {
             Ok(Self { prepared })
         } else {
             Err(DynamicsError::Overflow)
