@@ -624,6 +624,7 @@ fn composed(
             emitted: ops,
             candidates: Vec::new(),
             prepared: None,
+            specialised: Vec::new(),
         },
         // A call of other generated functions has no DAG of its own: their outputs carry
         // the fingerprints.
@@ -753,6 +754,7 @@ mod tests {
             },
             candidates: Vec::new(),
             prepared: None,
+            specialised: Vec::new(),
         }
     }
 

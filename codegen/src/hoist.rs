@@ -440,6 +440,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
         emitted: emitted.ops,
         candidates: Vec::new(),
         prepared: None,
+        specialised: Vec::new(),
     };
     files.push((
         MODULE.to_string(),

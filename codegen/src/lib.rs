@@ -79,6 +79,9 @@ pub struct FunctionStats {
     /// As emitted with the parameters prepared once (`<name>_prepared`, see `hoist`), for
     /// a function with physical parameters.
     pub prepared: Option<OpCount>,
+    /// As emitted specialised to each parameter set it was specialised to: `(the
+    /// parameter file's name, operations)`.
+    pub specialised: Vec<(String, OpCount)>,
 }
 
 /// A generated function: its source (one module file) and its counts.
@@ -639,6 +642,7 @@ pub(crate) fn finish_emitted(
             emitted: emitted.ops,
             candidates: Vec::new(),
             prepared: None,
+            specialised: Vec::new(),
         },
         values: emitted.values,
         value_changed,
@@ -832,7 +836,13 @@ pub fn generate_with(
     });
     files.sort_by(|a, b| a.path.cmp(&b.path));
     for s in specialisations {
-        files.extend(specialise::module(&canonical, s)?);
+        let (module, counts) = specialise::module(&canonical, s)?;
+        files.extend(module);
+        for (name, ops) in counts {
+            if let Some(st) = all_stats.iter_mut().find(|st| st.name == name) {
+                st.specialised.push((s.source.clone(), ops));
+            }
+        }
     }
     Ok((files, all_stats))
 }
@@ -903,6 +913,9 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
     out.push_str("trig = sin or cos evaluations (sin_cos counts 2).\n");
     out.push_str("prepared = as emitted with the parameters prepared once (`prepare_physical`).\n");
     out.push_str(
+        "constant = as emitted specialised to the parameter file named (constants folded in).\n",
+    );
+    out.push_str(
         "form = a candidate form of the function, as emitted; the cheapest is emitted.\n\n",
     );
     out.push_str(&format!(
@@ -944,6 +957,19 @@ pub fn stats_table(stats: &[FunctionStats]) -> String {
                 c.trig,
                 c.total(),
                 crate::hoist::prepared_name(&s.name)
+            ));
+        }
+        for (source, c) in &s.specialised {
+            out.push_str(&format!(
+                "{:<26} {:>7}  {:<8} {:>7} {:>7} {:>5} {:>5} {:>8}  {source}\n",
+                "",
+                "",
+                "constant",
+                c.add,
+                c.mul,
+                c.div,
+                c.trig,
+                c.total(),
             ));
         }
         for c in &s.candidates {

@@ -17,6 +17,7 @@ use crate::GeneratedFile;
 use crate::dag::{Dag, Node, NodeId};
 use crate::emit::{FunctionPlan, Param};
 use crate::hash::Fnv;
+use crate::stats::OpCount;
 use dynamics_spec::{InputId, InputKind};
 use std::collections::BTreeMap;
 
@@ -124,6 +125,9 @@ fn is_parameter(kind: InputKind) -> bool {
             | InputKind::Inertia(..)
     )
 }
+
+/// A specialised function's file and `(function, emitted operations)`.
+type Specialised = (GeneratedFile, (String, OpCount));
 
 /// FNV-1a 64 of the parameter file, as 16 hex digits.
 pub fn file_hash(text: &str) -> String {
@@ -420,11 +424,11 @@ fn header(s: &Specialisation) -> String {
 }
 
 /// The files of one specialised module: one per function that takes parameters, and a
-/// `mod.rs` naming the parameter file, in path order.
+/// `mod.rs` naming the parameter file, in path order; and each function's operations.
 pub(crate) fn module(
     canonical: &[(&'static str, &Canonical)],
     s: &Specialisation,
-) -> Result<Vec<GeneratedFile>, String> {
+) -> Result<(Vec<GeneratedFile>, Vec<(String, OpCount)>), String> {
     let header = header(s);
     // A file of base parameters cannot specialise the functions of the physical ones.
     let canonical: Vec<&(&'static str, &Canonical)> = canonical
@@ -432,7 +436,7 @@ pub(crate) fn module(
         .filter(|(_, c)| gives_physical(s) || !takes_physical(&c.plan))
         .collect();
     let specialised: Vec<&str> = canonical.iter().map(|(m, _)| *m).collect();
-    let work = |&&(module, c): &&(&'static str, &Canonical)| -> Result<GeneratedFile, String> {
+    let work = |&&(module, c): &&(&'static str, &Canonical)| -> Result<Specialised, String> {
         let roots = c.plan.roots();
         let (best, best_roots) = if c.expand {
             let (dag, new_roots) = substitute(&c.dag, &roots, &s.values, false)?;
@@ -477,14 +481,17 @@ pub(crate) fn module(
         let source = crate::format_module_with(&header, module, tokens, &doc, &emitted.comments)?
             .replace("T: crate::Real", "T: super::Real");
         let source = sibling_links(&source, &specialised, s.real_crate);
-        Ok(GeneratedFile {
-            path: format!("{}/{module}.rs", s.dir),
-            contents: source,
-            values: emitted.values,
-        })
+        Ok((
+            GeneratedFile {
+                path: format!("{}/{module}.rs", s.dir),
+                contents: source,
+                values: emitted.values,
+            },
+            (c.plan.name.clone(), emitted.ops),
+        ))
     };
     // The functions are independent: optimise them on all cores, collect them in order.
-    let results: Vec<Result<GeneratedFile, String>> = std::thread::scope(|scope| {
+    let results: Vec<Result<Specialised, String>> = std::thread::scope(|scope| {
         let handles: Vec<_> = canonical
             .iter()
             .map(|c| crate::spawn(scope, move || work(c)))
@@ -497,7 +504,11 @@ pub(crate) fn module(
             })
             .collect()
     });
-    let mut files = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let (mut files, counts): (Vec<GeneratedFile>, Vec<(String, OpCount)>) = results
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let mut mod_rs = header.clone();
     mod_rs.push_str(&format!(
         "//! The generated functions specialised to the parameters of `{}`: the same names and\n//! signatures as in `raw`, without the parameter arguments.\n\n/// The scalar the functions are generic over.\npub use {}::Real;\n\n",
@@ -514,7 +525,7 @@ pub(crate) fn module(
         values: Vec::new(),
     });
     files.sort_by(|a, b| a.path.cmp(&b.path));
-    Ok(files)
+    Ok((files, counts))
 }
 
 #[cfg(test)]

@@ -1,9 +1,12 @@
-//! Pins the operation counts of every generated function, so that a change of the spec
-//! or of the optimiser shows its effect on cost in review.
+//! Pins the operation counts of every generated function (at run time, prepared, and
+//! specialised to the example robot), so that a change of the spec or of the optimiser
+//! shows its effect on cost in review.
 
 #[test]
 fn operation_counts() {
     let spec = dynamics_spec::load_appendix().unwrap_or_else(|d| panic!("{d}"));
-    let (_, stats) = codegen::generate(&spec).unwrap_or_else(|e| panic!("{e}"));
+    let path = xtask::workspace_root().join(xtask::EXAMPLE_PARAMS);
+    let text = std::fs::read_to_string(path).expect("the example parameter file");
+    let (_, stats) = xtask::appendix_with_example(&spec, &text).unwrap_or_else(|e| panic!("{e}"));
     insta::assert_snapshot!(codegen::stats_table(&stats));
 }

@@ -24,10 +24,13 @@ fn load_spec() -> Result<dynamics_spec::Spec, String> {
 /// prints (or, failing, reports) which outputs changed value compared with the files on
 /// disk, so that a reviewer knows what to look for before reading the diff.
 pub fn generate(check: bool) -> Result<(), String> {
+    sync(&generated_files(&example_params()?)?, check)
+}
+
+/// The text of [`EXAMPLE_PARAMS`].
+fn example_params() -> Result<String, String> {
     let path = workspace_root().join(EXAMPLE_PARAMS);
-    let params =
-        std::fs::read_to_string(&path).map_err(|e| format!("cannot read {EXAMPLE_PARAMS}: {e}"))?;
-    sync(&generated_files(&params)?, check)
+    std::fs::read_to_string(&path).map_err(|e| format!("cannot read {EXAMPLE_PARAMS}: {e}"))
 }
 
 /// The parameter file of the example robot (`DynamicParams::example()`), checked in.
@@ -41,15 +44,7 @@ pub const EXAMPLE_DIR: &str = "dynamics-gen/src/example_robot";
 /// [`EXAMPLE_PARAMS`].
 pub fn generated_files(example_params: &str) -> Result<Vec<codegen::GeneratedFile>, String> {
     let spec = load_spec()?;
-    let example = codegen::specialise::Specialisation {
-        dir: EXAMPLE_DIR.to_string(),
-        values: params::parse(&spec, EXAMPLE_PARAMS, example_params)?,
-        source: EXAMPLE_PARAMS.to_string(),
-        source_text: example_params.to_string(),
-        real_crate: "crate",
-        command: "cargo xtask regen",
-    };
-    let (mut files, _) = codegen::generate_with(&spec, &[example])?;
+    let (mut files, _) = appendix_with_example(&spec, example_params)?;
     // Other robots, each from its model file alone, into a folder of its own.
     let puma = dynamics_spec::load_robot("puma560").map_err(|d| d.to_string())?;
     files.extend(codegen::robot::generate(&puma, &codegen::robot::PUMA560)?);
@@ -314,10 +309,30 @@ pub fn specialise(params_file: &str, out_dir: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Prints the operation-count table.
+/// The appendix's files and counts with the functions specialised to the example robot,
+/// `example_params` being the text of [`EXAMPLE_PARAMS`].
+///
+/// # Errors
+/// A parameter file that does not parse, or a spec that cannot be generated.
+pub fn appendix_with_example(
+    spec: &dynamics_spec::Spec,
+    example_params: &str,
+) -> Result<(Vec<codegen::GeneratedFile>, Vec<codegen::FunctionStats>), String> {
+    let example = codegen::specialise::Specialisation {
+        dir: EXAMPLE_DIR.to_string(),
+        values: params::parse(spec, EXAMPLE_PARAMS, example_params)?,
+        source: EXAMPLE_PARAMS.to_string(),
+        source_text: example_params.to_string(),
+        real_crate: "crate",
+        command: "cargo xtask regen",
+    };
+    codegen::generate_with(spec, &[example])
+}
+
+/// Prints the operation-count table, with the counts specialised to the example robot.
 pub fn stats() -> Result<(), String> {
     let spec = load_spec()?;
-    let (_, stats) = codegen::generate(&spec)?;
+    let (_, stats) = appendix_with_example(&spec, &example_params()?)?;
     // A closed pipe (`| head`) ends the output quietly.
     use std::io::Write as _;
     let _ = write!(std::io::stdout(), "{}", codegen::stats_table(&stats));
