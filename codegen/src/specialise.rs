@@ -129,6 +129,9 @@ fn is_parameter(kind: InputKind) -> bool {
 /// A specialised function's file and `(function, emitted operations)`.
 type Specialised = (GeneratedFile, (String, OpCount));
 
+/// A specialised module's files and its functions' `(name, emitted operations)`.
+type Module = (Vec<GeneratedFile>, Vec<(String, OpCount)>);
+
 /// FNV-1a 64 of the parameter file, as 16 hex digits.
 pub fn file_hash(text: &str) -> String {
     format!("{:016x}", Fnv::new().bytes(text.as_bytes()).finish())
@@ -428,7 +431,7 @@ fn header(s: &Specialisation) -> String {
 pub(crate) fn module(
     canonical: &[(&'static str, &Canonical)],
     s: &Specialisation,
-) -> Result<(Vec<GeneratedFile>, Vec<(String, OpCount)>), String> {
+) -> Result<Module, String> {
     let header = header(s);
     // A file of base parameters cannot specialise the functions of the physical ones.
     let canonical: Vec<&(&'static str, &Canonical)> = canonical
