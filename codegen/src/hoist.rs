@@ -365,23 +365,8 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
     };
 
     // The functions are independent: emit and format them on all cores, in order.
-    let results: Vec<Result<Emission, String>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = functions
-            .iter()
-            .map(|f| {
-                let (field_of_key, names, leaves) = (&field_of_key, &names, &leaves);
-                crate::spawn(scope, move || {
-                    prepared_function(f, field_of_key, names, leaves)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
-            })
-            .collect()
+    let results: Vec<Result<Emission, String>> = crate::on_threads(&functions, |f| {
+        prepared_function(f, &field_of_key, &names, &leaves)
     });
     let mut files = Vec::new();
     let mut counts = Vec::new();

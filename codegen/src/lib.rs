@@ -43,6 +43,29 @@ pub(crate) fn spawn<'scope, 'env, T: Send + 'scope>(
         .unwrap_or_else(|e| panic!("cannot create a code generation thread: {e}"))
 }
 
+/// `f` of every item, each on a generator thread of its own ([`spawn`]), the results in
+/// the items' order (so nothing depends on the threads). A thread only panics on a bug in
+/// codegen; that is surfaced as an error.
+pub(crate) fn on_threads<I: Sync, T: Send>(
+    items: &[I],
+    f: impl Fn(&I) -> Result<T, String> + Sync,
+) -> Vec<Result<T, String>> {
+    std::thread::scope(|scope| {
+        let f = &f;
+        let handles: Vec<_> = items
+            .iter()
+            .map(|item| spawn(scope, move || f(item)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
+            })
+            .collect()
+    })
+}
+
 // The passes and the naming keep their paths from before the folders.
 pub use emit::hash;
 pub use optimise::{factor, poly, products};

@@ -58,20 +58,10 @@ pub fn generate(spec: &Spec, info: &RobotInfo) -> Result<Vec<GeneratedFile>, Str
     let mut files = Vec::new();
     let mut modules = Vec::new();
     // The functions are independent: derive and optimise them on all cores, in order.
-    let derived: Vec<Result<GeneratedFunction, String>> = std::thread::scope(|s| {
-        let handles: Vec<_> = [Function::Inverse, Function::Mass, Function::Gravity]
-            .into_iter()
-            .map(|function| crate::spawn(s, move || derive_function(spec, model, info, function)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                // A generator thread only panics on a bug in codegen; surface it as an error.
-                h.join()
-                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
-            })
-            .collect()
-    });
+    let derived: Vec<Result<GeneratedFunction, String>> = crate::on_threads(
+        &[Function::Inverse, Function::Mass, Function::Gravity],
+        |&function| derive_function(spec, model, info, function),
+    );
     for f in derived {
         let f = f?;
         crate::check_count(&f)?;

@@ -494,19 +494,7 @@ pub(crate) fn module(
         ))
     };
     // The functions are independent: optimise them on all cores, collect them in order.
-    let results: Vec<Result<Specialised, String>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = canonical
-            .iter()
-            .map(|c| crate::spawn(scope, move || work(c)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("a code generation thread panicked".to_string()))
-            })
-            .collect()
-    });
+    let results: Vec<Result<Specialised, String>> = crate::on_threads(&canonical, work);
     let (mut files, counts): (Vec<GeneratedFile>, Vec<(String, OpCount)>) = results
         .into_iter()
         .collect::<Result<Vec<_>, _>>()?
