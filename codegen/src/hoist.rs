@@ -49,12 +49,25 @@ pub(crate) struct Prepared {
     pub set: FunctionStats,
 }
 
-/// Whether a function is prepared: it takes the joint state, the geometry and the masses
-/// and inertia tensors (the two arguments `pp` replaces).
+/// The functions that get a prepared variant: those a controller calls at every tick,
+/// where hoisting paid in the bench (M 517 → 384 operations and 90 → 72 ns, q̈ 1350 → 1206
+/// and 205 → 173 ns, τ 751 → 738 and 122 → 116 ns). Not the derivatives: hoisting saved
+/// 2 % of ∂τ's operations and 3.5 % of ∂q̈'s, the prepared ∂τ was slower than the
+/// run-time one in three runs of four, and the two files would repeat 300 KB of
+/// generated code.
+const PREPARED: [&str; 3] = [
+    "inverse_dynamics_physical",
+    "mass_matrix_physical",
+    "forward_dynamics_physical",
+];
+
+/// Whether a function is prepared: it is one of [`PREPARED`] and takes the joint state,
+/// the geometry and the masses and inertia tensors (the two arguments `pp` replaces).
 fn is_prepared(plan: &FunctionPlan) -> bool {
-    [Param::Q, Param::Geometry, Param::Inertials]
-        .iter()
-        .all(|p| plan.params.contains(p))
+    PREPARED.contains(&plan.name.as_str())
+        && [Param::Q, Param::Geometry, Param::Inertials]
+            .iter()
+            .all(|p| plan.params.contains(p))
 }
 
 /// What a field of the prepared set is, in the fields' order: a parameter (by its input's

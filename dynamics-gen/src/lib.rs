@@ -21,7 +21,7 @@
 //!   [`forward_dynamics_derivatives`] (∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ).
 //! - Physical parameters prepared once: [`PreparedModel`], and
 //!   [`mass_matrix_physical_prepared`], [`inverse_dynamics_physical_prepared`],
-//!   [`forward_dynamics_physical_prepared`] and the two derivatives.
+//!   [`forward_dynamics_physical_prepared`].
 //! - Kinematics: [`link_kinematics`] (takes the [`Geometry`]).
 //! - [`raw`]: the generated functions on plain arrays, generic over the scalar [`Real`]
 //!   (`f64`, `f32` for embedded controllers, or [`F64x4`] for four states at once);
@@ -70,9 +70,8 @@ pub use dynamics::derivatives::{
     inverse_dynamics_derivatives_physical,
 };
 pub use dynamics::prepared::{
-    PreparedModel, forward_dynamics_derivatives_physical_prepared,
-    forward_dynamics_physical_prepared, inverse_dynamics_derivatives_physical_prepared,
-    inverse_dynamics_physical_prepared, mass_matrix_physical_prepared,
+    PreparedModel, forward_dynamics_physical_prepared, inverse_dynamics_physical_prepared,
+    mass_matrix_physical_prepared,
 };
 pub use dynamics::{
     DynamicParams, DynamicsError, JointInput, bias_forces, forward_dynamics,
@@ -119,7 +118,6 @@ pub mod raw {
     pub use crate::generated::forward_dynamics_derivatives_physical::{
         ForwardDynamicsDerivativesPhysical, forward_dynamics_derivatives_physical,
     };
-    pub use crate::generated::forward_dynamics_derivatives_physical_prepared::forward_dynamics_derivatives_physical_prepared;
     pub use crate::generated::forward_dynamics_physical::forward_dynamics_physical;
     pub use crate::generated::forward_dynamics_physical_prepared::forward_dynamics_physical_prepared;
     pub use crate::generated::gravity::{GravityTorques, gravity_torques};
@@ -129,7 +127,6 @@ pub mod raw {
         InverseDynamicsDerivatives, inverse_dynamics_derivatives,
     };
     pub use crate::generated::inverse_dynamics_derivatives_physical::inverse_dynamics_derivatives_physical;
-    pub use crate::generated::inverse_dynamics_derivatives_physical_prepared::inverse_dynamics_derivatives_physical_prepared;
     pub use crate::generated::inverse_dynamics_physical::inverse_dynamics_physical;
     pub use crate::generated::inverse_dynamics_physical_prepared::inverse_dynamics_physical_prepared;
     pub use crate::generated::kinematics::{KinematicsValues, link_kinematics};

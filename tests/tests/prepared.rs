@@ -1,9 +1,9 @@
-//! The functions with physical parameters prepared once (`raw::prepare_physical`, the
-//! `*_physical_prepared` functions, `PreparedModel`): the same values as the run-time
+//! M, τ and forward dynamics with the physical parameters prepared once
+//! (`raw::prepare_physical`, the `*_physical_prepared` functions, `PreparedModel`): the same values as the run-time
 //! functions over seeded random robots and states, and the checks `PreparedModel::new`
 //! makes once instead of at every call.
 //!
-//! Codegen proves each prepared function equal to its run-time one as an expression (their
+//! Codegen checks each prepared function equal to its run-time one as an expression (their
 //! value fingerprints agree, or regeneration fails). As numbers they agree up to rounding:
 //! the run-time function fuses some hoisted products into multiply-adds and sums them in
 //! another order. So the tolerance is 1e-13 of each output array's largest entry, far
@@ -74,20 +74,6 @@ fn compare(
         raw::forward_dynamics_physical(q, qd, qdd, g, ip, g0),
     );
     close("forward dynamics", &[&a.qdd, &a.d], &[&b.qdd, &b.d]);
-    let (a, b) = (
-        raw::inverse_dynamics_derivatives_physical_prepared(q, qd, qdd, pp, g0),
-        raw::inverse_dynamics_derivatives_physical(q, qd, qdd, g, ip, g0),
-    );
-    close("∂τ", &[&a.dtau_dq, &a.dtau_dqd], &[&b.dtau_dq, &b.dtau_dqd]);
-    let (a, b) = (
-        raw::forward_dynamics_derivatives_physical_prepared(q, qd, qdd, pp, g0),
-        raw::forward_dynamics_derivatives_physical(q, qd, qdd, g, ip, g0),
-    );
-    close(
-        "∂q̈",
-        &[&a.qdd, &a.dqdd_dq, &a.dqdd_dqd, &a.minv, &a.d],
-        &[&b.qdd, &b.dqdd_dq, &b.dqdd_dqd, &b.minv, &b.d],
-    );
 }
 
 #[test]
@@ -129,34 +115,6 @@ fn the_facade_gives_the_physical_facades_results() {
         let f0 = dynamics_gen::forward_dynamics_physical(&q, &qd, &x, &g, &ip, g0)
             .expect("a physical robot");
         close("forward dynamics", &[f.as_slice()], &[f0.as_slice()]);
-        let d =
-            dynamics_gen::inverse_dynamics_derivatives_physical_prepared(&q, &qd, &x, &model, g0);
-        let d0 = dynamics_gen::inverse_dynamics_derivatives_physical(&q, &qd, &x, &g, &ip, g0);
-        close(
-            "∂τ",
-            &[d.dtau_dq.as_slice(), d.dtau_dqd.as_slice()],
-            &[d0.dtau_dq.as_slice(), d0.dtau_dqd.as_slice()],
-        );
-        let e =
-            dynamics_gen::forward_dynamics_derivatives_physical_prepared(&q, &qd, &x, &model, g0)
-                .expect("a physical robot");
-        let e0 = dynamics_gen::forward_dynamics_derivatives_physical(&q, &qd, &x, &g, &ip, g0)
-            .expect("a physical robot");
-        close(
-            "∂q̈",
-            &[
-                e.qdd.as_slice(),
-                e.dqdd_dq.as_slice(),
-                e.dqdd_dqd.as_slice(),
-                e.dqdd_dtau.as_slice(),
-            ],
-            &[
-                e0.qdd.as_slice(),
-                e0.dqdd_dq.as_slice(),
-                e0.dqdd_dqd.as_slice(),
-                e0.dqdd_dtau.as_slice(),
-            ],
-        );
     }
 }
 
@@ -216,13 +174,7 @@ fn prepared_forward_dynamics_checks_the_state_gravity_and_m() {
         Err(DynamicsError::NonFiniteInput { joint: 4, .. })
     ));
     assert!(matches!(
-        dynamics_gen::forward_dynamics_derivatives_physical_prepared(
-            &q,
-            &zero,
-            &zero,
-            &model,
-            f64::NAN
-        ),
+        dynamics_gen::forward_dynamics_physical_prepared(&q, &zero, &zero, &model, f64::NAN),
         Err(DynamicsError::NonFiniteParameter { name: "g0", .. })
     ));
     // A negative mass is finite but not physical: M is not positive definite.

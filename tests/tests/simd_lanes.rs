@@ -115,26 +115,6 @@ fn all_outputs<T: dynamics_gen::Real + Flat<S = T>>(
                 ForwardDynamics { qdd, d }
             ),
         ),
-        (
-            "inverse_dynamics_derivatives_physical_prepared",
-            outputs!(
-                raw::inverse_dynamics_derivatives_physical_prepared(q, qd, qdd, pp, g0),
-                InverseDynamicsDerivatives { dtau_dq, dtau_dqd }
-            ),
-        ),
-        (
-            "forward_dynamics_derivatives_physical_prepared",
-            outputs!(
-                raw::forward_dynamics_derivatives_physical_prepared(q, qd, qdd, pp, g0),
-                ForwardDynamicsDerivativesPhysical {
-                    qdd,
-                    dqdd_dq,
-                    dqdd_dqd,
-                    minv,
-                    d
-                }
-            ),
-        ),
         ("mass_matrix_upper", upper(raw::mass_matrix_upper(q, p))),
         ("mass_matrix_dot", upper(raw::mass_matrix_dot(q, qd, p))),
         (
@@ -358,9 +338,9 @@ fn every_output_of_four_lanes_is_bit_identical_to_four_scalar_calls() {
             }
         }
     }
-    // The prepared M, τ, q̈, ∂τ, ∂q̈ (21 + 6 + 12 + 72 + 105), then 21 + 21 + 36 + 6 + 6 + 6
+    // The prepared M, τ, q̈ (21 + 6 + 12), then 21 + 21 + 36 + 6 + 6 + 6
     // + 72 + 72 + 105 + 57 + 12 + 12 + 27 + 342 outputs per state, four states per batch.
-    let prepared = 21 + 6 + 12 + 72 + (6 + 72 + 21 + 6);
+    let prepared = 21 + 6 + 12;
     assert_eq!(
         compared,
         300 * 4

@@ -168,7 +168,7 @@ pub fn forward_dynamics_derivatives_physical(
 
 /// The derivatives of a generated forward dynamics with physical parameters, or the error
 /// its pivots or an overflow give; the inputs and parameters were checked before.
-pub(crate) fn physical_derivatives(
+fn physical_derivatives(
     f: &raw::ForwardDynamicsDerivativesPhysical,
 ) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
     check_pivots(&f.d)?;

@@ -1,9 +1,6 @@
-//! The functions with physical parameters, the parameters prepared once: for a controller
-//! or an MPC solver that calls them at every tick with one robot.
+//! M, τ and forward dynamics from the physical parameters, the parameters prepared once:
+//! for a controller that calls them at every tick with one robot.
 
-use super::derivatives::{
-    ForwardDynamicsDerivatives, TorqueDerivatives, physical_derivatives, torque_derivatives,
-};
 use super::{DynamicsError, accelerations, all_finite, check_forward_state, check_gravity};
 use crate::{Geometry, InertialParams, raw};
 use nalgebra::{Matrix6, Vector6};
@@ -15,7 +12,9 @@ use nalgebra::{Matrix6, Vector6};
 ///
 /// The prepared functions compute the expressions of their `*_physical` counterparts
 /// (equal up to rounding) in fewer operations (`cargo xtask stats`: M 517 → 384, forward
-/// dynamics 1350 → 1206). Every parameter is checked once, here, instead of at every call.
+/// dynamics 1350 → 1206, τ 751 → 738). Every parameter is checked once, here, instead of at
+/// every call. The derivatives have no prepared form: hoisting saved them 2–3.5 % of their
+/// operations and no time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreparedModel {
     prepared: raw::PreparedPhysical,
@@ -94,47 +93,6 @@ pub fn forward_dynamics_physical_prepared(
     check_forward_state(q, qd, tau)?;
     check_gravity(g0)?;
     accelerations(&raw::forward_dynamics_physical_prepared(
-        &(*q).into(),
-        &(*qd).into(),
-        &(*tau).into(),
-        &model.prepared,
-        g0,
-    ))
-}
-
-/// [`crate::inverse_dynamics_derivatives_physical`] with the parameters prepared.
-#[must_use]
-pub fn inverse_dynamics_derivatives_physical_prepared(
-    q: &Vector6<f64>,
-    qd: &Vector6<f64>,
-    qdd: &Vector6<f64>,
-    model: &PreparedModel,
-    g0: f64,
-) -> TorqueDerivatives {
-    torque_derivatives(&raw::inverse_dynamics_derivatives_physical_prepared(
-        &(*q).into(),
-        &(*qd).into(),
-        &(*qdd).into(),
-        &model.prepared,
-        g0,
-    ))
-}
-
-/// [`crate::forward_dynamics_derivatives_physical`] with the parameters prepared.
-///
-/// # Errors
-/// As [`forward_dynamics_physical_prepared`]; [`DynamicsError::Overflow`] also when a
-/// derivative overflows.
-pub fn forward_dynamics_derivatives_physical_prepared(
-    q: &Vector6<f64>,
-    qd: &Vector6<f64>,
-    tau: &Vector6<f64>,
-    model: &PreparedModel,
-    g0: f64,
-) -> Result<ForwardDynamicsDerivatives, DynamicsError> {
-    check_forward_state(q, qd, tau)?;
-    check_gravity(g0)?;
-    physical_derivatives(&raw::forward_dynamics_derivatives_physical_prepared(
         &(*q).into(),
         &(*qd).into(),
         &(*tau).into(),

@@ -14,8 +14,6 @@ pub mod forward_dynamics;
 #[rustfmt::skip]
 pub mod forward_dynamics_derivatives_physical;
 #[rustfmt::skip]
-pub mod forward_dynamics_derivatives_physical_prepared;
-#[rustfmt::skip]
 pub mod forward_dynamics_physical;
 #[rustfmt::skip]
 pub mod forward_dynamics_physical_prepared;
@@ -29,8 +27,6 @@ pub mod inverse_dynamics;
 pub mod inverse_dynamics_derivatives;
 #[rustfmt::skip]
 pub mod inverse_dynamics_derivatives_physical;
-#[rustfmt::skip]
-pub mod inverse_dynamics_derivatives_physical_prepared;
 #[rustfmt::skip]
 pub mod inverse_dynamics_physical;
 #[rustfmt::skip]

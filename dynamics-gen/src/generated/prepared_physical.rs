@@ -128,253 +128,149 @@ pub struct PreparedPhysical {
     pub i_t_yz: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_00132: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_01e1f: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_0724d: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_07a7d: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_0bbc3: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_0bc09: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_0cf76: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_0d8aa: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_12093: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_19852: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_1b07b: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_1b491: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_1c11c: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_derivatives_physical`.
-    pub h_1c582: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_20e50: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_21be0: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_21c10: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_21f74: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_2482d: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_derivatives_physical`.
-    pub h_276f7: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `inverse_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`.
     pub h_28046: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_30985: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_335d7: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_34c44: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_379a8: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_37ac9: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_38e94: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_3d01b: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_3d4dc: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_3dbcf: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_3ec83: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_425b6: f64,
     /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_4366e: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_4761c: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_49366: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_4baa2: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_4cd14: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_51ddb: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_52393: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_524d9: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_54497: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_597ad: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_60be2: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_63d1d: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_68f51: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_6a196: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_6a3e2: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_6ad35: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_6b412: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_6f758: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_73779: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_74cdc: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_75553: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_75632: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_7633b: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_7c0bf: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_7fb4f: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_81909: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_819e6: f64,
     /// A value of the parameters alone, read by `inverse_dynamics_physical`.
     pub h_83efa: f64,
     /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_84e93: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_8611a: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_86183: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`.
-    pub h_894e0: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_90622: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_90aca: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_92551: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_97d60: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_9a376: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_9eed9: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_a3b72: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_a7636: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_a8473: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_a90bc: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_a9ac8: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_ace19: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_ad6c4: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_adf24: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_ae0d7: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_ae0e6: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_aeb58: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_b1950: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_b2464: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_b2abe: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_b3097: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_derivatives_physical`.
-    pub h_b50b2: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_b5aa9: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_b7757: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_b9a0e: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_bc9f2: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_bf643: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_c1ad0: f64,
     /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_c647c: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_c6546: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_c87a4: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_c95d4: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_ca3c5: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_cc5ae: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_ced8d: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_d2aa9: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_d381f: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_d5ee4: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_d75a7: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_d902c: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_da661: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_dda0d: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_de133: f64,
-    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `mass_matrix_physical`, `forward_dynamics_physical`.
     pub h_de558: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_dfe1b: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_e32c6: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_e5818: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_e8b35: f64,
     /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_eade4: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_eb2c8: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_eb9b3: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_edb77: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_eefb0: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_f1ac3: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_f242e: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_f3ca8: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `inverse_dynamics_physical`, `forward_dynamics_physical`.
     pub h_f3d40: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_f7836: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_f8826: f64,
-    /// A value of the parameters alone, read by `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
-    pub h_f9a2f: f64,
-    /// A value of the parameters alone, read by `forward_dynamics_physical`, `inverse_dynamics_derivatives_physical`, `forward_dynamics_derivatives_physical`.
+    /// A value of the parameters alone, read by `forward_dynamics_physical`.
     pub h_fc24e: f64,
     /// A value of the parameters alone, read by `mass_matrix_physical`.
     pub h_fc6d3: f64,
@@ -505,26 +401,17 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_fa87b = g.d4 * t_1dede;
     // h_00132 · value #569c93ce
     let h_00132 = t_aa938 + t_4b1b6 + t_fa87b;
-    // h_01e1f · value #3b02b102
-    let h_01e1f = ip.i5.zz - ip.i5.yy;
-    // h_0724d · value #38a7db63
-    let h_0724d = 2.0 * ip.i2.xy;
     let t_ef651 = g.y_s2 * g.y_s2;
     let t_55a23 = g.x_s2 * g.x_s2;
     // h_07a7d · value #5a749131
     let h_07a7d = fma(ip.m2, t_ef651 + t_55a23, ip.i2.zz);
     // h_0bbc3 · value #09938453
     let h_0bbc3 = ip.i3.yy + ip.i4.zz;
-    // h_0bc09 · value #10913c0a
-    let h_0bc09 = ip.m6 + ip.m_t;
-    // h_0cf76 · value #8b0b3e22
-    let h_0cf76 = fma(2.0, ip.i6.xy, 2.0 * ip.i_t.xy);
     let t_9e3e1 = g.y_ct * g.y_ct;
     let t_21d8e = g.x_ct * g.x_ct;
     let t_ee901 = ip.m_t * (t_9e3e1 + t_21d8e);
     let t_9a471 = ip.m_t * g.z_ct;
-    let t_d7a3a = 2.0 * g.z_ct;
-    let t_36aa7 = ip.m_t * (g.d7 + t_d7a3a);
+    let t_36aa7 = ip.m_t * fma(2.0, g.z_ct, g.d7);
     let t_c95d4 = g.d7 + g.z_ct;
     let t_d2e32 = ip.m_t * t_c95d4;
     let t_522f2 = g.d7 * (-t_9a471 + t_36aa7 - t_d2e32);
@@ -532,24 +419,15 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let h_0d8aa = ip.i5.yy + ip.i6.zz + ip.i_t.zz + t_ee901 + t_522f2;
     // h_12093 · value #ff240021
     let h_12093 = fma(-g.x_s3, t_aa938, ip.i3.xy);
-    // h_19852 · value #bc010fc0
-    let h_19852 = ip.i_t.zz - ip.i_t.yy;
     let t_e84e7 = g.y_s3 * g.y_s3;
     let t_61ac9 = g.x_s3 * g.x_s3;
     // h_1b07b · value #e18d3c54
     let h_1b07b = fma(ip.m3, t_e84e7 - t_61ac9, ip.i3.xx - ip.i4.zz - ip.i3.yy);
     // h_1b491 · value #db2eee17
     let h_1b491 = g.y_s2 * ip.m2;
-    // h_1c11c · value #d93f5878
-    let h_1c11c = ip.i4.xx - ip.i5.zz - ip.i4.zz;
-    let t_37ac9 = g.y_ct * ip.m_t;
-    // h_1c582 · value #c154fc63
-    let h_1c582 = fma(-g.x_ct, t_37ac9, ip.i6.xy + ip.i_t.xy);
     let t_35c14 = ip.m4 * g.z_s4 * g.z_s4;
     // h_20e50 · value #7a0467c9
     let h_20e50 = ip.i4.yy + t_35c14 + ip.i5.zz;
-    // h_21be0 · value #9a89335f
-    let h_21be0 = ip.i_t.yy - ip.i_t.xx;
     let t_4410c = ip.m2 * g.x_s2;
     let t_30985 = g.a2 * (ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
     // h_21c10 · value #fca6148c
@@ -557,11 +435,6 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_335d7 = g.z_s6 * ip.m6;
     // h_21f74 · value #3f399536
     let h_21f74 = t_335d7 + t_d2e32;
-    // h_2482d · value #70a3a186
-    let h_2482d = 2.0 * t_37ac9;
-    let t_fc24e = g.x_s3 * ip.m3;
-    // h_276f7 · value #ff240021
-    let h_276f7 = fma(-g.y_s3, t_fc24e, ip.i3.xy);
     // h_28046 · value #febd415b
     let h_28046 = ip.i6.zz + ip.i_t.zz;
     // h_30985 · value #6280f197
@@ -573,8 +446,6 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_379a8 = g.z_s4 * ip.m4;
     // h_379a8 · value #b0e0d803
     let h_379a8 = t_379a8;
-    // h_37ac9 · value #6c573d5f
-    let h_37ac9 = t_37ac9;
     let t_52393 = g.a3 * t_1dede;
     // h_38e94 · value #2d13d15f
     let h_38e94 = fma(ip.m3, g.x_s3, t_52393);
@@ -588,17 +459,8 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_fae1d = ip.m3 * t_61ac9;
     // h_3ec83 · value #671b61b1
     let h_3ec83 = ip.i3.yy + t_fae1d + ip.i4.zz;
-    // h_425b6 · value #7da94239
-    let h_425b6 = ip.i3.zz - ip.i3.yy;
     // h_4366e · value #be5e5a63
     let h_4366e = 2.0 * g.x_s2;
-    let t_4761c = 2.0 * ip.m3;
-    // h_4761c · value #85b6336c
-    let h_4761c = t_4761c;
-    // h_49366 · value #c8f5724f
-    let h_49366 = ip.i5.xx - ip.i5.zz;
-    // h_4baa2 · value #40dd0dfc
-    let h_4baa2 = ip.i6.xx - ip.i6.zz;
     let t_52d77 = ip.m6 * g.z_s6;
     // h_4cd14 · value #3f399536
     let h_4cd14 = t_52d77 + t_d2e32;
@@ -612,15 +474,8 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_e0636 = ip.m_t * t_c6546;
     // h_54497 · value #c5f9a673
     let h_54497 = fma(g.y_ct, t_e0636, ip.i6.yz + ip.i_t.yz);
-    // h_597ad · value #9b247cbe
-    let h_597ad = 2.0 * t_c95d4;
-    // h_60be2 · value #96a102a7
-    let h_60be2 = ip.i6.yy - ip.i6.xx;
     // h_63d1d · value #c154fc63
     let h_63d1d = fma(-ip.m_t * g.x_ct, g.y_ct, ip.i6.xy + ip.i_t.xy);
-    let t_a90bc = 2.0 * ip.m4;
-    // h_68f51 · value #e1c79e71
-    let h_68f51 = t_a90bc + t_4761c;
     let t_92551 = ip.m6 * g.z_s6 * g.z_s6;
     let t_a6c47 = g.z_ct * g.z_ct;
     let t_68451 = ip.m_t * (t_a6c47 + t_21d8e);
@@ -638,20 +493,13 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_86640 = g.d7 * (-t_52df2 + t_36aa7 - t_d2e32);
     // h_6f758 · value #57418c5c
     let h_6f758 = ip.i6.zz + ip.i_t.zz + t_ee901 + t_86640;
-    // h_73779 · value #9b247cbe
-    let h_73779 = fma(2.0, g.d7, t_d7a3a);
     // h_74cdc · value #8f784873
     let h_74cdc = -t_52d77 + t_e0636;
-    // h_75553 · value #ce40e06d
-    let h_75553 = ip.i6.zz - ip.i6.yy;
-    // h_75632 · value #fcb94939
-    let h_75632 = ip.i2.xx - ip.i2.zz;
     // h_7633b · value #a19c7b1b
     let h_7633b = g.a1 * (ip.m2 + ip.m3 + ip.m4 + ip.m5 + ip.m6 + ip.m_t);
     // h_7c0bf · value #146c308e
     let h_7c0bf = fma(-g.y_s2, t_4410c, ip.i2.xy);
-    // h_7fb4f · value #7aa09aca
-    let h_7fb4f = 2.0 * g.y_s3;
+    let t_fc24e = g.x_s3 * ip.m3;
     // h_81909 · value #2d13d15f
     let h_81909 = t_fc24e + t_52393;
     // h_819e6 · value #149bbd7e
@@ -660,12 +508,8 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let h_83efa = -ip.i6.zz - ip.i_t.zz;
     // h_84e93 · value #854fd04b
     let h_84e93 = 2.0 * g.y_s2;
-    // h_8611a · value #d9af2e14
-    let h_8611a = ip.i3.yy - ip.i3.xx;
     // h_86183 · value #19567576
     let h_86183 = fma(ip.m2, t_55a23, ip.i2.yy);
-    // h_894e0 · value #aa291b89
-    let h_894e0 = 2.0 * g.a2;
     // h_90622 · value #8a7d37cf
     let h_90622 = fma(
         ip.m_t,
@@ -674,8 +518,6 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     );
     // h_90aca · value #2a264a74
     let h_90aca = t_4b1b6 + t_fa87b;
-    // h_92551 · value #ae675e05
-    let h_92551 = t_92551;
     let t_13481 = g.d7 * (t_52df2 + t_d2e32 - t_36aa7);
     // h_97d60 · value #498586b3
     let h_97d60 = ip.i5.xx - t_ee901 - ip.i_t.zz - ip.i6.zz - ip.i5.yy + t_13481;
@@ -684,72 +526,34 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let t_eb2c8 = g.x_s2 * ip.m2;
     // h_9eed9 · value #fca6148c
     let h_9eed9 = t_eb2c8 + t_30985;
-    // h_a3b72 · value #561b16eb
-    let h_a3b72 = ip.i4.zz - ip.i4.yy;
     // h_a7636 · value #ab8a44be
     let h_a7636 = -t_ee901 - ip.i_t.zz - ip.i6.zz + t_13481;
-    // h_a8473 · value #a71dbff2
-    let h_a8473 = ip.i4.xx + ip.i4.zz - ip.i4.yy;
-    // h_a90bc · value #06d8cf2e
-    let h_a90bc = t_a90bc;
-    // h_a9ac8 · value #faf2f91e
-    let h_a9ac8 = ip.i5.xx - ip.i_t.zz - ip.i6.zz - ip.i5.zz;
-    // h_ace19 · value #b9fca7e1
-    let h_ace19 = ip.i6.xx + ip.i_t.xx - ip.i_t.zz - ip.i6.zz;
     // h_ad6c4 · value #ab8a44be
     let h_ad6c4 = -t_ee901 - ip.i_t.zz - ip.i6.zz + t_63bcf;
     // h_adf24 · value #c6212331
     let h_adf24 = ip.i6.xz + ip.i_t.xz;
-    // h_ae0d7 · value #5ac8686b
-    let h_ae0d7 = ip.i2.zz - ip.i2.yy;
     // h_ae0e6 · value #a848a69d
     let h_ae0e6 = ip.i4.xx + t_35c14;
-    // h_aeb58 · value #75d76d2c
-    let h_aeb58 = ip.i3.xx - ip.i3.zz;
     // h_b1950 · value #671b61b1
     let h_b1950 = ip.i3.yy + ip.i4.zz + t_fae1d;
     // h_b2464 · value #10bd4f7d
     let h_b2464 = fma(g.x_ct, t_e0636, ip.i6.xz + ip.i_t.xz);
-    // h_b2abe · value #f970ab27
-    let h_b2abe = 2.0 * t_ced8d;
     // h_b3097 · value #8f784873
     let h_b3097 = -t_335d7 + t_e0636;
-    // h_b50b2 · value #c5f9a673
-    let h_b50b2 = fma(t_c6546, t_37ac9, ip.i6.yz + ip.i_t.yz);
-    // h_b5aa9 · value #7bee2099
-    let h_b5aa9 = fma(2.0, ip.i6.xz, 2.0 * ip.i_t.xz);
-    // h_b7757 · value #d143a2e6
-    let h_b7757 = ip.i2.xx - ip.i2.yy;
-    // h_b9a0e · value #0a757b7b
-    let h_b9a0e = ip.i_t.xx - ip.i_t.zz;
     // h_bc9f2 · value #550e32b6
     let h_bc9f2 = ip.i4.xx - ip.i5.zz - ip.i4.yy;
     // h_bf643 · value #146c308e
     let h_bf643 = fma(-g.y_s2, t_eb2c8, ip.i2.xy);
-    // h_c1ad0 · value #3d75e995
-    let h_c1ad0 = ip.m3 + ip.m4;
     // h_c647c · value #ff240021
     let h_c647c = fma(-g.x_s3, t_ced8d, ip.i3.xy);
     // h_c6546 · value #88c1d5db
     let h_c6546 = t_c6546;
-    // h_c87a4 · value #cbd414b8
-    let h_c87a4 = ip.i5.xx + ip.i5.zz - ip.i5.yy;
     // h_c95d4 · value #4bfa6fdf
     let h_c95d4 = t_c95d4;
-    // h_ca3c5 · value #27f5007f
-    let h_ca3c5 = fma(-2.0, ip.i6.yz, (-2.0) * ip.i_t.yz);
     // h_cc5ae · value #de3b70f3
     let h_cc5ae = fma(ip.m2, t_ef651, ip.i2.xx);
     // h_ced8d · value #46c0ac8f
     let h_ced8d = t_ced8d;
-    // h_d2aa9 · value #d54fc36b
-    let h_d2aa9 = -2.0 * g.a1;
-    // h_d381f · value #93478e26
-    let h_d381f = ip.i4.yy - ip.i4.xx;
-    // h_d5ee4 · value #b42b8b67
-    let h_d5ee4 = ip.i2.yy - ip.i2.zz - ip.i2.xx;
-    // h_d75a7 · value #2ead5add
-    let h_d75a7 = ip.i3.xx + ip.i3.zz - ip.i3.yy;
     // h_d902c · value #29c64a45
     let h_d902c = ip.i6.xx + ip.i_t.xx;
     // h_da661 · value #5d42e6b6
@@ -764,35 +568,19 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
     let h_dfe1b = t_ced8d + t_379a8 + t_fa87b;
     // h_e32c6 · value #74d27407
     let h_e32c6 = ip.i6.yy + ip.i_t.yy;
-    // h_e5818 · value #1d622505
-    let h_e5818 = 2.0 * t_fc24e;
-    // h_e8b35 · value #52deebc4
-    let h_e8b35 = ip.i6.xx + ip.i6.zz + ip.i_t.xx + ip.i_t.zz - ip.i_t.yy - ip.i6.yy;
     // h_eade4 · value #c154fc63
     let h_eade4 = fma(-g.x_ct * g.y_ct, ip.m_t, ip.i6.xy + ip.i_t.xy);
     // h_eb2c8 · value #434c4076
     let h_eb2c8 = t_eb2c8;
-    // h_eb9b3 · value #12ac714a
-    let h_eb9b3 = ip.i4.xx - ip.i4.zz;
-    // h_edb77 · value #01631458
-    let h_edb77 = ip.i2.xx - ip.i2.yy - ip.i2.zz;
     // h_eefb0 · value #7a0467c9
     let h_eefb0 = ip.i4.yy + ip.i5.zz + t_35c14;
-    // h_f1ac3 · value #bbefd799
-    let h_f1ac3 = 2.0 * g.x_s3;
     // h_f242e · value #57418c5c
     let h_f242e = ip.i6.zz + ip.i_t.zz + t_ee901 + t_522f2;
-    // h_f3ca8 · value #03f69194
-    let h_f3ca8 = ip.i5.yy - ip.i5.xx;
     // h_f3d40 · value #dc8437db
     let h_f3d40 = ip.i6.yz + ip.i_t.yz;
     let t_c8651 = ip.m_t * (t_9e3e1 + t_a6c47);
     // h_f7836 · value #876ff4d2
     let h_f7836 = ip.i6.xx + ip.i_t.xx + t_92551 + t_c8651 + t_baea7;
-    // h_f8826 · value #8618674a
-    let h_f8826 = -ip.m6 - ip.m_t;
-    // h_f9a2f · value #fe0f589e
-    let h_f9a2f = ip.i2.yy - ip.i2.xx;
     // h_fc24e · value #7153db7d
     let h_fc24e = t_fc24e;
     // h_fc6d3 · value #876ff4d2
@@ -856,108 +644,64 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
         i_t_xz,
         i_t_yz,
         h_00132,
-        h_01e1f,
-        h_0724d,
         h_07a7d,
         h_0bbc3,
-        h_0bc09,
-        h_0cf76,
         h_0d8aa,
         h_12093,
-        h_19852,
         h_1b07b,
         h_1b491,
-        h_1c11c,
-        h_1c582,
         h_20e50,
-        h_21be0,
         h_21c10,
         h_21f74,
-        h_2482d,
-        h_276f7,
         h_28046,
         h_30985,
         h_335d7,
         h_34c44,
         h_379a8,
-        h_37ac9,
         h_38e94,
         h_3d01b,
         h_3d4dc,
         h_3dbcf,
         h_3ec83,
-        h_425b6,
         h_4366e,
-        h_4761c,
-        h_49366,
-        h_4baa2,
         h_4cd14,
         h_51ddb,
         h_52393,
         h_524d9,
         h_54497,
-        h_597ad,
-        h_60be2,
         h_63d1d,
-        h_68f51,
         h_6a196,
         h_6a3e2,
         h_6ad35,
         h_6b412,
         h_6f758,
-        h_73779,
         h_74cdc,
-        h_75553,
-        h_75632,
         h_7633b,
         h_7c0bf,
-        h_7fb4f,
         h_81909,
         h_819e6,
         h_83efa,
         h_84e93,
-        h_8611a,
         h_86183,
-        h_894e0,
         h_90622,
         h_90aca,
-        h_92551,
         h_97d60,
         h_9a376,
         h_9eed9,
-        h_a3b72,
         h_a7636,
-        h_a8473,
-        h_a90bc,
-        h_a9ac8,
-        h_ace19,
         h_ad6c4,
         h_adf24,
-        h_ae0d7,
         h_ae0e6,
-        h_aeb58,
         h_b1950,
         h_b2464,
-        h_b2abe,
         h_b3097,
-        h_b50b2,
-        h_b5aa9,
-        h_b7757,
-        h_b9a0e,
         h_bc9f2,
         h_bf643,
-        h_c1ad0,
         h_c647c,
         h_c6546,
-        h_c87a4,
         h_c95d4,
-        h_ca3c5,
         h_cc5ae,
         h_ced8d,
-        h_d2aa9,
-        h_d381f,
-        h_d5ee4,
-        h_d75a7,
         h_d902c,
         h_da661,
         h_dda0d,
@@ -965,29 +709,21 @@ pub fn prepare_physical(g: &Geometry, ip: &InertialParams) -> PreparedPhysical {
         h_de558,
         h_dfe1b,
         h_e32c6,
-        h_e5818,
-        h_e8b35,
         h_eade4,
         h_eb2c8,
-        h_eb9b3,
-        h_edb77,
         h_eefb0,
-        h_f1ac3,
         h_f242e,
-        h_f3ca8,
         h_f3d40,
         h_f7836,
-        h_f8826,
-        h_f9a2f,
         h_fc24e,
         h_fc6d3,
     }
 }
 impl PreparedPhysical {
     /// Number of fields.
-    pub const LEN: usize = 183;
+    pub const LEN: usize = 131;
     /// Names of the fields, in the order of [`Self::to_array`].
-    pub const NAMES: [&'static str; 183] = [
+    pub const NAMES: [&'static str; 131] = [
         "a1",
         "a2",
         "a3",
@@ -1046,108 +782,64 @@ impl PreparedPhysical {
         "i_t_xz",
         "i_t_yz",
         "h_00132",
-        "h_01e1f",
-        "h_0724d",
         "h_07a7d",
         "h_0bbc3",
-        "h_0bc09",
-        "h_0cf76",
         "h_0d8aa",
         "h_12093",
-        "h_19852",
         "h_1b07b",
         "h_1b491",
-        "h_1c11c",
-        "h_1c582",
         "h_20e50",
-        "h_21be0",
         "h_21c10",
         "h_21f74",
-        "h_2482d",
-        "h_276f7",
         "h_28046",
         "h_30985",
         "h_335d7",
         "h_34c44",
         "h_379a8",
-        "h_37ac9",
         "h_38e94",
         "h_3d01b",
         "h_3d4dc",
         "h_3dbcf",
         "h_3ec83",
-        "h_425b6",
         "h_4366e",
-        "h_4761c",
-        "h_49366",
-        "h_4baa2",
         "h_4cd14",
         "h_51ddb",
         "h_52393",
         "h_524d9",
         "h_54497",
-        "h_597ad",
-        "h_60be2",
         "h_63d1d",
-        "h_68f51",
         "h_6a196",
         "h_6a3e2",
         "h_6ad35",
         "h_6b412",
         "h_6f758",
-        "h_73779",
         "h_74cdc",
-        "h_75553",
-        "h_75632",
         "h_7633b",
         "h_7c0bf",
-        "h_7fb4f",
         "h_81909",
         "h_819e6",
         "h_83efa",
         "h_84e93",
-        "h_8611a",
         "h_86183",
-        "h_894e0",
         "h_90622",
         "h_90aca",
-        "h_92551",
         "h_97d60",
         "h_9a376",
         "h_9eed9",
-        "h_a3b72",
         "h_a7636",
-        "h_a8473",
-        "h_a90bc",
-        "h_a9ac8",
-        "h_ace19",
         "h_ad6c4",
         "h_adf24",
-        "h_ae0d7",
         "h_ae0e6",
-        "h_aeb58",
         "h_b1950",
         "h_b2464",
-        "h_b2abe",
         "h_b3097",
-        "h_b50b2",
-        "h_b5aa9",
-        "h_b7757",
-        "h_b9a0e",
         "h_bc9f2",
         "h_bf643",
-        "h_c1ad0",
         "h_c647c",
         "h_c6546",
-        "h_c87a4",
         "h_c95d4",
-        "h_ca3c5",
         "h_cc5ae",
         "h_ced8d",
-        "h_d2aa9",
-        "h_d381f",
-        "h_d5ee4",
-        "h_d75a7",
         "h_d902c",
         "h_da661",
         "h_dda0d",
@@ -1155,26 +847,18 @@ impl PreparedPhysical {
         "h_de558",
         "h_dfe1b",
         "h_e32c6",
-        "h_e5818",
-        "h_e8b35",
         "h_eade4",
         "h_eb2c8",
-        "h_eb9b3",
-        "h_edb77",
         "h_eefb0",
-        "h_f1ac3",
         "h_f242e",
-        "h_f3ca8",
         "h_f3d40",
         "h_f7836",
-        "h_f8826",
-        "h_f9a2f",
         "h_fc24e",
         "h_fc6d3",
     ];
     /// The fields as a vector, in their order.
     #[must_use]
-    pub fn to_array(&self) -> [f64; 183] {
+    pub fn to_array(&self) -> [f64; 131] {
         [
             self.a1,
             self.a2,
@@ -1234,108 +918,64 @@ impl PreparedPhysical {
             self.i_t_xz,
             self.i_t_yz,
             self.h_00132,
-            self.h_01e1f,
-            self.h_0724d,
             self.h_07a7d,
             self.h_0bbc3,
-            self.h_0bc09,
-            self.h_0cf76,
             self.h_0d8aa,
             self.h_12093,
-            self.h_19852,
             self.h_1b07b,
             self.h_1b491,
-            self.h_1c11c,
-            self.h_1c582,
             self.h_20e50,
-            self.h_21be0,
             self.h_21c10,
             self.h_21f74,
-            self.h_2482d,
-            self.h_276f7,
             self.h_28046,
             self.h_30985,
             self.h_335d7,
             self.h_34c44,
             self.h_379a8,
-            self.h_37ac9,
             self.h_38e94,
             self.h_3d01b,
             self.h_3d4dc,
             self.h_3dbcf,
             self.h_3ec83,
-            self.h_425b6,
             self.h_4366e,
-            self.h_4761c,
-            self.h_49366,
-            self.h_4baa2,
             self.h_4cd14,
             self.h_51ddb,
             self.h_52393,
             self.h_524d9,
             self.h_54497,
-            self.h_597ad,
-            self.h_60be2,
             self.h_63d1d,
-            self.h_68f51,
             self.h_6a196,
             self.h_6a3e2,
             self.h_6ad35,
             self.h_6b412,
             self.h_6f758,
-            self.h_73779,
             self.h_74cdc,
-            self.h_75553,
-            self.h_75632,
             self.h_7633b,
             self.h_7c0bf,
-            self.h_7fb4f,
             self.h_81909,
             self.h_819e6,
             self.h_83efa,
             self.h_84e93,
-            self.h_8611a,
             self.h_86183,
-            self.h_894e0,
             self.h_90622,
             self.h_90aca,
-            self.h_92551,
             self.h_97d60,
             self.h_9a376,
             self.h_9eed9,
-            self.h_a3b72,
             self.h_a7636,
-            self.h_a8473,
-            self.h_a90bc,
-            self.h_a9ac8,
-            self.h_ace19,
             self.h_ad6c4,
             self.h_adf24,
-            self.h_ae0d7,
             self.h_ae0e6,
-            self.h_aeb58,
             self.h_b1950,
             self.h_b2464,
-            self.h_b2abe,
             self.h_b3097,
-            self.h_b50b2,
-            self.h_b5aa9,
-            self.h_b7757,
-            self.h_b9a0e,
             self.h_bc9f2,
             self.h_bf643,
-            self.h_c1ad0,
             self.h_c647c,
             self.h_c6546,
-            self.h_c87a4,
             self.h_c95d4,
-            self.h_ca3c5,
             self.h_cc5ae,
             self.h_ced8d,
-            self.h_d2aa9,
-            self.h_d381f,
-            self.h_d5ee4,
-            self.h_d75a7,
             self.h_d902c,
             self.h_da661,
             self.h_dda0d,
@@ -1343,20 +983,12 @@ impl PreparedPhysical {
             self.h_de558,
             self.h_dfe1b,
             self.h_e32c6,
-            self.h_e5818,
-            self.h_e8b35,
             self.h_eade4,
             self.h_eb2c8,
-            self.h_eb9b3,
-            self.h_edb77,
             self.h_eefb0,
-            self.h_f1ac3,
             self.h_f242e,
-            self.h_f3ca8,
             self.h_f3d40,
             self.h_f7836,
-            self.h_f8826,
-            self.h_f9a2f,
             self.h_fc24e,
             self.h_fc6d3,
         ]

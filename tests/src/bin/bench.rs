@@ -231,7 +231,6 @@ fn main() {
     let gen_m_cb = time(|s| raw::mass_matrix_physical(&s.q, &g, &ip), &states, calls);
     // The physical parameters prepared once (outside the timing), as a controller would.
     let pp = raw::prepare_physical(&g, &ip);
-    let model = dynamics_gen::PreparedModel::new(&g, &ip).unwrap_or_else(|e| panic!("{e}"));
     let gen_prepare = time(
         |_| raw::prepare_physical(black_box(&g), black_box(&ip)),
         &states,
@@ -251,26 +250,6 @@ fn main() {
         |s| raw::forward_dynamics_physical_prepared(&s.q, &s.qd, &s.tau, &pp, params.g0),
         &states,
         calls,
-    );
-    let gen_dtau_pp = time(
-        |s| {
-            raw::inverse_dynamics_derivatives_physical_prepared(&s.q, &s.qd, &s.qdd, &pp, params.g0)
-        },
-        &states,
-        calls / 4,
-    );
-    let gen_fwd_d_pp = time(
-        |s| {
-            dynamics_gen::forward_dynamics_derivatives_physical_prepared(
-                &s.q.into(),
-                &s.qd.into(),
-                &s.tau.into(),
-                &model,
-                params.g0,
-            )
-        },
-        &states,
-        calls / 4,
     );
     let gen_c = time(|s| raw::coriolis_matrix(&s.q, &s.qd, &p), &states, calls);
     let gen_mc = time(
@@ -546,13 +525,11 @@ fn main() {
             gen_dtau_ne,
             Some("rnea_derivatives"),
         ),
-        row("  prepared", gen_dtau_pp, Some("rnea_derivatives")),
         row(
             "∂q̈ physical (one LDLᵀ, aba der.)",
             gen_fwd_d_ne,
             Some("aba_derivatives"),
         ),
-        row("  prepared (facade)", gen_fwd_d_pp, Some("aba_derivatives")),
         row("prepare_physical (once per robot)", gen_prepare, None),
         Row {
             reference: ref_bias,
