@@ -412,6 +412,7 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
         outputs,
     };
     let emitted = crate::emit::emit(&set, &plan);
+    crate::check_emitted_count(&plan.name, &emitted)?;
     let uses = crate::use_tokens(MODULE, "use crate::{Geometry, InertialParams};")?;
     let body = emitted.tokens;
     let arrays = arrays(&names);
@@ -422,14 +423,6 @@ pub(crate) fn module(canonical: &[(&'static str, &Canonical)]) -> Result<Option<
         "The physical parameters prepared once: the parameter-only part of the functions with physical parameters.",
         &emitted.comments,
     )?;
-    if emitted.ops != emitted.dag_ops {
-        return Err(format!(
-            "codegen bug: {} emits {} operations, but its cost on the DAG is {}",
-            plan.name,
-            emitted.ops.total(),
-            emitted.dag_ops.total()
-        ));
-    }
     let set_stats = FunctionStats {
         name: plan.name.clone(),
         outputs: plan.outputs.len(),
@@ -557,14 +550,7 @@ fn prepared_function(
             f.module
         ));
     }
-    if emitted.ops != emitted.dag_ops {
-        return Err(format!(
-            "codegen bug: {} emits {} operations, but its cost on the DAG is {}",
-            plan.name,
-            emitted.ops.total(),
-            emitted.dag_ops.total()
-        ));
-    }
+    crate::check_emitted_count(&plan.name, &emitted)?;
     let module = prepared_name(f.module);
     let output_struct = &plan.output_struct;
     let uses = f

@@ -906,13 +906,25 @@ fn push_function(
 pub(crate) fn check_count(f: &GeneratedFunction) -> Result<(), String> {
     match f.miscounted {
         None => Ok(()),
-        Some((emitted, dag)) => Err(format!(
-            "codegen bug: {} emits {} operations, but its cost on the DAG is {}",
-            f.module,
-            emitted.total(),
-            dag.total()
-        )),
+        Some((emitted, dag)) => Err(miscounted(f.module, emitted, dag)),
     }
+}
+
+/// [`check_count`] of an emission alone.
+pub(crate) fn check_emitted_count(name: &str, e: &emit::Emitted) -> Result<(), String> {
+    if e.ops == e.dag_ops {
+        Ok(())
+    } else {
+        Err(miscounted(name, e.ops, e.dag_ops))
+    }
+}
+
+fn miscounted(name: &str, emitted: OpCount, dag: OpCount) -> String {
+    format!(
+        "codegen bug: {name} emits {} operations, but its cost on the DAG is {}",
+        emitted.total(),
+        dag.total()
+    )
 }
 
 /// The source of one group's module alone (for focused tests and snapshots).
